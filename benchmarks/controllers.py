@@ -12,11 +12,11 @@ import argparse
 import numpy as np
 
 from uwoc_mj import metrics
-from uwoc_mj.control import CONTROLLER_KINDS
-from uwoc_mj.loop import simulate
 from uwoc_mj.resources import scenarios_dir
 from uwoc_mj.scenario import load, with_overrides
-from uwoc_mj.world import World
+from uwoc_mj.sim.loop import simulate
+from uwoc_mj.sim.world import World
+from uwoc_mj.tracking.control import CONTROLLER_KINDS
 
 
 def main() -> None:

@@ -10,10 +10,10 @@ import argparse
 import numpy as np
 
 from uwoc_mj import metrics
-from uwoc_mj.loop import simulate
 from uwoc_mj.resources import scenarios_dir
 from uwoc_mj.scenario import from_dict, load, to_dict
-from uwoc_mj.world import World
+from uwoc_mj.sim.loop import simulate
+from uwoc_mj.sim.world import World
 
 
 def main() -> None:

@@ -1,8 +1,8 @@
 """Small builders shared by the embodied tests."""
 
-from uwoc_mj.loop import simulate
 from uwoc_mj.scenario import from_dict
-from uwoc_mj.world import World
+from uwoc_mj.sim.loop import simulate
+from uwoc_mj.sim.world import World
 
 
 def scenario(**sections):

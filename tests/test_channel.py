@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from helpers import scenario
 
-from uwoc_mj.channel import Channel
-from uwoc_mj.photodetector import lambertian_order
-from uwoc_mj.water import PRESETS
-from uwoc_mj.world import World
+from uwoc_mj.optics.channel import Channel
+from uwoc_mj.optics.photodetector import lambertian_order
+from uwoc_mj.optics.water import PRESETS
+from uwoc_mj.sim.world import World
 
 
 def _channel(**sections):
@@ -46,7 +46,7 @@ def test_aligned_pair_gives_eq4_on_axis():
     # The scan stage starts at psi_0 = -2 degrees, so the photodiode sees cos(2 deg).
     assert meas.off_axis_rad == pytest.approx(math.radians(2.0), abs=1e-6)
     assert meas.v_d == pytest.approx(expected * math.cos(math.radians(2.0)), rel=1e-6)
-    # Of the paper's order at the default geometry (DESIGN.md: about 5 V).
+    # Of the paper's order at the default geometry (docs/architecture.md: about 5 V).
     assert 4.0 < meas.v_d < 7.0
 
 

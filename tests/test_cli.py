@@ -8,9 +8,10 @@ import pytest
 
 from uwoc_mj import runner
 from uwoc_mj.cli import main
-from uwoc_mj.loop import TRACE_COLUMNS
+from uwoc_mj.outputs import rundir
 from uwoc_mj.resources import scenarios_dir
 from uwoc_mj.scenario import Scenario, dumps, load
+from uwoc_mj.sim.loop import TRACE_COLUMNS
 
 REQUIRED_COLUMNS = {"t_s", "d_m", "theta_rad", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad",
                     "u", "psi_rad", "los"}
@@ -54,7 +55,7 @@ def test_run_never_overwrites_an_earlier_run(tmp_path, capsys):
 
 
 def test_default_run_folders_are_named_and_never_shared(tmp_path):
-    folders = {runner.default_run_dir(Scenario(), tmp_path) for _ in range(5)}
+    folders = {rundir.default_run_dir(Scenario(), tmp_path) for _ in range(5)}
     assert len(folders) == 5 and all(f.is_dir() for f in folders)
     assert all(f.name.startswith("default-") for f in folders)
 

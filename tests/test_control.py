@@ -4,7 +4,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from uwoc_mj.control import (
+from uwoc_mj.tracking.control import (
     A_PHI,
     B_PHI,
     DEFAULT_GAINS,

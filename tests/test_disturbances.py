@@ -8,11 +8,12 @@ import pytest
 from helpers import run, scenario
 
 from uwoc_mj import metrics
-from uwoc_mj.drift import Disturbance, path_reference, wave_number, wave_velocity
-from uwoc_mj.occluders import Occluders, terminal_velocity_m_s
-from uwoc_mj.photodetector import LinkBudget, snr
-from uwoc_mj.turbulence import lognormal_fading
-from uwoc_mj.world import World
+from uwoc_mj.optics.bubbles import terminal_velocity_m_s
+from uwoc_mj.optics.photodetector import LinkBudget, snr
+from uwoc_mj.optics.turbulence import lognormal_fading
+from uwoc_mj.sim.drift import Disturbance, path_reference, wave_number, wave_velocity
+from uwoc_mj.sim.occluders import Occluders
+from uwoc_mj.sim.world import World
 
 STILL = {"water": {"current_m_s": [0.0, 0.0, 0.0]}}
 

@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from uwoc_mj.control import StateFeedback
-from uwoc_mj.estimation import (
+from uwoc_mj.paper.plant import simulate
+from uwoc_mj.tracking.control import StateFeedback
+from uwoc_mj.tracking.paper_ekf import (
     A_PAPER,
     ANGLE_SCALE,
     SCAN_SEQUENCE_DEG,
@@ -15,7 +16,6 @@ from uwoc_mj.estimation import (
     measurement,
     measurement_jacobian,
 )
-from uwoc_mj.plant import simulate
 
 TABLE1 = EKFSettings(x0=(5.0, 2.0, 3.0), p0_diag=(100.0,) * 3, q_diag=(0.0025,) * 3,
                      r_diag=(1.0, 1.0))

@@ -6,9 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from uwoc_mj.control import DEFAULT_GAINS, StateFeedback, make_controller
-from uwoc_mj.estimation import DEG, SCAN_SEQUENCE_DEG, EKFSettings, PaperEKF
-from uwoc_mj.estimation_two_axis import (
+from uwoc_mj.paper.plant import simulate
+from uwoc_mj.tracking.control import DEFAULT_GAINS, StateFeedback, make_controller
+from uwoc_mj.tracking.paper_ekf import DEG, SCAN_SEQUENCE_DEG, EKFSettings, PaperEKF
+from uwoc_mj.tracking.two_axis_ekf import (
     A_TWO_AXIS,
     B_TWO_AXIS,
     TwoAxisEKF,
@@ -19,7 +20,6 @@ from uwoc_mj.estimation_two_axis import (
     two_axis_measurement_jacobian,
     two_axis_scan,
 )
-from uwoc_mj.plant import simulate
 
 #: The embodied one-axis defaults (scenario.Estimator) on both axes, x1 nearly steady.
 STEADY_X1 = TwoAxisEKFSettings(x0=(5.0, 0.0, 0.0, 0.0, 0.0),

@@ -8,8 +8,8 @@ import pytest
 from helpers import run, scenario
 
 from uwoc_mj import metrics
-from uwoc_mj.loop import TRACE_COLUMNS, ClosedLoop
-from uwoc_mj.world import World, steps_per_period
+from uwoc_mj.sim.loop import TRACE_COLUMNS, ClosedLoop
+from uwoc_mj.sim.world import World, steps_per_period
 
 STILL = {"water": {"current_m_s": [0.0, 0.0, 0.0]}, "transmitter": {"drift": {"kind": "none"}}}
 
@@ -38,7 +38,7 @@ def test_callback_is_removed_after_a_failing_run():
 def test_closed_loop_converges_from_a_10_degree_pan_error_in_still_water():
     s = scenario(duration_s=30.0, receiver={"initial_pan_deg": 10.0}, **STILL)
     world = World(s)
-    result = __import__("uwoc_mj.loop", fromlist=["simulate"]).simulate(world)
+    result = __import__("uwoc_mj.sim.loop", fromlist=["simulate"]).simulate(world)
     values = metrics.compute(result.trace, s, result.wall_time_s, result.sim_time_s)
     phi = np.degrees(result.trace.column("phi_rad"))
     assert abs(phi[0] - 10.0) < 0.5
@@ -69,7 +69,7 @@ def test_a_box_between_the_robots_blocks_the_link():
     s = scenario(duration_s=5.0, obstacles=[{"position_m": [2.5, 0.0, 2.0],
                                               "half_size_m": [0.2, 0.4, 0.4]}])
     world = World(s)
-    result = __import__("uwoc_mj.loop", fromlist=["simulate"]).simulate(world)
+    result = __import__("uwoc_mj.sim.loop", fromlist=["simulate"]).simulate(world)
     values = metrics.compute(result.trace, s, result.wall_time_s, result.sim_time_s)
     assert np.all(result.trace.column("los") == 0)
     assert values["link_availability"] == 0.0

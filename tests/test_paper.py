@@ -5,7 +5,7 @@ import json
 import pytest
 
 from uwoc_mj.cli import main
-from uwoc_mj.paper import PaperSetup, table2
+from uwoc_mj.paper.experiments import PaperSetup, table2
 
 
 @pytest.fixture(scope="module")

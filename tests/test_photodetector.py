@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.stats import norm
 
-from uwoc_mj import photodetector as ph
+from uwoc_mj.optics import photodetector as ph
 
 Q_C = 1.602176634e-19  # elementary charge, typed here on purpose
 K_J_K = 1.380649e-23  # Boltzmann constant

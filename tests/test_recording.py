@@ -9,7 +9,7 @@ import rerun.chunk
 from helpers import read_video
 
 from uwoc_mj.cli import main
-from uwoc_mj.recording import geom_archetype
+from uwoc_mj.outputs.recording import geom_archetype
 
 
 def _rows(path):
@@ -48,7 +48,7 @@ def test_recording_has_scene_beam_and_series_at_their_rates(recorded):
 
 def test_every_primitive_geom_becomes_a_rerun_shape():
     from uwoc_mj.scenario import Scenario
-    from uwoc_mj.world import World
+    from uwoc_mj.sim.world import World
 
     model = World(Scenario()).model
     kinds = {type(geom_archetype(model, g)).__name__ for g in range(model.ngeom)}

@@ -13,15 +13,15 @@ import pytest
 from helpers import read_video, scenario
 
 from uwoc_mj.errors import UserInputError
-from uwoc_mj.loop import TRACE_COLUMNS, ClosedLoop, FrameLog
-from uwoc_mj.video import (
+from uwoc_mj.outputs.gl import select_gl_backend_env
+from uwoc_mj.outputs.video import (
     FrameRenderer,
     power_rgb,
     render_video,
-    select_gl_backend_env,
     trace_rows,
 )
-from uwoc_mj.world import World
+from uwoc_mj.sim.loop import TRACE_COLUMNS, ClosedLoop, FrameLog
+from uwoc_mj.sim.world import World
 
 STILL = {"water": {"current_m_s": [0.0, 0.0, 0.0]}, "transmitter": {"drift": {"kind": "none"}}}
 
@@ -201,7 +201,7 @@ def _python(code, **env):
 
 def test_select_gl_backend_env_runs_before_mujoco_is_imported():
     done = _python("import sys, os\n"
-                   "from uwoc_mj.video import select_gl_backend_env\n"
+                   "from uwoc_mj.outputs.gl import select_gl_backend_env\n"
                    "select_gl_backend_env()\n"
                    "print('mujoco' in sys.modules, os.environ['MUJOCO_GL'])")
     assert done.returncode == 0, done.stderr
@@ -212,7 +212,7 @@ def test_select_gl_backend_env_runs_before_mujoco_is_imported():
 def test_failed_egl_falls_back_to_osmesa_or_says_what_was_tried_and_how_to_fix():
     # PyOpenGL set to OSMesa before mujoco is imported makes mujoco's EGL backend unusable, in
     # a fresh process: ensure_gl_backend must then try OSMesa in the same process.
-    done = _python("from uwoc_mj.video import ensure_gl_backend, RenderingUnavailable\n"
+    done = _python("from uwoc_mj.outputs.gl import ensure_gl_backend, RenderingUnavailable\n"
                    "try:\n"
                    "    print('backend', ensure_gl_backend())\n"
                    "except RenderingUnavailable as error:\n"

@@ -13,9 +13,9 @@ import time
 import mujoco
 import numpy as np
 
-from uwoc_mj.loop import ClosedLoop
 from uwoc_mj.scenario import Scenario
-from uwoc_mj.world import World
+from uwoc_mj.sim.loop import ClosedLoop
+from uwoc_mj.sim.world import World
 
 
 def _timed(fn) -> float:

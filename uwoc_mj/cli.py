@@ -26,7 +26,7 @@ def _positive_int(text: str) -> int:
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    from uwoc_mj.paper import reproduce
+    from uwoc_mj.paper.report import reproduce
 
     started = time.perf_counter()
     out = Path(args.out)
@@ -58,14 +58,15 @@ def _load_scenario(args: argparse.Namespace):
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from uwoc_mj import runner
+    from uwoc_mj.outputs import rundir
 
     scenario = _load_scenario(args)
-    out = Path(args.out) if args.out else runner.default_run_dir(scenario)
-    runner.prepare_run_dir(out)  # refuse an earlier run's folder before any work
+    out = Path(args.out) if args.out else rundir.default_run_dir(scenario)
+    rundir.prepare_run_dir(out)  # refuse an earlier run's folder before any work
     sinks = runner.Sinks(rerun=args.rerun, video=_video_options(args) if args.video else None,
                          plots=args.plots)
     if sinks.video is not None:
-        from uwoc_mj.video import ensure_gl_backend
+        from uwoc_mj.outputs.gl import ensure_gl_backend
 
         ensure_gl_backend()  # fail before the run, not after it
     values, notes = runner.run_scenario(scenario, out, runner.Progress(), sinks)
@@ -116,8 +117,8 @@ def _add_video_args(p: argparse.ArgumentParser) -> None:
 
 def _cmd_render(args: argparse.Namespace) -> int:
     from uwoc_mj import runner
-    from uwoc_mj.loop import TRACE_COLUMNS
-    from uwoc_mj.video import ensure_gl_backend
+    from uwoc_mj.outputs.gl import ensure_gl_backend
+    from uwoc_mj.sim.loop import TRACE_COLUMNS
 
     run_dir = Path(args.run_dir)
     out = Path(args.out) if args.out else run_dir / "video.mp4"
@@ -135,7 +136,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from uwoc_mj.plots import plot_run
+    from uwoc_mj.outputs.plots import plot_run
 
     for path in plot_run(Path(args.run_dir)):
         print(path)
@@ -153,7 +154,7 @@ def _seed_list(text: str) -> list[int]:
 
 
 def _controller_list(text: str) -> list[str]:
-    from uwoc_mj.control import CONTROLLER_KINDS
+    from uwoc_mj.tracking.control import CONTROLLER_KINDS
 
     kinds = [k.strip() for k in text.split(",") if k.strip()]
     unknown = [k for k in kinds if k not in CONTROLLER_KINDS]
@@ -166,10 +167,11 @@ def _controller_list(text: str) -> list[str]:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from uwoc_mj import runner, sweep
+    from uwoc_mj import sweep
+    from uwoc_mj.outputs import rundir
 
     scenario = _load_scenario(args)
-    out = Path(args.out) if args.out else runner.default_run_dir(
+    out = Path(args.out) if args.out else rundir.default_run_dir(
         dataclasses.replace(scenario, name=f"{scenario.name}-sweep"))
     results = sweep.run_sweep(scenario, out, args.seeds, args.controllers,
                               args.jobs or sweep.default_jobs(),
@@ -258,7 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from uwoc_mj.video import RenderingUnavailable, select_gl_backend_env
+    from uwoc_mj.outputs.gl import RenderingUnavailable, select_gl_backend_env
 
     select_gl_backend_env()  # headless: before anything imports mujoco
     parser = build_parser()

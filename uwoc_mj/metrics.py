@@ -29,9 +29,9 @@ import math
 
 import numpy as np
 
-from uwoc_mj.loop import Trace
-from uwoc_mj.photodetector import LinkBudget
+from uwoc_mj.optics.photodetector import LinkBudget
 from uwoc_mj.scenario import Scenario
+from uwoc_mj.sim.loop import Trace
 
 
 def _rms(a: np.ndarray) -> float:
@@ -74,7 +74,7 @@ def reacquisition_times(t: np.ndarray, up: np.ndarray, phi_deg: np.ndarray,
 
 def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: float,
             complete: bool = True) -> dict:
-    """metrics.json's content (DESIGN.md's contract, and a few more)."""
+    """metrics.json's content (the README's contract, and a few more)."""
     t = trace.column("t_s")
     phi = np.degrees(trace.column("phi_rad"))
     phi_hat = np.degrees(trace.column("phi_hat_rad"))

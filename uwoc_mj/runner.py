@@ -7,89 +7,26 @@ An interrupted run keeps the rows it had done, with ``"complete": false`` in met
 
 from __future__ import annotations
 
-import json
 import math
-import os
 import sys
 import time
 from dataclasses import dataclass
-from datetime import datetime
 from pathlib import Path
 
 import numpy as np
 
 from uwoc_mj import metrics
 from uwoc_mj.errors import UserInputError
-from uwoc_mj.loop import TRACE_COLUMNS, ClosedLoop, FrameLog, Trace
+from uwoc_mj.outputs.rundir import (
+    prepare_run_dir,
+    read_trace_csv,
+    write_atomic,
+    write_metrics,
+    write_trace_csv,
+)
 from uwoc_mj.scenario import Scenario, dumps, load
-from uwoc_mj.world import World
-
-RUN_FILES = ("metrics.json", "trace.csv", "scenario.toml")
-
-
-def default_run_dir(scenario: Scenario, root: Path = Path("runs")) -> Path:
-    """Create and return runs/<name>-<timestamp>, with a counter if that exists already.
-
-    The folder is claimed with an exclusive mkdir, so runs started at the same second (many
-    at once, say) never share one.
-    """
-    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    root.mkdir(parents=True, exist_ok=True)
-    n = 1
-    while True:
-        candidate = root / (f"{scenario.name}-{stamp}" + (f"-{n}" if n > 1 else ""))
-        try:
-            candidate.mkdir()
-            return candidate
-        except FileExistsError:
-            n += 1
-
-
-def prepare_run_dir(path: Path) -> Path:
-    """Create ``path``, refusing one that already holds a run's files."""
-    if path.exists() and not path.is_dir():
-        raise UserInputError(f"{path}: --out: expected a folder, found a file")
-    if path.is_dir():
-        taken = [name for name in RUN_FILES if (path / name).exists()]
-        if taken:
-            raise UserInputError(
-                f"{path}: --out: expected a new or empty folder; it already holds "
-                f"{', '.join(taken)} from an earlier run (choose another --out)")
-    path.mkdir(parents=True, exist_ok=True)
-    return path
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".partial")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
-def write_trace_csv(path: Path, trace: Trace) -> None:
-    """trace.csv: a header and one row per control step, full float precision."""
-    tmp = path.with_name(path.name + ".partial")
-    fmt = ["%d" if name == "los" else "%.17g" for name in TRACE_COLUMNS]
-    np.savetxt(tmp, trace.filled, delimiter=",", header=",".join(TRACE_COLUMNS),
-               comments="", fmt=fmt)
-    os.replace(tmp, path)
-
-
-def read_trace_csv(path: Path) -> dict[str, np.ndarray]:
-    """trace.csv back as columns."""
-    data = np.atleast_2d(np.loadtxt(path, delimiter=",", skiprows=1))
-    header = path.read_text().split("\n", 1)[0].split(",")
-    return {name: data[:, i] for i, name in enumerate(header)}
-
-
-def _json_safe(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def write_metrics(path: Path, values: dict) -> None:
-    _write_atomic(path, json.dumps({k: _json_safe(v) for k, v in values.items()}, indent=2)
-                  + "\n")
+from uwoc_mj.sim.loop import TRACE_COLUMNS, ClosedLoop, FrameLog, Trace
+from uwoc_mj.sim.world import World
 
 
 class Progress:
@@ -160,13 +97,13 @@ def run_scenario(scenario: Scenario, out_dir: Path, progress: Progress | None = 
     """Run ``scenario`` into ``out_dir`` (already validated); return metrics and sink notes."""
     world = World(scenario)  # compile before anything is written
     if sinks.video is not None:
-        from uwoc_mj.video import camera_id
+        from uwoc_mj.outputs.video import camera_id
 
         camera_id(world.model, sinks.video.camera)  # a bad --camera fails before the run
     loop = ClosedLoop(world, np.random.default_rng(scenario.seed))
     frames = FrameLog(sinks.frame_rate) if sinks.frame_rate else None
     prepare_run_dir(out_dir)
-    _write_atomic(out_dir / "scenario.toml", dumps(scenario))
+    write_atomic(out_dir / "scenario.toml", dumps(scenario))
     started = time.perf_counter()
     try:
         loop.run(progress, frames=frames)
@@ -186,7 +123,7 @@ def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
     notes = []
     columns = {name: trace.column(name) for name in TRACE_COLUMNS}
     if sinks.rerun:
-        from uwoc_mj.recording import write_recording
+        from uwoc_mj.outputs.recording import write_recording
 
         started = time.perf_counter()
         stats = write_recording(out_dir / "recording.rrd", world.model, scenario,
@@ -198,7 +135,7 @@ def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
         notes.append(render_frames(world, frames, columns, sinks.video,
                                    out_dir / "video.mp4"))
     if sinks.plots:
-        from uwoc_mj.plots import plot_run
+        from uwoc_mj.outputs.plots import plot_run
 
         notes.append("plots         " + ", ".join(str(p) for p in plot_run(out_dir)))
     return notes
@@ -207,7 +144,7 @@ def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
 def render_frames(world: World, frames: FrameLog, columns: dict, options: VideoOptions,
                   path: Path, window_s: tuple[float, float] | None = None) -> str:
     """Render ``frames`` (optionally only those inside ``window_s``) to ``path``."""
-    from uwoc_mj import video
+    from uwoc_mj.outputs import video
 
     times, qpos = frames.arrays()
     mocap = frames.mocap_array()

@@ -33,14 +33,15 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from uwoc_mj.control import CONTROLLER_KINDS, DEFAULT_GAINS
 from uwoc_mj.errors import UserInputError
-from uwoc_mj.estimation import SCAN_SEQUENCE_DEG
-from uwoc_mj.photodetector import Photodetector, Transmitter
-from uwoc_mj.water import PRESETS
+from uwoc_mj.optics.bubbles import MAX_BUBBLES_PER_PLUME, pool_size
+from uwoc_mj.optics.photodetector import Photodetector, Transmitter
+from uwoc_mj.optics.water import PRESETS
+from uwoc_mj.tracking.control import CONTROLLER_KINDS, DEFAULT_GAINS
+from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG
 
 NOISE_MODELS = ("gaussian", "photodetector")
-_LED, _PD = Transmitter(), Photodetector()  # hardware defaults live in photodetector.py
+_LED, _PD = Transmitter(), Photodetector()  # hardware defaults live in optics/photodetector.py
 DRIFT_KINDS = ("none", "current", "sway", "random_walk", "waves", "path")
 AXES = ("pan", "tilt")
 MOUNTS = ("fixed", "floating")
@@ -65,7 +66,7 @@ class Physics:
 
 @dataclass(frozen=True)
 class Water:
-    preset: str = _f("coastal", choices=tuple(PRESETS), doc="water type (uwoc_mj/water.py)")
+    preset: str = _f("coastal", choices=tuple(PRESETS), doc="water type (uwoc_mj/optics/water.py)")
     attenuation_per_m: float | None = _f(None, lo=0.0, hi=20.0,
                                          doc="beam attenuation c; default: the preset's")
     current_m_s: Vec3 = _f((0.0, 0.0, 0.0), lo=-5.0, hi=5.0,
@@ -385,8 +386,6 @@ def _check_consistency(s: Scenario, where: str) -> None:
     if s.transmitter.drift.kind == "path" and not s.transmitter.drift.waypoints_m:
         raise UserInputError(f"{where}: transmitter.drift.waypoints_m: expected at least one "
                              "waypoint for drift kind \"path\"")
-    from uwoc_mj.occluders import MAX_BUBBLES_PER_PLUME, pool_size  # it imports this module
-
     for i, plume in enumerate(s.bubble_plumes):
         n = pool_size(plume, s.water.surface_z_m)
         if n > MAX_BUBBLES_PER_PLUME:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from uwoc_mj import runner
+from uwoc_mj.outputs import rundir
 from uwoc_mj.scenario import Scenario, with_overrides
 
 #: Columns of summary.csv (besides controller and seed), all from metrics.json.
@@ -36,7 +37,7 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
     """Run every (controller, seed) into ``out_dir``; return the metrics of those that ran."""
     plans = [(kind, seed, with_overrides(scenario, seed=seed, controller=kind, where=where))
              for kind in controllers for seed in seeds]  # every override checked up front
-    runner.prepare_run_dir(out_dir)
+    rundir.prepare_run_dir(out_dir)
     results = []
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(_one, s, str(out_dir / f"{kind}-seed{seed}")): (kind, seed)

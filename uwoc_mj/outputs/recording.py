@@ -28,8 +28,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from uwoc_mj.outputs.video import power_rgb, trace_rows
 from uwoc_mj.scenario import Scenario
-from uwoc_mj.video import power_rgb, trace_rows
 
 TIMELINE = "sim_time"
 _PRIMITIVES = {

@@ -7,7 +7,7 @@ over one period (eq. 6), so u is in degrees per period per period. The reference
 - "p": the paper's eq. 21, u = -G1 x2 - G2 x3 (Table 1: G = [0.1, 0.4]).
 - "pi", "pid": a PID on the misalignment whose output is the gimbal's rate command r (deg per
   period); the inner rate loop is closed from the estimate, u = r - x3_hat. The paper gives no
-  PI/PID structure or gains; DEFAULT_GAINS below are ours (see paper.py's report).
+  PI/PID structure or gains; DEFAULT_GAINS below are ours (see paper/report.py's report.md).
 - "none": u = 0 (open loop: the gimbal holds its rate).
 
 Variants are parameters, not subclasses: "lqr" and "p" are both :class:`StateFeedback`.

@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from uwoc_mj.errors import UserInputError  # noqa: E402
-from uwoc_mj.runner import read_trace_csv  # noqa: E402
+from uwoc_mj.outputs.rundir import read_trace_csv  # noqa: E402
 from uwoc_mj.scenario import Scenario, load  # noqa: E402
 
 

@@ -14,10 +14,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from uwoc_mj.estimation_two_axis import QUARTER_PERIOD_STEPS
-from uwoc_mj.occluders import PARKED_Z_M, obstacle_position, pool_size
+from uwoc_mj.optics.bubbles import pool_size
 from uwoc_mj.resources import scene_path
 from uwoc_mj.scenario import Scenario
+from uwoc_mj.sim.occluders import PARKED_Z_M, obstacle_position
+from uwoc_mj.tracking.two_axis_ekf import QUARTER_PERIOD_STEPS
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,8 @@ degrees, x3 = the change of phi per control period in degrees, u in degrees per 
 period, the scan angle psi in degrees. The measurement function takes cosines of degrees, so the
 Jacobian carries the chain-rule factor pi/180 that eq. 17 (written as if in radians) leaves out.
 
-The filter knows nothing of MuJoCo: the paper's abstract model (``plant.py``) and the embodied
-loop (``loop.py``) feed it the same way, one call of :meth:`PaperEKF.step` per control period.
+The filter knows nothing of MuJoCo: the paper's abstract model (``paper/plant.py``) and the embodied
+loop (``sim/loop.py``) feed it the same way, one call of :meth:`PaperEKF.step` per control period.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ def scan_angle_deg(sequence: Sequence[float], k: int) -> float:
 
 
 #: Radians per unit of the filter's angles. "deg" is the paper's stated unit and the
-#: embodiment's; "rad" reads the same numbers as radians (paper.py shows that this literal
+#: embodiment's; "rad" reads the same numbers as radians (paper/report.py shows that this literal
 #: reading is the one that reproduces Table 2).
 ANGLE_SCALE = {"deg": DEG, "rad": 1.0}
 

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uwoc_mj.control import Controller
-from uwoc_mj.estimation import A_PAPER, B_PAPER, PaperEKF, scan_angle_deg
 from uwoc_mj.shapes import as_matrix
+from uwoc_mj.tracking.control import Controller
+from uwoc_mj.tracking.paper_ekf import A_PAPER, B_PAPER, PaperEKF, scan_angle_deg
 
 
 @dataclass(frozen=True)

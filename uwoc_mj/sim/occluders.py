@@ -3,17 +3,8 @@
 Each is a mocap body with a geom, moved once per control period (zero-order hold), so the
 beam's ``mj_ray`` sees it like any other geom. Parked bodies wait far below the seabed.
 
-Bubbles rise at their terminal velocity, drift with the current and spread sideways. The
-terminal velocity of an air bubble of radius r in sea water combines the two regimes
-(Jamialahmadi, Branch and Mueller-Steinhagen, "Terminal bubble rise velocity in liquids",
-Chem. Eng. Res. Des. 72 (1994) 119-122):
-
-    v_1 = rho g d^2 / (18 mu) * (3 mu + 3 mu_g) / (2 mu + 3 mu_g)   (Hadamard-Rybczynski)
-    v_2 = sqrt(2 sigma / (rho d) + g d / 2)                          (Mendelson wave analogy)
-    v_T = v_1 v_2 / sqrt(v_1^2 + v_2^2)
-
-with d = 2r, rho = 1025 kg/m^3, mu = 1.08e-3 Pa s (sea water, 20 C), mu_g = 1.8e-5 Pa s (air),
-sigma = 0.073 N/m. It gives 0.28 m/s at r = 1 mm and 0.23 m/s at r = 3 mm (tested).
+Bubbles rise at their terminal velocity (``optics/bubbles.py``), drift with the current and
+spread sideways.
 """
 
 from __future__ import annotations
@@ -24,27 +15,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from uwoc_mj.scenario import BubblePlume, Obstacle, Scenario
+from uwoc_mj.optics.bubbles import pool_size, terminal_velocity_m_s
+from uwoc_mj.scenario import Obstacle, Scenario
 
 PARKED_Z_M = -100.0
-MAX_BUBBLES_PER_PLUME = 500
-_RHO, _MU, _MU_GAS, _SIGMA, _G = 1025.0, 1.08e-3, 1.8e-5, 0.073, 9.81
-
-
-def terminal_velocity_m_s(radius_m: float) -> float:
-    """Rise velocity of an air bubble in sea water (Jamialahmadi et al. 1994)."""
-    d = 2.0 * radius_m
-    v1 = (_RHO * _G * d * d / (18.0 * _MU) * (3 * _MU + 3 * _MU_GAS) / (2 * _MU + 3 * _MU_GAS))
-    v2 = math.sqrt(2.0 * _SIGMA / (_RHO * d) + _G * d / 2.0)
-    return v1 * v2 / math.sqrt(v1 * v1 + v2 * v2)
-
-
-def pool_size(plume: BubblePlume, surface_z_m: float) -> int:
-    """Mocap bodies a plume needs: bubbles alive at once, with margin for Poisson bursts."""
-    lifetime = max(0.0, surface_z_m - plume.position_m[2]) / terminal_velocity_m_s(
-        plume.radius_m)
-    mean_alive = plume.rate_hz * lifetime
-    return int(math.ceil(mean_alive + 4.0 * math.sqrt(mean_alive) + 5.0))
 
 
 def obstacle_position(obstacle: Obstacle, t: float) -> np.ndarray | None:

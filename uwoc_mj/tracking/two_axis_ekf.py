@@ -12,7 +12,7 @@ random walk and each axis is eq. 6's double integrator with its own u. The measu
 paper's two-sample y_k = [V_d,k, V_d,k-1] (eqs. 13-15), its second row written in x_k through
 x_{k-1} = phi - phidot + u_{k-1} per axis, as eq. 15 does for one axis. The Jacobian is analytic
 (2 x 5) and carries pi/180 on the angle columns. With phi_t = phidot_t = 0 and tilt not scanned
-the filter is :class:`~uwoc_mj.estimation.PaperEKF` exactly (the tests check this).
+the filter is :class:`~uwoc_mj.tracking.paper_ekf.PaperEKF` exactly (the tests check this).
 
 Why one joint filter, not a paper filter per axis: both axes share one scalar V_d. A one-axis
 filter for pan sees x1 cos(phi_t + psi_t,k) as its "x1", which the tilt scan swings by 0.08 V
@@ -46,15 +46,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uwoc_mj.control import Controller
-from uwoc_mj.estimation import (
+from uwoc_mj.shapes import as_matrix
+from uwoc_mj.tracking.control import Controller
+from uwoc_mj.tracking.paper_ekf import (
     A_PAPER,
     ANGLE_SCALE,
     SCAN_SEQUENCE_DEG,
     TwoSampleEKF,
     scan_angle_deg,
 )
-from uwoc_mj.shapes import as_matrix
 
 #: Quarter of the paper's 20-step scan period: the default pan-to-tilt phase shift.
 QUARTER_PERIOD_STEPS = len(SCAN_SEQUENCE_DEG) // 4
@@ -187,7 +187,7 @@ class TwoAxisEKF(TwoSampleEKF):
     Prediction is eqs. 11-12 with :data:`A_TWO_AXIS`, :data:`B_TWO_AXIS`; the update is eqs.
     18-20 with :func:`two_axis_measurement` and its Jacobian. Only configuration: the
     mechanics (first step with one sample, coasting, Joseph-form P) are
-    :class:`~uwoc_mj.estimation.TwoSampleEKF`'s. ``u_prev`` and ``psi_deg`` are (pan, tilt).
+    :class:`~uwoc_mj.tracking.paper_ekf.TwoSampleEKF`'s. ``u_prev`` and ``psi_deg`` are (pan, tilt).
     """
 
     def __init__(self, settings: TwoAxisEKFSettings) -> None:

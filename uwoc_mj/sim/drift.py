@@ -33,7 +33,7 @@ import numpy as np
 import scipy.optimize
 
 from uwoc_mj.scenario import Drift, Scenario
-from uwoc_mj.world import Ids
+from uwoc_mj.sim.world import Ids
 
 GRAVITY_M_S2 = 9.81
 

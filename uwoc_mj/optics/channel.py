@@ -30,14 +30,15 @@ multiplies the signal by a fading factor h (turbulence.py).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import mujoco
 import numpy as np
 
-from uwoc_mj.photodetector import LinkBudget, lambertian_order
-from uwoc_mj.scenario import Scenario
-from uwoc_mj.world import Ids
+from uwoc_mj.optics.photodetector import LinkBudget, lambertian_order
+
+if TYPE_CHECKING:
+    from uwoc_mj.scenario import Scenario
 
 #: mj_ray's geom groups: all but group 2 (decorative geoms do not block light).
 BLOCKING_GROUPS = np.array([1, 1, 0, 1, 1, 1], dtype=np.uint8)
@@ -58,11 +59,22 @@ class Measurement(NamedTuple):
     clear_fraction: float  # of the aperture's rays (1 or 0 with a single ray)
 
 
+class ChannelIds(Protocol):
+    """The model ids the channel reads (``sim.world.Ids`` has them, resolved once by name)."""
+
+    tx_led_site: int
+    tx_led_lens_geom: int
+    rx_photodiode_site: int
+    rx_boresight_site: int
+    rx_base_body: int
+    rx_scan_body: int
+
+
 class Channel:
     """Eq. 4 on the live geometry of one world."""
 
     def __init__(self, scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData,
-                 ids: Ids) -> None:
+                 ids: ChannelIds) -> None:
         self.model, self.data, self.ids = model, data, ids
         self.gain = scenario.channel.gain_v_m2
         self.attenuation = scenario.water.c_per_m

@@ -25,15 +25,15 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from uwoc_mj.channel import Channel
-from uwoc_mj.control import make_controller
-from uwoc_mj.drift import Disturbance
-from uwoc_mj.estimation import DEG, EKFSettings, PaperEKF
-from uwoc_mj.estimation_two_axis import QUARTER_PERIOD_STEPS, TwoAxisEKF, TwoAxisEKFSettings
-from uwoc_mj.occluders import Occluders
+from uwoc_mj.optics.channel import Channel
+from uwoc_mj.optics.turbulence import lognormal_fading
 from uwoc_mj.scenario import Scenario
-from uwoc_mj.turbulence import lognormal_fading
-from uwoc_mj.world import World
+from uwoc_mj.sim.drift import Disturbance
+from uwoc_mj.sim.occluders import Occluders
+from uwoc_mj.sim.world import World
+from uwoc_mj.tracking.control import make_controller
+from uwoc_mj.tracking.paper_ekf import DEG, EKFSettings, PaperEKF
+from uwoc_mj.tracking.two_axis_ekf import QUARTER_PERIOD_STEPS, TwoAxisEKF, TwoAxisEKFSettings
 
 TRACE_COLUMNS = (
     "t_s", "d_m", "theta_rad", "phi_rad", "tilt_rad", "off_axis_rad", "v_d", "x1", "x1_hat",
@@ -132,7 +132,7 @@ class ClosedLoop:
 
     def scan_target(self, axis: int, k: int) -> float:
         """psi of ``axis`` at tick k (rad): the paper's sequence on pan; with two axes the
-        same sequence a quarter period ahead on tilt (estimation_two_axis.two_axis_scan)."""
+        same sequence a quarter period ahead on tilt (tracking/two_axis_ekf.two_axis_scan)."""
         if axis == 1 and not self.two_axes:
             return 0.0
         return float(self.scan_rad[(k + self.scan_phase_steps[axis]) % len(self.scan_rad)])

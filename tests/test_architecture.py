@@ -1,0 +1,183 @@
+"""The package layout cannot silently decay: layers, no import cycles, few flat modules.
+
+The rules are docs/architecture.md's. Imports are read with ``ast`` (nothing is imported), so
+a lazy import inside a function counts like any other; an import under ``if TYPE_CHECKING:``
+counts for the layer rules but not for cycles, since it never runs.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "uwoc_mj"
+
+GROUND = {"uwoc_mj.scenario", "uwoc_mj.errors", "uwoc_mj.resources", "uwoc_mj.shapes"}
+ORCHESTRATION = {"uwoc_mj.cli", "uwoc_mj.runner", "uwoc_mj.sweep", "uwoc_mj.bench",
+                 "uwoc_mj.metrics", "uwoc_mj.__main__", "uwoc_mj"}
+SUBPACKAGES = ("optics", "tracking", "sim", "outputs", "paper")
+#: What each room may not import (besides the orchestration on top, which none may).
+FORBIDDEN = {
+    "optics": ("sim", "outputs", "paper", "tracking"),
+    "tracking": ("optics", "sim", "outputs", "paper"),
+    "sim": ("outputs", "paper"),
+    "outputs": ("paper",),
+    "paper": ("sim", "outputs", "optics"),
+}
+#: The catalogues the scenario schema reads its choices and defaults from. Each must stay a
+#: leaf: it imports nothing of the package but the helpers errors and shapes.
+SCHEMA_CATALOGUES = {"uwoc_mj.optics.water", "uwoc_mj.optics.photodetector",
+                     "uwoc_mj.optics.bubbles", "uwoc_mj.tracking.control",
+                     "uwoc_mj.tracking.paper_ekf"}
+LEAF_HELPERS = {"uwoc_mj.errors", "uwoc_mj.shapes"}
+MAX_FLAT_MODULES = 9
+
+
+def module_name(path: Path, root: Path) -> str:
+    parts = list(path.relative_to(root.parent).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _type_checking_lines(tree: ast.AST) -> set[int]:
+    lines = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            for child in node.body:
+                lines.update(range(child.lineno, child.end_lineno + 1))
+    return lines
+
+
+def read_imports(sources: dict[str, str]) -> dict[str, list[tuple[str, bool]]]:
+    """For each module, the package modules it imports: (module, runs at run time)."""
+    modules = set(sources)
+    graph: dict[str, list[tuple[str, bool]]] = {}
+    for name, text in sources.items():
+        tree = ast.parse(text)
+        typing_only = _type_checking_lines(tree)
+        edges = []
+        for node in ast.walk(tree):
+            targets = []
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                for alias in node.names:
+                    sub = f"{node.module}.{alias.name}"
+                    targets.append(sub if sub in modules else node.module)
+            for target in targets:
+                if target in modules:
+                    edges.append((target, node.lineno not in typing_only))
+        # A package __init__ that exports names lazily imports their modules on first use.
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Assign) and isinstance(node.value, ast.Dict)
+                    and any(getattr(t, "id", "") == "_EXPORTS" for t in node.targets)):
+                for value in node.value.values:
+                    edges.append((f"{name}.{value.value}", True))
+        graph[name] = edges
+    return graph
+
+
+def room(module: str) -> str | None:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 2 or (len(parts) == 2 and parts[1] in SUBPACKAGES) else None
+
+
+def layer_violations(graph: dict[str, list[tuple[str, bool]]]) -> list[str]:
+    problems = []
+    for module, edges in graph.items():
+        here = room(module)
+        for target, _ in edges:
+            there = room(target)
+            if module in ORCHESTRATION:
+                continue
+            if target in ORCHESTRATION:
+                problems.append(f"{module} imports the orchestration module {target}")
+            elif here is not None and there in FORBIDDEN.get(here, ()):
+                problems.append(f"{module} ({here}) imports {target} ({there})")
+            elif module in GROUND and target not in GROUND | SCHEMA_CATALOGUES:
+                problems.append(f"ground module {module} imports {target}")
+            elif module in SCHEMA_CATALOGUES and target not in LEAF_HELPERS:
+                problems.append(f"schema catalogue {module} must stay a leaf, imports {target}")
+    return problems
+
+
+def cycles(graph: dict[str, list[tuple[str, bool]]]) -> list[list[str]]:
+    """Import cycles among run-time imports (depth-first search, each cycle once)."""
+    runtime = {m: sorted({t for t, runs in edges if runs and t != m})
+               for m, edges in graph.items()}
+    found, state, stack = [], {}, []
+
+    def visit(node: str) -> None:
+        state[node] = "open"
+        stack.append(node)
+        for nxt in runtime.get(node, ()):
+            if state.get(nxt) == "open":
+                found.append(stack[stack.index(nxt):] + [nxt])
+            elif nxt not in state:
+                visit(nxt)
+        stack.pop()
+        state[node] = "done"
+
+    for node in sorted(runtime):
+        if node not in state:
+            visit(node)
+    return found
+
+
+@pytest.fixture(scope="module")
+def package_graph():
+    sources = {module_name(p, PACKAGE): p.read_text() for p in PACKAGE.rglob("*.py")}
+    return read_imports(sources)
+
+
+def test_no_module_imports_up_the_layers(package_graph):
+    assert layer_violations(package_graph) == []
+
+
+def test_no_import_cycles(package_graph):
+    assert cycles(package_graph) == []
+
+
+def test_at_most_nine_flat_modules_and_each_room_says_what_it_owns():
+    flat = sorted(p.stem for p in PACKAGE.glob("*.py")
+                  if p.name not in ("__init__.py", "__main__.py"))
+    assert len(flat) <= MAX_FLAT_MODULES, flat
+    for sub in SUBPACKAGES:
+        doc = ast.get_docstring(ast.parse((PACKAGE / sub / "__init__.py").read_text()))
+        assert doc and "import" in doc.lower(), sub  # what it owns and what it may import
+
+
+def test_each_rooms_public_names_resolve():
+    import importlib
+
+    for sub in SUBPACKAGES:
+        package = importlib.import_module(f"uwoc_mj.{sub}")
+        for name in package.__all__:
+            assert getattr(package, name) is not None, (sub, name)
+
+
+def test_the_checker_finds_an_upward_import_and_a_cycle():
+    """The rules above are only as good as the reader: fed a bad package, it must object."""
+    sources = {
+        "uwoc_mj.tracking.est": "from uwoc_mj.optics.channel import Channel\n",
+        "uwoc_mj.optics.channel": "from uwoc_mj.sim import world\n",
+        "uwoc_mj.sim.world": "import uwoc_mj.optics.channel\n",
+        "uwoc_mj.sim": "",
+        "uwoc_mj.outputs.plots": "from uwoc_mj.runner import read\n",
+        "uwoc_mj.runner": "def f():\n    from uwoc_mj.outputs import plots\n",
+        "uwoc_mj.outputs": "",
+        "uwoc_mj.scenario": ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+                             "    from uwoc_mj.sim.world import World\n"),
+    }
+    graph = read_imports(sources)
+    problems = layer_violations(graph)
+    assert any("tracking.est (tracking) imports uwoc_mj.optics.channel" in p for p in problems)
+    assert any("optics.channel (optics) imports uwoc_mj.sim.world" in p for p in problems)
+    assert any("orchestration module uwoc_mj.runner" in p for p in problems)
+    assert any("ground module uwoc_mj.scenario" in p for p in problems)  # typing counts here
+    found = {frozenset(c) for c in cycles(graph)}
+    assert frozenset({"uwoc_mj.optics.channel", "uwoc_mj.sim.world"}) in found
+    assert frozenset({"uwoc_mj.outputs.plots", "uwoc_mj.runner"}) in found
