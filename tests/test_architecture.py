@@ -27,9 +27,10 @@ FORBIDDEN = {
     "paper": ("sim", "outputs", "optics"),
 }
 #: The catalogues the scenario schema reads its choices and defaults from. Each must stay a
-#: leaf: it imports nothing of the package but the helpers errors and shapes.
+#: leaf: it imports nothing of the package but other catalogues and the helpers errors, shapes.
 SCHEMA_CATALOGUES = {"uwoc_mj.optics.water", "uwoc_mj.optics.photodetector",
-                     "uwoc_mj.optics.bubbles", "uwoc_mj.tracking.control",
+                     "uwoc_mj.optics.bubbles", "uwoc_mj.optics.beams",
+                     "uwoc_mj.optics.receivers", "uwoc_mj.tracking.control",
                      "uwoc_mj.tracking.paper_ekf"}
 LEAF_HELPERS = {"uwoc_mj.errors", "uwoc_mj.shapes"}
 MAX_FLAT_MODULES = 9
@@ -99,7 +100,7 @@ def layer_violations(graph: dict[str, list[tuple[str, bool]]]) -> list[str]:
                 problems.append(f"{module} ({here}) imports {target} ({there})")
             elif module in GROUND and target not in GROUND | SCHEMA_CATALOGUES:
                 problems.append(f"ground module {module} imports {target}")
-            elif module in SCHEMA_CATALOGUES and target not in LEAF_HELPERS:
+            elif module in SCHEMA_CATALOGUES and target not in LEAF_HELPERS | SCHEMA_CATALOGUES:
                 problems.append(f"schema catalogue {module} must stay a leaf, imports {target}")
     return problems
 

@@ -9,7 +9,8 @@ from helpers import run, scenario
 
 from uwoc_mj import metrics
 from uwoc_mj.optics.bubbles import terminal_velocity_m_s
-from uwoc_mj.optics.photodetector import LinkBudget, snr
+from uwoc_mj.optics.link import Link
+from uwoc_mj.optics.photodetector import snr
 from uwoc_mj.optics.turbulence import lognormal_fading
 from uwoc_mj.sim.drift import Disturbance, path_reference, wave_number, wave_velocity
 from uwoc_mj.sim.occluders import Occluders
@@ -251,11 +252,13 @@ def test_detector_noise_has_the_models_variance_and_the_snr_follows():
                         **STILL)
     tr = result.trace
     noise = tr.column("v_d") - tr.column("signal_v")
-    link = LinkBudget(world.scenario)
+    link = Link(world.scenario)
     signal = float(np.mean(tr.column("signal_v")))
-    assert np.var(noise) == pytest.approx(link.noise_variance_v2(signal), rel=0.15)
+    assert np.var(noise) == pytest.approx(link.paper_noise_variance_v2(signal), rel=0.15)
     values = _metrics(world, result)
-    by_hand = 10 * math.log10(snr(link.pd, link.power_w(np.median(tr.column("signal_v")))))
+    # The power behind the median V_d, through the paper's lumped gain by hand.
+    power = np.median(tr.column("signal_v")) / link.paper_volts_per_watt
+    by_hand = 10 * math.log10(snr(link.data_detector, power))
     assert values["snr_db"] == pytest.approx(by_hand, abs=0.01)
     assert values["ber"] < 1e-3 and values["data_rate_bps"] == pytest.approx(1e6)
 

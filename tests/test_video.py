@@ -17,6 +17,7 @@ from uwoc_mj.outputs.gl import select_gl_backend_env
 from uwoc_mj.outputs.video import (
     FrameRenderer,
     power_rgb,
+    relative_power,
     render_video,
     trace_rows,
 )
@@ -74,7 +75,7 @@ def _pixel(model, data, cam, point, width, height):
 
 def _one_step_trace(los):
     return {"t_s": np.array([0.0]), "v_d": np.array([5.0]), "phi_rad": np.array([0.02]),
-            "los": np.array([float(los)])}
+            "los": np.array([float(los)]), "pointing_loss_db": np.array([0.0])}
 
 
 def test_beam_is_drawn_when_the_line_of_sight_is_clear_and_not_when_blocked(backend):
@@ -93,7 +94,7 @@ def test_beam_is_drawn_when_the_line_of_sight_is_clear_and_not_when_blocked(back
     for s in np.linspace(0.3, 0.9, 13):
         u, v = _pixel(world.model, data, cam, led + s * (photodiode - led), width, height)
         assert diff[round(v), round(u)] > 60, (s, u, v)
-    # Clear: the core there has the beam's colour (V_d at its maximum: yellow), through fog;
+    # Clear: the core there has the beam's colour (aligned, no pointing loss: yellow), through fog;
     # against the blocked picture's water, red and green rise, blue hardly.
     u, v = _pixel(world.model, data, cam, (led + photodiode) / 2, width, height)
     rise = images[1][round(v), round(u)] - images[0][round(v), round(u)]  # B, G, R
@@ -175,6 +176,9 @@ def test_power_colormap_runs_dark_blue_cyan_yellow():
     assert power_rgb(1.0) == pytest.approx((1.0, 0.95, 0.15))
     assert power_rgb(2.0) == power_rgb(1.0) and power_rgb(-1.0) == power_rgb(0.0)
     assert power_rgb(float("nan")) == power_rgb(0.0)
+    # The beam's colour is the received power relative to aligned, from the pointing loss.
+    assert relative_power(0.0) == 1.0 and relative_power(3.0103) == pytest.approx(0.5, rel=1e-4)
+    assert relative_power(60.0) == pytest.approx(1e-6) and relative_power(float("nan")) == 0.0
 
 
 def test_select_gl_backend_env_sets_egl_only_when_headless_and_unset(monkeypatch):

@@ -14,10 +14,15 @@
 - outage_count, longest_outage_s: runs of consecutive control steps with the link down.
 - time_to_reacquire_s (mean) and max_time_to_reacquire_s: from the end of each outage to the
   first step with the link up and abs(phi) within the settle band (null if none).
-- snr_db (median over control steps), ber (mean, outages count as 0.5), data_rate_bps (mean
-  NRZ-OOK rate meeting ``channel.target_ber``), shannon_rate_bps, received_power_w: the
-  physical link budget of the LED and detector (photodetector.LinkBudget) for the noise-free
-  signal, whichever noise the estimator was given.
+- Link quality, from the noise-free optical power on the detector (trace ``received_power_w``,
+  ``optics/link.py``) and the data detector's noise at ``channel.bit_rate_bps``, whichever
+  noise the estimator was given: snr_db (median over control steps), ber (mean; outages count
+  as 0.5), data_rate_bps (mean NRZ-OOK rate meeting ``channel.target_ber``),
+  shannon_rate_bps, received_power_w (mean), mean_received_power_dbm (of that mean; null with
+  no power at all), mean_pointing_loss_db (mean of the trace's ``pointing_loss_db``: the
+  receiver's pointing and scan, capped where the detector sees nothing), outage_fraction
+  (control steps without line of sight or with BER above the target), throughput_bps
+  (bit_rate_bps times the fraction of steps that are not outages).
 - With two axes: rmse_tilt_deg, estimation_rmse_tilt_deg, settling_time_tilt_s, and
   rmse_pointing_deg, the RMS of the total misalignment sqrt(phi^2 + tilt^2).
 - sim_time_s, wall_time_s, realtime_factor = sim / wall.
@@ -29,7 +34,8 @@ import math
 
 import numpy as np
 
-from uwoc_mj.optics.photodetector import LinkBudget
+from uwoc_mj.optics.link import Link
+from uwoc_mj.optics.photodetector import achievable_rate_bps, ber_ook, ook_rate_bps, snr
 from uwoc_mj.scenario import Scenario
 from uwoc_mj.sim.loop import Trace
 
@@ -104,10 +110,40 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
         "control_effort": _rms(trace.column("u")),
         **_outage_metrics(t, link_up, phi, scenario.metrics.settle_band_deg, period),
         **_tilt_metrics(trace, t, phi, scenario),
-        **LinkBudget(scenario).metrics(trace.column("signal_v")),
+        **link_quality(trace, scenario),
         "sim_time_s": sim_time_s,
         "wall_time_s": wall_time_s,
         "realtime_factor": sim_time_s / wall_time_s if wall_time_s > 0 else math.nan,
+    }
+
+
+def link_quality(trace: Trace, scenario: Scenario) -> dict:
+    """The data link's figures from the trace's optical power (see the module docstring)."""
+    detector = Link(scenario).data_detector
+    c = scenario.channel
+    power = np.maximum(trace.column("received_power_w"), 0.0)
+    if power.size == 0:
+        return {}
+    ratio = np.atleast_1d(snr(detector, power))
+    ber = np.atleast_1d(ber_ook(ratio))
+    good = (trace.column("los") > 0.5) & (ber <= c.target_ber)
+    mean_power = float(np.mean(power))
+    with np.errstate(divide="ignore"):
+        median_db = float(10.0 * np.log10(np.median(ratio)))
+    return {
+        "snr_db": median_db,
+        "ber": float(np.mean(ber)),
+        "data_rate_bps": float(np.mean(ook_rate_bps(detector.bandwidth_hz, c.target_ber,
+                                                    ratio))),
+        "shannon_rate_bps": float(np.mean(achievable_rate_bps(detector, ratio))),
+        "bit_rate_bps": detector.bandwidth_hz,
+        "target_ber": c.target_ber,
+        "received_power_w": mean_power,
+        "mean_received_power_dbm": (10.0 * math.log10(mean_power / 1e-3) if mean_power > 0
+                                    else None),
+        "mean_pointing_loss_db": float(np.mean(trace.column("pointing_loss_db"))),
+        "outage_fraction": float(1.0 - np.mean(good)),
+        "throughput_bps": float(detector.bandwidth_hz * np.mean(good)),
     }
 
 

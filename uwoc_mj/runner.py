@@ -214,6 +214,10 @@ def _finish(out_dir: Path, loop: ClosedLoop, scenario: Scenario, started: float,
     return values
 
 
+def _dbm(value: float | None) -> str:
+    return "no power" if value is None else f"{value:.1f} dBm"
+
+
 def summary(values: dict, out_dir: Path) -> str:
     """The short summary printed at the end of a run."""
     settle = values["settling_time_s"]
@@ -234,5 +238,8 @@ def summary(values: dict, out_dir: Path) -> str:
         f"  link budget   SNR {values['snr_db']:.1f} dB, OOK BER {values['ber']:.2g} at "
         f"{values['bit_rate_bps'] / 1e6:g} Mb/s; {values['data_rate_bps'] / 1e6:.2f} Mb/s "
         f"at BER {values['target_ber']:g}",
+        f"  link quality  received {_dbm(values['mean_received_power_dbm'])}, pointing loss "
+        f"{values['mean_pointing_loss_db']:.2f} dB, outage {100 * values['outage_fraction']:.1f}%"
+        f" of steps, throughput {values['throughput_bps'] / 1e6:.2f} Mb/s",
         f"  wrote         {out_dir}/{{metrics.json, trace.csv, scenario.toml}}",
     ])

@@ -34,13 +34,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from uwoc_mj.errors import UserInputError
+from uwoc_mj.optics.beams import BEAM_KINDS, DEFAULT_DIVERGENCE_DEG
 from uwoc_mj.optics.bubbles import MAX_BUBBLES_PER_PLUME, pool_size
-from uwoc_mj.optics.photodetector import Photodetector, Transmitter
+from uwoc_mj.optics.photodetector import POINTING_CHAIN_DEFAULTS, Photodetector, Transmitter
+from uwoc_mj.optics.receivers import BARE_APERTURE_DIAMETER_M, LENS_DEFAULTS, RECEIVER_OPTICS
 from uwoc_mj.optics.water import PRESETS
 from uwoc_mj.tracking.control import CONTROLLER_KINDS, DEFAULT_GAINS
 from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG
 
 NOISE_MODELS = ("gaussian", "photodetector")
+CHANNEL_MODELS = ("paper", "physical")
 _LED, _PD = Transmitter(), Photodetector()  # hardware defaults live in optics/photodetector.py
 DRIFT_KINDS = ("none", "current", "sway", "random_walk", "waves", "path")
 AXES = ("pan", "tilt")
@@ -49,10 +52,12 @@ OBSTACLE_SHAPES = ("box",)
 Vec3 = tuple[float, float, float]
 
 
-def _f(default, *, lo=None, hi=None, lo_open=False, choices=None, doc="", nonempty=False):
-    """A field with its range: ``lo``/``hi`` inclusive unless ``lo_open``."""
+def _f(default, *, lo=None, hi=None, lo_open=False, choices=None, doc="", nonempty=False,
+       unset=""):
+    """A field with its range: ``lo``/``hi`` inclusive unless ``lo_open``. A ``None`` default
+    means "filled in by :meth:`Scenario.resolved`"; ``unset`` says with what (docs)."""
     meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "doc": doc,
-            "nonempty": nonempty}
+            "nonempty": nonempty, "unset": unset}
     if isinstance(default, (dict, list)) or dataclasses.is_dataclass(default):
         return field(default_factory=lambda: default, metadata=meta)
     return field(default=default, metadata=meta)
@@ -117,8 +122,14 @@ class Drift:
 @dataclass(frozen=True)
 class Transmitter:
     position_m: Vec3 = _f((5.0, 0.0, 2.0), lo=-1e4, hi=1e4, doc="start position of the hull")
+    beam: str = _f("lambertian", choices=BEAM_KINDS,
+                   doc="lambertian (the paper's LED) or gaussian (laser; docs/optics.md)")
+    optical_power_w: float = _f(_LED.power_w, lo=1e-9, hi=1e3,
+                                doc="emitted optical power (W)")
     half_power_angle_deg: float = _f(30.0, lo=0.5, hi=89.0, lo_open=False,
-                                     doc="LED half-power angle; Lambertian order from it")
+                                     doc="lambertian: half-power angle; Lambertian order from it")
+    divergence_deg: float | None = _f(None, lo=0.01, hi=45.0, unset="gaussian: 5.0",
+                                      doc="gaussian only: 1/e^2 intensity half-angle")
     aim_offset_deg: float = _f(0.0, lo=-90.0, hi=90.0,
                                doc="yaw of the LED axis away from the receiver at the start")
     drift: Drift = _f(Drift())
@@ -129,7 +140,19 @@ class Receiver:
     position_m: Vec3 = _f((0.0, 0.0, 2.0), lo=-1e4, hi=1e4, doc="gimbal base position")
     initial_pan_deg: float = _f(0.0, lo=-170.0, hi=170.0,
                                 doc="pan of the gimbal away from the TX at the start")
-    fov_deg: float = _f(60.0, lo=0.1, hi=180.0, doc="full field of view of the photodiode")
+    optics: str = _f("bare", choices=RECEIVER_OPTICS,
+                     doc="bare photodiode (the paper's), lens-coupled, or quadrant detector")
+    aperture_diameter_m: float | None = _f(
+        None, lo=1e-4, hi=1.0, unset="bare: 0.004062; lens, quadrant: 0.0127",
+        doc="collecting aperture (bare: the photodiode's active area as a disc)")
+    fov_deg: float = _f(60.0, lo=0.1, hi=180.0,
+                        doc="bare only: full field of view of the photodiode")
+    focal_length_m: float | None = _f(None, lo=1e-3, hi=1.0, unset="0.02",
+                                      doc="lens, quadrant: focal length of the lens")
+    detector_diameter_m: float | None = _f(None, lo=1e-5, hi=0.1, unset="0.002",
+                                           doc="lens, quadrant: detector disc at the focus")
+    spot_diameter_m: float | None = _f(None, lo=1e-6, hi=0.05, unset="0.0002",
+                                       doc="lens, quadrant: blur spot (defocus) on the detector")
     axes: tuple[str, ...] = _f(("pan",), choices=AXES, nonempty=True,
                                doc="controlled axes: [\"pan\"] or [\"pan\", \"tilt\"]")
     initial_tilt_deg: float = _f(0.0, lo=-60.0, hi=60.0,
@@ -138,6 +161,15 @@ class Receiver:
     station_time_constant_s: float = _f(
         0.5, lo=0.01, hi=100.0,
         doc="floating: station keeping as a soft weld to the start pose, its time constant")
+
+    @property
+    def aperture_m(self) -> float:
+        """The aperture diameter used: the explicit value, else the optics kind's default."""
+        if self.aperture_diameter_m is not None:
+            return self.aperture_diameter_m
+        if self.optics == "bare":
+            return BARE_APERTURE_DIAMETER_M
+        return LENS_DEFAULTS["aperture_diameter_m"]
 
 
 @dataclass(frozen=True)
@@ -152,8 +184,15 @@ class Channel:
     noise_model: str = _f("gaussian", choices=NOISE_MODELS,
                           doc="gaussian: R_sys as in the paper; photodetector: shot, thermal, "
                           "dark and ambient noise of the detector (docs/photodetector.md)")
-    led_power_w: float = _f(_LED.power_w, lo=0.0, hi=1e4, lo_open=True,
-                            doc="optical power of the LED (link budget)")
+    model: str = _f("paper", choices=CHANNEL_MODELS,
+                    doc="paper: V_d of eq. 4 with C_p and R_sys; physical: detector power -> "
+                    "photocurrent -> TIA voltage -> ADC (docs/optics.md)")
+    transimpedance_v_a: float = _f(POINTING_CHAIN_DEFAULTS["transimpedance_v_a"], lo=1.0,
+                                   hi=1e12, doc="physical: pointing amplifier's gain (V/A)")
+    adc_bits: int = _f(POINTING_CHAIN_DEFAULTS["adc_bits"], lo=4, hi=32,
+                       doc="physical: resolution of the pointing ADC")
+    adc_full_scale_v: float = _f(POINTING_CHAIN_DEFAULTS["adc_full_scale_v"], lo=1e-3, hi=1e3,
+                                 doc="physical: the ADC reads -full scale ... +full scale")
     ambient_w_m2: float = _f(_PD.ambient_w_m2, lo=0.0, hi=1e4,
                              doc="in-band ambient irradiance on the receiver (0: night)")
     bit_rate_bps: float = _f(_PD.bandwidth_hz, lo=1.0, hi=1e10,
@@ -264,9 +303,18 @@ class Scenario:
     bubble_plumes: tuple[BubblePlume, ...] = _f(())
 
     def resolved(self) -> Scenario:
-        """The same scenario with the attenuation that is used written out."""
+        """The same scenario with what is used written out: the attenuation, the aperture,
+        the lens of a lens or quadrant receiver, the divergence of a Gaussian beam."""
         water = dataclasses.replace(self.water, attenuation_per_m=self.water.c_per_m)
-        return dataclasses.replace(self, water=water)
+        rx = dataclasses.replace(self.receiver, aperture_diameter_m=self.receiver.aperture_m)
+        if rx.optics != "bare":
+            rx = dataclasses.replace(rx, **{k: getattr(rx, k) if getattr(rx, k) is not None
+                                            else v for k, v in LENS_DEFAULTS.items()
+                                            if k != "aperture_diameter_m"})
+        tx = self.transmitter
+        if tx.beam == "gaussian" and tx.divergence_deg is None:
+            tx = dataclasses.replace(tx, divergence_deg=DEFAULT_DIVERGENCE_DEG)
+        return dataclasses.replace(self, water=water, receiver=rx, transmitter=tx)
 
 
 # --------------------------------------------------------------------------- loading
@@ -341,6 +389,10 @@ def _convert(value, typ, key: str, where: str, meta: dict):
     raise TypeError(f"unsupported scenario field type {typ!r} for {key}")
 
 
+#: Keys that moved: a file that still uses one is refused with the new name.
+RENAMED_KEYS = {"channel.led_power_w": "transmitter.optical_power_w"}
+
+
 def _build(cls, table, prefix: str, where: str):
     if not isinstance(table, dict):
         raise UserInputError(f"{where}: {prefix}: expected a table, got {table!r}")
@@ -349,6 +401,9 @@ def _build(cls, table, prefix: str, where: str):
     kwargs = {}
     for key, value in table.items():
         dotted = f"{prefix}.{key}" if prefix else key
+        if dotted in RENAMED_KEYS:
+            raise UserInputError(f"{where}: {dotted}: this key is now "
+                                 f"{RENAMED_KEYS[dotted]!r} (same value and unit); rename it")
         if key not in known:
             near = difflib.get_close_matches(key, known, n=1, cutoff=0.5)
             hint = f"; did you mean {(prefix + '.' if prefix else '') + near[0]!r}?" if near else ""
@@ -393,10 +448,41 @@ def _check_consistency(s: Scenario, where: str) -> None:
                 f"{where}: bubble_plumes[{i}].rate_hz: expected at most "
                 f"{MAX_BUBBLES_PER_PLUME} bubbles alive at once, this plume needs {n} "
                 "(lower rate_hz, raise radius_m, or lower water.surface_z_m)")
+    _check_optics(s, where)
     if s.duration_s < s.controller.period_s:
         raise UserInputError(
             f"{where}: duration_s: expected at least one control period "
             f"({s.controller.period_s} s), got {s.duration_s}")
+
+
+def _check_optics(s: Scenario, where: str) -> None:
+    """Keys that belong to another beam or receiver kind, and optics that cannot work."""
+    rx, tx = s.receiver, s.transmitter
+    lens_keys = [k for k in LENS_DEFAULTS if k != "aperture_diameter_m"]
+    if rx.optics == "bare":
+        for key in lens_keys:
+            if getattr(rx, key) is not None:
+                raise UserInputError(
+                    f"{where}: receiver.{key}: expected only with receiver.optics = \"lens\" "
+                    f"or \"quadrant\", got it with receiver.optics = \"bare\"")
+    else:
+        lens = {k: getattr(rx, k) if getattr(rx, k) is not None else v
+                for k, v in LENS_DEFAULTS.items()}
+        lens["aperture_diameter_m"] = rx.aperture_m
+        if lens["detector_diameter_m"] > lens["aperture_diameter_m"]:
+            raise UserInputError(
+                f"{where}: receiver.detector_diameter_m: expected at most the aperture "
+                f"(receiver.aperture_diameter_m = {lens['aperture_diameter_m']} m), got "
+                f"{lens['detector_diameter_m']} m")
+        if rx.optics == "quadrant" and lens["spot_diameter_m"] >= lens["detector_diameter_m"]:
+            raise UserInputError(
+                f"{where}: receiver.spot_diameter_m: expected a spot smaller than the quadrant "
+                f"detector (receiver.detector_diameter_m = {lens['detector_diameter_m']} m), "
+                f"got {lens['spot_diameter_m']} m")
+    if tx.beam != "gaussian" and tx.divergence_deg is not None:
+        raise UserInputError(
+            f"{where}: transmitter.divergence_deg: expected only with transmitter.beam = "
+            f"\"gaussian\", got it with transmitter.beam = {tx.beam!r}")
 
 
 def load(path: str | Path) -> Scenario:
@@ -519,7 +605,7 @@ def key_reference(cls=Scenario, prefix: str = "") -> list[str]:
             element = typing.get_args(typing.get_type_hints(cls)[f.name])[0]
             rows += key_reference(element, f"[[{f.name}]].")
             continue
-        shown = "preset's" if value is None else _toml_value(
+        shown = (f.metadata.get("unset") or "preset's") if value is None else _toml_value(
             list(value) if isinstance(value, tuple) else value)
         if len(shown) > 40:
             shown = shown[:37] + "..."

@@ -23,8 +23,9 @@ from uwoc_mj.scenario import Scenario, with_overrides
 #: Columns of summary.csv (besides controller and seed), all from metrics.json.
 SUMMARY_METRICS = ("rmse_phi_deg", "rmse_phi_second_half_deg", "max_abs_phi_deg",
                    "estimation_rmse_phi_deg", "settling_time_s", "link_availability",
-                   "outage_count", "mean_v_d", "snr_db", "ber", "control_effort",
-                   "wall_time_s")
+                   "outage_count", "mean_v_d", "snr_db", "ber", "mean_received_power_dbm",
+                   "mean_pointing_loss_db", "outage_fraction", "throughput_bps",
+                   "control_effort", "wall_time_s")
 
 
 def _one(scenario: Scenario, folder: str) -> dict:
@@ -70,19 +71,21 @@ def write_summary(out_dir: Path, results: list[dict]) -> None:
             writer.writerow((r["controller"], r["seed"],
                              *("" if r.get(k) is None else r.get(k) for k in SUMMARY_METRICS)))
     lines = ["| controller | runs | RMS φ (deg) | φ̂ RMSE (deg) | link availability | "
-             "settled runs |", "|---|---|---|---|---|---|"]
+             "pointing loss (dB) | outage fraction | throughput (Mb/s) | settled runs |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for kind in sorted({r["controller"] for r in results}):
         rows = [r for r in results if r["controller"] == kind]
 
-        def spread(key: str, rows=rows) -> str:
-            values = np.array([r[key] for r in rows], dtype=float)
+        def spread(key: str, rows=rows, scale: float = 1.0) -> str:
+            values = np.array([r[key] for r in rows], dtype=float) * scale
             std = values.std(ddof=1) if values.size > 1 else 0.0
             return f"{values.mean():.2f} ± {std:.2f}"
 
         settled = sum(r["settling_time_s"] is not None for r in rows)
         lines.append(f"| {kind} | {len(rows)} | {spread('rmse_phi_deg')} | "
                      f"{spread('estimation_rmse_phi_deg')} | {spread('link_availability')} | "
-                     f"{settled}/{len(rows)} |")
+                     f"{spread('mean_pointing_loss_db')} | {spread('outage_fraction')} | "
+                     f"{spread('throughput_bps', scale=1e-6)} | {settled}/{len(rows)} |")
     name = results[0]["name"] if results else "(none finished)"
     (out_dir / "summary.md").write_text(f"# Sweep of {name}\n\nMean ± std over seeds.\n\n"
                                         + "\n".join(lines) + "\n")

@@ -7,6 +7,7 @@ light and the scenario schema can read the catalogues here without loading the c
 
 from uwoc_mj.resources import lazy_exports
 
-_EXPORTS = {"Channel": "channel", "Measurement": "channel", "LinkBudget": "photodetector",
+_EXPORTS = {"Channel": "channel", "Measurement": "channel", "Link": "link", "Beam": "beams",
+            "ReceiverOptics": "receivers",
             "PRESETS": "water", "lognormal_fading": "turbulence"}
 __getattr__, __all__ = lazy_exports(__name__, _EXPORTS)

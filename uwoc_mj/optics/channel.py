@@ -8,23 +8,33 @@ optical axis, scan included) and ``rx_boresight`` (the gimbal's pointing axis, s
 - phi (pan, tilt): signed misalignment of the pointing axis, in the gimbal base's frame:
   azimuth (elevation) of the pointing axis minus that of the line to the LED; positive pan
   turns the pointing axis counter-clockwise about the base's z;
-- the photodiode's own off-axis angle (with the scan), which sets the received power.
+- the photodiode's own off-axis angle psi (with the scan), and the line to the LED in the
+  photodiode's frame, which set the receiver optics' response rho (``receivers.py``).
 
-Eq. 4 with a generalised Lambertian LED, I(theta) = cos^m(theta), m = -ln 2 / ln cos(Phi_1/2):
+``channel.model = "paper"`` (default) is eq. 4 with the beam's angular pattern (``beams.py``;
+the paper's LED: cos^m(theta), m = -ln 2 / ln cos(Phi_1/2)):
 
-    x1  = C_p I(theta) e^{-c d} / d^2          (eq. 5, ground truth, V)
-    V_d = x1 cos(off-axis) + v,  v ~ N(0, R_sys)
+    x1  = C_p pattern(theta) e^{-c d} / d^2          (eq. 5, ground truth, V)
+    V_d = x1 rho(psi) clear h + v,  v ~ N(0, R_sys)
 
-inside the field of view (off-axis <= fov/2) and with a clear line of sight, else V_d = v.
-With ``channel.noise_model = "photodetector"`` v has the detector's signal-dependent variance
-(shot, background, dark, thermal; photodetector.LinkBudget) instead of the constant R_sys.
+With the paper's bare photodiode rho = cos(psi) inside the field of view, else 0: exactly
+eq. 4. With ``channel.noise_model = "photodetector"`` v has the detector's signal-dependent
+variance (shot, background, dark, thermal; ``link.Link``) instead of the constant R_sys.
+``channel.model = "physical"`` measures the optical power P on the detector (``link.py``)
+through a photocurrent, a transimpedance amplifier and an ADC, with the detector's noise at
+the control sample's bandwidth; x1 is then the aligned detector voltage. A quadrant detector
+gives four such voltages (each with its own noise): V_d is their sum, and qpd_pan, qpd_tilt
+their normalised differences. Every model also reports the noise-free optical power P (W) and
+the pointing loss 10 log10(rho(0) / rho(psi)) in dB (the scan counts as loss), capped at
+:data:`POINTING_LOSS_CAP_DB`.
+
 Line of sight: ``mj_ray`` from the photodiode towards the LED over every geom group but 2
 (decorative), static geoms included, excluding the photodiode's own body; the link is clear
 when the first geom hit is the LED's lens (or nothing short of the LED). With
 ``channel.aperture_radius_m`` > 0, six more rays leave points of the aperture (a ring at 3/4
-of its radius) for the LED, and the signal is scaled by the fraction of the seven that are
-clear: a bubble smaller than the aperture dims the link instead of cutting it. Turbulence
-multiplies the signal by a fading factor h (turbulence.py).
+of its radius) for the LED, and the signal is scaled by the fraction ``clear`` of the seven
+that are clear: a bubble smaller than the aperture dims the link instead of cutting it.
+Turbulence multiplies the signal by a fading factor h (turbulence.py).
 """
 
 from __future__ import annotations
@@ -35,7 +45,7 @@ from typing import TYPE_CHECKING, NamedTuple, Protocol
 import mujoco
 import numpy as np
 
-from uwoc_mj.optics.photodetector import LinkBudget, lambertian_order
+from uwoc_mj.optics.link import Link
 
 if TYPE_CHECKING:
     from uwoc_mj.scenario import Scenario
@@ -57,6 +67,16 @@ class Measurement(NamedTuple):
     off_axis_rad: float  # photodiode axis to LED, scan included
     los: bool  # the LED is in sight of (some of) the aperture
     clear_fraction: float  # of the aperture's rays (1 or 0 with a single ray)
+    received_power_w: float  # noise-free optical power on the detector (W)
+    pointing_loss_db: float  # 10 log10(rho(0) / rho(psi)), capped
+    qpd_pan: float  # quadrant detector's normalised differences (nan unless quadrant)
+    qpd_tilt: float
+
+
+#: Pointing loss reported when the detector sees none of the light (the LED outside its field
+#: of view); beyond this the link is out whatever the power budget.
+POINTING_LOSS_CAP_DB = 60.0
+_CAP_RATIO = 10.0 ** (-POINTING_LOSS_CAP_DB / 10.0)
 
 
 class ChannelIds(Protocol):
@@ -76,14 +96,18 @@ class Channel:
     def __init__(self, scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData,
                  ids: ChannelIds) -> None:
         self.model, self.data, self.ids = model, data, ids
-        self.gain = scenario.channel.gain_v_m2
         self.attenuation = scenario.water.c_per_m
-        self.order = lambertian_order(scenario.transmitter.half_power_angle_deg)
-        self.cos_half_fov = math.cos(math.radians(scenario.receiver.fov_deg) / 2)
+        self.link = Link(scenario)
+        self.beam, self.optics = self.link.beam, self.link.optics
+        self.rho_aligned = self.optics.aligned_fraction()
+        self.quadrant = self.optics.kind == "quadrant"
+        self.chain = self.link.pointing  # None with the paper's model
+        # Volts of x1 per unit of pattern e^{-cd} / d^2: C_p, or the physical chain's gain.
+        self.gain = (scenario.channel.gain_v_m2 if self.chain is None
+                     else self.chain.volts_per_watt * self.link.watts_per_unit)
         # Noise: the paper's constant R_sys, or the detector's signal-dependent noise.
         self.noise_std_v = math.sqrt(scenario.channel.noise_variance)
-        self.link = (LinkBudget(scenario) if scenario.channel.noise_model == "photodetector"
-                     else None)
+        self.detector_noise = scenario.channel.noise_model == "photodetector"
         # Views into MjData rows: stable for the data's lifetime, so resolved once.
         self._led_pos = data.site_xpos[ids.tx_led_site]
         self._led_mat = data.site_xmat[ids.tx_led_site]
@@ -124,14 +148,21 @@ class Channel:
         return clear / 7.0
 
     def noise_variance(self, signal_v: float) -> float:
-        """Variance of V_d's noise (V^2) at this signal level."""
-        if self.link is None:
+        """Variance of V_d's noise (V^2) at this noise-free signal level."""
+        if self.chain is not None:
+            power = max(signal_v, 0.0) / self.chain.volts_per_watt
+            channels = 4 if self.quadrant else 1
+            return channels * (self.chain.noise_variance_v2(power / channels)
+                               + self.chain.quantisation_variance_v2)
+        if not self.detector_noise:
             return self.noise_std_v * self.noise_std_v
-        return self.link.noise_variance_v2(signal_v)
+        return self.link.paper_noise_variance_v2(signal_v)
 
-    def measure(self, unit_noise: float, fading: float = 1.0) -> Measurement:
-        """Read the geometry now; V_d is the signal times ``fading`` plus noise, ``unit_noise``
-        (a standard normal draw) scaled to the noise model's standard deviation."""
+    def measure(self, unit_noise: float, fading: float = 1.0,
+                quadrant_noise: np.ndarray | None = None) -> Measurement:
+        """Read the geometry now. V_d is the signal times ``fading`` plus noise: ``unit_noise``
+        (a standard normal draw) scaled to the noise model's standard deviation, or with a
+        quadrant detector four draws ``quadrant_noise``, one per quadrant."""
         lp, pp, lm, pm, bm, rm = (self._led_pos, self._pd_pos, self._led_mat, self._pd_mat,
                                   self._bs_mat, self._base_mat)
         vx, vy, vz = lp[0] - pp[0], lp[1] - pp[1], lp[2] - pp[2]
@@ -152,20 +183,57 @@ class Channel:
         pan = math.atan2(by, bx) - math.atan2(ly, lx)
         pan = (pan + math.pi) % (2.0 * math.pi) - math.pi
         tilt = math.atan2(bz, math.hypot(bx, by)) - math.atan2(lz, math.hypot(lx, ly))
-        if cos_theta > 0.0:
-            x1 = (self.gain * cos_theta**self.order * math.exp(-self.attenuation * dist)
-                  / (dist * dist))
-        else:
-            x1 = 0.0
+        # Beam pattern and path (no receiver yet): x1 is the aligned, unfaded signal.
+        pattern = self.beam.pattern(cos_theta)  # 0 behind the LED
+        path = math.exp(-self.attenuation * dist)
+        unit = pattern * path / (dist * dist)
+        x1 = self.gain * pattern * path / (dist * dist)
+        # The line to the LED in the photodiode's frame (x, y: first two xmat columns).
+        resp = self.optics.respond(ex * pm[0] + ey * pm[3] + ez * pm[6],
+                                   ex * pm[1] + ey * pm[4] + ez * pm[7], cos_off)
         central = self.line_of_sight(dist)
         clear = self._aperture_clear(central) if self._ring.size else float(central)
         los = clear > 0.0  # some of the aperture sees the LED
-        signal = x1 * cos_off * clear * fading if cos_off >= self.cos_half_fov else 0.0
-        std = self.noise_std_v if self.link is None else math.sqrt(self.noise_variance(signal))
+        signal = x1 * resp.fraction * clear * fading
+        power = self.link.watts_per_unit * unit * resp.fraction * clear * fading
+        ratio = resp.fraction / self.rho_aligned
+        loss = -10.0 * math.log10(ratio) if ratio > _CAP_RATIO else POINTING_LOSS_CAP_DB
+        qpd_pan = qpd_tilt = math.nan
+        if self.quadrant:
+            v_d, qpd_pan, qpd_tilt = self._quadrants(x1, resp.quadrants, clear * fading,
+                                                     quadrant_noise)
+        elif self.chain is not None:
+            chain = self.chain
+            v_d = chain.digitise(signal + chain.noise_std_v(power) * unit_noise)
+        else:
+            std = (self.noise_std_v if not self.detector_noise
+                   else math.sqrt(self.noise_variance(signal)))
+            v_d = signal + std * unit_noise
         return Measurement(
-            v_d=signal + std * unit_noise, signal_v=signal, x1=x1, distance_m=dist,
+            v_d=v_d, signal_v=signal, x1=x1, distance_m=dist,
             theta_rad=math.acos(max(-1.0, min(1.0, cos_theta))),
             phi_pan_rad=pan, phi_tilt_rad=tilt,
             off_axis_rad=math.acos(max(-1.0, min(1.0, cos_off))), los=los,
-            clear_fraction=clear,
+            clear_fraction=clear, received_power_w=power, pointing_loss_db=loss,
+            qpd_pan=qpd_pan, qpd_tilt=qpd_tilt,
         )
+
+    def _quadrants(self, x1: float, shares, gain: float, noise) -> tuple[float, float, float]:
+        """Four noisy quadrant voltages -> (their sum, qpd_pan, qpd_tilt)."""
+        volts = [0.0, 0.0, 0.0, 0.0]
+        chain = self.chain
+        for i in range(4):
+            s = x1 * shares[i] * gain
+            if chain is None:
+                std = (0.5 * self.noise_std_v if not self.detector_noise
+                       else math.sqrt(self.noise_variance(s * 4.0) / 4.0))
+                volts[i] = s + std * noise[i]
+            else:
+                volts[i] = chain.digitise(s + chain.noise_std_v(s / chain.volts_per_watt)
+                                          * noise[i])
+        total = volts[0] + volts[1] + volts[2] + volts[3]
+        if total <= 0.0:
+            return total, math.nan, math.nan
+        pan = (volts[0] + volts[1] - volts[2] - volts[3]) / total
+        tilt = (volts[0] + volts[3] - volts[1] - volts[2]) / total
+        return total, max(-1.0, min(1.0, pan)), max(-1.0, min(1.0, tilt))

@@ -53,6 +53,8 @@ from typing import Any
 import numpy as np
 from scipy import optimize, special, stats
 
+from uwoc_mj.optics.beams import lambertian_order
+
 #: Elementary charge (C), SI 2019 exact.
 ELEMENTARY_CHARGE_C = 1.602176634e-19
 #: Boltzmann constant (J/K), SI 2019 exact.
@@ -70,6 +72,11 @@ RECEIVER_FOV_HALF_ANGLE_DEG = 30.0
 CONCENTRATOR_INDEX = 1.5
 #: Full width at half maximum of the assumed band-pass filter centred on the LED (nm).
 FILTER_PASSBAND_NM = 40.0
+#: The pointing measurement of ``channel.model = "physical"`` (``link.PointingChain``), assumed
+#: values (docs/optics.md): a transimpedance of 1e8 V/A makes the default link (bare
+#: photodiode, 0.2 W LED at 5 m in coastal water, about 41 nA of photocurrent) read about 4 V;
+#: a 16-bit ADC over +-10 V then has a 0.3 mV step.
+POINTING_CHAIN_DEFAULTS = {"transimpedance_v_a": 1e8, "adc_bits": 16, "adc_full_scale_v": 10.0}
 
 
 def _check_positive(name: str, value: float) -> None:
@@ -86,13 +93,6 @@ def _out(value: Any) -> Any:
     """A Python float for scalar results, the array otherwise."""
     array = np.asarray(value, dtype=float)
     return float(array) if array.ndim == 0 else array
-
-
-def lambertian_order(half_power_angle_deg: float) -> float:
-    """m such that cos^m(Phi_1/2) = 1/2: the LED pattern of eq. 4 and of the link budget."""
-    if not 0.0 < half_power_angle_deg < 90.0:
-        raise ValueError(f"half_power_angle_deg must be in (0, 90), got {half_power_angle_deg!r}")
-    return -math.log(2.0) / math.log(math.cos(math.radians(half_power_angle_deg)))
 
 
 def concentrator_gain(refractive_index: float, fov_half_angle_deg: float) -> float:
@@ -375,55 +375,3 @@ def distance_for_ber_m(tx: Transmitter, pd: Photodetector, attenuation_per_m: fl
     if not excess(lo) > 0.0 > excess(hi):
         raise ValueError(f"BER {target_ber} is not crossed between {lo} m and {hi} m")
     return float(optimize.brentq(excess, lo, hi, xtol=1e-9, rtol=1e-12))
-
-
-class LinkBudget:
-    """The physical link behind a scenario's channel: its LED, its detector, and the scale
-    between the physical photodiode voltage and the paper's V_d (``channel.gain_v_m2``).
-
-    The channel computes V_d = C_p cos^m(theta) e^{-cd} cos(phi) / d^2 (times the clear
-    aperture fraction and the fading); this hardware gives C_hw in place of C_p
-    (:func:`equivalent_gain_v_m2`), so the optical power on the photodiode is
-    P = V_d (C_hw / C_p) / (R Z). Noise and SNR follow from P at the bit rate.
-    """
-
-    def __init__(self, scenario) -> None:
-        c = scenario.channel
-        half_fov = min(90.0, scenario.receiver.fov_deg / 2.0)
-        self.tx = Transmitter(power_w=c.led_power_w,
-                              half_power_angle_deg=scenario.transmitter.half_power_angle_deg)
-        self.pd = Photodetector(ambient_w_m2=c.ambient_w_m2, bandwidth_hz=c.bit_rate_bps,
-                                fov_half_angle_deg=half_fov,
-                                concentrator_gain=concentrator_gain(1.5, half_fov))
-        self.target_ber = c.target_ber
-        hardware = equivalent_gain_v_m2(self.tx, self.pd)
-        #: Paper volts per photodiode-amplifier volt.
-        self.scale = c.gain_v_m2 / hardware
-        self._watts_per_v = 1.0 / (self.scale * self.pd.responsivity_a_w
-                                   * self.pd.transimpedance_v_a)
-
-    def power_w(self, signal_v):
-        """Optical power on the photodiode (W) for a noise-free V_d (paper volts)."""
-        return np.asarray(signal_v, dtype=float) * self._watts_per_v
-
-    def noise_variance_v2(self, signal_v) -> float:
-        """Variance of V_d's noise in paper volts^2 at this signal level."""
-        return _out(voltage_noise_variance_v2(self.pd, self.power_w(signal_v))
-                    * self.scale**2)
-
-    def metrics(self, signal_v) -> dict:
-        """snr_db (median over control steps), ber (mean), data rates (mean), per step signal."""
-        power = np.maximum(self.power_w(signal_v), 0.0)
-        ratio = np.atleast_1d(snr(self.pd, power))
-        with np.errstate(divide="ignore"):
-            median_db = float(10.0 * np.log10(np.median(ratio)))
-        return {
-            "snr_db": median_db,
-            "ber": float(np.mean(ber_ook(ratio))),
-            "data_rate_bps": float(np.mean(ook_rate_bps(self.pd.bandwidth_hz, self.target_ber,
-                                                        ratio))),
-            "shannon_rate_bps": float(np.mean(achievable_rate_bps(self.pd, ratio))),
-            "bit_rate_bps": self.pd.bandwidth_hz,
-            "target_ber": self.target_ber,
-            "received_power_w": float(np.mean(power)),
-        }

@@ -35,7 +35,7 @@ def _shade_outages(ax, t: np.ndarray, los: np.ndarray) -> None:
 
 def states_figure(trace: dict, scenario: Scenario, path: Path) -> None:
     t = trace["t_s"]
-    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    fig, axes = plt.subplots(5, 1, figsize=(8, 11), sharex=True)
     band = scenario.metrics.settle_band_deg
     ax = axes[0]
     ax.plot(t, np.degrees(trace["phi_rad"]), color="tab:blue", lw=1.3, label="φ true")
@@ -52,6 +52,13 @@ def states_figure(trace: dict, scenario: Scenario, path: Path) -> None:
     _shade_outages(ax, t, trace["los"])
     ax.set_ylabel("V_d (V)")
     ax = axes[3]
+    loss = trace.get("pointing_loss_db", np.full_like(t, np.nan))  # runs before the column
+    ax.plot(t, loss, color="tab:red", lw=0.9,
+            label="pointing loss (scan included)")
+    _shade_outages(ax, t, trace["los"])
+    ax.set_ylabel("pointing loss (dB)")
+    ax.set_ylim(bottom=0.0)
+    ax = axes[4]
     ax.plot(t, np.degrees(trace["gimbal_rate_cmd_rad_s"]), color="tab:red", lw=1.0,
             label="commanded")
     ax.plot(t, np.degrees(trace["gimbal_rate_rad_s"]), color="k", lw=0.7, alpha=0.7,

@@ -28,7 +28,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from uwoc_mj.outputs.video import power_rgb, trace_rows
+from uwoc_mj.outputs.video import power_rgb, relative_power, trace_rows
 from uwoc_mj.scenario import Scenario
 
 TIMELINE = "sim_time"
@@ -103,6 +103,7 @@ def blueprint(two_axes: bool, look_at_m=(2.5, 0.0, 2.0)) -> rrb.Blueprint:
         rrb.TimeSeriesView(origin="signals/phi", name="φ pan (deg)"),
         rrb.TimeSeriesView(origin="signals/v_d", name="V_d (V)"),
         rrb.TimeSeriesView(origin="signals/x1", name="x1 (V)"),
+        rrb.TimeSeriesView(origin="signals/link", name="pointing loss (dB), received power (dBm)"),
         rrb.TimeSeriesView(origin="signals/gimbal_rate", name="gimbal rate (deg/s)"),
         rrb.TimeSeriesView(origin="signals/control", name="u, ψ, φ̇, link"),
     ]
@@ -164,7 +165,9 @@ def _log_static_scene(rec: rr.RecordingStream, model: mujoco.MjModel,
         geom = _name(model, mujoco.mjtObj.mjOBJ_GEOM, g, "geom")
         rec.log(f"world/{body}/{geom}", archetype, static=True)
     led = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tx_led")
-    half_angle = math.radians(scenario.transmitter.half_power_angle_deg)
+    tx = scenario.transmitter  # the beam's half-power angle, or a Gaussian's 1/e^2 divergence
+    half_angle = math.radians(tx.half_power_angle_deg if tx.beam == "lambertian"
+                              else tx.divergence_deg)
     rec.log("world/tx_hull/led_cone", _led_cone(model, led, half_angle), static=True)
 
 
@@ -198,13 +201,12 @@ def _log_poses(rec: rr.RecordingStream, model: mujoco.MjModel, times: np.ndarray
     rec.log("world/tx_path", rr.LineStrips3D([xpos[:, tx]], colors=[[255, 170, 60, 200]],
                                              radii=[0.004]), static=True)
     rows = np.maximum(trace_rows(trace["t_s"], times), 0)  # the row in force, as in videos
-    v_max = max(float(np.max(trace["v_d"])), 1e-9)
     for i in range(n):
         rec.set_time(TIMELINE, duration=float(times[i]))
         a, b = ends[i]
         if trace["los"][rows[i]] > 0.5:
             strips = [[a, b]]
-            rgb = power_rgb(float(trace["v_d"][rows[i]]) / v_max)  # the videos' colours
+            rgb = power_rgb(relative_power(trace["pointing_loss_db"][rows[i]]))  # as in videos
             colors = [[int(round(255 * c)) for c in rgb] + [230]]
         else:
             direction = b - a
@@ -239,6 +241,11 @@ def _log_signals(rec: rr.RecordingStream, trace: dict[str, np.ndarray],
     _series(rec, "signals/control/psi", t, np.degrees(trace["psi_rad"]), "ψ scan (deg)", green)
     _series(rec, "signals/control/u", t, trace["u"], "u (deg/period²)", red)
     _series(rec, "signals/control/link", t, trace["los"], "link (1 up)", grey)
+    _series(rec, "signals/link/pointing_loss_db", t, trace["pointing_loss_db"],
+            "pointing loss (dB)", red)
+    _series(rec, "signals/link/received_power_dbm", t,
+            10.0 * np.log10(np.maximum(trace["received_power_w"], 1e-30) / 1e-3),
+            "received power (dBm)", blue)
     _series(rec, "signals/gimbal_rate/commanded", t,
             np.degrees(trace["gimbal_rate_cmd_rad_s"]), "commanded", red)
     _series(rec, "signals/gimbal_rate/actual", t, np.degrees(trace["gimbal_rate_rad_s"]),

@@ -48,7 +48,7 @@ if TYPE_CHECKING:  # mujoco is imported lazily: select_gl_backend_env must run b
     import mujoco
 
 #: Trace columns the video reads.
-TRACE_KEYS = ("t_s", "v_d", "phi_rad", "los")
+TRACE_KEYS = ("t_s", "v_d", "phi_rad", "los", "pointing_loss_db")
 LED_SITE = "tx_led"
 PHOTODIODE_SITE = "rx_photodiode"
 
@@ -66,8 +66,13 @@ _TIME_TOLERANCE_S = 1e-9
 
 # --------------------------------------------------------------------------- frames
 
+def relative_power(pointing_loss_db: float) -> float:
+    """Received power relative to the boresight exactly on the transmitter: 10^(-loss/10)."""
+    return 10.0 ** (-float(pointing_loss_db) / 10.0) if math.isfinite(pointing_loss_db) else 0.0
+
+
 def power_rgb(fraction: float) -> tuple[float, float, float]:
-    """Beam colour (RGB, 0..1) for a fraction of the run's highest V_d, clipped to 0..1."""
+    """Beam colour (RGB, 0..1) for the received power relative to aligned, clipped to 0..1."""
     f = min(1.0, max(0.0, float(fraction))) if math.isfinite(fraction) else 0.0
     return tuple(float(np.interp(f, _CMAP_AT, [c[i] for c in _CMAP_RGB])) for i in range(3))
 
@@ -82,7 +87,8 @@ def trace_rows(t_s: np.ndarray, times: np.ndarray) -> np.ndarray:
 class FrameRenderer:
     """Draws frames of one model from one camera, with the beam and the text box.
 
-    ``trace`` maps at least ``TRACE_KEYS`` (t_s in s, v_d in V, phi_rad, los 1/0) to arrays of
+    ``trace`` maps at least ``TRACE_KEYS`` (t_s in s, v_d in V, phi_rad, los 1/0,
+    pointing_loss_db) to arrays of
     one row per control step, ``t_s`` non-decreasing. Use as a context manager, or call
     :meth:`close`. The caller's ``model`` is not changed: its offscreen buffer size is enlarged
     only while the GL context is made, then restored.
@@ -100,7 +106,6 @@ class FrameRenderer:
         self.backend = ensure_gl_backend()
         self._mj = mujoco
         self.model = model
-        self._v_max = float(np.max(self.trace["v_d"])) if self.trace["t_s"].size else 0.0
         self.data = mujoco.MjData(model)
         self._led = _site_id(model, LED_SITE)
         self._photodiode = _site_id(model, PHOTODIODE_SITE)
@@ -147,8 +152,7 @@ class FrameRenderer:
         led = self.data.site_xpos[self._led].copy()
         photodiode = self.data.site_xpos[self._photodiode].copy()
         if self.trace["los"][row] > 0.5:
-            fraction = self.trace["v_d"][row] / self._v_max if self._v_max > 0 else 0.0
-            rgb = power_rgb(fraction)
+            rgb = power_rgb(relative_power(self.trace["pointing_loss_db"][row]))
             self._add_capsule(led, photodiode, _GLOW_RADIUS_M, (*rgb, _GLOW_ALPHA))
             self._add_capsule(led, photodiode, _CORE_RADIUS_M, (*rgb, _CORE_ALPHA))
         else:
@@ -179,13 +183,15 @@ class FrameRenderer:
         white = (235, 235, 235)
         lines = [(f"t = {time_s:.1f} s", white)]
         if row < 0:
-            return [*lines, ("phi = n/a", white), ("V_d = n/a", white), ("link n/a", white)]
+            return [*lines, ("phi = n/a", white), ("V_d = n/a", white),
+                    ("pointing loss n/a", white), ("link n/a", white)]
         phi_deg = math.degrees(float(self.trace["phi_rad"][row]))
         link_up = self.trace["los"][row] > 0.5
         return [
             *lines,
             (f"phi = {phi_deg:+.2f} deg", white),
             (f"V_d = {float(self.trace['v_d'][row]):.2f} V", white),
+            (f"pointing loss {float(self.trace['pointing_loss_db'][row]):.1f} dB", white),
             ("link UP", (80, 220, 80)) if link_up else ("link BLOCKED", (60, 60, 235)),
         ]
 

@@ -40,7 +40,8 @@ TRACE_COLUMNS = (
     "phi_hat_rad", "phi_rate_hat_rad_s", "u", "psi_rad", "los", "gimbal_rate_cmd_rad_s",
     "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m", "nis", "clear_fraction", "fading",
     "ekf_updated", "signal_v", "tilt_hat_rad", "tilt_rate_hat_rad_s", "u_tilt", "psi_tilt_rad",
-    "tilt_rate_cmd_rad_s", "tilt_rate_rad_s",
+    "tilt_rate_cmd_rad_s", "tilt_rate_rad_s", "received_power_w", "pointing_loss_db",
+    "qpd_pan", "qpd_tilt",
 )
 
 COLUMN = {name: i for i, name in enumerate(TRACE_COLUMNS)}
@@ -109,6 +110,10 @@ class ClosedLoop:
                                        self.n_ticks, rng)
         self.disturbance = Disturbance(s, m, ids, world.start_qpos, rng, self.n_ticks)
         self.occluders = Occluders(s, m, rng, self.n_ticks * self.period_s)
+        # A quadrant detector's four noise draws per tick come last, so that every other
+        # scenario draws exactly what it drew before quadrant detectors existed.
+        self.quadrant_noise = (rng.standard_normal((self.n_ticks, 4))
+                               if self.channel.quadrant else None)
         self.scan_rad = np.radians(np.asarray(s.estimator.scan_deg, dtype=float))
         self.scan_phase_steps = (0, QUARTER_PERIOD_STEPS)
         # The receiver knows its channel's scintillation index: fading adds sigma_I^2 x1^2
@@ -116,7 +121,8 @@ class ClosedLoop:
         # The photodetector model's noise depends on the signal: the filter is told that
         # variance at its estimated signal, on top of R_EKF.
         self.fading_variance = s.channel.scintillation_index
-        self.detector_noise = s.channel.noise_model == "photodetector"
+        self.detector_noise = (s.channel.noise_model == "photodetector"
+                               or s.channel.model == "physical")
         self.extra_variance_needed = bool(self.fading_variance or self.detector_noise)
         # Views into MjData and ids, resolved once: the callback's hot path uses these.
         d = world.data
@@ -173,25 +179,33 @@ class ClosedLoop:
         qpos, qvel, ctrl = self._qpos, self._qvel, self._ctrl
         k = self.trace.rows
         two = self.two_axes
-        meas = self.channel.measure(self.unit_noise[k], self.fading[k])
+        meas = self.channel.measure(self.unit_noise[k], self.fading[k],
+                                    None if self.quadrant_noise is None else self.quadrant_noise[k])
         psi_deg = [qpos[self._scan_qpos[0]] / DEG]
         if two:
             psi_deg.append(qpos[self._scan_qpos[1]] / DEG)
+        # Eq. 6: the rate over [k, k+1] is the last one plus u_{k-1}, saturated like the motor;
+        # the filter is told the u that was applied (the clipped one under saturation).
+        limit, to_rad_s = self.rate_limit_deg_per_period, DEG / self.period_s
+        rate_cmd = [0.0, 0.0]
+        applied = list(self._u_prev)
+        for a in range(len(applied)):
+            wanted = self._rate_deg[a] + self._u_prev[a]
+            if abs(wanted) > limit:
+                clipped = math.copysign(limit, wanted)
+                applied[a] = clipped - self._rate_deg[a]
+                wanted = clipped
+            self._rate_deg[a] = wanted
+            rate_cmd[a] = wanted * to_rad_s
         updated = meas.v_d >= self.min_signal_v
         if updated:
             extra = self._extra_variance() if self.extra_variance_needed else 0.0
-            x_hat = self.estimator.step(meas.v_d, self._u_prev, psi_deg, extra, self.gate)
+            x_hat = self.estimator.step(meas.v_d, applied, psi_deg, extra, self.gate)
         else:
-            x_hat = self.estimator.coast(self._u_prev)
+            x_hat = self.estimator.coast(applied)
         u = [self.controllers[0].command(x_hat)]  # reads x_hat[0:3]: x1, pan, pan rate
         if two:
             u.append(self.controllers[1].command(x_hat[[0, 3, 4]]))
-        # Eq. 6: the rate over [k, k+1] is the last one plus u_{k-1}; saturate like the motor.
-        limit, to_rad_s = self.rate_limit_deg_per_period, DEG / self.period_s
-        rate_cmd = [0.0, 0.0]
-        for a in range(len(u)):
-            self._rate_deg[a] = min(limit, max(-limit, self._rate_deg[a] + self._u_prev[a]))
-            rate_cmd[a] = self._rate_deg[a] * to_rad_s
         ctrl[self._act_rate[0]], ctrl[self._act_rate[1]] = rate_cmd
         ctrl[self._act_scan[0]] = self.scan_target(0, k + 1)
         ctrl[self._act_scan[1]] = self.scan_target(1, k + 1)
@@ -209,7 +223,8 @@ class ClosedLoop:
             meas.clear_fraction, self.fading[k], float(updated), meas.signal_v,
             x_hat[3] * DEG if two else nan, x_hat[4] * to_rad_s if two else nan,
             u[1] if two else nan, psi_deg[1] * DEG if two else nan,
-            rate_cmd[1], qvel[self._rate_dof[1]],
+            rate_cmd[1], qvel[self._rate_dof[1]], meas.received_power_w, meas.pointing_loss_db,
+            meas.qpd_pan, meas.qpd_tilt,
         )
         self.trace.rows = k + 1
         self._u_prev = u

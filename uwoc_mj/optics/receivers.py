@@ -1,0 +1,158 @@
+"""Receiver optics: what fraction of the light arriving at the aperture reaches the detector.
+
+Chosen by ``receiver.optics``. The light arrives from the LED at an off-axis angle psi to the
+detector's optical axis (the photodiode site's z, scan included). Each kind gives a response
+rho(psi), the detected power over the power an aperture facing the source would collect:
+
+- ``"bare"`` (the paper's photodiode; default): rho = cos psi inside the field of view
+  (psi <= fov/2), else 0 (eq. 4's cos phi: the projected area of the detector).
+- ``"lens"``: a lens of focal length f images the source to a spot whose centre lies
+  f tan(psi) from the optical axis on the focal plane; the detector is a disc of radius R
+  there. The spot is a uniform disc of radius a (the blur circle, ``spot_diameter_m / 2``:
+  defocus and aberrations), and rho = cos psi * (area of spot inside detector) / (spot area),
+  the exact circle-circle overlap. Half field of view atan(R / f); the response falls from 1
+  to 0 as the spot centre crosses [R - a, R + a], over one spot width, not as a step.
+- ``"quadrant"``: the same lens and spot on a disc detector split in four by the site's x and
+  y axes. Each quadrant's power is the spot's overlap with it. The pointing signals are the
+  normalised differences of halves,
+
+      qpd_pan = (P_{y>0} - P_{y<0}) / sum,   qpd_tilt = (P_{x<0} - P_{x>0}) / sum
+
+  in [-1, 1] (signs so that qpd_pan has the sign of the pan misalignment phi and qpd_tilt
+  that of tilt; the photodiode site has x down and y to the left at zero tilt, and the lens
+  inverts the image). For a spot wholly on the detector the difference across a split line
+  at distance s from the spot centre is exact:
+
+      D(s) = (2 / pi) (asin(t) + t sqrt(1 - t^2)),   t = s / a clipped to [-1, 1]
+
+  (the area of a circular segment), linear near 0 with slope 4 / (pi a) per metre of spot
+  offset, i.e. 4 f / (pi a) per radian of pointing error, saturating at +-1 beyond
+  psi = atan(a / f). For a spot that overlaps the detector's edge the halves are counted on a
+  fixed 2048-point sunflower sampling of the spot (error about 1e-3).
+
+The collecting area is pi (D/2)^2 with D = ``aperture_diameter_m`` (for ``bare`` the
+photodiode's active area; its default is the Hamamatsu S1223-01's 3.6 mm square as a disc of
+equal area). Sources and worked numbers: docs/optics.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+RECEIVER_OPTICS = ("bare", "lens", "quadrant")
+#: S1223-01 photosensitive area (3.6 mm)^2 as the diameter of a disc of the same area (m).
+BARE_APERTURE_DIAMETER_M = 2.0 * math.sqrt(3.6e-3 * 3.6e-3 / math.pi)
+#: Lens-coupled defaults (assumed, docs/optics.md): a 12.7 mm (half-inch) f/1.6 lens,
+#: f = 20 mm, a 2 mm detector (half field of view atan(1/20) = 2.86 deg), a 0.2 mm blur spot.
+LENS_DEFAULTS = {"aperture_diameter_m": 0.0127, "focal_length_m": 0.02,
+                 "detector_diameter_m": 0.002, "spot_diameter_m": 0.0002}
+
+_SUNFLOWER_N = 2048
+
+
+def _sunflower(n: int) -> np.ndarray:
+    """n points spread uniformly over the unit disc (Vogel's spiral), shape (n, 2)."""
+    k = np.arange(n) + 0.5
+    r = np.sqrt(k / n)
+    angle = k * math.pi * (3.0 - math.sqrt(5.0))
+    return np.stack([r * np.cos(angle), r * np.sin(angle)], axis=1)
+
+
+_UNIT_DISC = _sunflower(_SUNFLOWER_N)
+
+
+def disc_overlap_fraction(offset_m: float, spot_radius_m: float, detector_radius_m: float) -> float:
+    """Fraction of a uniform disc spot (radius a, centre ``offset_m`` from the detector centre)
+    that falls on a disc detector of radius R: the circle-circle intersection area / (pi a^2)."""
+    s, a, r = abs(offset_m), spot_radius_m, detector_radius_m
+    if s >= a + r:
+        return 0.0
+    if s <= abs(r - a):
+        return 1.0 if a <= r else (r * r) / (a * a)
+    alpha = math.acos(max(-1.0, min(1.0, (s * s + a * a - r * r) / (2.0 * s * a))))
+    beta = math.acos(max(-1.0, min(1.0, (s * s + r * r - a * a) / (2.0 * s * r))))
+    kite = 0.5 * math.sqrt(max(0.0, (-s + a + r) * (s + a - r) * (s - a + r) * (s + a + r)))
+    return (a * a * alpha + r * r * beta - kite) / (math.pi * a * a)
+
+
+def half_difference(offset_m: float, spot_radius_m: float) -> float:
+    """D(s): (area of the spot beyond a line at ``offset_m`` from its centre, on the side the
+    centre is) minus (the rest), over the spot area; the quadrant split of a whole spot."""
+    t = max(-1.0, min(1.0, offset_m / spot_radius_m))
+    return (2.0 / math.pi) * (math.asin(t) + t * math.sqrt(1.0 - t * t))
+
+
+@dataclass(frozen=True)
+class Response:
+    """One reading of the receiver optics: rho and, for a quadrant detector, its signals."""
+
+    fraction: float  # rho(psi): detected over facing-aperture power
+    qpd_pan: float  # normalised differences (nan unless quadrant)
+    qpd_tilt: float
+    quadrants: tuple[float, float, float, float]  # (y+x-, y+x+, y-x+, y-x-) shares of fraction
+
+
+class ReceiverOptics:
+    """Response of one receiver, from the line of sight in the detector's frame.
+
+    ``direction`` = (vx, vy, vz): the unit vector to the LED in the photodiode site's frame
+    (z the optical axis). ``kind`` is one of :data:`RECEIVER_OPTICS`.
+    """
+
+    def __init__(self, kind: str, aperture_diameter_m: float, *, fov_deg: float = 60.0,
+                 focal_length_m: float | None = None, detector_diameter_m: float | None = None,
+                 spot_diameter_m: float | None = None) -> None:
+        if kind not in RECEIVER_OPTICS:
+            raise ValueError(f"receiver optics must be one of {RECEIVER_OPTICS}, got {kind!r}")
+        self.kind = kind
+        self.aperture_area_m2 = math.pi * (aperture_diameter_m / 2.0) ** 2
+        if kind == "bare":
+            self.half_fov_rad = math.radians(fov_deg) / 2.0
+            self.cos_half_fov = math.cos(self.half_fov_rad)
+            return
+        self.focal_m = float(focal_length_m)
+        self.detector_radius_m = float(detector_diameter_m) / 2.0
+        self.spot_radius_m = float(spot_diameter_m) / 2.0
+        self.half_fov_rad = math.atan(self.detector_radius_m / self.focal_m)
+        self.cos_half_fov = math.cos(self.half_fov_rad)
+
+    @property
+    def qpd_slope_per_rad(self) -> float:
+        """d qpd / d psi at alignment for a quadrant detector: 4 f / (pi a)."""
+        return 4.0 * self.focal_m / (math.pi * self.spot_radius_m)
+
+    def aligned_fraction(self) -> float:
+        """rho(0): 1, or (R/a)^2 for a lens whose blur spot is larger than its detector."""
+        return self.respond(0.0, 0.0, 1.0).fraction
+
+    def respond(self, vx: float, vy: float, vz: float) -> Response:
+        nan = math.nan
+        if self.kind == "bare":
+            rho = vz if vz >= self.cos_half_fov else 0.0
+            return Response(rho, nan, nan, (nan,) * 4)
+        if vz <= 0.0:
+            return Response(0.0, nan, nan, (0.0,) * 4)
+        # Spot centre on the focal plane (site x, y): the lens inverts the image.
+        cx, cy = -self.focal_m * vx / vz, -self.focal_m * vy / vz
+        a, r = self.spot_radius_m, self.detector_radius_m
+        offset = math.hypot(cx, cy)
+        rho = vz * disc_overlap_fraction(offset, a, r)
+        if self.kind == "lens":
+            return Response(rho, nan, nan, (nan,) * 4)
+        if rho <= 0.0:
+            return Response(0.0, nan, nan, (0.0,) * 4)
+        if offset + a <= r:  # whole spot on the detector: exact half differences
+            d_pan, d_tilt = half_difference(cy, a), -half_difference(cx, a)
+        else:
+            pts = _UNIT_DISC * a + (cx, cy)
+            on = (pts[:, 0] ** 2 + pts[:, 1] ** 2) <= r * r
+            n_on = max(1, int(on.sum()))
+            d_pan = float(np.sign(pts[on, 1]).sum()) / n_on
+            d_tilt = -float(np.sign(pts[on, 0]).sum()) / n_on
+        # Quadrant shares: the halves are exact; the split within a half is the product rule.
+        yp, xm = (1.0 + d_pan) / 2.0, (1.0 + d_tilt) / 2.0
+        shares = (yp * xm, yp * (1.0 - xm), (1.0 - yp) * (1.0 - xm), (1.0 - yp) * xm)
+        return Response(rho, d_pan, d_tilt, tuple(rho * s for s in shares))
