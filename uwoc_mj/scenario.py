@@ -44,6 +44,7 @@ from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG
 
 NOISE_MODELS = ("gaussian", "photodetector")
 CHANNEL_MODELS = ("paper", "physical")
+FADING_MODES = ("oracle", "estimated", "ignored")
 _LED, _PD = Transmitter(), Photodetector()  # hardware defaults live in optics/photodetector.py
 DRIFT_KINDS = ("none", "current", "sway", "random_walk", "waves", "path")
 AXES = ("pan", "tilt")
@@ -216,6 +217,9 @@ class Estimator:
                                      doc="scan angles psi_k (deg), used cyclically")
     min_signal_v: float = _f(0.5, lo=0.0, hi=1e6,
                              doc="below this V_d the EKF coasts (predicts, no update)")
+    fading: str = _f("oracle", choices=FADING_MODES,
+                     doc="turbulence in the filter's R: told sigma_I^2 (oracle), estimated from "
+                     "its innovations, or ignored (docs/optics.md)")
     innovation_gate: float = _f(13.8, lo=0.0, hi=1e6,
                                 doc="reject updates whose NIS exceeds this (0: off; 13.8 is "
                                 "chi-square 99.9 % for 2 dof)")

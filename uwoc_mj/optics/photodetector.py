@@ -74,7 +74,7 @@ CONCENTRATOR_INDEX = 1.5
 FILTER_PASSBAND_NM = 40.0
 #: The pointing measurement of ``channel.model = "physical"`` (``link.PointingChain``), assumed
 #: values (docs/optics.md): a transimpedance of 1e8 V/A makes the default link (bare
-#: photodiode, 0.2 W LED at 5 m in coastal water, about 41 nA of photocurrent) read about 4 V;
+#: photodiode, 0.2 W LED at 5 m in coastal water, about 46 nA of photocurrent) read 4.6 V;
 #: a 16-bit ADC over +-10 V then has a 0.3 mV step.
 POINTING_CHAIN_DEFAULTS = {"transimpedance_v_a": 1e8, "adc_bits": 16, "adc_full_scale_v": 10.0}
 

@@ -32,6 +32,7 @@ from uwoc_mj.sim.drift import Disturbance
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.world import World
 from uwoc_mj.tracking.control import make_controller
+from uwoc_mj.tracking.fading import FadingVarianceEstimator
 from uwoc_mj.tracking.paper_ekf import DEG, EKFSettings, PaperEKF
 from uwoc_mj.tracking.two_axis_ekf import QUARTER_PERIOD_STEPS, TwoAxisEKF, TwoAxisEKFSettings
 
@@ -120,10 +121,15 @@ class ClosedLoop:
         # to the measurement variance the filter assumes (0 without turbulence).
         # The photodetector model's noise depends on the signal: the filter is told that
         # variance at its estimated signal, on top of R_EKF.
-        self.fading_variance = s.channel.scintillation_index
+        # Turbulence: the filter is told sigma_I^2 ("oracle"), estimates it from its own
+        # innovations ("estimated", tracking/fading.py), or ignores it.
+        fading = s.estimator.fading
+        self.fading_variance = s.channel.scintillation_index if fading == "oracle" else 0.0
+        self.fading_estimator = FadingVarianceEstimator() if fading == "estimated" else None
         self.detector_noise = (s.channel.noise_model == "photodetector"
                                or s.channel.model == "physical")
-        self.extra_variance_needed = bool(self.fading_variance or self.detector_noise)
+        self.extra_variance_needed = bool(self.fading_variance or self.detector_noise
+                                          or self.fading_estimator is not None)
         # Views into MjData and ids, resolved once: the callback's hot path uses these.
         d = world.data
         self._data, self._qpos, self._qvel, self._ctrl = d, d.qpos, d.qvel, d.ctrl
@@ -145,7 +151,10 @@ class ClosedLoop:
 
     def _extra_variance(self) -> float:
         x1 = self.estimator.x[0]
-        extra = self.fading_variance * x1 * x1
+        if self.fading_estimator is not None:
+            extra = self.fading_estimator.value * x1 * x1
+        else:
+            extra = self.fading_variance * x1 * x1
         if self.detector_noise:
             extra += self.channel.noise_variance(max(x1, 0.0))
         return extra
@@ -201,6 +210,8 @@ class ClosedLoop:
         if updated:
             extra = self._extra_variance() if self.extra_variance_needed else 0.0
             x_hat = self.estimator.step(meas.v_d, applied, psi_deg, extra, self.gate)
+            if self.fading_estimator is not None:
+                self.fading_estimator.update(*self.estimator.last_innovation, extra, x_hat[0])
         else:
             x_hat = self.estimator.coast(applied)
         u = [self.controllers[0].command(x_hat)]  # reads x_hat[0:3]: x1, pan, pan rate
@@ -243,6 +254,8 @@ class ClosedLoop:
         for controller in self.controllers:
             controller.reset()
         self.disturbance.reset()
+        if self.fading_estimator is not None:
+            self.fading_estimator.reset()
         if self.occluders.active:
             self.occluders.update(0.0, d)
         for axis, act in enumerate(self._act_scan):

@@ -139,6 +139,11 @@ class TwoSampleEKF:
     def P(self) -> np.ndarray:  # noqa: N802 - the paper's name
         return self._kf.P.copy()
 
+    @property
+    def last_innovation(self) -> tuple[float, float]:
+        """(innovation, its predicted variance S) of V_d,k at the last update (V, V^2)."""
+        return float(self._kf.y[0]), float(self._kf.S[0, 0])
+
     def coast(self, u_prev) -> np.ndarray:
         """No usable measurement this period (the link is down): predict only (eqs. 11-12).
 
