@@ -57,6 +57,14 @@ def test_video_has_one_frame_per_state_at_the_asked_size_and_shows_the_sway(
     assert stats["seconds_of_video"] == pytest.approx(n / 10.0)
     assert stats["frames_per_s"] > 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["video.mp4"]  # no partial file
+    # H.264 in MP4, yuv420p, at the asked rate: what browsers and slides play.
+    import av
+
+    with av.open(str(out)) as container:
+        stream = container.streams.video[0]
+        assert stream.codec_context.name == "h264"
+        assert stream.codec_context.pix_fmt == "yuv420p"
+        assert float(stream.average_rate) == pytest.approx(10.0)
     # The transmitter moved about 0.25 m sideways: the right half of the picture (the TX, the beam;
     # away from the text box) changes well beyond the codec's noise.
     first, last = (f[:, 160:].astype(float) for f in (frames[0], frames[-1]))
@@ -155,6 +163,21 @@ def test_interrupted_render_leaves_no_file(backend, swaying_run, tmp_path):
         render_video(world.model, times, qpos, trace, tmp_path / "video.mp4", width=320,
                      height=240, progress=interrupt)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_lower_crf_gives_a_larger_file_and_a_bad_crf_is_refused(backend, swaying_run, tmp_path):
+    world, times, qpos, trace = swaying_run
+    sizes = {}
+    for crf in (12, 35):
+        out = tmp_path / f"v{crf}.mp4"
+        render_video(world.model, times[:8], qpos[:8], trace, out, width=320, height=240,
+                     crf=crf)
+        sizes[crf] = out.stat().st_size
+    assert sizes[12] > 1.5 * sizes[35]
+    with pytest.raises(UserInputError, match="crf"):
+        render_video(world.model, times[:2], qpos[:2], trace, tmp_path / "bad.mp4", width=320,
+                     height=240, crf=99)
+    assert not (tmp_path / "bad.mp4").exists() and not (tmp_path / "bad.partial.mp4").exists()
 
 
 def test_odd_size_is_refused_before_anything_is_written(swaying_run, tmp_path):

@@ -98,12 +98,23 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _crf(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected an integer from 0 to 51, got {text!r}") from None
+    if not 0 <= value <= 51:
+        raise argparse.ArgumentTypeError(f"expected an integer from 0 to 51, got {text}")
+    return value
+
+
 def _video_options(args: argparse.Namespace):
     from uwoc_mj.runner import VideoOptions
 
     width, height = args.size
     return VideoOptions(fps=args.fps, width=width, height=height, camera=args.camera,
-                        shadows=args.shadows)
+                        shadows=args.shadows, crf=args.crf)
 
 
 def _add_video_args(p: argparse.ArgumentParser) -> None:
@@ -113,6 +124,9 @@ def _add_video_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--camera", default="overview",
                    help="overview (default), chase or rx_head_cam")
     p.add_argument("--shadows", action="store_true", help="render shadows (about 4x slower)")
+    p.add_argument("--crf", type=_crf, default=23,
+                   help="H.264 quality: x264's constant rate factor, 0 (lossless) to 51; "
+                   "default 23, lower is better and larger")
 
 
 def _cmd_render(args: argparse.Namespace) -> int:

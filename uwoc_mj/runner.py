@@ -71,6 +71,7 @@ class VideoOptions:
     height: int = 720
     camera: str = "overview"
     shadows: bool = False
+    crf: int = 23  # H.264 constant rate factor (outputs/video.py)
 
 
 @dataclass(frozen=True)
@@ -154,7 +155,8 @@ def render_frames(world: World, frames: FrameLog, columns: dict, options: VideoO
     bar = _FrameProgress()
     stats = video.render_video(world.model, times, qpos, columns, path, camera=options.camera,
                                width=options.width, height=options.height, fps=options.fps,
-                               shadows=options.shadows, progress=bar, mocap_pos=mocap)
+                               shadows=options.shadows, progress=bar, mocap_pos=mocap,
+                               crf=options.crf)
     bar.done()
     return (f"video         {path} ({stats['frames']} frames, {stats['width']}x"
             f"{stats['height']}, {stats['frames_per_s']:.0f} frames/s rendered)")

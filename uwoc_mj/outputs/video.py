@@ -16,8 +16,8 @@ first imported: ``gl.select_gl_backend_env`` (imports nothing from mujoco; call 
 chooses EGL on a headless machine, or OSMesa if libEGL cannot be loaded at all;
 ``gl.ensure_gl_backend`` checks that a context can be made, falls back to another backend in
 the same process where that can work, and otherwise names the ``MUJOCO_GL`` to start again
-with. Videos are MPEG-4 part 2 (OpenCV's ``mp4v``), written under a temporary name and renamed
-when complete.
+with. Videos are H.264 in MP4 (PyAV's libx264, yuv420p), written under a temporary name and
+renamed when complete.
 
 Speed, measured on this machine (2 cores, no GPU, Mesa llvmpipe through EGL), rendering and
 encoding 151-301 frames of the default scenario from the ``overview`` camera, with other jobs
@@ -35,6 +35,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Mapping
+from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -256,8 +257,8 @@ def _check_size(width: int, height: int) -> tuple[int, int]:
         raise UserInputError(f"video size: expected integers from 16x16 to 7680x4320, got "
                              f"{width!r}x{height!r}")
     if width % 2 or height % 2:
-        raise UserInputError(f"video size: expected even width and height (MPEG-4 stores even "
-                             f"sizes and would crop), got {width}x{height}")
+        raise UserInputError(f"video size: expected even width and height (H.264's yuv420p "
+                             f"needs even sizes), got {width}x{height}")
     return width, height
 
 
@@ -277,13 +278,58 @@ def _check_trace(trace: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
 
 # --------------------------------------------------------------------------- video
 
+#: x264's constant rate factor: its own default, visually good for these scenes.
+DEFAULT_CRF = 23
+#: x264 speed preset: "veryfast" keeps encoding well below the software renderer's frame time.
+X264_PRESET = "veryfast"
+
+
+class H264Writer:
+    """BGR frames to an H.264 (yuv420p) MP4 with PyAV, which browsers, slides and GitHub play.
+
+    PyAV's wheels include FFmpeg with libx264. ``fps`` may be fractional.
+    """
+
+    def __init__(self, path: Path, width: int, height: int, fps: float, crf: int) -> None:
+        import av
+
+        if not (isinstance(crf, int) and 0 <= crf <= 51):
+            raise UserInputError(f"video --crf: expected an integer from 0 to 51, got {crf!r}")
+        self._container = av.open(str(path), mode="w", format="mp4")
+        try:
+            rate = Fraction(fps).limit_denominator(1001000)
+            stream = self._container.add_stream("libx264", rate=rate)
+            stream.width, stream.height, stream.pix_fmt = width, height, "yuv420p"
+            stream.options = {"crf": str(crf), "preset": X264_PRESET}
+        except BaseException:
+            self._container.close()
+            raise
+        self._stream, self._av = stream, av
+        self._closed = False
+
+    def write(self, bgr: np.ndarray) -> None:
+        frame = self._av.VideoFrame.from_ndarray(bgr, format="bgr24")
+        for packet in self._stream.encode(frame):
+            self._container.mux(packet)
+
+    def close(self) -> None:
+        """Flush the encoder and finish the file (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            for packet in self._stream.encode():
+                self._container.mux(packet)
+        finally:
+            self._container.close()
+
 def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
                  trace: Mapping[str, np.ndarray], out_path: str | os.PathLike, *,
                  camera: str = "overview", width: int = 1280, height: int = 720,
                  fps: float = 30.0, shadows: bool = False,
                  progress: Callable[[int, int], None] | None = None,
-                 mocap_pos: np.ndarray | None = None) -> dict:
-    """Write an MPEG-4 video of the states ``qpos`` (n, nq) at simulated ``times`` (n,), s.
+                 mocap_pos: np.ndarray | None = None, crf: int = DEFAULT_CRF) -> dict:
+    """Write an H.264 MP4 video of the states ``qpos`` (n, nq) at simulated ``times`` (n,), s.
 
     ``mocap_pos`` (n, nmocap, 3), if given, places the mocap bodies (obstacles, bubbles).
 
@@ -294,6 +340,8 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
     only when complete: it is written as ``<stem>.partial<suffix>`` beside it and renamed;
     on any error, Ctrl-C included, the partial file is removed. The caller's model is left
     unchanged.
+
+    ``crf`` is x264's constant rate factor (0 lossless ... 51; 23 its default, lower is better).
 
     Returns: frames, width, height, fps, seconds_of_video, wall_time_s, frames_per_s (render
     and encode throughput), camera, backend.
@@ -316,11 +364,7 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
     writer = None
     done = False
     try:
-        writer = cv2.VideoWriter(str(partial), cv2.VideoWriter_fourcc(*"mp4v"), float(fps),
-                                 (width, height))
-        if not writer.isOpened():
-            raise RuntimeError(f"{out}: OpenCV cannot write an 'mp4v' video here (its FFmpeg "
-                               f"backend is needed; name the file *.mp4)")
+        writer = H264Writer(partial, width, height, fps, crf)
         rows = trace_rows(renderer.trace["t_s"], times)
         n = times.size
         for i in range(n):
@@ -328,13 +372,13 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
                                         None if mocap_pos is None else mocap_pos[i]))
             if progress is not None:
                 progress(i, n)
-        writer.release()
+        writer.close()
         os.replace(partial, out)
         done = True
     finally:
         renderer.close()
         if writer is not None:
-            writer.release()
+            writer.close()
         if not done:
             partial.unlink(missing_ok=True)
     wall = time.perf_counter() - started
