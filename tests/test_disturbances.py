@@ -65,9 +65,42 @@ def test_bubbles_rise_at_their_terminal_velocity_and_drift_with_the_current():
     plume = occluders.plumes[0]
     t = plume.release_s[0] + 3.0
     occluders.update(t, world.data)
-    first = world.data.mocap_pos[plume.mocap[0]]
+    centres, radii = occluders.spheres
+    first = centres[0]
+    assert radii[0] == 0.002 and world.model.nmocap == 0  # bubbles are not in the model
     assert first[2] == pytest.approx(0.5 + terminal_velocity_m_s(0.002) * 3.0, rel=1e-9)
     assert first[0] - 2.5 == pytest.approx(0.05 * 3.0, abs=0.02)  # + a release offset
+
+
+def test_bubble_ray_test_agrees_with_mujocos_ray_caster():
+    """The analytic segment-sphere test against mj_ray on the same spheres as geoms."""
+    import mujoco
+
+    from uwoc_mj.optics.bubbles import segment_hits_spheres
+
+    rng = np.random.default_rng(7)
+    centres = rng.uniform([-0.5, -0.5, -0.5], [3.5, 0.5, 0.5], (40, 3))
+    radii = rng.uniform(0.03, 0.15, 40)
+    spheres = "".join(f'<geom type="sphere" pos="{c[0]} {c[1]} {c[2]}" size="{r}"/>'
+                      for c, r in zip(centres, radii, strict=True))
+    model = mujoco.MjModel.from_xml_string(f"<mujoco><worldbody>{spheres}</worldbody></mujoco>")
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    geom = np.zeros(1, dtype=np.int32)
+    hits = 0
+    for _ in range(400):
+        origin = rng.uniform([-1.0, -0.3, -0.3], [0.0, 0.3, 0.3])
+        direction = rng.normal(size=3) * [0.2, 1, 1] + [1.0, 0, 0]
+        direction /= np.linalg.norm(direction)
+        length = rng.uniform(0.5, 4.0)
+        distance = mujoco.mj_ray(model, data, origin, direction, None, 1, -1, geom)
+        by_mujoco = 0.0 <= distance <= length
+        inside = np.linalg.norm(centres - origin, axis=1) < radii
+        if inside.any():  # mj_ray does not report spheres that contain the origin
+            continue
+        assert segment_hits_spheres(origin, direction, length, centres, radii) == by_mujoco
+        hits += by_mujoco
+    assert 40 < hits < 300  # both outcomes were exercised, many times
 
 
 def test_bubbles_dim_the_link_and_the_gated_filter_holds_alignment():

@@ -128,7 +128,8 @@ def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
 
         started = time.perf_counter()
         stats = write_recording(out_dir / "recording.rrd", world.model, scenario,
-                                *frames.arrays(), columns, frames.mocap_array())
+                                *frames.arrays(), columns, frames.mocap_array(),
+                                frames.spheres)
         notes.append(f"recording     {stats['path']} ({stats['bytes'] / 1e6:.2f} MB, "
                      f"{stats['frames']} poses, {time.perf_counter() - started:.1f} s); "
                      f"open with: rerun {stats['path']}")
@@ -149,14 +150,16 @@ def render_frames(world: World, frames: FrameLog, columns: dict, options: VideoO
 
     times, qpos = frames.arrays()
     mocap = frames.mocap_array()
+    spheres = frames.spheres
     if window_s is not None:
         keep = (times >= window_s[0] - 1e-9) & (times <= window_s[1] + 1e-9)
         times, qpos, mocap = times[keep], qpos[keep], mocap[keep]
+        spheres = [s for s, k in zip(spheres, keep, strict=True) if k]
     bar = _FrameProgress()
     stats = video.render_video(world.model, times, qpos, columns, path, camera=options.camera,
                                width=options.width, height=options.height, fps=options.fps,
                                shadows=options.shadows, progress=bar, mocap_pos=mocap,
-                               crf=options.crf)
+                               crf=options.crf, spheres=spheres)
     bar.done()
     return (f"video         {path} ({stats['frames']} frames, {stats['width']}x"
             f"{stats['height']}, {stats['frames_per_s']:.0f} frames/s rendered)")

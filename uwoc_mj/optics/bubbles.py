@@ -1,8 +1,12 @@
 """Air bubbles as occluders of the beam: how fast they rise, and how many live at once.
 
-Bubbles matter here only because they block light. The terminal velocity of an air bubble of
-radius r in sea water combines the two regimes (Jamialahmadi, Branch and Mueller-Steinhagen,
-"Terminal bubble rise velocity in liquids", Chem. Eng. Res. Des. 72 (1994) 119-122):
+Bubbles matter here only because they block light, so they are not part of the MuJoCo model:
+``sim/occluders.py`` moves them once per control period and the channel tests its rays
+against them with :func:`segment_hits_spheres`, beside ``mj_ray`` on the real geoms.
+
+The terminal velocity of an air bubble of radius r in sea water combines the two regimes
+(Jamialahmadi, Branch and Mueller-Steinhagen, "Terminal bubble rise velocity in liquids",
+Chem. Eng. Res. Des. 72 (1994) 119-122):
 
     v_1 = rho g d^2 / (18 mu) * (3 mu + 3 mu_g) / (2 mu + 3 mu_g)   (Hadamard-Rybczynski)
     v_2 = sqrt(2 sigma / (rho d) + g d / 2)                          (Mendelson wave analogy)
@@ -16,7 +20,10 @@ from __future__ import annotations
 
 import math
 
-#: The most bubbles one plume may have alive at once (each is a mocap body in the model).
+import numpy as np
+
+#: The most bubbles one plume may have alive at once (each is a sphere the beam is tested
+#: against every control period).
 MAX_BUBBLES_PER_PLUME = 500
 _RHO, _MU, _MU_GAS, _SIGMA, _G = 1025.0, 1.08e-3, 1.8e-5, 0.073, 9.81
 
@@ -36,3 +43,26 @@ def pool_size(plume, surface_z_m: float) -> int:
         plume.radius_m)
     mean_alive = plume.rate_hz * lifetime
     return int(math.ceil(mean_alive + 4.0 * math.sqrt(mean_alive) + 5.0))
+
+
+def segment_hits_spheres(origin: np.ndarray, direction: np.ndarray, length_m: float,
+                         centres: np.ndarray, radii: np.ndarray) -> bool:
+    """True when the segment origin + s * direction, 0 <= s <= length_m (``direction`` a unit
+    vector), passes through any of the spheres (centres (n, 3), radii (n,)).
+
+    The analytic ray-sphere test, vectorised over the spheres: with w = c - o and t = w.u the
+    segment meets the sphere where |w|^2 - t^2 <= r^2 and the entry t - sqrt(r^2 - |w|^2 +
+    t^2) lies before length_m while the exit lies after 0.
+    """
+    if centres.shape[0] == 0:
+        return False
+    w = centres - origin
+    t = w @ direction
+    miss2 = np.einsum("ij,ij->i", w, w) - t * t
+    r2 = radii * radii
+    inside = miss2 <= r2
+    if not inside.any():
+        return False
+    half = np.sqrt(r2[inside] - miss2[inside])
+    t_in = t[inside]
+    return bool(np.any((t_in + half >= 0.0) & (t_in - half <= length_m)))

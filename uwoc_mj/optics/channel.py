@@ -30,7 +30,8 @@ the pointing loss 10 log10(rho(0) / rho(psi)) in dB (the scan counts as loss), c
 
 Line of sight: ``mj_ray`` from the photodiode towards the LED over every geom group but 2
 (decorative), static geoms included, excluding the photodiode's own body; the link is clear
-when the first geom hit is the LED's lens (or nothing short of the LED). With
+when the first geom hit is the LED's lens (or nothing short of the LED) and no bubble
+(analytic ray-sphere tests, ``bubbles.py``: bubbles are not in the MuJoCo model). With
 ``channel.aperture_radius_m`` > 0, six more rays leave points of the aperture (a ring at 3/4
 of its radius) for the LED, and the signal is scaled by the fraction ``clear`` of the seven
 that are clear: a bubble smaller than the aperture dims the link instead of cutting it.
@@ -45,6 +46,7 @@ from typing import TYPE_CHECKING, NamedTuple, Protocol
 import mujoco
 import numpy as np
 
+from uwoc_mj.optics.bubbles import segment_hits_spheres
 from uwoc_mj.optics.link import Link
 
 if TYPE_CHECKING:
@@ -123,12 +125,19 @@ class Channel:
         self._ring = (0.75 * radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
                       if radius > 0 else np.zeros((0, 2)))
         self._ray_start = np.zeros(3)
+        #: Bubbles the rays are tested against (centres (n, 3), radii (n,)); set by the loop.
+        self.spheres: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 3)), np.zeros(0))
 
     def _clear(self, start: np.ndarray, direction: np.ndarray, distance_m: float) -> bool:
-        """True when nothing but the LED's lens is hit from ``start`` along ``direction``."""
+        """True when nothing but the LED's lens is hit from ``start`` along ``direction``:
+        no geom (``mj_ray``) and no bubble (``bubbles.segment_hits_spheres``)."""
         hit = mujoco.mj_ray(self.model, self.data, start, direction, BLOCKING_GROUPS, 1,
                             self.ids.rx_scan_body, self._ray_geom)
-        return hit < 0 or self._ray_geom[0] == self.ids.tx_led_lens_geom or hit >= distance_m
+        if not (hit < 0 or self._ray_geom[0] == self.ids.tx_led_lens_geom or hit >= distance_m):
+            return False
+        centres, radii = self.spheres
+        return not (radii.size and segment_hits_spheres(start, direction, distance_m, centres,
+                                                        radii))
 
     def line_of_sight(self, distance_m: float) -> bool:
         """The central ray, photodiode to LED (``_ray_dir`` set by :meth:`measure`)."""

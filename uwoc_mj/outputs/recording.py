@@ -4,7 +4,7 @@ Entity tree (world frame z up, metres):
 
 - ``world/<body>/<geom>``: every geom of the model as a Rerun primitive, logged once as static
   in its body's frame; ``world/<body>`` carries the body's pose over time (video rate),
-  obstacles and bubbles (mocap bodies) included.
+  obstacles (mocap bodies) included, and the bubbles as points (`world/bubbles`).
 - ``world/tx_hull/led_cone``: the LED's emission cone at its half-power angle (static).
 - ``world/beam``: LED to photodiode, coloured by received power; when the line of sight is
   blocked, two short red stubs with a gap ("broken").
@@ -130,8 +130,12 @@ def _series(rec: rr.RecordingStream, path: str, t: np.ndarray, values: np.ndarra
 
 def write_recording(path: Path, model: mujoco.MjModel, scenario: Scenario,
                     frame_times: np.ndarray, frame_qpos: np.ndarray,
-                    trace: dict[str, np.ndarray], frame_mocap: np.ndarray | None = None) -> dict:
-    """Write ``path`` (.rrd) from a run's frames and trace; return its size and counts."""
+                    trace: dict[str, np.ndarray], frame_mocap: np.ndarray | None = None,
+                    frame_spheres: list[tuple[np.ndarray, np.ndarray]] | None = None) -> dict:
+    """Write ``path`` (.rrd) from a run's frames and trace; return its size and counts.
+
+    ``frame_spheres``: the bubbles of each frame (centres (n, 3), radii (n,)), if any.
+    """
     path = Path(path)
     tmp = path.with_name(path.name + ".partial")
     rec = rr.RecordingStream("uwoc-mj", recording_id=f"{scenario.name}-seed{scenario.seed}")
@@ -145,6 +149,8 @@ def write_recording(path: Path, model: mujoco.MjModel, scenario: Scenario,
         rec.send_blueprint(blueprint(two_axes, tuple(look_at)))
         _log_static_scene(rec, model, scenario)
         _log_poses(rec, model, frame_times, frame_qpos, trace, frame_mocap)
+        if frame_spheres is not None and any(r.size for _, r in frame_spheres):
+            _log_bubbles(rec, frame_times, frame_spheres)
         _log_signals(rec, trace, scenario, two_axes)
     finally:
         rec.flush()
@@ -213,6 +219,16 @@ def _log_poses(rec: rr.RecordingStream, model: mujoco.MjModel, times: np.ndarray
             strips = [[a, a + 0.35 * direction], [a + 0.65 * direction, b]]
             colors = [[230, 40, 40, 230], [230, 40, 40, 230]]
         rec.log("world/beam", rr.LineStrips3D(strips, colors=colors, radii=[0.01]))
+    rec.reset_time()
+
+
+def _log_bubbles(rec: rr.RecordingStream, times: np.ndarray,
+                 spheres: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    """Bubbles (not in the model) as points with their radii, one set per frame."""
+    for time_s, (centres, radii) in zip(times, spheres, strict=True):
+        rec.set_time(TIMELINE, duration=float(time_s))
+        rec.log("world/bubbles", rr.Points3D(centres, radii=radii,
+                                             colors=[[215, 240, 255, 140]]))
     rec.reset_time()
 
 

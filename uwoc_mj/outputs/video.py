@@ -59,6 +59,7 @@ _GLOW_RADIUS_M = 0.06
 _CORE_ALPHA, _GLOW_ALPHA = 0.95, 0.35
 _STUB_LENGTH_M = 0.3
 _STUB_RGBA = (0.95, 0.1, 0.1, 0.9)
+_BUBBLE_RGBA = (0.85, 0.95, 1.0, 0.5)
 # Received power colormap: fraction of the run's highest V_d -> RGB (0..1).
 _CMAP_AT = (0.0, 0.5, 1.0)
 _CMAP_RGB = ((0.05, 0.15, 0.55), (0.0, 0.85, 1.0), (1.0, 0.95, 0.15))
@@ -127,11 +128,13 @@ class FrameRenderer:
         self._renderer.close()
 
     def frame(self, qpos: np.ndarray, time_s: float, row: int | None = None,
-              mocap_pos: np.ndarray | None = None) -> np.ndarray:
+              mocap_pos: np.ndarray | None = None,
+              spheres: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """The BGR image (height, width, 3) of state ``qpos`` at simulated time ``time_s``.
 
         ``row`` is the trace row in force (default: found from ``time_s``); -1 for none.
-        ``mocap_pos`` (nmocap, 3) places the moving obstacles and bubbles.
+        ``mocap_pos`` (nmocap, 3) places the moving obstacles; ``spheres`` (centres (n, 3),
+        radii (n,)) are the bubbles, drawn as scene geoms (they are not in the model).
         """
         mj, m, d = self._mj, self.model, self.data
         if row is None:
@@ -141,6 +144,8 @@ class FrameRenderer:
             d.mocap_pos[:] = mocap_pos
         mj.mj_forward(m, d)
         self._renderer.update_scene(d, camera=self.camera_id)
+        if spheres is not None:
+            self._add_spheres(*spheres)
         self._add_beam(row)
         self._renderer.render(out=self._rgb)
         image = cv2.cvtColor(self._rgb, cv2.COLOR_RGB2BGR)
@@ -162,6 +167,20 @@ class FrameRenderer:
             if length > 0:
                 end = led + span * min(1.0, _STUB_LENGTH_M / length)
                 self._add_capsule(led, end, _CORE_RADIUS_M, _STUB_RGBA)
+
+    def _add_spheres(self, centres: np.ndarray, radii: np.ndarray) -> None:
+        """Bubbles as translucent spheres, as many as the scene has room for."""
+        mj, scene = self._mj, self._renderer.scene
+        rgba = np.asarray(_BUBBLE_RGBA, dtype=np.float32)
+        for centre, radius in zip(centres, radii, strict=True):
+            if scene.ngeom >= scene.maxgeom - 2:  # keep room for the beam
+                break
+            geom = scene.geoms[scene.ngeom]
+            mj.mjv_initGeom(geom, mj.mjtGeom.mjGEOM_SPHERE, np.array([radius, 0.0, 0.0]),
+                            np.asarray(centre, dtype=float), np.eye(3).ravel(), rgba)
+            geom.transparent = True
+            geom.category = mj.mjtCatBit.mjCAT_DECOR
+            scene.ngeom += 1
 
     def _add_capsule(self, start: np.ndarray, end: np.ndarray, radius_m: float,
                      rgba: tuple[float, float, float, float]) -> None:
@@ -328,10 +347,12 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
                  camera: str = "overview", width: int = 1280, height: int = 720,
                  fps: float = 30.0, shadows: bool = False,
                  progress: Callable[[int, int], None] | None = None,
-                 mocap_pos: np.ndarray | None = None, crf: int = DEFAULT_CRF) -> dict:
+                 mocap_pos: np.ndarray | None = None, crf: int = DEFAULT_CRF,
+                 spheres: list[tuple[np.ndarray, np.ndarray]] | None = None) -> dict:
     """Write an H.264 MP4 video of the states ``qpos`` (n, nq) at simulated ``times`` (n,), s.
 
-    ``mocap_pos`` (n, nmocap, 3), if given, places the mocap bodies (obstacles, bubbles).
+    ``mocap_pos`` (n, nmocap, 3), if given, places the mocap bodies (obstacles); ``spheres``,
+    one (centres, radii) pair per frame, draws the bubbles.
 
     One video frame per state, played at ``fps`` frames per second (the video runs in
     simulated time when ``fps`` is the rate the frames were sampled at). ``trace``: control
@@ -369,7 +390,8 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
         n = times.size
         for i in range(n):
             writer.write(renderer.frame(qpos[i], float(times[i]), int(rows[i]),
-                                        None if mocap_pos is None else mocap_pos[i]))
+                                        None if mocap_pos is None else mocap_pos[i],
+                                        None if spheres is None else spheres[i]))
             if progress is not None:
                 progress(i, n)
         writer.close()

@@ -224,6 +224,7 @@ class ClosedLoop:
             self.disturbance.apply(k, k * self.period_s, self._data)  # exact, unlike d.time
         if self.occluders.active:
             self.occluders.update((k + 1) * self.period_s, self._data)  # for the next ray cast
+            self.channel.spheres = self.occluders.spheres
         tx = self._tx_pos
         nan = math.nan
         self.trace.data[k] = (
@@ -258,6 +259,7 @@ class ClosedLoop:
             self.fading_estimator.reset()
         if self.occluders.active:
             self.occluders.update(0.0, d)
+            self.channel.spheres = self.occluders.spheres
         for axis, act in enumerate(self._act_scan):
             d.ctrl[act] = self.scan_target(axis, 0)
         mujoco.mj_forward(m, d)
@@ -272,7 +274,7 @@ class ClosedLoop:
             frame_steps = {int(s) for s in frames.frame_steps(m.opt.timestep, total)}
             stops |= frame_steps
             if 0 in frame_steps:
-                frames.record(d)
+                frames.record(d, self.occluders.spheres)
         done = 0
         with installed_callback(self.make_callback()):
             for stop in sorted(s for s in stops if 0 < s <= total):
@@ -281,7 +283,7 @@ class ClosedLoop:
                 if self.error is not None:
                     raise self.error
                 if stop in frame_steps:
-                    frames.record(d)
+                    frames.record(d, self.occluders.spheres)
                 if progress is not None and (stop % chunk == 0 or stop == total):
                     progress(self)
         return self.trace
@@ -298,24 +300,28 @@ class FrameLog:
     fps: float
     times: list[float] = field(default_factory=list)
     qpos: list[np.ndarray] = field(default_factory=list)
-    mocap_pos: list[np.ndarray] = field(default_factory=list)  # obstacles, bubbles
+    mocap_pos: list[np.ndarray] = field(default_factory=list)  # obstacles
+    #: Bubbles (centres (n, 3), radii (n,)) as the channel saw them, one pair per frame.
+    spheres: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
 
     def frame_steps(self, timestep_s: float, total_steps: int) -> np.ndarray:
         """Step counts (after that many steps) at which frames are taken, from t = 0."""
         n = int(math.floor(total_steps * timestep_s * self.fps + 1e-9)) + 1
         return np.unique(np.rint(np.arange(n) / (self.fps * timestep_s)).astype(int))
 
-    def record(self, data: mujoco.MjData) -> None:
+    def record(self, data: mujoco.MjData,
+               spheres: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         self.times.append(float(data.time))
         self.qpos.append(data.qpos.copy())
         self.mocap_pos.append(data.mocap_pos.copy())
+        self.spheres.append(spheres if spheres is not None else (np.zeros((0, 3)), np.zeros(0)))
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """(times (n,), qpos (n, nq))."""
         return np.asarray(self.times), np.asarray(self.qpos)
 
     def mocap_array(self) -> np.ndarray:
-        """mocap body positions (n, nmocap, 3): where the obstacles and bubbles were."""
+        """mocap body positions (n, nmocap, 3): where the obstacles were."""
         return np.asarray(self.mocap_pos)
 
 

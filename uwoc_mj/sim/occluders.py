@@ -1,10 +1,11 @@
 """Things that come and go across the beam: timed and moving obstacles, rising bubbles.
 
-Each is a mocap body with a geom, moved once per control period (zero-order hold), so the
-beam's ``mj_ray`` sees it like any other geom. Parked bodies wait far below the seabed.
-
-Bubbles rise at their terminal velocity (``optics/bubbles.py``), drift with the current and
-spread sideways.
+Both move once per control period (zero-order hold). An obstacle is a mocap body with a box
+geom, so the beam's ``mj_ray`` sees it like any other geom; parked obstacles wait far below
+the seabed. Bubbles only block light, so they are not in the MuJoCo model at all: their
+centres and radii (:attr:`Occluders.spheres`) are what the channel tests its rays against
+(``optics/bubbles.py``), and what videos and recordings draw. They rise at their terminal
+velocity, drift with the current and spread sideways.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from uwoc_mj.optics.bubbles import pool_size, terminal_velocity_m_s
+from uwoc_mj.optics.bubbles import terminal_velocity_m_s
 from uwoc_mj.scenario import Obstacle, Scenario
 
 PARKED_Z_M = -100.0
@@ -31,7 +32,7 @@ def obstacle_position(obstacle: Obstacle, t: float) -> np.ndarray | None:
 
 @dataclass
 class _Plume:
-    mocap: np.ndarray  # mocap ids of the pool
+    radius_m: float
     release_s: np.ndarray  # release time of every bubble of the run (sorted)
     offset_m: np.ndarray  # (n, 2) release offset in x, y
     lateral_m_s: np.ndarray  # (n, 2) each bubble's sideways velocity
@@ -52,10 +53,7 @@ class Occluders:
                                                   f"obstacle_{i}")]
              for i in range(len(self.obstacles))], dtype=int)
         self.plumes = []
-        for i, plume in enumerate(scenario.bubble_plumes):
-            n_pool = pool_size(plume, scenario.water.surface_z_m)
-            mocap = np.array([model.body_mocapid[mujoco.mj_name2id(
-                model, mujoco.mjtObj.mjOBJ_BODY, f"bubble_{i}_{j}")] for j in range(n_pool)])
+        for plume in scenario.bubble_plumes:
             expected = plume.rate_hz * duration_s
             gaps = rng.exponential(1.0 / plume.rate_hz, int(expected + 6 * math.sqrt(expected)
                                                                 + 20))
@@ -63,32 +61,33 @@ class Occluders:
             release = release[release < duration_s]
             n = release.size
             self.plumes.append(_Plume(
-                mocap=mocap, release_s=release,
+                radius_m=plume.radius_m, release_s=release,
                 offset_m=rng.normal(0.0, 2.0 * plume.radius_m, (n, 2)),
                 lateral_m_s=rng.normal(0.0, plume.spread_m_s, (n, 2)),
                 rise_m_s=terminal_velocity_m_s(plume.radius_m),
                 origin=np.asarray(plume.position_m, dtype=float),
                 top_z_m=scenario.water.surface_z_m))
         self.active = bool(len(self.obstacles) or self.plumes)
+        #: The live bubbles after the last :meth:`update`: centres (n, 3) m, radii (n,) m.
+        self.spheres: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 3)), np.zeros(0))
 
     def update(self, t: float, data: mujoco.MjData) -> None:
-        """Place every obstacle and bubble for time t."""
+        """Place every obstacle (mocap) and bubble (:attr:`spheres`) for time t."""
         for obstacle, mocap in zip(self.obstacles, self.obstacle_mocap, strict=True):
             position = obstacle_position(obstacle, t)
             data.mocap_pos[mocap] = position if position is not None else (0, 0, PARKED_Z_M)
-        for plume in self.plumes:
-            self._place_bubbles(plume, t, data)
+        if self.plumes:
+            parts = [self._bubbles(plume, t) for plume in self.plumes]
+            self.spheres = (np.concatenate([c for c, _ in parts]),
+                            np.concatenate([r for _, r in parts]))
 
-    def _place_bubbles(self, plume: _Plume, t: float, data: mujoco.MjData) -> None:
+    def _bubbles(self, plume: _Plume, t: float) -> tuple[np.ndarray, np.ndarray]:
         released = int(np.searchsorted(plume.release_s, t, side="right"))
         age = t - plume.release_s[:released]
         z = plume.origin[2] + plume.rise_m_s * age
         alive = np.flatnonzero(z < plume.top_z_m)
-        if alive.size > plume.mocap.size:
-            alive = alive[-plume.mocap.size:]  # never happens with pool_size's margin
-        xy = (plume.origin[:2] + plume.offset_m[alive]
-              + (plume.lateral_m_s[alive] + self.current[:2]) * age[alive, None])
-        slots = plume.mocap[: alive.size]
-        data.mocap_pos[slots, :2] = xy
-        data.mocap_pos[slots, 2] = z[alive] + self.current[2] * age[alive]
-        data.mocap_pos[plume.mocap[alive.size:]] = (0.0, 0.0, PARKED_Z_M)
+        centres = np.empty((alive.size, 3))
+        centres[:, :2] = (plume.origin[:2] + plume.offset_m[alive]
+                          + (plume.lateral_m_s[alive] + self.current[:2]) * age[alive, None])
+        centres[:, 2] = z[alive] + self.current[2] * age[alive]
+        return centres, np.full(alive.size, plume.radius_m)

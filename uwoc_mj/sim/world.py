@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from uwoc_mj.optics.bubbles import pool_size
 from uwoc_mj.resources import scene_path
 from uwoc_mj.scenario import Scenario
 from uwoc_mj.sim.occluders import PARKED_Z_M, obstacle_position
@@ -97,18 +96,13 @@ def build_spec(scenario: Scenario) -> mujoco.MjSpec:
     spec.option.wind = np.asarray(scenario.water.current_m_s, dtype=float)
     spec.body("tx_hull").pos = np.asarray(scenario.transmitter.position_m, dtype=float)
     spec.body("rx_base").pos = np.asarray(scenario.receiver.position_m, dtype=float)
-    # Obstacles and bubbles are mocap bodies, moved each control period (occluders.py).
+    # Obstacles are mocap bodies, moved each control period (occluders.py); bubbles only
+    # block light and live outside the model (optics/bubbles.py).
     for i, obstacle in enumerate(scenario.obstacles):
         body = spec.worldbody.add_body(name=f"obstacle_{i}", mocap=True,
                                        pos=[0.0, 0.0, PARKED_Z_M])
         body.add_geom(name=f"obstacle_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
                       size=list(obstacle.half_size_m), rgba=[0.45, 0.4, 0.35, 1.0])
-    for i, plume in enumerate(scenario.bubble_plumes):  # pool sizes checked by scenario.py
-        for j in range(pool_size(plume, scenario.water.surface_z_m)):
-            body = spec.worldbody.add_body(name=f"bubble_{i}_{j}", mocap=True,
-                                           pos=[0.0, 0.0, PARKED_Z_M])
-            body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[plume.radius_m, 0, 0],
-                          contype=0, conaffinity=0, rgba=[0.85, 0.95, 1.0, 0.5])
     if scenario.receiver.mount == "floating":
         # A free, neutrally buoyant hull; its station-keeping thrusters are a soft weld to the
         # start pose (a PD hold that MuJoCo's solver applies every step, implicitly).
