@@ -51,7 +51,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import optimize, special, stats
+from scipy import special  # optimize is imported where used: it costs 0.2 s at start-up
 
 from uwoc_mj.optics.beams import lambertian_order
 
@@ -314,7 +314,7 @@ def required_snr(target_ber: float) -> float:
     """Peak-signal SNR at which ``ber_ook`` equals target_ber: (2 Q^-1(BER))^2."""
     if not 0.0 < target_ber < 0.5:
         raise ValueError(f"target_ber must be in (0, 0.5), got {target_ber!r}")
-    return float((2.0 * stats.norm.isf(target_ber)) ** 2)
+    return float((2.0 * -special.ndtri(target_ber)) ** 2)  # Q^-1(p) = -Phi^-1(p)
 
 
 def achievable_rate_bps(pd: Photodetector, snr_linear: Any) -> Any:
@@ -374,4 +374,6 @@ def distance_for_ber_m(tx: Transmitter, pd: Photodetector, attenuation_per_m: fl
     lo, hi = bracket_m
     if not excess(lo) > 0.0 > excess(hi):
         raise ValueError(f"BER {target_ber} is not crossed between {lo} m and {hi} m")
+    from scipy import optimize
+
     return float(optimize.brentq(excess, lo, hi, xtol=1e-9, rtol=1e-12))

@@ -30,7 +30,6 @@ import math
 
 import mujoco
 import numpy as np
-import scipy.optimize
 
 from uwoc_mj.scenario import Drift, Scenario
 from uwoc_mj.sim.world import Ids
@@ -52,6 +51,8 @@ def wave_number(period_s: float, depth_m: float) -> float:
     """k from the linear dispersion relation w^2 = g k tanh(k h)."""
     omega = 2.0 * math.pi / period_s
     deep = omega * omega / GRAVITY_M_S2
+    import scipy.optimize  # here: importing it costs 0.2 s of every run's start-up
+
     return scipy.optimize.brentq(
         lambda k: GRAVITY_M_S2 * k * math.tanh(k * depth_m) - omega * omega,
         1e-9, 10.0 * deep + 10.0)
