@@ -110,3 +110,15 @@ def test_an_unknown_camera_fails_before_the_run_writes_anything(tmp_path, capsys
     err = capsys.readouterr().err
     assert "'drone'" in err and "overview" in err
     assert not (out / "metrics.json").exists()
+
+
+def test_bubbles_are_recorded_as_points_at_every_frame(tmp_path):
+    out = tmp_path / "run"
+    plume = ('[water]\nsurface_z_m = 4.0\n[[bubble_plumes]]\nposition_m = [2.5, 0.0, 0.0]\n'
+             'rate_hz = 20.0\nradius_m = 0.003\n')
+    path = tmp_path / "bubbles.toml"
+    path.write_text(plume)
+    assert main(["run", str(path), "--out", str(out), "--duration-s", "2", "--rerun"]) == 0
+    _, counts, static = _rows(out / "recording.rrd")
+    assert counts["/world/bubbles"] == 2 * 30 + 1 and "/world/bubbles" in static  # colour
+    assert counts["/world/beam"] == 2 * 30 + 1

@@ -207,29 +207,33 @@ def _log_poses(rec: rr.RecordingStream, model: mujoco.MjModel, times: np.ndarray
     rec.log("world/tx_path", rr.LineStrips3D([xpos[:, tx]], colors=[[255, 170, 60, 200]],
                                              radii=[0.004]), static=True)
     rows = np.maximum(trace_rows(trace["t_s"], times), 0)  # the row in force, as in videos
+    strips, colors, counts = [], [], []
     for i in range(n):
-        rec.set_time(TIMELINE, duration=float(times[i]))
         a, b = ends[i]
         if trace["los"][rows[i]] > 0.5:
-            strips = [[a, b]]
             rgb = power_rgb(relative_power(trace["pointing_loss_db"][rows[i]]))  # as in videos
-            colors = [[int(round(255 * c)) for c in rgb] + [230]]
-        else:
+            strips.append([a, b])
+            colors.append([int(round(255 * c)) for c in rgb] + [230])
+            counts.append(1)
+        else:  # blocked: two short red stubs with a gap
             direction = b - a
-            strips = [[a, a + 0.35 * direction], [a + 0.65 * direction, b]]
-            colors = [[230, 40, 40, 230], [230, 40, 40, 230]]
-        rec.log("world/beam", rr.LineStrips3D(strips, colors=colors, radii=[0.01]))
-    rec.reset_time()
+            strips += [[a, a + 0.35 * direction], [a + 0.65 * direction, b]]
+            colors += [[230, 40, 40, 230], [230, 40, 40, 230]]
+            counts.append(2)
+    rec.send_columns("world/beam", indexes=index, columns=rr.LineStrips3D.columns(
+        strips=strips, colors=colors, radii=[0.01] * len(strips)).partition(counts))
 
 
 def _log_bubbles(rec: rr.RecordingStream, times: np.ndarray,
                  spheres: list[tuple[np.ndarray, np.ndarray]]) -> None:
     """Bubbles (not in the model) as points with their radii, one set per frame."""
-    for time_s, (centres, radii) in zip(times, spheres, strict=True):
-        rec.set_time(TIMELINE, duration=float(time_s))
-        rec.log("world/bubbles", rr.Points3D(centres, radii=radii,
-                                             colors=[[215, 240, 255, 140]]))
-    rec.reset_time()
+    counts = [r.size for _, r in spheres]
+    rec.send_columns("world/bubbles", indexes=[rr.TimeColumn(TIMELINE, duration=times)],
+                     columns=rr.Points3D.columns(
+                         positions=np.concatenate([c for c, _ in spheres]),
+                         radii=np.concatenate([r for _, r in spheres])).partition(counts))
+    rec.log("world/bubbles", rr.Points3D.from_fields(colors=[[215, 240, 255, 140]]),
+            static=True)
 
 
 def _log_signals(rec: rr.RecordingStream, trace: dict[str, np.ndarray],
