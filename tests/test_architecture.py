@@ -83,7 +83,8 @@ def read_imports(sources: dict[str, str]) -> dict[str, list[tuple[str, bool]]]:
 
 def room(module: str) -> str | None:
     parts = module.split(".")
-    return parts[1] if len(parts) > 2 or (len(parts) == 2 and parts[1] in SUBPACKAGES) else None
+    rooms = (*SUBPACKAGES, "api")
+    return parts[1] if len(parts) > 2 or (len(parts) == 2 and parts[1] in rooms) else None
 
 
 def layer_violations(graph: dict[str, list[tuple[str, bool]]]) -> list[str]:
@@ -92,7 +93,10 @@ def layer_violations(graph: dict[str, list[tuple[str, bool]]]) -> list[str]:
         here = room(module)
         for target, _ in edges:
             there = room(target)
-            if module in ORCHESTRATION:
+            if module in ORCHESTRATION or here == "api":
+                continue
+            if there == "api":
+                problems.append(f"{module} imports {target}: only uwoc_mj exports the API")
                 continue
             if target in ORCHESTRATION:
                 problems.append(f"{module} imports the orchestration module {target}")

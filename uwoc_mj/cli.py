@@ -1,4 +1,5 @@
-"""The ``uwoc-mj`` command: ``run``, ``paper``, ``bench``.
+"""The ``uwoc-mj`` command: ``run``, ``render``, ``plot``, ``sweep``, ``bench``, ``paper``,
+``scenarios``, ``export``.
 
 Exit status: 0 done; 2 bad input (a message naming the file, the key and what was expected, no
 traceback); 1 anything else.
@@ -48,9 +49,9 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 def _load_scenario(args: argparse.Namespace):
     from uwoc_mj import scenario as sc
-    from uwoc_mj.resources import default_scenario_path
+    from uwoc_mj.resources import default_scenario_path, find_scenario
 
-    path = Path(args.scenario) if args.scenario else default_scenario_path()
+    path = find_scenario(args.scenario) if args.scenario else default_scenario_path()
     loaded = sc.load(path)
     return sc.with_overrides(loaded, seed=args.seed, controller=getattr(args, "controller", None),
                              duration_s=args.duration_s, where=f"{path} (with command-line flags)")
@@ -219,12 +220,51 @@ def _add_scenario_args(p: argparse.ArgumentParser, duration_help: str) -> None:
     p.add_argument("--duration-s", type=float, help=duration_help)
 
 
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from uwoc_mj.resources import shipped_scenarios
+
+    shipped = shipped_scenarios()
+    width = max(len(name) for name in shipped)
+    for name, description in shipped.items():
+        print(f"{name:<{width}}  {description}")
+    print(f"\nrun one by name from any folder: uwoc-mj run {next(iter(shipped))}")
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.resources import find_scenario
+    from uwoc_mj.sim.world import World, export_xml
+
+    out = Path(args.out)
+    if out.exists():
+        raise UserInputError(f"{out}: --out: the file exists; choose another name")
+    if not out.parent.is_dir():
+        raise UserInputError(f"{out}: --out: the folder {out.parent} does not exist")
+    xml = export_xml(World(sc.load(find_scenario(args.scenario))))
+    partial = out.with_name(out.name + ".partial")
+    partial.write_text(xml)
+    os.replace(partial, out)
+    print(f"wrote {out}; view it with: python -m mujoco.viewer --mjcf {out} "
+          "(keyframe 'scenario' is the start state)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="uwoc-mj",
         description="Beam alignment between two underwater robots in MuJoCo (EKF + LQR).",
     )
+    from uwoc_mj import __version__
+
+    parser.add_argument("--version", action="version", version=f"uwoc-mj {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+    scenarios = sub.add_parser("scenarios", help="list the shipped scenarios (run them by name)")
+    scenarios.set_defaults(func=_cmd_scenarios)
+    export = sub.add_parser("export", help="a scenario's compiled world as MJCF for the viewer")
+    export.add_argument("scenario", help="a shipped scenario's name or a .toml file")
+    export.add_argument("--out", required=True, help="the .xml file to write (not overwritten)")
+    export.set_defaults(func=_cmd_export)
     paper = sub.add_parser("paper", help="reproduce the paper's Section 4 in its abstract model")
     paper.add_argument("--out", default="paper", help="output folder (default: ./paper)")
     paper.add_argument("--seeds", type=_positive_int, default=20,

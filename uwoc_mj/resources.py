@@ -37,6 +37,39 @@ def default_scenario_path() -> Path:
     return scenarios_dir() / "default.toml"
 
 
+def shipped_scenarios() -> dict[str, str]:
+    """Shipped scenario names with their one-line descriptions: the first sentence of each
+    file's opening comment (at most 110 characters)."""
+    found = {}
+    for path in sorted(scenarios_dir().glob("*.toml")):
+        words = []
+        for line in path.read_text(encoding="utf-8").splitlines():
+            if not line.startswith("#"):
+                break
+            words.append(line.lstrip("#").strip())
+        text = " ".join(words)
+        end = text.find(". ")
+        sentence = text[: end + 1] if end >= 0 else text
+        found[path.stem] = sentence if len(sentence) <= 110 else sentence[:107].rstrip() + "..."
+    return found
+
+
+def find_scenario(text: str) -> Path:
+    """A scenario file: ``text`` as a path if it is one, else the shipped scenario of that
+    name (``two_axis`` or ``two_axis.toml``). Raises UserInputError naming the choices."""
+    from uwoc_mj.errors import UserInputError
+
+    path = Path(text)
+    if path.exists():
+        return path
+    shipped = scenarios_dir() / (path.name if path.suffix == ".toml" else f"{path.name}.toml")
+    if path.parent == Path(".") and shipped.is_file():
+        return shipped
+    names = ", ".join(shipped_scenarios())
+    raise UserInputError(f"{text}: no such scenario file, and no shipped scenario of that name "
+                         f"(shipped: {names})")
+
+
 def lazy_exports(package: str, exports: dict[str, str]) -> tuple[Callable, list[str]]:
     """A subpackage's ``__getattr__`` and ``__all__`` for names imported on first use (PEP 562).
 

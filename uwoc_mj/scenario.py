@@ -306,6 +306,13 @@ class Scenario:
     obstacles: tuple[Obstacle, ...] = _f(())
     bubble_plumes: tuple[BubblePlume, ...] = _f(())
 
+    def with_(self, values: dict | None = None, /, **keys) -> Scenario:
+        """A copy with dotted keys changed and validated: ``s.with_({"water.preset": "coastal"})``
+        or ``s.with_(water__preset="coastal", seed=3)`` (``__`` stands for a dot)."""
+        table = dict(values or {})
+        table.update({key.replace("__", "."): value for key, value in keys.items()})
+        return with_dotted(self, table, where="Scenario.with_()")
+
     def resolved(self) -> Scenario:
         """The same scenario with what is used written out: the attenuation, the aperture,
         the lens of a lens or quadrant receiver, the divergence of a Gaussian beam."""
@@ -504,6 +511,23 @@ def load(path: str | Path) -> Scenario:
     return from_dict(table, str(path))
 
 
+def with_dotted(s: Scenario, values: dict, where: str = "overrides") -> Scenario:
+    """``s`` with dotted keys set (``{"water.preset": "clear_ocean", "seed": 3}``), validated
+    like file values: an unknown key or a bad value raises UserInputError naming it."""
+    table = to_dict(s)
+    for dotted, value in values.items():
+        parts = str(dotted).split(".")
+        node = table
+        for depth, part in enumerate(parts[:-1]):
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise UserInputError(f"{where}: {'.'.join(parts[:depth + 1])}: is not a table, "
+                                     f"so {dotted!r} cannot be set")
+            node = child
+        node[parts[-1]] = _plain(value)
+    return from_dict(table, where)
+
+
 def with_overrides(s: Scenario, *, seed: int | None = None, controller: str | None = None,
                    duration_s: float | None = None, where: str = "command line") -> Scenario:
     """Apply CLI overrides, validated like file values."""
@@ -540,8 +564,10 @@ def _plain(value):
     """Tuples (nested) as lists, dataclasses as tables."""
     if dataclasses.is_dataclass(value):
         return to_dict(value)
-    if isinstance(value, tuple):
+    if isinstance(value, (tuple, list)):
         return [_plain(v) for v in value]
+    if hasattr(value, "tolist"):  # numpy arrays and scalars
+        return _plain(value.tolist())
     return value
 
 

@@ -133,7 +133,8 @@ class World:
 
     def __init__(self, scenario: Scenario) -> None:
         self.scenario = scenario
-        self.model = build_spec(scenario).compile()
+        self.spec = build_spec(scenario)
+        self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.ids = Ids.resolve(self.model, len(scenario.obstacles))
         self.steps_per_period = steps_per_period(scenario.controller.period_s,
@@ -174,6 +175,21 @@ class World:
             mocap = m.body_mocapid[m.geom_bodyid[self.ids.obstacle_geoms[i]]]
             d.mocap_pos[mocap] = position if position is not None else (0, 0, PARKED_Z_M)
         mujoco.mj_forward(m, d)
+
+
+def export_xml(world: World) -> str:
+    """The compiled world of a scenario as MJCF that loads on its own (``python -m
+    mujoco.viewer --mjcf FILE``), with the scenario's start state as keyframe "scenario"."""
+    spec = world.spec.copy()
+    n_keys = len(spec.keys)
+    key = spec.add_key(name="scenario", qpos=world.start_qpos.tolist(),
+                       ctrl=world.data.ctrl.tolist(), mpos=world.data.mocap_pos.ravel().tolist())
+    if world.scenario.receiver.mount == "floating":  # the home key does not fit a free base
+        for old in list(spec.keys)[:n_keys]:
+            spec.delete(old)
+    del key
+    spec.compile()
+    return spec.to_xml()
 
 
 def steps_per_period(period_s: float, timestep_s: float) -> int:

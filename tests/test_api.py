@@ -1,0 +1,88 @@
+"""The library: simulate in memory, results equal to the CLI's, and docs/api.md's examples."""
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import uwoc_mj
+from uwoc_mj.cli import main
+from uwoc_mj.errors import UserInputError
+
+DOCS = Path(__file__).resolve().parent.parent / "docs" / "api.md"
+TIMING = {"wall_time_s", "realtime_factor"}
+
+
+def test_docs_api_examples_run():
+    """Every python block of docs/api.md, in order, in one namespace."""
+    namespace: dict = {}
+    blocks = re.findall(r"```python\n(.*?)```", DOCS.read_text(), flags=re.S)
+    assert len(blocks) >= 3
+    for block in blocks:
+        exec(compile(block, str(DOCS), "exec"), namespace)  # noqa: S102 - our own docs
+
+
+def test_simulate_matches_the_cli_run_folder(tmp_path):
+    out = tmp_path / "cli"
+    assert main(["run", "two_axis", "--out", str(out), "--seed", "4", "--duration-s", "6"]) == 0
+    result = uwoc_mj.simulate("two_axis", seed=4, duration_s=6.0)
+    stored = json.loads((out / "metrics.json").read_text())
+    mine = json.loads(json.dumps({k: v for k, v in result.metrics.items()}, default=float))
+    for key, value in stored.items():
+        if key not in TIMING:
+            assert mine[key] == value or (value is None and mine[key] != mine[key]), key
+    saved = result.save(tmp_path / "lib")
+    assert (saved / "trace.csv").read_bytes() == (out / "trace.csv").read_bytes()
+    assert (saved / "scenario.toml").read_bytes() == (out / "scenario.toml").read_bytes()
+
+
+def test_sources_overrides_and_errors():
+    from_dict = uwoc_mj.simulate({"duration_s": 1.0, "water": {"preset": "pure_sea"}})
+    assert from_dict.scenario.water.preset == "pure_sea" and from_dict.trace.rows == 10
+    path = uwoc_mj.load_scenario("default").with_(duration_s=1.5)
+    assert uwoc_mj.simulate(path).trace.rows == 15
+    assert set(uwoc_mj.scenarios()) >= {"default", "two_axis", "laser_narrow_fov"}
+    assert all(uwoc_mj.scenarios().values()), "every shipped scenario has a description"
+    with pytest.raises(UserInputError, match="did you mean 'water.preset'"):
+        uwoc_mj.simulate(overrides={"water.presett": "coastal"})
+    with pytest.raises(UserInputError, match="controller.kind"):
+        uwoc_mj.simulate(controller="mpc")
+    with pytest.raises(UserInputError, match="no shipped scenario"):
+        uwoc_mj.load_scenario("no_such_scenario")
+    with pytest.raises(UserInputError, match="command"):
+        uwoc_mj.simulate(duration_s=1.0, controller_object=object())
+
+
+def test_trace_columns_are_read_only_arrays_and_name_their_keys():
+    result = uwoc_mj.simulate(duration_s=1.0)
+    assert result.trace["t_s"].shape == (10,)
+    with pytest.raises(ValueError):
+        result.trace["t_s"][0] = 1.0
+    with pytest.raises(KeyError, match="not a trace column"):
+        result.trace["phi"]
+    assert np.all(np.diff(result.trace["t_s"]) > 0)
+
+
+def test_cli_lists_runs_by_name_and_exports_a_world_that_loads_alone(tmp_path, capsys,
+                                                                      monkeypatch):
+    import mujoco
+
+    monkeypatch.chdir(tmp_path)  # names work from any folder
+    assert main(["scenarios"]) == 0
+    listed = capsys.readouterr().out
+    assert "two_axis" in listed and "laser_narrow_fov" in listed
+    assert main(["run", "still_water", "--duration-s", "0.5", "--out", "r"]) == 0
+    assert json.loads((tmp_path / "r" / "metrics.json").read_text())["name"] == "still_water"
+    assert main(["run", "nonesuch"]) == 2
+    assert "no shipped scenario" in capsys.readouterr().err
+    assert main(["export", "blockage", "--out", "world.xml"]) == 0
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "world.xml"))
+    assert model.nmocap == 2  # the scenario's two obstacles are in the exported world
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "scenario")
+    assert key >= 0 and model.opt.timestep == 0.002
+    assert main(["export", "blockage", "--out", "world.xml"]) == 2  # never overwritten
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0 and uwoc_mj.__version__ in capsys.readouterr().out

@@ -1,0 +1,175 @@
+"""uwoc-mj as a library: run a scenario in memory and get its metrics and trace back.
+
+    import uwoc_mj
+    result = uwoc_mj.simulate("default", seed=3, overrides={"water.preset": "clear_ocean"})
+    result.metrics["rmse_phi_deg"], result.trace["phi_rad"]
+    result.save("runs/mine")          # the ordinary run folder, as `uwoc-mj run` writes it
+
+Nothing is written unless asked. ``Result.metrics`` is the dict of metrics.json, with the same
+values as a `uwoc-mj run` of the same resolved scenario, except the timing keys
+(``wall_time_s``, ``realtime_factor``). The same scenario and seed give the same trace, bit for
+bit. A user's own controller (``command(x_hat) -> u`` and ``reset()``, the interface of
+``tracking/control.py``) closes the loop with ``simulate(..., controller_object=obj)``:
+docs/api.md has an example that reproduces the built-in LQR.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from uwoc_mj import metrics as run_metrics
+from uwoc_mj.errors import UserInputError
+from uwoc_mj.outputs import rundir
+from uwoc_mj.resources import find_scenario, shipped_scenarios
+from uwoc_mj.scenario import Scenario, dumps, from_dict, load, to_dict, with_dotted
+from uwoc_mj.sim.loop import TRACE_COLUMNS, ClosedLoop, FrameLog, Trace
+from uwoc_mj.sim.world import World
+
+ScenarioSource = str | Path | Mapping | Scenario
+
+
+def scenarios() -> dict[str, str]:
+    """The shipped scenarios: name -> one-line description."""
+    return shipped_scenarios()
+
+
+def load_scenario(source: ScenarioSource) -> Scenario:
+    """A scenario from a shipped name (``"default"``), a path, a dict in the TOML's shape, or a
+    :class:`~uwoc_mj.scenario.Scenario` (returned as it is). Validated like a file."""
+    if isinstance(source, Scenario):
+        return source
+    if isinstance(source, Mapping):
+        return from_dict(dict(source), "<dict>")
+    if isinstance(source, (str, Path)):
+        return load(find_scenario(str(source)))
+    raise UserInputError(f"scenario: expected a name, a path, a dict or a Scenario, got "
+                         f"{type(source).__name__}")
+
+
+class Columns(Mapping):
+    """A run's trace: columns by name (numpy arrays, one row per control step)."""
+
+    def __init__(self, trace: Trace) -> None:
+        self._data = trace.filled.copy()
+        self._data.setflags(write=False)
+        self._index = {name: i for i, name in enumerate(TRACE_COLUMNS)}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self._index:
+            raise KeyError(f"{name!r}: not a trace column (columns: {', '.join(self._index)})")
+        return self._data[:, self._index[name]]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._index)
+
+    def __len__(self) -> int:
+        return len(self._index)
+
+    @property
+    def rows(self) -> int:
+        return self._data.shape[0]
+
+    def to_pandas(self):
+        """The trace as a pandas DataFrame (pandas is optional: ``pip install pandas``)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Columns.to_pandas needs pandas: pip install pandas") from None
+        return pd.DataFrame({name: self[name] for name in self})
+
+
+@dataclass(frozen=True)
+class Result:
+    """One simulated run, in memory."""
+
+    scenario: Scenario  # resolved: every default filled in
+    metrics: dict
+    trace: Columns
+    _trace: Trace
+    _world: World
+
+    def save(self, out_dir: str | Path) -> Path:
+        """Write the ordinary run folder (scenario.toml, trace.csv, metrics.json)."""
+        out = rundir.prepare_run_dir(Path(out_dir))
+        rundir.write_atomic(out / "scenario.toml", dumps(self.scenario))
+        rundir.write_trace_csv(out / "trace.csv", self._trace)
+        rundir.write_metrics(out / "metrics.json", self.metrics)
+        return out
+
+    def _frames(self, fps: float) -> FrameLog:
+        """Re-simulate with frames recorded (the same numbers: sinks never change the run)."""
+        frames = FrameLog(fps)
+        loop = ClosedLoop(self._world, np.random.default_rng(self.scenario.seed))
+        loop.run(frames=frames)
+        return frames
+
+    def video(self, path: str | Path, *, fps: float = 30.0, width: int = 1280,
+              height: int = 720, camera: str = "overview", shadows: bool = False,
+              crf: int = 23) -> Path:
+        """Render an H.264 video of the run (as ``uwoc-mj run --video``)."""
+        from uwoc_mj.outputs import video
+
+        frames = self._frames(fps)
+        times, qpos = frames.arrays()
+        columns = {name: self.trace[name] for name in TRACE_COLUMNS}
+        video.render_video(self._world.model, times, qpos, columns, Path(path), camera=camera,
+                           width=width, height=height, fps=fps, shadows=shadows,
+                           mocap_pos=frames.mocap_array(), crf=crf, spheres=frames.spheres)
+        return Path(path)
+
+    def recording(self, path: str | Path, *, fps: float = 30.0) -> Path:
+        """Write a Rerun recording of the run (as ``uwoc-mj run --rerun``)."""
+        from uwoc_mj.outputs.recording import write_recording
+
+        frames = self._frames(fps)
+        columns = {name: self.trace[name] for name in TRACE_COLUMNS}
+        write_recording(Path(path), self._world.model, self.scenario, *frames.arrays(),
+                        columns, frames.mocap_array(), frames.spheres)
+        return Path(path)
+
+
+def simulate(scenario: ScenarioSource = "default", *, seed: int | None = None,
+             controller: str | None = None, duration_s: float | None = None,
+             overrides: Mapping[str, object] | None = None,
+             controller_object=None) -> Result:
+    """Run ``scenario`` in memory; write nothing.
+
+    ``seed``, ``controller`` (a built-in kind) and ``duration_s`` override the scenario's;
+    ``overrides`` sets any dotted key (``{"water.preset": "clear_ocean"}``), validated like a
+    file value. ``controller_object`` replaces the built-in controller on every axis with a
+    user's object that has ``command(x_hat) -> u`` and ``reset()`` (tracking/control.py's
+    interface, the paper's units: x_hat = [x1 V, phi deg, phi change per period deg], u in
+    deg per period per period).
+    """
+    s = load_scenario(scenario)
+    table = {}
+    if seed is not None:
+        table["seed"] = seed
+    if controller is not None:
+        table["controller.kind"] = controller
+    if duration_s is not None:
+        table["duration_s"] = duration_s
+    table.update(overrides or {})
+    if table:
+        s = with_dotted(s, table, where="simulate()")
+    world = World(s)
+    loop = ClosedLoop(world, np.random.default_rng(s.seed))
+    if controller_object is not None:
+        for required in ("command", "reset"):
+            if not callable(getattr(controller_object, required, None)):
+                raise UserInputError(f"controller_object: expected a {required}() method")
+        loop.controllers = [controller_object] * len(loop.controllers)
+    started = time.perf_counter()
+    trace = loop.run()
+    wall = time.perf_counter() - started
+    values = run_metrics.compute(trace, s, wall, float(world.data.time), complete=True)
+    return Result(scenario=s.resolved(), metrics=values, trace=Columns(trace), _trace=trace,
+                  _world=world)
+
+
+__all__ = ["Columns", "Result", "load_scenario", "scenarios", "simulate", "to_dict"]
