@@ -33,37 +33,67 @@ def _shade_outages(ax, t: np.ndarray, los: np.ndarray) -> None:
                    label="line of sight blocked" if start == edges[0] else None)
 
 
+def _steady_limits(ax, *series: np.ndarray) -> None:
+    """An idle panel (its data constant to 1e-9 of its size) keeps a readable scale instead of
+    autoscaling to floating-point noise."""
+    values = np.concatenate([np.asarray(s, dtype=float).ravel() for s in series])
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return
+    centre, spread = float(np.mean(values)), float(np.ptp(values))
+    if spread <= 1e-9 * max(1.0, abs(centre)):
+        pad = max(1e-3 * abs(centre), 1.0 if abs(centre) < 1e-6 else 0.0, 1e-6)
+        ax.set_ylim(centre - pad, centre + pad)
+
+
 def states_figure(trace: dict, scenario: Scenario, path: Path) -> None:
     t = trace["t_s"]
-    fig, axes = plt.subplots(5, 1, figsize=(8, 11), sharex=True)
+    two_axes = "tilt" in scenario.receiver.axes and "tilt_hat_rad" in trace
+    rows = 6 if two_axes else 5
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 2.2 * rows), sharex=True)
     band = scenario.metrics.settle_band_deg
-    ax = axes[0]
-    ax.plot(t, np.degrees(trace["phi_rad"]), color="tab:blue", lw=1.3, label="φ true")
-    ax.plot(t, np.degrees(trace["phi_hat_rad"]), color="tab:orange", lw=1.0, ls="--",
-            label="φ̂ (EKF)")
+    panel = iter(axes)
+    ax = next(panel)
+    phi, phi_hat = np.degrees(trace["phi_rad"]), np.degrees(trace["phi_hat_rad"])
+    ax.plot(t, phi, color="tab:blue", lw=1.3, label="φ true")
+    ax.plot(t, phi_hat, color="tab:orange", lw=1.0, ls="--", label="φ̂ (estimate)")
     ax.axhspan(-band, band, color="tab:green", alpha=0.08, label=f"±{band:g}° settle band")
     ax.set_ylabel("pan misalignment φ (deg)")
-    ax = axes[1]
-    ax.plot(t, trace["x1"], color="tab:blue", lw=1.3, label="x1 true")
-    ax.plot(t, trace["x1_hat"], color="tab:orange", lw=1.0, ls="--", label="x̂1 (EKF)")
-    ax.set_ylabel("x1 = C_p I(θ) e^{-cd}/d² (V)")
-    ax = axes[2]
+    _steady_limits(ax, phi, phi_hat)
+    if two_axes:
+        ax = next(panel)
+        tilt, tilt_hat = np.degrees(trace["tilt_rad"]), np.degrees(trace["tilt_hat_rad"])
+        ax.plot(t, tilt, color="tab:blue", lw=1.3, label="tilt true")
+        ax.plot(t, tilt_hat, color="tab:orange", lw=1.0, ls="--", label="tilt (estimate)")
+        ax.axhspan(-band, band, color="tab:green", alpha=0.08)
+        ax.set_ylabel("tilt misalignment (deg)")
+        _steady_limits(ax, tilt, tilt_hat)
+    ax = next(panel)
+    ax.plot(t, trace["x1"], color="tab:blue", lw=1.3, label="$x_1$ true")
+    ax.plot(t, trace["x1_hat"], color="tab:orange", lw=1.0, ls="--", label="$\\hat{x}_1$")
+    ax.set_ylabel(r"$x_1 = C_p\,I(\theta)\,e^{-cd}/d^2$ (V)")
+    _steady_limits(ax, trace["x1"], trace["x1_hat"])
+    ax = next(panel)
     ax.plot(t, trace["v_d"], color="tab:purple", lw=0.8, label="V_d measured")
     _shade_outages(ax, t, trace["los"])
     ax.set_ylabel("V_d (V)")
-    ax = axes[3]
+    _steady_limits(ax, trace["v_d"])
+    ax = next(panel)
     loss = trace.get("pointing_loss_db", np.full_like(t, np.nan))  # runs before the column
     ax.plot(t, loss, color="tab:red", lw=0.9,
             label="pointing loss (scan included)")
     _shade_outages(ax, t, trace["los"])
     ax.set_ylabel("pointing loss (dB)")
-    ax.set_ylim(bottom=0.0)
-    ax = axes[4]
+    ax.set_ylim(bottom=0.0, top=max(0.01, float(np.nanmax(loss)) * 1.1)
+                if np.any(np.isfinite(loss)) else None)
+    ax = next(panel)
     ax.plot(t, np.degrees(trace["gimbal_rate_cmd_rad_s"]), color="tab:red", lw=1.0,
             label="commanded")
     ax.plot(t, np.degrees(trace["gimbal_rate_rad_s"]), color="k", lw=0.7, alpha=0.7,
             label="actual")
     ax.set_ylabel("gimbal pan rate (deg/s)")
+    _steady_limits(ax, np.degrees(trace["gimbal_rate_cmd_rad_s"]),
+                   np.degrees(trace["gimbal_rate_rad_s"]))
     ax.set_xlabel("simulated time (s)")
     for ax in axes:
         ax.grid(alpha=0.3)

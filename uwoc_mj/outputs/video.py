@@ -9,7 +9,10 @@ model's cameras, and the optical link is added on top:
   ``t_s`` <= the frame's time), V_d / max(V_d of the run) through dark blue -> cyan -> yellow;
   when that step's line of sight was blocked (``los`` = 0) there is no beam, only a short red
   stub at the LED;
-- a text box, top left: simulated time, pan misalignment phi (deg), V_d (V), link UP/BLOCKED.
+- the gimbal's pointing axis (site ``rx_boresight``, scan excluded), a thin white line as long
+  as the link, so that a misalignment shows as the angle between it and the beam;
+- a text box, top left: simulated time, pan misalignment phi (deg), V_d (V), pointing loss
+  (dB), link UP/BLOCKED.
 
 Rendering is offscreen only. MuJoCo picks its GL backend from ``MUJOCO_GL`` when ``mujoco`` is
 first imported: ``gl.select_gl_backend_env`` (imports nothing from mujoco; call it first)
@@ -52,6 +55,7 @@ if TYPE_CHECKING:  # mujoco is imported lazily: select_gl_backend_env must run b
 TRACE_KEYS = ("t_s", "v_d", "phi_rad", "los", "pointing_loss_db")
 LED_SITE = "tx_led"
 PHOTODIODE_SITE = "rx_photodiode"
+BORESIGHT_SITE = "rx_boresight"
 
 # Beam look, world metres: a bright core inside a faint glow; a red stub when blocked.
 _CORE_RADIUS_M = 0.015
@@ -60,6 +64,8 @@ _CORE_ALPHA, _GLOW_ALPHA = 0.95, 0.35
 _STUB_LENGTH_M = 0.3
 _STUB_RGBA = (0.95, 0.1, 0.1, 0.9)
 _BUBBLE_RGBA = (0.85, 0.95, 1.0, 0.5)
+_BORESIGHT_RADIUS_M = 0.004
+_BORESIGHT_RGBA = (1.0, 1.0, 1.0, 0.55)
 # Received power colormap: fraction of the run's highest V_d -> RGB (0..1).
 _CMAP_AT = (0.0, 0.5, 1.0)
 _CMAP_RGB = ((0.05, 0.15, 0.55), (0.0, 0.85, 1.0), (1.0, 0.95, 0.15))
@@ -111,6 +117,7 @@ class FrameRenderer:
         self.data = mujoco.MjData(model)
         self._led = _site_id(model, LED_SITE)
         self._photodiode = _site_id(model, PHOTODIODE_SITE)
+        self._boresight = _site_id(model, BORESIGHT_SITE)
         self._rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
         self._renderer = _make_renderer(model, self.width, self.height)
         flags = self._renderer.scene.flags
@@ -146,11 +153,20 @@ class FrameRenderer:
         self._renderer.update_scene(d, camera=self.camera_id)
         if spheres is not None:
             self._add_spheres(*spheres)
+        self._add_boresight()
         self._add_beam(row)
         self._renderer.render(out=self._rgb)
         image = cv2.cvtColor(self._rgb, cv2.COLOR_RGB2BGR)
         _draw_text_box(image, self._text_lines(time_s, row))
         return image
+
+    def _add_boresight(self) -> None:
+        """The gimbal's pointing axis (scan excluded) as a thin white line as long as the link:
+        beside the beam it shows the misalignment."""
+        start = self.data.site_xpos[self._boresight].copy()
+        axis = self.data.site_xmat[self._boresight].reshape(3, 3)[:, 2]
+        length = float(np.linalg.norm(self.data.site_xpos[self._led] - start))
+        self._add_capsule(start, start + axis * length, _BORESIGHT_RADIUS_M, _BORESIGHT_RGBA)
 
     def _add_beam(self, row: int) -> None:
         if row < 0:
