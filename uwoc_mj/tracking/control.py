@@ -132,3 +132,80 @@ DEFAULT_GAINS: dict[str, dict] = {
 
 #: Fig. 8's variant: the same PID with a larger integral gain, which overshoots.
 PID_OVERSHOOT_GAINS = {"kp": 0.5, "ki": 0.06, "kd": 0.6}
+
+
+# ---- Issue 10: LQR on a tracker's own model, LQI ----------------------------------------------
+
+
+@dataclass
+class LinearFeedback:
+    """u = -gain . x_hat[indices]: LQR on any state layout (e.g. [phi, phidot, alpha] of a
+    tracker with the target's motion, ``tracking/bearing_ekf``; alpha's gain is the
+    feed-forward of the target's acceleration)."""
+
+    gain: tuple[float, ...]
+    indices: tuple[int, ...] = (1, 2)
+
+    def command(self, x_hat: np.ndarray) -> float:
+        return -float(sum(g * x_hat[i] for g, i in zip(self.gain, self.indices, strict=True)))
+
+    def reset(self) -> None:
+        pass
+
+
+def design_lqr(A: np.ndarray, B: np.ndarray, q_diag, r: float,  # noqa: N803
+               indices: tuple[int, ...] | None = None) -> LinearFeedback:
+    """LQR for x_{k+1} = A x_k + B u_k, Q = diag(q_diag) (zeros allowed for states that are
+    not penalised, e.g. a decaying disturbance), R = r; the controller reads x_hat[indices]
+    (default 1..n, the paper's layout). :func:`dlqr` gives the gain."""
+    A = np.atleast_2d(np.asarray(A, dtype=float))  # noqa: N806
+    n = A.shape[0]
+    K, _, _ = dlqr(A, B, np.diag(as_matrix("q_diag", q_diag, (n,))), np.array([[r]]))  # noqa: N806
+    idx = tuple(range(1, n + 1)) if indices is None else tuple(indices)
+    return LinearFeedback(tuple(float(k) for k in K[0]), idx)
+
+
+def lqi_model(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) augmented with s_{k+1} = s_k + phi_k (phi the first state): LQR with integral
+    action on the pointing error. The integral is the last state."""
+    A = np.atleast_2d(np.asarray(A, dtype=float))  # noqa: N806
+    B = np.atleast_2d(np.asarray(B, dtype=float))  # noqa: N806
+    n = A.shape[0]
+    Aa = np.zeros((n + 1, n + 1))  # noqa: N806
+    Aa[:n, :n] = A
+    Aa[n, 0] = Aa[n, n] = 1.0
+    return Aa, np.vstack([B, np.zeros((1, B.shape[1]))])
+
+
+@dataclass
+class LQI:
+    """LQR with integral action: u = -K [x_hat[indices], s], s_k = sum_{j<=k} phi_hat_j.
+
+    ``gain`` has one entry per index plus the integral's last; ``indices[0]`` is phi.
+    Designed by :func:`design_lqi` on :func:`lqi_model`. ``integral_limit`` (deg periods)
+    bounds s (anti-windup: a lost link must not wind it up)."""
+
+    gain: tuple[float, ...]
+    indices: tuple[int, ...] = (1, 2)
+    integral_limit: float = 200.0
+    _integral: float = field(default=0.0, repr=False)
+
+    def command(self, x_hat: np.ndarray) -> float:
+        lim = self.integral_limit
+        self._integral = min(lim, max(-lim, self._integral + x_hat[self.indices[0]]))
+        state = [x_hat[i] for i in self.indices] + [self._integral]
+        return -float(sum(g * v for g, v in zip(self.gain, state, strict=True)))
+
+    def reset(self) -> None:
+        self._integral = 0.0
+
+
+def design_lqi(A: np.ndarray, B: np.ndarray, q_diag, q_integral: float, r: float,  # noqa: N803
+               indices: tuple[int, ...] | None = None) -> LQI:
+    """LQI: LQR on :func:`lqi_model`(A, B) with Q = diag(q_diag + (q_integral,)), R = r."""
+    Aa, Ba = lqi_model(A, B)  # noqa: N806
+    n = Aa.shape[0] - 1
+    q = tuple(as_matrix("q_diag", q_diag, (n,))) + (float(q_integral),)
+    K, _, _ = dlqr(Aa, Ba, np.diag(q), np.array([[r]]))  # noqa: N806
+    idx = tuple(range(1, n + 1)) if indices is None else tuple(indices)
+    return LQI(tuple(float(k) for k in K[0]), idx)

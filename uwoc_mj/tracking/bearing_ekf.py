@@ -1,0 +1,245 @@
+"""The shared mechanics of the issue-10 trackers: pointing kinematics with a moving target.
+
+The paper's model (eq. 6) lumps the gimbal's rate and the target's motion into one x3. Here
+they are apart, per axis (pan, and tilt when two axes are tracked), in degrees and control
+periods:
+
+    phi_k   = phi_{k-1} + g_{k-1} - omega_{k-1}     (g: gimbal rate over [k-1, k], known)
+    omega_k = omega_{k-1} + alpha_{k-1}             (omega: change of the line-of-sight bearing
+    alpha_k = rho alpha_{k-1}                        over [k, k+1]; alpha: its change, decaying)
+
+g_{k-1} is the encoder's reading (:class:`~uwoc_mj.tracking.readings.Reading`'s
+``gimbal_rate_deg``); the target's omega is not measured, so it is a state. ``order = 1``
+drops alpha (omega a random walk); ``order = 2`` keeps it (a near-constant bearing
+acceleration, so a swaying or turning target is followed without the lag of a random walk).
+The first state is the link's gain (x1, or its logarithm: each tracker says which).
+
+The internal state z = [gain, phi_p, omega_p, (alpha_p), phi_t, omega_t, (alpha_t)]. What a
+tracker hands the controllers, ``x`` (the paper's layout, so P/PI/PID/LQR work unchanged):
+
+    one axis:  [x1, phi, phidot, omega, (alpha)]
+    two axes:  [x1, phi_p, phidot_p, phi_t, phidot_t, omega_p, (alpha_p), omega_t, (alpha_t)]
+
+where phidot_k = g_k - omega_k is the change of phi expected over [k, k+1], with g_k = the
+rate eq. 6 gives the gimbal at tick k, clip(g_{k-1} + u_{k-1}, +-rate limit): exactly the
+paper's x3_k. :meth:`BearingEKF.controller_indices` says where an axis's [phi, phidot, alpha]
+sit in :meth:`BearingEKF.axis_view` (one axis's [x1, phi, phidot, omega, (alpha)], what that
+axis's controller reads), for :func:`~uwoc_mj.tracking.control.design_lqr`'s controllers.
+
+Numbers in, numbers out: numpy only, Joseph-form covariance updates, NIS of every update, an
+optional chi-square gate that rejects at most ``MAX_REJECTIONS`` updates in a row (as the
+paper's filter does).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+#: As in paper_ekf: a filter that has lost track must take large innovations to recover.
+MAX_REJECTIONS = 2
+
+
+def _pair(value, n: int) -> np.ndarray:
+    a = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
+    if a.size < n:
+        raise ValueError(f"expected {n} value(s) (pan, tilt), got {a.size}")
+    return a[:n]
+
+
+def axis_model(order: int, alpha_decay: float) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of one axis in the controllers' coordinates [phi, phidot, (alpha)], input u.
+
+    phidot_{k+1} = g_{k+1} - omega_{k+1} = phidot_k + u_k - alpha_k (eq. 6 with the target's
+    acceleration), alpha_{k+1} = rho alpha_k. For order 1 this is the paper's (x2, x3)
+    double integrator (control.A_PHI, B_PHI). alpha is not controllable but decays
+    (rho < 1), so the Riccati equation has its stabilising solution, and LQR gives the
+    feed-forward gain on alpha.
+    """
+    if order == 1:
+        return np.array([[1.0, 1.0], [0.0, 1.0]]), np.array([[0.0], [1.0]])
+    if order != 2:
+        raise ValueError(f"order must be 1 or 2, got {order}")
+    return (np.array([[1.0, 1.0, 0.0], [0.0, 1.0, -1.0], [0.0, 0.0, alpha_decay]]),
+            np.array([[0.0], [1.0], [0.0]]))
+
+
+class BearingEKF:
+    """Predict, update and export for the gimbal-and-target kinematics above.
+
+    Subclasses define the gain state's meaning (:meth:`x1_of_gain`), the measurement
+    (:meth:`_measure`, which calls :meth:`_update`) and the scan (:meth:`scan_deg`).
+
+    ``x0_gain, p0_gain, q_gain``: the gain state's prior, variance and process variance per
+    period (``q_gain_relative``: q_gain is multiplied by the current gain squared, a
+    relative random walk of x1). ``p0_angle`` and ``q_angle`` are (phi, omega, alpha)
+    variances in deg^2, (deg/period)^2, (deg/period^2)^2; q_angle's phi entry covers what the
+    encoder misses (actuator jitter). ``rate_limit_deg``: the gimbal's rate limit in deg per
+    period (eq. 6's saturation, for phidot's export).
+    """
+
+    def __init__(self, *, n_axes: int, order: int, alpha_decay: float, x0_gain: float,
+                 p0_gain: float, q_gain: float, p0_angle: Sequence[float],
+                 q_angle: Sequence[float], rate_limit_deg: float, q_gain_relative: bool,
+                 x0_phi: Sequence[float] = (0.0, 0.0), gate: float = 0.0) -> None:
+        if n_axes not in (1, 2):
+            raise ValueError(f"n_axes must be 1 or 2, got {n_axes}")
+        if order not in (1, 2):
+            raise ValueError(f"order must be 1 or 2, got {order}")
+        if not 0.0 < alpha_decay <= 1.0:
+            raise ValueError(f"alpha_decay must be in (0, 1], got {alpha_decay}")
+        self.n_axes, self.order, self.alpha_decay = n_axes, order, float(alpha_decay)
+        self.rate_limit_deg = float(rate_limit_deg)
+        self.gate = float(gate)
+        per = order + 1
+        self.n = 1 + n_axes * per
+        self.i_phi = [1 + a * per for a in range(n_axes)]
+        self.i_omega = [i + 1 for i in self.i_phi]
+        self.i_alpha = [i + 2 for i in self.i_phi] if order == 2 else []
+        F = np.zeros((self.n, self.n))  # noqa: N806
+        F[0, 0] = 1.0
+        G = np.zeros((self.n, n_axes))  # noqa: N806 - the known input g (gimbal rate)
+        for a, i in enumerate(self.i_phi):
+            F[i, i], F[i, i + 1] = 1.0, -1.0
+            F[i + 1, i + 1] = 1.0
+            if order == 2:
+                F[i + 1, i + 2] = 1.0
+                F[i + 2, i + 2] = self.alpha_decay
+            G[i, a] = 1.0
+        self.F, self.G = F, G
+        p0_angle = _pair(p0_angle, per)
+        q_angle = _pair(q_angle, per)
+        self._q_angle = np.tile(q_angle, n_axes)
+        self._q_gain, self._q_gain_relative = float(q_gain), bool(q_gain_relative)
+        z0 = np.zeros(self.n)
+        z0[0] = x0_gain
+        z0[self.i_phi] = _pair(x0_phi, n_axes)
+        self._z0 = z0
+        self._p0 = np.diag(np.concatenate([[p0_gain], np.tile(p0_angle, n_axes)]))
+        self.reset()
+
+    # ---- state -------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to the prior, no previous sample, the gimbal at rest."""
+        self.z = self._z0.copy()
+        self.P = self._p0.copy()
+        self._started = False
+        self._g_next = np.zeros(self.n_axes)
+        self.nis = math.nan
+        self.nis_dim = 0
+        self.rejected = False
+        self._rejections = 0
+        self._reset_measurement()
+
+    def _reset_measurement(self) -> None:
+        """Subclasses forget their previous samples here."""
+
+    def x1_of_gain(self, gain: float) -> float:
+        return gain
+
+    @property
+    def x(self) -> np.ndarray:
+        """The estimate in the controllers' layout (module docstring); a new array."""
+        z = self.z
+        n = self.n_axes
+        phidot = self._g_next - z[self.i_omega]
+        head = [self.x1_of_gain(z[0])]
+        for a in range(n):
+            head += [z[self.i_phi[a]], phidot[a]]
+        tail = []
+        for a in range(n):
+            tail.append(z[self.i_omega[a]])
+            if self.order == 2:
+                tail.append(z[self.i_alpha[a]])
+        return np.array(head + tail)
+
+    def axis_view(self, x: np.ndarray, axis: int = 0) -> np.ndarray:
+        """One axis's share of :attr:`x` in the one-axis layout [x1, phi, phidot, omega,
+        (alpha)]: what that axis's controller reads (for one axis, ``x`` itself)."""
+        if self.n_axes == 1:
+            return x
+        per = self.order
+        tail = 1 + 2 * self.n_axes + axis * per
+        return np.concatenate([[x[0], x[1 + 2 * axis], x[2 + 2 * axis]], x[tail:tail + per]])
+
+    def controller_indices(self) -> tuple[int, ...]:
+        """Indices in :meth:`axis_view` of [phi, phidot, (alpha)], the LQR's state."""
+        return (1, 2) if self.order == 1 else (1, 2, 4)
+
+    def axis_model(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) per axis for LQR design, in :meth:`controller_indices` order."""
+        return axis_model(self.order, self.alpha_decay)
+
+    def phi_std_deg(self) -> np.ndarray:
+        """Standard deviation of each axis's phi estimate (deg)."""
+        return np.sqrt(np.diag(self.P)[self.i_phi])
+
+    # ---- prediction --------------------------------------------------------------------
+    def _process_noise(self) -> np.ndarray:
+        q_gain = self._q_gain
+        if self._q_gain_relative:
+            q_gain *= max(abs(self.z[0]), 1e-3) ** 2
+        return np.diag(np.concatenate([[q_gain], self._q_angle]))
+
+    def _predict(self, gimbal_rate_deg: np.ndarray) -> None:
+        self.z = self.F @ self.z + self.G @ gimbal_rate_deg
+        self.P = self.F @ self.P @ self.F.T + self._process_noise()
+
+    def _advance(self, u_prev, gimbal_rate_deg) -> None:
+        g = _pair(gimbal_rate_deg, self.n_axes)
+        if self._started:
+            self._predict(g)
+        lim = self.rate_limit_deg
+        self._g_prev = g
+        self._g_next = np.clip(g + _pair(u_prev, self.n_axes), -lim, lim)
+
+    def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
+        """No usable measurement at this tick: predict only; return :attr:`x`.
+
+        ``gimbal_rate_deg`` is the encoder's rate over the period that ended (None: the rate
+        eq. 6 gave the gimbal, as the tracker expects). The next :meth:`step` starts its
+        measurement afresh (no previous sample).
+        """
+        g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
+        self._advance(u_prev, g)
+        self._started = True
+        self.nis, self.rejected = math.nan, False
+        self._reset_measurement()
+        return self.x
+
+    def step(self, reading, u_prev) -> np.ndarray:
+        """Take one control period's :class:`~uwoc_mj.tracking.readings.Reading`.
+
+        ``u_prev`` is u_{k-1} (one entry per axis, or a scalar for one axis), the control
+        computed at the last tick. Returns :attr:`x`.
+        """
+        self._advance(u_prev, reading.gimbal_rate_deg)
+        self._measure(reading)
+        self._started = True
+        return self.x
+
+    def _measure(self, reading) -> None:
+        raise NotImplementedError
+
+    # ---- update ------------------------------------------------------------------------
+    def _update(self, y: np.ndarray, h: Callable[[np.ndarray], np.ndarray],
+                jacobian: Callable[[np.ndarray], np.ndarray], R: np.ndarray) -> None:  # noqa: N803
+        """One EKF update (Joseph form); sets ``nis`` and applies the gate."""
+        z, P = self.z, self.P
+        H = jacobian(z)  # noqa: N806
+        innovation = y - h(z)
+        S = H @ P @ H.T + R  # noqa: N806
+        S_inv = np.linalg.inv(S)  # noqa: N806
+        nis = float(innovation @ S_inv @ innovation)
+        self.nis, self.nis_dim = nis, len(y)
+        self.rejected = bool(self.gate) and nis > self.gate and self._rejections < MAX_REJECTIONS
+        self._rejections = self._rejections + 1 if self.rejected else 0
+        if self.rejected:
+            return
+        K = P @ H.T @ S_inv  # noqa: N806
+        ikh = np.eye(self.n) - K @ H
+        self.z = z + K @ innovation
+        P = ikh @ P @ ikh.T + K @ R @ K.T  # noqa: N806
+        self.P = 0.5 * (P + P.T)

@@ -1,0 +1,33 @@
+"""What a tracker reads once per control period: :class:`Reading`, in the paper's units.
+
+The loop (``sim/loop.py``, or the abstract model in ``tracking/abstract.py``) fills one per
+control tick k and hands it to a tracker's ``step(reading, u_prev)``; with no signal (link
+blocked, V_d below the detector's floor) it calls ``coast(u_prev, gimbal_rate_deg)`` instead.
+
+Fields (angles in degrees, one step = one control period):
+
+- ``v_d``: the detector's signal V_d,k in volts, noisy (for a quadrant detector the sum of its
+  four quadrants).
+- ``qpd``: (qpd_pan, qpd_tilt), the quadrant detector's normalised differences in [-1, 1],
+  with the sign of the misalignment (positive when the pointing is counter-clockwise of the
+  target on pan, above it on tilt); None without a quadrant detector.
+- ``psi_deg``: (psi_pan, psi_tilt), the scan stage's angles at tick k from its encoders.
+- ``gimbal_rate_deg``: (pan, tilt), the gimbal's rate over the period that just ended,
+  [k-1, k], in degrees per period, from its encoders (what eq. 6's x3 was, minus the
+  target's share). A one-axis tracker reads the first entry only.
+- ``extra_variance``: V^2 to add to R for this update (e.g. turbulent fading, detector noise).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+
+class Reading(NamedTuple):
+    """One control period's measurements (see the module docstring for units)."""
+
+    v_d: float
+    psi_deg: tuple[float, float] = (0.0, 0.0)
+    gimbal_rate_deg: tuple[float, float] = (0.0, 0.0)
+    qpd: tuple[float, float] | None = None
+    extra_variance: float = 0.0

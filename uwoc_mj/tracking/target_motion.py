@@ -1,0 +1,191 @@
+"""The "target_motion" estimator: the paper's sensor and scan, with the target's motion and a
+fading-proof gain.
+
+Measurement: the paper's (one photodiode, the paper's 20-angle scan, V_d = x1 cos(phi + psi),
+eq. 7; with two axes cos(a) cos(b) as in ``two_axis_ekf``) and its two-sample vector y_k from
+V_d,k and V_d,k-1 (eqs. 13-15), written in the logarithm:
+
+    y_k = [ln V_d,k,  ln V_d,k - ln V_d,k-1]
+    h   = [l_k + ln cos(phi_k + psi_k),  ln cos(phi_k + psi_k) - ln cos(phi_{k-1} + psi_{k-1})]
+
+with l = ln x1 and phi_{k-1} written in x_k through the kinematics (as eq. 15 does):
+phi_{k-1} = phi_k - g_{k-1} + omega_{k-1}, omega_{k-1} = omega_k - alpha_k / rho.
+
+Kinematics (``bearing_ekf``): the gimbal's own rate g is a known input from its encoder and the
+line of sight's bearing rate omega (and its change alpha) are states, so the filter follows a
+moving transmitter and the controller feeds its motion forward instead of lagging it.
+
+Why the log gain (fading): turbulence and partial blockage multiply the signal, so they add to
+ln V_d, and the log-normal fading of ``optics/turbulence`` is a Gaussian process in l. In ln V_d
+a change of the gain moves every sample by the same amount, while a change of phi moves ln V_d by
+only tan(phi + psi) * pi/180 per degree (0.003 per degree at the scan's 10 degrees). The angle
+information of the paper's scan is weak (about 0.08 per deg^2 per sample at R = 0.001 V^2), so
+the gain must be steady for the filter to see phi at all: a random walk of l fast enough to
+absorb fading (q_gain = 2e-3, 4.5 % per period) lets the gain explain the scan's 1.5 %
+modulation too, and phi is lost in the sway (measured: 3.4 deg RMS, worse than open loop).
+So l's random walk is slow (``q_gain`` = 1e-7) and a *jump* is detected instead: when the
+level row's normalised innovation squared exceeds ``jump_gate`` (chi-square, 1 dof; 16 by
+default, a false alarm every ~16000 periods), the gain's variance is raised by the squared
+innovation (the dimming is absorbed by l, not by phi: an angle would need tens of degrees to
+move ln V_d that much) and the ratio row is dropped for that update (the jump fell between
+its two samples). In the paper's V_d form the same dimming is shared between x1 and phi by
+their variances and read as a swing of phi. Continuous turbulence: add :func:`fading_q_log`
+to ``q_gain``; phi then coasts on the motion model (the scan's information is buried) rather
+than following the fades. The ratio row carries the angle information free of the gain; its
+noise adds the change of l between the two samples (q_gain) to both samples' noise. The noise
+of ln V_d is R / V_d^2 (first order), from the predicted V_d.
+
+Units: x1 in V (exported as exp(l)), angles in degrees, rates per control period.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from uwoc_mj.tracking.bearing_ekf import BearingEKF, _pair
+from uwoc_mj.tracking.paper_ekf import DEG, SCAN_SEQUENCE_DEG, scan_angle_deg
+from uwoc_mj.tracking.two_axis_ekf import QUARTER_PERIOD_STEPS
+
+#: Below this V_d (volts) the logarithm is meaningless: the step only predicts.
+V_FLOOR = 1e-3
+
+
+def fading_q_log(scintillation_index: float, coherence_time_s: float, period_s: float) -> float:
+    """Per-period variance of ln(fading) for log-normal fading (optics/turbulence's model):
+    (1 - rho^2) ln(1 + sigma_I^2), rho = exp(-T / tau_c). Add it to ``q_gain``."""
+    if scintillation_index <= 0.0:
+        return 0.0
+    rho = math.exp(-period_s / coherence_time_s)
+    return (1.0 - rho * rho) * math.log1p(scintillation_index)
+
+
+def _log_cos(a_deg: float) -> tuple[float, float]:
+    """ln cos(a) and its derivative in a (per degree)."""
+    c = math.cos(a_deg * DEG)
+    c = max(c, 1e-6)
+    return math.log(c), -math.tan(a_deg * DEG) * DEG
+
+
+class TargetMotionEKF(BearingEKF):
+    """EKF on [l = ln x1, (phi, omega, alpha) per axis] with the two-sample log measurement.
+
+    Arguments (all keyword): ``n_axes`` 1 (pan) or 2 (pan, tilt); ``order`` 1 or 2 (alpha);
+    ``alpha_decay`` rho; ``x1_0`` (V) and ``p0_log`` (variance of ln x1); ``q_gain`` (variance
+    of ln x1's change per period; add :func:`fading_q_log` for turbulence); ``p0_angle``,
+    ``q_angle`` (phi, omega, alpha); ``r`` (R of V_d, V^2); ``rate_limit_deg`` (deg/period);
+    ``scan_sequence`` (degrees, the paper's by default) and ``tilt_phase_steps``; ``gate``
+    (chi-square gate on the whole update, 0: off); ``jump_gate`` (gain-jump detection, 0:
+    off). ``jumped`` says whether this update detected a jump of the gain.
+
+    :meth:`step` takes a Reading (v_d, psi_deg, gimbal_rate_deg, extra_variance) and u_prev;
+    :meth:`coast` predicts only. :meth:`scan_deg` is the scan stage's target at tick k.
+    """
+
+    def __init__(self, *, n_axes: int = 1, order: int = 2, alpha_decay: float = 0.98,
+                 x1_0: float = 5.0, p0_log: float = 0.25, q_gain: float = 1e-7,
+                 p0_angle: Sequence[float] = (100.0, 0.01, 1e-4),
+                 q_angle: Sequence[float] = (1e-8, 1e-8, 1e-5), r: float = 1e-3,
+                 rate_limit_deg: float = 27.5,
+                 scan_sequence: Sequence[float] = SCAN_SEQUENCE_DEG,
+                 tilt_phase_steps: int = QUARTER_PERIOD_STEPS, gate: float = 0.0,
+                 jump_gate: float = 16.0, two_sample: bool = True,
+                 x0_phi: Sequence[float] = (0.0, 0.0)) -> None:
+        if x1_0 <= 0:
+            raise ValueError(f"x1_0 must be positive (V), got {x1_0}")
+        self.r = float(r)
+        self.jump_gate = float(jump_gate)
+        self.two_sample = bool(two_sample)
+        self.scan_sequence = tuple(float(s) for s in scan_sequence)
+        self.tilt_phase_steps = int(tilt_phase_steps)
+        super().__init__(n_axes=n_axes, order=order, alpha_decay=alpha_decay,
+                         x0_gain=math.log(x1_0), p0_gain=p0_log, q_gain=q_gain,
+                         p0_angle=p0_angle, q_angle=q_angle, rate_limit_deg=rate_limit_deg,
+                         q_gain_relative=False, x0_phi=x0_phi, gate=gate)
+
+    def x1_of_gain(self, gain: float) -> float:
+        return math.exp(gain)
+
+    def scan_deg(self, k: int) -> tuple[float, float]:
+        """(psi_pan, psi_tilt) at tick k: the paper's sequence; tilt a quarter period ahead."""
+        pan = scan_angle_deg(self.scan_sequence, k)
+        if self.n_axes == 1:
+            return pan, 0.0
+        return pan, scan_angle_deg(self.scan_sequence, k + self.tilt_phase_steps)
+
+    def _reset_measurement(self) -> None:
+        self.jumped = False
+        self._prev = None  # (ln V_d, psi, r_log) of the previous sample
+
+    # ---- measurement model (public for the tests' finite differences) ----------------------
+    def _prev_angles(self, z: np.ndarray, psi_prev: np.ndarray, g_prev: np.ndarray):
+        """phi_{k-1} + psi_{k-1} per axis and its derivative in (phi, omega, alpha)."""
+        out = []
+        for a in range(self.n_axes):
+            i = self.i_phi[a]
+            omega_prev = z[i + 1] - (z[i + 2] / self.alpha_decay if self.order == 2 else 0.0)
+            out.append(z[i] - g_prev[a] + omega_prev + psi_prev[a])
+        return out
+
+    def h(self, z: np.ndarray, psi: np.ndarray, psi_prev: np.ndarray | None,
+          g_prev: np.ndarray) -> np.ndarray:
+        """The predicted y_k (one row without a previous sample)."""
+        now = sum(_log_cos(z[self.i_phi[a]] + psi[a])[0] for a in range(self.n_axes))
+        rows = [z[0] + now]
+        if psi_prev is not None:
+            prev = sum(_log_cos(b)[0] for b in self._prev_angles(z, psi_prev, g_prev))
+            rows.append(now - prev)
+        return np.array(rows)
+
+    def jacobian(self, z: np.ndarray, psi: np.ndarray, psi_prev: np.ndarray | None,
+                 g_prev: np.ndarray) -> np.ndarray:
+        H = np.zeros((1 if psi_prev is None else 2, self.n))  # noqa: N806
+        H[0, 0] = 1.0
+        for a in range(self.n_axes):
+            d_now = _log_cos(z[self.i_phi[a]] + psi[a])[1]
+            H[0, self.i_phi[a]] = d_now
+        if psi_prev is not None:
+            H[1] = H[0]
+            H[1, 0] = 0.0
+            for a, b in enumerate(self._prev_angles(z, psi_prev, g_prev)):
+                d = _log_cos(b)[1]
+                i = self.i_phi[a]
+                H[1, i] -= d
+                H[1, i + 1] -= d
+                if self.order == 2:
+                    H[1, i + 2] += d / self.alpha_decay
+        return H
+
+    def _measure(self, reading) -> None:
+        psi = _pair(reading.psi_deg, self.n_axes)
+        if reading.v_d < V_FLOOR:
+            self.nis, self.rejected = math.nan, False
+            self._prev = None
+            return
+        y_now = math.log(reading.v_d)
+        v_hat = math.exp(self.h(self.z, psi, None, self._g_prev)[0])
+        r_now = (self.r + reading.extra_variance) / max(v_hat, V_FLOOR) ** 2
+        g_prev = self._g_prev
+        self.jumped = False
+        if self.jump_gate and self._started:
+            h_row = self.jacobian(self.z, psi, None, g_prev)[0]
+            nu = y_now - self.h(self.z, psi, None, g_prev)[0]
+            s_level = float(h_row @ self.P @ h_row) + r_now
+            if nu * nu / s_level > self.jump_gate:
+                self.P[0, 0] += nu * nu
+                self.jumped = True
+                self._prev = None
+        if self._prev is None:
+            y = np.array([y_now])
+            R = np.array([[r_now]])  # noqa: N806
+            psi_prev = None
+        else:
+            y_prev, psi_prev, r_prev = self._prev
+            y = np.array([y_now, y_now - y_prev])
+            q_l = self._process_noise()[0, 0]
+            R = np.array([[r_now, r_now], [r_now, r_now + r_prev + q_l]])  # noqa: N806
+        self._update(y, lambda z: self.h(z, psi, psi_prev, g_prev),
+                     lambda z: self.jacobian(z, psi, psi_prev, g_prev), R)
+        self._prev = (y_now, psi, r_now) if self.two_sample else None
