@@ -154,14 +154,16 @@ class _Search:
 def run_abstract(tracker, controllers: Sequence, link: AbstractLink, bearing, n_steps: int,
                  rng: np.random.Generator, *, n_axes: int | None = None,
                  tilt_bearing=None, start_pointing_deg: Sequence[float] = (0.0, 0.0),
-                 search=None, loss_periods: int = 5) -> AbstractRun:
+                 search=None, loss_periods: int = 10,
+                 reacquire_std_deg: float = 1.5) -> AbstractRun:
     """Close the loop for ``n_steps`` ticks: ``tracker`` (scan_deg, step, coast, axis_view),
     one controller per axis (``command(view) -> u``), the target's ``bearing(t)`` (deg) on pan
     and ``tilt_bearing(t)`` (default: none) on tilt.
 
     ``search`` (optional) has ``start(x_hat_view_per_axis)`` and ``u_command(j, rate)``: after
     ``loss_periods`` ticks without signal it drives the gimbal (through eq. 6's u) until a
-    tick with signal.
+    tick with signal; then the tracker's ``reacquire(reading, reacquire_std_deg)`` (if it has
+    one) re-centres its estimate on the detector's direction.
     """
     n_ax = tracker.n_axes if n_axes is None else n_axes
     T = link.period_s  # noqa: N806
@@ -183,7 +185,6 @@ def run_abstract(tracker, controllers: Sequence, link: AbstractLink, bearing, n_
     g_cmd, g_act = np.zeros(2), np.zeros(2)  # rate over [k-1, k]
     u_prev = np.zeros(n_ax)
     lim = link.rate_limit_deg
-    dim = None
     rows = {name: [] for name in ("phi", "x_hat", "x1", "u", "rate", "v_d", "psi", "nis",
                                   "nis_dim", "signal", "searching")}
     lost_for, k_loss, searching = 0, 0, False
@@ -220,6 +221,8 @@ def run_abstract(tracker, controllers: Sequence, link: AbstractLink, bearing, n_
                 search.start([tracker.axis_view(x_hat, i) for i in range(n_ax)])
             elif searching and ok:
                 searching = False
+                if hasattr(tracker, "reacquire"):
+                    x_hat = tracker.reacquire(reading, reacquire_std_deg)
         if searching:
             u = np.asarray(search.u_command(k - k_loss, g_cmd[:n_ax]), dtype=float)[:n_ax]
             for c in controllers:
@@ -242,7 +245,6 @@ def run_abstract(tracker, controllers: Sequence, link: AbstractLink, bearing, n_
         rows["searching"].append(searching)
         pointing = pointing + g_act
         u_prev = u
-    del dim
     x_hat = np.array(rows["x_hat"])
     phi_hat = np.stack([np.array([tracker.axis_view(x, i)[1] for x in x_hat])
                         for i in range(n_ax)], axis=1)

@@ -38,6 +38,10 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+#: Per coasting period, alpha shrinks by this factor (on top of its model's rho): a long
+#: outage must not send the gimbal spinning on an old acceleration estimate.
+COAST_ALPHA_DECAY = 0.8
+
 #: As in paper_ekf: a filter that has lost track must take large innovations to recover.
 MAX_REJECTIONS = 2
 
@@ -204,9 +208,45 @@ class BearingEKF:
         """
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
         self._advance(u_prev, g)
+        if self.order == 2:  # the target's acceleration is not extrapolated into an outage
+            i = self.i_alpha
+            self.z[i] *= COAST_ALPHA_DECAY
+
         self._started = True
         self.nis, self.rejected = math.nan, False
         self._reset_measurement()
+        return self.x
+
+    def reacquire(self, reading, phi_std_deg: float, omega_std_deg: float = 0.05) -> np.ndarray:
+        """The link is back after a search (call after this tick's :meth:`step`): the target
+        is within the detector's view, so phi is about -psi on each axis (std
+        ``phi_std_deg``, e.g. half the field of view); the bearing rate keeps its estimate
+        with std ``omega_std_deg`` (deg/period), alpha restarts at 0 with its prior variance, cross-covariances of the angle states
+        are dropped. This tick's sample is not used: at phi = -psi the response is flat (no
+        gradient), so the sample could only move the gain. Returns x.
+
+        The gain keeps its estimate with at most 5 % relative uncertainty: the link was lost
+        by pointing, not by a change of the gain, and the first sample, taken at the edge of
+        the field of view where the response is symmetric (no gradient at phi = -psi), must
+        not be read as a dimming."""
+        psi = _pair(reading.psi_deg, self.n_axes)
+        gain_std = 0.05 * (abs(self.z[0]) if self._q_gain_relative else 1.0)
+        self.P[0, 1:] = 0.0
+        self.P[1:, 0] = 0.0
+        self.P[0, 0] = min(self.P[0, 0], gain_std ** 2)
+        p0 = np.diag(self._p0)
+        for a, i in enumerate(self.i_phi):
+            block = [i, i + 1] + ([i + 2] if self.order == 2 else [])
+            self.P[block, :] = 0.0
+            self.P[:, block] = 0.0
+            self.z[i] = -psi[a]
+            self.P[i, i] = phi_std_deg ** 2
+            self.P[i + 1, i + 1] = omega_std_deg ** 2
+            if self.order == 2:
+                self.z[i + 2] = 0.0
+                self.P[i + 2, i + 2] = p0[i + 2]
+        self._reset_measurement()
+        self.nis, self.rejected = math.nan, False
         return self.x
 
     def step(self, reading, u_prev) -> np.ndarray:

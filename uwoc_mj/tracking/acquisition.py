@@ -1,0 +1,86 @@
+"""Acquisition: search for the transmitter when the link is lost, in gimbal rate commands.
+
+When the loop has had no signal for some periods (``run_abstract``'s ``loss_periods``; the
+MuJoCo loop decides the same way from V_d < min_signal_v), it calls :meth:`SpiralSearch.start`
+with the tracker's last estimate, then drives the gimbal with :meth:`SpiralSearch.u_command`
+(or :meth:`SpiralSearch.rate_command`) every period until a period with signal, when the
+tracker and its controller take over again (reset the controller's integrators).
+
+The path, as an offset of the pointing from where it was at the start (degrees per axis):
+first a straight slew to where the estimate puts the target (-phi_hat per axis, at
+``slew_deg`` per period), then an Archimedean spiral around that point, r = b theta with
+b = pitch / (2 pi), run at ``speed_deg`` per period along the path (theta = sqrt(2 s / b) for
+arc length s), restarting from the centre once r exceeds ``max_radius_deg``. With one axis
+(pan only) the path is the spiral's projection, b theta cos theta: a sweep whose amplitude
+widens by ``pitch_deg`` per half-cycle. The pitch should be below the detector's field of view
+(its full width) so the spiral cannot step over the target. ``follow_rate``: the last
+estimate of the target's bearing rate (axis view entry 3, omega, when the tracker has one)
+is added to the rate commands, fading by ``follow_decay`` per period (a drifting or swaying
+target keeps its bearing rate for seconds, not for ever), so the pattern moves with the target.
+
+Rate commands are clipped to the gimbal's rate limit (deg per period); the defaults stay far
+below it (4.8 rad/s = 27.5 deg per period at 0.1 s). :meth:`u_command` turns the rate wanted
+over [k+1, k+2] into eq. 6's u_k given the rate over [k, k+1].
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+
+class SpiralSearch:
+    """An Archimedean spiral (two axes) or a widening sweep (one axis) of rate commands."""
+
+    def __init__(self, *, n_axes: int = 2, pitch_deg: float = 2.0, speed_deg: float = 0.5,
+                 slew_deg: float = 2.0, max_radius_deg: float = 20.0,
+                 rate_limit_deg: float = 27.5, follow_rate: bool = True,
+                 follow_decay: float = 0.97) -> None:
+        if pitch_deg <= 0 or speed_deg <= 0 or slew_deg <= 0 or max_radius_deg <= 0:
+            raise ValueError("pitch_deg, speed_deg, slew_deg and max_radius_deg must be > 0")
+        self.n_axes = n_axes
+        self.b = pitch_deg / (2.0 * math.pi)
+        self.speed, self.slew = float(speed_deg), float(slew_deg)
+        self.max_radius, self.rate_limit = float(max_radius_deg), float(rate_limit_deg)
+        self.follow_rate, self.follow_decay = follow_rate, float(follow_decay)
+        self.start([np.zeros(3)] * n_axes)
+
+    def start(self, axis_views: Sequence[np.ndarray]) -> None:
+        """Begin a search from the tracker's last estimate: one axis view per axis
+        ([x1, phi, phidot, (omega, ...)], ``tracker.axis_view(x, axis)``)."""
+        views = [np.asarray(v, dtype=float) for v in axis_views][: self.n_axes]
+        self.centre = np.array([-v[1] for v in views])
+        self.drift = np.array([v[3] if self.follow_rate and len(v) > 3 else 0.0
+                               for v in views])
+        dist = float(np.linalg.norm(self.centre))
+        self.slew_periods = int(math.ceil(dist / self.slew)) if dist > 0 else 0
+        # One spiral out to max_radius: arc length b theta^2 / 2 at theta = r / b.
+        self.spiral_periods = max(1, int((self.max_radius / self.b) ** 2 * self.b / 2
+                                         / self.speed))
+
+    def offset_deg(self, j: int) -> np.ndarray:
+        """The planned pointing offset j periods after the start (no drift)."""
+        if j <= self.slew_periods:
+            return self.centre * (j / self.slew_periods if self.slew_periods else 1.0)
+        s = ((j - self.slew_periods) % self.spiral_periods) * self.speed
+        theta = math.sqrt(2.0 * s / self.b)
+        r = self.b * theta
+        if self.n_axes == 1:
+            return self.centre + np.array([r * math.cos(theta)])
+        return self.centre + np.array([r * math.cos(theta), r * math.sin(theta)])
+
+    def rate_command(self, j: int) -> np.ndarray:
+        """The gimbal's rate over period j of the search (deg per period, per axis)."""
+        step = self.offset_deg(j + 1) - self.offset_deg(j) + self.drift * self.follow_decay ** j
+        return np.clip(step, -self.rate_limit, self.rate_limit)
+
+    def u_command(self, j: int, rate_now_deg) -> np.ndarray:
+        """Eq. 6's u at search tick j: makes the next period's rate ``rate_command(j + 1)``,
+        given the rate over the current period."""
+        return self.rate_command(j + 1) - np.asarray(rate_now_deg, dtype=float)[: self.n_axes]
+
+    def covered_radius_deg(self, j: int) -> float:
+        """How far from the centre the spiral has reached after j periods."""
+        return float(np.linalg.norm(self.offset_deg(j) - self.centre))

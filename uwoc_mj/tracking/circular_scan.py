@@ -1,0 +1,129 @@
+"""The "circular_scan" estimator: one detector, two axes, an adaptive circular scan.
+
+After Solanki and Tan (Michigan State University), IEEE/ASME Transactions on Mechatronics: an
+EKF on a 2-DOF gimbal whose scan stage circles the pointing axis, psi_k = A_k (cos, sin)(2 pi
+k / N), with the circle's radius A_k following the filter's uncertainty: wide while the
+estimate is poor (the scan must reach the target's side of the response to see the gradient),
+small once locked (the scan costs signal: the detector sits A_k off the pointing axis). Pan
+only is the special case psi_k = A_k cos(2 pi k / N).
+
+Measurement: one sample V_d,k = x1 * g(theta_k) + v, theta the detector's off-axis angle,
+sqrt(a^2 + b^2) with a = phi_p + psi_p, b = phi_t + psi_t (|a| on one axis; small angles).
+The response g(theta_deg) and its slope are constructor arguments (default: the paper's cos; a
+lens-coupled detector with a narrow field of view falls to zero beyond ~2.9 deg). No two-sample
+vector: the circle already moves the detector every period, so each sample carries the
+gradient's direction; the filter stays consistent (each sample used once, NIS ~ 1).
+
+Amplitude law: A_k = clip(kappa * sigma_k, a_min, a_max), sigma_k = the largest axis's phi
+standard deviation after the update at tick k, smoothed (``amplitude_smoothing``, a fraction
+per period) so the scan does not jump. kappa ~ 1.5 keeps the target inside the circle at
+about 2 sigma; the bounds keep it within the detector's field of view (``a_max_deg``) and
+above the level where the gradient drowns in noise (``a_min_deg``). State and kinematics are ``bearing_ekf``'s; x1 in volts with a relative
+random walk.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from uwoc_mj.tracking.bearing_ekf import BearingEKF, _pair
+from uwoc_mj.tracking.paper_ekf import DEG
+
+
+def cos_response(theta_deg: float) -> float:
+    return math.cos(theta_deg * DEG)
+
+
+def cos_response_slope(theta_deg: float) -> float:
+    return -math.sin(theta_deg * DEG) * DEG
+
+
+class CircularScanEKF(BearingEKF):
+    """EKF on [x1, (phi, omega, alpha) per axis] with an adaptive circular scan.
+
+    Keyword arguments: ``response(theta_deg)`` (relative, 1 on axis) and
+    ``response_slope(theta_deg)`` (per degree); ``r`` (V^2); ``n_axes`` (2, or 1 for pan
+    only); ``points_per_circle`` N; ``kappa``, ``a_min_deg``, ``a_max_deg``,
+    ``amplitude_smoothing``; ``order``, ``alpha_decay``; ``x1_0``, ``p0_x1``,
+    ``q_x1_relative``; ``p0_angle``, ``q_angle``; ``rate_limit_deg``; ``gate``.
+
+    ``amplitude_deg`` is the scan's current radius; :meth:`scan_deg` (k) the stage's target.
+    """
+
+    def __init__(self, *, response: Callable[[float], float] = cos_response,
+                 response_slope: Callable[[float], float] = cos_response_slope,
+                 r: float = 1e-3, n_axes: int = 2, points_per_circle: int = 8,
+                 kappa: float = 2.0, a_min_deg: float = 0.3, a_max_deg: float = 10.0,
+                 amplitude_smoothing: float = 0.1, order: int = 2,
+                 alpha_decay: float = 0.98, x1_0: float = 5.0, p0_x1: float = 1.0,
+                 q_x1_relative: float = 1e-5,
+                 p0_angle: Sequence[float] = (4.0, 0.1, 1e-3),
+                 q_angle: Sequence[float] = (1e-3, 1e-5, 1e-6), rate_limit_deg: float = 27.5,
+                 gate: float = 0.0, x0_phi: Sequence[float] = (0.0, 0.0)) -> None:
+        if not 0 < a_min_deg <= a_max_deg:
+            raise ValueError(f"need 0 < a_min_deg <= a_max_deg, got {a_min_deg}, {a_max_deg}")
+        if points_per_circle < 3:
+            raise ValueError(f"points_per_circle must be >= 3, got {points_per_circle}")
+        self.response, self.response_slope = response, response_slope
+        self.r = float(r)
+        self.points_per_circle = int(points_per_circle)
+        self.kappa, self.a_min_deg, self.a_max_deg = float(kappa), float(a_min_deg), float(
+            a_max_deg)
+        self.amplitude_smoothing = float(amplitude_smoothing)
+        super().__init__(n_axes=n_axes, order=order, alpha_decay=alpha_decay, x0_gain=x1_0,
+                         p0_gain=p0_x1, q_gain=q_x1_relative, p0_angle=p0_angle,
+                         q_angle=q_angle, rate_limit_deg=rate_limit_deg,
+                         q_gain_relative=True, x0_phi=x0_phi, gate=gate)
+
+    def _reset_measurement(self) -> None:
+        if not self._started:
+            self.amplitude_deg = self._target_amplitude()
+
+    def _target_amplitude(self) -> float:
+        sigma = float(np.max(self.phi_std_deg()))
+        return min(self.a_max_deg, max(self.a_min_deg, self.kappa * sigma))
+
+    def scan_deg(self, k: int) -> tuple[float, float]:
+        """(psi_pan, psi_tilt) at tick k on the circle of the current radius."""
+        w = 2.0 * math.pi * k / self.points_per_circle
+        a = self.amplitude_deg
+        if self.n_axes == 1:
+            return a * math.cos(w), 0.0
+        return a * math.cos(w), a * math.sin(w)
+
+    def _off_axis(self, z: np.ndarray, psi: np.ndarray) -> tuple[float, np.ndarray]:
+        ang = np.array([z[i] + psi[a] for a, i in enumerate(self.i_phi)])
+        return float(math.sqrt(float(ang @ ang))), ang
+
+    def h(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        theta, _ = self._off_axis(z, psi)
+        return np.array([z[0] * self.response(theta)])
+
+    def jacobian(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        theta, ang = self._off_axis(z, psi)
+        H = np.zeros((1, self.n))  # noqa: N806
+        H[0, 0] = self.response(theta)
+        if theta > 1e-9:
+            d = z[0] * self.response_slope(theta) / theta
+            for a, i in enumerate(self.i_phi):
+                H[0, i] = d * ang[a]
+        return H
+
+    def _measure(self, reading) -> None:
+        psi = _pair(reading.psi_deg, self.n_axes)
+        R = np.array([[self.r + reading.extra_variance]])  # noqa: N806
+        self._update(np.array([reading.v_d]), lambda z: self.h(z, psi),
+                     lambda z: self.jacobian(z, psi), R)
+        self._adapt()
+
+    def _adapt(self) -> None:
+        self.amplitude_deg += self.amplitude_smoothing * (self._target_amplitude()
+                                                          - self.amplitude_deg)
+
+    def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
+        x = super().coast(u_prev, gimbal_rate_deg)
+        self._adapt()
+        return x

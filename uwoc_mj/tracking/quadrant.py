@@ -1,0 +1,154 @@
+"""The "quadrant" estimator: a Kalman filter on a quadrant detector's normalised differences.
+
+A quadrant detector (QPD) reads, per axis, a normalised difference q = h(e) of the pointing
+error e (radians; with the sign of phi on pan and of the tilt misalignment on tilt) and the sum
+of its quadrants V_d. The response h and its slope are constructor arguments (the optics room
+owns the physics; tracking takes numbers and functions): for a uniform disc spot of radius rho
+at focal length f, h(e) = (2/pi)(asin s + s sqrt(1 - s^2)), s = f tan(e) / rho, saturating at
++-1, slope 4 f / (pi rho) per radian at 0. :func:`linear_response` is a linear-and-saturated
+stand-in.
+
+State and kinematics: ``bearing_ekf`` (the gimbal's rate known, the target's bearing rate and
+its change as states), the gain x1 in volts with a relative random walk. No scan: the QPD sees
+the sign and size of the error directly, so ``scan_deg`` is (0, 0).
+
+Measurement y = [V_d, q_pan, (q_tilt)] (``use_sum``: with V_d, which carries x1; without it
+x1 stays at its prior), an EKF through h: V_d = x1 * sum_response(phi_p + psi_p, phi_t +
+psi_t), q = h((phi + psi) * pi / 180). A saturated axis (|q| >= ``saturation_level``) says
+only that the error is beyond the linear range on that side; its row is replaced by the
+pseudo-measurement phi + psi = +-e_edge with variance e_edge^2 (e_edge: where |h| reaches the
+saturation level), which pulls a far-off estimate the right way without claiming a value.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from uwoc_mj.tracking.bearing_ekf import BearingEKF, _pair
+from uwoc_mj.tracking.paper_ekf import DEG
+
+
+def linear_response(slope_per_rad: float,
+                    saturation: float = 1.0) -> tuple[Callable, Callable]:
+    """(h, h') of a linear QPD clipped at +-saturation: h(e) = clip(slope e)."""
+    def h(e: float) -> float:
+        return max(-saturation, min(saturation, slope_per_rad * e))
+
+    def slope(e: float) -> float:
+        return slope_per_rad if abs(slope_per_rad * e) < saturation else 0.0
+    return h, slope
+
+
+def _cos_sum(a_deg: float, b_deg: float) -> tuple[float, float, float]:
+    """The sum's relative response cos(a) cos(b) and its derivatives per degree."""
+    ca, sa = math.cos(a_deg * DEG), math.sin(a_deg * DEG)
+    cb, sb = math.cos(b_deg * DEG), math.sin(b_deg * DEG)
+    return ca * cb, -sa * cb * DEG, -ca * sb * DEG
+
+
+class QuadrantKF(BearingEKF):
+    """EKF on [x1, (phi, omega, alpha) per axis] from a QPD's q and its sum V_d.
+
+    Keyword arguments: ``response(e_rad) -> q`` and ``response_slope(e_rad) -> dq/de`` (per
+    radian); ``r_qpd`` (variance of q's noise); ``r`` (V_d's, V^2); ``use_sum``;
+    ``sum_response(a_deg, b_deg) -> (g, dg/da, dg/db)`` (default cos a cos b);
+    ``saturation_level``; ``n_axes``; ``order``; ``alpha_decay``; ``x1_0``, ``p0_x1``,
+    ``q_x1_relative`` (relative variance per period); ``p0_angle``, ``q_angle``;
+    ``rate_limit_deg``; ``gate``.
+
+    :meth:`step` takes a Reading (qpd, v_d, psi_deg, gimbal_rate_deg, extra_variance) and
+    u_prev; ``reading.qpd`` None means no QPD sample: the sum alone updates x1.
+    """
+
+    def __init__(self, *, response: Callable[[float], float],
+                 response_slope: Callable[[float], float], r_qpd: float = 1e-4,
+                 r: float = 1e-3, use_sum: bool = True, sum_response=_cos_sum,
+                 saturation_level: float = 0.98, n_axes: int = 2, order: int = 2,
+                 alpha_decay: float = 0.98, x1_0: float = 5.0, p0_x1: float = 1.0,
+                 q_x1_relative: float = 1e-4,
+                 p0_angle: Sequence[float] = (1.0, 0.01, 1e-4),
+                 q_angle: Sequence[float] = (1e-6, 1e-6, 1e-5), rate_limit_deg: float = 27.5,
+                 gate: float = 0.0, x0_phi: Sequence[float] = (0.0, 0.0)) -> None:
+        self.response, self.response_slope = response, response_slope
+        self.r_qpd, self.r, self.use_sum = float(r_qpd), float(r), bool(use_sum)
+        self.sum_response = sum_response
+        self.saturation_level = float(saturation_level)
+        self.edge_deg = self._edge_deg()
+        super().__init__(n_axes=n_axes, order=order, alpha_decay=alpha_decay, x0_gain=x1_0,
+                         p0_gain=p0_x1, q_gain=q_x1_relative, p0_angle=p0_angle,
+                         q_angle=q_angle, rate_limit_deg=rate_limit_deg,
+                         q_gain_relative=True, x0_phi=x0_phi, gate=gate)
+
+    def _edge_deg(self) -> float:
+        """Where |h| reaches the saturation level (bisection on [0, 45 deg])."""
+        lo, hi = 0.0, 45.0 * DEG
+        if abs(self.response(hi)) < self.saturation_level:
+            return 45.0
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if abs(self.response(mid)) < self.saturation_level else (lo, mid)
+        return hi / DEG
+
+    def scan_deg(self, k: int) -> tuple[float, float]:
+        return 0.0, 0.0
+
+    def _angles(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        return np.array([z[i] + psi[a] for a, i in enumerate(self.i_phi)])
+
+    def h(self, z: np.ndarray, psi: np.ndarray, rows: Sequence[str]) -> np.ndarray:
+        """Predicted rows: "sum", or ("q", axis) for a QPD row, or ("edge", axis)."""
+        ang = self._angles(z, psi)
+        b = ang[1] if self.n_axes == 2 else 0.0
+        out = []
+        for row in rows:
+            if row == "sum":
+                out.append(z[0] * self.sum_response(ang[0], b)[0])
+            elif row[0] == "q":
+                out.append(self.response(ang[row[1]] * DEG))
+            else:
+                out.append(ang[row[1]])
+        return np.array(out)
+
+    def jacobian(self, z: np.ndarray, psi: np.ndarray, rows: Sequence[str]) -> np.ndarray:
+        ang = self._angles(z, psi)
+        b = ang[1] if self.n_axes == 2 else 0.0
+        H = np.zeros((len(rows), self.n))  # noqa: N806
+        for j, row in enumerate(rows):
+            if row == "sum":
+                g, dga, dgb = self.sum_response(ang[0], b)
+                H[j, 0] = g
+                H[j, self.i_phi[0]] = z[0] * dga
+                if self.n_axes == 2:
+                    H[j, self.i_phi[1]] = z[0] * dgb
+            elif row[0] == "q":
+                H[j, self.i_phi[row[1]]] = self.response_slope(ang[row[1]] * DEG) * DEG
+            else:
+                H[j, self.i_phi[row[1]]] = 1.0
+        return H
+
+    def _measure(self, reading) -> None:
+        psi = _pair(reading.psi_deg, self.n_axes)
+        rows, y, r = [], [], []
+        if self.use_sum:
+            rows.append("sum")
+            y.append(reading.v_d)
+            r.append(self.r + reading.extra_variance)
+        if reading.qpd is not None:
+            for a in range(self.n_axes):
+                q = float(reading.qpd[a])
+                if abs(q) >= self.saturation_level:
+                    rows.append(("edge", a))
+                    y.append(math.copysign(self.edge_deg, q))
+                    r.append(self.edge_deg ** 2)
+                else:
+                    rows.append(("q", a))
+                    y.append(q)
+                    r.append(self.r_qpd)
+        if not rows:
+            self.nis, self.rejected = math.nan, False
+            return
+        self._update(np.array(y), lambda z: self.h(z, psi, rows),
+                     lambda z: self.jacobian(z, psi, rows), np.diag(r))
