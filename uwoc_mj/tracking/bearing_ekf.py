@@ -221,9 +221,10 @@ class BearingEKF:
         """The link is back after a search (call after this tick's :meth:`step`): the target
         is within the detector's view, so phi is about -psi on each axis (std
         ``phi_std_deg``, e.g. half the field of view); the bearing rate keeps its estimate
-        with std ``omega_std_deg`` (deg/period), alpha restarts at 0 with its prior variance, cross-covariances of the angle states
-        are dropped. This tick's sample is not used: at phi = -psi the response is flat (no
-        gradient), so the sample could only move the gain. Returns x.
+        with std ``omega_std_deg`` (deg/period), alpha restarts at 0 with its prior
+        variance, cross-covariances of the angle states are dropped. This tick's sample is not
+        used: at phi = -psi the response is flat (no gradient), so the sample could only move
+        the gain. Returns x.
 
         The gain keeps its estimate with at most 5 % relative uncertainty: the link was lost
         by pointing, not by a change of the gain, and the first sample, taken at the edge of

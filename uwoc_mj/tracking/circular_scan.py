@@ -18,8 +18,8 @@ Amplitude law: A_k = clip(kappa * sigma_k, a_min, a_max), sigma_k = the largest 
 standard deviation after the update at tick k, smoothed (``amplitude_smoothing``, a fraction
 per period) so the scan does not jump. kappa ~ 1.5 keeps the target inside the circle at
 about 2 sigma; the bounds keep it within the detector's field of view (``a_max_deg``) and
-above the level where the gradient drowns in noise (``a_min_deg``). State and kinematics are ``bearing_ekf``'s; x1 in volts with a relative
-random walk.
+above the level where the gradient drowns in noise (``a_min_deg``). State and kinematics are
+``bearing_ekf``'s; x1 in volts with a relative random walk.
 """
 
 from __future__ import annotations
