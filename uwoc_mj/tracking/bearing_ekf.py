@@ -133,6 +133,7 @@ class BearingEKF:
         self._g_next = np.zeros(self.n_axes)
         self.nis = math.nan
         self.nis_dim = 0
+        self.log_likelihood = 0.0  # of the last update (0: none, as for a coasting period)
         self.rejected = False
         self._rejections = 0
         self._reset_measurement()
@@ -214,6 +215,7 @@ class BearingEKF:
 
         self._started = True
         self.nis, self.rejected = math.nan, False
+        self.log_likelihood = 0.0
         self._reset_measurement()
         return self.x
 
@@ -256,6 +258,7 @@ class BearingEKF:
         ``u_prev`` is u_{k-1} (one entry per axis, or a scalar for one axis), the control
         computed at the last tick. Returns :attr:`x`.
         """
+        self.log_likelihood = 0.0
         self._advance(u_prev, reading.gimbal_rate_deg)
         self._measure(reading)
         self._started = True
@@ -275,6 +278,8 @@ class BearingEKF:
         S_inv = np.linalg.inv(S)  # noqa: N806
         nis = float(innovation @ S_inv @ innovation)
         self.nis, self.nis_dim = nis, len(y)
+        _, logdet = np.linalg.slogdet(S)
+        self.log_likelihood = -0.5 * (nis + logdet + len(y) * math.log(2.0 * math.pi))
         self.rejected = bool(self.gate) and nis > self.gate and self._rejections < MAX_REJECTIONS
         self._rejections = self._rejections + 1 if self.rejected else 0
         if self.rejected:

@@ -189,3 +189,124 @@ class TargetMotionEKF(BearingEKF):
         self._update(y, lambda z: self.h(z, psi, psi_prev, g_prev),
                      lambda z: self.jacobian(z, psi, psi_prev, g_prev), R)
         self._prev = (y_now, psi, r_now) if self.two_sample else None
+
+
+class TargetMotionIMM:
+    """Two :class:`TargetMotionEKF` models mixed by an interacting multiple model (IMM).
+
+    Why: one model cannot serve both kinds of target. A steady model (the bearing rate a slow
+    random walk, ``q_omega`` = 1e-5, no acceleration) averages the scan's weak information
+    over many periods and wins on a static, crossing or random-walk target; a manoeuvring
+    model (acceleration alpha with ``q_alpha`` = 1e-5) follows a sway without lag but is noisier
+    on a steady target. Measured on the abstract loop (``tracking/abstract.py``, R = 0.001
+    V^2, 0.1 s, LQR Q = (30, 1, 0), R = 10, RMS phi over the second half of 60 s, 6 seeds):
+    the steady model alone 0.75 deg on a 0.1 m/s crossing at 5 m but 3.66 on the 0.4 m / 12 s
+    sway; the manoeuvring one 1.64 and 1.81; the IMM (``p_stay`` = 0.999) 0.85 and 1.82, and
+    0.95 on a random-walk bearing (the paper's EKF + LQR: 0.93, 3.69, 1.02). The IMM runs both
+    on every reading, weighs them by their likelihoods (Markov switching, ``p_stay`` per
+    period) and exports the mixture, in the layout of ``bearing_ekf`` with order 2
+    (x = [x1, phi, phidot, omega, alpha] per axis).
+
+    Keyword arguments go to both models (``n_axes``, ``r``, ``scan_sequence``, ...);
+    ``steady`` and ``manoeuvre`` override per model. ``mu`` holds the model probabilities.
+    """
+
+    def __init__(self, *, p_stay: float = 0.999, steady: dict | None = None,
+                 manoeuvre: dict | None = None, **common) -> None:
+        if not 0.0 < p_stay < 1.0:
+            raise ValueError(f"p_stay must be in (0, 1), got {p_stay}")
+        s = {"order": 2, "alpha_decay": 0.5, "q_angle": (1e-8, 1e-5, 1e-12),
+             "p0_angle": (100.0, 0.01, 1e-6)} | common | (steady or {})
+        m = {"order": 2, "alpha_decay": 0.98, "q_angle": (1e-8, 1e-8, 1e-5)} | common | (
+            manoeuvre or {})
+        self.models = [TargetMotionEKF(**s), TargetMotionEKF(**m)]
+        self.p_stay = float(p_stay)
+        self.transition = np.array([[p_stay, 1 - p_stay], [1 - p_stay, p_stay]])
+        self.mu0 = np.array([0.5, 0.5])
+        self.reset()
+
+    # The tracker interface, delegated to the manoeuvring model for layout and LQR design.
+    @property
+    def n_axes(self) -> int:
+        return self.models[0].n_axes
+
+    @property
+    def order(self) -> int:
+        return 2
+
+    def axis_model(self):
+        return self.models[1].axis_model()
+
+    def controller_indices(self):
+        return self.models[1].controller_indices()
+
+    def axis_view(self, x, axis: int = 0):
+        return self.models[1].axis_view(x, axis)
+
+    def scan_deg(self, k: int):
+        return self.models[0].scan_deg(k)
+
+    def reset(self) -> None:
+        for f in self.models:
+            f.reset()
+        self.mu = self.mu0.copy()
+        self._combine()
+        self.nis, self.nis_dim = math.nan, 0
+
+    def _mix(self) -> None:
+        c = self.transition.T @ self.mu  # predicted model probabilities
+        w = (self.transition * self.mu[:, None]) / c[None, :]  # w[i, j] = P(i | j)
+        zs = [f.z.copy() for f in self.models]
+        ps = [f.P.copy() for f in self.models]
+        for j, f in enumerate(self.models):
+            z = sum(w[i, j] * zs[i] for i in range(2))
+            P = sum(w[i, j] * (ps[i] + np.outer(zs[i] - z, zs[i] - z))  # noqa: N806
+                    for i in range(2))
+            f.z, f.P = z, P
+        self._c = c
+
+    def _combine(self) -> None:
+        zs = [f.z for f in self.models]
+        self.z = sum(m * z for m, z in zip(self.mu, zs, strict=True))
+        self.P = sum(m * (f.P + np.outer(f.z - self.z, f.z - self.z))
+                     for m, f in zip(self.mu, self.models, strict=True))
+
+    @property
+    def x(self) -> np.ndarray:
+        f = self.models[1]
+        saved = f.z
+        f.z = self.z
+        try:
+            return f.x
+        finally:
+            f.z = saved
+
+    def phi_std_deg(self) -> np.ndarray:
+        return np.sqrt(np.diag(self.P)[self.models[0].i_phi])
+
+    def step(self, reading, u_prev) -> np.ndarray:
+        self._mix()
+        for f in self.models:
+            f.step(reading, u_prev)
+        ll = np.array([f.log_likelihood for f in self.models])
+        post = self._c * np.exp(ll - ll.max())
+        self.mu = post / post.sum()
+        best = int(np.argmax(self.mu))
+        self.nis, self.nis_dim = self.models[best].nis, self.models[best].nis_dim
+        self._combine()
+        return self.x
+
+    def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
+        self._mix()
+        for f in self.models:
+            f.coast(u_prev, gimbal_rate_deg)
+        self.mu = self._c
+        self.nis, self.nis_dim = math.nan, 0
+        self._combine()
+        return self.x
+
+    def reacquire(self, reading, phi_std_deg: float, omega_std_deg: float = 0.05):
+        for f in self.models:
+            f.reacquire(reading, phi_std_deg, omega_std_deg)
+        self._combine()
+        return self.x
