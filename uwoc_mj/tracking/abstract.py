@@ -5,7 +5,7 @@ the loop drives it (``sim/loop.py``): per axis, in degrees and control periods,
 
     phi_k      = pointing_k - bearing(t_k)                     (pointing: gimbal, scan excluded)
     g_k        = clip(g_{k-1} + u_{k-1}, +-rate limit)         (eq. 6: u_k acts from tick k+1)
-    pointing_{k+1} = pointing_k + g_k + jitter_k
+    pointing_{k+1} = pointing_k + g_k + jitter_k            (jitter: the mount, unseen)
 
 and the detector, turned by the scan stage to phi + psi (the stage reaches its target within
 the period), reads V_d = x1_k * response(phi_p + psi_p, phi_t + psi_t) + v_k, v ~ N(0, r_v),
@@ -86,7 +86,7 @@ class AbstractLink:
     dimming: Callable[[float], float] | None = None  # x1 factor at time t (s)
     blockages_s: tuple[tuple[float, float], ...] = ()
     rate_limit_deg: float = 27.5  # 4.8 rad/s at 0.1 s
-    jitter_std_deg: float = 0.0  # gimbal rate noise per period, unseen by the encoder
+    jitter_std_deg: float = 0.0  # pointing noise per period the encoder does not see (mount)
     encoder_noise_std_deg: float = 0.0
     min_signal_v: float = 0.5
     tell_fading_variance: bool = False  # extra_variance = sigma_I^2 x1^2, as sim/loop does
@@ -230,7 +230,7 @@ def run_abstract(tracker, controllers: Sequence, link: AbstractLink, bearing, n_
         else:
             u = np.array([controllers[i].command(tracker.axis_view(x_hat, i))
                           for i in range(n_ax)])
-        g_act = g_cmd + jitter[k]
+        g_act = g_cmd.copy()  # the encoder reads the rate the gimbal ran at
         g_act[n_ax:] = 0.0
         rows["phi"].append(phi[:n_ax].copy())
         rows["x_hat"].append(np.asarray(x_hat, dtype=float).copy())
@@ -243,7 +243,7 @@ def run_abstract(tracker, controllers: Sequence, link: AbstractLink, bearing, n_
         rows["nis_dim"].append(getattr(tracker, "nis_dim", 0) if ok else 0)
         rows["signal"].append(ok)
         rows["searching"].append(searching)
-        pointing = pointing + g_act
+        pointing = pointing + g_act + jitter[k]
         u_prev = u
     x_hat = np.array(rows["x_hat"])
     phi_hat = np.stack([np.array([tracker.axis_view(x, i)[1] for x in x_hat])
