@@ -137,7 +137,7 @@ def test_target_motion_jacobian_matches_central_differences(n_axes, order):
         g_prev = rng.uniform(-1, 1, n_axes)
         for prev in (None, psi_prev):
             jac = f.jacobian(z, psi, prev, g_prev)
-            num = _numeric(lambda zz, prev=prev: f.h(zz, psi, prev, g_prev), z)
+            num = _numeric(lambda zz, p=prev, s=psi, g=g_prev: f.h(zz, s, p, g), z)
             np.testing.assert_allclose(jac, num, rtol=1e-5, atol=1e-8)
 
 
@@ -149,7 +149,7 @@ def test_quadrant_jacobian_matches_central_differences():
         z = rng.uniform(-0.8, 0.8, f.n)
         z[0] = rng.uniform(1, 8)
         psi = rng.uniform(-0.1, 0.1, 2)
-        num = _numeric(lambda zz: f.h(zz, psi, rows), z)
+        num = _numeric(lambda zz, s=psi: f.h(zz, s, rows), z)
         np.testing.assert_allclose(f.jacobian(z, psi, rows), num, rtol=1e-5, atol=1e-7)
 
 
@@ -163,7 +163,7 @@ def test_circular_scan_jacobian_matches_central_differences(n_axes, narrow):
         z = rng.uniform(-1.5, 1.5, f.n)
         z[0] = rng.uniform(1, 8)
         psi = rng.uniform(-0.5, 0.5, n_axes)
-        num = _numeric(lambda zz: f.h(zz, psi), z)
+        num = _numeric(lambda zz, s=psi: f.h(zz, s), z)
         np.testing.assert_allclose(f.jacobian(z, psi), num, rtol=1e-5, atol=1e-7)
 
 
@@ -286,3 +286,214 @@ def test_circular_scan_is_consistent_on_its_own_model(a_min):
     nis = _nis(runs)
     lo, hi = chi2_band(1, nis.size) if a_min == 0.6 else (0.9, 1.35)
     assert lo < nis.mean() < hi, nis.mean()
+
+
+# ---- closed loop on the abstract sway: 0.4 m sideways at 5 m, 12 s period (+-4.6 deg) -------
+
+
+@pytest.fixture(scope="module")
+def sway_numbers():
+    """RMS phi (deg) over the second half, per seed, on the sway. Measured (4 seeds): the
+    paper's EKF + LQR (Table 1) 3.60 (worse than open loop, 3.24: the paper's filter lags the
+    sway and its estimate wanders); target_motion + LQR 1.74 (0.48 x), per seed 1.57-1.88."""
+    link, sway = AbstractLink(), sway_bearing()
+    imm = TargetMotionIMM()
+    out = {}
+    for name, tracker, ctrl in (("paper", PaperTracker(), paper_lqr()),
+                                ("open", PaperTracker(), StateFeedback((0.0, 0.0))),
+                                ("target_motion", imm, tracker_lqr(imm))):
+        _, runs = rms_over_seeds(tracker, [ctrl], link, sway)
+        out[name] = np.array([r.rms_phi() for r in runs])
+    return out
+
+
+def test_target_motion_beats_the_papers_filter_on_the_sway(sway_numbers):
+    paper, open_loop, tm = (sway_numbers[k] for k in ("paper", "open", "target_motion"))
+    assert tm.mean() <= 0.6 * paper.mean()  # measured 0.48
+    assert np.all(tm < 0.75 * open_loop)  # never worse than open loop; measured <= 0.58
+    assert np.all(tm < 2.3)  # measured 1.57-1.88
+
+
+@pytest.mark.parametrize("name,bearing,ratio", [
+    ("crossing", crossing_bearing(), 0.90),  # 0.1 m/s at 5 m; measured 0.80 vs 0.90 deg
+    ("static", lambda t: 0.0 * t, 0.88),  # measured 0.78 vs 0.89
+])
+def test_target_motion_is_no_worse_than_the_paper_on_a_steady_target(name, bearing, ratio):
+    """The IMM's steady model keeps target_motion at least as good as the paper's filter
+    where the paper's filter works (measured ratio in the parameters; asserted <= 1.05)."""
+    link = AbstractLink()
+    seeds = range(3)
+    paper, _ = rms_over_seeds(PaperTracker(), [paper_lqr()], link, bearing, seeds)
+    imm = TargetMotionIMM()
+    tm, _ = rms_over_seeds(imm, [tracker_lqr(imm)], link, bearing, seeds)
+    assert tm <= 1.05 * paper, (tm, paper, ratio)
+
+
+@pytest.mark.parametrize("start", [-8.0, 8.0])
+def test_target_motion_converges_from_where_the_paper_converges(start):
+    link = AbstractLink()
+    for tracker, ctrl in ((PaperTracker(), paper_lqr()),
+                          (TargetMotionIMM(), tracker_lqr(TargetMotionIMM()))):
+        run = run_abstract(tracker, [ctrl], link, lambda t: 0.0 * t, 300,
+                           np.random.default_rng(5), start_pointing_deg=(start, 0.0))
+        assert np.abs(run.phi[150:]).max() < 3.0  # both settle from +-8 deg
+
+
+def test_dimming_is_not_read_as_misalignment():
+    """The signal halves for 10 s (35-45 s) and stays at 80 % from 50 s, on the sway.
+    Measured RMS phi (second half, 3 seeds): the paper's filter ~200 deg (it reads the
+    dimming as misalignment and spins away); target_motion 2.3; target_motion without its
+    gain-jump detection ~2600 (so the detection, not the log gain alone, does it)."""
+    link = AbstractLink(dimming=lambda t: 0.5 if 35 <= t < 45 else (0.8 if t >= 50 else 1.0))
+    seeds = range(3)
+    sway = sway_bearing()
+    imm = TargetMotionIMM()
+    tm, _ = rms_over_seeds(imm, [tracker_lqr(imm)], link, sway, seeds)
+    paper, _ = rms_over_seeds(PaperTracker(), [paper_lqr()], link, sway, seeds)
+    blind = TargetMotionIMM(jump_gate=0.0)
+    no_jump, _ = rms_over_seeds(blind, [tracker_lqr(blind)], link, sway, seeds)
+    assert tm < 3.0
+    assert paper > 10 * tm and no_jump > 10 * tm
+
+
+def test_lqi_does_not_help_target_motion_on_a_random_walk_target():
+    """Integral action on phi, measured on a random-walk bearing (rate steps 0.05 deg/s per
+    period): LQR 0.95 deg, LQI (q_integral 1) 0.98; on the sway 1.74 against 1.82. The
+    estimator already feeds the target's rate and acceleration forward, so there is no
+    steady error left to integrate and the integral only adds noise."""
+    link = AbstractLink()
+    imm = TargetMotionIMM()
+    lqr, lqi = tracker_lqr(imm), design_lqi(*imm.axis_model(), (30.0, 1.0, 0.0), 1.0, 10.0,
+                                            imm.controller_indices())
+    out = []
+    for ctrl in (lqr, lqi):
+        out.append(np.mean([run_abstract(imm, [ctrl], link, random_walk_bearing(
+            0.05, 0.1, N, np.random.default_rng(100 + s)), N, np.random.default_rng(s)).rms_phi()
+            for s in range(3)]))
+    assert out[1] > 0.98 * out[0]
+
+
+def test_quadrant_holds_the_sway_on_both_axes():
+    """qpd noise std 0.01 per axis (0.5-2 % of full scale is typical of a QPD at this SNR);
+    linear range +-1 deg. Measured RMS over both axes: 0.019 deg (0.012 at std 0.005, 0.029
+    at 0.02); with Table 1's LQR gains instead, 0.07."""
+    std = 0.01
+    f = QuadrantKF(response=qpd, response_slope=qpd_slope, r_qpd=std ** 2)
+    link = AbstractLink(qpd_response=qpd, qpd_noise_std=std)
+    m, runs = rms_over_seeds(f, [tracker_lqr(f), tracker_lqr(f)], link, sway_bearing(),
+                             range(2), tilt_bearing=sway_bearing(0.2, 9.0))
+    assert m < 0.1  # issue 10 asks < 0.2
+    assert f.scan_deg(7) == (0.0, 0.0)
+
+
+def test_quadrant_pulls_in_from_beyond_its_linear_range():
+    """From (4, -3) deg, four times the linear range: the saturated rows' pseudo-measurement
+    brings phi within 0.2 deg in about 16 periods and within 0.05 after 20 (measured)."""
+    f = QuadrantKF(response=qpd, response_slope=qpd_slope, r_qpd=1e-4)
+    link = AbstractLink(qpd_response=qpd, qpd_noise_std=0.01)
+    run = run_abstract(f, [tracker_lqr(f), tracker_lqr(f)], link, lambda t: 0.0 * t, 60,
+                       np.random.default_rng(0), start_pointing_deg=(4.0, -3.0))
+    assert np.abs(run.phi[25:]).max() < 0.2
+    h, slope = linear_response(72.9)
+    assert h(1.0) == 1.0 and slope(0.0) == 72.9 and slope(1.0) == 0.0
+
+
+@pytest.mark.parametrize("n_axes", [2, 1])
+def test_circular_scan_locks_with_a_narrow_field_of_view(n_axes):
+    """Lens-coupled detector, zero beyond 2.9 deg, on the sway (tilt 0.2 m / 9 s). Measured:
+    RMS phi 0.13 deg (pan only 0.11), the circle's radius 1.5 deg while searching and 0.3 once
+    locked, the detector itself 0.26 deg off the target RMS (V_d 4.81 V of 5: the scan costs
+    4 %), link up throughout."""
+    f = CircularScanEKF(response=lens, response_slope=lens_slope, a_max_deg=1.5,
+                        n_axes=n_axes)
+    assert f.amplitude_deg == 1.5  # P0 is wide: search with the widest circle
+    ctrls = [tracker_lqr(f) for _ in range(n_axes)]
+    m, runs = rms_over_seeds(f, ctrls, LENS_LINK, sway_bearing(), range(2),
+                             tilt_bearing=sway_bearing(0.2, 9.0))
+    assert m < 0.25
+    assert f.amplitude_deg < 0.4
+    assert all(r.signal.all() for r in runs)
+    assert np.mean([r.rms_detector_angle() for r in runs]) < 0.4
+    psi = np.array([f.scan_deg(k) for k in range(8)])
+    radius = np.hypot(psi[:, 0], psi[:, 1])
+    np.testing.assert_allclose(radius if n_axes == 2 else np.abs(psi[:, 0]).max(),
+                               f.amplitude_deg)
+
+
+# ---- acquisition ------------------------------------------------------------------------------
+
+
+def test_spiral_search_starts_at_the_estimate_and_widens_by_its_pitch():
+    s = SpiralSearch(pitch_deg=2.0, speed_deg=0.5, slew_deg=1.0)
+    s.start([np.array([5.0, 2.0, 0.0, 0.0, 0.0]), np.array([5.0, -1.0, 0.0, 0.0, 0.0])])
+    np.testing.assert_allclose(s.centre, (-2.0, 1.0))  # where the estimate puts the target
+    assert s.slew_periods == 3
+    np.testing.assert_allclose(s.offset_deg(s.slew_periods), s.centre)
+    # Archimedean: one turn later the radius is one pitch larger.
+    b = 2.0 / (2 * math.pi)
+    for theta in (4 * math.pi, 6 * math.pi):
+        j = s.slew_periods + round(b * theta ** 2 / 2 / 0.5)
+        assert s.covered_radius_deg(j) == pytest.approx(b * theta, abs=0.1)
+    rates = np.array([s.rate_command(j) for j in range(400)])
+    assert np.abs(rates).max() <= 1.0 + 1e-9  # the slew is the fastest part
+    assert np.linalg.norm(rates[10:], axis=1).max() < 0.6  # about speed_deg along the path
+    u = s.u_command(7, (0.3, -0.2))
+    np.testing.assert_allclose(np.array((0.3, -0.2)) + u, s.rate_command(8))  # eq. 6
+
+
+def test_search_rates_respect_the_gimbal_limit_and_one_axis_sweeps_wider():
+    s = SpiralSearch(n_axes=1, pitch_deg=2.0, speed_deg=3.0, rate_limit_deg=0.5)
+    s.start([np.array([5.0, 0.0, 0.0])])
+    assert max(abs(s.rate_command(j)[0]) for j in range(300)) <= 0.5
+    path = np.array([s.offset_deg(j)[0] for j in range(300)])
+    extremes = [abs(path[j]) for j in range(1, 299)
+                if abs(path[j]) >= abs(path[j - 1]) and abs(path[j]) >= abs(path[j + 1])]
+    assert extremes[-1] > extremes[0] + 2.0  # the sweep widens
+
+
+def test_spiral_search_finds_a_target_outside_the_field_of_view():
+    """A static target 7.2 deg off, the lens sees 2.9: no signal without a search; the spiral
+    (pitch 2 deg, 0.8 deg per period) finds it in 38 periods (measured; 29 of search after
+    the 10-period loss delay). Locking after that first glimpse is not reliable yet with this
+    narrow a field (see the report)."""
+    f = CircularScanEKF(response=lens, response_slope=lens_slope, a_max_deg=1.5)
+    ctrls = [tracker_lqr(f), tracker_lqr(f)]
+    target = (lambda t: 0.0 * t + 6.0, lambda t: 0.0 * t - 4.0)
+    blind = run_abstract(f, ctrls, LENS_LINK, target[0], 80, np.random.default_rng(0),
+                         tilt_bearing=target[1])
+    assert not blind.signal.any()
+    found = run_abstract(f, ctrls, LENS_LINK, target[0], 80, np.random.default_rng(0),
+                         tilt_bearing=target[1],
+                         search=SpiralSearch(pitch_deg=2.0, speed_deg=0.8))
+    first = int(np.argmax(found.signal))
+    assert found.signal.any() and first < 60
+    assert found.searching[first - 1] and not found.searching[first]  # stops on reacquisition
+
+
+# ---- determinism and the interface --------------------------------------------------------------
+
+
+def test_same_seed_same_numbers():
+    def once(seed):
+        imm = TargetMotionIMM()
+        link = AbstractLink(scintillation_index=0.01)
+        return run_abstract(imm, [tracker_lqr(imm)], link, sway_bearing(), 200,
+                            np.random.default_rng(seed))
+    a, b, c = once(3), once(3), once(4)
+    np.testing.assert_array_equal(a.phi, b.phi)
+    np.testing.assert_array_equal(a.x_hat, b.x_hat)
+    assert not np.array_equal(a.phi, c.phi)
+
+
+def test_trackers_take_readings_and_coast():
+    r = Reading(v_d=4.9, psi_deg=(2.0, -1.0), gimbal_rate_deg=(0.1, 0.0))
+    for f in (TargetMotionIMM(), TargetMotionEKF(n_axes=2), CircularScanEKF(),
+              QuadrantKF(response=qpd, response_slope=qpd_slope, n_axes=1),
+              PaperTracker()):
+        x = f.step(r if not isinstance(f, QuadrantKF) else r._replace(qpd=(0.1, 0.0)), 0.0)
+        assert x[0] > 0 and np.all(np.isfinite(x))
+        x = f.coast(0.0)
+        assert np.all(np.isfinite(x))
+    assert fading_q_log(0.0, 0.5, 0.1) == 0.0
+    assert fading_q_log(0.1, 0.5, 0.1) == pytest.approx(
+        (1 - math.exp(-0.4)) * math.log1p(0.1))

@@ -48,6 +48,8 @@ MAX_REJECTIONS = 2
 
 def _pair(value, n: int) -> np.ndarray:
     a = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
+    if a.size == 1 and n > 1:  # a scalar applies to every axis (e.g. u_prev = 0)
+        return np.repeat(a, n)
     if a.size < n:
         raise ValueError(f"expected {n} value(s) (pan, tilt), got {a.size}")
     return a[:n]
