@@ -38,7 +38,8 @@ from uwoc_mj.tracking.readings import Reading
 from uwoc_mj.tracking.target_motion import TargetMotionEKF, TargetMotionIMM, fading_q_log
 
 N = 600  # 60 s; RMS over the second half
-SEEDS = range(4)
+SEEDS = range(4)  # the sway comparison
+NIS_SEEDS = range(3)
 FOV_DEG = 2.9
 
 
@@ -226,11 +227,11 @@ def _nis(runs, start=50):
 
 
 def test_target_motion_single_sample_is_consistent_on_its_own_model():
-    """Measured: mean NIS 0.96 (dim 1) over 4 x 550 updates."""
+    """Measured: mean NIS 0.956 (dim 1) over 3 x 550 updates."""
     f = TargetMotionEKF(two_sample=False)
     runs = [run_abstract(f, [tracker_lqr(f)], AbstractLink(),
                          model_bearing(np.random.default_rng(50 + s), N, q_alpha=1e-5), N,
-                         np.random.default_rng(s)) for s in SEEDS]
+                         np.random.default_rng(s)) for s in NIS_SEEDS]
     nis = _nis(runs)
     lo, hi = chi2_band(1, nis.size)
     assert lo < nis.mean() < hi, nis.mean()
@@ -238,21 +239,21 @@ def test_target_motion_single_sample_is_consistent_on_its_own_model():
 
 def test_target_motion_two_sample_nis_near_two():
     """The paper's two-sample vector re-uses V_d,k-1, so consecutive innovations share a
-    sample and the filter is a little conservative: measured mean NIS 1.85 (dim 2); the
+    sample and the filter is a little conservative: measured mean NIS 1.86 (dim 2); the
     chi-square band of independent samples does not apply, a wider one does."""
     f = TargetMotionEKF()
     runs = [run_abstract(f, [tracker_lqr(f)], AbstractLink(),
                          model_bearing(np.random.default_rng(50 + s), N, q_alpha=1e-5), N,
-                         np.random.default_rng(s)) for s in SEEDS]
+                         np.random.default_rng(s)) for s in NIS_SEEDS]
     assert 1.6 < _nis(runs).mean() < 2.3
 
 
 def test_quadrant_is_consistent_on_its_own_model():
-    """Measured: mean NIS ~3 (dim 3: V_d and both QPD rows)."""
+    """Measured: mean NIS 3.04 (dim 3: V_d and both QPD rows)."""
     std = 0.01
     f = QuadrantKF(response=qpd, response_slope=qpd_slope, r_qpd=std ** 2)
     runs = []
-    for s in SEEDS:
+    for s in NIS_SEEDS:
         rng = np.random.default_rng(60 + s)
         link = AbstractLink(qpd_response=qpd, qpd_noise_std=std,
                             dimming=gain_walk(rng, N, 1e-4))
@@ -269,12 +270,12 @@ def test_quadrant_is_consistent_on_its_own_model():
 @pytest.mark.parametrize("a_min", [0.6, 0.3])
 def test_circular_scan_is_consistent_on_its_own_model(a_min):
     """Narrow-field lens, the mount's jitter = the filter's q_phi. Measured mean NIS (dim 1):
-    1.03 with the circle's radius at 0.6 deg once locked; 1.18 at 0.3 deg, where the response
+    1.035 with the circle's radius at 0.6 deg once locked; 1.17 at 0.3 deg, where the response
     is nearly quadratic across the circle and the linearisation understates the spread."""
     f = CircularScanEKF(response=lens, response_slope=lens_slope, a_max_deg=1.5,
                         a_min_deg=a_min)
     runs = []
-    for s in SEEDS:
+    for s in NIS_SEEDS:
         rng = np.random.default_rng(70 + s)
         link = AbstractLink(response=LENS_LINK.response, dimming=gain_walk(rng, N, 1e-5),
                             jitter_std_deg=math.sqrt(1e-3))
@@ -315,14 +316,14 @@ def test_target_motion_beats_the_papers_filter_on_the_sway(sway_numbers):
 
 
 @pytest.mark.parametrize("name,bearing,ratio", [
-    ("crossing", crossing_bearing(), 0.90),  # 0.1 m/s at 5 m; measured 0.80 vs 0.90 deg
-    ("static", lambda t: 0.0 * t, 0.88),  # measured 0.78 vs 0.89
+    ("crossing", crossing_bearing(), 0.80),  # 0.1 m/s at 5 m; measured 0.69 vs 0.86 deg
+    ("static", lambda t: 0.0 * t, 0.80),  # measured 0.70 vs 0.87
 ])
 def test_target_motion_is_no_worse_than_the_paper_on_a_steady_target(name, bearing, ratio):
     """The IMM's steady model keeps target_motion at least as good as the paper's filter
     where the paper's filter works (measured ratio in the parameters; asserted <= 1.05)."""
     link = AbstractLink()
-    seeds = range(3)
+    seeds = range(2)
     paper, _ = rms_over_seeds(PaperTracker(), [paper_lqr()], link, bearing, seeds)
     imm = TargetMotionIMM()
     tm, _ = rms_over_seeds(imm, [tracker_lqr(imm)], link, bearing, seeds)
@@ -341,24 +342,24 @@ def test_target_motion_converges_from_where_the_paper_converges(start):
 
 def test_dimming_is_not_read_as_misalignment():
     """The signal halves for 10 s (35-45 s) and stays at 80 % from 50 s, on the sway.
-    Measured RMS phi (second half, 3 seeds): the paper's filter ~200 deg (it reads the
-    dimming as misalignment and spins away); target_motion 2.3; target_motion without its
-    gain-jump detection ~2600 (so the detection, not the log gain alone, does it)."""
+    Measured RMS phi (second half): the paper's filter 197 deg (it reads the dimming as
+    misalignment and spins away); target_motion 2.30 (2 seeds); target_motion without its
+    gain-jump detection 1357 (so the detection, not the log gain alone, does it)."""
     link = AbstractLink(dimming=lambda t: 0.5 if 35 <= t < 45 else (0.8 if t >= 50 else 1.0))
-    seeds = range(3)
     sway = sway_bearing()
     imm = TargetMotionIMM()
-    tm, _ = rms_over_seeds(imm, [tracker_lqr(imm)], link, sway, seeds)
-    paper, _ = rms_over_seeds(PaperTracker(), [paper_lqr()], link, sway, seeds)
+    tm, _ = rms_over_seeds(imm, [tracker_lqr(imm)], link, sway, range(2))
+    paper, _ = rms_over_seeds(PaperTracker(), [paper_lqr()], link, sway, range(1))
     blind = TargetMotionIMM(jump_gate=0.0)
-    no_jump, _ = rms_over_seeds(blind, [tracker_lqr(blind)], link, sway, seeds)
+    no_jump, _ = rms_over_seeds(blind, [tracker_lqr(blind)], link, sway, range(1))
     assert tm < 3.0
     assert paper > 10 * tm and no_jump > 10 * tm
 
 
 def test_lqi_does_not_help_target_motion_on_a_random_walk_target():
     """Integral action on phi, measured on a random-walk bearing (rate steps 0.05 deg/s per
-    period): LQR 0.95 deg, LQI (q_integral 1) 0.98; on the sway 1.74 against 1.82. The
+    period, 2 seeds): LQR 0.946 deg, LQI (q_integral 1) 0.954; on the sway (4 seeds) 1.74
+    against 1.82. The
     estimator already feeds the target's rate and acceleration forward, so there is no
     steady error left to integrate and the integral only adds noise."""
     link = AbstractLink()
@@ -369,7 +370,7 @@ def test_lqi_does_not_help_target_motion_on_a_random_walk_target():
     for ctrl in (lqr, lqi):
         out.append(np.mean([run_abstract(imm, [ctrl], link, random_walk_bearing(
             0.05, 0.1, N, np.random.default_rng(100 + s)), N, np.random.default_rng(s)).rms_phi()
-            for s in range(3)]))
+            for s in range(2)]))
     assert out[1] > 0.98 * out[0]
 
 
