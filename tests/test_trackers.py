@@ -498,3 +498,18 @@ def test_trackers_take_readings_and_coast():
     assert fading_q_log(0.0, 0.5, 0.1) == 0.0
     assert fading_q_log(0.1, 0.5, 0.1) == pytest.approx(
         (1 - math.exp(-0.4)) * math.log1p(0.1))
+
+
+def test_factory_builds_every_kind_and_its_controllers():
+    from uwoc_mj.tracking.trackers import TRACKER_KINDS, make_tracker, make_tracker_controllers
+
+    for kind in TRACKER_KINDS:
+        extra = {"response": qpd, "response_slope": qpd_slope} if kind == "quadrant" else {}
+        tracker = make_tracker(kind, n_axes=2, **extra)
+        for ckind, gains in (("lqr", None), ("lqi", None), ("p", {"gain": (0.1, 0.4)})):
+            ctrls = make_tracker_controllers(tracker, ckind, gains)
+            assert len(ctrls) == 2
+            x = tracker.step(Reading(v_d=5.0, qpd=(0.0, 0.0)), (0.0, 0.0))
+            assert np.isfinite(ctrls[1].command(tracker.axis_view(x, 1)))
+    with pytest.raises(ValueError, match="tracker kind"):
+        make_tracker("kalman")

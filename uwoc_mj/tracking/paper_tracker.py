@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from uwoc_mj.tracking.control import A_PHI, B_PHI
 from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG, EKFSettings, PaperEKF, scan_angle_deg
 from uwoc_mj.tracking.two_axis_ekf import (
     QUARTER_PERIOD_STEPS,
@@ -83,3 +84,7 @@ class PaperTracker:
 
     def controller_indices(self) -> tuple[int, ...]:
         return (1, 2)
+
+    def axis_model(self) -> tuple[np.ndarray, np.ndarray]:
+        """The paper's (x2, x3) subsystem of eq. 8, on which Table 1's LQR is designed."""
+        return A_PHI.copy(), B_PHI.copy()
