@@ -64,6 +64,11 @@ class PaperTracker:
     def nis_dim(self) -> int:
         return 2
 
+    def phi_std_deg(self) -> np.ndarray:
+        """Standard deviation of each axis's phi estimate (deg)."""
+        idx = [1] if self.n_axes == 1 else [1, 3]
+        return np.sqrt(np.diag(self.ekf.P)[idx])
+
     def scan_deg(self, k: int) -> tuple[float, float]:
         if self.n_axes == 1:
             return scan_angle_deg(self.scan_sequence, k), 0.0

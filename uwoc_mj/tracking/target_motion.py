@@ -29,9 +29,13 @@ default, a false alarm every ~16000 periods), the gain's variance is raised by t
 innovation (the dimming is absorbed by l, not by phi: an angle would need tens of degrees to
 move ln V_d that much) and the ratio row is dropped for that update (the jump fell between
 its two samples). In the paper's V_d form the same dimming is shared between x1 and phi by
-their variances and read as a swing of phi. Continuous turbulence: add :func:`fading_q_log`
-to ``q_gain``; phi then coasts on the motion model (the scan's information is buried) rather
-than following the fades. The ratio row carries the angle information free of the gain; its
+their variances and read as a swing of phi (measured, signal halved for 10 s then at 80 %,
+on the sway: the paper's filter 197 deg RMS, this one 2.3, this one without the jump
+detection 1357). Continuous turbulence is not solved: add :func:`fading_q_log` to
+``q_gain`` and phi coasts on the motion model, but the scan's 1.5 % modulation is buried by
+scintillation (measured on the sway, sigma_I^2 = 0.01, coherence 0.5 s: 12.9 deg RMS against
+the paper's 17.5 told sigma_I^2 x1^2 as extra variance, and open loop's 3.2; an AR(1) fading
+state did not help). The ratio row carries the angle information free of the gain; its
 noise adds the change of l between the two samples (q_gain) to both samples' noise. The noise
 of ln V_d is R / V_d^2 (first order), from the predicted V_d.
 
