@@ -16,10 +16,17 @@ gradient's direction; the filter stays consistent (each sample used once, NIS ~ 
 
 Amplitude law: A_k = clip(kappa * sigma_k, a_min, a_max), sigma_k = the largest axis's phi
 standard deviation after the update at tick k, smoothed (``amplitude_smoothing``, a fraction
-per period) so the scan does not jump. kappa ~ 1.5 keeps the target inside the circle at
-about 2 sigma; the bounds keep it within the detector's field of view (``a_max_deg``) and
-above the level where the gradient drowns in noise (``a_min_deg``). State and kinematics are
-``bearing_ekf``'s; x1 in volts with a relative random walk.
+per period) so the scan does not jump. kappa = 2 keeps the target inside the circle at
+about 2 sigma; the bounds keep it within the detector's field of view (``a_max_deg``; 1.5 deg
+for the 2.9 deg lens) and above the level where the gradient drowns in noise (``a_min_deg``).
+Measured with that lens on the abstract sway (tests/test_trackers.py): the radius shrinks
+from 1.5 deg to its floor of 0.3 once locked, RMS phi 0.13 deg, the detector itself 0.26 deg
+off the target (V_d 4.81 of 5 V, the scan costs 4 %), NIS 1.06; a floor of 0.6 deg tracks
+better (0.09 deg) at 10 % signal cost and is more consistent (NIS 1.03 against 1.17 on the
+filter's own model: near the peak the response is quadratic across a small circle). With the
+paper's cos response the information is weak, the radius stays near 4.5 deg and RMS phi is
+2.9 deg on the sway. State and kinematics are ``bearing_ekf``'s; x1 in volts with a relative
+random walk.
 """
 
 from __future__ import annotations
