@@ -39,8 +39,8 @@ from uwoc_mj.optics.bubbles import MAX_BUBBLES_PER_PLUME, pool_size
 from uwoc_mj.optics.photodetector import POINTING_CHAIN_DEFAULTS, Photodetector, Transmitter
 from uwoc_mj.optics.receivers import BARE_APERTURE_DIAMETER_M, LENS_DEFAULTS, RECEIVER_OPTICS
 from uwoc_mj.optics.water import PRESETS
-from uwoc_mj.tracking.control import CONTROLLER_KINDS, DEFAULT_GAINS
-from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG
+from uwoc_mj.tracking.control import CONTROLLER_KINDS, DEFAULT_GAINS, TRACKER_R
+from uwoc_mj.tracking.readings import SCAN_SEQUENCES_DEG, TRACKER_KINDS
 
 NOISE_MODELS = ("gaussian", "photodetector")
 CHANNEL_MODELS = ("paper", "physical")
@@ -206,35 +206,64 @@ class Channel:
 
 @dataclass(frozen=True)
 class Estimator:
+    kind: str = _f("paper", choices=TRACKER_KINDS,
+                   doc="paper (the paper's EKF and scan), target_motion, circular_scan, "
+                   "quadrant (docs/trackers.md)")
     x0: Vec3 = _f((5.0, 0.0, 0.0), lo=-1e6, hi=1e6, doc="x_hat_0 [V, deg, deg/period]")
     p0_diag: Vec3 = _f((1.0, 100.0, 0.01), lo=0.0, hi=1e9, lo_open=True, doc="P0 diagonal")
     q_diag: Vec3 = _f((1e-4, 1e-3, 1e-4), lo=0.0, hi=1e9, lo_open=True,
                       doc="Q_EKF diagonal")
     r_diag: tuple[float, float] = _f((0.001, 0.001), lo=0.0, hi=1e9, lo_open=True,
                                      doc="R_EKF diagonal; consistent with channel noise")
-    scan_deg: tuple[float, ...] = _f(tuple(float(a) for a in SCAN_SEQUENCE_DEG), lo=-20.0,
-                                     hi=20.0, nonempty=True,
-                                     doc="scan angles psi_k (deg), used cyclically")
+    scan_deg: tuple[float, ...] | None = _f(
+        None, lo=-20.0, hi=20.0, nonempty=True,
+        unset="paper: Section 3's 20 angles (+-10); target_motion: the same, +-20",
+        doc="scan angles psi_k (deg), used cyclically (paper, target_motion)")
     min_signal_v: float = _f(0.5, lo=0.0, hi=1e6,
                              doc="below this V_d the EKF coasts (predicts, no update)")
     fading: str = _f("oracle", choices=FADING_MODES,
                      doc="turbulence in the filter's R: told sigma_I^2 (oracle), estimated from "
                      "its innovations, or ignored (docs/optics.md)")
+    qpd_variance: float = _f(1e-4, lo=1e-12, hi=1.0,
+                             doc="quadrant: variance the filter assumes for qpd_pan, qpd_tilt")
+    search: bool | None = _f(None, unset="off for paper, on for the others",
+                             doc="search for the transmitter (a spiral) when the link is lost")
+    search_after_s: float = _f(1.0, lo=0.0, hi=1e4,
+                               doc="search after this long without signal")
     innovation_gate: float = _f(13.8, lo=0.0, hi=1e6,
                                 doc="reject updates whose NIS exceeds this (0: off; 13.8 is "
                                 "chi-square 99.9 % for 2 dof)")
+
+    @property
+    def scan(self) -> tuple[float, ...]:
+        """The scan sequence used (deg): ``scan_deg``, or the kind's; () for kinds that make
+        their own scan (circular_scan) or have none (quadrant)."""
+        if self.scan_deg is not None:
+            return self.scan_deg
+        return SCAN_SEQUENCES_DEG.get(self.kind, ())
+
+    @property
+    def search_enabled(self) -> bool:
+        """``search``, or its kind's default: off for the paper's loop, on for the trackers."""
+        return self.search if self.search is not None else self.kind != "paper"
 
 
 def _gains_dataclass(kind: str) -> type:
     """[controller.KIND]: its gains, defaults from control.DEFAULT_GAINS (the one place)."""
     docs = {"q_diag": "Q_LQR diagonal on (x2, x3), eq. 22", "r": "R_LQR, eq. 22",
+            "q_integral": "weight on the integral of phi",
             "gain": "G of eq. 21 on (x2, x3)", "kp": "proportional gain on phi (per period)",
             "ki": "integral gain on phi (per period)", "kd": "gain on the estimated rate"}
     fields = []
     for key, value in DEFAULT_GAINS[kind].items():
         typ = tuple[float, float] if isinstance(value, tuple) else float
         lo, lo_open = (0.0, key == "r")
-        fields.append((key, typ, _f(value, lo=lo, hi=1e9, lo_open=lo_open, doc=docs[key])))
+        unset = ""
+        if key == "r":  # the paper's loop and the trackers have their own defaults
+            typ, unset, value = float | None, (f"{value:g} for estimator.kind = paper "
+                                              f"(Table 1), {TRACKER_R:g} for the trackers"), None
+        fields.append((key, typ, _f(value, lo=lo, hi=1e9, lo_open=lo_open, doc=docs[key],
+                                    unset=unset)))
     cls = dataclasses.make_dataclass(f"{kind.upper()}Gains", fields, frozen=True)
     cls.__module__ = __name__  # picklable (sweep sends scenarios to worker processes)
     return cls
@@ -244,6 +273,12 @@ LQRGains = _gains_dataclass("lqr")
 PGains = _gains_dataclass("p")
 PIGains = _gains_dataclass("pi")
 PIDGains = _gains_dataclass("pid")
+LQIGains = _gains_dataclass("lqi")
+
+
+def lqr_r(controller_kind: str, estimator_kind: str) -> float:
+    """The default R of LQR/LQI: Table 1's for the paper's loop, TRACKER_R for the others."""
+    return DEFAULT_GAINS[controller_kind]["r"] if estimator_kind == "paper" else TRACKER_R
 
 
 @dataclass(frozen=True)
@@ -254,12 +289,16 @@ class Controller:
     p: PGains = _f(PGains())
     pi: PIGains = _f(PIGains())
     pid: PIDGains = _f(PIDGains())
+    lqi: LQIGains = _f(LQIGains())
 
-    def gains(self) -> dict:
-        """The gains table of the active kind."""
+    def gains(self, estimator_kind: str = "paper") -> dict:
+        """The gains table of the active kind; an unset R is the estimator kind's default."""
         if self.kind == "none":
             return {}
-        return dataclasses.asdict(getattr(self, self.kind))
+        table = dataclasses.asdict(getattr(self, self.kind))
+        if table.get("r", 0.0) is None:
+            table["r"] = lqr_r(self.kind, estimator_kind)
+        return table
 
 
 @dataclass(frozen=True)
@@ -325,7 +364,13 @@ class Scenario:
         tx = self.transmitter
         if tx.beam == "gaussian" and tx.divergence_deg is None:
             tx = dataclasses.replace(tx, divergence_deg=DEFAULT_DIVERGENCE_DEG)
-        return dataclasses.replace(self, water=water, receiver=rx, transmitter=tx)
+        e, c = self.estimator, self.controller
+        estimator = dataclasses.replace(e, search=e.search_enabled, scan_deg=e.scan or None)
+        gains = {kind: dataclasses.replace(getattr(c, kind), r=lqr_r(kind, e.kind))
+                 for kind in ("lqr", "lqi") if getattr(c, kind).r is None}
+        return dataclasses.replace(self, water=water, receiver=rx, transmitter=tx,
+                                   estimator=estimator,
+                                   controller=dataclasses.replace(c, **gains))
 
 
 # --------------------------------------------------------------------------- loading
@@ -490,6 +535,10 @@ def _check_optics(s: Scenario, where: str) -> None:
                 f"{where}: receiver.spot_diameter_m: expected a spot smaller than the quadrant "
                 f"detector (receiver.detector_diameter_m = {lens['detector_diameter_m']} m), "
                 f"got {lens['spot_diameter_m']} m")
+    if s.estimator.kind == "quadrant" and rx.optics != "quadrant":
+        raise UserInputError(
+            f"{where}: estimator.kind: \"quadrant\" reads a quadrant detector: expected "
+            f"receiver.optics = \"quadrant\", got receiver.optics = {rx.optics!r}")
     if tx.beam != "gaussian" and tx.divergence_deg is not None:
         raise UserInputError(
             f"{where}: transmitter.divergence_deg: expected only with transmitter.beam = "

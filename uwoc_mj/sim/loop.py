@@ -27,14 +27,13 @@ import numpy as np
 
 from uwoc_mj.optics.channel import Channel
 from uwoc_mj.optics.turbulence import lognormal_fading
-from uwoc_mj.scenario import Scenario
 from uwoc_mj.sim.drift import Disturbance
 from uwoc_mj.sim.occluders import Occluders
+from uwoc_mj.sim.pointing import build_pointing
 from uwoc_mj.sim.world import World
-from uwoc_mj.tracking.control import make_controller
 from uwoc_mj.tracking.fading import FadingVarianceEstimator
-from uwoc_mj.tracking.paper_ekf import DEG, EKFSettings, PaperEKF
-from uwoc_mj.tracking.two_axis_ekf import QUARTER_PERIOD_STEPS, TwoAxisEKF, TwoAxisEKFSettings
+from uwoc_mj.tracking.paper_ekf import DEG
+from uwoc_mj.tracking.readings import Reading
 
 TRACE_COLUMNS = (
     "t_s", "d_m", "theta_rad", "phi_rad", "tilt_rad", "off_axis_rad", "v_d", "x1", "x1_hat",
@@ -42,24 +41,10 @@ TRACE_COLUMNS = (
     "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m", "nis", "clear_fraction", "fading",
     "ekf_updated", "signal_v", "tilt_hat_rad", "tilt_rate_hat_rad_s", "u_tilt", "psi_tilt_rad",
     "tilt_rate_cmd_rad_s", "tilt_rate_rad_s", "received_power_w", "pointing_loss_db",
-    "qpd_pan", "qpd_tilt",
+    "qpd_pan", "qpd_tilt", "searching",
 )
 
 COLUMN = {name: i for i, name in enumerate(TRACE_COLUMNS)}
-
-
-def make_estimator(s: Scenario):
-    """The paper's EKF for pan only; the joint two-axis EKF when tilt is controlled too."""
-    e = s.estimator
-    if "tilt" not in s.receiver.axes:
-        return PaperEKF(EKFSettings(x0=e.x0, p0_diag=e.p0_diag, q_diag=e.q_diag,
-                                    r_diag=e.r_diag, angle_unit="deg"))
-    def both(v):  # pan values apply to tilt too: [x1, p, pd] -> [x1, p, pd, p, pd]
-        return (v[0], v[1], v[2], v[1], v[2])
-
-    return TwoAxisEKF(TwoAxisEKFSettings(x0=both(e.x0), p0_diag=both(e.p0_diag),
-                                         q_diag=both(e.q_diag), r_diag=e.r_diag,
-                                         angle_unit="deg"))
 
 
 @contextlib.contextmanager
@@ -98,9 +83,14 @@ class ClosedLoop:
         self.n_ticks = int(math.floor(s.duration_s / self.period_s + 1e-9))
         self.two_axes = "tilt" in s.receiver.axes
         self.channel = Channel(s, m, world.data, ids)
-        self.estimator = make_estimator(s)
-        self.controllers = [make_controller(s.controller.kind, s.controller.gains())
-                            for _ in s.receiver.axes]
+        rate_limit = float(m.actuator_ctrlrange[ids.act_pan, 1])
+        self.rate_limit_deg_per_period = rate_limit * self.period_s / DEG
+        # The tracker (estimator and its scan), one controller per axis, the search (pointing.py)
+        self.pointing = build_pointing(s, self.channel, self.rate_limit_deg_per_period)
+        self.estimator = self.pointing.tracker
+        self.controllers = self.pointing.controllers
+        self.search = self.pointing.search
+        self.paper_filter = self.pointing.kind == "paper"
         self.min_signal_v = s.estimator.min_signal_v
         self.gate = s.estimator.innovation_gate
         # Randomness, drawn once in a fixed order from the scenario's one generator:
@@ -115,8 +105,6 @@ class ClosedLoop:
         # scenario draws exactly what it drew before quadrant detectors existed.
         self.quadrant_noise = (rng.standard_normal((self.n_ticks, 4))
                                if self.channel.quadrant else None)
-        self.scan_rad = np.radians(np.asarray(s.estimator.scan_deg, dtype=float))
-        self.scan_phase_steps = (0, QUARTER_PERIOD_STEPS)
         # The receiver knows its channel's scintillation index: fading adds sigma_I^2 x1^2
         # to the measurement variance the filter assumes (0 without turbulence).
         # The photodetector model's noise depends on the signal: the filter is told that
@@ -124,8 +112,11 @@ class ClosedLoop:
         # Turbulence: the filter is told sigma_I^2 ("oracle"), estimates it from its own
         # innovations ("estimated", tracking/fading.py), or ignores it.
         fading = s.estimator.fading
-        self.fading_variance = s.channel.scintillation_index if fading == "oracle" else 0.0
-        self.fading_estimator = FadingVarianceEstimator() if fading == "estimated" else None
+        # The other trackers model fading themselves (docs/trackers.md): detector noise only.
+        self.fading_variance = (s.channel.scintillation_index
+                                if fading == "oracle" and self.paper_filter else 0.0)
+        self.fading_estimator = (FadingVarianceEstimator()
+                                 if fading == "estimated" and self.paper_filter else None)
         self.detector_noise = (s.channel.noise_model == "photodetector"
                                or s.channel.model == "physical")
         self.extra_variance_needed = bool(self.fading_variance or self.detector_noise
@@ -137,17 +128,9 @@ class ClosedLoop:
         self._scan_qpos = (ids.scan_pan_qpos, ids.scan_tilt_qpos)
         self._act_scan = (ids.act_scan_pan, ids.act_scan_tilt)
         self._act_rate, self._rate_dof = (ids.act_pan, ids.act_tilt), (ids.pan_dof, ids.tilt_dof)
-        rate_limit = float(m.actuator_ctrlrange[ids.act_pan, 1])
-        self.rate_limit_deg_per_period = rate_limit * self.period_s / DEG
+        self._gimbal_qpos = (ids.pan_qpos, ids.tilt_qpos)
         self.trace = Trace(np.full((self.n_ticks, len(TRACE_COLUMNS)), np.nan))
         self.error: BaseException | None = None
-
-    def scan_target(self, axis: int, k: int) -> float:
-        """psi of ``axis`` at tick k (rad): the paper's sequence on pan; with two axes the
-        same sequence a quarter period ahead on tilt (tracking/two_axis_ekf.two_axis_scan)."""
-        if axis == 1 and not self.two_axes:
-            return 0.0
-        return float(self.scan_rad[(k + self.scan_phase_steps[axis]) % len(self.scan_rad)])
 
     def _extra_variance(self) -> float:
         x1 = self.estimator.x[0]
@@ -207,19 +190,32 @@ class ClosedLoop:
             self._rate_deg[a] = wanted
             rate_cmd[a] = wanted * to_rad_s
         updated = meas.v_d >= self.min_signal_v
+        tracker = self.estimator
+        reading = None
         if updated:
             extra = self._extra_variance() if self.extra_variance_needed else 0.0
-            x_hat = self.estimator.step(meas.v_d, applied, psi_deg, extra, self.gate)
-            if self.fading_estimator is not None:
-                self.fading_estimator.update(*self.estimator.last_innovation, extra, x_hat[0])
+            if self.paper_filter:  # the paper's EKF: exactly as landed
+                x_hat = tracker.ekf.step(meas.v_d, applied, psi_deg, extra, self.gate)
+                if self.fading_estimator is not None:
+                    self.fading_estimator.update(*tracker.ekf.last_innovation, extra, x_hat[0])
+            else:
+                reading = self._reading(meas, psi_deg, extra)
+                x_hat = tracker.step(reading, applied)
         else:
-            x_hat = self.estimator.coast(applied)
-        u = [self.controllers[0].command(x_hat)]  # reads x_hat[0:3]: x1, pan, pan rate
-        if two:
-            u.append(self.controllers[1].command(x_hat[[0, 3, 4]]))
+            x_hat = (tracker.ekf.coast(applied) if self.paper_filter
+                     else tracker.coast(applied, self._encoder_rate()))
+        searching = self.search is not None and self._search_tick(updated, reading, x_hat)
+        if searching:
+            u = [float(v) for v in self.search.u_command(self._search_j, self._rate_deg)]
+            self._search_j += 1
+        else:
+            u = [self.controllers[0].command(x_hat)]  # reads x_hat[0:3]: x1, pan, pan rate
+            if two:
+                u.append(self.controllers[1].command(tracker.axis_view(x_hat, 1)))
         ctrl[self._act_rate[0]], ctrl[self._act_rate[1]] = rate_cmd
-        ctrl[self._act_scan[0]] = self.scan_target(0, k + 1)
-        ctrl[self._act_scan[1]] = self.scan_target(1, k + 1)
+        scan = tracker.scan_deg(k + 1)
+        ctrl[self._act_scan[0]] = math.radians(scan[0])
+        ctrl[self._act_scan[1]] = math.radians(scan[1]) if two else 0.0
         if self.disturbance.active:
             self.disturbance.apply(k, k * self.period_s, self._data)  # exact, unlike d.time
         if self.occluders.active:
@@ -236,10 +232,47 @@ class ClosedLoop:
             x_hat[3] * DEG if two else nan, x_hat[4] * to_rad_s if two else nan,
             u[1] if two else nan, psi_deg[1] * DEG if two else nan,
             rate_cmd[1], qvel[self._rate_dof[1]], meas.received_power_w, meas.pointing_loss_db,
-            meas.qpd_pan, meas.qpd_tilt,
+            meas.qpd_pan, meas.qpd_tilt, float(searching),
         )
         self.trace.rows = k + 1
         self._u_prev = u
+
+    def _encoder_rate(self) -> tuple[float, float]:
+        """The gimbal's rate over the period that just ended, from its encoders (deg/period),
+        and remember this tick's angles for the next."""
+        qpos, (pan, tilt) = self._qpos, self._gimbal_qpos
+        now = (qpos[pan] / DEG, qpos[tilt] / DEG)
+        rate = (now[0] - self._encoder_deg[0], now[1] - self._encoder_deg[1])
+        self._encoder_deg = now
+        return rate
+
+    def _reading(self, meas, psi_deg: list[float], extra: float) -> Reading:
+        qpd = None
+        if self.channel.quadrant and math.isfinite(meas.qpd_pan):
+            qpd = (meas.qpd_pan, meas.qpd_tilt)
+        psi = (psi_deg[0], psi_deg[1] if self.two_axes else 0.0)
+        return Reading(v_d=meas.v_d, psi_deg=psi, gimbal_rate_deg=self._encoder_rate(),
+                       qpd=qpd, extra_variance=extra)
+
+    def _search_tick(self, updated: bool, reading: Reading | None, x_hat: np.ndarray) -> bool:
+        """Whether the search drives the gimbal this tick: it starts after the scenario's
+        delay without signal and stops at the first sample with signal, when the tracker
+        takes over again (told the target is within the field of view)."""
+        if updated:
+            self._dark_periods = 0
+            if self._searching:
+                self._searching = False
+                if reading is not None and hasattr(self.estimator, "reacquire"):
+                    self.estimator.reacquire(reading, self.pointing.reacquire_std_deg)
+                for controller in self.controllers:
+                    controller.reset()
+            return False
+        self._dark_periods += 1
+        if not self._searching and self._dark_periods >= self.pointing.search_after_periods:
+            self.search.start([self.estimator.axis_view(x_hat, a)
+                               for a in range(len(self.controllers))])
+            self._searching, self._search_j = True, 0
+        return self._searching
 
     def run(self, progress: Callable[[ClosedLoop], None] | None = None,
             chunk_s: float = 1.0, frames: FrameLog | None = None) -> Trace:
@@ -260,11 +293,15 @@ class ClosedLoop:
         if self.occluders.active:
             self.occluders.update(0.0, d)
             self.channel.spheres = self.occluders.spheres
-        for axis, act in enumerate(self._act_scan):
-            d.ctrl[act] = self.scan_target(axis, 0)
+        scan = self.estimator.scan_deg(0)
+        d.ctrl[self._act_scan[0]] = math.radians(scan[0])
+        d.ctrl[self._act_scan[1]] = math.radians(scan[1]) if self.two_axes else 0.0
         mujoco.mj_forward(m, d)
         self._u_prev = [0.0] * len(self.controllers)
         self._rate_deg = [0.0, 0.0]
+        self._encoder_deg = (d.qpos[self._gimbal_qpos[0]] / DEG,
+                             d.qpos[self._gimbal_qpos[1]] / DEG)
+        self._searching, self._search_j, self._dark_periods = False, 0, 0
         self.trace.rows, self.error = 0, None
         total = self.n_ticks * self.world.steps_per_period
         chunk = max(1, int(round(chunk_s / m.opt.timestep)))

@@ -157,10 +157,12 @@ class World:
         azimuth, elevation = _azimuth_elevation(to_led)
         d.qpos[ids.pan_qpos] = azimuth + math.radians(self.scenario.receiver.initial_pan_deg)
         d.qpos[ids.tilt_qpos] = elevation + math.radians(self.scenario.receiver.initial_tilt_deg)
-        scan = self.scenario.estimator.scan_deg
-        d.qpos[ids.scan_pan_qpos] = math.radians(scan[0])
-        if "tilt" in self.scenario.receiver.axes:  # the tilt scan leads by a quarter period
-            d.qpos[ids.scan_tilt_qpos] = math.radians(scan[QUARTER_PERIOD_STEPS % len(scan)])
+        scan = self.scenario.estimator.scan
+        if self.scenario.estimator.kind in ("paper", "target_motion"):  # the paper's scan
+            d.qpos[ids.scan_pan_qpos] = math.radians(scan[0])
+            if "tilt" in self.scenario.receiver.axes:  # the tilt scan leads by a quarter period
+                d.qpos[ids.scan_tilt_qpos] = math.radians(
+                    scan[QUARTER_PERIOD_STEPS % len(scan)])
         return d.qpos.copy()
 
     def reset(self) -> None:

@@ -8,6 +8,8 @@ over one period (eq. 6), so u is in degrees per period per period. The reference
 - "pi", "pid": a PID on the misalignment whose output is the gimbal's rate command r (deg per
   period); the inner rate loop is closed from the estimate, u = r - x3_hat. The paper gives no
   PI/PID structure or gains; DEFAULT_GAINS below are ours (see paper/report.py's report.md).
+- "lqi": LQR with integral action on the pointing error (:func:`design_lqi` on the model
+  augmented with s_k = sum of phi), Table 1's weights plus ``q_integral``.
 - "none": u = 0 (open loop: the gimbal holds its rate).
 
 Variants are parameters, not subclasses: "lqr" and "p" are both :class:`StateFeedback`.
@@ -27,7 +29,7 @@ from uwoc_mj.shapes import as_matrix
 A_PHI = np.array([[1.0, 1.0], [0.0, 1.0]])
 B_PHI = np.array([[0.0], [1.0]])
 
-CONTROLLER_KINDS = ("lqr", "p", "pi", "pid", "none")
+CONTROLLER_KINDS = ("lqr", "p", "pi", "pid", "lqi", "none")
 
 
 def dlqr(
@@ -111,6 +113,9 @@ def make_controller(kind: str, gains: dict) -> Controller:
         return StateFeedback(tuple(gains["gain"]))
     if kind in ("pi", "pid"):
         return PID(float(gains["kp"]), float(gains["ki"]), float(gains.get("kd", 0.0)))
+    if kind == "lqi":
+        return design_lqi(A_PHI, B_PHI, tuple(gains["q_diag"]), float(gains["q_integral"]),
+                          float(gains["r"]), (1, 2))
     if kind == "none":
         return StateFeedback((0.0, 0.0))
     raise ValueError(f"controller kind must be one of {CONTROLLER_KINDS}, got {kind!r}")
@@ -121,14 +126,22 @@ def make_controller(kind: str, gains: dict) -> Controller:
 #: x0 = [5, 2, 3] to show the behaviours of Figs. 6-8 (|x2| < 0.2 for good after k steps):
 #: PI settles in 28 steps and undershoots to -1.47; the derivative term allows a larger kp and
 #: settles in 18 steps, undershooting to -0.21 (Fig. 7); a larger ki undershoots to -0.98
-#: (Fig. 8, PID_OVERSHOOT_GAINS). tests/test_control.py checks these figures.
+#: (Fig. 8, PID_OVERSHOOT_GAINS). tests/test_control.py checks these figures. LQI adds a unit
+#: weight on the integral of phi to Table 1's weights (docs/trackers.md measures it).
 DEFAULT_GAINS: dict[str, dict] = {
     "lqr": {"q_diag": (30.0, 1.0), "r": 1000.0},
     "p": {"gain": (0.1, 0.4)},
     "pi": {"kp": 0.2, "ki": 0.02},
     "pid": {"kp": 0.5, "ki": 0.01, "kd": 0.6},
+    "lqi": {"q_diag": (30.0, 1.0), "q_integral": 1.0, "r": 1000.0},
     "none": {},
 }
+
+#: R of LQR and LQI designed for the trackers (``estimator.kind`` other than "paper"):
+#: Table 1's Q with a faster R. Measured on the abstract sway (tests/test_trackers.py) and the
+#: embodied one (docs/trackers.md): target_motion follows with less lag (1.74 deg RMS against
+#: 1.97 with R = 1000), and the quadrant tracker loses a swaying transmitter with R = 1000.
+TRACKER_R = 10.0
 
 #: Fig. 8's variant: the same PID with a larger integral gain, which overshoots.
 PID_OVERSHOOT_GAINS = {"kp": 0.5, "ki": 0.06, "kd": 0.6}
