@@ -228,8 +228,9 @@ class Estimator:
                              doc="quadrant: variance the filter assumes for qpd_pan, qpd_tilt")
     search: bool | None = _f(None, unset="off for paper, on for the others",
                              doc="search for the transmitter (a spiral) when the link is lost")
-    search_after_s: float = _f(1.0, lo=0.0, hi=1e4,
-                               doc="search after this long without signal")
+    search_after_s: float = _f(2.0, lo=0.0, hi=1e4,
+                               doc="search after this long without signal (before it, coast: "
+                               "a blockage hides a target that is still where predicted)")
     innovation_gate: float = _f(13.8, lo=0.0, hi=1e6,
                                 doc="reject updates whose NIS exceeds this (0: off; 13.8 is "
                                 "chi-square 99.9 % for 2 dof)")

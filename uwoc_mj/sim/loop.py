@@ -262,7 +262,7 @@ class ClosedLoop:
             self._dark_periods = 0
             if self._searching:
                 self._searching = False
-                if reading is not None and hasattr(self.estimator, "reacquire"):
+                if reading is not None and self.pointing.reacquire_on_first_light:
                     self.estimator.reacquire(reading, self.pointing.reacquire_std_deg)
                 for controller in self.controllers:
                     controller.reset()
@@ -274,14 +274,9 @@ class ClosedLoop:
             self._searching, self._search_j = True, 0
         return self._searching
 
-    def run(self, progress: Callable[[ClosedLoop], None] | None = None,
-            chunk_s: float = 1.0, frames: FrameLog | None = None) -> Trace:
-        """Step the physics through every control period, in chunks of ``chunk_s``.
-
-        ``progress`` is called after each chunk; ``frames`` (if given) records the state at
-        its frame rate. An exception (or Ctrl-C) stops the run; the trace keeps the rows done
-        so far and the exception propagates.
-        """
+    def begin(self) -> None:
+        """Back to the start: world, tracker, controllers, disturbances, scan, trace. :meth:`run`
+        calls it; a caller that steps the physics itself (the Gymnasium env) calls it first."""
         m, d = self.world.model, self.world.data
         self.world.reset()
         self.estimator.reset()
@@ -303,6 +298,17 @@ class ClosedLoop:
                              d.qpos[self._gimbal_qpos[1]] / DEG)
         self._searching, self._search_j, self._dark_periods = False, 0, 0
         self.trace.rows, self.error = 0, None
+
+    def run(self, progress: Callable[[ClosedLoop], None] | None = None,
+            chunk_s: float = 1.0, frames: FrameLog | None = None) -> Trace:
+        """Step the physics through every control period, in chunks of ``chunk_s``.
+
+        ``progress`` is called after each chunk; ``frames`` (if given) records the state at
+        its frame rate. An exception (or Ctrl-C) stops the run; the trace keeps the rows done
+        so far and the exception propagates.
+        """
+        m, d = self.world.model, self.world.data
+        self.begin()
         total = self.n_ticks * self.world.steps_per_period
         chunk = max(1, int(round(chunk_s / m.opt.timestep)))
         stops = set(range(chunk, total, chunk)) | {total}

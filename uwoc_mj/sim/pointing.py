@@ -55,6 +55,9 @@ class Pointing:
     search: SpiralSearch | None
     search_after_periods: int
     reacquire_std_deg: float  # phi's uncertainty when the link comes back after a search
+    #: Whether the tracker restarts from "the target is on the detector's axis" when the link
+    #: comes back after a search. Not for the quadrant detector: its own reading says where.
+    reacquire_on_first_light: bool = False
 
 
 def _circular_response(channel: Channel):
@@ -123,4 +126,5 @@ def build_pointing(s: Scenario, channel: Channel, rate_limit_deg: float) -> Poin
                               rate_limit_deg=rate_limit_deg)
     return Pointing(kind=kind, tracker=tracker, controllers=controllers, search=search,
                     search_after_periods=max(1, round(e.search_after_s / c.period_s)),
-                    reacquire_std_deg=0.5 * half_fov_deg)
+                    reacquire_std_deg=0.5 * half_fov_deg,
+                    reacquire_on_first_light=kind in ("target_motion", "circular_scan"))

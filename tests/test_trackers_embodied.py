@@ -1,0 +1,81 @@
+"""The trackers in the MuJoCo loop: each holds its shipped scenario, and the schema guards them.
+
+Their abstract-model tests are tests/test_trackers.py; docs/trackers.md has the full table.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import uwoc_mj
+from uwoc_mj.cli import main
+
+
+def _rms_second_half(result) -> float:
+    phi = np.degrees(result.trace["phi_rad"])
+    return float(np.sqrt(np.mean(phi[phi.size // 2:] ** 2)))
+
+
+def test_target_motion_follows_the_sway_the_paper_loop_lags():
+    paper = uwoc_mj.simulate("tracking_sway", duration_s=36.0,
+                             overrides={"estimator.kind": "paper"})
+    open_loop = uwoc_mj.simulate("tracking_sway", duration_s=36.0, controller="none",
+                                 overrides={"estimator.kind": "paper"})
+    tracker = uwoc_mj.simulate("tracking_sway", duration_s=36.0)
+    assert tracker.scenario.estimator.kind == "target_motion"
+    assert tracker.scenario.estimator.scan_deg[4] == -20.0  # its own, wider scan
+    assert tracker.scenario.controller.lqr.r == 10.0  # the trackers' R
+    assert paper.scenario.controller.lqr.r == 1000.0  # Table 1's
+    # Measured over 60 s and 3 seeds: 1.50 against 3.74 (open loop 3.31).
+    assert _rms_second_half(tracker) < 0.6 * _rms_second_half(paper)
+    assert _rms_second_half(tracker) < _rms_second_half(open_loop)
+
+
+def test_quadrant_tracker_holds_a_narrow_laser_link_to_a_fraction_of_a_degree():
+    result = uwoc_mj.simulate("quadrant", duration_s=24.0)
+    tilt = np.degrees(result.trace["tilt_rad"])
+    total = np.hypot(np.degrees(result.trace["phi_rad"]), tilt)
+    assert np.sqrt(np.mean(total[total.size // 2:] ** 2)) < 0.2
+    assert result.metrics["link_availability"] == 1.0
+    assert result.metrics["outage_fraction"] == 0.0
+    assert np.all(np.isfinite(result.trace["qpd_pan"]))
+
+
+def test_circular_scan_keeps_the_transmitter_in_a_narrow_field_of_view():
+    result = uwoc_mj.simulate("laser_narrow_fov", duration_s=24.0)
+    in_view = np.mean(result.trace["pointing_loss_db"] < 59.99)
+    assert in_view >= 0.9
+    paper = uwoc_mj.simulate("laser_narrow_fov", duration_s=24.0,
+                             overrides={"estimator.kind": "paper"})
+    assert np.mean(paper.trace["pointing_loss_db"] < 59.99) < 0.5  # the ±10° scan loses it
+
+
+def test_blocked_link_is_searched_for_and_reacquired():
+    result = uwoc_mj.simulate("reacquire")
+    tr = result.trace
+    t = tr["t_s"]
+    blocked = (t >= 10.0) & (t < 13.0)
+    assert np.all(tr["los"][blocked] == 0)
+    assert np.any(tr["searching"][blocked] == 1)  # after 2 s of darkness
+    assert not np.any(tr["searching"][t >= 14.0] == 1)  # the search stopped
+    reacquire = result.metrics["time_to_reacquire_s"]
+    assert reacquire is not None and reacquire < 2.0
+    assert np.degrees(np.max(np.abs(tr["phi_rad"][t >= 16.0]))) < 0.5
+
+
+def test_quadrant_estimator_needs_a_quadrant_detector(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text('[estimator]\nkind = "quadrant"\n')
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "estimator.kind" in err and "receiver.optics" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("controller", ["lqr", "lqi", "p", "pid", "none"])
+def test_every_controller_runs_with_every_tracker(controller):
+    for kind in ("target_motion", "circular_scan"):
+        r = uwoc_mj.simulate("tracking_sway", duration_s=3.0, controller=controller,
+                             overrides={"estimator.kind": kind})
+        assert np.all(np.isfinite(r.trace["phi_hat_rad"])), (kind, controller)
+        json.dumps(r.metrics)  # serialisable

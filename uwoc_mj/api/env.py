@@ -1,0 +1,223 @@
+"""``uwoc_mj/Align-v0``: the alignment loop as a Gymnasium environment, for learned controllers.
+
+One episode is one scenario run (``scenario=``, default the shipped default; ``duration_s``
+sets the truncation). It wraps the same world and loop as ``uwoc-mj run`` (``sim/loop.py``):
+every ``step`` advances one control period, with the physics stepped under the loop's control
+callback installed for that call only (MuJoCo's callback is process-wide; nothing is left
+installed between calls, so other MuJoCo code can run in between).
+
+Action: the gimbal's rate command for each controlled axis (rad/s, ``Box`` within the
+actuator's limits), held over the control period after the next tick, as the built-in loop's
+commands are (eq. 6: a one-period computational delay). The built-in estimator still runs
+(and is told the applied command), so ``observe_estimate=True`` can give a policy its state.
+
+Observation (``Box``, float64; names in :attr:`AlignEnv.observation_names`): what the receiver
+really has: the detector reading V_d (and the quadrant signals with a quadrant detector), the
+scan stage's encoder angles (rad), the gimbal's encoder angles (rad) and rates (rad/s), and the
+rate command in force (rad/s), per controlled axis; with ``observe_estimate`` the estimator's
+x1 (V), phi (rad) and phi rate (rad/s) per axis. Ground truth only with ``privileged=True``:
+then in ``info["truth"]`` (phi, tilt, distance, emission angle, x1, line of sight), or in the
+observation too with ``privileged="observation"``.
+
+Reward, per step: the received power relative to aligned, 10^(-pointing_loss/10) (0 when the
+line of sight is blocked), minus ``effort_weight`` times the sum over axes of
+(rate command / rate limit)^2. It is 1 for a perfectly aligned, motionless gimbal.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from uwoc_mj.api.library import ScenarioSource, load_scenario
+from uwoc_mj.scenario import with_dotted
+from uwoc_mj.sim.loop import COLUMN, ClosedLoop, installed_callback
+from uwoc_mj.sim.world import World
+
+ENV_ID = "uwoc_mj/Align-v0"
+DEG = math.pi / 180.0
+
+
+class _ActionController:
+    """Stands in for a built-in controller: the loop asks it for u, it answers with the change
+    of rate that makes the next period's rate the action (deg per period, eq. 6)."""
+
+    def __init__(self, loop: ClosedLoop, axis: int) -> None:
+        self.loop, self.axis = loop, axis
+        self.target_deg = 0.0  # rate wanted over the period after the next tick
+
+    def command(self, x_hat: np.ndarray) -> float:
+        return self.target_deg - self.loop._rate_deg[self.axis]
+
+    def reset(self) -> None:
+        self.target_deg = 0.0
+
+
+class AlignEnv(gym.Env):
+    """The receiver's gimbal as an agent (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(self, scenario: ScenarioSource = "default", *, duration_s: float | None = None,
+                 observe_estimate: bool = False, privileged: bool | str = False,
+                 effort_weight: float = 1e-3, render_mode: str | None = None,
+                 width: int = 640, height: int = 480, camera: str = "overview") -> None:
+        s = load_scenario(scenario)
+        if duration_s is not None:
+            s = with_dotted(s, {"duration_s": duration_s}, where="AlignEnv(duration_s=)")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.scenario, self.render_mode = s, render_mode
+        self.observe_estimate, self.privileged = observe_estimate, privileged
+        self.effort_weight = float(effort_weight)
+        self._render_options = {"width": width, "height": height, "camera": camera}
+        self.world = World(s)
+        self.n_axes = len(s.receiver.axes)
+        self.quadrant = s.receiver.optics == "quadrant"
+        m, ids = self.world.model, self.world.ids
+        self.rate_limit = float(m.actuator_ctrlrange[ids.act_pan, 1])
+        self.action_space = spaces.Box(-self.rate_limit, self.rate_limit, (self.n_axes,),
+                                       np.float64)
+        self.observation_names = self._names()
+        self.observation_space = spaces.Box(-np.inf, np.inf, (len(self.observation_names),),
+                                            np.float64)
+        self._loop: ClosedLoop | None = None
+        self._callback = None
+        self._renderer = None
+        self._seed = s.seed
+
+    def _names(self) -> list[str]:
+        axes = self.scenario.receiver.axes
+        names = ["v_d"] + (["qpd_pan", "qpd_tilt"] if self.quadrant else [])
+        names += [f"scan_{a}_rad" for a in axes] + [f"gimbal_{a}_rad" for a in axes]
+        names += [f"gimbal_{a}_rate_rad_s" for a in axes]
+        names += [f"rate_cmd_{a}_rad_s" for a in axes]
+        if self.observe_estimate:
+            names += ["x1_hat_v"] + [f"{a}_hat_rad" for a in axes]
+            names += [f"{a}_rate_hat_rad_s" for a in axes]
+        if self.privileged == "observation":
+            names += [name for name, _ in _TRUTH]
+        return names
+
+    # ---- episode ------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self._seed = int(seed)
+        elif self._loop is not None:  # a new episode of the same scenario: a new draw
+            self._seed = int(self.np_random.integers(0, 2**32 - 1))
+        loop = ClosedLoop(self.world, np.random.default_rng(self._seed))
+        loop.controllers = [_ActionController(loop, a) for a in range(self.n_axes)]
+        loop.search = None  # the agent searches, if it wants to
+        self._loop = loop
+        loop.begin()
+        self._callback = loop.make_callback()  # one callback: its countdown spans the steps
+        self._step_physics(1)  # tick 0: the first measurement and estimate
+        return self._observation(), self._info()
+
+    def step(self, action):
+        loop = self._loop
+        if loop is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(self.n_axes),
+                    -self.rate_limit, self.rate_limit)
+        to_deg_per_period = loop.period_s / DEG
+        for controller, rate in zip(loop.controllers, a, strict=True):
+            controller.target_deg = float(rate) * to_deg_per_period
+        # u for the next tick is what the controllers answered at this one: ask again now
+        # that the action is known, and write it into this tick's trace row.
+        loop._u_prev = [c.command(None) for c in loop.controllers]
+        row = loop.trace.data[loop.trace.rows - 1]
+        row[COLUMN["u"]] = loop._u_prev[0]
+        if self.n_axes == 2:
+            row[COLUMN["u_tilt"]] = loop._u_prev[1]
+        self._step_physics(self.world.steps_per_period)
+        truncated = loop.trace.rows >= loop.n_ticks
+        reward = self._reward(a)
+        return self._observation(), reward, False, truncated, self._info()
+
+    def _step_physics(self, steps: int) -> None:
+        import mujoco
+
+        loop, m, d = self._loop, self.world.model, self.world.data
+        with installed_callback(self._callback):
+            mujoco.mj_step(m, d, steps)
+        if loop.error is not None:
+            raise loop.error
+
+    # ---- what the agent sees --------------------------------------------------------------
+    def _row(self) -> np.ndarray:
+        loop = self._loop
+        return loop.trace.data[loop.trace.rows - 1]
+
+    def _observation(self) -> np.ndarray:
+        row, d = self._row(), self.world.data
+        ids = self.world.ids
+        two = self.n_axes == 2
+        obs = [row[COLUMN["v_d"]]]
+        if self.quadrant:
+            obs += [row[COLUMN["qpd_pan"]], row[COLUMN["qpd_tilt"]]]
+        scan = [d.qpos[ids.scan_pan_qpos]] + ([d.qpos[ids.scan_tilt_qpos]] if two else [])
+        gimbal = [d.qpos[ids.pan_qpos]] + ([d.qpos[ids.tilt_qpos]] if two else [])
+        rates = [d.qvel[ids.pan_dof]] + ([d.qvel[ids.tilt_dof]] if two else [])
+        cmd = [row[COLUMN["gimbal_rate_cmd_rad_s"]]] + (
+            [row[COLUMN["tilt_rate_cmd_rad_s"]]] if two else [])
+        obs += scan + gimbal + rates + cmd
+        if self.observe_estimate:
+            obs += [row[COLUMN["x1_hat"]], row[COLUMN["phi_hat_rad"]]]
+            obs += [row[COLUMN["tilt_hat_rad"]]] if two else []
+            obs += [row[COLUMN["phi_rate_hat_rad_s"]]]
+            obs += [row[COLUMN["tilt_rate_hat_rad_s"]]] if two else []
+        if self.privileged == "observation":
+            obs += [row[COLUMN[c]] for _, c in _TRUTH]
+        return np.nan_to_num(np.asarray(obs, dtype=np.float64), nan=0.0)
+
+    def _info(self) -> dict:
+        row = self._row()
+        info = {"t_s": float(row[COLUMN["t_s"]]), "control_step": self._loop.trace.rows - 1,
+                "pointing_loss_db": float(row[COLUMN["pointing_loss_db"]]),
+                "received_power_w": float(row[COLUMN["received_power_w"]])}
+        if self.privileged:
+            info["truth"] = {name: float(row[COLUMN[c]]) for name, c in _TRUTH}
+        return info
+
+    def _reward(self, action: np.ndarray) -> float:
+        row = self._row()
+        power = 10.0 ** (-row[COLUMN["pointing_loss_db"]] / 10.0) * (row[COLUMN["los"]] > 0.5)
+        effort = float(np.sum((action / self.rate_limit) ** 2))
+        return float(power - self.effort_weight * effort)
+
+    @property
+    def trace(self):
+        """The episode's trace so far (sim.loop.Trace: the rows trace.csv would have)."""
+        return None if self._loop is None else self._loop.trace
+
+    # ---- pictures ---------------------------------------------------------------------------
+    def render(self):
+        if self.render_mode != "rgb_array" or self._loop is None:
+            return None
+        from uwoc_mj.outputs.video import FrameRenderer
+        from uwoc_mj.sim.loop import TRACE_COLUMNS
+
+        trace = self._loop.trace
+        columns = {name: trace.column(name) for name in TRACE_COLUMNS}
+        if self._renderer is None:
+            self._renderer = FrameRenderer(self.world.model, columns, **self._render_options)
+        self._renderer.trace = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
+        d = self.world.data
+        bgr = self._renderer.frame(d.qpos.copy(), float(d.time), trace.rows - 1,
+                                   d.mocap_pos.copy(), self._loop.occluders.spheres)
+        return bgr[:, :, ::-1].copy()  # RGB, as Gymnasium expects
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+#: Ground truth for ``privileged``: (name, trace column).
+_TRUTH = (("phi_rad", "phi_rad"), ("tilt_rad", "tilt_rad"), ("distance_m", "d_m"),
+          ("theta_rad", "theta_rad"), ("x1_v", "x1"), ("los", "los"))
