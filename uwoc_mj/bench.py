@@ -53,3 +53,61 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
         "repeats": repeats,
         "ratio_to_bare_physics": bare_s / closed_s,
     }
+
+
+def breakdown(scenario: Scenario, periods: int = 200) -> dict:
+    """Where a control period's time goes, in microseconds per physics step: bare stepping, the
+    callback's countdown alone, and the parts of one control period (channel, estimator,
+    controller, the whole tick with its trace row), each timed on its own and spread over the
+    period's steps. Medians of ``periods`` repeats, after a run to a steady state."""
+    world = World(scenario)
+    m, d = world.model, world.data
+    loop = ClosedLoop(world, np.random.default_rng(scenario.seed))
+    loop.run()
+    steps = world.steps_per_period
+    n = min(periods, loop.n_ticks)
+
+    def per_step(fn, repeats: int = n) -> float:
+        times = []
+        for _ in range(repeats):
+            started = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - started)
+        return 1e6 * float(np.median(times)) / steps
+
+    world.reset()
+    bare = 1e6 * _timed(lambda: mujoco.mj_step(m, d, steps * n)) / (steps * n)
+    countdown = [steps]
+
+    def count_only(model, data):
+        countdown[0] -= 1
+        if countdown[0] == 0:
+            countdown[0] = steps
+
+    from uwoc_mj.sim.loop import installed_callback
+
+    world.reset()
+    with installed_callback(count_only):
+        with_callback = 1e6 * _timed(lambda: mujoco.mj_step(m, d, steps * n)) / (steps * n)
+    mujoco.mj_forward(m, d)
+    x_hat = loop.estimator.x
+    channel = per_step(lambda: loop.channel.measure(0.0, 1.0, np.zeros(4)))
+    if loop.paper_filter:
+        estimator = per_step(lambda: loop.estimator.ekf.step(5.0, [0.0], [0.0], 0.0, 0.0))
+    else:
+        from uwoc_mj.tracking.readings import Reading
+
+        estimator = per_step(lambda: loop.estimator.step(Reading(5.0), [0.0]))
+    controller = per_step(lambda: loop.controllers[0].command(x_hat))
+
+    def whole_tick():
+        loop.trace.rows = 0
+        loop._control_period()
+
+    tick = per_step(whole_tick)
+    return {"scenario": scenario.name, "bare_us_per_step": bare,
+            "callback_countdown_us_per_step": with_callback - bare,
+            "channel_us_per_step": channel, "estimator_us_per_step": estimator,
+            "controller_us_per_step": controller, "control_period_us_per_step": tick,
+            "rest_of_period_us_per_step": tick - channel - estimator - controller,
+            "steps_per_period": steps}
