@@ -263,6 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     from uwoc_mj.outputs.gl import RenderingUnavailable, select_gl_backend_env
 
     select_gl_backend_env()  # headless: before anything imports mujoco
+    from uwoc_mj.sim.loop import PhysicsUnstable
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -272,6 +273,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except RenderingUnavailable as error:
         print(f"uwoc-mj: cannot render: {error}", file=sys.stderr)
+        return 1
+    except PhysicsUnstable as error:
+        print(f"uwoc-mj: error: {error}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("uwoc-mj: interrupted", file=sys.stderr)

@@ -209,7 +209,7 @@ def _finish(out_dir: Path, loop: ClosedLoop, scenario: Scenario, started: float,
             complete: bool) -> dict:
     wall = time.perf_counter() - started
     write_trace_csv(out_dir / "trace.csv", loop.trace)
-    values = metrics.compute(loop.trace, scenario, wall, float(loop.world.data.time), complete)
+    values = metrics.compute(loop.trace, scenario, wall, loop.sim_time_s, complete)
     write_metrics(out_dir / "metrics.json", values)
     return values
 

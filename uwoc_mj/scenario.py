@@ -60,8 +60,9 @@ def _f(default, *, lo=None, hi=None, lo_open=False, choices=None, doc="", nonemp
 
 @dataclass(frozen=True)
 class Physics:
-    timestep_s: float = _f(0.002, lo=1e-5, hi=0.05, lo_open=True,
-                           doc="MuJoCo timestep; the control period must be a multiple")
+    timestep_s: float = _f(0.002, lo=1e-5, hi=0.01, lo_open=True,
+                           doc="MuJoCo timestep; the control period must be a multiple "
+                           "(above 0.02 s the shipped scenarios blow up)")
 
 
 @dataclass(frozen=True)
@@ -91,10 +92,11 @@ class Drift:
                               doc="sway, path: stiffness of the tracking force")
     damping_n_s_m: float = _f(60.0, lo=0.0, hi=1e5,
                               doc="sway, path: damping of the tracking force")
-    attitude_stiffness_n_m_rad: float = _f(5.0, lo=0.0, hi=1e5,
+    attitude_stiffness_n_m_rad: float = _f(5.0, lo=0.0, hi=1e4,
                                            doc="all kinds but none/current: attitude hold")
-    attitude_damping_n_m_s_rad: float = _f(2.0, lo=0.0, hi=1e5,
-                                           doc="all kinds but none/current: its damping")
+    attitude_damping_n_m_s_rad: float = _f(2.0, lo=0.0, hi=1e3,
+                                           doc="all kinds but none/current: its damping "
+                                           "(held a control period: 1e4 blows up)")
     variation_m_s: Vec3 = _f((0.0, 0.0, 0.0), lo=0.0, hi=5.0,
                              doc="current: amplitude of the current's slow variation")
     variation_period_s: float = _f(120.0, lo=1.0, hi=1e6,

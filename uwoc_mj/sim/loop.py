@@ -45,6 +45,25 @@ TRACE_COLUMNS = (
 
 COLUMN = {name: i for i, name in enumerate(TRACE_COLUMNS)}
 
+#: MuJoCo's warnings that mean it has reset the state (bad qpos, qvel or qacc) or zeroed a
+#: non-finite control: the physics (or the controller) has blown up.
+_UNSTABLE_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL")
+#: Trace columns that must stay finite in every row of a healthy run.
+_FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u",
+                   "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
+
+
+class PhysicsUnstable(RuntimeError):
+    """The simulation blew up: MuJoCo reset its state, time went backwards, or the state or
+    the estimate stopped being finite. The trace keeps the rows before it (exit status 1)."""
+
+    def __init__(self, time_s: float, what: str) -> None:
+        self.time_s = time_s
+        super().__init__(
+            f"the physics became unstable at t = {time_s:.3f} s ({what}); the rows before "
+            "it are kept. Try a smaller physics.timestep_s, or smaller gains (drift "
+            "stiffness/damping, controller gains)")
+
 
 def make_estimator(s: Scenario):
     """The paper's EKF for pan only; the joint two-axis EKF when tilt is controlled too."""
@@ -129,6 +148,7 @@ class ClosedLoop:
         self.rate_limit_deg_per_period = rate_limit * self.period_s / DEG
         self.trace = Trace(np.full((self.n_ticks, len(TRACE_COLUMNS)), np.nan))
         self.error: BaseException | None = None
+        self._warnings: list = []
 
     def scan_target(self, axis: int, k: int) -> float:
         """psi of ``axis`` at tick k (rad): the paper's sequence on pan; with two axes the
@@ -164,9 +184,47 @@ class ClosedLoop:
         if self.error is not None or self.trace.rows >= self.n_ticks:
             return
         try:
+            self._check_stable()
             self._control_period()
+            self._check_row()
         except BaseException as error:  # noqa: BLE001 - re-raised by run() outside MuJoCo
             self.error = error
+
+    def _check_stable(self) -> None:
+        """Has MuJoCo reset the state since the run started, or time gone backwards?"""
+        for name, stat in self._warnings:
+            if stat.number:
+                raise PhysicsUnstable(self.last_good_time_s(),
+                                      f"MuJoCo {name}: {_WARNING_TEXT[name]}")
+        time_s = self._data.time
+        k = self.trace.rows
+        if not math.isfinite(time_s) or (k and time_s < self.trace.data[k - 1, 0]):
+            raise PhysicsUnstable(self.last_good_time_s(),
+                                  f"simulated time went from {self.last_good_time_s():.3f} s "
+                                  f"to {time_s:.3f} s")
+
+    def _check_row(self) -> None:
+        """After a tick: its row's state and estimate must be finite; if not, drop it."""
+        k = self.trace.rows - 1
+        row = self.trace.data[k]
+        if not all(math.isfinite(row[i]) for i in self._finite_index):
+            bad = [TRACE_COLUMNS[i] for i in self._finite_index if not math.isfinite(row[i])]
+            row[:] = math.nan
+            self.trace.rows = k
+            raise PhysicsUnstable(float(self._data.time),
+                                  "non-finite " + ", ".join(bad))
+
+    def last_good_time_s(self) -> float:
+        """Simulated time of the last trace row (0 before the first)."""
+        k = self.trace.rows
+        return float(self.trace.data[k - 1, 0]) if k else 0.0
+
+    @property
+    def sim_time_s(self) -> float:
+        """Simulated time reached: MuJoCo's clock, or where a blown-up run stopped."""
+        if isinstance(self.error, PhysicsUnstable):
+            return self.error.time_s
+        return float(self.world.data.time)
 
     def _control_period(self) -> None:
         # Views into MjData (resolved once in run()); this is the hot path of the callback.
@@ -236,6 +294,9 @@ class ClosedLoop:
         self._u_prev = [0.0] * len(self.controllers)
         self._rate_deg = [0.0, 0.0]
         self.trace.rows, self.error = 0, None
+        self._warnings = [(name, d.warning[getattr(mujoco.mjtWarning, name)])
+                          for name in _UNSTABLE_WARNINGS]
+        self._finite_index = [COLUMN[name] for name in _FINITE_COLUMNS]
         total = self.n_ticks * self.world.steps_per_period
         chunk = max(1, int(round(chunk_s / m.opt.timestep)))
         stops = set(range(chunk, total, chunk)) | {total}
@@ -250,6 +311,11 @@ class ClosedLoop:
             for stop in sorted(s for s in stops if 0 < s <= total):
                 mujoco.mj_step(m, d, stop - done)
                 done = stop
+                if self.error is None:  # a blow-up after the last tick of the chunk
+                    try:
+                        self._check_stable()
+                    except PhysicsUnstable as error:
+                        self.error = error
                 if self.error is not None:
                     raise self.error
                 if stop in frame_steps:
@@ -257,6 +323,14 @@ class ClosedLoop:
                 if progress is not None and (stop % chunk == 0 or stop == total):
                     progress(self)
         return self.trace
+
+
+_WARNING_TEXT = {
+    "mjWARN_BADQPOS": "non-finite or huge position, state reset",
+    "mjWARN_BADQVEL": "non-finite or huge velocity, state reset",
+    "mjWARN_BADQACC": "non-finite or huge acceleration, state reset",
+    "mjWARN_BADCTRL": "non-finite control command",
+}
 
 
 @dataclass

@@ -1,0 +1,75 @@
+"""Reliability (issue 11): every failure a clear error, no silent wrong result, no lost rows."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from uwoc_mj import runner
+from uwoc_mj.cli import main
+from uwoc_mj.outputs.rundir import read_trace_csv
+from uwoc_mj.scenario import Drift, Physics, Scenario, Transmitter, from_dict
+from uwoc_mj.sim.loop import PhysicsUnstable
+
+
+def _write(tmp_path, text, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _unvalidated(timestep_s=None, drift=None):
+    """A scenario past the schema's ranges (dataclasses.replace skips validation)."""
+    s = Scenario(duration_s=5.0)
+    if timestep_s is not None:
+        s = dataclasses.replace(s, physics=Physics(timestep_s=timestep_s))
+    if drift is not None:
+        s = dataclasses.replace(s, transmitter=Transmitter(drift=Drift(**drift)))
+    return s
+
+
+@pytest.mark.parametrize("scenario", [
+    _unvalidated(timestep_s=0.05),
+    _unvalidated(drift={"kind": "sway", "attitude_damping_n_m_s_rad": 1e5}),
+], ids=["timestep", "attitude_damping"])
+def test_unstable_physics_stops_the_run_and_keeps_the_rows_before(tmp_path, scenario, capsys):
+    out = tmp_path / "run"
+    with pytest.raises(PhysicsUnstable, match="smaller physics.timestep_s"):
+        runner.run_scenario(scenario, out)
+    values = json.loads((out / "metrics.json").read_text())
+    trace = read_trace_csv(out / "trace.csv")
+    t = trace["t_s"]
+    assert values["complete"] is False
+    assert 0 < t.size < 50 and np.all(np.diff(t) > 0) and np.isfinite(trace["phi_rad"]).all()
+    assert values["sim_time_s"] == pytest.approx(t[-1]) and values["control_steps"] == t.size
+
+
+def test_unstable_run_exits_1_from_the_command_line(tmp_path, monkeypatch, capsys):
+    unstable = _unvalidated(drift={"kind": "sway", "attitude_damping_n_m_s_rad": 1e5})
+    monkeypatch.setattr("uwoc_mj.cli._load_scenario", lambda args: unstable)
+    assert main(["run", "--out", str(tmp_path / "run")]) == 1
+    err = capsys.readouterr().err
+    assert "physics became unstable" in err and "Traceback" not in err
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["complete"] is False
+
+
+@pytest.mark.parametrize("text, key", [
+    ("[physics]\ntimestep_s = 0.05\n", "physics.timestep_s"),
+    ('[transmitter.drift]\nkind = "sway"\nattitude_damping_n_m_s_rad = 100000.0\n',
+     "transmitter.drift.attitude_damping_n_m_s_rad"),
+])
+def test_ranges_that_cannot_be_stable_are_refused(tmp_path, text, key, capsys):
+    assert main(["run", str(_write(tmp_path, text)), "--out", str(tmp_path / "r")]) == 2
+    assert key in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
+def test_the_largest_documented_timestep_is_stable():
+    from uwoc_mj.sim.loop import ClosedLoop
+    from uwoc_mj.sim.world import World
+
+    s = from_dict({"duration_s": 10.0, "physics": {"timestep_s": 0.01}})
+    loop = ClosedLoop(World(s), np.random.default_rng(0))
+    loop.run()
+    assert loop.trace.rows == 100 and np.all(np.diff(loop.trace.column("t_s")) > 0)
