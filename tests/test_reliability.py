@@ -73,3 +73,44 @@ def test_the_largest_documented_timestep_is_stable():
     loop = ClosedLoop(World(s), np.random.default_rng(0))
     loop.run()
     assert loop.trace.rows == 100 and np.all(np.diff(loop.trace.column("t_s")) > 0)
+
+
+HOSTILE_NAMES = ["../x", "/abs/path", "a/b", "a\\b", "nul\x00here", "x" * 300, "", ".", "..",
+                 " padded", "tab\there", ".hidden"]
+
+
+@pytest.mark.parametrize("name", HOSTILE_NAMES)
+def test_a_name_must_be_one_safe_path_component(tmp_path, monkeypatch, name, capsys):
+    monkeypatch.chdir(tmp_path)
+    escaped = name.replace("\\", "\\\\").replace("\x00", "\\u0000").replace("\t", "\\t")
+    path = _write(tmp_path, f'name = "{escaped}"\nduration_s = 0.2\n')
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: name: expected a single file-name component" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]  # nothing written
+
+
+@pytest.mark.parametrize("name", ["😀", "ü-é", "double $x^^2$ superscript",
+                                  "a" * 100])
+def test_every_resolved_scenario_loads_again_and_plots(tmp_path, name, capsys):
+    from uwoc_mj.scenario import dumps, load
+
+    s = from_dict({"name": name, "duration_s": 0.5})
+    text = dumps(s)
+    assert "\\ud83d" not in text.lower()
+    path = _write(tmp_path, text, "resolved.toml")
+    assert load(path) == s.resolved()
+    out = tmp_path / "run"
+    assert main(["run", str(path), "--out", str(out), "--plots"]) == 0
+    assert load(out / "scenario.toml") == s.resolved()
+    assert main(["plot", str(out)]) == 0
+    assert (out / "plots" / "states.png").stat().st_size > 0
+
+
+def test_the_toml_writer_escapes_control_characters():
+    import tomllib
+
+    from uwoc_mj.scenario import _toml_string
+
+    for text in ["\x00\x01\x1f\x7f", "line\nbreak\r\t\b\f", "😀\U0010FFFF", '"\\']:
+        assert tomllib.loads(f"k = {_toml_string(text)}")["k"] == text

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import json
 import math
 import tomllib
 import types
@@ -399,6 +398,24 @@ def _check_consistency(s: Scenario, where: str) -> None:
         raise UserInputError(
             f"{where}: duration_s: expected at least one control period "
             f"({s.controller.period_s} s), got {s.duration_s}")
+    _check_name(s.name, where)
+
+
+#: Longest scenario name: it becomes part of a folder name (<name>-sweep-<stamp>-<n>).
+MAX_NAME_CHARS = 100
+_NAME_FORBIDDEN = set('/\\:*?"<>|')
+
+
+def _check_name(name: str, where: str) -> None:
+    """``name`` names a folder under runs/: one safe path component, no way out of it."""
+    expected = (f"{where}: name: expected a single file-name component (1-{MAX_NAME_CHARS} "
+                "characters, no / \\ : * ? \" < > |, control characters or leading dot)")
+    bad = (not name or name != name.strip() or name.startswith(".")
+           or len(name) > MAX_NAME_CHARS or len(name.encode("utf-8", "surrogatepass")) > 200
+           or any(ch in _NAME_FORBIDDEN or ord(ch) < 0x20 or 0x7F <= ord(ch) < 0xA0
+                  or 0xD800 <= ord(ch) <= 0xDFFF for ch in name))
+    if bad:
+        raise UserInputError(f"{expected}, got {name[:60]!r}{'...' if len(name) > 60 else ''}")
 
 
 def load(path: str | Path) -> Scenario:
@@ -457,13 +474,32 @@ def _plain(value):
     return value
 
 
+_TOML_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n",
+                 "\f": "\\f", "\r": "\\r"}
+
+
+def _toml_string(text: str) -> str:
+    """A TOML basic string: UTF-8 as is (any plane), control characters escaped."""
+    out = []
+    for ch in text:
+        if ch in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        elif 0xD800 <= ord(ch) <= 0xDFFF:  # a lone surrogate has no TOML (or UTF-8) form
+            raise ValueError(f"cannot write the lone surrogate U+{ord(ch):04X} as TOML")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
 def _toml_value(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):
         return repr(value)
     if isinstance(value, str):
-        return json.dumps(value)
+        return _toml_string(value)
     if isinstance(value, list):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot write {value!r} as TOML")

@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -131,6 +132,8 @@ def plot_run(run_dir: Path) -> list[Path]:
     if trace["t_s"].size < 2:
         raise UserInputError(f"{trace_path}: expected at least two control steps to plot")
     scenario = load(scenario_path)
+    # Titles show the name as typed: a "$" would start matplotlib's mathtext.
+    scenario = dataclasses.replace(scenario, name=scenario.name.replace("$", r"\$"))
     out = run_dir / "plots"
     out.mkdir(exist_ok=True)
     paths = [out / "states.png", out / "phase.png", out / "geometry.png"]
