@@ -114,3 +114,80 @@ def test_the_toml_writer_escapes_control_characters():
 
     for text in ["\x00\x01\x1f\x7f", "line\nbreak\r\t\b\f", "😀\U0010FFFF", '"\\']:
         assert tomllib.loads(f"k = {_toml_string(text)}")["k"] == text
+
+
+# --------------------------------------------------------------------------- files
+
+
+def test_partial_files_are_created_exclusively_not_through_a_symlink(tmp_path):
+    from uwoc_mj.outputs.rundir import write_atomic, write_metrics
+
+    out = tmp_path / "run"
+    out.mkdir()
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    (out / "metrics.json.partial").symlink_to(victim)
+    (out / "scenario.toml.partial").symlink_to(tmp_path / "dangling")
+    write_metrics(out / "metrics.json", {"a": 1.0})
+    write_atomic(out / "scenario.toml", "x = 1\n")
+    assert victim.read_text() == "precious" and not (tmp_path / "dangling").exists()
+    assert json.loads((out / "metrics.json").read_text()) == {"a": 1.0}
+    assert not list(out.glob("*.partial"))
+
+
+def test_an_interrupted_recording_leaves_no_partial_file(tmp_path, monkeypatch):
+    from uwoc_mj.outputs import recording
+
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(recording, "_log_poses", interrupt)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        runner.run_scenario(Scenario(duration_s=1.0), out, sinks=runner.Sinks(rerun=True))
+    assert json.loads((out / "metrics.json").read_text())["complete"] is True
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "scenario.toml",
+                                                      "trace.csv"]
+
+
+def test_ctrl_c_while_writing_outputs_keeps_the_complete_run_and_says_so(tmp_path,
+                                                                        monkeypatch, capsys):
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("uwoc_mj.outputs.plots.plot_run", interrupt)
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--duration-s", "1", "--plots"]) == 130
+    err = capsys.readouterr().err
+    assert "is complete" in err and "not finished: plots" in err
+    assert json.loads((out / "metrics.json").read_text())["complete"] is True
+
+
+GARBAGE_TRACES = {
+    "empty": b"",
+    "binary": b"\xff\xfe\x00garbage\x80",
+    "no header": b"1,2,3\n4,5,6\n",
+    "truncated": None,  # the real header and rows, cut mid-row
+    "text": None,  # a value replaced by text
+}
+
+
+@pytest.mark.parametrize("kind", sorted(GARBAGE_TRACES))
+def test_plot_and_render_refuse_a_broken_trace_naming_it(tmp_path, kind, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--duration-s", "1"]) == 0
+    good = (out / "trace.csv").read_bytes()
+    broken = GARBAGE_TRACES[kind]
+    if kind == "truncated":
+        broken = good[: len(good) * 2 // 3]
+    elif kind == "text":
+        lines = good.split(b"\n")
+        lines[3] = b"oops" + lines[3][lines[3].index(b","):]
+        broken = b"\n".join(lines)
+    (out / "trace.csv").write_bytes(broken)
+    capsys.readouterr()
+    for command in (["plot", str(out)], ["render", str(out), "--size", "64x48"]):
+        assert main(command) == 2, command
+        err = capsys.readouterr().err
+        assert f"{out / 'trace.csv'}: expected a trace.csv" in err and "Traceback" not in err
+    assert not (out / "plots").exists() and not (out / "video.mp4").exists()

@@ -7,12 +7,16 @@ traceback); 1 anything else.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
 import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
-from uwoc_mj.errors import UserInputError
+from uwoc_mj.errors import Terminated, UserInputError
 
 
 def _positive_int(text: str) -> int:
@@ -30,6 +34,12 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UserInputError(f"{out}: --out: expected a folder, found a file")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UserInputError(f"{out}: --out: cannot make the folder ({error.strerror})") from None
     result = reproduce(out, seeds=args.seeds, progress=lambda m: print(m, file=sys.stderr))
     t2 = result["table2"]
     rad = result["readings"]["rad"]["table2"]
@@ -61,14 +71,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from uwoc_mj.outputs import rundir
 
     scenario = _load_scenario(args)
-    out = Path(args.out) if args.out else rundir.default_run_dir(scenario)
-    rundir.prepare_run_dir(out)  # refuse an earlier run's folder before any work
-    sinks = runner.Sinks(rerun=args.rerun, video=_video_options(args) if args.video else None,
-                         plots=args.plots)
-    if sinks.video is not None:
+    sinks = runner.Sinks(rerun=args.rerun, video=_video_options(args), plots=args.plots)
+    if sinks.video is not None:  # fail before any folder is made, not after the run
         from uwoc_mj.outputs.gl import ensure_gl_backend
 
-        ensure_gl_backend()  # fail before the run, not after it
+        _check_camera(sinks.video.camera)
+        ensure_gl_backend()
+    out = Path(args.out) if args.out else rundir.default_run_dir(scenario)
+    rundir.prepare_run_dir(out)  # refuse an earlier run's folder before any work
     values, notes = runner.run_scenario(scenario, out, runner.Progress(), sinks)
     print(runner.summary(values, out))
     for note in notes:
@@ -88,51 +98,102 @@ def _size(text: str) -> tuple[int, int]:
     return width, height
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (value > 0 and value < 1e4):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
-    return value
+_VIDEO_DEFAULTS = {"fps": 30.0, "size": (1280, 720), "camera": "overview", "shadows": False}
 
 
-def _video_options(args: argparse.Namespace):
+def _video_options(args: argparse.Namespace, render: bool = False):
+    """The video options; without --video (for run) any of them given is an error."""
     from uwoc_mj.runner import VideoOptions
 
-    width, height = args.size
-    return VideoOptions(fps=args.fps, width=width, height=height, camera=args.camera,
-                        shadows=args.shadows)
+    given = [name for name in _VIDEO_DEFAULTS if getattr(args, name) is not None]
+    if not render and not args.video:
+        if given:
+            flags = ", ".join("--" + name for name in given)
+            raise UserInputError(f"{flags}: only used with --video (add --video, or drop them)")
+        return None
+    value = {name: default if getattr(args, name) is None else getattr(args, name)
+             for name, default in _VIDEO_DEFAULTS.items()}
+    width, height = value["size"]
+    return VideoOptions(fps=value["fps"], width=width, height=height, camera=value["camera"],
+                        shadows=value["shadows"])
 
 
 def _add_video_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--fps", type=_positive_float, default=30.0,
+    p.add_argument("--fps", type=_fps, default=None,
                    help="video frames per simulated second (default 30)")
-    p.add_argument("--size", type=_size, default=(1280, 720), help="WxH (default 1280x720)")
-    p.add_argument("--camera", default="overview",
+    p.add_argument("--size", type=_size, default=None, help="WxH (default 1280x720)")
+    p.add_argument("--camera", default=None,
                    help="overview (default), chase or rx_head_cam")
-    p.add_argument("--shadows", action="store_true", help="render shadows (about 4x slower)")
+    p.add_argument("--shadows", action="store_const", const=True, default=None,
+                   help="render shadows (about 4x slower)")
+
+
+def _fps(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected frames per second, got {text!r}") from None
+    if not (0.1 <= value <= 1000):
+        raise argparse.ArgumentTypeError(
+            f"expected frames per simulated second from 0.1 to 1000, got {text}")
+    return value
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from uwoc_mj import runner
     from uwoc_mj.outputs.gl import ensure_gl_backend
     from uwoc_mj.sim.loop import TRACE_COLUMNS
 
     run_dir = Path(args.run_dir)
+    if not run_dir.is_dir():
+        raise UserInputError(f"{run_dir}: expected a run folder written by 'uwoc-mj run'")
     out = Path(args.out) if args.out else run_dir / "video.mp4"
-    if out.exists():
-        raise UserInputError(f"{out}: --out: expected a new file; it exists (choose another)")
+    _check_new_file(out, "--out")  # before the re-run, not after it
+    for flag, value in (("--from-s", args.from_s), ("--to-s", args.to_s)):
+        if value is not None and not (math.isfinite(value) and value >= 0):
+            raise UserInputError(f"{flag}: expected a finite time >= 0 s, got {value}")
     window = (args.from_s, args.to_s if args.to_s is not None else float("inf"))
     if window[1] <= window[0]:
         raise UserInputError(f"--to-s: expected a time after --from-s {args.from_s}")
+    options = _video_options(args, render=True)
+    _check_camera(options.camera)
     ensure_gl_backend()
-    options = _video_options(args)
     world, _, trace, frames = runner.rerun_for_frames(run_dir, options.fps)
+    times = frames.arrays()[0]
+    if not np.any((times >= window[0] - 1e-9) & (times <= window[1] + 1e-9)):
+        raise UserInputError(
+            f"--from-s/--to-s: expected a window inside the run's 0-{times[-1]:.2f} s, got "
+            f"{window[0]:g}-{window[1]:g} s")
     columns = {name: trace.column(name) for name in TRACE_COLUMNS}
     print(runner.render_frames(world, frames, columns, options, out, window).strip())
     return 0
+
+
+def _check_camera(camera: str) -> None:
+    """--camera names one of the scene's cameras (they do not depend on the scenario)."""
+    from uwoc_mj.outputs.video import camera_id
+    from uwoc_mj.scenario import Scenario
+    from uwoc_mj.sim.world import build_spec
+
+    try:
+        camera_id(build_spec(Scenario()).compile(), camera)
+    except UserInputError as error:
+        raise UserInputError(f"--camera: {error}") from None
+
+
+def _check_new_file(out: Path, flag: str) -> None:
+    """``out`` can be created: no file there yet, its folder exists and is writable."""
+    if out.exists() or out.is_symlink():
+        raise UserInputError(f"{out}: {flag}: expected a new file; it exists (choose another)")
+    if out.suffix.lower() != ".mp4":
+        raise UserInputError(f"{out}: {flag}: expected a file name ending in .mp4")
+    folder = out.parent
+    if not folder.is_dir():
+        raise UserInputError(f"{out}: {flag}: expected an existing folder, {folder} is not one")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UserInputError(f"{out}: {flag}: expected a folder you can write, {folder} is not")
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
@@ -259,7 +320,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated()
+
+
+@contextlib.contextmanager
+def _terminate_like_ctrl_c():
+    """While inside, SIGTERM raises :class:`Terminated` (a KeyboardInterrupt) in the main
+    thread, so every exit path of Ctrl-C (rows kept, partial files removed) serves it too."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: list[str] | None = None) -> int:
+    with _terminate_like_ctrl_c():
+        return _main(argv)
+
+
+def _main(argv: list[str] | None) -> int:
     from uwoc_mj.outputs.gl import RenderingUnavailable, select_gl_backend_env
 
     select_gl_backend_env()  # headless: before anything imports mujoco
@@ -277,8 +361,10 @@ def main(argv: list[str] | None = None) -> int:
     except PhysicsUnstable as error:
         print(f"uwoc-mj: error: {error}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("uwoc-mj: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as error:  # Ctrl-C, or SIGTERM (see _terminate_like_ctrl_c)
+        detail = str(error) or ("terminated (SIGTERM)" if isinstance(error, Terminated)
+                                else "interrupted")
+        print(f"uwoc-mj: {detail}", file=sys.stderr)
         return 130
     except BrokenPipeError:  # e.g. piped into `head`: stop quietly
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - keeps interpreter exit quiet

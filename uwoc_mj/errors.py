@@ -6,3 +6,8 @@ class UserInputError(ValueError):
 
     The message names the file, the key and what was expected.
     """
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C (``uwoc-mj`` installs the handler): a run keeps its rows
+    with ``"complete": false``, partial files are removed, the exit status is 130."""

@@ -7,6 +7,7 @@ An interrupted run keeps the rows it had done, with ``"complete": false`` in met
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 import time
@@ -16,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from uwoc_mj import metrics
-from uwoc_mj.errors import UserInputError
+from uwoc_mj.errors import Terminated, UserInputError
 from uwoc_mj.outputs.rundir import (
     prepare_run_dir,
     read_trace_csv,
@@ -25,7 +26,7 @@ from uwoc_mj.outputs.rundir import (
     write_trace_csv,
 )
 from uwoc_mj.scenario import Scenario, dumps, load
-from uwoc_mj.sim.loop import TRACE_COLUMNS, ClosedLoop, FrameLog, Trace
+from uwoc_mj.sim.loop import TRACE_COLUMNS, ClosedLoop, FrameLog, PhysicsUnstable, Trace
 from uwoc_mj.sim.world import World
 
 
@@ -107,20 +108,51 @@ def run_scenario(scenario: Scenario, out_dir: Path, progress: Progress | None = 
     started = time.perf_counter()
     try:
         loop.run(progress, frames=frames)
-    except BaseException:
-        _finish(out_dir, loop, scenario, started, complete=False)
-        raise
-    finally:
+    except KeyboardInterrupt as error:  # Ctrl-C, or SIGTERM (cli.py makes it one)
         if progress is not None:
             progress.done()
+        _finish(out_dir, loop, scenario, started, complete=False)
+        raise Interrupted(
+            f"{_kind(error)} at t = {loop.last_good_time_s():.1f} s: {out_dir} keeps the "
+            f"{loop.trace.rows} control steps done (\"complete\": false in metrics.json)"
+        ) from None
+    except BaseException:
+        if progress is not None:
+            progress.done()
+        _finish(out_dir, loop, scenario, started, complete=False)
+        raise
+    if progress is not None:
+        progress.done()
     values = _finish(out_dir, loop, scenario, started, complete=True)
-    return values, write_sinks(out_dir, world, scenario, loop.trace, frames, sinks)
+    notes: list[str] = []
+    try:
+        write_sinks(out_dir, world, scenario, loop.trace, frames, sinks, notes)
+    except KeyboardInterrupt as error:
+        finished = "".join(f"; {note.split()[1]} written" for note in notes)
+        unfinished = [name for name, wanted in (("recording", sinks.rerun),
+                                                ("video", sinks.video is not None),
+                                                ("plots", sinks.plots)) if wanted]
+        raise Interrupted(
+            f"{_kind(error)}: the run in {out_dir} is complete (metrics.json, trace.csv, "
+            f"scenario.toml){finished}; not finished: "
+            f"{', '.join(unfinished[len(notes):])}") from None
+    return values, notes
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM, with what was kept (the CLI prints it; exit status 130)."""
+
+
+def _kind(error: BaseException) -> str:
+    return "terminated (SIGTERM)" if isinstance(error, Terminated) else "interrupted"
 
 
 def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
-                frames: FrameLog | None, sinks: Sinks) -> list[str]:
-    """Write the asked-for recording, video and plots of a finished run; return notes."""
-    notes = []
+                frames: FrameLog | None, sinks: Sinks,
+                notes: list[str] | None = None) -> list[str]:
+    """Write the asked-for recording, video and plots of a finished run, in that order;
+    return notes, one per output written (appended to ``notes`` as each is done)."""
+    notes = [] if notes is None else notes
     columns = {name: trace.column(name) for name in TRACE_COLUMNS}
     if sinks.rerun:
         from uwoc_mj.outputs.recording import write_recording
@@ -183,25 +215,34 @@ class _FrameProgress:
 
 
 def rerun_for_frames(run_dir: Path, fps: float) -> tuple[World, Scenario, Trace, FrameLog]:
-    """Re-run a finished run headless from its resolved scenario, sampling frames.
+    """Re-run a run headless from its resolved scenario, sampling frames.
 
-    Raises if the new trace differs from the stored trace.csv: a run folder reproduces.
+    An interrupted (or blown-up) run is re-run as far as its trace.csv goes. Raises
+    :class:`UserInputError` if the new trace differs from the stored one: a run folder
+    reproduces, or it was edited (or made by another version).
     """
     scenario_path, trace_path = run_dir / "scenario.toml", run_dir / "trace.csv"
     for needed in (scenario_path, trace_path):
         if not needed.is_file():
             raise UserInputError(f"{run_dir}: expected a run folder with {needed.name}")
     scenario = load(scenario_path)
+    stored = read_trace_csv(trace_path)
     world = World(scenario)
     loop = ClosedLoop(world, np.random.default_rng(scenario.seed))
+    rows = int(stored["t_s"].size)
+    if rows > loop.n_ticks:
+        raise UserInputError(f"{trace_path}: expected at most {loop.n_ticks} rows for "
+                             f"{scenario_path.name}'s duration_s, found {rows} (edited?)")
     frames = FrameLog(fps)
-    loop.run(frames=frames)
-    stored = read_trace_csv(trace_path)
-    if stored["t_s"].size != loop.trace.rows or not all(
-            np.array_equal(stored[name], loop.trace.column(name), equal_nan=True)
-            for name in TRACE_COLUMNS):
-        raise RuntimeError(f"{run_dir}: re-running scenario.toml did not reproduce trace.csv "
-                           "(was the run interrupted, or made by another version?)")
+    with contextlib.suppress(PhysicsUnstable):  # compared below, like any other run
+        loop.run(frames=frames, max_ticks=rows)
+    same = loop.trace.rows == rows and all(
+        name in stored and np.array_equal(stored[name], loop.trace.column(name),
+                                          equal_nan=True) for name in TRACE_COLUMNS)
+    if not same:
+        raise UserInputError(
+            f"{trace_path}: re-running {scenario_path.name} did not reproduce it (was one of "
+            "them edited, or the run made by another version of uwoc-mj?)")
     return world, scenario, loop.trace, frames
 
 

@@ -28,6 +28,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from uwoc_mj.outputs.rundir import create_partial
 from uwoc_mj.outputs.video import power_rgb, trace_rows
 from uwoc_mj.scenario import Scenario
 
@@ -132,23 +133,30 @@ def write_recording(path: Path, model: mujoco.MjModel, scenario: Scenario,
                     trace: dict[str, np.ndarray], frame_mocap: np.ndarray | None = None) -> dict:
     """Write ``path`` (.rrd) from a run's frames and trace; return its size and counts."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".partial")
-    rec = rr.RecordingStream("uwoc-mj", recording_id=f"{scenario.name}-seed{scenario.seed}")
-    rec.save(str(tmp))
-    rec.set_log_time_enabled(False)  # no wall-clock timeline: same run, same recording
-    rec.set_log_tick_enabled(False)
+    tmp = create_partial(path)  # never through a planted symlink
+    done = False
     try:
-        two_axes = "tilt" in scenario.receiver.axes
-        look_at = (np.asarray(scenario.receiver.position_m)
-                   + np.asarray(scenario.transmitter.position_m)) / 2
-        rec.send_blueprint(blueprint(two_axes, tuple(look_at)))
-        _log_static_scene(rec, model, scenario)
-        _log_poses(rec, model, frame_times, frame_qpos, trace, frame_mocap)
-        _log_signals(rec, trace, scenario, two_axes)
+        rec = rr.RecordingStream("uwoc-mj",
+                                 recording_id=f"{scenario.name}-seed{scenario.seed}")
+        rec.save(str(tmp))
+        rec.set_log_time_enabled(False)  # no wall-clock timeline: same run, same recording
+        rec.set_log_tick_enabled(False)
+        try:
+            two_axes = "tilt" in scenario.receiver.axes
+            look_at = (np.asarray(scenario.receiver.position_m)
+                       + np.asarray(scenario.transmitter.position_m)) / 2
+            rec.send_blueprint(blueprint(two_axes, tuple(look_at)))
+            _log_static_scene(rec, model, scenario)
+            _log_poses(rec, model, frame_times, frame_qpos, trace, frame_mocap)
+            _log_signals(rec, trace, scenario, two_axes)
+        finally:
+            rec.flush()
+            rec.disconnect()
+        os.replace(tmp, path)
+        done = True
     finally:
-        rec.flush()
-        rec.disconnect()
-    os.replace(tmp, path)
+        if not done:  # Ctrl-C, SIGTERM or an error: no recording.rrd.partial left behind
+            tmp.unlink(missing_ok=True)
     return {"path": str(path), "bytes": path.stat().st_size, "frames": int(frame_times.size),
             "control_steps": int(trace["t_s"].size)}
 

@@ -29,15 +29,19 @@ def default_run_dir(scenario: Scenario, root: Path = Path("runs")) -> Path:
     at once, say) never share one.
     """
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    root.mkdir(parents=True, exist_ok=True)
     n = 1
-    while True:
-        candidate = root / (f"{scenario.name}-{stamp}" + (f"-{n}" if n > 1 else ""))
-        try:
-            candidate.mkdir()
-            return candidate
-        except FileExistsError:
-            n += 1
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        while True:
+            candidate = root / (f"{scenario.name}-{stamp}" + (f"-{n}" if n > 1 else ""))
+            try:
+                candidate.mkdir()
+                return candidate
+            except FileExistsError:
+                n += 1
+    except OSError as error:
+        raise UserInputError(f"{root}: cannot make a run folder there ({error.strerror}); "
+                             "choose one with --out") from None
 
 
 def prepare_run_dir(path: Path) -> Path:
@@ -50,30 +54,107 @@ def prepare_run_dir(path: Path) -> Path:
             raise UserInputError(
                 f"{path}: --out: expected a new or empty folder; it already holds "
                 f"{', '.join(taken)} from an earlier run (choose another --out)")
-    path.mkdir(parents=True, exist_ok=True)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise PermissionError(13, "Permission denied")
+    except OSError as error:
+        raise UserInputError(f"{path}: --out: expected a folder you can write "
+                             f"({error.strerror})") from None
     return path
 
 
-def write_atomic(path: Path, text: str) -> None:
+def create_partial(path: Path) -> Path:
+    """Claim ``path``'s ``.partial`` name as a new, empty regular file and return it.
+
+    Anything already there (a stale file, or a symlink planted to redirect the write) is
+    removed, not followed; the file is then created exclusively (O_EXCL never follows a
+    symlink), so a write never lands anywhere but beside ``path``.
+    """
     tmp = path.with_name(path.name + ".partial")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    tmp.unlink(missing_ok=True)
+    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644))
+    return tmp
+
+
+def _open_partial(path: Path):
+    """(the .partial path, a text handle to it), created exclusively as above."""
+    tmp = path.with_name(path.name + ".partial")
+    tmp.unlink(missing_ok=True)
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    return tmp, os.fdopen(fd, "w", encoding="utf-8", newline="")
+
+
+def _publish(tmp: Path, path: Path, write) -> None:
+    """Write ``tmp`` with ``write()``, rename it to ``path``; remove it on any failure."""
+    try:
+        write()
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_atomic(path: Path, text: str) -> None:
+    tmp, handle = _open_partial(path)
+
+    def write():
+        with handle:
+            handle.write(text)
+
+    _publish(tmp, path, write)
 
 
 def write_trace_csv(path: Path, trace: Trace) -> None:
     """trace.csv: a header and one row per control step, full float precision."""
-    tmp = path.with_name(path.name + ".partial")
+    tmp, handle = _open_partial(path)
     fmt = ["%d" if name == "los" else "%.17g" for name in TRACE_COLUMNS]
-    np.savetxt(tmp, trace.filled, delimiter=",", header=",".join(TRACE_COLUMNS),
-               comments="", fmt=fmt)
-    os.replace(tmp, path)
+
+    def write():
+        with handle:
+            np.savetxt(handle, trace.filled, delimiter=",", header=",".join(TRACE_COLUMNS),
+                       comments="", fmt=fmt)
+
+    _publish(tmp, path, write)
+
+
+#: Columns a trace.csv must have for plots and render to read it.
+NEEDED_COLUMNS = ("t_s", "phi_rad", "phi_hat_rad", "v_d", "los")
 
 
 def read_trace_csv(path: Path) -> dict[str, np.ndarray]:
-    """trace.csv back as columns."""
-    data = np.atleast_2d(np.loadtxt(path, delimiter=",", skiprows=1))
-    header = path.read_text().split("\n", 1)[0].split(",")
-    return {name: data[:, i] for i, name in enumerate(header)}
+    """trace.csv back as columns; :class:`UserInputError` naming the file if it is not one
+    (garbage, truncated mid-row, a missing column, times not increasing)."""
+    def bad(why: str) -> UserInputError:
+        return UserInputError(f"{path}: expected a trace.csv written by uwoc-mj run; {why}")
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise bad("it is not UTF-8 text") from None
+    lines = text.split("\n")
+    header = lines[0].strip().split(",")
+    missing = [name for name in NEEDED_COLUMNS if name not in header]
+    if missing:
+        raise bad(f"its header lacks {', '.join(missing)}")
+    if len(set(header)) != len(header):
+        raise bad("its header repeats a column")
+    body = [line for line in lines[1:] if line.strip()]
+    if not body:
+        raise bad("it has no rows")
+    widths = {len(line.split(",")) for line in body}
+    if widths != {len(header)}:
+        raise bad(f"its rows do not all have the header's {len(header)} values "
+                  "(truncated or edited?)")
+    try:
+        data = np.atleast_2d(np.loadtxt(body, delimiter=",", ndmin=2))
+    except ValueError as error:
+        raise bad(f"a value is not a number ({error})") from None
+    columns = {name: data[:, i] for i, name in enumerate(header)}
+    t = columns["t_s"]
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise bad("its times t_s are not finite and increasing")
+    return columns
 
 
 def _json_safe(value):

@@ -310,6 +310,8 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
     writer = None
     done = False
     try:
+        partial.unlink(missing_ok=True)  # a stale file or a planted symlink: never written
+        os.close(os.open(partial, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644))
         writer = cv2.VideoWriter(str(partial), cv2.VideoWriter_fourcc(*"mp4v"), float(fps),
                                  (width, height))
         if not writer.isOpened():

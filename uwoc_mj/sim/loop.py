@@ -273,12 +273,15 @@ class ClosedLoop:
         self._u_prev = u
 
     def run(self, progress: Callable[[ClosedLoop], None] | None = None,
-            chunk_s: float = 1.0, frames: FrameLog | None = None) -> Trace:
+            chunk_s: float = 1.0, frames: FrameLog | None = None,
+            max_ticks: int | None = None) -> Trace:
         """Step the physics through every control period, in chunks of ``chunk_s``.
 
         ``progress`` is called after each chunk; ``frames`` (if given) records the state at
         its frame rate. An exception (or Ctrl-C) stops the run; the trace keeps the rows done
-        so far and the exception propagates.
+        so far and the exception propagates. A physics blow-up raises
+        :class:`PhysicsUnstable`. ``max_ticks`` stops after that many control periods (the
+        same rows, bit for bit, as the start of a full run: the randomness is drawn for all).
         """
         m, d = self.world.model, self.world.data
         self.world.reset()
@@ -297,7 +300,8 @@ class ClosedLoop:
         self._warnings = [(name, d.warning[getattr(mujoco.mjtWarning, name)])
                           for name in _UNSTABLE_WARNINGS]
         self._finite_index = [COLUMN[name] for name in _FINITE_COLUMNS]
-        total = self.n_ticks * self.world.steps_per_period
+        ticks = self.n_ticks if max_ticks is None else min(self.n_ticks, max_ticks)
+        total = ticks * self.world.steps_per_period
         chunk = max(1, int(round(chunk_s / m.opt.timestep)))
         stops = set(range(chunk, total, chunk)) | {total}
         frame_steps = set()
