@@ -191,3 +191,123 @@ def test_plot_and_render_refuse_a_broken_trace_naming_it(tmp_path, kind, capsys)
         err = capsys.readouterr().err
         assert f"{out / 'trace.csv'}: expected a trace.csv" in err and "Traceback" not in err
     assert not (out / "plots").exists() and not (out / "video.mp4").exists()
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+@pytest.mark.parametrize("content, expected", [
+    (b'name = "caf\xe9"\n', "expected UTF-8 text (TOML), found the byte 0xe9 on line 1"),
+    (b"a = " + b"[" * 2000 + b"\n", "nested too deeply"),
+    (b"# padding\n" * 200_000, "expected a scenario file of at most 1024 KiB"),
+])
+def test_unreadable_scenario_files_exit_2_naming_the_file(tmp_path, content, expected, capsys):
+    path = tmp_path / "s.toml"
+    path.write_bytes(content)
+    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
+    assert f"{path}: " in (err := capsys.readouterr().err) and expected in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_dev_zero_as_the_scenario_is_refused_quickly(tmp_path, capsys):
+    assert main(["run", "/dev/zero", "--out", str(tmp_path / "r")]) == 2
+    assert "/dev/zero: expected a scenario file of at most" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["run", "--video", "--fps", "1e-9"], "--fps"),
+    (["run", "--video", "--camera", "bogus"], "--camera: camera 'bogus'"),
+    (["run", "--camera", "chase"], "--camera: only used with --video"),
+    (["run", "--fps", "10"], "--fps: only used with --video"),
+])
+def test_video_flags_are_checked_before_any_folder_is_made(tmp_path, monkeypatch, argv,
+                                                          expected, capsys):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) if "1e-9" in argv else _returns(2) as status:
+        status.value = main([*argv, "--duration-s", "0.5"])
+    assert expected in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+class _returns:
+    """Context manager checking main()'s return value, like pytest.raises(SystemExit)."""
+
+    def __init__(self, code):
+        self.code, self.value = code, None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        assert self.value == self.code
+        return False
+
+
+def test_paper_out_must_be_a_folder(tmp_path, capsys):
+    target = tmp_path / "file"
+    target.write_text("")
+    assert main(["paper", "--out", str(target), "--seeds", "1"]) == 2
+    assert f"{target}: --out: expected a folder" in capsys.readouterr().err
+
+
+def test_missing_gl_library_names_mujoco_gl_and_what_to_install(monkeypatch, capsys):
+    from uwoc_mj.outputs import gl
+
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    monkeypatch.setattr(gl, "_loadable", lambda names: False)
+    assert main(["run", "--duration-s", "0.5"]) == 2
+    err = capsys.readouterr().err
+    assert "MUJOCO_GL=osmesa" in err and "apt-get install libosmesa6" in err
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("short") / "run"
+    assert main(["run", "--out", str(out), "--duration-s", "1"]) == 0
+    return out
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["--from-s", "nan"], "--from-s: expected a finite time"),
+    (["--from-s", "5"], "expected a window inside the run's 0-1.00 s"),
+    (["--out", "nodir/v.mp4"], "nodir/v.mp4: --out: expected an existing folder"),
+    (["--camera", "bogus"], "--camera: camera 'bogus'"),
+])
+def test_render_checks_its_flags(backend, short_run, argv, expected, capsys, monkeypatch,
+                                 tmp_path):
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", str(short_run), "--size", "64x48", *argv]) == 2
+    assert expected in capsys.readouterr().err
+    assert not (short_run / "video.mp4").exists() and list(tmp_path.iterdir()) == []
+
+
+def test_render_refuses_an_edited_run(backend, short_run, tmp_path, capsys):
+    import shutil
+
+    edited = tmp_path / "edited"
+    shutil.copytree(short_run, edited)
+    text = (edited / "scenario.toml").read_text()
+    (edited / "scenario.toml").write_text(text.replace("seed = 0", "seed = 1"))
+    assert main(["render", str(edited), "--size", "64x48"]) == 2
+    assert "did not reproduce it" in capsys.readouterr().err
+    assert not (edited / "video.mp4").exists()
+
+
+def test_an_interrupted_run_renders_up_to_where_it_stopped(backend, tmp_path, monkeypatch):
+    from helpers import read_video
+
+    calls = []
+
+    def interrupt_late(loop):
+        calls.append(loop.trace.rows)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        runner.run_scenario(Scenario(duration_s=5.0), out, interrupt_late)
+    rows = json.loads((out / "metrics.json").read_text())["control_steps"]
+    assert 0 < rows < 50
+    assert main(["render", str(out), "--size", "64x48", "--fps", "10"]) == 0
+    frames, _ = read_video(out / "video.mp4")
+    assert len(frames) == pytest.approx(rows, abs=1)  # 10 frames/s, one row per 0.1 s

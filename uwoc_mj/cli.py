@@ -344,10 +344,14 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None) -> int:
+    from uwoc_mj.errors import PhysicsUnstable
     from uwoc_mj.outputs.gl import RenderingUnavailable, select_gl_backend_env
 
-    select_gl_backend_env()  # headless: before anything imports mujoco
-    from uwoc_mj.sim.loop import PhysicsUnstable
+    try:
+        select_gl_backend_env()  # headless: before anything imports mujoco
+    except UserInputError as error:
+        print(f"uwoc-mj: error: {error}", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

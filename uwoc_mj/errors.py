@@ -11,3 +11,15 @@ class UserInputError(ValueError):
 class Terminated(KeyboardInterrupt):
     """SIGTERM, handled like Ctrl-C (``uwoc-mj`` installs the handler): a run keeps its rows
     with ``"complete": false``, partial files are removed, the exit status is 130."""
+
+
+class PhysicsUnstable(RuntimeError):
+    """The simulation blew up: MuJoCo reset its state, time went backwards, or the state or
+    the estimate stopped being finite. The trace keeps the rows before it (exit status 1)."""
+
+    def __init__(self, time_s: float, what: str) -> None:
+        self.time_s = time_s
+        super().__init__(
+            f"the physics became unstable at t = {time_s:.3f} s ({what}); the rows before "
+            "it are kept. Try a smaller physics.timestep_s, or smaller gains (drift "
+            "stiffness/damping, controller gains)")

@@ -109,20 +109,17 @@ def run_scenario(scenario: Scenario, out_dir: Path, progress: Progress | None = 
     try:
         loop.run(progress, frames=frames)
     except KeyboardInterrupt as error:  # Ctrl-C, or SIGTERM (cli.py makes it one)
-        if progress is not None:
-            progress.done()
+        _progress_done(progress)
         _finish(out_dir, loop, scenario, started, complete=False)
         raise Interrupted(
             f"{_kind(error)} at t = {loop.last_good_time_s():.1f} s: {out_dir} keeps the "
             f"{loop.trace.rows} control steps done (\"complete\": false in metrics.json)"
         ) from None
     except BaseException:
-        if progress is not None:
-            progress.done()
+        _progress_done(progress)
         _finish(out_dir, loop, scenario, started, complete=False)
         raise
-    if progress is not None:
-        progress.done()
+    _progress_done(progress)
     values = _finish(out_dir, loop, scenario, started, complete=True)
     notes: list[str] = []
     try:
@@ -137,6 +134,11 @@ def run_scenario(scenario: Scenario, out_dir: Path, progress: Progress | None = 
             f"scenario.toml){finished}; not finished: "
             f"{', '.join(unfinished[len(notes):])}") from None
     return values, notes
+
+
+def _progress_done(progress) -> None:
+    if progress is not None and hasattr(progress, "done"):
+        progress.done()
 
 
 class Interrupted(KeyboardInterrupt):

@@ -423,14 +423,34 @@ def load(path: str | Path) -> Scenario:
     path = Path(path)
     try:
         with path.open("rb") as handle:
-            table = tomllib.load(handle)
+            raw = handle.read(MAX_SCENARIO_BYTES + 1)  # /dev/zero, a huge file: bounded
     except FileNotFoundError:
         raise UserInputError(f"{path}: no such scenario file") from None
     except IsADirectoryError:
         raise UserInputError(f"{path}: is a folder, expected a scenario .toml file") from None
+    except OSError as error:
+        raise UserInputError(f"{path}: cannot read the scenario file ({error.strerror})") from None
+    if len(raw) > MAX_SCENARIO_BYTES:
+        raise UserInputError(f"{path}: expected a scenario file of at most "
+                             f"{MAX_SCENARIO_BYTES // 1024} KiB, it is larger")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = raw[: error.start].count(b"\n") + 1
+        raise UserInputError(f"{path}: expected UTF-8 text (TOML), found the byte "
+                             f"0x{raw[error.start]:02x} on line {line}") from None
+    try:
+        table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise UserInputError(f"{path}: not valid TOML: {error}") from None
+    except RecursionError:
+        raise UserInputError(f"{path}: not valid TOML for a scenario: arrays or tables "
+                             "nested too deeply") from None
     return from_dict(table, str(path))
+
+
+#: A scenario file is small; anything larger is not one (and is not read to the end).
+MAX_SCENARIO_BYTES = 1024 * 1024
 
 
 def with_overrides(s: Scenario, *, seed: int | None = None, controller: str | None = None,

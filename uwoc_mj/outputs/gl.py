@@ -37,10 +37,23 @@ def select_gl_backend_env() -> None:
     """Before mujoco is imported: ``MUJOCO_GL=egl`` if it is unset and there is no ``DISPLAY``.
 
     Except: if libEGL cannot be loaded but libOSMesa can, ``MUJOCO_GL=osmesa`` (with ``egl``,
-    importing mujoco would fail). An existing ``MUJOCO_GL`` or a ``DISPLAY`` is left alone.
+    importing mujoco would fail). An existing ``MUJOCO_GL`` or a ``DISPLAY`` is left alone,
+    but a ``MUJOCO_GL`` of egl or osmesa whose library cannot be loaded is a
+    :class:`~uwoc_mj.errors.UserInputError` saying what to install.
     Imports nothing from mujoco; it may load those libraries (ctypes, RTLD_LOCAL) to check.
     """
-    if os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY"):
+    requested = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if requested in _LIBRARIES and not _loadable(_LIBRARIES[requested]):
+        from uwoc_mj.errors import UserInputError
+
+        install = {"egl": "libegl1 (and Mesa's libegl-mesa0)", "osmesa": "libosmesa6"}
+        other = "egl" if requested == "osmesa" else "osmesa"
+        raise UserInputError(
+            f"MUJOCO_GL={requested}: expected its library ({' or '.join(_LIBRARIES[requested])})"
+            f" to be loadable, it is not (mujoco cannot even be imported). Install it "
+            f"(Debian/Ubuntu: apt-get install {install[requested]}), or start again with "
+            f"MUJOCO_GL={other} or without MUJOCO_GL")
+    if requested or os.environ.get("DISPLAY"):
         return
     egl_missing = not _loadable(_LIBRARIES["egl"])
     os.environ["MUJOCO_GL"] = "osmesa" if egl_missing and _loadable(_LIBRARIES["osmesa"]) else "egl"

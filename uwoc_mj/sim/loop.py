@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from uwoc_mj.errors import PhysicsUnstable
 from uwoc_mj.optics.channel import Channel
 from uwoc_mj.optics.turbulence import lognormal_fading
 from uwoc_mj.scenario import Scenario
@@ -51,18 +52,6 @@ _UNSTABLE_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjW
 #: Trace columns that must stay finite in every row of a healthy run.
 _FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u",
                    "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
-
-
-class PhysicsUnstable(RuntimeError):
-    """The simulation blew up: MuJoCo reset its state, time went backwards, or the state or
-    the estimate stopped being finite. The trace keeps the rows before it (exit status 1)."""
-
-    def __init__(self, time_s: float, what: str) -> None:
-        self.time_s = time_s
-        super().__init__(
-            f"the physics became unstable at t = {time_s:.3f} s ({what}); the rows before "
-            "it are kept. Try a smaller physics.timestep_s, or smaller gains (drift "
-            "stiffness/damping, controller gains)")
 
 
 def make_estimator(s: Scenario):
