@@ -183,7 +183,9 @@ def test_select_gl_backend_env_sets_egl_only_when_headless_and_unset(monkeypatch
     select_gl_backend_env()
     assert os.environ["MUJOCO_GL"] in ("egl", "osmesa")  # osmesa only if libEGL is missing
     monkeypatch.setenv("MUJOCO_GL", "osmesa")
-    select_gl_backend_env()
+    with monkeypatch.context() as patch:  # an explicit backend whose library loads: kept
+        patch.setattr("uwoc_mj.outputs.gl._loadable", lambda names: True)
+        select_gl_backend_env()
     assert os.environ["MUJOCO_GL"] == "osmesa"
     monkeypatch.delenv("MUJOCO_GL")
     monkeypatch.setenv("DISPLAY", ":0")
