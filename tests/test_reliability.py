@@ -311,3 +311,34 @@ def test_an_interrupted_run_renders_up_to_where_it_stopped(backend, tmp_path, mo
     assert main(["render", str(out), "--size", "64x48", "--fps", "10"]) == 0
     frames, _ = read_video(out / "video.mp4")
     assert len(frames) == pytest.approx(rows, abs=1)  # 10 frames/s, one row per 0.1 s
+
+
+# --------------------------------------------------------------------------- sweeps
+
+
+def test_a_sweep_refuses_a_used_folder_before_anything_runs(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert main(["sweep", "--seeds", "0", "--controllers", "none", "--jobs", "1",
+                 "--duration-s", "0.5", "--out", str(out)]) == 0
+    before = {p.name: p.stat().st_mtime_ns for p in out.rglob("*")}
+    summary = (out / "summary.md").read_text()
+    assert main(["sweep", "--seeds", "1", "--controllers", "none", "--jobs", "1",
+                 "--duration-s", "0.5", "--out", str(out)]) == 2
+    assert f"{out}: --out: expected a new or empty folder" in capsys.readouterr().err
+    assert {p.name: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+    assert (out / "summary.md").read_text() == summary
+
+
+def test_a_sweep_runs_each_repeated_controller_and_seed_once(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert main(["sweep", "--seeds", "0,0-1,1", "--controllers", "none,none", "--jobs", "1",
+                 "--duration-s", "0.5", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["none-seed0", "none-seed1"]
+    assert len((out / "summary.csv").read_text().splitlines()) == 3
+
+
+@pytest.mark.parametrize("seeds", ["0-4294967296", "4294967296", "0-20000"])
+def test_sweep_seeds_are_bounded_before_they_are_expanded(seeds, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["sweep", "--seeds", seeds])
+    assert exit_info.value.code == 2 and "--seeds" in capsys.readouterr().err

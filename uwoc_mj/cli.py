@@ -205,19 +205,20 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _seed_list(text: str) -> list[int]:
-    from uwoc_mj.sweep import parse_seeds
+    from uwoc_mj.sweep import MAX_RUNS, parse_seeds
 
     try:
         return parse_seeds(text)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected seeds like 0-4 or 0,3,7 (non-negative integers), got {text!r}") from None
+            f"expected seeds like 0-4 or 0,3,7 (integers 0 to 2^32-1, at most "
+            f"{MAX_RUNS} of them), got {text!r}") from None
 
 
 def _controller_list(text: str) -> list[str]:
     from uwoc_mj.tracking.control import CONTROLLER_KINDS
 
-    kinds = [k.strip() for k in text.split(",") if k.strip()]
+    kinds = list(dict.fromkeys(k.strip() for k in text.split(",") if k.strip()))  # no repeats
     unknown = [k for k in kinds if k not in CONTROLLER_KINDS]
     if not kinds or unknown:
         raise argparse.ArgumentTypeError(

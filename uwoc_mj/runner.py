@@ -33,7 +33,8 @@ from uwoc_mj.sim.world import World
 class Progress:
     """A one-line progress display on a terminal (nothing when stderr is not one)."""
 
-    def __init__(self, stream=sys.stderr, every_s: float = 0.25) -> None:
+    def __init__(self, stream=None, every_s: float = 0.25) -> None:
+        stream = sys.stderr if stream is None else stream
         self.stream, self.every_s = stream, every_s
         self.enabled = stream.isatty()
         self.started = time.perf_counter()
@@ -197,7 +198,8 @@ def render_frames(world: World, frames: FrameLog, columns: dict, options: VideoO
 class _FrameProgress:
     """'[video] frame i/n' on a terminal."""
 
-    def __init__(self, stream=sys.stderr) -> None:
+    def __init__(self, stream=None) -> None:
+        stream = sys.stderr if stream is None else stream
         self.stream, self.enabled, self._last = stream, stream.isatty(), 0.0
         self.started = time.perf_counter()
 
