@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+import math
 
 import numpy as np
 import pytest
@@ -342,3 +343,64 @@ def test_sweep_seeds_are_bounded_before_they_are_expanded(seeds, capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["sweep", "--seeds", seeds])
     assert exit_info.value.code == 2 and "--seeds" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- extreme values
+
+
+@pytest.mark.parametrize("text, key", [
+    ("[controller.lqr]\nr = 1e9\n", "controller.lqr.r"),
+    ("[channel]\ngain_v_m2 = 5e-324\n", "channel.gain_v_m2"),
+    ('[controller]\nkind = "p"\n[controller.p]\ngain = [1e9, 1e9]\n', "controller.p.gain[0]"),
+    ("".join(f"[[obstacles]]\nposition_m = [2.5, {i}.0, 30.0]\n" for i in range(2200)),
+     "obstacles"),
+])
+def test_values_that_cannot_work_are_refused(tmp_path, text, key, capsys):
+    assert main(["run", str(_write(tmp_path, text)), "--out", str(tmp_path / "r"),
+                 "--duration-s", "0.5"]) == 2
+    assert f": {key}: expected" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
+def test_lqr_gains_the_riccati_equation_cannot_solve_are_refused():
+    from uwoc_mj.errors import UserInputError
+
+    with pytest.raises(UserInputError, match="controller.lqr.r: the LQR Riccati"):
+        _lqr_check(30.0, 1.0, 1e9)
+    _lqr_check(30.0, 1.0, 1e8)  # the largest r allowed works
+
+
+def _lqr_check(q1, q2, r):
+    """The consistency check alone (r = 1e9 is also past the range now)."""
+    from uwoc_mj.scenario import _check_consistency
+
+    s = dataclasses.replace(Scenario(), controller=dataclasses.replace(
+        Scenario().controller, lqr=dataclasses.replace(Scenario().controller.lqr,
+                                                       q_diag=(q1, q2), r=r)))
+    _check_consistency(s, "<t>")
+
+
+def test_deep_water_waves_do_not_overflow(tmp_path):
+    s = from_dict({"duration_s": 2.0, "water": {"surface_z_m": 100.0},
+                   "transmitter": {"drift": {"kind": "waves", "wave_period_s": 0.5}}})
+    values, _ = runner.run_scenario(s, tmp_path / "run")
+    assert values["complete"] and math.isfinite(values["rmse_phi_deg"])
+
+
+def test_a_runaway_loop_stops_with_finite_metrics(tmp_path, capsys, monkeypatch):
+    path = _write(tmp_path, '[controller]\nkind = "p"\n[controller.p]\ngain = [1e3, 1e3]\n')
+    assert main(["run", str(path), "--out", str(tmp_path / "r"), "--duration-s", "20"]) == 1
+    assert "closed loop became unstable" in capsys.readouterr().err
+    values = json.loads((tmp_path / "r" / "metrics.json").read_text())
+    assert values["complete"] is False
+    assert all(values[k] is not None for k in ("rmse_phi_deg", "control_effort", "mean_v_d",
+                                               "estimation_rmse_phi_deg"))
+
+
+def test_a_run_too_big_for_memory_is_refused_up_front(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr("uwoc_mj.sim.loop.available_memory_bytes", lambda: 2**30)
+    out = tmp_path / "r"
+    assert main(["run", "--out", str(out), "--duration-s", "1e6", "--video"]) == 2
+    err = capsys.readouterr().err
+    assert "duration_s: this run needs about" in err and "1.0 GiB available" in err
+    assert not out.exists()

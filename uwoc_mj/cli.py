@@ -66,12 +66,18 @@ def _load_scenario(args: argparse.Namespace):
                              duration_s=args.duration_s, where=f"{path} (with command-line flags)")
 
 
+def _where(args: argparse.Namespace) -> str:
+    return f"{args.scenario or 'default scenario'} (with command-line flags)"
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from uwoc_mj import runner
     from uwoc_mj.outputs import rundir
+    from uwoc_mj.sim.loop import check_memory
 
     scenario = _load_scenario(args)
     sinks = runner.Sinks(rerun=args.rerun, video=_video_options(args), plots=args.plots)
+    check_memory(scenario, _where(args), sinks.frame_rate)
     if sinks.video is not None:  # fail before any folder is made, not after the run
         from uwoc_mj.outputs.gl import ensure_gl_backend
 
@@ -231,8 +237,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from uwoc_mj import sweep
     from uwoc_mj.outputs import rundir
+    from uwoc_mj.sim.loop import check_memory
 
     scenario = _load_scenario(args)
+    check_memory(scenario, _where(args))
     out = Path(args.out) if args.out else rundir.default_run_dir(
         dataclasses.replace(scenario, name=f"{scenario.name}-sweep"))
     results = sweep.run_sweep(scenario, out, args.seeds, args.controllers,

@@ -17,9 +17,15 @@ class PhysicsUnstable(RuntimeError):
     """The simulation blew up: MuJoCo reset its state, time went backwards, or the state or
     the estimate stopped being finite. The trace keeps the rows before it (exit status 1)."""
 
-    def __init__(self, time_s: float, what: str) -> None:
+    def __init__(self, time_s: float, what: str, loop: bool = False) -> None:
         self.time_s = time_s
-        super().__init__(
-            f"the physics became unstable at t = {time_s:.3f} s ({what}); the rows before "
-            "it are kept. Try a smaller physics.timestep_s, or smaller gains (drift "
-            "stiffness/damping, controller gains)")
+        if loop:
+            super().__init__(
+                f"the closed loop became unstable at t = {time_s:.3f} s ({what}); the rows "
+                "before it are kept. Try smaller controller gains ([controller.KIND]) or a "
+                "better-matched estimator ([estimator])")
+        else:
+            super().__init__(
+                f"the physics became unstable at t = {time_s:.3f} s ({what}); the rows before "
+                "it are kept. Try a smaller physics.timestep_s, or smaller gains (drift "
+                "stiffness/damping, controller gains)")

@@ -26,7 +26,14 @@ from uwoc_mj.outputs.rundir import (
     write_trace_csv,
 )
 from uwoc_mj.scenario import Scenario, dumps, load
-from uwoc_mj.sim.loop import TRACE_COLUMNS, ClosedLoop, FrameLog, PhysicsUnstable, Trace
+from uwoc_mj.sim.loop import (
+    TRACE_COLUMNS,
+    ClosedLoop,
+    FrameLog,
+    PhysicsUnstable,
+    Trace,
+    check_memory,
+)
 from uwoc_mj.sim.world import World
 
 
@@ -97,6 +104,7 @@ RECORDING_FPS = 30.0
 def run_scenario(scenario: Scenario, out_dir: Path, progress: Progress | None = None,
                  sinks: Sinks = Sinks()) -> tuple[dict, list[str]]:
     """Run ``scenario`` into ``out_dir`` (already validated); return metrics and sink notes."""
+    check_memory(scenario, "scenario", sinks.frame_rate)  # before anything is allocated
     world = World(scenario)  # compile before anything is written
     if sinks.video is not None:
         from uwoc_mj.outputs.video import camera_id
@@ -230,6 +238,7 @@ def rerun_for_frames(run_dir: Path, fps: float) -> tuple[World, Scenario, Trace,
         if not needed.is_file():
             raise UserInputError(f"{run_dir}: expected a run folder with {needed.name}")
     scenario = load(scenario_path)
+    check_memory(scenario, str(scenario_path), fps)
     stored = read_trace_csv(trace_path)
     world = World(scenario)
     loop = ClosedLoop(world, np.random.default_rng(scenario.seed))

@@ -144,7 +144,7 @@ class Receiver:
 @dataclass(frozen=True)
 class Channel:
     noise_variance: float = _f(0.001, lo=0.0, hi=100.0, doc="R_sys (V^2), Table 1")
-    gain_v_m2: float = _f(914.5, lo=0.0, hi=1e9, lo_open=True,
+    gain_v_m2: float = _f(914.5, lo=1e-3, hi=1e9,
                           doc="C_p of eq. 4 (V m^2): 5 V on axis at 5 m in coastal water")
     scintillation_index: float = _f(0.0, lo=0.0, hi=10.0,
                                     doc="turbulence: sigma_I^2 of log-normal fading (0: none)")
@@ -192,7 +192,10 @@ def _gains_dataclass(kind: str) -> type:
     for key, value in DEFAULT_GAINS[kind].items():
         typ = tuple[float, float] if isinstance(value, tuple) else float
         lo, lo_open = (0.0, key == "r")
-        fields.append((key, typ, _f(value, lo=lo, hi=1e9, lo_open=lo_open, doc=docs[key])))
+        # Beyond these the loop only overflows: gains act per control period on degrees
+        # (1e3 saturates the gimbal at 0.1 deg off), and DARE fails for q/r ~ 1e-8.
+        hi = 1e8 if key == "r" else (1e9 if kind == "lqr" else 1e3)
+        fields.append((key, typ, _f(value, lo=lo, hi=hi, lo_open=lo_open, doc=docs[key])))
     cls = dataclasses.make_dataclass(f"{kind.upper()}Gains", fields, frozen=True)
     cls.__module__ = __name__  # picklable (sweep sends scenarios to worker processes)
     return cls
@@ -399,7 +402,31 @@ def _check_consistency(s: Scenario, where: str) -> None:
             f"{where}: duration_s: expected at least one control period "
             f"({s.controller.period_s} s), got {s.duration_s}")
     _check_name(s.name, where)
+    bubbles = sum(pool_size(plume, s.water.surface_z_m) for plume in s.bubble_plumes)
+    if len(s.obstacles) + bubbles > MAX_OCCLUDERS:
+        key = "bubble_plumes" if bubbles else "obstacles"
+        raise UserInputError(
+            f"{where}: {key}: expected at most {MAX_OCCLUDERS} obstacles and bubbles alive "
+            f"at once in all (MuJoCo's collision arena), got {len(s.obstacles)} obstacles "
+            f"and {bubbles} bubbles")
+    if s.controller.kind == "lqr":  # does the DARE have a usable solution for these?
+        from uwoc_mj.tracking.control import lqr_gain
 
+        gains = s.controller.lqr
+        try:
+            k = lqr_gain(gains.q_diag, gains.r)
+        except (ValueError, ArithmeticError):  # numpy's LinAlgError is a ValueError
+            k = (math.nan, math.nan)
+        if not all(math.isfinite(v) for v in k):
+            raise UserInputError(
+                f"{where}: controller.lqr.r: the LQR Riccati equation has no usable solution "
+                f"for q_diag = {list(gains.q_diag)} and r = {gains.r}; expected a less "
+                "extreme ratio (e.g. r nearer q_diag)")
+
+
+#: Most obstacles plus pooled bubbles: past about 2500 MuJoCo's collision pass runs out of
+#: its arena (mj_stackAlloc) at the default memory size.
+MAX_OCCLUDERS = 2000
 
 #: Longest scenario name: it becomes part of a folder name (<name>-sweep-<stamp>-<n>).
 MAX_NAME_CHARS = 100

@@ -64,11 +64,24 @@ def wave_velocity(drift: Drift, depth_m: float, k: float, position_m: np.ndarray
     heading = math.radians(drift.direction_deg)
     along = math.cos(heading) * position_m[0] + math.sin(heading) * position_m[1]
     z = min(max(position_m[2], 0.0), depth_m)
-    scale = math.pi * drift.height_m / drift.wave_period_s / math.sinh(k * depth_m)
     phase = k * along - omega * t
-    horizontal = scale * math.cosh(k * z) * math.cos(phase)
+    amplitude = math.pi * drift.height_m / drift.wave_period_s
+    if k * depth_m < _SINH_SAFE:
+        scale = amplitude / math.sinh(k * depth_m)
+        cosh_kz, sinh_kz = math.cosh(k * z), math.sinh(k * z)
+    else:  # deep water: cosh(kz)/sinh(kh) without overflowing, ~ exp(k (z - h))
+        scale = amplitude * 2.0 / (1.0 - math.exp(-2.0 * k * depth_m))
+        below = k * (z - depth_m)
+        cosh_kz = 0.5 * (math.exp(below) + math.exp(below - 2.0 * k * z))
+        sinh_kz = 0.5 * (math.exp(below) - math.exp(below - 2.0 * k * z))
+    horizontal = scale * cosh_kz * math.cos(phase)
     return np.array([horizontal * math.cos(heading), horizontal * math.sin(heading),
-                     scale * math.sinh(k * z) * math.sin(phase)])
+                     scale * sinh_kz * math.sin(phase)])
+
+
+#: Above this k h, sinh and cosh are computed as exponentials of k (z - h) (sinh(710)
+#: overflows a double); below it, exactly as before.
+_SINH_SAFE = 700.0
 
 
 def path_reference(points: np.ndarray, speed: float, loop: bool, t: float) -> tuple:

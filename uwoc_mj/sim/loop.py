@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -25,7 +26,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from uwoc_mj.errors import PhysicsUnstable
+from uwoc_mj.errors import PhysicsUnstable, UserInputError
 from uwoc_mj.optics.channel import Channel
 from uwoc_mj.optics.turbulence import lognormal_fading
 from uwoc_mj.scenario import Scenario
@@ -50,6 +51,7 @@ COLUMN = {name: i for i, name in enumerate(TRACE_COLUMNS)}
 #: non-finite control: the physics (or the controller) has blown up.
 _UNSTABLE_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL")
 #: Trace columns that must stay finite in every row of a healthy run.
+_HUGE = 1e15
 _FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u",
                    "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
 
@@ -193,15 +195,17 @@ class ClosedLoop:
                                   f"to {time_s:.3f} s")
 
     def _check_row(self) -> None:
-        """After a tick: its row's state and estimate must be finite; if not, drop it."""
+        """After a tick: its row's state, estimate and command must be finite and not huge
+        (an estimate running away to 1e300 overflows every metric); if not, drop the row."""
         k = self.trace.rows - 1
         row = self.trace.data[k]
-        if not all(math.isfinite(row[i]) for i in self._finite_index):
-            bad = [TRACE_COLUMNS[i] for i in self._finite_index if not math.isfinite(row[i])]
+        if not all(abs(row[i]) < _HUGE for i in self._finite_index):
+            bad = [TRACE_COLUMNS[i] for i in self._finite_index if not abs(row[i]) < _HUGE]
             row[:] = math.nan
             self.trace.rows = k
-            raise PhysicsUnstable(float(self._data.time),
-                                  "non-finite " + ", ".join(bad))
+            raise PhysicsUnstable(float(self.trace.data[k - 1, 0]) if k else 0.0,
+                                  f"non-finite or huge {', '.join(bad)}: the estimate or the "
+                                  "command ran away", loop=True)
 
     def last_good_time_s(self) -> float:
         """Simulated time of the last trace row (0 before the first)."""
@@ -356,6 +360,47 @@ class FrameLog:
     def mocap_array(self) -> np.ndarray:
         """mocap body positions (n, nmocap, 3): where the obstacles and bubbles were."""
         return np.asarray(self.mocap_pos)
+
+
+def memory_needed_bytes(s: Scenario, frame_rate: float | None = None, nq: int = 24) -> int:
+    """About how much memory a run of ``s`` holds at once: the trace and the randomness drawn
+    up front (one row per control period), the frames if sampled, and metrics' copies."""
+    ticks = int(math.floor(s.duration_s / s.controller.period_s + 1e-9))
+    per_tick = (len(TRACE_COLUMNS) * 2 + 10) * 8  # trace, its copies, noise/fading/forces
+    need = ticks * per_tick
+    if frame_rate:
+        frames = int(math.floor(s.duration_s * frame_rate)) + 1
+        mocap = len(s.obstacles) + 2 * len(s.bubble_plumes) * 500  # bubbles: an upper bound
+        need += frames * ((nq + 3 * mocap + 1) * 8 * 2 + 250)  # lists of arrays, then stacked
+    return need
+
+
+def available_memory_bytes() -> int | None:
+    """Memory the machine can give this process now (Linux MemAvailable), if known."""
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(s: Scenario, where: str, frame_rate: float | None = None) -> None:
+    """Refuse, up front and with the numbers, a run that would need more memory than the
+    machine has available."""
+    need, have = memory_needed_bytes(s, frame_rate), available_memory_bytes()
+    if have is not None and need > have:
+        ticks = int(math.floor(s.duration_s / s.controller.period_s + 1e-9))
+        raise UserInputError(
+            f"{where}: duration_s: this run needs about {need / 2**30:.1f} GiB of memory "
+            f"({ticks} control steps{' and its frames' if frame_rate else ''}), the machine "
+            f"has {have / 2**30:.1f} GiB available; expected a shorter duration_s or a "
+            "longer controller.period_s")
 
 
 @dataclass(frozen=True)
