@@ -14,3 +14,20 @@ def backend():
         return ensure_gl_backend()
     except RenderingUnavailable as error:
         pytest.skip(f"no offscreen OpenGL here: {error}")
+
+
+def _hypothesis_profiles() -> None:
+    """Bounded fuzzing: 'default' (a fresh sample each run), 'ci' (CI=true: derandomised,
+    the same examples every time), 'long' (HYPOTHESIS_PROFILE=long, for a deeper search)."""
+    try:
+        from hypothesis import settings
+    except ImportError:
+        return
+    settings.register_profile("default", max_examples=100)
+    settings.register_profile("ci", max_examples=100, derandomize=True, print_blob=True)
+    settings.register_profile("long", max_examples=2000)
+    default = "ci" if os.environ.get("CI", "").lower() == "true" else "default"
+    settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", default))
+
+
+_hypothesis_profiles()

@@ -1,0 +1,213 @@
+"""Property-based fuzzing of the scenario schema (issue 11).
+
+Random values for random keys (every documented range's edges among them, several keys at
+once, some of them wrong on purpose), each scenario run for a short time through the CLI.
+Every run either finishes with a complete, finite, time-increasing trace whose resolved
+scenario loads again (exit 0); or stops because the physics or the loop blew up, saying so,
+with the rows before it kept (exit 1, ``"complete": false``); or is refused naming the file
+and a key (exit 2, nothing written). Never a traceback, never exit 0 with a broken run.
+
+Bounded for CI: ``HYPOTHESIS_PROFILE`` (tests/conftest.py) picks the number of examples;
+with ``CI=true`` the examples are derandomised (the same every time).
+"""
+
+import contextlib
+import dataclasses
+import io
+import json
+import math
+import re
+import tempfile
+import typing
+from pathlib import Path
+
+import numpy as np
+from hypothesis import HealthCheck, event, example, given, settings
+from hypothesis import strategies as st
+
+from uwoc_mj.cli import main
+from uwoc_mj.outputs.rundir import read_trace_csv
+from uwoc_mj.scenario import Scenario, _toml_string, dumps, load
+
+#: Metrics that are null by design (never settled, never reacquired, no signal at all).
+MAY_BE_NULL = {"settling_time_s", "settling_time_tilt_s", "time_to_reacquire_s",
+               "max_time_to_reacquire_s", "snr_db"}
+FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u")
+#: Kept short so a run costs tens of milliseconds; duration_s itself is fuzzed below.
+DURATION_S = 0.5
+
+
+def _leaves(cls=Scenario, prefix=""):
+    """(dotted key, type, metadata) of every key of the schema; array-of-table elements as
+    'obstacles.KEY' and 'bubble_plumes.KEY'."""
+    hints = typing.get_type_hints(cls)
+    out = []
+    for f in dataclasses.fields(cls):
+        typ = hints[f.name]
+        if dataclasses.is_dataclass(typ):
+            out += _leaves(typ, f"{prefix}{f.name}.")
+        elif f.name in ("obstacles", "bubble_plumes"):
+            out += _leaves(typing.get_args(typ)[0], f"{prefix}{f.name}.")
+        else:
+            out.append((f"{prefix}{f.name}", typ, dict(f.metadata)))
+    return out
+
+
+#: Not fuzzed: duration_s has its own short values below; channel.led_power_w is being
+#: replaced by transmitter.optical_power_w with the new signal chain (its range comes then).
+NOT_FUZZED = {"duration_s", "channel.led_power_w"}
+LEAVES = [leaf for leaf in _leaves() if leaf[0] not in NOT_FUZZED]
+KNOWN = {key for key, _, _ in _leaves()} | {"obstacles", "bubble_plumes", "duration_s"}
+
+
+def _number(typ, meta):
+    lo, hi, is_int = meta.get("lo"), meta.get("hi"), typ is int
+    edges = [v for v in (lo, hi) if v is not None]
+    if lo is not None and meta.get("lo_open"):
+        edges.append(lo + max(abs(lo) * 1e-9, 5e-324))
+    if lo is not None and hi is not None:
+        edges += [(lo + hi) / 2, lo + (hi - lo) * 1e-6]
+    if is_int:
+        edges = [int(v) for v in edges]
+        inside = st.integers(int(lo if lo is not None else -2**31),
+                             int(hi if hi is not None else 2**31))
+    else:
+        inside = st.floats(lo if lo is not None else -1e6, hi if hi is not None else 1e6,
+                           allow_nan=False, allow_infinity=False)
+    outside = st.sampled_from([math.nan, math.inf, -math.inf, "1.0", True]
+                              + ([lo - 1] if lo is not None else [])
+                              + ([hi * 2 + 1] if hi is not None else []))
+    at_edges = st.sampled_from(edges) if edges else inside
+    return st.one_of(at_edges, inside, at_edges, inside, outside)  # mostly in range
+
+
+def _value(typ, meta):
+    origin = typing.get_origin(typ)
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        inner = [t for t in typing.get_args(typ) if t is not type(None)][0]
+        return _value(inner, meta)
+    if origin is tuple:
+        args = typing.get_args(typ)
+        if len(args) == 2 and args[1] is Ellipsis:
+            element = _value(args[0], meta)
+            return st.lists(element, min_size=0, max_size=4)
+        element = _value(args[0], meta)
+        return st.one_of(st.lists(element, min_size=len(args), max_size=len(args)),
+                         st.lists(element, min_size=0, max_size=4))
+    if typ is bool:
+        return st.one_of(st.booleans(), st.just("yes"))
+    if typ is str:
+        choices = list(meta.get("choices") or ())
+        if choices:
+            return st.one_of(st.sampled_from(choices), st.sampled_from(choices),
+                             st.just("bogus"))
+        return st.one_of(st.text(min_size=0, max_size=12), st.sampled_from(
+            ["../x", "/abs", "a/b", "😀", "x" * 300, "ok_name", "$x^^2$"]))
+    if typ in (int, float):
+        return _number(typ, meta)
+    raise TypeError(typ)
+
+
+@st.composite
+def scenarios(draw):
+    """A scenario table: 1-4 fuzzed keys on top of a short run."""
+    table: dict = {"duration_s": draw(st.one_of(
+        st.just(DURATION_S), st.sampled_from([0.1, 0.2, 1.0, 0.05, 0.0, -1.0, math.nan])))}
+    for key, typ, meta in draw(st.lists(st.sampled_from(LEAVES), min_size=1, max_size=4,
+                                        unique_by=lambda leaf: leaf[0])):
+        parts = key.split(".")
+        node = table
+        if parts[0] in ("obstacles", "bubble_plumes"):
+            node = table.setdefault(parts[0], [{}])[0]
+            parts = parts[1:]
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = draw(_value(typ, meta))
+    if table.get("transmitter", {}).get("drift", {}).get("kind") == "path":
+        table["transmitter"]["drift"].setdefault("waypoints_m", [[5.0, 1.0, 2.0]])
+    return table
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf") \
+            if math.isinf(value) else repr(value)
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, str):
+        return _toml_string(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    raise TypeError(value)
+
+
+def _dump(table, prefix=""):
+    lines = [f"{k} = {_toml(v)}" for k, v in table.items()
+             if not isinstance(v, dict) and not (isinstance(v, list) and v
+                                                 and isinstance(v[0], dict))]
+    for k, v in table.items():
+        if isinstance(v, dict):
+            lines += [f"[{prefix}{k}]", *_dump(v, f"{prefix}{k}.")]
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
+            for item in v:
+                lines += [f"[[{prefix}{k}]]", *_dump(item, f"{prefix}{k}.")]
+    return lines
+
+
+def _dump_scenario(table) -> str:
+    return "\n".join(_dump(table)) + "\n"
+
+
+def _check_run(out: Path, path: Path, rc: int, err: str) -> None:
+    assert "Traceback" not in err, err
+    if rc == 2:
+        match = re.search(rf"uwoc-mj: error: {re.escape(str(path))}[^:]*: ([^:]+): ", err)
+        assert match, f"exit 2 without naming the file and a key: {err!r}"
+        key = re.sub(r"\[\d+\]", "", match.group(1))
+        assert key in KNOWN or "unknown key" in err, f"exit 2 naming {key!r}: {err!r}"
+        assert not (out / "metrics.json").exists() and not (out / "trace.csv").exists()
+        return
+    assert rc in (0, 1), (rc, err)
+    values = json.loads((out / "metrics.json").read_text())
+    trace = read_trace_csv(out / "trace.csv")
+    t = trace["t_s"]
+    assert np.all(np.diff(t) > 0), "time went backwards"
+    for name in FINITE_COLUMNS:
+        assert np.all(np.isfinite(trace[name])), name
+    assert values["control_steps"] == t.size
+    resolved = load(out / "scenario.toml")  # every resolved scenario loads again
+    assert dumps(resolved) == (out / "scenario.toml").read_text()
+    nulls = {k for k, v in values.items() if v is None} - MAY_BE_NULL
+    if t.size < 2:  # one control step has no rate
+        nulls.discard("rmse_phi_rate_deg_s")
+    if rc == 0:
+        steps = int(math.floor(resolved.duration_s / resolved.controller.period_s + 1e-9))
+        assert values["complete"] is True and t.size == steps
+        assert not nulls, f"null metrics in a complete run: {nulls}"
+        assert values["sim_time_s"] >= t[-1]
+    else:
+        assert "became unstable" in err and values["complete"] is False, err
+
+
+@settings(suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+          deadline=None)
+@given(table=scenarios())
+@example(table={"duration_s": 0.5, "transmitter": {"drift": {
+    "kind": "sway", "attitude_damping_n_m_s_rad": 1000.0}}})
+@example(table={"duration_s": 0.5, "physics": {"timestep_s": 0.01}})
+@example(table={"duration_s": 0.5, "water": {"surface_z_m": 100.0},
+                "transmitter": {"drift": {"kind": "waves", "wave_period_s": 0.5}}})
+@example(table={"duration_s": 0.5, "controller": {"kind": "p", "p": {"gain": [1e3, 1e3]}}})
+@example(table={"duration_s": 0.5, "name": "😀"})
+def test_every_fuzzed_scenario_runs_cleanly_or_is_refused_naming_its_key(table):
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "fuzz.toml"
+        path.write_text(_dump_scenario(table), encoding="utf-8")
+        out = Path(tmp) / "run"
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            rc = main(["run", str(path), "--out", str(out)])
+        event(f"exit {rc}")  # pytest --hypothesis-show-statistics shows the mix
+        _check_run(out, path, rc, err.getvalue())
