@@ -47,14 +47,6 @@ TRACE_COLUMNS = (
 
 COLUMN = {name: i for i, name in enumerate(TRACE_COLUMNS)}
 
-#: MuJoCo's warnings that mean it has reset the state (bad qpos, qvel or qacc) or zeroed a
-#: non-finite control: the physics (or the controller) has blown up.
-_UNSTABLE_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL")
-#: Trace columns that must stay finite in every row of a healthy run.
-_HUGE = 1e15
-_FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u",
-                   "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
-
 
 def make_estimator(s: Scenario):
     """The paper's EKF for pan only; the joint two-axis EKF when tilt is controlled too."""
@@ -93,6 +85,15 @@ class Trace:
     @property
     def filled(self) -> np.ndarray:
         return self.data[: self.rows]
+
+
+#: MuJoCo's warnings that mean it has reset the state (bad qpos, qvel or qacc) or zeroed a
+#: non-finite control: the physics (or the controller) has blown up.
+_UNSTABLE_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL")
+#: Trace columns that must stay finite in every row of a healthy run.
+_HUGE = 1e15
+_FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u",
+                   "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
 
 
 class ClosedLoop:
@@ -139,7 +140,6 @@ class ClosedLoop:
         self.rate_limit_deg_per_period = rate_limit * self.period_s / DEG
         self.trace = Trace(np.full((self.n_ticks, len(TRACE_COLUMNS)), np.nan))
         self.error: BaseException | None = None
-        self._warnings: list = []
 
     def scan_target(self, axis: int, k: int) -> float:
         """psi of ``axis`` at tick k (rad): the paper's sequence on pan; with two axes the
