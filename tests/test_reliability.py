@@ -404,3 +404,24 @@ def test_a_run_too_big_for_memory_is_refused_up_front(tmp_path, monkeypatch, cap
     err = capsys.readouterr().err
     assert "duration_s: this run needs about" in err and "1.0 GiB available" in err
     assert not out.exists()
+
+
+def test_an_unwritable_out_folder_is_refused(tmp_path, monkeypatch, capsys, backend):
+    import os as os_module
+
+    real_access = os_module.access
+    locked = tmp_path / "locked"
+    locked.mkdir()
+
+    def access(path, mode):  # as for a non-root user in a read-only folder
+        return False if str(path).startswith(str(locked)) else real_access(path, mode)
+
+    monkeypatch.setattr(os_module, "access", access)
+    assert main(["run", "--out", str(locked / "x"), "--duration-s", "0.5"]) == 2
+    assert "--out: expected a folder you can write" in capsys.readouterr().err
+    assert not (locked / "x").exists()
+    run = tmp_path / "run"
+    assert main(["run", "--out", str(run), "--duration-s", "0.5"]) == 0
+    capsys.readouterr()
+    assert main(["render", str(run), "--out", str(locked / "v.mp4"), "--size", "64x48"]) == 2
+    assert "--out: expected a folder you can write" in capsys.readouterr().err

@@ -54,9 +54,12 @@ def prepare_run_dir(path: Path) -> Path:
             raise UserInputError(
                 f"{path}: --out: expected a new or empty folder; it already holds "
                 f"{', '.join(taken)} from an earlier run (choose another --out)")
+    existed = path.is_dir()
     try:
         path.mkdir(parents=True, exist_ok=True)
         if not os.access(path, os.W_OK | os.X_OK):
+            if not existed:
+                path.rmdir()
             raise PermissionError(13, "Permission denied")
     except OSError as error:
         raise UserInputError(f"{path}: --out: expected a folder you can write "
