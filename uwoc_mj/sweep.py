@@ -93,10 +93,11 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
     results: list[dict] = []
     stop = multiprocessing.get_context().Event()
     pool = ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker, initargs=(stop,))
-    futures = {pool.submit(_one, s, str(out_dir / f"{kind}-seed{seed}")): (kind, seed)
-               for kind, seed, s in plans}
-    seen = set()
+    futures: dict = {}
+    seen: set = set()
     try:
+        for kind, seed, s in plans:
+            futures[pool.submit(_one, s, str(out_dir / f"{kind}-seed{seed}"))] = (kind, seed)
         for done, future in enumerate(as_completed(futures), 1):
             seen.add(future)
             kind, seed = futures[future]
@@ -109,6 +110,7 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
             stream.write(f"[sweep] {done}/{len(plans)} {kind} seed {seed}: RMS phi "
                          f"{_num(rms, '.2f')} deg, link {_num(link, '.0%')}{state}\n")
             stream.flush()
+        pool.shutdown(wait=True)
     except KeyboardInterrupt as error:
         results += _stop_workers(pool, stop, futures, seen)
         write_summary(out_dir, results, scenario.name)
@@ -121,7 +123,6 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
         _stop_workers(pool, stop, futures, seen)
         write_summary(out_dir, results, scenario.name)
         raise
-    pool.shutdown(wait=True)
     write_summary(out_dir, results, scenario.name)
     return results
 
