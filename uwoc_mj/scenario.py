@@ -410,11 +410,15 @@ def _check_consistency(s: Scenario, where: str) -> None:
             f"at once in all (MuJoCo's collision arena), got {len(s.obstacles)} obstacles "
             f"and {bubbles} bubbles")
     if s.controller.kind == "lqr":  # does the DARE have a usable solution for these?
+        import warnings
+
         from uwoc_mj.tracking.control import lqr_gain
 
         gains = s.controller.lqr
         try:
-            k = lqr_gain(gains.q_diag, gains.r)
+            with warnings.catch_warnings():  # scipy warns on its way to failing
+                warnings.simplefilter("ignore", RuntimeWarning)
+                k = lqr_gain(gains.q_diag, gains.r)
         except (ValueError, ArithmeticError):  # numpy's LinAlgError is a ValueError
             k = (math.nan, math.nan)
         if not all(math.isfinite(v) for v in k):
