@@ -216,7 +216,7 @@ def test_dev_zero_as_the_scenario_is_refused_quickly(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, expected", [
-    (["run", "--video", "--fps", "1e-9"], "--fps"),
+    (["run", "--video", "--fps", "1e-9"], "argument --fps: expected frames per simulated"),
     (["run", "--video", "--camera", "bogus"], "--camera: camera 'bogus'"),
     (["run", "--camera", "chase"], "--camera: only used with --video"),
     (["run", "--fps", "10"], "--fps: only used with --video"),
@@ -224,24 +224,12 @@ def test_dev_zero_as_the_scenario_is_refused_quickly(tmp_path, capsys):
 def test_video_flags_are_checked_before_any_folder_is_made(tmp_path, monkeypatch, argv,
                                                           expected, capsys):
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(SystemExit) if "1e-9" in argv else _returns(2) as status:
-        status.value = main([*argv, "--duration-s", "0.5"])
-    assert expected in capsys.readouterr().err
+    try:
+        status = main([*argv, "--duration-s", "0.5"])
+    except SystemExit as exit_info:  # argparse's own errors
+        status = exit_info.code
+    assert status == 2 and expected in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
-
-
-class _returns:
-    """Context manager checking main()'s return value, like pytest.raises(SystemExit)."""
-
-    def __init__(self, code):
-        self.code, self.value = code, None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        assert self.value == self.code
-        return False
 
 
 def test_paper_out_must_be_a_folder(tmp_path, capsys):
@@ -425,3 +413,19 @@ def test_an_unwritable_out_folder_is_refused(tmp_path, monkeypatch, capsys, back
     capsys.readouterr()
     assert main(["render", str(run), "--out", str(locked / "v.mp4"), "--size", "64x48"]) == 2
     assert "--out: expected a folder you can write" in capsys.readouterr().err
+
+
+def test_interrupted_plots_leave_no_half_written_png(tmp_path, monkeypatch):
+    from uwoc_mj.outputs import plots
+
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--duration-s", "1"]) == 0
+
+    def interrupted(trace, scenario, path):
+        path.write_bytes(b"\\x89PNG half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(plots, "phase_figure", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        plots.plot_run(out)
+    assert sorted(p.name for p in (out / "plots").iterdir()) == ["states.png"]

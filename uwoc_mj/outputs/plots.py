@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from pathlib import Path
 
 import matplotlib
@@ -138,5 +139,11 @@ def plot_run(run_dir: Path) -> list[Path]:
     out.mkdir(exist_ok=True)
     paths = [out / "states.png", out / "phase.png", out / "geometry.png"]
     for draw, path in zip((states_figure, phase_figure, geometry_figure), paths, strict=True):
-        draw(trace, scenario, path)
+        partial = path.with_name(f"{path.stem}.partial{path.suffix}")  # no half-drawn PNG
+        try:
+            draw(trace, scenario, partial)
+            os.replace(partial, path)
+        finally:
+            partial.unlink(missing_ok=True)
+            plt.close("all")
     return paths
