@@ -78,7 +78,7 @@ def _number(typ, meta):
                               + ([lo - 1] if lo is not None else [])
                               + ([hi * 2 + 1] if hi is not None else []))
     at_edges = st.sampled_from(edges) if edges else inside
-    return st.one_of(at_edges, inside, at_edges, inside, outside)  # mostly in range
+    return st.one_of(*[at_edges] * 3, *[inside] * 3, outside)  # mostly in range
 
 
 def _value(typ, meta):
@@ -99,9 +99,11 @@ def _value(typ, meta):
     if typ is str:
         choices = list(meta.get("choices") or ())
         if choices:
-            return st.one_of(st.sampled_from(choices), st.sampled_from(choices),
-                             st.just("bogus"))
-        return st.one_of(st.text(min_size=0, max_size=12), st.sampled_from(
+            return st.one_of(*[st.sampled_from(choices)] * 4, st.just("bogus"))
+        safe = st.text(st.characters(blacklist_categories=("Cc", "Cs", "Zl", "Zp")),
+                       min_size=1, max_size=12).filter(lambda t: t.strip() == t
+                                                       and not t.startswith("."))
+        return st.one_of(safe, safe, st.text(max_size=12), st.sampled_from(
             ["../x", "/abs", "a/b", "😀", "x" * 300, "ok_name", "$x^^2$"]))
     if typ in (int, float):
         return _number(typ, meta)
@@ -112,7 +114,8 @@ def _value(typ, meta):
 def scenarios(draw):
     """A scenario table: 1-4 fuzzed keys on top of a short run."""
     table: dict = {"duration_s": draw(st.one_of(
-        st.just(DURATION_S), st.sampled_from([0.1, 0.2, 1.0, 0.05, 0.0, -1.0, math.nan])))}
+        *[st.just(DURATION_S)] * 4, st.sampled_from([0.1, 0.2, 1.0]),
+        st.sampled_from([0.05, 0.0, -1.0, math.nan])))}
     for key, typ, meta in draw(st.lists(st.sampled_from(LEAVES), min_size=1, max_size=4,
                                         unique_by=lambda leaf: leaf[0])):
         parts = key.split(".")
@@ -123,6 +126,9 @@ def scenarios(draw):
         for part in parts[:-1]:
             node = node.setdefault(part, {})
         node[parts[-1]] = draw(_value(typ, meta))
+    timestep = table.get("physics", {}).get("timestep_s")
+    if isinstance(timestep, float) and 0 < timestep < 1e-3 and table["duration_s"] > 0.1:
+        table["duration_s"] = 0.1  # the range's small edge: one period is 10^4 steps already
     if table.get("transmitter", {}).get("drift", {}).get("kind") == "path":
         table["transmitter"]["drift"].setdefault("waypoints_m", [[5.0, 1.0, 2.0]])
     return table
