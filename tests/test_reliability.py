@@ -429,3 +429,22 @@ def test_interrupted_plots_leave_no_half_written_png(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         plots.plot_run(out)
     assert sorted(p.name for p in (out / "plots").iterdir()) == ["states.png"]
+
+
+def test_ctrl_c_during_the_video_of_a_complete_run_says_the_video_was_not_finished(
+        backend, tmp_path, monkeypatch, capsys):
+    from uwoc_mj.outputs import video
+
+    def interrupted(*args, path=None, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(video, "render_video", interrupted)
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--duration-s", "1", "--rerun", "--video",
+                 "--size", "64x48"]) == 130
+    err = capsys.readouterr().err
+    assert "is complete" in err and "recording.rrd written" in err
+    assert "not finished: video" in err
+    assert json.loads((out / "metrics.json").read_text())["complete"] is True
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "recording.rrd",
+                                                      "scenario.toml", "trace.csv"]
