@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import json
 import math
 import tomllib
 import types
@@ -66,8 +65,9 @@ def _f(default, *, lo=None, hi=None, lo_open=False, choices=None, doc="", nonemp
 
 @dataclass(frozen=True)
 class Physics:
-    timestep_s: float = _f(0.002, lo=1e-5, hi=0.05, lo_open=True,
-                           doc="MuJoCo timestep; the control period must be a multiple")
+    timestep_s: float = _f(0.002, lo=1e-5, hi=0.01, lo_open=True,
+                           doc="MuJoCo timestep; the control period must be a multiple "
+                           "(above 0.02 s the shipped scenarios blow up)")
 
 
 @dataclass(frozen=True)
@@ -97,10 +97,11 @@ class Drift:
                               doc="sway, path: stiffness of the tracking force")
     damping_n_s_m: float = _f(60.0, lo=0.0, hi=1e5,
                               doc="sway, path: damping of the tracking force")
-    attitude_stiffness_n_m_rad: float = _f(5.0, lo=0.0, hi=1e5,
+    attitude_stiffness_n_m_rad: float = _f(5.0, lo=0.0, hi=1e4,
                                            doc="all kinds but none/current: attitude hold")
-    attitude_damping_n_m_s_rad: float = _f(2.0, lo=0.0, hi=1e5,
-                                           doc="all kinds but none/current: its damping")
+    attitude_damping_n_m_s_rad: float = _f(2.0, lo=0.0, hi=1e3,
+                                           doc="all kinds but none/current: its damping "
+                                           "(held a control period: 1e4 blows up)")
     variation_m_s: Vec3 = _f((0.0, 0.0, 0.0), lo=0.0, hi=5.0,
                              doc="current: amplitude of the current's slow variation")
     variation_period_s: float = _f(120.0, lo=1.0, hi=1e6,
@@ -176,7 +177,7 @@ class Receiver:
 @dataclass(frozen=True)
 class Channel:
     noise_variance: float = _f(0.001, lo=0.0, hi=100.0, doc="R_sys (V^2), Table 1")
-    gain_v_m2: float = _f(914.5, lo=0.0, hi=1e9, lo_open=True,
+    gain_v_m2: float = _f(914.5, lo=1e-3, hi=1e9,
                           doc="C_p of eq. 4 (V m^2): 5 V on axis at 5 m in coastal water")
     scintillation_index: float = _f(0.0, lo=0.0, hi=10.0,
                                     doc="turbulence: sigma_I^2 of log-normal fading (0: none)")
@@ -259,11 +260,14 @@ def _gains_dataclass(kind: str) -> type:
     for key, value in DEFAULT_GAINS[kind].items():
         typ = tuple[float, float] if isinstance(value, tuple) else float
         lo, lo_open = (0.0, key == "r")
+        # Beyond these the loop only overflows: gains act per control period on degrees
+        # (1e3 saturates the gimbal at 0.1 deg off), and DARE fails for q/r ~ 1e-8.
+        hi = 1e8 if key == "r" else (1e9 if kind in ("lqr", "lqi") else 1e3)
         unset = ""
         if key == "r":  # the paper's loop and the trackers have their own defaults
             typ, unset, value = float | None, (f"{value:g} for estimator.kind = paper "
                                               f"(Table 1), {TRACKER_R:g} for the trackers"), None
-        fields.append((key, typ, _f(value, lo=lo, hi=1e9, lo_open=lo_open, doc=docs[key],
+        fields.append((key, typ, _f(value, lo=lo, hi=hi, lo_open=lo_open, doc=docs[key],
                                     unset=unset)))
     cls = dataclasses.make_dataclass(f"{kind.upper()}Gains", fields, frozen=True)
     cls.__module__ = __name__  # picklable (sweep sends scenarios to worker processes)
@@ -510,6 +514,49 @@ def _check_consistency(s: Scenario, where: str) -> None:
         raise UserInputError(
             f"{where}: duration_s: expected at least one control period "
             f"({s.controller.period_s} s), got {s.duration_s}")
+    _check_name(s.name, where)
+    if len(s.obstacles) > MAX_OCCLUDERS:  # bubbles are not in the MuJoCo model
+        raise UserInputError(
+            f"{where}: obstacles: expected at most {MAX_OCCLUDERS} obstacles (MuJoCo's "
+            f"collision arena), got {len(s.obstacles)}")
+    if s.controller.kind == "lqr":  # does the DARE have a usable solution for these?
+        import warnings
+
+        from uwoc_mj.tracking.control import lqr_gain
+
+        gains = s.controller.gains(s.estimator.kind)
+        try:
+            with warnings.catch_warnings():  # scipy warns on its way to failing
+                warnings.simplefilter("ignore", RuntimeWarning)
+                k = lqr_gain(gains["q_diag"], gains["r"])
+        except (ValueError, ArithmeticError):  # numpy's LinAlgError is a ValueError
+            k = (math.nan, math.nan)
+        if not all(math.isfinite(v) for v in k):
+            raise UserInputError(
+                f"{where}: controller.lqr.r: the LQR Riccati equation has no usable solution "
+                f"for q_diag = {list(gains['q_diag'])} and r = {gains['r']}; expected a less "
+                "extreme ratio (e.g. r nearer q_diag)")
+
+
+#: Most obstacles plus pooled bubbles: past about 2500 MuJoCo's collision pass runs out of
+#: its arena (mj_stackAlloc) at the default memory size.
+MAX_OCCLUDERS = 2000
+
+#: Longest scenario name: it becomes part of a folder name (<name>-sweep-<stamp>-<n>).
+MAX_NAME_CHARS = 100
+_NAME_FORBIDDEN = set('/\\:*?"<>|')
+
+
+def _check_name(name: str, where: str) -> None:
+    """``name`` names a folder under runs/: one safe path component, no way out of it."""
+    expected = (f"{where}: name: expected a single file-name component (1-{MAX_NAME_CHARS} "
+                "characters, no / \\ : * ? \" < > |, control characters or leading dot)")
+    bad = (not name or name != name.strip() or name.startswith(".")
+           or len(name) > MAX_NAME_CHARS or len(name.encode("utf-8", "surrogatepass")) > 200
+           or any(ch in _NAME_FORBIDDEN or ord(ch) < 0x20 or 0x7F <= ord(ch) < 0xA0
+                  or 0xD800 <= ord(ch) <= 0xDFFF for ch in name))
+    if bad:
+        raise UserInputError(f"{expected}, got {name[:60]!r}{'...' if len(name) > 60 else ''}")
 
 
 def _check_optics(s: Scenario, where: str) -> None:
@@ -551,13 +598,29 @@ def load(path: str | Path) -> Scenario:
     path = Path(path)
     try:
         with path.open("rb") as handle:
-            table = tomllib.load(handle)
+            raw = handle.read(MAX_SCENARIO_BYTES + 1)  # /dev/zero, a huge file: bounded
     except FileNotFoundError:
         raise UserInputError(f"{path}: no such scenario file") from None
     except IsADirectoryError:
         raise UserInputError(f"{path}: is a folder, expected a scenario .toml file") from None
+    except OSError as error:
+        raise UserInputError(f"{path}: cannot read the scenario file ({error.strerror})") from None
+    if len(raw) > MAX_SCENARIO_BYTES:
+        raise UserInputError(f"{path}: expected a scenario file of at most "
+                             f"{MAX_SCENARIO_BYTES // 1024} KiB, it is larger")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = raw[: error.start].count(b"\n") + 1
+        raise UserInputError(f"{path}: expected UTF-8 text (TOML), found the byte "
+                             f"0x{raw[error.start]:02x} on line {line}") from None
+    try:
+        table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise UserInputError(f"{path}: not valid TOML: {error}") from None
+    except RecursionError:
+        raise UserInputError(f"{path}: not valid TOML for a scenario: arrays or tables "
+                             "nested too deeply") from None
     return from_dict(table, str(path))
 
 
@@ -576,6 +639,10 @@ def with_dotted(s: Scenario, values: dict, where: str = "overrides") -> Scenario
             node = child
         node[parts[-1]] = _plain(value)
     return from_dict(table, where)
+
+
+#: A scenario file is small; anything larger is not one (and is not read to the end).
+MAX_SCENARIO_BYTES = 1024 * 1024
 
 
 def with_overrides(s: Scenario, *, seed: int | None = None, controller: str | None = None,
@@ -621,13 +688,32 @@ def _plain(value):
     return value
 
 
+_TOML_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n",
+                 "\f": "\\f", "\r": "\\r"}
+
+
+def _toml_string(text: str) -> str:
+    """A TOML basic string: UTF-8 as is (any plane), control characters escaped."""
+    out = []
+    for ch in text:
+        if ch in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        elif 0xD800 <= ord(ch) <= 0xDFFF:  # a lone surrogate has no TOML (or UTF-8) form
+            raise ValueError(f"cannot write the lone surrogate U+{ord(ch):04X} as TOML")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
 def _toml_value(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):
         return repr(value)
     if isinstance(value, str):
-        return json.dumps(value)
+        return _toml_string(value)
     if isinstance(value, list):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot write {value!r} as TOML")

@@ -8,7 +8,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
 from pathlib import Path
 
 import matplotlib
@@ -168,9 +170,17 @@ def plot_run(run_dir: Path) -> list[Path]:
     if trace["t_s"].size < 2:
         raise UserInputError(f"{trace_path}: expected at least two control steps to plot")
     scenario = load(scenario_path)
+    # Titles show the name as typed: a "$" would start matplotlib's mathtext.
+    scenario = dataclasses.replace(scenario, name=scenario.name.replace("$", r"\$"))
     out = run_dir / "plots"
     out.mkdir(exist_ok=True)
     paths = [out / "states.png", out / "phase.png", out / "geometry.png"]
     for draw, path in zip((states_figure, phase_figure, geometry_figure), paths, strict=True):
-        draw(trace, scenario, path)
+        partial = path.with_name(f"{path.stem}.partial{path.suffix}")  # no half-drawn PNG
+        try:
+            draw(trace, scenario, partial)
+            os.replace(partial, path)
+        finally:
+            partial.unlink(missing_ok=True)
+            plt.close("all")
     return paths

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -25,8 +26,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from uwoc_mj.errors import PhysicsUnstable, UserInputError
 from uwoc_mj.optics.channel import Channel
 from uwoc_mj.optics.turbulence import lognormal_fading
+from uwoc_mj.scenario import Scenario
 from uwoc_mj.sim.drift import Disturbance
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.pointing import build_pointing
@@ -70,6 +73,15 @@ class Trace:
     @property
     def filled(self) -> np.ndarray:
         return self.data[: self.rows]
+
+
+#: MuJoCo's warnings that mean it has reset the state (bad qpos, qvel or qacc) or zeroed a
+#: non-finite control: the physics (or the controller) has blown up.
+_UNSTABLE_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL")
+#: Trace columns that must stay finite in every row of a healthy run.
+_HUGE = 1e15
+_FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u",
+                   "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
 
 
 class ClosedLoop:
@@ -162,9 +174,49 @@ class ClosedLoop:
         if self.error is not None or self.trace.rows >= self.n_ticks:
             return
         try:
+            self._check_stable()
             self._control_period()
+            self._check_row()
         except BaseException as error:  # noqa: BLE001 - re-raised by run() outside MuJoCo
             self.error = error
+
+    def _check_stable(self) -> None:
+        """Has MuJoCo reset the state since the run started, or time gone backwards?"""
+        for name, stat in self._warnings:
+            if stat.number:
+                raise PhysicsUnstable(self.last_good_time_s(),
+                                      f"MuJoCo {name}: {_WARNING_TEXT[name]}")
+        time_s = self._data.time
+        k = self.trace.rows
+        if not math.isfinite(time_s) or (k and time_s < self.trace.data[k - 1, 0]):
+            raise PhysicsUnstable(self.last_good_time_s(),
+                                  f"simulated time went from {self.last_good_time_s():.3f} s "
+                                  f"to {time_s:.3f} s")
+
+    def _check_row(self) -> None:
+        """After a tick: its row's state, estimate and command must be finite and not huge
+        (an estimate running away to 1e300 overflows every metric); if not, drop the row."""
+        k = self.trace.rows - 1
+        row = self.trace.data[k]
+        if not all(abs(row[i]) < _HUGE for i in self._finite_index):
+            bad = [TRACE_COLUMNS[i] for i in self._finite_index if not abs(row[i]) < _HUGE]
+            row[:] = math.nan
+            self.trace.rows = k
+            raise PhysicsUnstable(float(self.trace.data[k - 1, 0]) if k else 0.0,
+                                  f"non-finite or huge {', '.join(bad)}: the estimate or the "
+                                  "command ran away", loop=True)
+
+    def last_good_time_s(self) -> float:
+        """Simulated time of the last trace row (0 before the first)."""
+        k = self.trace.rows
+        return float(self.trace.data[k - 1, 0]) if k else 0.0
+
+    @property
+    def sim_time_s(self) -> float:
+        """Simulated time reached: MuJoCo's clock, or where a blown-up run stopped."""
+        if isinstance(self.error, PhysicsUnstable):
+            return self.error.time_s
+        return float(self.world.data.time)
 
     def _control_period(self) -> None:
         # Views into MjData (resolved once in run()); this is the hot path of the callback.
@@ -298,18 +350,25 @@ class ClosedLoop:
                              d.qpos[self._gimbal_qpos[1]] / DEG)
         self._searching, self._search_j, self._dark_periods = False, 0, 0
         self.trace.rows, self.error = 0, None
+        self._warnings = [(name, d.warning[getattr(mujoco.mjtWarning, name)])
+                          for name in _UNSTABLE_WARNINGS]
+        self._finite_index = [COLUMN[name] for name in _FINITE_COLUMNS]
 
     def run(self, progress: Callable[[ClosedLoop], None] | None = None,
-            chunk_s: float = 1.0, frames: FrameLog | None = None) -> Trace:
+            chunk_s: float = 1.0, frames: FrameLog | None = None,
+            max_ticks: int | None = None) -> Trace:
         """Step the physics through every control period, in chunks of ``chunk_s``.
 
         ``progress`` is called after each chunk; ``frames`` (if given) records the state at
         its frame rate. An exception (or Ctrl-C) stops the run; the trace keeps the rows done
-        so far and the exception propagates.
+        so far and the exception propagates. A physics blow-up raises
+        :class:`PhysicsUnstable`. ``max_ticks`` stops after that many control periods (the
+        same rows, bit for bit, as the start of a full run: the randomness is drawn for all).
         """
         m, d = self.world.model, self.world.data
         self.begin()
-        total = self.n_ticks * self.world.steps_per_period
+        ticks = self.n_ticks if max_ticks is None else min(self.n_ticks, max_ticks)
+        total = ticks * self.world.steps_per_period
         chunk = max(1, int(round(chunk_s / m.opt.timestep)))
         stops = set(range(chunk, total, chunk)) | {total}
         frame_steps = set()
@@ -323,6 +382,11 @@ class ClosedLoop:
             for stop in sorted(s for s in stops if 0 < s <= total):
                 mujoco.mj_step(m, d, stop - done)
                 done = stop
+                if self.error is None:  # a blow-up after the last tick of the chunk
+                    try:
+                        self._check_stable()
+                    except PhysicsUnstable as error:
+                        self.error = error
                 if self.error is not None:
                     raise self.error
                 if stop in frame_steps:
@@ -330,6 +394,14 @@ class ClosedLoop:
                 if progress is not None and (stop % chunk == 0 or stop == total):
                     progress(self)
         return self.trace
+
+
+_WARNING_TEXT = {
+    "mjWARN_BADQPOS": "non-finite or huge position, state reset",
+    "mjWARN_BADQVEL": "non-finite or huge velocity, state reset",
+    "mjWARN_BADQACC": "non-finite or huge acceleration, state reset",
+    "mjWARN_BADCTRL": "non-finite control command",
+}
 
 
 @dataclass
@@ -366,6 +438,47 @@ class FrameLog:
     def mocap_array(self) -> np.ndarray:
         """mocap body positions (n, nmocap, 3): where the obstacles were."""
         return np.asarray(self.mocap_pos)
+
+
+def memory_needed_bytes(s: Scenario, frame_rate: float | None = None, nq: int = 24) -> int:
+    """About how much memory a run of ``s`` holds at once: the trace and the randomness drawn
+    up front (one row per control period), the frames if sampled, and metrics' copies."""
+    ticks = int(math.floor(s.duration_s / s.controller.period_s + 1e-9))
+    per_tick = (len(TRACE_COLUMNS) * 2 + 10) * 8  # trace, its copies, noise/fading/forces
+    need = ticks * per_tick
+    if frame_rate:
+        frames = int(math.floor(s.duration_s * frame_rate)) + 1
+        mocap = len(s.obstacles) + 2 * len(s.bubble_plumes) * 500  # bubbles: an upper bound
+        need += frames * ((nq + 3 * mocap + 1) * 8 * 2 + 250)  # lists of arrays, then stacked
+    return need
+
+
+def available_memory_bytes() -> int | None:
+    """Memory the machine can give this process now (Linux MemAvailable), if known."""
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(s: Scenario, where: str, frame_rate: float | None = None) -> None:
+    """Refuse, up front and with the numbers, a run that would need more memory than the
+    machine has available."""
+    need, have = memory_needed_bytes(s, frame_rate), available_memory_bytes()
+    if have is not None and need > have:
+        ticks = int(math.floor(s.duration_s / s.controller.period_s + 1e-9))
+        raise UserInputError(
+            f"{where}: duration_s: this run needs about {need / 2**30:.1f} GiB of memory "
+            f"({ticks} control steps{' and its frames' if frame_rate else ''}), the machine "
+            f"has {have / 2**30:.1f} GiB available; expected a shorter duration_s or a "
+            "longer controller.period_s")
 
 
 @dataclass(frozen=True)
