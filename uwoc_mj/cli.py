@@ -222,6 +222,12 @@ def _check_new_file(out: Path, flag: str) -> None:
 def _cmd_plot(args: argparse.Namespace) -> int:
     from uwoc_mj.outputs.plots import plot_run
 
+    if (Path(args.run_dir) / "sweep.json").is_file():
+        from uwoc_mj.outputs.sweep_plots import plot_sweep
+
+        for path in plot_sweep(Path(args.run_dir)):
+            print(path)
+        return 0
     for path in plot_run(Path(args.run_dir)):
         print(path)
     return 0
@@ -254,18 +260,44 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from uwoc_mj import sweep
     from uwoc_mj.outputs import rundir
+    from uwoc_mj.resources import default_scenario_path, find_scenario
     from uwoc_mj.sim.loop import check_memory
 
-    scenario = _load_scenario(args)
+    path = find_scenario(args.scenario) if args.scenario else default_scenario_path()
+    scenario, spec = sweep.load_sweep_file(path, seed=None, duration_s=args.duration_s)
+    grid = spec["grid"] | dict(args.grid or [])
+    seeds = args.seeds if args.seeds is not None else spec["seeds"]
+    controllers = args.controllers if args.controllers is not None else spec["controllers"]
     check_memory(scenario, _where(args))
+    if args.resume and not args.out:
+        raise UserInputError("--resume: expected --out naming the sweep folder to resume")
     out = Path(args.out) if args.out else rundir.default_run_dir(
         dataclasses.replace(scenario, name=f"{scenario.name}-sweep"))
-    results = sweep.run_sweep(scenario, out, args.seeds, args.controllers,
-                              args.jobs or sweep.default_jobs(),
-                              where=f"{args.scenario or 'default scenario'} (sweep)")
+    results = sweep.run_sweep(scenario, out, seeds, controllers,
+                              args.jobs or sweep.default_jobs(), where=f"{path} (sweep)",
+                              grid=grid, resume=args.resume, engine=args.engine,
+                              address=args.address)
     print((out / "summary.md").read_text().strip())
-    print(f"wrote {len(results)} run folders, {out / 'summary.csv'} and {out / 'summary.md'}")
+    print(f"{len(results)} runs in {out}: summary.csv, summary.md"
+          + (", plots/" if (out / "plots").is_dir() else ""))
     return 0
+
+
+def _grid_arg(text: str) -> tuple[str, list]:
+    """KEY=<TOML array>, e.g. water.preset=["coastal","clear_ocean"] or duration_s=[10,20]."""
+    import tomllib
+
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=[values...], got {text!r}")
+    try:
+        values = tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        values = None
+    if not isinstance(values, list) or not values:
+        raise argparse.ArgumentTypeError(
+            f"{key.strip()}: expected a non-empty TOML array of values, got {value!r}")
+    return key.strip(), values
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -367,10 +399,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     sweep = sub.add_parser("sweep", help="one scenario over seeds and controllers, in parallel")
     sweep.add_argument("scenario", nargs="?", help="scenario .toml (default: the shipped default)")
-    sweep.add_argument("--seeds", type=_seed_list, default=list(range(5)),
-                       help="seeds, e.g. 0-9 or 0,3,7 (default 0-4)")
-    sweep.add_argument("--controllers", type=_controller_list, default=["lqr", "p"],
-                       help="comma-separated controller kinds (default lqr,p)")
+    sweep.add_argument("--grid", type=_grid_arg, action="append", metavar="KEY=[...]",
+                       help="a dotted scenario key and a TOML array of its values, e.g. "
+                       "water.preset='[\"coastal\",\"clear_ocean\"]' (repeatable: the cross "
+                       "product)")
+    sweep.add_argument("--seeds", type=_seed_list, default=None,
+                       help="seeds, e.g. 0-9 or 0,3,7 (default: the file's [sweep], or 0-4)")
+    sweep.add_argument("--controllers", type=_controller_list, default=None,
+                       help="comma-separated controller kinds (default: the file's [sweep], "
+                       "or lqr,p)")
+    sweep.add_argument("--resume", action="store_true",
+                       help="run only what is missing or incomplete in --out")
+    sweep.add_argument("--engine", choices=("local", "ray"), default="local",
+                       help="local processes (default) or Ray (pip install 'uwoc-mj[ray]')")
+    sweep.add_argument("--address", help="with --engine ray: an existing cluster's address "
+                       "(default: start a local Ray)")
     sweep.add_argument("--jobs", type=_positive_int, default=None,
                        help="parallel processes (default: one per core)")
     sweep.add_argument("--duration-s", type=float, help="override the scenario's duration_s")

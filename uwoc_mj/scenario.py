@@ -595,6 +595,12 @@ def _check_optics(s: Scenario, where: str) -> None:
 
 def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
+    return from_dict(read_table(path), str(path))
+
+
+def read_table(path: str | Path) -> dict:
+    """A scenario file's TOML table, read safely (size, encoding, nesting checked), not yet
+    validated as a scenario (a sweep file has its own ``[sweep]`` table beside it)."""
     path = Path(path)
     try:
         with path.open("rb") as handle:
@@ -621,7 +627,7 @@ def load(path: str | Path) -> Scenario:
     except RecursionError:
         raise UserInputError(f"{path}: not valid TOML for a scenario: arrays or tables "
                              "nested too deeply") from None
-    return from_dict(table, str(path))
+    return table
 
 
 def with_dotted(s: Scenario, values: dict, where: str = "overrides") -> Scenario:

@@ -1,9 +1,18 @@
-"""``uwoc-mj sweep``: one scenario over several seeds and controllers, in parallel processes.
+"""``uwoc-mj sweep``: one scenario over a grid of keys, seeds and controllers.
 
-Each combination is an ordinary run folder, ``DIR/<controller>-seed<N>/``, exactly what
-``uwoc-mj run --seed N --controller K`` would write, so any of them can be plotted or rendered
-later. ``DIR/summary.csv`` has one row per run; ``DIR/summary.md`` the mean and spread per
-controller. Processes, not threads: MuJoCo's control callback is process-wide.
+The runs are the cross product of every grid key's values (``--grid water.preset=["coastal",
+"clear_ocean"]``, any dotted scenario key, each value checked like a file's before anything
+runs) with the seeds and controllers. Each is an ordinary run folder, what ``uwoc-mj run``
+writes for that resolved scenario, named by its grid point:
+``DIR/water.preset=coastal/transmitter.position_m=3,0,2/lqr-seed0/`` (``DIR/lqr-seed0/``
+without a grid), so any of them can be plotted or rendered later. ``DIR/sweep.json`` records
+the plan; ``DIR/summary.csv`` has one row per run (a column per grid key, the controller, the
+seed, every summary metric); ``DIR/summary.md`` the mean and spread per grid point and
+controller; ``DIR/plots/`` the main metrics against each numeric grid key.
+
+``--resume`` re-runs only the runs whose metrics.json is missing or says incomplete; the
+finished ones are not touched. Engines: local processes (not threads: MuJoCo's control
+callback is process-wide), or Ray (``api/ray_engine.py``), which gives the same run folders.
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ import numpy as np
 from uwoc_mj import runner
 from uwoc_mj.errors import PhysicsUnstable, Terminated, UserInputError
 from uwoc_mj.outputs import rundir
-from uwoc_mj.scenario import Scenario, with_overrides
+from uwoc_mj.scenario import Scenario, to_dict, with_dotted, with_overrides
 
 #: Columns of summary.csv (besides controller and seed), all from metrics.json.
 SUMMARY_METRICS = ("rmse_phi_deg", "rmse_phi_second_half_deg", "max_abs_phi_deg",
@@ -78,43 +87,176 @@ def _partial_metrics(folder: Path) -> dict | None:
         return None
 
 
+def load_sweep_file(path: Path, seed: int | None = None,
+                    duration_s: float | None = None) -> tuple[Scenario, dict]:
+    """A scenario file with an optional ``[sweep]`` table (``grid``: {dotted key: array},
+    ``seeds``: "0-4" or an array, ``controllers``: an array): the scenario and the sweep's
+    spec, every value checked (UserInputError naming the file and the key)."""
+    from uwoc_mj.scenario import from_dict, read_table
+
+    table = read_table(path)
+    spec_table = table.pop("sweep", {})
+    scenario = from_dict(table, str(path))
+    scenario = with_overrides(scenario, seed=seed, duration_s=duration_s, where=str(path))
+    spec = {"grid": {}, "seeds": list(range(5)), "controllers": ["lqr", "p"]}
+    if not isinstance(spec_table, dict):
+        raise UserInputError(f"{path}: sweep: expected a table")
+    for key, value in spec_table.items():
+        if key == "grid":
+            if not isinstance(value, dict) or not all(isinstance(v, list) and v
+                                                      for v in value.values()):
+                raise UserInputError(f"{path}: sweep.grid: expected a table of non-empty "
+                                     "arrays, e.g. grid = {\"water.preset\" = [\"coastal\"]}")
+            spec["grid"] = dict(value)
+        elif key == "seeds":
+            try:
+                spec["seeds"] = (parse_seeds(value) if isinstance(value, str)
+                                 else parse_seeds(",".join(str(int(v)) for v in value)))
+            except (TypeError, ValueError):
+                raise UserInputError(f"{path}: sweep.seeds: expected \"0-4\" or an array of "
+                                     f"seeds, got {value!r}") from None
+        elif key == "controllers":
+            from uwoc_mj.tracking.control import CONTROLLER_KINDS
+
+            if not isinstance(value, list) or not value or any(
+                    v not in CONTROLLER_KINDS for v in value):
+                raise UserInputError(f"{path}: sweep.controllers: expected an array of "
+                                     f"{', '.join(CONTROLLER_KINDS)}, got {value!r}")
+            spec["controllers"] = list(dict.fromkeys(value))
+        else:
+            raise UserInputError(f"{path}: sweep.{key}: unknown key (grid, seeds, controllers)")
+    return scenario, spec
+
+
+def grid_points(grid: dict[str, list]) -> list[dict]:
+    """The cross product of the grid's values: one {key: value} per point, in key order."""
+    points = [{}]
+    for key, values in grid.items():
+        points = [point | {key: value} for point in points for value in values]
+    return points
+
+
+def _text(value) -> str:
+    """A grid value as written in folder names and summary.csv (arrays comma-joined)."""
+    if isinstance(value, (list, tuple)):
+        return ",".join(_text(v) for v in value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _component(key: str, value) -> str:
+    """One safe path component for a grid point's key and value."""
+    text = "".join(c if c.isalnum() or c in "._,+-=" else "_" for c in f"{key}={_text(value)}")
+    return text[:120]
+
+
+def plan_sweep(scenario: Scenario, grid: dict[str, list], seeds: list[int],
+               controllers: list[str], where: str) -> list[dict]:
+    """Every run of the sweep, each with its resolved scenario, checked before anything runs:
+    a bad grid key or value raises UserInputError naming them."""
+    seeds, controllers = list(dict.fromkeys(seeds)), list(dict.fromkeys(controllers))
+    plans = []
+    for point in grid_points(grid):
+        try:
+            base = with_dotted(scenario, point, where=f"{where}: --grid {_describe(point)}")
+        except UserInputError:
+            raise
+        folder = Path(*[_component(k, v) for k, v in point.items()]) if point else Path()
+        for kind in controllers:
+            for seed in seeds:
+                s = with_overrides(base, seed=seed, controller=kind, where=where)
+                plans.append({"point": point, "controller": kind, "seed": seed,
+                              "scenario": s, "folder": folder / f"{kind}-seed{seed}"})
+    if len(plans) > MAX_RUNS:
+        raise UserInputError(f"{where}: the sweep would make {len(plans)} runs; expected at "
+                             f"most {MAX_RUNS} (fewer grid values, seeds or controllers)")
+    return plans
+
+
+def _describe(point: dict) -> str:
+    return " ".join(f"{k}={_text(v)}" for k, v in point.items())
+
+
+def _finished(folder: Path) -> dict | None:
+    """The metrics of a finished run in ``folder``, or None (missing, partial, unreadable)."""
+    values = _partial_metrics(folder)
+    return values if values is not None and values.get("complete") is True else None
+
+
 def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: list[str],
-              jobs: int, where: str, stream=None) -> list[dict]:
-    """Run every (controller, seed) into ``out_dir``; return the metrics of those that ran.
+              jobs: int, where: str, stream=None, grid: dict[str, list] | None = None,
+              resume: bool = False, engine: str = "local",
+              address: str | None = None) -> list[dict]:
+    """Run every (grid point, controller, seed) into ``out_dir``; return every run's metrics
+    (the finished ones kept from an earlier attempt with ``resume``, too).
 
     Ctrl-C (or SIGTERM) cancels the queue, stops the running workers (their runs keep their
     rows, ``"complete": false``), writes the summary of the finished and partial runs, then
     raises :class:`runner.Interrupted`.
     """
     stream = sys.stderr if stream is None else stream  # the current one, not import time's
-    seeds, controllers = list(dict.fromkeys(seeds)), list(dict.fromkeys(controllers))
-    plans = [(kind, seed, with_overrides(scenario, seed=seed, controller=kind, where=where))
-             for kind in controllers for seed in seeds]  # every override checked up front
-    claim_sweep_dir(out_dir)
-    results: list[dict] = []
+    grid = grid or {}
+    all_plans = plan_sweep(scenario, grid, seeds, controllers, where)
+    record = {"scenario": to_dict(scenario.resolved()), "grid": grid,
+              "seeds": list(dict.fromkeys(seeds)),
+              "controllers": list(dict.fromkeys(controllers))}
+    kept: list[dict] = []
+    if resume:
+        _check_resumable(out_dir, record)
+        plans = []
+        for plan in all_plans:
+            done = _finished(out_dir / plan["folder"])
+            if done is not None:
+                kept.append(_with_point(done, plan))
+            else:
+                _clear_run_folder(out_dir / plan["folder"])
+                plans.append(plan)
+        stream.write(f"[sweep] resuming: {len(kept)} of {len(all_plans)} runs finished "
+                     f"already, {len(plans)} to run\n")
+    else:
+        claim_sweep_dir(out_dir)
+        plans = all_plans
+        (out_dir / "sweep.json").write_text(json.dumps(record, indent=2) + "\n")
+    if engine == "ray":
+        from uwoc_mj.api.ray_engine import run_on_ray
+
+        results = list(kept)
+
+        def arrived(plan: dict, values: dict) -> None:
+            results.append(_with_point(values, plan))
+            report_progress(stream, len(results) - len(kept), len(plans), plan, values)
+
+        try:
+            run_on_ray(plans, out_dir, jobs, address, arrived)
+        except KeyboardInterrupt:
+            write_summary(out_dir, results, scenario.name, list(grid))
+            raise runner.Interrupted(f"interrupted: {len(results)} of {len(all_plans)} runs "
+                                     f"finished; summary in {out_dir / 'summary.md'}") from None
+        write_summary(out_dir, results, scenario.name, list(grid))
+        return results
+    results: list[dict] = list(kept)
     stop = multiprocessing.get_context().Event()
     pool = ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker, initargs=(stop,))
     futures: dict = {}
     seen: set = set()
     try:
-        for kind, seed, s in plans:
-            futures[pool.submit(_one, s, str(out_dir / f"{kind}-seed{seed}"))] = (kind, seed)
+        for plan in plans:
+            (out_dir / plan["folder"]).parent.mkdir(parents=True, exist_ok=True)
+            futures[pool.submit(_one, plan["scenario"], str(out_dir / plan["folder"]))] = plan
         for done, future in enumerate(as_completed(futures), 1):
             seen.add(future)
-            kind, seed = futures[future]
+            plan = futures[future]
             values = future.result()
             if values is None:
                 continue
-            results.append(values)
-            state = "" if values.get("complete") else " (stopped: physics unstable)"
-            rms, link = values.get("rmse_phi_deg"), values.get("link_availability")
-            stream.write(f"[sweep] {done}/{len(plans)} {kind} seed {seed}: RMS phi "
-                         f"{_num(rms, '.2f')} deg, link {_num(link, '.0%')}{state}\n")
-            stream.flush()
+            results.append(_with_point(values, plan))
+            report_progress(stream, done, len(plans), plan, values)
         pool.shutdown(wait=True)
     except KeyboardInterrupt as error:
-        results += _stop_workers(pool, stop, futures, seen)
-        write_summary(out_dir, results, scenario.name)
+        results += [_with_point(v, futures[f]) for f, v in
+                    _stop_workers(pool, stop, futures, seen)]
+        write_summary(out_dir, results, scenario.name, list(grid))
         partial = sum(not r.get("complete") for r in results)
         raise runner.Interrupted(
             f"{'terminated (SIGTERM)' if isinstance(error, Terminated) else 'interrupted'}: "
@@ -122,18 +264,54 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
             f"(\"complete\": false); summary of both in {out_dir / 'summary.md'}") from None
     except BaseException:
         _stop_workers(pool, stop, futures, seen)
-        write_summary(out_dir, results, scenario.name)
+        write_summary(out_dir, results, scenario.name, list(grid))
         raise
-    write_summary(out_dir, results, scenario.name)
+    write_summary(out_dir, results, scenario.name, list(grid))
     return results
+
+
+def report_progress(stream, done: int, total: int, plan: dict, values: dict) -> None:
+    state = "" if values.get("complete") else " (stopped: physics unstable)"
+    rms, link = values.get("rmse_phi_deg"), values.get("link_availability")
+    where = f"{_describe(plan['point'])} " if plan["point"] else ""
+    stream.write(f"[sweep] {done}/{total} {where}{plan['controller']} seed {plan['seed']}: "
+                 f"RMS phi {_num(rms, '.2f')} deg, link {_num(link, '.0%')}{state}\n")
+    stream.flush()
+
+
+def _with_point(values: dict, plan: dict) -> dict:
+    """A run's metrics with its grid point (``grid`` as written) and folder attached."""
+    return values | {"grid": {k: _text(v) for k, v in plan["point"].items()},
+                     "folder": str(plan["folder"])}
+
+
+def _check_resumable(out_dir: Path, record: dict) -> None:
+    path = out_dir / "sweep.json"
+    try:
+        stored = json.loads(path.read_text())
+    except (OSError, ValueError):
+        raise UserInputError(f"{out_dir}: --resume: expected a sweep folder with sweep.json "
+                             "(start the sweep without --resume)") from None
+    for key in ("scenario", "grid", "seeds", "controllers"):
+        if json.loads(json.dumps(record[key])) != stored.get(key):
+            raise UserInputError(f"{out_dir}: --resume: the {key} differs from the sweep in "
+                                 "this folder (resume it as it was started, or use a new --out)")
+
+
+def _clear_run_folder(folder: Path) -> None:
+    """Remove what an interrupted run left (its files only), so the run can be done again."""
+    if folder.is_dir():
+        for name in (*rundir.RUN_FILES, "recording.rrd", "video.mp4"):
+            (folder / name).unlink(missing_ok=True)
 
 
 def _num(value, spec: str) -> str:
     return "n/a" if value is None else format(value, spec)
 
 
-def _stop_workers(pool: ProcessPoolExecutor, stop, futures: dict, seen: set) -> list[dict]:
-    """Cancel the queue, SIGTERM the workers' runs, wait for them; the metrics they kept."""
+def _stop_workers(pool: ProcessPoolExecutor, stop, futures: dict, seen: set) -> list:
+    """Cancel the queue, SIGTERM the workers' runs, wait for them; (future, metrics) of the
+    runs they kept."""
     stop.set()
     for future in futures:
         future.cancel()
@@ -154,7 +332,7 @@ def _stop_workers(pool: ProcessPoolExecutor, stop, futures: dict, seen: set) -> 
                 values = None
                 break
         if values is not None:
-            kept.append(values)
+            kept.append((future, values))
     pool.shutdown(wait=True, cancel_futures=True)
     return kept
 
@@ -173,45 +351,62 @@ def claim_sweep_dir(out_dir: Path) -> None:
     rundir.prepare_run_dir(out_dir)
 
 
-def write_summary(out_dir: Path, results: list[dict], name: str | None = None) -> None:
-    """summary.csv (a row per run, finished or partial) and summary.md (mean ± std per
-    controller over the finished runs; the partial ones listed below the table)."""
-    results = sorted(results, key=lambda r: (r["controller"], r["seed"]))
+def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
+                  grid_keys: list[str] | None = None) -> None:
+    """summary.csv (a row per run, finished or partial: grid values, controller, seed, every
+    summary metric) and summary.md (mean ± std per grid point and controller over the finished
+    runs; the partial ones listed below the table); with numeric grid keys, plots/."""
+    keys = list(grid_keys or [])
+
+    def point(r: dict) -> tuple:
+        return tuple(r.get("grid", {}).get(k, "") for k in keys)
+
+    results = sorted(results, key=lambda r: (point(r), r["controller"], r["seed"]))
     partial = [r for r in results if not r.get("complete", True)]
     with (out_dir / "summary.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
-        writer.writerow(("controller", "seed", *SUMMARY_METRICS, "complete"))
+        writer.writerow((*keys, "controller", "seed", *SUMMARY_METRICS, "complete"))
         for r in results:
-            writer.writerow((r["controller"], r["seed"],
+            writer.writerow((*point(r), r["controller"], r["seed"],
                              *("" if r.get(k) is None else r.get(k) for k in SUMMARY_METRICS),
                              str(r.get("complete", True)).lower()))
     results = [r for r in results if r.get("complete", True)]
-    lines = ["| controller | runs | RMS φ (deg) | φ̂ RMSE (deg) | link availability | "
+    head = "".join(f"| {k} " for k in keys)
+    lines = [f"{head}| controller | runs | RMS φ (deg) | φ̂ RMSE (deg) | link availability | "
              "pointing loss (dB) | outage fraction | throughput (Mb/s) | settled runs |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    for kind in sorted({r["controller"] for r in results}):
-        rows = [r for r in results if r["controller"] == kind]
+             "|---" * (len(keys) + 9) + "|"]
+    for group in sorted({(point(r), r["controller"]) for r in results}):
+        rows = [r for r in results if (point(r), r["controller"]) == group]
 
         def spread(key: str, rows=rows, scale: float = 1.0) -> str:
-            values = np.array([r[key] for r in rows], dtype=float) * scale
+            values = np.array([np.nan if r.get(key) is None else r[key] for r in rows],
+                              dtype=float) * scale
+            values = values[np.isfinite(values)]
+            if values.size == 0:
+                return "–"
             std = values.std(ddof=1) if values.size > 1 else 0.0
             return f"{values.mean():.2f} ± {std:.2f}"
 
-        settled = sum(r["settling_time_s"] is not None for r in rows)
-        lines.append(f"| {kind} | {len(rows)} | {spread('rmse_phi_deg')} | "
+        settled = sum(r.get("settling_time_s") is not None for r in rows)
+        cells = "".join(f"| {v} " for v in group[0])
+        lines.append(f"{cells}| {group[1]} | {len(rows)} | {spread('rmse_phi_deg')} | "
                      f"{spread('estimation_rmse_phi_deg')} | {spread('link_availability')} | "
                      f"{spread('mean_pointing_loss_db')} | {spread('outage_fraction')} | "
                      f"{spread('throughput_bps', scale=1e-6)} | {settled}/{len(rows)} |")
     name = name or (results[0]["name"] if results else "(none finished)")
     if not results:
-        lines.append("| (none finished) | 0 | | | | | | | |")
+        lines.append("| (none finished) " + "| " * (len(keys) + 8) + "|")
     if partial:
         lines += ["", "Partial runs (interrupted or stopped, `\"complete\": false`; not in the "
-                  "table): " + ", ".join(f"{r['controller']}-seed{r['seed']} "
+                  "table): " + ", ".join(f"{r.get('folder', r['controller'])} "
                                          f"({r.get('control_steps', 0)} control steps)"
                                          for r in partial)]
     (out_dir / "summary.md").write_text(f"# Sweep of {name}\n\nMean ± std over seeds.\n\n"
                                         + "\n".join(lines) + "\n")
+    if keys and results:
+        from uwoc_mj.outputs.sweep_plots import plot_sweep
+
+        plot_sweep(out_dir)
 
 
 def default_jobs() -> int:

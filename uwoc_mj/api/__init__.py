@@ -1,5 +1,6 @@
 """API: uwoc-mj as a library (``simulate``, ``load_scenario``, ``scenarios``, ``Result``) and
-the Gymnasium environment. Orchestration: may import every room; only ``uwoc_mj`` imports it.
+the Gymnasium environment, and the Ray engine of sweeps. Orchestration: may import every room;
+only ``uwoc_mj`` and the sweep import it.
 """
 
 from uwoc_mj.resources import lazy_exports
