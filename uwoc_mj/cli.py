@@ -256,8 +256,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     import json
 
     from uwoc_mj import bench
+    from uwoc_mj.sim.loop import check_memory
 
     scenario = _load_scenario(args)
+    check_memory(scenario, _where(args))
     result = bench.run(scenario, repeats=args.repeats)
     if not args.json:
         print(f"scenario {result['scenario']}: {result['steps']} steps of "
