@@ -5,6 +5,7 @@ import json
 import math
 
 import pytest
+from test_optics import BAD_OPTICS
 
 from uwoc_mj import runner
 from uwoc_mj.cli import main
@@ -86,7 +87,7 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize(("text", "key", "expected"), BAD)
+@pytest.mark.parametrize(("text", "key", "expected"), BAD + BAD_OPTICS)
 def test_bad_scenario_exits_2_naming_file_and_key(tmp_path, capsys, text, key, expected):
     path = tmp_path / "bad.toml"
     path.write_text(text)

@@ -8,7 +8,6 @@ import pytest
 from helpers import run, scenario
 from scipy import integrate
 
-from uwoc_mj.cli import main
 from uwoc_mj.metrics import link_quality
 from uwoc_mj.optics import photodetector as ph
 from uwoc_mj.optics.beams import Beam
@@ -263,6 +262,7 @@ def test_the_filter_is_told_the_rate_command_actually_applied_under_saturation()
 
 # --------------------------------------------------------------------------- bad input
 
+#: The optics' bad inputs; tests/test_cli.py runs them with the other bad scenario files.
 BAD_OPTICS = [
     ('[channel]\nled_power_w = 0.2\n', "channel.led_power_w", "transmitter.optical_power_w"),
     ('[receiver]\nfocal_length_m = 0.02\n', "receiver.focal_length_m", 'optics = "bare"'),
@@ -275,17 +275,6 @@ BAD_OPTICS = [
     ('[transmitter]\nbeam = "laser"\n', "transmitter.beam", "expected one of"),
     ('[channel]\nmodel = "real"\n', "channel.model", "expected one of"),
 ]
-
-
-@pytest.mark.parametrize(("text", "key", "expected"), BAD_OPTICS)
-def test_bad_optics_exit_2_naming_the_key(tmp_path, capsys, text, key, expected):
-    path = tmp_path / "bad.toml"
-    path.write_text(text)
-    out = tmp_path / "out"
-    assert main(["run", str(path), "--out", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert str(path) in err and key in err and expected in err and "Traceback" not in err
-    assert not out.exists()
 
 
 def test_resolved_scenario_fills_in_the_kinds_defaults_and_loads_again(tmp_path):

@@ -79,3 +79,14 @@ def test_every_controller_runs_with_every_tracker(controller):
                              overrides={"estimator.kind": kind})
         assert np.all(np.isfinite(r.trace["phi_hat_rad"])), (kind, controller)
         json.dumps(r.metrics)  # serialisable
+
+
+def test_the_paper_trackers_standalone_defaults_are_the_scenarios():
+    """tracking/ cannot import the schema, so PaperTracker keeps a copy: they must agree."""
+    from uwoc_mj.scenario import Scenario
+    from uwoc_mj.tracking.paper_tracker import DEFAULT_PAPER_SETTINGS
+
+    e = Scenario().estimator
+    assert (DEFAULT_PAPER_SETTINGS.x0, DEFAULT_PAPER_SETTINGS.p0_diag,
+            DEFAULT_PAPER_SETTINGS.q_diag, DEFAULT_PAPER_SETTINGS.r_diag) == (
+        e.x0, e.p0_diag, e.q_diag, e.r_diag)

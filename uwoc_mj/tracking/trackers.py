@@ -26,7 +26,13 @@ the axis view's [1] and [2] as they read the paper's x2 and x3.
 from __future__ import annotations
 
 from uwoc_mj.tracking.circular_scan import CircularScanEKF
-from uwoc_mj.tracking.control import TRACKER_R, design_lqi, design_lqr, make_controller
+from uwoc_mj.tracking.control import (
+    DEFAULT_GAINS,
+    TRACKER_R,
+    design_lqi,
+    design_lqr,
+    make_controller,
+)
 from uwoc_mj.tracking.paper_tracker import PaperTracker
 from uwoc_mj.tracking.quadrant import QuadrantKF
 from uwoc_mj.tracking.readings import TRACKER_KINDS
@@ -35,8 +41,8 @@ from uwoc_mj.tracking.target_motion import TargetMotionIMM
 #: LQR weights for the trackers with the target's motion (measured on the abstract sway,
 #: tests/test_trackers.py): Table 1's Q with a faster R (10 instead of 1000); R = 1000 gives
 #: target_motion 1.97 deg RMS on the sway instead of 1.74.
-TRACKER_LQR_GAINS = {"q_diag": (30.0, 1.0), "r": TRACKER_R}
-TRACKER_LQI_GAINS = {"q_diag": (30.0, 1.0), "q_integral": 1.0, "r": TRACKER_R}
+TRACKER_LQR_GAINS = DEFAULT_GAINS["lqr"] | {"r": TRACKER_R}
+TRACKER_LQI_GAINS = DEFAULT_GAINS["lqi"] | {"r": TRACKER_R}
 
 
 def make_tracker(kind: str, n_axes: int = 1, **options):
