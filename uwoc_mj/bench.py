@@ -111,3 +111,28 @@ def breakdown(scenario: Scenario, periods: int = 200) -> dict:
             "controller_us_per_step": controller, "control_period_us_per_step": tick,
             "rest_of_period_us_per_step": tick - channel - estimator - controller,
             "steps_per_period": steps}
+
+
+def scene_growth(seconds: float = 20.0) -> list[dict]:
+    """Cost of the closed loop as the scene grows: obstacles (boxes off the beam, in the
+    MuJoCo model) 0/10/100 and bubble plumes releasing 0/20/200 bubbles a second (outside the
+    model, ray-tested analytically). Wall time per control period and per physics step."""
+    from uwoc_mj.scenario import from_dict
+
+    rows = []
+    for obstacles, rate in ((0, 0), (10, 0), (100, 0), (0, 20), (0, 200)):
+        table = {"duration_s": seconds, "water": {"surface_z_m": 4.0},
+                 "obstacles": [{"position_m": [2.5, 3.0 + 0.5 * (i % 10), 0.5 + 0.4 * (i // 10)],
+                                "half_size_m": [0.1, 0.1, 0.1]} for i in range(obstacles)]}
+        if rate:
+            table["bubble_plumes"] = [{"position_m": [2.5, 0.0, 0.0], "rate_hz": rate / 2},
+                                      {"position_m": [2.0, 0.2, 0.0], "rate_hz": rate / 2}]
+        s = from_dict(table, "<bench>")
+        world = World(s)
+        loop = ClosedLoop(world, np.random.default_rng(0))
+        best = min(_timed(loop.run) for _ in range(3))
+        ticks = loop.n_ticks
+        rows.append({"obstacles": obstacles, "bubbles_per_s": rate,
+                     "us_per_control_period": 1e6 * best / ticks,
+                     "us_per_step": 1e6 * best / (ticks * world.steps_per_period)})
+    return rows

@@ -306,6 +306,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from uwoc_mj import bench
     from uwoc_mj.sim.loop import check_memory
 
+    if args.all:
+        return _bench_all(args)
     scenario = _load_scenario(args)
     check_memory(scenario, _where(args))
     result = bench.run(scenario, repeats=args.repeats)
@@ -316,7 +318,34 @@ def _cmd_bench(args: argparse.Namespace) -> int:
               f"({result['bare_us_per_step']:.2f} us/step)")
         print(f"  closed loop        {result['closed_loop_steps_per_s']:12.0f} steps/s "
               f"({result['closed_loop_us_per_step']:.2f} us/step)")
+        parts = bench.breakdown(scenario)
+        print("  per physics step (us): " + ", ".join(
+            f"{name.removesuffix('_us_per_step')} {value:.2f}" for name, value in parts.items()
+            if name.endswith("_us_per_step")))
     print(json.dumps(result))
+    return 0
+
+
+def _bench_all(args: argparse.Namespace) -> int:
+    """Every shipped scenario: ratio to bare physics and realtime factor; the scene's growth."""
+    from uwoc_mj import bench
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.resources import scenarios_dir, shipped_scenarios
+
+    print("| scenario | bare (us/step) | closed loop (us/step) | ratio to bare | realtime factor |")
+    print("|---|---|---|---|---|")
+    for name in shipped_scenarios():
+        s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"),
+                              duration_s=args.duration_s or 20.0, where=name)
+        r = bench.run(s, repeats=args.repeats)
+        realtime = s.physics.timestep_s * 1e6 / r["closed_loop_us_per_step"]
+        print(f"| {name} | {r['bare_us_per_step']:.2f} | {r['closed_loop_us_per_step']:.2f} | "
+              f"{r['ratio_to_bare_physics']:.2f} | {realtime:.0f} |", flush=True)
+    print("\n| obstacles | bubbles per s | us per control period | us per step |")
+    print("|---|---|---|---|")
+    for row in bench.scene_growth():
+        print(f"| {row['obstacles']} | {row['bubbles_per_s']} | "
+              f"{row['us_per_control_period']:.0f} | {row['us_per_step']:.2f} |", flush=True)
     return 0
 
 
@@ -426,6 +455,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_args(bench, "simulated seconds per repeat (default: the scenario's)")
     bench.add_argument("--repeats", type=_positive_int, default=5)
     bench.add_argument("--json", action="store_true", help="print only the JSON line")
+    bench.add_argument("--all", action="store_true",
+                       help="every shipped scenario, and the cost as the scene grows")
     bench.set_defaults(func=_cmd_bench)
     return parser
 
