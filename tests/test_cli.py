@@ -77,7 +77,7 @@ BAD = [
      "did you mean 'transmitter.drift.period_s'"),
     ('[[obstacles]]\nshape = "sphere"\n', "obstacles[0].shape", "expected one of"),
     ('name = "x"\nname = "y"\n', "", "not valid TOML"),
-    ('[[bubble_plumes]]\nrate_hz = 150.0\n', "bubble_plumes[0].rate_hz", "at most 500"),
+    ('[[bubble_plumes]]\nrate_hz = 200.0\n', "bubble_plumes[0].rate_hz", "at most 5000"),
     ('[receiver]\naxes = ["tilt"]\n', "receiver.axes", "pan"),
     ('[receiver]\naxes = ["pan", "roll"]\n', "receiver.axes[1]", "expected one of"),
     ('[[obstacles]]\nappear_s = 5.0\ndisappear_s = 2.0\n', "obstacles[0].disappear_s",

@@ -24,7 +24,7 @@ import numpy as np
 
 #: The most bubbles one plume may have alive at once (each is a sphere the beam is tested
 #: against every control period).
-MAX_BUBBLES_PER_PLUME = 500
+MAX_BUBBLES_PER_PLUME = 5000
 _RHO, _MU, _MU_GAS, _SIGMA, _G = 1025.0, 1.08e-3, 1.8e-5, 0.073, 9.81
 
 
