@@ -16,7 +16,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
 
 from uwoc_mj.shapes import as_matrix
 
@@ -106,6 +105,10 @@ class TwoSampleEKF:
         if angle_unit not in ANGLE_SCALE:
             raise ValueError(
                 f"angle_unit must be one of {sorted(ANGLE_SCALE)}, got {angle_unit!r}")
+        # Imported here: filterpy's Kalman package pulls in scipy.stats (0.4 s), which loading
+        # a scenario (it reads this module's scan sequence) should not pay for.
+        from filterpy.kalman import ExtendedKalmanFilter
+
         n, m = B.shape
         self.scale = ANGLE_SCALE[angle_unit]
         self._h, self._jacobian = h, jacobian
