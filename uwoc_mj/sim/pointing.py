@@ -33,6 +33,7 @@ from uwoc_mj.scenario import Scenario
 from uwoc_mj.tracking.acquisition import SpiralSearch
 from uwoc_mj.tracking.control import make_controller
 from uwoc_mj.tracking.paper_ekf import EKFSettings
+from uwoc_mj.tracking.target_motion import fading_q_log
 from uwoc_mj.tracking.trackers import make_tracker, make_tracker_controllers
 
 #: Relative variance per control period of the gain's random walk in the circular-scan
@@ -104,9 +105,16 @@ def build_pointing(s: Scenario, channel: Channel, rate_limit_deg: float) -> Poin
     else:  # no innovation gate: a target that speeds up must not be gated out
         common |= {"x1_0": e.x0[0], "r": e.r_diag[0], "rate_limit_deg": rate_limit_deg}
         if kind == "target_motion":
-            # The gain's random walk in log units: the paper filter's Q on x1, relative.
-            tracker = make_tracker(kind, scan_sequence=e.scan,
-                                   q_gain=e.q_diag[0] / (e.x0[0] * e.x0[0]), **common)
+            # The gain's random walk in log units: the paper filter's Q on x1, relative, plus
+            # the turbulent fading's per-period log-variance when the receiver is told sigma_I^2
+            # (estimator.fading = "oracle"): measured on turbulence.toml, without it the
+            # tracker takes the fading for jumps of the gain and loses the transmitter
+            # (88 deg RMS), with it 4.9 deg (the paper's filter 6.5).
+            q_gain = e.q_diag[0] / (e.x0[0] * e.x0[0])
+            if e.fading == "oracle":
+                q_gain += fading_q_log(s.channel.scintillation_index,
+                                       s.channel.coherence_time_s, c.period_s)
+            tracker = make_tracker(kind, scan_sequence=e.scan, q_gain=q_gain, **common)
         elif kind == "circular_scan":
             response, slope = _circular_response(channel)
             tracker = make_tracker(kind, response=response, response_slope=slope,
