@@ -86,3 +86,29 @@ def test_cli_lists_runs_by_name_and_exports_a_world_that_loads_alone(tmp_path, c
     with pytest.raises(SystemExit) as done:
         main(["--version"])
     assert done.value.code == 0 and uwoc_mj.__version__ in capsys.readouterr().out
+
+
+def test_a_users_estimator_plugs_in_behind_the_trackers_interface():
+    """A wrapper around the built-in target_motion tracker: same trace as the built-in run."""
+    from uwoc_mj.api.library import load_scenario
+    from uwoc_mj.sim.loop import ClosedLoop
+    from uwoc_mj.sim.world import World
+
+    s = load_scenario("tracking_sway").with_(duration_s=6.0)
+    builtin = ClosedLoop(World(s), np.random.default_rng(0)).estimator
+    calls = []
+
+    class Mine:
+        def __getattr__(self, name):  # x, nis, axis_view, scan_deg, reset, coast
+            return getattr(builtin, name)
+
+        def step(self, reading, u_applied):
+            calls.append(reading.v_d)
+            return builtin.step(reading, u_applied)
+
+    mine = uwoc_mj.simulate(s, estimator_object=Mine())
+    reference = uwoc_mj.simulate(s)
+    assert len(calls) == reference.trace.rows
+    assert np.array_equal(mine.trace["phi_rad"], reference.trace["phi_rad"])
+    with pytest.raises(UserInputError, match="step"):
+        uwoc_mj.simulate(s, estimator_object=object())

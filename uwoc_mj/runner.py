@@ -38,37 +38,34 @@ from uwoc_mj.sim.world import World
 
 
 class Progress:
-    """A one-line progress display on a terminal (nothing when stderr is not one)."""
+    """The run's progress bar on a terminal, with tqdm (nothing when stderr is not one):
+    simulated seconds, with the misalignment, V_d and the link state beside it."""
 
-    def __init__(self, stream=None, every_s: float = 0.25) -> None:
-        stream = sys.stderr if stream is None else stream
-        self.stream, self.every_s = stream, every_s
-        self.enabled = stream.isatty()
-        self.started = time.perf_counter()
-        self._last = -math.inf
+    def __init__(self, stream=None) -> None:
+        self.stream = sys.stderr if stream is None else stream
+        self.enabled = self.stream.isatty()
+        self._bar = None
 
     def __call__(self, loop: ClosedLoop) -> None:
-        now = time.perf_counter()
-        if not self.enabled or now - self._last < self.every_s:
-            return
-        self._last = now
         k = loop.trace.rows
-        if k == 0:
+        if not self.enabled or k == 0:
             return
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=round(loop.n_ticks * loop.period_s, 6), unit="s",
+                             desc="[run] simulated", file=self.stream, leave=False,
+                             bar_format="{desc} {n:.1f}/{total:.1f} s {bar} {elapsed}{postfix}")
         row = loop.trace.data[k - 1]
-        total = loop.n_ticks * loop.period_s
-        t = row[0] + loop.period_s
-        phi = math.degrees(row[3])
-        self.stream.write(
-            f"\r[run] {t:7.1f}/{total:.1f} s ({100 * t / total:3.0f}%)  phi {phi:+6.2f} deg  "
-            f"V_d {row[6]:6.3f} V  link {'up' if row[13] else 'BLOCKED'}  "
-            f"{now - self.started:5.1f} s wall ")
-        self.stream.flush()
+        self._bar.n = min(self._bar.total, round(row[0] + loop.period_s, 6))
+        self._bar.set_postfix_str(f"phi {math.degrees(row[3]):+6.2f} deg, V_d {row[6]:6.3f} V,"
+                                  f" link {'up' if row[13] else 'BLOCKED'}", refresh=False)
+        self._bar.refresh()
 
     def done(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 @dataclass(frozen=True)
@@ -209,26 +206,27 @@ def render_frames(world: World, frames: FrameLog, columns: dict, options: VideoO
 
 
 class _FrameProgress:
-    """'[video] frame i/n' on a terminal."""
+    """The video's progress bar on a terminal (tqdm: frames, time left)."""
 
     def __init__(self, stream=None) -> None:
-        stream = sys.stderr if stream is None else stream
-        self.stream, self.enabled, self._last = stream, stream.isatty(), 0.0
-        self.started = time.perf_counter()
+        self.stream = sys.stderr if stream is None else stream
+        self.enabled = self.stream.isatty()
+        self._bar = None
 
     def __call__(self, i: int, n: int) -> None:
-        now = time.perf_counter()
-        if self.enabled and (now - self._last > 0.25 or i + 1 == n):
-            self._last = now
-            elapsed = now - self.started
-            left = elapsed / (i + 1) * (n - i - 1)
-            self.stream.write(f"\r[video] frame {i + 1}/{n}  {elapsed:5.0f} s, "
-                              f"about {left:4.0f} s left ")
-            self.stream.flush()
+        if not self.enabled:
+            return
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=n, unit="frame", desc="[video]", file=self.stream,
+                             leave=False)
+        self._bar.update(i + 1 - self._bar.n)
 
     def done(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 def rerun_for_frames(run_dir: Path, fps: float) -> tuple[World, Scenario, Trace, FrameLog]:
@@ -281,10 +279,14 @@ def summary(values: dict, out_dir: Path) -> str:
     """The short summary printed at the end of a run."""
     settle = values["settling_time_s"]
     settle_text = f"{settle:.1f} s" if settle is not None else "never"
+    if not values.get("link_availability"):  # no signal at all: nothing was aligned
+        settle_text = "never (the link was never up)"
     return "\n".join([
         f"{values['name']}: {values['controller']}, seed {values['seed']}, "
         f"{values['sim_time_s']:.1f} s simulated in {values['wall_time_s']:.2f} s "
         f"({values['realtime_factor']:.0f}x real time)",
+        *(["  NO SIGNAL     the link was never up: nothing below was tracked"]
+          if not values.get("link_availability") else []),
         f"  misalignment  RMS {values['rmse_phi_deg']:.2f} deg (second half "
         f"{values['rmse_phi_second_half_deg']:.2f}), max {values['max_abs_phi_deg']:.1f} deg, "
         f"settled (|phi| <= {values['settle_band_deg']} deg) after {settle_text}",

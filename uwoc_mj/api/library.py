@@ -136,7 +136,7 @@ class Result:
 def simulate(scenario: ScenarioSource = "default", *, seed: int | None = None,
              controller: str | None = None, duration_s: float | None = None,
              overrides: Mapping[str, object] | None = None,
-             controller_object=None) -> Result:
+             controller_object=None, estimator_object=None) -> Result:
     """Run ``scenario`` in memory; write nothing.
 
     ``seed``, ``controller`` (a built-in kind) and ``duration_s`` override the scenario's;
@@ -144,7 +144,11 @@ def simulate(scenario: ScenarioSource = "default", *, seed: int | None = None,
     file value. ``controller_object`` replaces the built-in controller on every axis with a
     user's object that has ``command(x_hat) -> u`` and ``reset()`` (tracking/control.py's
     interface, the paper's units: x_hat = [x1 V, phi deg, phi change per period deg], u in
-    deg per period per period).
+    deg per period per period). ``estimator_object`` replaces the estimator with a user's
+    tracker: the interface of ``tracking/trackers.py`` (``reset()``, ``scan_deg(k)``,
+    ``step(reading, u_applied)``, ``coast(u_applied, gimbal_rate_deg)``, ``axis_view(x, axis)``,
+    ``x``, ``nis``; a ``tracking.readings.Reading`` each period). The scenario's controllers
+    then read its ``axis_view``.
     """
     s = load_scenario(scenario)
     table = {}
@@ -164,6 +168,13 @@ def simulate(scenario: ScenarioSource = "default", *, seed: int | None = None,
             if not callable(getattr(controller_object, required, None)):
                 raise UserInputError(f"controller_object: expected a {required}() method")
         loop.controllers = [controller_object] * len(loop.controllers)
+    if estimator_object is not None:
+        missing = [m for m in ("reset", "scan_deg", "step", "coast", "axis_view")
+                   if not callable(getattr(estimator_object, m, None))]
+        if missing:
+            raise UserInputError(f"estimator_object: expected {', '.join(missing)}() methods "
+                                 "(the trackers' interface, tracking/trackers.py)")
+        loop.use_estimator(estimator_object)
     started = time.perf_counter()
     trace = loop.run()
     wall = time.perf_counter() - started

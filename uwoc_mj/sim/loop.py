@@ -144,6 +144,13 @@ class ClosedLoop:
         self.trace = Trace(np.full((self.n_ticks, len(TRACE_COLUMNS)), np.nan))
         self.error: BaseException | None = None
 
+    def use_estimator(self, tracker) -> None:
+        """Drive the gimbal with ``tracker`` (the trackers' interface) instead of the
+        scenario's estimator; the scenario's fading estimate is then not used."""
+        self.estimator = self.pointing.tracker = tracker
+        self.paper_filter = False
+        self.fading_estimator = None
+
     def _extra_variance(self) -> float:
         x1 = self.estimator.x[0]
         if self.fading_estimator is not None:
