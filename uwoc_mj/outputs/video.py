@@ -322,10 +322,15 @@ X264_PRESET = "veryfast"
 class H264Writer:
     """BGR frames to an H.264 (yuv420p) MP4 with PyAV, which browsers, slides and GitHub play.
 
-    PyAV's wheels include FFmpeg with libx264. ``fps`` may be fractional.
+    PyAV's wheels include FFmpeg with libx264. ``fps`` may be fractional. Frames are encoded on
+    a background thread (PyAV releases the GIL while x264 works), so encoding overlaps with
+    rendering the next frame; :meth:`close` waits for it and re-raises its error.
     """
 
     def __init__(self, path: Path, width: int, height: int, fps: float, crf: int) -> None:
+        import queue
+        import threading
+
         import av
 
         if not (isinstance(crf, int) and 0 <= crf <= 51):
@@ -341,22 +346,46 @@ class H264Writer:
             raise
         self._stream, self._av = stream, av
         self._closed = False
+        self._error: BaseException | None = None
+        self._queue: queue.Queue = queue.Queue(maxsize=4)
+        self._thread = threading.Thread(target=self._encode_all, daemon=True)
+        self._thread.start()
+
+    def _encode_all(self) -> None:
+        while True:
+            bgr = self._queue.get()
+            if bgr is None:
+                return
+            if self._error is not None:
+                continue
+            try:
+                frame = self._av.VideoFrame.from_ndarray(bgr, format="bgr24")
+                for packet in self._stream.encode(frame):
+                    self._container.mux(packet)
+            except BaseException as error:  # noqa: BLE001 - re-raised by write/close
+                self._error = error
 
     def write(self, bgr: np.ndarray) -> None:
-        frame = self._av.VideoFrame.from_ndarray(bgr, format="bgr24")
-        for packet in self._stream.encode(frame):
-            self._container.mux(packet)
+        if self._error is not None:
+            raise self._error
+        self._queue.put(bgr)
 
     def close(self) -> None:
-        """Flush the encoder and finish the file (idempotent)."""
+        """Finish encoding, flush the encoder and the file (idempotent)."""
         if self._closed:
             return
         self._closed = True
+        self._queue.put(None)
+        self._thread.join()
         try:
-            for packet in self._stream.encode():
-                self._container.mux(packet)
+            if self._error is None:
+                for packet in self._stream.encode():
+                    self._container.mux(packet)
         finally:
             self._container.close()
+        if self._error is not None:
+            raise self._error
+
 
 def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
                  trace: Mapping[str, np.ndarray], out_path: str | os.PathLike, *,
