@@ -117,14 +117,12 @@ class ClosedLoop:
         # scenario draws exactly what it drew before quadrant detectors existed.
         self.quadrant_noise = (rng.standard_normal((self.n_ticks, 4))
                                if self.channel.quadrant else None)
-        # The receiver knows its channel's scintillation index: fading adds sigma_I^2 x1^2
-        # to the measurement variance the filter assumes (0 without turbulence).
-        # The photodetector model's noise depends on the signal: the filter is told that
-        # variance at its estimated signal, on top of R_EKF.
-        # Turbulence: the filter is told sigma_I^2 ("oracle"), estimates it from its own
-        # innovations ("estimated", tracking/fading.py), or ignores it.
+        # What each update adds to R (_extra_variance): the turbulent fading sigma_I^2 x1^2
+        # for the paper's filter, told sigma_I^2 ("oracle") or estimating it from its own
+        # innovations ("estimated", tracking/fading.py); the other trackers model the fading
+        # themselves (sim/pointing.py). And the detector's variance at the estimated signal,
+        # with the photodetector noise model or the physical chain.
         fading = s.estimator.fading
-        # The other trackers model fading themselves (docs/trackers.md): detector noise only.
         self.fading_variance = (s.channel.scintillation_index
                                 if fading == "oracle" and self.paper_filter else 0.0)
         self.fading_estimator = (FadingVarianceEstimator()
