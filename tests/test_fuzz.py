@@ -54,9 +54,8 @@ def _leaves(cls=Scenario, prefix=""):
     return out
 
 
-#: Not fuzzed: duration_s has its own short values below; channel.led_power_w is being
-#: replaced by transmitter.optical_power_w with the new signal chain (its range comes then).
-NOT_FUZZED = {"duration_s", "channel.led_power_w"}
+#: Not fuzzed: duration_s has its own short values below.
+NOT_FUZZED = {"duration_s"}
 LEAVES = [leaf for leaf in _leaves() if leaf[0] not in NOT_FUZZED]
 KNOWN = {key for key, _, _ in _leaves()} | {"obstacles", "bubble_plumes", "duration_s"}
 
