@@ -4,8 +4,9 @@
 
 1. Pointing loss (dB) against a static pan error, for each receiver optics, measured on the
    embodied channel (the gimbal turned by the error, scan off, still water, 5 m).
-2. The shipped scenarios under the paper's loop (EKF + LQR) and open loop: RMS phi, link
-   availability, mean pointing loss, outage fraction and throughput, mean over seeds.
+2. The shipped scenarios under the paper's loop (its EKF, whatever estimator the file names,
+   with LQR) and open loop: RMS phi, link availability, mean pointing loss, outage fraction
+   and throughput, mean over seeds. docs/trackers.md has the trackers on the same scenarios.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 from uwoc_mj import metrics
 from uwoc_mj.optics.channel import Channel
 from uwoc_mj.resources import scenarios_dir
-from uwoc_mj.scenario import from_dict, load, with_overrides
+from uwoc_mj.scenario import from_dict, load, with_dotted, with_overrides
 from uwoc_mj.sim.loop import simulate
 from uwoc_mj.sim.world import World
 
@@ -51,7 +52,8 @@ def scenario_table(names: list[str], seeds: int) -> None:
         for kind in ("lqr", "none"):
             rows = []
             for seed in range(seeds):
-                s = with_overrides(base, seed=seed, controller=kind)
+                s = with_dotted(with_overrides(base, seed=seed, controller=kind),
+                                {"estimator.kind": "paper"}, where=name)
                 result = simulate(World(s))
                 rows.append(metrics.compute(result.trace, s, result.wall_time_s,
                                             result.sim_time_s))
