@@ -57,9 +57,10 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
 
 def breakdown(scenario: Scenario, periods: int = 200) -> dict:
     """Where a control period's time goes, in microseconds per physics step: bare stepping, the
-    callback's countdown alone, and the parts of one control period (channel, estimator,
-    controller, the whole tick with its trace row), each timed on its own and spread over the
-    period's steps. Medians of ``periods`` repeats, after a run to a steady state."""
+    callback (installed for one step a period, as the loop does), and the parts of one period
+    (channel, estimator, controller, the whole tick with its trace row), each timed on its own
+    and spread over the period's steps. Medians of ``periods`` repeats, after a run to a
+    steady state."""
     world = World(scenario)
     m, d = world.model, world.data
     loop = ClosedLoop(world, np.random.default_rng(scenario.seed))
@@ -77,18 +78,19 @@ def breakdown(scenario: Scenario, periods: int = 200) -> dict:
 
     world.reset()
     bare = 1e6 * _timed(lambda: mujoco.mj_step(m, d, steps * n)) / (steps * n)
-    countdown = [steps]
-
-    def count_only(model, data):
-        countdown[0] -= 1
-        if countdown[0] == 0:
-            countdown[0] = steps
-
     from uwoc_mj.sim.loop import installed_callback
 
+    def no_op(model, data) -> None:
+        pass
+
+    def with_callback_per_period() -> None:  # as ClosedLoop.run steps: installed for 1 step
+        for _ in range(n):
+            with installed_callback(no_op):
+                mujoco.mj_step(m, d, 1)
+            mujoco.mj_step(m, d, steps - 1)
+
     world.reset()
-    with installed_callback(count_only):
-        with_callback = 1e6 * _timed(lambda: mujoco.mj_step(m, d, steps * n)) / (steps * n)
+    with_callback = 1e6 * _timed(with_callback_per_period) / (steps * n)
     mujoco.mj_forward(m, d)
     x_hat = loop.estimator.x
     channel = per_step(lambda: loop.channel.measure(0.0, 1.0, np.zeros(4)))
@@ -106,7 +108,7 @@ def breakdown(scenario: Scenario, periods: int = 200) -> dict:
 
     tick = per_step(whole_tick)
     return {"scenario": scenario.name, "bare_us_per_step": bare,
-            "callback_countdown_us_per_step": with_callback - bare,
+            "callback_us_per_step": with_callback - bare,
             "channel_us_per_step": channel, "estimator_us_per_step": estimator,
             "controller_us_per_step": controller, "control_period_us_per_step": tick,
             "rest_of_period_us_per_step": tick - channel - estimator - controller,

@@ -1,9 +1,13 @@
 """The closed loop inside MuJoCo's control callback.
 
-Every physics step MuJoCo calls the callback; it counts down and returns at once, except once
-per control period, when it: measures (channel), runs the EKF with the scan angle read from
-the scan stage's encoder, runs the controller, sets the gimbal's velocity command, sets the
-scan stage's next angle, updates the drift force, and writes one trace row.
+Once per control period, in the first physics step of the period, MuJoCo calls the callback,
+which measures (channel), runs the tracker (the paper's EKF by default) with the scan angle
+read from the scan stage's encoder, runs the controller (or the search), sets the gimbal's
+velocity command and the scan stage's next angle, updates the drift force and the occluders,
+and writes one trace row. :meth:`ClosedLoop.run` installs the callback for that one step and
+steps the rest of the period without it (an installed Python callback costs 0.5-0.7 us on
+every step even when it only counts down); callers that step the physics themselves can use
+:meth:`ClosedLoop.make_callback`, which counts down.
 
 Timing is eq. 6's: u_k, computed at tick k, changes the gimbal's rate from tick k+1 on (a
 one-period computational delay), so phi changes over [k, k+1] by x3_k = x3_{k-1} + u_{k-1}.
@@ -160,7 +164,8 @@ class ClosedLoop:
         return extra
 
     def make_callback(self) -> Callable[[mujoco.MjModel, mujoco.MjData], None]:
-        """The function MuJoCo calls every physics step."""
+        """A callback for every physics step that ticks once per control period (it counts
+        down): for callers that step the physics themselves (the Gymnasium env)."""
         steps = self.world.steps_per_period
         countdown = 1
         tick = self._tick
@@ -174,6 +179,10 @@ class ClosedLoop:
             tick()
 
         return callback
+
+    def _tick_callback(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """The control callback of :meth:`run`: installed for a tick's physics step only."""
+        self._tick()
 
     def _tick(self) -> None:
         if self.error is not None or self.trace.rows >= self.n_ticks:
@@ -382,22 +391,34 @@ class ClosedLoop:
             stops |= frame_steps
             if 0 in frame_steps:
                 frames.record(d, self.occluders.spheres)
+        # The callback is installed only for the physics step that carries a control tick
+        # (the first of each period), so the other steps pay nothing for it: MuJoCo runs
+        # exactly the same steps either way (tested bit for bit), and installing costs less
+        # than the 0.5-0.7 us a step an installed Python callback costs while it counts down.
+        period = self.world.steps_per_period
+        tick_callback = self._tick_callback
         done = 0
-        with installed_callback(self.make_callback()):
-            for stop in sorted(s for s in stops if 0 < s <= total):
-                mujoco.mj_step(m, d, stop - done)
-                done = stop
-                if self.error is None:  # a blow-up after the last tick of the chunk
-                    try:
-                        self._check_stable()
-                    except PhysicsUnstable as error:
-                        self.error = error
-                if self.error is not None:
-                    raise self.error
-                if stop in frame_steps:
-                    frames.record(d, self.occluders.spheres)
-                if progress is not None and (stop % chunk == 0 or stop == total):
-                    progress(self)
+        for stop in sorted(s for s in stops if 0 < s <= total):
+            while done < stop:
+                if done % period == 0:
+                    with installed_callback(tick_callback):
+                        mujoco.mj_step(m, d, 1)
+                    done += 1
+                else:
+                    step_to = min(stop, (done // period + 1) * period)
+                    mujoco.mj_step(m, d, step_to - done)
+                    done = step_to
+            if self.error is None:  # a blow-up after the last tick of the chunk
+                try:
+                    self._check_stable()
+                except PhysicsUnstable as error:
+                    self.error = error
+            if self.error is not None:
+                raise self.error
+            if stop in frame_steps:
+                frames.record(d, self.occluders.spheres)
+            if progress is not None and (stop % chunk == 0 or stop == total):
+                progress(self)
         return self.trace
 
 
