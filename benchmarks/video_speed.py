@@ -2,8 +2,9 @@
 
     MUJOCO_GL=egl python benchmarks/video_speed.py [--frames 90] [--size 1280x720]
 
-Renders the default scenario's first frames from the overview camera, shadows off, both ways,
-interleaved, and prints frames per second and their ratio.
+Renders the default scenario's first frames from the overview camera at the video's settings
+(shadows off, the scene's underwater fog on), both ways, interleaved, and prints frames per
+second and their ratio.
 """
 
 from __future__ import annotations
@@ -45,7 +46,9 @@ def main() -> None:
     for _ in range(args.repeats):
         data = mujoco.MjData(model)
         with mujoco.Renderer(model, height, width) as renderer:
+            # The same settings as the video's renderer: shadows off, the scene's fog on.
             renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_FOG] = True
             started = time.perf_counter()
             for q in qpos:
                 data.qpos[:] = q
