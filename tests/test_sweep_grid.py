@@ -118,3 +118,12 @@ def test_the_ray_engine_writes_the_same_run_folders(swept, tmp_path):
         timing = {"wall_time_s", "realtime_factor"}
         assert {k: v for k, v in a.items() if k not in timing} == {
             k: v for k, v in b.items() if k not in timing}
+
+
+def test_the_summary_is_also_parquet_when_pyarrow_is_installed(swept):
+    pq = pytest.importorskip("pyarrow.parquet")
+    table = pq.read_table(swept / "summary.parquet").to_pydict()
+    rows = _rows(swept / "summary.csv")
+    assert table["water.preset"] == [r["water.preset"] for r in rows]
+    assert table["seed"] == [int(r["seed"]) for r in rows]
+    assert table["rmse_phi_deg"] == pytest.approx([float(r["rmse_phi_deg"]) for r in rows])

@@ -8,7 +8,8 @@ writes for that resolved scenario, named by its grid point:
 without a grid), so any of them can be plotted or rendered later. ``DIR/sweep.json`` records
 the plan; ``DIR/summary.csv`` has one row per run (a column per grid key, the controller, the
 seed, every summary metric); ``DIR/summary.md`` the mean and spread per grid point and
-controller; ``DIR/plots/`` the main metrics against each numeric grid key.
+controller (and ``DIR/summary.parquet``, the csv's rows typed, when pyarrow is installed);
+``DIR/plots/`` the main metrics against each numeric grid key.
 
 ``--resume`` re-runs only the runs whose metrics.json is missing or says incomplete; the
 finished ones are not touched. Engines: local processes (not threads: MuJoCo's control
@@ -370,6 +371,7 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
             writer.writerow((*point(r), r["controller"], r["seed"],
                              *("" if r.get(k) is None else r.get(k) for k in SUMMARY_METRICS),
                              str(r.get("complete", True)).lower()))
+    _write_parquet(out_dir / "summary.parquet", keys, results, point)
     results = [r for r in results if r.get("complete", True)]
     head = "".join(f"| {k} " for k in keys)
     lines = [f"{head}| controller | runs | RMS φ (deg) | φ̂ RMSE (deg) | link availability | "
@@ -407,6 +409,25 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
         from uwoc_mj.outputs.sweep_plots import plot_sweep
 
         plot_sweep(out_dir)
+
+
+def _write_parquet(path: Path, keys: list[str], results: list[dict], point) -> None:
+    """summary.parquet, the same rows as summary.csv with typed columns, if pyarrow is
+    installed (it is optional; nothing is written without it)."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return
+    columns: dict[str, list] = {k: [point(r)[i] for r in results] for i, k in enumerate(keys)}
+    columns["controller"] = [r["controller"] for r in results]
+    columns["seed"] = [int(r["seed"]) for r in results]
+    for name in SUMMARY_METRICS:
+        columns[name] = [None if r.get(name) is None else float(r[name]) for r in results]
+    columns["complete"] = [bool(r.get("complete", True)) for r in results]
+    partial = path.with_name(path.name + ".partial")
+    pq.write_table(pa.table(columns), partial)
+    partial.replace(path)
 
 
 def default_jobs() -> int:
