@@ -246,10 +246,10 @@ def test_the_filter_is_told_the_rate_command_actually_applied_under_saturation()
                            receiver={"initial_pan_deg": 20.0}, **STILL))
     loop = ClosedLoop(world, np.random.default_rng(0))
     told = []
-    ekf = loop.estimator.ekf  # the paper's filter behind the tracker interface
-    step, coast = ekf.step, ekf.coast
-    ekf.step = lambda v, u, *a: (told.append(list(u)), step(v, u, *a))[1]
-    ekf.coast = lambda u: (told.append(list(u)), coast(u))[1]
+    tracker = loop.estimator  # the paper's filter behind the trackers' interface
+    step, coast = tracker.step, tracker.coast
+    tracker.step = lambda reading, u: (told.append(list(u)), step(reading, u))[1]
+    tracker.coast = lambda u, g=None: (told.append(list(u)), coast(u, g))[1]
     trace = loop.run()
     rate = np.degrees(trace.column("gimbal_rate_cmd_rad_s")) * world.scenario.controller.period_s
     limit = loop.rate_limit_deg_per_period

@@ -94,12 +94,9 @@ def breakdown(scenario: Scenario, periods: int = 200) -> dict:
     mujoco.mj_forward(m, d)
     x_hat = loop.estimator.x
     channel = per_step(lambda: loop.channel.measure(0.0, 1.0, np.zeros(4)))
-    if loop.paper_filter:
-        estimator = per_step(lambda: loop.estimator.ekf.step(5.0, [0.0], [0.0], 0.0, 0.0))
-    else:
-        from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.readings import Reading
 
-        estimator = per_step(lambda: loop.estimator.step(Reading(5.0), [0.0]))
+    estimator = per_step(lambda: loop.estimator.step(Reading(5.0), [0.0]))
     controller = per_step(lambda: loop.controllers[0].command(x_hat))
 
     def whole_tick():

@@ -173,6 +173,14 @@ class Receiver:
             return BARE_APERTURE_DIAMETER_M
         return LENS_DEFAULTS["aperture_diameter_m"]
 
+    def lens(self) -> dict[str, float]:
+        """A lens or quadrant receiver's aperture, focal length, detector and spot diameters
+        (m): the explicit values, else the lens defaults."""
+        values = {k: getattr(self, k) if getattr(self, k) is not None else v
+                  for k, v in LENS_DEFAULTS.items()}
+        values["aperture_diameter_m"] = self.aperture_m
+        return values
+
 
 @dataclass(frozen=True)
 class Channel:
@@ -363,9 +371,7 @@ class Scenario:
         water = dataclasses.replace(self.water, attenuation_per_m=self.water.c_per_m)
         rx = dataclasses.replace(self.receiver, aperture_diameter_m=self.receiver.aperture_m)
         if rx.optics != "bare":
-            rx = dataclasses.replace(rx, **{k: getattr(rx, k) if getattr(rx, k) is not None
-                                            else v for k, v in LENS_DEFAULTS.items()
-                                            if k != "aperture_diameter_m"})
+            rx = dataclasses.replace(rx, **rx.lens())
         tx = self.transmitter
         if tx.beam == "gaussian" and tx.divergence_deg is None:
             tx = dataclasses.replace(tx, divergence_deg=DEFAULT_DIVERGENCE_DEG)
@@ -570,9 +576,7 @@ def _check_optics(s: Scenario, where: str) -> None:
                     f"{where}: receiver.{key}: expected only with receiver.optics = \"lens\" "
                     f"or \"quadrant\", got it with receiver.optics = \"bare\"")
     else:
-        lens = {k: getattr(rx, k) if getattr(rx, k) is not None else v
-                for k, v in LENS_DEFAULTS.items()}
-        lens["aperture_diameter_m"] = rx.aperture_m
+        lens = rx.lens()
         if lens["detector_diameter_m"] > lens["aperture_diameter_m"]:
             raise UserInputError(
                 f"{where}: receiver.detector_diameter_m: expected at most the aperture "

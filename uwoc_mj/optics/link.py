@@ -42,7 +42,7 @@ from uwoc_mj.optics.photodetector import (
     Photodetector,
     concentrator_gain,
 )
-from uwoc_mj.optics.receivers import LENS_DEFAULTS, ReceiverOptics
+from uwoc_mj.optics.receivers import ReceiverOptics
 
 if TYPE_CHECKING:
     from uwoc_mj.scenario import Scenario
@@ -53,8 +53,7 @@ def receiver_optics(scenario: Scenario) -> ReceiverOptics:
     rx = scenario.receiver
     if rx.optics == "bare":
         return ReceiverOptics("bare", rx.aperture_m, fov_deg=rx.fov_deg)
-    value = {k: getattr(rx, k) if getattr(rx, k) is not None else v
-             for k, v in LENS_DEFAULTS.items()}
+    value = rx.lens()
     return ReceiverOptics(rx.optics, value["aperture_diameter_m"],
                           focal_length_m=value["focal_length_m"],
                           detector_diameter_m=value["detector_diameter_m"],

@@ -106,9 +106,8 @@ class ClosedLoop:
         self.estimator = self.pointing.tracker
         self.controllers = self.pointing.controllers
         self.search = self.pointing.search
-        self.paper_filter = self.pointing.kind == "paper"
+        paper_filter = self.pointing.kind == "paper"
         self.min_signal_v = s.estimator.min_signal_v
-        self.gate = s.estimator.innovation_gate
         # Randomness, drawn once in a fixed order from the scenario's one generator:
         # measurement noise, turbulence, then the disturbances that need any.
         self.unit_noise = rng.standard_normal(self.n_ticks)
@@ -128,9 +127,9 @@ class ClosedLoop:
         # with the photodetector noise model or the physical chain.
         fading = s.estimator.fading
         self.fading_variance = (s.channel.scintillation_index
-                                if fading == "oracle" and self.paper_filter else 0.0)
+                                if fading == "oracle" and paper_filter else 0.0)
         self.fading_estimator = (FadingVarianceEstimator()
-                                 if fading == "estimated" and self.paper_filter else None)
+                                 if fading == "estimated" and paper_filter else None)
         self.detector_noise = (s.channel.noise_model == "photodetector"
                                or s.channel.model == "physical")
         self.extra_variance_needed = bool(self.fading_variance or self.detector_noise
@@ -150,7 +149,6 @@ class ClosedLoop:
         """Drive the gimbal with ``tracker`` (the trackers' interface) instead of the
         scenario's estimator; the scenario's fading estimate is then not used."""
         self.estimator = self.pointing.tracker = tracker
-        self.paper_filter = False
         self.fading_estimator = None
 
     def _extra_variance(self) -> float:
@@ -216,7 +214,7 @@ class ClosedLoop:
             bad = [TRACE_COLUMNS[i] for i in self._finite_index if not abs(row[i]) < _HUGE]
             row[:] = math.nan
             self.trace.rows = k
-            raise PhysicsUnstable(float(self.trace.data[k - 1, 0]) if k else 0.0,
+            raise PhysicsUnstable(self.last_good_time_s(),
                                   f"non-finite or huge {', '.join(bad)}: the estimate or the "
                                   "command ran away", loop=True)
 
@@ -260,24 +258,18 @@ class ClosedLoop:
         reading = None
         if updated:
             extra = self._extra_variance() if self.extra_variance_needed else 0.0
-            if self.paper_filter:  # the paper's EKF: exactly as landed
-                x_hat = tracker.ekf.step(meas.v_d, applied, psi_deg, extra, self.gate)
-                if self.fading_estimator is not None:
-                    self.fading_estimator.update(*tracker.ekf.last_innovation, extra, x_hat[0])
-            else:
-                reading = self._reading(meas, psi_deg, extra)
-                x_hat = tracker.step(reading, applied)
+            reading = self._reading(meas, psi_deg, extra)
+            x_hat = tracker.step(reading, applied)
+            if self.fading_estimator is not None:  # the paper's filter only
+                self.fading_estimator.update(*tracker.ekf.last_innovation, extra, x_hat[0])
         else:
-            x_hat = (tracker.ekf.coast(applied) if self.paper_filter
-                     else tracker.coast(applied, self._encoder_rate()))
+            x_hat = tracker.coast(applied, self._encoder_rate())
         searching = self.search is not None and self._search_tick(updated, reading, x_hat)
         if searching:
             u = [float(v) for v in self.search.u_command(self._search_j, self._rate_deg)]
             self._search_j += 1
-        else:
-            u = [self.controllers[0].command(x_hat)]  # reads x_hat[0:3]: x1, pan, pan rate
-            if two:
-                u.append(self.controllers[1].command(tracker.axis_view(x_hat, 1)))
+        else:  # each axis's controller reads its own view: [x1, phi, phi rate, ...]
+            u = [c.command(tracker.axis_view(x_hat, a)) for a, c in enumerate(self.controllers)]
         ctrl[self._act_rate[0]], ctrl[self._act_rate[1]] = rate_cmd
         scan = tracker.scan_deg(k + 1)
         ctrl[self._act_scan[0]] = math.radians(scan[0])
