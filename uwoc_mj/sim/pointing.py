@@ -39,9 +39,14 @@ from uwoc_mj.tracking.trackers import make_tracker, make_tracker_controllers
 #: Relative variance per control period of the gain's random walk in the circular-scan
 #: filter. A Gaussian beam on a swaying transmitter changes the received gain by up to 30 % a
 #: second; the circle's modulation is strong enough to tell that from misalignment. Measured on
-#: the embodied 0.4 m sway with the 2.9 deg lens (docs/trackers.md): 1e-5 (the abstract model's
-#: constant gain) loses the link within 2 s, 1e-3 holds it 60 % of the time, 3e-3 all of it.
+#: laser_narrow_fov (seeds 0-1, in view): 1e-5 (the abstract model's constant gain) 2 %,
+#: 1e-3 27 %, 3e-3 100 %.
 CIRCULAR_SCAN_GAIN_WALK = 3e-3
+#: Fraction of the LQR's feed-forward of the target's bearing acceleration that the circular
+#: scan's controllers apply. Its acceleration estimate comes from a detector that the circle
+#: moves every period, and is noisy. Measured on laser_narrow_fov (seeds 0-1, two axes,
+#: in view): the full feed-forward 72 %, none 46 %, half 100 %.
+CIRCULAR_SCAN_FEEDFORWARD = 0.5
 #: Step of the central differences that give the optics' response slopes.
 _SLOPE_STEP_DEG = 1e-4
 
@@ -127,7 +132,9 @@ def build_pointing(s: Scenario, channel: Channel, rate_limit_deg: float) -> Poin
     if kind == "paper":  # as landed: the default is the paper's loop, bit for bit
         controllers = [make_controller(c.kind, c.gains()) for _ in range(n_axes)]
     else:
-        controllers = make_tracker_controllers(tracker, c.kind, c.gains(kind))
+        controllers = make_tracker_controllers(
+            tracker, c.kind, c.gains(kind),
+            alpha_feedforward=CIRCULAR_SCAN_FEEDFORWARD if kind == "circular_scan" else 1.0)
     search = None
     if e.search_enabled:
         search = SpiralSearch(n_axes=n_axes, pitch_deg=min(2.0, half_fov_deg),

@@ -58,15 +58,26 @@ def make_tracker(kind: str, n_axes: int = 1, **options):
     raise ValueError(f"tracker kind must be one of {TRACKER_KINDS}, got {kind!r}")
 
 
-def make_tracker_controllers(tracker, kind: str = "lqr", gains: dict | None = None) -> list:
-    """One controller per axis of ``tracker``; LQR/LQI on the tracker's own (A, B)."""
+def make_tracker_controllers(tracker, kind: str = "lqr", gains: dict | None = None,
+                             alpha_feedforward: float = 1.0) -> list:
+    """One controller per axis of ``tracker``; LQR/LQI on the tracker's own (A, B).
+
+    ``alpha_feedforward`` scales the LQR/LQI gain on the target's bearing acceleration alpha
+    (the third state, when the tracker has one): 1 is the design's full feed-forward; a tracker
+    whose alpha estimate is noisy may need less (sim/pointing.py says which, and why)."""
     if kind in ("lqr", "lqi"):
         g = dict(TRACKER_LQR_GAINS if kind == "lqr" else TRACKER_LQI_GAINS) | (gains or {})
         A, B = tracker.axis_model()  # noqa: N806
         q = tuple(g["q_diag"]) + (0.0,) * (A.shape[0] - 2)
         idx = tracker.controller_indices()
         if kind == "lqr":
-            return [design_lqr(A, B, q, float(g["r"]), idx) for _ in range(tracker.n_axes)]
-        return [design_lqi(A, B, q, float(g["q_integral"]), float(g["r"]), idx)
-                for _ in range(tracker.n_axes)]
+            controllers = [design_lqr(A, B, q, float(g["r"]), idx)
+                           for _ in range(tracker.n_axes)]
+        else:
+            controllers = [design_lqi(A, B, q, float(g["q_integral"]), float(g["r"]), idx)
+                           for _ in range(tracker.n_axes)]
+        if A.shape[0] > 2 and alpha_feedforward != 1.0:
+            for c in controllers:
+                c.gain = (*c.gain[:2], c.gain[2] * alpha_feedforward, *c.gain[3:])
+        return controllers
     return [make_controller(kind, gains or {}) for _ in range(tracker.n_axes)]
