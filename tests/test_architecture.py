@@ -31,7 +31,7 @@ FORBIDDEN = {
 SCHEMA_CATALOGUES = {"uwoc_mj.optics.water", "uwoc_mj.optics.photodetector",
                      "uwoc_mj.optics.bubbles", "uwoc_mj.optics.beams",
                      "uwoc_mj.optics.receivers", "uwoc_mj.tracking.control",
-                     "uwoc_mj.tracking.paper_ekf", "uwoc_mj.tracking.readings"}
+                     "uwoc_mj.tracking.readings"}
 LEAF_HELPERS = {"uwoc_mj.errors", "uwoc_mj.shapes"}
 MAX_FLAT_MODULES = 9
 

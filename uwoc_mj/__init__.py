@@ -12,6 +12,10 @@ As a library (docs/api.md)::
 The library names are imported on first use, so the command line starts quickly.
 """
 
+import importlib.abc
+import importlib.util
+import sys
+
 from uwoc_mj.resources import lazy_exports
 
 __version__ = "0.1.0"
@@ -21,14 +25,41 @@ _EXPORTS = {"simulate": "api.library", "load_scenario": "api.library",
 __getattr__, __all__ = lazy_exports(__name__, _EXPORTS)
 
 
-def _register_env() -> None:
-    """``import uwoc_mj`` registers ``uwoc_mj/Align-v0`` with Gymnasium (docs/api.md)."""
-    try:
-        import gymnasium
-    except ImportError:  # the library and the CLI work without it
-        return
-    if "uwoc_mj/Align-v0" not in gymnasium.envs.registry:
-        gymnasium.register(id="uwoc_mj/Align-v0", entry_point="uwoc_mj.api.env:AlignEnv")
+ENV_ID = "uwoc_mj/Align-v0"
 
 
-_register_env()
+def _register_env(gymnasium) -> None:
+    if ENV_ID not in gymnasium.envs.registry:
+        gymnasium.register(id=ENV_ID, entry_point="uwoc_mj.api.env:AlignEnv")
+
+
+class _RegisterWhenGymnasiumLoads(importlib.abc.MetaPathFinder):
+    """Registers the environment right after Gymnasium is first imported, whenever that is:
+    importing Gymnasium costs 0.12 s, which the command line and the library should not pay
+    for an environment they do not use. It finds nothing itself (the other finders find
+    Gymnasium) and leaves ``sys.meta_path`` after its one use."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "gymnasium":
+            return None
+        sys.meta_path.remove(self)
+        spec = importlib.util.find_spec(name)
+        loader = getattr(spec, "loader", None)
+        if loader is None or not hasattr(loader, "exec_module"):
+            return spec
+        exec_module = loader.exec_module
+
+        def exec_and_register(module) -> None:
+            exec_module(module)
+            _register_env(module)
+
+        loader.exec_module = exec_and_register
+        return spec
+
+
+# ``import uwoc_mj`` registers uwoc_mj/Align-v0 with Gymnasium (docs/api.md): now if Gymnasium
+# is already imported, else as soon as it is.
+if "gymnasium" in sys.modules:
+    _register_env(sys.modules["gymnasium"])
+elif not any(isinstance(f, _RegisterWhenGymnasiumLoads) for f in sys.meta_path):
+    sys.meta_path.insert(0, _RegisterWhenGymnasiumLoads())

@@ -1,4 +1,4 @@
-"""The paper's extended Kalman filter (Section 3.1, eqs. 11-20), on filterpy.
+"""The paper's extended Kalman filter (Section 3.1, eqs. 11-20), computed as filterpy computes it.
 
 Units are the paper's: x1 in volts (the lumped gain C_p I_theta e^{-cd}/d^2, eq. 5), x2 = phi in
 degrees, x3 = the change of phi per control period in degrees, u in degrees per period per
@@ -18,15 +18,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from uwoc_mj.shapes import as_matrix
+from uwoc_mj.tracking.kalman import make_filter
+from uwoc_mj.tracking.readings import SCAN_SEQUENCE_DEG
+
+__all__ = ["A_PAPER", "ANGLE_SCALE", "B_PAPER", "DEG", "EKFSettings", "MAX_REJECTIONS",
+           "PaperEKF", "SCAN_SEQUENCE_DEG", "TwoSampleEKF", "measurement",
+           "measurement_jacobian", "scan_angle_deg"]
 
 DEG = math.pi / 180.0
 
 #: Eq. 8: the discrete model x_k = A x_{k-1} + B u_{k-1}.
 A_PAPER = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1.0], [0.0, 0.0, 1.0]])
 B_PAPER = np.array([[0.0], [0.0], [1.0]])
-
-#: Section 3: the 20 scan angles psi_k in degrees, used cyclically.
-SCAN_SEQUENCE_DEG = (-2, -4, -6, -8, -10, -8, -6, -4, -2, 0, 2, 4, 6, 8, 10, 8, 6, 4, 2, 0)
 
 
 def scan_angle_deg(sequence: Sequence[float], k: int) -> float:
@@ -89,7 +92,8 @@ MAX_REJECTIONS = 2
 
 class TwoSampleEKF:
     """The EKF of Section 3.1 for any state layout: prediction (eqs. 11-12), the two-sample
-    measurement y_k = [V_d,k, V_d,k-1] (eqs. 13-15) and the update (eqs. 18-20), on filterpy.
+    measurement y_k = [V_d,k, V_d,k-1] (eqs. 13-15) and the update (eqs. 18-20), in
+    filterpy's arithmetic.
 
     ``h(x, u_prev, psi, psi_prev, scale)`` returns both rows and ``jacobian`` their
     derivatives; the first row must depend on x and psi only. One :meth:`step` per control
@@ -97,24 +101,22 @@ class TwoSampleEKF:
     sample it has; every later call predicts with u_{k-1} and updates with both. filterpy
     updates P in Joseph form, which equals eq. 20's (I - K C) P for the optimal gain and stays
     symmetric in floating point. ``u_prev`` and ``psi`` are scalars or sequences, one entry
-    per axis (a sequence of one for the paper's filter works too).
+    per axis (a sequence of one for the paper's filter works too). ``engine`` is "numpy"
+    (``kalman.ExtendedKalman``) or "filterpy" (filterpy's ``ExtendedKalmanFilter``): the same
+    numbers either way.
     """
 
     def __init__(self, *, F: np.ndarray, B: np.ndarray, x0, p0_diag, q_diag, r_diag,  # noqa: N803
-                 h, jacobian, angle_unit: str) -> None:
+                 h, jacobian, angle_unit: str, engine: str = "numpy") -> None:
         if angle_unit not in ANGLE_SCALE:
             raise ValueError(
                 f"angle_unit must be one of {sorted(ANGLE_SCALE)}, got {angle_unit!r}")
-        # Imported here: filterpy's Kalman package pulls in scipy.stats (0.4 s), which loading
-        # a scenario (it reads this module's scan sequence) should not pay for.
-        from filterpy.kalman import ExtendedKalmanFilter
-
         n, m = B.shape
         self.scale = ANGLE_SCALE[angle_unit]
         self._h, self._jacobian = h, jacobian
         self._x0 = as_matrix("estimator.x0", x0, (n,)).copy()
         self._p0 = np.diag(as_matrix("estimator.p0_diag", p0_diag, (n,)))
-        kf = ExtendedKalmanFilter(dim_x=n, dim_z=2, dim_u=m)
+        kf = make_filter(engine, n, 2, m)
         kf.F, kf.B = F.copy(), B.copy()
         kf.Q = np.diag(as_matrix("estimator.q_diag", q_diag, (n,)))
         kf.R = np.diag(as_matrix("estimator.r_diag", r_diag, (2,)))
@@ -210,8 +212,9 @@ class PaperEKF(TwoSampleEKF):
     Only configuration: the mechanics are :class:`TwoSampleEKF`'s.
     """
 
-    def __init__(self, settings: EKFSettings) -> None:
+    def __init__(self, settings: EKFSettings, engine: str = "numpy") -> None:
         self.settings = settings
         super().__init__(F=A_PAPER, B=B_PAPER, x0=settings.x0, p0_diag=settings.p0_diag,
                          q_diag=settings.q_diag, r_diag=settings.r_diag, h=measurement,
-                         jacobian=measurement_jacobian, angle_unit=settings.angle_unit)
+                         jacobian=measurement_jacobian, angle_unit=settings.angle_unit,
+                         engine=engine)

@@ -22,7 +22,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG
+#: Section 3 of the paper: the 20 scan angles psi_k in degrees, used cyclically.
+SCAN_SEQUENCE_DEG = (-2, -4, -6, -8, -10, -8, -6, -4, -2, 0, 2, 4, 6, 8, 10, 8, 6, 4, 2, 0)
 
 #: The trackers a scenario can choose (``estimator.kind``; ``trackers.make_tracker``).
 TRACKER_KINDS = ("paper", "target_motion", "circular_scan", "quadrant")

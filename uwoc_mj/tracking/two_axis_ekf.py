@@ -190,12 +190,12 @@ class TwoAxisEKF(TwoSampleEKF):
     :class:`~uwoc_mj.tracking.paper_ekf.TwoSampleEKF`'s. ``u_prev`` and ``psi_deg`` are (pan, tilt).
     """
 
-    def __init__(self, settings: TwoAxisEKFSettings) -> None:
+    def __init__(self, settings: TwoAxisEKFSettings, engine: str = "numpy") -> None:
         self.settings = settings
         super().__init__(F=A_TWO_AXIS, B=B_TWO_AXIS, x0=settings.x0,
                          p0_diag=settings.p0_diag, q_diag=settings.q_diag,
                          r_diag=settings.r_diag, h=_measurement, jacobian=_jacobian,
-                         angle_unit=settings.angle_unit)
+                         angle_unit=settings.angle_unit, engine=engine)
 
 
 def _as_pair(name: str, value) -> np.ndarray:

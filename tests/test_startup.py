@@ -1,0 +1,56 @@
+"""Start-up: a run imports only what it uses (issue 14), and ``import uwoc_mj`` still registers
+the Gymnasium environment, whichever of the two is imported first. Each case runs in a fresh
+interpreter, since this test process has imported everything already."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+#: What a plain run (no plots, video, recording, sweep, environment) must not import.
+HEAVY = ("gymnasium", "filterpy", "scipy.stats", "scipy.optimize", "matplotlib", "rerun",
+         "cv2", "av", "ray", "pyarrow")
+
+
+def _python(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_a_plain_run_imports_none_of_the_heavy_modules(tmp_path):
+    done = _python(
+        "import sys\n"
+        "from uwoc_mj.cli import main\n"
+        "try:\n"
+        f"    main(['run', '--duration-s', '0.3', '--out', {str(tmp_path / 'run')!r}])\n"
+        "except SystemExit as stop:\n"
+        "    assert not stop.code, stop.code\n"
+        f"print('LOADED', [m for m in {HEAVY!r} if m in sys.modules])\n")
+    assert done.returncode == 0, done.stderr
+    assert "LOADED []" in done.stdout, done.stdout
+    assert (tmp_path / "run" / "metrics.json").exists()
+
+
+def test_importing_uwoc_mj_then_gymnasium_registers_the_environment():
+    done = _python(
+        "import sys\n"
+        "import uwoc_mj\n"
+        "assert 'gymnasium' not in sys.modules\n"
+        "import gymnasium as gym\n"
+        "env = gym.make('uwoc_mj/Align-v0', duration_s=0.5)\n"
+        "obs, info = env.reset(seed=0)\n"
+        "print('OBS', len(obs))\n"
+        "print('FINDERS', sum(type(f).__name__ == '_RegisterWhenGymnasiumLoads'"
+        " for f in sys.meta_path))\n")
+    assert done.returncode == 0, done.stderr
+    assert "OBS" in done.stdout and "FINDERS 0" in done.stdout, done.stdout
+
+
+def test_importing_gymnasium_then_uwoc_mj_registers_the_environment():
+    done = _python(
+        "import gymnasium as gym\n"
+        "import uwoc_mj\n"
+        "print('REGISTERED', 'uwoc_mj/Align-v0' in gym.envs.registry)\n"
+        "gym.make('uwoc_mj:uwoc_mj/Align-v0', duration_s=0.5).close()\n")
+    assert done.returncode == 0, done.stderr
+    assert "REGISTERED True" in done.stdout
