@@ -122,3 +122,31 @@ def test_bubbles_are_recorded_as_points_at_every_frame(tmp_path):
     _, counts, static = _rows(out / "recording.rrd")
     assert counts["/world/bubbles"] == 2 * 30 + 1 and "/world/bubbles" in static  # colour
     assert counts["/world/beam"] == 2 * 30 + 1
+
+
+def test_beam_strips_are_the_scalar_colours_and_the_blocked_stubs():
+    import numpy as np
+
+    from uwoc_mj.outputs.recording import beam_strips
+    from uwoc_mj.outputs.video import power_rgb, relative_power
+
+    rng = np.random.default_rng(5)
+    ends = rng.normal(size=(40, 2, 3))
+    los = rng.uniform(size=40) > 0.3
+    loss = rng.uniform(0.0, 30.0, 40)
+    loss[3], loss[7] = np.nan, np.inf
+    strips, colors, counts = beam_strips(ends, los, loss)
+    assert counts.tolist() == [1 if seen else 2 for seen in los]
+    j = 0
+    for i in range(40):  # the per-frame definition, written out
+        a, b = ends[i]
+        if los[i]:
+            rgb = [int(round(255 * c)) for c in power_rgb(relative_power(loss[i]))]
+            assert np.array_equal(strips[j], ends[i]) and colors[j].tolist() == rgb + [230]
+        else:
+            d = b - a
+            np.testing.assert_allclose(strips[j], [a, a + 0.35 * d])
+            np.testing.assert_allclose(strips[j + 1], [a + 0.65 * d, b])
+            assert colors[j].tolist() == colors[j + 1].tolist() == [230, 40, 40, 230]
+        j += counts[i]
+    assert j == len(strips)

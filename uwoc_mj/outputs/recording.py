@@ -29,7 +29,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from uwoc_mj.outputs.rundir import create_partial
-from uwoc_mj.outputs.video import power_rgb, relative_power, trace_rows
+from uwoc_mj.outputs.video import power_rgb_array, trace_rows
 from uwoc_mj.scenario import Scenario
 
 TIMELINE = "sim_time"
@@ -215,21 +215,41 @@ def _log_poses(rec: rr.RecordingStream, model: mujoco.MjModel, times: np.ndarray
     rec.log("world/tx_path", rr.LineStrips3D([xpos[:, tx]], colors=[[255, 170, 60, 200]],
                                              radii=[0.004]), static=True)
     rows = np.maximum(trace_rows(trace["t_s"], times), 0)  # the row in force, as in videos
-    strips, colors, counts = [], [], []
-    for i in range(n):
-        a, b = ends[i]
-        if trace["los"][rows[i]] > 0.5:
-            rgb = power_rgb(relative_power(trace["pointing_loss_db"][rows[i]]))  # as in videos
-            strips.append([a, b])
-            colors.append([int(round(255 * c)) for c in rgb] + [230])
-            counts.append(1)
-        else:  # blocked: two short red stubs with a gap
-            direction = b - a
-            strips += [[a, a + 0.35 * direction], [a + 0.65 * direction, b]]
-            colors += [[230, 40, 40, 230], [230, 40, 40, 230]]
-            counts.append(2)
+    strips, colors, counts = beam_strips(ends, trace["los"][rows] > 0.5,
+                                         trace["pointing_loss_db"][rows])
     rec.send_columns("world/beam", indexes=index, columns=rr.LineStrips3D.columns(
-        strips=strips, colors=colors, radii=[0.01] * len(strips)).partition(counts))
+        strips=strips, colors=colors, radii=np.full(len(strips), 0.01)).partition(counts))
+
+
+#: A blocked beam: two red stubs (RGBA 0..255) with a gap between 35 % and 65 % of the way.
+_BLOCKED_RGBA = (230, 40, 40, 230)
+_BLOCKED_GAP = (0.35, 0.65)
+
+
+def beam_strips(ends: np.ndarray, los: np.ndarray, pointing_loss_db: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The beam of each frame as line strips: (strips (m, 2, 3), colours (m, 4) uint8, strips
+    per frame (n,)). ``ends`` (n, 2, 3) are the LED and photodiode; a frame with line of
+    sight is one strip coloured by received power as in videos, a blocked one two red stubs."""
+    counts = np.where(los, 1, 2)
+    first = np.cumsum(counts) - counts  # index of each frame's first strip
+    a, b = ends[:, 0], ends[:, 1]
+    strips = np.empty((int(counts.sum()), 2, 3))
+    colors = np.empty((len(strips), 4), dtype=np.uint8)
+    seen, dark = np.flatnonzero(los), np.flatnonzero(~los)
+    strips[first[seen]] = ends[seen]
+    loss = np.asarray(pointing_loss_db, dtype=float)[seen]
+    fraction = np.where(np.isfinite(loss), 10.0 ** (-np.where(np.isfinite(loss), loss, 0.0)
+                                                    / 10.0), 0.0)  # relative_power
+    colors[first[seen], :3] = np.round(255 * power_rgb_array(fraction))
+    colors[first[seen], 3] = 230
+    direction = b[dark] - a[dark]
+    strips[first[dark], 0] = a[dark]
+    strips[first[dark], 1] = a[dark] + _BLOCKED_GAP[0] * direction
+    strips[first[dark] + 1, 0] = a[dark] + _BLOCKED_GAP[1] * direction
+    strips[first[dark] + 1, 1] = b[dark]
+    colors[first[dark]] = colors[first[dark] + 1] = _BLOCKED_RGBA
+    return strips, colors, counts
 
 
 def _log_bubbles(rec: rr.RecordingStream, times: np.ndarray,

@@ -81,8 +81,15 @@ def relative_power(pointing_loss_db: float) -> float:
 
 def power_rgb(fraction: float) -> tuple[float, float, float]:
     """Beam colour (RGB, 0..1) for the received power relative to aligned, clipped to 0..1."""
-    f = min(1.0, max(0.0, float(fraction))) if math.isfinite(fraction) else 0.0
-    return tuple(float(np.interp(f, _CMAP_AT, [c[i] for c in _CMAP_RGB])) for i in range(3))
+    return tuple(float(c) for c in power_rgb_array(np.array([fraction], dtype=float))[0])
+
+
+def power_rgb_array(fractions: np.ndarray) -> np.ndarray:
+    """:func:`power_rgb` of each fraction: (n, 3); a non-finite fraction is 0."""
+    f = np.asarray(fractions, dtype=float)
+    f = np.clip(np.where(np.isfinite(f), f, 0.0), 0.0, 1.0)
+    return np.stack([np.interp(f, _CMAP_AT, [c[i] for c in _CMAP_RGB]) for i in range(3)],
+                    axis=-1)
 
 
 def trace_rows(t_s: np.ndarray, times: np.ndarray) -> np.ndarray:
