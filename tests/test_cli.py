@@ -149,6 +149,20 @@ def test_bench_prints_the_ratio_as_the_last_json_line(capsys):
     assert 0 < result["ratio_to_bare_physics"] < 2 and math.isfinite(result["bare_steps_per_s"])
 
 
+def test_bench_breakdown_times_every_part_of_the_tick_in_place():
+    from uwoc_mj import bench
+    from uwoc_mj.resources import find_scenario
+    from uwoc_mj.scenario import load, with_overrides
+
+    swaying = with_overrides(load(find_scenario("default")), duration_s=2.0, where="default")
+    parts = bench.breakdown(swaying, repeats=1)
+    for name in ("channel", "estimator", "controller", "disturbance", "rest_of_tick"):
+        assert parts[f"{name}_us_per_step"] > 0, name  # each wrapper was reached
+    assert parts["estimator_us_per_step"] > parts["controller_us_per_step"]  # an EKF vs a dot
+    assert parts["closed_loop_us_per_step"] > parts["bare_us_per_step"] > 0
+    assert parts["tick_us_per_period"] > 0 and parts["steps_per_period"] == 50
+
+
 def test_trace_columns_are_unique():
     assert len(set(TRACE_COLUMNS)) == len(TRACE_COLUMNS)
 

@@ -8,6 +8,7 @@ counts (this machine's timings wander by tens of per cent from run to run).
 
 from __future__ import annotations
 
+import math
 import time
 
 import mujoco
@@ -55,61 +56,87 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
     }
 
 
-def breakdown(scenario: Scenario, periods: int = 200) -> dict:
-    """Where a control period's time goes, in microseconds per physics step: bare stepping, the
-    callback (installed for one step a period, as the loop does), and the parts of one period
-    (channel, estimator, controller, the whole tick with its trace row), each timed on its own
-    and spread over the period's steps. Medians of ``periods`` repeats, after a run to a
-    steady state."""
+def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
+    """Where the closed loop's time goes, in microseconds per physics step, measured in place:
+    each part of a control period is timed inside a real run (after 49 physics steps the
+    caches are cold, and a part costs up to twice what it costs in a tight loop of its own).
+
+    - ``bare``: ``mj_step`` alone; ``callback``: a no-op callback installed for one step a
+      period, as the loop does, beyond bare;
+    - ``channel``, ``estimator`` (the tracker's step or coast), ``controller``,
+      ``disturbance`` (drift force, current, waves), ``rest_of_tick`` (eq. 6, the scan,
+      the trace row and its checks): the tick's parts;
+    - ``physics_slowdown``: what the physics steps lose to the tick (its Python evicts
+      MuJoCo's caches): the closed loop less bare, callback and tick.
+
+    Fastest of ``repeats`` for bare, callback and closed loop; the parts from the fastest run.
+    """
     world = World(scenario)
     m, d = world.model, world.data
     loop = ClosedLoop(world, np.random.default_rng(scenario.seed))
-    loop.run()
-    steps = world.steps_per_period
-    n = min(periods, loop.n_ticks)
-
-    def per_step(fn, repeats: int = n) -> float:
-        times = []
-        for _ in range(repeats):
-            started = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - started)
-        return 1e6 * float(np.median(times)) / steps
-
-    world.reset()
-    bare = 1e6 * _timed(lambda: mujoco.mj_step(m, d, steps * n)) / (steps * n)
+    steps_per_period = world.steps_per_period
+    ticks = loop.n_ticks
+    steps = ticks * steps_per_period
     from uwoc_mj.sim.loop import installed_callback
 
     def no_op(model, data) -> None:
         pass
 
-    def with_callback_per_period() -> None:  # as ClosedLoop.run steps: installed for 1 step
-        for _ in range(n):
+    def bare() -> None:
+        world.reset()
+        mujoco.mj_step(m, d, steps)
+
+    def with_callback() -> None:  # as ClosedLoop.run steps: installed for 1 step a period
+        world.reset()
+        for _ in range(ticks):
             with installed_callback(no_op):
                 mujoco.mj_step(m, d, 1)
-            mujoco.mj_step(m, d, steps - 1)
+            mujoco.mj_step(m, d, steps_per_period - 1)
 
-    world.reset()
-    with_callback = 1e6 * _timed(with_callback_per_period) / (steps * n)
-    mujoco.mj_forward(m, d)
-    x_hat = loop.estimator.x
-    channel = per_step(lambda: loop.channel.measure(0.0, 1.0, np.zeros(4)))
-    from uwoc_mj.tracking.readings import Reading
+    totals: dict[str, float] = {}
 
-    estimator = per_step(lambda: loop.estimator.step(Reading(5.0), [0.0]))
-    controller = per_step(lambda: loop.controllers[0].command(x_hat))
+    def timed(name: str, fn):
+        def wrapper(*args, **kwargs):
+            started = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                totals[name] = totals.get(name, 0.0) + time.perf_counter() - started
+        return wrapper
 
-    def whole_tick():
-        loop.trace.rows = 0
-        loop._control_period()
+    # Instance attributes shadow the methods the tick calls: the same calls, timed.
+    tracker = loop.estimator
+    loop.channel.measure = timed("channel", loop.channel.measure)
+    tracker.step = timed("estimator", tracker.step)
+    tracker.coast = timed("estimator", tracker.coast)
+    for controller in loop.controllers:
+        controller.command = timed("controller", controller.command)
+    loop.disturbance.apply = timed("disturbance", loop.disturbance.apply)
+    loop._tick = timed("tick", loop._tick)
 
-    tick = per_step(whole_tick)
-    return {"scenario": scenario.name, "bare_us_per_step": bare,
-            "callback_us_per_step": with_callback - bare,
-            "channel_us_per_step": channel, "estimator_us_per_step": estimator,
-            "controller_us_per_step": controller, "control_period_us_per_step": tick,
-            "rest_of_period_us_per_step": tick - channel - estimator - controller,
-            "steps_per_period": steps}
+    # Interleaved, so that a burst of load on the machine hits all three alike.
+    best: dict[str, float] = {}
+    closed = bare_s = with_callback_s = math.inf
+    for _ in range(repeats):
+        totals.clear()
+        elapsed = _timed(loop.run)
+        if elapsed < closed:
+            closed, best = elapsed, dict(totals)
+        bare_s = min(bare_s, _timed(bare))
+        with_callback_s = min(with_callback_s, _timed(with_callback))
+    callback_s = with_callback_s - bare_s
+    parts = {name: best.get(name, 0.0) for name in
+             ("channel", "estimator", "controller", "disturbance")}
+    tick = best["tick"]
+    us = 1e6 / steps
+    out = {"scenario": scenario.name, "steps_per_period": steps_per_period,
+           "bare_us_per_step": bare_s * us, "callback_us_per_step": callback_s * us}
+    out.update({f"{name}_us_per_step": value * us for name, value in parts.items()})
+    out["rest_of_tick_us_per_step"] = (tick - sum(parts.values())) * us
+    out["physics_slowdown_us_per_step"] = (closed - bare_s - callback_s - tick) * us
+    out["closed_loop_us_per_step"] = closed * us
+    out["tick_us_per_period"] = tick * 1e6 / ticks
+    return out
 
 
 def scene_growth(seconds: float = 20.0) -> list[dict]:

@@ -42,9 +42,10 @@ def sway_reference(drift: Drift, start_m: np.ndarray, t: float) -> tuple[tuple[f
     omega = 2.0 * math.pi / drift.period_s
     s, c = math.sin(omega * t), math.cos(omega * t)
     a = drift.amplitude_m
-    return (tuple(start_m[i] + a[i] * s for i in range(3)),
-            tuple(a[i] * omega * c for i in range(3)),
-            tuple(-a[i] * omega * omega * s for i in range(3)))
+    p0 = start_m  # written out, not as generators: this runs every control period
+    return ((p0[0] + a[0] * s, p0[1] + a[1] * s, p0[2] + a[2] * s),
+            (a[0] * omega * c, a[1] * omega * c, a[2] * omega * c),
+            (-a[0] * omega * omega * s, -a[1] * omega * omega * s, -a[2] * omega * omega * s))
 
 
 def wave_number(period_s: float, depth_m: float) -> float:
@@ -122,6 +123,8 @@ class Disturbance:
         self._variation = np.asarray(drift.variation_m_s, dtype=float)
         self.wrench = np.zeros(6)
         self._error, self._rot = np.zeros(3), np.zeros(9)
+        self._rot33 = self._rot.reshape(3, 3)  # a view: mju_quat2Mat fills _rot
+        self._views_of = None  # the MjData whose views below are current
         self._k = wave_number(drift.wave_period_s, self.depth_m) if self.kind == "waves" else 0
         self._points = None
         if self.kind == "path":
@@ -144,18 +147,28 @@ class Disturbance:
     def reset(self) -> None:
         self.model.opt.wind[:] = self.current
 
+    def _views(self, data: mujoco.MjData) -> None:
+        """The hull's position, velocity, attitude and wrench slots in ``data``, resolved once
+        per MjData (the loop passes the same one every period)."""
+        q, v = self.ids.tx_qpos, self.ids.tx_dof
+        self._pos, self._vel = data.qpos[q: q + 3], data.qvel[v: v + 3]
+        self._quat, self._omega = data.qpos[q + 3: q + 7], data.qvel[v + 3: v + 6]
+        self._xfrc = data.xfrc_applied[self.ids.tx_body]
+        self._views_of = data
+
     def apply(self, k: int, t: float, data: mujoco.MjData) -> None:
         """Set this period's hull wrench and medium velocity (tick k, time t)."""
-        ids, drift = self.ids, self.drift
-        force = self.wrench[:3]
-        force[:] = 0.0
+        if data is not self._views_of:
+            self._views(data)
+        drift = self.drift
+        wrench = self.wrench
+        wrench[0] = wrench[1] = wrench[2] = 0.0
         if self.kind == "current":
             omega = 2.0 * math.pi / drift.variation_period_s
             self.model.opt.wind[:] = self.current + self._variation * math.sin(omega * t)
         elif self.kind == "waves":
-            position = data.qpos[ids.tx_qpos: ids.tx_qpos + 3]
             self.model.opt.wind[:] = self.current + wave_velocity(drift, self.depth_m, self._k,
-                                                                  position, t)
+                                                                  self._pos, t)
         elif self.kind in ("sway", "path"):
             if self.kind == "sway":
                 p_ref, v_ref, a_ref = sway_reference(drift, self.start, t)
@@ -163,24 +176,19 @@ class Disturbance:
                 p_ref, v_ref = path_reference(self._points, drift.speed_m_s, drift.loop, t)
                 a_ref = (0.0, 0.0, 0.0)
             # Scalar arithmetic: this runs every control period.
-            q, v, mass = ids.tx_qpos, ids.tx_dof, self.mass
+            pos, vel, mass = self._pos, self._vel, self.mass
             k, c, limit = drift.stiffness_n_m, drift.damping_n_s_m, drift.max_thrust_n
-            qpos, qvel = data.qpos, data.qvel
             for i in range(3):
-                f = (mass * a_ref[i] + k * (p_ref[i] - qpos[q + i])
-                     + c * (v_ref[i] - qvel[v + i]))
-                force[i] = min(limit, max(-limit, f))
+                f = mass * a_ref[i] + k * (p_ref[i] - pos[i]) + c * (v_ref[i] - vel[i])
+                wrench[i] = min(limit, max(-limit, f))
         elif self.kind == "random_walk":
             limit = drift.max_thrust_n
             for i in range(3):
-                force[i] = min(limit, max(-limit, self._ou[k, i]))
+                wrench[i] = min(limit, max(-limit, self._ou[k, i]))
         if self.holds_attitude:
-            quat = data.qpos[ids.tx_qpos + 3: ids.tx_qpos + 7]
+            quat = self._quat
             mujoco.mju_subQuat(self._error, self.start_quat, quat)  # body frame
             mujoco.mju_quat2Mat(self._rot, quat)
-            omega_body = data.qvel[ids.tx_dof + 3: ids.tx_dof + 6]
-            self.wrench[3:] = self._rot.reshape(3, 3) @ (
-                drift.attitude_stiffness_n_m_rad * self._error
-                - drift.attitude_damping_n_m_s_rad * omega_body)
-        data.xfrc_applied[ids.tx_body] = self.wrench
-
+            wrench[3:] = self._rot33 @ (drift.attitude_stiffness_n_m_rad * self._error
+                                        - drift.attitude_damping_n_m_s_rad * self._omega)
+        self._xfrc[:] = wrench

@@ -121,6 +121,7 @@ class TwoSampleEKF:
         kf.Q = np.diag(as_matrix("estimator.q_diag", q_diag, (n,)))
         kf.R = np.diag(as_matrix("estimator.r_diag", r_diag, (2,)))
         self._kf = kf
+        self._one_axis = m == 1
         self._zero_u = 0.0 if m == 1 else np.zeros(m)
         self.reset()
 
@@ -156,10 +157,19 @@ class TwoSampleEKF:
         not a measurement of the LED.
         """
         if self._started:
-            self._kf.predict(u=np.atleast_1d(np.asarray(u_prev, dtype=float)))
+            self._kf.predict(u=self._axis_arguments(u_prev, 0.0)[0])
         self._prev_vd = None
         self.nis = math.nan
         return self._kf.x.copy()
+
+    def _axis_arguments(self, u_prev, psi):
+        """(u as the prediction takes it, an array; u and psi as h takes them: scalars with one
+        axis, arrays with more). Floats pass straight through: this runs every period."""
+        if self._one_axis:
+            u = u_prev if isinstance(u_prev, float) else _first(u_prev)
+            return np.array((u,)), u, psi if isinstance(psi, float) else _first(psi)
+        u = np.atleast_1d(np.asarray(u_prev, dtype=float))
+        return u, u, np.atleast_1d(np.asarray(psi, dtype=float))
 
     def step(self, v_d: float, u_prev, psi, extra_variance: float = 0.0,
              gate: float = 0.0) -> np.ndarray:
@@ -173,12 +183,7 @@ class TwoSampleEKF:
         large innovations every step and must take them to find the transmitter again.
         """
         kf = self._kf
-        u = np.atleast_1d(np.asarray(u_prev, dtype=float))
-        psi = np.atleast_1d(np.asarray(psi, dtype=float))
-        if u.size == 1:  # one axis: h takes scalars
-            u_arg, psi = u[0], psi[0]
-        else:
-            u_arg = u
+        u, u_arg, psi = self._axis_arguments(u_prev, psi)
         if self._started:
             kf.predict(u=u)
         if gate:
@@ -204,6 +209,11 @@ class TwoSampleEKF:
         self._prev_psi = psi
         self._started = True
         return kf.x.copy()
+
+
+def _first(value) -> float:
+    """A scalar, or the one entry of a sequence of one, as a float."""
+    return float(np.asarray(value, dtype=float).reshape(-1)[0])
 
 
 class PaperEKF(TwoSampleEKF):

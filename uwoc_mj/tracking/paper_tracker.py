@@ -74,15 +74,20 @@ class PaperTracker:
             return scan_angle_deg(self.scan_sequence, k), 0.0
         return two_axis_scan(self.scan_sequence, k, QUARTER_PERIOD_STEPS)
 
+    def _axes(self, u_prev, psi_deg):
+        """u and psi for the filter: floats with one axis (``u_prev`` a scalar or a sequence),
+        the (pan, tilt) pairs with two."""
+        if self.n_axes == 1:
+            u = u_prev if isinstance(u_prev, (float, int)) else u_prev[0]
+            return float(u), float(psi_deg[0])
+        return np.asarray(u_prev, dtype=float)[:2], list(psi_deg[:2])
+
     def step(self, reading, u_prev) -> np.ndarray:
-        u = np.atleast_1d(np.asarray(u_prev, dtype=float))[: self.n_axes]
-        psi = list(reading.psi_deg[: self.n_axes])
-        return self.ekf.step(reading.v_d, u if self.n_axes == 2 else float(u[0]), psi,
-                             reading.extra_variance, self.gate)
+        u, psi = self._axes(u_prev, reading.psi_deg)
+        return self.ekf.step(reading.v_d, u, psi, reading.extra_variance, self.gate)
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
-        u = np.atleast_1d(np.asarray(u_prev, dtype=float))[: self.n_axes]
-        return self.ekf.coast(u if self.n_axes == 2 else float(u[0]))
+        return self.ekf.coast(self._axes(u_prev, (0.0, 0.0))[0])
 
     def axis_view(self, x: np.ndarray, axis: int = 0) -> np.ndarray:
         return x if axis == 0 else x[[0, 3, 4]]
