@@ -4,7 +4,8 @@
 
 Renders the default scenario's first frames from the overview camera at the video's settings
 (shadows off, the scene's underwater fog on), both ways, interleaved, and prints frames per
-second and their ratio.
+second after the first frame (the steady rate; the pipeline's set-up is printed apart) and
+their ratio.
 """
 
 from __future__ import annotations
@@ -42,27 +43,32 @@ def main() -> None:
     model = world.model
     model.vis.global_.offwidth, model.vis.global_.offheight = width, height
     camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
-    bare, full = [], []
+    bare, full, setup = [], [], []
     for _ in range(args.repeats):
         data = mujoco.MjData(model)
         with mujoco.Renderer(model, height, width) as renderer:
             # The same settings as the video's renderer: shadows off, the scene's fog on.
             renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
             renderer.scene.flags[mujoco.mjtRndFlag.mjRND_FOG] = True
-            started = time.perf_counter()
+            done = []
             for q in qpos:
                 data.qpos[:] = q
                 mujoco.mj_forward(model, data)
                 renderer.update_scene(data, camera=camera)
                 renderer.render()
-            bare.append(len(qpos) / (time.perf_counter() - started))
+                done.append(time.perf_counter())
+            bare.append((len(done) - 1) / (done[-1] - done[0]))
         with tempfile.TemporaryDirectory() as tmp:
+            done = []
             stats = render_video(model, times, qpos, columns, Path(tmp) / "v.mp4", width=width,
-                                 height=height)
-            full.append(stats["frames_per_s"])
-    print(f"{len(qpos)} frames at {width}x{height}: bare renderer {max(bare):.1f} frames/s, "
-          f"video pipeline (beam, overlay, H.264) {max(full):.1f} frames/s, "
-          f"ratio {max(full) / max(bare):.2f} (best of {args.repeats})")
+                                 height=height,
+                                 progress=lambda i, n, done=done: done.append(time.perf_counter()))
+            full.append((len(done) - 1) / (done[-1] - done[0]))
+            setup.append(stats["wall_time_s"] - (done[-1] - done[0]))
+    print(f"{len(qpos)} frames at {width}x{height}, frames per second after the first (best "
+          f"of {args.repeats}): bare renderer {max(bare):.1f}, video pipeline (beam, overlay, "
+          f"H.264) {max(full):.1f}, ratio {max(full) / max(bare):.2f}; the pipeline's set-up "
+          f"and finish (GL context, encoder, the first frame, flush) {min(setup):.2f} s")
 
 
 if __name__ == "__main__":

@@ -73,6 +73,23 @@ def test_video_has_one_frame_per_state_at_the_asked_size_and_shows_the_sway(
     assert np.mean(np.abs(second - first)) < np.mean(np.abs(last - first))
 
 
+def test_the_video_has_the_frames_colours_not_their_channels_swapped(backend, tmp_path):
+    """Videos are encoded from the renderer's RGB buffer: decoded (BGR, by OpenCV) they must
+    match the BGR frame within the codec's noise, and swapping red and blue must not."""
+    world = World(scenario(duration_s=1.0, **STILL))
+    trace = _one_step_trace(1)
+    qpos = np.stack([world.start_qpos] * 3)
+    out = tmp_path / "v.mp4"
+    render_video(world.model, np.zeros(3), qpos, trace, out, width=320, height=240, fps=10.0,
+                 crf=10)
+    decoded = read_video(out)[0][1].astype(float)
+    with FrameRenderer(world.model, trace, width=320, height=240) as renderer:
+        expected = renderer.frame(world.start_qpos, 0.0).astype(float)
+    same = np.mean(np.abs(decoded - expected))
+    swapped = np.mean(np.abs(decoded - expected[..., ::-1]))
+    assert same < 4.0 and swapped > 3 * same, (same, swapped)
+
+
 def _pixel(model, data, cam, point, width, height):
     """(column, row) of a world point in the image of a perspective camera."""
     rot = data.cam_xmat[cam].reshape(3, 3)  # columns: camera x (right), y (up), z (backward)

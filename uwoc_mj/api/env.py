@@ -208,9 +208,9 @@ class AlignEnv(gym.Env):
             self._renderer = FrameRenderer(self.world.model, columns, **self._render_options)
         self._renderer.trace = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
         d = self.world.data
-        bgr = self._renderer.frame(d.qpos.copy(), float(d.time), trace.rows - 1,
-                                   d.mocap_pos.copy(), self._loop.occluders.spheres)
-        return bgr[:, :, ::-1].copy()  # RGB, as Gymnasium expects
+        rgb = self._renderer.frame_rgb(d.qpos.copy(), float(d.time), trace.rows - 1,
+                                       d.mocap_pos.copy(), self._loop.occluders.spheres)
+        return rgb.copy()  # RGB, as Gymnasium expects; the renderer reuses its buffer
 
     def close(self) -> None:
         if self._renderer is not None:

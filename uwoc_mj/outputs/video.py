@@ -144,12 +144,21 @@ class FrameRenderer:
     def frame(self, qpos: np.ndarray, time_s: float, row: int | None = None,
               mocap_pos: np.ndarray | None = None,
               spheres: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
-        """The BGR image (height, width, 3) of state ``qpos`` at simulated time ``time_s``.
+        """The BGR image (height, width, 3) of state ``qpos`` at simulated time ``time_s``
+        (OpenCV's order; :meth:`frame_rgb` gives RGB, which videos are encoded from).
 
         ``row`` is the trace row in force (default: found from ``time_s``); -1 for none.
         ``mocap_pos`` (nmocap, 3) places the moving obstacles; ``spheres`` (centres (n, 3),
         radii (n,)) are the bubbles, drawn as scene geoms (they are not in the model).
         """
+        return cv2.cvtColor(self.frame_rgb(qpos, time_s, row, mocap_pos, spheres),
+                            cv2.COLOR_RGB2BGR)
+
+    def frame_rgb(self, qpos: np.ndarray, time_s: float, row: int | None = None,
+                  mocap_pos: np.ndarray | None = None,
+                  spheres: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """:meth:`frame` in RGB order, as the renderer reads it (no colour conversion). The
+        array is this renderer's buffer: the next frame overwrites it."""
         mj, m, d = self._mj, self.model, self.data
         if row is None:
             row = int(trace_rows(self.trace["t_s"], np.array([time_s]))[0])
@@ -163,9 +172,8 @@ class FrameRenderer:
         self._add_boresight()
         self._add_beam(row)
         self._renderer.render(out=self._rgb)
-        image = cv2.cvtColor(self._rgb, cv2.COLOR_RGB2BGR)
-        _draw_text_box(image, self._text_lines(time_s, row))
-        return image
+        _draw_text_box(self._rgb, self._text_lines(time_s, row), rgb=True)
+        return self._rgb
 
     def _add_boresight(self) -> None:
         """The gimbal's pointing axis (scan excluded) as a thin white line as long as the link:
@@ -239,8 +247,12 @@ class FrameRenderer:
         ]
 
 
-def _draw_text_box(image: np.ndarray, lines: list[tuple[str, tuple[int, int, int]]]) -> None:
-    """Text lines (BGR colours) on a translucent dark box at the top left, sized to the frame."""
+def _draw_text_box(image: np.ndarray, lines: list[tuple[str, tuple[int, int, int]]],
+                   rgb: bool = False) -> None:
+    """Text lines (BGR colours) on a translucent dark box at the top left, sized to the frame;
+    ``rgb``: the image is in RGB order (the colours are swapped to match)."""
+    if rgb:
+        lines = [(text, color[::-1]) for text, color in lines]
     height = image.shape[0]
     font = cv2.FONT_HERSHEY_SIMPLEX
     scale = max(0.35, 0.75 * height / 720)
@@ -324,10 +336,15 @@ def _check_trace(trace: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
 DEFAULT_CRF = 23
 #: x264 speed preset: "veryfast" keeps encoding well below the software renderer's frame time.
 X264_PRESET = "veryfast"
+#: x264 threads: one. The software renderer (Mesa's llvmpipe) already works on every core, and
+#: x264's own threads competed with it (measured: the pipeline at 0.88 of the bare renderer
+#: with x264's default threads, 0.92 with one); one thread encodes 1280x720 at 125 frames/s
+#: here, six times what the renderer draws.
+X264_THREADS = 1
 
 
 class H264Writer:
-    """BGR frames to an H.264 (yuv420p) MP4 with PyAV, which browsers, slides and GitHub play.
+    """RGB frames to an H.264 (yuv420p) MP4 with PyAV, which browsers, slides and GitHub play.
 
     PyAV's wheels include FFmpeg with libx264. ``fps`` may be fractional. Frames are encoded on
     a background thread (PyAV releases the GIL while x264 works), so encoding overlaps with
@@ -347,7 +364,8 @@ class H264Writer:
             rate = Fraction(fps).limit_denominator(1001000)
             stream = self._container.add_stream("libx264", rate=rate)
             stream.width, stream.height, stream.pix_fmt = width, height, "yuv420p"
-            stream.options = {"crf": str(crf), "preset": X264_PRESET}
+            stream.options = {"crf": str(crf), "preset": X264_PRESET,
+                              "threads": str(X264_THREADS)}
         except BaseException:
             self._container.close()
             raise
@@ -360,22 +378,23 @@ class H264Writer:
 
     def _encode_all(self) -> None:
         while True:
-            bgr = self._queue.get()
-            if bgr is None:
+            rgb = self._queue.get()
+            if rgb is None:
                 return
             if self._error is not None:
                 continue
             try:
-                frame = self._av.VideoFrame.from_ndarray(bgr, format="bgr24")
+                frame = self._av.VideoFrame.from_ndarray(rgb, format="rgb24")
                 for packet in self._stream.encode(frame):
                     self._container.mux(packet)
             except BaseException as error:  # noqa: BLE001 - re-raised by write/close
                 self._error = error
 
-    def write(self, bgr: np.ndarray) -> None:
+    def write(self, rgb: np.ndarray) -> None:
+        """Queue one RGB frame (height, width, 3) uint8; the writer keeps it until encoded."""
         if self._error is not None:
             raise self._error
-        self._queue.put(bgr)
+        self._queue.put(rgb)
 
     def close(self) -> None:
         """Finish encoding, flush the encoder and the file (idempotent)."""
@@ -442,10 +461,10 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
         writer = H264Writer(partial, width, height, fps, crf)
         rows = trace_rows(renderer.trace["t_s"], times)
         n = times.size
-        for i in range(n):
-            writer.write(renderer.frame(qpos[i], float(times[i]), int(rows[i]),
-                                        None if mocap_pos is None else mocap_pos[i],
-                                        None if spheres is None else spheres[i]))
+        for i in range(n):  # the renderer's buffer is reused: the writer gets a copy
+            writer.write(renderer.frame_rgb(qpos[i], float(times[i]), int(rows[i]),
+                                            None if mocap_pos is None else mocap_pos[i],
+                                            None if spheres is None else spheres[i]).copy())
             if progress is not None:
                 progress(i, n)
         writer.close()
