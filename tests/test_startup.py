@@ -46,6 +46,18 @@ def test_importing_uwoc_mj_then_gymnasium_registers_the_environment():
     assert "OBS" in done.stdout and "FINDERS 0" in done.stdout, done.stdout
 
 
+def test_a_look_up_of_gymnasium_before_its_import_does_not_lose_the_registration():
+    done = _python(
+        "import importlib.util, sys\n"
+        "import uwoc_mj\n"
+        "assert importlib.util.find_spec('gymnasium') is not None\n"  # as a library probing
+        "assert 'gymnasium' not in sys.modules\n"
+        "import gymnasium as gym\n"
+        "print('REGISTERED', 'uwoc_mj/Align-v0' in gym.envs.registry)\n")
+    assert done.returncode == 0, done.stderr
+    assert "REGISTERED True" in done.stdout, done.stdout
+
+
 def test_importing_gymnasium_then_uwoc_mj_registers_the_environment():
     done = _python(
         "import gymnasium as gym\n"

@@ -37,13 +37,21 @@ class _RegisterWhenGymnasiumLoads(importlib.abc.MetaPathFinder):
     """Registers the environment right after Gymnasium is first imported, whenever that is:
     importing Gymnasium costs 0.12 s, which the command line and the library should not pay
     for an environment they do not use. It finds nothing itself (the other finders find
-    Gymnasium) and leaves ``sys.meta_path`` after its one use."""
+    Gymnasium: it only wraps the loader they return) and leaves ``sys.meta_path`` once
+    Gymnasium has loaded; a mere look-up (``importlib.util.find_spec``) loads nothing and
+    leaves it in place."""
+
+    def __init__(self) -> None:
+        self._busy = False
 
     def find_spec(self, name, path=None, target=None):
-        if name != "gymnasium":
+        if name != "gymnasium" or self._busy:
             return None
-        sys.meta_path.remove(self)
-        spec = importlib.util.find_spec(name)
+        self._busy = True  # the look-up below asks every finder again, this one included
+        try:
+            spec = importlib.util.find_spec(name)
+        finally:
+            self._busy = False
         loader = getattr(spec, "loader", None)
         if loader is None or not hasattr(loader, "exec_module"):
             return spec
@@ -51,7 +59,15 @@ class _RegisterWhenGymnasiumLoads(importlib.abc.MetaPathFinder):
 
         def exec_and_register(module) -> None:
             exec_module(module)
-            _register_env(module)
+            if self in sys.meta_path:
+                sys.meta_path.remove(self)
+            try:
+                _register_env(module)
+            except Exception as error:  # noqa: BLE001 - never break the user's import
+                import warnings
+
+                warnings.warn(f"uwoc_mj could not register {ENV_ID} with Gymnasium: {error}",
+                              stacklevel=2)
 
         loader.exec_module = exec_and_register
         return spec
