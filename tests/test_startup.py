@@ -4,17 +4,20 @@ interpreter, since this test process has imported everything already."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
-#: What a plain run (no plots, video, recording, sweep, environment) must not import.
+#: What a plain run (no plots, video, recording, sweep, environment) must not import: GL
+#: included (the CLI sets MuJoCo's MUJOCO_GL=disable for what draws nothing).
 HEAVY = ("gymnasium", "filterpy", "scipy.stats", "scipy.optimize", "matplotlib", "rerun",
-         "cv2", "av", "ray", "pyarrow")
+         "cv2", "av", "ray", "pyarrow", "OpenGL", "glfw")
 
 
 def _python(code: str) -> subprocess.CompletedProcess:
+    environment = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}  # as users start
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=300)
+                          timeout=300, env=environment)
 
 
 def test_a_plain_run_imports_none_of_the_heavy_modules(tmp_path):

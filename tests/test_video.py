@@ -245,6 +245,19 @@ def _python(code, **env):
                           text=True, timeout=120)
 
 
+def test_what_draws_nothing_asks_mujoco_for_no_gl_unless_told_otherwise(monkeypatch):
+    import uwoc_mj.outputs.gl as gl
+
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    monkeypatch.delitem(sys.modules, "mujoco")  # as in a fresh CLI process
+    gl.select_gl_backend_env(renders=False)
+    assert os.environ["MUJOCO_GL"] == "disable"
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")  # the user's choice stands (its library checked)
+    monkeypatch.setattr(gl, "_loadable", lambda names: True)
+    gl.select_gl_backend_env(renders=False)
+    assert os.environ["MUJOCO_GL"] == "osmesa"
+
+
 def test_select_gl_backend_env_runs_before_mujoco_is_imported():
     done = _python("import sys, os\n"
                    "from uwoc_mj.outputs.gl import select_gl_backend_env\n"

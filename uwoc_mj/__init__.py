@@ -12,7 +12,6 @@ As a library (docs/api.md)::
 The library names are imported on first use, so the command line starts quickly.
 """
 
-import importlib.abc
 import importlib.util
 import sys
 
@@ -33,13 +32,14 @@ def _register_env(gymnasium) -> None:
         gymnasium.register(id=ENV_ID, entry_point="uwoc_mj.api.env:AlignEnv")
 
 
-class _RegisterWhenGymnasiumLoads(importlib.abc.MetaPathFinder):
+class _RegisterWhenGymnasiumLoads:
     """Registers the environment right after Gymnasium is first imported, whenever that is:
     importing Gymnasium costs 0.12 s, which the command line and the library should not pay
-    for an environment they do not use. It finds nothing itself (the other finders find
-    Gymnasium: it only wraps the loader they return) and leaves ``sys.meta_path`` once
-    Gymnasium has loaded; a mere look-up (``importlib.util.find_spec``) loads nothing and
-    leaves it in place."""
+    for an environment they do not use. A ``sys.meta_path`` finder by its ``find_spec`` alone
+    (importlib.abc's base class would cost 17 ms of start-up), it finds nothing itself (the
+    other finders find Gymnasium: it only wraps the loader they return) and leaves
+    ``sys.meta_path`` once Gymnasium has loaded; a mere look-up (``importlib.util.find_spec``)
+    loads nothing and leaves it in place."""
 
     def __init__(self) -> None:
         self._busy = False

@@ -488,13 +488,14 @@ def _main(argv: list[str] | None) -> int:
     from uwoc_mj.errors import PhysicsUnstable
     from uwoc_mj.outputs.gl import RenderingUnavailable, select_gl_backend_env
 
-    try:
-        select_gl_backend_env()  # headless: before anything imports mujoco
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:  # headless: before anything imports mujoco; no GL at all for what draws nothing
+        select_gl_backend_env(renders=args.func is _cmd_render or bool(getattr(args, "video",
+                                                                              False)))
     except UserInputError as error:
         print(f"uwoc-mj: error: {error}", file=sys.stderr)
         return 2
-    parser = build_parser()
-    args = parser.parse_args(argv)
     try:
         return args.func(args)
     except UserInputError as error:

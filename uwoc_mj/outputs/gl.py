@@ -7,6 +7,7 @@ Kept apart from ``video.py`` because the choice must happen before ``mujoco`` is
 from __future__ import annotations
 
 import os
+import sys
 
 _backend: str | None = None  # the backend ensure_gl_backend found working, once found
 
@@ -33,13 +34,16 @@ _PROBE_XML = ('<mujoco><visual><global offwidth="16" offheight="16"/></visual>'
               '<worldbody><geom size="0.1"/></worldbody></mujoco>')
 
 
-def select_gl_backend_env() -> None:
+def select_gl_backend_env(renders: bool = True) -> None:
     """Before mujoco is imported: ``MUJOCO_GL=egl`` if it is unset and there is no ``DISPLAY``.
 
     Except: if libEGL cannot be loaded but libOSMesa can, ``MUJOCO_GL=osmesa`` (with ``egl``,
     importing mujoco would fail). An existing ``MUJOCO_GL`` or a ``DISPLAY`` is left alone,
     but a ``MUJOCO_GL`` of egl or osmesa whose library cannot be loaded is a
     :class:`~uwoc_mj.errors.UserInputError` saying what to install.
+    ``renders=False`` (a command that draws nothing) sets MuJoCo's own ``MUJOCO_GL=disable``
+    instead, if it is unset and mujoco not yet imported: importing mujoco then loads no GL at
+    all (PyOpenGL's EGL costs 17 ms of start-up; GLFW, with a display, 46 ms).
     Imports nothing from mujoco; it may load those libraries (ctypes, RTLD_LOCAL) to check.
     """
     requested = os.environ.get("MUJOCO_GL", "").strip().lower()
@@ -53,6 +57,10 @@ def select_gl_backend_env() -> None:
             f" to be loadable, it is not (mujoco cannot even be imported). Install it "
             f"(Debian/Ubuntu: apt-get install {install[requested]}), or start again with "
             f"MUJOCO_GL={other} or without MUJOCO_GL")
+    if not renders:
+        if not requested and "mujoco" not in sys.modules:
+            os.environ["MUJOCO_GL"] = "disable"
+        return
     if requested or os.environ.get("DISPLAY"):
         return
     egl_missing = not _loadable(_LIBRARIES["egl"])

@@ -17,6 +17,7 @@ Variants are parameters, not subclasses: "lqr" and "p" are both :class:`StateFee
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -100,7 +101,15 @@ class PID:
 
 
 def lqr_gain(q_diag: tuple[float, float], r: float) -> tuple[float, float]:
-    """K_LQR for Q = diag(q_diag), R = r on the (x2, x3) subsystem."""
+    """K_LQR for Q = diag(q_diag), R = r on the (x2, x3) subsystem.
+
+    Remembered per (q_diag, r): a run asks for the same gain when its scenario is checked,
+    overridden and built (each Riccati solution costs about 3 ms of start-up)."""
+    return _lqr_gain(tuple(float(q) for q in q_diag), float(r))
+
+
+@functools.lru_cache(maxsize=64)
+def _lqr_gain(q_diag: tuple[float, ...], r: float) -> tuple[float, float]:
     K, _, _ = dlqr(A_PHI, B_PHI, np.diag(q_diag), np.array([[r]]))  # noqa: N806
     return float(K[0, 0]), float(K[0, 1])
 
