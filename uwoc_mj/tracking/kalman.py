@@ -7,7 +7,8 @@ S, the Joseph form of P), so it gives the same numbers bit for bit; ``tests/test
 checks that against filterpy itself, and ``engine="filterpy"`` runs filterpy's own filter in
 its place. What it leaves out costs without use here: importing filterpy's Kalman package pulls
 in scipy.stats (0.4 s of every run's start-up), and each of its updates deep-copies z and
-copies x and P twice for histories nobody reads (about 8 us of the 30 a control period).
+copies x and P twice for histories nobody reads (with them gone, the filter step takes 25 us
+in a tight loop instead of 30).
 """
 
 from __future__ import annotations
