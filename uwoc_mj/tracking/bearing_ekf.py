@@ -119,6 +119,8 @@ class BearingEKF:
         q_angle = _pair(q_angle, per)
         self._q_angle = np.tile(q_angle, n_axes)
         self._q_gain, self._q_gain_relative = float(q_gain), bool(q_gain_relative)
+        self._q_fixed = np.diag(np.concatenate([[0.0], self._q_angle]))
+        self._eye = np.eye(self.n)
         z0 = np.zeros(self.n)
         z0[0] = x0_gain
         z0[self.i_phi] = _pair(x0_phi, n_axes)
@@ -145,6 +147,21 @@ class BearingEKF:
 
     def x1_of_gain(self, gain: float) -> float:
         return gain
+
+    @property
+    def log_likelihood(self) -> float:
+        """log N(innovation; 0, S) of the last update (0 when there was none, as for a
+        coasting period)."""
+        if self._likelihood_of is not None:
+            nis, S = self._likelihood_of  # noqa: N806
+            _, logdet = np.linalg.slogdet(S)
+            self._log_likelihood = -0.5 * (nis + logdet + len(S) * math.log(2.0 * math.pi))
+            self._likelihood_of = None
+        return self._log_likelihood
+
+    @log_likelihood.setter
+    def log_likelihood(self, value: float) -> None:
+        self._log_likelihood, self._likelihood_of = float(value), None
 
     @property
     def x(self) -> np.ndarray:
@@ -185,10 +202,14 @@ class BearingEKF:
 
     # ---- prediction --------------------------------------------------------------------
     def _process_noise(self) -> np.ndarray:
+        """Q for this period (a new array): the angle entries are fixed, the gain's may scale
+        with the gain."""
         q_gain = self._q_gain
         if self._q_gain_relative:
             q_gain *= max(abs(self.z[0]), 1e-3) ** 2
-        return np.diag(np.concatenate([[q_gain], self._q_angle]))
+        q = self._q_fixed.copy()
+        q[0, 0] = q_gain
+        return q
 
     def _predict(self, gimbal_rate_deg: np.ndarray) -> None:
         self.z = self.F @ self.z + self.G @ gimbal_rate_deg
@@ -200,7 +221,8 @@ class BearingEKF:
             self._predict(g)
         lim = self.rate_limit_deg
         self._g_prev = g
-        self._g_next = np.clip(g + _pair(u_prev, self.n_axes), -lim, lim)
+        # min(max(.)) is np.clip's result, without its dispatch cost (this runs every period)
+        self._g_next = np.minimum(np.maximum(g + _pair(u_prev, self.n_axes), -lim), lim)
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         """No usable measurement at this tick: predict only; return :attr:`x`.
@@ -280,14 +302,13 @@ class BearingEKF:
         S_inv = np.linalg.inv(S)  # noqa: N806
         nis = float(innovation @ S_inv @ innovation)
         self.nis, self.nis_dim = nis, len(y)
-        _, logdet = np.linalg.slogdet(S)
-        self.log_likelihood = -0.5 * (nis + logdet + len(y) * math.log(2.0 * math.pi))
+        self._likelihood_of = (nis, S)  # log_likelihood computes it if asked (the IMM does)
         self.rejected = bool(self.gate) and nis > self.gate and self._rejections < MAX_REJECTIONS
         self._rejections = self._rejections + 1 if self.rejected else 0
         if self.rejected:
             return
         K = P @ H.T @ S_inv  # noqa: N806
-        ikh = np.eye(self.n) - K @ H
+        ikh = self._eye - K @ H
         self.z = z + K @ innovation
         P = ikh @ P @ ikh.T + K @ R @ K.T  # noqa: N806
         self.P = 0.5 * (P + P.T)
