@@ -150,3 +150,71 @@ def test_beam_strips_are_the_scalar_colours_and_the_blocked_stubs():
             assert colors[j].tolist() == colors[j + 1].tolist() == [230, 40, 40, 230]
         j += counts[i]
     assert j == len(strips)
+
+
+def _content(path):
+    """Every chunk's columns by (entity, static), row ids and the wall-clock start time (the
+    only things that differ from one write to the next) left out, NaN made comparable."""
+    import math
+
+    import pyarrow as pa
+
+    out = defaultdict(list)
+    for chunk in rerun.chunk.RrdReader(path).store().stream().to_chunks():
+        if chunk.entity_path == "/__properties":  # RecordingInfo:start_time, wall clock
+            continue
+        batch = chunk.to_record_batch()
+        columns = {}
+        for name in batch.schema.names:
+            if "RowId" in name:
+                continue
+            column = batch.column(name)
+            if pa.types.is_duration(column.type):
+                column = column.cast(pa.int64())
+            columns[name] = repr(column.to_pylist()).replace(repr(math.nan), "nan")
+        out[(chunk.entity_path, chunk.is_static)].append(columns)
+    return dict(out)
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    import numpy as np
+
+    from uwoc_mj.resources import find_scenario
+    from uwoc_mj.scenario import load, with_overrides
+    from uwoc_mj.sim.loop import TRACE_COLUMNS, ClosedLoop, FrameLog
+    from uwoc_mj.sim.world import World
+
+    s = with_overrides(load(find_scenario("default")), duration_s=2.0, where="default")
+    world = World(s)
+    frames = FrameLog(30.0)
+    trace = ClosedLoop(world, np.random.default_rng(s.seed)).run(frames=frames)
+    columns = {name: trace.column(name) for name in TRACE_COLUMNS}
+    return world.model, s, (*frames.arrays(), columns, frames.mocap_array(), frames.spheres)
+
+
+def test_the_helper_process_writes_the_recording_an_in_process_write_makes(short_run, tmp_path):
+    from uwoc_mj.outputs.recording import write_recording
+    from uwoc_mj.outputs.recording_process import RecordingProcess
+
+    model, s, args = short_run
+    here = write_recording(tmp_path / "here.rrd", model, s, *args)
+    helper = RecordingProcess()
+    helper.send_model(model, s)
+    there = helper.write(tmp_path / "there.rrd", model, s, *args)
+    assert there["frames"] == here["frames"] == 61 and there["control_steps"] == 20
+    a, b = _content(tmp_path / "here.rrd"), _content(tmp_path / "there.rrd")
+    assert len(a) > 40 and a == b
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["here.rrd", "there.rrd"]
+
+
+def test_a_helper_that_fails_says_why_and_leaves_no_partial_file(short_run, tmp_path):
+    from uwoc_mj.outputs.recording_process import RecordingProcess
+
+    model, s, args = short_run
+    with pytest.raises(RuntimeError, match="helper process.*No such file or directory"):
+        RecordingProcess().write(tmp_path / "missing" / "r.rrd", model, s, *args)
+    helper = RecordingProcess()  # stopped before any job: it exits, nothing is written
+    helper.close()
+    helper.close()
+    assert helper._proc.returncode is not None and list(tmp_path.iterdir()) == []

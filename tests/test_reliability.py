@@ -11,7 +11,8 @@ from uwoc_mj import runner
 from uwoc_mj.cli import main
 from uwoc_mj.outputs.rundir import read_trace_csv
 from uwoc_mj.scenario import Drift, Physics, Scenario, Transmitter, from_dict
-from uwoc_mj.sim.loop import PhysicsUnstable
+from uwoc_mj.sim.loop import TRACE_COLUMNS, ClosedLoop, FrameLog, PhysicsUnstable
+from uwoc_mj.sim.world import World
 
 
 def _write(tmp_path, text, name="s.toml"):
@@ -137,18 +138,46 @@ def test_partial_files_are_created_exclusively_not_through_a_symlink(tmp_path):
 
 
 def test_an_interrupted_recording_leaves_no_partial_file(tmp_path, monkeypatch):
+    from uwoc_mj.outputs import recording_process
+
+    out = tmp_path / "run"
+    helpers = []
+    real_init = recording_process.RecordingProcess.__init__
+
+    def init(self):
+        real_init(self)
+        helpers.append(self)
+
+        def communicate(job):  # Ctrl-C while the helper process writes
+            (out / "recording.rrd.partial").write_bytes(b"half a recording")
+            raise KeyboardInterrupt
+
+        self._proc.communicate = communicate
+
+    monkeypatch.setattr(recording_process.RecordingProcess, "__init__", init)
+    with pytest.raises(KeyboardInterrupt):
+        runner.run_scenario(Scenario(duration_s=1.0), out, sinks=runner.Sinks(rerun=True))
+    assert json.loads((out / "metrics.json").read_text())["complete"] is True
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "scenario.toml",
+                                                      "trace.csv"]
+    assert helpers and helpers[0]._proc.poll() is not None  # the helper was stopped
+
+
+def test_an_interrupted_write_recording_removes_its_partial_file(tmp_path, monkeypatch):
     from uwoc_mj.outputs import recording
 
     def interrupt(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(recording, "_log_poses", interrupt)
-    out = tmp_path / "run"
+    s = Scenario(duration_s=1.0)
+    world = World(s)
+    frames = FrameLog(10.0)
+    trace = ClosedLoop(world, np.random.default_rng(0)).run(frames=frames)
     with pytest.raises(KeyboardInterrupt):
-        runner.run_scenario(Scenario(duration_s=1.0), out, sinks=runner.Sinks(rerun=True))
-    assert json.loads((out / "metrics.json").read_text())["complete"] is True
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "scenario.toml",
-                                                      "trace.csv"]
+        recording.write_recording(tmp_path / "r.rrd", world.model, s, *frames.arrays(),
+                                  {n: trace.column(n) for n in TRACE_COLUMNS})
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_ctrl_c_while_writing_outputs_keeps_the_complete_run_and_says_so(tmp_path,

@@ -34,6 +34,20 @@ def _signal_after(process, delay_s, signum):
     return process.returncode, out, err
 
 
+def _helpers_running():
+    """Recording helper processes (outputs/recording_process.py) still alive on this machine."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/cmdline", "rb") as handle:
+                    if b"uwoc_mj.outputs.recording_process" in handle.read():
+                        found.append(int(entry))
+            except OSError:
+                continue
+    return found
+
+
 def _check_run_folder(folder, steps, rc, err, alone=True):
     """A run folder left by a finished or stopped run: valid, and it says which."""
     assert not [p.name for p in folder.rglob("*partial*")], "partial files left behind"
@@ -60,6 +74,7 @@ def test_a_signal_during_run_rerun_video_leaves_a_valid_folder(backend, tmp_path
                                       tmp_path),
                                delay, signum)
     assert "Traceback" not in err, err
+    assert _helpers_running() == []  # the recording's helper process went with the run
     # -SIGTERM: only once everything was written (the signal came as the interpreter exited)
     assert rc in (0, 130) or (rc == -signal.SIGTERM and (out / "video.mp4").exists()), rc
     rc = 0 if rc == -signal.SIGTERM else rc

@@ -73,6 +73,20 @@ def _where(args: argparse.Namespace) -> str:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    if not args.rerun:
+        return _run(args, None)
+    # The recording's helper process starts first: it imports Rerun (0.2-0.3 s) while this
+    # one loads the simulator and runs.
+    from uwoc_mj.outputs.recording_process import RecordingProcess
+
+    recorder = RecordingProcess()
+    try:
+        return _run(args, recorder)
+    finally:
+        recorder.close()
+
+
+def _run(args: argparse.Namespace, recorder) -> int:
     from uwoc_mj import runner
     from uwoc_mj.outputs import rundir
     from uwoc_mj.sim.loop import check_memory
@@ -87,7 +101,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         ensure_gl_backend()
     out = Path(args.out) if args.out else rundir.default_run_dir(scenario)
     rundir.prepare_run_dir(out)  # refuse an earlier run's folder before any work
-    values, notes = runner.run_scenario(scenario, out, runner.Progress(), sinks)
+    values, notes = runner.run_scenario(scenario, out, runner.Progress(), sinks, recorder)
     print(runner.summary(values, out))
     for note in notes:
         print("  " + note)

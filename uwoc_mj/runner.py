@@ -100,10 +100,31 @@ RECORDING_FPS = 30.0
 
 
 def run_scenario(scenario: Scenario, out_dir: Path, progress: Progress | None = None,
-                 sinks: Sinks = Sinks()) -> tuple[dict, list[str]]:
-    """Run ``scenario`` into ``out_dir`` (already validated); return metrics and sink notes."""
+                 sinks: Sinks = Sinks(), recorder=None) -> tuple[dict, list[str]]:
+    """Run ``scenario`` into ``out_dir`` (already validated); return metrics and sink notes.
+
+    With ``sinks.rerun`` the recording is written by a helper process
+    (``outputs/recording_process.py``) that imports Rerun while this one simulates:
+    ``recorder`` if the caller started one earlier (the CLI does, before it loads the
+    simulator), else one started and stopped here."""
     check_memory(scenario, "scenario", sinks.frame_rate)  # before anything is allocated
+    own = sinks.rerun and recorder is None
+    if own:
+        from uwoc_mj.outputs.recording_process import RecordingProcess
+
+        recorder = RecordingProcess()
+    try:
+        return _run(scenario, out_dir, progress, sinks, recorder if sinks.rerun else None)
+    finally:
+        if own:
+            recorder.close()
+
+
+def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Sinks,
+         recorder) -> tuple[dict, list[str]]:
     world = World(scenario)  # compile before anything is written
+    if recorder is not None:
+        recorder.send_model(world.model, scenario)
     if sinks.video is not None:
         from uwoc_mj.outputs.video import camera_id
 
@@ -130,7 +151,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, progress: Progress | None = 
     values = _finish(out_dir, loop, scenario, started, complete=True)
     notes: list[str] = []
     try:
-        write_sinks(out_dir, world, scenario, loop.trace, frames, sinks, notes)
+        write_sinks(out_dir, world, scenario, loop.trace, frames, sinks, notes, recorder)
     except KeyboardInterrupt as error:
         finished = "".join(f"; {note.split()[1]} written" for note in notes)
         unfinished = [name for name, wanted in (("recording", sinks.rerun),
@@ -158,18 +179,23 @@ def _kind(error: BaseException) -> str:
 
 def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
                 frames: FrameLog | None, sinks: Sinks,
-                notes: list[str] | None = None) -> list[str]:
+                notes: list[str] | None = None, recorder=None) -> list[str]:
     """Write the asked-for recording, video and plots of a finished run, in that order;
-    return notes, one per output written (appended to ``notes`` as each is done)."""
+    return notes, one per output written (appended to ``notes`` as each is done).
+    ``recorder``: a :class:`~uwoc_mj.outputs.recording_process.RecordingProcess` to write the
+    recording (else it is written here)."""
     notes = [] if notes is None else notes
     columns = {name: trace.column(name) for name in TRACE_COLUMNS}
     if sinks.rerun:
-        from uwoc_mj.outputs.recording import write_recording
-
         started = time.perf_counter()
-        stats = write_recording(out_dir / "recording.rrd", world.model, scenario,
-                                *frames.arrays(), columns, frames.mocap_array(),
-                                frames.spheres)
+        args = (world.model, scenario, *frames.arrays(), columns, frames.mocap_array(),
+                frames.spheres)
+        if recorder is not None:
+            stats = recorder.write(out_dir / "recording.rrd", *args)
+        else:
+            from uwoc_mj.outputs.recording import write_recording
+
+            stats = write_recording(out_dir / "recording.rrd", *args)
         notes.append(f"recording     {stats['path']} ({stats['bytes'] / 1e6:.2f} MB, "
                      f"{stats['frames']} poses, {time.perf_counter() - started:.1f} s); "
                      f"open with: rerun {stats['path']}")

@@ -22,15 +22,18 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from uwoc_mj.outputs.rundir import create_partial
-from uwoc_mj.outputs.video import power_rgb_array, trace_rows
-from uwoc_mj.scenario import Scenario
+from uwoc_mj.outputs.look import power_rgb_array, trace_rows
+from uwoc_mj.outputs.partial import create_partial
+
+if TYPE_CHECKING:
+    from uwoc_mj.scenario import Scenario
 
 TIMELINE = "sim_time"
 _PRIMITIVES = {

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from uwoc_mj.errors import UserInputError
+from uwoc_mj.outputs.partial import create_partial  # noqa: F401 - part of this module's API
 from uwoc_mj.scenario import Scenario
 from uwoc_mj.sim.loop import TRACE_COLUMNS, Trace
 
@@ -65,19 +66,6 @@ def prepare_run_dir(path: Path) -> Path:
         raise UserInputError(f"{path}: --out: expected a folder you can write "
                              f"({error.strerror})") from None
     return path
-
-
-def create_partial(path: Path) -> Path:
-    """Claim ``path``'s ``.partial`` name as a new, empty regular file and return it.
-
-    Anything already there (a stale file, or a symlink planted to redirect the write) is
-    removed, not followed; the file is then created exclusively (O_EXCL never follows a
-    symlink), so a write never lands anywhere but beside ``path``.
-    """
-    tmp = path.with_name(path.name + ".partial")
-    tmp.unlink(missing_ok=True)
-    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644))
-    return tmp
 
 
 def _open_partial(path: Path):

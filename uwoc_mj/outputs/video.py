@@ -47,6 +47,7 @@ import numpy as np
 
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.outputs.gl import ensure_gl_backend
+from uwoc_mj.outputs.look import power_rgb, relative_power, trace_rows
 
 if TYPE_CHECKING:  # mujoco is imported lazily: select_gl_backend_env must run before it
     import mujoco
@@ -66,38 +67,7 @@ _STUB_RGBA = (0.95, 0.1, 0.1, 0.9)
 _BUBBLE_RGBA = (0.85, 0.95, 1.0, 0.5)
 _BORESIGHT_RADIUS_M = 0.004
 _BORESIGHT_RGBA = (1.0, 1.0, 1.0, 0.55)
-# Received power colormap: fraction of the run's highest V_d -> RGB (0..1).
-_CMAP_AT = (0.0, 0.5, 1.0)
-_CMAP_RGB = ((0.05, 0.15, 0.55), (0.0, 0.85, 1.0), (1.0, 0.95, 0.15))
-# A frame time within this of a control step's time sees that step (float sums of timesteps).
-_TIME_TOLERANCE_S = 1e-9
-
 # --------------------------------------------------------------------------- frames
-
-def relative_power(pointing_loss_db: float) -> float:
-    """Received power relative to the boresight exactly on the transmitter: 10^(-loss/10)."""
-    return 10.0 ** (-float(pointing_loss_db) / 10.0) if math.isfinite(pointing_loss_db) else 0.0
-
-
-def power_rgb(fraction: float) -> tuple[float, float, float]:
-    """Beam colour (RGB, 0..1) for the received power relative to aligned, clipped to 0..1."""
-    return tuple(float(c) for c in power_rgb_array(np.array([fraction], dtype=float))[0])
-
-
-def power_rgb_array(fractions: np.ndarray) -> np.ndarray:
-    """:func:`power_rgb` of each fraction: (n, 3); a non-finite fraction is 0."""
-    f = np.asarray(fractions, dtype=float)
-    f = np.clip(np.where(np.isfinite(f), f, 0.0), 0.0, 1.0)
-    return np.stack([np.interp(f, _CMAP_AT, [c[i] for c in _CMAP_RGB]) for i in range(3)],
-                    axis=-1)
-
-
-def trace_rows(t_s: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """For each frame time (s), the index of the control step in force: the last with
-    ``t_s`` <= the time; -1 for a frame before the first control step."""
-    return np.searchsorted(np.asarray(t_s, dtype=float),
-                           np.asarray(times, dtype=float) + _TIME_TOLERANCE_S, side="right") - 1
-
 
 class FrameRenderer:
     """Draws frames of one model from one camera, with the beam and the text box.
