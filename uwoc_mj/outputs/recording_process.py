@@ -28,6 +28,7 @@ import signal
 import struct
 import subprocess
 import sys
+import threading
 import types
 from pathlib import Path
 
@@ -115,16 +116,15 @@ def _frame(value) -> bytes:
     return struct.pack("<Q", len(data)) + data
 
 
-def _read_frame(stream):
-    """The next message, or None at the end of input (the parent closed it, or died)."""
+def _read_message(stream) -> bytes | None:
+    """The next message's pickle, or None at the end of input (the parent closed it, or
+    died)."""
     header = stream.read(8)
     if len(header) < 8:
         return None
     (size,) = struct.unpack("<Q", header)
     data = stream.read(size)
-    if len(data) < size:
-        return None
-    return pickle.loads(data)  # from the parent process, through its own pipe
+    return data if len(data) == size else None
 
 
 def _serve() -> int:
@@ -135,15 +135,20 @@ def _serve() -> int:
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, interrupted)
+    stdin = sys.stdin.buffer
+    # The model arrives while Rerun is still being imported: read it meanwhile, so that the
+    # parent's write into the pipe never waits for the import.
+    first: list[bytes | None] = []
+    reader = threading.Thread(target=lambda: first.append(_read_message(stdin)), daemon=True)
+    reader.start()
     from uwoc_mj.outputs.recording import write_recording  # Rerun and MuJoCo, while it runs
 
-    stdin = sys.stdin.buffer
-    first = _read_frame(stdin)  # the model and the scenario, sent when the world is built
-    job = _read_frame(stdin) if first is not None else None
+    reader.join()
+    job = _read_message(stdin) if first[0] is not None else None
     if job is None:  # the run ended without a recording (an error, Ctrl-C, or no parent)
         return 0
-    model, scenario = first
-    path, args = job
+    model, scenario = pickle.loads(first[0])  # from the parent, through its own pipe
+    path, args = pickle.loads(job)
     stats = write_recording(Path(path), model, scenario, *args)
     sys.stdout.write(json.dumps(stats) + "\n")
     sys.stdout.flush()
