@@ -1,5 +1,9 @@
 """Small builders shared by the embodied tests."""
 
+import os
+import subprocess
+import sys
+
 from uwoc_mj.scenario import from_dict
 from uwoc_mj.sim.loop import simulate
 from uwoc_mj.sim.world import World
@@ -30,3 +34,13 @@ def read_video(path):
         frames.append(frame)
     capture.release()
     return frames, size
+
+
+def fresh_python(code, timeout=300, **env):
+    """Run ``code`` in a new interpreter, started as a user's headless shell would be (no
+    MUJOCO_GL, PYOPENGL_PLATFORM or DISPLAY unless given in ``env``)."""
+    environment = {k: v for k, v in os.environ.items()
+                   if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY")}
+    environment.update(env)
+    return subprocess.run([sys.executable, "-c", code], env=environment, capture_output=True,
+                          text=True, timeout=timeout)

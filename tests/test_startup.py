@@ -4,9 +4,7 @@ interpreter, since this test process has imported everything already."""
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
+from helpers import fresh_python
 
 #: What a plain run (no plots, video, recording, sweep, environment) must not import: GL
 #: included (the CLI sets MuJoCo's MUJOCO_GL=disable for what draws nothing).
@@ -14,14 +12,8 @@ HEAVY = ("gymnasium", "filterpy", "scipy.stats", "scipy.optimize", "matplotlib",
          "cv2", "av", "ray", "pyarrow", "OpenGL", "glfw")
 
 
-def _python(code: str) -> subprocess.CompletedProcess:
-    environment = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}  # as users start
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=300, env=environment)
-
-
 def test_a_plain_run_imports_none_of_the_heavy_modules(tmp_path):
-    done = _python(
+    done = fresh_python(
         "import sys\n"
         "from uwoc_mj.cli import main\n"
         "try:\n"
@@ -35,7 +27,7 @@ def test_a_plain_run_imports_none_of_the_heavy_modules(tmp_path):
 
 
 def test_importing_uwoc_mj_then_gymnasium_registers_the_environment():
-    done = _python(
+    done = fresh_python(
         "import sys\n"
         "import uwoc_mj\n"
         "assert 'gymnasium' not in sys.modules\n"
@@ -50,7 +42,7 @@ def test_importing_uwoc_mj_then_gymnasium_registers_the_environment():
 
 
 def test_a_look_up_of_gymnasium_before_its_import_does_not_lose_the_registration():
-    done = _python(
+    done = fresh_python(
         "import importlib.util, sys\n"
         "import uwoc_mj\n"
         "assert importlib.util.find_spec('gymnasium') is not None\n"  # as a library probing
@@ -62,7 +54,7 @@ def test_a_look_up_of_gymnasium_before_its_import_does_not_lose_the_registration
 
 
 def test_importing_gymnasium_then_uwoc_mj_registers_the_environment():
-    done = _python(
+    done = fresh_python(
         "import gymnasium as gym\n"
         "import uwoc_mj\n"
         "print('REGISTERED', 'uwoc_mj/Align-v0' in gym.envs.registry)\n"

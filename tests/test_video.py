@@ -5,12 +5,11 @@ Every test that renders skips (with the reason) only if no GL backend works here
 
 import math
 import os
-import subprocess
 import sys
 
 import numpy as np
 import pytest
-from helpers import read_video, scenario
+from helpers import fresh_python, read_video, scenario
 
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.outputs.gl import select_gl_backend_env
@@ -219,6 +218,7 @@ def test_power_colormap_runs_dark_blue_cyan_yellow():
     # The beam's colour is the received power relative to aligned, from the pointing loss.
     assert relative_power(0.0) == 1.0 and relative_power(3.0103) == pytest.approx(0.5, rel=1e-4)
     assert relative_power(60.0) == pytest.approx(1e-6) and relative_power(float("nan")) == 0.0
+    assert relative_power(float("inf")) == 0.0  # the channel's capped loss of a dark spot
 
 
 def test_select_gl_backend_env_sets_egl_only_when_headless_and_unset(monkeypatch):
@@ -237,14 +237,6 @@ def test_select_gl_backend_env_sets_egl_only_when_headless_and_unset(monkeypatch
     assert "MUJOCO_GL" not in os.environ
 
 
-def _python(code, **env):
-    environment = {k: v for k, v in os.environ.items()
-                   if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY")}
-    environment.update(env)
-    return subprocess.run([sys.executable, "-c", code], env=environment, capture_output=True,
-                          text=True, timeout=120)
-
-
 def test_what_draws_nothing_asks_mujoco_for_no_gl_unless_told_otherwise(monkeypatch):
     import uwoc_mj.outputs.gl as gl
 
@@ -259,7 +251,7 @@ def test_what_draws_nothing_asks_mujoco_for_no_gl_unless_told_otherwise(monkeypa
 
 
 def test_select_gl_backend_env_runs_before_mujoco_is_imported():
-    done = _python("import sys, os\n"
+    done = fresh_python("import sys, os\n"
                    "from uwoc_mj.outputs.gl import select_gl_backend_env\n"
                    "select_gl_backend_env()\n"
                    "print('mujoco' in sys.modules, os.environ['MUJOCO_GL'])")
@@ -271,7 +263,7 @@ def test_select_gl_backend_env_runs_before_mujoco_is_imported():
 def test_failed_egl_falls_back_to_osmesa_or_says_what_was_tried_and_how_to_fix():
     # PyOpenGL set to OSMesa before mujoco is imported makes mujoco's EGL backend unusable, in
     # a fresh process: ensure_gl_backend must then try OSMesa in the same process.
-    done = _python("from uwoc_mj.outputs.gl import ensure_gl_backend, RenderingUnavailable\n"
+    done = fresh_python("from uwoc_mj.outputs.gl import ensure_gl_backend, RenderingUnavailable\n"
                    "try:\n"
                    "    print('backend', ensure_gl_backend())\n"
                    "except RenderingUnavailable as error:\n"

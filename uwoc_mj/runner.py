@@ -182,20 +182,15 @@ def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
                 notes: list[str] | None = None, recorder=None) -> list[str]:
     """Write the asked-for recording, video and plots of a finished run, in that order;
     return notes, one per output written (appended to ``notes`` as each is done).
-    ``recorder``: a :class:`~uwoc_mj.outputs.recording_process.RecordingProcess` to write the
-    recording (else it is written here)."""
+    ``recorder``: the :class:`~uwoc_mj.outputs.recording_process.RecordingProcess` that
+    writes the recording (needed with ``sinks.rerun``; :func:`run_scenario` provides one)."""
     notes = [] if notes is None else notes
     columns = {name: trace.column(name) for name in TRACE_COLUMNS}
     if sinks.rerun:
         started = time.perf_counter()
         args = (world.model, scenario, *frames.arrays(), columns, frames.mocap_array(),
                 frames.spheres)
-        if recorder is not None:
-            stats = recorder.write(out_dir / "recording.rrd", *args)
-        else:
-            from uwoc_mj.outputs.recording import write_recording
-
-            stats = write_recording(out_dir / "recording.rrd", *args)
+        stats = recorder.write(out_dir / "recording.rrd", *args)
         notes.append(f"recording     {stats['path']} ({stats['bytes'] / 1e6:.2f} MB, "
                      f"{stats['frames']} poses, {time.perf_counter() - started:.1f} s); "
                      f"open with: rerun {stats['path']}")

@@ -5,8 +5,6 @@ process (``recording_process.py``) does not import OpenCV and the video stack.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 # Received-power colormap: the power relative to aligned (0..1) -> RGB (0..1).
@@ -18,7 +16,14 @@ _TIME_TOLERANCE_S = 1e-9
 
 def relative_power(pointing_loss_db: float) -> float:
     """Received power relative to the boresight exactly on the transmitter: 10^(-loss/10)."""
-    return 10.0 ** (-float(pointing_loss_db) / 10.0) if math.isfinite(pointing_loss_db) else 0.0
+    return float(relative_power_array(np.array([pointing_loss_db], dtype=float))[0])
+
+
+def relative_power_array(pointing_loss_db: np.ndarray) -> np.ndarray:
+    """:func:`relative_power` of each loss; a non-finite loss is 0."""
+    loss = np.asarray(pointing_loss_db, dtype=float)
+    finite = np.isfinite(loss)
+    return np.where(finite, 10.0 ** (-np.where(finite, loss, 0.0) / 10.0), 0.0)
 
 
 def power_rgb(fraction: float) -> tuple[float, float, float]:

@@ -29,7 +29,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from uwoc_mj.outputs.look import power_rgb_array, trace_rows
+from uwoc_mj.outputs.look import power_rgb_array, relative_power_array, trace_rows
 from uwoc_mj.outputs.partial import create_partial
 
 if TYPE_CHECKING:
@@ -241,9 +241,7 @@ def beam_strips(ends: np.ndarray, los: np.ndarray, pointing_loss_db: np.ndarray
     colors = np.empty((len(strips), 4), dtype=np.uint8)
     seen, dark = np.flatnonzero(los), np.flatnonzero(~los)
     strips[first[seen]] = ends[seen]
-    loss = np.asarray(pointing_loss_db, dtype=float)[seen]
-    fraction = np.where(np.isfinite(loss), 10.0 ** (-np.where(np.isfinite(loss), loss, 0.0)
-                                                    / 10.0), 0.0)  # relative_power
+    fraction = relative_power_array(np.asarray(pointing_loss_db, dtype=float)[seen])
     colors[first[seen], :3] = np.round(255 * power_rgb_array(fraction))
     colors[first[seen], 3] = 230
     direction = b[dark] - a[dark]

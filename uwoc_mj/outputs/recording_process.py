@@ -144,10 +144,11 @@ def _serve() -> int:
     from uwoc_mj.outputs.recording import write_recording  # Rerun and MuJoCo, while it runs
 
     reader.join()
-    job = _read_message(stdin) if first[0] is not None else None
+    head = first[0] if first else None  # empty if the read itself failed
+    job = _read_message(stdin) if head is not None else None
     if job is None:  # the run ended without a recording (an error, Ctrl-C, or no parent)
         return 0
-    model, scenario = pickle.loads(first[0])  # from the parent, through its own pipe
+    model, scenario = pickle.loads(head)  # from the parent, through its own pipe
     path, args = pickle.loads(job)
     stats = write_recording(Path(path), model, scenario, *args)
     sys.stdout.write(json.dumps(stats) + "\n")
