@@ -16,7 +16,7 @@ from helpers import scenario
 
 import uwoc_mj
 from uwoc_mj.scenario import Gimbal
-from uwoc_mj.sim.far_end import eq6_rates
+from uwoc_mj.sim.end import eq6_rates
 from uwoc_mj.sim.gimbal import Servo, compensates
 from uwoc_mj.tracking.belief import OUTLIER, BeliefTracker
 from uwoc_mj.tracking.readings import Reading

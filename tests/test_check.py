@@ -15,7 +15,7 @@ from uwoc_mj.cli import main
 from uwoc_mj.design.check import LinkModel, check
 from uwoc_mj.resources import scenarios_dir, shipped_scenarios
 from uwoc_mj.scenario import load
-from uwoc_mj.sim.hardware import build_end_channel
+from uwoc_mj.sim.hardware import build_channel
 from uwoc_mj.sim.world import World
 
 #: The new user's link (docs/design.md): a 450 nm, 50 mW, 0.5 deg laser into a lens and an
@@ -112,7 +112,7 @@ def test_the_budget_table_sums_to_the_simulators_received_power(name, overrides)
     and the product of its stages."""
     s = load(scenarios_dir() / f"{name}.toml").with_(overrides)
     world = World(s)
-    meas = build_end_channel(world, world.ids, beacon=False).measure(0.0, 1.0, np.zeros(4))
+    meas = build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4))
     assert meas.received_power_w > 0
     model = LinkModel(s)
     budget = model.budget(meas.distance_m, meas.theta_rad, meas.off_axis_rad)

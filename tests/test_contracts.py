@@ -348,6 +348,6 @@ def test_every_registered_kind_runs_round_trips_and_validates(key, name):
         for obj in objects:
             assert registry.missing_on(obj) == [], (key, name)
     if registry is CONTROLLERS:
-        for controller in run.loop.pointing.controllers:
+        for controller in run.loop.receiver.pointing.controllers:
             assert all(hasattr(controller, m) for m in contract_members(Controller)[0])
 

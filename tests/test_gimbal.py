@@ -38,7 +38,7 @@ def _servo(**keys) -> Servo:
 def _recording_filter(loop: ClosedLoop) -> list[list[float]]:
     """The u the loop's tracker is told at each tick (step or coast), in order."""
     told = []
-    tracker = loop.estimator
+    tracker = loop.receiver.tracker
     step, coast = tracker.step, tracker.coast
     tracker.step = lambda reading, u: (told.append(list(u)), step(reading, u))[1]
     tracker.coast = lambda u, g=None: (told.append(list(u)), coast(u, g))[1]
@@ -176,7 +176,7 @@ def test_the_trackers_read_the_encoder_in_counts_and_the_truth_stays_exact():
                  estimator={"kind": "target_motion"}, **STILL)
     loop = ClosedLoop(World(s), np.random.default_rng(0))
     rates = []
-    tracker = loop.estimator
+    tracker = loop.receiver.tracker
     step = tracker.step
     tracker.step = lambda reading, u: (rates.append(reading.gimbal_rate_deg[0]),
                                        step(reading, u))[1]

@@ -73,7 +73,7 @@ def test_the_closed_loop_on_filterpy_writes_the_same_trace(monkeypatch):
     real = kalman.make_filter
     monkeypatch.setattr(paper_ekf, "make_filter", lambda engine, *a: real("filterpy", *a))
     loop = ClosedLoop(World(s), np.random.default_rng(s.seed))
-    assert type(loop.estimator.ekf._kf).__name__ == "ExtendedKalmanFilter"  # filterpy's
+    assert type(loop.receiver.tracker.ekf._kf).__name__ == "ExtendedKalmanFilter"  # filterpy's
     theirs = loop.run().filled
     assert np.array_equal(ours, theirs, equal_nan=True)
 

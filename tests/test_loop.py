@@ -28,7 +28,7 @@ def test_callback_is_removed_after_a_failing_run():
     def broken(x_hat):
         raise RuntimeError("controller failed")
 
-    loop.controllers[0].command = broken
+    loop.receiver.controllers[0].command = broken
     with pytest.raises(RuntimeError, match="controller failed"):
         loop.run()
     assert mujoco.get_mjcb_control() is None

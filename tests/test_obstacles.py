@@ -52,7 +52,7 @@ def test_the_ray_cast_sees_a_light_only_obstacle_as_mj_ray_does():
     # The fixed one at x = 2.5 m blocks: its near face is 2.5 - 0.2 m from the photodiode.
     assert geom[0] == _geom(world, 0)
     assert abs(hit - (2.3 - start[0])) < 0.02
-    meas = loop.channel.measure(0.0)
+    meas = loop.receiver.channel.measure(0.0)
     assert not meas.los and meas.signal_v == 0.0
     trace = loop.run()
     assert not np.any(trace.column("los"))

@@ -272,7 +272,7 @@ def test_the_filter_is_told_the_rate_command_actually_applied_under_saturation()
                            receiver={"initial_pan_deg": 20.0}, **STILL))
     loop = ClosedLoop(world, np.random.default_rng(0))
     told = []
-    tracker = loop.estimator  # the paper's filter behind the trackers' interface
+    tracker = loop.receiver.tracker  # the paper's filter behind the trackers' interface
     step, coast = tracker.step, tracker.coast
     tracker.step = lambda reading, u: (told.append(list(u)), step(reading, u))[1]
     tracker.coast = lambda u, g=None: (told.append(list(u)), coast(u, g))[1]

@@ -208,7 +208,7 @@ def test_a_toy_of_every_family_runs_in_a_scenario_that_names_it(toys):
     rate = np.degrees(trace.column("gimbal_rate_cmd_rad_s")) * 0.1
     np.testing.assert_allclose(np.diff(rate), 0.002, atol=1e-12)
     # The controller was designed on the tracker's plant, with the tracker's own R.
-    assert run.loop.controllers[0].plant.lqr_r == 55.0
+    assert run.loop.receiver.controllers[0].plant.lqr_r == 55.0
     assert run.metrics()["controller"] == "nudge"
 
 

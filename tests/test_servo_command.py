@@ -168,8 +168,8 @@ def test_the_stage_reads_only_the_servos_readings():
     seen = []
     world = World(scenario(duration_s=1.0, receiver={"initial_pan_deg": 3.0}, **STILL))
     loop = ClosedLoop(world, np.random.default_rng(0))
-    plan = loop.servo_command.plan
-    loop.servo_command.plan = lambda r, enc, v: (seen.append(enc), plan(r, enc, v))[1]
+    plan = loop.receiver.servo_command.plan
+    loop.receiver.servo_command.plan = lambda r, enc, v: (seen.append(enc), plan(r, enc, v))[1]
     loop.run()
     angles = np.array(seen) / count
     np.testing.assert_allclose(angles, np.round(angles), atol=1e-9)

@@ -85,7 +85,7 @@ def test_the_remembered_responses_equal_the_recomputed_ones():
 
     loop = Run(scenario(duration_s=0.2, receiver={"optics": "quadrant", "axes": ["pan", "tilt"]},
                         channel={"model": "physical"}, estimator={"kind": "quadrant"})).loop
-    context = loop.pointing.context
+    context = loop.receiver.pointing.context
     for f in (context.response, context.response_slope, context.qpd_response,
               context.qpd_response_slope):
         raw = f.__wrapped__
@@ -131,7 +131,7 @@ def test_the_aperture_fraction_counts_each_ray_against_geoms_and_every_bubble():
 
     loop = Run(scenario(duration_s=0.2, channel={"aperture_radius_m": 0.02})).loop
     loop.begin()
-    channel = loop.channel
+    channel = loop.receiver.channel
     rng = np.random.default_rng(5)
     pd, led = channel._pd_pos.copy(), channel._led_pos.copy()
     fractions = set()
@@ -157,12 +157,12 @@ def test_an_env_reset_reuses_the_response_tables_which_equal_fresh_ones():
 
     env = AlignEnv(duration_s=1.0)
     env.reset(seed=1)
-    first = env._loop.pointing.supervisor
+    first = env._loop.receiver.pointing.supervisor
     env.reset(seed=2)
-    second = env._loop.pointing.supervisor
+    second = env._loop.receiver.pointing.supervisor
     assert first is not second  # a new episode's supervisor ...
     assert second.table is first.table  # ... on the same tables
-    response = env._loop.pointing.context.response
+    response = env._loop.receiver.pointing.context.response
     fresh = ResponseTable(response.__wrapped__, float(first.table.theta[-1]))
     np.testing.assert_array_equal(second.table.values, fresh.values)
     np.testing.assert_array_equal(second.table.theta, fresh.theta)

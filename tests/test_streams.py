@@ -56,11 +56,12 @@ def test_a_new_noise_source_leaves_every_other_components_draws_unchanged(dice):
     noisy = Run(scenario(**NOISY, transmitter={"drift": {"kind": "dice"}}))
     noisy_trace = noisy.simulate()
     assert noisy.loop.disturbance.drawn.size == 1000
-    assert plain.loop.occluders.plumes and plain.loop.far_end is not None
+    assert plain.loop.occluders.plumes and plain.loop.transmitter is not None
     for name in ("unit_noise", "fading", "quadrant_noise"):
-        np.testing.assert_array_equal(getattr(noisy.loop, name), getattr(plain.loop, name))
-        np.testing.assert_array_equal(getattr(noisy.loop.far_end, name),
-                                      getattr(plain.loop.far_end, name))
+        np.testing.assert_array_equal(getattr(noisy.loop.receiver, name),
+                                      getattr(plain.loop.receiver, name))
+        np.testing.assert_array_equal(getattr(noisy.loop.transmitter, name),
+                                      getattr(plain.loop.transmitter, name))
     a, b = plain.loop.occluders.plumes[0], noisy.loop.occluders.plumes[0]
     np.testing.assert_array_equal(a.release_s, b.release_s)
     np.testing.assert_array_equal(a.offset_m, b.offset_m)

@@ -1,5 +1,5 @@
 """The transmitter's transceiver (``transmitter.steering``, ``[link]``; sim/transceiver.py,
-sim/far_end.py): its gimbal's geometry against hand numbers, the beam riding on it, the
+sim/end.py): its gimbal's geometry against hand numbers, the beam riding on it, the
 servo model it shares with the receiver, and what it points on."""
 
 import json
@@ -81,12 +81,12 @@ def test_the_emission_angle_and_the_uplinks_misalignment_match_hand_numbers(pan,
     to_rx = np.array([RX_PD_X_M, 0.0, 2.0]) - led
     distance = np.linalg.norm(to_rx)
     theta = math.acos(axis @ to_rx / distance)
-    down = loop.channel.measure(0.0)
+    down = loop.receiver.channel.measure(0.0)
     assert down.distance_m == pytest.approx(distance, abs=1e-9)
     assert down.theta_rad == pytest.approx(theta, abs=1e-9)
     # The uplink, in the hull's frame (x towards the receiver at rest, z up): the pointing
     # axis's azimuth (elevation) minus the line's to the receiver's boresight.
-    up = loop.far_end.channel.measure(0.0)
+    up = loop.transmitter.channel.measure(0.0)
     line = np.array([-to_rx[0], -to_rx[1], to_rx[2]])  # in the hull's frame (yawed by pi)
     az_line = math.atan2(line[1], line[0])
     el_line = math.atan2(line[2], math.hypot(line[0], line[1]))
@@ -105,9 +105,9 @@ def test_panning_against_the_hulls_turn_keeps_the_beam_on_the_receiver():
     to_rx = np.array([RX_PD_X_M, 0.0, 2.0]) - led
     parallax = math.atan2(abs(to_rx[1]), -to_rx[0])
     assert parallax == pytest.approx(math.atan(0.28 * math.sin(5 * DEG) / 5.62), rel=1e-3)
-    assert loop.channel.measure(0.0).theta_rad == pytest.approx(parallax, abs=1e-9)
+    assert loop.receiver.channel.measure(0.0).theta_rad == pytest.approx(parallax, abs=1e-9)
     _set(world, pan_deg=0.0, hull_yaw_deg=5.0)
-    assert loop.channel.measure(0.0).theta_rad > 4.9 * DEG
+    assert loop.receiver.channel.measure(0.0).theta_rad > 4.9 * DEG
 
 
 def test_the_transmitters_servos_are_the_receivers_model():
@@ -136,17 +136,17 @@ def test_a_hull_fixed_transceiver_turns_with_the_hull():
     to_rx = np.array([RX_PD_X_M, 0.0, 2.0]) - led
     axis = np.array([-math.cos(0.1), -math.sin(0.1), 0.0])
     theta = math.acos(axis @ to_rx / np.linalg.norm(to_rx))
-    assert loop.channel.measure(0.0).theta_rad == pytest.approx(theta, abs=1e-9)
+    assert loop.receiver.channel.measure(0.0).theta_rad == pytest.approx(theta, abs=1e-9)
     # Its detector shares the LED's axis: the uplink's off-axis angle is the same theta
     # (the receiver's boresight is its photodiode's place).
-    assert loop.far_end.channel.measure(0.0).off_axis_rad == pytest.approx(theta, abs=1e-9)
+    assert loop.transmitter.channel.measure(0.0).off_axis_rad == pytest.approx(theta, abs=1e-9)
 
 
 def test_a_fixed_one_way_run_writes_no_transceiver_columns():
     r = Run(scenario(duration_s=0.5, **STILL))
     r.simulate()
     assert r.trace.written_columns() == tuple(c.name for c in BASE_COLUMNS)
-    assert r.loop.far_end is None
+    assert r.loop.transmitter is None
 
 
 def test_the_transmitter_points_only_on_the_beacon_it_sees():
@@ -315,11 +315,11 @@ def test_pointing_rides_on_the_beacon_and_data_on_the_beam():
 
 
 def test_the_transmitters_end_takes_an_action_hook_in_place_of_its_controllers():
-    """far_end.action: a caller's command for the transmitter's gimbal (the receiver's end
+    """transmitter.action: a caller's command for the transmitter's gimbal (the receiver's end
     keeps its own). Zero: its gimbal never turns, whatever it sees."""
     s = _duplex(duration_s=0.1).scenario.with_(duration_s=2.0, transmitter__initial_pan_deg=1.0)
     run = Run(s)
-    run.loop.far_end.action = lambda end: [0.0] * end.n_axes
+    run.loop.transmitter.action = lambda end: [0.0] * end.n_axes
     run.simulate()
     pan = run.trace.column("tx_pan_rad")
     assert np.all(np.abs(pan - pan[0]) < 0.05 * DEG)

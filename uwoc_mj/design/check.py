@@ -68,8 +68,8 @@ from uwoc_mj.errors import PhysicsUnstable, UserInputError
 from uwoc_mj.optics.receivers import make_receiver
 from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario, load
 from uwoc_mj.sim.gimbal import encoder_count_rad
-from uwoc_mj.sim.hardware import build_channel, build_end_channel, build_link
-from uwoc_mj.sim.pointing import tracker_context
+from uwoc_mj.sim.hardware import build_channel, build_link
+from uwoc_mj.sim.pointing import PointingConfig, tracker_context
 from uwoc_mj.sim.world import World
 from uwoc_mj.tracking.trackers import TRACKERS
 
@@ -481,7 +481,7 @@ def _fov_keys(s: Scenario) -> str:
 def _start_geometry(world: World) -> tuple[float, float, float]:
     """(distance, emission angle, off-axis angle at the detector) of the downlink now."""
     mujoco.mj_forward(world.model, world.data)
-    meas = build_end_channel(world, world.ids, beacon=False).measure(0.0, 1.0, np.zeros(4))
+    meas = build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4))
     return meas.distance_m, meas.theta_rad, meas.off_axis_rad
 
 
@@ -570,8 +570,8 @@ _FASTEST_KEY = (f"the trackers need the bearing rate below (deg/s; "
 def _pointing_table(ctx: _Link, world: World) -> dict:
     """The pointing budget's rows (module docstring), the motion's added later."""
     s, model, period = ctx.s, ctx.model, ctx.period_s
-    channel = build_end_channel(world, world.ids, beacon=False)
-    response = tracker_context(s, channel, 1.0).response
+    channel = build_channel(world, beacon=False)
+    response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel, 1.0).response
     pointing = {
         "beam half-angle (deg)": ctx.half_angle_deg,
         "beam error that spends the aligned margin (deg)": ctx.beam_error_for_margin_deg,

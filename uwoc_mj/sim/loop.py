@@ -1,19 +1,19 @@
 """The closed loop inside MuJoCo's control callback.
 
 Once per control period, in the first physics step of the period, MuJoCo calls the callback,
-which measures (channel), runs the tracker (the paper's EKF by default) with the scan angle
-read from the scan stage's encoder, runs the controller (or the search), sets the gimbal's
-velocity command and the scan stage's next angle, updates the drift force and the occluders,
-and writes one trace row. :meth:`ClosedLoop.run` installs the callback for that one step and
-steps the rest of the period without it (an installed Python callback costs something on
+which ticks each robot's end (``sim/end.py``: the receiver's, then the transmitter's when it
+carries a transceiver): each measures (its channel), runs its tracker (the paper's EKF by
+default) with the scan angle read from its scan stage's encoder, runs its controllers (or the
+search), sets its gimbal's velocity command and its scan stage's next angle, and writes its
+columns of the trace row. The loop then updates the drift force and the occluders and writes
+the row's time and hull poses. :meth:`ClosedLoop.run` installs the callback for that one step
+and steps the rest of the period without it (an installed Python callback costs something on
 every step even when it only counts down; docs/performance.md); callers that step the
 physics themselves install :meth:`ClosedLoop.tick_callback` the same way and step the rest of
 the period with :meth:`ClosedLoop.step_between_ticks`.
 
 Timing is eq. 6's: u_k, computed at tick k, changes the gimbal's rate from tick k+1 on (a
 one-period computational delay), so phi changes over [k, k+1] by x3_k = x3_{k-1} + u_{k-1}.
-Units: the estimator and controller work in degrees and control periods; the gimbal gets
-rad/s: omega = x3 (deg/period) * (pi/180) / period_s.
 
 The gimbal is the servo it models (``sim/gimbal.py``, ``[receiver.gimbal]``): the rate is
 sent in whole velocity units (and the filter told the change that was sent), the trackers read
@@ -25,7 +25,8 @@ velocity loop gets the Goal Velocities that make the joint turn at that rate ove
 Hooks, for callers that drive or watch the loop without reaching into it:
 
 - :attr:`ClosedLoop.action`: a callable ``action(loop) -> u per axis`` that replaces the
-  controllers and the search (the Gymnasium environment's agent); with
+  receiver's controllers and search (the Gymnasium environment's agent; the transmitter's
+  end takes its own, ``loop.transmitter.action``); with
   :meth:`ClosedLoop.revise_command` a caller replaces the command of the tick just done.
 - :attr:`ClosedLoop.before_tick` and :attr:`ClosedLoop.after_tick`: lists of
   ``hook(loop, k)`` called around each tick (after: its trace row is written).
@@ -49,17 +50,13 @@ import numpy as np
 from uwoc_mj.errors import PhysicsUnstable, UserInputError
 from uwoc_mj.motion.drift import DriftContext, make_drift
 from uwoc_mj.motion.vehicles import RX_HULL, TX_HULL, VEHICLES, Station, make_pilot
-from uwoc_mj.optics.turbulence import lognormal_fading
 from uwoc_mj.scenario import Scenario
 from uwoc_mj.shapes import DEG
-from uwoc_mj.sim.far_end import FarEnd, eq6_rates, in_view_of, link_state, write_link
-from uwoc_mj.sim.gimbal import Servo, compensates, send
-from uwoc_mj.sim.hardware import build_channel, build_data_channel
+from uwoc_mj.sim.end import End
+from uwoc_mj.sim.gimbal import Servo
 from uwoc_mj.sim.memory import memory_available
 from uwoc_mj.sim.mujoco_log import capturing
 from uwoc_mj.sim.occluders import Occluders
-from uwoc_mj.sim.pointing import build_pointing
-from uwoc_mj.sim.servo_command import ServoCommand, send_first, send_second
 from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.trace import (
     COL,
@@ -68,11 +65,8 @@ from uwoc_mj.sim.trace import (
     Trace,
     attitude_columns,
     write_attitude,
-    write_measurement,
-    write_pointing,
 )
 from uwoc_mj.sim.world import World, waterline
-from uwoc_mj.tracking.readings import Reading
 
 __all__ = ["COLUMN", "ClosedLoop", "FrameLog", "PhysicsUnstable", "TRACE_COLUMNS", "Trace",
            "check_memory", "installed_callback"]
@@ -103,7 +97,8 @@ _FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad"
 
 
 class ClosedLoop:
-    """The scenario's estimator, controller, channel and disturbances around one world."""
+    """The scenario's ends (:attr:`receiver`, :attr:`transmitter`), disturbances and occluders
+    around one world."""
 
     def __init__(self, world: World, streams: Streams | np.random.Generator | int) -> None:
         """The loop around ``world``; ``streams`` the run's named random streams
@@ -114,38 +109,14 @@ class ClosedLoop:
         self.world = world
         self.period_s = s.controller.period_s
         self.n_ticks = int(math.floor(s.duration_s / self.period_s + 1e-9))
-        self.two_axes = "tilt" in s.receiver.axes
-        self.channel = build_channel(world)
-        rate_limit = float(m.actuator_ctrlrange[ids.act_pan, 1])
-        # The servos between the loop and the actuators: whole velocity units, the encoder's
-        # counts, backlash (sim/gimbal.py); with whole units the limit is the most that can
-        # be sent.
-        self.servo = Servo(s.receiver.gimbal, self.period_s, rate_limit,
-                           compensates(s.receiver.gimbal, s.estimator))
-        # The Goal Velocities that make the servo's own loop move as eq. 6 says over each
-        # period, sent at the tick and half a period later (sim/servo_command.py).
-        self.servo_command = ServoCommand.for_gimbal(
-            m, world.start_qpos, ids.velocity_loop, self.servo, world.steps_per_period,
-            rate_limit)
-        if self.servo.quantised:
-            rate_limit = self.servo.rate_limit_rad_s
-        self.rate_limit_deg_per_period = rate_limit * self.period_s / DEG
-        # The tracker (estimator and its scan), one controller per axis, the search (pointing.py)
-        self.pointing = build_pointing(s, self.channel, self.rate_limit_deg_per_period)
-        self.estimator = self.pointing.tracker
-        self.controllers = self.pointing.controllers
-        self.search = self.pointing.search
-        self.min_signal_v = s.estimator.min_signal_v  # None: its own noise floor's in-view level
-        self.in_view_sigmas = s.metrics.in_view_sigmas
-        #: The receiver's data detector when it points on the transmitter's beacon.
-        self.data_channel = build_data_channel(world)
-        self.link = (self.data_channel or self.channel).link
-        # Randomness, drawn once at the start, each component from its own named stream
-        # (sim/streams.py): measurement noise, turbulence, the disturbances that need any.
-        self.unit_noise = streams("channel.noise").standard_normal(self.n_ticks)
-        self.fading = lognormal_fading(s.channel.scintillation_index,
-                                       s.channel.coherence_time_s, self.period_s,
-                                       self.n_ticks, streams("channel.fading"))
+        # Each robot's end (sim/end.py): the receiver's, and the transmitter's when it carries
+        # a transceiver, each with its channels, servo, tracker and streams of its own.
+        self.receiver = End.receiver(world, streams, self.n_ticks)
+        self.transmitter = (End.transmitter(world, streams, self.n_ticks)
+                            if s.topology.has_transceiver else None)
+        self.ends = [e for e in (self.receiver, self.transmitter) if e is not None]
+        self.two_axes = self.receiver.two_axes
+        self.rate_limit_deg_per_period = self.receiver.rate_limit_deg_per_period
         self.disturbance = make_drift(s.transmitter.drift, DriftContext(
             model=m, tx_body=ids.tx_body, tx_qpos=ids.tx_qpos, tx_dof=ids.tx_dof,
             start_qpos=world.start_qpos, rng=streams("drift"), n_ticks=self.n_ticks,
@@ -160,32 +131,12 @@ class ClosedLoop:
                                    self.disturbance.hull_water)
         self.occluders = Occluders(s, m, streams("bubbles"), self.n_ticks * self.period_s)
         self.waterline = waterline(world)  # the hulls at the surface (motion/hull.py)
-        # A quadrant detector's four noise draws per tick.
-        self.quadrant_noise = (
-            streams("channel.quadrant_noise").standard_normal((self.n_ticks, 4))
-            if self.channel.quadrant else None)
-        # The transmitter's end, with streams of its own (sim/far_end.py).
-        self.far_end = (FarEnd(world, streams, self.n_ticks, self.period_s,
-                               float(m.actuator_ctrlrange[ids.act_pan, 1]))
-                        if s.topology.has_transceiver else None)
-        self._channels = [self.channel] + [
-            c for c in (self.data_channel, getattr(self.far_end, "channel", None),
-                        getattr(self.far_end, "data_channel", None)) if c is not None]
-        self._zero_quadrants = np.zeros(4)
-        # The filters are told the detector's variance at the estimated signal when the chain's
-        # noise depends on it, or when the estimator's R is unset (then that is all its R;
-        # each tracker adds what it models itself, e.g. the fading).
-        self.detector_noise = (self.channel.chain.signal_dependent_noise
-                               or getattr(s.estimator, "r_diag", ()) is None)
+        self._channels = [c for e in self.ends for c in (e.channel, e.data_channel)
+                          if c is not None]
         # Views into MjData and ids, resolved once: the callback's hot path uses these.
         d = world.data
-        self._data, self._qpos, self._qvel, self._ctrl = d, d.qpos, d.qvel, d.ctrl
+        self._data = d
         self._tx_pos = d.xpos[ids.tx_body]
-        self._scan_qpos = (ids.scan_pan_qpos, ids.scan_tilt_qpos)
-        self._act_scan = (ids.act_scan_pan, ids.act_scan_tilt)
-        self._act_rate = tuple(axis[:2] for axis in ids.velocity_loop)  # both loop actuators
-        self._rate_dof = (ids.pan_dof, ids.tilt_dof)
-        self._gimbal_qpos = (ids.pan_qpos, ids.tilt_qpos)
         # Each free hull's attitude (quaternion, body-frame rates) and its trace columns.
         self._hulls = [(d.qpos[q + 3: q + 7], d.qvel[v + 3: v + 6], attitude_columns(name))
                        for name, q, v in (("tx", ids.tx_qpos, ids.tx_dof),
@@ -193,38 +144,58 @@ class ClosedLoop:
         self.trace = Trace.empty(self.n_ticks)
         self.error: BaseException | None = None
         #: Hooks (module docstring).
-        self.action: Callable[[ClosedLoop], Sequence[float]] | None = None
+        self._action: Callable[[ClosedLoop], Sequence[float]] | None = None
         self.before_tick: list[Callable[[ClosedLoop, int], None]] = []
         self.after_tick: list[Callable[[ClosedLoop, int], None]] = []
         self.timer = None
         self.warning_log = None  # MuJoCo's warnings while run() steps (sim/mujoco_log.py)
 
     # ---- what a caller may change ------------------------------------------------------
+    @property
+    def action(self) -> Callable[[ClosedLoop], Sequence[float]] | None:
+        """``action(loop) -> u per axis`` in place of the receiver's controllers and search."""
+        return self._action
+
+    @action.setter
+    def action(self, action: Callable[[ClosedLoop], Sequence[float]] | None) -> None:
+        self._action = action
+        self.receiver.action = None if action is None else (lambda _end: action(self))
+
     def use_estimator(self, tracker) -> None:
-        """Drive the gimbal with ``tracker`` (the trackers' interface) instead of the
-        scenario's estimator; the scenario's controllers read its ``axis_view``."""
-        self.pointing.rebuild(tracker=tracker)
-        self.estimator = tracker
+        """Drive the receiver's gimbal with ``tracker`` (the trackers' interface) instead of
+        the scenario's estimator; the scenario's controllers read its ``axis_view``."""
+        self.receiver.use_tracker(tracker)
 
     def use_controller(self, controller) -> None:
-        """Close the loop with ``controller`` (``command(x_hat)``, ``reset()``) on every axis;
-        a command that is not one finite number stops the run with a UserInputError."""
+        """Close the receiver's loop with ``controller`` (``command(x_hat)``, ``reset()``) on
+        every axis; a command that is not one finite number stops the run with a
+        UserInputError."""
         checked = _CheckedController(controller, self)
-        self.controllers = [checked] * len(self.controllers)
-        self.pointing.rebuild(controllers=self.controllers)
+        self.receiver.use_controllers([checked] * self.receiver.n_axes)
+
+    @property
+    def servo(self) -> Servo:
+        """The receiver's servos."""
+        return self.receiver.servo
+
+    def encoder_rad(self) -> tuple[float, float]:
+        """The receiver's gimbal angles (pan, tilt) as its encoders read them (rad)."""
+        return self.receiver.encoder_rad()
 
     @property
     def gimbal_rate_deg(self) -> tuple[float, ...]:
-        """The rate command in force over the current period, per axis (deg per period)."""
-        return tuple(self._rate_deg[: len(self.controllers)])
+        """The receiver's rate command in force over the current period, per axis (deg per
+        period)."""
+        return tuple(self.receiver._rate_deg[: self.receiver.n_axes])
 
     def revise_command(self, u: Sequence[float]) -> None:
         """Replace the command of the tick just done (and its trace row's u), before the next
         tick applies it."""
         u = [float(v) for v in u]
-        if len(u) != len(self.controllers):
-            raise ValueError(f"expected {len(self.controllers)} commands, got {len(u)}")
-        self._u_prev = u
+        n = self.receiver.n_axes
+        if len(u) != n:
+            raise ValueError(f"expected {n} commands, got {len(u)}")
+        self.receiver._u_prev = u
         k = self.trace.rows - 1
         if k >= 0:
             row = self.trace.data[k]
@@ -233,10 +204,6 @@ class ClosedLoop:
                 row[COL.u_tilt] = u[1]
 
     # ---- the tick ----------------------------------------------------------------------
-    def _extra_variance(self) -> float:
-        """The detector's noise variance at the estimated signal."""
-        return self.channel.noise_variance(max(self.estimator.x[0], 0.0))
-
     def tick_callback(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """The control callback: installed for a tick's physics step only (by :meth:`run`,
         and by callers that step the physics themselves, the Gymnasium env)."""
@@ -313,66 +280,14 @@ class ClosedLoop:
 
     def _control_period(self) -> None:
         # Views into MjData (resolved once in __init__); this is the hot path of the callback.
-        qpos, ctrl = self._qpos, self._ctrl
         k = self.trace.rows
-        two = self.two_axes
+        row = self.trace.data[k]
         timer = self.timer
         self.waterline.tick(self._data, k * self.period_s)
-        if timer is not None:
-            timer.start("channel")
-        meas = self.channel.measure(self.unit_noise[k], self.fading[k],
-                                    None if self.quadrant_noise is None else self.quadrant_noise[k])
-        if timer is not None:
-            timer.stop("channel")
-        psi_deg = [qpos[self._scan_qpos[0]] / DEG]
-        if two:
-            psi_deg.append(qpos[self._scan_qpos[1]] / DEG)
-        # Eq. 6: the rate over [k, k+1] is the last one plus u_{k-1}, saturated like the motor
-        # and, for a servo that takes whole velocity units, rounded to one; the filter is told
-        # the u that was applied (the change of the rate sent).
-        servo = self.servo
-        rate_cmd, applied = eq6_rates(servo, self._rate_deg, self._u_prev,
-                                      self.rate_limit_deg_per_period, DEG / self.period_s)
-        # In view: the detector sees the LED above its own noise floor (the receiver can tell
-        # this itself); the tracker takes samples above that level, and none that clipped.
-        view_v = self.in_view_sigmas * self.channel.chain.noise_floor_v()
-        in_view = meas.los and meas.signal_v >= view_v
-        threshold = view_v if self.min_signal_v is None else self.min_signal_v
-        updated = meas.v_d >= threshold and not meas.saturated
-        if timer is not None:
-            timer.start("estimator")
-        # The supervisor (tracking/supervisor.py) steps or coasts the tracker, and says what
-        # drives the gimbal: the controllers on the estimate, the search, or a hold.
-        extra = self._extra_variance() if self.detector_noise else 0.0
-        reading = self._reading(meas, psi_deg, extra)
-        supervisor = self.pointing.supervisor
-        gimbal = (self._encoder_deg[0], self._encoder_deg[1])
-        decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg, gimbal,
-                                  self.channel.noise_variance(max(meas.v_d, 0.0)),
-                                  meas.saturated)
-        x_hat = decided.x_hat
-        if timer is not None:
-            timer.stop("estimator")
-            timer.start("controller")
-        searching = supervisor.searching
-        if self.action is not None:
-            u = [float(v) for v in self.action(self)]
-        else:
-            u = supervisor.command(decided, self._rate_deg)
-        if timer is not None:
-            timer.stop("controller")
-        send(ctrl, servo, self._act_rate, rate_cmd, self._act_scan, supervisor.scan_deg(k + 1),
-             two)
-        qvel, dof = self._qvel, self._rate_dof
-        send_first(ctrl, self.servo_command, self._act_rate, self.encoder_rad(),
-                   (qvel[dof[0]], qvel[dof[1]]))
-        data, data_in_view = meas, in_view
-        if self.data_channel is not None:  # the beam, beside the beacon it points on
-            data = self.data_channel.measure(0.0, self.fading[k], None if self.quadrant_noise
-                                             is None else self._zero_quadrants)
-            data_in_view = in_view_of(self.data_channel, data, self.in_view_sigmas)
-        if self.far_end is not None:  # on the same geometry, before the occluders move
-            self.far_end.tick(k, self.trace.data[k], meas.theta_rad)
+        meas = self.receiver.tick(k, row, timer)
+        if self.transmitter is not None:  # on the same geometry, before the occluders move
+            self.transmitter.tick(k, row)
+            row[COL.tx_pointing_error_rad] = meas.theta_rad  # the downlink's emission angle
         if self.disturbance.active or self.station is not None:
             if timer is not None:
                 timer.start("disturbance")
@@ -386,75 +301,18 @@ class ClosedLoop:
             self.occluders.update((k + 1) * self.period_s, self._data)  # for the next ray cast
             for channel in self._channels:
                 channel.spheres = self.occluders.spheres
-        self._write_row(k, meas, x_hat, u, psi_deg, rate_cmd, updated, searching)
-        self._write_link(self.trace.data[k], meas, in_view, data, data_in_view)
-        self.trace.data[k, COL.lock_state] = supervisor.state
-        self.trace.rows = k + 1
-        self._u_prev = u
-
-    def _write_row(self, k: int, meas, x_hat, u, psi_deg, rate_cmd, updated: bool,
-                   searching: bool) -> None:
-        """Trace row k, by column name (``sim/trace.py``)."""
-        row, qvel, tx, c = self.trace.data[k], self._qvel, self._tx_pos, COL
-        row[c.t_s] = self._data.time
-        row[c.tx_x_m], row[c.tx_y_m], row[c.tx_z_m] = tx[0], tx[1], tx[2]
+        tx = self._tx_pos
+        row[COL.t_s] = self._data.time
+        row[COL.tx_x_m], row[COL.tx_y_m], row[COL.tx_z_m] = tx[0], tx[1], tx[2]
         for quat, omega, columns in self._hulls:
             write_attitude(row, columns, quat, omega)
-        write_measurement(row, c, meas)
-        write_pointing(row, c, x_hat, u, psi_deg, rate_cmd,
-                       (qvel[self._rate_dof[0]], qvel[self._rate_dof[1]]), self.estimator.nis,
-                       updated, searching, self.two_axes, DEG / self.period_s)
-
-    def _write_link(self, row, meas, in_view: bool, data, data_in_view: bool) -> None:
-        """The row's view and data-link columns: up when in view, not clipped and the OOK BER
-        at the bit rate meets the target; else why not (``trace.LINK_STATES``). ``data`` is
-        the data detector's measurement (``meas`` itself unless the receiver points on a
-        beacon): the link's state and power come from it, the view from ``meas``."""
-        c = COL
-        if data is not meas:
-            row[c.received_power_w] = data.received_power_w
-            row[c.pointing_loss_db] = data.pointing_loss_db
-        row[c.in_view] = float(in_view)
-        row[c.saturated] = float(meas.saturated)
-        row[c.gain_v_a] = meas.gain_v_a
-        write_link(row, c, *link_state(self.link, data, data_in_view))
-
-    def encoder_rad(self) -> tuple[float, float]:
-        """The gimbal's angles (pan, tilt) as its encoders read them (rad): in whole counts
-        of the servo's encoder, or exact without one (``receiver.gimbal``)."""
-        qpos, (pan, tilt), servo = self._qpos, self._gimbal_qpos, self.servo
-        if servo.count_rad:
-            return servo.encoder_rad(qpos[pan]), servo.encoder_rad(qpos[tilt])
-        return qpos[pan], qpos[tilt]
-
-    def _encoder_rate(self) -> tuple[float, float]:
-        """The gimbal's rate over the period that just ended, from its encoders (deg/period),
-        and remember this tick's angles for the next."""
-        pan, tilt = self.encoder_rad()
-        now = (pan / DEG, tilt / DEG)
-        rate = (now[0] - self._encoder_deg[0], now[1] - self._encoder_deg[1])
-        self._encoder_deg = now
-        return rate
-
-    def _reading(self, meas, psi_deg: list[float], extra: float) -> Reading:
-        qpd = None
-        if self.channel.quadrant and math.isfinite(meas.qpd_pan):
-            qpd = (meas.qpd_pan, meas.qpd_tilt)
-        psi = (psi_deg[0], psi_deg[1] if self.two_axes else 0.0)
-        return Reading(v_d=meas.v_d, psi_deg=psi, gimbal_rate_deg=self._encoder_rate(),
-                       qpd=qpd, extra_variance=extra)
+        self.trace.rows = k + 1
 
     def begin(self) -> None:
         """Back to the start: world, tracker, controllers, disturbances, scan, trace. :meth:`run`
         calls it; a caller that steps the physics itself (the Gymnasium env) calls it first."""
         m, d = self.world.model, self.world.data
         self.world.reset()
-        self.channel.chain.reset()
-        if self.data_channel is not None:
-            self.data_channel.chain.reset()
-        self.estimator.reset()
-        for controller in self.controllers:
-            controller.reset()
         self.waterline.reset()
         self.disturbance.reset()
         self.disturbance.begin(d)
@@ -464,19 +322,9 @@ class ClosedLoop:
             self.occluders.place(0.0, d)
             for channel in self._channels:
                 channel.spheres = self.occluders.spheres
-        if self.far_end is not None:
-            self.far_end.begin()
-        scan = self.estimator.scan_deg(0)
-        d.ctrl[self._act_scan[0]] = math.radians(scan[0])
-        d.ctrl[self._act_scan[1]] = math.radians(scan[1]) if self.two_axes else 0.0
+        for end in self.ends:
+            end.begin()
         mujoco.mj_forward(m, d)
-        self._u_prev = [0.0] * len(self.controllers)
-        self._rate_deg = [0.0, 0.0]
-        self.servo.reset()
-        pan, tilt = self.encoder_rad()
-        self._encoder_deg = (pan / DEG, tilt / DEG)
-        self.servo_command.begin((pan, tilt))
-        self.pointing.supervisor.begin()
         self.trace.rows, self.error = 0, None
         self._warning_counts = d.warning.number  # a view: MuJoCo's counts as they change
         self._warnings = [(name, int(getattr(mujoco.mjtWarning, name)))
@@ -548,7 +396,7 @@ class ClosedLoop:
         with no callback: the servos get their second Goal Velocities at the command stage's
         step (``sim/servo_command.py``)."""
         m, d = self.world.model, self.world.data
-        switch = self.servo_command.switch_step
+        switch = self.receiver.servo_command.switch_step
         if start <= switch < stop:
             if switch > start:
                 mujoco.mj_step(m, d, switch - start)
@@ -560,9 +408,8 @@ class ClosedLoop:
     def _send_second(self) -> None:
         if self.trace.rows == 0 or self.error is not None:
             return
-        send_second(self._ctrl, self.servo_command, self._act_rate)
-        if self.far_end is not None:
-            self.far_end.send_second()
+        for end in self.ends:
+            end.send_second()
 
 
 class _CheckedController:

@@ -1,8 +1,8 @@
-"""The scenario's pointing: which tracker, which controllers, which search, built for one world.
+"""One end's pointing: which tracker, which controllers, which search, built for one channel.
 
 ``estimator.kind`` picks the tracker (``tracking/registry.py``'s ``TRACKERS``); it is built
 from its config and a :class:`~uwoc_mj.tracking.registry.TrackerContext` that carries the
-receiver optics' responses as functions (the tracking room takes numbers and functions, so the
+end's receiver optics' responses as functions (the tracking room takes numbers and functions, so the
 optics' physics is handed over here, where both rooms may be used):
 
 - the circular scan's rho(theta) / rho(0) of the detector (cos for the bare photodiode, the
@@ -22,11 +22,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from uwoc_mj.config import Invalid
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.optics.channel import Channel
-from uwoc_mj.scenario import Scenario
+from uwoc_mj.scenario import Gimbal, Scenario
 from uwoc_mj.sim.gimbal import encoder_count_rad
 from uwoc_mj.tracking.acquisition import SpiralSearch
 from uwoc_mj.tracking.control import AxisPlant, make_controllers
@@ -181,34 +182,64 @@ def _quadrant_response(channel: Channel):
     return response, slope
 
 
-def tracker_context(s: Scenario, channel: Channel, rate_limit_deg: float) -> TrackerContext:
-    """What the scenario's tracker is built from besides its config."""
+@dataclass(frozen=True)
+class PointingConfig:
+    """What one end's pointing is built from: the scenario's tracker (``estimator``) and
+    ``controller`` configs, the ``axes`` it points, its own ``gimbal``'s servo (the encoder's
+    count), the channel's turbulence (for trackers told it) and ``scenario`` (its name, for
+    messages). Both ends run the scenario's tracker kind and controllers on their own servos."""
+
+    scenario: str
+    estimator: Any
+    controller: Any
+    axes: tuple[str, ...]
+    gimbal: Gimbal
+    scintillation_index: float
+    coherence_time_s: float
+
+    @classmethod
+    def of(cls, s: Scenario, gimbal: Gimbal) -> PointingConfig:
+        """Scenario ``s``'s pointing on the servos ``gimbal``."""
+        return cls(scenario=s.name, estimator=s.estimator, controller=s.controller,
+                   axes=s.receiver.axes, gimbal=gimbal,
+                   scintillation_index=s.channel.scintillation_index,
+                   coherence_time_s=s.channel.coherence_time_s)
+
+    @property
+    def period_s(self) -> float:
+        """The control period (s): the controller's."""
+        return self.controller.period_s
+
+
+def tracker_context(p: PointingConfig, channel: Channel, rate_limit_deg: float
+                    ) -> TrackerContext:
+    """What the tracker of ``p`` is built from besides its config."""
     response, slope, *qpd = optics_responses(channel)
     return TrackerContext(
-        n_axes=len(s.receiver.axes), period_s=s.controller.period_s,
+        n_axes=len(p.axes), period_s=p.period_s,
         rate_limit_deg=rate_limit_deg,
         half_fov_deg=math.degrees(channel.optics.half_fov_rad), response=response,
         response_slope=slope, qpd_response=qpd[0], qpd_response_slope=qpd[1],
-        scintillation_index=s.channel.scintillation_index,
-        coherence_time_s=s.channel.coherence_time_s,
-        encoder_step_deg=math.degrees(encoder_count_rad(s.receiver.gimbal)))
+        scintillation_index=p.scintillation_index,
+        coherence_time_s=p.coherence_time_s,
+        encoder_step_deg=math.degrees(encoder_count_rad(p.gimbal)))
 
 
-def build_pointing(s: Scenario, channel: Channel, rate_limit_deg: float) -> Pointing:
-    """The tracker, one controller per axis and the search of scenario ``s``."""
-    e = s.estimator
-    context = tracker_context(s, channel, rate_limit_deg)
+def build_pointing(p: PointingConfig, channel: Channel, rate_limit_deg: float) -> Pointing:
+    """The tracker, one controller per axis and the search of ``p`` on ``channel``."""
+    e = p.estimator
+    context = tracker_context(p, channel, rate_limit_deg)
     kind = TRACKERS.of(e)
     tracker = kind.from_config(e, context)
     try:
-        controllers = make_controllers(s.controller, AxisPlant.of(tracker), context.n_axes)
+        controllers = make_controllers(p.controller, AxisPlant.of(tracker), context.n_axes)
     except Invalid as error:  # weights with no stabilising gain on this tracker's model
-        raise UserInputError(f"{s.name}: controller.{s.controller.kind}.{error.key}: "
+        raise UserInputError(f"{p.scenario}: controller.{p.controller.kind}.{error.key}: "
                              f"{error.expected}") from None
     search = make_search(context) if e.search else None
     supervisor = make_supervisor(
         tracker, controllers, search, context,
-        max(1, round(e.search_after_s / s.controller.period_s)),
+        max(1, round(e.search_after_s / p.period_s)),
         kind.first_light_periods(e, context.n_axes), getattr(e, "x0", None) is None)
     return Pointing(tracker=tracker, controllers=controllers, search=search,
                     supervisor=supervisor, context=context)

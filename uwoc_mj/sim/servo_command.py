@@ -4,7 +4,7 @@ The trackers' model (eq. 6) has the gimbal turn at the rate r_k they ask for ove
 period [k, k+1]: it moves by r_k T and has the rate r_k at tick k+1. The XM430's own velocity
 PI loop (``sim/gimbal.py``) does not: given r_k as its Goal Velocity it reaches 41 % of a step
 after one 0.1 s control period. This stage stands between the rate ``sim/gimbal.send`` writes
-for the coming period (eq. 6's, ``sim/far_end.eq6_rates``, after the backlash: the output
+for the coming period (eq. 6's, ``sim/end.eq6_rates``, after the backlash: the output
 shaft's) and the Goal Velocities the servo gets: an inverse of the servo's model, as servo
 practice pre-compensates a known loop, from what the controller of a real XM430 has:
 

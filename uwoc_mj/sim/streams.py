@@ -7,7 +7,7 @@ name,
 
 (``zlib.crc32`` of the name's UTF-8 bytes: stable across processes and Python versions, as
 ``hash()`` is not), so adding a noise source, or one drawing more, leaves every other
-component's draws as they were. The names in use (``sim/loop.py``, ``sim/far_end.py``):
+component's draws as they were. The names in use (``sim/loop.py``, ``sim/end.py``):
 ``channel.noise``, ``channel.fading``, ``channel.quadrant_noise``, ``drift``, ``bubbles``,
 and the transmitter's end's ``uplink.channel.noise``, ``uplink.channel.fading``,
 ``uplink.channel.quadrant_noise``. A name is handed out once per run.

@@ -108,7 +108,7 @@ COLUMNS = (
 )
 
 #: The columns the transmitter's end of a link measures too (``link.mode = "duplex"`` or a
-#: steered transmitter, ``sim/far_end.py``): each has a twin ``uplink_`` + its name for the
+#: steered transmitter, ``sim/end.py``): each has a twin ``uplink_`` + its name for the
 #: light from the receiver (its beam, or its beacon) into the transmitter's detector, pointed
 #: by the transmitter's gimbal. The twins are nan without a transceiver on the transmitter.
 UPLINK_TWINS = (

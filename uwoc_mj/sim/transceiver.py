@@ -102,7 +102,7 @@ class EndIds:
 
 @dataclass(frozen=True)
 class GimbalIds:
-    """The transmitter's gimbal (absent, -1, with a fixed transceiver)."""
+    """One robot's gimbal: its joints' addresses and its actuators."""
 
     pan_qpos: int
     pan_dof: int
@@ -136,20 +136,21 @@ def uplink_ids(m: mujoco.MjModel) -> EndIds:
                   rx_scan_body=int(m.site_bodyid[detector]))
 
 
-def gimbal_ids(m: mujoco.MjModel) -> GimbalIds | None:
-    """The transmitter's gimbal, or None for a transceiver fixed to the hull."""
+def gimbal_ids(m: mujoco.MjModel, robot: str = "tx") -> GimbalIds | None:
+    """The gimbal of ``robot`` ("rx" or "tx"), or None for a transceiver fixed to the hull."""
     joint, act = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_ACTUATOR
-    if mujoco.mj_name2id(m, joint, "tx_pan") < 0:
+    if mujoco.mj_name2id(m, joint, f"{robot}_pan") < 0:
         return None
-    j = {name: _id(m, joint, name) for name in ("tx_pan", "tx_tilt", "tx_scan_pan",
-                                                   "tx_scan_tilt")}
+    j = {name: _id(m, joint, f"{robot}_{name}") for name in ("pan", "tilt", "scan_pan",
+                                                             "scan_tilt")}
     return GimbalIds(
-        pan_qpos=int(m.jnt_qposadr[j["tx_pan"]]), pan_dof=int(m.jnt_dofadr[j["tx_pan"]]),
-        tilt_qpos=int(m.jnt_qposadr[j["tx_tilt"]]), tilt_dof=int(m.jnt_dofadr[j["tx_tilt"]]),
-        scan_pan_qpos=int(m.jnt_qposadr[j["tx_scan_pan"]]),
-        scan_tilt_qpos=int(m.jnt_qposadr[j["tx_scan_tilt"]]),
-        act_pan=_id(m, act, "tx_pan_vel"), act_tilt=_id(m, act, "tx_tilt_vel"),
-        act_scan_pan=_id(m, act, "tx_scan_pan_pos"),
-        act_scan_tilt=_id(m, act, "tx_scan_tilt_pos"),
-        velocity_loop=((_id(m, act, "tx_pan_vel"), _id(m, act, "tx_pan_int"), j["tx_pan"]),
-                       (_id(m, act, "tx_tilt_vel"), _id(m, act, "tx_tilt_int"), j["tx_tilt"])))
+        pan_qpos=int(m.jnt_qposadr[j["pan"]]), pan_dof=int(m.jnt_dofadr[j["pan"]]),
+        tilt_qpos=int(m.jnt_qposadr[j["tilt"]]), tilt_dof=int(m.jnt_dofadr[j["tilt"]]),
+        scan_pan_qpos=int(m.jnt_qposadr[j["scan_pan"]]),
+        scan_tilt_qpos=int(m.jnt_qposadr[j["scan_tilt"]]),
+        act_pan=_id(m, act, f"{robot}_pan_vel"), act_tilt=_id(m, act, f"{robot}_tilt_vel"),
+        act_scan_pan=_id(m, act, f"{robot}_scan_pan_pos"),
+        act_scan_tilt=_id(m, act, f"{robot}_scan_tilt_pos"),
+        velocity_loop=tuple((_id(m, act, f"{robot}_{axis}_vel"),
+                             _id(m, act, f"{robot}_{axis}_int"), j[axis])
+                            for axis in ("pan", "tilt")))

@@ -1,0 +1,426 @@
+"""One robot's end of the link: what its detector sees, and its gimbal's own loop.
+
+Each end (the receiver; the transmitter when it carries a transceiver, ``sim/transceiver.py``)
+is one :class:`End`, built from that end's own configuration (:class:`EndConfig`, resolved once
+from the scenario): its channel (``optics/channel.py``) on its own optics' ids, with the
+light it points on; with a beacon (``link.pointing = "beacon"``) a second channel, the data
+detector co-aligned behind the same optics, on the partner's narrow beam (the beacon in its own
+band, split off by a dichroic filter; the same water and attenuation). An end with a gimbal
+also owns its servo (``sim/gimbal.py``) and the Goal Velocities that drive it
+(``sim/servo_command.py``), and the scenario's tracker kind, controllers and search under a
+supervisor (``tracking/supervisor.py``, built by ``sim/pointing.py``) on its own servos. It
+reads only its own detector and its own encoders: nothing of where its partner truly is. A
+one-way link is the receiver's end facing a fixed transmitter; a duplex link with a fixed
+transceiver has a transmitter's end that measures and steers nothing.
+
+The closed loop (``sim/loop.py``) ticks each end once a control period, inside MuJoCo's control
+callback: the receiver's first, then the transmitter's, on the same geometry. A tick measures,
+steps or coasts the tracker, commands the gimbal (eq. 6's rate, sent through the servo) and
+writes the end's columns of the trace row: the receiver's own names, the transmitter's their
+``uplink_`` twins (``uplink_v_d``, ``uplink_link_state``, ...: ``sim/trace.py``).
+
+Each end's randomness comes from named streams of its own (``sim/streams.py``): the pointing
+sample's noise, the fading, a quadrant detector's four draws; the receiver's are
+``channel.noise``, ``channel.fading``, ``channel.quadrant_noise``, the transmitter's the same
+under ``uplink.``, so a scenario without a transmitter's end draws what it would with one.
+
+Units: the tracker and controllers work in degrees and control periods; the gimbal gets rad/s:
+omega = x3 (deg/period) * (pi/180) / period_s.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from uwoc_mj.optics.channel import Channel, ChannelIds, Measurement
+from uwoc_mj.optics.link import DARK, Verdict
+from uwoc_mj.optics.turbulence import lognormal_fading
+from uwoc_mj.scenario import Scenario
+from uwoc_mj.shapes import DEG
+from uwoc_mj.sim.gimbal import Servo, compensates, send
+from uwoc_mj.sim.hardware import LightPath, channel_of
+from uwoc_mj.sim.pointing import PointingConfig, build_pointing
+from uwoc_mj.sim.servo_command import ServoCommand, send_first, send_second
+from uwoc_mj.sim.streams import Streams
+from uwoc_mj.sim.trace import COL, COLUMN, write_measurement, write_pointing
+from uwoc_mj.sim.transceiver import GimbalIds, gimbal_ids, uplink_ids
+from uwoc_mj.tracking.readings import Reading
+
+__all__ = ["End", "EndConfig", "eq6_rates", "in_view_of", "link_state", "write_link"]
+
+
+@dataclass(frozen=True)
+class EndConfig:
+    """One end's configuration: ``role`` ("receiver", "transmitter"); ``streams``, the prefix
+    of its random streams' names; ``light``, what its pointing detector receives, and
+    ``data_light`` its data detector's when that is other light (``sim/hardware.py``);
+    ``judges_link``: it writes the data link's columns; ``pointing``: its tracker and
+    controllers on its servos (None: a fixed end); ``compensates``: its command path
+    compensates the servo (``sim/gimbal.py``); ``in_view_sigmas``: how far above its noise
+    floor the emitter is in view; the control ``period_s`` and the channel's turbulence."""
+
+    role: str
+    streams: str
+    light: LightPath
+    data_light: LightPath | None
+    judges_link: bool
+    pointing: PointingConfig | None
+    compensates: bool
+    in_view_sigmas: float
+    period_s: float
+    scintillation_index: float
+    coherence_time_s: float
+
+    @classmethod
+    def receiver(cls, s: Scenario) -> EndConfig:
+        """The receiver's end of scenario ``s``: ``[receiver]`` with its gimbal, pointing on
+        the transmitter's beacon or beam."""
+        beacon = s.topology.uses_beacons
+        return cls._of(s, "receiver", "", light=LightPath.of(s, beacon=beacon),
+                       data_light=LightPath.of(s) if beacon else None, judges_link=True,
+                       gimbal=s.receiver.gimbal)
+
+    @classmethod
+    def transmitter(cls, s: Scenario) -> EndConfig:
+        """The transmitter's end of scenario ``s``: its transceiver sees the receiver's beacon
+        or beam through a copy of the receiver's optics; ``[transmitter.gimbal]`` steers it
+        with ``transmitter.steering = "gimbal"``; it judges the uplink in a duplex link."""
+        t = s.topology
+        beacon = t.uses_beacons
+        return cls._of(s, "transmitter", "uplink.", light=LightPath.of(s, beacon=beacon),
+                       data_light=LightPath.of(s) if beacon and t.duplex else None,
+                       judges_link=t.duplex,
+                       gimbal=s.transmitter.gimbal if t.tx_steered else None)
+
+    @classmethod
+    def _of(cls, s: Scenario, role: str, streams: str, *, light, data_light, judges_link,
+            gimbal) -> EndConfig:
+        return cls(role=role, streams=streams, light=light, data_light=data_light,
+                   judges_link=judges_link,
+                   pointing=None if gimbal is None else PointingConfig.of(s, gimbal),
+                   compensates=gimbal is not None and compensates(gimbal, s.estimator),
+                   in_view_sigmas=s.metrics.in_view_sigmas, period_s=s.controller.period_s,
+                   scintillation_index=s.channel.scintillation_index,
+                   coherence_time_s=s.channel.coherence_time_s)
+
+
+def eq6_rates(servo: Servo, rate_deg: list[float], u_prev: Sequence[float], limit_deg: float,
+              to_rad_s: float) -> tuple[list[float], list[float]]:
+    """Eq. 6's rate over the coming period per axis: the last one plus u_{k-1}, saturated like
+    the motor and, for a servo that takes whole velocity units, rounded to one. Updates
+    ``rate_deg`` (deg per period) in place; returns the rate commands (rad/s, two axes) and
+    the u that was applied (the change of the rate sent)."""
+    rate_cmd = [0.0, 0.0]
+    applied = list(u_prev)
+    for a in range(len(applied)):
+        wanted = rate_deg[a] + u_prev[a]
+        if servo.compensating:  # take-up and error feedback: the filter told the rate asked
+            limit = servo.max_units * servo.unit_deg if servo.quantised else limit_deg
+            if abs(wanted) > limit:
+                wanted = math.copysign(limit, wanted)
+            applied[a] = wanted - rate_deg[a]
+            rate_deg[a] = wanted
+            rate_cmd[a] = servo.compensated(a, wanted)[0]
+            continue
+        if servo.quantised:
+            n = servo.units(wanted)
+            sent = n * servo.unit_deg
+            applied[a] = sent - rate_deg[a]
+            rate_deg[a] = sent
+            rate_cmd[a] = n * servo.unit_rad_s
+            continue
+        if abs(wanted) > limit_deg:
+            clipped = math.copysign(limit_deg, wanted)
+            applied[a] = clipped - rate_deg[a]
+            wanted = clipped
+        rate_deg[a] = wanted
+        rate_cmd[a] = wanted * to_rad_s
+    return rate_cmd, applied
+
+
+def link_state(link, meas: Measurement, in_view: bool) -> tuple[int, Verdict]:
+    """(trace ``link_state`` code, the data link's verdict, ``optics.link.Link.judge``): up
+    when in view, not clipped and the OOK BER at the bit rate (averaged over any pointing
+    jitter) meets the target; else why not (``trace.LINK_STATES``). The verdict's rate is 0
+    when the link is down for any reason but the BER at the bit rate: the step carries the
+    fastest rate meeting the target whatever the bit rate."""
+    if not meas.los:
+        return 1, DARK
+    verdict = link.judge(meas.received_power_w, meas.distance_m, meas.theta_rad)
+    if not in_view:
+        state = 2
+    elif meas.saturated:
+        state = 4
+    elif not verdict.meets:
+        state = 3
+    else:
+        state = 0
+    if state in (2, 4):
+        verdict = verdict._replace(rate_bps=0.0)
+    return state, verdict
+
+
+def write_link(row: np.ndarray, c, state: int, verdict: Verdict) -> None:
+    """The data link's columns of one row (``c``: :data:`COL` or the uplink twins')."""
+    row[c.link_up] = float(state == 0)
+    row[c.link_state] = float(state)
+    row[c.rate_bps] = verdict.rate_bps
+    row[c.ber] = verdict.ber
+    row[c.ber_met_fraction] = verdict.met_fraction
+
+
+def in_view_of(channel: Channel, meas: Measurement, sigmas: float) -> bool:
+    """The detector sees the emitter above its own noise floor (the end can tell this)."""
+    return meas.los and meas.signal_v >= sigmas * channel.chain.noise_floor_v()
+
+
+class _Uplink:
+    """Indices of the uplink twins: ``UPLINK.v_d`` is ``uplink_v_d``'s."""
+
+    def __getattr__(self, name: str) -> int:
+        return COLUMN[f"uplink_{name}"]
+
+
+UPLINK = _Uplink()
+
+
+class End:
+    """One robot's end (module docstring) in a world: built by :meth:`receiver` and
+    :meth:`transmitter` from the scenario's :class:`EndConfig` for it."""
+
+    def __init__(self, config: EndConfig, model: mujoco.MjModel, data: mujoco.MjData,
+                 optics: ChannelIds, gimbal: GimbalIds | None, start_qpos: np.ndarray,
+                 steps_per_period: int, streams: Streams, n_ticks: int, columns,
+                 angle_columns: tuple[int, int] | None = None) -> None:
+        """``optics``: the ids its channels read; ``gimbal``: its gimbal's (None: fixed);
+        ``columns``: its trace columns by name (:data:`~uwoc_mj.sim.trace.COL` or
+        :data:`UPLINK`); ``angle_columns``: where its gimbal's joint angles (pan, tilt) go."""
+        self.config = config
+        self.period_s = period_s = config.period_s
+        self.in_view_sigmas = config.in_view_sigmas
+        self.columns, self._angle_columns = columns, angle_columns
+        self.channel = channel_of(model, data, optics, config.light)
+        #: The data detector when pointing and data use different light.
+        self.data_channel = (channel_of(model, data, optics, config.data_light)
+                             if config.data_light is not None else None)
+        self.link = (self.data_channel or self.channel).link
+        self._data, self._qpos, self._qvel, self._ctrl = data, data.qpos, data.qvel, data.ctrl
+        # Its own randomness: the pointing sample's noise, the fading, a quadrant detector's
+        # four draws.
+        name = config.streams
+        self.unit_noise = streams(f"{name}channel.noise").standard_normal(n_ticks)
+        self.fading = lognormal_fading(config.scintillation_index, config.coherence_time_s,
+                                       period_s, n_ticks, streams(f"{name}channel.fading"))
+        self.quadrant_noise = (
+            streams(f"{name}channel.quadrant_noise").standard_normal((n_ticks, 4))
+            if self.channel.quadrant else None)
+        self._zero_quadrants = np.zeros(4)
+        #: A callable ``action(end) -> u per axis`` that replaces this end's controllers.
+        self.action: Callable[[End], Sequence[float]] | None = None
+        p = config.pointing
+        self.gimbal = gimbal if p is not None else None
+        self.pointing = None
+        if self.gimbal is None:
+            return
+        g = self.gimbal
+        rate_limit = float(model.actuator_ctrlrange[g.act_pan, 1])
+        # The servos between the loop and the actuators: whole velocity units, the encoder's
+        # counts, backlash (sim/gimbal.py); with whole units the limit is the most that can
+        # be sent.
+        self.servo = Servo(p.gimbal, period_s, rate_limit, config.compensates)
+        # The Goal Velocities that make the servo's own loop move as eq. 6 says over each
+        # period, sent at the tick and half a period later (sim/servo_command.py).
+        self.servo_command = ServoCommand.for_gimbal(
+            model, start_qpos, g.velocity_loop, self.servo, steps_per_period, rate_limit)
+        if self.servo.quantised:
+            rate_limit = self.servo.rate_limit_rad_s
+        self.rate_limit_deg_per_period = rate_limit * period_s / DEG
+        # The tracker (estimator and its scan), one controller per axis, the search (pointing.py)
+        self.pointing = build_pointing(p, self.channel, self.rate_limit_deg_per_period)
+        self.tracker = self.pointing.tracker
+        self.two_axes = "tilt" in p.axes
+        self.min_signal_v = p.estimator.min_signal_v  # None: its noise floor's in-view level
+        # The filters are told the detector's variance at the estimated signal when the chain's
+        # noise depends on it, or when the estimator's R is unset (then that is all its R;
+        # each tracker adds what it models itself, e.g. the fading).
+        self.detector_noise = (self.channel.chain.signal_dependent_noise
+                               or getattr(p.estimator, "r_diag", ()) is None)
+        self._to_rad_s = DEG / period_s
+        self._act_rate = tuple(axis[:2] for axis in g.velocity_loop)  # both loop actuators
+        self._rate_dof = (g.pan_dof, g.tilt_dof)
+        self._act_scan = (g.act_scan_pan, g.act_scan_tilt)
+        self._scan_qpos = (g.scan_pan_qpos, g.scan_tilt_qpos)
+        self._gimbal_qpos = (g.pan_qpos, g.tilt_qpos)
+        self.n_axes = len(self.pointing.controllers)
+
+    @classmethod
+    def receiver(cls, world, streams: Streams, n_ticks: int) -> End:
+        """The receiver's end of ``world``'s scenario."""
+        m = world.model
+        return cls(EndConfig.receiver(world.scenario), m, world.data, world.ids,
+                   gimbal_ids(m, "rx"), world.start_qpos, world.steps_per_period, streams,
+                   n_ticks, COL)
+
+    @classmethod
+    def transmitter(cls, world, streams: Streams, n_ticks: int) -> End:
+        """The transmitter's end of ``world``'s scenario (a transceiver on its hull)."""
+        m = world.model
+        return cls(EndConfig.transmitter(world.scenario), m, world.data, uplink_ids(m),
+                   world.tx_gimbal, world.start_qpos, world.steps_per_period, streams,
+                   n_ticks, UPLINK, (COLUMN["tx_pan_rad"], COLUMN["tx_tilt_joint_rad"]))
+
+    @property
+    def controllers(self) -> list:
+        """One controller per axis (the supervisor's)."""
+        return self.pointing.controllers
+
+    # ---- what a caller may change ------------------------------------------------------
+    def use_tracker(self, tracker) -> None:
+        """Drive the gimbal with ``tracker`` (the trackers' interface); the controllers read
+        its ``axis_view``."""
+        self.pointing.rebuild(tracker=tracker)
+        self.tracker = tracker
+
+    def use_controllers(self, controllers: list) -> None:
+        """Close this end's loop with ``controllers``, one per axis."""
+        self.pointing.rebuild(controllers=controllers)
+
+    # ---- start ----------------------------------------------------------------------
+    def begin(self) -> None:
+        """Back to the start (after the world's reset; the caller runs ``mj_forward``)."""
+        self.channel.chain.reset()
+        if self.data_channel is not None:
+            self.data_channel.chain.reset()
+        if self.gimbal is None:
+            return
+        self.tracker.reset()
+        for controller in self.pointing.controllers:
+            controller.reset()
+        scan = self.tracker.scan_deg(0)
+        self._ctrl[self._act_scan[0]] = math.radians(scan[0])
+        self._ctrl[self._act_scan[1]] = math.radians(scan[1]) if self.two_axes else 0.0
+        self._u_prev = [0.0] * self.n_axes
+        self._rate_deg = [0.0, 0.0]
+        self.servo.reset()
+        pan, tilt = self.encoder_rad()
+        self._encoder_deg = (pan / DEG, tilt / DEG)
+        self.servo_command.begin((pan, tilt))
+        self.pointing.supervisor.begin()
+
+    def encoder_rad(self) -> tuple[float, float]:
+        """The gimbal's angles (pan, tilt) as its encoders read them (rad): in whole counts
+        of the servo's encoder, or exact without one (its ``gimbal``)."""
+        qpos, (pan, tilt), servo = self._qpos, self._gimbal_qpos, self.servo
+        if servo.count_rad:
+            return servo.encoder_rad(qpos[pan]), servo.encoder_rad(qpos[tilt])
+        return qpos[pan], qpos[tilt]
+
+    def send_second(self) -> None:
+        """Half a period after the tick: its servos' second Goal Velocities."""
+        if self.gimbal is not None:
+            send_second(self._ctrl, self.servo_command, self._act_rate)
+
+    # ---- the tick ---------------------------------------------------------------------
+    def tick(self, k: int, row: np.ndarray, timer=None) -> Measurement:
+        """Control period k: measure, track, command the gimbal, fill the row's columns of
+        this end; returns the pointing detector's measurement. ``timer`` (``uwoc-mj bench``)
+        times the parts "channel", "estimator" and "controller"."""
+        if timer is not None:
+            timer.start("channel")
+        quadrant = None if self.quadrant_noise is None else self.quadrant_noise[k]
+        meas = self.channel.measure(self.unit_noise[k], self.fading[k], quadrant)
+        if timer is not None:
+            timer.stop("channel")
+        # In view: the detector sees the emitter above its own noise floor (the end can tell
+        # this itself).
+        in_view = in_view_of(self.channel, meas, self.in_view_sigmas)
+        c = self.columns
+        write_measurement(row, c, meas)
+        row[c.in_view] = float(in_view)
+        row[c.saturated] = float(meas.saturated)
+        row[c.gain_v_a] = meas.gain_v_a
+        data, data_in_view = meas, in_view
+        if self.data_channel is not None:  # the beam, beside the beacon it points on
+            data = self.data_channel.measure(0.0, self.fading[k], None if quadrant is None
+                                             else self._zero_quadrants)
+            data_in_view = in_view_of(self.data_channel, data, self.in_view_sigmas)
+            row[c.received_power_w] = data.received_power_w
+            row[c.pointing_loss_db] = data.pointing_loss_db
+        if self.config.judges_link:
+            write_link(row, c, *link_state(self.link, data, data_in_view))
+        if self.gimbal is not None:
+            self._steer(k, row, meas, timer)
+        return meas
+
+    def _steer(self, k: int, row: np.ndarray, meas: Measurement, timer) -> None:
+        qpos, ctrl, qvel = self._qpos, self._ctrl, self._qvel
+        two = self.two_axes
+        psi_deg = [qpos[self._scan_qpos[0]] / DEG]
+        if two:
+            psi_deg.append(qpos[self._scan_qpos[1]] / DEG)
+        # Eq. 6: the rate over [k, k+1] is the last one plus u_{k-1}, saturated like the motor
+        # and, for a servo that takes whole velocity units, rounded to one; the filter is told
+        # the u that was applied (the change of the rate sent).
+        servo, to_rad_s = self.servo, self._to_rad_s
+        rate_cmd, applied = eq6_rates(servo, self._rate_deg, self._u_prev,
+                                      self.rate_limit_deg_per_period, to_rad_s)
+        # The tracker takes samples above the in-view level (or estimator.min_signal_v), and
+        # none that clipped.
+        view_v = self.in_view_sigmas * self.channel.chain.noise_floor_v()
+        threshold = view_v if self.min_signal_v is None else self.min_signal_v
+        updated = meas.v_d >= threshold and not meas.saturated
+        if timer is not None:
+            timer.start("estimator")
+        # The supervisor (tracking/supervisor.py) steps or coasts the tracker, and says what
+        # drives the gimbal: the controllers on the estimate, the search, or a hold.
+        extra = (self.channel.noise_variance(max(self.tracker.x[0], 0.0))
+                 if self.detector_noise else 0.0)
+        reading = self._reading(meas, psi_deg, extra)
+        supervisor = self.pointing.supervisor
+        decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
+                                  self._encoder_deg,
+                                  self.channel.noise_variance(max(meas.v_d, 0.0)),
+                                  meas.saturated)
+        x_hat = decided.x_hat
+        if timer is not None:
+            timer.stop("estimator")
+            timer.start("controller")
+        searching = supervisor.searching
+        if self.action is not None:
+            u = [float(v) for v in self.action(self)]
+        else:
+            u = supervisor.command(decided, self._rate_deg)
+        if timer is not None:
+            timer.stop("controller")
+        send(ctrl, servo, self._act_rate, rate_cmd, self._act_scan, supervisor.scan_deg(k + 1),
+             two)
+        dof = self._rate_dof
+        rates = (qvel[dof[0]], qvel[dof[1]])
+        send_first(ctrl, self.servo_command, self._act_rate, self.encoder_rad(), rates)
+        c = self.columns
+        write_pointing(row, c, x_hat, u, psi_deg, rate_cmd, rates, self.tracker.nis,
+                       updated, searching, two, to_rad_s)
+        row[c.lock_state] = supervisor.state
+        if self._angle_columns is not None:
+            row[self._angle_columns[0]] = qpos[self._gimbal_qpos[0]]
+            row[self._angle_columns[1]] = qpos[self._gimbal_qpos[1]]
+        self._u_prev = u
+
+    def _reading(self, meas: Measurement, psi_deg: list[float], extra: float) -> Reading:
+        """What the tracker is told: the sample, the scan, the gimbal's rate over the period
+        that just ended from its encoders (deg/period; this tick's angles kept for the next)."""
+        qpd = None
+        if self.channel.quadrant and math.isfinite(meas.qpd_pan):
+            qpd = (meas.qpd_pan, meas.qpd_tilt)
+        pan, tilt = self.encoder_rad()
+        now = (pan / DEG, tilt / DEG)
+        rate = (now[0] - self._encoder_deg[0], now[1] - self._encoder_deg[1])
+        self._encoder_deg = now
+        psi = (psi_deg[0], psi_deg[1] if self.two_axes else 0.0)
+        return Reading(v_d=meas.v_d, psi_deg=psi, gimbal_rate_deg=rate, qpd=qpd,
+                       extra_variance=extra)
