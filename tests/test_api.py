@@ -170,7 +170,7 @@ def test_a_users_estimator_plugs_in_behind_the_trackers_interface():
     from uwoc_mj.sim.world import World
 
     s = load_scenario("tracking_sway").with_(duration_s=6.0)
-    builtin = ClosedLoop(World(s), np.random.default_rng(0)).estimator
+    builtin = ClosedLoop(World(s), np.random.default_rng(0)).receiver.tracker
     calls = []
 
     class Mine:

@@ -131,7 +131,7 @@ def test_a_diverged_estimate_is_caught_and_the_link_is_fitted_again():
     from uwoc_mj.sim.world import World
 
     s = load_scenario("quadrant").with_(duration_s=12.0)
-    builtin = ClosedLoop(World(s), np.random.default_rng(0)).estimator
+    builtin = ClosedLoop(World(s), np.random.default_rng(0)).receiver.tracker
     ticks = []
 
     class Saboteur:

@@ -290,6 +290,16 @@ class End:
         """Close this end's loop with ``controllers``, one per axis."""
         self.pointing.rebuild(controllers=controllers)
 
+    @property
+    def rate_deg(self) -> tuple[float, ...]:
+        """The rate command in force over the current period, per axis (deg per period)."""
+        return tuple(self._rate_deg[: self.n_axes])
+
+    def revise(self, u: Sequence[float]) -> None:
+        """Replace the command u of the tick just done (one per axis), before the next tick
+        applies it."""
+        self._u_prev = list(u)
+
     # ---- start ----------------------------------------------------------------------
     def begin(self) -> None:
         """Back to the start (after the world's reset; the caller runs ``mj_forward``)."""

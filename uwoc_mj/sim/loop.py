@@ -186,7 +186,7 @@ class ClosedLoop:
     def gimbal_rate_deg(self) -> tuple[float, ...]:
         """The receiver's rate command in force over the current period, per axis (deg per
         period)."""
-        return tuple(self.receiver._rate_deg[: self.receiver.n_axes])
+        return self.receiver.rate_deg
 
     def revise_command(self, u: Sequence[float]) -> None:
         """Replace the command of the tick just done (and its trace row's u), before the next
@@ -195,7 +195,7 @@ class ClosedLoop:
         n = self.receiver.n_axes
         if len(u) != n:
             raise ValueError(f"expected {n} commands, got {len(u)}")
-        self.receiver._u_prev = u
+        self.receiver.revise(u)
         k = self.trace.rows - 1
         if k >= 0:
             row = self.trace.data[k]
