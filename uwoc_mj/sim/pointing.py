@@ -187,7 +187,8 @@ class PointingConfig:
     """What one end's pointing is built from: the scenario's tracker (``estimator``) and
     ``controller`` configs, the ``axes`` it points, its own ``gimbal``'s servo (the encoder's
     count), the channel's turbulence (for trackers told it) and ``scenario`` (its name, for
-    messages). Both ends run the scenario's tracker kind and controllers on their own servos."""
+    messages). Both ends run the scenario's tracker kind and controllers on the receiver's
+    ``axes``, each on its own servos."""
 
     scenario: str
     estimator: Any
