@@ -347,8 +347,9 @@ class End:
         if timer is not None:
             timer.stop("channel")
         # In view: the detector sees the emitter above its own noise floor (the end can tell
-        # this itself).
-        in_view = in_view_of(self.channel, meas, self.in_view_sigmas)
+        # this itself; in_view_of).
+        view_v = self.in_view_sigmas * self.channel.chain.noise_floor_v()
+        in_view = meas.los and meas.signal_v >= view_v
         c = self.columns
         write_measurement(row, c, meas)
         row[c.in_view] = float(in_view)
@@ -364,10 +365,11 @@ class End:
         if self.config.judges_link:
             write_link(row, c, *link_state(self.link, data, data_in_view))
         if self.gimbal is not None:
-            self._steer(k, row, meas, timer)
+            self._steer(k, row, meas, view_v, timer)
         return meas
 
-    def _steer(self, k: int, row: np.ndarray, meas: Measurement, timer) -> None:
+    def _steer(self, k: int, row: np.ndarray, meas: Measurement, view_v: float, timer
+               ) -> None:
         qpos, ctrl, qvel = self._qpos, self._ctrl, self._qvel
         two = self.two_axes
         psi_deg = [qpos[self._scan_qpos[0]] / DEG]
@@ -381,7 +383,6 @@ class End:
                                       self.rate_limit_deg_per_period, to_rad_s)
         # The tracker takes samples above the in-view level (or estimator.min_signal_v), and
         # none that clipped.
-        view_v = self.in_view_sigmas * self.channel.chain.noise_floor_v()
         threshold = view_v if self.min_signal_v is None else self.min_signal_v
         updated = meas.v_d >= threshold and not meas.saturated
         if timer is not None:
