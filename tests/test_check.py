@@ -73,7 +73,7 @@ def test_new_user_laser_link_is_refused_with_both_reasons(new_user, capsys):
     assert "backlash 0.25 deg is half the beam's 0.5 deg" in text
     assert "transmitter.gimbal.backlash_deg <= 0.125" in text
     assert "receiver.gimbal.backlash_deg <= 0.125" in text  # the uplink's beam, duplex
-    assert "focused spot" in text and "receiver.lens.spot_diameter_m >=" in text
+    assert "focused spot" in text and "receiver.spot_diameter_m >=" in text
     # The paper's chain (channel.model's default) scales the beacon to C_p's volts, and at
     # 9.55 m it stays below the in-view level: the run never sees the transmitter.
     assert "below the in-view level" in text and 'channel.model = "physical"' in text
@@ -91,7 +91,7 @@ def test_the_suggested_changes_make_the_new_users_link_pass(new_user):
                  .split("spot_diameter_m >= ")[1].split()[0])
     fixed = load(new_user).with_({"transmitter.gimbal.backlash_deg": 0.125,
                                   "receiver.gimbal.backlash_deg": 0.125,
-                                  "receiver.lens.spot_diameter_m": spot,
+                                  "receiver.spot_diameter_m": spot,
                                   "channel.model": "physical"})
     result = check(fixed.with_({"duration_s": 8.0}))
     assert result.feasible, result.verdict_lines()
@@ -223,9 +223,9 @@ def test_a_bearing_rate_the_field_of_view_cannot_follow_is_refused(new_user):
     """A lens with a 0.2 mm detector (half field of view 0.29 deg) at 4 m in the waves: the
     line of sight turns about 3 deg/s, 0.3 deg a period, more than a quarter of 0.29 deg."""
     s = load(new_user).with_({"duration_s": 8.0, "transmitter.position_m": [4.0, 0.0, 2.0],
-                              "receiver.lens.detector_diameter_m": 0.0002,
-                              "receiver.lens.spot_diameter_m": 0.00015})
+                              "receiver.detector_diameter_m": 0.0002,
+                              "receiver.spot_diameter_m": 0.00015})
     lines = [line for line in check(s).verdict_lines() if "exceeds what the field of view" in line]
     assert len(lines) == 2  # both ends point a detector
     assert "0.29 deg half-angle" in lines[0] and "controller.period_s" in lines[0]
-    assert "receiver.lens.detector_diameter_m" in lines[0]
+    assert "receiver.detector_diameter_m" in lines[0]

@@ -9,56 +9,63 @@ from uwoc_mj.cli import main
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.scenario import Scenario, from_dict
 
-# A kind's key beside its kind (flat) and in the kind's sub-table, with two values.
-TWICE = [
-    ("controller", {"kind": "lqr", "q_diag": [30.0, 1.0]}, "lqr", "q_diag", [5.0, 1.0]),
-    ("transmitter", {"beam": "gaussian", "divergence_deg": 1.0}, "gaussian", "divergence_deg",
-     2.0),
-    ("transmitter.drift", {"kind": "sway", "amplitude_m": [0.0, 0.1, 0.0]}, "sway",
-     "amplitude_m", [0.0, 0.2, 0.0]),
+# Spellings files once used, each refused naming the key and what to write instead.
+OLD_SPELLINGS = [
+    ({"controller": {"kind": "lqr", "lqr": {"r": 500.0}}}, "controller.lqr",
+     'write them in [controller], beside kind = "lqr" (r = 500.0)'),
+    ({"receiver": {"optics": "lens", "lens": {"focal_length_m": 0.03}}}, "receiver.lens",
+     'write them in [receiver], beside optics = "lens" (focal_length_m = 0.03)'),
+    ({"transmitter": {"drift": {"kind": "sway", "sway": {"period_s": 15.0}}}},
+     "transmitter.drift.sway",
+     'write them in [transmitter.drift], beside kind = "sway" (period_s = 15.0)'),
+    ({"controller": {"kind": "lqr", "p": {"gain": [0.2, 0.5]}}}, "controller.p",
+     'remove [controller.p], or set controller.kind = "p" and write its keys in [controller]'),
+    ({"receiver": {"bare": {"fov_deg": 40.0}, "optics": "lens"}}, "receiver.bare",
+     'remove [receiver.bare], or set receiver.optics = "bare"'),
+    ({"transmitter": {"drift": "sway"}}, "transmitter.drift",
+     'write [transmitter.drift] with kind = "sway"'),
+    ({"receiver": {"detector": "apd"}}, "receiver.detector",
+     'write [receiver.detector] with kind = "apd"'),
+    ({"channel": {"led_power_w": 0.2}}, "channel.led_power_w",
+     "write transmitter.optical_power_w"),
+    ({"metrics": {"link_threshold_v": 0.5}}, "metrics.link_threshold_v",
+     "write metrics.in_view_sigmas"),
+    # a key of another kind, at its default, as resolved files of old versions listed them
+    ({"receiver": {"optics": "lens", "fov_deg": 60.0}}, "receiver.fov_deg",
+     'expected only with receiver.optics = "bare"'),
+    ({"channel": {"model": "physical", "noise_variance": 0.001}}, "channel.noise_variance",
+     'expected only with channel.model = "paper"'),
 ]
 
 
-def _table(section: str, flat: dict, kind: str, key: str, value, flat_first: bool) -> dict:
-    """``[section]`` holding ``flat`` and ``[section.kind] key = value``, in either order."""
-    inner = dict(flat) | {kind: {key: value}} if flat_first else (
-        {k: v for k, v in flat.items() if k != key} | {kind: {key: value}, key: flat[key]})
-    parts = section.split(".")
-    table = inner
-    for part in reversed(parts):
-        table = {part: table}
-    return table
-
-
-@pytest.mark.parametrize("flat_first", [True, False])
-@pytest.mark.parametrize(("section", "flat", "kind", "key", "value"), TWICE)
-def test_a_key_given_flat_and_in_its_kinds_table_is_refused_in_either_order(
-        section, flat, kind, key, value, flat_first):
-    table = _table(section, flat, kind, key, value, flat_first)
+@pytest.mark.parametrize(("table", "key", "instead"), OLD_SPELLINGS)
+def test_an_old_spelling_is_refused_naming_the_key_and_what_to_write(table, key, instead):
     with pytest.raises(UserInputError) as error:
         from_dict(table, "s.toml")
     text = str(error.value)
-    assert text.startswith("s.toml: ")
-    assert f"{section}.{key}" in text and f"{section}.{kind}.{key}" in text
-    assert "given twice" in text
+    assert text.startswith(f"s.toml: {key}: "), text
+    assert instead in text, text
 
 
-@pytest.mark.parametrize(("section", "flat", "kind", "key", "value"), TWICE)
-def test_the_same_value_in_both_spellings_is_one_value(section, flat, kind, key, value):
-    for flat_first in (True, False):
-        table = _table(section, flat, kind, key, flat[key], flat_first)
-        from_dict(table, "s.toml")
-
-
-def test_a_key_given_twice_exits_2_from_the_command_line(tmp_path, capsys):
-    path = tmp_path / "s.toml"
-    path.write_text('[controller]\nkind = "lqr"\nq_diag = [30.0, 1.0]\n'
-                    '[controller.lqr]\nq_diag = [5.0, 1.0]\n')
+def test_an_old_resolved_scenario_exits_2_naming_the_file_key_and_replacement(tmp_path,
+                                                                                capsys):
+    path = tmp_path / "scenario.toml"
+    path.write_text('duration_s = 0.5\n[controller]\nkind = "lqr"\nperiod_s = 0.1\n'
+                    '[controller.lqr]\nq_diag = [30.0, 1.0]\nr = 1000.0\n')
     assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err
-    assert "controller.q_diag" in err and "controller.lqr.q_diag" in err
+    assert f"{path}: controller.lqr: " in err
+    assert 'write them in [controller], beside kind = "lqr" (q_diag = [30.0, 1.0], r = 1000.0)' \
+        in err
     assert "Traceback" not in err
     assert not (tmp_path / "r").exists()
+
+
+def test_the_new_spelling_reads_what_the_old_one_meant():
+    flat = from_dict({"controller": {"kind": "lqr", "q_diag": [30.0, 1.0], "r": 1000.0}})
+    assert flat.controller.q_diag == (30.0, 1.0) and flat.controller.r == 1000.0
+    assert from_dict({"transmitter": {"drift": {"kind": "sway"}}}).transmitter.drift.kind == \
+        "sway"
 
 
 def _float_leaves_from_zero():

@@ -165,9 +165,9 @@ def test_every_in_range_weight_designs_a_stabilising_gain_or_is_refused_by_name(
     try:
         s = from_dict({"estimator": {"kind": kind}, "receiver": {
             "optics": "quadrant" if kind == "quadrant" else "bare"},
-            "controller": {"kind": controller, controller: table}}, "<fuzz>")
+            "controller": {"kind": controller, **table}}, "<fuzz>")
     except UserInputError as error:  # refused: the message names the controller's keys
-        assert f"controller.{controller}." in str(error)
+        assert any(f"controller.{key}" in str(error) for key in table), error
         return
     plant = PLANTS[kind]
     assert CONTROLLERS.of(s.controller) is CONTROLLERS[controller]
@@ -193,7 +193,7 @@ def test_a_target_motion_tracker_with_an_unweighted_pointing_error_runs(tmp_path
 
     path = tmp_path / "s.toml"
     path.write_text('name = "w"\nduration_s = 1.0\n[estimator]\nkind = "target_motion"\n'
-                    '[controller.lqr]\nq_diag = [0.0, 1.0]\nr = 10.0\n')
+                    '[controller]\nq_diag = [0.0, 1.0]\nr = 10.0\n')
     assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 0
     assert "Traceback" not in capsys.readouterr().err
 
@@ -226,8 +226,8 @@ def test_weights_with_no_stabilising_gain_on_the_trackers_own_model_are_refused_
     monkeypatch.setattr(control, "_stabilising",
                         lambda A, *a: None if A.shape[0] > 2 else solve(A, *a))
     control._dlqr_gain.cache_clear()
-    with pytest.raises(UserInputError, match=r"controller.lqr.r: the LQR Riccati equation has "
+    with pytest.raises(UserInputError, match=r"controller.r: the LQR Riccati equation has "
                        r"no stabilising solution .*\(q_diag, r\)"):
         uwoc_mj.simulate("default", duration_s=0.5, overrides={
-            "estimator.kind": "target_motion", "controller.lqr.r": 7.0})
+            "estimator.kind": "target_motion", "controller.r": 7.0})
     control._dlqr_gain.cache_clear()

@@ -108,7 +108,7 @@ def test_apd_gain_helps_only_against_thermal_noise():
 def test_detector_kinds_build_their_photodetector():
     """detector = "apd" gives the S12023-10's gain and excess noise; "pin" is M = F = 1."""
     pin = build_link(scenario()).data_detector
-    apd = build_link(scenario(receiver={"detector": "apd"})).data_detector
+    apd = build_link(scenario(receiver={"detector": {"kind": "apd"}})).data_detector
     assert pin.apd_gain == 1.0 and pin.excess_noise_factor == 1.0
     assert apd.apd_gain == 100.0
     assert apd.excess_noise_factor == pytest.approx(100.0 ** 0.3)

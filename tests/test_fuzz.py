@@ -219,7 +219,7 @@ def _check_run(out: Path, path: Path, rc: int, err: str) -> None:
 @example(table={"duration_s": 0.5, "physics": {"timestep_s": 0.01}})
 @example(table={"duration_s": 0.5, "water": {"surface_z_m": 100.0},
                 "transmitter": {"drift": {"kind": "waves", "wave_period_s": 0.5}}})
-@example(table={"duration_s": 0.5, "controller": {"kind": "p", "p": {"gain": [1e3, 1e3]}}})
+@example(table={"duration_s": 0.5, "controller": {"kind": "p", "gain": [1e3, 1e3]}})
 @example(table={"duration_s": 0.5, "name": "😀"})
 @example(table={"duration_s": 0.5, "receiver": {"gimbal": {  # the servo's coarsest edges
     "velocity_unit_rad_s": 1.0, "encoder_counts_per_rev": 1, "backlash_deg": 5.0}}})

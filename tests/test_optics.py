@@ -268,7 +268,7 @@ def test_outage_fraction_and_throughput_follow_the_ber_at_the_target():
 
 
 def test_the_filter_is_told_the_rate_command_actually_applied_under_saturation():
-    world = World(scenario(duration_s=3.0, controller={"kind": "p", "p": {"gain": [3.0, 0.0]}},
+    world = World(scenario(duration_s=3.0, controller={"kind": "p", "gain": [3.0, 0.0]},
                            receiver={"initial_pan_deg": 20.0}, **STILL))
     loop = ClosedLoop(world, np.random.default_rng(0))
     told = []

@@ -172,7 +172,7 @@ TOY_SCENARIO = {
     "receiver": {"optics": "pinhole", "gimbal": {"velocity_unit_rad_s": 0.0}},
     "channel": {"model": "ideal", "gain_v_m2": 400.0},
     "estimator": {"kind": "stare"},
-    "controller": {"kind": "nudge", "nudge": {"step_deg": 0.002}},
+    "controller": {"kind": "nudge", "step_deg": 0.002},
 }
 
 
@@ -216,7 +216,7 @@ def test_a_toy_kinds_keys_are_checked_written_and_documented(toys):
     s = scenario(**TOY_SCENARIO)
     text = dumps(s)
     assert 'beam = "uniform_cone"' in text and "cone_deg = 25.0" in text
-    assert "[controller.nudge]" in text and "step_deg = 0.002" in text
+    assert '[controller]\nkind = "nudge"' in text and "step_deg = 0.002" in text
     assert from_dict(tomllib.loads(text), "<again>") == s.resolved()
     with pytest.raises(UserInputError, match=r"transmitter.cone_deg: expected a value <= 80"):
         scenario(transmitter={"beam": "uniform_cone", "cone_deg": 90.0})
@@ -228,20 +228,24 @@ def test_a_toy_kinds_keys_are_checked_written_and_documented(toys):
     table = key_reference_markdown()
     for row in ("| `transmitter.cone_deg` | `20.0` | [1, 80] | uniform_cone: half-angle",
                 "| `receiver.fov_deg` | `bare: 60.0; pinhole: 40.0` |",
-                "`controller.nudge.step_deg`", "| `transmitter.drift.force_n` |"):
+                "`controller.step_deg`", "| `transmitter.drift.force_n` |"):
         assert row in table, row
     assert "`stare`" in table and "`ideal`" in table
 
 
-def test_kinds_change_through_dotted_keys_and_keep_their_settings(toys):
+def test_a_kind_changed_through_a_dotted_key_takes_its_own_defaults(toys):
+    """A scenario holds settings only for the kinds it uses: changing a kind drops the old
+    kind's keys, and the new kind takes its defaults or the values set beside it."""
     s = scenario(**TOY_SCENARIO)
     lqr = s.with_({"controller.kind": "lqr"})
     assert lqr.controller.kind == "lqr" and lqr.resolved().controller.r == 55.0  # the tracker's
     back = lqr.with_({"controller.kind": "nudge"})
-    assert back.controller == s.controller  # the nudge's settings were kept for it
-    gaussian = s.with_({"transmitter.beam": "gaussian"})
+    assert back.controller == type(s.controller)(period_s=s.controller.period_s)
+    gaussian = s.with_({"transmitter.beam": "gaussian", "transmitter.divergence_deg": 2.0})
     assert gaussian.transmitter.beam.kind == "gaussian"
-    assert gaussian.with_({"transmitter.beam": "uniform_cone"}).transmitter.beam.cone_deg == 25.0
+    assert gaussian.transmitter.beam.divergence_deg == 2.0
+    cone = gaussian.with_({"transmitter.beam": "uniform_cone"}).transmitter.beam
+    assert cone == type(s.transmitter.beam)()  # 20 deg, its default, not the 25 deg of before
 
 
 def test_a_name_the_registry_does_not_have_is_refused_with_the_choices():

@@ -364,9 +364,9 @@ def test_sweep_seeds_are_bounded_before_they_are_expanded(seeds, capsys):
 
 
 @pytest.mark.parametrize("text, key", [
-    ("[controller.lqr]\nr = 1e9\n", "controller.lqr.r"),
+    ("[controller]\nr = 1e9\n", "controller.r"),
     ("[channel]\ngain_v_m2 = 5e-324\n", "channel.gain_v_m2"),
-    ('[controller]\nkind = "p"\n[controller.p]\ngain = [1e9, 1e9]\n', "controller.p.gain[0]"),
+    ('[controller]\nkind = "p"\ngain = [1e9, 1e9]\n', "controller.gain[0]"),
     ("".join(f"[[obstacles]]\nposition_m = [2.5, {i}.0, 30.0]\n" for i in range(2200)),
      "obstacles"),
 ])
@@ -385,7 +385,7 @@ def test_lqr_gains_the_riccati_equation_cannot_solve_are_refused(monkeypatch):
     _lqr_check(0.0, 1.0, 1e-300)  # so do the extremes (tests/test_control.py: all of them)
     monkeypatch.setattr(control, "_stabilising", lambda *a: None)  # a solver that never can
     control._dlqr_gain.cache_clear()
-    with pytest.raises(UserInputError, match="controller.lqr.r: the LQR Riccati equation has "
+    with pytest.raises(UserInputError, match="controller.r: the LQR Riccati equation has "
                        r"no stabilising solution .*\(q_diag, r\)"):
         _lqr_check(30.0, 1.0, 1e7)
     control._dlqr_gain.cache_clear()

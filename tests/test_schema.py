@@ -76,8 +76,12 @@ BAD = [
     {"water": {"current_m_s": [0.0, 9.0, 0.0]}},              # one element out of range
     {"water": {"preset": "muddy"}}, {"transmitter": {"drift": "swy"}},  # not a choice
     {"estimator": {"kind": "nope"}},
-    {"channel": {"led_power_w": 1.0}},                        # renamed
-    {"metrics": {"link_threshold_v": 0.6}},                   # retired, not its old default
+    {"channel": {"led_power_w": 1.0}},                        # replaced keys
+    {"metrics": {"link_threshold_v": 0.5}},                   # ... even at their old default
+    {"receiver": {"lens": {"focal_length_m": 0.03}}},          # a table named after a kind
+    {"receiver": {"optics": "lens", "fov_deg": 60.0}},        # another kind's key at its default
+    {"controller": {"kind": "p", "lqr": {"r": 500.0}}},        # settings for a kind not in use
+    {"transmitter": {"drift": "sway"}},                        # the kind's name alone
     {"obstacles": [{"half_size_m": [0.0, 0.1, 0.1]}]},        # an array of tables' element
     {"name": ""}, {"name": ".hidden"}, {"name": "a/b"}, {"name": " padded"},  # name rules
     {"name": "tab\tname"}, {"name": "line\n"}, {"name": "x" * 101}, {"name": "😀" * 51},
@@ -87,20 +91,18 @@ BAD = [
     {"transmitter": {"drift": {"kind": "path"}}},
     {"transmitter": {"drift": {"kind": "path", "waypoints_m": []}}},
     {"transmitter": {"drift": {"kind": "path", "path": {"speed_m_s": 0.1}}}},
+    {"transmitter": {"drift": {"kind": "path", "path": {"waypoints_m": [[5.0, 0.0, 2.0]]}}}},
     {"obstacles": [{}] * (sc.MAX_OCCLUDERS + 1)},             # the obstacle limit
 ]
 GOOD = [
     {"receiver": {"optics": "lens", "focal_length_m": 0.03}},  # the kind's key beside it
-    {"receiver": {"lens": {"focal_length_m": 0.03}}},          # ... or in its sub-table
-    {"controller": {"kind": "p", "lqr": {"r": 500.0}}},        # settings kept for a kind
-    {"transmitter": {"drift": "sway"}},                        # the kind alone
-    {"metrics": {"link_threshold_v": 0.5}},                    # retired, at its old default
+    {"controller": {"kind": "p", "gain": [0.2, 0.5]}},         # ... in the kind's own table
+    {"transmitter": {"drift": {"kind": "sway"}}},
     {"seed": 2**32 - 1, "duration_s": 1e6},                    # the ranges' edges
     {"seed": 2.0}, {"channel": {"model": "physical", "adc_bits": 12.0}},  # integers as 2.0
     {"name": "星" * 50}, {"name": "é" * 100}, {"name": "a b"},
     {"receiver": {"axes": ["tilt", "pan"]}},
     {"transmitter": {"drift": {"kind": "path", "waypoints_m": [[5.0, 0.0, 2.0]]}}},
-    {"transmitter": {"drift": {"kind": "path", "path": {"waypoints_m": [[5.0, 0.0, 2.0]]}}}},
     {"obstacles": [{}] * sc.MAX_OCCLUDERS},
 ]
 
@@ -139,8 +141,6 @@ def test_every_documented_key_is_in_the_schema_with_its_doc():
             if part.startswith("[["):
                 node = node["properties"][part.strip("[]")]["items"]
                 continue
-            if "anyOf" in node:  # a kind table that may also be the kind's name alone
-                node = next(s for s in node["anyOf"] if s.get("type") == "object")
             node = node["properties"][part]
         doc = leaf.meta.get("doc", "")
         assert doc in node.get("description", ""), leaf.key
@@ -161,10 +161,10 @@ def _has_nan(value) -> bool:
 def _per_key_accepts(table: dict) -> bool:
     """The loader without the checks that relate two values (a config's ``validate()``, the
     scenario's checks across tables): only each key's name, type, range and choices."""
-    with mock.patch.object(config, "_validate"), mock.patch.object(config, "validate_kind"):
+    with mock.patch.object(config, "check"):
         try:
-            scenario = config.build(sc.Scenario, sc._drop_retired(table, "<edit>"), "",
-                                    "<edit>", renamed=sc.RENAMED_KEYS, legacy=sc.LEGACY_KEYS)
+            sc._refuse_replaced(table, "<edit>")
+            scenario = config.build(sc.Scenario, table, "", "<edit>")
             sc._check_name(scenario.name, "<edit>")  # one key's rule, checked with the scenario
         except UserInputError:
             return False

@@ -9,16 +9,17 @@ The ground the scenario schema is made of; it knows no physics.
   naming the source and the dotted key.
 - A :class:`Registry` holds one family of alternatives (beams, receivers, trackers, ...): each
   kind is a class registered under its name, with its own ``Config`` dataclass. A field made
-  with :func:`kind_param` holds the config of one kind of a family. In a TOML table the kind
-  is named by a key (``receiver.optics = "lens"``, or ``kind`` in a table of its own such as
-  ``[transmitter.drift]``) and its keys sit beside it; they may also be written in a
-  sub-table named after the kind (``[receiver.lens]``), which is how a file keeps settings for
-  kinds it does not use now (a sweep over kinds picks them up). A key of another kind is an
-  error naming the kind it belongs to, unless it holds that kind's default (files written
-  before the key had an owner list every key).
-- :func:`to_table` and :func:`dumps_toml` write a config back as TOML that :func:`build` reads
-  to the same object; :func:`set_dotted` changes a table by dotted keys, kind changes
-  included; :func:`reference_rows` gives the documented key table.
+  with :func:`kind_param` holds the config of one kind of a family. A file writes a kind one
+  way: the key that names it, and the kind's keys beside it, either in the parent's table
+  (``[receiver] optics = "lens"``, ``focal_length_m = 0.03``) or in a table of the field's
+  own (``[transmitter.drift] kind = "sway"``, ``period_s = 15.0``). A key of another kind is
+  an error naming the kind it belongs to; a table named after a kind (the spelling files
+  once used) is an error saying where its keys go.
+- :func:`layout` is the one description of the configuration tree: each field of a config
+  class as a file writes it. Reading (:func:`build`), writing (:func:`to_table`, TOML that
+  :func:`build` reads to the same object), dotted changes (:func:`set_dotted`), the
+  documented key table (:func:`leaves`, :func:`reference_rows`) and the JSON Schema
+  (:func:`json_schema`) all follow it.
 """
 
 from __future__ import annotations
@@ -283,19 +284,15 @@ def load_plugins() -> dict[str, Plugin]:
     return found
 
 
-def kind_param(registry: Registry, default: str, *, table: bool = False, doc: str = "",
-               subtables: bool = False):
+def kind_param(registry: Registry, default: str, *, table: bool = False, doc: str = ""):
     """A field holding the config of one kind of ``registry`` (``default`` when not given).
 
-    ``table=False``: the field's name is the key that names the kind in the parent table, and
-    the kind's keys sit beside it (``[receiver] optics = "lens"``, ``focal_length_m = ...``).
-    ``table=True``: the field is a table of its own whose ``kind`` key names the kind
-    (``[transmitter.drift] kind = "sway"``; the name alone, ``drift = "none"``, is short for a
-    table with only ``kind``). Either way a kind's keys may also sit in a
-    sub-table named after it; ``subtables=True`` writes them so (``[controller.lqr]``).
+    ``table=False``: the field's name is the key that names the kind in the parent's table,
+    and the kind's keys sit beside it (``[receiver] optics = "lens"``, ``focal_length_m =
+    ...``). ``table=True``: the field is a table of its own whose ``kind`` key names the kind,
+    its keys beside it (``[transmitter.drift] kind = "sway"``, ``period_s = ...``).
     """
-    meta = {"registry": registry, "default_kind": default, "table": table, "doc": doc,
-            "subtables": subtables}
+    meta = {"registry": registry, "default_kind": default, "table": table, "doc": doc}
     return field(default_factory=lambda: registry.config(default)(), metadata=meta)
 
 
@@ -307,13 +304,101 @@ def is_kind_field(f: dataclasses.Field) -> bool:
 KIND_KEY = "kind"
 
 
-@dataclass(frozen=True)
-class Alternative:
-    """Settings a scenario holds for a kind it does not use now, from a sub-table
-    (``path`` = its dotted table, e.g. ``controller.p``): a sweep over kinds uses them."""
+# --------------------------------------------------------------------------- the tree
 
-    path: str
-    config: Any
+
+@dataclass(frozen=True)
+class Entry:
+    """One field of a config class as a file writes it, in one of four forms:
+
+    - ``"value"``: a key holding a value (a number, a string, an array; or an optional table,
+      ``Config | None``, that :func:`convert` builds);
+    - ``"table"``: a sub-table read as the dataclass ``typ``;
+    - ``"tables"``: an array of tables, each read as the dataclass ``element``;
+    - ``"kind"``: the config of one kind of ``registry``, named by ``kind_key``: in the
+      parent's table with the kind's keys beside it (``inline``), or in a table of its own.
+    """
+
+    name: str
+    form: str
+    typ: Any
+    meta: dict
+    default: Any
+    element: Any = None
+
+    @property
+    def registry(self) -> Registry:
+        return self.meta["registry"]
+
+    @property
+    def inline(self) -> bool:
+        return not self.meta["table"]
+
+    @property
+    def kind_key(self) -> str:
+        return self.name if self.inline else KIND_KEY
+
+    @property
+    def default_kind(self) -> str:
+        return self.meta["default_kind"]
+
+    def table_of(self, prefix: str) -> str:
+        """The dotted table that holds a kind's keys, for a parent table at ``prefix``."""
+        return prefix if self.inline else _dotted(prefix, self.name)
+
+
+@functools.cache
+def layout(cls) -> tuple[Entry, ...]:
+    """The fields of config class ``cls`` as a file writes them, in declaration order."""
+    hints = _hints(cls)
+    out = []
+    for f in dataclasses.fields(cls):
+        typ = hints[f.name]
+        element = None
+        if is_kind_field(f):
+            form = "kind"
+        elif _is_table_array(typ):
+            form, element = "tables", typing.get_args(typ)[0]
+        elif dataclasses.is_dataclass(typ):
+            form = "table"
+        else:
+            form = "value"
+        out.append(Entry(f.name, form, typ, dict(f.metadata), _default(f), element))
+    return tuple(out)
+
+
+@functools.cache
+def _hints(cls) -> dict:
+    """The class's resolved type hints (read only: shared by every call), resolved once."""
+    return typing.get_type_hints(cls)
+
+
+def _is_table_array(typ) -> bool:
+    if typing.get_origin(typ) is not tuple:
+        return False
+    args = typing.get_args(typ)
+    return len(args) == 2 and args[1] is Ellipsis and dataclasses.is_dataclass(args[0])
+
+
+def _default(f: dataclasses.Field):
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return dataclasses.MISSING
+
+
+def _family_keys(registry: Registry) -> dict[str, list[str]]:
+    """Every key of every kind of a family: key -> the kinds that have it."""
+    owners: dict[str, list[str]] = {}
+    for name in registry:
+        for e in layout(registry.config(name)):
+            owners.setdefault(e.name, []).append(name)
+    return owners
+
+
+def _dotted(prefix: str, key: str) -> str:
+    return f"{prefix}.{key}" if prefix else key
 
 
 # --------------------------------------------------------------------------- reading
@@ -324,7 +409,7 @@ def type_name(typ) -> str:
     if origin is tuple:
         args = typing.get_args(typ)
         if len(args) == 2 and args[1] is Ellipsis:
-            return "an array"
+            return "an array of tables" if dataclasses.is_dataclass(args[0]) else "an array"
         return f"an array of {len(args)} numbers"
     if dataclasses.is_dataclass(typ):
         return "a table"
@@ -420,139 +505,114 @@ def edit_distance(a: str, b: str) -> int:
     return previous[-1]
 
 
-def _dotted(prefix: str, key: str) -> str:
-    return f"{prefix}.{key}" if prefix else key
+def build(cls, table, prefix: str = "", where: str = "<config>"):
+    """Make dataclass ``cls`` from a TOML table, every value checked (see the module doc).
 
-
-@functools.cache
-def _hints(cls) -> dict:
-    """The class's resolved type hints (read only: shared by every call), resolved once."""
-    return typing.get_type_hints(cls)
-
-
-def _plain_fields(cls) -> dict[str, dataclasses.Field]:
-    return {f.name: f for f in dataclasses.fields(cls) if not is_kind_field(f)}
-
-
-@dataclass
-class _Reading:
-    """What one :func:`build` collects and consults on its way down."""
-
-    found: list  # Alternative settings met in sub-tables
-    renamed: dict[str, str]
-    legacy: frozenset[str]
-
-
-def build(cls, table, prefix: str = "", where: str = "<config>", *,
-          renamed: dict[str, str] | None = None, legacy: frozenset[str] = frozenset()):
-    """Make dataclass ``cls`` from a TOML table (every value checked, see the module doc).
-
-    ``prefix`` is the table's dotted key (errors name ``prefix.key``); ``renamed`` maps old
-    dotted keys to their new names (a file using one is refused with the new name);
-    ``legacy`` names the dotted keys that files written before their kind owned them list
-    for every kind: one of them beside another kind is accepted (and ignored) when it holds
-    its owner's default. A class with an ``alternatives`` field gets the settings of the
-    kinds not in use (sub-tables)."""
-    ctx = _Reading([], renamed or {}, frozenset(legacy))
-    obj = _build(cls, table, prefix, where, ctx)
-    if any(f.name == "alternatives" for f in dataclasses.fields(cls)):
-        obj = dataclasses.replace(obj, alternatives=tuple(ctx.found))
-    return obj
-
-
-def _build(cls, table, prefix: str, where: str, ctx: _Reading):
+    ``prefix`` is the table's dotted key (errors name ``prefix.key``), ``where`` its source."""
     if not isinstance(table, dict):
         raise UserInputError(f"{where}: {prefix}: expected a table, got {table!r}")
-    hints = _hints(cls)
-    plain = _plain_fields(cls)
+    entries = layout(cls)
     kwargs: dict[str, Any] = {}
     taken: set[str] = set()
-    for f in dataclasses.fields(cls):
-        if not is_kind_field(f):
+    for e in entries:
+        if e.form != "kind":
             continue
-        meta = f.metadata
-        if meta["table"]:
-            if f.name in table:
-                taken.add(f.name)
-                sub = table[f.name]
-                if isinstance(sub, str):  # the kind alone: detector = "apd"
-                    sub = {KIND_KEY: sub}
-                if not isinstance(sub, dict):
-                    raise UserInputError(f"{where}: {_dotted(prefix, f.name)}: expected a table "
-                                         f"(or the name of a {meta['registry'].family}), got "
-                                         f"{sub!r}")
-                kwargs[f.name] = _build_kind(meta, sub, _dotted(prefix, f.name), KIND_KEY,
-                                             where, ctx, set())
-        else:
-            kwargs[f.name], keys = _build_inline(meta, f.name, table, prefix, where, ctx,
-                                                 set(plain))
+        if e.inline:
+            kwargs[e.name], keys = _build_kind(e, table, prefix, where, entries)
             taken |= keys
+        elif e.name in table:
+            taken.add(e.name)
+            own = _dotted(prefix, e.name)
+            kwargs[e.name], _ = _build_kind(e, _kind_table(table[e.name], own, where), own,
+                                            where, ())
+    values = {e.name: e for e in entries if e.form != "kind"}
     for key, value in table.items():
         if key in taken:
             continue
-        dotted = _dotted(prefix, key)
-        if dotted in ctx.renamed:
-            raise UserInputError(f"{where}: {dotted}: this key is now {ctx.renamed[dotted]!r} "
-                                 "(same value and unit); rename it")
-        if key == "alternatives" or key not in plain:
-            known, owners = _known_keys(cls, table, prefix)
-            raise UserInputError(f"{where}: {dotted}: unknown key"
-                                 + _did_you_mean(key, known, prefix=(
-                                     prefix + "." if prefix else ""), owners=owners))
-        f = plain[key]
-        typ = hints[key]
-        if _is_table_array(typ):
-            kwargs[key] = _build_table_array(typ, value, dotted, where, ctx)
-        elif dataclasses.is_dataclass(typ):
-            kwargs[key] = _build(typ, value, dotted, where, ctx)
-        else:
-            kwargs[key] = convert(value, typ, dotted, where, dict(f.metadata))
+        if key not in values:
+            raise _unknown_key(entries, table, prefix, key, where)
+        e = values[key]
+        kwargs[key] = convert(value, e.typ, _dotted(prefix, key), where, e.meta)
     obj = cls(**kwargs)
-    _validate(obj, prefix, where)
+    check(obj, prefix, where)
     return obj
 
 
-def _is_table_array(typ) -> bool:
-    if typing.get_origin(typ) is not tuple:
-        return False
-    args = typing.get_args(typ)
-    return len(args) == 2 and args[1] is Ellipsis and dataclasses.is_dataclass(args[0])
+def _kind_table(value, dotted: str, where: str) -> dict:
+    if isinstance(value, str):  # the kind's name alone, as files once wrote it
+        raise UserInputError(f"{where}: {dotted}: expected a table, got the kind's name "
+                             f"alone: write [{dotted}] with {KIND_KEY} = {_written(value)}")
+    if not isinstance(value, dict):
+        raise UserInputError(f"{where}: {dotted}: expected a table, got {value!r}")
+    return value
 
 
-def _build_table_array(typ, value, dotted: str, where: str, ctx: _Reading):
-    element = typing.get_args(typ)[0]
-    if not isinstance(value, list):
-        raise UserInputError(f"{where}: {dotted}: expected an array of tables, got {value!r}")
-    return tuple(_build(element, item, f"{dotted}[{i}]", where, ctx)
-                 for i, item in enumerate(value))
+def _build_kind(e: Entry, node: dict, prefix: str, where: str,
+                parent: tuple[Entry, ...]) -> tuple[Any, set[str]]:
+    """One kind's config from ``node``, the table at ``prefix`` (the parent's for an inline
+    kind, whose other keys are the parent's ``parent`` entries): ``node[e.kind_key]`` names
+    the kind (absent: the field's default), its keys sit beside it. Returns the config and
+    the keys of ``node`` it read."""
+    registry = e.registry
+    kind_key = _dotted(prefix, e.kind_key)
+    kind = _kind_name(registry, node.get(e.kind_key, e.default_kind), kind_key, where)
+    config_cls = registry.config(kind)
+    own = {x.name for x in layout(config_cls)}
+    family = _family_keys(registry)
+    parents = {x.name for x in parent}
+    mine: dict[str, Any] = {}
+    for key, value in node.items():
+        if key == e.kind_key or key in parents:
+            continue
+        dotted = _dotted(prefix, key)
+        if key in own:
+            mine[key] = value
+        elif key in registry and isinstance(value, dict):
+            raise UserInputError(_kind_subtable(e, prefix, key, kind, value, where))
+        elif key in family:
+            _check_as_owner(registry, family[key][0], key, value, dotted, where)
+            raise UserInputError(
+                f"{where}: {dotted}: expected only with {kind_key} = {_quoted(family[key])}, "
+                f"got it with {kind_key} = \"{kind}\" (set {kind_key}, or remove the key)")
+        elif not e.inline:  # an inline kind leaves the table's other keys to the parent
+            raise UserInputError(
+                f"{where}: {dotted}: unknown key"
+                + _did_you_mean(key, [*family, e.kind_key], prefix=prefix + ".",
+                                owners=_owner_texts(family, kind, kind_key)))
+    read = set(mine) | ({e.kind_key} & set(node))
+    return build(config_cls, mine, prefix, where), read
 
 
-def _validate(obj, prefix: str, where: str) -> None:
-    check = getattr(obj, "validate", None)
-    if check is None:
-        return
-    try:
-        check()
-    except Invalid as error:
-        raise UserInputError(f"{where}: {_dotted(prefix, error.key)}: {error.expected}") from None
+def _kind_subtable(e: Entry, prefix: str, key: str, kind: str, value: dict, where: str) -> str:
+    """The error for a table named after a kind: its keys belong beside the kind's key."""
+    dotted, kind_key = _dotted(prefix, key), _dotted(prefix, e.kind_key)
+    table = f"[{prefix}]" if prefix else "the file's top level"
+    if key == kind:
+        keys = ", ".join(f"{k} = {_written(v)}" for k, v in value.items())
+        return (f"{where}: {dotted}: a kind's keys sit beside the key that names it, not in a "
+                f"table named after the kind: write them in {table}, beside {e.kind_key} = "
+                f"\"{kind}\"" + (f" ({keys})" if keys else ""))
+    return (f"{where}: {dotted}: a scenario holds settings only for the kinds it uses, and "
+            f"{kind_key} = \"{kind}\": remove [{dotted}], or set {kind_key} = \"{key}\" and "
+            f"write its keys in {table}")
 
 
-def _known_keys(cls, table: dict, prefix: str = "") -> tuple[list[str], dict[str, str]]:
-    """The keys a table of ``cls`` may hold, those of every kind of its inline families
-    included (for 'did you mean'), and for a key only other kinds have, whose it is."""
-    keys = [name for name in _plain_fields(cls) if name != "alternatives"]
+def _unknown_key(entries: tuple[Entry, ...], table: dict, prefix: str, key: str,
+                 where: str) -> UserInputError:
+    """An unknown key's error, suggesting the nearest key of the table or of any kind of its
+    inline families (and whose key it is, when not the kind in use's)."""
+    known: list[str] = []
     owners: dict[str, str] = {}
-    for f in dataclasses.fields(cls):
-        if is_kind_field(f):
-            registry = f.metadata["registry"]
-            keys.append(f.name)
-            if not f.metadata["table"]:
-                kind = table.get(f.name, f.metadata["default_kind"])
-                family = _family_keys(registry)
-                keys += list(family)
-                owners.update(_owner_texts(family, kind, _dotted(prefix, f.name)))
-                keys += list(registry.names())
-    return keys, owners
+    for e in entries:
+        known.append(e.name)
+        if e.form == "kind" and e.inline:
+            family = _family_keys(e.registry)
+            known += family
+            owners.update(_owner_texts(family, table.get(e.name, e.default_kind),
+                                       _dotted(prefix, e.name)))
+    return UserInputError(f"{where}: {_dotted(prefix, key)}: unknown key"
+                          + _did_you_mean(key, known, prefix=prefix + "." if prefix else "",
+                                          owners=owners))
 
 
 def _owner_texts(family: dict[str, list[str]], kind, kind_key: str) -> dict[str, str]:
@@ -561,8 +621,11 @@ def _owner_texts(family: dict[str, list[str]], kind, kind_key: str) -> dict[str,
             if kind not in kinds}
 
 
-def _kind_name(meta: dict, value, key: str, where: str) -> str:
-    registry: Registry = meta["registry"]
+def _quoted(names) -> str:
+    return " or ".join(f'"{n}"' for n in names)
+
+
+def _kind_name(registry: Registry, value, key: str, where: str) -> str:
     if not isinstance(value, str):
         raise UserInputError(f"{where}: {key}: expected a string, got {value!r}")
     if value not in registry:
@@ -572,99 +635,24 @@ def _kind_name(meta: dict, value, key: str, where: str) -> str:
     return value
 
 
-def _family_keys(registry: Registry) -> dict[str, list[str]]:
-    """Every key of every kind: key -> the kinds that have it."""
-    owners: dict[str, list[str]] = {}
-    for name in registry:
-        for f in dataclasses.fields(registry.config(name)):
-            owners.setdefault(f.name, []).append(name)
-    return owners
+def _check_as_owner(registry: Registry, kind: str, key: str, value, dotted: str,
+                    where: str) -> None:
+    """A key of another kind still gets its type and range checked: the most specific error
+    first."""
+    e = next(x for x in layout(registry.config(kind)) if x.name == key)
+    convert(value, e.typ, dotted, where, e.meta)
 
 
-def _build_inline(meta: dict, name: str, table: dict, prefix: str, where: str, ctx: _Reading,
-                  parent_keys: set[str]) -> tuple[Any, set[str]]:
-    """A kind named by ``table[name]`` whose keys sit in ``table`` (the parent's table)."""
-    registry: Registry = meta["registry"]
-    owners = _family_keys(registry)
-    mine = {key: value for key, value in table.items()
-            if key == name or (key in registry and isinstance(value, dict))
-            or (key in owners and key not in parent_keys)}
-    config = _build_kind(meta, mine, prefix, name, where, ctx, parent_keys)
-    return config, set(mine)
-
-
-def _quoted(names) -> str:
-    return " or ".join(f'"{n}"' for n in names)
-
-
-def _build_kind(meta: dict, table: dict, prefix: str, kind_key: str, where: str, ctx: _Reading,
-                parent_keys: set[str]):
-    """One kind's config from ``table``: ``table[kind_key]`` names the kind (default:
-    the field's), its keys flat or in a sub-table named after it; sub-tables of other kinds
-    become :class:`Alternative` settings; flat keys of other kinds are refused (unless legacy
-    and at their owner's default)."""
-    registry: Registry = meta["registry"]
-    key_of_kind = _dotted(prefix, kind_key)
-    kind = _kind_name(meta, table.get(kind_key, meta["default_kind"]), key_of_kind, where)
-    config_cls = registry.config(kind)
-    mine = {f.name: f for f in dataclasses.fields(config_cls)}
-    hints = _hints(config_cls)
-    owners = _family_keys(registry)
-    values: dict[str, tuple[Any, str]] = {}  # field -> (value, its dotted key)
-    for key, value in table.items():
-        if key == kind_key:
-            continue
-        dotted = _dotted(prefix, key)
-        if key in registry and isinstance(value, dict):
-            if key == kind:
-                for sub_key, sub_value in value.items():
-                    if sub_key not in mine:
-                        raise UserInputError(
-                            f"{where}: {dotted}.{sub_key}: unknown key for "
-                            f"{key_of_kind} = {kind!r}"
-                            + _did_you_mean(sub_key, mine, prefix=dotted + "."))
-                    _one_spelling(values, sub_key, sub_value, f"{dotted}.{sub_key}", where)
-                    values[sub_key] = (sub_value, f"{dotted}.{sub_key}")
-            else:
-                other = _build(registry.config(key), value, dotted, where, ctx)
-                if other != registry.config(key)():
-                    ctx.found.append(Alternative(dotted, other))
-            continue
-        if key in mine:
-            _one_spelling(values, key, value, dotted, where)
-            values.setdefault(key, (value, dotted))
-        elif key in owners:
-            _check_as_owner(registry, owners[key][0], key, value, dotted, where)
-            if not (dotted in ctx.legacy
-                    and _holds_a_default(registry, owners[key], key, value)):
-                raise UserInputError(
-                    f"{where}: {dotted}: expected only with {key_of_kind} = "
-                    f"{_quoted(owners[key])}, got it with {key_of_kind} = \"{kind}\" (set "
-                    f"{key_of_kind}, or keep the value for that kind in a "
-                    f"[{prefix + '.' if prefix else ''}{owners[key][0]}] table)")
-        else:
-            raise UserInputError(f"{where}: {dotted}: unknown key"
-                                 + _did_you_mean(key, [*mine, *owners, *parent_keys, kind_key],
-                                                 prefix=prefix + "." if prefix else "",
-                                                 owners=_owner_texts(owners, kind,
-                                                                     key_of_kind)))
-    kwargs = {key: convert(value, hints[key], dotted, where, dict(mine[key].metadata))
-              for key, (value, dotted) in values.items()}
-    config = config_cls(**kwargs)
-    validate_kind(config, meta, prefix, where)
-    return config
-
-
-def _one_spelling(values: dict[str, tuple[Any, str]], key: str, value, dotted: str,
-                  where: str) -> None:
-    """Refuse a kind's key met a second time (beside the kind and in its sub-table) with
-    another value, whichever of the two spellings comes first in the file."""
-    if key in values and values[key][0] != value:
-        first, spelled = values[key]
-        raise UserInputError(
-            f"{where}: {dotted}: given twice, as {spelled} = {_written(first)} and as "
-            f"{dotted} = {_written(value)}; expected one of the two spellings (or the same "
-            "value in both)")
+def check(obj, prefix: str, where: str) -> None:
+    """Run a config's ``validate()``, its :class:`Invalid` as a UserInputError naming the
+    dotted key."""
+    validate = getattr(obj, "validate", None)
+    if validate is None:
+        return
+    try:
+        validate()
+    except Invalid as error:
+        raise UserInputError(f"{where}: {_dotted(prefix, error.key)}: {error.expected}") from None
 
 
 def _written(value) -> str:
@@ -674,121 +662,36 @@ def _written(value) -> str:
         return repr(value)
 
 
-def validate_kind(config, meta: dict, prefix: str, where: str) -> None:
-    """Run a kind's ``validate()``, naming the key as a file writes it (in the kind's
-    sub-table for a family written with sub-tables)."""
-    check = getattr(config, "validate", None)
-    if check is None:
-        return
-    try:
-        check()
-    except Invalid as error:
-        key = error.key
-        if meta["subtables"] and key not in _common_fields(meta["registry"]):
-            key = f"{type(config).kind}.{key}"
-        raise UserInputError(f"{where}: {_dotted(prefix, key)}: {error.expected}") from None
-
-
-def kind_field(cls, name: str) -> dict:
-    """The metadata of ``cls``'s kind field ``name``."""
-    for f in dataclasses.fields(cls):
-        if f.name == name and is_kind_field(f):
-            return dict(f.metadata)
-    raise KeyError(name)
-
-
-def _check_as_owner(registry: Registry, kind: str, key: str, value, dotted: str,
-                    where: str) -> None:
-    """A key of another kind still gets its type and range checked: the most specific error
-    first."""
-    cls = registry.config(kind)
-    f = next(g for g in dataclasses.fields(cls) if g.name == key)
-    convert(value, _hints(cls)[key], dotted, where, dict(f.metadata))
-
-
-def _holds_a_default(registry: Registry, kinds: list[str], key: str, value) -> bool:
-    for name in kinds:
-        cls = registry.config(name)
-        f = next(g for g in dataclasses.fields(cls) if g.name == key)
-        try:
-            converted = convert(value, _hints(cls)[key], key, "", dict(f.metadata))
-        except UserInputError:
-            continue
-        if converted == _default(f):
-            return True
-    return False
-
-
-def _default(f: dataclasses.Field):
-    if f.default is not dataclasses.MISSING:
-        return f.default
-    if f.default_factory is not dataclasses.MISSING:
-        return f.default_factory()
-    return dataclasses.MISSING
-
-
 # --------------------------------------------------------------------------- writing
 
 
-def to_table(obj, *, sparse: bool = False, alternatives: bool = True) -> dict:
+def to_table(obj, *, sparse: bool = False) -> dict:
     """``obj`` as TOML-ready data (tuples as lists, None left out) that :func:`build` reads
     back to an equal object. ``sparse`` leaves out values equal to their defaults (so a
-    changed kind takes its own defaults); ``alternatives`` writes the settings kept for kinds
-    not in use."""
-    out = _table(obj, sparse)
-    if alternatives:
-        for alt in getattr(obj, "alternatives", ()):
-            node = out
-            for part in alt.path.split("."):
-                node = node.setdefault(part, {})
-            node.update(_table(alt.config, sparse))
-    return out
-
-
-def _table(obj, sparse: bool) -> dict:
+    changed kind takes its own defaults)."""
     out: dict[str, Any] = {}
-    for f in dataclasses.fields(obj):
-        if f.name == "alternatives":
-            continue
-        value = getattr(obj, f.name)
-        if is_kind_field(f):
-            meta = f.metadata
-            kind = type(value).kind
-            fields_ = _table(value, sparse)
-            if meta["table"]:
-                node = {KIND_KEY: kind}
-                out[f.name] = node
+    for e in layout(type(obj)):
+        value = getattr(obj, e.name)
+        if e.form == "kind":
+            keys = to_table(value, sparse=sparse)
+            if e.inline:
+                out[e.name] = type(value).kind
+                out.update(keys)
             else:
-                node = out
-                node[f.name] = kind
-            if meta["subtables"]:
-                common = _common_fields(meta["registry"])
-                node.update({k: v for k, v in fields_.items() if k in common})
-                own = {k: v for k, v in fields_.items() if k not in common}
-                if own:
-                    node[kind] = own
-            else:
-                node.update(fields_)
+                out[e.name] = {KIND_KEY: type(value).kind, **keys}
             continue
-        if value is None or (sparse and value == _default(f)):
+        if value is None or (sparse and value == e.default):
             continue
         written = plain(value)
-        if written == {}:  # a table whose every key is unset reads back the same absent
-            continue
-        out[f.name] = written
+        if written != {}:  # a table whose every key is unset reads back the same absent
+            out[e.name] = written
     return out
-
-
-def _common_fields(registry: Registry) -> set[str]:
-    """Fields every kind of the family has (a shared base), written beside the kind key."""
-    sets = [{f.name for f in dataclasses.fields(registry.config(n))} for n in registry]
-    return set.intersection(*sets) if sets else set()
 
 
 def plain(value):
     """Tuples (nested) as lists, dataclasses as tables, numpy values as Python ones."""
     if dataclasses.is_dataclass(value):
-        return _table(value, False)
+        return to_table(value)
     if isinstance(value, (tuple, list)):
         return [plain(v) for v in value]
     if hasattr(value, "tolist"):
@@ -863,54 +766,31 @@ def dumps_toml(table: dict, header: tuple[str, ...] = ()) -> str:
 
 def set_dotted(cls, table: dict, values: dict, where: str) -> dict:
     """A copy of ``table`` (for dataclass ``cls``) with dotted keys set
-    (``{"water.preset": "clear_ocean", "seed": 3}``). Setting a key that names a kind moves
-    the keys of the kind it replaces that the new kind does not have into that kind's
-    sub-table, so they are kept for it and not read as the new kind's. A value of None
-    unsets the key (its default, as if the file did not name it)."""
+    (``{"water.preset": "clear_ocean", "seed": 3}``). Setting a key that names a kind drops
+    the keys of the kind it replaces that the new kind does not have. A value of None unsets
+    the key (its default, as if the file did not name it)."""
     out = _deep_copy(table)
     for dotted, value in values.items():
         if not isinstance(dotted, str) or not dotted:
             raise UserInputError(f"{where}: {dotted!r}: expected a dotted key such as "
                                  "'water.preset'")
-        parts = str(dotted).split(".")
-        node, node_cls = out, cls
+        parts = dotted.split(".")
+        node, owner = out, cls
         for depth, part in enumerate(parts[:-1]):
             child = node.setdefault(part, {})
             if not isinstance(child, dict):
                 raise UserInputError(f"{where}: {'.'.join(parts[:depth + 1])}: is not a "
                                      f"table, so {dotted!r} cannot be set")
-            node, node_cls = child, _child_class(node_cls, part, node)
+            node, owner = child, _child(owner, part)
         key = parts[-1]
         if value is None:
             node.pop(key, None)
             continue
-        meta = _kind_meta_at(node_cls, key, node)
-        if meta is not None:
-            _rehome(meta, node, key, value)
-        _drop_other_spelling(out, parts)
+        kind = _kind_entry(owner, key)
+        if kind is not None:
+            _drop_replaced_kind(kind, node, value)
         node[key] = plain(value)
     return out
-
-
-def _drop_other_spelling(table: dict, parts: list[str]) -> None:
-    """A key set by dotted name replaces its other spelling: a kind's key set in the kind's
-    sub-table (``receiver.lens.spot_diameter_m``) drops the flat one beside the kind
-    (``receiver.spot_diameter_m``), and a flat one drops the selected kind's sub-table's."""
-    *path, key = parts
-    nodes = [table]
-    for part in path:
-        nodes.append(nodes[-1].get(part) if isinstance(nodes[-1], dict) else None)
-    node = nodes[-1]
-    if not isinstance(node, dict):
-        return
-    parent = nodes[-2] if len(nodes) > 1 else None
-    selected = {v for v in parent.values() if isinstance(v, str)} if parent else set()
-    if path and path[-1] in selected and not isinstance(parent.get(key), dict):
-        parent.pop(key, None)
-    for kind in (v for v in node.values() if isinstance(v, str)):
-        sub = node.get(kind)
-        if isinstance(sub, dict) and not isinstance(sub.get(key), dict):
-            sub.pop(key, None)
 
 
 def _deep_copy(table):
@@ -921,52 +801,39 @@ def _deep_copy(table):
     return table
 
 
-def _child_class(cls, part: str, node: dict):
-    """The dataclass (or kind config class) that table ``node[part]`` is read as."""
-    if cls is None or not dataclasses.is_dataclass(cls):
+def _child(owner, part: str):
+    """What the table ``part`` of a table read as ``owner`` is read as: a config class, a
+    kind's own table (its :class:`Entry`), or None (not known)."""
+    if not (isinstance(owner, type) and dataclasses.is_dataclass(owner)):
         return None
-    for f in dataclasses.fields(cls):
-        if f.name == part:
-            if is_kind_field(f):
-                if f.metadata["table"]:
-                    return ("kind-table", f.metadata)
-                return None
-            typ = _hints(cls)[f.name]
-            return typ if dataclasses.is_dataclass(typ) else None
+    for e in layout(owner):
+        if e.name == part:
+            if e.form == "table":
+                return e.typ
+            if e.form == "kind" and not e.inline:
+                return e
     return None
 
 
-def _kind_meta_at(node_cls, key: str, node: dict) -> dict | None:
-    """The metadata of the kind field that ``node[key]`` names the kind of, if it does."""
-    if isinstance(node_cls, tuple):  # a kind's own table: its "kind" key
-        return node_cls[1] if key == KIND_KEY else None
-    if node_cls is None or not dataclasses.is_dataclass(node_cls):
+def _kind_entry(owner, key: str) -> Entry | None:
+    """The kind entry whose kind ``key`` names, in a table read as ``owner``."""
+    if isinstance(owner, Entry):
+        return owner if key == KIND_KEY else None
+    if not (isinstance(owner, type) and dataclasses.is_dataclass(owner)):
         return None
-    for f in dataclasses.fields(node_cls):
-        if f.name == key and is_kind_field(f) and not f.metadata["table"]:
-            return f.metadata
-    return None
+    return next((e for e in layout(owner) if e.name == key and e.form == "kind" and e.inline),
+                None)
 
 
-def _rehome(meta: dict, node: dict, key: str, new_kind) -> None:
-    registry: Registry = meta["registry"]
-    old_kind = node.get(key, meta["default_kind"])
+def _drop_replaced_kind(e: Entry, node: dict, new_kind) -> None:
+    old_kind = node.get(e.kind_key, e.default_kind)
+    registry = e.registry
     if old_kind == new_kind or old_kind not in registry or new_kind not in registry:
         return
-    common = _common_fields(registry)
-    old = {f.name for f in dataclasses.fields(registry.config(old_kind))} - common
-    new = {f.name for f in dataclasses.fields(registry.config(new_kind))}
-    keep = node.setdefault(old_kind, {}) if isinstance(node.get(old_kind, {}), dict) else None
-    if keep is None:
-        return
-    for name in sorted(old & set(node)):
-        if isinstance(node[name], dict) and name in registry:
-            continue
-        keep.setdefault(name, node[name])
-        if name not in new:
-            del node[name]
-    if not keep:
-        del node[old_kind]
+    new = {x.name for x in layout(registry.config(new_kind))}
+    for x in layout(registry.config(old_kind)):
+        if x.name not in new:
+            node.pop(x.name, None)
 
 
 # --------------------------------------------------------------------------- files
@@ -1029,62 +896,41 @@ def leaves(cls, prefix: str = "") -> list[Leaf]:
     """Every key of a config class, kinds' keys included, in declaration order: the
     documented key table and the fuzz tests read these."""
     out: list[Leaf] = []
-    hints = _hints(cls)
-    for f in dataclasses.fields(cls):
-        if f.name == "alternatives":
-            continue
-        dotted = f"{prefix}{f.name}"
-        typ = hints[f.name]
-        if is_kind_field(f):
-            out += _kind_leaves(f, prefix)
-        elif _is_table_array(typ):
-            out += leaves(typing.get_args(typ)[0], f"[[{dotted}]].")
-        elif dataclasses.is_dataclass(typ):
-            out += leaves(typ, f"{dotted}.")
+    for e in layout(cls):
+        dotted = f"{prefix}{e.name}"
+        if e.form == "kind":
+            out += _kind_leaves(e, prefix)
+        elif e.form == "tables":
+            out += leaves(e.element, f"[[{dotted}]].")
+        elif e.form == "table":
+            out += leaves(e.typ, f"{dotted}.")
         else:
-            out.append(Leaf(dotted, typ, dict(f.metadata), (((), _default(f)),)))
+            out.append(Leaf(dotted, e.typ, e.meta, (((), e.default),)))
     return out
 
 
-def _kind_leaves(f: dataclasses.Field, prefix: str) -> list[Leaf]:
-    meta = f.metadata
-    registry: Registry = meta["registry"]
-    base = f"{prefix}{f.name}." if meta["table"] else prefix
-    kind_key = f"{base}{KIND_KEY}" if meta["table"] else f"{prefix}{f.name}"
-    default = meta["default_kind"]
+def _kind_leaves(e: Entry, prefix: str) -> list[Leaf]:
+    registry = e.registry
+    base = prefix if e.inline else f"{prefix}{e.name}."
+    kind_key = f"{base}{e.kind_key}"
+    default = e.default_kind
     choices = (default, *(n for n in registry.names() if n != default))  # the default first
-    out = [Leaf(kind_key, str, {"doc": meta["doc"] or registry.doc, "choices": choices},
+    out = [Leaf(kind_key, str, {"doc": e.meta["doc"] or registry.doc, "choices": choices},
                 (((), default),), choices=choices)]
-    common = _common_fields(registry) if len(registry.names()) > 1 else set()
-    seen: dict[str, list] = {}
+    seen: dict[str, list[tuple[str, Entry]]] = {}
     for name in registry:
-        cls = registry.config(name)
-        hints = _hints(cls)
-        for g in dataclasses.fields(cls):
-            seen.setdefault(g.name, []).append((name, hints[g.name], dict(g.metadata),
-                                                _default(g)))
-    all_kinds = registry.names()
-    if meta["subtables"]:  # kind by kind, each in its sub-table; the shared keys beside "kind"
-        for key in [k for k in seen if k in common]:
-            name, typ, m, default = seen[key][0]
-            out.append(Leaf(f"{base}{key}", typ, m, (((), default),), (), kind_key))
-        for name in registry:
-            for key, entries in seen.items():
-                for kind, typ, m, default in entries:
-                    if kind == name and key not in common:
-                        out.append(Leaf(f"{base}{name}.{key}", typ, m, (((name,), default),),
-                                        (name,), kind_key))
-        return out
+        for x in layout(registry.config(name)):
+            seen.setdefault(x.name, []).append((name, x))
     for key, entries in seen.items():
-        kinds = tuple(e[0] for e in entries)
+        kinds = tuple(name for name, _ in entries)
         groups: dict[str, tuple[list[str], Any]] = {}
-        for name, _, _, default in entries:
-            groups.setdefault(repr(default), ([], default))[0].append(name)
+        for name, x in entries:
+            groups.setdefault(repr(x.default), ([], x.default))[0].append(name)
         defaults = tuple((tuple(names), value) for names, value in groups.values())
-        owners = () if set(kinds) == set(all_kinds) else kinds
-        out.append(Leaf(f"{base}{key}", entries[0][1], entries[0][2], defaults, owners,
-                        kind_key))
-        table = optional_table(entries[0][1])
+        owners = () if len(kinds) == len(registry.names()) else kinds
+        first = entries[0][1]
+        out.append(Leaf(f"{base}{key}", first.typ, first.meta, defaults, owners, kind_key))
+        table = optional_table(first.typ)
         if table is not None:  # an optional sub-table (absent: none): its keys too
             out += [dataclasses.replace(leaf, kinds=owners, kind_key=kind_key)
                     for leaf in leaves(table, f"{base}{key}.")]
@@ -1147,46 +993,32 @@ def reference_rows(cls) -> list[str]:
 _JSON_TYPES = {float: "number", int: "integer", str: "string", bool: "boolean"}
 
 
-def json_schema(cls, prefix: str = "", *, legacy: frozenset[str] = frozenset()) -> dict:
+def json_schema(cls, prefix: str = "") -> dict:
     """The JSON Schema (draft 2020-12) of a table that :func:`build` reads as ``cls``, from
     the same fields, ranges, choices, docs and registries as :func:`reference_rows`.
 
     Every table is closed (``additionalProperties: false``). A kind's keys are allowed beside
     the key that names it only for the kinds that have them (``if``/``then`` per kind; absent,
-    the kind is the field's default), and each kind has its sub-table. ``legacy`` keys beside
-    another kind are allowed holding their owners' default, as :func:`build` allows them.
-    What a schema cannot say, :func:`build` still checks: NaN (JSON has none), a config's
-    ``validate()``, a key given both beside its kind and in its sub-table with two values."""
-    hints = _hints(cls)
-    properties: dict[str, Any] = {}
+    the kind is the field's default). What a schema cannot say, :func:`build` still checks:
+    NaN (JSON has none) and a config's ``validate()``."""
+    entries = layout(cls)
+    properties = {e.name: _field_schema(e, _dotted(prefix, e.name))  # they win a clash
+                  for e in entries if e.form != "kind"}
     conditions: list[dict] = []
-    for f in dataclasses.fields(cls):  # the table's own keys first: they win a clash
-        if f.name != "alternatives" and not is_kind_field(f):
-            properties[f.name] = _field_schema(f, hints[f.name], _dotted(prefix, f.name),
-                                               legacy)
-    for f in dataclasses.fields(cls):
-        if not is_kind_field(f):
+    for e in entries:
+        if e.form != "kind":
             continue
-        dotted = _dotted(prefix, f.name)
-        if f.metadata["table"]:
-            keys, conds = _kind_schema(f.metadata, KIND_KEY, dotted, legacy)
-            table = _closed(keys, conds)
-            registry = f.metadata["registry"]
-            names = [n for n in keys[KIND_KEY]["enum"]  # a kind that needs keys needs a table
-                     if not _needed_fields(registry.config(n))]
-            properties[f.name] = {
-                "description": f.metadata["doc"] or f.metadata["registry"].doc,
-                "anyOf": [{"type": "string", "enum": names,
-                           "description": f"the {f.metadata['registry'].family} kind alone"},
-                          table]}
-        else:
-            keys, conds = _kind_schema(f.metadata, f.name, prefix, legacy)
-            clash = set(keys) & set(properties)
-            if clash:
-                raise TypeError(f"{cls.__name__}: the {f.metadata['registry'].family} keys "
-                                f"{sorted(clash)} clash with its other keys")
-            properties.update(keys)
-            conditions += conds
+        keys, conds = _kind_schema(e, e.table_of(prefix))
+        if not e.inline:
+            properties[e.name] = {"description": e.meta["doc"] or e.registry.doc,
+                                  **_closed(keys, conds)}
+            continue
+        clash = set(keys) & set(properties)
+        if clash:
+            raise TypeError(f"{cls.__name__}: the {e.registry.family} keys {sorted(clash)} "
+                            "clash with its other keys")
+        properties.update(keys)
+        conditions += conds
     return _closed(properties, conditions)
 
 
@@ -1198,43 +1030,38 @@ def _closed(properties: dict, conditions: list) -> dict:
     return schema
 
 
-def _field_schema(f: dataclasses.Field, typ, dotted: str, legacy: frozenset[str]) -> dict:
-    meta = dict(f.metadata)
-    schema = _value_schema(typ, meta, dotted, legacy)
-    doc = meta.get("doc", "")
-    default = _default(f)
-    if default is None and meta.get("unset"):
-        doc = f"{doc} (unset: {meta['unset']})" if doc else f"unset: {meta['unset']}"
+def _field_schema(e: Entry, dotted: str) -> dict:
+    schema = _value_schema(e.typ, e.meta, dotted)
+    doc = e.meta.get("doc", "")
+    if e.default is None and e.meta.get("unset"):
+        doc = f"{doc} (unset: {e.meta['unset']})" if doc else f"unset: {e.meta['unset']}"
     if doc:
         schema["description"] = doc
-    if default is not None and default is not dataclasses.MISSING and not (
-            dataclasses.is_dataclass(default)):
-        schema["default"] = plain(default)
+    if e.default is not None and e.default is not dataclasses.MISSING and not (
+            dataclasses.is_dataclass(e.default)):
+        schema["default"] = plain(e.default)
     return schema
 
 
-def _value_schema(typ, meta: dict, dotted: str, legacy: frozenset[str]) -> dict:
+def _value_schema(typ, meta: dict, dotted: str) -> dict:
     """The schema of one value of field type ``typ`` (as :func:`convert` reads it)."""
     if typing.get_origin(typ) in (typing.Union, types.UnionType):  # X | None: absent is None
         inner = [t for t in typing.get_args(typ) if t is not type(None)][0]
-        return _value_schema(inner, meta, dotted, legacy)
-    if _is_table_array(typ):
-        return {"type": "array",
-                "items": json_schema(typing.get_args(typ)[0], dotted, legacy=legacy)}
+        return _value_schema(inner, meta, dotted)
     if typing.get_origin(typ) is tuple:
         args = typing.get_args(typ)
         if len(args) == 2 and args[1] is Ellipsis:
-            schema = {"type": "array", "items": _value_schema(args[0], meta, dotted, legacy)}
+            schema = {"type": "array", "items": _value_schema(args[0], meta, dotted)}
             if meta.get("nonempty"):
                 schema["minItems"] = 1
             return schema
         schema = {"type": "array", "minItems": len(args), "maxItems": len(args)}
         if len(set(args)) == 1:  # [x, y, z]: one item schema, which every draft reads
-            return schema | {"items": _value_schema(args[0], meta, dotted, legacy)}
-        return schema | {"prefixItems": [_value_schema(t, meta, dotted, legacy) for t in args],
+            return schema | {"items": _value_schema(args[0], meta, dotted)}
+        return schema | {"prefixItems": [_value_schema(t, meta, dotted) for t in args],
                          "items": False}
     if dataclasses.is_dataclass(typ):
-        return json_schema(typ, dotted, legacy=legacy)
+        return json_schema(typ, dotted)
     if typ not in _JSON_TYPES:
         raise TypeError(f"unsupported config field type {typ!r} for {dotted}")
     schema: dict[str, Any] = {"type": _JSON_TYPES[typ]}
@@ -1249,68 +1076,45 @@ def _value_schema(typ, meta: dict, dotted: str, legacy: frozenset[str]) -> dict:
     return schema
 
 
-def _kind_schema(meta: dict, kind_key: str, prefix: str,
-                 legacy: frozenset[str]) -> tuple[dict, list]:
-    """The keys of a kind field's table (the key naming the kind, every kind's keys, a
-    sub-table per kind) and the conditions that allow each kind only its own keys."""
-    registry: Registry = meta["registry"]
-    default = meta["default_kind"]
-    names = [default, *(n for n in registry.names() if n != default)]
-    own: dict[str, dict[str, dict]] = {}
-    for name in names:
-        cls = registry.config(name)
-        hints = _hints(cls)
-        own[name] = {g.name: _field_schema(g, hints[g.name], _dotted(prefix, g.name), legacy)
-                     for g in dataclasses.fields(cls)}
-    keys: dict[str, Any] = {kind_key: {"type": "string", "enum": names, "default": default,
-                                       "description": meta["doc"] or registry.doc}}
+def _kind_schema(e: Entry, prefix: str) -> tuple[dict, list]:
+    """The keys of a kind field's table at ``prefix`` (the key naming the kind, every kind's
+    keys) and the conditions that allow each kind only its own keys."""
+    registry = e.registry
+    names = [e.default_kind, *(n for n in registry.names() if n != e.default_kind)]
+    own = {name: {x.name: _field_schema(x, _dotted(prefix, x.name))
+                  for x in layout(registry.config(name))} for name in names}
+    keys: dict[str, Any] = {e.kind_key: {"type": "string", "enum": names,
+                                         "default": e.default_kind,
+                                         "description": e.meta["doc"] or registry.doc}}
     owners: dict[str, list[str]] = {}
     for name in names:
         for key in own[name]:
             owners.setdefault(key, []).append(name)
     differ = set()
     for key, kinds in owners.items():
-        variants = {json.dumps(own[k][key], sort_keys=True): own[k][key] for k in kinds}
         first = own[kinds[0]][key]
-        if len(variants) == 1:
+        if len({json.dumps(own[k][key], sort_keys=True) for k in kinds}) == 1:
             keys[key] = dict(first)
         else:  # kinds differ on it (default, range): each kind's own in its condition
             differ.add(key)
             keys[key] = {"description": first.get("description", "")}
         if len(kinds) < len(names):  # as the key table says it: "lens, quadrant: ..."
             keys[key]["description"] = f"{', '.join(kinds)}: {first.get('description', '')}"
-    for name in names:
-        if name in keys:
-            raise TypeError(f"{registry.family} kind {name!r} is also the name of a key")
-        keys[name] = {"description": f"settings for {_dotted(prefix, kind_key)} = {name!r}"
-                      f" ({registry.summary(name)})", **_closed(own[name], [])}
     conditions = []
     for name in names:
-        when: dict[str, Any] = {"properties": {kind_key: {"const": name}}}
-        if name != default:
-            when["required"] = [kind_key]
-        then: dict[str, Any] = {key: own[name][key] for key in own[name] if key in differ}
-        needed = _needed_fields(registry.config(name))
-        for key, kinds in owners.items():
-            if name in kinds:
-                continue
-            dotted = _dotted(prefix, key)
-            held = [plain(_default(next(g for g in dataclasses.fields(registry.config(k))
-                                        if g.name == key))) for k in kinds]
-            held = [v for v in held if v is not None]
-            then[key] = ({"enum": held, "deprecated": True} if dotted in legacy and held
-                         else False)
+        when: dict[str, Any] = {"properties": {e.kind_key: {"const": name}}}
+        if name != e.default_kind:
+            when["required"] = [e.kind_key]
+        then = {key: own[name][key] for key in own[name] if key in differ}
+        then |= {key: False for key, kinds in owners.items() if name not in kinds}
         must: dict[str, Any] = {"properties": then}
-        if needed:  # given beside the kind or in its sub-table
-            must["allOf"] = [{"anyOf": [{"required": [key]},
-                                        {"required": [name],
-                                         "properties": {name: {"required": [key]}}}]}
-                             for key in needed]
+        needed = _needed_fields(registry.config(name))
+        if needed:
+            must["required"] = needed
         conditions.append({"if": when, "then": must})
     return keys, conditions
 
 
 def _needed_fields(cls) -> list[str]:
     """The fields of ``cls`` a table must give: a non-empty array whose default is empty."""
-    return [f.name for f in dataclasses.fields(cls)
-            if f.metadata.get("nonempty") and _default(f) == ()]
+    return [e.name for e in layout(cls) if e.meta.get("nonempty") and e.default == ()]

@@ -6,8 +6,9 @@ the estimator and controller, which keep the paper's units (degrees, one step pe
 period). :func:`load` validates everything before anything runs: unknown keys (with the
 nearest valid name), wrong types, out-of-range and non-finite values, and keys of a kind the
 scenario does not use raise :class:`~uwoc_mj.errors.UserInputError` naming the file and the
-dotted key. :func:`dumps` writes the resolved scenario, every default filled in, as TOML that
-:func:`load` reads back to the same object.
+dotted key; so do the keys and spellings files no longer take, each naming what to write
+instead (:data:`REPLACED_KEYS`). :func:`dumps` writes the resolved scenario, every default
+filled in, as TOML that :func:`load` reads back to the same object.
 
 The families of alternatives are registries of kinds, each kind with its own config
 (``uwoc_mj/config.py``): the transmitter's beam (``optics/beams.py``) and drift
@@ -23,24 +24,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from typing import Any, NamedTuple
 
 from uwoc_mj import config
-from uwoc_mj.config import (
-    Alternative,
-    Invalid,
-    build,
-    dumps_toml,
-    kind_field,
-    kind_param,
-    param,
-    set_dotted,
-    to_table,
-    validate_kind,
-)
+from uwoc_mj.config import Invalid, build, dumps_toml, kind_param, param, set_dotted, to_table
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.motion.drift import DRIFTS
 from uwoc_mj.motion.vehicles import VEHICLES
@@ -376,14 +366,12 @@ class Scenario:
     receiver: Receiver = param(Receiver())
     channel: ChannelConfig = param(ChannelConfig())
     estimator: Any = kind_param(TRACKERS, "paper", table=True)
-    controller: Any = kind_param(CONTROLLERS, "lqr", table=True, subtables=True)
+    controller: Any = kind_param(CONTROLLERS, "lqr", table=True)
     metrics: Metrics = param(Metrics())
     link: LinkConfig = param(LinkConfig())
     obstacles: tuple[Obstacle, ...] = param(())
     bubble_plumes: tuple[BubblePlume, ...] = param(())
     user_objects: UserObjects = param(UserObjects())
-    #: Settings kept for kinds the scenario does not use now (sub-tables of the file).
-    alternatives: tuple[Alternative, ...] = field(default=(), repr=False)
 
     @property
     def topology(self) -> Topology:
@@ -413,42 +401,24 @@ class Scenario:
 # --------------------------------------------------------------------------- loading
 
 
-#: Keys that moved: a file that still uses one is refused with the new name.
-RENAMED_KEYS = {"channel.led_power_w": "transmitter.optical_power_w"}
-#: Keys that went: (the default that older resolved files wrote, what replaces the key). A
-#: file holding that default reads as before (the key is dropped); another value is refused.
-RETIRED_KEYS = {
-    ("metrics", "link_threshold_v"): (0.5, "in view is now judged against the detector's own "
-                                      "noise: metrics.in_view_sigmas"),
+#: Keys that scenario files no longer take: each old dotted key, and what to write instead (a
+#: file that still uses one is refused with it).
+REPLACED_KEYS = {
+    "channel.led_power_w": "transmitter.optical_power_w (the same value and unit)",
+    "metrics.link_threshold_v": "metrics.in_view_sigmas (in view is judged against the "
+                                "detector's own noise, in standard deviations, not in volts)",
 }
 
 
-def _drop_retired(table: dict, where: str) -> dict:
-    table = dict(table)
-    for (section, key), (old_default, instead) in RETIRED_KEYS.items():
-        node = table.get(section)
+def _refuse_replaced(table: dict, where: str) -> None:
+    for old, instead in REPLACED_KEYS.items():
+        *path, key = old.split(".")
+        node = table
+        for part in path:
+            node = node.get(part) if isinstance(node, dict) else None
         if isinstance(node, dict) and key in node:
-            if node[key] != old_default:
-                raise UserInputError(f"{where}: {section}.{key}: this key is retired "
-                                     f"({instead}); remove it")
-            table[section] = {k: v for k, v in node.items() if k != key}
-    return table
-
-_DRIFT_KEYS = ("amplitude_m", "period_s", "stiffness_n_m", "damping_n_s_m",
-               "attitude_stiffness_n_m_rad", "attitude_damping_n_m_s_rad", "variation_m_s",
-               "variation_period_s", "sigma_n", "tau_s", "height_m", "wave_period_s",
-               "direction_deg", "waypoints_m", "speed_m_s", "loop", "max_thrust_n")
-#: Keys that resolved scenarios written before each kind owned its keys list whatever the
-#: kind, at their defaults: beside another kind they are accepted when they hold that
-#: default (and ignored), so the run folders of those versions still render.
-LEGACY_KEYS = frozenset((
-    "transmitter.half_power_angle_deg", "receiver.fov_deg",
-    *(f"channel.{k}" for k in ("noise_variance", "gain_v_m2", "noise_model",
-                               "transimpedance_v_a", "adc_bits", "adc_full_scale_v")),
-    *(f"transmitter.drift.{k}" for k in _DRIFT_KEYS),
-    *(f"estimator.{k}" for k in ("x0", "p0_diag", "q_diag", "r_diag", "fading",
-                                 "qpd_variance", "innovation_gate")),
-))
+            raise UserInputError(f"{where}: {old}: scenario files no longer take this key; "
+                                 f"write {instead}")
 
 
 #: Pairs of keys that say the same thing two ways: a file gives one of them, not both.
@@ -483,9 +453,9 @@ def from_dict(table: dict, where: str = "<scenario>") -> Scenario:
     """Build and check a scenario from a parsed TOML table; ``where`` names its source.
     Installed plugins' kinds are loaded first (``config.load_plugins``)."""
     config.load_plugins()
+    _refuse_replaced(table, where)
     _check_exclusive(table, where)
-    scenario = build(Scenario, _drop_retired(table, where), "", where, renamed=RENAMED_KEYS,
-                     legacy=LEGACY_KEYS)
+    scenario = build(Scenario, table, "", where)
     _check_consistency(scenario, where)
     return scenario
 
@@ -572,8 +542,7 @@ def _check_consistency(s: Scenario, where: str) -> None:
             f"{where}: obstacles: expected at most {MAX_OCCLUDERS} obstacles (MuJoCo's "
             f"collision arena), got {len(s.obstacles)}")
     # A controller designed with the tracker's own R must be designable too.
-    validate_kind(s.resolved().controller, kind_field(Scenario, "controller"), "controller",
-                  where)
+    config.check(s.resolved().controller, "controller", where)
 
 
 #: Most obstacles plus pooled bubbles: past about 2500 MuJoCo's collision pass runs out of
@@ -633,15 +602,12 @@ def kind_keys(cls: type | None = None, prefix: str = "") -> list[tuple[str, conf
     """(the dotted key that names the kind, its registry) of every kind field of the
     scenario's tables: ``("transmitter.beam", BEAMS)``, ``("estimator.kind", TRACKERS)``."""
     found = []
-    for f in dataclasses.fields(Scenario if cls is None else cls):
-        if config.is_kind_field(f):
-            key = prefix + f.name + ("." + config.KIND_KEY if f.metadata["table"] else "")
-            found.append((key, f.metadata["registry"]))
-            continue
-        default = (f.default_factory() if f.default_factory is not dataclasses.MISSING
-                   else f.default)
-        if dataclasses.is_dataclass(default):
-            found.extend(kind_keys(type(default), f"{prefix}{f.name}."))
+    for e in config.layout(Scenario if cls is None else cls):
+        if e.form == "kind":
+            found.append((prefix + (e.name if e.inline else f"{e.name}.{e.kind_key}"),
+                          e.registry))
+        elif e.form == "table":
+            found.extend(kind_keys(e.typ, f"{prefix}{e.name}."))
     return found
 
 
@@ -725,8 +691,8 @@ def read_table(path: str | Path) -> dict:
 def with_dotted(s: Scenario, values: dict, where: str = "overrides") -> Scenario:
     """``s`` with dotted keys set (``{"water.preset": "clear_ocean", "seed": 3}``), validated
     like file values: an unknown key or a bad value raises UserInputError naming it. Setting
-    a kind (``receiver.optics``, ``controller.kind``) keeps the old kind's settings for it and
-    takes the new kind's from the scenario's alternatives, else its defaults."""
+    a kind (``receiver.optics``, ``controller.kind``) drops the old kind's settings; the new
+    kind takes its defaults, or the values set beside it."""
     table = set_dotted(Scenario, _written(to_table(s, sparse=True)), values, where)
     return from_dict(table, where)
 
@@ -785,16 +751,11 @@ def json_schema(*, sweep: bool = False) -> dict:
     of the timestep, the robots 0.5 m apart, ...) are the loader's alone. Installed
     plugins' kinds are among the choices."""
     config.load_plugins()
-    schema = config.json_schema(Scenario, legacy=LEGACY_KEYS)
-    for (section, key), (old_default, instead) in RETIRED_KEYS.items():
-        schema["properties"][section]["properties"][key] = {
-            "const": old_default, "deprecated": True,
-            "description": f"retired ({instead}); accepted only at {old_default!r}"}
-    for old, new in RENAMED_KEYS.items():  # refused: additionalProperties is false
+    schema = config.json_schema(Scenario)
+    for old, instead in REPLACED_KEYS.items():  # refused: additionalProperties is false
         section, _, key = old.rpartition(".")
-        node = schema["properties"][section] if section else schema
-        node["properties"][key] = {"not": {}, "deprecated": True,
-                                   "description": f"renamed: now {new}"}
+        schema["properties"][section]["properties"][key] = {
+            "not": {}, "deprecated": True, "description": f"no longer taken: write {instead}"}
     for section, first, first_is, second, second_is in EXCLUSIVE_KEYS:
         schema["properties"][section]["allOf"].append(
             {"not": {"required": [first, second]},

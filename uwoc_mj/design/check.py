@@ -473,7 +473,7 @@ def _beam_key(s: Scenario) -> str:
 def _fov_keys(s: Scenario) -> str:
     optics = s.receiver.optics
     fields = {f.name for f in dataclasses.fields(optics)}
-    keys = [f"receiver.{optics.kind}.{k}" for k in ("fov_deg", "detector_diameter_m",
+    keys = [f"receiver.{k}" for k in ("fov_deg", "detector_diameter_m",
                                                     "focal_length_m") if k in fields]
     return " or ".join(keys) or "receiver.optics"
 
@@ -629,7 +629,7 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float) -> None:
     s, half_fov = ctx.s, ctx.half_fov_deg
     if TRACKERS.of(s.estimator).reads_qpd or flat_deg <= FLAT_TOP_FRACTION * half_fov:
         return
-    spot_key = f"receiver.{s.receiver.optics.kind}.spot_diameter_m"
+    spot_key = "receiver.spot_diameter_m"
     has_spot = hasattr(s.receiver.optics, "spot_diameter_m")
     needed = spot_for_slope_m(s.receiver.optics) if has_spot else None
     change = (f"{s.estimator.kind} needs {spot_key} >= {_up(needed):.3g} (a response with a "

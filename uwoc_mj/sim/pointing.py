@@ -203,7 +203,7 @@ def build_pointing(s: Scenario, channel: Channel, rate_limit_deg: float) -> Poin
     try:
         controllers = make_controllers(s.controller, AxisPlant.of(tracker), context.n_axes)
     except Invalid as error:  # weights with no stabilising gain on this tracker's model
-        raise UserInputError(f"{s.name}: controller.{s.controller.kind}.{error.key}: "
+        raise UserInputError(f"{s.name}: controller.{error.key}: "
                              f"{error.expected}") from None
     search = make_search(context) if e.search else None
     supervisor = make_supervisor(

@@ -389,8 +389,7 @@ def world_key(scenario: Scenario) -> str:
     and gains do not enter it."""
     neutral = dataclasses.replace(
         scenario, name="world", seed=0, duration_s=scenario.controller.period_s,
-        controller=CONTROLLERS.config("none")(period_s=scenario.controller.period_s),
-        alternatives=())
+        controller=CONTROLLERS.config("none")(period_s=scenario.controller.period_s))
     return dumps(neutral)
 
 

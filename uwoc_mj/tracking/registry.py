@@ -39,7 +39,7 @@ class TrackerContract(Protocol):
 
     #: The kind's keys: a frozen dataclass deriving from :class:`TrackerConfig`.
     Config: ClassVar[type]
-    #: R of LQR/LQI designed for it, when ``[controller.lqr] r`` is not given.
+    #: R of LQR/LQI designed for it, when ``controller.r`` is not given.
     default_lqr_r: ClassVar[float]
     #: Fraction of the LQR's feed-forward of the target's bearing acceleration applied.
     alpha_feedforward: ClassVar[float]
@@ -194,7 +194,7 @@ class TrackerKind:
     """The class attributes and class methods of :class:`TrackerContract`, with their
     defaults: a tracker kind subclasses it and writes the methods."""
 
-    #: R of LQR/LQI designed for it, when ``[controller.lqr] r`` is not given.
+    #: R of LQR/LQI designed for it, when ``controller.r`` is not given.
     default_lqr_r = DEFAULT_LQR_R
     #: Fraction of the LQR's feed-forward of the target's bearing acceleration applied.
     alpha_feedforward = 1.0
