@@ -388,13 +388,13 @@ def _default(f: dataclasses.Field):
     return dataclasses.MISSING
 
 
-def _family_keys(registry: Registry) -> dict[str, list[str]]:
-    """Every key of every kind of a family: key -> the kinds that have it."""
-    owners: dict[str, list[str]] = {}
+def family(registry: Registry) -> dict[str, dict[str, Entry]]:
+    """Every key of every kind of a family, in the kinds' order: key -> {kind: its entry}."""
+    keys: dict[str, dict[str, Entry]] = {}
     for name in registry:
         for e in layout(registry.config(name)):
-            owners.setdefault(e.name, []).append(name)
-    return owners
+            keys.setdefault(e.name, {})[name] = e
+    return keys
 
 
 def _dotted(prefix: str, key: str) -> str:
@@ -558,7 +558,7 @@ def _build_kind(e: Entry, node: dict, prefix: str, where: str,
     kind = _kind_name(registry, node.get(e.kind_key, e.default_kind), kind_key, where)
     config_cls = registry.config(kind)
     own = {x.name for x in layout(config_cls)}
-    family = _family_keys(registry)
+    keys = family(registry)
     parents = {x.name for x in parent}
     mine: dict[str, Any] = {}
     for key, value in node.items():
@@ -569,16 +569,17 @@ def _build_kind(e: Entry, node: dict, prefix: str, where: str,
             mine[key] = value
         elif key in registry and isinstance(value, dict):
             raise UserInputError(_kind_subtable(e, prefix, key, kind, value, where))
-        elif key in family:
-            _check_as_owner(registry, family[key][0], key, value, dotted, where)
+        elif key in keys:  # another kind's: its type and range first, the most specific
+            owner = next(iter(keys[key].values()))
+            convert(value, owner.typ, dotted, where, owner.meta)
             raise UserInputError(
-                f"{where}: {dotted}: expected only with {kind_key} = {_quoted(family[key])}, "
+                f"{where}: {dotted}: expected only with {kind_key} = {_quoted(keys[key])}, "
                 f"got it with {kind_key} = \"{kind}\" (set {kind_key}, or remove the key)")
         elif not e.inline:  # an inline kind leaves the table's other keys to the parent
             raise UserInputError(
                 f"{where}: {dotted}: unknown key"
-                + _did_you_mean(key, [*family, e.kind_key], prefix=prefix + ".",
-                                owners=_owner_texts(family, kind, kind_key)))
+                + _did_you_mean(key, [*keys, e.kind_key], prefix=prefix + ".",
+                                owners=_owner_texts(keys, kind, kind_key)))
     read = set(mine) | ({e.kind_key} & set(node))
     return build(config_cls, mine, prefix, where), read
 
@@ -606,18 +607,18 @@ def _unknown_key(entries: tuple[Entry, ...], table: dict, prefix: str, key: str,
     for e in entries:
         known.append(e.name)
         if e.form == "kind" and e.inline:
-            family = _family_keys(e.registry)
-            known += family
-            owners.update(_owner_texts(family, table.get(e.name, e.default_kind),
+            keys = family(e.registry)
+            known += keys
+            owners.update(_owner_texts(keys, table.get(e.name, e.default_kind),
                                        _dotted(prefix, e.name)))
     return UserInputError(f"{where}: {_dotted(prefix, key)}: unknown key"
                           + _did_you_mean(key, known, prefix=prefix + "." if prefix else "",
                                           owners=owners))
 
 
-def _owner_texts(family: dict[str, list[str]], kind, kind_key: str) -> dict[str, str]:
+def _owner_texts(keys: dict[str, dict], kind, kind_key: str) -> dict[str, str]:
     """For each key the kind in use lacks: 'kind_key = "a" or "b"' (its owners)."""
-    return {key: f"{kind_key} = {_quoted(kinds)}" for key, kinds in family.items()
+    return {key: f"{kind_key} = {_quoted(kinds)}" for key, kinds in keys.items()
             if kind not in kinds}
 
 
@@ -633,14 +634,6 @@ def _kind_name(registry: Registry, value, key: str, where: str) -> str:
                              f"{', '.join(map(repr, registry.names()))}, got {value!r}"
                              f"{_did_you_mean(value, registry.names(), quote=True)}")
     return value
-
-
-def _check_as_owner(registry: Registry, kind: str, key: str, value, dotted: str,
-                    where: str) -> None:
-    """A key of another kind still gets its type and range checked: the most specific error
-    first."""
-    e = next(x for x in layout(registry.config(kind)) if x.name == key)
-    convert(value, e.typ, dotted, where, e.meta)
 
 
 def check(obj, prefix: str, where: str) -> None:
@@ -917,18 +910,14 @@ def _kind_leaves(e: Entry, prefix: str) -> list[Leaf]:
     choices = (default, *(n for n in registry.names() if n != default))  # the default first
     out = [Leaf(kind_key, str, {"doc": e.meta["doc"] or registry.doc, "choices": choices},
                 (((), default),), choices=choices)]
-    seen: dict[str, list[tuple[str, Entry]]] = {}
-    for name in registry:
-        for x in layout(registry.config(name)):
-            seen.setdefault(x.name, []).append((name, x))
-    for key, entries in seen.items():
-        kinds = tuple(name for name, _ in entries)
+    for key, entries in family(registry).items():
+        kinds = tuple(entries)
         groups: dict[str, tuple[list[str], Any]] = {}
-        for name, x in entries:
+        for name, x in entries.items():
             groups.setdefault(repr(x.default), ([], x.default))[0].append(name)
         defaults = tuple((tuple(names), value) for names, value in groups.values())
         owners = () if len(kinds) == len(registry.names()) else kinds
-        first = entries[0][1]
+        first = next(iter(entries.values()))
         out.append(Leaf(f"{base}{key}", first.typ, first.meta, defaults, owners, kind_key))
         table = optional_table(first.typ)
         if table is not None:  # an optional sub-table (absent: none): its keys too
@@ -1081,19 +1070,15 @@ def _kind_schema(e: Entry, prefix: str) -> tuple[dict, list]:
     keys) and the conditions that allow each kind only its own keys."""
     registry = e.registry
     names = [e.default_kind, *(n for n in registry.names() if n != e.default_kind)]
-    own = {name: {x.name: _field_schema(x, _dotted(prefix, x.name))
-                  for x in layout(registry.config(name))} for name in names}
     keys: dict[str, Any] = {e.kind_key: {"type": "string", "enum": names,
                                          "default": e.default_kind,
                                          "description": e.meta["doc"] or registry.doc}}
-    owners: dict[str, list[str]] = {}
-    for name in names:
-        for key in own[name]:
-            owners.setdefault(key, []).append(name)
+    schemas = {key: {name: _field_schema(x, _dotted(prefix, key)) for name, x in kinds.items()}
+               for key, kinds in family(registry).items()}  # key -> {kind: its schema}
     differ = set()
-    for key, kinds in owners.items():
-        first = own[kinds[0]][key]
-        if len({json.dumps(own[k][key], sort_keys=True) for k in kinds}) == 1:
+    for key, kinds in schemas.items():
+        first = next(iter(kinds.values()))
+        if len({json.dumps(v, sort_keys=True) for v in kinds.values()}) == 1:
             keys[key] = dict(first)
         else:  # kinds differ on it (default, range): each kind's own in its condition
             differ.add(key)
@@ -1105,8 +1090,8 @@ def _kind_schema(e: Entry, prefix: str) -> tuple[dict, list]:
         when: dict[str, Any] = {"properties": {e.kind_key: {"const": name}}}
         if name != e.default_kind:
             when["required"] = [e.kind_key]
-        then = {key: own[name][key] for key in own[name] if key in differ}
-        then |= {key: False for key, kinds in owners.items() if name not in kinds}
+        then = {key: kinds[name] if name in kinds else False for key, kinds in schemas.items()
+                if key in differ or name not in kinds}
         must: dict[str, Any] = {"properties": then}
         needed = _needed_fields(registry.config(name))
         if needed:
