@@ -30,8 +30,8 @@ class PhysicsUnstable(RuntimeError):
         if loop:
             super().__init__(
                 f"the closed loop became unstable at t = {at:.3f} s ({what}); {kept}. Try "
-                "smaller controller gains ([controller.KIND]) or a better-matched estimator "
-                "([estimator])")
+                "smaller controller gains ([controller], beside kind) or a better-matched "
+                "estimator ([estimator])")
         else:
             super().__init__(
                 f"the physics became unstable at t = {at:.3f} s ({what}); {kept}. Try a "
