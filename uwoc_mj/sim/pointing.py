@@ -235,7 +235,7 @@ def build_pointing(p: PointingConfig, channel: Channel, rate_limit_deg: float) -
     try:
         controllers = make_controllers(p.controller, AxisPlant.of(tracker), context.n_axes)
     except Invalid as error:  # weights with no stabilising gain on this tracker's model
-        raise UserInputError(f"{p.scenario}: controller.{p.controller.kind}.{error.key}: "
+        raise UserInputError(f"{p.scenario}: controller.{error.key}: "
                              f"{error.expected}") from None
     search = make_search(context) if e.search else None
     supervisor = make_supervisor(
