@@ -99,6 +99,26 @@ def test_the_suggested_changes_make_the_new_users_link_pass(new_user):
     assert len(rates) == 2 and all(0.05 < r < 20 for r in rates)  # the waves move both ends
 
 
+def test_a_gimbal_that_compensates_its_backlash_is_not_refused_for_it(new_user):
+    """The belief tracker asks its servos for backlash take-up (``compensation = "auto"``):
+    the new user's link with it at both ends is refused for the focused spot alone, the key
+    to change named; with that spot (and the physical chain) it passes. The same link with
+    compensation off is refused for the backlash again."""
+    belief = load(new_user).with_({"estimator.kind": "belief", "channel.model": "physical"})
+    text = " ".join(check(belief, motion=False).verdict_lines())
+    assert "backlash" not in text
+    assert "focused spot" in text and "belief needs receiver.lens.spot_diameter_m >=" in text
+    spot = float(text.split("spot_diameter_m >= ")[1].split()[0])
+    assert check(belief.with_({"receiver.lens.spot_diameter_m": spot}), motion=False).feasible
+    off = belief.with_({"receiver.lens.spot_diameter_m": spot,
+                        "transmitter.gimbal.compensation": "off",
+                        "receiver.gimbal.compensation": "off"})
+    lines = check(off, motion=False).verdict_lines()
+    assert sum("backlash 0.25 deg is half the beam's 0.5 deg" in line for line in lines) == 2
+    table = check(belief, motion=False).pointing
+    assert "compensated" in str(table["receiver.gimbal: backlash (deg)"])
+
+
 @pytest.mark.parametrize(("name", "overrides"), [
     ("kekatos_budget", {}),
     ("kekatos_budget", {"receiver.initial_pan_deg": 12.0, "transmitter.aim_offset_deg": 7.0}),

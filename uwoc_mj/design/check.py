@@ -38,7 +38,10 @@ The rules behind the verdicts (each a module constant):
 - Backlash at most :data:`BACKLASH_BEAM_FRACTION` of the half-angle of a beam its gimbal
   aims: on every reversal the output shaft stays still while the motor takes up the play,
   and a tracker that integrates its error limit-cycles on the dead band (docs/duplex.md
-  measures what a 0.25 deg dead band does to a 0.5 deg beam).
+  measures what a 0.25 deg dead band does to a 0.5 deg beam). A gimbal whose command path
+  compensates it (``sim/gimbal.py``: the take-up on reversals, for a tracker kind that asks
+  for it or ``compensation = "on"``) has no dead band left to limit-cycle on: the rule is
+  not applied to it (docs/design.md measures the new user's link with it).
 - A tracker that reads the response's level (every kind that does not read a quadrant
   detector's differences: it scans and fits the response) needs a slope: the response may be
   flat (within :data:`FLAT_RESPONSE` of its peak) over at most :data:`FLAT_TOP_FRACTION` of
@@ -67,7 +70,7 @@ import numpy as np
 from uwoc_mj.errors import PhysicsUnstable, UserInputError
 from uwoc_mj.optics.receivers import make_receiver
 from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario, load
-from uwoc_mj.sim.gimbal import encoder_count_rad
+from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_end_channel, build_link
 from uwoc_mj.sim.pointing import tracker_context
 from uwoc_mj.sim.world import World
@@ -588,7 +591,9 @@ def _pointing_table(ctx: _Link, world: World) -> dict:
             f"{end}.gimbal: encoder count (deg)": math.degrees(encoder_count_rad(g)),
             f"{end}.gimbal: velocity unit (deg/s; deg a period)":
                 f"{unit_deg_s:.4g}; {unit_deg_s * period:.4g}",
-            f"{end}.gimbal: backlash (deg)": g.backlash_deg,
+            f"{end}.gimbal: backlash (deg)": (
+                f"{g.backlash_deg:g}; compensated (taken up on reversals)"
+                if g.backlash_deg and compensates(g, s.estimator) else g.backlash_deg),
             f"{end}.gimbal: servo pointing error bound (deg)": servo_error_deg(g, period),
         }
     pointing[_FASTEST_KEY] = FOV_FRACTION_PER_PERIOD * ctx.half_fov_deg / period
@@ -615,7 +620,7 @@ def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
         [("receiver", s.receiver.gimbal)] if ctx.duplex else [])
     limit = BACKLASH_BEAM_FRACTION * half_angle
     for end, g in beam_gimbals:
-        if g.backlash_deg > limit:
+        if g.backlash_deg > limit and not compensates(g, s.estimator):
             ratio = g.backlash_deg / half_angle
             share = "half" if abs(ratio - 0.5) < 0.01 else f"{ratio:.2f} of"
             verdicts.append(Verdict(
