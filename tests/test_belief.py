@@ -140,6 +140,103 @@ def test_the_likelihood_floor_keeps_an_unexplained_sample_from_deciding():
     assert ratio.max() / ratio.min() < 1.0 + 1.0 / OUTLIER
 
 
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_in_view_table_is_the_scan_circles_fraction_within_the_view(n_axes):
+    """f(r), the share of the scan's circle inside the in-view radius R with the gimbal's
+    axis r off the transmitter, against 20000 points of the circle counted by hand."""
+    tracker = BeliefTracker(n_axes=n_axes, half_fov_deg=HALF_FOV_DEG,
+                            response=gaussian_response, scan_reach_deg=5.0)
+    big_r = tracker.in_view_deg
+    # g = 0.1 at the Gaussian's sqrt(2 ln 10) widths (to the response table's step).
+    assert big_r == pytest.approx(RESPONSE_WIDTH_DEG * math.sqrt(2 * math.log(10)),
+                                  abs=1.0 / tracker._per_theta)
+    table = tracker._in_view_table(1.2)[0]
+    w = np.linspace(0.0, 2 * math.pi, 20000, endpoint=False)
+    r = np.sqrt(np.linspace(0.0, (big_r + 1.2) ** 2, table.size))  # even in r^2
+    for j in range(0, table.size, 9):
+        if n_axes == 1:
+            inside = np.abs(r[j] + 1.2 * np.cos(w)) < big_r
+        else:
+            inside = np.hypot(r[j] + 1.2 * np.cos(w), 1.2 * np.sin(w)) < big_r
+        assert table[j] == pytest.approx(float(np.mean(inside)), abs=2e-4)
+
+
+def _sharp_at(b_deg: float, std_deg: float) -> BeliefTracker:
+    """One axis, the gimbal at 0, no scan: a Gaussian belief at ``b_deg`` (in-view radius
+    3.22 deg)."""
+    tracker = BeliefTracker(n_axes=1, half_fov_deg=HALF_FOV_DEG, response=gaussian_response,
+                            scan_reach_deg=5.0, scan=False)
+    tracker.start_from(1.0, (-b_deg,), std_deg)
+    tracker._gaussian([b_deg], [std_deg], 0.0)
+    return tracker
+
+
+class _Fixed:
+    """A controller that always asks for ``u``."""
+
+    def __init__(self, u: float) -> None:
+        self.u = u
+
+    def command(self, x) -> float:
+        return self.u
+
+    def reset(self) -> None:
+        pass
+
+
+def test_a_move_the_posterior_does_not_support_is_not_made():
+    """The transmitter believed 3 deg off (std 0.3), at the edge of the view: a move
+    towards it gains view and is made; a move away, or one too small to gain
+    MOVE_MARGIN of it, is not, and the supervisor holds the gimbal instead. Believed on the
+    axis (the view not at stake) the controllers' small moves are made as they ask."""
+    from uwoc_mj.tracking.supervisor import CONTROL, Supervisor, Tick
+
+    edge = _sharp_at(3.0, 0.3)
+    assert edge.supports_move([0.5], [0.0])
+    assert not edge.supports_move([-0.5], [0.0])
+    assert not edge.supports_move([1e-4], [0.0])
+    centre = _sharp_at(0.0, 0.3)
+    assert centre.supports_move([1e-4], [0.0]) and centre.supports_move([-0.2], [0.0])
+    for u, made in ((0.5, True), (-0.5, False)):
+        supervisor = Supervisor(edge, [_Fixed(u)], None, n_axes=1,
+                                half_fov_deg=HALF_FOV_DEG, response=gaussian_response,
+                                rate_limit_deg=27.5, search_after_periods=10, fit_periods=20,
+                                fit_at_start=False)
+        got = supervisor.command(Tick(edge.x, CONTROL), [0.1])
+        assert got == ([u] if made else [-0.1])  # the hold stops the gimbal (eq. 6)
+        assert supervisor.gated == (0 if made else 1)
+
+
+def test_light_lost_at_every_bearing_alike_holds_until_the_posterior_leaves_the_view():
+    """The transmitter believed on the axis (std 0.2 deg), then no light: past
+    search_after_periods the supervisor keeps holding (the coasted posterior, spread by
+    the bearing's walk, still puts it in view); with the bearing believed moving out at
+    0.3 deg a period it searches once the posterior has carried it past the view."""
+    from uwoc_mj.tracking.acquisition import SpiralSearch
+    from uwoc_mj.tracking.supervisor import COAST, SEARCH, Supervisor
+
+    def run(omega_deg: float) -> list[int]:
+        tracker = _sharp_at(0.0, 0.2)
+        tracker.rates[0].omega = omega_deg
+        search = SpiralSearch(n_axes=1, pitch_deg=4.5, speed_deg=3.0, slew_deg=10.0,
+                              max_radius_deg=90.0)
+        supervisor = Supervisor(tracker, [_Fixed(0.0)], search, n_axes=1,
+                                half_fov_deg=HALF_FOV_DEG, response=gaussian_response,
+                                rate_limit_deg=27.5, search_after_periods=10,
+                                fit_periods=20, fit_at_start=False)
+        dark = Reading(v_d=0.0, psi_deg=(0.0, 0.0), gimbal_rate_deg=(0.0, 0.0),
+                       extra_variance=1e-4)
+        return [supervisor.tick(dark, False, [0.0], [0.0], [0.0], 1e-4) and supervisor.state
+                for _ in range(40)]
+
+    still = run(0.0)
+    assert set(still) == {COAST}  # 40 periods dark, the search never started
+    moving = run(0.3)
+    first = moving.index(SEARCH)
+    # The view's radius (3.22 deg) over 0.3 deg a period: about 11 periods.
+    assert 10 <= first <= 14 and set(moving[:first]) == {COAST}
+
+
 # --------------------------------------------------------------------------- the servo
 
 

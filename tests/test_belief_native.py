@@ -128,3 +128,45 @@ def test_a_scenario_with_the_belief_and_no_build_is_a_clear_input_error(monkeypa
     monkeypatch.setattr(belief_native, "_module", lambda: (_ for _ in ()).throw(ImportError))
     with pytest.raises(UserInputError, match=r"estimator\.kind: 'belief' cannot run.*not built"):
         from_dict({"estimator": {"kind": "belief"}}, str(tmp_path / "s.toml"))
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_in_view_fractions_match_the_numpy_reference(n_axes):
+    """The posterior's expected in-view fraction at two positions of the gimbal's axis
+    (``in_view_fractions``, what the gating compares) on random grids and scan radii."""
+    rng = np.random.default_rng(31 + n_axes)
+    for _ in range(20):
+        trackers = _pair(n_axes, False, gain_v=0.8)
+        _randomise(trackers, rng)
+        amplitude = float(rng.uniform(0.0, 2.0))
+        a, b = rng.normal(0.0, 2.0, n_axes).tolist(), rng.normal(0.0, 2.0, n_axes).tolist()
+        got = []
+        for t in trackers:
+            t.amplitude_deg = amplitude
+            got.append(t.in_view_fractions(a, b))
+        np.testing.assert_allclose(got[0], got[1], rtol=RTOL, atol=RTOL)
+        assert 0.0 <= min(got[1]) and max(got[1]) <= 1.0 + 1e-12
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_gates_shortcut_decides_as_the_sum_over_the_nodes(n_axes):
+    """supports_move skips the pass over the nodes when every node lies where the in-view
+    fraction is 1 for both positions: its decision is the rule's on the full sums."""
+    rng = np.random.default_rng(53 + n_axes)
+    shortcuts = 0
+    t = _pair(n_axes, False, gain_v=0.8)[0]
+    for _ in range(200):
+        _randomise([t], rng)
+        t._lay_grid(t.centre, [float(rng.uniform(0.05, 2.0))] * n_axes)
+        t.W = np.full(t.W.shape, 1.0 / t.W.size)
+        t.amplitude_deg = float(rng.uniform(0.0, 1.5))
+        u, rate = rng.normal(0.0, 0.3, n_axes), rng.normal(0.0, 0.3, n_axes)
+        base = [t.G[a] - t.centre[a] - 2.0 * t.rates[a].omega for a in range(n_axes)]
+        move = [base[a] + 2.0 * rate[a] + u[a] for a in range(n_axes)]
+        hold = [base[a] + rate[a] for a in range(n_axes)]
+        full = t._decide(*t.in_view_fractions(move, hold))
+        assert t.supports_move(list(u), list(rate)) == full
+        far = max(sum((abs(p[a]) + t.half_span[a]) ** 2 for a in range(n_axes))
+                  for p in (move, hold))
+        shortcuts += far < t._in_view_table(t.amplitude_deg)[2]
+    assert shortcuts > 20  # the shortcut was taken, and decided as the sums do

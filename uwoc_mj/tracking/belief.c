@@ -14,7 +14,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 3; }
+int uwoc_belief_layout(void) { return 4; }
 
 /* Per node: log g at the node's angle off the detector's axis, the nearest entry of the
    table log_table[0 .. table_n - 1] (per_theta entries per deg). */
@@ -144,4 +144,38 @@ double uwoc_belief_update(int n_axes, int n, const double* log_table, long table
     for (size_t at = 0; at < size; at++) post[at] *= scale;
   }
   return total;
+}
+
+/*
+  The posterior's expected in-view fraction at two positions of the gimbal's axis: per axis
+  the node (i, j) is off_a = base_a - hu_a off it (a0, a1 for the first position, b0, b1 for
+  the second; the tilt's unread with one axis), r2 = |off|^2, and the node's fraction the
+  table's nearest entry in r2, table[min((long)(r2 per2 + 0.5), table_n - 1)] (no square
+  root). out[0], out[1] = the sums of w times the fraction.
+*/
+void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
+                         const double* hu1, double a0, double a1, double b0, double b1,
+                         const double* table, long table_n, double per2, double* out) {
+  const int n1 = n_axes == 1 ? 1 : n;
+  double sa = 0.0, sb = 0.0;
+  for (int i = 0; i < n; i++) {
+    const double pa = a0 - hu0[i], pb = b0 - hu0[i];
+    const double pa2 = pa * pa, pb2 = pb * pb;
+    for (int j = 0; j < n1; j++) {
+      const size_t at = (size_t)i * n1 + j;
+      double ra2 = pa2, rb2 = pb2;
+      if (n_axes != 1) {
+        const double qa = a1 - hu1[j], qb = b1 - hu1[j];
+        ra2 = pa2 + qa * qa;
+        rb2 = pb2 + qb * qb;
+      }
+      long ia = (long)(ra2 * per2 + 0.5), ib = (long)(rb2 * per2 + 0.5);
+      if (ia > table_n - 1) ia = table_n - 1;
+      if (ib > table_n - 1) ib = table_n - 1;
+      sa += w[at] * table[ia];
+      sb += w[at] * table[ib];
+    }
+  }
+  out[0] = sa;
+  out[1] = sb;
 }

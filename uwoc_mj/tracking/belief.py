@@ -130,6 +130,17 @@ FADING_WINDOW = 50.0
 FADING_LAG = POINTS_PER_CIRCLE
 #: Without a noise figure, a dark sample is taken as below this fraction of the gain.
 DARK_FRACTION = 0.05
+#: In view: the response at least this (a pointing loss under 10 dB, docs/zoo.md).
+IN_VIEW_RESPONSE = 0.1
+#: A move is made only if it raises the posterior's expected in-view fraction by at least
+#: MOVE_MARGIN, or leaves it at least SURE_IN_VIEW (the posterior sure the transmitter stays
+#: in view): the expected gain must exceed the expected loss by more than the grid's own
+#: rounding.
+MOVE_MARGIN = 0.01
+SURE_IN_VIEW = 0.999
+#: Points of the in-view fraction's table, evenly spaced in r^2 from 0 to its reach (R + a)^2:
+#: steps of a few thousandths of a degree near the view's edge for a narrow field of view.
+IN_VIEW_TABLE_POINTS = 1024
 
 
 def _interpolation_matrix(new: np.ndarray, old: np.ndarray) -> np.ndarray:
@@ -268,6 +279,12 @@ class BeliefTracker(TrackerKind):
         # (per deg): a node stands for its cell, so each likelihood is widened by its
         # response's change across a cell (the sample's variance plus (slope cell)^2 / 12).
         slope = np.abs(np.diff(self._log_g)) * self._per_theta
+        # The in-view radius: the first angle where the response falls under
+        # IN_VIEW_RESPONSE (the table's reach if it never does).
+        out = np.nonzero(table.values < IN_VIEW_RESPONSE)[0]
+        self.in_view_deg = float(table.theta[out[0]]) if out.size else float(reach)
+        self._view_tables: dict = {}
+        self._view_out = np.zeros(2)
         self._lg_slope = float(np.max(slope[table.values[1:] >= 0.05], initial=0.0))
         self._qpd = None
         self._q_slope = 0.0
@@ -519,6 +536,121 @@ class BeliefTracker(TrackerKind):
             f.set_b(self.mean[a], v_plus)
         self._finish()
         return self.x
+
+    # ---- the gating -------------------------------------------------------------------
+    def supports_move(self, u_deg, rate_now_deg) -> bool:
+        """Whether the posterior supports the controllers' ``u_deg`` (per axis, eq. 6: the
+        rate after the coming period changes by u) against a hold (u = -``rate_now_deg``,
+        the rate in force over the coming period). Two periods on, the gimbal has turned by
+        2 r + u or by r; the transmitter by 2 omega (the rate filters'). U, the expected
+        in-view fraction of the scan's circle over the posterior (:meth:`in_view_fractions`),
+        decides: the move is made if U_move >= U_hold and it gains at least
+        :data:`MOVE_MARGIN` or keeps U_move >= :data:`SURE_IN_VIEW`; else the gimbal
+        holds. Where the posterior is sure the transmitter stays in view the controllers act
+        as they would; where the view is at stake, only a move that the posterior says gains
+        more view than it risks is made."""
+        table, table_amplitude, flat_r2 = self._in_view_table(self.amplitude_deg)
+        move, hold = [], []
+        far_move = far_hold = 0.0  # the farthest grid node from each axis, squared
+        for a in range(self.n_axes):
+            r = float(rate_now_deg[a])
+            base = self.G[a] - self.centre[a] - 2.0 * self.rates[a].omega
+            m, h = base + 2.0 * r + float(u_deg[a]), base + r
+            move.append(m)
+            hold.append(h)
+            span = self.half_span[a]
+            far_move += (abs(m) + span) ** 2
+            far_hold += (abs(h) + span) ** 2
+        # Every node inside the flat part of f (where it is 1 exactly) for both: U_move =
+        # U_hold = the weights' sum, and the move is made (the rule's decision on the sums,
+        # without the pass over the nodes).
+        if max(far_move, far_hold) < flat_r2:
+            return True
+        return self._decide(*self._fractions(move, hold, table, table_amplitude))
+
+    @staticmethod
+    def _decide(u_move: float, u_hold: float) -> bool:
+        """:meth:`supports_move`'s rule on the two expected in-view fractions."""
+        if u_move < u_hold:
+            return False
+        return u_move - u_hold >= MOVE_MARGIN or u_move >= SURE_IN_VIEW
+
+    def believes_in_view(self) -> bool:
+        """Whether the posterior puts the transmitter within the in-view radius of the
+        gimbal's axis more likely than not: the supervisor keeps holding through a loss of
+        light while it does (a gain that fades at every bearing alike, a beam turned away, a
+        blockage), and searches once the coasted posterior, spread by the bearing's walk
+        and carried by its rate, says the transmitter has more likely left the view."""
+        base = [self.G[a] - self.centre[a] for a in range(self.n_axes)]
+        return self.in_view_fractions(base, base, amplitude_deg=0.0)[0] > 0.5
+
+    def in_view_fractions(self, base_a, base_b, amplitude_deg: float | None = None
+                          ) -> tuple[float, float]:
+        """The posterior's expected in-view fraction of the scan's circle (radius
+        ``amplitude_deg``, None: the current one) with the gimbal's axis at ``base_a`` and
+        at ``base_b`` (per axis, deg, relative to the grid's centre: a node at hu is base -
+        hu off the axis)."""
+        table, table_amplitude, _ = self._in_view_table(
+            self.amplitude_deg if amplitude_deg is None else float(amplitude_deg))
+        return self._fractions(base_a, base_b, table, table_amplitude)
+
+    def _fractions(self, base_a, base_b, table: np.ndarray, table_amplitude_deg: float
+                   ) -> tuple[float, float]:
+        """:meth:`in_view_fractions` with its table (built for ``table_amplitude_deg``)."""
+        reach = self.in_view_deg + table_amplitude_deg
+        per2 = (IN_VIEW_TABLE_POINTS - 1) / (reach * reach)
+        if self._native is not None:
+            hu = self._hu
+            out = self._view_out
+            self._native[3](self.n_axes, self.n_points, self.W, hu[0], hu[-1], base_a[0],
+                            base_a[-1], base_b[0], base_b[-1], table, per2, out)
+            return float(out[0]), float(out[1])
+        return (self._in_view_numpy(base_a, table, per2),
+                self._in_view_numpy(base_b, table, per2))
+
+    def _in_view_numpy(self, base, table: np.ndarray, per2: float) -> float:
+        """:meth:`in_view_fractions` for one axis position, in numpy (belief.c's
+        reference): the table's nearest entry in r^2."""
+        off = [base[a] - self._hu[a] for a in range(self.n_axes)]
+        if self.n_axes == 1:
+            r2 = off[0] * off[0]
+        else:
+            r2 = np.add.outer(off[0] * off[0], off[1] * off[1])
+        index = (r2 * per2 + 0.5).astype(np.intp)
+        f = table[np.minimum(index, IN_VIEW_TABLE_POINTS - 1)]
+        return float(np.vdot(self.W, f))
+
+    def _in_view_table(self, a: float) -> tuple[np.ndarray, float, float]:
+        """(f, a_f, flat_r2). f(r): the fraction of the scan's circle (radius a_f) in view
+        (within :attr:`in_view_deg`, R) with the gimbal's axis r off the transmitter, at r^2
+        evenly spaced over 0 .. (R + a_f)^2 (0 beyond: looked up without a square root).
+        One axis, psi = a cos w: cos w within (-(R + r) / a, (R - r) / a); two,
+        |r + a e^(iw)| < R: cos w < (R^2 - r^2 - a^2) / (2 r a); w uniform; a = 0: 1 for r <
+        R. Inside flat_r2 (r <= R - a_f, less half a step in r^2 for the nearest entry)
+        every entry is 1 exactly. The scan's table is rebuilt when a has changed by 1 %
+        from a_f; a = 0's is kept apart."""
+        key = "axis" if a <= 0.0 else "scan"
+        cached = self._view_tables.get(key)
+        if cached is not None and abs(a - cached[1]) <= 0.01 * a:
+            return cached
+        big_r = self.in_view_deg
+        r = np.sqrt(np.linspace(0.0, (big_r + a) ** 2, IN_VIEW_TABLE_POINTS))
+        if a <= 0.0:
+            a = 0.0
+            f = (r < big_r).astype(float)
+        elif self.n_axes == 1:
+            lo = np.clip(-(big_r + r) / a, -1.0, 1.0)
+            hi = np.clip((big_r - r) / a, -1.0, 1.0)
+            f = (np.arccos(lo) - np.arccos(hi)) / math.pi
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                c = (big_r * big_r - r * r - a * a) / (2.0 * r * a)
+            c[0] = 1.0 if a < big_r else -1.0
+            f = 1.0 - np.arccos(np.clip(c, -1.0, 1.0)) / math.pi
+        f[-1] = 0.0
+        flat_r2 = max(big_r - a, 0.0) ** 2 - (big_r + a) ** 2 / (IN_VIEW_TABLE_POINTS - 1)
+        self._view_tables[key] = (np.ascontiguousarray(f), a, flat_r2)
+        return self._view_tables[key]
 
     # ---- the filter --------------------------------------------------------------------
     def _update_numpy(self, reading, lit: bool) -> float:

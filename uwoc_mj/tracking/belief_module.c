@@ -2,7 +2,7 @@
   The Python module uwoc_mj.tracking._belief: belief.c's grid arithmetic, built by the
   package's own build (setup.py, `pip install .` or `python setup.py build_ext --inplace`).
 
-  Three functions, `update`, `moments` and `qpd_terms`, take the arrays as C-contiguous
+  Four functions, `update`, `moments`, `qpd_terms` and `in_view`, take the arrays as C-contiguous
   float64 buffers (numpy arrays; a buffer of the wrong size is a ValueError) and call
   belief.c's (which documents the arguments); uwoc_mj/tracking/belief_native.py is the
   Python side. `layout` is belief.c's argument layout.
@@ -21,6 +21,9 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
 void uwoc_belief_qpd_terms(int n, double base, const double* hu, const double* theta,
                            const double* values, long table_n, double qpd, double var_q,
                            double* out);
+void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
+                         const double* hu1, double a0, double a1, double b0, double b1,
+                         const double* table, long table_n, double per2, double* out);
 int uwoc_belief_layout(void);
 
 /* Each buffer holds at least `need` doubles. */
@@ -113,11 +116,37 @@ static PyObject* qpd_terms(PyObject* self, PyObject* args) {
   Py_RETURN_NONE;
 }
 
+static PyObject* in_view(PyObject* self, PyObject* args) {
+  int n_axes, n;
+  double a0, a1, b0, b1, per2;
+  Py_buffer v[5];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "iiy*y*y*ddddy*dw*", &n_axes, &n, &v[0], &v[1], &v[2], &a0,
+                        &a1, &b0, &b1, &v[3], &per2, &v[4])) {
+    release(v, 5);
+    return NULL;
+  }
+  const Py_ssize_t size = n_axes == 1 ? n : (Py_ssize_t)n * n;
+  const Py_ssize_t table_n = v[3].len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t need[5] = {size, n, n_axes == 1 ? 0 : n, 1, 2};
+  if ((n_axes != 1 && n_axes != 2) || n < 2 || table_n < 1 || !check(v, need, 5)) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief: n_axes 1 or 2, n >= 2");
+    release(v, 5);
+    return NULL;
+  }
+  uwoc_belief_in_view(n_axes, n, v[0].buf, v[1].buf, v[2].buf, a0, a1, b0, b1, v[3].buf,
+                      (long)table_n, per2, v[4].buf);
+  release(v, 5);
+  Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
   {"update", update, METH_VARARGS, "One sample's grid update (belief.c: uwoc_belief_update)."},
   {"moments", moments, METH_VARARGS, "The weights' moments (belief.c: uwoc_belief_moments)."},
   {"qpd_terms", qpd_terms, METH_VARARGS,
    "A quadrant difference's term per node (belief.c: uwoc_belief_qpd_terms)."},
+  {"in_view", in_view, METH_VARARGS,
+   "The expected in-view fraction at two positions (belief.c: uwoc_belief_in_view)."},
   {NULL, NULL, 0, NULL},
 };
 

@@ -22,7 +22,7 @@ from uwoc_mj.resources import build_command
 #: The extension module built from belief.c.
 MODULE = "uwoc_mj.tracking._belief"
 #: belief.c's argument layout (uwoc_belief_layout).
-LAYOUT = 3
+LAYOUT = 4
 
 _loaded: dict[str, object] = {}
 
@@ -53,12 +53,13 @@ def missing() -> str | None:
 
 
 def functions():
-    """(update, moments, qpd_terms): the module's functions (belief_module.c; loaded
-    once)."""
+    """(update, moments, qpd_terms, in_view): the module's functions (belief_module.c;
+    loaded once)."""
     if "functions" not in _loaded:
         problem = missing()
         if problem is not None:
             raise NativeBuildError(problem)
         module = _module()
-        _loaded["functions"] = (module.update, module.moments, module.qpd_terms)
+        _loaded["functions"] = (module.update, module.moments, module.qpd_terms,
+                                 module.in_view)
     return _loaded["functions"]

@@ -13,11 +13,16 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
   tracking resumes after a search or a loss of lock: nothing is assumed of where the
   transmitter is but what the samples say.
 - ``TRACK`` (0): the tracker steps on each sample with signal and the controllers drive the
-  gimbal; it coasts (predicts only) through periods without signal, except that a tracker
+  gimbal (a tracker with ``supports_move``, one that keeps a posterior, is asked first
+  whether it supports their command; if not, the gimbal holds: ``gated`` counts those); it
+  coasts (predicts only) through periods without signal, except that a tracker
   whose response covers the edge of the field of view (``uses_dark_samples``: the circular
   scan) takes a dark sample among the lit ones of the same scan cycle, since it says where
   the transmitter is not.
-- ``COAST`` (1): tracking without signal; after ``search_after_periods`` of it, ``SEARCH``.
+- ``COAST`` (1): tracking without signal; after ``search_after_periods`` of it, ``SEARCH``
+  (a tracker with ``believes_in_view``, one that keeps a posterior, holds on while its
+  coasted posterior puts the transmitter in view more likely than not: light lost at every
+  bearing alike is a fade, a blockage or a beam turned away, not a transmitter gone).
 - ``SEARCH`` (2): the search's pattern drives the gimbal (around the last known bearing,
   moving with its last rate), the scan stage at rest; the first sample with signal starts a
   ``FIT``.
@@ -208,6 +213,12 @@ class Supervisor:
         self.fit_at_start = bool(fit_at_start)
         self.lost_periods, self.margin = int(lost_periods), float(divergence_margin)
         self._uses_dark = bool(getattr(tracker, "uses_dark_samples", False))
+        # A tracker that keeps a posterior says whether it supports the controllers' move
+        # (``supports_move(u, rate_now)``); a move it does not support becomes a hold.
+        self._supports_move = getattr(tracker, "supports_move", None)
+        # And whether it still believes the transmitter in view through a loss of light
+        # (``believes_in_view()``): the search waits until it does not.
+        self._believes_in_view = getattr(tracker, "believes_in_view", None)
         reach = 4.0 * self.half_fov + 2.0 * scan_reach_deg + 10.0
         self.table = shared_table(response, reach, lambda: ResponseTable(response, reach))
         self.qpd_table = None
@@ -227,6 +238,7 @@ class Supervisor:
         self._search_j = 0
         self.losses = 0
         self.divergences = 0
+        self.gated = 0
         self.acquired = not self.fit_at_start
         self._last_seen = None
         self._slew: list[np.ndarray] = []
@@ -274,7 +286,8 @@ class Supervisor:
             x = tracker.coast(applied_u, encoder_rate)
             self._dark += 1
             self.state = COAST
-            if self._dark >= self.search_after:
+            if self._dark >= self.search_after and not (
+                    self._believes_in_view is not None and self._believes_in_view()):
                 self._lose(divergence=False)
                 if self.search is not None:
                     self._start_search(gimbal_deg)
@@ -308,8 +321,12 @@ class Supervisor:
         drive = tick.drive
         if drive == CONTROL:
             x_hat = tick.x_hat
-            return [float(c.command(self.tracker.axis_view(x_hat, a)))
-                    for a, c in enumerate(self.controllers)]
+            u = [float(c.command(self.tracker.axis_view(x_hat, a)))
+                 for a, c in enumerate(self.controllers)]
+            if self._supports_move is not None and not self._supports_move(u, rate_now_deg):
+                self.gated += 1
+                return self._hold(rate_now_deg)
+            return u
         if drive == SEARCHING:
             return self._search_or_hold(rate_now_deg)
         if drive == SLEW:
