@@ -107,10 +107,10 @@ def test_a_gimbal_that_compensates_its_backlash_is_not_refused_for_it(new_user):
     belief = load(new_user).with_({"estimator.kind": "belief", "channel.model": "physical"})
     text = " ".join(check(belief, motion=False).verdict_lines())
     assert "backlash" not in text
-    assert "focused spot" in text and "belief needs receiver.lens.spot_diameter_m >=" in text
+    assert "focused spot" in text and "belief needs receiver.spot_diameter_m >=" in text
     spot = float(text.split("spot_diameter_m >= ")[1].split()[0])
-    assert check(belief.with_({"receiver.lens.spot_diameter_m": spot}), motion=False).feasible
-    off = belief.with_({"receiver.lens.spot_diameter_m": spot,
+    assert check(belief.with_({"receiver.spot_diameter_m": spot}), motion=False).feasible
+    off = belief.with_({"receiver.spot_diameter_m": spot,
                         "transmitter.gimbal.compensation": "off",
                         "receiver.gimbal.compensation": "off"})
     lines = check(off, motion=False).verdict_lines()
