@@ -4,6 +4,7 @@ what it measures is CPU time. Behaviour only: no timing is asserted."""
 import itertools
 import types
 
+import numpy as np
 import pytest
 from helpers import scenario
 
@@ -234,3 +235,20 @@ def test_the_vector_env_steps_each_world_as_its_own_env_and_resets_it_next_step(
     assert not truncated.any() and np.all(rewards == 0.0)
     assert list(info["control_step"]) == [0, 0, 0]
     vec.close()
+
+
+def test_a_world_reused_after_a_wave_driven_run_runs_the_same_bit_for_bit():
+    # The drift sets the model's current every period and the compiled hydrodynamics carry
+    # the start's accelerations into the first step: a reused world (sweeps, the run's own
+    # check) starts from the water as compiled, so its trace is a fresh world's.
+    from uwoc_mj.resources import find_scenario
+    from uwoc_mj.runner import Run
+    from uwoc_mj.scenario import load
+
+    s = load(find_scenario("bluerov2_waves")).with_({"duration_s": 0.6})
+    first = Run(s)
+    first.simulate()
+    again = Run(s, world=first.world)
+    again.simulate()
+    assert first.trace.rows == again.trace.rows == 6
+    assert np.array_equal(first.trace.filled, again.trace.filled, equal_nan=True)

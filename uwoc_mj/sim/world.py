@@ -229,8 +229,10 @@ class World:
 
             native.install()
         check_attitude_hold(scenario, self.model)
-        #: The fluid parameters as compiled (the waterline scales them during a run).
+        #: The fluid parameters and the medium's velocity as compiled (the waterline scales
+        #: the first and the drift sets the second during a run; :meth:`reset` restores both).
         self.geom_fluid = self.model.geom_fluid.copy()
+        self.wind = self.model.opt.wind.copy()
         self.data = mujoco.MjData(self.model)
         self.ids = Ids.resolve(self.model, len(scenario.obstacles))
         #: The transmitter's gimbal (sim/transceiver.py), None when its beam is fixed.
@@ -362,8 +364,12 @@ class World:
         return self
 
     def reset(self) -> None:
-        """Back to the start state: poses, zero velocities, scan at psi_0, no forces."""
+        """Back to the start state: poses, zero velocities, scan at psi_0, no forces, the
+        water as compiled (a run's last current would enter the start's accelerations, which
+        the compiled hydrodynamics carry into the first step)."""
         m, d = self.model, self.data
+        m.geom_fluid[:] = self.geom_fluid
+        m.opt.wind[:] = self.wind
         mujoco.mj_resetData(m, d)
         d.qpos[:] = self.start_qpos
         d.ctrl[self.ids.act_scan_pan] = d.qpos[self.ids.scan_pan_qpos]
