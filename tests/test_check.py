@@ -12,8 +12,8 @@ import pytest
 
 import uwoc_mj
 from uwoc_mj.cli import main
-from uwoc_mj.design.check import LinkModel, check
-from uwoc_mj.resources import scenarios_dir, shipped_scenarios
+from uwoc_mj.design.check import _MOTION_KEY, MOTION_MIN_PERIODS, LinkModel, check
+from uwoc_mj.resources import find_scenario, scenarios_dir, shipped_scenarios
 from uwoc_mj.scenario import load
 from uwoc_mj.sim.hardware import build_end_channel
 from uwoc_mj.sim.world import World
@@ -229,3 +229,25 @@ def test_a_bearing_rate_the_field_of_view_cannot_follow_is_refused(new_user):
     assert len(lines) == 2  # both ends point a detector
     assert "0.29 deg half-angle" in lines[0] and "controller.period_s" in lines[0]
     assert "receiver.lens.detector_diameter_m" in lines[0]
+
+
+def test_the_check_on_the_runs_world_says_what_its_own_world_says_and_leaves_it_at_the_start():
+    s = load(find_scenario("bluerov2_waves")).with_({"duration_s": 3.0})
+    alone = check(s)
+    world = World(s)
+    fresh = {name: getattr(world.data, name).copy() for name in ("qpos", "qvel", "qacc")}
+    shared = check(s, world=world)
+    assert shared.to_dict() == alone.to_dict()
+    assert world.scenario == World(s).scenario
+    for name, value in fresh.items():
+        assert np.array_equal(getattr(world.data, name), value), name
+
+
+def test_a_run_shorter_than_the_motion_needs_skips_the_motion_and_says_so():
+    s = load(find_scenario("default"))
+    short = check(s.with_({"duration_s": MOTION_MIN_PERIODS * s.controller.period_s * 0.99}))
+    assert short.pointing[_MOTION_KEY].startswith("not simulated")
+    assert not any(k.startswith("bearing rate at") for k in short.pointing)
+    long = check(s.with_({"duration_s": MOTION_MIN_PERIODS * s.controller.period_s}))
+    assert _MOTION_KEY not in long.pointing
+    assert any(k.startswith("bearing rate at the receiver") for k in long.pointing)

@@ -325,7 +325,7 @@ def test_a_run_stopped_while_its_world_compiles_leaves_no_empty_folder(tmp_path,
         raise stop
 
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(runner, "World", compiling)
+    monkeypatch.setattr("uwoc_mj.sim.world.World", compiling)  # the run's, and its check's
     for out in ([], ["--out", str(tmp_path / "mine")]):
         if isinstance(stop, KeyboardInterrupt):
             assert main(["run", "--duration-s", "1", *out]) == 130

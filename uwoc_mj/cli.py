@@ -92,6 +92,7 @@ def _run(args: argparse.Namespace, recorder) -> int:
     from uwoc_mj import runner
     from uwoc_mj.outputs import rundir
     from uwoc_mj.sim.loop import check_memory
+    from uwoc_mj.sim.world import World
 
     scenario = _load_scenario(args)
     sinks = runner.Sinks(rerun=args.rerun, video=_video_options(args), plots=args.plots)
@@ -103,10 +104,12 @@ def _run(args: argparse.Namespace, recorder) -> int:
         ensure_gl_backend()
     existed = bool(args.out) and Path(args.out).exists()
     out = Path(args.out) if args.out else rundir.default_run_dir(scenario)
-    _print_check_verdicts(scenario)  # before the folder is made: Ctrl-C here leaves none
     with _removed_if_left_empty(out, existed):
+        world = World(scenario)  # one compiled world for the check and the run
+        _print_check_verdicts(scenario, world)
         rundir.prepare_run_dir(out)  # refuse an earlier run's folder before any work
-        values, notes = runner.run_scenario(scenario, out, runner.Progress(), sinks, recorder)
+        values, notes = runner.run_scenario(scenario, out, runner.Progress(), sinks, recorder,
+                                            world=world)
     print(runner.summary(values, out))
     for note in notes:
         print("  " + note)
@@ -126,12 +129,13 @@ def _removed_if_left_empty(folder: Path, existed: bool):
         raise
 
 
-def _print_check_verdicts(scenario) -> None:
-    """The link-design check's verdicts at the head of a run (nothing when it has none)."""
+def _print_check_verdicts(scenario, world) -> None:
+    """The link-design check's verdicts at the head of a run (nothing when it has none), on
+    the run's own compiled ``world`` (left at its start state)."""
     from uwoc_mj.design.check import check
 
     try:
-        lines = check(scenario).verdict_lines()
+        lines = check(scenario, world=world).verdict_lines()
     except Exception as error:  # a user's kind, say: the check never stops the run itself
         lines = [f"skipped ({type(error).__name__}: {error})"]
     for line in lines:

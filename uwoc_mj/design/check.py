@@ -89,6 +89,10 @@ LAG_BEAM_FRACTION = 0.5
 FIXED_BEAM_OFF_FRACTION = 0.5
 #: The motion-only simulation's length (s), at most the scenario's duration.
 MOTION_SIMULATION_S = 20.0
+#: The fewest control periods the motion-only simulation needs: a 95th percentile of fewer
+#: bearing rates is the largest of a handful, not a percentile. A shorter run (``uwoc-mj
+#: run --duration-s 0.1``) skips the motion and its verdicts.
+MOTION_MIN_PERIODS = 20
 #: The range search's bracket (m).
 RANGE_BRACKET_M = (0.05, 1000.0)
 
@@ -519,13 +523,25 @@ class _Link:
     beam_error_for_margin_deg: float
 
 
-def check(scenario, *, motion: bool = True) -> Check:
+def check(scenario, *, motion: bool = True, world: World | None = None) -> Check:
     """The link-design check of ``scenario`` (a :class:`Scenario`, a shipped scenario's name
     or a .toml path): the budget, the pointing budget and the verdicts (module docstring).
-    ``motion=False`` skips the motion-only simulation and its verdicts."""
+    ``motion=False`` skips the motion-only simulation and its verdicts, as does a scenario
+    shorter than :data:`MOTION_MIN_PERIODS` control periods. ``world``: the compiled world of
+    the run the check heads (``World(scenario)``), used instead of a second one and left at
+    its start state."""
     s = _as_scenario(scenario)
+    if world is None:
+        return _check(s, World(s), motion)
+    world.rebind(s)
+    try:
+        return _check(s, world, motion)
+    finally:
+        world.rebind(s).reset()
+
+
+def _check(s: Scenario, world: World, motion: bool) -> Check:
     model = LinkModel(s)
-    world = World(s)
     distance, _, _ = _start_geometry(world)
     period = s.controller.period_s
     is_steered = s.topology.tx_steered
@@ -552,6 +568,10 @@ def check(scenario, *, motion: bool = True) -> Check:
     _sample_verdict(verdicts, ctx, world, pointing)
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY])
+    if motion and min(s.duration_s, MOTION_SIMULATION_S) < MOTION_MIN_PERIODS * period:
+        pointing[_MOTION_KEY] = (f"not simulated (the run is {s.duration_s:g} s, under "
+                                 f"{MOTION_MIN_PERIODS} control periods)")
+        motion = False
     if motion:
         try:
             _motion_verdicts(verdicts, ctx, simulate_motion(s, world), pointing)
@@ -563,6 +583,7 @@ def check(scenario, *, motion: bool = True) -> Check:
 
 
 _FLAT_KEY = f"response flat (within {FLAT_RESPONSE:g} of its peak) out to (deg)"
+_MOTION_KEY = "bearing rates of the motion"
 _FASTEST_KEY = (f"the trackers need the bearing rate below (deg/s; "
                 f"{FOV_FRACTION_PER_PERIOD:g} half field of view a period)")
 
