@@ -5,10 +5,11 @@
 The default scenario, ``--runs`` seeds of ``--duration-s`` each: ``sweep.run_sweep`` (a
 process pool of ``--jobs`` workers, each reusing its compiled world across runs of the same
 world, as Ray's workers do), then ``runner.run_scenario`` for the same seeds in this process
-on one ``World``. Both write every run's files. Timed in CPU seconds, this process's thread
-plus its reaped child processes (``resource.getrusage``), so that other processes on a
-shared machine do not count; the fastest of ``--repeats``. Prints both and their ratio;
-asserts nothing.
+on one ``World``. Both write every run's files. Timed in CPU seconds, this process (all its
+threads: the pool's own count) plus its reaped child processes (``resource.getrusage``), so
+that other processes on a shared machine do not count; the fastest of ``--repeats``, and the
+first repeat's too (the sweep's first pays the imports a ``uwoc-mj sweep`` command pays:
+matplotlib's when it draws). Prints both and their ratio; asserts nothing.
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ import io
 import resource
 import shutil
 import tempfile
-import time
 from pathlib import Path
 
 from uwoc_mj import runner, sweep
@@ -28,9 +28,17 @@ from uwoc_mj.scenario import load, with_overrides
 from uwoc_mj.sim.world import World
 
 
-def _children_cpu() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+def _cpu(who: int) -> float:
+    usage = resource.getrusage(who)
     return usage.ru_utime + usage.ru_stime
+
+
+def _children_cpu() -> float:
+    return _cpu(resource.RUSAGE_CHILDREN)
+
+
+def _own_cpu() -> float:
+    return _cpu(resource.RUSAGE_SELF)
 
 
 def main() -> None:
@@ -44,25 +52,25 @@ def main() -> None:
                        where="default")
     seeds = list(range(args.runs))
     scratch = Path(tempfile.mkdtemp(prefix="uwoc-sweep-reuse-"))
-    best_sweep = best_one = float("inf")
+    sweeps, ones = [], []
     try:
         for i in range(args.repeats):
-            children, thread = _children_cpu(), time.thread_time()
+            children, own = _children_cpu(), _own_cpu()
             sweep.run_sweep(s, scratch / f"sweep{i}", seeds, [s.controller.kind], args.jobs,
                             "<bench>", stream=io.StringIO())
-            best_sweep = min(best_sweep, _children_cpu() - children
-                             + time.thread_time() - thread)
-            thread = time.thread_time()
+            sweeps.append(_children_cpu() - children + _own_cpu() - own)
+            own = _own_cpu()
             world = World(s)
             for seed in seeds:
                 runner.run_scenario(dataclasses.replace(s, seed=seed),
                                     scratch / f"one{i}" / str(seed), world=world)
-            best_one = min(best_one, time.thread_time() - thread)
+            ones.append(_own_cpu() - own)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     print(f"{args.runs} runs of {args.duration_s:g} s, {args.jobs} worker(s): sweep "
-          f"{best_sweep:.2f} CPU s, one process with one world {best_one:.2f} CPU s, "
-          f"ratio {best_sweep / best_one:.2f}")
+          f"{min(sweeps):.2f} CPU s, one process with one world {min(ones):.2f} CPU s, "
+          f"ratio {min(sweeps) / min(ones):.2f} (first repeat: {sweeps[0]:.2f} against "
+          f"{ones[0]:.2f}, {sweeps[0] / ones[0]:.2f})")
 
 
 if __name__ == "__main__":

@@ -507,7 +507,7 @@ def _plots_fill_the_disk(monkeypatch):
     from uwoc_mj.outputs import sweep_plots
 
     def full(fig, path):
-        sweep_plots.plt.close(fig)
+        sweep_plots._pyplot().close(fig)
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
     monkeypatch.setattr(sweep_plots, "_save", full)
@@ -517,13 +517,14 @@ def test_a_sweep_whose_plots_fill_the_disk_says_the_summary_is_written(tmp_path,
                                                                         monkeypatch):
     _plots_fill_the_disk(monkeypatch)
     out = tmp_path / "sweep"
-    assert main(["sweep", "still_water", "--seeds", "0", *FLAGS, "--out", str(out)]) == 1
+    assert main(["sweep", "still_water", "--seeds", "0", *FLAGS, "--controllers", "none,p",
+                 "--out", str(out)]) == 1  # two controllers: a figure to draw
     err = capsys.readouterr().err
     assert (f"and the summary is written ({out / 'summary.md'}), but its plots could not be "
             "(No space left on device (ENOSPC): the disk is full") in err, err
     assert "the summary could not be written" not in err
     assert f"uwoc-mj plot {out} draws them again" in err
-    assert (out / "summary.csv").read_text().count("\n") == 2 and (out / "summary.md").exists()
+    assert (out / "summary.csv").read_text().count("\n") == 3 and (out / "summary.md").exists()
 
 
 def test_a_stopped_sweep_whose_plots_fail_says_the_summary_is_written(tmp_path, monkeypatch):
@@ -532,7 +533,7 @@ def test_a_stopped_sweep_whose_plots_fail_says_the_summary_is_written(tmp_path, 
 
     out = tmp_path / "sweep"
     s = sc.with_overrides(sc.Scenario(), duration_s=0.5)
-    results = sweep.run_sweep(s, out, [0], ["none"], 1, "<test>", stream=io.StringIO())
+    results = sweep.run_sweep(s, out, [0], ["none", "p"], 1, "<test>", stream=io.StringIO())
     _plots_fill_the_disk(monkeypatch)
     said = sweep._summarise(out, results, s.name, [])
     assert said.startswith(f"summary in {out / 'summary.md'}; its plots could not be written "

@@ -5,6 +5,7 @@ import csv
 import io
 import json
 import os
+from pathlib import Path
 
 import pytest
 
@@ -164,6 +165,28 @@ def test_a_sweep_without_a_grid_plots_its_controllers(tmp_path, capsys):
     assert capsys.readouterr().out.split() == [str(out / "plots" / "metrics_by_controller.png")]
 
 
+def test_a_sweep_of_one_controller_without_a_grid_draws_nothing_and_imports_no_matplotlib(
+        tmp_path):
+    """One controller's figure would be a bar a panel, its mean ± std summary.md's line:
+    the sweep writes its summary without importing matplotlib, and ``plot`` says why there
+    is nothing to draw."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "one"
+    code = ("import sys\nfrom uwoc_mj.cli import main\n"
+            f"assert main(['sweep', 'still_water', '--seeds', '0-1', '--controllers', 'none', "
+            f"'--duration-s', '0.3', '--jobs', '1', '--out', r'{out}']) == 0\n"
+            "print('matplotlib:', *sorted(m for m in sys.modules if 'matplotlib' in m))")
+    root = Path(__file__).resolve().parent.parent
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=tmp_path, check=True,
+                          env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"})
+    assert done.stdout.strip().splitlines()[-1] == "matplotlib:"
+    assert (out / "summary.md").is_file() and not (out / "plots").exists()
+    assert main(["plot", str(out)]) == 2
+
+
 def test_plot_redraws_a_sweep(swept, capsys):
     target = swept / "plots" / "metrics_vs_transmitter.position_m.png"
     os.utime(target, (0, 0))
@@ -205,7 +228,7 @@ def test_bars_keep_the_grids_order_of_text_values(swept, monkeypatch):
 
     def keep(fig, path):
         drawn[path.name] = [t.get_text() for t in fig.axes[-1].get_xticklabels()]
-        sweep_plots.plt.close(fig)
+        sweep_plots._pyplot().close(fig)
         return path
 
     monkeypatch.setattr(sweep_plots, "_save", keep)

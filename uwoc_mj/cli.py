@@ -298,8 +298,10 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
         paths = plot_sweep(Path(args.run_dir))
         if not paths:
-            raise UserInputError(f"{args.run_dir}: expected a sweep with finished runs to "
-                                 "plot; summary.csv has none")
+            raise UserInputError(f"{args.run_dir}: expected a sweep with finished runs of a "
+                                 "grid or of two controllers or more to plot (one "
+                                 "controller's mean ± std without a grid is summary.md's "
+                                 "line)")
         for path in paths:
             print(path)
         return 0

@@ -6,7 +6,9 @@ transmitter's x position), one figure ``metrics_vs_<key>.png``: RMS misalignment
 availability, mean pointing loss and throughput, mean over seeds with the standard deviation as
 error bars, one line per controller and value of the other grid keys. For a key whose values
 are text (``water.preset``), ``metrics_by_<key>.png``: the same metrics as bars, one per value
-and group, with the same error bars; without a grid, ``metrics_by_controller.png``.
+and group, with the same error bars; without a grid, ``metrics_by_controller.png`` when there
+are two controllers or more to compare (one controller's figure would be a bar a panel: its
+mean ± std is summary.md's line, and drawing it would cost the sweep more than its runs).
 
 For every pair of numeric grid keys, availability maps ``availability_<x>_<y>.png`` (one per
 controller and value of the other grid keys, named after them): heat maps over the two keys
@@ -26,13 +28,9 @@ import json
 import math
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from uwoc_mj.errors import UserInputError  # noqa: E402
+from uwoc_mj.errors import UserInputError
 
 #: A run holds the link when its availability reaches this (the maps' count, the envelope's
 #: default target).
@@ -49,6 +47,17 @@ PANELS = (("rmse_phi_deg", "RMS φ (deg)", 1.0), ("in_view_fraction", "in view",
           ("link_up_fraction", "data link up", 1.0),
           ("mean_pointing_loss_db", "pointing loss (dB)", 1.0),
           ("throughput_bps", "throughput (Mb/s)", 1e-6))
+
+
+def _pyplot():
+    """matplotlib's pyplot on the Agg backend, imported when a figure is drawn (its import
+    costs more than a short sweep's runs: a sweep with nothing to plot does without it)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def _numeric(texts: list[str]) -> list[float] | None:
@@ -68,8 +77,8 @@ def _numeric(texts: list[str]) -> list[float] | None:
 
 def plot_sweep(sweep_dir: Path) -> list[Path]:
     """Draw DIR/plots/metrics_vs_<key>.png for each numeric grid key, metrics_by_<key>.png
-    for each grid key of text values (metrics_by_controller.png without a grid); return the
-    paths."""
+    for each grid key of text values (metrics_by_controller.png without a grid, for two
+    controllers or more); return the paths (none when there is nothing to compare)."""
     try:
         plan = json.loads((sweep_dir / "sweep.json").read_text())
         with (sweep_dir / "summary.csv").open(newline="") as handle:
@@ -81,9 +90,10 @@ def plot_sweep(sweep_dir: Path) -> list[Path]:
     out = sweep_dir / "plots"
     paths = []
     numeric = {}
-    if not keys and rows:
-        paths.append(_save(_bars("controller", sorted({r["controller"] for r in rows}), rows,
-                                 []), out / "metrics_by_controller.png"))
+    controllers = sorted({r["controller"] for r in rows})
+    if not keys and len(controllers) > 1:
+        paths.append(_save(_bars("controller", controllers, rows, []),
+                           out / "metrics_by_controller.png"))
     for key in keys:
         texts = sorted({r[key] for r in rows}, key=lambda s: _numeric([s]) or [0.0])
         xs = _numeric(texts)
@@ -156,7 +166,7 @@ def _map(x: str, y: str, numeric: dict[str, list[str]], rows: list[dict], label:
     xs, ys = numeric[x], numeric[y]
     panels = [p for p in MAP_PANELS if any(r.get(p[0]) not in ("", None) for r in rows)
               or p[1] is not None]
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 4.2), squeeze=False)
+    fig, axes = _pyplot().subplots(1, len(panels), figsize=(4.6 * len(panels), 4.2), squeeze=False)
     for ax, (metric, fallback, title, scale) in zip(axes[0], panels, strict=True):
         grid = np.full((len(ys), len(xs)), np.nan)
         texts = {}
@@ -219,7 +229,7 @@ def _stats(rows: list[dict], key: str, text: str, metric: str, scale: float):
 
 def _lines(key: str, texts: list[str], xs: list[float], rows: list[dict], others: list[str]):
     x_of = dict(zip(texts, xs, strict=True))
-    fig, axes = plt.subplots(len(PANELS), 1, figsize=(7, 2.4 * len(PANELS)), sharex=True)
+    fig, axes = _pyplot().subplots(len(PANELS), 1, figsize=(7, 2.4 * len(PANELS)), sharex=True)
     for label, mine in _groups(rows, others):
         for ax, (metric, ylabel, scale) in zip(axes, PANELS, strict=True):
             points = [(x_of[t], st) for t in texts
@@ -240,7 +250,7 @@ def _bars(key: str, texts: list[str], rows: list[dict], others: list[str]):
     """A bar per value of ``key`` (text) and group, the std over seeds as error bars."""
     groups = _groups(rows, others) if key != "controller" else [("", rows)]
     width = 0.8 / len(groups)
-    fig, axes = plt.subplots(len(PANELS), 1, figsize=(max(7, 1.2 * len(texts)),
+    fig, axes = _pyplot().subplots(len(PANELS), 1, figsize=(max(7, 1.2 * len(texts)),
                                                       2.4 * len(PANELS)), sharex=True)
     for i, (label, mine) in enumerate(groups):
         for ax, (metric, ylabel, scale) in zip(axes, PANELS, strict=True):
@@ -268,6 +278,6 @@ def _save(fig, path: Path) -> Path:
         fig.savefig(partial, dpi=100)
         partial.replace(path)
     finally:  # a full disk, Ctrl-C: no half-drawn PNG
-        plt.close(fig)
+        _pyplot().close(fig)
         partial.unlink(missing_ok=True)
     return path
