@@ -368,3 +368,30 @@ def test_a_world_is_placed_only_for_a_scenario_that_differs_in_its_start():
     other = dataclasses.replace(base, water=dataclasses.replace(base.water, current_m_s=(0, 0, 0)))
     with pytest.raises(ValueError, match="start placement"):
         env.world.place(other)
+
+
+def test_the_vector_envs_infos_are_what_gymnasiums_add_info_makes_world_by_world():
+    """Batched a key at a time, the infos are the ones Gymnasium's ``_add_info`` builds world
+    by world: the same keys in the same order, dtypes, values and masks, nested truth too."""
+    from uwoc_mj.api.vector_env import AlignVectorEnv
+
+    vec = AlignVectorEnv(num_envs=3, duration_s=0.3, privileged=True)
+    vec.reset(seed=1)
+    for _ in range(3):  # the last step resets world by world (its infos: reset's)
+        _, _, _, _, info = vec.step(np.full((3, 2), 0.1))
+        worlds = [{k: v for k, v in env._info().items()} for env in vec.envs]
+        expected: dict = {}
+        for i, one in enumerate(worlds):
+            expected = vec._add_info(expected, one, i)
+        _assert_same_infos(info, expected)
+    vec.close()
+
+
+def _assert_same_infos(got: dict, expected: dict) -> None:
+    assert list(got) == list(expected)
+    for key, value in expected.items():
+        if isinstance(value, dict):
+            _assert_same_infos(got[key], value)
+        else:
+            assert got[key].dtype == value.dtype and got[key].shape == value.shape, key
+            assert got[key].tolist() == value.tolist(), key

@@ -74,7 +74,7 @@ class AlignVectorEnv(VectorEnv):
         rewards = np.zeros(n)
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
-        infos: dict = {}
+        infos: list[dict] = []
         for i, env in enumerate(self.envs):
             if self._ended[i]:  # the episode ended at the last step: start the next
                 self._obs[i], info = env.reset()
@@ -87,8 +87,34 @@ class AlignVectorEnv(VectorEnv):
                         self._steps[i] >= self.max_episode_steps:
                     truncated[i] = True
                 self._ended[i] = bool(terminated[i] or truncated[i])
-            infos = self._add_info(infos, info, i)
-        return self._obs.copy(), rewards, terminated, truncated, infos
+            infos.append(info)
+        return self._obs.copy(), rewards, terminated, truncated, self._batched(infos)
+
+    def _batched(self, infos: list[dict]) -> dict:
+        """Every world's info as Gymnasium's vector infos: what ``_add_info`` makes world by
+        world (a key's values in an array of the first world's type, ``_key`` the mask),
+        made a key at a time (reset and step give every world the same keys)."""
+        first = infos[0]
+        if any(info.keys() != first.keys() for info in infos):
+            batched: dict = {}
+            for i, info in enumerate(infos):
+                batched = self._add_info(batched, info, i)
+            return batched
+        batched = {}
+        every = np.ones(self.num_envs, dtype=np.bool_)
+        for key, value in first.items():
+            values = [info[key] for info in infos]
+            if isinstance(value, dict):
+                batched[key] = self._batched(values)
+            elif type(value) in (int, float, bool) or isinstance(value, np.number):
+                batched[key] = np.array(values, dtype=type(value))
+            elif isinstance(value, np.ndarray):
+                batched[key] = np.array(values, dtype=value.dtype)
+            else:
+                batched[key] = np.empty(self.num_envs, dtype=object)
+                batched[key][:] = values
+            batched[f"_{key}"] = every.copy()
+        return batched
 
     def close_extras(self, **kwargs) -> None:
         for env in self.envs:
