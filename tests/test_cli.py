@@ -333,3 +333,38 @@ def test_a_run_stopped_while_its_world_compiles_leaves_no_empty_folder(tmp_path,
             with pytest.raises(RuntimeError, match="a crash"):
                 main(["run", "--duration-s", "1", *out])
     assert list((tmp_path / "runs").iterdir()) == [] and not (tmp_path / "mine").exists()
+
+
+def test_the_command_ends_without_the_interpreters_teardown_but_runs_the_exit_hooks(tmp_path):
+    """``console_main`` runs what is registered at exit and flushes the streams, then ends
+    the process with the command's status: no object is freed one by one (a finaliser of a
+    module-level object never runs), and a bad input still exits 2 with its message."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    code = ("import atexit, sys\n"
+            "class Freed:\n"
+            "    def __del__(self):\n"
+            "        print('freed', flush=True)\n"
+            "kept = Freed()\n"
+            "atexit.register(lambda: print('exit hook'))\n"
+            "from uwoc_mj.cli import console_main\n"
+            "sys.argv = ['uwoc-mj'] + sys.argv[1:]\n"
+            "console_main()\n")
+
+    def command(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-c", code, *args], capture_output=True,
+                              text=True, cwd=tmp_path, timeout=120,
+                              env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"})
+
+    done = command("run", "--duration-s", "0.2", "--out", str(tmp_path / "r"))
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert "misalignment" in done.stdout and lines[-1] == "exit hook"
+    assert "freed" not in done.stdout
+    assert (tmp_path / "r" / "metrics.json").is_file()
+    bad = command("run", str(tmp_path / "missing.toml"))
+    assert bad.returncode == 2 and "missing.toml" in bad.stderr and "Traceback" not in bad.stderr
+    assert bad.stdout.splitlines()[-1] == "exit hook"

@@ -744,7 +744,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def console_main() -> None:
     """``uwoc-mj`` and ``python -m uwoc_mj``: exit with :func:`main`'s status. Once it has
-    one, Ctrl-C and SIGTERM are ignored while the interpreter exits (the work is done or
+    one, Ctrl-C and SIGTERM are ignored while the process exits (the work is done or
     stopped and the status says which; Python restores the default handlers late in its
     teardown, where a signal would kill the process with nothing said)."""
     try:
@@ -754,7 +754,28 @@ def console_main() -> None:
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    sys.exit(status)
+    _exit(status)
+
+
+def _exit(status: int) -> None:
+    """End the process with ``status`` once the command is done: what is registered to run at
+    exit runs (``atexit``: logging's flush, multiprocessing's and Ray's clean-up), the output
+    streams are flushed, and the interpreter's teardown, which frees every module and object
+    one by one (0.1 s of CPU with MuJoCo and numpy loaded, a quarter of a short run's), is
+    skipped: the command's files are written and closed by then. With another thread still
+    running (none of the commands leaves one) the interpreter exits as usual, joining it."""
+    import atexit
+
+    run_exit_functions = getattr(atexit, "_run_exitfuncs", None)
+    if run_exit_functions is None or threading.active_count() > 1:
+        sys.exit(status)
+    try:
+        run_exit_functions()
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except BaseException:  # a closed pipe, say: the status stands
+        pass
+    os._exit(status)
 
 
 #: Longest word of an error message printed whole (a key or value a user pasted by mistake
