@@ -348,8 +348,8 @@ def test_a_sweep_runs_each_repeated_controller_and_seed_once(tmp_path, capsys):
     out = tmp_path / "sweep"
     assert main(["sweep", "--seeds", "0,0-1,1", "--controllers", "none,none", "--jobs", "1",
                  "--duration-s", "0.5", "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["none-seed0", "none-seed1",
-                                                                "plots"]
+    # one controller without a grid: no figure (outputs/sweep_plots.py)
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["none-seed0", "none-seed1"]
     assert len((out / "summary.csv").read_text().splitlines()) == 3
 
 
