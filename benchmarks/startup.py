@@ -5,7 +5,9 @@
   simulation time (metrics.json's wall_time_s), and ``import rerun`` on its own.
 
 Each pair alternates ``--repeats`` times (this machine's timings wander by tens of per cent);
-medians and minima are printed. Run from a venv with uwoc-mj installed:
+medians and minima are printed, of wall time and, for the start-up, of the child's CPU time
+(user + system, ``os.wait4``: other processes on a shared machine do not count). Run from a
+venv with uwoc-mj installed:
 
     python benchmarks/startup.py [--repeats 9]
 """
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import statistics
 import subprocess
@@ -23,10 +26,18 @@ import time
 from pathlib import Path
 
 
-def _wall(command: list[str]) -> float:
+def _timed(command: list[str]) -> tuple[float, float]:
+    """(wall, CPU) seconds of ``command`` as a child process."""
     started = time.perf_counter()
-    subprocess.run(command, stdout=subprocess.DEVNULL, check=True)
-    return time.perf_counter() - started
+    child = subprocess.Popen(command, stdout=subprocess.DEVNULL)
+    _, status, usage = os.wait4(child.pid, 0)
+    if status != 0:
+        raise subprocess.CalledProcessError(status, command)
+    return time.perf_counter() - started, usage.ru_utime + usage.ru_stime
+
+
+def _wall(command: list[str]) -> float:
+    return _timed(command)[0]
 
 
 def _summary(name: str, values: list[float]) -> str:
@@ -41,14 +52,23 @@ def main() -> None:
     scratch = Path(tempfile.mkdtemp(prefix="uwoc-startup-"))
     try:
         bare, short, plain, rerun, sim, rerun_import = [], [], [], [], [], []
+        bare_cpu, short_cpu = [], []
         for i in range(args.repeats):
-            bare.append(_wall([sys.executable, "-c", "import mujoco, numpy"]))
-            short.append(_wall(cli + ["run", "--duration-s", "0.1",
-                                      "--out", str(scratch / f"s{i}")]))
+            for times, cpus, command in (
+                    (bare, bare_cpu, [sys.executable, "-c", "import mujoco, numpy"]),
+                    (short, short_cpu, cli + ["run", "--duration-s", "0.1",
+                                              "--out", str(scratch / f"s{i}")])):
+                wall, cpu = _timed(command)
+                times.append(wall)
+                cpus.append(cpu)
         ratio = statistics.median(short) / statistics.median(bare)
         print(_summary("import mujoco, numpy:", bare))
         print(_summary("uwoc-mj run --duration-s 0.1:", short))
         print(f"start-up ratio {ratio:.2f} (medians; minima {min(short) / min(bare):.2f})")
+        print(f"in CPU time: {statistics.median(short_cpu):.3f} s against "
+              f"{statistics.median(bare_cpu):.3f} s, ratio "
+              f"{statistics.median(short_cpu) / statistics.median(bare_cpu):.2f} (medians; "
+              f"minima {min(short_cpu) / min(bare_cpu):.2f})")
         for i in range(args.repeats):
             plain.append(_wall(cli + ["run", "--out", str(scratch / f"p{i}")]))
             rerun.append(_wall(cli + ["run", "--rerun", "--out", str(scratch / f"r{i}")]))
