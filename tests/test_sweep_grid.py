@@ -177,14 +177,37 @@ def test_a_sweep_of_one_controller_without_a_grid_draws_nothing_and_imports_no_m
     code = ("import sys\nfrom uwoc_mj.cli import main\n"
             f"assert main(['sweep', 'still_water', '--seeds', '0-1', '--controllers', 'none', "
             f"'--duration-s', '0.3', '--jobs', '1', '--out', r'{out}']) == 0\n"
-            "print('matplotlib:', *sorted(m for m in sys.modules if 'matplotlib' in m))")
+            "print('heavy:', *sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('matplotlib', 'pandas')))")
     root = Path(__file__).resolve().parent.parent
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=tmp_path, check=True,
                           env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"})
-    assert done.stdout.strip().splitlines()[-1] == "matplotlib:"
+    assert done.stdout.strip().splitlines()[-1] == "heavy:"  # nor pandas, for the parquet
     assert (out / "summary.md").is_file() and not (out / "plots").exists()
     assert main(["plot", str(out)]) == 2
+
+
+def test_the_summarys_parquet_table_is_what_pyarrow_infers_from_the_columns():
+    """Read back from CSV by Arrow's reader (no pandas import), the table has pa.table's
+    schema and values: NaN stays NaN, None a null, text keeps its commas and quotes; a
+    column it cannot carry (arrays, None in text) is left to pa.table."""
+    pa = pytest.importorskip("pyarrow")
+    from uwoc_mj.sweep import _arrow_table
+
+    columns = {"water.preset": ["coastal", 'a, "b"', "clear_ocean"],
+               "controller": ["lqr", "p", "lqr"], "seed": [0, 4294967295, 7],
+               "rmse_phi_deg": [0.1 + 0.2, float("nan"), None],
+               "snr_db": [float("inf"), -1e-300, 5e-324], "mixed": [1, 2.5, None],
+               "settling_time_s": [None, None, None], "complete": [True, False, True]}
+    arrays = dict(columns, **{"transmitter.position_m": [[3.0, 0.0, 2.0]] * 3})
+    gaps = dict(columns, controller=["lqr", None, "p"])
+    for case in (columns, arrays, gaps):
+        table, expected = _arrow_table(pa, case), pa.table(case)
+        assert table.schema == expected.schema
+        for name in case:  # repr: NaN equals NaN
+            got, want = table.column(name).to_pylist(), expected.column(name).to_pylist()
+            assert [repr(v) for v in got] == [repr(v) for v in want], name
 
 
 def test_plot_redraws_a_sweep(swept, capsys):

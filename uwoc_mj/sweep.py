@@ -788,10 +788,47 @@ def _write_parquet(path: Path, keys: list[str], results: list[dict], point,
     columns["complete"] = [bool(r.get("complete", True)) for r in results]
     partial = path.with_name(path.name + ".partial")
     try:
-        pq.write_table(pa.table(columns), partial)
+        pq.write_table(_arrow_table(pa, columns), partial)
         partial.replace(path)
     finally:
         partial.unlink(missing_ok=True)
+
+
+def _arrow_table(pa, columns: dict[str, list]):
+    """``pa.table(columns)``, read by Arrow's CSV reader from the columns written as CSV when
+    each holds integers, floats (with None), booleans, text (without None or line breaks) or
+    nothing but None:
+    the same schema and values as ``pa.table``'s inference gives them, without it asking
+    whether each list is a pandas object (which imports pandas when it is installed: 0.45 s
+    of CPU, more than a short sweep's summary). Other columns (a grid of arrays) go to
+    ``pa.table``."""
+    import pyarrow.csv as arrow_csv
+
+    types = {}
+    for name, values in columns.items():
+        kinds = {type(v) for v in values if v is not None}
+        if not kinds:  # no value at all (no run settled, say)
+            types[name] = pa.null()
+            continue
+        if kinds == {bool} or kinds == {int}:
+            types[name] = pa.bool_() if kinds == {bool} else pa.int64()
+        elif kinds and kinds <= {int, float}:
+            types[name] = pa.float64()
+        elif kinds == {str} and all(v is not None and "\n" not in v and "\r" not in v
+                                    for v in values):
+            types[name] = pa.string()
+        else:
+            return pa.table(columns)
+        if None in values and types[name] != pa.float64():
+            return pa.table(columns)
+    text = io.StringIO(newline="")
+    writer = csv.writer(text)
+    writer.writerow(columns)
+    writer.writerows(zip(*columns.values(), strict=True))
+    options = arrow_csv.ConvertOptions(column_types=types, null_values=[""],
+                                       true_values=["True"], false_values=["False"],
+                                       strings_can_be_null=False)
+    return arrow_csv.read_csv(io.BytesIO(text.getvalue().encode()), convert_options=options)
 
 
 def default_jobs() -> int:
