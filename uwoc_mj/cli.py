@@ -92,6 +92,7 @@ def _run(args: argparse.Namespace, recorder) -> int:
     from uwoc_mj import runner
     from uwoc_mj.outputs import rundir
     from uwoc_mj.sim.loop import check_memory
+    from uwoc_mj.sim.world import World
 
     scenario = _load_scenario(args)
     sinks = runner.Sinks(rerun=args.rerun, video=_video_options(args), plots=args.plots)
@@ -103,10 +104,12 @@ def _run(args: argparse.Namespace, recorder) -> int:
         ensure_gl_backend()
     existed = bool(args.out) and Path(args.out).exists()
     out = Path(args.out) if args.out else rundir.default_run_dir(scenario)
-    _print_check_verdicts(scenario)  # before the folder is made: Ctrl-C here leaves none
     with _removed_if_left_empty(out, existed):
+        world = World(scenario)  # one compiled world for the check and the run
+        _print_check_verdicts(scenario, world)
         rundir.prepare_run_dir(out)  # refuse an earlier run's folder before any work
-        values, notes = runner.run_scenario(scenario, out, runner.Progress(), sinks, recorder)
+        values, notes = runner.run_scenario(scenario, out, runner.Progress(), sinks, recorder,
+                                            world=world)
     print(runner.summary(values, out))
     for note in notes:
         print("  " + note)
@@ -126,12 +129,13 @@ def _removed_if_left_empty(folder: Path, existed: bool):
         raise
 
 
-def _print_check_verdicts(scenario) -> None:
-    """The link-design check's verdicts at the head of a run (nothing when it has none)."""
+def _print_check_verdicts(scenario, world) -> None:
+    """The link-design check's verdicts at the head of a run (nothing when it has none), on
+    the run's own compiled ``world`` (left at its start state)."""
     from uwoc_mj.design.check import check
 
     try:
-        lines = check(scenario).verdict_lines()
+        lines = check(scenario, world=world).verdict_lines()
     except Exception as error:  # a user's kind, say: the check never stops the run itself
         lines = [f"skipped ({type(error).__name__}: {error})"]
     for line in lines:
@@ -294,8 +298,10 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
         paths = plot_sweep(Path(args.run_dir))
         if not paths:
-            raise UserInputError(f"{args.run_dir}: expected a sweep with finished runs to "
-                                 "plot; summary.csv has none")
+            raise UserInputError(f"{args.run_dir}: expected a sweep with finished runs of a "
+                                 "grid or of two controllers or more to plot (one "
+                                 "controller's mean ± std without a grid is summary.md's "
+                                 "line)")
         for path in paths:
             print(path)
         return 0
@@ -738,7 +744,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def console_main() -> None:
     """``uwoc-mj`` and ``python -m uwoc_mj``: exit with :func:`main`'s status. Once it has
-    one, Ctrl-C and SIGTERM are ignored while the interpreter exits (the work is done or
+    one, Ctrl-C and SIGTERM are ignored while the process exits (the work is done or
     stopped and the status says which; Python restores the default handlers late in its
     teardown, where a signal would kill the process with nothing said)."""
     try:
@@ -748,7 +754,28 @@ def console_main() -> None:
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    sys.exit(status)
+    _exit(status)
+
+
+def _exit(status: int) -> None:
+    """End the process with ``status`` once the command is done: what is registered to run at
+    exit runs (``atexit``: logging's flush, multiprocessing's and Ray's clean-up), the output
+    streams are flushed, and the interpreter's teardown, which frees every module and object
+    one by one (0.1 s of CPU with MuJoCo and numpy loaded, a quarter of a short run's), is
+    skipped: the command's files are written and closed by then. With another thread still
+    running (none of the commands leaves one) the interpreter exits as usual, joining it."""
+    import atexit
+
+    run_exit_functions = getattr(atexit, "_run_exitfuncs", None)
+    if run_exit_functions is None or threading.active_count() > 1:
+        sys.exit(status)
+    try:
+        run_exit_functions()
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except BaseException:  # a closed pipe, say: the status stands
+        pass
+    os._exit(status)
 
 
 #: Longest word of an error message printed whole (a key or value a user pasted by mistake
