@@ -1,5 +1,6 @@
-"""The package's compiled parts: the vehicles' hydrodynamics, uwoc_mj.motion._fossen, and the
-belief tracker's grid arithmetic, uwoc_mj.tracking._belief (plain C, no MuJoCo).
+"""The package's compiled parts: the vehicles' hydrodynamics, uwoc_mj.motion._fossen, the
+belief tracker's grid arithmetic, uwoc_mj.tracking._belief, and the Kalman filters' predict
+and update, uwoc_mj.tracking._kalman (plain C, no MuJoCo).
 
 Everything else is in pyproject.toml. ``pip install .`` (and the wheel it builds) compiles it;
 a checkout used in place (PYTHONPATH) builds it with ``python setup.py build_ext --inplace``.
@@ -47,6 +48,11 @@ setup(
         "uwoc_mj.tracking._belief",
         sources=["uwoc_mj/tracking/belief.c", "uwoc_mj/tracking/belief_module.c"],
         # No contraction into fused multiply-adds: the numpy reference rounds each step.
+        extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
+        libraries=["m"] if os.name != "nt" else [],
+    ), Extension(
+        "uwoc_mj.tracking._kalman",
+        sources=["uwoc_mj/tracking/kalman.c", "uwoc_mj/tracking/kalman_module.c"],
         extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
         libraries=["m"] if os.name != "nt" else [],
     )],

@@ -103,12 +103,13 @@ def test_ekf_finds_a_still_misalignment_in_degrees_when_x1_is_steady():
     assert np.all(np.isfinite(run.x_hat))
 
 
-def test_first_step_uses_one_sample_and_later_steps_two():
-    ekf = PaperEKF(TABLE1)
+@pytest.mark.parametrize("engine", ["c", "numpy"])
+def test_first_step_uses_one_sample_and_later_steps_two(engine):
+    ekf = PaperEKF(TABLE1, engine=engine)
     ekf.step(5.0, 0.0, -2.0)
-    assert ekf._kf.S.shape == (1, 1)
+    assert ekf.update_rows == 1
     ekf.step(5.0, 0.0, -4.0)
-    assert ekf._kf.S.shape == (2, 2)
+    assert ekf.update_rows == 2
 
 
 def test_bad_settings_name_the_matrix():

@@ -125,12 +125,13 @@ def test_filterpy_joint_ekf_equals_plain_numpy_equations_over_50_steps():
     np.testing.assert_allclose(run.x_hat, _numpy_joint_ekf(STEADY_X1, run), rtol=0, atol=1e-8)
 
 
-def test_first_step_uses_one_sample_and_later_steps_two():
-    ekf = TwoAxisEKF(STEADY_X1)
+@pytest.mark.parametrize("engine", ["c", "numpy"])
+def test_first_step_uses_one_sample_and_later_steps_two(engine):
+    ekf = TwoAxisEKF(STEADY_X1, engine=engine)
     ekf.step(5.0, (0.0, 0.0), two_axis_scan(SCAN_SEQUENCE_DEG, 0))
-    assert ekf._kf.S.shape == (1, 1)
+    assert ekf.update_rows == 1
     ekf.step(5.0, (0.0, 0.0), two_axis_scan(SCAN_SEQUENCE_DEG, 1))
-    assert ekf._kf.S.shape == (2, 2)
+    assert ekf.update_rows == 2
     assert np.isfinite(ekf.nis)
     ekf.reset()
     np.testing.assert_array_equal(ekf.x, STEADY_X1.x0)

@@ -10,7 +10,7 @@ import pytest
 from uwoc_mj.scenario import from_dict
 from uwoc_mj.sim.loop import ClosedLoop
 from uwoc_mj.sim.world import World
-from uwoc_mj.tracking import kalman, paper_ekf
+from uwoc_mj.tracking import paper_ekf
 from uwoc_mj.tracking.kalman import ExtendedKalman, make_filter
 from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG, EKFSettings, PaperEKF
 from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF, TwoAxisEKFSettings, two_axis_scan
@@ -50,7 +50,7 @@ def _assert_same(a, b):
 @pytest.mark.parametrize("unit", ["deg", "rad"])
 def test_paper_ekf_on_numpy_equals_filterpy_bit_for_bit(unit):
     settings = EKFSettings(**{**SETTINGS.__dict__, "angle_unit": unit})
-    ours = _drive(PaperEKF(settings), np.random.default_rng(7), 400)
+    ours = _drive(PaperEKF(settings, engine="numpy"), np.random.default_rng(7), 400)
     theirs = _drive(PaperEKF(settings, engine="filterpy"), np.random.default_rng(7), 400)
     _assert_same(ours, theirs)
     assert any(rejected for *_, rejected in ours)  # the gate was exercised
@@ -61,7 +61,8 @@ def test_two_axis_ekf_on_numpy_equals_filterpy_bit_for_bit():
         return (v[0], v[1], v[2], v[1], v[2])
     settings = TwoAxisEKFSettings(x0=both(SETTINGS.x0), p0_diag=both(SETTINGS.p0_diag),
                                   q_diag=both(SETTINGS.q_diag), r_diag=SETTINGS.r_diag)
-    ours = _drive(TwoAxisEKF(settings), np.random.default_rng(8), 300, two_axes=True)
+    ours = _drive(TwoAxisEKF(settings, engine="numpy"), np.random.default_rng(8), 300,
+                  two_axes=True)
     theirs = _drive(TwoAxisEKF(settings, engine="filterpy"), np.random.default_rng(8), 300,
                     two_axes=True)
     _assert_same(ours, theirs)
@@ -69,9 +70,9 @@ def test_two_axis_ekf_on_numpy_equals_filterpy_bit_for_bit():
 
 def test_the_closed_loop_on_filterpy_writes_the_same_trace(monkeypatch):
     s = from_dict({"duration_s": 6.0, "seed": 4}, "<test>")
+    monkeypatch.setattr(paper_ekf, "DEFAULT_ENGINE", "numpy")
     ours = ClosedLoop(World(s), np.random.default_rng(s.seed)).run().filled.copy()
-    real = kalman.make_filter
-    monkeypatch.setattr(paper_ekf, "make_filter", lambda engine, *a: real("filterpy", *a))
+    monkeypatch.setattr(paper_ekf, "DEFAULT_ENGINE", "filterpy")
     loop = ClosedLoop(World(s), np.random.default_rng(s.seed))
     assert type(loop.estimator.ekf._kf).__name__ == "ExtendedKalmanFilter"  # filterpy's
     theirs = loop.run().filled

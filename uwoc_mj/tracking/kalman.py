@@ -17,8 +17,9 @@ import math
 import numpy as np
 from numpy import dot
 
-#: The engines :class:`~uwoc_mj.tracking.paper_ekf.TwoSampleEKF` can run on.
-ENGINES = ("numpy", "filterpy")
+#: The engines :class:`~uwoc_mj.tracking.paper_ekf.TwoSampleEKF` can run on: the compiled
+#: kernel (``kalman_native.py``), this module's numpy and filterpy's own filter.
+ENGINES = ("c", "numpy", "filterpy")
 
 
 class ExtendedKalman:
@@ -38,9 +39,7 @@ class ExtendedKalman:
         self.SI = np.zeros((dim_z, dim_z))
         self.K = np.zeros((dim_x, dim_z))
         self._I = np.eye(dim_x)
-        from scipy.linalg import inv  # here: loading a scenario imports this module
-
-        self._inv = inv
+        self._inv = None  # scipy's inverse, imported at the first update that needs it
 
     def predict(self, u=0) -> None:
         """x = F x + B u, P = F P F' + Q."""
@@ -64,6 +63,10 @@ class ExtendedKalman:
             raise ValueError("the innovation covariance S is not finite")
         if singular(self.S):
             raise np.linalg.LinAlgError("the innovation covariance S is singular")
+        if self._inv is None:
+            from scipy.linalg import inv  # not at import: loading a scenario imports this
+
+            self._inv = inv
         self.SI = self._inv(self.S, check_finite=False)
         self.K = PHT.dot(self.SI)
         hx = Hx(self.x, *hx_args)

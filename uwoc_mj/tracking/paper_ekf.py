@@ -18,12 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from uwoc_mj.shapes import DEG, as_matrix
+from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.kalman import make_filter
 from uwoc_mj.tracking.readings import REFERENCE_X1_V, SCAN_SEQUENCE_DEG
 
 __all__ = ["A_PAPER", "ANGLE_SCALE", "B_PAPER", "EKFSettings", "MAX_REJECTIONS",
            "PaperEKF", "SCAN_SEQUENCE_DEG", "TwoSampleEKF", "measurement",
-           "measurement_jacobian", "scan_angle_deg"]
+           "measurement_jacobian", "measurement_terms", "scan_angle_deg"]
 
 
 #: Eq. 8: the discrete model x_k = A x_{k-1} + B u_{k-1}.
@@ -74,6 +75,23 @@ def measurement_jacobian(
     )
 
 
+def measurement_terms(x: list[float], u_prev: float, psi: float, psi_prev: float,
+                      scale: float, both: bool) -> tuple[tuple, tuple]:
+    """:func:`measurement` and :func:`measurement_jacobian` in Python floats, the same
+    operations in the same order (so the same bits): (h's rows, the Jacobian's rows
+    flattened), both rows if ``both`` else the first. ``x`` is [x1, x2, x3]."""
+    x1, x2, x3 = x
+    a_now = (x2 + psi) * scale
+    c_now = math.cos(a_now)
+    d_now = -x1 * math.sin(a_now) * scale
+    if not both:
+        return (x1 * c_now,), (c_now, d_now, 0.0)
+    a_prev = (x2 - x3 + u_prev + psi_prev) * scale
+    c_prev = math.cos(a_prev)
+    s_prev = x1 * math.sin(a_prev) * scale
+    return (x1 * c_now, x1 * c_prev), (c_now, d_now, 0.0, c_prev, -s_prev, s_prev)
+
+
 @dataclass(frozen=True)
 class EKFSettings:
     """The EKF's tuning (Table 1 names): initial estimate, P0, Q_EKF and R_EKF, all diagonal."""
@@ -84,6 +102,10 @@ class EKFSettings:
     r_diag: tuple[float, float] | None  # None: only what the caller adds (the chain's noise)
     angle_unit: str = "deg"
 
+
+#: The engine the two-sample filters run on unless told (``kalman.ENGINES``): the compiled
+#: kernel.
+DEFAULT_ENGINE = "c"
 
 #: Innovation gating rejects at most this many updates in a row (see TwoSampleEKF.step).
 MAX_REJECTIONS = 2
@@ -100,13 +122,19 @@ class TwoSampleEKF:
     sample it has; every later call predicts with u_{k-1} and updates with both. filterpy
     updates P in Joseph form, which equals eq. 20's (I - K C) P for the optimal gain and stays
     symmetric in floating point. ``u_prev`` and ``psi`` are scalars or sequences, one entry
-    per axis (a sequence of one for the paper's filter works too). ``engine`` is "numpy"
-    (``kalman.ExtendedKalman``) or "filterpy" (filterpy's ``ExtendedKalmanFilter``): the same
-    numbers either way.
+    per axis (a sequence of one for the paper's filter works too). ``engine`` is "c" (the
+    compiled predict and update, ``kalman_native.py``: a run's), "numpy"
+    (``kalman.ExtendedKalman``) or "filterpy" (filterpy's ``ExtendedKalmanFilter``); the last
+    two give the same numbers bit for bit, the kernel the same to the last bits (the tests
+    hold it to 1e-12); None is :data:`DEFAULT_ENGINE`. ``terms(x, u_prev, psi, psi_prev,
+    scale, both)``, if given, is h and its Jacobian in Python floats for the kernel: (h's
+    rows, the Jacobian's rows flattened), both rows if ``both`` else the first; x is a list
+    of floats. Without it the kernel calls ``h`` and ``jacobian``.
     """
 
     def __init__(self, *, F: np.ndarray, B: np.ndarray, x0, p0_diag, q_diag, r_diag,  # noqa: N803
-                 h, jacobian, angle_unit: str, engine: str = "numpy") -> None:
+                 h, jacobian, angle_unit: str, engine: str | None = None,
+                 terms=None) -> None:
         if angle_unit not in ANGLE_SCALE:
             raise ValueError(
                 f"angle_unit must be one of {sorted(ANGLE_SCALE)}, got {angle_unit!r}")
@@ -118,7 +146,12 @@ class TwoSampleEKF:
             x0 = (REFERENCE_X1_V,) + (0.0,) * (n - 1)
         self._x0 = as_matrix("estimator.x0", x0, (n,)).copy()
         self._p0 = np.diag(as_matrix("estimator.p0_diag", p0_diag, (n,)))
-        kf = make_filter(engine, n, 2, m)
+        engine = DEFAULT_ENGINE if engine is None else engine
+        self.engine = engine
+        # The compiled kernel keeps x and P in an ExtendedKalman's arrays, changed in place.
+        kf = make_filter("numpy" if engine == "c" else engine, n, 2, m)
+        self._native = kalman_native.functions() if engine == "c" else None
+        self._terms = terms
         kf.F, kf.B = F.copy(), B.copy()
         self._q0 = np.diag(as_matrix("estimator.q_diag", q_diag, (n,)))
         kf.Q = self._q0.copy()
@@ -144,6 +177,9 @@ class TwoSampleEKF:
         #: Whether the last update was skipped (a singular innovation covariance, see step).
         self.skipped = False
         self._rejections = 0
+        #: How many samples the last update took (1 after a start or a gap, else 2).
+        self.update_rows = 0
+        self._innovation = (0.0, 0.0)
 
     @property
     def x(self) -> np.ndarray:
@@ -157,6 +193,8 @@ class TwoSampleEKF:
     @property
     def last_innovation(self) -> tuple[float, float]:
         """(innovation, its predicted variance S) of V_d,k at the last update (V, V^2)."""
+        if self._native is not None:
+            return self._innovation
         return float(self._kf.y[0]), float(self._kf.S[0, 0])
 
     def start_from(self, x1: float, phi_deg, phi_std_deg: float) -> None:
@@ -202,7 +240,13 @@ class TwoSampleEKF:
         not a measurement of the LED.
         """
         if self._started:
-            self._kf.predict(u=self._axis_arguments(u_prev, 0.0)[0])
+            if self._native is not None:
+                kf = self._kf
+                u = (u_prev if isinstance(u_prev, float) and self._one_axis
+                     else self._axis_arguments(u_prev, 0.0)[1])
+                self._native[0](kf.x, kf.P, kf.F, kf.B, u, kf.Q)
+            else:
+                self._kf.predict(u=self._axis_arguments(u_prev, 0.0)[0])
         self._prev_vd = None
         self.nis = math.nan
         return self._kf.x.copy()
@@ -227,6 +271,8 @@ class TwoSampleEKF:
         :data:`MAX_REJECTIONS` updates in a row are rejected: a filter that has lost track sees
         large innovations every step and must take them to find the transmitter again.
         """
+        if self._native is not None:
+            return self._step_native(v_d, u_prev, psi, extra_variance, gate)
         kf = self._kf
         u, u_arg, psi = self._axis_arguments(u_prev, psi)
         if self._x1_unknown:
@@ -239,11 +285,13 @@ class TwoSampleEKF:
         self.skipped = False
         try:
             if self._prev_vd is None:
+                self.update_rows = 1
                 first = (self._zero_u, psi, psi, self.scale)
                 kf.update(np.array([v_d]), lambda x, *a: self._jacobian(x, *a)[:1],
                           lambda x, *a: self._h(x, *a)[:1], R=r[:1, :1], args=first,
                           hx_args=first)
             else:
+                self.update_rows = 2
                 args = (u_arg, psi, self._prev_psi, self.scale)
                 kf.update(np.array([v_d, self._prev_vd]), self._jacobian, self._h, R=r,
                           args=args, hx_args=args)
@@ -268,6 +316,58 @@ class TwoSampleEKF:
         self._started = True
         return kf.x.copy()
 
+    def _step_native(self, v_d: float, u_prev, psi, extra_variance: float,
+                     gate: float) -> np.ndarray:
+        """:meth:`step` on the compiled predict and update (``kalman.c``): h and its
+        Jacobian in floats (``terms``), one call each for the prediction and the update."""
+        kf = self._kf
+        predict, update = self._native
+        if self._one_axis:  # floats pass straight through
+            u = u_prev if isinstance(u_prev, float) else _first(u_prev)
+            psi = psi if isinstance(psi, float) else _first(psi)
+        else:
+            _, u, psi = self._axis_arguments(u_prev, psi)
+        v_d = float(v_d)
+        if self._x1_unknown:
+            self._init_x1(v_d, psi)
+        x, P = kf.x, kf.P  # noqa: N806
+        if self._started:
+            predict(x, P, kf.F, kf.B, u, kf.Q)
+        prev = self._prev_vd
+        both = prev is not None
+        terms = self._terms
+        if terms is not None:
+            if both:
+                hx, H = terms(x.tolist(), u, psi, self._prev_psi, self.scale, True)  # noqa: N806
+            else:
+                hx, H = terms(x.tolist(), self._zero_u, psi, psi, self.scale, False)  # noqa: N806
+        else:
+            args = ((u, psi, self._prev_psi, self.scale) if both
+                    else (self._zero_u, psi, psi, self.scale))
+            hx, H = self._h(x, *args), self._jacobian(x, *args)  # noqa: N806
+            if not both:
+                hx, H = hx[:1], H[:1]  # noqa: N806
+        innovation = (v_d - hx[0], prev - hx[1]) if both else (v_d - hx[0],)
+        self.update_rows = 2 if both else 1
+        may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
+        status, nis, y0, s00, _ = update(x, P, H, innovation, kf.R, float(extra_variance),
+                                         may_reject, False, False)
+        if status == kalman_native.NOT_FINITE:
+            raise ValueError("the innovation covariance S is not finite")
+        self.skipped = status == kalman_native.SINGULAR
+        if self.skipped:
+            self._innovation = (self._innovation[0], s00)
+            self.nis, self.rejected, self._rejections = math.nan, False, 0
+        else:
+            self._innovation = (y0, s00)
+            self.nis = nis
+            self.rejected = status == kalman_native.REJECTED
+            self._rejections = self._rejections + 1 if self.rejected else 0
+        self._prev_vd = v_d
+        self._prev_psi = psi
+        self._started = True
+        return x.copy()
+
 
 def _first(value) -> float:
     """A scalar, or the one entry of a sequence of one, as a float."""
@@ -280,9 +380,9 @@ class PaperEKF(TwoSampleEKF):
     Only configuration: the mechanics are :class:`TwoSampleEKF`'s.
     """
 
-    def __init__(self, settings: EKFSettings, engine: str = "numpy") -> None:
+    def __init__(self, settings: EKFSettings, engine: str | None = None) -> None:
         self.settings = settings
         super().__init__(F=A_PAPER, B=B_PAPER, x0=settings.x0, p0_diag=settings.p0_diag,
                          q_diag=settings.q_diag, r_diag=settings.r_diag, h=measurement,
                          jacobian=measurement_jacobian, angle_unit=settings.angle_unit,
-                         engine=engine)
+                         engine=engine, terms=measurement_terms)

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uwoc_mj.config import param
+from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.control import A_PHI, B_PHI, TABLE1_LQR_R
 from uwoc_mj.tracking.fading import FadingVarianceEstimator, fading_mode
 from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG, EKFSettings, PaperEKF, scan_angle_deg
@@ -76,6 +77,7 @@ class PaperTracker(TrackerKind):
 
     order = 1
     default_lqr_r = TABLE1_LQR_R
+    native_missing = staticmethod(kalman_native.missing)
 
     def __init__(self, settings: EKFSettings | None = None, n_axes: int = 1,
                  gate: float = 0.0, scan_sequence=SCAN_SEQUENCE_DEG, *,

@@ -185,7 +185,7 @@ class TwoAxisEKF(TwoSampleEKF):
     :class:`~uwoc_mj.tracking.paper_ekf.TwoSampleEKF`'s. ``u_prev`` and ``psi_deg`` are (pan, tilt).
     """
 
-    def __init__(self, settings: TwoAxisEKFSettings, engine: str = "numpy") -> None:
+    def __init__(self, settings: TwoAxisEKFSettings, engine: str | None = None) -> None:
         self.settings = settings
         super().__init__(F=A_TWO_AXIS, B=B_TWO_AXIS, x0=settings.x0,
                          p0_diag=settings.p0_diag, q_diag=settings.q_diag,

@@ -1,0 +1,185 @@
+"""The compiled predict and update (tracking/kalman.c) against numpy's arithmetic, to 1e-12."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_kalman import SETTINGS, _drive
+
+from uwoc_mj.tracking import kalman_native
+from uwoc_mj.tracking.kalman import singular
+from uwoc_mj.tracking.paper_ekf import (
+    EKFSettings,
+    PaperEKF,
+    measurement,
+    measurement_jacobian,
+    measurement_terms,
+)
+from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF, TwoAxisEKFSettings
+
+predict, update = kalman_native.functions()
+
+
+def _spd(rng, n, scale=1.0):
+    a = rng.normal(0.0, scale, (n, n))
+    return a @ a.T + scale * scale * 0.1 * np.eye(n)
+
+
+def _close(ours, ref, tol=1e-12):
+    """Within tol of the reference, relative to the reference's largest entry."""
+    ref = np.asarray(ref, dtype=float)
+    assert np.max(np.abs(np.asarray(ours) - ref)) <= tol * max(np.max(np.abs(ref)), 1e-300)
+
+
+@pytest.mark.parametrize("n, m", [(3, 1), (3, 2), (5, 2), (7, 1), (7, 3), (9, 4)])
+def test_predict_and_update_are_numpys_on_random_inputs(n, m):
+    rng = np.random.default_rng(100 * n + m)
+    for _ in range(200):
+        k = int(rng.integers(1, 3))
+        x, P = rng.normal(0.0, 3.0, n), _spd(rng, n)  # noqa: N806
+        F, B, u, Q = rng.normal(size=(n, n)), rng.normal(size=(n, k)), rng.normal(size=k), _spd(  # noqa: N806
+            rng, n, 0.1)
+        x_ref, p_ref = F @ x + B @ u, F @ P @ F.T + Q
+        predict(x, P, F, B, u, Q)
+        _close(x, x_ref)
+        _close(P, p_ref)
+        H, y, R = rng.normal(size=(m, n)), rng.normal(size=m), _spd(rng, m, 0.3)  # noqa: N806
+        extra = float(rng.uniform(0.0, 0.1))
+        hold, symmetrize = bool(rng.uniform() < 0.3), bool(rng.uniform() < 0.5)
+        r = R + extra * np.eye(m)
+        S = H @ P @ H.T + r  # noqa: N806
+        SI = np.linalg.inv(S)  # noqa: N806
+        nis = float(y @ SI @ y)
+        K = P @ H.T @ SI  # noqa: N806
+        if hold:
+            K[0, :] = 0.0
+        ikh = np.eye(n) - K @ H
+        x_new, p_new = x + K @ y, ikh @ P @ ikh.T + K @ r @ K.T
+        if symmetrize:
+            p_new = 0.5 * (p_new + p_new.T)
+        gate = float(rng.choice([0.0, 0.5 * nis, 2.0 * nis]))
+        x_in, p_in = x.copy(), P.copy()
+        status, nis_c, y0, s00, logdet = update(x, P, H, y, R, extra, gate, hold, symmetrize)
+        assert math.isclose(nis_c, nis, rel_tol=1e-12)
+        assert y0 == y[0] and math.isclose(s00, S[0, 0], rel_tol=1e-12)
+        assert math.isclose(logdet, np.linalg.slogdet(S)[1], rel_tol=1e-12, abs_tol=1e-12)
+        if gate and nis > gate:
+            assert status == kalman_native.REJECTED
+            np.testing.assert_array_equal(x, x_in)  # untouched
+            np.testing.assert_array_equal(P, p_in)
+        else:
+            assert status == kalman_native.UPDATED
+            _close(x, x_new)
+            _close(P, p_new)
+
+
+def test_a_singular_or_non_finite_s_leaves_x_and_p_alone():
+    x, P = np.array([1.0, 2.0, 3.0]), np.diag([1e-30, 1.0, 1.0])  # noqa: N806
+    H = [1.0, 0.0, 0.0, 1.0, 0.0, 0.0]  # noqa: N806 - both rows measure x1 only
+    for R in (np.zeros((2, 2)), np.zeros((3, 3))):  # noqa: N806 - R's top-left block is used
+        status, nis, *_ = update(x, P, H, (0.1, 0.2), R, 0.0, 0.0, False, False)
+        assert status == kalman_native.SINGULAR and math.isnan(nis)
+        assert singular(np.array([[1e-30, 1e-30], [1e-30, 1e-30]]))  # kalman.py agrees
+    P[0, 0] = math.inf
+    status, *_ = update(x, P, H, (0.1, 0.2), np.eye(2), 0.0, 0.0, False, False)
+    assert status == kalman_native.NOT_FINITE
+    np.testing.assert_array_equal(x, [1.0, 2.0, 3.0])
+
+
+def test_sizes_that_do_not_fit_are_errors():
+    x, P = np.zeros(3), np.eye(3)  # noqa: N806
+    with pytest.raises(ValueError, match="sizes do not fit"):
+        predict(x, P, np.eye(2), np.zeros((3, 1)), 0.5, np.eye(3))
+    with pytest.raises(ValueError, match="sizes do not fit"):
+        update(x, P, [1.0, 0.0], (0.1,), np.eye(1), 0.0, 0.0, False, False)
+    with pytest.raises(TypeError, match="float64"):
+        update(x, P, np.zeros(3, dtype=np.float32), (0.1,), np.eye(1), 0.0, 0.0, False, False)
+
+
+def test_the_measurement_terms_are_the_numpy_functions_bit_for_bit():
+    rng = np.random.default_rng(5)
+    for _ in range(500):
+        x = rng.normal(0.0, [3.0, 20.0, 2.0])
+        u, psi, psi_prev = rng.normal(0.0, [0.5, 10.0, 10.0])
+        scale = float(rng.choice([math.pi / 180.0, 1.0]))
+        hx, H = measurement_terms(x.tolist(), u, psi, psi_prev, scale, True)  # noqa: N806
+        assert list(hx) == measurement(x, u, psi, psi_prev, scale).tolist()
+        assert list(H) == measurement_jacobian(x, u, psi, psi_prev, scale).ravel().tolist()
+        hx, H = measurement_terms(x.tolist(), 0.0, psi, psi, scale, False)  # noqa: N806
+        assert list(hx) == measurement(x, 0.0, psi, psi, scale)[:1].tolist()
+        assert list(H) == measurement_jacobian(x, 0.0, psi, psi, scale)[0].tolist()
+
+
+def _same_path(a, b, tol):
+    for (xa, pa, na, ra), (xb, pb, nb, rb) in zip(a, b, strict=True):
+        _close(xa, xb, tol)
+        _close(pa, pb, tol)
+        assert ra == rb
+        assert (math.isnan(na) and math.isnan(nb)) or math.isclose(na, nb, rel_tol=1e-9)
+
+
+def test_the_paper_filter_on_the_kernel_follows_numpy():
+    """Every path of step (gaps, extra variance, the gate, outliers), 400 periods of a filter
+    that stays on track: the kernel's estimate and P stay within 1e-11 of numpy's."""
+    ours = _drive(PaperEKF(SETTINGS, engine="c"), np.random.default_rng(7), 400)
+    theirs = _drive(PaperEKF(SETTINGS, engine="numpy"), np.random.default_rng(7), 400)
+    _same_path(ours, theirs, 1e-11)
+    assert any(rejected for *_, rejected in ours)  # the gate was exercised
+
+
+def test_the_two_axis_filter_on_the_kernel_follows_numpy():
+    def both(v):
+        return (v[0], v[1], v[2], v[1], v[2])
+    settings = TwoAxisEKFSettings(x0=both(SETTINGS.x0), p0_diag=both(SETTINGS.p0_diag),
+                                  q_diag=both(SETTINGS.q_diag), r_diag=SETTINGS.r_diag)
+    ours = _drive(TwoAxisEKF(settings, engine="c"), np.random.default_rng(8), 300, True)
+    theirs = _drive(TwoAxisEKF(settings, engine="numpy"), np.random.default_rng(8), 300, True)
+    _same_path(ours, theirs, 1e-10)
+
+
+def test_one_step_of_the_paper_filter_from_random_states_is_numpys():
+    """From the same random state and sample, one step of each engine: 1e-12."""
+    rng = np.random.default_rng(11)
+    settings = EKFSettings(**{**SETTINGS.__dict__, "angle_unit": "rad"})
+    for _ in range(300):
+        x, P = rng.normal(0.0, [2.0, 0.3, 0.05]) + [5.0, 0.0, 0.0], _spd(rng, 3, 0.1)  # noqa: N806
+        v_prev, psi_prev = float(rng.normal(5.0, 0.5)), float(rng.normal(0.0, 0.2))
+        args = (float(rng.normal(5.0, 0.5)), float(rng.normal(0.0, 0.1)),
+                float(rng.normal(0.0, 0.2)), float(rng.uniform(0.0, 1e-3)),
+                float(rng.choice([0.0, 9.0])))
+        out = []
+        for engine in ("c", "numpy"):
+            f = PaperEKF(settings, engine=engine)
+            f._kf.x, f._kf.P = x.copy(), P.copy()
+            f._x1_unknown, f._started = False, True
+            f._prev_vd, f._prev_psi = v_prev, psi_prev
+            out.append((f.step(*args), f.P, f.nis, f.rejected, f.last_innovation))
+        (xa, pa, na, ra, ia), (xb, pb, nb, rb, ib) = out
+        _close(xa, xb)
+        _close(pa, pb)
+        assert ra == rb and math.isclose(na, nb, rel_tol=1e-12)
+        assert ia[0] == pytest.approx(ib[0], rel=1e-12, abs=1e-15)
+        assert ia[1] == pytest.approx(ib[1], rel=1e-12)
+
+
+def test_a_missing_build_is_refused_with_the_build_command(monkeypatch, tmp_path):
+    from uwoc_mj.errors import UserInputError
+    from uwoc_mj.scenario import from_dict
+
+    def absent():
+        raise ImportError("no _kalman")
+
+    monkeypatch.setattr(kalman_native, "_module", absent)
+    monkeypatch.setattr(kalman_native, "_loaded", {})
+    problem = kalman_native.missing()
+    assert kalman_native.build_command() in problem and "kalman.c" in problem
+    if (Path(kalman_native.__file__).resolve().parents[2] / "setup.py").is_file():
+        assert "python setup.py build_ext --inplace" in problem
+    with pytest.raises(kalman_native.NativeBuildError, match="not built: run"):
+        PaperEKF(SETTINGS)
+    PaperEKF(SETTINGS, engine="numpy")  # the reference needs no build
+    with pytest.raises(UserInputError, match=r"estimator\.kind: 'paper' cannot run.*not built"):
+        from_dict({"estimator": {"kind": "paper"}}, str(tmp_path / "s.toml"))

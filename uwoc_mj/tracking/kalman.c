@@ -1,0 +1,232 @@
+/*
+  The Kalman filter's predict and update for the shipped estimators' small states, in plain C
+  (no Python, no MuJoCo): uwoc_mj/tracking/kalman_module.c wraps it as the module
+  uwoc_mj.tracking._kalman and uwoc_mj/tracking/kalman_native.py is the Python side.
+
+  Matrices are row-major float64, n states (n <= UWOC_KALMAN_MAX_N) and m measurement rows
+  (m <= UWOC_KALMAN_MAX_M). The equations are those of uwoc_mj/tracking/kalman.py (filterpy's)
+  and bearing_ekf.py's numpy update, which stay as the references the tests hold this to:
+
+    predict:  x <- F x + B u,   P <- F P F' + Q
+    update:   S = H P H' + R (+ extra on its diagonal),  nis = y' S^-1 y,
+              K = P H' S^-1 (row 0 zero when hold_gain), x <- x + K y,
+              P <- (I - K H) P (I - K H)' + K R K'   (Joseph form),
+              P <- (P + P') / 2 when symmetrize.
+
+  Sums run in index order with no fused multiply-adds (setup.py: -ffp-contract=off), so the
+  results differ from numpy's BLAS kernels in the last bits only.
+*/
+#include <math.h>
+#include <string.h>
+
+#define UWOC_KALMAN_MAX_N 16
+#define UWOC_KALMAN_MAX_M 6
+
+/* The argument layout of these functions: kalman_native.py checks it. */
+int uwoc_kalman_layout(void) { return 1; }
+int uwoc_kalman_max_n(void) { return UWOC_KALMAN_MAX_N; }
+int uwoc_kalman_max_m(void) { return UWOC_KALMAN_MAX_M; }
+
+void uwoc_kalman_predict(int n, int m, double* x, double* P, const double* F, const double* B,
+                         const double* u, const double* Q) {
+  double fx[UWOC_KALMAN_MAX_N];
+  double fp[UWOC_KALMAN_MAX_N * UWOC_KALMAN_MAX_N];
+  for (int i = 0; i < n; i++) {
+    double s = 0.0;
+    for (int j = 0; j < n; j++) s += F[i * n + j] * x[j];
+    double b = 0.0;
+    for (int k = 0; k < m; k++) b += B[i * m + k] * u[k];
+    fx[i] = s + b;
+  }
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < n; j++) {
+      double s = 0.0;
+      for (int k = 0; k < n; k++) s += F[i * n + k] * P[k * n + j];
+      fp[i * n + j] = s;
+    }
+  }
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < n; j++) {
+      double s = 0.0;
+      for (int k = 0; k < n; k++) s += fp[i * n + k] * F[j * n + k];
+      P[i * n + j] = s + Q[i * n + j];
+    }
+  }
+  memcpy(x, fx, (size_t)n * sizeof(double));
+}
+
+/* S^-1 of an m x m matrix and log|det S|; 0 when S is singular to working precision: its
+   reciprocal condition number in the 1-norm below machine epsilon (kalman.py's
+   `singular`: for m = 2 exactly |det S| / ||S||_1^2; for m = 1 only S = 0). */
+static int invert(int m, const double* S, double* SI, double* logdet) {
+  const double eps = 2.220446049250313e-16;
+  if (m == 1) {
+    if (!(S[0] != 0.0)) return 0;
+    SI[0] = 1.0 / S[0];
+    *logdet = log(fabs(S[0]));
+    return 1;
+  }
+  if (m == 2) {
+    const double a = S[0], b = S[1], c = S[2], d = S[3];
+    const double norm = fmax(fabs(a) + fabs(c), fabs(b) + fabs(d));
+    const double det = a * d - b * c;
+    if (!(fabs(det) >= eps * norm * norm)) return 0;
+    SI[0] = d / det;
+    SI[1] = -b / det;
+    SI[2] = -c / det;
+    SI[3] = a / det;
+    *logdet = log(fabs(det));
+    return 1;
+  }
+  /* Gauss-Jordan with partial pivoting. */
+  double a[UWOC_KALMAN_MAX_M * UWOC_KALMAN_MAX_M];
+  memcpy(a, S, (size_t)(m * m) * sizeof(double));
+  for (int i = 0; i < m * m; i++) SI[i] = 0.0;
+  for (int i = 0; i < m; i++) SI[i * m + i] = 1.0;
+  double ld = 0.0;
+  for (int col = 0; col < m; col++) {
+    int piv = col;
+    for (int r = col + 1; r < m; r++) {
+      if (fabs(a[r * m + col]) > fabs(a[piv * m + col])) piv = r;
+    }
+    if (!(a[piv * m + col] != 0.0)) return 0;
+    if (piv != col) {
+      for (int k = 0; k < m; k++) {
+        double t = a[col * m + k]; a[col * m + k] = a[piv * m + k]; a[piv * m + k] = t;
+        t = SI[col * m + k]; SI[col * m + k] = SI[piv * m + k]; SI[piv * m + k] = t;
+      }
+    }
+    const double p = a[col * m + col];
+    ld += log(fabs(p));
+    for (int k = 0; k < m; k++) {
+      a[col * m + k] /= p;
+      SI[col * m + k] /= p;
+    }
+    for (int r = 0; r < m; r++) {
+      if (r == col) continue;
+      const double f = a[r * m + col];
+      if (f == 0.0) continue;
+      for (int k = 0; k < m; k++) {
+        a[r * m + k] -= f * a[col * m + k];
+        SI[r * m + k] -= f * SI[col * m + k];
+      }
+    }
+  }
+  double norm = 0.0, norm_inv = 0.0;
+  for (int j = 0; j < m; j++) {
+    double s = 0.0, t = 0.0;
+    for (int i = 0; i < m; i++) {
+      s += fabs(S[i * m + j]);
+      t += fabs(SI[i * m + j]);
+    }
+    norm = fmax(norm, s);
+    norm_inv = fmax(norm_inv, t);
+  }
+  if (!(norm * norm_inv * eps < 1.0)) return 0;
+  *logdet = ld;
+  return 1;
+}
+
+/* One update on the innovation y (m entries); R is r_dim x r_dim (r_dim >= m), its top-left
+   m x m block used, `extra` added to that block's diagonal. out = [nis, y_0, S_00,
+   log|det S|]. Returns 0: updated; 1: rejected by the gate (gate > 0 and nis > gate);
+   2: S singular to working precision; 3: S not finite. x and P change only on 0. */
+int uwoc_kalman_update(int n, int m, double* x, double* P, const double* H, const double* y,
+                       const double* R, int r_dim, double extra, double gate, int hold_gain,
+                       int symmetrize, double* out) {
+  double pht[UWOC_KALMAN_MAX_N * UWOC_KALMAN_MAX_M];
+  double r[UWOC_KALMAN_MAX_M * UWOC_KALMAN_MAX_M];
+  double S[UWOC_KALMAN_MAX_M * UWOC_KALMAN_MAX_M] = {0.0};
+  double SI[UWOC_KALMAN_MAX_M * UWOC_KALMAN_MAX_M];
+  double K[UWOC_KALMAN_MAX_N * UWOC_KALMAN_MAX_M];
+  double ikh[UWOC_KALMAN_MAX_N * UWOC_KALMAN_MAX_N];
+  double tmp[UWOC_KALMAN_MAX_N * UWOC_KALMAN_MAX_N];
+  out[0] = NAN;
+  out[3] = NAN;
+  for (int i = 0; i < m; i++) {
+    for (int j = 0; j < m; j++) r[i * m + j] = R[i * r_dim + j] + (i == j ? extra : 0.0);
+  }
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < m; j++) {
+      double s = 0.0;
+      for (int k = 0; k < n; k++) s += P[i * n + k] * H[j * n + k];
+      pht[i * m + j] = s;
+    }
+  }
+  double total = 0.0;
+  for (int i = 0; i < m; i++) {
+    for (int j = 0; j < m; j++) {
+      double s = 0.0;
+      for (int k = 0; k < n; k++) s += H[i * n + k] * pht[k * m + j];
+      S[i * m + j] = s + r[i * m + j];
+      total += S[i * m + j];
+    }
+  }
+  out[1] = y[0];
+  out[2] = S[0];
+  if (!isfinite(total)) return 3;
+  double logdet = 0.0;
+  if (!invert(m, S, SI, &logdet)) return 2;
+  double nis = 0.0;
+  for (int i = 0; i < m; i++) {
+    double s = 0.0;
+    for (int j = 0; j < m; j++) s += SI[i * m + j] * y[j];
+    nis += y[i] * s;
+  }
+  out[0] = nis;
+  out[3] = logdet;
+  if (gate > 0.0 && nis > gate) return 1;
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < m; j++) {
+      double s = 0.0;
+      for (int k = 0; k < m; k++) s += pht[i * m + k] * SI[k * m + j];
+      K[i * m + j] = (hold_gain && i == 0) ? 0.0 : s;
+    }
+  }
+  for (int i = 0; i < n; i++) {
+    double s = 0.0;
+    for (int j = 0; j < m; j++) s += K[i * m + j] * y[j];
+    x[i] = x[i] + s;
+  }
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < n; j++) {
+      double s = 0.0;
+      for (int k = 0; k < m; k++) s += K[i * m + k] * H[k * n + j];
+      ikh[i * n + j] = (i == j ? 1.0 : 0.0) - s;
+    }
+  }
+  for (int i = 0; i < n; i++) {  /* tmp = (I - K H) P */
+    for (int j = 0; j < n; j++) {
+      double s = 0.0;
+      for (int k = 0; k < n; k++) s += ikh[i * n + k] * P[k * n + j];
+      tmp[i * n + j] = s;
+    }
+  }
+  double kr[UWOC_KALMAN_MAX_N * UWOC_KALMAN_MAX_M];
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < m; j++) {
+      double s = 0.0;
+      for (int k = 0; k < m; k++) s += K[i * m + k] * r[k * m + j];
+      kr[i * m + j] = s;
+    }
+  }
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < n; j++) {
+      double s = 0.0;
+      for (int k = 0; k < n; k++) s += tmp[i * n + k] * ikh[j * n + k];
+      double t = 0.0;
+      for (int k = 0; k < m; k++) t += kr[i * m + k] * K[j * m + k];
+      P[i * n + j] = s + t;
+    }
+  }
+  if (symmetrize) {
+    for (int i = 0; i < n; i++) {
+      for (int j = i + 1; j < n; j++) {
+        const double v = 0.5 * (P[i * n + j] + P[j * n + i]);
+        P[i * n + j] = v;
+        P[j * n + i] = v;
+      }
+    }
+  }
+  return 0;
+}

@@ -1,0 +1,74 @@
+"""The shipped Kalman filters' compiled predict and update (``kalman.c``), built with the package.
+
+Why C: a period of the paper's filter was about 28 small numpy calls (``numpy.dot`` on 3 x 3
+matrices, scipy's inverse of a 2 x 2 S), each 1-12 us of call overhead for a few dozen
+multiply-adds; the same arithmetic in one C call takes under a microsecond
+(docs/performance.md). ``kalman.c`` is compiled by the package's build (``setup.py``: ``pip
+install .`` and the wheel it makes, or ``python setup.py build_ext --inplace`` in a checkout
+used in place) into the extension module ``uwoc_mj.tracking._kalman``
+(``kalman_module.c``), which changes x and P in place and takes the rest as buffers or
+floats. Nothing is compiled at run time.
+
+The numpy arithmetic stays as the reference the tests hold the kernel to, to 1e-12
+(``engine="numpy"`` of the paper's filters, which is filterpy's bit for bit, and
+``kernel="numpy"`` of the bearing filters); a run uses the kernel and refuses, naming the
+build command, when it is not built (:func:`missing`), as the belief tracker does. A tracker
+kind a user writes in Python needs none of this.
+"""
+
+from __future__ import annotations
+
+from uwoc_mj.resources import build_command
+
+#: The extension module built from kalman.c.
+MODULE = "uwoc_mj.tracking._kalman"
+#: kalman.c's argument layout (uwoc_kalman_layout).
+LAYOUT = 1
+#: What the shipped filters' engines are called: the kernel, and numpy's reference.
+KERNELS = ("c", "numpy")
+#: The status codes of ``update`` (kalman.c's uwoc_kalman_update).
+UPDATED, REJECTED, SINGULAR, NOT_FINITE = 0, 1, 2, 3
+
+_loaded: dict[str, object] = {}
+
+
+class NativeBuildError(RuntimeError):
+    """The Kalman filters' compiled arithmetic is not built, or built from another kalman.c."""
+
+
+def _module():
+    import importlib
+
+    return importlib.import_module(MODULE)
+
+
+def missing() -> str | None:
+    """None if the compiled predict and update load and fit this kalman_native.py; else what
+    is wrong and the command that fixes it."""
+    try:
+        module = _module()
+    except ImportError:
+        return (f"the Kalman filters' compiled arithmetic ({MODULE}, from "
+                f"uwoc_mj/tracking/kalman.c) is not built: run {build_command()}")
+    if module.layout != LAYOUT:
+        return (f"{MODULE} was built from another kalman.c (layout {module.layout}, expected "
+                f"{LAYOUT}): rebuild it: {build_command()}")
+    return None
+
+
+def functions():
+    """(predict, update): the module's functions (kalman_module.c; loaded once)."""
+    if "functions" not in _loaded:
+        problem = missing()
+        if problem is not None:
+            raise NativeBuildError(problem)
+        module = _module()
+        _loaded["functions"] = (module.predict, module.update)
+    return _loaded["functions"]
+
+
+def check_kernel(kernel: str) -> str:
+    """``kernel`` if it is one of :data:`KERNELS`, else a ValueError naming them."""
+    if kernel not in KERNELS:
+        raise ValueError(f"kernel must be one of {list(KERNELS)}, got {kernel!r}")
+    return kernel
