@@ -20,7 +20,7 @@ from uwoc_mj.tracking.paper_ekf import (
 )
 from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF, TwoAxisEKFSettings
 
-predict, update = kalman_native.functions()
+predict, update, mix = kalman_native.functions()
 
 
 def _spd(rng, n, scale=1.0):
@@ -74,6 +74,28 @@ def test_predict_and_update_are_numpys_on_random_inputs(n, m):
             assert status == kalman_native.UPDATED
             _close(x, x_new)
             _close(P, p_new)
+
+
+def test_mix_is_the_imms_moments_bit_for_bit():
+    """target_motion's mixing and combination in numpy (element-wise, no BLAS: the kernel's
+    sums run in the same order, so the same bits), outputs in place of the inputs."""
+    rng = np.random.default_rng(3)
+    for r, c, n in [(2, 2, 4), (2, 1, 7), (3, 2, 5)]:
+        w = rng.uniform(0.0, 1.0, (r, c))
+        xs = [rng.normal(size=n) for _ in range(r)]
+        ps = [_spd(rng, n) for _ in range(r)]
+        ref = []
+        for j in range(c):
+            x = sum(w[i, j] * xs[i] for i in range(r))
+            ref.append((x, sum(w[i, j] * (ps[i] + np.outer(xs[i] - x, xs[i] - x))
+                               for i in range(r))))
+        xo, po = xs[:c], ps[:c]  # in place
+        mix(w, xs, ps, xo, po)
+        for (x, p), xj, pj in zip(ref, xo, po, strict=True):
+            np.testing.assert_array_equal(xj, x)
+            np.testing.assert_array_equal(pj, p)
+    with pytest.raises(ValueError, match="r x c"):
+        mix(np.ones(3), [np.zeros(2)] * 2, [np.eye(2)] * 2, [np.zeros(2)], [np.eye(2)])
 
 
 def test_a_singular_or_non_finite_s_leaves_x_and_p_alone():
@@ -183,3 +205,32 @@ def test_a_missing_build_is_refused_with_the_build_command(monkeypatch, tmp_path
     PaperEKF(SETTINGS, engine="numpy")  # the reference needs no build
     with pytest.raises(UserInputError, match=r"estimator\.kind: 'paper' cannot run.*not built"):
         from_dict({"estimator": {"kind": "paper"}}, str(tmp_path / "s.toml"))
+
+
+@pytest.mark.parametrize("name", ["default", "two_axis", "laser_narrow_fov", "quadrant",
+                                  "tracking_sway"])
+def test_each_shipped_tracker_on_the_kernel_writes_numpys_trace(name, monkeypatch):
+    """The closed loop of the scenario, 8 s, once on numpy's arithmetic and once on the
+    kernel: every value of the trace within 1e-9 relative (of its column's scale)."""
+    import tomllib
+
+    from uwoc_mj.resources import find_scenario
+    from uwoc_mj.scenario import from_dict
+    from uwoc_mj.sim.loop import ClosedLoop
+    from uwoc_mj.sim.world import World
+    from uwoc_mj.tracking import bearing_ekf, paper_ekf
+
+    path = find_scenario(name)
+    table = tomllib.loads(path.read_text()) | {"duration_s": 8.0}
+    traces = []
+    for kernel in ("numpy", "c"):
+        monkeypatch.setattr(bearing_ekf, "DEFAULT_KERNEL", kernel)
+        monkeypatch.setattr(paper_ekf, "DEFAULT_ENGINE", kernel)
+        s = from_dict(table, str(path))
+        loop = ClosedLoop(World(s), np.random.default_rng(s.seed))
+        traces.append(loop.run().filled.copy())
+    ref, ours = traces
+    assert ref.shape == ours.shape
+    scale = np.max(np.abs(np.nan_to_num(ref)), axis=0)
+    diff = np.where(np.isnan(ref) & np.isnan(ours), 0.0, np.abs(ours - ref))
+    assert np.all(diff <= 1e-9 * np.maximum(scale, 1e-300))

@@ -38,6 +38,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.kalman import singular
 from uwoc_mj.tracking.readings import REFERENCE_X1_V
 
@@ -47,6 +48,9 @@ COAST_ALPHA_DECAY = 0.8
 
 #: As in paper_ekf: a filter that has lost track must take large innovations to recover.
 MAX_REJECTIONS = 2
+#: The arithmetic the bearing filters predict and update with unless told
+#: (:meth:`BearingEKF.use_kernel`): the compiled kernel (``kalman_native.py``).
+DEFAULT_KERNEL = "c"
 
 
 def _pair(value, n: int) -> np.ndarray:
@@ -103,6 +107,9 @@ class BearingEKF:
     phidot's export).
     """
 
+    #: Whether the compiled kernel is built (the scenario check asks a tracker kind).
+    native_missing = staticmethod(kalman_native.missing)
+
     def __init__(self, *, n_axes: int, order: int, alpha_decay: float, x0_gain: float,
                  p0_gain: float, q_gain: float, p0_angle: Sequence[float],
                  q_angle: Sequence[float], rate_limit_deg: float, q_gain_relative: bool,
@@ -148,7 +155,14 @@ class BearingEKF:
         z0[self.i_phi] = _pair(x0_phi, n_axes)
         self._z0 = z0
         self._p0 = np.diag(np.concatenate([[p0_gain], np.tile(p0_angle, n_axes)]))
+        self.use_kernel(DEFAULT_KERNEL)
         self.reset()
+
+    def use_kernel(self, kernel: str) -> None:
+        """Predict and update with ``kernel``: "c", the compiled ``kalman.c`` (a run's), or
+        "numpy", the reference the tests hold it to (1e-12)."""
+        self.kernel = kalman_native.check_kernel(kernel)
+        self._native = kalman_native.functions() if kernel == "c" else None
 
     # ---- state -------------------------------------------------------------------------
     def reset(self) -> None:
@@ -225,9 +239,12 @@ class BearingEKF:
         """log N(innovation; 0, S) of the last update (0 when there was none, as for a
         coasting period)."""
         if self._likelihood_of is not None:
-            nis, S = self._likelihood_of  # noqa: N806
-            _, logdet = np.linalg.slogdet(S)
-            self._log_likelihood = -0.5 * (nis + logdet + len(S) * math.log(2.0 * math.pi))
+            nis, S = self._likelihood_of  # noqa: N806 - S, or the kernel's log det S
+            if isinstance(S, np.ndarray):
+                m, logdet = len(S), np.linalg.slogdet(S)[1]
+            else:
+                m, logdet = self.nis_dim, S
+            self._log_likelihood = -0.5 * (nis + logdet + m * math.log(2.0 * math.pi))
             self._likelihood_of = None
         return self._log_likelihood
 
@@ -284,6 +301,10 @@ class BearingEKF:
         return q
 
     def _predict(self, gimbal_rate_deg: np.ndarray) -> None:
+        if self._native is not None:
+            self._native[0](self.z, self.P, self.F, self.G, gimbal_rate_deg,
+                            self._process_noise())
+            return
         self.z = self.F @ self.z + self.G @ gimbal_rate_deg
         self.P = self.F @ self.P @ self.F.T + self._process_noise()
 
@@ -390,6 +411,9 @@ class BearingEKF:
         z, P = self.z, self.P
         H = jacobian(z)  # noqa: N806
         innovation = y - h(z)
+        if self._native is not None:
+            self._update_native(H, innovation, R, hold_gain)
+            return
         S = H @ P @ H.T + R  # noqa: N806
         self.last_innovation = (float(innovation[0]), float(S[0, 0]))
         if singular(S):
@@ -413,3 +437,22 @@ class BearingEKF:
         self.z = z + K @ innovation
         P = ikh @ P @ ikh.T + K @ R @ K.T  # noqa: N806
         self.P = 0.5 * (P + P.T)
+
+    def _update_native(self, H, innovation, R, hold_gain: bool) -> None:  # noqa: N803
+        """:meth:`_update`'s arithmetic in one call of ``kalman.c`` (z and P in place)."""
+        m = len(innovation)
+        gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0
+        status, nis, y0, s00, logdet = self._native[1](
+            self.z, self.P, H, innovation, R, 0.0, gate, hold_gain, True)
+        self.last_innovation = (y0, s00)
+        self.nis_dim = m
+        if status >= kalman_native.SINGULAR:
+            # A noise-free chain without light (R = 0, every row measuring the gain only):
+            # the samples carry nothing the prediction lacks. Skipped; the prediction stands.
+            self.nis, self.rejected = math.nan, False
+            self._likelihood_of = None
+            return
+        self.nis = nis
+        self._likelihood_of = (nis, logdet)
+        self.rejected = status == kalman_native.REJECTED
+        self._rejections = self._rejections + 1 if self.rejected else 0

@@ -23,7 +23,7 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 1; }
+int uwoc_kalman_layout(void) { return 2; }
 int uwoc_kalman_max_n(void) { return UWOC_KALMAN_MAX_N; }
 int uwoc_kalman_max_m(void) { return UWOC_KALMAN_MAX_M; }
 
@@ -229,4 +229,38 @@ int uwoc_kalman_update(int n, int m, double* x, double* P, const double* H, cons
     }
   }
   return 0;
+}
+
+/* The weighted moments of r Gaussians (x_i, P_i), c times: for each j < c,
+     x_j = sum_i w[i, j] x_i,   P_j = sum_i w[i, j] (P_i + (x_i - x_j)(x_i - x_j)'),
+   summed in i's order: an IMM's mixing (w[i, j] = P(model i | model j)) and its combination
+   (c = 1, w = the model probabilities). w is r x c row-major; the outputs may be the inputs
+   (every input is read before an output is written). r, c <= UWOC_KALMAN_MAX_M. */
+void uwoc_kalman_mix(int r, int c, int n, const double* w, const double* const* xs,
+                     const double* const* ps, double* const* x_out, double* const* p_out) {
+  double x[UWOC_KALMAN_MAX_M * UWOC_KALMAN_MAX_N];
+  double p[UWOC_KALMAN_MAX_M * UWOC_KALMAN_MAX_N * UWOC_KALMAN_MAX_N];
+  double d[UWOC_KALMAN_MAX_N];
+  const int nn = n * n;
+  for (int j = 0; j < c; j++) {
+    double* xj = x + j * n;
+    double* pj = p + j * nn;
+    for (int k = 0; k < n; k++) {
+      double s = 0.0;
+      for (int i = 0; i < r; i++) s += w[i * c + j] * xs[i][k];
+      xj[k] = s;
+    }
+    for (int k = 0; k < nn; k++) pj[k] = 0.0;
+    for (int i = 0; i < r; i++) {
+      const double wij = w[i * c + j];
+      for (int k = 0; k < n; k++) d[k] = xs[i][k] - xj[k];
+      for (int a = 0; a < n; a++) {
+        for (int b = 0; b < n; b++) pj[a * n + b] += wij * (ps[i][a * n + b] + d[a] * d[b]);
+      }
+    }
+  }
+  for (int j = 0; j < c; j++) {
+    memcpy(x_out[j], x + j * n, (size_t)n * sizeof(double));
+    memcpy(p_out[j], p + j * nn, (size_t)nn * sizeof(double));
+  }
 }

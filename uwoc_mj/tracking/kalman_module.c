@@ -20,8 +20,11 @@ void uwoc_kalman_predict(int n, int m, double* x, double* P, const double* F, co
 int uwoc_kalman_update(int n, int m, double* x, double* P, const double* H, const double* y,
                        const double* R, int r_dim, double extra, double gate, int hold_gain,
                        int symmetrize, double* out);
+void uwoc_kalman_mix(int r, int c, int n, const double* w, const double* const* xs,
+                     const double* const* ps, double* const* x_out, double* const* p_out);
 
 #define MAX_VALUES 96
+#define UWOC_MIX_MAX 6
 
 /* A float, a float64 buffer or a sequence of floats into out (at most `max` values). */
 static int doubles(PyObject* o, double* out, Py_ssize_t max, Py_ssize_t* count) {
@@ -144,10 +147,73 @@ static PyObject* update(PyObject* self, PyObject* args) {
   return Py_BuildValue("(idddd)", status, out[0], out[1], out[2], out[3]);
 }
 
+/* mix(w, xs, ps, x_out, p_out): kalman.c's uwoc_kalman_mix; w an r x c buffer, xs and ps
+   sequences of r buffers (n, n x n), x_out and p_out of c writable ones. */
+static PyObject* mix(PyObject* self, PyObject* args) {
+  PyObject *seqs[4], *fast[4] = {NULL, NULL, NULL, NULL};
+  Py_buffer wv;
+  Py_buffer views[4 * UWOC_MIX_MAX];
+  int held = 0;
+  PyObject* result = NULL;
+  memset(views, 0, sizeof(views));
+  if (!PyArg_ParseTuple(args, "y*OOOO", &wv, &seqs[0], &seqs[1], &seqs[2], &seqs[3])) {
+    return NULL;
+  }
+  Py_ssize_t count[4];
+  for (int s = 0; s < 4; s++) {
+    fast[s] = PySequence_Fast(seqs[s], "_kalman.mix: expected sequences of arrays");
+    if (fast[s] == NULL) goto done;
+    count[s] = PySequence_Fast_GET_SIZE(fast[s]);
+  }
+  const Py_ssize_t r = count[0], c = count[2];
+  if (r < 1 || c < 1 || r > UWOC_MIX_MAX || c > UWOC_MIX_MAX || count[1] != r ||
+      count[3] != c || doubles_in(&wv) != r * c) {
+    PyErr_SetString(PyExc_ValueError, "_kalman.mix: w must be r x c, r xs and ps, c outputs");
+    goto done;
+  }
+  const double* xs[UWOC_MIX_MAX];
+  const double* ps[UWOC_MIX_MAX];
+  double* xo[UWOC_MIX_MAX];
+  double* po[UWOC_MIX_MAX];
+  Py_ssize_t n = -1;
+  for (int s = 0; s < 4; s++) {
+    const int writable = s >= 2;
+    for (Py_ssize_t i = 0; i < count[s]; i++) {
+      Py_buffer* v = &views[held];
+      const int flags = PyBUF_C_CONTIGUOUS | (writable ? PyBUF_WRITABLE : 0);
+      if (PyObject_GetBuffer(PySequence_Fast_GET_ITEM(fast[s], i), v, flags) < 0) goto done;
+      held++;
+      const Py_ssize_t size = doubles_in(v);
+      if (n < 0) n = size;
+      const Py_ssize_t want = (s % 2 == 0) ? n : n * n;
+      if (v->itemsize != (Py_ssize_t)sizeof(double) || size != want || n < 1 ||
+          n > uwoc_kalman_max_n()) {
+        PyErr_SetString(PyExc_ValueError, "_kalman.mix: every x holds n and every P n x n "
+                        "float64 values");
+        goto done;
+      }
+      if (s == 0) xs[i] = v->buf;
+      if (s == 1) ps[i] = v->buf;
+      if (s == 2) xo[i] = v->buf;
+      if (s == 3) po[i] = v->buf;
+    }
+  }
+  uwoc_kalman_mix((int)r, (int)c, (int)n, wv.buf, xs, ps, xo, po);
+  result = Py_None;
+  Py_INCREF(result);
+done:
+  release(views, held);
+  PyBuffer_Release(&wv);
+  for (int s = 0; s < 4; s++) Py_XDECREF(fast[s]);
+  return result;
+}
+
 static PyMethodDef methods[] = {
   {"predict", predict, METH_VARARGS, "x <- F x + B u, P <- F P F' + Q in place (kalman.c)."},
   {"update", update, METH_VARARGS,
    "One Joseph-form update in place; (status, nis, y_0, S_00, log|det S|) (kalman.c)."},
+  {"mix", mix, METH_VARARGS,
+   "Weighted moments of Gaussians: an IMM's mixing and combination (kalman.c)."},
   {NULL, NULL, 0, NULL},
 };
 

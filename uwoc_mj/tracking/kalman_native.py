@@ -23,7 +23,7 @@ from uwoc_mj.resources import build_command
 #: The extension module built from kalman.c.
 MODULE = "uwoc_mj.tracking._kalman"
 #: kalman.c's argument layout (uwoc_kalman_layout).
-LAYOUT = 1
+LAYOUT = 2
 #: What the shipped filters' engines are called: the kernel, and numpy's reference.
 KERNELS = ("c", "numpy")
 #: The status codes of ``update`` (kalman.c's uwoc_kalman_update).
@@ -57,13 +57,13 @@ def missing() -> str | None:
 
 
 def functions():
-    """(predict, update): the module's functions (kalman_module.c; loaded once)."""
+    """(predict, update, mix): the module's functions (kalman_module.c; loaded once)."""
     if "functions" not in _loaded:
         problem = missing()
         if problem is not None:
             raise NativeBuildError(problem)
         module = _module()
-        _loaded["functions"] = (module.predict, module.update)
+        _loaded["functions"] = (module.predict, module.update, module.mix)
     return _loaded["functions"]
 
 

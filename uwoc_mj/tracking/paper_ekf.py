@@ -321,7 +321,7 @@ class TwoSampleEKF:
         """:meth:`step` on the compiled predict and update (``kalman.c``): h and its
         Jacobian in floats (``terms``), one call each for the prediction and the update."""
         kf = self._kf
-        predict, update = self._native
+        predict, update = self._native[:2]
         if self._one_axis:  # floats pass straight through
             u = u_prev if isinstance(u_prev, float) else _first(u_prev)
             psi = psi if isinstance(psi, float) else _first(psi)

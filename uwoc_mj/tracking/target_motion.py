@@ -49,6 +49,7 @@ import numpy as np
 
 from uwoc_mj.config import param
 from uwoc_mj.shapes import DEG
+from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.bearing_ekf import BearingEKF, _pair
 from uwoc_mj.tracking.fading import fading_mode
 from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG, scan_angle_deg
@@ -291,6 +292,8 @@ class TargetMotionIMM(TrackerKind):
         scan = config.scan_deg
         return scan[0], (scan[QUARTER_PERIOD_STEPS % len(scan)] if n_axes == 2 else None)
 
+    native_missing = staticmethod(kalman_native.missing)
+
     def __init__(self, *, p_stay: float = 0.999, steady: dict | None = None,
                  manoeuvre: dict | None = None, **common) -> None:
         if not 0.0 < p_stay < 1.0:
@@ -303,7 +306,15 @@ class TargetMotionIMM(TrackerKind):
         self.p_stay = float(p_stay)
         self.transition = np.array([[p_stay, 1 - p_stay], [1 - p_stay, p_stay]])
         self.mu0 = np.array([0.5, 0.5])
+        self._native = self.models[0]._native  # the models' kernel (bearing_ekf's default)
         self.reset()
+
+    def use_kernel(self, kernel: str) -> None:
+        """Predict, update, mix and combine with ``kernel``: "c" (``kalman.c``, a run's) or
+        "numpy" (the reference; ``bearing_ekf.BearingEKF.use_kernel``)."""
+        for f in self.models:
+            f.use_kernel(kernel)
+        self._native = self.models[0]._native
 
     # The tracker interface, delegated to the manoeuvring model for layout and LQR design.
     @property
@@ -334,6 +345,9 @@ class TargetMotionIMM(TrackerKind):
         self.nis, self.nis_dim = math.nan, 0
 
     def _mix(self) -> None:
+        if self._native is not None:
+            self._mix_native()
+            return
         c = self.transition.T @ self.mu  # predicted model probabilities
         w = (self.transition * self.mu[:, None]) / c[None, :]  # w[i, j] = P(i | j)
         zs = [f.z.copy() for f in self.models]
@@ -345,7 +359,25 @@ class TargetMotionIMM(TrackerKind):
             f.z, f.P = z, P
         self._c = c
 
+    def _mix_native(self) -> None:
+        """:meth:`_mix` with the probabilities in floats and the moments in ``kalman.c``
+        (each model's z and P in place)."""
+        (t00, t01), (t10, t11) = self.transition.tolist()
+        m0, m1 = self.mu.tolist()
+        c0, c1 = t00 * m0 + t10 * m1, t01 * m0 + t11 * m1
+        w = np.array([[t00 * m0 / c0, t01 * m0 / c1], [t10 * m1 / c0, t11 * m1 / c1]])
+        zs = [f.z for f in self.models]
+        ps = [f.P for f in self.models]
+        self._native[2](w, zs, ps, zs, ps)
+        self._c = np.array([c0, c1])
+
     def _combine(self) -> None:
+        if self._native is not None:
+            n = self.models[0].n
+            self.z, self.P = np.empty(n), np.empty((n, n))
+            self._native[2](self.mu, [f.z for f in self.models], [f.P for f in self.models],
+                            [self.z], [self.P])
+            return
         zs = [f.z for f in self.models]
         self.z = sum(m * z for m, z in zip(self.mu, zs, strict=True))
         self.P = sum(m * (f.P + np.outer(f.z - self.z, f.z - self.z))
@@ -368,10 +400,19 @@ class TargetMotionIMM(TrackerKind):
         self._mix()
         for f in self.models:
             f.step(reading, u_prev)
-        ll = np.array([f.log_likelihood for f in self.models])
-        post = self._c * np.exp(ll - ll.max())
-        self.mu = post / post.sum()
-        best = int(np.argmax(self.mu))
+        if self._native is not None:  # two models: floats
+            l0, l1 = (f.log_likelihood for f in self.models)
+            top = max(l0, l1)
+            c0, c1 = self._c.tolist()
+            p0, p1 = c0 * math.exp(l0 - top), c1 * math.exp(l1 - top)
+            total = p0 + p1
+            self.mu = np.array([p0 / total, p1 / total])
+            best = 0 if p0 >= p1 else 1
+        else:
+            ll = np.array([f.log_likelihood for f in self.models])
+            post = self._c * np.exp(ll - ll.max())
+            self.mu = post / post.sum()
+            best = int(np.argmax(self.mu))
         self.nis, self.nis_dim = self.models[best].nis, self.models[best].nis_dim
         self._combine()
         return self.x
