@@ -135,6 +135,27 @@ def test_the_measurement_terms_are_the_numpy_functions_bit_for_bit():
         assert list(H) == measurement_jacobian(x, 0.0, psi, psi, scale)[0].tolist()
 
 
+def test_the_two_axis_terms_are_the_numpy_functions_bit_for_bit():
+    from uwoc_mj.tracking.two_axis_ekf import (
+        two_axis_measurement,
+        two_axis_measurement_jacobian,
+        two_axis_terms,
+    )
+
+    rng = np.random.default_rng(6)
+    for _ in range(500):
+        x = rng.normal(0.0, [3.0, 20.0, 2.0, 20.0, 2.0])
+        u, psi, psi_prev = (rng.normal(0.0, s, 2) for s in (0.5, 10.0, 10.0))
+        scale = float(rng.choice([math.pi / 180.0, 1.0]))
+        hx, H = two_axis_terms(x.tolist(), u, psi, psi_prev, scale, True)  # noqa: N806
+        assert list(hx) == two_axis_measurement(x, u, psi, psi_prev, scale).tolist()
+        assert list(H) == two_axis_measurement_jacobian(
+            x, u, psi, psi_prev, scale).ravel().tolist()
+        hx, H = two_axis_terms(x.tolist(), u, psi, psi_prev, scale, False)  # noqa: N806
+        assert list(hx) == two_axis_measurement(x, u, psi, psi_prev, scale)[:1].tolist()
+        assert list(H) == two_axis_measurement_jacobian(x, u, psi, psi_prev, scale)[0].tolist()
+
+
 def _same_path(a, b, tol):
     for (xa, pa, na, ra), (xb, pb, nb, rb) in zip(a, b, strict=True):
         _close(xa, xb, tol)

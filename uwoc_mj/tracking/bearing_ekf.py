@@ -62,6 +62,16 @@ def _pair(value, n: int) -> np.ndarray:
     return a[:n]
 
 
+def _floats(value, n: int) -> tuple[float, ...]:
+    """:func:`_pair` as a tuple of floats, without numpy for a float or a tuple or list of
+    floats (this runs every period)."""
+    if isinstance(value, float):
+        return (value,) * n
+    if type(value) in (tuple, list) and len(value) >= n:
+        return tuple(map(float, value[:n]))
+    return tuple(_pair(value, n).tolist())
+
+
 def encoder_rate_variance(step_deg: float) -> float:
     """Variance (deg^2) of a rate read in whole counts of ``step_deg`` over one period: the
     difference of two roundings, each uniform within half a count (step^2 / 12 each), taken
@@ -171,7 +181,7 @@ class BearingEKF:
         self.P = self._p0.copy()
         self._gain_unknown = self._gain_from_first_light
         self._started = False
-        self._g_next = np.zeros(self.n_axes)
+        self._g_next = (0.0,) * self.n_axes
         self.nis = math.nan
         self.nis_dim = 0
         self.log_likelihood = 0.0  # of the last update (0: none, as for a coasting period)
@@ -255,15 +265,15 @@ class BearingEKF:
     @property
     def x(self) -> np.ndarray:
         """The estimate in the controllers' layout (module docstring); a new array."""
-        z = self.z
+        z = self.z.tolist()
         n = self.n_axes
-        phidot = self._g_next - z[self.i_omega]
+        g_next, i_phi, i_omega = self._g_next, self.i_phi, self.i_omega
         head = [self.x1_of_gain(z[0])]
         for a in range(n):
-            head += [z[self.i_phi[a]], phidot[a]]
+            head += [z[i_phi[a]], g_next[a] - z[i_omega[a]]]
         tail = []
         for a in range(n):
-            tail.append(z[self.i_omega[a]])
+            tail.append(z[i_omega[a]])
             if self.order == 2:
                 tail.append(z[self.i_alpha[a]])
         return np.array(head + tail)
@@ -309,13 +319,15 @@ class BearingEKF:
         self.P = self.F @ self.P @ self.F.T + self._process_noise()
 
     def _advance(self, u_prev, gimbal_rate_deg) -> None:
-        g = _pair(gimbal_rate_deg, self.n_axes)
+        n = self.n_axes
+        g = _floats(gimbal_rate_deg, n)
         if self._started:
-            self._predict(g)
+            self._predict(g if self._native is not None else np.array(g))
         lim = self.rate_limit_deg
         self._g_prev = g
-        # min(max(.)) is np.clip's result, without its dispatch cost (this runs every period)
-        self._g_next = np.minimum(np.maximum(g + _pair(u_prev, self.n_axes), -lim), lim)
+        # eq. 6's saturation per axis, in floats (np.clip's result; this runs every period)
+        self._g_next = tuple(min(max(a + b, -lim), lim)
+                             for a, b in zip(g, _floats(u_prev, n), strict=True))
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         """No usable measurement at this tick: predict only; return :attr:`x`.
@@ -324,6 +336,11 @@ class BearingEKF:
         eq. 6 gave the gimbal, as the tracker expects). The next :meth:`step` starts its
         measurement afresh (no previous sample).
         """
+        self._coast(u_prev, gimbal_rate_deg)
+        return self.x
+
+    def _coast(self, u_prev, gimbal_rate_deg=None) -> None:
+        """:meth:`coast` without the export (the two-model filter exports once)."""
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
         self._advance(u_prev, g)
         if self.order == 2:  # the target's acceleration is not extrapolated into an outage
@@ -334,7 +351,6 @@ class BearingEKF:
         self.nis, self.rejected = math.nan, False
         self.log_likelihood = 0.0
         self._reset_measurement()
-        return self.x
 
     def start_from(self, x1: float, phi_deg, phi_std_deg: float) -> None:
         """Start (after :meth:`reset`) from a first-light fit: x1 (V) known to 10 %, phi per
@@ -390,13 +406,17 @@ class BearingEKF:
         ``u_prev`` is u_{k-1} (one entry per axis, or a scalar for one axis), the control
         computed at the last tick. Returns :attr:`x`.
         """
+        self._step(reading, u_prev)
+        return self.x
+
+    def _step(self, reading, u_prev) -> None:
+        """:meth:`step` without the export (the two-model filter exports once)."""
         self.log_likelihood = 0.0
         self._advance(u_prev, reading.gimbal_rate_deg)
         if self._gain_unknown:
             self._init_gain(reading)
         self._measure(reading)
         self._started = True
-        return self.x
 
     def _measure(self, reading) -> None:
         raise NotImplementedError

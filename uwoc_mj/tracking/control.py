@@ -185,6 +185,8 @@ class StateFeedback:
 
     def command(self, x_hat: np.ndarray) -> float:
         gain, indices = self.gain, self.indices
+        if type(x_hat) is np.ndarray and x_hat.ndim == 1:
+            x_hat = x_hat.tolist()  # floats: the same products, without numpy's scalars
         total = gain[0] * x_hat[indices[0]]
         for g, i in zip(gain[1:], indices[1:], strict=True):
             total = total + g * x_hat[i]

@@ -187,6 +187,11 @@ class TwoSampleEKF:
         return self._kf.x.copy()
 
     @property
+    def x1(self) -> float:
+        """The estimate's first entry, x1 (V), without copying x."""
+        return float(self._kf.x[0])
+
+    @property
     def P(self) -> np.ndarray:  # noqa: N802 - the paper's name
         return self._kf.P.copy()
 

@@ -162,7 +162,7 @@ class PaperTracker(TrackerKind):
         extra = reading.extra_variance
         estimator = self._fading_estimator
         if self._fading_variance or estimator is not None:  # sigma_I^2 x1^2, added to R
-            x1 = self.ekf.x[0]
+            x1 = self.ekf.x1
             value = estimator.value if estimator is not None else self._fading_variance
             extra = value * x1 * x1 + extra
         x = self.ekf.step(reading.v_d, u, psi, extra, self.gate)

@@ -191,6 +191,18 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
                      phi_std_deg=max(spread, step))
 
 
+def _finite(x) -> bool:
+    """Whether every entry of the estimate ``x`` is finite: in floats for a flat array (this
+    runs every period; ``np.all(np.isfinite(x))`` costs several microseconds)."""
+    if type(x) is np.ndarray and x.ndim == 1:
+        isfinite = math.isfinite
+        for v in x.tolist():
+            if not isfinite(v):
+                return False
+        return True
+    return bool(np.all(np.isfinite(x)))
+
+
 class Supervisor:
     """One tracker, its controllers and the search, through the states of the module."""
 
@@ -254,7 +266,7 @@ class Supervisor:
                 return Tick(tracker.step(reading._replace(dark=True), applied_u), CONTROL)
             if signal:
                 x = tracker.step(reading, applied_u)
-                if not np.all(np.isfinite(x)):  # the filter broke down: start it afresh
+                if not _finite(x):  # the filter broke down: start it afresh
                     tracker.reset()
                     self._lose(divergence=True)
                     return Tick(tracker.x, HOLD)

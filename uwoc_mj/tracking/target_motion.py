@@ -50,7 +50,7 @@ import numpy as np
 from uwoc_mj.config import param
 from uwoc_mj.shapes import DEG
 from uwoc_mj.tracking import kalman_native
-from uwoc_mj.tracking.bearing_ekf import BearingEKF, _pair
+from uwoc_mj.tracking.bearing_ekf import BearingEKF, _floats, _pair
 from uwoc_mj.tracking.fading import fading_mode
 from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG, scan_angle_deg
 from uwoc_mj.tracking.readings import REFERENCE_X1_V
@@ -87,6 +87,16 @@ def _log_cos(a_deg: float) -> tuple[float, float]:
     c = math.cos(a_deg * DEG)
     c = max(c, 1e-6)
     return math.log(c), -math.tan(a_deg * DEG) * DEG
+
+
+def _quadratic(h: list[float], p: list[list[float]]) -> float:
+    """h' P h in floats (h a row, P square; zero entries of h skipped)."""
+    total = 0.0
+    for a, ha in enumerate(h):
+        if ha:
+            row = p[a]
+            total += ha * sum(row[b] * hb for b, hb in enumerate(h) if hb)
+    return total
 
 
 class TargetMotionEKF(BearingEKF):
@@ -156,6 +166,8 @@ class TargetMotionEKF(BearingEKF):
     # ---- measurement model (public for the tests' finite differences) ----------------------
     def _prev_angles(self, z: np.ndarray, psi_prev: np.ndarray, g_prev: np.ndarray):
         """phi_{k-1} + psi_{k-1} per axis and its derivative in (phi, omega, alpha)."""
+        if isinstance(z, np.ndarray):
+            z = z.tolist()  # floats: indexing an array gives slower numpy scalars
         out = []
         for a in range(self.n_axes):
             i = self.i_phi[a]
@@ -166,6 +178,8 @@ class TargetMotionEKF(BearingEKF):
     def h(self, z: np.ndarray, psi: np.ndarray, psi_prev: np.ndarray | None,
           g_prev: np.ndarray) -> np.ndarray:
         """The predicted y_k (one row without a previous sample)."""
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
         now = sum(_log_cos(z[self.i_phi[a]] + psi[a])[0] for a in range(self.n_axes))
         rows = [z[0] + now]
         if psi_prev is not None:
@@ -175,31 +189,34 @@ class TargetMotionEKF(BearingEKF):
 
     def jacobian(self, z: np.ndarray, psi: np.ndarray, psi_prev: np.ndarray | None,
                  g_prev: np.ndarray) -> np.ndarray:
-        H = np.zeros((1 if psi_prev is None else 2, self.n))  # noqa: N806
-        H[0, 0] = 1.0
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
+        first = [0.0] * self.n
+        first[0] = 1.0
         for a in range(self.n_axes):
-            d_now = _log_cos(z[self.i_phi[a]] + psi[a])[1]
-            H[0, self.i_phi[a]] = d_now
-        if psi_prev is not None:
-            H[1] = H[0]
-            H[1, 0] = 0.0
-            for a, b in enumerate(self._prev_angles(z, psi_prev, g_prev)):
-                d = _log_cos(b)[1]
-                i = self.i_phi[a]
-                H[1, i] -= d
-                H[1, i + 1] -= d
-                if self.order == 2:
-                    H[1, i + 2] += d / self.alpha_decay
-        return H
+            first[self.i_phi[a]] = _log_cos(z[self.i_phi[a]] + psi[a])[1]
+        if psi_prev is None:
+            return np.array([first])
+        second = list(first)
+        second[0] = 0.0
+        for a, b in enumerate(self._prev_angles(z, psi_prev, g_prev)):
+            d = _log_cos(b)[1]
+            i = self.i_phi[a]
+            second[i] -= d
+            second[i + 1] -= d
+            if self.order == 2:
+                second[i + 2] += d / self.alpha_decay
+        return np.array([first, second])
 
     def _measure(self, reading) -> None:
-        psi = _pair(reading.psi_deg, self.n_axes)
+        psi = _floats(reading.psi_deg, self.n_axes)
         if reading.v_d < V_FLOOR:
             self.nis, self.rejected = math.nan, False
             self._prev = None
             return
         y_now = math.log(reading.v_d)
-        v_hat = math.exp(self.h(self.z, psi, None, self._g_prev)[0])
+        level = float(self.h(self.z, psi, None, self._g_prev)[0])
+        v_hat = math.exp(level)
         # Turbulence adds about ln(1 + sigma_I^2) to the variance of ln V_d (log-normal h);
         # estimated, it is the innovations' excess in log units (signal 1).
         fading = (self._fading_est.value if self._fading_est is not None
@@ -208,9 +225,9 @@ class TargetMotionEKF(BearingEKF):
         g_prev = self._g_prev
         self.jumped = False
         if self.jump_gate and self._started:
-            h_row = self.jacobian(self.z, psi, None, g_prev)[0]
-            nu = y_now - self.h(self.z, psi, None, g_prev)[0]
-            s_level = float(h_row @ self.P @ h_row) + r_now
+            h_row = self.jacobian(self.z, psi, None, g_prev)[0].tolist()
+            nu = y_now - level
+            s_level = _quadratic(h_row, self.P.tolist()) + r_now
             if nu * nu / s_level > self.jump_gate:
                 self.P[0, 0] += nu * nu
                 self.jumped = True
@@ -399,7 +416,7 @@ class TargetMotionIMM(TrackerKind):
     def step(self, reading, u_prev) -> np.ndarray:
         self._mix()
         for f in self.models:
-            f.step(reading, u_prev)
+            f._step(reading, u_prev)
         if self._native is not None:  # two models: floats
             l0, l1 = (f.log_likelihood for f in self.models)
             top = max(l0, l1)
@@ -420,7 +437,7 @@ class TargetMotionIMM(TrackerKind):
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         self._mix()
         for f in self.models:
-            f.coast(u_prev, gimbal_rate_deg)
+            f._coast(u_prev, gimbal_rate_deg)
         self.mu = self._c
         self.nis, self.nis_dim = math.nan, 0
         self._combine()

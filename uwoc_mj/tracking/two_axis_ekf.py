@@ -132,6 +132,29 @@ def two_axis_measurement_jacobian(
     ])
 
 
+def two_axis_terms(x: list[float], u_prev, psi, psi_prev, scale: float,
+                   both: bool) -> tuple[tuple, tuple]:
+    """:func:`two_axis_measurement` and its Jacobian in Python floats, the same operations
+    in the same order (so the same bits): (h's rows, the Jacobian's rows flattened), both rows
+    if ``both`` else the first (``paper_ekf.TwoSampleEKF``'s ``terms``). ``u_prev``, ``psi``,
+    ``psi_prev`` are (pan, tilt) pairs."""
+    x1, pp, rp, pt, rt = x
+    a_now, b_now = (pp + psi[0]) * scale, (pt + psi[1]) * scale
+    ca, sa, cb, sb = math.cos(a_now), math.sin(a_now), math.cos(b_now), math.sin(b_now)
+    first = (ca * cb, -x1 * sa * cb * scale, 0.0, -x1 * ca * sb * scale, 0.0)
+    h_now = x1 * ca * cb
+    if not both:
+        return (h_now,), first
+    a_prev = (pp - rp + u_prev[0] + psi_prev[0]) * scale
+    b_prev = (pt - rt + u_prev[1] + psi_prev[1]) * scale
+    cap, sap = math.cos(a_prev), math.sin(a_prev)
+    cbp, sbp = math.cos(b_prev), math.sin(b_prev)
+    d_pan_prev = -x1 * sap * cbp * scale
+    d_tilt_prev = -x1 * cap * sbp * scale
+    return (h_now, x1 * cap * cbp), first + (cap * cbp, d_pan_prev, -d_pan_prev, d_tilt_prev,
+                                              -d_tilt_prev)
+
+
 def _first_row_jacobian(x: np.ndarray, psi: np.ndarray, scale: float) -> np.ndarray:
     return two_axis_measurement_jacobian(x, np.zeros(2), psi, np.zeros(2), scale)[:1]
 
@@ -190,7 +213,7 @@ class TwoAxisEKF(TwoSampleEKF):
         super().__init__(F=A_TWO_AXIS, B=B_TWO_AXIS, x0=settings.x0,
                          p0_diag=settings.p0_diag, q_diag=settings.q_diag,
                          r_diag=settings.r_diag, h=_measurement, jacobian=_jacobian,
-                         angle_unit=settings.angle_unit, engine=engine)
+                         angle_unit=settings.angle_unit, engine=engine, terms=_terms)
 
 
 def _as_pair(name: str, value) -> np.ndarray:
@@ -206,3 +229,10 @@ def _jacobian(x, u_prev, psi, psi_prev, scale):
     return two_axis_measurement_jacobian(x, _as_pair("u_prev", u_prev),
                                          _as_pair("psi_deg", psi),
                                          _as_pair("psi_deg", psi_prev), scale)
+
+
+def _terms(x, u_prev, psi, psi_prev, scale, both):
+    if len(psi) != 2 or (both and (len(u_prev) != 2 or len(psi_prev) != 2)):
+        _as_pair("psi_deg", psi)  # the numpy functions' error for a wrong shape
+        _as_pair("u_prev", u_prev)
+    return two_axis_terms(x, u_prev, psi, psi_prev, scale, both)
