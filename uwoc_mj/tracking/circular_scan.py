@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uwoc_mj.shapes import DEG
-from uwoc_mj.tracking.bearing_ekf import BearingEKF, _pair
+from uwoc_mj.tracking.bearing_ekf import BearingEKF, _floats, _pair
 from uwoc_mj.tracking.registry import (
     TRACKERS,
     TrackerConfig,
@@ -210,7 +210,8 @@ class CircularScanEKF(BearingEKF, TrackerKind):
         self._level_walk += (sample - self._level_walk) / min(self._level_samples, n)
 
     def _target_amplitude(self) -> float:
-        sigma = float(np.max(self.phi_std_deg()))
+        # sqrt of the largest variance: the largest std, without numpy's calls
+        sigma = math.sqrt(max(self.P.item(i, i) for i in self.i_phi))
         return min(self.a_max_deg, max(self.a_min_deg, self.kappa * sigma))
 
     def scan_deg(self, k: int) -> tuple[float, float]:
@@ -221,29 +222,32 @@ class CircularScanEKF(BearingEKF, TrackerKind):
             return a * math.cos(w), 0.0
         return a * math.cos(w), a * math.sin(w)
 
-    def _off_axis(self, z: np.ndarray, psi: np.ndarray) -> tuple[float, np.ndarray]:
-        ang = np.array([z[i] + psi[a] for a, i in enumerate(self.i_phi)])
-        return float(math.sqrt(float(ang @ ang))), ang
+    def _off_axis(self, z: np.ndarray, psi: np.ndarray) -> tuple[float, list[float]]:
+        """The off-axis angle (deg) and phi + psi per axis, in floats."""
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
+        ang = [z[i] + psi[a] for a, i in enumerate(self.i_phi)]
+        return math.sqrt(sum(a * a for a in ang)), ang
 
     def h(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:
         theta, _ = self._off_axis(z, psi)
-        return np.array([z[0] * self.response(theta)])
+        return np.array([float(z[0]) * self.response(theta)])
 
     def _unit_response(self, reading) -> float:
         return self.response(self._off_axis(self.z, _pair(reading.psi_deg, self.n_axes))[0])
 
     def jacobian(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:
         theta, ang = self._off_axis(z, psi)
-        H = np.zeros((1, self.n))  # noqa: N806
-        H[0, 0] = self.response(theta)
+        row = [0.0] * self.n
+        row[0] = self.response(theta)
         if theta > 1e-9:
-            d = z[0] * self.response_slope(theta) / theta
+            d = float(z[0]) * self.response_slope(theta) / theta
             for a, i in enumerate(self.i_phi):
-                H[0, i] = d * ang[a]
-        return H
+                row[i] = d * ang[a]
+        return np.array([row])
 
     def _measure(self, reading) -> None:
-        psi = _pair(reading.psi_deg, self.n_axes)
+        psi = _floats(reading.psi_deg, self.n_axes)
         predicted = float(self.h(self.z, psi)[0])
         fading = self.fading_variance() * predicted * predicted  # sigma_I^2 (x1 g)^2
         R = np.array([[self.r + reading.extra_variance + fading]])  # noqa: N806

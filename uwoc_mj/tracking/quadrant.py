@@ -30,7 +30,7 @@ import numpy as np
 
 from uwoc_mj.config import param
 from uwoc_mj.shapes import DEG
-from uwoc_mj.tracking.bearing_ekf import BearingEKF, _pair
+from uwoc_mj.tracking.bearing_ekf import BearingEKF, _floats, _pair
 from uwoc_mj.tracking.registry import (
     TRACKERS,
     TrackerConfig,
@@ -166,11 +166,16 @@ class QuadrantKF(BearingEKF, TrackerKind):
     def scan_deg(self, k: int) -> tuple[float, float]:
         return 0.0, 0.0
 
-    def _angles(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:
-        return np.array([z[i] + psi[a] for a, i in enumerate(self.i_phi)])
+    def _angles(self, z: np.ndarray, psi: np.ndarray) -> list[float]:
+        """phi + psi per axis (deg), in floats."""
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
+        return [z[i] + psi[a] for a, i in enumerate(self.i_phi)]
 
     def h(self, z: np.ndarray, psi: np.ndarray, rows: Sequence[str]) -> np.ndarray:
         """Predicted rows: "sum", or ("q", axis) for a QPD row, or ("edge", axis)."""
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
         ang = self._angles(z, psi)
         b = ang[1] if self.n_axes == 2 else 0.0
         out = []
@@ -184,6 +189,8 @@ class QuadrantKF(BearingEKF, TrackerKind):
         return np.array(out)
 
     def jacobian(self, z: np.ndarray, psi: np.ndarray, rows: Sequence[str]) -> np.ndarray:
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
         ang = self._angles(z, psi)
         b = ang[1] if self.n_axes == 2 else 0.0
         H = np.zeros((len(rows), self.n))  # noqa: N806
@@ -213,7 +220,7 @@ class QuadrantKF(BearingEKF, TrackerKind):
         return (self.r + reading.extra_variance) * (1.0 + q * q) / (s * s) + QPD_MODEL_VARIANCE
 
     def _measure(self, reading) -> None:
-        psi = _pair(reading.psi_deg, self.n_axes)
+        psi = _floats(reading.psi_deg, self.n_axes)
         rows, y, r = [], [], []
         fading = 0.0
         if self.use_sum:
