@@ -271,8 +271,9 @@ class QuadrantDetector(LensReceiver):
             d_tilt = -float(np.sign(pts[on, 0]).sum()) / n_on
         # Quadrant shares: the halves are exact; the split within a half is the product rule.
         yp, xm = (1.0 + d_pan) / 2.0, (1.0 + d_tilt) / 2.0
-        shares = (yp * xm, yp * (1.0 - xm), (1.0 - yp) * (1.0 - xm), (1.0 - yp) * xm)
-        return Response(rho, d_pan, d_tilt, tuple(rho * s for s in shares))
+        ym, xp = 1.0 - yp, 1.0 - xm
+        return Response(rho, d_pan, d_tilt,  # a tuple written out: this runs 6-9 times a tick
+                        (rho * (yp * xm), rho * (yp * xp), rho * (ym * xp), rho * (ym * xm)))
 
 
 def make_receiver(config, detector_area_m2: float = BARE_APERTURE_DIAMETER_M**2 * math.pi / 4

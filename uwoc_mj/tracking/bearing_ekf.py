@@ -285,7 +285,8 @@ class BearingEKF:
             return x
         per = self.order
         tail = 1 + 2 * self.n_axes + axis * per
-        return np.concatenate([[x[0], x[1 + 2 * axis], x[2 + 2 * axis]], x[tail:tail + per]])
+        v = x.tolist() if isinstance(x, np.ndarray) else list(x)
+        return np.array([v[0], v[1 + 2 * axis], v[2 + 2 * axis]] + v[tail:tail + per])
 
     def controller_indices(self) -> tuple[int, ...]:
         """Indices in :meth:`axis_view` of [phi, phidot, (alpha)], the LQR's state."""
