@@ -156,6 +156,21 @@ def test_the_two_axis_terms_are_the_numpy_functions_bit_for_bit():
         assert list(H) == two_axis_measurement_jacobian(x, u, psi, psi_prev, scale)[0].tolist()
 
 
+@pytest.mark.parametrize("n_axes, order", [(1, 1), (1, 2), (2, 2)])
+def test_the_target_motion_terms_are_h_and_its_jacobian_bit_for_bit(n_axes, order):
+    from uwoc_mj.tracking.target_motion import TargetMotionEKF
+
+    f = TargetMotionEKF(n_axes=n_axes, order=order)
+    rng = np.random.default_rng(9)
+    for _ in range(300):
+        z = rng.normal(0.0, 1.0, f.n) * 10.0
+        psi, psi_prev, g_prev = (tuple(rng.normal(0.0, 8.0, n_axes)) for _ in range(3))
+        for prev in (None, psi_prev):
+            hx, H = f.terms(z.tolist(), psi, prev, g_prev)  # noqa: N806
+            assert hx == f.h(z, psi, prev, g_prev).tolist()
+            assert H == f.jacobian(z, psi, prev, g_prev).ravel().tolist()
+
+
 def _same_path(a, b, tol):
     for (xa, pa, na, ra), (xb, pb, nb, rb) in zip(a, b, strict=True):
         _close(xa, xb, tol)

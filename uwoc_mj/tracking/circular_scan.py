@@ -248,12 +248,28 @@ class CircularScanEKF(BearingEKF, TrackerKind):
 
     def _measure(self, reading) -> None:
         psi = _floats(reading.psi_deg, self.n_axes)
-        predicted = float(self.h(self.z, psi)[0])
+        if self._native is not None:  # h and its Jacobian row in floats, as h and jacobian
+            z = self.z.tolist()
+            theta, ang = self._off_axis(z, psi)
+            g = self.response(theta)
+            predicted = z[0] * g
+            row = [0.0] * self.n
+            row[0] = g
+            if theta > 1e-9:
+                d = z[0] * self.response_slope(theta) / theta
+                for a, i in enumerate(self.i_phi):
+                    row[i] = d * ang[a]
+        else:
+            predicted = float(self.h(self.z, psi)[0])
         fading = self.fading_variance() * predicted * predicted  # sigma_I^2 (x1 g)^2
-        R = np.array([[self.r + reading.extra_variance + fading]])  # noqa: N806
+        r = self.r + reading.extra_variance + fading
         # A dark sample says where the transmitter is not: the gain is not corrected by it.
-        self._update(np.array([reading.v_d]), lambda z: self.h(z, psi),
-                     lambda z: self.jacobian(z, psi), R, hold_gain=reading.dark)
+        if self._native is not None:
+            self._update_native(row, (float(reading.v_d) - predicted,), (r,), reading.dark)
+        else:
+            self._update(np.array([reading.v_d]), lambda z: self.h(z, psi),
+                         lambda z: self.jacobian(z, psi), np.array([[r]]),
+                         hold_gain=reading.dark)
         if not reading.dark:
             self._learn_fading(fading, predicted)
         self._observe_level(reading.v_d, self.r + reading.extra_variance)

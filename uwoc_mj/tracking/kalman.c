@@ -23,7 +23,7 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 2; }
+int uwoc_kalman_layout(void) { return 3; }
 int uwoc_kalman_max_n(void) { return UWOC_KALMAN_MAX_N; }
 int uwoc_kalman_max_m(void) { return UWOC_KALMAN_MAX_M; }
 

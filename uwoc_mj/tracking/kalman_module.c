@@ -2,8 +2,8 @@
   The Python module uwoc_mj.tracking._kalman: kalman.c's predict and update, built by the
   package's own build (setup.py, `pip install .` or `python setup.py build_ext --inplace`).
 
-  x and P are C-contiguous float64 buffers changed in place (numpy arrays); F, B, Q, R are
-  read as buffers; u, H and the innovation may be floats, sequences of floats or float64
+  x and P are C-contiguous float64 buffers changed in place (numpy arrays); F, B and Q are
+  read as buffers; u, H, the innovation and R may be floats, sequences of floats or float64
   buffers (the trackers compute them in Python floats). A size that does not fit is a
   ValueError. uwoc_mj/tracking/kalman_native.py is the Python side.
 */
@@ -113,37 +113,37 @@ static PyObject* predict(PyObject* self, PyObject* args) {
 /* update(x, P, H, y, R, extra, gate, hold_gain, symmetrize) -> (status, nis, y_0, S_00,
    log|det S|); kalman.c's uwoc_kalman_update says what each status means. */
 static PyObject* update(PyObject* self, PyObject* args) {
-  PyObject *h_obj, *y_obj;
+  PyObject *h_obj, *y_obj, *r_obj;
   double extra, gate;
   int hold_gain, symmetrize;
-  Py_buffer v[3];
+  Py_buffer v[2];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "w*w*OOy*ddpp", &v[0], &v[1], &h_obj, &y_obj, &v[2], &extra,
+  if (!PyArg_ParseTuple(args, "w*w*OOOddpp", &v[0], &v[1], &h_obj, &y_obj, &r_obj, &extra,
                         &gate, &hold_gain, &symmetrize)) {
-    release(v, 3);
+    release(v, 2);
     return NULL;
   }
-  double H[MAX_VALUES * 2], y[MAX_VALUES];
-  Py_ssize_t nh = 0, m = 0;
+  double H[MAX_VALUES * 2], y[MAX_VALUES], R[MAX_VALUES];
+  Py_ssize_t nh = 0, m = 0, r_size = 0;
   const Py_ssize_t n = doubles_in(&v[0]);
-  if (!doubles(y_obj, y, uwoc_kalman_max_m(), &m) || !doubles(h_obj, H, MAX_VALUES * 2, &nh)) {
-    release(v, 3);
+  if (!doubles(y_obj, y, uwoc_kalman_max_m(), &m) || !doubles(h_obj, H, MAX_VALUES * 2, &nh) ||
+      !doubles(r_obj, R, MAX_VALUES, &r_size)) {
+    release(v, 2);
     return NULL;
   }
-  const Py_ssize_t r_size = doubles_in(&v[2]);
   Py_ssize_t r_dim = (Py_ssize_t)(sqrt((double)r_size) + 0.5);
   if (n < 1 || n > uwoc_kalman_max_n() || m < 1 || doubles_in(&v[1]) != n * n ||
       nh != m * n || r_dim * r_dim != r_size || r_dim < m) {
     PyErr_Format(PyExc_ValueError,
                  "_kalman.update: sizes do not fit (x %zd, P %zd, H %zd, y %zd, R %zd)", n,
                  doubles_in(&v[1]), nh, m, r_size);
-    release(v, 3);
+    release(v, 2);
     return NULL;
   }
   double out[4];
-  const int status = uwoc_kalman_update((int)n, (int)m, v[0].buf, v[1].buf, H, y, v[2].buf,
+  const int status = uwoc_kalman_update((int)n, (int)m, v[0].buf, v[1].buf, H, y, R,
                                         (int)r_dim, extra, gate, hold_gain, symmetrize, out);
-  release(v, 3);
+  release(v, 2);
   return Py_BuildValue("(idddd)", status, out[0], out[1], out[2], out[3]);
 }
 

@@ -23,7 +23,7 @@ from uwoc_mj.resources import build_command
 #: The extension module built from kalman.c.
 MODULE = "uwoc_mj.tracking._kalman"
 #: kalman.c's argument layout (uwoc_kalman_layout).
-LAYOUT = 2
+LAYOUT = 3
 #: What the shipped filters' engines are called: the kernel, and numpy's reference.
 KERNELS = ("c", "numpy")
 #: The status codes of ``update`` (kalman.c's uwoc_kalman_update).

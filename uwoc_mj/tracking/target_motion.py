@@ -208,6 +208,32 @@ class TargetMotionEKF(BearingEKF):
                 second[i + 2] += d / self.alpha_decay
         return np.array([first, second])
 
+    def terms(self, z: list[float], psi, psi_prev, g_prev) -> tuple[list, list]:
+        """:meth:`h` and :meth:`jacobian` at once in Python floats, the same operations (so
+        the same bits): (h's rows, the Jacobian's rows flattened), for the kernel."""
+        n, i_phi = self.n, self.i_phi
+        first = [0.0] * n
+        first[0] = 1.0
+        now = 0
+        for a in range(self.n_axes):
+            value, slope = _log_cos(z[i_phi[a]] + psi[a])
+            now = now + value
+            first[i_phi[a]] = slope
+        if psi_prev is None:
+            return [z[0] + now], first
+        second = list(first)
+        second[0] = 0.0
+        prev = 0
+        for a, b in enumerate(self._prev_angles(z, psi_prev, g_prev)):
+            value, d = _log_cos(b)
+            prev = prev + value
+            i = i_phi[a]
+            second[i] -= d
+            second[i + 1] -= d
+            if self.order == 2:
+                second[i + 2] += d / self.alpha_decay
+        return [z[0] + now, now - prev], first + second
+
     def _measure(self, reading) -> None:
         psi = _floats(reading.psi_deg, self.n_axes)
         if reading.v_d < V_FLOOR:
@@ -232,6 +258,19 @@ class TargetMotionEKF(BearingEKF):
                 self.P[0, 0] += nu * nu
                 self.jumped = True
                 self._prev = None
+        if self._native is not None:  # floats to the kernel, no arrays
+            if self._prev is None:
+                hx, H = self.terms(self.z.tolist(), psi, None, g_prev)  # noqa: N806
+                self._update_native(H, (y_now - hx[0],), (r_now,), False)
+            else:
+                y_prev, psi_prev, r_prev = self._prev
+                hx, H = self.terms(self.z.tolist(), psi, psi_prev, g_prev)  # noqa: N806
+                q_l = self._process_noise()[0, 0]
+                self._update_native(H, (y_now - hx[0], (y_now - y_prev) - hx[1]),
+                                    (r_now, r_now, r_now, r_now + r_prev + q_l), False)
+            self._learn_fading(fading, 1.0)
+            self._prev = (y_now, psi, r_now) if self.two_sample else None
+            return
         if self._prev is None:
             y = np.array([y_now])
             R = np.array([[r_now]])  # noqa: N806
