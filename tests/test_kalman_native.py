@@ -171,6 +171,28 @@ def test_the_target_motion_terms_are_h_and_its_jacobian_bit_for_bit(n_axes, orde
             assert H == f.jacobian(z, psi, prev, g_prev).ravel().tolist()
 
 
+@pytest.mark.parametrize("name", ["quadrant", "narrow_link"])
+def test_the_quadrant_terms_are_h_and_its_jacobian_bit_for_bit(name):
+    import tomllib
+
+    from uwoc_mj.resources import find_scenario
+    from uwoc_mj.runner import Run
+    from uwoc_mj.scenario import from_dict
+
+    path = find_scenario(name)
+    f = Run(from_dict(tomllib.loads(path.read_text()), str(path))).loop.pointing.supervisor.tracker
+    rng = np.random.default_rng(12)
+    every = ["sum"] + [(kind, a) for kind in ("q", "edge") for a in range(f.n_axes)]
+    for _ in range(300):
+        z = rng.normal(0.0, 1.0, f.n) * 2.0
+        psi = tuple(rng.normal(0.0, 1.0, f.n_axes))
+        rows = [r for r in every if rng.uniform() < 0.6] or ["sum"]
+        hx, H = f.terms(z.tolist(), psi, rows)  # noqa: N806
+        # exact, NaN (a difference with nothing on the detector) where the numpy one has it
+        np.testing.assert_array_equal(hx, f.h(z, psi, rows))
+        np.testing.assert_array_equal(H, f.jacobian(z, psi, rows).ravel())
+
+
 def _same_path(a, b, tol):
     for (xa, pa, na, ra), (xb, pb, nb, rb) in zip(a, b, strict=True):
         _close(xa, xb, tol)

@@ -207,6 +207,30 @@ class QuadrantKF(BearingEKF, TrackerKind):
                 H[j, self.i_phi[row[1]]] = 1.0
         return H
 
+    def terms(self, z: list[float], psi, rows: Sequence[str]) -> tuple[list, list]:
+        """:meth:`h` and :meth:`jacobian` at once in Python floats, the same operations (so
+        the same bits): (h's rows, the Jacobian's rows flattened), for the kernel."""
+        ang = self._angles(z, psi)
+        b = ang[1] if self.n_axes == 2 else 0.0
+        n, i_phi = self.n, self.i_phi
+        out, flat = [], [0.0] * (len(rows) * n)
+        for j, row in enumerate(rows):
+            base = j * n
+            if row == "sum":
+                g, dga, dgb = self.sum_response(ang[0], b)
+                out.append(z[0] * g)
+                flat[base] = g
+                flat[base + i_phi[0]] = z[0] * dga
+                if self.n_axes == 2:
+                    flat[base + i_phi[1]] = z[0] * dgb
+            elif row[0] == "q":
+                out.append(self.response(ang[row[1]] * DEG))
+                flat[base + i_phi[row[1]]] = self.response_slope(ang[row[1]] * DEG) * DEG
+            else:
+                out.append(ang[row[1]])
+                flat[base + i_phi[row[1]]] = 1.0
+        return out, flat
+
     def _unit_response(self, reading) -> float:
         ang = self._angles(self.z, _pair(reading.psi_deg, self.n_axes))
         return self.sum_response(ang[0], ang[1] if self.n_axes == 2 else 0.0)[0]
@@ -248,7 +272,16 @@ class QuadrantKF(BearingEKF, TrackerKind):
         if not rows:
             self.nis, self.rejected = math.nan, False
             return
-        self._update(np.array(y), lambda z: self.h(z, psi, rows),
-                     lambda z: self.jacobian(z, psi, rows), np.diag(r))
+        if self._native is not None:  # floats to the kernel, no arrays
+            hx, H = self.terms(self.z.tolist(), psi, rows)  # noqa: N806
+            m = len(rows)
+            diag = [0.0] * (m * m)
+            for j in range(m):
+                diag[j * (m + 1)] = r[j]
+            self._update_native(H, [float(v) - p for v, p in zip(y, hx, strict=True)], diag,
+                                False)
+        else:
+            self._update(np.array(y), lambda z: self.h(z, psi, rows),
+                         lambda z: self.jacobian(z, psi, rows), np.diag(r))
         if self.use_sum:
             self._learn_fading(fading, predicted)
