@@ -244,7 +244,6 @@ class Supervisor:
         self._slew: list[np.ndarray] = []
         self._recentred = 0
         self._lit: list[bool] = []
-        self._views: tuple = (None, [])  # (estimate, its axis views) of the last check
 
     # ---- the tick ----------------------------------------------------------------------
     def tick(self, reading, signal: bool, applied_u: Sequence[float], encoder_rate,
@@ -321,10 +320,8 @@ class Supervisor:
         drive = tick.drive
         if drive == CONTROL:
             x_hat = tick.x_hat
-            seen, views = self._views
-            if seen is not x_hat or len(views) < len(self.controllers):  # not the last check's
-                views = [self.tracker.axis_view(x_hat, a) for a in range(len(self.controllers))]
-            return [float(c.command(views[a])) for a, c in enumerate(self.controllers)]
+            return [float(c.command(self.tracker.axis_view(x_hat, a)))
+                    for a, c in enumerate(self.controllers)]
         if drive == SEARCHING:
             return self._search_or_hold(rate_now_deg)
         if drive == SLEW:
@@ -438,12 +435,9 @@ class Supervisor:
         tracker = self.tracker
         off = 0.0
         rate = 0.0
-        views = []
         for a in range(self.n_axes):
             view = tracker.axis_view(x, a)
-            views.append(view)
             off += (view[1] + reading.psi_deg[a]) ** 2
             rate = max(rate, abs(view[2]))
-        self._views = (x, views)  # the controllers read the same split (command)
         self._bad = self._bad + 1 if math.sqrt(off) > self.margin * self.half_fov else 0
         return self._bad >= self.lost_periods or rate > self.rate_limit
