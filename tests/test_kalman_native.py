@@ -180,7 +180,9 @@ def test_the_quadrant_terms_are_h_and_its_jacobian_bit_for_bit(name):
     from uwoc_mj.scenario import from_dict
 
     path = find_scenario(name)
-    f = Run(from_dict(tomllib.loads(path.read_text()), str(path))).loop.pointing.supervisor.tracker
+    loop = Run(from_dict(tomllib.loads(path.read_text()), str(path))).loop
+    end = getattr(loop, "receiver", None)  # the receiver's End, where the loop has one
+    f = end.tracker if end is not None else loop.pointing.supervisor.tracker
     rng = np.random.default_rng(12)
     every = ["sum"] + [(kind, a) for kind in ("q", "edge") for a in range(f.n_axes)]
     for _ in range(300):
