@@ -38,6 +38,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.kalman import singular
 from uwoc_mj.tracking.readings import REFERENCE_X1_V
 
@@ -47,6 +48,9 @@ COAST_ALPHA_DECAY = 0.8
 
 #: As in paper_ekf: a filter that has lost track must take large innovations to recover.
 MAX_REJECTIONS = 2
+#: The arithmetic the bearing filters predict and update with unless told
+#: (:meth:`BearingEKF.use_kernel`): the compiled kernel (``kalman_native.py``).
+DEFAULT_KERNEL = "c"
 
 
 def _pair(value, n: int) -> np.ndarray:
@@ -56,6 +60,16 @@ def _pair(value, n: int) -> np.ndarray:
     if a.size < n:
         raise ValueError(f"expected {n} value(s) (pan, tilt), got {a.size}")
     return a[:n]
+
+
+def _floats(value, n: int) -> tuple[float, ...]:
+    """:func:`_pair` as a tuple of floats, without numpy for a float or a tuple or list of
+    floats (this runs every period)."""
+    if isinstance(value, float):
+        return (value,) * n
+    if type(value) in (tuple, list) and len(value) >= n:
+        return tuple(map(float, value[:n]))
+    return tuple(_pair(value, n).tolist())
 
 
 def encoder_rate_variance(step_deg: float) -> float:
@@ -103,6 +117,9 @@ class BearingEKF:
     phidot's export).
     """
 
+    #: Whether the compiled kernel is built (the scenario check asks a tracker kind).
+    native_missing = staticmethod(kalman_native.missing)
+
     def __init__(self, *, n_axes: int, order: int, alpha_decay: float, x0_gain: float,
                  p0_gain: float, q_gain: float, p0_angle: Sequence[float],
                  q_angle: Sequence[float], rate_limit_deg: float, q_gain_relative: bool,
@@ -148,7 +165,14 @@ class BearingEKF:
         z0[self.i_phi] = _pair(x0_phi, n_axes)
         self._z0 = z0
         self._p0 = np.diag(np.concatenate([[p0_gain], np.tile(p0_angle, n_axes)]))
+        self.use_kernel(DEFAULT_KERNEL)
         self.reset()
+
+    def use_kernel(self, kernel: str) -> None:
+        """Predict and update with ``kernel``: "c", the compiled ``kalman.c`` (a run's), or
+        "numpy", the reference the tests hold it to (1e-12)."""
+        self.kernel = kalman_native.check_kernel(kernel)
+        self._native = kalman_native.functions() if kernel == "c" else None
 
     # ---- state -------------------------------------------------------------------------
     def reset(self) -> None:
@@ -157,7 +181,7 @@ class BearingEKF:
         self.P = self._p0.copy()
         self._gain_unknown = self._gain_from_first_light
         self._started = False
-        self._g_next = np.zeros(self.n_axes)
+        self._g_next = (0.0,) * self.n_axes
         self.nis = math.nan
         self.nis_dim = 0
         self.log_likelihood = 0.0  # of the last update (0: none, as for a coasting period)
@@ -225,9 +249,12 @@ class BearingEKF:
         """log N(innovation; 0, S) of the last update (0 when there was none, as for a
         coasting period)."""
         if self._likelihood_of is not None:
-            nis, S = self._likelihood_of  # noqa: N806
-            _, logdet = np.linalg.slogdet(S)
-            self._log_likelihood = -0.5 * (nis + logdet + len(S) * math.log(2.0 * math.pi))
+            nis, S = self._likelihood_of  # noqa: N806 - S, or the kernel's log det S
+            if isinstance(S, np.ndarray):
+                m, logdet = len(S), np.linalg.slogdet(S)[1]
+            else:
+                m, logdet = self.nis_dim, S
+            self._log_likelihood = -0.5 * (nis + logdet + m * math.log(2.0 * math.pi))
             self._likelihood_of = None
         return self._log_likelihood
 
@@ -238,15 +265,15 @@ class BearingEKF:
     @property
     def x(self) -> np.ndarray:
         """The estimate in the controllers' layout (module docstring); a new array."""
-        z = self.z
+        z = self.z.tolist()
         n = self.n_axes
-        phidot = self._g_next - z[self.i_omega]
+        g_next, i_phi, i_omega = self._g_next, self.i_phi, self.i_omega
         head = [self.x1_of_gain(z[0])]
         for a in range(n):
-            head += [z[self.i_phi[a]], phidot[a]]
+            head += [z[i_phi[a]], g_next[a] - z[i_omega[a]]]
         tail = []
         for a in range(n):
-            tail.append(z[self.i_omega[a]])
+            tail.append(z[i_omega[a]])
             if self.order == 2:
                 tail.append(z[self.i_alpha[a]])
         return np.array(head + tail)
@@ -258,7 +285,8 @@ class BearingEKF:
             return x
         per = self.order
         tail = 1 + 2 * self.n_axes + axis * per
-        return np.concatenate([[x[0], x[1 + 2 * axis], x[2 + 2 * axis]], x[tail:tail + per]])
+        v = x.tolist() if isinstance(x, np.ndarray) else list(x)
+        return np.array([v[0], v[1 + 2 * axis], v[2 + 2 * axis]] + v[tail:tail + per])
 
     def controller_indices(self) -> tuple[int, ...]:
         """Indices in :meth:`axis_view` of [phi, phidot, (alpha)], the LQR's state."""
@@ -284,17 +312,23 @@ class BearingEKF:
         return q
 
     def _predict(self, gimbal_rate_deg: np.ndarray) -> None:
+        if self._native is not None:
+            self._native[0](self.z, self.P, self.F, self.G, gimbal_rate_deg,
+                            self._process_noise())
+            return
         self.z = self.F @ self.z + self.G @ gimbal_rate_deg
         self.P = self.F @ self.P @ self.F.T + self._process_noise()
 
     def _advance(self, u_prev, gimbal_rate_deg) -> None:
-        g = _pair(gimbal_rate_deg, self.n_axes)
+        n = self.n_axes
+        g = _floats(gimbal_rate_deg, n)
         if self._started:
-            self._predict(g)
+            self._predict(g if self._native is not None else np.array(g))
         lim = self.rate_limit_deg
         self._g_prev = g
-        # min(max(.)) is np.clip's result, without its dispatch cost (this runs every period)
-        self._g_next = np.minimum(np.maximum(g + _pair(u_prev, self.n_axes), -lim), lim)
+        # eq. 6's saturation per axis, in floats (np.clip's result; this runs every period)
+        self._g_next = tuple(min(max(a + b, -lim), lim)
+                             for a, b in zip(g, _floats(u_prev, n), strict=True))
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         """No usable measurement at this tick: predict only; return :attr:`x`.
@@ -303,6 +337,11 @@ class BearingEKF:
         eq. 6 gave the gimbal, as the tracker expects). The next :meth:`step` starts its
         measurement afresh (no previous sample).
         """
+        self._coast(u_prev, gimbal_rate_deg)
+        return self.x
+
+    def _coast(self, u_prev, gimbal_rate_deg=None) -> None:
+        """:meth:`coast` without the export (the two-model filter exports once)."""
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
         self._advance(u_prev, g)
         if self.order == 2:  # the target's acceleration is not extrapolated into an outage
@@ -313,7 +352,6 @@ class BearingEKF:
         self.nis, self.rejected = math.nan, False
         self.log_likelihood = 0.0
         self._reset_measurement()
-        return self.x
 
     def start_from(self, x1: float, phi_deg, phi_std_deg: float) -> None:
         """Start (after :meth:`reset`) from a first-light fit: x1 (V) known to 10 %, phi per
@@ -369,13 +407,17 @@ class BearingEKF:
         ``u_prev`` is u_{k-1} (one entry per axis, or a scalar for one axis), the control
         computed at the last tick. Returns :attr:`x`.
         """
+        self._step(reading, u_prev)
+        return self.x
+
+    def _step(self, reading, u_prev) -> None:
+        """:meth:`step` without the export (the two-model filter exports once)."""
         self.log_likelihood = 0.0
         self._advance(u_prev, reading.gimbal_rate_deg)
         if self._gain_unknown:
             self._init_gain(reading)
         self._measure(reading)
         self._started = True
-        return self.x
 
     def _measure(self, reading) -> None:
         raise NotImplementedError
@@ -390,6 +432,9 @@ class BearingEKF:
         z, P = self.z, self.P
         H = jacobian(z)  # noqa: N806
         innovation = y - h(z)
+        if self._native is not None:
+            self._update_native(H, innovation, R, hold_gain)
+            return
         S = H @ P @ H.T + R  # noqa: N806
         self.last_innovation = (float(innovation[0]), float(S[0, 0]))
         if singular(S):
@@ -413,3 +458,22 @@ class BearingEKF:
         self.z = z + K @ innovation
         P = ikh @ P @ ikh.T + K @ R @ K.T  # noqa: N806
         self.P = 0.5 * (P + P.T)
+
+    def _update_native(self, H, innovation, R, hold_gain: bool) -> None:  # noqa: N803
+        """:meth:`_update`'s arithmetic in one call of ``kalman.c`` (z and P in place)."""
+        m = len(innovation)
+        gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0
+        status, nis, y0, s00, logdet = self._native[1](
+            self.z, self.P, H, innovation, R, 0.0, gate, hold_gain, True)
+        self.last_innovation = (y0, s00)
+        self.nis_dim = m
+        if status >= kalman_native.SINGULAR:
+            # A noise-free chain without light (R = 0, every row measuring the gain only):
+            # the samples carry nothing the prediction lacks. Skipped; the prediction stands.
+            self.nis, self.rejected = math.nan, False
+            self._likelihood_of = None
+            return
+        self.nis = nis
+        self._likelihood_of = (nis, logdet)
+        self.rejected = status == kalman_native.REJECTED
+        self._rejections = self._rejections + 1 if self.rejected else 0

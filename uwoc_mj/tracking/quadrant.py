@@ -30,7 +30,7 @@ import numpy as np
 
 from uwoc_mj.config import param
 from uwoc_mj.shapes import DEG
-from uwoc_mj.tracking.bearing_ekf import BearingEKF, _pair
+from uwoc_mj.tracking.bearing_ekf import BearingEKF, _floats, _pair
 from uwoc_mj.tracking.registry import (
     TRACKERS,
     TrackerConfig,
@@ -166,11 +166,16 @@ class QuadrantKF(BearingEKF, TrackerKind):
     def scan_deg(self, k: int) -> tuple[float, float]:
         return 0.0, 0.0
 
-    def _angles(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:
-        return np.array([z[i] + psi[a] for a, i in enumerate(self.i_phi)])
+    def _angles(self, z: np.ndarray, psi: np.ndarray) -> list[float]:
+        """phi + psi per axis (deg), in floats."""
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
+        return [z[i] + psi[a] for a, i in enumerate(self.i_phi)]
 
     def h(self, z: np.ndarray, psi: np.ndarray, rows: Sequence[str]) -> np.ndarray:
         """Predicted rows: "sum", or ("q", axis) for a QPD row, or ("edge", axis)."""
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
         ang = self._angles(z, psi)
         b = ang[1] if self.n_axes == 2 else 0.0
         out = []
@@ -184,6 +189,8 @@ class QuadrantKF(BearingEKF, TrackerKind):
         return np.array(out)
 
     def jacobian(self, z: np.ndarray, psi: np.ndarray, rows: Sequence[str]) -> np.ndarray:
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
         ang = self._angles(z, psi)
         b = ang[1] if self.n_axes == 2 else 0.0
         H = np.zeros((len(rows), self.n))  # noqa: N806
@@ -200,6 +207,30 @@ class QuadrantKF(BearingEKF, TrackerKind):
                 H[j, self.i_phi[row[1]]] = 1.0
         return H
 
+    def terms(self, z: list[float], psi, rows: Sequence[str]) -> tuple[list, list]:
+        """:meth:`h` and :meth:`jacobian` at once in Python floats, the same operations (so
+        the same bits): (h's rows, the Jacobian's rows flattened), for the kernel."""
+        ang = self._angles(z, psi)
+        b = ang[1] if self.n_axes == 2 else 0.0
+        n, i_phi = self.n, self.i_phi
+        out, flat = [], [0.0] * (len(rows) * n)
+        for j, row in enumerate(rows):
+            base = j * n
+            if row == "sum":
+                g, dga, dgb = self.sum_response(ang[0], b)
+                out.append(z[0] * g)
+                flat[base] = g
+                flat[base + i_phi[0]] = z[0] * dga
+                if self.n_axes == 2:
+                    flat[base + i_phi[1]] = z[0] * dgb
+            elif row[0] == "q":
+                out.append(self.response(ang[row[1]] * DEG))
+                flat[base + i_phi[row[1]]] = self.response_slope(ang[row[1]] * DEG) * DEG
+            else:
+                out.append(ang[row[1]])
+                flat[base + i_phi[row[1]]] = 1.0
+        return out, flat
+
     def _unit_response(self, reading) -> float:
         ang = self._angles(self.z, _pair(reading.psi_deg, self.n_axes))
         return self.sum_response(ang[0], ang[1] if self.n_axes == 2 else 0.0)[0]
@@ -213,7 +244,7 @@ class QuadrantKF(BearingEKF, TrackerKind):
         return (self.r + reading.extra_variance) * (1.0 + q * q) / (s * s) + QPD_MODEL_VARIANCE
 
     def _measure(self, reading) -> None:
-        psi = _pair(reading.psi_deg, self.n_axes)
+        psi = _floats(reading.psi_deg, self.n_axes)
         rows, y, r = [], [], []
         fading = 0.0
         if self.use_sum:
@@ -241,7 +272,16 @@ class QuadrantKF(BearingEKF, TrackerKind):
         if not rows:
             self.nis, self.rejected = math.nan, False
             return
-        self._update(np.array(y), lambda z: self.h(z, psi, rows),
-                     lambda z: self.jacobian(z, psi, rows), np.diag(r))
+        if self._native is not None:  # floats to the kernel, no arrays
+            hx, H = self.terms(self.z.tolist(), psi, rows)  # noqa: N806
+            m = len(rows)
+            diag = [0.0] * (m * m)
+            for j in range(m):
+                diag[j * (m + 1)] = r[j]
+            self._update_native(H, [float(v) - p for v, p in zip(y, hx, strict=True)], diag,
+                                False)
+        else:
+            self._update(np.array(y), lambda z: self.h(z, psi, rows),
+                         lambda z: self.jacobian(z, psi, rows), np.diag(r))
         if self.use_sum:
             self._learn_fading(fading, predicted)

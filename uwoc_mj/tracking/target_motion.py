@@ -49,7 +49,8 @@ import numpy as np
 
 from uwoc_mj.config import param
 from uwoc_mj.shapes import DEG
-from uwoc_mj.tracking.bearing_ekf import BearingEKF, _pair
+from uwoc_mj.tracking import kalman_native
+from uwoc_mj.tracking.bearing_ekf import BearingEKF, _floats, _pair
 from uwoc_mj.tracking.fading import fading_mode
 from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG, scan_angle_deg
 from uwoc_mj.tracking.readings import REFERENCE_X1_V
@@ -86,6 +87,16 @@ def _log_cos(a_deg: float) -> tuple[float, float]:
     c = math.cos(a_deg * DEG)
     c = max(c, 1e-6)
     return math.log(c), -math.tan(a_deg * DEG) * DEG
+
+
+def _quadratic(h: list[float], p: list[list[float]]) -> float:
+    """h' P h in floats (h a row, P square; zero entries of h skipped)."""
+    total = 0.0
+    for a, ha in enumerate(h):
+        if ha:
+            row = p[a]
+            total += ha * sum(row[b] * hb for b, hb in enumerate(h) if hb)
+    return total
 
 
 class TargetMotionEKF(BearingEKF):
@@ -155,6 +166,8 @@ class TargetMotionEKF(BearingEKF):
     # ---- measurement model (public for the tests' finite differences) ----------------------
     def _prev_angles(self, z: np.ndarray, psi_prev: np.ndarray, g_prev: np.ndarray):
         """phi_{k-1} + psi_{k-1} per axis and its derivative in (phi, omega, alpha)."""
+        if isinstance(z, np.ndarray):
+            z = z.tolist()  # floats: indexing an array gives slower numpy scalars
         out = []
         for a in range(self.n_axes):
             i = self.i_phi[a]
@@ -165,6 +178,8 @@ class TargetMotionEKF(BearingEKF):
     def h(self, z: np.ndarray, psi: np.ndarray, psi_prev: np.ndarray | None,
           g_prev: np.ndarray) -> np.ndarray:
         """The predicted y_k (one row without a previous sample)."""
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
         now = sum(_log_cos(z[self.i_phi[a]] + psi[a])[0] for a in range(self.n_axes))
         rows = [z[0] + now]
         if psi_prev is not None:
@@ -174,31 +189,60 @@ class TargetMotionEKF(BearingEKF):
 
     def jacobian(self, z: np.ndarray, psi: np.ndarray, psi_prev: np.ndarray | None,
                  g_prev: np.ndarray) -> np.ndarray:
-        H = np.zeros((1 if psi_prev is None else 2, self.n))  # noqa: N806
-        H[0, 0] = 1.0
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
+        first = [0.0] * self.n
+        first[0] = 1.0
         for a in range(self.n_axes):
-            d_now = _log_cos(z[self.i_phi[a]] + psi[a])[1]
-            H[0, self.i_phi[a]] = d_now
-        if psi_prev is not None:
-            H[1] = H[0]
-            H[1, 0] = 0.0
-            for a, b in enumerate(self._prev_angles(z, psi_prev, g_prev)):
-                d = _log_cos(b)[1]
-                i = self.i_phi[a]
-                H[1, i] -= d
-                H[1, i + 1] -= d
-                if self.order == 2:
-                    H[1, i + 2] += d / self.alpha_decay
-        return H
+            first[self.i_phi[a]] = _log_cos(z[self.i_phi[a]] + psi[a])[1]
+        if psi_prev is None:
+            return np.array([first])
+        second = list(first)
+        second[0] = 0.0
+        for a, b in enumerate(self._prev_angles(z, psi_prev, g_prev)):
+            d = _log_cos(b)[1]
+            i = self.i_phi[a]
+            second[i] -= d
+            second[i + 1] -= d
+            if self.order == 2:
+                second[i + 2] += d / self.alpha_decay
+        return np.array([first, second])
+
+    def terms(self, z: list[float], psi, psi_prev, g_prev) -> tuple[list, list]:
+        """:meth:`h` and :meth:`jacobian` at once in Python floats, the same operations (so
+        the same bits): (h's rows, the Jacobian's rows flattened), for the kernel."""
+        n, i_phi = self.n, self.i_phi
+        first = [0.0] * n
+        first[0] = 1.0
+        now = 0
+        for a in range(self.n_axes):
+            value, slope = _log_cos(z[i_phi[a]] + psi[a])
+            now = now + value
+            first[i_phi[a]] = slope
+        if psi_prev is None:
+            return [z[0] + now], first
+        second = list(first)
+        second[0] = 0.0
+        prev = 0
+        for a, b in enumerate(self._prev_angles(z, psi_prev, g_prev)):
+            value, d = _log_cos(b)
+            prev = prev + value
+            i = i_phi[a]
+            second[i] -= d
+            second[i + 1] -= d
+            if self.order == 2:
+                second[i + 2] += d / self.alpha_decay
+        return [z[0] + now, now - prev], first + second
 
     def _measure(self, reading) -> None:
-        psi = _pair(reading.psi_deg, self.n_axes)
+        psi = _floats(reading.psi_deg, self.n_axes)
         if reading.v_d < V_FLOOR:
             self.nis, self.rejected = math.nan, False
             self._prev = None
             return
         y_now = math.log(reading.v_d)
-        v_hat = math.exp(self.h(self.z, psi, None, self._g_prev)[0])
+        level = float(self.h(self.z, psi, None, self._g_prev)[0])
+        v_hat = math.exp(level)
         # Turbulence adds about ln(1 + sigma_I^2) to the variance of ln V_d (log-normal h);
         # estimated, it is the innovations' excess in log units (signal 1).
         fading = (self._fading_est.value if self._fading_est is not None
@@ -207,13 +251,26 @@ class TargetMotionEKF(BearingEKF):
         g_prev = self._g_prev
         self.jumped = False
         if self.jump_gate and self._started:
-            h_row = self.jacobian(self.z, psi, None, g_prev)[0]
-            nu = y_now - self.h(self.z, psi, None, g_prev)[0]
-            s_level = float(h_row @ self.P @ h_row) + r_now
+            h_row = self.jacobian(self.z, psi, None, g_prev)[0].tolist()
+            nu = y_now - level
+            s_level = _quadratic(h_row, self.P.tolist()) + r_now
             if nu * nu / s_level > self.jump_gate:
                 self.P[0, 0] += nu * nu
                 self.jumped = True
                 self._prev = None
+        if self._native is not None:  # floats to the kernel, no arrays
+            if self._prev is None:
+                hx, H = self.terms(self.z.tolist(), psi, None, g_prev)  # noqa: N806
+                self._update_native(H, (y_now - hx[0],), (r_now,), False)
+            else:
+                y_prev, psi_prev, r_prev = self._prev
+                hx, H = self.terms(self.z.tolist(), psi, psi_prev, g_prev)  # noqa: N806
+                q_l = self._process_noise()[0, 0]
+                self._update_native(H, (y_now - hx[0], (y_now - y_prev) - hx[1]),
+                                    (r_now, r_now, r_now, r_now + r_prev + q_l), False)
+            self._learn_fading(fading, 1.0)
+            self._prev = (y_now, psi, r_now) if self.two_sample else None
+            return
         if self._prev is None:
             y = np.array([y_now])
             R = np.array([[r_now]])  # noqa: N806
@@ -291,6 +348,8 @@ class TargetMotionIMM(TrackerKind):
         scan = config.scan_deg
         return scan[0], (scan[QUARTER_PERIOD_STEPS % len(scan)] if n_axes == 2 else None)
 
+    native_missing = staticmethod(kalman_native.missing)
+
     def __init__(self, *, p_stay: float = 0.999, steady: dict | None = None,
                  manoeuvre: dict | None = None, **common) -> None:
         if not 0.0 < p_stay < 1.0:
@@ -303,7 +362,15 @@ class TargetMotionIMM(TrackerKind):
         self.p_stay = float(p_stay)
         self.transition = np.array([[p_stay, 1 - p_stay], [1 - p_stay, p_stay]])
         self.mu0 = np.array([0.5, 0.5])
+        self._native = self.models[0]._native  # the models' kernel (bearing_ekf's default)
         self.reset()
+
+    def use_kernel(self, kernel: str) -> None:
+        """Predict, update, mix and combine with ``kernel``: "c" (``kalman.c``, a run's) or
+        "numpy" (the reference; ``bearing_ekf.BearingEKF.use_kernel``)."""
+        for f in self.models:
+            f.use_kernel(kernel)
+        self._native = self.models[0]._native
 
     # The tracker interface, delegated to the manoeuvring model for layout and LQR design.
     @property
@@ -334,6 +401,9 @@ class TargetMotionIMM(TrackerKind):
         self.nis, self.nis_dim = math.nan, 0
 
     def _mix(self) -> None:
+        if self._native is not None:
+            self._mix_native()
+            return
         c = self.transition.T @ self.mu  # predicted model probabilities
         w = (self.transition * self.mu[:, None]) / c[None, :]  # w[i, j] = P(i | j)
         zs = [f.z.copy() for f in self.models]
@@ -345,7 +415,25 @@ class TargetMotionIMM(TrackerKind):
             f.z, f.P = z, P
         self._c = c
 
+    def _mix_native(self) -> None:
+        """:meth:`_mix` with the probabilities in floats and the moments in ``kalman.c``
+        (each model's z and P in place)."""
+        (t00, t01), (t10, t11) = self.transition.tolist()
+        m0, m1 = self.mu.tolist()
+        c0, c1 = t00 * m0 + t10 * m1, t01 * m0 + t11 * m1
+        w = np.array([[t00 * m0 / c0, t01 * m0 / c1], [t10 * m1 / c0, t11 * m1 / c1]])
+        zs = [f.z for f in self.models]
+        ps = [f.P for f in self.models]
+        self._native[2](w, zs, ps, zs, ps)
+        self._c = np.array([c0, c1])
+
     def _combine(self) -> None:
+        if self._native is not None:
+            n = self.models[0].n
+            self.z, self.P = np.empty(n), np.empty((n, n))
+            self._native[2](self.mu, [f.z for f in self.models], [f.P for f in self.models],
+                            [self.z], [self.P])
+            return
         zs = [f.z for f in self.models]
         self.z = sum(m * z for m, z in zip(self.mu, zs, strict=True))
         self.P = sum(m * (f.P + np.outer(f.z - self.z, f.z - self.z))
@@ -367,11 +455,20 @@ class TargetMotionIMM(TrackerKind):
     def step(self, reading, u_prev) -> np.ndarray:
         self._mix()
         for f in self.models:
-            f.step(reading, u_prev)
-        ll = np.array([f.log_likelihood for f in self.models])
-        post = self._c * np.exp(ll - ll.max())
-        self.mu = post / post.sum()
-        best = int(np.argmax(self.mu))
+            f._step(reading, u_prev)
+        if self._native is not None:  # two models: floats
+            l0, l1 = (f.log_likelihood for f in self.models)
+            top = max(l0, l1)
+            c0, c1 = self._c.tolist()
+            p0, p1 = c0 * math.exp(l0 - top), c1 * math.exp(l1 - top)
+            total = p0 + p1
+            self.mu = np.array([p0 / total, p1 / total])
+            best = 0 if p0 >= p1 else 1
+        else:
+            ll = np.array([f.log_likelihood for f in self.models])
+            post = self._c * np.exp(ll - ll.max())
+            self.mu = post / post.sum()
+            best = int(np.argmax(self.mu))
         self.nis, self.nis_dim = self.models[best].nis, self.models[best].nis_dim
         self._combine()
         return self.x
@@ -379,7 +476,7 @@ class TargetMotionIMM(TrackerKind):
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         self._mix()
         for f in self.models:
-            f.coast(u_prev, gimbal_rate_deg)
+            f._coast(u_prev, gimbal_rate_deg)
         self.mu = self._c
         self.nis, self.nis_dim = math.nan, 0
         self._combine()

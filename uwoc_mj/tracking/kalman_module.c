@@ -1,0 +1,235 @@
+/*
+  The Python module uwoc_mj.tracking._kalman: kalman.c's predict and update, built by the
+  package's own build (setup.py, `pip install .` or `python setup.py build_ext --inplace`).
+
+  x and P are C-contiguous float64 buffers changed in place (numpy arrays); F, B and Q are
+  read as buffers; u, H, the innovation and R may be floats, sequences of floats or float64
+  buffers (the trackers compute them in Python floats). A size that does not fit is a
+  ValueError. uwoc_mj/tracking/kalman_native.py is the Python side.
+*/
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <string.h>
+
+int uwoc_kalman_layout(void);
+int uwoc_kalman_max_n(void);
+int uwoc_kalman_max_m(void);
+void uwoc_kalman_predict(int n, int m, double* x, double* P, const double* F, const double* B,
+                         const double* u, const double* Q);
+int uwoc_kalman_update(int n, int m, double* x, double* P, const double* H, const double* y,
+                       const double* R, int r_dim, double extra, double gate, int hold_gain,
+                       int symmetrize, double* out);
+void uwoc_kalman_mix(int r, int c, int n, const double* w, const double* const* xs,
+                     const double* const* ps, double* const* x_out, double* const* p_out);
+
+#define MAX_VALUES 96
+#define UWOC_MIX_MAX 6
+
+/* A float, a float64 buffer or a sequence of floats into out (at most `max` values). */
+static int doubles(PyObject* o, double* out, Py_ssize_t max, Py_ssize_t* count) {
+  if (PyFloat_Check(o) || PyLong_Check(o)) {
+    out[0] = PyFloat_AsDouble(o);
+    *count = 1;
+    return !PyErr_Occurred();
+  }
+  if (PyObject_CheckBuffer(o)) {
+    Py_buffer v;
+    if (PyObject_GetBuffer(o, &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return 0;
+    const char* f = v.format;
+    if (f != NULL && (f[0] == '<' || f[0] == '=' || f[0] == '@')) f++;
+    if (v.itemsize != (Py_ssize_t)sizeof(double) || f == NULL || strcmp(f, "d") != 0) {
+      PyBuffer_Release(&v);
+      PyErr_SetString(PyExc_TypeError, "_kalman: a buffer must hold float64");
+      return 0;
+    }
+    const Py_ssize_t n = v.len / (Py_ssize_t)sizeof(double);
+    if (n > max) {
+      PyBuffer_Release(&v);
+      PyErr_Format(PyExc_ValueError, "_kalman: %zd values, at most %zd", n, max);
+      return 0;
+    }
+    memcpy(out, v.buf, (size_t)n * sizeof(double));
+    PyBuffer_Release(&v);
+    *count = n;
+    return 1;
+  }
+  PyObject* seq = PySequence_Fast(o, "_kalman: expected a float, a sequence or a buffer");
+  if (seq == NULL) return 0;
+  const Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
+  if (n > max) {
+    Py_DECREF(seq);
+    PyErr_Format(PyExc_ValueError, "_kalman: %zd values, at most %zd", n, max);
+    return 0;
+  }
+  PyObject** items = PySequence_Fast_ITEMS(seq);
+  for (Py_ssize_t i = 0; i < n; i++) {
+    out[i] = PyFloat_AsDouble(items[i]);
+  }
+  Py_DECREF(seq);
+  if (PyErr_Occurred()) return 0;
+  *count = n;
+  return 1;
+}
+
+static void release(Py_buffer* views, int count) {
+  for (int i = 0; i < count; i++) PyBuffer_Release(&views[i]);
+}
+
+static Py_ssize_t doubles_in(const Py_buffer* v) {
+  return v->len / (Py_ssize_t)sizeof(double);
+}
+
+/* predict(x, P, F, B, u, Q): x <- F x + B u, P <- F P F' + Q, in place. */
+static PyObject* predict(PyObject* self, PyObject* args) {
+  PyObject* u_obj;
+  Py_buffer v[5];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "w*w*y*y*Oy*", &v[0], &v[1], &v[2], &v[3], &u_obj, &v[4])) {
+    release(v, 5);
+    return NULL;
+  }
+  double u[MAX_VALUES];
+  Py_ssize_t m = 0;
+  const Py_ssize_t n = doubles_in(&v[0]);
+  if (!doubles(u_obj, u, uwoc_kalman_max_m() * 4, &m)) {
+    release(v, 5);
+    return NULL;
+  }
+  if (n < 1 || n > uwoc_kalman_max_n() || doubles_in(&v[1]) != n * n ||
+      doubles_in(&v[2]) != n * n || doubles_in(&v[3]) != n * m || doubles_in(&v[4]) != n * n) {
+    PyErr_Format(PyExc_ValueError,
+                 "_kalman.predict: sizes do not fit (x %zd, P %zd, F %zd, B %zd, u %zd, Q %zd)",
+                 n, doubles_in(&v[1]), doubles_in(&v[2]), doubles_in(&v[3]), m,
+                 doubles_in(&v[4]));
+    release(v, 5);
+    return NULL;
+  }
+  uwoc_kalman_predict((int)n, (int)m, v[0].buf, v[1].buf, v[2].buf, v[3].buf, u, v[4].buf);
+  release(v, 5);
+  Py_RETURN_NONE;
+}
+
+/* update(x, P, H, y, R, extra, gate, hold_gain, symmetrize) -> (status, nis, y_0, S_00,
+   log|det S|); kalman.c's uwoc_kalman_update says what each status means. */
+static PyObject* update(PyObject* self, PyObject* args) {
+  PyObject *h_obj, *y_obj, *r_obj;
+  double extra, gate;
+  int hold_gain, symmetrize;
+  Py_buffer v[2];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "w*w*OOOddpp", &v[0], &v[1], &h_obj, &y_obj, &r_obj, &extra,
+                        &gate, &hold_gain, &symmetrize)) {
+    release(v, 2);
+    return NULL;
+  }
+  double H[MAX_VALUES * 2], y[MAX_VALUES], R[MAX_VALUES];
+  Py_ssize_t nh = 0, m = 0, r_size = 0;
+  const Py_ssize_t n = doubles_in(&v[0]);
+  if (!doubles(y_obj, y, uwoc_kalman_max_m(), &m) || !doubles(h_obj, H, MAX_VALUES * 2, &nh) ||
+      !doubles(r_obj, R, MAX_VALUES, &r_size)) {
+    release(v, 2);
+    return NULL;
+  }
+  Py_ssize_t r_dim = (Py_ssize_t)(sqrt((double)r_size) + 0.5);
+  if (n < 1 || n > uwoc_kalman_max_n() || m < 1 || doubles_in(&v[1]) != n * n ||
+      nh != m * n || r_dim * r_dim != r_size || r_dim < m) {
+    PyErr_Format(PyExc_ValueError,
+                 "_kalman.update: sizes do not fit (x %zd, P %zd, H %zd, y %zd, R %zd)", n,
+                 doubles_in(&v[1]), nh, m, r_size);
+    release(v, 2);
+    return NULL;
+  }
+  double out[4];
+  const int status = uwoc_kalman_update((int)n, (int)m, v[0].buf, v[1].buf, H, y, R,
+                                        (int)r_dim, extra, gate, hold_gain, symmetrize, out);
+  release(v, 2);
+  return Py_BuildValue("(idddd)", status, out[0], out[1], out[2], out[3]);
+}
+
+/* mix(w, xs, ps, x_out, p_out): kalman.c's uwoc_kalman_mix; w an r x c buffer, xs and ps
+   sequences of r buffers (n, n x n), x_out and p_out of c writable ones. */
+static PyObject* mix(PyObject* self, PyObject* args) {
+  PyObject *seqs[4], *fast[4] = {NULL, NULL, NULL, NULL};
+  Py_buffer wv;
+  Py_buffer views[4 * UWOC_MIX_MAX];
+  int held = 0;
+  PyObject* result = NULL;
+  memset(views, 0, sizeof(views));
+  if (!PyArg_ParseTuple(args, "y*OOOO", &wv, &seqs[0], &seqs[1], &seqs[2], &seqs[3])) {
+    return NULL;
+  }
+  Py_ssize_t count[4];
+  for (int s = 0; s < 4; s++) {
+    fast[s] = PySequence_Fast(seqs[s], "_kalman.mix: expected sequences of arrays");
+    if (fast[s] == NULL) goto done;
+    count[s] = PySequence_Fast_GET_SIZE(fast[s]);
+  }
+  const Py_ssize_t r = count[0], c = count[2];
+  if (r < 1 || c < 1 || r > UWOC_MIX_MAX || c > UWOC_MIX_MAX || count[1] != r ||
+      count[3] != c || doubles_in(&wv) != r * c) {
+    PyErr_SetString(PyExc_ValueError, "_kalman.mix: w must be r x c, r xs and ps, c outputs");
+    goto done;
+  }
+  const double* xs[UWOC_MIX_MAX];
+  const double* ps[UWOC_MIX_MAX];
+  double* xo[UWOC_MIX_MAX];
+  double* po[UWOC_MIX_MAX];
+  Py_ssize_t n = -1;
+  for (int s = 0; s < 4; s++) {
+    const int writable = s >= 2;
+    for (Py_ssize_t i = 0; i < count[s]; i++) {
+      Py_buffer* v = &views[held];
+      const int flags = PyBUF_C_CONTIGUOUS | (writable ? PyBUF_WRITABLE : 0);
+      if (PyObject_GetBuffer(PySequence_Fast_GET_ITEM(fast[s], i), v, flags) < 0) goto done;
+      held++;
+      const Py_ssize_t size = doubles_in(v);
+      if (n < 0) n = size;
+      const Py_ssize_t want = (s % 2 == 0) ? n : n * n;
+      if (v->itemsize != (Py_ssize_t)sizeof(double) || size != want || n < 1 ||
+          n > uwoc_kalman_max_n()) {
+        PyErr_SetString(PyExc_ValueError, "_kalman.mix: every x holds n and every P n x n "
+                        "float64 values");
+        goto done;
+      }
+      if (s == 0) xs[i] = v->buf;
+      if (s == 1) ps[i] = v->buf;
+      if (s == 2) xo[i] = v->buf;
+      if (s == 3) po[i] = v->buf;
+    }
+  }
+  uwoc_kalman_mix((int)r, (int)c, (int)n, wv.buf, xs, ps, xo, po);
+  result = Py_None;
+  Py_INCREF(result);
+done:
+  release(views, held);
+  PyBuffer_Release(&wv);
+  for (int s = 0; s < 4; s++) Py_XDECREF(fast[s]);
+  return result;
+}
+
+static PyMethodDef methods[] = {
+  {"predict", predict, METH_VARARGS, "x <- F x + B u, P <- F P F' + Q in place (kalman.c)."},
+  {"update", update, METH_VARARGS,
+   "One Joseph-form update in place; (status, nis, y_0, S_00, log|det S|) (kalman.c)."},
+  {"mix", mix, METH_VARARGS,
+   "Weighted moments of Gaussians: an IMM's mixing and combination (kalman.c)."},
+  {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+  PyModuleDef_HEAD_INIT, "_kalman",
+  "The small Kalman filters' predict and update (uwoc_mj/tracking/kalman.c).", -1, methods,
+};
+
+PyMODINIT_FUNC PyInit__kalman(void) {
+  PyObject* mod = PyModule_Create(&module);
+  if (mod == NULL) return NULL;
+  if (PyModule_AddIntConstant(mod, "layout", uwoc_kalman_layout()) < 0 ||
+      PyModule_AddIntConstant(mod, "max_n", uwoc_kalman_max_n()) < 0 ||
+      PyModule_AddIntConstant(mod, "max_m", uwoc_kalman_max_m()) < 0) {
+    Py_DECREF(mod);
+    return NULL;
+  }
+  return mod;
+}
