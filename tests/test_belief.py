@@ -350,3 +350,47 @@ def test_the_same_seed_gives_the_same_belief_run_bit_for_bit():
                          overrides={"estimator.kind": "belief"})
     for name in a.trace:
         assert np.array_equal(a.trace[name], b.trace[name], equal_nan=True), name
+
+
+def _sway_coverage(kernel: str = "c", amplitude_deg: float = 2.0, period: int = 30,
+                   periods: int = 600):
+    """A one-axis belief (gimbal still, the scan circling) on a target swaying faster than the
+    prior's walk allows: the fraction of periods (after 100) with the true phi within 3
+    posterior std of the mean, and the tracker."""
+    rng = np.random.default_rng(1)
+    tracker = BeliefTracker(n_axes=1, half_fov_deg=HALF_FOV_DEG, response=gaussian_response,
+                            scan_reach_deg=5.0, gain_v=1.0, kernel=kernel)
+    tracker.start_from(1.0, (0.0,), 0.3)
+    hits = []
+    for k in range(periods):
+        phi = -amplitude_deg * math.sin(2.0 * math.pi * k / period)
+        psi = tracker.scan_deg(k)
+        v = gaussian_response(abs(phi + psi[0])) * (1.0 + 0.01 * rng.standard_normal())
+        tracker.step(Reading(v_d=v, psi_deg=psi, extra_variance=1e-4), (0.0,))
+        if k >= 100:
+            hits.append(abs(tracker.phi_mean_deg[0] - phi) < 3.0 * tracker.std_deg[0])
+    return float(np.mean(hits)), tracker
+
+
+def test_the_posterior_covers_a_sway_faster_than_its_prior_walk():
+    """A sway of 2 deg over 30 periods (its bearing's acceleration several times the prior's
+    rate walk): with the motion's noise learnt from the samples' innovations the true
+    bearing is within 3 posterior std nearly always (0.55 of the time with the prior's walk
+    alone); a slow sway the prior covers leaves the noise's scale near 1."""
+    covered, tracker = _sway_coverage()
+    assert covered >= 0.9
+    assert tracker.process_scale > 3.0
+    covered_slow, slow = _sway_coverage(amplitude_deg=1.0, period=40)
+    assert covered_slow >= 0.95
+    assert slow.process_scale < 2.0
+
+
+def test_the_learnt_motion_noise_is_the_same_in_c_and_numpy():
+    """The sway run's posterior and learnt scale after 150 periods (the scale grown several
+    times), compiled against the numpy reference."""
+    _, c = _sway_coverage("c", periods=150)
+    _, ref = _sway_coverage("numpy", periods=150)
+    assert c.process_scale > 2.0
+    assert c.process_scale == pytest.approx(ref.process_scale, rel=1e-12)
+    assert c.mean[0] == pytest.approx(ref.mean[0], rel=1e-12, abs=1e-12)
+    assert c.var[0] == pytest.approx(ref.var[0], rel=1e-12)

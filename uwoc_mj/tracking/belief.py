@@ -14,7 +14,8 @@ the posterior mean and spanning +-:data:`ZOOM_SIGMAS` posterior standard deviati
 and zoomed (resampled, linear interpolation of the density) when the posterior has moved or
 sharpened or widened past it. Prediction: the grid moves with the target's estimated bearing
 rate (its coordinates shift, the weights stay) and diffuses by the bearing's random walk
-(:data:`BEARING_WALK_FOVS` half fields of view per period, plus the encoder's rate variance),
+(:data:`BEARING_WALK_FOVS` half fields of view per period, scaled by the motion's noise
+learnt online from the samples' normalised innovations, plus the encoder's rate variance),
 a Gaussian kernel per axis applied once the accumulated variance reaches a quarter of a grid
 step. The bearing rate is a small Kalman filter per axis on (b, omega), constant velocity,
 fed each period with the grid update's equivalent linear measurement: the z and R that turn
@@ -97,6 +98,16 @@ MAX_SPAN_FOVS = 2.0
 BEARING_WALK_FOVS = 0.05
 #: The bearing rate's random walk per period (std), in half fields of view per period.
 RATE_WALK_FOVS = 0.01
+#: The motion's noise learnt online (covariance matching on the samples' innovations): each
+#: lit period the process noise's scale s (on the bearing's walk and the rate's walk alike)
+#: moves by exp(PROCESS_GAIN (min(NIS, PROCESS_NIS_CAP) - 1)), NIS the sample's normalised
+#: innovation squared under the prior (``_sample_nis``), so that its mean is driven to 1 (a
+#: prior as wide as its errors); s within 1 .. PROCESS_SCALE_MAX, the diffusion kernels
+#: rebuilt when s has moved by a factor PROCESS_REBUILD since they were.
+PROCESS_GAIN = 0.05
+PROCESS_NIS_CAP = 9.0
+PROCESS_SCALE_MAX = 100.0
+PROCESS_REBUILD = 1.25
 #: The bearing rate's prior std after a first-light fit, in half fields of view per period.
 RATE_PRIOR_FOVS = 0.02
 #: The confidence's corners, in half fields of view of the posterior std: sharp (track
@@ -297,10 +308,13 @@ class BeliefTracker(TrackerKind):
         self.a_min_deg = max(0.3 * min(1.0, self.hf / 3.0), edge)
         self.a_max_deg = max(self.a_min_deg, min(10.0, 0.5 * self.hf))
         walk = BEARING_WALK_FOVS * self.hf if bearing_walk_deg is None else bearing_walk_deg
-        self.q_bearing = walk * walk + (encoder_rate_variance(encoder_step_deg)
-                                        if encoder_step_deg else 0.0)
-        self.q_omega = (RATE_WALK_FOVS * self.hf if rate_walk_deg is None
-                        else rate_walk_deg) ** 2
+        self._walk_var = walk * walk
+        self._encoder_var = (encoder_rate_variance(encoder_step_deg) if encoder_step_deg
+                             else 0.0)
+        self._q_omega0 = (RATE_WALK_FOVS * self.hf if rate_walk_deg is None
+                          else rate_walk_deg) ** 2
+        self.adapt_process = True
+        self._set_process_scale(1.0)
         self.rate_prior_deg = (RATE_PRIOR_FOVS * self.hf if rate_prior_deg is None
                                else float(rate_prior_deg))
         self._gain_prior = gain_v
@@ -321,6 +335,10 @@ class BeliefTracker(TrackerKind):
         self.rates = [RateFilter(0.0, self.var[a], self.rate_prior_deg ** 2,
                                  self.q_omega) for a in range(n)]
         self._gain_unknown = self._gain_prior is None
+        self.process_scale = 1.0
+        if self._kernel_scale != 1.0:
+            self._set_process_scale(1.0)
+            self._build_diffusion()
         self.L = np.full(self.W.shape, 0.0 if self._gain_prior is None
                          else math.log(self._gain_prior))
         self.P_L = START_GAIN_VARIANCE
@@ -344,6 +362,19 @@ class BeliefTracker(TrackerKind):
         self._hu = [h * self._u for h in self.half_span]
         # [b - centre, (b - centre)^2] per node: one product gives a marginal's moments.
         self._hu_hu2 = [np.stack([x, x * x], axis=1) for x in self._hu]
+        self._build_diffusion()
+
+    def _set_process_scale(self, scale: float) -> None:
+        """The motion's noise at ``scale`` times the prior's (the bearing's walk, the rate's
+        walk; the encoder's part stays)."""
+        self.process_scale = self._kernel_scale = float(scale)
+        self.q_bearing = scale * self._walk_var + self._encoder_var
+        self.q_omega = scale * self._q_omega0
+        for f in getattr(self, "rates", ()):
+            f.q_omega = self.q_omega
+
+    def _build_diffusion(self) -> None:
+        """The diffusion kernels for the grid and :attr:`q_bearing`."""
         step = min(self.cell)
         self._diffuse_every = max(1, math.ceil(0.25 * step * step / self.q_bearing))
         var = self._diffuse_every * self.q_bearing
@@ -353,6 +384,20 @@ class BeliefTracker(TrackerKind):
         if len(self._kernels) == 2:
             self._kernels[1] = np.ascontiguousarray(self._kernels[1].T)
         self._pending = 0
+
+    def _learn_process(self, nis: float) -> None:
+        """The process noise's scale from this period's largest normalised innovation
+        squared (the module's PROCESS_* constants); applied between diffusions."""
+        if not (self.adapt_process and self.learn and math.isfinite(nis)):
+            return
+        scale = self.process_scale * math.exp(PROCESS_GAIN * (min(nis, PROCESS_NIS_CAP)
+                                                              - 1.0))
+        self.process_scale = min(PROCESS_SCALE_MAX, max(1.0, scale))
+        ratio = self.process_scale / self._kernel_scale
+        if self._pending == 0 and (ratio > PROCESS_REBUILD or ratio < 1.0 / PROCESS_REBUILD):
+            kept = self.process_scale
+            self._set_process_scale(kept)
+            self._build_diffusion()
 
     def nodes(self, axis: int) -> np.ndarray:
         """The grid's bearings b on ``axis`` (deg)."""
@@ -534,6 +579,8 @@ class BeliefTracker(TrackerKind):
                 z = r * (self.mean[a] / v_plus - prior_mean[a] / v_minus)
                 f.update(z, r)
             f.set_b(self.mean[a], v_plus)
+        if lit:
+            self._learn_process(self._nis)
         self._finish()
         return self.x
 
@@ -657,10 +704,13 @@ class BeliefTracker(TrackerKind):
         """The sample's update of the grid (W, L, P_L, the moments), in numpy: the reference
         belief.c is held to. Returns the posterior's mean of log g."""
         log_g = self._log_response(reading.psi_deg)
-        if self._gain_unknown and lit:  # each point's own explanation of the first sample
+        init = self._gain_unknown and lit
+        if init:  # each point's own explanation of the first sample
             self.L = math.log(reading.v_d) - log_g
             self._gain_unknown = False
         lik, d, s = self._likelihood(reading, log_g)
+        self._nis = self._sample_nis(self.W, self.L, log_g, reading, s) \
+            if d is not None and not init else math.nan
         post = np.multiply(self.W, lik, out=lik)
         total = float(post.sum())
         if total > 0.0 and math.isfinite(total):
@@ -708,6 +758,8 @@ class BeliefTracker(TrackerKind):
         total = self._native[0](n, self.n_points, self._log_g, self._per_theta, base[0],
                                 base[1], hu[0], hu[-1], w, L, post, log_g, dark, init, log_v,
                                 s, inv_sd, lq is not self._hu, lq[0], lq[-1], self.outlier, k)
+        self._nis = self._sample_nis(w, self.L, log_g, reading, s) if not (dark or init) \
+            else math.nan
         if init or k:
             self.L = L
         if init:
@@ -719,6 +771,16 @@ class BeliefTracker(TrackerKind):
         if k:
             self.P_L *= 1.0 - k
         return sums[4]
+
+    def _sample_nis(self, w, log_a, log_g, reading, s: float) -> float:
+        """The sample's normalised innovation squared under the prior (moment-matched):
+        (log V - m)^2 / (s + v_e), m and v_e the prior's mean and variance of L + log g
+        over the nodes (weights ``w``, gains ``log_a``), s the variance of log V given a
+        node. Its mean is 1 when the prior is as wide as its errors."""
+        e = np.add(log_a, log_g)
+        m = float(np.vdot(w, e))
+        var_e = max(float(np.vdot(w, np.multiply(e, e, out=e))) - m * m, 0.0)
+        return (math.log(float(reading.v_d)) - m) ** 2 / (s + var_e)
 
     def _advance(self, u_prev, gimbal_rate_deg) -> None:
         """The period that ended: the gimbal's angle, the rate eq. 6 gives it next, the
