@@ -394,3 +394,35 @@ def test_the_learnt_motion_noise_is_the_same_in_c_and_numpy():
     assert c.process_scale == pytest.approx(ref.process_scale, rel=1e-12)
     assert c.mean[0] == pytest.approx(ref.mean[0], rel=1e-12, abs=1e-12)
     assert c.var[0] == pytest.approx(ref.var[0], rel=1e-12)
+
+
+def _bare(theta_deg: float) -> float:
+    """A bare photodiode's response: cos theta inside a 30 deg half field of view."""
+    return math.cos(math.radians(theta_deg)) if theta_deg < 30.0 else 0.0
+
+
+def _phi_read_under_slow_fading(seed: int) -> float:
+    """RMS (deg, after 100 periods) of the phi the controllers read from a one-axis belief on
+    a bare photodiode, the transmitter on its axis and still, the gimbal still, the signal
+    under log-normal fading of log-variance 0.25 (sigma_I^2 = 0.28) and a coherence of 15
+    periods, about two turns of the scan's circle (an AR(1) in log V)."""
+    rng = np.random.default_rng(seed)
+    tracker = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
+    tracker.start_from(1.0, (0.0,), 3.0)
+    rho, x, read = math.exp(-1.0 / 15.0), 0.0, []
+    for k in range(600):
+        x = rho * x + math.sqrt((1.0 - rho * rho) * 0.25) * rng.standard_normal()
+        psi = tracker.scan_deg(k)
+        v = _bare(abs(psi[0])) * math.exp(x) * (1.0 + 0.002 * rng.standard_normal())
+        state = tracker.step(Reading(v_d=v, psi_deg=psi, extra_variance=1e-6), (0.0,))
+        if k >= 100:
+            read.append(state[1])
+    return float(np.sqrt(np.mean(np.square(read))))
+
+
+def test_slow_fading_is_not_read_as_pointing():
+    """Fading slower than a scan moves V within a turn as a pointing error's modulation does:
+    with the fading's variance over a scan's span in the likelihood, the phi the controllers
+    read stays within 1 deg RMS on average over six seeds (1.44 deg without it)."""
+    rms = [_phi_read_under_slow_fading(seed) for seed in range(6)]
+    assert float(np.mean(rms)) < 1.0

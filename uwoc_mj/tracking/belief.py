@@ -27,7 +27,7 @@ once as log g), A the aligned signal times the fading. The gain is not known: ea
 carries its own L = log A, a scalar Kalman filter given the transmitter at that node
 (Rao-Blackwellised: a common variance P_L, a mean per node), with a random walk (the link's
 gain and the slow part of the fading) and a white part w (the fast part of the fading). Given
-a node, log V ~ N(L + log g, P_L + w + sigma_n^2 / V^2 + :data:`MODEL_LOG_VARIANCE` +
+a node, log V ~ N(L + log g, P_L + w + D_m / 2 + sigma_n^2 / V^2 + :data:`MODEL_LOG_VARIANCE` +
 (slope cell)^2 / 12), the last term the response's change across the node's grid cell (the
 steepest slope of log g where g >= 0.05), so that a likelihood sharper than the grid does not
 fall between its nodes. That is the fading marginalised: the integral of the log-normal
@@ -46,7 +46,11 @@ differences over m = :data:`FADING_LAG` periods and over 2 m, whole turns of the
 (where the scan's own modulation cancels): D_m = m q + 2 w and D_2m = 2 m q + 2 w for a walk
 q and a white part w give both (q = (D_2m - D_m) / m, w = (D_m - m q) / 2, neither below
 zero): the fading's variance and its coherence, as the random walk of L (q, at least
-:data:`GAIN_WALK`) and the white w.
+:data:`GAIN_WALK`) and the white w. The likelihood's variance also takes D_m / 2, the
+fading's variance over a scan's span (:attr:`scan_fading`): fading that decorrelates over a
+scan or slower moves V within a turn of the circle as the scan's own modulation does, and
+the walk's Kalman filter, tracking the level from one sample to the next, leaves that part
+to be read as pointing.
 
 **Control from the belief.** What the controllers read (:attr:`x`, ``bearing_ekf``'s layout
 with order 1) is the posterior mean of phi and the bearing rate, scaled by the confidence
@@ -347,6 +351,7 @@ class BeliefTracker(TrackerKind):
         self._d1 = FADING_LAG * GAIN_WALK + 2.0 * self.white
         self._dm = 2 * FADING_LAG * GAIN_WALK + 2.0 * self.white
         self._residuals: list[float] = []
+        self.scan_fading = 0.5 * self._d1 if self.learn else 0.0
         self.amplitude_deg = self.a_max_deg if self.scan else 0.0
         self.nis = math.nan
         self.confidence = 0.0
@@ -832,9 +837,12 @@ class BeliefTracker(TrackerKind):
         return self.r + float(reading.extra_variance)
 
     def _spread(self) -> float:
-        """The variance of log V given a node, less the detector's noise."""
+        """The variance of log V given a node, less the detector's noise: the gain's
+        (P_L), the fading's white part, its variance over a scan's span
+        (:attr:`scan_fading`), the model's and the grid cell's."""
         cell2 = max(self.cell) ** 2 / 12.0
-        return self.P_L + self.white + MODEL_LOG_VARIANCE + self._lg_slope ** 2 * cell2
+        return (self.P_L + self.white + self.scan_fading + MODEL_LOG_VARIANCE
+                + self._lg_slope ** 2 * cell2)
 
     def _qpd_terms(self, reading, v: float, noise: float):
         """Per axis, the quadrant difference's log-likelihood at each node's offset (None
@@ -898,6 +906,7 @@ class BeliefTracker(TrackerKind):
         q = max((self._dm - self._d1) / FADING_LAG, 0.0)
         self.walk_L = max(q, GAIN_WALK)
         self.white = max(0.5 * (self._d1 - FADING_LAG * q), 0.0)
+        self.scan_fading = 0.5 * self._d1
 
     def _finish(self) -> None:
         """Zoom the grid to the next prior (re-centred when the mean has moved half the
