@@ -340,8 +340,9 @@ class BeliefTracker(TrackerKind):
                                  self.q_omega) for a in range(n)]
         self._gain_unknown = self._gain_prior is None
         self.process_scale = 1.0
-        if self._kernel_scale != 1.0:
+        if self._level != 0:
             self._set_process_scale(1.0)
+            self._kernel_cache = {}
             self._build_diffusion()
         self.L = np.full(self.W.shape, 0.0 if self._gain_prior is None
                          else math.log(self._gain_prior))
@@ -367,19 +368,27 @@ class BeliefTracker(TrackerKind):
         self._hu = [h * self._u for h in self.half_span]
         # [b - centre, (b - centre)^2] per node: one product gives a marginal's moments.
         self._hu_hu2 = [np.stack([x, x * x], axis=1) for x in self._hu]
+        self._kernel_cache: dict = {}
         self._build_diffusion()
 
-    def _set_process_scale(self, scale: float) -> None:
-        """The motion's noise at ``scale`` times the prior's (the bearing's walk, the rate's
-        walk; the encoder's part stays)."""
-        self.process_scale = self._kernel_scale = float(scale)
+    def _set_process_scale(self, scale: float, level: int = 0) -> None:
+        """The motion's noise at ``scale`` (PROCESS_REBUILD ** ``level``) times the prior's
+        (the bearing's walk, the rate's walk; the encoder's part stays)."""
+        self.process_scale = float(scale)
+        self._level = level
         self.q_bearing = scale * self._walk_var + self._encoder_var
         self.q_omega = scale * self._q_omega0
         for f in getattr(self, "rates", ()):
             f.q_omega = self.q_omega
 
     def _build_diffusion(self) -> None:
-        """The diffusion kernels for the grid and :attr:`q_bearing`."""
+        """The diffusion kernels for the grid and :attr:`q_bearing` (kept per level of the
+        process noise's scale until the grid is laid again)."""
+        cached = self._kernel_cache.get(self._level)
+        if cached is not None:
+            self._diffuse_every, self._kernels = cached
+            self._pending = 0
+            return
         step = min(self.cell)
         self._diffuse_every = max(1, math.ceil(0.25 * step * step / self.q_bearing))
         var = self._diffuse_every * self.q_bearing
@@ -388,20 +397,23 @@ class BeliefTracker(TrackerKind):
         self._kernels = [_diffusion_matrix(self._index_d2, var / (c * c)) for c in self.cell]
         if len(self._kernels) == 2:
             self._kernels[1] = np.ascontiguousarray(self._kernels[1].T)
+        self._kernel_cache[self._level] = (self._diffuse_every, self._kernels)
         self._pending = 0
 
     def _learn_process(self, nis: float) -> None:
-        """The process noise's scale from this period's largest normalised innovation
-        squared (the module's PROCESS_* constants); applied between diffusions."""
+        """The process noise's scale from this period's normalised innovation squared (the
+        module's PROCESS_* constants); the walks follow it in steps of a factor
+        PROCESS_REBUILD (its nearest power), applied between diffusions."""
         if not (self.adapt_process and self.learn and math.isfinite(nis)):
             return
         scale = self.process_scale * math.exp(PROCESS_GAIN * (min(nis, PROCESS_NIS_CAP)
                                                               - 1.0))
         self.process_scale = min(PROCESS_SCALE_MAX, max(1.0, scale))
-        ratio = self.process_scale / self._kernel_scale
-        if self._pending == 0 and (ratio > PROCESS_REBUILD or ratio < 1.0 / PROCESS_REBUILD):
+        level = round(math.log(self.process_scale) / math.log(PROCESS_REBUILD))
+        if self._pending == 0 and level != self._level:
             kept = self.process_scale
-            self._set_process_scale(kept)
+            self._set_process_scale(PROCESS_REBUILD ** level, level)
+            self.process_scale = kept
             self._build_diffusion()
 
     def nodes(self, axis: int) -> np.ndarray:
