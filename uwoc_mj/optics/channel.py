@@ -209,8 +209,11 @@ class Channel:
         """Read the geometry now. V_d is the signal times ``fading`` plus noise: ``unit_noise``
         (a standard normal draw) scaled to the noise model's standard deviation, or with a
         quadrant detector four draws ``quadrant_noise``, one per quadrant."""
-        lp, pp, lm, pm, bm, rm = (self._led_pos, self._pd_pos, self._led_mat, self._pd_mat,
-                                  self._bs_mat, self._base_mat)
+        # The sites' and the base's rows as floats, read once (float arithmetic is the same
+        # IEEE operations as on numpy's scalars, several times cheaper).
+        lp, pp, lm, pm, bm, rm = (self._led_pos.tolist(), self._pd_pos.tolist(),
+                                  self._led_mat.tolist(), self._pd_mat.tolist(),
+                                  self._bs_mat.tolist(), self._base_mat.tolist())
         vx, vy, vz = lp[0] - pp[0], lp[1] - pp[1], lp[2] - pp[2]
         dist = math.sqrt(vx * vx + vy * vy + vz * vz)
         ex, ey, ez = vx / dist, vy / dist, vz / dist

@@ -60,6 +60,8 @@ import numpy as np
 
 from uwoc_mj.sim.gimbal import Servo
 
+_DEG_PER_RAD = 180.0 / math.pi
+
 
 def _step_map(inertia_kg_m2: float, damping_n_m_s: float, kp_n_m_s: float, ki_n_m: float,
               timestep_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -177,6 +179,11 @@ class ServoCommand:
                 g2[0] / norm, g2[1] / norm)))  # 15-16: c_2's least squares
         self._half_count = 0.5 * servo.count_rad
         self._half_unit = 0.5 * servo.unit_rad_s
+        # The servo's numbers the hot path reads, bound once.
+        self._quantised = servo.quantised
+        self._unit_rad_s = servo.unit_rad_s
+        self._units = servo.units
+        self._reported_rate = servo.reported_rate
         self.begin([math.nan] * len(self.axes))
 
     @classmethod
@@ -215,16 +222,15 @@ class ServoCommand:
             lo, hi = lo + shift, hi + shift
         lo, hi = max(lo, m_lo), min(hi, m_hi)
         self.angle_bounds[axis] = (lo, hi)
-        reported = self.servo.reported_rate(joint_rad_s)
+        reported = self._reported_rate(joint_rad_s)
         v = self.rate_rad_s[axis]
         v = reported if v != v else min(max(v, reported - hu), reported + hu)
         return 0.5 * (lo + hi), v
 
     def _goal(self, c: float) -> float:
         """``c`` as the servo takes it: whole velocity units within the rate limit."""
-        servo = self.servo
-        if servo.quantised:
-            return servo.units(c * self.period_s * (180.0 / math.pi)) * servo.unit_rad_s
+        if self._quantised:
+            return self._units(c * self.period_s * _DEG_PER_RAD) * self._unit_rad_s
         limit = self.rate_limit_rad_s
         return c if abs(c) <= limit else math.copysign(limit, c)
 
@@ -235,19 +241,25 @@ class ServoCommand:
         inverse's rounded down or up, whichever leaves the smaller least-squares residual
         with c_2 by least squares on both targets and rounded."""
         exact = k[0] * r - k[1] * v - k[2] * e
-        unit = self.servo.unit_rad_s
-        options = ((self._goal(exact),) if not self.servo.quantised else
-                   (self._goal(math.floor(exact / unit) * unit),
-                    self._goal(math.ceil(exact / unit) * unit)))
-        best = None
-        for c1 in options:
+        goal = self._goal
+        if not self._quantised:
+            c1 = goal(exact)
             dq_left = r - (k[3] * v + k[4] * e + k[5] * c1)
             v_left = r - (k[7] * v + k[8] * e + k[9] * c1)
-            c2 = self._goal(k[15] * dq_left + k[16] * v_left)
-            miss = (dq_left - k[6] * c2) ** 2 + (v_left - k[10] * c2) ** 2
-            if best is None or miss < best[0]:
-                best = (miss, c1, c2, dq_left, v_left)
-        return best[1], best[2], best[3], best[4]
+            return c1, goal(k[15] * dq_left + k[16] * v_left), dq_left, v_left
+        unit = self._unit_rad_s
+        c1 = goal(math.floor(exact / unit) * unit)  # rounded down, then up
+        dq_left = r - (k[3] * v + k[4] * e + k[5] * c1)
+        v_left = r - (k[7] * v + k[8] * e + k[9] * c1)
+        c2 = goal(k[15] * dq_left + k[16] * v_left)
+        miss = (dq_left - k[6] * c2) ** 2 + (v_left - k[10] * c2) ** 2
+        up = goal(math.ceil(exact / unit) * unit)
+        dq_up = r - (k[3] * v + k[4] * e + k[5] * up)
+        v_up = r - (k[7] * v + k[8] * e + k[9] * up)
+        c2_up = goal(k[15] * dq_up + k[16] * v_up)
+        if (dq_up - k[6] * c2_up) ** 2 + (v_up - k[10] * c2_up) ** 2 < miss:
+            return up, c2_up, dq_up, v_up
+        return c1, c2, dq_left, v_left
 
     def plan(self, rate_rad_s: Sequence[float], encoder_rad: Sequence[float],
              joint_rad_s: Sequence[float]) -> list[float]:
@@ -262,18 +274,20 @@ class ServoCommand:
                 first[a] = second[a] = self._goal(rate_rad_s[a])
             return first
         period = self.period_s
+        bounds, lags, rates = self.angle_bounds, self.lag_rad, self.rate_rad_s
+        pair = self._pair
         for a, k in enumerate(self._coef):
             r = rate_rad_s[a]
             _, v = self.observe(a, encoder_rad[a], joint_rad_s[a])
-            e = self.lag_rad[a]
-            c1, c2, dq_left, v_left = self._pair(k, r, v, e)
+            e = lags[a]
+            c1, c2, dq_left, v_left = pair(k, r, v, e)
             first[a], second[a] = c1, c2
             # The model's next tick: the angle's interval moves by the displacement.
             dq = period * (r - dq_left + k[6] * c2)
-            lo, hi = self.angle_bounds[a]
-            self.angle_bounds[a] = (lo + dq, hi + dq)
-            self.rate_rad_s[a] = r - v_left + k[10] * c2
-            self.lag_rad[a] = k[11] * v + k[12] * e + k[13] * c1 + k[14] * c2
+            lo, hi = bounds[a]
+            bounds[a] = (lo + dq, hi + dq)
+            rates[a] = r - v_left + k[10] * c2
+            lags[a] = k[11] * v + k[12] * e + k[13] * c1 + k[14] * c2
         return first
 
 
