@@ -53,6 +53,7 @@ import numpy as np
 from uwoc_mj.optics.bubbles import segment_hits_spheres, segments_hit_spheres
 from uwoc_mj.optics.chains import SignalChain
 from uwoc_mj.optics.link import Link
+from uwoc_mj.optics.receivers import Response
 
 #: mj_ray's geom groups: all but group 2 (decorative geoms do not block light).
 BLOCKING_GROUPS = np.array([1, 1, 0, 1, 1, 1], dtype=np.uint8)
@@ -78,6 +79,18 @@ class Measurement(NamedTuple):
     saturated: bool  # the pointing chain clipped this sample
     gain_v_a: float  # the pointing chain's transimpedance for it (nan: none)
     fading: float = 1.0  # the turbulent fading factor applied, min(h, 1 / f)
+
+
+class Geometry(NamedTuple):
+    """What :meth:`Channel.geometry` reads of the geometry, before the light and the chain."""
+
+    distance_m: float
+    cos_theta: float  # of the emission angle
+    cos_off: float  # of the photodiode's off-axis angle, scan included
+    phi_pan_rad: float
+    phi_tilt_rad: float
+    response: Response  # the receiver optics' (receivers.py)
+    clear_fraction: float
 
 
 #: Pointing loss reported when the detector sees none of the light (the LED outside its field
@@ -200,15 +213,23 @@ class Channel:
             t - 0.5 * distance_m) <= 0.5 * distance_m + reach)
         return centres[near], radii[near]
 
+    def sees_as(self, other: Channel) -> bool:
+        """Whether ``other`` meets the geometry as this channel does (the same sites and
+        aperture rays, receiver optics of the same kind and config), so that one
+        :meth:`geometry` serves both: a data detector behind the pointing detector's optics."""
+        return (other.ids is self.ids and other.model is self.model
+                and other.data is self.data and type(other.optics) is type(self.optics)
+                and other.optics.config == self.optics.config
+                and other._ring_radius_m == self._ring_radius_m)
+
     def noise_variance(self, signal_v: float) -> float:
         """Variance of V_d's noise (V^2) at this noise-free signal level."""
         return self.chain.noise_variance(signal_v)
 
-    def measure(self, unit_noise: float, fading: float = 1.0,
-                quadrant_noise: np.ndarray | None = None) -> Measurement:
-        """Read the geometry now. V_d is the signal times ``fading`` plus noise: ``unit_noise``
-        (a standard normal draw) scaled to the noise model's standard deviation, or with a
-        quadrant detector four draws ``quadrant_noise``, one per quadrant."""
+    def geometry(self) -> Geometry:
+        """The geometry now as this channel's detector meets it (module docstring): the
+        distance, the emission and off-axis angles, the misalignment, the optics' response to
+        the line to the LED and the aperture's clear fraction (``mj_ray`` and the bubbles)."""
         # The sites' and the base's rows as floats, read once (float arithmetic is the same
         # IEEE operations as on numpy's scalars, several times cheaper).
         lp, pp, lm, pm, bm, rm = (self._led_pos.tolist(), self._pd_pos.tolist(),
@@ -232,6 +253,23 @@ class Channel:
         pan = math.atan2(by, bx) - math.atan2(ly, lx)
         pan = (pan + math.pi) % (2.0 * math.pi) - math.pi
         tilt = math.atan2(bz, math.hypot(bx, by)) - math.atan2(lz, math.hypot(lx, ly))
+        # The line to the LED in the photodiode's frame (x, y: first two xmat columns).
+        resp = self.optics.respond(ex * pm[0] + ey * pm[3] + ez * pm[6],
+                                   ex * pm[1] + ey * pm[4] + ez * pm[7], cos_off)
+        clear = (self._aperture_clear(dist) if self._ring.size
+                 else float(self.line_of_sight(dist)))
+        return Geometry(dist, cos_theta, cos_off, pan, tilt, resp, clear)
+
+    def measure(self, unit_noise: float, fading: float = 1.0,
+                quadrant_noise: np.ndarray | None = None,
+                geometry: Geometry | None = None) -> Measurement:
+        """Read the geometry now. V_d is the signal times ``fading`` plus noise: ``unit_noise``
+        (a standard normal draw) scaled to the noise model's standard deviation, or with a
+        quadrant detector four draws ``quadrant_noise``, one per quadrant. ``geometry``: this
+        tick's :meth:`geometry` of a channel that :meth:`sees_as` this one (its detector behind
+        the same optics, another light), read once for both."""
+        dist, cos_theta, cos_off, pan, tilt, resp, clear = (
+            self.geometry() if geometry is None else geometry)
         # Beam and path (no receiver yet): x1 is the aligned, unfaded signal. The power on the
         # detector is always what the aperture collects (never more than arrives); the paper's
         # lumped gain is per unit of the point pattern (eq. 4).
@@ -245,11 +283,6 @@ class Channel:
                 else math.inf
             if fading > most:
                 fading = most
-        # The line to the LED in the photodiode's frame (x, y: first two xmat columns).
-        resp = self.optics.respond(ex * pm[0] + ey * pm[3] + ez * pm[6],
-                                   ex * pm[1] + ey * pm[4] + ez * pm[7], cos_off)
-        clear = (self._aperture_clear(dist) if self._ring.size
-                 else float(self.line_of_sight(dist)))
         los = clear > 0.0  # some of the aperture sees the LED
         signal = x1 * resp.fraction * clear * fading
         power = self.link.watts_per_unit * unit * resp.fraction * clear * fading

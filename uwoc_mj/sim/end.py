@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -179,14 +180,9 @@ def in_view_of(channel: Channel, meas: Measurement, sigmas: float) -> bool:
     return meas.los and meas.signal_v >= sigmas * channel.chain.noise_floor_v()
 
 
-class _Uplink:
-    """Indices of the uplink twins: ``UPLINK.v_d`` is ``uplink_v_d``'s."""
-
-    def __getattr__(self, name: str) -> int:
-        return COLUMN[f"uplink_{name}"]
-
-
-UPLINK = _Uplink()
+#: Indices of the uplink twins: ``UPLINK.v_d`` is ``uplink_v_d``'s.
+UPLINK = SimpleNamespace(**{name.removeprefix("uplink_"): i for name, i in COLUMN.items()
+                            if name.startswith("uplink_")})
 
 
 class End:
@@ -209,6 +205,9 @@ class End:
         self.data_channel = (channel_of(model, data, optics, config.data_light)
                              if config.data_light is not None else None)
         self.link = (self.data_channel or self.channel).link
+        #: The data detector meets the geometry as the pointing one does: read once for both.
+        self._same_view = (self.data_channel is not None
+                           and self.data_channel.sees_as(self.channel))
         self._data, self._qpos, self._qvel, self._ctrl = data, data.qpos, data.qvel, data.ctrl
         # Its own randomness: the pointing sample's noise, the fading, a quadrant detector's
         # four draws.
@@ -343,7 +342,8 @@ class End:
         if timer is not None:
             timer.start("channel")
         quadrant = None if self.quadrant_noise is None else self.quadrant_noise[k]
-        meas = self.channel.measure(self.unit_noise[k], self.fading[k], quadrant)
+        geometry = self.channel.geometry()
+        meas = self.channel.measure(self.unit_noise[k], self.fading[k], quadrant, geometry)
         if timer is not None:
             timer.stop("channel")
         # In view: the detector sees the emitter above its own noise floor (the end can tell
@@ -358,7 +358,8 @@ class End:
         data, data_in_view = meas, in_view
         if self.data_channel is not None:  # the beam, beside the beacon it points on
             data = self.data_channel.measure(0.0, self.fading[k], None if quadrant is None
-                                             else self._zero_quadrants)
+                                             else self._zero_quadrants,
+                                             geometry if self._same_view else None)
             data_in_view = in_view_of(self.data_channel, data, self.in_view_sigmas)
             row[c.received_power_w] = data.received_power_w
             row[c.pointing_loss_db] = data.pointing_loss_db
@@ -412,7 +413,7 @@ class End:
              two)
         dof = self._rate_dof
         rates = (qvel[dof[0]], qvel[dof[1]])
-        send_first(ctrl, self.servo_command, self._act_rate, self.encoder_rad(), rates)
+        send_first(ctrl, self.servo_command, self._act_rate, self._encoder_now_rad, rates)
         c = self.columns
         write_pointing(row, c, x_hat, u, psi_deg, rate_cmd, rates, self.tracker.nis,
                        updated, searching, two, to_rad_s)
@@ -428,7 +429,7 @@ class End:
         qpd = None
         if self.channel.quadrant and math.isfinite(meas.qpd_pan):
             qpd = (meas.qpd_pan, meas.qpd_tilt)
-        pan, tilt = self.encoder_rad()
+        self._encoder_now_rad = pan, tilt = self.encoder_rad()  # this tick's, for the servo too
         now = (pan / DEG, tilt / DEG)
         rate = (now[0] - self._encoder_deg[0], now[1] - self._encoder_deg[1])
         self._encoder_deg = now

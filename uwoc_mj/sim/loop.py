@@ -117,6 +117,8 @@ class ClosedLoop:
         self.ends = [e for e in (self.receiver, self.transmitter) if e is not None]
         self.two_axes = self.receiver.two_axes
         self.rate_limit_deg_per_period = self.receiver.rate_limit_deg_per_period
+        #: The most the receiver's gimbal turns in a period, with the margin (_check_row).
+        self._jump_limit_rad = 2.0 * self.rate_limit_deg_per_period * DEG + _JUMP_MARGIN_RAD
         self.disturbance = make_drift(s.transmitter.drift, DriftContext(
             model=m, tx_body=ids.tx_body, tx_qpos=ids.tx_qpos, tx_dof=ids.tx_dof,
             start_qpos=world.start_qpos, rng=streams("drift"), n_ticks=self.n_ticks,
@@ -226,7 +228,7 @@ class ClosedLoop:
 
     def _check_stable(self) -> None:
         """Has MuJoCo reset the state since the run started, or time gone backwards?"""
-        counts = self._warning_counts  # MuJoCo's counters, read in place
+        counts = self._warning_counts.tolist()  # MuJoCo's counters, read once
         for name, i in self._warnings:
             if counts[i]:
                 said = self.warning_log.last() if self.warning_log is not None else None
@@ -246,17 +248,18 @@ class ClosedLoop:
         (an estimate running away to 1e300 overflows every metric); if not, drop the row."""
         k = self.trace.rows - 1
         row = self.trace.data[k]
-        if not all(abs(row[i]) < _HUGE for i in self._finite_index):
-            bad = [TRACE_COLUMNS[i] for i in self._finite_index if not abs(row[i]) < _HUGE]
+        values = row.take(self._finite_index).tolist()  # one read, as floats
+        if not all(abs(v) < _HUGE for v in values):
+            bad = [TRACE_COLUMNS[i] for i, v in zip(self._finite_index, values, strict=True)
+                   if not abs(v) < _HUGE]
             row[:] = math.nan
             self.trace.rows = k
             raise PhysicsUnstable(self.last_good_time_s(),
                                   f"non-finite or huge {', '.join(bad)}: the estimate or the "
                                   "command ran away", loop=True)
         if k:  # faster than the actuator can turn it: the integration has gone unstable
-            prev = self.trace.data[k - 1]
-            limit = 2.0 * self.rate_limit_deg_per_period * DEG + _JUMP_MARGIN_RAD
-            turned = abs(row[COL.off_axis_rad] - prev[COL.off_axis_rad])
+            limit = self._jump_limit_rad
+            turned = abs(row[COL.off_axis_rad] - self.trace.data[k - 1, COL.off_axis_rad])
             if turned > limit + _SCAN_REACH_RAD:
                 row[:] = math.nan
                 self.trace.rows = k
@@ -301,11 +304,10 @@ class ClosedLoop:
             self.occluders.update((k + 1) * self.period_s, self._data)  # for the next ray cast
             for channel in self._channels:
                 channel.spheres = self.occluders.spheres
-        tx = self._tx_pos
         row[COL.t_s] = self._data.time
-        row[COL.tx_x_m], row[COL.tx_y_m], row[COL.tx_z_m] = tx[0], tx[1], tx[2]
+        row[COL.tx_x_m: COL.tx_z_m + 1] = self._tx_pos
         for quat, omega, columns in self._hulls:
-            write_attitude(row, columns, quat, omega)
+            write_attitude(row, columns, quat.tolist(), omega.tolist())  # floats: cheaper
         self.trace.rows = k + 1
 
     def begin(self) -> None:
@@ -329,7 +331,7 @@ class ClosedLoop:
         self._warning_counts = d.warning.number  # a view: MuJoCo's counts as they change
         self._warnings = [(name, int(getattr(mujoco.mjtWarning, name)))
                           for name in _UNSTABLE_WARNINGS]
-        self._finite_index = [COLUMN[name] for name in _FINITE_COLUMNS]
+        self._finite_index = np.array([COLUMN[name] for name in _FINITE_COLUMNS])
 
     def run(self, progress: Callable[[ClosedLoop], None] | None = None,
             chunk_s: float = 1.0, frames: FrameLog | None = None,

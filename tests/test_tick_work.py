@@ -1,0 +1,57 @@
+"""The control period does no avoidable work: what it reads once serves everything that
+needs it, with the numbers unchanged (sim/end.py, optics/channel.py, sim/loop.py)."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from helpers import scenario
+
+from uwoc_mj.errors import PhysicsUnstable
+from uwoc_mj.runner import Run
+
+BEACONS = {"transmitter": {"steering": "gimbal", "drift": {"kind": "none"}},
+           "link": {"mode": "duplex", "pointing": "beacon"}}
+
+
+def _same(a, b) -> bool:
+    """Two measurements equal field by field, nan equal to nan."""
+    return all(x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
+               for x, y in zip(a, b, strict=True))
+
+
+def test_a_beacon_end_casts_one_ray_a_tick_for_its_pointing_and_data_detectors(monkeypatch):
+    """With beacons each end's data detector sits behind its pointing detector's optics: the
+    same line of sight, read once a tick for both (one mj_ray an end without an aperture)."""
+    loop = Run(scenario(duration_s=0.5, **BEACONS)).loop
+    assert all(end.data_channel is not None for end in loop.ends)
+    calls = []
+    ray = mujoco.mj_ray
+    monkeypatch.setattr(mujoco, "mj_ray", lambda *a: calls.append(1) or ray(*a))
+    trace = loop.run(max_ticks=4)
+    assert trace.rows == 4 and len(calls) == 4 * len(loop.ends)
+
+
+def test_the_data_detector_on_the_shared_geometry_reads_what_it_reads_alone():
+    loop = Run(scenario(duration_s=0.5, channel={"aperture_radius_m": 0.01}, **BEACONS)).loop
+    loop.begin()
+    for end in loop.ends:
+        pointing, data = end.channel, end.data_channel
+        assert pointing.sees_as(data) and data.sees_as(pointing)
+        shared = data.measure(0.0, 1.0, None, pointing.geometry())
+        data.chain.reset()
+        alone = data.measure(0.0, 1.0)
+        assert _same(shared, alone) and shared.los
+    rx, tx = loop.receiver.channel, loop.transmitter.channel
+    assert not rx.sees_as(tx)  # the other end's detector: other sites
+
+
+def test_a_huge_command_still_stops_the_run_and_drops_its_row():
+    """The row's check reads its columns once, as floats; a command past 1e15 is still caught
+    by name and its row dropped."""
+    loop = Run(scenario(duration_s=0.5)).loop
+    loop.action = lambda _loop: [1e20]
+    with pytest.raises(PhysicsUnstable, match="non-finite or huge u: "):
+        loop.run()
+    assert loop.trace.rows == 0 and np.all(np.isnan(loop.trace.data[0]))
