@@ -55,3 +55,20 @@ def test_a_huge_command_still_stops_the_run_and_drops_its_row():
     with pytest.raises(PhysicsUnstable, match="non-finite or huge u: "):
         loop.run()
     assert loop.trace.rows == 0 and np.all(np.isnan(loop.trace.data[0]))
+
+
+def test_whole_velocity_units_pass_the_servos_rounding_unchanged():
+    """The command stage sends its first Goal Velocity as the inverse's whole units rounded
+    down or up, clipped at the limit, without rounding them again: what the servo's rounding
+    (``ServoCommand._goal``) makes of a whole number of units, at every period shipped."""
+    from uwoc_mj.scenario import Gimbal
+    from uwoc_mj.sim.gimbal import Servo
+    from uwoc_mj.sim.servo_command import AxisModel, ServoCommand
+
+    for period_s, steps in ((0.1, 50), (0.05, 25), (0.02, 10), (0.2, 100)):
+        servo = Servo(Gimbal(), period_s, 4.8)
+        stage = ServoCommand([AxisModel.of(0.0457, 0.863, 0.1509, 5.66, period_s / steps,
+                                           steps)] * 2, servo, 4.8)
+        most, unit = servo.max_units, servo.unit_rad_s
+        for n in range(-most - 30, most + 31):
+            assert stage._goal(n * unit) == float(min(max(n, -most), most)) * unit

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import operator
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 
@@ -229,13 +230,13 @@ class ClosedLoop:
     def _check_stable(self) -> None:
         """Has MuJoCo reset the state since the run started, or time gone backwards?"""
         counts = self._warning_counts.tolist()  # MuJoCo's counters, read once
-        for name, i in self._warnings:
-            if counts[i]:
-                said = self.warning_log.last() if self.warning_log is not None else None
-                raise PhysicsUnstable(
-                    self.last_good_time_s(), f"MuJoCo {name}: {_WARNING_TEXT[name]}"
-                    + (f"; MuJoCo: {said[0]}" if said else ""),
-                    mujoco_time_s=said[1] if said else None)
+        if any(self._unstable_counts(counts)):
+            name = next(name for name, i in self._warnings if counts[i])
+            said = self.warning_log.last() if self.warning_log is not None else None
+            raise PhysicsUnstable(
+                self.last_good_time_s(), f"MuJoCo {name}: {_WARNING_TEXT[name]}"
+                + (f"; MuJoCo: {said[0]}" if said else ""),
+                mujoco_time_s=said[1] if said else None)
         time_s = self._data.time
         k = self.trace.rows
         if not math.isfinite(time_s) or (k and time_s < self.trace.data[k - 1, COL.t_s]):
@@ -249,9 +250,12 @@ class ClosedLoop:
         k = self.trace.rows - 1
         row = self.trace.data[k]
         values = row.take(self._finite_index).tolist()  # one read, as floats
-        if not all(abs(v) < _HUGE for v in values):
-            bad = [TRACE_COLUMNS[i] for i, v in zip(self._finite_index, values, strict=True)
-                   if not abs(v) < _HUGE]
+        # Each |v| is at most their sum (a float sum of non-negatives only grows), so a sum
+        # below the bound clears them all; nan or inf makes the sum fail it.
+        bad = ([] if sum(map(abs, values)) < _HUGE else
+               [TRACE_COLUMNS[i] for i, v in zip(self._finite_index, values, strict=True)
+                if not abs(v) < _HUGE])
+        if bad:
             row[:] = math.nan
             self.trace.rows = k
             raise PhysicsUnstable(self.last_good_time_s(),
@@ -331,6 +335,8 @@ class ClosedLoop:
         self._warning_counts = d.warning.number  # a view: MuJoCo's counts as they change
         self._warnings = [(name, int(getattr(mujoco.mjtWarning, name)))
                           for name in _UNSTABLE_WARNINGS]
+        #: The unstable warnings' counts out of all of MuJoCo's, as a tuple.
+        self._unstable_counts = operator.itemgetter(*(i for _, i in self._warnings))
         self._finite_index = np.array([COLUMN[name] for name in _FINITE_COLUMNS])
 
     def run(self, progress: Callable[[ClosedLoop], None] | None = None,
@@ -371,9 +377,12 @@ class ClosedLoop:
         done = 0
         for stop in sorted(s for s in stops if 0 < s <= total):
             while done < stop:
-                if done % period == 0:
-                    with installed_callback(tick_callback):
+                if done % period == 0:  # installed_callback's work, without its generator
+                    mujoco.set_mjcb_control(tick_callback)
+                    try:
                         mujoco.mj_step(m, d, 1)
+                    finally:
+                        mujoco.set_mjcb_control(None)
                     done += 1
                 else:
                     phase = done % period

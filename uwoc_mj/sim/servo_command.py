@@ -182,6 +182,7 @@ class ServoCommand:
         # The servo's numbers the hot path reads, bound once.
         self._quantised = servo.quantised
         self._unit_rad_s = servo.unit_rad_s
+        self._max_units = servo.max_units
         self._units = servo.units
         self._reported_rate = servo.reported_rate
         self.begin([math.nan] * len(self.axes))
@@ -247,13 +248,15 @@ class ServoCommand:
             dq_left = r - (k[3] * v + k[4] * e + k[5] * c1)
             v_left = r - (k[7] * v + k[8] * e + k[9] * c1)
             return c1, goal(k[15] * dq_left + k[16] * v_left), dq_left, v_left
-        unit = self._unit_rad_s
-        c1 = goal(math.floor(exact / unit) * unit)  # rounded down, then up
+        # Rounded down, then up: already whole units, so the servo takes them as they are
+        # within its limit (units() of a whole number of units is that number).
+        unit, most = self._unit_rad_s, self._max_units
+        c1 = float(min(max(math.floor(exact / unit), -most), most)) * unit
         dq_left = r - (k[3] * v + k[4] * e + k[5] * c1)
         v_left = r - (k[7] * v + k[8] * e + k[9] * c1)
         c2 = goal(k[15] * dq_left + k[16] * v_left)
         miss = (dq_left - k[6] * c2) ** 2 + (v_left - k[10] * c2) ** 2
-        up = goal(math.ceil(exact / unit) * unit)
+        up = float(min(max(math.ceil(exact / unit), -most), most)) * unit
         dq_up = r - (k[3] * v + k[4] * e + k[5] * up)
         v_up = r - (k[7] * v + k[8] * e + k[9] * up)
         c2_up = goal(k[15] * dq_up + k[16] * v_up)
