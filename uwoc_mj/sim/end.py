@@ -326,8 +326,8 @@ class End:
         of the servo's encoder, or exact without one (its ``gimbal``)."""
         qpos, (pan, tilt), servo = self._qpos, self._gimbal_qpos, self.servo
         if servo.count_rad:
-            return servo.encoder_rad(qpos[pan]), servo.encoder_rad(qpos[tilt])
-        return qpos[pan], qpos[tilt]
+            return servo.encoder_rad(qpos.item(pan)), servo.encoder_rad(qpos.item(tilt))
+        return qpos.item(pan), qpos.item(tilt)
 
     def send_second(self) -> None:
         """Half a period after the tick: its servos' second Goal Velocities."""
@@ -341,9 +341,10 @@ class End:
         times the parts "channel", "estimator" and "controller"."""
         if timer is not None:
             timer.start("channel")
-        quadrant = None if self.quadrant_noise is None else self.quadrant_noise[k]
+        quadrant = None if self.quadrant_noise is None else self.quadrant_noise[k].tolist()
         geometry = self.channel.geometry()
-        meas = self.channel.measure(self.unit_noise[k], self.fading[k], quadrant, geometry)
+        fading = self.fading.item(k)
+        meas = self.channel.measure(self.unit_noise.item(k), fading, quadrant, geometry)
         if timer is not None:
             timer.stop("channel")
         # In view: the detector sees the emitter above its own noise floor (the end can tell
@@ -357,7 +358,7 @@ class End:
         row[c.gain_v_a] = meas.gain_v_a
         data, data_in_view = meas, in_view
         if self.data_channel is not None:  # the beam, beside the beacon it points on
-            data = self.data_channel.measure(0.0, self.fading[k], None if quadrant is None
+            data = self.data_channel.measure(0.0, fading, None if quadrant is None
                                              else self._zero_quadrants,
                                              geometry if self._same_view else None)
             data_in_view = in_view_of(self.data_channel, data, self.in_view_sigmas)
@@ -373,9 +374,9 @@ class End:
                ) -> None:
         qpos, ctrl, qvel = self._qpos, self._ctrl, self._qvel
         two = self.two_axes
-        psi_deg = [qpos[self._scan_qpos[0]] / DEG]
+        psi_deg = [qpos.item(self._scan_qpos[0]) / DEG]
         if two:
-            psi_deg.append(qpos[self._scan_qpos[1]] / DEG)
+            psi_deg.append(qpos.item(self._scan_qpos[1]) / DEG)
         # Eq. 6: the rate over [k, k+1] is the last one plus u_{k-1}, saturated like the motor
         # and, for a servo that takes whole velocity units, rounded to one; the filter is told
         # the u that was applied (the change of the rate sent).
@@ -412,7 +413,7 @@ class End:
         send(ctrl, servo, self._act_rate, rate_cmd, self._act_scan, supervisor.scan_deg(k + 1),
              two)
         dof = self._rate_dof
-        rates = (qvel[dof[0]], qvel[dof[1]])
+        rates = (qvel.item(dof[0]), qvel.item(dof[1]))
         send_first(ctrl, self.servo_command, self._act_rate, self._encoder_now_rad, rates)
         c = self.columns
         write_pointing(row, c, x_hat, u, psi_deg, rate_cmd, rates, self.tracker.nis,
