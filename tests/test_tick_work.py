@@ -72,3 +72,37 @@ def test_whole_velocity_units_pass_the_servos_rounding_unchanged():
         most, unit = servo.max_units, servo.unit_rad_s
         for n in range(-most - 30, most + 31):
             assert stage._goal(n * unit) == float(min(max(n, -most), most)) * unit
+
+
+def test_the_live_bubbles_are_those_below_the_surface_every_period():
+    """The occluders take the live bubbles as the tail of each plume's list (released in time
+    order, they reach the surface in that order): the same bubbles, the same centres, as
+    selecting each one below the surface, over a run long enough for many to reach it; two
+    plumes put together as one list."""
+    from uwoc_mj.sim.occluders import Occluders
+    from uwoc_mj.sim.world import World
+
+    s = scenario(duration_s=40.0, water={"current_m_s": [0.05, 0.02, 0.01], "surface_z_m": 3.0},
+                 bubble_plumes=[{"position_m": [2.5, 0.0, 0.5], "rate_hz": 8.0},
+                                {"position_m": [2.0, 0.2, 0.0], "rate_hz": 5.0,
+                                 "radius_m": 0.002}])
+    world = World(s)
+    occluders = Occluders(s, world.model, np.random.default_rng(3), 40.0)
+    current, dead = np.asarray(s.water.current_m_s), 0
+    for t in np.arange(0.0, 40.0, 0.1):
+        occluders.update(t, world.data)
+        centres, radii = [], []
+        for p in occluders.plumes:
+            age = t - p.release_s[p.release_s <= t]
+            z = p.origin[2] + p.rise_m_s * age
+            alive = np.flatnonzero(z < p.top_z_m)
+            dead += age.size - alive.size
+            c = np.empty((alive.size, 3))
+            c[:, :2] = (p.origin[:2] + p.offset_m[alive]
+                        + (p.lateral_m_s[alive] + current[:2]) * age[alive, None])
+            c[:, 2] = z[alive] + current[2] * age[alive]
+            centres.append(c)
+            radii.append(np.full(alive.size, p.radius_m))
+        np.testing.assert_array_equal(occluders.spheres[0], np.concatenate(centres))
+        np.testing.assert_array_equal(occluders.spheres[1], np.concatenate(radii))
+    assert dead > 1000  # many had reached the surface

@@ -104,7 +104,9 @@ class Occluders:
             if _present(obstacle, t) != self._shown[i]:
                 self._shown[i] = not self._shown[i]
                 _put(data, mocap, obstacle, t)
-        if self.plumes:
+        if len(self.plumes) == 1:
+            self.spheres = self._bubbles(self.plumes[0], t)
+        elif self.plumes:
             parts = [self._bubbles(plume, t) for plume in self.plumes]
             self.spheres = (np.concatenate([c for c, _ in parts]),
                             np.concatenate([r for _, r in parts]))
@@ -113,12 +115,16 @@ class Occluders:
         released = int(np.searchsorted(plume.release_s, t, side="right"))
         age = t - plume.release_s[:released]
         z = plume.origin[2] + plume.rise_m_s * age
-        alive = np.flatnonzero(z < plume.top_z_m)
-        centres = np.empty((alive.size, 3))
-        centres[:, :2] = (plume.origin[:2] + plume.offset_m[alive]
-                          + (plume.lateral_m_s[alive] + self.current[:2]) * age[alive, None])
-        centres[:, 2] = z[alive] + self.current[2] * age[alive]
-        return centres, np.full(alive.size, plume.radius_m)
+        # Released in time order, so the heights fall along the list (each operation keeps
+        # the order): those that reached the surface are its head, the live ones its tail.
+        first = int(np.count_nonzero(z >= plume.top_z_m))
+        age, n = age[first:], released - first
+        centres = np.empty((n, 3))
+        centres[:, :2] = (plume.origin[:2] + plume.offset_m[first:released]
+                          + (plume.lateral_m_s[first:released] + self.current[:2])
+                          * age[:, None])
+        centres[:, 2] = z[first:] + self.current[2] * age
+        return centres, np.full(n, plume.radius_m)
 
 
 def _put(data: mujoco.MjData, mocap: int, obstacle: Obstacle, t: float) -> None:
