@@ -241,26 +241,31 @@ class ServoCommand:
         and what the state and c_1 leave of the two targets (rad/s). c_1 is the unrounded
         inverse's rounded down or up, whichever leaves the smaller least-squares residual
         with c_2 by least squares on both targets and rounded."""
-        exact = k[0] * r - k[1] * v - k[2] * e
+        w_r, f_v, f_e, dq_v, dq_e, dq_1, dq_2, v_v, v_e, v_1, v_2 = k[:11]
+        ls_dq, ls_v = k[15], k[16]
+        exact = w_r * r - f_v * v - f_e * e
         goal = self._goal
+        # What the state alone moves and leaves at the next tick, common to both options
+        # (the sums below add c_1's share to these, in the same order as written out).
+        dq_state, v_state = dq_v * v + dq_e * e, v_v * v + v_e * e
         if not self._quantised:
             c1 = goal(exact)
-            dq_left = r - (k[3] * v + k[4] * e + k[5] * c1)
-            v_left = r - (k[7] * v + k[8] * e + k[9] * c1)
-            return c1, goal(k[15] * dq_left + k[16] * v_left), dq_left, v_left
+            dq_left = r - (dq_state + dq_1 * c1)
+            v_left = r - (v_state + v_1 * c1)
+            return c1, goal(ls_dq * dq_left + ls_v * v_left), dq_left, v_left
         # Rounded down, then up: already whole units, so the servo takes them as they are
         # within its limit (units() of a whole number of units is that number).
         unit, most = self._unit_rad_s, self._max_units
         c1 = float(min(max(math.floor(exact / unit), -most), most)) * unit
-        dq_left = r - (k[3] * v + k[4] * e + k[5] * c1)
-        v_left = r - (k[7] * v + k[8] * e + k[9] * c1)
-        c2 = goal(k[15] * dq_left + k[16] * v_left)
-        miss = (dq_left - k[6] * c2) ** 2 + (v_left - k[10] * c2) ** 2
+        dq_left = r - (dq_state + dq_1 * c1)
+        v_left = r - (v_state + v_1 * c1)
+        c2 = goal(ls_dq * dq_left + ls_v * v_left)
         up = float(min(max(math.ceil(exact / unit), -most), most)) * unit
-        dq_up = r - (k[3] * v + k[4] * e + k[5] * up)
-        v_up = r - (k[7] * v + k[8] * e + k[9] * up)
-        c2_up = goal(k[15] * dq_up + k[16] * v_up)
-        if (dq_up - k[6] * c2_up) ** 2 + (v_up - k[10] * c2_up) ** 2 < miss:
+        dq_up = r - (dq_state + dq_1 * up)
+        v_up = r - (v_state + v_1 * up)
+        c2_up = goal(ls_dq * dq_up + ls_v * v_up)
+        if ((dq_up - dq_2 * c2_up) ** 2 + (v_up - v_2 * c2_up) ** 2
+                < (dq_left - dq_2 * c2) ** 2 + (v_left - v_2 * c2) ** 2):
             return up, c2_up, dq_up, v_up
         return c1, c2, dq_left, v_left
 
