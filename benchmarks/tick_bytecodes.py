@@ -1,0 +1,76 @@
+"""Python bytecodes executed per control period, by module: a count that repeats whatever else
+runs on the machine (unlike a timing), for comparing two versions of the tick.
+
+    PYTHONPATH=TREE python benchmarks/tick_bytecodes.py [--duration-s 5] [NAME ...]
+
+Runs each shipped scenario (or the NAMEs) once to warm up (imports on first use), then again
+with ``sys.settrace`` counting every bytecode executed inside the loop's tick
+(``ClosedLoop._tick``: the ends, the checks, the trace row, the disturbances, the occluders),
+and prints the mean per tick, the share of the sim's and the channel's modules, and the
+modules that execute most. A bytecode is not a unit of time (a numpy call counts as one), so
+this ranks Python work; ``uwoc-mj bench`` times it. (``valgrind --tool=callgrind`` would count
+instructions, but valgrind 3.19 stops at an instruction in MuJoCo 3's ``mjd_passive_vel``.)
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+
+from uwoc_mj import scenario as sc
+from uwoc_mj.resources import scenarios_dir, shipped_scenarios
+from uwoc_mj.runner import Run
+
+#: The tick's own modules (the rest: trackers, drifts, vehicles, optics models, numpy).
+TICK_MODULES = ("sim/end.py", "sim/loop.py", "sim/trace.py", "sim/servo_command.py",
+                "sim/gimbal.py", "sim/occluders.py", "sim/transceiver.py", "optics/channel.py")
+
+
+def count(name: str, duration_s: float) -> tuple[int, collections.Counter]:
+    """(ticks, bytecodes by module) of one run of scenario ``name``."""
+    s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"), duration_s=duration_s,
+                          where=name)
+    loop = Run(s).loop
+    loop.run()
+    ops: collections.Counter = collections.Counter()
+
+    def local(frame, event, arg):
+        if event == "opcode":
+            path = frame.f_code.co_filename
+            ops[path.split("uwoc_mj/")[-1].split("site-packages/")[-1]] += 1
+        return local
+
+    def start(frame, event, arg):
+        frame.f_trace_opcodes = True
+        return local
+
+    tick = loop._tick
+
+    def traced() -> None:
+        sys.settrace(start)
+        try:
+            tick()
+        finally:
+            sys.settrace(None)
+
+    loop._tick = traced
+    loop.run()
+    return loop.n_ticks, ops
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--duration-s", type=float, default=5.0)
+    p.add_argument("names", nargs="*")
+    args = p.parse_args()
+    for name in args.names or shipped_scenarios():
+        ticks, ops = count(name, args.duration_s)
+        total = sum(ops.values()) / ticks
+        tick = sum(v for k, v in ops.items() if k in TICK_MODULES) / ticks
+        top = ", ".join(f"{k} {v / ticks:.0f}" for k, v in ops.most_common(6))
+        print(f"{name}: {total:.0f} bytecodes a tick, {tick:.0f} in the tick's modules; {top}")
+
+
+if __name__ == "__main__":
+    main()
