@@ -60,6 +60,8 @@ import numpy as np
 
 from uwoc_mj.sim.gimbal import Servo
 
+_DEG_PER_RAD = 180.0 / math.pi
+
 
 def _step_map(inertia_kg_m2: float, damping_n_m_s: float, kp_n_m_s: float, ki_n_m: float,
               timestep_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -177,6 +179,12 @@ class ServoCommand:
                 g2[0] / norm, g2[1] / norm)))  # 15-16: c_2's least squares
         self._half_count = 0.5 * servo.count_rad
         self._half_unit = 0.5 * servo.unit_rad_s
+        # The servo's numbers the hot path reads, bound once.
+        self._quantised = servo.quantised
+        self._unit_rad_s = servo.unit_rad_s
+        self._max_units = servo.max_units
+        self._units = servo.units
+        self._reported_rate = servo.reported_rate
         self.begin([math.nan] * len(self.axes))
 
     @classmethod
@@ -215,16 +223,15 @@ class ServoCommand:
             lo, hi = lo + shift, hi + shift
         lo, hi = max(lo, m_lo), min(hi, m_hi)
         self.angle_bounds[axis] = (lo, hi)
-        reported = self.servo.reported_rate(joint_rad_s)
+        reported = self._reported_rate(joint_rad_s)
         v = self.rate_rad_s[axis]
         v = reported if v != v else min(max(v, reported - hu), reported + hu)
         return 0.5 * (lo + hi), v
 
     def _goal(self, c: float) -> float:
         """``c`` as the servo takes it: whole velocity units within the rate limit."""
-        servo = self.servo
-        if servo.quantised:
-            return servo.units(c * self.period_s * (180.0 / math.pi)) * servo.unit_rad_s
+        if self._quantised:
+            return self._units(c * self.period_s * _DEG_PER_RAD) * self._unit_rad_s
         limit = self.rate_limit_rad_s
         return c if abs(c) <= limit else math.copysign(limit, c)
 
@@ -234,20 +241,33 @@ class ServoCommand:
         and what the state and c_1 leave of the two targets (rad/s). c_1 is the unrounded
         inverse's rounded down or up, whichever leaves the smaller least-squares residual
         with c_2 by least squares on both targets and rounded."""
-        exact = k[0] * r - k[1] * v - k[2] * e
-        unit = self.servo.unit_rad_s
-        options = ((self._goal(exact),) if not self.servo.quantised else
-                   (self._goal(math.floor(exact / unit) * unit),
-                    self._goal(math.ceil(exact / unit) * unit)))
-        best = None
-        for c1 in options:
-            dq_left = r - (k[3] * v + k[4] * e + k[5] * c1)
-            v_left = r - (k[7] * v + k[8] * e + k[9] * c1)
-            c2 = self._goal(k[15] * dq_left + k[16] * v_left)
-            miss = (dq_left - k[6] * c2) ** 2 + (v_left - k[10] * c2) ** 2
-            if best is None or miss < best[0]:
-                best = (miss, c1, c2, dq_left, v_left)
-        return best[1], best[2], best[3], best[4]
+        w_r, f_v, f_e, dq_v, dq_e, dq_1, dq_2, v_v, v_e, v_1, v_2 = k[:11]
+        ls_dq, ls_v = k[15], k[16]
+        exact = w_r * r - f_v * v - f_e * e
+        goal = self._goal
+        # What the state alone moves and leaves at the next tick, common to both options
+        # (the sums below add c_1's share to these, in the same order as written out).
+        dq_state, v_state = dq_v * v + dq_e * e, v_v * v + v_e * e
+        if not self._quantised:
+            c1 = goal(exact)
+            dq_left = r - (dq_state + dq_1 * c1)
+            v_left = r - (v_state + v_1 * c1)
+            return c1, goal(ls_dq * dq_left + ls_v * v_left), dq_left, v_left
+        # Rounded down, then up: already whole units, so the servo takes them as they are
+        # within its limit (units() of a whole number of units is that number).
+        unit, most = self._unit_rad_s, self._max_units
+        c1 = float(min(max(math.floor(exact / unit), -most), most)) * unit
+        dq_left = r - (dq_state + dq_1 * c1)
+        v_left = r - (v_state + v_1 * c1)
+        c2 = goal(ls_dq * dq_left + ls_v * v_left)
+        up = float(min(max(math.ceil(exact / unit), -most), most)) * unit
+        dq_up = r - (dq_state + dq_1 * up)
+        v_up = r - (v_state + v_1 * up)
+        c2_up = goal(ls_dq * dq_up + ls_v * v_up)
+        if ((dq_up - dq_2 * c2_up) ** 2 + (v_up - v_2 * c2_up) ** 2
+                < (dq_left - dq_2 * c2) ** 2 + (v_left - v_2 * c2) ** 2):
+            return up, c2_up, dq_up, v_up
+        return c1, c2, dq_left, v_left
 
     def plan(self, rate_rad_s: Sequence[float], encoder_rad: Sequence[float],
              joint_rad_s: Sequence[float]) -> list[float]:
@@ -262,18 +282,20 @@ class ServoCommand:
                 first[a] = second[a] = self._goal(rate_rad_s[a])
             return first
         period = self.period_s
+        bounds, lags, rates = self.angle_bounds, self.lag_rad, self.rate_rad_s
+        pair = self._pair
         for a, k in enumerate(self._coef):
             r = rate_rad_s[a]
             _, v = self.observe(a, encoder_rad[a], joint_rad_s[a])
-            e = self.lag_rad[a]
-            c1, c2, dq_left, v_left = self._pair(k, r, v, e)
+            e = lags[a]
+            c1, c2, dq_left, v_left = pair(k, r, v, e)
             first[a], second[a] = c1, c2
             # The model's next tick: the angle's interval moves by the displacement.
             dq = period * (r - dq_left + k[6] * c2)
-            lo, hi = self.angle_bounds[a]
-            self.angle_bounds[a] = (lo + dq, hi + dq)
-            self.rate_rad_s[a] = r - v_left + k[10] * c2
-            self.lag_rad[a] = k[11] * v + k[12] * e + k[13] * c1 + k[14] * c2
+            lo, hi = bounds[a]
+            bounds[a] = (lo + dq, hi + dq)
+            rates[a] = r - v_left + k[10] * c2
+            lags[a] = k[11] * v + k[12] * e + k[13] * c1 + k[14] * c2
         return first
 
 
