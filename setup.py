@@ -1,6 +1,7 @@
 """The package's compiled parts: the vehicles' hydrodynamics, uwoc_mj.motion._fossen, the
-belief tracker's grid arithmetic, uwoc_mj.tracking._belief, and the Kalman filters' predict
-and update, uwoc_mj.tracking._kalman (plain C, no MuJoCo).
+belief tracker's grid arithmetic, uwoc_mj.tracking._belief, the Kalman filters' predict
+and update, uwoc_mj.tracking._kalman, and the lens and quadrant receivers' responses,
+uwoc_mj.optics._receivers (plain C, no MuJoCo).
 
 Everything else is in pyproject.toml. ``pip install .`` (and the wheel it builds) compiles it;
 a checkout used in place (PYTHONPATH) builds it with ``python setup.py build_ext --inplace``.
@@ -53,6 +54,11 @@ setup(
     ), Extension(
         "uwoc_mj.tracking._kalman",
         sources=["uwoc_mj/tracking/kalman.c", "uwoc_mj/tracking/kalman_module.c"],
+        extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
+        libraries=["m"] if os.name != "nt" else [],
+    ), Extension(
+        "uwoc_mj.optics._receivers",
+        sources=["uwoc_mj/optics/receivers.c", "uwoc_mj/optics/receivers_module.c"],
         extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
         libraries=["m"] if os.name != "nt" else [],
     )],

@@ -46,12 +46,15 @@ from __future__ import annotations
 import abc
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
 from uwoc_mj.config import Invalid, Registry, param
+from uwoc_mj.optics import receivers_native
 from uwoc_mj.optics.detectors import ConcentratorConfig, concentrator_gain
 from uwoc_mj.optics.photodetector import RECEIVER_FOV_HALF_ANGLE_DEG
 
@@ -96,6 +99,31 @@ def half_difference(offset_m: float, spot_radius_m: float) -> float:
     return (2.0 / math.pi) * (math.asin(t) + t * math.sqrt(1.0 - t * t))
 
 
+def quadrant_reading(a: float, r: float, vz: float, cx: float, cy: float, offset: float
+                     ) -> tuple[float, float, float]:
+    """(rho, qpd_pan, qpd_tilt) of a spot of radius ``a`` centred (cx, cy) on the focal
+    plane, ``offset`` (m) from the centre of a quadrant detector of radius ``r``, for light
+    whose direction has z component ``vz``: the half differences exact for a whole spot, else
+    counted on the sunflower sample; (rho, nan, nan) when no light is on the detector. The
+    Python reference of ``receivers.c``'s ``quadrant``."""
+    rho = vz * disc_overlap_fraction(offset, a, r)
+    if rho <= 0.0:
+        return rho, math.nan, math.nan
+    if offset + a <= r:  # whole spot on the detector: exact half differences
+        return rho, half_difference(cy, a), -half_difference(cx, a)
+    pts = _UNIT_DISC * a + (cx, cy)
+    on = (pts[:, 0] ** 2 + pts[:, 1] ** 2) <= r * r
+    n_on = max(1, int(on.sum()))
+    return (rho, float(np.sign(pts[on, 1]).sum()) / n_on,
+            -float(np.sign(pts[on, 0]).sum()) / n_on)
+
+
+#: receivers.c compiled (receivers_native.py), or None: the Python above, the same numbers.
+_NATIVE = receivers_native.module(_UNIT_DISC)
+_overlap = disc_overlap_fraction if _NATIVE is None else _NATIVE.overlap
+_quadrant_reading = quadrant_reading if _NATIVE is None else _NATIVE.quadrant
+
+
 class Response(NamedTuple):
     """One reading of the receiver optics: rho and, for a quadrant detector, its signals. A
     NamedTuple: made once a control period or more (a quadrant tracker's response asks too),
@@ -136,6 +164,15 @@ class ReceiverOptics(abc.ABC):
     def respond(self, vx: float, vy: float, vz: float) -> Response:
         """rho and the quadrant signals for the unit vector (vx, vy, vz) to the source in
         the photodiode site's frame (z the optical axis)."""
+
+    def compiled_cuts(self, aligned: float, step_deg: float
+                      ) -> tuple[Callable | None, ...] | None:
+        """The pan cut's responses compiled, or None (then ``sim/pointing.py`` evaluates
+        :meth:`respond`): (rho(theta) / ``aligned``, its central difference over +-``step_deg``
+        per degree, qpd_pan(e), its central difference over +-``step_deg`` per radian), theta
+        in degrees and e in radians, the same values as ``respond(0, sin theta, cos theta)``
+        and ``respond(0, -sin e, cos e)``; None for a member the kind does not measure."""
+        return None
 
     def concentrator_gain(self, water_index: float) -> float:
         """Gain of a concentrator in front of the detector, in water of this absolute index
@@ -222,8 +259,15 @@ class LensReceiver(ReceiverOptics):
         """(rho, spot centre x, y on the focal plane, its offset); the lens inverts."""
         cx, cy = -self.focal_m * vx / vz, -self.focal_m * vy / vz
         offset = math.hypot(cx, cy)
-        return vz * disc_overlap_fraction(offset, self.spot_radius_m,
-                                          self.detector_radius_m), cx, cy, offset
+        return vz * _overlap(offset, self.spot_radius_m, self.detector_radius_m), cx, cy, offset
+
+    def compiled_cuts(self, aligned: float, step_deg: float
+                      ) -> tuple[Callable | None, ...] | None:
+        if _NATIVE is None:
+            return None
+        lens = (self.focal_m, self.spot_radius_m, self.detector_radius_m)
+        return (partial(_NATIVE.lens_cut, *lens, aligned),
+                partial(_NATIVE.lens_cut_slope, *lens, aligned, step_deg), None, None)
 
     def respond(self, vx: float, vy: float, vz: float) -> Response:
         nan = math.nan
@@ -253,22 +297,24 @@ class QuadrantDetector(LensReceiver):
         """d qpd / d psi at alignment for a quadrant detector: 4 f / (pi a)."""
         return 4.0 * self.focal_m / (math.pi * self.spot_radius_m)
 
+    def compiled_cuts(self, aligned: float, step_deg: float
+                      ) -> tuple[Callable | None, ...] | None:
+        cuts = super().compiled_cuts(aligned, step_deg)
+        if cuts is None:
+            return None
+        lens = (self.focal_m, self.spot_radius_m, self.detector_radius_m)
+        return (*cuts[:2], partial(_NATIVE.qpd_cut, *lens),
+                partial(_NATIVE.qpd_cut_slope, *lens, math.radians(step_deg)))
+
     def respond(self, vx: float, vy: float, vz: float) -> Response:
         nan = math.nan
         if vz <= 0.0:
             return Response(0.0, nan, nan, (0.0,) * 4)
-        rho, cx, cy, offset = self._spot(vx, vy, vz)
+        cx, cy = -self.focal_m * vx / vz, -self.focal_m * vy / vz
+        rho, d_pan, d_tilt = _quadrant_reading(self.spot_radius_m, self.detector_radius_m, vz,
+                                               cx, cy, math.hypot(cx, cy))
         if rho <= 0.0:
             return Response(0.0, nan, nan, (0.0,) * 4)
-        a, r = self.spot_radius_m, self.detector_radius_m
-        if offset + a <= r:  # whole spot on the detector: exact half differences
-            d_pan, d_tilt = half_difference(cy, a), -half_difference(cx, a)
-        else:
-            pts = _UNIT_DISC * a + (cx, cy)
-            on = (pts[:, 0] ** 2 + pts[:, 1] ** 2) <= r * r
-            n_on = max(1, int(on.sum()))
-            d_pan = float(np.sign(pts[on, 1]).sum()) / n_on
-            d_tilt = -float(np.sign(pts[on, 0]).sum()) / n_on
         # Quadrant shares: the halves are exact; the split within a half is the product rule.
         yp, xm = (1.0 + d_pan) / 2.0, (1.0 + d_tilt) / 2.0
         ym, xp = 1.0 - yp, 1.0 - xm

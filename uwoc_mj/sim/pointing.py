@@ -139,13 +139,31 @@ def optics_responses(channel: Channel) -> tuple:
         key = None
     found = _RESPONSES.get(key) if key is not None else None
     if found is None:
-        found = (*_circular_response(channel),
-                 *(_quadrant_response(channel) if channel.quadrant else (None, None)))
+        found = _responses(channel)
         if key is not None:
             if len(_RESPONSES) >= _MAX_RESPONSES:
                 _RESPONSES.clear()
             _RESPONSES[key] = found
     return found
+
+
+def _responses(channel: Channel) -> tuple:
+    """:func:`optics_responses` built: the optics' compiled cuts where it has them (each
+    ``pure``, its ``__wrapped__`` the Python evaluation through ``respond``, the same values
+    bit for bit: tests/test_receivers_native.py), else the remembered Python ones."""
+    python = (*_circular_response(channel),
+              *(_quadrant_response(channel) if channel.quadrant else (None, None)))
+    compiled = channel.optics.compiled_cuts(channel.rho_aligned, _SLOPE_STEP_DEG)
+    if compiled is None:
+        return python
+    out = []
+    for fast, slow in zip(compiled, python, strict=True):
+        if fast is None or slow is None:
+            out.append(slow)
+            continue
+        fast.__wrapped__, fast.pure = slow.__wrapped__, True
+        out.append(fast)
+    return tuple(out)
 
 
 def _circular_response(channel: Channel):

@@ -245,12 +245,14 @@ class QuadrantKF(BearingEKF, TrackerKind):
 
     def _measure(self, reading) -> None:
         psi = _floats(reading.psi_deg, self.n_axes)
+        z = self.z.tolist()
         rows, y, r = [], [], []
         fading = 0.0
         if self.use_sum:
             rows.append("sum")
             y.append(reading.v_d)
-            predicted = float(self.h(self.z, psi, ["sum"])[0])
+            ang = self._angles(z, psi)  # h's "sum" row in floats, its operations
+            predicted = z[0] * self.sum_response(ang[0], ang[1] if self.n_axes == 2 else 0.0)[0]
             fading = self.fading_variance() * predicted * predicted  # sigma_I^2 S^2
             r.append(self.r + reading.extra_variance + fading)
         if reading.qpd is not None:
@@ -273,7 +275,7 @@ class QuadrantKF(BearingEKF, TrackerKind):
             self.nis, self.rejected = math.nan, False
             return
         if self._native is not None:  # floats to the kernel, no arrays
-            hx, H = self.terms(self.z.tolist(), psi, rows)  # noqa: N806
+            hx, H = self.terms(z, psi, rows)  # noqa: N806
             m = len(rows)
             diag = [0.0] * (m * m)
             for j in range(m):

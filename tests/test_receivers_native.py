@@ -1,0 +1,135 @@
+"""The lens and quadrant receivers' compiled responses (optics/receivers.c) against their
+Python reference (optics/receivers.py): equal bit for bit, nan and signed zeros included, on
+whole spots, spots on the detector's edge (the sunflower count) and spots off it."""
+
+import math
+import random
+
+import numpy as np
+import pytest
+from helpers import scenario
+
+from uwoc_mj.optics import receivers
+from uwoc_mj.optics.receivers import LensReceiver, QuadrantDetector
+
+native = receivers._NATIVE
+pytestmark = pytest.mark.skipif(native is None, reason="uwoc_mj.optics._receivers not built")
+
+CONFIGS = [QuadrantDetector.Config(),  # the defaults: a 0.2 mm spot on a 2 mm detector
+           QuadrantDetector.Config(spot_diameter_m=0.0015),  # a wide spot: mostly on the edge
+           QuadrantDetector.Config(focal_length_m=0.05, detector_diameter_m=0.001,
+                                   spot_diameter_m=0.0005)]
+
+
+def _same(a: float, b: float) -> bool:
+    """Equal, with the same sign (0.0 and -0.0 apart), or both nan."""
+    return (math.isnan(a) and math.isnan(b)) or (a == b and math.copysign(1.0, a)
+                                                 == math.copysign(1.0, b))
+
+
+@pytest.fixture
+def python_only(monkeypatch):
+    """receivers.py with its Python arithmetic only: the reference."""
+    def use():
+        monkeypatch.setattr(receivers, "_overlap", receivers.disc_overlap_fraction)
+        monkeypatch.setattr(receivers, "_quadrant_reading", receivers.quadrant_reading)
+    return use
+
+
+def _angles(seed: int, n: int, reach: float) -> list[float]:
+    rng = random.Random(seed)
+    return ([rng.uniform(-1.0, 1.0) * 10.0 ** rng.uniform(-7.0, math.log10(reach))
+             for _ in range(n)] + [0.0, -0.0, math.nan, reach, -reach, 90.0, 180.0])
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_the_compiled_cuts_are_the_pythons_bit_for_bit(config, python_only):
+    from uwoc_mj.sim.pointing import _SLOPE_STEP_DEG
+
+    optics = QuadrantDetector(config)
+    aligned = optics.aligned_fraction()
+    fast = optics.compiled_cuts(aligned, _SLOPE_STEP_DEG)
+    python_only()
+    h_deg, h_rad = _SLOPE_STEP_DEG, math.radians(_SLOPE_STEP_DEG)
+
+    def rho(theta_deg):
+        t = math.radians(theta_deg)
+        return optics.respond(0.0, math.sin(t), math.cos(t)).fraction / aligned
+
+    def qpd(e_rad):
+        return optics.respond(0.0, -math.sin(e_rad), math.cos(e_rad)).qpd_pan
+
+    reach = 2.0 * math.degrees(optics.half_fov_rad)  # past the field of view's edge
+    for x in _angles(1, 3000, reach):
+        assert _same(fast[0](x), rho(x)), x
+        assert _same(fast[1](x), (rho(x + h_deg) - rho(x - h_deg)) / (2 * h_deg)), x
+        e = math.radians(x)
+        assert _same(fast[2](e), qpd(e)), e
+        assert _same(fast[3](e), (qpd(e + h_rad) - qpd(e - h_rad)) / (2 * h_rad)), e
+    a, r = optics.spot_radius_m, optics.detector_radius_m
+    edge = [x for x in _angles(1, 3000, reach)
+            if r - a < abs(math.tan(math.radians(x))) * optics.focal_m < r + a]
+    assert edge  # the sunflower count was among the cases compared
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_the_compiled_response_in_3d_is_the_pythons_bit_for_bit(config, python_only):
+    optics = QuadrantDetector(config)
+    lens = LensReceiver(LensReceiver.Config(**dataclasses_fields(config)))
+    rng = random.Random(2)
+    reach = 2.0 * optics.half_fov_rad
+    directions = []
+    for _ in range(3000):
+        theta, azimuth = reach * rng.random() ** 2, rng.uniform(0.0, 2.0 * math.pi)
+        directions.append((math.sin(theta) * math.cos(azimuth),
+                           math.sin(theta) * math.sin(azimuth), math.cos(theta)))
+    directions += [(0.0, 0.0, 1.0), (0.0, -0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 0.0, -1.0)]
+    fast = [(optics.respond(*v), lens.respond(*v)) for v in directions]
+    python_only()
+    for v, (quadrant, bare_lens) in zip(directions, fast, strict=True):
+        for got, want in ((quadrant, optics.respond(*v)), (bare_lens, lens.respond(*v))):
+            flat_got = [got.fraction, got.qpd_pan, got.qpd_tilt, *got.quadrants]
+            flat_want = [want.fraction, want.qpd_pan, want.qpd_tilt, *want.quadrants]
+            assert all(map(_same, flat_got, flat_want)), (v, got, want)
+
+
+def dataclasses_fields(config) -> dict:
+    import dataclasses
+
+    return {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
+
+
+def test_the_compiled_overlap_and_split_match_hand_values():
+    a, r = 1e-4, 1e-3
+    assert native.overlap(0.0, a, r) == 1.0  # the whole spot on the detector
+    assert native.overlap(r + a, a, r) == 0.0  # just off it
+    # Two equal discs a radius apart overlap by r^2 (2 pi / 3 - sqrt(3) / 2).
+    assert native.overlap(r, r, r) == pytest.approx((2 * math.pi / 3 - math.sqrt(3) / 2)
+                                                    / math.pi, rel=1e-14)
+    # A whole spot off centre by half its radius: D = (2/pi)(asin 0.5 + 0.5 sqrt 0.75).
+    rho, d_pan, d_tilt = native.quadrant(a, r, 1.0, 0.0, 0.5 * a, 0.5 * a)
+    assert rho == 1.0 and d_tilt == -0.0
+    assert d_pan == pytest.approx(2 / math.pi * (math.pi / 6 + 0.5 * math.sqrt(0.75)),
+                                  rel=1e-15)
+    # Half the spot off the edge at +y: every counted point lies at y > 0.
+    assert native.quadrant(a, r, 1.0, 0.0, r, r)[1] == 1.0
+
+
+def test_the_pointing_responses_are_the_compiled_cuts_with_their_reference():
+    from uwoc_mj.runner import Run
+
+    loop = Run(scenario(duration_s=0.2, receiver={"optics": "quadrant", "axes": ["pan", "tilt"]},
+                        channel={"model": "physical"}, estimator={"kind": "quadrant"})).loop
+    context = loop.receiver.pointing.context
+    for f in (context.response, context.response_slope, context.qpd_response,
+              context.qpd_response_slope):
+        assert f.pure and f.func in (native.lens_cut, native.lens_cut_slope, native.qpd_cut,
+                                     native.qpd_cut_slope)
+        for x in (0.3, -0.02, 1e-3):
+            assert _same(f(x), f.__wrapped__(x))
+
+
+def test_the_sample_points_refuse_a_wrong_shape():
+    with pytest.raises(ValueError, match="float64"):
+        native.sample(np.zeros(3))
+    native.sample(receivers._UNIT_DISC)  # stored again: unchanged
