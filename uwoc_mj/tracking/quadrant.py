@@ -241,20 +241,18 @@ class QuadrantKF(BearingEKF, TrackerKind):
         if self.r_qpd is not None:
             return self.r_qpd
         s = max(abs(float(reading.v_d)), 1e-12)
-        return (self.r + reading.extra_variance) * (1.0 + q * q) / (s * s) + QPD_MODEL_VARIANCE
+        return ((self.r + float(reading.extra_variance)) * (1.0 + q * q) / (s * s)
+                + QPD_MODEL_VARIANCE)
 
     def _measure(self, reading) -> None:
         psi = _floats(reading.psi_deg, self.n_axes)
         z = self.z.tolist()
+        v_d, extra = float(reading.v_d), float(reading.extra_variance)
         rows, y, r = [], [], []
-        fading = 0.0
         if self.use_sum:
             rows.append("sum")
-            y.append(reading.v_d)
-            ang = self._angles(z, psi)  # h's "sum" row in floats, its operations
-            predicted = z[0] * self.sum_response(ang[0], ang[1] if self.n_axes == 2 else 0.0)[0]
-            fading = self.fading_variance() * predicted * predicted  # sigma_I^2 S^2
-            r.append(self.r + reading.extra_variance + fading)
+            y.append(v_d)
+            r.append(0.0)  # set below, with the fading at the predicted sum
         if reading.qpd is not None:
             for a in range(self.n_axes):
                 q = float(reading.qpd[a])
@@ -274,14 +272,24 @@ class QuadrantKF(BearingEKF, TrackerKind):
         if not rows:
             self.nis, self.rejected = math.nan, False
             return
-        if self._native is not None:  # floats to the kernel, no arrays
-            hx, H = self.terms(z, psi, rows)  # noqa: N806
+        # h and its Jacobian in floats for the kernel; the predicted sum is h's first row.
+        hx, H = self.terms(z, psi, rows) if self._native is not None else (None, None)  # noqa: N806
+        fading = 0.0
+        if self.use_sum:
+            if hx is not None:
+                predicted = hx[0]
+            else:
+                ang = self._angles(z, psi)
+                predicted = z[0] * self.sum_response(ang[0], ang[1] if self.n_axes == 2
+                                                     else 0.0)[0]
+            fading = self.fading_variance() * predicted * predicted  # sigma_I^2 S^2
+            r[0] = self.r + extra + fading
+        if hx is not None:  # floats to the kernel, no arrays
             m = len(rows)
             diag = [0.0] * (m * m)
             for j in range(m):
                 diag[j * (m + 1)] = r[j]
-            self._update_native(H, [float(v) - p for v, p in zip(y, hx, strict=True)], diag,
-                                False)
+            self._update_native(H, [v - p for v, p in zip(y, hx, strict=True)], diag, False)
         else:
             self._update(np.array(y), lambda z: self.h(z, psi, rows),
                          lambda z: self.jacobian(z, psi, rows), np.diag(r))
