@@ -133,3 +133,28 @@ def test_the_sample_points_refuse_a_wrong_shape():
     with pytest.raises(ValueError, match="float64"):
         native.sample(np.zeros(3))
     native.sample(receivers._UNIT_DISC)  # stored again: unchanged
+
+
+def test_without_the_build_the_receivers_use_their_python(monkeypatch):
+    import importlib
+    import types
+
+    from uwoc_mj.optics import receivers_native
+
+    real = importlib.import_module
+
+    def refuse(name, *args):
+        if name == receivers_native.MODULE:
+            raise ImportError("no _receivers")
+        return real(name, *args)
+
+    monkeypatch.setattr(receivers_native, "_loaded", {})
+    monkeypatch.setattr(importlib, "import_module", refuse)
+    assert receivers_native.module(receivers._UNIT_DISC) is None
+    old = types.SimpleNamespace(layout=receivers_native.LAYOUT - 1)  # another receivers.c
+    monkeypatch.setattr(receivers_native, "_loaded", {})
+    monkeypatch.setattr(importlib, "import_module", lambda name, *args: old)
+    assert receivers_native.module(receivers._UNIT_DISC) is None
+    # A kind whose cuts are not compiled: pointing.py evaluates respond, remembered.
+    monkeypatch.setattr(receivers, "_NATIVE", None)
+    assert QuadrantDetector(QuadrantDetector.Config()).compiled_cuts(1.0, 1e-4) is None
