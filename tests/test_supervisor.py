@@ -252,3 +252,21 @@ def test_an_estimate_briefly_outside_the_field_of_view_resumes_control_when_it_r
     tracker.x[1] = 0.5
     x = sup.tick(lit, True, [0.0], [0.0], [0.0], 1e-4)
     assert sup.command(x, [0.0]) == [-0.5] and sup.losses == 0
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_periods_to_cover_a_radius_are_when_the_pattern_first_reaches_it(n_axes):
+    """periods_to_cover(r): within the first cycle, the pattern has been r from its centre
+    by then; the spiral first then (r = sqrt(2 s b) in arc length s), the sweep at its
+    turning point past r (legs p, 3p, 5p, ...: K^2 p along the path); beyond the first
+    cycle, the whole of it and a part of the second."""
+    search = SpiralSearch(n_axes=n_axes, pitch_deg=2.0, speed_deg=0.5, slew_deg=2.0,
+                          max_radius_deg=40.0, first_radius_deg=5.0)
+    search.start_at([0.0] * n_axes, [0.0] * n_axes)
+    for r in (1.0, 3.0, 4.9):
+        j = search.periods_to_cover(r)
+        assert max(search.covered_radius_deg(i) for i in range(j + 1)) >= r - 1e-9
+        if n_axes == 2:
+            assert max(search.covered_radius_deg(i) for i in range(j - 1)) < r
+    first = search.cycle_periods[0]
+    assert first < search.periods_to_cover(8.0) < first + search.cycle_periods[1]

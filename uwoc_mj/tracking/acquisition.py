@@ -85,6 +85,7 @@ class SpiralSearch:
         radii.append(self.max_radius)
         if not revisit:
             radii = [self.max_radius]
+        self._radii = radii
         self.cycle_periods = [max(1, int(self._arc_to(r) / self.speed)) for r in radii]
         self.spiral_periods = self.cycle_periods[-1]
 
@@ -136,6 +137,18 @@ class SpiralSearch:
         """Eq. 6's u at search tick j: makes the next period's rate ``rate_command(j + 1)``,
         given the rate over the current period."""
         return self.rate_command(j + 1) - np.asarray(rate_now_deg, dtype=float)[: self.n_axes]
+
+    def periods_to_cover(self, radius_deg: float) -> int:
+        """Periods from the start until the pattern has reached ``radius_deg`` from its
+        centre (the slew, then the first cycle out to it; a radius beyond the first cycle's
+        takes the cycles before it too)."""
+        total = self.slew_periods
+        for n, r in zip(self.cycle_periods, self._radii, strict=True):
+            if radius_deg <= r:
+                return total + min(n, max(1, int(math.ceil(self._arc_to(radius_deg)
+                                                            / self.speed))))
+            total += n
+        return total
 
     def covered_radius_deg(self, j: int) -> float:
         """How far from the centre the spiral has reached after j periods."""

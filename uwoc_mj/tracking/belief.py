@@ -153,6 +153,9 @@ IN_VIEW_RESPONSE = 0.1
 #: rounding.
 MOVE_MARGIN = 0.01
 SURE_IN_VIEW = 0.999
+#: A search after a loss covers the coasted posterior's mean offset and this many of its
+#: stds beyond the in-view radius (:meth:`BeliefTracker.search_radius_deg`).
+SEARCH_SIGMAS = 1.0
 #: Points of the in-view fraction's table, evenly spaced in r^2 from 0 to its reach (R + a)^2:
 #: steps of a few thousandths of a degree near the view's edge for a narrow field of view.
 IN_VIEW_TABLE_POINTS = 1024
@@ -647,6 +650,20 @@ class BeliefTracker(TrackerKind):
         and carried by its rate, says the transmitter has more likely left the view."""
         base = [self.G[a] - self.centre[a] for a in range(self.n_axes)]
         return self.in_view_fractions(base, base, amplitude_deg=0.0)[0] > 0.5
+
+    def coasted_offset_deg(self) -> list[float]:
+        """The turn (deg per axis) that puts the gimbal's axis on the posterior's mean
+        bearing, b - G (the posterior carried through the dark by the rate filters and
+        spread by the walk): where the supervisor parks the gimbal after a bounded search."""
+        return [self.mean[a] - self.G[a] for a in range(self.n_axes)]
+
+    def search_radius_deg(self) -> float:
+        """How far from the gimbal's axis a search after a loss looks (deg): the in-view
+        radius beyond the coasted posterior's mean offset plus :data:`SEARCH_SIGMAS` of its
+        largest std. Past it the supervisor returns the gimbal to the last bearing and holds
+        (``supervisor.py``): light lost there too was the beam's, not the bearing's."""
+        off = math.sqrt(sum((self.G[a] - self.mean[a]) ** 2 for a in range(self.n_axes)))
+        return self.in_view_deg + off + SEARCH_SIGMAS * math.sqrt(max(self.var))
 
     def in_view_fractions(self, base_a, base_b, amplitude_deg: float | None = None
                           ) -> tuple[float, float]:

@@ -25,7 +25,12 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
   bearing alike is a fade, a blockage or a beam turned away, not a transmitter gone).
 - ``SEARCH`` (2): the search's pattern drives the gimbal (around the last known bearing,
   moving with its last rate), the scan stage at rest; the first sample with signal starts a
-  ``FIT``.
+  ``FIT``. After a loss, a tracker with ``search_radius_deg`` (one that keeps a posterior)
+  bounds it: the pattern runs until it has covered that radius, then the gimbal turns to the
+  coasted posterior's mean bearing (``coasted_offset_deg``) and holds there, ``parked``
+  (``COAST``), until light comes back and starts a ``FIT``: light lost at every bearing the
+  posterior allows is the beam's (its gain), and a search that wanders on only carries the
+  gimbal off the transmitter's bearing.
 
 Loss of lock while the signal is there (the estimate has diverged): the filter's numbers are
 no longer finite, or the estimate puts the
@@ -231,6 +236,11 @@ class Supervisor:
         # And whether it still believes the transmitter in view through a loss of light
         # (``believes_in_view()``): the search waits until it does not.
         self._believes_in_view = getattr(tracker, "believes_in_view", None)
+        # And how far from the last bearing its coasted posterior puts the transmitter
+        # (``search_radius_deg()``): a search after a loss covers that far, then the gimbal
+        # returns to the last bearing and holds (is parked) until the light comes back.
+        self._search_radius = getattr(tracker, "search_radius_deg", None)
+        self._coasted_offset = getattr(tracker, "coasted_offset_deg", None)
         reach = 4.0 * self.half_fov + 2.0 * scan_reach_deg + 10.0
         self.table = shared_table(response, reach, lambda: ResponseTable(response, reach))
         self.qpd_table = None
@@ -256,6 +266,8 @@ class Supervisor:
         self._slew: list[np.ndarray] = []
         self._recentred = 0
         self._lit: list[bool] = []
+        self._search_end = None
+        self.parked = False
 
     # ---- the tick ----------------------------------------------------------------------
     def tick(self, reading, signal: bool, applied_u: Sequence[float], encoder_rate,
@@ -267,6 +279,9 @@ class Supervisor:
         encoder angles now, ``variance`` V_d's noise variance (V^2), ``saturated`` whether the
         sample clipped (it says nothing then, light or dark)."""
         tracker = self.tracker
+        if self.parked and signal:  # the light is back where the gimbal waits: fit it
+            self.parked = False
+            self._start_fit()
         if self.state == TRACK or self.state == COAST:
             self._lit.append(bool(signal))
             del self._lit[: -self.fit_periods]
@@ -298,6 +313,8 @@ class Supervisor:
             x = tracker.coast(applied_u, encoder_rate)
             self._dark += 1
             self.state = COAST
+            if self.parked:  # back to the last bearing, then held there
+                return Tick(x, SLEW if self._slew else HOLD)
             if self._dark >= self.search_after and not (
                     self._believes_in_view is not None and self._believes_in_view()):
                 self._lose(divergence=False)
@@ -310,6 +327,9 @@ class Supervisor:
         x = tracker.coast(applied_u, encoder_rate)
         if self.state == SEARCH:
             if not signal:
+                if self._search_end is not None and self._search_j >= self._search_end:
+                    self._park()
+                    return Tick(x, SLEW if self._slew else HOLD)
                 return Tick(x, SEARCHING)
             self._start_fit()
         # FIT: first any re-centring slew, then gather this period's sample with the gimbal
@@ -373,9 +393,30 @@ class Supervisor:
                 drift[a] = max(-cap, min(cap, omega))
         self.search.start_at(centre, drift, revisit=self._last_seen is not None)
         self.state, self._search_j = SEARCH, 0
+        self._search_end = None
+        if self._search_radius is not None and self.acquired:
+            self._search_end = self.search.periods_to_cover(float(self._search_radius()))
+
+    def _park(self) -> None:
+        """The bounded search has covered what the posterior allows without light: turn to
+        the coasted posterior's mean bearing (``coasted_offset_deg()``) and hold there. Light
+        lost at every bearing the posterior allows is the beam's (its gain), not the
+        bearing's, and a gimbal that wanders after it only leaves the transmitter's
+        bearing."""
+        self._plan_slew(self._park_offset())
+        self.state, self._dark, self.parked = COAST, 0, True
+        self._search_end = None
+
+    def _park_offset(self) -> list[float]:
+        """The turn (deg per axis) that puts the gimbal on the coasted posterior's mean
+        bearing (none from a tracker that does not say)."""
+        if self._coasted_offset is None:
+            return [0.0] * self.n_axes
+        return [float(v) for v in self._coasted_offset()][: self.n_axes]
 
     def _start_fit(self) -> None:
         self.state, self._samples, self._slew = FIT, [], []
+        self.parked = False
 
     def _plan_slew(self, offset_deg: Sequence[float]) -> None:
         """Rates (deg per period, per axis) that turn the gimbal by ``offset_deg`` at up to a
