@@ -241,11 +241,10 @@ def test_a_search_after_a_loss_covers_the_posterior_then_parks_on_its_mean():
     """The transmitter believed on the axis (std 0.2 deg) moving out at 0.3 deg a period,
     then no light at all (a beam walked off the receiver). The search starts once the
     coasted posterior leaves the view, covers only what the posterior allows
-    (search_radius_deg), then turns the gimbal to the coasted posterior's mean and holds it
-    there: 300 dark periods later the gimbal is still, parked within a tenth of a degree of
-    where the posterior's mean was when it parked, and the search never went farther from
-    its centre than its radius (and the sweep's two last steps). Light then starts a
-    first-light fit."""
+    (search_radius_deg), then turns the gimbal back to the last bearing (the search's
+    centre) and holds it there: 300 dark periods later the gimbal is still, parked within
+    1e-9 deg of that bearing, and the search never went farther from it than its radius
+    (and the sweep's two last steps). Light then starts a first-light fit."""
     from uwoc_mj.tracking.acquisition import SpiralSearch
     from uwoc_mj.tracking.supervisor import COAST, FIT, SEARCH, Supervisor
 
@@ -259,20 +258,18 @@ def test_a_search_after_a_loss_covers_the_posterior_then_parks_on_its_mean():
                             fit_at_start=False)
     dark = Reading(v_d=0.0, psi_deg=(0.0, 0.0), gimbal_rate_deg=(0.0, 0.0),
                    extra_variance=1e-4)
-    angle, rate, u, states, angles, parked_at, radius = 0.0, 0.0, [0.0], [], [], None, None
+    angle, rate, u, states, angles, radius = 0.0, 0.0, [0.0], [], [], None
     for _ in range(300):
         tick = supervisor.tick(dark, False, u, [rate], [angle], 1e-4)
         if supervisor.state == SEARCH and radius is None:
             radius, centre = supervisor._search_radius(), angle  # centred on the last bearing
-        if supervisor.parked and parked_at is None:
-            parked_at = tracker.mean[0]
         u = supervisor.command(tick, [rate])
         angle += rate  # eq. 6: the rate over the coming period, then that plus u
         rate += u[0]
         states.append(supervisor.state)
         angles.append(angle)
     assert SEARCH in states and supervisor.state == COAST and supervisor.parked
-    assert abs(rate) < 1e-12 and abs(angle - parked_at) < 0.1
+    assert abs(rate) < 1e-12 and abs(angle - centre) < 1e-9
     assert max(abs(a - centre) for a in angles) <= radius + 2 * 3.0  # two steps of the sweep
     lit = Reading(v_d=1.0, psi_deg=(0.0, 0.0), gimbal_rate_deg=(0.0, 0.0),
                   extra_variance=1e-4)

@@ -651,12 +651,6 @@ class BeliefTracker(TrackerKind):
         base = [self.G[a] - self.centre[a] for a in range(self.n_axes)]
         return self.in_view_fractions(base, base, amplitude_deg=0.0)[0] > 0.5
 
-    def coasted_offset_deg(self) -> list[float]:
-        """The turn (deg per axis) that puts the gimbal's axis on the posterior's mean
-        bearing, b - G (the posterior carried through the dark by the rate filters and
-        spread by the walk): where the supervisor parks the gimbal after a bounded search."""
-        return [self.mean[a] - self.G[a] for a in range(self.n_axes)]
-
     def search_radius_deg(self) -> float:
         """How far from the gimbal's axis a search after a loss looks (deg): the in-view
         radius beyond the coasted posterior's mean offset plus :data:`SEARCH_SIGMAS` of its

@@ -26,11 +26,11 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
 - ``SEARCH`` (2): the search's pattern drives the gimbal (around the last known bearing,
   moving with its last rate), the scan stage at rest; the first sample with signal starts a
   ``FIT``. After a loss, a tracker with ``search_radius_deg`` (one that keeps a posterior)
-  bounds it: the pattern runs until it has covered that radius, then the gimbal turns to the
-  coasted posterior's mean bearing (``coasted_offset_deg``) and holds there, ``parked``
-  (``COAST``), until light comes back and starts a ``FIT``: light lost at every bearing the
-  posterior allows is the beam's (its gain), and a search that wanders on only carries the
-  gimbal off the transmitter's bearing.
+  bounds it: the pattern runs until it has covered that radius, then the gimbal turns back to
+  the last confident bearing (the search's centre) and holds there, ``parked`` (``COAST``),
+  until light comes back and starts a ``FIT``: light lost at every bearing the posterior
+  allows is the beam's (its gain), and a search that wanders on only carries the gimbal off
+  the transmitter's bearing.
 
 Loss of lock while the signal is there (the estimate has diverged): the filter's numbers are
 no longer finite, or the estimate puts the
@@ -238,9 +238,8 @@ class Supervisor:
         self._believes_in_view = getattr(tracker, "believes_in_view", None)
         # And how far from the last bearing its coasted posterior puts the transmitter
         # (``search_radius_deg()``): a search after a loss covers that far, then the gimbal
-        # returns to the last bearing and holds (is parked) until the light comes back.
+        # returns to the last confident bearing and holds (is parked) until light returns.
         self._search_radius = getattr(tracker, "search_radius_deg", None)
-        self._coasted_offset = getattr(tracker, "coasted_offset_deg", None)
         reach = 4.0 * self.half_fov + 2.0 * scan_reach_deg + 10.0
         self.table = shared_table(response, reach, lambda: ResponseTable(response, reach))
         self.qpd_table = None
@@ -267,6 +266,7 @@ class Supervisor:
         self._recentred = 0
         self._lit: list[bool] = []
         self._search_end = None
+        self._home = None
         self.parked = False
 
     # ---- the tick ----------------------------------------------------------------------
@@ -328,7 +328,7 @@ class Supervisor:
         if self.state == SEARCH:
             if not signal:
                 if self._search_end is not None and self._search_j >= self._search_end:
-                    self._park()
+                    self._park(gimbal_deg)
                     return Tick(x, SLEW if self._slew else HOLD)
                 return Tick(x, SEARCHING)
             self._start_fit()
@@ -396,23 +396,21 @@ class Supervisor:
         self._search_end = None
         if self._search_radius is not None and self.acquired:
             self._search_end = self.search.periods_to_cover(float(self._search_radius()))
+            self._home = [gimbal_deg[a] + centre[a] for a in range(self.n_axes)]
 
-    def _park(self) -> None:
-        """The bounded search has covered what the posterior allows without light: turn to
-        the coasted posterior's mean bearing (``coasted_offset_deg()``) and hold there. Light
-        lost at every bearing the posterior allows is the beam's (its gain), not the
-        bearing's, and a gimbal that wanders after it only leaves the transmitter's
-        bearing."""
-        self._plan_slew(self._park_offset())
+    def _park(self, gimbal_deg) -> None:
+        """The bounded search has covered what the posterior allows without light: turn back
+        to the last confident bearing (the search's centre: where the gimbal was at the last
+        sample with signal, less the estimate's error there) and hold there. Light lost at
+        every bearing the posterior allows is the beam's (its gain), not the bearing's, and
+        a gimbal that wanders after it only leaves the transmitter's bearing."""
+        # The search's last command sets the rate over the coming period (eq. 6): the slew
+        # starts where that leaves the gimbal.
+        coming = self.search.rate_command(self._search_j)
+        self._plan_slew([self._home[a] - float(gimbal_deg[a]) - float(coming[a])
+                         for a in range(self.n_axes)])
         self.state, self._dark, self.parked = COAST, 0, True
         self._search_end = None
-
-    def _park_offset(self) -> list[float]:
-        """The turn (deg per axis) that puts the gimbal on the coasted posterior's mean
-        bearing (none from a tracker that does not say)."""
-        if self._coasted_offset is None:
-            return [0.0] * self.n_axes
-        return [float(v) for v in self._coasted_offset()][: self.n_axes]
 
     def _start_fit(self) -> None:
         self.state, self._samples, self._slew = FIT, [], []
