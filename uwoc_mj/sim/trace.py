@@ -46,7 +46,9 @@ COLUMNS = (
            "period (eq. 6, saturated, in whole receiver.gimbal velocity units; the servo gets "
            "the Goal Velocities that reach it, sim/servo_command.py)"),
     Column("gimbal_rate_rad_s", "rad/s", "pan rate of the gimbal's joint (the output shaft, "
-           "true) at the tick"),
+           "true) at the tick: the instant's rate, not the period's mean (a servo holding "
+           "still on whole velocity units alternates them within a period; the encoder gives "
+           "the angle)"),
     Column("tx_x_m", "m", "transmitter hull position, x"),
     Column("tx_y_m", "m", "transmitter hull position, y"),
     Column("tx_z_m", "m", "transmitter hull position, z"),
@@ -72,7 +74,8 @@ COLUMNS = (
     Column("u_tilt", "deg/period^2", "tilt control"),
     Column("psi_tilt_rad", "rad", "tilt scan angle, from the encoder"),
     Column("tilt_rate_cmd_rad_s", "rad/s", "tilt rate command sent for the coming period"),
-    Column("tilt_rate_rad_s", "rad/s", "tilt rate of the gimbal's joint (true) at the tick"),
+    Column("tilt_rate_rad_s", "rad/s", "tilt rate of the gimbal's joint (true) at the tick, the "
+           "instant's rate as for the pan"),
     Column("received_power_w", "W", "noise-free optical power on the detector while the "
            "transmitter is on (on-state; the OOK average is half)"),
     Column("pointing_loss_db", "dB", "10 log10(rho(0) / rho(psi)): the receiver's pointing "
