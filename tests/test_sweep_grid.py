@@ -361,3 +361,18 @@ def test_a_sweep_stopped_before_a_grid_point_runs_leaves_no_folder_for_it(tmp_pa
         run_sweep(s, out, [0], ["none"], 1, "<test>", grid={"receiver.initial_pan_deg": [3, 5]},
                   stream=io.StringIO())
     assert not (out / "receiver.initial_pan_deg=5").exists()
+
+
+def test_a_grid_of_a_controllers_own_key_sits_beside_the_swept_controller_kind():
+    """default.toml closes the loop with lqr; a study of pi's gain names it with --controllers
+    pi, and each run is pi with the point's kp (not a refusal for lqr's missing kp)."""
+    from uwoc_mj import scenario, sweep
+    from uwoc_mj.errors import UserInputError
+    from uwoc_mj.resources import find_scenario
+
+    base = scenario.load(find_scenario("default"))
+    plans = sweep.plan_sweep(base, {"controller.kp": [0.1, 0.3]}, [0], ["pi"], "study")
+    assert [(p["controller"], p["scenario"].controller.kp) for p in plans] == [
+        ("pi", 0.1), ("pi", 0.3)]
+    with pytest.raises(UserInputError, match='got it with controller.kind = "p"'):
+        sweep.plan_sweep(base, {"controller.r": [100.0]}, [0], ["lqr", "p"], "study")

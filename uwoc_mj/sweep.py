@@ -230,9 +230,12 @@ def plan_sweep(scenario: Scenario, grid: dict[str, list], seeds: list[int],
     _check_distinct_folders(grid, where)
     plans = []
     for point in grid_points(grid) if points is None else points:
-        base = with_dotted(scenario, point, where=f"{where}: --grid {_describe(point)}")
         folder = Path(*[_component(k, v) for k, v in point.items()]) if point else Path()
         for kind in controllers:
+            # The point's keys sit beside the run's controller kind, not the file's: a grid
+            # of controller.kp with --controllers pi is pi's gain even if the file says lqr.
+            base = with_dotted(scenario, {"controller.kind": kind} | point,
+                               where=f"{where}: --grid {_describe(point)}")
             for seed in seeds:
                 s = with_overrides(base, seed=seed, controller=kind, where=where)
                 plans.append({"point": point, "controller": kind, "seed": seed,
