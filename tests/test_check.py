@@ -57,6 +57,8 @@ mode = "duplex"
 #: every step below the SNR the target BER needs; drift_path 85 %): pointing scenarios at the
 #: paper's LED, bare photodiode and 100 kb/s in shallower, sunnier water or off the beam.
 DATA_LINK_INFEASIBLE = {"bubbles", "drift_waves", "photodetector", "drift_path"}
+#: Shipped scenarios whose line of sight a box blocks throughout.
+BLOCKED = {"blocked"}
 
 
 @pytest.fixture()
@@ -163,7 +165,7 @@ def test_kekatos_range_and_sensitivity_as_published(c, published_m):
         assert result.aligned.margin_db == pytest.approx(hand_db, abs=0.01)
 
 
-@pytest.mark.parametrize("name", sorted(set(shipped_scenarios()) - DATA_LINK_INFEASIBLE))
+@pytest.mark.parametrize("name", sorted(set(shipped_scenarios()) - DATA_LINK_INFEASIBLE - BLOCKED))
 def test_every_feasible_shipped_scenario_passes(name, capsys):
     assert main(["check", name, "--duration-s", "6"]) == 0, capsys.readouterr().out
 
@@ -271,3 +273,25 @@ def test_a_run_shorter_than_the_motion_needs_skips_the_motion_and_says_so():
     long = check(s.with_({"duration_s": MOTION_MIN_PERIODS * s.controller.period_s}))
     assert _MOTION_KEY not in long.pointing
     assert any(k.startswith("bearing rate at the receiver") for k in long.pointing)
+
+
+def test_a_box_that_blocks_the_line_of_sight_all_run_is_refused_naming_it():
+    """blocked.toml's box sits between the robots all run: the run never sees the
+    transmitter, and the check says so (the budget alone assumes a clear line)."""
+    result = check("blocked", motion=False)
+    assert not result.feasible
+    assert any("blocked at the start by obstacles[0]" in line and "disappear_s" in line
+               for line in result.verdict_lines()), result.verdict_lines()
+    assert uwoc_mj.simulate("blocked", overrides={"duration_s": 2.0}).metrics[
+        "in_view_fraction"] == 0.0
+    # The same box gone after 5 s, or drifting off: a warning, not a refusal.
+    s = load(find_scenario("blocked"))
+    for change in ({"disappear_s": 5.0}, {"velocity_m_s": [0.0, 0.5, 0.0]}):
+        moved = check(s.with_({"obstacles": [{"position_m": [2.5, 0.0, 2.0],
+                                              "half_size_m": [0.2, 0.4, 0.4]} | change]}),
+                      motion=False)
+        assert moved.feasible
+        assert any(line.startswith("WARNING: the line of sight is blocked at the start")
+                   for line in moved.verdict_lines())
+    assert not any("line of sight" in line for line in check("blockage", motion=False)
+                   .verdict_lines())

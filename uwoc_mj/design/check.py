@@ -35,6 +35,7 @@ The rules behind the verdicts (each a module constant):
   beacons), must reach the in-view level: ``metrics.in_view_sigmas`` times its signal
   chain's noise floor (``sim/loop.py`` judges in view so); below it no tracker ever sees the
   transmitter.
+- The line of sight at the start geometry must be clear of obstacles that stay all run.
 - Backlash at most :data:`BACKLASH_BEAM_FRACTION` of the half-angle of a beam its gimbal
   aims: on every reversal the output shaft stays still while the motor takes up the play,
   and a tracker that integrates its error limit-cycles on the dead band (docs/duplex.md
@@ -569,6 +570,7 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     verdicts: list[Verdict] = []
     _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
     _sample_verdict(verdicts, ctx, world, pointing)
+    _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY])
     if motion and min(s.duration_s, MOTION_SIMULATION_S) < MOTION_MIN_PERIODS * period:
@@ -633,6 +635,35 @@ def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) ->
             f"{sample_v:.3g} V of the {light}light, below the in-view level {in_view_v:.3g} V "
             f"({s.metrics.in_view_sigmas:g} noise floors of the {s.channel.model.kind} "
             "chain): no tracker ever sees the transmitter", _sample_change(s, bool(light))))
+
+
+def _stays(obstacle, duration_s: float) -> bool:
+    """True if ``obstacle`` is where it starts for the whole run: present from the start,
+    never gone, not moving, and massless (a box that collides can be pushed)."""
+    gone_s = obstacle.disappear_s
+    return (obstacle.appear_s <= 0.0 and (gone_s is None or gone_s >= duration_s)
+            and not any(obstacle.velocity_m_s) and not obstacle.collides)
+
+
+def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> None:
+    """The downlink's line of sight at the start geometry, ray-cast in the run's own world:
+    blocked there by obstacles that stay for the whole run, no light ever reaches the
+    detector (infeasible); blocked by something that moves or goes, a warning."""
+    s = ctx.s
+    if build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4)).los:
+        return
+    present = [i for i, o in enumerate(s.obstacles) if o.appear_s <= 0.0]
+    names = ", ".join(f"obstacles[{i}]" for i in present) or "the robots or the seabed"
+    if present and all(_stays(s.obstacles[i], s.duration_s) for i in present):
+        verdicts.append(Verdict(
+            INFEASIBLE, f"the line of sight is blocked at the start by {names}, present and "
+            f"still for the whole {s.duration_s:g} s: no light reaches the detector",
+            "move or shrink it (position_m, half_size_m), or set its disappear_s"))
+    else:
+        verdicts.append(Verdict(
+            WARNING, f"the line of sight is blocked at the start (by {names}): nothing is "
+            "in view until it clears", "the budget and the pointing sample above assume it "
+            "clear"))
 
 
 def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
