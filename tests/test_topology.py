@@ -162,3 +162,19 @@ def test_no_mode_string_is_compared_outside_the_module_that_defines_its_choices(
               if _module(path) not in OWNERS[name]]
     assert not strays, "ask scenario.Topology or tracking.fading.fading_mode:\n" + "\n".join(
         strays)
+
+
+@pytest.mark.parametrize("key, value", [("initial_pan_deg", 8.0), ("initial_tilt_deg", -3.0)])
+def test_a_fixed_beam_refuses_the_transmitter_gimbals_start_angles(key, value):
+    """A fixed beam has no gimbal to start turned away: the angle set away from 0 is
+    refused, naming it and the setting that uses it (before, initial_pan_deg = 8 left the
+    beam on the receiver, 0 deg off, without a word). Its servo settings may stay unused."""
+    table = {key: value}
+    with pytest.raises(UserInputError, match=rf'transmitter\.{key}: expected only with '
+                       r'transmitter\.steering = "gimbal" or link\.mode = "duplex"'):
+        scenario(transmitter=table)
+    for used in ({"transmitter": {"steering": "gimbal"} | table},
+                 {"transmitter": table, "link": {"mode": "duplex"}}):
+        scenario(**used)  # where the gimbal exists the key is its own
+    assert scenario(transmitter={"initial_pan_deg": 0.0}).transmitter.initial_pan_deg == 0.0
+    assert scenario(transmitter={"gimbal": {"backlash_deg": 0.0}}).transmitter.gimbal

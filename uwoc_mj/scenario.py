@@ -504,6 +504,7 @@ def _check_consistency(s: Scenario, where: str) -> None:
         raise UserInputError(
             f"{where}: receiver.vehicle: a vehicle needs receiver.mount = \"floating\", got "
             f"receiver.vehicle = {s.receiver.vehicle.kind!r} with mount = {s.receiver.mount!r}")
+    _check_transmitter_gimbal_used(s, where)
     for key, vehicle in (("transmitter.vehicle", s.transmitter.vehicle),
                          ("receiver.vehicle", s.receiver.vehicle)):
         for field_name, expected in VEHICLES.of(vehicle).unstable_keys(vehicle, period):
@@ -543,6 +544,25 @@ def _check_consistency(s: Scenario, where: str) -> None:
             f"collision arena), got {len(s.obstacles)}")
     # A controller designed with the tracker's own R must be designable too.
     config.check(s.resolved().controller, "controller", where)
+
+
+def _check_transmitter_gimbal_used(s: Scenario, where: str) -> None:
+    """The transmitter gimbal's start angles away from 0 only where it has a gimbal
+    (steering = "gimbal" or a duplex transceiver): a fixed beam would ignore them, and stay
+    on the receiver. (Its servo settings may stay, unused: a study of steering compares the
+    same file fixed and steered.)"""
+    if s.topology.has_transceiver:
+        return
+    unused = Transmitter()
+    for name in ("initial_pan_deg", "initial_tilt_deg"):
+        if getattr(s.transmitter, name) != getattr(unused, name):
+            turn = (" (transmitter.aim_offset_deg turns a fixed beam)"
+                    if name == "initial_pan_deg" else "")
+            raise UserInputError(
+                f"{where}: transmitter.{name}: expected only with transmitter.steering = "
+                f"\"gimbal\" or link.mode = \"duplex\" (the transmitter's own gimbal), got "
+                f"it with steering = {s.transmitter.steering!r} and mode = {s.link.mode!r}: "
+                f"set transmitter.steering = \"gimbal\", or remove the key{turn}")
 
 
 #: Most obstacles plus pooled bubbles: past about 2500 MuJoCo's collision pass runs out of
