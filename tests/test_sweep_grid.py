@@ -376,3 +376,19 @@ def test_a_grid_of_a_controllers_own_key_sits_beside_the_swept_controller_kind()
         ("pi", 0.1), ("pi", 0.3)]
     with pytest.raises(UserInputError, match='got it with controller.kind = "p"'):
         sweep.plan_sweep(base, {"controller.r": [100.0]}, [0], ["lqr", "p"], "study")
+
+
+def test_a_study_file_is_checked_and_run_as_its_scenario(tmp_path, capsys):
+    """`uwoc-mj check study.toml` before `uwoc-mj sweep study.toml`: the scenario is
+    checked and its [sweep] table validated and left to the sweep (it was refused as
+    "sweep: unknown key; did you mean 'seed'?")."""
+    study = tmp_path / "study.toml"
+    study.write_text('name = "study"\nduration_s = 1.0\n'
+                     '[sweep]\ngrid = { "receiver.initial_pan_deg" = [2.0, 6.0] }\n')
+    assert main(["check", str(study), "--no-motion"]) == 0
+    assert main(["run", str(study), "--out", str(tmp_path / "r")]) == 0
+    assert "[sweep]" not in (tmp_path / "r" / "scenario.toml").read_text()
+    capsys.readouterr()
+    study.write_text(study.read_text().replace("grid =", "gird ="))
+    assert main(["check", str(study)]) == 2
+    assert "sweep.gird: unknown key" in capsys.readouterr().err

@@ -64,7 +64,12 @@ def _load_scenario(args: argparse.Namespace):
     from uwoc_mj.resources import default_scenario_path, find_scenario
 
     path = find_scenario(args.scenario) if args.scenario else default_scenario_path()
-    loaded = sc.load(path)
+    if "sweep" in sc.read_table(path):  # a study file: its scenario; its [sweep] is sweep's
+        from uwoc_mj.sweep import load_sweep_file
+
+        loaded, _ = load_sweep_file(path)  # the [sweep] table checked too
+    else:
+        loaded = sc.load(path)
     sc.check_replayable(loaded, str(path))  # before any folder is made
     return sc.with_overrides(loaded, seed=args.seed, controller=getattr(args, "controller", None),
                              duration_s=args.duration_s, where=f"{path} (with command-line flags)")
