@@ -469,6 +469,12 @@ def _run_local(plans: list[dict], out_dir: Path, jobs: int, arrived) -> None:
     """Run ``plans`` in ``jobs`` processes, calling ``arrived(plan, metrics)`` as each
     finishes. Ctrl-C, SIGTERM or a run's error stops the workers (their runs keep their rows:
     ``arrived(plan, metrics, report=False)``) and propagates."""
+    # What every run imports and this process has not: numpy's generators (the named
+    # streams) and numpy.ma (np.median's nan check), imported once here before the workers
+    # fork rather than again in each of them.
+    import numpy.ma  # noqa: F401
+    import numpy.random  # noqa: F401
+
     stop = multiprocessing.get_context().Event()
     pool = ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker, initargs=(stop,))
     futures: dict = {}
