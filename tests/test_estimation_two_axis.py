@@ -240,3 +240,29 @@ def test_bad_inputs_name_the_matrix():
         TwoAxisEKF(TwoAxisEKFSettings(**{**STEADY_X1.__dict__, "angle_unit": "grad"}))
     with pytest.raises(ValueError, match=r"psi_deg must have shape \(2,\)"):
         TwoAxisEKF(STEADY_X1).step(5.0, (0.0, 0.0), 3.0)
+
+
+@pytest.mark.xfail(strict=True, reason="known limit: the filter's x1 is a slow random walk "
+                   "and both rows of its two-sample measurement share it, so a fast change of "
+                   "x1 between two samples is read as an angle")
+@pytest.mark.parametrize("engine", ["c", "numpy"])
+def test_a_far_end_slew_raising_x1_does_not_pull_the_angle_estimates(engine):
+    """A steered transmitter that starts turned away slews onto the receiver once it locks:
+    the receiver's x1 rises 0.1 V per period for 6 periods (5.9 to 6.5 V, what the trace of
+    a transmitter starting at 8 deg pan, 3 deg tilt shows right after first light). On the
+    filter's own model (cos cos, noise free), started from a first-light fit 3 deg off in
+    pan, the angle estimates should stay within the fit's error; they go 10 deg off."""
+    settings = TwoAxisEKFSettings(x0=None, p0_diag=(1.0, 100.0, 0.01, 100.0, 0.01),
+                                  q_diag=(1e-4, 1e-3, 1e-4, 1e-3, 1e-4),
+                                  r_diag=(1.6e-3, 1.6e-3))
+    ekf = TwoAxisEKF(settings, engine=engine)
+    ekf.start_from(5.89, (0.0, 0.93), 3.0)
+    truth = np.array([3.0, -1.4])
+    worst = 0.0
+    for k in range(40):
+        x1 = 5.89 + 0.1 * min(k, 6)
+        psi = np.array(two_axis_scan(SCAN_SEQUENCE_DEG, k))
+        v_d = x1 * math.cos((truth[0] + psi[0]) * DEG) * math.cos((truth[1] + psi[1]) * DEG)
+        x = ekf.step(v_d, np.zeros(2), psi, 0.0, 13.8)
+        worst = max(worst, float(np.max(np.abs(x[[1, 3]] - truth))))
+    assert worst < 4.0
