@@ -165,6 +165,27 @@ def test_kekatos_range_and_sensitivity_as_published(c, published_m):
         assert result.aligned.margin_db == pytest.approx(hand_db, abs=0.01)
 
 
+def test_a_water_loss_beyond_the_floats_range_is_its_db_not_minus_infinity():
+    """c = 20 /m over 39.8 m: e^(-c d) = e^(-796) underflows to 0, but the water's row is
+    -10 c d / ln 10 = -3456.98 dB and the level and margin follow from it, by hand: the
+    on-state 0.2 W through 0.9, the Lambertian share (m + 1) / (2 pi) A / d^2 (m of 15 deg
+    half power), the 0.9 filter and the concentrator's (n / n_w)^2 / sin^2 30 deg."""
+    s = load(scenarios_dir() / "kekatos_budget.toml").with_({"water.attenuation_per_m": 20.0})
+    budget = LinkModel(s).budget(39.8)
+    rows = {st.name: st for st in budget.stages}
+    water_db = -10 * 20.0 * 39.8 / math.log(10)
+    assert rows["water"].gain_db == pytest.approx(water_db, rel=1e-12)
+    m = -math.log(2) / math.log(math.cos(math.radians(15.0)))
+    gain = (2.0263 / 1.333) ** 2 / math.sin(math.radians(30.0)) ** 2
+    hand_dbm = 10 * math.log10(200.0 * 0.9 * (m + 1) / (2 * math.pi) * 1e-4 / 39.8 ** 2
+                               * 0.9 * gain) + water_db
+    level = rows["received power (on-state)"].level_dbm
+    assert level == pytest.approx(hand_dbm, abs=1e-4)  # of 3492 dB: the point-source share
+    sensitivity_dbm = 10 * math.log10(budget.sensitivity_w / 1e-3)
+    assert budget.margin_db == pytest.approx(level - sensitivity_dbm, abs=1e-9)
+    assert math.isfinite(budget.margin_db)
+
+
 @pytest.mark.parametrize("name", sorted(set(shipped_scenarios()) - DATA_LINK_INFEASIBLE - BLOCKED))
 def test_every_feasible_shipped_scenario_passes(name, capsys):
     assert main(["check", name, "--duration-s", "6"]) == 0, capsys.readouterr().out

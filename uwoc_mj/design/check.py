@@ -62,6 +62,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -257,7 +258,9 @@ class LinkModel:
     def factors(self, distance_m: float, beam_error_rad: float = 0.0,
                 detector_error_rad: float = 0.0) -> list[tuple[str, str, float]]:
         """The optical stages: (name, value, power ratio); their product times the average
-        emitted power is the on-state power on the detector (``channel.py``'s equation)."""
+        emitted power is the on-state power on the detector (``channel.py``'s equation).
+        The water's ratio e^(-c d) underflows to 0 beyond c d of about 745: :meth:`gain_db`
+        gives each stage's gain from its logarithm instead."""
         s, link, d = self.scenario, self.link, distance_m
         beam, optics, pd = link.beam, link.optics, link.data_detector
         tx = s.transmitter
@@ -279,6 +282,13 @@ class LinkModel:
             ("receiver pointing", f"{math.degrees(detector_error_rad):.3f} deg off axis",
              self.detector_factor(detector_error_rad)),
         ]
+
+    def gain_db(self, name: str, ratio: float, distance_m: float) -> float:
+        """A stage's gain (dB): the water's as -10 c d / ln 10 (exact where e^(-c d) has
+        underflowed), the others as 10 log10 of their ratio."""
+        if name == "water":
+            return -10.0 * self.attenuation_per_m * distance_m / math.log(10.0)
+        return _db(ratio)
 
     def received_w(self, distance_m: float, beam_error_rad: float = 0.0,
                    detector_error_rad: float = 0.0) -> float:
@@ -302,12 +312,15 @@ class LinkModel:
         level = _dbm(average)
         stages = [Stage("average emitted power", f"{average * 1e3:.4g} mW", None, level)]
         for name, value, ratio in self.factors(distance_m, beam_error_rad, detector_error_rad):
-            gain = _db(ratio)
+            gain = self.gain_db(name, ratio, distance_m)
             level += gain
             stages.append(Stage(name, value, gain, level))
         power = self.received_w(distance_m, beam_error_rad, detector_error_rad)
+        # Below the float's range the product is 0 (or loses digits): the level summed in dB
+        # is the power then.
+        underflows = power < sys.float_info.min
         stages.append(Stage("received power (on-state)", f"{power * 1e6:.4g} uW", None,
-                            _dbm(power)))
+                            level if underflows else _dbm(power)))
         stages.append(Stage("responsivity x gain M R", f"{pd.responsivity_a_w:.3g} A/W x "
                             f"{pd.apd_gain:g} at {link.wavelength_nm:g} nm"))
         stages.append(Stage("signal current", f"{pd.amps_per_watt * power:.4g} A"))
@@ -324,7 +337,7 @@ class LinkModel:
                             f"{required_db:.2f} dB (BER {link.target_ber:g}, OOK)"))
         stages.append(Stage("SNR margin (electrical)", f"{snr_db - required_db:+.2f} dB"))
         sensitivity = self.sensitivity_w()
-        margin = _db(power / sensitivity)
+        margin = level - _dbm(sensitivity) if underflows else _db(power / sensitivity)
         stages.append(Stage("sensitivity (on-state)", f"{_dbm(sensitivity):.2f} dBm (average "
                             f"{_dbm(sensitivity / OOK_ON_OVER_AVERAGE):.2f} dBm)"))
         stages.append(Stage("margin to the target BER (optical)", f"{margin:+.2f} dB"))
