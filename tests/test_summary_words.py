@@ -66,3 +66,33 @@ def test_without_beacons_the_beam_is_the_pointing_light():
     assert "in view       the transmitter's beam " in text
     assert math.isclose(1.0 - values["in_view_fraction"],
                         values["down_beam_not_seen_fraction"] + values["down_blocked_fraction"])
+
+
+def _drift_none(index: float) -> dict:
+    s = with_dotted(load(scenarios_dir() / "drift_none.toml"),
+                    {"channel.scintillation_index": index}, where="test")
+    run = Run(s)
+    run.simulate()
+    return run.metrics()
+
+
+def test_a_tracker_that_lost_the_transmitter_unnoticed_is_warned_about():
+    """drift_none in strong turbulence (sigma_I^2 = 0.3, the paper's filter; docs/optics.md:
+    it fails from 0.003): the supervisor tracks (or coasts) nearly all the run and never
+    loses lock, while the truth is far outside the bare photodiode's 30 deg half field of
+    view; the summary says the two disagree, with the numbers of metrics.json. The calm run
+    has no such line."""
+    values = _drift_none(0.3)
+    assert values["lock_losses"] == 0 and values["tracking_fraction"] > 0.9
+    assert values["receiver_half_fov_deg"] == pytest.approx(30.0)
+    assert values["rmse_phi_deg"] > 30.0
+    text = runner.summary(values, Path("out"))
+    warning = next(line for line in text.splitlines() if "the supervisor reported" in line)
+    assert warning.startswith("  WARNING       ")
+    assert (f"tracking for {100 * values['tracking_fraction']:.1f}% of the run while the true "
+            f"RMS misalignment was {values['rmse_phi_deg']:.1f} deg, beyond the 30 deg half "
+            "field of view") in warning
+    assert warning.endswith("the estimate diverged unnoticed")
+    calm = _drift_none(0.0)
+    assert calm["rmse_phi_deg"] < 30.0 and calm["in_view_fraction"] > 0.5
+    assert "the supervisor reported" not in runner.summary(calm, Path("out"))

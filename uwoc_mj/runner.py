@@ -470,6 +470,31 @@ def _lock_text(values: dict) -> str:
     return text
 
 
+#: In view less of the run than this while the supervisor tracked, the summary warns that
+#: the estimate and the truth disagree (:func:`_diverged_text`).
+LOW_IN_VIEW_FRACTION = 0.5
+
+
+def _diverged_text(values: dict) -> str | None:
+    """The warning when the supervisor tracked (``tracking_fraction``, at least half the run)
+    while the truth says the transmitter was lost: the RMS misalignment beyond the receiver's
+    half field of view, or in view under :data:`LOW_IN_VIEW_FRACTION` of the run. None
+    otherwise."""
+    tracking, rms = values.get("tracking_fraction"), values["rmse_phi_deg"]
+    half_fov, in_view = values.get("receiver_half_fov_deg"), values["in_view_fraction"]
+    if not tracking or tracking < 0.5 or half_fov is None:
+        return None
+    wide, dark = rms > half_fov, in_view < LOW_IN_VIEW_FRACTION
+    if not (wide or dark):
+        return None
+    truth = [f"the true RMS misalignment was {rms:.1f} deg"
+             + (f", beyond the {half_fov:.3g} deg half field of view" if wide else "")]
+    if dark:
+        truth.append(f"the transmitter was in view {_percent(in_view)} of the time")
+    return (f"the supervisor reported tracking for {_percent(tracking)} of the run while "
+            f"{' and '.join(truth)}: the estimate diverged unnoticed")
+
+
 def _mean_v_d_text(values: dict) -> str:
     """The pointing chain's mean output: with an amplifier, as its ADC read it (within its
     rails), and beside it the V_d the tracker reads (scaled to the reference gain)."""
@@ -526,6 +551,7 @@ def summary(values: dict, out_dir: Path) -> str:
         + (" (ORACLE: the estimator was told the channel's turbulence)"
            if _told_fading(values) else ""),
         f"  lock          {_lock_text(values)}",
+        *([f"  WARNING       {diverged}"] if (diverged := _diverged_text(values)) else []),
         f"  in view       the transmitter's {light} {_percent(values['in_view_fraction'])} of "
         f"the time, {values['view_loss_count']} losses of view, mean V_d "
         f"{_mean_v_d_text(values)}",

@@ -38,7 +38,8 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   first-light fit, or at once with a given x0; null if never); lock_losses: how often tracking
   gave way to a search or a new fit; divergences: those the supervisor found from the estimate
   itself while the signal was there (it put the transmitter outside the field of view, ran
-  faster than the gimbal, or its innovations stayed large); searching_fraction and
+  faster than the gimbal, or its innovations stayed large); tracking_fraction (``lock_state``
+  0 or 1, tracking with or without signal, as lock_losses counts), searching_fraction and
   fitting_fraction of the steps.
 - time_to_acquire_s: when the transmitter was first in view with abs(phi) within the settle
   band (null if never); time_to_reacquire_s (mean) and max_time_to_reacquire_s: from the end
@@ -58,7 +59,8 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   ``rate_bps``: at each step the fastest OOK rate whose BER meets the target, whatever the
   bit rate, 0 while the link is blocked, out of view or saturated), bit_rate_bps,
   max_bit_rate_bps (the rate's cap, given or twice receiver_bandwidth_hz), receiver_bandwidth_hz,
-  target_ber; los_fraction: steps with a clear line of sight.
+  target_ber; los_fraction: steps with a clear line of sight; receiver_half_fov_deg: the
+  receiver optics' half field of view (deg).
 - With two axes: rmse_tilt_deg, estimation_rmse_tilt_deg, settling_time_tilt_s, and
   rmse_pointing_deg, the RMS of the total misalignment sqrt(phi^2 + tilt^2).
 - sim_time_s, wall_time_s, realtime_factor = sim / wall.
@@ -185,7 +187,8 @@ _RUN_KEYS = frozenset({"name", "controller", "seed", "complete", "control_steps"
                        "realtime_factor", "bit_rate_bps", "max_bit_rate_bps",
                        "receiver_bandwidth_hz", "target_ber",
                        "rmse_tx_pointing_deg", "start_link_length_m", "mean_link_length_m",
-                       "transmitter_steering", "pointing_light", "max_hull_rate_deg_s"})
+                       "transmitter_steering", "pointing_light", "max_hull_rate_deg_s",
+                       "receiver_half_fov_deg"})
 #: The data link's keys: an uplink carries data only in a duplex link (one way, the light
 #: from the receiver is a beacon).
 _DATA_KEYS = frozenset({"link_up_fraction", "outage_fraction", *DOWN_METRICS.values(),
@@ -293,6 +296,7 @@ def link_quality(trace: Trace, scenario: Scenario) -> dict:
     mean_power = float(np.mean(power))
     median = float(np.median(ratio[los])) if np.any(los) else 0.0
     return {
+        "receiver_half_fov_deg": math.degrees(link.optics.half_fov_rad),
         "los_fraction": _fraction(los),
         "snr_db": 10.0 * math.log10(median) if median > 0.0 else None,
         "ber": float(np.mean(ber)),
@@ -337,6 +341,7 @@ def _lock_metrics(t: np.ndarray, state: np.ndarray) -> dict:
     locked = np.flatnonzero(state == 0)
     return {"time_to_lock_s": float(t[locked[0]]) if locked.size else None,
             "lock_losses": int(np.sum(lost)), "divergences": int(np.sum(diverged)),
+            "tracking_fraction": _fraction(tracking),
             "searching_fraction": _fraction(state == 2),
             "fitting_fraction": _fraction(state == 3)}
 
