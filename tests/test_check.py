@@ -316,3 +316,24 @@ def test_a_box_that_blocks_the_line_of_sight_all_run_is_refused_naming_it():
                    for line in moved.verdict_lines())
     assert not any("line of sight" in line for line in check("blockage", motion=False)
                    .verdict_lines())
+
+
+def test_turbulence_beyond_what_the_tracker_was_measured_to_hold_is_warned_not_refused():
+    """drift_none at sigma_I^2 = 0.3: beyond the paper's filter's measured 0.001
+    (docs/optics.md: lost in 2 of 5 seeds at 0.003), within the belief tracker's 0.3
+    (docs/zoo.md): a warning naming the key and the belief tracker, still feasible. At 0.001,
+    with the belief tracker, or with a kind that has no measured figure: no warning."""
+    base = load(scenarios_dir() / "drift_none.toml")
+
+    def turbulence_lines(overrides):
+        result = check(base.with_(overrides), motion=False)
+        assert result.feasible
+        return [line for line in result.verdict_lines() if "scintillation" in line]
+
+    (line,) = turbulence_lines({"channel.scintillation_index": 0.3})
+    assert line.startswith("WARNING: channel.scintillation_index = 0.3 is beyond the 0.001 ")
+    assert 'estimator.kind = "belief"' in line
+    assert not turbulence_lines({"channel.scintillation_index": 0.001})
+    assert not turbulence_lines({"channel.scintillation_index": 0.3, "estimator.kind": "belief"})
+    assert not turbulence_lines({"channel.scintillation_index": 0.3,
+                                 "estimator.kind": "target_motion"})

@@ -56,6 +56,9 @@ The rules behind the verdicts (each a module constant):
   period's lag costing the beam's loss at that angle.
 - A beam fixed to a hull that the motion turns further off the receiver than the margin
   allows, most of the time (:data:`FIXED_BEAM_OFF_FRACTION`), cannot carry the link.
+- A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
+  kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
+  measured figure gets none), naming the kinds measured to hold it.
 """
 
 from __future__ import annotations
@@ -586,6 +589,7 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY])
+    _turbulence_verdict(verdicts, s)
     if motion and min(s.duration_s, MOTION_SIMULATION_S) < MOTION_MIN_PERIODS * period:
         pointing[_MOTION_KEY] = (f"not simulated (the run is {s.duration_s:g} s, under "
                                  f"{MOTION_MIN_PERIODS} control periods)")
@@ -710,6 +714,27 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float) -> None:
     verdicts.append(Verdict(
         INFEASIBLE, f"{what} response is flat out to {flat_deg:.2f} deg of the "
         f"{half_fov:.2f} deg half field of view: the scan sees no direction there", change))
+
+
+def _turbulence_verdict(verdicts: list, s: Scenario) -> None:
+    """Warn when the scintillation index is beyond what the tracker kind was measured to hold
+    (``tolerates_scintillation``), naming the kinds measured to hold it."""
+    index = s.channel.scintillation_index
+    tolerated = getattr(TRACKERS.of(s.estimator), "tolerates_scintillation", None)
+    if tolerated is None or index <= tolerated:
+        return
+    others = [(name, value) for name in TRACKERS.names()
+              if name != s.estimator.kind
+              and (value := getattr(TRACKERS[name], "tolerates_scintillation", None)) is not None
+              and value >= index]
+    change = (" or ".join(f'estimator.kind = "{name}" (measured to sigma_I^2 = {value:g})'
+                          for name, value in others) if others
+              else "no tracker kind was measured to hold it: lower channel.scintillation_index")
+    verdicts.append(Verdict(
+        WARNING, f"channel.scintillation_index = {index:g} is beyond the {tolerated:g} the "
+        f"{s.estimator.kind} tracker was measured to hold the link at (docs/optics.md, "
+        "docs/zoo.md): expect the estimate to lose the transmitter while the run says "
+        "tracking", f"use {change}" if others else change))
 
 
 def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:

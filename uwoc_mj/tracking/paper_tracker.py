@@ -77,6 +77,9 @@ class PaperTracker(TrackerKind):
 
     order = 1
     default_lqr_r = TABLE1_LQR_R
+    #: docs/optics.md, "Turbulence in the filter": on turbulence.toml it held in every seed
+    #: at sigma_I^2 = 0.001 and lost the transmitter in 2 of 5 seeds at 0.003.
+    tolerates_scintillation = 0.001
     native_missing = staticmethod(kalman_native.missing)
 
     def __init__(self, settings: EKFSettings | None = None, n_axes: int = 1,

@@ -90,8 +90,9 @@ class TrackerContract(Protocol):
     def axis_model(self) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) of one axis in the controllers' state, for their design."""
 
-    # Optional: what the supervisor uses when a kind has it.
-    __optional__ = ("start_from", "reacquire", "nis_dim", "uses_dark_samples")
+    # Optional: what the supervisor (and the design check) use when a kind has it.
+    __optional__ = ("start_from", "reacquire", "nis_dim", "uses_dark_samples",
+                    "tolerates_scintillation")
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per
@@ -104,6 +105,9 @@ class TrackerContract(Protocol):
     nis_dim: int
     #: Takes dark samples among lit ones (a response that covers the field of view's edge).
     uses_dark_samples: ClassVar[bool]
+    #: The strongest scintillation index (sigma_I^2) the kind was measured to hold the link
+    #: at, or None where nothing was measured (the design check warns beyond it).
+    tolerates_scintillation: ClassVar[float | None]
 
 
 TRACKERS = Registry("estimator", doc="the tracker: paper (the paper's EKF and scan), "
@@ -202,6 +206,10 @@ class TrackerKind:
     reacquires_on_first_light = False
     #: Reads a quadrant detector's normalised differences (needs receiver optics with them).
     reads_qpd = False
+    #: The strongest scintillation index (sigma_I^2) the kind was measured to hold the link
+    #: at (docs/optics.md, docs/zoo.md), or None where nothing was measured: the design
+    #: check (``design/check.py``) warns beyond it, and says nothing without one.
+    tolerates_scintillation: float | None = None
 
     @classmethod
     def first_light_periods(cls, config, n_axes: int) -> int:
