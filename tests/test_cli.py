@@ -194,6 +194,28 @@ def test_docs_trace_table_is_in_step_with_the_columns_and_the_csv(tmp_path):
     assert tuple(header) == tuple(c.name for c in BASE_COLUMNS)  # no transceiver: no twins
 
 
+def test_the_uplink_columns_a_one_way_steered_link_leaves_nan_say_so():
+    """A steered transmitter in a one-way link (duplex.toml with link.mode = "one_way"): the
+    uplink's data-link twins are nan all run (the light from the receiver is a beacon), and
+    each column's description says so; the columns with numbers do not."""
+    import numpy as np
+
+    from uwoc_mj.runner import Run
+    from uwoc_mj.scenario import with_dotted
+    from uwoc_mj.sim.trace import COLUMNS
+
+    s = with_dotted(load(scenarios_dir() / "duplex.toml"),
+                    {"link.mode": "one_way", "duration_s": 0.5}, where="test")
+    run = Run(s)
+    run.simulate()
+    meaning = {c.name: c.meaning for c in COLUMNS}
+    uplink = [n for n in run.loop.trace.written_columns() if n.startswith("uplink_")]
+    nan = {n for n in uplink if np.all(np.isnan(run.loop.trace.column(n)))}
+    assert {"uplink_link_state", "uplink_link_up", "uplink_ber"} <= nan
+    for name in uplink:
+        assert ("nan in a one-way link" in meaning[name]) == (name in nan), name
+
+
 def test_sweep_runs_every_combination_as_run_would(tmp_path, capsys):
     out = tmp_path / "sweep"
     assert main(["sweep", "--seeds", "0-1", "--controllers", "lqr,none", "--jobs", "2",

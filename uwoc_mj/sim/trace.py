@@ -123,10 +123,16 @@ UPLINK_TWINS = (
     "searching", "in_view", "saturated", "gain_v_a", "link_up", "link_state", "rate_bps",
     "ber", "ber_met_fraction", "lock_state")
 _BY_NAME = {c.name: c for c in COLUMNS}
+#: The uplink twins of the data link: nan in a one-way link with a steered transmitter, whose
+#: light from the receiver is a beacon and carries no data (``link.mode = "duplex"`` only).
+UPLINK_DATA_TWINS = frozenset({"link_up", "link_state", "rate_bps", "ber", "ber_met_fraction"})
+_ONE_WAY_NAN = ("; nan in a one-way link (a steered transmitter: the light from the receiver "
+                "is a beacon and carries no data)")
 #: The transmitter's end: the uplink twins, its gimbal's angles, its own pointing error.
 TRANSCEIVER_COLUMNS = tuple(
     Column(f"uplink_{name}", _BY_NAME[name].unit,
-           f"uplink (receiver to transmitter, the transmitter's gimbal): {_BY_NAME[name].meaning}")
+           f"uplink (receiver to transmitter, the transmitter's gimbal): {_BY_NAME[name].meaning}"
+           + (_ONE_WAY_NAN if name in UPLINK_DATA_TWINS else ""))
     for name in UPLINK_TWINS) + (
     Column("tx_pan_rad", "rad", "the transmitter's gimbal: pan joint angle (true)"),
     Column("tx_tilt_joint_rad", "rad", "the transmitter's gimbal: tilt joint angle (true)"),
