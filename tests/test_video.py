@@ -278,3 +278,92 @@ def test_failed_egl_falls_back_to_osmesa_or_says_what_was_tried_and_how_to_fix()
         message = done.stdout
         assert "MUJOCO_GL=egl" in message and "MUJOCO_GL=osmesa" in message
         assert "apt-get install" in message and "libosmesa6" in message
+
+
+@pytest.fixture(scope="module")
+def six_second_run(tmp_path_factory):
+    """A 6 s run folder of a swaying transmitter (uwoc-mj run)."""
+    from uwoc_mj import runner
+
+    out = tmp_path_factory.mktemp("window") / "run"
+    runner.run_scenario(scenario(duration_s=6.0, transmitter={
+        "drift": {"kind": "sway", "amplitude_m": [0.0, 0.5, 0.0], "period_s": 4.0}}), out)
+    return out
+
+
+def _counting_replays(monkeypatch):
+    """Each replay's (control periods done, simulated time reached in s, trace rows held)."""
+    from uwoc_mj import runner
+
+    replays, simulate = [], runner.Run.simulate
+
+    def counted(self, *args, **kwargs):
+        try:
+            return simulate(self, *args, **kwargs)
+        finally:
+            replays.append((self.loop.trace.rows, float(self.world.data.time),
+                            len(self.loop.trace.data)))
+
+    monkeypatch.setattr(runner.Run, "simulate", counted)
+    return replays
+
+
+def test_a_window_is_replayed_only_up_to_its_end_with_the_full_replays_frames(
+        six_second_run, monkeypatch):
+    from uwoc_mj import runner
+
+    replays = _counting_replays(monkeypatch)
+    _, s, full_trace, full = runner.rerun_for_frames(six_second_run, 10.0)
+    _, _, trace, window = runner.rerun_for_frames(six_second_run, 10.0, (0.5, 1.0))
+    period_s = s.controller.period_s
+    # the whole run (6 s), then only up to the period that holds the 1.0 s frame
+    assert replays[0][:2] == (round(6.0 / period_s), pytest.approx(6.0))
+    ticks = math.floor(1.0 / period_s + 1e-9) + 1
+    assert replays[1] == (ticks, pytest.approx(ticks * period_s), ticks)
+    times, qpos = window.arrays()
+    assert np.allclose(times, np.arange(5, 11) / 10.0)  # the window's frames only
+    full_times, full_qpos = full.arrays()
+    same = np.flatnonzero((full_times >= 0.5 - 1e-9) & (full_times <= 1.0 + 1e-9))
+    assert np.array_equal(times, full_times[same])
+    assert np.array_equal(qpos, full_qpos[same])  # bit for bit
+    assert np.array_equal(window.mocap_array(), full.mocap_array()[same])
+    assert np.array_equal(trace.filled, full_trace.filled[:ticks], equal_nan=True)
+
+
+def test_render_of_a_window_replays_only_up_to_its_end(backend, six_second_run, tmp_path,
+                                                       monkeypatch, capsys):
+    from uwoc_mj.cli import main
+
+    replays = _counting_replays(monkeypatch)
+    clip = tmp_path / "clip.mp4"
+    assert main(["render", str(six_second_run), "--out", str(clip), "--fps", "10",
+                 "--from-s", "0.5", "--to-s", "1.0", "--size", "64x48"]) == 0
+    (rows, reached_s, held), = replays
+    assert reached_s <= 1.0 + 0.2 and held == rows < 60  # of the run's 6 s
+    frames, _ = read_video(clip)
+    assert len(frames) == 6  # t = 0.5, 0.6, ..., 1.0
+    # a window past the run's end: refused before any replay
+    assert main(["render", str(six_second_run), "--out", str(tmp_path / "late.mp4"),
+                 "--from-s", "7", "--size", "64x48"]) == 2
+    assert "expected a window inside the run's 0-6.00 s" in capsys.readouterr().err
+    assert len(replays) == 1
+
+
+def test_memory_of_a_replay_counts_its_window_not_the_run():
+    from uwoc_mj.scenario import Scenario
+    from uwoc_mj.sim.loop import memory_needed_bytes
+
+    s = Scenario(duration_s=15530.0)
+    period_s = s.controller.period_s
+    ticks = math.floor(15530.0 / period_s + 1e-9)
+    full = memory_needed_bytes(s, 30.0)
+    window = memory_needed_bytes(s, 30.0, window_s=(1.0, 2.0))
+    # by hand: the trace and its copy up to 2 s, the randomness of every period, 31 frames
+    traced = math.floor(2.0 / period_s + 1e-9) + 1
+    mocap = len(s.obstacles) + 2 * len(s.bubble_plumes) * 500
+    frame_bytes = (24 + 3 * mocap + 1) * 8 * 2 + 250
+    assert window == (traced * len(TRACE_COLUMNS) * 2 * 8 + ticks * 10 * 8
+                      + 31 * frame_bytes)
+    assert full == (ticks * (len(TRACE_COLUMNS) * 2 + 10) * 8
+                    + (math.floor(15530.0 * 30.0) + 1) * frame_bytes)
+    assert window < full / 10

@@ -229,8 +229,6 @@ def _fps(text: str) -> float:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from uwoc_mj import runner
     from uwoc_mj.outputs.gl import ensure_gl_backend
     from uwoc_mj.sim.loop import TRACE_COLUMNS
@@ -250,12 +248,9 @@ def _cmd_render(args: argparse.Namespace) -> int:
     options = _video_options(args, render=True)
     _check_camera(options.camera)
     ensure_gl_backend()
-    world, _, trace, frames = runner.rerun_for_frames(run_dir, options.fps)
-    times = frames.arrays()[0]
-    if not np.any((times >= window[0] - 1e-9) & (times <= window[1] + 1e-9)):
-        raise UserInputError(
-            f"--from-s/--to-s: expected a window inside the run's 0-{times[-1]:.2f} s, got "
-            f"{window[0]:g}-{window[1]:g} s")
+    # the replay runs from t = 0 to the window's end: its progress until the frames render
+    world, _, trace, frames = runner.rerun_for_frames(run_dir, options.fps, window,
+                                                      runner.Progress())
     columns = {name: trace.column(name) for name in TRACE_COLUMNS}
     print(runner.render_frames(world, frames, columns, options, out, window).strip())
     return 0

@@ -38,7 +38,7 @@ from uwoc_mj.scenario import Scenario, check_replayable, dumps, load, resolve_to
 from uwoc_mj.sim.loop import ClosedLoop, FrameLog, PhysicsUnstable, check_memory
 from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.trace import COL, DOWN_METRICS, LINK_STATES, Trace
-from uwoc_mj.sim.world import World
+from uwoc_mj.sim.world import World, steps_per_period
 from uwoc_mj.tracking.fading import FADING_MODES, fading_mode
 
 
@@ -46,17 +46,19 @@ class Run:
     """One scenario built for running: its :class:`World` (``world``: one already compiled
     for an equal model, reused) and :class:`ClosedLoop` with the generator of ``seed`` (the
     scenario's by default); ``controller`` and ``estimator`` are a user's objects that replace
-    the scenario's (tracking/control.py's and tracking/registry.py's interfaces)."""
+    the scenario's (tracking/control.py's and tracking/registry.py's interfaces);
+    ``trace_ticks`` sizes the trace for a run stopped early (ClosedLoop)."""
 
     def __init__(self, scenario: Scenario, *, world: World | None = None,
-                 seed: int | None = None, controller=None, estimator=None) -> None:
+                 seed: int | None = None, controller=None, estimator=None,
+                 trace_ticks: int | None = None) -> None:
         check_replayable(scenario, "scenario", controller=controller is not None,
                          estimator=estimator is not None)
         self.scenario = scenario
         self.world = World(scenario) if world is None else world.rebind(scenario)
         self.scenario = self.world.scenario  # placed, with link.length_m (sim/world.py)
         self.seed = scenario.seed if seed is None else int(seed)
-        self.loop = ClosedLoop(self.world, Streams(self.seed))
+        self.loop = ClosedLoop(self.world, Streams(self.seed), trace_ticks)
         if controller is not None:
             self.loop.use_controller(controller)
         if estimator is not None:
@@ -110,9 +112,11 @@ class Progress:
     simulated seconds, with the misalignment, V_d, whether the transmitter is in view and the
     data link's state beside it."""
 
-    def __init__(self, stream=None) -> None:
+    def __init__(self, stream=None, total_s: float | None = None) -> None:
         self.stream = sys.stderr if stream is None else stream
         self.enabled = self.stream.isatty()
+        #: The simulated time the bar fills at (s); the loop's whole run when None.
+        self.total_s = total_s
         self._bar = None
 
     def __call__(self, loop: ClosedLoop) -> None:
@@ -122,7 +126,8 @@ class Progress:
         if self._bar is None:
             from tqdm import tqdm
 
-            self._bar = tqdm(total=round(loop.n_ticks * loop.period_s, 6), unit="s",
+            total_s = loop.n_ticks * loop.period_s if self.total_s is None else self.total_s
+            self._bar = tqdm(total=round(total_s, 6), unit="s",
                              desc="[run] simulated", file=self.stream, leave=False,
                              bar_format="{desc} {n:.1f}/{total:.1f} s {bar} {elapsed}{postfix}")
         row = loop.trace.data[k - 1]
@@ -406,12 +411,21 @@ class _FrameProgress:
             self._bar = None
 
 
-def rerun_for_frames(run_dir: Path, fps: float) -> tuple[World, Scenario, Trace, FrameLog]:
-    """Re-run a run headless from its resolved scenario, sampling frames.
+def rerun_for_frames(run_dir: Path, fps: float,
+                     window_s: tuple[float, float] = (0.0, math.inf),
+                     progress: Progress | None = None,
+                     ) -> tuple[World, Scenario, Trace, FrameLog]:
+    """Re-run a run headless from its resolved scenario, sampling frames inside ``window_s``
+    (from, to; s, both included).
 
-    An interrupted (or blown-up) run is re-run as far as its trace.csv goes. Raises
-    :class:`UserInputError` if the new trace differs from the stored one: a run folder
-    reproduces, or it was edited (or made by another version).
+    The physics reproduces only from t = 0, so the re-run starts there, but it stops at the
+    control period that holds the window's last frame, with a trace sized for those periods
+    and frames taken inside the window only (the randomness is drawn for the whole run, so
+    the rows are the full run's, bit for bit). An interrupted (or blown-up) run is re-run
+    at most as far as its trace.csv goes. Raises :class:`UserInputError` if the new trace
+    differs from the stored one's same rows (a run folder reproduces, or it was edited, or
+    made by another version), or if no frame falls inside the window. ``progress`` (a
+    :class:`Progress`) shows the re-run, its total the simulated time it stops at.
     """
     scenario_path, trace_path = run_dir / "scenario.toml", run_dir / "trace.csv"
     for needed in (scenario_path, trace_path):
@@ -419,19 +433,28 @@ def rerun_for_frames(run_dir: Path, fps: float) -> tuple[World, Scenario, Trace,
             raise UserInputError(f"{run_dir}: expected a run folder with {needed.name}")
     scenario = load(scenario_path)
     check_replayable(scenario, str(scenario_path))
-    check_memory(scenario, str(scenario_path), fps)
-    stored = read_trace_csv(trace_path)
-    run = Run(scenario)
-    loop = run.loop
+    check_memory(scenario, str(scenario_path), fps, window_s)
+    period_s = scenario.controller.period_s
+    n_ticks = int(math.floor(scenario.duration_s / period_s + 1e-9))
+    ticks = _ticks_for_window(scenario, fps, window_s, n_ticks, check=False)
+    # one row past the window's periods tells a longer run; a whole run's, an edited one
+    stored = read_trace_csv(trace_path, None if ticks >= n_ticks else ticks + 1)
     rows = int(stored["t_s"].size)
-    if rows > loop.n_ticks:
-        raise UserInputError(f"{trace_path}: expected at most {loop.n_ticks} rows for "
+    if rows > n_ticks:
+        raise UserInputError(f"{trace_path}: expected at most {n_ticks} rows for "
                              f"{scenario_path.name}'s duration_s, found {rows} (edited?)")
-    frames = FrameLog(fps)
+    ticks = _ticks_for_window(scenario, fps, window_s, min(rows, ticks))
+    run = Run(scenario, trace_ticks=ticks)
+    loop = run.loop
+    frames = FrameLog(fps, from_s=window_s[0], to_s=window_s[1])
+    if progress is not None:
+        progress.total_s = ticks * period_s
     with contextlib.suppress(PhysicsUnstable):  # compared below, like any other run
-        run.simulate(frames=frames, max_ticks=rows)
-    same = loop.trace.rows == rows and all(
-        name in stored and np.array_equal(stored[name], loop.trace.column(name),
+        run.simulate(progress, frames=frames, max_ticks=ticks)
+    if progress is not None:
+        progress.done()
+    same = loop.trace.rows == ticks and all(
+        name in stored and np.array_equal(stored[name][:ticks], loop.trace.column(name),
                                           equal_nan=True)
         for name in loop.trace.written_columns())
     if not same:
@@ -439,6 +462,26 @@ def rerun_for_frames(run_dir: Path, fps: float) -> tuple[World, Scenario, Trace,
             f"{trace_path}: re-running {scenario_path.name} did not reproduce it (was one of "
             "them edited, or the run made by another version of uwoc-mj?)")
     return run.world, scenario, loop.trace, frames
+
+
+def _ticks_for_window(scenario: Scenario, fps: float, window_s: tuple[float, float],
+                      ticks: int, check: bool = True) -> int:
+    """The control periods (at most ``ticks``) a replay runs to take the frames inside
+    ``window_s``: up to the one holding its last frame, whose row the video's overlay reads.
+    If no frame of ``ticks`` periods is inside: :class:`UserInputError` (the CLI's flags),
+    or ``ticks`` when not ``check`` (the stored trace's rows say)."""
+    timestep_s = scenario.physics.timestep_s
+    period = steps_per_period(scenario.controller.period_s, timestep_s)
+    steps = FrameLog(fps).frame_steps(timestep_s, ticks * period)
+    times = steps * timestep_s
+    inside = steps[(times >= window_s[0] - 1e-9) & (times <= window_s[1] + 1e-9)]
+    if inside.size == 0 and not check:
+        return ticks
+    if inside.size == 0:
+        raise UserInputError(
+            f"--from-s/--to-s: expected a window inside the run's 0-{times[-1]:.2f} s, got "
+            f"{window_s[0]:g}-{window_s[1]:g} s")
+    return min(ticks, int(inside[-1]) // period + 1)
 
 
 def _mbps(bps: float) -> str:

@@ -100,24 +100,29 @@ def write_trace_csv(path: Path, trace: Trace) -> None:
 NEEDED_COLUMNS = ("t_s", "phi_rad", "phi_hat_rad", "v_d", "los")
 
 
-def read_trace_csv(path: Path) -> dict[str, np.ndarray]:
+def read_trace_csv(path: Path, max_rows: int | None = None) -> dict[str, np.ndarray]:
     """trace.csv back as columns; :class:`UserInputError` naming the file if it is not one
-    (garbage, truncated mid-row, a missing column, times not increasing)."""
+    (garbage, truncated mid-row, a missing column, times not increasing). ``max_rows`` reads
+    only the first rows (the rest of the file is neither read nor checked)."""
     def bad(why: str) -> UserInputError:
         return UserInputError(f"{path}: expected a trace.csv written by uwoc-mj run; {why}")
 
     try:
-        text = path.read_text(encoding="utf-8")
+        with path.open(encoding="utf-8") as file:
+            lines = [file.readline()]
+            for line in file:
+                if max_rows is not None and len(lines) > max_rows:
+                    break
+                lines.append(line)
     except UnicodeDecodeError:
         raise bad("it is not UTF-8 text") from None
-    lines = text.split("\n")
     header = lines[0].strip().split(",")
     missing = [name for name in NEEDED_COLUMNS if name not in header]
     if missing:
         raise bad(f"its header lacks {', '.join(missing)}")
     if len(set(header)) != len(header):
         raise bad("its header repeats a column")
-    body = [line for line in lines[1:] if line.strip()]
+    body = [line.rstrip("\n") for line in lines[1:] if line.strip()]
     if not body:
         raise bad("it has no rows")
     widths = {len(line.split(",")) for line in body}

@@ -101,9 +101,13 @@ class ClosedLoop:
     """The scenario's ends (:attr:`receiver`, :attr:`transmitter`), disturbances and occluders
     around one world."""
 
-    def __init__(self, world: World, streams: Streams | np.random.Generator | int) -> None:
+    def __init__(self, world: World, streams: Streams | np.random.Generator | int,
+                 trace_ticks: int | None = None) -> None:
         """The loop around ``world``; ``streams`` the run's named random streams
-        (``sim/streams.py``), or the seed to spawn them from (an int, or a generator's)."""
+        (``sim/streams.py``), or the seed to spawn them from (an int, or a generator's).
+        ``trace_ticks`` sizes the trace for that many control periods instead of the whole
+        run's (a replay that stops early, ``uwoc-mj render --to-s``); the randomness is
+        still drawn for the whole run, so those rows are the full run's, bit for bit."""
         s = world.scenario
         self.streams = streams = Streams.of(streams)
         m, ids = world.model, world.ids
@@ -144,7 +148,8 @@ class ClosedLoop:
         self._hulls = [(d.qpos[q + 3: q + 7], d.qvel[v + 3: v + 6], attitude_columns(name))
                        for name, q, v in (("tx", ids.tx_qpos, ids.tx_dof),
                                           ("rx", ids.rx_qpos, ids.rx_dof)) if q >= 0]
-        self.trace = Trace.empty(self.n_ticks)
+        self.trace = Trace.empty(self.n_ticks if trace_ticks is None
+                                 else max(0, min(self.n_ticks, int(trace_ticks))))
         self.error: BaseException | None = None
         #: Hooks (module docstring).
         self._action: Callable[[ClosedLoop], Sequence[float]] | None = None
@@ -213,7 +218,7 @@ class ClosedLoop:
         self._tick()
 
     def _tick(self) -> None:
-        if self.error is not None or self.trace.rows >= self.n_ticks:
+        if self.error is not None or self.trace.rows >= len(self.trace.data):
             return
         try:
             k = self.trace.rows
@@ -352,7 +357,8 @@ class ClosedLoop:
         """
         m, d = self.world.model, self.world.data
         self.begin()
-        ticks = self.n_ticks if max_ticks is None else min(self.n_ticks, max_ticks)
+        ticks = len(self.trace.data) if max_ticks is None else min(len(self.trace.data),
+                                                                    max_ticks)
         total = ticks * self.world.steps_per_period
         chunk = max(1, int(round(chunk_s / m.opt.timestep)))
         stops = set(range(chunk, total, chunk)) | {total}
@@ -465,10 +471,13 @@ class FrameLog:
     """The model's qpos sampled at ``fps`` during a run, for videos and recordings.
 
     Sampling splits ``mj_step`` calls at frame times; MuJoCo steps the same either way, so a
-    run with frames has the same trace, bit for bit, as one without.
+    run with frames has the same trace, bit for bit, as one without. Frames are taken from
+    ``from_s`` to ``to_s`` (s, both included; the frame times stay those of a log from t = 0).
     """
 
     fps: float
+    from_s: float = 0.0
+    to_s: float = math.inf
     times: list[float] = field(default_factory=list)
     qpos: list[np.ndarray] = field(default_factory=list)
     mocap_pos: list[np.ndarray] = field(default_factory=list)  # obstacles
@@ -476,9 +485,14 @@ class FrameLog:
     spheres: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
 
     def frame_steps(self, timestep_s: float, total_steps: int) -> np.ndarray:
-        """Step counts (after that many steps) at which frames are taken, from t = 0."""
+        """Step counts (after that many steps) at which frames are taken: those of a log from
+        t = 0 on a grid of 1/fps, from ``from_s`` to ``to_s``."""
         n = int(math.floor(total_steps * timestep_s * self.fps + 1e-9)) + 1
-        return np.unique(np.rint(np.arange(n) / (self.fps * timestep_s)).astype(int))
+        steps = np.unique(np.rint(np.arange(n) / (self.fps * timestep_s)).astype(int))
+        if self.from_s <= 0 and self.to_s == math.inf:
+            return steps
+        times = steps * timestep_s
+        return steps[(times >= self.from_s - 1e-9) & (times <= self.to_s + 1e-9)]
 
     def record(self, data: mujoco.MjData,
                spheres: tuple[np.ndarray, np.ndarray] | None = None) -> None:
@@ -496,24 +510,35 @@ class FrameLog:
         return np.asarray(self.mocap_pos)
 
 
-def memory_needed_bytes(s: Scenario, frame_rate: float | None = None, nq: int = 24) -> int:
+def memory_needed_bytes(s: Scenario, frame_rate: float | None = None, nq: int = 24,
+                        window_s: tuple[float, float] | None = None) -> int:
     """About how much memory a run of ``s`` holds at once: the trace and the randomness drawn
-    up front (one row per control period), the frames if sampled, and metrics' copies."""
+    up front (one row per control period), the frames if sampled, and metrics' copies.
+
+    ``window_s`` (from, to; s) is a replay's (``uwoc-mj render --from-s --to-s``): the trace
+    up to ``to`` and the frames inside the window, the randomness still the whole run's."""
     ticks = int(math.floor(s.duration_s / s.controller.period_s + 1e-9))
-    per_tick = (len(TRACE_COLUMNS) * 2 + 10) * 8  # trace, its copies, noise/fading/forces
-    need = ticks * per_tick
+    start_s, end_s = 0.0, s.duration_s
+    if window_s is not None:
+        start_s, end_s = max(0.0, window_s[0]), min(s.duration_s, window_s[1])
+    traced = min(ticks, int(math.floor(end_s / s.controller.period_s + 1e-9)) + 1)
+    # trace and its copies (two per column), and noise/fading/forces drawn for every period
+    need = traced * len(TRACE_COLUMNS) * 2 * 8 + ticks * 10 * 8
     if frame_rate:
-        frames = int(math.floor(s.duration_s * frame_rate)) + 1
+        frames = max(0, int(math.floor(end_s * frame_rate + 1e-9))
+                     - int(math.ceil(start_s * frame_rate - 1e-9)) + 1)
         mocap = len(s.obstacles) + 2 * len(s.bubble_plumes) * 500  # bubbles: an upper bound
         need += frames * ((nq + 3 * mocap + 1) * 8 * 2 + 250)  # lists of arrays, then stacked
     return need
 
 
-def check_memory(s: Scenario, where: str, frame_rate: float | None = None) -> None:
+def check_memory(s: Scenario, where: str, frame_rate: float | None = None,
+                 window_s: tuple[float, float] | None = None) -> None:
     """Refuse, up front and with the numbers, a run that would need more memory than this
     process may take: the machine's free memory, or less where its cgroup or its ulimits
-    say so (sim/memory.py)."""
-    need, (have, what) = memory_needed_bytes(s, frame_rate), memory_available()
+    say so (sim/memory.py). ``window_s`` counts a replay's window (memory_needed_bytes)."""
+    need = memory_needed_bytes(s, frame_rate, window_s=window_s)
+    have, what = memory_available()
     if have is not None and need > have:
         ticks = int(math.floor(s.duration_s / s.controller.period_s + 1e-9))
         raise UserInputError(
