@@ -367,3 +367,18 @@ def test_memory_of_a_replay_counts_its_window_not_the_run():
     assert full == (ticks * (len(TRACE_COLUMNS) * 2 + 10) * 8
                     + (math.floor(15530.0 * 30.0) + 1) * frame_bytes)
     assert window < full / 10
+
+
+def test_a_windows_replay_shows_its_progress_up_to_the_windows_end(six_second_run):
+    import io
+
+    from uwoc_mj import runner
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    stream = Terminal()
+    runner.rerun_for_frames(six_second_run, 10.0, (2.0, 3.0), runner.Progress(stream))
+    shown = stream.getvalue()
+    assert "[run] simulated" in shown and "/3.1 s" in shown and "/6.0 s" not in shown

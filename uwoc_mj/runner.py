@@ -449,10 +449,12 @@ def rerun_for_frames(run_dir: Path, fps: float,
     frames = FrameLog(fps, from_s=window_s[0], to_s=window_s[1])
     if progress is not None:
         progress.total_s = ticks * period_s
-    with contextlib.suppress(PhysicsUnstable):  # compared below, like any other run
-        run.simulate(progress, frames=frames, max_ticks=ticks)
-    if progress is not None:
-        progress.done()
+    try:
+        with contextlib.suppress(PhysicsUnstable):  # compared below, like any other run
+            run.simulate(progress, frames=frames, max_ticks=ticks)
+    finally:
+        if progress is not None:
+            progress.done()
     same = loop.trace.rows == ticks and all(
         name in stored and np.array_equal(stored[name][:ticks], loop.trace.column(name),
                                           equal_nan=True)
