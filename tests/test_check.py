@@ -186,6 +186,28 @@ def test_a_water_loss_beyond_the_floats_range_is_its_db_not_minus_infinity():
     assert math.isfinite(budget.margin_db)
 
 
+def test_the_snr_of_a_power_beyond_the_floats_range_is_its_db_not_minus_infinity():
+    """Where the power underflows the SNR row is summed in dB; just inside the float's range
+    the simulator's own Link.data_snr gives the SNR, and the dB sum, extended by twice the
+    levels' difference (SNR ~ P^2 far below the noise), meets it."""
+    s = load(scenarios_dir() / "kekatos_budget.toml").with_({"water.attenuation_per_m": 20.0})
+    model = LinkModel(s)
+
+    def rows(d):
+        return {st.name: st for st in model.budget(d).stages}
+
+    def snr_db(r):
+        return float(r["SNR at the bit rate"].value.split()[0])
+
+    near, far = rows(11.0), rows(39.8)  # about 1e-100 W, whose SNR is representable, and 0
+    power_w = 10 ** (near["received power (on-state)"].level_dbm / 10) * 1e-3
+    assert power_w > 0.0 and snr_db(near) == pytest.approx(
+        10 * math.log10(model.link.data_snr(power_w)), abs=0.01)
+    step = far["received power (on-state)"].level_dbm - near["received power (on-state)"].level_dbm
+    assert math.isfinite(snr_db(far))
+    assert snr_db(far) == pytest.approx(snr_db(near) + 2 * step, abs=0.02)
+
+
 @pytest.mark.parametrize("name", sorted(set(shipped_scenarios()) - DATA_LINK_INFEASIBLE - BLOCKED))
 def test_every_feasible_shipped_scenario_passes(name, capsys):
     assert main(["check", name, "--duration-s", "6"]) == 0, capsys.readouterr().out

@@ -332,7 +332,12 @@ class LinkModel:
         for name, var in zip(("signal shot", "background shot", "dark shot", "thermal"), terms,
                              strict=True):
             stages.append(Stage(f"noise: {name}", f"{var:.3g} A^2 ({100 * var / total:.1f} %)"))
-        snr_db = _db(link.data_snr(power))
+        snr = link.data_snr(power)
+        # Where (M R P)^2 is below the float's range the signal is far under the noise
+        # floor: SNR = (M R P)^2 / var(0), summed in dB from the received level.
+        received_dbm = level if underflows else _dbm(power)
+        snr_db = (_db(snr) if snr > 0.0 else 20 * math.log10(pd.amps_per_watt)
+                  + 2 * (received_dbm - 30.0) - 10 * math.log10(total))
         required_db = _db(link.required_snr)
         stages.append(Stage("SNR at the bit rate",
                             f"{snr_db:.2f} dB at {link.bit_rate_bps:.4g} b/s"))
