@@ -37,6 +37,15 @@ def read_video(path):
     return frames, size
 
 
+def import_root():
+    """The folder the tests import ``uwoc_mj`` from (site-packages when it is installed, the
+    checkout with ``PYTHONPATH``): a subprocess given it as ``PYTHONPATH`` imports the same
+    package, with its compiled extensions."""
+    from uwoc_mj.api.ray_engine import import_root as root
+
+    return str(root())
+
+
 def fresh_python(code, timeout=300, **env):
     """Run ``code`` in a new interpreter, started as a user's headless shell would be (no
     MUJOCO_GL, PYOPENGL_PLATFORM or DISPLAY unless given in ``env``)."""

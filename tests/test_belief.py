@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from helpers import scenario
+from helpers import import_root, scenario
 
 import uwoc_mj
 from uwoc_mj.scenario import Gimbal
@@ -367,7 +367,7 @@ def test_the_zoo_runs_a_users_registered_tracker(tmp_path):
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), str(root / "tests")]),
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([import_root(), str(root / "tests")]),
            "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     out = tmp_path / "zoo.json"
     args = [sys.executable, str(root / "benchmarks" / "zoo.py"), "--cases", "2", "--half",

@@ -5,6 +5,7 @@ import json
 import math
 
 import pytest
+from helpers import import_root
 from test_optics import BAD_OPTICS
 
 from uwoc_mj import runner
@@ -363,9 +364,7 @@ def test_the_command_ends_without_the_interpreters_teardown_but_runs_the_exit_ho
     module-level object never runs), and a bad input still exits 2 with its message."""
     import subprocess
     import sys
-    from pathlib import Path
 
-    root = Path(__file__).resolve().parent.parent
     code = ("import atexit, sys\n"
             "class Freed:\n"
             "    def __del__(self):\n"
@@ -379,7 +378,7 @@ def test_the_command_ends_without_the_interpreters_teardown_but_runs_the_exit_ho
     def command(*args: str) -> subprocess.CompletedProcess:
         return subprocess.run([sys.executable, "-c", code, *args], capture_output=True,
                               text=True, cwd=tmp_path, timeout=120,
-                              env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"})
+                              env={"PYTHONPATH": import_root(), "PATH": "/usr/bin:/bin"})
 
     done = command("run", "--duration-s", "0.2", "--out", str(tmp_path / "r"))
     assert done.returncode == 0, done.stderr

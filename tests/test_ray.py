@@ -25,7 +25,9 @@ def cluster():
     """The address of a local Ray with 2 CPUs, shut down after the module."""
     started = not ray.is_initialized()
     if started:
-        context = ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        from uwoc_mj.api.ray_engine import init_local
+
+        context = init_local(ray, num_cpus=2, include_dashboard=False, log_to_driver=False)
     address = ray.get_runtime_context().gcs_address if not started else (
         context.address_info["gcs_address"])
     yield address

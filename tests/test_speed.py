@@ -6,7 +6,7 @@ import types
 
 import numpy as np
 import pytest
-from helpers import scenario
+from helpers import import_root, scenario
 
 from uwoc_mj import bench
 
@@ -35,16 +35,14 @@ def test_bench_times_the_threads_cpu_not_the_wall(monkeypatch):
 def _modules_after_a_run(tmp_path, scenario_name: str) -> set[str]:
     import subprocess
     import sys
-    from pathlib import Path
 
     code = ("import sys\nfrom uwoc_mj.cli import main\n"
             f"assert main(['run', '{scenario_name}', '--duration-s', '0.2', '--out', "
             f"r'{tmp_path / 'run'}']) == 0\n"
             "print('scipy:', *sorted(m for m in sys.modules if m.startswith('scipy')))")
-    root = Path(__file__).resolve().parent.parent
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=tmp_path, check=True,
-                          env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"})
+                          env={"PYTHONPATH": import_root(), "PATH": "/usr/bin:/bin"})
     return set(done.stdout.strip().splitlines()[-1].split()[1:])
 
 

@@ -5,9 +5,9 @@ import csv
 import io
 import json
 import os
-from pathlib import Path
 
 import pytest
+from helpers import import_root
 
 from uwoc_mj.cli import main
 
@@ -179,10 +179,9 @@ def test_a_sweep_of_one_controller_without_a_grid_draws_nothing_and_imports_no_m
             f"'--duration-s', '0.3', '--jobs', '1', '--out', r'{out}']) == 0\n"
             "print('heavy:', *sorted(m for m in sys.modules if m.split('.')[0] in "
             "('matplotlib', 'pandas')))")
-    root = Path(__file__).resolve().parent.parent
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=tmp_path, check=True,
-                          env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"})
+                          env={"PYTHONPATH": import_root(), "PATH": "/usr/bin:/bin"})
     assert done.stdout.strip().splitlines()[-1] == "heavy:"  # nor pandas, for the parquet
     assert (out / "summary.md").is_file() and not (out / "plots").exists()
     assert main(["plot", str(out)]) == 2

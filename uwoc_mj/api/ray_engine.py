@@ -250,14 +250,31 @@ def connect(jobs: int, address: str | None):
                              "while leaving the Ray cluster")
 
 
+def import_root() -> Path:
+    """The folder this process imports ``uwoc_mj`` from (site-packages when installed, the
+    checkout when run from one)."""
+    return Path(__file__).resolve().parents[2]
+
+
+def init_local(ray, **kwargs):
+    """``ray.init(address="local", ...)`` with its workers importing ``uwoc_mj`` from where
+    this process does. Ray puts the directory ``ray.init`` ran in first on its workers'
+    ``sys.path`` (and starts them there): run from a source checkout, a sweep of the
+    installed package would have its workers import the checkout instead, without its
+    compiled extensions. The runs' files come back as bytes (:meth:`SweepWorker.run`), so
+    the workers' own folder is never written to."""
+    with contextlib.chdir(import_root()):
+        return ray.init(address="local", **kwargs)
+
+
 def _start_local(ray, jobs: int, before: dict) -> None:
     """``ray.init`` of a local Ray with ``jobs`` CPUs, Ctrl-C and SIGTERM held; after a
     signal (or a failure) the Ray started is shut down and the signal raised."""
     where = "a local Ray"
     with _signals_held("once the local Ray has started") as held:
         try:
-            _bounded(lambda: ray.init(log_to_driver=False, address="local", num_cpus=jobs,
-                                      include_dashboard=False),
+            _bounded(lambda: init_local(ray, log_to_driver=False, num_cpus=jobs,
+                                        include_dashboard=False),
                      where, None, START_GRACE_S, lambda: _end_processes(before))
             failure = None
         except (ConnectionError, RuntimeError, ValueError) as error:
