@@ -92,7 +92,8 @@ class TrackerContract(Protocol):
 
     # Optional: what the supervisor (and the design check) use when a kind has it.
     __optional__ = ("start_from", "reacquire", "nis_dim", "uses_dark_samples",
-                    "tolerates_scintillation")
+                    "tolerates_scintillation", "supports_move", "believes_in_view",
+                    "search_radius_deg")
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per
@@ -108,6 +109,19 @@ class TrackerContract(Protocol):
     #: The strongest scintillation index (sigma_I^2) the kind was measured to hold the link
     #: at, or None where nothing was measured (the design check warns beyond it).
     tolerates_scintillation: ClassVar[float | None]
+
+    # A kind that keeps a posterior over the bearing (``belief.py``) may also say:
+    def supports_move(self, u: Any, rate_now_deg: Any) -> bool:
+        """Whether the posterior supports the controllers' move ``u`` (per axis) from the rate
+        now; the supervisor holds instead where it does not."""
+
+    def believes_in_view(self) -> bool:
+        """Whether the coasted posterior still puts the transmitter in view through a loss of
+        light; the search waits while it does."""
+
+    def search_radius_deg(self) -> float:
+        """How far from the last bearing the coasted posterior puts the transmitter: a search
+        after a loss covers that far, then parks the gimbal on the last confident bearing."""
 
 
 TRACKERS = Registry("estimator", doc="the tracker: paper (the paper's EKF and scan), "
