@@ -102,3 +102,34 @@ def build_command() -> str:
                 "it needs a C compiler and the Python headers)")
     return ("`pip install --force-reinstall --no-deps .` in uwoc-mj's source folder (it needs "
             "a C compiler and the Python headers)")
+
+
+def extension_missing(load: Callable, module: str, layout: int, what: str, source: str
+                      ) -> str | None:
+    """None if the compiled extension ``module`` (built from ``uwoc_mj/<source>``) imports by
+    ``load()`` and has this ``layout`` (its C file's argument layout); else what is wrong
+    (``what`` it computes: "the Kalman filters' compiled arithmetic") and the command that
+    fixes it."""
+    try:
+        found = load()
+    except ImportError:
+        return f"{what} ({module}, from uwoc_mj/{source}) is not built: run {build_command()}"
+    if found.layout != layout:
+        name = source.rsplit("/", 1)[-1]
+        return (f"{module} was built from another {name} (layout {found.layout}, expected "
+                f"{layout}): rebuild it: {build_command()}")
+    return None
+
+
+def extension_functions(cache: dict, load: Callable, missing: Callable, error: type,
+                        names: tuple[str, ...]) -> tuple:
+    """The extension's functions ``names`` (loaded once into ``cache``); ``error`` with
+    ``missing()``'s reason if it is not built or is stale."""
+    if "functions" not in cache:
+        problem = missing()
+        if problem is not None:
+            raise error(problem)
+        module = load()
+        cache["functions"] = tuple(getattr(module, name) for name in names)
+    return cache["functions"]
+

@@ -17,7 +17,11 @@ command, when it is not built (:func:`missing`), as the vehicle's hydrodynamics 
 
 from __future__ import annotations
 
-from uwoc_mj.resources import build_command
+from uwoc_mj.resources import (
+    build_command,  # noqa: F401 - the command its refusals name
+    extension_functions,
+    extension_missing,
+)
 
 #: The extension module built from belief.c.
 MODULE = "uwoc_mj.tracking._belief"
@@ -41,25 +45,12 @@ def _module():
 def missing() -> str | None:
     """None if the compiled grid arithmetic loads and fits this belief_native.py; else what
     is wrong and the command that fixes it."""
-    try:
-        module = _module()
-    except ImportError:
-        return (f"the belief tracker's compiled grid arithmetic ({MODULE}, from "
-                f"uwoc_mj/tracking/belief.c) is not built: run {build_command()}")
-    if module.layout != LAYOUT:
-        return (f"{MODULE} was built from another belief.c (layout {module.layout}, expected "
-                f"{LAYOUT}): rebuild it: {build_command()}")
-    return None
+    return extension_missing(_module, MODULE, LAYOUT,
+                             "the belief tracker's compiled grid arithmetic", "tracking/belief.c")
 
 
 def functions():
     """(update, moments, qpd_terms, in_view): the module's functions (belief_module.c;
     loaded once)."""
-    if "functions" not in _loaded:
-        problem = missing()
-        if problem is not None:
-            raise NativeBuildError(problem)
-        module = _module()
-        _loaded["functions"] = (module.update, module.moments, module.qpd_terms,
-                                 module.in_view)
-    return _loaded["functions"]
+    return extension_functions(_loaded, _module, missing, NativeBuildError,
+                               ("update", "moments", "qpd_terms", "in_view"))

@@ -18,7 +18,11 @@ kind a user writes in Python needs none of this.
 
 from __future__ import annotations
 
-from uwoc_mj.resources import build_command
+from uwoc_mj.resources import (
+    build_command,  # noqa: F401 - the command its refusals name
+    extension_functions,
+    extension_missing,
+)
 
 #: The extension module built from kalman.c.
 MODULE = "uwoc_mj.tracking._kalman"
@@ -45,26 +49,14 @@ def _module():
 def missing() -> str | None:
     """None if the compiled predict and update load and fit this kalman_native.py; else what
     is wrong and the command that fixes it."""
-    try:
-        module = _module()
-    except ImportError:
-        return (f"the Kalman filters' compiled arithmetic ({MODULE}, from "
-                f"uwoc_mj/tracking/kalman.c) is not built: run {build_command()}")
-    if module.layout != LAYOUT:
-        return (f"{MODULE} was built from another kalman.c (layout {module.layout}, expected "
-                f"{LAYOUT}): rebuild it: {build_command()}")
-    return None
+    return extension_missing(_module, MODULE, LAYOUT, "the Kalman filters' compiled arithmetic",
+                             "tracking/kalman.c")
 
 
 def functions():
     """(predict, update, mix): the module's functions (kalman_module.c; loaded once)."""
-    if "functions" not in _loaded:
-        problem = missing()
-        if problem is not None:
-            raise NativeBuildError(problem)
-        module = _module()
-        _loaded["functions"] = (module.predict, module.update, module.mix)
-    return _loaded["functions"]
+    return extension_functions(_loaded, _module, missing, NativeBuildError,
+                               ("predict", "update", "mix"))
 
 
 def check_kernel(kernel: str) -> str:
