@@ -54,3 +54,21 @@ def fresh_python(code, timeout=300, **env):
     environment.update(env)
     return subprocess.run([sys.executable, "-c", code], env=environment, capture_output=True,
                           text=True, timeout=timeout)
+
+
+def process_group(pgid):
+    """{pid: command line} of the live processes in process group ``pgid``."""
+    found = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as handle:
+                fields = handle.read().rsplit(")", 1)[1].split()
+            with open(f"/proc/{entry}/cmdline", "rb") as handle:
+                cmdline = handle.read().replace(b"\0", b" ").decode(errors="replace")
+        except (OSError, IndexError):
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            found[int(entry)] = cmdline
+    return found

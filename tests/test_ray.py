@@ -17,6 +17,8 @@ import pytest
 
 ray = pytest.importorskip("ray")
 
+from helpers import process_group  # noqa: E402
+
 from uwoc_mj.outputs.rundir import read_trace_csv  # noqa: E402
 
 
@@ -352,24 +354,6 @@ def test_sigterm_while_leaving_a_joined_cluster_exits_130_with_the_summary(clust
     assert _check_folders(out, 10) == (["lqr-seed0"], [])
 
 
-def _group(pgid):
-    """{pid: command line} of the live processes in process group ``pgid``."""
-    found = {}
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat") as handle:
-                fields = handle.read().rsplit(")", 1)[1].split()
-            with open(f"/proc/{entry}/cmdline", "rb") as handle:
-                cmdline = handle.read().replace(b"\0", b" ").decode(errors="replace")
-        except (OSError, IndexError):
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            found[int(entry)] = cmdline
-    return found
-
-
 @pytest.mark.parametrize("moments, signum", [
     (["start"], signal.SIGTERM),
     (["start"], signal.SIGINT),
@@ -385,9 +369,9 @@ def test_a_signal_while_a_local_ray_starts_or_stops_exits_130_leaving_nothing_ru
     try:
         rc, _, err = _finish(process)
         deadline = time.monotonic() + 1.0  # a process Ray killed just now may linger
-        while _group(process.pid) and time.monotonic() < deadline:
+        while process_group(process.pid) and time.monotonic() < deadline:
             time.sleep(0.05)
-        left = _group(process.pid)
+        left = process_group(process.pid)
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(process.pid, signal.SIGKILL)

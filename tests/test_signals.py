@@ -19,6 +19,7 @@ import sys
 import time
 
 import pytest
+from helpers import process_group
 
 from uwoc_mj.outputs.rundir import read_trace_csv
 from uwoc_mj.sim.trace import BASE_COLUMNS
@@ -38,24 +39,6 @@ def _start(args, cwd, prelude=None, buffered=False):
         f"*{args!r}]\nrunpy.run_module('uwoc_mj', run_name='__main__')"]
     return subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
-
-
-def _group(pgid):
-    """{pid: command line} of the live processes in process group ``pgid``."""
-    found = {}
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat") as handle:
-                fields = handle.read().rsplit(")", 1)[1].split()
-            with open(f"/proc/{entry}/cmdline", "rb") as handle:
-                cmdline = handle.read().replace(b"\0", b" ").decode(errors="replace")
-        except (OSError, IndexError):
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            found[int(entry)] = cmdline
-    return found
 
 
 def _wait_until(process, condition, what):
@@ -84,7 +67,7 @@ def _command(args, cwd, prelude=None, buffered=False):
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
             process.wait()
-        for pid in _group(process.pid):
+        for pid in process_group(process.pid):
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
 
@@ -102,7 +85,7 @@ def _finish(process, timeout=120):
     finally:
         killer.cancel()
     assert process.returncode != -signal.SIGKILL, f"still running after {timeout} s: {err}"
-    assert _group(process.pid) == {}, "a helper or worker outlived the command"
+    assert process_group(process.pid) == {}, "a helper or worker outlived the command"
     assert "Traceback" not in err, err
     return process.returncode, out, err
 
@@ -173,7 +156,7 @@ def test_a_signal_during_the_recording_write_keeps_the_complete_run(backend, tmp
     out = tmp_path / "run"
     with _command(["run", "--out", str(out), "--duration-s", "60", *RUN], tmp_path) as process:
         _wait_until(process, (out / "scenario.toml").exists, "the simulation began")
-        helper, = (pid for pid, cmd in _group(process.pid).items()
+        helper, = (pid for pid, cmd in process_group(process.pid).items()
                    if "uwoc_mj.outputs.recording_process" in cmd)
         os.kill(helper, signal.SIGSTOP)  # it has the model; the run's job must wait for it
         try:

@@ -238,8 +238,8 @@ class BeliefTracker(TrackerKind):
                                  "as many, less one)")
 
     reacquires_on_first_light = True
-    #: docs/zoo.md: the zoo's turbulent cases draw sigma_I^2 up to 0.3 (benchmarks/zoo.py);
-    #: on the report half's 25 it was in view less than the gimbal held still in 2.
+    #: The strongest sigma_I^2 the zoo draws (benchmarks/zoo.py); how it fares there is in
+    #: docs/zoo.md.
     tolerates_scintillation = 0.3
     #: Its response covers the field of view's edge: a dark sample is a measurement.
     uses_dark_samples = True
