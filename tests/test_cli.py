@@ -166,7 +166,7 @@ def test_bench_breakdown_times_every_part_of_the_tick_in_place():
     for name in ("channel", "estimator", "controller", "disturbance", "rest_of_tick"):
         assert parts[f"{name}_us_per_step"] > 0, name  # each wrapper was reached
     # Which part costs more is the machine's and its load's to say (the compiled filter and
-    # the tick are now within the timer's noise of bare stepping): only that each was timed.
+    # the tick are within the timer's noise of bare stepping): only that each was timed.
     assert parts["closed_loop_us_per_step"] > 0 and parts["bare_us_per_step"] > 0
     assert parts["tick_us_per_period"] > 0 and parts["steps_per_period"] == 50
 
