@@ -359,3 +359,17 @@ def test_turbulence_beyond_what_the_tracker_was_measured_to_hold_is_warned_not_r
     assert not turbulence_lines({"channel.scintillation_index": 0.3, "estimator.kind": "belief"})
     assert not turbulence_lines({"channel.scintillation_index": 0.3,
                                  "estimator.kind": "target_motion"})
+
+
+def test_a_quadrant_read_by_differences_is_not_refused_for_its_flat_sum():
+    """The shipped duplex link's quadrant detectors have a sum flat to 0.9 of the field of
+    view; the belief tracker reads their differences there (as the quadrant tracker does), so
+    the check must not call the link infeasible for the flat sum (its run holds the link
+    both ways all the time). A lens read by its sum alone is still refused."""
+    duplex = load(find_scenario("duplex"))
+    for kind in ("quadrant", "belief"):
+        result = check(duplex.with_({"estimator.kind": kind}), motion=False)
+        assert result.feasible, (kind, result.verdict_lines())
+        assert not any("flat out to" in line for line in result.verdict_lines())
+    lens = duplex.with_({"estimator.kind": "belief", "receiver.optics": "lens"})
+    assert any("flat out to" in line for line in check(lens, motion=False).verdict_lines())

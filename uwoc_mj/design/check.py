@@ -73,7 +73,7 @@ import mujoco
 import numpy as np
 
 from uwoc_mj.errors import PhysicsUnstable, UserInputError
-from uwoc_mj.optics.receivers import make_receiver
+from uwoc_mj.optics.receivers import RECEIVERS, make_receiver
 from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario, load
 from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_link
@@ -706,7 +706,10 @@ def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
 
 def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float) -> None:
     s, half_fov = ctx.s, ctx.half_fov_deg
-    if TRACKERS.of(s.estimator).reads_qpd or flat_deg <= FLAT_TOP_FRACTION * half_fov:
+    tracker = TRACKERS.of(s.estimator)
+    differences = tracker.reads_qpd or (getattr(tracker, "reads_qpd_when_present", False)
+                                        and RECEIVERS.of(s.receiver.optics).has_quadrants)
+    if differences or flat_deg <= FLAT_TOP_FRACTION * half_fov:
         return
     spot_key = "receiver.spot_diameter_m"
     has_spot = hasattr(s.receiver.optics, "spot_diameter_m")

@@ -243,6 +243,8 @@ class BeliefTracker(TrackerKind):
     tolerates_scintillation = 0.3
     #: Its response covers the field of view's edge: a dark sample is a measurement.
     uses_dark_samples = True
+    #: A quadrant detector's differences enter its likelihood beside the sum.
+    reads_qpd_when_present = True
     #: It asks the servo's command path for backlash take-up and error feedback
     #: (``receiver.gimbal.compensation = "auto"``).
     compensates_servo = True

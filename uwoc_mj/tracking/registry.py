@@ -93,7 +93,7 @@ class TrackerContract(Protocol):
     # Optional: what the supervisor (and the design check) use when a kind has it.
     __optional__ = ("start_from", "reacquire", "nis_dim", "uses_dark_samples",
                     "tolerates_scintillation", "supports_move", "believes_in_view",
-                    "search_radius_deg")
+                    "search_radius_deg", "reads_qpd_when_present")
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per
@@ -109,6 +109,9 @@ class TrackerContract(Protocol):
     #: The strongest scintillation index (sigma_I^2) the kind was measured to hold the link
     #: at, or None where nothing was measured (the design check warns beyond it).
     tolerates_scintillation: ClassVar[float | None]
+    #: Reads a quadrant detector's differences where the receiver has them (and the sum
+    #: alone where it has not), so a flat sum response does not blind it.
+    reads_qpd_when_present: ClassVar[bool]
 
     # A kind that keeps a posterior over the bearing (``belief.py``) may also say:
     def supports_move(self, u: Any, rate_now_deg: Any) -> bool:
