@@ -37,6 +37,23 @@ def test_each_end_is_one_class_built_from_its_own_gimbal_and_streams():
     assert not np.array_equal(rx.unit_noise, tx.unit_noise)  # streams of their own
 
 
+@pytest.mark.parametrize("link", [{"mode": "one_way"}, {"mode": "duplex"}])
+def test_each_end_is_told_whether_its_partner_points_with_a_gimbal(link):
+    """The receiver's tracker learns that the transmitter steers (its aligned level x1 then
+    moves as the transmitter turns: tracking/two_axis_ekf.py); a steered transmitter's
+    tracker always faces the receiver's gimbal; a fixed transmitter leaves the receiver's
+    tracker as it was."""
+    fixed = scenario(duration_s=0.5, link=link)
+    assert not EndConfig.receiver(fixed).pointing.partner_steered
+    assert EndConfig.transmitter(fixed).pointing is None
+    steered = fixed.with_(transmitter__steering="gimbal")
+    assert EndConfig.receiver(steered).pointing.partner_steered
+    assert EndConfig.transmitter(steered).pointing.partner_steered
+    loop = Run(steered.with_(receiver__axes=["pan", "tilt"])).loop
+    assert loop.receiver.pointing.context.partner_steered
+    assert loop.receiver.pointing.tracker.x.shape == (6,)  # the joint filter with x1's rate
+
+
 def test_a_one_way_link_is_the_receivers_end_facing_a_fixed_transmitter():
     loop = Run(scenario(duration_s=0.5)).loop
     assert loop.transmitter is None and loop.ends == [loop.receiver]

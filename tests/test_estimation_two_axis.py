@@ -10,9 +10,12 @@ from uwoc_mj.shapes import DEG
 from uwoc_mj.tracking.abstract import run_paper_plant
 from uwoc_mj.tracking.control import DEFAULT_GAINS, StateFeedback, make_controller
 from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG, EKFSettings, PaperEKF
+from uwoc_mj.tracking.paper_tracker import PaperTracker
+from uwoc_mj.tracking.readings import REFERENCE_X1_V
 from uwoc_mj.tracking.two_axis_ekf import (
     A_TWO_AXIS,
     B_TWO_AXIS,
+    X1_RATE_Q_V2,
     TwoAxisEKF,
     TwoAxisEKFSettings,
     scan_observability_matrix,
@@ -37,16 +40,19 @@ def _rms(a):
     return float(np.sqrt(np.mean(np.square(a))))
 
 
-def test_jacobian_matches_central_differences_of_h_in_degrees():
+@pytest.mark.parametrize("n", [5, 6])
+def test_jacobian_matches_central_differences_of_h_in_degrees(n):
     rng = np.random.default_rng(1)
     for _ in range(50):
         x = np.array([rng.uniform(1, 8), *rng.uniform(-20, 20, 1), *rng.uniform(-3, 3, 1),
-                      *rng.uniform(-20, 20, 1), *rng.uniform(-3, 3, 1)])
+                      *rng.uniform(-20, 20, 1), *rng.uniform(-3, 3, 1),
+                      *rng.uniform(-0.3, 0.3, 1)])[:n]
         u, psi, psi_prev = rng.uniform(-1, 1, 2), rng.uniform(-10, 10, 2), rng.uniform(-10, 10, 2)
         jac = two_axis_measurement_jacobian(x, u, psi, psi_prev)
-        numeric = np.empty((2, 5))
-        for j in range(5):
-            step = np.zeros(5)
+        assert jac.shape == (2, n)
+        numeric = np.empty((2, n))
+        for j in range(n):
+            step = np.zeros(n)
             step[j] = 1e-6
             numeric[:, j] = (two_axis_measurement(x + step, u, psi, psi_prev)
                              - two_axis_measurement(x - step, u, psi, psi_prev)) / 2e-6
@@ -242,27 +248,86 @@ def test_bad_inputs_name_the_matrix():
         TwoAxisEKF(STEADY_X1).step(5.0, (0.0, 0.0), 3.0)
 
 
-@pytest.mark.xfail(strict=True, reason="known limit: the filter's x1 is a slow random walk "
-                   "and both rows of its two-sample measurement share it, so a fast change of "
-                   "x1 between two samples is read as an angle")
-@pytest.mark.parametrize("engine", ["c", "numpy"])
-def test_a_far_end_slew_raising_x1_does_not_pull_the_angle_estimates(engine):
-    """A steered transmitter that starts turned away slews onto the receiver once it locks:
-    the receiver's x1 rises 0.1 V per period for 6 periods (5.9 to 6.5 V, what the trace of
-    a transmitter starting at 8 deg pan, 3 deg tilt shows right after first light). On the
-    filter's own model (cos cos, noise free), started from a first-light fit 3 deg off in
-    pan, the angle estimates should stay within the fit's error; they go 10 deg off."""
-    settings = TwoAxisEKFSettings(x0=None, p0_diag=(1.0, 100.0, 0.01, 100.0, 0.01),
-                                  q_diag=(1e-4, 1e-3, 1e-4, 1e-3, 1e-4),
-                                  r_diag=(1.6e-3, 1.6e-3))
-    ekf = TwoAxisEKF(settings, engine=engine)
+#: The case of a transmitter's gimbal starting 8 deg pan, 3 deg tilt off, as the receiver's
+#: trace shows it right after first light: x1 rises 0.1 V per period for 6 periods (5.9 to
+#: 6.5 V) while the receiver sits 3 deg pan, -1.4 deg tilt off; the first-light fit is 3 deg
+#: off in pan. The embodied loop's one-axis defaults on both axes, R the chain's noise.
+SLEW_SETTINGS = TwoAxisEKFSettings(x0=None, p0_diag=(1.0, 100.0, 0.01, 100.0, 0.01),
+                                   q_diag=(1e-4, 1e-3, 1e-4, 1e-3, 1e-4),
+                                   r_diag=(1.6e-3, 1.6e-3))
+
+
+def _far_end_slew(ekf, n_steps=40):
+    """The worst angle error (deg) of ``ekf`` over the slew above, on the filter's own model
+    (cos cos, noise free), the gate at 13.8."""
     ekf.start_from(5.89, (0.0, 0.93), 3.0)
     truth = np.array([3.0, -1.4])
     worst = 0.0
-    for k in range(40):
+    for k in range(n_steps):
         x1 = 5.89 + 0.1 * min(k, 6)
         psi = np.array(two_axis_scan(SCAN_SEQUENCE_DEG, k))
         v_d = x1 * math.cos((truth[0] + psi[0]) * DEG) * math.cos((truth[1] + psi[1]) * DEG)
         x = ekf.step(v_d, np.zeros(2), psi, 0.0, 13.8)
         worst = max(worst, float(np.max(np.abs(x[[1, 3]] - truth))))
-    assert worst < 4.0
+    return worst
+
+
+@pytest.mark.parametrize("engine", ["c", "numpy"])
+def test_a_far_end_slew_raising_x1_does_not_pull_the_angle_estimates(engine):
+    """With x1's change per period in the state (a steered partner) the ramp is x1's, and the
+    angles stay within the first-light fit's 3 deg error. The paper's random-walk x1 reads the
+    0.1 V between the two samples of each y_k as misalignment: the gate rejects twice, the
+    forced third update moves the angles to 10.8 deg off."""
+    rate = TwoAxisEKFSettings(**{**SLEW_SETTINGS.__dict__, "x1_rate_q": X1_RATE_Q_V2})
+    assert _far_end_slew(TwoAxisEKF(rate, engine=engine)) < 3.1
+    assert _far_end_slew(TwoAxisEKF(SLEW_SETTINGS, engine=engine)) > 8.0
+
+
+def test_the_x1_rate_enters_the_earlier_sample_as_eq_15_enters_the_angle():
+    """h's second row by hand: x1_{k-1} = x1 - r, the angles one period back as eq. 15 has
+    them (phi - phidot + u_{k-1} + psi_{k-1}); r's Jacobian column is (0, -cos a' cos b')."""
+    x = np.array([6.0, 2.0, 0.5, -1.0, 0.2, 0.1])
+    u, psi, psi_prev = np.array([0.3, -0.1]), np.array([4.0, -6.0]), np.array([2.0, -8.0])
+    a_prev, b_prev = (2.0 - 0.5 + 0.3 + 2.0) * DEG, (-1.0 - 0.2 - 0.1 - 8.0) * DEG
+    h = two_axis_measurement(x, u, psi, psi_prev)
+    assert h[0] == pytest.approx(6.0 * math.cos(6.0 * DEG) * math.cos(-7.0 * DEG), rel=1e-15)
+    assert h[1] == pytest.approx(5.9 * math.cos(a_prev) * math.cos(b_prev), rel=1e-15)
+    jac = two_axis_measurement_jacobian(x, u, psi, psi_prev)
+    assert jac[0, 5] == 0.0
+    assert jac[1, 5] == pytest.approx(-math.cos(a_prev) * math.cos(b_prev), rel=1e-15)
+    # Without r the same point is the paper's five-state h: x1_{k-1} = x1.
+    assert two_axis_measurement(x[:5], u, psi, psi_prev)[1] == pytest.approx(
+        6.0 * math.cos(a_prev) * math.cos(b_prev), rel=1e-15)
+
+
+@pytest.mark.parametrize("engine", ["c", "numpy"])
+def test_the_x1_rate_is_the_slope_of_a_ramp_and_scales_with_x1(engine):
+    """A noise-free ramp of 0.05 V per period at fixed angles (1, -0.5) deg: the rate state
+    settles on the slope and the angles on the truth. start_from(5.89 V) scales r's prior
+    and process variances by (5.89 / 5)^2, as it does x1's Q."""
+    rate = TwoAxisEKFSettings(**{**SLEW_SETTINGS.__dict__, "x1_rate_q": X1_RATE_Q_V2})
+    ekf = TwoAxisEKF(rate, engine=engine)
+    ekf.start_from(5.89, (0.0, 0.0), 3.0)
+    factor = (5.89 / REFERENCE_X1_V) ** 2
+    assert ekf.P[5, 5] == pytest.approx(X1_RATE_Q_V2 * factor, rel=1e-15)
+    assert ekf._kf.Q[5, 5] == pytest.approx(X1_RATE_Q_V2 * factor, rel=1e-15)
+    assert ekf._kf.Q[0, 0] == pytest.approx(1e-4 * factor, rel=1e-15)
+    truth = (1.0, -0.5)
+    for k in range(200):
+        psi = two_axis_scan(SCAN_SEQUENCE_DEG, k)
+        v_d = ((5.89 + 0.05 * k) * math.cos((truth[0] + psi[0]) * DEG)
+               * math.cos((truth[1] + psi[1]) * DEG))
+        x = ekf.step(v_d, (0.0, 0.0), psi)
+    assert x.shape == (6,)
+    assert x[5] == pytest.approx(0.05, abs=1e-3)
+    assert x[0] == pytest.approx(5.89 + 0.05 * 199, abs=0.02)
+    assert abs(x[1] - truth[0]) < 0.2 and abs(x[3] - truth[1]) < 0.2
+
+
+def test_the_paper_tracker_adds_the_x1_rate_only_with_two_axes_and_a_steered_partner():
+    assert PaperTracker(n_axes=2, partner_steered=True).x.shape == (6,)
+    assert PaperTracker(n_axes=2).x.shape == (5,)
+    assert PaperTracker(n_axes=1, partner_steered=True).x.shape == (3,)
+    tracker = PaperTracker(n_axes=2, partner_steered=True)
+    # The controllers read the same places as in the five-state layout.
+    np.testing.assert_array_equal(tracker.axis_view(np.arange(6.0), 1), [0.0, 3.0, 4.0])

@@ -156,6 +156,27 @@ def test_the_two_axis_terms_are_the_numpy_functions_bit_for_bit():
         assert list(H) == two_axis_measurement_jacobian(x, u, psi, psi_prev, scale)[0].tolist()
 
 
+def test_the_two_axis_terms_with_the_x1_rate_are_the_numpy_functions_bit_for_bit():
+    from uwoc_mj.tracking.two_axis_ekf import (
+        two_axis_measurement,
+        two_axis_measurement_jacobian,
+        two_axis_rate_terms,
+    )
+
+    rng = np.random.default_rng(16)
+    for _ in range(500):
+        x = rng.normal(0.0, [3.0, 20.0, 2.0, 20.0, 2.0, 0.2])
+        u, psi, psi_prev = (rng.normal(0.0, s, 2) for s in (0.5, 10.0, 10.0))
+        scale = float(rng.choice([math.pi / 180.0, 1.0]))
+        hx, H = two_axis_rate_terms(x.tolist(), u, psi, psi_prev, scale, True)  # noqa: N806
+        assert list(hx) == two_axis_measurement(x, u, psi, psi_prev, scale).tolist()
+        assert list(H) == two_axis_measurement_jacobian(
+            x, u, psi, psi_prev, scale).ravel().tolist()
+        hx, H = two_axis_rate_terms(x.tolist(), u, psi, psi_prev, scale, False)  # noqa: N806
+        assert list(hx) == two_axis_measurement(x, u, psi, psi_prev, scale)[:1].tolist()
+        assert list(H) == two_axis_measurement_jacobian(x, u, psi, psi_prev, scale)[0].tolist()
+
+
 @pytest.mark.parametrize("n_axes, order", [(1, 1), (1, 2), (2, 2)])
 def test_the_target_motion_terms_are_h_and_its_jacobian_bit_for_bit(n_axes, order):
     from uwoc_mj.tracking.target_motion import TargetMotionEKF
@@ -219,6 +240,21 @@ def test_the_two_axis_filter_on_the_kernel_follows_numpy():
                                   q_diag=both(SETTINGS.q_diag), r_diag=SETTINGS.r_diag)
     ours = _drive(TwoAxisEKF(settings, engine="c"), np.random.default_rng(8), 300, True)
     theirs = _drive(TwoAxisEKF(settings, engine="numpy"), np.random.default_rng(8), 300, True)
+    _same_path(ours, theirs, 1e-10)
+
+
+def test_the_two_axis_filter_with_the_x1_rate_on_the_kernel_follows_numpy():
+    """The six-state layout of a steered partner (x1's change per period appended)."""
+    from uwoc_mj.tracking.two_axis_ekf import X1_RATE_Q_V2
+
+    def both(v):
+        return (v[0], v[1], v[2], v[1], v[2])
+    settings = TwoAxisEKFSettings(x0=None, p0_diag=both(SETTINGS.p0_diag),
+                                  q_diag=both(SETTINGS.q_diag), r_diag=SETTINGS.r_diag,
+                                  x1_rate_q=X1_RATE_Q_V2)
+    ours = _drive(TwoAxisEKF(settings, engine="c"), np.random.default_rng(9), 300, True)
+    theirs = _drive(TwoAxisEKF(settings, engine="numpy"), np.random.default_rng(9), 300, True)
+    assert ours[0][0].shape == (6,)
     _same_path(ours, theirs, 1e-10)
 
 

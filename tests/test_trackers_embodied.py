@@ -94,3 +94,21 @@ def test_every_controller_runs_with_every_tracker(controller):
                              overrides={"estimator.kind": kind})
         assert np.all(np.isfinite(r.trace["phi_hat_rad"])), (kind, controller)
         json.dumps(r.metrics)  # serialisable
+
+
+def test_the_paper_two_axis_tracker_holds_a_transmitter_that_steers_onto_it():
+    """two_axis with the transmitter's gimbal starting 8 deg pan, 3 deg tilt off: as it turns
+    onto the receiver the receiver's x1 ramps, which the joint filter now estimates as x1's
+    change per period (tracking/two_axis_ekf.py). Measured over 20 s: tilt 3.0 deg RMS, pan
+    5.4, no loss, the transmitter in view throughout, the transmitter's own aim 8.0 deg; with
+    x1 a random walk alone the receiver's estimate diverged (tilt 17.8 deg, pan 14.2, in view
+    40 %) and the transmitter's aim ran to 44 deg RMS."""
+    result = uwoc_mj.simulate("two_axis", duration_s=20.0, overrides={
+        "transmitter.steering": "gimbal", "transmitter.initial_pan_deg": 8.0,
+        "transmitter.initial_tilt_deg": 3.0})
+    m = result.metrics
+    tilt = np.degrees(result.trace["tilt_rad"])
+    assert np.sqrt(np.mean(tilt ** 2)) < 5.0
+    assert m["rmse_phi_deg"] < 8.0
+    assert m["lock_losses"] == 0 and m["in_view_fraction"] == 1.0
+    assert m["uplink_rmse_pointing_deg"] < 12.0

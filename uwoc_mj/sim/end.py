@@ -84,7 +84,7 @@ class EndConfig:
         beacon = s.topology.uses_beacons
         return cls._of(s, "receiver", "", light=LightPath.of(s, beacon=beacon),
                        data_light=LightPath.of(s) if beacon else None, judges_link=True,
-                       gimbal=s.receiver.gimbal)
+                       gimbal=s.receiver.gimbal, partner_steered=s.topology.tx_steered)
 
     @classmethod
     def transmitter(cls, s: Scenario) -> EndConfig:
@@ -96,14 +96,15 @@ class EndConfig:
         return cls._of(s, "transmitter", "uplink.", light=LightPath.of(s, beacon=beacon),
                        data_light=LightPath.of(s) if beacon and t.duplex else None,
                        judges_link=t.duplex,
-                       gimbal=s.transmitter.gimbal if t.tx_steered else None)
+                       gimbal=s.transmitter.gimbal if t.tx_steered else None,
+                       partner_steered=True)
 
     @classmethod
     def _of(cls, s: Scenario, role: str, streams: str, *, light, data_light, judges_link,
-            gimbal) -> EndConfig:
+            gimbal, partner_steered: bool) -> EndConfig:
+        pointing = None if gimbal is None else PointingConfig.of(s, gimbal, partner_steered)
         return cls(role=role, streams=streams, light=light, data_light=data_light,
-                   judges_link=judges_link,
-                   pointing=None if gimbal is None else PointingConfig.of(s, gimbal),
+                   judges_link=judges_link, pointing=pointing,
                    compensates=gimbal is not None and compensates(gimbal, s.estimator),
                    in_view_sigmas=s.metrics.in_view_sigmas, period_s=s.controller.period_s,
                    scintillation_index=s.channel.scintillation_index,

@@ -206,7 +206,8 @@ class PointingConfig:
     ``controller`` configs, the ``axes`` it points, its own ``gimbal``'s servo (the encoder's
     count), the channel's turbulence (for trackers told it) and ``scenario`` (its name, for
     messages). Both ends run the scenario's tracker kind and controllers on the receiver's
-    ``axes``, each on its own servos."""
+    ``axes``, each on its own servos; ``partner_steered``: the other end points with a gimbal
+    too (``TrackerContext.partner_steered``)."""
 
     scenario: str
     estimator: Any
@@ -215,14 +216,16 @@ class PointingConfig:
     gimbal: Gimbal
     scintillation_index: float
     coherence_time_s: float
+    partner_steered: bool = False
 
     @classmethod
-    def of(cls, s: Scenario, gimbal: Gimbal) -> PointingConfig:
+    def of(cls, s: Scenario, gimbal: Gimbal, partner_steered: bool = False) -> PointingConfig:
         """Scenario ``s``'s pointing on the servos ``gimbal``."""
         return cls(scenario=s.name, estimator=s.estimator, controller=s.controller,
                    axes=s.receiver.axes, gimbal=gimbal,
                    scintillation_index=s.channel.scintillation_index,
-                   coherence_time_s=s.channel.coherence_time_s)
+                   coherence_time_s=s.channel.coherence_time_s,
+                   partner_steered=partner_steered)
 
     @property
     def period_s(self) -> float:
@@ -241,7 +244,8 @@ def tracker_context(p: PointingConfig, channel: Channel, rate_limit_deg: float
         response_slope=slope, qpd_response=qpd[0], qpd_response_slope=qpd[1],
         scintillation_index=p.scintillation_index,
         coherence_time_s=p.coherence_time_s,
-        encoder_step_deg=math.degrees(encoder_count_rad(p.gimbal)))
+        encoder_step_deg=math.degrees(encoder_count_rad(p.gimbal)),
+        partner_steered=p.partner_steered)
 
 
 def build_pointing(p: PointingConfig, channel: Channel, rate_limit_deg: float) -> Pointing:

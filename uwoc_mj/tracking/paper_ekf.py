@@ -129,18 +129,21 @@ class TwoSampleEKF:
     hold it to 1e-12); None is :data:`DEFAULT_ENGINE`. ``terms(x, u_prev, psi, psi_prev,
     scale, both)``, if given, is h and its Jacobian in Python floats for the kernel: (h's
     rows, the Jacobian's rows flattened), both rows if ``both`` else the first; x is a list
-    of floats. Without it the kernel calls ``h`` and ``jacobian``.
+    of floats. Without it the kernel calls ``h`` and ``jacobian``. ``gain_indices``: the
+    states in volts (x1, and x1's rate where the layout has one) whose P0 and Q_EKF entries,
+    given for a 5 V link, scale with (x1_0 / REFERENCE_X1_V)^2 once x1_0 is known.
     """
 
     def __init__(self, *, F: np.ndarray, B: np.ndarray, x0, p0_diag, q_diag, r_diag,  # noqa: N803
                  h, jacobian, angle_unit: str, engine: str | None = None,
-                 terms=None) -> None:
+                 terms=None, gain_indices: tuple[int, ...] = (0,)) -> None:
         if angle_unit not in ANGLE_SCALE:
             raise ValueError(
                 f"angle_unit must be one of {sorted(ANGLE_SCALE)}, got {angle_unit!r}")
         n, m = B.shape
         self.scale = ANGLE_SCALE[angle_unit]
         self._h, self._jacobian = h, jacobian
+        self._gain_indices = tuple(gain_indices)
         self._x1_from_first_sample = x0 is None
         if x0 is None:
             x0 = (REFERENCE_X1_V,) + (0.0,) * (n - 1)
@@ -209,10 +212,12 @@ class TwoSampleEKF:
         x = self._x0.copy()
         P = self._p0.copy()  # noqa: N806
         x[0] = x1
-        P[0, 0] = (0.1 * x1) ** 2
         factor = (x1 / REFERENCE_X1_V) ** 2
         kf.Q = self._q0.copy()
-        kf.Q[0, 0] = self._q0[0, 0] * factor
+        for i in self._gain_indices:
+            P[i, i] = self._p0[i, i] * factor
+            kf.Q[i, i] = self._q0[i, i] * factor
+        P[0, 0] = (0.1 * x1) ** 2
         unit = DEG / self.scale  # degrees in the filter's angle unit
         for a, phi in enumerate(phi_deg):
             i = 1 + 2 * a
@@ -234,8 +239,9 @@ class TwoSampleEKF:
         x1 = max(float(v_d), 1e-12) / max(response, 0.1)
         factor = (x1 / REFERENCE_X1_V) ** 2
         kf.x[0] = x1
-        kf.P[0, 0] = self._p0[0, 0] * factor
-        kf.Q[0, 0] = self._q0[0, 0] * factor
+        for i in self._gain_indices:
+            kf.P[i, i] = self._p0[i, i] * factor
+            kf.Q[i, i] = self._q0[i, i] * factor
         self._x1_unknown = False
 
     def coast(self, u_prev) -> np.ndarray:

@@ -20,7 +20,9 @@ noisier, with 1e-6 on x1 the filter mistakes x1's change for misalignment and lo
 transmitter; docs/scenarios.md); P0 = diag(1, 100, 0.01): x1 known to ~1 V, phi not at all,
 the gimbal starts at rest; x0 unset: the receiver believes it is aligned and takes x1 from
 its first sample (the x1 entries of P0 and Q_EKF above are for a 5 V link and scale with
-x1_0^2: ``readings.REFERENCE_X1_V``).
+x1_0^2: ``readings.REFERENCE_X1_V``). Two axes with a steered partner
+(``TrackerContext.partner_steered``): the joint filter also estimates x1's change per period
+(``two_axis_ekf.X1_RATE_Q_V2``: the partner turning onto this end ramps x1).
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ from uwoc_mj.tracking.registry import (
 )
 from uwoc_mj.tracking.two_axis_ekf import (
     QUARTER_PERIOD_STEPS,
+    X1_RATE_Q_V2,
     TwoAxisEKF,
     TwoAxisEKFSettings,
     two_axis_scan,
@@ -84,7 +87,8 @@ class PaperTracker(TrackerKind):
 
     def __init__(self, settings: EKFSettings | None = None, n_axes: int = 1,
                  gate: float = 0.0, scan_sequence=SCAN_SEQUENCE_DEG, *,
-                 fading: str = "ignored", scintillation_index: float = 0.0) -> None:
+                 fading: str = "ignored", scintillation_index: float = 0.0,
+                 partner_steered: bool = False) -> None:
         settings = DEFAULT_PAPER_SETTINGS if settings is None else settings
         self.n_axes, self.gate = n_axes, float(gate)
         self.scan_sequence = tuple(scan_sequence)
@@ -99,7 +103,8 @@ class PaperTracker(TrackerKind):
             self.ekf = TwoAxisEKF(TwoAxisEKFSettings(
                 x0=both(settings.x0), p0_diag=both(settings.p0_diag),
                 q_diag=both(settings.q_diag), r_diag=settings.r_diag,
-                angle_unit=settings.angle_unit))
+                angle_unit=settings.angle_unit,
+                x1_rate_q=X1_RATE_Q_V2 if partner_steered else None))
 
     @classmethod
     def from_config(cls, config: Config, context: TrackerContext) -> PaperTracker:
@@ -107,7 +112,8 @@ class PaperTracker(TrackerKind):
                                r_diag=config.r_diag, angle_unit="deg"),
                    n_axes=context.n_axes, gate=config.innovation_gate,
                    scan_sequence=config.scan_deg, fading=config.fading,
-                   scintillation_index=context.scintillation_index)
+                   scintillation_index=context.scintillation_index,
+                   partner_steered=context.partner_steered)
 
     @classmethod
     def start_scan_deg(cls, config: Config, n_axes: int) -> tuple[float, float | None]:

@@ -206,6 +206,10 @@ class TrackerContext:
     scan_reach_deg: float = 20.0
     #: One count of the gimbal's encoder (deg; 0: exact): the encoder's rate is in counts.
     encoder_step_deg: float = 0.0
+    #: The other end points its beam (or beacon) with a gimbal of its own, so the level this
+    #: end receives aligned (x1) changes whenever it turns: a steered transmitter seen from
+    #: the receiver, and the receiver seen from a steered transmitter.
+    partner_steered: bool = False
 
 
 class TrackerKind:

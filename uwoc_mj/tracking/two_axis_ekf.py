@@ -36,7 +36,31 @@ phase, the pan and tilt columns coincide wherever phi_p = phi_t, giving rank 3 a
 (only phi_p + phi_t and its rate can be seen) and a condition number of 2.1e5 at (0.5, -0.3)
 deg. A half-period shift (psi_t = -psi_p) is just as degenerate, since it is symmetric in
 (phi_p, -phi_t). In the closed loop above, an in-phase scan loses the link: phi runs off by
-hundreds of degrees (20-seed mean of the worst-axis RMS: 492 deg)."""
+hundreds of degrees (20-seed mean of the worst-axis RMS: 492 deg).
+
+A steered partner (:data:`X1_RATE_Q_V2`): x1 is the aligned level, C_p I_theta(theta) e^{-cd} / d^2,
+and I_theta is the partner's beam (or beacon) at the angle theta its pointing makes with the
+line to this end. A partner that points with a gimbal of its own changes theta by degrees
+within a few periods whenever it turns onto this end (at first light, after a loss), and x1
+then ramps: the transmitter's gimbal starting 8 deg pan, 3 deg tilt off raises the receiver's
+x1 from 5.9 to 6.5 V in 0.1-0.14 V steps per period, where x1's random walk (Q = 1e-4 V^2)
+allows 0.01 V. Both samples of y_k share x1_k, so the random walk reads the ramp's 0.1 V
+between them as misalignment, the innovation gate rejects twice and the third, forced update
+moves the angles by 9 deg in one step (the two ends then feed each other's divergence). With
+a steered partner the state gets a sixth entry, x1's change per period r:
+
+    x1_k = x1_{k-1} + r_{k-1},   r_k = r_{k-1} + w_r,   Var w_r = :data:`X1_RATE_Q_V2`,
+
+and the second row of h takes x1_{k-1} = x1_k - r_k (eq. 15's treatment of the angle, applied
+to x1). A ramp is then a constant of the model, not noise: the partner slewing at a steady rate
+changes theta at a steady rate, and over the few periods of a turn x1 moves nearly linearly.
+Why a rate rather than more noise on x1: a ramp is one number the scan separates from the
+angles (over a scan period the triangle waves are orthogonal to a ramp), while a random walk
+loose enough to follow 0.1 V per period (Q_x1 = 1e-2) leaves x1 free to absorb the scan's own
+0.09 V modulation, so the angles are barely observable (measured: 14.75 deg tilt RMS over 10 s
+of the steered case against 3.4 deg with the rate). With a fixed partner the layout stays the
+paper's five states: nothing turns the partner's beam but its hull, which the random walk
+already covers."""
 
 from __future__ import annotations
 
@@ -65,6 +89,25 @@ A_TWO_AXIS[1:3, 1:3] = A_PAPER[1:, 1:]
 A_TWO_AXIS[3:5, 3:5] = A_PAPER[1:, 1:]
 B_TWO_AXIS = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
 
+#: With x1's change per period r appended (a steered partner): x1 += r, r a random walk.
+A_X1_RATE = np.zeros((6, 6))
+A_X1_RATE[:5, :5] = A_TWO_AXIS
+A_X1_RATE[0, 5] = A_X1_RATE[5, 5] = 1.0
+B_X1_RATE = np.vstack([B_TWO_AXIS, np.zeros((1, 2))])
+
+#: Process variance of x1's change per period r when the partner is steered, (V/period)^2 per
+#: period for a 5 V link (scaled with x1_0^2 as Q_EKF's x1 entry is:
+#: ``readings.REFERENCE_X1_V``); also r's prior variance. From the trace of a transmitter's
+#: gimbal turning onto the receiver (``tests/test_estimation_two_axis.py``): x1 goes from a
+#: standstill to 0.1-0.14 V per period at 5.9 V within two periods, i.e. r changes by about
+#: 0.1 x 5 / 5.9 = 0.085 V per period in a 5 V link's terms over two periods, a variance of
+#: 0.085^2 / 2 = 3.6e-3 per period. Hand check of that ramp: the beacon (Lambertian,
+#: 20 deg half-power angle) has order m = -ln 2 / ln cos 20 deg = 11.2, and
+#: d ln I / d theta = -m tan theta; at theta = 4 deg, turning 2 deg per period (the trace's
+#: slew), that is 11.2 tan(4 deg) 2 pi / 180 = 2.7 % of x1 per period, 0.16 V at 5.9 V. The
+#: closed loop is not sensitive to the value within 3e-4-1e-2 (docs/trackers.md).
+X1_RATE_Q_V2 = 3e-3
+
 
 def two_axis_scan(
     sequence: Sequence[float], k: int, phase_steps: int = QUARTER_PERIOD_STEPS
@@ -88,7 +131,7 @@ def two_axis_scan(
 def _angles(x: np.ndarray, u_prev: np.ndarray, psi: np.ndarray, psi_prev: np.ndarray,
             scale: float) -> tuple[float, float, float, float]:
     """Pan and tilt misalignments now and one period ago (eq. 15 per axis), in radians."""
-    _, pp, rp, pt, rt = x
+    pp, rp, pt, rt = x[1:5]
     return (
         (pp + psi[0]) * scale,
         (pt + psi[1]) * scale,
@@ -105,13 +148,15 @@ def two_axis_measurement(
 
     ``u_prev``, ``psi``, ``psi_prev`` are [pan, tilt] pairs; angles in units of ``scale``
     radians. The second row rewrites x_{k-1} per axis as phi - phidot + u_{k-1} (eq. 11
-    inverted, as eq. 15 does).
+    inverted, as eq. 15 does), and with a sixth entry r (x1's change per period) x1_{k-1} as
+    x1 - r.
     """
     a_now, b_now, a_prev, b_prev = _angles(x, u_prev, psi, psi_prev, scale)
     x1 = x[0]
+    x1_prev = x1 - x[5] if len(x) == 6 else x1
     return np.array([
         x1 * math.cos(a_now) * math.cos(b_now),
-        x1 * math.cos(a_prev) * math.cos(b_prev),
+        x1_prev * math.cos(a_prev) * math.cos(b_prev),
     ])
 
 
@@ -119,17 +164,24 @@ def two_axis_measurement_jacobian(
     x: np.ndarray, u_prev: np.ndarray, psi: np.ndarray, psi_prev: np.ndarray,
     scale: float = ANGLE_SCALE["deg"],
 ) -> np.ndarray:
-    """The 2 x 5 Jacobian of :func:`two_axis_measurement` (eqs. 16-17 per axis, with pi/180)."""
+    """The 2 x 5 Jacobian of :func:`two_axis_measurement` (eqs. 16-17 per axis, with pi/180);
+    2 x 6 with x1's change per period r as a sixth state (its column: 0, -cos a' cos b')."""
     a_now, b_now, a_prev, b_prev = _angles(x, u_prev, psi, psi_prev, scale)
     x1 = x[0]
+    rate = len(x) == 6
+    x1_prev = x1 - x[5] if rate else x1
     ca, sa, cb, sb = math.cos(a_now), math.sin(a_now), math.cos(b_now), math.sin(b_now)
     cap, sap, cbp, sbp = math.cos(a_prev), math.sin(a_prev), math.cos(b_prev), math.sin(b_prev)
-    d_pan_prev = -x1 * sap * cbp * scale
-    d_tilt_prev = -x1 * cap * sbp * scale
-    return np.array([
+    d_pan_prev = -x1_prev * sap * cbp * scale
+    d_tilt_prev = -x1_prev * cap * sbp * scale
+    rows = [
         [ca * cb, -x1 * sa * cb * scale, 0.0, -x1 * ca * sb * scale, 0.0],
         [cap * cbp, d_pan_prev, -d_pan_prev, d_tilt_prev, -d_tilt_prev],
-    ])
+    ]
+    if rate:
+        rows[0].append(0.0)
+        rows[1].append(-cap * cbp)
+    return np.array(rows)
 
 
 def two_axis_terms(x: list[float], u_prev, psi, psi_prev, scale: float,
@@ -153,6 +205,30 @@ def two_axis_terms(x: list[float], u_prev, psi, psi_prev, scale: float,
     d_tilt_prev = -x1 * cap * sbp * scale
     return (h_now, x1 * cap * cbp), first + (cap * cbp, d_pan_prev, -d_pan_prev, d_tilt_prev,
                                               -d_tilt_prev)
+
+
+def two_axis_rate_terms(x: list[float], u_prev, psi, psi_prev, scale: float,
+                        both: bool) -> tuple[tuple, tuple]:
+    """:func:`two_axis_terms` for the six-state layout [x1, phi_p, phidot_p, phi_t, phidot_t,
+    r] (a steered partner): the second row's x1 is x1 - r, and r's column is (0, -cos a'
+    cos b'). The same operations as :func:`two_axis_measurement` with six states."""
+    x1, pp, rp, pt, rt, r = x
+    a_now, b_now = (pp + psi[0]) * scale, (pt + psi[1]) * scale
+    ca, sa, cb, sb = math.cos(a_now), math.sin(a_now), math.cos(b_now), math.sin(b_now)
+    first = (ca * cb, -x1 * sa * cb * scale, 0.0, -x1 * ca * sb * scale, 0.0, 0.0)
+    h_now = x1 * ca * cb
+    if not both:
+        return (h_now,), first
+    x1_prev = x1 - r
+    a_prev = (pp - rp + u_prev[0] + psi_prev[0]) * scale
+    b_prev = (pt - rt + u_prev[1] + psi_prev[1]) * scale
+    cap, sap = math.cos(a_prev), math.sin(a_prev)
+    cbp, sbp = math.cos(b_prev), math.sin(b_prev)
+    d_pan_prev = -x1_prev * sap * cbp * scale
+    d_tilt_prev = -x1_prev * cap * sbp * scale
+    c_prev = cap * cbp
+    return (h_now, x1_prev * cap * cbp), first + (c_prev, d_pan_prev, -d_pan_prev, d_tilt_prev,
+                                                -d_tilt_prev, -c_prev)
 
 
 def _first_row_jacobian(x: np.ndarray, psi: np.ndarray, scale: float) -> np.ndarray:
@@ -197,6 +273,11 @@ class TwoAxisEKFSettings:
     q_diag: tuple[float, float, float, float, float]
     r_diag: tuple[float, float]
     angle_unit: str = "deg"
+    #: None: x1 a random walk (the paper's five states). A variance (V/period)^2 per period
+    #: for a 5 V link: x1's change per period r is a sixth state, a random walk of this
+    #: variance, with this prior variance and 0 as its prior (a steered partner:
+    #: :data:`X1_RATE_Q_V2`); scaled with x1_0^2 as the x1 entries are.
+    x1_rate_q: float | None = None
 
 
 class TwoAxisEKF(TwoSampleEKF):
@@ -206,14 +287,27 @@ class TwoAxisEKF(TwoSampleEKF):
     18-20 with :func:`two_axis_measurement` and its Jacobian. Only configuration: the
     mechanics (first step with one sample, coasting, Joseph-form P) are
     :class:`~uwoc_mj.tracking.paper_ekf.TwoSampleEKF`'s. ``u_prev`` and ``psi_deg`` are (pan, tilt).
+    With ``settings.x1_rate_q`` the state is [x1, phi_p, phidot_p, phi_t, phidot_t, r]
+    (:data:`A_X1_RATE`, :func:`two_axis_rate_terms`); the first five entries keep their
+    places, so the controllers and the trace read it as they read the five.
     """
 
     def __init__(self, settings: TwoAxisEKFSettings, engine: str | None = None) -> None:
         self.settings = settings
-        super().__init__(F=A_TWO_AXIS, B=B_TWO_AXIS, x0=settings.x0,
-                         p0_diag=settings.p0_diag, q_diag=settings.q_diag,
+        q_rate = settings.x1_rate_q
+        F, B, terms = A_TWO_AXIS, B_TWO_AXIS, _terms  # noqa: N806
+        x0, p0, q = settings.x0, settings.p0_diag, settings.q_diag
+        gain_indices = (0,)
+        if q_rate is not None:
+            F, B, terms = A_X1_RATE, B_X1_RATE, _rate_terms  # noqa: N806
+            x0 = None if x0 is None else tuple(as_matrix("estimator.x0", x0, (5,))) + (0.0,)
+            p0 = tuple(as_matrix("estimator.p0_diag", p0, (5,))) + (q_rate,)
+            q = tuple(as_matrix("estimator.q_diag", q, (5,))) + (q_rate,)
+            gain_indices = (0, 5)
+        super().__init__(F=F, B=B, x0=x0, p0_diag=p0, q_diag=q,
                          r_diag=settings.r_diag, h=_measurement, jacobian=_jacobian,
-                         angle_unit=settings.angle_unit, engine=engine, terms=_terms)
+                         angle_unit=settings.angle_unit, engine=engine, terms=terms,
+                         gain_indices=gain_indices)
 
 
 def _as_pair(name: str, value) -> np.ndarray:
@@ -231,8 +325,17 @@ def _jacobian(x, u_prev, psi, psi_prev, scale):
                                          _as_pair("psi_deg", psi_prev), scale)
 
 
-def _terms(x, u_prev, psi, psi_prev, scale, both):
+def _check_pairs(u_prev, psi, psi_prev, both) -> None:
     if len(psi) != 2 or (both and (len(u_prev) != 2 or len(psi_prev) != 2)):
         _as_pair("psi_deg", psi)  # the numpy functions' error for a wrong shape
         _as_pair("u_prev", u_prev)
+
+
+def _terms(x, u_prev, psi, psi_prev, scale, both):
+    _check_pairs(u_prev, psi, psi_prev, both)
     return two_axis_terms(x, u_prev, psi, psi_prev, scale, both)
+
+
+def _rate_terms(x, u_prev, psi, psi_prev, scale, both):
+    _check_pairs(u_prev, psi, psi_prev, both)
+    return two_axis_rate_terms(x, u_prev, psi, psi_prev, scale, both)
