@@ -57,10 +57,10 @@ changes theta at a steady rate, and over the few periods of a turn x1 moves near
 Why a rate rather than more noise on x1: a ramp is one number the scan separates from the
 angles (over a scan period the triangle waves are orthogonal to a ramp), while a random walk
 loose enough to follow 0.1 V per period (Q_x1 = 1e-2) leaves x1 free to absorb the scan's own
-0.09 V modulation, so the angles are barely observable (measured: 14.75 deg tilt RMS over 10 s
-of the steered case against 3.4 deg with the rate). With a fixed partner the layout stays the
-paper's five states: nothing turns the partner's beam but its hull, which the random walk
-already covers."""
+0.09 V modulation, so the angles are barely observable (measured on that steered case, 60 s:
+tilt 20.9 deg RMS, pan 14.9, against 3.3 and 5.1 deg with the rate; docs/trackers.md). With a
+fixed partner the layout stays the paper's five states: nothing turns the partner's beam but
+its hull, which the random walk already covers."""
 
 from __future__ import annotations
 
@@ -105,7 +105,7 @@ B_X1_RATE = np.vstack([B_TWO_AXIS, np.zeros((1, 2))])
 #: 20 deg half-power angle) has order m = -ln 2 / ln cos 20 deg = 11.2, and
 #: d ln I / d theta = -m tan theta; at theta = 4 deg, turning 2 deg per period (the trace's
 #: slew), that is 11.2 tan(4 deg) 2 pi / 180 = 2.7 % of x1 per period, 0.16 V at 5.9 V. The
-#: closed loop is not sensitive to the value within 3e-4-1e-2 (docs/trackers.md).
+#: closed loop changes little between 3e-4 and 3e-3 (docs/trackers.md).
 X1_RATE_Q_V2 = 3e-3
 
 
