@@ -52,12 +52,13 @@ a steered partner the state gets a sixth entry, x1's change per period r:
     x1_k = x1_{k-1} + r_{k-1},   r_k = r_{k-1} + w_r,   Var w_r = :data:`X1_RATE_Q_V2`,
 
 and the second row of h takes x1_{k-1} = x1_k - r_k (eq. 15's treatment of the angle, applied
-to x1). A ramp is then a constant of the model, not noise: the partner slewing at a steady rate
-changes theta at a steady rate, and over the few periods of a turn x1 moves nearly linearly.
-Why a rate rather than more noise on x1: a ramp is one number the scan separates from the
-angles (over a scan period the triangle waves are orthogonal to a ramp), while a random walk
-loose enough to follow 0.1 V per period (Q_x1 = 1e-2) leaves x1 free to absorb the scan's own
-0.09 V modulation, so the angles are barely observable (measured on that steered case, 60 s:
+to x1, neglecting r's own step as eq. 15 neglects x3's). A ramp is then a constant of the
+model, not noise: the partner slewing at a steady rate changes theta at a steady rate, and over
+the few periods of a turn x1 moves nearly linearly. Why a rate rather than more noise on x1:
+the rate lets x1 follow a ramp while each period's x1 stays within the random walk's 0.01 V of
+the extrapolated one, whereas a random walk loose enough to follow 0.1 V per period (Q_x1 =
+1e-2) leaves x1 free to absorb the scan's own 0.09 V modulation, so the angles are barely
+observable (measured on that steered case, 60 s:
 tilt 20.9 deg RMS, pan 14.9, against 3.3 and 5.1 deg with the rate; docs/trackers.md). With a
 fixed partner the layout stays the paper's five states: nothing turns the partner's beam but
 its hull, which the random walk already covers."""
@@ -325,17 +326,15 @@ def _jacobian(x, u_prev, psi, psi_prev, scale):
                                          _as_pair("psi_deg", psi_prev), scale)
 
 
-def _check_pairs(u_prev, psi, psi_prev, both) -> None:
+def _terms(x, u_prev, psi, psi_prev, scale, both):
     if len(psi) != 2 or (both and (len(u_prev) != 2 or len(psi_prev) != 2)):
         _as_pair("psi_deg", psi)  # the numpy functions' error for a wrong shape
         _as_pair("u_prev", u_prev)
-
-
-def _terms(x, u_prev, psi, psi_prev, scale, both):
-    _check_pairs(u_prev, psi, psi_prev, both)
     return two_axis_terms(x, u_prev, psi, psi_prev, scale, both)
 
 
 def _rate_terms(x, u_prev, psi, psi_prev, scale, both):
-    _check_pairs(u_prev, psi, psi_prev, both)
+    if len(psi) != 2 or (both and (len(u_prev) != 2 or len(psi_prev) != 2)):
+        _as_pair("psi_deg", psi)
+        _as_pair("u_prev", u_prev)
     return two_axis_rate_terms(x, u_prev, psi, psi_prev, scale, both)
