@@ -60,10 +60,12 @@ scenario's own tracker and controller on the same episode.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 from gymnasium import spaces
 
@@ -71,10 +73,10 @@ from uwoc_mj.api.library import ScenarioSource, load_scenario
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.optics.receivers import RECEIVERS
 from uwoc_mj.runner import Run
-from uwoc_mj.scenario import Scenario, with_dotted
+from uwoc_mj.scenario import Receiver, Scenario, Transmitter, with_dotted
 from uwoc_mj.shapes import DEG
-from uwoc_mj.sim.loop import ClosedLoop, installed_callback
-from uwoc_mj.sim.mujoco_log import capturing
+from uwoc_mj.sim.loop import ClosedLoop
+from uwoc_mj.sim.mujoco_log import WarningLog
 from uwoc_mj.sim.trace import COLUMN, LINK_STATES
 from uwoc_mj.sim.world import World
 
@@ -100,17 +102,6 @@ def link_reward(columns, rate_limit_rad_s: float, effort_weight: float):
     effort = ((np.asarray(columns["gimbal_rate_cmd_rad_s"]) / rate_limit_rad_s) ** 2
               + (np.asarray(columns["tilt_rate_cmd_rad_s"]) / rate_limit_rad_s) ** 2)
     return power - effort_weight * effort
-
-
-_LOSS, _LOS = COLUMN["pointing_loss_db"], COLUMN["los"]
-_RATE, _TILT_RATE = COLUMN["gimbal_rate_cmd_rad_s"], COLUMN["tilt_rate_cmd_rad_s"]
-
-
-def _row_reward(row: np.ndarray, rate_limit_rad_s: float, effort_weight: float) -> float:
-    """:func:`link_reward` of one trace row, in floats."""
-    power = 10.0 ** (-row[_LOSS] / 10.0) if row[_LOS] > 0.5 else 0.0
-    pan, tilt = row[_RATE] / rate_limit_rad_s, row[_TILT_RATE] / rate_limit_rad_s
-    return float(power - effort_weight * (pan * pan + tilt * tilt))
 
 
 class _Action:
@@ -179,6 +170,32 @@ class AlignEnv(gym.Env):
         self._clipped = False
         self._refused = ""
         self._ended = False
+        self._columns(ids)
+
+    def _columns(self, ids) -> None:
+        """Where a step reads what it returns, resolved once: trace columns (observation's,
+        info's, reward's) and MjData indices (scan stage, gimbal rates)."""
+        self._model, self._data = self.world.model, self.world.data
+        self._qpos, self._qvel = self._data.qpos, self._data.qvel
+        self._plain_steps = self.world.steps_per_period - 1
+        self._action_shape = (self.n_axes,)
+        two = self.n_axes == 2
+        head = ["v_d"] + (["qpd_pan", "qpd_tilt"] if self.quadrant else [])
+        tail = ["gimbal_rate_cmd_rad_s"] + (["tilt_rate_cmd_rad_s"] if two else [])
+        if self.observe_estimate:
+            tail += ["x1_hat", "phi_hat_rad"] + (["tilt_hat_rad"] if two else [])
+            tail += ["phi_rate_hat_rad_s"] + (["tilt_rate_hat_rad_s"] if two else [])
+        if self.privileged == "observation":
+            tail += [c for _, c in _TRUTH]
+        self._head = len(head)
+        self._observation_columns = _column_index(head + tail)
+        self._gimbal_index = ((ids.scan_pan_qpos, ids.scan_tilt_qpos, ids.pan_dof, ids.tilt_dof)
+                              if two else (ids.scan_pan_qpos, ids.pan_dof))
+        self._info_columns = _column_index(
+            ["t_s", "pointing_loss_db", "received_power_w", "in_view", "link_up", "link_state",
+             "saturated"] + ([c for _, c in _TRUTH] if self.privileged else []))
+        self._reward_columns = _column_index(["pointing_loss_db", "los",
+                                              "gimbal_rate_cmd_rad_s", "tilt_rate_cmd_rad_s"])
 
     def _names(self) -> list[str]:
         axes = self.scenario.receiver.axes
@@ -196,21 +213,29 @@ class AlignEnv(gym.Env):
     # ---- episode ------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        self._start(seed, options)
+        return self._observation(), self._info()
+
+    def _start(self, seed: int | None, options: dict | None) -> None:
+        """A new episode, up to its tick 0 (the first measurement and estimate)."""
         if seed is not None:
             self.episode_seed = loop_seed(int(seed))
         elif self._loop is not None:  # a new episode of the same scenario: a new draw
             self.episode_seed = int(self.np_random.integers(0, 2**32 - 1))
         self.scenario = self._episode_scenario(options)
+        # place() leaves the episode's scenario on the world, so Run reuses it as it is.
         loop = Run(self.scenario, world=self.world.place(self.scenario),
                    seed=self.episode_seed).loop
         self._action = loop.action = _Action(self.n_axes)  # the agent searches, if it wants to
         self._loop = loop
+        self._end = loop.receiver
+        self._tick_callback = loop.tick_callback
+        self._to_deg_per_period = loop.period_s / DEG
         loop.begin()
         self._clipped = False
         self._refused = ""
         self._ended = False
         self._step_physics(0)  # tick 0: the first measurement and estimate
-        return self._observation(), self._info()
 
     def _episode_scenario(self, options: dict | None) -> Scenario:
         """The base scenario with this episode's start: drawn, or as ``options`` set it."""
@@ -223,15 +248,26 @@ class AlignEnv(gym.Env):
         offset = rng.uniform(-1.0, 1.0, 3) * self.placement_noise_m
         error = _option(options, "start_error_deg", self.n_axes, error)
         offset = _option(options, "tx_offset_m", 3, offset)
-        values = {"transmitter.position_m": [float(p + o) for p, o in
-                                             zip(base.transmitter.position_m, offset, strict=True)],
-                  "receiver.initial_pan_deg": float(base.receiver.initial_pan_deg + error[0])}
+        position = [float(p + o) for p, o in zip(base.transmitter.position_m, offset,
+                                                 strict=True)]
+        pan = float(base.receiver.initial_pan_deg + error[0])
+        tilt = (float(base.receiver.initial_tilt_deg + error[1]) if self.n_axes == 2
+                else base.receiver.initial_tilt_deg)
+        started = _started(base, position, pan, tilt)
+        if started is not None:
+            return started
+        values = {"transmitter.position_m": position, "receiver.initial_pan_deg": pan}
         if self.n_axes == 2:
-            values["receiver.initial_tilt_deg"] = float(base.receiver.initial_tilt_deg
-                                                        + error[1])
+            values["receiver.initial_tilt_deg"] = tilt
         return with_dotted(base, values, where="AlignEnv.reset (the episode's start)")
 
     def step(self, action):
+        reward, truncated = self._advance(action, 3)
+        return self._observation(), reward, False, truncated, self._info()
+
+    def _advance(self, action, stacklevel: int) -> tuple[float, bool]:
+        """The step without its observation and info: (reward, truncated). ``stacklevel``
+        places a refused action's warning at the caller's caller."""
         loop = self._loop
         if loop is None:
             raise RuntimeError("call reset() before step()")
@@ -246,32 +282,40 @@ class AlignEnv(gym.Env):
                 raise
             self._refused = str(error)
             warnings.warn(f"AlignEnv: {error}; the rate command in force is kept for this "
-                          "period (info['action_refused'])", UserWarning, stacklevel=2)
+                          "period (info['action_refused'])", UserWarning, stacklevel=stacklevel)
             self._clipped = False
         else:
             self._refused = ""
             limit = self.rate_limit
             a = [min(limit, max(-limit, rate)) for rate in wanted]
             self._clipped = a != wanted
-            to_deg_per_period = loop.period_s / DEG
+            to_deg_per_period = self._to_deg_per_period
             self._action.target_deg = [rate * to_deg_per_period for rate in a]
         # u for the next tick is what the hook answered at this one: ask again now that the
         # action is known (the loop rewrites this tick's u in its trace row).
         loop.revise_command(self._action(loop))
-        self._step_physics(self.world.steps_per_period - 1)
-        truncated = loop.trace.rows >= loop.n_ticks
+        self._step_physics(self._plain_steps)
+        trace = loop.trace
+        truncated = trace.rows >= loop.n_ticks
         self._ended = truncated
-        reward = _row_reward(self._row(), self.rate_limit, self.effort_weight)
-        return self._observation(), reward, False, truncated, self._info()
+        # The reward of the row the step ends on (link_reward's, in floats).
+        loss, los, pan, tilt = trace.data[trace.rows - 1].take(self._reward_columns).tolist()
+        power = 10.0 ** (-loss / 10.0) if los > 0.5 else 0.0
+        pan, tilt = pan / self.rate_limit, tilt / self.rate_limit
+        return power - self.effort_weight * (pan * pan + tilt * tilt), truncated
 
     def _checked_action(self, action) -> list[float]:
         """The action as n_axes finite floats (times the action scale: rad/s); anything else
         is refused before the episode is touched (it stays usable)."""
-        try:
-            a = np.asarray(action, dtype=np.float64).ravel().tolist()
-        except (TypeError, ValueError):
-            a = None
-        if a is None or len(a) != self.n_axes or not all(math.isfinite(v) for v in a):
+        if type(action) is np.ndarray and action.shape == self._action_shape and \
+                action.dtype == np.float64:  # the common case, without a conversion
+            a = action.tolist()
+        else:
+            try:
+                a = np.asarray(action, dtype=np.float64).ravel().tolist()
+            except (TypeError, ValueError):
+                a = None
+        if a is None or len(a) != self.n_axes or not all(map(math.isfinite, a)):
             unit = ("fraction(s) of the rate limit" if self.action_unit == "normalized"
                     else "rate command(s) in rad/s")
             raise UserInputError(
@@ -282,17 +326,25 @@ class AlignEnv(gym.Env):
 
     def _step_physics(self, plain_steps: int) -> None:
         """``plain_steps`` physics steps with no callback, then the one that carries the
-        next tick with the loop's callback installed for it (as ``ClosedLoop.run`` steps)."""
-        import mujoco
-
-        loop, m, d = self._loop, self.world.model, self.world.data
-        # MuJoCo's warnings kept as a run keeps them (sim/mujoco_log.py): no MUJOCO_LOG.TXT
-        # in the user's working directory, and a blow-up's error gives MuJoCo's own words.
-        with capturing() as loop.warning_log:
+        next tick with the loop's callback installed for it (as ``ClosedLoop.run`` steps).
+        MuJoCo's warnings are kept as a run keeps them (sim/mujoco_log.py's ``capturing``,
+        written out here as ``ClosedLoop._step`` writes out ``installed_callback``): no
+        MUJOCO_LOG.TXT in the user's working directory, and a blow-up's error gives MuJoCo's
+        own words."""
+        loop = self._loop
+        previous = mujoco.get_mju_user_warning()
+        loop.warning_log = log = WarningLog(previous)
+        mujoco.set_mju_user_warning(log)
+        try:
             if plain_steps:  # the rest of the period after a tick
                 loop.step_between_ticks(1, 1 + plain_steps)
-            with installed_callback(loop.tick_callback):
-                mujoco.mj_step(m, d, 1)
+            mujoco.set_mjcb_control(self._tick_callback)
+            try:
+                mujoco.mj_step(self._model, self._data, 1)
+            finally:
+                mujoco.set_mjcb_control(None)
+        finally:
+            mujoco.set_mju_user_warning(previous)
         if loop.error is not None:
             raise loop.error
 
@@ -302,45 +354,41 @@ class AlignEnv(gym.Env):
         return loop.trace.data[loop.trace.rows - 1]
 
     def _observation(self) -> np.ndarray:
-        row, d = self._row(), self.world.data
-        ids = self.world.ids
-        two = self.n_axes == 2
-        obs = [row[COLUMN["v_d"]]]
-        if self.quadrant:
-            obs += [row[COLUMN["qpd_pan"]], row[COLUMN["qpd_tilt"]]]
-        scan = [d.qpos[ids.scan_pan_qpos]] + ([d.qpos[ids.scan_tilt_qpos]] if two else [])
+        return np.array(self._observation_values(), dtype=np.float64)
+
+    def _observation_values(self) -> list[float]:
+        """The observation as floats (observation_names' order)."""
+        trace = self._loop.trace
+        measured = trace.data[trace.rows - 1].take(self._observation_columns).tolist()
+        head, tail = measured[: self._head], measured[self._head:]
+        end, qpos, qvel = self._end, self._qpos, self._qvel
         # The gimbal as its servos report it: angles in encoder counts, rates in velocity
         # units (receiver.gimbal; exact when those are 0).
-        pan, tilt = self._loop.encoder_rad()
-        servo = self._loop.servo
-        gimbal = [pan] + ([tilt] if two else [])
-        rates = [servo.reported_rate(d.qvel[ids.pan_dof])] + (
-            [servo.reported_rate(d.qvel[ids.tilt_dof])] if two else [])
-        cmd = [row[COLUMN["gimbal_rate_cmd_rad_s"]]] + (
-            [row[COLUMN["tilt_rate_cmd_rad_s"]]] if two else [])
-        obs += scan + gimbal + rates + cmd
-        if self.observe_estimate:
-            obs += [row[COLUMN["x1_hat"]], row[COLUMN["phi_hat_rad"]]]
-            obs += [row[COLUMN["tilt_hat_rad"]]] if two else []
-            obs += [row[COLUMN["phi_rate_hat_rad_s"]]]
-            obs += [row[COLUMN["tilt_rate_hat_rad_s"]]] if two else []
-        if self.privileged == "observation":
-            obs += [row[COLUMN[c]] for _, c in _TRUTH]
-        # NaN (no quadrant signal without light) is 0.
-        return np.array([0.0 if v != v else v for v in obs], dtype=np.float64)
+        pan, tilt = end.encoder_rad()
+        rate = end.servo.reported_rate
+        if self.n_axes == 2:
+            scan_pan, scan_tilt, pan_dof, tilt_dof = self._gimbal_index
+            obs = [*head, qpos.item(scan_pan), qpos.item(scan_tilt), pan, tilt,
+                   rate(qvel.item(pan_dof)), rate(qvel.item(tilt_dof)), *tail]
+        else:
+            scan_pan, pan_dof = self._gimbal_index
+            obs = [*head, qpos.item(scan_pan), pan, rate(qvel.item(pan_dof)), *tail]
+        total = sum(obs)
+        if total != total:  # a NaN among them (no quadrant signal without light) is 0
+            obs = [0.0 if v != v else v for v in obs]
+        return obs
 
     def _info(self) -> dict:
-        row = self._row()
-        info = {"t_s": float(row[COLUMN["t_s"]]), "control_step": self._loop.trace.rows - 1,
-                "pointing_loss_db": float(row[COLUMN["pointing_loss_db"]]),
-                "received_power_w": float(row[COLUMN["received_power_w"]]),
-                "in_view": bool(row[COLUMN["in_view"]] > 0.5),
-                "data_link_up": bool(row[COLUMN["link_up"]] > 0.5),
-                "link_state": LINK_STATES[int(row[COLUMN["link_state"]])],
-                "saturated": bool(row[COLUMN["saturated"]] > 0.5),
+        trace = self._loop.trace
+        k = trace.rows - 1
+        t, loss, power, view, up, state, saturated, *truth = trace.data[k].take(
+            self._info_columns).tolist()
+        info = {"t_s": t, "control_step": k, "pointing_loss_db": loss,
+                "received_power_w": power, "in_view": view > 0.5, "data_link_up": up > 0.5,
+                "link_state": LINK_STATES[int(state)], "saturated": saturated > 0.5,
                 "action_clipped": self._clipped, "action_refused": self._refused}
         if self.privileged:
-            info["truth"] = {name: float(row[COLUMN[c]]) for name, c in _TRUTH}
+            info["truth"] = dict(zip(_TRUTH_NAMES, truth, strict=True))
         return info
 
     @property
@@ -436,3 +484,41 @@ def _check_camera(model, camera) -> None:
 #: Ground truth for ``privileged``: (name, trace column).
 _TRUTH = (("phi_rad", "phi_rad"), ("tilt_rad", "tilt_rad"), ("distance_m", "d_m"),
           ("theta_rad", "theta_rad"), ("x1_v", "x1"), ("los", "los"))
+_TRUTH_NAMES = tuple(name for name, _ in _TRUTH)
+
+
+def _column_index(names: list[str]) -> np.ndarray:
+    """The trace columns of ``names``, for one ``take`` of a row."""
+    return np.array([COLUMN[name] for name in names], dtype=np.intp)
+
+
+def _started(base: Scenario, position_m: list[float], pan_deg: float, tilt_deg: float
+             ) -> Scenario | None:
+    """``base`` with the transmitter at ``position_m`` and the gimbal's start angles, as
+    ``with_dotted`` makes it (a field replaced, -0.0 read as 0.0) without rebuilding and
+    checking the whole scenario: only the checks these keys enter (their ranges, the
+    transmitter in the water and at least 0.5 m from the receiver; scenario.py). None when one
+    fails: ``with_dotted`` then says which, in its words."""
+    position = tuple(v + 0.0 for v in position_m)
+    pan, tilt = pan_deg + 0.0, tilt_deg + 0.0
+    if not (all(map(_POSITION_OK, position)) and _PAN_OK(pan) and _TILT_OK(tilt)
+            and 0.0 < position[2] < base.water.surface_z_m
+            and math.dist(position, base.receiver.position_m) >= 0.5):
+        return None
+    return dataclasses.replace(
+        base, transmitter=dataclasses.replace(base.transmitter, position_m=position),
+        receiver=dataclasses.replace(base.receiver, initial_pan_deg=pan,
+                                     initial_tilt_deg=tilt))
+
+
+def _in_range(config: type, name: str):
+    """A test of a number against the range of ``config``'s field ``name`` (inclusive, as
+    config.param gives it), finite."""
+    meta = config.__dataclass_fields__[name].metadata
+    lo, hi, lo_open = meta["lo"], meta["hi"], meta["lo_open"]
+    return lambda v: math.isfinite(v) and (lo < v if lo_open else lo <= v) and v <= hi
+
+
+_POSITION_OK = _in_range(Transmitter, "position_m")
+_PAN_OK = _in_range(Receiver, "initial_pan_deg")
+_TILT_OK = _in_range(Receiver, "initial_tilt_deg")

@@ -20,8 +20,9 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from uwoc_mj.api.env import AlignEnv
+from uwoc_mj.api.env import _TRUTH_NAMES, AlignEnv
 from uwoc_mj.errors import UserInputError
+from uwoc_mj.sim.trace import LINK_STATES, TRACE_COLUMNS
 
 
 class AlignVectorEnv(VectorEnv):
@@ -47,6 +48,8 @@ class AlignVectorEnv(VectorEnv):
         self._steps = [0] * num_envs
         self._ended = [False] * num_envs
         self._obs = np.zeros(self.observation_space.shape, dtype=np.float64)
+        #: Each world's last trace row, for the infos a column at a time.
+        self._rows = np.zeros((num_envs, len(TRACE_COLUMNS)))
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         super().reset(seed=seed if isinstance(seed, int) else None)
@@ -74,21 +77,41 @@ class AlignVectorEnv(VectorEnv):
         rewards = np.zeros(n)
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
-        infos: list[dict] = []
+        obs, rows = self._obs, self._rows
         for i, env in enumerate(self.envs):
             if self._ended[i]:  # the episode ended at the last step: start the next
-                self._obs[i], info = env.reset()
+                env._start(None, None)
                 self._steps[i], self._ended[i] = 0, False
             else:
-                self._obs[i], rewards[i], terminated[i], truncated[i], info = env.step(
-                    actions[i])
+                rewards[i], truncated[i] = env._advance(actions[i], 2)
                 self._steps[i] += 1
                 if self.max_episode_steps is not None and \
                         self._steps[i] >= self.max_episode_steps:
                     truncated[i] = True
-                self._ended[i] = bool(terminated[i] or truncated[i])
-            infos.append(info)
-        return self._obs.copy(), rewards, terminated, truncated, self._batched(infos)
+                self._ended[i] = bool(truncated[i])  # the task never terminates
+            obs[i] = env._observation_values()
+            rows[i] = env._row()
+        return obs.copy(), rewards, terminated, truncated, self._step_infos(rows)
+
+    def _step_infos(self, rows: np.ndarray) -> dict:
+        """The worlds' infos (``AlignEnv._info``'s keys, in its order) as Gymnasium's vector
+        infos, from their trace rows a column at a time: what :meth:`_batched` makes of the
+        worlds' own infos (tests/test_env.py compares them)."""
+        n, first = self.num_envs, self.envs[0]
+        t, loss, power, view, up, state, saturated, *truth = rows.take(
+            first._info_columns, axis=1).T.copy()
+        infos = {"t_s": t,
+                 "control_step": np.array([env.trace.rows - 1 for env in self.envs],
+                                          dtype=int),
+                 "pointing_loss_db": loss, "received_power_w": power, "in_view": view > 0.5,
+                 "data_link_up": up > 0.5,
+                 "link_state": _objects([LINK_STATES[int(v)] for v in state.tolist()]),
+                 "saturated": saturated > 0.5,
+                 "action_clipped": np.array([env._clipped for env in self.envs], dtype=bool),
+                 "action_refused": _objects([env._refused for env in self.envs])}
+        if first.privileged:
+            infos["truth"] = _masked(dict(zip(_TRUTH_NAMES, truth, strict=True)), n)
+        return _masked(infos, n)
 
     def _batched(self, infos: list[dict]) -> dict:
         """Every world's info as Gymnasium's vector infos: what ``_add_info`` makes world by
@@ -119,3 +142,20 @@ class AlignVectorEnv(VectorEnv):
     def close_extras(self, **kwargs) -> None:
         for env in self.envs:
             env.close()
+
+
+def _objects(values: list) -> np.ndarray:
+    """``values`` in an array of objects (as ``_add_info`` keeps strings)."""
+    array = np.empty(len(values), dtype=object)
+    array[:] = values
+    return array
+
+
+def _masked(infos: dict, n: int) -> dict:
+    """``infos`` with the mask ``_key`` after each key: every one of the n worlds has it."""
+    every = np.ones(n, dtype=np.bool_)
+    masked: dict = {}
+    for key, value in infos.items():
+        masked[key] = value
+        masked[f"_{key}"] = every.copy()
+    return masked

@@ -340,6 +340,8 @@ class World:
     def rebind(self, scenario: Scenario) -> World:
         """This world for ``scenario``, which must make the same world (``world_key``): a
         run that differs only in seed, name, length or controller reuses the compiled model."""
+        if scenario is self.scenario:  # the one it was built or placed for
+            return self
         if self._asked_key is not None and world_key(scenario) == self._asked_key:
             # the scenario this world was placed for by link.length_m: its placement
             scenario = dataclasses.replace(scenario, transmitter=dataclasses.replace(
@@ -355,7 +357,8 @@ class World:
         ``scenario`` may differ from this world's only in where the transmitter starts and
         how far off the gimbal starts (``transmitter.position_m``, ``receiver.initial_pan_deg``,
         ``receiver.initial_tilt_deg``). The Gymnasium environment's randomised starts."""
-        if placement_key(scenario) != placement_key(self.scenario):
+        if _unplaced(scenario) != _unplaced(self.scenario) and \
+                placement_key(scenario) != placement_key(self.scenario):
             raise ValueError("the scenario differs in more than the start placement: build a "
                              "new World for it")
         self.scenario = scenario
@@ -401,11 +404,18 @@ def world_key(scenario: Scenario) -> str:
 
 def placement_key(scenario: Scenario) -> str:
     """:func:`world_key` without the start placement (:meth:`World.place`)."""
-    return world_key(dataclasses.replace(
+    return world_key(_unplaced(scenario))
+
+
+def _unplaced(scenario: Scenario) -> Scenario:
+    """``scenario`` with the start placement that :meth:`World.place` may change set to 0:
+    two equal ones (``==``, field by field) have the same :func:`placement_key`, found without
+    writing either as TOML."""
+    return dataclasses.replace(
         scenario,
         transmitter=dataclasses.replace(scenario.transmitter, position_m=(0.0, 0.0, 0.0)),
         receiver=dataclasses.replace(scenario.receiver, initial_pan_deg=0.0,
-                                     initial_tilt_deg=0.0)))
+                                     initial_tilt_deg=0.0))
 
 
 def export_xml(world: World) -> str:
