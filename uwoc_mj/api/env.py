@@ -187,15 +187,18 @@ class AlignEnv(gym.Env):
             tail += ["phi_rate_hat_rad_s"] + (["tilt_rate_hat_rad_s"] if two else [])
         if self.privileged == "observation":
             tail += [c for _, c in _TRUTH]
-        self._head = len(head)
-        self._observation_columns = _column_index(head + tail)
+        reward = ["pointing_loss_db", "los", "gimbal_rate_cmd_rad_s", "tilt_rate_cmd_rad_s"]
+        info = ["t_s", "pointing_loss_db", "received_power_w", "in_view", "link_up",
+                "link_state", "saturated"] + ([c for _, c in _TRUTH] if self.privileged else [])
+        #: The columns a step reads from the row it ends on, in one ``take``: the reward's,
+        #: the info's, the observation's head (before the gimbal's) and tail.
+        self._step_columns = _column_index(reward + info + head + tail)
+        self._reward_end = len(reward)
+        self._info_end = len(reward) + len(info)
+        self._head_end = self._info_end + len(head)
         self._gimbal_index = ((ids.scan_pan_qpos, ids.scan_tilt_qpos, ids.pan_dof, ids.tilt_dof)
                               if two else (ids.scan_pan_qpos, ids.pan_dof))
-        self._info_columns = _column_index(
-            ["t_s", "pointing_loss_db", "received_power_w", "in_view", "link_up", "link_state",
-             "saturated"] + ([c for _, c in _TRUTH] if self.privileged else []))
-        self._reward_columns = _column_index(["pointing_loss_db", "los",
-                                              "gimbal_rate_cmd_rad_s", "tilt_rate_cmd_rad_s"])
+        self._read: list[float] = []
 
     def _names(self) -> list[str]:
         axes = self.scenario.receiver.axes
@@ -295,11 +298,10 @@ class AlignEnv(gym.Env):
         # action is known (the loop rewrites this tick's u in its trace row).
         loop.revise_command(self._action(loop))
         self._step_physics(self._plain_steps)
-        trace = loop.trace
-        truncated = trace.rows >= loop.n_ticks
+        truncated = loop.trace.rows >= loop.n_ticks
         self._ended = truncated
         # The reward of the row the step ends on (link_reward's, in floats).
-        loss, los, pan, tilt = trace.data[trace.rows - 1].take(self._reward_columns).tolist()
+        loss, los, pan, tilt = self._read[: self._reward_end]
         power = 10.0 ** (-loss / 10.0) if los > 0.5 else 0.0
         pan, tilt = pan / self.rate_limit, tilt / self.rate_limit
         return power - self.effort_weight * (pan * pan + tilt * tilt), truncated
@@ -347,6 +349,8 @@ class AlignEnv(gym.Env):
             mujoco.set_mju_user_warning(previous)
         if loop.error is not None:
             raise loop.error
+        trace = loop.trace
+        self._read = trace.data[trace.rows - 1].take(self._step_columns).tolist()
 
     # ---- what the agent sees --------------------------------------------------------------
     def _row(self) -> np.ndarray:
@@ -358,9 +362,8 @@ class AlignEnv(gym.Env):
 
     def _observation_values(self) -> list[float]:
         """The observation as floats (observation_names' order)."""
-        trace = self._loop.trace
-        measured = trace.data[trace.rows - 1].take(self._observation_columns).tolist()
-        head, tail = measured[: self._head], measured[self._head:]
+        read, head_end = self._read, self._head_end
+        head, tail = read[self._info_end: head_end], read[head_end:]
         end, qpos, qvel = self._end, self._qpos, self._qvel
         # The gimbal as its servos report it: angles in encoder counts, rates in velocity
         # units (receiver.gimbal; exact when those are 0).
@@ -379,11 +382,9 @@ class AlignEnv(gym.Env):
         return obs
 
     def _info(self) -> dict:
-        trace = self._loop.trace
-        k = trace.rows - 1
-        t, loss, power, view, up, state, saturated, *truth = trace.data[k].take(
-            self._info_columns).tolist()
-        info = {"t_s": t, "control_step": k, "pointing_loss_db": loss,
+        read = self._read[self._reward_end: self._info_end]
+        t, loss, power, view, up, state, saturated, *truth = read
+        info = {"t_s": t, "control_step": self._loop.trace.rows - 1, "pointing_loss_db": loss,
                 "received_power_w": power, "in_view": view > 0.5, "data_link_up": up > 0.5,
                 "link_state": LINK_STATES[int(state)], "saturated": saturated > 0.5,
                 "action_clipped": self._clipped, "action_refused": self._refused}

@@ -22,7 +22,7 @@ from gymnasium.vector.utils import batch_space
 
 from uwoc_mj.api.env import _TRUTH_NAMES, AlignEnv
 from uwoc_mj.errors import UserInputError
-from uwoc_mj.sim.trace import LINK_STATES, TRACE_COLUMNS
+from uwoc_mj.sim.trace import LINK_STATES
 
 
 class AlignVectorEnv(VectorEnv):
@@ -48,8 +48,6 @@ class AlignVectorEnv(VectorEnv):
         self._steps = [0] * num_envs
         self._ended = [False] * num_envs
         self._obs = np.zeros(self.observation_space.shape, dtype=np.float64)
-        #: Each world's last trace row, for the infos a column at a time.
-        self._rows = np.zeros((num_envs, len(TRACE_COLUMNS)))
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         super().reset(seed=seed if isinstance(seed, int) else None)
@@ -77,7 +75,7 @@ class AlignVectorEnv(VectorEnv):
         rewards = np.zeros(n)
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
-        obs, rows = self._obs, self._rows
+        obs = self._obs
         for i, env in enumerate(self.envs):
             if self._ended[i]:  # the episode ended at the last step: start the next
                 env._start(None, None)
@@ -90,16 +88,15 @@ class AlignVectorEnv(VectorEnv):
                     truncated[i] = True
                 self._ended[i] = bool(truncated[i])  # the task never terminates
             obs[i] = env._observation_values()
-            rows[i] = env._row()
-        return obs.copy(), rewards, terminated, truncated, self._step_infos(rows)
+        return obs.copy(), rewards, terminated, truncated, self._step_infos()
 
-    def _step_infos(self, rows: np.ndarray) -> dict:
+    def _step_infos(self) -> dict:
         """The worlds' infos (``AlignEnv._info``'s keys, in its order) as Gymnasium's vector
-        infos, from their trace rows a column at a time: what :meth:`_batched` makes of the
-        worlds' own infos (tests/test_env.py compares them)."""
+        infos, from what each world read of its trace row, a column at a time: what
+        :meth:`_batched` makes of the worlds' own infos (tests/test_env.py compares them)."""
         n, first = self.num_envs, self.envs[0]
-        t, loss, power, view, up, state, saturated, *truth = rows.take(
-            first._info_columns, axis=1).T.copy()
+        t, loss, power, view, up, state, saturated, *truth = np.array(
+            [env._read[first._reward_end: first._info_end] for env in self.envs]).T.copy()
         infos = {"t_s": t,
                  "control_step": np.array([env.trace.rows - 1 for env in self.envs],
                                           dtype=int),
