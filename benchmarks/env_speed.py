@@ -14,11 +14,18 @@ transmitter in view (its update) or finds it again than while it coasts. ``--pol
 (the default) holds the link with a proportional law on the true misalignment
 (``privileged=True``: for timing, not a receiver's policy); ``zero`` holds the gimbal still
 and loses the link more than half of the time.
+
+``--bytecodes`` also counts the Python bytecodes the environment executes outside the loop's
+tick (``sys.settrace``, as benchmarks/tick_bytecodes.py counts the tick's), per agent step and
+per reset: a count that repeats whatever else runs on the machine, for comparing two versions
+of the environment's own work.
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
+import sys
 import time
 
 import gymnasium as gym
@@ -48,6 +55,8 @@ def main() -> None:
     parser.add_argument("--policy", choices=("hold", "zero"), default="hold")
     parser.add_argument("--vector", type=int, default=0,
                         help="also: gym.make_vec with this many worlds per call")
+    parser.add_argument("--bytecodes", action="store_true",
+                        help="also: Python bytecodes outside the tick per step and per reset")
     args = parser.parse_args()
     if args.vector:
         vector(args)
@@ -100,13 +109,62 @@ def main() -> None:
           f"{physics_steps / best_bare:8.0f} physics steps/s")
     print(f"ratio to bare physics: {best_bare / best_env:.2f} (resets included), "
           f"{best_bare / best_steps_only:.2f} (steps only)")
+    resets = []
+    for seed in range(10):
+        started = time.thread_time()
+        env.reset(seed=seed)
+        resets.append(time.thread_time() - started)
+    print(f"a reset: {1e3 * np.mean(resets):.2f} ms of thread CPU time (mean of 10)")
+    if args.bytecodes:
+        step = bytecodes(lambda: env.step(np.zeros(env.action_space.shape)), 20)
+        reset = bytecodes(lambda: env.reset(seed=1), 5)
+        print(f"Python bytecodes outside the tick: {step:.0f} a step, {reset:.0f} a reset")
     env.close()
+
+
+def bytecodes(call, repeats: int) -> float:
+    """Python bytecodes executed per ``call()`` outside the loop's tick (``ClosedLoop._tick``,
+    counted by benchmarks/tick_bytecodes.py), mean of ``repeats`` after one uncounted."""
+    from uwoc_mj.sim.loop import ClosedLoop
+
+    call()
+    ops = collections.Counter()
+
+    def local(frame, event, arg):
+        if event == "opcode":
+            ops[0] += 1
+        return local
+
+    def start(frame, event, arg):
+        frame.f_trace_opcodes = True
+        return local
+
+    tick = ClosedLoop._tick
+
+    def untraced(loop) -> None:
+        sys.settrace(None)
+        try:
+            tick(loop)
+        finally:
+            sys.settrace(start)
+
+    ClosedLoop._tick = untraced
+    try:
+        sys.settrace(start)
+        for _ in range(repeats):
+            call()
+    finally:
+        sys.settrace(None)
+        ClosedLoop._tick = tick
+    return ops[0] / repeats
 
 
 def vector(args) -> None:
     """``gym.make_vec(..., vectorization_mode="vector_entry_point")`` with ``--vector`` worlds:
     agent steps per second summed over the worlds, resets included (the next step's), against
-    bare ``mj_step`` of one world's model for the same physics steps; fastest of
+    bare ``mj_step`` of one world's model for the same physics steps, and against bare
+    ``mj_step`` of every world's own model in turn, a period at a time (on one core the worlds'
+    data then share the caches, as they do in the vector environment); fastest of
     ``--repeats`` of ``--episodes`` episodes of every world."""
     envs = gym.make_vec(args.env, num_envs=args.vector,
                         vectorization_mode="vector_entry_point", privileged=True)
@@ -114,7 +172,7 @@ def vector(args) -> None:
     per_period, n = task.world.steps_per_period, args.vector
     axes = ("phi_rad", "tilt_rad")[: task.n_axes]
     gain = 0.5 / task.scenario.controller.period_s / task.action_scale
-    best_env = best_bare = float("inf")
+    best_env = best_bare = best_turns = float("inf")
     steps = 0
     for _ in range(args.repeats):
         started = time.thread_time()
@@ -134,8 +192,22 @@ def vector(args) -> None:
         started = time.thread_time()
         mujoco.mj_step(world.model, world.data, steps * per_period)
         best_bare = min(best_bare, time.thread_time() - started)
+        # The same physics steps on each world's own model in turn, a period at a time.
+        for env in envs.envs:
+            env.world.reset()
+        started = time.thread_time()
+        for _ in range(steps // n):
+            for env in envs.envs:
+                mujoco.mj_step(env.world.model, env.world.data, per_period)
+        best_turns = min(best_turns, time.thread_time() - started)
     print(f"make_vec, {n} worlds per call: {steps / best_env:7.0f} agent steps/s summed, "
-          f"bare mj_step {steps / best_bare:7.0f}: ratio {best_bare / best_env:.2f}")
+          f"bare mj_step {steps / best_bare:7.0f}: ratio {best_bare / best_env:.2f}; "
+          f"bare mj_step of the {n} worlds in turn {steps / best_turns:7.0f}: ratio "
+          f"{best_turns / best_env:.2f}")
+    if args.bytecodes:
+        zeros = np.zeros(envs.action_space.shape)
+        print(f"Python bytecodes outside the tick: {bytecodes(lambda: envs.step(zeros), 5) / n:.0f}"
+              " a world's step")
     envs.close()
 
 
