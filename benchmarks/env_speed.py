@@ -18,7 +18,11 @@ and loses the link more than half of the time.
 ``--bytecodes`` also counts the Python bytecodes the environment executes outside the loop's
 tick (``sys.settrace``, as benchmarks/tick_bytecodes.py counts the tick's), per agent step and
 per reset: a count that repeats whatever else runs on the machine, for comparing two versions
-of the environment's own work.
+of the environment's own work. ``--parts`` splits an agent step's thread CPU time into the
+tick, the physics and the environment's own work (``mujoco.mj_step`` and ``ClosedLoop._tick``
+timed in place), fastest of ``--repeats`` episodes, and times the closed loop's own run of the
+same episode (``ClosedLoop.run``: the scenario's tracker and controller instead of the agent)
+beside it.
 """
 
 from __future__ import annotations
@@ -57,6 +61,8 @@ def main() -> None:
                         help="also: gym.make_vec with this many worlds per call")
     parser.add_argument("--bytecodes", action="store_true",
                         help="also: Python bytecodes outside the tick per step and per reset")
+    parser.add_argument("--parts", action="store_true",
+                        help="also: an agent step's tick, physics and glue; the closed loop")
     args = parser.parse_args()
     if args.vector:
         vector(args)
@@ -119,7 +125,69 @@ def main() -> None:
         step = bytecodes(lambda: env.step(np.zeros(env.action_space.shape)), 20)
         reset = bytecodes(lambda: env.reset(seed=1), 5)
         print(f"Python bytecodes outside the tick: {step:.0f} a step, {reset:.0f} a reset")
+    if args.parts:
+        parts(env, policy, args.repeats)
     env.close()
+
+
+def parts(env, policy, repeats: int) -> None:
+    """An agent step's thread CPU time split in place: the tick (``ClosedLoop._tick``), the
+    physics (``mujoco.mj_step`` without the tick) and the rest (the environment's own work and
+    its wrappers'), fastest of ``repeats`` episodes; then the closed loop's run of the same
+    episode and bare ``mj_step``, per control period."""
+    from uwoc_mj.runner import Run
+    from uwoc_mj.sim.loop import ClosedLoop
+
+    task = env.unwrapped
+    spent = [0.0, 0.0]  # in mj_step, in the tick
+    step, tick = mujoco.mj_step, ClosedLoop._tick
+
+    def timed_step(m, d, n=1) -> None:
+        started = time.thread_time()
+        step(m, d, n)
+        spent[0] += time.thread_time() - started
+
+    def timed_tick(loop) -> None:
+        started = time.thread_time()
+        tick(loop)
+        spent[1] += time.thread_time() - started
+
+    best = None
+    for _ in range(repeats):
+        _, info = env.reset(seed=0)
+        mujoco.mj_step, ClosedLoop._tick = timed_step, timed_tick
+        try:
+            total, steps, spent[:] = 0.0, 0, [0.0, 0.0]
+            done = False
+            while not done:
+                action = policy(info)
+                started = time.thread_time()
+                _, _, terminated, truncated, info = env.step(action)
+                total += time.thread_time() - started
+                steps += 1
+                done = terminated or truncated
+        finally:
+            mujoco.mj_step, ClosedLoop._tick = step, tick
+        one = (total / steps, spent[1] / steps, (spent[0] - spent[1]) / steps,
+               (total - spent[0]) / steps)
+        best = one if best is None or one[0] < best[0] else best
+    loop_s = bare_s = float("inf")
+    world = task.world
+    for _ in range(repeats):
+        run = Run(task.scenario, world=world, seed=task.episode_seed)
+        started = time.thread_time()
+        run.loop.run()
+        loop_s = min(loop_s, time.thread_time() - started)
+        world.reset()
+        started = time.thread_time()
+        mujoco.mj_step(world.model, world.data, steps * world.steps_per_period + 1)
+        bare_s = min(bare_s, time.thread_time() - started)
+    total_us, tick_us, physics_us, rest_us = (1e6 * v for v in best)
+    print(f"an agent step: {total_us:.0f} us = tick {tick_us:.0f} + physics {physics_us:.0f} + "
+          f"environment {rest_us:.0f} (thread CPU time, timed in place, fastest of {repeats})")
+    loop_us, bare_us = 1e6 * loop_s / steps, 1e6 * bare_s / steps
+    print(f"per control period: closed loop's run {loop_us:.0f} us, bare mj_step {bare_us:.0f} "
+          f"us: the loop at {bare_us / loop_us:.2f} of bare physics")
 
 
 def bytecodes(call, repeats: int) -> float:
