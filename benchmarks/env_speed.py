@@ -28,7 +28,6 @@ beside it.
 from __future__ import annotations
 
 import argparse
-import collections
 import sys
 import time
 
@@ -122,9 +121,10 @@ def main() -> None:
         resets.append(time.thread_time() - started)
     print(f"a reset: {1e3 * np.mean(resets):.2f} ms of thread CPU time (mean of 10)")
     if args.bytecodes:
-        step = bytecodes(lambda: env.step(np.zeros(env.action_space.shape)), 20)
-        reset = bytecodes(lambda: env.reset(seed=1), 5)
-        print(f"Python bytecodes outside the tick: {step:.0f} a step, {reset:.0f} a reset")
+        step, tick = bytecodes(lambda: env.step(np.zeros(env.action_space.shape)), 20)
+        reset, _ = bytecodes(lambda: env.reset(seed=1), 5)
+        print(f"Python bytecodes outside the tick: {step:.0f} a step, {reset:.0f} a reset; "
+              f"in the tick {tick:.0f} a step")
     if args.parts:
         parts(env, policy, args.repeats)
     env.close()
@@ -190,17 +190,19 @@ def parts(env, policy, repeats: int) -> None:
           f"us: the loop at {bare_us / loop_us:.2f} of bare physics")
 
 
-def bytecodes(call, repeats: int) -> float:
-    """Python bytecodes executed per ``call()`` outside the loop's tick (``ClosedLoop._tick``,
-    counted by benchmarks/tick_bytecodes.py), mean of ``repeats`` after one uncounted."""
+def bytecodes(call, repeats: int) -> tuple[float, float]:
+    """Python bytecodes executed per ``call()`` outside the loop's tick and inside it
+    (``ClosedLoop._tick``, as benchmarks/tick_bytecodes.py counts it), means of ``repeats``
+    after one uncounted."""
     from uwoc_mj.sim.loop import ClosedLoop
 
     call()
-    ops = collections.Counter()
+    ops = [0, 0]  # outside the tick, inside
+    where = [0]
 
     def local(frame, event, arg):
         if event == "opcode":
-            ops[0] += 1
+            ops[where[0]] += 1
         return local
 
     def start(frame, event, arg):
@@ -209,14 +211,14 @@ def bytecodes(call, repeats: int) -> float:
 
     tick = ClosedLoop._tick
 
-    def untraced(loop) -> None:
-        sys.settrace(None)
+    def counted(loop) -> None:
+        where[0] = 1
         try:
             tick(loop)
         finally:
-            sys.settrace(start)
+            where[0] = 0
 
-    ClosedLoop._tick = untraced
+    ClosedLoop._tick = counted
     try:
         sys.settrace(start)
         for _ in range(repeats):
@@ -224,7 +226,7 @@ def bytecodes(call, repeats: int) -> float:
     finally:
         sys.settrace(None)
         ClosedLoop._tick = tick
-    return ops[0] / repeats
+    return ops[0] / repeats, ops[1] / repeats
 
 
 def vector(args) -> None:
@@ -274,8 +276,8 @@ def vector(args) -> None:
           f"{best_turns / best_env:.2f}")
     if args.bytecodes:
         zeros = np.zeros(envs.action_space.shape)
-        print(f"Python bytecodes outside the tick: {bytecodes(lambda: envs.step(zeros), 5) / n:.0f}"
-              " a world's step")
+        outside, _ = bytecodes(lambda: envs.step(zeros), 5)
+        print(f"Python bytecodes outside the tick: {outside / n:.0f} a world's step")
     envs.close()
 
 
