@@ -1,8 +1,8 @@
 """The Gymnasium task's fast paths return what the plain ones did.
 
 - Rollouts (the single environment with each observation option, the vector environment with
-  its autoresets) digest to the values recorded from the code before the step read its row with
-  one ``take`` and the reset stopped rebuilding the scenario (observations, rewards, flags and
+  its autoresets) digest to the values recorded from commit 5281aaa, whose step read the trace
+  row value by value and whose reset rebuilt the scenario (observations, rewards, flags and
   infos, bit for bit), on the build and machine they were recorded on; a library run of the
   task's scenario, which no environment code touches, says whether this is that build.
 - Every step's observation, info and reward are the plain formulas of the trace row and
@@ -27,8 +27,9 @@ from uwoc_mj.errors import UserInputError
 from uwoc_mj.scenario import with_dotted
 from uwoc_mj.sim.trace import COLUMN, LINK_STATES
 
-#: sha256 of each rollout below, recorded from the code before this file (Python 3.11, numpy
-#: and MuJoCo of the development venv, x86-64), and of the library run that fingerprints it.
+#: sha256 of each rollout below, recorded from commit 5281aaa (the plain step and reset; Python
+#: 3.11, numpy and MuJoCo of the development venv, x86-64), and of the library run that
+#: fingerprints that build.
 RECORDED = {
     "narrow_privileged": "26a5c69100103236951733a661d54f3399205bf1546d7d9e059afc742d58d566",
     "narrow_observation_estimate":
