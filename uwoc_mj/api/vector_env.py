@@ -95,8 +95,9 @@ class AlignVectorEnv(VectorEnv):
 
     def _step_infos(self) -> dict:
         """The worlds' infos (``AlignEnv._info``'s keys, in its order) as Gymnasium's vector
-        infos, from what each world read of its trace row, a column at a time: what
-        :meth:`_batched` makes of the worlds' own infos (tests/test_env.py compares them)."""
+        infos, from what each world read of its trace row, a column at a time: the arrays and
+        masks Gymnasium's ``_add_info`` makes of the worlds' own infos world by world (a key's
+        values in an array of its first value's type; tests/test_env.py compares them)."""
         n, first = self.num_envs, self.envs[0]
         t, loss, power, view, up, state, saturated, *truth = np.array(
             [env._read[first._reward_end: first._info_end] for env in self.envs]).T.copy()
@@ -112,32 +113,6 @@ class AlignVectorEnv(VectorEnv):
         if first.privileged:
             infos["truth"] = _masked(dict(zip(_TRUTH_NAMES, truth, strict=True)), n)
         return _masked(infos, n)
-
-    def _batched(self, infos: list[dict]) -> dict:
-        """Every world's info as Gymnasium's vector infos: what ``_add_info`` makes world by
-        world (a key's values in an array of the first world's type, ``_key`` the mask),
-        made a key at a time (reset and step give every world the same keys)."""
-        first = infos[0]
-        if any(info.keys() != first.keys() for info in infos):
-            batched: dict = {}
-            for i, info in enumerate(infos):
-                batched = self._add_info(batched, info, i)
-            return batched
-        batched = {}
-        every = np.ones(self.num_envs, dtype=np.bool_)
-        for key, value in first.items():
-            values = [info[key] for info in infos]
-            if isinstance(value, dict):
-                batched[key] = self._batched(values)
-            elif type(value) in (int, float, bool) or isinstance(value, np.number):
-                batched[key] = np.array(values, dtype=type(value))
-            elif isinstance(value, np.ndarray):
-                batched[key] = np.array(values, dtype=value.dtype)
-            else:
-                batched[key] = np.empty(self.num_envs, dtype=object)
-                batched[key][:] = values
-            batched[f"_{key}"] = every.copy()
-        return batched
 
     def close_extras(self, **kwargs) -> None:
         for env in self.envs:
