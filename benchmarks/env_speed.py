@@ -14,11 +14,21 @@ transmitter in view (its update) or finds it again than while it coasts. ``--pol
 (the default) holds the link with a proportional law on the true misalignment
 (``privileged=True``: for timing, not a receiver's policy); ``zero`` holds the gimbal still
 and loses the link more than half of the time.
+
+``--bytecodes`` also counts the Python bytecodes the environment executes outside the loop's
+tick (``sys.settrace``, as benchmarks/tick_bytecodes.py counts the tick's), per agent step and
+per reset: a count that repeats whatever else runs on the machine, for comparing two versions
+of the environment's own work. ``--parts`` splits an agent step's thread CPU time into the
+tick, the physics and the environment's own work (``mujoco.mj_step`` and ``ClosedLoop._tick``
+timed in place), fastest of ``--repeats`` episodes, and times the closed loop's own run of the
+same episode (``ClosedLoop.run``: the scenario's tracker and controller instead of the agent)
+beside it.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 
 import gymnasium as gym
@@ -48,6 +58,10 @@ def main() -> None:
     parser.add_argument("--policy", choices=("hold", "zero"), default="hold")
     parser.add_argument("--vector", type=int, default=0,
                         help="also: gym.make_vec with this many worlds per call")
+    parser.add_argument("--bytecodes", action="store_true",
+                        help="also: Python bytecodes outside the tick per step and per reset")
+    parser.add_argument("--parts", action="store_true",
+                        help="also: an agent step's tick, physics and glue; the closed loop")
     args = parser.parse_args()
     if args.vector:
         vector(args)
@@ -100,13 +114,127 @@ def main() -> None:
           f"{physics_steps / best_bare:8.0f} physics steps/s")
     print(f"ratio to bare physics: {best_bare / best_env:.2f} (resets included), "
           f"{best_bare / best_steps_only:.2f} (steps only)")
+    resets = []
+    for seed in range(10):
+        started = time.thread_time()
+        env.reset(seed=seed)
+        resets.append(time.thread_time() - started)
+    print(f"a reset: {1e3 * np.mean(resets):.2f} ms of thread CPU time (mean of 10)")
+    if args.bytecodes:
+        step, tick = bytecodes(lambda: env.step(np.zeros(env.action_space.shape)), 20)
+        reset, _ = bytecodes(lambda: env.reset(seed=1), 5)
+        print(f"Python bytecodes outside the tick: {step:.0f} a step, {reset:.0f} a reset; "
+              f"in the tick {tick:.0f} a step")
+    if args.parts:
+        parts(env, policy, args.repeats)
     env.close()
+
+
+def parts(env, policy, repeats: int) -> None:
+    """An agent step's thread CPU time split in place: the tick (``ClosedLoop._tick``), the
+    physics (``mujoco.mj_step`` without the tick) and the rest (the environment's own work and
+    its wrappers'), fastest of ``repeats`` episodes; then the closed loop's run of the same
+    episode and bare ``mj_step``, per control period."""
+    from uwoc_mj.runner import Run
+    from uwoc_mj.sim.loop import ClosedLoop
+
+    task = env.unwrapped
+    spent = [0.0, 0.0]  # in mj_step, in the tick
+    step, tick = mujoco.mj_step, ClosedLoop._tick
+
+    def timed_step(m, d, n=1) -> None:
+        started = time.thread_time()
+        step(m, d, n)
+        spent[0] += time.thread_time() - started
+
+    def timed_tick(loop) -> None:
+        started = time.thread_time()
+        tick(loop)
+        spent[1] += time.thread_time() - started
+
+    best = None
+    for _ in range(repeats):
+        _, info = env.reset(seed=0)
+        mujoco.mj_step, ClosedLoop._tick = timed_step, timed_tick
+        try:
+            total, steps, spent[:] = 0.0, 0, [0.0, 0.0]
+            done = False
+            while not done:
+                action = policy(info)
+                started = time.thread_time()
+                _, _, terminated, truncated, info = env.step(action)
+                total += time.thread_time() - started
+                steps += 1
+                done = terminated or truncated
+        finally:
+            mujoco.mj_step, ClosedLoop._tick = step, tick
+        one = (total / steps, spent[1] / steps, (spent[0] - spent[1]) / steps,
+               (total - spent[0]) / steps)
+        best = one if best is None or one[0] < best[0] else best
+    loop_s = bare_s = float("inf")
+    world = task.world
+    for _ in range(repeats):
+        run = Run(task.scenario, world=world, seed=task.episode_seed)
+        started = time.thread_time()
+        run.loop.run()
+        loop_s = min(loop_s, time.thread_time() - started)
+        world.reset()
+        started = time.thread_time()
+        mujoco.mj_step(world.model, world.data, steps * world.steps_per_period + 1)
+        bare_s = min(bare_s, time.thread_time() - started)
+    total_us, tick_us, physics_us, rest_us = (1e6 * v for v in best)
+    print(f"an agent step: {total_us:.0f} us = tick {tick_us:.0f} + physics {physics_us:.0f} + "
+          f"environment {rest_us:.0f} (thread CPU time, timed in place, fastest of {repeats})")
+    loop_us, bare_us = 1e6 * loop_s / steps, 1e6 * bare_s / steps
+    print(f"per control period: closed loop's run {loop_us:.0f} us, bare mj_step {bare_us:.0f} "
+          f"us: the loop at {bare_us / loop_us:.2f} of bare physics")
+
+
+def bytecodes(call, repeats: int) -> tuple[float, float]:
+    """Python bytecodes executed per ``call()`` outside the loop's tick and inside it
+    (``ClosedLoop._tick``, as benchmarks/tick_bytecodes.py counts it), means of ``repeats``
+    after one uncounted."""
+    from uwoc_mj.sim.loop import ClosedLoop
+
+    call()
+    ops = [0, 0]  # outside the tick, inside
+    where = [0]
+
+    def local(frame, event, arg):
+        if event == "opcode":
+            ops[where[0]] += 1
+        return local
+
+    def start(frame, event, arg):
+        frame.f_trace_opcodes = True
+        return local
+
+    tick = ClosedLoop._tick
+
+    def counted(loop) -> None:
+        where[0] = 1
+        try:
+            tick(loop)
+        finally:
+            where[0] = 0
+
+    ClosedLoop._tick = counted
+    try:
+        sys.settrace(start)
+        for _ in range(repeats):
+            call()
+    finally:
+        sys.settrace(None)
+        ClosedLoop._tick = tick
+    return ops[0] / repeats, ops[1] / repeats
 
 
 def vector(args) -> None:
     """``gym.make_vec(..., vectorization_mode="vector_entry_point")`` with ``--vector`` worlds:
     agent steps per second summed over the worlds, resets included (the next step's), against
-    bare ``mj_step`` of one world's model for the same physics steps; fastest of
+    bare ``mj_step`` of one world's model for the same physics steps, and against bare
+    ``mj_step`` of every world's own model in turn, a period at a time (on one core the worlds'
+    data then share the caches, as they do in the vector environment); fastest of
     ``--repeats`` of ``--episodes`` episodes of every world."""
     envs = gym.make_vec(args.env, num_envs=args.vector,
                         vectorization_mode="vector_entry_point", privileged=True)
@@ -114,7 +242,7 @@ def vector(args) -> None:
     per_period, n = task.world.steps_per_period, args.vector
     axes = ("phi_rad", "tilt_rad")[: task.n_axes]
     gain = 0.5 / task.scenario.controller.period_s / task.action_scale
-    best_env = best_bare = float("inf")
+    best_env = best_bare = best_turns = float("inf")
     steps = 0
     for _ in range(args.repeats):
         started = time.thread_time()
@@ -134,8 +262,22 @@ def vector(args) -> None:
         started = time.thread_time()
         mujoco.mj_step(world.model, world.data, steps * per_period)
         best_bare = min(best_bare, time.thread_time() - started)
+        # The same physics steps on each world's own model in turn, a period at a time.
+        for env in envs.envs:
+            env.world.reset()
+        started = time.thread_time()
+        for _ in range(steps // n):
+            for env in envs.envs:
+                mujoco.mj_step(env.world.model, env.world.data, per_period)
+        best_turns = min(best_turns, time.thread_time() - started)
     print(f"make_vec, {n} worlds per call: {steps / best_env:7.0f} agent steps/s summed, "
-          f"bare mj_step {steps / best_bare:7.0f}: ratio {best_bare / best_env:.2f}")
+          f"bare mj_step {steps / best_bare:7.0f}: ratio {best_bare / best_env:.2f}; "
+          f"bare mj_step of the {n} worlds in turn {steps / best_turns:7.0f}: ratio "
+          f"{best_turns / best_env:.2f}")
+    if args.bytecodes:
+        zeros = np.zeros(envs.action_space.shape)
+        outside, _ = bytecodes(lambda: envs.step(zeros), 5)
+        print(f"Python bytecodes outside the tick: {outside / n:.0f} a world's step")
     envs.close()
 
 

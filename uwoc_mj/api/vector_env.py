@@ -6,7 +6,10 @@
 the other in this process by one ``step`` call, without the per-world wrappers and their
 checks that ``SyncVectorEnv`` stacks on each (for PPO with many worlds on one process; on one
 core the worlds share it). Observations, rewards and flags are stacked; infos are Gymnasium's
-vector infos (a key's values in an array, ``_key`` the mask of the worlds that have it).
+vector infos (a key's values in an array, ``_key`` the mask of the worlds that have it). A step
+asks each world only for its reward and its observation's floats (written into the batch in
+place) and builds the infos from what each world read of its trace row, a column at a time,
+with no per-world info dict (the same arrays as Gymnasium's ``_add_info`` world by world).
 
 Episodes end as ``gym.make``'s do (truncated at the scenario's last control period, or after
 ``max_episode_steps``); a world whose episode ended is reset by the next ``step``, which
@@ -20,8 +23,9 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from uwoc_mj.api.env import AlignEnv
+from uwoc_mj.api.env import _TRUTH_NAMES, AlignEnv
 from uwoc_mj.errors import UserInputError
+from uwoc_mj.sim.trace import LINK_STATES
 
 
 class AlignVectorEnv(VectorEnv):
@@ -74,48 +78,59 @@ class AlignVectorEnv(VectorEnv):
         rewards = np.zeros(n)
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
-        infos: list[dict] = []
+        obs = self._obs
         for i, env in enumerate(self.envs):
             if self._ended[i]:  # the episode ended at the last step: start the next
-                self._obs[i], info = env.reset()
+                env._start(None, None)
                 self._steps[i], self._ended[i] = 0, False
             else:
-                self._obs[i], rewards[i], terminated[i], truncated[i], info = env.step(
-                    actions[i])
+                rewards[i], truncated[i] = env._advance(actions[i], 2)
                 self._steps[i] += 1
                 if self.max_episode_steps is not None and \
                         self._steps[i] >= self.max_episode_steps:
                     truncated[i] = True
-                self._ended[i] = bool(terminated[i] or truncated[i])
-            infos.append(info)
-        return self._obs.copy(), rewards, terminated, truncated, self._batched(infos)
+                self._ended[i] = bool(truncated[i])  # the task never terminates
+            obs[i] = env._observation_values()
+        return obs.copy(), rewards, terminated, truncated, self._step_infos()
 
-    def _batched(self, infos: list[dict]) -> dict:
-        """Every world's info as Gymnasium's vector infos: what ``_add_info`` makes world by
-        world (a key's values in an array of the first world's type, ``_key`` the mask),
-        made a key at a time (reset and step give every world the same keys)."""
-        first = infos[0]
-        if any(info.keys() != first.keys() for info in infos):
-            batched: dict = {}
-            for i, info in enumerate(infos):
-                batched = self._add_info(batched, info, i)
-            return batched
-        batched = {}
-        every = np.ones(self.num_envs, dtype=np.bool_)
-        for key, value in first.items():
-            values = [info[key] for info in infos]
-            if isinstance(value, dict):
-                batched[key] = self._batched(values)
-            elif type(value) in (int, float, bool) or isinstance(value, np.number):
-                batched[key] = np.array(values, dtype=type(value))
-            elif isinstance(value, np.ndarray):
-                batched[key] = np.array(values, dtype=value.dtype)
-            else:
-                batched[key] = np.empty(self.num_envs, dtype=object)
-                batched[key][:] = values
-            batched[f"_{key}"] = every.copy()
-        return batched
+    def _step_infos(self) -> dict:
+        """The worlds' infos (``AlignEnv._info``'s keys, in its order) as Gymnasium's vector
+        infos, from what each world read of its trace row, a column at a time: the arrays and
+        masks Gymnasium's ``_add_info`` makes of the worlds' own infos world by world (a key's
+        values in an array of its first value's type; tests/test_env.py compares them)."""
+        n, first = self.num_envs, self.envs[0]
+        t, loss, power, view, up, state, saturated, *truth = np.array(
+            [env._read[first._reward_end: first._info_end] for env in self.envs]).T.copy()
+        infos = {"t_s": t,
+                 "control_step": np.array([env.trace.rows - 1 for env in self.envs],
+                                          dtype=int),
+                 "pointing_loss_db": loss, "received_power_w": power, "in_view": view > 0.5,
+                 "data_link_up": up > 0.5,
+                 "link_state": _objects([LINK_STATES[int(v)] for v in state.tolist()]),
+                 "saturated": saturated > 0.5,
+                 "action_clipped": np.array([env._clipped for env in self.envs], dtype=bool),
+                 "action_refused": _objects([env._refused for env in self.envs])}
+        if first.privileged:
+            infos["truth"] = _masked(dict(zip(_TRUTH_NAMES, truth, strict=True)), n)
+        return _masked(infos, n)
 
     def close_extras(self, **kwargs) -> None:
         for env in self.envs:
             env.close()
+
+
+def _objects(values: list) -> np.ndarray:
+    """``values`` in an array of objects (as ``_add_info`` keeps strings)."""
+    array = np.empty(len(values), dtype=object)
+    array[:] = values
+    return array
+
+
+def _masked(infos: dict, n: int) -> dict:
+    """``infos`` with the mask ``_key`` after each key: every one of the n worlds has it."""
+    every = np.ones(n, dtype=np.bool_)
+    masked: dict = {}
+    for key, value in infos.items():
+        masked[key] = value
+        masked[f"_{key}"] = every.copy()
+    return masked
