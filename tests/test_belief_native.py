@@ -73,6 +73,10 @@ def _assert_same(c: BeliefTracker, ref: BeliefTracker) -> None:
                         ("_residuals", 1.0)):
         _close(getattr(c, name), getattr(ref, name), floor)
     assert c.P_L == pytest.approx(ref.P_L, rel=RTOL)
+    # The sample's normalised innovation (its sums are the kernel's) and the scale it drives.
+    assert c._nis == pytest.approx(ref._nis, rel=RTOL, nan_ok=True)
+    assert math.isnan(c._nis) == math.isnan(ref._nis)
+    assert c.process_scale == pytest.approx(ref.process_scale, rel=RTOL)
     assert c.confidence == pytest.approx(ref.confidence, rel=RTOL, abs=RTOL)
 
 

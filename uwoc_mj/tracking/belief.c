@@ -14,7 +14,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 4; }
+int uwoc_belief_layout(void) { return 5; }
 
 /* Per node: log g at the node's angle off the detector's axis, the nearest entry of the
    table log_table[0 .. table_n - 1] (per_theta entries per deg). */
@@ -93,28 +93,44 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
 /*
   One sample's update. Reads the prior weights w and the gain per node l; writes the
   posterior into post (normalised when its total is positive and finite) and log g per
-  node into log_g; returns the total of prior times likelihood (the caller keeps the prior
-  when it is not positive and finite).
+  node into log_g, and into out[8]: out[0] the total of prior times likelihood (the caller
+  keeps the prior when it is not positive and finite), out[1 .. 5] uwoc_belief_moments of
+  the weights kept (post, or w when the total is not positive and finite) with log_g,
+  out[6], out[7] the prior's sums of w e and w e^2, e = l + log g with the prior's l (the
+  sample's normalised innovation, belief.py's _sample_nis; summed in node order).
 
   dark == 0, a lit sample: log_v = log V; init_l != 0 first sets l = log_v - log g (the
-  first sample's own explanation); d = (log_v - l) - log g, ll = d^2 (-0.5 / s), plus
-  lq0[i] + lq1[j] (quadrant terms per axis, NULL: none; lq1 unused with one axis);
-  likelihood exp(ll) + outlier; k != 0 then moves l by k d (k = P_L / s).
+  first sample's own explanation); d = (log_v - l) - log g, ll = d^2 (-0.5 / s), plus the
+  quadrant terms lq0[i] + lq1[j] when q_theta is not NULL (uwoc_belief_qpd_terms of each
+  axis's base and qpd0, qpd1 with var_q, on the table q_theta, q_values of q_n entries,
+  written into lq[0 .. n - 1] and, two axes, lq[n .. 2 n - 1]); likelihood exp(ll) +
+  outlier; k != 0 then moves l by k d (k = P_L / s).
   dark != 0: log_v is the dark level log(V + 2 sigma_n), inv_sd = 1 / sqrt(spread), the
   likelihood ndtr((log_v - l - log g) inv_sd) + outlier; l unchanged.
 */
-double uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
-                          double per_theta, double base0, double base1, const double* hu0,
-                          const double* hu1, const double* w, double* l, double* post,
-                          double* log_g, int dark, int init_l, double log_v, double s,
-                          double inv_sd, const double* lq0, const double* lq1,
-                          double outlier, double k) {
+void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
+                        double per_theta, double base0, double base1, const double* hu0,
+                        const double* hu1, const double* w, double* l, double* post,
+                        double* log_g, int dark, int init_l, double log_v, double s,
+                        double inv_sd, const double* q_theta, const double* q_values,
+                        long q_n, double qpd0, double qpd1, double var_q, double* lq,
+                        double outlier, double k, double* out) {
   const int n1 = n_axes == 1 ? 1 : n;
   const double neg_half_over_s = -0.5 / s;
   /* Below this log-likelihood exp(ll) < outlier 2^-54: outlier + exp(ll) rounds to outlier
      exactly, and the exp is skipped (outlier 0: never). */
   const double negligible = outlier > 0.0 ? log(outlier) - 38.0 : -INFINITY;
-  double total = 0.0;
+  const double* lq0 = NULL;
+  const double* lq1 = NULL;
+  if (q_theta && !dark) {
+    uwoc_belief_qpd_terms(n, base0, hu0, q_theta, q_values, q_n, qpd0, var_q, lq);
+    lq0 = lq;
+    if (n_axes != 1) {
+      uwoc_belief_qpd_terms(n, base1, hu1, q_theta, q_values, q_n, qpd1, var_q, lq + n);
+      lq1 = lq + n;
+    }
+  }
+  double total = 0.0, we = 0.0, we2 = 0.0;
   for (int i = 0; i < n; i++) {
     const double o0 = base0 - hu0[i];
     for (int j = 0; j < n1; j++) {
@@ -127,6 +143,9 @@ double uwoc_belief_update(int n_axes, int n, const double* log_table, long table
         const double z = ((log_v - l[at]) - lg) * inv_sd;
         lik = 0.5 * erfc(-z * M_SQRT1_2) + outlier;
       } else {
+        const double e = l[at] + lg;
+        we += w[at] * e;
+        we2 += w[at] * (e * e);
         if (init_l) l[at] = log_v - lg;
         const double d = (log_v - l[at]) - lg;
         double ll = (d * d) * neg_half_over_s;
@@ -138,12 +157,16 @@ double uwoc_belief_update(int n_axes, int n, const double* log_table, long table
       total += post[at];
     }
   }
-  if (total > 0.0 && isfinite(total)) {
+  const int kept = total > 0.0 && isfinite(total);
+  if (kept) {
     const double scale = 1.0 / total;
     const size_t size = (size_t)n * n1;
     for (size_t at = 0; at < size; at++) post[at] *= scale;
   }
-  return total;
+  out[0] = total;
+  uwoc_belief_moments(n_axes, n, kept ? post : w, hu0, hu1, log_g, out + 1);
+  out[6] = we;
+  out[7] = we2;
 }
 
 /*

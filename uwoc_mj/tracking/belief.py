@@ -280,6 +280,8 @@ class BeliefTracker(TrackerKind):
             raise ValueError(f"kernel must be 'c' or 'numpy', got {kernel!r}")
         self._native = belief_native.functions() if kernel == "c" else None
         self._sums = np.zeros(5)
+        # belief.c's update writes its sums, each node's log g and the quadrant terms here.
+        self._update_out = np.zeros(8)
         self.n_axes = n_axes
         self.hf = float(half_fov_deg)
         response = response or (lambda t: math.cos(math.radians(t)))
@@ -288,6 +290,8 @@ class BeliefTracker(TrackerKind):
         self.learn = bool(learn)
         self.outlier = float(outlier)
         self.n_points = int(grid_points) if n_axes == 2 else 2 * int(grid_points) - 1
+        self._log_g_nodes = np.zeros((self.n_points,) * n_axes)
+        self._lq = np.zeros(n_axes * self.n_points)
         self._u = np.linspace(-1.0, 1.0, self.n_points)
         self._ones = np.ones(self.n_points)
         index = np.arange(self.n_points, dtype=float)
@@ -757,51 +761,55 @@ class BeliefTracker(TrackerKind):
         return sums[4]
 
     def _update_native(self, reading, lit: bool) -> float:
-        """:meth:`_update_numpy` in one call of belief.c's ``uwoc_belief_update`` (the
-        response at each node, the likelihood, the posterior, the gain's update) and one of
-        ``uwoc_belief_moments``."""
+        """:meth:`_update_numpy` in one call of belief.c's ``uwoc_belief_update``: the
+        response at each node, the quadrant terms, the likelihood, the posterior, the gain's
+        update, the sample's normalised innovation's sums and the posterior's moments."""
         n = self.n_axes
         v = float(reading.v_d)
-        noise = self._noise_variance(reading)
+        noise = self.r + float(reading.extra_variance)
         spread = self._spread()
-        psi = reading.psi_deg
-        base = [(self.G[a] - self.centre[a] + float(psi[a])) for a in range(n)] + [0.0]
-        lq = self._hu  # unread without a quadrant detector's terms
+        psi, g, centre = reading.psi_deg, self.G, self.centre
+        base0 = g[0] - centre[0] + float(psi[0])
+        base1 = g[1] - centre[1] + float(psi[1]) if n == 2 else 0.0
+        hu = self._hu
+        qpd, table = None, self._qpd
         if reading.dark or v <= 0.0:
             dark, init, k, s = 1, 0, 0.0, spread
             sigma_n = math.sqrt(noise) if noise > 0.0 else DARK_FRACTION * self.gain_v
             log_v = math.log(max(v, 0.0) + 2.0 * sigma_n)
             inv_sd = 1.0 / math.sqrt(spread)
+            var_q = 0.0
         else:
             dark, inv_sd = 0, 0.0
             log_v = math.log(v)
             s = spread + noise / (v * v)
             init = int(self._gain_unknown and lit)
             k = self.P_L / s if (lit and self.learn) else 0.0
-            terms = self._qpd_terms(reading, v, noise)
-            if terms is not None:
-                lq = terms
+            qpd = reading.qpd if table is not None else None
+            var_q = self._qpd_variance(v, noise) if qpd is not None else 0.0
         w = self.W
         post = np.empty_like(w)
-        log_g = np.empty_like(w)
-        L = np.array(self.L, dtype=float)  # noqa: N806 - the gain's usual name
-        hu = self._hu
-        total = self._native[0](n, self.n_points, self._log_g, self._per_theta, base[0],
-                                base[1], hu[0], hu[-1], w, L, post, log_g, dark, init, log_v,
-                                s, inv_sd, lq is not self._hu, lq[0], lq[-1], self.outlier, k)
-        self._nis = self._sample_nis(w, self.L, log_g, reading, s) if not (dark or init) \
-            else math.nan
+        L = self.L  # noqa: N806 - the gain's usual name; written in place when it moves
+        out = self._update_out
+        has_qpd = qpd is not None
+        self._native[0](n, self.n_points, self._log_g, self._per_theta, base0, base1, hu[0],
+                        hu[-1], w, L, post, self._log_g_nodes, dark, init, log_v, s, inv_sd,
+                        has_qpd, table.theta if has_qpd else hu[0],
+                        table.values if has_qpd else hu[0], float(qpd[0]) if has_qpd else 0.0,
+                        float(qpd[-1]) if has_qpd else 0.0, var_q,
+                        self._lq if has_qpd else hu[0], self.outlier, k, out)
+        total, m0, m02, m1, m12, mean_log_g, we, we2 = out.tolist()
+        self._nis = math.nan if (dark or init) else self._nis_of(we, we2, log_v, s)
         if init or k:
             self.L = L
         if init:
             self._gain_unknown = False
         if total > 0.0 and math.isfinite(total):
             self.W = post
-        sums = self._moment_sums(log_g)
-        self._moments(sums)
+        self._moments([m0, m02, m1, m12])
         if k:
             self.P_L *= 1.0 - k
-        return sums[4]
+        return mean_log_g
 
     def _sample_nis(self, w, log_a, log_g, reading, s: float) -> float:
         """The sample's normalised innovation squared under the prior (moment-matched):
@@ -810,8 +818,14 @@ class BeliefTracker(TrackerKind):
         node. Its mean is 1 when the prior is as wide as its errors."""
         e = np.add(log_a, log_g)
         m = float(np.vdot(w, e))
-        var_e = max(float(np.vdot(w, np.multiply(e, e, out=e))) - m * m, 0.0)
-        return (math.log(float(reading.v_d)) - m) ** 2 / (s + var_e)
+        return self._nis_of(m, float(np.vdot(w, np.multiply(e, e, out=e))),
+                            math.log(float(reading.v_d)), s)
+
+    @staticmethod
+    def _nis_of(m: float, m2: float, log_v: float, s: float) -> float:
+        """:meth:`_sample_nis` from the prior's sums m = sum w e and m2 = sum w e^2."""
+        var_e = max(m2 - m * m, 0.0)
+        return (log_v - m) ** 2 / (s + var_e)
 
     def _advance(self, u_prev, gimbal_rate_deg) -> None:
         """The period that ended: the gimbal's angle, the rate eq. 6 gives it next, the
@@ -870,21 +884,19 @@ class BeliefTracker(TrackerKind):
         return (self.P_L + self.white + self.scan_fading + MODEL_LOG_VARIANCE
                 + self._lg_slope ** 2 * cell2)
 
+    def _qpd_variance(self, v: float, noise: float) -> float:
+        """A quadrant difference's variance: the table's, the detector's noise on V and the
+        difference's change across a grid cell."""
+        cell2 = max(self.cell) ** 2 / 12.0
+        return QPD_VARIANCE + noise / (v * v) + self._q_slope ** 2 * cell2
+
     def _qpd_terms(self, reading, v: float, noise: float):
         """Per axis, the quadrant difference's log-likelihood at each node's offset (None
         without a quadrant detector or its reading)."""
         qpd = reading.qpd
         if qpd is None or self._qpd is None:
             return None
-        cell2 = max(self.cell) ** 2 / 12.0
-        var_q = QPD_VARIANCE + noise / (v * v) + self._q_slope ** 2 * cell2
-        if self._native is not None:
-            lq = [np.empty(self.n_points) for _ in range(self.n_axes)]
-            for a in range(self.n_axes):
-                base = self.G[a] - self.centre[a] + float(reading.psi_deg[a])
-                self._native[2](self.n_points, base, self._hu[a], self._qpd.theta,
-                                self._qpd.values, float(qpd[a]), var_q, lq[a])
-            return lq
+        var_q = self._qpd_variance(v, noise)
         lq = []
         for a, off in enumerate(self._offsets(reading.psi_deg)):
             q = np.copysign(np.interp(np.abs(off), self._qpd.theta, self._qpd.values), off)

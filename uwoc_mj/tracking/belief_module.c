@@ -10,12 +10,13 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
-double uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
-                          double per_theta, double base0, double base1, const double* hu0,
-                          const double* hu1, const double* w, double* l, double* post,
-                          double* log_g, int dark, int init_l, double log_v, double s,
-                          double inv_sd, const double* lq0, const double* lq1,
-                          double outlier, double k);
+void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
+                        double per_theta, double base0, double base1, const double* hu0,
+                        const double* hu1, const double* w, double* l, double* post,
+                        double* log_g, int dark, int init_l, double log_v, double s,
+                        double inv_sd, const double* q_theta, const double* q_values,
+                        long q_n, double qpd0, double qpd1, double var_q, double* lq,
+                        double outlier, double k, double* out);
 void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
                          const double* hu1, const double* log_g, double* out);
 void uwoc_belief_qpd_terms(int n, double base, const double* hu, const double* theta,
@@ -43,32 +44,35 @@ static void release(Py_buffer* views, int count) {
 }
 
 static PyObject* update(PyObject* self, PyObject* args) {
-  int n_axes, n, dark, init_l, has_lq;
-  double per_theta, base0, base1, log_v, s, inv_sd, outlier, k;
-  Py_buffer v[10];
+  int n_axes, n, dark, init_l, has_qpd;
+  double per_theta, base0, base1, log_v, s, inv_sd, qpd0, qpd1, var_q, outlier, k;
+  Py_buffer v[11];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "iiy*dddy*y*y*w*w*w*iidddiy*y*dd", &n_axes, &n, &v[0],
+  if (!PyArg_ParseTuple(args, "iiy*dddy*y*y*w*w*w*iidddiy*y*dddw*ddw*", &n_axes, &n, &v[0],
                         &per_theta, &base0, &base1, &v[1], &v[2], &v[3], &v[4], &v[5],
-                        &v[6], &dark, &init_l, &log_v, &s, &inv_sd, &has_lq, &v[7], &v[8],
-                        &outlier, &k)) {
-    release(v, 10);
+                        &v[6], &dark, &init_l, &log_v, &s, &inv_sd, &has_qpd, &v[7], &v[8],
+                        &qpd0, &qpd1, &var_q, &v[9], &outlier, &k, &v[10])) {
+    release(v, 11);
     return NULL;
   }
   const Py_ssize_t size = n_axes == 1 ? n : (Py_ssize_t)n * n;
   const Py_ssize_t n1 = n_axes == 1 ? 1 : n;
-  const Py_ssize_t need[9] = {1, n, n1, size, size, size, size, has_lq ? n : 0,
-                              has_lq ? n1 : 0};
-  if ((n_axes != 1 && n_axes != 2) || n < 2 || !check(v, need, 9)) {
-    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief: n_axes 1 or 2, n >= 2");
-    release(v, 10);
+  const Py_ssize_t q_n = v[7].len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t need[11] = {1, n, n1, size, size, size, size, has_qpd ? 2 : 0,
+                               has_qpd ? q_n : 0, has_qpd ? (Py_ssize_t)n * n_axes : 0, 8};
+  if ((n_axes != 1 && n_axes != 2) || n < 2 || (has_qpd && q_n < 2) || !check(v, need, 11)) {
+    if (!PyErr_Occurred())
+      PyErr_SetString(PyExc_ValueError, "_belief: n_axes 1 or 2, n >= 2, table >= 2");
+    release(v, 11);
     return NULL;
   }
-  double total = uwoc_belief_update(
-      n_axes, n, v[0].buf, (long)(v[0].len / sizeof(double)), per_theta, base0, base1,
-      v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, v[6].buf, dark, init_l, log_v, s,
-      inv_sd, has_lq ? v[7].buf : NULL, has_lq ? v[8].buf : NULL, outlier, k);
-  release(v, 10);
-  return PyFloat_FromDouble(total);
+  uwoc_belief_update(n_axes, n, v[0].buf, (long)(v[0].len / sizeof(double)), per_theta, base0,
+                     base1, v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, v[6].buf, dark,
+                     init_l, log_v, s, inv_sd, has_qpd ? v[7].buf : NULL,
+                     has_qpd ? v[8].buf : NULL, (long)q_n, qpd0, qpd1, var_q,
+                     has_qpd ? v[9].buf : NULL, outlier, k, v[10].buf);
+  release(v, 11);
+  Py_RETURN_NONE;
 }
 
 static PyObject* moments(PyObject* self, PyObject* args) {

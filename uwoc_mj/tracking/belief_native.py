@@ -26,7 +26,7 @@ from uwoc_mj.resources import (
 #: The extension module built from belief.c.
 MODULE = "uwoc_mj.tracking._belief"
 #: belief.c's argument layout (uwoc_belief_layout).
-LAYOUT = 4
+LAYOUT = 5
 
 _loaded: dict[str, object] = {}
 
