@@ -161,6 +161,10 @@ SEARCH_SIGMAS = 1.0
 IN_VIEW_TABLE_POINTS = 1024
 
 
+#: With two axes, :meth:`BeliefTracker.axis_view`'s entries of x per axis.
+_AXIS_VIEW = (np.array([0, 1, 2, 5]), np.array([0, 3, 4, 6]))
+
+
 def _interpolation_matrix(new: np.ndarray, old: np.ndarray) -> np.ndarray:
     """M with (M @ f_old) = f linearly interpolated at ``new`` (0 outside ``old``; both
     evenly spaced, increasing)."""
@@ -212,6 +216,27 @@ class RateFilter:
         scale = math.sqrt(max(var_b, 1e-30) / max(a, 1e-30))
         self.b = float(b)
         self.p = [[float(var_b), c * scale], [c * scale, d]]
+
+    def take_moments(self, b_minus: float, var_minus: float, b_plus: float,
+                     var_plus: float) -> None:
+        """A grid update's prior (b-, v-) and posterior (b+, v+) moments of b: set_b(b-,
+        v-), then, if v+ < v- (1 - 1e-9), the update with the equivalent linear measurement
+        (1/R = 1/v+ - 1/v-, z = R (b+ / v+ - b- / v-)), then set_b(b+, v+); the same
+        arithmetic in one call."""
+        (a, c), (_, d) = self.p
+        a_new = float(var_minus)
+        c = c * math.sqrt(max(var_minus, 1e-30) / max(a, 1e-30))
+        a = a_new
+        if var_plus < var_minus * (1.0 - 1e-9):
+            r = 1.0 / (1.0 / var_plus - 1.0 / var_minus)
+            z = r * (b_plus / var_plus - b_minus / var_minus)
+            s = a + r
+            kb, ko = a / s, c / s
+            self.omega += ko * (z - float(b_minus))
+            a, c, d = (1 - kb) * a, (1 - kb) * c, d - ko * c
+        c = c * math.sqrt(max(var_plus, 1e-30) / max(a, 1e-30))
+        self.b = float(b_plus)
+        self.p = [[float(var_plus), c], [c, d]]
 
 
 @TRACKERS.register("belief")
@@ -375,6 +400,11 @@ class BeliefTracker(TrackerKind):
         self.centre = [float(c) for c in centre]
         self.half_span = [float(h) for h in half_span]
         self.cell = [2.0 * h / (self.n_points - 1) for h in self.half_span]
+        # The likelihoods' widening by the response's change across a cell (_spread,
+        # _qpd_variance): constant while the grid is.
+        cell2 = max(self.cell) ** 2 / 12.0
+        self._cell_log_var = self._lg_slope ** 2 * cell2
+        self._cell_qpd_var = self._q_slope ** 2 * cell2
         self._hu = [h * self._u for h in self.half_span]
         # [b - centre, (b - centre)^2] per node: one product gives a marginal's moments.
         self._hu_hu2 = [np.stack([x, x * x], axis=1) for x in self._hu]
@@ -520,6 +550,8 @@ class BeliefTracker(TrackerKind):
     def axis_view(self, x: np.ndarray, axis: int = 0) -> np.ndarray:
         if self.n_axes == 1:
             return x
+        if type(x) is np.ndarray:
+            return x[_AXIS_VIEW[axis]]
         return np.array([x[0], x[1 + 2 * axis], x[2 + 2 * axis], x[5 + axis]])
 
     def controller_indices(self) -> tuple[int, ...]:
@@ -598,14 +630,9 @@ class BeliefTracker(TrackerKind):
             self._learn_fading(reading, mean_log_g)
         else:
             self._residuals = []
+        mean, var = self.mean, self.var
         for a, f in enumerate(self.rates):
-            v_minus, v_plus = prior_var[a], self.var[a]
-            f.set_b(prior_mean[a], v_minus)
-            if v_plus < v_minus * (1.0 - 1e-9):
-                r = 1.0 / (1.0 / v_plus - 1.0 / v_minus)
-                z = r * (self.mean[a] / v_plus - prior_mean[a] / v_minus)
-                f.update(z, r)
-            f.set_b(self.mean[a], v_plus)
+            f.take_moments(prior_mean[a], prior_var[a], mean[a], var[a])
         if lit:
             self._learn_process(self._nis)
         self._finish()
@@ -851,8 +878,10 @@ class BeliefTracker(TrackerKind):
         self._pending += 1
         if self._pending >= self._diffuse_every:
             w = self.W
-            # The kernels are column-stochastic: the weights keep their sum.
-            self.W = self._kernels[0] @ w if n == 1 else self._kernels[0] @ w @ self._kernels[1]
+            # The kernels are column-stochastic: the weights keep their sum. np.dot calls the
+            # same BLAS product as the @ operator (the same bits) with less overhead.
+            k = self._kernels
+            self.W = np.dot(k[0], w) if n == 1 else np.dot(np.dot(k[0], w), k[1])
             self._pending = 0
 
     def _offsets(self, psi_deg) -> list[np.ndarray]:
@@ -880,15 +909,13 @@ class BeliefTracker(TrackerKind):
         """The variance of log V given a node, less the detector's noise: the gain's
         (P_L), the fading's white part, its variance over a scan's span
         (:attr:`scan_fading`), the model's and the grid cell's."""
-        cell2 = max(self.cell) ** 2 / 12.0
         return (self.P_L + self.white + self.scan_fading + MODEL_LOG_VARIANCE
-                + self._lg_slope ** 2 * cell2)
+                + self._cell_log_var)
 
     def _qpd_variance(self, v: float, noise: float) -> float:
         """A quadrant difference's variance: the table's, the detector's noise on V and the
         difference's change across a grid cell."""
-        cell2 = max(self.cell) ** 2 / 12.0
-        return QPD_VARIANCE + noise / (v * v) + self._q_slope ** 2 * cell2
+        return QPD_VARIANCE + noise / (v * v) + self._cell_qpd_var
 
     def _qpd_terms(self, reading, v: float, noise: float):
         """Per axis, the quadrant difference's log-likelihood at each node's offset (None
