@@ -16,18 +16,6 @@
 /* The layout the Python side checks (bump when an argument list changes). */
 int uwoc_belief_layout(void) { return 5; }
 
-/* Per node: log g at the node's angle off the detector's axis, the nearest entry of the
-   table log_table[0 .. table_n - 1] (per_theta entries per deg). */
-static double log_response(const double* log_table, long table_n, double per_theta,
-                           int n_axes, double o0, double o1) {
-  double theta = n_axes == 1 ? fabs(o0) : sqrt(o0 * o0 + o1 * o1);
-  theta *= per_theta;
-  theta += 0.5;
-  long index = (long)theta;
-  if (index > table_n - 1) index = table_n - 1;
-  return log_table[index];
-}
-
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
   h linearly interpolated in the table (theta[0 .. table_n - 1] evenly spaced from 0,
@@ -70,21 +58,32 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
       if (log_g) wlg += w[i] * log_g[i];
     }
   } else {
+    /* One pass: each row's sum, and each column's summed over the rows in order (the same
+       sums as a pass per column). */
+    double col[n];
+    for (int j = 0; j < n; j++) col[j] = 0.0;
     for (int i = 0; i < n; i++) {
       const double* row = w + (size_t)i * n;
+      const double* lg = log_g ? log_g + (size_t)i * n : NULL;
       double r = 0.0;
-      for (int j = 0; j < n; j++) {
-        r += row[j];
-        if (log_g) wlg += row[j] * log_g[(size_t)i * n + j];
+      if (lg) {
+        for (int j = 0; j < n; j++) {
+          r += row[j];
+          wlg += row[j] * lg[j];
+          col[j] += row[j];
+        }
+      } else {
+        for (int j = 0; j < n; j++) {
+          r += row[j];
+          col[j] += row[j];
+        }
       }
       m0 += r * hu0[i];
       m02 += r * (hu0[i] * hu0[i]);
     }
     for (int j = 0; j < n; j++) {
-      double c = 0.0;
-      for (int i = 0; i < n; i++) c += w[(size_t)i * n + j];
-      m1 += c * hu1[j];
-      m12 += c * (hu1[j] * hu1[j]);
+      m1 += col[j] * hu1[j];
+      m12 += col[j] * (hu1[j] * hu1[j]);
     }
   }
   out[0] = m0; out[1] = m02; out[2] = m1; out[3] = m12; out[4] = wlg;
@@ -99,6 +98,8 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
   out[6], out[7] the prior's sums of w e and w e^2, e = l + log g with the prior's l (the
   sample's normalised innovation, belief.py's _sample_nis; summed in node order).
 
+  Per node, log g is the nearest entry of log_table[0 .. table_n - 1] (per_theta entries
+  per deg) at the node's angle off the detector's axis, |off_0| or |off|.
   dark == 0, a lit sample: log_v = log V; init_l != 0 first sets l = log_v - log g (the
   first sample's own explanation); d = (log_v - l) - log g, ll = d^2 (-0.5 / s), plus the
   quadrant terms lq0[i] + lq1[j] when q_theta is not NULL (uwoc_belief_qpd_terms of each
@@ -131,12 +132,25 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
     }
   }
   double total = 0.0, we = 0.0, we2 = 0.0;
+  /* The squared offsets on the tilt axis, once per column (two axes). */
+  double sq1[n1];
+  if (n_axes != 1) {
+    for (int j = 0; j < n; j++) {
+      const double o1 = base1 - hu1[j];
+      sq1[j] = o1 * o1;
+    }
+  }
   for (int i = 0; i < n; i++) {
     const double o0 = base0 - hu0[i];
+    const double sq0 = o0 * o0, abs0 = fabs(o0);
+    const size_t row = (size_t)i * n1;
+    const double q0 = lq0 ? lq0[i] : 0.0;
     for (int j = 0; j < n1; j++) {
-      const size_t at = (size_t)i * n1 + j;
-      const double o1 = n_axes == 1 ? 0.0 : base1 - hu1[j];
-      const double lg = log_response(log_table, table_n, per_theta, n_axes, o0, o1);
+      const size_t at = row + j;
+      const double theta = n_axes == 1 ? abs0 : sqrt(sq0 + sq1[j]);
+      long index = (long)(theta * per_theta + 0.5);
+      if (index > table_n - 1) index = table_n - 1;
+      const double lg = log_table[index];
       double lik;
       log_g[at] = lg;
       if (dark) {
@@ -149,7 +163,7 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
         if (init_l) l[at] = log_v - lg;
         const double d = (log_v - l[at]) - lg;
         double ll = (d * d) * neg_half_over_s;
-        if (lq0) ll = ll + (n_axes == 1 ? lq0[i] : lq0[i] + lq1[j]);
+        if (lq0) ll = ll + (n_axes == 1 ? q0 : q0 + lq1[j]);
         lik = ll < negligible ? outlier : exp(ll) + outlier;
         if (k != 0.0) l[at] = l[at] + d * k;
       }
@@ -181,22 +195,30 @@ void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
                          const double* table, long table_n, double per2, double* out) {
   const int n1 = n_axes == 1 ? 1 : n;
   double sa = 0.0, sb = 0.0;
+  /* The squared offsets on the tilt axis at each position, once per column (two axes). */
+  double qa2[n1], qb2[n1];
+  if (n_axes != 1) {
+    for (int j = 0; j < n; j++) {
+      const double qa = a1 - hu1[j], qb = b1 - hu1[j];
+      qa2[j] = qa * qa;
+      qb2[j] = qb * qb;
+    }
+  }
   for (int i = 0; i < n; i++) {
     const double pa = a0 - hu0[i], pb = b0 - hu0[i];
     const double pa2 = pa * pa, pb2 = pb * pb;
+    const double* wr = w + (size_t)i * n1;
     for (int j = 0; j < n1; j++) {
-      const size_t at = (size_t)i * n1 + j;
       double ra2 = pa2, rb2 = pb2;
       if (n_axes != 1) {
-        const double qa = a1 - hu1[j], qb = b1 - hu1[j];
-        ra2 = pa2 + qa * qa;
-        rb2 = pb2 + qb * qb;
+        ra2 = pa2 + qa2[j];
+        rb2 = pb2 + qb2[j];
       }
       long ia = (long)(ra2 * per2 + 0.5), ib = (long)(rb2 * per2 + 0.5);
       if (ia > table_n - 1) ia = table_n - 1;
       if (ib > table_n - 1) ib = table_n - 1;
-      sa += w[at] * table[ia];
-      sb += w[at] * table[ib];
+      sa += wr[j] * table[ia];
+      sb += wr[j] * table[ib];
     }
   }
   out[0] = sa;
