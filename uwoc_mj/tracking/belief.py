@@ -402,6 +402,7 @@ class BeliefTracker(TrackerKind):
         self.cell = [2.0 * h / (self.n_points - 1) for h in self.half_span]
         # The likelihoods' widening by the response's change across a cell (_spread,
         # _qpd_variance): constant while the grid is.
+        self._cell_var = [c ** 2 / 12.0 for c in self.cell]
         cell2 = max(self.cell) ** 2 / 12.0
         self._cell_log_var = self._lg_slope ** 2 * cell2
         self._cell_qpd_var = self._q_slope ** 2 * cell2
@@ -483,11 +484,13 @@ class BeliefTracker(TrackerKind):
         diffused into the grid and the grid's own step."""
         sums = self._moment_sums() if sums is None else sums
         pending = self._pending * self.q_bearing
-        self.mean, self.var = [], []
+        centre, cell_var = self.centre, self._cell_var
+        mean, var = [], []
         for a in range(self.n_axes):
             m, m2 = sums[2 * a], sums[2 * a + 1]
-            self.mean.append(self.centre[a] + m)
-            self.var.append(max(m2 - m * m, 0.0) + self.cell[a] ** 2 / 12.0 + pending)
+            mean.append(centre[a] + m)
+            var.append(max(m2 - m * m, 0.0) + cell_var[a] + pending)
+        self.mean, self.var = mean, var
 
     @property
     def std_deg(self) -> np.ndarray:
@@ -540,10 +543,11 @@ class BeliefTracker(TrackerKind):
 
     def _export(self) -> np.ndarray:
         c = self.confidence
+        g, mean, g_next = self.G, self.mean, self._g_next
         head, tail = [self.gain_v], []
         for a, f in enumerate(self.rates):
             omega = c * f.omega
-            head += [c * (self.G[a] - self.mean[a]), self._g_next[a] - omega]
+            head += [c * (g[a] - mean[a]), g_next[a] - omega]
             tail.append(omega)
         return np.array(head + tail)
 

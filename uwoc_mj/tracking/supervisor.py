@@ -492,8 +492,8 @@ class Supervisor:
         off = 0.0
         rate = 0.0
         for a in range(self.n_axes):
-            view = tracker.axis_view(x, a)
-            off += (view[1] + reading.psi_deg[a]) ** 2
-            rate = max(rate, abs(view[2]))
+            view = tracker.axis_view(x, a)  # floats: the same arithmetic without numpy's scalars
+            off += (float(view[1]) + reading.psi_deg[a]) ** 2
+            rate = max(rate, abs(float(view[2])))
         self._bad = self._bad + 1 if math.sqrt(off) > self.margin * self.half_fov else 0
         return self._bad >= self.lost_periods or rate > self.rate_limit
