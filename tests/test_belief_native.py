@@ -174,3 +174,74 @@ def test_the_gates_shortcut_decides_as_the_sum_over_the_nodes(n_axes):
                   for p in (move, hold))
         shortcuts += far < t._in_view_table(t.amplitude_deg)[2]
     assert shortcuts > 20  # the shortcut was taken, and decided as the sums do
+
+
+def test_the_rate_filters_take_the_moments_as_set_b_update_set_b_bit_for_bit():
+    """RateFilter.take_moments (the step's one call per axis) is set_b(b-, v-), the update
+    with the equivalent measurement when the grid sharpened b, then set_b(b+, v+): the same
+    floats, with and without the update."""
+    from uwoc_mj.tracking.belief import RateFilter
+
+    rng = np.random.default_rng(5)
+    updated = 0
+    for _ in range(200):
+        start = (float(rng.normal()), float(rng.uniform(0.01, 2.0)), float(rng.uniform(1e-4, 0.1)))
+        one, two = RateFilter(*start, 1e-4), RateFilter(*start, 1e-4)
+        for f in (one, two):
+            f.omega = 0.1
+            f.predict()
+        b_minus, b_plus = float(rng.normal()), float(rng.normal())
+        v_minus = float(rng.uniform(0.01, 2.0))
+        v_plus = v_minus * float(rng.choice([rng.uniform(0.1, 1.0), rng.uniform(1.0, 1.5)]))
+        one.take_moments(b_minus, v_minus, b_plus, v_plus)
+        two.set_b(b_minus, v_minus)
+        if v_plus < v_minus * (1.0 - 1e-9):
+            r = 1.0 / (1.0 / v_plus - 1.0 / v_minus)
+            two.update(r * (b_plus / v_plus - b_minus / v_minus), r)
+            updated += 1
+        two.set_b(b_plus, v_plus)
+        assert (one.b, one.omega, one.p) == (two.b, two.omega, two.p)
+    assert 50 < updated < 190
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+@pytest.mark.parametrize("dark", [False, True])
+def test_the_updates_moments_are_the_moments_functions_bit_for_bit(n_axes, dark):
+    """The update's own moments of the weights it keeps (out[1:6]) are uwoc_belief_moments'
+    on them, and its normalised innovation's sums are the prior's sums of w e and w e^2 (to
+    rounding: numpy sums in another order)."""
+    update, moments = belief_native.functions()[:2]
+    rng = np.random.default_rng(11 + n_axes + 2 * dark)
+    t = _pair(n_axes, False, gain_v=0.8)[0]
+    for _ in range(10):
+        _randomise([t], rng)
+        n, hu = t.n_points, t._hu
+        w, L = t.W.copy(), t.L.copy()  # noqa: N806
+        post, log_g, out = np.empty_like(w), np.empty_like(w), np.zeros(8)
+        base0, base1 = rng.normal(0.0, 1.0, 2).tolist()
+        update(n_axes, n, t._log_g, t._per_theta, base0, base1, hu[0], hu[-1], w, L, post,
+               log_g, int(dark), 0, float(np.log(0.5)), 0.05, 4.0, 0, hu[0], hu[0], 0.0, 0.0,
+               0.0, hu[0], 1e-3, 0.0, out)
+        ref = np.zeros(5)
+        moments(n_axes, n, post, hu[0], hu[-1], True, log_g, ref)
+        assert out[1:6].tolist() == ref.tolist()
+        if not dark:
+            e = L + log_g
+            np.testing.assert_allclose(out[6:8], [np.vdot(w, e), np.vdot(w, e * e)],
+                                       rtol=1e-12)
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_diffusion_is_the_kernels_matrix_product_bit_for_bit(n_axes):
+    """The prediction's diffusion (np.dot, for its lower overhead) gives the bits of
+    K_p W K_t^T written with the @ operator (the same BLAS product)."""
+    rng = np.random.default_rng(3 + n_axes)
+    t = _pair(n_axes, False, gain_v=0.8)[0]
+    for _ in range(5):
+        _randomise([t], rng)
+        t._pending = t._diffuse_every - 1
+        w = t.W.copy()
+        k = t._kernels
+        want = k[0] @ w if n_axes == 1 else k[0] @ w @ k[1]
+        t._advance([0.0] * n_axes, [0.0, 0.0])
+        assert t.W.tobytes() == want.tobytes()

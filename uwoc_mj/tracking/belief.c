@@ -131,9 +131,12 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
       lq1 = lq + n;
     }
   }
-  double total = 0.0, we = 0.0, we2 = 0.0;
-  /* The squared offsets on the tilt axis, once per column (two axes). */
-  double sq1[n1];
+  const size_t size = (size_t)n * n1;
+  /* Three passes, the arithmetic per node as in one (each sum in node order): log g; the
+     log-likelihood (kept in post) with the innovation's sums and the gain's update; the
+     likelihood and the posterior. No library call in the first two keeps their values in
+     registers. */
+  double sq1[n1];  /* the squared offsets on the tilt axis, once per column (two axes) */
   if (n_axes != 1) {
     for (int j = 0; j < n; j++) {
       const double o1 = base1 - hu1[j];
@@ -142,21 +145,34 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   }
   for (int i = 0; i < n; i++) {
     const double o0 = base0 - hu0[i];
-    const double sq0 = o0 * o0, abs0 = fabs(o0);
-    const size_t row = (size_t)i * n1;
-    const double q0 = lq0 ? lq0[i] : 0.0;
-    for (int j = 0; j < n1; j++) {
-      const size_t at = row + j;
-      const double theta = n_axes == 1 ? abs0 : sqrt(sq0 + sq1[j]);
-      long index = (long)(theta * per_theta + 0.5);
+    double* lg = log_g + (size_t)i * n1;
+    if (n_axes == 1) {
+      long index = (long)(fabs(o0) * per_theta + 0.5);
       if (index > table_n - 1) index = table_n - 1;
-      const double lg = log_table[index];
-      double lik;
-      log_g[at] = lg;
-      if (dark) {
-        const double z = ((log_v - l[at]) - lg) * inv_sd;
-        lik = 0.5 * erfc(-z * M_SQRT1_2) + outlier;
-      } else {
+      lg[0] = log_table[index];
+    } else {
+      const double sq0 = o0 * o0;
+      for (int j = 0; j < n; j++) {
+        long index = (long)(sqrt(sq0 + sq1[j]) * per_theta + 0.5);
+        if (index > table_n - 1) index = table_n - 1;
+        lg[j] = log_table[index];
+      }
+    }
+  }
+  double total = 0.0, we = 0.0, we2 = 0.0;
+  if (dark) {
+    for (size_t at = 0; at < size; at++) {
+      const double z = ((log_v - l[at]) - log_g[at]) * inv_sd;
+      post[at] = w[at] * (0.5 * erfc(-z * M_SQRT1_2) + outlier);
+      total += post[at];
+    }
+  } else {
+    for (int i = 0; i < n; i++) {
+      const double q0 = lq0 ? lq0[i] : 0.0;
+      const size_t row = (size_t)i * n1;
+      for (int j = 0; j < n1; j++) {
+        const size_t at = row + j;
+        const double lg = log_g[at];
         const double e = l[at] + lg;
         we += w[at] * e;
         we2 += w[at] * (e * e);
@@ -164,17 +180,19 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
         const double d = (log_v - l[at]) - lg;
         double ll = (d * d) * neg_half_over_s;
         if (lq0) ll = ll + (n_axes == 1 ? q0 : q0 + lq1[j]);
-        lik = ll < negligible ? outlier : exp(ll) + outlier;
+        post[at] = ll;
         if (k != 0.0) l[at] = l[at] + d * k;
       }
-      post[at] = w[at] * lik;
+    }
+    for (size_t at = 0; at < size; at++) {
+      const double ll = post[at];
+      post[at] = w[at] * (ll < negligible ? outlier : exp(ll) + outlier);
       total += post[at];
     }
   }
   const int kept = total > 0.0 && isfinite(total);
   if (kept) {
     const double scale = 1.0 / total;
-    const size_t size = (size_t)n * n1;
     for (size_t at = 0; at < size; at++) post[at] *= scale;
   }
   out[0] = total;
