@@ -316,6 +316,9 @@ class BeliefTracker(TrackerKind):
         self.outlier = float(outlier)
         self.n_points = int(grid_points) if n_axes == 2 else 2 * int(grid_points) - 1
         self._log_g_nodes = np.zeros((self.n_points,) * n_axes)
+        # The weights' own arrays (:meth:`_spare`): the diffusion's and the update's results
+        # are written into whichever is not W, the diffusion's intermediate into the third.
+        self._weights_pool = [np.zeros((self.n_points,) * n_axes) for _ in range(3)]
         self._lq = np.zeros(n_axes * self.n_points)
         self._u = np.linspace(-1.0, 1.0, self.n_points)
         self._ones = np.ones(self.n_points)
@@ -819,7 +822,7 @@ class BeliefTracker(TrackerKind):
             qpd = reading.qpd if table is not None else None
             var_q = self._qpd_variance(v, noise) if qpd is not None else 0.0
         w = self.W
-        post = np.empty_like(w)
+        post = self._spare(w)
         L = self.L  # noqa: N806 - the gain's usual name; written in place when it moves
         out = self._update_out
         has_qpd = qpd is not None
@@ -884,9 +887,18 @@ class BeliefTracker(TrackerKind):
             w = self.W
             # The kernels are column-stochastic: the weights keep their sum. np.dot calls the
             # same BLAS product as the @ operator (the same bits) with less overhead.
-            k = self._kernels
-            self.W = np.dot(k[0], w) if n == 1 else np.dot(np.dot(k[0], w), k[1])
+            k, out = self._kernels, self._spare(w)
+            if n == 1:
+                self.W = np.dot(k[0], w, out=out)
+            else:
+                self.W = np.dot(np.dot(k[0], w, out=self._weights_pool[2]), k[1], out=out)
             self._pending = 0
+
+    def _spare(self, w: np.ndarray) -> np.ndarray:
+        """One of the weights' own arrays that is not ``w`` (the grid's shape; the tracker's
+        W is the other, or an array made elsewhere): written in place of a new one."""
+        pool = self._weights_pool
+        return pool[1] if w is pool[0] else pool[0]
 
     def _offsets(self, psi_deg) -> list[np.ndarray]:
         """Per axis, the detector's angle off the transmitter at each grid node (deg)."""
