@@ -871,17 +871,20 @@ class BeliefTracker(TrackerKind):
             u = [float(u_prev[a]) for a in range(n)]
         except (TypeError, IndexError):
             u = [float(u_prev)] * n
+        gimbal, g_next = self.G, self._g_next
         for a in range(n):
             g = float(gimbal_rate_deg[a])
-            self.G[a] += g
-            self._g_next[a] = min(max(g + u[a], -lim), lim)
+            gimbal[a] += g
+            g_next[a] = min(max(g + u[a], -lim), lim)
         if self.learn:
             self.P_L += self.walk_L
+        centre, mean, var, q = self.centre, self.mean, self.var, self.q_bearing
         for a, f in enumerate(self.rates):
             f.predict()
-            self.centre[a] += f.omega
-            self.mean[a] += f.omega
-            self.var[a] += self.q_bearing
+            omega = f.omega
+            centre[a] += omega
+            mean[a] += omega
+            var[a] += q
         self._pending += 1
         if self._pending >= self._diffuse_every:
             w = self.W
