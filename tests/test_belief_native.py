@@ -245,3 +245,19 @@ def test_the_diffusion_is_the_kernels_matrix_product_bit_for_bit(n_axes):
         want = k[0] @ w if n_axes == 1 else k[0] @ w @ k[1]
         t._advance([0.0] * n_axes, [0.0, 0.0])
         assert t.W.tobytes() == want.tobytes()
+
+
+def test_the_diffusion_kernel_taken_per_distance_is_the_full_formula_bit_for_bit():
+    """_diffusion_matrix's exponential once per index distance gives the bits of exp((i -
+    j)^2 (-0.5 / v)) over every entry, normalised per column."""
+    from uwoc_mj.tracking.belief import _diffusion_matrix
+
+    rng = np.random.default_rng(17)
+    for n in (31, 61, 11):
+        index = np.arange(n, dtype=float)
+        d2 = (index[:, None] - index[None, :]) ** 2
+        for v in rng.uniform(0.25, 40.0, 10):
+            k = np.exp(d2 * (-0.5 / v))
+            want = k * (1.0 / k.sum(axis=0))
+            got = _diffusion_matrix(index ** 2, np.abs(np.arange(n)[:, None] - np.arange(n)), v)
+            assert got.tobytes() == want.tobytes()

@@ -3,8 +3,9 @@
   double arrays: the response at every grid node, the sample's likelihood, the posterior
   (prior times likelihood, normalised), the gain's Rao-Blackwellised update, and the
   moments. belief.py's numpy methods are the reference (tests/test_belief_native.py holds
-  the two together to 1e-12). Plain C99, no Python: uwoc_mj/tracking/belief_native.py calls
-  these through ctypes with the arrays passed as pointers.
+  the two together to 1e-12). Plain C99, no Python: belief_module.c makes them the extension
+  uwoc_mj.tracking._belief (the arrays passed as buffers), uwoc_mj/tracking/belief_native.py
+  loads it.
 
   The grid: n points per axis, weights W[i * n + j] (pan i, tilt j) with two axes, W[i] with
   one. Node (i, j) sits at b = centre + hu0[i], hu1[j] (deg); the detector looks

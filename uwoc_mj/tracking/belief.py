@@ -180,10 +180,13 @@ def _interpolation_matrix(new: np.ndarray, old: np.ndarray) -> np.ndarray:
     return m
 
 
-def _diffusion_matrix(index_d2: np.ndarray, cells2_variance: float) -> np.ndarray:
-    """Column-stochastic Gaussian kernel on an evenly spaced grid: ``index_d2`` the squared
-    index differences (i - j)^2, ``cells2_variance`` the variance in grid steps squared."""
-    k = np.exp(index_d2 * (-0.5 / cells2_variance))
+def _diffusion_matrix(distance_d2: np.ndarray, distance: np.ndarray,
+                      cells2_variance: float) -> np.ndarray:
+    """Column-stochastic Gaussian kernel on an evenly spaced grid, K[i, j] = exp(-(i - j)^2 /
+    (2 v)) over its column's sum: ``distance_d2`` the squared index distances 0, 1, 4, ...
+    (the exponential taken once per distance), ``distance`` |i - j| per entry,
+    ``cells2_variance`` v, the variance in grid steps squared."""
+    k = np.exp(distance_d2 * (-0.5 / cells2_variance))[distance]
     return k * (1.0 / k.sum(axis=0))
 
 
@@ -322,8 +325,9 @@ class BeliefTracker(TrackerKind):
         self._lq = np.zeros(n_axes * self.n_points)
         self._u = np.linspace(-1.0, 1.0, self.n_points)
         self._ones = np.ones(self.n_points)
-        index = np.arange(self.n_points, dtype=float)
-        self._index_d2 = (index[:, None] - index[None, :]) ** 2
+        index = np.arange(self.n_points)
+        self._distance = np.abs(index[:, None] - index[None, :])
+        self._distance_d2 = index.astype(float) ** 2
         reach = 2.0 * (MAX_SPAN_FOVS + 1.0) * self.hf + 2.0 * scan_reach_deg + 10.0
         table = ResponseTable(response, reach, points=RESPONSE_TABLE_POINTS)
         self._per_theta = (RESPONSE_TABLE_POINTS - 1) / reach
@@ -438,7 +442,8 @@ class BeliefTracker(TrackerKind):
         var = self._diffuse_every * self.q_bearing
         # Per axis K with K[i, j] the share of node j's weight that node i gets; the tilt
         # axis's kernel is kept transposed (the weights are W[pan, tilt]: K_p W K_t^T).
-        self._kernels = [_diffusion_matrix(self._index_d2, var / (c * c)) for c in self.cell]
+        self._kernels = [_diffusion_matrix(self._distance_d2, self._distance, var / (c * c))
+                         for c in self.cell]
         if len(self._kernels) == 2:
             self._kernels[1] = np.ascontiguousarray(self._kernels[1].T)
         self._kernel_cache[self._level] = (self._diffuse_every, self._kernels)
