@@ -3,8 +3,9 @@
   double arrays: the response at every grid node, the sample's likelihood, the posterior
   (prior times likelihood, normalised), the gain's Rao-Blackwellised update, and the
   moments. belief.py's numpy methods are the reference (tests/test_belief_native.py holds
-  the two together to 1e-12). Plain C99, no Python: uwoc_mj/tracking/belief_native.py calls
-  these through ctypes with the arrays passed as pointers.
+  the two together to 1e-12). Plain C99, no Python: belief_module.c makes them the extension
+  uwoc_mj.tracking._belief (the arrays passed as buffers), uwoc_mj/tracking/belief_native.py
+  loads it.
 
   The grid: n points per axis, weights W[i * n + j] (pan i, tilt j) with two axes, W[i] with
   one. Node (i, j) sits at b = centre + hu0[i], hu1[j] (deg); the detector looks
@@ -14,19 +15,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 4; }
-
-/* Per node: log g at the node's angle off the detector's axis, the nearest entry of the
-   table log_table[0 .. table_n - 1] (per_theta entries per deg). */
-static double log_response(const double* log_table, long table_n, double per_theta,
-                           int n_axes, double o0, double o1) {
-  double theta = n_axes == 1 ? fabs(o0) : sqrt(o0 * o0 + o1 * o1);
-  theta *= per_theta;
-  theta += 0.5;
-  long index = (long)theta;
-  if (index > table_n - 1) index = table_n - 1;
-  return log_table[index];
-}
+int uwoc_belief_layout(void) { return 5; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -70,21 +59,32 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
       if (log_g) wlg += w[i] * log_g[i];
     }
   } else {
+    /* One pass: each row's sum, and each column's summed over the rows in order (the same
+       sums as a pass per column). */
+    double col[n];
+    for (int j = 0; j < n; j++) col[j] = 0.0;
     for (int i = 0; i < n; i++) {
       const double* row = w + (size_t)i * n;
+      const double* lg = log_g ? log_g + (size_t)i * n : NULL;
       double r = 0.0;
-      for (int j = 0; j < n; j++) {
-        r += row[j];
-        if (log_g) wlg += row[j] * log_g[(size_t)i * n + j];
+      if (lg) {
+        for (int j = 0; j < n; j++) {
+          r += row[j];
+          wlg += row[j] * lg[j];
+          col[j] += row[j];
+        }
+      } else {
+        for (int j = 0; j < n; j++) {
+          r += row[j];
+          col[j] += row[j];
+        }
       }
       m0 += r * hu0[i];
       m02 += r * (hu0[i] * hu0[i]);
     }
     for (int j = 0; j < n; j++) {
-      double c = 0.0;
-      for (int i = 0; i < n; i++) c += w[(size_t)i * n + j];
-      m1 += c * hu1[j];
-      m12 += c * (hu1[j] * hu1[j]);
+      m1 += col[j] * hu1[j];
+      m12 += col[j] * (hu1[j] * hu1[j]);
     }
   }
   out[0] = m0; out[1] = m02; out[2] = m1; out[3] = m12; out[4] = wlg;
@@ -93,57 +93,113 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
 /*
   One sample's update. Reads the prior weights w and the gain per node l; writes the
   posterior into post (normalised when its total is positive and finite) and log g per
-  node into log_g; returns the total of prior times likelihood (the caller keeps the prior
-  when it is not positive and finite).
+  node into log_g, and into out[8]: out[0] the total of prior times likelihood (the caller
+  keeps the prior when it is not positive and finite), out[1 .. 5] uwoc_belief_moments of
+  the weights kept (post, or w when the total is not positive and finite) with log_g,
+  out[6], out[7] the prior's sums of w e and w e^2, e = l + log g with the prior's l (the
+  sample's normalised innovation, belief.py's _sample_nis; summed in node order).
 
+  Per node, log g is the nearest entry of log_table[0 .. table_n - 1] (per_theta entries
+  per deg) at the node's angle off the detector's axis, |off_0| or |off|.
   dark == 0, a lit sample: log_v = log V; init_l != 0 first sets l = log_v - log g (the
-  first sample's own explanation); d = (log_v - l) - log g, ll = d^2 (-0.5 / s), plus
-  lq0[i] + lq1[j] (quadrant terms per axis, NULL: none; lq1 unused with one axis);
-  likelihood exp(ll) + outlier; k != 0 then moves l by k d (k = P_L / s).
+  first sample's own explanation); d = (log_v - l) - log g, ll = d^2 (-0.5 / s), plus the
+  quadrant terms lq0[i] + lq1[j] when q_theta is not NULL (uwoc_belief_qpd_terms of each
+  axis's base and qpd0, qpd1 with var_q, on the table q_theta, q_values of q_n entries,
+  written into lq[0 .. n - 1] and, two axes, lq[n .. 2 n - 1]); likelihood exp(ll) +
+  outlier; k != 0 then moves l by k d (k = P_L / s).
   dark != 0: log_v is the dark level log(V + 2 sigma_n), inv_sd = 1 / sqrt(spread), the
   likelihood ndtr((log_v - l - log g) inv_sd) + outlier; l unchanged.
 */
-double uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
-                          double per_theta, double base0, double base1, const double* hu0,
-                          const double* hu1, const double* w, double* l, double* post,
-                          double* log_g, int dark, int init_l, double log_v, double s,
-                          double inv_sd, const double* lq0, const double* lq1,
-                          double outlier, double k) {
+void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
+                        double per_theta, double base0, double base1, const double* hu0,
+                        const double* hu1, const double* w, double* l, double* post,
+                        double* log_g, int dark, int init_l, double log_v, double s,
+                        double inv_sd, const double* q_theta, const double* q_values,
+                        long q_n, double qpd0, double qpd1, double var_q, double* lq,
+                        double outlier, double k, double* out) {
   const int n1 = n_axes == 1 ? 1 : n;
   const double neg_half_over_s = -0.5 / s;
   /* Below this log-likelihood exp(ll) < outlier 2^-54: outlier + exp(ll) rounds to outlier
      exactly, and the exp is skipped (outlier 0: never). */
   const double negligible = outlier > 0.0 ? log(outlier) - 38.0 : -INFINITY;
-  double total = 0.0;
+  const double* lq0 = NULL;
+  const double* lq1 = NULL;
+  if (q_theta && !dark) {
+    uwoc_belief_qpd_terms(n, base0, hu0, q_theta, q_values, q_n, qpd0, var_q, lq);
+    lq0 = lq;
+    if (n_axes != 1) {
+      uwoc_belief_qpd_terms(n, base1, hu1, q_theta, q_values, q_n, qpd1, var_q, lq + n);
+      lq1 = lq + n;
+    }
+  }
+  const size_t size = (size_t)n * n1;
+  /* Three passes, the arithmetic per node as in one (each sum in node order): log g; the
+     log-likelihood (kept in post) with the innovation's sums and the gain's update; the
+     likelihood and the posterior. No library call in the first two keeps their values in
+     registers. */
+  double sq1[n1];  /* the squared offsets on the tilt axis, once per column (two axes) */
+  if (n_axes != 1) {
+    for (int j = 0; j < n; j++) {
+      const double o1 = base1 - hu1[j];
+      sq1[j] = o1 * o1;
+    }
+  }
   for (int i = 0; i < n; i++) {
     const double o0 = base0 - hu0[i];
-    for (int j = 0; j < n1; j++) {
-      const size_t at = (size_t)i * n1 + j;
-      const double o1 = n_axes == 1 ? 0.0 : base1 - hu1[j];
-      const double lg = log_response(log_table, table_n, per_theta, n_axes, o0, o1);
-      double lik;
-      log_g[at] = lg;
-      if (dark) {
-        const double z = ((log_v - l[at]) - lg) * inv_sd;
-        lik = 0.5 * erfc(-z * M_SQRT1_2) + outlier;
-      } else {
+    double* lg = log_g + (size_t)i * n1;
+    if (n_axes == 1) {
+      long index = (long)(fabs(o0) * per_theta + 0.5);
+      if (index > table_n - 1) index = table_n - 1;
+      lg[0] = log_table[index];
+    } else {
+      const double sq0 = o0 * o0;
+      for (int j = 0; j < n; j++) {
+        long index = (long)(sqrt(sq0 + sq1[j]) * per_theta + 0.5);
+        if (index > table_n - 1) index = table_n - 1;
+        lg[j] = log_table[index];
+      }
+    }
+  }
+  double total = 0.0, we = 0.0, we2 = 0.0;
+  if (dark) {
+    for (size_t at = 0; at < size; at++) {
+      const double z = ((log_v - l[at]) - log_g[at]) * inv_sd;
+      post[at] = w[at] * (0.5 * erfc(-z * M_SQRT1_2) + outlier);
+      total += post[at];
+    }
+  } else {
+    for (int i = 0; i < n; i++) {
+      const double q0 = lq0 ? lq0[i] : 0.0;
+      const size_t row = (size_t)i * n1;
+      for (int j = 0; j < n1; j++) {
+        const size_t at = row + j;
+        const double lg = log_g[at];
+        const double e = l[at] + lg;
+        we += w[at] * e;
+        we2 += w[at] * (e * e);
         if (init_l) l[at] = log_v - lg;
         const double d = (log_v - l[at]) - lg;
         double ll = (d * d) * neg_half_over_s;
-        if (lq0) ll = ll + (n_axes == 1 ? lq0[i] : lq0[i] + lq1[j]);
-        lik = ll < negligible ? outlier : exp(ll) + outlier;
+        if (lq0) ll = ll + (n_axes == 1 ? q0 : q0 + lq1[j]);
+        post[at] = ll;
         if (k != 0.0) l[at] = l[at] + d * k;
       }
-      post[at] = w[at] * lik;
+    }
+    for (size_t at = 0; at < size; at++) {
+      const double ll = post[at];
+      post[at] = w[at] * (ll < negligible ? outlier : exp(ll) + outlier);
       total += post[at];
     }
   }
-  if (total > 0.0 && isfinite(total)) {
+  const int kept = total > 0.0 && isfinite(total);
+  if (kept) {
     const double scale = 1.0 / total;
-    const size_t size = (size_t)n * n1;
     for (size_t at = 0; at < size; at++) post[at] *= scale;
   }
-  return total;
+  out[0] = total;
+  uwoc_belief_moments(n_axes, n, kept ? post : w, hu0, hu1, log_g, out + 1);
+  out[6] = we;
+  out[7] = we2;
 }
 
 /*
@@ -158,22 +214,30 @@ void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
                          const double* table, long table_n, double per2, double* out) {
   const int n1 = n_axes == 1 ? 1 : n;
   double sa = 0.0, sb = 0.0;
+  /* The squared offsets on the tilt axis at each position, once per column (two axes). */
+  double qa2[n1], qb2[n1];
+  if (n_axes != 1) {
+    for (int j = 0; j < n; j++) {
+      const double qa = a1 - hu1[j], qb = b1 - hu1[j];
+      qa2[j] = qa * qa;
+      qb2[j] = qb * qb;
+    }
+  }
   for (int i = 0; i < n; i++) {
     const double pa = a0 - hu0[i], pb = b0 - hu0[i];
     const double pa2 = pa * pa, pb2 = pb * pb;
+    const double* wr = w + (size_t)i * n1;
     for (int j = 0; j < n1; j++) {
-      const size_t at = (size_t)i * n1 + j;
       double ra2 = pa2, rb2 = pb2;
       if (n_axes != 1) {
-        const double qa = a1 - hu1[j], qb = b1 - hu1[j];
-        ra2 = pa2 + qa * qa;
-        rb2 = pb2 + qb * qb;
+        ra2 = pa2 + qa2[j];
+        rb2 = pb2 + qb2[j];
       }
       long ia = (long)(ra2 * per2 + 0.5), ib = (long)(rb2 * per2 + 0.5);
       if (ia > table_n - 1) ia = table_n - 1;
       if (ib > table_n - 1) ib = table_n - 1;
-      sa += w[at] * table[ia];
-      sb += w[at] * table[ib];
+      sa += wr[j] * table[ia];
+      sb += wr[j] * table[ib];
     }
   }
   out[0] = sa;

@@ -161,6 +161,10 @@ SEARCH_SIGMAS = 1.0
 IN_VIEW_TABLE_POINTS = 1024
 
 
+#: With two axes, :meth:`BeliefTracker.axis_view`'s entries of x per axis.
+_AXIS_VIEW = (np.array([0, 1, 2, 5]), np.array([0, 3, 4, 6]))
+
+
 def _interpolation_matrix(new: np.ndarray, old: np.ndarray) -> np.ndarray:
     """M with (M @ f_old) = f linearly interpolated at ``new`` (0 outside ``old``; both
     evenly spaced, increasing)."""
@@ -176,10 +180,13 @@ def _interpolation_matrix(new: np.ndarray, old: np.ndarray) -> np.ndarray:
     return m
 
 
-def _diffusion_matrix(index_d2: np.ndarray, cells2_variance: float) -> np.ndarray:
-    """Column-stochastic Gaussian kernel on an evenly spaced grid: ``index_d2`` the squared
-    index differences (i - j)^2, ``cells2_variance`` the variance in grid steps squared."""
-    k = np.exp(index_d2 * (-0.5 / cells2_variance))
+def _diffusion_matrix(distance_d2: np.ndarray, distance: np.ndarray,
+                      cells2_variance: float) -> np.ndarray:
+    """Column-stochastic Gaussian kernel on an evenly spaced grid, K[i, j] = exp(-(i - j)^2 /
+    (2 v)) over its column's sum: ``distance_d2`` the squared index distances 0, 1, 4, ...
+    (the exponential taken once per distance), ``distance`` |i - j| per entry,
+    ``cells2_variance`` v, the variance in grid steps squared."""
+    k = np.exp(distance_d2 * (-0.5 / cells2_variance))[distance]
     return k * (1.0 / k.sum(axis=0))
 
 
@@ -212,6 +219,27 @@ class RateFilter:
         scale = math.sqrt(max(var_b, 1e-30) / max(a, 1e-30))
         self.b = float(b)
         self.p = [[float(var_b), c * scale], [c * scale, d]]
+
+    def take_moments(self, b_minus: float, var_minus: float, b_plus: float,
+                     var_plus: float) -> None:
+        """A grid update's prior (b-, v-) and posterior (b+, v+) moments of b: set_b(b-,
+        v-), then, if v+ < v- (1 - 1e-9), the update with the equivalent linear measurement
+        (1/R = 1/v+ - 1/v-, z = R (b+ / v+ - b- / v-)), then set_b(b+, v+); the same
+        arithmetic in one call."""
+        (a, c), (_, d) = self.p
+        a_new = float(var_minus)
+        c = c * math.sqrt(max(var_minus, 1e-30) / max(a, 1e-30))
+        a = a_new
+        if var_plus < var_minus * (1.0 - 1e-9):
+            r = 1.0 / (1.0 / var_plus - 1.0 / var_minus)
+            z = r * (b_plus / var_plus - b_minus / var_minus)
+            s = a + r
+            kb, ko = a / s, c / s
+            self.omega += ko * (z - float(b_minus))
+            a, c, d = (1 - kb) * a, (1 - kb) * c, d - ko * c
+        c = c * math.sqrt(max(var_plus, 1e-30) / max(a, 1e-30))
+        self.b = float(b_plus)
+        self.p = [[float(var_plus), c], [c, d]]
 
 
 @TRACKERS.register("belief")
@@ -282,6 +310,8 @@ class BeliefTracker(TrackerKind):
             raise ValueError(f"kernel must be 'c' or 'numpy', got {kernel!r}")
         self._native = belief_native.functions() if kernel == "c" else None
         self._sums = np.zeros(5)
+        # belief.c's update writes its sums, each node's log g and the quadrant terms here.
+        self._update_out = np.zeros(8)
         self.n_axes = n_axes
         self.hf = float(half_fov_deg)
         response = response or (lambda t: math.cos(math.radians(t)))
@@ -290,10 +320,16 @@ class BeliefTracker(TrackerKind):
         self.learn = bool(learn)
         self.outlier = float(outlier)
         self.n_points = int(grid_points) if n_axes == 2 else 2 * int(grid_points) - 1
+        self._log_g_nodes = np.zeros((self.n_points,) * n_axes)
+        # The weights' own arrays (:meth:`_spare`): the diffusion's and the update's results
+        # are written into whichever is not W, the diffusion's intermediate into the third.
+        self._weights_pool = [np.zeros((self.n_points,) * n_axes) for _ in range(3)]
+        self._lq = np.zeros(n_axes * self.n_points)
         self._u = np.linspace(-1.0, 1.0, self.n_points)
         self._ones = np.ones(self.n_points)
-        index = np.arange(self.n_points, dtype=float)
-        self._index_d2 = (index[:, None] - index[None, :]) ** 2
+        index = np.arange(self.n_points)
+        self._distance = np.abs(index[:, None] - index[None, :])
+        self._distance_d2 = index.astype(float) ** 2
         reach = 2.0 * (MAX_SPAN_FOVS + 1.0) * self.hf + 2.0 * scan_reach_deg + 10.0
         table = ResponseTable(response, reach, points=RESPONSE_TABLE_POINTS)
         self._per_theta = (RESPONSE_TABLE_POINTS - 1) / reach
@@ -373,6 +409,12 @@ class BeliefTracker(TrackerKind):
         self.centre = [float(c) for c in centre]
         self.half_span = [float(h) for h in half_span]
         self.cell = [2.0 * h / (self.n_points - 1) for h in self.half_span]
+        # The likelihoods' widening by the response's change across a cell (_spread,
+        # _qpd_variance): constant while the grid is.
+        self._cell_var = [c ** 2 / 12.0 for c in self.cell]
+        cell2 = max(self.cell) ** 2 / 12.0
+        self._cell_log_var = self._lg_slope ** 2 * cell2
+        self._cell_qpd_var = self._q_slope ** 2 * cell2
         self._hu = [h * self._u for h in self.half_span]
         # [b - centre, (b - centre)^2] per node: one product gives a marginal's moments.
         self._hu_hu2 = [np.stack([x, x * x], axis=1) for x in self._hu]
@@ -402,7 +444,8 @@ class BeliefTracker(TrackerKind):
         var = self._diffuse_every * self.q_bearing
         # Per axis K with K[i, j] the share of node j's weight that node i gets; the tilt
         # axis's kernel is kept transposed (the weights are W[pan, tilt]: K_p W K_t^T).
-        self._kernels = [_diffusion_matrix(self._index_d2, var / (c * c)) for c in self.cell]
+        self._kernels = [_diffusion_matrix(self._distance_d2, self._distance, var / (c * c))
+                         for c in self.cell]
         if len(self._kernels) == 2:
             self._kernels[1] = np.ascontiguousarray(self._kernels[1].T)
         self._kernel_cache[self._level] = (self._diffuse_every, self._kernels)
@@ -451,11 +494,13 @@ class BeliefTracker(TrackerKind):
         diffused into the grid and the grid's own step."""
         sums = self._moment_sums() if sums is None else sums
         pending = self._pending * self.q_bearing
-        self.mean, self.var = [], []
+        centre, cell_var = self.centre, self._cell_var
+        mean, var = [], []
         for a in range(self.n_axes):
             m, m2 = sums[2 * a], sums[2 * a + 1]
-            self.mean.append(self.centre[a] + m)
-            self.var.append(max(m2 - m * m, 0.0) + self.cell[a] ** 2 / 12.0 + pending)
+            mean.append(centre[a] + m)
+            var.append(max(m2 - m * m, 0.0) + cell_var[a] + pending)
+        self.mean, self.var = mean, var
 
     @property
     def std_deg(self) -> np.ndarray:
@@ -508,16 +553,19 @@ class BeliefTracker(TrackerKind):
 
     def _export(self) -> np.ndarray:
         c = self.confidence
+        g, mean, g_next = self.G, self.mean, self._g_next
         head, tail = [self.gain_v], []
         for a, f in enumerate(self.rates):
             omega = c * f.omega
-            head += [c * (self.G[a] - self.mean[a]), self._g_next[a] - omega]
+            head += [c * (g[a] - mean[a]), g_next[a] - omega]
             tail.append(omega)
         return np.array(head + tail)
 
     def axis_view(self, x: np.ndarray, axis: int = 0) -> np.ndarray:
         if self.n_axes == 1:
             return x
+        if type(x) is np.ndarray:
+            return x[_AXIS_VIEW[axis]]
         return np.array([x[0], x[1 + 2 * axis], x[2 + 2 * axis], x[5 + axis]])
 
     def controller_indices(self) -> tuple[int, ...]:
@@ -596,14 +644,9 @@ class BeliefTracker(TrackerKind):
             self._learn_fading(reading, mean_log_g)
         else:
             self._residuals = []
+        mean, var = self.mean, self.var
         for a, f in enumerate(self.rates):
-            v_minus, v_plus = prior_var[a], self.var[a]
-            f.set_b(prior_mean[a], v_minus)
-            if v_plus < v_minus * (1.0 - 1e-9):
-                r = 1.0 / (1.0 / v_plus - 1.0 / v_minus)
-                z = r * (self.mean[a] / v_plus - prior_mean[a] / v_minus)
-                f.update(z, r)
-            f.set_b(self.mean[a], v_plus)
+            f.take_moments(prior_mean[a], prior_var[a], mean[a], var[a])
         if lit:
             self._learn_process(self._nis)
         self._finish()
@@ -759,51 +802,55 @@ class BeliefTracker(TrackerKind):
         return sums[4]
 
     def _update_native(self, reading, lit: bool) -> float:
-        """:meth:`_update_numpy` in one call of belief.c's ``uwoc_belief_update`` (the
-        response at each node, the likelihood, the posterior, the gain's update) and one of
-        ``uwoc_belief_moments``."""
+        """:meth:`_update_numpy` in one call of belief.c's ``uwoc_belief_update``: the
+        response at each node, the quadrant terms, the likelihood, the posterior, the gain's
+        update, the sample's normalised innovation's sums and the posterior's moments."""
         n = self.n_axes
         v = float(reading.v_d)
-        noise = self._noise_variance(reading)
+        noise = self.r + float(reading.extra_variance)
         spread = self._spread()
-        psi = reading.psi_deg
-        base = [(self.G[a] - self.centre[a] + float(psi[a])) for a in range(n)] + [0.0]
-        lq = self._hu  # unread without a quadrant detector's terms
+        psi, g, centre = reading.psi_deg, self.G, self.centre
+        base0 = g[0] - centre[0] + float(psi[0])
+        base1 = g[1] - centre[1] + float(psi[1]) if n == 2 else 0.0
+        hu = self._hu
+        qpd, table = None, self._qpd
         if reading.dark or v <= 0.0:
             dark, init, k, s = 1, 0, 0.0, spread
             sigma_n = math.sqrt(noise) if noise > 0.0 else DARK_FRACTION * self.gain_v
             log_v = math.log(max(v, 0.0) + 2.0 * sigma_n)
             inv_sd = 1.0 / math.sqrt(spread)
+            var_q = 0.0
         else:
             dark, inv_sd = 0, 0.0
             log_v = math.log(v)
             s = spread + noise / (v * v)
             init = int(self._gain_unknown and lit)
             k = self.P_L / s if (lit and self.learn) else 0.0
-            terms = self._qpd_terms(reading, v, noise)
-            if terms is not None:
-                lq = terms
+            qpd = reading.qpd if table is not None else None
+            var_q = self._qpd_variance(v, noise) if qpd is not None else 0.0
         w = self.W
-        post = np.empty_like(w)
-        log_g = np.empty_like(w)
-        L = np.array(self.L, dtype=float)  # noqa: N806 - the gain's usual name
-        hu = self._hu
-        total = self._native[0](n, self.n_points, self._log_g, self._per_theta, base[0],
-                                base[1], hu[0], hu[-1], w, L, post, log_g, dark, init, log_v,
-                                s, inv_sd, lq is not self._hu, lq[0], lq[-1], self.outlier, k)
-        self._nis = self._sample_nis(w, self.L, log_g, reading, s) if not (dark or init) \
-            else math.nan
+        post = self._spare(w)
+        L = self.L  # noqa: N806 - the gain's usual name; written in place when it moves
+        out = self._update_out
+        has_qpd = qpd is not None
+        self._native[0](n, self.n_points, self._log_g, self._per_theta, base0, base1, hu[0],
+                        hu[-1], w, L, post, self._log_g_nodes, dark, init, log_v, s, inv_sd,
+                        has_qpd, table.theta if has_qpd else hu[0],
+                        table.values if has_qpd else hu[0], float(qpd[0]) if has_qpd else 0.0,
+                        float(qpd[-1]) if has_qpd else 0.0, var_q,
+                        self._lq if has_qpd else hu[0], self.outlier, k, out)
+        total, m0, m02, m1, m12, mean_log_g, we, we2 = out.tolist()
+        self._nis = math.nan if (dark or init) else self._nis_of(we, we2, log_v, s)
         if init or k:
             self.L = L
         if init:
             self._gain_unknown = False
         if total > 0.0 and math.isfinite(total):
             self.W = post
-        sums = self._moment_sums(log_g)
-        self._moments(sums)
+        self._moments([m0, m02, m1, m12])
         if k:
             self.P_L *= 1.0 - k
-        return sums[4]
+        return mean_log_g
 
     def _sample_nis(self, w, log_a, log_g, reading, s: float) -> float:
         """The sample's normalised innovation squared under the prior (moment-matched):
@@ -812,8 +859,14 @@ class BeliefTracker(TrackerKind):
         node. Its mean is 1 when the prior is as wide as its errors."""
         e = np.add(log_a, log_g)
         m = float(np.vdot(w, e))
-        var_e = max(float(np.vdot(w, np.multiply(e, e, out=e))) - m * m, 0.0)
-        return (math.log(float(reading.v_d)) - m) ** 2 / (s + var_e)
+        return self._nis_of(m, float(np.vdot(w, np.multiply(e, e, out=e))),
+                            math.log(float(reading.v_d)), s)
+
+    @staticmethod
+    def _nis_of(m: float, m2: float, log_v: float, s: float) -> float:
+        """:meth:`_sample_nis` from the prior's sums m = sum w e and m2 = sum w e^2."""
+        var_e = max(m2 - m * m, 0.0)
+        return (log_v - m) ** 2 / (s + var_e)
 
     def _advance(self, u_prev, gimbal_rate_deg) -> None:
         """The period that ended: the gimbal's angle, the rate eq. 6 gives it next, the
@@ -825,23 +878,37 @@ class BeliefTracker(TrackerKind):
             u = [float(u_prev[a]) for a in range(n)]
         except (TypeError, IndexError):
             u = [float(u_prev)] * n
+        gimbal, g_next = self.G, self._g_next
         for a in range(n):
             g = float(gimbal_rate_deg[a])
-            self.G[a] += g
-            self._g_next[a] = min(max(g + u[a], -lim), lim)
+            gimbal[a] += g
+            g_next[a] = min(max(g + u[a], -lim), lim)
         if self.learn:
             self.P_L += self.walk_L
+        centre, mean, var, q = self.centre, self.mean, self.var, self.q_bearing
         for a, f in enumerate(self.rates):
             f.predict()
-            self.centre[a] += f.omega
-            self.mean[a] += f.omega
-            self.var[a] += self.q_bearing
+            omega = f.omega
+            centre[a] += omega
+            mean[a] += omega
+            var[a] += q
         self._pending += 1
         if self._pending >= self._diffuse_every:
             w = self.W
-            # The kernels are column-stochastic: the weights keep their sum.
-            self.W = self._kernels[0] @ w if n == 1 else self._kernels[0] @ w @ self._kernels[1]
+            # The kernels are column-stochastic: the weights keep their sum. np.dot calls the
+            # same BLAS product as the @ operator (the same bits) with less overhead.
+            k, out = self._kernels, self._spare(w)
+            if n == 1:
+                self.W = np.dot(k[0], w, out=out)
+            else:
+                self.W = np.dot(np.dot(k[0], w, out=self._weights_pool[2]), k[1], out=out)
             self._pending = 0
+
+    def _spare(self, w: np.ndarray) -> np.ndarray:
+        """One of the weights' own arrays that is not ``w`` (the grid's shape; the tracker's
+        W is the other, or an array made elsewhere): written in place of a new one."""
+        pool = self._weights_pool
+        return pool[1] if w is pool[0] else pool[0]
 
     def _offsets(self, psi_deg) -> list[np.ndarray]:
         """Per axis, the detector's angle off the transmitter at each grid node (deg)."""
@@ -868,9 +935,13 @@ class BeliefTracker(TrackerKind):
         """The variance of log V given a node, less the detector's noise: the gain's
         (P_L), the fading's white part, its variance over a scan's span
         (:attr:`scan_fading`), the model's and the grid cell's."""
-        cell2 = max(self.cell) ** 2 / 12.0
         return (self.P_L + self.white + self.scan_fading + MODEL_LOG_VARIANCE
-                + self._lg_slope ** 2 * cell2)
+                + self._cell_log_var)
+
+    def _qpd_variance(self, v: float, noise: float) -> float:
+        """A quadrant difference's variance: the table's, the detector's noise on V and the
+        difference's change across a grid cell."""
+        return QPD_VARIANCE + noise / (v * v) + self._cell_qpd_var
 
     def _qpd_terms(self, reading, v: float, noise: float):
         """Per axis, the quadrant difference's log-likelihood at each node's offset (None
@@ -878,15 +949,7 @@ class BeliefTracker(TrackerKind):
         qpd = reading.qpd
         if qpd is None or self._qpd is None:
             return None
-        cell2 = max(self.cell) ** 2 / 12.0
-        var_q = QPD_VARIANCE + noise / (v * v) + self._q_slope ** 2 * cell2
-        if self._native is not None:
-            lq = [np.empty(self.n_points) for _ in range(self.n_axes)]
-            for a in range(self.n_axes):
-                base = self.G[a] - self.centre[a] + float(reading.psi_deg[a])
-                self._native[2](self.n_points, base, self._hu[a], self._qpd.theta,
-                                self._qpd.values, float(qpd[a]), var_q, lq[a])
-            return lq
+        var_q = self._qpd_variance(v, noise)
         lq = []
         for a, off in enumerate(self._offsets(reading.psi_deg)):
             q = np.copysign(np.interp(np.abs(off), self._qpd.theta, self._qpd.values), off)
