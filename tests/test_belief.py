@@ -466,3 +466,101 @@ def test_slow_fading_is_not_read_as_pointing():
     read stays within 1 deg RMS on average over six seeds (1.44 deg without it)."""
     rms = [_phi_read_under_slow_fading(seed) for seed in range(6)]
     assert float(np.mean(rms)) < 1.0
+
+
+# ----------------------------------------------------- the light's own evidence for a move
+
+
+def _closed_loop(seed: int, evidence: bool = True, still: bool = False, periods: int = 1500,
+                 log_variance: float = 0.25, coherence: float = 15.0, walk_deg: float = 0.0
+                 ) -> tuple[float, object]:
+    """A one-axis bare photodiode (cos inside 30 deg) in closed loop: the supervisor, its
+    search and LQR on the belief, the gimbal turned by eq. 6 (rate limit 27.5 deg a period),
+    the transmitter at bearing 0 (plus a random walk of ``walk_deg`` a period), the signal
+    under log-normal fading (an AR(1) in log V of ``log_variance`` and ``coherence``
+    periods). ``evidence`` False: without the supervisor's check of moves against the light;
+    ``still``: the gimbal never commanded. Returns the fraction of periods in view (the
+    detector's response, scan included, at least 0.1, as the zoo counts it) and the
+    supervisor."""
+    from uwoc_mj.tracking.acquisition import SpiralSearch
+    from uwoc_mj.tracking.supervisor import Supervisor
+
+    rng = np.random.default_rng(seed)
+    tracker = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
+    search = SpiralSearch(n_axes=1, pitch_deg=45.0, speed_deg=6.0, slew_deg=30.0,
+                          max_radius_deg=170.0)
+    supervisor = Supervisor(tracker, make_tracker_controllers(tracker), search, n_axes=1,
+                            half_fov_deg=30.0, response=_bare, rate_limit_deg=27.5,
+                            search_after_periods=20, fit_periods=8, fit_at_start=True)
+    if not evidence:
+        supervisor._light = None
+    rho, x, noise = math.exp(-1.0 / coherence), 0.0, 1e-6
+    angle, rate, u, bearing, seen = 0.0, 0.0, [0.0], 0.0, []
+    for k in range(periods):
+        x = rho * x + math.sqrt((1.0 - rho * rho) * log_variance) * rng.standard_normal()
+        bearing += walk_deg * rng.standard_normal()
+        psi = supervisor.scan_deg(k)[0]
+        g = _bare(abs(angle - bearing + psi))
+        seen.append(g >= 0.1)
+        v = g * math.exp(x) + math.sqrt(noise) * rng.standard_normal()
+        reading = Reading(v_d=v, psi_deg=(psi, 0.0), gimbal_rate_deg=(rate, 0.0),
+                          extra_variance=noise)
+        tick = supervisor.tick(reading, v >= 0.02, u, [rate], [angle], noise)
+        u = [0.0] if still else supervisor.command(tick, [rate])
+        angle += rate  # eq. 6: the rate over the coming period, then that plus u
+        rate = max(-27.5, min(27.5, rate + u[0]))
+    return float(np.mean(seen)), supervisor
+
+
+def test_strong_slow_fading_no_longer_walks_the_gimbal_off_a_still_transmitter():
+    """The bare photodiode on a still transmitter under strong slow fading (sigma_I^2 =
+    0.28, a coherence of two turns of the scan): the belief reads the fading as pointing and,
+    without the light's check, the gimbal walks out of the 30 deg view (in view less of the
+    time than the still gimbal in both seeds); with it, the samples never show light
+    elsewhere beyond what the fading can, the posterior never says the view needs a move,
+    and the gimbal is in view exactly as long as the still one."""
+    for seed in (0, 1):
+        still, _ = _closed_loop(seed, still=True)
+        walked, _ = _closed_loop(seed, evidence=False)
+        held, supervisor = _closed_loop(seed)
+        assert walked < still
+        assert held == still == 1.0
+        assert supervisor.gated > 0
+
+
+def test_the_light_check_keeps_the_gimbal_tracking_a_calm_random_walk():
+    """Without fading, the transmitter walking 0.3 deg a period: the samples show where the
+    light is, the moves they support are made, and the gimbal is in view at least as long as
+    the still one and all the time."""
+    for seed in (0, 1):
+        still, _ = _closed_loop(seed, still=True, log_variance=1e-4, walk_deg=0.3)
+        tracked, supervisor = _closed_loop(seed, log_variance=1e-4, walk_deg=0.3)
+        assert tracked >= still and tracked == 1.0
+        assert supervisor.gated < 0.95 * 1500  # it moves
+
+
+def test_a_move_the_view_needs_against_the_measured_light_widens_the_posterior():
+    """The posterior sharp (std 0.1 deg) at the view's edge on +pan asks for a move that way
+    (its expected in-view fraction gains), but the last turn of the scan measured the light
+    on the other side: the move is not made, the gimbal holds, and the posterior, which the
+    samples contradict, is widened to at least START_STD_FOVS half fields of view."""
+    from uwoc_mj.tracking import belief
+    from uwoc_mj.tracking.supervisor import CONTROL, Supervisor, Tick
+
+    for light_side, made in ((-1.0, False), (1.0, True)):
+        tracker = _sharp_at(3.0, 0.1)
+        supervisor = Supervisor(tracker, [_Fixed(0.5)], None, n_axes=1,
+                                half_fov_deg=HALF_FOV_DEG, response=gaussian_response,
+                                rate_limit_deg=27.5, search_after_periods=10, fit_periods=8,
+                                fit_at_start=False)
+        for k in range(8):
+            psi = 1.5 * math.cos(2.0 * math.pi * k / 8)
+            supervisor._light.sample(light_side * 0.5 * psi / 1.5, (psi, 0.0))
+        got = supervisor.command(Tick(tracker.x, CONTROL), [0.0])
+        assert got == ([0.5] if made else [0.0])
+        assert supervisor.contradicted == (0 if made else 1)
+        std = float(tracker.std_deg[0])
+        if made:
+            assert std < 0.2
+        else:
+            assert std >= belief.START_STD_FOVS * HALF_FOV_DEG * (1 - 1e-6)

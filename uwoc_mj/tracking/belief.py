@@ -247,6 +247,9 @@ class BeliefTracker(TrackerKind):
     #: (``receiver.gimbal.compensation = "auto"``).
     compensates_servo = True
     order = 1
+    #: The gain of the expected in-view fraction over a hold from which a move is needed for
+    #: the view (:meth:`supports_move`; the supervisor asks no more of such a move).
+    view_margin = MOVE_MARGIN
     #: What is wrong with its compiled grid arithmetic (None: it loads).
     native_missing = staticmethod(belief_native.missing)
 
@@ -362,6 +365,7 @@ class BeliefTracker(TrackerKind):
         self.amplitude_deg = self.a_max_deg if self.scan else 0.0
         self.nis = math.nan
         self.confidence = 0.0
+        self.view_gain = 0.0
         self._x = None
 
     def _lay_grid(self, centre, half_span) -> None:
@@ -618,7 +622,9 @@ class BeliefTracker(TrackerKind):
         :data:`MOVE_MARGIN` or keeps U_move >= :data:`SURE_IN_VIEW`; else the gimbal
         holds. Where the posterior is sure the transmitter stays in view the controllers act
         as they would; where the view is at stake, only a move that the posterior says gains
-        more view than it risks is made."""
+        more view than it risks is made. :attr:`view_gain` keeps U_move - U_hold (0 where
+        both are 1): the supervisor asks the samples' own evidence for a move that gains
+        less than :attr:`view_margin` (``light_evidence.py``)."""
         table, table_amplitude, flat_r2 = self._in_view_table(self.amplitude_deg)
         move, hold = [], []
         far_move = far_hold = 0.0  # the farthest grid node from each axis, squared
@@ -635,8 +641,11 @@ class BeliefTracker(TrackerKind):
         # U_hold = the weights' sum, and the move is made (the rule's decision on the sums,
         # without the pass over the nodes).
         if max(far_move, far_hold) < flat_r2:
+            self.view_gain = 0.0
             return True
-        return self._decide(*self._fractions(move, hold, table, table_amplitude))
+        u_move, u_hold = self._fractions(move, hold, table, table_amplitude)
+        self.view_gain = u_move - u_hold
+        return self._decide(u_move, u_hold)
 
     @staticmethod
     def _decide(u_move: float, u_hold: float) -> bool:
@@ -661,6 +670,29 @@ class BeliefTracker(TrackerKind):
         (``supervisor.py``): light lost there too was the beam's, not the bearing's."""
         off = math.sqrt(sum((self.G[a] - self.mean[a]) ** 2 for a in range(self.n_axes)))
         return self.in_view_deg + off + SEARCH_SIGMAS * math.sqrt(max(self.var))
+
+    def widen(self) -> None:
+        """The samples contradict the posterior (the supervisor's light evidence against a
+        move the posterior says the view needs, ``light_evidence.py``): a posterior that
+        confident is wrong, and is widened to at least what a first-light fit is worth,
+        :data:`START_STD_FOVS` half fields of view, about its mean."""
+        floor = START_STD_FOVS * self.hf
+        if min(self.var) >= floor * floor:
+            return
+        std = [max(math.sqrt(v), floor) for v in self.var]
+        self._gaussian(list(self.mean), std, self.log_gain)
+        for a, f in enumerate(self.rates):
+            f.set_b(self.mean[a], self.var[a])
+        self._update_confidence()
+
+    def level_variance(self, lag_periods: int) -> float:
+        """The fading's mean square change of log V over ``lag_periods`` (what the
+        supervisor's test of a move against the light the last turn measured takes as the
+        fading's, ``light_evidence.py``): over one turn of the scan the fading estimate's
+        D_m (the white part twice and a turn of the walk), plus the walk of L for each
+        period beyond a turn."""
+        extra = max(int(lag_periods) - FADING_LAG, 0)
+        return self._d1 + extra * self.walk_L
 
     def in_view_fractions(self, base_a, base_b, amplitude_deg: float | None = None
                           ) -> tuple[float, float]:

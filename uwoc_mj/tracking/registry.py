@@ -93,7 +93,8 @@ class TrackerContract(Protocol):
     # Optional: what the supervisor (and the design check) use when a kind has it.
     __optional__ = ("start_from", "reacquire", "nis_dim", "uses_dark_samples",
                     "tolerates_scintillation", "supports_move", "believes_in_view",
-                    "search_radius_deg")
+                    "search_radius_deg", "level_variance", "view_margin", "view_gain",
+                    "widen")
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per
@@ -122,6 +123,21 @@ class TrackerContract(Protocol):
     def search_radius_deg(self) -> float:
         """How far from the last bearing the coasted posterior puts the transmitter: a search
         after a loss covers that far, then parks the gimbal on the last confident bearing."""
+
+    def level_variance(self, lag_periods: int) -> float:
+        """The fading's mean square change of log V over ``lag_periods``: the supervisor then
+        checks each move against the light the last turn of the scan measured, and makes it
+        only towards that light, or where the kind says the view needs it
+        (``light_evidence.py``)."""
+
+    #: A move is needed for the view when its ``view_gain`` reaches this.
+    view_margin: ClassVar[float]
+    #: What the last :meth:`supports_move` found the move gains of the view over a hold.
+    view_gain: float
+
+    def widen(self) -> None:
+        """The samples contradict the posterior (they measured the light against a move it
+        says the view needs): widen it."""
 
 
 TRACKERS = Registry("estimator", doc="the tracker: paper (the paper's EKF and scan), "

@@ -14,7 +14,9 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
   transmitter is but what the samples say.
 - ``TRACK`` (0): the tracker steps on each sample with signal and the controllers drive the
   gimbal (a tracker with ``supports_move``, one that keeps a posterior, is asked first
-  whether it supports their command; if not, the gimbal holds: ``gated`` counts those); it
+  whether it supports their command; if not, the gimbal holds: ``gated`` counts those; one
+  that also says its fading's ``level_variance`` has each move checked against the light the
+  last turn of the scan measured, ``light_evidence.py``); it
   coasts (predicts only) through periods without signal, except that a tracker
   whose response covers the edge of the field of view (``uses_dark_samples``: the circular
   scan) takes a dark sample among the lit ones of the same scan cycle, since it says where
@@ -58,6 +60,8 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+
+from uwoc_mj.tracking.light_evidence import LightEvidence
 
 TRACK, COAST, SEARCH, FIT = 0, 1, 2, 3
 #: The fastest the search pattern follows the last bearing rate, in half fields of view per
@@ -240,6 +244,14 @@ class Supervisor:
         # (``search_radius_deg()``): a search after a loss covers that far, then the gimbal
         # returns to the last confident bearing and holds (is parked) until light returns.
         self._search_radius = getattr(tracker, "search_radius_deg", None)
+        # And the fading's variance of log V's change over a lag (``level_variance(lag)``):
+        # then each move is checked against the light the last turn of the scan measured
+        # (``light_evidence.py``): never against it, and without it only where the
+        # posterior's expected in-view fraction gains ``view_margin`` (its ``view_gain`` of
+        # the move just asked about); a move the view needs that the samples contradict
+        # widens the posterior (``widen()``).
+        self._level_variance = getattr(tracker, "level_variance", None)
+        self._view_margin = float(getattr(tracker, "view_margin", math.inf))
         reach = 4.0 * self.half_fov + 2.0 * scan_reach_deg + 10.0
         self.table = shared_table(response, reach, lambda: ResponseTable(response, reach))
         self.qpd_table = None
@@ -260,6 +272,10 @@ class Supervisor:
         self.losses = 0
         self.divergences = 0
         self.gated = 0
+        self.contradicted = 0
+        self._scanning = True  # whether the scan stage was sent a pattern for this sample
+        self._light = (None if self._level_variance is None
+                       else LightEvidence(self.n_axes, self.fit_periods))
         self.acquired = not self.fit_at_start
         self._last_seen = None
         self._slew: list[np.ndarray] = []
@@ -279,6 +295,8 @@ class Supervisor:
         encoder angles now, ``variance`` V_d's noise variance (V^2), ``saturated`` whether the
         sample clipped (it says nothing then, light or dark)."""
         tracker = self.tracker
+        if self._light is not None:
+            self._sample_light(reading, signal, variance, saturated)
         if self.parked and signal:  # the light is back where the gimbal waits: fit it
             self.parked = False
             self._start_fit()
@@ -358,12 +376,52 @@ class Supervisor:
             if self._supports_move is not None and not self._supports_move(u, rate_now_deg):
                 self.gated += 1
                 return self._hold(rate_now_deg)
+            if self._light is not None and not self._light_allows(u, rate_now_deg):
+                self.gated += 1
+                return self._hold(rate_now_deg)
             return u
         if drive == SEARCHING:
             return self._search_or_hold(rate_now_deg)
         if drive == SLEW:
             return self._slew_step(rate_now_deg)
         return self._hold(rate_now_deg)
+
+    # ---- the light's own evidence for a move (light_evidence.py) ------------------------
+    def _sample_light(self, reading, signal: bool, variance: float, saturated: bool) -> None:
+        """This period's sample into the last turn (a dark one at twice the detector's
+        noise; a clipped one, and one with the scan stage sent no pattern, a search's or a
+        tracker's without a scan, start the turn afresh)."""
+        if self.state == SEARCH or saturated or not self._scanning:
+            self._light.clear()
+            return
+        dark = 2.0 * math.sqrt(max(float(variance), 0.0))
+        level = max(float(reading.v_d), dark) if signal else dark
+        self._light.sample(math.log(level) if level > 0.0 else -math.inf,
+                           reading.psi_deg)
+
+    def _light_allows(self, u, rate_now_deg) -> bool:
+        """Whether the controllers' ``u`` may be sent. A move (the rate after the coming
+        period, r + u, not zero) is made towards light the last turn measured; against it
+        (or across it) never; without the light's evidence only where the tracker says the
+        view needs it (``view_gain``); else the gimbal holds, as a still one does. A move
+        the view needs against the light widens the tracker's posterior (``widen()``): the
+        samples contradict it. Without a whole turn of scan to test (a quadrant detector,
+        which has none) every move is made."""
+        step = [float(rate_now_deg[a]) + float(u[a]) for a in range(self.n_axes)]
+        if not any(step):
+            return True
+        said = self._light.evidence(step, self._level_variance)
+        if said is None or said > 0:
+            return True
+        needed = getattr(self.tracker, "view_gain", 0.0) >= self._view_margin
+        if said < 0:
+            if needed:
+                self.contradicted += 1
+                widen = getattr(self.tracker, "widen", None)
+                if widen is not None:
+                    widen()
+            return False
+        return needed
 
     # ---- transitions --------------------------------------------------------------------
     def _lose(self, divergence: bool) -> None:
@@ -484,7 +542,9 @@ class Supervisor:
         """Where the scan stage goes for tick k: the tracker's pattern, at rest while the
         search drives the gimbal (its spiral is laid out for the detector on the gimbal's
         axis)."""
-        return (0.0, 0.0) if self.state == SEARCH else self.tracker.scan_deg(k)
+        psi = (0.0, 0.0) if self.state == SEARCH else self.tracker.scan_deg(k)
+        self._scanning = any(psi)
+        return psi
 
     # ---- loss of lock with the signal there ---------------------------------------------
     def _diverged(self, x, reading) -> bool:

@@ -1,0 +1,84 @@
+"""The light's own evidence for a move (``tracking/light_evidence.py``): the gradient a turn of
+the scan measures, its bound under fading, and the rule the supervisor applies with it.
+
+The gradient against the harmonic a turn was built with (trend added); the significance
+bound against random and worst-case spreads (the singular vector that attains it); the rule's
+three answers.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from uwoc_mj.tracking.light_evidence import LightEvidence
+
+TURN = 8
+
+
+def _circle(n_axes: int, amplitude_deg: float = 1.5) -> list[tuple[float, ...]]:
+    w = [2.0 * math.pi * k / TURN for k in range(TURN)]
+    if n_axes == 1:
+        return [(amplitude_deg * math.cos(x),) for x in w]
+    return [(amplitude_deg * math.cos(x), amplitude_deg * math.sin(x)) for x in w]
+
+
+def _fed(n_axes: int, logs, start: int = 0) -> LightEvidence:
+    light = LightEvidence(n_axes, TURN)
+    psi = _circle(n_axes)
+    for k, log_v in enumerate(logs):
+        light.sample(log_v, psi[(start + k) % TURN])
+    return light
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+@pytest.mark.parametrize("start", [0, 3])
+def test_the_gradient_is_the_turns_harmonic_with_its_trend_taken_out(n_axes, start):
+    """log V = 1 + 0.07 j + h . (cos w, sin w) over a turn (any phase to start from): the
+    gradient is h to 1e-12, the trend (the transmitter moving, a gain drifting) taken out."""
+    h = [0.3, -0.2][:n_axes]
+    psi = _circle(n_axes)
+    logs = [1.0 + 0.07 * j + sum(h[a] * psi[(start + j) % TURN][a] / 1.5 for a in range(n_axes))
+            for j in range(TURN)]
+    got = _fed(n_axes, logs, start).gradient()
+    assert got == pytest.approx(h, abs=1e-12)
+    assert _fed(n_axes, logs[:-1], start).gradient() is None  # not a whole turn yet
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_no_spread_of_the_fading_puts_more_than_the_bound_into_the_gradient(n_axes):
+    """|h|^2 <= s^2 N V_w for every pattern of the turn's spread (V_w its mean square about
+    the turn's mean): 2000 random patterns stay under it, and the worst one (P's leading
+    right singular vector) reaches it. s^2 N is 2 (Bessel) without the trend; the trend costs
+    5.72 on two axes, 2.21 on one."""
+    light = _fed(n_axes, [0.0] * TURN)
+    p, spread = light._design()
+    assert spread == pytest.approx(5.7196 if n_axes == 2 else 2.2105, abs=1e-3)
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        r = rng.standard_normal(TURN) * rng.uniform(0.01, 2.0)
+        h = p @ r
+        v_w = float(np.mean((r - r.mean()) ** 2))
+        assert float(h @ h) <= spread * v_w * (1 + 1e-12)
+    worst = np.linalg.svd(p)[2][0]
+    h = p @ worst
+    assert float(h @ h) == pytest.approx(spread * float(np.mean((worst - worst.mean()) ** 2)))
+
+
+def test_the_evidence_says_which_way_the_light_was_measured_or_nothing():
+    """Two axes, more light towards +pan: a step that way +1, the other way -1, across it
+    (along tilt) -1 (no light gained that way); a gradient within what the fading's spread
+    allows 0; without a whole turn nothing (None)."""
+    psi = _circle(2)
+    logs = [0.5 * p[0] / 1.5 for p in psi]  # h = (0.5, 0)
+    light = _fed(2, logs)
+    calm = lambda lag: 1e-4  # noqa: E731 - the fading's variance over a turn
+    assert light.evidence([0.2, 0.0], calm) == 1
+    assert light.evidence([-0.2, 0.1], calm) == -1
+    assert light.evidence([0.0, 0.3], calm) == -1
+    spread = light._design()[1]
+    # |h|^2 = 0.25: fading whose change over a turn has a mean square above 0.5 / s^2 N can
+    # make that gradient itself.
+    assert light.evidence([0.2, 0.0], lambda lag: 1.01 * 0.5 / spread) == 0
+    assert light.evidence([0.2, 0.0], lambda lag: 0.99 * 0.5 / spread) == 1
+    assert _fed(2, logs[:5]).evidence([0.2, 0.0], calm) is None
