@@ -273,7 +273,8 @@ class Supervisor:
         self.divergences = 0
         self.gated = 0
         self.contradicted = 0
-        self._scanning = True  # whether the scan stage was sent a pattern for this sample
+        # Periods since the scan stage was last sent a pattern, and whether it ever was.
+        self._unscanned, self._scanned = 0, False
         self._light = (None if self._level_variance is None
                        else LightEvidence(self.n_axes, self.fit_periods))
         self.acquired = not self.fit_at_start
@@ -391,7 +392,8 @@ class Supervisor:
         """This period's sample into the last turn (a dark one at twice the detector's
         noise; a clipped one, and one with the scan stage sent no pattern, a search's or a
         tracker's without a scan, start the turn afresh)."""
-        if self.state == SEARCH or saturated or not self._scanning:
+        idle = self._unscanned >= (self.fit_periods if self._scanned else 1)
+        if self.state == SEARCH or saturated or idle:
             self._light.clear()
             return
         dark = 2.0 * math.sqrt(max(float(variance), 0.0))
@@ -543,7 +545,10 @@ class Supervisor:
         search drives the gimbal (its spiral is laid out for the detector on the gimbal's
         axis)."""
         psi = (0.0, 0.0) if self.state == SEARCH else self.tracker.scan_deg(k)
-        self._scanning = any(psi)
+        # Scanning: a pattern sent within the last turn (a one-axis circle passes through
+        # zero twice a turn).
+        self._unscanned = 0 if any(psi) else self._unscanned + 1
+        self._scanned = self._scanned or self._unscanned == 0
         return psi
 
     # ---- loss of lock with the signal there ---------------------------------------------
