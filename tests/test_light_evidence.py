@@ -45,24 +45,36 @@ def test_the_gradient_is_the_turns_harmonic_with_its_trend_taken_out(n_axes, sta
     assert _fed(n_axes, logs[:-1], start).gradient() is None  # not a whole turn yet
 
 
+def _pinv_rows(n_axes: int) -> np.ndarray:
+    """The least-squares fit's rows for h, from numpy's pseudo-inverse of the design [1,
+    j - mean j, psi / amplitude] (the oracle the closed form is held to)."""
+    j = np.arange(TURN) - 0.5 * (TURN - 1)
+    x = np.column_stack([np.ones(TURN), j, np.asarray(_circle(n_axes)) / 1.5])
+    return np.linalg.pinv(x)[2:]
+
+
 @pytest.mark.parametrize("n_axes", [1, 2])
 def test_no_spread_of_the_fading_puts_more_than_the_bound_into_the_gradient(n_axes):
     """|h|^2 <= s^2 N V_w for every pattern of the turn's spread (V_w its mean square about
-    the turn's mean): 2000 random patterns stay under it, and the worst one (P's leading
-    right singular vector) reaches it. s^2 N is 2 (Bessel) without the trend; the trend costs
+    the turn's mean): the closed form's h and s^2 N match numpy's pseudo-inverse of the
+    design; 2000 random patterns stay under the bound, and the worst one (P's leading right
+    singular vector) reaches it. s^2 N is 2 (Bessel) without the trend; the trend makes it
     5.72 on two axes, 2.21 on one."""
-    light = _fed(n_axes, [0.0] * TURN)
-    p, spread = light._design()
+    p = _pinv_rows(n_axes)
+    spread = float(np.linalg.svd(p, compute_uv=False)[0]) ** 2 * TURN
     assert spread == pytest.approx(5.7196 if n_axes == 2 else 2.2105, abs=1e-3)
     rng = np.random.default_rng(0)
     for _ in range(2000):
         r = rng.standard_normal(TURN) * rng.uniform(0.01, 2.0)
-        h = p @ r
+        h, got_spread = _fed(n_axes, r.tolist()).fit()
+        assert got_spread == pytest.approx(spread, rel=1e-9)
+        assert h == pytest.approx((p @ r).tolist(), rel=1e-9, abs=1e-12)
         v_w = float(np.mean((r - r.mean()) ** 2))
-        assert float(h @ h) <= spread * v_w * (1 + 1e-12)
+        assert float(np.dot(h, h)) <= spread * v_w * (1 + 1e-9)
     worst = np.linalg.svd(p)[2][0]
-    h = p @ worst
-    assert float(h @ h) == pytest.approx(spread * float(np.mean((worst - worst.mean()) ** 2)))
+    h, _ = _fed(n_axes, worst.tolist()).fit()
+    assert float(np.dot(h, h)) == pytest.approx(
+        spread * float(np.mean((worst - worst.mean()) ** 2)), rel=1e-9)
 
 
 def test_the_evidence_says_which_way_the_light_was_measured_or_nothing():
@@ -76,7 +88,7 @@ def test_the_evidence_says_which_way_the_light_was_measured_or_nothing():
     assert light.evidence([0.2, 0.0], calm) == 1
     assert light.evidence([-0.2, 0.1], calm) == -1
     assert light.evidence([0.0, 0.3], calm) == -1
-    spread = light._design()[1]
+    spread = light.fit()[1]
     # |h|^2 = 0.25: fading whose change over a turn has a mean square above 0.5 / s^2 N can
     # make that gradient itself.
     assert light.evidence([0.2, 0.0], lambda lag: 1.01 * 0.5 / spread) == 0

@@ -37,12 +37,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 
-import numpy as np
-
-#: Pseudo-inverses of the gradient's design kept per sequence of scan directions (a circle of
-#: fixed phase steps gives a few), at most this many.
-_MAX_DESIGNS = 64
-
 
 class LightEvidence:
     """The last turn's samples and the gradient they measure (module docstring), for
@@ -52,56 +46,85 @@ class LightEvidence:
         self.n_axes = int(n_axes)
         self.turn = max(1, int(turn_periods))
         self._logs: list[float] = []
-        self._dirs: list[tuple[float, ...]] = []
-        self._designs: dict = {}
+        self._psi: list[tuple[float, ...]] = []
+        self._j = [k - 0.5 * (self.turn - 1) for k in range(self.turn)]  # j - mean j
+        self._jj = sum(v * v for v in self._j)
 
     def clear(self) -> None:
         """Forget the turn under way (the scan at rest: a search)."""
-        self._logs, self._dirs = [], []
+        self._logs, self._psi = [], []
 
     def sample(self, log_v: float, psi_deg: Sequence[float]) -> None:
         """One sample: its log V (a dark one at the dark level) and the scan stage's angles
-        (deg per axis); a sample on the gimbal's axis (no scan) starts the turn afresh."""
+        (deg per axis)."""
         if not math.isfinite(log_v):
             self.clear()
             return
         self._logs.append(float(log_v))
-        self._dirs.append(tuple(float(psi_deg[a]) for a in range(self.n_axes)))
+        self._psi.append(tuple(float(psi_deg[a]) for a in range(self.n_axes)))
         if len(self._logs) > self.turn:
-            del self._logs[0], self._dirs[0]
+            del self._logs[0], self._psi[0]
+
+    def fit(self) -> tuple[list[float], float] | None:
+        """(h, s^2 N): the last turn's first harmonic of log V along the scan's direction
+        (per axis, per unit of the turn's largest scan angle, the trend over the turn taken
+        out) and the bound's factor (module docstring); None before a whole turn, or where
+        the scan does not determine h. By Frisch-Waugh: the scan angles less their mean and
+        trend, X, give h = (X^T X)^-1 X^T l, and P P^T = (X^T X)^-1, so s^2 is one over
+        the least eigenvalue of X^T X."""
+        n = self.turn
+        if len(self._logs) < n:
+            return None
+        # One pass for the sums; the scan angles' mean and trend are taken out from them
+        # (X^T X = S_pp - s_p s_p^T / n - t_p t_p^T / jj, X^T l likewise).
+        jj = self._jj
+        if self.n_axes == 1:
+            sp = tp = spp = spl = sl = tl = 0.0
+            reach = 0.0
+            for jk, lk, (pk,) in zip(self._j, self._logs, self._psi, strict=True):
+                sp += pk
+                tp += jk * pk
+                spp += pk * pk
+                spl += pk * lk
+                sl += lk
+                tl += jk * lk
+                reach = max(reach, abs(pk))
+            a11 = spp - sp * sp / n - tp * tp / jj
+            if reach <= 0.0 or a11 <= 1e-12 * reach * reach:
+                return None
+            b1 = spl - sp * sl / n - tp * tl / jj
+            return [b1 / a11 * reach], n / a11 * reach * reach
+        sp = sq = tp = tq = spp = sqq = spq = spl = sql = sl = tl = 0.0
+        reach = 0.0
+        for jk, lk, (pk, qk) in zip(self._j, self._logs, self._psi, strict=True):
+            sp += pk
+            sq += qk
+            tp += jk * pk
+            tq += jk * qk
+            spp += pk * pk
+            sqq += qk * qk
+            spq += pk * qk
+            spl += pk * lk
+            sql += qk * lk
+            sl += lk
+            tl += jk * lk
+            reach = max(reach, abs(pk), abs(qk))
+        a11 = spp - sp * sp / n - tp * tp / jj
+        a22 = sqq - sq * sq / n - tq * tq / jj
+        a12 = spq - sp * sq / n - tp * tq / jj
+        det = a11 * a22 - a12 * a12
+        least = 0.5 * (a11 + a22) - math.hypot(0.5 * (a11 - a22), a12)
+        if reach <= 0.0 or det <= 1e-12 * (a11 + a22) ** 2 or least <= 1e-12 * reach * reach:
+            return None
+        b1 = spl - sp * sl / n - tp * tl / jj
+        b2 = sql - sq * sl / n - tq * tl / jj
+        h = [(a22 * b1 - a12 * b2) / det * reach, (a11 * b2 - a12 * b1) / det * reach]
+        return h, n / least * reach * reach
 
     def gradient(self) -> list[float] | None:
-        """h, the last turn's first harmonic of log V along the scan's direction (per axis,
-        log V per unit direction), the trend over the turn taken out; None before a whole
-        turn, or where the turn's directions do not determine it."""
-        design = self._design()
-        if design is None:
-            return None
-        return (design[0] @ np.asarray(self._logs)).tolist()
-
-    def _design(self):
-        """(P, s^2 N) for the turn's scan angles (module docstring), kept per sequence of
-        directions; None before a whole turn or where the scan does not determine h."""
-        if len(self._logs) < self.turn:
-            return None
-        psi = np.asarray(self._dirs)
-        reach = float(np.max(np.abs(psi)))
-        if reach <= 0.0:
-            return None
-        key = tuple(np.round(psi.ravel() / reach, 9).tolist())
-        design = self._designs.get(key)
-        if design is None:
-            n = self.turn
-            j = np.arange(n, dtype=float)
-            x = np.column_stack([np.ones(n), j - j.mean(), psi / reach])
-            if np.linalg.matrix_rank(x) < x.shape[1]:
-                return None
-            p = np.linalg.pinv(x)[2:]
-            spread = float(np.linalg.svd(p, compute_uv=False)[0]) ** 2 * n
-            if len(self._designs) >= _MAX_DESIGNS:
-                self._designs.clear()
-            design = self._designs[key] = (p, spread)
-        return design
+        """h of :meth:`fit`: it points where the last turn measured more light."""
+        fitted = self.fit()
+        return None if fitted is None else fitted[0]
 
     def evidence(self, step_deg: Sequence[float], noise: Callable[[int], float]
                  ) -> int | None:
@@ -109,13 +132,14 @@ class LightEvidence:
         measured more light that way, -1 the other way or across, 0 neither beyond what the
         fading alone can do (|h|^2 <= s^2 N ``noise(turn)`` / 2); None when there is nothing
         to test (no whole turn of scan: a quadrant detector without one)."""
-        design = self._design()
-        if design is None:
+        fitted = self.fit()
+        if fitted is None:
             return None
-        h = (design[0] @ np.asarray(self._logs)).tolist()
-        if sum(v * v for v in h) <= 0.5 * design[1] * float(noise(self.turn)):
+        h, spread = fitted
+        length2 = sum(v * v for v in h)
+        if length2 <= 0.5 * spread * float(noise(self.turn)):
             return 0
         along = sum(h[a] * float(step_deg[a]) for a in range(self.n_axes))
         # Along the light by more than rounding; across it or against it gains none.
-        scale = math.sqrt(sum(v * v for v in h) * sum(float(x) ** 2 for x in step_deg))
+        scale = math.sqrt(length2 * sum(float(x) ** 2 for x in step_deg))
         return 1 if along > 1e-9 * scale else -1
