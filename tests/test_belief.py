@@ -472,13 +472,17 @@ def test_slow_fading_is_not_read_as_pointing():
 
 
 def _closed_loop(seed: int, evidence: bool = True, still: bool = False, periods: int = 1500,
-                 log_variance: float = 0.25, coherence: float = 15.0, walk_deg: float = 0.0
+                 log_variance: float = 0.25, coherence: float = 15.0, walk_deg: float = 0.0,
+                 response=_bare, half_fov_deg: float = 30.0, sway_deg: float = 0.0,
+                 sway_periods: float = 120.0, scan_reach_deg: float = 20.0
                  ) -> tuple[float, object]:
-    """A one-axis bare photodiode (cos inside 30 deg) in closed loop: the supervisor, its
-    search and LQR on the belief, the gimbal turned by eq. 6 (rate limit 27.5 deg a period),
-    the transmitter at bearing 0 (plus a random walk of ``walk_deg`` a period), the signal
-    under log-normal fading (an AR(1) in log V of ``log_variance`` and ``coherence``
-    periods). ``evidence`` False: without the supervisor's check of moves against the light;
+    """One axis in closed loop: the supervisor, its search and LQR on the belief, the gimbal
+    turned by eq. 6 (rate limit 27.5 deg a period), the transmitter's bearing 0 plus a random
+    walk of ``walk_deg`` a period and a sway of ``sway_deg`` over ``sway_periods``, the
+    signal g(theta) (``response``: a bare photodiode's cos inside 30 deg by default; the scan
+    stage's reach ``scan_reach_deg``) under
+    log-normal fading (an AR(1) in log V of ``log_variance`` and ``coherence`` periods).
+    ``evidence`` False: without the supervisor's check of moves against the light;
     ``still``: the gimbal never commanded. Returns the fraction of periods in view (the
     detector's response, scan included, at least 0.1, as the zoo counts it) and the
     supervisor."""
@@ -486,21 +490,24 @@ def _closed_loop(seed: int, evidence: bool = True, still: bool = False, periods:
     from uwoc_mj.tracking.supervisor import Supervisor
 
     rng = np.random.default_rng(seed)
-    tracker = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
-    search = SpiralSearch(n_axes=1, pitch_deg=45.0, speed_deg=6.0, slew_deg=30.0,
-                          max_radius_deg=170.0)
+    hf = half_fov_deg
+    tracker = BeliefTracker(n_axes=1, half_fov_deg=hf, response=response,
+                            scan_reach_deg=scan_reach_deg)
+    search = SpiralSearch(n_axes=1, pitch_deg=1.5 * hf, speed_deg=min(6.0, 0.5 * hf),
+                          slew_deg=hf, max_radius_deg=170.0)
     supervisor = Supervisor(tracker, make_tracker_controllers(tracker), search, n_axes=1,
-                            half_fov_deg=30.0, response=_bare, rate_limit_deg=27.5,
+                            half_fov_deg=hf, response=response, rate_limit_deg=27.5,
                             search_after_periods=20, fit_periods=8, fit_at_start=True)
     if not evidence:
         supervisor._light = None
     rho, x, noise = math.exp(-1.0 / coherence), 0.0, 1e-6
-    angle, rate, u, bearing, seen = 0.0, 0.0, [0.0], 0.0, []
+    angle, rate, u, walk, seen = 0.0, 0.0, [0.0], 0.0, []
     for k in range(periods):
         x = rho * x + math.sqrt((1.0 - rho * rho) * log_variance) * rng.standard_normal()
-        bearing += walk_deg * rng.standard_normal()
+        walk += walk_deg * rng.standard_normal()
+        bearing = walk + sway_deg * math.sin(2.0 * math.pi * k / sway_periods)
         psi = supervisor.scan_deg(k)[0]
-        g = _bare(abs(angle - bearing + psi))
+        g = response(abs(angle - bearing + psi))
         seen.append(g >= 0.1)
         v = g * math.exp(x) + math.sqrt(noise) * rng.standard_normal()
         reading = Reading(v_d=v, psi_deg=(psi, 0.0), gimbal_rate_deg=(rate, 0.0),
@@ -510,6 +517,11 @@ def _closed_loop(seed: int, evidence: bool = True, still: bool = False, periods:
         angle += rate  # eq. 6: the rate over the coming period, then that plus u
         rate = max(-27.5, min(27.5, rate + u[0]))
     return float(np.mean(seen)), supervisor
+
+
+def _focused(theta_deg: float) -> float:
+    """A focused lens's response: flat inside 1.1 deg, its edge blurred over 0.15 deg."""
+    return 0.5 * (1.0 - math.tanh((theta_deg - 1.1) / 0.075))
 
 
 def test_strong_slow_fading_no_longer_walks_the_gimbal_off_a_still_transmitter():
@@ -537,6 +549,23 @@ def test_the_light_check_keeps_the_gimbal_tracking_a_calm_random_walk():
         tracked, supervisor = _closed_loop(seed, log_variance=1e-4, walk_deg=0.3)
         assert tracked >= still and tracked == 1.0
         assert supervisor.gated < 0.95 * 1500  # it moves
+
+
+def test_a_sway_that_outruns_a_focused_lens_no_longer_carries_the_gimbal_off_the_light():
+    """A focused lens (1.1 deg half field of view, a flat top and a cliff) on a sway of 2 deg
+    over 120 periods, calm: the posterior, sure of a bearing the sway has left, carries the
+    gimbal off the light, and without the light's check the gimbal is in view less of the
+    time than a still one (0.41 and 0.43 against 0.47); with it, moves against the light the
+    scan measured are not made, the posterior they contradict is widened, and it is in view
+    more than the still gimbal (0.69 in both seeds)."""
+    keys = dict(response=_focused, half_fov_deg=1.1, scan_reach_deg=5.0, sway_deg=2.0,
+                log_variance=0.0)
+    for seed in (0, 1):
+        still, _ = _closed_loop(seed, still=True, **keys)
+        carried, _ = _closed_loop(seed, evidence=False, **keys)
+        held, supervisor = _closed_loop(seed, **keys)
+        assert carried < still < held
+        assert held > 0.6 and supervisor.contradicted > 0
 
 
 def test_a_move_the_view_needs_against_the_measured_light_widens_the_posterior():
