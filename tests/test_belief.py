@@ -555,9 +555,9 @@ def test_a_sway_that_outruns_a_focused_lens_no_longer_carries_the_gimbal_off_the
     """A focused lens (1.1 deg half field of view, a flat top and a cliff) on a sway of 2 deg
     over 120 periods, calm: the posterior, sure of a bearing the sway has left, carries the
     gimbal off the light, and without the light's check the gimbal is in view less of the
-    time than a still one (0.41 and 0.43 against 0.47); with it, moves against the light the
-    scan measured are not made, the posterior they contradict is widened, and it is in view
-    more than the still gimbal (0.69 in both seeds)."""
+    time than a still one (0.41 against 0.47 in both seeds); with it, moves against the
+    light the scan measured are not made, the posterior they contradict is widened, and it
+    is in view more than the still gimbal (0.68 and 0.66)."""
     keys = dict(response=_focused, half_fov_deg=1.1, scan_reach_deg=5.0, sway_deg=2.0,
                 log_variance=0.0)
     for seed in (0, 1):
