@@ -425,6 +425,21 @@ def test_the_posterior_covers_a_sway_faster_than_its_prior_walk():
     assert slow.process_scale < 2.0
 
 
+def test_the_trace_reads_the_samples_normalised_innovation():
+    """``nis`` (the trace's column) is the last update's normalised innovation squared under
+    the prior, the quantity the learnt motion noise drives to a mean of 1, and nan after a
+    coast; a narrow link's run traces it while lit."""
+    _, tracker = _sway_coverage(periods=300)
+    assert math.isfinite(tracker.nis) and tracker.nis == tracker._nis
+    tracker.coast((0.0,))
+    assert math.isnan(tracker.nis)
+    r = uwoc_mj.simulate("laser_narrow_fov", duration_s=4.0,
+                         overrides={"estimator.kind": "belief"})
+    nis = r.trace["nis"][np.isfinite(r.trace["nis"])]
+    assert len(nis) > 0.5 * len(r.trace["nis"])
+    assert 0.2 < float(np.median(nis)) < 5.0
+
+
 def test_the_learnt_motion_noise_is_the_same_in_c_and_numpy():
     """The sway run's posterior and learnt scale after 150 periods (the scale grown several
     times), compiled against the numpy reference."""

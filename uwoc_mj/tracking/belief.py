@@ -632,6 +632,7 @@ class BeliefTracker(TrackerKind):
         self._advance(u_prev, g)
         self._moments()
         self._residuals = []
+        self.nis = math.nan
         self._finish()
         return self.x
 
@@ -653,6 +654,7 @@ class BeliefTracker(TrackerKind):
             f.take_moments(prior_mean[a], prior_var[a], mean[a], var[a])
         if lit:
             self._learn_process(self._nis)
+        self.nis = self._nis
         self._finish()
         return self.x
 
