@@ -1,7 +1,8 @@
 """The package's compiled parts: the vehicles' hydrodynamics, uwoc_mj.motion._fossen, the
 belief tracker's grid arithmetic, uwoc_mj.tracking._belief, the Kalman filters' predict
 and update, uwoc_mj.tracking._kalman, and the lens and quadrant receivers' responses,
-uwoc_mj.optics._receivers (plain C, no MuJoCo).
+uwoc_mj.optics._receivers, and the closed loop's per-tick helpers (the servo command stage,
+the trace row's writes), uwoc_mj.sim._tick (plain C, no MuJoCo).
 
 Everything else is in pyproject.toml. ``pip install .`` (and the wheel it builds) compiles it;
 a checkout used in place (PYTHONPATH) builds it with ``python setup.py build_ext --inplace``.
@@ -59,6 +60,11 @@ setup(
     ), Extension(
         "uwoc_mj.optics._receivers",
         sources=["uwoc_mj/optics/receivers.c", "uwoc_mj/optics/receivers_module.c"],
+        extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
+        libraries=["m"] if os.name != "nt" else [],
+    ), Extension(
+        "uwoc_mj.sim._tick",
+        sources=["uwoc_mj/sim/servo_command.c", "uwoc_mj/sim/tick_module.c"],
         extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
         libraries=["m"] if os.name != "nt" else [],
     )],

@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.gimbal import Servo
 
 _DEG_PER_RAD = 180.0 / math.pi
@@ -151,8 +152,10 @@ class ServoCommand:
     of each run, :meth:`plan` at each tick (it returns the first Goal Velocities),
     :attr:`second` the ones to send after :attr:`switch_step` physics steps."""
 
-    def __init__(self, axes: Sequence[AxisModel], servo: Servo, rate_limit_rad_s: float
-                 ) -> None:
+    def __init__(self, axes: Sequence[AxisModel], servo: Servo, rate_limit_rad_s: float,
+                 kernel: str | None = None) -> None:
+        """``kernel``: "c" (``servo_command.c``, the same numbers bit for bit), "python"
+        (this module's reference), or None for the compiled one when it is built."""
         self.axes = tuple(axes)
         self.servo = servo
         self.period_s = self.axes[0].period_s
@@ -185,6 +188,24 @@ class ServoCommand:
         self._max_units = servo.max_units
         self._units = servo.units
         self._reported_rate = servo.reported_rate
+        # The compiled stage (sim/tick_native.py): its numbers, coefficients and state (per
+        # axis: the angle's interval lo, hi, the lag, the model's rate) in one array.
+        native = None if kernel == "python" else tick_native.module()
+        if kernel == "c" and native is None:
+            raise RuntimeError(f"the servo command stage's compiled arithmetic "
+                               f"({tick_native.MODULE}) is not built: run python setup.py "
+                               "build_ext --inplace")
+        if kernel not in (None, "c", "python"):
+            raise ValueError(f"kernel: expected 'c', 'python' or None, got {kernel!r}")
+        self._native = native if not self.passthrough and len(self.axes) == 2 else None
+        if self._native is not None:
+            numbers = (self._half_count, self._half_unit, float(self._quantised),
+                       self._unit_rad_s, float(self._max_units), self.period_s,
+                       servo.unit_deg, self.rate_limit_rad_s)
+            assert len(numbers) == tick_native.N_PARAMS
+            self._block = np.array(numbers + tuple(x for k in self._coef for x in k)
+                                   + (0.0,) * (4 * len(self.axes)))
+            self._state = self._block[len(numbers) + 17 * len(self.axes):].reshape(-1, 4)
         self.begin([math.nan] * len(self.axes))
 
     @classmethod
@@ -209,6 +230,26 @@ class ServoCommand:
         self.rate_rad_s = [math.nan] * n
         self.first = [0.0] * n
         self.second = [0.0] * n
+        if self._native is not None:
+            self._store()
+
+    def _store(self) -> None:
+        """The Python reference's state into the compiled stage's array."""
+        for a, row in enumerate(self._state):
+            row[:] = (*self.angle_bounds[a], self.lag_rad[a], self.rate_rad_s[a])
+
+    def _load(self) -> None:
+        """The compiled stage's state into the Python reference's lists."""
+        rows = self._state.tolist()
+        self.angle_bounds = [(lo, hi) for lo, hi, _, _ in rows]
+        self.lag_rad = [lag for _, _, lag, _ in rows]
+        self.rate_rad_s = [rate for _, _, _, rate in rows]
+
+    def state(self) -> tuple[list, list, list]:
+        """(angle intervals, lags, model rates) per axis, whichever kernel keeps them."""
+        if self._native is not None:
+            self._load()
+        return list(self.angle_bounds), list(self.lag_rad), list(self.rate_rad_s)
 
     def observe(self, axis: int, encoder_rad: float, joint_rad_s: float) -> tuple[float, float]:
         """This tick's (angle rad, rate rad/s) of one joint from its readings (the encoder's
@@ -276,6 +317,24 @@ class ServoCommand:
         encoder's angles (rad, as read) and the joints' rates (rad/s, true: the servo reports
         them in whole units, :meth:`observe`). Returns the first half's; :attr:`second` holds
         the second's."""
+        if self._native is not None:
+            got = self._native.plan(self._block, 2, rate_rad_s[0], rate_rad_s[1],
+                                    encoder_rad[0], encoder_rad[1], joint_rad_s[0],
+                                    joint_rad_s[1])
+            if got is not None:
+                self.first, self.second = [got[0], got[2]], [got[1], got[3]]
+                return self.first
+            # A non-finite value met a rounding: the reference says what it does then.
+            self._load()
+            try:
+                return self._plan(rate_rad_s, encoder_rad, joint_rad_s)
+            finally:
+                self._store()
+        return self._plan(rate_rad_s, encoder_rad, joint_rad_s)
+
+    def _plan(self, rate_rad_s: Sequence[float], encoder_rad: Sequence[float],
+              joint_rad_s: Sequence[float]) -> list[float]:
+        """The Python reference of :meth:`plan`."""
         first, second = self.first, self.second
         if self.passthrough:
             for a in range(len(self.axes)):

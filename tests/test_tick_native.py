@@ -1,0 +1,93 @@
+"""The closed loop's compiled per-tick helpers (sim/tick_native.py) against their Python
+references: the servo command stage's Goal Velocities and state bit for bit over random
+histories, the trace row's writes, and the loop's trace with and without them."""
+
+import math
+
+import numpy as np
+import pytest
+from helpers import scenario
+
+from uwoc_mj.runner import Run
+from uwoc_mj.sim import tick_native
+from uwoc_mj.sim.gimbal import Servo
+from uwoc_mj.sim.servo_command import AxisModel, ServoCommand
+
+pytestmark = pytest.mark.skipif(tick_native.module() is None,
+                                reason="uwoc_mj.sim._tick is not built")
+
+CONTINUOUS = {"velocity_unit_rad_s": 0.0, "encoder_counts_per_rev": 0}
+
+
+def _bits(values) -> list[int]:
+    return np.asarray(values, dtype=float).view(np.int64).ravel().tolist()
+
+
+def _stages(gimbal: dict):
+    model = AxisModel.of(0.0457, 0.863, 0.1509, 5.660, 0.002, 50)
+    servo = Servo(scenario(receiver={"gimbal": gimbal}).receiver.gimbal, 0.1, 4.8)
+    return (ServoCommand([model, model], servo, 4.8, kernel="c"),
+            ServoCommand([model, model], servo, 4.8, kernel="python"), servo)
+
+
+@pytest.mark.parametrize("gimbal", [{}, CONTINUOUS], ids=["whole units", "continuous"])
+def test_the_compiled_stage_sends_and_keeps_what_the_reference_does(gimbal):
+    """2000 ticks of random rates, encoder readings and joint rates (some huge, so that the
+    rate limit clips): the same Goal Velocities and the same state, bit for bit."""
+    c, py, servo = _stages(gimbal)
+    rng = np.random.default_rng(7)
+    count = servo.count_rad or 1e-3
+    start = (0.01, -0.02)
+    c.begin(start)
+    py.begin(start)
+    angle = np.array(start)
+    for _ in range(2000):
+        rate = rng.normal(0.0, 0.3, 2) * (100.0 if rng.random() < 0.05 else 1.0)
+        angle = angle + rate * 0.1 + rng.normal(0.0, 2 * count, 2)
+        encoder = tuple(servo.encoder_rad(float(a)) for a in angle)
+        joint = tuple(float(v) for v in rate + rng.normal(0.0, 0.01, 2))
+        ctrl = np.array(rate)  # the loop hands the stage numpy scalars from MjData's ctrl
+        got = c.plan((ctrl[0], ctrl[1]), encoder, joint)
+        want = py.plan((ctrl[0], ctrl[1]), encoder, joint)
+        assert _bits(got) == _bits(want) and _bits(c.second) == _bits(py.second)
+        for ours, theirs in zip(c.state(), py.state(), strict=True):
+            assert _bits(ours) == _bits(theirs)
+
+
+def test_a_non_finite_rate_meets_the_references_error():
+    """A blown-up rate reaches the rounding: the reference's own error, its state as after."""
+    c, py, _ = _stages({})
+    c.begin((0.0, 0.0))
+    py.begin((0.0, 0.0))
+    for stage in (c, py):
+        with pytest.raises(ValueError, match="NaN"):
+            stage.plan((math.nan, 0.0), (0.0, 0.0), (0.0, 0.0))
+    assert [_bits(x) for x in c.state()] == [_bits(x) for x in py.state()]
+
+
+def test_put_writes_what_single_writes_do():
+    row_c, row_py = np.full(10, np.nan), np.full(10, np.nan)
+    index = (3, 0, 9, 5)
+    values = (True, np.float64(0.1), 2, -math.inf)
+    tick_native.module().put(row_c, index, values)
+    tick_native.put_python(row_py, index, values)
+    assert _bits(row_c) == _bits(row_py)
+    with pytest.raises(IndexError):
+        tick_native.module().put(row_c, (10,), (1.0,))
+    with pytest.raises(ValueError):
+        tick_native.module().put(row_c, (1, 2), (1.0,))
+
+
+@pytest.mark.parametrize("sections", [
+    {}, {"link": {"mode": "duplex"}, "transmitter": {"steering": "gimbal"}},
+    {"receiver": {"gimbal": {**CONTINUOUS, "backlash_deg": 0.0}}},
+], ids=["default", "duplex", "ideal gimbal"])
+def test_the_loop_traces_the_same_with_and_without_the_compiled_helpers(sections, monkeypatch):
+    runs = []
+    for built in (True, False):
+        tick_native._loaded.clear()
+        if not built:
+            tick_native._loaded["module"] = None
+        runs.append(Run(scenario(duration_s=3.0, **sections)).loop.run().filled.copy())
+    tick_native._loaded.clear()
+    assert runs[0].shape == runs[1].shape and _bits(runs[0]) == _bits(runs[1])

@@ -1,0 +1,140 @@
+/*
+  The Python module uwoc_mj.sim._tick: the closed loop's per-tick helpers, built by the
+  package's own build (setup.py, `pip install .` or `python setup.py build_ext --inplace`).
+  uwoc_mj/sim/tick_native.py is the Python side, with the Python reference of each.
+
+  - plan(block, n_axes, r_0, r_1, encoder_0, encoder_1, joint_0, joint_1): the servo command
+    stage's tick (servo_command.c) on one float64 array holding its numbers, coefficients and
+    state (ServoCommand's layout); returns (c1_0, c2_0, c1_1, c2_1), or None when the
+    Python reference must compute this tick (a non-finite value met a rounding).
+  - put(row, index, values): row[index[i]] = float(values[i]) for each i, into a float64
+    array (a trace row), in one call.
+*/
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <string.h>
+
+int uwoc_servo_layout(void);
+int uwoc_servo_n_params(void);
+int uwoc_servo_plan(const double* p, const double* coef, double* state, int n_axes,
+                    const double* rate_rad_s, const double* encoder_rad,
+                    const double* joint_rad_s, double* out);
+
+/* A writable C-contiguous float64 buffer of at least `need` doubles (need < 0: any). */
+static int doubles(PyObject* obj, Py_buffer* view, Py_ssize_t need, const char* name) {
+  if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0)
+    return 0;
+  const char* f = view->format;
+  if (f != NULL && (f[0] == '<' || f[0] == '=' || f[0] == '@')) f++;
+  if (view->itemsize != (Py_ssize_t)sizeof(double) || f == NULL || strcmp(f, "d") != 0 ||
+      (need >= 0 && view->len < need * (Py_ssize_t)sizeof(double))) {
+    PyBuffer_Release(view);
+    PyErr_Format(PyExc_ValueError, "_tick.%s: expected a writable float64 array%s", name,
+                 need >= 0 ? " of the stage's size" : "");
+    return 0;
+  }
+  return 1;
+}
+
+static int as_double(PyObject* v, double* out) {
+  *out = PyFloat_CheckExact(v) ? PyFloat_AS_DOUBLE(v) : PyFloat_AsDouble(v);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+static PyObject* plan(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 8) {
+    PyErr_Format(PyExc_TypeError, "_tick.plan: expected 8 arguments, got %zd", nargs);
+    return NULL;
+  }
+  const long n = PyLong_AsLong(args[1]);
+  if (n == -1 && PyErr_Occurred()) return NULL;
+  if (n < 1 || n > 2) {
+    PyErr_SetString(PyExc_ValueError, "_tick.plan: expected 1 or 2 axes");
+    return NULL;
+  }
+  double x[6];
+  for (int i = 0; i < 6; i++)
+    if (!as_double(args[2 + i], &x[i])) return NULL;
+  const double rate[2] = {x[0], x[1]}, encoder[2] = {x[2], x[3]}, joint[2] = {x[4], x[5]};
+  const int n_params = uwoc_servo_n_params();
+  Py_buffer view;
+  if (!doubles(args[0], &view, n_params + 21 * n, "plan")) return NULL;
+  double* block = (double*)view.buf;
+  double out[4] = {0.0, 0.0, 0.0, 0.0};
+  const int fallback = uwoc_servo_plan(block, block + n_params, block + n_params + 17 * n,
+                                       (int)n, rate, encoder, joint, out);
+  PyBuffer_Release(&view);
+  if (fallback) Py_RETURN_NONE;
+  return Py_BuildValue("(dddd)", out[0], out[1], out[2], out[3]);
+}
+
+static PyObject* put(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3) {
+    PyErr_Format(PyExc_TypeError, "_tick.put: expected 3 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject* index = args[1];
+  PyObject* values = PySequence_Fast(args[2], "_tick.put: values must be a sequence");
+  if (values == NULL) return NULL;
+  if (!PyTuple_CheckExact(index)) {
+    Py_DECREF(values);
+    PyErr_SetString(PyExc_TypeError, "_tick.put: index must be a tuple of ints");
+    return NULL;
+  }
+  const Py_ssize_t count = PyTuple_GET_SIZE(index);
+  if (PySequence_Fast_GET_SIZE(values) != count) {
+    Py_DECREF(values);
+    PyErr_Format(PyExc_ValueError, "_tick.put: %zd indices, %zd values", count,
+                 PySequence_Fast_GET_SIZE(values));
+    return NULL;
+  }
+  Py_buffer view;
+  if (!doubles(args[0], &view, -1, "put")) {
+    Py_DECREF(values);
+    return NULL;
+  }
+  double* row = (double*)view.buf;
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  PyObject** items = PySequence_Fast_ITEMS(values);
+  int ok = 1;
+  for (Py_ssize_t i = 0; i < count && ok; i++) {
+    const Py_ssize_t at = PyLong_AsSsize_t(PyTuple_GET_ITEM(index, i));
+    double v;
+    if (at == -1 && PyErr_Occurred()) {
+      ok = 0;
+    } else if (at < 0 || at >= length) {
+      PyErr_Format(PyExc_IndexError, "_tick.put: index %zd outside a row of %zd", at, length);
+      ok = 0;
+    } else if (!as_double(items[i], &v)) {
+      ok = 0;
+    } else {
+      row[at] = v;
+    }
+  }
+  PyBuffer_Release(&view);
+  Py_DECREF(values);
+  if (!ok) return NULL;
+  Py_RETURN_NONE;
+}
+
+static PyMethodDef methods[] = {
+    {"plan", (PyCFunction)(void (*)(void))plan, METH_FASTCALL,
+     "The servo command stage's tick (servo_command.c)."},
+    {"put", (PyCFunction)(void (*)(void))put, METH_FASTCALL,
+     "row[index[i]] = float(values[i]) for each i."},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",
+                                    "The closed loop's per-tick helpers (tick_module.c).", -1,
+                                    methods};
+
+PyMODINIT_FUNC PyInit__tick(void) {
+  PyObject* m = PyModule_Create(&module);
+  if (m == NULL) return NULL;
+  if (PyModule_AddIntConstant(m, "layout", uwoc_servo_layout()) < 0 ||
+      PyModule_AddIntConstant(m, "n_params", uwoc_servo_n_params()) < 0) {
+    Py_DECREF(m);
+    return NULL;
+  }
+  return m;
+}
