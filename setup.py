@@ -1,8 +1,9 @@
 """The package's compiled parts: the vehicles' hydrodynamics, uwoc_mj.motion._fossen, the
 belief tracker's grid arithmetic, uwoc_mj.tracking._belief, the Kalman filters' predict
-and update, uwoc_mj.tracking._kalman, and the lens and quadrant receivers' responses,
-uwoc_mj.optics._receivers, and the closed loop's per-tick helpers (the servo command stage,
-the trace row's writes), uwoc_mj.sim._tick (plain C, no MuJoCo).
+and update, uwoc_mj.tracking._kalman, the lens and quadrant receivers' responses,
+uwoc_mj.optics._receivers, the channel's geometry, uwoc_mj.optics._channel, and the closed
+loop's per-tick helpers (the servo command stage, the trace row's writes), uwoc_mj.sim._tick
+(plain C, no MuJoCo).
 
 Everything else is in pyproject.toml. ``pip install .`` (and the wheel it builds) compiles it;
 a checkout used in place (PYTHONPATH) builds it with ``python setup.py build_ext --inplace``.
@@ -60,6 +61,11 @@ setup(
     ), Extension(
         "uwoc_mj.optics._receivers",
         sources=["uwoc_mj/optics/receivers.c", "uwoc_mj/optics/receivers_module.c"],
+        extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
+        libraries=["m"] if os.name != "nt" else [],
+    ), Extension(
+        "uwoc_mj.optics._channel",
+        sources=["uwoc_mj/optics/channel.c", "uwoc_mj/optics/channel_module.c"],
         extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
         libraries=["m"] if os.name != "nt" else [],
     ), Extension(

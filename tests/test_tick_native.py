@@ -91,3 +91,18 @@ def test_the_loop_traces_the_same_with_and_without_the_compiled_helpers(sections
         runs.append(Run(scenario(duration_s=3.0, **sections)).loop.run().filled.copy())
     tick_native._loaded.clear()
     assert runs[0].shape == runs[1].shape and _bits(runs[0]) == _bits(runs[1])
+
+
+@pytest.mark.parametrize("loop", [True, False])
+def test_the_precomputed_path_walks_as_the_reference_does(loop):
+    """drift kind "path": the polyline's segments computed once give, at every time, the
+    position and velocity the reference computes from scratch, bit for bit."""
+    from uwoc_mj.motion.drift import PolylinePath, _path_reference_numpy
+
+    points = np.array([[0.0, 0.0, 2.0], [5.0, 1.0, 2.0], [7.0, 1.0, 2.0], [7.0, 1.0, 2.0],
+                       [7.0, -1.0, 2.5]])
+    path = PolylinePath(points, loop)
+    for t in np.linspace(0.0, 400.0, 4001):
+        got = path.at(0.15, float(t))
+        want = _path_reference_numpy(points, 0.15, loop, float(t))
+        assert [_bits(g) for g in got] == [_bits(w) for w in want]

@@ -35,6 +35,7 @@ To add a drift: a module with a :class:`Drift` subclass and ``@DRIFTS.register("
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -104,6 +105,46 @@ _SINH_SAFE = 700.0
 
 def path_reference(points: np.ndarray, speed: float, loop: bool, t: float) -> tuple:
     """Position and velocity of a point moving at ``speed`` along the polyline ``points``."""
+    return PolylinePath(points, loop).at(speed, t)
+
+
+class PolylinePath:
+    """The polyline ``points`` (closed when ``loop``), its segments, lengths and their
+    running sums computed once; :meth:`at` walks it (:func:`path_reference`, the same numbers:
+    the same numpy operations, done once instead of every control period)."""
+
+    def __init__(self, points: np.ndarray, loop: bool) -> None:
+        points = np.asarray(points, dtype=float)
+        if loop:
+            points = np.vstack([points, points[:1]])
+        self.points, self.loop = points, bool(loop)
+        self.segments = segments = np.diff(points, axis=0)
+        self.lengths = lengths = np.linalg.norm(segments, axis=1)
+        self.total = float(lengths.sum())
+        self.ends = np.cumsum(lengths)
+        self._ends = self.ends.tolist()
+        #: Per segment: its start's distance along the path, and its unit direction.
+        self._starts = [e - s for e, s in zip(self.ends, lengths, strict=True)]
+        self._directions = [seg / n if n > 0 else np.zeros(3)
+                            for seg, n in zip(segments, lengths, strict=True)]
+
+    def at(self, speed: float, t: float) -> tuple:
+        """Position and velocity at time t of a point moving at ``speed`` (m/s)."""
+        total, loop = self.total, self.loop
+        if total <= 0.0:
+            return self.points[0], np.zeros(3)
+        travelled = speed * t
+        travelled = travelled % total if loop else min(travelled, total)
+        # np.searchsorted(ends, travelled, side="right"), on the floats
+        i = min(bisect.bisect_right(self._ends, travelled), len(self._ends) - 1)
+        direction = self._directions[i]
+        moving = loop or travelled < total
+        return (self.points[i] + direction * (travelled - self._starts[i]),
+                direction * speed * moving)
+
+
+def _path_reference_numpy(points: np.ndarray, speed: float, loop: bool, t: float) -> tuple:
+    """The reference of :class:`PolylinePath` (every operation every call)."""
     if loop:
         points = np.vstack([points, points[:1]])
     segments = np.diff(points, axis=0)
@@ -378,9 +419,10 @@ class PathDrift(Drift):
     def __init__(self, config: Config, context: DriftContext) -> None:
         super().__init__(config, context)
         self._points = np.vstack([self.start, np.asarray(config.waypoints_m, dtype=float)])
+        self._path = PolylinePath(self._points, config.loop)
 
     def _drive(self, k: int, t: float) -> None:
-        p_ref, v_ref = path_reference(self._points, self.config.speed_m_s, self.config.loop, t)
+        p_ref, v_ref = self._path.at(self.config.speed_m_s, t)
         self._track(p_ref, v_ref, (0.0, 0.0, 0.0))
 
 

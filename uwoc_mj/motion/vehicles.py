@@ -253,12 +253,21 @@ class IdealPilot(Pilot):
     model's own actuators apply the spring-damper every physics step (``motion/hull.py``)."""
 
     def track(self, drift, p_ref, v_ref, a_ref) -> None:
-        pos, vel, mass, config = drift.position_m, drift.velocity_m_s, drift.mass, drift.config
+        # As floats, read once (the same IEEE operations as on numpy's scalars, cheaper):
+        # this runs every control period.
+        pos, vel = drift.position_m.tolist(), drift.velocity_m_s.tolist()
+        mass, config = drift.mass, drift.config
         k, c, limit = config.stiffness_n_m, config.damping_n_s_m, config.max_thrust_n
+        p_ref, v_ref = _floats(p_ref), _floats(v_ref)
         wrench = drift.wrench
-        for i in range(3):  # scalar arithmetic: this runs every control period
+        for i in range(3):
             f = mass * a_ref[i] + k * (p_ref[i] - pos[i]) + c * (v_ref[i] - vel[i])
             wrench[i] = min(limit, max(-limit, f))
+
+
+def _floats(v):
+    """A reference vector as Python floats (a tuple of floats, or an array's values)."""
+    return v.tolist() if isinstance(v, np.ndarray) else v
 
 
 

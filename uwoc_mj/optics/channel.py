@@ -44,6 +44,7 @@ the mean of the applied factor is below 1 (the light the draw would have added i
 
 from __future__ import annotations
 
+import importlib
 import math
 from typing import NamedTuple, Protocol
 
@@ -91,6 +92,25 @@ class Geometry(NamedTuple):
     phi_tilt_rad: float
     response: Response  # the receiver optics' (receivers.py)
     clear_fraction: float
+
+
+#: The compiled geometry (channel.c, built into this module by setup.py) and its layout.
+NATIVE_MODULE = "uwoc_mj.optics._channel"
+NATIVE_LAYOUT = 1
+_native: dict[str, object] = {}
+
+
+def native_geometry():
+    """channel.c's ``geometry``, or None when it is not built or was built from another
+    channel.c (loaded once): the channel then computes it in Python, the same numbers."""
+    if "geometry" not in _native:
+        try:
+            found = importlib.import_module(NATIVE_MODULE)
+        except ImportError:
+            found = None
+        _native["geometry"] = (found.geometry if found is not None
+                               and found.layout == NATIVE_LAYOUT else None)
+    return _native["geometry"]
 
 
 #: Pointing loss reported when the detector sees none of the light (the LED outside its field
@@ -141,6 +161,11 @@ class Channel:
         self._bs_mat = data.site_xmat[ids.rx_boresight_site]
         self._base_mat = data.xmat[ids.rx_base_body]
         self._ray_dir = np.zeros(3)
+        #: The compiled geometry and its arguments (channel.c: the same numbers, bit for bit).
+        self._native_geometry = native_geometry()
+        self._native_args = (data.site_xpos, data.site_xmat, data.xmat, self._ray_dir,
+                             ids.tx_led_site, ids.rx_photodiode_site, ids.rx_boresight_site,
+                             ids.rx_base_body)
         self._ray_geom = np.zeros(1, dtype=np.int32)
         radius = aperture_radius_m
         angles = np.arange(6) * (math.pi / 3)
@@ -230,6 +255,18 @@ class Channel:
         """The geometry now as this channel's detector meets it (module docstring): the
         distance, the emission and off-axis angles, the misalignment, the optics' response to
         the line to the LED and the aperture's clear fraction (``mj_ray`` and the bubbles)."""
+        got = (self._native_geometry(*self._native_args)
+               if self._native_geometry is not None else None)
+        if got is None:  # not built, or a zero distance: the reference
+            return self._geometry_python()
+        dist, cos_theta, cos_off, pan, tilt, px, py = got
+        resp = self.optics.respond(px, py, cos_off)
+        clear = (self._aperture_clear(dist) if self._ring.size
+                 else float(self.line_of_sight(dist)))
+        return Geometry(dist, cos_theta, cos_off, pan, tilt, resp, clear)
+
+    def _geometry_python(self) -> Geometry:
+        """The reference of :meth:`geometry` (channel.c computes its arithmetic)."""
         # The sites' and the base's rows as floats, read once (float arithmetic is the same
         # IEEE operations as on numpy's scalars, several times cheaper).
         lp, pp, lm, pm, bm, rm = (self._led_pos.tolist(), self._pd_pos.tolist(),

@@ -1,0 +1,81 @@
+/*
+  The channel's geometry (optics/channel.py, Channel.geometry's arithmetic before the optics'
+  response and the line of sight): the same operations in the same order as the Python
+  reference, so the numbers are its own bit for bit (tests/test_channel_native.py). Built
+  with -ffp-contract=off (no fused multiply-adds). Python's math.atan2 and its float % are
+  written out as CPython computes them; math.hypot is CPython's own (the caller passes it).
+
+  lp, pp: the LED's and the photodiode's positions; lm, pm, bm, rm: the LED's, the
+  photodiode's, the boresight's and the gimbal base's row-major rotation matrices. Writes
+  the unit line to the LED into ray and (distance, cos theta, cos off-axis, pan, tilt, and
+  the line's x and y in the photodiode's frame) into out, less the two hypot terms the caller
+  supplies: uwoc_channel_geometry fills out[0..2], out[5..6] and the four atan2 arguments
+  (b, l) = (bx, by, bz, lx, ly, lz) into bl; uwoc_channel_angles finishes pan and tilt.
+  Returns 0, or 1 for a zero distance (Python divides by it and raises).
+*/
+#include <math.h>
+#include <Python.h>
+
+#define UWOC_CHANNEL_LAYOUT 1
+
+int uwoc_channel_layout(void) { return UWOC_CHANNEL_LAYOUT; }
+
+/* CPython's math.atan2 (Modules/mathmodule.c, m_atan2). */
+static double py_atan2(double y, double x) {
+  if (isnan(x) || isnan(y)) return Py_NAN;
+  if (isinf(y)) {
+    if (isinf(x)) {
+      if (copysign(1., x) == 1.) return copysign(0.25 * M_PI, y);
+      return copysign(0.75 * M_PI, y);
+    }
+    return copysign(0.5 * M_PI, y);
+  }
+  if (isinf(x) || y == 0.) {
+    if (copysign(1., x) == 1.) return copysign(0., y);
+    return copysign(M_PI, y);
+  }
+  return atan2(y, x);
+}
+
+/* CPython's float % (Objects/floatobject.c, float_rem), for a non-zero wx. */
+static double py_mod(double vx, double wx) {
+  double mod = fmod(vx, wx);
+  if (mod) {
+    if ((wx < 0) != (mod < 0)) mod += wx;
+  } else {
+    mod = copysign(0.0, wx);
+  }
+  return mod;
+}
+
+int uwoc_channel_geometry(const double* lp, const double* pp, const double* lm,
+                          const double* pm, const double* bm, const double* rm, double* ray,
+                          double* out, double* bl) {
+  const double vx = lp[0] - pp[0], vy = lp[1] - pp[1], vz = lp[2] - pp[2];
+  const double dist = sqrt(vx * vx + vy * vy + vz * vz);
+  if (dist == 0.0) return 1;
+  const double ex = vx / dist, ey = vy / dist, ez = vz / dist;
+  ray[0] = ex;
+  ray[1] = ey;
+  ray[2] = ez;
+  out[0] = dist;
+  out[1] = -(ex * lm[2] + ey * lm[5] + ez * lm[8]);
+  out[2] = ex * pm[2] + ey * pm[5] + ez * pm[8];
+  bl[3] = rm[0] * ex + rm[3] * ey + rm[6] * ez;
+  bl[4] = rm[1] * ex + rm[4] * ey + rm[7] * ez;
+  bl[5] = rm[2] * ex + rm[5] * ey + rm[8] * ez;
+  bl[0] = rm[0] * bm[2] + rm[3] * bm[5] + rm[6] * bm[8];
+  bl[1] = rm[1] * bm[2] + rm[4] * bm[5] + rm[7] * bm[8];
+  bl[2] = rm[2] * bm[2] + rm[5] * bm[5] + rm[8] * bm[8];
+  out[5] = ex * pm[0] + ey * pm[3] + ez * pm[6];
+  out[6] = ex * pm[1] + ey * pm[4] + ez * pm[7];
+  return 0;
+}
+
+/* pan and tilt into out[3], out[4] from bl and the hypots of (bx, by) and (lx, ly). */
+void uwoc_channel_angles(const double* bl, double hypot_b, double hypot_l, double* out) {
+  double pan = py_atan2(bl[1], bl[0]) - py_atan2(bl[4], bl[3]);
+  pan = py_mod(pan + M_PI, 2.0 * M_PI) - M_PI;
+  out[3] = pan;
+  out[4] = py_atan2(bl[2], hypot_b) - py_atan2(bl[5], hypot_l);
+}

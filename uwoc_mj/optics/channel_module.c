@@ -1,0 +1,114 @@
+/*
+  The Python module uwoc_mj.optics._channel: channel.c's geometry, built by the package's own
+  build (setup.py, `pip install .` or `python setup.py build_ext --inplace`).
+  uwoc_mj/optics/channel.py is the Python side (Channel.geometry, with its Python reference).
+
+  geometry(site_xpos, site_xmat, xmat, ray, led, photodiode, boresight, base): MjData's
+  arrays (float64, C order), the ray's direction (3, written) and the rows' ids; returns
+  (distance, cos theta, cos off-axis, pan, tilt, x, y of the line in the photodiode's
+  frame), or None for a zero distance (the reference says what happens then).
+*/
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <string.h>
+
+int uwoc_channel_layout(void);
+int uwoc_channel_geometry(const double* lp, const double* pp, const double* lm,
+                          const double* pm, const double* bm, const double* rm, double* ray,
+                          double* out, double* bl);
+void uwoc_channel_angles(const double* bl, double hypot_b, double hypot_l, double* out);
+
+static PyObject* py_hypot = NULL;  /* math.hypot: CPython's own, not the C library's */
+
+/* A C-contiguous float64 buffer; its length in doubles into n. */
+static int doubles(PyObject* obj, Py_buffer* view, int writable, Py_ssize_t* n) {
+  if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
+                                        (writable ? PyBUF_WRITABLE : 0)) < 0)
+    return 0;
+  const char* f = view->format;
+  if (f != NULL && (f[0] == '<' || f[0] == '=' || f[0] == '@')) f++;
+  if (view->itemsize != (Py_ssize_t)sizeof(double) || f == NULL || strcmp(f, "d") != 0) {
+    PyBuffer_Release(view);
+    PyErr_SetString(PyExc_ValueError, "_channel.geometry: expected float64 arrays");
+    return 0;
+  }
+  *n = view->len / (Py_ssize_t)sizeof(double);
+  return 1;
+}
+
+static int call_hypot(double x, double y, double* out) {
+  PyObject* args[2] = {PyFloat_FromDouble(x), PyFloat_FromDouble(y)};
+  PyObject* r = NULL;
+  if (args[0] != NULL && args[1] != NULL) r = PyObject_Vectorcall(py_hypot, args, 2, NULL);
+  Py_XDECREF(args[0]);
+  Py_XDECREF(args[1]);
+  if (r == NULL) return 0;
+  *out = PyFloat_AsDouble(r);
+  Py_DECREF(r);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+static PyObject* geometry(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 8) {
+    PyErr_Format(PyExc_TypeError, "_channel.geometry: expected 8 arguments, got %zd", nargs);
+    return NULL;
+  }
+  Py_ssize_t id[4];
+  for (int i = 0; i < 4; i++) {
+    id[i] = PyLong_AsSsize_t(args[4 + i]);
+    if (id[i] == -1 && PyErr_Occurred()) return NULL;
+  }
+  Py_buffer v[4];
+  Py_ssize_t n[4];
+  int got = 0;
+  for (; got < 4; got++)
+    if (!doubles(args[got], &v[got], got == 3, &n[got])) break;
+  PyObject* result = NULL;
+  if (got == 4) {
+    const double *xpos = v[0].buf, *smat = v[1].buf, *bmat = v[2].buf;
+    const Py_ssize_t led = id[0], pd = id[1], bs = id[2], base = id[3];
+    if (n[3] < 3 || led < 0 || pd < 0 || bs < 0 || base < 0 || 3 * led + 3 > n[0] ||
+        3 * pd + 3 > n[0] || 9 * led + 9 > n[1] || 9 * pd + 9 > n[1] ||
+        9 * bs + 9 > n[1] || 9 * base + 9 > n[2]) {
+      PyErr_SetString(PyExc_IndexError, "_channel.geometry: an id outside MjData's arrays");
+    } else {
+      double out[7], bl[6];
+      if (uwoc_channel_geometry(xpos + 3 * led, xpos + 3 * pd, smat + 9 * led, smat + 9 * pd,
+                                smat + 9 * bs, bmat + 9 * base, (double*)v[3].buf, out, bl)) {
+        result = Py_NewRef(Py_None);
+      } else {
+        double hb, hl;
+        if (call_hypot(bl[0], bl[1], &hb) && call_hypot(bl[3], bl[4], &hl)) {
+          uwoc_channel_angles(bl, hb, hl, out);
+          result = Py_BuildValue("(ddddddd)", out[0], out[1], out[2], out[3], out[4],
+                                 out[5], out[6]);
+        }
+      }
+    }
+  }
+  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  return result;
+}
+
+static PyMethodDef methods[] = {
+    {"geometry", (PyCFunction)(void (*)(void))geometry, METH_FASTCALL,
+     "Channel.geometry's arithmetic (channel.c)."},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_channel",
+                                    "The channel's geometry (channel.c).", -1, methods};
+
+PyMODINIT_FUNC PyInit__channel(void) {
+  PyObject* math = PyImport_ImportModule("math");
+  if (math == NULL) return NULL;
+  py_hypot = PyObject_GetAttrString(math, "hypot");
+  Py_DECREF(math);
+  if (py_hypot == NULL) return NULL;
+  PyObject* m = PyModule_Create(&module);
+  if (m == NULL) return NULL;
+  if (PyModule_AddIntConstant(m, "layout", uwoc_channel_layout()) < 0) {
+    Py_DECREF(m);
+    return NULL;
+  }
+  return m;
+}
