@@ -48,7 +48,8 @@ from uwoc_mj.sim.hardware import LightPath, channel_of
 from uwoc_mj.sim.pointing import PointingConfig, build_pointing
 from uwoc_mj.sim.servo_command import ServoCommand, send_first, send_second
 from uwoc_mj.sim.streams import Streams
-from uwoc_mj.sim.trace import COL, COLUMN, write_measurement, write_pointing
+from uwoc_mj.sim.tick_native import put_function
+from uwoc_mj.sim.trace import COL, COLUMN, measurement_index, pointing_index, pointing_values
 from uwoc_mj.sim.transceiver import GimbalIds, gimbal_ids, uplink_ids
 from uwoc_mj.tracking.readings import Reading
 
@@ -200,6 +201,9 @@ class End:
         self.period_s = period_s = config.period_s
         self.in_view_sigmas = config.in_view_sigmas
         self.columns, self._angle_columns = columns, angle_columns
+        #: The row's writes: each a tuple of columns and one ``put`` (sim/tick_native.py).
+        self._put = put_function()
+        self._measurement_index = measurement_index(columns, Measurement._fields)
         self.channel = channel_of(model, data, optics, config.light)
         #: The data detector when pointing and data use different light.
         self.data_channel = (channel_of(model, data, optics, config.data_light)
@@ -256,6 +260,8 @@ class End:
         self._scan_qpos = (g.scan_pan_qpos, g.scan_tilt_qpos)
         self._gimbal_qpos = (g.pan_qpos, g.tilt_qpos)
         self.n_axes = len(self.pointing.controllers)
+        self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
+                                + (angle_columns or ()))
 
     @classmethod
     def receiver(cls, world, streams: Streams, n_ticks: int) -> End:
@@ -352,10 +358,8 @@ class End:
         view_v = self.in_view_sigmas * self.channel.chain.noise_floor_v()
         in_view = meas.los and meas.signal_v >= view_v
         c = self.columns
-        write_measurement(row, c, meas)
+        self._put(row, self._measurement_index, meas)
         row[c.in_view] = float(in_view)
-        row[c.saturated] = float(meas.saturated)
-        row[c.gain_v_a] = meas.gain_v_a
         data, data_in_view = meas, in_view
         if self.data_channel is not None:  # the beam, beside the beacon it points on
             data = self.data_channel.measure(0.0, fading, None if quadrant is None
@@ -415,13 +419,11 @@ class End:
         dof = self._rate_dof
         rates = (qvel.item(dof[0]), qvel.item(dof[1]))
         send_first(ctrl, self.servo_command, self._act_rate, self._encoder_now_rad, rates)
-        c = self.columns
-        write_pointing(row, c, x_hat, u, psi_deg, rate_cmd, rates, self.tracker.nis,
-                       updated, searching, two, to_rad_s)
-        row[c.lock_state] = supervisor.state
+        values = pointing_values(x_hat, u, psi_deg, rate_cmd, rates, self.tracker.nis,
+                                 updated, searching, two, to_rad_s) + (supervisor.state,)
         if self._angle_columns is not None:
-            row[self._angle_columns[0]] = qpos[self._gimbal_qpos[0]]
-            row[self._angle_columns[1]] = qpos[self._gimbal_qpos[1]]
+            values += (qpos.item(self._gimbal_qpos[0]), qpos.item(self._gimbal_qpos[1]))
+        self._put(row, self._pointing_index, values)
         self._u_prev = u
 
     def _reading(self, meas: Measurement, psi_deg: list[float], extra: float) -> Reading:

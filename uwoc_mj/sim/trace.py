@@ -15,6 +15,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from uwoc_mj.sim.tick_native import put_python
+
 
 @dataclass(frozen=True)
 class Column:
@@ -202,6 +204,22 @@ class Trace:
         return Trace(data, self.rows)
 
 
+#: Each field of a channel measurement (``optics.channel.Measurement``) and its column.
+MEASUREMENT_COLUMNS = {
+    "v_d": "v_d", "signal_v": "signal_v", "x1": "x1", "distance_m": "d_m",
+    "theta_rad": "theta_rad", "phi_pan_rad": "phi_rad", "phi_tilt_rad": "tilt_rad",
+    "off_axis_rad": "off_axis_rad", "los": "los", "clear_fraction": "clear_fraction",
+    "received_power_w": "received_power_w", "pointing_loss_db": "pointing_loss_db",
+    "qpd_pan": "qpd_pan", "qpd_tilt": "qpd_tilt", "saturated": "saturated",
+    "gain_v_a": "gain_v_a", "fading": "fading"}
+
+
+def measurement_index(c, fields: tuple[str, ...]) -> tuple[int, ...]:
+    """The columns (``c``: :data:`COL`, or the uplink twins') of a measurement's ``fields``
+    in order, for writing the whole measurement with one ``put`` (``sim/tick_native.py``)."""
+    return tuple(getattr(c, MEASUREMENT_COLUMNS[name]) for name in fields)
+
+
 def write_measurement(row: np.ndarray, c, meas) -> None:
     """A channel measurement's columns of one row; ``c`` gives the columns' indices by name
     (:data:`COL`, or the uplink twins')."""
@@ -232,20 +250,47 @@ def attitude_columns(hull: str) -> tuple[int, ...]:
     return tuple(COLUMN[f"{hull}_{name}"] for name in ATTITUDE_NAMES)
 
 
-def write_attitude(row: np.ndarray, columns: tuple[int, ...], quat, omega) -> None:
+def write_attitude(row: np.ndarray, columns: tuple[int, ...], quat, omega,
+                   put=put_python) -> None:
     """A hull's roll, pitch and yaw (z-y-x Euler angles of its unit quaternion w, x, y, z) and
-    its body-frame angular velocity (a free joint's angular qvel) into ``row``."""
+    its body-frame angular velocity (a free joint's angular qvel) into ``row``; ``put``
+    writes them (``sim/tick_native.py``)."""
     w, x, y, z = quat[0], quat[1], quat[2], quat[3]
-    row[columns[0]] = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    row[columns[1]] = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    row[columns[2]] = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    row[columns[3]], row[columns[4]], row[columns[5]] = omega[0], omega[1], omega[2]
+    put(row, columns, (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+                       math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x)))),
+                       math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
+                       omega[0], omega[1], omega[2]))
+
+
+def pointing_index(c, two_axes: bool) -> tuple[int, ...]:
+    """The columns :func:`pointing_values` gives, in its order (``c``: :data:`COL`, or the
+    uplink twins')."""
+    names = ("x1_hat", "phi_hat_rad", "phi_rate_hat_rad_s", "u", "psi_rad",
+             "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "nis", "ekf_updated")
+    if two_axes:
+        names += ("tilt_hat_rad", "tilt_rate_hat_rad_s", "u_tilt", "psi_tilt_rad")
+    names += ("tilt_rate_cmd_rad_s", "tilt_rate_rad_s", "searching")
+    return tuple(getattr(c, name) for name in names)
+
+
+def pointing_values(x_hat, u, psi_deg, rate_cmd, joint_rates, nis: float, updated: bool,
+                    searching: bool, two_axes: bool, to_rad_s: float) -> tuple:
+    """The tracker's and the gimbal's columns of one row, in :func:`pointing_index`'s order
+    (deg and deg per period in, the trace's rad and rad/s out); ``joint_rates`` are the
+    gimbal's joint rates (pan, tilt)."""
+    deg = np.pi / 180.0
+    pan = (x_hat[0], x_hat[1] * deg, x_hat[2] * to_rad_s, u[0], psi_deg[0] * deg,
+           rate_cmd[0], joint_rates[0], nis, float(updated))
+    tail = (rate_cmd[1], joint_rates[1], float(searching))
+    if two_axes:
+        return pan + (x_hat[3] * deg, x_hat[4] * to_rad_s, u[1], psi_deg[1] * deg) + tail
+    return pan + tail
 
 
 def write_pointing(row: np.ndarray, c, x_hat, u, psi_deg, rate_cmd, joint_rates, nis: float,
                    updated: bool, searching: bool, two_axes: bool, to_rad_s: float) -> None:
-    """The tracker's and the gimbal's columns of one row (deg and deg per period in, the
-    trace's rad and rad/s out); ``joint_rates`` are the gimbal's joint rates (pan, tilt)."""
+    """The tracker's and the gimbal's columns of one row (:func:`pointing_values`) written
+    one by one: the reference of the loop's single ``put``."""
     deg = np.pi / 180.0
     row[c.x1_hat] = x_hat[0]
     row[c.phi_hat_rad] = x_hat[1] * deg
