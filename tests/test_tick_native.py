@@ -106,3 +106,33 @@ def test_the_precomputed_path_walks_as_the_reference_does(loop):
         got = path.at(0.15, float(t))
         want = _path_reference_numpy(points, 0.15, loop, float(t))
         assert [_bits(g) for g in got] == [_bits(w) for w in want]
+
+
+@pytest.mark.parametrize("sections", [
+    {}, {"link": {"mode": "duplex"}, "transmitter": {"steering": "gimbal"}},
+    {"transmitter": {"drift": {"kind": "path", "speed_m_s": 0.5,
+                               "waypoints_m": [[5.0, 1.0, 2.0], [7.0, 1.0, 2.0]]}}},
+], ids=["default", "duplex", "path"])
+def test_the_split_tick_step_is_mujocos_step_with_the_tick_as_its_callback(sections):
+    """ClosedLoop.run steps the tick's physics step as mj_step1, the tick, mj_step2; a caller
+    that installs ClosedLoop.tick_callback for an mj_step (the Gymnasium env) gets the same
+    trace and state, bit for bit."""
+    import mujoco
+
+    from uwoc_mj.sim.loop import installed_callback
+
+    runs = []
+    for split in (True, False):
+        loop = Run(scenario(duration_s=3.0, **sections)).loop
+        m, d = loop.world.model, loop.world.data
+        if split:
+            loop.run()
+        else:
+            loop.begin()
+            for _ in range(loop.n_ticks):
+                with installed_callback(loop.tick_callback):
+                    mujoco.mj_step(m, d, 1)
+                loop.step_between_ticks(1, loop.world.steps_per_period)
+        runs.append((loop.trace.filled.copy(), d.qpos.copy(), d.qvel.copy(), d.act.copy()))
+    for ours, theirs in zip(*runs, strict=True):
+        assert ours.shape == theirs.shape and _bits(ours) == _bits(theirs)

@@ -1,11 +1,11 @@
 """``uwoc-mj bench``: the closed loop against bare MuJoCo stepping of the same model.
 
-Both run in one process on one compiled model: the closed loop (callback, channel, EKF,
-controller, drift, trace) for the scenario's duration, then ``mj_step(m, d, N)`` for the same
-number of steps with no callback. The two alternate ``repeats`` times and the fastest of each
-counts. Every figure is the thread's CPU time (``time.thread_time``), not wall time: on a
-shared machine the other processes' turns on the core do not count, so the ratios hold
-under load (what load still does, evicting caches and slowing memory, it does to both).
+Both run in one process on one compiled model: the closed loop (the tick's split step,
+channel, EKF, controller, drift, trace) for the scenario's duration, then ``mj_step(m, d,
+N)`` for the same number of steps with no tick. The two alternate ``repeats`` times and the
+fastest of each counts. Every figure is the thread's CPU time (``time.thread_time``), not
+wall time: on a shared machine the other processes' turns on the core do not count, so the
+ratios hold under load (what load still does, evicting caches and slowing memory, it does to both).
 
 A vehicle's compiled hydrodynamics (motion/native.py) are part of its model's physics: bare
 stepping keeps them (without them the BlueROV2 sinks onto the seabed, and the contacts make
@@ -25,7 +25,6 @@ from uwoc_mj.motion import native
 from uwoc_mj.motion.vehicles import VEHICLES
 from uwoc_mj.runner import Run
 from uwoc_mj.scenario import Scenario
-from uwoc_mj.sim.loop import installed_callback
 from uwoc_mj.sim.world import vehicle_hulls
 
 
@@ -96,15 +95,15 @@ def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
     each part of a control period is timed inside a real run (after 49 physics steps the
     caches are cold, and a part costs up to twice what it costs in a tight loop of its own).
 
-    - ``bare``: ``mj_step`` alone; ``callback``: a no-op callback installed for one step a
-      period, as the loop does, beyond bare;
+    - ``bare``: ``mj_step`` alone; ``split``: the tick's step split as the loop splits it
+      (``mj_step1``, a no-op in place of the tick, ``mj_step2``), beyond bare;
     - ``channel``, ``estimator`` (the tracker's step or coast), ``controller``,
       ``disturbance`` (drift force, current, waves), ``rest_of_tick`` (eq. 6, the scan,
       the trace row and its checks): the tick's parts;
     - ``physics_slowdown``: what the physics steps lose to the tick (its Python evicts
-      MuJoCo's caches): the closed loop less bare, callback and tick.
+      MuJoCo's caches): the closed loop less bare, split and tick.
 
-    Fastest of ``repeats`` for bare, callback and closed loop; the parts from the fastest run.
+    Fastest of ``repeats`` for bare, split and closed loop; the parts from the fastest run.
     """
     run = Run(scenario)
     world, loop = run.world, run.loop
@@ -113,18 +112,19 @@ def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
     ticks = loop.n_ticks
     steps = ticks * steps_per_period
 
-    def no_op(model, data) -> None:
+    def no_op() -> None:
         pass
 
     def bare() -> None:
         world.reset()
         mujoco.mj_step(m, d, steps)
 
-    def with_callback() -> None:  # as ClosedLoop.run steps: installed for 1 step a period
+    def split() -> None:  # as ClosedLoop.run steps: the tick's step in two
         world.reset()
         for _ in range(ticks):
-            with installed_callback(no_op):
-                mujoco.mj_step(m, d, 1)
+            mujoco.mj_step1(m, d)
+            no_op()
+            mujoco.mj_step2(m, d)
             mujoco.mj_step(m, d, steps_per_period - 1)
 
     timer = PartTimer()
@@ -135,24 +135,24 @@ def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
 
     # Interleaved, so that a burst of load on the machine hits all three alike.
     best: dict[str, float] = {}
-    closed = bare_s = with_callback_s = math.inf
+    closed = bare_s = split_s = math.inf
     for _ in range(repeats):
         totals.clear()
         elapsed = _timed(loop.run)
         if elapsed < closed:
             closed, best = elapsed, dict(totals)
         bare_s = min(bare_s, _timed(bare))
-        with_callback_s = min(with_callback_s, _timed(with_callback))
-    callback_s = with_callback_s - bare_s
+        split_s = min(split_s, _timed(split))
+    split_cost_s = split_s - bare_s
     parts = {name: best.get(name, 0.0) for name in
              ("channel", "estimator", "controller", "disturbance")}
     tick = best["tick"]
     us = 1e6 / steps
     out = {"scenario": scenario.name, "steps_per_period": steps_per_period,
-           "bare_us_per_step": bare_s * us, "callback_us_per_step": callback_s * us}
+           "bare_us_per_step": bare_s * us, "split_us_per_step": split_cost_s * us}
     out.update({f"{name}_us_per_step": value * us for name, value in parts.items()})
     out["rest_of_tick_us_per_step"] = (tick - sum(parts.values())) * us
-    out["physics_slowdown_us_per_step"] = (closed - bare_s - callback_s - tick) * us
+    out["physics_slowdown_us_per_step"] = (closed - bare_s - split_cost_s - tick) * us
     out["closed_loop_us_per_step"] = closed * us
     out["tick_us_per_period"] = tick * 1e6 / ticks
     return out

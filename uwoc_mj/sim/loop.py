@@ -1,16 +1,18 @@
-"""The closed loop inside MuJoCo's control callback.
+"""The closed loop, where MuJoCo's control callback runs.
 
-Once per control period, in the first physics step of the period, MuJoCo calls the callback,
-which ticks each robot's end (``sim/end.py``: the receiver's, then the transmitter's when it
-carries a transceiver): each measures (its channel), runs its tracker (the paper's EKF by
-default) with the scan angle read from its scan stage's encoder, runs its controllers (or the
-search), sets its gimbal's velocity command and its scan stage's next angle, and writes its
-columns of the trace row. The loop then updates the drift force and the occluders and writes
-the row's time and hull poses. :meth:`ClosedLoop.run` installs the callback for that one step
-and steps the rest of the period without it (an installed Python callback costs something on
-every step even when it only counts down; docs/performance.md); callers that step the
-physics themselves install :meth:`ClosedLoop.tick_callback` the same way and step the rest of
-the period with :meth:`ClosedLoop.step_between_ticks`.
+Once per control period, in the first physics step of the period, where MuJoCo calls the control
+callback (between ``mj_step1``'s position and velocity stages and ``mj_step2``'s actuation and
+integration), the loop ticks each robot's end (``sim/end.py``: the receiver's, then the
+transmitter's when it carries a transceiver): each measures (its channel), runs its tracker (the
+paper's EKF by default) with the scan angle read from its scan stage's encoder, runs its
+controllers (or the search), sets its gimbal's velocity command and its scan stage's next angle,
+and writes its columns of the trace row. The loop then updates the drift force and the occluders
+and writes the row's time and hull poses. :meth:`ClosedLoop.run` steps that one step as
+``mj_step1``, the tick, ``mj_step2`` (the same step as ``mj_step`` with the tick as its
+callback, without entering Python from MuJoCo) and the rest of the period with ``mj_step``
+(docs/performance.md); callers that step the physics themselves install
+:meth:`ClosedLoop.tick_callback` for the tick's ``mj_step`` and step the rest of the period with
+:meth:`ClosedLoop.step_between_ticks`.
 
 Timing is eq. 6's: u_k, computed at tick k, changes the gimbal's rate from tick k+1 on (a
 one-period computational delay), so phi changes over [k, k+1] by x3_k = x3_{k-1} + u_{k-1}.
@@ -377,21 +379,21 @@ class ClosedLoop:
 
     def _step(self, progress, frames, total, chunk, stops, frame_steps) -> None:
         m, d = self.world.model, self.world.data
-        # The callback is installed only for the physics step that carries a control tick
-        # (the first of each period), so the other steps pay nothing for it: MuJoCo runs
-        # the same steps either way (tested bit for bit), and installing costs less than an
-        # installed Python callback costs while it counts down (docs/performance.md).
+        # The physics step that carries a control tick (the first of each period) is
+        # mj_step split where MuJoCo calls the control callback: mj_step1 (position and
+        # velocity stages), the tick, mj_step2 (actuation, acceleration, integration). The
+        # same step as mj_step with the tick installed as the callback (tested bit for bit),
+        # without the callback's cost of entering Python from C, and the other steps pay
+        # nothing for it (docs/performance.md).
         period = self.world.steps_per_period
-        tick_callback = self.tick_callback
+        tick, step1, step2 = self._tick, mujoco.mj_step1, mujoco.mj_step2
         done = 0
         for stop in sorted(s for s in stops if 0 < s <= total):
             while done < stop:
-                if done % period == 0:  # installed_callback's work, without its generator
-                    mujoco.set_mjcb_control(tick_callback)
-                    try:
-                        mujoco.mj_step(m, d, 1)
-                    finally:
-                        mujoco.set_mjcb_control(None)
+                if done % period == 0:
+                    step1(m, d)
+                    tick()
+                    step2(m, d)
                     done += 1
                 else:
                     phase = done % period
