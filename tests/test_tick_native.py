@@ -136,3 +136,23 @@ def test_the_split_tick_step_is_mujocos_step_with_the_tick_as_its_callback(secti
         runs.append((loop.trace.filled.copy(), d.qpos.copy(), d.qvel.copy(), d.act.copy()))
     for ours, theirs in zip(*runs, strict=True):
         assert ours.shape == theirs.shape and _bits(ours) == _bits(theirs)
+
+
+def test_the_compiled_attitude_is_write_attitudes():
+    """Random unit and non-unit quaternions (beyond the asin's domain), exact axes, nan: the
+    same roll, pitch, yaw and rates, bit for bit."""
+    from uwoc_mj.sim.trace import COLUMN, attitude_columns, write_attitude
+
+    columns = attitude_columns("tx")
+    rng = np.random.default_rng(11)
+    quats = [rng.normal(size=4) for _ in range(3000)]
+    quats += [q / np.linalg.norm(q) for q in quats[:1000]]
+    quats += [np.array(q, dtype=float) for q in ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0),
+                                                 (0, 0, 0, -1), (0.5, 0.5, 0.5, 0.5),
+                                                 (math.nan, 0, 0, 1), (math.inf, 0, 0, 0))]
+    row_c, row_py = np.full(len(COLUMN), np.nan), np.full(len(COLUMN), np.nan)
+    for q in quats:
+        omega = rng.normal(size=3)
+        tick_native.module().attitude(row_c, columns, q, omega)
+        write_attitude(row_py, columns, q.tolist(), omega.tolist())
+        assert _bits(row_c) == _bits(row_py)

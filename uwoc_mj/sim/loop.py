@@ -61,14 +61,13 @@ from uwoc_mj.sim.memory import memory_available
 from uwoc_mj.sim.mujoco_log import capturing
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
-from uwoc_mj.sim.tick_native import put_function
+from uwoc_mj.sim.tick_native import attitude_function
 from uwoc_mj.sim.trace import (
     COL,
     COLUMN,
     TRACE_COLUMNS,
     Trace,
     attitude_columns,
-    write_attitude,
 )
 from uwoc_mj.sim.world import World, waterline
 
@@ -151,7 +150,7 @@ class ClosedLoop:
         self._hulls = [(d.qpos[q + 3: q + 7], d.qvel[v + 3: v + 6], attitude_columns(name))
                        for name, q, v in (("tx", ids.tx_qpos, ids.tx_dof),
                                           ("rx", ids.rx_qpos, ids.rx_dof)) if q >= 0]
-        self._put = put_function()  # a row's writes in one call (sim/tick_native.py)
+        self._attitude = attitude_function()  # trace.write_attitude (sim/tick_native.py)
         self.trace = Trace.empty(self.n_ticks if trace_ticks is None
                                  else max(0, min(self.n_ticks, int(trace_ticks))))
         self.error: BaseException | None = None
@@ -319,9 +318,9 @@ class ClosedLoop:
                 channel.spheres = self.occluders.spheres
         row[COL.t_s] = self._data.time
         row[COL.tx_x_m: COL.tx_z_m + 1] = self._tx_pos
-        put = self._put
+        attitude = self._attitude
         for quat, omega, columns in self._hulls:
-            write_attitude(row, columns, quat.tolist(), omega.tolist(), put)  # floats: cheaper
+            attitude(row, columns, quat, omega)
         self.trace.rows = k + 1
 
     def begin(self) -> None:

@@ -9,9 +9,12 @@
     Python reference must compute this tick (a non-finite value met a rounding).
   - put(row, index, values): row[index[i]] = float(values[i]) for each i, into a float64
     array (a trace row), in one call.
+  - attitude(row, columns, quat, omega): trace.write_attitude from MjData's views (a free
+    joint's quaternion and angular velocity), CPython's math.atan2 written out.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <math.h>
 #include <string.h>
 
 int uwoc_servo_layout(void);
@@ -117,7 +120,89 @@ static PyObject* put(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   Py_RETURN_NONE;
 }
 
+/* CPython's math.atan2 (Modules/mathmodule.c, m_atan2). */
+static double py_atan2(double y, double x) {
+  if (isnan(x) || isnan(y)) return Py_NAN;
+  if (isinf(y)) {
+    if (isinf(x)) {
+      if (copysign(1., x) == 1.) return copysign(0.25 * M_PI, y);
+      return copysign(0.75 * M_PI, y);
+    }
+    return copysign(0.5 * M_PI, y);
+  }
+  if (isinf(x) || y == 0.) {
+    if (copysign(1., x) == 1.) return copysign(0., y);
+    return copysign(M_PI, y);
+  }
+  return atan2(y, x);
+}
+
+/* Python's max(-1.0, min(1.0, v)). */
+static double py_clip_unit(double v) {
+  const double low = v < 1.0 ? v : 1.0;  /* min(1.0, v): 1.0 unless v < 1.0 (nan: 1.0) */
+  return low > -1.0 ? low : -1.0;        /* max(-1.0, low): -1.0 unless low > -1.0 */
+}
+
+/* attitude(row, columns, quat, omega): trace.write_attitude's roll, pitch, yaw (z-y-x Euler
+   angles of the unit quaternion w, x, y, z) and body rates into row[columns[0..5]]. */
+static PyObject* attitude(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 4) {
+    PyErr_Format(PyExc_TypeError, "_tick.attitude: expected 4 arguments, got %zd", nargs);
+    return NULL;
+  }
+  if (!PyTuple_CheckExact(args[1]) || PyTuple_GET_SIZE(args[1]) != 6) {
+    PyErr_SetString(PyExc_TypeError, "_tick.attitude: columns must be a tuple of 6 ints");
+    return NULL;
+  }
+  Py_buffer row, quat, omega;
+  if (!doubles(args[0], &row, -1, "attitude")) return NULL;
+  if (PyObject_GetBuffer(args[2], &quat, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+    PyBuffer_Release(&row);
+    return NULL;
+  }
+  if (PyObject_GetBuffer(args[3], &omega, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+    PyBuffer_Release(&quat);
+    PyBuffer_Release(&row);
+    return NULL;
+  }
+  PyObject* result = NULL;
+  const Py_ssize_t length = row.len / (Py_ssize_t)sizeof(double);
+  Py_ssize_t at[6];
+  int ok = quat.len == 4 * (Py_ssize_t)sizeof(double) && quat.itemsize == sizeof(double) &&
+           omega.len == 3 * (Py_ssize_t)sizeof(double) && omega.itemsize == sizeof(double);
+  if (!ok) PyErr_SetString(PyExc_ValueError, "_tick.attitude: expected float64 (4,), (3,)");
+  for (int i = 0; i < 6 && ok; i++) {
+    at[i] = PyLong_AsSsize_t(PyTuple_GET_ITEM(args[1], i));
+    if (at[i] == -1 && PyErr_Occurred()) {
+      ok = 0;
+    } else if (at[i] < 0 || at[i] >= length) {
+      PyErr_Format(PyExc_IndexError, "_tick.attitude: index %zd outside a row of %zd", at[i],
+                   length);
+      ok = 0;
+    }
+  }
+  if (ok) {
+    const double* q = (const double*)quat.buf;
+    const double* w_b = (const double*)omega.buf;
+    const double w = q[0], x = q[1], y = q[2], z = q[3];
+    double* r = (double*)row.buf;
+    r[at[0]] = py_atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    r[at[1]] = asin(py_clip_unit(2.0 * (w * y - z * x)));
+    r[at[2]] = py_atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+    r[at[3]] = w_b[0];
+    r[at[4]] = w_b[1];
+    r[at[5]] = w_b[2];
+    result = Py_NewRef(Py_None);
+  }
+  PyBuffer_Release(&omega);
+  PyBuffer_Release(&quat);
+  PyBuffer_Release(&row);
+  return result;
+}
+
 static PyMethodDef methods[] = {
+    {"attitude", (PyCFunction)(void (*)(void))attitude, METH_FASTCALL,
+     "trace.write_attitude's columns from a quaternion and body rates."},
     {"plan", (PyCFunction)(void (*)(void))plan, METH_FASTCALL,
      "The servo command stage's tick (servo_command.c)."},
     {"put", (PyCFunction)(void (*)(void))put, METH_FASTCALL,

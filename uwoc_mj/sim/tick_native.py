@@ -4,10 +4,12 @@ with the package into ``uwoc_mj.sim._tick``.
 Why C: the servo command stage (``sim/servo_command.py``, ``ServoCommand.plan``) is some 30
 float operations an axis spread over five small Python functions, about a fifth of the
 Python bytecodes a control period executes (``benchmarks/tick_bytecodes.py``); a trace row's
-measurement and pointing columns are 30-odd single-element writes into a numpy row. The C
+measurement and pointing columns are 30-odd single-element writes into a numpy row, and a
+hull's attitude columns its Euler angles from the quaternion. The C
 does the stage's operations in the same order (no fused multiply-adds), so its Goal
-Velocities and state are the Python reference's bit for bit (tests/test_tick_native.py), and
-``put`` writes the same floats. Nothing is compiled at run time.
+Velocities and state are the Python reference's bit for bit (tests/test_tick_native.py),
+``put`` writes the same floats and ``attitude`` the same angles (CPython's ``math.atan2``
+written out). Nothing is compiled at run time.
 
 Without the build the loop uses the Python reference of each (the same numbers, slower), as
 the receivers' responses do (``optics/receivers_native.py``).
@@ -44,6 +46,20 @@ def put_python(row, index: tuple[int, ...], values) -> None:
     """``row[index[i]] = values[i]`` for each i: the reference of the compiled ``put``."""
     for i, v in zip(index, values, strict=True):
         row[i] = v
+
+
+def attitude_python(row, columns: tuple[int, ...], quat, omega) -> None:
+    """The reference of the compiled ``attitude``: ``trace.write_attitude`` on the views'
+    floats."""
+    from uwoc_mj.sim.trace import write_attitude
+
+    write_attitude(row, columns, quat.tolist(), omega.tolist())
+
+
+def attitude_function():
+    """The compiled ``attitude`` when built, else :func:`attitude_python`."""
+    found = module()
+    return attitude_python if found is None else found.attitude
 
 
 def put_function():
