@@ -156,3 +156,25 @@ def test_the_compiled_attitude_is_write_attitudes():
         tick_native.module().attitude(row_c, columns, q, omega)
         write_attitude(row_py, columns, q.tolist(), omega.tolist())
         assert _bits(row_c) == _bits(row_py)
+
+
+@pytest.mark.parametrize("backlash_deg", [0.25, 0.0])
+def test_the_compiled_send_is_gimbal_sends(backlash_deg):
+    """Random rates through the backlash's play operator: the same ctrl and gaps, bit for
+    bit, one axis and two."""
+    from uwoc_mj.sim.gimbal import send
+
+    config = scenario(receiver={"gimbal": {"backlash_deg": backlash_deg}}).receiver.gimbal
+    ours, theirs = Servo(config, 0.1, 4.8), Servo(config, 0.1, 4.8)
+    act_rate, act_scan = ((0, 1), (2, 3)), (4, 5)
+    ctrl_c, ctrl_py = np.zeros(6), np.zeros(6)
+    rng = np.random.default_rng(5)
+    for i in range(3000):
+        rate = rng.normal(0.0, 0.05, 2) * (0.0 if i % 9 == 0 else 1.0)
+        scan = tuple(rng.normal(0.0, 3.0, 2).tolist())
+        two = bool(i % 2)
+        tick_native.module().send(ctrl_c, ours.gap_rad, ours.half_gap_rad, ours.period_s,
+                                  ours.backlash, (0, 1, 2, 3, 4, 5), rate[0], rate[1],
+                                  scan[0], scan[1] if two else 0.0, two)
+        send(ctrl_py, theirs, act_rate, (rate[0], rate[1]), act_scan, scan, two)
+        assert _bits(ctrl_c) == _bits(ctrl_py) and _bits(ours.gap_rad) == _bits(theirs.gap_rad)

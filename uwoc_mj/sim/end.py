@@ -43,6 +43,7 @@ from uwoc_mj.optics.link import DARK, Verdict
 from uwoc_mj.optics.turbulence import lognormal_fading
 from uwoc_mj.scenario import Scenario
 from uwoc_mj.shapes import DEG
+from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.gimbal import Servo, compensates, send
 from uwoc_mj.sim.hardware import LightPath, channel_of
 from uwoc_mj.sim.pointing import PointingConfig, build_pointing
@@ -167,13 +168,22 @@ def link_state(link, meas: Measurement, in_view: bool) -> tuple[int, Verdict]:
     return state, verdict
 
 
+def link_index(c) -> tuple[int, ...]:
+    """The data link's columns (``c``: :data:`COL` or the uplink twins'), in
+    :func:`link_values`' order."""
+    return c.link_up, c.link_state, c.rate_bps, c.ber, c.ber_met_fraction
+
+
+def link_values(state: int, verdict: Verdict) -> tuple[float, ...]:
+    """The data link's columns of one row, in :func:`link_index`'s order."""
+    return (float(state == 0), float(state), verdict.rate_bps, verdict.ber,
+            verdict.met_fraction)
+
+
 def write_link(row: np.ndarray, c, state: int, verdict: Verdict) -> None:
     """The data link's columns of one row (``c``: :data:`COL` or the uplink twins')."""
-    row[c.link_up] = float(state == 0)
-    row[c.link_state] = float(state)
-    row[c.rate_bps] = verdict.rate_bps
-    row[c.ber] = verdict.ber
-    row[c.ber_met_fraction] = verdict.met_fraction
+    for i, v in zip(link_index(c), link_values(state, verdict), strict=True):
+        row[i] = v
 
 
 def in_view_of(channel: Channel, meas: Measurement, sigmas: float) -> bool:
@@ -204,6 +214,7 @@ class End:
         #: The row's writes: each a tuple of columns and one ``put`` (sim/tick_native.py).
         self._put = put_function()
         self._measurement_index = measurement_index(columns, Measurement._fields)
+        self._link_index = link_index(columns)
         self.channel = channel_of(model, data, optics, config.light)
         #: The data detector when pointing and data use different light.
         self.data_channel = (channel_of(model, data, optics, config.data_light)
@@ -260,6 +271,9 @@ class End:
         self._scan_qpos = (g.scan_pan_qpos, g.scan_tilt_qpos)
         self._gimbal_qpos = (g.pan_qpos, g.tilt_qpos)
         self.n_axes = len(self.pointing.controllers)
+        native = tick_native.module()
+        self._send = None if native is None else native.send
+        self._send_ids = (*self._act_rate[0], *self._act_rate[1], *self._act_scan)
         self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
                                 + (angle_columns or ()))
 
@@ -369,7 +383,8 @@ class End:
             row[c.received_power_w] = data.received_power_w
             row[c.pointing_loss_db] = data.pointing_loss_db
         if self.config.judges_link:
-            write_link(row, c, *link_state(self.link, data, data_in_view))
+            self._put(row, self._link_index,
+                      link_values(*link_state(self.link, data, data_in_view)))
         if self.gimbal is not None:
             self._steer(k, row, meas, view_v, timer)
         return meas
@@ -414,8 +429,13 @@ class End:
             u = supervisor.command(decided, self._rate_deg)
         if timer is not None:
             timer.stop("controller")
-        send(ctrl, servo, self._act_rate, rate_cmd, self._act_scan, supervisor.scan_deg(k + 1),
-             two)
+        scan = supervisor.scan_deg(k + 1)
+        if self._send is not None:  # gimbal.send, compiled (sim/tick_native.py)
+            self._send(ctrl, servo.gap_rad, servo.half_gap_rad, servo.period_s, servo.backlash,
+                       self._send_ids, rate_cmd[0], rate_cmd[1], scan[0],
+                       scan[1] if two else 0.0, two)
+        else:
+            send(ctrl, servo, self._act_rate, rate_cmd, self._act_scan, scan, two)
         dof = self._rate_dof
         rates = (qvel.item(dof[0]), qvel.item(dof[1]))
         send_first(ctrl, self.servo_command, self._act_rate, self._encoder_now_rad, rates)

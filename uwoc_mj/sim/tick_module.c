@@ -9,6 +9,8 @@
     Python reference must compute this tick (a non-finite value met a rounding).
   - put(row, index, values): row[index[i]] = float(values[i]) for each i, into a float64
     array (a trace row), in one call.
+  - send(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two):
+    sim/gimbal.send (the backlash's play operator, Servo.output_rate) into MjData's ctrl.
   - attitude(row, columns, quat, omega): trace.write_attitude from MjData's views (a free
     joint's quaternion and angular velocity), CPython's math.atan2 written out.
 */
@@ -200,7 +202,79 @@ static PyObject* attitude(PyObject* self, PyObject* const* args, Py_ssize_t narg
   return result;
 }
 
+/* Servo.output_rate for one axis: the gap list's item updated, the output's rate returned. */
+static int output_rate(PyObject* gaps, Py_ssize_t axis, double h, double period, double rate,
+                       double* out) {
+  double gap;
+  if (!as_double(PyList_GET_ITEM(gaps, axis), &gap)) return 0;
+  double new_gap = gap + rate * period;
+  new_gap = -h > new_gap ? -h : new_gap; /* max(x, -h) */
+  new_gap = h < new_gap ? h : new_gap;   /* min(x, h) */
+  const double taken = new_gap - gap;
+  PyObject* stored = PyFloat_FromDouble(new_gap);
+  if (stored == NULL) return 0;
+  PyObject* old = PyList_GET_ITEM(gaps, axis);
+  PyList_SET_ITEM(gaps, axis, stored);
+  Py_DECREF(old);
+  *out = taken == 0.0 ? rate : rate - taken / period;
+  return 1;
+}
+
+/* send(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two):
+   gimbal.send. ids: (pan, pan_i, tilt, tilt_i, scan_pan, scan_tilt); gaps: the servo's
+   gap_rad list (updated when backlash); scan in deg, written in rad. */
+static PyObject* send(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 11) {
+    PyErr_Format(PyExc_TypeError, "_tick.send: expected 11 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject *gaps = args[1], *ids = args[5];
+  if (!PyList_CheckExact(gaps) || PyList_GET_SIZE(gaps) < 2 || !PyTuple_CheckExact(ids) ||
+      PyTuple_GET_SIZE(ids) != 6) {
+    PyErr_SetString(PyExc_TypeError, "_tick.send: expected a list of 2 gaps, 6 ids");
+    return NULL;
+  }
+  double h, period, rate[2], scan[2];
+  const int backlash = PyObject_IsTrue(args[4]), two = PyObject_IsTrue(args[10]);
+  if (backlash < 0 || two < 0 || !as_double(args[2], &h) || !as_double(args[3], &period) ||
+      !as_double(args[6], &rate[0]) || !as_double(args[7], &rate[1]) ||
+      !as_double(args[8], &scan[0]) || !as_double(args[9], &scan[1]))
+    return NULL;
+  Py_ssize_t at[6];
+  Py_buffer view;
+  if (!doubles(args[0], &view, -1, "send")) return NULL;
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  int ok = 1;
+  for (int i = 0; i < 6 && ok; i++) {
+    at[i] = PyLong_AsSsize_t(PyTuple_GET_ITEM(ids, i));
+    if (at[i] == -1 && PyErr_Occurred()) {
+      ok = 0;
+    } else if (at[i] < 0 || at[i] >= length) {
+      PyErr_Format(PyExc_IndexError, "_tick.send: id %zd outside ctrl of %zd", at[i], length);
+      ok = 0;
+    }
+  }
+  double out[2] = {rate[0], rate[1]};
+  if (ok && backlash)
+    ok = output_rate(gaps, 0, h, period, rate[0], &out[0]) &&
+         output_rate(gaps, 1, h, period, rate[1], &out[1]);
+  if (ok) {
+    double* ctrl = (double*)view.buf;
+    ctrl[at[0]] = out[0];
+    ctrl[at[1]] = out[0];
+    ctrl[at[2]] = out[1];
+    ctrl[at[3]] = out[1];
+    ctrl[at[4]] = scan[0] * (M_PI / 180.0); /* math.radians */
+    ctrl[at[5]] = two ? scan[1] * (M_PI / 180.0) : 0.0;
+  }
+  PyBuffer_Release(&view);
+  if (!ok) return NULL;
+  Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
+    {"send", (PyCFunction)(void (*)(void))send, METH_FASTCALL,
+     "gimbal.send: the rates after the backlash and the scan angles into ctrl."},
     {"attitude", (PyCFunction)(void (*)(void))attitude, METH_FASTCALL,
      "trace.write_attitude's columns from a quaternion and body rates."},
     {"plan", (PyCFunction)(void (*)(void))plan, METH_FASTCALL,
