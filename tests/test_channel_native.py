@@ -51,3 +51,37 @@ def test_a_zero_distance_meets_the_references_error():
     d.site_xpos[ids.tx_led_site] = d.site_xpos[ids.rx_photodiode_site]
     with pytest.raises(ZeroDivisionError):
         ch.geometry()
+
+
+def test_the_compiled_quadrant_samples_are_the_chains_own():
+    """The physical chain's four quadrant samples (channel.c's quadrants) against the chain's
+    own Python (SignalChain.read_quadrants through _quadrant, _sample, digitise and
+    _after_quadrants) after the same gain (automatic, or held): random levels from dark to
+    clipping, bit for bit, the saturation flag and the gain too."""
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.optics.chains import SignalChain
+    from uwoc_mj.resources import scenarios_dir
+
+    loop = Run(sc.load(scenarios_dir() / "quadrant.toml")).loop
+    chain = loop.receiver.channel.chain
+    assert chain.read_quadrants.__func__ is not SignalChain.read_quadrants
+    rng = np.random.default_rng(9)
+    saturated = 0
+    for i in range(3000):
+        chain.auto = bool(i % 2)  # a fixed gain clips the strong samples
+        x1 = float(10.0 ** rng.uniform(-6, 3))
+        shares = tuple(rng.dirichlet(np.ones(4)).tolist())
+        gain, noise = float(rng.uniform(0.0, 1.2)), rng.normal(size=4).tolist()
+        start = chain.gain_v_a
+        got = chain.read_quadrants(x1, shares, gain, noise)
+        state = (chain.gain_v_a, chain.saturated)
+        chain._set_gain(start)
+        chain._settle(x1 * max(shares) * gain / chain.volts_per_watt)
+        want = SignalChain.read_quadrants(chain, x1, shares, gain, noise)
+        assert _bits(got) == _bits(want) and state == (chain.gain_v_a, chain.saturated)
+        saturated += chain.saturated
+        chain._set_gain(start)
+        chain._settle(x1 * max(shares) * gain / chain.volts_per_watt)
+        written_out = chain._read_quadrants_python(x1, shares, gain, noise)
+        assert _bits(written_out) == _bits(want) and state[1] == chain.saturated
+    assert 0 < saturated < 3000  # both sides of the ADC's range were met

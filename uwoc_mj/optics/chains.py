@@ -41,6 +41,7 @@ detector's noisy sample), ``read_quadrants`` (four, their sum and normalised dif
 from __future__ import annotations
 
 import abc
+import importlib
 import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -239,6 +240,9 @@ class PhysicalChain(SignalChain):
         self.full_scale_v = config.adc_full_scale_v
         #: The fraction of the way (in log Z) the gain settles within one control period.
         self._settled = -math.expm1(-context.period_s / config.agc_time_constant_s)
+        # Read once for the hot path below (the same values as through their owners).
+        self._amps_per_watt = detector.amps_per_watt
+        self._quantisation_v2 = self.lsb_v * self.lsb_v / 12.0
         self.reset()
 
     def reset(self) -> None:
@@ -269,7 +273,7 @@ class PhysicalChain(SignalChain):
 
     @property
     def quantisation_variance_v2(self) -> float:
-        return self.lsb_v * self.lsb_v / 12.0
+        return self._quantisation_v2
 
     def _sample(self, power_w: float, unit_noise: float) -> float:
         """One channel's ADC reading (V) of ``power_w`` at the gain in use."""
@@ -286,9 +290,48 @@ class PhysicalChain(SignalChain):
         return adc * self._scale
 
     def read_quadrants(self, x1: float, shares, gain: float, noise) -> tuple[float, float, float]:
+        vpw = self.volts_per_watt
         largest = max(shares[0], shares[1], shares[2], shares[3])
-        self._settle(x1 * largest * gain / self.volts_per_watt)
-        return super().read_quadrants(x1, shares, gain, noise)
+        self._settle(x1 * largest * gain / vpw)
+        native = _native_quadrants()
+        if native is not None:  # channel.c: the same operations as below, bit for bit
+            got = native(x1, shares[0], shares[1], shares[2], shares[3], gain, noise[0],
+                         noise[1], noise[2], noise[3], vpw, self._amps_per_watt,
+                         self.gain_v_a, self._z2, self._i_var_const, self._i_var_slope,
+                         self.lsb_v, self.full_scale_v, self._scale)
+            if got is not None:  # else a non-finite sample: the reference raises
+                total, pan, tilt, self.saturated = got
+                return total, pan, tilt
+        return self._read_quadrants_python(x1, shares, gain, noise)
+
+    def _read_quadrants_python(self, x1: float, shares, gain: float, noise
+                               ) -> tuple[float, float, float]:
+        """SignalChain.read_quadrants with _quadrant, _sample, digitise and _after_quadrants
+        written out (the same operations in the same order), after the gain has settled."""
+        vpw = self.volts_per_watt
+        amps, z, z2 = self._amps_per_watt, self.gain_v_a, self._z2
+        const, slope = self._i_var_const, self._i_var_slope
+        lsb, full = self.lsb_v, self.full_scale_v
+        top = full - lsb
+        volts = [0.0, 0.0, 0.0, 0.0]
+        saturated = False
+        for i in range(4):
+            power_w = x1 * shares[i] * gain / vpw
+            v = power_w * amps * z + math.sqrt(z2 * (const + slope * max(power_w, 0.0))) \
+                * noise[i]
+            code = min(top, max(-full, round(v / lsb) * lsb))
+            saturated = saturated or code >= top or code <= -full
+            volts[i] = code
+        self.saturated = saturated
+        scale = self._scale
+        for i in range(4):
+            volts[i] *= scale
+        total = volts[0] + volts[1] + volts[2] + volts[3]
+        if total <= 0.0:
+            return total, math.nan, math.nan
+        pan = (volts[0] + volts[1] - volts[2] - volts[3]) / total
+        tilt = (volts[0] + volts[3] - volts[1] - volts[2]) / total
+        return total, max(-1.0, min(1.0, pan)), max(-1.0, min(1.0, tilt))
 
     def _quadrant(self, signal_v: float, unit_noise: float) -> float:
         return self._sample(signal_v / self.volts_per_watt, unit_noise)
@@ -318,8 +361,26 @@ class PhysicalChain(SignalChain):
         """In reported volts (at the reference transimpedance), at the gain in use."""
         power = max(signal_v, 0.0) / self.volts_per_watt
         n = self.channels
-        adc = n * (self.channel_noise_variance_v2(power / n) + self.quantisation_variance_v2)
+        # channel_noise_variance_v2(power / n) written out: trackers ask many times a period.
+        channel = self._z2 * (self._i_var_const + self._i_var_slope * max(power / n, 0.0))
+        adc = n * (channel + self._quantisation_v2)
         return adc * self._scale * self._scale
+
+
+_native: dict[str, object] = {}
+
+
+def _native_quadrants():
+    """channel.c's ``quadrants`` (``uwoc_mj.optics._channel``, built by setup.py), or None
+    when it is not built or was built from another channel.c (loaded once)."""
+    if "quadrants" not in _native:
+        try:
+            found = importlib.import_module("uwoc_mj.optics._channel")
+        except ImportError:
+            found = None
+        _native["quadrants"] = (found.quadrants if found is not None and found.layout == 1
+                                else None)
+    return _native["quadrants"]
 
 
 def make_chain(config, context: ChainContext) -> SignalChain:

@@ -79,3 +79,53 @@ void uwoc_channel_angles(const double* bl, double hypot_b, double hypot_l, doubl
   out[3] = pan;
   out[4] = py_atan2(bl[2], hypot_b) - py_atan2(bl[5], hypot_l);
 }
+
+/* CPython's round(x) of a float (Objects/floatobject.c, float___round___impl without
+   ndigits): the nearest integer, halves to even. */
+static double py_round(double x) {
+  double rounded = round(x);
+  if (fabs(x - rounded) == 0.5) rounded = 2.0 * round(x / 2.0);
+  return rounded;
+}
+
+/* chains.PhysicalChain.read_quadrants after its gain has settled: the four channels'
+   samples (p: x1, the four shares, the gain, the four unit noises, volts per watt, amps per
+   watt, z, z^2, the current variance's constant and slope, the LSB, the full scale, the
+   reported volts per ADC volt) into out: (their sum, qpd_pan, qpd_tilt, saturated).
+   Returns 0, or 1 where Python raises (a non-finite value rounded, a negative variance). */
+int uwoc_chain_quadrants(const double* p, double* out) {
+  const double x1 = p[0], gain = p[5], vpw = p[10], amps = p[11], z = p[12], z2 = p[13];
+  const double cst = p[14], slope = p[15], lsb = p[16], full = p[17], scale = p[18];
+  const double top = full - lsb;
+  double volts[4];
+  int saturated = 0;
+  for (int i = 0; i < 4; i++) {
+    const double power = x1 * p[1 + i] * gain / vpw;
+    const double positive = 0.0 > power ? 0.0 : power; /* max(power, 0.0) */
+    const double variance = z2 * (cst + slope * positive);
+    if (variance < 0.0) return 1;
+    const double v = power * amps * z + sqrt(variance) * p[6 + i];
+    const double q = v / lsb;
+    if (!isfinite(q)) return 1;
+    double code = (py_round(q) + 0.0) * lsb;
+    code = -full > code ? -full : code; /* max(-full, code) */
+    code = code < top ? code : top;     /* min(top, code) */
+    saturated = saturated || code >= top || code <= -full;
+    volts[i] = code;
+  }
+  for (int i = 0; i < 4; i++) volts[i] *= scale;
+  const double total = volts[0] + volts[1] + volts[2] + volts[3];
+  out[0] = total;
+  out[3] = saturated;
+  if (total <= 0.0) {
+    out[1] = out[2] = Py_NAN;
+    return 0;
+  }
+  const double pan = (volts[0] + volts[1] - volts[2] - volts[3]) / total;
+  const double tilt = (volts[0] + volts[3] - volts[1] - volts[2]) / total;
+  /* max(-1.0, min(1.0, v)) */
+  const double pan_low = pan < 1.0 ? pan : 1.0, tilt_low = tilt < 1.0 ? tilt : 1.0;
+  out[1] = pan_low > -1.0 ? pan_low : -1.0;
+  out[2] = tilt_low > -1.0 ? tilt_low : -1.0;
+  return 0;
+}

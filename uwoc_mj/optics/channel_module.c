@@ -7,6 +7,9 @@
   arrays (float64, C order), the ray's direction (3, written) and the rows' ids; returns
   (distance, cos theta, cos off-axis, pan, tilt, x, y of the line in the photodiode's
   frame), or None for a zero distance (the reference says what happens then).
+
+  quadrants(...): the physical chain's four quadrant samples (optics/chains.py,
+  PhysicalChain.read_quadrants), CPython's round (halves to even) written out.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -17,6 +20,7 @@ int uwoc_channel_geometry(const double* lp, const double* pp, const double* lm,
                           const double* pm, const double* bm, const double* rm, double* ray,
                           double* out, double* bl);
 void uwoc_channel_angles(const double* bl, double hypot_b, double hypot_l, double* out);
+int uwoc_chain_quadrants(const double* p, double* out);
 
 static PyObject* py_hypot = NULL;  /* math.hypot: CPython's own, not the C library's */
 
@@ -90,7 +94,26 @@ static PyObject* geometry(PyObject* self, PyObject* const* args, Py_ssize_t narg
   return result;
 }
 
+/* quadrants(x1, s0, s1, s2, s3, gain, n0, n1, n2, n3, volts_per_watt, amps_per_watt, z, z2,
+   i_var_const, i_var_slope, lsb, full_scale, scale): channel.c's uwoc_chain_quadrants ->
+   (sum, qpd_pan, qpd_tilt, saturated) or None (the reference says what happens then). */
+static PyObject* quadrants(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 19) {
+    PyErr_Format(PyExc_TypeError, "_channel.quadrants: expected 19 floats, got %zd", nargs);
+    return NULL;
+  }
+  double p[19], out[4];
+  for (int i = 0; i < 19; i++) {
+    p[i] = PyFloat_Check(args[i]) ? PyFloat_AS_DOUBLE(args[i]) : PyFloat_AsDouble(args[i]);
+    if (p[i] == -1.0 && PyErr_Occurred()) return NULL;
+  }
+  if (uwoc_chain_quadrants(p, out)) Py_RETURN_NONE;
+  return Py_BuildValue("(dddO)", out[0], out[1], out[2], out[3] ? Py_True : Py_False);
+}
+
 static PyMethodDef methods[] = {
+    {"quadrants", (PyCFunction)(void (*)(void))quadrants, METH_FASTCALL,
+     "chains.PhysicalChain.read_quadrants' samples (channel.c)."},
     {"geometry", (PyCFunction)(void (*)(void))geometry, METH_FASTCALL,
      "Channel.geometry's arithmetic (channel.c)."},
     {NULL, NULL, 0, NULL}};
