@@ -61,13 +61,13 @@ from uwoc_mj.sim.memory import memory_available
 from uwoc_mj.sim.mujoco_log import capturing
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
-from uwoc_mj.sim.tick_native import attitude_function
 from uwoc_mj.sim.trace import (
     COL,
     COLUMN,
     TRACE_COLUMNS,
     Trace,
     attitude_columns,
+    attitude_function,
 )
 from uwoc_mj.sim.world import World, waterline
 

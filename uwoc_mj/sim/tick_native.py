@@ -48,20 +48,6 @@ def put_python(row, index: tuple[int, ...], values) -> None:
         row[i] = v
 
 
-def attitude_python(row, columns: tuple[int, ...], quat, omega) -> None:
-    """The reference of the compiled ``attitude``: ``trace.write_attitude`` on the views'
-    floats."""
-    from uwoc_mj.sim.trace import write_attitude
-
-    write_attitude(row, columns, quat.tolist(), omega.tolist())
-
-
-def attitude_function():
-    """The compiled ``attitude`` when built, else :func:`attitude_python`."""
-    found = module()
-    return attitude_python if found is None else found.attitude
-
-
 def put_function():
     """The compiled ``put`` when built, else :func:`put_python`."""
     found = module()

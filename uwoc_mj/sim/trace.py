@@ -15,6 +15,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.tick_native import put_python
 
 
@@ -260,6 +261,19 @@ def write_attitude(row: np.ndarray, columns: tuple[int, ...], quat, omega,
                        math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x)))),
                        math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
                        omega[0], omega[1], omega[2]))
+
+
+def attitude_python(row: np.ndarray, columns: tuple[int, ...], quat, omega) -> None:
+    """The reference of the compiled ``attitude`` (``sim/tick_native.py``):
+    :func:`write_attitude` on the views' floats."""
+    write_attitude(row, columns, quat.tolist(), omega.tolist())
+
+
+def attitude_function():
+    """``attitude(row, columns, quat, omega)`` from MjData's views: the compiled one when
+    built, else :func:`attitude_python`."""
+    found = tick_native.module()
+    return attitude_python if found is None else found.attitude
 
 
 def pointing_index(c, two_axes: bool) -> tuple[int, ...]:
