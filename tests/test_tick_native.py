@@ -178,3 +178,30 @@ def test_the_compiled_send_is_gimbal_sends(backlash_deg):
                                   scan[0], scan[1] if two else 0.0, two)
         send(ctrl_py, theirs, act_rate, (rate[0], rate[1]), act_scan, scan, two)
         assert _bits(ctrl_c) == _bits(ctrl_py) and _bits(ours.gap_rad) == _bits(theirs.gap_rad)
+
+
+@pytest.mark.parametrize("gimbal", [{}, CONTINUOUS], ids=["whole units", "continuous"])
+def test_the_compiled_eq6_and_encoder_are_the_ends_own(gimbal):
+    """Eq. 6's rates (random rates and commands, some past the rate limit) and the encoder's
+    readings: the same numbers, bit for bit, and the same rates kept; u left as it was where
+    eq. 6 leaves it (the same object)."""
+    from uwoc_mj.sim.end import eq6_rates
+
+    config = scenario(receiver={"gimbal": gimbal}).receiver.gimbal
+    servo = Servo(config, 0.1, 4.8)
+    native = tick_native.module()
+    rng = np.random.default_rng(13)
+    ours, theirs = [0.0, 0.0], [0.0, 0.0]
+    qpos = np.zeros(4)
+    for i in range(3000):
+        u = (rng.normal(0.0, 3.0, 1 + i % 2) * (30.0 if i % 17 == 0 else 1.0)).tolist()
+        got = native.eq6(ours, u, servo.quantised, servo.unit_deg, servo.max_units,
+                         servo.unit_rad_s, 27.5, 0.17)
+        want = eq6_rates(servo, theirs, u, 27.5, 0.17)
+        assert [_bits(x) for x in got] == [_bits(x) for x in want] and ours == theirs
+        assert all(g is v for g, v, w in zip(got[1], u, want[1], strict=True) if w is v)
+        qpos[1], qpos[3] = rng.normal(0.0, 2.0, 2)
+        assert _bits(native.encoder(qpos, 1, 3, servo.count_rad)) == _bits(
+            [servo.encoder_rad(qpos[1]) if servo.count_rad else qpos[1],
+             servo.encoder_rad(qpos[3]) if servo.count_rad else qpos[3]])
+    assert native.eq6([0.0, 0.0], [np.float64(1.0)], True, 1.0, 5, 1.0, 9.0, 1.0) is None

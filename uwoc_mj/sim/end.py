@@ -273,6 +273,8 @@ class End:
         self.n_axes = len(self.pointing.controllers)
         native = tick_native.module()
         self._send = None if native is None else native.send
+        self._encoder = None if native is None else native.encoder
+        self._eq6 = None if native is None or self.servo.compensating else native.eq6
         self._send_ids = (*self._act_rate[0], *self._act_rate[1], *self._act_scan)
         self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
                                 + (angle_columns or ()))
@@ -345,6 +347,8 @@ class End:
         """The gimbal's angles (pan, tilt) as its encoders read them (rad): in whole counts
         of the servo's encoder, or exact without one (its ``gimbal``)."""
         qpos, (pan, tilt), servo = self._qpos, self._gimbal_qpos, self.servo
+        if self._encoder is not None:  # compiled (sim/tick_native.py): the same numbers
+            return self._encoder(qpos, pan, tilt, servo.count_rad)
         if servo.count_rad:
             return servo.encoder_rad(qpos.item(pan)), servo.encoder_rad(qpos.item(tilt))
         return qpos.item(pan), qpos.item(tilt)
@@ -400,8 +404,11 @@ class End:
         # and, for a servo that takes whole velocity units, rounded to one; the filter is told
         # the u that was applied (the change of the rate sent).
         servo, to_rad_s = self.servo, self._to_rad_s
-        rate_cmd, applied = eq6_rates(servo, self._rate_deg, self._u_prev,
-                                      self.rate_limit_deg_per_period, to_rad_s)
+        got = (None if self._eq6 is None else self._eq6(
+            self._rate_deg, self._u_prev, servo.quantised, servo.unit_deg, servo.max_units,
+            servo.unit_rad_s, self.rate_limit_deg_per_period, to_rad_s))
+        rate_cmd, applied = got if got is not None else eq6_rates(
+            servo, self._rate_deg, self._u_prev, self.rate_limit_deg_per_period, to_rad_s)
         # The tracker takes samples above the in-view level (or estimator.min_signal_v), and
         # none that clipped.
         threshold = view_v if self.min_signal_v is None else self.min_signal_v

@@ -46,6 +46,14 @@ static double units(const double* p, double wanted_deg) {
   return (x >= 0.0 || n == 0.0) ? n : -n;
 }
 
+/* Servo.units with the servo's unit (deg per period) and most units given. */
+double uwoc_servo_units(double unit_deg, double max_units, double wanted_deg) {
+  double p[UWOC_SERVO_N_PARAMS] = {0.0};
+  p[UWOC_SERVO_UNIT_DEG] = unit_deg;
+  p[UWOC_SERVO_MAX_UNITS] = max_units;
+  return units(p, wanted_deg);
+}
+
 /* ServoCommand._goal. */
 static double goal(const double* p, double c) {
   if (p[UWOC_SERVO_QUANTISED] != 0.0)

@@ -11,6 +11,8 @@
     array (a trace row), in one call.
   - send(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two):
     sim/gimbal.send (the backlash's play operator, Servo.output_rate) into MjData's ctrl.
+  - eq6(...), encoder(...): sim/end.eq6_rates (a servo that does not compensate) and
+    End.encoder_rad.
   - attitude(row, columns, quat, omega): trace.write_attitude from MjData's views (a free
     joint's quaternion and angular velocity), CPython's math.atan2 written out.
 */
@@ -24,6 +26,8 @@ int uwoc_servo_n_params(void);
 int uwoc_servo_plan(const double* p, const double* coef, double* state, int n_axes,
                     const double* rate_rad_s, const double* encoder_rad,
                     const double* joint_rad_s, double* out);
+
+double uwoc_servo_units(double unit_deg, double max_units, double wanted_deg);
 
 /* A writable C-contiguous float64 buffer of at least `need` doubles (need < 0: any). */
 static int doubles(PyObject* obj, Py_buffer* view, Py_ssize_t need, const char* name) {
@@ -272,7 +276,119 @@ static PyObject* send(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   Py_RETURN_NONE;
 }
 
+/* eq6(rate_deg, u_prev, quantised, unit_deg, max_units, unit_rad_s, limit_deg, to_rad_s):
+   end.eq6_rates for a servo that does not compensate: rate_deg (a list of 2 floats, deg per
+   period) updated in place; returns (rate_cmd, applied) as lists, applied holding u_prev's
+   own items where eq. 6 left them, or None unless they are lists of floats (the reference
+   then: it keeps numpy's scalars as they are). */
+static PyObject* eq6(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 8) {
+    PyErr_Format(PyExc_TypeError, "_tick.eq6: expected 8 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject *rate_deg = args[0], *u_prev = args[1];
+  if (!PyList_CheckExact(rate_deg) || PyList_GET_SIZE(rate_deg) != 2 ||
+      !PyList_CheckExact(u_prev) || PyList_GET_SIZE(u_prev) < 1 ||
+      PyList_GET_SIZE(u_prev) > 2)
+    Py_RETURN_NONE;
+  const Py_ssize_t n = PyList_GET_SIZE(u_prev);
+  for (Py_ssize_t a = 0; a < n; a++)
+    if (!PyFloat_CheckExact(PyList_GET_ITEM(rate_deg, a)) ||
+        !PyFloat_CheckExact(PyList_GET_ITEM(u_prev, a)))
+      Py_RETURN_NONE;
+  const int quantised = PyObject_IsTrue(args[2]);
+  double unit_deg, most, unit_rad_s, limit, to_rad_s;
+  if (quantised < 0 || !as_double(args[3], &unit_deg) || !as_double(args[4], &most) ||
+      !as_double(args[5], &unit_rad_s) || !as_double(args[6], &limit) ||
+      !as_double(args[7], &to_rad_s))
+    return NULL;
+  double cmd[2] = {0.0, 0.0}, rate[2], applied[2];
+  int changed[2] = {0, 0};
+  for (Py_ssize_t a = 0; a < n; a++) {
+    const double r = PyFloat_AS_DOUBLE(PyList_GET_ITEM(rate_deg, a));
+    const double u = PyFloat_AS_DOUBLE(PyList_GET_ITEM(u_prev, a));
+    double wanted = r + u;
+    if (quantised) {
+      const double units = uwoc_servo_units(unit_deg, most, wanted);
+      const double sent = units * unit_deg;
+      applied[a] = sent - r;
+      changed[a] = 1;
+      rate[a] = sent;
+      cmd[a] = units * unit_rad_s;
+      continue;
+    }
+    if (fabs(wanted) > limit) {
+      const double clipped = copysign(limit, wanted);
+      applied[a] = clipped - r;
+      changed[a] = 1;
+      wanted = clipped;
+    }
+    rate[a] = wanted;
+    cmd[a] = wanted * to_rad_s;
+  }
+  PyObject* rate_cmd = Py_BuildValue("[dd]", cmd[0], cmd[1]);
+  PyObject* out = PyList_New(n);
+  PyObject* stored[2] = {NULL, NULL};
+  for (Py_ssize_t a = 0; a < n; a++) stored[a] = PyFloat_FromDouble(rate[a]);
+  int ok = rate_cmd != NULL && out != NULL && stored[0] != NULL && (n < 2 || stored[1]);
+  for (Py_ssize_t a = 0; a < n && ok; a++) {
+    PyObject* item = changed[a] ? PyFloat_FromDouble(applied[a])
+                                : Py_NewRef(PyList_GET_ITEM(u_prev, a));
+    if (item == NULL) {
+      ok = 0;
+    } else {
+      PyList_SET_ITEM(out, a, item);
+    }
+  }
+  if (!ok) {
+    Py_XDECREF(rate_cmd);
+    Py_XDECREF(out);
+    Py_XDECREF(stored[0]);
+    Py_XDECREF(stored[1]);
+    return NULL;
+  }
+  for (Py_ssize_t a = 0; a < n; a++) {
+    PyObject* old = PyList_GET_ITEM(rate_deg, a);
+    PyList_SET_ITEM(rate_deg, a, stored[a]);
+    Py_DECREF(old);
+  }
+  PyObject* result = PyTuple_Pack(2, rate_cmd, out);
+  Py_DECREF(rate_cmd);
+  Py_DECREF(out);
+  return result;
+}
+
+/* encoder(qpos, pan, tilt, count): End.encoder_rad, both angles in whole counts of ``count``
+   (Servo.encoder_rad; count 0: exact). */
+static PyObject* encoder(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 4) {
+    PyErr_Format(PyExc_TypeError, "_tick.encoder: expected 4 arguments, got %zd", nargs);
+    return NULL;
+  }
+  const Py_ssize_t pan = PyLong_AsSsize_t(args[1]), tilt = PyLong_AsSsize_t(args[2]);
+  double c;
+  if (((pan == -1 || tilt == -1) && PyErr_Occurred()) || !as_double(args[3], &c)) return NULL;
+  Py_buffer view;
+  if (PyObject_GetBuffer(args[0], &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  if (view.itemsize != (Py_ssize_t)sizeof(double) || pan < 0 || tilt < 0 || pan >= length ||
+      tilt >= length) {
+    PyBuffer_Release(&view);
+    PyErr_SetString(PyExc_IndexError, "_tick.encoder: a joint outside qpos");
+    return NULL;
+  }
+  double angle[2] = {((double*)view.buf)[pan], ((double*)view.buf)[tilt]};
+  PyBuffer_Release(&view);
+  for (int i = 0; i < 2; i++)  /* math.floor's int has no negative zero */
+    if (c != 0.0 && isfinite(angle[i])) angle[i] = (floor(angle[i] / c + 0.5) + 0.0) * c;
+  return Py_BuildValue("(dd)", angle[0], angle[1]);
+}
+
 static PyMethodDef methods[] = {
+    {"eq6", (PyCFunction)(void (*)(void))eq6, METH_FASTCALL,
+     "end.eq6_rates for a servo that does not compensate."},
+    {"encoder", (PyCFunction)(void (*)(void))encoder, METH_FASTCALL,
+     "End.encoder_rad: the gimbal's angles in whole encoder counts."},
     {"send", (PyCFunction)(void (*)(void))send, METH_FASTCALL,
      "gimbal.send: the rates after the backlash and the scan angles into ctrl."},
     {"attitude", (PyCFunction)(void (*)(void))attitude, METH_FASTCALL,
