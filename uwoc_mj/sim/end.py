@@ -43,12 +43,14 @@ from uwoc_mj.optics.link import DARK, Verdict
 from uwoc_mj.optics.turbulence import lognormal_fading
 from uwoc_mj.scenario import Scenario
 from uwoc_mj.shapes import DEG
+from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.gimbal import Servo, compensates, send
 from uwoc_mj.sim.hardware import LightPath, channel_of
 from uwoc_mj.sim.pointing import PointingConfig, build_pointing
 from uwoc_mj.sim.servo_command import ServoCommand, send_first, send_second
 from uwoc_mj.sim.streams import Streams
-from uwoc_mj.sim.trace import COL, COLUMN, write_measurement, write_pointing
+from uwoc_mj.sim.tick_native import put_function
+from uwoc_mj.sim.trace import COL, COLUMN, measurement_index, pointing_index, pointing_values
 from uwoc_mj.sim.transceiver import GimbalIds, gimbal_ids, uplink_ids
 from uwoc_mj.tracking.readings import Reading
 
@@ -167,13 +169,22 @@ def link_state(link, meas: Measurement, in_view: bool) -> tuple[int, Verdict]:
     return state, verdict
 
 
+def link_index(c) -> tuple[int, ...]:
+    """The data link's columns (``c``: :data:`COL` or the uplink twins'), in
+    :func:`link_values`' order."""
+    return c.link_up, c.link_state, c.rate_bps, c.ber, c.ber_met_fraction
+
+
+def link_values(state: int, verdict: Verdict) -> tuple[float, ...]:
+    """The data link's columns of one row, in :func:`link_index`'s order."""
+    return (float(state == 0), float(state), verdict.rate_bps, verdict.ber,
+            verdict.met_fraction)
+
+
 def write_link(row: np.ndarray, c, state: int, verdict: Verdict) -> None:
     """The data link's columns of one row (``c``: :data:`COL` or the uplink twins')."""
-    row[c.link_up] = float(state == 0)
-    row[c.link_state] = float(state)
-    row[c.rate_bps] = verdict.rate_bps
-    row[c.ber] = verdict.ber
-    row[c.ber_met_fraction] = verdict.met_fraction
+    for i, v in zip(link_index(c), link_values(state, verdict), strict=True):
+        row[i] = v
 
 
 def in_view_of(channel: Channel, meas: Measurement, sigmas: float) -> bool:
@@ -201,6 +212,10 @@ class End:
         self.period_s = period_s = config.period_s
         self.in_view_sigmas = config.in_view_sigmas
         self.columns, self._angle_columns = columns, angle_columns
+        #: The row's writes: each a tuple of columns and one ``put`` (sim/tick_native.py).
+        self._put = put_function()
+        self._measurement_index = measurement_index(columns, Measurement._fields)
+        self._link_index = link_index(columns)
         self.channel = channel_of(model, data, optics, config.light)
         #: The data detector when pointing and data use different light.
         self.data_channel = (channel_of(model, data, optics, config.data_light)
@@ -257,6 +272,13 @@ class End:
         self._scan_qpos = (g.scan_pan_qpos, g.scan_tilt_qpos)
         self._gimbal_qpos = (g.pan_qpos, g.tilt_qpos)
         self.n_axes = len(self.pointing.controllers)
+        native = tick_native.module()
+        self._send = None if native is None else native.send
+        self._encoder = None if native is None else native.encoder
+        self._eq6 = None if native is None or self.servo.compensating else native.eq6
+        self._send_ids = (*self._act_rate[0], *self._act_rate[1], *self._act_scan)
+        self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
+                                + (angle_columns or ()))
 
     @classmethod
     def receiver(cls, world, streams: Streams, n_ticks: int) -> End:
@@ -326,6 +348,8 @@ class End:
         """The gimbal's angles (pan, tilt) as its encoders read them (rad): in whole counts
         of the servo's encoder, or exact without one (its ``gimbal``)."""
         qpos, (pan, tilt), servo = self._qpos, self._gimbal_qpos, self.servo
+        if self._encoder is not None:  # compiled (sim/tick_native.py): the same numbers
+            return self._encoder(qpos, pan, tilt, servo.count_rad)
         if servo.count_rad:
             return servo.encoder_rad(qpos.item(pan)), servo.encoder_rad(qpos.item(tilt))
         return qpos.item(pan), qpos.item(tilt)
@@ -353,10 +377,8 @@ class End:
         view_v = self.in_view_sigmas * self.channel.chain.noise_floor_v()
         in_view = meas.los and meas.signal_v >= view_v
         c = self.columns
-        write_measurement(row, c, meas)
+        self._put(row, self._measurement_index, meas)
         row[c.in_view] = float(in_view)
-        row[c.saturated] = float(meas.saturated)
-        row[c.gain_v_a] = meas.gain_v_a
         data, data_in_view = meas, in_view
         if self.data_channel is not None:  # the beam, beside the beacon it points on
             data = self.data_channel.measure(0.0, fading, None if quadrant is None
@@ -366,7 +388,8 @@ class End:
             row[c.received_power_w] = data.received_power_w
             row[c.pointing_loss_db] = data.pointing_loss_db
         if self.config.judges_link:
-            write_link(row, c, *link_state(self.link, data, data_in_view))
+            self._put(row, self._link_index,
+                      link_values(*link_state(self.link, data, data_in_view)))
         if self.gimbal is not None:
             self._steer(k, row, meas, view_v, timer)
         return meas
@@ -382,8 +405,11 @@ class End:
         # and, for a servo that takes whole velocity units, rounded to one; the filter is told
         # the u that was applied (the change of the rate sent).
         servo, to_rad_s = self.servo, self._to_rad_s
-        rate_cmd, applied = eq6_rates(servo, self._rate_deg, self._u_prev,
-                                      self.rate_limit_deg_per_period, to_rad_s)
+        got = (None if self._eq6 is None else self._eq6(
+            self._rate_deg, self._u_prev, servo.quantised, servo.unit_deg, servo.max_units,
+            servo.unit_rad_s, self.rate_limit_deg_per_period, to_rad_s))
+        rate_cmd, applied = got if got is not None else eq6_rates(
+            servo, self._rate_deg, self._u_prev, self.rate_limit_deg_per_period, to_rad_s)
         # The tracker takes samples above the in-view level (or estimator.min_signal_v), and
         # none that clipped.
         threshold = view_v if self.min_signal_v is None else self.min_signal_v
@@ -411,18 +437,21 @@ class End:
             u = supervisor.command(decided, self._rate_deg)
         if timer is not None:
             timer.stop("controller")
-        send(ctrl, servo, self._act_rate, rate_cmd, self._act_scan, supervisor.scan_deg(k + 1),
-             two)
+        scan = supervisor.scan_deg(k + 1)
+        if self._send is not None:  # gimbal.send, compiled (sim/tick_native.py)
+            self._send(ctrl, servo.gap_rad, servo.half_gap_rad, servo.period_s, servo.backlash,
+                       self._send_ids, rate_cmd[0], rate_cmd[1], scan[0],
+                       scan[1] if two else 0.0, two)
+        else:
+            send(ctrl, servo, self._act_rate, rate_cmd, self._act_scan, scan, two)
         dof = self._rate_dof
         rates = (qvel.item(dof[0]), qvel.item(dof[1]))
         send_first(ctrl, self.servo_command, self._act_rate, self._encoder_now_rad, rates)
-        c = self.columns
-        write_pointing(row, c, x_hat, u, psi_deg, rate_cmd, rates, self.tracker.nis,
-                       updated, searching, two, to_rad_s)
-        row[c.lock_state] = supervisor.state
+        values = pointing_values(x_hat, u, psi_deg, rate_cmd, rates, self.tracker.nis,
+                                 updated, searching, two, to_rad_s) + (supervisor.state,)
         if self._angle_columns is not None:
-            row[self._angle_columns[0]] = qpos[self._gimbal_qpos[0]]
-            row[self._angle_columns[1]] = qpos[self._gimbal_qpos[1]]
+            values += (qpos.item(self._gimbal_qpos[0]), qpos.item(self._gimbal_qpos[1]))
+        self._put(row, self._pointing_index, values)
         self._u_prev = u
 
     def _reading(self, meas: Measurement, psi_deg: list[float], extra: float) -> Reading:

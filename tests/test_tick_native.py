@@ -1,0 +1,207 @@
+"""The closed loop's compiled per-tick helpers (sim/tick_native.py) against their Python
+references: the servo command stage's Goal Velocities and state bit for bit over random
+histories, the trace row's writes, and the loop's trace with and without them."""
+
+import math
+
+import numpy as np
+import pytest
+from helpers import scenario
+
+from uwoc_mj.runner import Run
+from uwoc_mj.sim import tick_native
+from uwoc_mj.sim.gimbal import Servo
+from uwoc_mj.sim.servo_command import AxisModel, ServoCommand
+
+pytestmark = pytest.mark.skipif(tick_native.module() is None,
+                                reason="uwoc_mj.sim._tick is not built")
+
+CONTINUOUS = {"velocity_unit_rad_s": 0.0, "encoder_counts_per_rev": 0}
+
+
+def _bits(values) -> list[int]:
+    return np.asarray(values, dtype=float).view(np.int64).ravel().tolist()
+
+
+def _stages(gimbal: dict):
+    model = AxisModel.of(0.0457, 0.863, 0.1509, 5.660, 0.002, 50)
+    servo = Servo(scenario(receiver={"gimbal": gimbal}).receiver.gimbal, 0.1, 4.8)
+    return (ServoCommand([model, model], servo, 4.8, kernel="c"),
+            ServoCommand([model, model], servo, 4.8, kernel="python"), servo)
+
+
+@pytest.mark.parametrize("gimbal", [{}, CONTINUOUS], ids=["whole units", "continuous"])
+def test_the_compiled_stage_sends_and_keeps_what_the_reference_does(gimbal):
+    """2000 ticks of random rates, encoder readings and joint rates (some huge, so that the
+    rate limit clips): the same Goal Velocities and the same state, bit for bit."""
+    c, py, servo = _stages(gimbal)
+    rng = np.random.default_rng(7)
+    count = servo.count_rad or 1e-3
+    start = (0.01, -0.02)
+    c.begin(start)
+    py.begin(start)
+    angle = np.array(start)
+    for _ in range(2000):
+        rate = rng.normal(0.0, 0.3, 2) * (100.0 if rng.random() < 0.05 else 1.0)
+        angle = angle + rate * 0.1 + rng.normal(0.0, 2 * count, 2)
+        encoder = tuple(servo.encoder_rad(float(a)) for a in angle)
+        joint = tuple(float(v) for v in rate + rng.normal(0.0, 0.01, 2))
+        ctrl = np.array(rate)  # the loop hands the stage numpy scalars from MjData's ctrl
+        got = c.plan((ctrl[0], ctrl[1]), encoder, joint)
+        want = py.plan((ctrl[0], ctrl[1]), encoder, joint)
+        assert _bits(got) == _bits(want) and _bits(c.second) == _bits(py.second)
+        for ours, theirs in zip(c.state(), py.state(), strict=True):
+            assert _bits(ours) == _bits(theirs)
+
+
+def test_a_non_finite_rate_meets_the_references_error():
+    """A blown-up rate reaches the rounding: the reference's own error, its state as after."""
+    c, py, _ = _stages({})
+    c.begin((0.0, 0.0))
+    py.begin((0.0, 0.0))
+    for stage in (c, py):
+        with pytest.raises(ValueError, match="NaN"):
+            stage.plan((math.nan, 0.0), (0.0, 0.0), (0.0, 0.0))
+    assert [_bits(x) for x in c.state()] == [_bits(x) for x in py.state()]
+
+
+def test_put_writes_what_single_writes_do():
+    row_c, row_py = np.full(10, np.nan), np.full(10, np.nan)
+    index = (3, 0, 9, 5)
+    values = (True, np.float64(0.1), 2, -math.inf)
+    tick_native.module().put(row_c, index, values)
+    tick_native.put_python(row_py, index, values)
+    assert _bits(row_c) == _bits(row_py)
+    with pytest.raises(IndexError):
+        tick_native.module().put(row_c, (10,), (1.0,))
+    with pytest.raises(ValueError):
+        tick_native.module().put(row_c, (1, 2), (1.0,))
+
+
+@pytest.mark.parametrize("sections", [
+    {}, {"link": {"mode": "duplex"}, "transmitter": {"steering": "gimbal"}},
+    {"receiver": {"gimbal": {**CONTINUOUS, "backlash_deg": 0.0}}},
+], ids=["default", "duplex", "ideal gimbal"])
+def test_the_loop_traces_the_same_with_and_without_the_compiled_helpers(sections, monkeypatch):
+    runs = []
+    for built in (True, False):
+        tick_native._loaded.clear()
+        if not built:
+            tick_native._loaded["module"] = None
+        runs.append(Run(scenario(duration_s=3.0, **sections)).loop.run().filled.copy())
+    tick_native._loaded.clear()
+    assert runs[0].shape == runs[1].shape and _bits(runs[0]) == _bits(runs[1])
+
+
+@pytest.mark.parametrize("loop", [True, False])
+def test_the_precomputed_path_walks_as_the_reference_does(loop):
+    """drift kind "path": the polyline's segments computed once give, at every time, the
+    position and velocity the reference computes from scratch, bit for bit."""
+    from uwoc_mj.motion.drift import PolylinePath, _path_reference_numpy
+
+    points = np.array([[0.0, 0.0, 2.0], [5.0, 1.0, 2.0], [7.0, 1.0, 2.0], [7.0, 1.0, 2.0],
+                       [7.0, -1.0, 2.5]])
+    path = PolylinePath(points, loop)
+    for t in np.linspace(0.0, 400.0, 4001):
+        got = path.at(0.15, float(t))
+        want = _path_reference_numpy(points, 0.15, loop, float(t))
+        assert [_bits(g) for g in got] == [_bits(w) for w in want]
+
+
+@pytest.mark.parametrize("sections", [
+    {}, {"link": {"mode": "duplex"}, "transmitter": {"steering": "gimbal"}},
+    {"transmitter": {"drift": {"kind": "path", "speed_m_s": 0.5,
+                               "waypoints_m": [[5.0, 1.0, 2.0], [7.0, 1.0, 2.0]]}}},
+], ids=["default", "duplex", "path"])
+def test_the_split_tick_step_is_mujocos_step_with_the_tick_as_its_callback(sections):
+    """ClosedLoop.run steps the tick's physics step as mj_step1, the tick, mj_step2; a caller
+    that installs ClosedLoop.tick_callback for an mj_step (the Gymnasium env) gets the same
+    trace and state, bit for bit."""
+    import mujoco
+
+    from uwoc_mj.sim.loop import installed_callback
+
+    runs = []
+    for split in (True, False):
+        loop = Run(scenario(duration_s=3.0, **sections)).loop
+        m, d = loop.world.model, loop.world.data
+        if split:
+            loop.run()
+        else:
+            loop.begin()
+            for _ in range(loop.n_ticks):
+                with installed_callback(loop.tick_callback):
+                    mujoco.mj_step(m, d, 1)
+                loop.step_between_ticks(1, loop.world.steps_per_period)
+        runs.append((loop.trace.filled.copy(), d.qpos.copy(), d.qvel.copy(), d.act.copy()))
+    for ours, theirs in zip(*runs, strict=True):
+        assert ours.shape == theirs.shape and _bits(ours) == _bits(theirs)
+
+
+def test_the_compiled_attitude_is_write_attitudes():
+    """Random unit and non-unit quaternions (beyond the asin's domain), exact axes, nan: the
+    same roll, pitch, yaw and rates, bit for bit."""
+    from uwoc_mj.sim.trace import COLUMN, attitude_columns, write_attitude
+
+    columns = attitude_columns("tx")
+    rng = np.random.default_rng(11)
+    quats = [rng.normal(size=4) for _ in range(3000)]
+    quats += [q / np.linalg.norm(q) for q in quats[:1000]]
+    quats += [np.array(q, dtype=float) for q in ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0),
+                                                 (0, 0, 0, -1), (0.5, 0.5, 0.5, 0.5),
+                                                 (math.nan, 0, 0, 1), (math.inf, 0, 0, 0))]
+    row_c, row_py = np.full(len(COLUMN), np.nan), np.full(len(COLUMN), np.nan)
+    for q in quats:
+        omega = rng.normal(size=3)
+        tick_native.module().attitude(row_c, columns, q, omega)
+        write_attitude(row_py, columns, q.tolist(), omega.tolist())
+        assert _bits(row_c) == _bits(row_py)
+
+
+@pytest.mark.parametrize("backlash_deg", [0.25, 0.0])
+def test_the_compiled_send_is_gimbal_sends(backlash_deg):
+    """Random rates through the backlash's play operator: the same ctrl and gaps, bit for
+    bit, one axis and two."""
+    from uwoc_mj.sim.gimbal import send
+
+    config = scenario(receiver={"gimbal": {"backlash_deg": backlash_deg}}).receiver.gimbal
+    ours, theirs = Servo(config, 0.1, 4.8), Servo(config, 0.1, 4.8)
+    act_rate, act_scan = ((0, 1), (2, 3)), (4, 5)
+    ctrl_c, ctrl_py = np.zeros(6), np.zeros(6)
+    rng = np.random.default_rng(5)
+    for i in range(3000):
+        rate = rng.normal(0.0, 0.05, 2) * (0.0 if i % 9 == 0 else 1.0)
+        scan = tuple(rng.normal(0.0, 3.0, 2).tolist())
+        two = bool(i % 2)
+        tick_native.module().send(ctrl_c, ours.gap_rad, ours.half_gap_rad, ours.period_s,
+                                  ours.backlash, (0, 1, 2, 3, 4, 5), rate[0], rate[1],
+                                  scan[0], scan[1] if two else 0.0, two)
+        send(ctrl_py, theirs, act_rate, (rate[0], rate[1]), act_scan, scan, two)
+        assert _bits(ctrl_c) == _bits(ctrl_py) and _bits(ours.gap_rad) == _bits(theirs.gap_rad)
+
+
+@pytest.mark.parametrize("gimbal", [{}, CONTINUOUS], ids=["whole units", "continuous"])
+def test_the_compiled_eq6_and_encoder_are_the_ends_own(gimbal):
+    """Eq. 6's rates (random rates and commands, some past the rate limit) and the encoder's
+    readings: the same numbers, bit for bit, and the same rates kept; u left as it was where
+    eq. 6 leaves it (the same object)."""
+    from uwoc_mj.sim.end import eq6_rates
+
+    config = scenario(receiver={"gimbal": gimbal}).receiver.gimbal
+    servo = Servo(config, 0.1, 4.8)
+    native = tick_native.module()
+    rng = np.random.default_rng(13)
+    ours, theirs = [0.0, 0.0], [0.0, 0.0]
+    qpos = np.zeros(4)
+    for i in range(3000):
+        u = (rng.normal(0.0, 3.0, 1 + i % 2) * (30.0 if i % 17 == 0 else 1.0)).tolist()
+        got = native.eq6(ours, u, servo.quantised, servo.unit_deg, servo.max_units,
+                         servo.unit_rad_s, 27.5, 0.17)
+        want = eq6_rates(servo, theirs, u, 27.5, 0.17)
+        assert [_bits(x) for x in got] == [_bits(x) for x in want] and ours == theirs
+        assert all(g is v for g, v, w in zip(got[1], u, want[1], strict=True) if w is v)
+        qpos[1], qpos[3] = rng.normal(0.0, 2.0, 2)
+        assert _bits(native.encoder(qpos, 1, 3, servo.count_rad)) == _bits(
+            [servo.encoder_rad(qpos[1]) if servo.count_rad else qpos[1],
+             servo.encoder_rad(qpos[3]) if servo.count_rad else qpos[3]])
+    assert native.eq6([0.0, 0.0], [np.float64(1.0)], True, 1.0, 5, 1.0, 9.0, 1.0) is None

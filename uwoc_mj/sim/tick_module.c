@@ -1,0 +1,415 @@
+/*
+  The Python module uwoc_mj.sim._tick: the closed loop's per-tick helpers, built by the
+  package's own build (setup.py, `pip install .` or `python setup.py build_ext --inplace`).
+  uwoc_mj/sim/tick_native.py is the Python side, with the Python reference of each.
+
+  - plan(block, n_axes, r_0, r_1, encoder_0, encoder_1, joint_0, joint_1): the servo command
+    stage's tick (servo_command.c) on one float64 array holding its numbers, coefficients and
+    state (ServoCommand's layout); returns (c1_0, c2_0, c1_1, c2_1), or None when the
+    Python reference must compute this tick (a non-finite value met a rounding).
+  - put(row, index, values): row[index[i]] = float(values[i]) for each i, into a float64
+    array (a trace row), in one call.
+  - send(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two):
+    sim/gimbal.send (the backlash's play operator, Servo.output_rate) into MjData's ctrl.
+  - eq6(...), encoder(...): sim/end.eq6_rates (a servo that does not compensate) and
+    End.encoder_rad.
+  - attitude(row, columns, quat, omega): trace.write_attitude from MjData's views (a free
+    joint's quaternion and angular velocity), CPython's math.atan2 written out.
+*/
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <string.h>
+
+int uwoc_servo_layout(void);
+int uwoc_servo_n_params(void);
+int uwoc_servo_plan(const double* p, const double* coef, double* state, int n_axes,
+                    const double* rate_rad_s, const double* encoder_rad,
+                    const double* joint_rad_s, double* out);
+
+double uwoc_servo_units(double unit_deg, double max_units, double wanted_deg);
+
+/* A writable C-contiguous float64 buffer of at least `need` doubles (need < 0: any). */
+static int doubles(PyObject* obj, Py_buffer* view, Py_ssize_t need, const char* name) {
+  if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0)
+    return 0;
+  const char* f = view->format;
+  if (f != NULL && (f[0] == '<' || f[0] == '=' || f[0] == '@')) f++;
+  if (view->itemsize != (Py_ssize_t)sizeof(double) || f == NULL || strcmp(f, "d") != 0 ||
+      (need >= 0 && view->len < need * (Py_ssize_t)sizeof(double))) {
+    PyBuffer_Release(view);
+    PyErr_Format(PyExc_ValueError, "_tick.%s: expected a writable float64 array%s", name,
+                 need >= 0 ? " of the stage's size" : "");
+    return 0;
+  }
+  return 1;
+}
+
+static int as_double(PyObject* v, double* out) {
+  *out = PyFloat_CheckExact(v) ? PyFloat_AS_DOUBLE(v) : PyFloat_AsDouble(v);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+static PyObject* plan(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 8) {
+    PyErr_Format(PyExc_TypeError, "_tick.plan: expected 8 arguments, got %zd", nargs);
+    return NULL;
+  }
+  const long n = PyLong_AsLong(args[1]);
+  if (n == -1 && PyErr_Occurred()) return NULL;
+  if (n < 1 || n > 2) {
+    PyErr_SetString(PyExc_ValueError, "_tick.plan: expected 1 or 2 axes");
+    return NULL;
+  }
+  double x[6];
+  for (int i = 0; i < 6; i++)
+    if (!as_double(args[2 + i], &x[i])) return NULL;
+  const double rate[2] = {x[0], x[1]}, encoder[2] = {x[2], x[3]}, joint[2] = {x[4], x[5]};
+  const int n_params = uwoc_servo_n_params();
+  Py_buffer view;
+  if (!doubles(args[0], &view, n_params + 21 * n, "plan")) return NULL;
+  double* block = (double*)view.buf;
+  double out[4] = {0.0, 0.0, 0.0, 0.0};
+  const int fallback = uwoc_servo_plan(block, block + n_params, block + n_params + 17 * n,
+                                       (int)n, rate, encoder, joint, out);
+  PyBuffer_Release(&view);
+  if (fallback) Py_RETURN_NONE;
+  return Py_BuildValue("(dddd)", out[0], out[1], out[2], out[3]);
+}
+
+static PyObject* put(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3) {
+    PyErr_Format(PyExc_TypeError, "_tick.put: expected 3 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject* index = args[1];
+  PyObject* values = PySequence_Fast(args[2], "_tick.put: values must be a sequence");
+  if (values == NULL) return NULL;
+  if (!PyTuple_CheckExact(index)) {
+    Py_DECREF(values);
+    PyErr_SetString(PyExc_TypeError, "_tick.put: index must be a tuple of ints");
+    return NULL;
+  }
+  const Py_ssize_t count = PyTuple_GET_SIZE(index);
+  if (PySequence_Fast_GET_SIZE(values) != count) {
+    Py_DECREF(values);
+    PyErr_Format(PyExc_ValueError, "_tick.put: %zd indices, %zd values", count,
+                 PySequence_Fast_GET_SIZE(values));
+    return NULL;
+  }
+  Py_buffer view;
+  if (!doubles(args[0], &view, -1, "put")) {
+    Py_DECREF(values);
+    return NULL;
+  }
+  double* row = (double*)view.buf;
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  PyObject** items = PySequence_Fast_ITEMS(values);
+  int ok = 1;
+  for (Py_ssize_t i = 0; i < count && ok; i++) {
+    const Py_ssize_t at = PyLong_AsSsize_t(PyTuple_GET_ITEM(index, i));
+    double v;
+    if (at == -1 && PyErr_Occurred()) {
+      ok = 0;
+    } else if (at < 0 || at >= length) {
+      PyErr_Format(PyExc_IndexError, "_tick.put: index %zd outside a row of %zd", at, length);
+      ok = 0;
+    } else if (!as_double(items[i], &v)) {
+      ok = 0;
+    } else {
+      row[at] = v;
+    }
+  }
+  PyBuffer_Release(&view);
+  Py_DECREF(values);
+  if (!ok) return NULL;
+  Py_RETURN_NONE;
+}
+
+/* CPython's math.atan2 (Modules/mathmodule.c, m_atan2). */
+static double py_atan2(double y, double x) {
+  if (isnan(x) || isnan(y)) return Py_NAN;
+  if (isinf(y)) {
+    if (isinf(x)) {
+      if (copysign(1., x) == 1.) return copysign(0.25 * M_PI, y);
+      return copysign(0.75 * M_PI, y);
+    }
+    return copysign(0.5 * M_PI, y);
+  }
+  if (isinf(x) || y == 0.) {
+    if (copysign(1., x) == 1.) return copysign(0., y);
+    return copysign(M_PI, y);
+  }
+  return atan2(y, x);
+}
+
+/* Python's max(-1.0, min(1.0, v)). */
+static double py_clip_unit(double v) {
+  const double low = v < 1.0 ? v : 1.0;  /* min(1.0, v): 1.0 unless v < 1.0 (nan: 1.0) */
+  return low > -1.0 ? low : -1.0;        /* max(-1.0, low): -1.0 unless low > -1.0 */
+}
+
+/* attitude(row, columns, quat, omega): trace.write_attitude's roll, pitch, yaw (z-y-x Euler
+   angles of the unit quaternion w, x, y, z) and body rates into row[columns[0..5]]. */
+static PyObject* attitude(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 4) {
+    PyErr_Format(PyExc_TypeError, "_tick.attitude: expected 4 arguments, got %zd", nargs);
+    return NULL;
+  }
+  if (!PyTuple_CheckExact(args[1]) || PyTuple_GET_SIZE(args[1]) != 6) {
+    PyErr_SetString(PyExc_TypeError, "_tick.attitude: columns must be a tuple of 6 ints");
+    return NULL;
+  }
+  Py_buffer row, quat, omega;
+  if (!doubles(args[0], &row, -1, "attitude")) return NULL;
+  if (PyObject_GetBuffer(args[2], &quat, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+    PyBuffer_Release(&row);
+    return NULL;
+  }
+  if (PyObject_GetBuffer(args[3], &omega, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+    PyBuffer_Release(&quat);
+    PyBuffer_Release(&row);
+    return NULL;
+  }
+  PyObject* result = NULL;
+  const Py_ssize_t length = row.len / (Py_ssize_t)sizeof(double);
+  Py_ssize_t at[6];
+  int ok = quat.len == 4 * (Py_ssize_t)sizeof(double) && quat.itemsize == sizeof(double) &&
+           omega.len == 3 * (Py_ssize_t)sizeof(double) && omega.itemsize == sizeof(double);
+  if (!ok) PyErr_SetString(PyExc_ValueError, "_tick.attitude: expected float64 (4,), (3,)");
+  for (int i = 0; i < 6 && ok; i++) {
+    at[i] = PyLong_AsSsize_t(PyTuple_GET_ITEM(args[1], i));
+    if (at[i] == -1 && PyErr_Occurred()) {
+      ok = 0;
+    } else if (at[i] < 0 || at[i] >= length) {
+      PyErr_Format(PyExc_IndexError, "_tick.attitude: index %zd outside a row of %zd", at[i],
+                   length);
+      ok = 0;
+    }
+  }
+  if (ok) {
+    const double* q = (const double*)quat.buf;
+    const double* w_b = (const double*)omega.buf;
+    const double w = q[0], x = q[1], y = q[2], z = q[3];
+    double* r = (double*)row.buf;
+    r[at[0]] = py_atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    r[at[1]] = asin(py_clip_unit(2.0 * (w * y - z * x)));
+    r[at[2]] = py_atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+    r[at[3]] = w_b[0];
+    r[at[4]] = w_b[1];
+    r[at[5]] = w_b[2];
+    result = Py_NewRef(Py_None);
+  }
+  PyBuffer_Release(&omega);
+  PyBuffer_Release(&quat);
+  PyBuffer_Release(&row);
+  return result;
+}
+
+/* Servo.output_rate for one axis: the gap list's item updated, the output's rate returned. */
+static int output_rate(PyObject* gaps, Py_ssize_t axis, double h, double period, double rate,
+                       double* out) {
+  double gap;
+  if (!as_double(PyList_GET_ITEM(gaps, axis), &gap)) return 0;
+  double new_gap = gap + rate * period;
+  new_gap = -h > new_gap ? -h : new_gap; /* max(x, -h) */
+  new_gap = h < new_gap ? h : new_gap;   /* min(x, h) */
+  const double taken = new_gap - gap;
+  PyObject* stored = PyFloat_FromDouble(new_gap);
+  if (stored == NULL) return 0;
+  PyObject* old = PyList_GET_ITEM(gaps, axis);
+  PyList_SET_ITEM(gaps, axis, stored);
+  Py_DECREF(old);
+  *out = taken == 0.0 ? rate : rate - taken / period;
+  return 1;
+}
+
+/* send(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two):
+   gimbal.send. ids: (pan, pan_i, tilt, tilt_i, scan_pan, scan_tilt); gaps: the servo's
+   gap_rad list (updated when backlash); scan in deg, written in rad. */
+static PyObject* send(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 11) {
+    PyErr_Format(PyExc_TypeError, "_tick.send: expected 11 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject *gaps = args[1], *ids = args[5];
+  if (!PyList_CheckExact(gaps) || PyList_GET_SIZE(gaps) < 2 || !PyTuple_CheckExact(ids) ||
+      PyTuple_GET_SIZE(ids) != 6) {
+    PyErr_SetString(PyExc_TypeError, "_tick.send: expected a list of 2 gaps, 6 ids");
+    return NULL;
+  }
+  double h, period, rate[2], scan[2];
+  const int backlash = PyObject_IsTrue(args[4]), two = PyObject_IsTrue(args[10]);
+  if (backlash < 0 || two < 0 || !as_double(args[2], &h) || !as_double(args[3], &period) ||
+      !as_double(args[6], &rate[0]) || !as_double(args[7], &rate[1]) ||
+      !as_double(args[8], &scan[0]) || !as_double(args[9], &scan[1]))
+    return NULL;
+  Py_ssize_t at[6];
+  Py_buffer view;
+  if (!doubles(args[0], &view, -1, "send")) return NULL;
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  int ok = 1;
+  for (int i = 0; i < 6 && ok; i++) {
+    at[i] = PyLong_AsSsize_t(PyTuple_GET_ITEM(ids, i));
+    if (at[i] == -1 && PyErr_Occurred()) {
+      ok = 0;
+    } else if (at[i] < 0 || at[i] >= length) {
+      PyErr_Format(PyExc_IndexError, "_tick.send: id %zd outside ctrl of %zd", at[i], length);
+      ok = 0;
+    }
+  }
+  double out[2] = {rate[0], rate[1]};
+  if (ok && backlash)
+    ok = output_rate(gaps, 0, h, period, rate[0], &out[0]) &&
+         output_rate(gaps, 1, h, period, rate[1], &out[1]);
+  if (ok) {
+    double* ctrl = (double*)view.buf;
+    ctrl[at[0]] = out[0];
+    ctrl[at[1]] = out[0];
+    ctrl[at[2]] = out[1];
+    ctrl[at[3]] = out[1];
+    ctrl[at[4]] = scan[0] * (M_PI / 180.0); /* math.radians */
+    ctrl[at[5]] = two ? scan[1] * (M_PI / 180.0) : 0.0;
+  }
+  PyBuffer_Release(&view);
+  if (!ok) return NULL;
+  Py_RETURN_NONE;
+}
+
+/* eq6(rate_deg, u_prev, quantised, unit_deg, max_units, unit_rad_s, limit_deg, to_rad_s):
+   end.eq6_rates for a servo that does not compensate: rate_deg (a list of 2 floats, deg per
+   period) updated in place; returns (rate_cmd, applied) as lists, applied holding u_prev's
+   own items where eq. 6 left them, or None unless they are lists of floats (the reference
+   then: it keeps numpy's scalars as they are). */
+static PyObject* eq6(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 8) {
+    PyErr_Format(PyExc_TypeError, "_tick.eq6: expected 8 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject *rate_deg = args[0], *u_prev = args[1];
+  if (!PyList_CheckExact(rate_deg) || PyList_GET_SIZE(rate_deg) != 2 ||
+      !PyList_CheckExact(u_prev) || PyList_GET_SIZE(u_prev) < 1 ||
+      PyList_GET_SIZE(u_prev) > 2)
+    Py_RETURN_NONE;
+  const Py_ssize_t n = PyList_GET_SIZE(u_prev);
+  for (Py_ssize_t a = 0; a < n; a++)
+    if (!PyFloat_CheckExact(PyList_GET_ITEM(rate_deg, a)) ||
+        !PyFloat_CheckExact(PyList_GET_ITEM(u_prev, a)))
+      Py_RETURN_NONE;
+  const int quantised = PyObject_IsTrue(args[2]);
+  double unit_deg, most, unit_rad_s, limit, to_rad_s;
+  if (quantised < 0 || !as_double(args[3], &unit_deg) || !as_double(args[4], &most) ||
+      !as_double(args[5], &unit_rad_s) || !as_double(args[6], &limit) ||
+      !as_double(args[7], &to_rad_s))
+    return NULL;
+  double cmd[2] = {0.0, 0.0}, rate[2], applied[2];
+  int changed[2] = {0, 0};
+  for (Py_ssize_t a = 0; a < n; a++) {
+    const double r = PyFloat_AS_DOUBLE(PyList_GET_ITEM(rate_deg, a));
+    const double u = PyFloat_AS_DOUBLE(PyList_GET_ITEM(u_prev, a));
+    double wanted = r + u;
+    if (quantised) {
+      const double units = uwoc_servo_units(unit_deg, most, wanted);
+      const double sent = units * unit_deg;
+      applied[a] = sent - r;
+      changed[a] = 1;
+      rate[a] = sent;
+      cmd[a] = units * unit_rad_s;
+      continue;
+    }
+    if (fabs(wanted) > limit) {
+      const double clipped = copysign(limit, wanted);
+      applied[a] = clipped - r;
+      changed[a] = 1;
+      wanted = clipped;
+    }
+    rate[a] = wanted;
+    cmd[a] = wanted * to_rad_s;
+  }
+  PyObject* rate_cmd = Py_BuildValue("[dd]", cmd[0], cmd[1]);
+  PyObject* out = PyList_New(n);
+  PyObject* stored[2] = {NULL, NULL};
+  for (Py_ssize_t a = 0; a < n; a++) stored[a] = PyFloat_FromDouble(rate[a]);
+  int ok = rate_cmd != NULL && out != NULL && stored[0] != NULL && (n < 2 || stored[1]);
+  for (Py_ssize_t a = 0; a < n && ok; a++) {
+    PyObject* item = changed[a] ? PyFloat_FromDouble(applied[a])
+                                : Py_NewRef(PyList_GET_ITEM(u_prev, a));
+    if (item == NULL) {
+      ok = 0;
+    } else {
+      PyList_SET_ITEM(out, a, item);
+    }
+  }
+  if (!ok) {
+    Py_XDECREF(rate_cmd);
+    Py_XDECREF(out);
+    Py_XDECREF(stored[0]);
+    Py_XDECREF(stored[1]);
+    return NULL;
+  }
+  for (Py_ssize_t a = 0; a < n; a++) {
+    PyObject* old = PyList_GET_ITEM(rate_deg, a);
+    PyList_SET_ITEM(rate_deg, a, stored[a]);
+    Py_DECREF(old);
+  }
+  PyObject* result = PyTuple_Pack(2, rate_cmd, out);
+  Py_DECREF(rate_cmd);
+  Py_DECREF(out);
+  return result;
+}
+
+/* encoder(qpos, pan, tilt, count): End.encoder_rad, both angles in whole counts of ``count``
+   (Servo.encoder_rad; count 0: exact). */
+static PyObject* encoder(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 4) {
+    PyErr_Format(PyExc_TypeError, "_tick.encoder: expected 4 arguments, got %zd", nargs);
+    return NULL;
+  }
+  const Py_ssize_t pan = PyLong_AsSsize_t(args[1]), tilt = PyLong_AsSsize_t(args[2]);
+  double c;
+  if (((pan == -1 || tilt == -1) && PyErr_Occurred()) || !as_double(args[3], &c)) return NULL;
+  Py_buffer view;
+  if (PyObject_GetBuffer(args[0], &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  if (view.itemsize != (Py_ssize_t)sizeof(double) || pan < 0 || tilt < 0 || pan >= length ||
+      tilt >= length) {
+    PyBuffer_Release(&view);
+    PyErr_SetString(PyExc_IndexError, "_tick.encoder: a joint outside qpos");
+    return NULL;
+  }
+  double angle[2] = {((double*)view.buf)[pan], ((double*)view.buf)[tilt]};
+  PyBuffer_Release(&view);
+  for (int i = 0; i < 2; i++)  /* math.floor's int has no negative zero */
+    if (c != 0.0 && isfinite(angle[i])) angle[i] = (floor(angle[i] / c + 0.5) + 0.0) * c;
+  return Py_BuildValue("(dd)", angle[0], angle[1]);
+}
+
+static PyMethodDef methods[] = {
+    {"eq6", (PyCFunction)(void (*)(void))eq6, METH_FASTCALL,
+     "end.eq6_rates for a servo that does not compensate."},
+    {"encoder", (PyCFunction)(void (*)(void))encoder, METH_FASTCALL,
+     "End.encoder_rad: the gimbal's angles in whole encoder counts."},
+    {"send", (PyCFunction)(void (*)(void))send, METH_FASTCALL,
+     "gimbal.send: the rates after the backlash and the scan angles into ctrl."},
+    {"attitude", (PyCFunction)(void (*)(void))attitude, METH_FASTCALL,
+     "trace.write_attitude's columns from a quaternion and body rates."},
+    {"plan", (PyCFunction)(void (*)(void))plan, METH_FASTCALL,
+     "The servo command stage's tick (servo_command.c)."},
+    {"put", (PyCFunction)(void (*)(void))put, METH_FASTCALL,
+     "row[index[i]] = float(values[i]) for each i."},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",
+                                    "The closed loop's per-tick helpers (tick_module.c).", -1,
+                                    methods};
+
+PyMODINIT_FUNC PyInit__tick(void) {
+  PyObject* m = PyModule_Create(&module);
+  if (m == NULL) return NULL;
+  if (PyModule_AddIntConstant(m, "layout", uwoc_servo_layout()) < 0 ||
+      PyModule_AddIntConstant(m, "n_params", uwoc_servo_n_params()) < 0) {
+    Py_DECREF(m);
+    return NULL;
+  }
+  return m;
+}
