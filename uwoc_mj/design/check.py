@@ -35,6 +35,11 @@ The rules behind the verdicts (each a module constant):
   beacons), must reach the in-view level: ``metrics.in_view_sigmas`` times its signal
   chain's noise floor (``sim/loop.py`` judges in view so); below it no tracker ever sees the
   transmitter.
+- The pointing sample, with the detector aligned at the start geometry and the signal
+  chain's gain settled (noise-free, through the run's own channel), must not clip its ADC:
+  a clipped sample is never taken by a tracker and holds the data link down ("saturated"),
+  so a fixed transimpedance that clips when aligned, or light beyond what the automatic
+  gain's lowest transimpedance fits, leaves the link down whenever it is pointed.
 - The line of sight at the start geometry must be clear of obstacles that stay all run.
 - Backlash at most :data:`BACKLASH_BEAM_FRACTION` of the half-angle of a beam its gimbal
   aims: on every reversal the output shaft stays still while the motor takes up the play,
@@ -73,6 +78,7 @@ import mujoco
 import numpy as np
 
 from uwoc_mj.errors import PhysicsUnstable, UserInputError
+from uwoc_mj.optics.chains import AGC_TARGET
 from uwoc_mj.optics.receivers import make_receiver
 from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario, load
 from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
@@ -101,6 +107,9 @@ MOTION_SIMULATION_S = 20.0
 #: bearing rates is the largest of a handful, not a percentile. A shorter run (``uwoc-mj
 #: run --duration-s 0.1``) skips the motion and its verdicts.
 MOTION_MIN_PERIODS = 20
+#: The most noise-free samples read for an automatic gain to settle on the aligned light
+#: (one control period each; it settles within one at the default time constant).
+SETTLE_READS = 50
 #: The range search's bracket (m).
 RANGE_BRACKET_M = (0.05, 1000.0)
 
@@ -591,6 +600,7 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     verdicts: list[Verdict] = []
     _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
     _sample_verdict(verdicts, ctx, world, pointing)
+    _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY])
@@ -657,6 +667,56 @@ def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) ->
             f"{sample_v:.3g} V of the {light}light, below the in-view level {in_view_v:.3g} V "
             f"({s.metrics.in_view_sigmas:g} noise floors of the {s.channel.model.kind} "
             "chain): no tracker ever sees the transmitter", _sample_change(s, bool(light))))
+
+
+def _aligned_sample(world: World, beacon: bool):
+    """(the channel, its noise-free measurement with the detector aligned at the start
+    geometry and a clear line of sight, read until the chain's gain stops changing)."""
+    channel = build_channel(world, beacon=beacon)
+    aligned = channel.geometry()._replace(cos_off=1.0, clear_fraction=1.0,
+                                          response=channel.optics.respond(0.0, 0.0, 1.0))
+    zeros = np.zeros(4)
+    meas = channel.measure(0.0, 1.0, zeros, geometry=aligned)
+    for _ in range(SETTLE_READS):
+        gain = meas.gain_v_a
+        meas = channel.measure(0.0, 1.0, zeros, geometry=aligned)
+        if math.isnan(gain) or meas.gain_v_a == gain:
+            break
+    return channel, meas
+
+
+def _saturation_verdict(verdicts: list, ctx: _Link, world: World) -> None:
+    """The pointing sample (and, beside a beacon, the data detector's) aligned: clipped by
+    its ADC, no tracker takes it and the data link is down as saturated."""
+    s = ctx.s
+    chain = s.channel.model
+    lights = [("beacon's ", True), ("", False)] if s.topology.uses_beacons else [("", False)]
+    for light, beacon in lights:
+        channel, meas = _aligned_sample(world, beacon)
+        if not meas.saturated:
+            continue
+        shares = channel.optics.respond(0.0, 0.0, 1.0).quadrants
+        largest = meas.x1 * max(shares) if channel.quadrant else meas.signal_v
+        adc_v = largest * meas.gain_v_a / chain.transimpedance_v_a  # at the ADC, unclipped
+        fixed = chain.gain_control == "fixed"
+        if fixed:
+            why = f"at the fixed transimpedance {meas.gain_v_a:g} V/A"
+            change = (f"set channel.gain_control = \"auto\", lower "
+                      f"channel.transimpedance_v_a to about "
+                      f"{meas.gain_v_a * AGC_TARGET * chain.adc_full_scale_v / adc_v:.3g} V/A "
+                      f"(the level at {AGC_TARGET:.0%} of full scale, where the automatic gain "
+                      "puts it), or raise channel.adc_full_scale_v")
+        else:
+            why = (f"even at the automatic gain's lowest transimpedance "
+                   f"{meas.gain_v_a:g} V/A")
+            power = "link.beacon_power_w" if beacon else "transmitter.optical_power_w"
+            change = (f"lower {power} (or average_power_w), lengthen the link, or raise "
+                      "channel.adc_full_scale_v")
+        verdicts.append(Verdict(
+            INFEASIBLE, f"the {light}light aligned at {ctx.distance_m:.2f} m clips the ADC: "
+            f"{adc_v:.3g} V {why} against its +-{chain.adc_full_scale_v:g} V full scale; a "
+            "clipped sample is never taken by a tracker and the data link is down "
+            "(saturated) whenever the receiver points at the transmitter", change))
 
 
 def _stays(obstacle, duration_s: float) -> bool:

@@ -1,0 +1,102 @@
+"""A new user's own scenarios, written apart from the shipped ones: what `check`, `run` and
+the summary say about them must agree with what the runs do."""
+
+from __future__ import annotations
+
+import pytest
+
+import uwoc_mj
+from uwoc_mj.cli import main
+from uwoc_mj.design.check import check
+from uwoc_mj.scenario import Scenario
+
+#: The default LED 1 m from a bare photodiode behind the physical chain at a fixed
+#: transimpedance of 1e8 V/A: 1 W on-state, coastal water, 0.77 m between the sites. By hand:
+#: Lambertian order m = -ln 2 / ln cos 30 deg = 4.82, I(0) = (m + 1) / (2 pi) = 0.926 W/sr;
+#: the S1223-01's 13 mm^2 at 0.77 m collects 2.0e-5 W, e^{-0.408 x 0.77} and the filter's
+#: 0.9 leave 1.33e-5 W (-18.8 dBm), 0.356 A/W gives 4.7 uA and 474 V at 1e8 V/A: 47 times
+#: the ADC's 10 V.
+CLOSE_FIXED_GAIN = {"name": "close_fixed_gain", "duration_s": 2.0,
+                    "transmitter": {"position_m": [1.0, 0.0, 2.0], "optical_power_w": 1.0},
+                    "channel": {"model": "physical", "gain_control": "fixed",
+                                "transimpedance_v_a": 1e8}}
+
+
+def _scenario(table: dict, **overrides) -> Scenario:
+    from uwoc_mj.scenario import from_dict
+
+    return from_dict(table, "test").with_(overrides) if overrides else from_dict(table, "test")
+
+
+def test_a_fixed_gain_that_clips_when_aligned_is_refused_as_the_run_shows():
+    """The check said feasible while every sample clipped and the data link was down all run
+    (saturated); now it names the clipping and a transimpedance that fits, and the runs on
+    both sides of the boundary agree with it."""
+    s = _scenario(CLOSE_FIXED_GAIN)
+    result = check(s, motion=False)
+    assert not result.feasible
+    text = " ".join(result.verdict_lines())
+    assert "clips the ADC: 474 V at the fixed transimpedance 1e+08 V/A" in text
+    assert "channel.transimpedance_v_a to about 8.44e+05 V/A" in text
+    m = uwoc_mj.simulate(s).metrics
+    assert m["saturated_fraction"] == 1.0 and m["link_up_fraction"] == 0.0
+    # 10 V / 474 V of 1e8 V/A is 2.11e6 V/A: just under it the link works and passes, just
+    # over it clips and is refused.
+    below = s.with_({"channel.transimpedance_v_a": 2.0e6})
+    above = s.with_({"channel.transimpedance_v_a": 2.2e6})
+    assert check(below, motion=False).feasible
+    assert uwoc_mj.simulate(below).metrics["link_up_fraction"] == 1.0
+    assert not check(above, motion=False).feasible
+    assert uwoc_mj.simulate(above).metrics["saturated_fraction"] == 1.0
+
+
+def test_a_quadrant_detector_clipping_at_a_fixed_gain_is_refused():
+    s = _scenario(CLOSE_FIXED_GAIN, **{"receiver.optics": "quadrant", "estimator.kind": "quadrant",
+                                       "channel.transimpedance_v_a": 3e6})
+    assert "clips the ADC" in " ".join(check(s, motion=False).verdict_lines())
+    assert uwoc_mj.simulate(s).metrics["saturated_fraction"] == 1.0
+
+
+def test_light_beyond_the_automatic_gains_range_is_refused():
+    """A 1 W, 0.5 deg laser into a lens at 0.77 m: even the automatic gain's lowest
+    transimpedance (100 V/A) puts it past the ADC's range."""
+    s = _scenario(CLOSE_FIXED_GAIN, **{"channel.gain_control": "auto", "receiver.optics": "lens",
+                                       "transmitter.beam": "gaussian",
+                                       "transmitter.divergence_deg": 0.5})
+    text = " ".join(check(s, motion=False).verdict_lines())
+    assert "even at the automatic gain's lowest transimpedance 100 V/A" in text
+    assert "lower transmitter.optical_power_w" in text
+    assert uwoc_mj.simulate(s).metrics["link_up_fraction"] == 0.0
+
+
+def test_the_automatic_gain_that_fits_the_light_is_not_refused():
+    s = _scenario(CLOSE_FIXED_GAIN, **{"channel.gain_control": "auto"})
+    assert check(s, motion=False).feasible
+    assert uwoc_mj.simulate(s).metrics["saturated_fraction"] == 0.0
+
+
+@pytest.mark.parametrize("argv", [["check", "--no-motion"], ["run", "--duration-s", "0.2"]])
+def test_a_study_files_grid_is_checked_by_check_and_run(tmp_path, capsys, argv):
+    """`check` and `run` read a study file's scenario and check its [sweep] table; a grid key
+    misspelt or a value out of range passed both (exit 0) and failed only at `sweep`."""
+    for grid, expected in (('"link.lenght_m" = [3.0, 4.0]', "did you mean 'link.length_m'"),
+                           ('"link.length_m" = [3.0, -4.0]', "link.length_m: expected a "
+                            "value >= 0.5, got -4.0")):
+        path = tmp_path / "study.toml"
+        path.write_text(f'name = "study"\nduration_s = 1.0\n[sweep]\ngrid = {{ {grid} }}\n')
+        out = ["--out", str(tmp_path / "r")] if argv[0] == "run" else []
+        assert main([argv[0], str(path), *argv[1:], *out]) == 2
+        err = capsys.readouterr().err
+        assert str(path) in err and expected in err and "Traceback" not in err
+        assert not (tmp_path / "r").exists()
+
+
+def test_a_study_files_good_grid_still_checks_and_runs(tmp_path):
+    """A grid whose keys need each other (a lens's focal length with the lens) passes: the
+    grid is checked point by point, as the sweep applies it."""
+    path = tmp_path / "study.toml"
+    path.write_text('name = "study"\nduration_s = 1.0\n[sweep]\ncontrollers = ["pi"]\n'
+                    'grid = { "receiver.optics" = ["lens"], '
+                    '"receiver.focal_length_m" = [0.02, 0.03] }\n')
+    assert main(["check", str(path), "--no-motion"]) in (0, 1)  # a verdict, not bad input
+    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 0
