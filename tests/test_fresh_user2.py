@@ -100,3 +100,45 @@ def test_a_study_files_good_grid_still_checks_and_runs(tmp_path):
                     '"receiver.focal_length_m" = [0.02, 0.03] }\n')
     assert main(["check", str(path), "--no-motion"]) in (0, 1)  # a verdict, not bad input
     assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 0
+
+
+#: A green LED over 20 m of turbid harbour water (c = 2.17 /m: 186 dB of water): the paper's
+#: loop never sees it; without a search its supervisor fits, finds nothing, and coasts.
+HARBOUR_20M = {"name": "green_led_harbor_20m", "duration_s": 5.0,
+               "water": {"preset": "turbid_harbor"},
+               "transmitter": {"position_m": [20.0, 0.0, 2.0], "optical_power_w": 1.0,
+                               "half_power_angle_deg": 15.0, "wavelength_nm": 530.0},
+               "receiver": {"initial_pan_deg": 5.0},
+               "channel": {"noise_model": "photodetector"}}
+
+
+def test_a_link_never_seen_is_not_summarised_as_searching_throughout_or_as_diverged():
+    """The summary said "never locked (searching or fitting throughout)" beside a WARNING that
+    the supervisor "reported tracking for 62% of the run ... the estimate diverged
+    unnoticed", of a run that never searched and never had a sample to track: it coasted,
+    knowing it had no signal. It now says where the run went, with metrics.json's numbers."""
+    from pathlib import Path
+
+    from uwoc_mj import runner
+
+    values = uwoc_mj.simulate(_scenario(HARBOUR_20M)).metrics
+    assert values["in_view_fraction"] == 0.0 and values["time_to_lock_s"] is None
+    assert values["searching_fraction"] == 0.0 and values["tracking_fraction"] > 0.5
+    text = runner.summary(values, Path("out"))
+    lock = next(line for line in text.splitlines() if line.startswith("  lock "))
+    assert lock.endswith(f"never locked (fitting {100 * values['fitting_fraction']:.1f}%, "
+                         f"coasting without signal {100 * values['tracking_fraction']:.1f}%)")
+    assert "searching" not in lock
+    assert "diverged unnoticed" not in text
+    assert "1 loss of view," in text  # the run out of view from the start: one loss
+
+
+def test_a_lock_found_and_then_lost_unnoticed_is_still_warned_about():
+    """The warning stays where the supervisor did track with signal: the same summary
+    values with a lock time give it."""
+    from pathlib import Path
+
+    from uwoc_mj import runner
+
+    values = uwoc_mj.simulate(_scenario(HARBOUR_20M)).metrics | {"time_to_lock_s": 0.5}
+    assert "the estimate diverged unnoticed" in runner.summary(values, Path("out"))

@@ -506,7 +506,12 @@ def _received_text(values: dict) -> str:
 def _lock_text(values: dict) -> str:
     lock = values.get("time_to_lock_s")
     if lock is None:
-        return "never locked (searching or fitting throughout)"
+        # Never tracking with signal: say where the supervisor spent the run instead (it may
+        # coast, tracking without signal, after a fit that found nothing).
+        spent = [f"{word} {_percent(values[key])}" for word, key in (
+            ("fitting", "fitting_fraction"), ("coasting without signal", "tracking_fraction"),
+            ("searching", "searching_fraction")) if values.get(key)]
+        return "never locked" + (f" ({', '.join(spent)})" if spent else "")
     losses, diverged = values.get("lock_losses", 0), values.get("divergences", 0)
     text = f"tracking from {lock:.1f} s, lost {losses} time{'' if losses == 1 else 's'}"
     if diverged:
@@ -524,10 +529,13 @@ def _diverged_text(values: dict) -> str | None:
     """The warning when the supervisor tracked (``tracking_fraction``, at least half the run)
     while the truth says the transmitter was lost: the RMS misalignment beyond the receiver's
     half field of view, or in view under :data:`LOW_IN_VIEW_FRACTION` of the run. None
-    otherwise."""
+    otherwise, and when it never tracked with signal (``time_to_lock_s`` null): it coasted
+    knowing it had none, which the lock line says."""
     tracking, rms = values.get("tracking_fraction"), values["rmse_phi_deg"]
     half_fov, in_view = values.get("receiver_half_fov_deg"), values["in_view_fraction"]
     if not tracking or tracking < 0.5 or half_fov is None:
+        return None
+    if values.get("time_to_lock_s") is None:  # never tracked with signal: nothing unnoticed
         return None
     wide, dark = rms > half_fov, in_view < LOW_IN_VIEW_FRACTION
     if not (wide or dark):
@@ -549,6 +557,10 @@ def _mean_v_d_text(values: dict) -> str:
     return (f"{values['mean_adc_v']:.3f} V {where}at the ADC (rails +-"
             f"{values['adc_full_scale_v']:g} V; {values['mean_v_d']:.4g} V scaled to the "
             f"reference {values['reference_transimpedance_v_a']:g} V/A)")
+
+
+def _losses_text(count: int) -> str:
+    return f"{count} loss{'' if count == 1 else 'es'} of view"
 
 
 def _percent(value: float | None) -> str:
@@ -598,7 +610,7 @@ def summary(values: dict, out_dir: Path) -> str:
         f"  lock          {_lock_text(values)}",
         *([f"  WARNING       {diverged}"] if (diverged := _diverged_text(values)) else []),
         f"  in view       the transmitter's {light} {_percent(values['in_view_fraction'])} of "
-        f"the time, {values['view_loss_count']} losses of view, mean V_d "
+        f"the time, {_losses_text(values['view_loss_count'])}, mean V_d "
         f"{_mean_v_d_text(values)}",
         f"  data link     the transmitter's beam up {_percent(values['link_up_fraction'])} at "
         f"{_mbps(values['bit_rate_bps'])} and BER {values['target_ber']:g}; down: "
@@ -664,7 +676,7 @@ def _uplink_lines(values: dict) -> list[str]:
         lines += [
             f"  uplink aim    {aim}",
             f"  uplink view   the receiver's {light} {_percent(up['in_view_fraction'])} of the "
-            f"time, {up['view_loss_count']} losses of view"]
+            f"time, {_losses_text(up['view_loss_count'])}"]
     if "outage_fraction" in up:
         pair = values.get("pair_time_to_acquire_s")
         lines += [
