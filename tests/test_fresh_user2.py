@@ -3,6 +3,7 @@ the summary say about them must agree with what the runs do."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import uwoc_mj
@@ -142,3 +143,37 @@ def test_a_lock_found_and_then_lost_unnoticed_is_still_warned_about():
 
     values = uwoc_mj.simulate(_scenario(HARBOUR_20M)).metrics | {"time_to_lock_s": 0.5}
     assert "the estimate diverged unnoticed" in runner.summary(values, Path("out"))
+
+
+@pytest.mark.parametrize(("table", "key", "value", "default"), [
+    ({}, "receiver.station_time_constant_s", 2.0, 0.5),
+    ({"receiver": {"mount": "floating", "vehicle": "bluerov2_heavy"}},
+     "receiver.station_time_constant_s", 2.0, 0.5),
+    ({}, "transmitter.gimbal.backlash_deg", 0.0, 0.25),
+    ({}, "link.beacon_power_w", 2.0, 0.5),
+    ({}, "link.pointing", "beam", "beacon"),
+    ({"channel": {"model": "physical", "gain_control": "fixed"}},
+     "channel.agc_time_constant_s", 0.5, 0.001),
+])
+def test_a_setting_the_scenario_never_reads_is_warned_about(table, key, value, default):
+    """Each of these was accepted without a word and changed nothing (the trace is the
+    default's bit for bit); the check, whose verdicts head every run, now names it."""
+    s = _scenario({"name": "unread", "duration_s": 1.0} | table).with_({key: value})
+    lines = [line for line in check(s, motion=False).verdict_lines() if "is not read" in line]
+    assert len(lines) == 1 and lines[0].startswith(f"WARNING: {key} = ")
+    ran = uwoc_mj.simulate(s)._trace
+    reference = uwoc_mj.simulate(s.with_({key: default}))._trace
+    assert ran.rows == reference.rows == 10
+    assert np.array_equal(ran.data, reference.data, equal_nan=True)
+    assert not any("is not read" in line
+                   for line in check(s.with_({key: default}), motion=False).verdict_lines())
+
+
+def test_the_same_settings_where_they_are_read_get_no_warning():
+    steered = _scenario({"name": "read", "duration_s": 1.0,
+                         "transmitter": {"steering": "gimbal", "gimbal": {"backlash_deg": 0.0}},
+                         "link": {"beacon_power_w": 2.0},
+                         "receiver": {"mount": "floating", "station_time_constant_s": 2.0},
+                         "channel": {"model": "physical", "agc_time_constant_s": 0.5}})
+    assert not any("is not read" in line
+                   for line in check(steered, motion=False).verdict_lines())

@@ -61,6 +61,10 @@ The rules behind the verdicts (each a module constant):
   period's lag costing the beam's loss at that angle.
 - A beam fixed to a hull that the motion turns further off the receiver than the margin
   allows, most of the time (:data:`FIXED_BEAM_OFF_FRACTION`), cannot carry the link.
+- A warning for each setting changed from its default that the scenario's modes never read
+  (a steered transmitter's gimbal on a fixed beam, the beacons of a link without them, the
+  station keeping of a receiver that does not float on a weld, the automatic gain's time
+  constant at a fixed gain): the run goes on as if it were not there.
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
@@ -78,9 +82,10 @@ import mujoco
 import numpy as np
 
 from uwoc_mj.errors import PhysicsUnstable, UserInputError
+from uwoc_mj.motion.vehicles import VEHICLES
 from uwoc_mj.optics.chains import AGC_TARGET
 from uwoc_mj.optics.receivers import make_receiver
-from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario, load
+from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Gimbal, LinkConfig, Receiver, Scenario, load
 from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_link
 from uwoc_mj.sim.pointing import PointingConfig, tracker_context
@@ -605,6 +610,7 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY])
     _turbulence_verdict(verdicts, s)
+    _unread_verdicts(verdicts, s)
     if motion and min(s.duration_s, MOTION_SIMULATION_S) < MOTION_MIN_PERIODS * period:
         pointing[_MOTION_KEY] = (f"not simulated (the run is {s.duration_s:g} s, under "
                                  f"{MOTION_MIN_PERIODS} control periods)")
@@ -800,6 +806,53 @@ def _turbulence_verdict(verdicts: list, s: Scenario) -> None:
         f"{s.estimator.kind} tracker was measured to hold the link at (docs/optics.md, "
         "docs/zoo.md): expect the estimate to lose the transmitter while the run says "
         "tracking", f"use {change}" if others else change))
+
+
+def _changed(section, default, prefix: str, names=None) -> list[tuple[str, object]]:
+    """(dotted key, value) of ``section``'s fields (or ``names`` of them) away from
+    ``default``'s."""
+    fields = names or [f.name for f in dataclasses.fields(section)]
+    return [(f"{prefix}.{name}", getattr(section, name)) for name in fields
+            if getattr(section, name) != getattr(default, name)]
+
+
+def _unread_verdicts(verdicts: list, s: Scenario) -> None:
+    """Warn of each setting away from its default that nothing in this scenario reads."""
+    t = s.topology
+    unread = []
+    if not t.tx_steered:
+        unread.append((_changed(s.transmitter.gimbal, Gimbal(), "transmitter.gimbal"),
+                       "only a steered beam has a gimbal", 'set transmitter.steering = '
+                       '"gimbal", or remove it'))
+    if not t.has_transceiver:
+        unread.append((_changed(s.link, LinkConfig(), "link", ["pointing"]),
+                       "only a steered transmitter or a duplex link points on anything but "
+                       "the beam", 'set transmitter.steering = "gimbal" or link.mode = '
+                       '"duplex", or remove it'))
+    if not t.uses_beacons:
+        unread.append((_changed(s.link, LinkConfig(), "link",
+                                ["beacon_half_angle_deg", "beacon_power_w"]),
+                       "the link has no beacons (they come with a steered transmitter or a "
+                       'duplex link, and link.pointing = "beacon")', "remove it"))
+    if not t.rx_floating or VEHICLES.of(s.receiver.vehicle).keeps_station:
+        unread.append((_changed(s.receiver, Receiver(), "receiver", ["station_time_constant_s"]),
+                       "the weld it times holds only a floating receiver on a vehicle that "
+                       "does not keep station itself", 'set receiver.mount = "floating" with '
+                       'receiver.vehicle = "default", or remove it'))
+    chain = s.channel.model
+    if getattr(chain, "gain_control", "auto") != "auto":
+        unread.append((_changed(chain, type(chain)(), "channel", ["agc_time_constant_s"]),
+                       "the gain is fixed", 'set channel.gain_control = "auto", or remove it'))
+    for keys, why, change in unread:
+        for key, value in keys:
+            verdicts.append(Verdict(WARNING, f"{key} = {_shown(value)} is not read: {why}",
+                                    change))
+
+
+def _shown(value) -> str:
+    if isinstance(value, str):
+        return f'"{value}"'
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
