@@ -177,3 +177,25 @@ def test_the_same_settings_where_they_are_read_get_no_warning():
                          "channel": {"model": "physical", "agc_time_constant_s": 0.5}})
     assert not any("is not read" in line
                    for line in check(steered, motion=False).verdict_lines())
+
+
+#: The default LED carried along waypoints 1 m either side and 0.5 m up and down at 5 m, a
+#: two-axis PID on the paper's tracker: its fixed beam swings off the receiver.
+PATH_TWO_AXIS = {"name": "path_two_axis", "duration_s": 15.0,
+                 "transmitter": {"drift": {"kind": "path", "speed_m_s": 0.3,
+                                           "waypoints_m": [[5.0, 1.0, 2.5], [5.0, -1.0, 1.5]]}},
+                 "receiver": {"axes": ["pan", "tilt"]}, "controller": {"kind": "pid"}}
+
+
+def test_a_fixed_beam_off_the_margin_part_of_the_time_is_warned_about():
+    """The motion turns the beam past the margin's angle 41 % of the time, under the half
+    that makes it infeasible: the check said nothing at all and the run's data link was up
+    18 % of the time. It now warns with the share, which the run's outage is at least."""
+    s = _scenario(PATH_TWO_AXIS)
+    result = check(s)
+    warning = next(line for line in result.verdict_lines() if "fixed to the hull" in line)
+    assert warning.startswith("WARNING:") and result.feasible
+    share = float(warning.split("(where the margin is spent) ")[1].split("%")[0]) / 100
+    assert 0.3 < share < 0.5
+    assert f"{share:.0%} of the 15 s simulated: the data link is down at least" in warning
+    assert uwoc_mj.simulate(s).metrics["link_up_fraction"] <= 1.0 - share

@@ -60,7 +60,8 @@ The rules behind the verdicts (each a module constant):
   of a beam a gimbal aims in one control period: the aim must then lead the motion, a
   period's lag costing the beam's loss at that angle.
 - A beam fixed to a hull that the motion turns further off the receiver than the margin
-  allows, most of the time (:data:`FIXED_BEAM_OFF_FRACTION`), cannot carry the link.
+  allows, most of the time (:data:`FIXED_BEAM_OFF_FRACTION`), cannot carry the link; less
+  of the time, a warning that the data link is down at least that share of it.
 - A warning for each setting changed from its default that the scenario's modes never read
   (a steered transmitter's gimbal on a fixed beam, the beacons of a link without them, the
   station keeping of a receiver that does not float on a weld, the automatic gain's time
@@ -892,11 +893,17 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
         limit = ctx.beam_error_for_margin_deg
         off = float(np.mean(m.theta_deg > limit))
         pointing["fixed beam: time the hull turns it past the margin"] = f"{off:.0%}"
+        change = f"steer it (transmitter.steering = \"gimbal\") or widen {_beam_key(s)}"
         if off > FIXED_BEAM_OFF_FRACTION:
             verdicts.append(Verdict(
                 INFEASIBLE, f"the beam is fixed to the hull and the motion turns it beyond "
-                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the time",
-                f"steer it (transmitter.steering = \"gimbal\") or widen {_beam_key(s)}"))
+                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the time", change))
+        elif off > 0.0:  # the budget cannot close then, however well the receiver points
+            verdicts.append(Verdict(
+                WARNING, f"the beam is fixed to the hull and the motion turns it beyond "
+                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the "
+                f"{m.seconds:g} s simulated: the data link is down at least that share of "
+                "the time", change))
 
 
 def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budget,
