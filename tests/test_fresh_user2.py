@@ -199,3 +199,15 @@ def test_a_fixed_beam_off_the_margin_part_of_the_time_is_warned_about():
     assert 0.3 < share < 0.5
     assert f"{share:.0%} of the 15 s simulated: the data link is down at least" in warning
     assert uwoc_mj.simulate(s).metrics["link_up_fraction"] <= 1.0 - share
+
+
+def test_check_takes_the_dict_that_simulate_takes():
+    """``uwoc_mj.simulate`` takes a scenario as a dict in the TOML's shape; ``uwoc_mj.check``
+    refused the same dict. A bad value in it names the key as the loader does."""
+    from uwoc_mj.errors import UserInputError
+
+    table = {"name": "mine", "transmitter": {"position_m": [6.0, 0.0, 2.0]}}
+    assert uwoc_mj.check(table, motion=False).to_dict() == \
+        uwoc_mj.check(_scenario(table), motion=False).to_dict()
+    with pytest.raises(UserInputError, match="<dict>: water.preset: expected one of"):
+        uwoc_mj.check({"water": {"preset": "mud"}}, motion=False)

@@ -86,7 +86,15 @@ from uwoc_mj.errors import PhysicsUnstable, UserInputError
 from uwoc_mj.motion.vehicles import VEHICLES
 from uwoc_mj.optics.chains import AGC_TARGET
 from uwoc_mj.optics.receivers import make_receiver
-from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Gimbal, LinkConfig, Receiver, Scenario, load
+from uwoc_mj.scenario import (
+    OOK_ON_OVER_AVERAGE,
+    Gimbal,
+    LinkConfig,
+    Receiver,
+    Scenario,
+    from_dict,
+    load,
+)
 from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_link
 from uwoc_mj.sim.pointing import PointingConfig, tracker_context
@@ -564,8 +572,9 @@ class _Link:
 
 
 def check(scenario, *, motion: bool = True, world: World | None = None) -> Check:
-    """The link-design check of ``scenario`` (a :class:`Scenario`, a shipped scenario's name
-    or a .toml path): the budget, the pointing budget and the verdicts (module docstring).
+    """The link-design check of ``scenario`` (a :class:`Scenario`, a shipped scenario's name,
+    a .toml path, or a dict in the TOML's shape as ``uwoc_mj.simulate`` takes it): the
+    budget, the pointing budget and the verdicts (module docstring).
     ``motion=False`` skips the motion-only simulation and its verdicts, as does a scenario
     shorter than :data:`MOTION_MIN_PERIODS` control periods. ``world``: the compiled world of
     the run the check heads (``World(scenario)``), used instead of a second one and left at
@@ -930,7 +939,9 @@ def _as_scenario(scenario) -> Scenario:
         return scenario
     from uwoc_mj.resources import find_scenario
 
+    if isinstance(scenario, dict):
+        return from_dict(dict(scenario), "<dict>")
     if not isinstance(scenario, str | Path):
-        raise UserInputError(f"check(): expected a Scenario, a shipped scenario's name or a "
-                             f".toml path, got {type(scenario).__name__}")
+        raise UserInputError(f"check(): expected a Scenario, a shipped scenario's name, a "
+                             f".toml path or a dict, got {type(scenario).__name__}")
     return load(find_scenario(str(scenario)))
