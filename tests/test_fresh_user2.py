@@ -211,3 +211,36 @@ def test_check_takes_the_dict_that_simulate_takes():
         uwoc_mj.check(_scenario(table), motion=False).to_dict()
     with pytest.raises(UserInputError, match="<dict>: water.preset: expected one of"):
         uwoc_mj.check({"water": {"preset": "mud"}}, motion=False)
+
+
+def _box(**keys) -> dict:
+    return {"name": "box", "duration_s": 10.0,
+            "obstacles": [{"position_m": [2.5, 0.0, 2.0], "half_size_m": [0.3, 0.3, 0.3]} | keys]}
+
+
+def test_a_box_that_comes_into_the_line_of_sight_and_stays_is_refused():
+    """A box appearing at 1 s in the middle of the default link and staying: the check looked
+    only at the start (clear) and called it feasible; the run is blocked 90 % of the time."""
+    s = _scenario(_box(appear_s=1.0))
+    text = " ".join(check(s, motion=False).verdict_lines())
+    assert text.startswith("INFEASIBLE: obstacles[0] stands in the line of sight (at the "
+                           "start geometry) 90% of the 10 s")
+    assert uwoc_mj.simulate(s).metrics["down_blocked_fraction"] == pytest.approx(0.9)
+
+
+def test_a_box_that_comes_late_and_stays_is_warned_about():
+    s = _scenario(_box(appear_s=6.0))
+    result = check(s, motion=False)
+    assert result.feasible
+    assert result.verdict_lines() == [
+        "WARNING: obstacles[0] stands in the line of sight (at the start geometry) from 6 s "
+        "to the end of the run (40% of it): nothing is in view after; move or shrink it, "
+        "or set its disappear_s"]
+    assert uwoc_mj.simulate(s).metrics["down_blocked_fraction"] == pytest.approx(0.4)
+
+
+def test_a_box_that_crosses_the_line_of_sight_gets_no_verdict():
+    """0.5 m/s across the link, in the way about a tenth of the run: the user's blockage."""
+    s = _scenario(_box(position_m=[2.5, -1.0, 2.0], velocity_m_s=[0.0, 0.5, 0.0]))
+    assert check(s, motion=False).verdict_lines() == []
+    assert 0.0 < uwoc_mj.simulate(s).metrics["down_blocked_fraction"] < 0.2

@@ -40,7 +40,9 @@ The rules behind the verdicts (each a module constant):
   a clipped sample is never taken by a tracker and holds the data link down ("saturated"),
   so a fixed transimpedance that clips when aligned, or light beyond what the automatic
   gain's lowest transimpedance fits, leaves the link down whenever it is pointed.
-- The line of sight at the start geometry must be clear of obstacles that stay all run.
+- The line of sight at the start geometry must be clear of obstacles that stay all run,
+  and of the obstacles as they come, go and move for more than :data:`BLOCKED_FRACTION` of
+  the run (a warning when one that stays blocks it from some time to the end).
 - Backlash at most :data:`BACKLASH_BEAM_FRACTION` of the half-angle of a beam its gimbal
   aims: on every reversal the output shaft stays still while the motor takes up the play,
   and a tracker that integrates its error limit-cycles on the dead band (docs/duplex.md
@@ -97,6 +99,7 @@ from uwoc_mj.scenario import (
 )
 from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_link
+from uwoc_mj.sim.occluders import obstacle_position
 from uwoc_mj.sim.pointing import PointingConfig, tracker_context
 from uwoc_mj.sim.world import World
 from uwoc_mj.tracking.trackers import TRACKERS
@@ -124,6 +127,10 @@ MOTION_MIN_PERIODS = 20
 #: The most noise-free samples read for an automatic gain to settle on the aligned light
 #: (one control period each; it settles within one at the default time constant).
 SETTLE_READS = 50
+#: Obstacles may stand in the start geometry's line of sight at most this fraction of the run.
+BLOCKED_FRACTION = 0.5
+#: The most instants of the run at which the obstacles are placed for that share.
+BLOCKED_SAMPLES = 10000
 #: The range search's bracket (m).
 RANGE_BRACKET_M = (0.05, 1000.0)
 
@@ -749,6 +756,7 @@ def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> None:
     detector (infeasible); blocked by something that moves or goes, a warning."""
     s = ctx.s
     if build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4)).los:
+        _later_blocked_verdict(verdicts, s, world)
         return
     present = [i for i, o in enumerate(s.obstacles) if o.appear_s <= 0.0]
     names = ", ".join(f"obstacles[{i}]" for i in present) or "the robots or the seabed"
@@ -762,6 +770,58 @@ def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> None:
             WARNING, f"the line of sight is blocked at the start (by {names}): nothing is "
             "in view until it clears", "the budget and the pointing sample above assume it "
             "clear"))
+
+
+def _segment_hits_box(a: np.ndarray, b: np.ndarray, centre, half) -> bool:
+    """Whether the segment from ``a`` to ``b`` meets the axis-aligned box (slab test)."""
+    lo, hi = 0.0, 1.0
+    for i in range(3):
+        step, low, high = b[i] - a[i], centre[i] - half[i], centre[i] + half[i]
+        if step == 0.0:
+            if not low <= a[i] <= high:
+                return False
+            continue
+        t0, t1 = sorted(((low - a[i]) / step, (high - a[i]) / step))
+        lo, hi = max(lo, t0), min(hi, t1)
+        if lo > hi:
+            return False
+    return True
+
+
+def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
+    """The obstacles where the scenario puts them over the run (``sim/occluders.py``; at
+    most :data:`BLOCKED_SAMPLES` instants, one a control period), against the start
+    geometry's line of sight, clear at the start: blocked more than
+    :data:`BLOCKED_FRACTION` of the run, infeasible; blocked from some time to the end by
+    one that stays, a warning."""
+    if not s.obstacles:
+        return
+    ids, data = world.ids, world.data
+    a = data.site_xpos[ids.rx_photodiode_site].copy()
+    b = data.site_xpos[ids.tx_led_site].copy()
+    period = s.controller.period_s
+    count = min(BLOCKED_SAMPLES, max(1, int(s.duration_s / period)))
+    times = np.arange(count) * (s.duration_s / count)
+    blocking = [[i for i, o in enumerate(s.obstacles)
+                 if (p := obstacle_position(o, t)) is not None
+                 and _segment_hits_box(a, b, p, o.half_size_m)] for t in times]
+    share = sum(bool(hit) for hit in blocking) / count
+    named = sorted({i for hit in blocking for i in hit})
+    names = ", ".join(f"obstacles[{i}]" for i in named)
+    names += " stands" if len(named) == 1 else " stand"
+    them, their = ("it", "its") if len(named) == 1 else ("them", "their")
+    if share > BLOCKED_FRACTION:
+        verdicts.append(Verdict(
+            INFEASIBLE, f"{names} in the line of sight (at the start geometry) "
+            f"{share:.0%} of the {s.duration_s:g} s: no light reaches the detector then",
+            f"move or shrink {them} (position_m, half_size_m, velocity_m_s), or set {their} "
+            "appear_s and disappear_s"))
+    elif blocking and blocking[-1]:
+        first = next(k for k in range(count) if all(blocking[j] for j in range(k, count)))
+        verdicts.append(Verdict(
+            WARNING, f"{names} in the line of sight (at the start geometry) from "
+            f"{times[first]:g} s to the end of the run ({share:.0%} of it): nothing is in "
+            "view after", f"move or shrink {them}, or set {their} disappear_s"))
 
 
 def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
