@@ -154,6 +154,15 @@ def test_a_lock_found_and_then_lost_unnoticed_is_still_warned_about():
     ({}, "link.pointing", "beam", "beacon"),
     ({"channel": {"model": "physical", "gain_control": "fixed"}},
      "channel.agc_time_constant_s", 0.5, 0.001),
+    ({}, "channel.coherence_time_s", 2.0, 0.5),
+    ({"channel": {"noise_model": "photodetector", "ambient_w_m2": 1.0}},
+     "channel.sunlight", 0.3, 1.0),
+    ({"channel": {"noise_model": "photodetector", "background_power_w": 1e-7}},
+     "receiver.filter.bandwidth_nm", 10.0, 40.0),
+    ({"channel": {"noise_model": "photodetector", "ambient_w_m2": 1.0}},
+     "water.diffuse_attenuation_per_m", 1.0, None),
+    ({"estimator": {"kind": "target_motion", "search": False}},
+     "estimator.search_after_s", 5.0, 2.0),
 ])
 def test_a_setting_the_scenario_never_reads_is_warned_about(table, key, value, default):
     """Each of these was accepted without a word and changed nothing (the trace is the
@@ -173,8 +182,13 @@ def test_the_same_settings_where_they_are_read_get_no_warning():
     steered = _scenario({"name": "read", "duration_s": 1.0,
                          "transmitter": {"steering": "gimbal", "gimbal": {"backlash_deg": 0.0}},
                          "link": {"beacon_power_w": 2.0},
-                         "receiver": {"mount": "floating", "station_time_constant_s": 2.0},
-                         "channel": {"model": "physical", "agc_time_constant_s": 0.5}})
+                         "receiver": {"mount": "floating", "station_time_constant_s": 2.0,
+                                      "optics": "quadrant", "filter": {"bandwidth_nm": 10.0}},
+                         "channel": {"model": "physical", "agc_time_constant_s": 0.5,
+                                     "scintillation_index": 0.01, "coherence_time_s": 2.0,
+                                     "sunlight": 0.3},
+                         "water": {"diffuse_attenuation_per_m": 1.0},
+                         "estimator": {"kind": "quadrant", "search_after_s": 5.0}})
     assert not any("is not read" in line
                    for line in check(steered, motion=False).verdict_lines())
 

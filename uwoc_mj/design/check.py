@@ -67,7 +67,9 @@ The rules behind the verdicts (each a module constant):
 - A warning for each setting changed from its default that the scenario's modes never read
   (a steered transmitter's gimbal on a fixed beam, the beacons of a link without them, the
   station keeping of a receiver that does not float on a weld, the automatic gain's time
-  constant at a fixed gain): the run goes on as if it were not there.
+  constant at a fixed gain, the fading's coherence time without turbulence, the sunlight's
+  keys beside a given ambient or background, the search's delay of a tracker that does not
+  search): the run goes on as if it were not there.
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
@@ -87,6 +89,8 @@ import numpy as np
 from uwoc_mj.errors import PhysicsUnstable, UserInputError
 from uwoc_mj.motion.vehicles import VEHICLES
 from uwoc_mj.optics.chains import AGC_TARGET
+from uwoc_mj.optics.detectors import FilterConfig
+from uwoc_mj.optics.link import ChannelConfig
 from uwoc_mj.optics.receivers import make_receiver
 from uwoc_mj.scenario import (
     OOK_ON_OVER_AVERAGE,
@@ -94,6 +98,7 @@ from uwoc_mj.scenario import (
     LinkConfig,
     Receiver,
     Scenario,
+    Water,
     from_dict,
     load,
 )
@@ -909,6 +914,26 @@ def _unread_verdicts(verdicts: list, s: Scenario) -> None:
                        "the weld it times holds only a floating receiver on a vehicle that "
                        "does not keep station itself", 'set receiver.mount = "floating" with '
                        'receiver.vehicle = "default", or remove it'))
+    c = s.channel
+    if c.scintillation_index == 0.0:
+        unread.append((_changed(c, ChannelConfig(), "channel", ["coherence_time_s"]),
+                       "there is no turbulence (channel.scintillation_index = 0)",
+                       "set channel.scintillation_index, or remove it"))
+    given = [k for k in ("ambient_w_m2", "background_power_w") if getattr(c, k) is not None]
+    if given:
+        replaced = f"channel.{given[0]} replaces the sunlight's model"
+        unread += [(_changed(c, ChannelConfig(), "channel", ["sunlight"]), replaced,
+                    "remove it"),
+                   (_changed(s.receiver.filter, FilterConfig(), "receiver.filter",
+                             ["bandwidth_nm"]), replaced + " (the band it lets in)",
+                    "remove it"),
+                   (_changed(s.water, Water(), "water", ["diffuse_attenuation_per_m"]),
+                    replaced + " (the sunlight's depth)", "remove it")]
+    if getattr(s.estimator, "search", True) is False:
+        unread.append((_changed(s.estimator, type(s.estimator)(), "estimator",
+                                ["search_after_s"]),
+                       "the tracker does not search (estimator.search = false)",
+                       "set estimator.search = true, or remove it"))
     chain = s.channel.model
     if getattr(chain, "gain_control", "auto") != "auto":
         unread.append((_changed(chain, type(chain)(), "channel", ["agc_time_constant_s"]),
