@@ -258,3 +258,32 @@ def test_a_box_that_crosses_the_line_of_sight_gets_no_verdict():
     s = _scenario(_box(position_m=[2.5, -1.0, 2.0], velocity_m_s=[0.0, 0.5, 0.0]))
     assert check(s, motion=False).verdict_lines() == []
     assert 0.0 < uwoc_mj.simulate(s).metrics["down_blocked_fraction"] < 0.2
+
+
+#: The shipped quadrant link (a 5 deg laser, the quadrant detector and tracker on two axes)
+#: with its 0.4 m sway twice as fast: a 6 s period, 4.4 deg/s of bearing (95th percentile).
+FAST_QUADRANT = {"name": "fast_quadrant", "duration_s": 20.0,
+                 "transmitter": {"beam": "gaussian", "divergence_deg": 5.0,
+                                 "optical_power_w": 0.1,
+                                 "drift": {"kind": "sway", "amplitude_m": [0.0, 0.4, 0.0],
+                                           "period_s": 6.0}},
+                 "receiver": {"optics": "quadrant", "axes": ["pan", "tilt"]},
+                 "channel": {"model": "physical"}, "estimator": {"kind": "quadrant"}}
+
+
+def test_a_bearing_faster_than_the_quadrants_linear_range_a_period_is_warned_about():
+    """The check said nothing (4.4 deg/s is under its 7.2 deg/s field-of-view rule) and the
+    tracker lost the transmitter within 3 s, in view 17 % of the run: the line of sight moves
+    0.44 deg a period, past the detector's 0.27 deg linear range, so every reading between
+    two samples saturates. Each change the warning names gives a run in view throughout."""
+    s = _scenario(FAST_QUADRANT)
+    result = check(s)
+    assert result.feasible
+    warning = next(line for line in result.verdict_lines() if "linear range" in line)
+    assert warning.startswith("WARNING: the line of sight moves 0.437 deg a control period")
+    assert "beyond the quadrant detector's 0.268 deg linear range" in warning
+    assert uwoc_mj.simulate(s).metrics["in_view_fraction"] < 0.5
+    for change in ({"controller.period_s": 0.05}, {"receiver.spot_diameter_m": 0.0006}):
+        changed = s.with_(change)
+        assert not any("linear range" in line for line in check(changed).verdict_lines())
+        assert uwoc_mj.simulate(changed).metrics["in_view_fraction"] == 1.0

@@ -58,6 +58,10 @@ The rules behind the verdicts (each a module constant):
 - The line of sight may move at most :data:`FOV_FRACTION_PER_PERIOD` of the half field of
   view in one control period (the 95th percentile of the motion's bearing rate): the trackers
   need several samples in view to see which way it went.
+- A warning when the line of sight moves further in one control period (95th percentile) than
+  a quadrant detector's linear range (abs(qpd) under :data:`QPD_LINEAR_LEVEL`): its readings
+  saturate between samples, and the quadrant and belief trackers were seen to lose the
+  transmitter there (docs/design.md).
 - A warning when the line of sight moves more than :data:`LAG_BEAM_FRACTION` of the half-angle
   of a beam a gimbal aims in one control period: the aim must then lead the motion, a
   period's lag costing the beam's loss at that angle.
@@ -121,6 +125,9 @@ FOV_FRACTION_PER_PERIOD = 0.25
 #: A warning when the line of sight moves more than this fraction of the half-angle of a beam
 #: a gimbal aims in one control period: a period's lag then costs a large share of the beam.
 LAG_BEAM_FRACTION = 0.5
+#: A quadrant detector's reading counts as saturated from this fraction of its full scale
+#: (the supervisor's linear range, ``tracking/supervisor.py``).
+QPD_LINEAR_LEVEL = 0.98
 #: A fixed beam may be further off than the margin allows at most this fraction of the time.
 FIXED_BEAM_OFF_FRACTION = 0.5
 #: The motion-only simulation's length (s), at most the scenario's duration.
@@ -445,6 +452,18 @@ def error_for_loss(factor, margin_db: float, top_rad: float) -> float:
     return hi
 
 
+def qpd_linear_deg(qpd_response, half_fov_deg: float) -> float:
+    """A quadrant detector's linear range (deg): where abs(qpd) against the pointing error
+    (``qpd_response``, of radians) first reaches :data:`QPD_LINEAR_LEVEL`, as the supervisor
+    reads it; the half field of view if it never does."""
+    def excess(theta_deg: float) -> float:
+        return abs(qpd_response(math.radians(theta_deg))) - QPD_LINEAR_LEVEL
+
+    if excess(half_fov_deg) < 0:
+        return half_fov_deg
+    return _bisect(excess, 0.0, half_fov_deg)
+
+
 def flat_top_deg(response, half_fov_deg: float) -> float:
     """How far off axis (deg) the response stays within :data:`FLAT_RESPONSE` of its peak."""
     if response(half_fov_deg) >= FLAT_RESPONSE:
@@ -649,6 +668,7 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
 
 _FLAT_KEY = f"response flat (within {FLAT_RESPONSE:g} of its peak) out to (deg)"
 _MOTION_KEY = "bearing rates of the motion"
+_LINEAR_KEY = f"quadrant detector's linear range (deg; abs(qpd) < {QPD_LINEAR_LEVEL:g})"
 _FASTEST_KEY = (f"the trackers need the bearing rate below (deg/s; "
                 f"{FOV_FRACTION_PER_PERIOD:g} half field of view a period)")
 
@@ -657,7 +677,8 @@ def _pointing_table(ctx: _Link, world: World) -> dict:
     """The pointing budget's rows (module docstring), the motion's added later."""
     s, model, period = ctx.s, ctx.model, ctx.period_s
     channel = build_channel(world, beacon=False)
-    response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel, 1.0).response
+    context = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel, 1.0)
+    response = context.response
     pointing = {
         "beam half-angle (deg)": ctx.half_angle_deg,
         "beam error that spends the aligned margin (deg)": ctx.beam_error_for_margin_deg,
@@ -666,6 +687,8 @@ def _pointing_table(ctx: _Link, world: World) -> dict:
             model.detector_factor, ctx.aligned.margin_db, model.link.optics.half_fov_rad)),
         _FLAT_KEY: flat_top_deg(response, ctx.half_fov_deg),
     }
+    if context.qpd_response is not None:
+        pointing[_LINEAR_KEY] = qpd_linear_deg(context.qpd_response, ctx.half_fov_deg)
     gimbals = [("receiver", s.receiver.gimbal)] + (
         [("transmitter", s.transmitter.gimbal)] if ctx.steered else [])
     for end, g in gimbals:
@@ -971,6 +994,18 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"the half field of view ({fastest:.2f} deg/s)",
                 f"widen the field of view ({_fov_keys(s)}), shorten controller.period_s, or "
                 "lengthen the link"))
+    linear = pointing.get(_LINEAR_KEY)
+    step = m.receiver_rate_deg_s * period
+    if linear is not None and step > linear:
+        verdicts.append(Verdict(
+            WARNING, f"the line of sight moves {step:.3f} deg a control period at the "
+            f"receiver ({m.receiver_rate_deg_s:.2f} deg/s at {distance:.1f} m, 95th "
+            f"percentile), beyond the quadrant detector's {linear:.3f} deg linear range: its "
+            "readings saturate between samples, and the trackers were seen to lose the "
+            "transmitter there (docs/design.md)",
+            "shorten controller.period_s, widen the linear range (a larger "
+            "receiver.spot_diameter_m or a shorter receiver.focal_length_m), or lengthen the "
+            "link"))
     aiming = {"transmitter": m.transmitter_rate_deg_s if ctx.steered else None,
               "receiver": m.receiver_rate_deg_s if ctx.duplex else None}
     for end, rate in aiming.items():
