@@ -287,3 +287,23 @@ def test_a_bearing_faster_than_the_quadrants_linear_range_a_period_is_warned_abo
         changed = s.with_(change)
         assert not any("linear range" in line for line in check(changed).verdict_lines())
         assert uwoc_mj.simulate(changed).metrics["in_view_fraction"] == 1.0
+
+
+@pytest.mark.parametrize("name", ["quadrant", "duplex"])
+def test_the_belief_tracker_on_a_quadrant_detector_is_not_refused_for_the_focused_spot(name):
+    """The belief tracker reads a quadrant detector's differences when it has them (and does
+    not scan): the check refused the shipped quadrant and duplex links with it for the focused
+    spot's flat response, and both runs keep the transmitter in view throughout."""
+    from uwoc_mj.resources import find_scenario
+    from uwoc_mj.scenario import load
+
+    s = load(find_scenario(name)).with_({"estimator.kind": "belief", "duration_s": 10.0})
+    result = check(s, motion=False)
+    assert result.feasible, result.verdict_lines()
+    assert uwoc_mj.simulate(s).metrics["in_view_fraction"] == 1.0
+
+
+def test_the_belief_tracker_on_a_focused_lens_is_still_refused_for_the_spot():
+    s = _scenario({"name": "lens", "receiver": {"optics": "lens"},
+                   "estimator": {"kind": "belief"}, "channel": {"model": "physical"}})
+    assert "focused spot" in " ".join(check(s, motion=False).verdict_lines())

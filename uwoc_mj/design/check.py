@@ -51,7 +51,8 @@ The rules behind the verdicts (each a module constant):
   for it or ``compensation = "on"``) has no dead band left to limit-cycle on: the rule is
   not applied to it (docs/design.md measures the new user's link with it).
 - A tracker that reads the response's level (every kind that does not read a quadrant
-  detector's differences: it scans and fits the response) needs a slope: the response may be
+  detector's differences, ``reads_qpd``, or ``uses_qpd`` with a quadrant receiver: it scans
+  and fits the response) needs a slope: the response may be
   flat (within :data:`FLAT_RESPONSE` of its peak) over at most :data:`FLAT_TOP_FRACTION` of
   the half field of view. A focused lens is flat inside its field of view and a cliff at its
   edge (docs/trackers.md).
@@ -649,7 +650,7 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
-    _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY])
+    _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing)
     _turbulence_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
     if motion and min(s.duration_s, MOTION_SIMULATION_S) < MOTION_MIN_PERIODS * period:
@@ -868,9 +869,14 @@ def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
                 f"set {end}.gimbal.backlash_deg <= {_down(limit):.3g} or widen {_beam_key(s)}"))
 
 
-def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float) -> None:
+def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool) -> None:
+    """A tracker that reads the response's level needs a slope; one that reads a quadrant
+    detector's differences (``reads_qpd``, or ``uses_qpd`` with a quadrant receiver) not."""
     s, half_fov = ctx.s, ctx.half_fov_deg
-    if TRACKERS.of(s.estimator).reads_qpd or flat_deg <= FLAT_TOP_FRACTION * half_fov:
+    kind = TRACKERS.of(s.estimator)
+    if kind.reads_qpd or (has_qpd and getattr(kind, "uses_qpd", False)):
+        return
+    if flat_deg <= FLAT_TOP_FRACTION * half_fov:
         return
     spot_key = "receiver.spot_diameter_m"
     has_spot = hasattr(s.receiver.optics, "spot_diameter_m")

@@ -243,6 +243,8 @@ class BeliefTracker(TrackerKind):
     tolerates_scintillation = 0.3
     #: Its response covers the field of view's edge: a dark sample is a measurement.
     uses_dark_samples = True
+    #: With a quadrant detector its likelihood is the differences' (and it does not scan).
+    uses_qpd = True
     #: It asks the servo's command path for backlash take-up and error feedback
     #: (``receiver.gimbal.compensation = "auto"``).
     compensates_servo = True

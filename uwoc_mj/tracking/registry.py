@@ -92,8 +92,8 @@ class TrackerContract(Protocol):
 
     # Optional: what the supervisor (and the design check) use when a kind has it.
     __optional__ = ("start_from", "reacquire", "nis_dim", "uses_dark_samples",
-                    "tolerates_scintillation", "supports_move", "believes_in_view",
-                    "search_radius_deg")
+                    "tolerates_scintillation", "uses_qpd", "supports_move",
+                    "believes_in_view", "search_radius_deg")
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per
@@ -109,6 +109,10 @@ class TrackerContract(Protocol):
     #: The strongest scintillation index (sigma_I^2) the kind was measured to hold the link
     #: at, or None where nothing was measured (the design check warns beyond it).
     tolerates_scintillation: ClassVar[float | None]
+    #: Reads a quadrant detector's normalised differences when the receiver has them, without
+    #: needing them (``reads_qpd`` needs them): the design check then asks no slope of the
+    #: response's level.
+    uses_qpd: ClassVar[bool]
 
     # A kind that keeps a posterior over the bearing (``belief.py``) may also say:
     def supports_move(self, u: Any, rate_now_deg: Any) -> bool:
