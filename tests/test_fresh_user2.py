@@ -307,3 +307,38 @@ def test_the_belief_tracker_on_a_focused_lens_is_still_refused_for_the_spot():
     s = _scenario({"name": "lens", "receiver": {"optics": "lens"},
                    "estimator": {"kind": "belief"}, "channel": {"model": "physical"}})
     assert "focused spot" in " ".join(check(s, motion=False).verdict_lines())
+
+
+#: A 5 deg laser on a transmitter bobbing 0.5 m (or 1 m) up and down at 5 m, 20 s a period,
+#: into the defocused lens (1.6 mm spot) on a gimbal that turns in pan only.
+def _bobbing(height_m: float, axes: list[str]) -> Scenario:
+    return _scenario({"name": "bobbing", "duration_s": 20.0,
+                      "transmitter": {"beam": "gaussian", "divergence_deg": 5.0,
+                                      "optical_power_w": 0.1,
+                                      "drift": {"kind": "sway", "period_s": 20.0,
+                                                "amplitude_m": [0.0, 0.1, height_m]}},
+                      "receiver": {"optics": "lens", "spot_diameter_m": 0.0016, "axes": axes},
+                      "channel": {"model": "physical"}, "estimator": {"kind": "circular_scan"}})
+
+
+def test_a_tilt_the_pan_only_gimbal_never_corrects_is_judged():
+    """The check said nothing of the tilt a pan-only gimbal leaves as it is: bobbing 0.5 m at
+    5 m (6.0 deg) the run was out of view 54 % of the time. The lens's response reaches 0 at
+    atan((1 mm + 0.8 mm) / 20 mm) = 5.14 deg by hand (the detector's radius plus the blur
+    spot's, over the focal length), and the in-view level cuts it at 5.13 deg, beyond which
+    the motion puts the light 34 % of the time: a warning, and the run out of view at least
+    that long. Bobbing 1 m it is refused; with the tilt axis it is not judged."""
+    s = _bobbing(0.5, ["pan"])
+    result = check(s)
+    assert result.pointing[
+        "the light in view out to, aligned sample over the in-view level (deg)"] == 5.13
+    warning = next(line for line in result.verdict_lines() if "does not control tilt" in line)
+    assert warning.startswith("WARNING:") and "beyond 5.13 deg in tilt" in warning
+    share = float(warning.split("sees the light no more, ")[1].split("%")[0]) / 100
+    assert 0.3 < share < 0.4
+    assert 1.0 - uwoc_mj.simulate(s).metrics["in_view_fraction"] >= share
+    refused = check(_bobbing(1.0, ["pan"]))
+    assert not refused.feasible
+    assert any(line.startswith("INFEASIBLE: the gimbal does not control tilt")
+               for line in refused.verdict_lines())
+    assert not any("tilt" in line for line in check(_bobbing(0.5, ["pan", "tilt"])).verdict_lines())

@@ -59,6 +59,10 @@ The rules behind the verdicts (each a module constant):
 - The line of sight may move at most :data:`FOV_FRACTION_PER_PERIOD` of the half field of
   view in one control period (the 95th percentile of the motion's bearing rate): the trackers
   need several samples in view to see which way it went.
+- A gimbal without a tilt axis never corrects the tilt: the motion may move the line of sight
+  beyond the angle where the aligned sample falls under the in-view level (the response's
+  edge) at most :data:`UNCONTROLLED_OUT_FRACTION` of the time (a warning below that: out of
+  view at least that share).
 - A warning when the line of sight moves further in one control period (95th percentile) than
   a quadrant detector's linear range (abs(qpd) under :data:`QPD_LINEAR_LEVEL`): its readings
   saturate between samples, and the quadrant and belief trackers were seen to lose the
@@ -129,6 +133,11 @@ LAG_BEAM_FRACTION = 0.5
 #: A quadrant detector's reading counts as saturated from this fraction of its full scale
 #: (the supervisor's linear range, ``tracking/supervisor.py``).
 QPD_LINEAR_LEVEL = 0.98
+#: The grid (deg) on which the farthest angle the detector still sees the light is found.
+VIEW_EDGE_STEP_DEG = 0.01
+#: An axis the gimbal does not control may leave the light out of view at most this fraction
+#: of the time.
+UNCONTROLLED_OUT_FRACTION = 0.5
 #: A fixed beam may be further off than the margin allows at most this fraction of the time.
 FIXED_BEAM_OFF_FRACTION = 0.5
 #: The motion-only simulation's length (s), at most the scenario's duration.
@@ -465,6 +474,14 @@ def qpd_linear_deg(qpd_response, half_fov_deg: float) -> float:
     return _bisect(excess, 0.0, half_fov_deg)
 
 
+def view_edge_deg(response, level: float, step_deg: float = VIEW_EDGE_STEP_DEG) -> float:
+    """The farthest off-axis angle (deg, on a grid of ``step_deg`` out to 90) at which the
+    response (rho / rho(0)) is still at least ``level``; 0 if nowhere."""
+    grid = np.arange(0.0, 90.0 + step_deg, step_deg)
+    seen = [theta for theta in grid if response(float(theta)) >= level]
+    return float(max(seen)) if seen else 0.0
+
+
 def flat_top_deg(response, half_fov_deg: float) -> float:
     """How far off axis (deg) the response stays within :data:`FLAT_RESPONSE` of its peak."""
     if response(half_fov_deg) >= FLAT_RESPONSE:
@@ -512,6 +529,7 @@ class Motion:
     receiver_rate_deg_s: float
     transmitter_rate_deg_s: float | None  # the transmitter's gimbal, when it has one
     theta_deg: np.ndarray  # the downlink's emission angle, every period
+    tilt_deg: np.ndarray  # the receiver's tilt misalignment (its gimbal held), every period
 
 
 def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
@@ -542,7 +560,7 @@ def simulate_motion(s: Scenario, world: World | None = None) -> Motion:
     tx_rate = (_rate_p95(trace, "uplink_phi_rad", "uplink_tilt_rad", period)
                if s.topology.tx_steered else None)
     return Motion(seconds, _rate_p95(trace, "phi_rad", "tilt_rad", period), tx_rate,
-                  np.degrees(trace.column("theta_rad")))
+                  np.degrees(trace.column("theta_rad")), np.degrees(trace.column("tilt_rad")))
 
 
 # --------------------------------------------------------------------------- the check
@@ -669,6 +687,7 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
 
 _FLAT_KEY = f"response flat (within {FLAT_RESPONSE:g} of its peak) out to (deg)"
 _MOTION_KEY = "bearing rates of the motion"
+_EDGE_KEY = "the light in view out to, aligned sample over the in-view level (deg)"
 _LINEAR_KEY = f"quadrant detector's linear range (deg; abs(qpd) < {QPD_LINEAR_LEVEL:g})"
 _FASTEST_KEY = (f"the trackers need the bearing rate below (deg/s; "
                 f"{FOV_FRACTION_PER_PERIOD:g} half field of view a period)")
@@ -710,6 +729,11 @@ def _pointing_table(ctx: _Link, world: World) -> dict:
 def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) -> None:
     s = ctx.s
     sample_v, in_view_v = _pointing_sample_v(world)
+    if sample_v > 0 and "tilt" not in s.receiver.axes:  # how far off the light stays in view
+        channel = build_channel(world)
+        response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel,
+                                   1.0).response
+        pointing[_EDGE_KEY] = view_edge_deg(response, in_view_v / sample_v)
     pointing["pointing sample aligned at the start (V)"] = sample_v
     pointing[f"in-view level ({s.metrics.in_view_sigmas:g} noise floors, V)"] = in_view_v
     if sample_v < in_view_v:
@@ -1000,6 +1024,20 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"the half field of view ({fastest:.2f} deg/s)",
                 f"widen the field of view ({_fov_keys(s)}), shorten controller.period_s, or "
                 "lengthen the link"))
+    edge = pointing.get(_EDGE_KEY)
+    if edge is not None:  # the tilt the pan-only gimbal never corrects
+        out = float(np.mean(np.abs(m.tilt_deg) > edge))
+        pointing["uncontrolled tilt: time beyond where the light is in view"] = f"{out:.0%}"
+        what = (f"the gimbal does not control tilt (receiver.axes = [\"pan\"]) and the motion "
+                f"moves the line of sight beyond {edge:.2f} deg in tilt, where the detector "
+                f"sees the light no more, {out:.0%} of the {m.seconds:g} s simulated")
+        change = ('set receiver.axes = ["pan", "tilt"], or widen the field of view '
+                  f"({_fov_keys(s)})")
+        if out > UNCONTROLLED_OUT_FRACTION:
+            verdicts.append(Verdict(INFEASIBLE, what, change))
+        elif out > 0.0:
+            verdicts.append(Verdict(WARNING, what + ": out of view at least that share of "
+                                    "the time", change))
     linear = pointing.get(_LINEAR_KEY)
     step = m.receiver_rate_deg_s * period
     if linear is not None and step > linear:
