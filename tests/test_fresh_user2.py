@@ -330,8 +330,8 @@ def test_a_tilt_the_pan_only_gimbal_never_corrects_is_judged():
     that long. Bobbing 1 m it is refused; with the tilt axis it is not judged."""
     s = _bobbing(0.5, ["pan"])
     result = check(s)
-    assert result.pointing[
-        "the light in view out to, aligned sample over the in-view level (deg)"] == 5.13
+    assert result.pointing["the light in view out to, aligned sample over the in-view level "
+                           "(deg)"] == pytest.approx(5.13, abs=0.005)
     warning = next(line for line in result.verdict_lines() if "does not control tilt" in line)
     assert warning.startswith("WARNING:") and "beyond 5.13 deg in tilt" in warning
     share = float(warning.split("sees the light no more, ")[1].split("%")[0]) / 100

@@ -133,8 +133,8 @@ LAG_BEAM_FRACTION = 0.5
 #: A quadrant detector's reading counts as saturated from this fraction of its full scale
 #: (the supervisor's linear range, ``tracking/supervisor.py``).
 QPD_LINEAR_LEVEL = 0.98
-#: The grid (deg) on which the farthest angle the detector still sees the light is found.
-VIEW_EDGE_STEP_DEG = 0.01
+#: The grid (deg) on which the farthest angle the detector still sees the light is bracketed.
+VIEW_EDGE_STEP_DEG = 0.1
 #: An axis the gimbal does not control may leave the light out of view at most this fraction
 #: of the time.
 UNCONTROLLED_OUT_FRACTION = 0.5
@@ -475,11 +475,17 @@ def qpd_linear_deg(qpd_response, half_fov_deg: float) -> float:
 
 
 def view_edge_deg(response, level: float, step_deg: float = VIEW_EDGE_STEP_DEG) -> float:
-    """The farthest off-axis angle (deg, on a grid of ``step_deg`` out to 90) at which the
-    response (rho / rho(0)) is still at least ``level``; 0 if nowhere."""
+    """The farthest off-axis angle (deg, out to 90) at which the response (rho / rho(0)) is
+    still at least ``level``: the last point of a grid of ``step_deg`` where it is, then
+    bisection to the next; 0 if nowhere."""
     grid = np.arange(0.0, 90.0 + step_deg, step_deg)
     seen = [theta for theta in grid if response(float(theta)) >= level]
-    return float(max(seen)) if seen else 0.0
+    if not seen:
+        return 0.0
+    last = float(max(seen))
+    if last >= 90.0:
+        return 90.0
+    return _bisect(lambda theta: level - response(theta), last, last + step_deg)
 
 
 def flat_top_deg(response, half_fov_deg: float) -> float:
