@@ -342,3 +342,23 @@ def test_a_tilt_the_pan_only_gimbal_never_corrects_is_judged():
     assert any(line.startswith("INFEASIBLE: the gimbal does not control tilt")
                for line in refused.verdict_lines())
     assert not any("tilt" in line for line in check(_bobbing(0.5, ["pan", "tilt"])).verdict_lines())
+
+
+def test_a_hull_that_spins_in_the_motion_is_warned_about_before_the_run():
+    """A BlueROV2 Heavy on waypoints 2 m either side against a 0.6 m/s current at 6 m: its
+    run's summary warned after 20 s that the hull rolled or pitched at up to 94 deg/s; the
+    check's motion-only simulation sees the same spin and says so first."""
+    s = _scenario({"name": "rov_current", "duration_s": 20.0,
+                   "water": {"current_m_s": [0.0, 0.6, 0.0]},
+                   "transmitter": {"position_m": [6.0, 0.0, 3.0], "vehicle": "bluerov2_heavy",
+                                   "drift": {"kind": "path", "speed_m_s": 0.5,
+                                             "waypoints_m": [[6.0, 2.0, 3.0],
+                                                             [6.0, -2.0, 3.0]]}},
+                   "receiver": {"position_m": [0.0, 0.0, 3.0], "axes": ["pan", "tilt"]},
+                   "estimator": {"kind": "target_motion"}})
+    warning = next(line for line in check(s).verdict_lines() if "free hull" in line)
+    checked = float(warning.split("up to ")[1].split()[0])
+    ran = uwoc_mj.simulate(s).metrics["max_hull_rate_deg_s"]
+    assert checked > 60 and ran > 60 and checked == pytest.approx(ran, rel=0.2)
+    assert not any("free hull" in line for line in check(
+        s.with_({"water.current_m_s": [0.0, 0.05, 0.0]})).verdict_lines())

@@ -79,6 +79,8 @@ The rules behind the verdicts (each a module constant):
   constant at a fixed gain, the fading's coherence time without turbulence, the sunlight's
   keys beside a given ambient or background, the search's delay of a tracker that does not
   search): the run goes on as if it were not there.
+- A warning when a free hull spins in the motion (roll or pitch faster than the run's summary
+  allows, ``outputs/metrics.py``'s ``HULL_SPIN_DEG_S``): the run's own warning, before it.
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
@@ -101,6 +103,7 @@ from uwoc_mj.optics.chains import AGC_TARGET
 from uwoc_mj.optics.detectors import FilterConfig
 from uwoc_mj.optics.link import ChannelConfig
 from uwoc_mj.optics.receivers import make_receiver
+from uwoc_mj.outputs.metrics import HULL_SPIN_DEG_S, max_hull_rate_deg_s
 from uwoc_mj.scenario import (
     OOK_ON_OVER_AVERAGE,
     Gimbal,
@@ -536,6 +539,7 @@ class Motion:
     transmitter_rate_deg_s: float | None  # the transmitter's gimbal, when it has one
     theta_deg: np.ndarray  # the downlink's emission angle, every period
     tilt_deg: np.ndarray  # the receiver's tilt misalignment (its gimbal held), every period
+    hull_rate_deg_s: float | None = None  # the fastest roll or pitch of a free hull
 
 
 def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
@@ -566,7 +570,8 @@ def simulate_motion(s: Scenario, world: World | None = None) -> Motion:
     tx_rate = (_rate_p95(trace, "uplink_phi_rad", "uplink_tilt_rad", period)
                if s.topology.tx_steered else None)
     return Motion(seconds, _rate_p95(trace, "phi_rad", "tilt_rad", period), tx_rate,
-                  np.degrees(trace.column("theta_rad")), np.degrees(trace.column("tilt_rad")))
+                  np.degrees(trace.column("theta_rad")), np.degrees(trace.column("tilt_rad")),
+                  max_hull_rate_deg_s(trace))
 
 
 # --------------------------------------------------------------------------- the check
@@ -1030,6 +1035,14 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"the half field of view ({fastest:.2f} deg/s)",
                 f"widen the field of view ({_fov_keys(s)}), shorten controller.period_s, or "
                 "lengthen the link"))
+    spin = m.hull_rate_deg_s
+    if spin is not None and spin > HULL_SPIN_DEG_S:  # the run's summary warns of it after
+        verdicts.append(Verdict(
+            WARNING, f"in the motion a free hull turns at up to {spin:.0f} deg/s about its "
+            f"roll or pitch axis (more than {HULL_SPIN_DEG_S:.0f}): its attitude is not held, "
+            "and every angle of the link moves with it",
+            "weaken the current or the waves (water.current_m_s, the drift's keys), or give "
+            "the hull an attitude hold that can hold it (docs/vehicles.md)"))
     edge = pointing.get(_EDGE_KEY)
     if edge is not None:  # the tilt the pan-only gimbal never corrects
         out = float(np.mean(np.abs(m.tilt_deg) > edge))
