@@ -362,3 +362,27 @@ def test_a_hull_that_spins_in_the_motion_is_warned_about_before_the_run():
     assert checked > 60 and ran > 60 and checked == pytest.approx(ran, rel=0.2)
     assert not any("free hull" in line for line in check(
         s.with_({"water.current_m_s": [0.0, 0.05, 0.0]})).verdict_lines())
+
+
+def test_the_library_reads_a_study_file_as_the_command_does(tmp_path):
+    """`uwoc-mj run study.toml` runs a study file's scenario; `uwoc_mj.simulate`,
+    `uwoc_mj.check` and the Gymnasium task refused the same file with "sweep: unknown key;
+    did you mean 'seed'?". They run its scenario now, the same trace as the file without its
+    [sweep]; the check also checks its grid as `uwoc-mj check` does."""
+    import gymnasium as gym
+
+    from uwoc_mj.errors import UserInputError
+
+    scenario = 'name = "study"\nduration_s = 1.0\n[water]\npreset = "clear_ocean"\n'
+    study, plain = tmp_path / "study.toml", tmp_path / "plain.toml"
+    study.write_text(scenario + '[sweep]\ngrid = { "link.length_m" = [3.0, 6.0] }\n')
+    plain.write_text(scenario)
+    ran = uwoc_mj.simulate(str(study))
+    assert np.array_equal(ran._trace.data, uwoc_mj.simulate(str(plain))._trace.data,
+                          equal_nan=True)
+    assert uwoc_mj.check(str(study), motion=False).to_dict() == \
+        uwoc_mj.check(str(plain), motion=False).to_dict()
+    gym.make("uwoc_mj/Align-v1", scenario=str(study)).close()
+    study.write_text(scenario + '[sweep]\ngrid = { "link.lenght_m" = [3.0] }\n')
+    with pytest.raises(UserInputError, match="did you mean 'link.length_m'"):
+        uwoc_mj.check(str(study), motion=False)

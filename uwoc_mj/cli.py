@@ -65,13 +65,9 @@ def _load_scenario(args: argparse.Namespace):
 
     path = find_scenario(args.scenario) if args.scenario else default_scenario_path()
     if "sweep" in sc.read_table(path):  # a study file: its scenario; its [sweep] is sweep's
-        from uwoc_mj.sweep import load_sweep_file, plan_sweep
+        from uwoc_mj.sweep import load_study
 
-        loaded, spec = load_sweep_file(path)  # the [sweep] table checked too
-        # Its grid as the sweep will apply it (each point beside each controller; one seed
-        # stands for all): a key or value the sweep would refuse is refused here.
-        plan_sweep(loaded, spec["grid"], spec["seeds"][:1], spec["controllers"],
-                   where=f"{path} (sweep)")
+        loaded = load_study(path)  # the [sweep] table checked too
     else:
         loaded = sc.load(path)
     sc.check_replayable(loaded, str(path))  # before any folder is made

@@ -606,11 +606,14 @@ def check_replayable(s: Scenario, where: str, *, controller: bool = False,
                 f"to run {key}.kind = {kind!r} instead")
 
 
-def load(path: str | Path) -> Scenario:
+def load(path: str | Path, *, study: bool = False) -> Scenario:
     """Read and validate a scenario file; one written from a run with a plugin's kinds
     (:func:`dumps`) is refused, naming the plugin and the kind, where that plugin is not
-    installed."""
+    installed. ``study``: a study file's ``[sweep]`` table beside the scenario is left to
+    ``uwoc-mj sweep`` (``sweep.load_sweep_file`` checks it), not refused as an unknown key."""
     table = read_table(path)
+    if study:
+        table.pop("sweep", None)
     require_plugins(recorded_plugins(Path(path).read_text(encoding="utf-8")), str(path))
     return from_dict(table, str(path))
 

@@ -174,6 +174,17 @@ def load_sweep_file(path: Path, seed: int | None = None,
     return scenario, spec
 
 
+def load_study(path: Path) -> Scenario:
+    """A study file's scenario (what ``uwoc-mj run`` and ``check`` read of it), with its
+    ``[sweep]`` table checked as the sweep will apply it: its grid point by point beside each
+    controller (one seed stands for all), so a key or value the sweep would refuse is refused
+    here."""
+    loaded, spec = load_sweep_file(path)
+    plan_sweep(loaded, spec["grid"], spec["seeds"][:1], spec["controllers"],
+               where=f"{path} (sweep)")
+    return loaded
+
+
 #: Keys a grid cannot sweep, with the flag (and [sweep] key) that does.
 _NOT_GRID_KEYS = {"seed": "--seeds (or seeds in the file's [sweep])",
                   "controller.kind": "--controllers (or controllers in the file's [sweep])"}

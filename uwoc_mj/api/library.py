@@ -54,8 +54,9 @@ def load_scenario(source: ScenarioSource) -> Scenario:
         return source
     if isinstance(source, Mapping):
         return from_dict(dict(source), "<dict>")
-    if isinstance(source, (str, Path)):
-        return load(find_scenario(str(source)))
+    if isinstance(source, (str, Path)):  # a study file runs its scenario, as uwoc-mj run does
+        # (its [sweep] table is uwoc-mj sweep's, which checks it, as run and check do)
+        return load(find_scenario(str(source)), study=True)
     raise UserInputError(f"scenario: expected a name, a path, a dict or a Scenario, got "
                          f"{type(source).__name__}")
 

@@ -113,6 +113,7 @@ from uwoc_mj.scenario import (
     Water,
     from_dict,
     load,
+    read_table,
 )
 from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_link
@@ -1127,4 +1128,9 @@ def _as_scenario(scenario) -> Scenario:
     if not isinstance(scenario, str | Path):
         raise UserInputError(f"check(): expected a Scenario, a shipped scenario's name, a "
                              f".toml path or a dict, got {type(scenario).__name__}")
-    return load(find_scenario(str(scenario)))
+    path = find_scenario(str(scenario))
+    if "sweep" not in read_table(path):
+        return load(path)
+    from uwoc_mj.sweep import load_study
+
+    return load_study(path)  # a study file: its scenario, as uwoc-mj check reads it
