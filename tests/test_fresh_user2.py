@@ -386,3 +386,18 @@ def test_the_library_reads_a_study_file_as_the_command_does(tmp_path):
     study.write_text(scenario + '[sweep]\ngrid = { "link.lenght_m" = [3.0] }\n')
     with pytest.raises(UserInputError, match="did you mean 'link.length_m'"):
         uwoc_mj.check(str(study), motion=False)
+
+
+def test_a_bit_rate_beyond_what_the_receiver_can_run_is_refused():
+    """100 Mb/s of OOK into the bare photodiode at 2 m (its 796 kHz RC bandwidth: at most
+    1.59 Mb/s, Nyquist): the check passed it, and the run reported the data link "up 100 % at
+    100 Mb/s" beside a throughput of 1.59 Mb/s. The check now names the fastest rate."""
+    s = _scenario({"name": "fast_bits", "duration_s": 1.0,
+                   "transmitter": {"position_m": [2.0, 0.0, 2.0]},
+                   "channel": {"bit_rate_bps": 1e8, "sunlight": 0.0}})
+    text = " ".join(check(s, motion=False).verdict_lines())
+    assert ("channel.bit_rate_bps = 1e+08 b/s is beyond the fastest rate the link can run, "
+            "1.592e+06 b/s (twice the receiver's 7.958e+05 Hz bandwidth (Nyquist))") in text
+    assert "lower channel.bit_rate_bps to at most 1.592e+06" in text
+    assert uwoc_mj.simulate(s).metrics["throughput_bps"] == pytest.approx(1.5915e6, rel=1e-3)
+    assert check(s.with_({"channel.bit_rate_bps": 1.5e6}), motion=False).feasible

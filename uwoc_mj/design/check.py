@@ -31,6 +31,8 @@ gimbal's servo config), never from a second copy of their formulas:
 The rules behind the verdicts (each a module constant):
 
 - The budget must close on axis at the link's distance, and at the servos' pointing error.
+- The bit rate must be within the fastest rate the link can run (``channel.max_bit_rate_bps``,
+  else twice the receiver's bandwidth).
 - The pointing sample, aligned at the start geometry (the beacon's when the ends point on
   beacons), must reach the in-view level: ``metrics.in_view_sigmas`` times its signal
   chain's noise floor (``sim/loop.py`` judges in view so); below it no tracker ever sees the
@@ -676,6 +678,7 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     pointing = _pointing_table(ctx, world)
     verdicts: list[Verdict] = []
     _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
+    _rate_verdict(verdicts, s, link)
     _sample_verdict(verdicts, ctx, world, pointing)
     _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
@@ -1116,6 +1119,24 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
             f"{_range_text(range_servo)} there)",
             f"widen {_beam_key(s)}, use finer servos (*.gimbal.backlash_deg, "
             f"velocity_unit_rad_s, encoder_counts_per_rev), or {power_keys}"))
+
+
+def _rate_verdict(verdicts: list, s: Scenario, link) -> None:
+    """OOK at ``channel.bit_rate_bps`` must be within the fastest rate the link can run
+    (``Link.max_bit_rate_bps``: ``channel.max_bit_rate_bps``, else the Nyquist rate of the
+    receiver's bandwidth); faster, its pulses smear into each other whatever the SNR."""
+    if link.bit_rate_bps <= link.max_bit_rate_bps:
+        return
+    given = s.channel.max_bit_rate_bps is not None
+    limit = ("channel.max_bit_rate_bps" if given else
+             f"twice the receiver's {link.receiver_bandwidth_hz:.4g} Hz bandwidth (Nyquist)")
+    verdicts.append(Verdict(
+        INFEASIBLE, f"channel.bit_rate_bps = {link.bit_rate_bps:.4g} b/s is beyond the fastest "
+        f"rate the link can run, {link.max_bit_rate_bps:.4g} b/s ({limit}): the BER and the "
+        "budget at that rate assume a receiver fast enough for it",
+        f"lower channel.bit_rate_bps to at most {link.max_bit_rate_bps:.4g}, or widen the "
+        "receiver (channel.receiver_bandwidth_hz, receiver.detector.load_ohm)"
+        + (", or raise channel.max_bit_rate_bps" if given else "")))
 
 
 def _as_scenario(scenario) -> Scenario:
