@@ -401,3 +401,16 @@ def test_a_bit_rate_beyond_what_the_receiver_can_run_is_refused():
     assert "lower channel.bit_rate_bps to at most 1.592e+06" in text
     assert uwoc_mj.simulate(s).metrics["throughput_bps"] == pytest.approx(1.5915e6, rel=1e-3)
     assert check(s.with_({"channel.bit_rate_bps": 1.5e6}), motion=False).feasible
+
+
+def test_a_light_never_in_view_gets_one_verdict_not_a_tilt_one_too():
+    """A fixed 5 deg laser aimed 20 deg away: the pointing sample is far below the in-view
+    level, said once; the tilt verdict read an edge of 0 deg from it and added a second,
+    wrong, refusal ("beyond 0.00 deg in tilt ... 100 %")."""
+    s = _scenario({"name": "aim_off", "duration_s": 5.0,
+                   "transmitter": {"beam": "gaussian", "divergence_deg": 5.0,
+                                   "optical_power_w": 0.1, "aim_offset_deg": 20.0},
+                   "channel": {"model": "physical"}})
+    lines = check(s).verdict_lines()
+    assert any("below the in-view level" in line for line in lines)
+    assert not any("tilt" in line for line in lines)

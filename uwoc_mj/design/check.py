@@ -744,7 +744,9 @@ def _pointing_table(ctx: _Link, world: World) -> dict:
 def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) -> None:
     s = ctx.s
     sample_v, in_view_v = _pointing_sample_v(world)
-    if sample_v > 0 and "tilt" not in s.receiver.axes:  # how far off the light stays in view
+    # How far off the light stays in view (the tilt a pan-only gimbal leaves is judged on it):
+    # only where it is in view aligned; below, the verdict further down says it never is.
+    if sample_v >= in_view_v and "tilt" not in s.receiver.axes:
         channel = build_channel(world)
         response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel,
                                    1.0).response
