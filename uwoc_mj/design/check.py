@@ -119,7 +119,6 @@ from uwoc_mj.scenario import (
 )
 from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_link
-from uwoc_mj.sim.occluders import obstacle_position
 from uwoc_mj.sim.pointing import PointingConfig, tracker_context
 from uwoc_mj.sim.world import World
 from uwoc_mj.tracking.trackers import TRACKERS
@@ -159,6 +158,8 @@ SETTLE_READS = 50
 BLOCKED_FRACTION = 0.5
 #: The most instants of the run at which the obstacles are placed for that share.
 BLOCKED_SAMPLES = 10000
+#: At most this many obstacles are named in a verdict.
+NAMED_OBSTACLES = 5
 #: The range search's bracket (m).
 RANGE_BRACKET_M = (0.05, 1000.0)
 
@@ -829,7 +830,7 @@ def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> None:
         _later_blocked_verdict(verdicts, s, world)
         return
     present = [i for i, o in enumerate(s.obstacles) if o.appear_s <= 0.0]
-    names = ", ".join(f"obstacles[{i}]" for i in present) or "the robots or the seabed"
+    names = _obstacle_names(present) or "the robots or the seabed"
     if present and all(_stays(s.obstacles[i], s.duration_s) for i in present):
         verdicts.append(Verdict(
             INFEASIBLE, f"the line of sight is blocked at the start by {names}, present and "
@@ -842,28 +843,57 @@ def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> None:
             "clear"))
 
 
-def _segment_hits_box(a: np.ndarray, b: np.ndarray, centre, half) -> bool:
-    """Whether the segment from ``a`` to ``b`` meets the axis-aligned box (slab test)."""
-    lo, hi = 0.0, 1.0
+def _segment_hits_boxes(a: np.ndarray, b: np.ndarray, centres: np.ndarray,
+                        half: np.ndarray) -> np.ndarray:
+    """Whether the segment from ``a`` to ``b`` meets each axis-aligned box (slab test):
+    ``centres`` and ``half`` (..., 3), the result their leading shape."""
+    lo = np.zeros(centres.shape[:-1])
+    hi = np.ones(centres.shape[:-1])
+    inside = np.ones(centres.shape[:-1], dtype=bool)
     for i in range(3):
-        step, low, high = b[i] - a[i], centre[i] - half[i], centre[i] + half[i]
+        step = b[i] - a[i]
+        low, high = centres[..., i] - half[..., i], centres[..., i] + half[..., i]
         if step == 0.0:
-            if not low <= a[i] <= high:
-                return False
+            inside &= (low <= a[i]) & (a[i] <= high)
             continue
-        t0, t1 = sorted(((low - a[i]) / step, (high - a[i]) / step))
-        lo, hi = max(lo, t0), min(hi, t1)
-        if lo > hi:
-            return False
-    return True
+        t0, t1 = (low - a[i]) / step, (high - a[i]) / step
+        lo, hi = np.maximum(lo, np.minimum(t0, t1)), np.minimum(hi, np.maximum(t0, t1))
+    return inside & (lo <= hi)
+
+
+def _blocking(s: Scenario, a: np.ndarray, b: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """(obstacles, times) whether each obstacle, where ``sim/occluders.py`` puts it at each
+    time (absent before appear_s and from disappear_s, moving at velocity_m_s from its
+    position_m), stands in the segment from ``a`` to ``b``."""
+    hit = np.zeros((len(s.obstacles), times.size), dtype=bool)
+    for k, o in enumerate(s.obstacles):
+        gone = math.inf if o.disappear_s is None else o.disappear_s
+        present = (times >= o.appear_s) & (times < gone)
+        if not present.any():
+            continue
+        half = np.asarray(o.half_size_m)
+        if not any(o.velocity_m_s):  # still: one test for all its times
+            if _segment_hits_boxes(a, b, np.asarray(o.position_m)[None], half[None])[0]:
+                hit[k] = present
+            continue
+        centres = (np.asarray(o.position_m)[None, :] + np.asarray(o.velocity_m_s)[None, :]
+                   * (times - o.appear_s)[:, None])
+        hit[k] = present & _segment_hits_boxes(a, b, centres, half[None, :])
+    return hit
+
+
+def _obstacle_names(indices: list[int]) -> str:
+    names = ", ".join(f"obstacles[{i}]" for i in indices[:NAMED_OBSTACLES])
+    more = len(indices) - NAMED_OBSTACLES
+    return names + (f" and {more} more" if more > 0 else "")
 
 
 def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
     """The obstacles where the scenario puts them over the run (``sim/occluders.py``; at
     most :data:`BLOCKED_SAMPLES` instants, one a control period), against the start
     geometry's line of sight, clear at the start: blocked more than
-    :data:`BLOCKED_FRACTION` of the run, infeasible; blocked from some time to the end by
-    one that stays, a warning."""
+    :data:`BLOCKED_FRACTION` of the run, infeasible; blocked from some time to the end, a
+    warning."""
     if not s.obstacles:
         return
     ids, data = world.ids, world.data
@@ -872,13 +902,11 @@ def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
     period = s.controller.period_s
     count = min(BLOCKED_SAMPLES, max(1, int(s.duration_s / period)))
     times = np.arange(count) * (s.duration_s / count)
-    blocking = [[i for i, o in enumerate(s.obstacles)
-                 if (p := obstacle_position(o, t)) is not None
-                 and _segment_hits_box(a, b, p, o.half_size_m)] for t in times]
-    share = sum(bool(hit) for hit in blocking) / count
-    named = sorted({i for hit in blocking for i in hit})
-    names = ", ".join(f"obstacles[{i}]" for i in named)
-    names += " stands" if len(named) == 1 else " stand"
+    hit = _blocking(s, a, b, times)
+    blocked = hit.any(axis=0)
+    share = float(blocked.mean())
+    named = [int(i) for i in np.flatnonzero(hit.any(axis=1))]
+    names = _obstacle_names(named) + (" stands" if len(named) == 1 else " stand")
     them, their = ("it", "its") if len(named) == 1 else ("them", "their")
     if share > BLOCKED_FRACTION:
         verdicts.append(Verdict(
@@ -886,8 +914,9 @@ def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
             f"{share:.0%} of the {s.duration_s:g} s: no light reaches the detector then",
             f"move or shrink {them} (position_m, half_size_m, velocity_m_s), or set {their} "
             "appear_s and disappear_s"))
-    elif blocking and blocking[-1]:
-        first = next(k for k in range(count) if all(blocking[j] for j in range(k, count)))
+    elif blocked[-1]:
+        clear = np.flatnonzero(~blocked)
+        first = int(clear[-1]) + 1 if clear.size else 0
         verdicts.append(Verdict(
             WARNING, f"{names} in the line of sight (at the start geometry) from "
             f"{times[first]:g} s to the end of the run ({share:.0%} of it): nothing is in "
