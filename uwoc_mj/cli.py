@@ -65,9 +65,9 @@ def _load_scenario(args: argparse.Namespace):
 
     path = find_scenario(args.scenario) if args.scenario else default_scenario_path()
     if "sweep" in sc.read_table(path):  # a study file: its scenario; its [sweep] is sweep's
-        from uwoc_mj.sweep import load_sweep_file
+        from uwoc_mj.sweep import load_study
 
-        loaded, _ = load_sweep_file(path)  # the [sweep] table checked too
+        loaded = load_study(path)  # the [sweep] table checked too
     else:
         loaded = sc.load(path)
     sc.check_replayable(loaded, str(path))  # before any folder is made

@@ -31,11 +31,20 @@ gimbal's servo config), never from a second copy of their formulas:
 The rules behind the verdicts (each a module constant):
 
 - The budget must close on axis at the link's distance, and at the servos' pointing error.
+- The bit rate must be within the fastest rate the link can run (``channel.max_bit_rate_bps``,
+  else twice the receiver's bandwidth).
 - The pointing sample, aligned at the start geometry (the beacon's when the ends point on
   beacons), must reach the in-view level: ``metrics.in_view_sigmas`` times its signal
   chain's noise floor (``sim/loop.py`` judges in view so); below it no tracker ever sees the
   transmitter.
-- The line of sight at the start geometry must be clear of obstacles that stay all run.
+- The pointing sample, with the detector aligned at the start geometry and the signal
+  chain's gain settled (noise-free, through the run's own channel), must not clip its ADC:
+  a clipped sample is never taken by a tracker and holds the data link down ("saturated"),
+  so a fixed transimpedance that clips when aligned, or light beyond what the automatic
+  gain's lowest transimpedance fits, leaves the link down whenever it is pointed.
+- The line of sight at the start geometry must be clear of obstacles that stay all run,
+  and of the obstacles as they come, go and move for more than :data:`BLOCKED_FRACTION` of
+  the run (a warning when one that stays blocks it from some time to the end).
 - Backlash at most :data:`BACKLASH_BEAM_FRACTION` of the half-angle of a beam its gimbal
   aims: on every reversal the output shaft stays still while the motor takes up the play,
   and a tracker that integrates its error limit-cycles on the dead band (docs/duplex.md
@@ -44,18 +53,36 @@ The rules behind the verdicts (each a module constant):
   for it or ``compensation = "on"``) has no dead band left to limit-cycle on: the rule is
   not applied to it (docs/design.md measures the new user's link with it).
 - A tracker that reads the response's level (every kind that does not read a quadrant
-  detector's differences: it scans and fits the response) needs a slope: the response may be
+  detector's differences, ``reads_qpd``, or ``uses_qpd`` with a quadrant receiver: it scans
+  and fits the response) needs a slope: the response may be
   flat (within :data:`FLAT_RESPONSE` of its peak) over at most :data:`FLAT_TOP_FRACTION` of
   the half field of view. A focused lens is flat inside its field of view and a cliff at its
   edge (docs/trackers.md).
 - The line of sight may move at most :data:`FOV_FRACTION_PER_PERIOD` of the half field of
   view in one control period (the 95th percentile of the motion's bearing rate): the trackers
   need several samples in view to see which way it went.
+- A gimbal without a tilt axis never corrects the tilt: the motion may move the line of sight
+  beyond the angle where the aligned sample falls under the in-view level (the response's
+  edge) at most :data:`UNCONTROLLED_OUT_FRACTION` of the time (a warning below that: out of
+  view at least that share).
+- A warning when the line of sight moves further in one control period (95th percentile) than
+  a quadrant detector's linear range (abs(qpd) under :data:`QPD_LINEAR_LEVEL`): its readings
+  saturate between samples, and the quadrant and belief trackers were seen to lose the
+  transmitter there (docs/design.md).
 - A warning when the line of sight moves more than :data:`LAG_BEAM_FRACTION` of the half-angle
   of a beam a gimbal aims in one control period: the aim must then lead the motion, a
   period's lag costing the beam's loss at that angle.
 - A beam fixed to a hull that the motion turns further off the receiver than the margin
-  allows, most of the time (:data:`FIXED_BEAM_OFF_FRACTION`), cannot carry the link.
+  allows, most of the time (:data:`FIXED_BEAM_OFF_FRACTION`), cannot carry the link; less
+  of the time, a warning that the data link is down at least that share of it.
+- A warning for each setting changed from its default that the scenario's modes never read
+  (a steered transmitter's gimbal on a fixed beam, the beacons of a link without them, the
+  station keeping of a receiver that does not float on a weld, the automatic gain's time
+  constant at a fixed gain, the fading's coherence time without turbulence, the sunlight's
+  keys beside a given ambient or background, the search's delay of a tracker that does not
+  search): the run goes on as if it were not there.
+- A warning when a free hull spins in the motion (roll or pitch faster than the run's summary
+  allows, ``outputs/metrics.py``'s ``HULL_SPIN_DEG_S``): the run's own warning, before it.
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
@@ -73,8 +100,23 @@ import mujoco
 import numpy as np
 
 from uwoc_mj.errors import PhysicsUnstable, UserInputError
-from uwoc_mj.optics.receivers import RECEIVERS, make_receiver
-from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario, load
+from uwoc_mj.motion.vehicles import VEHICLES
+from uwoc_mj.optics.chains import AGC_TARGET
+from uwoc_mj.optics.detectors import FilterConfig
+from uwoc_mj.optics.link import ChannelConfig
+from uwoc_mj.optics.receivers import make_receiver
+from uwoc_mj.outputs.metrics import HULL_SPIN_DEG_S, max_hull_rate_deg_s
+from uwoc_mj.scenario import (
+    OOK_ON_OVER_AVERAGE,
+    Gimbal,
+    LinkConfig,
+    Receiver,
+    Scenario,
+    Water,
+    from_dict,
+    load,
+    read_table,
+)
 from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_link
 from uwoc_mj.sim.pointing import PointingConfig, tracker_context
@@ -93,6 +135,14 @@ FOV_FRACTION_PER_PERIOD = 0.25
 #: A warning when the line of sight moves more than this fraction of the half-angle of a beam
 #: a gimbal aims in one control period: a period's lag then costs a large share of the beam.
 LAG_BEAM_FRACTION = 0.5
+#: A quadrant detector's reading counts as saturated from this fraction of its full scale
+#: (the supervisor's linear range, ``tracking/supervisor.py``).
+QPD_LINEAR_LEVEL = 0.98
+#: The grid (deg) on which the farthest angle the detector still sees the light is bracketed.
+VIEW_EDGE_STEP_DEG = 0.1
+#: An axis the gimbal does not control may leave the light out of view at most this fraction
+#: of the time.
+UNCONTROLLED_OUT_FRACTION = 0.5
 #: A fixed beam may be further off than the margin allows at most this fraction of the time.
 FIXED_BEAM_OFF_FRACTION = 0.5
 #: The motion-only simulation's length (s), at most the scenario's duration.
@@ -101,6 +151,15 @@ MOTION_SIMULATION_S = 20.0
 #: bearing rates is the largest of a handful, not a percentile. A shorter run (``uwoc-mj
 #: run --duration-s 0.1``) skips the motion and its verdicts.
 MOTION_MIN_PERIODS = 20
+#: The most noise-free samples read for an automatic gain to settle on the aligned light
+#: (one control period each; it settles within one at the default time constant).
+SETTLE_READS = 50
+#: Obstacles may stand in the start geometry's line of sight at most this fraction of the run.
+BLOCKED_FRACTION = 0.5
+#: The most instants of the run at which the obstacles are placed for that share.
+BLOCKED_SAMPLES = 10000
+#: At most this many obstacles are named in a verdict.
+NAMED_OBSTACLES = 5
 #: The range search's bracket (m).
 RANGE_BRACKET_M = (0.05, 1000.0)
 
@@ -410,6 +469,32 @@ def error_for_loss(factor, margin_db: float, top_rad: float) -> float:
     return hi
 
 
+def qpd_linear_deg(qpd_response, half_fov_deg: float) -> float:
+    """A quadrant detector's linear range (deg): where abs(qpd) against the pointing error
+    (``qpd_response``, of radians) first reaches :data:`QPD_LINEAR_LEVEL`, as the supervisor
+    reads it; the half field of view if it never does."""
+    def excess(theta_deg: float) -> float:
+        return abs(qpd_response(math.radians(theta_deg))) - QPD_LINEAR_LEVEL
+
+    if excess(half_fov_deg) < 0:
+        return half_fov_deg
+    return _bisect(excess, 0.0, half_fov_deg)
+
+
+def view_edge_deg(response, level: float, step_deg: float = VIEW_EDGE_STEP_DEG) -> float:
+    """The farthest off-axis angle (deg, out to 90) at which the response (rho / rho(0)) is
+    still at least ``level``: the last point of a grid of ``step_deg`` where it is, then
+    bisection to the next; 0 if nowhere."""
+    grid = np.arange(0.0, 90.0 + step_deg, step_deg)
+    seen = [theta for theta in grid if response(float(theta)) >= level]
+    if not seen:
+        return 0.0
+    last = float(max(seen))
+    if last >= 90.0:
+        return 90.0
+    return _bisect(lambda theta: level - response(theta), last, last + step_deg)
+
+
 def flat_top_deg(response, half_fov_deg: float) -> float:
     """How far off axis (deg) the response stays within :data:`FLAT_RESPONSE` of its peak."""
     if response(half_fov_deg) >= FLAT_RESPONSE:
@@ -457,6 +542,8 @@ class Motion:
     receiver_rate_deg_s: float
     transmitter_rate_deg_s: float | None  # the transmitter's gimbal, when it has one
     theta_deg: np.ndarray  # the downlink's emission angle, every period
+    tilt_deg: np.ndarray  # the receiver's tilt misalignment (its gimbal held), every period
+    hull_rate_deg_s: float | None = None  # the fastest roll or pitch of a free hull
 
 
 def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
@@ -487,7 +574,8 @@ def simulate_motion(s: Scenario, world: World | None = None) -> Motion:
     tx_rate = (_rate_p95(trace, "uplink_phi_rad", "uplink_tilt_rad", period)
                if s.topology.tx_steered else None)
     return Motion(seconds, _rate_p95(trace, "phi_rad", "tilt_rad", period), tx_rate,
-                  np.degrees(trace.column("theta_rad")))
+                  np.degrees(trace.column("theta_rad")), np.degrees(trace.column("tilt_rad")),
+                  max_hull_rate_deg_s(trace))
 
 
 # --------------------------------------------------------------------------- the check
@@ -549,8 +637,9 @@ class _Link:
 
 
 def check(scenario, *, motion: bool = True, world: World | None = None) -> Check:
-    """The link-design check of ``scenario`` (a :class:`Scenario`, a shipped scenario's name
-    or a .toml path): the budget, the pointing budget and the verdicts (module docstring).
+    """The link-design check of ``scenario`` (a :class:`Scenario`, a shipped scenario's name,
+    a .toml path, or a dict in the TOML's shape as ``uwoc_mj.simulate`` takes it): the
+    budget, the pointing budget and the verdicts (module docstring).
     ``motion=False`` skips the motion-only simulation and its verdicts, as does a scenario
     shorter than :data:`MOTION_MIN_PERIODS` control periods. ``world``: the compiled world of
     the run the check heads (``World(scenario)``), used instead of a second one and left at
@@ -590,11 +679,14 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     pointing = _pointing_table(ctx, world)
     verdicts: list[Verdict] = []
     _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
+    _rate_verdict(verdicts, s, link)
     _sample_verdict(verdicts, ctx, world, pointing)
+    _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
-    _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY])
+    _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing)
     _turbulence_verdict(verdicts, s)
+    _unread_verdicts(verdicts, s)
     if motion and min(s.duration_s, MOTION_SIMULATION_S) < MOTION_MIN_PERIODS * period:
         pointing[_MOTION_KEY] = (f"not simulated (the run is {s.duration_s:g} s, under "
                                  f"{MOTION_MIN_PERIODS} control periods)")
@@ -611,6 +703,8 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
 
 _FLAT_KEY = f"response flat (within {FLAT_RESPONSE:g} of its peak) out to (deg)"
 _MOTION_KEY = "bearing rates of the motion"
+_EDGE_KEY = "the light in view out to, aligned sample over the in-view level (deg)"
+_LINEAR_KEY = f"quadrant detector's linear range (deg; abs(qpd) < {QPD_LINEAR_LEVEL:g})"
 _FASTEST_KEY = (f"the trackers need the bearing rate below (deg/s; "
                 f"{FOV_FRACTION_PER_PERIOD:g} half field of view a period)")
 
@@ -619,7 +713,8 @@ def _pointing_table(ctx: _Link, world: World) -> dict:
     """The pointing budget's rows (module docstring), the motion's added later."""
     s, model, period = ctx.s, ctx.model, ctx.period_s
     channel = build_channel(world, beacon=False)
-    response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel, 1.0).response
+    context = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel, 1.0)
+    response = context.response
     pointing = {
         "beam half-angle (deg)": ctx.half_angle_deg,
         "beam error that spends the aligned margin (deg)": ctx.beam_error_for_margin_deg,
@@ -628,6 +723,8 @@ def _pointing_table(ctx: _Link, world: World) -> dict:
             model.detector_factor, ctx.aligned.margin_db, model.link.optics.half_fov_rad)),
         _FLAT_KEY: flat_top_deg(response, ctx.half_fov_deg),
     }
+    if context.qpd_response is not None:
+        pointing[_LINEAR_KEY] = qpd_linear_deg(context.qpd_response, ctx.half_fov_deg)
     gimbals = [("receiver", s.receiver.gimbal)] + (
         [("transmitter", s.transmitter.gimbal)] if ctx.steered else [])
     for end, g in gimbals:
@@ -648,6 +745,13 @@ def _pointing_table(ctx: _Link, world: World) -> dict:
 def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) -> None:
     s = ctx.s
     sample_v, in_view_v = _pointing_sample_v(world)
+    # How far off the light stays in view (the tilt a pan-only gimbal leaves is judged on it):
+    # only where it is in view aligned; below, the verdict further down says it never is.
+    if sample_v >= in_view_v and "tilt" not in s.receiver.axes:
+        channel = build_channel(world)
+        response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel,
+                                   1.0).response
+        pointing[_EDGE_KEY] = view_edge_deg(response, in_view_v / sample_v)
     pointing["pointing sample aligned at the start (V)"] = sample_v
     pointing[f"in-view level ({s.metrics.in_view_sigmas:g} noise floors, V)"] = in_view_v
     if sample_v < in_view_v:
@@ -657,6 +761,56 @@ def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) ->
             f"{sample_v:.3g} V of the {light}light, below the in-view level {in_view_v:.3g} V "
             f"({s.metrics.in_view_sigmas:g} noise floors of the {s.channel.model.kind} "
             "chain): no tracker ever sees the transmitter", _sample_change(s, bool(light))))
+
+
+def _aligned_sample(world: World, beacon: bool):
+    """(the channel, its noise-free measurement with the detector aligned at the start
+    geometry and a clear line of sight, read until the chain's gain stops changing)."""
+    channel = build_channel(world, beacon=beacon)
+    aligned = channel.geometry()._replace(cos_off=1.0, clear_fraction=1.0,
+                                          response=channel.optics.respond(0.0, 0.0, 1.0))
+    zeros = np.zeros(4)
+    meas = channel.measure(0.0, 1.0, zeros, geometry=aligned)
+    for _ in range(SETTLE_READS):
+        gain = meas.gain_v_a
+        meas = channel.measure(0.0, 1.0, zeros, geometry=aligned)
+        if math.isnan(gain) or meas.gain_v_a == gain:
+            break
+    return channel, meas
+
+
+def _saturation_verdict(verdicts: list, ctx: _Link, world: World) -> None:
+    """The pointing sample (and, beside a beacon, the data detector's) aligned: clipped by
+    its ADC, no tracker takes it and the data link is down as saturated."""
+    s = ctx.s
+    chain = s.channel.model
+    lights = [("beacon's ", True), ("", False)] if s.topology.uses_beacons else [("", False)]
+    for light, beacon in lights:
+        channel, meas = _aligned_sample(world, beacon)
+        if not meas.saturated:
+            continue
+        shares = channel.optics.respond(0.0, 0.0, 1.0).quadrants
+        largest = meas.x1 * max(shares) if channel.quadrant else meas.signal_v
+        adc_v = largest * meas.gain_v_a / chain.transimpedance_v_a  # at the ADC, unclipped
+        fixed = chain.gain_control == "fixed"
+        if fixed:
+            why = f"at the fixed transimpedance {meas.gain_v_a:g} V/A"
+            change = (f"set channel.gain_control = \"auto\", lower "
+                      f"channel.transimpedance_v_a to about "
+                      f"{meas.gain_v_a * AGC_TARGET * chain.adc_full_scale_v / adc_v:.3g} V/A "
+                      f"(the level at {AGC_TARGET:.0%} of full scale, where the automatic gain "
+                      "puts it), or raise channel.adc_full_scale_v")
+        else:
+            why = (f"even at the automatic gain's lowest transimpedance "
+                   f"{meas.gain_v_a:g} V/A")
+            power = "link.beacon_power_w" if beacon else "transmitter.optical_power_w"
+            change = (f"lower {power} (or average_power_w), lengthen the link, or raise "
+                      "channel.adc_full_scale_v")
+        verdicts.append(Verdict(
+            INFEASIBLE, f"the {light}light aligned at {ctx.distance_m:.2f} m clips the ADC: "
+            f"{adc_v:.3g} V {why} against its +-{chain.adc_full_scale_v:g} V full scale; a "
+            "clipped sample is never taken by a tracker and the data link is down "
+            "(saturated) whenever the receiver points at the transmitter", change))
 
 
 def _stays(obstacle, duration_s: float) -> bool:
@@ -673,9 +827,10 @@ def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> None:
     detector (infeasible); blocked by something that moves or goes, a warning."""
     s = ctx.s
     if build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4)).los:
+        _later_blocked_verdict(verdicts, s, world)
         return
     present = [i for i, o in enumerate(s.obstacles) if o.appear_s <= 0.0]
-    names = ", ".join(f"obstacles[{i}]" for i in present) or "the robots or the seabed"
+    names = _obstacle_names(present) or "the robots or the seabed"
     if present and all(_stays(s.obstacles[i], s.duration_s) for i in present):
         verdicts.append(Verdict(
             INFEASIBLE, f"the line of sight is blocked at the start by {names}, present and "
@@ -686,6 +841,86 @@ def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> None:
             WARNING, f"the line of sight is blocked at the start (by {names}): nothing is "
             "in view until it clears", "the budget and the pointing sample above assume it "
             "clear"))
+
+
+def _segment_hits_boxes(a: np.ndarray, b: np.ndarray, centres: np.ndarray,
+                        half: np.ndarray) -> np.ndarray:
+    """Whether the segment from ``a`` to ``b`` meets each axis-aligned box (slab test):
+    ``centres`` and ``half`` (..., 3), the result their leading shape."""
+    lo = np.zeros(centres.shape[:-1])
+    hi = np.ones(centres.shape[:-1])
+    inside = np.ones(centres.shape[:-1], dtype=bool)
+    for i in range(3):
+        step = b[i] - a[i]
+        low, high = centres[..., i] - half[..., i], centres[..., i] + half[..., i]
+        if step == 0.0:
+            inside &= (low <= a[i]) & (a[i] <= high)
+            continue
+        t0, t1 = (low - a[i]) / step, (high - a[i]) / step
+        lo, hi = np.maximum(lo, np.minimum(t0, t1)), np.minimum(hi, np.maximum(t0, t1))
+    return inside & (lo <= hi)
+
+
+def _blocking(s: Scenario, a: np.ndarray, b: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """(obstacles, times) whether each obstacle, where ``sim/occluders.py`` puts it at each
+    time (absent before appear_s and from disappear_s, moving at velocity_m_s from its
+    position_m), stands in the segment from ``a`` to ``b``."""
+    hit = np.zeros((len(s.obstacles), times.size), dtype=bool)
+    for k, o in enumerate(s.obstacles):
+        gone = math.inf if o.disappear_s is None else o.disappear_s
+        present = (times >= o.appear_s) & (times < gone)
+        if not present.any():
+            continue
+        half = np.asarray(o.half_size_m)
+        if not any(o.velocity_m_s):  # still: one test for all its times
+            if _segment_hits_boxes(a, b, np.asarray(o.position_m)[None], half[None])[0]:
+                hit[k] = present
+            continue
+        centres = (np.asarray(o.position_m)[None, :] + np.asarray(o.velocity_m_s)[None, :]
+                   * (times - o.appear_s)[:, None])
+        hit[k] = present & _segment_hits_boxes(a, b, centres, half[None, :])
+    return hit
+
+
+def _obstacle_names(indices: list[int]) -> str:
+    names = ", ".join(f"obstacles[{i}]" for i in indices[:NAMED_OBSTACLES])
+    more = len(indices) - NAMED_OBSTACLES
+    return names + (f" and {more} more" if more > 0 else "")
+
+
+def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
+    """The obstacles where the scenario puts them over the run (``sim/occluders.py``; at
+    most :data:`BLOCKED_SAMPLES` instants, one a control period), against the start
+    geometry's line of sight, clear at the start: blocked more than
+    :data:`BLOCKED_FRACTION` of the run, infeasible; blocked from some time to the end, a
+    warning."""
+    if not s.obstacles:
+        return
+    ids, data = world.ids, world.data
+    a = data.site_xpos[ids.rx_photodiode_site].copy()
+    b = data.site_xpos[ids.tx_led_site].copy()
+    period = s.controller.period_s
+    count = min(BLOCKED_SAMPLES, max(1, int(s.duration_s / period)))
+    times = np.arange(count) * (s.duration_s / count)
+    hit = _blocking(s, a, b, times)
+    blocked = hit.any(axis=0)
+    share = float(blocked.mean())
+    named = [int(i) for i in np.flatnonzero(hit.any(axis=1))]
+    names = _obstacle_names(named) + (" stands" if len(named) == 1 else " stand")
+    them, their = ("it", "its") if len(named) == 1 else ("them", "their")
+    if share > BLOCKED_FRACTION:
+        verdicts.append(Verdict(
+            INFEASIBLE, f"{names} in the line of sight (at the start geometry) "
+            f"{share:.0%} of the {s.duration_s:g} s: no light reaches the detector then",
+            f"move or shrink {them} (position_m, half_size_m, velocity_m_s), or set {their} "
+            "appear_s and disappear_s"))
+    elif blocked[-1]:
+        clear = np.flatnonzero(~blocked)
+        first = int(clear[-1]) + 1 if clear.size else 0
+        verdicts.append(Verdict(
+            WARNING, f"{names} in the line of sight (at the start geometry) from "
+            f"{times[first]:g} s to the end of the run ({share:.0%} of it): nothing is in "
+            "view after", f"move or shrink {them}, or set {their} disappear_s"))
 
 
 def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
@@ -704,12 +939,14 @@ def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
                 f"set {end}.gimbal.backlash_deg <= {_down(limit):.3g} or widen {_beam_key(s)}"))
 
 
-def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float) -> None:
+def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool) -> None:
+    """A tracker that reads the response's level needs a slope; one that reads a quadrant
+    detector's differences (``reads_qpd``, or ``uses_qpd`` with a quadrant receiver) not."""
     s, half_fov = ctx.s, ctx.half_fov_deg
-    tracker = TRACKERS.of(s.estimator)
-    differences = tracker.reads_qpd or (getattr(tracker, "reads_qpd_when_present", False)
-                                        and RECEIVERS.of(s.receiver.optics).has_quadrants)
-    if differences or flat_deg <= FLAT_TOP_FRACTION * half_fov:
+    kind = TRACKERS.of(s.estimator)
+    if kind.reads_qpd or (has_qpd and getattr(kind, "uses_qpd", False)):
+        return
+    if flat_deg <= FLAT_TOP_FRACTION * half_fov:
         return
     spot_key = "receiver.spot_diameter_m"
     has_spot = hasattr(s.receiver.optics, "spot_diameter_m")
@@ -745,6 +982,73 @@ def _turbulence_verdict(verdicts: list, s: Scenario) -> None:
         "tracking", f"use {change}" if others else change))
 
 
+def _changed(section, default, prefix: str, names=None) -> list[tuple[str, object]]:
+    """(dotted key, value) of ``section``'s fields (or ``names`` of them) away from
+    ``default``'s."""
+    fields = names or [f.name for f in dataclasses.fields(section)]
+    return [(f"{prefix}.{name}", getattr(section, name)) for name in fields
+            if getattr(section, name) != getattr(default, name)]
+
+
+def _unread_verdicts(verdicts: list, s: Scenario) -> None:
+    """Warn of each setting away from its default that nothing in this scenario reads."""
+    t = s.topology
+    unread = []
+    if not t.tx_steered:
+        unread.append((_changed(s.transmitter.gimbal, Gimbal(), "transmitter.gimbal"),
+                       "only a steered beam has a gimbal", 'set transmitter.steering = '
+                       '"gimbal", or remove it'))
+    if not t.has_transceiver:
+        unread.append((_changed(s.link, LinkConfig(), "link", ["pointing"]),
+                       "only a steered transmitter or a duplex link points on anything but "
+                       "the beam", 'set transmitter.steering = "gimbal" or link.mode = '
+                       '"duplex", or remove it'))
+    if not t.uses_beacons:
+        unread.append((_changed(s.link, LinkConfig(), "link",
+                                ["beacon_half_angle_deg", "beacon_power_w"]),
+                       "the link has no beacons (they come with a steered transmitter or a "
+                       'duplex link, and link.pointing = "beacon")', "remove it"))
+    if not t.rx_floating or VEHICLES.of(s.receiver.vehicle).keeps_station:
+        unread.append((_changed(s.receiver, Receiver(), "receiver", ["station_time_constant_s"]),
+                       "the weld it times holds only a floating receiver on a vehicle that "
+                       "does not keep station itself", 'set receiver.mount = "floating" with '
+                       'receiver.vehicle = "default", or remove it'))
+    c = s.channel
+    if c.scintillation_index == 0.0:
+        unread.append((_changed(c, ChannelConfig(), "channel", ["coherence_time_s"]),
+                       "there is no turbulence (channel.scintillation_index = 0)",
+                       "set channel.scintillation_index, or remove it"))
+    given = [k for k in ("ambient_w_m2", "background_power_w") if getattr(c, k) is not None]
+    if given:
+        replaced = f"channel.{given[0]} replaces the sunlight's model"
+        unread += [(_changed(c, ChannelConfig(), "channel", ["sunlight"]), replaced,
+                    "remove it"),
+                   (_changed(s.receiver.filter, FilterConfig(), "receiver.filter",
+                             ["bandwidth_nm"]), replaced + " (the band it lets in)",
+                    "remove it"),
+                   (_changed(s.water, Water(), "water", ["diffuse_attenuation_per_m"]),
+                    replaced + " (the sunlight's depth)", "remove it")]
+    if getattr(s.estimator, "search", True) is False:
+        unread.append((_changed(s.estimator, type(s.estimator)(), "estimator",
+                                ["search_after_s"]),
+                       "the tracker does not search (estimator.search = false)",
+                       "set estimator.search = true, or remove it"))
+    chain = s.channel.model
+    if getattr(chain, "gain_control", "auto") != "auto":
+        unread.append((_changed(chain, type(chain)(), "channel", ["agc_time_constant_s"]),
+                       "the gain is fixed", 'set channel.gain_control = "auto", or remove it'))
+    for keys, why, change in unread:
+        for key, value in keys:
+            verdicts.append(Verdict(WARNING, f"{key} = {_shown(value)} is not read: {why}",
+                                    change))
+
+
+def _shown(value) -> str:
+    if isinstance(value, str):
+        return f'"{value}"'
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
 def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
     s, period, distance = ctx.s, ctx.period_s, ctx.distance_m
     half_fov, half_angle = ctx.half_fov_deg, ctx.half_angle_deg
@@ -766,6 +1070,40 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"the half field of view ({fastest:.2f} deg/s)",
                 f"widen the field of view ({_fov_keys(s)}), shorten controller.period_s, or "
                 "lengthen the link"))
+    spin = m.hull_rate_deg_s
+    if spin is not None and spin > HULL_SPIN_DEG_S:  # the run's summary warns of it after
+        verdicts.append(Verdict(
+            WARNING, f"in the motion a free hull turns at up to {spin:.0f} deg/s about its "
+            f"roll or pitch axis (more than {HULL_SPIN_DEG_S:.0f}): its attitude is not held, "
+            "and every angle of the link moves with it",
+            "weaken the current or the waves (water.current_m_s, the drift's keys), or give "
+            "the hull an attitude hold that can hold it (docs/vehicles.md)"))
+    edge = pointing.get(_EDGE_KEY)
+    if edge is not None:  # the tilt the pan-only gimbal never corrects
+        out = float(np.mean(np.abs(m.tilt_deg) > edge))
+        pointing["uncontrolled tilt: time beyond where the light is in view"] = f"{out:.0%}"
+        what = (f"the gimbal does not control tilt (receiver.axes = [\"pan\"]) and the motion "
+                f"moves the line of sight beyond {edge:.2f} deg in tilt, where the detector "
+                f"sees the light no more, {out:.0%} of the {m.seconds:g} s simulated")
+        change = ('set receiver.axes = ["pan", "tilt"], or widen the field of view '
+                  f"({_fov_keys(s)})")
+        if out > UNCONTROLLED_OUT_FRACTION:
+            verdicts.append(Verdict(INFEASIBLE, what, change))
+        elif out > 0.0:
+            verdicts.append(Verdict(WARNING, what + ": out of view at least that share of "
+                                    "the time", change))
+    linear = pointing.get(_LINEAR_KEY)
+    step = m.receiver_rate_deg_s * period
+    if linear is not None and step > linear:
+        verdicts.append(Verdict(
+            WARNING, f"the line of sight moves {step:.3f} deg a control period at the "
+            f"receiver ({m.receiver_rate_deg_s:.2f} deg/s at {distance:.1f} m, 95th "
+            f"percentile), beyond the quadrant detector's {linear:.3f} deg linear range: its "
+            "readings saturate between samples, and the trackers were seen to lose the "
+            "transmitter there (docs/design.md)",
+            "shorten controller.period_s, widen the linear range (a larger "
+            "receiver.spot_diameter_m or a shorter receiver.focal_length_m), or lengthen the "
+            "link"))
     aiming = {"transmitter": m.transmitter_rate_deg_s if ctx.steered else None,
               "receiver": m.receiver_rate_deg_s if ctx.duplex else None}
     for end, rate in aiming.items():
@@ -782,11 +1120,17 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
         limit = ctx.beam_error_for_margin_deg
         off = float(np.mean(m.theta_deg > limit))
         pointing["fixed beam: time the hull turns it past the margin"] = f"{off:.0%}"
+        change = f"steer it (transmitter.steering = \"gimbal\") or widen {_beam_key(s)}"
         if off > FIXED_BEAM_OFF_FRACTION:
             verdicts.append(Verdict(
                 INFEASIBLE, f"the beam is fixed to the hull and the motion turns it beyond "
-                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the time",
-                f"steer it (transmitter.steering = \"gimbal\") or widen {_beam_key(s)}"))
+                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the time", change))
+        elif off > 0.0:  # the budget cannot close then, however well the receiver points
+            verdicts.append(Verdict(
+                WARNING, f"the beam is fixed to the hull and the motion turns it beyond "
+                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the "
+                f"{m.seconds:g} s simulated: the data link is down at least that share of "
+                "the time", change))
 
 
 def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budget,
@@ -808,12 +1152,37 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
             f"velocity_unit_rad_s, encoder_counts_per_rev), or {power_keys}"))
 
 
+def _rate_verdict(verdicts: list, s: Scenario, link) -> None:
+    """OOK at ``channel.bit_rate_bps`` must be within the fastest rate the link can run
+    (``Link.max_bit_rate_bps``: ``channel.max_bit_rate_bps``, else the Nyquist rate of the
+    receiver's bandwidth); faster, its pulses smear into each other whatever the SNR."""
+    if link.bit_rate_bps <= link.max_bit_rate_bps:
+        return
+    given = s.channel.max_bit_rate_bps is not None
+    limit = ("channel.max_bit_rate_bps" if given else
+             f"twice the receiver's {link.receiver_bandwidth_hz:.4g} Hz bandwidth (Nyquist)")
+    verdicts.append(Verdict(
+        INFEASIBLE, f"channel.bit_rate_bps = {link.bit_rate_bps:.4g} b/s is beyond the fastest "
+        f"rate the link can run, {link.max_bit_rate_bps:.4g} b/s ({limit}): the BER and the "
+        "budget at that rate assume a receiver fast enough for it",
+        f"lower channel.bit_rate_bps to at most {link.max_bit_rate_bps:.4g}, or widen the "
+        "receiver (channel.receiver_bandwidth_hz, receiver.detector.load_ohm)"
+        + (", or raise channel.max_bit_rate_bps" if given else "")))
+
+
 def _as_scenario(scenario) -> Scenario:
     if isinstance(scenario, Scenario):
         return scenario
     from uwoc_mj.resources import find_scenario
 
+    if isinstance(scenario, dict):
+        return from_dict(dict(scenario), "<dict>")
     if not isinstance(scenario, str | Path):
-        raise UserInputError(f"check(): expected a Scenario, a shipped scenario's name or a "
-                             f".toml path, got {type(scenario).__name__}")
-    return load(find_scenario(str(scenario)))
+        raise UserInputError(f"check(): expected a Scenario, a shipped scenario's name, a "
+                             f".toml path or a dict, got {type(scenario).__name__}")
+    path = find_scenario(str(scenario))
+    if "sweep" not in read_table(path):
+        return load(path)
+    from uwoc_mj.sweep import load_study
+
+    return load_study(path)  # a study file: its scenario, as uwoc-mj check reads it
