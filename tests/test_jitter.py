@@ -93,11 +93,13 @@ def test_the_fastest_rate_meets_the_target_on_average():
 
 
 def _jittered(bit_rate_bps=1e5, jitter_urad=1000.0):
-    """A 10 uW, 0.1 deg laser on the lens 4.77 m away, still and aimed, with jitter."""
+    """A 10 uW, 0.1 deg laser on the lens 4.77 m away, still and aimed, with jitter, behind a
+    receiver of 1 GHz (its rate cap above the bit rates used here)."""
     return dict(transmitter={"beam": "gaussian", "divergence_deg": 0.1, "optical_power_w": 1e-5,
                              "pointing_jitter_urad": jitter_urad, "drift": {"kind": "none"}},
                 receiver={"optics": "lens"}, controller={"kind": "none"},
-                channel={"model": "physical", "bit_rate_bps": bit_rate_bps},
+                channel={"model": "physical", "bit_rate_bps": bit_rate_bps,
+                         "receiver_bandwidth_hz": 1e9},
                 estimator={"scan_deg": [0.0]}, duration_s=3.0, **STILL)
 
 

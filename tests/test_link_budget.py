@@ -396,3 +396,32 @@ def test_the_rate_cap_is_twice_the_receivers_rc_bandwidth():
     capped = build_link(scenario(channel={"max_bit_rate_bps": 3e5}))
     assert capped.max_bit_rate_bps == 3e5
     assert capped.achievable_rate_bps(1e9) == 3e5
+
+
+@pytest.mark.parametrize("jitter_urad", [0.0, 50.0])
+def test_a_bit_rate_above_the_receivers_nyquist_rate_is_never_up(jitter_urad):
+    """100 Mb/s into the default photodiode (B = 796 kHz, cap 2 B = 1.59 Mb/s) at a power
+    whose noise alone would allow it: down (the intersymbol interference the noise's BER
+    leaves out), met 0 % of the time; the same power at 1 Mb/s, under the cap, is up. The
+    step's rate stays the fastest the noise and the cap allow."""
+    beam = {"beam": "gaussian", "divergence_deg": 1.0, "pointing_jitter_urad": jitter_urad}
+    fast = build_link(scenario(transmitter=beam, channel={"bit_rate_bps": 1e8}))
+    slow = build_link(scenario(transmitter=beam, channel={"bit_rate_bps": 1e6}))
+    assert fast.max_bit_rate_bps == pytest.approx(1.0 / (math.pi * 1e4 * 20e-12), rel=1e-12)
+    power = 1e-6
+    while fast.data_snr(power) < 4.0 * fast.required_snr:
+        power *= 2.0
+    v, ok = fast.judge(power, 2.0, 0.0), slow.judge(power, 2.0, 0.0)
+    assert not v.meets and v.met_fraction == 0.0
+    assert v.rate_bps == pytest.approx(fast.max_bit_rate_bps, rel=1e-9)
+    assert ok.meets and ok.met_fraction == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_summary_says_a_bit_rate_is_above_what_the_receiver_carries(tmp_path, capsys):
+    """A run at 100 Mb/s into the 796 kHz photodiode: the summary names the bit rate, the
+    1.59 Mb/s the receiver's bandwidth carries and the keys to change."""
+    path = tmp_path / "fast.toml"
+    path.write_text('name = "fast"\nduration_s = 0.5\n[channel]\nbit_rate_bps = 1e8\n')
+    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    assert "above the 1.59 Mb/s" in out and "channel.bit_rate_bps" in out

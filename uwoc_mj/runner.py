@@ -623,6 +623,7 @@ def summary(values: dict, out_dir: Path) -> str:
         f"meeting the BER, up to {_mbps(values['max_bit_rate_bps'])}"
         + (", twice the receiver's bandwidth)" if values["max_bit_rate_bps"]
            == 2.0 * values["receiver_bandwidth_hz"] else ")"),
+        *([f"  WARNING       {fast}"] if (fast := _rate_text(values)) else []),
         *([f"  amplifier     saturated {_percent(saturated)} of the pointing samples"]
           if saturated else []),
         *([f"  WARNING       {spun}"] if (spun := metrics.hull_warning(values)) else []),
@@ -632,6 +633,17 @@ def summary(values: dict, out_dir: Path) -> str:
         *_uplink_lines(values),
         f"  wrote         {out_dir}/{{metrics.json, trace.csv, scenario.toml}}",
     ])
+
+
+def _rate_text(values: dict) -> str:
+    """Why a bit rate above the receiver's Nyquist rate is never up ('' when it is not)."""
+    rate, cap = values["bit_rate_bps"], values["max_bit_rate_bps"]
+    if rate <= cap:
+        return ""
+    return (f"the bit rate {_mbps(rate)} is above the {_mbps(cap)} the receiver carries "
+            "(optics/link.py: twice its bandwidth, or channel.max_bit_rate_bps): the data link "
+            "is never up; lower channel.bit_rate_bps or give the receiver the bandwidth "
+            "(channel.receiver_bandwidth_hz, receiver.detector.load_ohm)")
 
 
 def _length_text(values: dict) -> str:

@@ -24,7 +24,9 @@ reported beside it (``jitter.py``). The step's rate is the fastest OOK rate meet
 bit rate, up to :attr:`Link.max_bit_rate_bps`: ``channel.max_bit_rate_bps`` when given, else
 twice the receiver's bandwidth B, the Nyquist rate of a channel of bandwidth B (H. Nyquist,
 "Certain topics in telegraph transmission theory", Trans. AIEE 47, 1928: at most 2 B
-independent pulses a second without intersymbol interference). B is
+independent pulses a second without intersymbol interference); a bit rate above that cap is
+never up, whatever its SNR (the verdict's BER is then the noise's alone, the intersymbol
+interference left out). B is
 ``channel.receiver_bandwidth_hz`` when given, else the detector's RC pole 1 / (2 pi R C),
 R the load (``load_ohm``) and C the part's junction capacitance (``detectors.PARTS``). The
 pointing sample is the signal chain's (``chains.py``), built on the same detector.
@@ -109,6 +111,8 @@ class Link:
         self._var0 = sum(pd.noise_terms_a2(0.0))  # A^2 at the bit rate without signal
         self._var_per_watt = pd.noise_terms_a2(1.0)[0]  # the signal's shot noise per watt
         self.bit_rate_bps = bit_rate_bps
+        #: Whether the bit rate is one the receiver's bandwidth carries (module docstring).
+        self.rate_fits = bit_rate_bps <= self.max_bit_rate_bps
         self.required_snr = required_snr(target_ber)
         #: Per-axis RMS pointing jitter of the beam (rad; 0: none, the mean is the power).
         self.jitter_rad = float(getattr(beam, "pointing_jitter_rad", 0.0))
@@ -130,7 +134,7 @@ class Link:
         ``distance_m`` and emission angle ``theta_rad`` (module docstring; ``jitter.py``)."""
         snr = self.data_snr(power_w)
         if self.jitter_rad == 0.0:
-            meets = snr >= self.required_snr
+            meets = snr >= self.required_snr and self.rate_fits
             return Verdict(snr, 0.5 * math.erfc(math.sqrt(snr * 0.125)), float(meets), meets,
                            self.achievable_rate_bps(snr))
         return self._judge_jitter(power_w, snr, distance_m, math.cos(theta_rad))
@@ -156,6 +160,8 @@ class Link:
         met = jitter.met_fraction(s, a, w, sigma, needed_w * mean / power_w)
         rate = jitter.fastest_rate_bps(snrs, self.bit_rate_bps, self.target_ber,
                                        self.max_bit_rate_bps)
+        if not self.rate_fits:
+            return Verdict(snr, ber, 0.0, False, rate)
         return Verdict(snr, ber, met, ber <= self.target_ber, rate)
 
 
