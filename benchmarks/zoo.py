@@ -26,10 +26,16 @@ that registers it, here and in every worker), ``--duration-s`` shortens the runs
 Per case: in view (pointing loss under 10 dB) as a fraction of the run, RMS pointing error
 over the second half, time to acquire (first step in view), whether it was then held (in
 view >= 90 % of the time after acquiring), throughput; with turbulence, the same case with
-no control (open loop) for comparison. The targets (issue "Trackers that acquire and hold
-any feasible link"): in view >= 90 % of the time in >= 95 % of the quadrant cases, >= 90 % of
-the lens cases, >= 95 % of the bare cases; from outside the field of view acquired within
-15 s (median) and then held in >= 90 %; under turbulence no case worse than open loop.
+no control (open loop) for comparison; the light available (``light_available``: the share
+of the run a perfectly pointed receiver would have the transmitter's beam above the in-view
+level, :func:`aligned_light`; ``in_view_lit``: in view over those periods). The targets
+(issue "Trackers that acquire and hold any feasible link"): in view >= 90 % of the time in
+>= 95 % of the quadrant cases, >= 90 % of the lens cases, >= 95 % of the bare cases; from
+outside the field of view acquired within 15 s (median) and then held in >= 90 %; under
+turbulence no case worse than open loop. They are reported over every case and over the
+light-available ones (light available >= 90 % of the run): a miss of a case without the
+light is the link's (the transmitter's beam walked off the receiver), not the tracker's.
+Results saved before ``light_available`` was recorded say "not recorded".
 """
 
 from __future__ import annotations
@@ -50,6 +56,15 @@ TRACKER_OF = {"bare": "target_motion", "lens_focused": "circular_scan",
               "lens_defocused": "circular_scan", "quadrant": "quadrant"}
 PRESETS = ("pure_sea", "clear_ocean", "coastal", "coastal", "turbid_harbor")
 IN_VIEW_LOSS_DB = 10.0
+#: The report's optics groups and the share of each group's cases the targets ask to be in
+#: view >= 90 % of the time.
+GROUPS = (("bare", ("bare",)), ("lens", ("lens_focused", "lens_defocused")),
+          ("lens_focused", ("lens_focused",)), ("lens_defocused", ("lens_defocused",)),
+          ("quadrant", ("quadrant",)))
+TARGETS = {"bare": 0.95, "lens": 0.90, "quadrant": 0.95}
+#: A case is light-available when the light reaches the receiver (light_at_receiver) for at
+#: least this share of its run, the share of the run the targets ask it to be in view.
+LIGHT_SHARE = 0.9
 DURATION_S = 60.0
 
 
@@ -179,6 +194,43 @@ def draw_zoo(n_cases: int, zoo_seed: int) -> list[dict]:
     return cases
 
 
+def aligned_light(trace, s) -> tuple[np.ndarray, np.ndarray]:
+    """(the pointing sample's noise-free signal a perfectly pointed receiver would have, the
+    in-view level it would be judged against), both in V, per control period of the run of
+    scenario ``s`` (a :class:`Scenario`) whose ``trace`` is given.
+
+    The signal is ``optics/channel.py``'s x1 rho clear h with the detector's response at its
+    peak, rho(0): the recorded ``x1`` (the beam's pattern at the recorded emission angle
+    theta, the path's e^(-cd) / d^2), ``clear_fraction`` (the aperture's share that sees the
+    LED) and ``fading``. The level is ``metrics.in_view_sigmas`` times the pointing chain's
+    noise floor, as the run judges in view (``sim/end.py``), at the gain the chain's
+    automatic gain takes on that signal: the run's own chain, fed the aligned light period by
+    period without noise (``uwoc-mj check`` judges the aligned sample at the start so)."""
+    from uwoc_mj.sim.hardware import build_chain, build_link
+
+    link = build_link(s)
+    chain = build_chain(s, link)
+    peak = link.optics.respond(0.0, 0.0, 1.0)
+    gain = trace["clear_fraction"] * trace["fading"]
+    signal_v = trace["x1"] * peak.fraction * gain
+    level_v = np.empty_like(signal_v)
+    quiet = (0.0, 0.0, 0.0, 0.0)
+    for k in range(signal_v.size):
+        if link.optics.has_quadrants:
+            chain.read_quadrants(float(trace["x1"][k]), peak.quadrants, float(gain[k]), quiet)
+        else:
+            chain.read(float(signal_v[k]), float(signal_v[k]) / chain.volts_per_watt, 0.0)
+        level_v[k] = s.metrics.in_view_sigmas * chain.noise_floor_v()
+    return signal_v, level_v
+
+
+def light_at_receiver(trace, s) -> np.ndarray:
+    """Per control period, whether a perfectly pointed receiver would have the transmitter in
+    view: a clear line of sight and :func:`aligned_light`'s signal at or above its level."""
+    signal_v, level_v = aligned_light(trace, s)
+    return (trace["clear_fraction"] > 0.0) & (signal_v >= level_v)
+
+
 def run_case(case: dict, open_loop: bool = False) -> dict:
     import uwoc_mj
 
@@ -199,12 +251,15 @@ def run_case(case: dict, open_loop: bool = False) -> dict:
     half = total[total.size // 2:]
     first = int(np.argmax(seen)) if seen.any() else None
     after = seen[first:] if first is not None else np.array([], bool)
+    lit = light_at_receiver(tr, r.scenario)
     return {**case["info"], "open_loop": open_loop,
             "in_view": float(np.mean(seen)), "rms_deg": float(np.sqrt(np.mean(half ** 2))),
             "acquire_s": float(t[first]) if first is not None else None,
             "held": bool(after.size and np.mean(after) >= 0.9),
             "throughput_mbps": m["throughput_bps"] / 1e6,
-            "saturated": m["saturated_fraction"], "wall_s": time.perf_counter() - started}
+            "saturated": m["saturated_fraction"], "wall_s": time.perf_counter() - started,
+            "light_available": float(np.mean(lit)),
+            "in_view_lit": float(np.mean(seen[lit])) if lit.any() else None}
 
 
 def summarise(results: list[dict], half: str) -> str:
@@ -215,10 +270,8 @@ def summarise(results: list[dict], half: str) -> str:
              "(deg, 2nd half) | median throughput (Mb/s) | failed runs |",
              "|---|---|---|---|---|---|---|---|"]
     verdicts = []
-    targets = {"bare": 0.95, "lens": 0.90, "quadrant": 0.95}
-    for group, fams in (("bare", ("bare",)), ("lens", ("lens_focused", "lens_defocused")),
-                        ("lens_focused", ("lens_focused",)),
-                        ("lens_defocused", ("lens_defocused",)), ("quadrant", ("quadrant",))):
+    targets = TARGETS
+    for group, fams in GROUPS:
         rows = [r for r in closed if r["family"] in fams]
         ok = [r for r in rows if "error" not in r]
         if not rows:
@@ -275,7 +328,7 @@ def summarise(results: list[dict], half: str) -> str:
         verdicts.append(f"- turbulence ({len(pairs)} cases): worse than open loop (in view) in "
                         f"{len(worse)}: {'met' if not worse else 'NOT met'}"
                         + (f" (cases {', '.join(map(str, sorted(worse)))})" if worse else ""))
-    lines += ["", *verdicts, *lines_still, "",
+    lines += ["", *verdicts, *lines_still, "", *light_lines(results), "",
               "By condition (cases in view >= 90 % of the time / cases):", "",
               "| optics | calm, started inside | calm, outside | turbulence, inside | "
               "turbulence, outside |", "|---|---|---|---|---|"]
@@ -289,14 +342,94 @@ def summarise(results: list[dict], half: str) -> str:
         lines.append(f"| {fam} | " + " | ".join(cells) + " |")
     lines += ["", "Worst cases (lowest in view first):", "",
               "| case | optics | axes | d (m) | motion | start (half FOVs) | turbulence | "
-              "in view | RMS (deg) |", "|---|---|---|---|---|---|---|---|---|"]
+              "in view | RMS (deg) | light available | in view while lit |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted([r for r in closed if "error" not in r], key=lambda r: r["in_view"])[:12]:
         lines.append(f"| {r['index']} | {r['family']} | {2 if r['two_axes'] else 1} | "
                      f"{r['distance_m']:.1f} | {r['motion']} | "
                      f"{r['start_deg'] / r['half_fov_deg']:.2f} | "
                      f"{'yes' if r['turbulence'] else 'no'} | {r['in_view']:.2f} | "
-                     f"{r['rms_deg']:.2f} |")
+                     f"{r['rms_deg']:.2f} | {_share(r.get('light_available'), r)} | "
+                     f"{_share(r.get('in_view_lit'), r)} |")
     return "\n".join(lines)
+
+
+def _share(value: float | None, result: dict) -> str:
+    if "light_available" not in result:
+        return "not recorded"
+    return "–" if value is None else f"{value:.2f}"
+
+
+def light_lines(results: list[dict]) -> list[str]:
+    """The targets over every case and over the light-available ones (the light reaches the
+    receiver, pointed perfectly, >= LIGHT_SHARE of the run: :func:`light_at_receiver`), with
+    the still gimbal's figures beside the tracker's, and each miss (in view < 90 %) named as
+    the tracker's (light available) or the link's (not)."""
+    closed = [r for r in results if not r["open_loop"] and "error" not in r]
+    if not closed:
+        return []
+    missing = [r for r in closed if "light_available" not in r]
+    if missing:
+        return [f"Light available: not recorded ({len(missing)} of the {len(closed)} runs "
+                "predate the light_available field; run the cases again to record it)."]
+    still = {r["index"]: r for r in results
+             if r["open_loop"] and "error" not in r and "light_available" in r}
+
+    def lit(r):
+        return r["light_available"] >= LIGHT_SHARE
+
+    def held(rows):
+        return sum(r["in_view"] >= 0.9 for r in rows)
+
+    def still_count(rows):
+        paired = [still[r["index"]] for r in rows if r["index"] in still]
+        return f"{held(paired)} of {len(paired)}" if paired else "–"
+
+    lines = [f"Light available (pointed perfectly, the receiver would have the transmitter's "
+             f"beam above the in-view level, metrics.in_view_sigmas noise floors, for >= "
+             f"{100 * LIGHT_SHARE:.0f} % of the run; without it no receiver-side tracker can "
+             "hold the case). In view >= 90 % of the time, tracked and with the gimbal still:",
+             "", "| optics | cases | light-available | all cases: tracked | still | "
+             "light-available: tracked | still | misses, light available (the tracker's) | "
+             "misses, light not available (the link's) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    verdicts = []
+    for group, fams in GROUPS:
+        rows = [r for r in closed if r["family"] in fams]
+        if not rows:
+            continue
+        lit_rows = [r for r in rows if lit(r)]
+        mine = [r["index"] for r in lit_rows if r["in_view"] < 0.9]
+        link = [r["index"] for r in rows if not lit(r) and r["in_view"] < 0.9]
+        lines.append(f"| {group} | {len(rows)} | {len(lit_rows)} | {held(rows)} | "
+                     f"{still_count(rows)} | {held(lit_rows)} | {still_count(lit_rows)} | "
+                     f"{', '.join(map(str, mine)) or '–'} | "
+                     f"{', '.join(map(str, link)) or '–'} |")
+        if group in TARGETS:
+            share_all = held(rows) / len(rows)
+            text = (f"- {group}: in view >= 90 % in {100 * share_all:.0f} % of all "
+                    f"{len(rows)} cases")
+            if lit_rows:
+                share = held(lit_rows) / len(lit_rows)
+                text += (f", in {100 * share:.0f} % of the {len(lit_rows)} light-available "
+                         f"(target {100 * TARGETS[group]:.0f} %): "
+                         f"{'met' if share >= TARGETS[group] else 'NOT met'} over the "
+                         "light-available cases")
+            else:
+                text += ", none light-available"
+            verdicts.append(text)
+    outside = [r for r in closed if not r["inside"] and lit(r)]
+    if outside:
+        times = [r["acquire_s"] if r["acquire_s"] is not None else math.inf for r in outside]
+        median = float(np.median(times))
+        share = sum(r["acquire_s"] is not None and r["acquire_s"] <= 15.0 and r["held"]
+                    for r in outside) / len(outside)
+        met = median <= 15.0 and share >= 0.9
+        verdicts.append(f"- started outside the field of view, light-available "
+                        f"({len(outside)} cases): median time to acquire {median:.1f} s, "
+                        f"acquired within 15 s and held in {100 * share:.0f} % (targets "
+                        f"<= 15 s, 90 %): {'met' if met else 'NOT met'}")
+    return [*lines, "", *verdicts]
 
 
 def _import_all(modules: list[str]) -> None:

@@ -1,0 +1,79 @@
+"""benchmarks/zoo.py's light availability: whether a perfectly pointed receiver would have the
+transmitter's beam above the in-view level (docs/zoo.md, "Light available")."""
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+import uwoc_mj
+from uwoc_mj.scenario import from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def zoo():
+    spec = importlib.util.spec_from_file_location("zoo_bench", ROOT / "benchmarks" / "zoo.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _case(aim_offset_deg: float) -> dict:
+    """A still transmitter 5 m away with a 2 deg laser, its beam turned ``aim_offset_deg`` away
+    from the receiver (the yaw of its LED's axis), and a lens receiver on its boresight."""
+    table = {
+        "name": f"hand_{aim_offset_deg:g}", "seed": 3, "duration_s": 1.0,
+        "water": {"preset": "clear_ocean"},
+        "transmitter": {"position_m": [5.0, 0.0, 2.0], "wavelength_nm": 520.0,
+                        "beam": "gaussian", "divergence_deg": 2.0, "beam_waist_m": 1e-3,
+                        "optical_power_w": 0.1, "aim_offset_deg": aim_offset_deg},
+        "receiver": {"optics": "lens", "focal_length_m": 0.02, "detector_diameter_m": 0.002,
+                     "spot_diameter_m": 0.0004, "aperture_diameter_m": 0.03,
+                     "axes": ["pan"], "initial_pan_deg": 0.0},
+        "channel": {"model": "physical"},
+        "estimator": {"kind": "circular_scan"},
+        "controller": {"kind": "lqr"},
+    }
+    info = {"index": 1, "family": "lens_focused", "half": "report", "distance_m": 5.0,
+            "two_axes": False, "motion": "still", "inside": True, "start_deg": 0.0,
+            "half_fov_deg": 2.86, "turbulence": False, "duration_s": 1.0}
+    return {"table": table, "info": info}
+
+
+def test_a_beam_turned_away_is_light_not_available_an_aligned_one_is(zoo):
+    aligned = zoo.run_case(_case(0.0))
+    away = zoo.run_case(_case(30.0))
+    assert "error" not in aligned and "error" not in away
+    assert aligned["light_available"] == 1.0
+    assert aligned["in_view"] == 1.0 and aligned["in_view_lit"] == 1.0
+    # 30 deg off a 2 deg beam: nothing reaches the receiver, yet the gimbal points at the
+    # hull, so the pointing loss alone counts the case in view all run.
+    assert away["light_available"] == 0.0 and away["in_view_lit"] is None
+    assert away["in_view"] == 1.0
+    # Were the dark case out of view, its miss would be the link's, not the tracker's.
+    lines = "\n".join(zoo.light_lines([aligned, {**away, "index": 3, "in_view": 0.2}]))
+    assert "| lens_focused | 2 | 1 | 1 | – | 1 | – | – | 3 |" in lines
+
+
+def test_the_aligned_light_is_the_checks_aligned_sample_and_in_view_level(zoo):
+    """aligned_light at the run's first period against ``uwoc-mj check``'s own figures at the
+    start geometry (its channel measured once with the detector aligned)."""
+    table = _case(0.0)["table"]
+    pointing = uwoc_mj.check(from_dict(table, "hand"), motion=False).pointing
+    run = uwoc_mj.simulate(table)
+    signal_v, level_v = zoo.aligned_light(run.trace, run.scenario)
+    assert signal_v[0] == pytest.approx(pointing["pointing sample aligned at the start (V)"],
+                                        rel=1e-3)
+    assert level_v[0] == pytest.approx(pointing["in-view level (5 noise floors, V)"], rel=1e-3)
+
+
+def test_results_saved_before_light_availability_say_not_recorded(zoo):
+    old = {"index": 1, "family": "bare", "open_loop": False, "in_view": 0.5, "inside": True,
+           "turbulence": False, "two_axes": False, "distance_m": 3.0, "motion": "still",
+           "start_deg": 1.0, "half_fov_deg": 30.0, "rms_deg": 1.0, "acquire_s": 0.0,
+           "held": False, "throughput_mbps": 1.0}
+    text = zoo.summarise([old], "report")
+    assert "Light available: not recorded" in text
+    assert "| 0.50 | 1.00 | not recorded | not recorded |" in text
