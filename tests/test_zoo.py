@@ -65,8 +65,8 @@ def test_the_aligned_light_is_the_checks_aligned_sample_and_in_view_level(zoo):
     run = uwoc_mj.simulate(table)
     signal_v, level_v = zoo.aligned_light(run.trace, run.scenario)
     assert signal_v[0] == pytest.approx(pointing["pointing sample aligned at the start (V)"],
-                                        rel=1e-3)
-    assert level_v[0] == pytest.approx(pointing["in-view level (5 noise floors, V)"], rel=1e-3)
+                                        rel=1e-6)
+    assert level_v[0] == pytest.approx(pointing["in-view level (5 noise floors, V)"], rel=1e-6)
 
 
 def test_results_saved_before_light_availability_say_not_recorded(zoo):
