@@ -792,7 +792,7 @@ def _saturation_verdict(verdicts: list, ctx: _Link, world: World) -> None:
         shares = channel.optics.respond(0.0, 0.0, 1.0).quadrants
         largest = meas.x1 * max(shares) if channel.quadrant else meas.signal_v
         adc_v = largest * meas.gain_v_a / chain.transimpedance_v_a  # at the ADC, unclipped
-        fixed = chain.gain_control == "fixed"
+        fixed = chain.fixed_gain
         if fixed:
             why = f"at the fixed transimpedance {meas.gain_v_a:g} V/A"
             change = (f"set channel.gain_control = \"auto\", lower "
@@ -1034,7 +1034,7 @@ def _unread_verdicts(verdicts: list, s: Scenario) -> None:
                        "the tracker does not search (estimator.search = false)",
                        "set estimator.search = true, or remove it"))
     chain = s.channel.model
-    if getattr(chain, "gain_control", "auto") != "auto":
+    if getattr(chain, "fixed_gain", False):
         unread.append((_changed(chain, type(chain)(), "channel", ["agc_time_constant_s"]),
                        "the gain is fixed", 'set channel.gain_control = "auto", or remove it'))
     for keys, why, change in unread:

@@ -218,6 +218,11 @@ class PhysicalChain(SignalChain):
             1e-3, lo=1e-6, hi=1e3, doc="auto: the automatic gain's settling time constant "
             "(receivers' AGC loops settle in microseconds to milliseconds; assumed)")
 
+        @property
+        def fixed_gain(self) -> bool:
+            """The transimpedance is ``transimpedance_v_a`` throughout (no automatic gain)."""
+            return self.gain_control == "fixed"
+
     def __init__(self, config: Config, context: ChainContext) -> None:
         super().__init__(config, context)
         detector = context.detector
