@@ -132,32 +132,54 @@ def main() -> None:
 
 def parts(env, policy, repeats: int) -> None:
     """An agent step's thread CPU time split in place: the tick (``ClosedLoop._tick``), the
-    physics (``mujoco.mj_step`` without the tick) and the rest (the environment's own work and
-    its wrappers'), fastest of ``repeats`` episodes; then the closed loop's run of the same
-    episode and bare ``mj_step``, per control period."""
+    physics (``mujoco.mj_step``, ``mj_step1``, ``mj_step2``, less a tick run inside one as its
+    control callback) and the rest (the environment's own work and its wrappers'), fastest of
+    ``repeats`` episodes; then the closed loop's run of the same episode and bare ``mj_step``,
+    per control period."""
     from uwoc_mj.runner import Run
     from uwoc_mj.sim.loop import ClosedLoop
 
     task = env.unwrapped
-    spent = [0.0, 0.0]  # in mj_step, in the tick
-    step, tick = mujoco.mj_step, ClosedLoop._tick
+    spent = [0.0, 0.0, 0.0]  # in the physics calls, in the tick, in a tick inside them
+    inside = [False]  # in a physics call
+    step, step1, step2, tick = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2, ClosedLoop._tick
 
     def timed_step(m, d, n=1) -> None:
-        started = time.thread_time()
-        step(m, d, n)
+        started, inside[0] = time.thread_time(), True
+        try:
+            step(m, d, n)
+        finally:
+            inside[0] = False
+        spent[0] += time.thread_time() - started
+
+    def timed_step1(m, d) -> None:
+        started, inside[0] = time.thread_time(), True
+        try:
+            step1(m, d)
+        finally:
+            inside[0] = False
+        spent[0] += time.thread_time() - started
+
+    def timed_step2(m, d) -> None:
+        started, inside[0] = time.thread_time(), True
+        try:
+            step2(m, d)
+        finally:
+            inside[0] = False
         spent[0] += time.thread_time() - started
 
     def timed_tick(loop) -> None:
         started = time.thread_time()
         tick(loop)
-        spent[1] += time.thread_time() - started
+        spent[1 if not inside[0] else 2] += time.thread_time() - started
 
     best = None
     for _ in range(repeats):
         _, info = env.reset(seed=0)
-        mujoco.mj_step, ClosedLoop._tick = timed_step, timed_tick
+        mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2 = timed_step, timed_step1, timed_step2
+        ClosedLoop._tick = timed_tick
         try:
-            total, steps, spent[:] = 0.0, 0, [0.0, 0.0]
+            total, steps, spent[:] = 0.0, 0, [0.0, 0.0, 0.0]
             done = False
             while not done:
                 action = policy(info)
@@ -167,9 +189,11 @@ def parts(env, policy, repeats: int) -> None:
                 steps += 1
                 done = terminated or truncated
         finally:
-            mujoco.mj_step, ClosedLoop._tick = step, tick
-        one = (total / steps, spent[1] / steps, (spent[0] - spent[1]) / steps,
-               (total - spent[0]) / steps)
+            mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2 = step, step1, step2
+            ClosedLoop._tick = tick
+        tick_s, physics_s = spent[1] + spent[2], spent[0] - spent[2]
+        one = (total / steps, tick_s / steps, physics_s / steps,
+               (total - physics_s - tick_s) / steps)
         best = one if best is None or one[0] < best[0] else best
     loop_s = bare_s = float("inf")
     world = task.world

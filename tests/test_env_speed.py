@@ -9,7 +9,8 @@
   MjData (written out here as the environment had them), bit for bit.
 - A reset's start scenario is the one ``with_dotted`` builds; one it would refuse still gets
   its error. A reset writes no scenario as TOML, and the vector environment builds no
-  per-world info dicts.
+  per-world info dicts. A step installs no control callback (the tick's physics step is split
+  around it, as the loop's run steps it).
 """
 
 import hashlib
@@ -260,3 +261,25 @@ def test_the_vector_env_builds_no_per_world_info(monkeypatch):
         vec.step(np.zeros((3, 2)))
     vec.close()
     assert calls == []
+
+
+def test_a_step_installs_no_control_callback(monkeypatch):
+    """The environment steps the tick's physics step as the loop's run does (mj_step1, the
+    tick, mj_step2): MuJoCo's process-wide control callback is never set, by the single
+    environment or the vector one (its digests above: the same numbers as the callback's)."""
+    import mujoco
+
+    installed = []
+    install = mujoco.set_mjcb_control
+    monkeypatch.setattr(mujoco, "set_mjcb_control",
+                        lambda callback: (installed.append(callback), install(callback)))
+    env = AlignEnv(duration_s=0.5)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.zeros(env.n_axes))
+    vec = AlignVectorEnv(num_envs=2, duration_s=0.3, privileged=True)
+    vec.reset(seed=0)
+    for _ in range(4):  # the last resets each world
+        vec.step(np.zeros((2, 2)))
+    vec.close()
+    assert installed == []

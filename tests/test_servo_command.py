@@ -183,3 +183,38 @@ def test_a_period_of_one_step_sends_the_rate_itself():
     goal = stage.plan((0.3, -0.1), (0.0, 0.0), (0.0, 0.0))
     assert goal == [servo.units(math.degrees(r * 0.002)) * servo.unit_rad_s
                     for r in (0.3, -0.1)]
+
+
+def test_a_scratch_mjdata_gives_a_new_ones_model_bit_for_bit():
+    """The stage's inertias computed in one MjData reused pose after pose (each run's start,
+    ``World.scratch_data``) are those of a new MjData at each pose, bit for bit, and every
+    coefficient after them."""
+    world = _world()
+    scratch = world.scratch_data()
+    assert world.scratch_data() is scratch  # made once
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        qpos = world.start_qpos.copy()
+        qpos[world.ids.tilt_qpos] += rng.uniform(-0.3, 0.3)
+        qpos[world.ids.pan_qpos] += rng.uniform(-0.3, 0.3)
+        scratch.qvel[:] = rng.normal(size=scratch.qvel.shape)  # state a reset must clear
+        for axis in world.ids.velocity_loop:
+            fresh = AxisModel.from_model(world.model, qpos, axis, world.steps_per_period)
+            reused = AxisModel.from_model(world.model, qpos, axis, world.steps_per_period,
+                                          scratch)
+            assert fresh.inertia_kg_m2.hex() == reused.inertia_kg_m2.hex()
+            assert fresh.phi.tobytes() == reused.phi.tobytes()
+            assert fresh.gamma.tobytes() == reused.gamma.tobytes()
+
+
+def test_a_run_start_makes_no_mjdata(monkeypatch):
+    """A new loop on a world (a Gymnasium reset's) builds its servo command stage in the
+    world's scratch MjData: making an MjData costs more than the rest of the stage."""
+    world = World(scenario(duration_s=1.0, **STILL))
+    ClosedLoop(world, np.random.default_rng(0))  # the scratch is made once, here
+    made = []
+    new = mujoco.MjData
+    monkeypatch.setattr(mujoco, "MjData", lambda model: (made.append(model), new(model))[1])
+    for seed in range(3):
+        ClosedLoop(world, np.random.default_rng(seed)).run()
+    assert made == []

@@ -3,9 +3,10 @@
 One episode is one scenario run (``scenario=``, by default ``scenarios/narrow_link.toml``: a
 narrow link that a gimbal held still loses; ``duration_s`` sets its length, 30 s: 299 steps).
 It wraps the same world and loop as ``uwoc-mj run`` (``runner.Run``, ``sim/loop.py``): every
-``step`` advances one control period, with MuJoCo's process-wide control callback installed for
-the one physics step that carries the tick (nothing is left installed between calls, so other
-MuJoCo code can run in between). docs/learning.md documents the task, with measured returns.
+``step`` advances one control period, stepped as the loop's run steps it (the physics step
+that carries the tick split around it, ``ClosedLoop.step_tick``: no control callback, so
+nothing process-wide is installed and other MuJoCo code can run in between).
+docs/learning.md documents the task, with measured returns.
 
 Action (``Box(-1, 1)``, one per controlled axis, as Gymnasium's MuJoCo v5 tasks normalise
 theirs): the gimbal's rate command as a fraction of its rate limit (``action_unit="rad_s"``:
@@ -175,8 +176,7 @@ class AlignEnv(gym.Env):
     def _columns(self, ids) -> None:
         """Where a step reads what it returns, resolved once: trace columns (observation's,
         info's, reward's) and MjData indices (scan stage, gimbal rates)."""
-        self._model, self._data = self.world.model, self.world.data
-        self._qpos, self._qvel = self._data.qpos, self._data.qvel
+        self._qpos, self._qvel = self.world.data.qpos, self.world.data.qvel
         self._plain_steps = self.world.steps_per_period - 1
         self._action_shape = (self.n_axes,)
         two = self.n_axes == 2
@@ -232,7 +232,6 @@ class AlignEnv(gym.Env):
         self._action = loop.action = _Action(self.n_axes)  # the agent searches, if it wants to
         self._loop = loop
         self._end = loop.receiver
-        self._tick_callback = loop.tick_callback
         self._to_deg_per_period = loop.period_s / DEG
         loop.begin()
         self._clipped = False
@@ -327,24 +326,20 @@ class AlignEnv(gym.Env):
         return [v * scale for v in a]
 
     def _step_physics(self, plain_steps: int) -> None:
-        """``plain_steps`` physics steps with no callback, then the one that carries the
-        next tick with the loop's callback installed for it (as ``ClosedLoop.run`` steps).
+        """``plain_steps`` physics steps, the rest of the period after a tick, then the one
+        that carries the next tick, as ``ClosedLoop.run`` steps them
+        (``ClosedLoop.step_between_ticks``, ``ClosedLoop.step_tick``: no control callback).
         MuJoCo's warnings are kept as a run keeps them (sim/mujoco_log.py's ``capturing``,
-        written out here as ``ClosedLoop._step`` writes out ``installed_callback``): no
-        MUJOCO_LOG.TXT in the user's working directory, and a blow-up's error gives MuJoCo's
-        own words."""
+        written out here): no MUJOCO_LOG.TXT in the user's working directory, and a blow-up's
+        error gives MuJoCo's own words."""
         loop = self._loop
         previous = mujoco.get_mju_user_warning()
         loop.warning_log = log = WarningLog(previous)
         mujoco.set_mju_user_warning(log)
         try:
-            if plain_steps:  # the rest of the period after a tick
+            if plain_steps:
                 loop.step_between_ticks(1, 1 + plain_steps)
-            mujoco.set_mjcb_control(self._tick_callback)
-            try:
-                mujoco.mj_step(self._model, self._data, 1)
-            finally:
-                mujoco.set_mjcb_control(None)
+            loop.step_tick()
         finally:
             mujoco.set_mju_user_warning(previous)
         if loop.error is not None:

@@ -204,10 +204,13 @@ class End:
     def __init__(self, config: EndConfig, model: mujoco.MjModel, data: mujoco.MjData,
                  optics: ChannelIds, gimbal: GimbalIds | None, start_qpos: np.ndarray,
                  steps_per_period: int, streams: Streams, n_ticks: int, columns,
-                 angle_columns: tuple[int, int] | None = None) -> None:
+                 angle_columns: tuple[int, int] | None = None,
+                 scratch: mujoco.MjData | None = None) -> None:
         """``optics``: the ids its channels read; ``gimbal``: its gimbal's (None: fixed);
         ``columns``: its trace columns by name (:data:`~uwoc_mj.sim.trace.COL` or
-        :data:`UPLINK`); ``angle_columns``: where its gimbal's joint angles (pan, tilt) go."""
+        :data:`UPLINK`); ``angle_columns``: where its gimbal's joint angles (pan, tilt) go;
+        ``scratch``: an MjData of ``model`` for the servo command stage to compute in
+        (``World.scratch_data``)."""
         self.config = config
         self.period_s = period_s = config.period_s
         self.in_view_sigmas = config.in_view_sigmas
@@ -251,7 +254,8 @@ class End:
         # The Goal Velocities that make the servo's own loop move as eq. 6 says over each
         # period, sent at the tick and half a period later (sim/servo_command.py).
         self.servo_command = ServoCommand.for_gimbal(
-            model, start_qpos, g.velocity_loop, self.servo, steps_per_period, rate_limit)
+            model, start_qpos, g.velocity_loop, self.servo, steps_per_period, rate_limit,
+            scratch)
         if self.servo.quantised:
             rate_limit = self.servo.rate_limit_rad_s
         self.rate_limit_deg_per_period = rate_limit * period_s / DEG
@@ -286,7 +290,7 @@ class End:
         m = world.model
         return cls(EndConfig.receiver(world.scenario), m, world.data, world.ids,
                    gimbal_ids(m, "rx"), world.start_qpos, world.steps_per_period, streams,
-                   n_ticks, COL)
+                   n_ticks, COL, scratch=world.scratch_data())
 
     @classmethod
     def transmitter(cls, world, streams: Streams, n_ticks: int) -> End:
@@ -294,7 +298,8 @@ class End:
         m = world.model
         return cls(EndConfig.transmitter(world.scenario), m, world.data, uplink_ids(m),
                    world.tx_gimbal, world.start_qpos, world.steps_per_period, streams,
-                   n_ticks, UPLINK, (COLUMN["tx_pan_rad"], COLUMN["tx_tilt_joint_rad"]))
+                   n_ticks, UPLINK, (COLUMN["tx_pan_rad"], COLUMN["tx_tilt_joint_rad"]),
+                   scratch=world.scratch_data())
 
     @property
     def controllers(self) -> list:

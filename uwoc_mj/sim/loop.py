@@ -7,12 +7,12 @@ transmitter's when it carries a transceiver): each measures (its channel), runs 
 paper's EKF by default) with the scan angle read from its scan stage's encoder, runs its
 controllers (or the search), sets its gimbal's velocity command and its scan stage's next angle,
 and writes its columns of the trace row. The loop then updates the drift force and the occluders
-and writes the row's time and hull poses. :meth:`ClosedLoop.run` steps that one step as
+and writes the row's time and hull poses. :meth:`ClosedLoop.step_tick` steps that one step as
 ``mj_step1``, the tick, ``mj_step2`` (the same step as ``mj_step`` with the tick as its
-callback, without entering Python from MuJoCo) and the rest of the period with ``mj_step``
-(docs/performance.md); callers that step the physics themselves install
-:meth:`ClosedLoop.tick_callback` for the tick's ``mj_step`` and step the rest of the period with
-:meth:`ClosedLoop.step_between_ticks`.
+callback, without entering Python from MuJoCo) and :meth:`ClosedLoop.step_between_ticks` the
+rest of the period (docs/performance.md): :meth:`ClosedLoop.run` steps with both, and so do
+callers that step the physics themselves (the Gymnasium env). :meth:`ClosedLoop.tick_callback`
+is the tick as a control callback, for a caller that must step with ``mj_step``.
 
 Timing is eq. 6's: u_k, computed at tick k, changes the gimbal's rate from tick k+1 on (a
 one-period computational delay), so phi changes over [k, k+1] by x3_k = x3_{k-1} + u_{k-1}.
@@ -216,8 +216,9 @@ class ClosedLoop:
 
     # ---- the tick ----------------------------------------------------------------------
     def tick_callback(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        """The control callback: installed for a tick's physics step only (by :meth:`run`,
-        and by callers that step the physics themselves, the Gymnasium env)."""
+        """The tick as MuJoCo's control callback, for a caller that steps the tick's physics
+        step with ``mj_step`` (installed for that step only): the same step as
+        :meth:`step_tick`."""
         self._tick()
 
     def _tick(self) -> None:
@@ -377,22 +378,20 @@ class ClosedLoop:
         return self.trace
 
     def _step(self, progress, frames, total, chunk, stops, frame_steps) -> None:
-        m, d = self.world.model, self.world.data
-        # The physics step that carries a control tick (the first of each period) is
+        d = self.world.data
+        # The physics step that carries a control tick (the first of each period) is step_tick:
         # mj_step split where MuJoCo calls the control callback: mj_step1 (position and
         # velocity stages), the tick, mj_step2 (actuation, acceleration, integration). The
         # same step as mj_step with the tick installed as the callback (tested bit for bit),
         # without the callback's cost of entering Python from C, and the other steps pay
         # nothing for it (docs/performance.md).
         period = self.world.steps_per_period
-        tick, step1, step2 = self._tick, mujoco.mj_step1, mujoco.mj_step2
+        step_tick = self.step_tick
         done = 0
         for stop in sorted(s for s in stops if 0 < s <= total):
             while done < stop:
                 if done % period == 0:
-                    step1(m, d)
-                    tick()
-                    step2(m, d)
+                    step_tick()
                     done += 1
                 else:
                     phase = done % period
@@ -411,6 +410,16 @@ class ClosedLoop:
             if progress is not None and (stop % chunk == 0 or stop == total):
                 progress(self)
 
+
+    def step_tick(self) -> None:
+        """The physics step that carries the next tick: ``mj_step1`` (position and velocity
+        stages), the tick, ``mj_step2`` (actuation, acceleration, integration), where
+        ``mj_step`` would call the control callback; an error in the tick is kept in
+        :attr:`error` for the caller to raise, as a callback's would be."""
+        m, d = self.world.model, self.world.data
+        mujoco.mj_step1(m, d)
+        self._tick()
+        mujoco.mj_step2(m, d)
 
     def step_between_ticks(self, start: int, stop: int) -> None:
         """Physics steps ``start`` to ``stop`` (exclusive; 0 < start) of a control period,

@@ -111,13 +111,19 @@ class AxisModel:
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel, start_qpos: np.ndarray,
-                   axis: tuple[int, int, int], steps: int) -> AxisModel:
+                   axis: tuple[int, int, int], steps: int,
+                   scratch: mujoco.MjData | None = None) -> AxisModel:
         """From the compiled model: ``axis`` = (velocity actuator, intvelocity actuator, joint)
         ids; the joint's inertia is the mass matrix's diagonal (armature included) at
-        ``start_qpos``."""
+        ``start_qpos``, computed in ``scratch`` (an MjData of ``model``, reset first: its
+        state is lost) or in a new MjData without it."""
         vel, integral, joint = axis
         dof = int(model.jnt_dofadr[joint])
-        data = mujoco.MjData(model)
+        if scratch is None:
+            data = mujoco.MjData(model)
+        else:  # as a new one is, without its allocation
+            data = scratch
+            mujoco.mj_resetData(model, data)
         data.qpos[:] = start_qpos
         mujoco.mj_forward(model, data)
         unit, column = np.zeros(model.nv), np.zeros(model.nv)
@@ -210,11 +216,15 @@ class ServoCommand:
 
     @classmethod
     def for_gimbal(cls, model: mujoco.MjModel, start_qpos: np.ndarray, velocity_loop,
-                   servo: Servo, steps_per_period: int, rate_limit_rad_s: float
-                   ) -> ServoCommand:
+                   servo: Servo, steps_per_period: int, rate_limit_rad_s: float,
+                   scratch: mujoco.MjData | None = None) -> ServoCommand:
         """The stage of one gimbal: ``velocity_loop`` holds (velocity actuator, intvelocity
-        actuator, joint) ids for pan and tilt (``Ids.velocity_loop``)."""
-        axes = [AxisModel.from_model(model, start_qpos, axis, steps_per_period)
+        actuator, joint) ids for pan and tilt (``Ids.velocity_loop``); ``scratch`` an MjData
+        of ``model`` to compute the inertias in (``World.scratch_data``: making one costs more
+        than all the rest of the stage; :meth:`AxisModel.from_model`)."""
+        if scratch is None:
+            scratch = mujoco.MjData(model)
+        axes = [AxisModel.from_model(model, start_qpos, axis, steps_per_period, scratch)
                 for axis in velocity_loop]
         return cls(axes, servo, rate_limit_rad_s)
 

@@ -234,6 +234,7 @@ class World:
         self.geom_fluid = self.model.geom_fluid.copy()
         self.wind = self.model.opt.wind.copy()
         self.data = mujoco.MjData(self.model)
+        self._scratch: mujoco.MjData | None = None
         self.ids = Ids.resolve(self.model, len(scenario.obstacles))
         #: The transmitter's gimbal (sim/transceiver.py), None when its beam is fixed.
         self.tx_gimbal = (transceiver.gimbal_ids(self.model)
@@ -250,6 +251,14 @@ class World:
             self.scenario = self._placed_by_length(scenario)
         self.start_qpos = self._start_pose()
         self.reset()
+
+    def scratch_data(self) -> mujoco.MjData:
+        """An MjData of this model beside the run's, for computations at a pose (the servo
+        command stage's inertias at the start pose, ``sim/servo_command.py``), made once: making
+        an MjData costs about 0.7 ms (its arena), more than all a reset does with it."""
+        if self._scratch is None:
+            self._scratch = mujoco.MjData(self.model)
+        return self._scratch
 
     def site_distance_m(self) -> float:
         """Distance between the optical sites (the LED and the photodiode) now (m)."""
