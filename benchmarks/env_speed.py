@@ -19,10 +19,10 @@ and loses the link more than half of the time.
 tick (``sys.settrace``, as benchmarks/tick_bytecodes.py counts the tick's), per agent step and
 per reset: a count that repeats whatever else runs on the machine, for comparing two versions
 of the environment's own work. ``--parts`` splits an agent step's thread CPU time into the
-tick, the physics and the environment's own work (``mujoco.mj_step`` and ``ClosedLoop._tick``
-timed in place), fastest of ``--repeats`` episodes, and times the closed loop's own run of the
-same episode (``ClosedLoop.run``: the scenario's tracker and controller instead of the agent)
-beside it.
+tick, the physics and the environment's own work (``mujoco.mj_step``, ``mj_step1``,
+``mj_step2`` and ``ClosedLoop._tick`` timed in place), fastest of ``--repeats`` episodes, and
+times the closed loop's own run of the same episode (``ClosedLoop.run``: the scenario's
+tracker and controller instead of the agent) beside it.
 """
 
 from __future__ import annotations
