@@ -114,9 +114,9 @@ def test_the_precomputed_path_walks_as_the_reference_does(loop):
                                "waypoints_m": [[5.0, 1.0, 2.0], [7.0, 1.0, 2.0]]}}},
 ], ids=["default", "duplex", "path"])
 def test_the_split_tick_step_is_mujocos_step_with_the_tick_as_its_callback(sections):
-    """ClosedLoop.run steps the tick's physics step as mj_step1, the tick, mj_step2; a caller
-    that installs ClosedLoop.tick_callback for an mj_step (the Gymnasium env) gets the same
-    trace and state, bit for bit."""
+    """ClosedLoop.run steps the tick's physics step as mj_step1, the tick, mj_step2
+    (ClosedLoop.step_tick, which the Gymnasium env steps too); a caller that installs
+    ClosedLoop.tick_callback for an mj_step gets the same trace and state, bit for bit."""
     import mujoco
 
     from uwoc_mj.sim.loop import installed_callback
