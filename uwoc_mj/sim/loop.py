@@ -410,7 +410,6 @@ class ClosedLoop:
             if progress is not None and (stop % chunk == 0 or stop == total):
                 progress(self)
 
-
     def step_tick(self) -> None:
         """The physics step that carries the next tick: ``mj_step1`` (position and velocity
         stages), the tick, ``mj_step2`` (actuation, acceleration, integration), where
