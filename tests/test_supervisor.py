@@ -270,3 +270,67 @@ def test_the_periods_to_cover_a_radius_are_when_the_pattern_first_reaches_it(n_a
             assert max(search.covered_radius_deg(i) for i in range(j - 1)) < r
     first = search.cycle_periods[0]
     assert first < search.periods_to_cover(8.0) < first + search.cycle_periods[1]
+
+
+def _bare_started_outside(kind: str, pan_deg: float):
+    """The paper's bare photodiode (30 deg half field of view) on one axis started ``pan_deg``
+    off a still transmitter (99 deg: 3.3 half fields of view, as the zoo's tuning case 72),
+    8 s."""
+    s = scenario(duration_s=8.0, water={"current_m_s": [0.0, 0.0, 0.0]},
+                 transmitter={"drift": {"kind": "none"}},
+                 receiver={"initial_pan_deg": pan_deg}, estimator={"kind": kind})
+    return uwoc_mj.simulate(s)
+
+
+@pytest.mark.parametrize("pan_deg", [99.0, -99.0])
+def test_the_belief_trackers_search_sweeps_a_wide_view_at_the_gimbals_rate_limit(pan_deg):
+    """Started outside a wide field of view, the time to first light is the search's. At a
+    quarter of the gimbal's rate limit (6.9 deg a period, the other trackers' sweep) the
+    transmitter 99 deg off on the sweep's second side was in view only after 5.8 s, on its
+    first side after 3.0 s. The belief tracker's sweep runs at the pattern's top speed (a
+    half field of view a period, at most the 27.5 deg rate limit): the commanded rate while
+    searching reaches the limit, the transmitter is in view within 3.5 s on either side, and
+    held from there."""
+    limit_deg = 27.5  # 4.8 rad/s over the 0.1 s control period
+    tr = _bare_started_outside("belief", pan_deg).trace
+    t = tr["t_s"]
+    searching = tr["lock_state"] == 2
+    rate_deg = np.degrees(np.abs(tr["gimbal_rate_cmd_rad_s"])) * 0.1
+    assert tr["in_view"][0] == 0 and searching.any()
+    assert np.max(rate_deg[searching]) >= 0.95 * limit_deg
+    seen = tr["pointing_loss_db"] < 10.0
+    first = int(np.argmax(seen))
+    assert seen.any() and t[first] < 3.5
+    assert np.mean(seen[first:]) >= 0.85
+    assert abs(np.degrees(tr["phi_rad"][-1])) < 10.0
+
+
+def test_the_other_trackers_searches_keep_a_quarter_of_the_rate_limit():
+    """target_motion's sweep from the same start: its commanded rate stays within a quarter
+    of the rate limit (its runs, and the shipped scenarios', are what they were)."""
+    tr = _bare_started_outside("target_motion", -99.0).trace
+    searching = tr["lock_state"] == 2
+    assert searching.any()
+    rate_deg = np.degrees(np.abs(tr["gimbal_rate_cmd_rad_s"][searching])) * 0.1
+    assert np.max(rate_deg) <= 0.25 * 27.5 + 0.2
+
+
+def test_a_search_runs_at_the_speed_it_is_started_with_up_to_its_top_speed():
+    """start_at(speed_deg=...): the pattern's path at that speed (the same offsets reached in
+    a quarter of the periods at four times the speed), the speed above top_speed_deg
+    refused, and without it the constructor's speed."""
+    slow = SpiralSearch(n_axes=1, pitch_deg=45.0, speed_deg=5.0, slew_deg=5.0,
+                        max_radius_deg=170.0, rate_limit_deg=27.5, top_speed_deg=20.0)
+    fast = SpiralSearch(n_axes=1, pitch_deg=45.0, speed_deg=5.0, slew_deg=5.0,
+                        max_radius_deg=170.0, rate_limit_deg=27.5, top_speed_deg=20.0)
+    slow.start_at([0.0], [0.0], revisit=False)
+    fast.start_at([0.0], [0.0], revisit=False, speed_deg=20.0)
+    for j in range(12):
+        assert fast.offset_deg(j)[0] == pytest.approx(slow.offset_deg(4 * j)[0], abs=1e-9)
+    assert fast.rate_command(0)[0] == pytest.approx(20.0)
+    # 40 deg is covered at the sweep's first turning point, 45 deg along the path.
+    assert fast.periods_to_cover(40.0) == 3 and slow.periods_to_cover(40.0) == 9
+    with pytest.raises(ValueError, match="speed_deg"):
+        fast.start_at([0.0], [0.0], speed_deg=21.0)
+    with pytest.raises(ValueError, match="top_speed_deg"):
+        SpiralSearch(n_axes=1, speed_deg=5.0, top_speed_deg=4.0)

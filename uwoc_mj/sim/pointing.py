@@ -63,7 +63,9 @@ class Pointing:
 
 #: The search's spiral pitch and path speed per period, in half fields of view: turns 1.5
 #: apart overlap (the field of view is 2 wide) and a step of 1 keeps the transmitter inside
-#: for at least one sample as the pattern passes.
+#: for at least one sample as the pattern passes. The path runs at that speed up to a quarter
+#: of the gimbal's rate limit, or up to the whole limit for a tracker that
+#: ``searches_at_top_speed`` (the search's ``top_speed_deg``).
 SEARCH_PITCH_FOVS = 1.5
 SEARCH_SPEED_FOVS = 1.0
 #: The search's first spiral reaches this many half fields of view; every other one after it
@@ -82,7 +84,8 @@ def make_search(context: TrackerContext) -> SpiralSearch:
                         speed_deg=min(SEARCH_SPEED_FOVS * hf, 0.25 * limit),
                         slew_deg=0.25 * limit, max_radius_deg=SEARCH_MAX_RADIUS_DEG,
                         max_tilt_deg=SEARCH_MAX_TILT_DEG, rate_limit_deg=limit,
-                        first_radius_deg=SEARCH_FIRST_RADIUS_FOVS * hf)
+                        first_radius_deg=SEARCH_FIRST_RADIUS_FOVS * hf,
+                        top_speed_deg=min(SEARCH_SPEED_FOVS * hf, limit))
 
 
 def make_supervisor(tracker, controllers, search, context: TrackerContext,

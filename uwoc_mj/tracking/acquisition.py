@@ -22,7 +22,10 @@ is added to the rate commands, fading by ``follow_decay`` per period (a drifting
 target keeps its bearing rate for seconds, not for ever), so the pattern moves with the target.
 
 Rate commands are clipped to the gimbal's rate limit (deg per period); the defaults stay far
-below it (4.8 rad/s = 27.5 deg per period at 0.1 s). :meth:`u_command` turns the rate wanted
+below it (4.8 rad/s = 27.5 deg per period at 0.1 s). ``top_speed_deg`` is the fastest path
+speed the pattern's coverage and the gimbal allow (``sim/pointing.py``: a half field of view
+per period, at most the rate limit); a search started with ``speed_deg`` (``start_at``) runs
+at that speed instead of ``speed_deg``'s default. :meth:`u_command` turns the rate wanted
 over [k+1, k+2] into eq. 6's u_k given the rate over [k, k+1].
 """
 
@@ -41,13 +44,18 @@ class SpiralSearch:
                  slew_deg: float = 2.0, max_radius_deg: float = 20.0,
                  rate_limit_deg: float = 27.5, follow_rate: bool = True,
                  follow_decay: float = 0.97, max_tilt_deg: float = math.inf,
-                 first_radius_deg: float | None = None) -> None:
+                 first_radius_deg: float | None = None,
+                 top_speed_deg: float | None = None) -> None:
         if pitch_deg <= 0 or speed_deg <= 0 or slew_deg <= 0 or max_radius_deg <= 0:
             raise ValueError("pitch_deg, speed_deg, slew_deg and max_radius_deg must be > 0")
         self.n_axes = n_axes
         self.b = pitch_deg / (2.0 * math.pi)
         self.pitch = float(pitch_deg)
         self.speed, self.slew = float(speed_deg), float(slew_deg)
+        self.top_speed = self.speed if top_speed_deg is None else float(top_speed_deg)
+        if self.top_speed < self.speed:
+            raise ValueError(f"top_speed_deg ({self.top_speed}) must be at least speed_deg "
+                             f"({self.speed})")
         self.max_radius, self.rate_limit = float(max_radius_deg), float(rate_limit_deg)
         self.follow_rate, self.follow_decay = follow_rate, float(follow_decay)
         self.max_tilt = float(max_tilt_deg)
@@ -63,11 +71,16 @@ class SpiralSearch:
                       [v[3] if self.follow_rate and len(v) > 3 else 0.0 for v in views])
 
     def start_at(self, centre_deg: Sequence[float], drift_deg: Sequence[float],
-                 revisit: bool = True) -> None:
+                 revisit: bool = True, speed_deg: float | None = None) -> None:
         """Begin a search around ``centre_deg`` (an offset from the pointing now, per axis),
         the pattern moving at ``drift_deg`` per period (fading by ``follow_decay``);
         ``revisit``: return to the near field between ever wider cycles (after a loss, where
-        the target most likely still is), else one spiral out to the reach (no prior)."""
+        the target most likely still is), else one spiral out to the reach (no prior);
+        ``speed_deg``: this search's path speed (deg per period; None: the constructor's
+        ``speed_deg``), at most ``top_speed_deg``."""
+        if speed_deg is not None and not 0.0 < speed_deg <= self.top_speed:
+            raise ValueError(f"speed_deg must be in (0, {self.top_speed}], got {speed_deg}")
+        self.path_speed = self.speed if speed_deg is None else float(speed_deg)
         self.centre = np.asarray(centre_deg, dtype=float)[: self.n_axes]
         self.drift = (np.asarray(drift_deg, dtype=float)[: self.n_axes] if self.follow_rate
                       else np.zeros(self.n_axes))
@@ -86,7 +99,7 @@ class SpiralSearch:
         if not revisit:
             radii = [self.max_radius]
         self._radii = radii
-        self.cycle_periods = [max(1, int(self._arc_to(r) / self.speed)) for r in radii]
+        self.cycle_periods = [max(1, int(self._arc_to(r) / self.path_speed)) for r in radii]
         self.spiral_periods = self.cycle_periods[-1]
 
     def offset_deg(self, j: int) -> np.ndarray:
@@ -100,7 +113,7 @@ class SpiralSearch:
             i -= n
         else:
             i %= self.spiral_periods
-        s = i * self.speed
+        s = i * self.path_speed
         if self.n_axes == 1:
             return self.centre + np.array([self._sweep(s)])
         theta = math.sqrt(2.0 * s / self.b)
@@ -146,7 +159,7 @@ class SpiralSearch:
         for n, r in zip(self.cycle_periods, self._radii, strict=True):
             if radius_deg <= r:
                 return total + min(n, max(1, int(math.ceil(self._arc_to(radius_deg)
-                                                            / self.speed))))
+                                                            / self.path_speed))))
             total += n
         return total
 

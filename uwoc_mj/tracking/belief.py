@@ -271,6 +271,11 @@ class BeliefTracker(TrackerKind):
     tolerates_scintillation = 0.3
     #: Its response covers the field of view's edge: a dark sample is a measurement.
     uses_dark_samples = True
+    #: Its searches run at the pattern's top speed (``supervisor.py``: a half field of view
+    #: per period, up to the gimbal's whole rate limit): on the bare photodiode's 30 deg a
+    #: quarter of the rate limit left a transmitter started outside the view dark for
+    #: 2.5-6 s (docs/trackers.md, "Acquisition").
+    searches_at_top_speed = True
     #: With a quadrant detector its likelihood is the differences' (and it does not scan).
     uses_qpd = True
     #: It asks the servo's command path for backlash take-up and error feedback

@@ -94,7 +94,7 @@ class TrackerContract(Protocol):
     __optional__ = ("start_from", "reacquire", "nis_dim", "uses_dark_samples",
                     "tolerates_scintillation", "uses_qpd", "supports_move",
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
-                    "view_gain", "widen")
+                    "view_gain", "widen", "searches_at_top_speed")
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per
@@ -110,6 +110,9 @@ class TrackerContract(Protocol):
     #: The strongest scintillation index (sigma_I^2) the kind was measured to hold the link
     #: at, or None where nothing was measured (the design check warns beyond it).
     tolerates_scintillation: ClassVar[float | None]
+    #: Its searches run at the pattern's top speed (``SpiralSearch.top_speed_deg``), not at
+    #: the quarter of the gimbal's rate limit the others' keep to.
+    searches_at_top_speed: ClassVar[bool]
     #: Reads a quadrant detector's normalised differences when the receiver has them, without
     #: needing them (``reads_qpd`` needs them): the design check then asks no slope of the
     #: response's level.

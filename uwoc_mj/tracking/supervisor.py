@@ -252,6 +252,10 @@ class Supervisor:
         # widens the posterior (``widen()``).
         self._level_variance = getattr(tracker, "level_variance", None)
         self._view_margin = float(getattr(tracker, "view_margin", math.inf))
+        # And whether its searches run at the pattern's top speed (``searches_at_top_speed``:
+        # a half field of view per period up to the gimbal's whole rate limit, where the
+        # others' run at a quarter of it).
+        self._top_speed = bool(getattr(tracker, "searches_at_top_speed", False))
         reach = 4.0 * self.half_fov + 2.0 * scan_reach_deg + 10.0
         self.table = shared_table(response, reach, lambda: ResponseTable(response, reach))
         self.qpd_table = None
@@ -451,7 +455,8 @@ class Supervisor:
                 omega = view[3] if len(view) > 3 else 0.0
                 cap = SEARCH_DRIFT_FOVS * self.half_fov
                 drift[a] = max(-cap, min(cap, omega))
-        self.search.start_at(centre, drift, revisit=self._last_seen is not None)
+        self.search.start_at(centre, drift, revisit=self._last_seen is not None,
+                             speed_deg=self.search.top_speed if self._top_speed else None)
         self.state, self._search_j = SEARCH, 0
         self._search_end = None
         if self._search_radius is not None and self.acquired:
