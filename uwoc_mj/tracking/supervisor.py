@@ -26,7 +26,8 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
   coasted posterior puts the transmitter in view more likely than not: light lost at every
   bearing alike is a fade, a blockage or a beam turned away, not a transmitter gone).
 - ``SEARCH`` (2): the search's pattern drives the gimbal (around the last known bearing,
-  moving with its last rate), the scan stage at rest; the first sample with signal starts a
+  moving with its last rate; at the pattern's top speed for a tracker that
+  ``searches_at_top_speed``), the scan stage at rest; the first sample with signal starts a
   ``FIT``. After a loss, a tracker with ``search_radius_deg`` (one that keeps a posterior)
   bounds it: the pattern runs until it has covered that radius, then the gimbal turns back to
   the last confident bearing (the search's centre) and holds there, ``parked`` (``COAST``),
