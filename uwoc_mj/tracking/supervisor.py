@@ -457,7 +457,8 @@ class Supervisor:
                 cap = SEARCH_DRIFT_FOVS * self.half_fov
                 drift[a] = max(-cap, min(cap, omega))
         self.search.start_at(centre, drift, revisit=self._last_seen is not None,
-                             speed_deg=self.search.top_speed if self._top_speed else None)
+                             speed_deg=(getattr(self.search, "top_speed", None)
+                                        if self._top_speed else None))
         self.state, self._search_j = SEARCH, 0
         self._search_end = None
         if self._search_radius is not None and self.acquired:
