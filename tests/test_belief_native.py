@@ -261,3 +261,26 @@ def test_the_diffusion_kernel_taken_per_distance_is_the_full_formula_bit_for_bit
             want = k * (1.0 / k.sum(axis=0))
             got = _diffusion_matrix(index ** 2, np.abs(np.arange(n)[:, None] - np.arange(n)), v)
             assert got.tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_re_zooms_matrices_are_the_numpy_references_bit_for_bit(n_axes):
+    """The re-zoom's interpolation matrix and the diffusion's kernel, built in belief.c with
+    the compiled kernel, are the numpy functions' to the last bit (random grids moved,
+    zoomed in and out, partly off the old one; variances from a hundredth of a step to many
+    grid widths), so a run's weights do not move."""
+    from uwoc_mj.tracking.belief import _diffusion_matrix, _interpolation_matrix
+
+    rng = np.random.default_rng(23 + n_axes)
+    t = _pair(n_axes, False, gain_v=0.8)[0]
+    u = t._u
+    for _ in range(200):
+        old = float(rng.normal(0.0, 2.0)) + float(rng.uniform(0.05, 6.0)) * u
+        new = float(rng.normal(0.0, 2.0)) + float(rng.uniform(0.05, 6.0)) * u
+        assert np.array_equal(t._interpolation(new, old), _interpolation_matrix(new, old))
+        variance = float(10.0 ** rng.uniform(-2.0, 3.0))
+        assert np.array_equal(t._diffusion(variance),
+                              _diffusion_matrix(t._distance_d2, t._distance, variance))
+    same = t._interpolation(old, old)  # onto itself: each inner row's weights sum to 1
+    assert np.array_equal(same, _interpolation_matrix(old, old))
+    np.testing.assert_allclose(same.sum(axis=1)[1:-1], 1.0, rtol=1e-12)

@@ -94,3 +94,26 @@ def test_the_evidence_says_which_way_the_light_was_measured_or_nothing():
     assert light.evidence([0.2, 0.0], lambda lag: 1.01 * 0.5 / spread) == 0
     assert light.evidence([0.2, 0.0], lambda lag: 0.99 * 0.5 / spread) == 1
     assert _fed(2, logs[:5]).evidence([0.2, 0.0], calm) is None
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_compiled_turn_sums_are_the_python_loops_bit_for_bit(n_axes):
+    """belief.c's sums over the turn (``kernel="c"``, a run's) give the Python reference's
+    floats exactly (the same sums in the same order), and so the same gradient and bound, on
+    random turns: angles, levels and a sign-changing reach."""
+    rng = np.random.default_rng(19 + n_axes)
+    lights = [LightEvidence(n_axes, TURN, kernel=k) for k in ("c", "python")]
+    for _ in range(200):
+        for _ in range(int(rng.integers(1, TURN + 3))):
+            log_v = float(rng.normal(-1.0, 2.0))
+            psi = rng.normal(0.0, 1.5, n_axes).tolist()
+            for light in lights:
+                light.sample(log_v, psi)
+        if len(lights[0]._logs) == TURN:
+            assert lights[0]._turn_sums() == lights[1]._turn_sums()
+        assert lights[0].fit() == lights[1].fit()
+
+
+def test_an_unknown_kernel_is_refused():
+    with pytest.raises(ValueError, match="kernel must be 'c' or 'python'"):
+        LightEvidence(2, TURN, kernel="numpy")

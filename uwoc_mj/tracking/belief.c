@@ -15,7 +15,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 5; }
+int uwoc_belief_layout(void) { return 6; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -242,4 +242,80 @@ void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
   }
   out[0] = sa;
   out[1] = sb;
+}
+
+/*
+  The light evidence's sums over the last turn of the scan (uwoc_mj/tracking/light_evidence.py,
+  LightEvidence.fit): per sample k in order, j[k] its index less the mean index, l[k] its
+  log V, p[k] and (two axes; q NULL with one) q[k] the scan angles (deg). out[12] = the sums
+  of p, q, j p, j q, p^2, q^2, p q, p l, q l, l, j l, in that order, and the largest |p|,
+  |q| (the q terms 0 with one axis); each sum in sample order, as the Python loop it
+  replaces.
+*/
+void uwoc_belief_turn_sums(int n, const double* j, const double* l, const double* p,
+                           const double* q, double* out) {
+  double sp = 0.0, sq = 0.0, tp = 0.0, tq = 0.0, spp = 0.0, sqq = 0.0, spq = 0.0;
+  double spl = 0.0, sql = 0.0, sl = 0.0, tl = 0.0, reach = 0.0;
+  for (int k = 0; k < n; k++) {
+    const double jk = j[k], lk = l[k], pk = p[k];
+    sp += pk;
+    tp += jk * pk;
+    spp += pk * pk;
+    spl += pk * lk;
+    sl += lk;
+    tl += jk * lk;
+    if (fabs(pk) > reach) reach = fabs(pk);
+    if (q) {
+      const double qk = q[k];
+      sq += qk;
+      tq += jk * qk;
+      sqq += qk * qk;
+      spq += pk * qk;
+      sql += qk * lk;
+      if (fabs(qk) > reach) reach = fabs(qk);
+    }
+  }
+  out[0] = sp; out[1] = sq; out[2] = tp; out[3] = tq; out[4] = spp; out[5] = sqq;
+  out[6] = spq; out[7] = spl; out[8] = sql; out[9] = sl; out[10] = tl; out[11] = reach;
+}
+
+/*
+  The re-zoom's interpolation matrix (belief.py's _interpolation_matrix): m[i * n_old + k]
+  with (m f_old)[i] f linearly interpolated at new[i] from the n_old evenly spaced nodes
+  old0, old1, ... (0 outside them): f = (new - old0) (1 / (old1 - old0)), i0 = floor(f)
+  within 0 .. n_old - 2, weights 1 - (f - i0) and f - i0, as the numpy reference rounds them.
+*/
+void uwoc_belief_interpolation(int n_new, const double* new_nodes, int n_old, double old0,
+                               double old1, double* m) {
+  const double per = 1.0 / (old1 - old0);
+  for (size_t at = 0; at < (size_t)n_new * n_old; at++) m[at] = 0.0;
+  for (int i = 0; i < n_new; i++) {
+    const double f = (new_nodes[i] - old0) * per;
+    if (!(f >= 0.0 && f <= n_old - 1)) continue;
+    long i0 = (long)floor(f);
+    if (i0 > n_old - 2) i0 = n_old - 2;
+    if (i0 < 0) i0 = 0;
+    const double frac = f - (double)i0;
+    m[(size_t)i * n_old + i0] = 1.0 - frac;
+    m[(size_t)i * n_old + i0 + 1] = frac;
+  }
+}
+
+/*
+  The diffusion's column-stochastic kernel (belief.py's _diffusion_matrix) from e[d] =
+  exp(-d^2 / (2 v)) per index distance d: k[i * n + j] = e[|i - j|] over its column's sum
+  (summed over i in order, as numpy's sum over the first axis).
+*/
+void uwoc_belief_kernel(int n, const double* e, double* k) {
+  double sums[n];
+  for (int j = 0; j < n; j++) sums[j] = 0.0;
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < n; j++) {
+      const double v = e[i > j ? i - j : j - i];
+      k[(size_t)i * n + j] = v;
+      sums[j] += v;
+    }
+  for (int j = 0; j < n; j++) sums[j] = 1.0 / sums[j];
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < n; j++) k[(size_t)i * n + j] = k[(size_t)i * n + j] * sums[j];
 }

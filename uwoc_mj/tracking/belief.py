@@ -192,33 +192,40 @@ def _diffusion_matrix(distance_d2: np.ndarray, distance: np.ndarray,
 
 class RateFilter:
     """Per axis, a constant-velocity Kalman filter on (b, omega) fed by equivalent linear
-    measurements of b (deg, deg per period)."""
+    measurements of b (deg, deg per period). Its covariance is kept as three floats (var_b,
+    cov, var_omega), :attr:`p` the matrix they make."""
+
+    __slots__ = ("b", "omega", "var_b", "cov", "var_omega", "q_omega")
 
     def __init__(self, b: float, var_b: float, var_omega: float, q_omega: float) -> None:
         self.b, self.omega = float(b), 0.0
-        self.p = [[float(var_b), 0.0], [0.0, float(var_omega)]]
+        self.var_b, self.cov, self.var_omega = float(var_b), 0.0, float(var_omega)
         self.q_omega = float(q_omega)
 
+    @property
+    def p(self) -> list[list[float]]:
+        """The covariance of (b, omega)."""
+        return [[self.var_b, self.cov], [self.cov, self.var_omega]]
+
     def predict(self) -> None:
-        (a, c), (_, d) = self.p
+        a, c, d = self.var_b, self.cov, self.var_omega
         self.b += self.omega
-        self.p = [[a + 2 * c + d, c + d], [c + d, d + self.q_omega]]
+        self.var_b, self.cov, self.var_omega = a + 2 * c + d, c + d, d + self.q_omega
 
     def update(self, z: float, r: float) -> None:
-        (a, c), (_, d) = self.p
+        a, c, d = self.var_b, self.cov, self.var_omega
         s = a + r
         kb, ko = a / s, c / s
         nu = z - self.b
         self.b += kb * nu
         self.omega += ko * nu
-        self.p = [[(1 - kb) * a, (1 - kb) * c], [(1 - kb) * c, d - ko * c]]
+        self.var_b, self.cov, self.var_omega = (1 - kb) * a, (1 - kb) * c, d - ko * c
 
     def set_b(self, b: float, var_b: float) -> None:
         """Take the grid's moments of b, keeping the correlation with omega."""
-        (a, c), (_, d) = self.p
-        scale = math.sqrt(max(var_b, 1e-30) / max(a, 1e-30))
+        scale = math.sqrt(max(var_b, 1e-30) / max(self.var_b, 1e-30))
         self.b = float(b)
-        self.p = [[float(var_b), c * scale], [c * scale, d]]
+        self.var_b, self.cov = float(var_b), self.cov * scale
 
     def take_moments(self, b_minus: float, var_minus: float, b_plus: float,
                      var_plus: float) -> None:
@@ -226,20 +233,19 @@ class RateFilter:
         v-), then, if v+ < v- (1 - 1e-9), the update with the equivalent linear measurement
         (1/R = 1/v+ - 1/v-, z = R (b+ / v+ - b- / v-)), then set_b(b+, v+); the same
         arithmetic in one call."""
-        (a, c), (_, d) = self.p
-        a_new = float(var_minus)
-        c = c * math.sqrt(max(var_minus, 1e-30) / max(a, 1e-30))
-        a = a_new
+        a = self.var_b
+        c = self.cov * math.sqrt(max(var_minus, 1e-30) / max(a, 1e-30))
+        a = float(var_minus)
         if var_plus < var_minus * (1.0 - 1e-9):
             r = 1.0 / (1.0 / var_plus - 1.0 / var_minus)
             z = r * (b_plus / var_plus - b_minus / var_minus)
             s = a + r
             kb, ko = a / s, c / s
             self.omega += ko * (z - float(b_minus))
-            a, c, d = (1 - kb) * a, (1 - kb) * c, d - ko * c
-        c = c * math.sqrt(max(var_plus, 1e-30) / max(a, 1e-30))
+            a, c, self.var_omega = (1 - kb) * a, (1 - kb) * c, self.var_omega - ko * c
+        self.cov = c * math.sqrt(max(var_plus, 1e-30) / max(a, 1e-30))
         self.b = float(b_plus)
-        self.p = [[float(var_plus), c], [c, d]]
+        self.var_b = float(var_plus)
 
 
 @TRACKERS.register("belief")
@@ -311,6 +317,7 @@ class BeliefTracker(TrackerKind):
             raise ValueError(f"n_axes must be 1 or 2, got {n_axes}")
         if kernel not in ("c", "numpy"):
             raise ValueError(f"kernel must be 'c' or 'numpy', got {kernel!r}")
+        self.kernel = kernel
         self._native = belief_native.functions() if kernel == "c" else None
         self._sums = np.zeros(5)
         # belief.c's update writes its sums, each node's log g and the quadrant terms here.
@@ -420,8 +427,9 @@ class BeliefTracker(TrackerKind):
         self._cell_log_var = self._lg_slope ** 2 * cell2
         self._cell_qpd_var = self._q_slope ** 2 * cell2
         self._hu = [h * self._u for h in self.half_span]
-        # [b - centre, (b - centre)^2] per node: one product gives a marginal's moments.
-        self._hu_hu2 = [np.stack([x, x * x], axis=1) for x in self._hu]
+        # [b - centre, (b - centre)^2] per node (the numpy reference's moments; made when
+        # first asked for).
+        self._hu_hu2 = None
         self._kernel_cache: dict = {}
         self._build_diffusion()
 
@@ -448,12 +456,29 @@ class BeliefTracker(TrackerKind):
         var = self._diffuse_every * self.q_bearing
         # Per axis K with K[i, j] the share of node j's weight that node i gets; the tilt
         # axis's kernel is kept transposed (the weights are W[pan, tilt]: K_p W K_t^T).
-        self._kernels = [_diffusion_matrix(self._distance_d2, self._distance, var / (c * c))
-                         for c in self.cell]
+        self._kernels = [self._diffusion(var / (c * c)) for c in self.cell]
         if len(self._kernels) == 2:
             self._kernels[1] = np.ascontiguousarray(self._kernels[1].T)
         self._kernel_cache[self._level] = (self._diffuse_every, self._kernels)
         self._pending = 0
+
+    def _diffusion(self, cells2_variance: float) -> np.ndarray:
+        """:func:`_diffusion_matrix` on this grid, its gather and sums in belief.c (the same
+        bits) with the compiled kernel."""
+        if self._native is None:
+            return _diffusion_matrix(self._distance_d2, self._distance, cells2_variance)
+        k = np.empty((self.n_points, self.n_points))
+        self._native[6](np.exp(self._distance_d2 * (-0.5 / cells2_variance)), k)
+        return k
+
+    def _interpolation(self, new: np.ndarray, old: np.ndarray) -> np.ndarray:
+        """:func:`_interpolation_matrix`, in belief.c (the same bits) with the compiled
+        kernel."""
+        if self._native is None:
+            return _interpolation_matrix(new, old)
+        m = np.empty((new.size, old.size))
+        self._native[5](new, old.size, float(old[0]), float(old[1]), m)
+        return m
 
     def _learn_process(self, nis: float) -> None:
         """The process noise's scale from this period's normalised innovation squared (the
@@ -485,6 +510,8 @@ class BeliefTracker(TrackerKind):
                             w if log_g is None else log_g, self._sums)
             return self._sums.tolist()
         marginals = [w] if self.n_axes == 1 else [w @ self._ones, self._ones @ w]
+        if self._hu_hu2 is None:  # one product gives a marginal's moments
+            self._hu_hu2 = [np.stack([x, x * x], axis=1) for x in self._hu]
         sums = [0.0] * 5
         for a, m_a in enumerate(marginals):
             sums[2 * a:2 * a + 2] = (m_a @ self._hu_hu2[a]).tolist()
@@ -558,12 +585,16 @@ class BeliefTracker(TrackerKind):
     def _export(self) -> np.ndarray:
         c = self.confidence
         g, mean, g_next = self.G, self.mean, self._g_next
-        head, tail = [self.gain_v], []
-        for a, f in enumerate(self.rates):
-            omega = c * f.omega
-            head += [c * (g[a] - mean[a]), g_next[a] - omega]
-            tail.append(omega)
-        return np.array(head + tail)
+        log_gain = self._log_gain
+        if log_gain is None:
+            log_gain = self.log_gain
+        if self.n_axes == 1:
+            omega = c * self.rates[0].omega
+            return np.array([math.exp(log_gain), c * (g[0] - mean[0]), g_next[0] - omega,
+                             omega])
+        o0, o1 = c * self.rates[0].omega, c * self.rates[1].omega
+        return np.array([math.exp(log_gain), c * (g[0] - mean[0]), g_next[0] - o0,
+                         c * (g[1] - mean[1]), g_next[1] - o1, o0, o1])
 
     def axis_view(self, x: np.ndarray, axis: int = 0) -> np.ndarray:
         if self.n_axes == 1:
@@ -842,7 +873,8 @@ class BeliefTracker(TrackerKind):
         n = self.n_axes
         v = float(reading.v_d)
         noise = self.r + float(reading.extra_variance)
-        spread = self._spread()
+        spread = (self.P_L + self.white + self.scan_fading + MODEL_LOG_VARIANCE
+                  + self._cell_log_var)  # _spread, inline
         psi, g, centre = reading.psi_deg, self.G, self.centre
         base0 = g[0] - centre[0] + float(psi[0])
         base1 = g[1] - centre[1] + float(psi[1]) if n == 2 else 0.0
@@ -876,12 +908,21 @@ class BeliefTracker(TrackerKind):
         total, m0, m02, m1, m12, mean_log_g, we, we2 = out.tolist()
         self._nis = math.nan if (dark or init) else self._nis_of(we, we2, log_v, s)
         if init or k:
-            self.L = L
+            self._log_gain = None  # the L setter's (L is written in place)
         if init:
             self._gain_unknown = False
         if total > 0.0 and math.isfinite(total):
-            self.W = post
-        self._moments([m0, m02, m1, m12])
+            self._w, self._log_gain = post, None  # the W setter's
+        # _moments of these sums, inline.
+        pending = self._pending * self.q_bearing
+        centre, cell_var = self.centre, self._cell_var
+        if n == 1:
+            self.mean = [centre[0] + m0]
+            self.var = [max(m02 - m0 * m0, 0.0) + cell_var[0] + pending]
+        else:
+            self.mean = [centre[0] + m0, centre[1] + m1]
+            self.var = [max(m02 - m0 * m0, 0.0) + cell_var[0] + pending,
+                        max(m12 - m1 * m1, 0.0) + cell_var[1] + pending]
         if k:
             self.P_L *= 1.0 - k
         return mean_log_g
@@ -913,19 +954,21 @@ class BeliefTracker(TrackerKind):
         except (TypeError, IndexError):
             u = [float(u_prev)] * n
         gimbal, g_next = self.G, self._g_next
-        for a in range(n):
+        centre, mean, var, q = self.centre, self.mean, self.var, self.q_bearing
+        for a, f in enumerate(self.rates):
             g = float(gimbal_rate_deg[a])
             gimbal[a] += g
             g_next[a] = min(max(g + u[a], -lim), lim)
-        if self.learn:
-            self.P_L += self.walk_L
-        centre, mean, var, q = self.centre, self.mean, self.var, self.q_bearing
-        for a, f in enumerate(self.rates):
-            f.predict()
+            # RateFilter.predict, inline.
+            c, d = f.cov, f.var_omega
             omega = f.omega
+            f.b += omega
+            f.var_b, f.cov, f.var_omega = f.var_b + 2 * c + d, c + d, d + f.q_omega
             centre[a] += omega
             mean[a] += omega
             var[a] += q
+        if self.learn:
+            self.P_L += self.walk_L
         self._pending += 1
         if self._pending >= self._diffuse_every:
             w = self.W
@@ -1037,19 +1080,25 @@ class BeliefTracker(TrackerKind):
         """Zoom the grid to the next prior (re-centred when the mean has moved half the
         half-span, zoomed out when 5 std pass 1.5 half-spans, in when they fall below 0.4),
         the confidence and the scan's radius."""
-        lo, hi = MIN_SPAN_FOVS * self.hf, MAX_SPAN_FOVS * self.hf
+        hf = self.hf
+        lo, hi = MIN_SPAN_FOVS * hf, MAX_SPAN_FOVS * hf
         want, redo = [], False
-        for a in range(self.n_axes):
-            h = self.half_span[a]
-            w = min(hi, max(lo, ZOOM_SIGMAS * math.sqrt(self.var[a] + self.q_bearing)))
+        sqrt, q = math.sqrt, self.q_bearing
+        mean, var, centre = self.mean, self.var, self.centre
+        for a, h in enumerate(self.half_span):
+            w = min(hi, max(lo, ZOOM_SIGMAS * sqrt(var[a] + q)))
             want.append(w)
-            redo = redo or w > 1.5 * h or w < 0.4 * h or abs(self.mean[a] - self.centre[a]) \
-                > 0.5 * h
+            redo = redo or w > 1.5 * h or w < 0.4 * h or abs(mean[a] - centre[a]) > 0.5 * h
         if redo:
-            self._resample(list(self.mean), want)
-        self._update_confidence()
+            self._resample(list(mean), want)
+            var = self.var
+        # _update_confidence, inline.
+        self._x = None
+        s = sqrt(max(var))
+        lo, hi = SHARP_FOVS * hf, FLAT_FOVS * hf
+        self.confidence = min(1.0, max(0.0, (hi - s) / (hi - lo)))
         if self.scan:
-            target = min(self.a_max_deg, max(self.a_min_deg, 2.0 * math.sqrt(max(self.var))))
+            target = min(self.a_max_deg, max(self.a_min_deg, 2.0 * s))
             self.amplitude_deg += 0.1 * (target - self.amplitude_deg)
 
     def _resample(self, centre, half_span) -> None:
@@ -1059,7 +1108,7 @@ class BeliefTracker(TrackerKind):
         pending = self._pending
         self._lay_grid(centre, half_span)
         self._pending = min(pending, self._diffuse_every - 1)
-        mats = [_interpolation_matrix(self.nodes(a), old[a]) for a in range(self.n_axes)]
+        mats = [self._interpolation(self.nodes(a), old[a]) for a in range(self.n_axes)]
         wl = self.W * self.L
         if self.n_axes == 1:
             w, wl = mats[0] @ self.W, mats[0] @ wl

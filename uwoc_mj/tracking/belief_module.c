@@ -4,8 +4,11 @@
 
   Four functions, `update`, `moments`, `qpd_terms` and `in_view`, take the arrays as C-contiguous
   float64 buffers (numpy arrays; a buffer of the wrong size is a ValueError) and call
-  belief.c's (which documents the arguments); uwoc_mj/tracking/belief_native.py is the
-  Python side. `layout` is belief.c's argument layout.
+  belief.c's (which documents the arguments); `turn_sums` takes Python lists of floats (the
+  light evidence's last turn, kept as lists) and returns a tuple; `interpolation` and
+  `kernel` write the re-zoom's and the diffusion's matrices.
+  uwoc_mj/tracking/belief_native.py is the Python side. `layout` is belief.c's argument
+  layout.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -25,6 +28,11 @@ void uwoc_belief_qpd_terms(int n, double base, const double* hu, const double* t
 void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
                          const double* hu1, double a0, double a1, double b0, double b1,
                          const double* table, long table_n, double per2, double* out);
+void uwoc_belief_turn_sums(int n, const double* j, const double* l, const double* p,
+                           const double* q, double* out);
+void uwoc_belief_interpolation(int n_new, const double* new_nodes, int n_old, double old0,
+                               double old1, double* m);
+void uwoc_belief_kernel(int n, const double* e, double* k);
 int uwoc_belief_layout(void);
 
 /* Each buffer holds at least `need` doubles. */
@@ -144,7 +152,101 @@ static PyObject* in_view(PyObject* self, PyObject* args) {
   Py_RETURN_NONE;
 }
 
+static PyObject* interpolation(PyObject* self, PyObject* args) {
+  double old0, old1;
+  int n_old;
+  Py_buffer v[2];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*iddw*", &v[0], &n_old, &old0, &old1, &v[1])) {
+    release(v, 2);
+    return NULL;
+  }
+  const Py_ssize_t n_new = v[0].len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t need[2] = {n_new, n_new * n_old};
+  if (n_old < 2 || n_new < 1 || !check(v, need, 2)) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief: n_old >= 2, n_new >= 1");
+    release(v, 2);
+    return NULL;
+  }
+  uwoc_belief_interpolation((int)n_new, v[0].buf, n_old, old0, old1, v[1].buf);
+  release(v, 2);
+  Py_RETURN_NONE;
+}
+
+static PyObject* kernel(PyObject* self, PyObject* args) {
+  Py_buffer v[2];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*w*", &v[0], &v[1])) {
+    release(v, 2);
+    return NULL;
+  }
+  const Py_ssize_t n = v[0].len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t need[2] = {n, n * n};
+  if (n < 1 || n > 4096 || !check(v, need, 2)) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief: 1 to 4096 distances");
+    release(v, 2);
+    return NULL;
+  }
+  uwoc_belief_kernel((int)n, v[0].buf, v[1].buf);
+  release(v, 2);
+  Py_RETURN_NONE;
+}
+
+/* A list of n floats into out; 0 (an exception set) if it is not one. */
+static int floats(PyObject* list, Py_ssize_t n, double* out) {
+  if (!PyList_Check(list) || PyList_GET_SIZE(list) != n) {
+    PyErr_Format(PyExc_ValueError, "_belief.turn_sums: lists of %zd floats expected", n);
+    return 0;
+  }
+  for (Py_ssize_t k = 0; k < n; k++) {
+    PyObject* item = PyList_GET_ITEM(list, k);
+    out[k] = PyFloat_CheckExact(item) ? PyFloat_AS_DOUBLE(item) : PyFloat_AsDouble(item);
+    if (out[k] == -1.0 && PyErr_Occurred()) return 0;
+  }
+  return 1;
+}
+
+/* turn_sums(j, l, p[, q]): belief.c's uwoc_belief_turn_sums on lists of floats (q: two
+   axes), its twelve sums as a tuple. */
+static PyObject* turn_sums(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3 && nargs != 4) {
+    PyErr_SetString(PyExc_TypeError, "_belief.turn_sums: (j, l, p) or (j, l, p, q)");
+    return NULL;
+  }
+  if (!PyList_Check(args[0])) {
+    PyErr_SetString(PyExc_ValueError, "_belief.turn_sums: j must be a list");
+    return NULL;
+  }
+  const Py_ssize_t n = PyList_GET_SIZE(args[0]);
+  if (n < 1 || n > 4096) {
+    PyErr_SetString(PyExc_ValueError, "_belief.turn_sums: 1 to 4096 samples");
+    return NULL;
+  }
+  double buf[4 * n], out[12];
+  double* q = nargs == 4 ? buf + 3 * n : NULL;
+  for (Py_ssize_t a = 0; a < nargs; a++)
+    if (!floats(args[a], n, buf + a * n)) return NULL;
+  uwoc_belief_turn_sums((int)n, buf, buf + n, buf + 2 * n, q, out);
+  PyObject* result = PyTuple_New(12);
+  if (result == NULL) return NULL;
+  for (int k = 0; k < 12; k++) {
+    PyObject* value = PyFloat_FromDouble(out[k]);
+    if (value == NULL) {
+      Py_DECREF(result);
+      return NULL;
+    }
+    PyTuple_SET_ITEM(result, k, value);
+  }
+  return result;
+}
+
 static PyMethodDef methods[] = {
+  {"interpolation", interpolation, METH_VARARGS,
+   "The re-zoom's interpolation matrix (belief.c: uwoc_belief_interpolation)."},
+  {"kernel", kernel, METH_VARARGS,
+   "The diffusion's kernel (belief.c: uwoc_belief_kernel)."},
+  {"turn_sums", (PyCFunction)(void (*)(void))turn_sums, METH_FASTCALL,
+   "The light evidence's sums over a turn (belief.c: uwoc_belief_turn_sums)."},
   {"update", update, METH_VARARGS, "One sample's grid update (belief.c: uwoc_belief_update)."},
   {"moments", moments, METH_VARARGS, "The weights' moments (belief.c: uwoc_belief_moments)."},
   {"qpd_terms", qpd_terms, METH_VARARGS,

@@ -26,7 +26,7 @@ from uwoc_mj.resources import (
 #: The extension module built from belief.c.
 MODULE = "uwoc_mj.tracking._belief"
 #: belief.c's argument layout (uwoc_belief_layout).
-LAYOUT = 5
+LAYOUT = 6
 
 _loaded: dict[str, object] = {}
 
@@ -50,7 +50,8 @@ def missing() -> str | None:
 
 
 def functions():
-    """(update, moments, qpd_terms, in_view): the module's functions (belief_module.c;
-    loaded once)."""
+    """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel): the module's
+    functions (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
-                               ("update", "moments", "qpd_terms", "in_view"))
+                               ("update", "moments", "qpd_terms", "in_view", "turn_sums",
+                                "interpolation", "kernel"))

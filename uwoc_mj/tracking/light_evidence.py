@@ -32,6 +32,11 @@ still one (held), so the fading's slow part can no longer walk it off; and no mo
 against light the receiver measured. What it does not: a move the view needs is still made
 on the posterior's word where the samples say nothing, and a move towards the light may
 overshoot it. Numbers in, numbers out: degrees, control periods, log V.
+
+The turn's sums are taken by the belief tracker's compiled arithmetic (``belief.c``'s
+``uwoc_belief_turn_sums``, on the lists as kept here) with ``kernel="c"``, in Python with
+``kernel="python"``: the same sums in the same order, the same bits
+(tests/test_light_evidence.py).
 """
 
 from __future__ import annotations
@@ -39,22 +44,29 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 
+from uwoc_mj.tracking import belief_native
+
 
 class LightEvidence:
     """The last turn's samples and the gradient they measure (module docstring), for
-    ``n_axes`` axes and a scan of ``turn_periods`` samples a turn."""
+    ``n_axes`` axes and a scan of ``turn_periods`` samples a turn; ``kernel`` "c" (the
+    turn's sums compiled, ``belief_native.py``) or "python" (the reference)."""
 
-    def __init__(self, n_axes: int, turn_periods: int) -> None:
+    def __init__(self, n_axes: int, turn_periods: int, kernel: str = "c") -> None:
+        if kernel not in ("c", "python"):
+            raise ValueError(f"kernel must be 'c' or 'python', got {kernel!r}")
         self.n_axes = int(n_axes)
         self.turn = max(1, int(turn_periods))
-        self._logs: list[float] = []
-        self._psi: list[tuple[float, ...]] = []
+        self._native = belief_native.functions()[4] if kernel == "c" else None
+        self.clear()
         self._j = [k - 0.5 * (self.turn - 1) for k in range(self.turn)]  # j - mean j
         self._jj = sum(v * v for v in self._j)
 
     def clear(self) -> None:
         """Forget the turn under way (the scan at rest: a search)."""
-        self._logs, self._psi = [], []
+        # log V per sample, and the scan angles per axis (a list per axis, sample order).
+        self._logs: list[float] = []
+        self._psi: list[list[float]] = [[] for _ in range(self.n_axes)]
 
     def sample(self, log_v: float, psi_deg: Sequence[float]) -> None:
         """One sample: its log V (a dark one at the dark level) and the scan stage's angles
@@ -62,10 +74,50 @@ class LightEvidence:
         if not math.isfinite(log_v):
             self.clear()
             return
-        self._logs.append(float(log_v))
-        self._psi.append(tuple(float(psi_deg[a]) for a in range(self.n_axes)))
-        if len(self._logs) > self.turn:
-            del self._logs[0], self._psi[0]
+        logs = self._logs
+        logs.append(float(log_v))
+        for a, angles in enumerate(self._psi):
+            angles.append(float(psi_deg[a]))
+        if len(logs) > self.turn:
+            del logs[0]
+            for angles in self._psi:
+                del angles[0]
+
+    def _turn_sums(self) -> tuple[float, ...]:
+        """The sums :meth:`fit` takes over the turn, in sample order: of p, q, j p, j q, p^2,
+        q^2, p q, p l, q l, l, j l (p, q the scan angles, q's 0 with one axis; j the index
+        less its mean; l log V), and the largest |p|, |q|: ``belief.c``'s, or this
+        reference."""
+        if self._native is not None:
+            return self._native(self._j, self._logs, *self._psi)
+        if self.n_axes == 1:
+            sp = tp = spp = spl = sl = tl = 0.0
+            reach = 0.0
+            for jk, lk, pk in zip(self._j, self._logs, self._psi[0], strict=True):
+                sp += pk
+                tp += jk * pk
+                spp += pk * pk
+                spl += pk * lk
+                sl += lk
+                tl += jk * lk
+                reach = max(reach, abs(pk))
+            return sp, 0.0, tp, 0.0, spp, 0.0, 0.0, spl, 0.0, sl, tl, reach
+        sp = sq = tp = tq = spp = sqq = spq = spl = sql = sl = tl = 0.0
+        reach = 0.0
+        for jk, lk, pk, qk in zip(self._j, self._logs, *self._psi, strict=True):
+            sp += pk
+            sq += qk
+            tp += jk * pk
+            tq += jk * qk
+            spp += pk * pk
+            sqq += qk * qk
+            spq += pk * qk
+            spl += pk * lk
+            sql += qk * lk
+            sl += lk
+            tl += jk * lk
+            reach = max(reach, abs(pk), abs(qk))
+        return sp, sq, tp, tq, spp, sqq, spq, spl, sql, sl, tl, reach
 
     def fit(self) -> tuple[list[float], float] | None:
         """(h, s^2 N): the last turn's first harmonic of log V along the scan's direction
@@ -80,37 +132,13 @@ class LightEvidence:
         # One pass for the sums; the scan angles' mean and trend are taken out from them
         # (X^T X = S_pp - s_p s_p^T / n - t_p t_p^T / jj, X^T l likewise).
         jj = self._jj
+        sp, sq, tp, tq, spp, sqq, spq, spl, sql, sl, tl, reach = self._turn_sums()
         if self.n_axes == 1:
-            sp = tp = spp = spl = sl = tl = 0.0
-            reach = 0.0
-            for jk, lk, (pk,) in zip(self._j, self._logs, self._psi, strict=True):
-                sp += pk
-                tp += jk * pk
-                spp += pk * pk
-                spl += pk * lk
-                sl += lk
-                tl += jk * lk
-                reach = max(reach, abs(pk))
             a11 = spp - sp * sp / n - tp * tp / jj
             if reach <= 0.0 or a11 <= 1e-12 * reach * reach:
                 return None
             b1 = spl - sp * sl / n - tp * tl / jj
             return [b1 / a11 * reach], n / a11 * reach * reach
-        sp = sq = tp = tq = spp = sqq = spq = spl = sql = sl = tl = 0.0
-        reach = 0.0
-        for jk, lk, (pk, qk) in zip(self._j, self._logs, self._psi, strict=True):
-            sp += pk
-            sq += qk
-            tp += jk * pk
-            tq += jk * qk
-            spp += pk * pk
-            sqq += qk * qk
-            spq += pk * qk
-            spl += pk * lk
-            sql += qk * lk
-            sl += lk
-            tl += jk * lk
-            reach = max(reach, abs(pk), abs(qk))
         a11 = spp - sp * sp / n - tp * tp / jj
         a22 = sqq - sq * sq / n - tq * tq / jj
         a12 = spq - sp * sq / n - tp * tq / jj
