@@ -166,10 +166,18 @@ class LightEvidence:
         if fitted is None:
             return None
         h, spread = fitted
-        length2 = sum(v * v for v in h)
+        # The sums over the axes written out, in axis order (as sum() adds them).
+        if self.n_axes == 1:
+            length2 = h[0] * h[0]
+        else:
+            length2 = h[0] * h[0] + h[1] * h[1]
         if length2 <= 0.5 * spread * float(noise(self.turn)):
             return 0
-        along = sum(h[a] * float(step_deg[a]) for a in range(self.n_axes))
+        step = [float(x) for x in step_deg]
+        if self.n_axes == 1:
+            along = h[0] * step[0]
+        else:
+            along = h[0] * step[0] + h[1] * step[1]
         # Along the light by more than rounding; across it or against it gains none.
-        scale = math.sqrt(length2 * sum(float(x) ** 2 for x in step_deg))
+        scale = math.sqrt(length2 * sum(x ** 2 for x in step))
         return 1 if along > 1e-9 * scale else -1
