@@ -284,3 +284,20 @@ def test_the_re_zooms_matrices_are_the_numpy_references_bit_for_bit(n_axes):
     same = t._interpolation(old, old)  # onto itself: each inner row's weights sum to 1
     assert np.array_equal(same, _interpolation_matrix(old, old))
     np.testing.assert_allclose(same.sum(axis=1)[1:-1], 1.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_in_view_tables_are_the_numpy_references_bit_for_bit(n_axes):
+    """The in-view fraction's table (its cosines in belief.c with the compiled kernel, the
+    arccos numpy's) is the numpy reference's to the last bit, for scan radii from a
+    hundredth of the in-view radius to beyond it (every node out of view there), and its
+    flat part and amplitude are the same."""
+    c, ref = _pair(n_axes, False, gain_v=0.8)
+    rng = np.random.default_rng(41 + n_axes)
+    big_r = c.in_view_deg
+    for a in [big_r, 0.999 * big_r, 1.2 * big_r, 3.0 * big_r,
+              *(big_r * 10.0 ** rng.uniform(-2.0, 0.3, 100))]:
+        c._view_tables, ref._view_tables = {}, {}  # each built afresh
+        got, want = c._in_view_table(float(a)), ref._in_view_table(float(a))
+        assert np.array_equal(got[0], want[0])
+        assert got[1:] == want[1:]

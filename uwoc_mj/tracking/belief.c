@@ -319,3 +319,29 @@ void uwoc_belief_kernel(int n, const double* e, double* k) {
   for (int i = 0; i < n; i++)
     for (int j = 0; j < n; j++) k[(size_t)i * n + j] = k[(size_t)i * n + j] * sums[j];
 }
+
+/*
+  The in-view table's cosines (belief.py's _in_view_table, a > 0): at r = sqrt(y), y evenly
+  spaced over 0 .. (R + a)^2 in n points as numpy.linspace makes them (y_i = i step + 0, step
+  = (R + a)^2 / (n - 1), the last (R + a)^2 itself), clipped to -1 .. 1. Two axes: out[i] =
+  ((R^2 - r^2) - a^2) / ((2 r) a), out[0] = 1 if a < R else -1. One axis: out[i] = -(R + r)
+  / a and out[n + i] = (R - r) / a. The arccos stays numpy's.
+*/
+void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double* out) {
+  /* (R + a) ** 2 as Python takes it: libm's pow. */
+  const double stop = pow(big_r + a, 2.0);
+  const double step = stop / (double)(n - 1);
+  const double rr = big_r * big_r, aa = a * a;
+  for (int i = 0; i < n; i++) {
+    const double y = i == n - 1 ? stop : (double)i * step + 0.0;
+    const double r = sqrt(y);
+    if (n_axes == 1) {
+      double lo = -(big_r + r) / a, hi = (big_r - r) / a;
+      out[i] = lo < -1.0 ? -1.0 : (lo > 1.0 ? 1.0 : lo);
+      out[n + i] = hi < -1.0 ? -1.0 : (hi > 1.0 ? 1.0 : hi);
+    } else {
+      double c = i == 0 ? (a < big_r ? 1.0 : -1.0) : ((rr - r * r) - aa) / ((2.0 * r) * a);
+      out[i] = c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c);
+    }
+  }
+}

@@ -822,7 +822,17 @@ class BeliefTracker(TrackerKind):
         if cached is not None and abs(a - cached[1]) <= 0.01 * a:
             return cached
         big_r = self.in_view_deg
-        r = np.sqrt(np.linspace(0.0, (big_r + a) ** 2, IN_VIEW_TABLE_POINTS))
+        n = IN_VIEW_TABLE_POINTS
+        if a > 0.0 and self._native is not None:
+            # The cosines in belief.c (the same bits as the numpy below), the arccos numpy's.
+            cos = np.empty(n * (3 - self.n_axes))
+            self._native[7](self.n_axes, n, big_r, a, cos)
+            if self.n_axes == 1:
+                f = (np.arccos(cos[:n]) - np.arccos(cos[n:])) / math.pi
+            else:
+                f = 1.0 - np.arccos(cos) / math.pi
+            return self._keep_view_table(key, f, a)
+        r = np.sqrt(np.linspace(0.0, (big_r + a) ** 2, n))
         if a <= 0.0:
             a = 0.0
             f = (r < big_r).astype(float)
@@ -835,6 +845,13 @@ class BeliefTracker(TrackerKind):
                 c = (big_r * big_r - r * r - a * a) / (2.0 * r * a)
             c[0] = 1.0 if a < big_r else -1.0
             f = 1.0 - np.arccos(np.clip(c, -1.0, 1.0)) / math.pi
+        return self._keep_view_table(key, f, a)
+
+    def _keep_view_table(self, key: str, f: np.ndarray, a: float
+                         ) -> tuple[np.ndarray, float, float]:
+        """:meth:`_in_view_table`'s table f (its last entry set to 0), kept under ``key``
+        with a_f = ``a`` and its flat_r2."""
+        big_r = self.in_view_deg
         f[-1] = 0.0
         flat_r2 = max(big_r - a, 0.0) ** 2 - (big_r + a) ** 2 / (IN_VIEW_TABLE_POINTS - 1)
         self._view_tables[key] = (np.ascontiguousarray(f), a, flat_r2)

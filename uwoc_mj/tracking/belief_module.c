@@ -6,7 +6,8 @@
   float64 buffers (numpy arrays; a buffer of the wrong size is a ValueError) and call
   belief.c's (which documents the arguments); `turn_sums` takes Python lists of floats (the
   light evidence's last turn, kept as lists) and returns a tuple; `interpolation` and
-  `kernel` write the re-zoom's and the diffusion's matrices.
+  `kernel` write the re-zoom's and the diffusion's matrices, `view_cosines` the in-view
+  table's cosines.
   uwoc_mj/tracking/belief_native.py is the Python side. `layout` is belief.c's argument
   layout.
 */
@@ -33,6 +34,7 @@ void uwoc_belief_turn_sums(int n, const double* j, const double* l, const double
 void uwoc_belief_interpolation(int n_new, const double* new_nodes, int n_old, double old0,
                                double old1, double* m);
 void uwoc_belief_kernel(int n, const double* e, double* k);
+void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double* out);
 int uwoc_belief_layout(void);
 
 /* Each buffer holds at least `need` doubles. */
@@ -192,6 +194,27 @@ static PyObject* kernel(PyObject* self, PyObject* args) {
   Py_RETURN_NONE;
 }
 
+static PyObject* view_cosines(PyObject* self, PyObject* args) {
+  int n_axes, n;
+  double big_r, a;
+  Py_buffer v[1];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "iiddw*", &n_axes, &n, &big_r, &a, &v[0])) {
+    release(v, 1);
+    return NULL;
+  }
+  const Py_ssize_t need[1] = {(Py_ssize_t)n * (n_axes == 1 ? 2 : 1)};
+  if ((n_axes != 1 && n_axes != 2) || n < 2 || !(a > 0.0) || !check(v, need, 1)) {
+    if (!PyErr_Occurred())
+      PyErr_SetString(PyExc_ValueError, "_belief: n_axes 1 or 2, n >= 2, a > 0");
+    release(v, 1);
+    return NULL;
+  }
+  uwoc_belief_view_cosines(n_axes, n, big_r, a, v[0].buf);
+  release(v, 1);
+  Py_RETURN_NONE;
+}
+
 /* A list of n floats into out; 0 (an exception set) if it is not one. */
 static int floats(PyObject* list, Py_ssize_t n, double* out) {
   if (!PyList_Check(list) || PyList_GET_SIZE(list) != n) {
@@ -241,6 +264,8 @@ static PyObject* turn_sums(PyObject* self, PyObject* const* args, Py_ssize_t nar
 }
 
 static PyMethodDef methods[] = {
+  {"view_cosines", view_cosines, METH_VARARGS,
+   "The in-view table's cosines (belief.c: uwoc_belief_view_cosines)."},
   {"interpolation", interpolation, METH_VARARGS,
    "The re-zoom's interpolation matrix (belief.c: uwoc_belief_interpolation)."},
   {"kernel", kernel, METH_VARARGS,

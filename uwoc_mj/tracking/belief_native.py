@@ -50,8 +50,8 @@ def missing() -> str | None:
 
 
 def functions():
-    """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel): the module's
-    functions (belief_module.c; loaded once)."""
+    """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel,
+    view_cosines): the module's functions (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("update", "moments", "qpd_terms", "in_view", "turn_sums",
-                                "interpolation", "kernel"))
+                                "interpolation", "kernel", "view_cosines"))
