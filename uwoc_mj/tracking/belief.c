@@ -2,8 +2,10 @@
   The belief tracker's per-period grid arithmetic (uwoc_mj/tracking/belief.py), in C on
   double arrays: the response at every grid node, the sample's likelihood, the posterior
   (prior times likelihood, normalised), the gain's Rao-Blackwellised update, and the
-  moments. belief.py's numpy methods are the reference (tests/test_belief_native.py holds
-  the two together to 1e-12). Plain C99, no Python: belief_module.c makes them the extension
+  moments; the gate's in-view sums, the light evidence's sums over a turn, and the re-zoom's
+  matrices and the in-view table's cosines. belief.py's numpy methods (light_evidence.py's
+  Python loop) are the reference (tests/test_belief_native.py holds the two together to
+  1e-12, the matrices and tables bit for bit; tests/test_light_evidence.py the sums). Plain C99, no Python: belief_module.c makes them the extension
   uwoc_mj.tracking._belief (the arrays passed as buffers), uwoc_mj/tracking/belief_native.py
   loads it.
 

@@ -8,7 +8,9 @@ it (docs/performance.md). ``belief.c`` is compiled by the package's build (``set
 checkout used in place) into the extension module ``uwoc_mj.tracking._belief``
 (``belief_module.c``), whose functions take the numpy arrays as buffers (no copies; a
 ctypes call spends more converting its two dozen arguments than the arithmetic takes), once
-each a period. Nothing is compiled at run time.
+each a period; the light evidence's sums over a turn (``light_evidence.py``) take its Python
+lists. The re-zoom's matrices and the in-view table's cosines are built here too (rarely:
+each costs tens of numpy calls). Nothing is compiled at run time.
 
 ``belief.py``'s numpy methods stay as the reference the tests hold the kernel to
 (``BeliefTracker(kernel="numpy")``); a run uses the kernel and refuses, naming the build
