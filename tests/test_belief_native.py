@@ -301,3 +301,26 @@ def test_the_in_view_tables_are_the_numpy_references_bit_for_bit(n_axes):
         got, want = c._in_view_table(float(a)), ref._in_view_table(float(a))
         assert np.array_equal(got[0], want[0])
         assert got[1:] == want[1:]
+
+
+def test_the_supervisors_light_check_takes_the_trackers_kernel():
+    """The supervisor's light evidence sums its turns compiled with the compiled tracker
+    and in Python with the numpy reference, and both decide alike on the same samples."""
+    from uwoc_mj.tracking.supervisor import Supervisor
+
+    def supervisor(kernel):
+        tracker = BeliefTracker(n_axes=2, half_fov_deg=3.0, response=gaussian_response,
+                                scan_reach_deg=5.0, kernel=kernel, gain_v=0.8)
+        return Supervisor(tracker, [], None, n_axes=2, half_fov_deg=3.0,
+                          response=gaussian_response, rate_limit_deg=1.0,
+                          search_after_periods=5, fit_periods=8, fit_at_start=False)
+
+    c, ref = supervisor("c"), supervisor("numpy")
+    assert c._light._native is not None and ref._light._native is None
+    rng = np.random.default_rng(2)
+    for k in range(8):
+        psi = [1.5 * math.cos(2 * math.pi * k / 8), 1.5 * math.sin(2 * math.pi * k / 8)]
+        log_v = float(rng.normal(-1.0, 0.3))
+        for s in (c, ref):
+            s._light.sample(log_v, psi)
+    assert c._light.fit() == ref._light.fit() and c._light.fit() is not None

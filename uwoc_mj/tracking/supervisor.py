@@ -276,7 +276,8 @@ class Supervisor:
         # Periods since the scan stage was last sent a pattern, and whether it ever was.
         self._unscanned, self._scanned = 0, False
         # The turn's sums compiled as the tracker's own arithmetic is (its ``kernel``).
-        kernel = "python" if getattr(self.tracker, "kernel", "c") == "numpy" else "c"
+        kernel = ("python" if getattr(self.tracker, "kernel", "c") in ("numpy", "python")
+                  else "c")
         self._light = (None if self._level_variance is None
                        else LightEvidence(self.n_axes, self.fit_periods, kernel=kernel))
         self.acquired = not self.fit_at_start
