@@ -261,3 +261,66 @@ def test_the_diffusion_kernel_taken_per_distance_is_the_full_formula_bit_for_bit
             want = k * (1.0 / k.sum(axis=0))
             got = _diffusion_matrix(index ** 2, np.abs(np.arange(n)[:, None] - np.arange(n)), v)
             assert got.tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_re_zooms_matrices_are_the_numpy_references_bit_for_bit(n_axes):
+    """The re-zoom's interpolation matrix and the diffusion's kernel, built in belief.c with
+    the compiled kernel, are the numpy functions' to the last bit (random grids moved,
+    zoomed in and out, partly off the old one; variances from a hundredth of a step to many
+    grid widths), so a run's weights do not move."""
+    from uwoc_mj.tracking.belief import _diffusion_matrix, _interpolation_matrix
+
+    rng = np.random.default_rng(23 + n_axes)
+    t = _pair(n_axes, False, gain_v=0.8)[0]
+    u = t._u
+    for _ in range(200):
+        old = float(rng.normal(0.0, 2.0)) + float(rng.uniform(0.05, 6.0)) * u
+        new = float(rng.normal(0.0, 2.0)) + float(rng.uniform(0.05, 6.0)) * u
+        assert np.array_equal(t._interpolation(new, old), _interpolation_matrix(new, old))
+        variance = float(10.0 ** rng.uniform(-2.0, 3.0))
+        assert np.array_equal(t._diffusion(variance),
+                              _diffusion_matrix(t._distance_d2, t._distance, variance))
+    same = t._interpolation(old, old)  # onto itself: each inner row's weights sum to 1
+    assert np.array_equal(same, _interpolation_matrix(old, old))
+    np.testing.assert_allclose(same.sum(axis=1)[1:-1], 1.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_in_view_tables_are_the_numpy_references_bit_for_bit(n_axes):
+    """The in-view fraction's table (its cosines in belief.c with the compiled kernel, the
+    arccos numpy's) is the numpy reference's to the last bit, for scan radii from a
+    hundredth of the in-view radius to beyond it (every node out of view there), and its
+    flat part and amplitude are the same."""
+    c, ref = _pair(n_axes, False, gain_v=0.8)
+    rng = np.random.default_rng(41 + n_axes)
+    big_r = c.in_view_deg
+    for a in [big_r, 0.999 * big_r, 1.2 * big_r, 3.0 * big_r,
+              *(big_r * 10.0 ** rng.uniform(-2.0, 0.3, 100))]:
+        c._view_tables, ref._view_tables = {}, {}  # each built afresh
+        got, want = c._in_view_table(float(a)), ref._in_view_table(float(a))
+        assert np.array_equal(got[0], want[0])
+        assert got[1:] == want[1:]
+
+
+def test_the_supervisors_light_check_takes_the_trackers_kernel():
+    """The supervisor's light evidence sums its turns compiled with the compiled tracker
+    and in Python with the numpy reference, and both decide alike on the same samples."""
+    from uwoc_mj.tracking.supervisor import Supervisor
+
+    def supervisor(kernel):
+        tracker = BeliefTracker(n_axes=2, half_fov_deg=3.0, response=gaussian_response,
+                                scan_reach_deg=5.0, kernel=kernel, gain_v=0.8)
+        return Supervisor(tracker, [], None, n_axes=2, half_fov_deg=3.0,
+                          response=gaussian_response, rate_limit_deg=1.0,
+                          search_after_periods=5, fit_periods=8, fit_at_start=False)
+
+    c, ref = supervisor("c"), supervisor("numpy")
+    assert c._light._native is not None and ref._light._native is None
+    rng = np.random.default_rng(2)
+    for k in range(8):
+        psi = [1.5 * math.cos(2 * math.pi * k / 8), 1.5 * math.sin(2 * math.pi * k / 8)]
+        log_v = float(rng.normal(-1.0, 0.3))
+        for s in (c, ref):
+            s._light.sample(log_v, psi)
+    assert c._light.fit() == ref._light.fit() and c._light.fit() is not None
