@@ -34,6 +34,7 @@ paper's filter does).
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -64,10 +65,17 @@ def _pair(value, n: int) -> np.ndarray:
 
 def _floats(value, n: int) -> tuple[float, ...]:
     """:func:`_pair` as a tuple of floats, without numpy for a float or a tuple or list of
-    floats (this runs every period)."""
-    if isinstance(value, float):
+    floats (this runs every period; a tuple of n floats is returned as it is)."""
+    kind = type(value)
+    if kind is tuple and len(value) == n and type(value[0]) is float \
+            and type(value[-1]) is float:
+        return value
+    if kind is float:
         return (value,) * n
-    if type(value) in (tuple, list) and len(value) >= n:
+    if kind is list and len(value) == n and type(value[0]) is float \
+            and type(value[-1]) is float:
+        return tuple(value)
+    if (kind is tuple or kind is list) and len(value) >= n:
         return tuple(map(float, value[:n]))
     return tuple(_pair(value, n).tolist())
 
@@ -139,6 +147,16 @@ class BearingEKF:
         self.i_phi = [1 + a * per for a in range(n_axes)]
         self.i_omega = [i + 1 for i in self.i_phi]
         self.i_alpha = [i + 2 for i in self.i_phi] if order == 2 else []
+        # Where x's entries come from in z (phidot's slot holds omega until the export
+        # subtracts it from g_next), and where each axis's view sits in x: each taken in one
+        # call (the export runs every period).
+        head = [j for a in range(n_axes) for j in (self.i_phi[a], self.i_omega[a])]
+        tail = [j for a in range(n_axes) for j in [self.i_omega[a]] + self.i_alpha[a:a + 1]]
+        self._x_from_z = operator.itemgetter(0, *head, *tail)
+        start = 1 + 2 * n_axes
+        self._axis_of_x = [operator.itemgetter(0, 1 + 2 * a, 2 + 2 * a,
+                                               *range(start + a * order, start + (a + 1) * order))
+                           for a in range(n_axes)]
         F = np.zeros((self.n, self.n))  # noqa: N806
         F[0, 0] = 1.0
         G = np.zeros((self.n, n_axes))  # noqa: N806 - the known input g (gimbal rate)
@@ -158,6 +176,7 @@ class BearingEKF:
         self._q_angle = np.tile(q_angle, n_axes)
         self._q_gain, self._q_gain_relative = float(q_gain), bool(q_gain_relative)
         self._q_fixed = np.diag(np.concatenate([[0.0], self._q_angle]))
+        self._q_now = self._q_fixed.copy()  # the kernel's Q (:meth:`_predict`)
         self._eye = np.eye(self.n)
         self._gain_from_first_light = x0_gain is None
         z0 = np.zeros(self.n)
@@ -265,28 +284,33 @@ class BearingEKF:
     @property
     def x(self) -> np.ndarray:
         """The estimate in the controllers' layout (module docstring); a new array."""
-        z = self.z.tolist()
-        n = self.n_axes
-        g_next, i_phi, i_omega = self._g_next, self.i_phi, self.i_omega
-        head = [self.x1_of_gain(z[0])]
-        for a in range(n):
-            head += [z[i_phi[a]], g_next[a] - z[i_omega[a]]]
-        tail = []
-        for a in range(n):
-            tail.append(z[i_omega[a]])
-            if self.order == 2:
-                tail.append(z[self.i_alpha[a]])
-        return np.array(head + tail)
+        return np.array(self._x_floats())
+
+    def _x_floats(self) -> list[float]:
+        """:attr:`x` as a list of floats (the same numbers)."""
+        out = list(self._x_from_z(self.z.tolist()))
+        out[0] = self.x1_of_gain(out[0])
+        g_next = self._g_next
+        out[2] = g_next[0] - out[2]  # phidot = g_next - omega per axis
+        if self.n_axes == 2:
+            out[4] = g_next[1] - out[4]
+        return out
 
     def axis_view(self, x: np.ndarray, axis: int = 0) -> np.ndarray:
         """One axis's share of :attr:`x` in the one-axis layout [x1, phi, phidot, omega,
         (alpha)]: what that axis's controller reads (for one axis, ``x`` itself)."""
         if self.n_axes == 1:
             return x
-        per = self.order
-        tail = 1 + 2 * self.n_axes + axis * per
-        v = x.tolist() if isinstance(x, np.ndarray) else list(x)
-        return np.array([v[0], v[1 + 2 * axis], v[2 + 2 * axis]] + v[tail:tail + per])
+        return np.array(self.axis_floats(x, axis))
+
+    def axis_floats(self, x, axis: int = 0) -> Sequence[float]:
+        """:meth:`axis_view`'s numbers as floats (a tuple, or for one axis the list of x),
+        from ``x`` (an array, or a list of floats such as ``x.tolist()``): what the
+        supervisor hands the controllers each period."""
+        v = x.tolist() if isinstance(x, np.ndarray) else x
+        if self.n_axes == 1:
+            return v
+        return self._axis_of_x[axis](v)
 
     def controller_indices(self) -> tuple[int, ...]:
         """Indices in :meth:`axis_view` of [phi, phidot, (alpha)], the LQR's state."""
@@ -301,20 +325,25 @@ class BearingEKF:
         return np.sqrt(np.diag(self.P)[self.i_phi])
 
     # ---- prediction --------------------------------------------------------------------
-    def _process_noise(self) -> np.ndarray:
-        """Q for this period (a new array): the angle entries are fixed, the gain's may scale
-        with the gain."""
+    def _q_gain_now(self) -> float:
+        """Q's gain entry for this period: fixed, or scaled with the gain."""
         q_gain = self._q_gain
         if self._q_gain_relative:
-            q_gain *= max(abs(self.z[0]), 1e-3) ** 2
+            q_gain *= max(abs(self.z.item(0)), 1e-3) ** 2  # floats: no numpy scalars
+        return q_gain
+
+    def _process_noise(self) -> np.ndarray:
+        """Q for this period (a new array): the angle entries are fixed, the gain's
+        (:meth:`_q_gain_now`) may scale with the gain."""
         q = self._q_fixed.copy()
-        q[0, 0] = q_gain
+        q[0, 0] = self._q_gain_now()
         return q
 
     def _predict(self, gimbal_rate_deg: np.ndarray) -> None:
-        if self._native is not None:
-            self._native[0](self.z, self.P, self.F, self.G, gimbal_rate_deg,
-                            self._process_noise())
+        if self._native is not None:  # Q in one buffer, its gain entry set per period
+            q = self._q_now
+            q[0, 0] = self._q_gain_now()
+            self._native[0](self.z, self.P, self.F, self.G, gimbal_rate_deg, q)
             return
         self.z = self.F @ self.z + self.G @ gimbal_rate_deg
         self.P = self.F @ self.P @ self.F.T + self._process_noise()
@@ -327,8 +356,11 @@ class BearingEKF:
         lim = self.rate_limit_deg
         self._g_prev = g
         # eq. 6's saturation per axis, in floats (np.clip's result; this runs every period)
-        self._g_next = tuple(min(max(a + b, -lim), lim)
-                             for a, b in zip(g, _floats(u_prev, n), strict=True))
+        u = _floats(u_prev, n)
+        if n == 2:
+            self._g_next = (min(max(g[0] + u[0], -lim), lim), min(max(g[1] + u[1], -lim), lim))
+        else:
+            self._g_next = (min(max(g[0] + u[0], -lim), lim),)
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         """No usable measurement at this tick: predict only; return :attr:`x`.

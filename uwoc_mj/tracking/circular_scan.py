@@ -40,6 +40,7 @@ transmitter) the estimate is about zero and the fixed walk stands.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -65,6 +66,9 @@ from uwoc_mj.tracking.registry import (
 #: first two turns of samples and on a steady link. A Gaussian beam on a swaying transmitter
 #: changes the received gain by up to 30 % a second (docs/trackers.md compares values).
 EMBODIED_GAIN_WALK = 3e-3
+
+#: A remembered sample's level (V) and its noise variance (V^2), ``_observe_level``'s entries.
+_LEVEL, _VARIANCE = operator.itemgetter(0), operator.itemgetter(1)
 
 
 def cos_response(theta_deg: float) -> float:
@@ -182,12 +186,12 @@ class CircularScanEKF(BearingEKF, TrackerKind):
         if not self._started:
             self.amplitude_deg = self._target_amplitude()
 
-    def _process_noise(self) -> np.ndarray:
-        """Bearing_ekf's Q, the gain's walk at least what the samples' level shows."""
-        q = super()._process_noise()
+    def _q_gain_now(self) -> float:
+        """Bearing_ekf's Q on the gain, at least the walk the samples' level shows."""
+        q_gain = super()._q_gain_now()
         if self.level_walk:
-            q[0, 0] = max(q[0, 0], self._level_walk * max(abs(self.z[0]), 1e-3) ** 2)
-        return q
+            q_gain = max(q_gain, self._level_walk * max(abs(self.z.item(0)), 1e-3) ** 2)
+        return q_gain
 
     def _observe_level(self, v_d: float | None, variance: float) -> None:
         """One period's V_d (None: no sample) and its noise variance into the estimate of the
@@ -198,12 +202,13 @@ class CircularScanEKF(BearingEKF, TrackerKind):
         del levels[: -2 * n]
         if len(levels) < 2 * n or None in levels:
             return
-        m_old = sum(e[0] for e in levels[:n]) / n
-        m_new = sum(e[0] for e in levels[n:]) / n
+        old, new = levels[:n], levels[n:]  # each summed in order, in C (map, sum)
+        m_old = sum(map(_LEVEL, old)) / n
+        m_new = sum(map(_LEVEL, new)) / n
         if not (m_old > 0.0 and m_new > 0.0):
             return
-        noise = (sum(e[1] for e in levels[:n]) / (m_old * m_old)
-                 + sum(e[1] for e in levels[n:]) / (m_new * m_new)) / (n * n)
+        noise = (sum(map(_VARIANCE, old)) / (m_old * m_old)
+                 + sum(map(_VARIANCE, new)) / (m_new * m_new)) / (n * n)
         change = math.log(m_new / m_old) / n  # per period
         sample = max(0.0, change * change - noise / (n * n))
         self._level_samples += 1

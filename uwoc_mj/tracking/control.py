@@ -183,10 +183,24 @@ class StateFeedback:
     gain: tuple[float, ...]
     indices: tuple[int, ...] = (1, 2)
 
+    #: :meth:`command` takes a list of floats as well as an array (the supervisor's choice).
+    reads_floats = True
+
+    def __post_init__(self) -> None:
+        if len(self.gain) != len(self.indices):
+            raise ValueError(f"expected one gain per index {self.indices}, got {self.gain}")
+
     def command(self, x_hat: np.ndarray) -> float:
+        """-(gain[0] x[i0] + gain[1] x[i1] + ...), summed left to right."""
         gain, indices = self.gain, self.indices
         if type(x_hat) is np.ndarray and x_hat.ndim == 1:
             x_hat = x_hat.tolist()  # floats: the same products, without numpy's scalars
+        n = len(gain)
+        if n == 2:
+            return -(gain[0] * x_hat[indices[0]] + gain[1] * x_hat[indices[1]])
+        if n == 3:
+            return -(gain[0] * x_hat[indices[0]] + gain[1] * x_hat[indices[1]]
+                     + gain[2] * x_hat[indices[2]])
         total = gain[0] * x_hat[indices[0]]
         for g, i in zip(gain[1:], indices[1:], strict=True):
             total = total + g * x_hat[i]
@@ -208,6 +222,9 @@ class PID:
     ki: float
     kd: float = 0.0
     _integral: float = field(default=0.0, repr=False)
+
+    #: :meth:`command` takes a list of floats as well as an array (the supervisor's choice).
+    reads_floats = True
 
     def command(self, x_hat: np.ndarray) -> float:
         self._integral += x_hat[1]
@@ -300,6 +317,9 @@ class LQI:
     indices: tuple[int, ...] = (1, 2)
     integral_limit: float = 200.0
     _integral: float = field(default=0.0, repr=False)
+
+    #: :meth:`command` takes a list of floats as well as an array (the supervisor's choice).
+    reads_floats = True
 
     def command(self, x_hat: np.ndarray) -> float:
         lim = self.integral_limit

@@ -79,6 +79,9 @@ def radial_sum(response: Callable[[float], float], slope: Callable[[float], floa
     return sum_response
 
 
+#: The rows of :meth:`QuadrantKF.h` that read axis 0's and axis 1's normalised difference.
+_Q_ROWS = (("q", 0), ("q", 1))
+
 #: The variance of the quadrant response model's own error, added to the noise-derived R of
 #: q: the filter reads q through a one-axis cut of the response (the other axis at zero), so
 #: with both axes off the error is about 1e-2 (std) near the edge of the linear range.
@@ -210,25 +213,29 @@ class QuadrantKF(BearingEKF, TrackerKind):
     def terms(self, z: list[float], psi, rows: Sequence[str]) -> tuple[list, list]:
         """:meth:`h` and :meth:`jacobian` at once in Python floats, the same operations (so
         the same bits): (h's rows, the Jacobian's rows flattened), for the kernel."""
-        ang = self._angles(z, psi)
-        b = ang[1] if self.n_axes == 2 else 0.0
         n, i_phi = self.n, self.i_phi
+        two = self.n_axes == 2
+        ang = [z[i_phi[0]] + psi[0], z[i_phi[1]] + psi[1]] if two else [z[i_phi[0]] + psi[0]]
         out, flat = [], [0.0] * (len(rows) * n)
-        for j, row in enumerate(rows):
-            base = j * n
+        base = 0
+        for row in rows:
             if row == "sum":
-                g, dga, dgb = self.sum_response(ang[0], b)
-                out.append(z[0] * g)
+                g, dga, dgb = self.sum_response(ang[0], ang[1] if two else 0.0)
+                x1 = z[0]
+                out.append(x1 * g)
                 flat[base] = g
-                flat[base + i_phi[0]] = z[0] * dga
-                if self.n_axes == 2:
-                    flat[base + i_phi[1]] = z[0] * dgb
+                flat[base + i_phi[0]] = x1 * dga
+                if two:
+                    flat[base + i_phi[1]] = x1 * dgb
             elif row[0] == "q":
-                out.append(self.response(ang[row[1]] * DEG))
-                flat[base + i_phi[row[1]]] = self.response_slope(ang[row[1]] * DEG) * DEG
+                a = row[1]
+                e = ang[a] * DEG
+                out.append(self.response(e))
+                flat[base + i_phi[a]] = self.response_slope(e) * DEG
             else:
                 out.append(ang[row[1]])
                 flat[base + i_phi[row[1]]] = 1.0
+            base += n
         return out, flat
 
     def _unit_response(self, reading) -> float:
@@ -253,10 +260,16 @@ class QuadrantKF(BearingEKF, TrackerKind):
             rows.append("sum")
             y.append(v_d)
             r.append(0.0)  # set below, with the fading at the predicted sum
-        if reading.qpd is not None:
+        qpd = reading.qpd
+        if qpd is not None:
+            level = self.saturation_level
+            if self.r_qpd is None:  # _qpd_variance's factors, once
+                noise = self.r + extra
+                s = max(abs(v_d), 1e-12)
+                s2 = s * s
             for a in range(self.n_axes):
-                q = float(reading.qpd[a])
-                if abs(q) >= self.saturation_level:
+                q = float(qpd[a])
+                if abs(q) >= level:
                     # Beyond the linear range the sign says which side: the error is taken as
                     # between the range's edge and four times it (or the field of view's
                     # edge, if nearer), the middle of that span with half its width as std:
@@ -266,9 +279,10 @@ class QuadrantKF(BearingEKF, TrackerKind):
                     y.append(math.copysign(0.5 * (self.edge_deg + far), q))
                     r.append((0.5 * (far - self.edge_deg)) ** 2)
                 else:
-                    rows.append(("q", a))
+                    rows.append(_Q_ROWS[a])
                     y.append(q)
-                    r.append(self._qpd_variance(reading, q))
+                    r.append(self.r_qpd if self.r_qpd is not None
+                             else noise * (1.0 + q * q) / s2 + QPD_MODEL_VARIANCE)
         if not rows:
             self.nis, self.rejected = math.nan, False
             return
@@ -287,8 +301,7 @@ class QuadrantKF(BearingEKF, TrackerKind):
         if hx is not None:  # floats to the kernel, no arrays
             m = len(rows)
             diag = [0.0] * (m * m)
-            for j in range(m):
-                diag[j * (m + 1)] = r[j]
+            diag[::m + 1] = r
             self._update_native(H, [v - p for v, p in zip(y, hx, strict=True)], diag, False)
         else:
             self._update(np.array(y), lambda z: self.h(z, psi, rows),

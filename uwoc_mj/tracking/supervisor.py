@@ -83,10 +83,12 @@ CONTROL, SEARCHING, SLEW, HOLD = "control", "search", "slew", "hold"
 class Tick(NamedTuple):
     """What :meth:`Supervisor.tick` decided for one control period, handed to
     :meth:`Supervisor.command`: the estimate and what drives the gimbal (:data:`CONTROL`,
-    :data:`SEARCHING`, :data:`SLEW` or :data:`HOLD`)."""
+    :data:`SEARCHING`, :data:`SLEW` or :data:`HOLD`), and each axis's view of the estimate
+    (``tracker.axis_view``'s numbers) where :meth:`Supervisor.tick` took them already."""
 
     x_hat: np.ndarray
     drive: str
+    views: list | None = None
 
 
 @dataclass(frozen=True)
@@ -234,6 +236,11 @@ class Supervisor:
         self.fit_at_start = bool(fit_at_start)
         self.lost_periods, self.margin = int(lost_periods), float(divergence_margin)
         self._uses_dark = bool(getattr(tracker, "uses_dark_samples", False))
+        # Each axis's view as floats (``axis_floats(x, axis)``, the bearing filters'), and the
+        # controllers that take floats (``reads_floats``, the shipped ones): else arrays.
+        self._axis_floats = getattr(tracker, "axis_floats", None)
+        self._controls = [(c.command, bool(getattr(c, "reads_floats", False)))
+                          for c in controllers]
         # A tracker that keeps a posterior says whether it supports the controllers' move
         # (``supports_move(u, rate_now)``); a move it does not support becomes a hold.
         self._supports_move = getattr(tracker, "supports_move", None)
@@ -312,14 +319,15 @@ class Supervisor:
                 return Tick(tracker.step(reading._replace(dark=True), applied_u), CONTROL)
             if signal:
                 x = tracker.step(reading, applied_u)
-                if not _finite(x):  # the filter broke down: start it afresh
+                views = self._views(x)
+                if views is None:  # the filter broke down: start it afresh
                     tracker.reset()
                     self._lose(divergence=True)
                     return Tick(tracker.x, HOLD)
                 self._dark = 0
                 self.state = TRACK
                 self._last_seen = (tuple(gimbal_deg[: self.n_axes]), x)
-                if self._diverged(x, reading):
+                if self._diverged(views, reading):
                     self._lose(divergence=True)
                     return Tick(x, HOLD)
                 if self._bad:
@@ -328,7 +336,7 @@ class Supervisor:
                     # estimate would turn the light off the detector in a period or two and
                     # leave the divergence to be taken for a loss of signal.
                     return Tick(x, HOLD)
-                return Tick(x, CONTROL)
+                return Tick(x, CONTROL, views)
             x = tracker.coast(applied_u, encoder_rate)
             self._dark += 1
             self.state = COAST
@@ -371,9 +379,12 @@ class Supervisor:
         force over the coming period (deg per period)."""
         drive = tick.drive
         if drive == CONTROL:
-            x_hat = tick.x_hat
-            u = [float(c.command(self.tracker.axis_view(x_hat, a)))
-                 for a, c in enumerate(self.controllers)]
+            views = tick.views
+            if views is None:
+                x_hat, axis_view = tick.x_hat, self.tracker.axis_view
+                views = [axis_view(x_hat, a) for a in range(len(self._controls))]
+            u = [float(command(view if floats or type(view) is np.ndarray else np.array(view)))
+                 for (command, floats), view in zip(self._controls, views, strict=True)]
             if self._supports_move is not None and not self._supports_move(u, rate_now_deg):
                 self.gated += 1
                 return self._hold(rate_now_deg)
@@ -552,13 +563,27 @@ class Supervisor:
         return psi
 
     # ---- loss of lock with the signal there ---------------------------------------------
-    def _diverged(self, x, reading) -> bool:
-        tracker = self.tracker
+    def _views(self, x) -> list | None:
+        """Each axis's view of the estimate ``x`` (floats where the tracker gives them,
+        ``axis_floats``), or None if an entry of ``x`` is not finite."""
+        axis_floats = self._axis_floats
+        if axis_floats is None or type(x) is not np.ndarray or x.ndim != 1:
+            if not _finite(x):
+                return None
+            return [self.tracker.axis_view(x, a) for a in range(self.n_axes)]
+        values = x.tolist()
+        if not all(map(math.isfinite, values)):
+            return None
+        return [axis_floats(values, a) for a in range(self.n_axes)]
+
+    def _diverged(self, views, reading) -> bool:
+        """Whether the estimate (each axis's view, :meth:`_views`) has diverged (the module
+        docstring); counts the suspect samples in a row."""
         off = 0.0
         rate = 0.0
-        for a in range(self.n_axes):
-            view = tracker.axis_view(x, a)  # floats: the same arithmetic without numpy's scalars
-            off += (float(view[1]) + reading.psi_deg[a]) ** 2
+        psi = reading.psi_deg
+        for a, view in enumerate(views):
+            off += (float(view[1]) + psi[a]) ** 2  # floats: no numpy scalars
             rate = max(rate, abs(float(view[2])))
         self._bad = self._bad + 1 if math.sqrt(off) > self.margin * self.half_fov else 0
         return self._bad >= self.lost_periods or rate > self.rate_limit

@@ -241,30 +241,37 @@ class TargetMotionEKF(BearingEKF):
             self._prev = None
             return
         y_now = math.log(reading.v_d)
-        level = float(self.h(self.z, psi, None, self._g_prev)[0])
+        g_prev = self._g_prev
+        native = self._native is not None
+        if native:  # h's first row and its Jacobian in floats (terms: the same bits)
+            z = self.z.tolist()
+            now_terms = self.terms(z, psi, None, g_prev)
+            level = now_terms[0][0]
+        else:
+            level = float(self.h(self.z, psi, None, g_prev)[0])
         v_hat = math.exp(level)
         # Turbulence adds about ln(1 + sigma_I^2) to the variance of ln V_d (log-normal h);
         # estimated, it is the innovations' excess in log units (signal 1).
         fading = (self._fading_est.value if self._fading_est is not None
                   else math.log1p(self._fading_told))
         r_now = (self.r + reading.extra_variance) / max(v_hat, V_FLOOR) ** 2 + fading
-        g_prev = self._g_prev
         self.jumped = False
         if self.jump_gate and self._started:
-            h_row = self.jacobian(self.z, psi, None, g_prev)[0].tolist()
+            h_row = (now_terms[1] if native
+                     else self.jacobian(self.z, psi, None, g_prev)[0].tolist())
             nu = y_now - level
             s_level = _quadratic(h_row, self.P.tolist()) + r_now
             if nu * nu / s_level > self.jump_gate:
                 self.P[0, 0] += nu * nu
                 self.jumped = True
                 self._prev = None
-        if self._native is not None:  # floats to the kernel, no arrays
+        if native:  # floats to the kernel, no arrays (z is unchanged since terms)
             if self._prev is None:
-                hx, H = self.terms(self.z.tolist(), psi, None, g_prev)  # noqa: N806
+                hx, H = now_terms  # noqa: N806
                 self._update_native(H, (y_now - hx[0],), (r_now,), False)
             else:
                 y_prev, psi_prev, r_prev = self._prev
-                hx, H = self.terms(self.z.tolist(), psi, psi_prev, g_prev)  # noqa: N806
+                hx, H = self.terms(z, psi, psi_prev, g_prev)  # noqa: N806
                 q_l = self._process_noise()[0, 0]
                 self._update_native(H, (y_now - hx[0], (y_now - y_prev) - hx[1]),
                                     (r_now, r_now, r_now, r_now + r_prev + q_l), False)
@@ -389,6 +396,9 @@ class TargetMotionIMM(TrackerKind):
 
     def axis_view(self, x, axis: int = 0):
         return self.models[1].axis_view(x, axis)
+
+    def axis_floats(self, x, axis: int = 0) -> list[float]:
+        return self.models[1].axis_floats(x, axis)
 
     def scan_deg(self, k: int):
         return self.models[0].scan_deg(k)
