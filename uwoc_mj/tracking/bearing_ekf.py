@@ -65,16 +65,15 @@ def _pair(value, n: int) -> np.ndarray:
 
 def _floats(value, n: int) -> tuple[float, ...]:
     """:func:`_pair` as a tuple of floats, without numpy for a float or a tuple or list of
-    floats (this runs every period; a tuple of n floats is returned as it is)."""
+    floats (this runs every period, for n = 1 or 2 axes; a tuple of n floats is returned as it
+    is)."""
     kind = type(value)
-    if kind is tuple and len(value) == n and type(value[0]) is float \
-            and type(value[-1]) is float:
-        return value
-    if kind is float:
+    if kind is tuple or kind is list:
+        if n <= 2 and len(value) >= n and type(value[0]) is float \
+                and type(value[n - 1]) is float:  # the first n are floats
+            return value if kind is tuple and len(value) == n else tuple(value[:n])
+    elif kind is float:
         return (value,) * n
-    if kind is list and len(value) == n and type(value[0]) is float \
-            and type(value[-1]) is float:
-        return tuple(value)
     if (kind is tuple or kind is list) and len(value) >= n:
         return tuple(map(float, value[:n]))
     return tuple(_pair(value, n).tolist())

@@ -185,6 +185,12 @@ class PaperTracker(TrackerKind):
     def axis_view(self, x: np.ndarray, axis: int = 0) -> np.ndarray:
         return x if axis == 0 else x[[0, 3, 4]]
 
+    def axis_floats(self, x, axis: int = 0):
+        """:meth:`axis_view`'s numbers as floats, from ``x`` (an array, or a list of floats
+        such as ``x.tolist()``): what the supervisor hands the controllers each period."""
+        v = x.tolist() if isinstance(x, np.ndarray) else x
+        return v if axis == 0 else (v[0], v[3], v[4])
+
     def controller_indices(self) -> tuple[int, ...]:
         return (1, 2)
 

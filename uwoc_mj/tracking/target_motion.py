@@ -90,12 +90,16 @@ def _log_cos(a_deg: float) -> tuple[float, float]:
 
 
 def _quadratic(h: list[float], p: list[list[float]]) -> float:
-    """h' P h in floats (h a row, P square; zero entries of h skipped)."""
+    """h' P h in floats (h a row, P square; zero entries of h skipped), each row's sum in
+    order."""
+    nonzero = [a for a, ha in enumerate(h) if ha]
     total = 0.0
-    for a, ha in enumerate(h):
-        if ha:
-            row = p[a]
-            total += ha * sum(row[b] * hb for b, hb in enumerate(h) if hb)
+    for a in nonzero:
+        row = p[a]
+        inner = 0.0
+        for b in nonzero:
+            inner += row[b] * h[b]
+        total += h[a] * inner
     return total
 
 

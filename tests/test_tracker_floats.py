@@ -1,0 +1,131 @@
+"""The trackers' per-period exports in floats: the same numbers as the arrays they replace."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from uwoc_mj.resources import find_scenario
+from uwoc_mj.scenario import from_dict
+from uwoc_mj.tracking.bearing_ekf import _floats
+from uwoc_mj.tracking.control import StateFeedback
+from uwoc_mj.tracking.supervisor import CONTROL, Tick
+from uwoc_mj.tracking.target_motion import _quadratic
+
+#: One scenario per shipped tracker kind and axis count.
+SCENARIOS = ["default", "two_axis", "quadrant", "tracking_sway", "laser_narrow_fov"]
+
+
+def _ran(name: str, duration_s: float = 3.0):
+    """The receiver's end of scenario ``name`` after ``duration_s`` of its closed loop."""
+    from uwoc_mj.runner import Run
+
+    path = find_scenario(name)
+    s = from_dict(tomllib.loads(path.read_text()) | {"duration_s": duration_s}, str(path))
+    loop = Run(s).loop
+    loop.run()
+    return loop.receiver
+
+
+def _x_by_hand(f) -> list[float]:
+    """A bearing filter's x from its z (bearing_ekf's module docstring): [x1, phi, g_next -
+    omega per axis, then omega, (alpha) per axis]."""
+    z = f.z.tolist()
+    head = [f.x1_of_gain(z[0])]
+    tail = []
+    for a, i in enumerate(f.i_phi):
+        head += [z[i], f._g_next[a] - z[i + 1]]
+        tail += [z[i + 1]] + ([z[i + 2]] if f.order == 2 else [])
+    return head + tail
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_axis_floats_are_axis_views_numbers_bit_for_bit(name):
+    end = _ran(name)
+    tracker = end.tracker
+    x = tracker.x
+    for a in range(tracker.n_axes):
+        want = tracker.axis_view(x, a).tolist()
+        assert list(tracker.axis_floats(x, a)) == want
+        assert list(tracker.axis_floats(x.tolist(), a)) == want
+        assert all(type(v) is float for v in tracker.axis_floats(x, a))
+
+
+@pytest.mark.parametrize("name", ["quadrant", "laser_narrow_fov"])
+def test_a_bearing_filters_x_is_its_layout_from_z(name):
+    f = _ran(name).tracker
+    assert f.x.tolist() == _x_by_hand(f)
+    if f.n_axes == 2:  # each axis's view: [x1, phi, phidot, omega, (alpha)] of that axis
+        x = f.x.tolist()
+        per = f.order
+        for a in range(2):
+            tail = 5 + a * per
+            assert list(f.axis_floats(x, a)) == [x[0], x[1 + 2 * a], x[2 + 2 * a]] + x[
+                tail:tail + per]
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_the_supervisors_command_on_floats_is_the_command_on_arrays(name):
+    end = _ran(name)
+    supervisor = end.pointing.supervisor
+    x = supervisor.tracker.x
+    views = supervisor._views(x)
+    rate = [0.01, -0.02][: supervisor.n_axes]
+    assert all(type(v) is not np.ndarray for v in views)
+    on_arrays = supervisor.command(Tick(x, CONTROL), rate)  # views taken from axis_view
+    on_floats = supervisor.command(Tick(x, CONTROL, views), rate)
+    assert on_floats == on_arrays
+    assert all(type(u) is float for u in on_floats)
+
+
+def test_a_non_finite_estimate_has_no_views():
+    end = _ran("quadrant", 1.0)
+    supervisor = end.pointing.supervisor
+    x = supervisor.tracker.x
+    assert supervisor._views(x) is not None
+    x[3] = math.nan
+    assert supervisor._views(x) is None
+
+
+def test_state_feedback_sums_left_to_right_and_wants_one_gain_per_index():
+    x = [0.0, 0.3, -1.7, 5.0, 2.5e-3]
+    assert StateFeedback((0.1287, 0.5764)).command(x) == -(0.1287 * 0.3 + 0.5764 * -1.7)
+    c = StateFeedback((0.2, 0.9, 3.0), (1, 2, 4))
+    assert c.command(x) == -((0.2 * 0.3 + 0.9 * -1.7) + 3.0 * 2.5e-3)
+    assert c.command(np.array(x)) == c.command(x)
+    c4 = StateFeedback((0.2, 0.9, 3.0, 0.5), (1, 2, 3, 4))
+    assert c4.command(x) == -(((0.2 * 0.3 + 0.9 * -1.7) + 3.0 * 5.0) + 0.5 * 2.5e-3)
+    with pytest.raises(ValueError, match="one gain per index"):
+        StateFeedback((0.1, 0.4, 1.0))
+
+
+def test_quadratic_is_h_p_h_in_the_reference_order():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        n = int(rng.integers(2, 8))
+        h = [float(v) if rng.uniform() < 0.6 else 0.0 for v in rng.normal(size=n)]
+        a = rng.normal(size=(n, n))
+        p = (a @ a.T).tolist()
+        want = 0.0  # the rows' sums over the nonzero entries, each from 0, in order
+        for i in range(n):
+            if h[i]:
+                want += h[i] * sum(p[i][j] * h[j] for j in range(n) if h[j])
+        assert _quadratic(h, p) == want
+        assert math.isclose(_quadratic(h, p), float(np.array(h) @ np.array(p) @ np.array(h)),
+                            rel_tol=1e-9, abs_tol=1e-12)
+
+
+def test_floats_gives_n_floats_from_what_the_end_and_a_user_pass():
+    assert _floats((0.5, -1.0), 2) == (0.5, -1.0)
+    assert _floats((0.5, -1.0), 1) == (0.5,)
+    assert _floats([0.25], 1) == (0.25,)
+    assert _floats(0.75, 2) == (0.75, 0.75)
+    for given in ([1, 2], (np.float32(0.1), np.float32(0.2)), np.array([0.1, 0.2]), (3, 0.5)):
+        got = _floats(given, 2)
+        assert type(got) is tuple and all(type(v) is float for v in got)
+        assert got == tuple(float(v) for v in np.asarray(given, dtype=float))
+    assert _floats([0.5], 2) == (0.5, 0.5)  # one value applies to every axis
+    assert _floats((0.1, 0.2, 0.3), 2) == (0.1, 0.2)
