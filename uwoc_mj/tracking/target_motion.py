@@ -84,9 +84,11 @@ def fading_q_log(scintillation_index: float, coherence_time_s: float, period_s: 
 
 def _log_cos(a_deg: float) -> tuple[float, float]:
     """ln cos(a) and its derivative in a (per degree)."""
-    c = math.cos(a_deg * DEG)
-    c = max(c, 1e-6)
-    return math.log(c), -math.tan(a_deg * DEG) * DEG
+    a_rad = a_deg * DEG
+    c = math.cos(a_rad)
+    if c < 1e-6:  # max(c, 1e-6), without the call (NaN stays NaN)
+        c = 1e-6
+    return math.log(c), -math.tan(a_rad) * DEG
 
 
 def _quadratic(h: list[float], p: list[list[float]]) -> float:
