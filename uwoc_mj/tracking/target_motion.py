@@ -217,16 +217,27 @@ class TargetMotionEKF(BearingEKF):
     def terms(self, z: list[float], psi, psi_prev, g_prev) -> tuple[list, list]:
         """:meth:`h` and :meth:`jacobian` at once in Python floats, the same operations (so
         the same bits): (h's rows, the Jacobian's rows flattened), for the kernel."""
-        n, i_phi = self.n, self.i_phi
-        first = [0.0] * n
+        now, first = self._now_terms(z, psi)
+        if psi_prev is None:
+            return [z[0] + now], first
+        return self._with_previous(z, now, first, psi_prev, g_prev)
+
+    def _now_terms(self, z: list[float], psi) -> tuple[float, list]:
+        """The sum of ln cos over the axes at this sample, and h's first Jacobian row."""
+        i_phi = self.i_phi
+        first = [0.0] * self.n
         first[0] = 1.0
         now = 0
         for a in range(self.n_axes):
             value, slope = _log_cos(z[i_phi[a]] + psi[a])
             now = now + value
             first[i_phi[a]] = slope
-        if psi_prev is None:
-            return [z[0] + now], first
+        return now, first
+
+    def _with_previous(self, z: list[float], now: float, first: list, psi_prev,
+                       g_prev) -> tuple[list, list]:
+        """:meth:`terms` with the previous sample, from :meth:`_now_terms`' results."""
+        i_phi = self.i_phi
         second = list(first)
         second[0] = 0.0
         prev = 0
@@ -251,8 +262,8 @@ class TargetMotionEKF(BearingEKF):
         native = self._native is not None
         if native:  # h's first row and its Jacobian in floats (terms: the same bits)
             z = self.z.tolist()
-            now_terms = self.terms(z, psi, None, g_prev)
-            level = now_terms[0][0]
+            now, first = self._now_terms(z, psi)
+            level = z[0] + now
         else:
             level = float(self.h(self.z, psi, None, g_prev)[0])
         v_hat = math.exp(level)
@@ -263,22 +274,20 @@ class TargetMotionEKF(BearingEKF):
         r_now = (self.r + reading.extra_variance) / max(v_hat, V_FLOOR) ** 2 + fading
         self.jumped = False
         if self.jump_gate and self._started:
-            h_row = (now_terms[1] if native
-                     else self.jacobian(self.z, psi, None, g_prev)[0].tolist())
+            h_row = first if native else self.jacobian(self.z, psi, None, g_prev)[0].tolist()
             nu = y_now - level
             s_level = _quadratic(h_row, self.P.tolist()) + r_now
             if nu * nu / s_level > self.jump_gate:
                 self.P[0, 0] += nu * nu
                 self.jumped = True
                 self._prev = None
-        if native:  # floats to the kernel, no arrays (z is unchanged since terms)
+        if native:  # floats to the kernel, no arrays (z is unchanged since _now_terms)
             if self._prev is None:
-                hx, H = now_terms  # noqa: N806
-                self._update_native(H, (y_now - hx[0],), (r_now,), False)
+                self._update_native(first, (y_now - level,), (r_now,), False)
             else:
                 y_prev, psi_prev, r_prev = self._prev
-                hx, H = self.terms(z, psi, psi_prev, g_prev)  # noqa: N806
-                q_l = self._process_noise()[0, 0]
+                hx, H = self._with_previous(z, now, first, psi_prev, g_prev)  # noqa: N806
+                q_l = self._q_gain_now()  # Q's gain entry, without building Q
                 self._update_native(H, (y_now - hx[0], (y_now - y_prev) - hx[1]),
                                     (r_now, r_now, r_now, r_now + r_prev + q_l), False)
             self._learn_fading(fading, 1.0)
