@@ -164,7 +164,10 @@ def solve_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray,  # noqa: N803
 
 
 class Controller(Protocol):
-    """What the loop needs of a controller."""
+    """What the loop needs of a controller. One whose ``command`` takes any sequence of
+    floats (a list or tuple as well as an array) says so with a class attribute
+    ``reads_floats = True``; the supervisor then hands it each axis's view as floats, else as
+    an array."""
 
     def command(self, x_hat: np.ndarray) -> float:
         """u_k from the estimate x_hat_k."""

@@ -17,7 +17,7 @@ the class attributes and class methods their defaults.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
@@ -91,10 +91,14 @@ class TrackerContract(Protocol):
         """(A, B) of one axis in the controllers' state, for their design."""
 
     # Optional: what the supervisor (and the design check) use when a kind has it.
-    __optional__ = ("start_from", "reacquire", "nis_dim", "uses_dark_samples",
+    __optional__ = ("axis_floats", "start_from", "reacquire", "nis_dim", "uses_dark_samples",
                     "tolerates_scintillation", "uses_qpd", "supports_move",
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
                     "view_gain", "widen")
+
+    def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
+        """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
+        supervisor then hands these to the controllers that read floats (``reads_floats``)."""
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per
