@@ -84,18 +84,24 @@ def fading_q_log(scintillation_index: float, coherence_time_s: float, period_s: 
 
 def _log_cos(a_deg: float) -> tuple[float, float]:
     """ln cos(a) and its derivative in a (per degree)."""
-    c = math.cos(a_deg * DEG)
-    c = max(c, 1e-6)
-    return math.log(c), -math.tan(a_deg * DEG) * DEG
+    a_rad = a_deg * DEG
+    c = math.cos(a_rad)
+    if c < 1e-6:  # max(c, 1e-6), without the call (NaN stays NaN)
+        c = 1e-6
+    return math.log(c), -math.tan(a_rad) * DEG
 
 
 def _quadratic(h: list[float], p: list[list[float]]) -> float:
-    """h' P h in floats (h a row, P square; zero entries of h skipped)."""
+    """h' P h in floats (h a row, P square; zero entries of h skipped), each row's sum in
+    order."""
+    nonzero = [a for a, ha in enumerate(h) if ha]
     total = 0.0
-    for a, ha in enumerate(h):
-        if ha:
-            row = p[a]
-            total += ha * sum(row[b] * hb for b, hb in enumerate(h) if hb)
+    for a in nonzero:
+        row = p[a]
+        inner = 0.0
+        for b in nonzero:
+            inner += row[b] * h[b]
+        total += h[a] * inner
     return total
 
 
@@ -211,16 +217,27 @@ class TargetMotionEKF(BearingEKF):
     def terms(self, z: list[float], psi, psi_prev, g_prev) -> tuple[list, list]:
         """:meth:`h` and :meth:`jacobian` at once in Python floats, the same operations (so
         the same bits): (h's rows, the Jacobian's rows flattened), for the kernel."""
-        n, i_phi = self.n, self.i_phi
-        first = [0.0] * n
+        now, first = self._now_terms(z, psi)
+        if psi_prev is None:
+            return [z[0] + now], first
+        return self._with_previous(z, now, first, psi_prev, g_prev)
+
+    def _now_terms(self, z: list[float], psi) -> tuple[float, list]:
+        """The sum of ln cos over the axes at this sample, and h's first Jacobian row."""
+        i_phi = self.i_phi
+        first = [0.0] * self.n
         first[0] = 1.0
         now = 0
         for a in range(self.n_axes):
             value, slope = _log_cos(z[i_phi[a]] + psi[a])
             now = now + value
             first[i_phi[a]] = slope
-        if psi_prev is None:
-            return [z[0] + now], first
+        return now, first
+
+    def _with_previous(self, z: list[float], now: float, first: list, psi_prev,
+                       g_prev) -> tuple[list, list]:
+        """:meth:`terms` with the previous sample, from :meth:`_now_terms`' results."""
+        i_phi = self.i_phi
         second = list(first)
         second[0] = 0.0
         prev = 0
@@ -241,31 +258,36 @@ class TargetMotionEKF(BearingEKF):
             self._prev = None
             return
         y_now = math.log(reading.v_d)
-        level = float(self.h(self.z, psi, None, self._g_prev)[0])
+        g_prev = self._g_prev
+        native = self._native is not None
+        if native:  # h's first row and its Jacobian in floats (terms: the same bits)
+            z = self.z.tolist()
+            now, first = self._now_terms(z, psi)
+            level = z[0] + now
+        else:
+            level = float(self.h(self.z, psi, None, g_prev)[0])
         v_hat = math.exp(level)
         # Turbulence adds about ln(1 + sigma_I^2) to the variance of ln V_d (log-normal h);
         # estimated, it is the innovations' excess in log units (signal 1).
         fading = (self._fading_est.value if self._fading_est is not None
                   else math.log1p(self._fading_told))
         r_now = (self.r + reading.extra_variance) / max(v_hat, V_FLOOR) ** 2 + fading
-        g_prev = self._g_prev
         self.jumped = False
         if self.jump_gate and self._started:
-            h_row = self.jacobian(self.z, psi, None, g_prev)[0].tolist()
+            h_row = first if native else self.jacobian(self.z, psi, None, g_prev)[0].tolist()
             nu = y_now - level
             s_level = _quadratic(h_row, self.P.tolist()) + r_now
             if nu * nu / s_level > self.jump_gate:
                 self.P[0, 0] += nu * nu
                 self.jumped = True
                 self._prev = None
-        if self._native is not None:  # floats to the kernel, no arrays
+        if native:  # floats to the kernel, no arrays (z is unchanged since _now_terms)
             if self._prev is None:
-                hx, H = self.terms(self.z.tolist(), psi, None, g_prev)  # noqa: N806
-                self._update_native(H, (y_now - hx[0],), (r_now,), False)
+                self._update_native(first, (y_now - level,), (r_now,), False)
             else:
                 y_prev, psi_prev, r_prev = self._prev
-                hx, H = self.terms(self.z.tolist(), psi, psi_prev, g_prev)  # noqa: N806
-                q_l = self._process_noise()[0, 0]
+                hx, H = self._with_previous(z, now, first, psi_prev, g_prev)  # noqa: N806
+                q_l = self._q_gain_now()  # Q's gain entry, without building Q
                 self._update_native(H, (y_now - hx[0], (y_now - y_prev) - hx[1]),
                                     (r_now, r_now, r_now, r_now + r_prev + q_l), False)
             self._learn_fading(fading, 1.0)
@@ -389,6 +411,9 @@ class TargetMotionIMM(TrackerKind):
 
     def axis_view(self, x, axis: int = 0):
         return self.models[1].axis_view(x, axis)
+
+    def axis_floats(self, x, axis: int = 0) -> list[float]:
+        return self.models[1].axis_floats(x, axis)
 
     def scan_deg(self, k: int):
         return self.models[0].scan_deg(k)
