@@ -426,11 +426,12 @@ def test_the_posterior_covers_a_sway_faster_than_its_prior_walk():
 
 
 def test_the_trace_reads_the_samples_normalised_innovation():
-    """``nis`` (the trace's column) is the last update's normalised innovation squared under
-    the prior, the quantity the learnt motion noise drives to a mean of 1, and nan after a
-    coast; a narrow link's run traces it while lit."""
+    """``nis`` (the trace's column) is the last sample's normalised innovation squared under
+    the prior (``_predictive_nis``), the quantity the learnt motion noise drives to a mean of
+    1, and nan after a coast; a narrow link's run traces it while lit, its median near the
+    chi-square of one degree's (0.455)."""
     _, tracker = _sway_coverage(periods=300)
-    assert math.isfinite(tracker.nis) and tracker.nis == tracker._nis
+    assert math.isfinite(tracker.nis)
     tracker.coast((0.0,))
     assert math.isnan(tracker.nis)
     r = uwoc_mj.simulate("laser_narrow_fov", duration_s=4.0,
@@ -570,9 +571,11 @@ def test_a_sway_that_outruns_a_focused_lens_no_longer_carries_the_gimbal_off_the
     """A focused lens (1.1 deg half field of view, a flat top and a cliff) on a sway of 2 deg
     over 120 periods, calm: the posterior, sure of a bearing the sway has left, carries the
     gimbal off the light, and without the light's check the gimbal is in view less of the
-    time than a still one (0.41 against 0.47 in both seeds); with it, moves against the
-    light the scan measured are not made, the posterior they contradict is widened, and it
-    is in view more than the still gimbal (0.68 and 0.66)."""
+    time than a still one (0.38 and 0.42 against 0.47); with it, moves against the light the
+    scan measured are not made, the posterior they contradict is widened, and it is in view
+    more than the still gimbal (0.685 and 0.689; 0.685 and 0.656 with the motion's noise
+    learnt from the moment-matched NIS, which a lit sample on the flat top reads as too
+    small)."""
     keys = dict(response=_focused, half_fov_deg=1.1, scan_reach_deg=5.0, sway_deg=2.0,
                 log_variance=0.0)
     for seed in (0, 1):
@@ -580,7 +583,7 @@ def test_a_sway_that_outruns_a_focused_lens_no_longer_carries_the_gimbal_off_the
         carried, _ = _closed_loop(seed, evidence=False, **keys)
         held, supervisor = _closed_loop(seed, **keys)
         assert carried < still < held
-        assert held > 0.6 and supervisor.contradicted > 0
+        assert held > 0.67 and supervisor.contradicted > 0
 
 
 def test_a_move_the_view_needs_against_the_measured_light_widens_the_posterior():
@@ -608,3 +611,45 @@ def test_a_move_the_view_needs_against_the_measured_light_widens_the_posterior()
             assert std < 0.2
         else:
             assert std >= belief.START_STD_FOVS * HALF_FOV_DEG * (1 - 1e-6)
+
+
+def flat_top_response(theta_deg: float) -> float:
+    """A focused lens's shape: 1 out to 0.85 of the half field of view, then a cosine cliff
+    to 0 at 1.15 of it."""
+    x = (abs(theta_deg) / HALF_FOV_DEG - 0.85) / 0.3
+    return 1.0 if x <= 0.0 else (0.0 if x >= 1.0 else 0.5 * (1.0 + math.cos(math.pi * x)))
+
+
+def test_the_predictive_nis_has_mean_one_under_a_right_prior():
+    """Truth drawn from the prior (a Gaussian over a flat-topped response's cliff), the sample
+    from the model given it: the predictive NIS (Phi^-1 of the mixture's CDF, squared) has
+    mean 1 (2000 draws: 1 +- 0.1, its standard error 0.03), and capped as the learning caps it
+    stays near 1; the moment-matched one, capped, falls far below."""
+    rng = np.random.default_rng(3)
+    tracker = BeliefTracker(n_axes=1, half_fov_deg=HALF_FOV_DEG, response=flat_top_response,
+                            scan_reach_deg=5.0, learn=False, gain_v=1.0, kernel="numpy")
+    tracker.start_from(1.0, (0.0,), 0.6)
+    psi = (2.4,)
+    log_g = tracker._log_response(psi)
+    s0 = tracker._spread() - tracker._cell_log_var
+    nodes, w = tracker.nodes(0), tracker.W / tracker.W.sum()
+    predictive, moment = [], []
+    for _ in range(2000):
+        i = rng.choice(nodes.size, p=w)
+        v = math.exp(tracker.L[i] + log_g[i] + math.sqrt(s0) * rng.standard_normal())
+        reading = Reading(v_d=v, psi_deg=psi)
+        predictive.append(tracker._predictive_nis(reading))
+        moment.append(tracker._sample_nis(tracker.W, tracker.L, log_g, reading,
+                                          tracker._spread()))
+    assert nodes[-1] - nodes[0] > 2.0  # the prior spans the cliff (2.55 .. 3.45 deg off)
+    from uwoc_mj.tracking.belief import PROCESS_NIS_CAP
+
+    assert abs(np.mean(predictive) - 1.0) < 0.1
+    # What the learning reads (capped): the predictive's mean stays near 1 (the chi-square's
+    # above the cap is 0.3 % of its draws), the moment-matched one's falls far below: its
+    # right mean comes from a few dark draws, its typical lit one reads as too small.
+    assert np.mean(np.minimum(predictive, PROCESS_NIS_CAP)) > 0.9
+    assert np.mean(np.minimum(moment, PROCESS_NIS_CAP)) < 0.6
+    # The chi-square of one degree's median is 0.455 (scipy.stats.chi2.median(1)).
+    assert 0.35 < np.median(predictive) < 0.6
+    assert np.median(moment) < 0.2

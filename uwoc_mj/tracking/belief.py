@@ -103,11 +103,12 @@ BEARING_WALK_FOVS = 0.05
 #: The bearing rate's random walk per period (std), in half fields of view per period.
 RATE_WALK_FOVS = 0.01
 #: The motion's noise learnt online (covariance matching on the samples' innovations): each
-#: lit period the process noise's scale s (on the bearing's walk and the rate's walk alike)
-#: moves by exp(PROCESS_GAIN (min(NIS, PROCESS_NIS_CAP) - 1)), NIS the sample's normalised
-#: innovation squared under the prior (``_sample_nis``), so that its mean is driven to 1 (a
-#: prior as wide as its errors); s within 1 .. PROCESS_SCALE_MAX, the diffusion kernels
-#: rebuilt when s has moved by a factor PROCESS_REBUILD since they were.
+#: lit period the process noise's scale s (on the bearing's walk and the rate's
+#: walk alike) moves by exp(PROCESS_GAIN (min(NIS, PROCESS_NIS_CAP) - 1)), NIS the sample's
+#: probability integral transform under the prior's predictive mixture made a chi-square
+#: of one degree (``_predictive_nis``), so that its mean is driven to 1 (a prior as wide as
+#: its errors); s within 1 .. PROCESS_SCALE_MAX, the diffusion kernels rebuilt when s has
+#: moved by a factor PROCESS_REBUILD since they were.
 PROCESS_GAIN = 0.05
 PROCESS_NIS_CAP = 9.0
 PROCESS_SCALE_MAX = 100.0
@@ -461,9 +462,9 @@ class BeliefTracker(TrackerKind):
         self._pending = 0
 
     def _learn_process(self, nis: float) -> None:
-        """The process noise's scale from this period's normalised innovation squared (the
-        module's PROCESS_* constants); the walks follow it in steps of a factor
-        PROCESS_REBUILD (its nearest power), applied between diffusions."""
+        """The process noise's scale from this period's normalised innovation squared
+        (:meth:`_predictive_nis`; the module's PROCESS_* constants); the walks follow it in
+        steps of a factor PROCESS_REBUILD (its nearest power), applied between diffusions."""
         if not (self.adapt_process and self.learn and math.isfinite(nis)):
             return
         scale = self.process_scale * math.exp(PROCESS_GAIN * (min(nis, PROCESS_NIS_CAP)
@@ -644,6 +645,7 @@ class BeliefTracker(TrackerKind):
     def step(self, reading, u_prev) -> np.ndarray:
         """Predict over the period that ended, then take this period's sample."""
         self._advance(u_prev, reading.gimbal_rate_deg)
+        motion_nis = self._predictive_nis(reading)
         prior_mean, prior_var = self.mean, self.var
         lit = not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d)
         if self._native is not None:
@@ -657,9 +659,8 @@ class BeliefTracker(TrackerKind):
         mean, var = self.mean, self.var
         for a, f in enumerate(self.rates):
             f.take_moments(prior_mean[a], prior_var[a], mean[a], var[a])
-        if lit:
-            self._learn_process(self._nis)
-        self.nis = self._nis
+        self._learn_process(motion_nis)
+        self.nis = motion_nis
         self._finish()
         return self.x
 
@@ -906,6 +907,29 @@ class BeliefTracker(TrackerKind):
         """:meth:`_sample_nis` from the prior's sums m = sum w e and m2 = sum w e^2."""
         var_e = max(m2 - m * m, 0.0)
         return (log_v - m) ** 2 / (s + var_e)
+
+    def _predictive_nis(self, reading) -> float:
+        """A lit sample's surprise under the prior, as a normalised innovation squared with
+        mean 1 when the prior is right: z^2, z = Phi^-1(u), u = sum W Phi((log V - L - log g)
+        / sqrt(s0)) the prior predictive's CDF at the sample, the mixture over the nodes of
+        log V ~ N(L + log g, s0), s0 the likelihood's variance less the grid cell's widening
+        (the nodes themselves spread log g). The moment-matched ``_nis`` is not: with nodes
+        past a focused lens's cliff predicting log g at the table's floor its variance is
+        many times a lit sample's spread, so a lit sample on the flat top reads as far
+        better explained than it is and the learnt noise is driven to its floor while the
+        bearing drifts. nan for a dark sample, before the gain is known and for a sample
+        that is not finite."""
+        v = float(reading.v_d)
+        if self._gain_unknown or reading.dark or not (v > 0.0 and math.isfinite(v)):
+            return math.nan
+        from scipy.special import ndtr, ndtri  # a kind's import, not every run's
+
+        s0 = self._spread() - self._cell_log_var + self._noise_variance(reading) / (v * v)
+        e = np.subtract(math.log(v), self.L)
+        e -= self._log_response(reading.psi_deg)
+        e *= 1.0 / math.sqrt(s0)
+        u = float(np.vdot(self.W, ndtr(e, out=e)))
+        return float(ndtri(min(max(u, 1e-12), 1.0 - 1e-12))) ** 2
 
     def _advance(self, u_prev, gimbal_rate_deg) -> None:
         """The period that ended: the gimbal's angle, the rate eq. 6 gives it next, the
