@@ -21,14 +21,18 @@ def test_control_period_must_be_a_multiple_of_the_timestep():
         steps_per_period(0.003, 0.002)
 
 
-def test_callback_is_removed_after_a_failing_run():
+def test_callback_is_removed_after_a_failing_run(monkeypatch):
+    """A controller that raises mid-run: the error reaches the caller and no MuJoCo control
+    callback is left behind (the supervisor binds its controllers' ``command`` when it is
+    built, so the failure goes in the controller's class before the loop is built)."""
     world = World(scenario(duration_s=2.0))
-    loop = ClosedLoop(world, np.random.default_rng(0))
+    kind = type(ClosedLoop(world, np.random.default_rng(0)).receiver.controllers[0])
 
-    def broken(x_hat):
+    def broken(self, *args, **keys):
         raise RuntimeError("controller failed")
 
-    loop.receiver.controllers[0].command = broken
+    monkeypatch.setattr(kind, "command", broken)
+    loop = ClosedLoop(world, np.random.default_rng(0))
     with pytest.raises(RuntimeError, match="controller failed"):
         loop.run()
     assert mujoco.get_mjcb_control() is None
