@@ -127,12 +127,7 @@ class SignalChain(abc.ABC):
         for i in range(4):
             volts[i] = self._quadrant(x1 * shares[i] * gain, noise[i])
         self._after_quadrants(volts)
-        total = volts[0] + volts[1] + volts[2] + volts[3]
-        if total <= 0.0:
-            return total, math.nan, math.nan
-        pan = (volts[0] + volts[1] - volts[2] - volts[3]) / total
-        tilt = (volts[0] + volts[3] - volts[1] - volts[2]) / total
-        return total, max(-1.0, min(1.0, pan)), max(-1.0, min(1.0, tilt))
+        return sum_and_differences(volts)
 
     def _after_quadrants(self, volts: list[float]) -> None:  # noqa: B027 (a default)
         """A chain with state hears the four samples it just read."""
@@ -331,12 +326,7 @@ class PhysicalChain(SignalChain):
         scale = self._scale
         for i in range(4):
             volts[i] *= scale
-        total = volts[0] + volts[1] + volts[2] + volts[3]
-        if total <= 0.0:
-            return total, math.nan, math.nan
-        pan = (volts[0] + volts[1] - volts[2] - volts[3]) / total
-        tilt = (volts[0] + volts[3] - volts[1] - volts[2]) / total
-        return total, max(-1.0, min(1.0, pan)), max(-1.0, min(1.0, tilt))
+        return sum_and_differences(volts)
 
     def _quadrant(self, signal_v: float, unit_noise: float) -> float:
         return self._sample(signal_v / self.volts_per_watt, unit_noise)
@@ -386,6 +376,17 @@ def _native_quadrants():
         _native["quadrants"] = (found.quadrants if found is not None and found.layout == 1
                                 else None)
     return _native["quadrants"]
+
+
+def sum_and_differences(volts) -> tuple[float, float, float]:
+    """The four quadrants' sum (V) and normalised pan and tilt differences (within +-1; nan
+    without signal), the quadrants in the receiver optics' order (``receivers.py``)."""
+    total = volts[0] + volts[1] + volts[2] + volts[3]
+    if total <= 0.0:
+        return total, math.nan, math.nan
+    pan = (volts[0] + volts[1] - volts[2] - volts[3]) / total
+    tilt = (volts[0] + volts[3] - volts[1] - volts[2]) / total
+    return total, max(-1.0, min(1.0, pan)), max(-1.0, min(1.0, tilt))
 
 
 def make_chain(config, context: ChainContext) -> SignalChain:

@@ -15,27 +15,12 @@
 */
 #include <math.h>
 #include <Python.h>
+#include "../py_math.h"
 
 #define UWOC_CHANNEL_LAYOUT 1
 
 int uwoc_channel_layout(void) { return UWOC_CHANNEL_LAYOUT; }
 
-/* CPython's math.atan2 (Modules/mathmodule.c, m_atan2). */
-static double py_atan2(double y, double x) {
-  if (isnan(x) || isnan(y)) return Py_NAN;
-  if (isinf(y)) {
-    if (isinf(x)) {
-      if (copysign(1., x) == 1.) return copysign(0.25 * M_PI, y);
-      return copysign(0.75 * M_PI, y);
-    }
-    return copysign(0.5 * M_PI, y);
-  }
-  if (isinf(x) || y == 0.) {
-    if (copysign(1., x) == 1.) return copysign(0., y);
-    return copysign(M_PI, y);
-  }
-  return atan2(y, x);
-}
 
 /* CPython's float % (Objects/floatobject.c, float_rem), for a non-zero wx. */
 static double py_mod(double vx, double wx) {

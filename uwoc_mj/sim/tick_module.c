@@ -20,6 +20,7 @@
 #include <Python.h>
 #include <math.h>
 #include <string.h>
+#include "../py_math.h"
 
 int uwoc_servo_layout(void);
 int uwoc_servo_n_params(void);
@@ -126,22 +127,6 @@ static PyObject* put(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   Py_RETURN_NONE;
 }
 
-/* CPython's math.atan2 (Modules/mathmodule.c, m_atan2). */
-static double py_atan2(double y, double x) {
-  if (isnan(x) || isnan(y)) return Py_NAN;
-  if (isinf(y)) {
-    if (isinf(x)) {
-      if (copysign(1., x) == 1.) return copysign(0.25 * M_PI, y);
-      return copysign(0.75 * M_PI, y);
-    }
-    return copysign(0.5 * M_PI, y);
-  }
-  if (isinf(x) || y == 0.) {
-    if (copysign(1., x) == 1.) return copysign(0., y);
-    return copysign(M_PI, y);
-  }
-  return atan2(y, x);
-}
 
 /* Python's max(-1.0, min(1.0, v)). */
 static double py_clip_unit(double v) {
