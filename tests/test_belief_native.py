@@ -324,3 +324,34 @@ def test_the_supervisors_light_check_takes_the_trackers_kernel():
         for s in (c, ref):
             s._light.sample(log_v, psi)
     assert c._light.fit() == ref._light.fit() and c._light.fit() is not None
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_updates_response_at_the_nodes_is_the_predictive_nis_lookup_bit_for_bit(n_axes):
+    """The compiled step takes the predictive NIS's log g at the nodes from the update
+    (``_log_g_nodes``) instead of looking the table up again: over a swaying run, each
+    period's nodes equal ``_log_response`` at the sample's scan angle bit for bit, and the
+    step's NIS equals ``_predictive_nis`` on the prior."""
+    tracker = BeliefTracker(n_axes=n_axes, half_fov_deg=3.0, response=gaussian_response,
+                            scan_reach_deg=5.0, gain_v=1.0, kernel="c")
+    assert tracker._native is not None
+    tracker.start_from(1.0, (0.3,) * n_axes, 0.4)
+    rng = np.random.default_rng(5)
+    checked = 0
+    for k in range(120):
+        psi = tracker.scan_deg(k)[:n_axes]
+        phi = [0.8 * math.sin(0.1 * k + a) for a in range(n_axes)]
+        theta = math.hypot(*[p + s for p, s in zip(phi, psi, strict=True)])
+        reading = Reading(v_d=gaussian_response(theta) * (1.0 + 0.02 * rng.standard_normal()),
+                          psi_deg=tuple(psi), extra_variance=1e-4)
+        zeros = (0.0,) * n_axes
+        tracker._advance(zeros, zeros)
+        expected = tracker._predictive_nis(reading)
+        prior = tracker._predictive_prior(reading)
+        prior = None if prior is None else (*prior[:3], np.copy(prior[3]))
+        tracker._update_native(reading, True)
+        assert np.array_equal(tracker._log_g_nodes, tracker._log_response(psi))
+        got = tracker._predictive_of(prior, tracker._log_g_nodes)
+        assert got == expected or (math.isnan(got) and math.isnan(expected))
+        checked += math.isfinite(got)
+    assert checked > 100

@@ -676,12 +676,17 @@ class BeliefTracker(TrackerKind):
     def step(self, reading, u_prev) -> np.ndarray:
         """Predict over the period that ended, then take this period's sample."""
         self._advance(u_prev, reading.gimbal_rate_deg)
-        motion_nis = self._predictive_nis(reading)
+        prior = self._predictive_prior(reading)
         prior_mean, prior_var = self.mean, self.var
         lit = not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d)
         if self._native is not None:
+            if prior is not None:  # the update moves L in place
+                prior = (*prior[:3], np.copy(prior[3]))
             mean_log_g = self._update_native(reading, lit)
+            # The update's own response at the nodes: _log_response's lookup, bit for bit.
+            motion_nis = self._predictive_of(prior, self._log_g_nodes)
         else:
+            motion_nis = self._predictive_of(prior, self._log_response(reading.psi_deg))
             mean_log_g = self._update_numpy(reading, lit)
         if lit:
             self._learn_fading(reading, mean_log_g)
@@ -976,17 +981,32 @@ class BeliefTracker(TrackerKind):
         many times a lit sample's spread, so a lit sample on the flat top reads as far
         better explained than it is and the learnt noise is driven to its floor while the
         bearing drifts. nan for a dark sample, before the gain is known and for a sample
-        that is not finite."""
+        that is not finite. (:meth:`step` computes it in two halves around the update.)"""
+        return self._predictive_of(self._predictive_prior(reading),
+                                   self._log_response(reading.psi_deg))
+
+    def _predictive_prior(self, reading):
+        """What :meth:`_predictive_nis` takes from the prior: (log V, s0, W, L), or None
+        where it is nan."""
         v = float(reading.v_d)
         if self._gain_unknown or reading.dark or not (v > 0.0 and math.isfinite(v)):
+            return None
+        s0 = self._spread() - self._cell_log_var + self._noise_variance(reading) / (v * v)
+        return math.log(v), s0, self.W, self.L
+
+    @staticmethod
+    def _predictive_of(prior, log_g: np.ndarray) -> float:
+        """:meth:`_predictive_nis` from :meth:`_predictive_prior`'s terms and log g at the
+        nodes."""
+        if prior is None:
             return math.nan
         from scipy.special import ndtr, ndtri  # a kind's import, not every run's
 
-        s0 = self._spread() - self._cell_log_var + self._noise_variance(reading) / (v * v)
-        e = np.subtract(math.log(v), self.L)
-        e -= self._log_response(reading.psi_deg)
+        log_v, s0, w, l_nodes = prior
+        e = np.subtract(log_v, l_nodes)
+        e -= log_g
         e *= 1.0 / math.sqrt(s0)
-        u = float(np.vdot(self.W, ndtr(e, out=e)))
+        u = float(np.vdot(w, ndtr(e, out=e)))
         return float(ndtri(min(max(u, 1e-12), 1.0 - 1e-12))) ** 2
 
     def _advance(self, u_prev, gimbal_rate_deg) -> None:
