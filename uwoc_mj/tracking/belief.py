@@ -676,7 +676,13 @@ class BeliefTracker(TrackerKind):
     def step(self, reading, u_prev) -> np.ndarray:
         """Predict over the period that ended, then take this period's sample."""
         self._advance(u_prev, reading.gimbal_rate_deg)
-        prior = self._predictive_prior(reading)
+        # The level's surprise is the bearing's where the level is what the bearing is read
+        # from; with a quadrant detector's differences it is not (its sum is flat), and the
+        # predictive NIS of the sum alone, large while the gain is learnt, would widen the
+        # walks until the gate holds (the shipped quadrant link: in view 0.72 against 1.0):
+        # there the sample's moment-matched NIS drives the learning.
+        level_only = self._qpd is None
+        prior = self._predictive_prior(reading) if level_only else None
         prior_mean, prior_var = self.mean, self.var
         lit = not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d)
         if self._native is not None:
@@ -684,10 +690,13 @@ class BeliefTracker(TrackerKind):
                 prior = (*prior[:3], np.copy(prior[3]))
             mean_log_g = self._update_native(reading, lit)
             # The update's own response at the nodes: _log_response's lookup, bit for bit.
-            motion_nis = self._predictive_of(prior, self._log_g_nodes)
+            motion_nis = self._predictive_of(prior, self._log_g_nodes) if level_only else None
         else:
-            motion_nis = self._predictive_of(prior, self._log_response(reading.psi_deg))
+            motion_nis = (self._predictive_of(prior, self._log_response(reading.psi_deg))
+                          if level_only else None)
             mean_log_g = self._update_numpy(reading, lit)
+        if motion_nis is None:
+            motion_nis = self._nis
         if lit:
             self._learn_fading(reading, mean_log_g)
         else:
