@@ -72,3 +72,21 @@ def process_group(pgid):
         if int(fields[2]) == pgid and fields[0] != "Z":
             found[int(entry)] = cmdline
     return found
+
+
+def missing_build_problem(monkeypatch, native, c_file):
+    """The message of ``native.missing()`` with the compiled module made absent, after checking
+    it names the build command and ``c_file`` (and, in a checkout with setup.py, the in-place
+    build); the caller checks what its constructors do without the build."""
+    from pathlib import Path
+
+    def absent():
+        raise ImportError(f"no {c_file}")
+
+    monkeypatch.setattr(native, "_module", absent)
+    monkeypatch.setattr(native, "_loaded", {})
+    problem = native.missing()
+    assert native.build_command() in problem and c_file in problem
+    if (Path(native.__file__).resolve().parents[2] / "setup.py").is_file():
+        assert "python setup.py build_ext --inplace" in problem  # a checkout: built in place
+    return problem

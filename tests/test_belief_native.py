@@ -6,10 +6,10 @@ the command that builds it. The brute-force Bayes oracle in test_belief.py check
 (a run's default) independently."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import missing_build_problem
 
 from uwoc_mj.tracking import belief_native
 from uwoc_mj.tracking.belief import BeliefTracker
@@ -111,15 +111,7 @@ def test_the_first_lit_sample_sets_each_nodes_gain_in_both():
 
 
 def test_a_missing_build_is_refused_with_the_build_command(monkeypatch):
-    def absent():
-        raise ImportError("no _belief")
-
-    monkeypatch.setattr(belief_native, "_module", absent)
-    monkeypatch.setattr(belief_native, "_loaded", {})
-    problem = belief_native.missing()
-    assert belief_native.build_command() in problem and "belief.c" in problem
-    if (Path(belief_native.__file__).resolve().parents[2] / "setup.py").is_file():
-        assert "python setup.py build_ext --inplace" in problem  # a checkout: built in place
+    missing_build_problem(monkeypatch, belief_native, "belief.c")
     with pytest.raises(belief_native.NativeBuildError, match="not built: run"):
         BeliefTracker(n_axes=1)
     BeliefTracker(n_axes=1, kernel="numpy")  # the reference needs no build

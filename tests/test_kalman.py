@@ -19,6 +19,14 @@ SETTINGS = EKFSettings(x0=(5.0, 0.0, 0.0), p0_diag=(1.0, 100.0, 0.01),
                        q_diag=(1e-4, 1e-3, 1e-4), r_diag=(1e-3, 1e-3))
 
 
+def two_axis_settings():
+    """SETTINGS on both axes: each axis's angle and rate take the one axis's values."""
+    def both(v):
+        return (v[0], v[1], v[2], v[1], v[2])
+    return TwoAxisEKFSettings(x0=both(SETTINGS.x0), p0_diag=both(SETTINGS.p0_diag),
+                              q_diag=both(SETTINGS.q_diag), r_diag=SETTINGS.r_diag)
+
+
 def _drive(ekf, rng, n, two_axes=False):
     """Random measurements, controls and scans, with gaps (coast), extra variance and a gate:
     every path of TwoSampleEKF.step. Returns every estimate, P, NIS and rejection."""
@@ -57,10 +65,7 @@ def test_paper_ekf_on_numpy_equals_filterpy_bit_for_bit(unit):
 
 
 def test_two_axis_ekf_on_numpy_equals_filterpy_bit_for_bit():
-    def both(v):
-        return (v[0], v[1], v[2], v[1], v[2])
-    settings = TwoAxisEKFSettings(x0=both(SETTINGS.x0), p0_diag=both(SETTINGS.p0_diag),
-                                  q_diag=both(SETTINGS.q_diag), r_diag=SETTINGS.r_diag)
+    settings = two_axis_settings()
     ours = _drive(TwoAxisEKF(settings, engine="numpy"), np.random.default_rng(8), 300,
                   two_axes=True)
     theirs = _drive(TwoAxisEKF(settings, engine="filterpy"), np.random.default_rng(8), 300,

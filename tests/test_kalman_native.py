@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
-from test_kalman import SETTINGS, _drive
+from helpers import missing_build_problem
+from test_kalman import SETTINGS, _drive, two_axis_settings
 
 from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.kalman import singular
@@ -234,10 +234,7 @@ def test_the_paper_filter_on_the_kernel_follows_numpy():
 
 
 def test_the_two_axis_filter_on_the_kernel_follows_numpy():
-    def both(v):
-        return (v[0], v[1], v[2], v[1], v[2])
-    settings = TwoAxisEKFSettings(x0=both(SETTINGS.x0), p0_diag=both(SETTINGS.p0_diag),
-                                  q_diag=both(SETTINGS.q_diag), r_diag=SETTINGS.r_diag)
+    settings = two_axis_settings()
     ours = _drive(TwoAxisEKF(settings, engine="c"), np.random.default_rng(8), 300, True)
     theirs = _drive(TwoAxisEKF(settings, engine="numpy"), np.random.default_rng(8), 300, True)
     _same_path(ours, theirs, 1e-10)
@@ -287,15 +284,7 @@ def test_a_missing_build_is_refused_with_the_build_command(monkeypatch, tmp_path
     from uwoc_mj.errors import UserInputError
     from uwoc_mj.scenario import from_dict
 
-    def absent():
-        raise ImportError("no _kalman")
-
-    monkeypatch.setattr(kalman_native, "_module", absent)
-    monkeypatch.setattr(kalman_native, "_loaded", {})
-    problem = kalman_native.missing()
-    assert kalman_native.build_command() in problem and "kalman.c" in problem
-    if (Path(kalman_native.__file__).resolve().parents[2] / "setup.py").is_file():
-        assert "python setup.py build_ext --inplace" in problem
+    missing_build_problem(monkeypatch, kalman_native, "kalman.c")
     with pytest.raises(kalman_native.NativeBuildError, match="not built: run"):
         PaperEKF(SETTINGS)
     PaperEKF(SETTINGS, engine="numpy")  # the reference needs no build
