@@ -82,3 +82,21 @@ def test_a_timed_obstacle_is_placed_when_it_appears_and_goes_not_every_period():
     assert d.mocap_pos[timed][2] == PARKED_Z_M
     occluders.place(1.2, d)  # a new run's start writes every one
     np.testing.assert_allclose(d.mocap_pos[timed], ON_BEAM["position_m"])
+
+
+def test_an_obstacles_track_is_its_position_at_each_time():
+    """``obstacle_track`` (the design check's placement over a run) is ``obstacle_position``
+    at every time, bit for bit, absent before appear_s and from disappear_s."""
+    from uwoc_mj.scenario import Obstacle
+    from uwoc_mj.sim.occluders import obstacle_position, obstacle_track
+
+    o = Obstacle(position_m=(2.0, -0.3, 1.5), half_size_m=(0.1, 0.1, 0.1),
+                 velocity_m_s=(0.03, 0.11, -0.02), appear_s=0.7, disappear_s=4.1)
+    times = np.linspace(0.0, 6.0, 601)
+    present, centres = obstacle_track(o, times)
+    for t, here, centre in zip(times, present, centres, strict=True):
+        expected = obstacle_position(o, float(t))
+        assert here == (expected is not None)
+        if expected is not None:
+            assert np.array_equal(centre, expected)
+    assert present.any() and not present.all()

@@ -119,6 +119,7 @@ from uwoc_mj.scenario import (
 )
 from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_link
+from uwoc_mj.sim.occluders import obstacle_track
 from uwoc_mj.sim.pointing import PointingConfig, tracker_context
 from uwoc_mj.sim.world import World
 from uwoc_mj.tracking.trackers import TRACKERS
@@ -867,17 +868,14 @@ def _blocking(s: Scenario, a: np.ndarray, b: np.ndarray, times: np.ndarray) -> n
     position_m), stands in the segment from ``a`` to ``b``."""
     hit = np.zeros((len(s.obstacles), times.size), dtype=bool)
     for k, o in enumerate(s.obstacles):
-        gone = math.inf if o.disappear_s is None else o.disappear_s
-        present = (times >= o.appear_s) & (times < gone)
+        present, centres = obstacle_track(o, times)
         if not present.any():
             continue
         half = np.asarray(o.half_size_m)
         if not any(o.velocity_m_s):  # still: one test for all its times
-            if _segment_hits_boxes(a, b, np.asarray(o.position_m)[None], half[None])[0]:
+            if _segment_hits_boxes(a, b, centres[:1], half[None])[0]:
                 hit[k] = present
             continue
-        centres = (np.asarray(o.position_m)[None, :] + np.asarray(o.velocity_m_s)[None, :]
-                   * (times - o.appear_s)[:, None])
         hit[k] = present & _segment_hits_boxes(a, b, centres, half[None, :])
     return hit
 

@@ -34,6 +34,16 @@ def obstacle_position(obstacle: Obstacle, t: float) -> np.ndarray | None:
             + np.asarray(obstacle.velocity_m_s) * (t - obstacle.appear_s))
 
 
+def obstacle_track(obstacle: Obstacle, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`obstacle_position` at each of ``times`` (s): whether it is present then, and
+    where its centre is ((n, 3), m; the same arithmetic per time)."""
+    gone = math.inf if obstacle.disappear_s is None else obstacle.disappear_s
+    present = (times >= obstacle.appear_s) & (times < gone)
+    centres = (np.asarray(obstacle.position_m)[None, :]
+               + np.asarray(obstacle.velocity_m_s)[None, :] * (times - obstacle.appear_s)[:, None])
+    return present, centres
+
+
 def fixed(obstacle: Obstacle) -> bool:
     """Always present, never moving: part of the world body, never placed again."""
     return (obstacle.appear_s == 0.0 and obstacle.disappear_s is None
