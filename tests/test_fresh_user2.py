@@ -416,19 +416,26 @@ def test_a_light_never_in_view_gets_one_verdict_not_a_tilt_one_too():
     assert not any("tilt" in line for line in lines)
 
 
-def test_a_thousand_obstacles_are_judged_at_a_runs_head_and_named_briefly():
-    """The check heads every run: a thousand small boxes appearing at 1 s (16 of them in the
-    line of sight) are placed over the run's 600 periods in well under a second, and the
-    verdict names five of them and counts the rest."""
-    import time
+def test_a_thousand_obstacles_are_judged_at_a_runs_head_and_named_briefly(monkeypatch):
+    """The check heads every run: a thousand small still boxes appearing at 1 s (16 of them
+    in the line of sight) are each tested against the line of sight once, not at each of
+    the run's 600 periods, and the verdict names five of them and counts the rest."""
+    from uwoc_mj.design import check as check_module
 
+    tested = []
+    slab = check_module._segment_hits_boxes
+
+    def counted(a, b, centres, half):
+        tested.append(centres.shape[0])
+        return slab(a, b, centres, half)
+
+    monkeypatch.setattr(check_module, "_segment_hits_boxes", counted)
     rng = np.random.default_rng(0)
     xs, ys = rng.uniform(1, 4, 1000), rng.uniform(-3, 3, 1000)
     boxes = [{"position_m": [float(x), float(y), 2.0], "half_size_m": [0.05, 0.05, 0.05],
               "appear_s": 1.0} for x, y in zip(xs, ys, strict=True)]
     s = _scenario({"name": "many", "obstacles": boxes})
-    started = time.process_time()
     lines = check(s, motion=False).verdict_lines()
-    assert time.process_time() - started < 2.0
+    assert len(tested) == 1000 and set(tested) == {1}
     assert lines[0].startswith("INFEASIBLE: obstacles[2], obstacles[33], obstacles[51], "
                                "obstacles[117], obstacles[215] and 11 more stand in the line")
