@@ -653,3 +653,21 @@ def test_the_predictive_nis_has_mean_one_under_a_right_prior():
     # The chi-square of one degree's median is 0.455 (scipy.stats.chi2.median(1)).
     assert 0.35 < np.median(predictive) < 0.6
     assert np.median(moment) < 0.2
+
+
+def test_the_moment_matched_nis_is_computed_with_a_quadrant_detector_only(monkeypatch):
+    """Without a quadrant detector the predictive NIS drives the learnt motion noise and the
+    sample's moment-matched one is never read: neither kernel's update computes it."""
+    for kernel in ("numpy", "c"):
+        tracker = BeliefTracker(n_axes=1, half_fov_deg=HALF_FOV_DEG, scan_reach_deg=5.0,
+                                gain_v=1.0, kernel=kernel)
+        tracker.start_from(1.0, (0.0,), 0.6)
+
+        def unread(*args):
+            raise AssertionError("the moment-matched NIS is computed and never read")
+
+        monkeypatch.setattr(tracker, "_sample_nis", unread)
+        monkeypatch.setattr(tracker, "_nis_of", unread)
+        for psi in (2.0, -1.0, 0.5):
+            tracker.step(Reading(v_d=0.9, psi_deg=(psi,)), 0.0)
+        assert math.isnan(tracker._nis) and math.isfinite(tracker.nis)

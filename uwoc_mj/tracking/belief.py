@@ -106,7 +106,8 @@ RATE_WALK_FOVS = 0.01
 #: lit period the process noise's scale s (on the bearing's walk and the rate's
 #: walk alike) moves by exp(PROCESS_GAIN (min(NIS, PROCESS_NIS_CAP) - 1)), NIS the sample's
 #: probability integral transform under the prior's predictive mixture made a chi-square
-#: of one degree (``_predictive_nis``), so that its mean is driven to 1 (a prior as wide as
+#: of one degree (``_predictive_nis``; with a quadrant detector's differences the sample's
+#: moment-matched one, ``_sample_nis``), so that its mean is driven to 1 (a prior as wide as
 #: its errors); s within 1 .. PROCESS_SCALE_MAX, the diffusion kernels rebuilt when s has
 #: moved by a factor PROCESS_REBUILD since they were.
 PROCESS_GAIN = 0.05
@@ -488,8 +489,9 @@ class BeliefTracker(TrackerKind):
 
     def _learn_process(self, nis: float) -> None:
         """The process noise's scale from this period's normalised innovation squared
-        (:meth:`_predictive_nis`; the module's PROCESS_* constants); the walks follow it in
-        steps of a factor PROCESS_REBUILD (its nearest power), applied between diffusions."""
+        (:meth:`_predictive_nis`, with a quadrant detector :meth:`_sample_nis`; the module's
+        PROCESS_* constants); the walks follow it in steps of a factor PROCESS_REBUILD (its
+        nearest power), applied between diffusions."""
         if not (self.adapt_process and self.learn and math.isfinite(nis)):
             return
         scale = self.process_scale * math.exp(PROCESS_GAIN * (min(nis, PROCESS_NIS_CAP)
@@ -888,7 +890,7 @@ class BeliefTracker(TrackerKind):
             self._gain_unknown = False
         lik, d, s = self._likelihood(reading, log_g)
         self._nis = self._sample_nis(self.W, self.L, log_g, reading, s) \
-            if d is not None and not init else math.nan
+            if d is not None and not init and self._qpd is not None else math.nan
         post = np.multiply(self.W, lik, out=lik)
         total = float(post.sum())
         if total > 0.0 and math.isfinite(total):
@@ -943,7 +945,8 @@ class BeliefTracker(TrackerKind):
                         float(qpd[-1]) if has_qpd else 0.0, var_q,
                         self._lq if has_qpd else hu[0], self.outlier, k, out)
         total, m0, m02, m1, m12, mean_log_g, we, we2 = out.tolist()
-        self._nis = math.nan if (dark or init) else self._nis_of(we, we2, log_v, s)
+        self._nis = (math.nan if (dark or init or table is None)
+                     else self._nis_of(we, we2, log_v, s))
         if init or k:
             self._log_gain = None  # the L setter's (L is written in place)
         if init:
@@ -968,7 +971,9 @@ class BeliefTracker(TrackerKind):
         """The sample's normalised innovation squared under the prior (moment-matched):
         (log V - m)^2 / (s + v_e), m and v_e the prior's mean and variance of L + log g
         over the nodes (weights ``w``, gains ``log_a``), s the variance of log V given a
-        node. Its mean is 1 when the prior is as wide as its errors."""
+        node. Its mean is 1 when the prior is as wide as its errors. It drives the learnt
+        motion noise with a quadrant detector's differences only (:meth:`step`); the
+        updates compute it (``_nis``) there alone."""
         e = np.add(log_a, log_g)
         m = float(np.vdot(w, e))
         return self._nis_of(m, float(np.vdot(w, np.multiply(e, e, out=e))),
