@@ -251,8 +251,8 @@ void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
   LightEvidence.fit): per sample k in order, j[k] its index less the mean index, l[k] its
   log V, p[k] and (two axes; q NULL with one) q[k] the scan angles (deg). out[12] = the sums
   of p, q, j p, j q, p^2, q^2, p q, p l, q l, l, j l, in that order, and the largest |p|,
-  |q| (the q terms 0 with one axis); each sum in sample order, as the Python loop it
-  replaces.
+  |q| (the q terms 0 with one axis); each sum in sample order, as light_evidence.py's
+  Python loop (the reference) takes it.
 */
 void uwoc_belief_turn_sums(int n, const double* j, const double* l, const double* p,
                            const double* q, double* out) {

@@ -281,8 +281,8 @@ class BeliefTracker(TrackerKind):
     uses_dark_samples = True
     #: Its searches run at the pattern's top speed (``supervisor.py``: a half field of view
     #: per period, up to the gimbal's whole rate limit): on the bare photodiode's 30 deg a
-    #: quarter of the rate limit left a transmitter started outside the view dark for
-    #: 2.5-6 s (docs/trackers.md, "Acquisition").
+    #: sweep at a quarter of the rate limit leaves a transmitter started outside the view
+    #: dark for 2.5-6 s (docs/trackers.md, "Acquisition").
     searches_at_top_speed = True
     #: With a quadrant detector its likelihood is the differences' (and it does not scan).
     uses_qpd = True

@@ -28,7 +28,7 @@ each move of the controllers against the samples themselves:
 
 What this guarantees: while the samples show no light anywhere but where the gimbal points,
 and the posterior does not say the view is at stake, the gimbal is commanded exactly as a
-still one (held), so the fading's slow part can no longer walk it off; and no move ever goes
+still one (held), so the fading's slow part cannot walk it off; and no move ever goes
 against light the receiver measured. What it does not: a move the view needs is still made
 on the posterior's word where the samples say nothing, and a move towards the light may
 overshoot it. Numbers in, numbers out: degrees, control periods, log V.
