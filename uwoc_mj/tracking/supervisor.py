@@ -314,7 +314,6 @@ class Supervisor:
         if self._light is not None:
             self._sample_light(reading, signal, variance, saturated)
         if self.parked and signal:  # the light is back where the gimbal waits: fit it
-            self.parked = False
             self._start_fit()
         if self.state == TRACK or self.state == COAST:
             self._lit.append(bool(signal))
