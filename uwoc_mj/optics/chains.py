@@ -222,7 +222,7 @@ class PhysicalChain(SignalChain):
         super().__init__(config, context)
         detector = context.detector
         self.z_ref = float(config.transimpedance_v_a)
-        self.auto = config.gain_control == "auto"
+        self.auto = not config.fixed_gain
         #: Reported volts per watt on the detector (at the reference transimpedance).
         self.volts_per_watt = detector.amps_per_watt * self.z_ref
         self.bandwidth_hz = context.bandwidth_hz
