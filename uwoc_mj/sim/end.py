@@ -54,7 +54,7 @@ from uwoc_mj.sim.trace import COL, COLUMN, measurement_index, pointing_index, po
 from uwoc_mj.sim.transceiver import GimbalIds, gimbal_ids, uplink_ids
 from uwoc_mj.tracking.readings import Reading
 
-__all__ = ["End", "EndConfig", "eq6_rates", "in_view_of", "link_state", "write_link"]
+__all__ = ["End", "EndConfig", "eq6_rates", "in_view_of", "link_state"]
 
 
 @dataclass(frozen=True)
@@ -179,12 +179,6 @@ def link_values(state: int, verdict: Verdict) -> tuple[float, ...]:
     """The data link's columns of one row, in :func:`link_index`'s order."""
     return (float(state == 0), float(state), verdict.rate_bps, verdict.ber,
             verdict.met_fraction)
-
-
-def write_link(row: np.ndarray, c, state: int, verdict: Verdict) -> None:
-    """The data link's columns of one row (``c``: :data:`COL` or the uplink twins')."""
-    for i, v in zip(link_index(c), link_values(state, verdict), strict=True):
-        row[i] = v
 
 
 def in_view_of(channel: Channel, meas: Measurement, sigmas: float) -> bool:

@@ -221,26 +221,6 @@ def measurement_index(c, fields: tuple[str, ...]) -> tuple[int, ...]:
     return tuple(getattr(c, MEASUREMENT_COLUMNS[name]) for name in fields)
 
 
-def write_measurement(row: np.ndarray, c, meas) -> None:
-    """A channel measurement's columns of one row; ``c`` gives the columns' indices by name
-    (:data:`COL`, or the uplink twins')."""
-    row[c.d_m] = meas.distance_m
-    row[c.theta_rad] = meas.theta_rad
-    row[c.phi_rad] = meas.phi_pan_rad
-    row[c.tilt_rad] = meas.phi_tilt_rad
-    row[c.off_axis_rad] = meas.off_axis_rad
-    row[c.v_d] = meas.v_d
-    row[c.x1] = meas.x1
-    row[c.los] = float(meas.los)
-    row[c.clear_fraction] = meas.clear_fraction
-    row[c.fading] = meas.fading
-    row[c.signal_v] = meas.signal_v
-    row[c.received_power_w] = meas.received_power_w
-    row[c.pointing_loss_db] = meas.pointing_loss_db
-    row[c.qpd_pan] = meas.qpd_pan
-    row[c.qpd_tilt] = meas.qpd_tilt
-
-
 #: A hull's attitude columns, in write_attitude's order, for "tx" and "rx".
 ATTITUDE_NAMES = ("roll_rad", "pitch_rad", "yaw_rad", "roll_rate_rad_s", "pitch_rate_rad_s",
                   "yaw_rate_rad_s")
@@ -299,30 +279,6 @@ def pointing_values(x_hat, u, psi_deg, rate_cmd, joint_rates, nis: float, update
     if two_axes:
         return pan + (x_hat[3] * deg, x_hat[4] * to_rad_s, u[1], psi_deg[1] * deg) + tail
     return pan + tail
-
-
-def write_pointing(row: np.ndarray, c, x_hat, u, psi_deg, rate_cmd, joint_rates, nis: float,
-                   updated: bool, searching: bool, two_axes: bool, to_rad_s: float) -> None:
-    """The tracker's and the gimbal's columns of one row (:func:`pointing_values`) written
-    one by one: the reference of the loop's single ``put``."""
-    deg = np.pi / 180.0
-    row[c.x1_hat] = x_hat[0]
-    row[c.phi_hat_rad] = x_hat[1] * deg
-    row[c.phi_rate_hat_rad_s] = x_hat[2] * to_rad_s
-    row[c.u] = u[0]
-    row[c.psi_rad] = psi_deg[0] * deg
-    row[c.gimbal_rate_cmd_rad_s] = rate_cmd[0]
-    row[c.gimbal_rate_rad_s] = joint_rates[0]
-    row[c.nis] = nis
-    row[c.ekf_updated] = float(updated)
-    if two_axes:
-        row[c.tilt_hat_rad] = x_hat[3] * deg
-        row[c.tilt_rate_hat_rad_s] = x_hat[4] * to_rad_s
-        row[c.u_tilt] = u[1]
-        row[c.psi_tilt_rad] = psi_deg[1] * deg
-    row[c.tilt_rate_cmd_rad_s] = rate_cmd[1]
-    row[c.tilt_rate_rad_s] = joint_rates[1]
-    row[c.searching] = float(searching)
 
 
 def columns_markdown() -> str:
