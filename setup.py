@@ -61,18 +61,19 @@ setup(
     ), Extension(
         "uwoc_mj.optics._receivers",
         sources=["uwoc_mj/optics/receivers.c", "uwoc_mj/optics/receivers_module.c"],
+        depends=["uwoc_mj/py_buffer.h"],
         extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
         libraries=["m"] if os.name != "nt" else [],
     ), Extension(
         "uwoc_mj.optics._channel",
         sources=["uwoc_mj/optics/channel.c", "uwoc_mj/optics/channel_module.c"],
-        depends=["uwoc_mj/py_math.h"],
+        depends=["uwoc_mj/py_buffer.h", "uwoc_mj/py_math.h"],
         extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
         libraries=["m"] if os.name != "nt" else [],
     ), Extension(
         "uwoc_mj.sim._tick",
         sources=["uwoc_mj/sim/servo_command.c", "uwoc_mj/sim/tick_module.c"],
-        depends=["uwoc_mj/py_math.h"],
+        depends=["uwoc_mj/py_buffer.h", "uwoc_mj/py_math.h"],
         extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
         libraries=["m"] if os.name != "nt" else [],
     )],

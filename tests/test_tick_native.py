@@ -78,6 +78,18 @@ def test_put_writes_what_single_writes_do():
         tick_native.module().put(row_c, (1, 2), (1.0,))
 
 
+def test_an_array_not_of_float64_is_refused_not_read_as_doubles():
+    """encoder's qpos and attitude's quaternion and rates: an int64 array is the size of a
+    float64 one, so only its format tells them apart."""
+    native, ints = tick_native.module(), np.zeros(10, dtype=np.int64)
+    with pytest.raises(ValueError, match="float64"):
+        native.encoder(ints, 1, 2, 0.0)
+    with pytest.raises(ValueError, match="float64"):
+        native.attitude(np.zeros(20), tuple(range(6)), ints[:4], np.zeros(3))
+    with pytest.raises(ValueError, match="float64"):
+        native.attitude(np.zeros(20), tuple(range(6)), np.zeros(4), ints[:3])
+
+
 @pytest.mark.parametrize("sections", [
     {}, {"link": {"mode": "duplex"}, "transmitter": {"steering": "gimbal"}},
     {"receiver": {"gimbal": {**CONTINUOUS, "backlash_deg": 0.0}}},

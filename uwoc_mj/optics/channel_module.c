@@ -14,6 +14,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <string.h>
+#include "../py_buffer.h"
 
 int uwoc_channel_layout(void);
 int uwoc_channel_geometry(const double* lp, const double* pp, const double* lm,
@@ -26,13 +27,9 @@ static PyObject* py_hypot = NULL;  /* math.hypot: CPython's own, not the C libra
 
 /* A C-contiguous float64 buffer; its length in doubles into n. */
 static int doubles(PyObject* obj, Py_buffer* view, int writable, Py_ssize_t* n) {
-  if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
-                                        (writable ? PyBUF_WRITABLE : 0)) < 0)
-    return 0;
-  const char* f = view->format;
-  if (f != NULL && (f[0] == '<' || f[0] == '=' || f[0] == '@')) f++;
-  if (view->itemsize != (Py_ssize_t)sizeof(double) || f == NULL || strcmp(f, "d") != 0) {
-    PyBuffer_Release(view);
+  const int got = uwoc_float64(obj, view, writable);
+  if (got == 0) return 0;
+  if (got < 0) {
     PyErr_SetString(PyExc_ValueError, "_channel.geometry: expected float64 arrays");
     return 0;
   }

@@ -8,6 +8,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <string.h>
+#include "../py_buffer.h"
 
 int uwoc_receivers_layout(void);
 double uwoc_disc_overlap(double offset, double a, double r);
@@ -47,13 +48,11 @@ static int sampled(void) {
 
 static PyObject* sample(PyObject* self, PyObject* arg) {
   Py_buffer v;
-  if (PyObject_GetBuffer(arg, &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
-  const char* f = v.format;
-  if (f != NULL && (f[0] == '<' || f[0] == '=' || f[0] == '@')) f++;
-  const Py_ssize_t n = v.len / (Py_ssize_t)(2 * sizeof(double));
-  if (v.itemsize != (Py_ssize_t)sizeof(double) || f == NULL || strcmp(f, "d") != 0 ||
-      n < 1 || n > MAX_POINTS || v.len != n * (Py_ssize_t)(2 * sizeof(double))) {
-    PyBuffer_Release(&v);
+  const int got = uwoc_float64(arg, &v, 0);
+  if (got == 0) return NULL;
+  const Py_ssize_t n = got > 0 ? v.len / (Py_ssize_t)(2 * sizeof(double)) : 0;
+  if (n < 1 || n > MAX_POINTS || v.len != n * (Py_ssize_t)(2 * sizeof(double))) {
+    if (got > 0) PyBuffer_Release(&v);
     PyErr_Format(PyExc_ValueError, "_receivers.sample: expected (n, 2) float64, n <= %d",
                  MAX_POINTS);
     return NULL;

@@ -20,6 +20,7 @@
 #include <Python.h>
 #include <math.h>
 #include <string.h>
+#include "../py_buffer.h"
 #include "../py_math.h"
 
 int uwoc_servo_layout(void);
@@ -32,13 +33,10 @@ double uwoc_servo_units(double unit_deg, double max_units, double wanted_deg);
 
 /* A writable C-contiguous float64 buffer of at least `need` doubles (need < 0: any). */
 static int doubles(PyObject* obj, Py_buffer* view, Py_ssize_t need, const char* name) {
-  if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0)
-    return 0;
-  const char* f = view->format;
-  if (f != NULL && (f[0] == '<' || f[0] == '=' || f[0] == '@')) f++;
-  if (view->itemsize != (Py_ssize_t)sizeof(double) || f == NULL || strcmp(f, "d") != 0 ||
-      (need >= 0 && view->len < need * (Py_ssize_t)sizeof(double))) {
-    PyBuffer_Release(view);
+  const int got = uwoc_float64(obj, view, 1);
+  if (got == 0) return 0;
+  if (got < 0 || (need >= 0 && view->len < need * (Py_ssize_t)sizeof(double))) {
+    if (got > 0) PyBuffer_Release(view);
     PyErr_Format(PyExc_ValueError, "_tick.%s: expected a writable float64 array%s", name,
                  need >= 0 ? " of the stage's size" : "");
     return 0;
@@ -147,11 +145,17 @@ static PyObject* attitude(PyObject* self, PyObject* const* args, Py_ssize_t narg
   }
   Py_buffer row, quat, omega;
   if (!doubles(args[0], &row, -1, "attitude")) return NULL;
-  if (PyObject_GetBuffer(args[2], &quat, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+  const int got_quat = uwoc_float64(args[2], &quat, 0);
+  if (got_quat <= 0) {
+    if (got_quat < 0)
+      PyErr_SetString(PyExc_ValueError, "_tick.attitude: expected float64 (4,), (3,)");
     PyBuffer_Release(&row);
     return NULL;
   }
-  if (PyObject_GetBuffer(args[3], &omega, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+  const int got_omega = uwoc_float64(args[3], &omega, 0);
+  if (got_omega <= 0) {
+    if (got_omega < 0)
+      PyErr_SetString(PyExc_ValueError, "_tick.attitude: expected float64 (4,), (3,)");
     PyBuffer_Release(&quat);
     PyBuffer_Release(&row);
     return NULL;
@@ -354,10 +358,13 @@ static PyObject* encoder(PyObject* self, PyObject* const* args, Py_ssize_t nargs
   double c;
   if (((pan == -1 || tilt == -1) && PyErr_Occurred()) || !as_double(args[3], &c)) return NULL;
   Py_buffer view;
-  if (PyObject_GetBuffer(args[0], &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+  const int got = uwoc_float64(args[0], &view, 0);
+  if (got <= 0) {
+    if (got < 0) PyErr_SetString(PyExc_ValueError, "_tick.encoder: expected a float64 qpos");
+    return NULL;
+  }
   const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
-  if (view.itemsize != (Py_ssize_t)sizeof(double) || pan < 0 || tilt < 0 || pan >= length ||
-      tilt >= length) {
+  if (pan < 0 || tilt < 0 || pan >= length || tilt >= length) {
     PyBuffer_Release(&view);
     PyErr_SetString(PyExc_IndexError, "_tick.encoder: a joint outside qpos");
     return NULL;
