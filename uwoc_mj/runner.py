@@ -474,14 +474,14 @@ def _ticks_for_window(scenario: Scenario, fps: float, window_s: tuple[float, flo
     or ``ticks`` when not ``check`` (the stored trace's rows say)."""
     timestep_s = scenario.physics.timestep_s
     period = steps_per_period(scenario.controller.period_s, timestep_s)
-    steps = FrameLog(fps).frame_steps(timestep_s, ticks * period)
-    times = steps * timestep_s
-    inside = steps[(times >= window_s[0] - 1e-9) & (times <= window_s[1] + 1e-9)]
+    inside = FrameLog(fps, from_s=window_s[0], to_s=window_s[1]).frame_steps(
+        timestep_s, ticks * period)  # the frames the replay's FrameLog takes
     if inside.size == 0 and not check:
         return ticks
     if inside.size == 0:
+        last_s = FrameLog(fps).frame_steps(timestep_s, ticks * period)[-1] * timestep_s
         raise UserInputError(
-            f"--from-s/--to-s: expected a window inside the run's 0-{times[-1]:.2f} s, got "
+            f"--from-s/--to-s: expected a window inside the run's 0-{last_s:.2f} s, got "
             f"{window_s[0]:g}-{window_s[1]:g} s")
     return min(ticks, int(inside[-1]) // period + 1)
 
