@@ -259,7 +259,13 @@ class Channel:
                if self._native_geometry is not None else None)
         if got is None:  # not built, or a zero distance: the reference
             return self._geometry_python()
-        dist, cos_theta, cos_off, pan, tilt, px, py = got
+        return self._seen(*got)
+
+    def _seen(self, dist: float, cos_theta: float, cos_off: float, pan: float, tilt: float,
+              px: float, py: float) -> Geometry:
+        """The geometry's arithmetic (channel.c's or the reference's) with what the receiver
+        sees of it: the optics' response to the line to the LED (``px``, ``py``: its x and y
+        in the photodiode's frame) and the aperture's clear fraction."""
         resp = self.optics.respond(px, py, cos_off)
         clear = (self._aperture_clear(dist) if self._ring.size
                  else float(self.line_of_sight(dist)))
@@ -291,11 +297,9 @@ class Channel:
         pan = (pan + math.pi) % (2.0 * math.pi) - math.pi
         tilt = math.atan2(bz, math.hypot(bx, by)) - math.atan2(lz, math.hypot(lx, ly))
         # The line to the LED in the photodiode's frame (x, y: first two xmat columns).
-        resp = self.optics.respond(ex * pm[0] + ey * pm[3] + ez * pm[6],
-                                   ex * pm[1] + ey * pm[4] + ez * pm[7], cos_off)
-        clear = (self._aperture_clear(dist) if self._ring.size
-                 else float(self.line_of_sight(dist)))
-        return Geometry(dist, cos_theta, cos_off, pan, tilt, resp, clear)
+        return self._seen(dist, cos_theta, cos_off, pan, tilt,
+                          ex * pm[0] + ey * pm[3] + ez * pm[6],
+                          ex * pm[1] + ey * pm[4] + ez * pm[7])
 
     def measure(self, unit_noise: float, fading: float = 1.0,
                 quadrant_noise: np.ndarray | None = None,
