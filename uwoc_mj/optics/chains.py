@@ -41,12 +41,12 @@ detector's noisy sample), ``read_quadrants`` (four, their sum and normalised dif
 from __future__ import annotations
 
 import abc
-import importlib
 import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from uwoc_mj.config import Registry, param
+from uwoc_mj.optics import channel_native
 from uwoc_mj.optics.photodetector import Photodetector
 
 CHAINS = Registry("signal chain", doc="paper: V_d of eq. 4 with C_p and R_sys; physical: "
@@ -362,20 +362,10 @@ class PhysicalChain(SignalChain):
         return adc * self._scale * self._scale
 
 
-_native: dict[str, object] = {}
-
-
 def _native_quadrants():
-    """channel.c's ``quadrants`` (``uwoc_mj.optics._channel``, built by setup.py), or None
-    when it is not built or was built from another channel.c (loaded once)."""
-    if "quadrants" not in _native:
-        try:
-            found = importlib.import_module("uwoc_mj.optics._channel")
-        except ImportError:
-            found = None
-        _native["quadrants"] = (found.quadrants if found is not None and found.layout == 1
-                                else None)
-    return _native["quadrants"]
+    """channel.c's ``quadrants`` (``channel_native.py``), or None when it is not built."""
+    found = channel_native.module()
+    return None if found is None else found.quadrants
 
 
 def sum_and_differences(volts) -> tuple[float, float, float]:

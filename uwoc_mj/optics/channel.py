@@ -44,13 +44,13 @@ the mean of the applied factor is below 1 (the light the draw would have added i
 
 from __future__ import annotations
 
-import importlib
 import math
 from typing import NamedTuple, Protocol
 
 import mujoco
 import numpy as np
 
+from uwoc_mj.optics import channel_native
 from uwoc_mj.optics.bubbles import segment_hits_spheres, segments_hit_spheres
 from uwoc_mj.optics.chains import SignalChain
 from uwoc_mj.optics.link import Link
@@ -94,23 +94,11 @@ class Geometry(NamedTuple):
     clear_fraction: float
 
 
-#: The compiled geometry (channel.c, built into this module by setup.py) and its layout.
-NATIVE_MODULE = "uwoc_mj.optics._channel"
-NATIVE_LAYOUT = 1
-_native: dict[str, object] = {}
-
-
 def native_geometry():
-    """channel.c's ``geometry``, or None when it is not built or was built from another
-    channel.c (loaded once): the channel then computes it in Python, the same numbers."""
-    if "geometry" not in _native:
-        try:
-            found = importlib.import_module(NATIVE_MODULE)
-        except ImportError:
-            found = None
-        _native["geometry"] = (found.geometry if found is not None
-                               and found.layout == NATIVE_LAYOUT else None)
-    return _native["geometry"]
+    """channel.c's ``geometry`` (``channel_native.py``), or None when it is not built: the
+    channel then computes it in Python, the same numbers."""
+    found = channel_native.module()
+    return None if found is None else found.geometry
 
 
 #: Pointing loss reported when the detector sees none of the light (the LED outside its field

@@ -1,0 +1,29 @@
+"""The channel's compiled arithmetic (``channel.c``, ``channel_module.c``), built with the
+package into ``uwoc_mj.optics._channel``: the geometry of ``Channel.geometry``
+(``channel.py``) and the physical chain's four quadrant samples (``chains.py``), each the
+Python reference's numbers bit for bit (tests/test_channel_native.py). Without the build
+both compute in Python.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+#: The extension module built from channel.c.
+MODULE = "uwoc_mj.optics._channel"
+#: channel.c's argument layout (its ``layout``).
+LAYOUT = 1
+
+_loaded: dict[str, object] = {}
+
+
+def module():
+    """The compiled module, or None when it is not built or was built from another
+    channel.c (loaded once)."""
+    if "module" not in _loaded:
+        try:
+            found = importlib.import_module(MODULE)
+        except ImportError:
+            found = None
+        _loaded["module"] = found if found is not None and found.layout == LAYOUT else None
+    return _loaded["module"]
