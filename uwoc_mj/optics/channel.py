@@ -44,13 +44,13 @@ the mean of the applied factor is below 1 (the light the draw would have added i
 
 from __future__ import annotations
 
-import importlib
 import math
 from typing import NamedTuple, Protocol
 
 import mujoco
 import numpy as np
 
+from uwoc_mj.optics import channel_native
 from uwoc_mj.optics.bubbles import segment_hits_spheres, segments_hit_spheres
 from uwoc_mj.optics.chains import SignalChain
 from uwoc_mj.optics.link import Link
@@ -94,23 +94,11 @@ class Geometry(NamedTuple):
     clear_fraction: float
 
 
-#: The compiled geometry (channel.c, built into this module by setup.py) and its layout.
-NATIVE_MODULE = "uwoc_mj.optics._channel"
-NATIVE_LAYOUT = 1
-_native: dict[str, object] = {}
-
-
 def native_geometry():
-    """channel.c's ``geometry``, or None when it is not built or was built from another
-    channel.c (loaded once): the channel then computes it in Python, the same numbers."""
-    if "geometry" not in _native:
-        try:
-            found = importlib.import_module(NATIVE_MODULE)
-        except ImportError:
-            found = None
-        _native["geometry"] = (found.geometry if found is not None
-                               and found.layout == NATIVE_LAYOUT else None)
-    return _native["geometry"]
+    """channel.c's ``geometry`` (``channel_native.py``), or None when it is not built: the
+    channel then computes it in Python, the same numbers."""
+    found = channel_native.module()
+    return None if found is None else found.geometry
 
 
 #: Pointing loss reported when the detector sees none of the light (the LED outside its field
@@ -259,7 +247,13 @@ class Channel:
                if self._native_geometry is not None else None)
         if got is None:  # not built, or a zero distance: the reference
             return self._geometry_python()
-        dist, cos_theta, cos_off, pan, tilt, px, py = got
+        return self._seen(*got)
+
+    def _seen(self, dist: float, cos_theta: float, cos_off: float, pan: float, tilt: float,
+              px: float, py: float) -> Geometry:
+        """The geometry's arithmetic (channel.c's or the reference's) with what the receiver
+        sees of it: the optics' response to the line to the LED (``px``, ``py``: its x and y
+        in the photodiode's frame) and the aperture's clear fraction."""
         resp = self.optics.respond(px, py, cos_off)
         clear = (self._aperture_clear(dist) if self._ring.size
                  else float(self.line_of_sight(dist)))
@@ -291,11 +285,9 @@ class Channel:
         pan = (pan + math.pi) % (2.0 * math.pi) - math.pi
         tilt = math.atan2(bz, math.hypot(bx, by)) - math.atan2(lz, math.hypot(lx, ly))
         # The line to the LED in the photodiode's frame (x, y: first two xmat columns).
-        resp = self.optics.respond(ex * pm[0] + ey * pm[3] + ez * pm[6],
-                                   ex * pm[1] + ey * pm[4] + ez * pm[7], cos_off)
-        clear = (self._aperture_clear(dist) if self._ring.size
-                 else float(self.line_of_sight(dist)))
-        return Geometry(dist, cos_theta, cos_off, pan, tilt, resp, clear)
+        return self._seen(dist, cos_theta, cos_off, pan, tilt,
+                          ex * pm[0] + ey * pm[3] + ez * pm[6],
+                          ex * pm[1] + ey * pm[4] + ez * pm[7])
 
     def measure(self, unit_noise: float, fading: float = 1.0,
                 quadrant_noise: np.ndarray | None = None,
