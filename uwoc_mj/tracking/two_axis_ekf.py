@@ -185,6 +185,25 @@ def two_axis_measurement_jacobian(
     return np.array(rows)
 
 
+def _two_axis_parts(x1, x1_prev, pp, rp, pt, rt, u_prev, psi, psi_prev, scale: float,
+                    both: bool) -> tuple:
+    """The entries :func:`two_axis_terms` and :func:`two_axis_rate_terms` share, in
+    :func:`two_axis_measurement`'s operations and order: (h_now, cos a cos b, dh/dphi_p,
+    dh/dphi_t) and, if ``both``, (h_prev, cos a' cos b', dh'/dphi_p, dh'/dphi_t) with the
+    previous sample's gain ``x1_prev``."""
+    a_now, b_now = (pp + psi[0]) * scale, (pt + psi[1]) * scale
+    ca, sa, cb, sb = math.cos(a_now), math.sin(a_now), math.cos(b_now), math.sin(b_now)
+    now = (x1 * ca * cb, ca * cb, -x1 * sa * cb * scale, -x1 * ca * sb * scale)
+    if not both:
+        return now
+    a_prev = (pp - rp + u_prev[0] + psi_prev[0]) * scale
+    b_prev = (pt - rt + u_prev[1] + psi_prev[1]) * scale
+    cap, sap = math.cos(a_prev), math.sin(a_prev)
+    cbp, sbp = math.cos(b_prev), math.sin(b_prev)
+    return now + (x1_prev * cap * cbp, cap * cbp, -x1_prev * sap * cbp * scale,
+                  -x1_prev * cap * sbp * scale)
+
+
 def two_axis_terms(x: list[float], u_prev, psi, psi_prev, scale: float,
                    both: bool) -> tuple[tuple, tuple]:
     """:func:`two_axis_measurement` and its Jacobian in Python floats, the same operations
@@ -192,20 +211,13 @@ def two_axis_terms(x: list[float], u_prev, psi, psi_prev, scale: float,
     if ``both`` else the first (``paper_ekf.TwoSampleEKF``'s ``terms``). ``u_prev``, ``psi``,
     ``psi_prev`` are (pan, tilt) pairs."""
     x1, pp, rp, pt, rt = x
-    a_now, b_now = (pp + psi[0]) * scale, (pt + psi[1]) * scale
-    ca, sa, cb, sb = math.cos(a_now), math.sin(a_now), math.cos(b_now), math.sin(b_now)
-    first = (ca * cb, -x1 * sa * cb * scale, 0.0, -x1 * ca * sb * scale, 0.0)
-    h_now = x1 * ca * cb
+    parts = _two_axis_parts(x1, x1, pp, rp, pt, rt, u_prev, psi, psi_prev, scale, both)
+    first = (parts[1], parts[2], 0.0, parts[3], 0.0)
     if not both:
-        return (h_now,), first
-    a_prev = (pp - rp + u_prev[0] + psi_prev[0]) * scale
-    b_prev = (pt - rt + u_prev[1] + psi_prev[1]) * scale
-    cap, sap = math.cos(a_prev), math.sin(a_prev)
-    cbp, sbp = math.cos(b_prev), math.sin(b_prev)
-    d_pan_prev = -x1 * sap * cbp * scale
-    d_tilt_prev = -x1 * cap * sbp * scale
-    return (h_now, x1 * cap * cbp), first + (cap * cbp, d_pan_prev, -d_pan_prev, d_tilt_prev,
-                                              -d_tilt_prev)
+        return (parts[0],), first
+    h_prev, c_prev, d_pan_prev, d_tilt_prev = parts[4:]
+    return (parts[0], h_prev), first + (c_prev, d_pan_prev, -d_pan_prev, d_tilt_prev,
+                                        -d_tilt_prev)
 
 
 def two_axis_rate_terms(x: list[float], u_prev, psi, psi_prev, scale: float,
@@ -214,22 +226,13 @@ def two_axis_rate_terms(x: list[float], u_prev, psi, psi_prev, scale: float,
     r] (a steered partner): the second row's x1 is x1 - r, and r's column is (0, -cos a'
     cos b'). The same operations as :func:`two_axis_measurement` with six states."""
     x1, pp, rp, pt, rt, r = x
-    a_now, b_now = (pp + psi[0]) * scale, (pt + psi[1]) * scale
-    ca, sa, cb, sb = math.cos(a_now), math.sin(a_now), math.cos(b_now), math.sin(b_now)
-    first = (ca * cb, -x1 * sa * cb * scale, 0.0, -x1 * ca * sb * scale, 0.0, 0.0)
-    h_now = x1 * ca * cb
+    parts = _two_axis_parts(x1, x1 - r, pp, rp, pt, rt, u_prev, psi, psi_prev, scale, both)
+    first = (parts[1], parts[2], 0.0, parts[3], 0.0, 0.0)
     if not both:
-        return (h_now,), first
-    x1_prev = x1 - r
-    a_prev = (pp - rp + u_prev[0] + psi_prev[0]) * scale
-    b_prev = (pt - rt + u_prev[1] + psi_prev[1]) * scale
-    cap, sap = math.cos(a_prev), math.sin(a_prev)
-    cbp, sbp = math.cos(b_prev), math.sin(b_prev)
-    d_pan_prev = -x1_prev * sap * cbp * scale
-    d_tilt_prev = -x1_prev * cap * sbp * scale
-    c_prev = cap * cbp
-    return (h_now, x1_prev * cap * cbp), first + (c_prev, d_pan_prev, -d_pan_prev, d_tilt_prev,
-                                                -d_tilt_prev, -c_prev)
+        return (parts[0],), first
+    h_prev, c_prev, d_pan_prev, d_tilt_prev = parts[4:]
+    return (parts[0], h_prev), first + (c_prev, d_pan_prev, -d_pan_prev, d_tilt_prev,
+                                        -d_tilt_prev, -c_prev)
 
 
 def _first_row_jacobian(x: np.ndarray, psi: np.ndarray, scale: float) -> np.ndarray:
