@@ -242,14 +242,13 @@ class QuadrantKF(BearingEKF, TrackerKind):
         ang = self._angles(self.z, _pair(reading.psi_deg, self.n_axes))
         return self.sum_response(ang[0], ang[1] if self.n_axes == 2 else 0.0)[0]
 
-    def _qpd_variance(self, reading, q: float) -> float:
+    def _qpd_variance(self, q: float, noise: float, s2: float) -> float:
         """R of one normalised difference q = D / S: given, or var(S) (1 + q^2) / S^2 (D and
-        S sum the same four independent noises) plus the response model's own error."""
+        S sum the same four independent noises) plus the response model's own error;
+        ``noise`` is var(S) (V^2), ``s2`` is S^2 (V^2)."""
         if self.r_qpd is not None:
             return self.r_qpd
-        s = max(abs(float(reading.v_d)), 1e-12)
-        return ((self.r + float(reading.extra_variance)) * (1.0 + q * q) / (s * s)
-                + QPD_MODEL_VARIANCE)
+        return noise * (1.0 + q * q) / s2 + QPD_MODEL_VARIANCE
 
     def _measure(self, reading) -> None:
         psi = _floats(reading.psi_deg, self.n_axes)
@@ -263,10 +262,9 @@ class QuadrantKF(BearingEKF, TrackerKind):
         qpd = reading.qpd
         if qpd is not None:
             level = self.saturation_level
-            if self.r_qpd is None:  # _qpd_variance's factors, once
-                noise = self.r + extra
-                s = max(abs(v_d), 1e-12)
-                s2 = s * s
+            noise = self.r + extra  # _qpd_variance's factors, once
+            s = max(abs(v_d), 1e-12)
+            s2 = s * s
             for a in range(self.n_axes):
                 q = float(qpd[a])
                 if abs(q) >= level:
@@ -281,8 +279,7 @@ class QuadrantKF(BearingEKF, TrackerKind):
                 else:
                     rows.append(_Q_ROWS[a])
                     y.append(q)
-                    r.append(self.r_qpd if self.r_qpd is not None
-                             else noise * (1.0 + q * q) / s2 + QPD_MODEL_VARIANCE)
+                    r.append(self._qpd_variance(q, noise, s2))
         if not rows:
             self.nis, self.rejected = math.nan, False
             return
