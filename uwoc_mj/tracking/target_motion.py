@@ -300,7 +300,7 @@ class TargetMotionEKF(BearingEKF):
         else:
             y_prev, psi_prev, r_prev = self._prev
             y = np.array([y_now, y_now - y_prev])
-            q_l = self._process_noise()[0, 0]
+            q_l = self._q_gain_now()
             R = np.array([[r_now, r_now], [r_now, r_now + r_prev + q_l]])  # noqa: N806
         self._update(y, lambda z: self.h(z, psi, psi_prev, g_prev),
                      lambda z: self.jacobian(z, psi, psi_prev, g_prev), R)
