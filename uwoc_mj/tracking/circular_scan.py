@@ -234,36 +234,34 @@ class CircularScanEKF(BearingEKF, TrackerKind):
         ang = [z[i] + psi[a] for a, i in enumerate(self.i_phi)]
         return math.sqrt(sum(a * a for a in ang)), ang
 
+    def terms(self, z, psi) -> tuple[float, list[float]]:
+        """h (V) and its Jacobian row in Python floats, from ``z`` (an array or a list of
+        floats): x1 g(theta), and (g, x1 g'(theta) (phi + psi) / theta per axis)."""
+        if isinstance(z, np.ndarray):
+            z = z.tolist()
+        theta, ang = self._off_axis(z, psi)
+        g = self.response(theta)
+        row = [0.0] * self.n
+        row[0] = g
+        if theta > 1e-9:
+            d = z[0] * self.response_slope(theta) / theta
+            for a, i in enumerate(self.i_phi):
+                row[i] = d * ang[a]
+        return z[0] * g, row
+
     def h(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:
-        theta, _ = self._off_axis(z, psi)
-        return np.array([float(z[0]) * self.response(theta)])
+        return np.array([self.terms(z, psi)[0]])
 
     def _unit_response(self, reading) -> float:
         return self.response(self._off_axis(self.z, _pair(reading.psi_deg, self.n_axes))[0])
 
     def jacobian(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:
-        theta, ang = self._off_axis(z, psi)
-        row = [0.0] * self.n
-        row[0] = self.response(theta)
-        if theta > 1e-9:
-            d = float(z[0]) * self.response_slope(theta) / theta
-            for a, i in enumerate(self.i_phi):
-                row[i] = d * ang[a]
-        return np.array([row])
+        return np.array([self.terms(z, psi)[1]])
 
     def _measure(self, reading) -> None:
         psi = _floats(reading.psi_deg, self.n_axes)
-        if self._native is not None:  # h and its Jacobian row in floats, as h and jacobian
-            z = self.z.tolist()
-            theta, ang = self._off_axis(z, psi)
-            g = self.response(theta)
-            predicted = z[0] * g
-            row = [0.0] * self.n
-            row[0] = g
-            if theta > 1e-9:
-                d = z[0] * self.response_slope(theta) / theta
-                for a, i in enumerate(self.i_phi):
-                    row[i] = d * ang[a]
+        if self._native is not None:
+            predicted, row = self.terms(self.z, psi)
         else:
             predicted = float(self.h(self.z, psi)[0])
         fading = self.fading_variance() * predicted * predicted  # sigma_I^2 (x1 g)^2
