@@ -329,15 +329,18 @@ def _jacobian(x, u_prev, psi, psi_prev, scale):
                                          _as_pair("psi_deg", psi_prev), scale)
 
 
-def _terms(x, u_prev, psi, psi_prev, scale, both):
+def _check_pairs(u_prev, psi, psi_prev, both: bool) -> None:
+    """The numpy functions' error for a wrong shape, before the float terms unpack pairs."""
     if len(psi) != 2 or (both and (len(u_prev) != 2 or len(psi_prev) != 2)):
-        _as_pair("psi_deg", psi)  # the numpy functions' error for a wrong shape
+        _as_pair("psi_deg", psi)
         _as_pair("u_prev", u_prev)
+
+
+def _terms(x, u_prev, psi, psi_prev, scale, both):
+    _check_pairs(u_prev, psi, psi_prev, both)
     return two_axis_terms(x, u_prev, psi, psi_prev, scale, both)
 
 
 def _rate_terms(x, u_prev, psi, psi_prev, scale, both):
-    if len(psi) != 2 or (both and (len(u_prev) != 2 or len(psi_prev) != 2)):
-        _as_pair("psi_deg", psi)
-        _as_pair("u_prev", u_prev)
+    _check_pairs(u_prev, psi, psi_prev, both)
     return two_axis_rate_terms(x, u_prev, psi, psi_prev, scale, both)
