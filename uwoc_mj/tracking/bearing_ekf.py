@@ -51,7 +51,7 @@ COAST_ALPHA_DECAY = 0.8
 MAX_REJECTIONS = 2
 #: The arithmetic the bearing filters predict and update with unless told
 #: (:meth:`BearingEKF.use_kernel`): the compiled kernel (``kalman_native.py``).
-DEFAULT_KERNEL = "c"
+DEFAULT_KERNEL = kalman_native.COMPILED
 
 
 def _pair(value, n: int) -> np.ndarray:
@@ -190,7 +190,7 @@ class BearingEKF:
         """Predict and update with ``kernel``: "c", the compiled ``kalman.c`` (a run's), or
         "numpy", the reference the tests hold it to (1e-12)."""
         self.kernel = kalman_native.check_kernel(kernel)
-        self._native = kalman_native.functions() if kernel == "c" else None
+        self._native = kalman_native.functions() if kernel == kalman_native.COMPILED else None
 
     # ---- state -------------------------------------------------------------------------
     def reset(self) -> None:

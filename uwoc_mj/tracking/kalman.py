@@ -17,9 +17,11 @@ import math
 import numpy as np
 from numpy import dot
 
+from uwoc_mj.tracking.kalman_native import KERNELS
+
 #: The engines :class:`~uwoc_mj.tracking.paper_ekf.TwoSampleEKF` can run on: the compiled
 #: kernel (``kalman_native.py``), this module's numpy and filterpy's own filter.
-ENGINES = ("c", "numpy", "filterpy")
+ENGINES = (*KERNELS, "filterpy")
 
 
 class ExtendedKalman:

@@ -28,8 +28,10 @@ from uwoc_mj.resources import (
 MODULE = "uwoc_mj.tracking._kalman"
 #: kalman.c's argument layout (uwoc_kalman_layout).
 LAYOUT = 3
+#: What the compiled kernel is called where an engine or kernel is chosen.
+COMPILED = "c"
 #: What the shipped filters' engines are called: the kernel, and numpy's reference.
-KERNELS = ("c", "numpy")
+KERNELS = (COMPILED, "numpy")
 #: The status codes of ``update`` (kalman.c's uwoc_kalman_update).
 UPDATED, REJECTED, SINGULAR, NOT_FINITE = 0, 1, 2, 3
 

@@ -105,7 +105,7 @@ class EKFSettings:
 
 #: The engine the two-sample filters run on unless told (``kalman.ENGINES``): the compiled
 #: kernel.
-DEFAULT_ENGINE = "c"
+DEFAULT_ENGINE = kalman_native.COMPILED
 
 #: Innovation gating rejects at most this many updates in a row (see TwoSampleEKF.step).
 MAX_REJECTIONS = 2
@@ -152,8 +152,9 @@ class TwoSampleEKF:
         engine = DEFAULT_ENGINE if engine is None else engine
         self.engine = engine
         # The compiled kernel keeps x and P in an ExtendedKalman's arrays, changed in place.
-        kf = make_filter("numpy" if engine == "c" else engine, n, 2, m)
-        self._native = kalman_native.functions() if engine == "c" else None
+        compiled = engine == kalman_native.COMPILED
+        kf = make_filter("numpy" if compiled else engine, n, 2, m)
+        self._native = kalman_native.functions() if compiled else None
         self._terms = terms
         kf.F, kf.B = F.copy(), B.copy()
         self._q0 = np.diag(as_matrix("estimator.q_diag", q_diag, (n,)))
