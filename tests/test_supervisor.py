@@ -334,3 +334,35 @@ def test_a_search_runs_at_the_speed_it_is_started_with_up_to_its_top_speed():
         fast.start_at([0.0], [0.0], speed_deg=21.0)
     with pytest.raises(ValueError, match="top_speed_deg"):
         SpiralSearch(n_axes=1, speed_deg=5.0, top_speed_deg=4.0)
+
+
+def test_the_supervisors_first_search_command_sends_the_patterns_first_period():
+    """After ``search_after_periods`` dark periods the search starts; the rate its first
+    command sets (eq. 6: over the period after the coming one) is the pattern's period 0,
+    and each later one the next period's, so the gimbal runs the planned path."""
+    from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.supervisor import SEARCH, Supervisor
+
+    search = SpiralSearch(n_axes=1, pitch_deg=4.0, speed_deg=1.0, slew_deg=1.0,
+                          max_radius_deg=40.0)
+    class Rest(_Follow):  # the coast does not move the gimbal
+        def command(self, view):
+            return 0.0
+
+    sup = Supervisor(_StuckTracker(-2.5), [Rest()], search, n_axes=1, half_fov_deg=2.9,
+                     response=_lens(2.9, 0.3), rate_limit_deg=27.5, search_after_periods=3,
+                     fit_periods=2, fit_at_start=False)
+    lit, dark = Reading(v_d=10.0), Reading(v_d=0.0)
+    sup.tick(lit, True, [0.0], [0.0], [0.0], 1e-4)
+    sup.tick(lit, True, [0.0], [0.0], [0.0], 1e-4)  # seen at 0 deg, estimated 2.5 deg off
+    rate_now, pointing, sent = 0.0, 0.0, []
+    for _ in range(12):
+        tick = sup.tick(dark, False, [0.0], [rate_now], [pointing], 1e-4)
+        u = sup.command(tick, [rate_now])[0]
+        pointing += rate_now
+        rate_now += u
+        if sup.state == SEARCH:
+            sent.append(rate_now)
+    assert search.slew_periods == 3 and search.centre[0] == pytest.approx(2.5)
+    np.testing.assert_allclose(sent, [search.rate_command(j)[0] for j in range(len(sent))])
+    assert sent[:3] == pytest.approx([2.5 / 3] * 3)  # the slew: all of it, from period 0

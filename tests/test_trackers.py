@@ -438,7 +438,28 @@ def test_spiral_search_starts_at_the_estimate_and_widens_by_its_pitch():
     assert np.abs(rates).max() <= 1.0 + 1e-9  # the slew is the fastest part
     assert np.linalg.norm(rates[10:], axis=1).max() < 0.6  # about speed_deg along the path
     u = s.u_command(7, (0.3, -0.2))
-    np.testing.assert_allclose(np.array((0.3, -0.2)) + u, s.rate_command(8))  # eq. 6
+    np.testing.assert_allclose(np.array((0.3, -0.2)) + u, s.rate_command(7))  # eq. 6
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_gimbal_runs_the_search_from_its_first_planned_period(n_axes):
+    """Eq. 6 closed around u_command: u at tick k sets the rate over [k+1, k+2]. The first
+    tick's command is the pattern's first period, so the gimbal's pointing, one period
+    behind, is the planned offset at every tick (the slew reaches the estimate's bearing),
+    and the first rate sent after the coming period is rate_command(0)."""
+    s = SpiralSearch(n_axes=n_axes, pitch_deg=2.0, speed_deg=0.5, slew_deg=1.0)
+    s.start_at([2.4, -1.8][:n_axes], [0.0] * n_axes)
+    assert s.slew_periods == 3
+    rate_now, pointing = np.zeros(n_axes), np.zeros(n_axes)  # the coming period at rest
+    sent = []
+    for j in range(40):
+        u = s.u_command(j, rate_now)
+        pointing = pointing + rate_now  # the period [k, k+1] runs
+        rate_now = rate_now + u  # eq. 6: the rate over [k+1, k+2]
+        sent.append(rate_now.copy())
+        np.testing.assert_allclose(pointing, s.offset_deg(j), atol=1e-12)
+    np.testing.assert_allclose(sent[0], s.rate_command(0))
+    np.testing.assert_allclose(pointing + rate_now, s.offset_deg(40), atol=1e-12)
 
 
 def test_search_rates_respect_the_gimbal_limit_and_one_axis_sweeps_wider():

@@ -25,8 +25,9 @@ Rate commands are clipped to the gimbal's rate limit (deg per period); the defau
 below it (4.8 rad/s = 27.5 deg per period at 0.1 s). ``top_speed_deg`` is the fastest path
 speed the pattern's coverage and the gimbal allow (``sim/pointing.py``: a half field of view
 per period, at most the rate limit); a search started with ``speed_deg`` (``start_at``) runs
-at that speed instead of ``speed_deg``'s default. :meth:`u_command` turns the rate wanted
-over [k+1, k+2] into eq. 6's u_k given the rate over [k, k+1].
+at that speed instead of ``speed_deg``'s default. :meth:`u_command` turns the pattern's
+period j into eq. 6's u at the search's tick j: the rate over [k+1, k+2] given the rate over
+[k, k+1] already in force, so the pattern's first period is the first one the gimbal runs.
 """
 
 from __future__ import annotations
@@ -147,9 +148,11 @@ class SpiralSearch:
         return np.clip(step, -self.rate_limit, self.rate_limit)
 
     def u_command(self, j: int, rate_now_deg) -> np.ndarray:
-        """Eq. 6's u at search tick j: makes the next period's rate ``rate_command(j + 1)``,
-        given the rate over the current period."""
-        return self.rate_command(j + 1) - np.asarray(rate_now_deg, dtype=float)[: self.n_axes]
+        """Eq. 6's u at search tick j: the rate after the coming period (over which
+        ``rate_now_deg`` is already in force) becomes ``rate_command(j)``, so the first tick
+        sends the pattern's first period and the path runs from where the coming period
+        leaves the gimbal."""
+        return self.rate_command(j) - np.asarray(rate_now_deg, dtype=float)[: self.n_axes]
 
     def periods_to_cover(self, radius_deg: float) -> int:
         """Periods from the start until the pattern has reached ``radius_deg`` from its

@@ -484,9 +484,9 @@ class Supervisor:
         sample with signal, less the estimate's error there) and hold there. Light lost at
         every bearing the posterior allows is the beam's (its gain), not the bearing's, and
         a gimbal that wanders after it only leaves the transmitter's bearing."""
-        # The search's last command sets the rate over the coming period (eq. 6): the slew
-        # starts where that leaves the gimbal.
-        coming = self.search.rate_command(self._search_j)
+        # The search's last command (its tick _search_j - 1) sets the rate over the coming
+        # period (eq. 6): the slew starts where that leaves the gimbal.
+        coming = self.search.rate_command(self._search_j - 1)
         self._plan_slew([self._home[a] - float(gimbal_deg[a]) - float(coming[a])
                          for a in range(self.n_axes)])
         self.state, self._dark, self.parked = COAST, 0, True
