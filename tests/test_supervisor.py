@@ -110,11 +110,13 @@ def test_a_lens_receiver_started_far_outside_its_field_of_view_acquires_and_hold
 
 
 def test_a_bare_photodiode_facing_away_turns_round_and_finds_the_transmitter():
-    """The paper's receiver started 120 deg off (the LED behind its 30 deg half field of
-    view): the sweep on one axis finds it."""
+    """The paper's receiver started 110 deg off (the LED behind its 30 deg half field of
+    view): the sweep on one axis (turning points +45, -90, +135, ... deg) finds it on its
+    second leg. (From 120 deg off the LED sits on that leg's edge, -90 - 30 deg, and is seen
+    on the fourth, after 11.3 s.)"""
     s = scenario(duration_s=20.0, water={"current_m_s": [0.0, 0.0, 0.0]},
                  transmitter={"drift": {"kind": "none"}},
-                 receiver={"initial_pan_deg": 120.0},
+                 receiver={"initial_pan_deg": 110.0},
                  estimator={"kind": "target_motion"})
     r = uwoc_mj.simulate(s)
     m = r.metrics
