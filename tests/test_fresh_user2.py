@@ -274,15 +274,19 @@ FAST_QUADRANT = {"name": "fast_quadrant", "duration_s": 20.0,
 def test_a_bearing_faster_than_the_quadrants_linear_range_a_period_is_warned_about():
     """The check said nothing (4.4 deg/s is under its 7.2 deg/s field-of-view rule) and the
     tracker lost the transmitter within 3 s, in view 17 % of the run: the line of sight moves
-    0.44 deg a period, past the detector's 0.27 deg linear range, so every reading between
-    two samples saturates. Each change the warning names gives a run in view throughout."""
+    0.44 deg a period, past the detector's 0.27 deg linear range, so most readings saturate.
+    The step towards a saturated difference's sign (tracking/quadrant_recovery.py) now keeps
+    it in view, the differences saturated much of the time. Each change the warning names
+    gives a run in view throughout."""
     s = _scenario(FAST_QUADRANT)
     result = check(s)
     assert result.feasible
     warning = next(line for line in result.verdict_lines() if "linear range" in line)
     assert warning.startswith("WARNING: the line of sight moves 0.437 deg a control period")
     assert "beyond the quadrant detector's 0.268 deg linear range" in warning
-    assert uwoc_mj.simulate(s).metrics["in_view_fraction"] < 0.5
+    run = uwoc_mj.simulate(s)
+    q = np.abs(run.trace["qpd_pan"][np.isfinite(run.trace["qpd_pan"])])
+    assert run.metrics["in_view_fraction"] == 1.0 and np.mean(q >= 0.98) > 0.3
     for change in ({"controller.period_s": 0.05}, {"receiver.spot_diameter_m": 0.0006}):
         changed = s.with_(change)
         assert not any("linear range" in line for line in check(changed).verdict_lines())

@@ -124,15 +124,15 @@ def test_a_bare_photodiode_facing_away_turns_round_and_finds_the_transmitter():
     assert abs(np.degrees(r.trace["phi_rad"][-1])) < 3.0
 
 
-def test_a_diverged_estimate_is_caught_and_the_link_is_fitted_again():
-    """A tracker whose estimate is thrown 8 deg off at t = 4 s while the quadrant detector
-    still sees the transmitter: the supervisor sees the estimate outside the field of view
-    that sees the light, stops the gimbal, fits again and tracks; the gimbal never runs away."""
+def _sabotaged_quadrant(drift: dict):
+    """The quadrant link (12 s, the transmitter's ``drift``) whose tracker's pan estimate is
+    thrown 8 deg off at its 40th step (t = 4 s): the run."""
     from uwoc_mj.api.library import load_scenario
     from uwoc_mj.sim.loop import ClosedLoop
     from uwoc_mj.sim.world import World
 
-    s = load_scenario("quadrant").with_(duration_s=12.0)
+    s = load_scenario("quadrant").with_(
+        {"duration_s": 12.0, **{f"transmitter.drift.{k}": v for k, v in drift.items()}})
     builtin = ClosedLoop(World(s), np.random.default_rng(0)).receiver.tracker
     ticks = []
 
@@ -148,12 +148,30 @@ def test_a_diverged_estimate_is_caught_and_the_link_is_fitted_again():
                 x = builtin.x
             return x
 
-    r = uwoc_mj.simulate(s, estimator_object=Saboteur())
+    return uwoc_mj.simulate(s, estimator_object=Saboteur())
+
+
+def test_a_diverged_estimate_is_caught_and_the_link_is_fitted_again():
+    """A tracker whose estimate is thrown 8 deg off while the quadrant detector still sees
+    the (still) transmitter: the supervisor sees the estimate outside the field of view that
+    sees the light, stops the gimbal, fits again and tracks; the gimbal never runs away."""
+    r = _sabotaged_quadrant({"kind": "none"})
     m = r.metrics
     assert m["divergences"] >= 1 and m["lock_losses"] >= 1
     phi = np.degrees(np.hypot(r.trace["phi_rad"], r.trace["tilt_rad"]))
     assert np.max(phi) < 9.0  # stopped before it turned much beyond the 8 deg it was thrown
     assert np.max(phi[r.trace["t_s"] > 9.0]) < 0.5  # and tracks again (to the backlash)
+
+
+def test_a_diverged_estimate_on_a_swaying_link_is_recovered_by_the_quadrants_sign():
+    """The same on the shipped swaying link: while the gimbal holds, the spot leaves the
+    quadrant's linear range; the step towards the saturated difference's sign brings it
+    back, and the first difference in range re-centres the filter
+    (tracking/quadrant_recovery.py), before a divergence is counted: in view throughout."""
+    r = _sabotaged_quadrant({})
+    assert r.metrics["in_view_fraction"] == 1.0 and r.metrics["lock_losses"] == 0
+    phi = np.degrees(np.hypot(r.trace["phi_rad"], r.trace["tilt_rad"]))
+    assert np.max(phi[r.trace["t_s"] > 9.0]) < 1.5
 
 
 def test_each_tick_hands_its_decision_to_command_and_nothing_is_kept_between():

@@ -167,7 +167,9 @@ class Controller(Protocol):
     """What the loop needs of a controller. One whose ``command`` takes any sequence of
     floats (a list or tuple as well as an array) says so with a class attribute
     ``reads_floats = True``; the supervisor then hands it each axis's view as floats, else as
-    an array."""
+    an array. One that does not turn the gimbal towards its estimate (open loop) says so with
+    ``steers = False``: the supervisor then adds no step of its own beyond a quadrant
+    detector's linear range (``tracking/quadrant_recovery.py``)."""
 
     def command(self, x_hat: np.ndarray) -> float:
         """u_k from the estimate x_hat_k."""
@@ -185,6 +187,8 @@ class StateFeedback:
 
     gain: tuple[float, ...]
     indices: tuple[int, ...] = (1, 2)
+    #: Whether it turns the gimbal towards the estimate (False: the open loop of "none").
+    steers: bool = True
 
     #: :meth:`command` takes a list of floats as well as an array (the supervisor's choice).
     reads_floats = True
@@ -528,7 +532,7 @@ class OpenLoop:
 
     @staticmethod
     def from_config(config: Config, plant: AxisPlant) -> StateFeedback:
-        return StateFeedback((0.0, 0.0))
+        return StateFeedback((0.0, 0.0), steers=False)
 
 
 def make_controller(kind: str, gains: dict | None = None,

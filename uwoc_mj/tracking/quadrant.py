@@ -18,6 +18,10 @@ psi_t), q = h((phi + psi) * pi / 180). A saturated axis (|q| >= ``saturation_lev
 only that the error is beyond the linear range on that side; its row is replaced by the
 pseudo-measurement phi + psi = +-e_edge with variance e_edge^2 (e_edge: where |h| reaches the
 saturation level), which pulls a far-off estimate the right way without claiming a value.
+The first difference back in range after a saturated one, where the predicted angle is still
+beyond the linear range, re-centres that axis's angle on it (phi = h^-1(q) - psi, its variance
+q's through the slope there, its cross-covariances dropped; the bearing rate keeps its
+estimate): there h is flat, and an update linearised there could not move it back.
 """
 
 from __future__ import annotations
@@ -150,6 +154,7 @@ class QuadrantKF(BearingEKF, TrackerKind):
         self.sum_response = sum_response
         self.saturation_level = float(saturation_level)
         self.edge_deg = self._edge_deg()
+        self._saturated = [False] * n_axes  # per axis, whether the last difference was
         super().__init__(n_axes=n_axes, order=order, alpha_decay=alpha_decay, x0_gain=x1_0,
                          p0_gain=p0_x1, q_gain=q_x1_relative, p0_angle=p0_angle,
                          q_angle=q_angle, rate_limit_deg=rate_limit_deg,
@@ -165,6 +170,27 @@ class QuadrantKF(BearingEKF, TrackerKind):
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if abs(self.response(mid)) < self.saturation_level else (lo, mid)
         return hi / DEG
+
+    def _reset_measurement(self) -> None:
+        self._saturated = [False] * self.n_axes
+
+    def _inverse_deg(self, q: float) -> float:
+        """The error (deg) where h = q inside the linear range (bisection on +-e_edge)."""
+        lo, hi = -self.edge_deg * DEG, self.edge_deg * DEG
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if self.response(mid) < q else (lo, mid)
+        return 0.5 * (lo + hi) / DEG
+
+    def _recentre(self, axis: int, q: float, psi_deg: float, variance_q: float) -> None:
+        """Back in range after a saturated difference: the axis's angle from q alone."""
+        e_deg = self._inverse_deg(q)
+        slope = self.response_slope(e_deg * DEG) * DEG  # per degree
+        i = self.i_phi[axis]
+        self.z[i] = e_deg - psi_deg
+        self.P[i, :] = 0.0
+        self.P[:, i] = 0.0
+        self.P[i, i] = variance_q / max(slope * slope, 1e-300)
 
     def scan_deg(self, k: int) -> tuple[float, float]:
         return 0.0, 0.0
@@ -252,14 +278,24 @@ class QuadrantKF(BearingEKF, TrackerKind):
 
     def _measure(self, reading) -> None:
         psi = _floats(reading.psi_deg, self.n_axes)
-        z = self.z.tolist()
         v_d, extra = float(reading.v_d), float(reading.extra_variance)
+        qpd = reading.qpd
+        if qpd is not None:
+            for a in range(self.n_axes):
+                q = float(qpd[a])
+                if not math.isfinite(q):
+                    continue
+                was, self._saturated[a] = self._saturated[a], abs(q) >= self.saturation_level
+                if (was and not self._saturated[a]
+                        and abs(self.z[self.i_phi[a]] + psi[a]) >= self.edge_deg):
+                    s = max(abs(v_d), 1e-12)
+                    self._recentre(a, q, psi[a], self._qpd_variance(q, self.r + extra, s * s))
+        z = self.z.tolist()
         rows, y, r = [], [], []
         if self.use_sum:
             rows.append("sum")
             y.append(v_d)
             r.append(0.0)  # set below, with the fading at the predicted sum
-        qpd = reading.qpd
         if qpd is not None:
             level = self.saturation_level
             noise = self.r + extra  # _qpd_variance's factors, once

@@ -21,6 +21,10 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
   whose response covers the edge of the field of view (``uses_dark_samples``: the circular
   scan) takes a dark sample among the lit ones of the same scan cycle, since it says where
   the transmitter is not.
+  With a quadrant detector, a sample whose difference is saturated on an axis (beyond the
+  linear range) has the gimbal stepped towards its sign on that axis (``STEP``,
+  ``quadrant_recovery.py``) until the difference is in range again; light lost after such a
+  sample left on that side: the search starts at once, centred there.
 - ``COAST`` (1): tracking without signal; after ``search_after_periods`` of it, ``SEARCH``
   (a tracker with ``believes_in_view``, one that keeps a posterior, holds on while its
   coasted posterior puts the transmitter in view more likely than not: light lost at every
@@ -63,6 +67,7 @@ from typing import NamedTuple
 import numpy as np
 
 from uwoc_mj.tracking.light_evidence import LightEvidence
+from uwoc_mj.tracking.quadrant_recovery import LinearRange
 
 TRACK, COAST, SEARCH, FIT = 0, 1, 2, 3
 #: The fastest the search pattern follows the last bearing rate, in half fields of view per
@@ -77,8 +82,9 @@ FIT_CHI2_BAND = 4.0
 #: (a swaying Gaussian beam's x1 changes by several % per period).
 FIT_SIGNAL_CHANGE = 0.05
 #: What drives the gimbal in a period (:class:`Tick`): the controllers on the estimate, the
-#: search's pattern, a re-centring slew, or a hold.
-CONTROL, SEARCHING, SLEW, HOLD = "control", "search", "slew", "hold"
+#: search's pattern, a re-centring slew, a hold, or the step towards a saturated quadrant
+#: difference's sign (``quadrant_recovery.py``).
+CONTROL, SEARCHING, SLEW, HOLD, STEP = "control", "search", "slew", "hold", "step"
 
 
 class Tick(NamedTuple):
@@ -268,11 +274,15 @@ class Supervisor:
         self.table = shared_table(response, reach, lambda: ResponseTable(response, reach))
         self.qpd_table = None
         self.fit_resolution = None
+        self.linear_range = None
         if qpd_response is not None:  # |qpd| against |error| (deg): odd, so tabulate one side
             self.qpd_table = shared_table(qpd_response, ("abs, deg", reach), lambda: ResponseTable(
                 lambda t: abs(qpd_response(math.radians(t))), reach))
             linear = self.qpd_table.theta[np.argmax(self.qpd_table.values >= 0.98)]
             self.fit_resolution = max(float(linear), 1e-4) / 5.0
+            if all(getattr(c, "steers", True) for c in controllers):  # not for an open loop
+                self.linear_range = LinearRange(n_axes, max(float(linear), 1e-4),
+                                                self.half_fov)
         self.begin()
 
     def begin(self) -> None:
@@ -300,6 +310,8 @@ class Supervisor:
         self._search_end = None
         self._home = None
         self.parked = False
+        if self.linear_range is not None:
+            self.linear_range.reset()
 
     # ---- the tick ----------------------------------------------------------------------
     def tick(self, reading, signal: bool, applied_u: Sequence[float], encoder_rate,
@@ -334,6 +346,10 @@ class Supervisor:
                 self._dark = 0
                 self.state = TRACK
                 self._last_seen = (tuple(gimbal_deg[: self.n_axes]), x)
+                if self.linear_range is not None and self.linear_range.observe(reading.qpd,
+                                                                               views):
+                    self._bad = 0  # the differences' sign says where the light is
+                    return Tick(x, STEP, views)
                 if self._diverged(views, reading):
                     self._lose(divergence=True)
                     return Tick(x, HOLD)
@@ -349,7 +365,8 @@ class Supervisor:
             self.state = COAST
             if self.parked:  # back to the last bearing, then held there
                 return Tick(x, SLEW if self._slew else HOLD)
-            if self._dark >= self.search_after and not (
+            left = self.linear_range is not None and self.linear_range.saturated
+            if (left or self._dark >= self.search_after) and not (
                     self._believes_in_view is not None and self._believes_in_view()):
                 self._lose(divergence=False)
                 if self.search is not None:
@@ -399,6 +416,14 @@ class Supervisor:
                 self.gated += 1
                 return self._hold(rate_now_deg)
             return u
+        if drive == STEP:  # the controllers on the axes in range, the step on the others
+            views = tick.views
+            u = [float(command(view if floats or type(view) is np.ndarray else np.array(view)))
+                 for (command, floats), view in zip(self._controls, views, strict=True)]
+            for a, s in enumerate(self.linear_range.signs):
+                if s:
+                    self.controllers[a].reset()
+            return self.linear_range.command(u, rate_now_deg)
         if drive == SEARCHING:
             return self._search_or_hold(rate_now_deg)
         if drive == SLEW:
@@ -463,9 +488,13 @@ class Supervisor:
         centre, drift = [0.0] * self.n_axes, [0.0] * self.n_axes
         if self._last_seen is not None:
             seen_at, x = self._last_seen
+            exits = self.linear_range
             for a in range(self.n_axes):
                 view = self.tracker.axis_view(x, a)
-                centre[a] = seen_at[a] - gimbal_deg[a] - view[1]
+                # Light lost beyond the quadrant's linear range left on the side it said.
+                exit_deg = None if exits is None else exits.exit_offset_deg(a)
+                centre[a] = seen_at[a] - gimbal_deg[a] - (view[1] if exit_deg is None
+                                                          else exit_deg)
                 omega = view[3] if len(view) > 3 else 0.0
                 cap = SEARCH_DRIFT_FOVS * self.half_fov
                 drift[a] = max(-cap, min(cap, omega))
@@ -495,6 +524,8 @@ class Supervisor:
     def _start_fit(self) -> None:
         self.state, self._samples, self._slew = FIT, [], []
         self.parked = False
+        if self.linear_range is not None:  # light again: where it left says nothing now
+            self.linear_range.reset()
 
     def _plan_slew(self, offset_deg: Sequence[float]) -> None:
         """Rates (deg per period, per axis) that turn the gimbal by ``offset_deg`` at up to a
