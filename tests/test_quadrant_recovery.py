@@ -80,25 +80,10 @@ def test_light_lost_beyond_the_linear_range_is_searched_for_at_once_on_its_side(
     """A saturated difference, then no light: the search starts at the first dark period
     (not after search_after_periods of coasting), its centre half a field of view beyond the
     gimbal on the side the difference said, whatever the estimate says."""
+    from test_supervisor import _StuckTracker
+
     from uwoc_mj.tracking.acquisition import SpiralSearch
     from uwoc_mj.tracking.supervisor import SEARCH, STEP, Supervisor
-
-    class Stuck:
-        x = np.array([10.0, 0.1, 0.0, 0.0])
-
-        def step(self, reading, u):
-            return self.x.copy()
-
-        coast = step
-
-        def axis_view(self, x, axis=0):
-            return x
-
-        def scan_deg(self, k):
-            return 0.0, 0.0
-
-        def reset(self):
-            pass
 
     class Rest:
         def command(self, view):
@@ -109,7 +94,7 @@ def test_light_lost_beyond_the_linear_range_is_searched_for_at_once_on_its_side(
 
     h, _ = linear_response(math.degrees(1.0) / 0.25)  # saturates at 0.25 deg
     search = SpiralSearch(n_axes=1, pitch_deg=4.0, speed_deg=1.0, slew_deg=1.0)
-    sup = Supervisor(Stuck(), [Rest()], search, n_axes=1, half_fov_deg=2.9,
+    sup = Supervisor(_StuckTracker(0.1), [Rest()], search, n_axes=1, half_fov_deg=2.9,
                      response=lambda t: 1.0 if t < 2.9 else 0.0, qpd_response=h,
                      rate_limit_deg=27.5, search_after_periods=20, fit_periods=2,
                      fit_at_start=False)
