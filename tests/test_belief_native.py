@@ -12,7 +12,7 @@ import pytest
 from helpers import missing_build_problem
 
 from uwoc_mj.tracking import belief_native
-from uwoc_mj.tracking.belief import BeliefTracker
+from uwoc_mj.tracking.belief import PROCESS_NIS_CAP, BeliefTracker
 from uwoc_mj.tracking.readings import Reading
 
 RTOL = 1e-12
@@ -76,6 +76,12 @@ def _assert_same(c: BeliefTracker, ref: BeliefTracker) -> None:
     # The sample's normalised innovation (its sums are the kernel's) and the scale it drives.
     assert c._nis == pytest.approx(ref._nis, rel=RTOL, nan_ok=True)
     assert math.isnan(c._nis) == math.isnan(ref._nis)
+    # The predictive NIS (the learnt motion noise's drive without a quadrant detector), as
+    # the drive takes it (capped: past the cap, ndtri of a CDF near 1 multiplies its last
+    # bits many times over).
+    assert min(c.nis, PROCESS_NIS_CAP) == pytest.approx(min(ref.nis, PROCESS_NIS_CAP),
+                                                        rel=RTOL, nan_ok=True)
+    assert math.isnan(c.nis) == math.isnan(ref.nis)
     assert c.process_scale == pytest.approx(ref.process_scale, rel=RTOL)
     assert c.confidence == pytest.approx(ref.confidence, rel=RTOL, abs=RTOL)
 
@@ -201,7 +207,10 @@ def test_the_rate_filters_take_the_moments_as_set_b_update_set_b_bit_for_bit():
 def test_the_updates_moments_are_the_moments_functions_bit_for_bit(n_axes, dark):
     """The update's own moments of the weights it keeps (out[1:6]) are uwoc_belief_moments'
     on them, and its normalised innovation's sums are the prior's sums of w e and w e^2 (to
-    rounding: numpy sums in another order)."""
+    rounding: numpy sums in another order); lit, its predictive CDF and NIS are numpy's and
+    scipy's on the prior's L (``_predictive_of``)."""
+    from scipy.special import ndtr, ndtri
+
     update, moments = belief_native.functions()[:2]
     rng = np.random.default_rng(11 + n_axes + 2 * dark)
     t = _pair(n_axes, False, gain_v=0.8)[0]
@@ -209,18 +218,26 @@ def test_the_updates_moments_are_the_moments_functions_bit_for_bit(n_axes, dark)
         _randomise([t], rng)
         n, hu = t.n_points, t._hu
         w, L = t.W.copy(), t.L.copy()  # noqa: N806
-        post, log_g, out = np.empty_like(w), np.empty_like(w), np.zeros(8)
+        post, log_g, out = np.empty_like(w), np.empty_like(w), np.zeros(10)
         base0, base1 = rng.normal(0.0, 1.0, 2).tolist()
+        log_v, inv_sd0 = float(np.log(0.5)), 1.0 / math.sqrt(0.04)
+        L_prior = L.copy()  # noqa: N806 - the update moves L in place (its gain k = 0.1)
         update(n_axes, n, t._log_g, t._per_theta, base0, base1, hu[0], hu[-1], w, L, post,
-               log_g, int(dark), 0, float(np.log(0.5)), 0.05, 4.0, 0, hu[0], hu[0], 0.0, 0.0,
-               0.0, hu[0], 1e-3, 0.0, out)
+               log_g, int(dark), 0, log_v, 0.05, 4.0, 0, hu[0], hu[0], 0.0, 0.0,
+               0.0, hu[0], 1e-3, 0.1, 1, inv_sd0, out)
         ref = np.zeros(5)
         moments(n_axes, n, post, hu[0], hu[-1], True, log_g, ref)
         assert out[1:6].tolist() == ref.tolist()
         if not dark:
-            e = L + log_g
+            e = L_prior + log_g
             np.testing.assert_allclose(out[6:8], [np.vdot(w, e), np.vdot(w, e * e)],
                                        rtol=1e-12)
+            u = float(np.vdot(w, ndtr(((log_v - L_prior) - log_g) * inv_sd0)))
+            assert out[8] == pytest.approx(u, rel=1e-12)
+            clipped = min(max(u, 1e-12), 1.0 - 1e-12)
+            assert out[9] == pytest.approx(float(ndtri(clipped)) ** 2, rel=1e-9)
+        else:
+            assert math.isnan(out[8]) and math.isnan(out[9])
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])
@@ -319,11 +336,12 @@ def test_the_supervisors_light_check_takes_the_trackers_kernel():
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])
-def test_the_updates_response_at_the_nodes_is_the_predictive_nis_lookup_bit_for_bit(n_axes):
-    """The compiled step takes the predictive NIS's log g at the nodes from the update
-    (``_log_g_nodes``) instead of looking the table up again: over a swaying run, each
-    period's nodes equal ``_log_response`` at the sample's scan angle bit for bit, and the
-    step's NIS equals ``_predictive_nis`` on the prior."""
+def test_the_updates_predictive_nis_is_the_numpy_one_on_the_prior(n_axes):
+    """The compiled update sums the predictive NIS itself (the prior predictive's CDF over
+    the nodes with the prior's L, then ndtri): over a swaying run, each period's nodes equal
+    ``_log_response`` at the sample's scan angle bit for bit, and the update's NIS equals
+    ``_predictive_nis`` (scipy's ndtr and numpy's vdot) on the prior, to 1e-12 relative
+    (bit for bit where OpenBLAS's dot adds as belief.c's blas_order_sum does)."""
     tracker = BeliefTracker(n_axes=n_axes, half_fov_deg=3.0, response=gaussian_response,
                             scan_reach_deg=5.0, gain_v=1.0, kernel="c")
     assert tracker._native is not None
@@ -339,11 +357,47 @@ def test_the_updates_response_at_the_nodes_is_the_predictive_nis_lookup_bit_for_
         zeros = (0.0,) * n_axes
         tracker._advance(zeros, zeros)
         expected = tracker._predictive_nis(reading)
-        prior = tracker._predictive_prior(reading)
-        prior = None if prior is None else (*prior[:3], np.copy(prior[3]))
-        tracker._update_native(reading, True)
+        _, got = tracker._update_native(reading, True, True)
         assert np.array_equal(tracker._log_g_nodes, tracker._log_response(psi))
-        got = tracker._predictive_of(prior, tracker._log_g_nodes)
-        assert got == expected or (math.isnan(got) and math.isnan(expected))
+        assert got == pytest.approx(expected, rel=RTOL, nan_ok=True)
+        assert math.isnan(got) == math.isnan(expected)
         checked += math.isfinite(got)
     assert checked > 100
+
+
+def test_the_compiled_ndtr_is_scipys_bit_for_bit_tails_included():
+    """belief.c's ndtr (Cephes', as scipy carries it) against scipy.special.ndtr: a dense
+    sweep over -45 .. 45 deg of z (both tails: scipy's 0 below -37.7, 1 above 8.29, the
+    denormals between), random normal and Cauchy draws, and the special values."""
+    from scipy.special import ndtr
+
+    c_ndtr = belief_native.functions()[8]
+    rng = np.random.default_rng(3)
+    x = np.concatenate([np.linspace(-45.0, 45.0, 400_001), rng.normal(0.0, 10.0, 100_000),
+                        rng.standard_cauchy(10_000), -10.0 ** rng.uniform(0.0, 300.0, 1000),
+                        [0.0, -0.0, 1.0 / math.sqrt(2.0), -math.sqrt(2.0), 5e-324, 1e300,
+                         -1e300, math.inf, -math.inf]])
+    out = np.empty_like(x)
+    c_ndtr(x, out)
+    np.testing.assert_array_equal(out, ndtr(x))
+    assert out[0] == 0.0 and 0.0 < float(ndtr(-37.5)) < 1e-300  # the tails are in the sweep
+    nan = np.empty(1)
+    c_ndtr(np.array([math.nan]), nan)
+    assert math.isnan(nan[0])
+
+
+def test_the_compiled_ndtri_is_scipys_bit_for_bit():
+    """belief.c's ndtri against scipy.special.ndtri: uniform draws (the central branch), the
+    lower tail down to 1e-300 (both tail approximations), the upper tail to 1 - 1e-16, the
+    branch points and the ends."""
+    from scipy.special import ndtri
+
+    c_ndtri = belief_native.functions()[9]
+    rng = np.random.default_rng(4)
+    y = np.concatenate([rng.random(5000), 10.0 ** -rng.uniform(0.0, 300.0, 5000),
+                        1.0 - 10.0 ** -rng.uniform(0.0, 16.0, 5000),
+                        [0.0, 1.0, 0.5, 1e-12, 1.0 - 1e-12, math.exp(-2.0),
+                         1.0 - math.exp(-2.0), math.exp(-32.0)]])
+    got = np.array([c_ndtri(float(v)) for v in y])
+    np.testing.assert_array_equal(got, ndtri(y))
+    assert math.isnan(c_ndtri(1.5)) and math.isnan(c_ndtri(-0.1))

@@ -2,8 +2,9 @@
   The belief tracker's per-period grid arithmetic (uwoc_mj/tracking/belief.py), in C on
   double arrays: the response at every grid node, the sample's likelihood, the posterior
   (prior times likelihood, normalised), the gain's Rao-Blackwellised update, and the
-  moments; the gate's in-view sums, the light evidence's sums over a turn, and the re-zoom's
-  matrices and the in-view table's cosines. belief.py's numpy methods (light_evidence.py's
+  moments, and the sample's surprise under the prior's predictive mixture (its CDF, with
+  scipy's ndtr and ndtri written out); the gate's in-view sums, the light evidence's sums
+  over a turn, and the re-zoom's matrices and the in-view table's cosines. belief.py's numpy methods (light_evidence.py's
   Python loop) are the reference (tests/test_belief_native.py holds the two together to
   1e-12, the matrices and tables bit for bit; tests/test_light_evidence.py the sums). Plain C99, no Python: belief_module.c makes them the extension
   uwoc_mj.tracking._belief (the arrays passed as buffers), uwoc_mj/tracking/belief_native.py
@@ -17,7 +18,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 6; }
+int uwoc_belief_layout(void) { return 7; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -47,6 +48,150 @@ void uwoc_belief_qpd_terms(int n, double base, const double* hu, const double* t
     const double e = qpd - copysign(h, off);
     out[i] = (e * e) * neg_half_over_var;
   }
+}
+
+/*
+  The standard normal CDF and its inverse as scipy.special.ndtr and ndtri compute them: Cephes'
+  ndtr, erf, erfc and ndtri (Moshier, Cephes Math Library 2.x, as scipy's xsf/cephes/ndtr.h
+  and ndtri.h carry them), the same coefficients, the same Horner order and the same libm
+  exp, log and sqrt, so the same bits (tests/test_belief_native.py holds them to scipy's).
+*/
+static double polevl(double x, const double* coef, int n) {
+  double ans = coef[0];
+  for (int i = 1; i <= n; i++) ans = ans * x + coef[i];
+  return ans;
+}
+
+/* polevl with a leading coefficient 1 left out of coef (n entries). */
+static double p1evl(double x, const double* coef, int n) {
+  double ans = x + coef[0];
+  for (int i = 1; i < n; i++) ans = ans * x + coef[i];
+  return ans;
+}
+
+static const double NDTR_P[] = {2.46196981473530512524E-10, 5.64189564831068821977E-1,
+                                7.46321056442269912687E0, 4.86371970985681366614E1,
+                                1.96520832956077098242E2, 5.26445194995477358631E2,
+                                9.34528527171957607540E2, 1.02755188689515710272E3,
+                                5.57535335369399327526E2};
+static const double NDTR_Q[] = {1.32281951154744992508E1, 8.67072140885989742329E1,
+                                3.54937778887819891062E2, 9.75708501743205489753E2,
+                                1.82390916687909736289E3, 2.24633760818710981792E3,
+                                1.65666309194161350182E3, 5.57535340817727675546E2};
+static const double NDTR_R[] = {5.64189583547755073984E-1, 1.27536670759978104416E0,
+                                5.01905042251180477414E0, 6.16021097993053585195E0,
+                                7.40974269950448939160E0, 2.97886665372100240670E0};
+static const double NDTR_S[] = {2.26052863220117276590E0, 9.39603524938001434673E0,
+                                1.20489539808096656605E1, 1.70814450747565897222E1,
+                                9.60896809063285878198E0, 3.36907645100081516050E0};
+static const double NDTR_T[] = {9.60497373987051638749E0, 9.00260197203842689217E1,
+                                2.23200534594684319226E3, 7.00332514112805075473E3,
+                                5.55923013010394962768E4};
+static const double NDTR_U[] = {3.35617141647503099647E1, 5.21357949780152679795E2,
+                                4.59432382970980127987E3, 2.26290000613890934246E4,
+                                4.92673942608635921086E4};
+/* Cephes' MAXLOG, log(DBL_MAX). */
+static const double CEPHES_MAXLOG = 7.09782712893383996843E2;
+
+/* erf for |x| <= 1 (ndtr asks no more of it). */
+static double cephes_erf_small(double x) {
+  if (x < 0.0) return -cephes_erf_small(-x);
+  const double z = x * x;
+  return x * polevl(z, NDTR_T, 4) / p1evl(z, NDTR_U, 5);
+}
+
+/* erfc for a >= 1 (ndtr's use): 0 where it underflows. */
+static double cephes_erfc_large(double a) {
+  const double z = -a * a;
+  if (z < -CEPHES_MAXLOG) return 0.0;
+  const double e = exp(z);
+  double p, q;
+  if (a < 8.0) {
+    p = polevl(a, NDTR_P, 8);
+    q = p1evl(a, NDTR_Q, 8);
+  } else {
+    p = polevl(a, NDTR_R, 5);
+    q = p1evl(a, NDTR_S, 6);
+  }
+  return (e * p) / q;
+}
+
+double uwoc_belief_ndtr(double a) {
+  if (isnan(a)) return a;
+  const double x = a * M_SQRT1_2;
+  const double z = fabs(x);
+  if (z < 1.0) return 0.5 + 0.5 * cephes_erf_small(x);
+  const double y = 0.5 * cephes_erfc_large(z);
+  return x > 0 ? 1.0 - y : y;
+}
+
+static const double NDTRI_P0[] = {-5.99633501014107895267E1, 9.80010754185999661536E1,
+                                  -5.66762857469070293439E1, 1.39312609387279679503E1,
+                                  -1.23916583867381258016E0};
+static const double NDTRI_Q0[] = {1.95448858338141759834E0, 4.67627912898881538453E0,
+                                  8.63602421390890590575E1, -2.25462687854119370527E2,
+                                  2.00260212380060660359E2, -8.20372256168333339912E1,
+                                  1.59056225126211695515E1, -1.18331621121330003142E0};
+static const double NDTRI_P1[] = {4.05544892305962419923E0, 3.15251094599893866154E1,
+                                  5.71628192246421288162E1, 4.40805073893200834700E1,
+                                  1.46849561928858024014E1, 2.18663306850790267539E0,
+                                  -1.40256079171354495875E-1, -3.50424626827848203418E-2,
+                                  -8.57456785154685413611E-4};
+static const double NDTRI_Q1[] = {1.57799883256466749731E1, 4.53907635128879210584E1,
+                                  4.13172038254672030440E1, 1.50425385692907503408E1,
+                                  2.50464946208309415979E0, -1.42182922854787788574E-1,
+                                  -3.80806407691578277194E-2, -9.33259480895457427372E-4};
+static const double NDTRI_P2[] = {3.23774891776946035970E0, 6.91522889068984211695E0,
+                                  3.93881025292474443415E0, 1.33303460815807542389E0,
+                                  2.01485389549179081538E-1, 1.23716634817820021358E-2,
+                                  3.01581553508235416007E-4, 2.65806974686737550832E-6,
+                                  6.23974539184983293730E-9};
+static const double NDTRI_Q2[] = {6.02427039364742014255E0, 3.67983563856160859403E0,
+                                  1.37702099489081330271E0, 2.16236993594496635890E-1,
+                                  1.34204006088543189037E-2, 3.28014464682127739104E-4,
+                                  2.89247864745380683936E-6, 6.79019408009981274425E-9};
+
+double uwoc_belief_ndtri(double y0) {
+  if (y0 == 0.0) return -INFINITY;
+  if (y0 == 1.0) return INFINITY;
+  if (!(y0 >= 0.0 && y0 <= 1.0)) return NAN;
+  int code = 1;
+  double y = y0;
+  if (y > (1.0 - 0.13533528323661269189)) { /* exp(-2) */
+    y = 1.0 - y;
+    code = 0;
+  }
+  if (y > 0.13533528323661269189) {
+    y = y - 0.5;
+    const double y2 = y * y;
+    return (y + y * (y2 * polevl(y2, NDTRI_P0, 4) / p1evl(y2, NDTRI_Q0, 8)))
+           * 2.50662827463100050242E0;
+  }
+  double x = sqrt(-2.0 * log(y));
+  const double x0 = x - log(x) / x;
+  const double z = 1.0 / x;
+  double x1;
+  if (x < 8.0) x1 = z * polevl(z, NDTRI_P1, 8) / p1evl(z, NDTRI_Q1, 8);
+  else x1 = z * polevl(z, NDTRI_P2, 8) / p1evl(z, NDTRI_Q2, 8);
+  x = x0 - x1;
+  return code != 0 ? -x : x;
+}
+
+/*
+  sum f[k] w[k] over k < n as OpenBLAS's ddot (numpy's vdot) adds it on a Haswell-class
+  kernel: blocks of 16 into 16 fused multiply-add accumulators (acc[k mod 16]), reduced
+  ((a0 + a2) + (a4 + a6)) + ((a8 + a10) + (a12 + a14)) plus the odd lanes' likewise, then the
+  n mod 16 left over added in order. The caller keeps acc and passes the tail.
+*/
+static double blas_order_sum(const double* acc, const double* tail_w, const double* tail_f,
+                             int tail) {
+  const double even = ((acc[0] + acc[2]) + (acc[4] + acc[6]))
+                      + ((acc[8] + acc[10]) + (acc[12] + acc[14]));
+  const double odd = ((acc[1] + acc[3]) + (acc[5] + acc[7]))
+                     + ((acc[9] + acc[11]) + (acc[13] + acc[15]));
+  double dot = even + odd;
+  for (int k = 0; k < tail; k++) dot += tail_f[k] * tail_w[k];
+  return dot;
 }
 
 /* The moments of the weights w: out[0], out[1] the pan marginal's sums of hu0 and hu0^2,
@@ -95,7 +240,7 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
 /*
   One sample's update. Reads the prior weights w and the gain per node l; writes the
   posterior into post (normalised when its total is positive and finite) and log g per
-  node into log_g, and into out[8]: out[0] the total of prior times likelihood (the caller
+  node into log_g, and into out[10]: out[0] the total of prior times likelihood (the caller
   keeps the prior when it is not positive and finite), out[1 .. 5] uwoc_belief_moments of
   the weights kept (post, or w when the total is not positive and finite) with log_g,
   out[6], out[7] the prior's sums of w e and w e^2, e = l + log g with the prior's l (the
@@ -109,6 +254,10 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
   axis's base and qpd0, qpd1 with var_q, on the table q_theta, q_values of q_n entries,
   written into lq[0 .. n - 1] and, two axes, lq[n .. 2 n - 1]); likelihood exp(ll) +
   outlier; k != 0 then moves l by k d (k = P_L / s).
+  predictive != 0 (a lit sample, l known): out[8] = u, the prior predictive's CDF at the
+  sample, sum w ndtr(d inv_sd0) with the prior's l (summed as numpy's vdot adds it,
+  blas_order_sum), and out[9] = ndtri(u clipped to 1e-12 .. 1 - 1e-12) squared (belief.py's
+  _predictive_nis); else both nan.
   dark != 0: log_v is the dark level log(V + 2 sigma_n), inv_sd = 1 / sqrt(spread), the
   likelihood ndtr((log_v - l - log g) inv_sd) + outlier; l unchanged.
 */
@@ -118,7 +267,8 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
                         double* log_g, int dark, int init_l, double log_v, double s,
                         double inv_sd, const double* q_theta, const double* q_values,
                         long q_n, double qpd0, double qpd1, double var_q, double* lq,
-                        double outlier, double k, double* out) {
+                        double outlier, double k, int predictive, double inv_sd0,
+                        double* out) {
   const int n1 = n_axes == 1 ? 1 : n;
   const double neg_half_over_s = -0.5 / s;
   /* Below this log-likelihood exp(ll) < outlier 2^-54: outlier + exp(ll) rounds to outlier
@@ -163,6 +313,11 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
     }
   }
   double total = 0.0, we = 0.0, we2 = 0.0;
+  /* The predictive CDF's accumulators, and its last size mod 16 terms (blas_order_sum). */
+  double acc[16] = {0.0};
+  double tail_f[16];
+  const size_t blocked = size & ~(size_t)15;
+  predictive = predictive && !dark && !init_l;
   if (dark) {
     for (size_t at = 0; at < size; at++) {
       const double z = ((log_v - l[at]) - log_g[at]) * inv_sd;
@@ -181,6 +336,13 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
         we2 += w[at] * (e * e);
         if (init_l) l[at] = log_v - lg;
         const double d = (log_v - l[at]) - lg;
+        if (predictive) {
+          /* ndtr is 1 exactly from 8.29 up, 0 below -37.7 (its underflow). */
+          const double z = d * inv_sd0;
+          const double f = z > 8.5 ? 1.0 : (z < -40.0 ? 0.0 : uwoc_belief_ndtr(z));
+          if (at < blocked) acc[at & 15] = fma(w[at], f, acc[at & 15]);
+          else tail_f[at - blocked] = f;
+        }
         double ll = (d * d) * neg_half_over_s;
         if (lq0) ll = ll + (n_axes == 1 ? q0 : q0 + lq1[j]);
         post[at] = ll;
@@ -202,6 +364,15 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   uwoc_belief_moments(n_axes, n, kept ? post : w, hu0, hu1, log_g, out + 1);
   out[6] = we;
   out[7] = we2;
+  out[8] = out[9] = NAN;
+  if (predictive) {
+    double u = blas_order_sum(acc, w + blocked, tail_f, (int)(size - blocked));
+    out[8] = u;
+    /* Python's max(u, 1e-12), then min(.., 1 - 1e-12); the square as Python's ** 2 (pow). */
+    u = 1e-12 > u ? 1e-12 : u;
+    u = (1.0 - 1e-12) < u ? (1.0 - 1e-12) : u;
+    out[9] = pow(uwoc_belief_ndtri(u), 2.0);
+  }
 }
 
 /*

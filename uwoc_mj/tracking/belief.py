@@ -328,7 +328,7 @@ class BeliefTracker(TrackerKind):
         self._native = belief_native.functions() if kernel == "c" else None
         self._sums = np.zeros(5)
         # belief.c's update writes its sums, each node's log g and the quadrant terms here.
-        self._update_out = np.zeros(8)
+        self._update_out = np.zeros(10)
         self.n_axes = n_axes
         self.hf = float(half_fov_deg)
         response = response or (lambda t: math.cos(math.radians(t)))
@@ -684,18 +684,13 @@ class BeliefTracker(TrackerKind):
         # walks until the gate holds (the shipped quadrant link: in view 0.72 against 1.0):
         # there the sample's moment-matched NIS drives the learning.
         level_only = self._qpd is None
-        prior = self._predictive_prior(reading) if level_only else None
         prior_mean, prior_var = self.mean, self.var
         lit = not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d)
         if self._native is not None:
-            if prior is not None:  # the update moves L in place
-                prior = (*prior[:3], np.copy(prior[3]))
-            mean_log_g = self._update_native(reading, lit)
-            # The update's own response at the nodes: _log_response's lookup, bit for bit.
-            motion_nis = self._predictive_of(prior, self._log_g_nodes) if level_only else None
+            # The update sums the predictive NIS on the prior's L (_predictive_nis's bits).
+            mean_log_g, motion_nis = self._update_native(reading, lit, level_only)
         else:
-            motion_nis = (self._predictive_of(prior, self._log_response(reading.psi_deg))
-                          if level_only else None)
+            motion_nis = (self._predictive_nis(reading) if level_only else None)
             mean_log_g = self._update_numpy(reading, lit)
         if motion_nis is None:
             motion_nis = self._nis
@@ -905,10 +900,14 @@ class BeliefTracker(TrackerKind):
             self.P_L *= 1.0 - k
         return sums[4]
 
-    def _update_native(self, reading, lit: bool) -> float:
+    def _update_native(self, reading, lit: bool, predictive: bool = False
+                       ) -> tuple[float, float | None]:
         """:meth:`_update_numpy` in one call of belief.c's ``uwoc_belief_update``: the
         response at each node, the quadrant terms, the likelihood, the posterior, the gain's
-        update, the sample's normalised innovation's sums and the posterior's moments."""
+        update, the sample's normalised innovation's sums and the posterior's moments; with
+        ``predictive``, :meth:`_predictive_nis` on the prior too (scipy's ndtr and ndtri
+        written out in belief.c, the same bits). Returns (the posterior's mean of log g, the
+        predictive NIS: None without ``predictive``, nan where it is)."""
         n = self.n_axes
         v = float(reading.v_d)
         noise = self.r + float(reading.extra_variance)
@@ -919,16 +918,24 @@ class BeliefTracker(TrackerKind):
         base1 = g[1] - centre[1] + float(psi[1]) if n == 2 else 0.0
         hu = self._hu
         qpd, table = None, self._qpd
+        asked, inv_sd0 = predictive, 0.0
         if reading.dark or v <= 0.0:
             dark, init, k, s = 1, 0, 0.0, spread
             sigma_n = math.sqrt(noise) if noise > 0.0 else DARK_FRACTION * self.gain_v
             log_v = math.log(max(v, 0.0) + 2.0 * sigma_n)
             inv_sd = 1.0 / math.sqrt(spread)
             var_q = 0.0
+            nis = math.nan
         else:
             dark, inv_sd = 0, 0.0
             log_v = math.log(v)
             s = spread + noise / (v * v)
+            # _predictive_prior's s0 and condition (the gain known before this sample).
+            nis = math.nan
+            if predictive and not self._gain_unknown and math.isfinite(v):
+                inv_sd0 = 1.0 / math.sqrt(spread - self._cell_log_var + noise / (v * v))
+            else:
+                predictive = False
             init = int(self._gain_unknown and lit)
             k = self.P_L / s if (lit and self.learn) else 0.0
             qpd = reading.qpd if table is not None else None
@@ -943,8 +950,11 @@ class BeliefTracker(TrackerKind):
                         has_qpd, table.theta if has_qpd else hu[0],
                         table.values if has_qpd else hu[0], float(qpd[0]) if has_qpd else 0.0,
                         float(qpd[-1]) if has_qpd else 0.0, var_q,
-                        self._lq if has_qpd else hu[0], self.outlier, k, out)
-        total, m0, m02, m1, m12, mean_log_g, we, we2 = out.tolist()
+                        self._lq if has_qpd else hu[0], self.outlier, k,
+                        predictive and not dark, inv_sd0, out)
+        total, m0, m02, m1, m12, mean_log_g, we, we2, _, nis_c = out.tolist()
+        if predictive and not dark:
+            nis = nis_c
         self._nis = (math.nan if (dark or init or table is None)
                      else self._nis_of(we, we2, log_v, s))
         if init or k:
@@ -965,7 +975,7 @@ class BeliefTracker(TrackerKind):
                         max(m12 - m1 * m1, 0.0) + cell_var[1] + pending]
         if k:
             self.P_L *= 1.0 - k
-        return mean_log_g
+        return mean_log_g, (nis if asked else None)
 
     def _sample_nis(self, w, log_a, log_g, reading, s: float) -> float:
         """The sample's normalised innovation squared under the prior (moment-matched):

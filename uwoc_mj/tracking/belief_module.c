@@ -7,7 +7,8 @@
   belief.c's (which documents the arguments); `turn_sums` takes Python lists of floats (the
   light evidence's last turn, kept as lists) and returns a tuple; `interpolation` and
   `kernel` write the re-zoom's and the diffusion's matrices, `view_cosines` the in-view
-  table's cosines.
+  table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
+  update sums, for the tests.
   uwoc_mj/tracking/belief_native.py is the Python side. `layout` is belief.c's argument
   layout.
 */
@@ -20,7 +21,10 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
                         double* log_g, int dark, int init_l, double log_v, double s,
                         double inv_sd, const double* q_theta, const double* q_values,
                         long q_n, double qpd0, double qpd1, double var_q, double* lq,
-                        double outlier, double k, double* out);
+                        double outlier, double k, int predictive, double inv_sd0,
+                        double* out);
+double uwoc_belief_ndtr(double a);
+double uwoc_belief_ndtri(double y0);
 void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
                          const double* hu1, const double* log_g, double* out);
 void uwoc_belief_qpd_terms(int n, double base, const double* hu, const double* theta,
@@ -54,14 +58,15 @@ static void release(Py_buffer* views, int count) {
 }
 
 static PyObject* update(PyObject* self, PyObject* args) {
-  int n_axes, n, dark, init_l, has_qpd;
-  double per_theta, base0, base1, log_v, s, inv_sd, qpd0, qpd1, var_q, outlier, k;
+  int n_axes, n, dark, init_l, has_qpd, predictive;
+  double per_theta, base0, base1, log_v, s, inv_sd, qpd0, qpd1, var_q, outlier, k, inv_sd0;
   Py_buffer v[11];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "iiy*dddy*y*y*w*w*w*iidddiy*y*dddw*ddw*", &n_axes, &n, &v[0],
+  if (!PyArg_ParseTuple(args, "iiy*dddy*y*y*w*w*w*iidddiy*y*dddw*ddidw*", &n_axes, &n, &v[0],
                         &per_theta, &base0, &base1, &v[1], &v[2], &v[3], &v[4], &v[5],
                         &v[6], &dark, &init_l, &log_v, &s, &inv_sd, &has_qpd, &v[7], &v[8],
-                        &qpd0, &qpd1, &var_q, &v[9], &outlier, &k, &v[10])) {
+                        &qpd0, &qpd1, &var_q, &v[9], &outlier, &k, &predictive, &inv_sd0,
+                        &v[10])) {
     release(v, 11);
     return NULL;
   }
@@ -69,7 +74,7 @@ static PyObject* update(PyObject* self, PyObject* args) {
   const Py_ssize_t n1 = n_axes == 1 ? 1 : n;
   const Py_ssize_t q_n = v[7].len / (Py_ssize_t)sizeof(double);
   const Py_ssize_t need[11] = {1, n, n1, size, size, size, size, has_qpd ? 2 : 0,
-                               has_qpd ? q_n : 0, has_qpd ? (Py_ssize_t)n * n_axes : 0, 8};
+                               has_qpd ? q_n : 0, has_qpd ? (Py_ssize_t)n * n_axes : 0, 10};
   if ((n_axes != 1 && n_axes != 2) || n < 2 || (has_qpd && q_n < 2) || !check(v, need, 11)) {
     if (!PyErr_Occurred())
       PyErr_SetString(PyExc_ValueError, "_belief: n_axes 1 or 2, n >= 2, table >= 2");
@@ -80,7 +85,7 @@ static PyObject* update(PyObject* self, PyObject* args) {
                      base1, v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, v[6].buf, dark,
                      init_l, log_v, s, inv_sd, has_qpd ? v[7].buf : NULL,
                      has_qpd ? v[8].buf : NULL, (long)q_n, qpd0, qpd1, var_q,
-                     has_qpd ? v[9].buf : NULL, outlier, k, v[10].buf);
+                     has_qpd ? v[9].buf : NULL, outlier, k, predictive, inv_sd0, v[10].buf);
   release(v, 11);
   Py_RETURN_NONE;
 }
@@ -215,6 +220,35 @@ static PyObject* view_cosines(PyObject* self, PyObject* args) {
   Py_RETURN_NONE;
 }
 
+/* ndtr(x, out): belief.c's uwoc_belief_ndtr (scipy.special.ndtr's arithmetic) over a buffer
+   of doubles into out (as long). */
+static PyObject* ndtr(PyObject* self, PyObject* args) {
+  Py_buffer v[2];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*w*", &v[0], &v[1])) {
+    release(v, 2);
+    return NULL;
+  }
+  const Py_ssize_t n = v[0].len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t need[2] = {n, n};
+  if (!check(v, need, 2)) {
+    release(v, 2);
+    return NULL;
+  }
+  const double* x = v[0].buf;
+  double* out = v[1].buf;
+  for (Py_ssize_t i = 0; i < n; i++) out[i] = uwoc_belief_ndtr(x[i]);
+  release(v, 2);
+  Py_RETURN_NONE;
+}
+
+/* ndtri(y): belief.c's uwoc_belief_ndtri (scipy.special.ndtri's arithmetic) of a float. */
+static PyObject* ndtri(PyObject* self, PyObject* arg) {
+  const double y = PyFloat_AsDouble(arg);
+  if (y == -1.0 && PyErr_Occurred()) return NULL;
+  return PyFloat_FromDouble(uwoc_belief_ndtri(y));
+}
+
 /* A list of n floats into out; 0 (an exception set) if it is not one. */
 static int floats(PyObject* list, Py_ssize_t n, double* out) {
   if (!PyList_Check(list) || PyList_GET_SIZE(list) != n) {
@@ -264,6 +298,10 @@ static PyObject* turn_sums(PyObject* self, PyObject* const* args, Py_ssize_t nar
 }
 
 static PyMethodDef methods[] = {
+  {"ndtr", ndtr, METH_VARARGS,
+   "The standard normal CDF over a buffer, scipy's arithmetic (belief.c: uwoc_belief_ndtr)."},
+  {"ndtri", ndtri, METH_O,
+   "The standard normal CDF's inverse, scipy's arithmetic (belief.c: uwoc_belief_ndtri)."},
   {"view_cosines", view_cosines, METH_VARARGS,
    "The in-view table's cosines (belief.c: uwoc_belief_view_cosines)."},
   {"interpolation", interpolation, METH_VARARGS,
