@@ -224,7 +224,7 @@ def test_the_updates_moments_are_the_moments_functions_bit_for_bit(n_axes, dark)
         L_prior = L.copy()  # noqa: N806 - the update moves L in place (its gain k = 0.1)
         update(n_axes, n, t._log_g, t._per_theta, base0, base1, hu[0], hu[-1], w, L, post,
                log_g, int(dark), 0, log_v, 0.05, 4.0, 0, hu[0], hu[0], 0.0, 0.0,
-               0.0, hu[0], 1e-3, 0.1, 1, inv_sd0, out)
+               0.0, hu[0], 1e-3, 0.1, 1, inv_sd0, np.empty_like(w), out)
         ref = np.zeros(5)
         moments(n_axes, n, post, hu[0], hu[-1], True, log_g, ref)
         assert out[1:6].tolist() == ref.tolist()
@@ -401,3 +401,19 @@ def test_the_compiled_ndtri_is_scipys_bit_for_bit():
     got = np.array([c_ndtri(float(v)) for v in y])
     np.testing.assert_array_equal(got, ndtri(y))
     assert math.isnan(c_ndtri(1.5)) and math.isnan(c_ndtri(-0.1))
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_axis_floats_are_the_axis_views_numbers_as_floats(n_axes):
+    """What the supervisor hands the controllers and its divergence check each period
+    (``axis_floats``, from the estimate's ``tolist()``) is ``axis_view``'s numbers, as Python
+    floats: the controllers' products are the same without numpy's fancy indexing."""
+    tracker = BeliefTracker(n_axes=n_axes, half_fov_deg=3.0, response=gaussian_response,
+                            scan_reach_deg=5.0, gain_v=1.0)
+    tracker.start_from(1.0, (0.3, -0.2)[:n_axes], 0.4)
+    x = tracker.x + np.arange(tracker.x.size) * 0.1
+    for axis in range(n_axes):
+        floats = tracker.axis_floats(x.tolist(), axis)
+        assert list(floats) == tracker.axis_view(x, axis).tolist()
+        assert all(type(v) is float for v in floats)
+        assert list(tracker.axis_floats(x, axis)) == list(floats)

@@ -56,14 +56,14 @@ void uwoc_belief_qpd_terms(int n, double base, const double* hu, const double* t
   and ndtri.h carry them), the same coefficients, the same Horner order and the same libm
   exp, log and sqrt, so the same bits (tests/test_belief_native.py holds them to scipy's).
 */
-static double polevl(double x, const double* coef, int n) {
+static inline double polevl(double x, const double* coef, int n) {
   double ans = coef[0];
   for (int i = 1; i <= n; i++) ans = ans * x + coef[i];
   return ans;
 }
 
 /* polevl with a leading coefficient 1 left out of coef (n entries). */
-static double p1evl(double x, const double* coef, int n) {
+static inline double p1evl(double x, const double* coef, int n) {
   double ans = x + coef[0];
   for (int i = 1; i < n; i++) ans = ans * x + coef[i];
   return ans;
@@ -93,15 +93,14 @@ static const double NDTR_U[] = {3.35617141647503099647E1, 5.21357949780152679795
 /* Cephes' MAXLOG, log(DBL_MAX). */
 static const double CEPHES_MAXLOG = 7.09782712893383996843E2;
 
-/* erf for |x| <= 1 (ndtr asks no more of it). */
-static double cephes_erf_small(double x) {
-  if (x < 0.0) return -cephes_erf_small(-x);
+/* erf for 0 <= x <= 1 (ndtr asks no more of it; erf(-x) = -erf(x)). */
+static inline double cephes_erf_small(double x) {
   const double z = x * x;
   return x * polevl(z, NDTR_T, 4) / p1evl(z, NDTR_U, 5);
 }
 
 /* erfc for a >= 1 (ndtr's use): 0 where it underflows. */
-static double cephes_erfc_large(double a) {
+static inline double cephes_erfc_large(double a) {
   const double z = -a * a;
   if (z < -CEPHES_MAXLOG) return 0.0;
   const double e = exp(z);
@@ -116,14 +115,16 @@ static double cephes_erfc_large(double a) {
   return (e * p) / q;
 }
 
-double uwoc_belief_ndtr(double a) {
+static inline double ndtr_inline(double a) {
   if (isnan(a)) return a;
   const double x = a * M_SQRT1_2;
   const double z = fabs(x);
-  if (z < 1.0) return 0.5 + 0.5 * cephes_erf_small(x);
+  if (z < 1.0) return 0.5 + 0.5 * (x < 0.0 ? -cephes_erf_small(-x) : cephes_erf_small(x));
   const double y = 0.5 * cephes_erfc_large(z);
   return x > 0 ? 1.0 - y : y;
 }
+
+double uwoc_belief_ndtr(double a) { return ndtr_inline(a); }
 
 static const double NDTRI_P0[] = {-5.99633501014107895267E1, 9.80010754185999661536E1,
                                   -5.66762857469070293439E1, 1.39312609387279679503E1,
@@ -178,21 +179,53 @@ double uwoc_belief_ndtri(double y0) {
 }
 
 /*
-  sum f[k] w[k] over k < n as OpenBLAS's ddot (numpy's vdot) adds it on a Haswell-class
-  kernel: blocks of 16 into 16 fused multiply-add accumulators (acc[k mod 16]), reduced
-  ((a0 + a2) + (a4 + a6)) + ((a8 + a10) + (a12 + a14)) plus the odd lanes' likewise, then the
-  n mod 16 left over added in order. The caller keeps acc and passes the tail.
+  sum w[k] ndtr(z[k]) over k < n, added as OpenBLAS's ddot (numpy's vdot of w and ndtr(z))
+  adds on its Haswell-class kernel: blocks of 16 into 16 fused multiply-add accumulators
+  (acc[k mod 16]), reduced ((a0 + a2) + (a4 + a6)) + ((a8 + a10) + (a12 + a14)) plus the odd
+  lanes' likewise, then the n mod 16 left over added in order, unfused. ndtr is 1 exactly from
+  z = 8.29 up and 0 below -37.7 (its underflow): those are not computed. The fused
+  multiply-add is the processor's where it has one (the function compiled for it, chosen
+  once), else libm's (the same result, slower).
 */
-static double blas_order_sum(const double* acc, const double* tail_w, const double* tail_f,
-                             int tail) {
-  const double even = ((acc[0] + acc[2]) + (acc[4] + acc[6]))
-                      + ((acc[8] + acc[10]) + (acc[12] + acc[14]));
-  const double odd = ((acc[1] + acc[3]) + (acc[5] + acc[7]))
-                     + ((acc[9] + acc[11]) + (acc[13] + acc[15]));
-  double dot = even + odd;
-  for (int k = 0; k < tail; k++) dot += tail_f[k] * tail_w[k];
+#define CDF_SUM_BODY(FMA)                                                          \
+  double acc[16] = {0.0};                                                          \
+  const long blocked = n & ~15L;                                                   \
+  for (long k = 0; k < blocked; k++) {                                             \
+    const double zk = z[k];                                                        \
+    const double f = zk > 8.5 ? 1.0 : (zk < -40.0 ? 0.0 : ndtr_inline(zk));        \
+    acc[k & 15] = FMA(w[k], f, acc[k & 15]);                                       \
+  }                                                                                \
+  const double even = ((acc[0] + acc[2]) + (acc[4] + acc[6]))                      \
+                      + ((acc[8] + acc[10]) + (acc[12] + acc[14]));                \
+  const double odd = ((acc[1] + acc[3]) + (acc[5] + acc[7]))                       \
+                     + ((acc[9] + acc[11]) + (acc[13] + acc[15]));                 \
+  double dot = even + odd;                                                         \
+  for (long k = blocked; k < n; k++) {                                             \
+    const double zk = z[k];                                                        \
+    dot += (zk > 8.5 ? 1.0 : (zk < -40.0 ? 0.0 : ndtr_inline(zk))) * w[k];         \
+  }                                                                                \
   return dot;
+
+static double cdf_sum_libm(long n, const double* w, const double* z) { CDF_SUM_BODY(fma) }
+
+#if defined(__GNUC__) && defined(__x86_64__)
+__attribute__((target("fma"))) static double cdf_sum_fma(long n, const double* w,
+                                                          const double* z) {
+  CDF_SUM_BODY(__builtin_fma)
 }
+
+static double cdf_sum(long n, const double* w, const double* z) {
+  static int has_fma = -1;
+  if (has_fma < 0) has_fma = __builtin_cpu_supports("fma") ? 1 : 0;
+  return has_fma ? cdf_sum_fma(n, w, z) : cdf_sum_libm(n, w, z);
+}
+#else
+static double cdf_sum(long n, const double* w, const double* z) {
+  return cdf_sum_libm(n, w, z);
+}
+#endif
+
+double uwoc_belief_cdf_sum(long n, const double* w, const double* z) { return cdf_sum(n, w, z); }
 
 /* The moments of the weights w: out[0], out[1] the pan marginal's sums of hu0 and hu0^2,
    out[2], out[3] the tilt's (two axes), out[4] the sum of w * log_g (log_g NULL: 0). */
@@ -254,10 +287,10 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
   axis's base and qpd0, qpd1 with var_q, on the table q_theta, q_values of q_n entries,
   written into lq[0 .. n - 1] and, two axes, lq[n .. 2 n - 1]); likelihood exp(ll) +
   outlier; k != 0 then moves l by k d (k = P_L / s).
-  predictive != 0 (a lit sample, l known): out[8] = u, the prior predictive's CDF at the
-  sample, sum w ndtr(d inv_sd0) with the prior's l (summed as numpy's vdot adds it,
-  blas_order_sum), and out[9] = ndtri(u clipped to 1e-12 .. 1 - 1e-12) squared (belief.py's
-  _predictive_nis); else both nan.
+  predictive != 0 (a lit sample, l known): z_pred[at] = d inv_sd0 with the prior's l,
+  out[8] = u, the prior predictive's CDF at the sample, sum w ndtr(z_pred) (cdf_sum), and
+  out[9] = ndtri(u clipped to 1e-12 .. 1 - 1e-12) squared (belief.py's _predictive_nis);
+  else both nan.
   dark != 0: log_v is the dark level log(V + 2 sigma_n), inv_sd = 1 / sqrt(spread), the
   likelihood ndtr((log_v - l - log g) inv_sd) + outlier; l unchanged.
 */
@@ -268,7 +301,7 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
                         double inv_sd, const double* q_theta, const double* q_values,
                         long q_n, double qpd0, double qpd1, double var_q, double* lq,
                         double outlier, double k, int predictive, double inv_sd0,
-                        double* out) {
+                        double* z_pred, double* out) {
   const int n1 = n_axes == 1 ? 1 : n;
   const double neg_half_over_s = -0.5 / s;
   /* Below this log-likelihood exp(ll) < outlier 2^-54: outlier + exp(ll) rounds to outlier
@@ -313,11 +346,7 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
     }
   }
   double total = 0.0, we = 0.0, we2 = 0.0;
-  /* The predictive CDF's accumulators, and its last size mod 16 terms (blas_order_sum). */
-  double acc[16] = {0.0};
-  double tail_f[16];
-  const size_t blocked = size & ~(size_t)15;
-  predictive = predictive && !dark && !init_l;
+  predictive = predictive && z_pred && !dark && !init_l;
   if (dark) {
     for (size_t at = 0; at < size; at++) {
       const double z = ((log_v - l[at]) - log_g[at]) * inv_sd;
@@ -336,13 +365,7 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
         we2 += w[at] * (e * e);
         if (init_l) l[at] = log_v - lg;
         const double d = (log_v - l[at]) - lg;
-        if (predictive) {
-          /* ndtr is 1 exactly from 8.29 up, 0 below -37.7 (its underflow). */
-          const double z = d * inv_sd0;
-          const double f = z > 8.5 ? 1.0 : (z < -40.0 ? 0.0 : uwoc_belief_ndtr(z));
-          if (at < blocked) acc[at & 15] = fma(w[at], f, acc[at & 15]);
-          else tail_f[at - blocked] = f;
-        }
+        if (predictive) z_pred[at] = d * inv_sd0;
         double ll = (d * d) * neg_half_over_s;
         if (lq0) ll = ll + (n_axes == 1 ? q0 : q0 + lq1[j]);
         post[at] = ll;
@@ -366,7 +389,7 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   out[7] = we2;
   out[8] = out[9] = NAN;
   if (predictive) {
-    double u = blas_order_sum(acc, w + blocked, tail_f, (int)(size - blocked));
+    double u = cdf_sum((long)size, w, z_pred);
     out[8] = u;
     /* Python's max(u, 1e-12), then min(.., 1 - 1e-12); the square as Python's ** 2 (pow). */
     u = 1e-12 > u ? 1e-12 : u;

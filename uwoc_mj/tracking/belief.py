@@ -73,6 +73,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from math import sqrt
 
 import numpy as np
 
@@ -235,8 +236,10 @@ class RateFilter:
         v-), then, if v+ < v- (1 - 1e-9), the update with the equivalent linear measurement
         (1/R = 1/v+ - 1/v-, z = R (b+ / v+ - b- / v-)), then set_b(b+, v+); the same
         arithmetic in one call."""
+        # max(x, 1e-30) as a conditional (the same selection, nan included): no calls.
         a = self.var_b
-        c = self.cov * math.sqrt(max(var_minus, 1e-30) / max(a, 1e-30))
+        c = self.cov * sqrt((1e-30 if 1e-30 > var_minus else var_minus)
+                            / (1e-30 if 1e-30 > a else a))
         a = float(var_minus)
         if var_plus < var_minus * (1.0 - 1e-9):
             r = 1.0 / (1.0 / var_plus - 1.0 / var_minus)
@@ -245,7 +248,8 @@ class RateFilter:
             kb, ko = a / s, c / s
             self.omega += ko * (z - float(b_minus))
             a, c, self.var_omega = (1 - kb) * a, (1 - kb) * c, self.var_omega - ko * c
-        self.cov = c * math.sqrt(max(var_plus, 1e-30) / max(a, 1e-30))
+        self.cov = c * sqrt((1e-30 if 1e-30 > var_plus else var_plus)
+                            / (1e-30 if 1e-30 > a else a))
         self.b = float(b_plus)
         self.var_b = float(var_plus)
 
@@ -338,6 +342,8 @@ class BeliefTracker(TrackerKind):
         self.outlier = float(outlier)
         self.n_points = int(grid_points) if n_axes == 2 else 2 * int(grid_points) - 1
         self._log_g_nodes = np.zeros((self.n_points,) * n_axes)
+        # belief.c's update writes each node's standardised predictive residual here.
+        self._z_nodes = np.zeros((self.n_points,) * n_axes)
         # The weights' own arrays (:meth:`_spare`): the diffusion's and the update's results
         # are written into whichever is not W, the diffusion's intermediate into the third.
         self._weights_pool = [np.zeros((self.n_points,) * n_axes) for _ in range(3)]
@@ -610,6 +616,15 @@ class BeliefTracker(TrackerKind):
         if type(x) is np.ndarray:
             return x[_AXIS_VIEW[axis]]
         return np.array([x[0], x[1 + 2 * axis], x[2 + 2 * axis], x[5 + axis]])
+
+    def axis_floats(self, x, axis: int = 0):
+        """:meth:`axis_view`'s numbers as floats (a tuple, or for one axis the list of x),
+        from ``x`` (an array, or a list of floats such as ``x.tolist()``): what the
+        supervisor hands the controllers and its divergence check each period."""
+        v = x.tolist() if type(x) is np.ndarray else x
+        if self.n_axes == 1:
+            return v
+        return (v[0], v[1 + 2 * axis], v[2 + 2 * axis], v[5 + axis])
 
     def controller_indices(self) -> tuple[int, ...]:
         return (1, 2)
@@ -951,7 +966,7 @@ class BeliefTracker(TrackerKind):
                         table.values if has_qpd else hu[0], float(qpd[0]) if has_qpd else 0.0,
                         float(qpd[-1]) if has_qpd else 0.0, var_q,
                         self._lq if has_qpd else hu[0], self.outlier, k,
-                        predictive and not dark, inv_sd0, out)
+                        predictive and not dark, inv_sd0, self._z_nodes, out)
         total, m0, m02, m1, m12, mean_log_g, we, we2, _, nis_c = out.tolist()
         if predictive and not dark:
             nis = nis_c

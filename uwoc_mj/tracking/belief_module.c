@@ -22,7 +22,7 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
                         double inv_sd, const double* q_theta, const double* q_values,
                         long q_n, double qpd0, double qpd1, double var_q, double* lq,
                         double outlier, double k, int predictive, double inv_sd0,
-                        double* out);
+                        double* z_pred, double* out);
 double uwoc_belief_ndtr(double a);
 double uwoc_belief_ndtri(double y0);
 void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
@@ -60,33 +60,35 @@ static void release(Py_buffer* views, int count) {
 static PyObject* update(PyObject* self, PyObject* args) {
   int n_axes, n, dark, init_l, has_qpd, predictive;
   double per_theta, base0, base1, log_v, s, inv_sd, qpd0, qpd1, var_q, outlier, k, inv_sd0;
-  Py_buffer v[11];
+  Py_buffer v[12];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "iiy*dddy*y*y*w*w*w*iidddiy*y*dddw*ddidw*", &n_axes, &n, &v[0],
-                        &per_theta, &base0, &base1, &v[1], &v[2], &v[3], &v[4], &v[5],
+  if (!PyArg_ParseTuple(args, "iiy*dddy*y*y*w*w*w*iidddiy*y*dddw*ddidw*w*", &n_axes, &n,
+                        &v[0], &per_theta, &base0, &base1, &v[1], &v[2], &v[3], &v[4], &v[5],
                         &v[6], &dark, &init_l, &log_v, &s, &inv_sd, &has_qpd, &v[7], &v[8],
                         &qpd0, &qpd1, &var_q, &v[9], &outlier, &k, &predictive, &inv_sd0,
-                        &v[10])) {
-    release(v, 11);
+                        &v[11], &v[10])) {
+    release(v, 12);
     return NULL;
   }
   const Py_ssize_t size = n_axes == 1 ? n : (Py_ssize_t)n * n;
   const Py_ssize_t n1 = n_axes == 1 ? 1 : n;
   const Py_ssize_t q_n = v[7].len / (Py_ssize_t)sizeof(double);
-  const Py_ssize_t need[11] = {1, n, n1, size, size, size, size, has_qpd ? 2 : 0,
-                               has_qpd ? q_n : 0, has_qpd ? (Py_ssize_t)n * n_axes : 0, 10};
-  if ((n_axes != 1 && n_axes != 2) || n < 2 || (has_qpd && q_n < 2) || !check(v, need, 11)) {
+  const Py_ssize_t need[12] = {1, n, n1, size, size, size, size, has_qpd ? 2 : 0,
+                               has_qpd ? q_n : 0, has_qpd ? (Py_ssize_t)n * n_axes : 0, 10,
+                               predictive ? size : 0};
+  if ((n_axes != 1 && n_axes != 2) || n < 2 || (has_qpd && q_n < 2) || !check(v, need, 12)) {
     if (!PyErr_Occurred())
       PyErr_SetString(PyExc_ValueError, "_belief: n_axes 1 or 2, n >= 2, table >= 2");
-    release(v, 11);
+    release(v, 12);
     return NULL;
   }
   uwoc_belief_update(n_axes, n, v[0].buf, (long)(v[0].len / sizeof(double)), per_theta, base0,
                      base1, v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, v[6].buf, dark,
                      init_l, log_v, s, inv_sd, has_qpd ? v[7].buf : NULL,
                      has_qpd ? v[8].buf : NULL, (long)q_n, qpd0, qpd1, var_q,
-                     has_qpd ? v[9].buf : NULL, outlier, k, predictive, inv_sd0, v[10].buf);
-  release(v, 11);
+                     has_qpd ? v[9].buf : NULL, outlier, k, predictive, inv_sd0,
+                     predictive ? v[11].buf : NULL, v[10].buf);
+  release(v, 12);
   Py_RETURN_NONE;
 }
 
