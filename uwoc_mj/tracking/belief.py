@@ -1020,7 +1020,7 @@ class BeliefTracker(TrackerKind):
         many times a lit sample's spread, so a lit sample on the flat top reads as far
         better explained than it is and the learnt noise is driven to its floor while the
         bearing drifts. nan for a dark sample, before the gain is known and for a sample
-        that is not finite. (:meth:`step` computes it in two halves around the update.)"""
+        that is not finite. (With the compiled kernel the update sums it, ``_update_native``.)"""
         return self._predictive_of(self._predictive_prior(reading),
                                    self._log_response(reading.psi_deg))
 

@@ -182,13 +182,18 @@ static PyObject* interpolation(PyObject* self, PyObject* args) {
   Py_RETURN_NONE;
 }
 
+/* (in, out): a readable and a writable buffer into v[0], v[1]; 0 (released, an exception
+   set) if the arguments are not two such. */
+static int in_out(PyObject* args, Py_buffer* v) {
+  memset(v, 0, 2 * sizeof(Py_buffer));
+  if (PyArg_ParseTuple(args, "y*w*", &v[0], &v[1])) return 1;
+  release(v, 2);
+  return 0;
+}
+
 static PyObject* kernel(PyObject* self, PyObject* args) {
   Py_buffer v[2];
-  memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "y*w*", &v[0], &v[1])) {
-    release(v, 2);
-    return NULL;
-  }
+  if (!in_out(args, v)) return NULL;
   const Py_ssize_t n = v[0].len / (Py_ssize_t)sizeof(double);
   const Py_ssize_t need[2] = {n, n * n};
   if (n < 1 || n > 4096 || !check(v, need, 2)) {
@@ -223,14 +228,10 @@ static PyObject* view_cosines(PyObject* self, PyObject* args) {
 }
 
 /* ndtr(x, out): belief.c's uwoc_belief_ndtr (scipy.special.ndtr's arithmetic) over a buffer
-   of doubles into out (as long). */
+   of doubles, into out (at least as long). */
 static PyObject* ndtr(PyObject* self, PyObject* args) {
   Py_buffer v[2];
-  memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "y*w*", &v[0], &v[1])) {
-    release(v, 2);
-    return NULL;
-  }
+  if (!in_out(args, v)) return NULL;
   const Py_ssize_t n = v[0].len / (Py_ssize_t)sizeof(double);
   const Py_ssize_t need[2] = {n, n};
   if (!check(v, need, 2)) {
