@@ -955,9 +955,9 @@ class BeliefTracker(TrackerKind):
             k = self.P_L / s if (lit and self.learn) else 0.0
             qpd = reading.qpd if table is not None else None
             var_q = self._qpd_variance(v, noise) if qpd is not None else 0.0
-        w = self.W
-        post = self._spare(w)
-        L = self.L  # noqa: N806 - the gain's usual name; written in place when it moves
+        w, pool = self._w, self._weights_pool
+        post = pool[1] if w is pool[0] else pool[0]  # _spare's
+        L = self._l  # noqa: N806 - the gain's usual name; written in place when it moves
         out = self._update_out
         has_qpd = qpd is not None
         self._native[0](n, self.n_points, self._log_g, self._per_theta, base0, base1, hu[0],
@@ -1054,8 +1054,8 @@ class BeliefTracker(TrackerKind):
         gain's walk. The prior's moments follow without a pass over the grid."""
         n = self.n_axes
         lim = self.rate_limit_deg
-        try:
-            u = [float(u_prev[a]) for a in range(n)]
+        try:  # per axis, in axis order (no comprehension's frame)
+            u = [float(u_prev[0])] if n == 1 else [float(u_prev[0]), float(u_prev[1])]
         except (TypeError, IndexError):
             u = [float(u_prev)] * n
         gimbal, g_next = self.G, self._g_next
@@ -1076,14 +1076,17 @@ class BeliefTracker(TrackerKind):
             self.P_L += self.walk_L
         self._pending += 1
         if self._pending >= self._diffuse_every:
-            w = self.W
+            w, pool = self._w, self._weights_pool
             # The kernels are column-stochastic: the weights keep their sum. np.dot calls the
-            # same BLAS product as the @ operator (the same bits) with less overhead.
-            k, out = self._kernels, self._spare(w)
+            # same BLAS product as the @ operator (the same bits) with less overhead; the
+            # result goes into the pool's array that is not W (_spare's), and W's setter
+            # is written out.
+            k, out = self._kernels, (pool[1] if w is pool[0] else pool[0])
             if n == 1:
-                self.W = np.dot(k[0], w, out=out)
+                self._w = np.dot(k[0], w, out=out)
             else:
-                self.W = np.dot(np.dot(k[0], w, out=self._weights_pool[2]), k[1], out=out)
+                self._w = np.dot(np.dot(k[0], w, out=pool[2]), k[1], out=out)
+            self._log_gain = None
             self._pending = 0
 
     def _spare(self, w: np.ndarray) -> np.ndarray:
