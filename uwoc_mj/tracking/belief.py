@@ -73,6 +73,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from math import sqrt
 
 import numpy as np
 
@@ -235,8 +236,10 @@ class RateFilter:
         v-), then, if v+ < v- (1 - 1e-9), the update with the equivalent linear measurement
         (1/R = 1/v+ - 1/v-, z = R (b+ / v+ - b- / v-)), then set_b(b+, v+); the same
         arithmetic in one call."""
+        # max(x, 1e-30) as a conditional (the same selection, nan included): no calls.
         a = self.var_b
-        c = self.cov * math.sqrt(max(var_minus, 1e-30) / max(a, 1e-30))
+        c = self.cov * sqrt((1e-30 if 1e-30 > var_minus else var_minus)
+                            / (1e-30 if 1e-30 > a else a))
         a = float(var_minus)
         if var_plus < var_minus * (1.0 - 1e-9):
             r = 1.0 / (1.0 / var_plus - 1.0 / var_minus)
@@ -245,7 +248,8 @@ class RateFilter:
             kb, ko = a / s, c / s
             self.omega += ko * (z - float(b_minus))
             a, c, self.var_omega = (1 - kb) * a, (1 - kb) * c, self.var_omega - ko * c
-        self.cov = c * math.sqrt(max(var_plus, 1e-30) / max(a, 1e-30))
+        self.cov = c * sqrt((1e-30 if 1e-30 > var_plus else var_plus)
+                            / (1e-30 if 1e-30 > a else a))
         self.b = float(b_plus)
         self.var_b = float(var_plus)
 
@@ -328,7 +332,7 @@ class BeliefTracker(TrackerKind):
         self._native = belief_native.functions() if kernel == "c" else None
         self._sums = np.zeros(5)
         # belief.c's update writes its sums, each node's log g and the quadrant terms here.
-        self._update_out = np.zeros(8)
+        self._update_out = np.zeros(10)
         self.n_axes = n_axes
         self.hf = float(half_fov_deg)
         response = response or (lambda t: math.cos(math.radians(t)))
@@ -338,6 +342,8 @@ class BeliefTracker(TrackerKind):
         self.outlier = float(outlier)
         self.n_points = int(grid_points) if n_axes == 2 else 2 * int(grid_points) - 1
         self._log_g_nodes = np.zeros((self.n_points,) * n_axes)
+        # belief.c's update writes each node's standardised predictive residual here.
+        self._z_nodes = np.zeros((self.n_points,) * n_axes)
         # The weights' own arrays (:meth:`_spare`): the diffusion's and the update's results
         # are written into whichever is not W, the diffusion's intermediate into the third.
         self._weights_pool = [np.zeros((self.n_points,) * n_axes) for _ in range(3)]
@@ -611,6 +617,15 @@ class BeliefTracker(TrackerKind):
             return x[_AXIS_VIEW[axis]]
         return np.array([x[0], x[1 + 2 * axis], x[2 + 2 * axis], x[5 + axis]])
 
+    def axis_floats(self, x, axis: int = 0):
+        """:meth:`axis_view`'s numbers as floats (a tuple, or for one axis the list of x),
+        from ``x`` (an array, or a list of floats such as ``x.tolist()``): what the
+        supervisor hands the controllers and its divergence check each period."""
+        v = x.tolist() if type(x) is np.ndarray else x
+        if self.n_axes == 1:
+            return v
+        return (v[0], v[1 + 2 * axis], v[2 + 2 * axis], v[5 + axis])
+
     def controller_indices(self) -> tuple[int, ...]:
         return (1, 2)
 
@@ -684,18 +699,13 @@ class BeliefTracker(TrackerKind):
         # walks until the gate holds (the shipped quadrant link: in view 0.72 against 1.0):
         # there the sample's moment-matched NIS drives the learning.
         level_only = self._qpd is None
-        prior = self._predictive_prior(reading) if level_only else None
         prior_mean, prior_var = self.mean, self.var
         lit = not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d)
         if self._native is not None:
-            if prior is not None:  # the update moves L in place
-                prior = (*prior[:3], np.copy(prior[3]))
-            mean_log_g = self._update_native(reading, lit)
-            # The update's own response at the nodes: _log_response's lookup, bit for bit.
-            motion_nis = self._predictive_of(prior, self._log_g_nodes) if level_only else None
+            # The update sums the predictive NIS on the prior's L (_predictive_nis's bits).
+            mean_log_g, motion_nis = self._update_native(reading, lit, level_only)
         else:
-            motion_nis = (self._predictive_of(prior, self._log_response(reading.psi_deg))
-                          if level_only else None)
+            motion_nis = (self._predictive_nis(reading) if level_only else None)
             mean_log_g = self._update_numpy(reading, lit)
         if motion_nis is None:
             motion_nis = self._nis
@@ -905,10 +915,14 @@ class BeliefTracker(TrackerKind):
             self.P_L *= 1.0 - k
         return sums[4]
 
-    def _update_native(self, reading, lit: bool) -> float:
+    def _update_native(self, reading, lit: bool, predictive: bool = False
+                       ) -> tuple[float, float | None]:
         """:meth:`_update_numpy` in one call of belief.c's ``uwoc_belief_update``: the
         response at each node, the quadrant terms, the likelihood, the posterior, the gain's
-        update, the sample's normalised innovation's sums and the posterior's moments."""
+        update, the sample's normalised innovation's sums and the posterior's moments; with
+        ``predictive``, :meth:`_predictive_nis` on the prior too (scipy's ndtr and ndtri
+        written out in belief.c, the same bits). Returns (the posterior's mean of log g, the
+        predictive NIS: None without ``predictive``, nan where it is)."""
         n = self.n_axes
         v = float(reading.v_d)
         noise = self.r + float(reading.extra_variance)
@@ -919,23 +933,31 @@ class BeliefTracker(TrackerKind):
         base1 = g[1] - centre[1] + float(psi[1]) if n == 2 else 0.0
         hu = self._hu
         qpd, table = None, self._qpd
+        asked, inv_sd0 = predictive, 0.0
         if reading.dark or v <= 0.0:
             dark, init, k, s = 1, 0, 0.0, spread
             sigma_n = math.sqrt(noise) if noise > 0.0 else DARK_FRACTION * self.gain_v
             log_v = math.log(max(v, 0.0) + 2.0 * sigma_n)
             inv_sd = 1.0 / math.sqrt(spread)
             var_q = 0.0
+            nis = math.nan
         else:
             dark, inv_sd = 0, 0.0
             log_v = math.log(v)
             s = spread + noise / (v * v)
+            # _predictive_prior's s0 and condition (the gain known before this sample).
+            nis = math.nan
+            if predictive and not self._gain_unknown and math.isfinite(v):
+                inv_sd0 = 1.0 / math.sqrt(spread - self._cell_log_var + noise / (v * v))
+            else:
+                predictive = False
             init = int(self._gain_unknown and lit)
             k = self.P_L / s if (lit and self.learn) else 0.0
             qpd = reading.qpd if table is not None else None
             var_q = self._qpd_variance(v, noise) if qpd is not None else 0.0
-        w = self.W
-        post = self._spare(w)
-        L = self.L  # noqa: N806 - the gain's usual name; written in place when it moves
+        w, pool = self._w, self._weights_pool
+        post = pool[1] if w is pool[0] else pool[0]  # _spare's
+        L = self._l  # noqa: N806 - the gain's usual name; written in place when it moves
         out = self._update_out
         has_qpd = qpd is not None
         self._native[0](n, self.n_points, self._log_g, self._per_theta, base0, base1, hu[0],
@@ -943,8 +965,11 @@ class BeliefTracker(TrackerKind):
                         has_qpd, table.theta if has_qpd else hu[0],
                         table.values if has_qpd else hu[0], float(qpd[0]) if has_qpd else 0.0,
                         float(qpd[-1]) if has_qpd else 0.0, var_q,
-                        self._lq if has_qpd else hu[0], self.outlier, k, out)
-        total, m0, m02, m1, m12, mean_log_g, we, we2 = out.tolist()
+                        self._lq if has_qpd else hu[0], self.outlier, k,
+                        predictive and not dark, inv_sd0, self._z_nodes, out)
+        total, m0, m02, m1, m12, mean_log_g, we, we2, _, nis_c = out.tolist()
+        if predictive and not dark:
+            nis = nis_c
         self._nis = (math.nan if (dark or init or table is None)
                      else self._nis_of(we, we2, log_v, s))
         if init or k:
@@ -965,7 +990,7 @@ class BeliefTracker(TrackerKind):
                         max(m12 - m1 * m1, 0.0) + cell_var[1] + pending]
         if k:
             self.P_L *= 1.0 - k
-        return mean_log_g
+        return mean_log_g, (nis if asked else None)
 
     def _sample_nis(self, w, log_a, log_g, reading, s: float) -> float:
         """The sample's normalised innovation squared under the prior (moment-matched):
@@ -995,7 +1020,7 @@ class BeliefTracker(TrackerKind):
         many times a lit sample's spread, so a lit sample on the flat top reads as far
         better explained than it is and the learnt noise is driven to its floor while the
         bearing drifts. nan for a dark sample, before the gain is known and for a sample
-        that is not finite. (:meth:`step` computes it in two halves around the update.)"""
+        that is not finite. (With the compiled kernel the update sums it, ``_update_native``.)"""
         return self._predictive_of(self._predictive_prior(reading),
                                    self._log_response(reading.psi_deg))
 
@@ -1029,8 +1054,8 @@ class BeliefTracker(TrackerKind):
         gain's walk. The prior's moments follow without a pass over the grid."""
         n = self.n_axes
         lim = self.rate_limit_deg
-        try:
-            u = [float(u_prev[a]) for a in range(n)]
+        try:  # per axis, in axis order (no comprehension's frame)
+            u = [float(u_prev[0])] if n == 1 else [float(u_prev[0]), float(u_prev[1])]
         except (TypeError, IndexError):
             u = [float(u_prev)] * n
         gimbal, g_next = self.G, self._g_next
@@ -1051,14 +1076,17 @@ class BeliefTracker(TrackerKind):
             self.P_L += self.walk_L
         self._pending += 1
         if self._pending >= self._diffuse_every:
-            w = self.W
+            w, pool = self._w, self._weights_pool
             # The kernels are column-stochastic: the weights keep their sum. np.dot calls the
-            # same BLAS product as the @ operator (the same bits) with less overhead.
-            k, out = self._kernels, self._spare(w)
+            # same BLAS product as the @ operator (the same bits) with less overhead; the
+            # result goes into the pool's array that is not W (_spare's), and W's setter
+            # is written out.
+            k, out = self._kernels, (pool[1] if w is pool[0] else pool[0])
             if n == 1:
-                self.W = np.dot(k[0], w, out=out)
+                self._w = np.dot(k[0], w, out=out)
             else:
-                self.W = np.dot(np.dot(k[0], w, out=self._weights_pool[2]), k[1], out=out)
+                self._w = np.dot(np.dot(k[0], w, out=pool[2]), k[1], out=out)
+            self._log_gain = None
             self._pending = 0
 
     def _spare(self, w: np.ndarray) -> np.ndarray:
