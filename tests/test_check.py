@@ -348,9 +348,10 @@ def test_turbulence_beyond_what_the_tracker_was_measured_to_hold_is_warned_not_r
     base = load(scenarios_dir() / "drift_none.toml")
 
     def turbulence_lines(overrides):
+        # The fading's own outage of the data link is a verdict of its own (at 0.3 it
+        # holds drift_none's 0.19 dB margin down 57 % of the time: infeasible).
         result = check(base.with_(overrides), motion=False)
-        assert result.feasible
-        return [line for line in result.verdict_lines() if "scintillation" in line]
+        return [line for line in result.verdict_lines() if "tracker was measured" in line]
 
     (line,) = turbulence_lines({"channel.scintillation_index": 0.3})
     assert line.startswith("WARNING: channel.scintillation_index = 0.3 is beyond the 0.001 ")

@@ -83,6 +83,12 @@ The rules behind the verdicts (each a module constant):
   search): the run goes on as if it were not there.
 - A warning when a free hull spins in the motion (roll or pitch faster than the run's summary
   allows, ``outputs/metrics.py``'s ``HULL_SPIN_DEG_S``): the run's own warning, before it.
+- The log-normal fading of turbulence (``optics/turbulence.py``: ln h normal of variance
+  sigma^2 = ln(1 + sigma_I^2) and mean -sigma^2 / 2) takes the on-state power below the
+  sensitivity whenever the fade h is under the aligned margin, 10^(-margin / 10): that share
+  of the time, P(h < 10^(-margin / 10)) = Phi((-margin ln(10) / 10 + sigma^2 / 2) / sigma),
+  the data link is down however well the ends point. A warning above
+  :data:`FADING_OUTAGE_WARNING`, infeasible above :data:`FADING_OUTAGE_FRACTION`.
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
@@ -146,6 +152,10 @@ VIEW_EDGE_STEP_DEG = 0.1
 UNCONTROLLED_OUT_FRACTION = 0.5
 #: A fixed beam may be further off than the margin allows at most this fraction of the time.
 FIXED_BEAM_OFF_FRACTION = 0.5
+#: The fading may hold the aligned link below its target BER at most this fraction of the
+#: time; a warning from :data:`FADING_OUTAGE_WARNING`.
+FADING_OUTAGE_FRACTION = 0.5
+FADING_OUTAGE_WARNING = 0.01
 #: The motion-only simulation's length (s), at most the scenario's duration.
 MOTION_SIMULATION_S = 20.0
 #: The fewest control periods the motion-only simulation needs: a 95th percentile of fewer
@@ -686,6 +696,7 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing)
+    _fading_verdict(verdicts, s, aligned)
     _turbulence_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
     if motion and min(s.duration_s, MOTION_SIMULATION_S) < MOTION_MIN_PERIODS * period:
@@ -957,6 +968,38 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool) ->
     verdicts.append(Verdict(
         INFEASIBLE, f"{what} response is flat out to {flat_deg:.2f} deg of the "
         f"{half_fov:.2f} deg half field of view: the scan sees no direction there", change))
+
+
+def fading_outage(scintillation_index: float, margin_db: float) -> float:
+    """The share of time log-normal fading of scintillation index sigma_I^2 (unit mean,
+    ``optics/turbulence.py``) holds a link of optical ``margin_db`` below its sensitivity:
+    P(h < 10^(-margin / 10)) with ln h ~ N(-sigma^2 / 2, sigma^2), sigma^2 = ln(1 + sigma_I^2)."""
+    if scintillation_index <= 0.0:
+        return 0.0 if margin_db >= 0.0 else 1.0
+    var = math.log1p(scintillation_index)
+    z = (-margin_db * math.log(10.0) / 10.0 + var / 2.0) / math.sqrt(var)
+    return 0.5 * math.erfc(-z / math.sqrt(2.0))
+
+
+def _fading_verdict(verdicts: list, s: Scenario, aligned: Budget) -> None:
+    """The data link's outage to the turbulence's fades alone, aligned at the start geometry
+    (module docstring); nothing when the budget does not close (its own verdict says so)."""
+    index = s.channel.scintillation_index
+    if index <= 0.0 or aligned.margin_db < 0.0:
+        return
+    share = fading_outage(index, aligned.margin_db)
+    if share <= FADING_OUTAGE_WARNING:
+        return
+    reason = (f"the turbulence's fading (channel.scintillation_index = {index:g}, log-normal) "
+              f"fades the received power by more than the aligned margin, "
+              f"{aligned.margin_db:.2f} dB, {share:.1%} of the time")
+    change = ("raise the margin (transmitter.optical_power_w or average_power_w, a lower "
+              "channel.bit_rate_bps, a relaxed channel.target_ber) or shorten the link")
+    if share > FADING_OUTAGE_FRACTION:
+        verdicts.append(Verdict(INFEASIBLE, reason, change))
+    else:
+        verdicts.append(Verdict(WARNING, reason + ": the data link is down at least that share "
+                                "of the time, however well the ends point", change))
 
 
 def _turbulence_verdict(verdicts: list, s: Scenario) -> None:
