@@ -74,3 +74,56 @@ def test_a_fading_that_holds_the_data_link_down_most_of_the_time_is_refused():
     assert any(v.startswith("INFEASIBLE: the turbulence's fading") and "56.7% of the time" in v
                for v in result.verdict_lines())
     assert uwoc_mj.simulate(s).metrics["down_below_snr_fraction"] > 0.5
+
+
+#: A 5 deg laser at 5 m into the defocused lens (2.86 deg half field of view) on two axes, the
+#: belief tracker, the gimbal started 40 deg in pan and 10 deg in tilt off the transmitter.
+FAR_OFF = {"name": "far_off", "duration_s": 20.0,
+           "transmitter": {"beam": "gaussian", "divergence_deg": 5.0, "optical_power_w": 0.1},
+           "receiver": {"optics": "lens", "spot_diameter_m": 0.0016, "axes": ["pan", "tilt"],
+                        "initial_pan_deg": 40.0, "initial_tilt_deg": 10.0},
+           "channel": {"model": "physical"}, "estimator": {"kind": "belief"}}
+
+
+def test_a_start_the_search_cannot_reach_within_the_run_is_refused():
+    """The check said feasible with no word of the start; the 20 s run searched 96.5 % of the
+    time and never saw the transmitter. The spiral (pitch 1.5 half fields of view, a half
+    field of view a period) comes within the field of view of 41.4 deg after
+    (41.4 - 2.86)^2 / (2 b) / 2.86 periods, b = 1.5 x 2.86 / (2 pi), plus the 0.7 s fit:
+    38.9 s (by hand 38.7 s); the 60 s run first sees it at 43.1 s."""
+    s = _scenario(FAR_OFF)
+    result = check(s, motion=False)
+    assert not result.feasible
+    (line,) = [v for v in result.verdict_lines() if "starts" in v]
+    assert line.startswith("INFEASIBLE: the receiver's gimbal starts 41.4 deg off the line of "
+                           "sight, outside its 2.86 deg half field of view: its search's "
+                           "pattern first sees that far about 38.9 s after the start")
+    assert "lengthen duration_s beyond 39 s" in line
+    b = 1.5 * 2.862 / (2 * math.pi)
+    by_hand_s = 0.7 + (41.42 - 2.862) ** 2 / (2 * b) / 2.862 * 0.1
+    assert by_hand_s == pytest.approx(38.9, abs=0.2)
+    assert uwoc_mj.simulate(s).metrics["in_view_fraction"] == 0.0
+    longer = s.with_({"duration_s": 60.0})
+    warned = check(longer, motion=False)
+    assert warned.feasible
+    assert any(v.startswith("WARNING: the receiver's gimbal starts 41.4 deg off")
+               for v in warned.verdict_lines())
+    m = uwoc_mj.simulate(longer).metrics
+    assert 0.0 < m["in_view_fraction"] < 1.0 - 38.9 * 0.75 / 60.0
+
+
+def test_a_start_outside_the_view_without_a_search_is_refused_where_the_motion_never_helps():
+    """The paper's loop (it does not search) with the gimbal 45 deg off: the sway never brings
+    the line of sight within the bare photodiode's 30 deg; 38 deg off it does, a warning."""
+    from uwoc_mj.resources import find_scenario
+    from uwoc_mj.scenario import load
+
+    s = load(find_scenario("default")).with_({"duration_s": 20.0})
+    refused = check(s.with_({"receiver.initial_pan_deg": 45.0}))
+    assert any(v.startswith("INFEASIBLE: the receiver's gimbal starts 43.4 deg off") and
+               "never brings the transmitter into view" in v for v in refused.verdict_lines())
+    warned = check(s.with_({"receiver.initial_pan_deg": 38.0}))
+    assert warned.feasible
+    assert any("only when the motion brings it into view" in v
+               for v in warned.verdict_lines())
+    assert not any("starts" in v for v in check(s).verdict_lines())

@@ -89,6 +89,14 @@ The rules behind the verdicts (each a module constant):
   of the time, P(h < 10^(-margin / 10)) = Phi((-margin ln(10) / 10 + sigma^2 / 2) / sigma),
   the data link is down however well the ends point. A warning above
   :data:`FADING_OUTAGE_WARNING`, infeasible above :data:`FADING_OUTAGE_FRACTION`.
+- A receiver whose gimbal starts with the transmitter outside its field of view sees it only
+  once its search (``sim/pointing.py``'s spiral, or sweep on one axis, run from the start
+  with no prior after the first-light fit) has come within a half field of view of that
+  angle: a warning with that time (the pattern as planned; the servo's lag at its reversals
+  moves it by up to a quarter), infeasible when it is past the run's end by more than
+  :data:`SEARCH_PLAN_SLACK`, or when the tracker does not search
+  (``estimator.search = false``) and the motion-only simulation never brings the line of
+  sight into view (a warning when it does, or without the motion).
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
@@ -123,10 +131,10 @@ from uwoc_mj.scenario import (
     load,
     read_table,
 )
-from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
+from uwoc_mj.sim.gimbal import Servo, compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_link
 from uwoc_mj.sim.occluders import obstacle_track
-from uwoc_mj.sim.pointing import PointingConfig, tracker_context
+from uwoc_mj.sim.pointing import PointingConfig, make_search, tracker_context
 from uwoc_mj.sim.world import World
 from uwoc_mj.tracking.trackers import TRACKERS
 
@@ -152,6 +160,10 @@ VIEW_EDGE_STEP_DEG = 0.1
 UNCONTROLLED_OUT_FRACTION = 0.5
 #: A fixed beam may be further off than the margin allows at most this fraction of the time.
 FIXED_BEAM_OFF_FRACTION = 0.5
+#: The search's planned time to a start outside the field of view may exceed the run by this
+#: factor before the check refuses it: runs found the transmitter 0.78-1.1 times the planned
+#: time (a 2.86 deg half field of view started 40 deg off, one axis and two).
+SEARCH_PLAN_SLACK = 1.25
 #: The fading may hold the aligned link below its target BER at most this fraction of the
 #: time; a warning from :data:`FADING_OUTAGE_WARNING`.
 FADING_OUTAGE_FRACTION = 0.5
@@ -555,6 +567,7 @@ class Motion:
     theta_deg: np.ndarray  # the downlink's emission angle, every period
     tilt_deg: np.ndarray  # the receiver's tilt misalignment (its gimbal held), every period
     hull_rate_deg_s: float | None = None  # the fastest roll or pitch of a free hull
+    pan_deg: np.ndarray | None = None  # the receiver's pan misalignment (held), every period
 
 
 def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
@@ -586,7 +599,7 @@ def simulate_motion(s: Scenario, world: World | None = None) -> Motion:
                if s.topology.tx_steered else None)
     return Motion(seconds, _rate_p95(trace, "phi_rad", "tilt_rad", period), tx_rate,
                   np.degrees(trace.column("theta_rad")), np.degrees(trace.column("tilt_rad")),
-                  max_hull_rate_deg_s(trace))
+                  max_hull_rate_deg_s(trace), np.degrees(trace.column("phi_rad")))
 
 
 # --------------------------------------------------------------------------- the check
@@ -692,6 +705,7 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
     _rate_verdict(verdicts, s, link)
     _sample_verdict(verdicts, ctx, world, pointing)
+    start_outside = _start_outside(ctx, world, pointing)
     _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
@@ -703,12 +717,16 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
         pointing[_MOTION_KEY] = (f"not simulated (the run is {s.duration_s:g} s, under "
                                  f"{MOTION_MIN_PERIODS} control periods)")
         motion = False
+    m = None
     if motion:
         try:
-            _motion_verdicts(verdicts, ctx, simulate_motion(s, world), pointing)
+            m = simulate_motion(s, world)
         except PhysicsUnstable as error:
             verdicts.append(Verdict(WARNING, f"the motion-only simulation became unstable "
                                     f"({error})", "the run will too: see the message"))
+        if m is not None:
+            _motion_verdicts(verdicts, ctx, m, pointing)
+    _start_outside_verdict(verdicts, ctx, start_outside, m)
     return Check(s.name, distance, aligned, worst, range_aligned, range_servo, pointing,
                  tuple(verdicts))
 
@@ -789,6 +807,80 @@ def _aligned_sample(world: World, beacon: bool):
         if math.isnan(gain) or meas.gain_v_a == gain:
             break
     return channel, meas
+
+
+@dataclass(frozen=True)
+class _StartOutside:
+    """The receiver's start with the transmitter outside its field of view."""
+
+    off_deg: float  # the detector's axis to the line of sight at the start
+    search_s: float | None  # when the search first reaches that far (None: no search)
+
+
+def _start_outside(ctx: _Link, world: World, pointing: dict) -> _StartOutside | None:
+    """The start's angle off the line of sight and, beyond the half field of view, when the
+    search the run builds (``sim/pointing.py``, the gimbal's real rate limit) reaches it."""
+    s = ctx.s
+    off_deg = math.degrees(_start_geometry(world)[2])
+    pointing["the detector's axis off the line of sight at the start (deg)"] = off_deg
+    if off_deg <= ctx.half_fov_deg:
+        return None
+    if not getattr(s.estimator, "search", False):
+        return _StartOutside(off_deg, None)
+    g, period = s.receiver.gimbal, ctx.period_s
+    limit_rad_s = float(world.model.actuator_ctrlrange[world.ids.act_pan, 1])
+    servo = Servo(g, period, limit_rad_s)
+    if servo.quantised:
+        limit_rad_s = servo.rate_limit_rad_s
+    p = PointingConfig.of(s, g)
+    context = tracker_context(p, build_channel(world), math.degrees(limit_rad_s * period))
+    search = make_search(context)
+    kind = TRACKERS.of(s.estimator)
+    top = getattr(kind, "searches_at_top_speed", False)
+    search.start_at([0.0] * context.n_axes, [0.0] * context.n_axes, revisit=False,
+                    speed_deg=search.top_speed if top else None)
+    fit = (kind.first_light_periods(s.estimator, context.n_axes)
+           if getattr(s.estimator, "x0", None) is None else 0)
+    # The field of view meets the line of sight once the pattern is a half field of view
+    # short of it: the earliest the search can see the transmitter.
+    periods = fit + search.periods_to_cover(off_deg - ctx.half_fov_deg)
+    pointing["the search first sees that far, at the earliest, after (s)"] = periods * period
+    return _StartOutside(off_deg, periods * period)
+
+
+def _start_outside_verdict(verdicts: list, ctx: _Link, start: _StartOutside | None,
+                           m: Motion | None) -> None:
+    """Module docstring: a start outside the field of view, and how long the search takes."""
+    if start is None:
+        return
+    s = ctx.s
+    what = (f"the receiver's gimbal starts {start.off_deg:.1f} deg off the line of sight, "
+            f"outside its {ctx.half_fov_deg:.2f} deg half field of view")
+    aim = ("start the gimbal nearer (receiver.initial_pan_deg, initial_tilt_deg) or widen the "
+           f"field of view ({_fov_keys(s)})")
+    if start.search_s is None:
+        change = f"set estimator.search = true, or {aim}"
+        unsearched = f"{what}, and the tracker does not search (estimator.search = false)"
+        if m is not None and not np.any(np.hypot(m.pan_deg, np.nan_to_num(m.tilt_deg))
+                                        <= ctx.half_fov_deg):
+            verdicts.append(Verdict(
+                INFEASIBLE, f"{unsearched}: the motion (the gimbal held) never brings the "
+                f"transmitter into view in the {m.seconds:g} s simulated", change))
+            return
+        verdicts.append(Verdict(
+            WARNING, f"{unsearched}: it sees the transmitter only when the motion brings it "
+            "into view", change))
+        return
+    planned = (f"{what}: its search's pattern first sees that far about {start.search_s:.1f} s "
+               "after the start")
+    if start.search_s > SEARCH_PLAN_SLACK * s.duration_s:
+        verdicts.append(Verdict(
+            INFEASIBLE, f"{planned}, past the run's {s.duration_s:g} s: the transmitter is not "
+            "found in this run", f"lengthen duration_s beyond {start.search_s:.0f} s, or {aim}"))
+        return
+    verdicts.append(Verdict(
+        WARNING, f"{planned} ({start.search_s / s.duration_s:.0%} of the run): out of view "
+        "about that long", aim))
 
 
 def _saturation_verdict(verdicts: list, ctx: _Link, world: World) -> None:
