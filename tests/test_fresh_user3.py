@@ -127,3 +127,29 @@ def test_a_start_outside_the_view_without_a_search_is_refused_where_the_motion_n
     assert any("only when the motion brings it into view" in v
                for v in warned.verdict_lines())
     assert not any("starts" in v for v in check(s).verdict_lines())
+
+
+def test_the_envelope_of_a_study_file_runs_its_seeds_and_controllers_and_names_its_grid(
+        tmp_path, capsys):
+    """`uwoc-mj envelope study.toml` ran seeds 0-2 with the scenario's controller whatever the
+    study's [sweep] said, and dropped its grid without a word; it now runs the study's seeds
+    and controllers (the flags still win) and names the grid keys it does not run."""
+    import json
+
+    from uwoc_mj.cli import main
+
+    path = tmp_path / "study.toml"
+    path.write_text('name = "study"\nduration_s = 0.3\n[sweep]\nseeds = [3]\n'
+                    'controllers = ["pi"]\ngrid = { "water.preset" = ["coastal", '
+                    '"clear_ocean"], "link.length_m" = [5.0, 10.0] }\n')
+    axes = ["--x", "link.length_m=3:6", "--y", "transmitter.optical_power_w=0.1:1",
+            "--points", "2", "--refine", "0", "--jobs", "1"]
+    assert main(["envelope", str(path), *axes, "--out", str(tmp_path / "e")]) == 0
+    plan = json.loads((tmp_path / "e" / "envelope.json").read_text())
+    assert plan["controllers"] == ["pi"] and plan["seeds"] == [3]
+    err = capsys.readouterr().err
+    assert f"note: {path}: sweep.grid's water.preset not run" in err
+    assert main(["envelope", str(path), *axes, "--seeds", "0", "--controllers", "lqr",
+                 "--out", str(tmp_path / "f")]) == 0
+    plan = json.loads((tmp_path / "f" / "envelope.json").read_text())
+    assert plan["controllers"] == ["lqr"] and plan["seeds"] == [0]

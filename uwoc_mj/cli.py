@@ -395,21 +395,33 @@ def _cmd_envelope(args: argparse.Namespace) -> int:
     from uwoc_mj.design.envelope import DEFAULT_POINTS, DEFAULT_REFINE, Axis, find_envelope
     from uwoc_mj.outputs import rundir
     from uwoc_mj.resources import default_scenario_path, find_scenario
+    from uwoc_mj.scenario import read_table
     from uwoc_mj.sim.loop import check_memory
 
     x, y = Axis.parse(args.x, "--x"), Axis.parse(args.y, "--y")
     for axis, flag in ((x, "--x"), (y, "--y")):
         sweep.check_grid_key(axis.key, f"{flag} {axis.key}")
     path = find_scenario(args.scenario) if args.scenario else default_scenario_path()
-    scenario, _ = sweep.load_sweep_file(path, seed=None, duration_s=args.duration_s)
+    scenario, spec = sweep.load_sweep_file(path, seed=None, duration_s=args.duration_s)
+    # A study file's [sweep] table gives the seeds and controllers the flags leave unset; its
+    # grid is not the envelope's (the axes are --x and --y): say which keys stay at the
+    # scenario's value rather than drop them unsaid.
+    study = read_table(path).get("sweep", {})
+    seeds = args.seeds or (spec["seeds"] if "seeds" in study else [0, 1, 2])
+    controllers = args.controllers or (spec["controllers"] if "controllers" in study
+                                       else [scenario.controller.kind])
+    unused = [key for key in spec["grid"] if key not in (x.key, y.key)]
+    if unused:
+        print(f"note: {path}: sweep.grid's {', '.join(unused)} not run: the envelope's axes "
+              f"are --x {x.label} and --y {y.label}, every other key stays at the scenario's "
+              "value (run the grid with uwoc-mj sweep)", file=sys.stderr)
     if args.resume and not args.out:
         raise UserInputError("--resume: expected --out naming the envelope's folder")
     check_memory(scenario, _where(args))
     out = Path(args.out) if args.out else rundir.default_run_dir(
         dataclasses.replace(scenario, name=f"{scenario.name}-envelope"))
     result = find_envelope(
-        scenario, out, x, y, target=args.target, seeds=args.seeds or [0, 1, 2],
-        controllers=args.controllers or [scenario.controller.kind],
+        scenario, out, x, y, target=args.target, seeds=seeds, controllers=controllers,
         jobs=args.jobs or sweep.default_jobs(), where=f"{path} (envelope)",
         points=args.points or DEFAULT_POINTS,
         refine=DEFAULT_REFINE if args.refine is None else args.refine, metric=args.metric,
