@@ -153,3 +153,29 @@ def test_the_envelope_of_a_study_file_runs_its_seeds_and_controllers_and_names_i
                  "--out", str(tmp_path / "f")]) == 0
     plan = json.loads((tmp_path / "f" / "envelope.json").read_text())
     assert plan["controllers"] == ["lqr"] and plan["seeds"] == [0]
+
+
+def test_run_and_check_take_the_tracker_by_flag_and_their_help_lists_every_kind(
+        tmp_path, capsys):
+    """The trackers (estimator.kind) were named nowhere in the command's help, and only a file
+    could choose one; `--estimator KIND` now does for `run` and `check`, as `--controller`
+    does for the controller, validated like the file's value."""
+    from uwoc_mj.cli import main
+    from uwoc_mj.tracking.trackers import TRACKERS
+
+    for command in ("run", "check"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert f"--estimator ESTIMATOR override estimator.kind, the tracker (one of: " \
+               f"{', '.join(TRACKERS.names())}" in text, command
+    out = tmp_path / "r"
+    assert main(["run", "still_water", "--estimator", "target_motion", "--duration-s", "0.5",
+                 "--out", str(out)]) == 0
+    assert 'kind = "target_motion"' in (out / "scenario.toml").read_text()
+    assert main(["check", "still_water", "--estimator", "belief", "--no-motion"]) == 0
+    capsys.readouterr()
+    assert main(["run", "still_water", "--estimator", "beleif", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "estimator.kind: expected one of" in err and "did you mean 'belief'?" in err
+    assert not (tmp_path / "x").exists()

@@ -72,6 +72,7 @@ def _load_scenario(args: argparse.Namespace):
         loaded = sc.load(path)
     sc.check_replayable(loaded, str(path))  # before any folder is made
     return sc.with_overrides(loaded, seed=args.seed, controller=getattr(args, "controller", None),
+                             estimator=getattr(args, "estimator", None),
                              duration_s=args.duration_s, where=f"{path} (with command-line flags)")
 
 
@@ -595,6 +596,17 @@ def _controller_kinds() -> tuple[str, ...]:
     return CONTROLLERS.names()
 
 
+def _estimator_kinds() -> tuple[str, ...]:
+    from uwoc_mj.tracking.trackers import TRACKERS
+
+    return TRACKERS.names()
+
+
+def _add_estimator_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--estimator", help="override estimator.kind, the tracker (one of: "
+                   f"{', '.join(_estimator_kinds())}; docs/trackers.md)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="uwoc-mj",
@@ -630,6 +642,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="run folder (default: runs/<name>-<timestamp>)")
     run.add_argument("--controller", help="override controller.kind (one of: "
                      f"{', '.join(_controller_kinds())})")
+    _add_estimator_arg(run)
     run.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
     run.add_argument("--rerun", action="store_true", help="also write DIR/recording.rrd")
     run.add_argument("--video", action="store_true", help="also write DIR/video.mp4")
@@ -639,6 +652,7 @@ def build_parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="the link budget in dB, the pointing budget and "
                            "verdicts: exit 0 feasible, 1 infeasible (docs/design.md)")
     _add_scenario_args(check, "override the scenario's duration_s (the motion simulated)")
+    _add_estimator_arg(check)
     check.add_argument("--json", action="store_true", help="print the check as JSON")
     check.add_argument("--no-motion", action="store_true",
                        help="skip the motion-only simulation and its verdicts")

@@ -721,13 +721,16 @@ def with_dotted(s: Scenario, values: dict, where: str = "overrides") -> Scenario
 
 
 def with_overrides(s: Scenario, *, seed: int | None = None, controller: str | None = None,
-                   duration_s: float | None = None, where: str = "command line") -> Scenario:
+                   duration_s: float | None = None, where: str = "command line",
+                   estimator: str | None = None) -> Scenario:
     """Apply CLI overrides, validated like file values."""
     values: dict[str, Any] = {}
     if seed is not None:
         values["seed"] = seed
     if controller is not None:
         values["controller.kind"] = controller
+    if estimator is not None:
+        values["estimator.kind"] = estimator
     if duration_s is not None:
         values["duration_s"] = duration_s
     return with_dotted(s, values, where) if values else s
