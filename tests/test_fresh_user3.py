@@ -179,3 +179,36 @@ def test_run_and_check_take_the_tracker_by_flag_and_their_help_lists_every_kind(
     err = capsys.readouterr().err
     assert "estimator.kind: expected one of" in err and "did you mean 'belief'?" in err
     assert not (tmp_path / "x").exists()
+
+
+#: A 3 deg laser on a transmitter that random-walks (0.3 N, 8 s) for 120 s at 5 m, into the
+#: defocused lens on two axes, the belief tracker: the walk carries the hull to 1.3 m and
+#: its fixed beam 60 deg off the receiver after 50 s.
+LONG_WALK = {"name": "long_walk", "duration_s": 120.0, "seed": 7,
+             "transmitter": {"beam": "gaussian", "divergence_deg": 3.0, "optical_power_w": 0.05,
+                             "drift": {"kind": "random_walk", "sigma_n": 0.3, "tau_s": 8.0}},
+             "receiver": {"optics": "lens", "spot_diameter_m": 0.0016, "axes": ["pan", "tilt"]},
+             "channel": {"model": "physical"}, "estimator": {"kind": "belief"}}
+
+
+def test_a_long_walk_judged_on_its_first_seconds_says_so_and_can_be_judged_whole(capsys):
+    """The check simulates the first 20 s of the motion: there the fixed beam is off the
+    margin's angle 4 % of the time, a warning that read as the run's share, while the run's
+    data link was up 13 % of its 120 s. The warning now names its window and the flag that
+    simulates the whole run, and with it the check refuses the link (86 %)."""
+    from uwoc_mj.cli import main
+
+    s = _scenario(LONG_WALK)
+    (line,) = [v for v in check(s).verdict_lines() if "fixed to the hull" in v]
+    assert line.startswith("WARNING:")
+    assert ("4% of the first 20 s simulated of the run's 120 s (uwoc-mj check --motion-s 120 "
+            "simulates it all)") in line
+    whole = check(s, motion_s=120.0)
+    (line,) = [v for v in whole.verdict_lines() if "fixed to the hull" in v]
+    assert line.startswith("INFEASIBLE:") and "86% of the time;" in line
+    assert uwoc_mj.simulate(s).metrics["link_up_fraction"] < 1.0 - 0.86 + 0.05
+    with pytest.raises(SystemExit):
+        main(["check", "--help"])
+    assert "--motion-s" in capsys.readouterr().out
+    assert main(["check", "default", "--motion-s", "0"]) == 2
+    assert "--motion-s: expected a number of seconds > 0, got 0.0" in capsys.readouterr().err

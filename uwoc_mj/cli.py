@@ -153,7 +153,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     from uwoc_mj.design.check import check
 
-    result = check(_load_scenario(args), motion=not args.no_motion)
+    result = check(_load_scenario(args), motion=not args.no_motion, motion_s=args.motion_s)
     if args.json:
         print(json.dumps(result.to_dict(), default=float))
     else:
@@ -651,11 +651,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     check = sub.add_parser("check", help="the link budget in dB, the pointing budget and "
                            "verdicts: exit 0 feasible, 1 infeasible (docs/design.md)")
-    _add_scenario_args(check, "override the scenario's duration_s (the motion simulated)")
+    _add_scenario_args(check, "override the scenario's duration_s (the run judged; its first "
+                       "20 s of motion are simulated unless --motion-s says more)")
     _add_estimator_arg(check)
     check.add_argument("--json", action="store_true", help="print the check as JSON")
     check.add_argument("--no-motion", action="store_true",
                        help="skip the motion-only simulation and its verdicts")
+    check.add_argument("--motion-s", type=float, default=None,
+                       help="seconds of the motion to simulate (default: the run's first 20, "
+                       "at most the run)")
     check.set_defaults(func=_cmd_check)
 
     render = sub.add_parser("render", help="make the video of a finished run, reproducing it")

@@ -578,13 +578,14 @@ def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
     return float(np.degrees(np.percentile(rate, 95))) if rate.size else 0.0
 
 
-def simulate_motion(s: Scenario, world: World | None = None) -> Motion:
+def simulate_motion(s: Scenario, world: World | None = None,
+                    seconds: float | None = None) -> Motion:
     """The scenario's motion with the gimbals held still (``controller.kind = "none"``, no
-    search) for at most :data:`MOTION_SIMULATION_S`: the rates at which the line of sight
-    turns in each gimbal's base frame."""
+    search) for ``seconds`` (None: at most :data:`MOTION_SIMULATION_S`; at most the run's
+    duration): the rates at which the line of sight turns in each gimbal's base frame."""
     from uwoc_mj.runner import Run
 
-    seconds = min(s.duration_s, MOTION_SIMULATION_S)
+    seconds = min(s.duration_s, MOTION_SIMULATION_S if seconds is None else seconds)
     held = {"controller.kind": "none", "duration_s": seconds}
     if hasattr(s.estimator, "search"):  # a tracker that searches: not while held still
         held["estimator.search"] = False
@@ -660,25 +661,29 @@ class _Link:
     beam_error_for_margin_deg: float
 
 
-def check(scenario, *, motion: bool = True, world: World | None = None) -> Check:
+def check(scenario, *, motion: bool = True, world: World | None = None,
+          motion_s: float | None = None) -> Check:
     """The link-design check of ``scenario`` (a :class:`Scenario`, a shipped scenario's name,
     a .toml path, or a dict in the TOML's shape as ``uwoc_mj.simulate`` takes it): the
     budget, the pointing budget and the verdicts (module docstring).
     ``motion=False`` skips the motion-only simulation and its verdicts, as does a scenario
     shorter than :data:`MOTION_MIN_PERIODS` control periods. ``world``: the compiled world of
     the run the check heads (``World(scenario)``), used instead of a second one and left at
-    its start state."""
+    its start state. ``motion_s``: the motion simulated (None: the run's first
+    :data:`MOTION_SIMULATION_S`), at most the run."""
     s = _as_scenario(scenario)
+    if motion_s is not None and not (math.isfinite(motion_s) and motion_s > 0):
+        raise UserInputError(f"--motion-s: expected a number of seconds > 0, got {motion_s!r}")
     if world is None:
-        return _check(s, World(s), motion)
+        return _check(s, World(s), motion, motion_s)
     world.rebind(s)
     try:
-        return _check(s, world, motion)
+        return _check(s, world, motion, motion_s)
     finally:
         world.rebind(s).reset()
 
 
-def _check(s: Scenario, world: World, motion: bool) -> Check:
+def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = None) -> Check:
     model = LinkModel(s)
     distance, _, _ = _start_geometry(world)
     period = s.controller.period_s
@@ -713,14 +718,15 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     _fading_verdict(verdicts, s, aligned)
     _turbulence_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
-    if motion and min(s.duration_s, MOTION_SIMULATION_S) < MOTION_MIN_PERIODS * period:
+    seconds = min(s.duration_s, MOTION_SIMULATION_S if motion_s is None else motion_s)
+    if motion and seconds < MOTION_MIN_PERIODS * period:
         pointing[_MOTION_KEY] = (f"not simulated (the run is {s.duration_s:g} s, under "
                                  f"{MOTION_MIN_PERIODS} control periods)")
         motion = False
     m = None
     if motion:
         try:
-            m = simulate_motion(s, world)
+            m = simulate_motion(s, world, seconds)
         except PhysicsUnstable as error:
             verdicts.append(Verdict(WARNING, f"the motion-only simulation became unstable "
                                     f"({error})", "the run will too: see the message"))
@@ -865,7 +871,7 @@ def _start_outside_verdict(verdicts: list, ctx: _Link, start: _StartOutside | No
                                         <= ctx.half_fov_deg):
             verdicts.append(Verdict(
                 INFEASIBLE, f"{unsearched}: the motion (the gimbal held) never brings the "
-                f"transmitter into view in the {m.seconds:g} s simulated", change))
+                f"transmitter into view in {_simulated(m, s)}", change))
             return
         verdicts.append(Verdict(
             WARNING, f"{unsearched}: it sees the transmitter only when the motion brings it "
@@ -1182,6 +1188,15 @@ def _shown(value) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
+def _simulated(m: Motion, s: Scenario) -> str:
+    """The motion's window as the verdicts name it: the whole run, or its first seconds and
+    how to simulate the rest (a drift that wanders, a random walk, leaves it behind)."""
+    if m.seconds >= s.duration_s:
+        return f"the {m.seconds:g} s simulated"
+    return (f"the first {m.seconds:g} s simulated of the run's {s.duration_s:g} s (uwoc-mj "
+            f"check --motion-s {s.duration_s:g} simulates it all)")
+
+
 def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
     s, period, distance = ctx.s, ctx.period_s, ctx.distance_m
     half_fov, half_angle = ctx.half_fov_deg, ctx.half_angle_deg
@@ -1217,7 +1232,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
         pointing["uncontrolled tilt: time beyond where the light is in view"] = f"{out:.0%}"
         what = (f"the gimbal does not control tilt (receiver.axes = [\"pan\"]) and the motion "
                 f"moves the line of sight beyond {edge:.2f} deg in tilt, where the detector "
-                f"sees the light no more, {out:.0%} of the {m.seconds:g} s simulated")
+                f"sees the light no more, {out:.0%} of {_simulated(m, s)}")
         change = ('set receiver.axes = ["pan", "tilt"], or widen the field of view '
                   f"({_fov_keys(s)})")
         if out > UNCONTROLLED_OUT_FRACTION:
@@ -1257,12 +1272,13 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
         if off > FIXED_BEAM_OFF_FRACTION:
             verdicts.append(Verdict(
                 INFEASIBLE, f"the beam is fixed to the hull and the motion turns it beyond "
-                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the time", change))
+                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the time"
+                + (f" ({_simulated(m, s)})" if m.seconds < s.duration_s else ""), change))
         elif off > 0.0:  # the budget cannot close then, however well the receiver points
             verdicts.append(Verdict(
                 WARNING, f"the beam is fixed to the hull and the motion turns it beyond "
-                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the "
-                f"{m.seconds:g} s simulated: the data link is down at least that share of "
+                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of "
+                f"{_simulated(m, s)}: the data link is down at least that share of "
                 "the time", change))
 
 
