@@ -191,7 +191,13 @@ LONG_WALK = {"name": "long_walk", "duration_s": 120.0, "seed": 7,
              "channel": {"model": "physical"}, "estimator": {"kind": "belief"}}
 
 
-def test_a_long_walk_judged_on_its_first_seconds_says_so_and_can_be_judged_whole(capsys):
+@pytest.fixture(scope="module")
+def long_walk_metrics() -> dict:
+    return uwoc_mj.simulate(_scenario(LONG_WALK)).metrics
+
+
+def test_a_long_walk_judged_on_its_first_seconds_says_so_and_can_be_judged_whole(
+        capsys, long_walk_metrics):
     """The check simulates the first 20 s of the motion: there the fixed beam is off the
     margin's angle 4 % of the time, a warning that read as the run's share, while the run's
     data link was up 13 % of its 120 s. The warning now names its window and the flag that
@@ -206,9 +212,32 @@ def test_a_long_walk_judged_on_its_first_seconds_says_so_and_can_be_judged_whole
     whole = check(s, motion_s=120.0)
     (line,) = [v for v in whole.verdict_lines() if "fixed to the hull" in v]
     assert line.startswith("INFEASIBLE:") and "86% of the time;" in line
-    assert uwoc_mj.simulate(s).metrics["link_up_fraction"] < 1.0 - 0.86 + 0.05
+    assert long_walk_metrics["link_up_fraction"] < 1.0 - 0.86 + 0.05
     with pytest.raises(SystemExit):
         main(["check", "--help"])
     assert "--motion-s" in capsys.readouterr().out
     assert main(["check", "default", "--motion-s", "0"]) == 2
     assert "--motion-s: expected a number of seconds > 0, got 0.0" in capsys.readouterr().err
+
+
+def test_coasting_after_a_noticed_loss_is_not_summarised_as_a_divergence_unnoticed(
+        long_walk_metrics):
+    """The walk's beam leaves the receiver: the belief tracker loses lock twice, searches and
+    parks, coasting without signal three quarters of the run. The summary warned "the
+    supervisor reported tracking for 94.3% of the run ... the estimate diverged unnoticed";
+    the lock line now gives the coasting's share from metrics.json and the warning is gone.
+    (drift_none in strong turbulence, which never loses lock, keeps it:
+    tests/test_summary_words.py.)"""
+    from pathlib import Path
+
+    from uwoc_mj import runner
+
+    m = long_walk_metrics
+    assert m["lock_losses"] == 2 and m["tracking_fraction"] > 0.9
+    assert 0.7 < m["coasting_fraction"] < 0.8 and m["in_view_fraction"] < 0.25
+    text = runner.summary(m, Path("out"))
+    lock = next(line for line in text.splitlines() if line.startswith("  lock "))
+    assert lock.endswith(f"lost 2 times; coasting without signal "
+                         f"{100 * m['coasting_fraction']:.1f}% of the run")
+    assert "diverged unnoticed" not in text
+    assert "diverged unnoticed" in runner.summary(m | {"lock_losses": 0}, Path("out"))

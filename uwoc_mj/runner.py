@@ -503,6 +503,11 @@ def _received_text(values: dict) -> str:
     return f"{_dbm(on)} on-state ({_dbm(average)} OOK average)"
 
 
+#: The lock line names the share of the run spent coasting (tracking without signal) from
+#: this fraction.
+COASTING_SHOWN_FRACTION = 0.1
+
+
 def _lock_text(values: dict) -> str:
     lock = values.get("time_to_lock_s")
     if lock is None:
@@ -517,7 +522,11 @@ def _lock_text(values: dict) -> str:
     if diverged:
         text += (f" ({diverged} by the estimate's own divergence, restarted from a "
                  "first-light fit)")
+    coasting = values.get("coasting_fraction")
+    if coasting and coasting >= COASTING_SHOWN_FRACTION:
+        text += f"; coasting without signal {_percent(coasting)} of the run"
     return text
+
 
 
 #: In view less of the run than this while the supervisor tracked, the summary warns that
@@ -529,13 +538,20 @@ def _diverged_text(values: dict) -> str | None:
     """The warning when the supervisor tracked (``tracking_fraction``, at least half the run)
     while the truth says the transmitter was lost: the RMS misalignment beyond the receiver's
     half field of view, or in view under :data:`LOW_IN_VIEW_FRACTION` of the run. None
-    otherwise, and when it never tracked with signal (``time_to_lock_s`` null): it coasted
-    knowing it had none, which the lock line says."""
+    otherwise, and when it never tracked with signal (``time_to_lock_s`` null), or tracked
+    with signal under half the run and lost lock (``lock_losses``): it coasted knowing it had
+    none, which the lock line says."""
     tracking, rms = values.get("tracking_fraction"), values["rmse_phi_deg"]
     half_fov, in_view = values.get("receiver_half_fov_deg"), values["in_view_fraction"]
     if not tracking or tracking < 0.5 or half_fov is None:
         return None
     if values.get("time_to_lock_s") is None:  # never tracked with signal: nothing unnoticed
+        return None
+    # Without signal the supervisor knows it has none: coasting after a loss it noticed
+    # (lock_losses) is no divergence unnoticed; tracking with signal for most of the run, or
+    # never losing lock, is.
+    with_signal = tracking - (values.get("coasting_fraction") or 0.0)
+    if with_signal < 0.5 and values.get("lock_losses", 0) > 0:
         return None
     wide, dark = rms > half_fov, in_view < LOW_IN_VIEW_FRACTION
     if not (wide or dark):

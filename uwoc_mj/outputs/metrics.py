@@ -39,8 +39,9 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   gave way to a search or a new fit; divergences: those the supervisor found from the estimate
   itself while the signal was there (it put the transmitter outside the field of view, ran
   faster than the gimbal, or its innovations stayed large); tracking_fraction (``lock_state``
-  0 or 1, tracking with or without signal, as lock_losses counts), searching_fraction and
-  fitting_fraction of the steps.
+  0 or 1, tracking with or without signal, as lock_losses counts), coasting_fraction (1 alone:
+  tracking without signal, parked or predicting), searching_fraction and fitting_fraction of
+  the steps.
 - time_to_acquire_s: when the transmitter was first in view with abs(phi) within the settle
   band (null if never); time_to_reacquire_s (mean) and max_time_to_reacquire_s: from the end
   of each loss of view to the first step in view and within the band (null if none).
@@ -342,6 +343,7 @@ def _lock_metrics(t: np.ndarray, state: np.ndarray) -> dict:
     return {"time_to_lock_s": float(t[locked[0]]) if locked.size else None,
             "lock_losses": int(np.sum(lost)), "divergences": int(np.sum(diverged)),
             "tracking_fraction": _fraction(tracking),
+            "coasting_fraction": _fraction(state == 1),
             "searching_fraction": _fraction(state == 2),
             "fitting_fraction": _fraction(state == 3)}
 
