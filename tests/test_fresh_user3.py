@@ -4,6 +4,7 @@ what `check` and the summary say before and after a run must agree with what the
 from __future__ import annotations
 
 import math
+import tomllib
 
 import numpy as np
 import pytest
@@ -241,3 +242,27 @@ def test_coasting_after_a_noticed_loss_is_not_summarised_as_a_divergence_unnotic
                          f"{100 * m['coasting_fraction']:.1f}% of the run")
     assert "diverged unnoticed" not in text
     assert "diverged unnoticed" in runner.summary(m | {"lock_losses": 0}, Path("out"))
+
+
+@pytest.mark.parametrize(("table", "expected"), [
+    ('[[bubble_plumes]]\nposition_m = [2.5, 0.0, 20.0]\n',
+     "bubble_plumes[0].position_m: expected a release point in the water, from the seabed "
+     "(z = 0) to below the surface (water.surface_z_m = 10 m), got z = 20 m"),
+    ('[[obstacles]]\nposition_m = [2.5, 0.0, 50.0]\n',
+     "obstacles[0].position_m: expected a box reaching into the water (z from 0 to "
+     "water.surface_z_m = 10 m), got one from z = 49.9 m to 50.1 m"),
+])
+def test_a_plume_or_a_still_box_out_of_the_water_is_refused(tmp_path, capsys, table, expected):
+    """A plume released above the surface releases no bubble (their lifetime is the rise to
+    the surface) and a still box above it blocks nothing: both ran without a word, as if the
+    user had not written them. The robots and waypoints were refused out of the water already."""
+    from uwoc_mj.cli import main
+
+    path = tmp_path / "out_of_water.toml"
+    path.write_text('name = "out_of_water"\nduration_s = 1.0\n' + table)
+    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: {expected}" in err and "Traceback" not in err
+    assert not (tmp_path / "r").exists()
+    inside = table.replace("20.0]", "0.0]").replace("50.0]", "2.0]")
+    assert from_dict(tomllib.loads('name = "in"\n' + inside), "test")

@@ -462,7 +462,8 @@ def from_dict(table: dict, where: str = "<scenario>") -> Scenario:
 
 def _check_in_water(s: Scenario, where: str) -> None:
     """The robots start, and a path's waypoints lie, in the water: above the seabed (z = 0)
-    and below the surface (``water.surface_z_m``)."""
+    and below the surface (``water.surface_z_m``); bubble plumes release, and still obstacles
+    reach, into it."""
     surface = s.water.surface_z_m
     points = [("transmitter.position_m", s.transmitter.position_m),
               ("receiver.position_m", s.receiver.position_m)]
@@ -473,6 +474,23 @@ def _check_in_water(s: Scenario, where: str) -> None:
             raise UserInputError(
                 f"{where}: {key}: expected a point in the water, above the seabed (z = 0) and "
                 f"below the surface (water.surface_z_m = {surface:g} m), got z = {point[2]:g} m")
+    # A plume releases its bubbles from the seabed up (at or above z = 0), and they rise to
+    # the surface: one released at or above it releases none.
+    for i, plume in enumerate(s.bubble_plumes):
+        z = plume.position_m[2]
+        if not 0.0 <= z < surface:
+            raise UserInputError(
+                f"{where}: bubble_plumes[{i}].position_m: expected a release point in the water, "
+                f"from the seabed (z = 0) to below the surface (water.surface_z_m = "
+                f"{surface:g} m), got z = {z:g} m: its bubbles would never be in the water")
+    # A still box wholly above the surface or below the seabed blocks no light in the water.
+    for i, box in enumerate(s.obstacles):
+        z, half = box.position_m[2], box.half_size_m[2]
+        if not any(box.velocity_m_s) and (z - half >= surface or z + half <= 0.0):
+            raise UserInputError(
+                f"{where}: obstacles[{i}].position_m: expected a box reaching into the water "
+                f"(z from 0 to water.surface_z_m = {surface:g} m), got one from z = "
+                f"{z - half:g} m to {z + half:g} m: it would block nothing")
 
 
 def _check_consistency(s: Scenario, where: str) -> None:
