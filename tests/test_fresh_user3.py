@@ -98,7 +98,8 @@ def test_a_start_the_search_cannot_reach_within_the_run_is_refused():
     (line,) = [v for v in result.verdict_lines() if "starts" in v]
     assert line.startswith("INFEASIBLE: the receiver's gimbal starts 41.4 deg off the line of "
                            "sight, outside its 2.86 deg half field of view: its search's "
-                           "pattern first sees that far about 38.9 s after the start")
+                           "pattern first sees that far 38.9-48.0 s after the start (within a "
+                           "turn of it), past the run's 20 s")
     assert "lengthen duration_s beyond 39 s" in line
     b = 1.5 * 2.862 / (2 * math.pi)
     by_hand_s = 0.7 + (41.42 - 2.862) ** 2 / (2 * b) / 2.862 * 0.1
@@ -110,7 +111,30 @@ def test_a_start_the_search_cannot_reach_within_the_run_is_refused():
     assert any(v.startswith("WARNING: the receiver's gimbal starts 41.4 deg off")
                for v in warned.verdict_lines())
     m = uwoc_mj.simulate(longer).metrics
-    assert 0.0 < m["in_view_fraction"] < 1.0 - 38.9 * 0.75 / 60.0
+    assert 38.9 < m["time_to_acquire_s"] < 48.0
+    assert 0.0 < m["in_view_fraction"] < 1.0 - 38.9 / 60.0
+
+
+def test_a_steered_transmitter_started_outside_its_view_is_warned_about():
+    """A 1 deg laser on the transmitter's own gimbal, started 25 deg in pan and -5 in tilt off
+    the receiver's beacon, quadrant detectors at both ends: the check said nothing; the
+    transmitter's search found the beacon after 19.7 s of the 20 s run and the data link was
+    up 1 % of it. The warning gives the spiral's 13.6-19.2 s."""
+    s = _scenario({"name": "tx_off", "duration_s": 20.0,
+                   "transmitter": {"position_m": [7.0, 0.0, 2.0], "beam": "gaussian",
+                                   "divergence_deg": 1.0, "optical_power_w": 0.05,
+                                   "steering": "gimbal", "initial_pan_deg": 25.0,
+                                   "initial_tilt_deg": -5.0, "gimbal": {"backlash_deg": 0.1}},
+                   "receiver": {"optics": "quadrant", "axes": ["pan", "tilt"],
+                                "gimbal": {"backlash_deg": 0.1}},
+                   "channel": {"model": "physical"}, "estimator": {"kind": "quadrant"}})
+    (line,) = [v for v in check(s).verdict_lines() if "starts" in v]
+    assert line.startswith("WARNING: the transmitter's gimbal starts 25.7 deg off the line of "
+                           "sight, outside its 2.86 deg half field of view: its search's "
+                           "pattern first sees that far 13.6-19.2 s after the start")
+    assert "transmitter.initial_pan_deg" in line
+    m = uwoc_mj.simulate(s).metrics
+    assert m["uplink_time_to_lock_s"] > 13.6 and m["link_up_fraction"] < 0.1
 
 
 def test_a_start_outside_the_view_without_a_search_is_refused_where_the_motion_never_helps():

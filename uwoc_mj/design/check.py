@@ -89,12 +89,13 @@ The rules behind the verdicts (each a module constant):
   of the time, P(h < 10^(-margin / 10)) = Phi((-margin ln(10) / 10 + sigma^2 / 2) / sigma),
   the data link is down however well the ends point. A warning above
   :data:`FADING_OUTAGE_WARNING`, infeasible above :data:`FADING_OUTAGE_FRACTION`.
-- A receiver whose gimbal starts with the transmitter outside its field of view sees it only
-  once its search (``sim/pointing.py``'s spiral, or sweep on one axis, run from the start
-  with no prior after the first-light fit) has come within a half field of view of that
-  angle: a warning with that time (the pattern as planned; the servo's lag at its reversals
-  moves it by up to a quarter), infeasible when it is past the run's end by more than
-  :data:`SEARCH_PLAN_SLACK`, or when the tracker does not search
+- An end whose gimbal starts with its partner outside its field of view (the receiver's, and
+  a steered transmitter's from the motion's first period) sees it only once its search
+  (``sim/pointing.py``'s spiral, or sweep on one axis, run from the start with no prior after
+  the first-light fit) has come within a half field of view of that angle, and at the latest
+  one turn of the pattern later: a warning with those times (the pattern as planned; the
+  servo's lag at its reversals moves them by up to a quarter), infeasible when the first is
+  past the run's end by more than :data:`SEARCH_PLAN_SLACK`, or when the tracker does not search
   (``estimator.search = false``) and the motion-only simulation never brings the line of
   sight into view (a warning when it does, or without the motion).
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
@@ -568,6 +569,7 @@ class Motion:
     tilt_deg: np.ndarray  # the receiver's tilt misalignment (its gimbal held), every period
     hull_rate_deg_s: float | None = None  # the fastest roll or pitch of a free hull
     pan_deg: np.ndarray | None = None  # the receiver's pan misalignment (held), every period
+    tx_start_off_deg: float | None = None  # a steered transmitter's misalignment at the start
 
 
 def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
@@ -598,9 +600,14 @@ def simulate_motion(s: Scenario, world: World | None = None,
     period = s.controller.period_s
     tx_rate = (_rate_p95(trace, "uplink_phi_rad", "uplink_tilt_rad", period)
                if s.topology.tx_steered else None)
+    tx_off = None
+    if s.topology.tx_steered:
+        tilt = trace.column("uplink_tilt_rad")[0]
+        tx_off = math.degrees(math.hypot(trace.column("uplink_phi_rad")[0],
+                                         0.0 if math.isnan(tilt) else tilt))
     return Motion(seconds, _rate_p95(trace, "phi_rad", "tilt_rad", period), tx_rate,
                   np.degrees(trace.column("theta_rad")), np.degrees(trace.column("tilt_rad")),
-                  max_hull_rate_deg_s(trace), np.degrees(trace.column("phi_rad")))
+                  max_hull_rate_deg_s(trace), np.degrees(trace.column("phi_rad")), tx_off)
 
 
 # --------------------------------------------------------------------------- the check
@@ -685,7 +692,7 @@ def check(scenario, *, motion: bool = True, world: World | None = None,
 
 def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = None) -> Check:
     model = LinkModel(s)
-    distance, _, _ = _start_geometry(world)
+    distance, _, off_axis = _start_geometry(world)
     period = s.controller.period_s
     is_steered = s.topology.tx_steered
     # Which servo aims the beam and which the detector, each way.
@@ -710,7 +717,6 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
     _rate_verdict(verdicts, s, link)
     _sample_verdict(verdicts, ctx, world, pointing)
-    start_outside = _start_outside(ctx, world, pointing)
     _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
@@ -732,7 +738,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                                     f"({error})", "the run will too: see the message"))
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing)
-    _start_outside_verdict(verdicts, ctx, start_outside, m)
+    _start_outside_verdicts(verdicts, ctx, world, pointing, m, math.degrees(off_axis))
     return Check(s.name, distance, aligned, worst, range_aligned, range_servo, pointing,
                  tuple(verdicts))
 
@@ -817,28 +823,29 @@ def _aligned_sample(world: World, beacon: bool):
 
 @dataclass(frozen=True)
 class _StartOutside:
-    """The receiver's start with the transmitter outside its field of view."""
+    """One end's start with its partner outside its field of view."""
 
+    end: str  # "receiver" or "transmitter": whose gimbal
     off_deg: float  # the detector's axis to the line of sight at the start
-    search_s: float | None  # when the search first reaches that far (None: no search)
+    search_s: float | None  # when the search first sees that far (None: no search)
+    late_s: float | None = None  # a turn of the pattern later: where along it the partner is
 
 
-def _start_outside(ctx: _Link, world: World, pointing: dict) -> _StartOutside | None:
-    """The start's angle off the line of sight and, beyond the half field of view, when the
-    search the run builds (``sim/pointing.py``, the gimbal's real rate limit) reaches it."""
-    s = ctx.s
-    off_deg = math.degrees(_start_geometry(world)[2])
-    pointing["the detector's axis off the line of sight at the start (deg)"] = off_deg
+def _start_outside(ctx: _Link, world: World, end: str, off_deg: float, gimbal: Gimbal
+                   ) -> _StartOutside | None:
+    """Beyond the half field of view, when the search the run builds for that end
+    (``sim/pointing.py``, the gimbal's real rate limit; the ends' optics and trackers are
+    alike) first sees as far as ``off_deg``."""
+    s, period = ctx.s, ctx.period_s
     if off_deg <= ctx.half_fov_deg:
         return None
     if not getattr(s.estimator, "search", False):
-        return _StartOutside(off_deg, None)
-    g, period = s.receiver.gimbal, ctx.period_s
+        return _StartOutside(end, off_deg, None)
     limit_rad_s = float(world.model.actuator_ctrlrange[world.ids.act_pan, 1])
-    servo = Servo(g, period, limit_rad_s)
+    servo = Servo(gimbal, period, limit_rad_s)
     if servo.quantised:
         limit_rad_s = servo.rate_limit_rad_s
-    p = PointingConfig.of(s, g)
+    p = PointingConfig.of(s, gimbal)
     context = tracker_context(p, build_channel(world), math.degrees(limit_rad_s * period))
     search = make_search(context)
     kind = TRACKERS.of(s.estimator)
@@ -848,45 +855,67 @@ def _start_outside(ctx: _Link, world: World, pointing: dict) -> _StartOutside | 
     fit = (kind.first_light_periods(s.estimator, context.n_axes)
            if getattr(s.estimator, "x0", None) is None else 0)
     # The field of view meets the line of sight once the pattern is a half field of view
-    # short of it: the earliest the search can see the transmitter.
+    # short of it: the earliest the search can see the partner.
     periods = fit + search.periods_to_cover(off_deg - ctx.half_fov_deg)
-    pointing["the search first sees that far, at the earliest, after (s)"] = periods * period
-    return _StartOutside(off_deg, periods * period)
+    # Where along that turn (two axes) or that side's next leg (one) the partner lies is not
+    # known: it is seen within one more of them.
+    turn = (2.0 * math.pi if context.n_axes == 2 else 4.0) * off_deg / search.path_speed
+    return _StartOutside(end, off_deg, periods * period, (periods + turn) * period)
 
 
-def _start_outside_verdict(verdicts: list, ctx: _Link, start: _StartOutside | None,
+def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: dict,
+                            m: Motion | None, off_deg: float) -> None:
+    """Module docstring: a start outside the field of view, and how long the search takes;
+    the receiver's ``off_deg`` from the start geometry, a steered transmitter's from the
+    motion's first period."""
+    pointing["the detector's axis off the line of sight at the start (deg)"] = off_deg
+    starts = [_start_outside(ctx, world, "receiver", off_deg, ctx.s.receiver.gimbal)]
+    if m is not None and m.tx_start_off_deg is not None:
+        pointing["the transmitter's detector axis off the line of sight at the start (deg)"] = \
+            m.tx_start_off_deg
+        starts.append(_start_outside(ctx, world, "transmitter", m.tx_start_off_deg,
+                                     ctx.s.transmitter.gimbal))
+    for start in starts:
+        if start is not None:
+            if start.search_s is not None:
+                pointing[f"the {start.end}'s search first sees that far, at the earliest, "
+                         "after (s)"] = start.search_s
+            _start_outside_verdict(verdicts, ctx, start, m)
+
+
+def _start_outside_verdict(verdicts: list, ctx: _Link, start: _StartOutside,
                            m: Motion | None) -> None:
-    """Module docstring: a start outside the field of view, and how long the search takes."""
-    if start is None:
-        return
-    s = ctx.s
-    what = (f"the receiver's gimbal starts {start.off_deg:.1f} deg off the line of sight, "
+    s, end = ctx.s, start.end
+    partner = "receiver" if end == "transmitter" else "transmitter"
+    what = (f"the {end}'s gimbal starts {start.off_deg:.1f} deg off the line of sight, "
             f"outside its {ctx.half_fov_deg:.2f} deg half field of view")
-    aim = ("start the gimbal nearer (receiver.initial_pan_deg, initial_tilt_deg) or widen the "
+    aim = (f"start the gimbal nearer ({end}.initial_pan_deg, initial_tilt_deg) or widen the "
            f"field of view ({_fov_keys(s)})")
     if start.search_s is None:
         change = f"set estimator.search = true, or {aim}"
         unsearched = f"{what}, and the tracker does not search (estimator.search = false)"
-        if m is not None and not np.any(np.hypot(m.pan_deg, np.nan_to_num(m.tilt_deg))
-                                        <= ctx.half_fov_deg):
+        held = m is not None and end == "receiver" and not np.any(
+            np.hypot(m.pan_deg, np.nan_to_num(m.tilt_deg)) <= ctx.half_fov_deg)
+        if held:
             verdicts.append(Verdict(
                 INFEASIBLE, f"{unsearched}: the motion (the gimbal held) never brings the "
-                f"transmitter into view in {_simulated(m, s)}", change))
+                f"{partner} into view in {_simulated(m, s)}", change))
             return
         verdicts.append(Verdict(
-            WARNING, f"{unsearched}: it sees the transmitter only when the motion brings it "
+            WARNING, f"{unsearched}: it sees the {partner} only when the motion brings it "
             "into view", change))
         return
-    planned = (f"{what}: its search's pattern first sees that far about {start.search_s:.1f} s "
-               "after the start")
+    planned = (f"{what}: its search's pattern first sees that far {start.search_s:.1f}-"
+               f"{start.late_s:.1f} s after the start (within a turn of it)")
     if start.search_s > SEARCH_PLAN_SLACK * s.duration_s:
         verdicts.append(Verdict(
-            INFEASIBLE, f"{planned}, past the run's {s.duration_s:g} s: the transmitter is not "
+            INFEASIBLE, f"{planned}, past the run's {s.duration_s:g} s: the {partner} is not "
             "found in this run", f"lengthen duration_s beyond {start.search_s:.0f} s, or {aim}"))
         return
     verdicts.append(Verdict(
-        WARNING, f"{planned} ({start.search_s / s.duration_s:.0%} of the run): out of view "
-        "about that long", aim))
+        WARNING, f"{planned}, {start.search_s / s.duration_s:.0%}-"
+        f"{min(1.0, start.late_s / s.duration_s):.0%} of the run: out of view about that long",
+        aim))
 
 
 def _saturation_verdict(verdicts: list, ctx: _Link, world: World) -> None:
