@@ -277,7 +277,7 @@ def test_up_close_the_waves_swing_the_bearing_faster_than_a_narrow_beam_allows(n
     far = check(s)
     lag = [line for line in near.verdict_lines() if line.startswith("WARNING: the bearing")]
     assert len(lag) == 2 and "the aim must lead the motion" in lag[0]
-    assert not [line for line in far.verdict_lines() if line.startswith("WARNING")]
+    assert not [line for line in far.verdict_lines() if line.startswith("WARNING: the bearing")]
     rate = "bearing rate at the receiver"
     near_rate = next(v for k, v in near.pointing.items() if k.startswith(rate))
     far_rate = next(v for k, v in far.pointing.items() if k.startswith(rate))

@@ -290,3 +290,28 @@ def test_a_plume_or_a_still_box_out_of_the_water_is_refused(tmp_path, capsys, ta
     assert not (tmp_path / "r").exists()
     inside = table.replace("20.0]", "0.0]").replace("50.0]", "2.0]")
     assert from_dict(tomllib.loads('name = "in"\n' + inside), "test")
+
+
+def test_a_lens_detector_larger_than_the_apds_active_area_is_warned_about():
+    """A green LED into the lens and the S12023-10 APD (1.0 mm across): the lens's detector
+    disc kept its 2 mm default without a word, so the run's field of view was atan(1 mm /
+    20 mm) = 2.86 deg where the part gives atan(0.5 mm / 20 mm) = 1.43 deg. The check names
+    the part's size; at 1 mm it is silent and the run's field of view is the part's."""
+    table = {"name": "apd_lens", "duration_s": 0.5,
+             "receiver": {"optics": "lens", "detector": {"kind": "apd"}},
+             "channel": {"model": "physical"}}
+    s = _scenario(table)
+    (line,) = [v for v in check(s, motion=False).verdict_lines() if "active area" in v]
+    assert line == ("WARNING: receiver.detector_diameter_m = 0.002 m is larger than the Hamamatsu "
+                    "S12023-10's active area (1.00 mm across as a disc; receiver.detector.kind "
+                    "= \"apd\"): the field of view and the light collected are those of a "
+                    "detector the part does not have; set receiver.detector_diameter_m <= "
+                    "0.001, or choose a larger detector")
+    assert uwoc_mj.simulate(s).metrics["receiver_half_fov_deg"] == pytest.approx(
+        math.degrees(math.atan(1.0 / 20.0)), rel=1e-9)
+    fitted = s.with_({"receiver.detector_diameter_m": 0.001})
+    assert not any("active area" in v for v in check(fitted, motion=False).verdict_lines())
+    assert uwoc_mj.simulate(fitted).metrics["receiver_half_fov_deg"] == pytest.approx(
+        math.degrees(math.atan(0.5 / 20.0)), rel=1e-9)
+    pin = s.with_({"receiver.detector.kind": "pin"})  # the S1223-01's 3.6 mm square
+    assert not any("active area" in v for v in check(pin, motion=False).verdict_lines())

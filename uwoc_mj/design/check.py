@@ -98,6 +98,9 @@ The rules behind the verdicts (each a module constant):
   past the run's end by more than :data:`SEARCH_PLAN_SLACK`, or when the tracker does not search
   (``estimator.search = false``) and the motion-only simulation never brings the line of
   sight into view (a warning when it does, or without the motion).
+- A warning when a lens's (or quadrant's) detector disc, ``receiver.detector_diameter_m``, is
+  larger than the photodetector part's active area (``optics/detectors.py``'s parts): the
+  field of view and the light collected are then those of a detector the part does not have.
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
@@ -117,7 +120,7 @@ import numpy as np
 from uwoc_mj.errors import PhysicsUnstable, UserInputError
 from uwoc_mj.motion.vehicles import VEHICLES
 from uwoc_mj.optics.chains import AGC_TARGET
-from uwoc_mj.optics.detectors import FilterConfig
+from uwoc_mj.optics.detectors import DETECTORS, FilterConfig
 from uwoc_mj.optics.link import ChannelConfig
 from uwoc_mj.optics.receivers import make_receiver
 from uwoc_mj.outputs.metrics import HULL_SPIN_DEG_S, max_hull_rate_deg_s
@@ -722,6 +725,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing)
     _fading_verdict(verdicts, s, aligned)
+    _detector_size_verdict(verdicts, s)
     _turbulence_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
     seconds = min(s.duration_s, MOTION_SIMULATION_S if motion_s is None else motion_s)
@@ -1127,6 +1131,21 @@ def _fading_verdict(verdicts: list, s: Scenario, aligned: Budget) -> None:
     else:
         verdicts.append(Verdict(WARNING, reason + ": the data link is down at least that share "
                                 "of the time, however well the ends point", change))
+
+
+def _detector_size_verdict(verdicts: list, s: Scenario) -> None:
+    """Module docstring: the lens's detector disc against the part's active area."""
+    diameter = getattr(s.receiver.optics, "detector_diameter_m", None)
+    part = DETECTORS.of(s.receiver.detector).part
+    if diameter is None or math.pi * (diameter / 2.0) ** 2 <= part.active_area_m2 * (1 + 1e-9):
+        return
+    across = 2.0 * math.sqrt(part.active_area_m2 / math.pi)
+    verdicts.append(Verdict(
+        WARNING, f"receiver.detector_diameter_m = {diameter:g} m is larger than the "
+        f"{part.name}'s active area ({across * 1e3:.2f} mm across as a disc; "
+        f"receiver.detector.kind = \"{s.receiver.detector.kind}\"): the field of view and the "
+        "light collected are those of a detector the part does not have",
+        f"set receiver.detector_diameter_m <= {across:.4g}, or choose a larger detector"))
 
 
 def _turbulence_verdict(verdicts: list, s: Scenario) -> None:
