@@ -89,30 +89,31 @@ FAR_OFF = {"name": "far_off", "duration_s": 20.0,
 def test_a_start_the_search_cannot_reach_within_the_run_is_refused():
     """The check said feasible with no word of the start; the 20 s run searched 96.5 % of the
     time and never saw the transmitter. The spiral (pitch 1.5 half fields of view, a half
-    field of view a period) comes within the field of view of 41.4 deg after
-    (41.4 - 2.86)^2 / (2 b) / 2.86 periods, b = 1.5 x 2.86 / (2 pi), plus the 0.7 s fit:
-    38.9 s (by hand 38.7 s); the 60 s run first sees it at 43.1 s."""
+    field of view a period, in pan and tilt: hypot(40.3, 10.1) = 41.6 deg off) comes within
+    the field of view of it after (41.6 - 2.86)^2 / (2 b) / 2.86 periods, b = 1.5 x 2.86 /
+    (2 pi), plus the 0.7 s fit: 39.3 s (by hand 39.1 s), and one turn later at the latest;
+    the 60 s run first sees it at 43.4 s."""
     s = _scenario(FAR_OFF)
     result = check(s, motion=False)
     assert not result.feasible
     (line,) = [v for v in result.verdict_lines() if "starts" in v]
-    assert line.startswith("INFEASIBLE: the receiver's gimbal starts 41.4 deg off the line of "
+    assert line.startswith("INFEASIBLE: the receiver's gimbal starts 41.6 deg off the line of "
                            "sight, outside its 2.86 deg half field of view: its search's "
-                           "pattern first sees that far 38.9-48.0 s after the start (within a "
+                           "pattern first sees that far 39.3-48.4 s after the start (within a "
                            "turn of it), past the run's 20 s")
     assert "lengthen duration_s beyond 39 s" in line
     b = 1.5 * 2.862 / (2 * math.pi)
-    by_hand_s = 0.7 + (41.42 - 2.862) ** 2 / (2 * b) / 2.862 * 0.1
-    assert by_hand_s == pytest.approx(38.9, abs=0.2)
+    by_hand_s = 0.7 + (41.6 - 2.862) ** 2 / (2 * b) / 2.862 * 0.1
+    assert by_hand_s == pytest.approx(39.3, abs=0.3)
     assert uwoc_mj.simulate(s).metrics["in_view_fraction"] == 0.0
     longer = s.with_({"duration_s": 60.0})
     warned = check(longer, motion=False)
     assert warned.feasible
-    assert any(v.startswith("WARNING: the receiver's gimbal starts 41.4 deg off")
+    assert any(v.startswith("WARNING: the receiver's gimbal starts 41.6 deg off")
                for v in warned.verdict_lines())
     m = uwoc_mj.simulate(longer).metrics
-    assert 38.9 < m["time_to_acquire_s"] < 48.0
-    assert 0.0 < m["in_view_fraction"] < 1.0 - 38.9 / 60.0
+    assert 39.3 < m["time_to_acquire_s"] < 48.4
+    assert 0.0 < m["in_view_fraction"] < 1.0 - 39.3 / 60.0
 
 
 def test_a_steered_transmitter_started_outside_its_view_is_warned_about():
@@ -145,7 +146,7 @@ def test_a_start_outside_the_view_without_a_search_is_refused_where_the_motion_n
 
     s = load(find_scenario("default")).with_({"duration_s": 20.0})
     refused = check(s.with_({"receiver.initial_pan_deg": 45.0}))
-    assert any(v.startswith("INFEASIBLE: the receiver's gimbal starts 43.4 deg off") and
+    assert any(v.startswith("INFEASIBLE: the receiver's gimbal starts 45.4 deg off") and
                "never brings the transmitter into view" in v for v in refused.verdict_lines())
     warned = check(s.with_({"receiver.initial_pan_deg": 38.0}))
     assert warned.feasible

@@ -605,7 +605,7 @@ def simulate_motion(s: Scenario, world: World | None = None,
                if s.topology.tx_steered else None)
     tx_off = None
     if s.topology.tx_steered:
-        tilt = trace.column("uplink_tilt_rad")[0]
+        tilt = trace.column("uplink_tilt_rad")[0] if "tilt" in s.receiver.axes else 0.0
         tx_off = math.degrees(math.hypot(trace.column("uplink_phi_rad")[0],
                                          0.0 if math.isnan(tilt) else tilt))
     return Motion(seconds, _rate_p95(trace, "phi_rad", "tilt_rad", period), tx_rate,
@@ -635,6 +635,16 @@ def _start_geometry(world: World) -> tuple[float, float, float]:
     mujoco.mj_forward(world.model, world.data)
     meas = build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4))
     return meas.distance_m, meas.theta_rad, meas.off_axis_rad
+
+
+def _start_pointing_error_deg(world: World) -> float:
+    """The receiver's gimbal's pointing axis (the scan stage's offset excluded) off the line
+    of sight at the start: pan and tilt together on two axes, pan alone on one (the search
+    turns only the axes it controls; the tilt a pan-only gimbal leaves has its own verdict)."""
+    mujoco.mj_forward(world.model, world.data)
+    meas = build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4))
+    tilt = meas.phi_tilt_rad if "tilt" in world.scenario.receiver.axes else 0.0
+    return math.degrees(math.hypot(meas.phi_pan_rad, tilt))
 
 
 def _sample_change(s: Scenario, beacon: bool) -> str:
@@ -695,7 +705,8 @@ def check(scenario, *, motion: bool = True, world: World | None = None,
 
 def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = None) -> Check:
     model = LinkModel(s)
-    distance, _, off_axis = _start_geometry(world)
+    distance, _, _ = _start_geometry(world)
+    start_off_deg = _start_pointing_error_deg(world)
     period = s.controller.period_s
     is_steered = s.topology.tx_steered
     # Which servo aims the beam and which the detector, each way.
@@ -742,7 +753,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                                     f"({error})", "the run will too: see the message"))
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing)
-    _start_outside_verdicts(verdicts, ctx, world, pointing, m, math.degrees(off_axis))
+    _start_outside_verdicts(verdicts, ctx, world, pointing, m, start_off_deg)
     return Check(s.name, distance, aligned, worst, range_aligned, range_servo, pointing,
                  tuple(verdicts))
 
@@ -872,10 +883,10 @@ def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: 
     """Module docstring: a start outside the field of view, and how long the search takes;
     the receiver's ``off_deg`` from the start geometry, a steered transmitter's from the
     motion's first period."""
-    pointing["the detector's axis off the line of sight at the start (deg)"] = off_deg
+    pointing["the gimbal's pointing axis off the line of sight at the start (deg)"] = off_deg
     starts = [_start_outside(ctx, world, "receiver", off_deg, ctx.s.receiver.gimbal)]
     if m is not None and m.tx_start_off_deg is not None:
-        pointing["the transmitter's detector axis off the line of sight at the start (deg)"] = \
+        pointing["the transmitter's gimbal off the line of sight at the start (deg)"] = \
             m.tx_start_off_deg
         starts.append(_start_outside(ctx, world, "transmitter", m.tx_start_off_deg,
                                      ctx.s.transmitter.gimbal))
