@@ -316,3 +316,32 @@ def test_a_lens_detector_larger_than_the_apds_active_area_is_warned_about():
         math.degrees(math.atan(0.5 / 20.0)), rel=1e-9)
     pin = s.with_({"receiver.detector.kind": "pin"})  # the S1223-01's 3.6 mm square
     assert not any("active area" in v for v in check(pin, motion=False).verdict_lines())
+
+
+#: The default LED at 5 m into a lens (15 mm focal length, a 2 mm detector, a 2 mm blur spot)
+#: on two axes, the transmitter still, target_motion and its fixed +-20 deg scan.
+SCAN_LENS = {"name": "scan_lens", "duration_s": 15.0,
+             "receiver": {"optics": "lens", "spot_diameter_m": 0.002, "focal_length_m": 0.015,
+                          "axes": ["pan", "tilt"]},
+             "channel": {"model": "physical"}, "estimator": {"kind": "target_motion"}}
+
+
+def test_a_fixed_scan_wider_than_the_view_is_refused_and_one_within_it_is_not():
+    """The check said feasible; the scan stage turned the detector out of the lens's view at
+    14 of its 20 angles and the run, pointed on target throughout, was in view 2.7 % of the
+    time. The light stays in view out to atan((1 mm + 1 mm) / 15 mm) = 7.59 deg by hand (the
+    detector's radius plus the spot's), 7.57 at the in-view level; the sequence scaled within
+    it runs in view 89 %; the paper's +-10 deg scan, 6 of 20 beyond, is a warning (run: 40 %)."""
+    s = _scenario(SCAN_LENS)
+    (line,) = [v for v in check(s, motion=False).verdict_lines() if "the scan" in v]
+    assert line.startswith("INFEASIBLE: the scan (estimator.scan_deg, up to 20 deg) turns the "
+                           "detector beyond 7.57 deg, where it no longer sees the aligned light, "
+                           "at 14 of its 20 angles")
+    assert "keep estimator.scan_deg within 7.57 deg (the sequence scaled by 0.38)" in line
+    assert math.degrees(math.atan(2.0 / 15.0)) == pytest.approx(7.59, abs=0.005)
+    assert uwoc_mj.simulate(s).metrics["in_view_fraction"] < 0.1
+    within = s.with_({"estimator.scan_deg": [0.37 * a for a in s.estimator.scan_deg]})
+    assert not check(within, motion=False).verdict_lines()
+    assert uwoc_mj.simulate(within).metrics["in_view_fraction"] > 0.8
+    paper = check(s.with_({"estimator.kind": "paper"}), motion=False).verdict_lines()
+    assert any(v.startswith("WARNING: the scan") and "at 6 of its 20 angles" in v for v in paper)

@@ -98,6 +98,10 @@ The rules behind the verdicts (each a module constant):
   past the run's end by more than :data:`SEARCH_PLAN_SLACK`, or when the tracker does not search
   (``estimator.search = false``) and the motion-only simulation never brings the line of
   sight into view (a warning when it does, or without the motion).
+- A tracker whose scan is a fixed sequence of angles (``estimator.scan_deg``: the paper's,
+  target_motion) must keep it within the angle where the detector still sees the aligned
+  light (the response's in-view edge): a sample taken beyond it is dark wherever the gimbal
+  points. Infeasible when more than half the sequence is beyond it, else a warning.
 - A warning when a lens's (or quadrant's) detector disc, ``receiver.detector_diameter_m``, is
   larger than the photodetector part's active area (``optics/detectors.py``'s parts): the
   field of view and the light collected are then those of a detector the part does not have.
@@ -735,6 +739,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing)
+    _scan_verdict(verdicts, ctx, world)
     _fading_verdict(verdicts, s, aligned)
     _detector_size_verdict(verdicts, s)
     _turbulence_verdict(verdicts, s)
@@ -1142,6 +1147,31 @@ def _fading_verdict(verdicts: list, s: Scenario, aligned: Budget) -> None:
     else:
         verdicts.append(Verdict(WARNING, reason + ": the data link is down at least that share "
                                 "of the time, however well the ends point", change))
+
+
+def _scan_verdict(verdicts: list, ctx: _Link, world: World) -> None:
+    """Module docstring: a fixed scan sequence against the response's in-view edge."""
+    s = ctx.s
+    scan = getattr(s.estimator, "scan_deg", None)
+    if not scan:
+        return
+    sample_v, in_view_v = _pointing_sample_v(world)
+    if sample_v < in_view_v:  # never in view aligned: its own verdict says so
+        return
+    response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), build_channel(world),
+                               1.0).response
+    edge = view_edge_deg(response, in_view_v / sample_v)
+    dark = sum(abs(angle) > edge for angle in scan)
+    if not dark:
+        return
+    widest = max(abs(angle) for angle in scan)
+    reason = (f"the scan (estimator.scan_deg, up to {widest:g} deg) turns the detector beyond "
+              f"{edge:.2f} deg, where it no longer sees the aligned light, at {dark} of its "
+              f"{len(scan)} angles: those samples are dark wherever the gimbal points")
+    change = (f"keep estimator.scan_deg within {edge:.2f} deg (the sequence scaled by "
+              f"{edge / widest:.2g}), widen the field of view ({_fov_keys(s)}), or use a "
+              "tracker kind whose scan follows the field of view (one without scan_deg)")
+    verdicts.append(Verdict(INFEASIBLE if dark > len(scan) / 2 else WARNING, reason, change))
 
 
 def _detector_size_verdict(verdicts: list, s: Scenario) -> None:
