@@ -739,7 +739,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing)
-    _scan_verdict(verdicts, ctx, world)
+    _scan_verdict(verdicts, ctx, world, pointing)
     _fading_verdict(verdicts, s, aligned)
     _detector_size_verdict(verdicts, s)
     _turbulence_verdict(verdicts, s)
@@ -767,8 +767,13 @@ _FLAT_KEY = f"response flat (within {FLAT_RESPONSE:g} of its peak) out to (deg)"
 _MOTION_KEY = "bearing rates of the motion"
 _EDGE_KEY = "the light in view out to, aligned sample over the in-view level (deg)"
 _LINEAR_KEY = f"quadrant detector's linear range (deg; abs(qpd) < {QPD_LINEAR_LEVEL:g})"
+_SAMPLE_KEY = "pointing sample aligned at the start (V)"
 _FASTEST_KEY = (f"the trackers need the bearing rate below (deg/s; "
                 f"{FOV_FRACTION_PER_PERIOD:g} half field of view a period)")
+
+
+def _level_key(s: Scenario) -> str:
+    return f"in-view level ({s.metrics.in_view_sigmas:g} noise floors, V)"
 
 
 def _pointing_table(ctx: _Link, world: World) -> dict:
@@ -814,8 +819,8 @@ def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) ->
         response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel,
                                    1.0).response
         pointing[_EDGE_KEY] = view_edge_deg(response, in_view_v / sample_v)
-    pointing["pointing sample aligned at the start (V)"] = sample_v
-    pointing[f"in-view level ({s.metrics.in_view_sigmas:g} noise floors, V)"] = in_view_v
+    pointing[_SAMPLE_KEY] = sample_v
+    pointing[_level_key(s)] = in_view_v
     if sample_v < in_view_v:
         light = "beacon's " if s.topology.uses_beacons else ""
         verdicts.append(Verdict(
@@ -1149,18 +1154,21 @@ def _fading_verdict(verdicts: list, s: Scenario, aligned: Budget) -> None:
                                 "of the time, however well the ends point", change))
 
 
-def _scan_verdict(verdicts: list, ctx: _Link, world: World) -> None:
+def _scan_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) -> None:
     """Module docstring: a fixed scan sequence against the response's in-view edge."""
     s = ctx.s
     scan = getattr(s.estimator, "scan_deg", None)
     if not scan:
         return
-    sample_v, in_view_v = _pointing_sample_v(world)
+    sample_v, in_view_v = pointing[_SAMPLE_KEY], pointing[_level_key(s)]
     if sample_v < in_view_v:  # never in view aligned: its own verdict says so
         return
     response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), build_channel(world),
                                1.0).response
-    edge = view_edge_deg(response, in_view_v / sample_v)
+    level = in_view_v / sample_v
+    if all(response(abs(float(angle))) >= level for angle in set(scan)):
+        return  # every angle in view (the common case: no edge to find)
+    edge = view_edge_deg(response, level)
     dark = sum(abs(angle) > edge for angle in scan)
     if not dark:
         return
