@@ -345,3 +345,25 @@ def test_a_fixed_scan_wider_than_the_view_is_refused_and_one_within_it_is_not():
     assert uwoc_mj.simulate(within).metrics["in_view_fraction"] > 0.8
     paper = check(s.with_({"estimator.kind": "paper"}), motion=False).verdict_lines()
     assert any(v.startswith("WARNING: the scan") and "at 6 of its 20 angles" in v for v in paper)
+
+
+@pytest.mark.parametrize(("table", "key"), [
+    ('[transmitter]\noptics = "bare"\n', "transmitter.optics"),
+    ('[transmitter.receiver]\noptics = "bare"\n', "transmitter.receiver"),
+    ('[transmitter]\ndetector_diameter_m = 0.003\n', "transmitter.detector_diameter_m"),
+])
+def test_a_receiver_key_under_the_transmitter_says_the_ends_mirror_the_receiver(
+        tmp_path, capsys, table, key):
+    """A duplex link with a quadrant at one end and a bare photodiode at the other: the user
+    writes the transmitter's optics and gets "unknown key" alone. The uplink's detector is
+    [receiver]'s mirrored (docs/duplex.md); the error now says so and where to set it."""
+    from uwoc_mj.cli import main
+
+    path = tmp_path / "mixed.toml"
+    path.write_text('name = "mixed"\n[link]\nmode = "duplex"\n[receiver]\noptics = "quadrant"\n'
+                    + table)
+    assert main(["check", str(path), "--no-motion"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: {key}: unknown key: the transmitter's detector (a steered transmitter's " \
+           "or a duplex link's uplink) is [receiver]'s, mirrored (docs/duplex.md)" in err
+    assert "Traceback" not in err

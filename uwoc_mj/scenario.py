@@ -431,6 +431,25 @@ EXCLUSIVE_KEYS = (
 )
 
 
+def _refuse_transmitter_receiver_keys(table: dict, where: str) -> None:
+    """A receiver's key written under [transmitter] (its optics, detector, filter, or a
+    receiver table of its own): the transmitter's detector, on a steered transmitter or a
+    duplex link's uplink, mirrors [receiver]'s, so say so instead of "unknown key"."""
+    node = table.get("transmitter")
+    if not isinstance(node, dict):
+        return
+    own = {f.name for f in dataclasses.fields(Transmitter)}
+    receiver_keys = {"receiver", "optics", "detector", "filter"} | {
+        f.name for kind in RECEIVERS.names() for f in dataclasses.fields(RECEIVERS.config(kind))}
+    for key in node:
+        if key not in own and key in receiver_keys:
+            raise UserInputError(
+                f"{where}: transmitter.{key}: unknown key: the transmitter's detector (a steered "
+                "transmitter's or a duplex link's uplink) is [receiver]'s, mirrored "
+                "(docs/duplex.md): set it in [receiver]; the ends cannot differ in optics, "
+                "detector or filter")
+
+
 def _check_exclusive(table: dict, where: str) -> None:
     for section, first, first_is, second, second_is in EXCLUSIVE_KEYS:
         node = table.get(section)
@@ -454,6 +473,7 @@ def from_dict(table: dict, where: str = "<scenario>") -> Scenario:
     Installed plugins' kinds are loaded first (``config.load_plugins``)."""
     config.load_plugins()
     _refuse_replaced(table, where)
+    _refuse_transmitter_receiver_keys(table, where)
     _check_exclusive(table, where)
     scenario = build(Scenario, table, "", where)
     _check_consistency(scenario, where)
