@@ -367,3 +367,16 @@ def test_a_receiver_key_under_the_transmitter_says_the_ends_mirror_the_receiver(
     assert f"{path}: {key}: unknown key: the transmitter's detector (a steered transmitter's " \
            "or a duplex link's uplink) is [receiver]'s, mirrored (docs/duplex.md)" in err
     assert "Traceback" not in err
+
+
+def test_an_envelope_point_that_is_not_a_value_names_the_envelopes_axes_not_grid(capsys):
+    """`--x transmitter.beam=0:1` was refused naming `--grid transmitter.beam=0 ...`, a flag the
+    envelope's user never gave; it names the envelope's point."""
+    from uwoc_mj.cli import main
+
+    assert main(["envelope", "default", "--x", "transmitter.beam=0:1", "--y",
+                 "transmitter.optical_power_w=0.1:1", "--points", "2", "--refine", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "(envelope): point transmitter.beam=0 transmitter.optical_power_w=0.1: " \
+           "transmitter.beam: expected a string, got 0.0" in err
+    assert "--grid" not in err

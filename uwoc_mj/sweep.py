@@ -240,13 +240,15 @@ def plan_sweep(scenario: Scenario, grid: dict[str, list], seeds: list[int],
                              f"at most {MAX_RUNS} (fewer grid values, seeds or controllers)")
     _check_distinct_folders(grid, where)
     plans = []
+    # A point the user listed as --grid values, or one the envelope placed (its --x and --y).
+    label = "--grid" if points is None else "point"
     for point in grid_points(grid) if points is None else points:
         folder = Path(*[_component(k, v) for k, v in point.items()]) if point else Path()
         for kind in controllers:
             # The point's keys sit beside the run's controller kind, not the file's: a grid
             # of controller.kp with --controllers pi is pi's gain even if the file says lqr.
             base = with_dotted(scenario, {"controller.kind": kind} | point,
-                               where=f"{where}: --grid {_describe(point)}")
+                               where=f"{where}: {label} {_describe(point)}")
             for seed in seeds:
                 s = with_overrides(base, seed=seed, controller=kind, where=where)
                 plans.append({"point": point, "controller": kind, "seed": seed,
