@@ -277,7 +277,7 @@ def test_up_close_the_waves_swing_the_bearing_faster_than_a_narrow_beam_allows(n
     far = check(s)
     lag = [line for line in near.verdict_lines() if line.startswith("WARNING: the bearing")]
     assert len(lag) == 2 and "the aim must lead the motion" in lag[0]
-    assert not [line for line in far.verdict_lines() if line.startswith("WARNING")]
+    assert not [line for line in far.verdict_lines() if line.startswith("WARNING: the bearing")]
     rate = "bearing rate at the receiver"
     near_rate = next(v for k, v in near.pointing.items() if k.startswith(rate))
     far_rate = next(v for k, v in far.pointing.items() if k.startswith(rate))
@@ -348,9 +348,10 @@ def test_turbulence_beyond_what_the_tracker_was_measured_to_hold_is_warned_not_r
     base = load(scenarios_dir() / "drift_none.toml")
 
     def turbulence_lines(overrides):
+        # The fading's own outage of the data link is a verdict of its own (at 0.3 it
+        # holds drift_none's 0.19 dB margin down 57 % of the time: infeasible).
         result = check(base.with_(overrides), motion=False)
-        assert result.feasible
-        return [line for line in result.verdict_lines() if "scintillation" in line]
+        return [line for line in result.verdict_lines() if "tracker was measured" in line]
 
     (line,) = turbulence_lines({"channel.scintillation_index": 0.3})
     assert line.startswith("WARNING: channel.scintillation_index = 0.3 is beyond the 0.001 ")

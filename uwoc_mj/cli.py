@@ -72,6 +72,7 @@ def _load_scenario(args: argparse.Namespace):
         loaded = sc.load(path)
     sc.check_replayable(loaded, str(path))  # before any folder is made
     return sc.with_overrides(loaded, seed=args.seed, controller=getattr(args, "controller", None),
+                             estimator=getattr(args, "estimator", None),
                              duration_s=args.duration_s, where=f"{path} (with command-line flags)")
 
 
@@ -152,7 +153,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     from uwoc_mj.design.check import check
 
-    result = check(_load_scenario(args), motion=not args.no_motion)
+    result = check(_load_scenario(args), motion=not args.no_motion, motion_s=args.motion_s)
     if args.json:
         print(json.dumps(result.to_dict(), default=float))
     else:
@@ -395,21 +396,33 @@ def _cmd_envelope(args: argparse.Namespace) -> int:
     from uwoc_mj.design.envelope import DEFAULT_POINTS, DEFAULT_REFINE, Axis, find_envelope
     from uwoc_mj.outputs import rundir
     from uwoc_mj.resources import default_scenario_path, find_scenario
+    from uwoc_mj.scenario import read_table
     from uwoc_mj.sim.loop import check_memory
 
     x, y = Axis.parse(args.x, "--x"), Axis.parse(args.y, "--y")
     for axis, flag in ((x, "--x"), (y, "--y")):
         sweep.check_grid_key(axis.key, f"{flag} {axis.key}")
     path = find_scenario(args.scenario) if args.scenario else default_scenario_path()
-    scenario, _ = sweep.load_sweep_file(path, seed=None, duration_s=args.duration_s)
+    scenario, spec = sweep.load_sweep_file(path, seed=None, duration_s=args.duration_s)
+    # A study file's [sweep] table gives the seeds and controllers the flags leave unset; its
+    # grid is not the envelope's (the axes are --x and --y): say which keys stay at the
+    # scenario's value rather than drop them unsaid.
+    study = read_table(path).get("sweep", {})
+    seeds = args.seeds or (spec["seeds"] if "seeds" in study else [0, 1, 2])
+    controllers = args.controllers or (spec["controllers"] if "controllers" in study
+                                       else [scenario.controller.kind])
+    unused = [key for key in spec["grid"] if key not in (x.key, y.key)]
+    if unused:
+        print(f"note: {path}: sweep.grid's {', '.join(unused)} not run: the envelope's axes "
+              f"are --x {x.label} and --y {y.label}, every other key stays at the scenario's "
+              "value (run the grid with uwoc-mj sweep)", file=sys.stderr)
     if args.resume and not args.out:
         raise UserInputError("--resume: expected --out naming the envelope's folder")
     check_memory(scenario, _where(args))
     out = Path(args.out) if args.out else rundir.default_run_dir(
         dataclasses.replace(scenario, name=f"{scenario.name}-envelope"))
     result = find_envelope(
-        scenario, out, x, y, target=args.target, seeds=args.seeds or [0, 1, 2],
-        controllers=args.controllers or [scenario.controller.kind],
+        scenario, out, x, y, target=args.target, seeds=seeds, controllers=controllers,
         jobs=args.jobs or sweep.default_jobs(), where=f"{path} (envelope)",
         points=args.points or DEFAULT_POINTS,
         refine=DEFAULT_REFINE if args.refine is None else args.refine, metric=args.metric,
@@ -583,6 +596,17 @@ def _controller_kinds() -> tuple[str, ...]:
     return CONTROLLERS.names()
 
 
+def _estimator_kinds() -> tuple[str, ...]:
+    from uwoc_mj.tracking.trackers import TRACKERS
+
+    return TRACKERS.names()
+
+
+def _add_estimator_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--estimator", help="override estimator.kind, the tracker (one of: "
+                   f"{', '.join(_estimator_kinds())}; docs/trackers.md)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="uwoc-mj",
@@ -618,6 +642,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="run folder (default: runs/<name>-<timestamp>)")
     run.add_argument("--controller", help="override controller.kind (one of: "
                      f"{', '.join(_controller_kinds())})")
+    _add_estimator_arg(run)
     run.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
     run.add_argument("--rerun", action="store_true", help="also write DIR/recording.rrd")
     run.add_argument("--video", action="store_true", help="also write DIR/video.mp4")
@@ -626,10 +651,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     check = sub.add_parser("check", help="the link budget in dB, the pointing budget and "
                            "verdicts: exit 0 feasible, 1 infeasible (docs/design.md)")
-    _add_scenario_args(check, "override the scenario's duration_s (the motion simulated)")
+    _add_scenario_args(check, "override the scenario's duration_s (the run judged; its first "
+                       "20 s of motion are simulated unless --motion-s says more)")
+    _add_estimator_arg(check)
     check.add_argument("--json", action="store_true", help="print the check as JSON")
     check.add_argument("--no-motion", action="store_true",
                        help="skip the motion-only simulation and its verdicts")
+    check.add_argument("--motion-s", type=float, default=None,
+                       help="seconds of the motion to simulate (default: the run's first 20, "
+                       "at most the run)")
     check.set_defaults(func=_cmd_check)
 
     render = sub.add_parser("render", help="make the video of a finished run, reproducing it")

@@ -431,6 +431,25 @@ EXCLUSIVE_KEYS = (
 )
 
 
+def _refuse_transmitter_receiver_keys(table: dict, where: str) -> None:
+    """A receiver's key written under [transmitter] (its optics, detector, filter, or a
+    receiver table of its own): the transmitter's detector, on a steered transmitter or a
+    duplex link's uplink, mirrors [receiver]'s, so say so instead of "unknown key"."""
+    node = table.get("transmitter")
+    if not isinstance(node, dict):
+        return
+    own = {f.name for f in dataclasses.fields(Transmitter)}
+    receiver_keys = {"receiver", "optics", "detector", "filter"} | {
+        f.name for kind in RECEIVERS.names() for f in dataclasses.fields(RECEIVERS.config(kind))}
+    for key in node:
+        if key not in own and key in receiver_keys:
+            raise UserInputError(
+                f"{where}: transmitter.{key}: unknown key: the transmitter's detector (a steered "
+                "transmitter's or a duplex link's uplink) is [receiver]'s, mirrored "
+                "(docs/duplex.md): set it in [receiver]; the ends cannot differ in optics, "
+                "detector or filter")
+
+
 def _check_exclusive(table: dict, where: str) -> None:
     for section, first, first_is, second, second_is in EXCLUSIVE_KEYS:
         node = table.get(section)
@@ -454,6 +473,7 @@ def from_dict(table: dict, where: str = "<scenario>") -> Scenario:
     Installed plugins' kinds are loaded first (``config.load_plugins``)."""
     config.load_plugins()
     _refuse_replaced(table, where)
+    _refuse_transmitter_receiver_keys(table, where)
     _check_exclusive(table, where)
     scenario = build(Scenario, table, "", where)
     _check_consistency(scenario, where)
@@ -462,7 +482,8 @@ def from_dict(table: dict, where: str = "<scenario>") -> Scenario:
 
 def _check_in_water(s: Scenario, where: str) -> None:
     """The robots start, and a path's waypoints lie, in the water: above the seabed (z = 0)
-    and below the surface (``water.surface_z_m``)."""
+    and below the surface (``water.surface_z_m``); bubble plumes release, and still obstacles
+    reach, into it."""
     surface = s.water.surface_z_m
     points = [("transmitter.position_m", s.transmitter.position_m),
               ("receiver.position_m", s.receiver.position_m)]
@@ -473,6 +494,23 @@ def _check_in_water(s: Scenario, where: str) -> None:
             raise UserInputError(
                 f"{where}: {key}: expected a point in the water, above the seabed (z = 0) and "
                 f"below the surface (water.surface_z_m = {surface:g} m), got z = {point[2]:g} m")
+    # A plume releases its bubbles from the seabed up (at or above z = 0), and they rise to
+    # the surface: one released at or above it releases none.
+    for i, plume in enumerate(s.bubble_plumes):
+        z = plume.position_m[2]
+        if not 0.0 <= z < surface:
+            raise UserInputError(
+                f"{where}: bubble_plumes[{i}].position_m: expected a release point in the water, "
+                f"from the seabed (z = 0) to below the surface (water.surface_z_m = "
+                f"{surface:g} m), got z = {z:g} m: its bubbles would never be in the water")
+    # A still box wholly above the surface or below the seabed blocks no light in the water.
+    for i, box in enumerate(s.obstacles):
+        z, half = box.position_m[2], box.half_size_m[2]
+        if not any(box.velocity_m_s) and (z - half >= surface or z + half <= 0.0):
+            raise UserInputError(
+                f"{where}: obstacles[{i}].position_m: expected a box reaching into the water "
+                f"(z from 0 to water.surface_z_m = {surface:g} m), got one from z = "
+                f"{z - half:g} m to {z + half:g} m: it would block nothing")
 
 
 def _check_consistency(s: Scenario, where: str) -> None:
@@ -721,13 +759,16 @@ def with_dotted(s: Scenario, values: dict, where: str = "overrides") -> Scenario
 
 
 def with_overrides(s: Scenario, *, seed: int | None = None, controller: str | None = None,
-                   duration_s: float | None = None, where: str = "command line") -> Scenario:
+                   duration_s: float | None = None, where: str = "command line",
+                   estimator: str | None = None) -> Scenario:
     """Apply CLI overrides, validated like file values."""
     values: dict[str, Any] = {}
     if seed is not None:
         values["seed"] = seed
     if controller is not None:
         values["controller.kind"] = controller
+    if estimator is not None:
+        values["estimator.kind"] = estimator
     if duration_s is not None:
         values["duration_s"] = duration_s
     return with_dotted(s, values, where) if values else s

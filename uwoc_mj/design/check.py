@@ -83,6 +83,28 @@ The rules behind the verdicts (each a module constant):
   search): the run goes on as if it were not there.
 - A warning when a free hull spins in the motion (roll or pitch faster than the run's summary
   allows, ``outputs/metrics.py``'s ``HULL_SPIN_DEG_S``): the run's own warning, before it.
+- The log-normal fading of turbulence (``optics/turbulence.py``: ln h normal of variance
+  sigma^2 = ln(1 + sigma_I^2) and mean -sigma^2 / 2) takes the on-state power below the
+  sensitivity whenever the fade h is under the aligned margin, 10^(-margin / 10): that share
+  of the time, P(h < 10^(-margin / 10)) = Phi((-margin ln(10) / 10 + sigma^2 / 2) / sigma),
+  the data link is down however well the ends point. A warning above
+  :data:`FADING_OUTAGE_WARNING`, infeasible above :data:`FADING_OUTAGE_FRACTION`.
+- An end whose gimbal starts with its partner outside its field of view (the receiver's, and
+  a steered transmitter's from the motion's first period) sees it only once its search
+  (``sim/pointing.py``'s spiral, or sweep on one axis, run from the start with no prior after
+  the first-light fit) has come within a half field of view of that angle, and at the latest
+  one turn of the pattern later: a warning with those times (the pattern as planned; the
+  servo's lag at its reversals moves them by up to a quarter), infeasible when the first is
+  past the run's end by more than :data:`SEARCH_PLAN_SLACK`, or when the tracker does not search
+  (``estimator.search = false``) and the motion-only simulation never brings the line of
+  sight into view (a warning when it does, or without the motion).
+- A tracker whose scan is a fixed sequence of angles (``estimator.scan_deg``: the paper's,
+  target_motion) must keep it within the angle where the detector still sees the aligned
+  light (the response's in-view edge): a sample taken beyond it is dark wherever the gimbal
+  points. Infeasible when more than half the sequence is beyond it, else a warning.
+- A warning when a lens's (or quadrant's) detector disc, ``receiver.detector_diameter_m``, is
+  larger than the photodetector part's active area (``optics/detectors.py``'s parts): the
+  field of view and the light collected are then those of a detector the part does not have.
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
@@ -102,7 +124,7 @@ import numpy as np
 from uwoc_mj.errors import PhysicsUnstable, UserInputError
 from uwoc_mj.motion.vehicles import VEHICLES
 from uwoc_mj.optics.chains import AGC_TARGET
-from uwoc_mj.optics.detectors import FilterConfig
+from uwoc_mj.optics.detectors import DETECTORS, FilterConfig
 from uwoc_mj.optics.link import ChannelConfig
 from uwoc_mj.optics.receivers import make_receiver
 from uwoc_mj.outputs.metrics import HULL_SPIN_DEG_S, max_hull_rate_deg_s
@@ -117,10 +139,10 @@ from uwoc_mj.scenario import (
     load,
     read_table,
 )
-from uwoc_mj.sim.gimbal import compensates, encoder_count_rad
+from uwoc_mj.sim.gimbal import Servo, compensates, encoder_count_rad
 from uwoc_mj.sim.hardware import build_channel, build_link
 from uwoc_mj.sim.occluders import obstacle_track
-from uwoc_mj.sim.pointing import PointingConfig, tracker_context
+from uwoc_mj.sim.pointing import PointingConfig, make_search, tracker_context
 from uwoc_mj.sim.world import World
 from uwoc_mj.tracking.trackers import TRACKERS
 
@@ -146,6 +168,14 @@ VIEW_EDGE_STEP_DEG = 0.1
 UNCONTROLLED_OUT_FRACTION = 0.5
 #: A fixed beam may be further off than the margin allows at most this fraction of the time.
 FIXED_BEAM_OFF_FRACTION = 0.5
+#: The search's planned time to a start outside the field of view may exceed the run by this
+#: factor before the check refuses it: runs found the transmitter 0.78-1.1 times the planned
+#: time (a 2.86 deg half field of view started 40 deg off, one axis and two).
+SEARCH_PLAN_SLACK = 1.25
+#: The fading may hold the aligned link below its target BER at most this fraction of the
+#: time; a warning from :data:`FADING_OUTAGE_WARNING`.
+FADING_OUTAGE_FRACTION = 0.5
+FADING_OUTAGE_WARNING = 0.01
 #: The motion-only simulation's length (s), at most the scenario's duration.
 MOTION_SIMULATION_S = 20.0
 #: The fewest control periods the motion-only simulation needs: a 95th percentile of fewer
@@ -545,6 +575,8 @@ class Motion:
     theta_deg: np.ndarray  # the downlink's emission angle, every period
     tilt_deg: np.ndarray  # the receiver's tilt misalignment (its gimbal held), every period
     hull_rate_deg_s: float | None = None  # the fastest roll or pitch of a free hull
+    pan_deg: np.ndarray | None = None  # the receiver's pan misalignment (held), every period
+    tx_start_off_deg: float | None = None  # a steered transmitter's misalignment at the start
 
 
 def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
@@ -555,13 +587,14 @@ def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
     return float(np.degrees(np.percentile(rate, 95))) if rate.size else 0.0
 
 
-def simulate_motion(s: Scenario, world: World | None = None) -> Motion:
+def simulate_motion(s: Scenario, world: World | None = None,
+                    seconds: float | None = None) -> Motion:
     """The scenario's motion with the gimbals held still (``controller.kind = "none"``, no
-    search) for at most :data:`MOTION_SIMULATION_S`: the rates at which the line of sight
-    turns in each gimbal's base frame."""
+    search) for ``seconds`` (None: at most :data:`MOTION_SIMULATION_S`; at most the run's
+    duration): the rates at which the line of sight turns in each gimbal's base frame."""
     from uwoc_mj.runner import Run
 
-    seconds = min(s.duration_s, MOTION_SIMULATION_S)
+    seconds = min(s.duration_s, MOTION_SIMULATION_S if seconds is None else seconds)
     held = {"controller.kind": "none", "duration_s": seconds}
     if hasattr(s.estimator, "search"):  # a tracker that searches: not while held still
         held["estimator.search"] = False
@@ -574,9 +607,14 @@ def simulate_motion(s: Scenario, world: World | None = None) -> Motion:
     period = s.controller.period_s
     tx_rate = (_rate_p95(trace, "uplink_phi_rad", "uplink_tilt_rad", period)
                if s.topology.tx_steered else None)
+    tx_off = None
+    if s.topology.tx_steered:
+        tilt = trace.column("uplink_tilt_rad")[0] if "tilt" in s.receiver.axes else 0.0
+        tx_off = math.degrees(math.hypot(trace.column("uplink_phi_rad")[0],
+                                         0.0 if math.isnan(tilt) else tilt))
     return Motion(seconds, _rate_p95(trace, "phi_rad", "tilt_rad", period), tx_rate,
                   np.degrees(trace.column("theta_rad")), np.degrees(trace.column("tilt_rad")),
-                  max_hull_rate_deg_s(trace))
+                  max_hull_rate_deg_s(trace), np.degrees(trace.column("phi_rad")), tx_off)
 
 
 # --------------------------------------------------------------------------- the check
@@ -601,6 +639,16 @@ def _start_geometry(world: World) -> tuple[float, float, float]:
     mujoco.mj_forward(world.model, world.data)
     meas = build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4))
     return meas.distance_m, meas.theta_rad, meas.off_axis_rad
+
+
+def _start_pointing_error_deg(world: World) -> float:
+    """The receiver's gimbal's pointing axis (the scan stage's offset excluded) off the line
+    of sight at the start: pan and tilt together on two axes, pan alone on one (the search
+    turns only the axes it controls; the tilt a pan-only gimbal leaves has its own verdict)."""
+    mujoco.mj_forward(world.model, world.data)
+    meas = build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4))
+    tilt = meas.phi_tilt_rad if "tilt" in world.scenario.receiver.axes else 0.0
+    return math.degrees(math.hypot(meas.phi_pan_rad, tilt))
 
 
 def _sample_change(s: Scenario, beacon: bool) -> str:
@@ -637,27 +685,32 @@ class _Link:
     beam_error_for_margin_deg: float
 
 
-def check(scenario, *, motion: bool = True, world: World | None = None) -> Check:
+def check(scenario, *, motion: bool = True, world: World | None = None,
+          motion_s: float | None = None) -> Check:
     """The link-design check of ``scenario`` (a :class:`Scenario`, a shipped scenario's name,
     a .toml path, or a dict in the TOML's shape as ``uwoc_mj.simulate`` takes it): the
     budget, the pointing budget and the verdicts (module docstring).
     ``motion=False`` skips the motion-only simulation and its verdicts, as does a scenario
     shorter than :data:`MOTION_MIN_PERIODS` control periods. ``world``: the compiled world of
     the run the check heads (``World(scenario)``), used instead of a second one and left at
-    its start state."""
+    its start state. ``motion_s``: the motion simulated (None: the run's first
+    :data:`MOTION_SIMULATION_S`), at most the run."""
     s = _as_scenario(scenario)
+    if motion_s is not None and not (math.isfinite(motion_s) and motion_s > 0):
+        raise UserInputError(f"--motion-s: expected a number of seconds > 0, got {motion_s!r}")
     if world is None:
-        return _check(s, World(s), motion)
+        return _check(s, World(s), motion, motion_s)
     world.rebind(s)
     try:
-        return _check(s, world, motion)
+        return _check(s, world, motion, motion_s)
     finally:
         world.rebind(s).reset()
 
 
-def _check(s: Scenario, world: World, motion: bool) -> Check:
+def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = None) -> Check:
     model = LinkModel(s)
     distance, _, _ = _start_geometry(world)
+    start_off_deg = _start_pointing_error_deg(world)
     period = s.controller.period_s
     is_steered = s.topology.tx_steered
     # Which servo aims the beam and which the detector, each way.
@@ -686,18 +739,26 @@ def _check(s: Scenario, world: World, motion: bool) -> Check:
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing)
+    _scan_verdict(verdicts, ctx, world, pointing)
+    _fading_verdict(verdicts, s, aligned)
+    _detector_size_verdict(verdicts, s)
     _turbulence_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
-    if motion and min(s.duration_s, MOTION_SIMULATION_S) < MOTION_MIN_PERIODS * period:
+    seconds = min(s.duration_s, MOTION_SIMULATION_S if motion_s is None else motion_s)
+    if motion and seconds < MOTION_MIN_PERIODS * period:
         pointing[_MOTION_KEY] = (f"not simulated (the run is {s.duration_s:g} s, under "
                                  f"{MOTION_MIN_PERIODS} control periods)")
         motion = False
+    m = None
     if motion:
         try:
-            _motion_verdicts(verdicts, ctx, simulate_motion(s, world), pointing)
+            m = simulate_motion(s, world, seconds)
         except PhysicsUnstable as error:
             verdicts.append(Verdict(WARNING, f"the motion-only simulation became unstable "
                                     f"({error})", "the run will too: see the message"))
+        if m is not None:
+            _motion_verdicts(verdicts, ctx, m, pointing)
+    _start_outside_verdicts(verdicts, ctx, world, pointing, m, start_off_deg)
     return Check(s.name, distance, aligned, worst, range_aligned, range_servo, pointing,
                  tuple(verdicts))
 
@@ -706,8 +767,13 @@ _FLAT_KEY = f"response flat (within {FLAT_RESPONSE:g} of its peak) out to (deg)"
 _MOTION_KEY = "bearing rates of the motion"
 _EDGE_KEY = "the light in view out to, aligned sample over the in-view level (deg)"
 _LINEAR_KEY = f"quadrant detector's linear range (deg; abs(qpd) < {QPD_LINEAR_LEVEL:g})"
+_SAMPLE_KEY = "pointing sample aligned at the start (V)"
 _FASTEST_KEY = (f"the trackers need the bearing rate below (deg/s; "
                 f"{FOV_FRACTION_PER_PERIOD:g} half field of view a period)")
+
+
+def _level_key(s: Scenario) -> str:
+    return f"in-view level ({s.metrics.in_view_sigmas:g} noise floors, V)"
 
 
 def _pointing_table(ctx: _Link, world: World) -> dict:
@@ -753,8 +819,8 @@ def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) ->
         response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel,
                                    1.0).response
         pointing[_EDGE_KEY] = view_edge_deg(response, in_view_v / sample_v)
-    pointing["pointing sample aligned at the start (V)"] = sample_v
-    pointing[f"in-view level ({s.metrics.in_view_sigmas:g} noise floors, V)"] = in_view_v
+    pointing[_SAMPLE_KEY] = sample_v
+    pointing[_level_key(s)] = in_view_v
     if sample_v < in_view_v:
         light = "beacon's " if s.topology.uses_beacons else ""
         verdicts.append(Verdict(
@@ -778,6 +844,103 @@ def _aligned_sample(world: World, beacon: bool):
         if math.isnan(gain) or meas.gain_v_a == gain:
             break
     return channel, meas
+
+
+@dataclass(frozen=True)
+class _StartOutside:
+    """One end's start with its partner outside its field of view."""
+
+    end: str  # "receiver" or "transmitter": whose gimbal
+    off_deg: float  # the detector's axis to the line of sight at the start
+    search_s: float | None  # when the search first sees that far (None: no search)
+    late_s: float | None = None  # a turn of the pattern later: where along it the partner is
+
+
+def _start_outside(ctx: _Link, world: World, end: str, off_deg: float, gimbal: Gimbal
+                   ) -> _StartOutside | None:
+    """Beyond the half field of view, when the search the run builds for that end
+    (``sim/pointing.py``, the gimbal's real rate limit; the ends' optics and trackers are
+    alike) first sees as far as ``off_deg``."""
+    s, period = ctx.s, ctx.period_s
+    if off_deg <= ctx.half_fov_deg:
+        return None
+    if not getattr(s.estimator, "search", False):
+        return _StartOutside(end, off_deg, None)
+    limit_rad_s = float(world.model.actuator_ctrlrange[world.ids.act_pan, 1])
+    servo = Servo(gimbal, period, limit_rad_s)
+    if servo.quantised:
+        limit_rad_s = servo.rate_limit_rad_s
+    p = PointingConfig.of(s, gimbal)
+    context = tracker_context(p, build_channel(world), math.degrees(limit_rad_s * period))
+    search = make_search(context)
+    kind = TRACKERS.of(s.estimator)
+    top = getattr(kind, "searches_at_top_speed", False)
+    search.start_at([0.0] * context.n_axes, [0.0] * context.n_axes, revisit=False,
+                    speed_deg=search.top_speed if top else None)
+    fit = (kind.first_light_periods(s.estimator, context.n_axes)
+           if getattr(s.estimator, "x0", None) is None else 0)
+    # The field of view meets the line of sight once the pattern is a half field of view
+    # short of it: the earliest the search can see the partner.
+    periods = fit + search.periods_to_cover(off_deg - ctx.half_fov_deg)
+    # Where along that turn (two axes) or that side's next leg (one) the partner lies is not
+    # known: it is seen within one more of them.
+    turn = (2.0 * math.pi if context.n_axes == 2 else 4.0) * off_deg / search.path_speed
+    return _StartOutside(end, off_deg, periods * period, (periods + turn) * period)
+
+
+def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: dict,
+                            m: Motion | None, off_deg: float) -> None:
+    """Module docstring: a start outside the field of view, and how long the search takes;
+    the receiver's ``off_deg`` from the start geometry, a steered transmitter's from the
+    motion's first period."""
+    pointing["the gimbal's pointing axis off the line of sight at the start (deg)"] = off_deg
+    starts = [_start_outside(ctx, world, "receiver", off_deg, ctx.s.receiver.gimbal)]
+    if m is not None and m.tx_start_off_deg is not None:
+        pointing["the transmitter's gimbal off the line of sight at the start (deg)"] = \
+            m.tx_start_off_deg
+        starts.append(_start_outside(ctx, world, "transmitter", m.tx_start_off_deg,
+                                     ctx.s.transmitter.gimbal))
+    for start in starts:
+        if start is not None:
+            if start.search_s is not None:
+                pointing[f"the {start.end}'s search first sees that far, at the earliest, "
+                         "after (s)"] = start.search_s
+            _start_outside_verdict(verdicts, ctx, start, m)
+
+
+def _start_outside_verdict(verdicts: list, ctx: _Link, start: _StartOutside,
+                           m: Motion | None) -> None:
+    s, end = ctx.s, start.end
+    partner = "receiver" if end == "transmitter" else "transmitter"
+    what = (f"the {end}'s gimbal starts {start.off_deg:.1f} deg off the line of sight, "
+            f"outside its {ctx.half_fov_deg:.2f} deg half field of view")
+    aim = (f"start the gimbal nearer ({end}.initial_pan_deg, initial_tilt_deg) or widen the "
+           f"field of view ({_fov_keys(s)})")
+    if start.search_s is None:
+        change = f"set estimator.search = true, or {aim}"
+        unsearched = f"{what}, and the tracker does not search (estimator.search = false)"
+        held = m is not None and end == "receiver" and not np.any(
+            np.hypot(m.pan_deg, np.nan_to_num(m.tilt_deg)) <= ctx.half_fov_deg)
+        if held:
+            verdicts.append(Verdict(
+                INFEASIBLE, f"{unsearched}: the motion (the gimbal held) never brings the "
+                f"{partner} into view in {_simulated(m, s)}", change))
+            return
+        verdicts.append(Verdict(
+            WARNING, f"{unsearched}: it sees the {partner} only when the motion brings it "
+            "into view", change))
+        return
+    planned = (f"{what}: its search's pattern first sees that far {start.search_s:.1f}-"
+               f"{start.late_s:.1f} s after the start (within a turn of it)")
+    if start.search_s > SEARCH_PLAN_SLACK * s.duration_s:
+        verdicts.append(Verdict(
+            INFEASIBLE, f"{planned}, past the run's {s.duration_s:g} s: the {partner} is not "
+            "found in this run", f"lengthen duration_s beyond {start.search_s:.0f} s, or {aim}"))
+        return
+    verdicts.append(Verdict(
+        WARNING, f"{planned}, {start.search_s / s.duration_s:.0%}-"
+        f"{min(1.0, start.late_s / s.duration_s):.0%} of the run: out of view about that long",
+        aim))
 
 
 def _saturation_verdict(verdicts: list, ctx: _Link, world: World) -> None:
@@ -959,6 +1122,81 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool) ->
         f"{half_fov:.2f} deg half field of view: the scan sees no direction there", change))
 
 
+def fading_outage(scintillation_index: float, margin_db: float) -> float:
+    """The share of time log-normal fading of scintillation index sigma_I^2 (unit mean,
+    ``optics/turbulence.py``) holds a link of optical ``margin_db`` below its sensitivity:
+    P(h < 10^(-margin / 10)) with ln h ~ N(-sigma^2 / 2, sigma^2), sigma^2 = ln(1 + sigma_I^2)."""
+    if scintillation_index <= 0.0:
+        return 0.0 if margin_db >= 0.0 else 1.0
+    var = math.log1p(scintillation_index)
+    z = (-margin_db * math.log(10.0) / 10.0 + var / 2.0) / math.sqrt(var)
+    return 0.5 * math.erfc(-z / math.sqrt(2.0))
+
+
+def _fading_verdict(verdicts: list, s: Scenario, aligned: Budget) -> None:
+    """The data link's outage to the turbulence's fades alone, aligned at the start geometry
+    (module docstring); nothing when the budget does not close (its own verdict says so)."""
+    index = s.channel.scintillation_index
+    if index <= 0.0 or aligned.margin_db < 0.0:
+        return
+    share = fading_outage(index, aligned.margin_db)
+    if share <= FADING_OUTAGE_WARNING:
+        return
+    reason = (f"the turbulence's fading (channel.scintillation_index = {index:g}, log-normal) "
+              f"fades the received power by more than the aligned margin, "
+              f"{aligned.margin_db:.2f} dB, {share:.1%} of the time")
+    change = ("raise the margin (transmitter.optical_power_w or average_power_w, a lower "
+              "channel.bit_rate_bps, a relaxed channel.target_ber) or shorten the link")
+    if share > FADING_OUTAGE_FRACTION:
+        verdicts.append(Verdict(INFEASIBLE, reason, change))
+    else:
+        verdicts.append(Verdict(WARNING, reason + ": the data link is down at least that share "
+                                "of the time, however well the ends point", change))
+
+
+def _scan_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) -> None:
+    """Module docstring: a fixed scan sequence against the response's in-view edge."""
+    s = ctx.s
+    scan = getattr(s.estimator, "scan_deg", None)
+    if not scan:
+        return
+    sample_v, in_view_v = pointing[_SAMPLE_KEY], pointing[_level_key(s)]
+    if sample_v < in_view_v:  # never in view aligned: its own verdict says so
+        return
+    response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), build_channel(world),
+                               1.0).response
+    level = in_view_v / sample_v
+    if all(response(abs(float(angle))) >= level for angle in set(scan)):
+        return  # every angle in view (the common case: no edge to find)
+    edge = view_edge_deg(response, level)
+    dark = sum(abs(angle) > edge for angle in scan)
+    if not dark:
+        return
+    widest = max(abs(angle) for angle in scan)
+    reason = (f"the scan (estimator.scan_deg, up to {widest:g} deg) turns the detector beyond "
+              f"{edge:.2f} deg, where it no longer sees the aligned light, at {dark} of its "
+              f"{len(scan)} angles: those samples are dark wherever the gimbal points")
+    change = (f"keep estimator.scan_deg within {edge:.2f} deg (the sequence scaled by "
+              f"{edge / widest:.2g}), widen the field of view ({_fov_keys(s)}), or use a "
+              "tracker kind whose scan follows the field of view (one without scan_deg)")
+    verdicts.append(Verdict(INFEASIBLE if dark > len(scan) / 2 else WARNING, reason, change))
+
+
+def _detector_size_verdict(verdicts: list, s: Scenario) -> None:
+    """Module docstring: the lens's detector disc against the part's active area."""
+    diameter = getattr(s.receiver.optics, "detector_diameter_m", None)
+    part = DETECTORS.of(s.receiver.detector).part
+    if diameter is None or math.pi * (diameter / 2.0) ** 2 <= part.active_area_m2 * (1 + 1e-9):
+        return
+    across = 2.0 * math.sqrt(part.active_area_m2 / math.pi)
+    verdicts.append(Verdict(
+        WARNING, f"receiver.detector_diameter_m = {diameter:g} m is larger than the "
+        f"{part.name}'s active area ({across * 1e3:.2f} mm across as a disc; "
+        f"receiver.detector.kind = \"{s.receiver.detector.kind}\"): the field of view and the "
+        "light collected are those of a detector the part does not have",
+        f"set receiver.detector_diameter_m <= {across:.4g}, or choose a larger detector"))
+
+
 def _turbulence_verdict(verdicts: list, s: Scenario) -> None:
     """Warn when the scintillation index is beyond what the tracker kind was measured to hold
     (``tolerates_scintillation``), naming the kinds measured to hold it."""
@@ -1047,6 +1285,15 @@ def _shown(value) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
+def _simulated(m: Motion, s: Scenario) -> str:
+    """The motion's window as the verdicts name it: the whole run, or its first seconds and
+    how to simulate the rest (a drift that wanders, a random walk, leaves it behind)."""
+    if m.seconds >= s.duration_s:
+        return f"the {m.seconds:g} s simulated"
+    return (f"the first {m.seconds:g} s simulated of the run's {s.duration_s:g} s (uwoc-mj "
+            f"check --motion-s {s.duration_s:g} simulates it all)")
+
+
 def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
     s, period, distance = ctx.s, ctx.period_s, ctx.distance_m
     half_fov, half_angle = ctx.half_fov_deg, ctx.half_angle_deg
@@ -1082,7 +1329,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
         pointing["uncontrolled tilt: time beyond where the light is in view"] = f"{out:.0%}"
         what = (f"the gimbal does not control tilt (receiver.axes = [\"pan\"]) and the motion "
                 f"moves the line of sight beyond {edge:.2f} deg in tilt, where the detector "
-                f"sees the light no more, {out:.0%} of the {m.seconds:g} s simulated")
+                f"sees the light no more, {out:.0%} of {_simulated(m, s)}")
         change = ('set receiver.axes = ["pan", "tilt"], or widen the field of view '
                   f"({_fov_keys(s)})")
         if out > UNCONTROLLED_OUT_FRACTION:
@@ -1122,12 +1369,13 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
         if off > FIXED_BEAM_OFF_FRACTION:
             verdicts.append(Verdict(
                 INFEASIBLE, f"the beam is fixed to the hull and the motion turns it beyond "
-                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the time", change))
+                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the time"
+                + (f" ({_simulated(m, s)})" if m.seconds < s.duration_s else ""), change))
         elif off > 0.0:  # the budget cannot close then, however well the receiver points
             verdicts.append(Verdict(
                 WARNING, f"the beam is fixed to the hull and the motion turns it beyond "
-                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of the "
-                f"{m.seconds:g} s simulated: the data link is down at least that share of "
+                f"{limit:.2f} deg (where the margin is spent) {off:.0%} of "
+                f"{_simulated(m, s)}: the data link is down at least that share of "
                 "the time", change))
 
 
