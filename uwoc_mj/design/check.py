@@ -1344,8 +1344,9 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
             WARNING, f"the line of sight moves {step:.3f} deg a control period at the "
             f"receiver ({m.receiver_rate_deg_s:.2f} deg/s at {distance:.1f} m, 95th "
             f"percentile), beyond the quadrant detector's {linear:.3f} deg linear range: its "
-            "readings saturate between samples, and the trackers were seen to lose the "
-            "transmitter there (docs/design.md)",
+            "readings saturate between samples: the quadrant tracker steps back by the "
+            "differences' sign, the belief tracker was seen to lose the transmitter on the "
+            "fastest of such sways (docs/design.md)",
             "shorten controller.period_s, widen the linear range (a larger "
             "receiver.spot_diameter_m or a shorter receiver.focal_length_m), or lengthen the "
             "link"))
