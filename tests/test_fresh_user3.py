@@ -90,21 +90,23 @@ def test_a_start_the_search_cannot_reach_within_the_run_is_refused():
     """The check said feasible with no word of the start; the 20 s run searched 96.5 % of the
     time and never saw the transmitter. The spiral (pitch 1.5 half fields of view, a half
     field of view a period, in pan and tilt: hypot(40.3, 10.1) = 41.6 deg off) comes within
-    the field of view of it after (41.6 - 2.86)^2 / (2 b) / 2.86 periods, b = 1.5 x 2.86 /
-    (2 pi), plus the 0.7 s fit: 39.3 s (by hand 39.1 s), and one turn later at the latest;
-    the 60 s run first sees it at 43.4 s."""
+    5.14 deg of it (where the defocused spot's light, 207 V aligned, falls to the in-view
+    level: past the 2.86 deg half field of view) after (41.6 - 5.14)^2 / (2 b) / 2.86
+    periods, b = 1.5 x 2.86 / (2 pi), plus the 0.7 s fit: 34.9 s (by hand 34.7 s), and one
+    turn later at the latest; the 60 s run first has it in view at 35.1 s, 5.09 deg off the
+    axis (the check reckoned from the half field of view said 39.3 s)."""
     s = _scenario(FAR_OFF)
     result = check(s, motion=False)
     assert not result.feasible
     (line,) = [v for v in result.verdict_lines() if "starts" in v]
     assert line.startswith("INFEASIBLE: the receiver's gimbal starts 41.6 deg off the line of "
                            "sight, outside its 2.86 deg half field of view: its search's "
-                           "pattern first sees that far 39.3-48.4 s after the start (within a "
+                           "pattern first sees that far 34.9-44.0 s after the start (within a "
                            "turn of it), past the run's 20 s")
-    assert "lengthen duration_s beyond 39 s" in line
+    assert "lengthen duration_s beyond 35 s" in line
     b = 1.5 * 2.862 / (2 * math.pi)
-    by_hand_s = 0.7 + (41.6 - 2.862) ** 2 / (2 * b) / 2.862 * 0.1
-    assert by_hand_s == pytest.approx(39.3, abs=0.3)
+    by_hand_s = 0.7 + (41.6 - 5.14) ** 2 / (2 * b) / 2.862 * 0.1
+    assert by_hand_s == pytest.approx(34.9, abs=0.3)
     assert uwoc_mj.simulate(s).metrics["in_view_fraction"] == 0.0
     longer = s.with_({"duration_s": 60.0})
     warned = check(longer, motion=False)
@@ -112,15 +114,16 @@ def test_a_start_the_search_cannot_reach_within_the_run_is_refused():
     assert any(v.startswith("WARNING: the receiver's gimbal starts 41.6 deg off")
                for v in warned.verdict_lines())
     m = uwoc_mj.simulate(longer).metrics
-    assert 39.3 < m["time_to_acquire_s"] < 48.4
-    assert 0.0 < m["in_view_fraction"] < 1.0 - 39.3 / 60.0
+    assert 34.9 < m["time_to_acquire_s"] < 44.0
+    assert 0.0 < m["in_view_fraction"] < 1.0 - 34.9 / 60.0
 
 
 def test_a_steered_transmitter_started_outside_its_view_is_warned_about():
     """A 1 deg laser on the transmitter's own gimbal, started 25 deg in pan and -5 in tilt off
     the receiver's beacon, quadrant detectors at both ends: the check said nothing; the
     transmitter's search found the beacon after 19.7 s of the 20 s run and the data link was
-    up 1 % of it. The warning gives the spiral's 13.6-19.2 s."""
+    up 1 % of it (14.4 s and 27.5 % since the search makes its first period). The warning
+    gives the spiral's 13.6-19.2 s."""
     s = _scenario({"name": "tx_off", "duration_s": 20.0,
                    "transmitter": {"position_m": [7.0, 0.0, 2.0], "beam": "gaussian",
                                    "divergence_deg": 1.0, "optical_power_w": 0.05,
@@ -135,7 +138,7 @@ def test_a_steered_transmitter_started_outside_its_view_is_warned_about():
                            "pattern first sees that far 13.6-19.2 s after the start")
     assert "transmitter.initial_pan_deg" in line
     m = uwoc_mj.simulate(s).metrics
-    assert m["uplink_time_to_lock_s"] > 13.6 and m["link_up_fraction"] < 0.1
+    assert m["uplink_time_to_lock_s"] > 13.6 and m["link_up_fraction"] < 1.0 - 13.6 / 20.0
 
 
 def test_a_start_outside_the_view_without_a_search_is_refused_where_the_motion_never_helps():

@@ -856,11 +856,13 @@ class _StartOutside:
     late_s: float | None = None  # a turn of the pattern later: where along it the partner is
 
 
-def _start_outside(ctx: _Link, world: World, end: str, off_deg: float, gimbal: Gimbal
-                   ) -> _StartOutside | None:
+def _start_outside(ctx: _Link, world: World, end: str, off_deg: float, gimbal: Gimbal,
+                   seen_deg: float) -> _StartOutside | None:
     """Beyond the half field of view, when the search the run builds for that end
     (``sim/pointing.py``, the gimbal's real rate limit; the ends' optics and trackers are
-    alike) first sees as far as ``off_deg``."""
+    alike) first sees as far as ``off_deg``: the light is seen ``seen_deg`` off the
+    detector's axis (the response's tail past the half field of view, where the aligned
+    sample is that far above the in-view level)."""
     s, period = ctx.s, ctx.period_s
     if off_deg <= ctx.half_fov_deg:
         return None
@@ -879,13 +881,29 @@ def _start_outside(ctx: _Link, world: World, end: str, off_deg: float, gimbal: G
                     speed_deg=search.top_speed if top else None)
     fit = (kind.first_light_periods(s.estimator, context.n_axes)
            if getattr(s.estimator, "x0", None) is None else 0)
-    # The field of view meets the line of sight once the pattern is a half field of view
-    # short of it: the earliest the search can see the partner.
-    periods = fit + search.periods_to_cover(off_deg - ctx.half_fov_deg)
+    # The light is seen once the pattern is seen_deg short of the line of sight: the
+    # earliest the search can see the partner.
+    periods = fit + search.periods_to_cover(max(0.0, off_deg - seen_deg))
     # Where along that turn (two axes) or that side's next leg (one) the partner lies is not
     # known: it is seen within one more of them.
     turn = (2.0 * math.pi if context.n_axes == 2 else 4.0) * off_deg / search.path_speed
     return _StartOutside(end, off_deg, periods * period, (periods + turn) * period)
+
+
+def _seen_edge_deg(ctx: _Link, world: World, pointing: dict) -> float:
+    """How far off the receiver's detector's axis (deg) the light is in view at the start's
+    distance:
+    out to where the response falls to the in-view level over the aligned sample (the
+    pointing table's, ``_sample_verdict``), at least the half field of view."""
+    s = ctx.s
+    if _EDGE_KEY in pointing:
+        return max(ctx.half_fov_deg, pointing[_EDGE_KEY])
+    sample_v, level_v = pointing.get(_SAMPLE_KEY), pointing.get(_level_key(s))
+    if not sample_v or level_v is None or sample_v < level_v:
+        return ctx.half_fov_deg
+    response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), build_channel(world),
+                               1.0).response
+    return max(ctx.half_fov_deg, view_edge_deg(response, level_v / sample_v))
 
 
 def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: dict,
@@ -894,12 +912,16 @@ def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: 
     the receiver's ``off_deg`` from the start geometry, a steered transmitter's from the
     motion's first period."""
     pointing["the gimbal's pointing axis off the line of sight at the start (deg)"] = off_deg
-    starts = [_start_outside(ctx, world, "receiver", off_deg, ctx.s.receiver.gimbal)]
+    seen_deg = _seen_edge_deg(ctx, world, pointing)
+    pointing["the light in view out to, off the detector's axis (deg)"] = seen_deg
+    starts = [_start_outside(ctx, world, "receiver", off_deg, ctx.s.receiver.gimbal,
+                             seen_deg)]
     if m is not None and m.tx_start_off_deg is not None:
         pointing["the transmitter's gimbal off the line of sight at the start (deg)"] = \
             m.tx_start_off_deg
+        # The beacon's tail at the transmitter is not reckoned: its half field of view.
         starts.append(_start_outside(ctx, world, "transmitter", m.tx_start_off_deg,
-                                     ctx.s.transmitter.gimbal))
+                                     ctx.s.transmitter.gimbal, ctx.half_fov_deg))
     for start in starts:
         if start is not None:
             if start.search_s is not None:
