@@ -12,12 +12,17 @@
   supplies: uwoc_channel_geometry fills out[0..2], out[5..6] and the four atan2 arguments
   (b, l) = (bx, by, bz, lx, ly, lz) into bl; uwoc_channel_angles finishes pan and tilt.
   Returns 0, or 1 for a zero distance (Python divides by it and raises).
+
+  The aperture's rays and the bubbles (Channel._aperture_clear's numpy, the same operations
+  in the same order: numpy's einsum over three components sums them as (0 + 2) + 1):
+  uwoc_aperture_rays writes the seven rays' starts, unit directions and lengths, and
+  uwoc_aperture_unblocked counts the rays clear of geoms that no bubble blocks.
 */
 #include <math.h>
 #include <Python.h>
 #include "../py_math.h"
 
-#define UWOC_CHANNEL_LAYOUT 1
+#define UWOC_CHANNEL_LAYOUT 2
 
 int uwoc_channel_layout(void) { return UWOC_CHANNEL_LAYOUT; }
 
@@ -113,4 +118,70 @@ int uwoc_chain_quadrants(const double* p, double* out) {
   out[1] = pan_low > -1.0 ? pan_low : -1.0;
   out[2] = tilt_low > -1.0 ? tilt_low : -1.0;
   return 0;
+}
+
+/* The seven aperture rays (7 x 3 starts and directions, 7 lengths): the central one from pp
+   along ray over dist, then one from each ring point (ring: 6 x 2, in the photodiode's x, y
+   plane, pm its row-major rotation) to the LED at lp. */
+void uwoc_aperture_rays(const double* pp, const double* pm, const double* lp,
+                        const double* ray, double dist, const double* ring, double* starts,
+                        double* dirs, double* lengths) {
+  for (int j = 0; j < 3; j++) {
+    starts[j] = pp[j];
+    dirs[j] = ray[j];
+  }
+  lengths[0] = dist;
+  for (int i = 1; i < 7; i++) {
+    const double r0 = ring[2 * (i - 1)], r1 = ring[2 * (i - 1) + 1];
+    double* s = starts + 3 * i;
+    double to[3];
+    for (int j = 0; j < 3; j++) {
+      s[j] = (pp[j] + r0 * pm[3 * j]) + r1 * pm[3 * j + 1];
+      to[j] = lp[j] - s[j];
+    }
+    const double length = sqrt((to[0] * to[0] + to[2] * to[2]) + to[1] * to[1]);
+    lengths[i] = length;
+    for (int j = 0; j < 3; j++) dirs[3 * i + j] = to[j] / length;
+  }
+}
+
+/* Of the rays whose bit is set in clear (those clear of geoms), how many no sphere (centres
+   n x 3, radii n) blocks. A sphere is first culled as Channel._near_beam does (farther than
+   reach = the largest radius + ring_radius + 1e-9 from the central line from pp along ray,
+   or beyond its ends); the rest are tested as bubbles.segments_hit_spheres does. */
+int uwoc_aperture_unblocked(const double* starts, const double* dirs, const double* lengths,
+                            int clear, const double* centres, const double* radii,
+                            Py_ssize_t n, const double* pp, const double* ray, double dist,
+                            double ring_radius) {
+  int lit = clear & 0x7f, count = 0;
+  for (int i = 0; i < 7; i++) count += (lit >> i) & 1;
+  if (n == 0 || lit == 0) return count;
+  double largest = radii[0];
+  for (Py_ssize_t b = 1; b < n; b++)
+    if (radii[b] > largest) largest = radii[b];
+  const double reach = largest + ring_radius + 1e-9, half_dist = 0.5 * dist;
+  int blocked = 0;
+  for (Py_ssize_t b = 0; b < n && blocked != lit; b++) {
+    const double* c = centres + 3 * b;
+    const double w0 = c[0] - pp[0], w1 = c[1] - pp[1], w2 = c[2] - pp[2];
+    const double t = (w0 * ray[0] + w2 * ray[2]) + w1 * ray[1];
+    if (!((w0 * w0 + w2 * w2) + w1 * w1 - t * t <= reach * reach &&
+          fabs(t - half_dist) <= half_dist + reach))
+      continue;
+    const double r2 = radii[b] * radii[b];
+    for (int i = 0; i < 7; i++) {
+      if (!((lit >> i) & 1) || ((blocked >> i) & 1)) continue;
+      const double* o = starts + 3 * i;
+      const double* u = dirs + 3 * i;
+      const double v0 = c[0] - o[0], v1 = c[1] - o[1], v2 = c[2] - o[2];
+      const double ti = (v0 * u[0] + v2 * u[2]) + v1 * u[1];
+      const double miss2 = (v0 * v0 + v2 * v2) + v1 * v1 - ti * ti;
+      if (!(miss2 <= r2)) continue;
+      const double gap = r2 - miss2;
+      const double half = sqrt(gap > 0.0 ? gap : 0.0);
+      if (ti + half >= 0.0 && ti - half <= lengths[i]) blocked |= 1 << i;
+    }
+  }
+  for (int i = 0; i < 7; i++) count -= (blocked >> i) & 1;
+  return count;
 }

@@ -101,6 +101,9 @@ def native_geometry():
     return None if found is None else found.geometry
 
 
+#: Each aperture ray's bit in the mask of those clear of geoms (channel.c).
+_RAY_BITS = tuple(1 << i for i in range(7))
+
 #: Pointing loss reported when the detector sees none of the light (the LED outside its field
 #: of view); beyond this the link is out whatever the power budget.
 POINTING_LOSS_CAP_DB = 60.0
@@ -163,6 +166,10 @@ class Channel:
         self._ring_radius_m = 0.75 * radius
         #: The aperture rays' starts, unit directions (7, 3) and lengths (7,) (m), centre first.
         self._rays = (np.zeros((7, 3)), np.zeros((7, 3)), np.zeros(7))
+        #: Each ray's start and direction rows (views, for mj_ray).
+        self._ray_rows = [(self._rays[0][i], self._rays[1][i]) for i in range(7)]
+        #: The compiled aperture rays and bubble test (channel.c), or None.
+        self._native = channel_native.module()
         #: Bubbles the rays are tested against (centres (n, 3), radii (n,)); set by the loop.
         self.spheres: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 3)), np.zeros(0))
 
@@ -188,7 +195,34 @@ class Channel:
     def _aperture_clear(self, distance_m: float) -> float:
         """Fraction of the seven aperture rays (the central one, ``_ray_dir``, and the ring)
         that reach the LED: each cast with ``mj_ray``, then those clear of geoms tested
-        against every bubble together (``bubbles.segments_hit_spheres``)."""
+        against the bubbles near the beam (channel.c; :meth:`_aperture_clear_python` is its
+        reference, the same fraction)."""
+        native = self._native
+        if native is None:
+            return self._aperture_clear_python(distance_m)
+        starts, directions, lengths = self._rays
+        d = self.data
+        reach = native.aperture_rays(d.site_xpos, d.site_xmat, self.ids.rx_photodiode_site,
+                                     self.ids.tx_led_site, self._ray_dir, distance_m,
+                                     self._ring, starts, directions, lengths)
+        model, geom, lens, body = self.model, self._ray_geom, self.ids.tx_led_lens_geom, \
+            self.ids.rx_scan_body
+        ray = mujoco.mj_ray
+        clear = 0
+        for bit, (start, direction), length in zip(_RAY_BITS, self._ray_rows, reach,
+                                                   strict=True):
+            hit = ray(model, d, start, direction, BLOCKING_GROUPS, 1, body, geom)
+            if hit < 0 or geom[0] == lens or hit >= length:
+                clear |= bit
+        centres, radii = self.spheres
+        return native.aperture_unblocked(starts, directions, lengths, clear, centres, radii,
+                                         d.site_xpos, self.ids.rx_photodiode_site,
+                                         self._ray_dir, distance_m, self._ring_radius_m) / 7.0
+
+    def _aperture_clear_python(self, distance_m: float) -> float:
+        """The reference of :meth:`_aperture_clear`: the rays in numpy, every ray cast with
+        ``mj_ray``, those clear of geoms tested against every bubble near the beam together
+        (``bubbles.segments_hit_spheres``)."""
         pm, rays = self._pd_mat, self._rays
         # Points on the aperture: along the x and y axes of the photodiode site.
         starts, directions, lengths = rays

@@ -8,6 +8,14 @@
   (distance, cos theta, cos off-axis, pan, tilt, x, y of the line in the photodiode's
   frame), or None for a zero distance (the reference says what happens then).
 
+  aperture_rays(pos, mat, photodiode, led, ray, dist, ring, starts, dirs, lengths): the
+  seven aperture rays of Channel._aperture_clear (site_xpos, site_xmat, the sites' ids, the
+  central ray's direction and length, the ring's 6 x 2 points; starts and dirs 7 x 3 and
+  lengths 7 written); returns the lengths as a tuple of floats.
+
+  aperture_unblocked(starts, dirs, lengths, clear, centres, radii, pos, photodiode, ray,
+  dist, ring_radius): how many of the rays in the bit mask clear no bubble blocks.
+
   quadrants(...): the physical chain's four quadrant samples (optics/chains.py,
   PhysicalChain.read_quadrants), CPython's round (halves to even) written out.
 */
@@ -22,6 +30,13 @@ int uwoc_channel_geometry(const double* lp, const double* pp, const double* lm,
                           double* out, double* bl);
 void uwoc_channel_angles(const double* bl, double hypot_b, double hypot_l, double* out);
 int uwoc_chain_quadrants(const double* p, double* out);
+void uwoc_aperture_rays(const double* pp, const double* pm, const double* lp,
+                        const double* ray, double dist, const double* ring, double* starts,
+                        double* dirs, double* lengths);
+int uwoc_aperture_unblocked(const double* starts, const double* dirs, const double* lengths,
+                            int clear, const double* centres, const double* radii,
+                            Py_ssize_t n, const double* pp, const double* ray, double dist,
+                            double ring_radius);
 
 static PyObject* py_hypot = NULL;  /* math.hypot: CPython's own, not the C library's */
 
@@ -108,7 +123,106 @@ static PyObject* quadrants(PyObject* self, PyObject* const* args, Py_ssize_t nar
   return Py_BuildValue("(dddO)", out[0], out[1], out[2], out[3] ? Py_True : Py_False);
 }
 
+/* Buffers args[first..first+count) as float64 (writable where the mask's bit is set), each
+   at least its minimum length in doubles; 1, or 0 with an error set (views released). */
+static int float64_views(const char* name, PyObject* const* args, int count, int writable,
+                         const Py_ssize_t* least, Py_buffer* views, Py_ssize_t* n) {
+  for (int i = 0; i < count; i++) {
+    const int got = uwoc_float64(args[i], &views[i], (writable >> i) & 1);
+    if (got == 1) {
+      n[i] = views[i].len / (Py_ssize_t)sizeof(double);
+      if (n[i] >= least[i]) continue;
+      PyBuffer_Release(&views[i]);
+      PyErr_Format(PyExc_ValueError, "_channel.%s: argument %d holds %zd doubles, "
+                   "expected at least %zd", name, i, n[i], least[i]);
+    } else if (got < 0) {
+      PyErr_Format(PyExc_ValueError, "_channel.%s: expected float64 arrays", name);
+    }
+    for (int j = 0; j < i; j++) PyBuffer_Release(&views[j]);
+    return 0;
+  }
+  return 1;
+}
+
+static int site_id(PyObject* arg, Py_ssize_t n_pos, Py_ssize_t* id) {
+  *id = PyLong_AsSsize_t(arg);
+  if (*id == -1 && PyErr_Occurred()) return 0;
+  if (*id < 0 || 3 * *id + 3 > n_pos) {
+    PyErr_SetString(PyExc_IndexError, "_channel: a site id outside MjData's arrays");
+    return 0;
+  }
+  return 1;
+}
+
+static PyObject* aperture_rays(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 10) {
+    PyErr_Format(PyExc_TypeError, "_channel.aperture_rays: expected 10 arguments, got %zd",
+                 nargs);
+    return NULL;
+  }
+  const double dist = PyFloat_AsDouble(args[5]);
+  if (dist == -1.0 && PyErr_Occurred()) return NULL;
+  /* site_xpos, site_xmat, ray, ring, starts, dirs, lengths */
+  PyObject* const arrays[7] = {args[0], args[1], args[4], args[6], args[7], args[8], args[9]};
+  const Py_ssize_t least[7] = {3, 9, 3, 12, 21, 21, 7};
+  Py_buffer v[7];
+  Py_ssize_t n[7];
+  if (!float64_views("aperture_rays", arrays, 7, 0x70, least, v, n)) return NULL;
+  PyObject* result = NULL;
+  Py_ssize_t pd, led;
+  if (site_id(args[2], n[0], &pd) && site_id(args[3], n[0], &led)) {
+    if (9 * pd + 9 > n[1]) {
+      PyErr_SetString(PyExc_IndexError, "_channel: a site id outside MjData's arrays");
+    } else {
+      const double *pos = v[0].buf, *mat = v[1].buf;
+      double* lengths = v[6].buf;
+      uwoc_aperture_rays(pos + 3 * pd, mat + 9 * pd, pos + 3 * led, v[2].buf, dist, v[3].buf,
+                         v[4].buf, v[5].buf, lengths);
+      result = Py_BuildValue("(ddddddd)", lengths[0], lengths[1], lengths[2], lengths[3],
+                             lengths[4], lengths[5], lengths[6]);
+    }
+  }
+  for (int i = 0; i < 7; i++) PyBuffer_Release(&v[i]);
+  return result;
+}
+
+static PyObject* aperture_unblocked(PyObject* self, PyObject* const* args,
+                                    Py_ssize_t nargs) {
+  if (nargs != 11) {
+    PyErr_Format(PyExc_TypeError,
+                 "_channel.aperture_unblocked: expected 11 arguments, got %zd", nargs);
+    return NULL;
+  }
+  const long clear = PyLong_AsLong(args[3]);
+  if (clear == -1 && PyErr_Occurred()) return NULL;
+  const double dist = PyFloat_AsDouble(args[9]), ring = PyFloat_AsDouble(args[10]);
+  if (PyErr_Occurred()) return NULL;
+  /* starts, dirs, lengths, centres, radii, site_xpos, ray */
+  PyObject* const arrays[7] = {args[0], args[1], args[2], args[4], args[5], args[6], args[8]};
+  const Py_ssize_t least[7] = {21, 21, 7, 0, 0, 3, 3};
+  Py_buffer v[7];
+  Py_ssize_t n[7];
+  if (!float64_views("aperture_unblocked", arrays, 7, 0, least, v, n)) return NULL;
+  PyObject* result = NULL;
+  Py_ssize_t pd;
+  if (n[3] != 3 * n[4]) {
+    PyErr_SetString(PyExc_ValueError,
+                    "_channel.aperture_unblocked: expected centres (n, 3) and radii (n,)");
+  } else if (site_id(args[7], n[5], &pd)) {
+    const double* pos = v[5].buf;
+    result = PyLong_FromLong(uwoc_aperture_unblocked(
+        v[0].buf, v[1].buf, v[2].buf, (int)(clear & 0x7f), v[3].buf, v[4].buf, n[4],
+        pos + 3 * pd, v[6].buf, dist, ring));
+  }
+  for (int i = 0; i < 7; i++) PyBuffer_Release(&v[i]);
+  return result;
+}
+
 static PyMethodDef methods[] = {
+    {"aperture_rays", (PyCFunction)(void (*)(void))aperture_rays, METH_FASTCALL,
+     "Channel._aperture_clear's seven rays (channel.c)."},
+    {"aperture_unblocked", (PyCFunction)(void (*)(void))aperture_unblocked, METH_FASTCALL,
+     "How many clear aperture rays no bubble blocks (channel.c)."},
     {"quadrants", (PyCFunction)(void (*)(void))quadrants, METH_FASTCALL,
      "chains.PhysicalChain.read_quadrants' samples (channel.c)."},
     {"geometry", (PyCFunction)(void (*)(void))geometry, METH_FASTCALL,
