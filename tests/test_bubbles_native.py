@@ -32,6 +32,20 @@ def _loop(**extra):
     return loop
 
 
+def test_the_compiled_bubbles_are_the_references_at_every_time():
+    occ = _loop().occluders
+    assert len(occ.plumes) == 2 and occ._native is not None
+    live = 0
+    for t in np.concatenate([np.linspace(0.0, 20.0, 401), occ.plumes[0].release_s[:50]]):
+        for plume in occ.plumes:
+            centres, radii = occ._bubbles(plume, float(t))
+            want_c, want_r = occ._bubbles_python(plume, float(t))
+            assert centres.shape == want_c.shape and _bits(centres) == _bits(want_c)
+            assert _bits(radii) == _bits(want_r)
+            live += len(radii)
+    assert live > 1000  # bubbles alive, some of them at the surface already
+
+
 def test_the_compiled_aperture_test_is_the_references_with_bubbles_on_the_rays():
     loop = _loop()
     ch = loop.receiver.channel

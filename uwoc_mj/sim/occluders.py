@@ -22,6 +22,7 @@ import numpy as np
 
 from uwoc_mj.optics.bubbles import terminal_velocity_m_s
 from uwoc_mj.scenario import Obstacle, Scenario
+from uwoc_mj.sim import tick_native
 
 PARKED_Z_M = -100.0
 
@@ -63,6 +64,10 @@ class _Plume:
     rise_m_s: float
     origin: np.ndarray
     top_z_m: float
+    #: Room for every bubble's centre (n, 3), written by the compiled ``bubbles``.
+    scratch: np.ndarray | None = None
+    #: Every bubble's radius (n,), read-only: the live ones' are its head.
+    radii: np.ndarray | None = None
 
 
 class Occluders:
@@ -93,7 +98,10 @@ class Occluders:
                 lateral_m_s=rng.normal(0.0, plume.spread_m_s, (n, 2)),
                 rise_m_s=terminal_velocity_m_s(plume.radius_m),
                 origin=np.asarray(plume.position_m, dtype=float),
-                top_z_m=scenario.water.surface_z_m))
+                top_z_m=scenario.water.surface_z_m, scratch=np.zeros((n, 3)),
+                radii=_read_only(np.full(n, plume.radius_m))))
+        #: The compiled ``bubbles`` (sim/tick_native.py), or None: the same centres.
+        self._native = getattr(tick_native.module(), "bubbles", None)
         self.active = bool(placed or self.plumes)
         #: The live bubbles after the last :meth:`update`: centres (n, 3) m, radii (n,) m.
         self.spheres: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 3)), np.zeros(0))
@@ -122,6 +130,17 @@ class Occluders:
                             np.concatenate([r for _, r in parts]))
 
     def _bubbles(self, plume: _Plume, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The plume's live bubbles at time t: centres (n, 3) (a new array) and radii (n,)
+        (a read-only view)."""
+        native = self._native
+        if native is None:
+            return self._bubbles_python(plume, t)
+        n = native(plume.scratch, plume.release_s, plume.offset_m, plume.lateral_m_s,
+                   plume.origin, self.current, plume.rise_m_s, plume.top_z_m, t)
+        return plume.scratch[:n].copy(), plume.radii[:n]
+
+    def _bubbles_python(self, plume: _Plume, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The reference of :meth:`_bubbles` (the compiled ``bubbles``: the same numbers)."""
         released = int(np.searchsorted(plume.release_s, t, side="right"))
         age = t - plume.release_s[:released]
         z = plume.origin[2] + plume.rise_m_s * age
@@ -135,6 +154,11 @@ class Occluders:
                           * age[:, None])
         centres[:, 2] = z[first:] + self.current[2] * age
         return centres, np.full(n, plume.radius_m)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 def _put(data: mujoco.MjData, mocap: int, obstacle: Obstacle, t: float) -> None:

@@ -15,6 +15,9 @@
     End.encoder_rad.
   - attitude(row, columns, quat, omega): trace.write_attitude from MjData's views (a free
     joint's quaternion and angular velocity), CPython's math.atan2 written out.
+  - bubbles(out, release, offset, lateral, origin, current, rise, top, t): one plume's live
+    bubbles at time t (sim/occluders.py, Occluders._bubbles_python's numpy, the same
+    operations): their centres into the first rows of out (n x 3); returns n.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -376,7 +379,68 @@ static PyObject* encoder(PyObject* self, PyObject* const* args, Py_ssize_t nargs
   return Py_BuildValue("(dd)", angle[0], angle[1]);
 }
 
+/* bubbles(out, release, offset, lateral, origin, current, rise, top, t): release (m,) the
+   plume's sorted release times, offset and lateral (m, 2), origin and current (3,), out at
+   least (m, 3). The bubbles released by t (release <= t) whose height has not reached top
+   are the live ones: their centres go into out's first rows, in release order. */
+static PyObject* bubbles(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 9) {
+    PyErr_Format(PyExc_TypeError, "_tick.bubbles: expected 9 arguments, got %zd", nargs);
+    return NULL;
+  }
+  double rise, top, t;
+  if (!as_double(args[6], &rise) || !as_double(args[7], &top) || !as_double(args[8], &t))
+    return NULL;
+  Py_buffer v[6];
+  Py_ssize_t n[6];
+  int got = 0;
+  for (; got < 6; got++) {
+    const int ok = uwoc_float64(args[got], &v[got], got == 0);
+    if (ok <= 0) {
+      if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.bubbles: expected float64 arrays");
+      break;
+    }
+    n[got] = v[got].len / (Py_ssize_t)sizeof(double);
+  }
+  PyObject* result = NULL;
+  if (got == 6) {
+    const Py_ssize_t m = n[1];
+    if (n[0] < 3 * m || n[2] != 2 * m || n[3] != 2 * m || n[4] < 3 || n[5] < 3) {
+      PyErr_SetString(PyExc_ValueError, "_tick.bubbles: expected out (m, 3), release (m,), "
+                      "offset and lateral (m, 2), origin and current (3,)");
+    } else {
+      double* out = v[0].buf;
+      const double *release = v[1].buf, *offset = v[2].buf, *lateral = v[3].buf;
+      const double *origin = v[4].buf, *current = v[5].buf;
+      /* numpy's searchsorted(release, t, side="right"): the count of release <= t */
+      Py_ssize_t lo = 0, hi = m;
+      while (lo < hi) {
+        const Py_ssize_t mid = lo + (hi - lo) / 2;
+        if (t < release[mid]) hi = mid; else lo = mid + 1;
+      }
+      const Py_ssize_t released = lo;
+      Py_ssize_t first = 0;  /* those at the surface: count_nonzero(z >= top) */
+      for (Py_ssize_t i = 0; i < released; i++)
+        if (origin[2] + rise * (t - release[i]) >= top) first++;
+      Py_ssize_t row = 0;
+      for (Py_ssize_t i = first; i < released; i++, row++) {
+        const double age = t - release[i];
+        const double z = origin[2] + rise * age;
+        double* c = out + 3 * row;
+        c[0] = (origin[0] + offset[2 * i]) + (lateral[2 * i] + current[0]) * age;
+        c[1] = (origin[1] + offset[2 * i + 1]) + (lateral[2 * i + 1] + current[1]) * age;
+        c[2] = z + current[2] * age;
+      }
+      result = PyLong_FromSsize_t(row);
+    }
+  }
+  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  return result;
+}
+
 static PyMethodDef methods[] = {
+    {"bubbles", (PyCFunction)(void (*)(void))bubbles, METH_FASTCALL,
+     "Occluders._bubbles: one plume's live bubbles' centres."},
     {"eq6", (PyCFunction)(void (*)(void))eq6, METH_FASTCALL,
      "end.eq6_rates for a servo that does not compensate."},
     {"encoder", (PyCFunction)(void (*)(void))encoder, METH_FASTCALL,
