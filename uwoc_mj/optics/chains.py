@@ -168,6 +168,19 @@ class PaperChain(SignalChain):
         self.signal_dependent_noise = self.detector_noise
         #: Paper volts per watt on the detector.
         self.volts_per_watt = config.gain_v_m2 / context.watts_per_unit
+        # The detector's noise terms that do not depend on the power, and the signal shot
+        # noise's factor per watt at a bandwidth of 1 Hz (times the power, then times the
+        # bandwidth: noise_terms_a2's own operations in its order), read once: the trackers
+        # ask for the variance several times a period.
+        pd = context.detector
+        bandwidth = context.bandwidth_hz
+        _, self._background_a2, self._dark_a2, self._thermal_a2 = pd.noise_terms_a2(
+            0.0, bandwidth_hz=bandwidth)
+        self._shot_a2_per_w_hz = pd.noise_terms_a2(1.0, bandwidth_hz=1.0)[0]
+        self._bandwidth_hz = bandwidth
+        self._volts_per_amp = self.volts_per_watt / pd.amps_per_watt  # paper volts per A
+        self._constant_variance = self.noise_std_v * self.noise_std_v
+        self._floor_v = math.sqrt(self.noise_variance(0.0))
 
     @property
     def gain_v(self) -> float:
@@ -185,13 +198,17 @@ class PaperChain(SignalChain):
 
     def noise_variance(self, signal_v: float) -> float:
         if not self.detector_noise:
-            return self.noise_std_v * self.noise_std_v
-        pd = self.context.detector
+            return self._constant_variance
         power = max(signal_v, 0.0) / self.volts_per_watt
-        terms = pd.noise_terms_a2(power, bandwidth_hz=self.context.bandwidth_hz)
-        var_i = terms[0] + terms[1] + terms[2] + terms[3]
-        scale = self.volts_per_watt / pd.amps_per_watt  # paper volts per ampere
+        # The four terms of pd.noise_terms_a2(power, bandwidth) summed in their order.
+        var_i = (self._shot_a2_per_w_hz * power * self._bandwidth_hz + self._background_a2
+                 + self._dark_a2 + self._thermal_a2)
+        scale = self._volts_per_amp
         return var_i * scale * scale
+
+    def noise_floor_v(self) -> float:
+        """V_d's noise standard deviation without signal (V): a constant of the chain."""
+        return self._floor_v
 
 
 @CHAINS.register("physical")
