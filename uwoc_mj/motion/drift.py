@@ -77,6 +77,12 @@ def wave_number(period_s: float, depth_m: float) -> float:
 def wave_velocity(drift, depth_m: float, k: float, position_m: np.ndarray,
                   t: float) -> np.ndarray:
     """Orbital velocity of the water at a point (z above the seabed), world frame."""
+    return np.array(wave_velocity_xyz(drift, depth_m, k, position_m, t))
+
+
+def wave_velocity_xyz(drift, depth_m: float, k: float, position_m,
+                      t: float) -> tuple[float, float, float]:
+    """:func:`wave_velocity` as three floats (``position_m`` any sequence of three)."""
     omega = 2.0 * math.pi / drift.wave_period_s
     heading = math.radians(drift.direction_deg)
     along = math.cos(heading) * position_m[0] + math.sin(heading) * position_m[1]
@@ -92,8 +98,8 @@ def wave_velocity(drift, depth_m: float, k: float, position_m: np.ndarray,
         cosh_kz = 0.5 * (math.exp(below) + math.exp(below - 2.0 * k * z))
         sinh_kz = 0.5 * (math.exp(below) - math.exp(below - 2.0 * k * z))
     horizontal = scale * cosh_kz * math.cos(phase)
-    return np.array([horizontal * math.cos(heading), horizontal * math.sin(heading),
-                     scale * sinh_kz * math.sin(phase)])
+    return (horizontal * math.cos(heading), horizontal * math.sin(heading),
+            scale * sinh_kz * math.sin(phase))
 
 
 _STILL = np.zeros(3)
@@ -233,6 +239,9 @@ class Drift(HullViews):
         self._q, self._v, self._body = context.tx_qpos, context.tx_dof, context.tx_body
         self.period_s = context.period_s
         self.current = np.asarray(context.current_m_s, dtype=float)
+        self._current = tuple(self.current.tolist())
+        #: The medium's velocity (MuJoCo's wind), a view into the model.
+        self._wind = context.model.opt.wind
         self.depth_m = context.depth_m
         self.mass = float(context.model.body_subtreemass[context.tx_body])
         self.start = np.array(context.start_qpos[self._q: self._q + 3])
@@ -310,10 +319,13 @@ class CurrentDrift(Drift):
     def __init__(self, config: Config, context: DriftContext) -> None:
         super().__init__(config, context)
         self._variation = np.asarray(config.variation_m_s, dtype=float)
+        self._variation_xyz = tuple(self._variation.tolist())
 
     def _drive(self, k: int, t: float) -> None:
         omega = 2.0 * math.pi / self.config.variation_period_s
-        self.model.opt.wind[:] = self.current + self._variation * math.sin(omega * t)
+        s = math.sin(omega * t)  # current + variation * s, per component in floats
+        (c0, c1, c2), (a0, a1, a2), wind = self._current, self._variation_xyz, self._wind
+        wind[0], wind[1], wind[2] = c0 + a0 * s, c1 + a1 * s, c2 + a2 * s
 
     def hull_water(self, t: float) -> tuple:
         omega = 2.0 * math.pi / self.config.variation_period_s
@@ -385,8 +397,10 @@ class WavesDrift(Drift):
         self._k = wave_number(config.wave_period_s, self.depth_m)
 
     def _drive(self, k: int, t: float) -> None:
-        self.model.opt.wind[:] = self.current + wave_velocity(self.config, self.depth_m,
-                                                              self._k, self._pos, t)
+        u0, u1, u2 = wave_velocity_xyz(self.config, self.depth_m, self._k, self._pos.tolist(),
+                                       t)
+        (c0, c1, c2), wind = self._current, self._wind
+        wind[0], wind[1], wind[2] = c0 + u0, c1 + u1, c2 + u2
 
     def hull_water(self, t: float) -> tuple:
         c = self.config
