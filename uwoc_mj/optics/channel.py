@@ -101,6 +101,9 @@ def native_geometry():
     return None if found is None else found.geometry
 
 
+#: A NamedTuple from the tuple of its fields in order, without NamedTuple's Python __new__.
+_new = tuple.__new__
+
 #: Each aperture ray's bit in the mask of those clear of geoms (channel.c).
 _RAY_BITS = tuple(1 << i for i in range(7))
 
@@ -144,6 +147,7 @@ class Channel:
         self._fraction_per_unit = (self.beam.on_axis_intensity_w_sr * math.pi
                                    * self._collect_radius ** 2 / self.beam.power_w)
         self._point = chain.point_receiver
+        self._watts_per_unit = link.watts_per_unit
         # Views into MjData rows: stable for the data's lifetime, so resolved once.
         self._led_pos = data.site_xpos[ids.tx_led_site]
         self._led_mat = data.site_xmat[ids.tx_led_site]
@@ -291,7 +295,7 @@ class Channel:
         resp = self.optics.respond(px, py, cos_off)
         clear = (self._aperture_clear(dist) if self._ring.size
                  else float(self.line_of_sight(dist)))
-        return Geometry(dist, cos_theta, cos_off, pan, tilt, resp, clear)
+        return _new(Geometry, (dist, cos_theta, cos_off, pan, tilt, resp, clear))
 
     def _geometry_python(self) -> Geometry:
         """The reference of :meth:`geometry` (channel.c computes its arithmetic)."""
@@ -336,35 +340,32 @@ class Channel:
         # Beam and path (no receiver yet): x1 is the aligned, unfaded signal. The power on the
         # detector is always what the aperture collects (never more than arrives); the paper's
         # lumped gain is per unit of the point pattern (eq. 4).
-        collected = self.beam.effective_pattern(cos_theta, dist, self._collect_radius)
-        pattern = self.beam.pattern(cos_theta) if self._point else collected
+        beam = self.beam
+        collected = beam.effective_pattern(cos_theta, dist, self._collect_radius)
+        pattern = beam.pattern(cos_theta) if self._point else collected
         path = math.exp(-self.attenuation * dist)
-        unit = collected * path / (dist * dist)
-        x1 = self.gain * pattern * path / (dist * dist)
+        d2 = dist * dist
+        unit = collected * path / d2
+        x1 = self.gain * pattern * path / d2
         if fading > 1.0:  # never more than the whole beam on the aperture
-            most = dist * dist / (collected * self._fraction_per_unit) if collected > 0.0 \
-                else math.inf
+            most = d2 / (collected * self._fraction_per_unit) if collected > 0.0 else math.inf
             if fading > most:
                 fading = most
-        los = clear > 0.0  # some of the aperture sees the LED
-        signal = x1 * resp.fraction * clear * fading
-        power = self.link.watts_per_unit * unit * resp.fraction * clear * fading
-        ratio = resp.fraction / self.rho_aligned
+        fraction = resp.fraction
+        signal = x1 * fraction * clear * fading
+        power = self._watts_per_unit * unit * fraction * clear * fading
+        ratio = fraction / self.rho_aligned
         loss = -10.0 * math.log10(ratio) if ratio > _CAP_RATIO else POINTING_LOSS_CAP_DB
-        qpd_pan = qpd_tilt = math.nan
         chain = self.chain
         if self.quadrant:
             v_d, qpd_pan, qpd_tilt = chain.read_quadrants(x1, resp.quadrants, clear * fading,
                                                           quadrant_noise)
         else:
             v_d = chain.read(signal, power, unit_noise)
-        gain_v_a = chain.gain_v_a  # the gain this sample was taken with (set by the read)
-        return Measurement(
-            v_d=v_d, signal_v=signal, x1=x1, distance_m=dist,
-            theta_rad=math.acos(max(-1.0, min(1.0, cos_theta))),
-            phi_pan_rad=pan, phi_tilt_rad=tilt,
-            off_axis_rad=math.acos(max(-1.0, min(1.0, cos_off))), los=los,
-            clear_fraction=clear, received_power_w=power, pointing_loss_db=loss,
-            qpd_pan=qpd_pan, qpd_tilt=qpd_tilt, saturated=chain.saturated, gain_v_a=gain_v_a,
-            fading=fading,
-        )
+            qpd_pan = qpd_tilt = math.nan
+        # The Measurement's fields in order (tuple.__new__: no Python frame for NamedTuple's
+        # __new__); the chain's gain is the one this sample was taken with (set by the read).
+        return _new(Measurement, (
+            v_d, signal, x1, dist, math.acos(max(-1.0, min(1.0, cos_theta))), pan, tilt,
+            math.acos(max(-1.0, min(1.0, cos_off))), clear > 0.0, clear, power, loss,
+            qpd_pan, qpd_tilt, chain.saturated, chain.gain_v_a, fading))
