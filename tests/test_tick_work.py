@@ -106,3 +106,20 @@ def test_the_live_bubbles_are_those_below_the_surface_every_period():
         np.testing.assert_array_equal(occluders.spheres[0], np.concatenate(centres))
         np.testing.assert_array_equal(occluders.spheres[1], np.concatenate(radii))
     assert dead > 1000  # many had reached the surface
+
+
+def test_a_tick_writes_its_row_in_three_puts_and_the_attitudes():
+    """The receiver's measurement, in-view flag and link columns go into the row in one
+    ``put``, its tracker's and gimbal's in another, the time and the transmitter's position
+    in a third (the loop's); nothing else writes the row but the hulls' attitudes."""
+    loop = Run(scenario(duration_s=0.5)).loop
+    puts = []
+
+    def counting(put):
+        return lambda row, index, values: puts.append(len(index)) or put(row, index, values)
+
+    loop.receiver._put = counting(loop.receiver._put)
+    loop._put = counting(loop._put)
+    trace = loop.run(max_ticks=3)
+    assert trace.rows == 3 and len(puts) == 9
+    assert puts[:3] == [len(loop.receiver._row_index), len(loop.receiver._pointing_index), 4]

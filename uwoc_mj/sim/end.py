@@ -213,6 +213,9 @@ class End:
         self._put = put_function()
         self._measurement_index = measurement_index(columns, Measurement._fields)
         self._link_index = link_index(columns)
+        #: The measurement's and in view's columns, and then the link's, in write order.
+        self._view_index = self._measurement_index + (columns.in_view,)
+        self._row_index = self._view_index + self._link_index
         self.channel = channel_of(model, data, optics, config.light)
         #: The data detector when pointing and data use different light.
         self.data_channel = (channel_of(model, data, optics, config.data_light)
@@ -375,20 +378,25 @@ class End:
         # this itself; in_view_of).
         view_v = self.in_view_sigmas * self.channel.chain.noise_floor_v()
         in_view = meas.los and meas.signal_v >= view_v
-        c = self.columns
-        self._put(row, self._measurement_index, meas)
-        row[c.in_view] = float(in_view)
-        data, data_in_view = meas, in_view
-        if self.data_channel is not None:  # the beam, beside the beacon it points on
+        if self.data_channel is None:  # the measurement, in view and the link: one put
+            values = meas + (float(in_view),)
+            if self.config.judges_link:
+                self._put(row, self._row_index,
+                          values + link_values(*link_state(self.link, meas, in_view)))
+            else:
+                self._put(row, self._view_index, values)
+        else:  # the beam, beside the beacon it points on
+            c = self.columns
+            self._put(row, self._view_index, meas + (float(in_view),))
             data = self.data_channel.measure(0.0, fading, None if quadrant is None
                                              else self._zero_quadrants,
                                              geometry if self._same_view else None)
             data_in_view = in_view_of(self.data_channel, data, self.in_view_sigmas)
             row[c.received_power_w] = data.received_power_w
             row[c.pointing_loss_db] = data.pointing_loss_db
-        if self.config.judges_link:
-            self._put(row, self._link_index,
-                      link_values(*link_state(self.link, data, data_in_view)))
+            if self.config.judges_link:
+                self._put(row, self._link_index,
+                          link_values(*link_state(self.link, data, data_in_view)))
         if self.gimbal is not None:
             self._steer(k, row, meas, view_v, timer)
         return meas

@@ -61,6 +61,7 @@ from uwoc_mj.sim.memory import memory_available
 from uwoc_mj.sim.mujoco_log import capturing
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
+from uwoc_mj.sim.tick_native import put_function
 from uwoc_mj.sim.trace import (
     COL,
     COLUMN,
@@ -95,6 +96,8 @@ _HUGE = 1e15
 #: top of twice the gimbal's rate limit.
 _SCAN_REACH_RAD = 2 * 0.35
 _JUMP_MARGIN_RAD = math.radians(10.0)
+#: The row's time and transmitter position columns, as the tick writes them.
+_TIME_POSITION = (COL.t_s, COL.tx_x_m, COL.tx_y_m, COL.tx_z_m)
 _FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u",
                    "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
 
@@ -151,6 +154,7 @@ class ClosedLoop:
                        for name, q, v in (("tx", ids.tx_qpos, ids.tx_dof),
                                           ("rx", ids.rx_qpos, ids.rx_dof)) if q >= 0]
         self._attitude = attitude_function()  # trace.write_attitude (sim/tick_native.py)
+        self._put = put_function()  # the row's writes (sim/tick_native.py)
         self.trace = Trace.empty(self.n_ticks if trace_ticks is None
                                  else max(0, min(self.n_ticks, int(trace_ticks))))
         self.error: BaseException | None = None
@@ -317,8 +321,7 @@ class ClosedLoop:
             self.occluders.update((k + 1) * self.period_s, self._data)  # for the next ray cast
             for channel in self._channels:
                 channel.spheres = self.occluders.spheres
-        row[COL.t_s] = self._data.time
-        row[COL.tx_x_m: COL.tx_z_m + 1] = self._tx_pos
+        self._put(row, _TIME_POSITION, (self._data.time, *self._tx_pos.tolist()))
         attitude = self._attitude
         for quat, omega, columns in self._hulls:
             attitude(row, columns, quat, omega)
