@@ -1,6 +1,7 @@
 """The paper chain's detector noise from constants read once: the variance is the detector's
 noise formula (``Photodetector.noise_terms_a2`` at the pointing sample's bandwidth, scaled to
-paper volts) bit for bit at every signal, and the noise floor its square root at none."""
+paper volts) bit for bit at every signal, and the noise floor its square root at none; the
+data link's verdict, its SNR and rate written out, the same as through its methods."""
 
 import math
 
@@ -60,3 +61,22 @@ def test_a_sample_reads_the_detectors_constants_once(monkeypatch):
         chain.noise_floor_v()
         chain.read(v, 0.0, 0.1)
     assert calls == []
+
+
+def test_the_links_verdict_is_its_snr_and_rate_bit_for_bit():
+    """Link.judge without jitter: the SNR of ``data_snr`` and the rate of
+    ``achievable_rate_bps`` (written out in judge), the BER of the OOK formula."""
+    from helpers import scenario
+
+    from uwoc_mj.runner import Run
+
+    for channel in ({}, {"bit_rate_bps": 3e7, "ambient_w_m2": 2.0}):
+        link = Run(scenario(duration_s=0.2, channel=channel)).loop.receiver.link
+        assert link.jitter_rad == 0.0
+        for p in np.concatenate([[0.0], 10.0 ** np.random.default_rng(2).uniform(-14, -3, 500)]):
+            v = link.judge(float(p), 5.0, 0.1)
+            snr = link.data_snr(float(p))
+            assert v.snr == snr and v.rate_bps == link.achievable_rate_bps(snr)
+            assert v.ber == 0.5 * math.erfc(math.sqrt(snr * 0.125))
+            assert v.meets == (snr >= link.required_snr and link.rate_fits)
+            assert v.met_fraction == float(v.meets)

@@ -58,6 +58,9 @@ class Verdict(NamedTuple):
     rate_bps: float  # the fastest rate whose (average) BER meets it, up to the cap
 
 
+#: A NamedTuple from the tuple of its fields in order (no Python frame for its __new__).
+_new = tuple.__new__
+
 #: The verdict without light.
 DARK = Verdict(0.0, 0.5, 0.0, False, 0.0)
 
@@ -132,11 +135,15 @@ class Link:
     def judge(self, power_w: float, distance_m: float, theta_rad: float) -> Verdict:
         """The data link with mean power ``power_w`` on the detector, the receiver at
         ``distance_m`` and emission angle ``theta_rad`` (module docstring; ``jitter.py``)."""
-        snr = self.data_snr(power_w)
+        # data_snr and achievable_rate_bps written out (the same operations): every period.
+        current = self._amps_per_watt * power_w
+        snr = current * current / (self._var0 + self._var_per_watt * power_w)
         if self.jitter_rad == 0.0:
-            meets = snr >= self.required_snr and self.rate_fits
-            return Verdict(snr, 0.5 * math.erfc(math.sqrt(snr * 0.125)), float(meets), meets,
-                           self.achievable_rate_bps(snr))
+            required = self.required_snr
+            meets = snr >= required and self.rate_fits
+            return _new(Verdict, (snr, 0.5 * math.erfc(math.sqrt(snr * 0.125)), float(meets),
+                                  meets, min(self.max_bit_rate_bps,
+                                             self.bit_rate_bps * snr / required)))
         return self._judge_jitter(power_w, snr, distance_m, math.cos(theta_rad))
 
     def _judge_jitter(self, power_w: float, snr: float, distance_m: float,
