@@ -123,3 +123,26 @@ def test_a_tick_writes_its_row_in_three_puts_and_the_attitudes():
     trace = loop.run(max_ticks=3)
     assert trace.rows == 3 and len(puts) == 9
     assert puts[:3] == [len(loop.receiver._row_index), len(loop.receiver._pointing_index), 4]
+
+
+def test_the_row_checks_catch_a_jump_and_time_going_back_from_the_last_row():
+    """The tick compares each row with the last one it kept (held as floats): a receiver that
+    turns farther in a period than its gimbal and scan stage can, or a clock that goes back,
+    stops the run with PhysicsUnstable and keeps the rows before."""
+    loop = Run(scenario(duration_s=1.0)).loop
+    rx = loop.world.ids
+
+    def jump(loop, k):
+        if k == 4:  # the photodiode turned half a turn about its x axis since the last row
+            pd = loop.world.data.site_xmat[rx.rx_photodiode_site].reshape(3, 3)
+            pd[:, 1:] *= -1.0
+
+    loop.before_tick.append(jump)
+    with pytest.raises(PhysicsUnstable, match="turned"):
+        loop.run()
+    assert loop.trace.rows == 4
+    loop = Run(scenario(duration_s=1.0)).loop
+    loop.before_tick.append(lambda loop, k: k == 3 and setattr(loop.world.data, "time", 0.01))
+    with pytest.raises(PhysicsUnstable, match="simulated time went from"):
+        loop.run()
+    assert loop.trace.rows == 3

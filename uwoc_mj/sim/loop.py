@@ -251,8 +251,7 @@ class ClosedLoop:
                 + (f"; MuJoCo: {said[0]}" if said else ""),
                 mujoco_time_s=said[1] if said else None)
         time_s = self._data.time
-        k = self.trace.rows
-        if not math.isfinite(time_s) or (k and time_s < self.trace.data[k - 1, COL.t_s]):
+        if not math.isfinite(time_s) or time_s < self._last_row[0]:
             raise PhysicsUnstable(self.last_good_time_s(),
                                   f"simulated time went from {self.last_good_time_s():.3f} s "
                                   f"to {time_s:.3f} s")
@@ -262,7 +261,8 @@ class ClosedLoop:
         (an estimate running away to 1e300 overflows every metric); if not, drop the row."""
         k = self.trace.rows - 1
         row = self.trace.data[k]
-        values = row.take(self._finite_index).tolist()  # one read, as floats
+        values = row.take(self._check_index).tolist()  # one read, as floats
+        off_axis = values.pop()  # the rest: the columns that must be finite
         # Each |v| is at most their sum (a float sum of non-negatives only grows), so a sum
         # below the bound clears them all; nan or inf makes the sum fail it.
         bad = ([] if sum(map(abs, values)) < _HUGE else
@@ -276,7 +276,7 @@ class ClosedLoop:
                                   "command ran away", loop=True)
         if k:  # faster than the actuator can turn it: the integration has gone unstable
             limit = self._jump_limit_rad
-            turned = abs(row[COL.off_axis_rad] - self.trace.data[k - 1, COL.off_axis_rad])
+            turned = abs(off_axis - self._last_row[1])
             if turned > limit + _SCAN_REACH_RAD:
                 row[:] = math.nan
                 self.trace.rows = k
@@ -285,6 +285,7 @@ class ClosedLoop:
                     f"the receiver turned {math.degrees(turned):.0f} deg in one control period, "
                     f"more than its gimbal and scan stage can ({math.degrees(limit):.0f} deg): "
                     "the physics is unstable (a smaller physics.timestep_s helps)")
+        self._last_row = (values[0], off_axis)
 
     def last_good_time_s(self) -> float:
         """Simulated time of the last trace row (0 before the first)."""
@@ -351,6 +352,10 @@ class ClosedLoop:
         #: The unstable warnings' counts out of all of MuJoCo's, as a tuple.
         self._unstable_counts = operator.itemgetter(*(i for _, i in self._warnings))
         self._finite_index = np.array([COLUMN[name] for name in _FINITE_COLUMNS])
+        #: The checked columns and the off-axis angle (_check_row), read in one take.
+        self._check_index = np.append(self._finite_index, COL.off_axis_rad)
+        #: The last accepted row's time and off-axis angle (before the first: none).
+        self._last_row = (-math.inf, math.nan)
 
     def run(self, progress: Callable[[ClosedLoop], None] | None = None,
             chunk_s: float = 1.0, frames: FrameLog | None = None,
