@@ -27,6 +27,7 @@ To add a vehicle: a module with a :class:`Vehicle` subclass and ``@VEHICLES.regi
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -142,12 +143,23 @@ class Allocation:
     def apply(self, wrench) -> list[float]:
         """The wrench that acts (6) when ``wrench`` is asked for; :attr:`forces` holds each
         thruster's force (N)."""
+        # Each sum is sum() over the products in order (map: no Python frame per term).
+        mul = operator.mul
+        forces = [sum(map(mul, row, wrench)) for row in self._inv]
+        largest = max(map(abs, forces))
+        if largest > self.max_n:
+            scale = self.max_n / largest
+            forces = [f * scale for f in forces]
+        self.forces = forces
+        return [sum(map(mul, row, forces)) for row in self._t]
+
+    def apply_python(self, wrench) -> list[float]:
+        """The reference of :meth:`apply` (its sums as generators, the same numbers)."""
         forces = [sum(row[j] * wrench[j] for j in range(6)) for row in self._inv]
         largest = max(abs(f) for f in forces)
         if largest > self.max_n:
             scale = self.max_n / largest
             forces = [f * scale for f in forces]
-        self.forces = forces
         return [sum(a * f for a, f in zip(row, forces, strict=True)) for row in self._t]
 
 
@@ -520,7 +532,8 @@ class ThrusterPilot(Pilot):
 
     def track(self, drift, p_ref, v_ref, a_ref) -> None:
         mujoco.mju_quat2Mat(self._rot, drift.attitude_quat)
-        r, pos, vel = self._rot.tolist(), drift.position_m, drift.velocity_m_s
+        # As floats (the same IEEE operations as on numpy's scalars, several times cheaper).
+        r, pos, vel = self._rot.tolist(), drift.position_m.tolist(), drift.velocity_m_s.tolist()
         e = (p_ref[0] - pos[0], p_ref[1] - pos[1], p_ref[2] - pos[2])
         de = (v_ref[0] - vel[0], v_ref[1] - vel[1], v_ref[2] - vel[2])
         wrench = self.body_wrench
@@ -534,7 +547,8 @@ class ThrusterPilot(Pilot):
 
     def hold_attitude(self, drift) -> None:
         mujoco.mju_subQuat(self._error, drift.start_quat, drift.attitude_quat)  # body frame
-        error, omega, wrench = self._error.tolist(), drift.angular_velocity_rad_s, self.body_wrench
+        error, omega = self._error.tolist(), drift.angular_velocity_rad_s.tolist()
+        wrench = self.body_wrench
         for i in range(3):
             wrench[3 + i] = self._pid(3 + i, error[i], -omega[i], 0.0)
         self._holding = True
