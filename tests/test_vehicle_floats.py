@@ -1,6 +1,6 @@
-"""The thruster pilot's per-period arithmetic in floats: the allocation's sums through
+"""The hulls' per-period arithmetic in floats: the thruster allocation's sums through
 ``map`` are its generator reference's bit for bit (signed zeros included), within and beyond
-the thrusters' limits."""
+the thrusters' limits; the waterline's hull heights read through views resolved once."""
 
 import numpy as np
 
@@ -23,3 +23,28 @@ def test_the_allocation_is_its_reference_bit_for_bit():
         assert _bits(got) == _bits(want)
         saturated += max(map(abs, allocation.forces)) >= allocation.max_n * (1 - 1e-12)
     assert 100 < saturated < len(wrenches) - 100
+
+
+class _Counting:
+    """An MjData that counts how often ``subtree_com`` is looked up on it."""
+
+    def __init__(self, data) -> None:
+        self._data, self.lookups = data, 0
+
+    @property
+    def subtree_com(self):
+        self.lookups += 1
+        return self._data.subtree_com
+
+
+def test_the_waterline_reads_each_hull_through_a_view_resolved_once():
+    from helpers import scenario
+
+    from uwoc_mj.runner import Run
+
+    loop = Run(scenario(duration_s=0.5)).loop
+    loop.begin()
+    data = _Counting(loop.world.data)
+    for k in range(5):
+        loop.waterline.tick(data, 0.1 * k)
+    assert data.lookups == len(loop.waterline._hulls) >= 1

@@ -229,6 +229,8 @@ class Waterline:
         ``hulls``: (body, who, h_up, h_down, scale MuJoCo's fluid forces) for each."""
         self.model, self.surface = model, surface_z_m
         self._hulls = [_Hull(model, fluid, *hull) for hull in hulls]
+        self._rows_of: mujoco.MjData | None = None
+        self._rows: list[np.ndarray] = []
 
     def reset(self) -> None:
         """Every hull submerged: the fluid parameters as compiled."""
@@ -244,8 +246,11 @@ class Waterline:
     def tick(self, data: mujoco.MjData, t: float) -> None:
         """The fractions at this tick (``data``'s kinematics current), or stop the run."""
         surface = self.surface
-        for hull in self._hulls:
-            z = data.subtree_com[hull.root][2]
+        if data is not self._rows_of:  # each hull's subtree_com row, a view resolved once
+            self._rows = [data.subtree_com[hull.root] for hull in self._hulls]
+            self._rows_of = data
+        for hull, row in zip(self._hulls, self._rows, strict=True):
+            z = row.item(2)  # a float: the same arithmetic as on numpy's scalar
             bottom = z - hull.down
             fraction = min(1.0, max(0.0, (surface - bottom) / hull.height))
             if fraction != hull.fraction:
