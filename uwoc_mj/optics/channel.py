@@ -205,13 +205,13 @@ class Channel:
         if native is None:
             return self._aperture_clear_python(distance_m)
         starts, directions, lengths = self._rays
-        d = self.data
-        reach = native.aperture_rays(d.site_xpos, d.site_xmat, self.ids.rx_photodiode_site,
-                                     self.ids.tx_led_site, self._ray_dir, distance_m,
-                                     self._ring, starts, directions, lengths)
-        model, geom, lens, body = self.model, self._ray_geom, self.ids.tx_led_lens_geom, \
-            self.ids.rx_scan_body
-        ray = mujoco.mj_ray
+        site_xpos, site_xmat = self._native_args[0], self._native_args[1]  # MjData's views
+        ids = self.ids
+        reach = native.aperture_rays(site_xpos, site_xmat, ids.rx_photodiode_site,
+                                     ids.tx_led_site, self._ray_dir, distance_m, self._ring,
+                                     starts, directions, lengths)
+        model, d, geom = self.model, self.data, self._ray_geom
+        lens, body, ray = ids.tx_led_lens_geom, ids.rx_scan_body, mujoco.mj_ray
         clear = 0
         for bit, (start, direction), length in zip(_RAY_BITS, self._ray_rows, reach,
                                                    strict=True):
@@ -220,8 +220,8 @@ class Channel:
                 clear |= bit
         centres, radii = self.spheres
         return native.aperture_unblocked(starts, directions, lengths, clear, centres, radii,
-                                         d.site_xpos, self.ids.rx_photodiode_site,
-                                         self._ray_dir, distance_m, self._ring_radius_m) / 7.0
+                                         site_xpos, ids.rx_photodiode_site, self._ray_dir,
+                                         distance_m, self._ring_radius_m) / 7.0
 
     def _aperture_clear_python(self, distance_m: float) -> float:
         """The reference of :meth:`_aperture_clear`: the rays in numpy, every ray cast with
