@@ -503,6 +503,8 @@ class ThrusterPilot(Pilot):
         self._error = np.zeros(3)
         self._tracking = self._holding = False
         self.period_s = 0.0
+        self._userdata_of: mujoco.MjData | None = None
+        self._userdata_view = np.zeros(0)
 
     def reset(self) -> None:
         self.integral = [0.0] * 6
@@ -514,8 +516,14 @@ class ThrusterPilot(Pilot):
         data.userdata[self.base: self.base + native.SLOT] = 0.0
         self.write_water(data, 0.0, water)
 
+    def _userdata(self, data: mujoco.MjData) -> np.ndarray:
+        """``data.userdata``, a view resolved once per MjData (a binding lookup each time)."""
+        if data is not self._userdata_of:
+            self._userdata_view, self._userdata_of = data.userdata, data
+        return self._userdata_view
+
     def write_water(self, data: mujoco.MjData, t: float, water: tuple) -> None:
-        slot, b = data.userdata, self.base
+        slot, b = self._userdata(data), self.base
         v, a, waves = water
         slot[b + native.SLOT_T0] = t
         slot[b + native.SLOT_WATER_V: b + native.SLOT_WATER_V + 3] = v
@@ -561,7 +569,7 @@ class ThrusterPilot(Pilot):
             r = self._rot
             for i in range(3):  # R^T (0, 0, B - W), trimmed out
                 wrench[i] -= r[6 + i] * self.net_buoyancy
-        slot, base = data.userdata, self.base + native.SLOT_THRUST
+        slot, base = self._userdata(data), self.base + native.SLOT_THRUST
         slot[base: base + 6] = self.allocation.apply(wrench)
         for i in range(6):
             wrench[i] = 0.0
