@@ -50,3 +50,19 @@ def test_the_drifts_wind_is_the_numpy_sum_bit_for_bit():
         current._drive(k, t)
         assert _bits(wind) == _bits(current.current + current._variation * math.sin(
             2.0 * math.pi / 7.0 * t))
+
+
+def test_the_sway_reference_is_computed_in_floats_with_the_arrays_numbers(monkeypatch):
+    from uwoc_mj.motion import drift as drift_module
+
+    loop = _loop({"kind": "sway", "amplitude_m": [0.1, 0.5, 0.05], "period_s": 7.0})
+    sway = loop.disturbance
+    got = []
+    reference = drift_module.sway_reference
+    monkeypatch.setattr(drift_module, "sway_reference",
+                        lambda *a: got.append(reference(*a)) or got[-1])
+    for k in range(20):
+        sway._drive(k, 0.1 * k)
+        want = reference(sway.config, sway.start, 0.1 * k)  # the numpy start's numbers
+        assert all(type(v) is float for part in got[-1] for v in part)
+        assert _bits(got[-1]) == _bits(want)

@@ -52,8 +52,9 @@ Vec3 = tuple[float, float, float]
 GRAVITY_M_S2 = 9.81
 
 
-def sway_reference(drift, start_m: np.ndarray, t: float) -> tuple[tuple[float, ...], ...]:
-    """Position, velocity and acceleration of the sway path at time t."""
+def sway_reference(drift, start_m, t: float) -> tuple[tuple[float, ...], ...]:
+    """Position, velocity and acceleration of the sway path at time t (``start_m`` any
+    sequence of three: floats give floats)."""
     omega = 2.0 * math.pi / drift.period_s
     s, c = math.sin(omega * t), math.cos(omega * t)
     a = drift.amplitude_m
@@ -245,6 +246,7 @@ class Drift(HullViews):
         self.depth_m = context.depth_m
         self.mass = float(context.model.body_subtreemass[context.tx_body])
         self.start = np.array(context.start_qpos[self._q: self._q + 3])
+        self._start_xyz = tuple(self.start.tolist())  # as floats, for the references
         self.start_quat = np.array(context.start_qpos[self._q + 3: self._q + 7])
         self.wrench = np.zeros(6)
         self.pilot = context.pilot if context.pilot is not None else IdealPilot()
@@ -346,7 +348,7 @@ class SwayDrift(Drift):
     holds_attitude = True
 
     def _drive(self, k: int, t: float) -> None:
-        self._track(*sway_reference(self.config, self.start, t))
+        self._track(*sway_reference(self.config, self._start_xyz, t))
 
 
 @DRIFTS.register("random_walk")
