@@ -8,8 +8,8 @@ with ``sys.settrace`` counting every bytecode executed inside the loop's tick
 (``ClosedLoop._tick``: the ends, the checks, the trace row, the disturbances, the occluders),
 and prints the mean per tick, the share of the sim's and the channel's modules, and the
 modules that execute most. A bytecode is not a unit of time (a numpy call counts as one), so
-this ranks Python work; ``uwoc-mj bench`` times it. (``valgrind --tool=callgrind`` would count
-instructions, but valgrind 3.19 stops at an instruction in MuJoCo 3's ``mjd_passive_vel``.)
+this ranks Python work; ``uwoc-mj bench`` times it and ``benchmarks/tick_callgrind.py`` counts
+its machine instructions.
 """
 
 from __future__ import annotations

@@ -1,0 +1,113 @@
+"""Machine instructions executed per control period inside the loop's tick, counted by
+callgrind: a count that repeats whatever else runs on the machine, for comparing two
+versions of the tick.
+
+    PYTHONPATH=TREE python benchmarks/tick_callgrind.py [--duration-s 3] NAME ...
+
+Runs each shipped scenario NAME for ``--duration-s`` under ``valgrind --tool=callgrind
+--collect-atstart=no`` (once to warm up, then again) and collects only inside
+``ClosedLoop._tick``: a callgrind client request (``CALLGRIND_TOGGLE_COLLECT``) toggled around
+it, from a three-line extension this script compiles with the C compiler into a temporary
+folder. Prints the instructions per tick. Those runs step with ``integrator = Euler``:
+valgrind 3.19 cannot decode an instruction in MuJoCo's implicit integrator's derivatives
+(``mjd_passive_vel``), so the physics differs from the scenario's, the same for every tree
+compared. Takes about a minute a scenario.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from pathlib import Path
+
+TOGGLE_C = """#include <Python.h>
+#include <valgrind/callgrind.h>
+static PyObject *toggle(PyObject *s, PyObject *a) { CALLGRIND_TOGGLE_COLLECT; Py_RETURN_NONE; }
+static PyMethodDef M[] = {{"toggle", toggle, METH_NOARGS, ""}, {0}};
+static struct PyModuleDef D = {PyModuleDef_HEAD_INIT, "cgtoggle", 0, -1, M};
+PyMODINIT_FUNC PyInit_cgtoggle(void) { return PyModule_Create(&D); }
+"""
+
+
+def build_toggle(folder: Path) -> None:
+    """The client request's extension, ``cgtoggle``, compiled into ``folder``."""
+    source = folder / "cgtoggle.c"
+    source.write_text(TOGGLE_C)
+    target = folder / f"cgtoggle{sysconfig.get_config_var('EXT_SUFFIX')}"
+    subprocess.run(["gcc", "-O2", "-shared", "-fPIC", f"-I{sysconfig.get_paths()['include']}",
+                    str(source), "-o", str(target)], check=True)
+
+
+def child(name: str, duration_s: float) -> None:
+    """Inside valgrind: run ``name`` twice, collecting the second run's ticks."""
+    import cgtoggle
+    import mujoco
+
+    compile_spec = mujoco.MjSpec.compile
+
+    def compile_euler(spec, *args, **kwargs):
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+        return compile_spec(spec, *args, **kwargs)
+
+    mujoco.MjSpec.compile = compile_euler
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.resources import scenarios_dir
+    from uwoc_mj.runner import Run
+
+    s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"), duration_s=duration_s,
+                          where=name)
+    loop = Run(s).loop
+    loop.run()
+    tick = loop._tick
+
+    def collected() -> None:
+        cgtoggle.toggle()
+        try:
+            tick()
+        finally:
+            cgtoggle.toggle()
+
+    loop._tick = collected
+    loop.run()
+    print(f"TICKS {loop.n_ticks}")
+
+
+def measure(name: str, duration_s: float, folder: Path) -> tuple[int, int]:
+    """(instructions collected, ticks) of one scenario under callgrind."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(folder)] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
+    out = subprocess.run(
+        ["valgrind", "--tool=callgrind", "--collect-atstart=no",
+         f"--callgrind-out-file={folder / (name + '.out')}", sys.executable, __file__,
+         "--child", name, "--duration-s", str(duration_s)],
+        env=env, capture_output=True, text=True, check=True)
+    ticks = int(re.search(r"TICKS (\d+)", out.stdout).group(1))
+    collected = int(re.search(r"Collected : (\d+)", out.stderr).group(1))
+    return collected, ticks
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--duration-s", type=float, default=3.0)
+    p.add_argument("--child", help=argparse.SUPPRESS)
+    p.add_argument("names", nargs="*")
+    args = p.parse_args()
+    if args.child:
+        child(args.child, args.duration_s)
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        build_toggle(folder)
+        for name in args.names:
+            collected, ticks = measure(name, args.duration_s, folder)
+            print(f"{name}: {collected / ticks:.0f} instructions a tick ({ticks} ticks, "
+                  f"{args.duration_s:g} s)")
+
+
+if __name__ == "__main__":
+    main()
