@@ -87,7 +87,9 @@ def wave_velocity_xyz(drift, depth_m: float, k: float, position_m,
     omega = 2.0 * math.pi / drift.wave_period_s
     heading = math.radians(drift.direction_deg)
     along = math.cos(heading) * position_m[0] + math.sin(heading) * position_m[1]
-    z = min(max(position_m[2], 0.0), depth_m)
+    z = position_m[2]  # min(max(z, 0.0), depth_m) as conditionals (the same result)
+    z = 0.0 if 0.0 > z else z
+    z = depth_m if depth_m < z else z
     phase = k * along - omega * t
     amplitude = math.pi * drift.height_m / drift.wave_period_s
     if k * depth_m < _SINH_SAFE:

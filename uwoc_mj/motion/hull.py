@@ -252,7 +252,9 @@ class Waterline:
         for hull, row in zip(self._hulls, self._rows, strict=True):
             z = row.item(2)  # a float: the same arithmetic as on numpy's scalar
             bottom = z - hull.down
-            fraction = min(1.0, max(0.0, (surface - bottom) / hull.height))
+            fraction = (surface - bottom) / hull.height  # clipped to [0, 1] as min and max do
+            fraction = fraction if fraction > 0.0 else 0.0
+            fraction = fraction if fraction < 1.0 else 1.0
             if fraction != hull.fraction:
                 self._scale(hull, fraction)
             if fraction <= 0.0 and hull.geoms is None:

@@ -272,9 +272,11 @@ class IdealPilot(Pilot):
         k, c, limit = config.stiffness_n_m, config.damping_n_s_m, config.max_thrust_n
         p_ref, v_ref = _floats(p_ref), _floats(v_ref)
         wrench = drift.wrench
-        for i in range(3):
+        low = -limit
+        for i in range(3):  # min(limit, max(-limit, f)) as conditionals (the same result)
             f = mass * a_ref[i] + k * (p_ref[i] - pos[i]) + c * (v_ref[i] - vel[i])
-            wrench[i] = min(limit, max(-limit, f))
+            f = f if f > low else low
+            wrench[i] = f if f < limit else limit
 
 
 def _floats(v):
@@ -534,7 +536,10 @@ class ThrusterPilot(Pilot):
     def _pid(self, i: int, error: float, rate_error: float, feed_forward: float) -> float:
         kp, kd, ki = self.gains[i]
         bound = self.integral_bound[i]
-        integral = min(bound, max(-bound, self.integral[i] + error * self.period_s))
+        integral = self.integral[i] + error * self.period_s
+        # min(bound, max(-bound, integral)) as conditionals (the same result)
+        integral = integral if integral > -bound else -bound
+        integral = integral if integral < bound else bound
         self.integral[i] = integral
         return self.inertia[i] * (feed_forward + kp * error + kd * rate_error + ki * integral)
 

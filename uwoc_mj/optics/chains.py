@@ -199,7 +199,7 @@ class PaperChain(SignalChain):
     def noise_variance(self, signal_v: float) -> float:
         if not self.detector_noise:
             return self._constant_variance
-        power = max(signal_v, 0.0) / self.volts_per_watt
+        power = (0.0 if 0.0 > signal_v else signal_v) / self.volts_per_watt  # max(signal_v, 0)
         # The four terms of pd.noise_terms_a2(power, bandwidth) summed in their order.
         var_i = (self._shot_a2_per_w_hz * power * self._bandwidth_hz + self._background_a2
                  + self._dark_a2 + self._thermal_a2)
@@ -371,10 +371,13 @@ class PhysicalChain(SignalChain):
 
     def noise_variance(self, signal_v: float) -> float:
         """In reported volts (at the reference transimpedance), at the gain in use."""
-        power = max(signal_v, 0.0) / self.volts_per_watt
+        power = (0.0 if 0.0 > signal_v else signal_v) / self.volts_per_watt  # max(signal_v, 0)
         n = self.channels
-        # channel_noise_variance_v2(power / n) written out: trackers ask many times a period.
-        channel = self._z2 * (self._i_var_const + self._i_var_slope * max(power / n, 0.0))
+        # channel_noise_variance_v2(power / n) written out (its max as a conditional, the
+        # same result): trackers ask many times a period.
+        share = power / n
+        channel = self._z2 * (self._i_var_const + self._i_var_slope
+                              * (0.0 if 0.0 > share else share))
         adc = n * (channel + self._quantisation_v2)
         return adc * self._scale * self._scale
 

@@ -363,9 +363,13 @@ class Channel:
         else:
             v_d = chain.read(signal, power, unit_noise)
             qpd_pan = qpd_tilt = math.nan
+        # max(-1.0, min(1.0, c)) as conditionals (the same result for every float, nan and
+        # signed zeros included; a builtin min or max call costs more than the arithmetic).
+        ct = cos_theta if cos_theta < 1.0 else 1.0
+        co = cos_off if cos_off < 1.0 else 1.0
         # The Measurement's fields in order (tuple.__new__: no Python frame for NamedTuple's
         # __new__); the chain's gain is the one this sample was taken with (set by the read).
         return _new(Measurement, (
-            v_d, signal, x1, dist, math.acos(max(-1.0, min(1.0, cos_theta))), pan, tilt,
-            math.acos(max(-1.0, min(1.0, cos_off))), clear > 0.0, clear, power, loss,
+            v_d, signal, x1, dist, math.acos(ct if ct > -1.0 else -1.0), pan, tilt,
+            math.acos(co if co > -1.0 else -1.0), clear > 0.0, clear, power, loss,
             qpd_pan, qpd_tilt, chain.saturated, chain.gain_v_a, fading))

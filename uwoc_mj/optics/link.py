@@ -141,9 +141,9 @@ class Link:
         if self.jitter_rad == 0.0:
             required = self.required_snr
             meets = snr >= required and self.rate_fits
+            rate, cap = self.bit_rate_bps * snr / required, self.max_bit_rate_bps
             return _new(Verdict, (snr, 0.5 * math.erfc(math.sqrt(snr * 0.125)), float(meets),
-                                  meets, min(self.max_bit_rate_bps,
-                                             self.bit_rate_bps * snr / required)))
+                                  meets, rate if rate < cap else cap))  # min(cap, rate)
         return self._judge_jitter(power_w, snr, distance_m, math.cos(theta_rad))
 
     def _judge_jitter(self, power_w: float, snr: float, distance_m: float,

@@ -425,13 +425,15 @@ class End:
             timer.start("estimator")
         # The supervisor (tracking/supervisor.py) steps or coasts the tracker, and says what
         # drives the gimbal: the controllers on the estimate, the search, or a hold.
-        extra = (self.channel.noise_variance(max(self.tracker.x[0], 0.0))
+        x1_hat = self.tracker.x[0]  # max(x1_hat, 0.0) and max(v_d, 0.0) as conditionals
+        extra = (self.channel.noise_variance(0.0 if 0.0 > x1_hat else x1_hat)
                  if self.detector_noise else 0.0)
         reading = self._reading(meas, psi_deg, extra)
         supervisor = self.pointing.supervisor
         decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
                                   self._encoder_deg,
-                                  self.channel.noise_variance(max(meas.v_d, 0.0)),
+                                  self.channel.noise_variance(
+                                      0.0 if 0.0 > meas.v_d else meas.v_d),
                                   meas.saturated)
         x_hat = decided.x_hat
         if timer is not None:
