@@ -27,6 +27,7 @@ To add a vehicle: a module with a :class:`Vehicle` subclass and ``@VEHICLES.regi
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -142,12 +143,23 @@ class Allocation:
     def apply(self, wrench) -> list[float]:
         """The wrench that acts (6) when ``wrench`` is asked for; :attr:`forces` holds each
         thruster's force (N)."""
+        # Each sum is sum() over the products in order (map: no Python frame per term).
+        mul = operator.mul
+        forces = [sum(map(mul, row, wrench)) for row in self._inv]
+        largest = max(map(abs, forces))
+        if largest > self.max_n:
+            scale = self.max_n / largest
+            forces = [f * scale for f in forces]
+        self.forces = forces
+        return [sum(map(mul, row, forces)) for row in self._t]
+
+    def apply_python(self, wrench) -> list[float]:
+        """The reference of :meth:`apply` (its sums as generators, the same numbers)."""
         forces = [sum(row[j] * wrench[j] for j in range(6)) for row in self._inv]
         largest = max(abs(f) for f in forces)
         if largest > self.max_n:
             scale = self.max_n / largest
             forces = [f * scale for f in forces]
-        self.forces = forces
         return [sum(a * f for a, f in zip(row, forces, strict=True)) for row in self._t]
 
 
@@ -260,9 +272,11 @@ class IdealPilot(Pilot):
         k, c, limit = config.stiffness_n_m, config.damping_n_s_m, config.max_thrust_n
         p_ref, v_ref = _floats(p_ref), _floats(v_ref)
         wrench = drift.wrench
-        for i in range(3):
+        low = -limit
+        for i in range(3):  # min(limit, max(-limit, f)) as conditionals (the same result)
             f = mass * a_ref[i] + k * (p_ref[i] - pos[i]) + c * (v_ref[i] - vel[i])
-            wrench[i] = min(limit, max(-limit, f))
+            f = f if f > low else low
+            wrench[i] = f if f < limit else limit
 
 
 def _floats(v):
@@ -491,6 +505,8 @@ class ThrusterPilot(Pilot):
         self._error = np.zeros(3)
         self._tracking = self._holding = False
         self.period_s = 0.0
+        self._userdata_of: mujoco.MjData | None = None
+        self._userdata_view = np.zeros(0)
 
     def reset(self) -> None:
         self.integral = [0.0] * 6
@@ -502,8 +518,14 @@ class ThrusterPilot(Pilot):
         data.userdata[self.base: self.base + native.SLOT] = 0.0
         self.write_water(data, 0.0, water)
 
+    def _userdata(self, data: mujoco.MjData) -> np.ndarray:
+        """``data.userdata``, a view resolved once per MjData (a binding lookup each time)."""
+        if data is not self._userdata_of:
+            self._userdata_view, self._userdata_of = data.userdata, data
+        return self._userdata_view
+
     def write_water(self, data: mujoco.MjData, t: float, water: tuple) -> None:
-        slot, b = data.userdata, self.base
+        slot, b = self._userdata(data), self.base
         v, a, waves = water
         slot[b + native.SLOT_T0] = t
         slot[b + native.SLOT_WATER_V: b + native.SLOT_WATER_V + 3] = v
@@ -514,13 +536,17 @@ class ThrusterPilot(Pilot):
     def _pid(self, i: int, error: float, rate_error: float, feed_forward: float) -> float:
         kp, kd, ki = self.gains[i]
         bound = self.integral_bound[i]
-        integral = min(bound, max(-bound, self.integral[i] + error * self.period_s))
+        integral = self.integral[i] + error * self.period_s
+        # min(bound, max(-bound, integral)) as conditionals (the same result)
+        integral = integral if integral > -bound else -bound
+        integral = integral if integral < bound else bound
         self.integral[i] = integral
         return self.inertia[i] * (feed_forward + kp * error + kd * rate_error + ki * integral)
 
     def track(self, drift, p_ref, v_ref, a_ref) -> None:
         mujoco.mju_quat2Mat(self._rot, drift.attitude_quat)
-        r, pos, vel = self._rot.tolist(), drift.position_m, drift.velocity_m_s
+        # As floats (the same IEEE operations as on numpy's scalars, several times cheaper).
+        r, pos, vel = self._rot.tolist(), drift.position_m.tolist(), drift.velocity_m_s.tolist()
         e = (p_ref[0] - pos[0], p_ref[1] - pos[1], p_ref[2] - pos[2])
         de = (v_ref[0] - vel[0], v_ref[1] - vel[1], v_ref[2] - vel[2])
         wrench = self.body_wrench
@@ -534,7 +560,8 @@ class ThrusterPilot(Pilot):
 
     def hold_attitude(self, drift) -> None:
         mujoco.mju_subQuat(self._error, drift.start_quat, drift.attitude_quat)  # body frame
-        error, omega, wrench = self._error.tolist(), drift.angular_velocity_rad_s, self.body_wrench
+        error, omega = self._error.tolist(), drift.angular_velocity_rad_s.tolist()
+        wrench = self.body_wrench
         for i in range(3):
             wrench[3 + i] = self._pid(3 + i, error[i], -omega[i], 0.0)
         self._holding = True
@@ -547,7 +574,7 @@ class ThrusterPilot(Pilot):
             r = self._rot
             for i in range(3):  # R^T (0, 0, B - W), trimmed out
                 wrench[i] -= r[6 + i] * self.net_buoyancy
-        slot, base = data.userdata, self.base + native.SLOT_THRUST
+        slot, base = self._userdata(data), self.base + native.SLOT_THRUST
         slot[base: base + 6] = self.allocation.apply(wrench)
         for i in range(6):
             wrench[i] = 0.0

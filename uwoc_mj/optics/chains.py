@@ -168,6 +168,19 @@ class PaperChain(SignalChain):
         self.signal_dependent_noise = self.detector_noise
         #: Paper volts per watt on the detector.
         self.volts_per_watt = config.gain_v_m2 / context.watts_per_unit
+        # The detector's noise terms that do not depend on the power, and the signal shot
+        # noise's factor per watt at a bandwidth of 1 Hz (times the power, then times the
+        # bandwidth: noise_terms_a2's own operations in its order), read once: the trackers
+        # ask for the variance several times a period.
+        pd = context.detector
+        bandwidth = context.bandwidth_hz
+        _, self._background_a2, self._dark_a2, self._thermal_a2 = pd.noise_terms_a2(
+            0.0, bandwidth_hz=bandwidth)
+        self._shot_a2_per_w_hz = pd.noise_terms_a2(1.0, bandwidth_hz=1.0)[0]
+        self._bandwidth_hz = bandwidth
+        self._volts_per_amp = self.volts_per_watt / pd.amps_per_watt  # paper volts per A
+        self._constant_variance = self.noise_std_v * self.noise_std_v
+        self._floor_v = math.sqrt(self.noise_variance(0.0))
 
     @property
     def gain_v(self) -> float:
@@ -185,13 +198,17 @@ class PaperChain(SignalChain):
 
     def noise_variance(self, signal_v: float) -> float:
         if not self.detector_noise:
-            return self.noise_std_v * self.noise_std_v
-        pd = self.context.detector
-        power = max(signal_v, 0.0) / self.volts_per_watt
-        terms = pd.noise_terms_a2(power, bandwidth_hz=self.context.bandwidth_hz)
-        var_i = terms[0] + terms[1] + terms[2] + terms[3]
-        scale = self.volts_per_watt / pd.amps_per_watt  # paper volts per ampere
+            return self._constant_variance
+        power = (0.0 if 0.0 > signal_v else signal_v) / self.volts_per_watt  # max(signal_v, 0)
+        # The four terms of pd.noise_terms_a2(power, bandwidth) summed in their order.
+        var_i = (self._shot_a2_per_w_hz * power * self._bandwidth_hz + self._background_a2
+                 + self._dark_a2 + self._thermal_a2)
+        scale = self._volts_per_amp
         return var_i * scale * scale
+
+    def noise_floor_v(self) -> float:
+        """V_d's noise standard deviation without signal (V): a constant of the chain."""
+        return self._floor_v
 
 
 @CHAINS.register("physical")
@@ -354,10 +371,13 @@ class PhysicalChain(SignalChain):
 
     def noise_variance(self, signal_v: float) -> float:
         """In reported volts (at the reference transimpedance), at the gain in use."""
-        power = max(signal_v, 0.0) / self.volts_per_watt
+        power = (0.0 if 0.0 > signal_v else signal_v) / self.volts_per_watt  # max(signal_v, 0)
         n = self.channels
-        # channel_noise_variance_v2(power / n) written out: trackers ask many times a period.
-        channel = self._z2 * (self._i_var_const + self._i_var_slope * max(power / n, 0.0))
+        # channel_noise_variance_v2(power / n) written out (its max as a conditional, the
+        # same result): trackers ask many times a period.
+        share = power / n
+        channel = self._z2 * (self._i_var_const + self._i_var_slope
+                              * (0.0 if 0.0 > share else share))
         adc = n * (channel + self._quantisation_v2)
         return adc * self._scale * self._scale
 

@@ -101,6 +101,12 @@ def native_geometry():
     return None if found is None else found.geometry
 
 
+#: A NamedTuple from the tuple of its fields in order, without NamedTuple's Python __new__.
+_new = tuple.__new__
+
+#: Each aperture ray's bit in the mask of those clear of geoms (channel.c).
+_RAY_BITS = tuple(1 << i for i in range(7))
+
 #: Pointing loss reported when the detector sees none of the light (the LED outside its field
 #: of view); beyond this the link is out whatever the power budget.
 POINTING_LOSS_CAP_DB = 60.0
@@ -141,6 +147,7 @@ class Channel:
         self._fraction_per_unit = (self.beam.on_axis_intensity_w_sr * math.pi
                                    * self._collect_radius ** 2 / self.beam.power_w)
         self._point = chain.point_receiver
+        self._watts_per_unit = link.watts_per_unit
         # Views into MjData rows: stable for the data's lifetime, so resolved once.
         self._led_pos = data.site_xpos[ids.tx_led_site]
         self._led_mat = data.site_xmat[ids.tx_led_site]
@@ -163,6 +170,10 @@ class Channel:
         self._ring_radius_m = 0.75 * radius
         #: The aperture rays' starts, unit directions (7, 3) and lengths (7,) (m), centre first.
         self._rays = (np.zeros((7, 3)), np.zeros((7, 3)), np.zeros(7))
+        #: Each ray's start and direction rows (views, for mj_ray).
+        self._ray_rows = [(self._rays[0][i], self._rays[1][i]) for i in range(7)]
+        #: The compiled aperture rays and bubble test (channel.c), or None.
+        self._native = channel_native.module()
         #: Bubbles the rays are tested against (centres (n, 3), radii (n,)); set by the loop.
         self.spheres: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 3)), np.zeros(0))
 
@@ -188,7 +199,34 @@ class Channel:
     def _aperture_clear(self, distance_m: float) -> float:
         """Fraction of the seven aperture rays (the central one, ``_ray_dir``, and the ring)
         that reach the LED: each cast with ``mj_ray``, then those clear of geoms tested
-        against every bubble together (``bubbles.segments_hit_spheres``)."""
+        against the bubbles near the beam (channel.c; :meth:`_aperture_clear_python` is its
+        reference, the same fraction)."""
+        native = self._native
+        if native is None:
+            return self._aperture_clear_python(distance_m)
+        starts, directions, lengths = self._rays
+        site_xpos, site_xmat = self._native_args[0], self._native_args[1]  # MjData's views
+        ids = self.ids
+        reach = native.aperture_rays(site_xpos, site_xmat, ids.rx_photodiode_site,
+                                     ids.tx_led_site, self._ray_dir, distance_m, self._ring,
+                                     starts, directions, lengths)
+        model, d, geom = self.model, self.data, self._ray_geom
+        lens, body, ray = ids.tx_led_lens_geom, ids.rx_scan_body, mujoco.mj_ray
+        clear = 0
+        for bit, (start, direction), length in zip(_RAY_BITS, self._ray_rows, reach,
+                                                   strict=True):
+            hit = ray(model, d, start, direction, BLOCKING_GROUPS, 1, body, geom)
+            if hit < 0 or geom[0] == lens or hit >= length:
+                clear |= bit
+        centres, radii = self.spheres
+        return native.aperture_unblocked(starts, directions, lengths, clear, centres, radii,
+                                         site_xpos, ids.rx_photodiode_site, self._ray_dir,
+                                         distance_m, self._ring_radius_m) / 7.0
+
+    def _aperture_clear_python(self, distance_m: float) -> float:
+        """The reference of :meth:`_aperture_clear`: the rays in numpy, every ray cast with
+        ``mj_ray``, those clear of geoms tested against every bubble near the beam together
+        (``bubbles.segments_hit_spheres``)."""
         pm, rays = self._pd_mat, self._rays
         # Points on the aperture: along the x and y axes of the photodiode site.
         starts, directions, lengths = rays
@@ -257,7 +295,7 @@ class Channel:
         resp = self.optics.respond(px, py, cos_off)
         clear = (self._aperture_clear(dist) if self._ring.size
                  else float(self.line_of_sight(dist)))
-        return Geometry(dist, cos_theta, cos_off, pan, tilt, resp, clear)
+        return _new(Geometry, (dist, cos_theta, cos_off, pan, tilt, resp, clear))
 
     def _geometry_python(self) -> Geometry:
         """The reference of :meth:`geometry` (channel.c computes its arithmetic)."""
@@ -302,35 +340,36 @@ class Channel:
         # Beam and path (no receiver yet): x1 is the aligned, unfaded signal. The power on the
         # detector is always what the aperture collects (never more than arrives); the paper's
         # lumped gain is per unit of the point pattern (eq. 4).
-        collected = self.beam.effective_pattern(cos_theta, dist, self._collect_radius)
-        pattern = self.beam.pattern(cos_theta) if self._point else collected
+        beam = self.beam
+        collected = beam.effective_pattern(cos_theta, dist, self._collect_radius)
+        pattern = beam.pattern(cos_theta) if self._point else collected
         path = math.exp(-self.attenuation * dist)
-        unit = collected * path / (dist * dist)
-        x1 = self.gain * pattern * path / (dist * dist)
+        d2 = dist * dist
+        unit = collected * path / d2
+        x1 = self.gain * pattern * path / d2
         if fading > 1.0:  # never more than the whole beam on the aperture
-            most = dist * dist / (collected * self._fraction_per_unit) if collected > 0.0 \
-                else math.inf
+            most = d2 / (collected * self._fraction_per_unit) if collected > 0.0 else math.inf
             if fading > most:
                 fading = most
-        los = clear > 0.0  # some of the aperture sees the LED
-        signal = x1 * resp.fraction * clear * fading
-        power = self.link.watts_per_unit * unit * resp.fraction * clear * fading
-        ratio = resp.fraction / self.rho_aligned
+        fraction = resp.fraction
+        signal = x1 * fraction * clear * fading
+        power = self._watts_per_unit * unit * fraction * clear * fading
+        ratio = fraction / self.rho_aligned
         loss = -10.0 * math.log10(ratio) if ratio > _CAP_RATIO else POINTING_LOSS_CAP_DB
-        qpd_pan = qpd_tilt = math.nan
         chain = self.chain
         if self.quadrant:
             v_d, qpd_pan, qpd_tilt = chain.read_quadrants(x1, resp.quadrants, clear * fading,
                                                           quadrant_noise)
         else:
             v_d = chain.read(signal, power, unit_noise)
-        gain_v_a = chain.gain_v_a  # the gain this sample was taken with (set by the read)
-        return Measurement(
-            v_d=v_d, signal_v=signal, x1=x1, distance_m=dist,
-            theta_rad=math.acos(max(-1.0, min(1.0, cos_theta))),
-            phi_pan_rad=pan, phi_tilt_rad=tilt,
-            off_axis_rad=math.acos(max(-1.0, min(1.0, cos_off))), los=los,
-            clear_fraction=clear, received_power_w=power, pointing_loss_db=loss,
-            qpd_pan=qpd_pan, qpd_tilt=qpd_tilt, saturated=chain.saturated, gain_v_a=gain_v_a,
-            fading=fading,
-        )
+            qpd_pan = qpd_tilt = math.nan
+        # max(-1.0, min(1.0, c)) as conditionals (the same result for every float, nan and
+        # signed zeros included; a builtin min or max call costs more than the arithmetic).
+        ct = cos_theta if cos_theta < 1.0 else 1.0
+        co = cos_off if cos_off < 1.0 else 1.0
+        # The Measurement's fields in order (tuple.__new__: no Python frame for NamedTuple's
+        # __new__); the chain's gain is the one this sample was taken with (set by the read).
+        return _new(Measurement, (
+            v_d, signal, x1, dist, math.acos(ct if ct > -1.0 else -1.0), pan, tilt,
+            math.acos(co if co > -1.0 else -1.0), clear > 0.0, clear, power, loss,
+            qpd_pan, qpd_tilt, chain.saturated, chain.gain_v_a, fading))

@@ -61,6 +61,7 @@ from uwoc_mj.sim.memory import memory_available
 from uwoc_mj.sim.mujoco_log import capturing
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
+from uwoc_mj.sim.tick_native import put_function
 from uwoc_mj.sim.trace import (
     COL,
     COLUMN,
@@ -95,6 +96,8 @@ _HUGE = 1e15
 #: top of twice the gimbal's rate limit.
 _SCAN_REACH_RAD = 2 * 0.35
 _JUMP_MARGIN_RAD = math.radians(10.0)
+#: The row's time and transmitter position columns, as the tick writes them.
+_TIME_POSITION = (COL.t_s, COL.tx_x_m, COL.tx_y_m, COL.tx_z_m)
 _FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u",
                    "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
 
@@ -151,6 +154,7 @@ class ClosedLoop:
                        for name, q, v in (("tx", ids.tx_qpos, ids.tx_dof),
                                           ("rx", ids.rx_qpos, ids.rx_dof)) if q >= 0]
         self._attitude = attitude_function()  # trace.write_attitude (sim/tick_native.py)
+        self._put = put_function()  # the row's writes (sim/tick_native.py)
         self.trace = Trace.empty(self.n_ticks if trace_ticks is None
                                  else max(0, min(self.n_ticks, int(trace_ticks))))
         self.error: BaseException | None = None
@@ -247,8 +251,7 @@ class ClosedLoop:
                 + (f"; MuJoCo: {said[0]}" if said else ""),
                 mujoco_time_s=said[1] if said else None)
         time_s = self._data.time
-        k = self.trace.rows
-        if not math.isfinite(time_s) or (k and time_s < self.trace.data[k - 1, COL.t_s]):
+        if not math.isfinite(time_s) or time_s < self._last_row[0]:
             raise PhysicsUnstable(self.last_good_time_s(),
                                   f"simulated time went from {self.last_good_time_s():.3f} s "
                                   f"to {time_s:.3f} s")
@@ -258,7 +261,8 @@ class ClosedLoop:
         (an estimate running away to 1e300 overflows every metric); if not, drop the row."""
         k = self.trace.rows - 1
         row = self.trace.data[k]
-        values = row.take(self._finite_index).tolist()  # one read, as floats
+        values = row.take(self._check_index).tolist()  # one read, as floats
+        off_axis = values.pop()  # the rest: the columns that must be finite
         # Each |v| is at most their sum (a float sum of non-negatives only grows), so a sum
         # below the bound clears them all; nan or inf makes the sum fail it.
         bad = ([] if sum(map(abs, values)) < _HUGE else
@@ -272,7 +276,7 @@ class ClosedLoop:
                                   "command ran away", loop=True)
         if k:  # faster than the actuator can turn it: the integration has gone unstable
             limit = self._jump_limit_rad
-            turned = abs(row[COL.off_axis_rad] - self.trace.data[k - 1, COL.off_axis_rad])
+            turned = abs(off_axis - self._last_row[1])
             if turned > limit + _SCAN_REACH_RAD:
                 row[:] = math.nan
                 self.trace.rows = k
@@ -281,6 +285,7 @@ class ClosedLoop:
                     f"the receiver turned {math.degrees(turned):.0f} deg in one control period, "
                     f"more than its gimbal and scan stage can ({math.degrees(limit):.0f} deg): "
                     "the physics is unstable (a smaller physics.timestep_s helps)")
+        self._last_row = (values[0], off_axis)
 
     def last_good_time_s(self) -> float:
         """Simulated time of the last trace row (0 before the first)."""
@@ -317,8 +322,7 @@ class ClosedLoop:
             self.occluders.update((k + 1) * self.period_s, self._data)  # for the next ray cast
             for channel in self._channels:
                 channel.spheres = self.occluders.spheres
-        row[COL.t_s] = self._data.time
-        row[COL.tx_x_m: COL.tx_z_m + 1] = self._tx_pos
+        self._put(row, _TIME_POSITION, (self._data.time, *self._tx_pos.tolist()))
         attitude = self._attitude
         for quat, omega, columns in self._hulls:
             attitude(row, columns, quat, omega)
@@ -348,6 +352,10 @@ class ClosedLoop:
         #: The unstable warnings' counts out of all of MuJoCo's, as a tuple.
         self._unstable_counts = operator.itemgetter(*(i for _, i in self._warnings))
         self._finite_index = np.array([COLUMN[name] for name in _FINITE_COLUMNS])
+        #: The checked columns and the off-axis angle (_check_row), read in one take.
+        self._check_index = np.append(self._finite_index, COL.off_axis_rad)
+        #: The last accepted row's time and off-axis angle (before the first: none).
+        self._last_row = (-math.inf, math.nan)
 
     def run(self, progress: Callable[[ClosedLoop], None] | None = None,
             chunk_s: float = 1.0, frames: FrameLog | None = None,
