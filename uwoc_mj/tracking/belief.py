@@ -162,6 +162,9 @@ SEARCH_SIGMAS = 1.0
 #: Points of the in-view fraction's table, evenly spaced in r^2 from 0 to its reach (R + a)^2:
 #: steps of a few thousandths of a degree near the view's edge for a narrow field of view.
 IN_VIEW_TABLE_POINTS = 1024
+#: Offsets of the transmitter from the axis :meth:`BeliefTracker.turn_signal` tries, evenly
+#: spaced from 0 to where the scan's circle leaves the view.
+TURN_SIGNAL_OFFSETS = 65
 
 
 #: With two axes, :meth:`BeliefTracker.axis_view`'s entries of x per axis.
@@ -366,6 +369,7 @@ class BeliefTracker(TrackerKind):
         out = np.nonzero(table.values < IN_VIEW_RESPONSE)[0]
         self.in_view_deg = float(table.theta[out[0]]) if out.size else float(reach)
         self._view_tables: dict = {}
+        self._turn_signal = None  # (the amplitude it was taken at, turn_signal())
         self._view_out = np.zeros(2)
         self._lg_slope = float(np.max(slope[table.values[1:] >= 0.05], initial=0.0))
         self._qpd = None
@@ -803,6 +807,47 @@ class BeliefTracker(TrackerKind):
         period beyond a turn."""
         extra = max(int(lag_periods) - FADING_LAG, 0)
         return self._d1 + extra * self.walk_L
+
+    def turn_signal(self) -> float:
+        """The most a turn of the scan can say of the bearing without fading: the largest
+        |h|^2 of ``light_evidence.py``'s first harmonic of log g over one turn of the circle
+        (radius a, :attr:`amplitude_deg`; h per unit of a, so h = (2 / N) sum_j log
+        g(theta_j) (cos w_j, sin w_j) over its N points, the trend left out), over the
+        transmitter's offsets r = 0 .. R - a from the axis where the whole circle is in view
+        (R :attr:`in_view_deg`, g >= :data:`IN_VIEW_RESPONSE` at every point; g depends on
+        theta alone, so the offset is taken along the pan). The supervisor sets it against
+        what the fading alone puts into a turn (``supervisor.py``). inf without a scan or
+        where no circle fits in view (no bound)."""
+        a = self.amplitude_deg
+        reach = self.in_view_deg - a
+        if a <= 0.0 or reach <= 0.0:
+            return math.inf
+        cached = self._turn_signal
+        if cached is not None and abs(a - cached[0]) <= 0.01 * a:
+            return cached[1]
+        w = 2.0 * math.pi * np.arange(POINTS_PER_CIRCLE) / POINTS_PER_CIRCLE
+        cos_w, sin_w = np.cos(w), np.sin(w)
+        r = np.linspace(0.0, reach, TURN_SIGNAL_OFFSETS)[:, None]
+        if self.n_axes == 1:
+            theta = np.abs(r + a * cos_w)
+        else:
+            theta = np.hypot(r + a * cos_w, a * sin_w)
+        index = np.minimum((theta * self._per_theta + 0.5).astype(np.intp),
+                           RESPONSE_TABLE_POINTS - 1)
+        log_g = self._log_g[index]
+        # Only the offsets where every point of the circle is in view (the last ones may
+        # reach past R by the table's rounding).
+        log_g = log_g[np.all(log_g >= math.log(IN_VIEW_RESPONSE), axis=1)]
+        if not log_g.size:
+            return math.inf
+        h_pan = log_g @ cos_w * (2.0 / POINTS_PER_CIRCLE)
+        h2 = h_pan * h_pan
+        if self.n_axes == 2:
+            h_tilt = log_g @ sin_w * (2.0 / POINTS_PER_CIRCLE)
+            h2 = h2 + h_tilt * h_tilt
+        signal = float(np.max(h2))
+        self._turn_signal = (a, signal)
+        return signal
 
     def in_view_fractions(self, base_a, base_b, amplitude_deg: float | None = None
                           ) -> tuple[float, float]:

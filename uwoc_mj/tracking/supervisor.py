@@ -81,6 +81,9 @@ FIT_CHI2_BAND = 4.0
 #: The relative change of the aligned signal over a fit's samples that the fit allows for
 #: (a swaying Gaussian beam's x1 changes by several % per period).
 FIT_SIGNAL_CHANGE = 0.05
+#: The turns of the scan a posterior gathers the light's evidence over, for the test of a
+#: move made on its word against the fading (:meth:`Supervisor._bearing_above_fading`).
+EVIDENCE_TURNS = 6.0
 #: What drives the gimbal in a period (:class:`Tick`): the controllers on the estimate, the
 #: search's pattern, a re-centring slew, a hold, or the step towards a saturated quadrant
 #: difference's sign (``quadrant_recovery.py``).
@@ -266,6 +269,10 @@ class Supervisor:
         # widens the posterior (``widen()``).
         self._level_variance = getattr(tracker, "level_variance", None)
         self._view_margin = float(getattr(tracker, "view_margin", math.inf))
+        # And the most a turn of its scan can say of the bearing without fading
+        # (``turn_signal()``): a move the view needs without the light's evidence is made
+        # only where the samples could carry it above the fading (:data:`EVIDENCE_TURNS`).
+        self._turn_signal = getattr(tracker, "turn_signal", None)
         # And whether its searches run at the pattern's top speed (``searches_at_top_speed``:
         # a half field of view per period up to the gimbal's whole rate limit, where the
         # others' run at a quarter of it).
@@ -466,7 +473,23 @@ class Supervisor:
                 if widen is not None:
                     widen()
             return False
-        return needed
+        return needed and self._bearing_above_fading()
+
+    def _bearing_above_fading(self) -> bool:
+        """Whether the samples can carry the bearing a move on the posterior's word needs:
+        the most the tracker's response puts into a turn of the scan (``turn_signal()``,
+        the largest |h|^2 without fading), gathered over :data:`EVIDENCE_TURNS` turns (the
+        bound falls as one over the turns), above what the fading alone puts into one
+        (``light_evidence.py``'s s^2 N noise(turn) / 2). Where it is not, whatever the
+        posterior learnt from the samples the fading could have written, and the gimbal
+        holds, as a still one does: a bare photodiode's cosine under strong scintillation."""
+        if self._turn_signal is None:
+            return True
+        fitted = self._light.fit()
+        if fitted is None:
+            return True
+        fading = 0.5 * fitted[1] * float(self._level_variance(self._light.turn))
+        return EVIDENCE_TURNS * float(self._turn_signal()) > fading
 
     # ---- transitions --------------------------------------------------------------------
     def _lose(self, divergence: bool) -> None:
