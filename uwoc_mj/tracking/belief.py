@@ -146,6 +146,10 @@ WHITE_PRIOR = 0.01
 #: circle, so that the scan's own modulation of V cancels in the differences.
 FADING_WINDOW = 50.0
 FADING_LAG = POINTS_PER_CIRCLE
+#: The fading is taken as measured (for the supervisor's test of a move against it,
+#: :meth:`BeliefTracker.level_variance`) once its prior's weight in the running mean has
+#: fallen to this: a turn's differences, (1 - 1 / FADING_WINDOW)^FADING_LAG.
+FADING_MEASURED_WEIGHT = (1.0 - 1.0 / FADING_WINDOW) ** FADING_LAG
 #: Without a noise figure, a dark sample is taken as below this fraction of the gain.
 DARK_FRACTION = 0.05
 #: In view: the response at least this (a pointing loss under 10 dB, docs/zoo.md).
@@ -421,6 +425,9 @@ class BeliefTracker(TrackerKind):
         self.walk_L = GAIN_WALK
         self.white = self._white_prior
         self._d1 = FADING_LAG * GAIN_WALK + 2.0 * self.white
+        # D_m's prior and the weight it still has in the running mean ((1 - alpha)^n after
+        # n differences): level_variance takes the prior out.
+        self._d1_prior, self._d1_prior_weight = self._d1, 1.0
         self._dm = 2 * FADING_LAG * GAIN_WALK + 2.0 * self.white
         self._residuals: list[float] = []
         self.scan_fading = 0.5 * self._d1 if self.learn else 0.0
@@ -803,10 +810,41 @@ class BeliefTracker(TrackerKind):
         """The fading's mean square change of log V over ``lag_periods`` (what the
         supervisor's test of a move against the light the last turn measured takes as the
         fading's, ``light_evidence.py``): over one turn of the scan the fading estimate's
-        D_m (the white part twice and a turn of the walk), plus the walk of L for each
-        period beyond a turn."""
+        D_m (the white part twice and a turn of the walk, :meth:`_turn_fading`), plus the
+        walk of L for each period beyond a turn. Until a turn of differences has measured
+        the fading, D_m is at least that of the strongest fading the kind was measured to
+        hold (:attr:`tolerates_scintillation`, log-normal: var log I = ln(1 + sigma_I^2),
+        decorrelated over a turn): the prior's weak fading would let the first turns' fading
+        pass for a gradient."""
         extra = max(int(lag_periods) - FADING_LAG, 0)
-        return self._d1 + extra * self.walk_L
+        d1, measured = self._turn_fading()
+        if not measured:
+            strong = 2.0 * math.log1p(self.tolerates_scintillation)
+            if self.turn_signal() < strong:
+                d1 = max(d1, strong)
+        return d1 + extra * self.walk_L
+
+    def _turn_fading(self) -> tuple[float, bool]:
+        """(D_m, whether a turn of differences has measured it): the larger of the running
+        mean and, once measured, the running mean with its prior taken out (the samples'
+        own, (D_m - w0 D_0) / (1 - w0), w0 the prior's weight left: a fading stronger than
+        the prior counts from the first turn of samples that show it, not only once the
+        window has forgotten the prior)."""
+        d1 = self._d1
+        w0 = self._d1_prior_weight
+        if w0 > FADING_MEASURED_WEIGHT:
+            return d1, False
+        return max(d1, (d1 - w0 * self._d1_prior) / (1.0 - w0)), True
+
+    def turn_snr(self) -> float:
+        """What a turn of the scan can say of the bearing against the fading: the
+        :meth:`turn_signal` over the fading's D_m as the posterior weighs its samples
+        (:meth:`_turn_fading`; ``light_evidence.py`` counts |h|^2 beyond s^2 N D_m / 2 as
+        the light's): the supervisor makes a move the posterior says the view needs only
+        where a few turns of it stand above that bound (``supervisor.py``)."""
+        signal = self.turn_signal()
+        d1 = self._turn_fading()[0]
+        return signal / d1 if d1 > 0.0 else math.inf
 
     def turn_signal(self) -> float:
         """The most a turn of the scan can say of the bearing without fading: the largest
@@ -815,9 +853,8 @@ class BeliefTracker(TrackerKind):
         g(theta_j) (cos w_j, sin w_j) over its N points, the trend left out), over the
         transmitter's offsets r = 0 .. R - a from the axis where the whole circle is in view
         (R :attr:`in_view_deg`, g >= :data:`IN_VIEW_RESPONSE` at every point; g depends on
-        theta alone, so the offset is taken along the pan). The supervisor sets it against
-        what the fading alone puts into a turn (``supervisor.py``). inf without a scan or
-        where no circle fits in view (no bound)."""
+        theta alone, so the offset is taken along the pan). inf without a scan or where no
+        circle fits in view (no bound)."""
         a = self.amplitude_deg
         reach = self.in_view_deg - a
         if a <= 0.0 or reach <= 0.0:
@@ -1222,6 +1259,7 @@ class BeliefTracker(TrackerKind):
         alpha = 1.0 / FADING_WINDOW
         if len(res) >= FADING_LAG + 1:
             self._d1 += alpha * ((res[-1] - res[-1 - FADING_LAG]) ** 2 - self._d1)
+            self._d1_prior_weight *= 1.0 - alpha
         if len(res) == 2 * FADING_LAG + 1:
             self._dm += alpha * ((res[-1] - res[0]) ** 2 - self._dm)
         q = max((self._dm - self._d1) / FADING_LAG, 0.0)

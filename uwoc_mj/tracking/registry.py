@@ -94,7 +94,7 @@ class TrackerContract(Protocol):
     __optional__ = ("axis_floats", "start_from", "reacquire", "nis_dim", "uses_dark_samples",
                     "tolerates_scintillation", "uses_qpd", "supports_move",
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
-                    "view_gain", "widen", "turn_signal", "searches_at_top_speed")
+                    "view_gain", "widen", "turn_snr", "searches_at_top_speed")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -150,10 +150,11 @@ class TrackerContract(Protocol):
         """The samples contradict the posterior (they measured the light against a move it
         says the view needs): widen it."""
 
-    def turn_signal(self) -> float:
+    def turn_snr(self) -> float:
         """The largest |h|^2 (``light_evidence.py``'s first harmonic of log V) its response
-        puts into a turn of the scan without fading: a move the view needs is made on the
-        posterior's word only where that stands above the fading (``supervisor.py``)."""
+        puts into a turn of the scan without fading, over the fading's mean square change of
+        log V over a turn: a move the view needs is made on the posterior's word only where
+        a few turns of it stand above the fading's bound (``supervisor.py``)."""
 
 
 TRACKERS = Registry("estimator", doc="the tracker: paper (the paper's EKF and scan), "

@@ -269,10 +269,10 @@ class Supervisor:
         # widens the posterior (``widen()``).
         self._level_variance = getattr(tracker, "level_variance", None)
         self._view_margin = float(getattr(tracker, "view_margin", math.inf))
-        # And the most a turn of its scan can say of the bearing without fading
-        # (``turn_signal()``): a move the view needs without the light's evidence is made
-        # only where the samples could carry it above the fading (:data:`EVIDENCE_TURNS`).
-        self._turn_signal = getattr(tracker, "turn_signal", None)
+        # And what a turn of its scan can say of the bearing against the fading
+        # (``turn_snr()``): a move the view needs without the light's evidence is made only
+        # where the samples could carry it above the fading (:data:`EVIDENCE_TURNS`).
+        self._turn_snr = getattr(tracker, "turn_snr", None)
         # And whether its searches run at the pattern's top speed (``searches_at_top_speed``:
         # a half field of view per period up to the gimbal's whole rate limit, where the
         # others' run at a quarter of it).
@@ -477,19 +477,19 @@ class Supervisor:
 
     def _bearing_above_fading(self) -> bool:
         """Whether the samples can carry the bearing a move on the posterior's word needs:
-        the most the tracker's response puts into a turn of the scan (``turn_signal()``,
-        the largest |h|^2 without fading), gathered over :data:`EVIDENCE_TURNS` turns (the
-        bound falls as one over the turns), above what the fading alone puts into one
-        (``light_evidence.py``'s s^2 N noise(turn) / 2). Where it is not, whatever the
-        posterior learnt from the samples the fading could have written, and the gimbal
-        holds, as a still one does: a bare photodiode's cosine under strong scintillation."""
-        if self._turn_signal is None:
+        the most the tracker's response puts into a turn of the scan against the fading
+        (``turn_snr()``: the largest |h|^2 without fading over the fading's D_m), gathered
+        over :data:`EVIDENCE_TURNS` turns (the bound falls as one over the turns), above
+        ``light_evidence.py``'s bound for one turn (|h|^2 > s^2 N D_m / 2). Where it is
+        not, whatever the posterior learnt from the samples the fading could have written,
+        and the gimbal holds, as a still one does: a bare photodiode's cosine under strong
+        scintillation."""
+        if self._turn_snr is None:
             return True
         fitted = self._light.fit()
         if fitted is None:
             return True
-        fading = 0.5 * fitted[1] * float(self._level_variance(self._light.turn))
-        return EVIDENCE_TURNS * float(self._turn_signal()) > fading
+        return EVIDENCE_TURNS * float(self._turn_snr()) > 0.5 * fitted[1]
 
     # ---- transitions --------------------------------------------------------------------
     def _lose(self, divergence: bool) -> None:
