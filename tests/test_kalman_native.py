@@ -20,7 +20,7 @@ from uwoc_mj.tracking.paper_ekf import (
 )
 from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF, TwoAxisEKFSettings
 
-predict, update, mix = kalman_native.functions()
+predict, update, mix, paper_step = kalman_native.functions()
 
 
 def _spd(rng, n, scale=1.0):
@@ -278,6 +278,64 @@ def test_one_step_of_the_paper_filter_from_random_states_is_numpys():
         assert ra == rb and math.isclose(na, nb, rel_tol=1e-12)
         assert ia[0] == pytest.approx(ib[0], rel=1e-12, abs=1e-15)
         assert ia[1] == pytest.approx(ib[1], rel=1e-12)
+
+
+def _three_calls(ekf):
+    """``ekf`` on the kernel's three calls a period (predict, measurement_terms in Python
+    floats, update) instead of its one ``paper_step``."""
+    assert ekf._paper_step is not None  # the paper's filter takes the one call by default
+    ekf._paper_step = None
+    return ekf
+
+
+@pytest.mark.parametrize("settings", [
+    SETTINGS, EKFSettings(**{**SETTINGS.__dict__, "x0": None}),
+    EKFSettings(**{**SETTINGS.__dict__, "angle_unit": "rad"}),
+    EKFSettings(**{**SETTINGS.__dict__, "r_diag": (0.0, 0.0)})])
+def test_a_period_in_one_call_is_the_three_calls_bit_for_bit(settings):
+    """The paper's period in one ``paper_step`` gives the three calls' numbers bit for bit on
+    every path of step (gaps, extra variance, the gate, outliers; x1 from the first sample;
+    the literal radians; R = 0, whose S can be singular): estimate, P, NIS, rejections, the
+    innovation the fading estimator reads, the skips."""
+    def drive(ekf, seed):
+        out = _drive(ekf, np.random.default_rng(seed), 400)
+        return out, ekf.last_innovation, ekf.skipped, ekf.update_rows
+
+    for seed in (7, 8):
+        one = PaperEKF(settings)
+        ours, theirs = drive(one, seed), drive(_three_calls(PaperEKF(settings)), seed)
+        for (xa, pa, na, ra), (xb, pb, nb, rb) in zip(ours[0], theirs[0], strict=True):
+            assert xa.tobytes() == xb.tobytes() and pa.tobytes() == pb.tobytes()
+            assert ra == rb and (na == nb or (math.isnan(na) and math.isnan(nb)))
+        assert ours[1:] == theirs[1:]
+    # A zero signal without noise: S singular, the update skipped alike.
+    if settings.r_diag == (0.0, 0.0):
+        a, b = PaperEKF(settings), _three_calls(PaperEKF(settings))
+        for f in (a, b):
+            f._kf.x[:] = (0.0, 0.0, 0.0)
+            f._kf.P[:] = np.diag([0.0, 1.0, 1.0])
+            f._x1_unknown = False
+            f.step(0.0, 0.0, 0.0)
+        assert a.skipped and b.skipped and a.x.tobytes() == b.x.tobytes()
+
+
+def test_a_period_in_one_call_from_random_states_is_the_three_calls_bit_for_bit():
+    rng = np.random.default_rng(12)
+    for _ in range(2000):
+        x, P = rng.normal(0.0, [2.0, 3.0, 0.5]) + [5.0, 0.0, 0.0], _spd(rng, 3, 0.3)  # noqa: N806
+        v_prev, psi_prev = float(rng.normal(5.0, 0.5)), float(rng.normal(0.0, 5.0))
+        args = (float(rng.normal(5.0, 0.5)), float(rng.normal(0.0, 0.5)),
+                float(rng.normal(0.0, 5.0)), float(rng.uniform(0.0, 1e-3)),
+                float(rng.choice([0.0, 9.0])))
+        started, both = bool(rng.uniform() < 0.9), bool(rng.uniform() < 0.8)
+        out = []
+        for f in (PaperEKF(SETTINGS), _three_calls(PaperEKF(SETTINGS))):
+            f._kf.x, f._kf.P = x.copy(), P.copy()
+            f._x1_unknown, f._started = False, started
+            f._prev_vd, f._prev_psi = (v_prev, psi_prev) if both else (None, None)
+            out.append((f.step(*args).tobytes(), f.P.tobytes(), repr(f.nis), f.rejected,
+                        f.last_innovation, f.update_rows))
+        assert out[0] == out[1]
 
 
 def test_a_missing_build_is_refused_with_the_build_command(monkeypatch, tmp_path):

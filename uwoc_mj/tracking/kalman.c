@@ -12,6 +12,8 @@
               K = P H' S^-1 (row 0 zero when hold_gain), x <- x + K y,
               P <- (I - K H) P (I - K H)' + K R K'   (Joseph form),
               P <- (P + P') / 2 when symmetrize.
+    the paper's period: predict, then eq. 15's h and eq. 17's Jacobian at the prediction
+              (paper_ekf.py's measurement_terms, the same operations), then the update.
 
   Sums run in index order with no fused multiply-adds (setup.py: -ffp-contract=off), so the
   results differ from numpy's BLAS kernels in the last bits only.
@@ -23,7 +25,7 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 3; }
+int uwoc_kalman_layout(void) { return 4; }
 int uwoc_kalman_max_n(void) { return UWOC_KALMAN_MAX_N; }
 int uwoc_kalman_max_m(void) { return UWOC_KALMAN_MAX_M; }
 
@@ -263,4 +265,32 @@ void uwoc_kalman_mix(int r, int c, int n, const double* w, const double* const* 
     memcpy(x_out[j], x + j * n, (size_t)n * sizeof(double));
     memcpy(p_out[j], p + j * nn, (size_t)nn * sizeof(double));
   }
+}
+
+/* One period of the paper's three-state filter (paper_ekf.py's TwoSampleEKF._step_native with
+   measurement_terms, the same operations in the same order): when `started`, predict with
+   the scalar u; then h of eq. 15 and C_k of eq. 17 at the prediction, both rows (V_d,k with
+   psi, V_d,k-1 = v_prev with psi_prev and u) when `both`, else the first; then the update
+   with R 2 x 2 (its top-left block for one row), `extra` on its diagonal and the gate.
+   Returns and fills `out` as uwoc_kalman_update does. */
+int uwoc_kalman_paper_step(double* x, double* P, const double* F, const double* B,
+                           const double* Q, const double* R, double u, double psi,
+                           double psi_prev, double v_d, double v_prev, int both, int started,
+                           double scale, double extra, double gate, double* out) {
+  if (started) uwoc_kalman_predict(3, 1, x, P, F, B, &u, Q);
+  const double x1 = x[0], x2 = x[1], x3 = x[2];
+  const double a_now = (x2 + psi) * scale;
+  const double c_now = cos(a_now);
+  const double d_now = -x1 * sin(a_now) * scale;
+  double H[6] = {c_now, d_now, 0.0, 0.0, 0.0, 0.0};
+  double y[2] = {v_d - x1 * c_now, 0.0};
+  if (!both) return uwoc_kalman_update(3, 1, x, P, H, y, R, 2, extra, gate, 0, 0, out);
+  const double a_prev = (x2 - x3 + u + psi_prev) * scale;
+  const double c_prev = cos(a_prev);
+  const double s_prev = x1 * sin(a_prev) * scale;
+  H[3] = c_prev;
+  H[4] = -s_prev;
+  H[5] = s_prev;
+  y[1] = v_prev - x1 * c_prev;
+  return uwoc_kalman_update(3, 2, x, P, H, y, R, 2, extra, gate, 0, 0, out);
 }

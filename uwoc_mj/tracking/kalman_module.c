@@ -22,6 +22,10 @@ int uwoc_kalman_update(int n, int m, double* x, double* P, const double* H, cons
                        int symmetrize, double* out);
 void uwoc_kalman_mix(int r, int c, int n, const double* w, const double* const* xs,
                      const double* const* ps, double* const* x_out, double* const* p_out);
+int uwoc_kalman_paper_step(double* x, double* P, const double* F, const double* B,
+                           const double* Q, const double* R, double u, double psi,
+                           double psi_prev, double v_d, double v_prev, int both, int started,
+                           double scale, double extra, double gate, double* out);
 
 #define MAX_VALUES 96
 #define UWOC_MIX_MAX 6
@@ -208,12 +212,43 @@ done:
   return result;
 }
 
+/* paper_step(x, P, F, B, Q, R, u, psi, psi_prev, v_d, v_prev, both, started, scale, extra,
+   gate) -> (status, nis, y_0, S_00): one period of the paper's three-state filter
+   (kalman.c's uwoc_kalman_paper_step); x, P, F, Q 3 and 3 x 3, B 3 x 1, R 2 x 2. */
+static PyObject* paper_step(PyObject* self, PyObject* args) {
+  double u, psi, psi_prev, v_d, v_prev, scale, extra, gate;
+  int both, started;
+  Py_buffer v[6];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "w*w*y*y*y*y*dddddppddd", &v[0], &v[1], &v[2], &v[3], &v[4],
+                        &v[5], &u, &psi, &psi_prev, &v_d, &v_prev, &both, &started, &scale,
+                        &extra, &gate)) {
+    release(v, 6);
+    return NULL;
+  }
+  if (doubles_in(&v[0]) != 3 || doubles_in(&v[1]) != 9 || doubles_in(&v[2]) != 9 ||
+      doubles_in(&v[3]) != 3 || doubles_in(&v[4]) != 9 || doubles_in(&v[5]) != 4) {
+    PyErr_SetString(PyExc_ValueError, "_kalman.paper_step: expects x 3, P 9, F 9, B 3, Q 9 "
+                    "and R 4 float64 values");
+    release(v, 6);
+    return NULL;
+  }
+  double out[4];
+  const int status = uwoc_kalman_paper_step(v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf,
+                                            v[5].buf, u, psi, psi_prev, v_d, v_prev, both,
+                                            started, scale, extra, gate, out);
+  release(v, 6);
+  return Py_BuildValue("(iddd)", status, out[0], out[1], out[2]);
+}
+
 static PyMethodDef methods[] = {
   {"predict", predict, METH_VARARGS, "x <- F x + B u, P <- F P F' + Q in place (kalman.c)."},
   {"update", update, METH_VARARGS,
    "One Joseph-form update in place; (status, nis, y_0, S_00, log|det S|) (kalman.c)."},
   {"mix", mix, METH_VARARGS,
    "Weighted moments of Gaussians: an IMM's mixing and combination (kalman.c)."},
+  {"paper_step", paper_step, METH_VARARGS,
+   "One period of the paper's filter: predict, eq. 15's terms, update (kalman.c)."},
   {NULL, NULL, 0, NULL},
 };
 

@@ -156,6 +156,11 @@ class TwoSampleEKF:
         kf = make_filter("numpy" if compiled else engine, n, 2, m)
         self._native = kalman_native.functions() if compiled else None
         self._terms = terms
+        # The paper's own three states on one axis: a whole period in one call of the kernel
+        # (``paper_step``: the prediction, measurement_terms and the update, the same
+        # operations as _step_native's three steps).
+        self._paper_step = (self._native[3] if compiled and terms is measurement_terms
+                            and (n, m) == (3, 1) else None)
         kf.F, kf.B = F.copy(), B.copy()
         self._q0 = np.diag(as_matrix("estimator.q_diag", q_diag, (n,)))
         kf.Q = self._q0.copy()
@@ -283,6 +288,8 @@ class TwoSampleEKF:
         :data:`MAX_REJECTIONS` updates in a row are rejected: a filter that has lost track sees
         large innovations every step and must take them to find the transmitter again.
         """
+        if self._paper_step is not None:
+            return self._step_paper(v_d, u_prev, psi, extra_variance, gate)
         if self._native is not None:
             return self._step_native(v_d, u_prev, psi, extra_variance, gate)
         kf = self._kf
@@ -379,6 +386,42 @@ class TwoSampleEKF:
         self._prev_psi = psi
         self._started = True
         return x.copy()
+
+
+    def _step_paper(self, v_d: float, u_prev, psi, extra_variance: float,
+                    gate: float) -> np.ndarray:
+        """:meth:`_step_native` for the paper's three states on one axis, in one call of the
+        kernel (``paper_step``: its prediction, ``measurement_terms`` and update)."""
+        kf = self._kf
+        u = u_prev if isinstance(u_prev, float) else _first(u_prev)
+        psi = psi if isinstance(psi, float) else _first(psi)
+        v_d = float(v_d)
+        if self._x1_unknown:
+            self._init_x1(v_d, psi)
+        prev = self._prev_vd
+        both = prev is not None
+        may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
+        status, nis, y0, s00 = self._paper_step(
+            kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R, u, psi, self._prev_psi if both else psi, v_d,
+            prev if both else 0.0, both, self._started, self.scale, float(extra_variance),
+            may_reject)
+        self.update_rows = 2 if both else 1
+        if status == kalman_native.NOT_FINITE:
+            raise ValueError("the innovation covariance S is not finite")
+        if status == kalman_native.SINGULAR:
+            self.skipped = True
+            self._innovation = (self._innovation[0], s00)
+            self.nis, self.rejected, self._rejections = math.nan, False, 0
+        else:
+            self.skipped = False
+            self._innovation = (y0, s00)
+            self.nis = nis
+            self.rejected = status == kalman_native.REJECTED
+            self._rejections = self._rejections + 1 if self.rejected else 0
+        self._prev_vd = v_d
+        self._prev_psi = psi
+        self._started = True
+        return kf.x.copy()
 
 
 def _first(value) -> float:
