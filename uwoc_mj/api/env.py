@@ -277,22 +277,24 @@ class AlignEnv(gym.Env):
             raise gym.error.ResetNeeded(
                 f"step(): the episode ended (truncated at t = {self._info()['t_s']:g} s, its "
                 f"last control period); call reset() to start the next one")
-        try:
-            wanted = self._checked_action(action)
-        except UserInputError as error:
-            if self.refused_action == "raise":
-                raise
-            self._refused = str(error)
-            warnings.warn(f"AlignEnv: {error}; the rate command in force is kept for this "
-                          "period (info['action_refused'])", UserWarning, stacklevel=stacklevel)
-            self._clipped = False
-        else:
-            self._refused = ""
-            limit = self.rate_limit
-            a = [min(limit, max(-limit, rate)) for rate in wanted]
-            self._clipped = a != wanted
-            to_deg_per_period = self._to_deg_per_period
-            self._action.target_deg = [rate * to_deg_per_period for rate in a]
+        if not self._take_action(action):
+            try:
+                wanted = self._checked_action(action)
+            except UserInputError as error:
+                if self.refused_action == "raise":
+                    raise
+                self._refused = str(error)
+                warnings.warn(f"AlignEnv: {error}; the rate command in force is kept for this "
+                              "period (info['action_refused'])", UserWarning,
+                              stacklevel=stacklevel)
+                self._clipped = False
+            else:
+                self._refused = ""
+                limit = self.rate_limit
+                a = [min(limit, max(-limit, rate)) for rate in wanted]
+                self._clipped = a != wanted
+                to_deg_per_period = self._to_deg_per_period
+                self._action.target_deg = [rate * to_deg_per_period for rate in a]
         # u for the next tick is what the hook answered at this one: ask again now that the
         # action is known (the loop rewrites this tick's u in its trace row).
         loop.revise_command(self._action(loop))
@@ -304,6 +306,35 @@ class AlignEnv(gym.Env):
         power = 10.0 ** (-loss / 10.0) if los > 0.5 else 0.0
         pan, tilt = pan / self.rate_limit, tilt / self.rate_limit
         return power - self.effort_weight * (pan * pan + tilt * tilt), truncated
+
+    def _take_action(self, action) -> bool:
+        """The common action, a float64 array of the action's shape with finite entries:
+        taken as :meth:`_checked_action` and the clip take it (the same operations, in
+        floats, for one or two axes), True; anything else is left to them, False."""
+        if type(action) is not np.ndarray or action.shape != self._action_shape or \
+                action.dtype != np.float64:
+            return False
+        isfinite, scale, limit = math.isfinite, self.action_scale, self.rate_limit
+        to_deg_per_period = self._to_deg_per_period
+        if self.n_axes == 2:
+            pan, tilt = action.tolist()
+            if not (isfinite(pan) and isfinite(tilt)):
+                return False
+            pan, tilt = pan * scale, tilt * scale
+            sent_pan, sent_tilt = min(limit, max(-limit, pan)), min(limit, max(-limit, tilt))
+            self._clipped = sent_pan != pan or sent_tilt != tilt
+            self._action.target_deg = [sent_pan * to_deg_per_period,
+                                       sent_tilt * to_deg_per_period]
+        else:
+            pan = action.item(0)
+            if not isfinite(pan):
+                return False
+            pan *= scale
+            sent_pan = min(limit, max(-limit, pan))
+            self._clipped = sent_pan != pan
+            self._action.target_deg = [sent_pan * to_deg_per_period]
+        self._refused = ""
+        return True
 
     def _checked_action(self, action) -> list[float]:
         """The action as n_axes finite floats (times the action scale: rad/s); anything else
@@ -363,14 +394,23 @@ class AlignEnv(gym.Env):
         # The gimbal as its servos report it: angles in encoder counts, rates in velocity
         # units (receiver.gimbal; exact when those are 0).
         pan, tilt = end.encoder_rad()
-        rate = end.servo.reported_rate
+        unit = end.servo.unit_rad_s  # Servo.reported_rate's whole units, written out
         if self.n_axes == 2:
             scan_pan, scan_tilt, pan_dof, tilt_dof = self._gimbal_index
-            obs = [*head, qpos.item(scan_pan), qpos.item(scan_tilt), pan, tilt,
-                   rate(qvel.item(pan_dof)), rate(qvel.item(tilt_dof)), *tail]
+            pan_rate, tilt_rate = qvel.item(pan_dof), qvel.item(tilt_dof)
+            if unit:
+                if pan_rate - pan_rate == 0.0:  # finite
+                    pan_rate = math.floor(pan_rate / unit + 0.5) * unit
+                if tilt_rate - tilt_rate == 0.0:
+                    tilt_rate = math.floor(tilt_rate / unit + 0.5) * unit
+            obs = [*head, qpos.item(scan_pan), qpos.item(scan_tilt), pan, tilt, pan_rate,
+                   tilt_rate, *tail]
         else:
             scan_pan, pan_dof = self._gimbal_index
-            obs = [*head, qpos.item(scan_pan), pan, rate(qvel.item(pan_dof)), *tail]
+            pan_rate = qvel.item(pan_dof)
+            if unit and pan_rate - pan_rate == 0.0:
+                pan_rate = math.floor(pan_rate / unit + 0.5) * unit
+            obs = [*head, qpos.item(scan_pan), pan, pan_rate, *tail]
         total = sum(obs)
         if total != total:  # a NaN among them (no quadrant signal without light) is 0
             obs = [0.0 if v != v else v for v in obs]
