@@ -351,7 +351,13 @@ class BearingEKF:
         n = self.n_axes
         g = _floats(gimbal_rate_deg, n)
         if self._started:
-            self._predict(g if self._native is not None else np.array(g))
+            native = self._native
+            if native is not None:  # _predict's kernel path, written out (every period)
+                q = self._q_now
+                q[0, 0] = self._q_gain_now()
+                native[0](self.z, self.P, self.F, self.G, g, q)
+            else:
+                self._predict(np.array(g))
         lim = self.rate_limit_deg
         self._g_prev = g
         # eq. 6's saturation per axis, in floats (np.clip's result; this runs every period)
@@ -443,7 +449,7 @@ class BearingEKF:
 
     def _step(self, reading, u_prev) -> None:
         """:meth:`step` without the export (the two-model filter exports once)."""
-        self.log_likelihood = 0.0
+        self._log_likelihood, self._likelihood_of = 0.0, None  # log_likelihood = 0.0
         self._advance(u_prev, reading.gimbal_rate_deg)
         if self._gain_unknown:
             self._init_gain(reading)
