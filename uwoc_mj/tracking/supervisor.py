@@ -208,6 +208,11 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
                      phi_std_deg=max(spread, step))
 
 
+#: A :class:`Tick` made without its Python ``__new__`` (``_new_tick(Tick, (x, drive,
+#: views))``: the same tuple), on the path every tracking period takes.
+_new_tick = tuple.__new__
+
+
 def _finite(x) -> bool:
     """Whether every entry of the estimate ``x`` is finite: in floats for a flat array (this
     runs every period; ``np.all(np.isfinite(x))`` costs several microseconds)."""
@@ -242,6 +247,8 @@ class Supervisor:
         self._axis_floats = getattr(tracker, "axis_floats", None)
         self._controls = [(c.command, bool(getattr(c, "reads_floats", False)))
                           for c in controllers]
+        self._float_commands = ([command for command, _ in self._controls]
+                                if all(floats for _, floats in self._controls) else None)
         # A tracker that keeps a posterior says whether it supports the controllers' move
         # (``supports_move(u, rate_now)``); a move it does not support becomes a hold.
         self._supports_move = getattr(tracker, "supports_move", None)
@@ -296,7 +303,9 @@ class Supervisor:
         self._last_seen = None
         self._slew: list[np.ndarray] = []
         self._recentred = 0
-        self._lit: list[bool] = []
+        # TRACK and COAST periods since the last one with signal (this one's 0): one lit
+        # within the last scan cycle (fit_periods) when below fit_periods.
+        self._since_lit = math.inf
         self._search_end = None
         self._home = None
         self.parked = False
@@ -316,9 +325,9 @@ class Supervisor:
         if self.parked and signal:  # the light is back where the gimbal waits: fit it
             self._start_fit()
         if self.state == TRACK or self.state == COAST:
-            self._lit.append(bool(signal))
-            del self._lit[: -self.fit_periods]
-            if not signal and self._uses_dark and not saturated and any(self._lit):
+            self._since_lit = 0 if signal else self._since_lit + 1
+            if not signal and self._uses_dark and not saturated and \
+                    self._since_lit < self.fit_periods:
                 # A dark sample among lit ones of the same scan cycle says where the
                 # transmitter is not: a tracker whose response covers the field of view's
                 # edge takes it (a whole dark cycle is a blockage or a loss: coast).
@@ -343,7 +352,7 @@ class Supervisor:
                     # estimate would turn the light off the detector in a period or two and
                     # leave the divergence to be taken for a loss of signal.
                     return Tick(x, HOLD)
-                return Tick(x, CONTROL, views)
+                return _new_tick(Tick, (x, CONTROL, views))  # Tick(x, CONTROL, views)
             x = tracker.coast(applied_u, encoder_rate)
             self._dark += 1
             self.state = COAST
@@ -390,8 +399,15 @@ class Supervisor:
             if views is None:
                 x_hat, axis_view = tick.x_hat, self.tracker.axis_view
                 views = [axis_view(x_hat, a) for a in range(len(self._controls))]
-            u = [float(command(view if floats or type(view) is np.ndarray else np.array(view)))
-                 for (command, floats), view in zip(self._controls, views, strict=True)]
+            commands = self._float_commands
+            if commands is not None and len(views) == len(commands) <= 2:  # written out
+                u = [float(commands[0](views[0]))]
+                if len(commands) == 2:
+                    u.append(float(commands[1](views[1])))
+            else:
+                u = [float(command(view if floats or type(view) is np.ndarray
+                                   else np.array(view)))
+                     for (command, floats), view in zip(self._controls, views, strict=True)]
             if self._supports_move is not None and not self._supports_move(u, rate_now_deg):
                 self.gated += 1
                 return self._hold(rate_now_deg)
@@ -583,16 +599,24 @@ class Supervisor:
         values = x.tolist()
         if not all(map(math.isfinite, values)):
             return None
+        if self.n_axes == 2:
+            return [axis_floats(values, 0), axis_floats(values, 1)]
         return [axis_floats(values, a) for a in range(self.n_axes)]
 
     def _diverged(self, views, reading) -> bool:
         """Whether the estimate (each axis's view, :meth:`_views`) has diverged (the module
         docstring); counts the suspect samples in a row."""
-        off = 0.0
-        rate = 0.0
         psi = reading.psi_deg
-        for a, view in enumerate(views):
-            off += (float(view[1]) + psi[a]) ** 2  # floats: no numpy scalars
-            rate = max(rate, abs(float(view[2])))
+        if len(views) == 2:  # the loop below, written out
+            pan, tilt = views
+            off = 0.0 + (float(pan[1]) + psi[0]) ** 2
+            off += (float(tilt[1]) + psi[1]) ** 2
+            rate = max(max(0.0, abs(float(pan[2]))), abs(float(tilt[2])))
+        else:
+            off = 0.0
+            rate = 0.0
+            for a, view in enumerate(views):
+                off += (float(view[1]) + psi[a]) ** 2  # floats: no numpy scalars
+                rate = max(rate, abs(float(view[2])))
         self._bad = self._bad + 1 if math.sqrt(off) > self.margin * self.half_fov else 0
         return self._bad >= self.lost_periods or rate > self.rate_limit
