@@ -64,6 +64,7 @@ class AlignVectorEnv(VectorEnv):
         mask = options.pop("reset_mask", None)
         mask = [True] * self.num_envs if mask is None else [bool(m) for m in mask]
         infos: dict = {}
+        self._obs = self._obs.copy()  # the last step returned the batch it keeps
         for i, env in enumerate(self.envs):
             if not mask[i]:
                 continue
@@ -75,23 +76,25 @@ class AlignVectorEnv(VectorEnv):
     def step(self, actions):
         actions = np.asarray(actions, dtype=np.float64)
         n = self.num_envs
-        rewards = np.zeros(n)
-        terminated = np.zeros(n, dtype=bool)
-        truncated = np.zeros(n, dtype=bool)
-        obs = self._obs
+        rewards, truncated = [0.0] * n, [False] * n
+        steps, ended, limit = self._steps, self._ended, self.max_episode_steps
+        rows = []
         for i, env in enumerate(self.envs):
-            if self._ended[i]:  # the episode ended at the last step: start the next
+            if ended[i]:  # the episode ended at the last step: start the next
                 env._start(None, None)
-                self._steps[i], self._ended[i] = 0, False
+                steps[i], ended[i] = 0, False
             else:
-                rewards[i], truncated[i] = env._advance(actions[i], 2)
-                self._steps[i] += 1
-                if self.max_episode_steps is not None and \
-                        self._steps[i] >= self.max_episode_steps:
-                    truncated[i] = True
-                self._ended[i] = bool(truncated[i])  # the task never terminates
-            obs[i] = env._observation_values()
-        return obs.copy(), rewards, terminated, truncated, self._step_infos()
+                rewards[i], done = env._advance(actions[i], 2)
+                steps[i] += 1
+                if limit is not None and steps[i] >= limit:
+                    done = True
+                truncated[i] = ended[i] = bool(done)  # the task never terminates
+            rows.append(env._observation_values())
+        # A new batch each step (a reset copies it before writing a world's first observation
+        # into it), so the batch returned is the one kept.
+        self._obs = obs = np.array(rows, dtype=np.float64)
+        return (obs, np.array(rewards, dtype=np.float64), np.zeros(n, dtype=bool),
+                np.array(truncated, dtype=bool), self._step_infos())
 
     def _step_infos(self) -> dict:
         """The worlds' infos (``AlignEnv._info``'s keys, in its order) as Gymnasium's vector
@@ -127,10 +130,11 @@ def _objects(values: list) -> np.ndarray:
 
 
 def _masked(infos: dict, n: int) -> dict:
-    """``infos`` with the mask ``_key`` after each key: every one of the n worlds has it."""
-    every = np.ones(n, dtype=np.bool_)
+    """``infos`` with the mask ``_key`` after each key: every one of the n worlds has it (each
+    mask its own row of one array made for the lot)."""
     masked: dict = {}
-    for key, value in infos.items():
+    masks = np.ones((len(infos), n), dtype=np.bool_)
+    for (key, value), every in zip(infos.items(), masks, strict=True):
         masked[key] = value
-        masked[f"_{key}"] = every.copy()
+        masked[f"_{key}"] = every
     return masked
