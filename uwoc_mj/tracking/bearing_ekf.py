@@ -68,6 +68,9 @@ def _floats(value, n: int) -> tuple[float, ...]:
     floats (this runs every period, for n = 1 or 2 axes; a tuple of n floats is returned as it
     is)."""
     kind = type(value)
+    if kind is tuple and len(value) == n <= 2 and type(value[0]) is float and \
+            type(value[n - 1]) is float:  # the common case first
+        return value
     if kind is tuple or kind is list:
         if n <= 2 and len(value) >= n and type(value[0]) is float \
                 and type(value[n - 1]) is float:  # the first n are floats

@@ -599,6 +599,8 @@ class Supervisor:
         values = x.tolist()
         if not all(map(math.isfinite, values)):
             return None
+        if self.n_axes == 1:
+            return [axis_floats(values, 0)]
         if self.n_axes == 2:
             return [axis_floats(values, 0), axis_floats(values, 1)]
         return [axis_floats(values, a) for a in range(self.n_axes)]
