@@ -20,7 +20,7 @@ from uwoc_mj.tracking.paper_ekf import (
 )
 from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF, TwoAxisEKFSettings
 
-predict, update, mix, paper_step = kalman_native.functions()
+predict, update, mix, paper_step, target_measure = kalman_native.functions()
 
 
 def _spd(rng, n, scale=1.0):
@@ -192,6 +192,54 @@ def test_the_target_motion_terms_are_h_and_its_jacobian_bit_for_bit(n_axes, orde
             assert H == f.jacobian(z, psi, prev, g_prev).ravel().tolist()
 
 
+@pytest.mark.parametrize("n_axes, order, two_sample, gate", [
+    (1, 2, True, 0.0), (1, 1, True, 9.0), (2, 2, True, 0.0), (2, 2, False, 6.0)])
+def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
+        n_axes, order, two_sample, gate):
+    """A target-motion model's sample on the kernel in one ``target_measure`` (terms, the
+    gain-jump test, R, the update) gives the three steps' numbers bit for bit: random levels
+    (dips below the floor, jumps), scans, gimbal rates, extra variance and fading, coasts,
+    with and without the previous sample, with the gate: z, P, NIS, its rows, the
+    log-likelihood, jumps, rejections and the innovation."""
+    from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.target_motion import TargetMotionEKF
+
+    def drive(f, seed):
+        rng = np.random.default_rng(seed)
+        f.use_fading("estimated")
+        out = []
+        for _ in range(400):
+            u = tuple(rng.normal(0.0, 0.3, n_axes))
+            g = tuple(rng.normal(0.0, 0.5, 2))
+            if rng.uniform() < 0.08:
+                f.coast(u, g)
+            else:
+                level = 5.0 * (0.2 if rng.uniform() < 0.05 else 1.0) * (
+                    0.0 if rng.uniform() < 0.03 else 1.0)
+                v_d = max(level + rng.normal(0.0, 0.1), 0.0)
+                reading = Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 6.0, 2)),
+                                  gimbal_rate_deg=g,
+                                  extra_variance=float(rng.uniform(0.0, 1e-3)))
+                f.step(reading, u)
+            out.append((f.z.tobytes(), f.P.tobytes(), repr(f.nis), f.nis_dim,
+                        repr(f.log_likelihood), f.jumped, f.rejected, f.last_innovation))
+        return out
+
+    kwargs = {"n_axes": n_axes, "order": order, "two_sample": two_sample, "gate": gate}
+    seen = set()
+    for seed in (3, 4):
+        three = TargetMotionEKF(**kwargs)
+        three.measure_in_one_call = False
+        ours, theirs = drive(TargetMotionEKF(**kwargs), seed), drive(three, seed)
+        assert ours == theirs
+        seen |= {("rows", rows) for _, _, _, rows, *_ in ours}
+        seen |= {("jumped", j) for *_, j, _, _ in ours} | {("rejected", r) for *_, r, _ in ours}
+    # Every path was taken: one and two rows, a jump, a rejection where gated.
+    assert {("rows", 1), ("jumped", True)} <= seen
+    assert ("rows", 2) in seen or not two_sample
+    assert ("rejected", True) in seen or not gate
+
+
 @pytest.mark.parametrize("name", ["quadrant", "narrow_link"])
 def test_the_quadrant_terms_are_h_and_its_jacobian_bit_for_bit(name):
     import tomllib
@@ -321,7 +369,7 @@ def test_a_period_in_one_call_is_the_three_calls_bit_for_bit(settings):
 
 def test_a_period_in_one_call_from_random_states_is_the_three_calls_bit_for_bit():
     rng = np.random.default_rng(12)
-    for _ in range(2000):
+    for _ in range(5000):
         x, P = rng.normal(0.0, [2.0, 3.0, 0.5]) + [5.0, 0.0, 0.0], _spd(rng, 3, 0.3)  # noqa: N806
         v_prev, psi_prev = float(rng.normal(5.0, 0.5)), float(rng.normal(0.0, 5.0))
         args = (float(rng.normal(5.0, 0.5)), float(rng.normal(0.0, 0.5)),

@@ -14,6 +14,8 @@
               P <- (P + P') / 2 when symmetrize.
     the paper's period: predict, then eq. 15's h and eq. 17's Jacobian at the prediction
               (paper_ekf.py's measurement_terms, the same operations), then the update.
+    a target-motion model's measurement: its log terms, the gain-jump test and the update
+              (target_motion.py's TargetMotionEKF._measure, the same operations).
 
   Sums run in index order with no fused multiply-adds (setup.py: -ffp-contract=off), so the
   results differ from numpy's BLAS kernels in the last bits only.
@@ -25,7 +27,7 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 4; }
+int uwoc_kalman_layout(void) { return 5; }
 int uwoc_kalman_max_n(void) { return UWOC_KALMAN_MAX_N; }
 int uwoc_kalman_max_m(void) { return UWOC_KALMAN_MAX_M; }
 
@@ -293,4 +295,108 @@ int uwoc_kalman_paper_step(double* x, double* P, const double* F, const double* 
   H[5] = s_prev;
   y[1] = v_prev - x1 * c_prev;
   return uwoc_kalman_update(3, 2, x, P, H, y, R, 2, extra, gate, 0, 0, out);
+}
+
+/* ln cos(a) (cos floored at 1e-6) and its derivative per degree: target_motion.py's _log_cos. */
+static void log_cos(double a_deg, double deg, double* value, double* slope) {
+  const double a_rad = a_deg * deg;
+  double c = cos(a_rad);
+  if (c < 1e-6) c = 1e-6;
+  *value = log(c);
+  *slope = -tan(a_rad) * deg;
+}
+
+/* One measurement of a target-motion model (target_motion.py's TargetMotionEKF._measure on
+   the kernel, the same operations in the same order): on z (n states: ln x1, then phi, omega
+   and, for order 2, alpha per axis, axis a's phi at i_phi[a]) and P after the prediction,
+   with this sample's ln V_d y_now and scan psi, the sum over the axes of ln cos(phi + psi)
+   gives the level; r_now = r_base / max(exp(level), v_floor)^2 + fading; when jump_gate > 0
+   a first-row innovation whose nu^2 / (h P h' + r_now) exceeds it adds nu^2 to P's gain
+   entry and drops the previous sample; then the update on [y_now] or, with the previous
+   sample (y_prev, psi_prev, r_prev at the gimbal's rate g_prev over the last period), on
+   [y_now, y_now - y_prev] with R = [[r, r], [r, r + r_prev + q_l]]. out = [level, r_now,
+   jumped, nis, y_0, S_00, log|det S|, rows]; returns uwoc_kalman_update's status. */
+int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
+                               const int* i_phi, double* z, double* P, const double* psi,
+                               double y_now, double r_base, double fading, double v_floor,
+                               double jump_gate, int have_prev, double y_prev,
+                               const double* psi_prev, double r_prev, const double* g_prev,
+                               double q_l, double gate, double deg, double* out) {
+  double first[UWOC_KALMAN_MAX_N] = {0.0};
+  first[0] = 1.0;
+  double now = 0.0;
+  for (int a = 0; a < n_axes; a++) {
+    double value, slope;
+    log_cos(z[i_phi[a]] + psi[a], deg, &value, &slope);
+    now = now + value;
+    first[i_phi[a]] = slope;
+  }
+  const double level = z[0] + now;
+  const double v_hat = exp(level);
+  const double floor_v = (v_floor > v_hat) ? v_floor : v_hat;  /* Python's max(v_hat, v_floor) */
+  /* Python's `** 2` is libm's pow, which differs from x * x in the last bit for about 1 in
+     1000 values: the exponent is read through a volatile so that the compiler cannot fold
+     pow(x, 2.0) into x * x. */
+  volatile double two = 2.0;
+  const double r_now = r_base / pow(floor_v, two) + fading;
+  int jumped = 0;
+  if (jump_gate != 0.0) {
+    const double nu = y_now - level;
+    double total = 0.0;  /* target_motion.py's _quadratic: h' P h over h's nonzero entries */
+    for (int a = 0; a < n; a++) {
+      if (first[a] == 0.0) continue;
+      double inner = 0.0;
+      for (int b = 0; b < n; b++) {
+        if (first[b] == 0.0) continue;
+        inner += P[a * n + b] * first[b];
+      }
+      total += first[a] * inner;
+    }
+    const double s_level = total + r_now;
+    if (nu * nu / s_level > jump_gate) {
+      P[0] += nu * nu;
+      jumped = 1;
+      have_prev = 0;
+    }
+  }
+  double result[4];
+  int status, rows;
+  if (!have_prev) {
+    const double y[1] = {y_now - level};
+    const double R[1] = {r_now};
+    rows = 1;
+    status = uwoc_kalman_update(n, 1, z, P, first, y, R, 1, 0.0, gate, 0, 1, result);
+  } else {
+    double H[2 * UWOC_KALMAN_MAX_N];
+    double* second = H + n;
+    memcpy(H, first, (size_t)n * sizeof(double));
+    memcpy(second, first, (size_t)n * sizeof(double));
+    second[0] = 0.0;
+    double prev = 0.0;
+    for (int a = 0; a < n_axes; a++) {
+      const int i = i_phi[a];
+      const double omega_prev = z[i + 1] - (order == 2 ? z[i + 2] / alpha_decay : 0.0);
+      const double b = z[i] - g_prev[a] + omega_prev + psi_prev[a];
+      double value, d;
+      log_cos(b, deg, &value, &d);
+      prev = prev + value;
+      second[i] -= d;
+      second[i + 1] -= d;
+      if (order == 2) second[i + 2] += d / alpha_decay;
+    }
+    const double hx0 = z[0] + now, hx1 = now - prev;
+    const double y[2] = {y_now - hx0, (y_now - y_prev) - hx1};
+    const double R[4] = {r_now, r_now, r_now, r_now + r_prev + q_l};
+    rows = 2;
+    status = uwoc_kalman_update(n, 2, z, P, H, y, R, 2, 0.0, gate, 0, 1, result);
+  }
+  out[0] = level;
+  out[1] = r_now;
+  out[2] = jumped;
+  out[3] = result[0];
+  out[4] = result[1];
+  out[5] = result[2];
+  out[6] = result[3];
+  out[7] = rows;
+  return status;
 }

@@ -26,6 +26,12 @@ int uwoc_kalman_paper_step(double* x, double* P, const double* F, const double* 
                            const double* Q, const double* R, double u, double psi,
                            double psi_prev, double v_d, double v_prev, int both, int started,
                            double scale, double extra, double gate, double* out);
+int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
+                               const int* i_phi, double* z, double* P, const double* psi,
+                               double y_now, double r_base, double fading, double v_floor,
+                               double jump_gate, int have_prev, double y_prev,
+                               const double* psi_prev, double r_prev, const double* g_prev,
+                               double q_l, double gate, double deg, double* out);
 
 #define MAX_VALUES 96
 #define UWOC_MIX_MAX 6
@@ -241,6 +247,61 @@ static PyObject* paper_step(PyObject* self, PyObject* args) {
   return Py_BuildValue("(iddd)", status, out[0], out[1], out[2]);
 }
 
+/* target_measure(z, P, order, alpha_decay, i_phi, psi, y_now, r_base, fading, v_floor,
+   jump_gate, prev, g_prev, q_l, gate, deg) -> (status, level, r_now, jumped, nis, y_0, S_00,
+   log|det S|, rows): kalman.c's uwoc_kalman_target_measure; i_phi, psi and g_prev one entry
+   per axis (1 or 2), prev None or (y_prev, psi_prev, r_prev). */
+static PyObject* target_measure(PyObject* self, PyObject* args) {
+  PyObject *i_obj, *psi_obj, *prev_obj, *g_obj;
+  int order;
+  double alpha_decay, y_now, r_base, fading, v_floor, jump_gate, q_l, gate, deg;
+  Py_buffer v[2];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "w*w*idOOdddddOOddd", &v[0], &v[1], &order, &alpha_decay,
+                        &i_obj, &psi_obj, &y_now, &r_base, &fading, &v_floor, &jump_gate,
+                        &prev_obj, &g_obj, &q_l, &gate, &deg)) {
+    release(v, 2);
+    return NULL;
+  }
+  double i_phi_d[2], psi[2], g_prev[2] = {0.0, 0.0}, psi_prev[2] = {0.0, 0.0};
+  double y_prev = 0.0, r_prev = 0.0;
+  Py_ssize_t axes = 0, count = 0;
+  const Py_ssize_t n = doubles_in(&v[0]);
+  int have_prev = prev_obj != Py_None;
+  int ok = doubles(i_obj, i_phi_d, 2, &axes) && doubles(psi_obj, psi, 2, &count) &&
+           count == axes && doubles(g_obj, g_prev, 2, &count) && count >= axes;
+  if (ok && have_prev) {
+    PyObject* psi_p;
+    ok = PyArg_ParseTuple(prev_obj, "dOd", &y_prev, &psi_p, &r_prev) &&
+         doubles(psi_p, psi_prev, 2, &count) && count == axes;
+  }
+  if (!ok || n < 2 || n > uwoc_kalman_max_n() || doubles_in(&v[1]) != n * n || axes < 1 ||
+      (order != 1 && order != 2)) {
+    if (!PyErr_Occurred()) {
+      PyErr_SetString(PyExc_ValueError, "_kalman.target_measure: sizes do not fit");
+    }
+    release(v, 2);
+    return NULL;
+  }
+  int i_phi[2];
+  for (Py_ssize_t a = 0; a < axes; a++) {
+    i_phi[a] = (int)i_phi_d[a];
+    if (i_phi[a] < 1 || i_phi[a] + order > n - 1) {  /* phi, omega (, alpha) within z */
+      PyErr_SetString(PyExc_ValueError, "_kalman.target_measure: an axis's states do not fit");
+      release(v, 2);
+      return NULL;
+    }
+  }
+  double out[8];
+  const int status = uwoc_kalman_target_measure(
+      (int)n, (int)axes, order, alpha_decay, i_phi, v[0].buf, v[1].buf, psi, y_now, r_base,
+      fading, v_floor, jump_gate, have_prev, y_prev, psi_prev, r_prev, g_prev, q_l, gate, deg,
+      out);
+  release(v, 2);
+  return Py_BuildValue("(idddddddi)", status, out[0], out[1], out[2], out[3], out[4], out[5],
+                       out[6], (int)out[7]);
+}
+
 static PyMethodDef methods[] = {
   {"predict", predict, METH_VARARGS, "x <- F x + B u, P <- F P F' + Q in place (kalman.c)."},
   {"update", update, METH_VARARGS,
@@ -249,6 +310,8 @@ static PyMethodDef methods[] = {
    "Weighted moments of Gaussians: an IMM's mixing and combination (kalman.c)."},
   {"paper_step", paper_step, METH_VARARGS,
    "One period of the paper's filter: predict, eq. 15's terms, update (kalman.c)."},
+  {"target_measure", target_measure, METH_VARARGS,
+   "A target-motion model's log terms, gain-jump test and update (kalman.c)."},
   {NULL, NULL, 0, NULL},
 };
 

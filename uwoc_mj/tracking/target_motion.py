@@ -50,7 +50,7 @@ import numpy as np
 from uwoc_mj.config import param
 from uwoc_mj.shapes import DEG
 from uwoc_mj.tracking import kalman_native
-from uwoc_mj.tracking.bearing_ekf import BearingEKF, _floats, _pair
+from uwoc_mj.tracking.bearing_ekf import MAX_REJECTIONS, BearingEKF, _floats, _pair
 from uwoc_mj.tracking.fading import fading_mode
 from uwoc_mj.tracking.paper_ekf import SCAN_SEQUENCE_DEG, scan_angle_deg
 from uwoc_mj.tracking.readings import REFERENCE_X1_V
@@ -143,8 +143,12 @@ class TargetMotionEKF(BearingEKF):
                          p0_angle=p0_angle, q_angle=q_angle, rate_limit_deg=rate_limit_deg,
                          q_gain_relative=False, x0_phi=x0_phi, gate=gate,
                          encoder_step_deg=encoder_step_deg)
+        self._i_phi = tuple(self.i_phi)  # for the kernel's target_measure
 
     log_gain = True
+    #: On the kernel: the terms, the gain-jump test and the update of a sample in one call
+    #: (``target_measure``), else in the three steps below it (the tests compare the two).
+    measure_in_one_call = True
 
     def x1_of_gain(self, gain: float) -> float:
         return math.exp(gain)
@@ -251,6 +255,31 @@ class TargetMotionEKF(BearingEKF):
                 second[i + 2] += d / self.alpha_decay
         return [z[0] + now, now - prev], first + second
 
+    def _measure_native(self, psi, y_now: float, fading: float, extra: float) -> None:
+        """:meth:`_measure`'s kernel path after the sample's log and the fading: the terms,
+        the gain-jump test, R and the update in one call (``kalman.c``'s
+        ``uwoc_kalman_target_measure``)."""
+        prev = self._prev
+        gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0
+        status, level, r_now, jumped, nis, y0, s00, logdet, rows = self._native[4](
+            self.z, self.P, self.order, self.alpha_decay, self._i_phi, psi, y_now,
+            self.r + extra, fading, V_FLOOR, self.jump_gate if self._started else 0.0, prev,
+            self._g_prev, self._q_gain_now() if prev is not None else 0.0, gate, DEG)
+        self.jumped = bool(jumped)
+        # _update_native's bookkeeping of the status
+        self.last_innovation = (y0, s00)
+        self.nis_dim = rows
+        if status >= kalman_native.SINGULAR:
+            self.nis, self.rejected = math.nan, False
+            self._likelihood_of = None
+        else:
+            self.nis = nis
+            self._likelihood_of = (nis, logdet)
+            self.rejected = status == kalman_native.REJECTED
+            self._rejections = self._rejections + 1 if self.rejected else 0
+        self._learn_fading(fading, 1.0)
+        self._prev = (y_now, psi, r_now) if self.two_sample else None
+
     def _measure(self, reading) -> None:
         psi = _floats(reading.psi_deg, self.n_axes)
         if reading.v_d < V_FLOOR:
@@ -272,6 +301,9 @@ class TargetMotionEKF(BearingEKF):
         fading = (self._fading_est.value if self._fading_est is not None
                   else math.log1p(self._fading_told))
         r_now = (self.r + reading.extra_variance) / max(v_hat, V_FLOOR) ** 2 + fading
+        if native and self.measure_in_one_call:  # target_measure: the same bits as below
+            self._measure_native(psi, y_now, fading, reading.extra_variance)
+            return
         self.jumped = False
         if self.jump_gate and self._started:
             h_row = first if native else self.jacobian(self.z, psi, None, g_prev)[0].tolist()
@@ -479,6 +511,7 @@ class TargetMotionIMM(TrackerKind):
 
     def step(self, reading, u_prev) -> np.ndarray:
         self._mix()
+        u_prev = _floats(u_prev, self.models[0].n_axes)  # once for both models
         for f in self.models:
             f._step(reading, u_prev)
         if self._native is not None:  # two models: floats
