@@ -20,7 +20,7 @@ from uwoc_mj.tracking.paper_ekf import (
 )
 from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF, TwoAxisEKFSettings
 
-predict, update, mix, paper_step, target_measure = kalman_native.functions()
+predict, update, mix, paper_step, target_measure, two_axis_step = kalman_native.functions()
 
 
 def _spd(rng, n, scale=1.0):
@@ -365,6 +365,54 @@ def test_a_period_in_one_call_is_the_three_calls_bit_for_bit(settings):
             f._x1_unknown = False
             f.step(0.0, 0.0, 0.0)
         assert a.skipped and b.skipped and a.x.tobytes() == b.x.tobytes()
+
+
+def _two_axis_three_calls(ekf):
+    """The joint two-axis filter on the kernel's three calls a period."""
+    assert ekf._two_axis_step is not None  # the one call by default
+    ekf._two_axis_step = None
+    return ekf
+
+
+@pytest.mark.parametrize("rate", [False, True])
+@pytest.mark.parametrize("x0_unset", [False, True])
+def test_a_two_axis_period_in_one_call_is_the_three_calls_bit_for_bit(rate, x0_unset):
+    """The joint two-axis filter (five states, or six with x1's change per period) in one
+    ``two_axis_step`` a period gives the three calls' numbers bit for bit on every path of
+    step, and from random states."""
+    from uwoc_mj.tracking.two_axis_ekf import X1_RATE_Q_V2
+
+    base = two_axis_settings()
+    settings = TwoAxisEKFSettings(x0=None if x0_unset else base.x0, p0_diag=base.p0_diag,
+                                  q_diag=base.q_diag, r_diag=base.r_diag,
+                                  x1_rate_q=X1_RATE_Q_V2 if rate else None)
+
+    def drive(ekf, seed):
+        out = _drive(ekf, np.random.default_rng(seed), 300, True)
+        return ([(x.tobytes(), p.tobytes(), repr(nis), rejected) for x, p, nis, rejected in out],
+                ekf.last_innovation, ekf.skipped, ekf.update_rows)
+
+    for seed in (8, 9):
+        ours = drive(TwoAxisEKF(settings), seed)
+        assert ours == drive(_two_axis_three_calls(TwoAxisEKF(settings)), seed)
+        assert any(rejected for *_, rejected in ours[0])
+    rng = np.random.default_rng(13)
+    n = 6 if rate else 5
+    for _ in range(1000):
+        x = rng.normal(0.0, 2.0, n) + np.eye(n)[0] * 5.0
+        P = _spd(rng, n, 0.3)  # noqa: N806
+        v_prev, psi_prev = float(rng.normal(5.0, 0.5)), rng.normal(0.0, 5.0, 2)
+        args = (float(rng.normal(5.0, 0.5)), rng.normal(0.0, 0.5, 2), list(rng.normal(0, 5, 2)),
+                float(rng.uniform(0.0, 1e-3)), float(rng.choice([0.0, 9.0])))
+        started, both = bool(rng.uniform() < 0.9), bool(rng.uniform() < 0.8)
+        out = []
+        for f in (TwoAxisEKF(settings), _two_axis_three_calls(TwoAxisEKF(settings))):
+            f._kf.x, f._kf.P = x.copy(), P.copy()
+            f._x1_unknown, f._started = False, started
+            f._prev_vd, f._prev_psi = (v_prev, psi_prev) if both else (None, None)
+            out.append((f.step(*args).tobytes(), f.P.tobytes(), repr(f.nis), f.rejected,
+                        f.last_innovation, f.update_rows))
+        assert out[0] == out[1]
 
 
 def test_a_period_in_one_call_from_random_states_is_the_three_calls_bit_for_bit():

@@ -14,6 +14,8 @@
               P <- (P + P') / 2 when symmetrize.
     the paper's period: predict, then eq. 15's h and eq. 17's Jacobian at the prediction
               (paper_ekf.py's measurement_terms, the same operations), then the update.
+    the two-axis period: the same with two_axis_ekf.py's two_axis_terms (five states) or
+              two_axis_rate_terms (six, x1's change per period last).
     a target-motion model's measurement: its log terms, the gain-jump test and the update
               (target_motion.py's TargetMotionEKF._measure, the same operations).
 
@@ -27,7 +29,7 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 5; }
+int uwoc_kalman_layout(void) { return 6; }
 int uwoc_kalman_max_n(void) { return UWOC_KALMAN_MAX_N; }
 int uwoc_kalman_max_m(void) { return UWOC_KALMAN_MAX_M; }
 
@@ -399,4 +401,46 @@ int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
   out[6] = result[3];
   out[7] = rows;
   return status;
+}
+
+/* One period of the joint two-axis filter (two_axis_ekf.py's TwoAxisEKF on
+   TwoSampleEKF._step_native, the same operations in the same order): when `started`,
+   predict with u = (pan, tilt); then two_axis_terms (n = 5: x = [x1, phi_p, phidot_p, phi_t,
+   phidot_t]) or two_axis_rate_terms (n = 6, x1's change per period r last: the previous
+   sample's x1 is x1 - r) at the prediction, both rows when `both` (the previous sample
+   v_prev with scan psi_prev and u), else the first; then the update with R 2 x 2, `extra`
+   on its diagonal and the gate. Returns and fills `out` as uwoc_kalman_update does. */
+int uwoc_kalman_two_axis_step(int n, double* x, double* P, const double* F, const double* B,
+                              const double* Q, const double* R, const double* u,
+                              const double* psi, const double* psi_prev, double v_d,
+                              double v_prev, int both, int started, double scale,
+                              double extra, double gate, double* out) {
+  if (started) uwoc_kalman_predict(n, 2, x, P, F, B, u, Q);
+  const double x1 = x[0], pp = x[1], rp = x[2], pt = x[3], rt = x[4];
+  const int rate = n == 6;
+  const double a_now = (pp + psi[0]) * scale, b_now = (pt + psi[1]) * scale;
+  const double ca = cos(a_now), sa = sin(a_now), cb = cos(b_now), sb = sin(b_now);
+  double H[12] = {0.0};
+  double y[2];
+  H[0] = ca * cb;
+  H[1] = -x1 * sa * cb * scale;
+  H[3] = -x1 * ca * sb * scale;
+  y[0] = v_d - x1 * ca * cb;
+  if (!both) return uwoc_kalman_update(n, 1, x, P, H, y, R, 2, extra, gate, 0, 0, out);
+  const double x1_prev = rate ? x1 - x[5] : x1;
+  const double a_prev = (pp - rp + u[0] + psi_prev[0]) * scale;
+  const double b_prev = (pt - rt + u[1] + psi_prev[1]) * scale;
+  const double cap = cos(a_prev), sap = sin(a_prev), cbp = cos(b_prev), sbp = sin(b_prev);
+  const double c_prev = cap * cbp;
+  const double d_pan_prev = -x1_prev * sap * cbp * scale;
+  const double d_tilt_prev = -x1_prev * cap * sbp * scale;
+  double* second = H + n;
+  second[0] = c_prev;
+  second[1] = d_pan_prev;
+  second[2] = -d_pan_prev;
+  second[3] = d_tilt_prev;
+  second[4] = -d_tilt_prev;
+  if (rate) second[5] = -c_prev;
+  y[1] = v_prev - x1_prev * cap * cbp;
+  return uwoc_kalman_update(n, 2, x, P, H, y, R, 2, extra, gate, 0, 0, out);
 }

@@ -26,6 +26,11 @@ int uwoc_kalman_paper_step(double* x, double* P, const double* F, const double* 
                            const double* Q, const double* R, double u, double psi,
                            double psi_prev, double v_d, double v_prev, int both, int started,
                            double scale, double extra, double gate, double* out);
+int uwoc_kalman_two_axis_step(int n, double* x, double* P, const double* F, const double* B,
+                              const double* Q, const double* R, const double* u,
+                              const double* psi, const double* psi_prev, double v_d,
+                              double v_prev, int both, int started, double scale,
+                              double extra, double gate, double* out);
 int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
                                const int* i_phi, double* z, double* P, const double* psi,
                                double y_now, double r_base, double fading, double v_floor,
@@ -247,6 +252,39 @@ static PyObject* paper_step(PyObject* self, PyObject* args) {
   return Py_BuildValue("(iddd)", status, out[0], out[1], out[2]);
 }
 
+/* two_axis_step(x, P, F, B, Q, R, u_pan, u_tilt, psi_pan, psi_tilt, psi_prev_pan,
+   psi_prev_tilt, v_d, v_prev, both, started, scale, extra, gate) -> (status, nis, y_0,
+   S_00): one period of the joint two-axis filter (kalman.c's uwoc_kalman_two_axis_step); x 5
+   or 6 states, P, F, Q n x n, B n x 2, R 2 x 2. */
+static PyObject* two_axis_step(PyObject* self, PyObject* args) {
+  double u[2], psi[2], psi_prev[2], v_d, v_prev, scale, extra, gate;
+  int both, started;
+  Py_buffer v[6];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "w*w*y*y*y*y*ddddddddppddd", &v[0], &v[1], &v[2], &v[3],
+                        &v[4], &v[5], &u[0], &u[1], &psi[0], &psi[1], &psi_prev[0],
+                        &psi_prev[1], &v_d, &v_prev, &both, &started, &scale, &extra,
+                        &gate)) {
+    release(v, 6);
+    return NULL;
+  }
+  const Py_ssize_t n = doubles_in(&v[0]);
+  if ((n != 5 && n != 6) || doubles_in(&v[1]) != n * n || doubles_in(&v[2]) != n * n ||
+      doubles_in(&v[3]) != n * 2 || doubles_in(&v[4]) != n * n || doubles_in(&v[5]) != 4) {
+    PyErr_SetString(PyExc_ValueError, "_kalman.two_axis_step: expects x of 5 or 6, P, F and "
+                    "Q n x n, B n x 2 and R 2 x 2 float64 values");
+    release(v, 6);
+    return NULL;
+  }
+  double out[4];
+  const int status = uwoc_kalman_two_axis_step((int)n, v[0].buf, v[1].buf, v[2].buf,
+                                               v[3].buf, v[4].buf, v[5].buf, u, psi,
+                                               psi_prev, v_d, v_prev, both, started, scale,
+                                               extra, gate, out);
+  release(v, 6);
+  return Py_BuildValue("(iddd)", status, out[0], out[1], out[2]);
+}
+
 /* target_measure(z, P, order, alpha_decay, i_phi, psi, y_now, r_base, fading, v_floor,
    jump_gate, prev, g_prev, q_l, gate, deg) -> (status, level, r_now, jumped, nis, y_0, S_00,
    log|det S|, rows): kalman.c's uwoc_kalman_target_measure; i_phi, psi and g_prev one entry
@@ -310,6 +348,8 @@ static PyMethodDef methods[] = {
    "Weighted moments of Gaussians: an IMM's mixing and combination (kalman.c)."},
   {"paper_step", paper_step, METH_VARARGS,
    "One period of the paper's filter: predict, eq. 15's terms, update (kalman.c)."},
+  {"two_axis_step", two_axis_step, METH_VARARGS,
+   "One period of the joint two-axis filter: predict, its terms, update (kalman.c)."},
   {"target_measure", target_measure, METH_VARARGS,
    "A target-motion model's log terms, gain-jump test and update (kalman.c)."},
   {NULL, NULL, 0, NULL},

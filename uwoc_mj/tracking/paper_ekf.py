@@ -161,6 +161,8 @@ class TwoSampleEKF:
         # operations as _step_native's three steps).
         self._paper_step = (self._native[3] if compiled and terms is measurement_terms
                             and (n, m) == (3, 1) else None)
+        #: The joint two-axis filter's period in one call (``two_axis_ekf.py`` sets it).
+        self._two_axis_step = None
         kf.F, kf.B = F.copy(), B.copy()
         self._q0 = np.diag(as_matrix("estimator.q_diag", q_diag, (n,)))
         kf.Q = self._q0.copy()
@@ -290,6 +292,8 @@ class TwoSampleEKF:
         """
         if self._paper_step is not None:
             return self._step_paper(v_d, u_prev, psi, extra_variance, gate)
+        if self._two_axis_step is not None:
+            return self._step_two_axis(v_d, u_prev, psi, extra_variance, gate)
         if self._native is not None:
             return self._step_native(v_d, u_prev, psi, extra_variance, gate)
         kf = self._kf
@@ -405,6 +409,48 @@ class TwoSampleEKF:
             kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R, u, psi, self._prev_psi if both else psi, v_d,
             prev if both else 0.0, both, self._started, self.scale, float(extra_variance),
             may_reject)
+        self.update_rows = 2 if both else 1
+        if status == kalman_native.NOT_FINITE:
+            raise ValueError("the innovation covariance S is not finite")
+        if status == kalman_native.SINGULAR:
+            self.skipped = True
+            self._innovation = (self._innovation[0], s00)
+            self.nis, self.rejected, self._rejections = math.nan, False, 0
+        else:
+            self.skipped = False
+            self._innovation = (y0, s00)
+            self.nis = nis
+            self.rejected = status == kalman_native.REJECTED
+            self._rejections = self._rejections + 1 if self.rejected else 0
+        self._prev_vd = v_d
+        self._prev_psi = psi
+        self._started = True
+        return kf.x.copy()
+
+
+    def _step_two_axis(self, v_d: float, u_prev, psi, extra_variance: float,
+                       gate: float) -> np.ndarray:
+        """:meth:`_step_native` for the joint two-axis filter, in one call of the kernel
+        (``two_axis_step``: its prediction, the two-axis terms and update); a pair of the
+        wrong length takes :meth:`_step_native`, which names it."""
+        u, _, psi = self._axis_arguments(u_prev, psi)
+        prev = self._prev_vd
+        both = prev is not None
+        psi_prev = self._prev_psi if both else psi
+        if len(u) != 2 or len(psi) != 2 or len(psi_prev) != 2:
+            return self._step_native(v_d, u_prev, psi, extra_variance, gate)
+        kf = self._kf
+        v_d = float(v_d)
+        if self._x1_unknown:
+            self._init_x1(v_d, psi)
+        may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
+        u_pan, u_tilt = u.tolist()
+        psi_pan, psi_tilt = psi.tolist()
+        prev_pan, prev_tilt = (float(v) for v in psi_prev)
+        status, nis, y0, s00 = self._two_axis_step(
+            kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R, u_pan, u_tilt, psi_pan, psi_tilt, prev_pan,
+            prev_tilt, v_d, prev if both else 0.0, both, self._started, self.scale,
+            float(extra_variance), may_reject)
         self.update_rows = 2 if both else 1
         if status == kalman_native.NOT_FINITE:
             raise ValueError("the innovation covariance S is not finite")

@@ -312,6 +312,8 @@ class TwoAxisEKF(TwoSampleEKF):
                          r_diag=settings.r_diag, h=_measurement, jacobian=_jacobian,
                          angle_unit=settings.angle_unit, engine=engine, terms=terms,
                          gain_indices=gain_indices)
+        if self._native is not None:  # the period in one call (the same operations)
+            self._two_axis_step = self._native[5]
 
 
 def _as_pair(name: str, value) -> np.ndarray:
