@@ -433,20 +433,19 @@ class TwoSampleEKF:
         """:meth:`_step_native` for the joint two-axis filter, in one call of the kernel
         (``two_axis_step``: its prediction, the two-axis terms and update); a pair of the
         wrong length takes :meth:`_step_native`, which names it."""
-        u, _, psi = self._axis_arguments(u_prev, psi)
         prev = self._prev_vd
         both = prev is not None
-        psi_prev = self._prev_psi if both else psi
-        if len(u) != 2 or len(psi) != 2 or len(psi_prev) != 2:
+        u, psi_now = _two_floats(u_prev), _two_floats(psi)
+        psi_prev = (_two_floats(self._prev_psi) if both else psi_now)
+        if u is None or psi_now is None or psi_prev is None:
             return self._step_native(v_d, u_prev, psi, extra_variance, gate)
+        (u_pan, u_tilt), (psi_pan, psi_tilt), (prev_pan, prev_tilt) = u, psi_now, psi_prev
+        psi = psi_now
         kf = self._kf
         v_d = float(v_d)
         if self._x1_unknown:
             self._init_x1(v_d, psi)
         may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
-        u_pan, u_tilt = u.tolist()
-        psi_pan, psi_tilt = psi.tolist()
-        prev_pan, prev_tilt = (float(v) for v in psi_prev)
         status, nis, y0, s00 = self._two_axis_step(
             kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R, u_pan, u_tilt, psi_pan, psi_tilt, prev_pan,
             prev_tilt, v_d, prev if both else 0.0, both, self._started, self.scale,
@@ -468,6 +467,16 @@ class TwoSampleEKF:
         self._prev_psi = psi
         self._started = True
         return kf.x.copy()
+
+
+def _two_floats(value) -> tuple[float, float] | None:
+    """A pair (a list, a tuple or a flat array of two numbers) as two floats, the values
+    ``np.asarray(value, dtype=float)`` holds; None for anything else."""
+    kind = type(value)
+    if (kind is tuple or kind is list or kind is np.ndarray and value.ndim == 1) and \
+            len(value) == 2:
+        return float(value[0]), float(value[1])
+    return None
 
 
 def _first(value) -> float:

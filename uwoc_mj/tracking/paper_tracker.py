@@ -164,6 +164,8 @@ class PaperTracker(TrackerKind):
         if self.n_axes == 1:
             u = u_prev if isinstance(u_prev, (float, int)) else u_prev[0]
             return float(u), float(psi_deg[0])
+        if type(u_prev) in (list, tuple) and len(u_prev) >= 2:  # floats, without numpy
+            return (float(u_prev[0]), float(u_prev[1])), list(psi_deg[:2])
         return np.asarray(u_prev, dtype=float)[:2], list(psi_deg[:2])
 
     def step(self, reading, u_prev) -> np.ndarray:
