@@ -473,3 +473,29 @@ def test_each_shipped_tracker_on_the_kernel_writes_numpys_trace(name, monkeypatc
     scale = np.max(np.abs(np.nan_to_num(ref)), axis=0)
     diff = np.where(np.isnan(ref) & np.isnan(ours), 0.0, np.abs(ours - ref))
     assert np.all(diff <= 1e-9 * np.maximum(scale, 1e-300))
+
+
+def test_the_circular_scans_two_axis_terms_are_the_general_formula_bit_for_bit():
+    """The circular scan's two-axis h and Jacobian row, written out, against the general
+    loop (_off_axis's sum of squares, a row entry per axis) on random states and scans,
+    the response of the embodied lens and the paper's cos, near the axis too."""
+    from uwoc_mj.tracking.circular_scan import CircularScanEKF
+
+    rng = np.random.default_rng(21)
+    for response, slope in ((None, None), (lambda t: 1.0 / (1.0 + t * t),
+                                           lambda t: -2.0 * t / (1.0 + t * t) ** 2)):
+        kwargs = {} if response is None else {"response": response, "response_slope": slope}
+        f = CircularScanEKF(n_axes=2, **kwargs)
+        for scale in (1e-10, 1e-3, 1.0, 10.0):
+            for _ in range(200):
+                z = (rng.normal(0.0, scale, f.n) + np.eye(f.n)[0] * 5.0).tolist()
+                psi = tuple(rng.normal(0.0, scale, 2))
+                theta, ang = f._off_axis(z, psi)
+                g = f.response(theta)
+                row = [0.0] * f.n
+                row[0] = g
+                if theta > 1e-9:
+                    d = z[0] * f.response_slope(theta) / theta
+                    for a, i in enumerate(f.i_phi):
+                        row[i] = d * ang[a]
+                assert f.terms(z, psi) == (z[0] * g, row)

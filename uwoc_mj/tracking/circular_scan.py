@@ -216,7 +216,9 @@ class CircularScanEKF(BearingEKF, TrackerKind):
 
     def _target_amplitude(self) -> float:
         # sqrt of the largest variance: the largest std, without numpy's calls
-        sigma = math.sqrt(max(self.P.item(i, i) for i in self.i_phi))
+        i_phi, p = self.i_phi, self.P
+        sigma = math.sqrt(max(p.item(i_phi[0], i_phi[0]), p.item(i_phi[1], i_phi[1]))
+                          if len(i_phi) == 2 else max(p.item(i, i) for i in i_phi))
         return min(self.a_max_deg, max(self.a_min_deg, self.kappa * sigma))
 
     def scan_deg(self, k: int) -> tuple[float, float]:
@@ -239,14 +241,27 @@ class CircularScanEKF(BearingEKF, TrackerKind):
         floats): x1 g(theta), and (g, x1 g'(theta) (phi + psi) / theta per axis)."""
         if isinstance(z, np.ndarray):
             z = z.tolist()
-        theta, ang = self._off_axis(z, psi)
+        if self.n_axes != 2:
+            theta, ang = self._off_axis(z, psi)
+            g = self.response(theta)
+            row = [0.0] * self.n
+            row[0] = g
+            if theta > 1e-9:
+                d = z[0] * self.response_slope(theta) / theta
+                for a, i in enumerate(self.i_phi):
+                    row[i] = d * ang[a]
+            return z[0] * g, row
+        # Two axes, the lines above written out (the same operations: _off_axis's sum starts
+        # from 0, which adds nothing to a square).
+        pan_i, tilt_i = self.i_phi
+        pan, tilt = z[pan_i] + psi[0], z[tilt_i] + psi[1]
+        theta = math.sqrt(pan * pan + tilt * tilt)
         g = self.response(theta)
         row = [0.0] * self.n
         row[0] = g
         if theta > 1e-9:
             d = z[0] * self.response_slope(theta) / theta
-            for a, i in enumerate(self.i_phi):
-                row[i] = d * ang[a]
+            row[pan_i], row[tilt_i] = d * pan, d * tilt
         return z[0] * g, row
 
     def h(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:
