@@ -254,6 +254,48 @@ def test_an_estimate_briefly_outside_the_field_of_view_resumes_control_when_it_r
     assert sup.command(x, [0.0]) == [-0.5] and sup.losses == 0
 
 
+class _DarkTaker(_StuckTracker):
+    """A :class:`_StuckTracker` whose response covers the field of view's edge, counting the
+    dark samples it is given."""
+
+    uses_dark_samples = True
+
+    def __init__(self):
+        super().__init__(0.0)
+        self.dark_steps = 0
+
+    def step(self, reading, u_prev):
+        self.dark_steps += bool(reading.dark)
+        return self.x.copy()
+
+
+@pytest.mark.parametrize("fit_periods", [1, 4, 20])
+def test_a_dark_sample_goes_to_the_tracker_only_within_a_scan_cycle_of_a_lit_one(fit_periods):
+    """A tracker that takes dark samples is given each dark one among the lit ones of the same
+    scan cycle (the last ``fit_periods`` tracking periods, this one included), and a clipped
+    one never; after a cycle without light it coasts. Lit, then 30 dark, then lit and 3 dark
+    of which the second clipped."""
+    from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.supervisor import Supervisor
+
+    tracker = _DarkTaker()
+    sup = Supervisor(tracker, [_Follow()], None, n_axes=1, half_fov_deg=2.9,
+                     response=_lens(2.9, 0.3), rate_limit_deg=27.5, search_after_periods=100,
+                     fit_periods=fit_periods, fit_at_start=False)
+    lit, dark = Reading(v_d=10.0), Reading(v_d=0.0)
+    sup.tick(lit, True, [0.0], [0.0], [0.0], 1e-4)
+    for _ in range(30):
+        sup.tick(dark, False, [0.0], [0.0], [0.0], 1e-4)
+    assert tracker.dark_steps == fit_periods - 1
+    sup.tick(lit, True, [0.0], [0.0], [0.0], 1e-4)
+    for saturated in (False, True, False):
+        sup.tick(dark, False, [0.0], [0.0], [0.0], 1e-4, saturated)
+    # The three dark periods are 1, 2 and 3 after the lit one.
+    taken = sum(1 for j, saturated in ((1, False), (2, True), (3, False))
+                if j < fit_periods and not saturated)
+    assert tracker.dark_steps == fit_periods - 1 + taken
+
+
 @pytest.mark.parametrize("n_axes", [1, 2])
 def test_the_periods_to_cover_a_radius_are_when_the_pattern_first_reaches_it(n_axes):
     """periods_to_cover(r): within the first cycle, the pattern has been r from its centre
@@ -335,44 +377,3 @@ def test_a_search_runs_at_the_speed_it_is_started_with_up_to_its_top_speed():
     with pytest.raises(ValueError, match="top_speed_deg"):
         SpiralSearch(n_axes=1, speed_deg=5.0, top_speed_deg=4.0)
 
-
-class _DarkTaker(_StuckTracker):
-    """A :class:`_StuckTracker` whose response covers the field of view's edge, counting the
-    dark samples it is given."""
-
-    uses_dark_samples = True
-
-    def __init__(self):
-        super().__init__(0.0)
-        self.dark_steps = 0
-
-    def step(self, reading, u_prev):
-        self.dark_steps += bool(reading.dark)
-        return self.x.copy()
-
-
-@pytest.mark.parametrize("fit_periods", [1, 4, 20])
-def test_a_dark_sample_goes_to_the_tracker_only_within_a_scan_cycle_of_a_lit_one(fit_periods):
-    """A tracker that takes dark samples is given each dark one among the lit ones of the same
-    scan cycle (the last ``fit_periods`` tracking periods, this one included), and a clipped
-    one never; after a cycle without light it coasts. Lit, then 30 dark, then lit and 3 dark
-    of which the second clipped."""
-    from uwoc_mj.tracking.readings import Reading
-    from uwoc_mj.tracking.supervisor import Supervisor
-
-    tracker = _DarkTaker()
-    sup = Supervisor(tracker, [_Follow()], None, n_axes=1, half_fov_deg=2.9,
-                     response=_lens(2.9, 0.3), rate_limit_deg=27.5, search_after_periods=100,
-                     fit_periods=fit_periods, fit_at_start=False)
-    lit, dark = Reading(v_d=10.0), Reading(v_d=0.0)
-    sup.tick(lit, True, [0.0], [0.0], [0.0], 1e-4)
-    for _ in range(30):
-        sup.tick(dark, False, [0.0], [0.0], [0.0], 1e-4)
-    assert tracker.dark_steps == fit_periods - 1
-    sup.tick(lit, True, [0.0], [0.0], [0.0], 1e-4)
-    for saturated in (False, True, False):
-        sup.tick(dark, False, [0.0], [0.0], [0.0], 1e-4, saturated)
-    # The three dark periods are 1, 2 and 3 after the lit one.
-    taken = sum(1 for j, saturated in ((1, False), (2, True), (3, False))
-                if j < fit_periods and not saturated)
-    assert tracker.dark_steps == fit_periods - 1 + taken
