@@ -129,3 +129,22 @@ def test_floats_gives_n_floats_from_what_the_end_and_a_user_pass():
         assert got == tuple(float(v) for v in np.asarray(given, dtype=float))
     assert _floats([0.5], 2) == (0.5, 0.5)  # one value applies to every axis
     assert _floats((0.1, 0.2, 0.3), 2) == (0.1, 0.2)
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_paper_trackers_scan_table_is_the_scan_functions(n_axes):
+    """PaperTracker.scan_deg reads one cycle's table: the same floats as scan_angle_deg and
+    two_axis_scan at every tick (negative ones too), the table made again when the sequence
+    is replaced."""
+    from uwoc_mj.tracking.paper_ekf import scan_angle_deg
+    from uwoc_mj.tracking.paper_tracker import PaperTracker
+    from uwoc_mj.tracking.two_axis_ekf import QUARTER_PERIOD_STEPS, two_axis_scan
+
+    tracker = PaperTracker(n_axes=n_axes, scan_sequence=(-3, 1.5, 7, 0))
+    for sequence in (tracker.scan_sequence, (2.0, -1.0, 4.5)):
+        tracker.scan_sequence = sequence
+        for k in range(-30, 90):
+            expected = ((scan_angle_deg(sequence, k), 0.0) if n_axes == 1
+                        else two_axis_scan(sequence, k, QUARTER_PERIOD_STEPS))
+            got = tracker.scan_deg(k)
+            assert got == expected and all(type(v) is float for v in got)

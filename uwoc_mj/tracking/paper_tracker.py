@@ -92,6 +92,7 @@ class PaperTracker(TrackerKind):
         settings = DEFAULT_PAPER_SETTINGS if settings is None else settings
         self.n_axes, self.gate = n_axes, float(gate)
         self.scan_sequence = tuple(scan_sequence)
+        self._scan_table: tuple = (None, ())  # (the sequence, its pairs): scan_deg
         treated = fading_mode(fading)
         self._fading_variance = scintillation_index if treated.told else 0.0
         self._fading_estimator = FadingVarianceEstimator() if treated.estimated else None
@@ -154,9 +155,19 @@ class PaperTracker(TrackerKind):
         return np.sqrt(np.diag(self.ekf.P)[idx])
 
     def scan_deg(self, k: int) -> tuple[float, float]:
+        """(psi_pan, psi_tilt) at tick k: the scan sequence, tilt a quarter period ahead,
+        read from a table of one cycle (made again if ``scan_sequence`` is replaced)."""
+        sequence, pairs = self._scan_table
+        if sequence is not self.scan_sequence:
+            sequence = self.scan_sequence
+            pairs = tuple(self._scan_pair(sequence, j) for j in range(len(sequence)))
+            self._scan_table = sequence, pairs
+        return pairs[k % len(pairs)]
+
+    def _scan_pair(self, sequence, k: int) -> tuple[float, float]:
         if self.n_axes == 1:
-            return scan_angle_deg(self.scan_sequence, k), 0.0
-        return two_axis_scan(self.scan_sequence, k, QUARTER_PERIOD_STEPS)
+            return scan_angle_deg(sequence, k), 0.0
+        return two_axis_scan(sequence, k, QUARTER_PERIOD_STEPS)
 
     def _axes(self, u_prev, psi_deg):
         """u and psi for the filter: floats with one axis (``u_prev`` a scalar or a sequence),
