@@ -614,6 +614,10 @@ class Supervisor:
             off = 0.0 + (float(pan[1]) + psi[0]) ** 2
             off += (float(tilt[1]) + psi[1]) ** 2
             rate = max(max(0.0, abs(float(pan[2]))), abs(float(tilt[2])))
+        elif len(views) == 1:
+            pan = views[0]
+            off = 0.0 + (float(pan[1]) + psi[0]) ** 2
+            rate = max(0.0, abs(float(pan[2])))
         else:
             off = 0.0
             rate = 0.0
