@@ -367,6 +367,16 @@ def test_a_period_in_one_call_is_the_three_calls_bit_for_bit(settings):
         assert a.skipped and b.skipped and a.x.tobytes() == b.x.tobytes()
 
 
+def _one_step(f, x, P, started, prev, args):  # noqa: N803
+    """One step of filter ``f`` from state (x, P), started or not, with the previous sample
+    ``prev`` = (V_d, psi) or (None, None): what it returns and keeps, as bytes and floats."""
+    f._kf.x, f._kf.P = x.copy(), P.copy()
+    f._x1_unknown, f._started = False, started
+    f._prev_vd, f._prev_psi = prev
+    return (f.step(*args).tobytes(), f.P.tobytes(), repr(f.nis), f.rejected,
+            f.last_innovation, f.update_rows)
+
+
 def _two_axis_three_calls(ekf):
     """The joint two-axis filter on the kernel's three calls a period."""
     assert ekf._two_axis_step is not None  # the one call by default
@@ -405,14 +415,9 @@ def test_a_two_axis_period_in_one_call_is_the_three_calls_bit_for_bit(rate, x0_u
         args = (float(rng.normal(5.0, 0.5)), rng.normal(0.0, 0.5, 2), list(rng.normal(0, 5, 2)),
                 float(rng.uniform(0.0, 1e-3)), float(rng.choice([0.0, 9.0])))
         started, both = bool(rng.uniform() < 0.9), bool(rng.uniform() < 0.8)
-        out = []
-        for f in (TwoAxisEKF(settings), _two_axis_three_calls(TwoAxisEKF(settings))):
-            f._kf.x, f._kf.P = x.copy(), P.copy()
-            f._x1_unknown, f._started = False, started
-            f._prev_vd, f._prev_psi = (v_prev, psi_prev) if both else (None, None)
-            out.append((f.step(*args).tobytes(), f.P.tobytes(), repr(f.nis), f.rejected,
-                        f.last_innovation, f.update_rows))
-        assert out[0] == out[1]
+        prev = (v_prev, psi_prev) if both else (None, None)
+        assert _one_step(TwoAxisEKF(settings), x, P, started, prev, args) == _one_step(
+            _two_axis_three_calls(TwoAxisEKF(settings)), x, P, started, prev, args)
 
 
 def test_a_period_in_one_call_from_random_states_is_the_three_calls_bit_for_bit():
@@ -424,14 +429,9 @@ def test_a_period_in_one_call_from_random_states_is_the_three_calls_bit_for_bit(
                 float(rng.normal(0.0, 5.0)), float(rng.uniform(0.0, 1e-3)),
                 float(rng.choice([0.0, 9.0])))
         started, both = bool(rng.uniform() < 0.9), bool(rng.uniform() < 0.8)
-        out = []
-        for f in (PaperEKF(SETTINGS), _three_calls(PaperEKF(SETTINGS))):
-            f._kf.x, f._kf.P = x.copy(), P.copy()
-            f._x1_unknown, f._started = False, started
-            f._prev_vd, f._prev_psi = (v_prev, psi_prev) if both else (None, None)
-            out.append((f.step(*args).tobytes(), f.P.tobytes(), repr(f.nis), f.rejected,
-                        f.last_innovation, f.update_rows))
-        assert out[0] == out[1]
+        prev = (v_prev, psi_prev) if both else (None, None)
+        assert _one_step(PaperEKF(SETTINGS), x, P, started, prev, args) == _one_step(
+            _three_calls(PaperEKF(SETTINGS)), x, P, started, prev, args)
 
 
 def test_a_missing_build_is_refused_with_the_build_command(monkeypatch, tmp_path):
@@ -476,9 +476,9 @@ def test_each_shipped_tracker_on_the_kernel_writes_numpys_trace(name, monkeypatc
 
 
 def test_the_circular_scans_two_axis_terms_are_the_general_formula_bit_for_bit():
-    """The circular scan's two-axis h and Jacobian row, written out, against the general
-    loop (_off_axis's sum of squares, a row entry per axis) on random states and scans,
-    the response of the embodied lens and the paper's cos, near the axis too."""
+    """The circular scan's two-axis h and Jacobian row, written out, against the loop over
+    the axes (``_axis_terms``: _off_axis's sum of squares, a row entry per axis) on random
+    states and scans, with the paper's cos and a lens-like response, near the axis too."""
     from uwoc_mj.tracking.circular_scan import CircularScanEKF
 
     rng = np.random.default_rng(21)
@@ -490,12 +490,4 @@ def test_the_circular_scans_two_axis_terms_are_the_general_formula_bit_for_bit()
             for _ in range(200):
                 z = (rng.normal(0.0, scale, f.n) + np.eye(f.n)[0] * 5.0).tolist()
                 psi = tuple(rng.normal(0.0, scale, 2))
-                theta, ang = f._off_axis(z, psi)
-                g = f.response(theta)
-                row = [0.0] * f.n
-                row[0] = g
-                if theta > 1e-9:
-                    d = z[0] * f.response_slope(theta) / theta
-                    for a, i in enumerate(f.i_phi):
-                        row[i] = d * ang[a]
-                assert f.terms(z, psi) == (z[0] * g, row)
+                assert f.terms(z, psi) == f._axis_terms(z, psi)

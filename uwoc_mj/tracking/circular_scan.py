@@ -242,17 +242,9 @@ class CircularScanEKF(BearingEKF, TrackerKind):
         if isinstance(z, np.ndarray):
             z = z.tolist()
         if self.n_axes != 2:
-            theta, ang = self._off_axis(z, psi)
-            g = self.response(theta)
-            row = [0.0] * self.n
-            row[0] = g
-            if theta > 1e-9:
-                d = z[0] * self.response_slope(theta) / theta
-                for a, i in enumerate(self.i_phi):
-                    row[i] = d * ang[a]
-            return z[0] * g, row
-        # Two axes, the lines above written out (the same operations: _off_axis's sum starts
-        # from 0, which adds nothing to a square).
+            return self._axis_terms(z, psi)
+        # Two axes, _axis_terms written out (the same operations: _off_axis's sum starts from
+        # 0, which adds nothing to a square).
         pan_i, tilt_i = self.i_phi
         pan, tilt = z[pan_i] + psi[0], z[tilt_i] + psi[1]
         theta = math.sqrt(pan * pan + tilt * tilt)
@@ -262,6 +254,18 @@ class CircularScanEKF(BearingEKF, TrackerKind):
         if theta > 1e-9:
             d = z[0] * self.response_slope(theta) / theta
             row[pan_i], row[tilt_i] = d * pan, d * tilt
+        return z[0] * g, row
+
+    def _axis_terms(self, z: list[float], psi) -> tuple[float, list[float]]:
+        """:meth:`terms` for any number of axes, a loop over them."""
+        theta, ang = self._off_axis(z, psi)
+        g = self.response(theta)
+        row = [0.0] * self.n
+        row[0] = g
+        if theta > 1e-9:
+            d = z[0] * self.response_slope(theta) / theta
+            for a, i in enumerate(self.i_phi):
+                row[i] = d * ang[a]
         return z[0] * g, row
 
     def h(self, z: np.ndarray, psi: np.ndarray) -> np.ndarray:

@@ -371,10 +371,17 @@ class TwoSampleEKF:
             if not both:
                 hx, H = hx[:1], H[:1]  # noqa: N806
         innovation = (v_d - hx[0], prev - hx[1]) if both else (v_d - hx[0],)
-        self.update_rows = 2 if both else 1
         may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
         status, nis, y0, s00, _ = update(x, P, H, innovation, kf.R, float(extra_variance),
                                          may_reject, False, False)
+        return self._updated(status, nis, y0, s00, both, v_d, psi)
+
+    def _updated(self, status: int, nis: float, y0: float, s00: float, both: bool,
+                 v_d: float, psi) -> np.ndarray:
+        """The kernel's update (its status, NIS, innovation and S_00) into the filter's
+        bookkeeping, this sample kept as the next period's previous one; returns x (a copy).
+        A non-finite S is a ValueError."""
+        self.update_rows = 2 if both else 1
         if status == kalman_native.NOT_FINITE:
             raise ValueError("the innovation covariance S is not finite")
         self.skipped = status == kalman_native.SINGULAR
@@ -389,8 +396,7 @@ class TwoSampleEKF:
         self._prev_vd = v_d
         self._prev_psi = psi
         self._started = True
-        return x.copy()
-
+        return self._kf.x.copy()
 
     def _step_paper(self, v_d: float, u_prev, psi, extra_variance: float,
                     gate: float) -> np.ndarray:
@@ -409,24 +415,7 @@ class TwoSampleEKF:
             kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R, u, psi, self._prev_psi if both else psi, v_d,
             prev if both else 0.0, both, self._started, self.scale, float(extra_variance),
             may_reject)
-        self.update_rows = 2 if both else 1
-        if status == kalman_native.NOT_FINITE:
-            raise ValueError("the innovation covariance S is not finite")
-        if status == kalman_native.SINGULAR:
-            self.skipped = True
-            self._innovation = (self._innovation[0], s00)
-            self.nis, self.rejected, self._rejections = math.nan, False, 0
-        else:
-            self.skipped = False
-            self._innovation = (y0, s00)
-            self.nis = nis
-            self.rejected = status == kalman_native.REJECTED
-            self._rejections = self._rejections + 1 if self.rejected else 0
-        self._prev_vd = v_d
-        self._prev_psi = psi
-        self._started = True
-        return kf.x.copy()
-
+        return self._updated(status, nis, y0, s00, both, v_d, psi)
 
     def _step_two_axis(self, v_d: float, u_prev, psi, extra_variance: float,
                        gate: float) -> np.ndarray:
@@ -450,23 +439,7 @@ class TwoSampleEKF:
             kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R, u_pan, u_tilt, psi_pan, psi_tilt, prev_pan,
             prev_tilt, v_d, prev if both else 0.0, both, self._started, self.scale,
             float(extra_variance), may_reject)
-        self.update_rows = 2 if both else 1
-        if status == kalman_native.NOT_FINITE:
-            raise ValueError("the innovation covariance S is not finite")
-        if status == kalman_native.SINGULAR:
-            self.skipped = True
-            self._innovation = (self._innovation[0], s00)
-            self.nis, self.rejected, self._rejections = math.nan, False, 0
-        else:
-            self.skipped = False
-            self._innovation = (y0, s00)
-            self.nis = nis
-            self.rejected = status == kalman_native.REJECTED
-            self._rejections = self._rejections + 1 if self.rejected else 0
-        self._prev_vd = v_d
-        self._prev_psi = psi
-        self._started = True
-        return kf.x.copy()
+        return self._updated(status, nis, y0, s00, both, v_d, psi)
 
 
 def _two_floats(value) -> tuple[float, float] | None:
