@@ -226,6 +226,7 @@ def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
         return out
 
     kwargs = {"n_axes": n_axes, "order": order, "two_sample": two_sample, "gate": gate}
+    assert TargetMotionEKF.measure_in_one_call  # a run's filter takes the one call
     seen = set()
     for seed in (3, 4):
         three = TargetMotionEKF(**kwargs)
