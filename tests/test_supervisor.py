@@ -376,4 +376,3 @@ def test_a_search_runs_at_the_speed_it_is_started_with_up_to_its_top_speed():
         fast.start_at([0.0], [0.0], speed_deg=21.0)
     with pytest.raises(ValueError, match="top_speed_deg"):
         SpiralSearch(n_axes=1, speed_deg=5.0, top_speed_deg=4.0)
-
