@@ -20,7 +20,7 @@ from uwoc_mj.tracking.paper_ekf import (
 )
 from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF, TwoAxisEKFSettings
 
-predict, update, mix = kalman_native.functions()
+predict, update, mix, paper_step, target_measure, two_axis_step = kalman_native.functions()
 
 
 def _spd(rng, n, scale=1.0):
@@ -192,6 +192,55 @@ def test_the_target_motion_terms_are_h_and_its_jacobian_bit_for_bit(n_axes, orde
             assert H == f.jacobian(z, psi, prev, g_prev).ravel().tolist()
 
 
+@pytest.mark.parametrize("n_axes, order, two_sample, gate", [
+    (1, 2, True, 0.0), (1, 1, True, 9.0), (2, 2, True, 0.0), (2, 2, False, 6.0)])
+def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
+        n_axes, order, two_sample, gate):
+    """A target-motion model's sample on the kernel in one ``target_measure`` (terms, the
+    gain-jump test, R, the update) gives the three steps' numbers bit for bit: random levels
+    (dips below the floor, jumps), scans, gimbal rates, extra variance and fading, coasts,
+    with and without the previous sample, with the gate: z, P, NIS, its rows, the
+    log-likelihood, jumps, rejections and the innovation."""
+    from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.target_motion import TargetMotionEKF
+
+    def drive(f, seed):
+        rng = np.random.default_rng(seed)
+        f.use_fading("estimated")
+        out = []
+        for _ in range(400):
+            u = tuple(rng.normal(0.0, 0.3, n_axes))
+            g = tuple(rng.normal(0.0, 0.5, 2))
+            if rng.uniform() < 0.08:
+                f.coast(u, g)
+            else:
+                level = 5.0 * (0.2 if rng.uniform() < 0.05 else 1.0) * (
+                    0.0 if rng.uniform() < 0.03 else 1.0)
+                v_d = max(level + rng.normal(0.0, 0.1), 0.0)
+                reading = Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 6.0, 2)),
+                                  gimbal_rate_deg=g,
+                                  extra_variance=float(rng.uniform(0.0, 1e-3)))
+                f.step(reading, u)
+            out.append((f.z.tobytes(), f.P.tobytes(), repr(f.nis), f.nis_dim,
+                        repr(f.log_likelihood), f.jumped, f.rejected, f.last_innovation))
+        return out
+
+    kwargs = {"n_axes": n_axes, "order": order, "two_sample": two_sample, "gate": gate}
+    assert TargetMotionEKF.measure_in_one_call  # a run's filter takes the one call
+    seen = set()
+    for seed in (3, 4):
+        three = TargetMotionEKF(**kwargs)
+        three.measure_in_one_call = False
+        ours, theirs = drive(TargetMotionEKF(**kwargs), seed), drive(three, seed)
+        assert ours == theirs
+        seen |= {("rows", rows) for _, _, _, rows, *_ in ours}
+        seen |= {("jumped", j) for *_, j, _, _ in ours} | {("rejected", r) for *_, r, _ in ours}
+    # Every path was taken: one and two rows, a jump, a rejection where gated.
+    assert {("rows", 1), ("jumped", True)} <= seen
+    assert ("rows", 2) in seen or not two_sample
+    assert ("rejected", True) in seen or not gate
+
+
 @pytest.mark.parametrize("name", ["quadrant", "narrow_link"])
 def test_the_quadrant_terms_are_h_and_its_jacobian_bit_for_bit(name):
     import tomllib
@@ -280,6 +329,112 @@ def test_one_step_of_the_paper_filter_from_random_states_is_numpys():
         assert ia[1] == pytest.approx(ib[1], rel=1e-12)
 
 
+def _three_calls(ekf):
+    """``ekf`` on the kernel's three calls a period (predict, measurement_terms in Python
+    floats, update) instead of its one ``paper_step``."""
+    assert ekf._paper_step is not None  # the paper's filter takes the one call by default
+    ekf._paper_step = None
+    return ekf
+
+
+@pytest.mark.parametrize("settings", [
+    SETTINGS, EKFSettings(**{**SETTINGS.__dict__, "x0": None}),
+    EKFSettings(**{**SETTINGS.__dict__, "angle_unit": "rad"}),
+    EKFSettings(**{**SETTINGS.__dict__, "r_diag": (0.0, 0.0)})])
+def test_a_period_in_one_call_is_the_three_calls_bit_for_bit(settings):
+    """The paper's period in one ``paper_step`` gives the three calls' numbers bit for bit on
+    every path of step (gaps, extra variance, the gate, outliers; x1 from the first sample;
+    the literal radians; R = 0, whose S can be singular): estimate, P, NIS, rejections, the
+    innovation the fading estimator reads, the skips."""
+    def drive(ekf, seed):
+        out = _drive(ekf, np.random.default_rng(seed), 400)
+        return out, ekf.last_innovation, ekf.skipped, ekf.update_rows
+
+    for seed in (7, 8):
+        one = PaperEKF(settings)
+        ours, theirs = drive(one, seed), drive(_three_calls(PaperEKF(settings)), seed)
+        for (xa, pa, na, ra), (xb, pb, nb, rb) in zip(ours[0], theirs[0], strict=True):
+            assert xa.tobytes() == xb.tobytes() and pa.tobytes() == pb.tobytes()
+            assert ra == rb and (na == nb or (math.isnan(na) and math.isnan(nb)))
+        assert ours[1:] == theirs[1:]
+    # A zero signal without noise: S singular, the update skipped alike.
+    if settings.r_diag == (0.0, 0.0):
+        a, b = PaperEKF(settings), _three_calls(PaperEKF(settings))
+        for f in (a, b):
+            f._kf.x[:] = (0.0, 0.0, 0.0)
+            f._kf.P[:] = np.diag([0.0, 1.0, 1.0])
+            f._x1_unknown = False
+            f.step(0.0, 0.0, 0.0)
+        assert a.skipped and b.skipped and a.x.tobytes() == b.x.tobytes()
+
+
+def _one_step(f, x, P, started, prev, args):  # noqa: N803
+    """One step of filter ``f`` from state (x, P), started or not, with the previous sample
+    ``prev`` = (V_d, psi) or (None, None): what it returns and keeps, as bytes and floats."""
+    f._kf.x, f._kf.P = x.copy(), P.copy()
+    f._x1_unknown, f._started = False, started
+    f._prev_vd, f._prev_psi = prev
+    return (f.step(*args).tobytes(), f.P.tobytes(), repr(f.nis), f.rejected,
+            f.last_innovation, f.update_rows)
+
+
+def _two_axis_three_calls(ekf):
+    """The joint two-axis filter on the kernel's three calls a period."""
+    assert ekf._two_axis_step is not None  # the one call by default
+    ekf._two_axis_step = None
+    return ekf
+
+
+@pytest.mark.parametrize("rate", [False, True])
+@pytest.mark.parametrize("x0_unset", [False, True])
+def test_a_two_axis_period_in_one_call_is_the_three_calls_bit_for_bit(rate, x0_unset):
+    """The joint two-axis filter (five states, or six with x1's change per period) in one
+    ``two_axis_step`` a period gives the three calls' numbers bit for bit on every path of
+    step, and from random states."""
+    from uwoc_mj.tracking.two_axis_ekf import X1_RATE_Q_V2
+
+    base = two_axis_settings()
+    settings = TwoAxisEKFSettings(x0=None if x0_unset else base.x0, p0_diag=base.p0_diag,
+                                  q_diag=base.q_diag, r_diag=base.r_diag,
+                                  x1_rate_q=X1_RATE_Q_V2 if rate else None)
+
+    def drive(ekf, seed):
+        out = _drive(ekf, np.random.default_rng(seed), 300, True)
+        return ([(x.tobytes(), p.tobytes(), repr(nis), rejected) for x, p, nis, rejected in out],
+                ekf.last_innovation, ekf.skipped, ekf.update_rows)
+
+    for seed in (8, 9):
+        ours = drive(TwoAxisEKF(settings), seed)
+        assert ours == drive(_two_axis_three_calls(TwoAxisEKF(settings)), seed)
+        assert any(rejected for *_, rejected in ours[0])
+    rng = np.random.default_rng(13)
+    n = 6 if rate else 5
+    for _ in range(1000):
+        x = rng.normal(0.0, 2.0, n) + np.eye(n)[0] * 5.0
+        P = _spd(rng, n, 0.3)  # noqa: N806
+        v_prev, psi_prev = float(rng.normal(5.0, 0.5)), rng.normal(0.0, 5.0, 2)
+        args = (float(rng.normal(5.0, 0.5)), rng.normal(0.0, 0.5, 2), list(rng.normal(0, 5, 2)),
+                float(rng.uniform(0.0, 1e-3)), float(rng.choice([0.0, 9.0])))
+        started, both = bool(rng.uniform() < 0.9), bool(rng.uniform() < 0.8)
+        prev = (v_prev, psi_prev) if both else (None, None)
+        assert _one_step(TwoAxisEKF(settings), x, P, started, prev, args) == _one_step(
+            _two_axis_three_calls(TwoAxisEKF(settings)), x, P, started, prev, args)
+
+
+def test_a_period_in_one_call_from_random_states_is_the_three_calls_bit_for_bit():
+    rng = np.random.default_rng(12)
+    for _ in range(5000):
+        x, P = rng.normal(0.0, [2.0, 3.0, 0.5]) + [5.0, 0.0, 0.0], _spd(rng, 3, 0.3)  # noqa: N806
+        v_prev, psi_prev = float(rng.normal(5.0, 0.5)), float(rng.normal(0.0, 5.0))
+        args = (float(rng.normal(5.0, 0.5)), float(rng.normal(0.0, 0.5)),
+                float(rng.normal(0.0, 5.0)), float(rng.uniform(0.0, 1e-3)),
+                float(rng.choice([0.0, 9.0])))
+        started, both = bool(rng.uniform() < 0.9), bool(rng.uniform() < 0.8)
+        prev = (v_prev, psi_prev) if both else (None, None)
+        assert _one_step(PaperEKF(SETTINGS), x, P, started, prev, args) == _one_step(
+            _three_calls(PaperEKF(SETTINGS)), x, P, started, prev, args)
+
+
 def test_a_missing_build_is_refused_with_the_build_command(monkeypatch, tmp_path):
     from uwoc_mj.errors import UserInputError
     from uwoc_mj.scenario import from_dict
@@ -319,3 +474,21 @@ def test_each_shipped_tracker_on_the_kernel_writes_numpys_trace(name, monkeypatc
     scale = np.max(np.abs(np.nan_to_num(ref)), axis=0)
     diff = np.where(np.isnan(ref) & np.isnan(ours), 0.0, np.abs(ours - ref))
     assert np.all(diff <= 1e-9 * np.maximum(scale, 1e-300))
+
+
+def test_the_circular_scans_two_axis_terms_are_the_general_formula_bit_for_bit():
+    """The circular scan's two-axis h and Jacobian row, written out, against the loop over
+    the axes (``_axis_terms``: _off_axis's sum of squares, a row entry per axis) on random
+    states and scans, with the paper's cos and a lens-like response, near the axis too."""
+    from uwoc_mj.tracking.circular_scan import CircularScanEKF
+
+    rng = np.random.default_rng(21)
+    for response, slope in ((None, None), (lambda t: 1.0 / (1.0 + t * t),
+                                           lambda t: -2.0 * t / (1.0 + t * t) ** 2)):
+        kwargs = {} if response is None else {"response": response, "response_slope": slope}
+        f = CircularScanEKF(n_axes=2, **kwargs)
+        for scale in (1e-10, 1e-3, 1.0, 10.0):
+            for _ in range(200):
+                z = (rng.normal(0.0, scale, f.n) + np.eye(f.n)[0] * 5.0).tolist()
+                psi = tuple(rng.normal(0.0, scale, 2))
+                assert f.terms(z, psi) == f._axis_terms(z, psi)

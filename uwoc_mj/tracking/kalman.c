@@ -12,6 +12,12 @@
               K = P H' S^-1 (row 0 zero when hold_gain), x <- x + K y,
               P <- (I - K H) P (I - K H)' + K R K'   (Joseph form),
               P <- (P + P') / 2 when symmetrize.
+    the paper's period: predict, then eq. 15's h and eq. 17's Jacobian at the prediction
+              (paper_ekf.py's measurement_terms, the same operations), then the update.
+    the two-axis period: the same with two_axis_ekf.py's two_axis_terms (five states) or
+              two_axis_rate_terms (six, x1's change per period last).
+    a target-motion model's measurement: its log terms, the gain-jump test and the update
+              (target_motion.py's TargetMotionEKF._measure, the same operations).
 
   Sums run in index order with no fused multiply-adds (setup.py: -ffp-contract=off), so the
   results differ from numpy's BLAS kernels in the last bits only.
@@ -23,7 +29,7 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 3; }
+int uwoc_kalman_layout(void) { return 6; }
 int uwoc_kalman_max_n(void) { return UWOC_KALMAN_MAX_N; }
 int uwoc_kalman_max_m(void) { return UWOC_KALMAN_MAX_M; }
 
@@ -263,4 +269,178 @@ void uwoc_kalman_mix(int r, int c, int n, const double* w, const double* const* 
     memcpy(x_out[j], x + j * n, (size_t)n * sizeof(double));
     memcpy(p_out[j], p + j * nn, (size_t)nn * sizeof(double));
   }
+}
+
+/* One period of the paper's three-state filter (paper_ekf.py's TwoSampleEKF._step_native with
+   measurement_terms, the same operations in the same order): when `started`, predict with
+   the scalar u; then h of eq. 15 and C_k of eq. 17 at the prediction, both rows (V_d,k with
+   psi, V_d,k-1 = v_prev with psi_prev and u) when `both`, else the first; then the update
+   with R 2 x 2 (its top-left block for one row), `extra` on its diagonal and the gate.
+   Returns and fills `out` as uwoc_kalman_update does. */
+int uwoc_kalman_paper_step(double* x, double* P, const double* F, const double* B,
+                           const double* Q, const double* R, double u, double psi,
+                           double psi_prev, double v_d, double v_prev, int both, int started,
+                           double scale, double extra, double gate, double* out) {
+  if (started) uwoc_kalman_predict(3, 1, x, P, F, B, &u, Q);
+  const double x1 = x[0], x2 = x[1], x3 = x[2];
+  const double a_now = (x2 + psi) * scale;
+  const double c_now = cos(a_now);
+  const double d_now = -x1 * sin(a_now) * scale;
+  double H[6] = {c_now, d_now, 0.0, 0.0, 0.0, 0.0};
+  double y[2] = {v_d - x1 * c_now, 0.0};
+  if (!both) return uwoc_kalman_update(3, 1, x, P, H, y, R, 2, extra, gate, 0, 0, out);
+  const double a_prev = (x2 - x3 + u + psi_prev) * scale;
+  const double c_prev = cos(a_prev);
+  const double s_prev = x1 * sin(a_prev) * scale;
+  H[3] = c_prev;
+  H[4] = -s_prev;
+  H[5] = s_prev;
+  y[1] = v_prev - x1 * c_prev;
+  return uwoc_kalman_update(3, 2, x, P, H, y, R, 2, extra, gate, 0, 0, out);
+}
+
+/* ln cos(a) (cos floored at 1e-6) and its derivative per degree: target_motion.py's _log_cos. */
+static void log_cos(double a_deg, double deg, double* value, double* slope) {
+  const double a_rad = a_deg * deg;
+  double c = cos(a_rad);
+  if (c < 1e-6) c = 1e-6;
+  *value = log(c);
+  *slope = -tan(a_rad) * deg;
+}
+
+/* One measurement of a target-motion model (target_motion.py's TargetMotionEKF._measure on
+   the kernel, the same operations in the same order): on z (n states: ln x1, then phi, omega
+   and, for order 2, alpha per axis, axis a's phi at i_phi[a]) and P after the prediction,
+   with this sample's ln V_d y_now and scan psi, the sum over the axes of ln cos(phi + psi)
+   gives the level; r_now = r_base / max(exp(level), v_floor)^2 + fading; when jump_gate > 0
+   a first-row innovation whose nu^2 / (h P h' + r_now) exceeds it adds nu^2 to P's gain
+   entry and drops the previous sample; then the update on [y_now] or, with the previous
+   sample (y_prev, psi_prev, r_prev at the gimbal's rate g_prev over the last period), on
+   [y_now, y_now - y_prev] with R = [[r, r], [r, r + r_prev + q_l]]. out = [level, r_now,
+   jumped, nis, y_0, S_00, log|det S|, rows]; returns uwoc_kalman_update's status. */
+int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
+                               const int* i_phi, double* z, double* P, const double* psi,
+                               double y_now, double r_base, double fading, double v_floor,
+                               double jump_gate, int have_prev, double y_prev,
+                               const double* psi_prev, double r_prev, const double* g_prev,
+                               double q_l, double gate, double deg, double* out) {
+  double first[UWOC_KALMAN_MAX_N] = {0.0};
+  first[0] = 1.0;
+  double now = 0.0;
+  for (int a = 0; a < n_axes; a++) {
+    double value, slope;
+    log_cos(z[i_phi[a]] + psi[a], deg, &value, &slope);
+    now = now + value;
+    first[i_phi[a]] = slope;
+  }
+  const double level = z[0] + now;
+  const double v_hat = exp(level);
+  const double floor_v = (v_floor > v_hat) ? v_floor : v_hat;  /* Python's max(v_hat, v_floor) */
+  /* Python's `** 2` is libm's pow, which differs from x * x in the last bit for about 1 in
+     1000 values: the exponent is read through a volatile so that the compiler cannot fold
+     pow(x, 2.0) into x * x. */
+  volatile double two = 2.0;
+  const double r_now = r_base / pow(floor_v, two) + fading;
+  int jumped = 0;
+  if (jump_gate != 0.0) {
+    const double nu = y_now - level;
+    double total = 0.0;  /* target_motion.py's _quadratic: h' P h over h's nonzero entries */
+    for (int a = 0; a < n; a++) {
+      if (first[a] == 0.0) continue;
+      double inner = 0.0;
+      for (int b = 0; b < n; b++) {
+        if (first[b] == 0.0) continue;
+        inner += P[a * n + b] * first[b];
+      }
+      total += first[a] * inner;
+    }
+    const double s_level = total + r_now;
+    if (nu * nu / s_level > jump_gate) {
+      P[0] += nu * nu;
+      jumped = 1;
+      have_prev = 0;
+    }
+  }
+  double result[4];
+  int status, rows;
+  if (!have_prev) {
+    const double y[1] = {y_now - level};
+    const double R[1] = {r_now};
+    rows = 1;
+    status = uwoc_kalman_update(n, 1, z, P, first, y, R, 1, 0.0, gate, 0, 1, result);
+  } else {
+    double H[2 * UWOC_KALMAN_MAX_N];
+    double* second = H + n;
+    memcpy(H, first, (size_t)n * sizeof(double));
+    memcpy(second, first, (size_t)n * sizeof(double));
+    second[0] = 0.0;
+    double prev = 0.0;
+    for (int a = 0; a < n_axes; a++) {
+      const int i = i_phi[a];
+      const double omega_prev = z[i + 1] - (order == 2 ? z[i + 2] / alpha_decay : 0.0);
+      const double b = z[i] - g_prev[a] + omega_prev + psi_prev[a];
+      double value, d;
+      log_cos(b, deg, &value, &d);
+      prev = prev + value;
+      second[i] -= d;
+      second[i + 1] -= d;
+      if (order == 2) second[i + 2] += d / alpha_decay;
+    }
+    const double hx0 = z[0] + now, hx1 = now - prev;
+    const double y[2] = {y_now - hx0, (y_now - y_prev) - hx1};
+    const double R[4] = {r_now, r_now, r_now, r_now + r_prev + q_l};
+    rows = 2;
+    status = uwoc_kalman_update(n, 2, z, P, H, y, R, 2, 0.0, gate, 0, 1, result);
+  }
+  out[0] = level;
+  out[1] = r_now;
+  out[2] = jumped;
+  out[3] = result[0];
+  out[4] = result[1];
+  out[5] = result[2];
+  out[6] = result[3];
+  out[7] = rows;
+  return status;
+}
+
+/* One period of the joint two-axis filter (two_axis_ekf.py's TwoAxisEKF on
+   TwoSampleEKF._step_native, the same operations in the same order): when `started`,
+   predict with u = (pan, tilt); then two_axis_terms (n = 5: x = [x1, phi_p, phidot_p, phi_t,
+   phidot_t]) or two_axis_rate_terms (n = 6, x1's change per period r last: the previous
+   sample's x1 is x1 - r) at the prediction, both rows when `both` (the previous sample
+   v_prev with scan psi_prev and u), else the first; then the update with R 2 x 2, `extra`
+   on its diagonal and the gate. Returns and fills `out` as uwoc_kalman_update does. */
+int uwoc_kalman_two_axis_step(int n, double* x, double* P, const double* F, const double* B,
+                              const double* Q, const double* R, const double* u,
+                              const double* psi, const double* psi_prev, double v_d,
+                              double v_prev, int both, int started, double scale,
+                              double extra, double gate, double* out) {
+  if (started) uwoc_kalman_predict(n, 2, x, P, F, B, u, Q);
+  const double x1 = x[0], pp = x[1], rp = x[2], pt = x[3], rt = x[4];
+  const int rate = n == 6;
+  const double a_now = (pp + psi[0]) * scale, b_now = (pt + psi[1]) * scale;
+  const double ca = cos(a_now), sa = sin(a_now), cb = cos(b_now), sb = sin(b_now);
+  double H[12] = {0.0};
+  double y[2];
+  H[0] = ca * cb;
+  H[1] = -x1 * sa * cb * scale;
+  H[3] = -x1 * ca * sb * scale;
+  y[0] = v_d - x1 * ca * cb;
+  if (!both) return uwoc_kalman_update(n, 1, x, P, H, y, R, 2, extra, gate, 0, 0, out);
+  const double x1_prev = rate ? x1 - x[5] : x1;
+  const double a_prev = (pp - rp + u[0] + psi_prev[0]) * scale;
+  const double b_prev = (pt - rt + u[1] + psi_prev[1]) * scale;
+  const double cap = cos(a_prev), sap = sin(a_prev), cbp = cos(b_prev), sbp = sin(b_prev);
+  const double c_prev = cap * cbp;
+  const double d_pan_prev = -x1_prev * sap * cbp * scale;
+  const double d_tilt_prev = -x1_prev * cap * sbp * scale;
+  double* second = H + n;
+  second[0] = c_prev;
+  second[1] = d_pan_prev;
+  second[2] = -d_pan_prev;
+  second[3] = d_tilt_prev;
+  second[4] = -d_tilt_prev;
+  if (rate) second[5] = -c_prev;
+  y[1] = v_prev - x1_prev * cap * cbp;
+  return uwoc_kalman_update(n, 2, x, P, H, y, R, 2, extra, gate, 0, 0, out);
 }

@@ -156,6 +156,13 @@ class TwoSampleEKF:
         kf = make_filter("numpy" if compiled else engine, n, 2, m)
         self._native = kalman_native.functions() if compiled else None
         self._terms = terms
+        # The paper's own three states on one axis: a whole period in one call of the kernel
+        # (``paper_step``: the prediction, measurement_terms and the update, the same
+        # operations as _step_native's three steps).
+        self._paper_step = (self._native[3] if compiled and terms is measurement_terms
+                            and (n, m) == (3, 1) else None)
+        #: The joint two-axis filter's period in one call (``two_axis_ekf.py`` sets it).
+        self._two_axis_step = None
         kf.F, kf.B = F.copy(), B.copy()
         self._q0 = np.diag(as_matrix("estimator.q_diag", q_diag, (n,)))
         kf.Q = self._q0.copy()
@@ -283,6 +290,10 @@ class TwoSampleEKF:
         :data:`MAX_REJECTIONS` updates in a row are rejected: a filter that has lost track sees
         large innovations every step and must take them to find the transmitter again.
         """
+        if self._paper_step is not None:
+            return self._step_paper(v_d, u_prev, psi, extra_variance, gate)
+        if self._two_axis_step is not None:
+            return self._step_two_axis(v_d, u_prev, psi, extra_variance, gate)
         if self._native is not None:
             return self._step_native(v_d, u_prev, psi, extra_variance, gate)
         kf = self._kf
@@ -360,10 +371,17 @@ class TwoSampleEKF:
             if not both:
                 hx, H = hx[:1], H[:1]  # noqa: N806
         innovation = (v_d - hx[0], prev - hx[1]) if both else (v_d - hx[0],)
-        self.update_rows = 2 if both else 1
         may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
         status, nis, y0, s00, _ = update(x, P, H, innovation, kf.R, float(extra_variance),
                                          may_reject, False, False)
+        return self._updated(status, nis, y0, s00, both, v_d, psi)
+
+    def _updated(self, status: int, nis: float, y0: float, s00: float, both: bool,
+                 v_d: float, psi) -> np.ndarray:
+        """The kernel's update (its status, NIS, innovation and S_00) into the filter's
+        bookkeeping, this sample kept as the next period's previous one; returns x (a copy).
+        A non-finite S is a ValueError."""
+        self.update_rows = 2 if both else 1
         if status == kalman_native.NOT_FINITE:
             raise ValueError("the innovation covariance S is not finite")
         self.skipped = status == kalman_native.SINGULAR
@@ -378,7 +396,60 @@ class TwoSampleEKF:
         self._prev_vd = v_d
         self._prev_psi = psi
         self._started = True
-        return x.copy()
+        return self._kf.x.copy()
+
+    def _step_paper(self, v_d: float, u_prev, psi, extra_variance: float,
+                    gate: float) -> np.ndarray:
+        """:meth:`_step_native` for the paper's three states on one axis, in one call of the
+        kernel (``paper_step``: its prediction, ``measurement_terms`` and update)."""
+        kf = self._kf
+        u = u_prev if isinstance(u_prev, float) else _first(u_prev)
+        psi = psi if isinstance(psi, float) else _first(psi)
+        v_d = float(v_d)
+        if self._x1_unknown:
+            self._init_x1(v_d, psi)
+        prev = self._prev_vd
+        both = prev is not None
+        may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
+        status, nis, y0, s00 = self._paper_step(
+            kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R, u, psi, self._prev_psi if both else psi, v_d,
+            prev if both else 0.0, both, self._started, self.scale, float(extra_variance),
+            may_reject)
+        return self._updated(status, nis, y0, s00, both, v_d, psi)
+
+    def _step_two_axis(self, v_d: float, u_prev, psi, extra_variance: float,
+                       gate: float) -> np.ndarray:
+        """:meth:`_step_native` for the joint two-axis filter, in one call of the kernel
+        (``two_axis_step``: its prediction, the two-axis terms and update); a pair of the
+        wrong length takes :meth:`_step_native`, which names it."""
+        prev = self._prev_vd
+        both = prev is not None
+        u, psi_now = _two_floats(u_prev), _two_floats(psi)
+        psi_prev = (_two_floats(self._prev_psi) if both else psi_now)
+        if u is None or psi_now is None or psi_prev is None:
+            return self._step_native(v_d, u_prev, psi, extra_variance, gate)
+        (u_pan, u_tilt), (psi_pan, psi_tilt), (prev_pan, prev_tilt) = u, psi_now, psi_prev
+        psi = psi_now
+        kf = self._kf
+        v_d = float(v_d)
+        if self._x1_unknown:
+            self._init_x1(v_d, psi)
+        may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
+        status, nis, y0, s00 = self._two_axis_step(
+            kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R, u_pan, u_tilt, psi_pan, psi_tilt, prev_pan,
+            prev_tilt, v_d, prev if both else 0.0, both, self._started, self.scale,
+            float(extra_variance), may_reject)
+        return self._updated(status, nis, y0, s00, both, v_d, psi)
+
+
+def _two_floats(value) -> tuple[float, float] | None:
+    """A pair (a list, a tuple or a flat array of two numbers) as two floats, the values
+    ``np.asarray(value, dtype=float)`` holds; None for anything else."""
+    kind = type(value)
+    if (kind is tuple or kind is list or kind is np.ndarray and value.ndim == 1) and \
+            len(value) == 2:
+        return float(value[0]), float(value[1])
+    return None
 
 
 def _first(value) -> float:
