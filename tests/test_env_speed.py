@@ -38,7 +38,9 @@ RECORDED = {
     "default_rad_s": "41961069f44ea361d8d9cdcb3271aed8c9d83c74b7ca3879e76276265dc17479",
     "vector": "2a2a26426783e0da4acb30077d3d563f6bd7f1b02eb0c1e46d699beced613be5",
 }
-FINGERPRINT = "b90ec1f41fa1ce677ecf29051f6eb8ebc4a3ab1db35c0e2958ce5dadab15ec4e"
+#: The library run's digest since the quadrant step back beyond the linear range (commit cc99fae),
+#: which moved that run from its fifth row and none of the rollouts (the agent steers).
+FINGERPRINT = "4b97f6685d7e4152aeba29bd81c55e7eb6bf0382a1261975b1fe3500ad0a476f"
 
 
 def _single(kwargs: dict, steps: int, seed: int) -> str:
