@@ -71,6 +71,7 @@ degrees and control periods.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable
 from dataclasses import dataclass
 from math import sqrt
@@ -166,6 +167,10 @@ IN_VIEW_TABLE_POINTS = 1024
 
 #: With two axes, :meth:`BeliefTracker.axis_view`'s entries of x per axis.
 _AXIS_VIEW = (np.array([0, 1, 2, 5]), np.array([0, 3, 4, 6]))
+#: :meth:`BeliefTracker.axis_floats`'s getters of those entries (a tuple of them).
+_AXIS_ITEMS = tuple(operator.itemgetter(*(int(i) for i in v)) for v in _AXIS_VIEW)
+#: The compiled fading's constants (belief_module.c's ``fading``).
+_FADING_CONSTANTS = (FADING_LAG, 1.0 / FADING_WINDOW, GAIN_WALK)
 
 
 def _interpolation_matrix(new: np.ndarray, old: np.ndarray) -> np.ndarray:
@@ -378,6 +383,11 @@ class BeliefTracker(TrackerKind):
         edge = edge_radius_deg(response, self.hf, scan_reach_deg)
         self.a_min_deg = max(0.3 * min(1.0, self.hf / 3.0), edge)
         self.a_max_deg = max(self.a_min_deg, min(10.0, 0.5 * self.hf))
+        # _finish's constants for the compiled one (deg): the spans' limits, ZOOM_SIGMAS,
+        # the confidence's corners, whether the scan circles and its radius's limits.
+        self._finish_constants = (MIN_SPAN_FOVS * self.hf, MAX_SPAN_FOVS * self.hf,
+                                  ZOOM_SIGMAS, SHARP_FOVS * self.hf, FLAT_FOVS * self.hf,
+                                  float(self.scan), self.a_min_deg, self.a_max_deg)
         walk = BEARING_WALK_FOVS * self.hf if bearing_walk_deg is None else bearing_walk_deg
         self._walk_var = walk * walk
         self._encoder_var = (encoder_rate_variance(encoder_step_deg) if encoder_step_deg
@@ -624,7 +634,7 @@ class BeliefTracker(TrackerKind):
         v = x.tolist() if type(x) is np.ndarray else x
         if self.n_axes == 1:
             return v
-        return (v[0], v[1 + 2 * axis], v[2 + 2 * axis], v[5 + axis])
+        return _AXIS_ITEMS[axis](v)
 
     def controller_indices(self) -> tuple[int, ...]:
         return (1, 2)
@@ -713,9 +723,12 @@ class BeliefTracker(TrackerKind):
             self._learn_fading(reading, mean_log_g)
         else:
             self._residuals = []
-        mean, var = self.mean, self.var
-        for a, f in enumerate(self.rates):
-            f.take_moments(prior_mean[a], prior_var[a], mean[a], var[a])
+        if self._native is not None:  # RateFilter.take_moments per axis, compiled
+            self._native[11](self.rates, prior_mean, prior_var, self.mean, self.var)
+        else:
+            mean, var = self.mean, self.var
+            for a, f in enumerate(self.rates):
+                f.take_moments(prior_mean[a], prior_var[a], mean[a], var[a])
         self._learn_process(motion_nis)
         self.nis = motion_nis
         self._finish()
@@ -736,6 +749,22 @@ class BeliefTracker(TrackerKind):
         both are 1): the supervisor asks the samples' own evidence for a move that gains
         less than :attr:`view_margin` (``light_evidence.py``)."""
         table, table_amplitude, flat_r2 = self._in_view_table(self.amplitude_deg)
+        if self._native is not None:  # _gate_positions, compiled (the same bits)
+            positions = self._native[13](self.G, self.centre, self.rates, rate_now_deg,
+                                         u_deg, self.half_span, flat_r2)
+        else:
+            positions = self._gate_positions(u_deg, rate_now_deg, flat_r2)
+        if positions is None:
+            self.view_gain = 0.0
+            return True
+        u_move, u_hold = self._fractions(*positions, table, table_amplitude)
+        self.view_gain = u_move - u_hold
+        return self._decide(u_move, u_hold)
+
+    def _gate_positions(self, u_deg, rate_now_deg, flat_r2: float):
+        """:meth:`supports_move`'s (move, hold): per axis the gimbal's axis relative to the
+        grid's centre two periods on (deg); None when every node is inside the in-view
+        table's flat part (``flat_r2``) for both."""
         move, hold = [], []
         far_move = far_hold = 0.0  # the farthest grid node from each axis, squared
         for a in range(self.n_axes):
@@ -751,11 +780,8 @@ class BeliefTracker(TrackerKind):
         # U_hold = the weights' sum, and the move is made (the rule's decision on the sums,
         # without the pass over the nodes).
         if max(far_move, far_hold) < flat_r2:
-            self.view_gain = 0.0
-            return True
-        u_move, u_hold = self._fractions(move, hold, table, table_amplitude)
-        self.view_gain = u_move - u_hold
-        return self._decide(u_move, u_hold)
+            return None
+        return move, hold
 
     @staticmethod
     def _decide(u_move: float, u_hold: float) -> bool:
@@ -1058,20 +1084,24 @@ class BeliefTracker(TrackerKind):
             u = [float(u_prev[0])] if n == 1 else [float(u_prev[0]), float(u_prev[1])]
         except (TypeError, IndexError):
             u = [float(u_prev)] * n
-        gimbal, g_next = self.G, self._g_next
-        centre, mean, var, q = self.centre, self.mean, self.var, self.q_bearing
-        for a, f in enumerate(self.rates):
-            g = float(gimbal_rate_deg[a])
-            gimbal[a] += g
-            g_next[a] = min(max(g + u[a], -lim), lim)
-            # RateFilter.predict, inline.
-            c, d = f.cov, f.var_omega
-            omega = f.omega
-            f.b += omega
-            f.var_b, f.cov, f.var_omega = f.var_b + 2 * c + d, c + d, d + f.q_omega
-            centre[a] += omega
-            mean[a] += omega
-            var[a] += q
+        if self._native is not None:  # the loop below, compiled (the same bits)
+            self._native[10](u, gimbal_rate_deg, lim, self.q_bearing, self.G, self._g_next,
+                             self.centre, self.mean, self.var, self.rates)
+        else:
+            gimbal, g_next = self.G, self._g_next
+            centre, mean, var, q = self.centre, self.mean, self.var, self.q_bearing
+            for a, f in enumerate(self.rates):
+                g = float(gimbal_rate_deg[a])
+                gimbal[a] += g
+                g_next[a] = min(max(g + u[a], -lim), lim)
+                # RateFilter.predict, inline.
+                c, d = f.cov, f.var_omega
+                omega = f.omega
+                f.b += omega
+                f.var_b, f.cov, f.var_omega = f.var_b + 2 * c + d, c + d, d + f.q_omega
+                centre[a] += omega
+                mean[a] += omega
+                var[a] += q
         if self.learn:
             self.P_L += self.walk_L
         self._pending += 1
@@ -1170,8 +1200,18 @@ class BeliefTracker(TrackerKind):
         (``mean_log_g``), at lags of whole scan cycles."""
         if not self.learn:
             return
+        residual = math.log(float(reading.v_d)) - mean_log_g
+        if self._native is not None:  # _fading_python, compiled (the same bits)
+            self._d1, self._dm, self.walk_L, self.white, self.scan_fading = self._native[14](
+                self._residuals, residual, _FADING_CONSTANTS, self._d1, self._dm)
+        else:
+            self._fading_python(residual)
+
+    def _fading_python(self, residual: float) -> None:
+        """:meth:`_learn_fading` from this period's residual, in Python (the reference of
+        the compiled one)."""
         res = self._residuals
-        res.append(math.log(float(reading.v_d)) - mean_log_g)
+        res.append(residual)
         if len(res) > 2 * FADING_LAG + 1:
             del res[0]
         alpha = 1.0 / FADING_WINDOW
@@ -1187,13 +1227,29 @@ class BeliefTracker(TrackerKind):
     def _finish(self) -> None:
         """Zoom the grid to the next prior (re-centred when the mean has moved half the
         half-span, zoomed out when 5 std pass 1.5 half-spans, in when they fall below 0.4),
-        the confidence and the scan's radius."""
+        the confidence and the scan's radius (:meth:`_finish_python`, compiled with the
+        kernel: the same bits)."""
+        if self._native is None:
+            return self._finish_python()
+        want, confidence, amplitude = self._native[12](
+            self._finish_constants, self.q_bearing, self.half_span, self.mean, self.var,
+            self.centre, self.amplitude_deg)
+        if want is not None:  # a re-zoom: the confidence is the new grid's
+            self._resample(list(self.mean), want)
+            return self._finish_python(zoomed=True)
+        self._x = None
+        self.confidence = confidence
+        self.amplitude_deg = amplitude
+
+    def _finish_python(self, zoomed: bool = False) -> None:
+        """:meth:`_finish` in Python (the reference of the compiled one; ``zoomed``: the
+        grid is laid already, only the confidence and the scan's radius are left)."""
         hf = self.hf
         lo, hi = MIN_SPAN_FOVS * hf, MAX_SPAN_FOVS * hf
         want, redo = [], False
         sqrt, q = math.sqrt, self.q_bearing
         mean, var, centre = self.mean, self.var, self.centre
-        for a, h in enumerate(self.half_span):
+        for a, h in enumerate(() if zoomed else self.half_span):
             w = min(hi, max(lo, ZOOM_SIGMAS * sqrt(var[a] + q)))
             want.append(w)
             redo = redo or w > 1.5 * h or w < 0.4 * h or abs(mean[a] - centre[a]) > 0.5 * h

@@ -14,6 +14,7 @@
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <math.h>
 
 void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
                         double per_theta, double base0, double base1, const double* hu0,
@@ -300,6 +301,276 @@ static PyObject* turn_sums(PyObject* self, PyObject* const* args, Py_ssize_t nar
   return result;
 }
 
+/* The per-period scalar state of belief.py's tracker (its rate filters, the lists of its
+   moments, the zoom check and the confidence), written with Python's own arithmetic: the
+   same operations in the same order as belief.py's reference methods (RateFilter.predict
+   and take_moments, _finish), so the same bits (built with -ffp-contract=off). The state
+   stays in the Python objects: the filters' attributes and the lists' items are read and
+   written here. */
+
+static PyObject *s_b, *s_omega, *s_var_b, *s_cov, *s_var_omega, *s_q_omega;
+
+static int get_d(PyObject* obj, PyObject* name, double* out) {
+  PyObject* v = PyObject_GetAttr(obj, name);
+  if (v == NULL) return 0;
+  *out = PyFloat_AsDouble(v);
+  Py_DECREF(v);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+static int set_d(PyObject* obj, PyObject* name, double x) {
+  PyObject* v = PyFloat_FromDouble(x);
+  if (v == NULL) return 0;
+  const int r = PyObject_SetAttr(obj, name, v);
+  Py_DECREF(v);
+  return r == 0;
+}
+
+/* Item k of a sequence as a double (a list's float read directly). */
+static int item_d(PyObject* seq, Py_ssize_t k, double* out) {
+  if (PyList_CheckExact(seq) && k < PyList_GET_SIZE(seq)) {
+    PyObject* item = PyList_GET_ITEM(seq, k);
+    *out = PyFloat_CheckExact(item) ? PyFloat_AS_DOUBLE(item) : PyFloat_AsDouble(item);
+  } else {
+    PyObject* item = PySequence_GetItem(seq, k);
+    if (item == NULL) return 0;
+    *out = PyFloat_AsDouble(item);
+    Py_DECREF(item);
+  }
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* list[k] = x (a list of at least k + 1 items). */
+static int put_d(PyObject* list, Py_ssize_t k, double x) {
+  if (!PyList_Check(list) || k >= PyList_GET_SIZE(list)) {
+    PyErr_SetString(PyExc_ValueError, "_belief: a list of one float per axis expected");
+    return 0;
+  }
+  PyObject* v = PyFloat_FromDouble(x);
+  if (v == NULL) return 0;
+  PyList_SetItem(list, k, v);  /* steals v, releases the old item */
+  return 1;
+}
+
+/* Python's max(a, b) and min(a, b) of floats: the first unless the second compares
+   greater (less), nan included. */
+static double py_max(double a, double b) { return b > a ? b : a; }
+static double py_min(double a, double b) { return b < a ? b : a; }
+
+/* advance(u, gimbal_rate, lim, q, gimbal, g_next, centre, mean, var, rates): per axis a
+   (rates' length), BeliefTracker._advance's loop: the gimbal's angle, the next rate eq. 6
+   gives it (clipped to +-lim), RateFilter.predict, the grid's centre and the moments
+   carried by the rate, the variance by q. */
+static PyObject* advance(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 10 || !PyList_Check(args[9])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.advance: (u, gimbal_rate, lim, q, gimbal, "
+                    "g_next, centre, mean, var, rates)");
+    return NULL;
+  }
+  const double lim = PyFloat_AsDouble(args[2]), q = PyFloat_AsDouble(args[3]);
+  if (PyErr_Occurred()) return NULL;
+  PyObject* rates = args[9];
+  for (Py_ssize_t a = 0; a < PyList_GET_SIZE(rates); a++) {
+    PyObject* f = PyList_GET_ITEM(rates, a);
+    double u, g, x, c, d, omega, var_b, q_omega;
+    if (!item_d(args[0], a, &u) || !item_d(args[1], a, &g)) return NULL;
+    if (!item_d(args[4], a, &x) || !put_d(args[4], a, x + g)) return NULL;
+    if (!put_d(args[5], a, py_min(py_max(g + u, -lim), lim))) return NULL;
+    if (!get_d(f, s_cov, &c) || !get_d(f, s_var_omega, &d) || !get_d(f, s_omega, &omega)
+        || !get_d(f, s_b, &x) || !get_d(f, s_var_b, &var_b) || !get_d(f, s_q_omega, &q_omega))
+      return NULL;
+    if (!set_d(f, s_b, x + omega) || !set_d(f, s_var_b, var_b + 2 * c + d)
+        || !set_d(f, s_cov, c + d) || !set_d(f, s_var_omega, d + q_omega))
+      return NULL;
+    if (!item_d(args[6], a, &x) || !put_d(args[6], a, x + omega)) return NULL;
+    if (!item_d(args[7], a, &x) || !put_d(args[7], a, x + omega)) return NULL;
+    if (!item_d(args[8], a, &x) || !put_d(args[8], a, x + q)) return NULL;
+  }
+  Py_RETURN_NONE;
+}
+
+static double floor30(double x) { return 1e-30 > x ? 1e-30 : x; }
+
+/* take_moments(rates, prior_mean, prior_var, mean, var): RateFilter.take_moments of each
+   filter in rates with its axis's entries of the four lists. */
+static PyObject* take_moments(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 5 || !PyList_Check(args[0])) {
+    PyErr_SetString(PyExc_TypeError,
+                    "_belief.take_moments: (rates, prior_mean, prior_var, mean, var)");
+    return NULL;
+  }
+  PyObject* rates = args[0];
+  for (Py_ssize_t k = 0; k < PyList_GET_SIZE(rates); k++) {
+    PyObject* f = PyList_GET_ITEM(rates, k);
+    double b_minus, var_minus, b_plus, var_plus, a, c, omega, var_omega;
+    if (!item_d(args[1], k, &b_minus) || !item_d(args[2], k, &var_minus)
+        || !item_d(args[3], k, &b_plus) || !item_d(args[4], k, &var_plus))
+      return NULL;
+    if (!get_d(f, s_var_b, &a) || !get_d(f, s_cov, &c)) return NULL;
+    c = c * sqrt(floor30(var_minus) / floor30(a));
+    a = var_minus;
+    if (var_plus < var_minus * (1.0 - 1e-9)) {
+      if (!get_d(f, s_omega, &omega) || !get_d(f, s_var_omega, &var_omega)) return NULL;
+      if (var_plus == 0.0 || var_minus == 0.0) {
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+        return NULL;
+      }
+      const double r = 1.0 / (1.0 / var_plus - 1.0 / var_minus);
+      const double z = r * (b_plus / var_plus - b_minus / var_minus);
+      const double s = a + r;
+      if (s == 0.0) {
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+        return NULL;
+      }
+      const double kb = a / s, ko = c / s;
+      if (!set_d(f, s_omega, omega + ko * (z - b_minus))) return NULL;
+      const double a_new = (1 - kb) * a, c_new = (1 - kb) * c;
+      if (!set_d(f, s_var_omega, var_omega - ko * c)) return NULL;
+      a = a_new;
+      c = c_new;
+    }
+    if (!set_d(f, s_cov, c * sqrt(floor30(var_plus) / floor30(a)))) return NULL;
+    if (!set_d(f, s_b, b_plus) || !set_d(f, s_var_b, var_plus)) return NULL;
+  }
+  Py_RETURN_NONE;
+}
+
+/* finish(constants, q, half_span, mean, var, centre, amplitude): BeliefTracker._finish's
+   arithmetic on the current moments, constants = (lo, hi, zoom_sigmas, sharp, flat, scan,
+   a_min, a_max) (the zoom's span limits and the confidence's corners in deg). Returns
+   (want, confidence, amplitude): want the spans per axis when the grid is to be re-zoomed
+   (else None), the confidence and the scan's radius from the moments as they are. */
+static PyObject* finish(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 7 || !PyTuple_Check(args[0]) || PyTuple_GET_SIZE(args[0]) != 8
+      || !PyList_Check(args[2])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.finish: (constants, q, half_span, mean, var, "
+                    "centre, amplitude)");
+    return NULL;
+  }
+  double k[8];
+  for (int i = 0; i < 8; i++) {
+    k[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(args[0], i));
+    if (k[i] == -1.0 && PyErr_Occurred()) return NULL;
+  }
+  const double q = PyFloat_AsDouble(args[1]);
+  double amplitude = PyFloat_AsDouble(args[6]);
+  if (PyErr_Occurred()) return NULL;
+  const Py_ssize_t n = PyList_GET_SIZE(args[2]);
+  double want[2], largest = 0.0;
+  int redo = 0;
+  if (n < 1 || n > 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.finish: one or two axes");
+    return NULL;
+  }
+  for (Py_ssize_t a = 0; a < n; a++) {
+    double h, m, v, c;
+    if (!item_d(args[2], a, &h) || !item_d(args[3], a, &m) || !item_d(args[4], a, &v)
+        || !item_d(args[5], a, &c))
+      return NULL;
+    if (v + q < 0.0) {
+      PyErr_SetString(PyExc_ValueError, "math domain error");
+      return NULL;
+    }
+    want[a] = py_min(k[1], py_max(k[0], k[2] * sqrt(v + q)));
+    redo = redo || want[a] > 1.5 * h || want[a] < 0.4 * h || fabs(m - c) > 0.5 * h;
+    largest = a == 0 ? v : py_max(largest, v);
+  }
+  if (largest < 0.0) {
+    PyErr_SetString(PyExc_ValueError, "math domain error");
+    return NULL;
+  }
+  const double s = sqrt(largest);
+  const double confidence = py_min(1.0, py_max(0.0, (k[4] - s) / (k[4] - k[3])));
+  if (k[5] != 0.0) {
+    const double target = py_min(k[7], py_max(k[6], 2.0 * s));
+    amplitude += 0.1 * (target - amplitude);
+  }
+  PyObject* spans = Py_None;
+  Py_INCREF(spans);
+  if (redo) {
+    Py_DECREF(spans);
+    spans = PyList_New(n);
+    if (spans == NULL) return NULL;
+    for (Py_ssize_t a = 0; a < n; a++) PyList_SET_ITEM(spans, a, PyFloat_FromDouble(want[a]));
+  }
+  return Py_BuildValue("Ndd", spans, confidence, amplitude);
+}
+
+/* gate(gimbal, centre, rates, rate_now, u, half_span, flat_r2): BeliefTracker.supports_move's
+   positions two periods on: None when every node is inside the in-view table's flat part
+   for both (the move is made), else (move, hold), per axis the gimbal's axis relative to the
+   grid's centre after a move and after a hold (deg). */
+static PyObject* gate(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 7 || !PyList_Check(args[2])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.gate: (gimbal, centre, rates, rate_now, u, "
+                    "half_span, flat_r2)");
+    return NULL;
+  }
+  const double flat_r2 = PyFloat_AsDouble(args[6]);
+  if (flat_r2 == -1.0 && PyErr_Occurred()) return NULL;
+  const Py_ssize_t n = PyList_GET_SIZE(args[2]);
+  if (n < 1 || n > 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.gate: one or two axes");
+    return NULL;
+  }
+  double move[2], hold[2], far_move = 0.0, far_hold = 0.0;
+  for (Py_ssize_t a = 0; a < n; a++) {
+    double r, g, c, omega, u, span;
+    if (!item_d(args[3], a, &r) || !item_d(args[0], a, &g) || !item_d(args[1], a, &c)
+        || !get_d(PyList_GET_ITEM(args[2], a), s_omega, &omega) || !item_d(args[4], a, &u)
+        || !item_d(args[5], a, &span))
+      return NULL;
+    const double base = g - c - 2.0 * omega;
+    move[a] = base + 2.0 * r + u;
+    hold[a] = base + r;
+    far_move += pow(fabs(move[a]) + span, 2.0);
+    far_hold += pow(fabs(hold[a]) + span, 2.0);
+  }
+  if (py_max(far_move, far_hold) < flat_r2) Py_RETURN_NONE;
+  if (n == 1) return Py_BuildValue("[d][d]", move[0], hold[0]);
+  return Py_BuildValue("[dd][dd]", move[0], move[1], hold[0], hold[1]);
+}
+
+/* fading(residuals, residual, constants, d1, dm): BeliefTracker._learn_fading's
+   arithmetic, constants = (lag, alpha, gain_walk) (FADING_LAG, 1 / FADING_WINDOW,
+   GAIN_WALK): residual appended to the list residuals (its first dropped past 2 lag + 1),
+   the mean squares of its differences over lag and 2 lag moved by alpha. Returns (d1, dm,
+   walk_L, white, scan_fading). */
+static PyObject* fading(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 5 || !PyList_Check(args[0]) || !PyTuple_Check(args[2])
+      || PyTuple_GET_SIZE(args[2]) != 3) {
+    PyErr_SetString(PyExc_TypeError,
+                    "_belief.fading: (residuals, residual, (lag, alpha, gain_walk), d1, dm)");
+    return NULL;
+  }
+  PyObject* res = args[0];
+  const long lag = PyLong_AsLong(PyTuple_GET_ITEM(args[2], 0));
+  if (lag == -1 && PyErr_Occurred()) return NULL;
+  const double alpha = PyFloat_AsDouble(PyTuple_GET_ITEM(args[2], 1));
+  const double gain_walk = PyFloat_AsDouble(PyTuple_GET_ITEM(args[2], 2));
+  double d1 = PyFloat_AsDouble(args[3]), dm = PyFloat_AsDouble(args[4]);
+  if (PyErr_Occurred()) return NULL;
+  if (lag < 1) {
+    PyErr_SetString(PyExc_ValueError, "_belief.fading: a lag of at least one period");
+    return NULL;
+  }
+  if (PyList_Append(res, args[1]) < 0) return NULL;
+  if (PyList_GET_SIZE(res) > 2 * lag + 1 && PySequence_DelItem(res, 0) < 0) return NULL;
+  const Py_ssize_t size = PyList_GET_SIZE(res);
+  double last, other;
+  if (size >= lag + 1) {
+    if (!item_d(res, size - 1, &last) || !item_d(res, size - 1 - lag, &other)) return NULL;
+    d1 += alpha * (pow(last - other, 2.0) - d1);
+  }
+  if (size == 2 * lag + 1) {
+    if (!item_d(res, size - 1, &last) || !item_d(res, 0, &other)) return NULL;
+    dm += alpha * (pow(last - other, 2.0) - dm);
+  }
+  const double q = py_max((dm - d1) / (double)lag, 0.0);
+  return Py_BuildValue("ddddd", d1, dm, py_max(q, gain_walk),
+                       py_max(0.5 * (d1 - (double)lag * q), 0.0), 0.5 * d1);
+}
+
 static PyMethodDef methods[] = {
   {"ndtr", ndtr, METH_VARARGS,
    "The standard normal CDF over a buffer, scipy's arithmetic (belief.c: uwoc_belief_ndtr)."},
@@ -319,6 +590,16 @@ static PyMethodDef methods[] = {
    "A quadrant difference's term per node (belief.c: uwoc_belief_qpd_terms)."},
   {"in_view", in_view, METH_VARARGS,
    "The expected in-view fraction at two positions (belief.c: uwoc_belief_in_view)."},
+  {"advance", (PyCFunction)(void (*)(void))advance, METH_FASTCALL,
+   "The period's prediction of the scalar state (belief.py: BeliefTracker._advance)."},
+  {"take_moments", (PyCFunction)(void (*)(void))take_moments, METH_FASTCALL,
+   "The rate filters' update from the grid's moments (belief.py: RateFilter.take_moments)."},
+  {"finish", (PyCFunction)(void (*)(void))finish, METH_FASTCALL,
+   "The zoom check, the confidence and the scan's radius (belief.py: _finish)."},
+  {"gate", (PyCFunction)(void (*)(void))gate, METH_FASTCALL,
+   "The gate's positions after a move and a hold (belief.py: supports_move)."},
+  {"fading", (PyCFunction)(void (*)(void))fading, METH_FASTCALL,
+   "The fading's mean squares from the residuals (belief.py: _learn_fading)."},
   {NULL, NULL, 0, NULL},
 };
 
@@ -330,6 +611,16 @@ static struct PyModuleDef module = {
 PyMODINIT_FUNC PyInit__belief(void) {
   PyObject* m = PyModule_Create(&module);
   if (m == NULL) return NULL;
+  s_b = PyUnicode_InternFromString("b");
+  s_omega = PyUnicode_InternFromString("omega");
+  s_var_b = PyUnicode_InternFromString("var_b");
+  s_cov = PyUnicode_InternFromString("cov");
+  s_var_omega = PyUnicode_InternFromString("var_omega");
+  s_q_omega = PyUnicode_InternFromString("q_omega");
+  if (!s_b || !s_omega || !s_var_b || !s_cov || !s_var_omega || !s_q_omega) {
+    Py_DECREF(m);
+    return NULL;
+  }
   if (PyModule_AddIntConstant(m, "layout", uwoc_belief_layout()) < 0) {
     Py_DECREF(m);
     return NULL;

@@ -28,7 +28,7 @@ from uwoc_mj.resources import (
 #: The extension module built from belief.c.
 MODULE = "uwoc_mj.tracking._belief"
 #: belief.c's argument layout (uwoc_belief_layout).
-LAYOUT = 7
+LAYOUT = 8
 
 _loaded: dict[str, object] = {}
 
@@ -53,8 +53,10 @@ def missing() -> str | None:
 
 def functions():
     """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel,
-    view_cosines, ndtr, ndtri): the module's functions (belief_module.c; loaded once)."""
+    view_cosines, ndtr, ndtri, advance, take_moments, finish, gate, fading): the module's
+    functions (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("update", "moments", "qpd_terms", "in_view", "turn_sums",
                                 "interpolation", "kernel", "view_cosines", "ndtr",
-                                "ndtri"))
+                                "ndtri", "advance", "take_moments", "finish", "gate",
+                                "fading"))

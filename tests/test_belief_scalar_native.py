@@ -1,0 +1,160 @@
+"""The belief tracker's per-period scalar state in its compiled module (``belief_module.c``:
+``advance``, ``take_moments``, ``finish``, ``gate``, ``fading``) against the Python reference
+methods of ``belief.py`` (``_advance``'s loop, ``RateFilter.take_moments``,
+``_finish_python``, ``_gate_positions``, ``_fading_python``): on random states, one axis and
+two, every number equal bit for bit (Python's float arithmetic, written out in C)."""
+
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from uwoc_mj.tracking import belief_native
+from uwoc_mj.tracking.belief import FADING_LAG, BeliefTracker
+
+
+def gaussian_response(theta_deg: float) -> float:
+    return math.exp(-0.5 * (theta_deg / 1.5) ** 2)
+
+
+_BUILT: dict = {}
+
+
+def _tracker(n_axes: int, rng) -> BeliefTracker:
+    """A compiled tracker on a random grid, gimbal, moments and rate filters."""
+    if n_axes not in _BUILT:
+        _BUILT[n_axes] = BeliefTracker(n_axes=n_axes, half_fov_deg=3.0,
+                                       response=gaussian_response, scan_reach_deg=5.0)
+    t = copy.deepcopy(_BUILT[n_axes])
+    t._lay_grid(rng.normal(0.0, 1.0, n_axes).tolist(), rng.uniform(0.5, 6.0, n_axes).tolist())
+    t.G = rng.normal(0.0, 1.5, n_axes).tolist()
+    t._g_next = rng.normal(0.0, 0.5, n_axes).tolist()
+    t.mean = [c + float(rng.normal(0.0, 0.5)) for c in t.centre]
+    t.var = (rng.uniform(0.01, 3.0, n_axes) ** 2).tolist()
+    for f in t.rates:
+        f.b, f.omega = float(rng.normal()), float(rng.normal(0.0, 0.1))
+        f.var_b, f.var_omega = float(rng.uniform(0.01, 2.0)), float(rng.uniform(1e-4, 0.1))
+        f.cov = float(rng.uniform(-0.5, 0.5)) * math.sqrt(f.var_b * f.var_omega)
+    t.amplitude_deg = float(rng.uniform(0.3, 1.5))
+    return t
+
+
+def _python(t: BeliefTracker) -> BeliefTracker:
+    """A copy of ``t`` that runs the Python reference."""
+    ref = copy.deepcopy(t)
+    ref._native = None
+    return ref
+
+
+def _state(t: BeliefTracker) -> tuple:
+    return (t.G, t._g_next, t.centre, t.half_span, t.mean, t.var, t.confidence,
+            t.amplitude_deg, [(f.b, f.omega, f.var_b, f.cov, f.var_omega) for f in t.rates])
+
+
+def _same(a, b) -> None:
+    """Equal bit for bit (repr of floats: nan equal to nan, -0.0 apart from 0.0)."""
+    assert repr(a) == repr(b)
+
+
+def test_the_kernel_has_the_scalar_functions():
+    assert len(belief_native.functions()) == 15
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_advance_matches_the_python_loop(n_axes):
+    rng = np.random.default_rng(3 + n_axes)
+    for trial in range(200):
+        t = _tracker(n_axes, rng)
+        t._pending = 0  # no diffusion: the scalar state alone
+        t._diffuse_every = 10 ** 6
+        ref = _python(t)
+        u = rng.normal(0.0, 30.0 if trial % 5 == 0 else 0.5, n_axes)  # past the rate limit too
+        g = rng.normal(0.0, 1.0, n_axes)
+        if trial % 3 == 0:
+            u, g = u.tolist(), tuple(g.tolist())
+        for x in (t, ref):
+            x._advance(u, g)
+        _same(_state(t), _state(ref))
+        assert t.P_L == ref.P_L and t._pending == ref._pending
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_take_moments_matches_the_rate_filters(n_axes):
+    rng = np.random.default_rng(11 + n_axes)
+    take = belief_native.functions()[11]
+    for trial in range(300):
+        t = _tracker(n_axes, rng)
+        ref = _python(t)
+        prior_mean = rng.normal(0.0, 1.0, n_axes).tolist()
+        prior_var = rng.uniform(0.0 if trial % 7 == 0 else 0.01, 2.0, n_axes).tolist()
+        # Narrower (an update), the same (none) or wider (none) posteriors.
+        shrink = (rng.uniform(0.05, 1.0, n_axes) if trial % 4 else np.ones(n_axes)
+                  * rng.choice([1.0, 1.5]))
+        mean = rng.normal(0.0, 1.0, n_axes).tolist()
+        var = (np.array(prior_var) * shrink).tolist()
+        take(t.rates, prior_mean, prior_var, mean, var)
+        for a, f in enumerate(ref.rates):
+            f.take_moments(prior_mean[a], prior_var[a], mean[a], var[a])
+        _same(_state(t), _state(ref))
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+@pytest.mark.parametrize("scan", [True, False])
+def test_finish_matches_the_python_reference(n_axes, scan):
+    """Re-zooms included (the mean far from the centre, the spread past the span or under
+    it): most trials. The reference keeps the compiled re-zoom (its own tests are
+    test_belief_native.py's)."""
+    rng = np.random.default_rng(17 + n_axes + 5 * scan)
+    zoomed = 0
+    for _ in range(100):
+        t = _tracker(n_axes, rng)
+        t.scan = scan
+        t._finish_constants = t._finish_constants[:5] + (float(scan),) + \
+            t._finish_constants[6:]
+        t.W = np.full(t.W.shape, 1.0 / t.W.size)
+        t.L = np.zeros(t.W.shape)
+        ref = copy.deepcopy(t)
+        spans = list(t.half_span)
+        t._finish()
+        ref._finish_python()
+        zoomed += t.half_span != spans
+        _same(_state(t), _state(ref))
+    assert 10 < zoomed < 90
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_gate_positions_match_the_python_reference(n_axes):
+    """Both outcomes: inside the table's flat part (None) and past it."""
+    rng = np.random.default_rng(23 + n_axes)
+    gate = belief_native.functions()[13]
+    outcomes = set()
+    for trial in range(300):
+        t = _tracker(n_axes, rng)
+        u = rng.normal(0.0, 2.0, n_axes)
+        rate = rng.normal(0.0, 1.0, n_axes)
+        if trial % 2:
+            u, rate = u.tolist(), tuple(rate.tolist())
+        flat_r2 = float(rng.uniform(0.0, 200.0))
+        got = gate(t.G, t.centre, t.rates, rate, u, t.half_span, flat_r2)
+        want = t._gate_positions(u, rate, flat_r2)
+        _same(got, want)
+        outcomes.add(got is None)
+    assert outcomes == {True, False}
+
+
+def test_fading_matches_the_python_reference():
+    """Over a run of residuals longer than the window (the list full and dropping)."""
+    rng = np.random.default_rng(29)
+    fading = belief_native.functions()[14]
+    t = _tracker(2, rng)
+    ref = _python(t)
+    from uwoc_mj.tracking.belief import _FADING_CONSTANTS
+
+    for k in range(6 * FADING_LAG):
+        residual = float(rng.normal(0.0, 0.3 if k % 9 else 2.0))
+        t._d1, t._dm, t.walk_L, t.white, t.scan_fading = fading(
+            t._residuals, residual, _FADING_CONSTANTS, t._d1, t._dm)
+        ref._fading_python(residual)
+        _same((t._residuals, t._d1, t._dm, t.walk_L, t.white, t.scan_fading),
+              (ref._residuals, ref._d1, ref._dm, ref.walk_L, ref.white, ref.scan_fading))
