@@ -1,8 +1,10 @@
 """The belief tracker's per-period scalar state in its compiled module (``belief_module.c``:
-``advance``, ``take_moments``, ``finish``, ``gate``, ``fading``) against the Python reference
-methods of ``belief.py`` (``_advance``'s loop, ``RateFilter.take_moments``,
-``_finish_python``, ``_gate_positions``, ``_fading_python``): on random states, one axis and
-two, every number equal bit for bit (Python's float arithmetic, written out in C)."""
+``advance``, ``take_moments``, ``finish``, ``gate``, ``fading``, ``export``,
+``process_scale``, ``window``) against the Python reference methods of ``belief.py``
+(``_advance``'s loop, ``RateFilter.take_moments``, ``_finish_python``, ``_gate_positions``,
+``_fading_python``, ``_export_python``, ``_scale_python``) and ``light_evidence.py``
+(``LightEvidence(kernel="python")``): on random states, one axis and two, every number equal
+bit for bit (Python's float arithmetic, written out in C)."""
 
 import copy
 import math
@@ -11,7 +13,14 @@ import numpy as np
 import pytest
 
 from uwoc_mj.tracking import belief_native
-from uwoc_mj.tracking.belief import FADING_LAG, BeliefTracker
+from uwoc_mj.tracking.belief import (
+    _FADING_CONSTANTS,
+    _PROCESS_CONSTANTS,
+    FADING_LAG,
+    PROCESS_SCALE_MAX,
+    BeliefTracker,
+)
+from uwoc_mj.tracking.light_evidence import LightEvidence
 
 
 def gaussian_response(theta_deg: float) -> float:
@@ -58,7 +67,7 @@ def _same(a, b) -> None:
 
 
 def test_the_kernel_has_the_scalar_functions():
-    assert len(belief_native.functions()) == 15
+    assert len(belief_native.functions()) == 18
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])
@@ -149,8 +158,6 @@ def test_fading_matches_the_python_reference():
     fading = belief_native.functions()[14]
     t = _tracker(2, rng)
     ref = _python(t)
-    from uwoc_mj.tracking.belief import _FADING_CONSTANTS
-
     for k in range(6 * FADING_LAG):
         residual = float(rng.normal(0.0, 0.3 if k % 9 else 2.0))
         t._d1, t._dm, t.walk_L, t.white, t.scan_fading = fading(
@@ -158,3 +165,46 @@ def test_fading_matches_the_python_reference():
         ref._fading_python(residual)
         _same((t._residuals, t._d1, t._dm, t.walk_L, t.white, t.scan_fading),
               (ref._residuals, ref._d1, ref._dm, ref.walk_L, ref.white, ref.scan_fading))
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_export_matches_the_python_reference(n_axes):
+    rng = np.random.default_rng(31 + n_axes)
+    for _ in range(200):
+        t = _tracker(n_axes, rng)
+        t.confidence = float(rng.choice([0.0, 1.0, rng.uniform()]))
+        t._log_gain = float(rng.normal(0.0, 2.0))
+        _same(t._export().tolist(), t._export_python().tolist())
+
+
+def test_process_scale_matches_the_python_reference():
+    """From the floor to the cap, halves of a level included (round's halves to even)."""
+    rng = np.random.default_rng(37)
+    scale_of = belief_native.functions()[16]
+    t = _tracker(2, rng)
+    levels = set()
+    for _ in range(2000):
+        t.process_scale = float(rng.choice([1.0, PROCESS_SCALE_MAX, 1.25 ** 2.5, 1.25 ** 0.5,
+                                            math.exp(rng.uniform(0.0, 5.0))]))
+        nis = float(rng.choice([0.0, 1.0, 9.0, 50.0, rng.exponential(2.0)]))
+        got = scale_of(t.process_scale, nis, _PROCESS_CONSTANTS)
+        want = t._scale_python(nis)
+        _same(got, want)
+        assert type(got[1]) is int
+        levels.add(got[1])
+    assert len(levels) > 15
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_light_evidence_window_matches_the_python_lists(n_axes):
+    rng = np.random.default_rng(41 + n_axes)
+    c, ref = LightEvidence(n_axes, 8), LightEvidence(n_axes, 8, kernel="python")
+    for k in range(40):
+        log_v = float(rng.normal()) if k != 25 else math.nan  # a non-finite one clears
+        psi = rng.normal(0.0, 1.0, n_axes)
+        if k % 2:
+            psi = tuple(psi.tolist())
+        for e in (c, ref):
+            e.sample(np.float64(log_v) if k % 3 == 0 else log_v, psi)
+        _same((c._logs, c._psi), (ref._logs, ref._psi))
+        assert all(type(v) is float for v in c._logs + sum(c._psi, []))

@@ -171,6 +171,9 @@ _AXIS_VIEW = (np.array([0, 1, 2, 5]), np.array([0, 3, 4, 6]))
 _AXIS_ITEMS = tuple(operator.itemgetter(*(int(i) for i in v)) for v in _AXIS_VIEW)
 #: The compiled fading's constants (belief_module.c's ``fading``).
 _FADING_CONSTANTS = (FADING_LAG, 1.0 / FADING_WINDOW, GAIN_WALK)
+#: The compiled process noise's constants (belief_module.c's ``process_scale``).
+_PROCESS_CONSTANTS = (PROCESS_GAIN, PROCESS_NIS_CAP, PROCESS_SCALE_MAX,
+                      math.log(PROCESS_REBUILD))
 
 
 def _interpolation_matrix(new: np.ndarray, old: np.ndarray) -> np.ndarray:
@@ -510,15 +513,24 @@ class BeliefTracker(TrackerKind):
         nearest power), applied between diffusions."""
         if not (self.adapt_process and self.learn and math.isfinite(nis)):
             return
-        scale = self.process_scale * math.exp(PROCESS_GAIN * (min(nis, PROCESS_NIS_CAP)
-                                                              - 1.0))
-        self.process_scale = min(PROCESS_SCALE_MAX, max(1.0, scale))
-        level = round(math.log(self.process_scale) / math.log(PROCESS_REBUILD))
+        if self._native is not None:  # _scale_python, compiled (the same bits)
+            self.process_scale, level = self._native[16](self.process_scale, nis,
+                                                         _PROCESS_CONSTANTS)
+        else:
+            self.process_scale, level = self._scale_python(nis)
         if self._pending == 0 and level != self._level:
             kept = self.process_scale
             self._set_process_scale(PROCESS_REBUILD ** level, level)
             self.process_scale = kept
             self._build_diffusion()
+
+    def _scale_python(self, nis: float) -> tuple[float, int]:
+        """:meth:`_learn_process`'s new scale and its level, in Python (the reference of the
+        compiled one)."""
+        scale = self.process_scale * math.exp(PROCESS_GAIN * (min(nis, PROCESS_NIS_CAP)
+                                                              - 1.0))
+        scale = min(PROCESS_SCALE_MAX, max(1.0, scale))
+        return scale, round(math.log(scale) / math.log(PROCESS_REBUILD))
 
     def nodes(self, axis: int) -> np.ndarray:
         """The grid's bearings b on ``axis`` (deg)."""
@@ -607,6 +619,17 @@ class BeliefTracker(TrackerKind):
         return self._x.copy()
 
     def _export(self) -> np.ndarray:
+        """:attr:`x`'s numbers (:meth:`_export_python`, compiled with the kernel: the same
+        bits)."""
+        if self._native is None:
+            return self._export_python()
+        log_gain = self._log_gain
+        if log_gain is None:
+            log_gain = self.log_gain
+        return np.array(self._native[15](self.confidence, log_gain, self.G, self.mean,
+                                         self._g_next, self.rates))
+
+    def _export_python(self) -> np.ndarray:
         c = self.confidence
         g, mean, g_next = self.G, self.mean, self._g_next
         log_gain = self._log_gain

@@ -14,6 +14,7 @@
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <errno.h>
 #include <math.h>
 
 void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
@@ -571,6 +572,118 @@ static PyObject* fading(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
                        py_max(0.5 * (d1 - (double)lag * q), 0.0), 0.5 * d1);
 }
 
+/* export(confidence, log_gain, gimbal, mean, g_next, rates): BeliefTracker._export's
+   numbers as a list: [x1, phi, phidot, omega] (one axis, rates' length) or [x1, phi_p,
+   phidot_p, phi_t, phidot_t, omega_p, omega_t], phi and omega scaled by the confidence. */
+static PyObject* export_x(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 6 || !PyList_Check(args[5])) {
+    PyErr_SetString(PyExc_TypeError,
+                    "_belief.export: (confidence, log_gain, gimbal, mean, g_next, rates)");
+    return NULL;
+  }
+  const double c = PyFloat_AsDouble(args[0]), log_gain = PyFloat_AsDouble(args[1]);
+  if (PyErr_Occurred()) return NULL;
+  const Py_ssize_t n = PyList_GET_SIZE(args[5]);
+  if (n < 1 || n > 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.export: one or two axes");
+    return NULL;
+  }
+  double phi[2], phidot[2], omega[2];
+  for (Py_ssize_t a = 0; a < n; a++) {
+    double g, m, next, w;
+    if (!item_d(args[2], a, &g) || !item_d(args[3], a, &m) || !item_d(args[4], a, &next)
+        || !get_d(PyList_GET_ITEM(args[5], a), s_omega, &w))
+      return NULL;
+    omega[a] = c * w;
+    phi[a] = c * (g - m);
+    phidot[a] = next - omega[a];
+  }
+  errno = 0;
+  const double x1 = exp(log_gain);
+  if (errno == ERANGE && fabs(x1) > 1.0) {
+    PyErr_SetString(PyExc_OverflowError, "math range error");
+    return NULL;
+  }
+  if (n == 1) return Py_BuildValue("[dddd]", x1, phi[0], phidot[0], omega[0]);
+  return Py_BuildValue("[ddddddd]", x1, phi[0], phidot[0], phi[1], phidot[1], omega[0],
+                       omega[1]);
+}
+
+/* Python's round(x) of a float: the nearest integer, halves to even. */
+static double py_round(double x) {
+  double rounded = round(x);
+  if (fabs(x - rounded) == 0.5) rounded = 2.0 * round(x / 2.0);
+  return rounded;
+}
+
+/* process_scale(scale, nis, constants): BeliefTracker._learn_process's arithmetic on a
+   finite nis, constants = (gain, nis_cap, scale_max, log_rebuild) (PROCESS_GAIN,
+   PROCESS_NIS_CAP, PROCESS_SCALE_MAX, log PROCESS_REBUILD). Returns (the new scale, its
+   level: the nearest whole power of PROCESS_REBUILD). */
+static PyObject* process_scale(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3 || !PyTuple_Check(args[2]) || PyTuple_GET_SIZE(args[2]) != 4) {
+    PyErr_SetString(PyExc_TypeError, "_belief.process_scale: (scale, nis, (gain, nis_cap, "
+                    "scale_max, log_rebuild))");
+    return NULL;
+  }
+  double k[4];
+  for (int i = 0; i < 4; i++) {
+    k[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(args[2], i));
+    if (k[i] == -1.0 && PyErr_Occurred()) return NULL;
+  }
+  const double scale = PyFloat_AsDouble(args[0]), nis = PyFloat_AsDouble(args[1]);
+  if (PyErr_Occurred()) return NULL;
+  const double grown = scale * exp(k[0] * (py_min(nis, k[1]) - 1.0));
+  const double kept = py_min(k[2], py_max(1.0, grown));
+  if (!(kept > 0.0) || !isfinite(kept)) {
+    PyErr_SetString(PyExc_ValueError, "math domain error");
+    return NULL;
+  }
+  const double level = py_round(log(kept) / k[3]);
+  return Py_BuildValue("dN", kept, PyLong_FromDouble(level));
+}
+
+/* window(logs, psi, log_v, psi_deg, turn): LightEvidence.sample's lists on a finite
+   log_v: log_v appended to logs, axis a's angle psi_deg[a] to the list psi[a], the first of
+   each dropped past turn samples. */
+static PyObject* window(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 5 || !PyList_Check(args[0]) || !PyList_Check(args[1])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.window: (logs, psi, log_v, psi_deg, turn)");
+    return NULL;
+  }
+  PyObject *logs = args[0], *psi = args[1];
+  const Py_ssize_t turn = PyLong_AsSsize_t(args[4]);
+  if (turn == -1 && PyErr_Occurred()) return NULL;
+  double x = PyFloat_AsDouble(args[2]);
+  if (x == -1.0 && PyErr_Occurred()) return NULL;
+  PyObject* v = PyFloat_FromDouble(x);
+  if (v == NULL || PyList_Append(logs, v) < 0) {
+    Py_XDECREF(v);
+    return NULL;
+  }
+  Py_DECREF(v);
+  const Py_ssize_t n = PyList_GET_SIZE(psi);
+  for (Py_ssize_t a = 0; a < n; a++) {
+    PyObject* angles = PyList_GET_ITEM(psi, a);
+    if (!PyList_Check(angles) || !item_d(args[3], a, &x)) {
+      if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief.window: lists");
+      return NULL;
+    }
+    v = PyFloat_FromDouble(x);
+    if (v == NULL || PyList_Append(angles, v) < 0) {
+      Py_XDECREF(v);
+      return NULL;
+    }
+    Py_DECREF(v);
+  }
+  if (PyList_GET_SIZE(logs) > turn) {
+    if (PySequence_DelItem(logs, 0) < 0) return NULL;
+    for (Py_ssize_t a = 0; a < n; a++)
+      if (PySequence_DelItem(PyList_GET_ITEM(psi, a), 0) < 0) return NULL;
+  }
+  Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
   {"ndtr", ndtr, METH_VARARGS,
    "The standard normal CDF over a buffer, scipy's arithmetic (belief.c: uwoc_belief_ndtr)."},
@@ -600,6 +713,12 @@ static PyMethodDef methods[] = {
    "The gate's positions after a move and a hold (belief.py: supports_move)."},
   {"fading", (PyCFunction)(void (*)(void))fading, METH_FASTCALL,
    "The fading's mean squares from the residuals (belief.py: _learn_fading)."},
+  {"export", (PyCFunction)(void (*)(void))export_x, METH_FASTCALL,
+   "What the controllers read, as a list (belief.py: _export)."},
+  {"process_scale", (PyCFunction)(void (*)(void))process_scale, METH_FASTCALL,
+   "The learnt process noise's scale and level (belief.py: _learn_process)."},
+  {"window", (PyCFunction)(void (*)(void))window, METH_FASTCALL,
+   "The light evidence's lists of the last turn (light_evidence.py: sample)."},
   {NULL, NULL, 0, NULL},
 };
 

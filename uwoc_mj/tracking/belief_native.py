@@ -53,10 +53,10 @@ def missing() -> str | None:
 
 def functions():
     """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel,
-    view_cosines, ndtr, ndtri, advance, take_moments, finish, gate, fading): the module's
-    functions (belief_module.c; loaded once)."""
+    view_cosines, ndtr, ndtri, advance, take_moments, finish, gate, fading, export,
+    process_scale, window): the module's functions (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("update", "moments", "qpd_terms", "in_view", "turn_sums",
                                 "interpolation", "kernel", "view_cosines", "ndtr",
                                 "ndtri", "advance", "take_moments", "finish", "gate",
-                                "fading"))
+                                "fading", "export", "process_scale", "window"))

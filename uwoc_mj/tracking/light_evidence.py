@@ -57,7 +57,9 @@ class LightEvidence:
             raise ValueError(f"kernel must be 'c' or 'python', got {kernel!r}")
         self.n_axes = int(n_axes)
         self.turn = max(1, int(turn_periods))
-        self._native = belief_native.functions()[4] if kernel == "c" else None
+        functions = belief_native.functions() if kernel == "c" else None
+        self._native = functions[4] if functions else None
+        self._window = functions[17] if functions else None
         self.clear()
         self._j = [k - 0.5 * (self.turn - 1) for k in range(self.turn)]  # j - mean j
         self._jj = sum(v * v for v in self._j)
@@ -73,6 +75,9 @@ class LightEvidence:
         (deg per axis)."""
         if not math.isfinite(log_v):
             self.clear()
+            return
+        if self._window is not None:  # the lists below, compiled
+            self._window(self._logs, self._psi, log_v, psi_deg, self.turn)
             return
         logs = self._logs
         logs.append(float(log_v))
