@@ -8,7 +8,9 @@
   light evidence's last turn, kept as lists) and returns a tuple; `interpolation` and
   `kernel` write the re-zoom's and the diffusion's matrices, `view_cosines` the in-view
   table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
-  update sums, for the tests.
+  update sums, for the tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
+  `export`, `process_scale` and `window` are the period's scalar state, written here on the
+  Python objects (below, before the method table).
   uwoc_mj/tracking/belief_native.py is the Python side. `layout` is belief.c's argument
   layout.
 */

@@ -9,8 +9,13 @@ checkout used in place) into the extension module ``uwoc_mj.tracking._belief``
 (``belief_module.c``), whose functions take the numpy arrays as buffers (no copies; a
 ctypes call spends more converting its two dozen arguments than the arithmetic takes), once
 each a period; the light evidence's sums over a turn (``light_evidence.py``) take its Python
-lists. The re-zoom's matrices and the in-view table's cosines are built here too (rarely:
-each costs tens of numpy calls). Nothing is compiled at run time.
+lists. The period's scalar state (the prediction's loop, the rate filters' update, the zoom
+check and the confidence, the gate's positions, the fading, the export, the process noise's
+scale, the light evidence's lists) is written in belief_module.c on the Python objects as
+kept, with Python's own float operations (the same bits as ``belief.py``'s Python methods,
+tests/test_belief_scalar_native.py). The re-zoom's matrices and the in-view table's
+cosines are built here too (rarely: each costs tens of numpy calls).
+Nothing is compiled at run time.
 
 ``belief.py``'s numpy methods stay as the reference the tests hold the kernel to
 (``BeliefTracker(kernel="numpy")``); a run uses the kernel and refuses, naming the build
