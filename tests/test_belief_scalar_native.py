@@ -1,8 +1,8 @@
 """The belief tracker's per-period scalar state in its compiled module (``belief_module.c``:
 ``advance``, ``take_moments``, ``finish``, ``gate``, ``fading``, ``export``,
-``process_scale``, ``window``) against the Python reference methods of ``belief.py``
+``process_scale``, ``window``, ``posterior``) against the Python reference methods of ``belief.py``
 (``_advance``'s loop, ``RateFilter.take_moments``, ``_finish_python``, ``_gate_positions``,
-``_fading_python``, ``_export_python``, ``_scale_python``) and ``light_evidence.py``
+``_fading_python``, ``_export_python``, ``_scale_python``, ``_moments``) and ``light_evidence.py``
 (``LightEvidence(kernel="python")``): on random states, one axis and two, every number equal
 bit for bit (Python's float arithmetic, written out in C)."""
 
@@ -67,7 +67,7 @@ def _same(a, b) -> None:
 
 
 def test_the_kernel_has_the_scalar_functions():
-    assert len(belief_native.functions()) == 18
+    assert len(belief_native.functions()) == 19
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])
@@ -208,3 +208,20 @@ def test_light_evidence_window_matches_the_python_lists(n_axes):
             e.sample(np.float64(log_v) if k % 3 == 0 else log_v, psi)
         _same((c._logs, c._psi), (ref._logs, ref._psi))
         assert all(type(v) is float for v in c._logs + sum(c._psi, []))
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_posterior_matches_the_moments(n_axes):
+    """Sums whose variance rounds below zero too (the floor at 0)."""
+    rng = np.random.default_rng(43 + n_axes)
+    posterior = belief_native.functions()[18]
+    for trial in range(300):
+        t = _tracker(n_axes, rng)
+        out = rng.normal(0.0, 2.0, 10)
+        if trial % 5 == 0:
+            out[2] = out[1] * out[1] * (1.0 - 1e-16)
+        t._pending = int(rng.integers(0, 4))
+        pending = t._pending * t.q_bearing
+        got = posterior(out, t.centre, t._cell_var, pending)
+        t._moments(out[1:5].tolist())
+        _same(got, (t.mean, t.var))

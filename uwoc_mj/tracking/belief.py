@@ -1016,7 +1016,7 @@ class BeliefTracker(TrackerKind):
                         float(qpd[-1]) if has_qpd else 0.0, var_q,
                         self._lq if has_qpd else hu[0], self.outlier, k,
                         predictive and not dark, inv_sd0, self._z_nodes, out)
-        total, m0, m02, m1, m12, mean_log_g, we, we2, _, nis_c = out.tolist()
+        total, _, _, _, _, mean_log_g, we, we2, _, nis_c = out.tolist()
         if predictive and not dark:
             nis = nis_c
         self._nis = (math.nan if (dark or init or table is None)
@@ -1027,16 +1027,9 @@ class BeliefTracker(TrackerKind):
             self._gain_unknown = False
         if total > 0.0 and math.isfinite(total):
             self._w, self._log_gain = post, None  # the W setter's
-        # _moments of these sums, inline.
-        pending = self._pending * self.q_bearing
-        centre, cell_var = self.centre, self._cell_var
-        if n == 1:
-            self.mean = [centre[0] + m0]
-            self.var = [max(m02 - m0 * m0, 0.0) + cell_var[0] + pending]
-        else:
-            self.mean = [centre[0] + m0, centre[1] + m1]
-            self.var = [max(m02 - m0 * m0, 0.0) + cell_var[0] + pending,
-                        max(m12 - m1 * m1, 0.0) + cell_var[1] + pending]
+        # _moments of these sums (out[1:5]), compiled.
+        self.mean, self.var = self._native[18](out, self.centre, self._cell_var,
+                                               self._pending * self.q_bearing)
         if k:
             self.P_L *= 1.0 - k
         return mean_log_g, (nis if asked else None)

@@ -9,7 +9,7 @@
   `kernel` write the re-zoom's and the diffusion's matrices, `view_cosines` the in-view
   table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
   update sums, for the tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
-  `export`, `process_scale` and `window` are the period's scalar state, written here on the
+  `export`, `process_scale`, `window` and `posterior` are the period's scalar state, written here on the
   Python objects (below, before the method table).
   uwoc_mj/tracking/belief_native.py is the Python side. `layout` is belief.c's argument
   layout.
@@ -686,6 +686,43 @@ static PyObject* window(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
   Py_RETURN_NONE;
 }
 
+/* posterior(out, centre, cell_var, pending): BeliefTracker._moments of the update's sums
+   (out[1..4]: per axis the sums of b - centre and its square): (mean, var), lists of one
+   float per axis (centre's length), var with the grid's cell and the pending walk. */
+static PyObject* posterior(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 4 || !PyList_Check(args[1])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.posterior: (out, centre, cell_var, pending)");
+    return NULL;
+  }
+  const Py_ssize_t n = PyList_GET_SIZE(args[1]);
+  if (n < 1 || n > 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.posterior: one or two axes");
+    return NULL;
+  }
+  const double pending = PyFloat_AsDouble(args[3]);
+  if (pending == -1.0 && PyErr_Occurred()) return NULL;
+  Py_buffer view;
+  if (PyObject_GetBuffer(args[0], &view, PyBUF_C_CONTIGUOUS) < 0) return NULL;
+  if (view.len < 5 * (Py_ssize_t)sizeof(double)) {
+    PyBuffer_Release(&view);
+    PyErr_SetString(PyExc_ValueError, "_belief.posterior: out holds fewer than 5 doubles");
+    return NULL;
+  }
+  double sums[4];
+  memcpy(sums, (const double*)view.buf + 1, sizeof(sums));
+  PyBuffer_Release(&view);
+  double mean[2], var[2];
+  for (Py_ssize_t a = 0; a < n; a++) {
+    double c, cell;
+    if (!item_d(args[1], a, &c) || !item_d(args[2], a, &cell)) return NULL;
+    const double m = sums[2 * a], m2 = sums[2 * a + 1];
+    mean[a] = c + m;
+    var[a] = py_max(m2 - m * m, 0.0) + cell + pending;
+  }
+  if (n == 1) return Py_BuildValue("[d][d]", mean[0], var[0]);
+  return Py_BuildValue("[dd][dd]", mean[0], mean[1], var[0], var[1]);
+}
+
 static PyMethodDef methods[] = {
   {"ndtr", ndtr, METH_VARARGS,
    "The standard normal CDF over a buffer, scipy's arithmetic (belief.c: uwoc_belief_ndtr)."},
@@ -721,6 +758,8 @@ static PyMethodDef methods[] = {
    "The learnt process noise's scale and level (belief.py: _learn_process)."},
   {"window", (PyCFunction)(void (*)(void))window, METH_FASTCALL,
    "The light evidence's lists of the last turn (light_evidence.py: sample)."},
+  {"posterior", (PyCFunction)(void (*)(void))posterior, METH_FASTCALL,
+   "The posterior's moments from the update's sums (belief.py: _moments)."},
   {NULL, NULL, 0, NULL},
 };
 
