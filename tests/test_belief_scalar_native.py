@@ -21,6 +21,7 @@ from uwoc_mj.tracking.belief import (
     BeliefTracker,
 )
 from uwoc_mj.tracking.light_evidence import LightEvidence
+from uwoc_mj.tracking.readings import Reading
 
 
 def gaussian_response(theta_deg: float) -> float:
@@ -61,6 +62,25 @@ def _state(t: BeliefTracker) -> tuple:
             t.amplitude_deg, [(f.b, f.omega, f.var_b, f.cov, f.var_omega) for f in t.rates])
 
 
+def _everything(t: BeliefTracker) -> dict:
+    """Every attribute of ``t`` but its kernel's functions (arrays by their bytes, the rate
+    filters by their slots): a compiled path that leaves out a piece of state its reference
+    keeps shows here."""
+    out = {}
+    for key, value in vars(t).items():
+        if key == "_native":
+            continue
+        if isinstance(value, np.ndarray):
+            value = (value.shape, value.tobytes())
+        elif key == "rates":
+            value = [(f.b, f.omega, f.var_b, f.cov, f.var_omega, f.q_omega) for f in value]
+        elif key in ("_kernel_cache", "_view_tables", "_weights_pool", "_kernels",
+                     "_hu", "_hu_hu2", "_qpd"):
+            continue  # arrays the paths compared here do not write
+        out[key] = value
+    return out
+
+
 def _same(a, b) -> None:
     """Equal bit for bit (repr of floats: nan equal to nan, -0.0 apart from 0.0)."""
     assert repr(a) == repr(b)
@@ -84,8 +104,7 @@ def test_advance_matches_the_python_loop(n_axes):
             u, g = u.tolist(), tuple(g.tolist())
         for x in (t, ref):
             x._advance(u, g)
-        _same(_state(t), _state(ref))
-        assert t.P_L == ref.P_L and t._pending == ref._pending
+        _same(_everything(t), _everything(ref))
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])
@@ -128,7 +147,7 @@ def test_finish_matches_the_python_reference(n_axes, scan):
         t._finish()
         ref._finish_python()
         zoomed += t.half_span != spans
-        _same(_state(t), _state(ref))
+        _same(_everything(t), _everything(ref))
     assert 10 < zoomed < 90
 
 
@@ -163,8 +182,15 @@ def test_fading_matches_the_python_reference():
         t._d1, t._dm, t.walk_L, t.white, t.scan_fading = fading(
             t._residuals, residual, _FADING_CONSTANTS, t._d1, t._dm)
         ref._fading_python(residual)
-        _same((t._residuals, t._d1, t._dm, t.walk_L, t.white, t.scan_fading),
-              (ref._residuals, ref._d1, ref._dm, ref.walk_L, ref.white, ref.scan_fading))
+        _same(_everything(t), _everything(ref))
+    # And through the tracker's own method (the compiled branch of _learn_fading).
+    reading = Reading(v_d=0.5, psi_deg=(0.0, 0.0), gimbal_rate_deg=(0.0, 0.0), qpd=None,
+                      extra_variance=1e-6, dark=False)
+    for _ in range(3 * FADING_LAG):
+        mean_log_g = float(rng.normal(-0.5, 0.3))
+        t._learn_fading(reading, mean_log_g)
+        ref._learn_fading(reading, mean_log_g)
+        _same(_everything(t), _everything(ref))
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])
