@@ -182,10 +182,14 @@ def test_fading_matches_the_python_reference():
         t._d1, t._dm, t.walk_L, t.white, t.scan_fading = fading(
             t._residuals, residual, _FADING_CONSTANTS, t._d1, t._dm)
         ref._fading_python(residual)
-        _same(_everything(t), _everything(ref))
-    # And through the tracker's own method (the compiled branch of _learn_fading).
+        _same((t._residuals, t._d1, t._dm, t.walk_L, t.white, t.scan_fading),
+              (ref._residuals, ref._d1, ref._dm, ref.walk_L, ref.white, ref.scan_fading))
+    # And through the tracker's own method (the compiled branch of _learn_fading), every
+    # attribute: the fading's bookkeeping besides the function's numbers included.
     reading = Reading(v_d=0.5, psi_deg=(0.0, 0.0), gimbal_rate_deg=(0.0, 0.0), qpd=None,
                       extra_variance=1e-6, dark=False)
+    t = _tracker(2, rng)
+    ref = _python(t)
     for _ in range(3 * FADING_LAG):
         mean_log_g = float(rng.normal(-0.5, 0.3))
         t._learn_fading(reading, mean_log_g)
