@@ -8,12 +8,16 @@
   light evidence's last turn, kept as lists) and returns a tuple; `interpolation` and
   `kernel` write the re-zoom's and the diffusion's matrices, `view_cosines` the in-view
   table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
-  update sums, for the tests.
+  update sums, for the tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
+  `export`, `process_scale`, `window` and `posterior` are the period's scalar state, written here on the
+  Python objects (below, before the method table).
   uwoc_mj/tracking/belief_native.py is the Python side. `layout` is belief.c's argument
   layout.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <errno.h>
+#include <math.h>
 
 void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
                         double per_theta, double base0, double base1, const double* hu0,
@@ -300,6 +304,425 @@ static PyObject* turn_sums(PyObject* self, PyObject* const* args, Py_ssize_t nar
   return result;
 }
 
+/* The per-period scalar state of belief.py's tracker (its rate filters, the lists of its
+   moments, the zoom check and the confidence), written with Python's own arithmetic: the
+   same operations in the same order as belief.py's reference methods (RateFilter.predict
+   and take_moments, _finish), so the same bits (built with -ffp-contract=off). The state
+   stays in the Python objects: the filters' attributes and the lists' items are read and
+   written here. */
+
+static PyObject *s_b, *s_omega, *s_var_b, *s_cov, *s_var_omega, *s_q_omega;
+
+static int get_d(PyObject* obj, PyObject* name, double* out) {
+  PyObject* v = PyObject_GetAttr(obj, name);
+  if (v == NULL) return 0;
+  *out = PyFloat_AsDouble(v);
+  Py_DECREF(v);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+static int set_d(PyObject* obj, PyObject* name, double x) {
+  PyObject* v = PyFloat_FromDouble(x);
+  if (v == NULL) return 0;
+  const int r = PyObject_SetAttr(obj, name, v);
+  Py_DECREF(v);
+  return r == 0;
+}
+
+/* Item k of a sequence as a double (a list's float read directly). */
+static int item_d(PyObject* seq, Py_ssize_t k, double* out) {
+  if (PyList_CheckExact(seq) && k < PyList_GET_SIZE(seq)) {
+    PyObject* item = PyList_GET_ITEM(seq, k);
+    *out = PyFloat_CheckExact(item) ? PyFloat_AS_DOUBLE(item) : PyFloat_AsDouble(item);
+  } else {
+    PyObject* item = PySequence_GetItem(seq, k);
+    if (item == NULL) return 0;
+    *out = PyFloat_AsDouble(item);
+    Py_DECREF(item);
+  }
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* list[k] = x (a list of at least k + 1 items). */
+static int put_d(PyObject* list, Py_ssize_t k, double x) {
+  if (!PyList_Check(list) || k >= PyList_GET_SIZE(list)) {
+    PyErr_SetString(PyExc_ValueError, "_belief: a list of one float per axis expected");
+    return 0;
+  }
+  PyObject* v = PyFloat_FromDouble(x);
+  if (v == NULL) return 0;
+  PyList_SetItem(list, k, v);  /* steals v, releases the old item */
+  return 1;
+}
+
+/* Python's max(a, b) and min(a, b) of floats: the first unless the second compares
+   greater (less), nan included. */
+static double py_max(double a, double b) { return b > a ? b : a; }
+static double py_min(double a, double b) { return b < a ? b : a; }
+
+/* advance(u, gimbal_rate, lim, q, gimbal, g_next, centre, mean, var, rates): per axis a
+   (rates' length), BeliefTracker._advance's loop: the gimbal's angle, the next rate eq. 6
+   gives it (clipped to +-lim), RateFilter.predict, the grid's centre and the moments
+   carried by the rate, the variance by q. */
+static PyObject* advance(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 10 || !PyList_Check(args[9])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.advance: (u, gimbal_rate, lim, q, gimbal, "
+                    "g_next, centre, mean, var, rates)");
+    return NULL;
+  }
+  const double lim = PyFloat_AsDouble(args[2]), q = PyFloat_AsDouble(args[3]);
+  if (PyErr_Occurred()) return NULL;
+  PyObject* rates = args[9];
+  for (Py_ssize_t a = 0; a < PyList_GET_SIZE(rates); a++) {
+    PyObject* f = PyList_GET_ITEM(rates, a);
+    double u, g, x, c, d, omega, var_b, q_omega;
+    if (!item_d(args[0], a, &u) || !item_d(args[1], a, &g)) return NULL;
+    if (!item_d(args[4], a, &x) || !put_d(args[4], a, x + g)) return NULL;
+    if (!put_d(args[5], a, py_min(py_max(g + u, -lim), lim))) return NULL;
+    if (!get_d(f, s_cov, &c) || !get_d(f, s_var_omega, &d) || !get_d(f, s_omega, &omega)
+        || !get_d(f, s_b, &x) || !get_d(f, s_var_b, &var_b) || !get_d(f, s_q_omega, &q_omega))
+      return NULL;
+    if (!set_d(f, s_b, x + omega) || !set_d(f, s_var_b, var_b + 2 * c + d)
+        || !set_d(f, s_cov, c + d) || !set_d(f, s_var_omega, d + q_omega))
+      return NULL;
+    if (!item_d(args[6], a, &x) || !put_d(args[6], a, x + omega)) return NULL;
+    if (!item_d(args[7], a, &x) || !put_d(args[7], a, x + omega)) return NULL;
+    if (!item_d(args[8], a, &x) || !put_d(args[8], a, x + q)) return NULL;
+  }
+  Py_RETURN_NONE;
+}
+
+static double floor30(double x) { return 1e-30 > x ? 1e-30 : x; }
+
+/* take_moments(rates, prior_mean, prior_var, mean, var): RateFilter.take_moments of each
+   filter in rates with its axis's entries of the four lists. */
+static PyObject* take_moments(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 5 || !PyList_Check(args[0])) {
+    PyErr_SetString(PyExc_TypeError,
+                    "_belief.take_moments: (rates, prior_mean, prior_var, mean, var)");
+    return NULL;
+  }
+  PyObject* rates = args[0];
+  for (Py_ssize_t k = 0; k < PyList_GET_SIZE(rates); k++) {
+    PyObject* f = PyList_GET_ITEM(rates, k);
+    double b_minus, var_minus, b_plus, var_plus, a, c, omega, var_omega;
+    if (!item_d(args[1], k, &b_minus) || !item_d(args[2], k, &var_minus)
+        || !item_d(args[3], k, &b_plus) || !item_d(args[4], k, &var_plus))
+      return NULL;
+    if (!get_d(f, s_var_b, &a) || !get_d(f, s_cov, &c)) return NULL;
+    c = c * sqrt(floor30(var_minus) / floor30(a));
+    a = var_minus;
+    if (var_plus < var_minus * (1.0 - 1e-9)) {
+      if (!get_d(f, s_omega, &omega) || !get_d(f, s_var_omega, &var_omega)) return NULL;
+      if (var_plus == 0.0 || var_minus == 0.0) {
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+        return NULL;
+      }
+      const double r = 1.0 / (1.0 / var_plus - 1.0 / var_minus);
+      const double z = r * (b_plus / var_plus - b_minus / var_minus);
+      const double s = a + r;
+      if (s == 0.0) {
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+        return NULL;
+      }
+      const double kb = a / s, ko = c / s;
+      if (!set_d(f, s_omega, omega + ko * (z - b_minus))) return NULL;
+      const double a_new = (1 - kb) * a, c_new = (1 - kb) * c;
+      if (!set_d(f, s_var_omega, var_omega - ko * c)) return NULL;
+      a = a_new;
+      c = c_new;
+    }
+    if (!set_d(f, s_cov, c * sqrt(floor30(var_plus) / floor30(a)))) return NULL;
+    if (!set_d(f, s_b, b_plus) || !set_d(f, s_var_b, var_plus)) return NULL;
+  }
+  Py_RETURN_NONE;
+}
+
+/* finish(constants, q, half_span, mean, var, centre, amplitude): BeliefTracker._finish's
+   arithmetic on the current moments, constants = (lo, hi, zoom_sigmas, sharp, flat, scan,
+   a_min, a_max) (the zoom's span limits and the confidence's corners in deg). Returns
+   (want, confidence, amplitude): want the spans per axis when the grid is to be re-zoomed
+   (else None), the confidence and the scan's radius from the moments as they are. */
+static PyObject* finish(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 7 || !PyTuple_Check(args[0]) || PyTuple_GET_SIZE(args[0]) != 8
+      || !PyList_Check(args[2])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.finish: (constants, q, half_span, mean, var, "
+                    "centre, amplitude)");
+    return NULL;
+  }
+  double k[8];
+  for (int i = 0; i < 8; i++) {
+    k[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(args[0], i));
+    if (k[i] == -1.0 && PyErr_Occurred()) return NULL;
+  }
+  const double q = PyFloat_AsDouble(args[1]);
+  double amplitude = PyFloat_AsDouble(args[6]);
+  if (PyErr_Occurred()) return NULL;
+  const Py_ssize_t n = PyList_GET_SIZE(args[2]);
+  double want[2], largest = 0.0;
+  int redo = 0;
+  if (n < 1 || n > 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.finish: one or two axes");
+    return NULL;
+  }
+  for (Py_ssize_t a = 0; a < n; a++) {
+    double h, m, v, c;
+    if (!item_d(args[2], a, &h) || !item_d(args[3], a, &m) || !item_d(args[4], a, &v)
+        || !item_d(args[5], a, &c))
+      return NULL;
+    if (v + q < 0.0) {
+      PyErr_SetString(PyExc_ValueError, "math domain error");
+      return NULL;
+    }
+    want[a] = py_min(k[1], py_max(k[0], k[2] * sqrt(v + q)));
+    redo = redo || want[a] > 1.5 * h || want[a] < 0.4 * h || fabs(m - c) > 0.5 * h;
+    largest = a == 0 ? v : py_max(largest, v);
+  }
+  if (largest < 0.0) {
+    PyErr_SetString(PyExc_ValueError, "math domain error");
+    return NULL;
+  }
+  const double s = sqrt(largest);
+  const double confidence = py_min(1.0, py_max(0.0, (k[4] - s) / (k[4] - k[3])));
+  if (k[5] != 0.0) {
+    const double target = py_min(k[7], py_max(k[6], 2.0 * s));
+    amplitude += 0.1 * (target - amplitude);
+  }
+  PyObject* spans = Py_None;
+  Py_INCREF(spans);
+  if (redo) {
+    Py_DECREF(spans);
+    spans = PyList_New(n);
+    if (spans == NULL) return NULL;
+    for (Py_ssize_t a = 0; a < n; a++) PyList_SET_ITEM(spans, a, PyFloat_FromDouble(want[a]));
+  }
+  return Py_BuildValue("Ndd", spans, confidence, amplitude);
+}
+
+/* gate(gimbal, centre, rates, rate_now, u, half_span, flat_r2): BeliefTracker.supports_move's
+   positions two periods on: None when every node is inside the in-view table's flat part
+   for both (the move is made), else (move, hold), per axis the gimbal's axis relative to the
+   grid's centre after a move and after a hold (deg). */
+static PyObject* gate(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 7 || !PyList_Check(args[2])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.gate: (gimbal, centre, rates, rate_now, u, "
+                    "half_span, flat_r2)");
+    return NULL;
+  }
+  const double flat_r2 = PyFloat_AsDouble(args[6]);
+  if (flat_r2 == -1.0 && PyErr_Occurred()) return NULL;
+  const Py_ssize_t n = PyList_GET_SIZE(args[2]);
+  if (n < 1 || n > 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.gate: one or two axes");
+    return NULL;
+  }
+  double move[2], hold[2], far_move = 0.0, far_hold = 0.0;
+  for (Py_ssize_t a = 0; a < n; a++) {
+    double r, g, c, omega, u, span;
+    if (!item_d(args[3], a, &r) || !item_d(args[0], a, &g) || !item_d(args[1], a, &c)
+        || !get_d(PyList_GET_ITEM(args[2], a), s_omega, &omega) || !item_d(args[4], a, &u)
+        || !item_d(args[5], a, &span))
+      return NULL;
+    const double base = g - c - 2.0 * omega;
+    move[a] = base + 2.0 * r + u;
+    hold[a] = base + r;
+    far_move += pow(fabs(move[a]) + span, 2.0);
+    far_hold += pow(fabs(hold[a]) + span, 2.0);
+  }
+  if (py_max(far_move, far_hold) < flat_r2) Py_RETURN_NONE;
+  if (n == 1) return Py_BuildValue("[d][d]", move[0], hold[0]);
+  return Py_BuildValue("[dd][dd]", move[0], move[1], hold[0], hold[1]);
+}
+
+/* fading(residuals, residual, constants, d1, dm): BeliefTracker._learn_fading's
+   arithmetic, constants = (lag, alpha, gain_walk) (FADING_LAG, 1 / FADING_WINDOW,
+   GAIN_WALK): residual appended to the list residuals (its first dropped past 2 lag + 1),
+   the mean squares of its differences over lag and 2 lag moved by alpha. Returns (d1, dm,
+   walk_L, white, scan_fading). */
+static PyObject* fading(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 5 || !PyList_Check(args[0]) || !PyTuple_Check(args[2])
+      || PyTuple_GET_SIZE(args[2]) != 3) {
+    PyErr_SetString(PyExc_TypeError,
+                    "_belief.fading: (residuals, residual, (lag, alpha, gain_walk), d1, dm)");
+    return NULL;
+  }
+  PyObject* res = args[0];
+  const long lag = PyLong_AsLong(PyTuple_GET_ITEM(args[2], 0));
+  if (lag == -1 && PyErr_Occurred()) return NULL;
+  const double alpha = PyFloat_AsDouble(PyTuple_GET_ITEM(args[2], 1));
+  const double gain_walk = PyFloat_AsDouble(PyTuple_GET_ITEM(args[2], 2));
+  double d1 = PyFloat_AsDouble(args[3]), dm = PyFloat_AsDouble(args[4]);
+  if (PyErr_Occurred()) return NULL;
+  if (lag < 1) {
+    PyErr_SetString(PyExc_ValueError, "_belief.fading: a lag of at least one period");
+    return NULL;
+  }
+  if (PyList_Append(res, args[1]) < 0) return NULL;
+  if (PyList_GET_SIZE(res) > 2 * lag + 1 && PySequence_DelItem(res, 0) < 0) return NULL;
+  const Py_ssize_t size = PyList_GET_SIZE(res);
+  double last, other;
+  if (size >= lag + 1) {
+    if (!item_d(res, size - 1, &last) || !item_d(res, size - 1 - lag, &other)) return NULL;
+    d1 += alpha * (pow(last - other, 2.0) - d1);
+  }
+  if (size == 2 * lag + 1) {
+    if (!item_d(res, size - 1, &last) || !item_d(res, 0, &other)) return NULL;
+    dm += alpha * (pow(last - other, 2.0) - dm);
+  }
+  const double q = py_max((dm - d1) / (double)lag, 0.0);
+  return Py_BuildValue("ddddd", d1, dm, py_max(q, gain_walk),
+                       py_max(0.5 * (d1 - (double)lag * q), 0.0), 0.5 * d1);
+}
+
+/* export(confidence, log_gain, gimbal, mean, g_next, rates): BeliefTracker._export's
+   numbers as a list: [x1, phi, phidot, omega] (one axis, rates' length) or [x1, phi_p,
+   phidot_p, phi_t, phidot_t, omega_p, omega_t], phi and omega scaled by the confidence. */
+static PyObject* export_x(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 6 || !PyList_Check(args[5])) {
+    PyErr_SetString(PyExc_TypeError,
+                    "_belief.export: (confidence, log_gain, gimbal, mean, g_next, rates)");
+    return NULL;
+  }
+  const double c = PyFloat_AsDouble(args[0]), log_gain = PyFloat_AsDouble(args[1]);
+  if (PyErr_Occurred()) return NULL;
+  const Py_ssize_t n = PyList_GET_SIZE(args[5]);
+  if (n < 1 || n > 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.export: one or two axes");
+    return NULL;
+  }
+  double phi[2], phidot[2], omega[2];
+  for (Py_ssize_t a = 0; a < n; a++) {
+    double g, m, next, w;
+    if (!item_d(args[2], a, &g) || !item_d(args[3], a, &m) || !item_d(args[4], a, &next)
+        || !get_d(PyList_GET_ITEM(args[5], a), s_omega, &w))
+      return NULL;
+    omega[a] = c * w;
+    phi[a] = c * (g - m);
+    phidot[a] = next - omega[a];
+  }
+  errno = 0;
+  const double x1 = exp(log_gain);
+  if (errno == ERANGE && fabs(x1) > 1.0) {
+    PyErr_SetString(PyExc_OverflowError, "math range error");
+    return NULL;
+  }
+  if (n == 1) return Py_BuildValue("[dddd]", x1, phi[0], phidot[0], omega[0]);
+  return Py_BuildValue("[ddddddd]", x1, phi[0], phidot[0], phi[1], phidot[1], omega[0],
+                       omega[1]);
+}
+
+/* Python's round(x) of a float: the nearest integer, halves to even. */
+static double py_round(double x) {
+  double rounded = round(x);
+  if (fabs(x - rounded) == 0.5) rounded = 2.0 * round(x / 2.0);
+  return rounded;
+}
+
+/* process_scale(scale, nis, constants): BeliefTracker._learn_process's arithmetic on a
+   finite nis, constants = (gain, nis_cap, scale_max, log_rebuild) (PROCESS_GAIN,
+   PROCESS_NIS_CAP, PROCESS_SCALE_MAX, log PROCESS_REBUILD). Returns (the new scale, its
+   level: the nearest whole power of PROCESS_REBUILD). */
+static PyObject* process_scale(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3 || !PyTuple_Check(args[2]) || PyTuple_GET_SIZE(args[2]) != 4) {
+    PyErr_SetString(PyExc_TypeError, "_belief.process_scale: (scale, nis, (gain, nis_cap, "
+                    "scale_max, log_rebuild))");
+    return NULL;
+  }
+  double k[4];
+  for (int i = 0; i < 4; i++) {
+    k[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(args[2], i));
+    if (k[i] == -1.0 && PyErr_Occurred()) return NULL;
+  }
+  const double scale = PyFloat_AsDouble(args[0]), nis = PyFloat_AsDouble(args[1]);
+  if (PyErr_Occurred()) return NULL;
+  const double grown = scale * exp(k[0] * (py_min(nis, k[1]) - 1.0));
+  const double kept = py_min(k[2], py_max(1.0, grown));
+  if (!(kept > 0.0) || !isfinite(kept)) {
+    PyErr_SetString(PyExc_ValueError, "math domain error");
+    return NULL;
+  }
+  const double level = py_round(log(kept) / k[3]);
+  return Py_BuildValue("dN", kept, PyLong_FromDouble(level));
+}
+
+/* window(logs, psi, log_v, psi_deg, turn): LightEvidence.sample's lists on a finite
+   log_v: log_v appended to logs, axis a's angle psi_deg[a] to the list psi[a], the first of
+   each dropped past turn samples. */
+static PyObject* window(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 5 || !PyList_Check(args[0]) || !PyList_Check(args[1])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.window: (logs, psi, log_v, psi_deg, turn)");
+    return NULL;
+  }
+  PyObject *logs = args[0], *psi = args[1];
+  const Py_ssize_t turn = PyLong_AsSsize_t(args[4]);
+  if (turn == -1 && PyErr_Occurred()) return NULL;
+  double x = PyFloat_AsDouble(args[2]);
+  if (x == -1.0 && PyErr_Occurred()) return NULL;
+  PyObject* v = PyFloat_FromDouble(x);
+  if (v == NULL || PyList_Append(logs, v) < 0) {
+    Py_XDECREF(v);
+    return NULL;
+  }
+  Py_DECREF(v);
+  const Py_ssize_t n = PyList_GET_SIZE(psi);
+  for (Py_ssize_t a = 0; a < n; a++) {
+    PyObject* angles = PyList_GET_ITEM(psi, a);
+    if (!PyList_Check(angles) || !item_d(args[3], a, &x)) {
+      if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief.window: lists");
+      return NULL;
+    }
+    v = PyFloat_FromDouble(x);
+    if (v == NULL || PyList_Append(angles, v) < 0) {
+      Py_XDECREF(v);
+      return NULL;
+    }
+    Py_DECREF(v);
+  }
+  if (PyList_GET_SIZE(logs) > turn) {
+    if (PySequence_DelItem(logs, 0) < 0) return NULL;
+    for (Py_ssize_t a = 0; a < n; a++)
+      if (PySequence_DelItem(PyList_GET_ITEM(psi, a), 0) < 0) return NULL;
+  }
+  Py_RETURN_NONE;
+}
+
+/* posterior(out, centre, cell_var, pending): BeliefTracker._moments of the update's sums
+   (out[1..4]: per axis the sums of b - centre and its square): (mean, var), lists of one
+   float per axis (centre's length), var with the grid's cell and the pending walk. */
+static PyObject* posterior(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 4 || !PyList_Check(args[1])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.posterior: (out, centre, cell_var, pending)");
+    return NULL;
+  }
+  const Py_ssize_t n = PyList_GET_SIZE(args[1]);
+  if (n < 1 || n > 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.posterior: one or two axes");
+    return NULL;
+  }
+  const double pending = PyFloat_AsDouble(args[3]);
+  if (pending == -1.0 && PyErr_Occurred()) return NULL;
+  Py_buffer view;
+  if (PyObject_GetBuffer(args[0], &view, PyBUF_C_CONTIGUOUS) < 0) return NULL;
+  if (view.len < 5 * (Py_ssize_t)sizeof(double)) {
+    PyBuffer_Release(&view);
+    PyErr_SetString(PyExc_ValueError, "_belief.posterior: out holds fewer than 5 doubles");
+    return NULL;
+  }
+  double sums[4];
+  memcpy(sums, (const double*)view.buf + 1, sizeof(sums));
+  PyBuffer_Release(&view);
+  double mean[2], var[2];
+  for (Py_ssize_t a = 0; a < n; a++) {
+    double c, cell;
+    if (!item_d(args[1], a, &c) || !item_d(args[2], a, &cell)) return NULL;
+    const double m = sums[2 * a], m2 = sums[2 * a + 1];
+    mean[a] = c + m;
+    var[a] = py_max(m2 - m * m, 0.0) + cell + pending;
+  }
+  if (n == 1) return Py_BuildValue("[d][d]", mean[0], var[0]);
+  return Py_BuildValue("[dd][dd]", mean[0], mean[1], var[0], var[1]);
+}
+
 static PyMethodDef methods[] = {
   {"ndtr", ndtr, METH_VARARGS,
    "The standard normal CDF over a buffer, scipy's arithmetic (belief.c: uwoc_belief_ndtr)."},
@@ -319,6 +742,24 @@ static PyMethodDef methods[] = {
    "A quadrant difference's term per node (belief.c: uwoc_belief_qpd_terms)."},
   {"in_view", in_view, METH_VARARGS,
    "The expected in-view fraction at two positions (belief.c: uwoc_belief_in_view)."},
+  {"advance", (PyCFunction)(void (*)(void))advance, METH_FASTCALL,
+   "The period's prediction of the scalar state (belief.py: BeliefTracker._advance)."},
+  {"take_moments", (PyCFunction)(void (*)(void))take_moments, METH_FASTCALL,
+   "The rate filters' update from the grid's moments (belief.py: RateFilter.take_moments)."},
+  {"finish", (PyCFunction)(void (*)(void))finish, METH_FASTCALL,
+   "The zoom check, the confidence and the scan's radius (belief.py: _finish)."},
+  {"gate", (PyCFunction)(void (*)(void))gate, METH_FASTCALL,
+   "The gate's positions after a move and a hold (belief.py: supports_move)."},
+  {"fading", (PyCFunction)(void (*)(void))fading, METH_FASTCALL,
+   "The fading's mean squares from the residuals (belief.py: _learn_fading)."},
+  {"export", (PyCFunction)(void (*)(void))export_x, METH_FASTCALL,
+   "What the controllers read, as a list (belief.py: _export)."},
+  {"process_scale", (PyCFunction)(void (*)(void))process_scale, METH_FASTCALL,
+   "The learnt process noise's scale and level (belief.py: _learn_process)."},
+  {"window", (PyCFunction)(void (*)(void))window, METH_FASTCALL,
+   "The light evidence's lists of the last turn (light_evidence.py: sample)."},
+  {"posterior", (PyCFunction)(void (*)(void))posterior, METH_FASTCALL,
+   "The posterior's moments from the update's sums (belief.py: _moments)."},
   {NULL, NULL, 0, NULL},
 };
 
@@ -330,6 +771,16 @@ static struct PyModuleDef module = {
 PyMODINIT_FUNC PyInit__belief(void) {
   PyObject* m = PyModule_Create(&module);
   if (m == NULL) return NULL;
+  s_b = PyUnicode_InternFromString("b");
+  s_omega = PyUnicode_InternFromString("omega");
+  s_var_b = PyUnicode_InternFromString("var_b");
+  s_cov = PyUnicode_InternFromString("cov");
+  s_var_omega = PyUnicode_InternFromString("var_omega");
+  s_q_omega = PyUnicode_InternFromString("q_omega");
+  if (!s_b || !s_omega || !s_var_b || !s_cov || !s_var_omega || !s_q_omega) {
+    Py_DECREF(m);
+    return NULL;
+  }
   if (PyModule_AddIntConstant(m, "layout", uwoc_belief_layout()) < 0) {
     Py_DECREF(m);
     return NULL;
