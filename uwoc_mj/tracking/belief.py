@@ -1302,6 +1302,8 @@ class BeliefTracker(TrackerKind):
         if self._native is not None:  # _fading_python, compiled (the same bits)
             self._d1, self._dm, self.walk_L, self.white, self.scan_fading = self._native[14](
                 self._residuals, residual, _FADING_CONSTANTS, self._d1, self._dm)
+            if len(self._residuals) >= FADING_LAG + 1:  # D_1 moved: its prior's weight
+                self._d1_prior_weight *= 1.0 - 1.0 / FADING_WINDOW
         else:
             self._fading_python(residual)
 
