@@ -367,7 +367,7 @@ def test_sweep_seeds_are_bounded_before_they_are_expanded(seeds, capsys):
     ("[controller]\nr = 1e9\n", "controller.r"),
     ("[channel]\ngain_v_m2 = 5e-324\n", "channel.gain_v_m2"),
     ('[controller]\nkind = "p"\ngain = [1e9, 1e9]\n', "controller.gain[0]"),
-    ("".join(f"[[obstacles]]\nposition_m = [2.5, {i}.0, 30.0]\n" for i in range(2200)),
+    ("".join(f"[[obstacles]]\nposition_m = [2.5, {i}.0, 5.0]\n" for i in range(2200)),
      "obstacles"),
 ])
 def test_values_that_cannot_work_are_refused(tmp_path, text, key, capsys):
