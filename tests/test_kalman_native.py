@@ -241,6 +241,21 @@ def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
     assert ("rejected", True) in seen or not gate
 
 
+def test_a_target_motion_sample_in_one_call_computes_its_terms_only_in_the_kernel():
+    """The one ``target_measure`` call takes the sample's terms, level and R itself: the
+    Python steps that computed them before it (``_now_terms``, h) are not run as well."""
+    from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.target_motion import TargetMotionEKF
+
+    f = TargetMotionEKF(n_axes=2)
+    calls = []
+    f._now_terms = lambda *a: calls.append(a) or TargetMotionEKF._now_terms(f, *a)
+    f.h = lambda *a: calls.append(a) or TargetMotionEKF.h(f, *a)
+    for v_d in (5.0, 4.9, 5.1):
+        f.step(Reading(v_d=v_d, psi_deg=(1.0, -2.0), gimbal_rate_deg=(0.0, 0.0)), (0.0, 0.0))
+    assert calls == []
+
+
 @pytest.mark.parametrize("name", ["quadrant", "narrow_link"])
 def test_the_quadrant_terms_are_h_and_its_jacobian_bit_for_bit(name):
     import tomllib

@@ -287,8 +287,15 @@ class TargetMotionEKF(BearingEKF):
             self._prev = None
             return
         y_now = math.log(reading.v_d)
-        g_prev = self._g_prev
+        # Turbulence adds about ln(1 + sigma_I^2) to the variance of ln V_d (log-normal h);
+        # estimated, it is the innovations' excess in log units (signal 1).
+        fading = (self._fading_est.value if self._fading_est is not None
+                  else math.log1p(self._fading_told))
         native = self._native is not None
+        if native and self.measure_in_one_call:  # target_measure: the same bits as below
+            self._measure_native(psi, y_now, fading, reading.extra_variance)
+            return
+        g_prev = self._g_prev
         if native:  # h's first row and its Jacobian in floats (terms: the same bits)
             z = self.z.tolist()
             now, first = self._now_terms(z, psi)
@@ -296,14 +303,7 @@ class TargetMotionEKF(BearingEKF):
         else:
             level = float(self.h(self.z, psi, None, g_prev)[0])
         v_hat = math.exp(level)
-        # Turbulence adds about ln(1 + sigma_I^2) to the variance of ln V_d (log-normal h);
-        # estimated, it is the innovations' excess in log units (signal 1).
-        fading = (self._fading_est.value if self._fading_est is not None
-                  else math.log1p(self._fading_told))
         r_now = (self.r + reading.extra_variance) / max(v_hat, V_FLOOR) ** 2 + fading
-        if native and self.measure_in_one_call:  # target_measure: the same bits as below
-            self._measure_native(psi, y_now, fading, reading.extra_variance)
-            return
         self.jumped = False
         if self.jump_gate and self._started:
             h_row = first if native else self.jacobian(self.z, psi, None, g_prev)[0].tolist()
