@@ -10,17 +10,16 @@ dual-mode tracking loop) moves towards the sign at a bounded rate and hands back
 law as soon as q is in range again. Here, per saturated axis, the rate over the period after
 the coming one (eq. 6; degrees per control period) is
 
-    g = -sign(q) * min(max(step, toward), half_fov / 2)
+    g = -sign(q) * min(step, max(half_fov / 2, e_edge))
     step = e_edge (1 + GROWTH max(0, n - DELAY)) + min(away, e_edge)
 
 on an axis where the rate in force over the coming period does not already close on the
-light by e_edge (where it does, the controllers' command, which knows of it and may brake,
-stands). ``toward`` is the controllers' own rate towards the light (-sign(q) times theirs: a
-tracker whose estimate still knows where the spot is keeps driving as it would), n
-the further lit samples in a row saturated on the same side, away = max(0, -sign(q) *
-omega_last), omega_last the tracker's estimate of the line of sight's bearing rate at the
-last sample in range on that axis (0 without one), when it runs away from the gimbal: the
-step is a floor under the controllers' rate towards the light, never a move away from it.
+light by e_edge, whatever the controllers asked on it (where the rate in force does close,
+the controllers' command, which knows of it and may brake, stands). n is the further lit
+samples in a row saturated on the same side, away = max(0, -sign(q) * omega_last),
+omega_last the tracker's estimate of the line of sight's bearing rate at the last sample in
+range on that axis (0 without one), when it runs away from the gimbal: the step is always
+towards the light, never away from it.
 Without ``away``, the first step, e_edge, and the one in force before it move the error by
 at most the linear range's full width: a static spot just past the edge lands in the range,
 not across it; a target moving off faster than that is caught up with as the step grows
