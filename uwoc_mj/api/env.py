@@ -339,14 +339,10 @@ class AlignEnv(gym.Env):
     def _checked_action(self, action) -> list[float]:
         """The action as n_axes finite floats (times the action scale: rad/s); anything else
         is refused before the episode is touched (it stays usable)."""
-        if type(action) is np.ndarray and action.shape == self._action_shape and \
-                action.dtype == np.float64:  # the common case, without a conversion
-            a = action.tolist()
-        else:
-            try:
-                a = np.asarray(action, dtype=np.float64).ravel().tolist()
-            except (TypeError, ValueError):
-                a = None
+        try:
+            a = np.asarray(action, dtype=np.float64).ravel().tolist()
+        except (TypeError, ValueError):
+            a = None
         if a is None or len(a) != self.n_axes or not all(map(math.isfinite, a)):
             unit = ("fraction(s) of the rate limit" if self.action_unit == "normalized"
                     else "rate command(s) in rad/s")
