@@ -35,6 +35,7 @@ import numpy as np
 from uwoc_mj.config import param
 from uwoc_mj.shapes import DEG
 from uwoc_mj.tracking.bearing_ekf import BearingEKF, _floats, _pair
+from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL
 from uwoc_mj.tracking.registry import (
     TRACKERS,
     TrackerConfig,
@@ -140,7 +141,7 @@ class QuadrantKF(BearingEKF, TrackerKind):
     def __init__(self, *, response: Callable[[float], float],
                  response_slope: Callable[[float], float], r_qpd: float | None = 1e-4,
                  r: float = 1e-3, use_sum: bool = True, sum_response=_cos_sum,
-                 saturation_level: float = 0.98, n_axes: int = 2, order: int = 2,
+                 saturation_level: float = SATURATION_LEVEL, n_axes: int = 2, order: int = 2,
                  alpha_decay: float = 0.98, x1_0: float = 5.0, p0_x1: float = 1.0,
                  q_x1_relative: float = 1e-4,
                  p0_angle: Sequence[float] = (1.0, 0.01, 1e-4),
