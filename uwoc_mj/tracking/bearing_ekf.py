@@ -342,11 +342,7 @@ class BearingEKF:
         return q
 
     def _predict(self, gimbal_rate_deg: np.ndarray) -> None:
-        if self._native is not None:  # Q in one buffer, its gain entry set per period
-            q = self._q_now
-            q[0, 0] = self._q_gain_now()
-            self._native[0](self.z, self.P, self.F, self.G, gimbal_rate_deg, q)
-            return
+        """The prediction in numpy (the kernel's is :meth:`_advance`'s)."""
         self.z = self.F @ self.z + self.G @ gimbal_rate_deg
         self.P = self.F @ self.P @ self.F.T + self._process_noise()
 
@@ -355,7 +351,7 @@ class BearingEKF:
         g = _floats(gimbal_rate_deg, n)
         if self._started:
             native = self._native
-            if native is not None:  # _predict's kernel path, written out (every period)
+            if native is not None:  # Q in one buffer, its gain entry set per period
                 q = self._q_now
                 q[0, 0] = self._q_gain_now()
                 native[0](self.z, self.P, self.F, self.G, g, q)
