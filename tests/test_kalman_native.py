@@ -135,44 +135,25 @@ def test_the_measurement_terms_are_the_numpy_functions_bit_for_bit():
         assert list(H) == measurement_jacobian(x, 0.0, psi, psi, scale)[0].tolist()
 
 
-def test_the_two_axis_terms_are_the_numpy_functions_bit_for_bit():
-    from uwoc_mj.tracking.two_axis_ekf import (
-        two_axis_measurement,
-        two_axis_measurement_jacobian,
-        two_axis_terms,
-    )
+@pytest.mark.parametrize("terms_name, x_std, seed", [
+    ("two_axis_terms", (3.0, 20.0, 2.0, 20.0, 2.0), 6),
+    ("two_axis_rate_terms", (3.0, 20.0, 2.0, 20.0, 2.0, 0.2), 16)])
+def test_the_two_axis_terms_are_the_numpy_functions_bit_for_bit(terms_name, x_std, seed):
+    """The joint filter's float terms, five states or six with x1's change per period."""
+    from uwoc_mj.tracking import two_axis_ekf
+    from uwoc_mj.tracking.two_axis_ekf import two_axis_measurement, two_axis_measurement_jacobian
 
-    rng = np.random.default_rng(6)
+    terms = getattr(two_axis_ekf, terms_name)
+    rng = np.random.default_rng(seed)
     for _ in range(500):
-        x = rng.normal(0.0, [3.0, 20.0, 2.0, 20.0, 2.0])
+        x = rng.normal(0.0, x_std)
         u, psi, psi_prev = (rng.normal(0.0, s, 2) for s in (0.5, 10.0, 10.0))
         scale = float(rng.choice([math.pi / 180.0, 1.0]))
-        hx, H = two_axis_terms(x.tolist(), u, psi, psi_prev, scale, True)  # noqa: N806
+        hx, H = terms(x.tolist(), u, psi, psi_prev, scale, True)  # noqa: N806
         assert list(hx) == two_axis_measurement(x, u, psi, psi_prev, scale).tolist()
         assert list(H) == two_axis_measurement_jacobian(
             x, u, psi, psi_prev, scale).ravel().tolist()
-        hx, H = two_axis_terms(x.tolist(), u, psi, psi_prev, scale, False)  # noqa: N806
-        assert list(hx) == two_axis_measurement(x, u, psi, psi_prev, scale)[:1].tolist()
-        assert list(H) == two_axis_measurement_jacobian(x, u, psi, psi_prev, scale)[0].tolist()
-
-
-def test_the_two_axis_terms_with_the_x1_rate_are_the_numpy_functions_bit_for_bit():
-    from uwoc_mj.tracking.two_axis_ekf import (
-        two_axis_measurement,
-        two_axis_measurement_jacobian,
-        two_axis_rate_terms,
-    )
-
-    rng = np.random.default_rng(16)
-    for _ in range(500):
-        x = rng.normal(0.0, [3.0, 20.0, 2.0, 20.0, 2.0, 0.2])
-        u, psi, psi_prev = (rng.normal(0.0, s, 2) for s in (0.5, 10.0, 10.0))
-        scale = float(rng.choice([math.pi / 180.0, 1.0]))
-        hx, H = two_axis_rate_terms(x.tolist(), u, psi, psi_prev, scale, True)  # noqa: N806
-        assert list(hx) == two_axis_measurement(x, u, psi, psi_prev, scale).tolist()
-        assert list(H) == two_axis_measurement_jacobian(
-            x, u, psi, psi_prev, scale).ravel().tolist()
-        hx, H = two_axis_rate_terms(x.tolist(), u, psi, psi_prev, scale, False)  # noqa: N806
+        hx, H = terms(x.tolist(), u, psi, psi_prev, scale, False)  # noqa: N806
         assert list(hx) == two_axis_measurement(x, u, psi, psi_prev, scale)[:1].tolist()
         assert list(H) == two_axis_measurement_jacobian(x, u, psi, psi_prev, scale)[0].tolist()
 
