@@ -144,29 +144,18 @@ def parts(env, policy, repeats: int) -> None:
     inside = [False]  # in a physics call
     step, step1, step2, tick = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2, ClosedLoop._tick
 
-    def timed_step(m, d, n=1) -> None:
-        started, inside[0] = time.thread_time(), True
-        try:
-            step(m, d, n)
-        finally:
-            inside[0] = False
-        spent[0] += time.thread_time() - started
+    def timed(physics_call):
+        """``physics_call`` wrapped to add its thread CPU time to ``spent[0]``."""
+        def call(*args) -> None:
+            started, inside[0] = time.thread_time(), True
+            try:
+                physics_call(*args)
+            finally:
+                inside[0] = False
+            spent[0] += time.thread_time() - started
+        return call
 
-    def timed_step1(m, d) -> None:
-        started, inside[0] = time.thread_time(), True
-        try:
-            step1(m, d)
-        finally:
-            inside[0] = False
-        spent[0] += time.thread_time() - started
-
-    def timed_step2(m, d) -> None:
-        started, inside[0] = time.thread_time(), True
-        try:
-            step2(m, d)
-        finally:
-            inside[0] = False
-        spent[0] += time.thread_time() - started
+    timed_step, timed_step1, timed_step2 = timed(step), timed(step1), timed(step2)
 
     def timed_tick(loop) -> None:
         started = time.thread_time()
