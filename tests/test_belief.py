@@ -571,12 +571,10 @@ def test_a_sway_that_outruns_a_focused_lens_no_longer_carries_the_gimbal_off_the
     """A focused lens (1.1 deg half field of view, a flat top and a cliff) on a sway of 2 deg
     over 120 periods, calm: the posterior, sure of a bearing the sway has left, carries the
     gimbal off the light, and without the light's check the gimbal is in view about as much
-    of the time as a still one, or less (0.47 and 0.44 against 0.47; 0.38 and 0.42 while the
-    search skipped its first period); with it, moves against the light the scan measured are
-    not made, the posterior they contradict is widened, and it is in view more than the still
-    gimbal and than without the check (0.704 and 0.666; 0.685 and 0.689 while the search
-    skipped its first period; 0.685 and 0.656 with the motion's noise learnt from the
-    moment-matched NIS, which a lit sample on the flat top reads as too small)."""
+    of the time as a still one, or less (seeds 0 and 1: 0.47 and 0.44 against 0.47); with it,
+    moves against the light the scan measured are not made, the posterior they contradict is
+    widened, and it is in view more than the still gimbal and than without the check (0.82
+    and 0.83)."""
     keys = dict(response=_focused, half_fov_deg=1.1, scan_reach_deg=5.0, sway_deg=2.0,
                 log_variance=0.0)
     for seed in (0, 1):
