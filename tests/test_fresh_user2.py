@@ -30,8 +30,8 @@ def _scenario(table: dict, **overrides) -> Scenario:
 
 
 def test_a_fixed_gain_that_clips_when_aligned_is_refused_as_the_run_shows():
-    """The check said feasible while every sample clipped and the data link was down all run
-    (saturated); now it names the clipping and a transimpedance that fits, and the runs on
+    """A fixed transimpedance that clips every aligned sample (the data link down all run) is
+    refused: the check names the clipping and a transimpedance that fits, and the runs on
     both sides of the boundary agree with it."""
     s = _scenario(CLOSE_FIXED_GAIN)
     result = check(s, motion=False)
@@ -165,8 +165,8 @@ def test_a_lock_found_and_then_lost_unnoticed_is_still_warned_about():
      "estimator.search_after_s", 5.0, 2.0),
 ])
 def test_a_setting_the_scenario_never_reads_is_warned_about(table, key, value, default):
-    """Each of these was accepted without a word and changed nothing (the trace is the
-    default's bit for bit); the check, whose verdicts head every run, now names it."""
+    """Each of these settings changes nothing (the trace is the default's bit for bit); the
+    check, whose verdicts head every run, names it as not read."""
     s = _scenario({"name": "unread", "duration_s": 1.0} | table).with_({key: value})
     lines = [line for line in check(s, motion=False).verdict_lines() if "is not read" in line]
     assert len(lines) == 1 and lines[0].startswith(f"WARNING: {key} = ")

@@ -186,9 +186,9 @@ def test_the_envelope_of_a_study_file_runs_its_seeds_and_controllers_and_names_i
 
 def test_run_and_check_take_the_tracker_by_flag_and_their_help_lists_every_kind(
         tmp_path, capsys):
-    """The trackers (estimator.kind) were named nowhere in the command's help, and only a file
-    could choose one; `--estimator KIND` now does for `run` and `check`, as `--controller`
-    does for the controller, validated like the file's value."""
+    """`--estimator KIND` chooses the tracker (estimator.kind) for `run` and `check`, as
+    `--controller` does the controller, validated like the file's value, and their help lists
+    every registered kind."""
     from uwoc_mj.cli import main
     from uwoc_mj.tracking.trackers import TRACKERS
 
@@ -373,8 +373,8 @@ def test_a_receiver_key_under_the_transmitter_says_the_ends_mirror_the_receiver(
 
 
 def test_an_envelope_point_that_is_not_a_value_names_the_envelopes_axes_not_grid(capsys):
-    """`--x transmitter.beam=0:1` was refused naming `--grid transmitter.beam=0 ...`, a flag the
-    envelope's user never gave; it names the envelope's point."""
+    """`--x transmitter.beam=0:1` (a key that takes a string) is refused naming the
+    envelope's point and axes, not `--grid`, a flag the envelope's user never gave."""
     from uwoc_mj.cli import main
 
     assert main(["envelope", "default", "--x", "transmitter.beam=0:1", "--y",
