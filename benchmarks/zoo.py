@@ -29,12 +29,12 @@ view >= 90 % of the time after acquiring), throughput; with turbulence, the same
 no control (open loop) for comparison; the light available (``light_available``: the share
 of the run a perfectly pointed receiver would have the transmitter's beam above the in-view
 level, :func:`aligned_light`; ``in_view_lit``: in view over those periods). The targets
-(issue "Trackers that acquire and hold any feasible link"): in view >= 90 % of the time in
->= 95 % of the quadrant cases, >= 90 % of the lens cases, >= 95 % of the bare cases; from
-outside the field of view acquired within 15 s (median) and then held in >= 90 %; under
-turbulence no case worse than open loop. They are reported over every case and over the
-light-available ones (light available >= 90 % of the run): a miss of a case without the
-light is the link's (the transmitter's beam walked off the receiver), not the tracker's.
+(:data:`TARGETS`): in view >= 90 % of the time in >= 95 % of the quadrant cases, >= 90 % of
+the lens cases, >= 95 % of the bare cases; from outside the field of view acquired within
+15 s (median) and then held in >= 90 %; under turbulence no case worse than open loop.
+They are reported over every case and over the light-available ones (light available >= 90 %
+of the run): a miss of a case without the light is the link's (the transmitter's beam
+walked off the receiver), not the tracker's.
 Results saved before ``light_available`` was recorded say "not recorded".
 """
 
@@ -262,6 +262,15 @@ def run_case(case: dict, open_loop: bool = False) -> dict:
             "in_view_lit": float(np.mean(seen[lit])) if lit.any() else None}
 
 
+def acquisition(outside: list[dict]) -> tuple[float, float]:
+    """(the median time to first light in s, never acquired counted as inf; the share of
+    the cases acquired within 15 s and then held) of the cases started outside the view."""
+    times = [r["acquire_s"] if r["acquire_s"] is not None else math.inf for r in outside]
+    held = sum(r["acquire_s"] is not None and r["acquire_s"] <= 15.0 and r["held"]
+               for r in outside)
+    return float(np.median(times)), held / len(outside)
+
+
 def summarise(results: list[dict], half: str) -> str:
     closed = [r for r in results if not r["open_loop"]]
     duration = closed[0].get("duration_s", DURATION_S) if closed else DURATION_S
@@ -291,10 +300,7 @@ def summarise(results: list[dict], half: str) -> str:
                             f"{'met' if share >= targets[group] else 'NOT met'}")
     outside = [r for r in closed if not r["inside"] and "error" not in r]
     if outside:
-        times = [r["acquire_s"] if r["acquire_s"] is not None else math.inf for r in outside]
-        median = float(np.median(times))
-        held = sum(r["acquire_s"] is not None and r["acquire_s"] <= 15.0 and r["held"]
-                   for r in outside) / len(outside)
+        median, held = acquisition(outside)
         verdicts.append(f"- started outside the field of view ({len(outside)} cases): median "
                         f"time to acquire {median:.1f} s (target <= 15 s), acquired within 15 s "
                         f"and held in {100 * held:.0f} % (target 90 %): "
@@ -420,10 +426,7 @@ def light_lines(results: list[dict]) -> list[str]:
             verdicts.append(text)
     outside = [r for r in closed if not r["inside"] and lit(r)]
     if outside:
-        times = [r["acquire_s"] if r["acquire_s"] is not None else math.inf for r in outside]
-        median = float(np.median(times))
-        share = sum(r["acquire_s"] is not None and r["acquire_s"] <= 15.0 and r["held"]
-                    for r in outside) / len(outside)
+        median, share = acquisition(outside)
         met = median <= 15.0 and share >= 0.9
         verdicts.append(f"- started outside the field of view, light-available "
                         f"({len(outside)} cases): median time to acquire {median:.1f} s, "
