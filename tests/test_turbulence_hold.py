@@ -4,6 +4,7 @@ carry the bearing above the fading, the gimbal holds, and is in view as long as 
 import math
 
 import numpy as np
+import pytest
 
 import uwoc_mj
 from uwoc_mj.tracking.belief import FADING_LAG, BeliefTracker
@@ -66,8 +67,9 @@ def test_an_unmeasured_fading_is_taken_as_the_strongest_the_kind_holds():
                       response=lambda d: math.cos(math.radians(d)) if d <= 30.0 else 0.0,
                       scan_reach_deg=20.0)
     t.amplitude_deg = 20.0
-    strong = 2.0 * math.log1p(t.tolerates_scintillation)
-    assert t.level_variance(FADING_LAG) == strong
+    assert t.tolerates_scintillation == 0.3  # sigma_I^2 the belief kind is registered to hold
+    # log-normal: var ln I = ln(1 + sigma_I^2), a turn's difference twice that.
+    assert t.level_variance(FADING_LAG) == pytest.approx(2.0 * math.log(1.3), rel=1e-12)
     alpha = 1.0 / 50.0
     for _ in range(FADING_LAG):  # a turn of differences of mean square 0.6
         t._d1 += alpha * (0.6 - t._d1)
