@@ -158,3 +158,30 @@ def test_without_the_build_the_receivers_use_their_python(monkeypatch):
     # A kind whose cuts are not compiled: pointing.py evaluates respond, remembered.
     monkeypatch.setattr(receivers, "_NATIVE", None)
     assert QuadrantDetector(QuadrantDetector.Config()).compiled_cuts(1.0, 1e-4) is None
+
+
+def test_an_optional_extension_is_none_unbuilt_or_stale_and_loaded_once(monkeypatch):
+    """resources.optional_extension, behind the receivers', channel's and tick's loaders: None
+    when the import fails or any expected attribute (layout, a count) differs, cached."""
+    import importlib
+    import types
+
+    from uwoc_mj.resources import optional_extension
+
+    imports = []
+    built = types.SimpleNamespace(layout=2, n_params=8)
+
+    def load(name, *args):
+        imports.append(name)
+        if name == "absent":
+            raise ImportError(name)
+        return built
+
+    monkeypatch.setattr(importlib, "import_module", load)
+    assert optional_extension({}, "absent", {"layout": 2}) is None
+    assert optional_extension({}, "stale", {"layout": 2, "n_params": 7}) is None
+    assert optional_extension({}, "old", {"layout": 2, "n_count": 8}) is None
+    cache = {}
+    assert optional_extension(cache, "fits", {"layout": 2, "n_params": 8}) is built
+    assert optional_extension(cache, "fits", {"layout": 2, "n_params": 8}) is built
+    assert imports == ["absent", "stale", "old", "fits"]

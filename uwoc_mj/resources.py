@@ -8,8 +8,8 @@ uwoc_mj/models and uwoc_mj/scenarios); a source checkout has them beside the pac
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
-from importlib import import_module
 from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
@@ -87,7 +87,7 @@ def lazy_exports(package: str, exports: dict[str, str]) -> tuple[Callable, list[
 
     def __getattr__(name: str):  # noqa: N807 - the module hook's name
         if name in exports:
-            return getattr(import_module(f"{package}.{exports[name]}"), name)
+            return getattr(importlib.import_module(f"{package}.{exports[name]}"), name)
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
 
     return __getattr__, sorted(exports)
@@ -133,3 +133,18 @@ def extension_functions(cache: dict, load: Callable, missing: Callable, error: t
         cache["functions"] = tuple(getattr(module, name) for name in names)
     return cache["functions"]
 
+
+def optional_extension(cache: dict, module: str, expected: dict[str, int]):
+    """The compiled extension ``module`` (loaded once into ``cache``), or None when it is not
+    built or any of its attributes ``expected`` (its C file's ``layout``, counts) differs: a
+    part whose Python reference computes the same numbers without it."""
+    if "module" not in cache:
+        try:
+            found = importlib.import_module(module)
+        except ImportError:
+            found = None
+        if found is not None and any(getattr(found, name, None) != value
+                                     for name, value in expected.items()):
+            found = None
+        cache["module"] = found
+    return cache["module"]

@@ -8,7 +8,7 @@ tests/test_bubbles_native.py). Without the build they are computed in Python.
 
 from __future__ import annotations
 
-import importlib
+from uwoc_mj.resources import optional_extension
 
 #: The extension module built from channel.c.
 MODULE = "uwoc_mj.optics._channel"
@@ -21,10 +21,4 @@ _loaded: dict[str, object] = {}
 def module():
     """The compiled module, or None when it is not built or was built from another
     channel.c (loaded once)."""
-    if "module" not in _loaded:
-        try:
-            found = importlib.import_module(MODULE)
-        except ImportError:
-            found = None
-        _loaded["module"] = found if found is not None and found.layout == LAYOUT else None
-    return _loaded["module"]
+    return optional_extension(_loaded, MODULE, {"layout": LAYOUT})

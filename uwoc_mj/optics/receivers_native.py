@@ -14,7 +14,7 @@ optics serve every part of the package, design checks and the paper's abstract m
 
 from __future__ import annotations
 
-import importlib
+from uwoc_mj.resources import optional_extension
 
 #: The extension module built from receivers.c.
 MODULE = "uwoc_mj.optics._receivers"
@@ -27,14 +27,8 @@ _loaded: dict[str, object] = {}
 def module(unit_disc):
     """The compiled module with ``unit_disc`` (the quadrant's (n, 2) sample points) stored,
     or None when it is not built or was built from another receivers.c (loaded once)."""
-    if "module" not in _loaded:
-        try:
-            found = importlib.import_module(MODULE)
-        except ImportError:
-            found = None
-        if found is not None and found.layout != LAYOUT:
-            found = None
-        if found is not None:
-            found.sample(unit_disc)
-        _loaded["module"] = found
-    return _loaded["module"]
+    first = "module" not in _loaded
+    found = optional_extension(_loaded, MODULE, {"layout": LAYOUT})
+    if first and found is not None:
+        found.sample(unit_disc)
+    return found

@@ -17,7 +17,7 @@ the receivers' responses do (``optics/receivers_native.py``).
 
 from __future__ import annotations
 
-import importlib
+from uwoc_mj.resources import optional_extension
 
 #: The extension module built from servo_command.c and tick_module.c.
 MODULE = "uwoc_mj.sim._tick"
@@ -31,15 +31,7 @@ _loaded: dict[str, object] = {}
 def module():
     """The compiled module, or None when it is not built or was built from another
     servo_command.c (loaded once)."""
-    if "module" not in _loaded:
-        try:
-            found = importlib.import_module(MODULE)
-        except ImportError:
-            found = None
-        if found is not None and (found.layout != LAYOUT or found.n_params != N_PARAMS):
-            found = None
-        _loaded["module"] = found
-    return _loaded["module"]
+    return optional_extension(_loaded, MODULE, {"layout": LAYOUT, "n_params": N_PARAMS})
 
 
 def put_python(row, index: tuple[int, ...], values) -> None:
