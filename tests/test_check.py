@@ -374,3 +374,23 @@ def test_a_quadrant_read_by_differences_is_not_refused_for_its_flat_sum():
         assert not any("flat out to" in line for line in result.verdict_lines())
     lens = duplex.with_({"estimator.kind": "belief", "receiver.optics": "lens"})
     assert any("flat out to" in line for line in check(lens, motion=False).verdict_lines())
+
+
+def test_the_light_s_in_view_edge_is_found_once_for_the_scan_and_the_start(monkeypatch):
+    """A two-axis lens receiver with a fixed +-20 deg scan: the scan's verdict and the start's
+    field of view both judge against one in-view edge, searched for once (7.57 deg, the
+    scan verdict's, tests/test_fresh_user3.py)."""
+    from uwoc_mj.design import check as module
+    from uwoc_mj.scenario import from_dict
+
+    s = from_dict({"name": "scan_lens", "duration_s": 15.0,
+                   "receiver": {"optics": "lens", "spot_diameter_m": 0.002,
+                                "focal_length_m": 0.015, "axes": ["pan", "tilt"]},
+                   "channel": {"model": "physical"},
+                   "estimator": {"kind": "target_motion"}}, "test")
+    edges = []
+    real = module.view_edge_deg
+    monkeypatch.setattr(module, "view_edge_deg", lambda *a: edges.append(real(*a)) or edges[-1])
+    result = check(s, motion=False)
+    assert len(edges) == 1 and edges[0] == pytest.approx(7.57, abs=0.005)
+    assert result.pointing["the light in view out to, off the detector's axis (deg)"] == edges[0]

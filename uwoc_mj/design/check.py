@@ -734,12 +734,12 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     verdicts: list[Verdict] = []
     _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
     _rate_verdict(verdicts, s, link)
-    _sample_verdict(verdicts, ctx, world, pointing)
+    edge_deg = _sample_verdict(verdicts, ctx, world, pointing)
     _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
     _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing)
-    _scan_verdict(verdicts, ctx, world, pointing)
+    _scan_verdict(verdicts, ctx, world, pointing, edge_deg)
     _fading_verdict(verdicts, s, aligned)
     _detector_size_verdict(verdicts, s)
     _turbulence_verdict(verdicts, s)
@@ -758,7 +758,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                                     f"({error})", "the run will too: see the message"))
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing)
-    _start_outside_verdicts(verdicts, ctx, world, pointing, m, start_off_deg)
+    _start_outside_verdicts(verdicts, ctx, world, pointing, m, start_off_deg, edge_deg)
     return Check(s.name, distance, aligned, worst, range_aligned, range_servo, pointing,
                  tuple(verdicts))
 
@@ -809,16 +809,25 @@ def _pointing_table(ctx: _Link, world: World) -> dict:
     return pointing
 
 
-def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) -> None:
+def _receiver_response(s: Scenario, world: World):
+    """The receiver's response rho(theta_deg) / rho(0) to the light its tracker reads
+    (``tracker_context``'s)."""
+    return tracker_context(PointingConfig.of(s, s.receiver.gimbal), build_channel(world),
+                           1.0).response
+
+
+def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict
+                    ) -> float | None:
+    """The pointing sample aligned against the in-view level; returns how far off the
+    detector's axis (deg) the light stays in view (``view_edge_deg`` at the level over the
+    sample), None where it is never in view aligned (this verdict says so)."""
     s = ctx.s
     sample_v, in_view_v = _pointing_sample_v(world)
-    # How far off the light stays in view (the tilt a pan-only gimbal leaves is judged on it):
-    # only where it is in view aligned; below, the verdict further down says it never is.
-    if sample_v >= in_view_v and "tilt" not in s.receiver.axes:
-        channel = build_channel(world)
-        response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), channel,
-                                   1.0).response
-        pointing[_EDGE_KEY] = view_edge_deg(response, in_view_v / sample_v)
+    edge_deg = None
+    if sample_v and sample_v >= in_view_v:
+        edge_deg = view_edge_deg(_receiver_response(s, world), in_view_v / sample_v)
+        if "tilt" not in s.receiver.axes:  # the tilt a pan-only gimbal leaves is judged on it
+            pointing[_EDGE_KEY] = edge_deg
     pointing[_SAMPLE_KEY] = sample_v
     pointing[_level_key(s)] = in_view_v
     if sample_v < in_view_v:
@@ -828,6 +837,7 @@ def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) ->
             f"{sample_v:.3g} V of the {light}light, below the in-view level {in_view_v:.3g} V "
             f"({s.metrics.in_view_sigmas:g} noise floors of the {s.channel.model.kind} "
             "chain): no tracker ever sees the transmitter", _sample_change(s, bool(light))))
+    return edge_deg
 
 
 def _aligned_sample(world: World, beacon: bool):
@@ -890,29 +900,14 @@ def _start_outside(ctx: _Link, world: World, end: str, off_deg: float, gimbal: G
     return _StartOutside(end, off_deg, periods * period, (periods + turn) * period)
 
 
-def _seen_edge_deg(ctx: _Link, world: World, pointing: dict) -> float:
-    """How far off the receiver's detector's axis (deg) the light is in view at the start's
-    distance:
-    out to where the response falls to the in-view level over the aligned sample (the
-    pointing table's, ``_sample_verdict``), at least the half field of view."""
-    s = ctx.s
-    if _EDGE_KEY in pointing:
-        return max(ctx.half_fov_deg, pointing[_EDGE_KEY])
-    sample_v, level_v = pointing.get(_SAMPLE_KEY), pointing.get(_level_key(s))
-    if not sample_v or level_v is None or sample_v < level_v:
-        return ctx.half_fov_deg
-    response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), build_channel(world),
-                               1.0).response
-    return max(ctx.half_fov_deg, view_edge_deg(response, level_v / sample_v))
-
-
 def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: dict,
-                            m: Motion | None, off_deg: float) -> None:
+                            m: Motion | None, off_deg: float, edge_deg: float | None) -> None:
     """Module docstring: a start outside the field of view, and how long the search takes;
     the receiver's ``off_deg`` from the start geometry, a steered transmitter's from the
-    motion's first period."""
+    motion's first period. The light is seen out to ``edge_deg`` off the receiver's
+    detector's axis (``_sample_verdict``'s), at least the half field of view."""
     pointing["the gimbal's pointing axis off the line of sight at the start (deg)"] = off_deg
-    seen_deg = _seen_edge_deg(ctx, world, pointing)
+    seen_deg = ctx.half_fov_deg if edge_deg is None else max(ctx.half_fov_deg, edge_deg)
     pointing["the light in view out to, off the detector's axis (deg)"] = seen_deg
     starts = [_start_outside(ctx, world, "receiver", off_deg, ctx.s.receiver.gimbal,
                              seen_deg)]
@@ -1176,21 +1171,18 @@ def _fading_verdict(verdicts: list, s: Scenario, aligned: Budget) -> None:
                                 "of the time, however well the ends point", change))
 
 
-def _scan_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) -> None:
-    """Module docstring: a fixed scan sequence against the response's in-view edge."""
+def _scan_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict,
+                  edge: float | None) -> None:
+    """Module docstring: a fixed scan sequence against the response's in-view edge
+    (``_sample_verdict``'s ``edge``, deg)."""
     s = ctx.s
     scan = getattr(s.estimator, "scan_deg", None)
-    if not scan:
+    if not scan or edge is None:  # None: never in view aligned, its own verdict says so
         return
-    sample_v, in_view_v = pointing[_SAMPLE_KEY], pointing[_level_key(s)]
-    if sample_v < in_view_v:  # never in view aligned: its own verdict says so
-        return
-    response = tracker_context(PointingConfig.of(s, s.receiver.gimbal), build_channel(world),
-                               1.0).response
-    level = in_view_v / sample_v
+    response = _receiver_response(s, world)
+    level = pointing[_level_key(s)] / pointing[_SAMPLE_KEY]
     if all(response(abs(float(angle))) >= level for angle in set(scan)):
         return  # every angle in view (the common case: no edge to find)
-    edge = view_edge_deg(response, level)
     dark = sum(abs(angle) > edge for angle in scan)
     if not dark:
         return
