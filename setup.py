@@ -41,41 +41,36 @@ class BuildExt(build_ext):
         super().build_extensions()
 
 
+#: No contraction into fused multiply-adds: each plain-C part is held to its Python or numpy
+#: reference, which rounds each step, bit for bit.
+EXACT_FLAGS = ["-O2", "-ffp-contract=off"] if os.name != "nt" else []
+LIBM = ["m"] if os.name != "nt" else []
+
+
+def plain_c(module: str, sources: list[str], depends: tuple[str, ...] = ()) -> Extension:
+    """The extension ``module`` of plain C (no MuJoCo) from ``sources``, rebuilt when one of
+    the shared headers ``depends`` (paths under uwoc_mj/) changes."""
+    return Extension(module, sources=[f"uwoc_mj/{c}" for c in sources],
+                     depends=[f"uwoc_mj/{h}" for h in depends],
+                     extra_compile_args=EXACT_FLAGS, libraries=LIBM)
+
+
 setup(
-    ext_modules=[Extension(
-        "uwoc_mj.motion._fossen",
-        sources=["uwoc_mj/motion/fossen.c", "uwoc_mj/motion/fossen_module.c"],
-        extra_compile_args=["-O2"] if os.name != "nt" else [],
-        libraries=["m"] if os.name != "nt" else [],
-    ), Extension(
-        "uwoc_mj.tracking._belief",
-        sources=["uwoc_mj/tracking/belief.c", "uwoc_mj/tracking/belief_module.c"],
-        # No contraction into fused multiply-adds: the numpy reference rounds each step.
-        extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
-        libraries=["m"] if os.name != "nt" else [],
-    ), Extension(
-        "uwoc_mj.tracking._kalman",
-        sources=["uwoc_mj/tracking/kalman.c", "uwoc_mj/tracking/kalman_module.c"],
-        extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
-        libraries=["m"] if os.name != "nt" else [],
-    ), Extension(
-        "uwoc_mj.optics._receivers",
-        sources=["uwoc_mj/optics/receivers.c", "uwoc_mj/optics/receivers_module.c"],
-        depends=["uwoc_mj/py_buffer.h"],
-        extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
-        libraries=["m"] if os.name != "nt" else [],
-    ), Extension(
-        "uwoc_mj.optics._channel",
-        sources=["uwoc_mj/optics/channel.c", "uwoc_mj/optics/channel_module.c"],
-        depends=["uwoc_mj/py_buffer.h", "uwoc_mj/py_math.h"],
-        extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
-        libraries=["m"] if os.name != "nt" else [],
-    ), Extension(
-        "uwoc_mj.sim._tick",
-        sources=["uwoc_mj/sim/servo_command.c", "uwoc_mj/sim/tick_module.c"],
-        depends=["uwoc_mj/py_buffer.h", "uwoc_mj/py_math.h"],
-        extra_compile_args=["-O2", "-ffp-contract=off"] if os.name != "nt" else [],
-        libraries=["m"] if os.name != "nt" else [],
-    )],
+    ext_modules=[
+        Extension(
+            "uwoc_mj.motion._fossen",
+            sources=["uwoc_mj/motion/fossen.c", "uwoc_mj/motion/fossen_module.c"],
+            extra_compile_args=["-O2"] if os.name != "nt" else [],
+            libraries=LIBM,
+        ),
+        plain_c("uwoc_mj.tracking._belief", ["tracking/belief.c", "tracking/belief_module.c"]),
+        plain_c("uwoc_mj.tracking._kalman", ["tracking/kalman.c", "tracking/kalman_module.c"]),
+        plain_c("uwoc_mj.optics._receivers",
+                ["optics/receivers.c", "optics/receivers_module.c"], ("py_buffer.h",)),
+        plain_c("uwoc_mj.optics._channel", ["optics/channel.c", "optics/channel_module.c"],
+                ("py_buffer.h", "py_math.h")),
+        plain_c("uwoc_mj.sim._tick", ["sim/servo_command.c", "sim/tick_module.c"],
+                ("py_buffer.h", "py_math.h")),
+    ],
     cmdclass={"build_ext": BuildExt},
 )
