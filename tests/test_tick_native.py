@@ -217,3 +217,14 @@ def test_the_compiled_eq6_and_encoder_are_the_ends_own(gimbal):
             [servo.encoder_rad(qpos[1]) if servo.count_rad else qpos[1],
              servo.encoder_rad(qpos[3]) if servo.count_rad else qpos[3]])
     assert native.eq6([0.0, 0.0], [np.float64(1.0)], True, 1.0, 5, 1.0, 9.0, 1.0) is None
+
+
+def test_asking_for_the_compiled_stage_unbuilt_names_the_package_s_build_command(monkeypatch):
+    from uwoc_mj.resources import build_command
+
+    model = AxisModel.of(0.0457, 0.863, 0.1509, 5.660, 0.002, 50)
+    servo = Servo(scenario().receiver.gimbal, 0.1, 4.8)
+    monkeypatch.setattr(tick_native, "_loaded", {"module": None})
+    with pytest.raises(RuntimeError, match="is not built") as refused:
+        ServoCommand([model, model], servo, 4.8, kernel="c")
+    assert build_command() in str(refused.value)

@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from uwoc_mj.resources import build_command
 from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.gimbal import Servo
 
@@ -199,8 +200,7 @@ class ServoCommand:
         native = None if kernel == "python" else tick_native.module()
         if kernel == "c" and native is None:
             raise RuntimeError(f"the servo command stage's compiled arithmetic "
-                               f"({tick_native.MODULE}) is not built: run python setup.py "
-                               "build_ext --inplace")
+                               f"({tick_native.MODULE}) is not built: run {build_command()}")
         if kernel not in (None, "c", "python"):
             raise ValueError(f"kernel: expected 'c', 'python' or None, got {kernel!r}")
         self._native = native if not self.passthrough and len(self.axes) == 2 else None
