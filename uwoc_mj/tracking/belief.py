@@ -341,10 +341,10 @@ class BeliefTracker(TrackerKind):
                  kernel: str = "c") -> None:
         if n_axes not in (1, 2):
             raise ValueError(f"n_axes must be 1 or 2, got {n_axes}")
-        if kernel not in ("c", "numpy"):
+        if kernel not in (belief_native.COMPILED, "numpy"):
             raise ValueError(f"kernel must be 'c' or 'numpy', got {kernel!r}")
         self.kernel = kernel
-        self._native = belief_native.functions() if kernel == "c" else None
+        self._native = belief_native.functions() if kernel == belief_native.COMPILED else None
         self._sums = np.zeros(5)
         # belief.c's update writes its sums, each node's log g and the quadrant terms here.
         self._update_out = np.zeros(10)
@@ -1302,14 +1302,15 @@ class BeliefTracker(TrackerKind):
         if self._native is not None:  # _fading_python, compiled (the same bits)
             self._d1, self._dm, self.walk_L, self.white, self.scan_fading = self._native[14](
                 self._residuals, residual, _FADING_CONSTANTS, self._d1, self._dm)
-            if len(self._residuals) >= FADING_LAG + 1:  # D_1 moved: its prior's weight
-                self._d1_prior_weight *= 1.0 - 1.0 / FADING_WINDOW
         else:
             self._fading_python(residual)
+        if len(self._residuals) >= FADING_LAG + 1:  # D_1 moved: its prior's weight
+            self._d1_prior_weight *= 1.0 - 1.0 / FADING_WINDOW
 
     def _fading_python(self, residual: float) -> None:
-        """:meth:`_learn_fading` from this period's residual, in Python (the reference of
-        the compiled one)."""
+        """:meth:`_learn_fading`'s numbers from this period's residual, in Python (the
+        reference of the compiled one; the prior's weight is kept by :meth:`_learn_fading`
+        for both)."""
         res = self._residuals
         res.append(residual)
         if len(res) > 2 * FADING_LAG + 1:
@@ -1317,7 +1318,6 @@ class BeliefTracker(TrackerKind):
         alpha = 1.0 / FADING_WINDOW
         if len(res) >= FADING_LAG + 1:
             self._d1 += alpha * ((res[-1] - res[-1 - FADING_LAG]) ** 2 - self._d1)
-            self._d1_prior_weight *= 1.0 - alpha
         if len(res) == 2 * FADING_LAG + 1:
             self._dm += alpha * ((res[-1] - res[0]) ** 2 - self._dm)
         q = max((self._dm - self._d1) / FADING_LAG, 0.0)
