@@ -34,6 +34,9 @@ from uwoc_mj.resources import (
 MODULE = "uwoc_mj.tracking._belief"
 #: belief.c's argument layout (uwoc_belief_layout).
 LAYOUT = 8
+#: What the compiled arithmetic is called where a kernel is chosen (``kernel`` of the belief
+#: tracker and of the light evidence; the Kalman filters' kernel is called the same).
+COMPILED = "c"
 
 _loaded: dict[str, object] = {}
 

@@ -46,18 +46,22 @@ from collections.abc import Callable, Sequence
 
 from uwoc_mj.tracking import belief_native
 
+#: What the turn's sums are called where they are chosen: compiled (``belief_native.py``'s
+#: name, a tracker's ``kernel`` too) and the Python reference.
+COMPILED, REFERENCE = belief_native.COMPILED, "python"
+
 
 class LightEvidence:
     """The last turn's samples and the gradient they measure (module docstring), for
     ``n_axes`` axes and a scan of ``turn_periods`` samples a turn; ``kernel`` "c" (the
     turn's sums compiled, ``belief_native.py``) or "python" (the reference)."""
 
-    def __init__(self, n_axes: int, turn_periods: int, kernel: str = "c") -> None:
-        if kernel not in ("c", "python"):
+    def __init__(self, n_axes: int, turn_periods: int, kernel: str = COMPILED) -> None:
+        if kernel not in (COMPILED, REFERENCE):
             raise ValueError(f"kernel must be 'c' or 'python', got {kernel!r}")
         self.n_axes = int(n_axes)
         self.turn = max(1, int(turn_periods))
-        functions = belief_native.functions() if kernel == "c" else None
+        functions = belief_native.functions() if kernel == COMPILED else None
         self._native = functions[4] if functions else None
         self._window = functions[17] if functions else None
         self.clear()

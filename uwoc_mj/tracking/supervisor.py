@@ -66,7 +66,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from uwoc_mj.tracking.light_evidence import LightEvidence
+from uwoc_mj.tracking.light_evidence import COMPILED, REFERENCE, LightEvidence
 from uwoc_mj.tracking.quadrant_recovery import LinearRange
 
 TRACK, COAST, SEARCH, FIT = 0, 1, 2, 3
@@ -312,8 +312,8 @@ class Supervisor:
         # Periods since the scan stage was last sent a pattern, and whether it ever was.
         self._unscanned, self._scanned = 0, False
         # The turn's sums compiled as the tracker's own arithmetic is (its ``kernel``).
-        kernel = ("python" if getattr(self.tracker, "kernel", "c") in ("numpy", "python")
-                  else "c")
+        compiled = getattr(self.tracker, "kernel", COMPILED) == COMPILED
+        kernel = COMPILED if compiled else REFERENCE
         self._light = (None if self._level_variance is None
                        else LightEvidence(self.n_axes, self.fit_periods, kernel=kernel))
         self.acquired = not self.fit_at_start
