@@ -73,3 +73,30 @@ def test_an_unmeasured_fading_is_taken_as_the_strongest_the_kind_holds():
         t._d1 += alpha * (0.6 - t._d1)
         t._d1_prior_weight *= 1.0 - alpha
     assert abs(t.level_variance(FADING_LAG) - 0.6) < 1e-12
+
+
+def test_a_move_on_the_posteriors_word_is_tested_on_one_fit_of_the_turn():
+    """The light's test of a move the view needs without the light's evidence and the test
+    of the samples against the fading take the same fit of the last turn, taken once, and
+    the fading's bound is the light evidence's own."""
+    from uwoc_mj.tracking.light_evidence import LightEvidence
+    from uwoc_mj.tracking.supervisor import EVIDENCE_TURNS, Supervisor
+
+    response = lambda d: math.exp(-0.5 * (d / 2.0) ** 2)  # noqa: E731
+    tracker = BeliefTracker(n_axes=2, half_fov_deg=3.0, response=response,
+                            scan_reach_deg=5.0, gain_v=0.8)
+    s = Supervisor(tracker, [], None, n_axes=2, half_fov_deg=3.0, response=response,
+                   rate_limit_deg=1.0, search_after_periods=5, fit_periods=8,
+                   fit_at_start=False)
+    for k in range(8):  # a flat turn: no gradient beyond the fading
+        w = 2.0 * math.pi * k / 8
+        s._light.sample(-1.0, [1.5 * math.cos(w), 1.5 * math.sin(w)])
+    s._view_margin = -math.inf  # the view needs every move
+    fits = []
+    fit = s._light.fit
+    s._light.fit = lambda: fits.append(1) or fit()
+    allowed = s._light_allows([0.1, 0.0], [0.0, 0.0])
+    assert len(fits) == 1
+    spread = fit()[1]
+    assert allowed == (EVIDENCE_TURNS * tracker.turn_snr() > LightEvidence.bound(spread, 1.0))
+    assert LightEvidence.bound(spread, 1.0) == 0.5 * spread

@@ -165,22 +165,32 @@ class LightEvidence:
         fitted = self.fit()
         return None if fitted is None else fitted[0]
 
+    @staticmethod
+    def bound(spread: float, noise: float) -> float:
+        """The |h|^2 beyond which a turn's h counts, s^2 N ``noise`` / 2: ``spread`` the
+        s^2 N of :meth:`fit`, ``noise`` the fading's mean square change of log V over the
+        turn (module docstring)."""
+        return 0.5 * spread * noise
+
     def evidence(self, step_deg: Sequence[float], noise: Callable[[int], float]
                  ) -> int | None:
         """What the last turn says of a step of the gimbal ``step_deg`` (per axis): +1 it
         measured more light that way, -1 the other way or across, 0 neither beyond what the
-        fading alone can do (|h|^2 <= s^2 N ``noise(turn)`` / 2); None when there is nothing
-        to test (no whole turn of scan: a quadrant detector without one)."""
+        fading alone can do (|h|^2 <= :meth:`bound` of ``noise(turn)``); None when there is
+        nothing to test (no whole turn of scan: a quadrant detector without one)."""
         fitted = self.fit()
-        if fitted is None:
-            return None
+        return None if fitted is None else self.evidence_of(fitted, step_deg, noise)
+
+    def evidence_of(self, fitted: tuple[list[float], float], step_deg: Sequence[float],
+                    noise: Callable[[int], float]) -> int:
+        """:meth:`evidence` from the turn's :meth:`fit`, ``fitted`` (not None)."""
         h, spread = fitted
         # The sums over the axes written out, in axis order (as sum() adds them).
         if self.n_axes == 1:
             length2 = h[0] * h[0]
         else:
             length2 = h[0] * h[0] + h[1] * h[1]
-        if length2 <= 0.5 * spread * float(noise(self.turn)):
+        if length2 <= self.bound(spread, float(noise(self.turn))):
             return 0
         step = [float(x) for x in step_deg]
         if self.n_axes == 1:

@@ -478,8 +478,11 @@ class Supervisor:
         step = [float(rate_now_deg[a]) + float(u[a]) for a in range(self.n_axes)]
         if not any(step):
             return True
-        said = self._light.evidence(step, self._level_variance)
-        if said is None or said > 0:
+        fitted = self._light.fit()
+        if fitted is None:
+            return True
+        said = self._light.evidence_of(fitted, step, self._level_variance)
+        if said > 0:
             return True
         needed = getattr(self.tracker, "view_gain", 0.0) >= self._view_margin
         if said < 0:
@@ -489,23 +492,20 @@ class Supervisor:
                 if widen is not None:
                     widen()
             return False
-        return needed and self._bearing_above_fading()
+        return needed and self._bearing_above_fading(fitted)
 
-    def _bearing_above_fading(self) -> bool:
+    def _bearing_above_fading(self, fitted) -> bool:
         """Whether the samples can carry the bearing a move on the posterior's word needs:
         the most the tracker's response puts into a turn of the scan against the fading
         (``turn_snr()``: the largest |h|^2 without fading over the fading's D_m), gathered
         over :data:`EVIDENCE_TURNS` turns (the bound falls as one over the turns), above
-        ``light_evidence.py``'s bound for one turn (|h|^2 > s^2 N D_m / 2). Where it is
-        not, whatever the posterior learnt from the samples the fading could have written,
-        and the gimbal holds, as a still one does: a bare photodiode's cosine under strong
-        scintillation."""
+        ``light_evidence.py``'s bound for one turn (|h|^2 > s^2 N D_m / 2; ``fitted``, the
+        turn's fit the move was tested on). Where it is not, whatever the posterior learnt
+        from the samples the fading could have written, and the gimbal holds, as a still
+        one does: a bare photodiode's cosine under strong scintillation."""
         if self._turn_snr is None:
             return True
-        fitted = self._light.fit()
-        if fitted is None:
-            return True
-        return EVIDENCE_TURNS * float(self._turn_snr()) > 0.5 * fitted[1]
+        return EVIDENCE_TURNS * float(self._turn_snr()) > self._light.bound(fitted[1], 1.0)
 
     # ---- transitions --------------------------------------------------------------------
     def _lose(self, divergence: bool) -> None:
