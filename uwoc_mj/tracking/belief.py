@@ -1356,12 +1356,7 @@ class BeliefTracker(TrackerKind):
             redo = redo or w > 1.5 * h or w < 0.4 * h or abs(mean[a] - centre[a]) > 0.5 * h
         if redo:
             self._resample(list(mean), want)
-            var = self.var
-        # _update_confidence, inline.
-        self._x = None
-        s = sqrt(max(var))
-        lo, hi = SHARP_FOVS * hf, FLAT_FOVS * hf
-        self.confidence = min(1.0, max(0.0, (hi - s) / (hi - lo)))
+        s = self._update_confidence()
         if self.scan:
             target = min(self.a_max_deg, max(self.a_min_deg, 2.0 * s))
             self.amplitude_deg += 0.1 * (target - self.amplitude_deg)
@@ -1389,8 +1384,11 @@ class BeliefTracker(TrackerKind):
         else:
             self._gaussian(centre, [h / ZOOM_SIGMAS for h in half_span], self.log_gain)
 
-    def _update_confidence(self) -> None:
+    def _update_confidence(self) -> float:
+        """The confidence from the widest axis's std s (deg): 1 below SHARP_FOVS half fields
+        of view, 0 beyond FLAT_FOVS, linear between; returns s."""
         self._x = None
         s = math.sqrt(max(self.var))
         lo, hi = SHARP_FOVS * self.hf, FLAT_FOVS * self.hf
         self.confidence = min(1.0, max(0.0, (hi - s) / (hi - lo)))
+        return s
