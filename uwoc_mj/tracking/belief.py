@@ -341,10 +341,10 @@ class BeliefTracker(TrackerKind):
                  kernel: str = "c") -> None:
         if n_axes not in (1, 2):
             raise ValueError(f"n_axes must be 1 or 2, got {n_axes}")
-        if kernel not in ("c", "numpy"):
+        if kernel not in (belief_native.COMPILED, "numpy"):
             raise ValueError(f"kernel must be 'c' or 'numpy', got {kernel!r}")
         self.kernel = kernel
-        self._native = belief_native.functions() if kernel == "c" else None
+        self._native = belief_native.functions() if kernel == belief_native.COMPILED else None
         self._sums = np.zeros(5)
         # belief.c's update writes its sums, each node's log g and the quadrant terms here.
         self._update_out = np.zeros(10)
@@ -1302,14 +1302,15 @@ class BeliefTracker(TrackerKind):
         if self._native is not None:  # _fading_python, compiled (the same bits)
             self._d1, self._dm, self.walk_L, self.white, self.scan_fading = self._native[14](
                 self._residuals, residual, _FADING_CONSTANTS, self._d1, self._dm)
-            if len(self._residuals) >= FADING_LAG + 1:  # D_1 moved: its prior's weight
-                self._d1_prior_weight *= 1.0 - 1.0 / FADING_WINDOW
         else:
             self._fading_python(residual)
+        if len(self._residuals) >= FADING_LAG + 1:  # D_1 moved: its prior's weight
+            self._d1_prior_weight *= 1.0 - 1.0 / FADING_WINDOW
 
     def _fading_python(self, residual: float) -> None:
-        """:meth:`_learn_fading` from this period's residual, in Python (the reference of
-        the compiled one)."""
+        """:meth:`_learn_fading`'s numbers from this period's residual, in Python (the
+        reference of the compiled one; the prior's weight is kept by :meth:`_learn_fading`
+        for both)."""
         res = self._residuals
         res.append(residual)
         if len(res) > 2 * FADING_LAG + 1:
@@ -1317,7 +1318,6 @@ class BeliefTracker(TrackerKind):
         alpha = 1.0 / FADING_WINDOW
         if len(res) >= FADING_LAG + 1:
             self._d1 += alpha * ((res[-1] - res[-1 - FADING_LAG]) ** 2 - self._d1)
-            self._d1_prior_weight *= 1.0 - alpha
         if len(res) == 2 * FADING_LAG + 1:
             self._dm += alpha * ((res[-1] - res[0]) ** 2 - self._dm)
         q = max((self._dm - self._d1) / FADING_LAG, 0.0)
@@ -1356,12 +1356,7 @@ class BeliefTracker(TrackerKind):
             redo = redo or w > 1.5 * h or w < 0.4 * h or abs(mean[a] - centre[a]) > 0.5 * h
         if redo:
             self._resample(list(mean), want)
-            var = self.var
-        # _update_confidence, inline.
-        self._x = None
-        s = sqrt(max(var))
-        lo, hi = SHARP_FOVS * hf, FLAT_FOVS * hf
-        self.confidence = min(1.0, max(0.0, (hi - s) / (hi - lo)))
+        s = self._update_confidence()
         if self.scan:
             target = min(self.a_max_deg, max(self.a_min_deg, 2.0 * s))
             self.amplitude_deg += 0.1 * (target - self.amplitude_deg)
@@ -1389,8 +1384,11 @@ class BeliefTracker(TrackerKind):
         else:
             self._gaussian(centre, [h / ZOOM_SIGMAS for h in half_span], self.log_gain)
 
-    def _update_confidence(self) -> None:
+    def _update_confidence(self) -> float:
+        """The confidence from the widest axis's std s (deg): 1 below SHARP_FOVS half fields
+        of view, 0 beyond FLAT_FOVS, linear between; returns s."""
         self._x = None
         s = math.sqrt(max(self.var))
         lo, hi = SHARP_FOVS * self.hf, FLAT_FOVS * self.hf
         self.confidence = min(1.0, max(0.0, (hi - s) / (hi - lo)))
+        return s

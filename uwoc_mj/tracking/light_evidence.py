@@ -46,18 +46,22 @@ from collections.abc import Callable, Sequence
 
 from uwoc_mj.tracking import belief_native
 
+#: What the turn's sums are called where they are chosen: compiled (``belief_native.py``'s
+#: name, a tracker's ``kernel`` too) and the Python reference.
+COMPILED, REFERENCE = belief_native.COMPILED, "python"
+
 
 class LightEvidence:
     """The last turn's samples and the gradient they measure (module docstring), for
     ``n_axes`` axes and a scan of ``turn_periods`` samples a turn; ``kernel`` "c" (the
     turn's sums compiled, ``belief_native.py``) or "python" (the reference)."""
 
-    def __init__(self, n_axes: int, turn_periods: int, kernel: str = "c") -> None:
-        if kernel not in ("c", "python"):
+    def __init__(self, n_axes: int, turn_periods: int, kernel: str = COMPILED) -> None:
+        if kernel not in (COMPILED, REFERENCE):
             raise ValueError(f"kernel must be 'c' or 'python', got {kernel!r}")
         self.n_axes = int(n_axes)
         self.turn = max(1, int(turn_periods))
-        functions = belief_native.functions() if kernel == "c" else None
+        functions = belief_native.functions() if kernel == COMPILED else None
         self._native = functions[4] if functions else None
         self._window = functions[17] if functions else None
         self.clear()
@@ -161,22 +165,32 @@ class LightEvidence:
         fitted = self.fit()
         return None if fitted is None else fitted[0]
 
+    @staticmethod
+    def bound(spread: float, noise: float) -> float:
+        """The |h|^2 beyond which a turn's h counts, s^2 N ``noise`` / 2: ``spread`` the
+        s^2 N of :meth:`fit`, ``noise`` the fading's mean square change of log V over the
+        turn (module docstring)."""
+        return 0.5 * spread * noise
+
     def evidence(self, step_deg: Sequence[float], noise: Callable[[int], float]
                  ) -> int | None:
         """What the last turn says of a step of the gimbal ``step_deg`` (per axis): +1 it
         measured more light that way, -1 the other way or across, 0 neither beyond what the
-        fading alone can do (|h|^2 <= s^2 N ``noise(turn)`` / 2); None when there is nothing
-        to test (no whole turn of scan: a quadrant detector without one)."""
+        fading alone can do (|h|^2 <= :meth:`bound` of ``noise(turn)``); None when there is
+        nothing to test (no whole turn of scan: a quadrant detector without one)."""
         fitted = self.fit()
-        if fitted is None:
-            return None
+        return None if fitted is None else self.evidence_of(fitted, step_deg, noise)
+
+    def evidence_of(self, fitted: tuple[list[float], float], step_deg: Sequence[float],
+                    noise: Callable[[int], float]) -> int:
+        """:meth:`evidence` from the turn's :meth:`fit`, ``fitted`` (not None)."""
         h, spread = fitted
         # The sums over the axes written out, in axis order (as sum() adds them).
         if self.n_axes == 1:
             length2 = h[0] * h[0]
         else:
             length2 = h[0] * h[0] + h[1] * h[1]
-        if length2 <= 0.5 * spread * float(noise(self.turn)):
+        if length2 <= self.bound(spread, float(noise(self.turn))):
             return 0
         step = [float(x) for x in step_deg]
         if self.n_axes == 1:
