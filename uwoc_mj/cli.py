@@ -545,14 +545,14 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     if args.name:  # one scenario: its whole description and where the file is
         path = find_scenario(args.name)
         print(f"{path.stem}\n")
-        print(textwrap.fill(description(path) or "(no description)", 92))
+        print(textwrap.fill(description(path) or "(no description)", 92, break_on_hyphens=False))
         print(f"\nfile: {path}\nrun it: uwoc-mj run {args.name}; copy it to edit: "
               f"cp {path} mine.toml")
         return 0
     shipped = shipped_scenarios(long=args.long)
     width = max(len(name) for name in shipped)
     for name, text in shipped.items():
-        lines = textwrap.wrap(text, 92 - width - 2) if args.long else [text]
+        lines = textwrap.wrap(text, 92 - width - 2, break_on_hyphens=False) if args.long else [text]
         print(f"{name:<{width}}  {lines[0] if lines else ''}")
         for line in lines[1:]:
             print(f"{'':<{width}}  {line}")
