@@ -394,3 +394,48 @@ def test_the_light_s_in_view_edge_is_found_once_for_the_scan_and_the_start(monke
     result = check(s, motion=False)
     assert len(edges) == 1 and edges[0] == pytest.approx(7.57, abs=0.005)
     assert result.pointing["the light in view out to, off the detector's axis (deg)"] == edges[0]
+
+
+#: A Gaussian laser swaying on two axes at 4.8 m into a lens at its focused default spot (a
+#: flat top out to 2.59 deg of the 2.86 deg half field of view, a 0.27 deg band where the
+#: response falls), tracked by the belief tracker.
+FOCUSED_BELIEF = {
+    "name": "focused_belief", "duration_s": 60.0, "water": {"preset": "coastal"},
+    "transmitter": {"beam": "gaussian", "divergence_deg": 5.0, "optical_power_w": 0.1,
+                    "drift": {"kind": "sway", "amplitude_m": [0.0, 0.15, 0.075],
+                              "period_s": 15.0}},
+    "receiver": {"optics": "lens", "axes": ["pan", "tilt"], "initial_pan_deg": 1.5},
+    "channel": {"model": "physical", "scintillation_index": 0.01, "coherence_time_s": 0.3},
+    "estimator": {"kind": "belief"},
+}
+
+
+def _in_view(scenario) -> float:
+    return float(np.mean(uwoc_mj.simulate(scenario).trace["pointing_loss_db"] < 10.0))
+
+
+def test_a_belief_on_a_focused_lens_is_judged_by_how_fast_the_sight_line_crosses_the_cliff():
+    """The belief tracker's likelihood is the lens's response itself: on the flat top it reads
+    the bearing where the response falls. Refused for the flat top alone, it held the zoo's
+    focused lenses in view 92-100 % of the time; now the check asks how far the line of sight
+    moves a period over the band where the response falls, and the runs agree: the slow sway
+    (0.31 of the band) passes and holds, the fast one (0.61) is refused and does not, and the
+    spot the verdict names passes and holds."""
+    from uwoc_mj.scenario import from_dict
+
+    slow = from_dict(FOCUSED_BELIEF, "<slow>")
+    result = check(slow)
+    assert result.feasible, result.verdict_lines()
+    assert 0.25 < result.pointing["line of sight a period over that band (95th percentile)"] < 0.4
+    assert _in_view(slow) >= 0.9
+    scan = check(slow.with_({"estimator.kind": "circular_scan"}))
+    assert any("the scan sees no direction there" in line for line in scan.verdict_lines())
+
+    fast = slow.with_({"transmitter.drift.amplitude_m": [0.0, 0.3, 0.15]})
+    (line,) = [v for v in check(fast).verdict_lines() if "band where it falls" in v]
+    assert line.startswith("INFEASIBLE:") and "0.61 of the band (at most 0.4)" in line
+    assert _in_view(fast) < 0.9
+    spot = float(line.split("receiver.spot_diameter_m >= ")[1].split()[0])
+    assert 0.0002 < spot < 0.0005
+    named = fast.with_({"receiver.spot_diameter_m": spot})
+    assert check(named).feasible and _in_view(named) >= 0.9

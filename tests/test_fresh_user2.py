@@ -307,10 +307,19 @@ def test_the_belief_tracker_on_a_quadrant_detector_is_not_refused_for_the_focuse
     assert uwoc_mj.simulate(s).metrics["in_view_fraction"] == 1.0
 
 
-def test_the_belief_tracker_on_a_focused_lens_is_still_refused_for_the_spot():
+def test_the_belief_tracker_on_a_focused_lens_is_judged_on_the_motion_not_the_spot_alone():
+    """The belief reads the bearing where a focused lens's response falls: the spot alone
+    refuses a scanning tracker, the belief only by how fast the line of sight crosses that
+    band (tests/test_check.py measures the runs)."""
     s = _scenario({"name": "lens", "receiver": {"optics": "lens"},
                    "estimator": {"kind": "belief"}, "channel": {"model": "physical"}})
-    assert "focused spot" in " ".join(check(s, motion=False).verdict_lines())
+    assert "focused spot" not in " ".join(check(s, motion=False).verdict_lines())
+    scan = s.with_({"estimator.kind": "circular_scan"})
+    assert "focused spot" in " ".join(check(scan, motion=False).verdict_lines())
+    judged = check(s.with_({"duration_s": 10.0}))
+    step = judged.pointing["line of sight a period over that band (95th percentile)"]
+    refused = any("band where it falls" in line for line in judged.verdict_lines())
+    assert step > 0.0 and refused == (step > 0.4)
 
 
 #: A 5 deg laser on a transmitter bobbing 0.5 m (or 1 m) up and down at 5 m, 20 s a period,

@@ -138,10 +138,10 @@ def _removed_if_left_empty(folder: Path, existed: bool):
 def _print_check_verdicts(scenario, world) -> None:
     """The link-design check's verdicts at the head of a run (nothing when it has none), on
     the run's own compiled ``world`` (left at its start state)."""
-    from uwoc_mj.design.check import check
+    from uwoc_mj.design.check import MOTION_SIMULATION_S, check
 
     try:
-        lines = check(scenario, world=world).verdict_lines()
+        lines = check(scenario, world=world, motion_s=MOTION_SIMULATION_S).verdict_lines()
     except Exception as error:  # a user's kind, say: the check never stops the run itself
         lines = [f"skipped ({type(error).__name__}: {error})"]
     for line in lines:
@@ -651,15 +651,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     check = sub.add_parser("check", help="the link budget in dB, the pointing budget and "
                            "verdicts: exit 0 feasible, 1 infeasible (docs/design.md)")
-    _add_scenario_args(check, "override the scenario's duration_s (the run judged; its first "
-                       "20 s of motion are simulated unless --motion-s says more)")
+    _add_scenario_args(check, "override the scenario's duration_s (the run judged; its whole "
+                       "motion is simulated, up to a cap, unless --motion-s says less)")
     _add_estimator_arg(check)
     check.add_argument("--json", action="store_true", help="print the check as JSON")
     check.add_argument("--no-motion", action="store_true",
                        help="skip the motion-only simulation and its verdicts")
     check.add_argument("--motion-s", type=float, default=None,
-                       help="seconds of the motion to simulate (default: the run's first 20, "
-                       "at most the run)")
+                       help="seconds of the motion to simulate (default: the whole run, capped: "
+                       "docs/design.md; the check at the head of a run simulates its start)")
     check.set_defaults(func=_cmd_check)
 
     render = sub.add_parser("render", help="make the video of a finished run, reproducing it")

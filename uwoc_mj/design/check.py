@@ -176,8 +176,19 @@ SEARCH_PLAN_SLACK = 1.25
 #: time; a warning from :data:`FADING_OUTAGE_WARNING`.
 FADING_OUTAGE_FRACTION = 0.5
 FADING_OUTAGE_WARNING = 0.01
-#: The motion-only simulation's length (s), at most the scenario's duration.
+#: The motion-only simulation's length (s) when the check heads a run (``uwoc-mj run``): a
+#: share of the run's own cost; the verdicts it judges name their window.
 MOTION_SIMULATION_S = 20.0
+#: The motion-only simulation's length (s) of ``uwoc-mj check``: the whole run, at most this.
+#: A random walk or a current wanders further the longer it runs (its seeded stream is the
+#: run's own, so the whole run's motion is the run's).
+MOTION_CHECK_MAX_S = 300.0
+#: A tracker that reads the whole calibrated response (``reads_cliff``) sees the bearing on a
+#: flat top only where the response falls, in the band between the flat top and the half
+#: field of view: the line of sight may move at most this fraction of that band a period.
+#: Measured with the belief tracker one way (docs/design.md): up to 0.41 of the band a period
+#: held the link in view >= 92 % of the time, 0.5 held it 89-91 %, 0.6-1.2 held it 71-87 %.
+CLIFF_BAND_FRACTION_PER_PERIOD = 0.4
 #: The fewest control periods the motion-only simulation needs: a 95th percentile of fewer
 #: bearing rates is the largest of a handful, not a percentile. A shorter run (``uwoc-mj
 #: run --duration-s 0.1``) skips the motion and its verdicts.
@@ -549,17 +560,18 @@ def _lens_flat_fraction(optics_config, spot_diameter_m: float) -> float:
     return flat_top_deg(response, half_deg) / half_deg
 
 
-def spot_for_slope_m(optics_config) -> float | None:
-    """The smallest blur spot (m) whose response is flat over at most
-    :data:`FLAT_TOP_FRACTION` of the half field of view (bisection over the optics' own
-    response); None if no spot up to the detector's size does."""
+def spot_for_slope_m(optics_config, flat_fraction: float = FLAT_TOP_FRACTION
+                     ) -> float | None:
+    """The smallest blur spot (m) whose response is flat over at most ``flat_fraction`` of
+    the half field of view (bisection over the optics' own response); None if no spot up to
+    the detector's size does."""
     hi = optics_config.detector_diameter_m
-    if _lens_flat_fraction(optics_config, hi) > FLAT_TOP_FRACTION:
+    if flat_fraction <= 0.0 or _lens_flat_fraction(optics_config, hi) > flat_fraction:
         return None
     lo = 1e-7
     for _ in range(40):
         mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if _lens_flat_fraction(optics_config, mid) > FLAT_TOP_FRACTION \
+        lo, hi = (mid, hi) if _lens_flat_fraction(optics_config, mid) > flat_fraction \
             else (lo, mid)
     return hi
 
@@ -590,11 +602,11 @@ def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
 def simulate_motion(s: Scenario, world: World | None = None,
                     seconds: float | None = None) -> Motion:
     """The scenario's motion with the gimbals held still (``controller.kind = "none"``, no
-    search) for ``seconds`` (None: at most :data:`MOTION_SIMULATION_S`; at most the run's
+    search) for ``seconds`` (None: at most :data:`MOTION_CHECK_MAX_S`; at most the run's
     duration): the rates at which the line of sight turns in each gimbal's base frame."""
     from uwoc_mj.runner import Run
 
-    seconds = min(s.duration_s, MOTION_SIMULATION_S if seconds is None else seconds)
+    seconds = min(s.duration_s, MOTION_CHECK_MAX_S if seconds is None else seconds)
     held = {"controller.kind": "none", "duration_s": seconds}
     if hasattr(s.estimator, "search"):  # a tracker that searches: not while held still
         held["estimator.search"] = False
@@ -694,7 +706,8 @@ def check(scenario, *, motion: bool = True, world: World | None = None,
     shorter than :data:`MOTION_MIN_PERIODS` control periods. ``world``: the compiled world of
     the run the check heads (``World(scenario)``), used instead of a second one and left at
     its start state. ``motion_s``: the motion simulated (None: the run's first
-    :data:`MOTION_SIMULATION_S`), at most the run."""
+    :data:`MOTION_CHECK_MAX_S`; :data:`MOTION_SIMULATION_S` at the head of a run), at most
+    the run."""
     s = _as_scenario(scenario)
     if motion_s is not None and not (math.isfinite(motion_s) and motion_s > 0):
         raise UserInputError(f"--motion-s: expected a number of seconds > 0, got {motion_s!r}")
@@ -744,7 +757,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _detector_size_verdict(verdicts, s)
     _turbulence_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
-    seconds = min(s.duration_s, MOTION_SIMULATION_S if motion_s is None else motion_s)
+    seconds = min(s.duration_s, MOTION_CHECK_MAX_S if motion_s is None else motion_s)
     if motion and seconds < MOTION_MIN_PERIODS * period:
         pointing[_MOTION_KEY] = (f"not simulated (the run is {s.duration_s:g} s, under "
                                  f"{MOTION_MIN_PERIODS} control periods)")
@@ -1126,17 +1139,63 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool) ->
         return
     if flat_deg <= FLAT_TOP_FRACTION * half_fov:
         return
-    spot_key = "receiver.spot_diameter_m"
-    has_spot = hasattr(s.receiver.optics, "spot_diameter_m")
-    needed = spot_for_slope_m(s.receiver.optics) if has_spot else None
-    change = (f"{s.estimator.kind} needs {spot_key} >= {_up(needed):.3g} (a response with a "
-              "slope), or a quadrant detector and tracker" if needed is not None else
-              f"{s.estimator.kind} needs a response with a slope: a defocused lens or a "
-              "quadrant detector and tracker")
-    what = "focused spot: the lens's" if has_spot else "the receiver's"
-    verdicts.append(Verdict(
-        INFEASIBLE, f"{what} response is flat out to {flat_deg:.2f} deg of the "
-        f"{half_fov:.2f} deg half field of view: the scan sees no direction there", change))
+    if not getattr(kind, "reads_cliff", False):
+        verdicts.append(Verdict(
+            INFEASIBLE, f"{_flat_text(ctx, flat_deg)}: the scan sees no direction there",
+            _slope_change(ctx)))
+        return
+    if ctx.duplex:  # one way, the kind is judged on the motion (_cliff_verdict)
+        verdicts.append(Verdict(
+            INFEASIBLE, f"{_flat_text(ctx, flat_deg)}: {s.estimator.kind} reads the bearing "
+            "only where the response falls, and in duplex the gimbal that points the detector "
+            "aims the uplink's beam too: an error the flat top does not show takes the beam "
+            "off the other end", _slope_change(ctx)))
+
+
+def _flat_text(ctx: _Link, flat_deg: float) -> str:
+    what = ("focused spot: the lens's" if hasattr(ctx.s.receiver.optics, "spot_diameter_m")
+            else "the receiver's")
+    return (f"{what} response is flat out to {flat_deg:.2f} deg of the "
+            f"{ctx.half_fov_deg:.2f} deg half field of view")
+
+
+def _slope_change(ctx: _Link, flat_fraction: float = FLAT_TOP_FRACTION) -> str:
+    """What to change for a response flat over at most ``flat_fraction`` of the half field
+    of view."""
+    s = ctx.s
+    needed = (spot_for_slope_m(s.receiver.optics, flat_fraction)
+              if hasattr(s.receiver.optics, "spot_diameter_m") else None)
+    if needed is None:
+        return (f"{s.estimator.kind} needs a response with a slope: a defocused lens or a "
+                "quadrant detector and tracker")
+    return (f"{s.estimator.kind} needs receiver.spot_diameter_m >= {_up(needed):.3g} (a "
+            f"response flat over at most {flat_fraction:.2f} of the half field of view), or a "
+            "quadrant detector and tracker")
+
+
+def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
+    """A kind that reads the whole response (``reads_cliff``) on a flat top sees the bearing
+    only in the band between the flat top and the half field of view: the line of sight may
+    cross at most :data:`CLIFF_BAND_FRACTION_PER_PERIOD` of it a period (95th percentile)."""
+    s, half_fov = ctx.s, ctx.half_fov_deg
+    kind = TRACKERS.of(s.estimator)
+    flat_deg = pointing[_FLAT_KEY]
+    if (not getattr(kind, "reads_cliff", False) or _LINEAR_KEY in pointing
+            or flat_deg <= FLAT_TOP_FRACTION * half_fov or ctx.duplex):
+        return  # a slope, or refused already (_spot_verdict)
+    band = half_fov - flat_deg
+    step = m.receiver_rate_deg_s * ctx.period_s
+    pointing["band where the response falls, flat top to half field of view (deg)"] = band
+    pointing["line of sight a period over that band (95th percentile)"] = step / band
+    if step > CLIFF_BAND_FRACTION_PER_PERIOD * band:
+        verdicts.append(Verdict(
+            INFEASIBLE, f"{_flat_text(ctx, flat_deg)}, and {s.estimator.kind} reads the "
+            f"bearing only in the {band:.2f} deg band where it falls: the line of sight moves "
+            f"{step:.3f} deg a control period ({m.receiver_rate_deg_s:.2f} deg/s, 95th "
+            f"percentile of {_simulated(m, s)}), {step / band:.2f} of the band (at most "
+            f"{CLIFF_BAND_FRACTION_PER_PERIOD:g}): it crosses the band between samples",
+            _slope_change(ctx, 1.0 - step / (CLIFF_BAND_FRACTION_PER_PERIOD * half_fov))
+            + ", or shorten controller.period_s"))
 
 
 def fading_outage(scintillation_index: float, margin_db: float) -> float:
@@ -1329,6 +1388,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"the half field of view ({fastest:.2f} deg/s)",
                 f"widen the field of view ({_fov_keys(s)}), shorten controller.period_s, or "
                 "lengthen the link"))
+    _cliff_verdict(verdicts, ctx, m, pointing)
     spin = m.hull_rate_deg_s
     if spin is not None and spin > HULL_SPIN_DEG_S:  # the run's summary warns of it after
         verdicts.append(Verdict(

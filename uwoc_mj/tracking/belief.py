@@ -305,6 +305,9 @@ class BeliefTracker(TrackerKind):
     searches_at_top_speed = True
     #: With a quadrant detector its likelihood is the differences' (and it does not scan).
     uses_qpd = True
+    #: Its likelihood is the response itself: on a focused lens's flat top the bearing is
+    #: read where the response falls off (docs/trackers.md).
+    reads_cliff = True
     #: It asks the servo's command path for backlash take-up and error feedback
     #: (``receiver.gimbal.compensation = "auto"``).
     compensates_servo = True

@@ -94,7 +94,7 @@ class TrackerContract(Protocol):
     __optional__ = ("axis_floats", "start_from", "reacquire", "nis_dim", "uses_dark_samples",
                     "tolerates_scintillation", "uses_qpd", "supports_move",
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
-                    "view_gain", "widen", "turn_snr", "searches_at_top_speed")
+                    "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -121,6 +121,10 @@ class TrackerContract(Protocol):
     #: needing them (``reads_qpd`` needs them): the design check then asks no slope of the
     #: response's level.
     uses_qpd: ClassVar[bool]
+    #: Its likelihood is the whole calibrated response, a focused lens's flat top and cliff
+    #: included: the design check asks no slope of the level, only that the line of sight
+    #: cross the band where the response falls slowly enough to be seen there.
+    reads_cliff: ClassVar[bool]
 
     # A kind that keeps a posterior over the bearing (``belief.py``) may also say:
     def supports_move(self, u: Any, rate_now_deg: Any) -> bool:
