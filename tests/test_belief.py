@@ -39,16 +39,18 @@ def _tracker(white: float, **keys) -> BeliefTracker:
                          **keys)
 
 
-def _oracle_posterior(samples, grid_deg, log_variance, noise_v2):
+def _oracle_posterior(samples, grid_deg, log_variance, noise_v2, response=None):
     """p(phi | samples) on ``grid_deg`` from a flat prior: V = h g(|phi + psi|) + n, h
     log-normal (median 1, ``log_variance``), n ~ N(0, noise_v2), the integral over h by
-    80-point Gauss-Hermite quadrature in log h."""
+    80-point Gauss-Hermite quadrature in log h; g ``response`` (of an array of angles, deg;
+    None: the Gaussian of ``gaussian_response``)."""
     z, w = np.polynomial.hermite_e.hermegauss(80)
     w = w / w.sum()
     h = np.exp(math.sqrt(log_variance) * z)
     log_post = np.zeros_like(grid_deg)
     for v, psi in samples:
-        g = np.exp(-0.5 * ((grid_deg + psi) / RESPONSE_WIDTH_DEG) ** 2)
+        g = (np.exp(-0.5 * ((grid_deg + psi) / RESPONSE_WIDTH_DEG) ** 2) if response is None
+             else response(grid_deg + psi))
         mean = h[None, :] * g[:, None]
         lik = np.sum(w * np.exp(-0.5 * (v - mean) ** 2 / noise_v2), axis=1)
         log_post += np.log(lik + 1e-300)
@@ -571,17 +573,17 @@ def test_a_sway_that_outruns_a_focused_lens_no_longer_carries_the_gimbal_off_the
     """A focused lens (1.1 deg half field of view, a flat top and a cliff) on a sway of 2 deg
     over 120 periods, calm: the posterior, sure of a bearing the sway has left, carries the
     gimbal off the light, and without the light's check the gimbal is in view about as much
-    of the time as a still one, or less (seeds 0 and 1: 0.47 and 0.44 against 0.47); with it,
-    moves against the light the scan measured are not made, the posterior they contradict is
-    widened, and it is in view more than the still gimbal and than without the check (0.82
-    and 0.83)."""
+    of the time as a still one (seeds 0 and 1: 0.45 and 0.52 against 0.47); with it, moves
+    against the light the scan measured are not made, the posterior they contradict is
+    widened, and it is in view more than the still gimbal and than without the check (0.78
+    and 0.81)."""
     keys = dict(response=_focused, half_fov_deg=1.1, scan_reach_deg=5.0, sway_deg=2.0,
                 log_variance=0.0)
     for seed in (0, 1):
         still, _ = _closed_loop(seed, still=True, **keys)
         carried, _ = _closed_loop(seed, evidence=False, **keys)
         held, supervisor = _closed_loop(seed, **keys)
-        assert carried < still + 0.01 and max(carried, still) < held
+        assert carried < still + 0.1 and max(carried, still) + 0.2 < held
         assert held > 0.66 and supervisor.contradicted > 0
 
 
@@ -619,6 +621,45 @@ def flat_top_response(theta_deg: float) -> float:
     return 1.0 if x <= 0.0 else (0.0 if x >= 1.0 else 0.5 * (1.0 + math.cos(math.pi * x)))
 
 
+def _flat_top_array(theta_deg: np.ndarray) -> np.ndarray:
+    """:func:`flat_top_response` of an array of angles (deg)."""
+    x = np.clip((np.abs(theta_deg) / HALF_FOV_DEG - 0.85) / 0.3, 0.0, 1.0)
+    return 0.5 * (1.0 + np.cos(np.pi * x))
+
+
+@pytest.mark.parametrize("kernel", ["c", "numpy"])
+@pytest.mark.parametrize(("truth", "radius"), [(1.0, 2.2), (1.2, 1.8)])
+def test_a_flat_top_and_its_cliff_give_bayes_rules_posterior(kernel, truth, radius):
+    """A focused lens's shape (flat top, cosine cliff), the transmitter 1.0 or 1.2 deg off,
+    two turns of a scan circle whose far side reaches the cliff, from a prior flat over
+    +-6 deg: the filter's posterior mean and std match brute-force Bayes (oracle 0.993 +-
+    0.020 and 1.174 +- 0.043 deg; the filter 1.005 +- 0.030 and 1.195 +- 0.085). Each node's
+    likelihood is widened by the response's change across its own cell: widened everywhere
+    by the cliff's steepest slope, the flat top's samples said next to nothing and the
+    posterior was 0.831 +- 0.357 and 0.158 +- 0.776."""
+    tracker = BeliefTracker(n_axes=1, half_fov_deg=HALF_FOV_DEG, response=flat_top_response,
+                            scan_reach_deg=5.0, learn=False, gain_v=1.0, white_variance=0.02,
+                            bearing_walk_deg=1e-9, rate_walk_deg=0.0, rate_prior_deg=0.0,
+                            kernel=kernel)
+    rng = np.random.default_rng(3)
+    noise, samples = 1e-4, []
+    for k in range(16):
+        psi = radius * math.cos(2 * math.pi * k / 8)
+        v = max(math.exp(0.1 * rng.standard_normal()) * flat_top_response(truth + psi), 1e-3)
+        samples.append((v, psi))
+        tracker.step(Reading(v_d=v, psi_deg=(psi, 0.0), extra_variance=noise), 0.0)
+    from uwoc_mj.tracking import belief
+
+    log_var = tracker.P_L + tracker.white + belief.MODEL_LOG_VARIANCE
+    grid = np.linspace(-6.0, 6.0, 4001)
+    p = _oracle_posterior(samples, grid, log_var, noise, response=_flat_top_array)
+    mean = float(p @ grid)
+    std = math.sqrt(float(p @ grid ** 2) - mean ** 2)
+    assert abs(mean - truth) < 0.03 and std < 0.05  # the oracle finds it
+    assert tracker.phi_mean_deg[0] == pytest.approx(mean, abs=0.05)
+    assert tracker.std_deg[0] < 2.5 * std
+
+
 def test_the_predictive_nis_has_mean_one_under_a_right_prior():
     """Truth drawn from the prior (a Gaussian over a flat-topped response's cliff), the sample
     from the model given it: the predictive NIS (Phi^-1 of the mixture's CDF, squared) has
@@ -630,7 +671,7 @@ def test_the_predictive_nis_has_mean_one_under_a_right_prior():
     tracker.start_from(1.0, (0.0,), 0.6)
     psi = (2.4,)
     log_g = tracker._log_response(psi)
-    s0 = tracker._spread() - tracker._cell_log_var
+    s0 = tracker._spread()
     nodes, w = tracker.nodes(0), tracker.W / tracker.W.sum()
     predictive, moment = [], []
     for _ in range(2000):

@@ -221,10 +221,11 @@ def test_the_updates_moments_are_the_moments_functions_bit_for_bit(n_axes, dark)
         post, log_g, out = np.empty_like(w), np.empty_like(w), np.zeros(10)
         base0, base1 = rng.normal(0.0, 1.0, 2).tolist()
         log_v, inv_sd0 = float(np.log(0.5)), 1.0 / math.sqrt(0.04)
-        L_prior = L.copy()  # noqa: N806 - the update moves L in place (its gain k = 0.1)
+        L_prior = L.copy()  # noqa: N806 - the update moves L in place (P_L = 0.1)
         update(n_axes, n, t._log_g, t._per_theta, base0, base1, hu[0], hu[-1], w, L, post,
-               log_g, int(dark), 0, log_v, 0.05, 4.0, 0, hu[0], hu[0], 0.0, 0.0,
-               0.0, hu[0], 1e-3, 0.1, 1, inv_sd0, np.empty_like(w), out)
+               log_g, int(dark), 0, log_v, 0.05, 0, hu[0], hu[0], 0.0, 0.0,
+               0.0, hu[0], 1e-3, 0.1, 1, inv_sd0, np.empty_like(w), out, t._widen,
+               np.empty_like(w))
         ref = np.zeros(5)
         moments(n_axes, n, post, hu[0], hu[-1], True, log_g, ref)
         assert out[1:6].tolist() == ref.tolist()

@@ -18,7 +18,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 8; }
+int uwoc_belief_layout(void) { return 9; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -282,28 +282,31 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
   Per node, log g is the nearest entry of log_table[0 .. table_n - 1] (per_theta entries
   per deg) at the node's angle off the detector's axis, |off_0| or |off|.
   dark == 0, a lit sample: log_v = log V; init_l != 0 first sets l = log_v - log g (the
-  first sample's own explanation); d = (log_v - l) - log g, ll = d^2 (-0.5 / s), plus the
-  quadrant terms lq0[i] + lq1[j] when q_theta is not NULL (uwoc_belief_qpd_terms of each
-  axis's base and qpd0, qpd1 with var_q, on the table q_theta, q_values of q_n entries,
-  written into lq[0 .. n - 1] and, two axes, lq[n .. 2 n - 1]); likelihood exp(ll) +
-  outlier; k != 0 then moves l by k d (k = P_L / s).
+  first sample's own explanation); d = (log_v - l) - log g, s_node = widen + s with widen
+  the node's entry of widen_table (the same index as log g's: the response's change across
+  the node's cell), ll = (d^2 (-0.5)) / s_node, plus the quadrant terms lq0[i] + lq1[j]
+  when q_theta is not NULL (uwoc_belief_qpd_terms of each axis's base and qpd0, qpd1 with
+  var_q, on the table q_theta, q_values of q_n entries, written into lq[0 .. n - 1] and,
+  two axes, lq[n .. 2 n - 1]); likelihood exp(ll) sqrt(s / s_node) + outlier; p_l != 0
+  then moves l by d (p_l / s_node) (p_l = P_L, each node's gain by its own likelihood's
+  variance). widen[size] is scratch (each node's widening, then s_node).
   predictive != 0 (a lit sample, l known): z_pred[at] = d inv_sd0 with the prior's l,
   out[8] = u, the prior predictive's CDF at the sample, sum w ndtr(z_pred) (cdf_sum), and
   out[9] = ndtri(u clipped to 1e-12 .. 1 - 1e-12) squared (belief.py's _predictive_nis);
   else both nan.
-  dark != 0: log_v is the dark level log(V + 2 sigma_n), inv_sd = 1 / sqrt(spread), the
-  likelihood ndtr((log_v - l - log g) inv_sd) + outlier; l unchanged.
+  dark != 0: log_v is the dark level log(V + 2 sigma_n), s the spread, the likelihood
+  ndtr(((log_v - l) - log g) / sqrt(s + widen)) + outlier; l unchanged.
 */
 void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
                         double per_theta, double base0, double base1, const double* hu0,
                         const double* hu1, const double* w, double* l, double* post,
                         double* log_g, int dark, int init_l, double log_v, double s,
-                        double inv_sd, const double* q_theta, const double* q_values,
+                        const double* q_theta, const double* q_values,
                         long q_n, double qpd0, double qpd1, double var_q, double* lq,
-                        double outlier, double k, int predictive, double inv_sd0,
-                        double* z_pred, double* out) {
+                        double outlier, double p_l, int predictive, double inv_sd0,
+                        double* z_pred, double* out, const double* widen_table,
+                        double* widen) {
   const int n1 = n_axes == 1 ? 1 : n;
-  const double neg_half_over_s = -0.5 / s;
   /* Below this log-likelihood exp(ll) < outlier 2^-54: outlier + exp(ll) rounds to outlier
      exactly, and the exp is skipped (outlier 0: never). */
   const double negligible = outlier > 0.0 ? log(outlier) - 38.0 : -INFINITY;
@@ -332,16 +335,19 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   for (int i = 0; i < n; i++) {
     const double o0 = base0 - hu0[i];
     double* lg = log_g + (size_t)i * n1;
+    double* wd = widen + (size_t)i * n1;
     if (n_axes == 1) {
       long index = (long)(fabs(o0) * per_theta + 0.5);
       if (index > table_n - 1) index = table_n - 1;
       lg[0] = log_table[index];
+      wd[0] = widen_table[index];
     } else {
       const double sq0 = o0 * o0;
       for (int j = 0; j < n; j++) {
         long index = (long)(sqrt(sq0 + sq1[j]) * per_theta + 0.5);
         if (index > table_n - 1) index = table_n - 1;
         lg[j] = log_table[index];
+        wd[j] = widen_table[index];
       }
     }
   }
@@ -349,7 +355,7 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   predictive = predictive && z_pred && !dark && !init_l;
   if (dark) {
     for (size_t at = 0; at < size; at++) {
-      const double z = ((log_v - l[at]) - log_g[at]) * inv_sd;
+      const double z = ((log_v - l[at]) - log_g[at]) / sqrt(s + widen[at]);
       post[at] = w[at] * (0.5 * erfc(-z * M_SQRT1_2) + outlier);
       total += post[at];
     }
@@ -366,15 +372,17 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
         if (init_l) l[at] = log_v - lg;
         const double d = (log_v - l[at]) - lg;
         if (predictive) z_pred[at] = d * inv_sd0;
-        double ll = (d * d) * neg_half_over_s;
+        const double s_node = widen[at] + s;
+        double ll = ((d * d) * -0.5) / s_node;
         if (lq0) ll = ll + (n_axes == 1 ? q0 : q0 + lq1[j]);
         post[at] = ll;
-        if (k != 0.0) l[at] = l[at] + d * k;
+        widen[at] = s_node;
+        if (p_l != 0.0) l[at] = l[at] + d * (p_l / s_node);
       }
     }
     for (size_t at = 0; at < size; at++) {
       const double ll = post[at];
-      post[at] = w[at] * (ll < negligible ? outlier : exp(ll) + outlier);
+      post[at] = w[at] * (ll < negligible ? outlier : exp(ll) * sqrt(s / widen[at]) + outlier);
       total += post[at];
     }
   }

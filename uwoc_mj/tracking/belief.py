@@ -27,10 +27,14 @@ once as log g), A the aligned signal times the fading. The gain is not known: ea
 carries its own L = log A, a scalar Kalman filter given the transmitter at that node
 (Rao-Blackwellised: a common variance P_L, a mean per node), with a random walk (the link's
 gain and the slow part of the fading) and a white part w (the fast part of the fading). Given
-a node, log V ~ N(L + log g, P_L + w + D_m / 2 + sigma_n^2 / V^2 + :data:`MODEL_LOG_VARIANCE` +
-(slope cell)^2 / 12), the last term the response's change across the node's grid cell (the
-steepest slope of log g where g >= 0.05), so that a likelihood sharper than the grid does not
-fall between its nodes. That is the fading marginalised: the integral of the log-normal
+a node, log V ~ N(L + log g, s = P_L + w + D_m / 2 + sigma_n^2 / V^2 +
+:data:`MODEL_LOG_VARIANCE`); a node stands for its grid cell, so its likelihood is the
+cell's: the variance widened by c_i = (change of log g across the node's own cell)^2 / 12 (at
+most the steepest slope's where g >= 0.05, times the cell) and normalised by sqrt(s / (s +
+c_i)), so that a likelihood sharper than the grid does not fall between its nodes while a
+node on a flat top keeps the sample's own spread (widened everywhere by the cliff's steepest
+slope, a focused lens's flat-top samples said next to nothing: ``tests/test_belief.py``
+against brute-force Bayes). That is the fading marginalised: the integral of the log-normal
 fading against the sample is closed-form in log V (exact when the detector's noise is small
 against V; the noise enters by the delta method), so a deep fade is explained by the fading
 wherever the grid puts the transmitter, and moves the belief little. Each node's likelihood
@@ -359,6 +363,8 @@ class BeliefTracker(TrackerKind):
         self._log_g_nodes = np.zeros((self.n_points,) * n_axes)
         # belief.c's update writes each node's standardised predictive residual here.
         self._z_nodes = np.zeros((self.n_points,) * n_axes)
+        # ... and each node's widening of its likelihood (scratch).
+        self._widen_nodes = np.zeros((self.n_points,) * n_axes)
         # The weights' own arrays (:meth:`_spare`): the diffusion's and the update's results
         # are written into whichever is not W, the diffusion's intermediate into the third.
         self._weights_pool = [np.zeros((self.n_points,) * n_axes) for _ in range(3)]
@@ -374,7 +380,8 @@ class BeliefTracker(TrackerKind):
         self._log_g = np.log(np.maximum(table.values, math.exp(LOG_RESPONSE_FLOOR)))
         # The steepest slopes of log g (where g >= 0.05) and of the quadrant difference
         # (per deg): a node stands for its cell, so each likelihood is widened by its
-        # response's change across a cell (the sample's variance plus (slope cell)^2 / 12).
+        # response's change across the cell (:meth:`_widen_table`, at most the steepest
+        # slope's; the quadrant's by (slope cell)^2 / 12).
         slope = np.abs(np.diff(self._log_g)) * self._per_theta
         # The in-view radius: the first angle where the response falls under
         # IN_VIEW_RESPONSE (the table's reach if it never does).
@@ -384,6 +391,7 @@ class BeliefTracker(TrackerKind):
         self._turn_signal = None  # (the amplitude it was taken at, turn_signal())
         self._view_out = np.zeros(2)
         self._lg_slope = float(np.max(slope[table.values[1:] >= 0.05], initial=0.0))
+        self._widen_tables: dict = {}
         self._qpd = None
         self._q_slope = 0.0
         if qpd_response is not None:
@@ -457,11 +465,11 @@ class BeliefTracker(TrackerKind):
         self.centre = [float(c) for c in centre]
         self.half_span = [float(h) for h in half_span]
         self.cell = [2.0 * h / (self.n_points - 1) for h in self.half_span]
-        # The likelihoods' widening by the response's change across a cell (_spread,
+        # The likelihoods' widening by the response's change across a cell (_widen_table,
         # _qpd_variance): constant while the grid is.
         self._cell_var = [c ** 2 / 12.0 for c in self.cell]
         cell2 = max(self.cell) ** 2 / 12.0
-        self._cell_log_var = self._lg_slope ** 2 * cell2
+        self._widen = self._widen_table(max(self.cell))
         self._cell_qpd_var = self._q_slope ** 2 * cell2
         self._hu = [h * self._u for h in self.half_span]
         # [b - centre, (b - centre)^2] per node (the numpy reference's moments; made when
@@ -469,6 +477,24 @@ class BeliefTracker(TrackerKind):
         self._hu_hu2 = None
         self._kernel_cache: dict = {}
         self._build_diffusion()
+
+    def _widen_table(self, cell: float) -> np.ndarray:
+        """Per entry of the response table, the widening of a node's likelihood there: the
+        change of log g across a grid cell of width ``cell`` (deg) centred on the entry's
+        angle, squared over 12 (the variance of a linear change across a uniform cell), at
+        most the steepest slope's where g >= 0.05 (``_lg_slope``). Kept per half cell in
+        table entries."""
+        h = max(1, round(0.5 * cell * self._per_theta))
+        table = self._widen_tables.get(h)
+        if table is None:
+            lg = self._log_g
+            j = np.arange(lg.size)
+            change = lg[np.minimum(j + h, lg.size - 1)] - lg[np.abs(j - h)]
+            table = change * change * (1.0 / 12.0)
+            cap = self._lg_slope * (2 * h / self._per_theta)
+            np.minimum(table, cap * cap / 12.0, out=table)
+            self._widen_tables[h] = table
+        return table
 
     def _set_process_scale(self, scale: float, level: int = 0) -> None:
         """The motion's noise at ``scale`` (PROCESS_REBUILD ** ``level``) times the prior's
@@ -1024,12 +1050,14 @@ class BeliefTracker(TrackerKind):
     def _update_numpy(self, reading, lit: bool) -> float:
         """The sample's update of the grid (W, L, P_L, the moments), in numpy: the reference
         belief.c is held to. Returns the posterior's mean of log g."""
-        log_g = self._log_response(reading.psi_deg)
+        index = self._table_index(reading.psi_deg)
+        log_g = self._log_g[index]
         init = self._gain_unknown and lit
         if init:  # each point's own explanation of the first sample
             self.L = math.log(reading.v_d) - log_g
             self._gain_unknown = False
-        lik, d, s = self._likelihood(reading, log_g)
+        widen = self._widen[index]
+        lik, d, s = self._likelihood(reading, log_g, widen)
         self._nis = self._sample_nis(self.W, self.L, log_g, reading, s) \
             if d is not None and not init and self._qpd is not None else math.nan
         post = np.multiply(self.W, lik, out=lik)
@@ -1040,10 +1068,12 @@ class BeliefTracker(TrackerKind):
         sums = self._moment_sums(log_g)
         self._moments(sums)
         if lit and self.learn:  # each point's L, given the transmitter there (Rao-Blackwell)
-            k = self.P_L / s
-            d *= k
+            # Each node's gain moves by its own likelihood's variance (its cell's widening
+            # in it: a node on a cliff reads less of the residual as gain); the common P_L
+            # by a flat response's, the sample's own.
+            d *= self.P_L / (widen + s)
             self.L = self.L + d
-            self.P_L *= 1.0 - k
+            self.P_L *= 1.0 - self.P_L / s
         return sums[4]
 
     def _update_native(self, reading, lit: bool, predictive: bool = False
@@ -1057,8 +1087,7 @@ class BeliefTracker(TrackerKind):
         n = self.n_axes
         v = float(reading.v_d)
         noise = self.r + float(reading.extra_variance)
-        spread = (self.P_L + self.white + self.scan_fading + MODEL_LOG_VARIANCE
-                  + self._cell_log_var)  # _spread, inline
+        spread = self.P_L + self.white + self.scan_fading + MODEL_LOG_VARIANCE  # _spread
         psi, g, centre = reading.psi_deg, self.G, self.centre
         base0 = g[0] - centre[0] + float(psi[0])
         base1 = g[1] - centre[1] + float(psi[1]) if n == 2 else 0.0
@@ -1069,17 +1098,16 @@ class BeliefTracker(TrackerKind):
             dark, init, k, s = 1, 0, 0.0, spread
             sigma_n = math.sqrt(noise) if noise > 0.0 else DARK_FRACTION * self.gain_v
             log_v = math.log(max(v, 0.0) + 2.0 * sigma_n)
-            inv_sd = 1.0 / math.sqrt(spread)
             var_q = 0.0
             nis = math.nan
         else:
-            dark, inv_sd = 0, 0.0
+            dark = 0
             log_v = math.log(v)
             s = spread + noise / (v * v)
             # _predictive_prior's s0 and condition (the gain known before this sample).
             nis = math.nan
             if predictive and not self._gain_unknown and math.isfinite(v):
-                inv_sd0 = 1.0 / math.sqrt(spread - self._cell_log_var + noise / (v * v))
+                inv_sd0 = 1.0 / math.sqrt(s)
             else:
                 predictive = False
             init = int(self._gain_unknown and lit)
@@ -1092,12 +1120,13 @@ class BeliefTracker(TrackerKind):
         out = self._update_out
         has_qpd = qpd is not None
         self._native[0](n, self.n_points, self._log_g, self._per_theta, base0, base1, hu[0],
-                        hu[-1], w, L, post, self._log_g_nodes, dark, init, log_v, s, inv_sd,
+                        hu[-1], w, L, post, self._log_g_nodes, dark, init, log_v, s,
                         has_qpd, table.theta if has_qpd else hu[0],
                         table.values if has_qpd else hu[0], float(qpd[0]) if has_qpd else 0.0,
                         float(qpd[-1]) if has_qpd else 0.0, var_q,
-                        self._lq if has_qpd else hu[0], self.outlier, k,
-                        predictive and not dark, inv_sd0, self._z_nodes, out)
+                        self._lq if has_qpd else hu[0], self.outlier, self.P_L if k else 0.0,
+                        predictive and not dark, inv_sd0, self._z_nodes, out, self._widen,
+                        self._widen_nodes)
         total, _, _, _, _, mean_log_g, we, we2, _, nis_c = out.tolist()
         if predictive and not dark:
             nis = nis_c
@@ -1138,8 +1167,8 @@ class BeliefTracker(TrackerKind):
         """A lit sample's surprise under the prior, as a normalised innovation squared with
         mean 1 when the prior is right: z^2, z = Phi^-1(u), u = sum W Phi((log V - L - log g)
         / sqrt(s0)) the prior predictive's CDF at the sample, the mixture over the nodes of
-        log V ~ N(L + log g, s0), s0 the likelihood's variance less the grid cell's widening
-        (the nodes themselves spread log g). The moment-matched ``_nis`` is not: with nodes
+        log V ~ N(L + log g, s0), s0 the likelihood's variance without the grid cells'
+        widening (the nodes themselves spread log g). The moment-matched ``_nis`` is not: with nodes
         past a focused lens's cliff predicting log g at the table's floor its variance is
         many times a lit sample's spread, so a lit sample on the flat top reads as far
         better explained than it is and the learnt noise is driven to its floor while the
@@ -1154,7 +1183,7 @@ class BeliefTracker(TrackerKind):
         v = float(reading.v_d)
         if self._gain_unknown or reading.dark or not (v > 0.0 and math.isfinite(v)):
             return None
-        s0 = self._spread() - self._cell_log_var + self._noise_variance(reading) / (v * v)
+        s0 = self._spread() + self._noise_variance(reading) / (v * v)
         return math.log(v), s0, self.W, self.L
 
     @staticmethod
@@ -1230,6 +1259,10 @@ class BeliefTracker(TrackerKind):
 
     def _log_response(self, psi_deg) -> np.ndarray:
         """log g(theta) at each grid node (the table made once)."""
+        return self._log_g[self._table_index(psi_deg)]
+
+    def _table_index(self, psi_deg) -> np.ndarray:
+        """Each grid node's nearest entry of the response table."""
         off = self._offsets(psi_deg)
         if self.n_axes == 1:
             theta = np.abs(off[0])
@@ -1239,17 +1272,17 @@ class BeliefTracker(TrackerKind):
         theta *= self._per_theta
         theta += 0.5
         index = theta.astype(np.intp)
-        return self._log_g[np.minimum(index, RESPONSE_TABLE_POINTS - 1, out=index)]
+        return np.minimum(index, RESPONSE_TABLE_POINTS - 1, out=index)
 
     def _noise_variance(self, reading) -> float:
         return self.r + float(reading.extra_variance)
 
     def _spread(self) -> float:
-        """The variance of log V given a node, less the detector's noise: the gain's
-        (P_L), the fading's white part, its variance over a scan's span
-        (:attr:`scan_fading`), the model's and the grid cell's."""
-        return (self.P_L + self.white + self.scan_fading + MODEL_LOG_VARIANCE
-                + self._cell_log_var)
+        """The variance of log V given the transmitter at a node, less the detector's noise:
+        the gain's (P_L), the fading's white part, its variance over a scan's span
+        (:attr:`scan_fading`) and the model's (the node's cell adds the response's change
+        across it, :meth:`_widen_table`)."""
+        return self.P_L + self.white + self.scan_fading + MODEL_LOG_VARIANCE
 
     def _qpd_variance(self, v: float, noise: float) -> float:
         """A quadrant difference's variance: the table's, the detector's noise on V and the
@@ -1270,26 +1303,32 @@ class BeliefTracker(TrackerKind):
             lq.append((e * e) * (-0.5 / var_q))
         return lq
 
-    def _likelihood(self, reading, log_g: np.ndarray):
-        """(likelihood per grid node, log V - L - log g, its variance) of this sample."""
+    def _likelihood(self, reading, log_g: np.ndarray, widen: np.ndarray):
+        """(likelihood per grid node, log V - L - log g, its variance given the node) of this
+        sample; each node's likelihood is its cell's, the variance widened by the node's
+        ``widen`` (:meth:`_widen_table`) and normalised (a lit sample that a node on a flat
+        response explains perfectly has likelihood 1 there)."""
         v = float(reading.v_d)
         noise = self._noise_variance(reading)
         spread = self._spread()
         if reading.dark or v <= 0.0:
             sigma_n = math.sqrt(noise) if noise > 0.0 else DARK_FRACTION * self.gain_v
             level = math.log(max(v, 0.0) + 2.0 * sigma_n)
-            z = (level - self.L - log_g) * (1.0 / math.sqrt(spread))
+            z = (level - self.L - log_g) / np.sqrt(spread + widen)
             from scipy.special import ndtr  # a kind's import, not every run's
 
             return ndtr(z) + self.outlier, None, spread
         s = spread + noise / (v * v)
         d = (math.log(v) - self.L) - log_g
+        s_node = widen + s
         ll = d * d
-        ll *= -0.5 / s
+        ll *= -0.5
+        ll /= s_node
         lq = self._qpd_terms(reading, v, noise)
         if lq is not None:
             ll = ll + (lq[0] if self.n_axes == 1 else np.add.outer(lq[0], lq[1]))
         lik = np.exp(ll, out=ll)
+        lik *= np.sqrt(s / s_node)
         lik += self.outlier
         return lik, d, s
 

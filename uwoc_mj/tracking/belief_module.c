@@ -23,10 +23,11 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
                         double per_theta, double base0, double base1, const double* hu0,
                         const double* hu1, const double* w, double* l, double* post,
                         double* log_g, int dark, int init_l, double log_v, double s,
-                        double inv_sd, const double* q_theta, const double* q_values,
+                        const double* q_theta, const double* q_values,
                         long q_n, double qpd0, double qpd1, double var_q, double* lq,
-                        double outlier, double k, int predictive, double inv_sd0,
-                        double* z_pred, double* out);
+                        double outlier, double p_l, int predictive, double inv_sd0,
+                        double* z_pred, double* out, const double* widen_table,
+                        double* widen);
 double uwoc_belief_ndtr(double a);
 double uwoc_belief_ndtri(double y0);
 void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
@@ -63,36 +64,37 @@ static void release(Py_buffer* views, int count) {
 
 static PyObject* update(PyObject* self, PyObject* args) {
   int n_axes, n, dark, init_l, has_qpd, predictive;
-  double per_theta, base0, base1, log_v, s, inv_sd, qpd0, qpd1, var_q, outlier, k, inv_sd0;
-  Py_buffer v[12];
+  double per_theta, base0, base1, log_v, s, qpd0, qpd1, var_q, outlier, p_l, inv_sd0;
+  Py_buffer v[14];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "iiy*dddy*y*y*w*w*w*iidddiy*y*dddw*ddidw*w*", &n_axes, &n,
+  if (!PyArg_ParseTuple(args, "iiy*dddy*y*y*w*w*w*iiddiy*y*dddw*ddidw*w*y*w*", &n_axes, &n,
                         &v[0], &per_theta, &base0, &base1, &v[1], &v[2], &v[3], &v[4], &v[5],
-                        &v[6], &dark, &init_l, &log_v, &s, &inv_sd, &has_qpd, &v[7], &v[8],
-                        &qpd0, &qpd1, &var_q, &v[9], &outlier, &k, &predictive, &inv_sd0,
-                        &v[11], &v[10])) {
-    release(v, 12);
+                        &v[6], &dark, &init_l, &log_v, &s, &has_qpd, &v[7], &v[8],
+                        &qpd0, &qpd1, &var_q, &v[9], &outlier, &p_l, &predictive, &inv_sd0,
+                        &v[11], &v[10], &v[12], &v[13])) {
+    release(v, 14);
     return NULL;
   }
   const Py_ssize_t size = n_axes == 1 ? n : (Py_ssize_t)n * n;
   const Py_ssize_t n1 = n_axes == 1 ? 1 : n;
   const Py_ssize_t q_n = v[7].len / (Py_ssize_t)sizeof(double);
-  const Py_ssize_t need[12] = {1, n, n1, size, size, size, size, has_qpd ? 2 : 0,
+  const Py_ssize_t need[14] = {1, n, n1, size, size, size, size, has_qpd ? 2 : 0,
                                has_qpd ? q_n : 0, has_qpd ? (Py_ssize_t)n * n_axes : 0, 10,
-                               predictive ? size : 0};
-  if ((n_axes != 1 && n_axes != 2) || n < 2 || (has_qpd && q_n < 2) || !check(v, need, 12)) {
+                               predictive ? size : 0, v[0].len / (Py_ssize_t)sizeof(double),
+                               size};
+  if ((n_axes != 1 && n_axes != 2) || n < 2 || (has_qpd && q_n < 2) || !check(v, need, 14)) {
     if (!PyErr_Occurred())
       PyErr_SetString(PyExc_ValueError, "_belief: n_axes 1 or 2, n >= 2, table >= 2");
-    release(v, 12);
+    release(v, 14);
     return NULL;
   }
   uwoc_belief_update(n_axes, n, v[0].buf, (long)(v[0].len / sizeof(double)), per_theta, base0,
                      base1, v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, v[6].buf, dark,
-                     init_l, log_v, s, inv_sd, has_qpd ? v[7].buf : NULL,
+                     init_l, log_v, s, has_qpd ? v[7].buf : NULL,
                      has_qpd ? v[8].buf : NULL, (long)q_n, qpd0, qpd1, var_q,
-                     has_qpd ? v[9].buf : NULL, outlier, k, predictive, inv_sd0,
-                     predictive ? v[11].buf : NULL, v[10].buf);
-  release(v, 12);
+                     has_qpd ? v[9].buf : NULL, outlier, p_l, predictive, inv_sd0,
+                     predictive ? v[11].buf : NULL, v[10].buf, v[12].buf, v[13].buf);
+  release(v, 14);
   Py_RETURN_NONE;
 }
 

@@ -33,7 +33,7 @@ from uwoc_mj.resources import (
 #: The extension module built from belief.c.
 MODULE = "uwoc_mj.tracking._belief"
 #: belief.c's argument layout (uwoc_belief_layout).
-LAYOUT = 8
+LAYOUT = 9
 #: What the compiled arithmetic is called where a kernel is chosen (``kernel`` of the belief
 #: tracker and of the light evidence; the Kalman filters' kernel is called the same).
 COMPILED = "c"
