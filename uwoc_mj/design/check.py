@@ -187,8 +187,8 @@ MOTION_CHECK_MAX_S = 300.0
 #: flat top only where the response falls, in the band between the flat top and the half
 #: field of view: the line of sight may move at most this fraction of that band a period.
 #: Measured with the belief tracker one way (docs/design.md): up to 0.41 of the band a period
-#: held the link in view >= 92 % of the time, 0.5 held it 89-91 %, 0.6-1.2 held it 71-87 %.
-CLIFF_BAND_FRACTION_PER_PERIOD = 0.4
+#: held the link in view >= 97 % of the time, 0.61 held it 90-97 %, 0.8-1.6 held it 58-91 %.
+CLIFF_BAND_FRACTION_PER_PERIOD = 0.6
 #: The fewest control periods the motion-only simulation needs: a 95th percentile of fewer
 #: bearing rates is the largest of a handful, not a percentile. A shorter run (``uwoc-mj
 #: run --duration-s 0.1``) skips the motion and its verdicts.
