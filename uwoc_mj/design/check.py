@@ -57,7 +57,9 @@ The rules behind the verdicts (each a module constant):
   and fits the response) needs a slope: the response may be
   flat (within :data:`FLAT_RESPONSE` of its peak) over at most :data:`FLAT_TOP_FRACTION` of
   the half field of view. A focused lens is flat inside its field of view and a cliff at its
-  edge (docs/trackers.md).
+  edge (docs/trackers.md). A warning instead when the motion (simulated with the gimbal
+  held) keeps the line of sight within the flat top less the servo's pointing error bound:
+  the light then stays on the flat top however the tracker wanders, though it cannot centre.
 - The line of sight may move at most :data:`FOV_FRACTION_PER_PERIOD` of the half field of
   view in one control period (the 95th percentile of the motion's bearing rate): the trackers
   need several samples in view to see which way it went.
@@ -738,7 +740,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
-    _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing)
+    spot_at = len(verdicts)  # its place among them; judged once the motion is known
     _scan_verdict(verdicts, ctx, world, pointing, edge_deg)
     _fading_verdict(verdicts, s, aligned)
     _detector_size_verdict(verdicts, s)
@@ -758,6 +760,10 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                                     f"({error})", "the run will too: see the message"))
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing)
+    spot: list[Verdict] = []
+    _spot_verdict(spot, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing, m,
+                  servo_error_deg(s.receiver.gimbal, period))
+    verdicts[spot_at:spot_at] = spot
     _start_outside_verdicts(verdicts, ctx, world, pointing, m, start_off_deg, edge_deg)
     return Check(s.name, distance, aligned, worst, range_aligned, range_servo, pointing,
                  tuple(verdicts))
@@ -1117,9 +1123,21 @@ def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
                 f"set {end}.gimbal.backlash_deg <= {_down(limit):.3g} or widen {_beam_key(s)}"))
 
 
-def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool) -> None:
+def held_swing_deg(m: Motion) -> float:
+    """The largest angle (deg) between the held gimbal's axis and the line of sight over
+    the motion: hypot of the pan and tilt misalignments, every period (a NaN tilt, no tilt
+    column, counts as 0)."""
+    pan = np.zeros_like(m.tilt_deg) if m.pan_deg is None else m.pan_deg
+    return float(np.max(np.hypot(np.nan_to_num(pan), np.nan_to_num(m.tilt_deg)),
+                        initial=0.0))
+
+
+def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool,
+                  m: Motion | None = None, servo_deg: float = 0.0) -> None:
     """A tracker that reads the response's level needs a slope; one that reads a quadrant
-    detector's differences (``reads_qpd``, or ``uses_qpd`` with a quadrant receiver) not."""
+    detector's differences (``reads_qpd``, or ``uses_qpd`` with a quadrant receiver) not.
+    With the motion ``m``: a warning, not a refusal, when its held swing plus the servo's
+    error bound ``servo_deg`` stays within the flat top ``flat_deg``."""
     s, half_fov = ctx.s, ctx.half_fov_deg
     kind = TRACKERS.of(s.estimator)
     if kind.reads_qpd or (has_qpd and getattr(kind, "uses_qpd", False)):
@@ -1133,10 +1151,18 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool) ->
               "slope), or a quadrant detector and tracker" if needed is not None else
               f"{s.estimator.kind} needs a response with a slope: a defocused lens or a "
               "quadrant detector and tracker")
-    what = "focused spot: the lens's" if has_spot else "the receiver's"
-    verdicts.append(Verdict(
-        INFEASIBLE, f"{what} response is flat out to {flat_deg:.2f} deg of the "
-        f"{half_fov:.2f} deg half field of view: the scan sees no direction there", change))
+    what = (f"{'focused spot: the lens' if has_spot else 'the receiver'}'s response is flat "
+            f"out to {flat_deg:.2f} deg of the {half_fov:.2f} deg half field of view: the "
+            "scan sees no direction there")
+    swing = None if m is None else held_swing_deg(m)
+    if swing is not None and swing + servo_deg <= flat_deg:
+        verdicts.append(Verdict(
+            WARNING, f"{what}; the motion keeps the line of sight within {swing:.2f} deg of "
+            f"the held gimbal's axis ({_simulated(m, ctx.s)}), {swing + servo_deg:.2f} deg "
+            "with the servo's error bound: the light stays on the flat top, but the tracker "
+            "cannot centre it, and a wider motion loses it", change))
+        return
+    verdicts.append(Verdict(INFEASIBLE, what, change))
 
 
 def fading_outage(scintillation_index: float, margin_db: float) -> float:
