@@ -62,3 +62,31 @@ def test_the_held_swing_is_the_largest_angle_of_pan_and_tilt_together():
     m = Motion(1.0, 0.0, None, np.zeros(3), np.array([0.0, 0.4, np.nan]),
                pan_deg=np.array([0.3, -0.3, 0.5]))
     assert held_swing_deg(m) == pytest.approx(0.5)  # hypot(0.3, 0.4) = 0.5; NaN tilt as 0
+
+
+STUDY_TYPO = """name = "study"
+duration_s = 1.0
+[sweep]
+grid = { "transmitter.positon_m" = [[3.0, 0.0, 2.0]] }
+seeds = "0"
+controllers = ["lqr"]
+"""
+
+
+def test_a_bad_grid_key_in_a_study_file_is_named_where_it_was_written(tmp_path, capsys):
+    """The file's [sweep] grid is refused as sweep.grid, not as a --grid flag the user never
+    gave; a --grid flag's is still named --grid."""
+    from uwoc_mj.cli import main
+
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY_TYPO)
+    for argv in (["check", str(study)], ["run", str(study), "--out", str(tmp_path / "r")],
+                 ["sweep", str(study), "--out", str(tmp_path / "s")]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert "sweep.grid transmitter.positon_m=" in err, err
+        assert "--grid" not in err and "did you mean 'transmitter.position_m'" in err
+    assert main(["sweep", "default", "--grid", "link.lenght_m=[4.0]", "--duration-s", "1",
+                 "--seeds", "0", "--controllers", "lqr", "--out", str(tmp_path / "f")]) == 2
+    assert "--grid link.lenght_m=4" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists() and not (tmp_path / "f").exists()

@@ -376,11 +376,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     existed = bool(args.out) and Path(args.out).exists()
     out = Path(args.out) if args.out else rundir.default_run_dir(
         dataclasses.replace(scenario, name=f"{scenario.name}-sweep"))
+    from_file = set(spec["grid"]) - set(flags)  # the keys the file's [sweep] gave
+    label = "--grid" if not from_file else "sweep.grid" if not flags else "--grid or sweep.grid"
     with _removed_if_left_empty(out, existed):
         results = sweep.run_sweep(scenario, out, seeds, controllers,
                                   args.jobs or sweep.default_jobs(), where=f"{path} (sweep)",
                                   grid=grid, resume=args.resume, engine=args.engine,
-                                  address=args.address)
+                                  address=args.address, grid_label=label)
     print((out / "summary.md").read_text().strip())
     written = ([] if args.resume else ["sweep.json"]) + ["summary.csv", "summary.md"]
     written += [name for name in ("summary.parquet",) if (out / name).is_file()]

@@ -181,7 +181,7 @@ def load_study(path: Path) -> Scenario:
     here."""
     loaded, spec = load_sweep_file(path)
     plan_sweep(loaded, spec["grid"], spec["seeds"][:1], spec["controllers"],
-               where=f"{path} (sweep)")
+               where=f"{path} (sweep)", grid_label="sweep.grid")
     return loaded
 
 
@@ -225,12 +225,14 @@ def _component(key: str, value) -> str:
 
 
 def plan_sweep(scenario: Scenario, grid: dict[str, list], seeds: list[int],
-               controllers: list[str], where: str, points: list[dict] | None = None
-               ) -> list[dict]:
+               controllers: list[str], where: str, points: list[dict] | None = None,
+               grid_label: str = "--grid") -> list[dict]:
     """Every run of the sweep, each with its resolved scenario, checked before anything runs:
-    a bad grid key or value raises UserInputError naming them. Too many runs are refused
-    first, from the count alone, before any is built. ``points`` (each a {key: value} of the
-    grid's keys) replaces the grid's cross product: the envelope's refinement."""
+    a bad grid key or value raises UserInputError naming them (after ``grid_label``, where
+    the user wrote the grid: ``--grid`` flags, or ``sweep.grid`` in the file). Too many runs
+    are refused first, from the count alone, before any is built. ``points`` (each a
+    {key: value} of the grid's keys) replaces the grid's cross product: the envelope's
+    refinement."""
     seeds, controllers = list(dict.fromkeys(seeds)), list(dict.fromkeys(controllers))
     count = math.prod(len(values) for values in grid.values()) * len(seeds) * len(controllers)
     if count > MAX_RUNS:
@@ -238,10 +240,10 @@ def plan_sweep(scenario: Scenario, grid: dict[str, list], seeds: list[int],
                             f"{len(seeds)} seeds", f"{len(controllers)} controllers"])
         raise UserInputError(f"{where}: the sweep would make {count} runs ({sizes}); expected "
                              f"at most {MAX_RUNS} (fewer grid values, seeds or controllers)")
-    _check_distinct_folders(grid, where)
+    _check_distinct_folders(grid, where, grid_label)
     plans = []
     # A point the user listed as --grid values, or one the envelope placed (its --x and --y).
-    label = "--grid" if points is None else "point"
+    label = grid_label if points is None else "point"
     for point in grid_points(grid) if points is None else points:
         folder = Path(*[_component(k, v) for k, v in point.items()]) if point else Path()
         for kind in controllers:
@@ -256,7 +258,7 @@ def plan_sweep(scenario: Scenario, grid: dict[str, list], seeds: list[int],
     return plans
 
 
-def _check_distinct_folders(grid: dict[str, list], where: str) -> None:
+def _check_distinct_folders(grid: dict[str, list], where: str, label: str = "--grid") -> None:
     """Two values of a grid key that give the same folder name (equal values, 2 and 2.0,
     strings that differ only where a name cannot hold them, values past the name's length)
     would write one run over another: refuse them, naming both."""
@@ -267,7 +269,7 @@ def _check_distinct_folders(grid: dict[str, list], where: str) -> None:
             if name in seen:
                 first = _shown(seen[name])
                 raise UserInputError(
-                    f"{where}: --grid {key}: the values {first} and {_shown(value)} give the "
+                    f"{where}: {label} {key}: the values {first} and {_shown(value)} give the "
                     f"same run folder {name!r}; expected values that differ in their folder "
                     "names (drop the repeat, or change one)")
             seen[name] = value
@@ -336,7 +338,8 @@ def _metrics_agree(values: dict, columns: dict, scenario: Scenario) -> bool:
 def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: list[str],
               jobs: int, where: str, stream=None, grid: dict[str, list] | None = None,
               resume: bool = False, engine: str = "local",
-              address: str | None = None, points: list[dict] | None = None) -> list[dict]:
+              address: str | None = None, points: list[dict] | None = None,
+              grid_label: str = "--grid") -> list[dict]:
     """Run every (grid point, controller, seed) into ``out_dir``; return every run's metrics
     (the finished ones kept from an earlier attempt with ``resume``, too).
 
@@ -350,7 +353,7 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
     stream = sys.stderr if stream is None else stream  # the current one, not import time's
     grid = grid or {}
     keys = list(grid)
-    all_plans = plan_sweep(scenario, grid, seeds, controllers, where, points)
+    all_plans = plan_sweep(scenario, grid, seeds, controllers, where, points, grid_label)
     record = {"scenario": to_dict(scenario.resolved()), "grid": grid,
               "seeds": list(dict.fromkeys(seeds)),
               "controllers": list(dict.fromkeys(controllers)),
