@@ -90,3 +90,14 @@ def test_a_bad_grid_key_in_a_study_file_is_named_where_it_was_written(tmp_path, 
                  "--seeds", "0", "--controllers", "lqr", "--out", str(tmp_path / "f")]) == 2
     assert "--grid link.lenght_m=4" in capsys.readouterr().err
     assert not (tmp_path / "s").exists() and not (tmp_path / "f").exists()
+
+
+def test_a_shortfall_under_a_tenth_of_a_db_is_not_printed_as_zero():
+    """The default LED 5.77 m away in coastal daylight two metres down closes within 5.76 m:
+    0.032 dB short (the margin's own figure, below), said as such and not as 0.0."""
+    s = from_dict({"transmitter": {"position_m": [6.0, 0.0, 2.0],
+                                   "half_power_angle_deg": 20.0}}, "test")
+    result = check(s, motion=False)
+    assert -0.04 < result.aligned.margin_db < -0.03
+    line = next(v for v in result.verdict_lines() if "dB short aligned" in v)
+    assert f"{-result.aligned.margin_db:.2g} dB short aligned" in line and "0.0 dB" not in line

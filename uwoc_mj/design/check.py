@@ -319,6 +319,12 @@ def _down(value: float, digits: int = 3) -> float:
     return math.floor(value * scale + 1e-9) / scale
 
 
+def _short_text(db: float) -> str:
+    """A shortfall in dB as a verdict says it: one decimal, or two significant digits under
+    0.05 dB, so a shortfall never reads 0.0."""
+    return f"{db:.1f}" if db >= 0.05 else f"{db:.2g}"
+
+
 def _db(ratio: float) -> float:
     return 10.0 * math.log10(ratio) if ratio > 0.0 else -math.inf
 
@@ -1428,12 +1434,12 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
         where = ("the budget does not close at any distance" if range_aligned <= 0 else
                  f"the budget closes only within {range_aligned:.2f} m in this water")
         verdicts.append(Verdict(INFEASIBLE, f"{where} (the link is {distance:.2f} m: "
-                                f"{-aligned.margin_db:.1f} dB short aligned)", power_keys))
+                                f"{_short_text(-aligned.margin_db)} dB short aligned)", power_keys))
     elif worst.margin_db < 0:
         verdicts.append(Verdict(
             INFEASIBLE, f"at the pointing error the servos allow (beam "
             f"{worst.beam_error_deg:.3f} deg, detector {worst.detector_error_deg:.3f} deg off) "
-            f"the budget is {-worst.margin_db:.1f} dB short (it closes within "
+            f"the budget is {_short_text(-worst.margin_db)} dB short (it closes within "
             f"{_range_text(range_servo)} there)",
             f"widen {_beam_key(s)}, use finer servos (*.gimbal.backlash_deg, "
             f"velocity_unit_rad_s, encoder_counts_per_rev), or {power_keys}"))
