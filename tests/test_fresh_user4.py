@@ -101,3 +101,21 @@ def test_a_shortfall_under_a_tenth_of_a_db_is_not_printed_as_zero():
     assert -0.04 < result.aligned.margin_db < -0.03
     line = next(v for v in result.verdict_lines() if "dB short aligned" in v)
     assert f"{-result.aligned.margin_db:.2g} dB short aligned" in line and "0.0 dB" not in line
+
+
+def test_the_checks_motion_is_the_runs_own_first_seconds():
+    """A random walk's force sequence is drawn for the run's whole duration, so a motion
+    simulated as a shorter run was another walk (a 40 s link into a quadrant: the check's
+    first 20 s turned the fixed beam up to 8.8 deg, the run's only to 3.8). The check's
+    motion now matches the held run's first seconds period for period."""
+    import uwoc_mj
+    from uwoc_mj.design.check import simulate_motion
+
+    s = from_dict({"duration_s": 30.0,
+                   "transmitter": {"drift": {"kind": "random_walk", "sigma_n": 0.3,
+                                             "tau_s": 5.0}}}, "test")
+    m = simulate_motion(s, seconds=10.0)
+    held = uwoc_mj.simulate(s.with_({"controller.kind": "none"}))
+    theta = np.degrees(np.asarray(held.trace["theta_rad"]))
+    assert m.seconds == 10.0 and m.theta_deg.size == 100
+    np.testing.assert_array_equal(m.theta_deg, theta[:100])

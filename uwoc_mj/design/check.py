@@ -599,20 +599,23 @@ def simulate_motion(s: Scenario, world: World | None = None,
                     seconds: float | None = None) -> Motion:
     """The scenario's motion with the gimbals held still (``controller.kind = "none"``, no
     search) for ``seconds`` (None: at most :data:`MOTION_SIMULATION_S`; at most the run's
-    duration): the rates at which the line of sight turns in each gimbal's base frame."""
+    duration): the rates at which the line of sight turns in each gimbal's base frame. The
+    run's own first ``seconds``: built for the run's whole duration (the drift, turbulence
+    and bubbles draw their sequences for it) and stopped early."""
     from uwoc_mj.runner import Run
 
     seconds = min(s.duration_s, MOTION_SIMULATION_S if seconds is None else seconds)
-    held = {"controller.kind": "none", "duration_s": seconds}
+    period = s.controller.period_s
+    ticks = int(math.floor(seconds / period + 1e-9))
+    held = {"controller.kind": "none"}
     if hasattr(s.estimator, "search"):  # a tracker that searches: not while held still
         held["estimator.search"] = False
     still = s.with_(held)
     try:
-        run = Run(still, world=world)
+        run = Run(still, world=world, trace_ticks=ticks)
     except ValueError:  # another world (world_key): build its own
-        run = Run(still)
-    trace = run.simulate()
-    period = s.controller.period_s
+        run = Run(still, trace_ticks=ticks)
+    trace = run.simulate(max_ticks=ticks)
     tx_rate = (_rate_p95(trace, "uplink_phi_rad", "uplink_tilt_rad", period)
                if s.topology.tx_steered else None)
     tx_off = None
