@@ -57,7 +57,9 @@ The rules behind the verdicts (each a module constant):
   and fits the response) needs a slope: the response may be
   flat (within :data:`FLAT_RESPONSE` of its peak) over at most :data:`FLAT_TOP_FRACTION` of
   the half field of view. A focused lens is flat inside its field of view and a cliff at its
-  edge (docs/trackers.md).
+  edge (docs/trackers.md). A warning instead when the motion (simulated with the gimbal
+  held) keeps the line of sight within the flat top less the servo's pointing error bound:
+  the light then stays on the flat top however the tracker wanders, though it cannot centre.
 - The line of sight may move at most :data:`FOV_FRACTION_PER_PERIOD` of the half field of
   view in one control period (the 95th percentile of the motion's bearing rate): the trackers
   need several samples in view to see which way it went.
@@ -326,6 +328,12 @@ def _up(value: float, digits: int = 3) -> float:
 def _down(value: float, digits: int = 3) -> float:
     scale = 10.0 ** (digits - 1 - math.floor(math.log10(value)))
     return math.floor(value * scale + 1e-9) / scale
+
+
+def _short_text(db: float) -> str:
+    """A shortfall in dB as a verdict says it: one decimal, or two significant digits under
+    0.05 dB, so a shortfall never reads 0.0."""
+    return f"{db:.1f}" if db >= 0.05 else f"{db:.2g}"
 
 
 def _db(ratio: float) -> float:
@@ -603,20 +611,23 @@ def simulate_motion(s: Scenario, world: World | None = None,
                     seconds: float | None = None) -> Motion:
     """The scenario's motion with the gimbals held still (``controller.kind = "none"``, no
     search) for ``seconds`` (None: at most :data:`MOTION_CHECK_MAX_S`; at most the run's
-    duration): the rates at which the line of sight turns in each gimbal's base frame."""
+    duration): the rates at which the line of sight turns in each gimbal's base frame. The
+    run's own first ``seconds``: built for the run's whole duration (the drift, turbulence
+    and bubbles draw their sequences for it) and stopped early."""
     from uwoc_mj.runner import Run
 
     seconds = min(s.duration_s, MOTION_CHECK_MAX_S if seconds is None else seconds)
-    held = {"controller.kind": "none", "duration_s": seconds}
+    period = s.controller.period_s
+    ticks = int(math.floor(seconds / period + 1e-9))
+    held = {"controller.kind": "none"}
     if hasattr(s.estimator, "search"):  # a tracker that searches: not while held still
         held["estimator.search"] = False
     still = s.with_(held)
     try:
-        run = Run(still, world=world)
+        run = Run(still, world=world, trace_ticks=ticks)
     except ValueError:  # another world (world_key): build its own
-        run = Run(still)
-    trace = run.simulate()
-    period = s.controller.period_s
+        run = Run(still, trace_ticks=ticks)
+    trace = run.simulate(max_ticks=ticks)
     tx_rate = (_rate_p95(trace, "uplink_phi_rad", "uplink_tilt_rad", period)
                if s.topology.tx_steered else None)
     tx_off = None
@@ -751,7 +762,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
-    _spot_verdict(verdicts, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing)
+    spot_at = len(verdicts)  # its place among them; judged once the motion is known
     _scan_verdict(verdicts, ctx, world, pointing, edge_deg)
     _fading_verdict(verdicts, s, aligned)
     _detector_size_verdict(verdicts, s)
@@ -771,6 +782,10 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                                     f"({error})", "the run will too: see the message"))
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing)
+    spot: list[Verdict] = []
+    _spot_verdict(spot, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing, m,
+                  servo_error_deg(s.receiver.gimbal, period))
+    verdicts[spot_at:spot_at] = spot
     _start_outside_verdicts(verdicts, ctx, world, pointing, m, start_off_deg, edge_deg)
     return Check(s.name, distance, aligned, worst, range_aligned, range_servo, pointing,
                  tuple(verdicts))
@@ -1130,26 +1145,45 @@ def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
                 f"set {end}.gimbal.backlash_deg <= {_down(limit):.3g} or widen {_beam_key(s)}"))
 
 
-def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool) -> None:
+def held_swing_deg(m: Motion) -> float:
+    """The largest angle (deg) between the held gimbal's axis and the line of sight over
+    the motion: hypot of the pan and tilt misalignments, every period (a NaN tilt, no tilt
+    column, counts as 0)."""
+    pan = np.zeros_like(m.tilt_deg) if m.pan_deg is None else m.pan_deg
+    return float(np.max(np.hypot(np.nan_to_num(pan), np.nan_to_num(m.tilt_deg)),
+                        initial=0.0))
+
+
+def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool,
+                  m: Motion | None = None, servo_deg: float = 0.0) -> None:
     """A tracker that reads the response's level needs a slope; one that reads a quadrant
-    detector's differences (``reads_qpd``, or ``uses_qpd`` with a quadrant receiver) not."""
+    detector's differences (``reads_qpd``, or ``uses_qpd`` with a quadrant receiver) not.
+    With the motion ``m``: a warning, not a refusal, when its held swing plus the servo's
+    error bound ``servo_deg`` stays within the flat top ``flat_deg``."""
     s, half_fov = ctx.s, ctx.half_fov_deg
     kind = TRACKERS.of(s.estimator)
     if kind.reads_qpd or (has_qpd and getattr(kind, "uses_qpd", False)):
         return
     if flat_deg <= FLAT_TOP_FRACTION * half_fov:
         return
-    if not getattr(kind, "reads_cliff", False):
-        verdicts.append(Verdict(
-            INFEASIBLE, f"{_flat_text(ctx, flat_deg)}: the scan sees no direction there",
-            _slope_change(ctx)))
+    if getattr(kind, "reads_cliff", False):
+        if ctx.duplex:  # one way, the kind is judged on the motion (_cliff_verdict)
+            verdicts.append(Verdict(
+                INFEASIBLE, f"{_flat_text(ctx, flat_deg)}: {s.estimator.kind} reads the "
+                "bearing only where the response falls, and in duplex the gimbal that points "
+                "the detector aims the uplink's beam too: an error the flat top does not show "
+                "takes the beam off the other end", _slope_change(ctx)))
         return
-    if ctx.duplex:  # one way, the kind is judged on the motion (_cliff_verdict)
+    what = f"{_flat_text(ctx, flat_deg)}: the scan sees no direction there"
+    swing = None if m is None else held_swing_deg(m)
+    if swing is not None and swing + servo_deg <= flat_deg:
         verdicts.append(Verdict(
-            INFEASIBLE, f"{_flat_text(ctx, flat_deg)}: {s.estimator.kind} reads the bearing "
-            "only where the response falls, and in duplex the gimbal that points the detector "
-            "aims the uplink's beam too: an error the flat top does not show takes the beam "
-            "off the other end", _slope_change(ctx)))
+            WARNING, f"{what}; the motion keeps the line of sight within {swing:.2f} deg of "
+            f"the held gimbal's axis ({_simulated(m, ctx.s)}), {swing + servo_deg:.2f} deg "
+            "with the servo's error bound: the light stays on the flat top, but the tracker "
+            "cannot centre it, and a wider motion loses it", _slope_change(ctx)))
+        return
+    verdicts.append(Verdict(INFEASIBLE, what, _slope_change(ctx)))
 
 
 def _flat_text(ctx: _Link, flat_deg: float) -> str:
@@ -1462,12 +1496,12 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
         where = ("the budget does not close at any distance" if range_aligned <= 0 else
                  f"the budget closes only within {range_aligned:.2f} m in this water")
         verdicts.append(Verdict(INFEASIBLE, f"{where} (the link is {distance:.2f} m: "
-                                f"{-aligned.margin_db:.1f} dB short aligned)", power_keys))
+                                f"{_short_text(-aligned.margin_db)} dB short aligned)", power_keys))
     elif worst.margin_db < 0:
         verdicts.append(Verdict(
             INFEASIBLE, f"at the pointing error the servos allow (beam "
             f"{worst.beam_error_deg:.3f} deg, detector {worst.detector_error_deg:.3f} deg off) "
-            f"the budget is {-worst.margin_db:.1f} dB short (it closes within "
+            f"the budget is {_short_text(-worst.margin_db)} dB short (it closes within "
             f"{_range_text(range_servo)} there)",
             f"widen {_beam_key(s)}, use finer servos (*.gimbal.backlash_deg, "
             f"velocity_unit_rad_s, encoder_counts_per_rev), or {power_keys}"))
