@@ -440,3 +440,16 @@ def test_a_belief_on_a_focused_lens_is_judged_by_how_fast_the_sight_line_crosses
     assert 0.0002 < spot < 0.001
     named = fast.with_({"receiver.spot_diameter_m": spot})
     assert check(named).feasible and _in_view(named) >= 0.9
+
+
+def test_fading_a_tracker_was_never_measured_under_is_warned_of():
+    """A kind with no measured tolerance (``tolerates_scintillation = None``: target_motion)
+    got no word under any fading: a new user's bare photodiode under sigma_I^2 = 0.5 was in
+    view 57-81 % with it, 100 % with the gimbal still. It is warned of now, naming the kind
+    measured to hold it."""
+    s = load(find_scenario("turbulence")).with_({"estimator.kind": "target_motion",
+                                                 "channel.scintillation_index": 0.1})
+    (line,) = [v for v in check(s, motion=False).verdict_lines() if "never measured" in v]
+    assert line.startswith("WARNING:") and 'estimator.kind = "belief"' in line
+    calm = s.with_({"channel.scintillation_index": 0.0})
+    assert not any("never measured" in v for v in check(calm, motion=False).verdict_lines())

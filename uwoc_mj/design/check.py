@@ -1306,10 +1306,11 @@ def _detector_size_verdict(verdicts: list, s: Scenario) -> None:
 
 def _turbulence_verdict(verdicts: list, s: Scenario) -> None:
     """Warn when the scintillation index is beyond what the tracker kind was measured to hold
-    (``tolerates_scintillation``), naming the kinds measured to hold it."""
+    (``tolerates_scintillation``; any fading for a kind never measured under it, None),
+    naming the kinds measured to hold it."""
     index = s.channel.scintillation_index
     tolerated = getattr(TRACKERS.of(s.estimator), "tolerates_scintillation", None)
-    if tolerated is None or index <= tolerated:
+    if index <= (0.0 if tolerated is None else tolerated):
         return
     others = [(name, value) for name in TRACKERS.names()
               if name != s.estimator.kind
@@ -1318,9 +1319,12 @@ def _turbulence_verdict(verdicts: list, s: Scenario) -> None:
     change = (" or ".join(f'estimator.kind = "{name}" (measured to sigma_I^2 = {value:g})'
                           for name, value in others) if others
               else "no tracker kind was measured to hold it: lower channel.scintillation_index")
+    measured = (f"is beyond the {tolerated:g} the {s.estimator.kind} tracker was measured to "
+                "hold the link at" if tolerated is not None else
+                f"is fading the {s.estimator.kind} tracker was never measured to hold the link "
+                "through")
     verdicts.append(Verdict(
-        WARNING, f"channel.scintillation_index = {index:g} is beyond the {tolerated:g} the "
-        f"{s.estimator.kind} tracker was measured to hold the link at (docs/optics.md, "
+        WARNING, f"channel.scintillation_index = {index:g} {measured} (docs/optics.md, "
         "docs/zoo.md): expect the estimate to lose the transmitter while the run says "
         "tracking", f"use {change}" if others else change))
 
