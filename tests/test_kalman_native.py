@@ -20,7 +20,7 @@ from uwoc_mj.tracking.paper_ekf import (
 )
 from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF, TwoAxisEKFSettings
 
-predict, update, mix, paper_step, target_measure, two_axis_step = kalman_native.functions()
+predict, update, mix, paper_step, target_measure, two_axis_step, _ = kalman_native.functions()
 
 
 def _spd(rng, n, scale=1.0):
@@ -488,3 +488,97 @@ def test_the_circular_scans_two_axis_terms_are_the_general_formula_bit_for_bit()
                 z = (rng.normal(0.0, scale, f.n) + np.eye(f.n)[0] * 5.0).tolist()
                 psi = tuple(rng.normal(0.0, scale, 2))
                 assert f.terms(z, psi) == f._axis_terms(z, psi)
+
+
+def _quadrant_trackers():
+    """Quadrant trackers over their options: the narrow link's own (the receiver's compiled
+    cuts, the radial sum), and linear responses with the cos sum, R of q given or from the
+    noise, without the sum, on one axis, with the gate."""
+    import tomllib
+
+    from uwoc_mj.resources import find_scenario
+    from uwoc_mj.runner import Run
+    from uwoc_mj.scenario import from_dict
+    from uwoc_mj.tracking.quadrant import QuadrantKF, linear_response
+
+    path = find_scenario("narrow_link")
+    scenario = from_dict(tomllib.loads(path.read_text()), str(path))
+
+    def own(**changes):
+        f = Run(scenario).loop.receiver.tracker
+        for key, value in changes.items():
+            setattr(f, key, value)
+        return f
+
+    h, slope = linear_response(1.8 / math.radians(0.5))
+    yield "narrow_link", own
+    yield "narrow_link gated", lambda: own(gate=4.0)
+    yield "linear", lambda: QuadrantKF(response=h, response_slope=slope, r_qpd=None)
+    yield "linear r_qpd", lambda: QuadrantKF(response=h, response_slope=slope, r_qpd=1e-3)
+    yield "linear no sum", lambda: QuadrantKF(response=h, response_slope=slope,
+                                              use_sum=False, gate=6.0)
+    yield "linear one axis", lambda: QuadrantKF(response=h, response_slope=slope, n_axes=1,
+                                                r_qpd=None, order=1)
+
+
+@pytest.mark.parametrize("name, make", list(_quadrant_trackers()))
+def test_a_quadrant_sample_in_one_call_is_the_python_steps_bit_for_bit(name, make):
+    """A quadrant sample on the kernel in one ``quadrant_measure`` (the saturation rule, the
+    rows, R, h and its Jacobian, the update) gives the Python steps' numbers (terms in
+    floats, then the kernel's update) bit for bit: stretches of saturated and in-range
+    differences (re-centring after them), NaN and missing differences, dark and faded sums,
+    scans, gimbal rates, extra variance, the estimated fading, coasts: z, P, NIS, its rows,
+    the log-likelihood, rejections, the innovation and the saturation flags."""
+    from uwoc_mj.tracking.readings import Reading
+
+    def drive(f, seed):
+        rng = np.random.default_rng(seed)
+        f.use_fading("estimated")
+        recentred = []
+        recentre = f._recentre
+        f._recentre = lambda *a: recentred.append(a[0]) or recentre(*a)
+        out, saturated = [], [False, False]
+        for _ in range(500):
+            u = tuple(rng.normal(0.0, 0.3, f.n_axes))
+            g = tuple(rng.normal(0.0, 0.5, 2))
+            if rng.uniform() < 0.05:
+                f.coast(u, g)
+            else:
+                qpd = []
+                for a in range(2):
+                    if rng.uniform() < 0.1:
+                        saturated[a] = not saturated[a]
+                    side = 1.0 if rng.uniform() < 0.5 else -1.0
+                    qpd.append(side * rng.uniform(0.98, 1.0) if saturated[a]
+                               else rng.uniform(-0.95, 0.95))
+                if rng.uniform() < 0.03 and f.r_qpd is None:  # (with R of q given, a NaN
+                    qpd[int(rng.integers(2))] = math.nan  # difference makes the state NaN)
+                v_d = max(5.0 * (0.0 if rng.uniform() < 0.03 else 1.0)
+                          + rng.normal(0.0, 0.2), 0.0)
+                reading = Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 0.2, 2)),
+                                  gimbal_rate_deg=g,
+                                  qpd=None if rng.uniform() < 0.05 else tuple(qpd),
+                                  extra_variance=float(rng.uniform(0.0, 1e-3)))
+                f.step(reading, u)
+            out.append((f.z.tobytes(), f.P.tobytes(), repr(f.nis), f.nis_dim,
+                        repr(f.log_likelihood), f.rejected, repr(f.last_innovation),
+                        tuple(f._saturated)))
+        return out, recentred
+
+    ours_f = make()
+    assert ours_f.measure_in_one_call and ours_f._responses is not None  # a run's path
+    seen_recentred, seen_rejected = False, False
+    calls = []
+    for seed in (5, 6):
+        three = make()
+        three.measure_in_one_call = False
+        one = make()
+        one.terms = lambda *a: calls.append(a)  # the one call computes its terms itself
+        (ours, ours_recentred), (theirs, their_recentred) = drive(one, seed), drive(three, seed)
+        assert ours == theirs
+        assert ours_recentred == their_recentred
+        assert calls == []
+        seen_recentred |= bool(ours_recentred)
+        seen_rejected |= any(rejected for *_, rejected, _, _ in ours)
+    assert seen_recentred  # the re-centring path was taken
+    assert seen_rejected or not ours_f.gate  # and the gate's rejection where gated

@@ -18,6 +18,9 @@
               two_axis_rate_terms (six, x1's change per period last).
     a target-motion model's measurement: its log terms, the gain-jump test and the update
               (target_motion.py's TargetMotionEKF._measure, the same operations).
+    the quadrant tracker's sample: its saturation rule, rows, R, terms and the update
+              (quadrant.py's QuadrantKF._measure, the same operations; its responses
+              evaluated through a function the caller gives).
 
   Sums run in index order with no fused multiply-adds (setup.py: -ffp-contract=off), so the
   results differ from numpy's BLAS kernels in the last bits only.
@@ -29,7 +32,11 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 6; }
+int uwoc_kalman_layout(void) { return 7; }
+
+/* The quadrant tracker's responses (uwoc_kalman_quadrant_measure says which is which): the
+   value into *out, 0 when the evaluation failed. */
+typedef int (*uwoc_quadrant_fn)(void* ctx, int which, double a, double b, double* out);
 int uwoc_kalman_max_n(void) { return UWOC_KALMAN_MAX_N; }
 int uwoc_kalman_max_m(void) { return UWOC_KALMAN_MAX_M; }
 
@@ -443,4 +450,152 @@ int uwoc_kalman_two_axis_step(int n, double* x, double* P, const double* F, cons
   if (rate) second[5] = -c_prev;
   y[1] = v_prev - x1_prev * cap * cbp;
   return uwoc_kalman_update(n, 2, x, P, H, y, R, 2, extra, gate, 0, 0, out);
+}
+
+/* One sample of the quadrant tracker (quadrant.py's QuadrantKF._measure on the kernel, the
+   same operations in the same order), on z (n states: x1, then phi, omega (, alpha) per
+   axis, axis a's phi at i_phi[a]) and P after the prediction. `fn` evaluates the tracker's
+   responses (kalman_module.c calls its Python functions): which = 0, the difference's h(e)
+   and 1, its slope per radian, of e in radians; 2, the sum's g(theta) and 3, its slope per
+   degree, of theta in degrees (sum_radial: the sum is g(hypot(a, b)), else cos a cos b);
+   4, CPython's hypot(a, b). It returns 0 when the evaluation failed.
+
+   With the quadrant sample (have_qpd) and check_saturation, each axis's finite q first
+   updates saturated[a] (|q| >= level); an axis back in range whose predicted angle is still
+   beyond edge_deg sets recentre[a], and then nothing else happens: the caller re-centres
+   those axes and calls again without check_saturation. Then the rows: the sum (use_sum; y =
+   v_d, R = r + extra + fading_variance * predicted^2), per axis the pseudo-measurement
+   +-edge_y with variance edge_r where |q| >= level, else q with variance r_qpd (has_r_qpd)
+   or (r + extra) (1 + q^2) / max(|v_d|, 1e-12)^2 + model_variance; h and its Jacobian at z;
+   the update with that diagonal R and the gate. out = [nis, y_0, S_00, log|det S|, rows,
+   predicted sum, fading variance added]. Returns uwoc_kalman_update's status, 4 when axes
+   are to be re-centred first, 5 when there is no row, -1 when fn failed. */
+int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z, double* P,
+                                 double* saturated, const double* psi, double v_d,
+                                 double extra, int have_qpd, const double* qpd,
+                                 int check_saturation, int use_sum, int sum_radial, double r,
+                                 int has_r_qpd, double r_qpd, double model_variance,
+                                 double level, double edge_deg, double edge_y, double edge_r,
+                                 double fading_variance, double gate, double deg,
+                                 uwoc_quadrant_fn fn, void* ctx, double* out, int* recentre) {
+  if (have_qpd && check_saturation) {
+    int any = 0;
+    for (int a = 0; a < n_axes; a++) {
+      recentre[a] = 0;
+      const double q = qpd[a];
+      if (!isfinite(q)) continue;
+      const int was = saturated[a] != 0.0;
+      const int now = fabs(q) >= level;
+      saturated[a] = now ? 1.0 : 0.0;
+      if (was && !now && fabs(z[i_phi[a]] + psi[a]) >= edge_deg) {
+        recentre[a] = 1;
+        any = 1;
+      }
+    }
+    if (any) return 4;
+  }
+  int kind[3], axis[3];
+  double y[3], rr[3];
+  int m = 0;
+  if (use_sum) {
+    kind[m] = 0;
+    axis[m] = 0;
+    y[m] = v_d;
+    rr[m] = 0.0;
+    m++;
+  }
+  if (have_qpd) {
+    const double noise = r + extra;
+    const double v = fabs(v_d);
+    const double s = (1e-12 > v) ? 1e-12 : v;  /* Python's max(abs(v_d), 1e-12) */
+    const double s2 = s * s;
+    for (int a = 0; a < n_axes; a++) {
+      const double q = qpd[a];
+      axis[m] = a;
+      if (fabs(q) >= level) {
+        kind[m] = 2;
+        y[m] = copysign(edge_y, q);
+        rr[m] = edge_r;
+      } else {
+        kind[m] = 1;
+        y[m] = q;
+        rr[m] = has_r_qpd ? r_qpd : noise * (1.0 + q * q) / s2 + model_variance;
+      }
+      m++;
+    }
+  }
+  if (m == 0) return 5;
+  const int two = n_axes == 2;
+  double ang[2];
+  ang[0] = z[i_phi[0]] + psi[0];
+  ang[1] = two ? z[i_phi[1]] + psi[1] : 0.0;
+  double hx[3];
+  double H[3 * UWOC_KALMAN_MAX_N];
+  for (int k = 0; k < m * n; k++) H[k] = 0.0;
+  for (int j = 0; j < m; j++) {
+    double* row = H + j * n;
+    if (kind[j] == 0) {
+      const double a = ang[0], b = two ? ang[1] : 0.0;
+      double g, dga, dgb;
+      if (sum_radial) {
+        double theta;
+        if (!fn(ctx, 4, a, b, &theta) || !fn(ctx, 2, theta, 0.0, &g)) return -1;
+        if (theta < 1e-9) {
+          dga = 0.0;
+          dgb = 0.0;
+        } else {
+          double slope;
+          if (!fn(ctx, 3, theta, 0.0, &slope)) return -1;
+          const double d = slope / theta;
+          dga = d * a;
+          dgb = d * b;
+        }
+      } else {
+        const double ca = cos(a * deg), sa = sin(a * deg);
+        const double cb = cos(b * deg), sb = sin(b * deg);
+        g = ca * cb;
+        dga = -sa * cb * deg;
+        dgb = -ca * sb * deg;
+      }
+      const double x1 = z[0];
+      hx[j] = x1 * g;
+      row[0] = g;
+      row[i_phi[0]] = x1 * dga;
+      if (two) row[i_phi[1]] = x1 * dgb;
+    } else if (kind[j] == 1) {
+      const int a = axis[j];
+      const double e = ang[a] * deg;
+      double h, slope;
+      if (!fn(ctx, 0, e, 0.0, &h) || !fn(ctx, 1, e, 0.0, &slope)) return -1;
+      hx[j] = h;
+      row[i_phi[a]] = slope * deg;
+    } else {
+      const int a = axis[j];
+      hx[j] = ang[a];
+      row[i_phi[a]] = 1.0;
+    }
+  }
+  double predicted = 0.0, fading = 0.0;
+  if (use_sum) {
+    predicted = hx[0];
+    fading = fading_variance * predicted * predicted;
+    rr[0] = r + extra + fading;
+  }
+  double R[9] = {0.0};
+  double innovation[3];
+  for (int j = 0; j < m; j++) {
+    R[j * m + j] = rr[j];
+    innovation[j] = y[j] - hx[j];
+  }
+  double result[4];
+  const int status = uwoc_kalman_update(n, m, z, P, H, innovation, R, m, 0.0, gate, 0, 1,
+                                        result);
+  out[0] = result[0];
+  out[1] = result[1];
+  out[2] = result[2];
+  out[3] = result[3];
+  out[4] = m;
+  out[5] = predicted;
+  out[6] = fading;
+  return status;
 }

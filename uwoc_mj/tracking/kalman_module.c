@@ -38,6 +38,16 @@ int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
                                const double* psi_prev, double r_prev, const double* g_prev,
                                double q_l, double gate, double deg, double* out);
 
+typedef int (*uwoc_quadrant_fn)(void* ctx, int which, double a, double b, double* out);
+int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z, double* P,
+                                 double* saturated, const double* psi, double v_d,
+                                 double extra, int have_qpd, const double* qpd,
+                                 int check_saturation, int use_sum, int sum_radial, double r,
+                                 int has_r_qpd, double r_qpd, double model_variance,
+                                 double level, double edge_deg, double edge_y, double edge_r,
+                                 double fading_variance, double gate, double deg,
+                                 uwoc_quadrant_fn fn, void* ctx, double* out, int* recentre);
+
 #define MAX_VALUES 96
 #define UWOC_MIX_MAX 6
 
@@ -340,6 +350,115 @@ static PyObject* target_measure(PyObject* self, PyObject* args) {
                        out[6], (int)out[7]);
 }
 
+static PyObject* py_hypot = NULL;  /* math.hypot: CPython's own, not the C library's */
+
+/* The quadrant tracker's response functions (Python callables) and math.hypot. */
+typedef struct {
+  PyObject* fns[4];  /* q's h(e), its slope; the sum's g(theta), its slope (or NULL) */
+} QuadrantResponses;
+
+static int quadrant_response(void* ctx, int which, double a, double b, double* out) {
+  PyObject* args[2] = {PyFloat_FromDouble(a), NULL};
+  PyObject* f = which == 4 ? py_hypot : ((QuadrantResponses*)ctx)->fns[which];
+  Py_ssize_t nargs = 1;
+  PyObject* r = NULL;
+  if (which == 4) {
+    args[1] = PyFloat_FromDouble(b);
+    nargs = 2;
+  }
+  if (args[0] != NULL && (nargs == 1 || args[1] != NULL)) {
+    r = PyObject_Vectorcall(f, args, nargs, NULL);
+  }
+  Py_XDECREF(args[0]);
+  Py_XDECREF(args[1]);
+  if (r == NULL) return 0;
+  *out = PyFloat_AsDouble(r);
+  Py_DECREF(r);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* quadrant_measure(z, P, saturated, i_phi, psi, v_d, extra, qpd, check_saturation, use_sum,
+   responses, r, r_qpd, model_variance, level, edge_deg, edge_y, edge_r, fading_variance, gate,
+   deg) -> (status, nis, y_0, S_00, log|det S|, rows, predicted, fading), or (4, axes) with
+   the axes to re-centre first: kalman.c's uwoc_kalman_quadrant_measure. saturated a
+   writable float64 buffer of one entry per axis, i_phi and psi one entry per axis (1 or 2),
+   qpd None or at least one difference per axis, responses (h, h', g, g') with g and g' None
+   for the sum cos a cos b, r_qpd None for R from the noise. */
+static PyObject* quadrant_measure(PyObject* self, PyObject* args) {
+  PyObject *i_obj, *psi_obj, *qpd_obj, *resp_obj, *r_qpd_obj;
+  int check, use_sum;
+  double v_d, extra, r, model_variance, level, edge_deg, edge_y, edge_r, fading, gate, deg;
+  Py_buffer v[3];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "w*w*w*OOddOppO!dOdddddddd", &v[0], &v[1], &v[2], &i_obj,
+                        &psi_obj, &v_d, &extra, &qpd_obj, &check, &use_sum, &PyTuple_Type,
+                        &resp_obj, &r, &r_qpd_obj, &model_variance, &level, &edge_deg,
+                        &edge_y, &edge_r, &fading, &gate, &deg)) {
+    release(v, 3);
+    return NULL;
+  }
+  double i_phi_d[2], psi[2], qpd[4] = {0.0, 0.0, 0.0, 0.0};
+  Py_ssize_t axes = 0, count = 0, q_count = 0;
+  const Py_ssize_t n = doubles_in(&v[0]);
+  const int have_qpd = qpd_obj != Py_None;
+  const int has_r_qpd = r_qpd_obj != Py_None;
+  double r_qpd = 0.0;
+  int ok = doubles(i_obj, i_phi_d, 2, &axes) && doubles(psi_obj, psi, 2, &count) &&
+           count == axes && (!have_qpd || (doubles(qpd_obj, qpd, 4, &q_count) &&
+                                           q_count >= axes));
+  if (ok && has_r_qpd) {
+    r_qpd = PyFloat_AsDouble(r_qpd_obj);
+    ok = !(r_qpd == -1.0 && PyErr_Occurred());
+  }
+  QuadrantResponses responses = {{NULL, NULL, NULL, NULL}};
+  if (ok && PyTuple_GET_SIZE(resp_obj) == 4) {
+    for (int k = 0; k < 4; k++) {
+      PyObject* f = PyTuple_GET_ITEM(resp_obj, k);
+      responses.fns[k] = f == Py_None ? NULL : f;
+    }
+  } else {
+    ok = 0;
+  }
+  const int sum_radial = responses.fns[2] != NULL && responses.fns[3] != NULL;
+  if (!ok || n < 2 || n > uwoc_kalman_max_n() || doubles_in(&v[1]) != n * n || axes < 1 ||
+      doubles_in(&v[2]) != axes || responses.fns[0] == NULL || responses.fns[1] == NULL) {
+    if (!PyErr_Occurred()) {
+      PyErr_SetString(PyExc_ValueError, "_kalman.quadrant_measure: sizes do not fit");
+    }
+    release(v, 3);
+    return NULL;
+  }
+  int i_phi[2];
+  for (Py_ssize_t a = 0; a < axes; a++) {
+    i_phi[a] = (int)i_phi_d[a];
+    if (i_phi[a] < 1 || i_phi[a] > n - 2) {  /* phi and omega within z */
+      PyErr_SetString(PyExc_ValueError,
+                      "_kalman.quadrant_measure: an axis's states do not fit");
+      release(v, 3);
+      return NULL;
+    }
+  }
+  double out[7];
+  int recentre[2] = {0, 0};
+  const int status = uwoc_kalman_quadrant_measure(
+      (int)n, (int)axes, i_phi, v[0].buf, v[1].buf, v[2].buf, psi, v_d, extra, have_qpd, qpd,
+      check, use_sum, sum_radial, r, has_r_qpd, r_qpd, model_variance, level, edge_deg, edge_y,
+      edge_r, fading, gate, deg, quadrant_response, &responses, out, recentre);
+  release(v, 3);
+  if (status < 0) return NULL;
+  if (status == 4) {
+    PyObject* which = PyTuple_New(recentre[0] + recentre[1]);
+    if (which == NULL) return NULL;
+    Py_ssize_t k = 0;
+    for (int a = 0; a < axes; a++) {
+      if (recentre[a]) PyTuple_SET_ITEM(which, k++, PyLong_FromLong(a));
+    }
+    return Py_BuildValue("(iN)", status, which);
+  }
+  return Py_BuildValue("(iddddidd)", status, out[0], out[1], out[2], out[3], (int)out[4],
+                       out[5], out[6]);
+}
+
 static PyMethodDef methods[] = {
   {"predict", predict, METH_VARARGS, "x <- F x + B u, P <- F P F' + Q in place (kalman.c)."},
   {"update", update, METH_VARARGS,
@@ -352,6 +471,8 @@ static PyMethodDef methods[] = {
    "One period of the joint two-axis filter: predict, its terms, update (kalman.c)."},
   {"target_measure", target_measure, METH_VARARGS,
    "A target-motion model's log terms, gain-jump test and update (kalman.c)."},
+  {"quadrant_measure", quadrant_measure, METH_VARARGS,
+   "The quadrant tracker's saturation rule, rows, terms and update (kalman.c)."},
   {NULL, NULL, 0, NULL},
 };
 
@@ -361,6 +482,11 @@ static struct PyModuleDef module = {
 };
 
 PyMODINIT_FUNC PyInit__kalman(void) {
+  PyObject* math = PyImport_ImportModule("math");
+  if (math == NULL) return NULL;
+  py_hypot = PyObject_GetAttrString(math, "hypot");
+  Py_DECREF(math);
+  if (py_hypot == NULL) return NULL;
   PyObject* mod = PyModule_Create(&module);
   if (mod == NULL) return NULL;
   if (PyModule_AddIntConstant(mod, "layout", uwoc_kalman_layout()) < 0 ||

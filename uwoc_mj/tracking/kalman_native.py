@@ -27,13 +27,15 @@ from uwoc_mj.resources import (
 #: The extension module built from kalman.c.
 MODULE = "uwoc_mj.tracking._kalman"
 #: kalman.c's argument layout (uwoc_kalman_layout).
-LAYOUT = 6
+LAYOUT = 7
 #: What the compiled kernel is called where an engine or kernel is chosen.
 COMPILED = "c"
 #: What the shipped filters' engines are called: the kernel, and numpy's reference.
 KERNELS = (COMPILED, "numpy")
 #: The status codes of ``update`` (kalman.c's uwoc_kalman_update).
 UPDATED, REJECTED, SINGULAR, NOT_FINITE = 0, 1, 2, 3
+#: ``quadrant_measure``'s own: axes to re-centre first; no row to update with.
+RECENTRE, NO_ROWS = 4, 5
 
 _loaded: dict[str, object] = {}
 
@@ -56,11 +58,11 @@ def missing() -> str | None:
 
 
 def functions():
-    """(predict, update, mix, paper_step, target_measure, two_axis_step): the module's
-    functions (kalman_module.c; loaded once)."""
+    """(predict, update, mix, paper_step, target_measure, two_axis_step,
+    quadrant_measure): the module's functions (kalman_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("predict", "update", "mix", "paper_step", "target_measure",
-                                "two_axis_step"))
+                                "two_axis_step", "quadrant_measure"))
 
 
 def check_kernel(kernel: str) -> str:

@@ -27,6 +27,7 @@ estimate): there h is flat, and an update linearised there could not move it bac
 from __future__ import annotations
 
 import math
+from array import array
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -34,7 +35,8 @@ import numpy as np
 
 from uwoc_mj.config import param
 from uwoc_mj.shapes import DEG
-from uwoc_mj.tracking.bearing_ekf import BearingEKF, _floats, _pair
+from uwoc_mj.tracking import kalman_native
+from uwoc_mj.tracking.bearing_ekf import MAX_REJECTIONS, BearingEKF, _floats, _pair
 from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL
 from uwoc_mj.tracking.registry import (
     TRACKERS,
@@ -71,7 +73,8 @@ def _cos_sum(a_deg: float, b_deg: float) -> tuple[float, float, float]:
 def radial_sum(response: Callable[[float], float], slope: Callable[[float], float]):
     """The sum's relative response g(sqrt(a^2 + b^2)) from the receiver's own rho(theta) /
     rho(0) (a lens: flat inside its field of view, falling at its edge), and its derivatives
-    per degree."""
+    per degree. Its attribute ``radial`` is (response, slope), for the kernel to evaluate
+    the same operations."""
 
     def sum_response(a_deg: float, b_deg: float) -> tuple[float, float, float]:
         theta = math.hypot(a_deg, b_deg)
@@ -81,6 +84,7 @@ def radial_sum(response: Callable[[float], float], slope: Callable[[float], floa
         d = slope(theta) / theta
         return g, d * a_deg, d * b_deg
 
+    sum_response.radial = (response, slope)
     return sum_response
 
 
@@ -108,6 +112,11 @@ class QuadrantKF(BearingEKF, TrackerKind):
 
     :meth:`step` takes a Reading (qpd, v_d, psi_deg, gimbal_rate_deg, extra_variance) and
     u_prev; ``reading.qpd`` None means no QPD sample: the sum alone updates x1.
+
+    On the kernel a sample is one ``quadrant_measure`` call (kalman.c: the saturation rule,
+    the rows, R, h and its Jacobian, the update), which calls the responses itself; the
+    Python floats of :meth:`_measure_python` (terms, then the kernel's update) are the
+    reference it is held to bit for bit (tests/test_kalman_native.py).
     """
 
     @dataclass(frozen=True)
@@ -120,6 +129,9 @@ class QuadrantKF(BearingEKF, TrackerKind):
             doc="variance the filter assumes for qpd_pan, qpd_tilt")
 
     reads_qpd = True
+    #: On the kernel: a sample in one call (``quadrant_measure``), else in the steps of
+    #: :meth:`_measure_python` (the tests compare the two).
+    measure_in_one_call = True
 
     @classmethod
     def first_light_periods(cls, config, n_axes: int) -> int:
@@ -155,12 +167,24 @@ class QuadrantKF(BearingEKF, TrackerKind):
         self.sum_response = sum_response
         self.saturation_level = float(saturation_level)
         self.edge_deg = self._edge_deg()
-        self._saturated = [False] * n_axes  # per axis, whether the last difference was
+        # A saturated axis's pseudo-measurement: beyond the linear range the sign says which
+        # side; the error is taken as between the range's edge and four times it (or the
+        # field of view's edge, if nearer), the middle of that span with half its width as
+        # std: while tracking, a saturated difference is seldom far past the edge.
+        far = min(max(self.half_fov_deg, 2.0 * self.edge_deg), 4.0 * self.edge_deg)
+        self._edge_y, self._edge_r = 0.5 * (self.edge_deg + far), (0.5 * (far - self.edge_deg)) ** 2
+        # What the kernel evaluates: the difference's response and slope, the sum's radial
+        # response and slope (None, None: cos a cos b); None: a sum the kernel cannot take.
+        parts = (None, None) if sum_response is _cos_sum else getattr(sum_response, "radial",
+                                                                      None)
+        self._responses = None if parts is None else (response, response_slope, *parts)
+        self._saturated = array("d", [0.0] * n_axes)  # per axis, whether the last one was
         super().__init__(n_axes=n_axes, order=order, alpha_decay=alpha_decay, x0_gain=x1_0,
                          p0_gain=p0_x1, q_gain=q_x1_relative, p0_angle=p0_angle,
                          q_angle=q_angle, rate_limit_deg=rate_limit_deg,
                          q_gain_relative=True, x0_phi=x0_phi, gate=gate,
                          encoder_step_deg=encoder_step_deg)
+        self._i_phi = tuple(self.i_phi)  # for the kernel's quadrant_measure
 
     def _edge_deg(self) -> float:
         """Where |h| reaches the saturation level (bisection on [0, 45 deg])."""
@@ -173,7 +197,7 @@ class QuadrantKF(BearingEKF, TrackerKind):
         return hi / DEG
 
     def _reset_measurement(self) -> None:
-        self._saturated = [False] * self.n_axes
+        self._saturated = array("d", [0.0] * self.n_axes)
 
     def _inverse_deg(self, q: float) -> float:
         """The error (deg) where h = q inside the linear range (bisection on +-e_edge)."""
@@ -278,6 +302,46 @@ class QuadrantKF(BearingEKF, TrackerKind):
         return noise * (1.0 + q * q) / s2 + QPD_MODEL_VARIANCE
 
     def _measure(self, reading) -> None:
+        native = self._native
+        if native is None or not self.measure_in_one_call or self._responses is None:
+            self._measure_python(reading)
+            return
+        psi = _floats(reading.psi_deg, self.n_axes)
+        v_d, extra, qpd = float(reading.v_d), float(reading.extra_variance), reading.qpd
+        gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0
+        args = [self.z, self.P, self._saturated, self._i_phi, psi, v_d, extra, qpd, True,
+                self.use_sum, self._responses, self.r, self.r_qpd, QPD_MODEL_VARIANCE,
+                self.saturation_level, self.edge_deg, self._edge_y, self._edge_r,
+                self.fading_variance(), gate, DEG]
+        out = native[6](*args)
+        if out[0] == kalman_native.RECENTRE:  # back in range, the angle still beyond it
+            s = max(abs(v_d), 1e-12)
+            for a in out[1]:
+                q = float(qpd[a])
+                self._recentre(a, q, psi[a], self._qpd_variance(q, self.r + extra, s * s))
+            args[8] = False  # the saturation rule has been applied
+            out = native[6](*args)
+        status, nis, y0, s00, logdet, m, predicted, fading = out
+        if status == kalman_native.NO_ROWS:
+            self.nis, self.rejected = math.nan, False
+            return
+        # _update_native's bookkeeping
+        self.last_innovation = (y0, s00)
+        self.nis_dim = m
+        if status >= kalman_native.SINGULAR:
+            self.nis, self.rejected = math.nan, False
+            self._likelihood_of = None
+        else:
+            self.nis = nis
+            self._likelihood_of = (nis, logdet)
+            self.rejected = status == kalman_native.REJECTED
+            self._rejections = self._rejections + 1 if self.rejected else 0
+        if self.use_sum:
+            self._learn_fading(fading, predicted)
+
+    def _measure_python(self, reading) -> None:
+        """:meth:`_measure` in Python floats (on the kernel: terms, then the kernel's update)
+        or numpy (``kernel="numpy"``): the reference of the one call."""
         psi = _floats(reading.psi_deg, self.n_axes)
         v_d, extra = float(reading.v_d), float(reading.extra_variance)
         qpd = reading.qpd
@@ -304,15 +368,10 @@ class QuadrantKF(BearingEKF, TrackerKind):
             s2 = s * s
             for a in range(self.n_axes):
                 q = float(qpd[a])
-                if abs(q) >= level:
-                    # Beyond the linear range the sign says which side: the error is taken as
-                    # between the range's edge and four times it (or the field of view's
-                    # edge, if nearer), the middle of that span with half its width as std:
-                    # while tracking, a saturated difference is seldom far past the edge.
+                if abs(q) >= level:  # beyond the linear range: the pseudo-measurement
                     rows.append(("edge", a))
-                    far = min(max(self.half_fov_deg, 2.0 * self.edge_deg), 4.0 * self.edge_deg)
-                    y.append(math.copysign(0.5 * (self.edge_deg + far), q))
-                    r.append((0.5 * (far - self.edge_deg)) ** 2)
+                    y.append(math.copysign(self._edge_y, q))
+                    r.append(self._edge_r)
                 else:
                     rows.append(_Q_ROWS[a])
                     y.append(q)
