@@ -576,9 +576,8 @@ def test_a_quadrant_sample_in_one_call_is_the_python_steps_bit_for_bit(name, mak
         one.terms = lambda *a: calls.append(a)  # the one call computes its terms itself
         (ours, ours_recentred), (theirs, their_recentred) = drive(one, seed), drive(three, seed)
         assert ours == theirs
-        assert ours_recentred == their_recentred
-        assert calls == []
-        seen_recentred |= bool(ours_recentred)
+        assert calls == [] and ours_recentred == []  # the kernel re-centres by itself
+        seen_recentred |= bool(their_recentred)
         seen_rejected |= any(rejected for *_, rejected, _, _ in ours)
-    assert seen_recentred  # the re-centring path was taken
+    assert seen_recentred  # the re-centring path was taken (by the reference, so by both)
     assert seen_rejected or not ours_f.gate  # and the gate's rejection where gated

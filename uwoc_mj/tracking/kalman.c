@@ -460,39 +460,65 @@ int uwoc_kalman_two_axis_step(int n, double* x, double* P, const double* F, cons
    degree, of theta in degrees (sum_radial: the sum is g(hypot(a, b)), else cos a cos b);
    4, CPython's hypot(a, b). It returns 0 when the evaluation failed.
 
-   With the quadrant sample (have_qpd) and check_saturation, each axis's finite q first
-   updates saturated[a] (|q| >= level); an axis back in range whose predicted angle is still
-   beyond edge_deg sets recentre[a], and then nothing else happens: the caller re-centres
-   those axes and calls again without check_saturation. Then the rows: the sum (use_sum; y =
-   v_d, R = r + extra + fading_variance * predicted^2), per axis the pseudo-measurement
-   +-edge_y with variance edge_r where |q| >= level, else q with variance r_qpd (has_r_qpd)
-   or (r + extra) (1 + q^2) / max(|v_d|, 1e-12)^2 + model_variance; h and its Jacobian at z;
-   the update with that diagonal R and the gate. out = [nis, y_0, S_00, log|det S|, rows,
-   predicted sum, fading variance added]. Returns uwoc_kalman_update's status, 4 when axes
-   are to be re-centred first, 5 when there is no row, -1 when fn failed. */
+   With the quadrant sample (have_qpd), each axis's finite q first updates saturated[a]
+   (|q| >= level); an axis back in range whose predicted angle is still beyond edge_deg is
+   re-centred on q (QuadrantKF._recentre: phi = h^-1(q) - psi by 50 bisections on
+   +-edge_deg, its variance q's over the slope there squared, its row and column of P
+   dropped). Then the rows: the sum (use_sum; y = v_d, R = r + extra + fading_variance *
+   predicted^2), per axis the pseudo-measurement +-edge_y with variance edge_r where
+   |q| >= level, else q with variance r_qpd (has_r_qpd) or (r + extra) (1 + q^2) /
+   max(|v_d|, 1e-12)^2 + model_variance; h and its Jacobian at z; the update with that
+   diagonal R and the gate. out = [nis, y_0, S_00, log|det S|, rows, predicted sum, fading
+   variance added, axes re-centred]. Returns uwoc_kalman_update's status, 4 when there is no
+   row, -1 when fn failed. */
 int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z, double* P,
                                  double* saturated, const double* psi, double v_d,
                                  double extra, int have_qpd, const double* qpd,
-                                 int check_saturation, int use_sum, int sum_radial, double r,
+                                 int use_sum, int sum_radial, double r,
                                  int has_r_qpd, double r_qpd, double model_variance,
                                  double level, double edge_deg, double edge_y, double edge_r,
                                  double fading_variance, double gate, double deg,
-                                 uwoc_quadrant_fn fn, void* ctx, double* out, int* recentre) {
-  if (have_qpd && check_saturation) {
-    int any = 0;
+                                 uwoc_quadrant_fn fn, void* ctx, double* out) {
+  int recentred = 0;
+  if (have_qpd) {
     for (int a = 0; a < n_axes; a++) {
-      recentre[a] = 0;
       const double q = qpd[a];
       if (!isfinite(q)) continue;
       const int was = saturated[a] != 0.0;
       const int now = fabs(q) >= level;
       saturated[a] = now ? 1.0 : 0.0;
-      if (was && !now && fabs(z[i_phi[a]] + psi[a]) >= edge_deg) {
-        recentre[a] = 1;
-        any = 1;
+      if (!(was && !now && fabs(z[i_phi[a]] + psi[a]) >= edge_deg)) continue;
+      double lo = -edge_deg * deg, hi = edge_deg * deg;
+      for (int k = 0; k < 50; k++) {
+        const double mid = 0.5 * (lo + hi);
+        double h;
+        if (!fn(ctx, 0, mid, 0.0, &h)) return -1;
+        if (h < q) {
+          lo = mid;
+        } else {
+          hi = mid;
+        }
       }
+      const double e_deg = 0.5 * (lo + hi) / deg;
+      double slope;
+      if (!fn(ctx, 1, e_deg * deg, 0.0, &slope)) return -1;
+      slope = slope * deg;  /* per degree */
+      double variance_q = r_qpd;
+      if (!has_r_qpd) {
+        const double v = fabs(v_d);
+        const double s = (1e-12 > v) ? 1e-12 : v;
+        variance_q = (r + extra) * (1.0 + q * q) / (s * s) + model_variance;
+      }
+      const int i = i_phi[a];
+      z[i] = e_deg - psi[a];
+      for (int k = 0; k < n; k++) {
+        P[i * n + k] = 0.0;
+        P[k * n + i] = 0.0;
+      }
+      const double ss = slope * slope;
+      P[i * n + i] = variance_q / ((1e-300 > ss) ? 1e-300 : ss);
+      recentred++;
     }
-    if (any) return 4;
   }
   int kind[3], axis[3];
   double y[3], rr[3];
@@ -524,7 +550,8 @@ int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z,
       m++;
     }
   }
-  if (m == 0) return 5;
+  out[7] = recentred;
+  if (m == 0) return 4;
   const int two = n_axes == 2;
   double ang[2];
   ang[0] = z[i_phi[0]] + psi[0];

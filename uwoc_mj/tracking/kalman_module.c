@@ -42,11 +42,11 @@ typedef int (*uwoc_quadrant_fn)(void* ctx, int which, double a, double b, double
 int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z, double* P,
                                  double* saturated, const double* psi, double v_d,
                                  double extra, int have_qpd, const double* qpd,
-                                 int check_saturation, int use_sum, int sum_radial, double r,
+                                 int use_sum, int sum_radial, double r,
                                  int has_r_qpd, double r_qpd, double model_variance,
                                  double level, double edge_deg, double edge_y, double edge_r,
                                  double fading_variance, double gate, double deg,
-                                 uwoc_quadrant_fn fn, void* ctx, double* out, int* recentre);
+                                 uwoc_quadrant_fn fn, void* ctx, double* out);
 
 #define MAX_VALUES 96
 #define UWOC_MIX_MAX 6
@@ -377,21 +377,21 @@ static int quadrant_response(void* ctx, int which, double a, double b, double* o
   return !(*out == -1.0 && PyErr_Occurred());
 }
 
-/* quadrant_measure(z, P, saturated, i_phi, psi, v_d, extra, qpd, check_saturation, use_sum,
-   responses, r, r_qpd, model_variance, level, edge_deg, edge_y, edge_r, fading_variance, gate,
-   deg) -> (status, nis, y_0, S_00, log|det S|, rows, predicted, fading), or (4, axes) with
-   the axes to re-centre first: kalman.c's uwoc_kalman_quadrant_measure. saturated a
-   writable float64 buffer of one entry per axis, i_phi and psi one entry per axis (1 or 2),
-   qpd None or at least one difference per axis, responses (h, h', g, g') with g and g' None
-   for the sum cos a cos b, r_qpd None for R from the noise. */
+/* quadrant_measure(z, P, saturated, i_phi, psi, v_d, extra, qpd, use_sum, responses, r,
+   r_qpd, model_variance, level, edge_deg, edge_y, edge_r, fading_variance, gate, deg) ->
+   (status, nis, y_0, S_00, log|det S|, rows, predicted, fading, axes re-centred): kalman.c's
+   uwoc_kalman_quadrant_measure. saturated a writable float64 buffer of one entry per axis,
+   i_phi one entry per axis (1 or 2), psi at least one per axis (or one for every axis), qpd
+   None or at least one difference per axis, responses (h, h', g, g') with g and g' None for
+   the sum cos a cos b, r_qpd None for R from the noise. */
 static PyObject* quadrant_measure(PyObject* self, PyObject* args) {
   PyObject *i_obj, *psi_obj, *qpd_obj, *resp_obj, *r_qpd_obj;
-  int check, use_sum;
+  int use_sum;
   double v_d, extra, r, model_variance, level, edge_deg, edge_y, edge_r, fading, gate, deg;
   Py_buffer v[3];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "w*w*w*OOddOppO!dOdddddddd", &v[0], &v[1], &v[2], &i_obj,
-                        &psi_obj, &v_d, &extra, &qpd_obj, &check, &use_sum, &PyTuple_Type,
+  if (!PyArg_ParseTuple(args, "w*w*w*OOddOpO!dOdddddddd", &v[0], &v[1], &v[2], &i_obj,
+                        &psi_obj, &v_d, &extra, &qpd_obj, &use_sum, &PyTuple_Type,
                         &resp_obj, &r, &r_qpd_obj, &model_variance, &level, &edge_deg,
                         &edge_y, &edge_r, &fading, &gate, &deg)) {
     release(v, 3);
@@ -404,7 +404,7 @@ static PyObject* quadrant_measure(PyObject* self, PyObject* args) {
   const int has_r_qpd = r_qpd_obj != Py_None;
   double r_qpd = 0.0;
   int ok = doubles(i_obj, i_phi_d, 2, &axes) && doubles(psi_obj, psi, 2, &count) &&
-           count == axes && (!have_qpd || (doubles(qpd_obj, qpd, 4, &q_count) &&
+           (count >= axes || count == 1) && (!have_qpd || (doubles(qpd_obj, qpd, 4, &q_count) &&
                                            q_count >= axes));
   if (ok && has_r_qpd) {
     r_qpd = PyFloat_AsDouble(r_qpd_obj);
@@ -438,25 +438,16 @@ static PyObject* quadrant_measure(PyObject* self, PyObject* args) {
       return NULL;
     }
   }
-  double out[7];
-  int recentre[2] = {0, 0};
+  if (count == 1) psi[1] = psi[0];  /* one scan angle for every axis, as _pair has it */
+  double out[8] = {0.0};
   const int status = uwoc_kalman_quadrant_measure(
       (int)n, (int)axes, i_phi, v[0].buf, v[1].buf, v[2].buf, psi, v_d, extra, have_qpd, qpd,
-      check, use_sum, sum_radial, r, has_r_qpd, r_qpd, model_variance, level, edge_deg, edge_y,
-      edge_r, fading, gate, deg, quadrant_response, &responses, out, recentre);
+      use_sum, sum_radial, r, has_r_qpd, r_qpd, model_variance, level, edge_deg, edge_y,
+      edge_r, fading, gate, deg, quadrant_response, &responses, out);
   release(v, 3);
   if (status < 0) return NULL;
-  if (status == 4) {
-    PyObject* which = PyTuple_New(recentre[0] + recentre[1]);
-    if (which == NULL) return NULL;
-    Py_ssize_t k = 0;
-    for (int a = 0; a < axes; a++) {
-      if (recentre[a]) PyTuple_SET_ITEM(which, k++, PyLong_FromLong(a));
-    }
-    return Py_BuildValue("(iN)", status, which);
-  }
-  return Py_BuildValue("(iddddidd)", status, out[0], out[1], out[2], out[3], (int)out[4],
-                       out[5], out[6]);
+  return Py_BuildValue("(iddddiddi)", status, out[0], out[1], out[2], out[3], (int)out[4],
+                       out[5], out[6], (int)out[7]);
 }
 
 static PyMethodDef methods[] = {

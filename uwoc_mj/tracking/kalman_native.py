@@ -34,8 +34,8 @@ COMPILED = "c"
 KERNELS = (COMPILED, "numpy")
 #: The status codes of ``update`` (kalman.c's uwoc_kalman_update).
 UPDATED, REJECTED, SINGULAR, NOT_FINITE = 0, 1, 2, 3
-#: ``quadrant_measure``'s own: axes to re-centre first; no row to update with.
-RECENTRE, NO_ROWS = 4, 5
+#: ``quadrant_measure``'s own: no row to update with.
+NO_ROWS = 4
 
 _loaded: dict[str, object] = {}
 

@@ -306,22 +306,12 @@ class QuadrantKF(BearingEKF, TrackerKind):
         if native is None or not self.measure_in_one_call or self._responses is None:
             self._measure_python(reading)
             return
-        psi = _floats(reading.psi_deg, self.n_axes)
-        v_d, extra, qpd = float(reading.v_d), float(reading.extra_variance), reading.qpd
         gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0
-        args = [self.z, self.P, self._saturated, self._i_phi, psi, v_d, extra, qpd, True,
-                self.use_sum, self._responses, self.r, self.r_qpd, QPD_MODEL_VARIANCE,
-                self.saturation_level, self.edge_deg, self._edge_y, self._edge_r,
-                self.fading_variance(), gate, DEG]
-        out = native[6](*args)
-        if out[0] == kalman_native.RECENTRE:  # back in range, the angle still beyond it
-            s = max(abs(v_d), 1e-12)
-            for a in out[1]:
-                q = float(qpd[a])
-                self._recentre(a, q, psi[a], self._qpd_variance(q, self.r + extra, s * s))
-            args[8] = False  # the saturation rule has been applied
-            out = native[6](*args)
-        status, nis, y0, s00, logdet, m, predicted, fading = out
+        status, nis, y0, s00, logdet, m, predicted, fading, _ = native[6](
+            self.z, self.P, self._saturated, self._i_phi, reading.psi_deg, reading.v_d,
+            reading.extra_variance, reading.qpd, self.use_sum, self._responses, self.r,
+            self.r_qpd, QPD_MODEL_VARIANCE, self.saturation_level, self.edge_deg, self._edge_y,
+            self._edge_r, self.fading_variance(), gate, DEG)
         if status == kalman_native.NO_ROWS:
             self.nis, self.rejected = math.nan, False
             return
