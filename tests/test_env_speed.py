@@ -285,3 +285,27 @@ def test_a_step_installs_no_control_callback(monkeypatch):
         vec.step(np.zeros((2, 2)))
     vec.close()
     assert installed == []
+
+
+def test_the_vector_env_takes_its_worlds_actions_from_one_tolist(monkeypatch):
+    """A step of the vector environment takes each world's action from one ``tolist`` of the
+    batch (no per-world array, no per-world check of it); a world whose row is refused falls
+    back to its array and says what the single environment says of it."""
+    vec = AlignVectorEnv(num_envs=2, duration_s=1.0)
+    vec.reset(seed=0)
+    seen = []
+    take = AlignEnv._take_action
+    monkeypatch.setattr(AlignEnv, "_take_action",
+                        lambda self, action: seen.append(action) or take(self, action))
+    vec.step(np.array([[0.2, -0.1], [0.0, 0.3]]))
+    assert seen == []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, _, _, _, info = vec.step(np.array([[0.2, -0.1], [np.nan, 0.3]]))
+        assert len(seen) == 1
+        single = AlignEnv(duration_s=1.0)
+        single.reset(seed=0)
+        _, _, _, _, one = single.step(np.array([np.nan, 0.3]))
+    assert list(info["action_refused"]) == ["", one["action_refused"]]
+    assert one["action_refused"].startswith("action: expected 2 finite")
+    vec.close()

@@ -232,6 +232,10 @@ class AlignEnv(gym.Env):
         self._action = loop.action = _Action(self.n_axes)  # the agent searches, if it wants to
         self._loop = loop
         self._end = loop.receiver
+        # Constant over the episode: the servo's reported rate unit, the encoder's reading.
+        self._unit_rad_s = loop.receiver.servo.unit_rad_s
+        self._encoder_rad = loop.receiver.encoder_rad
+        self._warnings = self._warnings_previous = None  # the episode's WarningLog, and whom
         self._to_deg_per_period = loop.period_s / DEG
         loop.begin()
         self._clipped = False
@@ -267,9 +271,10 @@ class AlignEnv(gym.Env):
         reward, truncated = self._advance(action, 3)
         return self._observation(), reward, False, truncated, self._info()
 
-    def _advance(self, action, stacklevel: int) -> tuple[float, bool]:
+    def _advance(self, action, stacklevel: int, taken: bool = False) -> tuple[float, bool]:
         """The step without its observation and info: (reward, truncated). ``stacklevel``
-        places a refused action's warning at the caller's caller."""
+        places a refused action's warning at the caller's caller; ``taken``: the caller has
+        taken the action already (:meth:`_take_floats`: the vector environment)."""
         loop = self._loop
         if loop is None:
             raise RuntimeError("call reset() before step()")
@@ -277,7 +282,7 @@ class AlignEnv(gym.Env):
             raise gym.error.ResetNeeded(
                 f"step(): the episode ended (truncated at t = {self._info()['t_s']:g} s, its "
                 f"last control period); call reset() to start the next one")
-        if not self._take_action(action):
+        if not (taken or self._take_action(action)):
             try:
                 wanted = self._checked_action(action)
             except UserInputError as error:
@@ -311,13 +316,18 @@ class AlignEnv(gym.Env):
         """The common action, a float64 array of the action's shape with finite entries:
         taken as :meth:`_checked_action` and the clip take it (the same operations, in
         floats, for one or two axes), True; anything else is left to them, False."""
-        if type(action) is not np.ndarray or action.shape != self._action_shape or \
-                action.dtype != np.float64:
+        if type(action) is not np.ndarray or action.dtype is not _FLOAT64 or \
+                action.shape != self._action_shape:
             return False
+        return self._take_floats(action.tolist())
+
+    def _take_floats(self, values: list[float]) -> bool:
+        """:meth:`_take_action` of the action's entries as n_axes Python floats (an array's
+        ``tolist``): True if all are finite and the action is taken, else False."""
         isfinite, scale, limit = math.isfinite, self.action_scale, self.rate_limit
         to_deg_per_period = self._to_deg_per_period
         if self.n_axes == 2:
-            pan, tilt = action.tolist()
+            pan, tilt = values
             if not (isfinite(pan) and isfinite(tilt)):
                 return False
             pan, tilt = pan * scale, tilt * scale
@@ -326,7 +336,7 @@ class AlignEnv(gym.Env):
             self._action.target_deg = [sent_pan * to_deg_per_period,
                                        sent_tilt * to_deg_per_period]
         else:
-            pan = action.item(0)
+            pan = values[0]
             if not isfinite(pan):
                 return False
             pan *= scale
@@ -361,7 +371,11 @@ class AlignEnv(gym.Env):
         error gives MuJoCo's own words."""
         loop = self._loop
         previous = mujoco.get_mju_user_warning()
-        loop.warning_log = log = WarningLog(previous)
+        log = self._warnings
+        if log is None or previous is not self._warnings_previous:  # one an episode, as a
+            log = self._warnings = WarningLog(previous)  # run keeps one
+            self._warnings_previous = previous
+        loop.warning_log = log
         mujoco.set_mju_user_warning(log)
         try:
             if plain_steps:
@@ -386,11 +400,11 @@ class AlignEnv(gym.Env):
         """The observation as floats (observation_names' order)."""
         read, head_end = self._read, self._head_end
         head, tail = read[self._info_end: head_end], read[head_end:]
-        end, qpos, qvel = self._end, self._qpos, self._qvel
+        qpos, qvel = self._qpos, self._qvel
         # The gimbal as its servos report it: angles in encoder counts, rates in velocity
         # units (receiver.gimbal; exact when those are 0).
-        pan, tilt = end.encoder_rad()
-        unit = end.servo.unit_rad_s  # Servo.reported_rate's whole units, written out
+        pan, tilt = self._encoder_rad()
+        unit = self._unit_rad_s  # Servo.reported_rate's whole units, written out
         if self.n_axes == 2:
             scan_pan, scan_tilt, pan_dof, tilt_dof = self._gimbal_index
             pan_rate, tilt_rate = qvel.item(pan_dof), qvel.item(tilt_dof)
@@ -512,6 +526,9 @@ def _check_camera(model, camera) -> None:
         raise UserInputError(f"camera: expected one of the model's cameras ({', '.join(names)}),"
                              f" got {camera!r}")
 
+
+#: The dtype of the common action (a float64 array in the machine's byte order).
+_FLOAT64 = np.dtype(np.float64)
 
 #: Ground truth for ``privileged``: (name, trace column).
 _TRUTH = (("phi_rad", "phi_rad"), ("tilt_rad", "tilt_rad"), ("distance_m", "d_m"),

@@ -78,13 +78,17 @@ class AlignVectorEnv(VectorEnv):
         n = self.num_envs
         rewards, truncated = [0.0] * n, [False] * n
         steps, ended, limit = self._steps, self._ended, self.max_episode_steps
+        # The worlds' actions as floats in one call (each world takes its row, or its array
+        # where the row is not n_axes finite numbers or the batch not of the action's shape).
+        floats = actions.tolist() if actions.shape == self.action_space.shape else None
         rows = []
         for i, env in enumerate(self.envs):
             if ended[i]:  # the episode ended at the last step: start the next
                 env._start(None, None)
                 steps[i], ended[i] = 0, False
             else:
-                rewards[i], done = env._advance(actions[i], 2)
+                taken = floats is not None and env._take_floats(floats[i])
+                rewards[i], done = env._advance(None if taken else actions[i], 2, taken)
                 steps[i] += 1
                 if limit is not None and steps[i] >= limit:
                     done = True
