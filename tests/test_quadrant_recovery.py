@@ -124,24 +124,3 @@ def test_a_transmitter_swaying_beyond_the_linear_range_stays_in_view(kind, ampli
     assert np.mean(q >= 0.98) > 0.3  # beyond the linear range much of the time
     assert r.metrics["in_view_fraction"] == 1.0
     assert r.metrics["lock_losses"] == 0
-
-
-def test_observe_written_out_for_two_axes_in_range_is_the_loop():
-    """``observe`` of a tuple of two differences both in range (its written-out path) leaves
-    the signs, the samples held and the rates kept as the loop over the axes does (the same
-    differences as a list), through saturated, NaN and in-range samples, with and without
-    views."""
-    rng = np.random.default_rng(8)
-    fast, loop = LinearRange(2, 0.3, 2.0), LinearRange(2, 0.3, 2.0)
-    taken = 0
-    for _ in range(2000):
-        qpd = [float(v) for v in rng.choice([-1.0, 1.0], 2) * rng.choice(
-            [rng.uniform(0.0, 0.97), rng.uniform(0.98, 1.0)], 2)]
-        if rng.uniform() < 0.05:
-            qpd[int(rng.integers(2))] = math.nan
-        views = None if rng.uniform() < 0.2 else [
-            tuple(rng.normal(0.0, 1.0, int(rng.integers(3, 6)))) for _ in range(2)]
-        taken += max(abs(qpd[0]), abs(qpd[1])) < 0.98
-        assert fast.observe(tuple(qpd), views) == loop.observe(list(qpd), views)
-        assert (fast.signs, fast._held, fast._omega) == (loop.signs, loop._held, loop._omega)
-    assert taken > 100

@@ -83,19 +83,6 @@ class LinearRange:
         if qpd is None:
             return any(self.signs)
         level, signs = self.level, self.signs
-        if self.n_axes == 2 and type(qpd) is tuple:  # both in range: the loop below, written
-            q0, q1 = qpd                             # out (NaN is not below the level)
-            if abs(q0) < level and abs(q1) < level:
-                signs[0] = signs[1] = 0
-                held, omega = self._held, self._omega
-                held[0] = held[1] = 0
-                if views is None:
-                    omega[0] = omega[1] = 0.0
-                else:
-                    pan, tilt = views[0], views[1]
-                    omega[0] = float(pan[3]) if len(pan) > 3 else 0.0
-                    omega[1] = float(tilt[3]) if len(tilt) > 3 else 0.0
-                return False
         for a in range(self.n_axes):
             q = float(qpd[a])
             if not math.isfinite(q):
