@@ -581,3 +581,24 @@ def test_a_quadrant_sample_in_one_call_is_the_python_steps_bit_for_bit(name, mak
         seen_rejected |= any(rejected for *_, rejected, _, _ in ours)
     assert seen_recentred  # the re-centring path was taken (by the reference, so by both)
     assert seen_rejected or not ours_f.gate  # and the gate's rejection where gated
+
+
+def test_a_quadrant_sum_the_kernel_cannot_evaluate_keeps_the_python_steps():
+    """A sum response of the user's own (neither the cos sum nor a radial one) is evaluated
+    by the Python steps, which give what the one call gives for the same radial function."""
+    from uwoc_mj.tracking.quadrant import QuadrantKF, linear_response, radial_sum
+    from uwoc_mj.tracking.readings import Reading
+
+    h, slope = linear_response(1.8 / math.radians(0.5))
+    radial = radial_sum(lambda t: 1.0 / (1.0 + 0.01 * t * t),
+                        lambda t: -0.02 * t / (1.0 + 0.01 * t * t) ** 2)
+    own = QuadrantKF(response=h, response_slope=slope,
+                     sum_response=lambda a, b: radial(a, b))  # the same, not marked radial
+    ours = QuadrantKF(response=h, response_slope=slope, sum_response=radial)
+    assert own._responses is None and ours._responses is not None
+    for k in range(40):
+        reading = Reading(v_d=5.0 + 0.01 * k, psi_deg=(0.1, -0.05), gimbal_rate_deg=(0.0, 0.0),
+                          qpd=(0.3 * math.sin(k), 0.99 if k % 7 == 0 else -0.2))
+        own.step(reading, (0.0, 0.0))
+        ours.step(reading, (0.0, 0.0))
+        assert own.z.tobytes() == ours.z.tobytes() and own.P.tobytes() == ours.P.tobytes()
