@@ -175,6 +175,18 @@ def test_random_walk_force_is_ornstein_uhlenbeck_and_horizontal():
     assert np.all(f[:, 2] == 0.0)
 
 
+def test_a_random_walk_is_the_same_walk_however_long_the_run():
+    """The start's force was drawn after every period's shocks, so a run of another length
+    walked another path from its first period: a 10 s run and a 20 s one of the same seed
+    parted at row 1, and a check that simulated the first seconds judged another walk."""
+    def first_positions(duration_s: float) -> np.ndarray:
+        _, result = run(duration_s=duration_s, controller={"kind": "none"},
+                        transmitter={"drift": {"kind": "random_walk", "sigma_n": 0.5}})
+        return result.trace.column("tx_y_m")[:100]
+
+    assert np.array_equal(first_positions(10.0), first_positions(20.0))
+
+
 def test_wave_dispersion_and_orbital_velocity_by_hand():
     h, T, H = 8.0, 10.0, 0.6
     k = wave_number(T, h)

@@ -369,10 +369,11 @@ class RandomWalkDrift(Drift):
         super().__init__(config, context)
         n_ticks, rng = context.n_ticks, context.rng
         # Exact discretisation of dF = -F/tau dt + sigma sqrt(2/tau) dW at the period.
+        # The start first, then one shock a period: a run's path does not depend on its length.
         a = math.exp(-self.period_s / config.tau_s)
-        shocks = rng.standard_normal((n_ticks, 2)) * config.sigma_n * math.sqrt(1 - a * a)
         force = np.zeros((n_ticks, 3))  # horizontal: a neutral hull has no vertical restoring
         force[0, :2] = rng.standard_normal(2) * config.sigma_n
+        shocks = rng.standard_normal((n_ticks, 2)) * config.sigma_n * math.sqrt(1 - a * a)
         for i in range(1, n_ticks):
             force[i, :2] = a * force[i - 1, :2] + shocks[i]
         self._ou = force
