@@ -172,25 +172,28 @@ def test_gate_positions_match_the_python_reference(n_axes):
 
 
 def test_fading_matches_the_python_reference():
-    """Over a run of residuals longer than the window (the list full and dropping)."""
+    """Over a run of residuals longer than the windows (the residuals' list and the clip's
+    windows of squared differences full and dropping; every ninth residual far out, so that
+    the clip takes some differences), every list and number equal."""
     rng = np.random.default_rng(29)
     fading = belief_native.functions()[14]
     t = _tracker(2, rng)
     ref = _python(t)
-    for k in range(6 * FADING_LAG):
+    for k in range(12 * FADING_LAG):
         residual = float(rng.normal(0.0, 0.3 if k % 9 else 2.0))
         t._d1, t._dm, t.walk_L, t.white, t.scan_fading = fading(
-            t._residuals, residual, _FADING_CONSTANTS, t._d1, t._dm)
+            t._residuals, t._squares, residual, _FADING_CONSTANTS, t._d1, t._dm)
         ref._fading_python(residual)
-        _same((t._residuals, t._d1, t._dm, t.walk_L, t.white, t.scan_fading),
-              (ref._residuals, ref._d1, ref._dm, ref.walk_L, ref.white, ref.scan_fading))
+        _same((t._residuals, t._squares, t._d1, t._dm, t.walk_L, t.white, t.scan_fading),
+              (ref._residuals, ref._squares, ref._d1, ref._dm, ref.walk_L, ref.white,
+               ref.scan_fading))
     # And through the tracker's own method (the compiled branch of _learn_fading), every
     # attribute: the fading's bookkeeping besides the function's numbers included.
     reading = Reading(v_d=0.5, psi_deg=(0.0, 0.0), gimbal_rate_deg=(0.0, 0.0), qpd=None,
                       extra_variance=1e-6, dark=False)
     t = _tracker(2, rng)
     ref = _python(t)
-    for _ in range(3 * FADING_LAG):
+    for _ in range(12 * FADING_LAG):
         mean_log_g = float(rng.normal(-0.5, 0.3))
         t._learn_fading(reading, mean_log_g)
         ref._learn_fading(reading, mean_log_g)

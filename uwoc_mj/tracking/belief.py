@@ -43,14 +43,15 @@ per axis.
 **The fading, estimated from the receiver's own samples.** With r_k = log V_k - E[log g_k]
 (the posterior's), the running mean squares (window :data:`FADING_WINDOW` periods) of its
 differences over m = :data:`FADING_LAG` periods and over 2 m, whole turns of the scan circle
-(where the scan's own modulation cancels): D_m = m q + 2 w and D_2m = 2 m q + 2 w for a walk
-q and a white part w give both (q = (D_2m - D_m) / m, w = (D_m - m q) / 2, neither below
-zero): the fading's variance and its coherence, as the random walk of L (q, at least
-:data:`GAIN_WALK`) and the white w. The likelihood's variance also takes D_m / 2, the
-fading's variance over a scan's span (:attr:`scan_fading`): fading that decorrelates over a
-scan or slower moves V within a turn of the circle as the scan's own modulation does, and
-the walk's Kalman filter, tracking the level from one sample to the next, leaves that part
-to be read as pointing.
+(where the scan's own modulation cancels), each squared difference clipped at
+:data:`FADING_CLIP` times its window's robust mean square (a median's): D_m = m q + 2 w
+and D_2m = 2 m q + 2 w for a walk q and a white part w give both (q = (D_2m - D_m) / m,
+w = (D_m - m q) / 2, neither below zero): the fading's variance and its coherence, as the
+random walk of L (q, at least :data:`GAIN_WALK`) and the white w. The likelihood's variance
+also takes D_m / 2, the fading's variance over a scan's span (:attr:`scan_fading`): fading
+that decorrelates over a scan or slower moves V within a turn of the circle as the scan's
+own modulation does, and the walk's Kalman filter, tracking the level from one sample to
+the next, leaves that part to be read as pointing.
 
 **Control from the belief.** What the controllers read (:attr:`x`, ``bearing_ekf``'s layout
 with order 1) is the posterior mean of phi and the bearing rate, scaled by the confidence
@@ -70,6 +71,7 @@ degrees and control periods.
 
 from __future__ import annotations
 
+import bisect
 import math
 import operator
 from collections.abc import Callable
@@ -147,6 +149,17 @@ WHITE_PRIOR = 0.01
 #: circle, so that the scan's own modulation of V cancels in the differences.
 FADING_WINDOW = 50.0
 FADING_LAG = POINTS_PER_CIRCLE
+#: Each squared difference enters the running mean at most FADING_CLIP times the window's
+#: robust mean square (the median of its last FADING_WINDOW squared differences over
+#: :data:`CHI2_1_MEDIAN`), once the window holds a turn of them: a burst of samples the
+#: posterior's log g did not explain (the transmitter over a lens's edge, a lost and found
+#: view) is not read as fading, while log-normal fading (Gaussian differences of log V,
+#: beyond the clip once in 370) is measured at its variance (the clipped mean is 0.995 of
+#: the true one) and a turn that shows a stronger fading raises the median within a window.
+FADING_CLIP = 9.0
+#: The median of a chi-square of one degree (scipy.stats.chi2.ppf(0.5, 1)): a Gaussian
+#: difference's median square over its mean square.
+CHI2_1_MEDIAN = 0.45493642311957283
 #: The fading is taken as measured (for the supervisor's test of a move against it,
 #: :meth:`BeliefTracker.level_variance`) once its prior's weight in the running mean has
 #: fallen to this: a turn's differences, (1 - 1 / FADING_WINDOW)^FADING_LAG.
@@ -176,11 +189,32 @@ TURN_SIGNAL_OFFSETS = 65
 _AXIS_VIEW = (np.array([0, 1, 2, 5]), np.array([0, 3, 4, 6]))
 #: :meth:`BeliefTracker.axis_floats`'s getters of those entries (a tuple of them).
 _AXIS_ITEMS = tuple(operator.itemgetter(*(int(i) for i in v)) for v in _AXIS_VIEW)
-#: The compiled fading's constants (belief_module.c's ``fading``).
-_FADING_CONSTANTS = (FADING_LAG, 1.0 / FADING_WINDOW, GAIN_WALK)
+#: The compiled fading's constants (belief_module.c's ``fading``): the lag, the running mean's
+#: weight, the gain's walk, the clip's window (differences) and the clip over the window's
+#: median.
+_FADING_CONSTANTS = (FADING_LAG, 1.0 / FADING_WINDOW, GAIN_WALK, int(FADING_WINDOW),
+                     FADING_CLIP / CHI2_1_MEDIAN)
 #: The compiled process noise's constants (belief_module.c's ``process_scale``).
 _PROCESS_CONSTANTS = (PROCESS_GAIN, PROCESS_NIS_CAP, PROCESS_SCALE_MAX,
                       math.log(PROCESS_REBUILD))
+
+
+def _clipped(window: list, ordered: list, square: float) -> float:
+    """``square`` appended to ``window`` and put in order into ``ordered`` (the same values
+    sorted; past FADING_WINDOW entries the first of ``window`` leaves both), and returned at
+    most :data:`FADING_CLIP` times the window's median over :data:`CHI2_1_MEDIAN` (the
+    middle entry, or the mean of the two middle ones) once the window holds FADING_LAG
+    entries (belief_module.c's ``clipped``)."""
+    window.append(square)
+    bisect.insort(ordered, square)
+    if len(window) > _FADING_CONSTANTS[3]:
+        del ordered[bisect.bisect_left(ordered, window.pop(0))]
+    n = len(ordered)
+    if n < FADING_LAG:
+        return square
+    h = n // 2
+    median = ordered[h] if n % 2 else 0.5 * (ordered[h - 1] + ordered[h])
+    return min(square, _FADING_CONSTANTS[4] * median)
 
 
 def _interpolation_matrix(new: np.ndarray, old: np.ndarray) -> np.ndarray:
@@ -443,6 +477,9 @@ class BeliefTracker(TrackerKind):
         self._d1_prior, self._d1_prior_weight = self._d1, 1.0
         self._dm = 2 * FADING_LAG * GAIN_WALK + 2.0 * self.white
         self._residuals: list[float] = []
+        # The last FADING_WINDOW squared differences over one turn, the same in order, and
+        # over two turns, in order (the clip's windows).
+        self._squares: tuple[list[float], ...] = ([], [], [], [])
         self.scan_fading = 0.5 * self._d1 if self.learn else 0.0
         self.amplitude_deg = self.a_max_deg if self.scan else 0.0
         self.nis = math.nan
@@ -1301,7 +1338,8 @@ class BeliefTracker(TrackerKind):
         residual = math.log(float(reading.v_d)) - mean_log_g
         if self._native is not None:  # _fading_python, compiled (the same bits)
             self._d1, self._dm, self.walk_L, self.white, self.scan_fading = self._native[14](
-                self._residuals, residual, _FADING_CONSTANTS, self._d1, self._dm)
+                self._residuals, self._squares, residual, _FADING_CONSTANTS, self._d1,
+                self._dm)
         else:
             self._fading_python(residual)
         if len(self._residuals) >= FADING_LAG + 1:  # D_1 moved: its prior's weight
@@ -1317,9 +1355,11 @@ class BeliefTracker(TrackerKind):
             del res[0]
         alpha = 1.0 / FADING_WINDOW
         if len(res) >= FADING_LAG + 1:
-            self._d1 += alpha * ((res[-1] - res[-1 - FADING_LAG]) ** 2 - self._d1)
+            square = _clipped(*self._squares[:2], (res[-1] - res[-1 - FADING_LAG]) ** 2)
+            self._d1 += alpha * (square - self._d1)
         if len(res) == 2 * FADING_LAG + 1:
-            self._dm += alpha * ((res[-1] - res[0]) ** 2 - self._dm)
+            square = _clipped(*self._squares[2:], (res[-1] - res[0]) ** 2)
+            self._dm += alpha * (square - self._dm)
         q = max((self._dm - self._d1) / FADING_LAG, 0.0)
         self.walk_L = max(q, GAIN_WALK)
         self.white = max(0.5 * (self._d1 - FADING_LAG * q), 0.0)

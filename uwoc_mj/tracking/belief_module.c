@@ -534,40 +534,103 @@ static PyObject* gate(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   return Py_BuildValue("[dd][dd]", move[0], move[1], hold[0], hold[1]);
 }
 
-/* fading(residuals, residual, constants, d1, dm): BeliefTracker._learn_fading's
-   arithmetic, constants = (lag, alpha, gain_walk) (FADING_LAG, 1 / FADING_WINDOW,
-   GAIN_WALK): residual appended to the list residuals (its first dropped past 2 lag + 1),
-   the mean squares of its differences over lag and 2 lag moved by alpha. Returns (d1, dm,
-   walk_L, white, scan_fading). */
+/* The first index of the sorted list ordered whose entry is not below x (right: not at or
+   below x), as bisect.bisect_left (bisect_right); -1 on an error. */
+static Py_ssize_t bisect_d(PyObject* ordered, double x, int right) {
+  Py_ssize_t lo = 0, hi = PyList_GET_SIZE(ordered);
+  while (lo < hi) {
+    const Py_ssize_t mid = (lo + hi) / 2;
+    double v;
+    if (!item_d(ordered, mid, &v)) return -1;
+    if (right ? x < v : !(v < x)) hi = mid; else lo = mid + 1;
+  }
+  return lo;
+}
+
+/* belief.py's _clipped: square appended to the list window and put in order into the list
+   ordered (bisect.insort; past n entries the first of window leaves both), and *out =
+   square, at most cap times the median of ordered (the middle entry, or the mean of the two
+   middle ones) once it holds lag entries. 0 on an error. */
+static int clipped(PyObject* window, PyObject* ordered, double square, long n, long lag,
+                   double cap, double* out) {
+  PyObject* item = PyFloat_FromDouble(square);
+  if (item == NULL) return 0;
+  const Py_ssize_t at = bisect_d(ordered, square, 1);
+  const int put = at < 0 ? -1 : PyList_Append(window, item);
+  const int sorted = put < 0 ? -1 : PyList_Insert(ordered, at, item);
+  Py_DECREF(item);
+  if (sorted < 0) return 0;
+  if (PyList_GET_SIZE(window) > n) {
+    double first;
+    if (!item_d(window, 0, &first) || PySequence_DelItem(window, 0) < 0) return 0;
+    const Py_ssize_t gone = bisect_d(ordered, first, 0);
+    if (gone < 0 || PySequence_DelItem(ordered, gone) < 0) return 0;
+  }
+  const Py_ssize_t size = PyList_GET_SIZE(ordered), h = size / 2;
+  *out = square;
+  if (size < lag) return 1;
+  double median, below;
+  if (!item_d(ordered, h, &median)) return 0;
+  if (size % 2 == 0) {
+    if (!item_d(ordered, h - 1, &below)) return 0;
+    median = 0.5 * (below + median);
+  }
+  *out = py_min(square, cap * median);
+  return 1;
+}
+
+/* fading(residuals, squares, residual, constants, d1, dm): BeliefTracker._learn_fading's
+   arithmetic, constants = (lag, alpha, gain_walk, window, cap) (FADING_LAG,
+   1 / FADING_WINDOW, GAIN_WALK, FADING_WINDOW's differences, FADING_CLIP / CHI2_1_MEDIAN):
+   residual appended to the list residuals (its first dropped past 2 lag + 1), the squared
+   differences over lag and 2 lag clipped against their windows (squares, four lists: each
+   lag's window and the same in order, clipped) and their running means moved by alpha.
+   Returns (d1, dm, walk_L, white, scan_fading). */
 static PyObject* fading(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 5 || !PyList_Check(args[0]) || !PyTuple_Check(args[2])
-      || PyTuple_GET_SIZE(args[2]) != 3) {
+  PyObject* squares[4];
+  int lists = nargs == 6 && PyTuple_Check(args[1]) && PyTuple_GET_SIZE(args[1]) == 4;
+  for (Py_ssize_t k = 0; lists && k < 4; k++) {
+    squares[k] = PyTuple_GET_ITEM(args[1], k);
+    lists = PyList_Check(squares[k]);
+  }
+  if (!lists || !PyList_Check(args[0]) || !PyTuple_Check(args[3])
+      || PyTuple_GET_SIZE(args[3]) != 5) {
     PyErr_SetString(PyExc_TypeError,
-                    "_belief.fading: (residuals, residual, (lag, alpha, gain_walk), d1, dm)");
+                    "_belief.fading: (residuals, (window, ordered, window, ordered), residual, "
+                    "(lag, alpha, gain_walk, window, cap), d1, dm)");
     return NULL;
   }
   PyObject* res = args[0];
-  const long lag = PyLong_AsLong(PyTuple_GET_ITEM(args[2], 0));
+  PyObject* constants = args[3];
+  const long lag = PyLong_AsLong(PyTuple_GET_ITEM(constants, 0));
   if (lag == -1 && PyErr_Occurred()) return NULL;
-  const double alpha = PyFloat_AsDouble(PyTuple_GET_ITEM(args[2], 1));
-  const double gain_walk = PyFloat_AsDouble(PyTuple_GET_ITEM(args[2], 2));
-  double d1 = PyFloat_AsDouble(args[3]), dm = PyFloat_AsDouble(args[4]);
+  const double alpha = PyFloat_AsDouble(PyTuple_GET_ITEM(constants, 1));
+  const double gain_walk = PyFloat_AsDouble(PyTuple_GET_ITEM(constants, 2));
+  const long window = PyLong_AsLong(PyTuple_GET_ITEM(constants, 3));
+  if (window == -1 && PyErr_Occurred()) return NULL;
+  const double cap = PyFloat_AsDouble(PyTuple_GET_ITEM(constants, 4));
+  double d1 = PyFloat_AsDouble(args[4]), dm = PyFloat_AsDouble(args[5]);
   if (PyErr_Occurred()) return NULL;
-  if (lag < 1) {
-    PyErr_SetString(PyExc_ValueError, "_belief.fading: a lag of at least one period");
+  if (lag < 1 || window < 1) {
+    PyErr_SetString(PyExc_ValueError,
+                    "_belief.fading: a lag and a window of at least one period");
     return NULL;
   }
-  if (PyList_Append(res, args[1]) < 0) return NULL;
+  if (PyList_Append(res, args[2]) < 0) return NULL;
   if (PyList_GET_SIZE(res) > 2 * lag + 1 && PySequence_DelItem(res, 0) < 0) return NULL;
   const Py_ssize_t size = PyList_GET_SIZE(res);
-  double last, other;
+  double last, other, square;
   if (size >= lag + 1) {
     if (!item_d(res, size - 1, &last) || !item_d(res, size - 1 - lag, &other)) return NULL;
-    d1 += alpha * (pow(last - other, 2.0) - d1);
+    if (!clipped(squares[0], squares[1], pow(last - other, 2.0), window, lag, cap, &square))
+      return NULL;
+    d1 += alpha * (square - d1);
   }
   if (size == 2 * lag + 1) {
     if (!item_d(res, size - 1, &last) || !item_d(res, 0, &other)) return NULL;
-    dm += alpha * (pow(last - other, 2.0) - dm);
+    if (!clipped(squares[2], squares[3], pow(last - other, 2.0), window, lag, cap, &square))
+      return NULL;
+    dm += alpha * (square - dm);
   }
   const double q = py_max((dm - d1) / (double)lag, 0.0);
   return Py_BuildValue("ddddd", d1, dm, py_max(q, gain_walk),
