@@ -228,3 +228,50 @@ def test_asking_for_the_compiled_stage_unbuilt_names_the_package_s_build_command
     with pytest.raises(RuntimeError, match="is not built") as refused:
         ServoCommand([model, model], servo, 4.8, kernel="c")
     assert build_command() in str(refused.value)
+
+
+@pytest.mark.parametrize("drift", [{}, {"amplitude_m": [3.0, 20.0, 0.5], "period_s": 0.7,
+                                        "max_thrust_n": 5.0}], ids=["default", "clipped"])
+def test_the_compiled_sway_is_the_drifts_apply(drift):
+    """The sway drift on the default hull (the ideal pilot) at random hull positions,
+    velocities and times, some far off the reference so that the thrust limit clips: the
+    same wrench and the same xfrc_applied as SwayDrift.apply, bit for bit."""
+    loop = Run(scenario(transmitter={"drift": {"kind": "sway", **drift}})).loop
+    loop.begin()
+    d, body = loop.world.data, loop.world.ids.tx_body
+    stage = tick_native.sway_stage(loop.disturbance, d, body)
+    assert stage is not None
+    drift_, pos, vel = loop.disturbance, loop.disturbance.position_m, loop.disturbance.velocity_m_s
+    rng = np.random.default_rng(5)
+    start = pos.copy()
+    for k in range(3000):
+        pos[:] = start + rng.normal(scale=10.0 ** rng.uniform(-6, 1), size=3)
+        vel[:] = rng.normal(scale=10.0 ** rng.uniform(-6, 1), size=3)
+        t = k * 0.1 if k % 2 else rng.uniform(0.0, 1e4)
+        drift_.apply(k, t, d)
+        want = (drift_.wrench.copy(), d.xfrc_applied[body].copy())
+        d.xfrc_applied[body] = np.nan
+        drift_.wrench[:3] = np.nan  # apply writes these three (and copies all six)
+        stage(t)
+        assert _bits(drift_.wrench) == _bits(want[0])
+        assert _bits(d.xfrc_applied[body]) == _bits(want[1])
+
+
+def test_the_sway_stage_is_only_for_the_ideal_pilot_and_float_keys():
+    """Another pilot (a thruster-allocated hull), another drift or an int among the terms: no
+    compiled stage, the drift's own apply."""
+    loop = Run(scenario(transmitter={"drift": {"kind": "sway"}})).loop
+    loop.begin()
+    d, body = loop.world.data, loop.world.ids.tx_body
+    drift = loop.disturbance
+    assert tick_native.sway_stage(drift, d, body) is not None
+    drift.mass = int(drift.mass) + 1
+    assert tick_native.sway_stage(drift, d, body) is None
+    bluerov = Run(scenario(transmitter={"drift": {"kind": "sway"},
+                                        "vehicle": "bluerov2_heavy"})).loop
+    bluerov.begin()
+    assert tick_native.sway_stage(bluerov.disturbance, bluerov.world.data, body) is None
+    assert bluerov._sway is None
+    still = Run(scenario(transmitter={"drift": {"kind": "none"}})).loop
+    still.begin()
+    assert tick_native.sway_stage(still.disturbance, still.world.data, body) is None

@@ -352,6 +352,19 @@ class SwayDrift(Drift):
     def _drive(self, k: int, t: float) -> None:
         self._track(*sway_reference(self.config, self._start_xyz, t))
 
+    def ideal_terms(self) -> tuple[float, ...] | None:
+        """What :meth:`apply` computes with when the pilot is :class:`IdealPilot` (it then
+        only tracks :func:`sway_reference`): (start x, y, z (m), amplitude x, y, z (m),
+        period (s), mass (kg), stiffness (N/m), damping (N s/m), thrust limit (N)), all
+        floats, for a compiled copy of the same operations (``sim/tick_native.py``); None
+        for another pilot, or a key that is not a float (the Python arithmetic then)."""
+        c = self.config
+        terms = (*self._start_xyz, *c.amplitude_m, c.period_s, self.mass, c.stiffness_n_m,
+                 c.damping_n_s_m, c.max_thrust_n)
+        if type(self.pilot) is not IdealPilot or any(type(v) is not float for v in terms):
+            return None
+        return terms
+
 
 @DRIFTS.register("random_walk")
 class RandomWalkDrift(Drift):

@@ -61,7 +61,7 @@ from uwoc_mj.sim.memory import memory_available
 from uwoc_mj.sim.mujoco_log import capturing
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
-from uwoc_mj.sim.tick_native import put_function
+from uwoc_mj.sim.tick_native import put_function, sway_stage
 from uwoc_mj.sim.trace import (
     COL,
     COLUMN,
@@ -155,6 +155,7 @@ class ClosedLoop:
                                           ("rx", ids.rx_qpos, ids.rx_dof)) if q >= 0]
         self._attitude = attitude_function()  # trace.write_attitude (sim/tick_native.py)
         self._put = put_function()  # the row's writes (sim/tick_native.py)
+        self._sway = None  # the drift's compiled stage, resolved by begin()
         self.trace = Trace.empty(self.n_ticks if trace_ticks is None
                                  else max(0, min(self.n_ticks, int(trace_ticks))))
         self.error: BaseException | None = None
@@ -312,7 +313,9 @@ class ClosedLoop:
         if self.disturbance.active or self.station is not None:
             if timer is not None:
                 timer.start("disturbance")
-            if self.disturbance.active:  # k * period: exact, unlike d.time
+            if self._sway is not None:  # the drift's apply, compiled (sim/tick_native.py)
+                self._sway(k * self.period_s)
+            elif self.disturbance.active:  # k * period: exact, unlike d.time
                 self.disturbance.apply(k, k * self.period_s, self._data)
             if self.station is not None:
                 self.station.apply(k, k * self.period_s, self._data)
@@ -336,6 +339,7 @@ class ClosedLoop:
         self.waterline.reset()
         self.disturbance.reset()
         self.disturbance.begin(d)
+        self._sway = sway_stage(self.disturbance, d, self.world.ids.tx_body)
         if self.station is not None:
             self.station.begin(d)
         if self.occluders.active:

@@ -18,6 +18,10 @@
   - bubbles(out, release, offset, lateral, origin, current, rise, top, t): one plume's live
     bubbles at time t (sim/occluders.py, Occluders._bubbles_python's numpy, the same
     operations): their centres into the first rows of out (n x 3); returns n.
+  - sway(pos, vel, wrench, xfrc, terms, t): the sway drift's period on the default hull
+    (motion/drift.py SwayDrift.apply with motion/vehicles.py IdealPilot: sway_reference and
+    IdealPilot.track, the same operations in the same order): the tracking force into
+    wrench[:3], then wrench (6) into xfrc (6); terms = SwayDrift.ideal_terms().
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -438,6 +442,60 @@ static PyObject* bubbles(PyObject* self, PyObject* const* args, Py_ssize_t nargs
   return result;
 }
 
+/* sway(pos, vel, wrench, xfrc, terms, t): pos and vel the hull's (3,) views, wrench and xfrc
+   (6,); terms (x0, y0, z0, a_x, a_y, a_z, period_s, mass, stiffness, damping, limit). */
+static PyObject* sway(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 6) {
+    PyErr_Format(PyExc_TypeError, "_tick.sway: expected 6 arguments, got %zd", nargs);
+    return NULL;
+  }
+  double t, p[11];
+  if (!as_double(args[5], &t)) return NULL;
+  if (!PyTuple_CheckExact(args[4]) || PyTuple_GET_SIZE(args[4]) != 11) {
+    PyErr_SetString(PyExc_TypeError, "_tick.sway: terms must be a tuple of 11 floats");
+    return NULL;
+  }
+  for (int i = 0; i < 11; i++)
+    if (!as_double(PyTuple_GET_ITEM(args[4], i), &p[i])) return NULL;
+  Py_buffer v[4];
+  int got = 0;
+  for (; got < 4; got++) {
+    const int ok = uwoc_float64(args[got], &v[got], got >= 2);
+    if (ok <= 0) {
+      if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.sway: expected float64 arrays");
+      break;
+    }
+    if (v[got].len < (got < 2 ? 3 : 6) * (Py_ssize_t)sizeof(double)) {
+      PyBuffer_Release(&v[got]);
+      PyErr_SetString(PyExc_ValueError,
+                      "_tick.sway: expected pos and vel of 3, wrench and xfrc of 6");
+      break;
+    }
+  }
+  if (got == 4) {
+    const double *pos = v[0].buf, *vel = v[1].buf;
+    double *wrench = v[2].buf, *xfrc = v[3].buf;
+    const double *p0 = p, *a = p + 3;
+    const double mass = p[7], k = p[8], c = p[9], limit = p[10], low = -limit;
+    /* sway_reference */
+    const double omega = 2.0 * M_PI / p[6];
+    const double s = sin(omega * t), co = cos(omega * t);
+    for (int i = 0; i < 3; i++) {
+      const double p_ref = p0[i] + a[i] * s;
+      const double v_ref = a[i] * omega * co;
+      const double a_ref = -a[i] * omega * omega * s;
+      /* IdealPilot.track: min(limit, max(-limit, f)) as its conditionals */
+      double f = mass * a_ref + k * (p_ref - pos[i]) + c * (v_ref - vel[i]);
+      f = f > low ? f : low;
+      wrench[i] = f < limit ? f : limit;
+    }
+    for (int i = 0; i < 6; i++) xfrc[i] = wrench[i];
+  }
+  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  if (got < 4) return NULL;
+  Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"bubbles", (PyCFunction)(void (*)(void))bubbles, METH_FASTCALL,
      "Occluders._bubbles: one plume's live bubbles' centres."},
@@ -453,6 +511,8 @@ static PyMethodDef methods[] = {
      "The servo command stage's tick (servo_command.c)."},
     {"put", (PyCFunction)(void (*)(void))put, METH_FASTCALL,
      "row[index[i]] = float(values[i]) for each i."},
+    {"sway", (PyCFunction)(void (*)(void))sway, METH_FASTCALL,
+     "SwayDrift.apply on the default hull (IdealPilot)."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",

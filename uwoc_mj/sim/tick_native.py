@@ -9,7 +9,9 @@ hull's attitude columns its Euler angles from the quaternion. The C
 does the stage's operations in the same order (no fused multiply-adds), so its Goal
 Velocities and state are the Python reference's bit for bit (tests/test_tick_native.py),
 ``put`` writes the same floats and ``attitude`` the same angles (CPython's ``math.atan2``
-written out). Nothing is compiled at run time.
+written out), and ``sway`` the sway drift's wrench on the default hull the same operations
+as ``motion/drift.py``'s ``sway_reference`` and ``motion/vehicles.py``'s ``IdealPilot.track``
+(tests/test_tick_native.py). Nothing is compiled at run time.
 
 Without the build the loop uses the Python reference of each (the same numbers, slower), as
 the receivers' responses do (``optics/receivers_native.py``).
@@ -17,6 +19,12 @@ the receivers' responses do (``optics/receivers_native.py``).
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+
+import mujoco
+
+from uwoc_mj.motion.drift import SwayDrift
 from uwoc_mj.resources import optional_extension
 
 #: The extension module built from servo_command.c and tick_module.c.
@@ -44,3 +52,19 @@ def put_function():
     """The compiled ``put`` when built, else :func:`put_python`."""
     found = module()
     return put_python if found is None else found.put
+
+
+def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None] | None:
+    """The compiled ``sway`` for ``drift``'s period at time t (``stage(t)`` in place of
+    ``drift.apply(k, t, data)``: the same wrench into ``data.xfrc_applied[body]``, the
+    hull's), when ``drift`` is a :class:`~uwoc_mj.motion.drift.SwayDrift` on the ideal pilot
+    (``SwayDrift.ideal_terms``) and the module is built; else None. Call after
+    ``drift.begin(data)`` (its views of ``data``)."""
+    found = module()
+    if found is None or type(drift) is not SwayDrift:
+        return None
+    terms = drift.ideal_terms()
+    if terms is None:
+        return None
+    return functools.partial(found.sway, drift.position_m, drift.velocity_m_s, drift.wrench,
+                             data.xfrc_applied[body], terms)
