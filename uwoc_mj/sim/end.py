@@ -425,9 +425,12 @@ class End:
             timer.start("estimator")
         # The supervisor (tracking/supervisor.py) steps or coasts the tracker, and says what
         # drives the gimbal: the controllers on the estimate, the search, or a hold.
-        x1_hat = self.tracker.x[0]  # max(x1_hat, 0.0) and max(v_d, 0.0) as conditionals
-        extra = (self.channel.noise_variance(0.0 if 0.0 > x1_hat else x1_hat)
-                 if self.detector_noise else 0.0)
+        extra = 0.0
+        if self.detector_noise:  # max(x1_hat, 0.0) and max(v_d, 0.0) as conditionals
+            tracker = self.tracker  # x[0], without building x where the tracker can say it
+            x1_of = getattr(tracker, "x1_hat", None)
+            x1_hat = x1_of() if x1_of is not None else tracker.x[0]
+            extra = self.channel.noise_variance(0.0 if 0.0 > x1_hat else x1_hat)
         reading = self._reading(meas, psi_deg, extra)
         supervisor = self.pointing.supervisor
         decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,

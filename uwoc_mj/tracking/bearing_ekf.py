@@ -288,6 +288,10 @@ class BearingEKF:
         """The estimate in the controllers' layout (module docstring); a new array."""
         return np.array(self._x_floats())
 
+    def x1_hat(self) -> float:
+        """:attr:`x`'s first entry, x1 (V), without building x."""
+        return self.x1_of_gain(self.z.item(0))
+
     def _x_floats(self) -> list[float]:
         """:attr:`x` as a list of floats (the same numbers)."""
         out = list(self._x_from_z(self.z.tolist()))

@@ -137,6 +137,10 @@ class PaperTracker(TrackerKind):
     def x(self) -> np.ndarray:
         return self.ekf.x
 
+    def x1_hat(self) -> float:
+        """:attr:`x`'s first entry, x1 (V), without copying x."""
+        return self.ekf.x1
+
     @property
     def P(self) -> np.ndarray:  # noqa: N802
         return self.ekf.P

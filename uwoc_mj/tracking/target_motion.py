@@ -506,6 +506,10 @@ class TargetMotionIMM(TrackerKind):
         finally:
             f.z = saved
 
+    def x1_hat(self) -> float:
+        """:attr:`x`'s first entry, x1 (V), without building x."""
+        return self.models[1].x1_of_gain(self.z.item(0))
+
     def phi_std_deg(self) -> np.ndarray:
         return np.sqrt(np.diag(self.P)[self.models[0].i_phi])
 
