@@ -148,3 +148,26 @@ def test_the_paper_trackers_scan_table_is_the_scan_functions(n_axes):
                         else two_axis_scan(sequence, k, QUARTER_PERIOD_STEPS))
             got = tracker.scan_deg(k)
             assert got == expected and all(type(v) is float for v in got)
+
+
+def test_floats_are_pairs_numbers_for_every_kind_of_value():
+    """_floats against numpy's _pair on floats, ints, numpy scalars and arrays, alone or in
+    tuples and lists of one to three: the same numbers, all Python floats, and the same
+    refusal of too few values."""
+    from uwoc_mj.tracking.bearing_ekf import _pair
+
+    items = [0.5, -0.0, 2, np.float64(1.5), np.int64(3), math.inf]
+    values = list(items) + [np.array([0.25, -1.0]), np.array(0.5)]
+    for a in items:
+        for b in items:
+            values += [(a,), [a], (a, b), [a, b], (a, b, 0.75), [b, a, 1]]
+    for v in values:
+        for n in (1, 2):
+            got = _floats(v, n)
+            assert got == tuple(_pair(v, n).tolist())
+            assert type(got) is tuple and all(type(x) is float for x in got)
+    for n in (1, 2):
+        with pytest.raises(ValueError):
+            _floats((), n)
+    with pytest.raises(ValueError):
+        _pair((), 1)

@@ -66,19 +66,21 @@ def _pair(value, n: int) -> np.ndarray:
 def _floats(value, n: int) -> tuple[float, ...]:
     """:func:`_pair` as a tuple of floats, without numpy for a float or a tuple or list of
     floats (this runs every period, for n = 1 or 2 axes; a tuple of n floats is returned as it
-    is)."""
+    is, the first n of a longer one or of a list as a new tuple)."""
     kind = type(value)
-    if kind is tuple and len(value) == n <= 2 and type(value[0]) is float and \
-            type(value[n - 1]) is float:  # the common case first
-        return value
     if kind is tuple or kind is list:
-        if n <= 2 and len(value) >= n and type(value[0]) is float \
-                and type(value[n - 1]) is float:  # the first n are floats
-            return value if kind is tuple and len(value) == n else tuple(value[:n])
+        if len(value) >= n:
+            first = value[0]
+            if n == 1:
+                if type(first) is float:
+                    return (first,)
+            elif n == 2:
+                second = value[1]
+                if type(first) is float and type(second) is float:
+                    return value if kind is tuple and len(value) == 2 else (first, second)
+            return tuple(map(float, value[:n]))
     elif kind is float:
         return (value,) * n
-    if (kind is tuple or kind is list) and len(value) >= n:
-        return tuple(map(float, value[:n]))
     return tuple(_pair(value, n).tolist())
 
 
@@ -294,7 +296,11 @@ class BearingEKF:
 
     def _x_floats(self) -> list[float]:
         """:attr:`x` as a list of floats (the same numbers)."""
-        out = list(self._x_from_z(self.z.tolist()))
+        return self._x_floats_of(self.z)
+
+    def _x_floats_of(self, z: np.ndarray) -> list[float]:
+        """:meth:`_x_floats` of the state ``z`` (this filter's layout) instead of its own."""
+        out = list(self._x_from_z(z.tolist()))
         out[0] = self.x1_of_gain(out[0])
         g_next = self._g_next
         out[2] = g_next[0] - out[2]  # phidot = g_next - omega per axis
@@ -353,6 +359,12 @@ class BearingEKF:
     def _advance(self, u_prev, gimbal_rate_deg) -> None:
         n = self.n_axes
         g = _floats(gimbal_rate_deg, n)
+        self._advance_floats(_floats(u_prev, n), g)
+
+    def _advance_floats(self, u: tuple[float, ...], g: tuple[float, ...]) -> None:
+        """:meth:`_advance` of u_{k-1} and the gimbal's rate as tuples of n floats
+        (``_floats``' results)."""
+        n = self.n_axes
         if self._started:
             native = self._native
             if native is not None:  # Q in one buffer, its gain entry set per period
@@ -364,7 +376,6 @@ class BearingEKF:
         lim = self.rate_limit_deg
         self._g_prev = g
         # eq. 6's saturation per axis, in floats (np.clip's result; this runs every period)
-        u = _floats(u_prev, n)
         if n == 2:
             self._g_next = (min(max(g[0] + u[0], -lim), lim), min(max(g[1] + u[1], -lim), lim))
         else:
@@ -452,11 +463,20 @@ class BearingEKF:
 
     def _step(self, reading, u_prev) -> None:
         """:meth:`step` without the export (the two-model filter exports once)."""
+        n = self.n_axes
+        g = _floats(reading.gimbal_rate_deg, n)
+        self._step_floats(reading, _floats(u_prev, n), g)
+
+    def _step_floats(self, reading, u: tuple[float, ...], g: tuple[float, ...],
+                     *measured) -> None:
+        """:meth:`_step` with u_{k-1} and the gimbal's rate as tuples of n floats
+        (``_floats``' results); ``measured`` goes on to :meth:`_measure` (a subclass's
+        reading already converted)."""
         self._log_likelihood, self._likelihood_of = 0.0, None  # log_likelihood = 0.0
-        self._advance(u_prev, reading.gimbal_rate_deg)
+        self._advance_floats(u, g)
         if self._gain_unknown:
             self._init_gain(reading)
-        self._measure(reading)
+        self._measure(reading, *measured)
         self._started = True
 
     def _measure(self, reading) -> None:

@@ -280,8 +280,11 @@ class TargetMotionEKF(BearingEKF):
         self._learn_fading(fading, 1.0)
         self._prev = (y_now, psi, r_now) if self.two_sample else None
 
-    def _measure(self, reading) -> None:
-        psi = _floats(reading.psi_deg, self.n_axes)
+    def _measure(self, reading, psi: tuple[float, ...] | None = None) -> None:
+        """The update of ``reading``; ``psi``: its scan angles as ``_floats`` gives them (None:
+        converted here)."""
+        if psi is None:
+            psi = _floats(reading.psi_deg, self.n_axes)
         if reading.v_d < V_FLOOR:
             self.nis, self.rejected = math.nan, False
             self._prev = None
@@ -479,17 +482,17 @@ class TargetMotionIMM(TrackerKind):
         m0, m1 = self.mu.tolist()
         c0, c1 = t00 * m0 + t10 * m1, t01 * m0 + t11 * m1
         w = np.array([[t00 * m0 / c0, t01 * m0 / c1], [t10 * m1 / c0, t11 * m1 / c1]])
-        zs = [f.z for f in self.models]
-        ps = [f.P for f in self.models]
+        a, b = self.models
+        zs, ps = [a.z, b.z], [a.P, b.P]
         self._native[2](w, zs, ps, zs, ps)
-        self._c = np.array([c0, c1])
+        self._c = (c0, c1)  # floats (the numpy path's: an array)
 
     def _combine(self) -> None:
         if self._native is not None:
-            n = self.models[0].n
+            a, b = self.models
+            n = a.n
             self.z, self.P = np.empty(n), np.empty((n, n))
-            self._native[2](self.mu, [f.z for f in self.models], [f.P for f in self.models],
-                            [self.z], [self.P])
+            self._native[2](self.mu, [a.z, b.z], [a.P, b.P], [self.z], [self.P])
             return
         zs = [f.z for f in self.models]
         self.z = sum(m * z for m, z in zip(self.mu, zs, strict=True))
@@ -498,13 +501,8 @@ class TargetMotionIMM(TrackerKind):
 
     @property
     def x(self) -> np.ndarray:
-        f = self.models[1]
-        saved = f.z
-        f.z = self.z
-        try:
-            return f.x
-        finally:
-            f.z = saved
+        """The mixture's estimate in the manoeuvring model's layout (a new array)."""
+        return np.array(self.models[1]._x_floats_of(self.z))
 
     def x1_hat(self) -> float:
         """:attr:`x`'s first entry, x1 (V), without building x."""
@@ -515,13 +513,16 @@ class TargetMotionIMM(TrackerKind):
 
     def step(self, reading, u_prev) -> np.ndarray:
         self._mix()
-        u_prev = _floats(u_prev, self.models[0].n_axes)  # once for both models
+        n = self.models[0].n_axes  # the reading's floats once for both models
+        g = _floats(reading.gimbal_rate_deg, n)
+        u, psi = _floats(u_prev, n), _floats(reading.psi_deg, n)
         for f in self.models:
-            f._step(reading, u_prev)
+            f._step_floats(reading, u, g, psi)
         if self._native is not None:  # two models: floats
-            l0, l1 = (f.log_likelihood for f in self.models)
+            a, b = self.models
+            l0, l1 = a.log_likelihood, b.log_likelihood
             top = max(l0, l1)
-            c0, c1 = self._c.tolist()
+            c0, c1 = self._c
             p0, p1 = c0 * math.exp(l0 - top), c1 * math.exp(l1 - top)
             total = p0 + p1
             self.mu = np.array([p0 / total, p1 / total])
@@ -537,9 +538,10 @@ class TargetMotionIMM(TrackerKind):
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         self._mix()
+        u_prev = _floats(u_prev, self.models[0].n_axes)  # once for both models
         for f in self.models:
             f._coast(u_prev, gimbal_rate_deg)
-        self.mu = self._c
+        self.mu = np.array(self._c, dtype=float)
         self.nis, self.nis_dim = math.nan, 0
         self._combine()
         return self.x
