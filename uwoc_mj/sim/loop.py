@@ -233,16 +233,16 @@ class ClosedLoop:
             k = self.trace.rows
             for hook in self.before_tick:
                 hook(self, k)
-            self._check_stable()
-            self._control_period()
+            self._control_period(self._check_stable())
             self._check_row()
             for hook in self.after_tick:
                 hook(self, k)
         except BaseException as error:  # noqa: BLE001 - re-raised by run() outside MuJoCo
             self.error = error
 
-    def _check_stable(self) -> None:
-        """Has MuJoCo reset the state since the run started, or time gone backwards?"""
+    def _check_stable(self) -> float:
+        """Has MuJoCo reset the state since the run started, or time gone backwards? Returns
+        MuJoCo's time (s; one read of a bound property, for the row too)."""
         counts = self._warning_counts.tolist()  # MuJoCo's counters, read once
         if any(self._unstable_counts(counts)):
             name = next(name for name, i in self._warnings if counts[i])
@@ -256,6 +256,7 @@ class ClosedLoop:
             raise PhysicsUnstable(self.last_good_time_s(),
                                   f"simulated time went from {self.last_good_time_s():.3f} s "
                                   f"to {time_s:.3f} s")
+        return time_s
 
     def _check_row(self) -> None:
         """After a tick: its row's state, estimate and command must be finite and not huge
@@ -300,8 +301,9 @@ class ClosedLoop:
             return self.error.time_s
         return float(self.world.data.time)
 
-    def _control_period(self) -> None:
+    def _control_period(self, time_s: float) -> None:
         # Views into MjData (resolved once in __init__); this is the hot path of the callback.
+        # time_s: MuJoCo's time (the tick does not move it).
         k = self.trace.rows
         row = self.trace.data[k]
         timer = self.timer
@@ -325,7 +327,7 @@ class ClosedLoop:
             self.occluders.update((k + 1) * self.period_s, self._data)  # for the next ray cast
             for channel in self._channels:
                 channel.spheres = self.occluders.spheres
-        self._put(row, _TIME_POSITION, (self._data.time, *self._tx_pos.tolist()))
+        self._put(row, _TIME_POSITION, (time_s, *self._tx_pos.tolist()))
         attitude = self._attitude
         for quat, omega, columns in self._hulls:
             attitude(row, columns, quat, omega)
