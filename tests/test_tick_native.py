@@ -65,6 +65,48 @@ def test_a_non_finite_rate_meets_the_references_error():
     assert [_bits(x) for x in c.state()] == [_bits(x) for x in py.state()]
 
 
+@pytest.mark.parametrize("gimbal", [{}, CONTINUOUS], ids=["whole units", "continuous"])
+def test_the_compiled_first_send_is_send_firsts_reference(gimbal):
+    """send_first through the compiled ``first`` (ctrl read, planned and written in one call)
+    against the reference stage's plan and writes, over random ticks, some of them a
+    non-finite rate (the reference's own error, the state as after it): the same ctrl, Goal
+    Velocities and state, bit for bit."""
+    from uwoc_mj.sim.servo_command import send_first
+
+    c, py, servo = _stages(gimbal)
+    rng = np.random.default_rng(9)
+    count = servo.count_rad or 1e-3
+    c.begin((0.01, -0.02))
+    py.begin((0.01, -0.02))
+    act_rate = ((1, 4), (6, 2))
+    angle = np.array((0.01, -0.02))
+    errors = 0
+    for k in range(2000):
+        rate = rng.normal(0.0, 0.3, 2) * (100.0 if rng.random() < 0.05 else 1.0)
+        angle = angle + rate * 0.1 + rng.normal(0.0, 2 * count, 2)
+        encoder = tuple(servo.encoder_rad(float(a)) for a in angle)
+        joint = tuple(float(v) for v in rate + rng.normal(0.0, 0.01, 2))
+        ctrl = rng.normal(size=8)
+        ctrl[1], ctrl[6] = rate
+        if k % 500 == 499:
+            ctrl[1] = math.nan
+        ctrls = [ctrl, ctrl.copy()]
+        outcomes = []
+        for stage, ctrl in zip((c, py), ctrls, strict=True):
+            try:
+                send_first(ctrl, stage, act_rate, encoder, joint)
+                outcomes.append(None)
+            except ValueError as error:
+                outcomes.append(str(error))
+        assert outcomes[0] == outcomes[1]
+        errors += outcomes[0] is not None
+        assert _bits(ctrls[0]) == _bits(ctrls[1])
+        assert _bits(c.first) == _bits(py.first) and _bits(c.second) == _bits(py.second)
+        for ours, theirs in zip(c.state(), py.state(), strict=True):
+            assert _bits(ours) == _bits(theirs)
+    assert errors == (0 if gimbal else 4)  # no rounding for a nan to meet: no error
+
+
 def test_put_writes_what_single_writes_do():
     row_c, row_py = np.full(10, np.nan), np.full(10, np.nan)
     index = (3, 0, 9, 5)

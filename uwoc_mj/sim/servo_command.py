@@ -375,6 +375,13 @@ def send_first(ctrl, stage: ServoCommand, act_rate, encoder_rad: Sequence[float]
     that reaches it (:meth:`ServoCommand.plan`), in both actuators of each axis's loop
     (``act_rate``: pan's and tilt's (velocity, intvelocity) ids)."""
     (pan, pan_i), (tilt, tilt_i) = act_rate
+    native = stage._native
+    if native is not None:  # ctrl read, planned and written in one call (sim/tick_native.py)
+        got = native.first(ctrl, stage._block, pan, pan_i, tilt, tilt_i, encoder_rad[0],
+                           encoder_rad[1], joint_rad_s[0], joint_rad_s[1])
+        if got is not None:
+            stage.first, stage.second = [got[0], got[2]], [got[1], got[3]]
+            return
     first = stage.plan((ctrl[pan], ctrl[tilt]), encoder_rad, joint_rad_s)
     ctrl[pan] = ctrl[pan_i] = first[0]
     ctrl[tilt] = ctrl[tilt_i] = first[1]

@@ -7,6 +7,11 @@
     stage's tick (servo_command.c) on one float64 array holding its numbers, coefficients and
     state (ServoCommand's layout); returns (c1_0, c2_0, c1_1, c2_1), or None when the
     Python reference must compute this tick (a non-finite value met a rounding).
+  - first(ctrl, block, pan, pan_i, tilt, tilt_i, encoder_0, encoder_1, joint_0, joint_1):
+    servo_command.send_first on two axes: plan's tick on the rates in ctrl[pan] and
+    ctrl[tilt] (what gimbal.send wrote), its first Goal Velocities into both actuators of each
+    axis; returns plan's four numbers, or None (ctrl and the stage untouched) when the Python
+    reference must compute this tick.
   - put(row, index, values): row[index[i]] = float(values[i]) for each i, into a float64
     array (a trace row), in one call.
   - send(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two):
@@ -79,6 +84,51 @@ static PyObject* plan(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   const int fallback = uwoc_servo_plan(block, block + n_params, block + n_params + 17 * n,
                                        (int)n, rate, encoder, joint, out);
   PyBuffer_Release(&view);
+  if (fallback) Py_RETURN_NONE;
+  return Py_BuildValue("(dddd)", out[0], out[1], out[2], out[3]);
+}
+
+static PyObject* first(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 10) {
+    PyErr_Format(PyExc_TypeError, "_tick.first: expected 10 arguments, got %zd", nargs);
+    return NULL;
+  }
+  Py_ssize_t at[4];
+  for (int i = 0; i < 4; i++) {
+    at[i] = PyLong_AsSsize_t(args[2 + i]);
+    if (at[i] == -1 && PyErr_Occurred()) return NULL;
+  }
+  double x[4];
+  for (int i = 0; i < 4; i++)
+    if (!as_double(args[6 + i], &x[i])) return NULL;
+  Py_buffer ctrl_view;
+  if (!doubles(args[0], &ctrl_view, -1, "first")) return NULL;
+  const Py_ssize_t length = ctrl_view.len / (Py_ssize_t)sizeof(double);
+  for (int i = 0; i < 4; i++)
+    if (at[i] < 0 || at[i] >= length) {
+      PyBuffer_Release(&ctrl_view);
+      PyErr_SetString(PyExc_IndexError, "_tick.first: an actuator outside ctrl");
+      return NULL;
+    }
+  const int n_params = uwoc_servo_n_params();
+  Py_buffer view;
+  if (!doubles(args[1], &view, n_params + 21 * 2, "first")) {
+    PyBuffer_Release(&ctrl_view);
+    return NULL;
+  }
+  double* ctrl = (double*)ctrl_view.buf;
+  double* block = (double*)view.buf;
+  const double rate[2] = {ctrl[at[0]], ctrl[at[2]]};
+  const double encoder[2] = {x[0], x[1]}, joint[2] = {x[2], x[3]};
+  double out[4] = {0.0, 0.0, 0.0, 0.0};
+  const int fallback = uwoc_servo_plan(block, block + n_params, block + n_params + 17 * 2, 2,
+                                       rate, encoder, joint, out);
+  PyBuffer_Release(&view);
+  if (!fallback) {
+    ctrl[at[0]] = ctrl[at[1]] = out[0];
+    ctrl[at[2]] = ctrl[at[3]] = out[2];
+  }
+  PyBuffer_Release(&ctrl_view);
   if (fallback) Py_RETURN_NONE;
   return Py_BuildValue("(dddd)", out[0], out[1], out[2], out[3]);
 }
@@ -509,6 +559,8 @@ static PyMethodDef methods[] = {
      "trace.write_attitude's columns from a quaternion and body rates."},
     {"plan", (PyCFunction)(void (*)(void))plan, METH_FASTCALL,
      "The servo command stage's tick (servo_command.c)."},
+    {"first", (PyCFunction)(void (*)(void))first, METH_FASTCALL,
+     "servo_command.send_first: plan on ctrl's rates, its first Goal Velocities into ctrl."},
     {"put", (PyCFunction)(void (*)(void))put, METH_FASTCALL,
      "row[index[i]] = float(values[i]) for each i."},
     {"sway", (PyCFunction)(void (*)(void))sway, METH_FASTCALL,
