@@ -9,9 +9,11 @@ hull's attitude columns its Euler angles from the quaternion. The C
 does the stage's operations in the same order (no fused multiply-adds), so its Goal
 Velocities and state are the Python reference's bit for bit (tests/test_tick_native.py),
 ``put`` writes the same floats and ``attitude`` the same angles (CPython's ``math.atan2``
-written out), and ``sway`` the sway drift's wrench on the default hull the same operations
-as ``motion/drift.py``'s ``sway_reference`` and ``motion/vehicles.py``'s ``IdealPilot.track``
-(tests/test_tick_native.py). Nothing is compiled at run time.
+written out), ``first`` the stage's first Goal Velocities into ``ctrl`` as
+``servo_command.send_first`` writes them, and ``sway`` the sway drift's wrench on the default
+hull with the operations of ``motion/drift.py``'s ``sway_reference`` and
+``motion/vehicles.py``'s ``IdealPilot.track`` (tests/test_tick_native.py). Nothing is
+compiled at run time.
 
 Without the build the loop uses the Python reference of each (the same numbers, slower), as
 the receivers' responses do (``optics/receivers_native.py``).
