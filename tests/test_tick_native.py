@@ -65,6 +65,48 @@ def test_a_non_finite_rate_meets_the_references_error():
     assert [_bits(x) for x in c.state()] == [_bits(x) for x in py.state()]
 
 
+@pytest.mark.parametrize("gimbal", [{}, CONTINUOUS], ids=["whole units", "continuous"])
+def test_the_compiled_first_send_is_send_firsts_reference(gimbal):
+    """send_first through the compiled ``first`` (ctrl read, planned and written in one call)
+    against the reference stage's plan and writes, over random ticks, some of them a
+    non-finite rate (the reference's own error, the state as after it): the same ctrl, Goal
+    Velocities and state, bit for bit."""
+    from uwoc_mj.sim.servo_command import send_first
+
+    c, py, servo = _stages(gimbal)
+    rng = np.random.default_rng(9)
+    count = servo.count_rad or 1e-3
+    c.begin((0.01, -0.02))
+    py.begin((0.01, -0.02))
+    act_rate = ((1, 4), (6, 2))
+    angle = np.array((0.01, -0.02))
+    errors = 0
+    for k in range(2000):
+        rate = rng.normal(0.0, 0.3, 2) * (100.0 if rng.random() < 0.05 else 1.0)
+        angle = angle + rate * 0.1 + rng.normal(0.0, 2 * count, 2)
+        encoder = tuple(servo.encoder_rad(float(a)) for a in angle)
+        joint = tuple(float(v) for v in rate + rng.normal(0.0, 0.01, 2))
+        ctrl = rng.normal(size=8)
+        ctrl[1], ctrl[6] = rate
+        if k % 500 == 499:
+            ctrl[1] = math.nan
+        ctrls = [ctrl, ctrl.copy()]
+        outcomes = []
+        for stage, ctrl in zip((c, py), ctrls, strict=True):
+            try:
+                send_first(ctrl, stage, act_rate, encoder, joint)
+                outcomes.append(None)
+            except ValueError as error:
+                outcomes.append(str(error))
+        assert outcomes[0] == outcomes[1]
+        errors += outcomes[0] is not None
+        assert _bits(ctrls[0]) == _bits(ctrls[1])
+        assert _bits(c.first) == _bits(py.first) and _bits(c.second) == _bits(py.second)
+        for ours, theirs in zip(c.state(), py.state(), strict=True):
+            assert _bits(ours) == _bits(theirs)
+    assert errors == (0 if gimbal else 4)  # no rounding for a nan to meet: no error
+
+
 def test_put_writes_what_single_writes_do():
     row_c, row_py = np.full(10, np.nan), np.full(10, np.nan)
     index = (3, 0, 9, 5)
@@ -228,3 +270,50 @@ def test_asking_for_the_compiled_stage_unbuilt_names_the_package_s_build_command
     with pytest.raises(RuntimeError, match="is not built") as refused:
         ServoCommand([model, model], servo, 4.8, kernel="c")
     assert build_command() in str(refused.value)
+
+
+@pytest.mark.parametrize("drift", [{}, {"amplitude_m": [3.0, 20.0, 0.5], "period_s": 0.7,
+                                        "max_thrust_n": 5.0}], ids=["default", "clipped"])
+def test_the_compiled_sway_is_the_drifts_apply(drift):
+    """The sway drift on the default hull (the ideal pilot) at random hull positions,
+    velocities and times, some far off the reference so that the thrust limit clips: the
+    same wrench and the same xfrc_applied as SwayDrift.apply, bit for bit."""
+    loop = Run(scenario(transmitter={"drift": {"kind": "sway", **drift}})).loop
+    loop.begin()
+    d, body = loop.world.data, loop.world.ids.tx_body
+    stage = tick_native.sway_stage(loop.disturbance, d, body)
+    assert stage is not None
+    drift_, pos, vel = loop.disturbance, loop.disturbance.position_m, loop.disturbance.velocity_m_s
+    rng = np.random.default_rng(5)
+    start = pos.copy()
+    for k in range(3000):
+        pos[:] = start + rng.normal(scale=10.0 ** rng.uniform(-6, 1), size=3)
+        vel[:] = rng.normal(scale=10.0 ** rng.uniform(-6, 1), size=3)
+        t = k * 0.1 if k % 2 else rng.uniform(0.0, 1e4)
+        drift_.apply(k, t, d)
+        want = (drift_.wrench.copy(), d.xfrc_applied[body].copy())
+        d.xfrc_applied[body] = np.nan
+        drift_.wrench[:3] = np.nan  # apply writes these three (and copies all six)
+        stage(t)
+        assert _bits(drift_.wrench) == _bits(want[0])
+        assert _bits(d.xfrc_applied[body]) == _bits(want[1])
+
+
+def test_the_sway_stage_is_only_for_the_ideal_pilot_and_float_keys():
+    """Another pilot (a thruster-allocated hull), another drift or an int among the terms: no
+    compiled stage, the drift's own apply."""
+    loop = Run(scenario(transmitter={"drift": {"kind": "sway"}})).loop
+    loop.begin()
+    d, body = loop.world.data, loop.world.ids.tx_body
+    drift = loop.disturbance
+    assert tick_native.sway_stage(drift, d, body) is not None
+    drift.mass = int(drift.mass) + 1
+    assert tick_native.sway_stage(drift, d, body) is None
+    bluerov = Run(scenario(transmitter={"drift": {"kind": "sway"},
+                                        "vehicle": "bluerov2_heavy"})).loop
+    bluerov.begin()
+    assert tick_native.sway_stage(bluerov.disturbance, bluerov.world.data, body) is None
+    assert bluerov._sway is None
+    still = Run(scenario(transmitter={"drift": {"kind": "none"}})).loop
+    still.begin()
+    assert tick_native.sway_stage(still.disturbance, still.world.data, body) is None

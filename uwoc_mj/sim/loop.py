@@ -61,7 +61,7 @@ from uwoc_mj.sim.memory import memory_available
 from uwoc_mj.sim.mujoco_log import capturing
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
-from uwoc_mj.sim.tick_native import put_function
+from uwoc_mj.sim.tick_native import put_function, sway_stage
 from uwoc_mj.sim.trace import (
     COL,
     COLUMN,
@@ -155,6 +155,7 @@ class ClosedLoop:
                                           ("rx", ids.rx_qpos, ids.rx_dof)) if q >= 0]
         self._attitude = attitude_function()  # trace.write_attitude (sim/tick_native.py)
         self._put = put_function()  # the row's writes (sim/tick_native.py)
+        self._sway = None  # the drift's compiled stage, resolved by begin()
         self.trace = Trace.empty(self.n_ticks if trace_ticks is None
                                  else max(0, min(self.n_ticks, int(trace_ticks))))
         self.error: BaseException | None = None
@@ -232,16 +233,16 @@ class ClosedLoop:
             k = self.trace.rows
             for hook in self.before_tick:
                 hook(self, k)
-            self._check_stable()
-            self._control_period()
+            self._control_period(self._check_stable())
             self._check_row()
             for hook in self.after_tick:
                 hook(self, k)
         except BaseException as error:  # noqa: BLE001 - re-raised by run() outside MuJoCo
             self.error = error
 
-    def _check_stable(self) -> None:
-        """Has MuJoCo reset the state since the run started, or time gone backwards?"""
+    def _check_stable(self) -> float:
+        """Has MuJoCo reset the state since the run started, or time gone backwards? Returns
+        MuJoCo's time (s; one read of a bound property, for the row too)."""
         counts = self._warning_counts.tolist()  # MuJoCo's counters, read once
         if any(self._unstable_counts(counts)):
             name = next(name for name, i in self._warnings if counts[i])
@@ -255,6 +256,7 @@ class ClosedLoop:
             raise PhysicsUnstable(self.last_good_time_s(),
                                   f"simulated time went from {self.last_good_time_s():.3f} s "
                                   f"to {time_s:.3f} s")
+        return time_s
 
     def _check_row(self) -> None:
         """After a tick: its row's state, estimate and command must be finite and not huge
@@ -299,8 +301,9 @@ class ClosedLoop:
             return self.error.time_s
         return float(self.world.data.time)
 
-    def _control_period(self) -> None:
+    def _control_period(self, time_s: float) -> None:
         # Views into MjData (resolved once in __init__); this is the hot path of the callback.
+        # time_s: MuJoCo's time (the tick does not move it).
         k = self.trace.rows
         row = self.trace.data[k]
         timer = self.timer
@@ -312,7 +315,9 @@ class ClosedLoop:
         if self.disturbance.active or self.station is not None:
             if timer is not None:
                 timer.start("disturbance")
-            if self.disturbance.active:  # k * period: exact, unlike d.time
+            if self._sway is not None:  # the drift's apply, compiled (sim/tick_native.py)
+                self._sway(k * self.period_s)
+            elif self.disturbance.active:  # k * period: exact, unlike d.time
                 self.disturbance.apply(k, k * self.period_s, self._data)
             if self.station is not None:
                 self.station.apply(k, k * self.period_s, self._data)
@@ -322,7 +327,7 @@ class ClosedLoop:
             self.occluders.update((k + 1) * self.period_s, self._data)  # for the next ray cast
             for channel in self._channels:
                 channel.spheres = self.occluders.spheres
-        self._put(row, _TIME_POSITION, (self._data.time, *self._tx_pos.tolist()))
+        self._put(row, _TIME_POSITION, (time_s, *self._tx_pos.tolist()))
         attitude = self._attitude
         for quat, omega, columns in self._hulls:
             attitude(row, columns, quat, omega)
@@ -336,6 +341,7 @@ class ClosedLoop:
         self.waterline.reset()
         self.disturbance.reset()
         self.disturbance.begin(d)
+        self._sway = sway_stage(self.disturbance, d, self.world.ids.tx_body)
         if self.station is not None:
             self.station.begin(d)
         if self.occluders.active:

@@ -7,6 +7,11 @@
     stage's tick (servo_command.c) on one float64 array holding its numbers, coefficients and
     state (ServoCommand's layout); returns (c1_0, c2_0, c1_1, c2_1), or None when the
     Python reference must compute this tick (a non-finite value met a rounding).
+  - first(ctrl, block, pan, pan_i, tilt, tilt_i, encoder_0, encoder_1, joint_0, joint_1):
+    servo_command.send_first on two axes: plan's tick on the rates in ctrl[pan] and
+    ctrl[tilt] (what gimbal.send wrote), its first Goal Velocities into both actuators of each
+    axis; returns plan's four numbers, or None (ctrl and the stage untouched) when the Python
+    reference must compute this tick.
   - put(row, index, values): row[index[i]] = float(values[i]) for each i, into a float64
     array (a trace row), in one call.
   - send(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two):
@@ -18,6 +23,10 @@
   - bubbles(out, release, offset, lateral, origin, current, rise, top, t): one plume's live
     bubbles at time t (sim/occluders.py, Occluders._bubbles_python's numpy, the same
     operations): their centres into the first rows of out (n x 3); returns n.
+  - sway(pos, vel, wrench, xfrc, terms, t): the sway drift's period on the default hull
+    (motion/drift.py SwayDrift.apply with motion/vehicles.py IdealPilot: sway_reference and
+    IdealPilot.track, the same operations in the same order): the tracking force into
+    wrench[:3], then wrench (6) into xfrc (6); terms = SwayDrift.ideal_terms().
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -75,6 +84,51 @@ static PyObject* plan(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   const int fallback = uwoc_servo_plan(block, block + n_params, block + n_params + 17 * n,
                                        (int)n, rate, encoder, joint, out);
   PyBuffer_Release(&view);
+  if (fallback) Py_RETURN_NONE;
+  return Py_BuildValue("(dddd)", out[0], out[1], out[2], out[3]);
+}
+
+static PyObject* first(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 10) {
+    PyErr_Format(PyExc_TypeError, "_tick.first: expected 10 arguments, got %zd", nargs);
+    return NULL;
+  }
+  Py_ssize_t at[4];
+  for (int i = 0; i < 4; i++) {
+    at[i] = PyLong_AsSsize_t(args[2 + i]);
+    if (at[i] == -1 && PyErr_Occurred()) return NULL;
+  }
+  double x[4];
+  for (int i = 0; i < 4; i++)
+    if (!as_double(args[6 + i], &x[i])) return NULL;
+  Py_buffer ctrl_view;
+  if (!doubles(args[0], &ctrl_view, -1, "first")) return NULL;
+  const Py_ssize_t length = ctrl_view.len / (Py_ssize_t)sizeof(double);
+  for (int i = 0; i < 4; i++)
+    if (at[i] < 0 || at[i] >= length) {
+      PyBuffer_Release(&ctrl_view);
+      PyErr_SetString(PyExc_IndexError, "_tick.first: an actuator outside ctrl");
+      return NULL;
+    }
+  const int n_params = uwoc_servo_n_params();
+  Py_buffer view;
+  if (!doubles(args[1], &view, n_params + 21 * 2, "first")) {
+    PyBuffer_Release(&ctrl_view);
+    return NULL;
+  }
+  double* ctrl = (double*)ctrl_view.buf;
+  double* block = (double*)view.buf;
+  const double rate[2] = {ctrl[at[0]], ctrl[at[2]]};
+  const double encoder[2] = {x[0], x[1]}, joint[2] = {x[2], x[3]};
+  double out[4] = {0.0, 0.0, 0.0, 0.0};
+  const int fallback = uwoc_servo_plan(block, block + n_params, block + n_params + 17 * 2, 2,
+                                       rate, encoder, joint, out);
+  PyBuffer_Release(&view);
+  if (!fallback) {
+    ctrl[at[0]] = ctrl[at[1]] = out[0];
+    ctrl[at[2]] = ctrl[at[3]] = out[2];
+  }
+  PyBuffer_Release(&ctrl_view);
   if (fallback) Py_RETURN_NONE;
   return Py_BuildValue("(dddd)", out[0], out[1], out[2], out[3]);
 }
@@ -438,6 +492,60 @@ static PyObject* bubbles(PyObject* self, PyObject* const* args, Py_ssize_t nargs
   return result;
 }
 
+/* sway(pos, vel, wrench, xfrc, terms, t): pos and vel the hull's (3,) views, wrench and xfrc
+   (6,); terms (x0, y0, z0, a_x, a_y, a_z, period_s, mass, stiffness, damping, limit). */
+static PyObject* sway(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 6) {
+    PyErr_Format(PyExc_TypeError, "_tick.sway: expected 6 arguments, got %zd", nargs);
+    return NULL;
+  }
+  double t, p[11];
+  if (!as_double(args[5], &t)) return NULL;
+  if (!PyTuple_CheckExact(args[4]) || PyTuple_GET_SIZE(args[4]) != 11) {
+    PyErr_SetString(PyExc_TypeError, "_tick.sway: terms must be a tuple of 11 floats");
+    return NULL;
+  }
+  for (int i = 0; i < 11; i++)
+    if (!as_double(PyTuple_GET_ITEM(args[4], i), &p[i])) return NULL;
+  Py_buffer v[4];
+  int got = 0;
+  for (; got < 4; got++) {
+    const int ok = uwoc_float64(args[got], &v[got], got >= 2);
+    if (ok <= 0) {
+      if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.sway: expected float64 arrays");
+      break;
+    }
+    if (v[got].len < (got < 2 ? 3 : 6) * (Py_ssize_t)sizeof(double)) {
+      PyBuffer_Release(&v[got]);
+      PyErr_SetString(PyExc_ValueError,
+                      "_tick.sway: expected pos and vel of 3, wrench and xfrc of 6");
+      break;
+    }
+  }
+  if (got == 4) {
+    const double *pos = v[0].buf, *vel = v[1].buf;
+    double *wrench = v[2].buf, *xfrc = v[3].buf;
+    const double *p0 = p, *a = p + 3;
+    const double mass = p[7], k = p[8], c = p[9], limit = p[10], low = -limit;
+    /* sway_reference */
+    const double omega = 2.0 * M_PI / p[6];
+    const double s = sin(omega * t), co = cos(omega * t);
+    for (int i = 0; i < 3; i++) {
+      const double p_ref = p0[i] + a[i] * s;
+      const double v_ref = a[i] * omega * co;
+      const double a_ref = -a[i] * omega * omega * s;
+      /* IdealPilot.track: min(limit, max(-limit, f)) as its conditionals */
+      double f = mass * a_ref + k * (p_ref - pos[i]) + c * (v_ref - vel[i]);
+      f = f > low ? f : low;
+      wrench[i] = f < limit ? f : limit;
+    }
+    for (int i = 0; i < 6; i++) xfrc[i] = wrench[i];
+  }
+  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  if (got < 4) return NULL;
+  Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"bubbles", (PyCFunction)(void (*)(void))bubbles, METH_FASTCALL,
      "Occluders._bubbles: one plume's live bubbles' centres."},
@@ -451,8 +559,12 @@ static PyMethodDef methods[] = {
      "trace.write_attitude's columns from a quaternion and body rates."},
     {"plan", (PyCFunction)(void (*)(void))plan, METH_FASTCALL,
      "The servo command stage's tick (servo_command.c)."},
+    {"first", (PyCFunction)(void (*)(void))first, METH_FASTCALL,
+     "servo_command.send_first: plan on ctrl's rates, its first Goal Velocities into ctrl."},
     {"put", (PyCFunction)(void (*)(void))put, METH_FASTCALL,
      "row[index[i]] = float(values[i]) for each i."},
+    {"sway", (PyCFunction)(void (*)(void))sway, METH_FASTCALL,
+     "SwayDrift.apply on the default hull (IdealPilot)."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",
