@@ -499,11 +499,14 @@ def main() -> None:
     chosen = [c for c in cases if args.half == "all" or c["info"]["half"] == args.half]
     if args.only:
         chosen = [c for c in chosen if c["info"]["index"] in set(args.only)]
+    half = args.half
     if args.from_json:
         results = json.loads(args.from_json.read_text())
+        halves = {r["half"] for r in results}  # the file's own, not --half's default
+        half = halves.pop() if len(halves) == 1 else "all"
     else:
         results = run_cases(chosen, args.jobs, args.still_all, args.modules)
-    text = summarise(results, args.half)
+    text = summarise(results, half)
     print(text)
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
