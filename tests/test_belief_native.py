@@ -256,6 +256,51 @@ def test_the_diffusion_is_the_kernels_matrix_product_bit_for_bit(n_axes):
         assert t.W.tobytes() == want.tobytes()
 
 
+@pytest.mark.parametrize("portable", [False, True])
+def test_the_compiled_diffusion_is_numpys_dot_bit_for_bit_on_every_grid_it_takes(portable):
+    """belief.c's diffusion (K_p W) K_t^T gives numpy's np.dot bits (OpenBLAS's summation
+    order, the last row of an odd grid's included) on every grid of 2 to
+    DIFFUSE_NATIVE_POINTS points per axis: the kernels of narrow and wide walks and random
+    matrices; with the processor's vectors and with libm's fused multiply-add alone."""
+    from uwoc_mj.tracking.belief import DIFFUSE_NATIVE_POINTS, _diffusion_matrix
+
+    diffuse = belief_native.functions()[19]
+    rng = np.random.default_rng(23)
+    for n in range(2, DIFFUSE_NATIVE_POINTS + 1):
+        index = np.arange(n)
+        distance = np.abs(index[:, None] - index[None, :])
+        for trial in range(3):
+            if trial < 2:
+                k0 = _diffusion_matrix(index.astype(float) ** 2, distance,
+                                       0.25 if trial == 0 else rng.uniform(0.25, 40.0))
+                k1 = np.ascontiguousarray(_diffusion_matrix(
+                    index.astype(float) ** 2, distance, rng.uniform(0.25, 10.0)).T)
+            else:
+                k0, k1 = rng.standard_normal((n, n)), rng.standard_normal((n, n))
+            w = rng.random((n, n)) ** 3
+            w /= w.sum()
+            tmp, out = np.empty((n, n)), np.empty((n, n))
+            diffuse(k0, k1, w, tmp, out, portable)
+            want = np.dot(k0, w)
+            assert tmp.tobytes() == want.tobytes(), (n, trial)
+            assert out.tobytes() == np.dot(want, k1).tobytes(), (n, trial)
+
+
+def test_a_grid_past_the_compiled_diffusions_size_diffuses_with_numpy():
+    """Past DIFFUSE_NATIVE_POINTS points per axis (where OpenBLAS may share a product
+    between threads, in another order) the prediction's diffusion is numpy's dot."""
+    from uwoc_mj.tracking.belief import DIFFUSE_NATIVE_POINTS
+
+    rng = np.random.default_rng(29)
+    t = BeliefTracker(n_axes=2, half_fov_deg=3.0, response=gaussian_response,
+                      grid_points=DIFFUSE_NATIVE_POINTS + 17, gain_v=0.8)
+    _randomise([t], rng)
+    t._pending = t._diffuse_every - 1
+    w, k = t.W.copy(), t._kernels
+    t._advance([0.0, 0.0], [0.0, 0.0])
+    assert t.W.tobytes() == np.dot(np.dot(k[0], w), k[1]).tobytes()
+
+
 def test_the_diffusion_kernel_taken_per_distance_is_the_full_formula_bit_for_bit():
     """_diffusion_matrix's exponential once per index distance gives the bits of exp((i -
     j)^2 (-0.5 / v)) over every entry, normalised per column."""

@@ -3,7 +3,8 @@
   double arrays: the response at every grid node, the sample's likelihood, the posterior
   (prior times likelihood, normalised), the gain's Rao-Blackwellised update, and the
   moments, and the sample's surprise under the prior's predictive mixture (its CDF, with
-  scipy's ndtr and ndtri written out); the gate's in-view sums, the light evidence's sums
+  scipy's ndtr and ndtri written out); the diffusion's products (numpy's dot's summation
+  order); the gate's in-view sums, the light evidence's sums
   over a turn, and the re-zoom's matrices and the in-view table's cosines. belief.py's numpy methods (light_evidence.py's
   Python loop) are the reference (tests/test_belief_native.py holds the two together to
   1e-12, the matrices and tables bit for bit; tests/test_light_evidence.py the sums). Plain C99, no Python: belief_module.c makes them the extension
@@ -18,7 +19,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 8; }
+int uwoc_belief_layout(void) { return 9; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -226,6 +227,139 @@ static double cdf_sum(long n, const double* w, const double* z) {
 #endif
 
 double uwoc_belief_cdf_sum(long n, const double* w, const double* z) { return cdf_sum(n, w, z); }
+
+/*
+  The diffusion's product c = a b of n x n row-major matrices, as numpy's dot of two such
+  matrices adds it with OpenBLAS's dgemm on its Haswell-class kernel (which sees the
+  column-major c^T = b^T a^T): each entry a fused multiply-add chain over the inner index m
+  in order from 0, c[i][j] = fma(a[i][m], b[m][j], ..), then 1 c + 0 (alpha and beta,
+  exact); except, with n odd, the last row's entries in columns below 4 floor(n / 4) (its
+  kernel for a single column of c^T): four chains, m mod 4, over m below 8 floor(n / 8),
+  the rest of m onto the first in order, then (c0 + c1) + (c2 + c3). tests/test_belief_native.py
+  holds it to numpy's dot bit for bit. The fused multiply-add is the processor's where it has
+  one (four entries of a row a vector, the functions compiled for it, chosen once), else
+  libm's (the same result, slower).
+*/
+static void product_libm(int n, const double* a, const double* b, double* c) {
+  for (int i = 0; i < n; i++) {
+    const double* ai = a + (size_t)i * n;
+    double* ci = c + (size_t)i * n;
+    for (int j = 0; j < n; j++) ci[j] = 0.0;
+    for (int m = 0; m < n; m++) {
+      const double x = ai[m];
+      const double* bm = b + (size_t)m * n;
+      for (int j = 0; j < n; j++) ci[j] = fma(x, bm[j], ci[j]);
+    }
+  }
+  if (n % 2 == 0) return;
+  const double* ai = a + (size_t)(n - 1) * n;
+  const int blocked = n & ~7;
+  for (int j = 0; j < (n & ~3); j++) {
+    double s[4] = {0.0, 0.0, 0.0, 0.0};
+    for (int m = 0; m < blocked; m++) s[m & 3] = fma(ai[m], b[(size_t)m * n + j], s[m & 3]);
+    for (int m = blocked; m < n; m++) s[0] = fma(ai[m], b[(size_t)m * n + j], s[0]);
+    c[(size_t)(n - 1) * n + j] = (s[0] + s[1]) + (s[2] + s[3]);
+  }
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+
+/* product_libm with a row's entries in 256-bit vectors, 32 columns (eight vectors) held over
+   the inner loop; lanes past the row's end are computed on what follows it and not stored
+   (loaded masked where that would pass the end of b). */
+__attribute__((target("avx2,fma"))) static void product_fma(int n, const double* a,
+                                                           const double* b, double* c) {
+  const size_t size = (size_t)n * n;
+  for (int j = 0; j < n; j += 32) {
+    const int r = n - j < 32 ? n - j : 32;  /* the block's columns */
+    __m256i mask[8];
+    for (int v = 0; v < 8; v++)
+      mask[v] = _mm256_set_epi64x(4 * v + 3 < r ? -1 : 0, 4 * v + 2 < r ? -1 : 0,
+                                  4 * v + 1 < r ? -1 : 0, 4 * v < r ? -1 : 0);
+    /* Rows m of b whose 32 entries from column j lie inside b. */
+    int safe = 0;
+    while (safe < n && (size_t)safe * n + j + 32 <= size) safe++;
+    for (int i = 0; i < n; i++) {
+      const double* ai = a + (size_t)i * n;
+      __m256d s0 = _mm256_setzero_pd(), s1 = s0, s2 = s0, s3 = s0, s4 = s0, s5 = s0, s6 = s0,
+              s7 = s0;
+      int m = 0;
+      for (; m < safe; m++) {
+        const __m256d x = _mm256_broadcast_sd(ai + m);
+        const double* bm = b + (size_t)m * n + j;
+        s0 = _mm256_fmadd_pd(x, _mm256_loadu_pd(bm), s0);
+        s1 = _mm256_fmadd_pd(x, _mm256_loadu_pd(bm + 4), s1);
+        s2 = _mm256_fmadd_pd(x, _mm256_loadu_pd(bm + 8), s2);
+        s3 = _mm256_fmadd_pd(x, _mm256_loadu_pd(bm + 12), s3);
+        s4 = _mm256_fmadd_pd(x, _mm256_loadu_pd(bm + 16), s4);
+        s5 = _mm256_fmadd_pd(x, _mm256_loadu_pd(bm + 20), s5);
+        s6 = _mm256_fmadd_pd(x, _mm256_loadu_pd(bm + 24), s6);
+        s7 = _mm256_fmadd_pd(x, _mm256_loadu_pd(bm + 28), s7);
+      }
+      for (; m < n; m++) {
+        const __m256d x = _mm256_broadcast_sd(ai + m);
+        const double* bm = b + (size_t)m * n + j;
+        s0 = _mm256_fmadd_pd(x, _mm256_maskload_pd(bm, mask[0]), s0);
+        s1 = _mm256_fmadd_pd(x, _mm256_maskload_pd(bm + 4, mask[1]), s1);
+        s2 = _mm256_fmadd_pd(x, _mm256_maskload_pd(bm + 8, mask[2]), s2);
+        s3 = _mm256_fmadd_pd(x, _mm256_maskload_pd(bm + 12, mask[3]), s3);
+        s4 = _mm256_fmadd_pd(x, _mm256_maskload_pd(bm + 16, mask[4]), s4);
+        s5 = _mm256_fmadd_pd(x, _mm256_maskload_pd(bm + 20, mask[5]), s5);
+        s6 = _mm256_fmadd_pd(x, _mm256_maskload_pd(bm + 24, mask[6]), s6);
+        s7 = _mm256_fmadd_pd(x, _mm256_maskload_pd(bm + 28, mask[7]), s7);
+      }
+      double* ci = c + (size_t)i * n + j;
+      const __m256d sums[8] = {s0, s1, s2, s3, s4, s5, s6, s7};
+      for (int v = 0; v < 8 && 4 * v < r; v++) {
+        if (4 * v + 4 <= r) _mm256_storeu_pd(ci + 4 * v, sums[v]);
+        else _mm256_maskstore_pd(ci + 4 * v, mask[v], sums[v]);
+      }
+    }
+  }
+  if (n % 2 == 0) return;
+  const double* ai = a + (size_t)(n - 1) * n;
+  const int blocked = n & ~7;
+  for (int j = 0; j + 4 <= n; j += 4) {
+    __m256d s0 = _mm256_setzero_pd(), s1 = s0, s2 = s0, s3 = s0;
+    for (int m = 0; m < blocked; m += 4) {
+      const double* bm = b + (size_t)m * n + j;
+      s0 = _mm256_fmadd_pd(_mm256_broadcast_sd(ai + m), _mm256_loadu_pd(bm), s0);
+      s1 = _mm256_fmadd_pd(_mm256_broadcast_sd(ai + m + 1), _mm256_loadu_pd(bm + n), s1);
+      s2 = _mm256_fmadd_pd(_mm256_broadcast_sd(ai + m + 2), _mm256_loadu_pd(bm + 2 * n), s2);
+      s3 = _mm256_fmadd_pd(_mm256_broadcast_sd(ai + m + 3), _mm256_loadu_pd(bm + 3 * n), s3);
+    }
+    for (int m = blocked; m < n; m++)
+      s0 = _mm256_fmadd_pd(_mm256_broadcast_sd(ai + m), _mm256_loadu_pd(b + (size_t)m * n + j),
+                           s0);
+    _mm256_storeu_pd(c + (size_t)(n - 1) * n + j,
+                     _mm256_add_pd(_mm256_add_pd(s0, s1), _mm256_add_pd(s2, s3)));
+  }
+}
+
+static void product(int n, const double* a, const double* b, double* c, int portable) {
+  static int has_fma = -1;
+  if (has_fma < 0) has_fma = __builtin_cpu_supports("fma") && __builtin_cpu_supports("avx2");
+  if (has_fma && !portable) product_fma(n, a, b, c);
+  else product_libm(n, a, b, c);
+}
+#else
+static void product(int n, const double* a, const double* b, double* c, int portable) {
+  product_libm(n, a, b, c);
+}
+#endif
+
+/*
+  The bearing's diffusion of the weights w (belief.py's _advance, two axes): out = (k0 w) k1,
+  k0 the pan axis's kernel and k1 the tilt's kept transposed, tmp the intermediate k0 w (each
+  n x n, row-major), each product as numpy's dot adds it (product; portable != 0: libm's
+  fused multiply-add whatever the processor has, for the tests).
+*/
+void uwoc_belief_diffuse(int n, const double* k0, const double* k1, const double* w,
+                         double* tmp, double* out, int portable) {
+  product(n, k0, w, tmp, portable);
+  product(n, tmp, k1, out, portable);
+}
 
 /* The moments of the weights w: out[0], out[1] the pan marginal's sums of hu0 and hu0^2,
    out[2], out[3] the tilt's (two axes), out[4] the sum of w * log_g (log_g NULL: 0). */

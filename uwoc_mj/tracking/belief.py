@@ -172,6 +172,14 @@ IN_VIEW_TABLE_POINTS = 1024
 TURN_SIGNAL_OFFSETS = 65
 
 
+#: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
+#: belief.c's (``uwoc_belief_diffuse``: numpy's dot's bits, the call's overhead saved) on
+#: grids of up to this many points per axis: OpenBLAS computes a product of up to 64^3
+#: multiply-adds in one thread (its gemm's threshold), in the order belief.c repeats;
+#: beyond, numpy's dot.
+DIFFUSE_NATIVE_POINTS = 64
+
+
 #: With two axes, :meth:`BeliefTracker.axis_view`'s entries of x per axis.
 _AXIS_VIEW = (np.array([0, 1, 2, 5]), np.array([0, 3, 4, 6]))
 #: :meth:`BeliefTracker.axis_floats`'s getters of those entries (a tuple of them).
@@ -1212,6 +1220,9 @@ class BeliefTracker(TrackerKind):
             k, out = self._kernels, (pool[1] if w is pool[0] else pool[0])
             if n == 1:
                 self._w = np.dot(k[0], w, out=out)
+            elif self._native is not None and self.n_points <= DIFFUSE_NATIVE_POINTS:
+                self._native[19](k[0], k[1], w, pool[2], out)  # the products below
+                self._w = out
             else:
                 self._w = np.dot(np.dot(k[0], w, out=pool[2]), k[1], out=out)
             self._log_gain = None

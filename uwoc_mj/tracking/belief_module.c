@@ -6,8 +6,8 @@
   float64 buffers (numpy arrays; a buffer of the wrong size is a ValueError) and call
   belief.c's (which documents the arguments); `turn_sums` takes Python lists of floats (the
   light evidence's last turn, kept as lists) and returns a tuple; `interpolation` and
-  `kernel` write the re-zoom's and the diffusion's matrices, `view_cosines` the in-view
-  table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
+  `kernel` write the re-zoom's and the diffusion's matrices, `diffuse` applies the latter,
+  `view_cosines` the in-view table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
   update sums, for the tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
   `export`, `process_scale`, `window` and `posterior` are the period's scalar state, written here on the
   Python objects (below, before the method table).
@@ -42,6 +42,8 @@ void uwoc_belief_turn_sums(int n, const double* j, const double* l, const double
 void uwoc_belief_interpolation(int n_new, const double* new_nodes, int n_old, double old0,
                                double old1, double* m);
 void uwoc_belief_kernel(int n, const double* e, double* k);
+void uwoc_belief_diffuse(int n, const double* k0, const double* k1, const double* w,
+                         double* tmp, double* out, int portable);
 void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double* out);
 int uwoc_belief_layout(void);
 
@@ -207,6 +209,30 @@ static PyObject* kernel(PyObject* self, PyObject* args) {
   }
   uwoc_belief_kernel((int)n, v[0].buf, v[1].buf);
   release(v, 2);
+  Py_RETURN_NONE;
+}
+
+/* diffuse(k0, k1, w, tmp, out[, portable]): belief.c's uwoc_belief_diffuse on n x n buffers
+   (n from w's size). */
+static PyObject* diffuse(PyObject* self, PyObject* args) {
+  Py_buffer v[5];
+  int portable = 0;
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*y*y*w*w*|p", &v[0], &v[1], &v[2], &v[3], &v[4], &portable)) {
+    release(v, 5);
+    return NULL;
+  }
+  const Py_ssize_t size = v[2].len / (Py_ssize_t)sizeof(double);
+  Py_ssize_t n = (Py_ssize_t)sqrt((double)size);
+  while (n * n < size) n++;
+  const Py_ssize_t need[5] = {size, size, size, size, size};
+  if (n < 1 || n * n != size || n > 4096 || !check(v, need, 5)) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief: n x n weights");
+    release(v, 5);
+    return NULL;
+  }
+  uwoc_belief_diffuse((int)n, v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, portable);
+  release(v, 5);
   Py_RETURN_NONE;
 }
 
@@ -734,6 +760,8 @@ static PyMethodDef methods[] = {
    "The re-zoom's interpolation matrix (belief.c: uwoc_belief_interpolation)."},
   {"kernel", kernel, METH_VARARGS,
    "The diffusion's kernel (belief.c: uwoc_belief_kernel)."},
+  {"diffuse", diffuse, METH_VARARGS,
+   "The diffusion of the weights, two axes (belief.c: uwoc_belief_diffuse)."},
   {"turn_sums", (PyCFunction)(void (*)(void))turn_sums, METH_FASTCALL,
    "The light evidence's sums over a turn (belief.c: uwoc_belief_turn_sums)."},
   {"update", update, METH_VARARGS, "One sample's grid update (belief.c: uwoc_belief_update)."},
