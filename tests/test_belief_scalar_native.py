@@ -171,6 +171,44 @@ def test_gate_positions_match_the_python_reference(n_axes):
     assert outcomes == {True, False}
 
 
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_gate_with_the_grid_sums_the_in_view_fractions_of_its_positions(n_axes):
+    """gate given the grid and the in-view table (supports_move's one call) returns None
+    where it does and else the expected in-view fractions ``_fractions`` sums at the
+    positions (the compiled sums), bit for bit; supports_move decides on them and keeps their
+    difference as view_gain."""
+    from uwoc_mj.tracking.belief import IN_VIEW_TABLE_POINTS
+
+    rng = np.random.default_rng(31 + n_axes)
+    gate = belief_native.functions()[13]
+    outcomes = set()
+    for trial in range(200):
+        t = _tracker(n_axes, rng)
+        t.amplitude_deg = float(rng.uniform(0.0, 2.0))
+        spread = 2.0
+        if trial % 3 == 0:  # a narrow grid about the gimbal's axis: the flat part's shortcut
+            t._lay_grid(list(t.G), [0.3] * n_axes)
+            for f in t.rates:
+                f.omega = 0.0
+            spread = 0.05
+        w = rng.random(t.W.shape) ** 3
+        t.W = w / w.sum()
+        u = rng.normal(0.0, spread, n_axes).tolist()
+        rate = tuple(rng.normal(0.0, 0.5 * spread, n_axes).tolist())
+        table, amplitude, flat_r2 = t._in_view_table(t.amplitude_deg)
+        reach = t.in_view_deg + amplitude
+        hu = t._hu
+        got = gate(t.G, t.centre, t.rates, rate, u, t.half_span, flat_r2, t.W, hu[0], hu[-1],
+                   table, (IN_VIEW_TABLE_POINTS - 1) / (reach * reach))
+        positions = t._gate_positions(u, rate, flat_r2)
+        want = None if positions is None else t._fractions(*positions, table, amplitude)
+        _same(got, want)
+        _same(t.supports_move(u, rate), True if want is None else t._decide(*want))
+        _same(t.view_gain, 0.0 if want is None else want[0] - want[1])
+        outcomes.add(got is None)
+    assert outcomes == {True, False}
+
+
 def test_fading_matches_the_python_reference():
     """Over a run of residuals longer than the window (the list full and dropping)."""
     rng = np.random.default_rng(29)

@@ -791,15 +791,20 @@ class BeliefTracker(TrackerKind):
         both are 1): the supervisor asks the samples' own evidence for a move that gains
         less than :attr:`view_margin` (``light_evidence.py``)."""
         table, table_amplitude, flat_r2 = self._in_view_table(self.amplitude_deg)
-        if self._native is not None:  # _gate_positions, compiled (the same bits)
-            positions = self._native[13](self.G, self.centre, self.rates, rate_now_deg,
-                                         u_deg, self.half_span, flat_r2)
+        if self._native is not None:  # _gate_positions and _fractions, one compiled call
+            reach = self.in_view_deg + table_amplitude
+            hu = self._hu
+            fractions = self._native[13](self.G, self.centre, self.rates, rate_now_deg, u_deg,
+                                         self.half_span, flat_r2, self._w, hu[0], hu[-1],
+                                         table, (IN_VIEW_TABLE_POINTS - 1) / (reach * reach))
         else:
             positions = self._gate_positions(u_deg, rate_now_deg, flat_r2)
-        if positions is None:
+            fractions = (None if positions is None
+                         else self._fractions(*positions, table, table_amplitude))
+        if fractions is None:
             self.view_gain = 0.0
             return True
-        u_move, u_hold = self._fractions(*positions, table, table_amplitude)
+        u_move, u_hold = fractions
         self.view_gain = u_move - u_hold
         return self._decide(u_move, u_hold)
 

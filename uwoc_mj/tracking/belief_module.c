@@ -17,6 +17,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 
 void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
@@ -63,18 +64,69 @@ static void release(Py_buffer* views, int count) {
   for (int i = 0; i < count; i++) PyBuffer_Release(&views[i]);
 }
 
-static PyObject* update(PyObject* self, PyObject* args) {
+/* args[at] as a C int / a double into *out; 0 (an exception set) if it is not one. */
+static int arg_i(PyObject* const* args, int at, int* out) {
+  const long x = PyLong_AsLong(args[at]);
+  if (x == -1 && PyErr_Occurred()) return 0;
+  if (x < INT_MIN || x > INT_MAX) {
+    PyErr_SetString(PyExc_OverflowError, "_belief: an int argument out of range");
+    return 0;
+  }
+  *out = (int)x;
+  return 1;
+}
+
+static int arg_d(PyObject* const* args, int at, double* out) {
+  PyObject* x = args[at];
+  *out = PyFloat_CheckExact(x) ? PyFloat_AS_DOUBLE(x) : PyFloat_AsDouble(x);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* args[at]'s C-contiguous buffer into *view (writable: as the "w*" format, else "y*"); 0
+   (an exception set, view left empty) if it has none. */
+static int arg_buffer(PyObject* const* args, int at, Py_buffer* view, int writable) {
+  if (PyObject_GetBuffer(args[at], view, writable ? PyBUF_WRITABLE : PyBUF_SIMPLE) < 0)
+    return 0;
+  if (!PyBuffer_IsContiguous(view, 'C')) {
+    PyBuffer_Release(view);
+    PyErr_SetString(PyExc_ValueError, "_belief: a C-contiguous buffer expected");
+    return 0;
+  }
+  return 1;
+}
+
+/* update(n_axes, n, log_table, per_theta, base0, base1, hu0, hu1, w, l, post, log_g, dark,
+   init_l, log_v, s, inv_sd, has_qpd, q_theta, q_values, qpd0, qpd1, var_q, lq, outlier, k,
+   predictive, inv_sd0, z_pred, out): belief.c's uwoc_belief_update (its arguments, the
+   tables' lengths from their buffers; q_theta, q_values and lq read only with has_qpd,
+   z_pred only with predictive). Each period's call: its thirty arguments taken one by one
+   (no argument tuple, no format string). */
+static PyObject* update(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 30) {
+    PyErr_SetString(PyExc_TypeError, "_belief.update: 30 arguments (belief.c)");
+    return NULL;
+  }
   int n_axes, n, dark, init_l, has_qpd, predictive;
   double per_theta, base0, base1, log_v, s, inv_sd, qpd0, qpd1, var_q, outlier, k, inv_sd0;
+  if (!arg_i(args, 0, &n_axes) || !arg_i(args, 1, &n) || !arg_d(args, 3, &per_theta)
+      || !arg_d(args, 4, &base0) || !arg_d(args, 5, &base1) || !arg_i(args, 12, &dark)
+      || !arg_i(args, 13, &init_l) || !arg_d(args, 14, &log_v) || !arg_d(args, 15, &s)
+      || !arg_d(args, 16, &inv_sd) || !arg_i(args, 17, &has_qpd) || !arg_d(args, 20, &qpd0)
+      || !arg_d(args, 21, &qpd1) || !arg_d(args, 22, &var_q) || !arg_d(args, 24, &outlier)
+      || !arg_d(args, 25, &k) || !arg_i(args, 26, &predictive) || !arg_d(args, 27, &inv_sd0))
+    return NULL;
+  /* v[0 .. 11]: log_table, hu0, hu1, w, l, post, log_g, q_theta, q_values, lq, out, z_pred
+     (the positions below; writable from l on but for the quadrant's tables). */
+  static const int at[12] = {2, 6, 7, 8, 9, 10, 11, 18, 19, 23, 29, 28};
+  static const int writable[12] = {0, 0, 0, 0, 1, 1, 1, 0, 0, 1, 1, 1};
   Py_buffer v[12];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "iiy*dddy*y*y*w*w*w*iidddiy*y*dddw*ddidw*w*", &n_axes, &n,
-                        &v[0], &per_theta, &base0, &base1, &v[1], &v[2], &v[3], &v[4], &v[5],
-                        &v[6], &dark, &init_l, &log_v, &s, &inv_sd, &has_qpd, &v[7], &v[8],
-                        &qpd0, &qpd1, &var_q, &v[9], &outlier, &k, &predictive, &inv_sd0,
-                        &v[11], &v[10])) {
-    release(v, 12);
-    return NULL;
+  for (int i = 0; i < 12; i++) {
+    if ((i >= 7 && i <= 9 && !has_qpd) || (i == 11 && !predictive)) continue;
+    if (!arg_buffer(args, at[i], &v[i], writable[i])) {
+      release(v, 12);
+      return NULL;
+    }
   }
   const Py_ssize_t size = n_axes == 1 ? n : (Py_ssize_t)n * n;
   const Py_ssize_t n1 = n_axes == 1 ? 1 : n;
@@ -525,14 +577,16 @@ static PyObject* finish(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
   return Py_BuildValue("Ndd", spans, confidence, amplitude);
 }
 
-/* gate(gimbal, centre, rates, rate_now, u, half_span, flat_r2): BeliefTracker.supports_move's
-   positions two periods on: None when every node is inside the in-view table's flat part
-   for both (the move is made), else (move, hold), per axis the gimbal's axis relative to the
-   grid's centre after a move and after a hold (deg). */
+/* gate(gimbal, centre, rates, rate_now, u, half_span, flat_r2[, w, hu0, hu1, table, per2]):
+   BeliefTracker.supports_move's positions two periods on: None when every node is inside the
+   in-view table's flat part for both (the move is made), else (move, hold), per axis the
+   gimbal's axis relative to the grid's centre after a move and after a hold (deg); with the
+   grid's weights, offsets and the in-view table (_fractions' arguments), their expected
+   in-view fractions (u_move, u_hold) instead of the positions (uwoc_belief_in_view). */
 static PyObject* gate(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 7 || !PyList_Check(args[2])) {
+  if ((nargs != 7 && nargs != 12) || !PyList_Check(args[2])) {
     PyErr_SetString(PyExc_TypeError, "_belief.gate: (gimbal, centre, rates, rate_now, u, "
-                    "half_span, flat_r2)");
+                    "half_span, flat_r2[, w, hu0, hu1, table, per2])");
     return NULL;
   }
   const double flat_r2 = PyFloat_AsDouble(args[6]);
@@ -556,6 +610,31 @@ static PyObject* gate(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
     far_hold += pow(fabs(hold[a]) + span, 2.0);
   }
   if (py_max(far_move, far_hold) < flat_r2) Py_RETURN_NONE;
+  if (nargs == 12) {
+    double per2;
+    if (!arg_d(args, 11, &per2)) return NULL;
+    Py_buffer v[4];
+    memset(v, 0, sizeof(v));
+    for (int i = 0; i < 4; i++)
+      if (!arg_buffer(args, 7 + i, &v[i], 0)) {
+        release(v, 4);
+        return NULL;
+      }
+    const Py_ssize_t points = v[1].len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t table_n = v[3].len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t need[4] = {n == 1 ? points : points * points, points, n == 1 ? 0 : points,
+                                1};
+    if (points < 2 || table_n < 1 || !check(v, need, 4)) {
+      if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief.gate: n >= 2, a table");
+      release(v, 4);
+      return NULL;
+    }
+    double out[2];
+    uwoc_belief_in_view((int)n, (int)points, v[0].buf, v[1].buf, v[2].buf, move[0],
+                        move[n - 1], hold[0], hold[n - 1], v[3].buf, (long)table_n, per2, out);
+    release(v, 4);
+    return Py_BuildValue("dd", out[0], out[1]);
+  }
   if (n == 1) return Py_BuildValue("[d][d]", move[0], hold[0]);
   return Py_BuildValue("[dd][dd]", move[0], move[1], hold[0], hold[1]);
 }
@@ -764,7 +843,8 @@ static PyMethodDef methods[] = {
    "The diffusion of the weights, two axes (belief.c: uwoc_belief_diffuse)."},
   {"turn_sums", (PyCFunction)(void (*)(void))turn_sums, METH_FASTCALL,
    "The light evidence's sums over a turn (belief.c: uwoc_belief_turn_sums)."},
-  {"update", update, METH_VARARGS, "One sample's grid update (belief.c: uwoc_belief_update)."},
+  {"update", (PyCFunction)(void (*)(void))update, METH_FASTCALL,
+   "One sample's grid update (belief.c: uwoc_belief_update)."},
   {"moments", moments, METH_VARARGS, "The weights' moments (belief.c: uwoc_belief_moments)."},
   {"qpd_terms", qpd_terms, METH_VARARGS,
    "A quadrant difference's term per node (belief.c: uwoc_belief_qpd_terms)."},
