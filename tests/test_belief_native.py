@@ -218,7 +218,7 @@ def test_the_updates_moments_are_the_moments_functions_bit_for_bit(n_axes, dark)
         _randomise([t], rng)
         n, hu = t.n_points, t._hu
         w, L = t.W.copy(), t.L.copy()  # noqa: N806
-        post, log_g, out = np.empty_like(w), np.empty_like(w), np.zeros(10)
+        post, log_g, out = np.empty_like(w), np.empty_like(w), np.zeros(11)
         base0, base1 = rng.normal(0.0, 1.0, 2).tolist()
         log_v, inv_sd0 = float(np.log(0.5)), 1.0 / math.sqrt(0.04)
         L_prior = L.copy()  # noqa: N806 - the update moves L in place (its gain k = 0.1)
@@ -299,6 +299,41 @@ def test_a_grid_past_the_compiled_diffusions_size_diffuses_with_numpy():
     w, k = t.W.copy(), t._kernels
     t._advance([0.0, 0.0], [0.0, 0.0])
     assert t.W.tobytes() == np.dot(np.dot(k[0], w), k[1]).tobytes()
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+@pytest.mark.parametrize("dark", [False, True])
+def test_the_updates_mean_gain_is_numpys_vdot_of_the_weights_and_gains_bit_for_bit(
+        n_axes, dark, monkeypatch):
+    """The posterior mean of L the export takes (log_gain) is the update's, np.vdot of the
+    weights and gains it leaves bit for bit (lit, dark and first samples, one axis and two),
+    and a step without a re-zoom calls no vdot of its own for it."""
+    vdot, calls = np.vdot, []
+
+    def counted(*args):
+        calls.append(1)
+        return vdot(*args)
+
+    rng = np.random.default_rng(37 + n_axes + 5 * dark)
+    checked = 0
+    for trial in range(30):
+        t = _pair(n_axes, False, gain_v=None if trial == 0 else 0.8)[0]
+        _randomise([t], rng)
+        t._finish()  # the grid zoomed to the posterior: the step seldom re-zooms
+        grid = (list(t.centre), list(t.half_span))
+        calls.clear()
+        monkeypatch.setattr(np, "vdot", counted)
+        x = t.step(_reading(rng, n_axes, False, dark=dark and trial % 2 == 1),
+                   [0.0] * n_axes)
+        monkeypatch.setattr(np, "vdot", vdot)
+        if (t.centre, t.half_span) != grid:  # re-zoomed: the mean of L taken afresh
+            continue
+        checked += 1
+        assert not calls
+        want = float(np.vdot(t.W, t.L))
+        assert repr(t._log_gain) == repr(want)
+        assert repr(float(x[0])) == repr(math.exp(want))
+    assert checked >= 10
 
 
 def test_the_diffusion_kernel_taken_per_distance_is_the_full_formula_bit_for_bit():

@@ -180,21 +180,22 @@ double uwoc_belief_ndtri(double y0) {
 }
 
 /*
-  sum w[k] ndtr(z[k]) over k < n, added as OpenBLAS's ddot (numpy's vdot of w and ndtr(z))
-  adds on its Haswell-class kernel: blocks of 16 into 16 fused multiply-add accumulators
-  (acc[k mod 16]), reduced ((a0 + a2) + (a4 + a6)) + ((a8 + a10) + (a12 + a14)) plus the odd
-  lanes' likewise, then the n mod 16 left over added in order, unfused. ndtr is 1 exactly from
-  z = 8.29 up and 0 below -37.7 (its underflow): those are not computed. The fused
-  multiply-add is the processor's where it has one (the function compiled for it, chosen
-  once), else libm's (the same result, slower).
+  sum w[k] f(z[k]) over k < n, added as OpenBLAS's ddot (numpy's vdot of w and f(z)) adds on
+  its Haswell-class kernel: blocks of 16 into 16 fused multiply-add accumulators (acc[k mod
+  16]), reduced ((a0 + a2) + (a4 + a6)) + ((a8 + a10) + (a12 + a14)) plus the odd lanes'
+  likewise, then the n mod 16 left over added in order, unfused. cdf_sum: f = ndtr, 1 exactly
+  from z = 8.29 up and 0 below -37.7 (its underflow): those are not computed; dot_sum: f(z) =
+  z (vdot itself). The fused multiply-add is the processor's where it has one (the function
+  compiled for it, chosen once), else libm's (the same result, slower).
 */
-#define CDF_SUM_BODY(FMA)                                                          \
+#define CDF_OF(zk) ((zk) > 8.5 ? 1.0 : ((zk) < -40.0 ? 0.0 : ndtr_inline(zk)))
+#define SAME_OF(zk) (zk)
+#define BLAS_DOT_BODY(FMA, F)                                                      \
   double acc[16] = {0.0};                                                          \
   const long blocked = n & ~15L;                                                   \
   for (long k = 0; k < blocked; k++) {                                             \
     const double zk = z[k];                                                        \
-    const double f = zk > 8.5 ? 1.0 : (zk < -40.0 ? 0.0 : ndtr_inline(zk));        \
-    acc[k & 15] = FMA(w[k], f, acc[k & 15]);                                       \
+    acc[k & 15] = FMA(w[k], F(zk), acc[k & 15]);                                   \
   }                                                                                \
   const double even = ((acc[0] + acc[2]) + (acc[4] + acc[6]))                      \
                       + ((acc[8] + acc[10]) + (acc[12] + acc[14]));                \
@@ -203,26 +204,45 @@ double uwoc_belief_ndtri(double y0) {
   double dot = even + odd;                                                         \
   for (long k = blocked; k < n; k++) {                                             \
     const double zk = z[k];                                                        \
-    dot += (zk > 8.5 ? 1.0 : (zk < -40.0 ? 0.0 : ndtr_inline(zk))) * w[k];         \
+    dot += F(zk) * w[k];                                                           \
   }                                                                                \
   return dot;
 
-static double cdf_sum_libm(long n, const double* w, const double* z) { CDF_SUM_BODY(fma) }
+static double cdf_sum_libm(long n, const double* w, const double* z) {
+  BLAS_DOT_BODY(fma, CDF_OF)
+}
+static double dot_sum_libm(long n, const double* w, const double* z) {
+  BLAS_DOT_BODY(fma, SAME_OF)
+}
 
 #if defined(__GNUC__) && defined(__x86_64__)
 __attribute__((target("fma"))) static double cdf_sum_fma(long n, const double* w,
                                                           const double* z) {
-  CDF_SUM_BODY(__builtin_fma)
+  BLAS_DOT_BODY(__builtin_fma, CDF_OF)
+}
+__attribute__((target("fma"))) static double dot_sum_fma(long n, const double* w,
+                                                          const double* z) {
+  BLAS_DOT_BODY(__builtin_fma, SAME_OF)
+}
+
+static int has_fma(void) {
+  static int has = -1;
+  if (has < 0) has = __builtin_cpu_supports("fma") ? 1 : 0;
+  return has;
 }
 
 static double cdf_sum(long n, const double* w, const double* z) {
-  static int has_fma = -1;
-  if (has_fma < 0) has_fma = __builtin_cpu_supports("fma") ? 1 : 0;
-  return has_fma ? cdf_sum_fma(n, w, z) : cdf_sum_libm(n, w, z);
+  return has_fma() ? cdf_sum_fma(n, w, z) : cdf_sum_libm(n, w, z);
+}
+static double dot_sum(long n, const double* w, const double* z) {
+  return has_fma() ? dot_sum_fma(n, w, z) : dot_sum_libm(n, w, z);
 }
 #else
 static double cdf_sum(long n, const double* w, const double* z) {
   return cdf_sum_libm(n, w, z);
+}
+static double dot_sum(long n, const double* w, const double* z) {
+  return dot_sum_libm(n, w, z);
 }
 #endif
 
@@ -407,7 +427,7 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
 /*
   One sample's update. Reads the prior weights w and the gain per node l; writes the
   posterior into post (normalised when its total is positive and finite) and log g per
-  node into log_g, and into out[10]: out[0] the total of prior times likelihood (the caller
+  node into log_g, and into out[11]: out[0] the total of prior times likelihood (the caller
   keeps the prior when it is not positive and finite), out[1 .. 5] uwoc_belief_moments of
   the weights kept (post, or w when the total is not positive and finite) with log_g,
   out[6], out[7] the prior's sums of w e and w e^2, e = l + log g with the prior's l (the
@@ -424,7 +444,8 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
   predictive != 0 (a lit sample, l known): z_pred[at] = d inv_sd0 with the prior's l,
   out[8] = u, the prior predictive's CDF at the sample, sum w ndtr(z_pred) (cdf_sum), and
   out[9] = ndtri(u clipped to 1e-12 .. 1 - 1e-12) squared (belief.py's _predictive_nis);
-  else both nan.
+  else both nan. out[10]: the posterior mean of L, sum of the weights kept times l as it is
+  left, as numpy's vdot adds it (dot_sum; belief.py's log_gain).
   dark != 0: log_v is the dark level log(V + 2 sigma_n), inv_sd = 1 / sqrt(spread), the
   likelihood ndtr((log_v - l - log g) inv_sd) + outlier; l unchanged.
 */
@@ -521,6 +542,7 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   uwoc_belief_moments(n_axes, n, kept ? post : w, hu0, hu1, log_g, out + 1);
   out[6] = we;
   out[7] = we2;
+  out[10] = dot_sum((long)size, kept ? post : w, l);
   out[8] = out[9] = NAN;
   if (predictive) {
     double u = cdf_sum((long)size, w, z_pred);

@@ -355,7 +355,7 @@ class BeliefTracker(TrackerKind):
         self._native = belief_native.functions() if kernel == belief_native.COMPILED else None
         self._sums = np.zeros(5)
         # belief.c's update writes its sums, each node's log g and the quadrant terms here.
-        self._update_out = np.zeros(10)
+        self._update_out = np.zeros(11)
         self.n_axes = n_axes
         self.hf = float(half_fov_deg)
         response = response or (lambda t: math.cos(math.radians(t)))
@@ -1111,17 +1111,18 @@ class BeliefTracker(TrackerKind):
                         float(qpd[-1]) if has_qpd else 0.0, var_q,
                         self._lq if has_qpd else hu[0], self.outlier, k,
                         predictive and not dark, inv_sd0, self._z_nodes, out)
-        total, _, _, _, _, mean_log_g, we, we2, _, nis_c = out.tolist()
+        total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = out.tolist()
         if predictive and not dark:
             nis = nis_c
         self._nis = (math.nan if (dark or init or table is None)
                      else self._nis_of(we, we2, log_v, s))
-        if init or k:
-            self._log_gain = None  # the L setter's (L is written in place)
+        # The posterior mean of L over the weights kept and L as written in place (what
+        # log_gain's vdot gives, summed in its order by the update).
+        self._log_gain = log_gain
         if init:
             self._gain_unknown = False
         if total > 0.0 and math.isfinite(total):
-            self._w, self._log_gain = post, None  # the W setter's
+            self._w = post
         # _moments of these sums (out[1:5]), compiled.
         self.mean, self.var = self._native[18](out, self.centre, self._cell_var,
                                                self._pending * self.q_bearing)

@@ -132,7 +132,7 @@ static PyObject* update(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
   const Py_ssize_t n1 = n_axes == 1 ? 1 : n;
   const Py_ssize_t q_n = v[7].len / (Py_ssize_t)sizeof(double);
   const Py_ssize_t need[12] = {1, n, n1, size, size, size, size, has_qpd ? 2 : 0,
-                               has_qpd ? q_n : 0, has_qpd ? (Py_ssize_t)n * n_axes : 0, 10,
+                               has_qpd ? q_n : 0, has_qpd ? (Py_ssize_t)n * n_axes : 0, 11,
                                predictive ? size : 0};
   if ((n_axes != 1 && n_axes != 2) || n < 2 || (has_qpd && q_n < 2) || !check(v, need, 12)) {
     if (!PyErr_Occurred())
