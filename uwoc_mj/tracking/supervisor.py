@@ -475,7 +475,10 @@ class Supervisor:
         the view needs against the light widens the tracker's posterior (``widen()``): the
         samples contradict it. Without a whole turn of scan to test (a quadrant detector,
         which has none) every move is made."""
-        step = [float(rate_now_deg[a]) + float(u[a]) for a in range(self.n_axes)]
+        if self.n_axes == 2:  # the comprehension's sums, written out
+            step = [float(rate_now_deg[0]) + float(u[0]), float(rate_now_deg[1]) + float(u[1])]
+        else:
+            step = [float(rate_now_deg[a]) + float(u[a]) for a in range(self.n_axes)]
         if not any(step):
             return True
         fitted = self._light.fit()
@@ -615,6 +618,8 @@ class Supervisor:
         """u that stops the gimbal over the period after the coming one (eq. 6)."""
         for c in self.controllers:
             c.reset()
+        if self.n_axes == 2:  # the comprehension below, written out (most periods hold)
+            return [-float(rate_now_deg[0]), -float(rate_now_deg[1])]
         return [-float(r) for r in rate_now_deg[: self.n_axes]]
 
     def _search_or_hold(self, rate_now_deg) -> list[float]:
@@ -667,7 +672,7 @@ class Supervisor:
             pan, tilt = views
             off = 0.0 + (float(pan[1]) + psi[0]) ** 2
             off += (float(tilt[1]) + psi[1]) ** 2
-            rate = max(max(0.0, abs(float(pan[2]))), abs(float(tilt[2])))
+            rate = max(0.0, abs(float(pan[2])), abs(float(tilt[2])))  # max's order of choice
         elif len(views) == 1:
             pan = views[0]
             off = 0.0 + (float(pan[1]) + psi[0]) ** 2
