@@ -218,7 +218,7 @@ def test_the_updates_moments_are_the_moments_functions_bit_for_bit(n_axes, dark)
         _randomise([t], rng)
         n, hu = t.n_points, t._hu
         w, L = t.W.copy(), t.L.copy()  # noqa: N806
-        post, log_g, out = np.empty_like(w), np.empty_like(w), np.zeros(10)
+        post, log_g, out = np.empty_like(w), np.empty_like(w), np.zeros(11)
         base0, base1 = rng.normal(0.0, 1.0, 2).tolist()
         log_v, inv_sd0 = float(np.log(0.5)), 1.0 / math.sqrt(0.04)
         L_prior = L.copy()  # noqa: N806 - the update moves L in place (P_L = 0.1)
@@ -255,6 +255,86 @@ def test_the_diffusion_is_the_kernels_matrix_product_bit_for_bit(n_axes):
         want = k[0] @ w if n_axes == 1 else k[0] @ w @ k[1]
         t._advance([0.0] * n_axes, [0.0, 0.0])
         assert t.W.tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize("portable", [False, True])
+def test_the_compiled_diffusion_is_numpys_dot_bit_for_bit_on_every_grid_it_takes(portable):
+    """belief.c's diffusion (K_p W) K_t^T gives numpy's np.dot bits (OpenBLAS's summation
+    order, the last row of an odd grid's included) on every grid of 2 to
+    DIFFUSE_NATIVE_POINTS points per axis: the kernels of narrow and wide walks and random
+    matrices; with the processor's vectors and with libm's fused multiply-add alone."""
+    from uwoc_mj.tracking.belief import DIFFUSE_NATIVE_POINTS, _diffusion_matrix
+
+    diffuse = belief_native.functions()[19]
+    rng = np.random.default_rng(23)
+    for n in range(2, DIFFUSE_NATIVE_POINTS + 1):
+        index = np.arange(n)
+        distance = np.abs(index[:, None] - index[None, :])
+        for trial in range(3):
+            if trial < 2:
+                k0 = _diffusion_matrix(index.astype(float) ** 2, distance,
+                                       0.25 if trial == 0 else rng.uniform(0.25, 40.0))
+                k1 = np.ascontiguousarray(_diffusion_matrix(
+                    index.astype(float) ** 2, distance, rng.uniform(0.25, 10.0)).T)
+            else:
+                k0, k1 = rng.standard_normal((n, n)), rng.standard_normal((n, n))
+            w = rng.random((n, n)) ** 3
+            w /= w.sum()
+            tmp, out = np.empty((n, n)), np.empty((n, n))
+            diffuse(k0, k1, w, tmp, out, portable)
+            want = np.dot(k0, w)
+            assert tmp.tobytes() == want.tobytes(), (n, trial)
+            assert out.tobytes() == np.dot(want, k1).tobytes(), (n, trial)
+
+
+def test_a_grid_past_the_compiled_diffusions_size_diffuses_with_numpy():
+    """Past DIFFUSE_NATIVE_POINTS points per axis (where OpenBLAS may share a product
+    between threads, in another order) the prediction's diffusion is numpy's dot."""
+    from uwoc_mj.tracking.belief import DIFFUSE_NATIVE_POINTS
+
+    rng = np.random.default_rng(29)
+    t = BeliefTracker(n_axes=2, half_fov_deg=3.0, response=gaussian_response,
+                      grid_points=DIFFUSE_NATIVE_POINTS + 17, gain_v=0.8)
+    _randomise([t], rng)
+    t._pending = t._diffuse_every - 1
+    w, k = t.W.copy(), t._kernels
+    t._advance([0.0, 0.0], [0.0, 0.0])
+    assert t.W.tobytes() == np.dot(np.dot(k[0], w), k[1]).tobytes()
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+@pytest.mark.parametrize("dark", [False, True])
+def test_the_updates_mean_gain_is_numpys_vdot_of_the_weights_and_gains_bit_for_bit(
+        n_axes, dark, monkeypatch):
+    """The posterior mean of L the export takes (log_gain) is the update's, np.vdot of the
+    weights and gains it leaves bit for bit (lit, dark and first samples, one axis and two),
+    and a step without a re-zoom calls no vdot of its own for it."""
+    vdot, calls = np.vdot, []
+
+    def counted(*args):
+        calls.append(1)
+        return vdot(*args)
+
+    rng = np.random.default_rng(37 + n_axes + 5 * dark)
+    checked = 0
+    for trial in range(30):
+        t = _pair(n_axes, False, gain_v=None if trial == 0 else 0.8)[0]
+        _randomise([t], rng)
+        t._finish()  # the grid zoomed to the posterior: the step seldom re-zooms
+        grid = (list(t.centre), list(t.half_span))
+        calls.clear()
+        monkeypatch.setattr(np, "vdot", counted)
+        x = t.step(_reading(rng, n_axes, False, dark=dark and trial % 2 == 1),
+                   [0.0] * n_axes)
+        monkeypatch.setattr(np, "vdot", vdot)
+        if (t.centre, t.half_span) != grid:  # re-zoomed: the mean of L taken afresh
+            continue
+        checked += 1
+        assert not calls
+        want = float(np.vdot(t.W, t.L))
+        assert repr(t._log_gain) == repr(want)
+        assert repr(float(x[0])) == repr(math.exp(want))
+    assert checked >= 10
 
 
 def test_the_diffusion_kernel_taken_per_distance_is_the_full_formula_bit_for_bit():

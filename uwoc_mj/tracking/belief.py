@@ -189,6 +189,14 @@ IN_VIEW_TABLE_POINTS = 1024
 TURN_SIGNAL_OFFSETS = 65
 
 
+#: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
+#: belief.c's (``uwoc_belief_diffuse``: numpy's dot's bits, the call's overhead saved) on
+#: grids of up to this many points per axis: OpenBLAS computes a product of up to 64^3
+#: multiply-adds in one thread (its gemm's threshold), in the order belief.c repeats;
+#: beyond, numpy's dot.
+DIFFUSE_NATIVE_POINTS = 64
+
+
 #: With two axes, :meth:`BeliefTracker.axis_view`'s entries of x per axis.
 _AXIS_VIEW = (np.array([0, 1, 2, 5]), np.array([0, 3, 4, 6]))
 #: :meth:`BeliefTracker.axis_floats`'s getters of those entries (a tuple of them).
@@ -388,7 +396,7 @@ class BeliefTracker(TrackerKind):
         self._native = belief_native.functions() if kernel == belief_native.COMPILED else None
         self._sums = np.zeros(5)
         # belief.c's update writes its sums, each node's log g and the quadrant terms here.
-        self._update_out = np.zeros(10)
+        self._update_out = np.zeros(11)
         self.n_axes = n_axes
         self.hf = float(half_fov_deg)
         response = response or (lambda t: math.cos(math.radians(t)))
@@ -849,15 +857,20 @@ class BeliefTracker(TrackerKind):
         both are 1): the supervisor asks the samples' own evidence for a move that gains
         less than :attr:`view_margin` (``light_evidence.py``)."""
         table, table_amplitude, flat_r2 = self._in_view_table(self.amplitude_deg)
-        if self._native is not None:  # _gate_positions, compiled (the same bits)
-            positions = self._native[13](self.G, self.centre, self.rates, rate_now_deg,
-                                         u_deg, self.half_span, flat_r2)
+        if self._native is not None:  # _gate_positions and _fractions, one compiled call
+            reach = self.in_view_deg + table_amplitude
+            hu = self._hu
+            fractions = self._native[13](self.G, self.centre, self.rates, rate_now_deg, u_deg,
+                                         self.half_span, flat_r2, self._w, hu[0], hu[-1],
+                                         table, (IN_VIEW_TABLE_POINTS - 1) / (reach * reach))
         else:
             positions = self._gate_positions(u_deg, rate_now_deg, flat_r2)
-        if positions is None:
+            fractions = (None if positions is None
+                         else self._fractions(*positions, table, table_amplitude))
+        if fractions is None:
             self.view_gain = 0.0
             return True
-        u_move, u_hold = self._fractions(*positions, table, table_amplitude)
+        u_move, u_hold = fractions
         self.view_gain = u_move - u_hold
         return self._decide(u_move, u_hold)
 
@@ -1167,17 +1180,18 @@ class BeliefTracker(TrackerKind):
                         self._lq if has_qpd else hu[0], self.outlier, self.P_L if k else 0.0,
                         predictive and not dark, inv_sd0, self._z_nodes, out, self._widen,
                         self._widen_nodes)
-        total, _, _, _, _, mean_log_g, we, we2, _, nis_c = out.tolist()
+        total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = out.tolist()
         if predictive and not dark:
             nis = nis_c
         self._nis = (math.nan if (dark or init or table is None)
                      else self._nis_of(we, we2, log_v, s))
-        if init or k:
-            self._log_gain = None  # the L setter's (L is written in place)
+        # The posterior mean of L over the weights kept and L as written in place (what
+        # log_gain's vdot gives, summed in its order by the update).
+        self._log_gain = log_gain
         if init:
             self._gain_unknown = False
         if total > 0.0 and math.isfinite(total):
-            self._w, self._log_gain = post, None  # the W setter's
+            self._w = post
         # _moments of these sums (out[1:5]), compiled.
         self.mean, self.var = self._native[18](out, self.centre, self._cell_var,
                                                self._pending * self.q_bearing)
@@ -1281,6 +1295,9 @@ class BeliefTracker(TrackerKind):
             k, out = self._kernels, (pool[1] if w is pool[0] else pool[0])
             if n == 1:
                 self._w = np.dot(k[0], w, out=out)
+            elif self._native is not None and self.n_points <= DIFFUSE_NATIVE_POINTS:
+                self._native[19](k[0], k[1], w, pool[2], out)  # the products below
+                self._w = out
             else:
                 self._w = np.dot(np.dot(k[0], w, out=pool[2]), k[1], out=out)
             self._log_gain = None

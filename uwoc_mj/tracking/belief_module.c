@@ -6,8 +6,8 @@
   float64 buffers (numpy arrays; a buffer of the wrong size is a ValueError) and call
   belief.c's (which documents the arguments); `turn_sums` takes Python lists of floats (the
   light evidence's last turn, kept as lists) and returns a tuple; `interpolation` and
-  `kernel` write the re-zoom's and the diffusion's matrices, `view_cosines` the in-view
-  table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
+  `kernel` write the re-zoom's and the diffusion's matrices, `diffuse` applies the latter,
+  `view_cosines` the in-view table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
   update sums, for the tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
   `export`, `process_scale`, `window` and `posterior` are the period's scalar state, written here on the
   Python objects (below, before the method table).
@@ -43,6 +43,8 @@ void uwoc_belief_turn_sums(int n, const double* j, const double* l, const double
 void uwoc_belief_interpolation(int n_new, const double* new_nodes, int n_old, double old0,
                                double old1, double* m);
 void uwoc_belief_kernel(int n, const double* e, double* k);
+void uwoc_belief_diffuse(int n, const double* k0, const double* k1, const double* w,
+                         double* tmp, double* out, int portable);
 void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double* out);
 int uwoc_belief_layout(void);
 
@@ -79,7 +81,7 @@ static PyObject* update(PyObject* self, PyObject* args) {
   const Py_ssize_t n1 = n_axes == 1 ? 1 : n;
   const Py_ssize_t q_n = v[7].len / (Py_ssize_t)sizeof(double);
   const Py_ssize_t need[14] = {1, n, n1, size, size, size, size, has_qpd ? 2 : 0,
-                               has_qpd ? q_n : 0, has_qpd ? (Py_ssize_t)n * n_axes : 0, 10,
+                               has_qpd ? q_n : 0, has_qpd ? (Py_ssize_t)n * n_axes : 0, 11,
                                predictive ? size : 0, v[0].len / (Py_ssize_t)sizeof(double),
                                size};
   if ((n_axes != 1 && n_axes != 2) || n < 2 || (has_qpd && q_n < 2) || !check(v, need, 14)) {
@@ -209,6 +211,30 @@ static PyObject* kernel(PyObject* self, PyObject* args) {
   }
   uwoc_belief_kernel((int)n, v[0].buf, v[1].buf);
   release(v, 2);
+  Py_RETURN_NONE;
+}
+
+/* diffuse(k0, k1, w, tmp, out[, portable]): belief.c's uwoc_belief_diffuse on n x n buffers
+   (n from w's size). */
+static PyObject* diffuse(PyObject* self, PyObject* args) {
+  Py_buffer v[5];
+  int portable = 0;
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*y*y*w*w*|p", &v[0], &v[1], &v[2], &v[3], &v[4], &portable)) {
+    release(v, 5);
+    return NULL;
+  }
+  const Py_ssize_t size = v[2].len / (Py_ssize_t)sizeof(double);
+  Py_ssize_t n = (Py_ssize_t)sqrt((double)size);
+  while (n * n < size) n++;
+  const Py_ssize_t need[5] = {size, size, size, size, size};
+  if (n < 1 || n * n != size || n > 4096 || !check(v, need, 5)) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief: n x n weights");
+    release(v, 5);
+    return NULL;
+  }
+  uwoc_belief_diffuse((int)n, v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, portable);
+  release(v, 5);
   Py_RETURN_NONE;
 }
 
@@ -501,14 +527,36 @@ static PyObject* finish(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
   return Py_BuildValue("Ndd", spans, confidence, amplitude);
 }
 
-/* gate(gimbal, centre, rates, rate_now, u, half_span, flat_r2): BeliefTracker.supports_move's
-   positions two periods on: None when every node is inside the in-view table's flat part
-   for both (the move is made), else (move, hold), per axis the gimbal's axis relative to the
-   grid's centre after a move and after a hold (deg). */
+/* args[at] as a double into *out; 0 (an exception set) if it is not one. */
+static int arg_d(PyObject* const* args, int at, double* out) {
+  PyObject* x = args[at];
+  *out = PyFloat_CheckExact(x) ? PyFloat_AS_DOUBLE(x) : PyFloat_AsDouble(x);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* args[at]'s C-contiguous buffer into *view (writable: as the "w*" format, else "y*"); 0
+   (an exception set, view left empty) if it has none. */
+static int arg_buffer(PyObject* const* args, int at, Py_buffer* view, int writable) {
+  if (PyObject_GetBuffer(args[at], view, writable ? PyBUF_WRITABLE : PyBUF_SIMPLE) < 0)
+    return 0;
+  if (!PyBuffer_IsContiguous(view, 'C')) {
+    PyBuffer_Release(view);
+    PyErr_SetString(PyExc_ValueError, "_belief: a C-contiguous buffer expected");
+    return 0;
+  }
+  return 1;
+}
+
+/* gate(gimbal, centre, rates, rate_now, u, half_span, flat_r2[, w, hu0, hu1, table, per2]):
+   BeliefTracker.supports_move's positions two periods on: None when every node is inside the
+   in-view table's flat part for both (the move is made), else (move, hold), per axis the
+   gimbal's axis relative to the grid's centre after a move and after a hold (deg); with the
+   grid's weights, offsets and the in-view table (_fractions' arguments), their expected
+   in-view fractions (u_move, u_hold) instead of the positions (uwoc_belief_in_view). */
 static PyObject* gate(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 7 || !PyList_Check(args[2])) {
+  if ((nargs != 7 && nargs != 12) || !PyList_Check(args[2])) {
     PyErr_SetString(PyExc_TypeError, "_belief.gate: (gimbal, centre, rates, rate_now, u, "
-                    "half_span, flat_r2)");
+                    "half_span, flat_r2[, w, hu0, hu1, table, per2])");
     return NULL;
   }
   const double flat_r2 = PyFloat_AsDouble(args[6]);
@@ -532,6 +580,31 @@ static PyObject* gate(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
     far_hold += pow(fabs(hold[a]) + span, 2.0);
   }
   if (py_max(far_move, far_hold) < flat_r2) Py_RETURN_NONE;
+  if (nargs == 12) {
+    double per2;
+    if (!arg_d(args, 11, &per2)) return NULL;
+    Py_buffer v[4];
+    memset(v, 0, sizeof(v));
+    for (int i = 0; i < 4; i++)
+      if (!arg_buffer(args, 7 + i, &v[i], 0)) {
+        release(v, 4);
+        return NULL;
+      }
+    const Py_ssize_t points = v[1].len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t table_n = v[3].len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t need[4] = {n == 1 ? points : points * points, points, n == 1 ? 0 : points,
+                                1};
+    if (points < 2 || table_n < 1 || !check(v, need, 4)) {
+      if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief.gate: n >= 2, a table");
+      release(v, 4);
+      return NULL;
+    }
+    double out[2];
+    uwoc_belief_in_view((int)n, (int)points, v[0].buf, v[1].buf, v[2].buf, move[0],
+                        move[n - 1], hold[0], hold[n - 1], v[3].buf, (long)table_n, per2, out);
+    release(v, 4);
+    return Py_BuildValue("dd", out[0], out[1]);
+  }
   if (n == 1) return Py_BuildValue("[d][d]", move[0], hold[0]);
   return Py_BuildValue("[dd][dd]", move[0], move[1], hold[0], hold[1]);
 }
@@ -799,6 +872,8 @@ static PyMethodDef methods[] = {
    "The re-zoom's interpolation matrix (belief.c: uwoc_belief_interpolation)."},
   {"kernel", kernel, METH_VARARGS,
    "The diffusion's kernel (belief.c: uwoc_belief_kernel)."},
+  {"diffuse", diffuse, METH_VARARGS,
+   "The diffusion of the weights, two axes (belief.c: uwoc_belief_diffuse)."},
   {"turn_sums", (PyCFunction)(void (*)(void))turn_sums, METH_FASTCALL,
    "The light evidence's sums over a turn (belief.c: uwoc_belief_turn_sums)."},
   {"update", update, METH_VARARGS, "One sample's grid update (belief.c: uwoc_belief_update)."},
