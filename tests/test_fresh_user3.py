@@ -228,10 +228,10 @@ def long_walk_metrics() -> dict:
 def test_a_long_walk_judged_on_its_first_seconds_says_so_and_can_be_judged_whole(
         capsys, long_walk_metrics):
     """Over the first 20 s of the motion (what the check at the head of a run simulates) the
-    fixed beam is off the margin's angle 4 % of the time, a warning that read as the run's
+    fixed beam is off the margin's angle 22 % of the time, a warning that read as the run's
     share, while the run's data link was up 13 % of its 120 s. That warning names its window
     and the flag that simulates the whole run; `uwoc-mj check` simulates the whole run by
-    default and refuses the link (86 %)."""
+    default and refuses the link (87 %)."""
     from uwoc_mj.cli import main
     from uwoc_mj.design.check import MOTION_SIMULATION_S
 
@@ -239,14 +239,14 @@ def test_a_long_walk_judged_on_its_first_seconds_says_so_and_can_be_judged_whole
     start = check(s, motion_s=MOTION_SIMULATION_S)
     (line,) = [v for v in start.verdict_lines() if "fixed to the hull" in v]
     assert line.startswith("WARNING:")
-    assert ("4% of the first 20 s simulated of the run's 120 s (uwoc-mj check --motion-s 120 "
+    assert ("22% of the first 20 s simulated of the run's 120 s (uwoc-mj check --motion-s 120 "
             "simulates it all)") in line
     whole = check(s)
     assert whole.to_dict()["feasible"] is False
     assert check(s, motion_s=120.0).verdict_lines() == whole.verdict_lines()
     (line,) = [v for v in whole.verdict_lines() if "fixed to the hull" in v]
-    assert line.startswith("INFEASIBLE:") and "86% of the time;" in line
-    assert long_walk_metrics["link_up_fraction"] < 1.0 - 0.86 + 0.05
+    assert line.startswith("INFEASIBLE:") and "87% of the time;" in line
+    assert long_walk_metrics["link_up_fraction"] < 1.0 - 0.87 + 0.05
     with pytest.raises(SystemExit):
         main(["check", "--help"])
     assert "--motion-s" in capsys.readouterr().out
