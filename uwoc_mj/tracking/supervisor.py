@@ -68,6 +68,7 @@ import numpy as np
 
 from uwoc_mj.tracking.light_evidence import COMPILED, REFERENCE, LightEvidence
 from uwoc_mj.tracking.quadrant_recovery import LinearRange
+from uwoc_mj.tracking.turn_fading import TurnFading
 
 TRACK, COAST, SEARCH, FIT = 0, 1, 2, 3
 #: The fastest the search pattern follows the last bearing rate, in half fields of view per
@@ -222,6 +223,36 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
 _new_tick = tuple.__new__
 
 
+#: In view: the response at least this, and the offsets :func:`_turn_signal` tries
+#: (belief.py's IN_VIEW_RESPONSE and TURN_SIGNAL_OFFSETS).
+_IN_VIEW_RESPONSE, _TURN_SIGNAL_OFFSETS = 0.1, 65
+
+
+def _turn_signal(pattern, table: ResponseTable, n_axes: int) -> float:
+    """:meth:`Supervisor._own_turn_signal` for the turn's scan ``pattern`` (deg per tick, per
+    axis) on the response ``table``."""
+    psi = np.array(pattern, dtype=float).reshape(len(pattern), n_axes)
+    a = float(np.max(np.abs(psi))) if psi.size else 0.0
+    outside = table.theta[table.values < _IN_VIEW_RESPONSE]
+    in_view = float(outside[0]) if outside.size else float(table.theta[-1])
+    if a <= 0.0 or in_view - a <= 0.0:
+        return math.inf
+    best = -1.0
+    for r in np.linspace(0.0, in_view - a, _TURN_SIGNAL_OFFSETS):
+        theta = (np.abs(r + psi[:, 0]) if n_axes == 1
+                 else np.hypot(r + psi[:, 0], psi[:, 1]))
+        g = table(theta)
+        if np.any(g < _IN_VIEW_RESPONSE):
+            continue
+        turn = LightEvidence(n_axes, len(pattern), kernel=REFERENCE)
+        for log_g, angles in zip(np.log(g).tolist(), psi.tolist(), strict=True):
+            turn.sample(log_g, angles)
+        fitted = turn.fit()
+        if fitted is not None:
+            best = max(best, sum(h * h for h in fitted[0]))
+    return best if best >= 0.0 else math.inf
+
+
 def _finite(x) -> bool:
     """Whether every entry of the estimate ``x`` is finite: in floats for a flat array (this
     runs every period; ``np.all(np.isfinite(x))`` costs several microseconds)."""
@@ -280,6 +311,11 @@ class Supervisor:
         # (``turn_snr()``): a move the view needs without the light's evidence is made only
         # where the samples could carry it above the fading (:data:`EVIDENCE_TURNS`).
         self._turn_snr = getattr(tracker, "turn_snr", None)
+        # A tracker with neither (no fading estimate of its own: the paper's EKF,
+        # target_motion, circular_scan) has the fading over a turn estimated here from its
+        # samples (``turn_fading.py``) and the same test of a move against it
+        # (:meth:`_own_fading_allows`).
+        self._own_fading = self._level_variance is None and self._turn_snr is None
         # And whether its searches run at the pattern's top speed (``searches_at_top_speed``:
         # a half field of view per period up to the gimbal's whole rate limit, where the
         # others' run at a quarter of it).
@@ -316,6 +352,11 @@ class Supervisor:
         kernel = COMPILED if compiled else REFERENCE
         self._light = (None if self._level_variance is None
                        else LightEvidence(self.n_axes, self.fit_periods, kernel=kernel))
+        self._fading = self._fading_light = None
+        if self._own_fading:
+            self._fading = TurnFading(self.fit_periods)
+            self._fading_light = LightEvidence(self.n_axes, self.fit_periods, kernel=kernel)
+        self._own_signal = (None, math.inf)  # (the turn's scan pattern, its turn signal)
         self.acquired = not self.fit_at_start
         self._last_seen = None
         self._slew: list[np.ndarray] = []
@@ -341,6 +382,8 @@ class Supervisor:
         tracker = self.tracker
         if self._light is not None:
             self._sample_light(reading, signal, variance, saturated)
+        elif self._fading_light is not None:
+            self._sample_own_light(reading, signal, variance, saturated)
         if self.parked and signal:  # the light is back where the gimbal waits: fit it
             self._start_fit()
         if self.state == TRACK or self.state == COAST:
@@ -366,6 +409,8 @@ class Supervisor:
                                                                                views):
                     self._bad = 0  # the differences' sign says where the light is
                     return Tick(x, STEP, views)
+                if self._fading is not None:
+                    self._fading.update(self._residual(reading, views))
                 if self._diverged(views, reading):
                     self._lose(divergence=True)
                     return Tick(x, HOLD)
@@ -438,6 +483,9 @@ class Supervisor:
             if self._light is not None and not self._light_allows(u, rate_now_deg):
                 self.gated += 1
                 return self._hold(rate_now_deg)
+            if self._fading is not None and not self._own_fading_allows(u, rate_now_deg):
+                self.gated += 1
+                return self._hold(rate_now_deg)
             return u
         if drive == STEP:  # the controllers on the axes in range, the step on the others
             views = tick.views
@@ -506,6 +554,62 @@ class Supervisor:
         if self._turn_snr is None:
             return True
         return EVIDENCE_TURNS * float(self._turn_snr()) > self._light.bound(fitted[1], 1.0)
+
+    # ---- the fading, for a tracker without an estimate of its own (turn_fading.py) ------
+    def _sample_own_light(self, reading, signal: bool, variance: float,
+                          saturated: bool) -> None:
+        """:meth:`_sample_light` into the turn this supervisor keeps for a tracker without a
+        fading estimate of its own."""
+        light = self._light
+        self._light = self._fading_light
+        try:
+            self._sample_light(reading, signal, variance, saturated)
+        finally:
+            self._light = light
+
+    def _residual(self, reading, views) -> float:
+        """r_k of ``turn_fading.py``: log V less log g at the tracker's estimate of the
+        pointing error plus the scan's angle (each axis's view has phi at index 1)."""
+        angles = [float(views[a][1]) + float(reading.psi_deg[a]) for a in range(self.n_axes)]
+        theta = abs(angles[0]) if self.n_axes == 1 else math.hypot(*angles)
+        g = float(self.table(theta))
+        v = float(reading.v_d)
+        return math.log(v / g) if v > 0.0 and g > 0.0 else math.nan
+
+    def _own_fading_allows(self, u, rate_now_deg) -> bool:
+        """Whether the controllers' ``u`` may be sent, for a tracker without a fading
+        estimate of its own: a move (the rate after the coming period not zero) is made
+        where :data:`EVIDENCE_TURNS` turns of the most the response can put into one
+        (:meth:`_own_turn_signal`) stand above the fading's bound for the last turn (the
+        test of :meth:`_bearing_above_fading`, D_m from ``turn_fading.py``); else the
+        gimbal holds, as a still one does: no turn the fading leaves can carry the bearing,
+        so whatever the tracker read from the samples, and any gradient the turn shows,
+        the fading could have written. Before a turn of differences has measured the
+        fading, and without a whole turn of scan, every move is made."""
+        step = [float(rate_now_deg[a]) + float(u[a]) for a in range(self.n_axes)]
+        if not any(step):
+            return True
+        d1, measured = self._fading.turn_fading()
+        light = self._fading_light
+        fitted = light.fit() if measured and d1 > 0.0 else None
+        if fitted is None:
+            return True
+        return EVIDENCE_TURNS * self._own_turn_signal() / d1 > light.bound(fitted[1], 1.0)
+
+    def _own_turn_signal(self) -> float:
+        """The most a turn of the tracker's scan (``scan_deg`` over ``fit_periods``
+        ticks) can say of the bearing without fading: the largest |h|^2 of
+        ``light_evidence.py``'s fit of log g over the turn, over the transmitter's offsets
+        from the axis (along the pan) where every point of the turn is in view (g >= 0.1,
+        belief.py's IN_VIEW_RESPONSE and TURN_SIGNAL_OFFSETS); inf where no turn fits in
+        view or the scan does not determine h. Kept for the pattern it was taken on."""
+        pattern = tuple(tuple(self.tracker.scan_deg(k))[: self.n_axes]
+                        for k in range(self.fit_periods))
+        if pattern == self._own_signal[0]:
+            return self._own_signal[1]
+        signal = _turn_signal(pattern, self.table, self.n_axes)
+        self._own_signal = (pattern, signal)
+        return signal
 
     # ---- transitions --------------------------------------------------------------------
     def _lose(self, divergence: bool) -> None:
