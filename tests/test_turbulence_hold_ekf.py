@@ -100,3 +100,23 @@ def test_the_turn_signal_of_the_papers_scan_is_the_fits_first_harmonic_by_least_
     signal = _turn_signal(tuple((float(p),) for p in psi), cosine, 1)
     assert signal == pytest.approx(best, rel=0.05)
     assert 0.003 < signal < 0.005
+
+
+def test_a_gain_that_changes_smoothly_is_no_white_fading():
+    """A ramp of log V (a beam on a turning hull, 0.01 a period): D_m = (m s)^2 and D_2m =
+    (2 m s)^2 give the walk q = 3 m s^2 and the white part max((D_m - m q) / 2, 0) = 0, so
+    the hold's fading is none; white residuals of variance v give 2 w = D_m = 2 v."""
+    ramp = TurnFading(20)
+    for k in range(400):
+        ramp.update(0.01 * k)
+    white, measured = ramp.samples_fading()
+    assert measured and white == 0.0
+    assert ramp.turn_fading()[0] == pytest.approx((20 * 0.01) ** 2, rel=1e-3)  # prior 0.98^380
+    v = 0.3
+    fading = TurnFading(20)
+    values = []
+    for k, r in enumerate(np.random.default_rng(5).normal(0.0, math.sqrt(v), 20000)):
+        fading.update(float(r))
+        if k > 200:
+            values.append(fading.samples_fading()[0])
+    assert np.mean(values) == pytest.approx(0.995 * 2.0 * v, rel=0.1)

@@ -589,7 +589,7 @@ class Supervisor:
         step = [float(rate_now_deg[a]) + float(u[a]) for a in range(self.n_axes)]
         if not any(step):
             return True
-        d1, measured = self._fading.turn_fading()
+        d1, measured = self._fading.samples_fading()  # 2 w: the white fading over a turn
         light = self._fading_light
         fitted = light.fit() if measured and d1 > 0.0 else None
         if fitted is None:

@@ -14,7 +14,10 @@ belief's own, compiled (``belief_module.c``'s ``fading``, the lag a parameter): 
 definition, not a copy. Its prior's weight in the running mean is kept as the belief keeps
 it: D_m counts as measured once that weight has fallen to a turn's differences,
 (1 - 1 / window)^m, and then the samples' own mean, (D_m - w0 D_0) / (1 - w0), counts from
-the first turn that shows a fading stronger than the prior.
+the first turn that shows a fading stronger than the prior (:meth:`TurnFading.turn_fading`,
+the belief's). :meth:`TurnFading.samples_fading` is the samples' own white part (the
+belief's split of D_m and D_2m into a walk and a white part, the priors taken out): the
+fading a turn's trend cannot take out, and never the prior's where the samples show none.
 
 Numbers in, numbers out: log V (dimensionless), control periods.
 """
@@ -58,7 +61,7 @@ class TurnFading:
         self._residuals: list[float] = []
         self._squares: tuple[list[float], ...] = ([], [], [], [])
         self._d1, self._dm = self._d1_prior, self._dm_prior
-        self._prior_weight = 1.0
+        self._prior_weight = self._dm_prior_weight = 1.0
 
     def update(self, residual: float) -> None:
         """One period's residual r_k of log V (a non-finite one is skipped)."""
@@ -66,8 +69,10 @@ class TurnFading:
             return
         self._d1, self._dm = self._kernel(self._residuals, self._squares, float(residual),
                                           self._constants, self._d1, self._dm)[:2]
-        if len(self._residuals) >= self.lag + 1:
+        if len(self._residuals) >= self.lag + 1:  # D_m moved: its prior's weight
             self._prior_weight *= 1.0 - self._alpha
+        if len(self._residuals) == 2 * self.lag + 1:  # and D_2m
+            self._dm_prior_weight *= 1.0 - self._alpha
 
     def turn_fading(self) -> tuple[float, bool]:
         """(D_m, whether a turn of differences has measured it): belief.py's
@@ -76,3 +81,21 @@ class TurnFading:
         if w0 > self._measured_weight:
             return d1, False
         return max(d1, (d1 - w0 * self._d1_prior) / (1.0 - w0)), True
+
+    def samples_fading(self) -> tuple[float, bool]:
+        """(2 w, whether a turn of differences has measured D_m, with at least one of D_2m
+        (its prior taken out, one is the samples' own)): the fading's
+        white part twice, from the samples' own D_m and D_2m (each running mean with its
+        prior's weight w0 taken out, (D - w0 D_0) / (1 - w0)) as the belief splits them (q =
+        (D_2m - D_m) / m, w = (D_m - m q) / 2, neither below zero): the fading's mean
+        square change over a turn less its walk, which a turn's trend takes out (a gain
+        that changes smoothly, a beam on a turning hull, is no fading); never the prior's
+        fading where the samples show none."""
+        w1, w2 = self._prior_weight, self._dm_prior_weight
+        if w1 >= 1.0 or w2 >= 1.0:
+            return 0.0, False
+        d1 = (self._d1 - w1 * self._d1_prior) / (1.0 - w1)
+        dm = (self._dm - w2 * self._dm_prior) / (1.0 - w2)
+        q = max((dm - d1) / self.lag, 0.0)
+        white = max(0.5 * (d1 - self.lag * q), 0.0)
+        return 2.0 * white, w1 <= self._measured_weight
