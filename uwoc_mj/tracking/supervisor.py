@@ -16,7 +16,9 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
   gimbal (a tracker with ``supports_move``, one that keeps a posterior, is asked first
   whether it supports their command; if not, the gimbal holds: ``gated`` counts those; one
   that also says its fading's ``level_variance`` has each move checked against the light the
-  last turn of the scan measured, ``light_evidence.py``); it
+  last turn of the scan measured, ``light_evidence.py``; one with no fading estimate of its
+  own has the fading estimated here from its samples, ``turn_fading.py``, and the gimbal
+  held where no turn of its scan could carry the bearing above it); it
   coasts (predicts only) through periods without signal, except that a tracker
   whose response covers the edge of the field of view (``uses_dark_samples``: the circular
   scan) takes a dark sample among the lit ones of the same scan cycle, since it says where
