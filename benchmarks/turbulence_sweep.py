@@ -28,7 +28,9 @@ def main() -> None:
             for seed in range(args.seeds):
                 table = {**base, "seed": seed}
                 table["channel"] = {**base["channel"], "scintillation_index": index}
-                table["controller"] = {**base["controller"], "kind": kind}
+                # The still gimbal takes no keys of the LQR's (q_diag, r_diag).
+                table["controller"] = ({**base["controller"], "kind": kind} if kind != "none"
+                                       else {"kind": "none"})
                 values.append(uwoc_mj.simulate(from_dict(table)).metrics)
             row[kind] = values
         lqr, none = row["lqr"], row["none"]

@@ -260,7 +260,8 @@ def test_coasting_after_a_noticed_loss_is_not_summarised_as_a_divergence_unnotic
     parks, coasting without signal three quarters of the run. The summary warned "the
     supervisor reported tracking for 94.3% of the run ... the estimate diverged unnoticed";
     the lock line now gives the coasting's share from metrics.json and the warning is gone.
-    (drift_none in strong turbulence, which never loses lock, keeps it:
+    (the metrics of drift_none in strong turbulence as they were before the strong-fading
+    hold, never losing lock, keep it:
     tests/test_summary_words.py.)"""
     from pathlib import Path
 

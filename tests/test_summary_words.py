@@ -78,14 +78,18 @@ def _drift_none(index: float) -> dict:
 
 def test_a_tracker_that_lost_the_transmitter_unnoticed_is_warned_about():
     """drift_none in strong turbulence (sigma_I^2 = 0.3, the paper's filter; docs/optics.md:
-    it fails from 0.003): the supervisor tracks (or coasts) nearly all the run and never
-    loses lock, while the truth is far outside the bare photodiode's 30 deg half field of
-    view; the summary says the two disagree, with the numbers of metrics.json. The calm run
-    has no such line."""
-    values = _drift_none(0.3)
-    assert values["lock_losses"] == 0 and values["tracking_fraction"] > 0.9
+    it fails from 0.003) once had the supervisor tracking (or coasting) nearly all the run,
+    never losing lock, while the truth was far outside the bare photodiode's 30 deg half
+    field of view (RMS 66.8 deg, in view 41 %): the summary says the two disagree, with the
+    numbers of metrics.json. The supervisor's strong-fading hold now keeps that run in view
+    (docs/trackers.md), and it gets no such line; its metrics as they were then still do."""
+    held = _drift_none(0.3)
+    assert held["rmse_phi_deg"] < 30.0 and held["in_view_fraction"] > 0.9
+    assert "the supervisor reported" not in runner.summary(held, Path("out"))
+    values = {**held, "lock_losses": 0, "tracking_fraction": 0.9683333333333334,
+              "coasting_fraction": 0.5933333333333334, "rmse_phi_deg": 66.77615180923463,
+              "in_view_fraction": 0.4066666666666667}
     assert values["receiver_half_fov_deg"] == pytest.approx(30.0)
-    assert values["rmse_phi_deg"] > 30.0
     text = runner.summary(values, Path("out"))
     warning = next(line for line in text.splitlines() if "the supervisor reported" in line)
     assert warning.startswith("  WARNING       ")
