@@ -105,6 +105,17 @@ def link_reward(columns, rate_limit_rad_s: float, effort_weight: float):
     return power - effort_weight * effort
 
 
+def without_nan(obs: np.ndarray, total: float | None = None) -> np.ndarray:
+    """``obs`` (one observation or a batch) with each NaN (no quadrant signal without light)
+    made 0, in place; ``total``, the sum of its entries (theirs by default), tells whether
+    there is one."""
+    if total is None:
+        total = _add_reduce(obs, None)
+    if total != total:
+        obs[obs != obs] = 0.0
+    return obs
+
+
 class _Action:
     """The loop's action hook: the agent's rate command in place of the controllers and the
     search. Asked for u, it answers the change of rate that makes the next period's rate the
@@ -114,8 +125,10 @@ class _Action:
         self.target_deg = [0.0] * n_axes  # rate wanted over the period after the next tick
 
     def __call__(self, loop: ClosedLoop) -> list[float]:
-        rate = loop.gimbal_rate_deg
-        return [target - rate[a] for a, target in enumerate(self.target_deg)]
+        rate, target = loop.receiver.rate_deg, self.target_deg  # loop.gimbal_rate_deg
+        if len(target) == 2:
+            return [target[0] - rate[0], target[1] - rate[1]]
+        return [target[0] - rate[0]]
 
 
 class AlignEnv(gym.Env):
@@ -394,10 +407,12 @@ class AlignEnv(gym.Env):
         return loop.trace.data[loop.trace.rows - 1]
 
     def _observation(self) -> np.ndarray:
-        return np.array(self._observation_values(), dtype=np.float64)
+        values = self._observation_values()
+        return without_nan(np.array(values, dtype=np.float64), sum(values))
 
     def _observation_values(self) -> list[float]:
-        """The observation as floats (observation_names' order)."""
+        """The observation as floats (observation_names' order), a NaN left as it is
+        (:func:`without_nan` makes it 0 in the array)."""
         read, head_end = self._read, self._head_end
         head, tail = read[self._info_end: head_end], read[head_end:]
         qpos, qvel = self._qpos, self._qvel
@@ -421,9 +436,6 @@ class AlignEnv(gym.Env):
             if unit and pan_rate - pan_rate == 0.0:
                 pan_rate = math.floor(pan_rate / unit + 0.5) * unit
             obs = [*head, qpos.item(scan_pan), pan, pan_rate, *tail]
-        total = sum(obs)
-        if total != total:  # a NaN among them (no quadrant signal without light) is 0
-            obs = [0.0 if v != v else v for v in obs]
         return obs
 
     def _info(self) -> dict:
@@ -529,6 +541,7 @@ def _check_camera(model, camera) -> None:
 
 #: The dtype of the common action (a float64 array in the machine's byte order).
 _FLOAT64 = np.dtype(np.float64)
+_add_reduce = np.add.reduce  # an array's sum, one C call
 
 #: Ground truth for ``privileged``: (name, trace column).
 _TRUTH = (("phi_rad", "phi_rad"), ("tilt_rad", "tilt_rad"), ("distance_m", "d_m"),

@@ -23,7 +23,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from uwoc_mj.api.env import _TRUTH_NAMES, AlignEnv
+from uwoc_mj.api.env import _TRUTH_NAMES, AlignEnv, without_nan
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.sim.trace import LINK_STATES
 
@@ -96,7 +96,7 @@ class AlignVectorEnv(VectorEnv):
             rows.append(env._observation_values())
         # A new batch each step (a reset copies it before writing a world's first observation
         # into it), so the batch returned is the one kept.
-        self._obs = obs = np.array(rows, dtype=np.float64)
+        self._obs = obs = without_nan(np.array(rows, dtype=np.float64))
         return (obs, np.array(rewards, dtype=np.float64), np.zeros(n, dtype=bool),
                 np.array(truncated, dtype=bool), self._step_infos())
 

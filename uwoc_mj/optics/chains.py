@@ -260,6 +260,7 @@ class PhysicalChain(SignalChain):
         # Read once for the hot path below (the same values as through their owners).
         self._amps_per_watt = detector.amps_per_watt
         self._quantisation_v2 = self.lsb_v * self.lsb_v / 12.0
+        self._native_quadrants = _native_quadrants()  # looked up once a chain
         self.reset()
 
     def reset(self) -> None:
@@ -271,6 +272,12 @@ class PhysicalChain(SignalChain):
         self._scale = self.z_ref / z  # reported volts per ADC volt
         self._z2 = z * z
         self._i_var_const = self._i_var_shot + self._thermal_z1 / z
+        # What depends on the gain alone, read once a change of gain (every tick asks): the
+        # AGC's hold level (_settle) and the noise floor, by the same operations as there.
+        # (channel_noise_variance_v2(0.0) written out: its max(0.0, 0.0) is 0.0.)
+        self._hold_level_v = AGC_HOLD_SIGMAS * math.sqrt(
+            self._z2 * (self._i_var_const + self._i_var_slope * 0.0) + self._quantisation_v2)
+        self._floor_v = math.sqrt(self.noise_variance(0.0))
 
     @property
     def gain_v(self) -> float:
@@ -310,7 +317,7 @@ class PhysicalChain(SignalChain):
         vpw = self.volts_per_watt
         largest = max(shares[0], shares[1], shares[2], shares[3])
         self._settle(x1 * largest * gain / vpw)
-        native = _native_quadrants()
+        native = self._native_quadrants
         if native is not None:  # channel.c: the same operations as below, bit for bit
             got = native(x1, shares[0], shares[1], shares[2], shares[3], gain, noise[0],
                          noise[1], noise[2], noise[3], vpw, self._amps_per_watt,
@@ -359,11 +366,10 @@ class PhysicalChain(SignalChain):
         largest channel's noise-free power (W), the light the gain loop sees."""
         if not self.auto:
             return
-        level_v = power_w * self.context.detector.amps_per_watt * self.gain_v_a
+        level_v = power_w * self._amps_per_watt * self.gain_v_a
         # Nothing but noise (below AGC_HOLD_SIGMAS of it, the ADC's own included): hold the
         # gain, as a receiver's AGC does without a carrier, rather than wind it up.
-        noise = math.sqrt(self.channel_noise_variance_v2(0.0) + self.quantisation_variance_v2)
-        if not level_v >= AGC_HOLD_SIGMAS * noise:
+        if not level_v >= self._hold_level_v:
             return
         lo, hi = AGC_RANGE_V_A
         z = self.gain_v_a * (AGC_TARGET * self.full_scale_v / level_v) ** self._settled
@@ -380,6 +386,10 @@ class PhysicalChain(SignalChain):
                               * (0.0 if 0.0 > share else share))
         adc = n * (channel + self._quantisation_v2)
         return adc * self._scale * self._scale
+
+    def noise_floor_v(self) -> float:
+        """V_d's noise standard deviation without signal (V), at the gain in use."""
+        return self._floor_v
 
 
 def _native_quadrants():

@@ -186,6 +186,8 @@ def in_view_of(channel: Channel, meas: Measurement, sigmas: float) -> bool:
     return meas.los and meas.signal_v >= sigmas * channel.chain.noise_floor_v()
 
 
+_new = tuple.__new__
+
 #: Indices of the uplink twins: ``UPLINK.v_d`` is ``uplink_v_d``'s.
 UPLINK = SimpleNamespace(**{name.removeprefix("uplink_"): i for name, i in COLUMN.items()
                             if name.startswith("uplink_")})
@@ -340,7 +342,14 @@ class End:
         self._ctrl[self._act_scan[1]] = math.radians(scan[1]) if self.two_axes else 0.0
         self._u_prev = [0.0] * self.n_axes
         self._rate_deg = [0.0, 0.0]
-        self.servo.reset()
+        servo = self.servo
+        servo.reset()
+        # The compiled eq6's and send's arguments that hold for the run (after the servo's
+        # reset: its gap list is the run's), read once.
+        self._eq6_args = (servo.quantised, servo.unit_deg, servo.max_units, servo.unit_rad_s,
+                          self.rate_limit_deg_per_period, self._to_rad_s)
+        self._send_args = (self._ctrl, servo.gap_rad, servo.half_gap_rad, servo.period_s,
+                           servo.backlash, self._send_ids)
         pan, tilt = self.encoder_rad()
         self._encoder_deg = (pan / DEG, tilt / DEG)
         self.servo_command.begin((pan, tilt))
@@ -412,9 +421,8 @@ class End:
         # and, for a servo that takes whole velocity units, rounded to one; the filter is told
         # the u that was applied (the change of the rate sent).
         servo, to_rad_s = self.servo, self._to_rad_s
-        got = (None if self._eq6 is None else self._eq6(
-            self._rate_deg, self._u_prev, servo.quantised, servo.unit_deg, servo.max_units,
-            servo.unit_rad_s, self.rate_limit_deg_per_period, to_rad_s))
+        got = (None if self._eq6 is None else
+               self._eq6(self._rate_deg, self._u_prev, *self._eq6_args))
         rate_cmd, applied = got if got is not None else eq6_rates(
             servo, self._rate_deg, self._u_prev, self.rate_limit_deg_per_period, to_rad_s)
         # The tracker takes samples above the in-view level (or estimator.min_signal_v), and
@@ -426,17 +434,17 @@ class End:
         # The supervisor (tracking/supervisor.py) steps or coasts the tracker, and says what
         # drives the gimbal: the controllers on the estimate, the search, or a hold.
         extra = 0.0
+        noise_variance = self.channel.chain.noise_variance  # the channel's, one frame less
         if self.detector_noise:  # max(x1_hat, 0.0) and max(v_d, 0.0) as conditionals
             tracker = self.tracker  # x[0], without building x where the tracker can say it
             x1_of = getattr(tracker, "x1_hat", None)
             x1_hat = x1_of() if x1_of is not None else tracker.x[0]
-            extra = self.channel.noise_variance(0.0 if 0.0 > x1_hat else x1_hat)
+            extra = noise_variance(0.0 if 0.0 > x1_hat else x1_hat)
         reading = self._reading(meas, psi_deg, extra)
         supervisor = self.pointing.supervisor
         decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
                                   self._encoder_deg,
-                                  self.channel.noise_variance(
-                                      0.0 if 0.0 > meas.v_d else meas.v_d),
+                                  noise_variance(0.0 if 0.0 > meas.v_d else meas.v_d),
                                   meas.saturated)
         x_hat = decided.x_hat
         if timer is not None:
@@ -451,8 +459,7 @@ class End:
             timer.stop("controller")
         scan = supervisor.scan_deg(k + 1)
         if self._send is not None:  # gimbal.send, compiled (sim/tick_native.py)
-            self._send(ctrl, servo.gap_rad, servo.half_gap_rad, servo.period_s, servo.backlash,
-                       self._send_ids, rate_cmd[0], rate_cmd[1], scan[0],
+            self._send(*self._send_args, rate_cmd[0], rate_cmd[1], scan[0],
                        scan[1] if two else 0.0, two)
         else:
             send(ctrl, servo, self._act_rate, rate_cmd, self._act_scan, scan, two)
@@ -477,5 +484,5 @@ class End:
         rate = (now[0] - self._encoder_deg[0], now[1] - self._encoder_deg[1])
         self._encoder_deg = now
         psi = (psi_deg[0], psi_deg[1] if self.two_axes else 0.0)
-        return Reading(v_d=meas.v_d, psi_deg=psi, gimbal_rate_deg=rate, qpd=qpd,
-                       extra_variance=extra)
+        # Reading's fields in order (tuple.__new__: no Python frame for NamedTuple's __new__).
+        return _new(Reading, (meas.v_d, psi, rate, qpd, extra, False))
