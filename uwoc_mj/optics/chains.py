@@ -269,15 +269,15 @@ class PhysicalChain(SignalChain):
 
     def _set_gain(self, z: float) -> None:
         self.gain_v_a = z
-        self._scale = self.z_ref / z  # reported volts per ADC volt
-        self._z2 = z * z
-        self._i_var_const = self._i_var_shot + self._thermal_z1 / z
+        self._scale = scale = self.z_ref / z  # reported volts per ADC volt
+        self._z2 = z2 = z * z
+        self._i_var_const = const = self._i_var_shot + self._thermal_z1 / z
         # What depends on the gain alone, read once a change of gain (every tick asks): the
-        # AGC's hold level (_settle) and the noise floor, by the same operations as there.
-        # (channel_noise_variance_v2(0.0) written out: its max(0.0, 0.0) is 0.0.)
-        self._hold_level_v = AGC_HOLD_SIGMAS * math.sqrt(
-            self._z2 * (self._i_var_const + self._i_var_slope * 0.0) + self._quantisation_v2)
-        self._floor_v = math.sqrt(self.noise_variance(0.0))
+        # AGC's hold level (_settle) and the noise floor, sqrt(noise_variance(0.0)), by their
+        # operations written out (at no power each max is 0.0, each share 0.0).
+        at_zero = z2 * (const + self._i_var_slope * 0.0) + self._quantisation_v2
+        self._hold_level_v = AGC_HOLD_SIGMAS * math.sqrt(at_zero)
+        self._floor_v = math.sqrt(self.channels * at_zero * scale * scale)
 
     @property
     def gain_v(self) -> float:
