@@ -293,8 +293,17 @@ class Channel:
         sees of it: the optics' response to the line to the LED (``px``, ``py``: its x and y
         in the photodiode's frame) and the aperture's clear fraction."""
         resp = self.optics.respond(px, py, cos_off)
-        clear = (self._aperture_clear(dist) if self._ring.size
-                 else float(self.line_of_sight(dist)))
+        if self._ring.size:
+            clear = self._aperture_clear(dist)
+        else:  # float(self.line_of_sight(dist)), its _clear and _geoms_clear written out
+            ids, geom = self.ids, self._ray_geom
+            hit = mujoco.mj_ray(self.model, self.data, self._pd_pos, self._ray_dir,
+                                BLOCKING_GROUPS, 1, ids.rx_scan_body, geom)
+            clear = 0.0
+            if hit < 0 or geom[0] == ids.tx_led_lens_geom or hit >= dist:
+                centres, radii = self.spheres
+                clear = 0.0 if radii.size and segment_hits_spheres(
+                    self._pd_pos, self._ray_dir, dist, centres, radii) else 1.0
         return _new(Geometry, (dist, cos_theta, cos_off, pan, tilt, resp, clear))
 
     def _geometry_python(self) -> Geometry:

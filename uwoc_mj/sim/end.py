@@ -389,9 +389,11 @@ class End:
         in_view = meas.los and meas.signal_v >= view_v
         if self.data_channel is None:  # the measurement, in view and the link: one put
             values = meas + (float(in_view),)
-            if self.config.judges_link:
-                self._put(row, self._row_index,
-                          values + link_values(*link_state(self.link, meas, in_view)))
+            if self.config.judges_link:  # link_values written out (no frame)
+                state, verdict = link_state(self.link, meas, in_view)
+                self._put(row, self._row_index, values + (
+                    float(state == 0), float(state), verdict.rate_bps, verdict.ber,
+                    verdict.met_fraction))
             else:
                 self._put(row, self._view_index, values)
         else:  # the beam, beside the beacon it points on
@@ -452,7 +454,7 @@ class End:
             timer.start("controller")
         searching = supervisor.searching
         if self.action is not None:
-            u = [float(v) for v in self.action(self)]
+            u = list(map(float, self.action(self)))  # no comprehension frame
         else:
             u = supervisor.command(decided, self._rate_deg)
         if timer is not None:

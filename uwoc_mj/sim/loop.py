@@ -207,7 +207,7 @@ class ClosedLoop:
     def revise_command(self, u: Sequence[float]) -> None:
         """Replace the command of the tick just done (and its trace row's u), before the next
         tick applies it."""
-        u = [float(v) for v in u]
+        u = list(map(float, u))  # no comprehension frame
         n = self.receiver.n_axes
         if len(u) != n:
             raise ValueError(f"expected {n} commands, got {len(u)}")
