@@ -379,11 +379,10 @@ class PhysicalChain(SignalChain):
         """In reported volts (at the reference transimpedance), at the gain in use."""
         power = (0.0 if 0.0 > signal_v else signal_v) / self.volts_per_watt  # max(signal_v, 0)
         n = self.channels
-        # channel_noise_variance_v2(power / n) written out (its max as a conditional, the
-        # same result): trackers ask many times a period.
+        # channel_noise_variance_v2(power / n) written out: trackers ask many times a period.
+        # Its max(share, 0.0) is share itself (power is already no less than 0.0, or nan).
         share = power / n
-        channel = self._z2 * (self._i_var_const + self._i_var_slope
-                              * (0.0 if 0.0 > share else share))
+        channel = self._z2 * (self._i_var_const + self._i_var_slope * share)
         adc = n * (channel + self._quantisation_v2)
         return adc * self._scale * self._scale
 
