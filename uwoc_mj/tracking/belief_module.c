@@ -17,6 +17,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 
 void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
@@ -64,18 +65,70 @@ static void release(Py_buffer* views, int count) {
   for (int i = 0; i < count; i++) PyBuffer_Release(&views[i]);
 }
 
-static PyObject* update(PyObject* self, PyObject* args) {
+/* args[at] as a C int into *out; 0 (an exception set) if it is not one. */
+static int arg_i(PyObject* const* args, int at, int* out) {
+  const long x = PyLong_AsLong(args[at]);
+  if (x == -1 && PyErr_Occurred()) return 0;
+  if (x < INT_MIN || x > INT_MAX) {
+    PyErr_SetString(PyExc_OverflowError, "_belief: an int argument out of range");
+    return 0;
+  }
+  *out = (int)x;
+  return 1;
+}
+
+/* args[at] as a double into *out; 0 (an exception set) if it is not one. */
+static int arg_d(PyObject* const* args, int at, double* out) {
+  PyObject* x = args[at];
+  *out = PyFloat_CheckExact(x) ? PyFloat_AS_DOUBLE(x) : PyFloat_AsDouble(x);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* args[at]'s C-contiguous buffer into *view (writable: as the "w*" format, else "y*"); 0
+   (an exception set, view left empty) if it has none. */
+static int arg_buffer(PyObject* const* args, int at, Py_buffer* view, int writable) {
+  if (PyObject_GetBuffer(args[at], view, writable ? PyBUF_WRITABLE : PyBUF_SIMPLE) < 0)
+    return 0;
+  if (!PyBuffer_IsContiguous(view, 'C')) {
+    PyBuffer_Release(view);
+    PyErr_SetString(PyExc_ValueError, "_belief: a C-contiguous buffer expected");
+    return 0;
+  }
+  return 1;
+}
+
+/* update(n_axes, n, log_table, per_theta, base0, base1, hu0, hu1, w, l, post, log_g, dark,
+   init_l, log_v, s, has_qpd, q_theta, q_values, qpd0, qpd1, var_q, lq, outlier, p_l,
+   predictive, inv_sd0, z_pred, out, widen_table, widen): belief.c's uwoc_belief_update (its
+   arguments, the tables' lengths from their buffers; q_theta, q_values and lq taken only
+   with has_qpd, z_pred only with predictive). Each period's call: its thirty-one arguments
+   taken one by one (no argument tuple, no format string). */
+static PyObject* update(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 31) {
+    PyErr_SetString(PyExc_TypeError, "_belief.update: 31 arguments (belief.c)");
+    return NULL;
+  }
   int n_axes, n, dark, init_l, has_qpd, predictive;
   double per_theta, base0, base1, log_v, s, qpd0, qpd1, var_q, outlier, p_l, inv_sd0;
+  if (!arg_i(args, 0, &n_axes) || !arg_i(args, 1, &n) || !arg_d(args, 3, &per_theta)
+      || !arg_d(args, 4, &base0) || !arg_d(args, 5, &base1) || !arg_i(args, 12, &dark)
+      || !arg_i(args, 13, &init_l) || !arg_d(args, 14, &log_v) || !arg_d(args, 15, &s)
+      || !arg_i(args, 16, &has_qpd) || !arg_d(args, 19, &qpd0) || !arg_d(args, 20, &qpd1)
+      || !arg_d(args, 21, &var_q) || !arg_d(args, 23, &outlier) || !arg_d(args, 24, &p_l)
+      || !arg_i(args, 25, &predictive) || !arg_d(args, 26, &inv_sd0))
+    return NULL;
+  /* v[0 .. 13]: log_table, hu0, hu1, w, l, post, log_g, q_theta, q_values, lq, out, z_pred,
+     widen_table, widen (their positions below; writable as the old format's "w*"). */
+  static const int at[14] = {2, 6, 7, 8, 9, 10, 11, 17, 18, 22, 28, 27, 29, 30};
+  static const int writable[14] = {0, 0, 0, 0, 1, 1, 1, 0, 0, 1, 1, 1, 0, 1};
   Py_buffer v[14];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "iiy*dddy*y*y*w*w*w*iiddiy*y*dddw*ddidw*w*y*w*", &n_axes, &n,
-                        &v[0], &per_theta, &base0, &base1, &v[1], &v[2], &v[3], &v[4], &v[5],
-                        &v[6], &dark, &init_l, &log_v, &s, &has_qpd, &v[7], &v[8],
-                        &qpd0, &qpd1, &var_q, &v[9], &outlier, &p_l, &predictive, &inv_sd0,
-                        &v[11], &v[10], &v[12], &v[13])) {
-    release(v, 14);
-    return NULL;
+  for (int i = 0; i < 14; i++) {
+    if ((i >= 7 && i <= 9 && !has_qpd) || (i == 11 && !predictive)) continue;
+    if (!arg_buffer(args, at[i], &v[i], writable[i])) {
+      release(v, 14);
+      return NULL;
+    }
   }
   const Py_ssize_t size = n_axes == 1 ? n : (Py_ssize_t)n * n;
   const Py_ssize_t n1 = n_axes == 1 ? 1 : n;
@@ -527,26 +580,6 @@ static PyObject* finish(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
   return Py_BuildValue("Ndd", spans, confidence, amplitude);
 }
 
-/* args[at] as a double into *out; 0 (an exception set) if it is not one. */
-static int arg_d(PyObject* const* args, int at, double* out) {
-  PyObject* x = args[at];
-  *out = PyFloat_CheckExact(x) ? PyFloat_AS_DOUBLE(x) : PyFloat_AsDouble(x);
-  return !(*out == -1.0 && PyErr_Occurred());
-}
-
-/* args[at]'s C-contiguous buffer into *view (writable: as the "w*" format, else "y*"); 0
-   (an exception set, view left empty) if it has none. */
-static int arg_buffer(PyObject* const* args, int at, Py_buffer* view, int writable) {
-  if (PyObject_GetBuffer(args[at], view, writable ? PyBUF_WRITABLE : PyBUF_SIMPLE) < 0)
-    return 0;
-  if (!PyBuffer_IsContiguous(view, 'C')) {
-    PyBuffer_Release(view);
-    PyErr_SetString(PyExc_ValueError, "_belief: a C-contiguous buffer expected");
-    return 0;
-  }
-  return 1;
-}
-
 /* gate(gimbal, centre, rates, rate_now, u, half_span, flat_r2[, w, hu0, hu1, table, per2]):
    BeliefTracker.supports_move's positions two periods on: None when every node is inside the
    in-view table's flat part for both (the move is made), else (move, hold), per axis the
@@ -876,7 +909,8 @@ static PyMethodDef methods[] = {
    "The diffusion of the weights, two axes (belief.c: uwoc_belief_diffuse)."},
   {"turn_sums", (PyCFunction)(void (*)(void))turn_sums, METH_FASTCALL,
    "The light evidence's sums over a turn (belief.c: uwoc_belief_turn_sums)."},
-  {"update", update, METH_VARARGS, "One sample's grid update (belief.c: uwoc_belief_update)."},
+  {"update", (PyCFunction)(void (*)(void))update, METH_FASTCALL,
+   "One sample's grid update (belief.c: uwoc_belief_update)."},
   {"moments", moments, METH_VARARGS, "The weights' moments (belief.c: uwoc_belief_moments)."},
   {"qpd_terms", qpd_terms, METH_VARARGS,
    "A quadrant difference's term per node (belief.c: uwoc_belief_qpd_terms)."},
