@@ -103,6 +103,58 @@ def test_the_kernel_matches_the_numpy_reference_on_random_grids(n_axes, quadrant
             _assert_same(*trackers)
 
 
+@pytest.mark.parametrize("quadrant", [False, True])
+def test_the_updates_kept_arguments_follow_a_new_grid_and_a_new_gain_array(quadrant):
+    """The compiled update's arguments kept between periods (``_update_fixed``) are made
+    again after a grid is laid or L is set anew: the steps after each match the numpy
+    reference's (kept from before, the update would read the old grid and write the old
+    L)."""
+    rng = np.random.default_rng(5 + quadrant)
+    trackers = _pair(2, quadrant, gain_v=0.8)
+    for _ in range(4):
+        _randomise(trackers, rng)  # a new grid (its offsets, widening) and a new L
+        for _ in range(2):
+            reading = _reading(rng, 2, quadrant, dark=False)
+            u = rng.normal(0.0, 0.1, 2)
+            for t in trackers:
+                t.step(reading, u)
+            _assert_same(*trackers)
+            shift = rng.normal(0.0, 0.1)
+            for t in trackers:  # L anew on the same grid
+                t.L = t.L + shift
+
+
+def test_the_update_takes_its_kept_arguments_as_a_tuple_or_one_by_one():
+    """update(fixed, 15 more) is update(31 arguments) with the tuple's in their places."""
+    update = belief_native.functions()[0]
+    rng = np.random.default_rng(3)
+    t = _pair(2, False)[0]
+    _randomise([t], rng)
+    fixed = list(t._fixed_update_arguments())
+    moving = [0.3, -0.2, t.W, np.empty_like(t.W), 0, 0, math.log(0.5), 0.05, 0, 0.0, 0.0,
+              0.0, 0.1, 1, 1.0 / math.sqrt(0.04)]
+    results = []
+    for one_by_one in (False, True):
+        fixed[6] = t.L.copy()
+        fixed[13] = out = np.zeros(11)
+        moving[3] = post = np.empty_like(t.W)
+        if one_by_one:
+            full = [None] * 31
+            for at, item in zip((0, 1, 2, 3, 6, 7, 9, 11, 17, 18, 22, 23, 27, 28, 29, 30),
+                                fixed, strict=True):
+                full[at] = item
+            for at, item in zip((4, 5, 8, 10, 12, 13, 14, 15, 16, 19, 20, 21, 24, 25, 26),
+                                moving, strict=True):
+                full[at] = item
+            update(*full)
+        else:
+            update(tuple(fixed), *moving)
+        results.append((out.tolist(), post.tobytes(), fixed[6].tobytes()))
+    assert results[0] == results[1]
+    with pytest.raises(TypeError, match="31 arguments, or a tuple of 16"):
+        update(tuple(fixed[:15]), *moving)
+
+
 def test_the_first_lit_sample_sets_each_nodes_gain_in_both():
     """gain_v None: the first lit sample sets L = log V - log g per node, in both."""
     rng = np.random.default_rng(1)

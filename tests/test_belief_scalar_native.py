@@ -75,7 +75,7 @@ def _everything(t: BeliefTracker) -> dict:
         elif key == "rates":
             value = [(f.b, f.omega, f.var_b, f.cov, f.var_omega, f.q_omega) for f in value]
         elif key in ("_kernel_cache", "_view_tables", "_weights_pool", "_kernels",
-                     "_hu", "_hu_hu2", "_qpd"):
+                     "_hu", "_hu_hu2", "_qpd", "_update_fixed"):
             continue  # arrays the paths compared here do not write
         out[key] = value
     return out

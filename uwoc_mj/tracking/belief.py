@@ -520,6 +520,7 @@ class BeliefTracker(TrackerKind):
         self._widen = self._widen_table(max(self.cell))
         self._cell_qpd_var = self._q_slope ** 2 * cell2
         self._hu = [h * self._u for h in self.half_span]
+        self._update_fixed = None  # the compiled update's fixed arguments, made when asked
         # [b - centre, (b - centre)^2] per node (the numpy reference's moments; made when
         # first asked for).
         self._hu_hu2 = None
@@ -684,7 +685,7 @@ class BeliefTracker(TrackerKind):
 
     @L.setter
     def L(self, value: np.ndarray) -> None:  # noqa: N802
-        self._l, self._log_gain = value, None
+        self._l, self._log_gain, self._update_fixed = value, None, None
 
     @property
     def log_gain(self) -> float:
@@ -1144,7 +1145,6 @@ class BeliefTracker(TrackerKind):
         psi, g, centre = reading.psi_deg, self.G, self.centre
         base0 = g[0] - centre[0] + float(psi[0])
         base1 = g[1] - centre[1] + float(psi[1]) if n == 2 else 0.0
-        hu = self._hu
         qpd, table = None, self._qpd
         asked, inv_sd0 = predictive, 0.0
         if reading.dark or v <= 0.0:
@@ -1169,17 +1169,14 @@ class BeliefTracker(TrackerKind):
             var_q = self._qpd_variance(v, noise) if qpd is not None else 0.0
         w, pool = self._w, self._weights_pool
         post = pool[1] if w is pool[0] else pool[0]  # _spare's
-        L = self._l  # noqa: N806 - the gain's usual name; written in place when it moves
-        out = self._update_out
+        fixed = self._update_fixed
+        if fixed is None:
+            fixed = self._update_fixed = self._fixed_update_arguments()
         has_qpd = qpd is not None
-        self._native[0](n, self.n_points, self._log_g, self._per_theta, base0, base1, hu[0],
-                        hu[-1], w, L, post, self._log_g_nodes, dark, init, log_v, s,
-                        has_qpd, table.theta if has_qpd else hu[0],
-                        table.values if has_qpd else hu[0], float(qpd[0]) if has_qpd else 0.0,
-                        float(qpd[-1]) if has_qpd else 0.0, var_q,
-                        self._lq if has_qpd else hu[0], self.outlier, self.P_L if k else 0.0,
-                        predictive and not dark, inv_sd0, self._z_nodes, out, self._widen,
-                        self._widen_nodes)
+        self._native[0](fixed, base0, base1, w, post, dark, init, log_v, s, has_qpd,
+                        float(qpd[0]) if has_qpd else 0.0, float(qpd[-1]) if has_qpd else 0.0,
+                        var_q, self.P_L if k else 0.0, predictive and not dark, inv_sd0)
+        out = self._update_out
         total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = out.tolist()
         if predictive and not dark:
             nis = nis_c
@@ -1198,6 +1195,20 @@ class BeliefTracker(TrackerKind):
         if k:
             self.P_L *= 1.0 - k
         return mean_log_g, (nis if asked else None)
+
+    def _fixed_update_arguments(self) -> tuple:
+        """belief.c's update's arguments that stay while the grid and L's array do (the
+        update's first, a tuple: ``_update_fixed``, made again after :meth:`_lay_grid` or
+        a new L): n_axes, n, the response table, its per_theta, the grid's offsets, L,
+        log g per node, the quadrant's tables and terms (the offsets where there is no
+        quadrant detector: not read), the outlier floor, the predictive residuals, the sums'
+        array, the widening's table and its per-node scratch."""
+        hu, table = self._hu, self._qpd
+        q = ((table.theta, table.values, self._lq) if table is not None
+             else (hu[0], hu[0], hu[0]))
+        return (self.n_axes, self.n_points, self._log_g, self._per_theta, hu[0], hu[-1],
+                self._l, self._log_g_nodes, *q, self.outlier, self._z_nodes,
+                self._update_out, self._widen, self._widen_nodes)
 
     def _sample_nis(self, w, log_a, log_g, reading, s: float) -> float:
         """The sample's normalised innovation squared under the prior (moment-matched):
