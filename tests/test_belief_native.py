@@ -125,7 +125,8 @@ def test_the_updates_kept_arguments_follow_a_new_grid_and_a_new_gain_array(quadr
 
 
 def test_the_update_takes_its_kept_arguments_as_a_tuple_or_one_by_one():
-    """update(fixed, 15 more) is update(31 arguments) with the tuple's in their places."""
+    """update(fixed, 15 more) is update(31 arguments) with the tuple's in their places; with
+    three more it returns posterior's (mean, var) of the sums written."""
     update = belief_native.functions()[0]
     rng = np.random.default_rng(3)
     t = _pair(2, False)[0]
@@ -151,6 +152,13 @@ def test_the_update_takes_its_kept_arguments_as_a_tuple_or_one_by_one():
             update(tuple(fixed), *moving)
         results.append((out.tolist(), post.tobytes(), fixed[6].tobytes()))
     assert results[0] == results[1]
+    # With the grid's centre, cells and pending walk: the posterior's moments of the sums.
+    posterior = belief_native.functions()[18]
+    fixed[6], fixed[13] = t.L.copy(), np.zeros(11)
+    moving[3] = np.empty_like(t.W)
+    got = update(tuple(fixed), *moving, t.centre, t._cell_var, 0.01)
+    assert fixed[13].tolist() == results[0][0]
+    assert repr(got) == repr(posterior(fixed[13], t.centre, t._cell_var, 0.01))
     with pytest.raises(TypeError, match="31 arguments, or a tuple of 16"):
         update(tuple(fixed[:15]), *moving)
 

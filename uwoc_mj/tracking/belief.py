@@ -1173,11 +1173,13 @@ class BeliefTracker(TrackerKind):
         if fixed is None:
             fixed = self._update_fixed = self._fixed_update_arguments()
         has_qpd = qpd is not None
-        self._native[0](fixed, base0, base1, w, post, dark, init, log_v, s, has_qpd,
-                        float(qpd[0]) if has_qpd else 0.0, float(qpd[-1]) if has_qpd else 0.0,
-                        var_q, self.P_L if k else 0.0, predictive and not dark, inv_sd0)
-        out = self._update_out
-        total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = out.tolist()
+        # The update and _moments of its sums (out[1:5]) in one compiled call.
+        self.mean, self.var = self._native[0](
+            fixed, base0, base1, w, post, dark, init, log_v, s, has_qpd,
+            float(qpd[0]) if has_qpd else 0.0, float(qpd[-1]) if has_qpd else 0.0, var_q,
+            self.P_L if k else 0.0, predictive and not dark, inv_sd0, self.centre,
+            self._cell_var, self._pending * self.q_bearing)
+        total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = self._update_out.tolist()
         if predictive and not dark:
             nis = nis_c
         self._nis = (math.nan if (dark or init or table is None)
@@ -1189,9 +1191,6 @@ class BeliefTracker(TrackerKind):
             self._gain_unknown = False
         if total > 0.0 and math.isfinite(total):
             self._w = post
-        # _moments of these sums (out[1:5]), compiled.
-        self.mean, self.var = self._native[18](out, self.centre, self._cell_var,
-                                               self._pending * self.q_bearing)
         if k:
             self.P_L *= 1.0 - k
         return mean_log_g, (nis if asked else None)

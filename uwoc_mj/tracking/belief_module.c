@@ -106,24 +106,32 @@ static int arg_buffer(PyObject* const* args, int at, Py_buffer* view, int writab
    dark, init_l, log_v, s, has_qpd, qpd0, qpd1, var_q, p_l, predictive, inv_sd0) with the
    sixteen that stay while the grid does in a tuple, fixed = (n_axes, n, log_table,
    per_theta, hu0, hu1, l, log_g, q_theta, q_values, lq, outlier, z_pred, out, widen_table,
-   widen). */
+   widen); that and centre, cell_var, pending: posterior's (mean, var) of the sums written
+   (BeliefTracker._moments in the same call). */
 static PyObject* update_of(PyObject* const* args);
 
 /* The full argument list's positions of the fixed tuple's items and of the other fifteen. */
 static const int fixed_at[16] = {0, 1, 2, 3, 6, 7, 9, 11, 17, 18, 22, 23, 27, 28, 29, 30};
 static const int moving_at[15] = {4, 5, 8, 10, 12, 13, 14, 15, 16, 19, 20, 21, 24, 25, 26};
 
+static PyObject* posterior(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
+
 static PyObject* update(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   if (nargs == 31) return update_of(args);
-  if (nargs != 16 || !PyTuple_Check(args[0]) || PyTuple_GET_SIZE(args[0]) != 16) {
-    PyErr_SetString(PyExc_TypeError,
-                    "_belief.update: 31 arguments, or a tuple of 16 and 15 (belief.c)");
+  if ((nargs != 16 && nargs != 19) || !PyTuple_Check(args[0])
+      || PyTuple_GET_SIZE(args[0]) != 16) {
+    PyErr_SetString(PyExc_TypeError, "_belief.update: 31 arguments, or a tuple of 16 and 15 "
+                    "[and centre, cell_var, pending] (belief.c)");
     return NULL;
   }
   PyObject* all[31];
   for (int i = 0; i < 16; i++) all[fixed_at[i]] = PyTuple_GET_ITEM(args[0], i);
   for (int i = 0; i < 15; i++) all[moving_at[i]] = args[1 + i];
-  return update_of(all);
+  PyObject* done = update_of(all);
+  if (done == NULL || nargs == 16) return done;
+  Py_DECREF(done);
+  PyObject* const sums[4] = {all[28], args[16], args[17], args[18]};
+  return posterior(self, sums, 4);
 }
 
 static PyObject* update_of(PyObject* const* args) {
