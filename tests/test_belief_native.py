@@ -126,7 +126,8 @@ def test_the_updates_kept_arguments_follow_a_new_grid_and_a_new_gain_array(quadr
 
 def test_the_update_takes_its_kept_arguments_as_a_tuple_or_one_by_one():
     """update(fixed, 15 more) is update(31 arguments) with the tuple's in their places; with
-    three more it returns posterior's (mean, var) of the sums written."""
+    three more it returns posterior's (mean, var) of the sums written; with three more the
+    rate filters take those moments (take_moments)."""
     update = belief_native.functions()[0]
     rng = np.random.default_rng(3)
     t = _pair(2, False)[0]
@@ -159,6 +160,21 @@ def test_the_update_takes_its_kept_arguments_as_a_tuple_or_one_by_one():
     got = update(tuple(fixed), *moving, t.centre, t._cell_var, 0.01)
     assert fixed[13].tolist() == results[0][0]
     assert repr(got) == repr(posterior(fixed[13], t.centre, t._cell_var, 0.01))
+    # With the rate filters and the prior's moments too: take_moments of those and got.
+    take_moments, twin = belief_native.functions()[11], _pair(2, False)[0]
+    names = ("b", "omega", "var_b", "cov", "var_omega", "q_omega")
+    for f, g in zip(twin.rates, t.rates, strict=True):
+        for name in names:
+            setattr(f, name, getattr(g, name) + 0.01)
+            setattr(g, name, getattr(f, name))
+    fixed[6], fixed[13] = t.L.copy(), np.zeros(11)
+    moving[3] = np.empty_like(t.W)
+    prior = (list(t.mean), list(t.var))
+    again = update(tuple(fixed), *moving, t.centre, t._cell_var, 0.01, t.rates, *prior)
+    take_moments(twin.rates, *prior, *got)
+    assert repr(again) == repr(got)
+    assert [[getattr(f, k) for k in names] for f in t.rates] == \
+        [[getattr(f, k) for k in names] for f in twin.rates]
     with pytest.raises(TypeError, match="31 arguments, or a tuple of 16"):
         update(tuple(fixed[:15]), *moving)
 

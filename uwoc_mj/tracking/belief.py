@@ -821,7 +821,8 @@ class BeliefTracker(TrackerKind):
         prior_mean, prior_var = self.mean, self.var
         lit = not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d)
         if self._native is not None:
-            # The update sums the predictive NIS on the prior's L (_predictive_nis's bits).
+            # The update sums the predictive NIS on the prior's L (_predictive_nis's bits),
+            # and the rate filters take the moments.
             mean_log_g, motion_nis = self._update_native(reading, lit, level_only)
         else:
             motion_nis = (self._predictive_nis(reading) if level_only else None)
@@ -832,9 +833,7 @@ class BeliefTracker(TrackerKind):
             self._learn_fading(reading, mean_log_g)
         else:
             self._residuals = []
-        if self._native is not None:  # RateFilter.take_moments per axis, compiled
-            self._native[11](self.rates, prior_mean, prior_var, self.mean, self.var)
-        else:
+        if self._native is None:  # (the compiled update takes the moments itself)
             mean, var = self.mean, self.var
             for a, f in enumerate(self.rates):
                 f.take_moments(prior_mean[a], prior_var[a], mean[a], var[a])
@@ -1134,7 +1133,8 @@ class BeliefTracker(TrackerKind):
                        ) -> tuple[float, float | None]:
         """:meth:`_update_numpy` in one call of belief.c's ``uwoc_belief_update``: the
         response at each node, the quadrant terms, the likelihood, the posterior, the gain's
-        update, the sample's normalised innovation's sums and the posterior's moments; with
+        update, the sample's normalised innovation's sums and the posterior's moments, and
+        the rate filters' ``take_moments`` of the prior's and the posterior's; with
         ``predictive``, :meth:`_predictive_nis` on the prior too (scipy's ndtr and ndtri
         written out in belief.c, the same bits). Returns (the posterior's mean of log g, the
         predictive NIS: None without ``predictive``, nan where it is)."""
@@ -1173,12 +1173,13 @@ class BeliefTracker(TrackerKind):
         if fixed is None:
             fixed = self._update_fixed = self._fixed_update_arguments()
         has_qpd = qpd is not None
-        # The update and _moments of its sums (out[1:5]) in one compiled call.
+        # The update, _moments of its sums (out[1:5]) and RateFilter.take_moments per axis
+        # of the prior's moments and those, in one compiled call.
         self.mean, self.var = self._native[0](
             fixed, base0, base1, w, post, dark, init, log_v, s, has_qpd,
             float(qpd[0]) if has_qpd else 0.0, float(qpd[-1]) if has_qpd else 0.0, var_q,
             self.P_L if k else 0.0, predictive and not dark, inv_sd0, self.centre,
-            self._cell_var, self._pending * self.q_bearing)
+            self._cell_var, self._pending * self.q_bearing, self.rates, self.mean, self.var)
         total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = self._update_out.tolist()
         if predictive and not dark:
             nis = nis_c

@@ -107,7 +107,8 @@ static int arg_buffer(PyObject* const* args, int at, Py_buffer* view, int writab
    sixteen that stay while the grid does in a tuple, fixed = (n_axes, n, log_table,
    per_theta, hu0, hu1, l, log_g, q_theta, q_values, lq, outlier, z_pred, out, widen_table,
    widen); that and centre, cell_var, pending: posterior's (mean, var) of the sums written
-   (BeliefTracker._moments in the same call). */
+   (BeliefTracker._moments in the same call); and rates, prior_mean, prior_var as well:
+   take_moments of the prior's and that (mean, var) too. */
 static PyObject* update_of(PyObject* const* args);
 
 /* The full argument list's positions of the fixed tuple's items and of the other fifteen. */
@@ -115,13 +116,15 @@ static const int fixed_at[16] = {0, 1, 2, 3, 6, 7, 9, 11, 17, 18, 22, 23, 27, 28
 static const int moving_at[15] = {4, 5, 8, 10, 12, 13, 14, 15, 16, 19, 20, 21, 24, 25, 26};
 
 static PyObject* posterior(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
+static PyObject* take_moments(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
 
 static PyObject* update(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   if (nargs == 31) return update_of(args);
-  if ((nargs != 16 && nargs != 19) || !PyTuple_Check(args[0])
+  if ((nargs != 16 && nargs != 19 && nargs != 22) || !PyTuple_Check(args[0])
       || PyTuple_GET_SIZE(args[0]) != 16) {
     PyErr_SetString(PyExc_TypeError, "_belief.update: 31 arguments, or a tuple of 16 and 15 "
-                    "[and centre, cell_var, pending] (belief.c)");
+                    "[and centre, cell_var, pending[, rates, prior_mean, prior_var]] "
+                    "(belief.c)");
     return NULL;
   }
   PyObject* all[31];
@@ -131,7 +134,17 @@ static PyObject* update(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
   if (done == NULL || nargs == 16) return done;
   Py_DECREF(done);
   PyObject* const sums[4] = {all[28], args[16], args[17], args[18]};
-  return posterior(self, sums, 4);
+  PyObject* moments = posterior(self, sums, 4);
+  if (moments == NULL || nargs == 19) return moments;
+  PyObject* const taken[5] = {args[19], args[20], args[21], PyTuple_GET_ITEM(moments, 0),
+                              PyTuple_GET_ITEM(moments, 1)};
+  PyObject* rates_done = take_moments(self, taken, 5);
+  if (rates_done == NULL) {
+    Py_DECREF(moments);
+    return NULL;
+  }
+  Py_DECREF(rates_done);
+  return moments;
 }
 
 static PyObject* update_of(PyObject* const* args) {
