@@ -520,6 +520,7 @@ class BeliefTracker(TrackerKind):
         self._widen = self._widen_table(max(self.cell))
         self._cell_qpd_var = self._q_slope ** 2 * cell2
         self._hu = [h * self._u for h in self.half_span]
+        self._update_fixed = None  # the compiled update's fixed arguments, made when asked
         # [b - centre, (b - centre)^2] per node (the numpy reference's moments; made when
         # first asked for).
         self._hu_hu2 = None
@@ -684,7 +685,7 @@ class BeliefTracker(TrackerKind):
 
     @L.setter
     def L(self, value: np.ndarray) -> None:  # noqa: N802
-        self._l, self._log_gain = value, None
+        self._l, self._log_gain, self._update_fixed = value, None, None
 
     @property
     def log_gain(self) -> float:
@@ -820,7 +821,8 @@ class BeliefTracker(TrackerKind):
         prior_mean, prior_var = self.mean, self.var
         lit = not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d)
         if self._native is not None:
-            # The update sums the predictive NIS on the prior's L (_predictive_nis's bits).
+            # The update sums the predictive NIS on the prior's L (_predictive_nis's bits),
+            # and the rate filters take the moments.
             mean_log_g, motion_nis = self._update_native(reading, lit, level_only)
         else:
             motion_nis = (self._predictive_nis(reading) if level_only else None)
@@ -831,9 +833,7 @@ class BeliefTracker(TrackerKind):
             self._learn_fading(reading, mean_log_g)
         else:
             self._residuals = []
-        if self._native is not None:  # RateFilter.take_moments per axis, compiled
-            self._native[11](self.rates, prior_mean, prior_var, self.mean, self.var)
-        else:
+        if self._native is None:  # (the compiled update takes the moments itself)
             mean, var = self.mean, self.var
             for a, f in enumerate(self.rates):
                 f.take_moments(prior_mean[a], prior_var[a], mean[a], var[a])
@@ -1133,7 +1133,8 @@ class BeliefTracker(TrackerKind):
                        ) -> tuple[float, float | None]:
         """:meth:`_update_numpy` in one call of belief.c's ``uwoc_belief_update``: the
         response at each node, the quadrant terms, the likelihood, the posterior, the gain's
-        update, the sample's normalised innovation's sums and the posterior's moments; with
+        update, the sample's normalised innovation's sums and the posterior's moments, and
+        the rate filters' ``take_moments`` of the prior's and the posterior's; with
         ``predictive``, :meth:`_predictive_nis` on the prior too (scipy's ndtr and ndtri
         written out in belief.c, the same bits). Returns (the posterior's mean of log g, the
         predictive NIS: None without ``predictive``, nan where it is)."""
@@ -1144,7 +1145,6 @@ class BeliefTracker(TrackerKind):
         psi, g, centre = reading.psi_deg, self.G, self.centre
         base0 = g[0] - centre[0] + float(psi[0])
         base1 = g[1] - centre[1] + float(psi[1]) if n == 2 else 0.0
-        hu = self._hu
         qpd, table = None, self._qpd
         asked, inv_sd0 = predictive, 0.0
         if reading.dark or v <= 0.0:
@@ -1169,18 +1169,18 @@ class BeliefTracker(TrackerKind):
             var_q = self._qpd_variance(v, noise) if qpd is not None else 0.0
         w, pool = self._w, self._weights_pool
         post = pool[1] if w is pool[0] else pool[0]  # _spare's
-        L = self._l  # noqa: N806 - the gain's usual name; written in place when it moves
-        out = self._update_out
+        fixed = self._update_fixed
+        if fixed is None:
+            fixed = self._update_fixed = self._fixed_update_arguments()
         has_qpd = qpd is not None
-        self._native[0](n, self.n_points, self._log_g, self._per_theta, base0, base1, hu[0],
-                        hu[-1], w, L, post, self._log_g_nodes, dark, init, log_v, s,
-                        has_qpd, table.theta if has_qpd else hu[0],
-                        table.values if has_qpd else hu[0], float(qpd[0]) if has_qpd else 0.0,
-                        float(qpd[-1]) if has_qpd else 0.0, var_q,
-                        self._lq if has_qpd else hu[0], self.outlier, self.P_L if k else 0.0,
-                        predictive and not dark, inv_sd0, self._z_nodes, out, self._widen,
-                        self._widen_nodes)
-        total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = out.tolist()
+        # The update, _moments of its sums (out[1:5]) and RateFilter.take_moments per axis
+        # of the prior's moments and those, in one compiled call.
+        self.mean, self.var = self._native[0](
+            fixed, base0, base1, w, post, dark, init, log_v, s, has_qpd,
+            float(qpd[0]) if has_qpd else 0.0, float(qpd[-1]) if has_qpd else 0.0, var_q,
+            self.P_L if k else 0.0, predictive and not dark, inv_sd0, self.centre,
+            self._cell_var, self._pending * self.q_bearing, self.rates, self.mean, self.var)
+        total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = self._update_out.tolist()
         if predictive and not dark:
             nis = nis_c
         self._nis = (math.nan if (dark or init or table is None)
@@ -1192,12 +1192,23 @@ class BeliefTracker(TrackerKind):
             self._gain_unknown = False
         if total > 0.0 and math.isfinite(total):
             self._w = post
-        # _moments of these sums (out[1:5]), compiled.
-        self.mean, self.var = self._native[18](out, self.centre, self._cell_var,
-                                               self._pending * self.q_bearing)
         if k:
             self.P_L *= 1.0 - k
         return mean_log_g, (nis if asked else None)
+
+    def _fixed_update_arguments(self) -> tuple:
+        """belief.c's update's arguments that stay while the grid and L's array do (the
+        update's first, a tuple: ``_update_fixed``, made again after :meth:`_lay_grid` or
+        a new L): n_axes, n, the response table, its per_theta, the grid's offsets, L,
+        log g per node, the quadrant's tables and terms (the offsets where there is no
+        quadrant detector: not read), the outlier floor, the predictive residuals, the sums'
+        array, the widening's table and its per-node scratch."""
+        hu, table = self._hu, self._qpd
+        q = ((table.theta, table.values, self._lq) if table is not None
+             else (hu[0], hu[0], hu[0]))
+        return (self.n_axes, self.n_points, self._log_g, self._per_theta, hu[0], hu[-1],
+                self._l, self._log_g_nodes, *q, self.outlier, self._z_nodes,
+                self._update_out, self._widen, self._widen_nodes)
 
     def _sample_nis(self, w, log_a, log_g, reading, s: float) -> float:
         """The sample's normalised innovation squared under the prior (moment-matched):
