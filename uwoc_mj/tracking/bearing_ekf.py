@@ -525,11 +525,18 @@ class BearingEKF:
         gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0
         status, nis, y0, s00, logdet = self._native[1](
             self.z, self.P, H, innovation, R, 0.0, gate, hold_gain, True)
+        self._kernel_status(status, nis, y0, s00, logdet, m)
+
+    def _kernel_status(self, status: int, nis: float, y0: float, s00: float, logdet: float,
+                       rows: int) -> None:
+        """The bookkeeping of a compiled update's ``status`` (``kalman.c``): the first
+        innovation and its variance, the NIS and its degrees of freedom, the gate's verdict
+        and the run of rejections. A singular S (a noise-free chain without light, R = 0,
+        every row measuring the gain only: the samples carry nothing the prediction lacks)
+        leaves the prediction standing."""
         self.last_innovation = (y0, s00)
-        self.nis_dim = m
+        self.nis_dim = rows
         if status >= kalman_native.SINGULAR:
-            # A noise-free chain without light (R = 0, every row measuring the gain only):
-            # the samples carry nothing the prediction lacks. Skipped; the prediction stands.
             self.nis, self.rejected = math.nan, False
             self._likelihood_of = None
             return

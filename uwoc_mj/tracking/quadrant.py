@@ -315,17 +315,7 @@ class QuadrantKF(BearingEKF, TrackerKind):
         if status == kalman_native.NO_ROWS:
             self.nis, self.rejected = math.nan, False
             return
-        # _update_native's bookkeeping
-        self.last_innovation = (y0, s00)
-        self.nis_dim = m
-        if status >= kalman_native.SINGULAR:
-            self.nis, self.rejected = math.nan, False
-            self._likelihood_of = None
-        else:
-            self.nis = nis
-            self._likelihood_of = (nis, logdet)
-            self.rejected = status == kalman_native.REJECTED
-            self._rejections = self._rejections + 1 if self.rejected else 0
+        self._kernel_status(status, nis, y0, s00, logdet, m)
         if self.use_sum:
             self._learn_fading(fading, predicted)
 

@@ -266,17 +266,7 @@ class TargetMotionEKF(BearingEKF):
             self.r + extra, fading, V_FLOOR, self.jump_gate if self._started else 0.0, prev,
             self._g_prev, self._q_gain_now() if prev is not None else 0.0, gate, DEG)
         self.jumped = bool(jumped)
-        # _update_native's bookkeeping of the status
-        self.last_innovation = (y0, s00)
-        self.nis_dim = rows
-        if status >= kalman_native.SINGULAR:
-            self.nis, self.rejected = math.nan, False
-            self._likelihood_of = None
-        else:
-            self.nis = nis
-            self._likelihood_of = (nis, logdet)
-            self.rejected = status == kalman_native.REJECTED
-            self._rejections = self._rejections + 1 if self.rejected else 0
+        self._kernel_status(status, nis, y0, s00, logdet, rows)
         self._learn_fading(fading, 1.0)
         self._prev = (y_now, psi, r_now) if self.two_sample else None
 
