@@ -35,40 +35,23 @@ import re
 import shutil
 import subprocess
 import sys
-import sysconfig
 import tempfile
 from pathlib import Path
 
-TOGGLE_C = """#include <Python.h>
-#include <valgrind/callgrind.h>
-static PyObject *toggle(PyObject *s, PyObject *a) { CALLGRIND_TOGGLE_COLLECT; Py_RETURN_NONE; }
-static PyObject *dump(PyObject *s, PyObject *a) { CALLGRIND_DUMP_STATS; Py_RETURN_NONE; }
-static PyMethodDef M[] = {{"toggle", toggle, METH_NOARGS, ""}, {"dump", dump, METH_NOARGS, ""},
-                          {0}};
-static struct PyModuleDef D = {PyModuleDef_HEAD_INIT, "cgdump", 0, -1, M};
-PyMODINIT_FUNC PyInit_cgdump(void) { return PyModule_Create(&D); }
-"""
-
-
-def build_toggle(folder: Path) -> None:
-    """The client requests' extension, ``cgdump``, compiled into ``folder``."""
-    source = folder / "cgdump.c"
-    source.write_text(TOGGLE_C)
-    target = folder / f"cgdump{sysconfig.get_config_var('EXT_SUFFIX')}"
-    subprocess.run(["gcc", "-O2", "-shared", "-fPIC", f"-I{sysconfig.get_paths()['include']}",
-                    str(source), "-o", str(target)], check=True)
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import tick_callgrind  # noqa: E402 - the client requests' extension
 
 
 def counted(call):
     """``call()`` with collection on, its counters dumped after it (one part file each)."""
-    import cgdump
+    import cgtoggle
 
-    cgdump.toggle()
+    cgtoggle.toggle()
     try:
         return call()
     finally:
-        cgdump.toggle()
-        cgdump.dump()
+        cgtoggle.toggle()
+        cgtoggle.dump()
 
 
 def child(duration_s: float, n_vector: int, vector_duration_s: float) -> None:
@@ -191,7 +174,7 @@ def main() -> None:
         return
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        build_toggle(folder)
+        tick_callgrind.build_toggle(folder)
         here = str(Path(__file__).resolve().parent)
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(
             [str(folder), here] + [p for p in [os.environ.get("PYTHONPATH")] if p]))

@@ -7,7 +7,7 @@ versions of the tick.
 Runs each shipped scenario NAME for ``--duration-s`` under ``valgrind --tool=callgrind
 --collect-atstart=no`` (once to warm up, then again) and collects only inside
 ``ClosedLoop._tick``: a callgrind client request (``CALLGRIND_TOGGLE_COLLECT``) toggled around
-it, from a three-line extension this script compiles with the C compiler into a temporary
+it, from a small extension this script compiles with the C compiler into a temporary
 folder. Prints the instructions per tick. Those runs step with ``integrator = Euler``:
 valgrind 3.19 cannot decode an instruction in MuJoCo's implicit integrator's derivatives
 (``mjd_passive_vel``), so the physics differs from the scenario's, the same for every tree
@@ -28,14 +28,18 @@ from pathlib import Path
 TOGGLE_C = """#include <Python.h>
 #include <valgrind/callgrind.h>
 static PyObject *toggle(PyObject *s, PyObject *a) { CALLGRIND_TOGGLE_COLLECT; Py_RETURN_NONE; }
-static PyMethodDef M[] = {{"toggle", toggle, METH_NOARGS, ""}, {0}};
+static PyObject *dump(PyObject *s, PyObject *a) { CALLGRIND_DUMP_STATS; Py_RETURN_NONE; }
+static PyMethodDef M[] = {{"toggle", toggle, METH_NOARGS, ""}, {"dump", dump, METH_NOARGS, ""},
+                          {0}};
 static struct PyModuleDef D = {PyModuleDef_HEAD_INIT, "cgtoggle", 0, -1, M};
 PyMODINIT_FUNC PyInit_cgtoggle(void) { return PyModule_Create(&D); }
 """
 
 
 def build_toggle(folder: Path) -> None:
-    """The client request's extension, ``cgtoggle``, compiled into ``folder``."""
+    """The client requests' extension, ``cgtoggle`` (``toggle()`` switches collection on or
+    off, ``dump()`` writes the counts so far to a part file), compiled into ``folder``; also
+    env_callgrind.py's and tracker_callgrind.py's."""
     source = folder / "cgtoggle.c"
     source.write_text(TOGGLE_C)
     target = folder / f"cgtoggle{sysconfig.get_config_var('EXT_SUFFIX')}"

@@ -28,15 +28,8 @@ import tomllib
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import tick_callgrind  # noqa: E402 - the toggle's extension
+import tick_callgrind  # noqa: E402 - the client requests' extension
 
-#: The toggle's extension with a second request: dump the counts so far (one file a period).
-TOGGLE_DUMP_C = tick_callgrind.TOGGLE_C.replace(
-    'static PyMethodDef M[] = {{"toggle", toggle, METH_NOARGS, ""}, {0}};',
-    "static PyObject *dump(PyObject *s, PyObject *a) { CALLGRIND_DUMP_STATS; "
-    "Py_RETURN_NONE; }\n"
-    'static PyMethodDef M[] = {{"toggle", toggle, METH_NOARGS, ""}, '
-    '{"dump", dump, METH_NOARGS, ""}, {0}};')
 PARTS = ("estimator", "controller")
 
 
@@ -115,7 +108,6 @@ def main() -> None:
         return
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        tick_callgrind.TOGGLE_C = TOGGLE_DUMP_C
         tick_callgrind.build_toggle(folder)
         print("| scenario | tracker | periods | median | mean | 90th percentile |")
         print("|---|---|---|---|---|---|")
