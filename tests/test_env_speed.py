@@ -38,8 +38,9 @@ RECORDED = {
     "default_rad_s": "41961069f44ea361d8d9cdcb3271aed8c9d83c74b7ca3879e76276265dc17479",
     "vector": "2a2a26426783e0da4acb30077d3d563f6bd7f1b02eb0c1e46d699beced613be5",
 }
-#: The library run's digest since the quadrant step back beyond the linear range (commit cc99fae),
-#: which moved that run from its fifth row and none of the rollouts (the agent steers).
+#: sha256 of the library run of ``_fingerprint`` on the recording's build: the rollouts are
+#: compared only where it matches. The tracker moves that run but not the rollouts (there the
+#: agent steers), so a tracker change records this digest again and leaves RECORDED alone.
 FINGERPRINT = "4b97f6685d7e4152aeba29bd81c55e7eb6bf0382a1261975b1fe3500ad0a476f"
 
 
