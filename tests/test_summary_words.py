@@ -78,11 +78,11 @@ def _drift_none(index: float) -> dict:
 
 def test_a_tracker_that_lost_the_transmitter_unnoticed_is_warned_about():
     """drift_none in strong turbulence (sigma_I^2 = 0.3, the paper's filter; docs/optics.md:
-    it fails from 0.003) once had the supervisor tracking (or coasting) nearly all the run,
-    never losing lock, while the truth was far outside the bare photodiode's 30 deg half
-    field of view (RMS 66.8 deg, in view 41 %): the summary says the two disagree, with the
-    numbers of metrics.json. The supervisor's strong-fading hold now keeps that run in view
-    (docs/trackers.md), and it gets no such line; its metrics as they were then still do."""
+    it fails from 0.003): the supervisor's strong-fading hold keeps it in view
+    (docs/trackers.md) and its summary has no warning. Without the hold that run's supervisor
+    tracked (or coasted) nearly all of it, never losing lock, while the truth was far outside
+    the bare photodiode's 30 deg half field of view (RMS 66.8 deg, in view 41 %): with those
+    metrics the summary says the two disagree, with the numbers of metrics.json."""
     held = _drift_none(0.3)
     assert held["rmse_phi_deg"] < 30.0 and held["in_view_fraction"] > 0.9
     assert "the supervisor reported" not in runner.summary(held, Path("out"))
