@@ -58,13 +58,7 @@ def child(duration_s: float, n_vector: int, vector_duration_s: float) -> None:
     """Inside valgrind: the parts in order, their agent steps printed."""
     import mujoco
 
-    compile_spec = mujoco.MjSpec.compile
-
-    def compile_rk4(spec, *args, **kwargs):
-        spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-        return compile_spec(spec, *args, **kwargs)
-
-    mujoco.MjSpec.compile = compile_rk4
+    tick_callgrind.step_with("mjINT_RK4")
     import gymnasium as gym
     import numpy as np
     from env_speed import holding_policy

@@ -47,18 +47,26 @@ def build_toggle(folder: Path) -> None:
                     str(source), "-o", str(target)], check=True)
 
 
-def child(name: str, duration_s: float) -> None:
-    """Inside valgrind: run ``name`` twice, collecting the second run's ticks."""
-    import cgtoggle
+def step_with(integrator: str) -> None:
+    """Every MuJoCo model compiled from here on steps with ``mujoco.mjtIntegrator.<integrator>``
+    (``"mjINT_EULER"``, ``"mjINT_RK4"``): the integrator valgrind can run, for every tree
+    compared alike."""
     import mujoco
 
     compile_spec = mujoco.MjSpec.compile
+    chosen = getattr(mujoco.mjtIntegrator, integrator)
 
-    def compile_euler(spec, *args, **kwargs):
-        spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    def compile_with(spec, *args, **kwargs):
+        spec.option.integrator = chosen
         return compile_spec(spec, *args, **kwargs)
 
-    mujoco.MjSpec.compile = compile_euler
+    mujoco.MjSpec.compile = compile_with
+
+
+def child(name: str, duration_s: float) -> None:
+    """Inside valgrind: run ``name`` twice, collecting the second run's ticks."""
+    import cgtoggle
+    step_with("mjINT_EULER")
     from uwoc_mj import scenario as sc
     from uwoc_mj.resources import scenarios_dir
     from uwoc_mj.runner import Run

@@ -36,15 +36,7 @@ PARTS = ("estimator", "controller")
 def child(name: str, kind: str, duration_s: float) -> None:
     """Inside valgrind: run ``name`` twice, collecting the second run's two parts."""
     import cgtoggle
-    import mujoco
-
-    compile_spec = mujoco.MjSpec.compile
-
-    def compile_euler(spec, *args, **kwargs):
-        spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
-        return compile_spec(spec, *args, **kwargs)
-
-    mujoco.MjSpec.compile = compile_euler
+    tick_callgrind.step_with("mjINT_EULER")
     from uwoc_mj.resources import find_scenario
     from uwoc_mj.runner import Run
     from uwoc_mj.scenario import from_dict
