@@ -28,30 +28,15 @@ import tomllib
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import tick_callgrind  # noqa: E402 - the toggle's extension
+import tick_callgrind  # noqa: E402 - the client requests' extension
 
-#: The toggle's extension with a second request: dump the counts so far (one file a period).
-TOGGLE_DUMP_C = tick_callgrind.TOGGLE_C.replace(
-    'static PyMethodDef M[] = {{"toggle", toggle, METH_NOARGS, ""}, {0}};',
-    "static PyObject *dump(PyObject *s, PyObject *a) { CALLGRIND_DUMP_STATS; "
-    "Py_RETURN_NONE; }\n"
-    'static PyMethodDef M[] = {{"toggle", toggle, METH_NOARGS, ""}, '
-    '{"dump", dump, METH_NOARGS, ""}, {0}};')
 PARTS = ("estimator", "controller")
 
 
 def child(name: str, kind: str, duration_s: float) -> None:
     """Inside valgrind: run ``name`` twice, collecting the second run's two parts."""
     import cgtoggle
-    import mujoco
-
-    compile_spec = mujoco.MjSpec.compile
-
-    def compile_euler(spec, *args, **kwargs):
-        spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
-        return compile_spec(spec, *args, **kwargs)
-
-    mujoco.MjSpec.compile = compile_euler
+    tick_callgrind.step_with("mjINT_EULER")
     from uwoc_mj.resources import find_scenario
     from uwoc_mj.runner import Run
     from uwoc_mj.scenario import from_dict
@@ -115,7 +100,6 @@ def main() -> None:
         return
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        tick_callgrind.TOGGLE_C = TOGGLE_DUMP_C
         tick_callgrind.build_toggle(folder)
         print("| scenario | tracker | periods | median | mean | 90th percentile |")
         print("|---|---|---|---|---|---|")
