@@ -95,7 +95,11 @@ from uwoc_mj.tracking.registry import (
     TrackerKind,
     r_diag_param,
 )
-from uwoc_mj.tracking.supervisor import ResponseTable
+from uwoc_mj.tracking.supervisor import (
+    IN_VIEW_RESPONSE,
+    TURN_SIGNAL_OFFSETS,
+    ResponseTable,
+)
 
 #: The grid spans this many posterior standard deviations either side of the mean.
 ZOOM_SIGMAS = 5.0
@@ -170,8 +174,6 @@ CHI2_1_MEDIAN = 0.45493642311957283
 FADING_MEASURED_WEIGHT = (1.0 - 1.0 / FADING_WINDOW) ** FADING_LAG
 #: Without a noise figure, a dark sample is taken as below this fraction of the gain.
 DARK_FRACTION = 0.05
-#: In view: the response at least this (a pointing loss under 10 dB, docs/zoo.md).
-IN_VIEW_RESPONSE = 0.1
 #: A move is made only if it raises the posterior's expected in-view fraction by at least
 #: MOVE_MARGIN, or leaves it at least SURE_IN_VIEW (the posterior sure the transmitter stays
 #: in view): the expected gain must exceed the expected loss by more than the grid's own
@@ -184,9 +186,6 @@ SEARCH_SIGMAS = 1.0
 #: Points of the in-view fraction's table, evenly spaced in r^2 from 0 to its reach (R + a)^2:
 #: steps of a few thousandths of a degree near the view's edge for a narrow field of view.
 IN_VIEW_TABLE_POINTS = 1024
-#: Offsets of the transmitter from the axis :meth:`BeliefTracker.turn_signal` tries, evenly
-#: spaced from 0 to where the scan's circle leaves the view.
-TURN_SIGNAL_OFFSETS = 65
 
 
 #: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are

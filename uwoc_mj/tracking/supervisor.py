@@ -225,9 +225,12 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
 _new_tick = tuple.__new__
 
 
-#: In view: the response at least this, and the offsets :func:`_turn_signal` tries
-#: (belief.py's IN_VIEW_RESPONSE and TURN_SIGNAL_OFFSETS).
-_IN_VIEW_RESPONSE, _TURN_SIGNAL_OFFSETS = 0.1, 65
+#: In view: the response at least this (a pointing loss under 10 dB, docs/zoo.md); the
+#: belief's too (``belief.py``).
+IN_VIEW_RESPONSE = 0.1
+#: Offsets of the transmitter from the axis a turn's signal is tried at (:func:`_turn_signal`,
+#: ``belief.py``'s ``turn_signal``), evenly spaced from 0 to where the scan leaves the view.
+TURN_SIGNAL_OFFSETS = 65
 
 
 def _turn_signal(pattern, table: ResponseTable, n_axes: int) -> float:
@@ -235,16 +238,16 @@ def _turn_signal(pattern, table: ResponseTable, n_axes: int) -> float:
     axis) on the response ``table``."""
     psi = np.array(pattern, dtype=float).reshape(len(pattern), n_axes)
     a = float(np.max(np.abs(psi))) if psi.size else 0.0
-    outside = table.theta[table.values < _IN_VIEW_RESPONSE]
+    outside = table.theta[table.values < IN_VIEW_RESPONSE]
     in_view = float(outside[0]) if outside.size else float(table.theta[-1])
     if a <= 0.0 or in_view - a <= 0.0:
         return math.inf
     best = -1.0
-    for r in np.linspace(0.0, in_view - a, _TURN_SIGNAL_OFFSETS):
+    for r in np.linspace(0.0, in_view - a, TURN_SIGNAL_OFFSETS):
         theta = (np.abs(r + psi[:, 0]) if n_axes == 1
                  else np.hypot(r + psi[:, 0], psi[:, 1]))
         g = table(theta)
-        if np.any(g < _IN_VIEW_RESPONSE):
+        if np.any(g < IN_VIEW_RESPONSE):
             continue
         turn = LightEvidence(n_axes, len(pattern), kernel=REFERENCE)
         for log_g, angles in zip(np.log(g).tolist(), psi.tolist(), strict=True):
@@ -606,7 +609,7 @@ class Supervisor:
         ticks) can say of the bearing without fading: the largest |h|^2 of
         ``light_evidence.py``'s fit of log g over the turn, over the transmitter's offsets
         from the axis (along the pan) where every point of the turn is in view (g >= 0.1,
-        belief.py's IN_VIEW_RESPONSE and TURN_SIGNAL_OFFSETS); inf where no turn fits in
+        :data:`IN_VIEW_RESPONSE` and :data:`TURN_SIGNAL_OFFSETS`); inf where no turn fits in
         view or the scan does not determine h. Kept for the pattern it was taken on."""
         pattern = tuple(tuple(self.tracker.scan_deg(k))[: self.n_axes]
                         for k in range(self.fit_periods))
