@@ -361,6 +361,8 @@ class Supervisor:
         if self._own_fading:
             self._fading = TurnFading(self.fit_periods)
             self._fading_light = LightEvidence(self.n_axes, self.fit_periods, kernel=kernel)
+        # The turn sampled every period: the light's evidence, or the fading's (never both).
+        self._turn = self._light if self._light is not None else self._fading_light
         self._own_signal = (None, math.inf)  # (the turn's scan pattern, its turn signal)
         self.acquired = not self.fit_at_start
         self._last_seen = None
@@ -385,10 +387,8 @@ class Supervisor:
         encoder angles now, ``variance`` V_d's noise variance (V^2), ``saturated`` whether the
         sample clipped (it says nothing then, light or dark)."""
         tracker = self.tracker
-        if self._light is not None:
-            self._sample_light(reading, signal, variance, saturated)
-        elif self._fading_light is not None:
-            self._sample_own_light(reading, signal, variance, saturated)
+        if self._turn is not None:
+            self._sample_light(self._turn, reading, signal, variance, saturated)
         if self.parked and signal:  # the light is back where the gimbal waits: fit it
             self._start_fit()
         if self.state == TRACK or self.state == COAST:
@@ -507,18 +507,19 @@ class Supervisor:
         return self._hold(rate_now_deg)
 
     # ---- the light's own evidence for a move (light_evidence.py) ------------------------
-    def _sample_light(self, reading, signal: bool, variance: float, saturated: bool) -> None:
-        """This period's sample into the last turn (a dark one at twice the detector's
+    def _sample_light(self, light: LightEvidence, reading, signal: bool, variance: float,
+                      saturated: bool) -> None:
+        """This period's sample into the last turn ``light`` (a dark one at twice the detector's
         noise; a clipped one, and one with the scan stage sent no pattern, a search's or a
         tracker's without a scan, start the turn afresh)."""
         idle = self._unscanned >= (self.fit_periods if self._scanned else 1)
         if self.state == SEARCH or saturated or idle:
-            self._light.clear()
+            light.clear()
             return
         dark = 2.0 * math.sqrt(max(float(variance), 0.0))
         level = max(float(reading.v_d), dark) if signal else dark
-        self._light.sample(math.log(level) if level > 0.0 else -math.inf,
-                           reading.psi_deg)
+        light.sample(math.log(level) if level > 0.0 else -math.inf,
+                     reading.psi_deg)
 
     def _light_allows(self, u, rate_now_deg) -> bool:
         """Whether the controllers' ``u`` may be sent. A move (the rate after the coming
@@ -564,17 +565,6 @@ class Supervisor:
         return EVIDENCE_TURNS * float(self._turn_snr()) > self._light.bound(fitted[1], 1.0)
 
     # ---- the fading, for a tracker without an estimate of its own (turn_fading.py) ------
-    def _sample_own_light(self, reading, signal: bool, variance: float,
-                          saturated: bool) -> None:
-        """:meth:`_sample_light` into the turn this supervisor keeps for a tracker without a
-        fading estimate of its own."""
-        light = self._light
-        self._light = self._fading_light
-        try:
-            self._sample_light(reading, signal, variance, saturated)
-        finally:
-            self._light = light
-
     def _residual(self, reading, views) -> float:
         """r_k of ``turn_fading.py``: log V less log g at the tracker's estimate of the
         pointing error plus the scan's angle (each axis's view has phi at index 1)."""
