@@ -225,9 +225,12 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
 _new_tick = tuple.__new__
 
 
-#: In view: the response at least this, and the offsets :func:`_turn_signal` tries
-#: (belief.py's IN_VIEW_RESPONSE and TURN_SIGNAL_OFFSETS).
-_IN_VIEW_RESPONSE, _TURN_SIGNAL_OFFSETS = 0.1, 65
+#: In view: the response at least this (a pointing loss under 10 dB, docs/zoo.md); the
+#: belief's too (``belief.py``).
+IN_VIEW_RESPONSE = 0.1
+#: Offsets of the transmitter from the axis a turn's signal is tried at (:func:`_turn_signal`,
+#: ``belief.py``'s ``turn_signal``), evenly spaced from 0 to where the scan leaves the view.
+TURN_SIGNAL_OFFSETS = 65
 
 
 def _turn_signal(pattern, table: ResponseTable, n_axes: int) -> float:
@@ -235,16 +238,16 @@ def _turn_signal(pattern, table: ResponseTable, n_axes: int) -> float:
     axis) on the response ``table``."""
     psi = np.array(pattern, dtype=float).reshape(len(pattern), n_axes)
     a = float(np.max(np.abs(psi))) if psi.size else 0.0
-    outside = table.theta[table.values < _IN_VIEW_RESPONSE]
+    outside = table.theta[table.values < IN_VIEW_RESPONSE]
     in_view = float(outside[0]) if outside.size else float(table.theta[-1])
     if a <= 0.0 or in_view - a <= 0.0:
         return math.inf
     best = -1.0
-    for r in np.linspace(0.0, in_view - a, _TURN_SIGNAL_OFFSETS):
+    for r in np.linspace(0.0, in_view - a, TURN_SIGNAL_OFFSETS):
         theta = (np.abs(r + psi[:, 0]) if n_axes == 1
                  else np.hypot(r + psi[:, 0], psi[:, 1]))
         g = table(theta)
-        if np.any(g < _IN_VIEW_RESPONSE):
+        if np.any(g < IN_VIEW_RESPONSE):
             continue
         turn = LightEvidence(n_axes, len(pattern), kernel=REFERENCE)
         for log_g, angles in zip(np.log(g).tolist(), psi.tolist(), strict=True):
@@ -358,6 +361,8 @@ class Supervisor:
         if self._own_fading:
             self._fading = TurnFading(self.fit_periods)
             self._fading_light = LightEvidence(self.n_axes, self.fit_periods, kernel=kernel)
+        # The turn sampled every period: the light's evidence, or the fading's (never both).
+        self._turn = self._light if self._light is not None else self._fading_light
         self._own_signal = (None, math.inf)  # (the turn's scan pattern, its turn signal)
         self.acquired = not self.fit_at_start
         self._last_seen = None
@@ -382,10 +387,8 @@ class Supervisor:
         encoder angles now, ``variance`` V_d's noise variance (V^2), ``saturated`` whether the
         sample clipped (it says nothing then, light or dark)."""
         tracker = self.tracker
-        if self._light is not None:
-            self._sample_light(reading, signal, variance, saturated)
-        elif self._fading_light is not None:
-            self._sample_own_light(reading, signal, variance, saturated)
+        if self._turn is not None:
+            self._sample_light(self._turn, reading, signal, variance, saturated)
         if self.parked and signal:  # the light is back where the gimbal waits: fit it
             self._start_fit()
         if self.state == TRACK or self.state == COAST:
@@ -504,18 +507,19 @@ class Supervisor:
         return self._hold(rate_now_deg)
 
     # ---- the light's own evidence for a move (light_evidence.py) ------------------------
-    def _sample_light(self, reading, signal: bool, variance: float, saturated: bool) -> None:
-        """This period's sample into the last turn (a dark one at twice the detector's
+    def _sample_light(self, light: LightEvidence, reading, signal: bool, variance: float,
+                      saturated: bool) -> None:
+        """This period's sample into the last turn ``light`` (a dark one at twice the detector's
         noise; a clipped one, and one with the scan stage sent no pattern, a search's or a
         tracker's without a scan, start the turn afresh)."""
         idle = self._unscanned >= (self.fit_periods if self._scanned else 1)
         if self.state == SEARCH or saturated or idle:
-            self._light.clear()
+            light.clear()
             return
         dark = 2.0 * math.sqrt(max(float(variance), 0.0))
         level = max(float(reading.v_d), dark) if signal else dark
-        self._light.sample(math.log(level) if level > 0.0 else -math.inf,
-                           reading.psi_deg)
+        light.sample(math.log(level) if level > 0.0 else -math.inf,
+                     reading.psi_deg)
 
     def _light_allows(self, u, rate_now_deg) -> bool:
         """Whether the controllers' ``u`` may be sent. A move (the rate after the coming
@@ -561,17 +565,6 @@ class Supervisor:
         return EVIDENCE_TURNS * float(self._turn_snr()) > self._light.bound(fitted[1], 1.0)
 
     # ---- the fading, for a tracker without an estimate of its own (turn_fading.py) ------
-    def _sample_own_light(self, reading, signal: bool, variance: float,
-                          saturated: bool) -> None:
-        """:meth:`_sample_light` into the turn this supervisor keeps for a tracker without a
-        fading estimate of its own."""
-        light = self._light
-        self._light = self._fading_light
-        try:
-            self._sample_light(reading, signal, variance, saturated)
-        finally:
-            self._light = light
-
     def _residual(self, reading, views) -> float:
         """r_k of ``turn_fading.py``: log V less log g at the tracker's estimate of the
         pointing error plus the scan's angle (each axis's view has phi at index 1)."""
@@ -606,7 +599,7 @@ class Supervisor:
         ticks) can say of the bearing without fading: the largest |h|^2 of
         ``light_evidence.py``'s fit of log g over the turn, over the transmitter's offsets
         from the axis (along the pan) where every point of the turn is in view (g >= 0.1,
-        belief.py's IN_VIEW_RESPONSE and TURN_SIGNAL_OFFSETS); inf where no turn fits in
+        :data:`IN_VIEW_RESPONSE` and :data:`TURN_SIGNAL_OFFSETS`); inf where no turn fits in
         view or the scan does not determine h. Kept for the pattern it was taken on."""
         pattern = tuple(tuple(self.tracker.scan_deg(k))[: self.n_axes]
                         for k in range(self.fit_periods))
