@@ -453,3 +453,22 @@ def test_fading_a_tracker_was_never_measured_under_is_warned_of():
     assert line.startswith("WARNING:") and 'estimator.kind = "belief"' in line
     calm = s.with_({"channel.scintillation_index": 0.0})
     assert not any("never measured" in v for v in check(calm, motion=False).verdict_lines())
+
+
+def test_the_start_s_distance_and_pointing_error_come_from_one_measurement(monkeypatch):
+    """The check reads the start's distance and the gimbal's pointing error off one
+    downlink measurement: one channel built for the start, not one for each."""
+    import traceback
+
+    from uwoc_mj.design import check as module
+
+    callers = []
+    real = module.build_channel
+
+    def counted(world, *args, **kwargs):
+        callers.append(traceback.extract_stack(limit=2)[0].name)
+        return real(world, *args, **kwargs)
+
+    monkeypatch.setattr(module, "build_channel", counted)
+    check(load(find_scenario("default")), motion=False)
+    assert sum(name.startswith("_start") for name in callers) == 1

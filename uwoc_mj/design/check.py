@@ -657,20 +657,24 @@ def _fov_keys(s: Scenario) -> str:
     return " or ".join(keys) or "receiver.optics"
 
 
+def _start_measurement(world: World):
+    """The downlink's noise-free measurement now (``Channel.measure``'s Measurement)."""
+    mujoco.mj_forward(world.model, world.data)
+    return build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4))
+
+
 def _start_geometry(world: World) -> tuple[float, float, float]:
     """(distance, emission angle, off-axis angle at the detector) of the downlink now."""
-    mujoco.mj_forward(world.model, world.data)
-    meas = build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4))
+    meas = _start_measurement(world)
     return meas.distance_m, meas.theta_rad, meas.off_axis_rad
 
 
-def _start_pointing_error_deg(world: World) -> float:
+def _start_pointing_error_deg(s: Scenario, meas) -> float:
     """The receiver's gimbal's pointing axis (the scan stage's offset excluded) off the line
-    of sight at the start: pan and tilt together on two axes, pan alone on one (the search
-    turns only the axes it controls; the tilt a pan-only gimbal leaves has its own verdict)."""
-    mujoco.mj_forward(world.model, world.data)
-    meas = build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4))
-    tilt = meas.phi_tilt_rad if "tilt" in world.scenario.receiver.axes else 0.0
+    of sight in the start measurement ``meas`` (:func:`_start_measurement`): pan and tilt
+    together on two axes, pan alone on one (the search turns only the axes it controls; the
+    tilt a pan-only gimbal leaves has its own verdict)."""
+    tilt = meas.phi_tilt_rad if "tilt" in s.receiver.axes else 0.0
     return math.degrees(math.hypot(meas.phi_pan_rad, tilt))
 
 
@@ -733,8 +737,8 @@ def check(scenario, *, motion: bool = True, world: World | None = None,
 
 def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = None) -> Check:
     model = LinkModel(s)
-    distance, _, _ = _start_geometry(world)
-    start_off_deg = _start_pointing_error_deg(world)
+    start = _start_measurement(world)  # one measurement: the distance and the pointing
+    distance, start_off_deg = start.distance_m, _start_pointing_error_deg(s, start)
     period = s.controller.period_s
     is_steered = s.topology.tx_steered
     # Which servo aims the beam and which the detector, each way.
