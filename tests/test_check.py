@@ -472,3 +472,16 @@ def test_the_start_s_distance_and_pointing_error_come_from_one_measurement(monke
     monkeypatch.setattr(module, "build_channel", counted)
     check(load(find_scenario("default")), motion=False)
     assert sum(name.startswith("_start") for name in callers) == 1
+
+
+def test_the_scan_verdict_reads_the_response_the_in_view_edge_was_found_on(monkeypatch):
+    """The paper's fixed scan (default.toml) is judged on the receiver's response built once
+    for the in-view edge, not on a second copy of it."""
+    from uwoc_mj.design import check as module
+
+    built = []
+    real = module._receiver_response
+    monkeypatch.setattr(module, "_receiver_response",
+                        lambda *a: built.append(real(*a)) or built[-1])
+    check(load(find_scenario("default")), motion=False)
+    assert len(built) == 1

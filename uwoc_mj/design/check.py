@@ -762,12 +762,12 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     verdicts: list[Verdict] = []
     _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
     _rate_verdict(verdicts, s, link)
-    edge_deg = _sample_verdict(verdicts, ctx, world, pointing)
+    edge_deg, response = _sample_verdict(verdicts, ctx, world, pointing)
     _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx)
     spot_at = len(verdicts)  # its place among them; judged once the motion is known
-    _scan_verdict(verdicts, ctx, world, pointing, edge_deg)
+    _scan_verdict(verdicts, ctx, pointing, edge_deg, response)
     _fading_verdict(verdicts, s, aligned)
     _detector_size_verdict(verdicts, s)
     _turbulence_verdict(verdicts, s)
@@ -848,16 +848,17 @@ def _receiver_response(s: Scenario, world: World):
                            1.0).response
 
 
-def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict
-                    ) -> float | None:
+def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) -> tuple:
     """The pointing sample aligned against the in-view level; returns how far off the
     detector's axis (deg) the light stays in view (``view_edge_deg`` at the level over the
-    sample), None where it is never in view aligned (this verdict says so)."""
+    sample) and the receiver's response it was found on (:func:`_receiver_response`), both
+    None where it is never in view aligned (this verdict says so)."""
     s = ctx.s
     sample_v, in_view_v = _pointing_sample_v(world)
-    edge_deg = None
+    edge_deg = response = None
     if sample_v and sample_v >= in_view_v:
-        edge_deg = view_edge_deg(_receiver_response(s, world), in_view_v / sample_v)
+        response = _receiver_response(s, world)
+        edge_deg = view_edge_deg(response, in_view_v / sample_v)
         if "tilt" not in s.receiver.axes:  # the tilt a pan-only gimbal leaves is judged on it
             pointing[_EDGE_KEY] = edge_deg
     pointing[_SAMPLE_KEY] = sample_v
@@ -869,7 +870,7 @@ def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict
             f"{sample_v:.3g} V of the {light}light, below the in-view level {in_view_v:.3g} V "
             f"({s.metrics.in_view_sigmas:g} noise floors of the {s.channel.model.kind} "
             "chain): no tracker ever sees the transmitter", _sample_change(s, bool(light))))
-    return edge_deg
+    return edge_deg, response
 
 
 def _aligned_sample(world: World, beacon: bool):
@@ -1268,15 +1269,14 @@ def _fading_verdict(verdicts: list, s: Scenario, aligned: Budget) -> None:
                                 "of the time, however well the ends point", change))
 
 
-def _scan_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict,
-                  edge: float | None) -> None:
+def _scan_verdict(verdicts: list, ctx: _Link, pointing: dict, edge: float | None,
+                  response) -> None:
     """Module docstring: a fixed scan sequence against the response's in-view edge
-    (``_sample_verdict``'s ``edge``, deg)."""
+    (``_sample_verdict``'s ``edge``, deg, and the ``response`` it was found on)."""
     s = ctx.s
     scan = getattr(s.estimator, "scan_deg", None)
     if not scan or edge is None:  # None: never in view aligned, its own verdict says so
         return
-    response = _receiver_response(s, world)
     level = pointing[_level_key(s)] / pointing[_SAMPLE_KEY]
     if all(response(abs(float(angle))) >= level for angle in set(scan)):
         return  # every angle in view (the common case: no edge to find)
