@@ -2,6 +2,10 @@
 supervisor acquiring, losing and finding the transmitter again in the embodied loop."""
 
 import math
+import subprocess
+import sys
+import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,7 +13,7 @@ from helpers import scenario
 
 import uwoc_mj
 from uwoc_mj.tracking.acquisition import SpiralSearch
-from uwoc_mj.tracking.supervisor import FitSample, ResponseTable, fit_first_light
+from uwoc_mj.tracking.supervisor import FitSample, ResponseTable, _median, fit_first_light
 
 
 def _lens(half_fov_deg=2.0, edge_deg=0.6):
@@ -51,6 +55,36 @@ def test_a_flat_response_leaves_the_centre_of_what_it_allows():
     fit = fit_first_light(_circle_samples((0.1, 0.0), 10.0, g, 0.3), ResponseTable(g, 20.0), 2,
                           2.0)
     assert math.hypot(*fit.phi_deg) < 0.6 and fit.phi_std_deg > 0.3
+
+
+@pytest.mark.parametrize("values", [[3.0], [2.0, 1.0], [0.1, 0.7, 0.2],
+                                    [1e-300, 3.0, 7.5, 0.25], [1.0, math.nan, 2.0], []])
+def test_the_fits_median_is_numpys_to_the_bit(values):
+    rng = np.random.default_rng(len(values))
+    for a in (np.array(values, dtype=float), rng.random(len(values)) * 10.0 ** rng.integers(
+            -5, 5, len(values))):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            expected = float(np.median(a))
+        got = _median(a)
+        assert (math.isnan(got) and math.isnan(expected)) or got == expected
+
+
+def test_the_first_fit_imports_nothing_in_its_control_period():
+    """np.median imports numpy.ma on its first call (about 25 ms inside one control period);
+    the fit does not."""
+    code = ("import sys, math\n"
+            "sys.path.insert(0, 'tests')\n"
+            "from test_supervisor import _lens, _circle_samples\n"
+            "from uwoc_mj.tracking.supervisor import ResponseTable, fit_first_light\n"
+            "g = _lens(); table = ResponseTable(g, 20.0)\n"
+            "before = set(sys.modules)\n"
+            "fit = fit_first_light(_circle_samples((0.3, -0.2), 40.0, g, 1.5), table, 2, 2.0)\n"
+            "assert fit is not None\n"
+            "print(sorted(set(sys.modules) - before))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=str(Path(__file__).parents[1]))
+    assert out.stdout.strip() == "[]"
 
 
 def test_no_light_is_no_fit_and_the_gimbals_motion_is_accounted_for():

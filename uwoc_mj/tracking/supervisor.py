@@ -164,6 +164,18 @@ class FitResult:
     phi_std_deg: float
 
 
+def _median(values: np.ndarray) -> float:
+    """``np.median(values)`` to the bit (the middle value, or the two middle values' sum
+    over 2; NaN if any is NaN or there are none), without the ``numpy.ma`` import that
+    ``np.median`` makes on its first call (about 25 ms, inside the period that first fits)."""
+    ordered = np.sort(values)
+    n = ordered.size
+    if n == 0 or math.isnan(ordered[-1]):
+        return math.nan
+    h = n // 2
+    return float(ordered[h] if n % 2 else (ordered[h - 1] + ordered[h]) / 2.0)
+
+
 def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axes: int,
                     half_fov_deg: float, qpd_response: ResponseTable | None = None,
                     qpd_variance: float = 1e-4, resolution_deg: float | None = None
@@ -213,7 +225,7 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
     centre = phi[near].mean(axis=0)
     spread = float(np.sqrt(np.mean(np.sum((phi[near] - centre) ** 2, axis=1)) / n_axes))
     # x1 at the chosen centre (the region's points share about the same x1).
-    x1_c = float(np.median(x1[near]))
+    x1_c = _median(x1[near])
     if not (np.all(np.isfinite(centre)) and math.isfinite(x1_c) and x1_c > 0.0):
         return None
     return FitResult(x1=x1_c, phi_deg=tuple(float(c) for c in centre),
