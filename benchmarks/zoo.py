@@ -26,12 +26,13 @@ that registers it, here and in every worker), ``--duration-s`` shortens the runs
 Per case: in view (pointing loss under 10 dB) as a fraction of the run, RMS pointing error
 over the second half, time to acquire (first step in view), whether it was then held (in
 view >= 90 % of the time after acquiring), throughput; with turbulence, the same case with
-no control (open loop) for comparison; the light available (``light_available``: the share
-of the run a perfectly pointed receiver would have the transmitter's beam above the in-view
-level, :func:`aligned_light`; ``in_view_lit``: in view over those periods). The targets
-(:data:`TARGETS`): in view >= 90 % of the time in >= 95 % of the quadrant cases, >= 90 % of
-the lens cases, >= 95 % of the bare cases; from outside the field of view acquired within
-15 s (median) and then held in >= 90 %; under turbulence no case worse than open loop.
+the gimbal left still (:data:`STILL`: no control, no scan, no search) for comparison; the
+light available (``light_available``: the share of the run a perfectly pointed receiver
+would have the transmitter's beam above the in-view level, :func:`aligned_light`;
+``in_view_lit``: in view over those periods). The targets (:data:`TARGETS`): in view
+>= 90 % of the time in >= 95 % of the quadrant cases, >= 90 % of the lens cases, >= 95 % of
+the bare cases; from outside the field of view acquired within 15 s (median) and then held
+in >= 90 %; under turbulence no case less in view than with the gimbal still.
 They are reported over every case and over the light-available ones (light available >= 90 %
 of the run): a miss of a case without the light is the link's (the transmitter's beam
 walked off the receiver), not the tracker's.
@@ -56,6 +57,12 @@ TRACKER_OF = {"bare": "target_motion", "lens_focused": "circular_scan",
               "lens_defocused": "circular_scan", "quadrant": "quadrant"}
 PRESETS = ("pure_sea", "clear_ocean", "coastal", "coastal", "turbid_harbor")
 IN_VIEW_LOSS_DB = 10.0
+#: The gimbal left still, the baseline a tracker must not fall below: no control, and a
+#: tracker that neither scans (the scan stage at rest) nor searches (the paper's kind, whose
+#: search is off by default, with one scan angle of 0). ``controller.kind = "none"`` alone
+#: keeps the case's tracker, whose scan stage still moves the detector (a circle of up to
+#: 20 deg at first light) and whose search still turns the gimbal.
+STILL = {"controller": {"kind": "none"}, "estimator": {"kind": "paper", "scan_deg": [0.0]}}
 #: The report's optics groups and the share of each group's cases the targets ask to be in
 #: view >= 90 % of the time.
 GROUPS = (("bare", ("bare",)), ("lens", ("lens_focused", "lens_defocused")),
@@ -237,7 +244,7 @@ def run_case(case: dict, open_loop: bool = False) -> dict:
     table = json.loads(json.dumps(case["table"]))
     case = {**case, "info": {**case["info"], "tracker": table["estimator"]["kind"]}}
     if open_loop:
-        table["controller"] = {"kind": "none"}
+        table.update(json.loads(json.dumps(STILL)))
     started = time.perf_counter()
     try:
         r = uwoc_mj.simulate(table)
@@ -331,7 +338,7 @@ def summarise(results: list[dict], half: str) -> str:
     worse = [i for i, p in pairs.items()
              if len(p) == 2 and p[False]["in_view"] < p[True]["in_view"]]
     if pairs:
-        verdicts.append(f"- turbulence ({len(pairs)} cases): worse than open loop (in view) in "
+        verdicts.append(f"- turbulence ({len(pairs)} cases): in view less than the still gimbal in "
                         f"{len(worse)}: {'met' if not worse else 'NOT met'}"
                         + (f" (cases {', '.join(map(str, sorted(worse)))})" if worse else ""))
     lines += ["", *verdicts, *lines_still, "", *light_lines(results), "",
@@ -445,8 +452,8 @@ def _import_all(modules: list[str]) -> None:
 
 def run_cases(chosen: list[dict], jobs_n: int, still_all: bool = False,
               modules: list[str] | None = None) -> list[dict]:
-    """Each case, and with turbulence (every case: ``still_all``) the same case open loop, on
-    ``jobs_n`` processes that first import ``modules``."""
+    """Each case, and with turbulence (every case: ``still_all``) the same case with the
+    gimbal still (:data:`STILL`), on ``jobs_n`` processes that first import ``modules``."""
     jobs = [(c, False) for c in chosen] + [(c, True) for c in chosen
                                            if still_all or c["info"]["turbulence"]]
     started, results = time.perf_counter(), []

@@ -77,3 +77,26 @@ def test_results_saved_before_light_availability_say_not_recorded(zoo):
     text = zoo.summarise([old], "report")
     assert "Light available: not recorded" in text
     assert "| 0.50 | 1.00 | not recorded | not recorded |" in text
+
+
+def test_the_still_gimbal_moves_nothing_neither_scan_nor_search(zoo):
+    """The baseline a tracker must not fall below: with the belief's first-light circle and
+    search in the case, the still run's scan stage and gimbal never move, and a start
+    outside the field of view stays out of view (``controller.kind = "none"`` alone swept
+    the detector and searched)."""
+    import json
+
+    inside = _case(0.0)
+    inside["table"].update(estimator={"kind": "belief"}, duration_s=2.0)
+    inside["table"]["receiver"]["initial_pan_deg"] = 1.0
+    table = json.loads(json.dumps(inside["table"]))
+    table.update(json.loads(json.dumps(zoo.STILL)))
+    trace = uwoc_mj.simulate(table).trace
+    assert float(abs(trace["psi_rad"]).max()) < 1e-12
+    assert float(abs(trace["gimbal_rate_cmd_rad_s"]).max()) == 0.0
+    outside = _case(0.0)
+    outside["table"].update(estimator={"kind": "belief"}, duration_s=6.0)
+    outside["table"]["receiver"]["initial_pan_deg"] = 8.0
+    tracked, still = zoo.run_case(outside), zoo.run_case(outside, open_loop=True)
+    assert tracked["in_view"] > 0.0 and tracked["tracker"] == still["tracker"] == "belief"
+    assert still["in_view"] == 0.0 and still["open_loop"]
