@@ -59,6 +59,9 @@ mode = "duplex"
 DATA_LINK_INFEASIBLE = {"bubbles", "drift_waves", "photodetector", "drift_path"}
 #: Shipped scenarios whose line of sight a box blocks throughout.
 BLOCKED = {"blocked"}
+#: Shipped scenarios whose budget closes at the start but not where their motion carries
+#: the hull (a current or a random walk beyond the range): tests/test_fresh_user5.py.
+MOTION_BUDGET_INFEASIBLE = {"drift_none", "drift_current", "drift_random_walk"}
 
 
 @pytest.fixture()
@@ -208,7 +211,8 @@ def test_the_snr_of_a_power_beyond_the_floats_range_is_its_db_not_minus_infinity
     assert snr_db(far) == pytest.approx(snr_db(near) + 2 * step, abs=0.02)
 
 
-@pytest.mark.parametrize("name", sorted(set(shipped_scenarios()) - DATA_LINK_INFEASIBLE - BLOCKED))
+@pytest.mark.parametrize("name", sorted(set(shipped_scenarios()) - DATA_LINK_INFEASIBLE - BLOCKED
+                                           - MOTION_BUDGET_INFEASIBLE))
 def test_every_feasible_shipped_scenario_passes(name, capsys):
     assert main(["check", name, "--duration-s", "6"]) == 0, capsys.readouterr().out
 

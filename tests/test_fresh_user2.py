@@ -204,11 +204,15 @@ PATH_TWO_AXIS = {"name": "path_two_axis", "duration_s": 15.0,
 def test_a_fixed_beam_off_the_margin_part_of_the_time_is_warned_about():
     """The motion turns the beam past the margin's angle 41 % of the time, under the half
     that makes it infeasible: the check said nothing at all and the run's data link was up
-    18 % of the time. It now warns with the share, which the run's outage is at least."""
+    18 % of the time. It now warns with the share, which the run's outage is at least; the
+    path's distance (4.77-4.90 m) and the angle together spend the +0.20 dB margin 56 % of
+    the time, which refuses the link (its run: up 15 %, tests/test_fresh_user5.py)."""
     s = _scenario(PATH_TWO_AXIS)
     result = check(s)
     warning = next(line for line in result.verdict_lines() if "fixed to the hull" in line)
-    assert warning.startswith("WARNING:") and result.feasible
+    assert warning.startswith("WARNING:") and not result.feasible
+    assert any(line.startswith("INFEASIBLE: the motion carries the link")
+               for line in result.verdict_lines())
     share = float(warning.split("(where the margin is spent) ")[1].split("%")[0]) / 100
     assert 0.3 < share < 0.5
     assert f"{share:.0%} of the 15 s simulated: the data link is down at least" in warning

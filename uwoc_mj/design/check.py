@@ -77,6 +77,10 @@ The rules behind the verdicts (each a module constant):
 - A beam fixed to a hull that the motion turns further off the receiver than the margin
   allows, most of the time (:data:`FIXED_BEAM_OFF_FRACTION`), cannot carry the link; less
   of the time, a warning that the data link is down at least that share of it.
+- The budget at every period of the motion (its distance and a fixed beam's emission
+  angle, the detector aligned) must close at least half the time; a warning when it fails
+  :data:`MOTION_BUDGET_EXTRA` of the run more than the fixed beam's angle alone explains
+  (a current or a random walk that carries the hull beyond the range).
 - A warning for each setting changed from its default that the scenario's modes never read
   (a steered transmitter's gimbal on a fixed beam, the beacons of a link without them, the
   station keeping of a receiver that does not float on a weld, the automatic gain's time
@@ -170,6 +174,11 @@ VIEW_EDGE_STEP_DEG = 0.1
 UNCONTROLLED_OUT_FRACTION = 0.5
 #: A fixed beam may be further off than the margin allows at most this fraction of the time.
 FIXED_BEAM_OFF_FRACTION = 0.5
+#: The budget along the motion (each period's distance and, for a fixed beam, its emission
+#: angle; the detector aligned) may fail this much more of the time than the fixed beam's
+#: angle alone at the start distance before a verdict of its own names the distance
+#: (judgement: two periods in a hundred).
+MOTION_BUDGET_EXTRA = 0.02
 #: The search's planned time to a start outside the field of view may exceed the run by this
 #: factor before the check refuses it: runs found the transmitter 0.78-1.1 times the planned
 #: time (a 2.86 deg half field of view started 40 deg off, one axis and two).
@@ -597,6 +606,7 @@ class Motion:
     hull_rate_deg_s: float | None = None  # the fastest roll or pitch of a free hull
     pan_deg: np.ndarray | None = None  # the receiver's pan misalignment (held), every period
     tx_start_off_deg: float | None = None  # a steered transmitter's misalignment at the start
+    distance_m: np.ndarray | None = None  # the optical sites' distance (trace d_m), every period
 
 
 def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
@@ -637,7 +647,8 @@ def simulate_motion(s: Scenario, world: World | None = None,
                                          0.0 if math.isnan(tilt) else tilt))
     return Motion(seconds, _rate_p95(trace, "phi_rad", "tilt_rad", period), tx_rate,
                   np.degrees(trace.column("theta_rad")), np.degrees(trace.column("tilt_rad")),
-                  max_hull_rate_deg_s(trace), np.degrees(trace.column("phi_rad")), tx_off)
+                  max_hull_rate_deg_s(trace), np.degrees(trace.column("phi_rad")), tx_off,
+                  np.asarray(trace.column("d_m"), dtype=float))
 
 
 # --------------------------------------------------------------------------- the check
@@ -1478,6 +1489,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"{lag_deg / half_angle:.2f} of the beam's {half_angle:g} deg: a period's "
                 f"lag costs {loss:.1f} dB, the aim must lead the motion",
                 f"shorten controller.period_s, widen {_beam_key(s)}, or lengthen the link"))
+    off = 0.0
     if not ctx.steered and ctx.aligned.margin_db > 0:
         limit = ctx.beam_error_for_margin_deg
         off = float(np.mean(m.theta_deg > limit))
@@ -1494,6 +1506,44 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"{limit:.2f} deg (where the margin is spent) {off:.0%} of "
                 f"{_simulated(m, s)}: the data link is down at least that share of "
                 "the time", change))
+    _motion_budget_verdict(verdicts, ctx, m, off, pointing)
+
+
+def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: float,
+                           pointing: dict) -> None:
+    """The budget at every period of the motion: its distance and, for a beam fixed to the
+    hull, its emission angle, the detector aligned (``LinkModel.received_w``). A verdict when
+    the link fails there more of the time than the fixed beam's angle alone (``angle_off``,
+    judged at the start distance) explains: a random walk or waves that carry the hull
+    beyond the range the start geometry's margin gives."""
+    if m.distance_m is None or m.distance_m.size == 0 or ctx.aligned.margin_db <= 0:
+        return
+    s, model = ctx.s, ctx.model
+    theta = np.radians(m.theta_deg) if not ctx.steered else np.zeros_like(m.distance_m)
+    floor = math.log(model.sensitivity_w())
+    short = np.array([not (p > 0.0 and math.log(p) >= floor)
+                      for p in (model.received_w(float(d), float(e))
+                                for d, e in zip(m.distance_m, np.nan_to_num(theta),
+                                                strict=True))])
+    down = float(np.mean(short))
+    pointing["budget along the motion: time it does not close"] = f"{down:.0%}"
+    if down - angle_off < MOTION_BUDGET_EXTRA:
+        return
+    far = float(np.nanmax(m.distance_m))
+    with_angle = "" if ctx.steered else " and the fixed beam's angle"
+    what = (f"the motion carries the link where its budget does not close (the distance "
+            f"{float(np.nanmin(m.distance_m)):.2f}-{far:.2f} m{with_angle}; aligned at "
+            f"{ctx.distance_m:.2f} m the margin is {ctx.aligned.margin_db:+.2f} dB) "
+            f"{down:.0%} of {_simulated(m, s)}")
+    change = ("raise transmitter.optical_power_w (or average_power_w), lower "
+              "channel.bit_rate_bps, relax channel.target_ber, "
+              + ("" if ctx.steered else f"widen {_beam_key(s)}, ")
+              + "or hold the transmitter nearer (its drift's keys)")
+    if down > FIXED_BEAM_OFF_FRACTION:
+        verdicts.append(Verdict(INFEASIBLE, what, change))
+    else:
+        verdicts.append(Verdict(WARNING, what + ": the data link is down at least that "
+                                "share of the time", change))
 
 
 def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budget,

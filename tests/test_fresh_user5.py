@@ -1,0 +1,89 @@
+"""A fifth new user's own scenarios (a random walk and waves at the budget's edge): the
+check's budget must follow the link where the motion carries it, not only the start."""
+
+from __future__ import annotations
+
+import pytest
+
+import uwoc_mj
+from uwoc_mj.design.check import check
+from uwoc_mj.scenario import Scenario, from_dict
+
+#: The default LED into the bare photodiode at 4.77 m, 8 m down in daylight: +0.19 dB of
+#: margin at the start (range 4.83 m aligned). A 0.2 N random walk carries the hull out to
+#: 8.6 m in 60 s (seed 0): beyond the range 97 % of the run, its data link down 98 %
+#: (below the SNR), the belief tracker in view 99.7 %.
+RANDOM_WALK_EDGE = {
+    "name": "random_walk_edge", "duration_s": 60.0,
+    "transmitter": {"drift": {"kind": "random_walk", "sigma_n": 0.2}},
+    "receiver": {"initial_pan_deg": 12.0},
+    "estimator": {"kind": "belief"},
+}
+
+#: A BlueROV2 Heavy in 1 m waves carrying the default LED 4.70-4.78 m from the bare
+#: photodiode (+0.45 dB at the start): the distance and the beam's angle together spend the
+#: margin 10 % of the time (each alone never does: the range is 4.83 m, the angle's limit
+#: 11.8 deg against at most 10.4); its 60 s run (paper tracker, seed 0) down 18 %.
+WAVES_EDGE = {
+    "name": "waves_edge", "duration_s": 60.0,
+    "transmitter": {"vehicle": "bluerov2_heavy",
+                    "drift": {"kind": "waves", "height_m": 1.0, "wave_period_s": 9.0}},
+    "receiver": {"initial_pan_deg": 5.0},
+}
+
+
+def _scenario(table: dict, **overrides) -> Scenario:
+    s = from_dict(table, "test")
+    return s.with_(overrides) if overrides else s
+
+
+def _budget_lines(result) -> list[str]:
+    return [line for line in result.verdict_lines() if "budget does not close" in line]
+
+
+def test_a_random_walk_beyond_the_range_is_refused_as_its_run_fails():
+    """The start's margin closes; the walk's distance does not: refused, naming the
+    distance and the keys, and the run's data link is down most of the time."""
+    s = _scenario(RANDOM_WALK_EDGE)
+    result = check(s)
+    (line,) = _budget_lines(result)
+    assert not result.feasible
+    assert line.startswith("INFEASIBLE: the motion carries the link")
+    assert "4.77-8.61 m" in line and "97%" in line
+    assert "transmitter.optical_power_w" in line
+    assert result.pointing["budget along the motion: time it does not close"] == "97%"
+    run = uwoc_mj.simulate(s)
+    assert run.metrics["link_up_fraction"] < 0.05
+
+
+def test_waves_at_the_budget_edge_warn_of_the_share_their_run_is_down():
+    """Distance and angle together: a warning of 10 %, a lower bound on the run's 18 %."""
+    s = _scenario(WAVES_EDGE)
+    result = check(s)
+    (line,) = _budget_lines(result)
+    assert result.feasible
+    assert line.startswith("WARNING: ") and "10%" in line
+    assert "widen transmitter.half_power_angle_deg" in line
+    down = 1.0 - uwoc_mj.simulate(s).metrics["link_up_fraction"]
+    assert down >= 0.10
+
+
+def test_a_link_the_motion_keeps_in_budget_gets_no_such_verdict():
+    """The shipped default (20 m down, +27 dB): the budget closes along all its motion."""
+    result = check("default")
+    assert _budget_lines(result) == []
+    assert result.pointing["budget along the motion: time it does not close"] == "0%"
+
+
+@pytest.mark.parametrize("name", ["drift_none", "drift_current", "drift_random_walk"])
+def test_shipped_links_the_motion_carries_out_of_budget_are_refused_as_their_runs_fail(name):
+    """drift_none and drift_current (a 0.05 m/s current carrying the free hull) and
+    drift_random_walk: +0.19 dB at the start, the budget along the 60 s motion fails 56 %,
+    66 % and 97 % of the time; their runs (seed 0) are down below the SNR 58.5 %, 67.6 %
+    and 97.6 %."""
+    result = check(name)
+    (line,) = _budget_lines(result)
+    assert not result.feasible and line.startswith("INFEASIBLE: the motion carries the link")
+    share = float(line.split("%")[0].rsplit(" ", 1)[1]) / 100.0
+    metrics = uwoc_mj.simulate(name).metrics
+    assert metrics["down_below_snr_fraction"] >= share - 0.01
