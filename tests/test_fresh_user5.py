@@ -87,3 +87,55 @@ def test_shipped_links_the_motion_carries_out_of_budget_are_refused_as_their_run
     share = float(line.split("%")[0].rsplit(" ", 1)[1]) / 100.0
     metrics = uwoc_mj.simulate(name).metrics
     assert metrics["down_below_snr_fraction"] >= share - 0.01
+
+
+#: A quadrant link started 10 deg off, outside its 2.86 deg half field of view: the shipped
+#: quadrant tracker searches. With --controller none alone (the "open loop" the README names)
+#: its search still turned the gimbal at up to 29 deg/s and found the transmitter, in view
+#: 92.5 % of 60 s: no still gimbal to judge the tracker against.
+OUTSIDE_QUADRANT = """name = "outside_quadrant"
+duration_s = 5.0
+[transmitter]
+beam = "gaussian"
+optical_power_w = 0.1
+[receiver]
+optics = "quadrant"
+axes = ["pan", "tilt"]
+initial_pan_deg = -10.0
+[channel]
+model = "physical"
+[estimator]
+kind = "quadrant"
+"""
+
+
+def test_run_still_holds_the_gimbal_the_search_would_turn(tmp_path):
+    """``run --still``: controller none and no search, written to the resolved scenario;
+    the gimbal never turns and the transmitter outside the view is never seen."""
+    import csv
+    import math
+
+    from uwoc_mj.cli import main
+    from uwoc_mj.scenario import load
+
+    path = tmp_path / "outside.toml"
+    path.write_text(OUTSIDE_QUADRANT)
+    out = tmp_path / "still"
+    assert main(["run", str(path), "--still", "--out", str(out)]) == 0
+    resolved = load(out / "scenario.toml")
+    assert resolved.controller.kind == "none" and resolved.estimator.search is False
+    with open(out / "trace.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert all(abs(float(r["gimbal_rate_rad_s"])) < 1e-12 for r in rows)
+    assert all(abs(math.degrees(float(r["phi_rad"])) + 10.1) < 0.05 for r in rows)
+    assert not any(float(r["in_view"]) for r in rows)
+
+
+def test_run_still_with_another_controller_is_refused(tmp_path, capsys):
+    from uwoc_mj.cli import main
+
+    out = tmp_path / "r"
+    assert main(["run", "default", "--still", "--controller", "lqr", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--still" in err and "--controller lqr" in err and "Traceback" not in err
+    assert not out.exists()

@@ -71,9 +71,27 @@ def _load_scenario(args: argparse.Namespace):
     else:
         loaded = sc.load(path)
     sc.check_replayable(loaded, str(path))  # before any folder is made
-    return sc.with_overrides(loaded, seed=args.seed, controller=getattr(args, "controller", None),
-                             estimator=getattr(args, "estimator", None),
-                             duration_s=args.duration_s, where=f"{path} (with command-line flags)")
+    where = f"{path} (with command-line flags)"
+    s = sc.with_overrides(loaded, seed=args.seed, controller=getattr(args, "controller", None),
+                          estimator=getattr(args, "estimator", None),
+                          duration_s=args.duration_s, where=where)
+    return _held_still(s, args, where) if getattr(args, "still", False) else s
+
+
+def _held_still(s, args: argparse.Namespace, where: str):
+    """``run --still``: the gimbals held still, as the check's motion simulation holds them
+    (``controller.kind = "none"``, and no search: the supervisor's search turns the gimbal
+    whatever the controller); the tracker's scan stage still moves."""
+    from uwoc_mj import scenario as sc
+
+    if getattr(args, "controller", None) not in (None, "none"):
+        raise UserInputError(f"--still: holds the gimbal still (controller.kind = \"none\"); "
+                             f"expected no --controller beside it, got --controller "
+                             f"{args.controller}")
+    values = {"controller.kind": "none"}
+    if hasattr(s.estimator, "search"):
+        values["estimator.search"] = False
+    return sc.with_dotted(s, values, where)
 
 
 def _where(args: argparse.Namespace) -> str:
@@ -645,6 +663,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--controller", help="override controller.kind (one of: "
                      f"{', '.join(_controller_kinds())})")
     _add_estimator_arg(run)
+    run.add_argument("--still", action="store_true",
+                     help="hold the gimbals still, the baseline a tracker is judged against: "
+                     "controller.kind = none and estimator.search = false (the tracker's "
+                     "scan stage still moves)")
     run.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
     run.add_argument("--rerun", action="store_true", help="also write DIR/recording.rrd")
     run.add_argument("--video", action="store_true", help="also write DIR/video.mp4")
