@@ -29,6 +29,7 @@ import difflib
 import functools
 import json
 import math
+import re
 import tomllib
 import types
 import typing
@@ -862,10 +863,26 @@ def read_toml(path: str | Path, what: str = "scenario") -> dict:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
-        raise UserInputError(f"{path}: not valid TOML: {error}") from None
+        raise UserInputError(f"{path}: not valid TOML: {error}{_toml_line(text, str(error))}") \
+            from None
     except RecursionError:
         raise UserInputError(f"{path}: not valid TOML for a {what}: arrays or tables "
                              "nested too deeply") from None
+
+
+def _toml_line(text: str, message: str) -> str:
+    """The line tomllib's ``message`` points at ("(at line N, column M)"), quoted, so that
+    the key in error is named; a key or table given twice says so (tomllib's "Cannot
+    overwrite a value" names neither)."""
+    found = re.search(r"\(at line (\d+), column \d+\)", message)
+    lines = text.splitlines()
+    if found is None or not 0 < int(found[1]) <= len(lines):
+        return ""
+    line = lines[int(found[1]) - 1].strip()
+    shown = line if len(line) <= 80 else line[:77] + "..."
+    twice = ("; a key given twice in its table" if message.startswith("Cannot overwrite")
+             else "")
+    return f": {shown!r}{twice}" if shown else ""
 
 
 # --------------------------------------------------------------------------- reference
