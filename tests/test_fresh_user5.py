@@ -139,3 +139,35 @@ def test_run_still_with_another_controller_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--still" in err and "--controller lqr" in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_a_key_given_twice_names_its_line(tmp_path, capsys):
+    """tomllib says only "Cannot overwrite a value (at line 3, column 9)": the message now
+    quotes the line, which names the key, and says it is given twice."""
+    from uwoc_mj.cli import main
+
+    path = tmp_path / "twice.toml"
+    path.write_text('name = "twice"\nseed = 1\nseed = 2\n')
+    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert str(path) in err and "line 3" in err and "'seed = 2'" in err
+    assert "given twice" in err and "Traceback" not in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_transmittance_that_leaves_no_power_is_refused_naming_the_key(tmp_path, capsys):
+    """optics_transmittance is in (0, 1], so 5e-324 passed the range; times 0.2 W it is 0 W
+    and the beam's constructor raised a ValueError (a traceback; found by tests/test_fuzz.py).
+    The launched power must be at least the 1 nW an optical power may be."""
+    from uwoc_mj.cli import main
+
+    path = tmp_path / "dim.toml"
+    path.write_text("duration_s = 0.5\n[transmitter]\noptics_transmittance = 5e-324\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: transmitter.optics_transmittance: expected the power" in err
+    assert "at least 1e-09 W" in err and "Traceback" not in err
+    assert not (tmp_path / "r").exists()
+    path.write_text("duration_s = 0.5\n[transmitter]\noptical_power_w = 2e-9\n"
+                    "optics_transmittance = 0.6\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "ok")]) == 0

@@ -159,13 +159,18 @@ class Gimbal:
         return tracker_asks if self.compensation == "auto" else self.compensation == "on"
 
 
+#: The smallest on-state optical power (W) a transmitter may have and its beam may carry out
+#: of the transmit optics: below it the link's logarithms and SNRs underflow (docs/optics.md).
+MIN_OPTICAL_POWER_W = 1e-9
+
+
 @dataclass(frozen=True)
 class Transmitter:
     position_m: Vec3 = param((5.0, 0.0, 2.0), lo=-1e4, hi=1e4,
                              doc="start position of the hull (its LED sits nearer the "
                              "receiver: link.length_m places it by the optical sites' distance)")
     beam: Any = kind_param(BEAMS, "lambertian")
-    optical_power_w: float = param(LED().power_w, lo=1e-9, hi=1e3,
+    optical_power_w: float = param(LED().power_w, lo=MIN_OPTICAL_POWER_W, hi=1e3,
                                    doc="on-state optical power: emitted while the source is "
                                    "on, before the transmit optics (W); give it or "
                                    "average_power_w")
@@ -527,6 +532,13 @@ def _check_consistency(s: Scenario, where: str) -> None:
         raise UserInputError(
             f"{where}: transmitter.position_m: expected at least 0.5 m from "
             f"receiver.position_m, got {separation:.3f} m")
+    floor_w = MIN_OPTICAL_POWER_W
+    if not s.transmitter.launched_power_w >= floor_w:
+        raise UserInputError(
+            f"{where}: transmitter.optics_transmittance: expected the power it passes "
+            f"(optical_power_w x optics_transmittance) at least {floor_w:g} W, the smallest "
+            f"optical power, got {s.transmitter.optical_power_w:g} W x "
+            f"{s.transmitter.optics_transmittance:g} = {s.transmitter.launched_power_w:g} W")
     if "pan" not in s.receiver.axes or len(set(s.receiver.axes)) != len(s.receiver.axes):
         raise UserInputError(
             f"{where}: receiver.axes: expected [\"pan\"] or [\"pan\", \"tilt\"], got "
