@@ -77,10 +77,10 @@ def test_a_link_the_motion_keeps_in_budget_gets_no_such_verdict():
 
 @pytest.mark.parametrize("name", ["drift_none", "drift_current", "drift_random_walk"])
 def test_shipped_links_the_motion_carries_out_of_budget_are_refused_as_their_runs_fail(name):
-    """drift_none and drift_current (a 0.05 m/s current carrying the free hull) and
-    drift_random_walk: +0.19 dB at the start, the budget along the 60 s motion fails 56 %,
-    66 % and 97 % of the time; their runs (seed 0) are down below the SNR 58.5 %, 67.6 %
-    and 97.6 %."""
+    """drift_none (a 0.05 m/s current carrying the free hull, 60 s), drift_current (0.02
+    m/s varying by 0.04, 80 s) and drift_random_walk (80 s): +0.19 dB at the start, the
+    budget along each whole run's motion fails 56 %, 66 % and 97 % of the time; their runs
+    (seed 0) are down below the SNR 58.5 %, 67.6 % and 97.6 %."""
     result = check(name)
     (line,) = _budget_lines(result)
     assert not result.feasible and line.startswith("INFEASIBLE: the motion carries the link")
