@@ -26,9 +26,10 @@ that registers it, here and in every worker), ``--duration-s`` shortens the runs
 Per case: in view (pointing loss under 10 dB) as a fraction of the run, RMS pointing error
 over the second half, time to acquire (first step in view), whether it was then held (in
 view >= 90 % of the time after acquiring), throughput; with turbulence, the same case with
-the gimbal left still (:data:`STILL`: no control, no scan, no search) for comparison; the
-light available (``light_available``: the share of the run a perfectly pointed receiver
-would have the transmitter's beam above the in-view level, :func:`aligned_light`;
+the gimbal left still (``uwoc_mj.scenario.STILL_GIMBAL``: no control, no scan, no search)
+for comparison; the light available (``light_available``: the share of the run a perfectly
+pointed receiver would have the transmitter's beam above the in-view level,
+:func:`aligned_light`;
 ``in_view_lit``: in view over those periods). The targets (:data:`TARGETS`): in view
 >= 90 % of the time in >= 95 % of the quadrant cases, >= 90 % of the lens cases, >= 95 % of
 the bare cases; from outside the field of view acquired within 15 s (median) and then held
@@ -57,12 +58,6 @@ TRACKER_OF = {"bare": "target_motion", "lens_focused": "circular_scan",
               "lens_defocused": "circular_scan", "quadrant": "quadrant"}
 PRESETS = ("pure_sea", "clear_ocean", "coastal", "coastal", "turbid_harbor")
 IN_VIEW_LOSS_DB = 10.0
-#: The gimbal left still, the baseline a tracker must not fall below: no control, and a
-#: tracker that neither scans (the scan stage at rest) nor searches (the paper's kind, whose
-#: search is off by default, with one scan angle of 0). ``controller.kind = "none"`` alone
-#: keeps the case's tracker, whose scan stage still moves the detector (a circle of up to
-#: 20 deg at first light) and whose search still turns the gimbal.
-STILL = {"controller": {"kind": "none"}, "estimator": {"kind": "paper", "scan_deg": [0.0]}}
 #: The report's optics groups and the share of each group's cases the targets ask to be in
 #: view >= 90 % of the time.
 GROUPS = (("bare", ("bare",)), ("lens", ("lens_focused", "lens_defocused")),
@@ -240,14 +235,13 @@ def light_at_receiver(trace, s) -> np.ndarray:
 
 def run_case(case: dict, open_loop: bool = False) -> dict:
     import uwoc_mj
+    from uwoc_mj.scenario import STILL_GIMBAL
 
     table = json.loads(json.dumps(case["table"]))
     case = {**case, "info": {**case["info"], "tracker": table["estimator"]["kind"]}}
-    if open_loop:
-        table.update(json.loads(json.dumps(STILL)))
     started = time.perf_counter()
     try:
-        r = uwoc_mj.simulate(table)
+        r = uwoc_mj.simulate(table, overrides=STILL_GIMBAL if open_loop else None)
     except Exception as error:  # noqa: BLE001 - a case that fails is a result
         return {**case["info"], "open_loop": open_loop,
                 "error": f"{type(error).__name__}: {error}"}
@@ -453,7 +447,7 @@ def _import_all(modules: list[str]) -> None:
 def run_cases(chosen: list[dict], jobs_n: int, still_all: bool = False,
               modules: list[str] | None = None) -> list[dict]:
     """Each case, and with turbulence (every case: ``still_all``) the same case with the
-    gimbal still (:data:`STILL`), on ``jobs_n`` processes that first import ``modules``."""
+    gimbal still (``STILL_GIMBAL``), on ``jobs_n`` processes that first import ``modules``."""
     jobs = [(c, False) for c in chosen] + [(c, True) for c in chosen
                                            if still_all or c["info"]["turbulence"]]
     started, results = time.perf_counter(), []

@@ -110,8 +110,9 @@ kind = "quadrant"
 
 
 def test_run_still_holds_the_gimbal_the_search_would_turn(tmp_path):
-    """``run --still``: controller none and no search, written to the resolved scenario;
-    the gimbal never turns and the transmitter outside the view is never seen."""
+    """``run --still``: controller none, no scan, no search (STILL_GIMBAL), written to the
+    resolved scenario; the gimbal never turns and the transmitter outside the view is never
+    seen; on a tracker that scans (the belief's circle) the scan stage stays at rest."""
     import csv
     import math
 
@@ -124,11 +125,19 @@ def test_run_still_holds_the_gimbal_the_search_would_turn(tmp_path):
     assert main(["run", str(path), "--still", "--out", str(out)]) == 0
     resolved = load(out / "scenario.toml")
     assert resolved.controller.kind == "none" and resolved.estimator.search is False
+    assert resolved.estimator.kind == "paper" and tuple(resolved.estimator.scan_deg) == (0.0,)
     with open(out / "trace.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert all(abs(float(r["gimbal_rate_rad_s"])) < 1e-12 for r in rows)
     assert all(abs(math.degrees(float(r["phi_rad"])) + 10.1) < 0.05 for r in rows)
     assert not any(float(r["in_view"]) for r in rows)
+    scanning = tmp_path / "belief_lens_still"
+    assert main(["run", "belief_lens", "--still", "--duration-s", "1", "--out",
+                 str(scanning)]) == 0
+    with open(scanning / "trace.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert all(abs(float(r["psi_rad"])) < 1e-12 and abs(float(r["psi_tilt_rad"])) < 1e-12
+               for r in rows)
 
 
 def test_run_still_with_another_controller_is_refused(tmp_path, capsys):
@@ -171,3 +180,7 @@ def test_a_transmittance_that_leaves_no_power_is_refused_naming_the_key(tmp_path
     path.write_text("duration_s = 0.5\n[transmitter]\noptical_power_w = 2e-9\n"
                     "optics_transmittance = 0.6\n")
     assert main(["run", str(path), "--out", str(tmp_path / "ok")]) == 0
+    assert main(["run", "default", "--still", "--estimator", "belief", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--still" in err and "--estimator belief" in err and "Traceback" not in err
+    assert not out.exists()

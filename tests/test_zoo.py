@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 import uwoc_mj
-from uwoc_mj.scenario import from_dict
+from uwoc_mj.scenario import STILL_GIMBAL, from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -84,14 +84,10 @@ def test_the_still_gimbal_moves_nothing_neither_scan_nor_search(zoo):
     search in the case, the still run's scan stage and gimbal never move, and a start
     outside the field of view stays out of view (``controller.kind = "none"`` alone swept
     the detector and searched)."""
-    import json
-
     inside = _case(0.0)
     inside["table"].update(estimator={"kind": "belief"}, duration_s=2.0)
     inside["table"]["receiver"]["initial_pan_deg"] = 1.0
-    table = json.loads(json.dumps(inside["table"]))
-    table.update(json.loads(json.dumps(zoo.STILL)))
-    trace = uwoc_mj.simulate(table).trace
+    trace = uwoc_mj.simulate(inside["table"], overrides=STILL_GIMBAL).trace
     assert float(abs(trace["psi_rad"]).max()) < 1e-12
     assert float(abs(trace["gimbal_rate_cmd_rad_s"]).max()) == 0.0
     outside = _case(0.0)

@@ -79,19 +79,20 @@ def _load_scenario(args: argparse.Namespace):
 
 
 def _held_still(s, args: argparse.Namespace, where: str):
-    """``run --still``: the gimbals held still, as the check's motion simulation holds them
-    (``controller.kind = "none"``, and no search: the supervisor's search turns the gimbal
-    whatever the controller); the tracker's scan stage still moves."""
+    """``run --still``: the gimbals left still (``scenario.STILL_GIMBAL``: no control, the
+    scan stage at rest, no search)."""
     from uwoc_mj import scenario as sc
 
     if getattr(args, "controller", None) not in (None, "none"):
         raise UserInputError(f"--still: holds the gimbal still (controller.kind = \"none\"); "
                              f"expected no --controller beside it, got --controller "
                              f"{args.controller}")
-    values = {"controller.kind": "none"}
-    if hasattr(s.estimator, "search"):
-        values["estimator.search"] = False
-    return sc.with_dotted(s, values, where)
+    if getattr(args, "estimator", None) is not None:
+        raise UserInputError(f"--still: leaves the gimbal still with no tracker (estimator "
+                             f"{sc.STILL_GIMBAL['estimator.kind']!r}, no scan, no search); "
+                             f"expected no --estimator beside it, got --estimator "
+                             f"{args.estimator}")
+    return sc.with_dotted(s, sc.STILL_GIMBAL, where)
 
 
 def _where(args: argparse.Namespace) -> str:
@@ -664,9 +665,9 @@ def build_parser() -> argparse.ArgumentParser:
                      f"{', '.join(_controller_kinds())})")
     _add_estimator_arg(run)
     run.add_argument("--still", action="store_true",
-                     help="hold the gimbals still, the baseline a tracker is judged against: "
-                     "controller.kind = none and estimator.search = false (the tracker's "
-                     "scan stage still moves)")
+                     help="leave the gimbals still, the baseline a tracker is judged against: "
+                     "controller.kind = none, and a tracker that neither scans nor searches "
+                     "(estimator.kind = paper, scan_deg = [0])")
     run.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
     run.add_argument("--rerun", action="store_true", help="also write DIR/recording.rrd")
     run.add_argument("--video", action="store_true", help="also write DIR/video.mp4")

@@ -761,6 +761,15 @@ def read_table(path: str | Path) -> dict:
     return config.read_toml(path, "scenario")
 
 
+#: The gimbals left still, the baseline a tracker is judged against: no control, and a
+#: tracker that neither scans (the scan stage at rest: the paper's kind with one scan angle
+#: of 0) nor searches (its search is off by default). ``controller.kind = "none"`` alone keeps
+#: the scenario's tracker: its scan stage still sweeps the detector and its search still turns
+#: the gimbal. ``uwoc-mj run --still`` and benchmarks/zoo.py's still runs set these keys.
+STILL_GIMBAL = {"controller.kind": "none", "estimator.kind": "paper",
+                "estimator.scan_deg": [0.0]}
+
+
 def with_dotted(s: Scenario, values: dict, where: str = "overrides") -> Scenario:
     """``s`` with dotted keys set (``{"water.preset": "clear_ocean", "seed": 3}``), validated
     like file values: an unknown key or a bad value raises UserInputError naming it. Setting
