@@ -148,6 +148,10 @@ def test_run_still_with_another_controller_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--still" in err and "--controller lqr" in err and "Traceback" not in err
     assert not out.exists()
+    assert main(["run", "default", "--still", "--estimator", "belief", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--still" in err and "--estimator belief" in err and "Traceback" not in err
+    assert not out.exists()
 
 
 def test_a_key_given_twice_names_its_line(tmp_path, capsys):
@@ -180,7 +184,3 @@ def test_a_transmittance_that_leaves_no_power_is_refused_naming_the_key(tmp_path
     path.write_text("duration_s = 0.5\n[transmitter]\noptical_power_w = 2e-9\n"
                     "optics_transmittance = 0.6\n")
     assert main(["run", str(path), "--out", str(tmp_path / "ok")]) == 0
-    assert main(["run", "default", "--still", "--estimator", "belief", "--out", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert "--still" in err and "--estimator belief" in err and "Traceback" not in err
-    assert not out.exists()
