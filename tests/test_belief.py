@@ -573,10 +573,10 @@ def test_a_sway_that_outruns_a_focused_lens_no_longer_carries_the_gimbal_off_the
     """A focused lens (1.1 deg half field of view, a flat top and a cliff) on a sway of 2 deg
     over 120 periods, calm: the posterior, sure of a bearing the sway has left, carries the
     gimbal off the light, and without the light's check the gimbal is in view about as much
-    of the time as a still one (seeds 0 and 1: 0.45 and 0.52 against 0.47); with it, moves
+    of the time as a still one (seeds 0 and 1: 0.48 and 0.48 against 0.47); with it, moves
     against the light the scan measured are not made, the posterior they contradict is
-    widened, and it is in view more than the still gimbal and than without the check (0.78
-    and 0.81)."""
+    widened, and it is in view more than the still gimbal and than without the check (0.80
+    and 0.72)."""
     keys = dict(response=_focused, half_fov_deg=1.1, scan_reach_deg=5.0, sway_deg=2.0,
                 log_variance=0.0)
     for seed in (0, 1):
@@ -693,6 +693,58 @@ def test_the_predictive_nis_has_mean_one_under_a_right_prior():
     # The chi-square of one degree's median is 0.455 (scipy.stats.chi2.median(1)).
     assert 0.35 < np.median(predictive) < 0.6
     assert np.median(moment) < 0.2
+
+
+def test_a_dark_samples_predictive_nis_keeps_the_mean_one_and_raises_the_motion_noise():
+    """Truth drawn from the prior (a Gaussian over a flat-topped response's cliff), the sample
+    from the model given it, read dark where it falls below the dark level (2 sigma_n): the
+    dark samples' NIS, E[Z^2 | Z < Phi^-1(p)] with p the prior's probability of a dark
+    sample, is finite, and with the lit samples' z^2 the mean over every draw is 1 (3000
+    draws, 0.28 of them dark: 1 +- 0.1). Both kernels give the same number. A dark sample
+    at 2.4 deg of scan, where the prior (0.6 deg about the axis) puts most of its mass on the
+    flat top, raises the learnt motion noise; before, a dark sample's NIS was nan and left
+    it where it was."""
+    from uwoc_mj.tracking.belief import DARK_FRACTION
+
+    rng = np.random.default_rng(4)
+    trackers = [BeliefTracker(n_axes=1, half_fov_deg=HALF_FOV_DEG, response=flat_top_response,
+                              scan_reach_deg=5.0, learn=False, gain_v=1.0, kernel=kernel)
+                for kernel in ("numpy", "c")]
+    for tracker in trackers:
+        tracker.start_from(1.0, (0.0,), 0.6)
+    tracker = trackers[0]
+    psi = (2.9,)
+    log_g = tracker._log_response(psi)
+    s0 = tracker._spread()
+    level = 2.0 * DARK_FRACTION * tracker.gain_v
+    nodes, w = tracker.nodes(0), tracker.W / tracker.W.sum()
+    nis, dark = [], []
+    for _ in range(3000):
+        i = rng.choice(nodes.size, p=w)
+        v = math.exp(tracker.L[i] + log_g[i] + math.sqrt(s0) * rng.standard_normal())
+        reading = (Reading(v_d=0.0, psi_deg=psi, dark=True) if v < level
+                   else Reading(v_d=v, psi_deg=psi))
+        nis.append(tracker._predictive_nis(reading))
+        dark.append(reading.dark)
+    nis, dark = np.array(nis), np.array(dark)
+    assert 0.2 < dark.mean() < 0.8 and np.all(np.isfinite(nis))
+    assert abs(nis.mean() - 1.0) < 0.1
+    compiled = trackers[1]
+    compiled._advance((0.0,), (0.0,))
+    tracker._advance((0.0,), (0.0,))
+    reading = Reading(v_d=0.0, psi_deg=psi, dark=True)
+    expected = tracker._predictive_nis(reading)
+    _, got = compiled._update_native(reading, False, True)
+    assert got == pytest.approx(expected, rel=1e-12) and math.isfinite(got)
+    # The learning: a prior that lags the transmitter, caught by a dark sample at the
+    # cliff's foot, widens the motion's noise.
+    learner = BeliefTracker(n_axes=1, half_fov_deg=HALF_FOV_DEG, response=flat_top_response,
+                            scan_reach_deg=5.0, gain_v=1.0)
+    learner.start_from(1.0, (0.0,), 0.6)
+    learner.step(Reading(v_d=1.0, psi_deg=(0.0,)), 0.0)
+    before = learner.process_scale
+    learner.step(Reading(v_d=0.0, psi_deg=(2.4,), dark=True), 0.0)
+    assert learner.nis > 2.0 and learner.process_scale > 1.05 * before
 
 
 def test_the_moment_matched_nis_is_computed_with_a_quadrant_detector_only(monkeypatch):

@@ -1182,6 +1182,8 @@ class BeliefTracker(TrackerKind):
         total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = self._update_out.tolist()
         if predictive and not dark:
             nis = nis_c
+        elif asked and dark and not self._gain_unknown:
+            nis = self._dark_predictive_of(log_v, s, w, self._l, self._log_g_nodes)
         self._nis = (math.nan if (dark or init or table is None)
                      else self._nis_of(we, we2, log_v, s))
         # The posterior mean of L over the weights kept and L as written in place (what
@@ -1236,10 +1238,45 @@ class BeliefTracker(TrackerKind):
         past a focused lens's cliff predicting log g at the table's floor its variance is
         many times a lit sample's spread, so a lit sample on the flat top reads as far
         better explained than it is and the learnt noise is driven to its floor while the
-        bearing drifts. nan for a dark sample, before the gain is known and for a sample
-        that is not finite. (With the compiled kernel the update sums it, ``_update_native``.)"""
+        bearing drifts. A dark sample's is :meth:`_dark_predictive_of`'s; nan before the
+        gain is known and for a sample that is not finite. (With the compiled kernel the
+        update sums a lit sample's, ``_update_native``.)"""
+        v = float(reading.v_d)
+        if reading.dark or v <= 0.0:
+            if self._gain_unknown:
+                return math.nan
+            noise = self._noise_variance(reading)
+            sigma_n = math.sqrt(noise) if noise > 0.0 else DARK_FRACTION * self.gain_v
+            return self._dark_predictive_of(math.log(max(v, 0.0) + 2.0 * sigma_n),
+                                            self._spread(), self.W, self.L,
+                                            self._log_response(reading.psi_deg))
         return self._predictive_of(self._predictive_prior(reading),
                                    self._log_response(reading.psi_deg))
+
+    @staticmethod
+    def _dark_predictive_of(log_level: float, s0: float, w: np.ndarray, l_nodes: np.ndarray,
+                            log_g: np.ndarray) -> float:
+        """A dark sample's surprise under the prior, as :meth:`_predictive_nis`'s z^2 with
+        mean 1 when the prior is right. A dark sample says only that log V fell below the
+        dark level (``log_level``), so its u, the prior predictive's CDF at the sample, is
+        uniform over (0, p), p = sum W Phi((log_level - L - log g) / sqrt(s0)) the prior's
+        probability of a dark sample (the likelihood's, without the cells' widening and the
+        floor); its z^2 is taken in expectation given that, E[Z^2 | Z < c] = 1 - c phi(c) /
+        p with c = Phi^-1(p) (1 where the prior expected the dark sample, c^2 and more
+        where it did not). Averaged over dark and lit outcomes it keeps the mean of 1 (the
+        lit sample's z^2 is the rest of the same PIT). On a focused lens's flat top the lit
+        samples say next to nothing and the dark ones at the cliff are where a prior that
+        lags the transmitter is caught: left out, the learnt motion noise sat at its floor
+        while the posterior trailed a sway by several of its stds (docs/trackers.md)."""
+        from scipy.special import ndtr, ndtri  # a kind's import, not every run's
+
+        e = np.subtract(log_level, l_nodes)
+        e -= log_g
+        e *= 1.0 / math.sqrt(s0)
+        p = float(np.dot(w.reshape(-1), ndtr(e, out=e).reshape(-1)))
+        p = min(max(p, 1e-12), 1.0 - 1e-12)
+        c = float(ndtri(p))
+        return 1.0 - c * math.exp(-0.5 * c * c) / (math.sqrt(2.0 * math.pi) * p)
 
     def _predictive_prior(self, reading):
         """What :meth:`_predictive_nis` takes from the prior: (log V, s0, W, L), or None
