@@ -492,8 +492,8 @@ def test_slow_fading_is_not_read_as_pointing():
 def _closed_loop(seed: int, evidence: bool = True, still: bool = False, periods: int = 1500,
                  log_variance: float = 0.25, coherence: float = 15.0, walk_deg: float = 0.0,
                  response=_bare, half_fov_deg: float = 30.0, sway_deg: float = 0.0,
-                 sway_periods: float = 120.0, scan_reach_deg: float = 20.0
-                 ) -> tuple[float, object]:
+                 sway_periods: float = 120.0, scan_reach_deg: float = 20.0,
+                 aims: bool = True) -> tuple[float, object]:
     """One axis in closed loop: the supervisor, its search and LQR on the belief, the gimbal
     turned by eq. 6 (rate limit 27.5 deg a period), the transmitter's bearing 0 plus a random
     walk of ``walk_deg`` a period and a sway of ``sway_deg`` over ``sway_periods``, the
@@ -501,7 +501,8 @@ def _closed_loop(seed: int, evidence: bool = True, still: bool = False, periods:
     stage's reach ``scan_reach_deg``) under
     log-normal fading (an AR(1) in log V of ``log_variance`` and ``coherence`` periods).
     ``evidence`` False: without the supervisor's check of moves against the light;
-    ``still``: the gimbal never commanded. Returns the fraction of periods in view (the
+    ``still``: the gimbal never commanded; ``aims`` False: the scan circles the gimbal's
+    axis on a flat top too (``BeliefTracker.aims``). Returns the fraction of periods in view (the
     detector's response, scan included, at least 0.1, as the zoo counts it) and the
     supervisor."""
     from uwoc_mj.tracking.acquisition import SpiralSearch
@@ -511,6 +512,7 @@ def _closed_loop(seed: int, evidence: bool = True, still: bool = False, periods:
     hf = half_fov_deg
     tracker = BeliefTracker(n_axes=1, half_fov_deg=hf, response=response,
                             scan_reach_deg=scan_reach_deg)
+    tracker.aims = tracker.aims and aims
     search = SpiralSearch(n_axes=1, pitch_deg=1.5 * hf, speed_deg=min(6.0, 0.5 * hf),
                           slew_deg=hf, max_radius_deg=170.0)
     supervisor = Supervisor(tracker, make_tracker_controllers(tracker), search, n_axes=1,
@@ -576,15 +578,32 @@ def test_a_sway_that_outruns_a_focused_lens_no_longer_carries_the_gimbal_off_the
     of the time as a still one (seeds 0 and 1: 0.48 and 0.48 against 0.47); with it, moves
     against the light the scan measured are not made, the posterior they contradict is
     widened, and it is in view more than the still gimbal and than without the check (0.80
-    and 0.72)."""
+    and 0.72). The scan circles the gimbal's axis here: the circle aimed at the posterior
+    (``BeliefTracker.aims``) is the stage's tracking, which a still gimbal keeps too
+    (:func:`test_the_aimed_circle_in_closed_loop_on_a_focused_sway`)."""
     keys = dict(response=_focused, half_fov_deg=1.1, scan_reach_deg=5.0, sway_deg=2.0,
-                log_variance=0.0)
+                log_variance=0.0, aims=False)
     for seed in (0, 1):
         still, _ = _closed_loop(seed, still=True, **keys)
         carried, _ = _closed_loop(seed, evidence=False, **keys)
         held, supervisor = _closed_loop(seed, **keys)
         assert carried < still + 0.1 and max(carried, still) + 0.2 < held
         assert held > 0.66 and supervisor.contradicted > 0
+
+
+def test_the_aimed_circle_in_closed_loop_on_a_focused_sway():
+    """The focused sway above with the circle aimed at the posterior: the stage keeps the
+    probe where the posterior puts the light, so the still gimbal is in view 0.82 of the
+    time (0.47 with the circle about its axis) and the tracked one 0.77 (seed 0; 0.80 about
+    the axis): on this loop's gimbal (eq. 6 with no servo, a rate limit of 27.5 deg a
+    period) the aimed stage alone does better than the gimbal with it."""
+    keys = dict(response=_focused, half_fov_deg=1.1, scan_reach_deg=5.0, sway_deg=2.0,
+                log_variance=0.0)
+    still, _ = _closed_loop(0, still=True, **keys)
+    still_axis, _ = _closed_loop(0, still=True, aims=False, **keys)
+    held, _ = _closed_loop(0, **keys)
+    assert still > still_axis + 0.3 and still > 0.75
+    assert 0.7 < held < still
 
 
 def test_a_move_the_view_needs_against_the_measured_light_widens_the_posterior():
@@ -745,6 +764,46 @@ def test_a_dark_samples_predictive_nis_keeps_the_mean_one_and_raises_the_motion_
     before = learner.process_scale
     learner.step(Reading(v_d=0.0, psi_deg=(2.4,), dark=True), 0.0)
     assert learner.nis > 2.0 and learner.process_scale > 1.05 * before
+
+
+def test_the_scan_circle_is_aimed_at_the_posterior_on_a_flat_top_only():
+    """On a flat-topped response (a focused lens) the scan's circle is centred where the
+    posterior puts the transmitter at the next sample, -c (G + g - b - omega) per axis (c the
+    confidence), at most the in-view radius and the stage's reach less the radius; at
+    confidence 0, and on a response that falls inside the circle (a Gaussian spot), it
+    circles the gimbal's axis as before. Before, it circled the axis on a flat top too."""
+    from uwoc_mj.tracking.circular_scan import POINTS_PER_CIRCLE
+
+    def circle(tracker, k):
+        w = 2.0 * math.pi * k / POINTS_PER_CIRCLE
+        a = tracker.amplitude_deg
+        return a * math.cos(w), a * math.sin(w)
+
+    flat = BeliefTracker(n_axes=2, half_fov_deg=HALF_FOV_DEG, response=flat_top_response,
+                         scan_reach_deg=5.0, gain_v=1.0)
+    assert flat.aims
+    assert circle(flat, 3) == flat.scan_deg(3)  # the prior's confidence is 0
+    flat.start_from(1.0, (0.4, -0.2), 0.1)  # std START_STD_FOVS * 3 deg = 0.6: c = 0.5
+    c = flat.confidence
+    assert c == pytest.approx(0.5, abs=0.01)
+    b = flat.mean  # the grid's mean bearing: -phi to the grid's rounding
+    assert b[0] == pytest.approx(-0.4, abs=1e-3) and b[1] == pytest.approx(0.2, abs=1e-3)
+    for k in range(POINTS_PER_CIRCLE):
+        pan, tilt = circle(flat, k)
+        psi = flat.scan_deg(k)
+        assert psi[0] - pan == pytest.approx(c * b[0], abs=1e-12)
+        assert psi[1] - tilt == pytest.approx(c * b[1], abs=1e-12)
+    # The stage's reach bounds the offset: 5 deg less the radius.
+    far = BeliefTracker(n_axes=2, half_fov_deg=HALF_FOV_DEG, response=flat_top_response,
+                        scan_reach_deg=3.0, gain_v=1.0)
+    far.start_from(1.0, (4.0, 0.0), 0.1)
+    pan, tilt = circle(far, 0)
+    assert far.scan_deg(0)[0] - pan == pytest.approx(-(3.0 - far.amplitude_deg), abs=1e-12)
+    spot = BeliefTracker(n_axes=2, half_fov_deg=HALF_FOV_DEG, response=gaussian_response,
+                         scan_reach_deg=5.0, gain_v=1.0)
+    spot.start_from(1.0, (0.4, -0.2), 0.1)
+    assert not spot.aims and spot.confidence > 0.0
+    assert all(spot.scan_deg(k) == circle(spot, k) for k in range(POINTS_PER_CIRCLE))
 
 
 def test_the_moment_matched_nis_is_computed_with_a_quadrant_detector_only(monkeypatch):

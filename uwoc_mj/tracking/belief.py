@@ -135,6 +135,12 @@ FLAT_FOVS = 0.3
 #: The first-light fit's std is taken as at least this (half fields of view): a fit of one
 #: scan cycle is a point estimate, its spread optimistic under fading.
 START_STD_FOVS = 0.2
+#: The circle is aimed at the posterior (:meth:`BeliefTracker.scan_deg`) where the response
+#: stays within FLAT_TOP_RESPONSE of its peak out to FLAT_TOP_SHARE of the circle's smallest
+#: radius: the zoo's focused lenses 0.999 or more, its defocused lenses and bare photodiode
+#: 0.98 or less.
+FLAT_TOP_RESPONSE = 0.99
+FLAT_TOP_SHARE = 0.8
 #: Variance of log V the response model leaves out (a 5 % model error).
 MODEL_LOG_VARIANCE = 0.05 ** 2
 #: The likelihood floor of a grid point, relative to a sample it explains perfectly.
@@ -446,6 +452,13 @@ class BeliefTracker(TrackerKind):
         edge = edge_radius_deg(response, self.hf, scan_reach_deg)
         self.a_min_deg = max(0.3 * min(1.0, self.hf / 3.0), edge)
         self.a_max_deg = max(self.a_min_deg, min(10.0, 0.5 * self.hf))
+        # A response flat over the circle's inside (a focused lens's top, to within
+        # FLAT_TOP_RESPONSE out to FLAT_TOP_SHARE of the smallest radius) says nothing of
+        # where on it the transmitter is: there the circle is aimed at the posterior
+        # (:meth:`scan_deg`).
+        inside = self._log_g[: int(FLAT_TOP_SHARE * self.a_min_deg * self._per_theta) + 1]
+        self.aims = bool(self.scan and inside.min() >= math.log(FLAT_TOP_RESPONSE))
+        self.scan_reach_deg = float(scan_reach_deg)
         # _finish's constants for the compiled one (deg): the spans' limits, ZOOM_SIGMAS,
         # the confidence's corners, whether the scan circles and its radius's limits.
         self._finish_constants = (MIN_SPAN_FOVS * self.hf, MAX_SPAN_FOVS * self.hf,
@@ -754,14 +767,31 @@ class BeliefTracker(TrackerKind):
         return self.std_deg
 
     def scan_deg(self, k: int) -> tuple[float, float]:
-        """(psi_pan, psi_tilt) at tick k on the circle of the current radius."""
+        """(psi_pan, psi_tilt) at tick k on the circle of the current radius, about the
+        gimbal's axis, or where the response is flat over the circle's inside (:attr:`aims`)
+        about where the posterior puts the transmitter at the next sample, -c (G + g - b -
+        omega) per axis (c the confidence, g the gimbal's rate over the coming period, b
+        the mean bearing, omega its rate), its offset at most the in-view radius (a circle
+        aimed farther would look where the axis itself cannot see) and the stage's reach
+        less the radius. On a flat top the samples learn of the transmitter only where the circle
+        crosses the cliff, so a circle about the axis goes dark wherever the gimbal lags
+        the posterior by more than the in-view radius less the circle's; the stage, not
+        the gimbal, then keeps the probe where the posterior says the light is."""
         a = self.amplitude_deg
         if not a:
             return 0.0, 0.0
         w = 2.0 * math.pi * k / POINTS_PER_CIRCLE
-        if self.n_axes == 1:
-            return a * math.cos(w), 0.0
-        return a * math.cos(w), a * math.sin(w)
+        pan, tilt = a * math.cos(w), (0.0 if self.n_axes == 1 else a * math.sin(w))
+        c = self.confidence
+        if not (self.aims and c > 0.0):
+            return pan, tilt
+        aim = [-c * (self.G[i] + self._g_next[i] - self.mean[i] - self.rates[i].omega)
+               for i in range(self.n_axes)]
+        room = max(min(self.scan_reach_deg - a, self.in_view_deg), 0.0)
+        size = math.hypot(*aim)
+        if size > room:
+            aim = [v * room / size for v in aim]
+        return pan + aim[0], tilt + (aim[1] if self.n_axes == 2 else 0.0)
 
     def start_from(self, x1: float, phi_deg, phi_std_deg: float) -> None:
         """The grid around a first-light fit: b = G - phi, std at least
