@@ -65,7 +65,9 @@ flat over the field of view has std 0.5-0.58 of it). Flat evidence (c = 0) reads
 a still target: the LQR stops the gimbal, and a still gimbal sends no command. The scan
 stage circles the pointing axis as the circular scan does (radius 2 s, never below where the
 response has a slope, ``circular_scan.edge_radius_deg``): the probe that gains information,
-inside the field of view; a quadrant detector needs none.
+inside the field of view; a quadrant detector needs none. On a flat-topped response (a focused
+lens) the circle is centred where the posterior puts the transmitter instead, scaled by the
+confidence (:meth:`BeliefTracker.scan_deg`).
 
 Acquisition is the supervisor's (``supervisor.py``): its search and first-light fit, after
 which :meth:`BeliefTracker.start_from` lays the grid around the fit (its std at least
@@ -115,10 +117,12 @@ BEARING_WALK_FOVS = 0.05
 #: The bearing rate's random walk per period (std), in half fields of view per period.
 RATE_WALK_FOVS = 0.01
 #: The motion's noise learnt online (covariance matching on the samples' innovations): each
-#: lit period the process noise's scale s (on the bearing's walk and the rate's
-#: walk alike) moves by exp(PROCESS_GAIN (min(NIS, PROCESS_NIS_CAP) - 1)), NIS the sample's
+#: period with a sample (lit, or dark among lit ones) the process noise's scale s (on the
+#: bearing's walk and the rate's walk alike) moves by exp(PROCESS_GAIN (min(NIS,
+#: PROCESS_NIS_CAP) - 1)), NIS the sample's
 #: probability integral transform under the prior's predictive mixture made a chi-square
-#: of one degree (``_predictive_nis``; with a quadrant detector's differences the sample's
+#: of one degree (``_predictive_nis``, a dark sample's in expectation given that it was
+#: dark, ``_dark_predictive_of``; with a quadrant detector's differences the sample's
 #: moment-matched one, ``_sample_nis``), so that its mean is driven to 1 (a prior as wide as
 #: its errors); s within 1 .. PROCESS_SCALE_MAX, the diffusion kernels rebuilt when s has
 #: moved by a factor PROCESS_REBUILD since they were.
