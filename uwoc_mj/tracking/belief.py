@@ -65,7 +65,9 @@ flat over the field of view has std 0.5-0.58 of it). Flat evidence (c = 0) reads
 a still target: the LQR stops the gimbal, and a still gimbal sends no command. The scan
 stage circles the pointing axis as the circular scan does (radius 2 s, never below where the
 response has a slope, ``circular_scan.edge_radius_deg``): the probe that gains information,
-inside the field of view; a quadrant detector needs none.
+inside the field of view; a quadrant detector needs none. On a flat-topped response (a focused
+lens) the circle is centred where the posterior puts the transmitter instead, scaled by the
+confidence (:meth:`BeliefTracker.scan_deg`).
 
 Acquisition is the supervisor's (``supervisor.py``): its search and first-light fit, after
 which :meth:`BeliefTracker.start_from` lays the grid around the fit (its std at least
@@ -115,10 +117,12 @@ BEARING_WALK_FOVS = 0.05
 #: The bearing rate's random walk per period (std), in half fields of view per period.
 RATE_WALK_FOVS = 0.01
 #: The motion's noise learnt online (covariance matching on the samples' innovations): each
-#: lit period the process noise's scale s (on the bearing's walk and the rate's
-#: walk alike) moves by exp(PROCESS_GAIN (min(NIS, PROCESS_NIS_CAP) - 1)), NIS the sample's
+#: period with a sample (lit, or dark among lit ones) the process noise's scale s (on the
+#: bearing's walk and the rate's walk alike) moves by exp(PROCESS_GAIN (min(NIS,
+#: PROCESS_NIS_CAP) - 1)), NIS the sample's
 #: probability integral transform under the prior's predictive mixture made a chi-square
-#: of one degree (``_predictive_nis``; with a quadrant detector's differences the sample's
+#: of one degree (``_predictive_nis``, a dark sample's in expectation given that it was
+#: dark, ``_dark_predictive_of``; with a quadrant detector's differences the sample's
 #: moment-matched one, ``_sample_nis``), so that its mean is driven to 1 (a prior as wide as
 #: its errors); s within 1 .. PROCESS_SCALE_MAX, the diffusion kernels rebuilt when s has
 #: moved by a factor PROCESS_REBUILD since they were.
@@ -135,6 +139,12 @@ FLAT_FOVS = 0.3
 #: The first-light fit's std is taken as at least this (half fields of view): a fit of one
 #: scan cycle is a point estimate, its spread optimistic under fading.
 START_STD_FOVS = 0.2
+#: The circle is aimed at the posterior (:meth:`BeliefTracker.scan_deg`) where the response
+#: stays within FLAT_TOP_RESPONSE of its peak out to FLAT_TOP_SHARE of the circle's smallest
+#: radius: the zoo's focused lenses 0.999 or more, its defocused lenses and bare photodiode
+#: 0.98 or less.
+FLAT_TOP_RESPONSE = 0.99
+FLAT_TOP_SHARE = 0.8
 #: Variance of log V the response model leaves out (a 5 % model error).
 MODEL_LOG_VARIANCE = 0.05 ** 2
 #: The likelihood floor of a grid point, relative to a sample it explains perfectly.
@@ -446,6 +456,13 @@ class BeliefTracker(TrackerKind):
         edge = edge_radius_deg(response, self.hf, scan_reach_deg)
         self.a_min_deg = max(0.3 * min(1.0, self.hf / 3.0), edge)
         self.a_max_deg = max(self.a_min_deg, min(10.0, 0.5 * self.hf))
+        # A response flat over the circle's inside (a focused lens's top, to within
+        # FLAT_TOP_RESPONSE out to FLAT_TOP_SHARE of the smallest radius) says nothing of
+        # where on it the transmitter is: there the circle is aimed at the posterior
+        # (:meth:`scan_deg`).
+        inside = self._log_g[: int(FLAT_TOP_SHARE * self.a_min_deg * self._per_theta) + 1]
+        self.aims = bool(self.scan and inside.min() >= math.log(FLAT_TOP_RESPONSE))
+        self.scan_reach_deg = float(scan_reach_deg)
         # _finish's constants for the compiled one (deg): the spans' limits, ZOOM_SIGMAS,
         # the confidence's corners, whether the scan circles and its radius's limits.
         self._finish_constants = (MIN_SPAN_FOVS * self.hf, MAX_SPAN_FOVS * self.hf,
@@ -754,14 +771,31 @@ class BeliefTracker(TrackerKind):
         return self.std_deg
 
     def scan_deg(self, k: int) -> tuple[float, float]:
-        """(psi_pan, psi_tilt) at tick k on the circle of the current radius."""
+        """(psi_pan, psi_tilt) at tick k on the circle of the current radius, about the
+        gimbal's axis, or where the response is flat over the circle's inside (:attr:`aims`)
+        about where the posterior puts the transmitter at the next sample, -c (G + g - b -
+        omega) per axis (c the confidence, g the gimbal's rate over the coming period, b
+        the mean bearing, omega its rate), its offset at most the in-view radius (a circle
+        aimed farther would look where the axis itself cannot see) and the stage's reach
+        less the radius. On a flat top the samples learn of the transmitter only where the circle
+        crosses the cliff, so a circle about the axis goes dark wherever the gimbal lags
+        the posterior by more than the in-view radius less the circle's; the stage, not
+        the gimbal, then keeps the probe where the posterior says the light is."""
         a = self.amplitude_deg
         if not a:
             return 0.0, 0.0
         w = 2.0 * math.pi * k / POINTS_PER_CIRCLE
-        if self.n_axes == 1:
-            return a * math.cos(w), 0.0
-        return a * math.cos(w), a * math.sin(w)
+        pan, tilt = a * math.cos(w), (0.0 if self.n_axes == 1 else a * math.sin(w))
+        c = self.confidence
+        if not (self.aims and c > 0.0):
+            return pan, tilt
+        aim = [-c * (self.G[i] + self._g_next[i] - self.mean[i] - self.rates[i].omega)
+               for i in range(self.n_axes)]
+        room = max(min(self.scan_reach_deg - a, self.in_view_deg), 0.0)
+        size = math.hypot(*aim)
+        if size > room:
+            aim = [v * room / size for v in aim]
+        return pan + aim[0], tilt + (aim[1] if self.n_axes == 2 else 0.0)
 
     def start_from(self, x1: float, phi_deg, phi_std_deg: float) -> None:
         """The grid around a first-light fit: b = G - phi, std at least
@@ -1182,6 +1216,8 @@ class BeliefTracker(TrackerKind):
         total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = self._update_out.tolist()
         if predictive and not dark:
             nis = nis_c
+        elif asked and dark and not self._gain_unknown:
+            nis = self._dark_predictive_of(log_v, s, w, self._l, self._log_g_nodes)
         self._nis = (math.nan if (dark or init or table is None)
                      else self._nis_of(we, we2, log_v, s))
         # The posterior mean of L over the weights kept and L as written in place (what
@@ -1236,10 +1272,45 @@ class BeliefTracker(TrackerKind):
         past a focused lens's cliff predicting log g at the table's floor its variance is
         many times a lit sample's spread, so a lit sample on the flat top reads as far
         better explained than it is and the learnt noise is driven to its floor while the
-        bearing drifts. nan for a dark sample, before the gain is known and for a sample
-        that is not finite. (With the compiled kernel the update sums it, ``_update_native``.)"""
+        bearing drifts. A dark sample's is :meth:`_dark_predictive_of`'s; nan before the
+        gain is known and for a sample that is not finite. (With the compiled kernel the
+        update sums a lit sample's, ``_update_native``.)"""
+        v = float(reading.v_d)
+        if reading.dark or v <= 0.0:
+            if self._gain_unknown:
+                return math.nan
+            noise = self._noise_variance(reading)
+            sigma_n = math.sqrt(noise) if noise > 0.0 else DARK_FRACTION * self.gain_v
+            return self._dark_predictive_of(math.log(max(v, 0.0) + 2.0 * sigma_n),
+                                            self._spread(), self.W, self.L,
+                                            self._log_response(reading.psi_deg))
         return self._predictive_of(self._predictive_prior(reading),
                                    self._log_response(reading.psi_deg))
+
+    @staticmethod
+    def _dark_predictive_of(log_level: float, s0: float, w: np.ndarray, l_nodes: np.ndarray,
+                            log_g: np.ndarray) -> float:
+        """A dark sample's surprise under the prior, as :meth:`_predictive_nis`'s z^2 with
+        mean 1 when the prior is right. A dark sample says only that log V fell below the
+        dark level (``log_level``), so its u, the prior predictive's CDF at the sample, is
+        uniform over (0, p), p = sum W Phi((log_level - L - log g) / sqrt(s0)) the prior's
+        probability of a dark sample (the likelihood's, without the cells' widening and the
+        floor); its z^2 is taken in expectation given that, E[Z^2 | Z < c] = 1 - c phi(c) /
+        p with c = Phi^-1(p) (1 where the prior expected the dark sample, c^2 and more
+        where it did not). Averaged over dark and lit outcomes it keeps the mean of 1 (the
+        lit sample's z^2 is the rest of the same PIT). On a focused lens's flat top the lit
+        samples say next to nothing and the dark ones at the cliff are where a prior that
+        lags the transmitter is caught: left out, the learnt motion noise sat at its floor
+        while the posterior trailed a sway by several of its stds (docs/trackers.md)."""
+        from scipy.special import ndtr, ndtri  # a kind's import, not every run's
+
+        e = np.subtract(log_level, l_nodes)
+        e -= log_g
+        e *= 1.0 / math.sqrt(s0)
+        p = float(np.dot(w.reshape(-1), ndtr(e, out=e).reshape(-1)))
+        p = min(max(p, 1e-12), 1.0 - 1e-12)
+        c = float(ndtri(p))
+        return 1.0 - c * math.exp(-0.5 * c * c) / (math.sqrt(2.0 * math.pi) * p)
 
     def _predictive_prior(self, reading):
         """What :meth:`_predictive_nis` takes from the prior: (log V, s0, W, L), or None
