@@ -229,6 +229,10 @@ class CircularScanEKF(BearingEKF, TrackerKind):
             return a * math.cos(w), 0.0
         return a * math.cos(w), a * math.sin(w)
 
+    def scan_key(self) -> tuple[float, int]:
+        """What :meth:`scan_deg`'s pattern is made from: the circle's radius and points."""
+        return self.amplitude_deg, self.points_per_circle
+
     def _off_axis(self, z: np.ndarray, psi: np.ndarray) -> tuple[float, list[float]]:
         """The off-axis angle (deg) and phi + psi per axis, in floats."""
         if isinstance(z, np.ndarray):

@@ -168,6 +168,10 @@ class PaperTracker(TrackerKind):
             self._scan_table = sequence, pairs
         return pairs[k % len(pairs)]
 
+    def scan_key(self) -> tuple[float, ...]:
+        """What :meth:`scan_deg`'s pattern is made from: the scan sequence (as a tuple)."""
+        return tuple(self.scan_sequence)
+
     def _scan_pair(self, sequence, k: int) -> tuple[float, float]:
         if self.n_axes == 1:
             return scan_angle_deg(sequence, k), 0.0

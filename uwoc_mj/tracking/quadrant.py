@@ -220,6 +220,10 @@ class QuadrantKF(BearingEKF, TrackerKind):
     def scan_deg(self, k: int) -> tuple[float, float]:
         return 0.0, 0.0
 
+    def scan_key(self) -> tuple:
+        """No scan: :meth:`scan_deg`'s pattern never changes."""
+        return ()
+
     def _angles(self, z: np.ndarray, psi: np.ndarray) -> list[float]:
         """phi + psi per axis (deg), in floats."""
         if isinstance(z, np.ndarray):

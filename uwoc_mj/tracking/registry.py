@@ -94,11 +94,17 @@ class TrackerContract(Protocol):
     __optional__ = ("axis_floats", "start_from", "reacquire", "nis_dim", "uses_dark_samples",
                     "tolerates_scintillation", "uses_qpd", "supports_move",
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
-                    "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff")
+                    "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
+                    "scan_key")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
         supervisor then hands these to the controllers that read floats (``reads_floats``)."""
+
+    def scan_key(self) -> Any:
+        """A value equal from one call to the next while :meth:`scan_deg`'s pattern stays the
+        same (the attributes it is computed from): the supervisor then keeps what it took from
+        the pattern instead of asking ``scan_deg`` for a whole turn again."""
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per

@@ -62,6 +62,7 @@ TrackerContext`.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -129,9 +130,32 @@ class ResponseTable:
             if not np.isfinite(values[i]):
                 values[i] = values[i - 1] if np.isfinite(values[i - 1]) else 0.0
         self.values = np.nan_to_num(values)
+        self._nodes = (self.theta.tolist(), self.values.tolist())  # for at(), as floats
 
     def __call__(self, theta_deg: np.ndarray) -> np.ndarray:
         return np.interp(theta_deg, self.theta, self.values, right=self.values[-1])
+
+    def at(self, theta_deg: float) -> float:
+        """``float(self(theta_deg))`` for one float, in floats: numpy's ``interp`` for one
+        point (its node j with x_j <= theta < x_j+1 by bisection, the first value below the
+        table, the last at and beyond its end, the node's value on a node, else slope (theta -
+        x_j) + y_j with the slope (y_j+1 - y_j) / (x_j+1 - x_j), from the other node where
+        that is nan), without its array conversions of the table, every period."""
+        xs, ys = self._nodes
+        if theta_deg != theta_deg:
+            return theta_deg
+        j = bisect_right(xs, theta_deg) - 1
+        if j < 0:
+            return ys[0]
+        if j >= len(xs) - 1 or xs[j] == theta_deg:
+            return ys[j]
+        slope = (ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j])
+        g = slope * (theta_deg - xs[j]) + ys[j]
+        if g != g:
+            g = slope * (theta_deg - xs[j + 1]) + ys[j + 1]
+            if g != g and ys[j] == ys[j + 1]:
+                g = ys[j]
+        return g
 
 
 #: Tables of pure responses, shared by every supervisor of the process (bounded).
@@ -270,6 +294,10 @@ def _turn_signal(pattern, table: ResponseTable, n_axes: int) -> float:
     return best if best >= 0.0 else math.inf
 
 
+#: No scan_key() taken (:meth:`Supervisor._own_turn_signal`): equal to nothing a tracker says.
+_NO_KEY = object()
+
+
 def _finite(x) -> bool:
     """Whether every entry of the estimate ``x`` is finite: in floats for a flat array (this
     runs every period; ``np.all(np.isfinite(x))`` costs several microseconds)."""
@@ -333,6 +361,9 @@ class Supervisor:
         # samples (``turn_fading.py``) and the same test of a move against it
         # (:meth:`_own_fading_allows`).
         self._own_fading = self._level_variance is None and self._turn_snr is None
+        # What its scan pattern is made from (``scan_key()``), where it says: the pattern of a
+        # turn is asked of ``scan_deg`` again only when that changes.
+        self._scan_key = getattr(tracker, "scan_key", None)
         # And whether its searches run at the pattern's top speed (``searches_at_top_speed``:
         # a half field of view per period up to the gimbal's whole rate limit, where the
         # others' run at a quarter of it).
@@ -376,6 +407,7 @@ class Supervisor:
         # The turn sampled every period: the light's evidence, or the fading's (never both).
         self._turn = self._light if self._light is not None else self._fading_light
         self._own_signal = (None, math.inf)  # (the turn's scan pattern, its turn signal)
+        self._own_key = _NO_KEY  # the tracker's scan_key() when _own_signal was taken
         self.acquired = not self.fit_at_start
         self._last_seen = None
         self._slew: list[np.ndarray] = []
@@ -528,8 +560,12 @@ class Supervisor:
         if self.state == SEARCH or saturated or idle:
             light.clear()
             return
-        dark = 2.0 * math.sqrt(max(float(variance), 0.0))
-        level = max(float(reading.v_d), dark) if signal else dark
+        variance = float(variance)  # max(variance, 0.0) and max(v_d, dark) as conditionals
+        dark = 2.0 * math.sqrt(0.0 if 0.0 > variance else variance)
+        level = dark
+        if signal:
+            v_d = float(reading.v_d)
+            level = dark if dark > v_d else v_d
         light.sample(math.log(level) if level > 0.0 else -math.inf,
                      reading.psi_deg)
 
@@ -580,9 +616,15 @@ class Supervisor:
     def _residual(self, reading, views) -> float:
         """r_k of ``turn_fading.py``: log V less log g at the tracker's estimate of the
         pointing error plus the scan's angle (each axis's view has phi at index 1)."""
-        angles = [float(views[a][1]) + float(reading.psi_deg[a]) for a in range(self.n_axes)]
-        theta = abs(angles[0]) if self.n_axes == 1 else math.hypot(*angles)
-        g = float(self.table(theta))
+        psi, n = reading.psi_deg, self.n_axes
+        if n == 1:  # the comprehension below, written out
+            theta = abs(float(views[0][1]) + float(psi[0]))
+        elif n == 2:
+            theta = math.hypot(float(views[0][1]) + float(psi[0]),
+                               float(views[1][1]) + float(psi[1]))
+        else:
+            theta = math.hypot(*[float(views[a][1]) + float(psi[a]) for a in range(n)])
+        g = self.table.at(theta)
         v = float(reading.v_d)
         return math.log(v / g) if v > 0.0 and g > 0.0 else math.nan
 
@@ -596,7 +638,12 @@ class Supervisor:
         so whatever the tracker read from the samples, and any gradient the turn shows,
         the fading could have written. Before a turn of differences has measured the
         fading, and without a whole turn of scan, every move is made."""
-        step = [float(rate_now_deg[a]) + float(u[a]) for a in range(self.n_axes)]
+        if self.n_axes == 1:  # the comprehension's sums, written out
+            step = [float(rate_now_deg[0]) + float(u[0])]
+        elif self.n_axes == 2:
+            step = [float(rate_now_deg[0]) + float(u[0]), float(rate_now_deg[1]) + float(u[1])]
+        else:
+            step = [float(rate_now_deg[a]) + float(u[a]) for a in range(self.n_axes)]
         if not any(step):
             return True
         d1, measured = self._fading.samples_fading()  # 2 w: the white fading over a turn
@@ -612,7 +659,13 @@ class Supervisor:
         ``light_evidence.py``'s fit of log g over the turn, over the transmitter's offsets
         from the axis (along the pan) where every point of the turn is in view (g >= 0.1,
         :data:`IN_VIEW_RESPONSE` and :data:`TURN_SIGNAL_OFFSETS`); inf where no turn fits in
-        view or the scan does not determine h. Kept for the pattern it was taken on."""
+        view or the scan does not determine h. Kept for the pattern it was taken on (and for
+        the tracker's ``scan_key()`` then, where it has one)."""
+        key_of = self._scan_key
+        key = _NO_KEY if key_of is None else key_of()
+        if key is not _NO_KEY and key == self._own_key:
+            return self._own_signal[1]
+        self._own_key = key
         pattern = tuple(tuple(self.tracker.scan_deg(k))[: self.n_axes]
                         for k in range(self.fit_periods))
         if pattern == self._own_signal[0]:

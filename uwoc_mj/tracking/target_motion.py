@@ -169,6 +169,10 @@ class TargetMotionEKF(BearingEKF):
             return pan, 0.0
         return pan, scan_angle_deg(self.scan_sequence, k + self.tilt_phase_steps)
 
+    def scan_key(self) -> tuple:
+        """What :meth:`scan_deg`'s pattern is made from: the sequence and the tilt's phase."""
+        return tuple(self.scan_sequence), self.tilt_phase_steps
+
     def _reset_measurement(self) -> None:
         self.jumped = False
         self._prev = None  # (ln V_d, psi, r_log) of the previous sample
@@ -442,6 +446,9 @@ class TargetMotionIMM(TrackerKind):
 
     def scan_deg(self, k: int):
         return self.models[0].scan_deg(k)
+
+    def scan_key(self) -> tuple:
+        return self.models[0].scan_key()
 
     def reset(self) -> None:
         for f in self.models:
