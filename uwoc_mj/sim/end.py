@@ -278,7 +278,8 @@ class End:
         native = tick_native.module()
         self._send = None if native is None else native.send
         self._encoder = None if native is None else native.encoder
-        self._eq6 = None if native is None or self.servo.compensating else native.eq6
+        self._eq6 = (None if native is None else getattr(native, "eq6_compensated", None)
+                     if self.servo.compensating else native.eq6)
         self._send_ids = (*self._act_rate[0], *self._act_rate[1], *self._act_scan)
         self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
                                 + (angle_columns or ()))
@@ -348,6 +349,9 @@ class End:
         # reset: its gap list is the run's), read once.
         self._eq6_args = (servo.quantised, servo.unit_deg, servo.max_units, servo.unit_rad_s,
                           self.rate_limit_deg_per_period, self._to_rad_s)
+        if servo.compensating:  # and its model of the gap and residuals (lists it updates)
+            self._eq6_args = (servo.model_gap_rad, servo.residual_deg,
+                              *self._eq6_args[:-1], servo.half_gap_rad, servo.period_s)
         self._send_args = (self._ctrl, servo.gap_rad, servo.half_gap_rad, servo.period_s,
                            servo.backlash, self._send_ids)
         pan, tilt = self.encoder_rad()

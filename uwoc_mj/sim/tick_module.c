@@ -17,7 +17,8 @@
   - send(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two):
     sim/gimbal.send (the backlash's play operator, Servo.output_rate) into MjData's ctrl.
   - eq6(...), encoder(...): sim/end.eq6_rates (a servo that does not compensate) and
-    End.encoder_rad.
+    End.encoder_rad; eq6_compensated(...): eq6_rates for a servo that compensates
+    (Servo.compensated), its model of the gap and its residuals updated in place.
   - attitude(row, columns, quat, omega): trace.write_attitude from MjData's views (a free
     joint's quaternion and angular velocity), CPython's math.atan2 written out.
   - bubbles(out, release, offset, lateral, origin, current, rise, top, t): one plume's live
@@ -404,6 +405,106 @@ static PyObject* eq6(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   return result;
 }
 
+/* Replaces list[axis] with a new float v: 1, or 0 with the error set. */
+static int set_float(PyObject* list, Py_ssize_t axis, double v) {
+  PyObject* stored = PyFloat_FromDouble(v);
+  if (stored == NULL) return 0;
+  PyObject* old = PyList_GET_ITEM(list, axis);
+  PyList_SET_ITEM(list, axis, stored);
+  Py_DECREF(old);
+  return 1;
+}
+
+/* eq6_compensated(rate_deg, u_prev, model_gap, residual, quantised, unit_deg, max_units,
+   unit_rad_s, limit_deg, half_gap, period): end.eq6_rates for a servo that compensates, with
+   Servo.compensated per axis (model_gap and residual: the servo's model_gap_rad and
+   residual_deg lists, updated in place as it updates them); rate_deg updated in place;
+   returns (rate_cmd, applied) as lists, or None unless the four lists hold floats (the
+   reference then). */
+static PyObject* eq6_compensated(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 11) {
+    PyErr_Format(PyExc_TypeError, "_tick.eq6_compensated: expected 11 arguments, got %zd",
+                 nargs);
+    return NULL;
+  }
+  PyObject *rate_deg = args[0], *u_prev = args[1], *gaps = args[2], *residual = args[3];
+  if (!PyList_CheckExact(rate_deg) || PyList_GET_SIZE(rate_deg) != 2 ||
+      !PyList_CheckExact(u_prev) || PyList_GET_SIZE(u_prev) < 1 ||
+      PyList_GET_SIZE(u_prev) > 2 || !PyList_CheckExact(gaps) || PyList_GET_SIZE(gaps) != 2 ||
+      !PyList_CheckExact(residual) || PyList_GET_SIZE(residual) != 2)
+    Py_RETURN_NONE;
+  const Py_ssize_t n = PyList_GET_SIZE(u_prev);
+  for (Py_ssize_t a = 0; a < n; a++)
+    if (!PyFloat_CheckExact(PyList_GET_ITEM(rate_deg, a)) ||
+        !PyFloat_CheckExact(PyList_GET_ITEM(u_prev, a)) ||
+        !PyFloat_CheckExact(PyList_GET_ITEM(gaps, a)) ||
+        !PyFloat_CheckExact(PyList_GET_ITEM(residual, a)))
+      Py_RETURN_NONE;
+  const int quantised = PyObject_IsTrue(args[4]);
+  double unit_deg, most, unit_rad_s, limit_deg, h, period;
+  if (quantised < 0 || !as_double(args[5], &unit_deg) || !as_double(args[6], &most) ||
+      !as_double(args[7], &unit_rad_s) || !as_double(args[8], &limit_deg) ||
+      !as_double(args[9], &h) || !as_double(args[10], &period))
+    return NULL;
+  const double limit = quantised ? most * unit_deg : limit_deg;
+  double cmd[2] = {0.0, 0.0};
+  PyObject* out = PyList_New(n);
+  if (out == NULL) return NULL;
+  for (Py_ssize_t a = 0; a < n; a++) {
+    const double r = PyFloat_AS_DOUBLE(PyList_GET_ITEM(rate_deg, a));
+    double wanted = r + PyFloat_AS_DOUBLE(PyList_GET_ITEM(u_prev, a));
+    if (fabs(wanted) > limit) wanted = copysign(limit, wanted);
+    PyObject* applied = PyFloat_FromDouble(wanted - r);
+    if (applied == NULL || !set_float(rate_deg, a, wanted)) {
+      Py_XDECREF(applied);
+      Py_DECREF(out);
+      return NULL;
+    }
+    PyList_SET_ITEM(out, a, applied);
+    /* Servo.compensated(a, wanted) */
+    const double g = PyFloat_AS_DOUBLE(PyList_GET_ITEM(gaps, a));
+    double travel = wanted * (M_PI / 180.0); /* math.radians */
+    if (h != 0.0 && travel > 0.0) {
+      travel += h - g;
+    } else if (h != 0.0 && travel < 0.0) {
+      travel -= h + g;
+    }
+    const double motor_deg = travel * (180.0 / M_PI); /* math.degrees */
+    double rate;
+    if (quantised) {
+      const double total = motor_deg + PyFloat_AS_DOUBLE(PyList_GET_ITEM(residual, a));
+      const double units = uwoc_servo_units(unit_deg, most, total);
+      const double sent_deg = units * unit_deg;
+      if (!set_float(residual, a, fabs(units) < most ? total - sent_deg : 0.0)) {
+        Py_DECREF(out);
+        return NULL;
+      }
+      rate = units * unit_rad_s;
+    } else {
+      rate = motor_deg * M_PI / 180.0 / period;
+    }
+    if (h != 0.0) {
+      double gap = g + rate * period;
+      gap = -h > gap ? -h : gap; /* max(x, -h) */
+      gap = h < gap ? h : gap;   /* min(x, h) */
+      if (!set_float(gaps, a, gap)) {
+        Py_DECREF(out);
+        return NULL;
+      }
+    }
+    cmd[a] = rate;
+  }
+  PyObject* rate_cmd = Py_BuildValue("[dd]", cmd[0], cmd[1]);
+  if (rate_cmd == NULL) {
+    Py_DECREF(out);
+    return NULL;
+  }
+  PyObject* result = PyTuple_Pack(2, rate_cmd, out);
+  Py_DECREF(rate_cmd);
+  Py_DECREF(out);
+  return result;
+}
+
 /* encoder(qpos, pan, tilt, count): End.encoder_rad, both angles in whole counts of ``count``
    (Servo.encoder_rad; count 0: exact). */
 static PyObject* encoder(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
@@ -551,6 +652,8 @@ static PyMethodDef methods[] = {
      "Occluders._bubbles: one plume's live bubbles' centres."},
     {"eq6", (PyCFunction)(void (*)(void))eq6, METH_FASTCALL,
      "end.eq6_rates for a servo that does not compensate."},
+    {"eq6_compensated", (PyCFunction)(void (*)(void))eq6_compensated, METH_FASTCALL,
+     "end.eq6_rates for a servo that compensates (Servo.compensated per axis)."},
     {"encoder", (PyCFunction)(void (*)(void))encoder, METH_FASTCALL,
      "End.encoder_rad: the gimbal's angles in whole encoder counts."},
     {"send", (PyCFunction)(void (*)(void))send, METH_FASTCALL,
