@@ -5,11 +5,15 @@
   x and P are C-contiguous float64 buffers changed in place (numpy arrays); F, B and Q are
   read as buffers; u, H, the innovation and R may be floats, sequences of floats or float64
   buffers (the trackers compute them in Python floats). A size that does not fit is a
-  ValueError. uwoc_mj/tracking/kalman_native.py is the Python side.
+  ValueError. uwoc_mj/tracking/kalman_native.py is the Python side. The functions take their
+  arguments as METH_FASTCALL (parse: PyArg_ParseTuple's conversions without the tuple and
+  the format's parsing, once a period or a sample each).
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <limits.h>
+#include <stdarg.h>
 #include <string.h>
 
 int uwoc_kalman_layout(void);
@@ -97,6 +101,108 @@ static int doubles(PyObject* o, double* out, Py_ssize_t max, Py_ssize_t* count) 
   return 1;
 }
 
+/* PyArg_ParseTuple's conversions for the codes used here, on a METH_FASTCALL call's
+   arguments (no tuple made, no format parsed by CPython): "w*" a writable C-contiguous
+   buffer, "y*" a C-contiguous one, "d" a float, "p" a truth value, "i" an int, "O" an object
+   and "O!" one of a type (the type first, then where the object goes). On an error every
+   buffer it took is released and the error is set: 0. */
+static int parse(const char* name, PyObject* const* args, Py_ssize_t nargs, const char* format,
+                 ...) {
+  Py_ssize_t want = 0;
+  for (const char* f = format; *f; f++)
+    if (*f != '*' && *f != '!') want++;
+  if (nargs != want) {
+    PyErr_Format(PyExc_TypeError, "_kalman.%s: expected %zd arguments, got %zd", name, want,
+                 nargs);
+    return 0;
+  }
+  Py_buffer* taken[16];
+  int held = 0, ok = 1;
+  Py_ssize_t i = 0;
+  va_list va;
+  va_start(va, format);
+  for (const char* f = format; *f && ok; f++, i++) {
+    PyObject* arg = args[i];
+    if ((f[0] == 'w' || f[0] == 'y') && f[1] == '*') {
+      Py_buffer* view = va_arg(va, Py_buffer*);
+      const int flags = f[0] == 'w' ? PyBUF_WRITABLE : PyBUF_SIMPLE;
+      if (PyObject_GetBuffer(arg, view, flags) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError, "_kalman.%s: argument %zd must be a %s buffer", name,
+                     i + 1, f[0] == 'w' ? "writable" : "bytes-like");
+        ok = 0;
+      } else if (!PyBuffer_IsContiguous(view, 'C')) {
+        PyBuffer_Release(view);
+        PyErr_Format(PyExc_TypeError, "_kalman.%s: argument %zd must be a contiguous buffer",
+                     name, i + 1);
+        ok = 0;
+      } else {
+        taken[held++] = view;
+      }
+      f++;
+    } else if (f[0] == 'd') {
+      double* out = va_arg(va, double*);
+      *out = PyFloat_CheckExact(arg) ? PyFloat_AS_DOUBLE(arg) : PyFloat_AsDouble(arg);
+      ok = !(*out == -1.0 && PyErr_Occurred());
+    } else if (f[0] == 'p') {
+      int* out = va_arg(va, int*);
+      *out = PyObject_IsTrue(arg);
+      ok = *out >= 0;
+    } else if (f[0] == 'i') {
+      int* out = va_arg(va, int*);
+      const long value = PyLong_AsLong(arg);
+      if (value == -1 && PyErr_Occurred()) {
+        ok = 0;
+      } else if (value > INT_MAX || value < INT_MIN) {
+        PyErr_Format(PyExc_OverflowError, "_kalman.%s: argument %zd does not fit an int",
+                     name, i + 1);
+        ok = 0;
+      } else {
+        *out = (int)value;
+      }
+    } else if (f[0] == 'O' && f[1] == '!') {
+      PyTypeObject* type = va_arg(va, PyTypeObject*);
+      PyObject** out = va_arg(va, PyObject**);
+      if (PyObject_TypeCheck(arg, type)) {
+        *out = arg;
+      } else {
+        PyErr_Format(PyExc_TypeError, "_kalman.%s: argument %zd must be %s, not %s", name,
+                     i + 1, type->tp_name, Py_TYPE(arg)->tp_name);
+        ok = 0;
+      }
+      f++;
+    } else {  /* 'O' */
+      *va_arg(va, PyObject**) = arg;
+    }
+  }
+  va_end(va);
+  if (!ok)
+    for (int k = 0; k < held; k++) PyBuffer_Release(taken[k]);
+  return ok;
+}
+
+/* (status, out[0], ..., out[count - 1]): a kernel's status and numbers, as Py_BuildValue's
+   "(id...d)" makes them. */
+static PyObject* status_and(int status, const double* out, int count) {
+  PyObject* result = PyTuple_New(count + 1);
+  if (result == NULL) return NULL;
+  PyObject* item = PyLong_FromLong(status);
+  if (item == NULL) {
+    Py_DECREF(result);
+    return NULL;
+  }
+  PyTuple_SET_ITEM(result, 0, item);
+  for (int k = 0; k < count; k++) {
+    item = PyFloat_FromDouble(out[k]);
+    if (item == NULL) {
+      Py_DECREF(result);
+      return NULL;
+    }
+    PyTuple_SET_ITEM(result, k + 1, item);
+  }
+  return result;
+}
+
 static void release(Py_buffer* views, int count) {
   for (int i = 0; i < count; i++) PyBuffer_Release(&views[i]);
 }
@@ -106,11 +212,11 @@ static Py_ssize_t doubles_in(const Py_buffer* v) {
 }
 
 /* predict(x, P, F, B, u, Q): x <- F x + B u, P <- F P F' + Q, in place. */
-static PyObject* predict(PyObject* self, PyObject* args) {
+static PyObject* predict(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   PyObject* u_obj;
   Py_buffer v[5];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "w*w*y*y*Oy*", &v[0], &v[1], &v[2], &v[3], &u_obj, &v[4])) {
+  if (!parse("predict", args, nargs, "w*w*y*y*Oy*", &v[0], &v[1], &v[2], &v[3], &u_obj, &v[4])) {
     release(v, 5);
     return NULL;
   }
@@ -137,14 +243,14 @@ static PyObject* predict(PyObject* self, PyObject* args) {
 
 /* update(x, P, H, y, R, extra, gate, hold_gain, symmetrize) -> (status, nis, y_0, S_00,
    log|det S|); kalman.c's uwoc_kalman_update says what each status means. */
-static PyObject* update(PyObject* self, PyObject* args) {
+static PyObject* update(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   PyObject *h_obj, *y_obj, *r_obj;
   double extra, gate;
   int hold_gain, symmetrize;
   Py_buffer v[2];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "w*w*OOOddpp", &v[0], &v[1], &h_obj, &y_obj, &r_obj, &extra,
-                        &gate, &hold_gain, &symmetrize)) {
+  if (!parse("update", args, nargs, "w*w*OOOddpp", &v[0], &v[1], &h_obj, &y_obj, &r_obj, &extra,
+             &gate, &hold_gain, &symmetrize)) {
     release(v, 2);
     return NULL;
   }
@@ -169,19 +275,19 @@ static PyObject* update(PyObject* self, PyObject* args) {
   const int status = uwoc_kalman_update((int)n, (int)m, v[0].buf, v[1].buf, H, y, R,
                                         (int)r_dim, extra, gate, hold_gain, symmetrize, out);
   release(v, 2);
-  return Py_BuildValue("(idddd)", status, out[0], out[1], out[2], out[3]);
+  return status_and(status, out, 4);
 }
 
 /* mix(w, xs, ps, x_out, p_out): kalman.c's uwoc_kalman_mix; w an r x c buffer, xs and ps
    sequences of r buffers (n, n x n), x_out and p_out of c writable ones. */
-static PyObject* mix(PyObject* self, PyObject* args) {
+static PyObject* mix(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   PyObject *seqs[4], *fast[4] = {NULL, NULL, NULL, NULL};
   Py_buffer wv;
   Py_buffer views[4 * UWOC_MIX_MAX];
   int held = 0;
   PyObject* result = NULL;
   memset(views, 0, sizeof(views));
-  if (!PyArg_ParseTuple(args, "y*OOOO", &wv, &seqs[0], &seqs[1], &seqs[2], &seqs[3])) {
+  if (!parse("mix", args, nargs, "y*OOOO", &wv, &seqs[0], &seqs[1], &seqs[2], &seqs[3])) {
     return NULL;
   }
   Py_ssize_t count[4];
@@ -236,14 +342,13 @@ done:
 /* paper_step(x, P, F, B, Q, R, u, psi, psi_prev, v_d, v_prev, both, started, scale, extra,
    gate) -> (status, nis, y_0, S_00): one period of the paper's three-state filter
    (kalman.c's uwoc_kalman_paper_step); x, P, F, Q 3 and 3 x 3, B 3 x 1, R 2 x 2. */
-static PyObject* paper_step(PyObject* self, PyObject* args) {
+static PyObject* paper_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   double u, psi, psi_prev, v_d, v_prev, scale, extra, gate;
   int both, started;
   Py_buffer v[6];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "w*w*y*y*y*y*dddddppddd", &v[0], &v[1], &v[2], &v[3], &v[4],
-                        &v[5], &u, &psi, &psi_prev, &v_d, &v_prev, &both, &started, &scale,
-                        &extra, &gate)) {
+  if (!parse("paper_step", args, nargs, "w*w*y*y*y*y*dddddppddd", &v[0], &v[1], &v[2], &v[3], &v[4],
+             &v[5], &u, &psi, &psi_prev, &v_d, &v_prev, &both, &started, &scale, &extra, &gate)) {
     release(v, 6);
     return NULL;
   }
@@ -259,22 +364,22 @@ static PyObject* paper_step(PyObject* self, PyObject* args) {
                                             v[5].buf, u, psi, psi_prev, v_d, v_prev, both,
                                             started, scale, extra, gate, out);
   release(v, 6);
-  return Py_BuildValue("(iddd)", status, out[0], out[1], out[2]);
+  return status_and(status, out, 3);
 }
 
 /* two_axis_step(x, P, F, B, Q, R, u_pan, u_tilt, psi_pan, psi_tilt, psi_prev_pan,
    psi_prev_tilt, v_d, v_prev, both, started, scale, extra, gate) -> (status, nis, y_0,
    S_00): one period of the joint two-axis filter (kalman.c's uwoc_kalman_two_axis_step); x 5
    or 6 states, P, F, Q n x n, B n x 2, R 2 x 2. */
-static PyObject* two_axis_step(PyObject* self, PyObject* args) {
+static PyObject* two_axis_step(PyObject* self, PyObject* const* args,
+                               Py_ssize_t nargs) {
   double u[2], psi[2], psi_prev[2], v_d, v_prev, scale, extra, gate;
   int both, started;
   Py_buffer v[6];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "w*w*y*y*y*y*ddddddddppddd", &v[0], &v[1], &v[2], &v[3],
-                        &v[4], &v[5], &u[0], &u[1], &psi[0], &psi[1], &psi_prev[0],
-                        &psi_prev[1], &v_d, &v_prev, &both, &started, &scale, &extra,
-                        &gate)) {
+  if (!parse("two_axis_step", args, nargs, "w*w*y*y*y*y*ddddddddppddd", &v[0], &v[1], &v[2], &v[3],
+             &v[4], &v[5], &u[0], &u[1], &psi[0], &psi[1], &psi_prev[0], &psi_prev[1], &v_d,
+             &v_prev, &both, &started, &scale, &extra, &gate)) {
     release(v, 6);
     return NULL;
   }
@@ -292,22 +397,23 @@ static PyObject* two_axis_step(PyObject* self, PyObject* args) {
                                                psi_prev, v_d, v_prev, both, started, scale,
                                                extra, gate, out);
   release(v, 6);
-  return Py_BuildValue("(iddd)", status, out[0], out[1], out[2]);
+  return status_and(status, out, 3);
 }
 
 /* target_measure(z, P, order, alpha_decay, i_phi, psi, y_now, r_base, fading, v_floor,
    jump_gate, prev, g_prev, q_l, gate, deg) -> (status, level, r_now, jumped, nis, y_0, S_00,
    log|det S|, rows): kalman.c's uwoc_kalman_target_measure; i_phi, psi and g_prev one entry
    per axis (1 or 2), prev None or (y_prev, psi_prev, r_prev). */
-static PyObject* target_measure(PyObject* self, PyObject* args) {
+static PyObject* target_measure(PyObject* self, PyObject* const* args,
+                                Py_ssize_t nargs) {
   PyObject *i_obj, *psi_obj, *prev_obj, *g_obj;
   int order;
   double alpha_decay, y_now, r_base, fading, v_floor, jump_gate, q_l, gate, deg;
   Py_buffer v[2];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "w*w*idOOdddddOOddd", &v[0], &v[1], &order, &alpha_decay,
-                        &i_obj, &psi_obj, &y_now, &r_base, &fading, &v_floor, &jump_gate,
-                        &prev_obj, &g_obj, &q_l, &gate, &deg)) {
+  if (!parse("target_measure", args, nargs, "w*w*idOOdddddOOddd", &v[0], &v[1], &order,
+             &alpha_decay, &i_obj, &psi_obj, &y_now, &r_base, &fading, &v_floor, &jump_gate,
+             &prev_obj, &g_obj, &q_l, &gate, &deg)) {
     release(v, 2);
     return NULL;
   }
@@ -384,16 +490,17 @@ static int quadrant_response(void* ctx, int which, double a, double b, double* o
    i_phi one entry per axis (1 or 2), psi at least one per axis (or one for every axis), qpd
    None or at least one difference per axis, responses (h, h', g, g') with g and g' None for
    the sum cos a cos b, r_qpd None for R from the noise. */
-static PyObject* quadrant_measure(PyObject* self, PyObject* args) {
+static PyObject* quadrant_measure(PyObject* self, PyObject* const* args,
+                                  Py_ssize_t nargs) {
   PyObject *i_obj, *psi_obj, *qpd_obj, *resp_obj, *r_qpd_obj;
   int use_sum;
   double v_d, extra, r, model_variance, level, edge_deg, edge_y, edge_r, fading, gate, deg;
   Py_buffer v[3];
   memset(v, 0, sizeof(v));
-  if (!PyArg_ParseTuple(args, "w*w*w*OOddOpO!dOdddddddd", &v[0], &v[1], &v[2], &i_obj,
-                        &psi_obj, &v_d, &extra, &qpd_obj, &use_sum, &PyTuple_Type,
-                        &resp_obj, &r, &r_qpd_obj, &model_variance, &level, &edge_deg,
-                        &edge_y, &edge_r, &fading, &gate, &deg)) {
+  if (!parse("quadrant_measure", args, nargs, "w*w*w*OOddOpO!dOdddddddd", &v[0], &v[1], &v[2],
+             &i_obj, &psi_obj, &v_d, &extra, &qpd_obj, &use_sum, &PyTuple_Type, &resp_obj, &r,
+             &r_qpd_obj, &model_variance, &level, &edge_deg, &edge_y, &edge_r, &fading, &gate,
+             &deg)) {
     release(v, 3);
     return NULL;
   }
@@ -451,18 +558,19 @@ static PyObject* quadrant_measure(PyObject* self, PyObject* args) {
 }
 
 static PyMethodDef methods[] = {
-  {"predict", predict, METH_VARARGS, "x <- F x + B u, P <- F P F' + Q in place (kalman.c)."},
-  {"update", update, METH_VARARGS,
+  {"predict", (PyCFunction)(void (*)(void))predict, METH_FASTCALL,
+   "x <- F x + B u, P <- F P F' + Q in place (kalman.c)."},
+  {"update", (PyCFunction)(void (*)(void))update, METH_FASTCALL,
    "One Joseph-form update in place; (status, nis, y_0, S_00, log|det S|) (kalman.c)."},
-  {"mix", mix, METH_VARARGS,
+  {"mix", (PyCFunction)(void (*)(void))mix, METH_FASTCALL,
    "Weighted moments of Gaussians: an IMM's mixing and combination (kalman.c)."},
-  {"paper_step", paper_step, METH_VARARGS,
+  {"paper_step", (PyCFunction)(void (*)(void))paper_step, METH_FASTCALL,
    "One period of the paper's filter: predict, eq. 15's terms, update (kalman.c)."},
-  {"two_axis_step", two_axis_step, METH_VARARGS,
+  {"two_axis_step", (PyCFunction)(void (*)(void))two_axis_step, METH_FASTCALL,
    "One period of the joint two-axis filter: predict, its terms, update (kalman.c)."},
-  {"target_measure", target_measure, METH_VARARGS,
+  {"target_measure", (PyCFunction)(void (*)(void))target_measure, METH_FASTCALL,
    "A target-motion model's log terms, gain-jump test and update (kalman.c)."},
-  {"quadrant_measure", quadrant_measure, METH_VARARGS,
+  {"quadrant_measure", (PyCFunction)(void (*)(void))quadrant_measure, METH_FASTCALL,
    "The quadrant tracker's saturation rule, rows, terms and update (kalman.c)."},
   {NULL, NULL, 0, NULL},
 };
