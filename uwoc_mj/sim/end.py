@@ -485,7 +485,10 @@ class End:
         qpd = None
         if self.channel.quadrant and math.isfinite(meas.qpd_pan):
             qpd = (meas.qpd_pan, meas.qpd_tilt)
-        self._encoder_now_rad = pan, tilt = self.encoder_rad()  # this tick's, for the servo too
+        encoder = self._encoder  # encoder_rad, compiled, without its frame
+        self._encoder_now_rad = pan, tilt = (  # this tick's, for the servo too
+            self.encoder_rad() if encoder is None else
+            encoder(self._qpos, *self._gimbal_qpos, self.servo.count_rad))
         now = (pan / DEG, tilt / DEG)
         rate = (now[0] - self._encoder_deg[0], now[1] - self._encoder_deg[1])
         self._encoder_deg = now

@@ -62,6 +62,26 @@ static int as_double(PyObject* v, double* out) {
   return !(*out == -1.0 && PyErr_Occurred());
 }
 
+/* A tuple (or, list_ set, a list) of the count floats in v: Py_BuildValue's "(d...d)" and
+   "[d...d]" without its format parsed each call. */
+static PyObject* float_tuple(const double* v, int count, int list_) {
+  PyObject* result = list_ ? PyList_New(count) : PyTuple_New(count);
+  if (result == NULL) return NULL;
+  for (int k = 0; k < count; k++) {
+    PyObject* item = PyFloat_FromDouble(v[k]);
+    if (item == NULL) {
+      Py_DECREF(result);
+      return NULL;
+    }
+    if (list_) {
+      PyList_SET_ITEM(result, k, item);
+    } else {
+      PyTuple_SET_ITEM(result, k, item);
+    }
+  }
+  return result;
+}
+
 static PyObject* plan(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   if (nargs != 8) {
     PyErr_Format(PyExc_TypeError, "_tick.plan: expected 8 arguments, got %zd", nargs);
@@ -86,7 +106,7 @@ static PyObject* plan(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
                                        (int)n, rate, encoder, joint, out);
   PyBuffer_Release(&view);
   if (fallback) Py_RETURN_NONE;
-  return Py_BuildValue("(dddd)", out[0], out[1], out[2], out[3]);
+  return float_tuple(out, 4, 0);
 }
 
 static PyObject* first(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
@@ -131,7 +151,7 @@ static PyObject* first(PyObject* self, PyObject* const* args, Py_ssize_t nargs) 
   }
   PyBuffer_Release(&ctrl_view);
   if (fallback) Py_RETURN_NONE;
-  return Py_BuildValue("(dddd)", out[0], out[1], out[2], out[3]);
+  return float_tuple(out, 4, 0);
 }
 
 static PyObject* put(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
@@ -373,7 +393,7 @@ static PyObject* eq6(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
     rate[a] = wanted;
     cmd[a] = wanted * to_rad_s;
   }
-  PyObject* rate_cmd = Py_BuildValue("[dd]", cmd[0], cmd[1]);
+  PyObject* rate_cmd = float_tuple(cmd, 2, 1);
   PyObject* out = PyList_New(n);
   PyObject* stored[2] = {NULL, NULL};
   for (Py_ssize_t a = 0; a < n; a++) stored[a] = PyFloat_FromDouble(rate[a]);
@@ -494,7 +514,7 @@ static PyObject* eq6_compensated(PyObject* self, PyObject* const* args, Py_ssize
     }
     cmd[a] = rate;
   }
-  PyObject* rate_cmd = Py_BuildValue("[dd]", cmd[0], cmd[1]);
+  PyObject* rate_cmd = float_tuple(cmd, 2, 1);
   if (rate_cmd == NULL) {
     Py_DECREF(out);
     return NULL;
@@ -531,7 +551,7 @@ static PyObject* encoder(PyObject* self, PyObject* const* args, Py_ssize_t nargs
   PyBuffer_Release(&view);
   for (int i = 0; i < 2; i++)  /* math.floor's int has no negative zero */
     if (c != 0.0 && isfinite(angle[i])) angle[i] = (floor(angle[i] / c + 0.5) + 0.0) * c;
-  return Py_BuildValue("(dd)", angle[0], angle[1]);
+  return float_tuple(angle, 2, 0);
 }
 
 /* bubbles(out, release, offset, lateral, origin, current, rise, top, t): release (m,) the
