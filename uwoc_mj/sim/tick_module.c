@@ -273,6 +273,16 @@ static PyObject* attitude(PyObject* self, PyObject* const* args, Py_ssize_t narg
   return result;
 }
 
+/* Replaces list[axis] with a new float v: 1, or 0 with the error set. */
+static int set_float(PyObject* list, Py_ssize_t axis, double v) {
+  PyObject* stored = PyFloat_FromDouble(v);
+  if (stored == NULL) return 0;
+  PyObject* old = PyList_GET_ITEM(list, axis);
+  PyList_SET_ITEM(list, axis, stored);
+  Py_DECREF(old);
+  return 1;
+}
+
 /* Servo.output_rate for one axis: the gap list's item updated, the output's rate returned. */
 static int output_rate(PyObject* gaps, Py_ssize_t axis, double h, double period, double rate,
                        double* out) {
@@ -282,11 +292,7 @@ static int output_rate(PyObject* gaps, Py_ssize_t axis, double h, double period,
   new_gap = -h > new_gap ? -h : new_gap; /* max(x, -h) */
   new_gap = h < new_gap ? h : new_gap;   /* min(x, h) */
   const double taken = new_gap - gap;
-  PyObject* stored = PyFloat_FromDouble(new_gap);
-  if (stored == NULL) return 0;
-  PyObject* old = PyList_GET_ITEM(gaps, axis);
-  PyList_SET_ITEM(gaps, axis, stored);
-  Py_DECREF(old);
+  if (!set_float(gaps, axis, new_gap)) return 0;
   *out = taken == 0.0 ? rate : rate - taken / period;
   return 1;
 }
@@ -423,16 +429,6 @@ static PyObject* eq6(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   Py_DECREF(rate_cmd);
   Py_DECREF(out);
   return result;
-}
-
-/* Replaces list[axis] with a new float v: 1, or 0 with the error set. */
-static int set_float(PyObject* list, Py_ssize_t axis, double v) {
-  PyObject* stored = PyFloat_FromDouble(v);
-  if (stored == NULL) return 0;
-  PyObject* old = PyList_GET_ITEM(list, axis);
-  PyList_SET_ITEM(list, axis, stored);
-  Py_DECREF(old);
-  return 1;
 }
 
 /* eq6_compensated(rate_deg, u_prev, model_gap, residual, quantised, unit_deg, max_units,
