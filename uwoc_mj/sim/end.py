@@ -278,7 +278,8 @@ class End:
         native = tick_native.module()
         self._send = None if native is None else native.send
         self._encoder = None if native is None else native.encoder
-        self._eq6 = None if native is None or self.servo.compensating else native.eq6
+        self._eq6 = (None if native is None else getattr(native, "eq6_compensated", None)
+                     if self.servo.compensating else native.eq6)
         self._send_ids = (*self._act_rate[0], *self._act_rate[1], *self._act_scan)
         self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
                                 + (angle_columns or ()))
@@ -348,6 +349,9 @@ class End:
         # reset: its gap list is the run's), read once.
         self._eq6_args = (servo.quantised, servo.unit_deg, servo.max_units, servo.unit_rad_s,
                           self.rate_limit_deg_per_period, self._to_rad_s)
+        if servo.compensating:  # and its model of the gap and residuals (lists it updates)
+            self._eq6_args = (servo.model_gap_rad, servo.residual_deg,
+                              *self._eq6_args[:-1], servo.half_gap_rad, servo.period_s)
         self._send_args = (self._ctrl, servo.gap_rad, servo.half_gap_rad, servo.period_s,
                            servo.backlash, self._send_ids)
         pan, tilt = self.encoder_rad()
@@ -481,7 +485,10 @@ class End:
         qpd = None
         if self.channel.quadrant and math.isfinite(meas.qpd_pan):
             qpd = (meas.qpd_pan, meas.qpd_tilt)
-        self._encoder_now_rad = pan, tilt = self.encoder_rad()  # this tick's, for the servo too
+        encoder = self._encoder  # encoder_rad, compiled, without its frame
+        self._encoder_now_rad = pan, tilt = (  # this tick's, for the servo too
+            self.encoder_rad() if encoder is None else
+            encoder(self._qpos, *self._gimbal_qpos, self.servo.count_rad))
         now = (pan / DEG, tilt / DEG)
         rate = (now[0] - self._encoder_deg[0], now[1] - self._encoder_deg[1])
         self._encoder_deg = now
