@@ -452,6 +452,30 @@ def test_the_re_zooms_matrices_are_the_numpy_references_bit_for_bit(n_axes):
     np.testing.assert_allclose(same.sum(axis=1)[1:-1], 1.0, rtol=1e-12)
 
 
+def _flat_top(theta_deg: float) -> float:
+    """A focused lens's response: flat to 1 deg, a cliff to nothing at 1.2 deg."""
+    return 1.0 if theta_deg < 1.0 else max(0.0, 1.0 - (theta_deg - 1.0) / 0.2)
+
+
+@pytest.mark.parametrize("response", [gaussian_response, _flat_top])
+def test_the_widening_tables_are_the_numpy_references_bit_for_bit(response):
+    """The likelihood's widening per response-table entry (``_widen_table``: a new one for
+    each grid cell a re-zoom lays), built in belief.c with the compiled kernel, is the numpy
+    reference's to the last bit, from a cell of one table step to half the table, on a
+    smooth response and on a cliff."""
+    def make(kernel):
+        return BeliefTracker(n_axes=2, half_fov_deg=3.0, response=response, scan_reach_deg=5.0,
+                             kernel=kernel, gain_v=0.8)
+    c, ref = make("c"), make("numpy")
+    step = 1.0 / c._per_theta
+    cells = [step, 2.0 * step, 3.3 * step, 0.01, 0.1, 0.5, 2.0, 0.5 * c._log_g.size * step]
+    for cell in cells:
+        c._widen_tables, ref._widen_tables = {}, {}
+        assert np.array_equal(c._widen_table(cell), ref._widen_table(cell))
+    with pytest.raises(ValueError, match="h < entries"):
+        c._native[20](c._log_g, c._log_g.size, 1.0, np.empty(c._log_g.size))
+
+
 @pytest.mark.parametrize("n_axes", [1, 2])
 def test_the_in_view_tables_are_the_numpy_references_bit_for_bit(n_axes):
     """The in-view fraction's table (its cosines in belief.c with the compiled kernel, the

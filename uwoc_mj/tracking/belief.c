@@ -19,7 +19,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 10; }
+int uwoc_belief_layout(void) { return 11; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -703,5 +703,19 @@ void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double*
       double c = i == 0 ? (a < big_r ? 1.0 : -1.0) : ((rr - r * r) - aa) / ((2.0 * r) * a);
       out[i] = c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c);
     }
+  }
+}
+
+/*
+  The likelihood's widening per entry of the response table (belief.py's _widen_table): over
+  the n entries of log g, out[j] = (lg[min(j + h, n - 1)] - lg[|j - h|])^2 (1 / 12), at most
+  cap2 (the steepest slope's, (cap^2) / 12, as Python took it): numpy's steps, each rounded.
+*/
+void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out) {
+  const double twelfth = 1.0 / 12.0;
+  for (long j = 0; j < n; j++) {
+    const double change = lg[j + h < n - 1 ? j + h : n - 1] - lg[j > h ? j - h : h - j];
+    const double v = change * change * twelfth;
+    out[j] = cap2 < v ? cap2 : v;
   }
 }

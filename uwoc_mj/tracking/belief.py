@@ -534,6 +534,11 @@ class BeliefTracker(TrackerKind):
         table entries."""
         h = max(1, round(0.5 * cell * self._per_theta))
         table = self._widen_tables.get(h)
+        if table is None and self._native is not None:  # the numpy below, in belief.c
+            cap = self._lg_slope * (2 * h / self._per_theta)
+            table = np.empty(self._log_g.size)
+            self._native[20](self._log_g, h, cap * cap / 12.0, table)
+            self._widen_tables[h] = table
         if table is None:
             lg = self._log_g
             j = np.arange(lg.size)

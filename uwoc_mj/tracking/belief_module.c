@@ -7,6 +7,7 @@
   belief.c's (which documents the arguments); `turn_sums` takes Python lists of floats (the
   light evidence's last turn, kept as lists) and returns a tuple; `interpolation` and
   `kernel` write the re-zoom's and the diffusion's matrices, `diffuse` applies the latter,
+  `widen_table` the likelihood's widening per response-table entry for a grid cell,
   `view_cosines` the in-view table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
   update sums, for the tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
   `export`, `process_scale`, `window` and `posterior` are the period's scalar state, written here on the
@@ -47,6 +48,7 @@ void uwoc_belief_kernel(int n, const double* e, double* k);
 void uwoc_belief_diffuse(int n, const double* k0, const double* k1, const double* w,
                          double* tmp, double* out, int portable);
 void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double* out);
+void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out);
 int uwoc_belief_layout(void);
 
 /* Each buffer holds at least `need` doubles. */
@@ -328,6 +330,29 @@ static PyObject* diffuse(PyObject* self, PyObject* args) {
   }
   uwoc_belief_diffuse((int)n, v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, portable);
   release(v, 5);
+  Py_RETURN_NONE;
+}
+
+/* widen_table(log_g, h, cap2, out): belief.c's uwoc_belief_widen_table over log_g's entries
+   (out as many; 0 <= h < the entries). */
+static PyObject* widen_table(PyObject* self, PyObject* args) {
+  Py_buffer v[2];
+  Py_ssize_t h;
+  double cap2;
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*ndw*", &v[0], &h, &cap2, &v[1])) {
+    release(v, 2);
+    return NULL;
+  }
+  const Py_ssize_t n = v[0].len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t need[2] = {n, n};
+  if (n < 1 || h < 0 || h >= n || !check(v, need, 2)) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief: 0 <= h < entries");
+    release(v, 2);
+    return NULL;
+  }
+  uwoc_belief_widen_table((long)n, v[0].buf, (long)h, cap2, v[1].buf);
+  release(v, 2);
   Py_RETURN_NONE;
 }
 
@@ -941,6 +966,8 @@ static PyMethodDef methods[] = {
    "The standard normal CDF's inverse, scipy's arithmetic (belief.c: uwoc_belief_ndtri)."},
   {"view_cosines", view_cosines, METH_VARARGS,
    "The in-view table's cosines (belief.c: uwoc_belief_view_cosines)."},
+  {"widen_table", widen_table, METH_VARARGS,
+   "The likelihood's widening per table entry (belief.c: uwoc_belief_widen_table)."},
   {"interpolation", interpolation, METH_VARARGS,
    "The re-zoom's interpolation matrix (belief.c: uwoc_belief_interpolation)."},
   {"kernel", kernel, METH_VARARGS,

@@ -13,8 +13,9 @@ lists. The period's scalar state (the prediction's loop, the rate filters' updat
 check and the confidence, the gate's positions, the fading, the export, the process noise's
 scale, the light evidence's lists) is written in belief_module.c on the Python objects as
 kept, with Python's own float operations (the same bits as ``belief.py``'s Python methods,
-tests/test_belief_scalar_native.py). The re-zoom's matrices and the in-view table's
-cosines are built here too (rarely: each costs tens of numpy calls).
+tests/test_belief_scalar_native.py). The re-zoom's matrices, the likelihood's widening
+table for a new grid cell and the in-view table's cosines are built here too (rarely: each
+costs tens of numpy calls, or passes over the 10001-entry response table).
 Nothing is compiled at run time.
 
 ``belief.py``'s numpy methods stay as the reference the tests hold the kernel to
@@ -33,7 +34,7 @@ from uwoc_mj.resources import (
 #: The extension module built from belief.c.
 MODULE = "uwoc_mj.tracking._belief"
 #: belief.c's argument layout (uwoc_belief_layout).
-LAYOUT = 10
+LAYOUT = 11
 #: What the compiled arithmetic is called where a kernel is chosen (``kernel`` of the belief
 #: tracker and of the light evidence; the Kalman filters' kernel is called the same).
 COMPILED = "c"
@@ -62,11 +63,11 @@ def missing() -> str | None:
 def functions():
     """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel,
     view_cosines, ndtr, ndtri, advance, take_moments, finish, gate, fading, export,
-    process_scale, window, posterior, diffuse): the module's functions (belief_module.c; loaded
-    once)."""
+    process_scale, window, posterior, diffuse, widen_table): the module's functions
+    (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("update", "moments", "qpd_terms", "in_view", "turn_sums",
                                 "interpolation", "kernel", "view_cosines", "ndtr",
                                 "ndtri", "advance", "take_moments", "finish", "gate",
                                 "fading", "export", "process_scale", "window",
-                                "posterior", "diffuse"))
+                                "posterior", "diffuse", "widen_table"))
