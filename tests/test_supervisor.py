@@ -87,6 +87,82 @@ def test_the_first_fit_imports_nothing_in_its_control_period():
     assert out.stdout.strip() == "[]"
 
 
+def _scores_over_the_full_grid(samples, response, n_axes, axis, qpd_response, qpd_variance):
+    """The fit's x1 and score per grid point made over (points, samples, axes) at once, the
+    fit's former arrays: its per-axis angles must give these to the bit."""
+    psi = np.array([s.psi_deg[:n_axes] for s in samples], dtype=float)
+    g_rel = np.array([s.gimbal_deg[:n_axes] for s in samples], dtype=float)
+    g_rel -= g_rel[-1]
+    v = np.array([s.v_d for s in samples], dtype=float)
+    var = np.array([max(s.variance, 1e-30) for s in samples], dtype=float) + (
+        0.05 * np.max(v)) ** 2
+    grids = np.meshgrid(*([axis] * n_axes), indexing="ij")
+    phi = np.stack([g.ravel() for g in grids], axis=1)
+    ang = phi[:, None, :] + (g_rel + psi)[None, :, :]
+    g = response(np.sqrt(np.sum(ang * ang, axis=2)))
+    w = 1.0 / var
+    x1 = np.maximum(np.sum(w * v * g, axis=1) / np.maximum(np.sum(w * g * g, axis=1), 1e-300),
+                    0.0)
+    score = np.sum(w * (v[None, :] - x1[:, None] * g) ** 2, axis=1)
+    for j, s in enumerate(samples):
+        if qpd_response is None or s.qpd is None or s.v_d <= 0.0:
+            continue
+        for a in range(n_axes):
+            q = qpd_response(np.abs(ang[:, j, a])) * np.sign(ang[:, j, a])
+            score += (s.qpd[a] - q) ** 2 / qpd_variance
+    return phi, x1, score
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+@pytest.mark.parametrize("quadrant", [False, True])
+def test_the_fits_per_axis_angles_give_the_full_grids_numbers_to_the_bit(n_axes, quadrant,
+                                                                        monkeypatch):
+    """The fit makes its squares and quadrant differences per axis and spreads them onto the
+    grid (the n^2 points take n values per axis): its x1 and scores, hence its result, are
+    those of the (points, samples, axes) arrays bit for bit, on random circles, gimbal
+    motion, dark samples and quadrant readings."""
+    from uwoc_mj.tracking import supervisor
+
+    g = _lens()
+    table = ResponseTable(g, 20.0)
+    qpd = ResponseTable(lambda t: math.tanh(t / 0.5), 20.0) if quadrant else None
+    rng = np.random.default_rng(7 + n_axes + 2 * quadrant)
+    seen = []
+    real_min = np.min
+
+    def spy(score, *args, **kwargs):  # the scores the fit takes its best from
+        seen.append(np.array(score))
+        return real_min(score, *args, **kwargs)
+
+    monkeypatch.setattr(supervisor.np, "min", spy)
+    for _ in range(20):
+        phi = tuple(rng.normal(0.0, 1.0, 2))
+        samples = []
+        for j, s in enumerate(_circle_samples(phi, 10.0, g, float(rng.uniform(0.3, 1.5)),
+                                               noise=0.05, rng=rng)):
+            gimbal = tuple(rng.normal(0.0, 0.1, 2))
+            q = tuple(np.tanh(np.add(phi, s.psi_deg) / 0.5)) if quadrant and j % 3 else None
+            samples.append(FitSample(0.0 if j == 2 else s.v_d, s.psi_deg, gimbal, q,
+                                     s.variance))
+        seen.clear()
+        fit = fit_first_light(samples, table, n_axes, 2.0, qpd, 1e-4,
+                              0.05 if quadrant else None)
+        assert fit is not None and len(seen) == 1
+        psi = np.array([s.psi_deg[:n_axes] for s in samples])
+        g_rel = np.array([s.gimbal_deg[:n_axes] for s in samples])
+        g_rel -= g_rel[-1]
+        reach = 2.0 + float(np.max(np.abs(psi + g_rel)))
+        step = max(2.0 / 12.0, reach / 80.0)
+        if quadrant:
+            step = max(min(step, 0.05), reach / 400.0)
+        axis = np.arange(-reach, reach + 0.5 * step, step)
+        points, x1, score = _scores_over_the_full_grid(samples, table, n_axes, axis, qpd, 1e-4)
+        assert np.array_equal(seen[0], score)
+        near = score <= float(real_min(score)) + supervisor.FIT_CHI2_BAND
+        assert fit.x1 == _median(x1[near])
+        assert fit.phi_deg == tuple(float(c) for c in points[near].mean(axis=0))
+
+
 def test_no_light_is_no_fit_and_the_gimbals_motion_is_accounted_for():
     g = _lens()
     table = ResponseTable(g, 20.0)

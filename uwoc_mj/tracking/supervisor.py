@@ -207,19 +207,31 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
     axis = np.arange(-reach, reach + 0.5 * step, step)
     grids = np.meshgrid(*([axis] * n_axes), indexing="ij")
     phi = np.stack([g.ravel() for g in grids], axis=1)  # (P, n_axes)
-    ang = phi[:, None, :] + (g_rel + psi)[None, :, :]  # (P, J, n_axes)
-    g = response(np.sqrt(np.sum(ang * ang, axis=2)))  # (P, J)
+    # Per axis the angles phi_a + G_j + psi_j over the axis's own points (n, J): the grid's
+    # P = n^n points take only those, so the squares and the quadrant's differences are
+    # made per axis and spread onto the grid (the same numbers as over (P, J, n_axes)).
+    ang = [axis[:, None] + (g_rel + psi)[None, :, a] for a in range(n_axes)]
+    squares = [x * x for x in ang]
+    if n_axes == 2:
+        squares = (squares[0][:, None, :] + squares[1][None, :, :]).reshape(-1, v.size)
+    else:
+        squares = squares[0]
+    g = response(np.sqrt(squares))  # (P, J)
     w = 1.0 / var
     x1 = np.maximum(np.sum(w * v * g, axis=1) / np.maximum(np.sum(w * g * g, axis=1), 1e-300),
                     0.0)
     score = np.sum(w * (v[None, :] - x1[:, None] * g) ** 2, axis=1)
     if qpd_response is not None:
+        q = [qpd_response(np.abs(x)) * np.sign(x) for x in ang]  # (n, J) per axis
+        n = axis.size
         for j, s in enumerate(samples):
             if s.qpd is None or s.v_d <= 0.0:
                 continue
             for a in range(n_axes):
-                q = qpd_response(np.abs(ang[:, j, a])) * np.sign(ang[:, j, a])
-                score += (s.qpd[a] - q) ** 2 / qpd_variance
+                term = (s.qpd[a] - q[a][:, j]) ** 2 / qpd_variance  # per point of the axis
+                if n_axes == 2:  # phi[p] = (axis[p // n], axis[p % n])
+                    term = np.repeat(term, n) if a == 0 else np.tile(term, n)
+                score += term
     best = float(np.min(score))
     near = score <= best + FIT_CHI2_BAND
     centre = phi[near].mean(axis=0)
