@@ -363,6 +363,62 @@ def test_the_compiled_diffusion_is_numpys_dot_bit_for_bit_on_every_grid_it_takes
             assert out.tobytes() == np.dot(want, k1).tobytes(), (n, trial)
 
 
+@pytest.mark.parametrize("portable", [False, True])
+def test_the_compiled_re_zoom_is_numpys_bit_for_bit_on_every_grid_it_takes(portable):
+    """belief.c's re-zoom of the weights and gains (``_resample``, two axes: the
+    interpolation matrices' products, the total as numpy's pairwise sum, the gains where the
+    weight is above 1e-300 and the mean gain elsewhere) gives the numpy reference's bits on
+    every grid of 2 to DIFFUSE_NATIVE_POINTS points per axis, weights underflowing in part;
+    with the processor's vectors and with libm's fused multiply-add alone."""
+    from uwoc_mj.tracking.belief import DIFFUSE_NATIVE_POINTS, _interpolation_matrix
+
+    resample = belief_native.functions()[21]
+    rng = np.random.default_rng(29)
+    for n in range(2, DIFFUSE_NATIVE_POINTS + 1):
+        u = np.linspace(-1.0, 1.0, n)
+        for trial in range(3):
+            old = [float(rng.normal()) + float(rng.uniform(0.5, 6.0)) * u for _ in range(2)]
+            new = [float(rng.normal()) + float(rng.uniform(0.5, 6.0)) * u for _ in range(2)]
+            m0, m1 = (_interpolation_matrix(new[a], old[a]) for a in range(2))
+            w = rng.random((n, n)) ** 3
+            if trial == 2:
+                w[: n // 2] = 1e-310
+            w /= w.sum()
+            gain = rng.normal(0.0, 2.0, (n, n))
+            mean_l = float(np.vdot(w, gain))
+            want_w, want_wl = m0 @ w @ m1.T, m0 @ (w * gain) @ m1.T
+            total = float(want_w.sum())
+            out_w, out_l = np.empty((n, n)), np.empty((n, n))
+            got = resample(m0, np.ascontiguousarray(m1.T), w, gain, mean_l, np.empty((n, n)),
+                           np.empty((n, n)), out_w, out_l, portable)
+            assert got == total, (n, trial)
+            if total > 0.0:
+                want_l = np.where(want_w > 1e-300, want_wl / np.maximum(want_w, 1e-300),
+                                  mean_l)
+                assert out_w.tobytes() == (want_w / total).tobytes(), (n, trial)
+                assert out_l.tobytes() == want_l.tobytes(), (n, trial)
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_a_re_zoom_is_the_numpy_references_bit_for_bit(n_axes):
+    """A re-zoom of random weights and gains onto random grids (moved, zoomed in and out,
+    partly off the old one) leaves the compiled kernel's W and L the numpy reference's to the
+    last bit (its moments are the compiled sums', to 1e-12 as everywhere)."""
+    rng = np.random.default_rng(31 + n_axes)
+    pair = _pair(n_axes, False, gain_v=0.8)
+    for _ in range(30):
+        _randomise(pair, rng)
+        centre = rng.normal(0.0, 1.0, n_axes).tolist()
+        span = rng.uniform(0.3, 8.0, n_axes).tolist()
+        for t in pair:
+            t._resample(list(centre), list(span))
+        c, ref = pair
+        assert c.W.tobytes() == ref.W.tobytes()
+        assert c.L.tobytes() == ref.L.tobytes()
+        _close(c.mean, ref.mean, 1.0)
+        _close(c.var, ref.var, 0.0)
+
+
 def test_a_grid_past_the_compiled_diffusions_size_diffuses_with_numpy():
     """Past DIFFUSE_NATIVE_POINTS points per axis (where OpenBLAS may share a product
     between threads, in another order) the prediction's diffusion is numpy's dot."""

@@ -719,3 +719,54 @@ void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, doub
     out[j] = cap2 < v ? cap2 : v;
   }
 }
+
+/* numpy's sum of n contiguous doubles (its pairwise summation: eight accumulators over
+   blocks of at most 128, halves past that, split at a multiple of 8), onto 0. */
+static double pairwise_sum(const double* a, long n) {
+  if (n < 8) {
+    double res = 0.0;
+    for (long i = 0; i < n; i++) res += a[i];
+    return res;
+  }
+  if (n <= 128) {
+    double r[8];
+    for (int k = 0; k < 8; k++) r[k] = a[k];
+    long i;
+    for (i = 8; i < n - (n % 8); i += 8)
+      for (int k = 0; k < 8; k++) r[k] += a[i + k];
+    double res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+    for (; i < n; i++) res += a[i];
+    return res;
+  }
+  long n2 = n / 2;
+  n2 -= n2 % 8;
+  return pairwise_sum(a, n2) + pairwise_sum(a + n2, n - n2);
+}
+
+/*
+  The re-zoom of the weights and gains (belief.py's _resample, two axes): with m0 the pan
+  axis's interpolation matrix and m1t the tilt's transposed (n x n, row-major),
+  w_new = (m0 w) m1t and wl_new = (m0 (w l)) m1t (each product as numpy's dot adds it,
+  product), total = w_new's sum as numpy's; if total > 0 and finite, l_out = wl_new / w_new
+  where w_new > 1e-300, else mean_l, and w_out = w_new / total (else w_out holds w_new,
+  l_out is not written). tmp and wl are scratch. Returns total.
+*/
+double uwoc_belief_resample(int n, const double* m0, const double* m1t, const double* w,
+                            const double* l, double mean_l, double* tmp, double* wl,
+                            double* w_out, double* l_out, int portable) {
+  const size_t size = (size_t)n * n;
+  const double tiny = 1e-300;
+  for (size_t at = 0; at < size; at++) wl[at] = w[at] * l[at];
+  product(n, m0, w, tmp, portable);
+  product(n, tmp, m1t, w_out, portable);
+  product(n, m0, wl, tmp, portable);
+  product(n, tmp, m1t, wl, portable);
+  const double total = 0.0 + pairwise_sum(w_out, (long)size);
+  if (!(total > 0.0 && isfinite(total))) return total;
+  for (size_t at = 0; at < size; at++) {
+    const double x = w_out[at];
+    l_out[at] = x > tiny ? wl[at] / x : mean_l;
+    w_out[at] = x / total;
+  }
+  return total;
+}

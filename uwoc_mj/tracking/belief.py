@@ -1483,6 +1483,18 @@ class BeliefTracker(TrackerKind):
         self._lay_grid(centre, half_span)
         self._pending = min(pending, self._diffuse_every - 1)
         mats = [self._interpolation(self.nodes(a), old[a]) for a in range(self.n_axes)]
+        if (self._native is not None and self.n_axes == 2
+                and self.n_points <= DIFFUSE_NATIVE_POINTS):  # the numpy below, in belief.c
+            w, l_new = np.empty(self.W.shape), np.empty(self.W.shape)
+            total = self._native[21](mats[0], np.ascontiguousarray(mats[1].T), self.W,
+                                     self.L, self.log_gain, np.empty(w.shape),
+                                     np.empty(w.shape), w, l_new)
+            if total > 0.0 and math.isfinite(total):
+                self.L, self.W = l_new, w
+                self._moments()
+            else:
+                self._gaussian(centre, [h / ZOOM_SIGMAS for h in half_span], self.log_gain)
+            return
         wl = self.W * self.L
         if self.n_axes == 1:
             w, wl = mats[0] @ self.W, mats[0] @ wl

@@ -8,6 +8,7 @@
   light evidence's last turn, kept as lists) and returns a tuple; `interpolation` and
   `kernel` write the re-zoom's and the diffusion's matrices, `diffuse` applies the latter,
   `widen_table` the likelihood's widening per response-table entry for a grid cell,
+  `resample` the re-zoom's products of the weights and gains,
   `view_cosines` the in-view table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
   update sums, for the tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
   `export`, `process_scale`, `window` and `posterior` are the period's scalar state, written here on the
@@ -49,6 +50,9 @@ void uwoc_belief_diffuse(int n, const double* k0, const double* k1, const double
                          double* tmp, double* out, int portable);
 void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double* out);
 void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out);
+double uwoc_belief_resample(int n, const double* m0, const double* m1t, const double* w,
+                            const double* l, double mean_l, double* tmp, double* wl,
+                            double* w_out, double* l_out, int portable);
 int uwoc_belief_layout(void);
 
 /* Each buffer holds at least `need` doubles. */
@@ -331,6 +335,34 @@ static PyObject* diffuse(PyObject* self, PyObject* args) {
   uwoc_belief_diffuse((int)n, v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, portable);
   release(v, 5);
   Py_RETURN_NONE;
+}
+
+/* resample(m0, m1t, w, l, mean_l, tmp, wl, w_out, l_out[, portable]): belief.c's
+   uwoc_belief_resample on n x n buffers (n from w's size); returns the total. */
+static PyObject* resample(PyObject* self, PyObject* args) {
+  Py_buffer v[8];
+  double mean_l;
+  int portable = 0;
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*y*y*y*dw*w*w*w*|p", &v[0], &v[1], &v[2], &v[3], &mean_l,
+                        &v[4], &v[5], &v[6], &v[7], &portable)) {
+    release(v, 8);
+    return NULL;
+  }
+  const Py_ssize_t size = v[2].len / (Py_ssize_t)sizeof(double);
+  Py_ssize_t n = (Py_ssize_t)sqrt((double)size);
+  while (n * n < size) n++;
+  const Py_ssize_t need[8] = {size, size, size, size, size, size, size, size};
+  if (n < 1 || n * n != size || n > 4096 || !check(v, need, 8)) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief: n x n weights");
+    release(v, 8);
+    return NULL;
+  }
+  const double total = uwoc_belief_resample((int)n, v[0].buf, v[1].buf, v[2].buf, v[3].buf,
+                                            mean_l, v[4].buf, v[5].buf, v[6].buf, v[7].buf,
+                                            portable);
+  release(v, 8);
+  return PyFloat_FromDouble(total);
 }
 
 /* widen_table(log_g, h, cap2, out): belief.c's uwoc_belief_widen_table over log_g's entries
@@ -966,6 +998,8 @@ static PyMethodDef methods[] = {
    "The standard normal CDF's inverse, scipy's arithmetic (belief.c: uwoc_belief_ndtri)."},
   {"view_cosines", view_cosines, METH_VARARGS,
    "The in-view table's cosines (belief.c: uwoc_belief_view_cosines)."},
+  {"resample", resample, METH_VARARGS,
+   "The re-zoom of the weights and gains, two axes (belief.c: uwoc_belief_resample)."},
   {"widen_table", widen_table, METH_VARARGS,
    "The likelihood's widening per table entry (belief.c: uwoc_belief_widen_table)."},
   {"interpolation", interpolation, METH_VARARGS,
