@@ -532,6 +532,42 @@ def test_the_widening_tables_are_the_numpy_references_bit_for_bit(response):
         c._native[20](c._log_g, c._log_g.size, 1.0, np.empty(c._log_g.size))
 
 
+def _turn_signal_by_linspace(t: BeliefTracker) -> float:
+    """``turn_signal`` written with the circle and np.linspace made afresh each call."""
+    from uwoc_mj.tracking.belief import (
+        IN_VIEW_RESPONSE,
+        POINTS_PER_CIRCLE,
+        RESPONSE_TABLE_POINTS,
+        TURN_SIGNAL_OFFSETS,
+    )
+
+    a = t.amplitude_deg
+    w = 2.0 * math.pi * np.arange(POINTS_PER_CIRCLE) / POINTS_PER_CIRCLE
+    cos_w, sin_w = np.cos(w), np.sin(w)
+    r = np.linspace(0.0, t.in_view_deg - a, TURN_SIGNAL_OFFSETS)[:, None]
+    theta = np.abs(r + a * cos_w) if t.n_axes == 1 else np.hypot(r + a * cos_w, a * sin_w)
+    index = np.minimum((theta * t._per_theta + 0.5).astype(np.intp), RESPONSE_TABLE_POINTS - 1)
+    log_g = t._log_g[index]
+    log_g = log_g[np.all(log_g >= math.log(IN_VIEW_RESPONSE), axis=1)]
+    h2 = (log_g @ cos_w * (2.0 / POINTS_PER_CIRCLE)) ** 2
+    if t.n_axes == 2:
+        h2 = h2 + (log_g @ sin_w * (2.0 / POINTS_PER_CIRCLE)) ** 2
+    return float(np.max(h2))
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_turn_signal_is_made_as_with_a_fresh_circle_and_linspace_bit_for_bit(n_axes):
+    """The turn's signal (its circle kept, the offsets made with np.linspace's arithmetic)
+    is the one made with the circle and np.linspace afresh, to the bit, at scan radii from a
+    hundredth of the in-view radius to nearly all of it."""
+    t = _pair(n_axes, False, gain_v=0.8)[0]
+    rng = np.random.default_rng(43 + n_axes)
+    for a in t.in_view_deg * np.concatenate([[0.5, 0.99], 10.0 ** rng.uniform(-2.0, 0.0, 50)]):
+        t.amplitude_deg, t._turn_signal = float(a), None
+        if t.in_view_deg - a > 0.0:
+            assert t.turn_signal() == _turn_signal_by_linspace(t), a
+
+
 @pytest.mark.parametrize("n_axes", [1, 2])
 def test_the_in_view_tables_are_the_numpy_references_bit_for_bit(n_axes):
     """The in-view fraction's table (its cosines in belief.c with the compiled kernel, the

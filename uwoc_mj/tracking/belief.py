@@ -200,6 +200,10 @@ DIFFUSE_NATIVE_POINTS = 64
 _AXIS_VIEW = (np.array([0, 1, 2, 5]), np.array([0, 3, 4, 6]))
 #: :meth:`BeliefTracker.axis_floats`'s getters of those entries (a tuple of them).
 _AXIS_ITEMS = tuple(operator.itemgetter(*(int(i) for i in v)) for v in _AXIS_VIEW)
+#: :meth:`BeliefTracker.turn_signal`'s circle (cos w, sin w at the turn's points, w = 2 pi j
+#: / N) and its offsets' indices 0 .. TURN_SIGNAL_OFFSETS - 1 (floats), made once.
+_TURN_W = 2.0 * math.pi * np.arange(POINTS_PER_CIRCLE) / POINTS_PER_CIRCLE
+_TURN_CIRCLE = (np.cos(_TURN_W), np.sin(_TURN_W), np.arange(TURN_SIGNAL_OFFSETS, dtype=float))
 #: The compiled fading's constants (belief_module.c's ``fading``): the lag, the running mean's
 #: weight, the gain's walk, the clip's window (differences) and the clip over the window's
 #: median.
@@ -994,9 +998,13 @@ class BeliefTracker(TrackerKind):
         cached = self._turn_signal
         if cached is not None and abs(a - cached[0]) <= 0.01 * a:
             return cached[1]
-        w = 2.0 * math.pi * np.arange(POINTS_PER_CIRCLE) / POINTS_PER_CIRCLE
-        cos_w, sin_w = np.cos(w), np.sin(w)
-        r = np.linspace(0.0, reach, TURN_SIGNAL_OFFSETS)[:, None]
+        cos_w, sin_w, offsets = _TURN_CIRCLE
+        # np.linspace(0, reach, TURN_SIGNAL_OFFSETS)'s arithmetic (i step + 0, the last the
+        # stop itself), on the kept indices.
+        r = offsets * (reach / (TURN_SIGNAL_OFFSETS - 1))
+        r += 0.0
+        r[-1] = reach
+        r = r[:, None]
         if self.n_axes == 1:
             theta = np.abs(r + a * cos_w)
         else:
@@ -1006,7 +1014,7 @@ class BeliefTracker(TrackerKind):
         log_g = self._log_g[index]
         # Only the offsets where every point of the circle is in view (the last ones may
         # reach past R by the table's rounding).
-        log_g = log_g[np.all(log_g >= math.log(IN_VIEW_RESPONSE), axis=1)]
+        log_g = log_g[(log_g >= math.log(IN_VIEW_RESPONSE)).all(axis=1)]
         if not log_g.size:
             return math.inf
         h_pan = log_g @ cos_w * (2.0 / POINTS_PER_CIRCLE)
@@ -1014,7 +1022,7 @@ class BeliefTracker(TrackerKind):
         if self.n_axes == 2:
             h_tilt = log_g @ sin_w * (2.0 / POINTS_PER_CIRCLE)
             h2 = h2 + h_tilt * h_tilt
-        signal = float(np.max(h2))
+        signal = float(h2.max())
         self._turn_signal = (a, signal)
         return signal
 
