@@ -56,6 +56,45 @@ def test_a_run_imports_no_scipy_unless_its_filter_needs_it(tmp_path):
     assert not any(m.startswith(("scipy.optimize", "scipy.special")) for m in plain)
 
 
+def test_no_tracker_imports_a_module_inside_its_control_periods(tmp_path):
+    """Each tracker kind on its scenario, from its first period through the first-light fit
+    and the first tracking periods: the loop's "estimator" and "controller" parts import
+    nothing (a first import, numpy.ma's for np.median or a compiled module's, costs
+    milliseconds of that one period)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, tomllib\n"
+        "from uwoc_mj.resources import find_scenario\n"
+        "from uwoc_mj.runner import Run\n"
+        "from uwoc_mj.scenario import from_dict\n"
+        "kind, name = sys.argv[1], sys.argv[2]\n"
+        "path = find_scenario(name)\n"
+        "table = tomllib.loads(path.read_text())\n"
+        "table['duration_s'] = 1.2\n"
+        "table['estimator'] = {'kind': kind}\n"
+        "run = Run(from_dict(table, str(path)))\n"
+        "new = set()\n"
+        "class Timer:\n"
+        "    def start(self, part):\n"
+        "        self.before = set(sys.modules)\n"
+        "    def stop(self, part):\n"
+        "        if part in ('estimator', 'controller'):\n"
+        "            new.update(set(sys.modules) - self.before)\n"
+        "run.loop.timer = Timer()\n"
+        "run.simulate()\n"
+        "print(sorted(new))\n")
+    for kind, name in (("belief", "two_axis"), ("circular_scan", "two_axis"),
+                       ("quadrant", "quadrant"), ("target_motion", "default"),
+                       ("paper", "default")):
+        out = subprocess.run([sys.executable, "-c", code, kind, name], capture_output=True,
+                             text=True, cwd=tmp_path, check=True,
+                             env={"PYTHONPATH": import_root(), "PATH": "/usr/bin:/bin",
+                                  "MUJOCO_GL": "egl"})
+        assert out.stdout.strip().splitlines()[-1] == "[]", (kind, name, out.stdout)
+
+
 def test_the_riccati_doubling_agrees_with_scipy_on_the_trackers_models():
     import numpy as np
     import scipy.linalg

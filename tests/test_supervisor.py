@@ -87,6 +87,29 @@ def test_the_first_fit_imports_nothing_in_its_control_period():
     assert out.stdout.strip() == "[]"
 
 
+def test_a_response_table_interpolates_as_numpy_to_the_bit():
+    """A response table's look-up (belief.c's numpy.interp with the index guessed from the
+    table's even spacing) is np.interp's to the bit: between and at the nodes, a bit either
+    side of each, below and beyond the table, nan and infinities; on a cliff and a smooth
+    response; a scalar and a strided array take numpy's own."""
+    from uwoc_mj.tracking import belief_native, supervisor
+
+    assert supervisor._compiled_interp() is belief_native.functions()[22]
+    rng = np.random.default_rng(11)
+    for g, reach in ((_lens(), 20.0), (lambda t: math.exp(-0.5 * (t / 2.0) ** 2), 40.0)):
+        table = ResponseTable(g, reach)
+        x = np.concatenate([rng.uniform(-1.0, 1.2 * reach, 20000), table.theta,
+                            np.nextafter(table.theta, -1.0), np.nextafter(table.theta, 1e9),
+                            [np.nan, np.inf, -np.inf, -0.0, reach]])
+        want = np.interp(x, table.theta, table.values, right=table.values[-1])
+        assert table(x).tobytes() == want.tobytes()
+        grid = x[:20000].reshape(100, 200)
+        assert table(grid).tobytes() == want[:20000].reshape(100, 200).tobytes()
+        assert table(grid.T).tobytes() == np.interp(grid.T, table.theta, table.values,
+                                                    right=table.values[-1]).tobytes()
+        assert table(np.float64(1.7)) == np.interp(1.7, table.theta, table.values)
+
+
 def _scores_over_the_full_grid(samples, response, n_axes, axis, qpd_response, qpd_variance):
     """The fit's x1 and score per grid point made over (points, samples, axes) at once, the
     fit's former arrays: its per-axis angles must give these to the bit."""

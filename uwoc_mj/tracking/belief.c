@@ -770,3 +770,46 @@ double uwoc_belief_resample(int n, const double* m0, const double* m1t, const do
   }
   return total;
 }
+
+/*
+  numpy.interp(x, xp, fp, right=right) over n_x points (left fp[0]) on a table of n >= 2
+  strictly increasing xp (a response table, evenly spaced: the index is guessed from the
+  spacing, then moved to the j with xp[j] <= x < xp[j + 1] that numpy's search finds), with
+  numpy's arithmetic: fp[j] where x is xp[j] or the last, else slope (x - xp[j]) + fp[j],
+  slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) (the other end where that is nan, fp[j]
+  where both are and fp[j] = fp[j + 1]); nan for nan.
+*/
+void uwoc_belief_table_interp(long n_x, const double* x, long n, const double* xp,
+                              const double* fp, double right, double* out) {
+  const double per = (double)(n - 1) / (xp[n - 1] - xp[0]);
+  for (long i = 0; i < n_x; i++) {
+    const double v = x[i];
+    if (isnan(v)) {
+      out[i] = v;
+      continue;
+    }
+    if (v < xp[0]) {
+      out[i] = fp[0];
+      continue;
+    }
+    if (v > xp[n - 1]) {
+      out[i] = right;
+      continue;
+    }
+    double guess = (v - xp[0]) * per;
+    long j = guess < (double)(n - 1) ? (long)guess : n - 1;
+    while (j > 0 && xp[j] > v) j--;
+    while (j < n - 1 && xp[j + 1] <= v) j++;
+    if (j == n - 1 || xp[j] == v) {
+      out[i] = fp[j];
+      continue;
+    }
+    const double slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]);
+    double r = slope * (v - xp[j]) + fp[j];
+    if (isnan(r)) {
+      r = slope * (v - xp[j + 1]) + fp[j + 1];
+      if (isnan(r) && fp[j] == fp[j + 1]) r = fp[j];
+    }
+    out[i] = r;
+  }
+}

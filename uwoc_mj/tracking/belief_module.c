@@ -8,7 +8,8 @@
   light evidence's last turn, kept as lists) and returns a tuple; `interpolation` and
   `kernel` write the re-zoom's and the diffusion's matrices, `diffuse` applies the latter,
   `widen_table` the likelihood's widening per response-table entry for a grid cell,
-  `resample` the re-zoom's products of the weights and gains,
+  `resample` the re-zoom's products of the weights and gains, `table_interp` numpy.interp
+  on a response table (the supervisor's first-light fit),
   `view_cosines` the in-view table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
   update sums, for the tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
   `export`, `process_scale`, `window` and `posterior` are the period's scalar state, written here on the
@@ -53,6 +54,8 @@ void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, doub
 double uwoc_belief_resample(int n, const double* m0, const double* m1t, const double* w,
                             const double* l, double mean_l, double* tmp, double* wl,
                             double* w_out, double* l_out, int portable);
+void uwoc_belief_table_interp(long n_x, const double* x, long n, const double* xp,
+                              const double* fp, double right, double* out);
 int uwoc_belief_layout(void);
 
 /* Each buffer holds at least `need` doubles. */
@@ -363,6 +366,29 @@ static PyObject* resample(PyObject* self, PyObject* args) {
                                             portable);
   release(v, 8);
   return PyFloat_FromDouble(total);
+}
+
+/* table_interp(x, xp, fp, right, out): belief.c's uwoc_belief_table_interp over x's
+   entries (out as many; xp and fp as many, at least 2). */
+static PyObject* table_interp(PyObject* self, PyObject* args) {
+  Py_buffer v[4];
+  double right;
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*y*y*dw*", &v[0], &v[1], &v[2], &right, &v[3])) {
+    release(v, 4);
+    return NULL;
+  }
+  const Py_ssize_t n_x = v[0].len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t n = v[1].len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t need[4] = {n_x, n, n, n_x};
+  if (n < 2 || !check(v, need, 4)) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_belief: a table of 2 or more");
+    release(v, 4);
+    return NULL;
+  }
+  uwoc_belief_table_interp((long)n_x, v[0].buf, (long)n, v[1].buf, v[2].buf, right, v[3].buf);
+  release(v, 4);
+  Py_RETURN_NONE;
 }
 
 /* widen_table(log_g, h, cap2, out): belief.c's uwoc_belief_widen_table over log_g's entries
@@ -1000,6 +1026,8 @@ static PyMethodDef methods[] = {
    "The in-view table's cosines (belief.c: uwoc_belief_view_cosines)."},
   {"resample", resample, METH_VARARGS,
    "The re-zoom of the weights and gains, two axes (belief.c: uwoc_belief_resample)."},
+  {"table_interp", table_interp, METH_VARARGS,
+   "numpy.interp on an evenly spaced response table (belief.c: uwoc_belief_table_interp)."},
   {"widen_table", widen_table, METH_VARARGS,
    "The likelihood's widening per table entry (belief.c: uwoc_belief_widen_table)."},
   {"interpolation", interpolation, METH_VARARGS,

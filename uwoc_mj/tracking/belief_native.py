@@ -63,12 +63,12 @@ def missing() -> str | None:
 def functions():
     """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel,
     view_cosines, ndtr, ndtri, advance, take_moments, finish, gate, fading, export,
-    process_scale, window, posterior, diffuse, widen_table, resample): the module's functions
-    (belief_module.c; loaded once)."""
+    process_scale, window, posterior, diffuse, widen_table, resample, table_interp): the
+    module's functions (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("update", "moments", "qpd_terms", "in_view", "turn_sums",
                                 "interpolation", "kernel", "view_cosines", "ndtr",
                                 "ndtri", "advance", "take_moments", "finish", "gate",
                                 "fading", "export", "process_scale", "window",
                                 "posterior", "diffuse", "widen_table",
-                                "resample"))
+                                "resample", "table_interp"))

@@ -129,9 +129,30 @@ class ResponseTable:
             if not np.isfinite(values[i]):
                 values[i] = values[i - 1] if np.isfinite(values[i - 1]) else 0.0
         self.values = np.nan_to_num(values)
+        _compiled_interp()  # its import here, not in the period of the first call
 
     def __call__(self, theta_deg: np.ndarray) -> np.ndarray:
-        return np.interp(theta_deg, self.theta, self.values, right=self.values[-1])
+        interp = _compiled_interp()
+        if (interp is None or type(theta_deg) is not np.ndarray or theta_deg.ndim == 0
+                or theta_deg.dtype != np.float64 or not theta_deg.flags.c_contiguous):
+            return np.interp(theta_deg, self.theta, self.values, right=self.values[-1])
+        out = np.empty(theta_deg.shape)  # np.interp's numbers, its search's work saved
+        interp(theta_deg, self.theta, self.values, float(self.values[-1]), out)
+        return out
+
+
+#: [belief.c's numpy.interp on a response table, or None where it is not built], once asked.
+_INTERP: list = []
+
+
+def _compiled_interp():
+    """belief.c's ``table_interp`` (numpy.interp's bits: tests/test_supervisor.py), or None
+    where the belief tracker's compiled arithmetic is not built (numpy's then)."""
+    if not _INTERP:
+        from uwoc_mj.tracking import belief_native
+
+        _INTERP.append(None if belief_native.missing() else belief_native.functions()[22])
+    return _INTERP[0]
 
 
 #: Tables of pure responses, shared by every supervisor of the process (bounded).
