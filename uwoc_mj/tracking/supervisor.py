@@ -132,13 +132,12 @@ class ResponseTable:
         _compiled_interp()  # its import here, not in the period of the first call
 
     def __call__(self, theta_deg: np.ndarray) -> np.ndarray:
-        interp = _compiled_interp()
-        if (interp is None or type(theta_deg) is not np.ndarray or theta_deg.ndim == 0
-                or theta_deg.dtype != np.float64 or not theta_deg.flags.c_contiguous):
-            return np.interp(theta_deg, self.theta, self.values, right=self.values[-1])
-        out = np.empty(theta_deg.shape)  # np.interp's numbers, its search's work saved
-        interp(theta_deg, self.theta, self.values, float(self.values[-1]), out)
-        return out
+        if (type(theta_deg) is np.ndarray and theta_deg.ndim and theta_deg.dtype == np.float64
+                and theta_deg.flags.c_contiguous and _compiled_interp() is not None):
+            out = np.empty(theta_deg.shape)  # np.interp's numbers, its search's work saved
+            _INTERP[0](theta_deg, self.theta, self.values, float(self.values[-1]), out)
+            return out
+        return np.interp(theta_deg, self.theta, self.values, right=self.values[-1])
 
 
 #: [belief.c's numpy.interp on a response table, or None where it is not built], once asked.
