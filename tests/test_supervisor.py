@@ -87,12 +87,20 @@ def test_the_first_fit_imports_nothing_in_its_control_period():
     assert out.stdout.strip() == "[]"
 
 
-def test_a_response_table_interpolates_as_numpy_to_the_bit():
+def test_a_response_table_interpolates_as_numpy_to_the_bit(monkeypatch):
     """A response table's look-up (belief.c's numpy.interp with the index guessed from the
     table's even spacing) is np.interp's to the bit: between and at the nodes, a bit either
     side of each, below and beyond the table, nan and infinities; on a cliff and a smooth
-    response; a scalar and a strided array take numpy's own."""
+    response; a scalar and a strided array take numpy's own, and so does every call where
+    the compiled arithmetic is not built."""
     from uwoc_mj.tracking import belief_native, supervisor
+
+    unbuilt = ResponseTable(_lens(), 20.0)
+    monkeypatch.setattr(supervisor, "_INTERP", [None])
+    x = np.linspace(-1.0, 25.0, 999)
+    assert unbuilt(x).tobytes() == np.interp(x, unbuilt.theta, unbuilt.values,
+                                             right=unbuilt.values[-1]).tobytes()
+    monkeypatch.undo()
 
     assert supervisor._compiled_interp() is belief_native.functions()[22]
     rng = np.random.default_rng(11)
