@@ -363,6 +363,62 @@ def test_the_compiled_diffusion_is_numpys_dot_bit_for_bit_on_every_grid_it_takes
             assert out.tobytes() == np.dot(want, k1).tobytes(), (n, trial)
 
 
+@pytest.mark.parametrize("portable", [False, True])
+def test_the_compiled_re_zoom_is_numpys_bit_for_bit_on_every_grid_it_takes(portable):
+    """belief.c's re-zoom of the weights and gains (``_resample``, two axes: the
+    interpolation matrices' products, the total as numpy's pairwise sum, the gains where the
+    weight is above 1e-300 and the mean gain elsewhere) gives the numpy reference's bits on
+    every grid of 2 to DIFFUSE_NATIVE_POINTS points per axis, weights underflowing in part;
+    with the processor's vectors and with libm's fused multiply-add alone."""
+    from uwoc_mj.tracking.belief import DIFFUSE_NATIVE_POINTS, _interpolation_matrix
+
+    resample = belief_native.functions()[21]
+    rng = np.random.default_rng(29)
+    for n in range(2, DIFFUSE_NATIVE_POINTS + 1):
+        u = np.linspace(-1.0, 1.0, n)
+        for trial in range(3):
+            old = [float(rng.normal()) + float(rng.uniform(0.5, 6.0)) * u for _ in range(2)]
+            new = [float(rng.normal()) + float(rng.uniform(0.5, 6.0)) * u for _ in range(2)]
+            m0, m1 = (_interpolation_matrix(new[a], old[a]) for a in range(2))
+            w = rng.random((n, n)) ** 3
+            if trial == 2:
+                w[: n // 2] = 1e-310
+            w /= w.sum()
+            gain = rng.normal(0.0, 2.0, (n, n))
+            mean_l = float(np.vdot(w, gain))
+            want_w, want_wl = m0 @ w @ m1.T, m0 @ (w * gain) @ m1.T
+            total = float(want_w.sum())
+            out_w, out_l = np.empty((n, n)), np.empty((n, n))
+            got = resample(m0, np.ascontiguousarray(m1.T), w, gain, mean_l, np.empty((n, n)),
+                           np.empty((n, n)), out_w, out_l, portable)
+            assert got == total, (n, trial)
+            if total > 0.0:
+                want_l = np.where(want_w > 1e-300, want_wl / np.maximum(want_w, 1e-300),
+                                  mean_l)
+                assert out_w.tobytes() == (want_w / total).tobytes(), (n, trial)
+                assert out_l.tobytes() == want_l.tobytes(), (n, trial)
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_a_re_zoom_is_the_numpy_references_bit_for_bit(n_axes):
+    """A re-zoom of random weights and gains onto random grids (moved, zoomed in and out,
+    partly off the old one) leaves the compiled kernel's W and L the numpy reference's to the
+    last bit (its moments are the compiled sums', to 1e-12 as everywhere)."""
+    rng = np.random.default_rng(31 + n_axes)
+    pair = _pair(n_axes, False, gain_v=0.8)
+    for _ in range(30):
+        _randomise(pair, rng)
+        centre = rng.normal(0.0, 1.0, n_axes).tolist()
+        span = rng.uniform(0.3, 8.0, n_axes).tolist()
+        for t in pair:
+            t._resample(list(centre), list(span))
+        c, ref = pair
+        assert c.W.tobytes() == ref.W.tobytes()
+        assert c.L.tobytes() == ref.L.tobytes()
+        _close(c.mean, ref.mean, 1.0)
+        _close(c.var, ref.var, 0.0)
+
+
 def test_a_grid_past_the_compiled_diffusions_size_diffuses_with_numpy():
     """Past DIFFUSE_NATIVE_POINTS points per axis (where OpenBLAS may share a product
     between threads, in another order) the prediction's diffusion is numpy's dot."""
@@ -450,6 +506,66 @@ def test_the_re_zooms_matrices_are_the_numpy_references_bit_for_bit(n_axes):
     same = t._interpolation(old, old)  # onto itself: each inner row's weights sum to 1
     assert np.array_equal(same, _interpolation_matrix(old, old))
     np.testing.assert_allclose(same.sum(axis=1)[1:-1], 1.0, rtol=1e-12)
+
+
+def _flat_top(theta_deg: float) -> float:
+    """A focused lens's response: flat to 1 deg, a cliff to nothing at 1.2 deg."""
+    return 1.0 if theta_deg < 1.0 else max(0.0, 1.0 - (theta_deg - 1.0) / 0.2)
+
+
+@pytest.mark.parametrize("response", [gaussian_response, _flat_top])
+def test_the_widening_tables_are_the_numpy_references_bit_for_bit(response):
+    """The likelihood's widening per response-table entry (``_widen_table``: a new one for
+    each grid cell a re-zoom lays), built in belief.c with the compiled kernel, is the numpy
+    reference's to the last bit, from a cell of one table step to half the table, on a
+    smooth response and on a cliff."""
+    def make(kernel):
+        return BeliefTracker(n_axes=2, half_fov_deg=3.0, response=response, scan_reach_deg=5.0,
+                             kernel=kernel, gain_v=0.8)
+    c, ref = make("c"), make("numpy")
+    step = 1.0 / c._per_theta
+    cells = [step, 2.0 * step, 3.3 * step, 0.01, 0.1, 0.5, 2.0, 0.5 * c._log_g.size * step]
+    for cell in cells:
+        c._widen_tables, ref._widen_tables = {}, {}
+        assert np.array_equal(c._widen_table(cell), ref._widen_table(cell))
+    with pytest.raises(ValueError, match="h < entries"):
+        c._native[20](c._log_g, c._log_g.size, 1.0, np.empty(c._log_g.size))
+
+
+def _turn_signal_by_linspace(t: BeliefTracker) -> float:
+    """``turn_signal`` written with the circle and np.linspace made afresh each call."""
+    from uwoc_mj.tracking.belief import (
+        IN_VIEW_RESPONSE,
+        POINTS_PER_CIRCLE,
+        RESPONSE_TABLE_POINTS,
+        TURN_SIGNAL_OFFSETS,
+    )
+
+    a = t.amplitude_deg
+    w = 2.0 * math.pi * np.arange(POINTS_PER_CIRCLE) / POINTS_PER_CIRCLE
+    cos_w, sin_w = np.cos(w), np.sin(w)
+    r = np.linspace(0.0, t.in_view_deg - a, TURN_SIGNAL_OFFSETS)[:, None]
+    theta = np.abs(r + a * cos_w) if t.n_axes == 1 else np.hypot(r + a * cos_w, a * sin_w)
+    index = np.minimum((theta * t._per_theta + 0.5).astype(np.intp), RESPONSE_TABLE_POINTS - 1)
+    log_g = t._log_g[index]
+    log_g = log_g[np.all(log_g >= math.log(IN_VIEW_RESPONSE), axis=1)]
+    h2 = (log_g @ cos_w * (2.0 / POINTS_PER_CIRCLE)) ** 2
+    if t.n_axes == 2:
+        h2 = h2 + (log_g @ sin_w * (2.0 / POINTS_PER_CIRCLE)) ** 2
+    return float(np.max(h2))
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_turn_signal_is_made_as_with_a_fresh_circle_and_linspace_bit_for_bit(n_axes):
+    """The turn's signal (its circle kept, the offsets made with np.linspace's arithmetic)
+    is the one made with the circle and np.linspace afresh, to the bit, at scan radii from a
+    hundredth of the in-view radius to nearly all of it."""
+    t = _pair(n_axes, False, gain_v=0.8)[0]
+    rng = np.random.default_rng(43 + n_axes)
+    for a in t.in_view_deg * np.concatenate([[0.5, 0.99], 10.0 ** rng.uniform(-2.0, 0.0, 50)]):
+        t.amplitude_deg, t._turn_signal = float(a), None
+        if t.in_view_deg - a > 0.0:
+            assert t.turn_signal() == _turn_signal_by_linspace(t), a
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])

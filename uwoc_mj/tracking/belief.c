@@ -19,7 +19,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 10; }
+int uwoc_belief_layout(void) { return 11; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -703,5 +703,113 @@ void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double*
       double c = i == 0 ? (a < big_r ? 1.0 : -1.0) : ((rr - r * r) - aa) / ((2.0 * r) * a);
       out[i] = c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c);
     }
+  }
+}
+
+/*
+  The likelihood's widening per entry of the response table (belief.py's _widen_table): over
+  the n entries of log g, out[j] = (lg[min(j + h, n - 1)] - lg[|j - h|])^2 (1 / 12), at most
+  cap2 (the steepest slope's, (cap^2) / 12, as Python took it): numpy's steps, each rounded.
+*/
+void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out) {
+  const double twelfth = 1.0 / 12.0;
+  for (long j = 0; j < n; j++) {
+    const double change = lg[j + h < n - 1 ? j + h : n - 1] - lg[j > h ? j - h : h - j];
+    const double v = change * change * twelfth;
+    out[j] = cap2 < v ? cap2 : v;
+  }
+}
+
+/* numpy's sum of n contiguous doubles (its pairwise summation: eight accumulators over
+   blocks of at most 128, halves past that, split at a multiple of 8), onto 0. */
+static double pairwise_sum(const double* a, long n) {
+  if (n < 8) {
+    double res = 0.0;
+    for (long i = 0; i < n; i++) res += a[i];
+    return res;
+  }
+  if (n <= 128) {
+    double r[8];
+    for (int k = 0; k < 8; k++) r[k] = a[k];
+    long i;
+    for (i = 8; i < n - (n % 8); i += 8)
+      for (int k = 0; k < 8; k++) r[k] += a[i + k];
+    double res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+    for (; i < n; i++) res += a[i];
+    return res;
+  }
+  long n2 = n / 2;
+  n2 -= n2 % 8;
+  return pairwise_sum(a, n2) + pairwise_sum(a + n2, n - n2);
+}
+
+/*
+  The re-zoom of the weights and gains (belief.py's _resample, two axes): with m0 the pan
+  axis's interpolation matrix and m1t the tilt's transposed (n x n, row-major),
+  w_new = (m0 w) m1t and wl_new = (m0 (w l)) m1t (each product as numpy's dot adds it,
+  product), total = w_new's sum as numpy's; if total > 0 and finite, l_out = wl_new / w_new
+  where w_new > 1e-300, else mean_l, and w_out = w_new / total (else w_out holds w_new,
+  l_out is not written). tmp and wl are scratch. Returns total.
+*/
+double uwoc_belief_resample(int n, const double* m0, const double* m1t, const double* w,
+                            const double* l, double mean_l, double* tmp, double* wl,
+                            double* w_out, double* l_out, int portable) {
+  const size_t size = (size_t)n * n;
+  const double tiny = 1e-300;
+  for (size_t at = 0; at < size; at++) wl[at] = w[at] * l[at];
+  product(n, m0, w, tmp, portable);
+  product(n, tmp, m1t, w_out, portable);
+  product(n, m0, wl, tmp, portable);
+  product(n, tmp, m1t, wl, portable);
+  const double total = 0.0 + pairwise_sum(w_out, (long)size);
+  if (!(total > 0.0 && isfinite(total))) return total;
+  for (size_t at = 0; at < size; at++) {
+    const double x = w_out[at];
+    l_out[at] = x > tiny ? wl[at] / x : mean_l;
+    w_out[at] = x / total;
+  }
+  return total;
+}
+
+/*
+  numpy.interp(x, xp, fp, right=right) over n_x points (left fp[0]) on a table of n >= 2
+  strictly increasing xp (a response table, evenly spaced: the index is guessed from the
+  spacing, then moved to the j with xp[j] <= x < xp[j + 1] that numpy's search finds), with
+  numpy's arithmetic: fp[j] where x is xp[j] or the last, else slope (x - xp[j]) + fp[j],
+  slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) (the other end where that is nan, fp[j]
+  where both are and fp[j] = fp[j + 1]); nan for nan.
+*/
+void uwoc_belief_table_interp(long n_x, const double* x, long n, const double* xp,
+                              const double* fp, double right, double* out) {
+  const double per = (double)(n - 1) / (xp[n - 1] - xp[0]);
+  for (long i = 0; i < n_x; i++) {
+    const double v = x[i];
+    if (isnan(v)) {
+      out[i] = v;
+      continue;
+    }
+    if (v < xp[0]) {
+      out[i] = fp[0];
+      continue;
+    }
+    if (v > xp[n - 1]) {
+      out[i] = right;
+      continue;
+    }
+    double guess = (v - xp[0]) * per;
+    long j = guess < (double)(n - 1) ? (long)guess : n - 1;
+    while (j > 0 && xp[j] > v) j--;
+    while (j < n - 1 && xp[j + 1] <= v) j++;
+    if (j == n - 1 || xp[j] == v) {
+      out[i] = fp[j];
+      continue;
+    }
+    const double slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]);
+    double r = slope * (v - xp[j]) + fp[j];
+    if (isnan(r)) {
+      r = slope * (v - xp[j + 1]) + fp[j + 1];
+      if (isnan(r) && fp[j] == fp[j + 1]) r = fp[j];
+    }
+    out[i] = r;
   }
 }

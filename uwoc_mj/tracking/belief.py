@@ -210,6 +210,10 @@ DIFFUSE_NATIVE_POINTS = 64
 _AXIS_VIEW = (np.array([0, 1, 2, 5]), np.array([0, 3, 4, 6]))
 #: :meth:`BeliefTracker.axis_floats`'s getters of those entries (a tuple of them).
 _AXIS_ITEMS = tuple(operator.itemgetter(*(int(i) for i in v)) for v in _AXIS_VIEW)
+#: :meth:`BeliefTracker.turn_signal`'s circle (cos w, sin w at the turn's points, w = 2 pi j
+#: / N) and its offsets' indices 0 .. TURN_SIGNAL_OFFSETS - 1 (floats), made once.
+_TURN_W = 2.0 * math.pi * np.arange(POINTS_PER_CIRCLE) / POINTS_PER_CIRCLE
+_TURN_CIRCLE = (np.cos(_TURN_W), np.sin(_TURN_W), np.arange(TURN_SIGNAL_OFFSETS, dtype=float))
 #: The compiled fading's constants (belief_module.c's ``fading``): the lag, the running mean's
 #: weight, the gain's walk, the clip's window (differences) and the clip over the window's
 #: median.
@@ -551,6 +555,11 @@ class BeliefTracker(TrackerKind):
         table entries."""
         h = max(1, round(0.5 * cell * self._per_theta))
         table = self._widen_tables.get(h)
+        if table is None and self._native is not None:  # the numpy below, in belief.c
+            cap = self._lg_slope * (2 * h / self._per_theta)
+            table = np.empty(self._log_g.size)
+            self._native[20](self._log_g, h, cap * cap / 12.0, table)
+            self._widen_tables[h] = table
         if table is None:
             lg = self._log_g
             j = np.arange(lg.size)
@@ -1023,9 +1032,13 @@ class BeliefTracker(TrackerKind):
         cached = self._turn_signal
         if cached is not None and abs(a - cached[0]) <= 0.01 * a:
             return cached[1]
-        w = 2.0 * math.pi * np.arange(POINTS_PER_CIRCLE) / POINTS_PER_CIRCLE
-        cos_w, sin_w = np.cos(w), np.sin(w)
-        r = np.linspace(0.0, reach, TURN_SIGNAL_OFFSETS)[:, None]
+        cos_w, sin_w, offsets = _TURN_CIRCLE
+        # np.linspace(0, reach, TURN_SIGNAL_OFFSETS)'s arithmetic (i step + 0, the last the
+        # stop itself), on the kept indices.
+        r = offsets * (reach / (TURN_SIGNAL_OFFSETS - 1))
+        r += 0.0
+        r[-1] = reach
+        r = r[:, None]
         if self.n_axes == 1:
             theta = np.abs(r + a * cos_w)
         else:
@@ -1035,7 +1048,7 @@ class BeliefTracker(TrackerKind):
         log_g = self._log_g[index]
         # Only the offsets where every point of the circle is in view (the last ones may
         # reach past R by the table's rounding).
-        log_g = log_g[np.all(log_g >= math.log(IN_VIEW_RESPONSE), axis=1)]
+        log_g = log_g[(log_g >= math.log(IN_VIEW_RESPONSE)).all(axis=1)]
         if not log_g.size:
             return math.inf
         h_pan = log_g @ cos_w * (2.0 / POINTS_PER_CIRCLE)
@@ -1043,7 +1056,7 @@ class BeliefTracker(TrackerKind):
         if self.n_axes == 2:
             h_tilt = log_g @ sin_w * (2.0 / POINTS_PER_CIRCLE)
             h2 = h2 + h_tilt * h_tilt
-        signal = float(np.max(h2))
+        signal = float(h2.max())
         self._turn_signal = (a, signal)
         return signal
 
@@ -1549,6 +1562,18 @@ class BeliefTracker(TrackerKind):
         self._lay_grid(centre, half_span)
         self._pending = min(pending, self._diffuse_every - 1)
         mats = [self._interpolation(self.nodes(a), old[a]) for a in range(self.n_axes)]
+        if (self._native is not None and self.n_axes == 2
+                and self.n_points <= DIFFUSE_NATIVE_POINTS):  # the numpy below, in belief.c
+            w, l_new = np.empty(self.W.shape), np.empty(self.W.shape)
+            total = self._native[21](mats[0], np.ascontiguousarray(mats[1].T), self.W,
+                                     self.L, self.log_gain, np.empty(w.shape),
+                                     np.empty(w.shape), w, l_new)
+            if total > 0.0 and math.isfinite(total):
+                self.L, self.W = l_new, w
+                self._moments()
+            else:
+                self._gaussian(centre, [h / ZOOM_SIGMAS for h in half_span], self.log_gain)
+            return
         wl = self.W * self.L
         if self.n_axes == 1:
             w, wl = mats[0] @ self.W, mats[0] @ wl
