@@ -30,11 +30,7 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
 - ``COAST`` (1): tracking without signal; after ``search_after_periods`` of it, ``SEARCH``
   (a tracker with ``believes_in_view``, one that keeps a posterior, holds on while its
   coasted posterior puts the transmitter in view more likely than not: light lost at every
-  bearing alike is a fade, a blockage or a beam turned away, not a transmitter gone; and
-  while the spell is no longer than :data:`ABSENCE_HOLD` times the longest dark spell the
-  light has come back from with the gimbal within a half field of view of where it last saw
-  it: an absence that long is one the run has seen, whatever the samples that dimmed into
-  it made of the posterior).
+  bearing alike is a fade, a blockage or a beam turned away, not a transmitter gone).
 - ``SEARCH`` (2): the search's pattern drives the gimbal (around the last known bearing,
   moving with its last rate; at the pattern's top speed for a tracker that
   ``searches_at_top_speed``), the scan stage at rest; the first sample with signal starts a
@@ -92,11 +88,6 @@ FIT_SIGNAL_CHANGE = 0.05
 #: The turns of the scan a posterior gathers the light's evidence over, for the test of a
 #: move made on its word against the fading (:meth:`Supervisor._bearing_above_fading`).
 EVIDENCE_TURNS = 6.0
-#: A tracker that keeps a posterior holds through a loss of light for up to this many times
-#: the longest dark spell the light has come back from within a half field of view of where
-#: the gimbal last saw it (:meth:`Supervisor._relit`): a spell that long is explained by the
-#: light's absence (a fade, a beam turned away, a blockage) as the run has seen it.
-ABSENCE_HOLD = 1.5
 #: What drives the gimbal in a period (:class:`Tick`): the controllers on the estimate, the
 #: search's pattern, a re-centring slew, a hold, or the step towards a saturated quadrant
 #: difference's sign (``quadrant_recovery.py``).
@@ -459,10 +450,6 @@ class Supervisor:
         self._search_end = None
         self._home = None
         self.parked = False
-        # Periods since the last sample with signal, and the longest dark spell explained by
-        # the light's absence (:meth:`_relit`).
-        self._unlit = 0
-        self.absence_periods = 0
         if self.linear_range is not None:
             self.linear_range.reset()
 
@@ -478,9 +465,6 @@ class Supervisor:
         tracker = self.tracker
         if self._turn is not None:
             self._sample_light(self._turn, reading, signal, variance, saturated)
-        if signal and self._unlit and self._believes_in_view is not None:
-            self._relit(gimbal_deg)
-        self._unlit = 0 if signal else self._unlit + 1
         if self.parked and signal:  # the light is back where the gimbal waits: fit it
             self._start_fit()
         if self.state == TRACK or self.state == COAST:
@@ -525,9 +509,7 @@ class Supervisor:
                 return Tick(x, SLEW if self._slew else HOLD)
             left = self.linear_range is not None and self.linear_range.saturated
             if (left or self._dark >= self.search_after) and not (
-                    self._believes_in_view is not None and (
-                        self._dark <= ABSENCE_HOLD * self.absence_periods
-                        or self._believes_in_view())):
+                    self._believes_in_view is not None and self._believes_in_view()):
                 self._lose(divergence=False)
                 if self.search is not None:
                     self._start_search(gimbal_deg)
@@ -725,19 +707,6 @@ class Supervisor:
         return signal
 
     # ---- transitions --------------------------------------------------------------------
-    def _relit(self, gimbal_deg) -> None:
-        """Light again after a dark spell (``_unlit`` periods): if the transmitter had been
-        acquired and the gimbal is within a half field of view of where it last saw it, the
-        transmitter stayed about on its bearing and the spell was the light's absence, not
-        the bearing's: the longest such spell is kept (``absence_periods``)."""
-        if not self.acquired or self._last_seen is None:
-            return
-        seen_at = self._last_seen[0]
-        moved = math.sqrt(sum((float(gimbal_deg[a]) - float(seen_at[a])) ** 2
-                              for a in range(self.n_axes)))
-        if moved <= self.half_fov:
-            self.absence_periods = max(self.absence_periods, self._unlit)
-
     def _lose(self, divergence: bool) -> None:
         if self.acquired:
             self.losses += 1
