@@ -138,7 +138,7 @@ def test_rgb_array_frames_come_from_the_video_renderer(backend):
 
 def test_bad_actions_and_modes():
     env = uwoc_mj.AlignEnv("default", duration_s=1.0)
-    with pytest.raises(RuntimeError, match="reset"):
+    with pytest.raises(gym.error.ResetNeeded, match="reset"):
         env.step([0.0])
     with pytest.raises(ValueError, match="render_mode"):
         uwoc_mj.AlignEnv("default", render_mode="human")

@@ -295,9 +295,9 @@ def test_the_vector_env_takes_its_worlds_actions_from_one_tolist(monkeypatch):
     vec = AlignVectorEnv(num_envs=2, duration_s=1.0)
     vec.reset(seed=0)
     seen = []
-    take = AlignEnv._take_action
-    monkeypatch.setattr(AlignEnv, "_take_action",
-                        lambda self, action: seen.append(action) or take(self, action))
+    check = AlignEnv._checked_action
+    monkeypatch.setattr(AlignEnv, "_checked_action",
+                        lambda self, action: seen.append(action) or check(self, action))
     vec.step(np.array([[0.2, -0.1], [0.0, 0.3]]))
     assert seen == []
     with warnings.catch_warnings():
@@ -310,3 +310,53 @@ def test_the_vector_env_takes_its_worlds_actions_from_one_tolist(monkeypatch):
     assert list(info["action_refused"]) == ["", one["action_refused"]]
     assert one["action_refused"].startswith("action: expected 2 finite")
     vec.close()
+
+
+def test_gym_make_adds_no_order_enforcer_and_the_env_enforces_the_order():
+    """The task is registered with ``order_enforce=False``: ``gym.make`` wraps it in the time
+    limit and the checker only, and the environment itself raises Gymnasium's ResetNeeded for
+    a step or a render before the first reset, as OrderEnforcing did."""
+    import gymnasium as gym
+
+    for env_id in ("uwoc_mj/Align-v1", "uwoc_mj/Align-v0"):
+        env = gym.make(env_id, duration_s=0.3, render_mode="rgb_array")
+        wrappers, inner = [], env
+        while isinstance(inner, gym.Wrapper):
+            wrappers.append(type(inner).__name__)
+            inner = inner.env
+        assert "OrderEnforcing" not in wrappers and "PassiveEnvChecker" in wrappers
+        with pytest.raises(gym.error.ResetNeeded, match=r"env.step\(\) before calling"):
+            env.step(np.zeros(env.action_space.shape))
+        with pytest.raises(gym.error.ResetNeeded, match=r"env.render\(\)` before calling"):
+            env.render()
+        env.reset(seed=0)
+        env.step(np.zeros(env.action_space.shape))
+        env.close()
+    assert gym.make("uwoc_mj/Align-v1", disable_env_checker=True).spec.order_enforce is False
+
+
+def test_the_vector_env_gathers_its_infos_without_comprehension_frames():
+    """A step of the vector environment gathers its worlds' values with ``map`` and builds
+    its masks without a loop: no comprehension frame of vector_env.py runs (on one world
+    or many, privileged or not)."""
+    import sys
+
+    from uwoc_mj.api import vector_env
+
+    for kwargs in ({"privileged": True}, {}):
+        vec = AlignVectorEnv(num_envs=3, duration_s=0.3, **kwargs)
+        vec.reset(seed=0)
+        frames = []
+
+        def profile(frame, event, arg):
+            if event == "call" and frame.f_code.co_filename == vector_env.__file__:
+                frames.append(frame.f_code.co_name)
+
+        sys.setprofile(profile)
+        try:
+            for _ in range(4):  # the last resets each world
+                vec.step(np.zeros((3, 2)))
+        finally:
+            sys.setprofile(None)
+        vec.close()
+        assert "step" in frames and not [f for f in frames if f.startswith("<")], frames

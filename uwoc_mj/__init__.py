@@ -36,13 +36,16 @@ _V0 = {"scenario": "default", "action_unit": "rad_s", "start_error_deg": 0.0,
 
 
 def _register_env(gymnasium) -> None:
+    # order_enforce=False: the environment raises Gymnasium's ResetNeeded itself for a step
+    # or a render before the first reset, as the OrderEnforcing wrapper would (one wrapper
+    # less around each step); the environment checker stays the user's choice.
     if ENV_ID not in gymnasium.envs.registry:
         gymnasium.register(id=ENV_ID, entry_point="uwoc_mj.api.env:AlignEnv",
                            vector_entry_point="uwoc_mj.api.vector_env:AlignVectorEnv",
-                           max_episode_steps=MAX_EPISODE_STEPS)
+                           max_episode_steps=MAX_EPISODE_STEPS, order_enforce=False)
     if "uwoc_mj/Align-v0" not in gymnasium.envs.registry:
         gymnasium.register(id="uwoc_mj/Align-v0", entry_point="uwoc_mj.api.env:AlignEnv",
-                           kwargs=_V0)
+                           kwargs=_V0, order_enforce=False)
 
 
 class _RegisterWhenGymnasiumLoads:

@@ -42,7 +42,9 @@ limit)^2. It is 1 for a perfectly aligned, motionless gimbal.
 An episode ends truncated after its last control period; a ``step`` after that raises
 ``gymnasium.error.ResetNeeded`` (Gymnasium's contract: reset after ``terminated`` or
 ``truncated``; its vector environments do so themselves), instead of stepping past the trace it
-scores.
+scores. A ``step`` or ``render`` before the first ``reset`` raises it too, as Gymnasium's
+OrderEnforcing wrapper would: the task is registered without that wrapper
+(``order_enforce=False``), its checks being the environment's own.
 
 Starts (``reset``): each episode draws, from the environment's generator, the gimbal's start
 error (uniform within +-``start_error_deg`` per controlled axis, added to the scenario's
@@ -282,20 +284,25 @@ class AlignEnv(gym.Env):
 
     def step(self, action):
         reward, truncated = self._advance(action, 3)
-        return self._observation(), reward, False, truncated, self._info()
+        values = self._observation_values()  # _observation's, written out
+        return (without_nan(np.array(values, dtype=np.float64), sum(values)), reward, False,
+                truncated, self._info())
 
     def _advance(self, action, stacklevel: int, taken: bool = False) -> tuple[float, bool]:
         """The step without its observation and info: (reward, truncated). ``stacklevel``
         places a refused action's warning at the caller's caller; ``taken``: the caller has
         taken the action already (:meth:`_take_floats`: the vector environment)."""
         loop = self._loop
-        if loop is None:
-            raise RuntimeError("call reset() before step()")
+        if loop is None:  # as Gymnasium's OrderEnforcing says it (registered without it)
+            raise gym.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
         if self._ended:
             raise gym.error.ResetNeeded(
                 f"step(): the episode ended (truncated at t = {self._info()['t_s']:g} s, its "
                 f"last control period); call reset() to start the next one")
-        if not (taken or self._take_action(action)):
+        # The common action (a float64 array of the action's shape) as floats; anything else
+        # as _checked_action takes it.
+        if not (taken or type(action) is np.ndarray and action.dtype is _FLOAT64 and
+                action.shape == self._action_shape and self._take_floats(action.tolist())):
             try:
                 wanted = self._checked_action(action)
             except UserInputError as error:
@@ -314,8 +321,11 @@ class AlignEnv(gym.Env):
                 to_deg_per_period = self._to_deg_per_period
                 self._action.target_deg = [rate * to_deg_per_period for rate in a]
         # u for the next tick is what the hook answered at this one: ask again now that the
-        # action is known (the loop rewrites this tick's u in its trace row).
-        loop.revise_command(self._action(loop))
+        # action is known (the loop rewrites this tick's u in its trace row); _Action's
+        # answer, written out.
+        rate, target = self._end.rate_deg, self._action.target_deg
+        loop.revise_command([target[0] - rate[0], target[1] - rate[1]] if len(target) == 2
+                            else [target[0] - rate[0]])
         self._step_physics(self._plain_steps)
         truncated = loop.trace.rows >= loop.n_ticks
         self._ended = truncated
@@ -325,18 +335,11 @@ class AlignEnv(gym.Env):
         pan, tilt = pan / self.rate_limit, tilt / self.rate_limit
         return power - self.effort_weight * (pan * pan + tilt * tilt), truncated
 
-    def _take_action(self, action) -> bool:
-        """The common action, a float64 array of the action's shape with finite entries:
-        taken as :meth:`_checked_action` and the clip take it (the same operations, in
-        floats, for one or two axes), True; anything else is left to them, False."""
-        if type(action) is not np.ndarray or action.dtype is not _FLOAT64 or \
-                action.shape != self._action_shape:
-            return False
-        return self._take_floats(action.tolist())
-
     def _take_floats(self, values: list[float]) -> bool:
-        """:meth:`_take_action` of the action's entries as n_axes Python floats (an array's
-        ``tolist``): True if all are finite and the action is taken, else False."""
+        """The common action's entries (a float64 array of the action's shape: its ``tolist``)
+        as n_axes Python floats: True if all are finite and the action is taken (as
+        :meth:`_checked_action` and the clip take it: the same operations, in floats, for one
+        or two axes), else False: left to them."""
         isfinite, scale, limit = math.isfinite, self.action_scale, self.rate_limit
         to_deg_per_period = self._to_deg_per_period
         if self.n_axes == 2:
@@ -388,7 +391,7 @@ class AlignEnv(gym.Env):
         if log is None or previous is not self._warnings_previous:  # one an episode, as a
             log = self._warnings = WarningLog(previous)  # run keeps one
             self._warnings_previous = previous
-        loop.warning_log = log
+            loop.warning_log = log
         mujoco.set_mju_user_warning(log)
         try:
             if plain_steps:
@@ -456,7 +459,9 @@ class AlignEnv(gym.Env):
 
     # ---- pictures ---------------------------------------------------------------------------
     def render(self):
-        if self.render_mode != "rgb_array" or self._loop is None:
+        if self._loop is None:  # as Gymnasium's OrderEnforcing says it (registered without it)
+            raise gym.error.ResetNeeded("Cannot call `env.render()` before calling `env.reset()`")
+        if self.render_mode != "rgb_array":
             return None
         from uwoc_mj.outputs.video import FrameRenderer
 
