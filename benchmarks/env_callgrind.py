@@ -3,7 +3,7 @@ of the same model, counted by callgrind: a count that repeats whatever else runs
 machine, for comparing two versions of the environment.
 
     PYTHONPATH=TREE python benchmarks/env_callgrind.py [--duration-s 10] [--vector 8]
-        [--vector-duration-s 3]
+        [--vector-duration-s 3] [--without-tick]
 
 Runs under ``valgrind --tool=callgrind --collect-atstart=no`` a child that makes
 ``uwoc_mj/Align-v1`` (``gym.make``, ``privileged=True``, episodes of ``--duration-s``), plays
@@ -15,7 +15,10 @@ model for the same physics steps (the ceiling). With ``--vector N`` also
 ``--vector-duration-s``: one step uncounted, then the steps until every world's episode
 ended and the step that resets them, against bare ``mj_step`` of one world's model and of
 the N worlds' models in turn, a period at a time, for the same periods.
-Prints instructions per agent step and the ratios bare / environment.
+Prints instructions per agent step and the ratios bare / environment. ``--without-tick``
+leaves the loop's tick out of every count (collection off while ``ClosedLoop._tick`` runs):
+what is left outside the physics is the environment's own work, Gymnasium's wrappers and the
+vector environment's batching included.
 
 The models step with ``integrator = RK4``: valgrind 3.19 cannot decode an instruction in
 MuJoCo's implicit integrators' derivatives (``mjd_passive_vel``, the scenario's
@@ -41,24 +44,54 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import tick_callgrind  # noqa: E402 - the client requests' extension
 
+#: Collection is on (inside :func:`counted`).
+_COUNTING = [False]
+
 
 def counted(call):
     """``call()`` with collection on, its counters dumped after it (one part file each)."""
     import cgtoggle
 
+    _COUNTING[0] = True
     cgtoggle.toggle()
     try:
         return call()
     finally:
         cgtoggle.toggle()
+        _COUNTING[0] = False
         cgtoggle.dump()
 
 
-def child(duration_s: float, n_vector: int, vector_duration_s: float) -> None:
+def leave_out_the_tick() -> None:
+    """``ClosedLoop._tick`` with collection off while it runs: the parts then count the
+    environment's own work and the physics only (``--without-tick``)."""
+    import cgtoggle
+
+    from uwoc_mj.sim.loop import ClosedLoop
+
+    tick = ClosedLoop._tick
+
+    def uncounted(loop) -> None:
+        counting = _COUNTING[0]
+        if counting:
+            cgtoggle.toggle()
+        try:
+            tick(loop)
+        finally:
+            if counting:
+                cgtoggle.toggle()
+
+    ClosedLoop._tick = uncounted
+
+
+def child(duration_s: float, n_vector: int, vector_duration_s: float,
+          without_tick: bool = False) -> None:
     """Inside valgrind: the parts in order, their agent steps printed."""
     import mujoco
 
     tick_callgrind.step_with("mjINT_RK4")
+    if without_tick:
+        leave_out_the_tick()
     import gymnasium as gym
     import numpy as np
     from env_speed import holding_policy
@@ -161,10 +194,12 @@ def main() -> None:
     p.add_argument("--vector-duration-s", type=float, default=3.0)
     p.add_argument("--keep", type=Path, help="also: copy callgrind's part files here (for "
                    "callgrind_annotate)")
+    p.add_argument("--without-tick", action="store_true", help="leave the loop's tick "
+                   "out of every count: the environment's own work and the physics")
     p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.child:
-        child(args.duration_s, args.vector, args.vector_duration_s)
+        child(args.duration_s, args.vector, args.vector_duration_s, args.without_tick)
         return
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
@@ -177,7 +212,8 @@ def main() -> None:
             ["valgrind", "--tool=callgrind", "--collect-atstart=no",
              f"--callgrind-out-file={out_file}", sys.executable, __file__, "--child",
              "--duration-s", str(args.duration_s), "--vector", str(args.vector),
-             "--vector-duration-s", str(args.vector_duration_s)],
+             "--vector-duration-s", str(args.vector_duration_s)]
+            + (["--without-tick"] if args.without_tick else []),
             env=env, capture_output=True, text=True)
         if run.returncode != 0:
             sys.exit(f"the child failed:\n{run.stdout[-2000:]}\n{run.stderr[-4000:]}")
@@ -190,7 +226,8 @@ def main() -> None:
                 shutil.copy(part, args.keep / part.name)
         reset, stepped, bare = counts[:3]
         print(f"uwoc_mj/Align-v1, {args.duration_s:g} s episodes: {steps} agent steps of "
-              f"{per_period} physics steps")
+              f"{per_period} physics steps" + (" (the tick left out of every count: the "
+              "ratios are not the task's)" if args.without_tick else ""))
         print(f"a reset {reset:,} instructions; a step {stepped / steps:,.0f}; bare mj_step "
               f"{bare / steps:,.0f} a period")
         print(f"outside the physics: {(stepped - physics) / steps:,.0f} a step (the physics "
@@ -202,8 +239,10 @@ def main() -> None:
             calls = int(re.search(r"VECTOR (\d+)", run.stdout).group(1))
             vec, turns = counts[3:5]
             worlds = calls * args.vector
+            vec_physics = physics_in(out_file.parent / (out_file.name + ".4"))
             print(f"make_vec, {args.vector} worlds: {calls} calls, a world's step "
-                  f"{vec / worlds:,.0f} instructions (resets included); ratio to bare "
+                  f"{vec / worlds:,.0f} instructions (resets included; outside the physics "
+                  f"{(vec - vec_physics) / worlds:,.0f}); ratio to bare "
                   f"mj_step of one world {bare / steps * worlds / vec:.3f}, of the worlds in "
                   f"turn ({turns / worlds:,.0f} a period) {turns / vec:.3f}")
 

@@ -334,29 +334,3 @@ def test_gym_make_adds_no_order_enforcer_and_the_env_enforces_the_order():
         env.close()
     assert gym.make("uwoc_mj/Align-v1", disable_env_checker=True).spec.order_enforce is False
 
-
-def test_the_vector_env_gathers_its_infos_without_comprehension_frames():
-    """A step of the vector environment gathers its worlds' values with ``map`` and builds
-    its masks without a loop: no comprehension frame of vector_env.py runs (on one world
-    or many, privileged or not)."""
-    import sys
-
-    from uwoc_mj.api import vector_env
-
-    for kwargs in ({"privileged": True}, {}):
-        vec = AlignVectorEnv(num_envs=3, duration_s=0.3, **kwargs)
-        vec.reset(seed=0)
-        frames = []
-
-        def profile(frame, event, arg):
-            if event == "call" and frame.f_code.co_filename == vector_env.__file__:
-                frames.append(frame.f_code.co_name)
-
-        sys.setprofile(profile)
-        try:
-            for _ in range(4):  # the last resets each world
-                vec.step(np.zeros((3, 2)))
-        finally:
-            sys.setprofile(None)
-        vec.close()
-        assert "step" in frames and not [f for f in frames if f.startswith("<")], frames

@@ -19,8 +19,6 @@ returns its first observation with reward 0 (Gymnasium's ``AutoresetMode.NEXT_ST
 
 from __future__ import annotations
 
-from operator import attrgetter, itemgetter
-
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -53,8 +51,6 @@ class AlignVectorEnv(VectorEnv):
         self._steps = [0] * num_envs
         self._ended = [False] * num_envs
         self._obs = np.zeros(self.observation_space.shape, dtype=np.float64)
-        #: The info's part of a world's read (its columns after the reward's).
-        self._info_read = itemgetter(slice(first._reward_end, first._info_end))
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         super().reset(seed=seed if isinstance(seed, int) else None)
@@ -109,22 +105,28 @@ class AlignVectorEnv(VectorEnv):
         infos, from what each world read of its trace row, a column at a time: the arrays and
         masks Gymnasium's ``_add_info`` makes of the worlds' own infos world by world (a key's
         values in an array of its first value's type; tests/test_env.py compares them). The
-        worlds' values are gathered by ``map`` (no comprehension frames)."""
-        envs, first = self.envs, self.envs[0]
-        t, loss, power, view, up, state, saturated, *truth = np.array(
-            list(map(self._info_read, map(_READ, envs)))).T.copy()
+        reads go to numpy as one flat list (no nested shape to discover) and the columns are
+        taken by index (iterating an array ends in a formatted IndexError)."""
+        n, first = self.num_envs, self.envs[0]
+        a, b = first._reward_end, first._info_end
+        flat: list[float] = []
+        for env in self.envs:
+            flat += env._read[a:b]
+        columns = np.array(flat, dtype=np.float64).reshape(n, b - a).T.copy()
+        t, loss, power, view, up, state, saturated = (columns[i] for i in range(7))
         infos = {"t_s": t,
-                 "control_step": np.array(list(map(_ROWS, envs)), dtype=int) - 1,
+                 "control_step": np.array([env.trace.rows - 1 for env in self.envs],
+                                          dtype=int),
                  "pointing_loss_db": loss, "received_power_w": power, "in_view": view > 0.5,
                  "data_link_up": up > 0.5,
-                 "link_state": _objects(list(map(LINK_STATES.__getitem__,
-                                                 map(int, state.tolist())))),
+                 "link_state": _objects([LINK_STATES[int(v)] for v in state.tolist()]),
                  "saturated": saturated > 0.5,
-                 "action_clipped": np.array(list(map(_CLIPPED, envs)), dtype=bool),
-                 "action_refused": _objects(list(map(_REFUSED, envs)))}
+                 "action_clipped": np.array([env._clipped for env in self.envs], dtype=bool),
+                 "action_refused": _objects([env._refused for env in self.envs])}
         if first.privileged:
-            infos["truth"] = _masked(dict(zip(_TRUTH_NAMES, truth, strict=True)), self.num_envs)
-        return _masked(infos, self.num_envs)
+            infos["truth"] = _masked({name: columns[7 + i]
+                                      for i, name in enumerate(_TRUTH_NAMES)}, n)
+        return _masked(infos, n)
 
     def close_extras(self, **kwargs) -> None:
         for env in self.envs:
@@ -141,21 +143,9 @@ def _objects(values: list) -> np.ndarray:
 def _masked(infos: dict, n: int) -> dict:
     """``infos`` with the mask ``_key`` after each key: every one of the n worlds has it (each
     mask its own row of one array made for the lot)."""
-    keys = tuple(infos)
-    names = _MASKED_NAMES.get(keys)
-    if names is None:
-        names = _MASKED_NAMES[keys] = tuple(
-            name for key in keys for name in (key, f"_{key}"))
-    entries = [None] * (2 * len(keys))
-    entries[0::2] = infos.values()
-    entries[1::2] = np.ones((len(keys), n), dtype=np.bool_)
-    return dict(zip(names, entries, strict=True))
-
-
-#: Each key and its mask's name, in order, per tuple of info keys (_masked).
-_MASKED_NAMES: dict[tuple[str, ...], tuple[str, ...]] = {}
-#: A world's read of its row, its trace's rows, its action's flags (``map`` over the worlds).
-_READ = attrgetter("_read")
-_ROWS = attrgetter("_loop.trace.rows")
-_CLIPPED = attrgetter("_clipped")
-_REFUSED = attrgetter("_refused")
+    masked: dict = {}
+    masks = np.ones((len(infos), n), dtype=np.bool_)
+    for i, (key, value) in enumerate(infos.items()):  # each mask by index: no IndexError
+        masked[key] = value
+        masked[f"_{key}"] = masks[i]
+    return masked
