@@ -104,10 +104,16 @@ class AlignVectorEnv(VectorEnv):
         """The worlds' infos (``AlignEnv._info``'s keys, in its order) as Gymnasium's vector
         infos, from what each world read of its trace row, a column at a time: the arrays and
         masks Gymnasium's ``_add_info`` makes of the worlds' own infos world by world (a key's
-        values in an array of its first value's type; tests/test_env.py compares them)."""
+        values in an array of its first value's type; tests/test_env.py compares them). The
+        reads go to numpy as one flat list (no nested shape to discover) and the columns are
+        taken by index (iterating an array ends in a formatted IndexError)."""
         n, first = self.num_envs, self.envs[0]
-        t, loss, power, view, up, state, saturated, *truth = np.array(
-            [env._read[first._reward_end: first._info_end] for env in self.envs]).T.copy()
+        a, b = first._reward_end, first._info_end
+        flat: list[float] = []
+        for env in self.envs:
+            flat += env._read[a:b]
+        columns = np.array(flat, dtype=np.float64).reshape(n, b - a).T.copy()
+        t, loss, power, view, up, state, saturated = (columns[i] for i in range(7))
         infos = {"t_s": t,
                  "control_step": np.array([env.trace.rows - 1 for env in self.envs],
                                           dtype=int),
@@ -118,7 +124,8 @@ class AlignVectorEnv(VectorEnv):
                  "action_clipped": np.array([env._clipped for env in self.envs], dtype=bool),
                  "action_refused": _objects([env._refused for env in self.envs])}
         if first.privileged:
-            infos["truth"] = _masked(dict(zip(_TRUTH_NAMES, truth, strict=True)), n)
+            infos["truth"] = _masked({name: columns[7 + i]
+                                      for i, name in enumerate(_TRUTH_NAMES)}, n)
         return _masked(infos, n)
 
     def close_extras(self, **kwargs) -> None:
@@ -138,7 +145,7 @@ def _masked(infos: dict, n: int) -> dict:
     mask its own row of one array made for the lot)."""
     masked: dict = {}
     masks = np.ones((len(infos), n), dtype=np.bool_)
-    for (key, value), every in zip(infos.items(), masks, strict=True):
+    for i, (key, value) in enumerate(infos.items()):  # each mask by index: no IndexError
         masked[key] = value
-        masked[f"_{key}"] = every
+        masked[f"_{key}"] = masks[i]
     return masked
