@@ -59,8 +59,8 @@ def test_a_run_imports_no_scipy_unless_its_filter_needs_it(tmp_path):
 def test_no_tracker_imports_a_module_inside_its_control_periods(tmp_path):
     """Each tracker kind on its scenario, from its first period through the first-light fit
     and the first tracking periods: the loop's "estimator" and "controller" parts import
-    nothing (a first import, numpy.ma's for np.median or a compiled module's, costs
-    milliseconds of that one period)."""
+    nothing (a first import, numpy.ma's for np.median, scipy.special's or a compiled
+    module's, costs milliseconds of that one period)."""
     import subprocess
     import sys
 
@@ -69,10 +69,10 @@ def test_no_tracker_imports_a_module_inside_its_control_periods(tmp_path):
         "from uwoc_mj.resources import find_scenario\n"
         "from uwoc_mj.runner import Run\n"
         "from uwoc_mj.scenario import from_dict\n"
-        "kind, name = sys.argv[1], sys.argv[2]\n"
+        "kind, name, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])\n"
         "path = find_scenario(name)\n"
         "table = tomllib.loads(path.read_text())\n"
-        "table['duration_s'] = 1.2\n"
+        "table['duration_s'] = seconds\n"
         "table['estimator'] = {'kind': kind}\n"
         "run = Run(from_dict(table, str(path)))\n"
         "new = set()\n"
@@ -85,10 +85,13 @@ def test_no_tracker_imports_a_module_inside_its_control_periods(tmp_path):
         "run.loop.timer = Timer()\n"
         "run.simulate()\n"
         "print(sorted(new))\n")
-    for kind, name in (("belief", "two_axis"), ("circular_scan", "two_axis"),
-                       ("quadrant", "quadrant"), ("target_motion", "default"),
-                       ("paper", "default")):
-        out = subprocess.run([sys.executable, "-c", code, kind, name], capture_output=True,
+    # The belief on `turbulence` meets its first dark sample with the gain known at 10.5 s:
+    # scipy.special's import (ndtr, ndtri) was there.
+    for kind, name, seconds in (("belief", "two_axis", 1.2), ("circular_scan", "two_axis", 1.2),
+                                ("quadrant", "quadrant", 1.2), ("target_motion", "default", 1.2),
+                                ("paper", "default", 1.2), ("belief", "turbulence", 12.0)):
+        out = subprocess.run([sys.executable, "-c", code, kind, name, str(seconds)],
+                             capture_output=True,
                              text=True, cwd=tmp_path, check=True,
                              env={"PYTHONPATH": import_root(), "PATH": "/usr/bin:/bin",
                                   "MUJOCO_GL": "egl"})

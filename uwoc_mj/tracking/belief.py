@@ -407,6 +407,10 @@ class BeliefTracker(TrackerKind):
             raise ValueError(f"kernel must be 'c' or 'numpy', got {kernel!r}")
         self.kernel = kernel
         self._native = belief_native.functions() if kernel == belief_native.COMPILED else None
+        # scipy.special (ndtr, ndtri: a dark sample's likelihood and surprise, the predictive
+        # NIS) imported with the kind, not inside the control period of its first dark sample
+        # (about 0.2 s there); a run without the belief imports none of it.
+        import scipy.special  # noqa: F401
         self._sums = np.zeros(5)
         # belief.c's update writes its sums, each node's log g and the quadrant terms here.
         self._update_out = np.zeros(11)
