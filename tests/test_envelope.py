@@ -128,3 +128,22 @@ def test_two_entries_of_one_vector_key_make_one_value(tmp_path, capsys):
 def test_axis_parses_a_vector_entry():
     axis = Axis.parse("transmitter.position_m[1]=-1:2.5", "--y")
     assert (axis.key, axis.index, axis.lo, axis.hi) == ("transmitter.position_m", 1, -1.0, 2.5)
+
+
+@pytest.mark.parametrize(("text", "expected"), [
+    ("transmitter.position_m[5]=1:2",
+     "transmitter.position_m[5]: expected an index 0 to 2 of transmitter.position_m, a vector "
+     "of 3: (5.5, 0.0, 2.0)"),
+    ("water.attenuation_per_m[0]=0.1:2.3", "water.attenuation_per_m[0]: expected "
+     "water.attenuation_per_m to be a vector with an entry 0, it is 0.398"),
+])
+def test_a_vector_index_the_key_lacks_is_refused_naming_the_file(text, expected, tmp_path,
+                                                                  capsys):
+    """The entry's error named the key but not the scenario file it was checked against."""
+    from uwoc_mj.resources import find_scenario
+
+    assert main(["envelope", "kekatos_budget", "--x", text, "--y", Y, *FAST,
+                 "--out", str(tmp_path / "e")]) == 2
+    err = capsys.readouterr().err
+    assert f"error: {find_scenario('kekatos_budget')} (envelope): {expected}" in err
+    assert "Traceback" not in err and not (tmp_path / "e").exists()

@@ -74,25 +74,30 @@ class Axis:
         index = None if match.group(2) is None else int(match.group(2))
         return cls(match.group(1), index, lo, hi)
 
-    def value(self, scenario: Scenario, number: float, base=None):
+    def value(self, scenario: Scenario, number: float, base=None, where: str = "envelope"):
         """The key's value in a scenario file at ``number``: for a vector's entry, ``base``
-        (the scenario's vector when None) with that entry replaced."""
+        (the scenario's vector when None) with that entry replaced; ``where`` (the file)
+        opens an error's message."""
         if self.index is None:
             return number
-        base = _get(scenario, self.key) if base is None else base
-        if not isinstance(base, tuple | list) or self.index >= len(base):
-            raise UserInputError(f"{self.label}: expected {self.key} to be a vector with an "
-                                 f"entry {self.index}, it is {base!r}")
+        base = _get(scenario, self.key, where) if base is None else base
+        if not isinstance(base, tuple | list):
+            raise UserInputError(f"{where}: {self.label}: expected {self.key} to be a vector "
+                                 f"with an entry {self.index}, it is {base!r}")
+        if self.index >= len(base):
+            raise UserInputError(f"{where}: {self.label}: expected an index 0 to "
+                                 f"{len(base) - 1} of {self.key}, a vector of {len(base)}: "
+                                 f"{tuple(base)!r}")
         vector = [float(v) for v in base]
         vector[self.index] = number
         return vector
 
 
-def _get(scenario: Scenario, dotted: str):
+def _get(scenario: Scenario, dotted: str, where: str):
     node = scenario
     for part in dotted.split("."):
         if not hasattr(node, part):
-            raise UserInputError(f"{dotted}: no such scenario key")
+            raise UserInputError(f"{where}: {dotted}: no such scenario key")
         node = getattr(node, part)
     return node
 
@@ -148,7 +153,7 @@ def find_envelope(scenario: Scenario, out_dir: Path, x: Axis, y: Axis, *, target
     def point(i: int, j: int) -> dict:  # two entries of one vector key share its value
         out: dict = {}
         for axis, k in ((x, i), (y, j)):
-            out[axis.key] = axis.value(scenario, value(axis, k), out.get(axis.key))
+            out[axis.key] = axis.value(scenario, value(axis, k), out.get(axis.key), where)
         return out
 
     # Every key and value checked (the corners span both ranges) before the folder is made.
