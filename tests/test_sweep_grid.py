@@ -391,3 +391,22 @@ def test_a_study_file_is_checked_and_run_as_its_scenario(tmp_path, capsys):
     study.write_text(study.read_text().replace("grid =", "gird ="))
     assert main(["check", str(study)]) == 2
     assert "sweep.gird: unknown key" in capsys.readouterr().err
+
+
+def test_a_reversed_seed_range_is_refused_saying_it_is_reversed(tmp_path, capsys):
+    """"5-1" was refused with the expected form only, not with what was wrong with it."""
+    study = tmp_path / "study.toml"
+    study.write_text('[sweep]\nseeds = "5-1"\n')
+    assert main(["sweep", str(study), "--out", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err
+    assert (f"{study}: sweep.seeds: expected \"0-4\" or an array of integer seeds 0 to "
+            "2^32-1, at most 10000 of them, got '5-1': the range 5-1 is reversed (5 > 1): "
+            "expected the first seed first, 1-5") in err
+    with pytest.raises(SystemExit) as stop:
+        main(["sweep", "still_water", "--seeds", "0,9-3", "--out", str(tmp_path / "s")])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert ("argument --seeds: expected seeds like 0-4 or 0,3,7 (integers 0 to 2^32-1, at most "
+            "10000 of them), got '0,9-3': the range 9-3 is reversed (9 > 3): expected the "
+            "first seed first, 3-9") in err
+    assert "Traceback" not in err and not (tmp_path / "s").exists()

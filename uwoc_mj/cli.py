@@ -331,14 +331,15 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _seed_list(text: str) -> list[int]:
-    from uwoc_mj.sweep import MAX_RUNS, parse_seeds
+    from uwoc_mj.sweep import MAX_RUNS, ReversedSeedRange, parse_seeds
 
     try:
         return parse_seeds(text)
-    except ValueError:
+    except ValueError as error:
+        reversed_range = f": {error}" if isinstance(error, ReversedSeedRange) else ""
         raise argparse.ArgumentTypeError(
             f"expected seeds like 0-4 or 0,3,7 (integers 0 to 2^32-1, at most "
-            f"{MAX_RUNS} of them), got {text!r}") from None
+            f"{MAX_RUNS} of them), got {text!r}{reversed_range}") from None
 
 
 def _controller_list(text: str) -> list[str]:

@@ -157,10 +157,11 @@ def load_sweep_file(path: Path, seed: int | None = None,
                     raise ValueError(value)
                 spec["seeds"] = parse_seeds(value if isinstance(value, str)
                                             else ",".join(str(int(v)) for v in value))
-            except ValueError:
+            except ValueError as error:
+                reversed_range = f": {error}" if isinstance(error, ReversedSeedRange) else ""
                 raise UserInputError(f"{path}: sweep.seeds: expected \"0-4\" or an array of "
                                      f"integer seeds 0 to 2^32-1, at most {MAX_RUNS} of them, "
-                                     f"got {_shown(value)}") from None
+                                     f"got {_shown(value)}{reversed_range}") from None
         elif key == "controllers":
             from uwoc_mj.tracking.control import CONTROLLERS
 
@@ -866,14 +867,22 @@ MAX_RUNS = 10_000
 MAX_SEED = 2**32 - 1
 
 
+class ReversedSeedRange(ValueError):
+    """A seed range FIRST-LAST with FIRST > LAST; its message says so and how to write it."""
+
+
 def parse_seeds(text: str) -> list[int]:
     """'0-4' or '0,3,7' (or a mix) as a sorted list of distinct seeds, each 0..2^32-1, at most
-    ``MAX_RUNS`` of them (checked before any range is expanded)."""
+    ``MAX_RUNS`` of them (checked before any range is expanded). Raises ValueError, or
+    :class:`ReversedSeedRange` for a range whose first seed is above its last."""
     seeds = set()
     for part in text.split(","):
         part = part.strip()
         if "-" in part:
             first, last = (int(v) for v in part.split("-", 1))
+            if first > last:
+                raise ReversedSeedRange(f"the range {part} is reversed ({first} > {last}): "
+                                        f"expected the first seed first, {last}-{first}")
             if not 0 <= first <= last <= MAX_SEED or last - first >= MAX_RUNS:
                 raise ValueError(text)
             seeds.update(range(first, last + 1))
