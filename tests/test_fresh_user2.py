@@ -131,7 +131,7 @@ def test_a_link_never_seen_is_not_summarised_as_searching_throughout_or_as_diver
                          f"coasting without signal {100 * values['tracking_fraction']:.1f}%)")
     assert "searching" not in lock
     assert "diverged unnoticed" not in text
-    assert "1 loss of view," in text  # the run out of view from the start: one loss
+    assert values["view_loss_count"] == 0 and ", never in view," in text  # none to lose
 
 
 def test_a_lock_found_and_then_lost_unnoticed_is_still_warned_about():

@@ -100,3 +100,36 @@ def test_a_tracker_that_lost_the_transmitter_unnoticed_is_warned_about():
     calm = _drift_none(0.0)
     assert calm["rmse_phi_deg"] < 30.0 and calm["in_view_fraction"] > 0.5
     assert "the supervisor reported" not in runner.summary(calm, Path("out"))
+
+
+def test_a_run_never_in_view_has_lost_the_view_no_times_and_says_never_in_view():
+    """A run never in view was summarised "0.0% of the time, 1 loss of view": it never had the
+    view to lose. metrics.json's view_loss_count is 0 and the summary says what happened."""
+    s = with_dotted(load(scenarios_dir() / "default.toml"),
+                    {"receiver.initial_pan_deg": 60.0, "controller.kind": "none",
+                     "estimator.search": False, "duration_s": 2.0}, where="test")
+    run = Run(s)
+    run.simulate()
+    values = run.metrics()  # 60 deg off, held: outside the field of view throughout
+    assert values["in_view_fraction"] == 0.0 and values["view_loss_count"] == 0
+    assert values["longest_view_loss_s"] == pytest.approx(2.0)  # out of view the whole run
+    text = runner.summary(values, Path("out"))
+    assert "the transmitter's beam 0.0% of the time, never in view, mean V_d" in text
+    assert "loss of view" not in text and "losses of view" not in text
+
+
+def test_losses_of_view_count_each_stretch_out_of_view_one_from_the_start_included():
+    import numpy as np
+
+    from uwoc_mj.outputs.metrics import _view_metrics
+
+    def count(pattern: str) -> tuple[int, float]:
+        in_view = np.array([c == "1" for c in pattern])
+        t = np.arange(in_view.size) * 0.1
+        out = _view_metrics(t, in_view, np.zeros(in_view.size), 3.0, 0.1)
+        return out["view_loss_count"], out["longest_view_loss_s"]
+
+    assert count("1111") == (0, 0.0)
+    assert count("0011") == (1, pytest.approx(0.2))  # the light found after 0.2 s
+    assert count("1001000") == (2, pytest.approx(0.3))
+    assert count("0000") == (0, pytest.approx(0.4))  # never had the view: none lost

@@ -575,7 +575,11 @@ def _mean_v_d_text(values: dict) -> str:
             f"reference {values['reference_transimpedance_v_a']:g} V/A)")
 
 
-def _losses_text(count: int) -> str:
+def _losses_text(values: dict) -> str:
+    """'2 losses of view', or 'never in view' for a run that never had the view to lose."""
+    if values.get("in_view_fraction") == 0.0:
+        return "never in view"
+    count = values["view_loss_count"]
     return f"{count} loss{'' if count == 1 else 'es'} of view"
 
 
@@ -626,7 +630,7 @@ def summary(values: dict, out_dir: Path) -> str:
         f"  lock          {_lock_text(values)}",
         *([f"  WARNING       {diverged}"] if (diverged := _diverged_text(values)) else []),
         f"  in view       the transmitter's {light} {_percent(values['in_view_fraction'])} of "
-        f"the time, {_losses_text(values['view_loss_count'])}, mean V_d "
+        f"the time, {_losses_text(values)}, mean V_d "
         f"{_mean_v_d_text(values)}",
         f"  data link     the transmitter's beam up {_percent(values['link_up_fraction'])} at "
         f"{_mbps(values['bit_rate_bps'])} and BER {values['target_ber']:g}; down: "
@@ -704,7 +708,7 @@ def _uplink_lines(values: dict) -> list[str]:
         lines += [
             f"  uplink aim    {aim}",
             f"  uplink view   the receiver's {light} {_percent(up['in_view_fraction'])} of the "
-            f"time, {_losses_text(up['view_loss_count'])}"]
+            f"time, {_losses_text(up)}"]
     if "outage_fraction" in up:
         pair = values.get("pair_time_to_acquire_s")
         lines += [

@@ -30,7 +30,10 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   ADC per channel (within its +-adc_full_scale_v), adc_channels, reference_transimpedance_v_a.
 - estimation_rmse_phi_deg: RMS of phi_hat - phi.
 - control_effort: RMS of u, in the paper's units (deg per period per period).
-- view_loss_count, longest_view_loss_s: runs of consecutive steps out of view.
+- view_loss_count: how often the view was lost: runs of consecutive steps out of view, one
+  from the start counted (the light not yet found); a run never in view has none (0: it
+  never had the view; in_view_fraction 0, and the summary says "never in view").
+  longest_view_loss_s: the longest such run (the whole run when never in view; 0 if always).
 - estimator_fading: how the estimator treated turbulence ("estimated" from its own
   innovations, "oracle" when told the channel's scintillation index, which a receiver could not
   know, "ignored"; null for a kind without the choice).
@@ -325,7 +328,7 @@ def _view_metrics(t, in_view, phi, band, period) -> dict:
     reacquire = reacquisition_times(t, in_view, phi, band)
     locked = np.flatnonzero(in_view & (np.abs(phi) <= band))
     return {
-        "view_loss_count": len(spans),
+        "view_loss_count": len(spans) if np.any(in_view) else 0,  # never had it: none lost
         "longest_view_loss_s": max(lengths) if lengths else 0.0,
         "time_to_acquire_s": float(t[locked[0]]) if locked.size else None,
         "time_to_reacquire_s": float(np.mean(reacquire)) if reacquire else None,
