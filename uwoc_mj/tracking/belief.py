@@ -559,18 +559,17 @@ class BeliefTracker(TrackerKind):
         table entries."""
         h = max(1, round(0.5 * cell * self._per_theta))
         table = self._widen_tables.get(h)
-        if table is None and self._native is not None:  # the numpy below, in belief.c
-            cap = self._lg_slope * (2 * h / self._per_theta)
-            table = np.empty(self._log_g.size)
-            self._native[20](self._log_g, h, cap * cap / 12.0, table)
-            self._widen_tables[h] = table
         if table is None:
-            lg = self._log_g
-            j = np.arange(lg.size)
-            change = lg[np.minimum(j + h, lg.size - 1)] - lg[np.abs(j - h)]
-            table = change * change * (1.0 / 12.0)
             cap = self._lg_slope * (2 * h / self._per_theta)
-            np.minimum(table, cap * cap / 12.0, out=table)
+            lg = self._log_g
+            if self._native is not None:  # the numpy below, in belief.c
+                table = np.empty(lg.size)
+                self._native[20](lg, h, cap * cap / 12.0, table)
+            else:
+                j = np.arange(lg.size)
+                change = lg[np.minimum(j + h, lg.size - 1)] - lg[np.abs(j - h)]
+                table = change * change * (1.0 / 12.0)
+                np.minimum(table, cap * cap / 12.0, out=table)
             self._widen_tables[h] = table
         return table
 
