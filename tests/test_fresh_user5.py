@@ -184,3 +184,16 @@ def test_a_transmittance_that_leaves_no_power_is_refused_naming_the_key(tmp_path
     path.write_text("duration_s = 0.5\n[transmitter]\noptical_power_w = 2e-9\n"
                     "optics_transmittance = 0.6\n")
     assert main(["run", str(path), "--out", str(tmp_path / "ok")]) == 0
+
+
+def test_the_still_gimbal_does_not_search_where_the_scenario_asks_the_papers_search():
+    """A scenario on the paper's tracker with its search on keeps it when the kind set is its
+    own (with_dotted drops a kind's settings only when the kind changes): STILL_GIMBAL turns
+    the search off itself."""
+    from uwoc_mj.scenario import STILL_GIMBAL, with_dotted
+
+    s = from_dict({"estimator": {"kind": "paper", "search": True, "scan_deg": [1.0, -1.0]}},
+                  "test")
+    still = with_dotted(s, STILL_GIMBAL, "test")
+    assert still.estimator.kind == "paper" and tuple(still.estimator.scan_deg) == (0.0,)
+    assert still.estimator.search is False
