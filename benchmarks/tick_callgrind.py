@@ -2,13 +2,17 @@
 callgrind: a count that repeats whatever else runs on the machine, for comparing two
 versions of the tick.
 
-    PYTHONPATH=TREE python benchmarks/tick_callgrind.py [--duration-s 3] NAME ...
+    PYTHONPATH=TREE python benchmarks/tick_callgrind.py [--duration-s 3] [--skip-s 0]
+        [--warmup-s D] NAME ...
 
-Runs each shipped scenario NAME for ``--duration-s`` under ``valgrind --tool=callgrind
---collect-atstart=no`` (once to warm up, then again) and collects only inside
-``ClosedLoop._tick``: a callgrind client request (``CALLGRIND_TOGGLE_COLLECT``) toggled around
-it, from a small extension this script compiles with the C compiler into a temporary
-folder. Prints the instructions per tick. Those runs step with ``integrator = Euler``:
+Runs each shipped scenario NAME under ``valgrind --tool=callgrind --collect-atstart=no``, once
+for ``--warmup-s`` (default: ``--duration-s``) to warm up, then for ``--duration-s``, and
+collects only inside ``ClosedLoop._tick`` of that second run's ticks after its first
+``--skip-s`` seconds: a callgrind client request (``CALLGRIND_TOGGLE_COLLECT``) toggled
+around it, from a small extension this script compiles with the C compiler into a temporary
+folder. Prints the instructions per collected tick. The first 3 s of a run are mostly the
+first-light fit; steady tracking is e.g. ``--warmup-s 3 --duration-s 11 --skip-s 8`` (the
+ticks from 8 s to 11 s). Those runs step with ``integrator = Euler``:
 valgrind 3.19 cannot decode an instruction in MuJoCo's implicit integrator's derivatives
 (``mjd_passive_vel``), so the physics differs from the scenario's, the same for every tree
 compared. Takes about a minute a scenario.
@@ -17,6 +21,7 @@ compared. Takes about a minute a scenario.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import re
 import subprocess
@@ -63,21 +68,27 @@ def step_with(integrator: str) -> None:
     mujoco.MjSpec.compile = compile_with
 
 
-def child(name: str, duration_s: float) -> None:
-    """Inside valgrind: run ``name`` twice, collecting the second run's ticks."""
+def child(name: str, duration_s: float, warmup_s: float, skip_s: float) -> None:
+    """Inside valgrind: run ``name`` for ``warmup_s``, then for ``duration_s``, collecting that
+    run's ticks after its first ``skip_s`` seconds."""
     import cgtoggle
     step_with("mjINT_EULER")
     from uwoc_mj import scenario as sc
     from uwoc_mj.resources import scenarios_dir
     from uwoc_mj.runner import Run
 
-    s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"), duration_s=duration_s,
-                          where=name)
-    loop = Run(s).loop
-    loop.run()
+    base = sc.load(scenarios_dir() / f"{name}.toml")
+    Run(sc.with_overrides(base, duration_s=warmup_s, where=name)).loop.run()
+    loop = Run(sc.with_overrides(base, duration_s=duration_s, where=name)).loop
     tick = loop._tick
+    skip = int(math.floor(skip_s / loop.period_s + 1e-9))  # ticks not collected
+    seen = [0]
 
     def collected() -> None:
+        seen[0] += 1
+        if seen[0] <= skip:
+            tick()
+            return
         cgtoggle.toggle()
         try:
             tick()
@@ -86,17 +97,19 @@ def child(name: str, duration_s: float) -> None:
 
     loop._tick = collected
     loop.run()
-    print(f"TICKS {loop.n_ticks}")
+    print(f"TICKS {max(0, loop.n_ticks - skip)}")
 
 
-def measure(name: str, duration_s: float, folder: Path) -> tuple[int, int]:
+def measure(name: str, duration_s: float, folder: Path, warmup_s: float | None = None,
+            skip_s: float = 0.0) -> tuple[int, int]:
     """(instructions collected, ticks) of one scenario under callgrind."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(folder)] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
     out = subprocess.run(
         ["valgrind", "--tool=callgrind", "--collect-atstart=no",
          f"--callgrind-out-file={folder / (name + '.out')}", sys.executable, __file__,
-         "--child", name, "--duration-s", str(duration_s)],
+         "--child", name, "--duration-s", str(duration_s), "--warmup-s",
+         str(duration_s if warmup_s is None else warmup_s), "--skip-s", str(skip_s)],
         env=env, capture_output=True, text=True, check=True)
     ticks = int(re.search(r"TICKS (\d+)", out.stdout).group(1))
     collected = int(re.search(r"Collected : (\d+)", out.stderr).group(1))
@@ -106,19 +119,25 @@ def measure(name: str, duration_s: float, folder: Path) -> tuple[int, int]:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration-s", type=float, default=3.0)
+    p.add_argument("--warmup-s", type=float, default=None,
+                   help="the warm-up run's duration (default: --duration-s)")
+    p.add_argument("--skip-s", type=float, default=0.0,
+                   help="seconds of the measured run before collecting starts")
     p.add_argument("--child", help=argparse.SUPPRESS)
     p.add_argument("names", nargs="*")
     args = p.parse_args()
     if args.child:
-        child(args.child, args.duration_s)
+        child(args.child, args.duration_s,
+              args.duration_s if args.warmup_s is None else args.warmup_s, args.skip_s)
         return
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         build_toggle(folder)
         for name in args.names:
-            collected, ticks = measure(name, args.duration_s, folder)
+            collected, ticks = measure(name, args.duration_s, folder, args.warmup_s,
+                                       args.skip_s)
             print(f"{name}: {collected / ticks:.0f} instructions a tick ({ticks} ticks, "
-                  f"{args.duration_s:g} s)")
+                  f"{args.duration_s:g} s from {args.skip_s:g} s)")
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ from uwoc_mj.tracking.paper_ekf import (
 )
 from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF, TwoAxisEKFSettings
 
-predict, update, mix, paper_step, target_measure, two_axis_step, _ = kalman_native.functions()
+predict, update, mix, paper_step, target_measure, two_axis_step = kalman_native.functions()[:6]
 
 
 def _spd(rng, n, scale=1.0):

@@ -124,3 +124,40 @@ def test_a_transmitter_swaying_beyond_the_linear_range_stays_in_view(kind, ampli
     assert np.mean(q >= 0.98) > 0.3  # beyond the linear range much of the time
     assert r.metrics["in_view_fraction"] == 1.0
     assert r.metrics["lock_losses"] == 0
+
+
+def _observed(lr: LinearRange, samples, one_call: bool) -> list:
+    """The returns and the state after each sample, on the kernel or the reference."""
+    lr.observe_in_one_call = one_call
+    lr.reset()
+    out = []
+    for qpd, views in samples:
+        got = lr.observe(qpd, views)
+        out.append((got, list(lr.signs), list(lr._held), [x.hex() for x in lr._omega]))
+    return out
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_kernels_observe_is_the_python_reference_bit_for_bit(n_axes):
+    """``range_observe`` (kalman_module.c) against ``_observe_python`` on random samples:
+    saturated on either side, in range, at the level itself, not finite, none; views as lists,
+    arrays, short or None."""
+    rng = np.random.default_rng(7 + n_axes)
+    lr = LinearRange(n_axes, 0.25, 2.9)
+    assert lr._native_observe.__name__ == "range_observe"
+    samples = []
+    for _ in range(4000):
+        kind = rng.integers(6)
+        if kind == 0:
+            qpd = None
+        else:
+            q = rng.choice([-1.0, 1.0], size=2) * rng.choice(
+                [rng.uniform(0.0, 1.2), lr.level, 1.0, math.nan, math.inf], size=2,
+                p=[0.6, 0.1, 0.2, 0.05, 0.05])
+            qpd = tuple(q.tolist()) if kind < 4 else (q if kind == 4 else list(q.tolist()))
+        v = rng.normal(size=(2, 5))
+        views = (None if rng.random() < 0.1 else
+                 [v[a] if kind == 5 else v[a, : rng.integers(3, 6)].tolist()
+                  for a in range(n_axes)])
+        samples.append((qpd, views))
+    assert _observed(lr, samples, True) == _observed(lr, samples, False)

@@ -557,6 +557,81 @@ static PyObject* quadrant_measure(PyObject* self, PyObject* const* args,
                        out[5], out[6], (int)out[7]);
 }
 
+/* float(item) as Python's float() takes a number (a float, numpy's scalars, an int). */
+static int as_double(PyObject* item, double* out) {
+  *out = PyFloat_CheckExact(item) ? PyFloat_AS_DOUBLE(item) : PyFloat_AsDouble(item);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* range_observe(qpd, views, level, signs, held, omega) -> saturated: LinearRange.observe
+   (tracking/quadrant_recovery.py, whose _observe_python is the reference), the same
+   comparisons in the same order. signs, held and omega are the range's lists of one entry
+   per axis (ints, ints, floats), changed in place; qpd None (nothing learnt) or at least one
+   difference per axis; views None or one sequence per axis ([x1, phi, phidot, omega, ...]).
+   Returns whether some axis's sign is set. */
+static PyObject* range_observe(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  PyObject *qpd, *views, *signs, *held, *omega;
+  double level;
+  if (!parse("range_observe", args, nargs, "OOdO!O!O!", &qpd, &views, &level, &PyList_Type,
+             &signs, &PyList_Type, &held, &PyList_Type, &omega)) {
+    return NULL;
+  }
+  const Py_ssize_t axes = PyList_GET_SIZE(signs);
+  if (PyList_GET_SIZE(held) != axes || PyList_GET_SIZE(omega) != axes) {
+    PyErr_SetString(PyExc_ValueError, "_kalman.range_observe: sizes do not fit");
+    return NULL;
+  }
+  if (qpd != Py_None) {
+    for (Py_ssize_t a = 0; a < axes; a++) {
+      PyObject* item = PySequence_GetItem(qpd, a);
+      if (item == NULL) return NULL;
+      double q;
+      const int ok = as_double(item, &q);
+      Py_DECREF(item);
+      if (!ok) return NULL;
+      if (!isfinite(q)) continue;
+      long sign = 0, count = 0;
+      if (fabs(q) >= level) {
+        sign = q > 0.0 ? 1 : -1;
+        const long before = PyLong_AsLong(PyList_GET_ITEM(signs, a));
+        if (before == -1 && PyErr_Occurred()) return NULL;
+        if (sign == before) {
+          count = PyLong_AsLong(PyList_GET_ITEM(held, a));
+          if (count == -1 && PyErr_Occurred()) return NULL;
+          count += 1;
+        }
+      } else {
+        double w = 0.0;
+        if (views != Py_None) {
+          PyObject* view = PySequence_GetItem(views, a);
+          if (view == NULL) return NULL;
+          const Py_ssize_t size = PyObject_Length(view);
+          PyObject* entry = size > 3 ? PySequence_GetItem(view, 3) : NULL;
+          Py_DECREF(view);
+          if (size < 0 || (size > 3 && entry == NULL)) return NULL;
+          if (entry != NULL) {
+            const int got = as_double(entry, &w);
+            Py_DECREF(entry);
+            if (!got) return NULL;
+          }
+        }
+        PyObject* value = PyFloat_FromDouble(w);
+        if (value == NULL || PyList_SetItem(omega, a, value) < 0) return NULL;
+      }
+      PyObject* h = PyLong_FromLong(count);
+      if (h == NULL || PyList_SetItem(held, a, h) < 0) return NULL;
+      PyObject* s = PyLong_FromLong(sign);
+      if (s == NULL || PyList_SetItem(signs, a, s) < 0) return NULL;
+    }
+  }
+  for (Py_ssize_t a = 0; a < axes; a++) {
+    const int set = PyObject_IsTrue(PyList_GET_ITEM(signs, a));
+    if (set < 0) return NULL;
+    if (set) Py_RETURN_TRUE;
+  }
+  Py_RETURN_FALSE;
+}
+
 static PyMethodDef methods[] = {
   {"predict", (PyCFunction)(void (*)(void))predict, METH_FASTCALL,
    "x <- F x + B u, P <- F P F' + Q in place (kalman.c)."},
@@ -572,6 +647,8 @@ static PyMethodDef methods[] = {
    "A target-motion model's log terms, gain-jump test and update (kalman.c)."},
   {"quadrant_measure", (PyCFunction)(void (*)(void))quadrant_measure, METH_FASTCALL,
    "The quadrant tracker's saturation rule, rows, terms and update (kalman.c)."},
+  {"range_observe", (PyCFunction)(void (*)(void))range_observe, METH_FASTCALL,
+   "The quadrant linear range's saturation signs from a sample (quadrant_recovery.py)."},
   {NULL, NULL, 0, NULL},
 };
 

@@ -38,6 +38,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from uwoc_mj.tracking import kalman_native
+
 #: |q| at and above which a quadrant difference is taken as saturated (the quadrant tracker's
 #: and the design check's level).
 SATURATION_LEVEL = 0.98
@@ -55,7 +57,14 @@ class LinearRange:
     bounded step towards its sign (the module's law).
 
     ``edge_deg``: where |q| reaches ``level`` (the linear range's half width, deg);
-    ``half_fov_deg``: the field of view's half width (deg)."""
+    ``half_fov_deg``: the field of view's half width (deg).
+
+    :meth:`observe` is one call of the Kalman kernels' ``range_observe`` (kalman_module.c);
+    :meth:`_observe_python` is the reference it is held to bit for bit
+    (tests/test_quadrant_recovery.py)."""
+
+    #: On the kernel: :meth:`observe` in one call, else :meth:`_observe_python`.
+    observe_in_one_call = True
 
     def __init__(self, n_axes: int, edge_deg: float, half_fov_deg: float,
                  level: float = SATURATION_LEVEL) -> None:
@@ -63,6 +72,7 @@ class LinearRange:
             raise ValueError(f"edge_deg must be > 0, got {edge_deg}")
         self.n_axes, self.edge_deg = int(n_axes), float(edge_deg)
         self.half_fov_deg, self.level = float(half_fov_deg), float(level)
+        self._native_observe = kalman_native.functions()[7]
         self.reset()
 
     def reset(self) -> None:
@@ -80,6 +90,13 @@ class LinearRange:
         """A lit sample's differences (None: no quadrant sample, nothing learnt) and the
         tracker's view per axis after it ([x1, phi, phidot, omega, ...]: omega is kept from
         each axis's samples in range); returns :attr:`saturated`."""
+        if self.observe_in_one_call:
+            return self._native_observe(qpd, views, self.level, self.signs, self._held,
+                                        self._omega)
+        return self._observe_python(qpd, views)
+
+    def _observe_python(self, qpd: Sequence[float] | None, views) -> bool:
+        """:meth:`observe` in Python floats: the kernel's reference."""
         if qpd is None:
             return any(self.signs)
         level, signs = self.level, self.signs
