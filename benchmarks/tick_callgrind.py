@@ -3,7 +3,7 @@ callgrind: a count that repeats whatever else runs on the machine, for comparing
 versions of the tick.
 
     PYTHONPATH=TREE python benchmarks/tick_callgrind.py [--duration-s 3] [--skip-s 0]
-        [--warmup-s D] NAME ...
+        [--warmup-s D] [--integrator mjINT_EULER] NAME ...
 
 Runs each shipped scenario NAME under ``valgrind --tool=callgrind --collect-atstart=no``, once
 for ``--warmup-s`` (default: ``--duration-s``) to warm up, then for ``--duration-s``, and
@@ -15,7 +15,9 @@ first-light fit; steady tracking is e.g. ``--warmup-s 3 --duration-s 11 --skip-s
 ticks from 8 s to 11 s). Those runs step with ``integrator = Euler``:
 valgrind 3.19 cannot decode an instruction in MuJoCo's implicit integrator's derivatives
 (``mjd_passive_vel``), so the physics differs from the scenario's, the same for every tree
-compared. Takes about a minute a scenario.
+compared; ``--integrator mjINT_RK4`` (which valgrind also runs) keeps the quadrant
+detector's scenarios (``quadrant``, ``narrow_link``) tracking where under Euler they lose the
+light and search. Takes about a minute a scenario.
 """
 
 from __future__ import annotations
@@ -39,6 +41,9 @@ static PyMethodDef M[] = {{"toggle", toggle, METH_NOARGS, ""}, {"dump", dump, ME
 static struct PyModuleDef D = {PyModuleDef_HEAD_INIT, "cgtoggle", 0, -1, M};
 PyMODINIT_FUNC PyInit_cgtoggle(void) { return PyModule_Create(&D); }
 """
+
+#: The integrators valgrind 3.19 runs (not MuJoCo's implicit ones).
+INTEGRATORS = ("mjINT_EULER", "mjINT_RK4")
 
 
 def build_toggle(folder: Path) -> None:
@@ -68,11 +73,12 @@ def step_with(integrator: str) -> None:
     mujoco.MjSpec.compile = compile_with
 
 
-def child(name: str, duration_s: float, warmup_s: float, skip_s: float) -> None:
+def child(name: str, duration_s: float, warmup_s: float, skip_s: float,
+          integrator: str = "mjINT_EULER") -> None:
     """Inside valgrind: run ``name`` for ``warmup_s``, then for ``duration_s``, collecting that
-    run's ticks after its first ``skip_s`` seconds."""
+    run's ticks after its first ``skip_s`` seconds, stepping with ``integrator``."""
     import cgtoggle
-    step_with("mjINT_EULER")
+    step_with(integrator)
     from uwoc_mj import scenario as sc
     from uwoc_mj.resources import scenarios_dir
     from uwoc_mj.runner import Run
@@ -101,7 +107,7 @@ def child(name: str, duration_s: float, warmup_s: float, skip_s: float) -> None:
 
 
 def measure(name: str, duration_s: float, folder: Path, warmup_s: float | None = None,
-            skip_s: float = 0.0) -> tuple[int, int]:
+            skip_s: float = 0.0, integrator: str = "mjINT_EULER") -> tuple[int, int]:
     """(instructions collected, ticks) of one scenario under callgrind."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(folder)] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
@@ -109,7 +115,8 @@ def measure(name: str, duration_s: float, folder: Path, warmup_s: float | None =
         ["valgrind", "--tool=callgrind", "--collect-atstart=no",
          f"--callgrind-out-file={folder / (name + '.out')}", sys.executable, __file__,
          "--child", name, "--duration-s", str(duration_s), "--warmup-s",
-         str(duration_s if warmup_s is None else warmup_s), "--skip-s", str(skip_s)],
+         str(duration_s if warmup_s is None else warmup_s), "--skip-s", str(skip_s),
+         "--integrator", integrator],
         env=env, capture_output=True, text=True, check=True)
     ticks = int(re.search(r"TICKS (\d+)", out.stdout).group(1))
     collected = int(re.search(r"Collected : (\d+)", out.stderr).group(1))
@@ -123,19 +130,22 @@ def main() -> None:
                    help="the warm-up run's duration (default: --duration-s)")
     p.add_argument("--skip-s", type=float, default=0.0,
                    help="seconds of the measured run before collecting starts")
+    p.add_argument("--integrator", default="mjINT_EULER", choices=INTEGRATORS,
+                   help="the integrator every tree compared steps with under valgrind")
     p.add_argument("--child", help=argparse.SUPPRESS)
     p.add_argument("names", nargs="*")
     args = p.parse_args()
     if args.child:
         child(args.child, args.duration_s,
-              args.duration_s if args.warmup_s is None else args.warmup_s, args.skip_s)
+              args.duration_s if args.warmup_s is None else args.warmup_s, args.skip_s,
+              args.integrator)
         return
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         build_toggle(folder)
         for name in args.names:
             collected, ticks = measure(name, args.duration_s, folder, args.warmup_s,
-                                       args.skip_s)
+                                       args.skip_s, args.integrator)
             print(f"{name}: {collected / ticks:.0f} instructions a tick ({ticks} ticks, "
                   f"{args.duration_s:g} s from {args.skip_s:g} s)")
 

@@ -583,6 +583,53 @@ def test_a_quadrant_sample_in_one_call_is_the_python_steps_bit_for_bit(name, mak
     assert seen_rejected or not ours_f.gate  # and the gate's rejection where gated
 
 
+@pytest.mark.parametrize("name, make", list(_quadrant_trackers()))
+def test_a_quadrant_period_in_one_call_is_the_steps_bit_for_bit(name, make):
+    """A quadrant period on the kernel in one ``quadrant_step`` (Q's gain entry, the
+    prediction, eq. 6's saturated rate, the one-call sample) gives BearingEKF's steps'
+    numbers bit for bit on random samples: u_{k-1} and the gimbal's rate as tuples of floats,
+    of numpy's floats, lists, longer than the axes, and a scalar (the steps take that one);
+    coasts and the first period unstarted: z, P, the NIS, the rejections, g and g_next."""
+    from uwoc_mj.tracking.readings import Reading
+
+    def drive(f, seed):
+        rng = np.random.default_rng(seed)
+        f.use_fading("estimated")
+        out = []
+        for _ in range(400):
+            u, g = rng.normal(0.0, 0.3, 3), rng.normal(0.0, 0.5, 3)
+            kind = rng.integers(5)
+            u = (tuple(u.tolist()) if kind == 0 else tuple(u) if kind == 1
+                 else u.tolist() if kind == 2 else float(u[0]) if kind == 3
+                 else tuple(u[: f.n_axes].tolist()))
+            g = tuple(g[:2].tolist()) if kind != 2 else g.tolist()
+            if rng.uniform() < 0.05:
+                f.coast(u, g)
+            else:
+                qpd = tuple((rng.uniform(-1.0, 1.0, 2) * 1.02).tolist())
+                reading = Reading(v_d=max(5.0 + rng.normal(0.0, 0.5), 0.0),
+                                  psi_deg=tuple(rng.normal(0.0, 0.2, 2)), gimbal_rate_deg=g,
+                                  qpd=None if rng.uniform() < 0.05 else qpd,
+                                  extra_variance=float(rng.uniform(0.0, 1e-3)))
+                f.step(reading, u)
+            out.append((f.z.tobytes(), f.P.tobytes(), repr(f.nis), f.nis_dim,
+                        repr(f.log_likelihood), f.rejected, f._rejections,
+                        repr(f._g_prev), repr(f._g_next), tuple(f._saturated)))
+        return out
+
+    calls = []
+    for seed in (3, 4):
+        one, steps = make(), make()
+        assert one.step_in_one_call  # a run's path
+        native = list(one._native)
+        kernel = native[8]
+        native[8] = lambda *a, kernel=kernel: calls.append(1) or kernel(*a)
+        one._native = tuple(native)
+        steps.step_in_one_call = False
+        assert drive(one, seed) == drive(steps, seed)
+    assert len(calls) > 500  # the one call was taken (a scalar u falls back to the steps)
+
+
 def test_a_quadrant_sum_the_kernel_cannot_evaluate_keeps_the_python_steps():
     """A sum response of the user's own (neither the cos sum nor a radial one) is evaluated
     by the Python steps, which give what the one call gives for the same radial function."""

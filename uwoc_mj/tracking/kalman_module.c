@@ -490,14 +490,24 @@ static int quadrant_response(void* ctx, int which, double a, double b, double* o
    i_phi one entry per axis (1 or 2), psi at least one per axis (or one for every axis), qpd
    None or at least one difference per axis, responses (h, h', g, g') with g and g' None for
    the sum cos a cos b, r_qpd None for R from the noise. */
-static PyObject* quadrant_measure(PyObject* self, PyObject* const* args,
-                                  Py_ssize_t nargs) {
+/* What quadrant_step predicts with before the measurement: F, B (n x axes), Q (n x n,
+   its gain entry set here), the gimbal's rate over the period, Q's gain entry and whether it
+   scales with the gain squared. */
+typedef struct {
+  const Py_buffer *F, *B, *Q;
+  const double* g;
+  double q_gain;
+  int relative;
+} QuadrantPrediction;
+
+static PyObject* measure_quadrant(const char* name, PyObject* const* args, Py_ssize_t nargs,
+                                  const QuadrantPrediction* pred) {
   PyObject *i_obj, *psi_obj, *qpd_obj, *resp_obj, *r_qpd_obj;
   int use_sum;
   double v_d, extra, r, model_variance, level, edge_deg, edge_y, edge_r, fading, gate, deg;
   Py_buffer v[3];
   memset(v, 0, sizeof(v));
-  if (!parse("quadrant_measure", args, nargs, "w*w*w*OOddOpO!dOdddddddd", &v[0], &v[1], &v[2],
+  if (!parse(name, args, nargs, "w*w*w*OOddOpO!dOdddddddd", &v[0], &v[1], &v[2],
              &i_obj, &psi_obj, &v_d, &extra, &qpd_obj, &use_sum, &PyTuple_Type, &resp_obj, &r,
              &r_qpd_obj, &model_variance, &level, &edge_deg, &edge_y, &edge_r, &fading, &gate,
              &deg)) {
@@ -546,6 +556,29 @@ static PyObject* quadrant_measure(PyObject* self, PyObject* const* args,
     }
   }
   if (count == 1) psi[1] = psi[0];  /* one scan angle for every axis, as _pair has it */
+  if (pred != NULL) {
+    if (doubles_in(pred->F) != n * n || doubles_in(pred->B) != n * axes ||
+        doubles_in(pred->Q) != n * n) {
+      PyErr_Format(PyExc_ValueError, "_kalman.%s: sizes do not fit", name);
+      release(v, 3);
+      return NULL;
+    }
+    /* _q_gain_now's operations: q_gain * max(|x1|, 1e-3) ** 2. Python's float ** is the C
+       library's pow, which can differ from a * a in the last bit: the exponent is volatile
+       so that the compiler does not turn pow(a, 2) into a * a. */
+    double* z0 = v[0].buf;
+    double* q = pred->Q->buf;
+    double q_gain = pred->q_gain;
+    if (pred->relative) {
+      volatile double two = 2.0;
+      double a = fabs(z0[0]);
+      if (1e-3 > a) a = 1e-3;
+      q_gain *= pow(a, two);
+    }
+    q[0] = q_gain;
+    uwoc_kalman_predict((int)n, (int)axes, v[0].buf, v[1].buf, pred->F->buf, pred->B->buf,
+                        pred->g, q);
+  }
   double out[8] = {0.0};
   const int status = uwoc_kalman_quadrant_measure(
       (int)n, (int)axes, i_phi, v[0].buf, v[1].buf, v[2].buf, psi, v_d, extra, have_qpd, qpd,
@@ -555,6 +588,96 @@ static PyObject* quadrant_measure(PyObject* self, PyObject* const* args,
   if (status < 0) return NULL;
   return Py_BuildValue("(iddddiddi)", status, out[0], out[1], out[2], out[3], (int)out[4],
                        out[5], out[6], (int)out[7]);
+}
+
+static PyObject* quadrant_measure(PyObject* self, PyObject* const* args,
+                                  Py_ssize_t nargs) {
+  return measure_quadrant("quadrant_measure", args, nargs, NULL);
+}
+
+/* The first `want` entries of a tuple or list of floats (or of float's subclasses, numpy's
+   float64: float() of each) into out: 1; else 0, no error set (not such a value: the
+   caller's Python path takes it). */
+static int float_entries(PyObject* o, Py_ssize_t want, double* out) {
+  if (!PyTuple_CheckExact(o) && !PyList_CheckExact(o)) return 0;
+  if (PySequence_Fast_GET_SIZE(o) < want) return 0;
+  PyObject** items = PySequence_Fast_ITEMS(o);
+  for (Py_ssize_t i = 0; i < want; i++) {
+    if (!PyFloat_Check(items[i])) return 0;
+    out[i] = PyFloat_AS_DOUBLE(items[i]);
+  }
+  return 1;
+}
+
+/* (a, b) or (a,): a tuple of n floats. */
+static PyObject* float_tuple(const double* values, int n) {
+  return n == 2 ? Py_BuildValue("(dd)", values[0], values[1])
+                : Py_BuildValue("(d)", values[0]);
+}
+
+/* quadrant_step(n_axes, started, q_gain, relative, F, B, Q, u_prev, gimbal_rate, rate_limit,
+   *quadrant_measure's arguments) -> quadrant_measure's tuple + (g, g_next), or None when
+   u_prev or gimbal_rate is not a tuple or list of at least n_axes floats (nothing done; the
+   first n_axes entries are taken, as _floats does): one
+   period of the quadrant tracker on the kernel, BearingEKF._step_floats' operations in their
+   order: if started, Q's gain entry (_q_gain_now) and predict with the gimbal's rate g;
+   eq. 6's saturated rate g_next = min(max(g + u, -limit), limit) per axis; the
+   measurement. */
+static PyObject* quadrant_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  int axes, started, relative;
+  double q_gain, limit;
+  PyObject *u_obj, *g_obj;
+  Py_buffer b[3];
+  memset(b, 0, sizeof(b));
+  if (nargs < 10 || !parse("quadrant_step", args, 10, "ipdpy*y*w*OOd", &axes, &started,
+                           &q_gain, &relative, &b[0], &b[1], &b[2], &u_obj, &g_obj,
+                           &limit)) {
+    if (nargs < 10) {
+      PyErr_Format(PyExc_TypeError, "_kalman.quadrant_step: %zd arguments, too few", nargs);
+    }
+    release(b, 3);
+    return NULL;
+  }
+  double u[2], g[2], g_next[2];
+  if (axes < 1 || axes > 2) {
+    release(b, 3);
+    PyErr_SetString(PyExc_ValueError, "_kalman.quadrant_step: one or two axes");
+    return NULL;
+  }
+  if (!float_entries(u_obj, axes, u) || !float_entries(g_obj, axes, g)) {
+    release(b, 3);
+    Py_RETURN_NONE;
+  }
+  QuadrantPrediction pred = {&b[0], &b[1], &b[2], g, q_gain, relative};
+  PyObject* measured = measure_quadrant("quadrant_step", args + 10, nargs - 10,
+                                        started ? &pred : NULL);
+  release(b, 3);
+  if (measured == NULL) return NULL;
+  for (int a = 0; a < axes; a++) {
+    double v = g[a] + u[a];  /* min(max(v, -limit), limit): Python's comparisons */
+    if (-limit > v) v = -limit;
+    if (limit < v) v = limit;
+    g_next[a] = v;
+  }
+  PyObject* out = PyTuple_New(11);
+  PyObject* g_t = float_tuple(g, axes);
+  PyObject* n_t = float_tuple(g_next, axes);
+  if (out == NULL || g_t == NULL || n_t == NULL) {
+    Py_XDECREF(out);
+    Py_XDECREF(g_t);
+    Py_XDECREF(n_t);
+    Py_DECREF(measured);
+    return NULL;
+  }
+  for (int k = 0; k < 9; k++) {
+    PyObject* item = PyTuple_GET_ITEM(measured, k);
+    Py_INCREF(item);
+    PyTuple_SET_ITEM(out, k, item);
+  }
+  PyTuple_SET_ITEM(out, 9, g_t);
+  PyTuple_SET_ITEM(out, 10, n_t);
+  Py_DECREF(measured);
+  return out;
 }
 
 /* float(item) as Python's float() takes a number (a float, numpy's scalars, an int). */
@@ -647,6 +770,8 @@ static PyMethodDef methods[] = {
    "A target-motion model's log terms, gain-jump test and update (kalman.c)."},
   {"quadrant_measure", (PyCFunction)(void (*)(void))quadrant_measure, METH_FASTCALL,
    "The quadrant tracker's saturation rule, rows, terms and update (kalman.c)."},
+  {"quadrant_step", (PyCFunction)(void (*)(void))quadrant_step, METH_FASTCALL,
+   "One period of the quadrant tracker: Q's gain entry, predict, eq. 6, the measurement."},
   {"range_observe", (PyCFunction)(void (*)(void))range_observe, METH_FASTCALL,
    "The quadrant linear range's saturation signs from a sample (quadrant_recovery.py)."},
   {NULL, NULL, 0, NULL},

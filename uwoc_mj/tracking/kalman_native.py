@@ -59,11 +59,12 @@ def missing() -> str | None:
 
 def functions():
     """(predict, update, mix, paper_step, target_measure, two_axis_step,
-    quadrant_measure, range_observe): the module's functions (kalman_module.c; loaded
-    once)."""
+    quadrant_measure, range_observe, quadrant_step): the module's functions
+    (kalman_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("predict", "update", "mix", "paper_step", "target_measure",
-                                "two_axis_step", "quadrant_measure", "range_observe"))
+                                "two_axis_step", "quadrant_measure", "range_observe",
+                                "quadrant_step"))
 
 
 def check_kernel(kernel: str) -> str:

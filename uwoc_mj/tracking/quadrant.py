@@ -132,6 +132,9 @@ class QuadrantKF(BearingEKF, TrackerKind):
     #: On the kernel: a sample in one call (``quadrant_measure``), else in the steps of
     #: :meth:`_measure_python` (the tests compare the two).
     measure_in_one_call = True
+    #: On the kernel, with the one-call sample: a period in one call (``quadrant_step``),
+    #: else BearingEKF's steps (the tests compare the two).
+    step_in_one_call = True
 
     @classmethod
     def first_light_periods(cls, config, n_axes: int) -> int:
@@ -304,6 +307,37 @@ class QuadrantKF(BearingEKF, TrackerKind):
         if self.r_qpd is not None:
             return self.r_qpd
         return noise * (1.0 + q * q) / s2 + QPD_MODEL_VARIANCE
+
+    def _step(self, reading, u_prev) -> None:
+        """On the kernel, with the gain known: the period in one ``quadrant_step`` call (Q's
+        gain entry, the prediction, eq. 6's saturated rate and :meth:`_measure`'s one call),
+        BearingEKF._step_floats' operations; else, or for u_prev or the gimbal's rate not a
+        tuple or list of floats, those steps one by one (the reference, the same bits)."""
+        native = self._native
+        if (native is None or not self.step_in_one_call or not self.measure_in_one_call
+                or self._responses is None or self._gain_unknown):
+            super()._step(reading, u_prev)
+            return
+        gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0
+        got = native[8](
+            self.n_axes, self._started, self._q_gain, self._q_gain_relative, self.F, self.G,
+            self._q_now, u_prev, reading.gimbal_rate_deg, self.rate_limit_deg, self.z,
+            self.P, self._saturated, self._i_phi, reading.psi_deg, reading.v_d,
+            reading.extra_variance, reading.qpd, self.use_sum, self._responses, self.r,
+            self.r_qpd, QPD_MODEL_VARIANCE, self.saturation_level, self.edge_deg, self._edge_y,
+            self._edge_r, self.fading_variance(), gate, DEG)
+        if got is None:  # not floats: _floats' conversions
+            super()._step(reading, u_prev)
+            return
+        self._log_likelihood, self._likelihood_of = 0.0, None
+        status, nis, y0, s00, logdet, m, predicted, fading, _, self._g_prev, self._g_next = got
+        self._started = True
+        if status == kalman_native.NO_ROWS:
+            self.nis, self.rejected = math.nan, False
+            return
+        self._kernel_status(status, nis, y0, s00, logdet, m)
+        if self.use_sum:
+            self._learn_fading(fading, predicted)
 
     def _measure(self, reading) -> None:
         native = self._native
