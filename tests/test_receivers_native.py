@@ -33,6 +33,7 @@ def python_only(monkeypatch):
     def use():
         monkeypatch.setattr(receivers, "_overlap", receivers.disc_overlap_fraction)
         monkeypatch.setattr(receivers, "_quadrant_reading", receivers.quadrant_reading)
+        monkeypatch.setattr(receivers, "_NATIVE", None)
     return use
 
 
@@ -91,6 +92,36 @@ def test_the_compiled_response_in_3d_is_the_pythons_bit_for_bit(config, python_o
             flat_got = [got.fraction, got.qpd_pan, got.qpd_tilt, *got.quadrants]
             flat_want = [want.fraction, want.qpd_pan, want.qpd_tilt, *want.quadrants]
             assert all(map(_same, flat_got, flat_want)), (v, got, want)
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_the_compiled_quadrant_respond_is_its_python_reference_bit_for_bit(config):
+    """``quadrant_respond`` (receivers_module.c) against ``_respond_python`` on random
+    directions: inside the field of view, on the detector's edge, off it, behind the lens,
+    on the axis with signed zeros, and not finite."""
+    optics = QuadrantDetector(config)
+    rng = random.Random(5)
+    reach = 2.0 * optics.half_fov_rad
+    directions = []
+    for _ in range(4000):
+        theta, azimuth = reach * rng.random() ** 2, rng.uniform(0.0, 2.0 * math.pi)
+        scale = rng.choice([1.0, 1.0, 0.5, 3.0])  # not always a unit vector
+        directions.append((scale * math.sin(theta) * math.cos(azimuth),
+                           scale * math.sin(theta) * math.sin(azimuth),
+                           scale * math.cos(theta) * rng.choice([1.0, 1.0, 1.0, -1.0])))
+    directions += [(0.0, 0.0, 1.0), (-0.0, -0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 0.0, -1.0),
+                   (0.0, 0.0, 0.0), (math.nan, 0.0, 1.0), (0.0, math.inf, 1.0)]
+    a, r = optics.spot_radius_m, optics.detector_radius_m
+    edge = 0
+    for v in directions:
+        got = native.quadrant_respond(optics.focal_m, a, r, *v)
+        want = optics._respond_python(*v)
+        assert all(map(_same, [got[0], got[1], got[2], *got[3]],
+                       [want.fraction, want.qpd_pan, want.qpd_tilt, *want.quadrants])), v
+        assert optics.respond(*v) == receivers.Response(*got) or math.isnan(got[1])
+        if v[2] > 0.0 and r - a < optics.focal_m * math.hypot(v[0], v[1]) / v[2] < r + a:
+            edge += 1
+    assert edge  # the sunflower count was among the cases compared
 
 
 def dataclasses_fields(config) -> dict:

@@ -13,7 +13,7 @@
 #include <math.h>
 
 /* The argument layout of these functions: receivers_native.py checks it. */
-int uwoc_receivers_layout(void) { return 1; }
+int uwoc_receivers_layout(void) { return 2; }
 
 static double clip1(double x) {
   const double v = (x < 1.0) ? x : 1.0;

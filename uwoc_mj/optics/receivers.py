@@ -307,6 +307,14 @@ class QuadrantDetector(LensReceiver):
                 partial(_NATIVE.qpd_cut_slope, *lens, math.radians(step_deg)))
 
     def respond(self, vx: float, vy: float, vz: float) -> Response:
+        if _NATIVE is not None:  # receivers.c: _respond_python's operations, the same bits
+            return Response(*_NATIVE.quadrant_respond(
+                self.focal_m, self.spot_radius_m, self.detector_radius_m, vx, vy, vz))
+        return self._respond_python(vx, vy, vz)
+
+    def _respond_python(self, vx: float, vy: float, vz: float) -> Response:
+        """:meth:`respond` in Python floats (the halves' split by ``_quadrant_reading``):
+        the reference of the compiled one (tests/test_receivers_native.py)."""
         nan = math.nan
         if vz <= 0.0:
             return Response(0.0, nan, nan, (0.0,) * 4)

@@ -103,7 +103,47 @@ static PyObject* qpd_cut_slope(PyObject* self, PyObject* const* args, Py_ssize_t
   return PyFloat_FromDouble(uwoc_qpd_cut_slope(x[0], x[1], x[2], n_points, unit, x[3], x[4]));
 }
 
+static PyObject* py_hypot = NULL;  /* math.hypot: CPython's own, not the C library's */
+
+/* math.hypot(x, y) into out: 1, else 0 with the error set. */
+static int python_hypot(double x, double y, double* out) {
+  PyObject* args[2] = {PyFloat_FromDouble(x), PyFloat_FromDouble(y)};
+  PyObject* r = NULL;
+  if (args[0] != NULL && args[1] != NULL) r = PyObject_Vectorcall(py_hypot, args, 2, NULL);
+  Py_XDECREF(args[0]);
+  Py_XDECREF(args[1]);
+  if (r == NULL) return 0;
+  *out = PyFloat_AsDouble(r);
+  Py_DECREF(r);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* quadrant_respond(f, a, r, vx, vy, vz) -> (rho, qpd_pan, qpd_tilt, (four shares)): a
+   quadrant receiver's respond (receivers.py's QuadrantDetector._respond_python, its
+   operations in their order): the spot's centre (-f vx / vz, -f vy / vz), its offset by
+   math.hypot, rho and the halves' differences (quadrant), the shares by the product rule;
+   (0, nan, nan, zeros) behind the lens or off the detector. */
+static PyObject* quadrant_respond(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  double x[6], d_pan, d_tilt, offset;
+  if (!floats(args, nargs, 6, "quadrant_respond", x) || !sampled()) return NULL;
+  const double f = x[0], a = x[1], r = x[2], vx = x[3], vy = x[4], vz = x[5];
+  if (vz <= 0.0) return Py_BuildValue("(ddd(dddd))", 0.0, Py_NAN, Py_NAN, 0.0, 0.0, 0.0, 0.0);
+  const double cx = -f * vx / vz, cy = -f * vy / vz;
+  if (!python_hypot(cx, cy, &offset)) return NULL;
+  const double rho = vz * uwoc_disc_overlap(offset, a, r);
+  if (rho <= 0.0) {
+    return Py_BuildValue("(ddd(dddd))", 0.0, Py_NAN, Py_NAN, 0.0, 0.0, 0.0, 0.0);
+  }
+  uwoc_quadrant_split(a, r, cx, cy, offset, n_points, unit, &d_pan, &d_tilt);
+  const double yp = (1.0 + d_pan) / 2.0, xm = (1.0 + d_tilt) / 2.0;
+  const double ym = 1.0 - yp, xp = 1.0 - xm;
+  return Py_BuildValue("(ddd(dddd))", rho, d_pan, d_tilt, rho * (yp * xm), rho * (yp * xp),
+                       rho * (ym * xp), rho * (ym * xm));
+}
+
 static PyMethodDef methods[] = {
+  {"quadrant_respond", (PyCFunction)(void (*)(void))quadrant_respond, METH_FASTCALL,
+   "A quadrant receiver's rho, differences and shares for a direction (receivers.py)."},
   {"sample", sample, METH_O, "Store the quadrant's (n, 2) sample points of the unit disc."},
   {"overlap", (PyCFunction)(void (*)(void))overlap, METH_FASTCALL,
    "overlap(offset, a, r): the spot's fraction on the detector (receivers.c)."},
@@ -126,6 +166,11 @@ static struct PyModuleDef module = {
 };
 
 PyMODINIT_FUNC PyInit__receivers(void) {
+  PyObject* math = PyImport_ImportModule("math");
+  if (math == NULL) return NULL;
+  py_hypot = PyObject_GetAttrString(math, "hypot");
+  Py_DECREF(math);
+  if (py_hypot == NULL) return NULL;
   PyObject* mod = PyModule_Create(&module);
   if (mod == NULL) return NULL;
   if (PyModule_AddIntConstant(mod, "layout", uwoc_receivers_layout()) < 0) {

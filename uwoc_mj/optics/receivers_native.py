@@ -19,7 +19,7 @@ from uwoc_mj.resources import optional_extension
 #: The extension module built from receivers.c.
 MODULE = "uwoc_mj.optics._receivers"
 #: receivers.c's argument layout (uwoc_receivers_layout).
-LAYOUT = 1
+LAYOUT = 2
 
 _loaded: dict[str, object] = {}
 
