@@ -5,7 +5,7 @@
 #define UWOC_PY_MATH_H
 
 /* CPython's math.atan2 (Modules/mathmodule.c, m_atan2). */
-static double py_atan2(double y, double x) {
+static inline double py_atan2(double y, double x) {
   if (isnan(x) || isnan(y)) return Py_NAN;
   if (isinf(y)) {
     if (isinf(x)) {
@@ -19,6 +19,20 @@ static double py_atan2(double y, double x) {
     return copysign(M_PI, y);
   }
   return atan2(y, x);
+}
+
+/* CPython's math.hypot(x, y) (its own, not the C library's hypot), by calling `hypot`, the
+   math module's function, into out: 1, else 0 with the error set. */
+static inline int py_call_hypot(PyObject* hypot, double x, double y, double* out) {
+  PyObject* args[2] = {PyFloat_FromDouble(x), PyFloat_FromDouble(y)};
+  PyObject* r = NULL;
+  if (args[0] != NULL && args[1] != NULL) r = PyObject_Vectorcall(hypot, args, 2, NULL);
+  Py_XDECREF(args[0]);
+  Py_XDECREF(args[1]);
+  if (r == NULL) return 0;
+  *out = PyFloat_AsDouble(r);
+  Py_DECREF(r);
+  return !(*out == -1.0 && PyErr_Occurred());
 }
 
 #endif

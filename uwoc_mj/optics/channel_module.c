@@ -21,8 +21,10 @@
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <math.h>
 #include <string.h>
 #include "../py_buffer.h"
+#include "../py_math.h"
 
 int uwoc_channel_layout(void);
 int uwoc_channel_geometry(const double* lp, const double* pp, const double* lm,
@@ -53,15 +55,7 @@ static int doubles(PyObject* obj, Py_buffer* view, int writable, Py_ssize_t* n) 
 }
 
 static int call_hypot(double x, double y, double* out) {
-  PyObject* args[2] = {PyFloat_FromDouble(x), PyFloat_FromDouble(y)};
-  PyObject* r = NULL;
-  if (args[0] != NULL && args[1] != NULL) r = PyObject_Vectorcall(py_hypot, args, 2, NULL);
-  Py_XDECREF(args[0]);
-  Py_XDECREF(args[1]);
-  if (r == NULL) return 0;
-  *out = PyFloat_AsDouble(r);
-  Py_DECREF(r);
-  return !(*out == -1.0 && PyErr_Occurred());
+  return py_call_hypot(py_hypot, x, y, out);
 }
 
 static PyObject* geometry(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {

@@ -7,8 +7,10 @@
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <math.h>
 #include <string.h>
 #include "../py_buffer.h"
+#include "../py_math.h"
 
 int uwoc_receivers_layout(void);
 double uwoc_disc_overlap(double offset, double a, double r);
@@ -105,19 +107,6 @@ static PyObject* qpd_cut_slope(PyObject* self, PyObject* const* args, Py_ssize_t
 
 static PyObject* py_hypot = NULL;  /* math.hypot: CPython's own, not the C library's */
 
-/* math.hypot(x, y) into out: 1, else 0 with the error set. */
-static int python_hypot(double x, double y, double* out) {
-  PyObject* args[2] = {PyFloat_FromDouble(x), PyFloat_FromDouble(y)};
-  PyObject* r = NULL;
-  if (args[0] != NULL && args[1] != NULL) r = PyObject_Vectorcall(py_hypot, args, 2, NULL);
-  Py_XDECREF(args[0]);
-  Py_XDECREF(args[1]);
-  if (r == NULL) return 0;
-  *out = PyFloat_AsDouble(r);
-  Py_DECREF(r);
-  return !(*out == -1.0 && PyErr_Occurred());
-}
-
 /* quadrant_respond(f, a, r, vx, vy, vz) -> (rho, qpd_pan, qpd_tilt, (four shares)): a
    quadrant receiver's respond (receivers.py's QuadrantDetector._respond_python, its
    operations in their order): the spot's centre (-f vx / vz, -f vy / vz), its offset by
@@ -129,7 +118,7 @@ static PyObject* quadrant_respond(PyObject* self, PyObject* const* args, Py_ssiz
   const double f = x[0], a = x[1], r = x[2], vx = x[3], vy = x[4], vz = x[5];
   if (vz <= 0.0) return Py_BuildValue("(ddd(dddd))", 0.0, Py_NAN, Py_NAN, 0.0, 0.0, 0.0, 0.0);
   const double cx = -f * vx / vz, cy = -f * vy / vz;
-  if (!python_hypot(cx, cy, &offset)) return NULL;
+  if (!py_call_hypot(py_hypot, cx, cy, &offset)) return NULL;
   const double rho = vz * uwoc_disc_overlap(offset, a, r);
   if (rho <= 0.0) {
     return Py_BuildValue("(ddd(dddd))", 0.0, Py_NAN, Py_NAN, 0.0, 0.0, 0.0, 0.0);

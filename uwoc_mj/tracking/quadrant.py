@@ -330,14 +330,9 @@ class QuadrantKF(BearingEKF, TrackerKind):
             super()._step(reading, u_prev)
             return
         self._log_likelihood, self._likelihood_of = 0.0, None
-        status, nis, y0, s00, logdet, m, predicted, fading, _, self._g_prev, self._g_next = got
+        *measured, self._g_prev, self._g_next = got
         self._started = True
-        if status == kalman_native.NO_ROWS:
-            self.nis, self.rejected = math.nan, False
-            return
-        self._kernel_status(status, nis, y0, s00, logdet, m)
-        if self.use_sum:
-            self._learn_fading(fading, predicted)
+        self._after_measure(*measured)
 
     def _measure(self, reading) -> None:
         native = self._native
@@ -345,11 +340,16 @@ class QuadrantKF(BearingEKF, TrackerKind):
             self._measure_python(reading)
             return
         gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0
-        status, nis, y0, s00, logdet, m, predicted, fading, _ = native[6](
+        self._after_measure(*native[6](
             self.z, self.P, self._saturated, self._i_phi, reading.psi_deg, reading.v_d,
             reading.extra_variance, reading.qpd, self.use_sum, self._responses, self.r,
             self.r_qpd, QPD_MODEL_VARIANCE, self.saturation_level, self.edge_deg, self._edge_y,
-            self._edge_r, self.fading_variance(), gate, DEG)
+            self._edge_r, self.fading_variance(), gate, DEG))
+
+    def _after_measure(self, status: int, nis: float, y0: float, s00: float, logdet: float,
+                       m: int, predicted: float, fading: float, _recentred: int) -> None:
+        """The bookkeeping of ``quadrant_measure``'s result: none with no rows, else the
+        update's status, then the fading learnt at the predicted sum."""
         if status == kalman_native.NO_ROWS:
             self.nis, self.rejected = math.nan, False
             return
