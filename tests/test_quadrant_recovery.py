@@ -161,3 +161,15 @@ def test_the_kernels_observe_is_the_python_reference_bit_for_bit(n_axes):
                   for a in range(n_axes)])
         samples.append((qpd, views))
     assert _observed(lr, samples, True) == _observed(lr, samples, False)
+
+
+def test_without_the_kernels_the_range_observes_in_python(monkeypatch):
+    """A tracker of the user's own on a quadrant receiver needs no build: without the Kalman
+    kernels the range takes its Python reference."""
+    from uwoc_mj.tracking import kalman_native
+
+    monkeypatch.setattr(kalman_native, "missing", lambda: "not built")
+    lr = LinearRange(2, 0.25, 2.9)
+    assert not lr.observe_in_one_call
+    assert lr.observe((1.0, 0.1), [[1.0, 0.0, 0.0, 0.3]] * 2) and lr.signs == [1, 0]
+    assert lr._omega == [0.0, 0.3]

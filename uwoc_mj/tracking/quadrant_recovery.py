@@ -59,8 +59,8 @@ class LinearRange:
     ``edge_deg``: where |q| reaches ``level`` (the linear range's half width, deg);
     ``half_fov_deg``: the field of view's half width (deg).
 
-    :meth:`observe` is one call of the Kalman kernels' ``range_observe`` (kalman_module.c);
-    :meth:`_observe_python` is the reference it is held to bit for bit
+    :meth:`observe` is one call of the Kalman kernels' ``range_observe`` (kalman_module.c)
+    where they are built; :meth:`_observe_python` is the reference it is held to bit for bit
     (tests/test_quadrant_recovery.py)."""
 
     #: On the kernel: :meth:`observe` in one call, else :meth:`_observe_python`.
@@ -72,7 +72,10 @@ class LinearRange:
             raise ValueError(f"edge_deg must be > 0, got {edge_deg}")
         self.n_axes, self.edge_deg = int(n_axes), float(edge_deg)
         self.half_fov_deg, self.level = float(half_fov_deg), float(level)
-        self._native_observe = kalman_native.functions()[7]
+        if kalman_native.missing() is None:
+            self._native_observe = kalman_native.functions()[7]
+        else:  # not built: any tracker on a quadrant receiver still runs, in Python
+            self.observe_in_one_call = False
         self.reset()
 
     def reset(self) -> None:
