@@ -198,7 +198,9 @@ MOTION_CHECK_MAX_S = 300.0
 #: flat top only where the response falls, in the band between the flat top and the half
 #: field of view: the line of sight may move at most this fraction of that band a period.
 #: Measured with the belief tracker one way (docs/design.md): up to 0.41 of the band a period
-#: held the link in view >= 97 % of the time, 0.61 held it 90-97 %, 0.8-1.6 held it 58-91 %.
+#: held the link in view >= 97 % of the time, 0.61 held it 90-97 %, 0.8-1.6 held it 58-91 %;
+#: the belief of commit d195171 holds more (0.61-1.2 of the band 91-99 %) but a faster sway at
+#: 0.8 of the band on a larger spot 72 %: the bound is kept.
 CLIFF_BAND_FRACTION_PER_PERIOD = 0.6
 #: The fewest control periods the motion-only simulation needs: a 95th percentile of fewer
 #: bearing rates is the largest of a handful, not a percentile. A shorter run (``uwoc-mj
