@@ -199,6 +199,8 @@ def _check_run(out: Path, path: Path, rc: int, err: str) -> None:
     nulls = {k for k, v in values.items() if v is None} - MAY_BE_NULL
     if values.get("transmitter_steering") == "fixed":  # no uplink estimator, no uplink gimbal
         nulls -= NULL_WITHOUT_TX_GIMBAL
+    if not hasattr(resolved.estimator, "fading"):  # a kind without the choice (metrics.py)
+        nulls -= {"estimator_fading"}
     if t.size < 2:  # one control step has no rate (at either end)
         nulls -= {"rmse_phi_rate_deg_s", "uplink_rmse_phi_rate_deg_s"}
     if rc == 0:
@@ -221,6 +223,7 @@ def _check_run(out: Path, path: Path, rc: int, err: str) -> None:
                 "transmitter": {"drift": {"kind": "waves", "wave_period_s": 0.5}}})
 @example(table={"duration_s": 0.5, "controller": {"kind": "p", "gain": [1e3, 1e3]}})
 @example(table={"duration_s": 0.5, "name": "😀"})
+@example(table={"duration_s": 0.5, "estimator": {"kind": "belief"}})  # no fading key
 @example(table={"duration_s": 0.1, "transmitter": {"steering": "gimbal"}})  # one row, both ends
 @example(table={"duration_s": 0.5, "receiver": {"gimbal": {  # the servo's coarsest edges
     "velocity_unit_rad_s": 1.0, "encoder_counts_per_rev": 1, "backlash_deg": 5.0}}})
