@@ -32,13 +32,14 @@ def test_bench_times_the_threads_cpu_not_the_wall(monkeypatch):
     assert timer.totals == {"channel": 1.0}
 
 
-def _modules_after_a_run(tmp_path, scenario_name: str) -> set[str]:
+def _modules_after_a_run(tmp_path, scenario_name: str, *flags: str,
+                         duration_s: float = 0.2) -> set[str]:
     import subprocess
     import sys
 
     code = ("import sys\nfrom uwoc_mj.cli import main\n"
-            f"assert main(['run', '{scenario_name}', '--duration-s', '0.2', '--out', "
-            f"r'{tmp_path / 'run'}']) == 0\n"
+            f"assert main(['run', '{scenario_name}', '--duration-s', '{duration_s}', "
+            f"*{list(flags)!r}, '--out', r'{tmp_path / 'run'}']) == 0\n"
             "print('scipy:', *sorted(m for m in sys.modules if m.startswith('scipy')))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=tmp_path, check=True,
@@ -54,6 +55,12 @@ def test_a_run_imports_no_scipy_unless_its_filter_needs_it(tmp_path):
     (tmp_path / "p").mkdir()
     plain = _modules_after_a_run(tmp_path / "p", "default")
     assert not any(m.startswith(("scipy.optimize", "scipy.special")) for m in plain)
+    # The belief's normal CDF and its inverse are belief.c's (scipy's bits), through its
+    # first dark samples on `turbulence` (10.5 s on).
+    (tmp_path / "b").mkdir()
+    belief = _modules_after_a_run(tmp_path / "b", "turbulence", "--estimator", "belief",
+                                  duration_s=12.0)
+    assert not any(m.startswith("scipy.special") for m in belief), belief
 
 
 def test_no_tracker_imports_a_module_inside_its_control_periods(tmp_path):

@@ -242,6 +242,31 @@ def _clipped(window: list, ordered: list, square: float) -> float:
     return min(square, _FADING_CONSTANTS[4] * median)
 
 
+#: [(ndtr into its argument, ndtri)], once asked (:func:`_normal`).
+_NORMAL: list = []
+
+
+def _normal():
+    """(Phi written into a float64 array and returned, Phi^-1 of a float): belief.c's ndtr
+    and ndtri (scipy.special's to the bit: tests/test_belief_native.py), or scipy's where the
+    compiled arithmetic is not built (imported then, about 0.2 s: at the kind's build)."""
+    if not _NORMAL:
+        if belief_native.missing() is None:
+            functions = belief_native.functions()
+            c_ndtr, c_ndtri = functions[8], functions[9]
+
+            def ndtr_into(x: np.ndarray) -> np.ndarray:
+                c_ndtr(x, x)
+                return x
+
+            _NORMAL.append((ndtr_into, c_ndtri))
+        else:
+            from scipy.special import ndtr, ndtri
+
+            _NORMAL.append((lambda x: ndtr(x, out=x), lambda p: float(ndtri(p))))
+    return _NORMAL[0]
+
+
 def _interpolation_matrix(new: np.ndarray, old: np.ndarray) -> np.ndarray:
     """M with (M @ f_old) = f linearly interpolated at ``new`` (0 outside ``old``; both
     evenly spaced, increasing)."""
@@ -407,10 +432,7 @@ class BeliefTracker(TrackerKind):
             raise ValueError(f"kernel must be 'c' or 'numpy', got {kernel!r}")
         self.kernel = kernel
         self._native = belief_native.functions() if kernel == belief_native.COMPILED else None
-        # scipy.special (ndtr, ndtri: a dark sample's likelihood and surprise, the predictive
-        # NIS) imported with the kind, not inside the control period of its first dark sample
-        # (about 0.2 s there); a run without the belief imports none of it.
-        import scipy.special  # noqa: F401
+        _normal()  # resolved with the kind, not in the period of its first dark sample
         self._sums = np.zeros(5)
         # belief.c's update writes its sums, each node's log g and the quadrant terms here.
         self._update_out = np.zeros(11)
@@ -1318,14 +1340,13 @@ class BeliefTracker(TrackerKind):
         samples say next to nothing and the dark ones at the cliff are where a prior that
         lags the transmitter is caught: left out, the learnt motion noise sat at its floor
         while the posterior trailed a sway by several of its stds (docs/trackers.md)."""
-        from scipy.special import ndtr, ndtri  # a kind's import, not every run's
-
+        ndtr_into, ndtri = _normal()
         e = np.subtract(log_level, l_nodes)
         e -= log_g
         e *= 1.0 / math.sqrt(s0)
-        p = float(np.dot(w.reshape(-1), ndtr(e, out=e).reshape(-1)))
+        p = float(np.dot(w.reshape(-1), ndtr_into(e).reshape(-1)))
         p = min(max(p, 1e-12), 1.0 - 1e-12)
-        c = float(ndtri(p))
+        c = ndtri(p)
         return 1.0 - c * math.exp(-0.5 * c * c) / (math.sqrt(2.0 * math.pi) * p)
 
     def _predictive_prior(self, reading):
@@ -1343,14 +1364,13 @@ class BeliefTracker(TrackerKind):
         nodes."""
         if prior is None:
             return math.nan
-        from scipy.special import ndtr, ndtri  # a kind's import, not every run's
-
+        ndtr_into, ndtri = _normal()
         log_v, s0, w, l_nodes = prior
         e = np.subtract(log_v, l_nodes)
         e -= log_g
         e *= 1.0 / math.sqrt(s0)
-        u = float(np.vdot(w, ndtr(e, out=e)))
-        return float(ndtri(min(max(u, 1e-12), 1.0 - 1e-12))) ** 2
+        u = float(np.vdot(w, ndtr_into(e)))
+        return ndtri(min(max(u, 1e-12), 1.0 - 1e-12)) ** 2
 
     def _advance(self, u_prev, gimbal_rate_deg) -> None:
         """The period that ended: the gimbal's angle, the rate eq. 6 gives it next, the
@@ -1469,9 +1489,7 @@ class BeliefTracker(TrackerKind):
             sigma_n = math.sqrt(noise) if noise > 0.0 else DARK_FRACTION * self.gain_v
             level = math.log(max(v, 0.0) + 2.0 * sigma_n)
             z = (level - self.L - log_g) / np.sqrt(spread + widen)
-            from scipy.special import ndtr  # a kind's import, not every run's
-
-            return ndtr(z) + self.outlier, None, spread
+            return _normal()[0](z) + self.outlier, None, spread
         s = spread + noise / (v * v)
         d = (math.log(v) - self.L) - log_g
         s_node = widen + s
