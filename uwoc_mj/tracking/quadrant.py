@@ -330,15 +330,9 @@ class QuadrantKF(BearingEKF, TrackerKind):
             super()._step(reading, u_prev)
             return
         self._log_likelihood, self._likelihood_of = 0.0, None
-        status, nis, y0, s00, logdet, m, predicted, fading, _, self._g_prev, self._g_next = got
         self._started = True
-        # _after_measure written out: this runs every period, a frame less
-        if status == kalman_native.NO_ROWS:
-            self.nis, self.rejected = math.nan, False
-            return
-        self._kernel_status(status, nis, y0, s00, logdet, m)
-        if self.use_sum:
-            self._learn_fading(fading, predicted)
+        self._g_prev, self._g_next = got[9], got[10]
+        self._after_measure(*got[:9])
 
     def _measure(self, reading) -> None:
         native = self._native
