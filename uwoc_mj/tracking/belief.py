@@ -1338,8 +1338,8 @@ class BeliefTracker(TrackerKind):
         where it did not). Averaged over dark and lit outcomes it keeps the mean of 1 (the
         lit sample's z^2 is the rest of the same PIT). On a focused lens's flat top the lit
         samples say next to nothing and the dark ones at the cliff are where a prior that
-        lags the transmitter is caught: left out, the learnt motion noise sat at its floor
-        while the posterior trailed a sway by several of its stds (docs/trackers.md)."""
+        lags the transmitter is caught: left out, they leave the learnt motion noise at its
+        floor while the posterior trails a sway by several of its stds (docs/trackers.md)."""
         ndtr_into, ndtri = _normal()
         e = np.subtract(log_level, l_nodes)
         e -= log_g
