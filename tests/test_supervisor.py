@@ -336,6 +336,37 @@ def test_each_tick_hands_its_decision_to_command_and_nothing_is_kept_between():
     assert supervisor.command(Tick(x_hat, HOLD), [0.3]) == pytest.approx([-0.3])
 
 
+def test_the_quadrant_linear_range_is_one_level_for_the_supervisor_and_the_check(monkeypatch):
+    """quadrant_recovery.SATURATION_LEVEL is the level the supervisor's linear range and the
+    design check's figure read: on q = tanh(theta / 0.5 deg) the range's edge is at 0.5
+    atanh(level) (1.1488 deg at 0.98, 0.2747 deg at 0.5) to the table's step (its first node
+    at the level), and the check's root finding to 1e-9."""
+    from uwoc_mj.design import check
+    from uwoc_mj.tracking import quadrant_recovery, supervisor
+    from uwoc_mj.tracking.control import StateFeedback
+    from uwoc_mj.tracking.supervisor import Supervisor
+
+    def qpd(e_rad):
+        return math.tanh(math.degrees(e_rad) / 0.5)
+
+    def edge(level):
+        monkeypatch.setattr(supervisor, "SATURATION_LEVEL", level)
+        monkeypatch.setattr(check, "SATURATION_LEVEL", level)
+        s = Supervisor(None, [StateFeedback((0.5, 1.0))], None, n_axes=1, half_fov_deg=2.0,
+                       response=lambda t: 1.0, rate_limit_deg=27.5, search_after_periods=20,
+                       fit_periods=1, fit_at_start=False, qpd_response=qpd)
+        step = float(s.qpd_table.theta[1])
+        return s.linear_range.edge_deg, step, check.qpd_linear_deg(qpd, 2.0)
+
+    assert supervisor.SATURATION_LEVEL is check.SATURATION_LEVEL is (
+        quadrant_recovery.SATURATION_LEVEL)
+    for level in (quadrant_recovery.SATURATION_LEVEL, 0.5):
+        want = 0.5 * math.atanh(level)
+        table_edge, step, check_edge = edge(level)
+        assert want <= table_edge < want + step
+        assert check_edge == pytest.approx(want, rel=1e-9)
+
+
 class _StuckTracker:
     """A one-axis tracker whose estimate stays where it is put, whatever the samples say
     (as a filter whose update carries nothing does): x = [x1, phi, phidot, omega]."""

@@ -68,7 +68,7 @@ The rules behind the verdicts (each a module constant):
   edge) at most :data:`UNCONTROLLED_OUT_FRACTION` of the time (a warning below that: out of
   view at least that share).
 - A warning when the line of sight moves further in one control period (95th percentile) than
-  a quadrant detector's linear range (abs(qpd) under :data:`QPD_LINEAR_LEVEL`): its readings
+  a quadrant detector's linear range (abs(qpd) under :data:`SATURATION_LEVEL`): its readings
   saturate between samples, and the quadrant and belief trackers were seen to lose the
   transmitter there (docs/design.md).
 - A warning when the line of sight moves more than :data:`LAG_BEAM_FRACTION` of the half-angle
@@ -150,6 +150,7 @@ from uwoc_mj.sim.hardware import build_channel, build_link
 from uwoc_mj.sim.occluders import obstacle_track
 from uwoc_mj.sim.pointing import PointingConfig, make_search, tracker_context
 from uwoc_mj.sim.world import World
+from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL
 from uwoc_mj.tracking.trackers import TRACKERS
 
 #: Backlash may be at most this fraction of the half-angle of the beam its gimbal aims.
@@ -164,9 +165,6 @@ FOV_FRACTION_PER_PERIOD = 0.25
 #: A warning when the line of sight moves more than this fraction of the half-angle of a beam
 #: a gimbal aims in one control period: a period's lag then costs a large share of the beam.
 LAG_BEAM_FRACTION = 0.5
-#: A quadrant detector's reading counts as saturated from this fraction of its full scale
-#: (the supervisor's linear range, ``tracking/supervisor.py``).
-QPD_LINEAR_LEVEL = 0.98
 #: The grid (deg) on which the farthest angle the detector still sees the light is bracketed.
 VIEW_EDGE_STEP_DEG = 0.1
 #: An axis the gimbal does not control may leave the light out of view at most this fraction
@@ -532,10 +530,10 @@ def error_for_loss(factor, margin_db: float, top_rad: float) -> float:
 
 def qpd_linear_deg(qpd_response, half_fov_deg: float) -> float:
     """A quadrant detector's linear range (deg): where abs(qpd) against the pointing error
-    (``qpd_response``, of radians) first reaches :data:`QPD_LINEAR_LEVEL`, as the supervisor
+    (``qpd_response``, of radians) first reaches :data:`SATURATION_LEVEL`, as the supervisor
     reads it; the half field of view if it never does."""
     def excess(theta_deg: float) -> float:
-        return abs(qpd_response(math.radians(theta_deg))) - QPD_LINEAR_LEVEL
+        return abs(qpd_response(math.radians(theta_deg))) - SATURATION_LEVEL
 
     if excess(half_fov_deg) < 0:
         return half_fov_deg
@@ -811,7 +809,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
 _FLAT_KEY = f"response flat (within {FLAT_RESPONSE:g} of its peak) out to (deg)"
 _MOTION_KEY = "bearing rates of the motion"
 _EDGE_KEY = "the light in view out to, aligned sample over the in-view level (deg)"
-_LINEAR_KEY = f"quadrant detector's linear range (deg; abs(qpd) < {QPD_LINEAR_LEVEL:g})"
+_LINEAR_KEY = f"quadrant detector's linear range (deg; abs(qpd) < {SATURATION_LEVEL:g})"
 _SAMPLE_KEY = "pointing sample aligned at the start (V)"
 _FASTEST_KEY = (f"the trackers need the bearing rate below (deg/s; "
                 f"{FOV_FRACTION_PER_PERIOD:g} half field of view a period)")

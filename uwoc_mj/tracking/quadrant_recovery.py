@@ -40,8 +40,10 @@ from collections.abc import Sequence
 
 from uwoc_mj.tracking import kalman_native
 
-#: |q| at and above which a quadrant difference is taken as saturated (the quadrant tracker's
-#: and the design check's level).
+#: |q| at and above which a quadrant difference is taken as saturated: the one level of the
+#: quadrant tracker, the supervisor's linear range (its edge e_edge is where the response's
+#: |q| first reaches it) and the design check's linear-range figure. On a tanh-shaped
+#: response (q = tanh u) the slope there, 1 - q^2, is 4 % of its slope on axis.
 SATURATION_LEVEL = 0.98
 #: Per further sample saturated on the same side (after :data:`DELAY` of them), the step grows
 #: by this many e_edge: a target moving away faster than the step is caught up with.

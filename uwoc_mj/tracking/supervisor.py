@@ -70,7 +70,7 @@ from typing import NamedTuple
 import numpy as np
 
 from uwoc_mj.tracking.light_evidence import COMPILED, REFERENCE, LightEvidence
-from uwoc_mj.tracking.quadrant_recovery import LinearRange
+from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL, LinearRange
 from uwoc_mj.tracking.turn_fading import TurnFading
 
 TRACK, COAST, SEARCH, FIT = 0, 1, 2, 3
@@ -408,7 +408,8 @@ class Supervisor:
         if qpd_response is not None:  # |qpd| against |error| (deg): odd, so tabulate one side
             self.qpd_table = shared_table(qpd_response, ("abs, deg", reach), lambda: ResponseTable(
                 lambda t: abs(qpd_response(math.radians(t))), reach))
-            linear = self.qpd_table.theta[np.argmax(self.qpd_table.values >= 0.98)]
+            table = self.qpd_table
+            linear = table.theta[np.argmax(table.values >= SATURATION_LEVEL)]
             self.fit_resolution = max(float(linear), 1e-4) / 5.0
             if all(getattr(c, "steers", True) for c in controllers):  # not for an open loop
                 self.linear_range = LinearRange(n_axes, max(float(linear), 1e-4),
