@@ -95,8 +95,8 @@ def test_a_response_table_interpolates_as_numpy_to_the_bit(monkeypatch):
     the compiled arithmetic is not built."""
     from uwoc_mj.tracking import belief_native, supervisor
 
-    unbuilt = ResponseTable(_lens(), 20.0)
     monkeypatch.setattr(supervisor, "_INTERP", [None])
+    unbuilt = ResponseTable(_lens(), 20.0)
     x = np.linspace(-1.0, 25.0, 999)
     assert unbuilt(x).tobytes() == np.interp(x, unbuilt.theta, unbuilt.values,
                                              right=unbuilt.values[-1]).tobytes()
@@ -334,6 +334,21 @@ def test_each_tick_hands_its_decision_to_command_and_nothing_is_kept_between():
     assert supervisor.command(Tick(x_hat, CONTROL), [0.0]) == [-(0.5 * 2.0 + 1.0 * 0.5)]
     # A hold stops the gimbal: u cancels the rate in force, whatever ticked last.
     assert supervisor.command(Tick(x_hat, HOLD), [0.3]) == pytest.approx([-0.3])
+
+
+def test_a_response_table_resolves_its_compiled_look_up_once_not_per_call(monkeypatch):
+    """The table asks for belief.c's look-up when it is built; its calls (the fit's, a
+    period's) use what it got, and give np.interp's numbers."""
+    from uwoc_mj.tracking import supervisor
+
+    table = ResponseTable(_lens(), 20.0)
+    asked = []
+    monkeypatch.setattr(supervisor, "_compiled_interp", lambda: asked.append(1))
+    x = np.linspace(-1.0, 25.0, 99)
+    for _ in range(3):
+        assert table(x).tobytes() == np.interp(x, table.theta, table.values,
+                                               right=table.values[-1]).tobytes()
+    assert asked == []
 
 
 def test_the_quadrant_linear_range_is_one_level_for_the_supervisor_and_the_check(monkeypatch):

@@ -131,13 +131,15 @@ class ResponseTable:
                 values[i] = values[i - 1] if np.isfinite(values[i - 1]) else 0.0
         self.values = np.nan_to_num(values)
         self._nodes = (self.theta.tolist(), self.values.tolist())  # for at(), as floats
-        _compiled_interp()  # its import here, not in the period of the first call
+        # The compiled look-up, resolved (and imported) here once, not in a period's call.
+        self._interp = _compiled_interp()
 
     def __call__(self, theta_deg: np.ndarray) -> np.ndarray:
-        if (type(theta_deg) is np.ndarray and theta_deg.ndim and theta_deg.dtype == np.float64
-                and theta_deg.flags.c_contiguous and _compiled_interp() is not None):
+        interp = self._interp
+        if (interp is not None and type(theta_deg) is np.ndarray and theta_deg.ndim
+                and theta_deg.dtype == np.float64 and theta_deg.flags.c_contiguous):
             out = np.empty(theta_deg.shape)  # np.interp's numbers, its search's work saved
-            _INTERP[0](theta_deg, self.theta, self.values, float(self.values[-1]), out)
+            interp(theta_deg, self.theta, self.values, float(self.values[-1]), out)
             return out
         return np.interp(theta_deg, self.theta, self.values, right=self.values[-1])
 
