@@ -8,8 +8,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
+import uwoc_mj
 from uwoc_mj.tracking.belief import CHI2_1_MEDIAN, FADING_CLIP, FADING_LAG, BeliefTracker
+from uwoc_mj.tracking.fading import FADING_MODES
 from uwoc_mj.tracking.readings import Reading
+from uwoc_mj.tracking.registry import TRACKERS, fading_treatment
 
 
 def _bare(theta_deg: float) -> float:
@@ -68,3 +71,14 @@ def test_the_clips_constants_against_scipy():
     share = stats.chi2.cdf(FADING_CLIP, 3) + FADING_CLIP * stats.chi2.sf(FADING_CLIP, 1)
     assert share == pytest.approx(0.995, abs=5e-4)
     assert 1.0 / stats.chi2.sf(FADING_CLIP, 1) == pytest.approx(370.0, rel=0.01)
+
+
+def test_the_metrics_say_the_belief_estimates_the_fading_and_every_kind_says_something():
+    """metrics.json's ``estimator_fading`` for the belief, a kind without the ``fading``
+    choice that learns the fading online: "estimated" (a fading it measured on turbulence,
+    not the channel's sigma_I^2); every shipped kind's is one of the modes, none null."""
+    run = uwoc_mj.simulate("turbulence", duration_s=0.5, overrides={"estimator.kind": "belief"})
+    assert not hasattr(run.scenario.estimator, "fading")
+    assert run.metrics["estimator_fading"] == "estimated"
+    for kind in TRACKERS.names():
+        assert fading_treatment(TRACKERS.config(kind)()) in FADING_MODES, kind

@@ -199,8 +199,6 @@ def _check_run(out: Path, path: Path, rc: int, err: str) -> None:
     nulls = {k for k, v in values.items() if v is None} - MAY_BE_NULL
     if values.get("transmitter_steering") == "fixed":  # no uplink estimator, no uplink gimbal
         nulls -= NULL_WITHOUT_TX_GIMBAL
-    if not hasattr(resolved.estimator, "fading"):  # a kind without the choice (metrics.py)
-        nulls -= {"estimator_fading"}
     if t.size < 2:  # one control step has no rate (at either end)
         nulls -= {"rmse_phi_rate_deg_s", "uplink_rmse_phi_rate_deg_s"}
     if rc == 0:

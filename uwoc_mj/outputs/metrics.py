@@ -36,7 +36,10 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   longest_view_loss_s: the longest such run (the whole run when never in view; 0 if always).
 - estimator_fading: how the estimator treated turbulence ("estimated" from its own
   innovations, "oracle" when told the channel's scintillation index, which a receiver could not
-  know, "ignored"; null for a kind without the choice).
+  know, "ignored"): the ``estimator.fading`` choice, or for a kind without the choice what the
+  kind does (``TrackerKind.fixed_fading``: "estimated" for the belief, which learns the
+  fading's variance and coherence online); null only for a kind that says neither (a
+  user's).
 - time_to_lock_s: when the tracker first tracked (trace ``lock_state`` 0: after the
   first-light fit, or at once with a given x0; null if never); lock_losses: how often tracking
   gave way to a search or a new fit; divergences: those the supervisor found from the estimate
@@ -92,6 +95,7 @@ from uwoc_mj.optics.receivers import RECEIVERS
 from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario
 from uwoc_mj.sim.hardware import build_link
 from uwoc_mj.sim.trace import DOWN_METRICS, Trace
+from uwoc_mj.tracking.registry import fading_treatment
 
 
 def _rms(a: np.ndarray) -> float:
@@ -170,7 +174,7 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
         "control_effort": _rms(trace.column("u")),
         **_view_metrics(t, in_view, phi, band, period),
         **_lock_metrics(t, trace.column("lock_state")),
-        "estimator_fading": getattr(scenario.estimator, "fading", None),
+        "estimator_fading": fading_treatment(scenario.estimator),
         **_tilt_metrics(trace, t, phi, scenario),
         **link_quality(trace, scenario),
         "sim_time_s": sim_time_s,

@@ -395,6 +395,9 @@ class BeliefTracker(TrackerKind):
     #: It asks the servo's command path for backlash take-up and error feedback
     #: (``receiver.gimbal.compensation = "auto"``).
     compensates_servo = True
+    #: It has no ``fading`` choice: it learns the fading's variance and coherence from its own
+    #: samples (the module docstring), so the metric ``estimator_fading`` says "estimated".
+    fixed_fading = "estimated"
     order = 1
     #: The gain of the expected in-view fraction over a hold from which a move is needed for
     #: the view (:meth:`supports_move`; the supervisor asks no more of such a move).

@@ -95,7 +95,7 @@ class TrackerContract(Protocol):
                     "tolerates_scintillation", "uses_qpd", "supports_move",
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
                     "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
-                    "scan_key")
+                    "scan_key", "fixed_fading")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -127,6 +127,9 @@ class TrackerContract(Protocol):
     #: needing them (``reads_qpd`` needs them): the design check then asks no slope of the
     #: response's level.
     uses_qpd: ClassVar[bool]
+    #: How a kind whose config has no ``fading`` choice treats turbulence, one of
+    #: ``fading.FADING_MODES`` (the metric ``estimator_fading``; :func:`fading_treatment`).
+    fixed_fading: ClassVar[str | None]
     #: Its likelihood is the whole calibrated response, a focused lens's flat top and cliff
     #: included: the design check asks no slope of the level, only that the line of sight
     #: cross the band where the response falls slowly enough to be seen there.
@@ -271,6 +274,9 @@ class TrackerKind:
     #: at (docs/optics.md, docs/zoo.md), or None where nothing was measured: the design
     #: check (``design/check.py``) warns beyond it, and says nothing without one.
     tolerates_scintillation: float | None = None
+    #: How the kind treats turbulence where its config has no ``fading`` choice (one of
+    #: ``fading.FADING_MODES``), or None where it does not say (:func:`fading_treatment`).
+    fixed_fading: str | None = None
 
     @classmethod
     def first_light_periods(cls, config, n_axes: int) -> int:
@@ -283,3 +289,13 @@ class TrackerKind:
     def start_scan_deg(cls, config, n_axes: int) -> tuple[float, float] | None:
         """Where the scan stage starts (pan, tilt; deg), or None for the stage at zero."""
         return None
+
+
+def fading_treatment(config) -> str | None:
+    """How the tracker of ``config`` treats turbulence (the metric ``estimator_fading``): its
+    ``fading`` choice where its config has one, else its kind's ``fixed_fading`` (the belief:
+    "estimated", it learns the fading online), else None."""
+    chosen = getattr(config, "fading", None)
+    if chosen is not None:
+        return chosen
+    return getattr(TRACKERS.of(config), "fixed_fading", None)
