@@ -125,7 +125,7 @@ def test_run_still_holds_the_gimbal_the_search_would_turn(tmp_path):
     assert main(["run", str(path), "--still", "--out", str(out)]) == 0
     resolved = load(out / "scenario.toml")
     assert resolved.controller.kind == "none" and resolved.estimator.search is False
-    assert resolved.estimator.kind == "paper" and tuple(resolved.estimator.scan_deg) == (0.0,)
+    assert resolved.estimator.kind == "still"
     with open(out / "trace.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert all(abs(float(r["gimbal_rate_rad_s"])) < 1e-12 for r in rows)
@@ -187,13 +187,14 @@ def test_a_transmittance_that_leaves_no_power_is_refused_naming_the_key(tmp_path
 
 
 def test_the_still_gimbal_does_not_search_where_the_scenario_asks_the_papers_search():
-    """A scenario on the paper's tracker with its search on keeps it when the kind set is its
-    own (with_dotted drops a kind's settings only when the kind changes): STILL_GIMBAL turns
-    the search off itself."""
+    """A scenario on the paper's tracker with its search and scan on: STILL_GIMBAL puts it on
+    the still kind, whose search is off and which has no scan to keep; on a scenario already
+    on the still kind it changes nothing."""
     from uwoc_mj.scenario import STILL_GIMBAL, with_dotted
 
     s = from_dict({"estimator": {"kind": "paper", "search": True, "scan_deg": [1.0, -1.0]}},
                   "test")
     still = with_dotted(s, STILL_GIMBAL, "test")
-    assert still.estimator.kind == "paper" and tuple(still.estimator.scan_deg) == (0.0,)
+    assert still.estimator.kind == "still" and not hasattr(still.estimator, "scan_deg")
     assert still.estimator.search is False
+    assert with_dotted(still, STILL_GIMBAL, "test") == still

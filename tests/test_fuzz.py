@@ -222,6 +222,7 @@ def _check_run(out: Path, path: Path, rc: int, err: str) -> None:
 @example(table={"duration_s": 0.5, "controller": {"kind": "p", "gain": [1e3, 1e3]}})
 @example(table={"duration_s": 0.5, "name": "😀"})
 @example(table={"duration_s": 0.5, "estimator": {"kind": "belief"}})  # no fading key
+@example(table={"duration_s": 0.5, "estimator": {"kind": "still"}})  # nor here
 @example(table={"duration_s": 0.1, "transmitter": {"steering": "gimbal"}})  # one row, both ends
 @example(table={"duration_s": 0.5, "receiver": {"gimbal": {  # the servo's coarsest edges
     "velocity_unit_rad_s": 1.0, "encoder_counts_per_rev": 1, "backlash_deg": 5.0}}})

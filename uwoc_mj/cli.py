@@ -80,7 +80,7 @@ def _load_scenario(args: argparse.Namespace):
 
 def _held_still(s, args: argparse.Namespace, where: str):
     """``run --still``: the gimbals left still (``scenario.STILL_GIMBAL``: no control, the
-    scan stage at rest, no search)."""
+    still kind: the scan stage at rest, no search)."""
     from uwoc_mj import scenario as sc
 
     if getattr(args, "controller", None) not in (None, "none"):
@@ -88,8 +88,8 @@ def _held_still(s, args: argparse.Namespace, where: str):
                              f"expected no --controller beside it, got --controller "
                              f"{args.controller}")
     if getattr(args, "estimator", None) is not None:
-        raise UserInputError(f"--still: leaves the gimbal still with no tracker (estimator "
-                             f"{sc.STILL_GIMBAL['estimator.kind']!r}, no scan, no search); "
+        raise UserInputError(f"--still: leaves the gimbal still with no tracker (estimator.kind "
+                             f"= {sc.STILL_GIMBAL['estimator.kind']!r}: no scan, no search); "
                              f"expected no --estimator beside it, got --estimator "
                              f"{args.estimator}")
     return sc.with_dotted(s, sc.STILL_GIMBAL, where)

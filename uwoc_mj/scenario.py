@@ -761,14 +761,13 @@ def read_table(path: str | Path) -> dict:
     return config.read_toml(path, "scenario")
 
 
-#: The gimbals left still, the baseline a tracker is judged against: no control, and a
-#: tracker that neither scans (the scan stage at rest: the paper's kind with one scan angle
-#: of 0) nor searches (its search off: a scenario already on the paper's kind keeps its own
-#: settings). ``controller.kind = "none"`` alone keeps the scenario's tracker: its scan stage
-#: still sweeps the detector and its search still turns the gimbal. ``uwoc-mj run --still``
-#: and benchmarks/zoo.py's still runs set these keys.
-STILL_GIMBAL = {"controller.kind": "none", "estimator.kind": "paper",
-                "estimator.scan_deg": [0.0], "estimator.search": False}
+#: The gimbals left still, the baseline a tracker is judged against: no control, and the
+#: still kind (``tracking/still.py``: no estimate, no scan, no search; ``search`` is a key all
+#: trackers share, kept through a change of kind, so it is set off here too).
+#: ``controller.kind = "none"`` alone keeps the scenario's tracker: its scan stage still
+#: sweeps the detector and its search still turns the gimbal. ``uwoc-mj run --still`` and
+#: benchmarks/zoo.py's still runs set these keys.
+STILL_GIMBAL = {"controller.kind": "none", "estimator.kind": "still", "estimator.search": False}
 
 
 def with_dotted(s: Scenario, values: dict, where: str = "overrides") -> Scenario:

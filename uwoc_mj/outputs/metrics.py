@@ -38,8 +38,8 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   innovations, "oracle" when told the channel's scintillation index, which a receiver could not
   know, "ignored"): the ``estimator.fading`` choice, or for a kind without the choice what the
   kind does (``TrackerKind.fixed_fading``: "estimated" for the belief, which learns the
-  fading's variance and coherence online); null only for a kind that says neither (a
-  user's).
+  fading's variance and coherence online; "ignored" for the still gimbal); null only for a
+  kind that says neither (a user's).
 - time_to_lock_s: when the tracker first tracked (trace ``lock_state`` 0: after the
   first-light fit, or at once with a given x0; null if never); lock_losses: how often tracking
   gave way to a search or a new fit; divergences: those the supervisor found from the estimate

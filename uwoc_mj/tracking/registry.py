@@ -6,7 +6,8 @@ control period). Each kind is a class registered here with ``@TRACKERS.register(
 its ``Config`` subclasses :class:`TrackerConfig`, and ``cls.from_config(config, context)``
 builds it from a :class:`TrackerContext` (numbers and functions: tracking knows no optics and
 no MuJoCo). Kinds live in their own modules (``paper_tracker.py``, ``target_motion.py``,
-``circular_scan.py``, ``quadrant.py``); ``tracking/trackers.py`` imports them all.
+``circular_scan.py``, ``quadrant.py``, ``belief.py``, ``still.py``); ``tracking/trackers.py``
+imports them all.
 
 The interface a tracker kind offers the loop (``sim/loop.py``), the supervisor and the
 abstract model (``tracking/abstract.py``) is :class:`TrackerContract`; :data:`TRACKERS`
@@ -95,7 +96,7 @@ class TrackerContract(Protocol):
                     "tolerates_scintillation", "uses_qpd", "supports_move",
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
                     "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
-                    "scan_key", "fixed_fading")
+                    "scan_key", "holds_still", "fixed_fading")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -127,6 +128,9 @@ class TrackerContract(Protocol):
     #: needing them (``reads_qpd`` needs them): the design check then asks no slope of the
     #: response's level.
     uses_qpd: ClassVar[bool]
+    #: It never turns the gimbal (the still kind): the supervisor then adds no step of its own
+    #: beyond a quadrant detector's linear range, as for a controller that does not steer.
+    holds_still: ClassVar[bool]
     #: How a kind whose config has no ``fading`` choice treats turbulence, one of
     #: ``fading.FADING_MODES`` (the metric ``estimator_fading``; :func:`fading_treatment`).
     fixed_fading: ClassVar[str | None]
@@ -171,7 +175,8 @@ class TrackerContract(Protocol):
 
 
 TRACKERS = Registry("estimator", doc="the tracker: paper (the paper's EKF and scan), "
-                    "target_motion, circular_scan, quadrant, belief (docs/trackers.md)",
+                    "target_motion, circular_scan, quadrant, belief, still: the gimbal left "
+                    "still (docs/trackers.md)",
                     contract=TrackerContract)
 
 Vec3 = tuple[float, float, float]
@@ -294,7 +299,7 @@ class TrackerKind:
 def fading_treatment(config) -> str | None:
     """How the tracker of ``config`` treats turbulence (the metric ``estimator_fading``): its
     ``fading`` choice where its config has one, else its kind's ``fixed_fading`` (the belief:
-    "estimated", it learns the fading online), else None."""
+    "estimated", it learns the fading online; the still kind: "ignored"), else None."""
     chosen = getattr(config, "fading", None)
     if chosen is not None:
         return chosen

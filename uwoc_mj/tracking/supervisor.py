@@ -413,7 +413,8 @@ class Supervisor:
             table = self.qpd_table
             linear = table.theta[np.argmax(table.values >= SATURATION_LEVEL)]
             self.fit_resolution = max(float(linear), 1e-4) / 5.0
-            if all(getattr(c, "steers", True) for c in controllers):  # not for an open loop
+            if all(getattr(c, "steers", True) for c in controllers) and not getattr(
+                    tracker, "holds_still", False):  # not for an open loop or a still gimbal
                 self.linear_range = LinearRange(n_axes, max(float(linear), 1e-4),
                                                 self.half_fov)
         self.begin()

@@ -2,7 +2,7 @@
 
 Importing this module registers every built-in tracker kind in
 :data:`~uwoc_mj.tracking.registry.TRACKERS` (``paper_tracker``, ``target_motion``,
-``circular_scan``, ``quadrant``, ``belief``; docs/trackers.md says what each does).
+``circular_scan``, ``quadrant``, ``belief``, ``still``; docs/trackers.md says what each does).
 
 ``make_tracker(kind, n_axes, **options)`` builds one from its constructor's keywords (the
 abstract tests tune them directly); the loop builds them from their configs
@@ -18,6 +18,7 @@ from uwoc_mj.tracking import (  # noqa: F401
     circular_scan,
     paper_tracker,
     quadrant,
+    still,
     target_motion,
 )
 from uwoc_mj.tracking.control import AxisPlant, make_controller

@@ -1,0 +1,79 @@
+"""The "still" tracker kind (tracking/still.py): the gimbal left still, written in a file as
+``[estimator] kind = "still"``, and ``STILL_GIMBAL`` on it."""
+
+import numpy as np
+import pytest
+
+import uwoc_mj
+from uwoc_mj.cli import main
+from uwoc_mj.scenario import STILL_GIMBAL, load
+
+#: The gimbal left still as it was defined on the paper's kind: no control, one scan angle of
+#: 0, no search. The still kind must leave every physical column of a run as this did.
+PAPER_HELD_STILL = {"controller.kind": "none", "estimator.kind": "paper",
+                    "estimator.scan_deg": [0.0], "estimator.search": False}
+#: The columns a tracker's estimate writes, and the supervisor's verdict on it (the paper's
+#: EKF held still may diverge and be fitted again: lock_state 3); the rest are the world's
+#: and the gimbal's.
+ESTIMATE_COLUMNS = {"x1_hat", "phi_hat_rad", "phi_rate_hat_rad_s", "tilt_hat_rad",
+                    "tilt_rate_hat_rad_s", "nis", "u", "u_tilt", "lock_state"}
+
+
+def test_a_file_with_the_still_kind_loads_and_its_gimbal_never_moves_under_lqr(tmp_path):
+    """On a quadrant detector started 1 deg off (beyond its 0.29 deg linear range) with the
+    default LQR on both axes: neither the controllers (on an estimate that says "aligned")
+    nor the supervisor's step towards a saturated difference turn the gimbal; the scan stage
+    stays at rest."""
+    path = tmp_path / "still.toml"
+    path.write_text('name = "still_quadrant"\nduration_s = 3.0\n[transmitter]\n'
+                    'beam = "gaussian"\ndivergence_deg = 5.0\noptical_power_w = 0.1\n'
+                    '[receiver]\noptics = "quadrant"\naxes = ["pan", "tilt"]\n'
+                    'initial_pan_deg = 1.0\n[channel]\nmodel = "physical"\n'
+                    '[estimator]\nkind = "still"\n')
+    s = load(path)
+    assert s.estimator.kind == "still" and s.estimator.search is False
+    assert s.controller.kind == "lqr"
+    run = uwoc_mj.simulate(s)
+    tr = run.trace
+    assert float(np.abs(tr["gimbal_rate_cmd_rad_s"]).max()) == 0.0
+    assert float(np.abs(tr["tilt_rate_cmd_rad_s"]).max()) == 0.0
+    assert float(np.abs(tr["psi_rad"]).max()) < 1e-12
+    # The transmitter is still: so is the pointing error, about 1 deg off all run (the
+    # detector sits off the pan axis: 1.01 deg).
+    phi_deg = np.degrees(tr["phi_rad"])
+    assert np.ptp(phi_deg) < 1e-9 and phi_deg[0] == pytest.approx(1.0, abs=0.02)
+    assert np.all(tr["phi_hat_rad"] == 0.0) and np.all(np.isnan(tr["nis"]))
+    # x1_hat is the last sample with signal (every sample has it here).
+    np.testing.assert_array_equal(tr["x1_hat"], tr["v_d"])
+    assert run.metrics["estimation_rmse_phi_deg"] == pytest.approx(
+        float(np.sqrt(np.mean(phi_deg ** 2))), rel=1e-12)
+    assert run.metrics["estimator_fading"] == "ignored"
+
+
+def test_the_still_kind_refuses_a_search(tmp_path, capsys):
+    path = tmp_path / "search.toml"
+    path.write_text('name = "s"\n[estimator]\nkind = "still"\nsearch = true\n')
+    assert main(["run", str(path), "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert str(path) in err and "estimator.search" in err and "never searches" in err
+
+
+@pytest.mark.parametrize("name", ["default", "belief_lens", "quadrant"])
+def test_still_gimbal_on_the_still_kind_leaves_every_physical_column_as_the_paper_held_still(
+        name):
+    """STILL_GIMBAL (the still kind) against the paper's kind held still, 4 s: every column
+    but the estimate's bit for bit (in view, the pointing errors, V_d, the gimbal's rates and
+    commands); u is 0 in both (its sign of zero may differ)."""
+    assert STILL_GIMBAL["estimator.kind"] == "still"
+    new = uwoc_mj.simulate(name, duration_s=4.0, overrides=STILL_GIMBAL).trace
+    old = uwoc_mj.simulate(name, duration_s=4.0, overrides=PAPER_HELD_STILL).trace
+    assert list(new) == list(old)
+    for column in new:
+        if column in ESTIMATE_COLUMNS:
+            continue
+        assert new[column].tobytes() == old[column].tobytes(), column
+    for column in ("u", "u_tilt"):  # nan on an axis the run does not have
+        assert np.array_equal(np.abs(new[column]), np.abs(old[column]), equal_nan=True)
+        assert np.all(np.nan_to_num(new[column]) == 0.0)
+    assert float(np.mean(new["in_view"])) == float(np.mean(old["in_view"]))
