@@ -26,10 +26,11 @@ that registers it, here and in every worker), ``--duration-s`` shortens the runs
 Per case: in view (pointing loss under 10 dB) as a fraction of the run, RMS pointing error
 over the second half, time to acquire (first step in view), whether it was then held (in
 view >= 90 % of the time after acquiring), throughput; with turbulence, the same case with
-the gimbal left still (``uwoc_mj.scenario.STILL_GIMBAL``: no control, no scan, no search)
-for comparison; the light available (``light_available``: the share of the run a perfectly
-pointed receiver would have the transmitter's beam above the in-view level,
-:func:`aligned_light`;
+the gimbal left still (``uwoc_mj.scenario.STILL_GIMBAL``: no control, the still kind: no
+scan, no search) for comparison, its result marked ``open_loop`` and labelled with the
+``tracker`` "still" (older saved results label it with the case's tracker: both are read);
+the light available (``light_available``: the share of the run a perfectly pointed receiver
+would have the transmitter's beam above the in-view level, :func:`aligned_light`;
 ``in_view_lit``: in view over those periods). The targets (:data:`TARGETS`): in view
 >= 90 % of the time in >= 95 % of the quadrant cases, >= 90 % of the lens cases, >= 95 % of
 the bare cases; from outside the field of view acquired within 15 s (median) and then held
@@ -238,7 +239,10 @@ def run_case(case: dict, open_loop: bool = False) -> dict:
     from uwoc_mj.scenario import STILL_GIMBAL
 
     table = json.loads(json.dumps(case["table"]))
-    case = {**case, "info": {**case["info"], "tracker": table["estimator"]["kind"]}}
+    # A still run is labelled with the kind it ran (``open_loop`` true beside it, as in results
+    # saved before, which label it with the case's tracker).
+    tracker = STILL_GIMBAL["estimator.kind"] if open_loop else table["estimator"]["kind"]
+    case = {**case, "info": {**case["info"], "tracker": tracker}}
     started = time.perf_counter()
     try:
         r = uwoc_mj.simulate(table, overrides=STILL_GIMBAL if open_loop else None)

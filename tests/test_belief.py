@@ -372,13 +372,14 @@ def test_the_zoo_runs_a_users_registered_tracker(tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([import_root(), str(root / "tests")]),
            "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     out = tmp_path / "zoo.json"
-    args = [sys.executable, str(root / "benchmarks" / "zoo.py"), "--cases", "2", "--half",
-            "report", "--jobs", "1", "--duration-s", "2", "--import", "zoo_user_kind"]
+    args = [sys.executable, str(root / "benchmarks" / "zoo.py"), "--cases", "4", "--half",
+            "tune", "--jobs", "1", "--duration-s", "2", "--import", "zoo_user_kind"]
     done = subprocess.run([*args, "--tracker", "users_belief", "--json", str(out)], env=env,
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     results = json.loads(out.read_text())
-    assert results and all(r["tracker"] == "users_belief" for r in results)
+    assert results and all(r["tracker"] == ("still" if r["open_loop"] else "users_belief")
+                           for r in results)
     assert "| users_belief |" in done.stdout
     bad = subprocess.run([*args, "--tracker", "no_such_kind"], env=env, capture_output=True,
                          text=True, timeout=300)

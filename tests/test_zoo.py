@@ -94,5 +94,29 @@ def test_the_still_gimbal_moves_nothing_neither_scan_nor_search(zoo):
     outside["table"].update(estimator={"kind": "belief"}, duration_s=6.0)
     outside["table"]["receiver"]["initial_pan_deg"] = 8.0
     tracked, still = zoo.run_case(outside), zoo.run_case(outside, open_loop=True)
-    assert tracked["in_view"] > 0.0 and tracked["tracker"] == still["tracker"] == "belief"
-    assert still["in_view"] == 0.0 and still["open_loop"]
+    assert tracked["in_view"] > 0.0 and still["in_view"] == 0.0
+    # Each run labelled with the kind it ran: the case's tracker, and the still kind.
+    assert tracked["tracker"] == "belief" and not tracked["open_loop"]
+    assert still["tracker"] == STILL_GIMBAL["estimator.kind"] == "still" and still["open_loop"]
+
+
+def _row(index: int, open_loop: bool, in_view: float, tracker: str) -> dict:
+    return {"index": index, "family": "lens_focused", "open_loop": open_loop,
+            "in_view": in_view, "inside": True, "turbulence": True, "two_axes": False,
+            "distance_m": 5.0, "motion": "sway", "start_deg": 0.1, "half_fov_deg": 2.86,
+            "rms_deg": 0.1, "acquire_s": 0.0, "held": in_view >= 0.9, "throughput_mbps": 1.0,
+            "light_available": 1.0, "in_view_lit": in_view, "tracker": tracker}
+
+
+def test_saved_still_runs_labelled_either_way_summarise_alike(zoo):
+    """A still run saved with the case's tracker as its label (older results) or with the
+    still kind's: the same pairs, the same table (the tracked run's tracker named, the still
+    gimbal counted beside it)."""
+    rows = [_row(2, False, 0.8, "circular_scan"), _row(4, False, 1.0, "circular_scan")]
+    old = rows + [_row(2, True, 0.95, "circular_scan"), _row(4, True, 1.0, "circular_scan")]
+    new = rows + [_row(2, True, 0.95, "still"), _row(4, True, 1.0, "still")]
+    text = zoo.summarise(new, "tune")
+    assert zoo.summarise(old, "tune") == text
+    assert "| lens_focused | circular_scan | 2 | 1 (50 %) |" in text
+    assert "| lens_focused | 2 | 2 | 1 | 2 of 2 | 1 | 2 of 2 | 2 | – |" in text
+    assert "in view less than the still gimbal in 1: NOT met (cases 2)" in text
