@@ -7,6 +7,7 @@ import pytest
 import uwoc_mj
 from uwoc_mj.cli import main
 from uwoc_mj.scenario import STILL_GIMBAL, load
+from uwoc_mj.tracking.control import CONTROLLERS
 
 #: The gimbal left still as it was defined on the paper's kind: no control, one scan angle of
 #: 0, no search. The still kind must leave every physical column of a run as this did.
@@ -77,3 +78,14 @@ def test_still_gimbal_on_the_still_kind_leaves_every_physical_column_as_the_pape
         assert np.array_equal(np.abs(new[column]), np.abs(old[column]), equal_nan=True)
         assert np.all(np.nan_to_num(new[column]) == 0.0)
     assert float(np.mean(new["in_view"])) == float(np.mean(old["in_view"]))
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS.names())
+def test_no_controller_turns_a_still_gimbal(controller):
+    """Every registered controller kind, on the still kind's "aligned" estimate, on a swaying
+    transmitter seen by a quadrant detector 1 deg off: no rate is ever sent."""
+    run = uwoc_mj.simulate("quadrant", duration_s=1.0, overrides={
+        "estimator.kind": "still", "controller.kind": controller,
+        "receiver.initial_pan_deg": 1.0})
+    assert float(np.abs(run.trace["gimbal_rate_cmd_rad_s"]).max()) == 0.0
+    assert float(np.abs(run.trace["tilt_rate_cmd_rad_s"]).max()) == 0.0
