@@ -95,8 +95,8 @@ def test_a_response_table_interpolates_as_numpy_to_the_bit(monkeypatch):
     the compiled arithmetic is not built."""
     from uwoc_mj.tracking import belief_native, supervisor
 
-    unbuilt = ResponseTable(_lens(), 20.0)
     monkeypatch.setattr(supervisor, "_INTERP", [None])
+    unbuilt = ResponseTable(_lens(), 20.0)
     x = np.linspace(-1.0, 25.0, 999)
     assert unbuilt(x).tobytes() == np.interp(x, unbuilt.theta, unbuilt.values,
                                              right=unbuilt.values[-1]).tobytes()
@@ -334,6 +334,52 @@ def test_each_tick_hands_its_decision_to_command_and_nothing_is_kept_between():
     assert supervisor.command(Tick(x_hat, CONTROL), [0.0]) == [-(0.5 * 2.0 + 1.0 * 0.5)]
     # A hold stops the gimbal: u cancels the rate in force, whatever ticked last.
     assert supervisor.command(Tick(x_hat, HOLD), [0.3]) == pytest.approx([-0.3])
+
+
+def test_a_response_table_resolves_its_compiled_look_up_once_not_per_call(monkeypatch):
+    """The table asks for belief.c's look-up when it is built; its calls (the fit's, a
+    period's) use what it got, and give np.interp's numbers."""
+    from uwoc_mj.tracking import supervisor
+
+    table = ResponseTable(_lens(), 20.0)
+    asked = []
+    monkeypatch.setattr(supervisor, "_compiled_interp", lambda: asked.append(1))
+    x = np.linspace(-1.0, 25.0, 99)
+    for _ in range(3):
+        assert table(x).tobytes() == np.interp(x, table.theta, table.values,
+                                               right=table.values[-1]).tobytes()
+    assert asked == []
+
+
+def test_the_quadrant_linear_range_is_one_level_for_the_supervisor_and_the_check(monkeypatch):
+    """quadrant_recovery.SATURATION_LEVEL is the level the supervisor's linear range and the
+    design check's figure read: on q = tanh(theta / 0.5 deg) the range's edge is at 0.5
+    atanh(level) (1.1488 deg at 0.98, 0.2747 deg at 0.5) to the table's step (its first node
+    at the level), and the check's root finding to 1e-9."""
+    from uwoc_mj.design import check
+    from uwoc_mj.tracking import quadrant_recovery, supervisor
+    from uwoc_mj.tracking.control import StateFeedback
+    from uwoc_mj.tracking.supervisor import Supervisor
+
+    def qpd(e_rad):
+        return math.tanh(math.degrees(e_rad) / 0.5)
+
+    def edge(level):
+        monkeypatch.setattr(supervisor, "SATURATION_LEVEL", level)
+        monkeypatch.setattr(check, "SATURATION_LEVEL", level)
+        s = Supervisor(None, [StateFeedback((0.5, 1.0))], None, n_axes=1, half_fov_deg=2.0,
+                       response=lambda t: 1.0, rate_limit_deg=27.5, search_after_periods=20,
+                       fit_periods=1, fit_at_start=False, qpd_response=qpd)
+        step = float(s.qpd_table.theta[1])
+        return s.linear_range.edge_deg, step, check.qpd_linear_deg(qpd, 2.0)
+
+    assert supervisor.SATURATION_LEVEL is check.SATURATION_LEVEL is (
+        quadrant_recovery.SATURATION_LEVEL)
+    for level in (quadrant_recovery.SATURATION_LEVEL, 0.5):
+        want = 0.5 * math.atanh(level)
+        table_edge, step, check_edge = edge(level)
+        assert want <= table_edge < want + step
+        assert check_edge == pytest.approx(want, rel=1e-9)
 
 
 class _StuckTracker:

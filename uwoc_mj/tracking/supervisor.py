@@ -70,7 +70,7 @@ from typing import NamedTuple
 import numpy as np
 
 from uwoc_mj.tracking.light_evidence import COMPILED, REFERENCE, LightEvidence
-from uwoc_mj.tracking.quadrant_recovery import LinearRange
+from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL, LinearRange
 from uwoc_mj.tracking.turn_fading import TurnFading
 
 TRACK, COAST, SEARCH, FIT = 0, 1, 2, 3
@@ -131,13 +131,15 @@ class ResponseTable:
                 values[i] = values[i - 1] if np.isfinite(values[i - 1]) else 0.0
         self.values = np.nan_to_num(values)
         self._nodes = (self.theta.tolist(), self.values.tolist())  # for at(), as floats
-        _compiled_interp()  # its import here, not in the period of the first call
+        # The compiled look-up, resolved (and imported) here once, not in a period's call.
+        self._interp = _compiled_interp()
 
     def __call__(self, theta_deg: np.ndarray) -> np.ndarray:
-        if (type(theta_deg) is np.ndarray and theta_deg.ndim and theta_deg.dtype == np.float64
-                and theta_deg.flags.c_contiguous and _compiled_interp() is not None):
+        interp = self._interp
+        if (interp is not None and type(theta_deg) is np.ndarray and theta_deg.ndim
+                and theta_deg.dtype == np.float64 and theta_deg.flags.c_contiguous):
             out = np.empty(theta_deg.shape)  # np.interp's numbers, its search's work saved
-            _INTERP[0](theta_deg, self.theta, self.values, float(self.values[-1]), out)
+            interp(theta_deg, self.theta, self.values, float(self.values[-1]), out)
             return out
         return np.interp(theta_deg, self.theta, self.values, right=self.values[-1])
 
@@ -408,9 +410,11 @@ class Supervisor:
         if qpd_response is not None:  # |qpd| against |error| (deg): odd, so tabulate one side
             self.qpd_table = shared_table(qpd_response, ("abs, deg", reach), lambda: ResponseTable(
                 lambda t: abs(qpd_response(math.radians(t))), reach))
-            linear = self.qpd_table.theta[np.argmax(self.qpd_table.values >= 0.98)]
+            table = self.qpd_table
+            linear = table.theta[np.argmax(table.values >= SATURATION_LEVEL)]
             self.fit_resolution = max(float(linear), 1e-4) / 5.0
-            if all(getattr(c, "steers", True) for c in controllers):  # not for an open loop
+            if all(getattr(c, "steers", True) for c in controllers) and not getattr(
+                    tracker, "holds_still", False):  # not for an open loop or a still gimbal
                 self.linear_range = LinearRange(n_axes, max(float(linear), 1e-4),
                                                 self.half_fov)
         self.begin()
