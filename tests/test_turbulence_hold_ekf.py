@@ -45,14 +45,15 @@ def test_target_motion_under_strong_scintillation_stays_in_view_as_a_still_gimba
 
 def test_the_turn_fading_is_the_belief_trackers_own_estimate():
     """The same residuals into a belief tracker's fading estimate and into TurnFading over
-    the belief's lag: the same D_m and the same 'measured', bit for bit, at every period."""
+    the belief's lag and its floor of the gain's walk: the same D_m and the same 'measured', bit
+    for bit, at every period."""
     t = BeliefTracker(n_axes=1, half_fov_deg=30.0,
                       response=lambda d: math.cos(math.radians(d)) if d <= 30.0 else 0.0,
                       scan_reach_deg=20.0)
     assert turn_fading.WINDOW_PERIODS == belief.FADING_WINDOW
     assert turn_fading.GAIN_WALK == belief.GAIN_WALK
     assert turn_fading.CLIP_OVER_MEDIAN == belief.FADING_CLIP / belief.CHI2_1_MEDIAN
-    own = TurnFading(FADING_LAG, white_prior=t.white)
+    own = TurnFading(FADING_LAG, gain_walk=t._gain_walk, white_prior=t.white)
     assert own.turn_fading() == t._turn_fading()
     rng = np.random.default_rng(7)
     for r in rng.normal(0.0, 0.6, 300) + np.repeat(rng.normal(0.0, 3.0, 30), 10):

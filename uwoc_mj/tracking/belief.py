@@ -67,7 +67,14 @@ stage circles the pointing axis as the circular scan does (radius 2 s, never bel
 response has a slope, ``circular_scan.edge_radius_deg``): the probe that gains information,
 inside the field of view; a quadrant detector needs none. On a flat-topped response (a focused
 lens) the circle is centred where the posterior puts the transmitter instead, scaled by the
-confidence (:meth:`BeliefTracker.scan_deg`).
+confidence (:meth:`BeliefTracker.scan_deg`). On a response with no edge within the stage's
+reach (a bare photodiode's cosine: the circle at the 20 deg reach, its far side past a 30 deg
+field stop wherever the pointing error passes 10 deg) each point of the circle is pulled in
+towards the axis as far as keeps the detector within the in-view radius less
+:data:`FAR_SIDE_SIGMAS` posterior stds of the believed bearing, the first-light turn is a
+third of the half field of view where the axis sees the transmitter, and the gain's walk is
+floored at :data:`NO_EDGE_GAIN_WALK`, so that the circle's first harmonic, not the stop's
+crossings, centres the gimbal.
 
 Acquisition is the supervisor's (``supervisor.py``): its search and first-light fit, after
 which :meth:`BeliefTracker.start_from` lays the grid around the fit (its std at least
@@ -89,7 +96,7 @@ import numpy as np
 from uwoc_mj.config import param
 from uwoc_mj.tracking import belief_native
 from uwoc_mj.tracking.bearing_ekf import axis_model, encoder_rate_variance
-from uwoc_mj.tracking.circular_scan import POINTS_PER_CIRCLE, edge_radius_deg
+from uwoc_mj.tracking.circular_scan import EDGE_RESPONSE, POINTS_PER_CIRCLE, edge_radius_deg
 from uwoc_mj.tracking.registry import (
     TRACKERS,
     TrackerConfig,
@@ -159,6 +166,13 @@ QPD_VARIANCE = 1e-4
 #: The gain's random walk per period (variance of log A): a swaying Gaussian beam changes
 #: the received gain by up to 30 % a second (circular_scan.EMBODIED_GAIN_WALK).
 GAIN_WALK = 3e-3
+#: The gain's walk's floor where the response has no edge within the scan stage's reach (a
+#: bare photodiode's cosine, :attr:`BeliefTracker.rides_edge` False): there a turn of the
+#: circle modulates log V by a few % only (0.12 peak to peak 10 deg off axis at 20 deg of
+#: radius), the order of GAIN_WALK's 5.5 % a period, and a floor that high reads the circle's
+#: first harmonic as the gain's walk; the walk is then what the samples measure
+#: (:meth:`BeliefTracker._fading_python`), down to this.
+NO_EDGE_GAIN_WALK = 3e-5
 #: The variance of L after a first-light fit (10 % on the aligned signal).
 START_GAIN_VARIANCE = 0.01
 #: The fading's white part before the samples have said anything (variance of log V).
@@ -196,6 +210,22 @@ SEARCH_SIGMAS = 1.0
 #: Points of the in-view fraction's table, evenly spaced in r^2 from 0 to its reach (R + a)^2:
 #: steps of a few thousandths of a degree near the view's edge for a narrow field of view.
 IN_VIEW_TABLE_POINTS = 1024
+#: Where the response has no edge within the stage's reach, the circle's points are pulled in
+#: towards the gimbal's axis so that the detector stays within the in-view radius less
+#: FAR_SIDE_SIGMAS posterior stds of where the posterior puts the transmitter
+#: (:meth:`BeliefTracker.scan_deg`): the far side of a 20 deg circle crosses a 30 deg field
+#: stop wherever the pointing error passes 10 deg, and each crossing is a period out of view
+#: that a still gimbal keeps in view.
+FAR_SIDE_SIGMAS = 2.0
+#: ... once a turn of the circle can carry the bearing against the fading (the turn's signal
+#: over the fading, :meth:`BeliefTracker.turn_snr`, at least this): under a fading that
+#: swamps the cosine's first harmonic the stop's crossings are all the samples say of the
+#: bearing, and the circle keeps its radius.
+PULL_IN_TURN_SNR = 0.1
+#: The first-light turn's radius where the response has no edge within the stage's reach, in
+#: half fields of view (:meth:`BeliefTracker.first_light_scan_deg`): the fit's turn stays in
+#: view for a transmitter within 1 - FIT_RADIUS_FOVS of the half field of view.
+FIT_RADIUS_FOVS = 1.0 / 3.0
 
 
 #: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
@@ -486,6 +516,14 @@ class BeliefTracker(TrackerKind):
         edge = edge_radius_deg(response, self.hf, scan_reach_deg)
         self.a_min_deg = max(0.3 * min(1.0, self.hf / 3.0), edge)
         self.a_max_deg = max(self.a_min_deg, min(10.0, 0.5 * self.hf))
+        # Whether the response falls to EDGE_RESPONSE within the stage's reach (a lens: the
+        # circle rides that edge); if not (a bare photodiode's cosine), the gain's walk is
+        # floored at NO_EDGE_GAIN_WALK and the circle is pulled in where the posterior puts
+        # the field stop within its reach (:meth:`scan_deg`).
+        self.rides_edge = response(scan_reach_deg) <= EDGE_RESPONSE or not self.scan
+        self._gain_walk = GAIN_WALK if self.rides_edge else NO_EDGE_GAIN_WALK
+        self._fading_constants = ((FADING_LAG, 1.0 / FADING_WINDOW, self._gain_walk)
+                                  + _FADING_CONSTANTS[3:])
         # A response flat over the circle's inside (a focused lens's top, to within
         # FLAT_TOP_RESPONSE out to FLAT_TOP_SHARE of the smallest radius) says nothing of
         # where on it the transmitter is: there the circle is aimed at the posterior
@@ -534,13 +572,13 @@ class BeliefTracker(TrackerKind):
         self.L = np.full(self.W.shape, 0.0 if self._gain_prior is None
                          else math.log(self._gain_prior))
         self.P_L = START_GAIN_VARIANCE
-        self.walk_L = GAIN_WALK
+        self.walk_L = self._gain_walk
         self.white = self._white_prior
-        self._d1 = FADING_LAG * GAIN_WALK + 2.0 * self.white
+        self._d1 = FADING_LAG * self._gain_walk + 2.0 * self.white
         # D_m's prior and the weight it still has in the running mean ((1 - alpha)^n after
         # n differences): level_variance takes the prior out.
         self._d1_prior, self._d1_prior_weight = self._d1, 1.0
-        self._dm = 2 * FADING_LAG * GAIN_WALK + 2.0 * self.white
+        self._dm = 2 * FADING_LAG * self._gain_walk + 2.0 * self.white
         self._residuals: list[float] = []
         # The last FADING_WINDOW squared differences over one turn, the same in order, and
         # over two turns, in order (the clip's windows).
@@ -820,6 +858,8 @@ class BeliefTracker(TrackerKind):
             return 0.0, 0.0
         w = 2.0 * math.pi * k / POINTS_PER_CIRCLE
         pan, tilt = a * math.cos(w), (0.0 if self.n_axes == 1 else a * math.sin(w))
+        if not self.rides_edge:
+            return self._pulled_in(pan, tilt)
         c = self.confidence
         if not (self.aims and c > 0.0):
             return pan, tilt
@@ -830,6 +870,46 @@ class BeliefTracker(TrackerKind):
         if size > room:
             aim = [v * room / size for v in aim]
         return pan + aim[0], tilt + (aim[1] if self.n_axes == 2 else 0.0)
+
+    def _pulled_in(self, pan: float, tilt: float) -> tuple[float, float]:
+        """The circle's point (``pan``, ``tilt``, deg) pulled in towards the gimbal's axis
+        as little as keeps the detector within rho = R - :data:`FAR_SIDE_SIGMAS` s of where
+        the posterior puts the transmitter at the next sample (R the in-view radius, s the
+        widest axis's posterior std; the believed pointing error e = G + g - b - omega per
+        axis, uncapped by the confidence): psi = t (pan, tilt) with t the largest in [0, 1]
+        with |e + t psi| <= rho (0 where none is), the circle itself where a turn cannot
+        carry the bearing against the fading (:data:`PULL_IN_TURN_SNR`)."""
+        n = self.n_axes
+        e0 = self.G[0] + self._g_next[0] - self.mean[0] - self.rates[0].omega
+        e1 = (self.G[1] + self._g_next[1] - self.mean[1] - self.rates[1].omega if n == 2
+              else 0.0)
+        rho = self.in_view_deg - FAR_SIDE_SIGMAS * math.sqrt(max(self.var))
+        if rho > 0.0 and (e0 + pan) ** 2 + (e1 + tilt) ** 2 <= rho * rho:
+            return pan, tilt
+        if self.turn_snr() < PULL_IN_TURN_SNR:
+            return pan, tilt
+        a2 = pan * pan + tilt * tilt
+        ue = pan * e0 + tilt * e1
+        disc = ue * ue - a2 * (e0 * e0 + e1 * e1 - rho * rho)
+        if rho <= 0.0 or disc < 0.0:
+            return 0.0, 0.0
+        t = min(1.0, max(0.0, (math.sqrt(disc) - ue) / a2))
+        return t * pan, t * tilt
+
+    def first_light_scan_deg(self, k: int, in_view: bool) -> tuple[float, float]:
+        """(psi_pan, psi_tilt) at tick k of a first-light fit's turn (``supervisor.py``'s
+        FIT), ``in_view`` whether the transmitter is in view of the gimbal's axis (the fit's
+        first sample lit, the gimbal where it was left): :meth:`scan_deg` where the response
+        has an edge within the stage's reach; else the circle, of radius
+        :data:`FIT_RADIUS_FOVS` half fields of view when ``in_view``, the whole radius when
+        not (a transmitter beyond the axis's view is found by the circle's far side). Nothing
+        is known of the bearing yet but that the transmitter is in view; a turn of radius a
+        stays in view for a transmitter within R - a of the axis (R the in-view radius)."""
+        if self.rides_edge or not self.amplitude_deg:
+            return self.scan_deg(k)
+        a = min(self.amplitude_deg, FIT_RADIUS_FOVS * self.hf) if in_view else self.amplitude_deg
+        w = 2.0 * math.pi * k / POINTS_PER_CIRCLE
+        return a * math.cos(w), (0.0 if self.n_axes == 1 else a * math.sin(w))
 
     def start_from(self, x1: float, phi_deg, phi_std_deg: float) -> None:
         """The grid around a first-light fit: b = G - phi, std at least
@@ -1512,7 +1592,7 @@ class BeliefTracker(TrackerKind):
         residual = math.log(float(reading.v_d)) - mean_log_g
         if self._native is not None:  # _fading_python, compiled (the same bits)
             self._d1, self._dm, self.walk_L, self.white, self.scan_fading = self._native[14](
-                self._residuals, self._squares, residual, _FADING_CONSTANTS, self._d1,
+                self._residuals, self._squares, residual, self._fading_constants, self._d1,
                 self._dm)
         else:
             self._fading_python(residual)
@@ -1535,7 +1615,7 @@ class BeliefTracker(TrackerKind):
             square = _clipped(*self._squares[2:], (res[-1] - res[0]) ** 2)
             self._dm += alpha * (square - self._dm)
         q = max((self._dm - self._d1) / FADING_LAG, 0.0)
-        self.walk_L = max(q, GAIN_WALK)
+        self.walk_L = max(q, self._gain_walk)
         self.white = max(0.5 * (self._d1 - FADING_LAG * q), 0.0)
         self.scan_fading = 0.5 * self._d1
 

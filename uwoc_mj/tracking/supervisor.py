@@ -396,6 +396,10 @@ class Supervisor:
         # What its scan pattern is made from (``scan_key()``), where it says: the pattern of a
         # turn is asked of ``scan_deg`` again only when that changes.
         self._scan_key = getattr(tracker, "scan_key", None)
+        # And the turn of a first-light fit, where it differs from its tracking scan
+        # (``first_light_scan_deg(k, in_view)``, in_view: the transmitter in view of the
+        # gimbal's axis): the fit's samples are taken on it.
+        self._fit_scan = getattr(tracker, "first_light_scan_deg", None)
         # And whether its searches run at the pattern's top speed (``searches_at_top_speed``:
         # a half field of view per period up to the gimbal's whole rate limit, where the
         # others' run at a quarter of it).
@@ -450,6 +454,10 @@ class Supervisor:
         self._search_end = None
         self._home = None
         self.parked = False
+        # Whether a search ran since the last fit: a fit then starts from the search's glimpse
+        # at the edge of the view (where a circle crosses the stop whatever its radius, and
+        # the widest finds the side soonest), not in view of the axis.
+        self._searched = False
         if self.linear_range is not None:
             self.linear_range.reset()
 
@@ -740,6 +748,7 @@ class Supervisor:
                              speed_deg=(getattr(self.search, "top_speed", None)
                                         if self._top_speed else None))
         self.state, self._search_j = SEARCH, 0
+        self._searched = True
         self._search_end = None
         if self._search_radius is not None and self.acquired:
             self._search_end = self.search.periods_to_cover(float(self._search_radius()))
@@ -801,6 +810,7 @@ class Supervisor:
                 self.state, self._dark = COAST, 0
             return False
         self._recentred = 0
+        self._searched = False
         self.tracker.reset()
         self.tracker.start_from(result.x1, result.phi_deg, result.phi_std_deg)
         for c in self.controllers:
@@ -832,10 +842,18 @@ class Supervisor:
         return self.state == SEARCH
 
     def scan_deg(self, k: int) -> tuple[float, float]:
-        """Where the scan stage goes for tick k: the tracker's pattern, at rest while the
-        search drives the gimbal (its spiral is laid out for the detector on the gimbal's
-        axis)."""
-        psi = (0.0, 0.0) if self.state == SEARCH else self.tracker.scan_deg(k)
+        """Where the scan stage goes for tick k: the tracker's pattern (its first-light turn
+        during a fit, where it has one), at rest while the search drives the gimbal (its
+        spiral is laid out for the detector on the gimbal's axis)."""
+        if self.state == SEARCH:
+            psi = (0.0, 0.0)
+        elif self.state == FIT and self._fit_scan is not None:
+            # In view on the fit's first sample with the gimbal where it was left (no search
+            # since the last fit): where a still gimbal keeps the transmitter in view.
+            psi = self._fit_scan(k, not self._searched and bool(self._samples)
+                                 and self._samples[0].v_d > 0.0)
+        else:
+            psi = self.tracker.scan_deg(k)
         # Scanning: a pattern sent within the last turn (a one-axis circle passes through
         # zero twice a turn).
         self._unscanned = 0 if any(psi) else self._unscanned + 1

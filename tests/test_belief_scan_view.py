@@ -1,0 +1,144 @@
+"""The belief's scan circle on a bare photodiode (``tracking/belief.py``'s pull-in and
+first-light turn, ``supervisor.py``'s fit): in view whenever a still gimbal is.
+
+A bare photodiode's cosine has no edge within the 20 deg reach of the scan stage, so the
+circle runs at its whole 20 deg radius; its far side crosses the 30 deg field stop wherever
+the pointing error passes 10 deg. The pulled-in point against the geometry by hand and a
+brute-force search over t; the first-light turn's radius; an embodied run that the full
+circle takes out of view three times while a still gimbal keeps it in view, and that now
+stays in view and still centres the gimbal.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import uwoc_mj
+from uwoc_mj.scenario import STILL_GIMBAL
+from uwoc_mj.tracking import belief
+from uwoc_mj.tracking.belief import BeliefTracker
+from uwoc_mj.tracking.readings import Reading
+from uwoc_mj.tracking.supervisor import FIT, Supervisor
+from uwoc_mj.tracking.trackers import make_tracker_controllers
+
+
+def _bare(theta_deg: float) -> float:
+    """A bare photodiode: cos theta inside its 30 deg field stop, dark beyond."""
+    return math.cos(math.radians(theta_deg)) if theta_deg <= 30.0 else 0.0
+
+
+def _lens(theta_deg: float) -> float:
+    """A lens whose response falls off within the stage's reach (its edge near 2.5 deg)."""
+    return 0.5 * (1.0 - math.tanh((theta_deg - 2.5) / 0.3))
+
+
+def _believing(n_axes: int, error_deg, std_deg: float) -> BeliefTracker:
+    """A bare-photodiode belief whose posterior puts the transmitter ``error_deg`` (per axis)
+    off the gimbal's axis with std ``std_deg``, still (no rate)."""
+    t = BeliefTracker(n_axes=n_axes, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
+    t.start_from(1.0, error_deg, std_deg)
+    return t
+
+
+def test_the_circle_rides_the_edge_only_where_the_response_has_one_within_reach():
+    bare = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
+    lens = BeliefTracker(n_axes=1, half_fov_deg=3.0, response=_lens, scan_reach_deg=5.0)
+    assert not bare.rides_edge and lens.rides_edge
+    assert bare.a_min_deg == bare.a_max_deg == 20.0  # cos 20 deg = 0.94: no edge to ride
+    assert bare.walk_L == belief.NO_EDGE_GAIN_WALK and lens.walk_L == belief.GAIN_WALK
+    # A lens's circle is the circle, every tick (a quarter turn: 90 deg on).
+    assert lens.scan_deg(2) == pytest.approx((0.0, 0.0), abs=1e-12)
+    assert lens.scan_deg(0) == (lens.amplitude_deg, 0.0)
+
+
+def test_the_far_side_is_pulled_in_to_the_stop_less_two_stds_and_the_near_side_kept():
+    """One axis, the transmitter believed 12 deg off (phi = G - b = 12) just after a fit
+    (std 6 deg, the fit's floor of a fifth of the half field of view): the detector may look
+    at most rho = 30 - 2 x 6 = 18 deg off it. The far point (psi = +20, 12 + 20 = 32) comes in
+    to t = (18 - 12) / 20 = 0.3, psi = 6; the near one (psi = -20, |12 - 20| = 8) stays."""
+    t = _believing(1, [12.0], 1.0)
+    e = t.G[0] - t.mean[0]
+    s = math.sqrt(t.var[0])
+    assert e == pytest.approx(12.0, abs=1e-6) and s == pytest.approx(6.0, rel=0.01)
+    assert t.turn_snr() >= belief.PULL_IN_TURN_SNR
+    assert t.in_view_deg == pytest.approx(30.0, abs=0.02)  # the stop, to the table's step
+    rho = t.in_view_deg - 2.0 * s
+    far = t.scan_deg(0)[0]
+    assert far == pytest.approx(6.0, abs=0.15)
+    assert abs(e + far) == pytest.approx(rho, abs=1e-9)
+    assert t.scan_deg(4)[0] == pytest.approx(-20.0, abs=1e-12)
+    assert t.scan_deg(2) == pytest.approx((0.0, 0.0), abs=1e-12)
+
+
+def test_under_fading_that_swamps_the_turn_the_circle_keeps_its_radius():
+    """Where a turn cannot carry the bearing against the fading (turn_snr below
+    PULL_IN_TURN_SNR: the fading's D_m raised a hundredfold), the stop's crossings are all
+    the samples say of the bearing, and the far point stays on the circle."""
+    t = _believing(1, [12.0], 1.0)
+    t._d1 *= 100.0
+    assert t.turn_snr() < belief.PULL_IN_TURN_SNR
+    assert t.scan_deg(0)[0] == 20.0
+
+
+def test_the_pulled_in_point_is_the_farthest_along_its_ray_that_stays_within_rho():
+    """Two axes, the transmitter believed (9, -7) deg off just after a fit (std 6 deg): at
+    every point of the turn, t (the share of the circle's point kept) is the largest of a
+    fine grid over [0, 1] with |e + t psi| <= rho, found by brute force."""
+    t = _believing(2, [9.0, -7.0], 1.0)
+    e = np.array([t.G[a] - t.mean[a] for a in range(2)])
+    rho = t.in_view_deg - 2.0 * math.sqrt(max(t.var))
+    grid = np.linspace(0.0, 1.0, 200001)
+    pulled = 0
+    for k in range(8):
+        w = 2.0 * math.pi * k / 8
+        circle = t.amplitude_deg * np.array([math.cos(w), math.sin(w)])
+        psi = np.array(t.scan_deg(k))
+        kept = float(np.dot(psi, circle) / np.dot(circle, circle))
+        inside = np.hypot(*(e[:, None] + grid * circle[:, None])) <= rho
+        assert kept == pytest.approx(float(grid[inside].max()), abs=1e-5)
+        pulled += kept < 1.0
+    assert pulled >= 2  # the far side of the turn is pulled in, the near side is not
+
+
+def test_the_fit_turns_on_a_third_of_the_field_where_the_axis_sees_the_transmitter():
+    """The supervisor's fit: with the first sample lit (the transmitter in view of the axis,
+    as a still gimbal keeps it) the turn's radius is a third of the 30 deg half field of view,
+    10 deg; with it dark, the whole 20 deg (a transmitter beyond the axis's view is found by
+    the far side)."""
+    radii = {}
+    for lit in (True, False):
+        t = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
+        sup = Supervisor(t, make_tracker_controllers(t), None, n_axes=1, half_fov_deg=30.0,
+                         response=_bare, rate_limit_deg=27.5, search_after_periods=20,
+                         fit_periods=8, fit_at_start=True)
+        v = 1.0 if lit else 0.0
+        sup.tick(Reading(v_d=v), lit, [0.0], [0.0], [0.0], 1e-6)
+        assert sup.state == FIT
+        radii[lit] = max(abs(sup.scan_deg(k)[0]) for k in range(1, 8))
+    assert radii == {True: pytest.approx(10.0), False: pytest.approx(20.0)}
+
+
+#: A 0.15 W Lambertian LED 3.8 m off in coastal water, the bare photodiode on the pan axis
+#: started 17 deg off the transmitter, the belief tracker: with the whole 20 deg circle the
+#: first-light turn's far side looks 37 deg off, past the field stop, three periods.
+FIRST_LIGHT = {"seed": 354, "duration_s": 8.0, "water": {"preset": "coastal"},
+               "transmitter": {"position_m": [3.8, 0.0, 2.0], "wavelength_nm": 540.0,
+                               "beam": "lambertian", "half_power_angle_deg": 26.0,
+                               "optical_power_w": 0.15},
+               "receiver": {"optics": "bare", "axes": ["pan"], "initial_pan_deg": -17.0},
+               "channel": {"model": "physical"}, "estimator": {"kind": "belief"},
+               "controller": {"kind": "lqr"}}
+
+
+def test_a_bare_photodiode_stays_in_view_as_a_still_gimbal_does_and_still_centres():
+    """The still gimbal keeps the transmitter in view the whole run; the tracked one now does
+    too (the full circle: out three periods of 80 at the first-light turn), and its pointing
+    error comes from 17 deg to within 3 deg over the last second."""
+    still = uwoc_mj.simulate(FIRST_LIGHT, overrides=STILL_GIMBAL).trace
+    assert np.all(still["pointing_loss_db"] < 10.0)
+    tr = uwoc_mj.simulate(FIRST_LIGHT).trace
+    assert int(np.sum(tr["pointing_loss_db"] >= 10.0)) == 0
+    phi_deg = np.degrees(tr["phi_rad"])
+    assert abs(phi_deg[0]) > 16.0
+    assert np.max(np.abs(phi_deg[-10:])) < 3.0
