@@ -86,7 +86,7 @@ BAD = [
     {"name": ""}, {"name": ".hidden"}, {"name": "a/b"}, {"name": " padded"},  # name rules
     {"name": "tab\tname"}, {"name": "line\n"}, {"name": "x" * 101}, {"name": "😀" * 51},
     {"receiver": {"axes": ["tilt"]}}, {"receiver": {"axes": ["pan", "pan"]}},  # axes
-    {"receiver": {"axes": ["pan", "tilt", "tilt"]}},
+    {"receiver": {"axes": ["pan", "tilt", "tilt"]}}, {"receiver": {"axes": ["tilt", "pan"]}},
     {"transmitter": {"drift": "path"}},                       # waypoints needed
     {"transmitter": {"drift": {"kind": "path"}}},
     {"transmitter": {"drift": {"kind": "path", "waypoints_m": []}}},
@@ -101,7 +101,7 @@ GOOD = [
     {"seed": 2**32 - 1, "duration_s": 1e6},                    # the ranges' edges
     {"seed": 2.0}, {"channel": {"model": "physical", "adc_bits": 12.0}},  # integers as 2.0
     {"name": "星" * 50}, {"name": "é" * 100}, {"name": "a b"},
-    {"receiver": {"axes": ["tilt", "pan"]}},
+    {"receiver": {"axes": ["pan", "tilt"]}},
     {"transmitter": {"drift": {"kind": "path", "waypoints_m": [[5.0, 0.0, 2.0]]}}},
     {"obstacles": [{}] * sc.MAX_OCCLUDERS},
 ]
@@ -170,7 +170,7 @@ def _per_key_accepts(table: dict) -> bool:
             return False
     axes = table.get("receiver", {}).get("axes") if isinstance(table.get("receiver"), dict) \
         else None
-    if isinstance(axes, list) and ("pan" not in axes or len(set(axes)) != len(axes)):
+    if isinstance(axes, list) and axes not in (["pan"], ["pan", "tilt"]):
         return False  # one key's rule, checked with the scenario and stated in the schema
     for section, first, _, second, _ in sc.EXCLUSIVE_KEYS:  # "not both", as the schema says
         given = table.get(section, {})

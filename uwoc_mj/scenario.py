@@ -539,7 +539,7 @@ def _check_consistency(s: Scenario, where: str) -> None:
             f"(optical_power_w x optics_transmittance) at least {floor_w:g} W, the smallest "
             f"optical power, got {s.transmitter.optical_power_w:g} W x "
             f"{s.transmitter.optics_transmittance:g} = {s.transmitter.launched_power_w:g} W")
-    if "pan" not in s.receiver.axes or len(set(s.receiver.axes)) != len(s.receiver.axes):
+    if tuple(s.receiver.axes) not in (AXES[:1], AXES):  # the order names each axis's columns
         raise UserInputError(
             f"{where}: receiver.axes: expected [\"pan\"] or [\"pan\", \"tilt\"], got "
             f"{list(s.receiver.axes)}")
@@ -880,7 +880,8 @@ def _state_single_key_checks(schema: dict) -> None:
                             "whitespace at either end, no control characters or "
                             "/ \\ : * ? \" < > |)")
     axes = properties["receiver"]["properties"]["axes"]
-    axes.update({"maxItems": len(AXES), "uniqueItems": True, "contains": {"const": "pan"}})
+    axes.update({"maxItems": len(AXES), "uniqueItems": True, "contains": {"const": "pan"},
+                 "enum": [list(AXES[:1]), list(AXES)]})
     properties["obstacles"]["maxItems"] = MAX_OCCLUDERS
 
 
