@@ -141,12 +141,15 @@ def load_sweep_file(path: Path, seed: int | None = None,
         raise UserInputError(f"{path}: sweep: expected a table")
     for key, value in spec_table.items():
         if key == "grid":
-            if not isinstance(value, dict) or not all(isinstance(v, list) and v
-                                                      for v in value.values()):
+            if not isinstance(value, dict):
                 raise UserInputError(f"{path}: sweep.grid: expected a table of non-empty "
                                      "arrays, e.g. grid = {\"water.preset\" = [\"coastal\"]}")
-            for grid_key in value:
+            for grid_key, values in value.items():
                 check_grid_key(grid_key, f"{path}: sweep.grid.{grid_key}")
+                if not (isinstance(values, list) and values):
+                    raise UserInputError(
+                        f"{path}: sweep.grid.{grid_key}: expected a non-empty array of its "
+                        f"values, e.g. \"{grid_key}\" = [...], got {_shown(values)}")
             spec["grid"] = dict(value)
         elif key == "seeds":
             exact = isinstance(value, str) or (isinstance(value, list) and all(
