@@ -54,3 +54,16 @@ def test_a_sweep_grid_value_that_is_not_an_array_names_its_key(tmp_path, capsys)
     assert main(["sweep", str(path), "--out", str(out)]) == 2
     assert f"{path}: sweep.grid.water.preset: expected a non-empty array" in (
         capsys.readouterr().err)
+
+
+def test_a_misspelt_shipped_name_gets_the_nearest_name(capsys):
+    """``uwoc-mj check defualt`` listed the 26 shipped names without saying which was meant,
+    unlike a misspelt key; a path that does not exist gets no guess."""
+    assert main(["check", "defualt"]) == 2
+    err = capsys.readouterr().err
+    assert "defualt: no such scenario file" in err and "(did you mean 'default'?)" in err
+    assert main(["run", "two_axes.toml", "--duration-s", "0.5"]) == 2
+    assert "(did you mean 'two_axis'?)" in capsys.readouterr().err
+    assert main(["check", "/nonexistent/defualt.toml"]) == 2
+    err = capsys.readouterr().err
+    assert "did you mean" not in err and "Traceback" not in err

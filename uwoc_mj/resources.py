@@ -74,9 +74,12 @@ def find_scenario(text: str) -> Path:
     shipped = scenarios_dir() / (path.name if path.suffix == ".toml" else f"{path.name}.toml")
     if path.parent == Path(".") and shipped.is_file():
         return shipped
-    names = ", ".join(shipped_scenarios())
-    raise UserInputError(f"{text}: no such scenario file, and no shipped scenario of that name "
-                         f"(shipped: {names})")
+    from uwoc_mj.config import _did_you_mean
+
+    names = shipped_scenarios()
+    hint = _did_you_mean(shipped.stem, names, quote=True) if path.parent == Path(".") else ""
+    raise UserInputError(f"{text}: no such scenario file, and no shipped scenario of that name"
+                         f"{hint} (shipped: {', '.join(names)})")
 
 
 def lazy_exports(package: str, exports: dict[str, str]) -> tuple[Callable, list[str]]:
