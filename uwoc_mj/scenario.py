@@ -69,7 +69,8 @@ class Physics:
 @dataclass(frozen=True)
 class Water:
     preset: str = param("coastal", choices=tuple(PRESETS),
-                        doc="water type (uwoc_mj/optics/water.py, seawater.py)")
+                        doc="water type; the nearest Jerlov types I, IB, 3, 9 in order "
+                            "(docs/optics.md; uwoc_mj/optics/water.py, seawater.py)")
     attenuation_per_m: float | None = param(None, lo=0.0, hi=20.0,
                                             unset="the preset's at the wavelength",
                                             doc="beam attenuation c; default: the preset's "
