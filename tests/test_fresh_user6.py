@@ -67,3 +67,46 @@ def test_a_misspelt_shipped_name_gets_the_nearest_name(capsys):
     assert main(["check", "/nonexistent/defualt.toml"]) == 2
     err = capsys.readouterr().err
     assert "did you mean" not in err and "Traceback" not in err
+
+
+#: Duplex, 25 m of clear ocean, 0.5 deg blue lasers steered by both gimbals (the XM430's
+#: 0.25 deg backlash, half the beam), APDs behind lenses, the belief tracker.
+DUPLEX_APD = {
+    "name": "duplex_apd", "duration_s": 20.0,
+    "water": {"preset": "clear_ocean", "current_m_s": [0.0, 0.03, 0.0]},
+    "transmitter": {"position_m": [25.0, 0.0, 3.0], "beam": "gaussian", "divergence_deg": 0.5,
+                    "optical_power_w": 0.1, "wavelength_nm": 450.0, "steering": "gimbal",
+                    "drift": {"kind": "sway", "amplitude_m": [0.0, 0.3, 0.0],
+                              "period_s": 30.0}},
+    "receiver": {"position_m": [0.0, 0.0, 3.0], "optics": "lens", "axes": ["pan", "tilt"],
+                 "detector_diameter_m": 0.001, "spot_diameter_m": 0.0008,
+                 "detector": {"kind": "apd"}},
+    "channel": {"model": "physical"},
+    "estimator": {"kind": "belief"},
+    "link": {"mode": "duplex", "pointing": "beam"},
+}
+
+
+def test_a_still_gimbal_gets_no_backlash_verdict_it_cannot_meet():
+    """The backlash verdict ("expect the beam off the receiver on every reversal") headed
+    every ``uwoc-mj run --still`` of a narrow steered beam, whose gimbals never turn, and said
+    INFEASIBLE over a run up all the time. A tracker that steers without take-up keeps it."""
+    import uwoc_mj
+    from uwoc_mj.scenario import STILL_GIMBAL
+
+    s = from_dict(DUPLEX_APD, "test")
+
+    def backlash(scenario):
+        return [line for line in uwoc_mj.check(scenario, motion=False).verdict_lines()
+                if "backlash" in line]
+
+    assert backlash(s) == []  # the belief takes the backlash up on reversals
+    still = s.with_(STILL_GIMBAL)
+    assert backlash(still) == []
+    assert uwoc_mj.simulate(still).metrics["link_up_fraction"] == 1.0
+    steered = backlash(s.with_({"estimator.kind": "paper"}))
+    assert len(steered) == 2 and all(line.startswith("INFEASIBLE: backlash 0.25 deg")
+                                     for line in steered)
+    searching = s.with_({"controller.kind": "none", "estimator.kind": "paper",
+                         "estimator.search": True})
+    assert len(backlash(searching)) == 2  # the search turns the gimbals

@@ -1147,8 +1147,21 @@ def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
             "view after", f"move or shrink {them}, or set {their} disappear_s"))
 
 
+def _gimbals_held(s: Scenario) -> bool:
+    """No control turns the gimbals and no search does (``uwoc-mj run --still``,
+    ``STILL_GIMBAL``): they never reverse, so their backlash never opens."""
+    from uwoc_mj.tracking.control import CONTROLLERS, PAPER_PLANT
+
+    if s.user_objects.controller is not None or getattr(s.estimator, "search", False):
+        return False
+    built = CONTROLLERS.of(s.controller).from_config(s.controller, PAPER_PLANT)
+    return not getattr(built, "steers", True)
+
+
 def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
     s, half_angle = ctx.s, ctx.half_angle_deg
+    if _gimbals_held(s):
+        return
     beam_gimbals = ([("transmitter", s.transmitter.gimbal)] if ctx.steered else []) + (
         [("receiver", s.receiver.gimbal)] if ctx.duplex else [])
     limit = BACKLASH_BEAM_FRACTION * half_angle
