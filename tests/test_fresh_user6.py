@@ -1,5 +1,7 @@
-"""A sixth new user's bad inputs: each is refused with the file, the dotted key and what was
-expected (exit 2, no traceback, no folder), where the loader had taken it or said less."""
+"""A sixth new user's bad inputs, each refused with the file, the dotted key and what was
+expected (exit 2, no traceback, no folder) where the loader had taken it or said less; and
+the check of a gimbal left still (``uwoc-mj run --still``), judged on what its motion leaves
+in view rather than on a tracker that does not act."""
 
 from __future__ import annotations
 
@@ -110,3 +112,39 @@ def test_a_still_gimbal_gets_no_backlash_verdict_it_cannot_meet():
     searching = s.with_({"controller.kind": "none", "estimator.kind": "paper",
                          "estimator.search": True})
     assert len(backlash(searching)) == 2  # the search turns the gimbals
+
+
+#: A 2 W, 10 deg green LED swaying 0.2 m sideways and 0.1 m up and down at 3.8 m in the
+#: turbid harbour, into the quadrant receiver (focused lens) with the quadrant tracker.
+HARBOUR_QUADRANT = {
+    "name": "harbour_quadrant", "duration_s": 40.0,
+    "water": {"preset": "turbid_harbor"},
+    "transmitter": {"position_m": [4.0, 0.0, 2.0], "optical_power_w": 2.0,
+                    "half_power_angle_deg": 10.0,
+                    "drift": {"kind": "sway", "amplitude_m": [0.0, 0.2, 0.1],
+                              "period_s": 20.0}},
+    "receiver": {"optics": "quadrant", "axes": ["pan", "tilt"], "initial_pan_deg": 0.5},
+    "channel": {"model": "physical"},
+    "estimator": {"kind": "quadrant"},
+}
+
+
+def test_a_still_gimbal_is_judged_on_what_its_motion_leaves_in_view():
+    """``--still`` holds the gimbal, and the check judged the still scenario's paper tracker
+    ("INFEASIBLE: focused spot ... the scan sees no direction") though nothing tracks: now
+    it says how long the held axis leaves the light out of view, and the still run agrees."""
+    import uwoc_mj
+    from uwoc_mj.scenario import STILL_GIMBAL
+
+    s = from_dict(HARBOUR_QUADRANT, "test")
+    assert uwoc_mj.check(s).feasible  # the quadrant tracker's own link
+    still = s.with_(STILL_GIMBAL)
+    result = uwoc_mj.check(still)
+    lines = result.verdict_lines()
+    assert not any("focused spot" in line or "backlash" in line for line in lines), lines
+    (held,) = [line for line in lines if "held still" in line]
+    assert held.startswith("WARNING: the gimbals are held still (no control, no search)")
+    share = result.pointing["held gimbal: time beyond where the light is in view"]
+    assert share == "21%"
+    run = uwoc_mj.simulate(still)
+    assert 1.0 - run.metrics["in_view_fraction"] == pytest.approx(0.21, abs=1e-9)

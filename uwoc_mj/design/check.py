@@ -723,6 +723,7 @@ class _Link:
     duplex: bool
     aligned: Budget
     beam_error_for_margin_deg: float
+    held: bool = False  # nothing turns the gimbals (:func:`_gimbals_held`)
 
 
 def check(scenario, *, motion: bool = True, world: World | None = None,
@@ -770,7 +771,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                 math.degrees(link.optics.half_fov_rad), is_steered, s.topology.duplex,
                 aligned, math.degrees(error_for_loss(
                     lambda e: model.beam_factor(distance, e), aligned.margin_db,
-                    math.radians(89.0))))
+                    math.radians(89.0))), _gimbals_held(s))
     pointing = _pointing_table(ctx, world)
     verdicts: list[Verdict] = []
     _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
@@ -783,7 +784,8 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _scan_verdict(verdicts, ctx, pointing, edge_deg, response)
     _fading_verdict(verdicts, s, aligned)
     _detector_size_verdict(verdicts, s)
-    _turbulence_verdict(verdicts, s)
+    if not ctx.held:  # a tracker's limits: a still gimbal tracks nothing
+        _turbulence_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
     seconds = min(s.duration_s, MOTION_CHECK_MAX_S if motion_s is None else motion_s)
     if motion and seconds < MOTION_MIN_PERIODS * period:
@@ -799,6 +801,8 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                                     f"({error})", "the run will too: see the message"))
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing)
+            if ctx.held and edge_deg is not None:
+                _held_view_verdict(verdicts, ctx, m, edge_deg, pointing)
     spot: list[Verdict] = []
     _spot_verdict(spot, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing, m,
                   servo_error_deg(s.receiver.gimbal, period))
@@ -1160,7 +1164,7 @@ def _gimbals_held(s: Scenario) -> bool:
 
 def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
     s, half_angle = ctx.s, ctx.half_angle_deg
-    if _gimbals_held(s):
+    if ctx.held:
         return
     beam_gimbals = ([("transmitter", s.transmitter.gimbal)] if ctx.steered else []) + (
         [("receiver", s.receiver.gimbal)] if ctx.duplex else [])
@@ -1174,6 +1178,29 @@ def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
                 f"{half_angle:g} deg ({end}'s gimbal aims it): expect the beam off the "
                 "receiver on every reversal",
                 f"set {end}.gimbal.backlash_deg <= {_down(limit):.3g} or widen {_beam_key(s)}"))
+
+
+def _held_view_verdict(verdicts: list, ctx: _Link, m: Motion, edge_deg: float,
+                       pointing: dict) -> None:
+    """Gimbals held still (``ctx.held``): the share of the motion in which the line of sight
+    is more than ``edge_deg`` off the receiver's held axis, where the aligned light is out of
+    view (the trackers' verdicts do not apply: nothing tracks)."""
+    pan = np.zeros_like(m.tilt_deg) if m.pan_deg is None else m.pan_deg
+    off_deg = np.hypot(np.nan_to_num(pan), np.nan_to_num(m.tilt_deg))
+    out = float(np.mean(off_deg > edge_deg)) if off_deg.size else 0.0
+    pointing["held gimbal: time beyond where the light is in view"] = f"{out:.0%}"
+    if out == 0.0:
+        return
+    what = (f"the gimbals are held still (no control, no search) and the motion moves the "
+            f"line of sight beyond {edge_deg:.2f} deg of the receiver's axis, where the "
+            f"detector sees the light no more, {out:.0%} of {_simulated(m, ctx.s)}")
+    change = (f"widen the field of view ({_fov_keys(ctx.s)}), or let a tracker turn the "
+              "gimbal (controller.kind, estimator.search)")
+    if out > UNCONTROLLED_OUT_FRACTION:
+        verdicts.append(Verdict(INFEASIBLE, what, change))
+    else:
+        verdicts.append(Verdict(WARNING, what + ": out of view at least that share of the "
+                                "time", change))
 
 
 def held_swing_deg(m: Motion) -> float:
@@ -1193,7 +1220,7 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool,
     error bound ``servo_deg`` stays within the flat top ``flat_deg``."""
     s, half_fov = ctx.s, ctx.half_fov_deg
     kind = TRACKERS.of(s.estimator)
-    if kind.reads_qpd or (has_qpd and getattr(kind, "uses_qpd", False)):
+    if ctx.held or kind.reads_qpd or (has_qpd and getattr(kind, "uses_qpd", False)):
         return
     if flat_deg <= FLAT_TOP_FRACTION * half_fov:
         return
@@ -1446,7 +1473,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
         pointing["bearing rate at the transmitter, 95th percentile (deg/s)"] = \
             m.transmitter_rate_deg_s
         ends.append(("transmitter", m.transmitter_rate_deg_s))
-    for end, rate in ends:
+    for end, rate in ends if not ctx.held else ():  # the trackers' limit
         if rate > fastest:
             verdicts.append(Verdict(
                 INFEASIBLE, f"the bearing rate {rate:.2f} deg/s at the {end} at "
@@ -1466,7 +1493,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
             "weaken the current or the waves (water.current_m_s, the drift's keys), or give "
             "the hull an attitude hold that can hold it (docs/vehicles.md)"))
     edge = pointing.get(_EDGE_KEY)
-    if edge is not None:  # the tilt the pan-only gimbal never corrects
+    if edge is not None and not ctx.held:  # the tilt the pan-only gimbal never corrects
         out = float(np.mean(np.abs(m.tilt_deg) > edge))
         pointing["uncontrolled tilt: time beyond where the light is in view"] = f"{out:.0%}"
         what = (f"the gimbal does not control tilt (receiver.axes = [\"pan\"]) and the motion "
@@ -1481,7 +1508,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                                     "the time", change))
     linear = pointing.get(_LINEAR_KEY)
     step = m.receiver_rate_deg_s * period
-    if linear is not None and step > linear:
+    if linear is not None and step > linear and not ctx.held:
         verdicts.append(Verdict(
             WARNING, f"the line of sight moves {step:.3f} deg a control period at the "
             f"receiver ({m.receiver_rate_deg_s:.2f} deg/s at {distance:.1f} m, 95th "
@@ -1492,8 +1519,8 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
             "shorten controller.period_s, widen the linear range (a larger "
             "receiver.spot_diameter_m or a shorter receiver.focal_length_m), or lengthen the "
             "link"))
-    aiming = {"transmitter": m.transmitter_rate_deg_s if ctx.steered else None,
-              "receiver": m.receiver_rate_deg_s if ctx.duplex else None}
+    aiming = {"transmitter": m.transmitter_rate_deg_s if ctx.steered and not ctx.held else None,
+              "receiver": m.receiver_rate_deg_s if ctx.duplex and not ctx.held else None}
     for end, rate in aiming.items():
         lag_deg = (rate or 0.0) * period
         if lag_deg > LAG_BEAM_FRACTION * half_angle:
