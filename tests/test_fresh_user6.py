@@ -148,3 +148,18 @@ def test_a_still_gimbal_is_judged_on_what_its_motion_leaves_in_view():
     assert share == "21%"
     run = uwoc_mj.simulate(still)
     assert 1.0 - run.metrics["in_view_fraction"] == pytest.approx(0.21, abs=1e-9)
+
+
+def test_check_still_checks_what_run_still_runs(tmp_path, capsys):
+    """``run --still`` had no ``check`` to go with it: ``check --still`` checks the same
+    scenario, and refuses a tracker beside it as run does."""
+    from uwoc_mj.scenario import dumps
+
+    path = tmp_path / "harbour.toml"
+    path.write_text(dumps(from_dict(HARBOUR_QUADRANT, "test")))
+    assert main(["check", str(path), "--still"]) == 0
+    out = capsys.readouterr().out
+    assert "WARNING: the gimbals are held still (no control, no search)" in out
+    assert main(["check", str(path), "--still", "--estimator", "belief"]) == 2
+    err = capsys.readouterr().err
+    assert "--still" in err and "--estimator belief" in err and "Traceback" not in err

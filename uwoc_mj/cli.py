@@ -95,6 +95,14 @@ def _held_still(s, args: argparse.Namespace, where: str):
     return sc.with_dotted(s, sc.STILL_GIMBAL, where)
 
 
+def _add_still_arg(parser: argparse.ArgumentParser, suffix: str = "") -> None:
+    parser.add_argument("--still", action="store_true",
+                        help="leave the gimbals still, the baseline a tracker is judged "
+                        "against: controller.kind = none, and a tracker that neither scans "
+                        "nor searches (estimator.kind = paper, scan_deg = [0], search = false)"
+                        + suffix)
+
+
 def _where(args: argparse.Namespace) -> str:
     return f"{args.scenario or 'default scenario'} (with command-line flags)"
 
@@ -665,10 +673,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--controller", help="override controller.kind (one of: "
                      f"{', '.join(_controller_kinds())})")
     _add_estimator_arg(run)
-    run.add_argument("--still", action="store_true",
-                     help="leave the gimbals still, the baseline a tracker is judged against: "
-                     "controller.kind = none, and a tracker that neither scans nor searches "
-                     "(estimator.kind = paper, scan_deg = [0], search = false)")
+    _add_still_arg(run)
     run.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
     run.add_argument("--rerun", action="store_true", help="also write DIR/recording.rrd")
     run.add_argument("--video", action="store_true", help="also write DIR/video.mp4")
@@ -680,6 +685,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_args(check, "override the scenario's duration_s (the run judged; its whole "
                        "motion is simulated, up to a cap, unless --motion-s says less)")
     _add_estimator_arg(check)
+    _add_still_arg(check, " (the check of what run --still runs)")
     check.add_argument("--json", action="store_true", help="print the check as JSON")
     check.add_argument("--no-motion", action="store_true",
                        help="skip the motion-only simulation and its verdicts")
