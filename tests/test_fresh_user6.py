@@ -163,3 +163,27 @@ def test_check_still_checks_what_run_still_runs(tmp_path, capsys):
     assert main(["check", str(path), "--still", "--estimator", "belief"]) == 2
     err = capsys.readouterr().err
     assert "--still" in err and "--estimator belief" in err and "Traceback" not in err
+
+
+def test_a_box_parked_in_the_beam_late_is_named_alone_with_its_own_share():
+    """A box crossing the link at 10 s and another parked in it from 30 s: the warning said
+    "obstacles[0], obstacles[1] stand in the line of sight from 30 s to the end of the run
+    (30% of it)", though the first had long gone and 30 s to the end is a quarter."""
+    import uwoc_mj
+
+    s = from_dict({
+        "name": "boxes", "duration_s": 40.0, "water": {"preset": "clear_ocean"},
+        "transmitter": {"position_m": [8.0, 0.0, 2.0], "beam": "gaussian",
+                        "divergence_deg": 2.0, "optical_power_w": 0.1},
+        "receiver": {"optics": "quadrant", "axes": ["pan", "tilt"]},
+        "channel": {"model": "physical"}, "estimator": {"kind": "quadrant"},
+        "obstacles": [{"position_m": [4.0, -3.0, 2.0], "half_size_m": [0.3, 0.3, 0.9],
+                       "velocity_m_s": [0.0, 0.3, 0.0]},
+                      {"position_m": [3.0, 0.0, 2.0], "half_size_m": [0.2, 0.2, 0.2],
+                       "appear_s": 30.0}]}, "test")
+    (line,) = [v for v in uwoc_mj.check(s, motion=False).verdict_lines() if "obstacles" in v]
+    assert line.startswith("WARNING: obstacles[1] stands in the line of sight (at the start "
+                           "geometry) from 30 s to the end of the run (25% of it; blocked 30% "
+                           "of the run in all)")
+    run = uwoc_mj.simulate(s)
+    assert run.metrics["down_blocked_fraction"] == pytest.approx(0.30, abs=0.006)

@@ -1142,13 +1142,19 @@ def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
             f"{share:.0%} of the {s.duration_s:g} s: no light reaches the detector then",
             f"move or shrink {them} (position_m, half_size_m, velocity_m_s), or set {their} "
             "appear_s and disappear_s"))
-    elif blocked[-1]:
+    elif blocked[-1]:  # named: what stands there from then on; the share: of that stretch
         clear = np.flatnonzero(~blocked)
         first = int(clear[-1]) + 1 if clear.size else 0
+        tail = [int(i) for i in np.flatnonzero(hit[:, first:].any(axis=1))]
+        names = _obstacle_names(tail) + (" stands" if len(tail) == 1 else " stand")
+        them, their = ("it", "its") if len(tail) == 1 else ("them", "their")
+        tail_share = (count - first) / count
+        besides = (f"; blocked {share:.0%} of the run in all" if share > tail_share + 1e-12
+                   else "")
         verdicts.append(Verdict(
             WARNING, f"{names} in the line of sight (at the start geometry) from "
-            f"{times[first]:g} s to the end of the run ({share:.0%} of it): nothing is in "
-            "view after", f"move or shrink {them}, or set {their} disappear_s"))
+            f"{times[first]:g} s to the end of the run ({tail_share:.0%} of it{besides}): "
+            "nothing is in view after", f"move or shrink {them}, or set {their} disappear_s"))
 
 
 def _gimbals_held(s: Scenario) -> bool:
