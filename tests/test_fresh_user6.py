@@ -187,3 +187,19 @@ def test_a_box_parked_in_the_beam_late_is_named_alone_with_its_own_share():
                            "of the run in all)")
     run = uwoc_mj.simulate(s)
     assert run.metrics["down_blocked_fraction"] == pytest.approx(0.30, abs=0.006)
+
+
+def test_the_key_table_gives_each_detector_kind_its_own_unset_responsivity():
+    """The key table said the APD's responsivity defaults to "the S1223-01's curve" (the PIN's
+    text, the first kind's), while the APD takes that curve scaled to its 0.50 A/W at 800 nm
+    (0.947 of it): each kind's own text, as the table does for values that differ."""
+    from uwoc_mj.optics.detectors import DETECTORS
+    from uwoc_mj.scenario import key_reference_markdown
+
+    (row,) = [r for r in key_reference_markdown().splitlines()
+              if r.startswith("| `receiver.detector.responsivity_a_w` |")]
+    assert ("`pin: the S1223-01's curve; apd: silicon's curve scaled to the S12023-10's "
+            "0.50 A/W at 800 nm (assumed)`") in row
+    pin, apd = (DETECTORS[k](DETECTORS[k].Config()) for k in ("pin", "apd"))
+    assert apd.responsivity_a_w(520.0) / pin.responsivity_a_w(520.0) == pytest.approx(
+        0.50 / 0.528, rel=1e-3)

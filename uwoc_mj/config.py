@@ -929,13 +929,18 @@ def _kind_leaves(e: Entry, prefix: str) -> list[Leaf]:
                 (((), default),), choices=choices)]
     for key, entries in family(registry).items():
         kinds = tuple(entries)
-        groups: dict[str, tuple[list[str], Any]] = {}
+        groups: dict[tuple[str, str], tuple[list[str], Any]] = {}
+        unsets = {name: x.meta.get("unset", "") for name, x in entries.items()
+                  if x.default is None}  # what each kind takes when unset, for the docs
         for name, x in entries.items():
-            groups.setdefault(repr(x.default), ([], x.default))[0].append(name)
+            groups.setdefault((repr(x.default), unsets.get(name, "")),
+                              ([], x.default))[0].append(name)
         defaults = tuple((tuple(names), value) for names, value in groups.values())
         owners = () if len(kinds) == len(registry.names()) else kinds
         first = next(iter(entries.values()))
-        out.append(Leaf(f"{base}{key}", first.typ, first.meta, defaults, owners, kind_key))
+        meta = (first.meta if len(set(unsets.values())) <= 1
+                else {**first.meta, "unset_of_kind": unsets})
+        out.append(Leaf(f"{base}{key}", first.typ, meta, defaults, owners, kind_key))
         table = optional_table(first.typ)
         if table is not None:  # an optional sub-table (absent: none): its keys too
             out += [dataclasses.replace(leaf, kinds=owners, kind_key=kind_key)
@@ -968,9 +973,10 @@ def _number_text(value) -> str:
     return f"{value:g}"
 
 
-def _shown(value, meta: dict) -> str:
+def _shown(value, meta: dict, kinds: tuple[str, ...] = ()) -> str:
     if value is None:
-        return meta.get("unset") or "unset"
+        of_kind = meta.get("unset_of_kind", {})
+        return (of_kind.get(kinds[0]) if kinds else None) or meta.get("unset") or "unset"
     text = toml_value(plain(value))
     return text if len(text) <= 40 else text[:37] + "..."
 
@@ -982,7 +988,7 @@ def reference_rows(cls) -> list[str]:
         if len(leaf.defaults) == 1:
             default = _shown(leaf.defaults[0][1], leaf.meta)
         else:
-            default = "; ".join(f"{', '.join(kinds)}: {_shown(value, leaf.meta)}"
+            default = "; ".join(f"{', '.join(kinds)}: {_shown(value, leaf.meta, kinds)}"
                                 for kinds, value in leaf.defaults)
         doc = leaf.meta.get("doc", "")
         if leaf.kinds:
