@@ -721,6 +721,7 @@ class _Link:
     duplex: bool
     aligned: Budget
     beam_error_for_margin_deg: float
+    held: bool = False  # nothing turns the gimbals (:func:`_gimbals_held`)
 
 
 def check(scenario, *, motion: bool = True, world: World | None = None,
@@ -768,7 +769,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                 math.degrees(link.optics.half_fov_rad), is_steered, s.topology.duplex,
                 aligned, math.degrees(error_for_loss(
                     lambda e: model.beam_factor(distance, e), aligned.margin_db,
-                    math.radians(89.0))))
+                    math.radians(89.0))), _gimbals_held(s))
     pointing = _pointing_table(ctx, world)
     verdicts: list[Verdict] = []
     _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
@@ -781,7 +782,8 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _scan_verdict(verdicts, ctx, pointing, edge_deg, response)
     _fading_verdict(verdicts, s, aligned)
     _detector_size_verdict(verdicts, s)
-    _turbulence_verdict(verdicts, s)
+    if not ctx.held:  # a tracker's limits: a still gimbal tracks nothing
+        _turbulence_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
     seconds = min(s.duration_s, MOTION_CHECK_MAX_S if motion_s is None else motion_s)
     if motion and seconds < MOTION_MIN_PERIODS * period:
@@ -797,6 +799,8 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                                     f"({error})", "the run will too: see the message"))
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing)
+            if ctx.held and edge_deg is not None:
+                _held_view_verdict(verdicts, ctx, m, edge_deg, pointing)
     spot: list[Verdict] = []
     _spot_verdict(spot, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing, m,
                   servo_error_deg(s.receiver.gimbal, period))
@@ -1136,17 +1140,36 @@ def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
             f"{share:.0%} of the {s.duration_s:g} s: no light reaches the detector then",
             f"move or shrink {them} (position_m, half_size_m, velocity_m_s), or set {their} "
             "appear_s and disappear_s"))
-    elif blocked[-1]:
+    elif blocked[-1]:  # named: what stands there from then on; the share: of that stretch
         clear = np.flatnonzero(~blocked)
         first = int(clear[-1]) + 1 if clear.size else 0
+        tail = [int(i) for i in np.flatnonzero(hit[:, first:].any(axis=1))]
+        names = _obstacle_names(tail) + (" stands" if len(tail) == 1 else " stand")
+        them, their = ("it", "its") if len(tail) == 1 else ("them", "their")
+        tail_share = (count - first) / count
+        besides = (f"; blocked {share:.0%} of the run in all" if share > tail_share + 1e-12
+                   else "")
         verdicts.append(Verdict(
             WARNING, f"{names} in the line of sight (at the start geometry) from "
-            f"{times[first]:g} s to the end of the run ({share:.0%} of it): nothing is in "
-            "view after", f"move or shrink {them}, or set {their} disappear_s"))
+            f"{times[first]:g} s to the end of the run ({tail_share:.0%} of it{besides}): "
+            "nothing is in view after", f"move or shrink {them}, or set {their} disappear_s"))
+
+
+def _gimbals_held(s: Scenario) -> bool:
+    """No control turns the gimbals and no search does (``uwoc-mj run --still``,
+    ``STILL_GIMBAL``): they never reverse, so their backlash never opens."""
+    from uwoc_mj.tracking.control import CONTROLLERS, PAPER_PLANT
+
+    if s.user_objects.controller is not None or getattr(s.estimator, "search", False):
+        return False
+    built = CONTROLLERS.of(s.controller).from_config(s.controller, PAPER_PLANT)
+    return not getattr(built, "steers", True)
 
 
 def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
     s, half_angle = ctx.s, ctx.half_angle_deg
+    if ctx.held:
+        return
     beam_gimbals = ([("transmitter", s.transmitter.gimbal)] if ctx.steered else []) + (
         [("receiver", s.receiver.gimbal)] if ctx.duplex else [])
     limit = BACKLASH_BEAM_FRACTION * half_angle
@@ -1159,6 +1182,29 @@ def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
                 f"{half_angle:g} deg ({end}'s gimbal aims it): expect the beam off the "
                 "receiver on every reversal",
                 f"set {end}.gimbal.backlash_deg <= {_down(limit):.3g} or widen {_beam_key(s)}"))
+
+
+def _held_view_verdict(verdicts: list, ctx: _Link, m: Motion, edge_deg: float,
+                       pointing: dict) -> None:
+    """Gimbals held still (``ctx.held``): the share of the motion in which the line of sight
+    is more than ``edge_deg`` off the receiver's held axis, where the aligned light is out of
+    view (the trackers' verdicts do not apply: nothing tracks)."""
+    pan = np.zeros_like(m.tilt_deg) if m.pan_deg is None else m.pan_deg
+    off_deg = np.hypot(np.nan_to_num(pan), np.nan_to_num(m.tilt_deg))
+    out = float(np.mean(off_deg > edge_deg)) if off_deg.size else 0.0
+    pointing["held gimbal: time beyond where the light is in view"] = f"{out:.0%}"
+    if out == 0.0:
+        return
+    what = (f"the gimbals are held still (no control, no search) and the motion moves the "
+            f"line of sight beyond {edge_deg:.2f} deg of the receiver's axis, where the "
+            f"detector sees the light no more, {out:.0%} of {_simulated(m, ctx.s)}")
+    change = (f"widen the field of view ({_fov_keys(ctx.s)}), or let a tracker turn the "
+              "gimbal (controller.kind, estimator.search)")
+    if out > UNCONTROLLED_OUT_FRACTION:
+        verdicts.append(Verdict(INFEASIBLE, what, change))
+    else:
+        verdicts.append(Verdict(WARNING, what + ": out of view at least that share of the "
+                                "time", change))
 
 
 def held_swing_deg(m: Motion) -> float:
@@ -1178,7 +1224,7 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool,
     error bound ``servo_deg`` stays within the flat top ``flat_deg``."""
     s, half_fov = ctx.s, ctx.half_fov_deg
     kind = TRACKERS.of(s.estimator)
-    if kind.reads_qpd or (has_qpd and getattr(kind, "uses_qpd", False)):
+    if ctx.held or kind.reads_qpd or (has_qpd and getattr(kind, "uses_qpd", False)):
         return
     if flat_deg <= FLAT_TOP_FRACTION * half_fov:
         return
@@ -1431,7 +1477,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
         pointing["bearing rate at the transmitter, 95th percentile (deg/s)"] = \
             m.transmitter_rate_deg_s
         ends.append(("transmitter", m.transmitter_rate_deg_s))
-    for end, rate in ends:
+    for end, rate in ends if not ctx.held else ():  # the trackers' limit
         if rate > fastest:
             verdicts.append(Verdict(
                 INFEASIBLE, f"the bearing rate {rate:.2f} deg/s at the {end} at "
@@ -1451,7 +1497,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
             "weaken the current or the waves (water.current_m_s, the drift's keys), or give "
             "the hull an attitude hold that can hold it (docs/vehicles.md)"))
     edge = pointing.get(_EDGE_KEY)
-    if edge is not None:  # the tilt the pan-only gimbal never corrects
+    if edge is not None and not ctx.held:  # the tilt the pan-only gimbal never corrects
         out = float(np.mean(np.abs(m.tilt_deg) > edge))
         pointing["uncontrolled tilt: time beyond where the light is in view"] = f"{out:.0%}"
         what = (f"the gimbal does not control tilt (receiver.axes = [\"pan\"]) and the motion "
@@ -1466,7 +1512,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                                     "the time", change))
     linear = pointing.get(_LINEAR_KEY)
     step = m.receiver_rate_deg_s * period
-    if linear is not None and step > linear:
+    if linear is not None and step > linear and not ctx.held:
         verdicts.append(Verdict(
             WARNING, f"the line of sight moves {step:.3f} deg a control period at the "
             f"receiver ({m.receiver_rate_deg_s:.2f} deg/s at {distance:.1f} m, 95th "
@@ -1477,8 +1523,8 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
             "shorten controller.period_s, widen the linear range (a larger "
             "receiver.spot_diameter_m or a shorter receiver.focal_length_m), or lengthen the "
             "link"))
-    aiming = {"transmitter": m.transmitter_rate_deg_s if ctx.steered else None,
-              "receiver": m.receiver_rate_deg_s if ctx.duplex else None}
+    aiming = {"transmitter": m.transmitter_rate_deg_s if ctx.steered and not ctx.held else None,
+              "receiver": m.receiver_rate_deg_s if ctx.duplex and not ctx.held else None}
     for end, rate in aiming.items():
         lag_deg = (rate or 0.0) * period
         if lag_deg > LAG_BEAM_FRACTION * half_angle:
