@@ -89,3 +89,15 @@ def test_no_controller_turns_a_still_gimbal(controller):
         "receiver.initial_pan_deg": 1.0})
     assert float(np.abs(run.trace["gimbal_rate_cmd_rad_s"]).max()) == 0.0
     assert float(np.abs(run.trace["tilt_rate_cmd_rad_s"]).max()) == 0.0
+
+
+def test_run_help_says_what_still_sets(capsys):
+    """``run --help`` names each of STILL_GIMBAL's values (not the paper's kind it once used)."""
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    still = text[text.index("--still leave"):text.index("--plots also")]
+    for key, value in STILL_GIMBAL.items():
+        shown = str(value).lower() if isinstance(value, bool) else str(value)
+        assert f"{key.split('.')[-1]} = {shown}" in still, (key, still)
+    assert "paper" not in still and "scan_deg" not in still

@@ -668,7 +668,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--still", action="store_true",
                      help="leave the gimbals still, the baseline a tracker is judged against: "
                      "controller.kind = none, and a tracker that neither scans nor searches "
-                     "(estimator.kind = paper, scan_deg = [0], search = false)")
+                     "(estimator.kind = still, search = false: scenario.STILL_GIMBAL)")
     run.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
     run.add_argument("--rerun", action="store_true", help="also write DIR/recording.rrd")
     run.add_argument("--video", action="store_true", help="also write DIR/video.mp4")
