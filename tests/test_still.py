@@ -57,7 +57,8 @@ def test_the_still_kind_refuses_a_search(tmp_path, capsys):
     assert main(["run", str(path), "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err
-    assert str(path) in err and "estimator.search" in err and "never searches" in err
+    assert str(path) in err and "never searches" in err
+    assert "estimator.search: expected false" in err
 
 
 @pytest.mark.parametrize("name", ["default", "belief_lens", "quadrant"])

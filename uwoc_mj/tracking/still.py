@@ -38,7 +38,8 @@ class StillGimbal(TrackerKind):
 
         def validate(self) -> None:
             if self.search:
-                raise Invalid("search", "false (a still gimbal never searches), got true")
+                raise Invalid("search", "expected false (a still gimbal never searches), "
+                              "got true")
 
     #: It never turns the gimbal: the supervisor adds no step of its own either.
     holds_still = True
