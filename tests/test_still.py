@@ -102,3 +102,16 @@ def test_run_help_says_what_still_sets(capsys):
         shown = str(value).lower() if isinstance(value, bool) else str(value)
         assert f"{key.split('.')[-1]} = {shown}" in still, (key, still)
     assert "paper" not in still and "scan_deg" not in still
+
+
+def test_the_check_on_a_still_file_never_advises_the_search_it_refuses(tmp_path, capsys):
+    """``uwoc-mj check`` on a still scenario with ``search_after_s`` set: the key is named as
+    not read, and the advice is to remove it, not ``search = true`` (which the kind refuses)."""
+    path = tmp_path / "still.toml"
+    path.write_text('name = "s"\nduration_s = 1.0\n[estimator]\nkind = "still"\n'
+                    'search_after_s = 3.0\n')
+    assert main(["check", str(path), "--no-motion"]) == 0
+    out = capsys.readouterr().out
+    lines = [line.strip() for line in out.splitlines() if "is not read" in line]
+    assert lines == ['WARNING: estimator.search_after_s = 3 is not read: estimator.kind = '
+                     '"still" never searches; remove it']

@@ -1391,10 +1391,13 @@ def _unread_verdicts(verdicts: list, s: Scenario) -> None:
                    (_changed(s.water, Water(), "water", ["diffuse_attenuation_per_m"]),
                     replaced + " (the sunlight's depth)", "remove it")]
     if getattr(s.estimator, "search", True) is False:
+        # A kind that never turns the gimbal (the still kind) refuses search = true.
+        never = getattr(TRACKERS.of(s.estimator), "holds_still", False)
         unread.append((_changed(s.estimator, type(s.estimator)(), "estimator",
                                 ["search_after_s"]),
-                       "the tracker does not search (estimator.search = false)",
-                       "set estimator.search = true, or remove it"))
+                       f'estimator.kind = "{s.estimator.kind}" never searches' if never
+                       else "the tracker does not search (estimator.search = false)",
+                       "remove it" if never else "set estimator.search = true, or remove it"))
     chain = s.channel.model
     if getattr(chain, "fixed_gain", False):
         unread.append((_changed(chain, type(chain)(), "channel", ["agc_time_constant_s"]),
