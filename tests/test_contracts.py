@@ -351,3 +351,23 @@ def test_every_registered_kind_runs_round_trips_and_validates(key, name):
         for controller in run.loop.receiver.pointing.controllers:
             assert all(hasattr(controller, m) for m in contract_members(Controller)[0])
 
+
+
+def test_every_hook_the_supervisor_asks_of_its_tracker_is_named_by_the_contract():
+    """Each ``getattr(tracker, "name", ...)`` in tracking/supervisor.py (the hooks a kind may
+    offer) is a member of TrackerContract, required or optional, so a user's kind can learn
+    of it from the contract."""
+    import ast
+
+    from uwoc_mj.tracking import registry, supervisor
+
+    tree = ast.parse(inspect.getsource(supervisor))
+    asked = {node.args[1].value for node in ast.walk(tree)
+             if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "getattr"
+             and ast.unparse(node.args[0]) in ("tracker", "self.tracker")
+             and isinstance(node.args[1], ast.Constant)}
+    contract = registry.TrackerContract
+    on_class, on_object = contract_members(contract)
+    named = {*on_class, *on_object, *contract.__optional__}
+    assert {"first_light_scan_deg", "holds_still", "scan_key"} <= asked
+    assert asked - named == set()

@@ -96,7 +96,8 @@ class TrackerContract(Protocol):
                     "tolerates_scintillation", "uses_qpd", "supports_move",
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
                     "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
-                    "scan_key", "holds_still", "fixed_fading")
+                    "scan_key", "holds_still", "fixed_fading", "first_light_scan_deg",
+                    "kernel")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -107,6 +108,11 @@ class TrackerContract(Protocol):
         same (the attributes it is computed from): the supervisor then keeps what it took from
         the pattern instead of asking ``scan_deg`` for a whole turn again."""
 
+    def first_light_scan_deg(self, k: int, in_view: bool) -> tuple[float, float]:
+        """The scan stage's (pan, tilt; deg) at tick k of a first-light fit, where it differs
+        from :meth:`scan_deg`; ``in_view``: the fit's first sample lit with no search since
+        the last fit (the transmitter in view of the gimbal's axis)."""
+
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per
         axis) and its standard deviation. Without it a run never fits first light."""
@@ -116,6 +122,9 @@ class TrackerContract(Protocol):
 
     #: Degrees of freedom of ``nis`` (0 after a coast).
     nis_dim: int
+    #: Which arithmetic its periods run: "c" (compiled, ``belief_native.COMPILED``) or its
+    #: reference ("numpy"); the supervisor sums the light's turn the same way.
+    kernel: str
     #: Takes dark samples among lit ones (a response that covers the field of view's edge).
     uses_dark_samples: ClassVar[bool]
     #: The strongest scintillation index (sigma_I^2) the kind was measured to hold the link
