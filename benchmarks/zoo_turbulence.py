@@ -31,11 +31,14 @@ from pathlib import Path
 
 import numpy as np
 
+from uwoc_mj.tracking.supervisor import FIT, SEARCH
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import zoo  # noqa: E402 - the zoo's draw and its in-view level
 
-#: ``lock_state`` codes (``sim/trace.py``) of the supervisor's acquisition: searching, fitting.
-ACQUISITION_STATES = (2.0, 3.0)
+#: ``lock_state`` codes (``sim/trace.py``, the supervisor's states) of its acquisition:
+#: searching, fitting.
+ACQUISITION_STATES = (float(SEARCH), float(FIT))
 #: The zoo seed whose report half nobody but the lead runs (docs/zoo.md).
 REPORT_SEED = 2026
 

@@ -63,3 +63,15 @@ def test_a_lost_period_is_counted_against_acquisition_the_gimbal_or_the_scan(too
 def test_the_2026_report_half_is_not_run(tool):
     with pytest.raises(SystemExit, match="only --half tune"):
         tool.chosen_cases(2026, "all", None)
+
+
+def test_the_acquisition_stages_are_the_supervisors_search_and_fit(tool):
+    """The tool counts against acquisition the periods whose ``lock_state`` is the
+    supervisor's SEARCH or FIT, and nothing else (TRACK, COAST)."""
+    from uwoc_mj.tracking.supervisor import COAST, FIT, SEARCH, TRACK
+
+    lock_state = np.array([TRACK, COAST, SEARCH, FIT], dtype=float)
+    lost = np.zeros(4, dtype=bool)
+    stages = tool.stage_of(lock_state, np.zeros(4), lost, ~lost)
+    assert stages == {"acquisition": 2, "gimbal": 0, "scan": 2}
+    assert sorted(tool.ACQUISITION_STATES) == sorted(float(c) for c in (SEARCH, FIT))
