@@ -168,8 +168,9 @@ QPD_VARIANCE = 1e-4
 GAIN_WALK = 3e-3
 #: The gain's walk's floor where the response has no edge within the scan stage's reach (a
 #: bare photodiode's cosine, :attr:`BeliefTracker.rides_edge` False): there a turn of the
-#: circle modulates log V by a few % only (0.12 peak to peak 10 deg off axis at 20 deg of
-#: radius), the order of GAIN_WALK's 5.5 % a period, and a floor that high reads the circle's
+#: circle modulates log V by a few % only (10 deg off axis at 20 deg of radius, ln cos 10 deg
+#: - ln cos 30 deg = 0.13 peak to peak, a first harmonic of 0.064), the order of
+#: GAIN_WALK's 5.5 % a period (its std, sqrt 3e-3), and a floor that high reads the circle's
 #: first harmonic as the gain's walk; the walk is then what the samples measure
 #: (:meth:`BeliefTracker._fading_python`), down to this.
 NO_EDGE_GAIN_WALK = 3e-5
