@@ -390,3 +390,18 @@ def test_the_command_ends_without_the_interpreters_teardown_but_runs_the_exit_ho
     bad = command("run", str(tmp_path / "missing.toml"))
     assert bad.returncode == 2 and "missing.toml" in bad.stderr and "Traceback" not in bad.stderr
     assert bad.stdout.splitlines()[-1] == "exit hook"
+
+
+def test_the_readmes_run_usage_names_every_registered_tracker_and_controller():
+    """README.md's ``uwoc-mj run`` usage lists ``--controller`` and ``--estimator``'s choices:
+    every registered kind, as ``run --help`` lists them."""
+    import re
+    from pathlib import Path
+
+    from uwoc_mj.tracking.control import CONTROLLERS
+    from uwoc_mj.tracking.trackers import TRACKERS
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    for flag, registry in (("--controller", CONTROLLERS), ("--estimator", TRACKERS)):
+        listed = re.search(rf"\[{flag} ([a-z_|]+)\]", readme).group(1).split("|")
+        assert sorted(listed) == sorted(registry.names()), flag
