@@ -5,7 +5,7 @@ A bare photodiode's cosine has no edge within the 20 deg reach of the scan stage
 circle runs at its whole 20 deg radius; its far side crosses the 30 deg field stop wherever
 the pointing error passes 10 deg. The pulled-in point against the geometry by hand and a
 brute-force search over t; the first-light turn's radius; an embodied run that the full
-circle takes out of view three times while a still gimbal keeps it in view, and that now
+circle would take out of view three times while a still gimbal keeps it in view, and that
 stays in view and still centres the gimbal.
 """
 
@@ -132,8 +132,8 @@ FIRST_LIGHT = {"seed": 354, "duration_s": 8.0, "water": {"preset": "coastal"},
 
 
 def test_a_bare_photodiode_stays_in_view_as_a_still_gimbal_does_and_still_centres():
-    """The still gimbal keeps the transmitter in view the whole run; the tracked one now does
-    too (the full circle: out three periods of 80 at the first-light turn), and its pointing
+    """The still gimbal keeps the transmitter in view the whole run; the tracked one does too
+    (the full circle's first-light turn would be out three periods of 80), and its pointing
     error comes from 17 deg to within 3 deg over the last second."""
     still = uwoc_mj.simulate(FIRST_LIGHT, overrides=STILL_GIMBAL).trace
     assert np.all(still["pointing_loss_db"] < 10.0)
