@@ -32,7 +32,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("results", type=Path, help="a benchmarks/zoo.py --json file")
     parser.add_argument("--half", choices=("report", "tune", "all"), default="tune")
-    parser.add_argument("--zoo-seed", type=int, default=2026)
+    parser.add_argument("--zoo-seed", type=int, default=zoo.ZOO_SEED)
     parser.add_argument("--motion-s", type=float, default=None,
                         help="the motion the check simulates (default: its own)")
     parser.add_argument("--held", type=float, default=0.9,

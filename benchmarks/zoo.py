@@ -69,6 +69,9 @@ TARGETS = {"bare": 0.95, "lens": 0.90, "quadrant": 0.95}
 #: least this share of its run, the share of the run the targets ask it to be in view.
 LIGHT_SHARE = 0.9
 DURATION_S = 60.0
+#: The zoo's draw (``--zoo-seed``'s default), whose report half only the lead runs
+#: (docs/zoo.md); other seeds (2027, 2028, ...) are development sets.
+ZOO_SEED = 2026
 
 
 def _lens(rng, focused: bool, quadrant: bool) -> dict:
@@ -468,7 +471,7 @@ def run_cases(chosen: list[dict], jobs_n: int, still_all: bool = False,
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=200)
-    parser.add_argument("--zoo-seed", type=int, default=2026)
+    parser.add_argument("--zoo-seed", type=int, default=ZOO_SEED)
     parser.add_argument("--half", choices=("report", "tune", "all"), default="report")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--only", type=int, nargs="*", help="run only these case numbers")

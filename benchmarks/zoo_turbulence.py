@@ -40,7 +40,7 @@ import zoo  # noqa: E402 - the zoo's draw and its in-view level
 #: searching, fitting.
 ACQUISITION_STATES = (float(SEARCH), float(FIT))
 #: The zoo seed whose report half nobody but the lead runs (docs/zoo.md).
-REPORT_SEED = 2026
+REPORT_SEED = zoo.ZOO_SEED
 
 
 def axis_loss_db(optics, axis_deg: np.ndarray) -> np.ndarray:
