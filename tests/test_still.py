@@ -57,7 +57,8 @@ def test_the_still_kind_refuses_a_search(tmp_path, capsys):
     assert main(["run", str(path), "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err
-    assert str(path) in err and "estimator.search" in err and "never searches" in err
+    assert str(path) in err and "never searches" in err
+    assert "estimator.search: expected false" in err
 
 
 @pytest.mark.parametrize("name", ["default", "belief_lens", "quadrant"])
@@ -89,3 +90,28 @@ def test_no_controller_turns_a_still_gimbal(controller):
         "receiver.initial_pan_deg": 1.0})
     assert float(np.abs(run.trace["gimbal_rate_cmd_rad_s"]).max()) == 0.0
     assert float(np.abs(run.trace["tilt_rate_cmd_rad_s"]).max()) == 0.0
+
+
+def test_run_help_says_what_still_sets(capsys):
+    """``run --help`` names each of STILL_GIMBAL's values (not the paper's kind it once used)."""
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    still = text[text.index("--still leave"):text.index("--plots also")]
+    for key, value in STILL_GIMBAL.items():
+        shown = str(value).lower() if isinstance(value, bool) else str(value)
+        assert f"{key.split('.')[-1]} = {shown}" in still, (key, still)
+    assert "paper" not in still and "scan_deg" not in still
+
+
+def test_the_check_on_a_still_file_never_advises_the_search_it_refuses(tmp_path, capsys):
+    """``uwoc-mj check`` on a still scenario with ``search_after_s`` set: the key is named as
+    not read, and the advice is to remove it, not ``search = true`` (which the kind refuses)."""
+    path = tmp_path / "still.toml"
+    path.write_text('name = "s"\nduration_s = 1.0\n[estimator]\nkind = "still"\n'
+                    'search_after_s = 3.0\n')
+    assert main(["check", str(path), "--no-motion"]) == 0
+    out = capsys.readouterr().out
+    lines = [line.strip() for line in out.splitlines() if "is not read" in line]
+    assert lines == ['WARNING: estimator.search_after_s = 3 is not read: estimator.kind = '
+                     '"still" never searches; remove it']

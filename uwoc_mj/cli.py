@@ -99,7 +99,8 @@ def _add_still_arg(parser: argparse.ArgumentParser, suffix: str = "") -> None:
     parser.add_argument("--still", action="store_true",
                         help="leave the gimbals still, the baseline a tracker is judged "
                         "against: controller.kind = none, and a tracker that neither scans "
-                        "nor searches (estimator.kind = paper, scan_deg = [0], search = false)"
+                        "nor searches (estimator.kind = still, search = false: "
+                        "scenario.STILL_GIMBAL)"
                         + suffix)
 
 
