@@ -115,3 +115,19 @@ def test_the_check_on_a_still_file_never_advises_the_search_it_refuses(tmp_path,
     lines = [line.strip() for line in out.splitlines() if "is not read" in line]
     assert lines == ['WARNING: estimator.search_after_s = 3 is not read: estimator.kind = '
                      '"still" never searches; remove it']
+
+
+def test_the_check_judges_the_still_kind_under_a_controller_as_a_gimbal_held_still(capsys):
+    """``check quadrant --estimator still`` keeps quadrant's LQR, which the still kind's
+    "aligned" estimate leaves at zero: the check gives the held gimbal's verdict (the share of
+    the motion beyond the light's view) and none of a tracker's (its scan, its backlash), and
+    names the key that would let a tracker act."""
+    code = main(["check", "quadrant", "--estimator", "still"])
+    out = capsys.readouterr().out
+    assert code == 1, out
+    verdicts = [line.strip() for line in out.splitlines() if line.strip().startswith(
+        ("INFEASIBLE:", "WARNING:"))]
+    assert any("the gimbals are held still" in v for v in verdicts), verdicts
+    assert not any("scan" in v or "backlash" in v for v in verdicts), verdicts
+    held = next(v for v in verdicts if "held still" in v)
+    assert held.endswith("(estimator.kind)"), held

@@ -1157,10 +1157,16 @@ def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
 
 def _gimbals_held(s: Scenario) -> bool:
     """No control turns the gimbals and no search does (``uwoc-mj run --still``,
-    ``STILL_GIMBAL``): they never reverse, so their backlash never opens."""
+    ``STILL_GIMBAL``), or the tracker is one that holds still (the ``still`` kind: its estimate
+    says aligned, so a shipped controller commands nothing): they never reverse, so their
+    backlash never opens."""
     from uwoc_mj.tracking.control import CONTROLLERS, PAPER_PLANT
 
-    if s.user_objects.controller is not None or getattr(s.estimator, "search", False):
+    if s.user_objects.controller is not None:
+        return False
+    if getattr(TRACKERS.of(s.estimator), "holds_still", False):
+        return True
+    if getattr(s.estimator, "search", False):
         return False
     built = CONTROLLERS.of(s.controller).from_config(s.controller, PAPER_PLANT)
     return not getattr(built, "steers", True)
@@ -1198,8 +1204,10 @@ def _held_view_verdict(verdicts: list, ctx: _Link, m: Motion, edge_deg: float,
     what = (f"the gimbals are held still (no control, no search) and the motion moves the "
             f"line of sight beyond {edge_deg:.2f} deg of the receiver's axis, where the "
             f"detector sees the light no more, {out:.0%} of {_simulated(m, ctx.s)}")
+    keys = ("estimator.kind" if getattr(TRACKERS.of(ctx.s.estimator), "holds_still", False)
+            else "controller.kind, estimator.search")
     change = (f"widen the field of view ({_fov_keys(ctx.s)}), or let a tracker turn the "
-              "gimbal (controller.kind, estimator.search)")
+              f"gimbal ({keys})")
     if out > UNCONTROLLED_OUT_FRACTION:
         verdicts.append(Verdict(INFEASIBLE, what, change))
     else:
