@@ -5,7 +5,8 @@
   moments, and the sample's surprise under the prior's predictive mixture (its CDF, with
   scipy's ndtr and ndtri written out); the diffusion's products (numpy's dot's summation
   order); the gate's in-view sums, the light evidence's sums
-  over a turn, and the re-zoom's matrices and the in-view table's cosines. belief.py's numpy methods (light_evidence.py's
+  over a turn, and the re-zoom's matrices and the in-view table's cosines; the hot passes also
+  four nodes at a time (the vector kernels below, the scalar code's bits). belief.py's numpy methods (light_evidence.py's
   Python loop) are the reference (tests/test_belief_native.py holds the two together to
   1e-12, the matrices and tables bit for bit; tests/test_light_evidence.py the sums). Plain C99, no Python: belief_module.c makes them the extension
   uwoc_mj.tracking._belief (the arrays passed as buffers), uwoc_mj/tracking/belief_native.py
@@ -249,6 +250,162 @@ static double dot_sum(long n, const double* w, const double* z) {
 double uwoc_belief_cdf_sum(long n, const double* w, const double* z) { return cdf_sum(n, w, z); }
 
 /*
+  The vector kernels: the update's passes, the predictive CDF's and the mean gain's sums,
+  the moments' column sums, the gate's fractions and the widening table four nodes at a
+  time in 256-bit registers (AVX2 with its fused multiply-add, compiled for it and chosen
+  once where the processor has both). Each lane takes the scalar code's operations in its
+  order, each rounded as there (add, subtract, multiply, divide and square root are exact
+  IEEE operations in either form; no contraction, setup.py's flags), libm's exp per lane
+  where the scalar code calls it, and every sum that runs over the nodes in node order is
+  still added one node at a time in that order: the same bits as the scalar code, which
+  stays the reference and the path elsewhere (uwoc_belief_vector(0) selects it, for the
+  tests).
+*/
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#define VECTOR_TARGET __attribute__((target("avx2,fma")))
+#define HAS_VECTOR 1
+#else
+#define HAS_VECTOR 0
+#endif
+
+static int vector_state = -1;
+
+/* Whether the vector kernels run: on < 0 asks, 0 or 1 sets (1 only where the processor has
+   AVX2 and FMA). Returns the state in force after the call. */
+int uwoc_belief_vector(int on) {
+#if HAS_VECTOR
+  if (vector_state < 0)
+    vector_state = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") ? 1 : 0;
+  if (on >= 0)
+    vector_state = on && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return vector_state;
+#else
+  (void)on;
+  return 0;
+#endif
+}
+
+#if HAS_VECTOR
+/* polevl and p1evl over four lanes (the same Horner steps). */
+VECTOR_TARGET static inline __m256d polevl_v(__m256d x, const double* coef, int n) {
+  __m256d ans = _mm256_set1_pd(coef[0]);
+#pragma GCC unroll 8
+  for (int i = 1; i <= n; i++) ans = _mm256_add_pd(_mm256_mul_pd(ans, x), _mm256_set1_pd(coef[i]));
+  return ans;
+}
+
+VECTOR_TARGET static inline __m256d p1evl_v(__m256d x, const double* coef, int n) {
+  __m256d ans = _mm256_add_pd(x, _mm256_set1_pd(coef[0]));
+#pragma GCC unroll 8
+  for (int i = 1; i < n; i++) ans = _mm256_add_pd(_mm256_mul_pd(ans, x), _mm256_set1_pd(coef[i]));
+  return ans;
+}
+
+/*
+  CDF_OF over four lanes: ndtr_inline lane by lane (its erf branch for |x| < 1 is x T(x^2) /
+  U(x^2) for either sign: a sign flipped in and out of a product and a quotient is exact),
+  exp per lane only where the scalar code calls it; 1 above 8.5, 0 below -40, nan kept.
+*/
+VECTOR_TARGET static __m256d cdf_of_v(__m256d zk) {
+  const __m256d sign = _mm256_set1_pd(-0.0), one = _mm256_set1_pd(1.0);
+  const __m256d half = _mm256_set1_pd(0.5);
+  const __m256d high = _mm256_cmp_pd(zk, _mm256_set1_pd(8.5), _CMP_GT_OQ);
+  const __m256d low = _mm256_cmp_pd(zk, _mm256_set1_pd(-40.0), _CMP_LT_OQ);
+  const __m256d nan = _mm256_cmp_pd(zk, zk, _CMP_UNORD_Q);
+  const int skip = _mm256_movemask_pd(_mm256_or_pd(_mm256_or_pd(high, low), nan));
+  const __m256d x = _mm256_mul_pd(zk, _mm256_set1_pd(M_SQRT1_2));
+  const __m256d a = _mm256_andnot_pd(sign, x);
+  const __m256d small = _mm256_cmp_pd(a, one, _CMP_LT_OQ);
+  const int small_bits = _mm256_movemask_pd(small);
+  __m256d r = _mm256_setzero_pd();
+  if (small_bits & ~skip) {
+    const __m256d z = _mm256_mul_pd(x, x);
+    const __m256d erf = _mm256_div_pd(_mm256_mul_pd(x, polevl_v(z, NDTR_T, 4)),
+                                      p1evl_v(z, NDTR_U, 5));
+    r = _mm256_add_pd(half, _mm256_mul_pd(half, erf));
+  }
+  const int tail_bits = ~small_bits & ~skip & 15;
+  if (tail_bits) {
+    double arg[4], e[4];
+    _mm256_storeu_pd(arg, _mm256_mul_pd(_mm256_xor_pd(a, sign), a)); /* -a * a */
+    for (int k = 0; k < 4; k++)
+      e[k] = (tail_bits >> k & 1) && !(arg[k] < -CEPHES_MAXLOG) ? exp(arg[k]) : 0.0;
+    const __m256d big = _mm256_cmp_pd(a, _mm256_set1_pd(8.0), _CMP_GE_OQ);
+    __m256d p, q;
+    if (_mm256_movemask_pd(big) & tail_bits) {
+      p = _mm256_blendv_pd(polevl_v(a, NDTR_P, 8), polevl_v(a, NDTR_R, 5), big);
+      q = _mm256_blendv_pd(p1evl_v(a, NDTR_Q, 8), p1evl_v(a, NDTR_S, 6), big);
+    } else {
+      p = polevl_v(a, NDTR_P, 8);
+      q = p1evl_v(a, NDTR_Q, 8);
+    }
+    const __m256d y = _mm256_mul_pd(half, _mm256_div_pd(_mm256_mul_pd(_mm256_loadu_pd(e), p), q));
+    const __m256d positive = _mm256_cmp_pd(x, _mm256_setzero_pd(), _CMP_GT_OQ);
+    r = _mm256_blendv_pd(_mm256_blendv_pd(y, _mm256_sub_pd(one, y), positive), r, small);
+  }
+  r = _mm256_blendv_pd(r, one, high);
+  r = _mm256_blendv_pd(r, _mm256_setzero_pd(), low);
+  return _mm256_blendv_pd(r, zk, nan);
+}
+
+VECTOR_TARGET static void ndtr_lanes(const double* x, double* out) {
+  _mm256_storeu_pd(out, cdf_of_v(_mm256_loadu_pd(x)));
+}
+
+/* BLAS_DOT_BODY with the 16 accumulators as four vectors (lane k mod 16 is vector (k / 4)
+   mod 4's lane k mod 4: the same fused chains), cdf != 0 with f = CDF_OF. */
+VECTOR_TARGET static double blas_dot_v(long n, const double* w, const double* z, int cdf) {
+  __m256d acc[4] = {_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd(),
+                    _mm256_setzero_pd()};
+  const long blocked = n & ~15L;
+  for (long k = 0; k < blocked; k += 4) {
+    __m256d f = _mm256_loadu_pd(z + k);
+    if (cdf) f = cdf_of_v(f);
+    acc[(k >> 2) & 3] = _mm256_fmadd_pd(_mm256_loadu_pd(w + k), f, acc[(k >> 2) & 3]);
+  }
+  double a[16];
+  for (int v = 0; v < 4; v++) _mm256_storeu_pd(a + 4 * v, acc[v]);
+  const double even = ((a[0] + a[2]) + (a[4] + a[6])) + ((a[8] + a[10]) + (a[12] + a[14]));
+  const double odd = ((a[1] + a[3]) + (a[5] + a[7])) + ((a[9] + a[11]) + (a[13] + a[15]));
+  double dot = even + odd;
+  for (long k = blocked; k < n; k++) {
+    const double zk = z[k];
+    dot += (cdf ? CDF_OF(zk) : zk) * w[k];
+  }
+  return dot;
+}
+#endif
+
+static double cdf_sum_any(long n, const double* w, const double* z) {
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1)) return blas_dot_v(n, w, z, 1);
+#endif
+  return cdf_sum(n, w, z);
+}
+
+static double dot_sum_any(long n, const double* w, const double* z) {
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1)) return blas_dot_v(n, w, z, 0);
+#endif
+  return dot_sum(n, w, z);
+}
+
+/* ndtr over n doubles into out (CDF_OF's shortcuts left out: ndtr_inline's bits lane by
+   lane, four at a time with the vector kernels). */
+void uwoc_belief_ndtr_into(long n, const double* x, double* out) {
+  long k = 0;
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1)) {
+    /* cdf_of_v's shortcuts give ndtr's own values there (1 and 0 exactly past 8.5 and
+       -40, ndtr's underflow and rounding), so its lanes are ndtr's. */
+    for (; k + 4 <= n; k += 4) ndtr_lanes(x + k, out + k);
+  }
+#endif
+  for (; k < n; k++) out[k] = ndtr_inline(x[k]);
+}
+
+/*
   The diffusion's product c = a b of n x n row-major matrices, as numpy's dot of two such
   matrices adds it with OpenBLAS's dgemm on its Haswell-class kernel (which sees the
   column-major c^T = b^T a^T): each entry a fused multiply-add chain over the inner index m
@@ -381,6 +538,36 @@ void uwoc_belief_diffuse(int n, const double* k0, const double* k1, const double
   product(n, tmp, k1, out, portable);
 }
 
+#if HAS_VECTOR
+/* uwoc_belief_moments' pass over one row of a two-axis grid (n columns): the row's sum and
+   the sum of w log g (lg not NULL) added column by column in order, each column's sum
+   (col) four columns at a time. */
+VECTOR_TARGET static void moments_row_v(int n, const double* row, const double* lg,
+                                        double* col, double* r_sum, double* wlg_sum) {
+  double r = *r_sum, wlg = *wlg_sum, p[4];
+  int j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d x = _mm256_loadu_pd(row + j);
+    _mm256_storeu_pd(col + j, _mm256_add_pd(_mm256_loadu_pd(col + j), x));
+    r += row[j];
+    r += row[j + 1];
+    r += row[j + 2];
+    r += row[j + 3];
+    if (lg) {
+      _mm256_storeu_pd(p, _mm256_mul_pd(x, _mm256_loadu_pd(lg + j)));
+      for (int k = 0; k < 4; k++) wlg += p[k];
+    }
+  }
+  for (; j < n; j++) {
+    r += row[j];
+    if (lg) wlg += row[j] * lg[j];
+    col[j] += row[j];
+  }
+  *r_sum = r;
+  *wlg_sum = wlg;
+}
+#endif
+
 /* The moments of the weights w: out[0], out[1] the pan marginal's sums of hu0 and hu0^2,
    out[2], out[3] the tilt's (two axes), out[4] the sum of w * log_g (log_g NULL: 0). */
 void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
@@ -397,10 +584,18 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
        sums as a pass per column). */
     double col[n];
     for (int j = 0; j < n; j++) col[j] = 0.0;
+#if HAS_VECTOR
+    const int vec = uwoc_belief_vector(-1);
+#endif
     for (int i = 0; i < n; i++) {
       const double* row = w + (size_t)i * n;
       const double* lg = log_g ? log_g + (size_t)i * n : NULL;
       double r = 0.0;
+#if HAS_VECTOR
+      if (vec) {
+        moments_row_v(n, row, lg, col, &r, &wlg);
+      } else
+#endif
       if (lg) {
         for (int j = 0; j < n; j++) {
           r += row[j];
@@ -423,6 +618,127 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
   }
   out[0] = m0; out[1] = m02; out[2] = m1; out[3] = m12; out[4] = wlg;
 }
+
+#if HAS_VECTOR
+/* The update's first pass on row i of a two-axis grid (n columns): per column the table
+   index (long)(sqrt(sq0 + sq1[j]) per_theta + 0.5), at most table_n - 1 (the clip taken on
+   the double: the same index), log g and the widening gathered from the tables. */
+VECTOR_TARGET static void lookup_row_v(int n, double sq0, const double* sq1,
+                                       double per_theta, const double* log_table,
+                                       long table_n, const double* widen_table, double* lg,
+                                       double* wd) {
+  const __m256d s0 = _mm256_set1_pd(sq0), per = _mm256_set1_pd(per_theta);
+  const __m256d half = _mm256_set1_pd(0.5), last = _mm256_set1_pd((double)(table_n - 1));
+  int j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d r = _mm256_sqrt_pd(_mm256_add_pd(s0, _mm256_loadu_pd(sq1 + j)));
+    const __m256d at = _mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(r, per), half), last);
+    const __m128i index = _mm256_cvttpd_epi32(at);
+    _mm256_storeu_pd(lg + j, _mm256_i32gather_pd(log_table, index, 8));
+    _mm256_storeu_pd(wd + j, _mm256_i32gather_pd(widen_table, index, 8));
+  }
+  for (; j < n; j++) {
+    long index = (long)(sqrt(sq0 + sq1[j]) * per_theta + 0.5);
+    if (index > table_n - 1) index = table_n - 1;
+    lg[j] = log_table[index];
+    wd[j] = widen_table[index];
+  }
+}
+
+/* The update's second pass on a lit sample, row at of a two-axis grid (n nodes from at,
+   q0 + lq1[j] the quadrant's terms when lq1 is not NULL): the scalar loop's arithmetic per
+   node, the prior's sums of w e and w e^2 added node by node in order. */
+VECTOR_TARGET static void terms_row_v(int n, const double* w, double* l, const double* log_g,
+                                      double* widen, double* post, double* z_pred,
+                                      const double* lq1, double q0, int init_l, double log_v,
+                                      double s, double p_l, double inv_sd0, double* we,
+                                      double* we2) {
+  const __m256d lv = _mm256_set1_pd(log_v), sv = _mm256_set1_pd(s);
+  const __m256d minus_half = _mm256_set1_pd(-0.5), pl = _mm256_set1_pd(p_l);
+  const __m256d inv = _mm256_set1_pd(inv_sd0), q0v = _mm256_set1_pd(q0);
+  double sum = *we, sum2 = *we2, pe[4], pe2[4];
+  int j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d lg = _mm256_loadu_pd(log_g + j), wv = _mm256_loadu_pd(w + j);
+    __m256d lj = _mm256_loadu_pd(l + j);
+    const __m256d e = _mm256_add_pd(lj, lg);
+    _mm256_storeu_pd(pe, _mm256_mul_pd(wv, e));
+    _mm256_storeu_pd(pe2, _mm256_mul_pd(wv, _mm256_mul_pd(e, e)));
+    for (int k = 0; k < 4; k++) {
+      sum += pe[k];
+      sum2 += pe2[k];
+    }
+    if (init_l) lj = _mm256_sub_pd(lv, lg);
+    const __m256d d = _mm256_sub_pd(_mm256_sub_pd(lv, lj), lg);
+    if (z_pred) _mm256_storeu_pd(z_pred + j, _mm256_mul_pd(d, inv));
+    const __m256d s_node = _mm256_add_pd(_mm256_loadu_pd(widen + j), sv);
+    __m256d ll = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(d, d), minus_half), s_node);
+    if (lq1) ll = _mm256_add_pd(ll, _mm256_add_pd(q0v, _mm256_loadu_pd(lq1 + j)));
+    _mm256_storeu_pd(post + j, ll);
+    _mm256_storeu_pd(widen + j, s_node);
+    if (p_l != 0.0) lj = _mm256_add_pd(lj, _mm256_mul_pd(d, _mm256_div_pd(pl, s_node)));
+    if (init_l || p_l != 0.0) _mm256_storeu_pd(l + j, lj);
+  }
+  for (; j < n; j++) {
+    const double lg = log_g[j];
+    const double e = l[j] + lg;
+    sum += w[j] * e;
+    sum2 += w[j] * (e * e);
+    if (init_l) l[j] = log_v - lg;
+    const double d = (log_v - l[j]) - lg;
+    if (z_pred) z_pred[j] = d * inv_sd0;
+    const double s_node = widen[j] + s;
+    double ll = ((d * d) * -0.5) / s_node;
+    if (lq1) ll = ll + (q0 + lq1[j]);
+    post[j] = ll;
+    widen[j] = s_node;
+    if (p_l != 0.0) l[j] = l[j] + d * (p_l / s_node);
+  }
+  *we = sum;
+  *we2 = sum2;
+}
+
+/* The update's third pass on a lit sample over size nodes: post = w (exp(ll) sqrt(s /
+   s_node) + outlier), outlier alone below negligible (no exp there), the total added node by
+   node in order; returns it. */
+VECTOR_TARGET static double posterior_v(size_t size, const double* w, const double* widen,
+                                        double* post, double s, double outlier,
+                                        double negligible) {
+  const __m256d sv = _mm256_set1_pd(s), out_v = _mm256_set1_pd(outlier);
+  const __m256d neg = _mm256_set1_pd(negligible);
+  double total = 0.0, ll[4], ex[4], p[4];
+  size_t at = 0;
+  for (; at + 4 <= size; at += 4) {
+    const __m256d llv = _mm256_loadu_pd(post + at);
+    const __m256d small = _mm256_cmp_pd(llv, neg, _CMP_LT_OQ);
+    const int small_bits = _mm256_movemask_pd(small);
+    _mm256_storeu_pd(ll, llv);
+    for (int k = 0; k < 4; k++) ex[k] = small_bits >> k & 1 ? 0.0 : exp(ll[k]);
+    const __m256d root = _mm256_sqrt_pd(_mm256_div_pd(sv, _mm256_loadu_pd(widen + at)));
+    const __m256d lik = _mm256_blendv_pd(
+        _mm256_add_pd(_mm256_mul_pd(_mm256_loadu_pd(ex), root), out_v), out_v, small);
+    const __m256d pv = _mm256_mul_pd(_mm256_loadu_pd(w + at), lik);
+    _mm256_storeu_pd(post + at, pv);
+    _mm256_storeu_pd(p, pv);
+    for (int k = 0; k < 4; k++) total += p[k];
+  }
+  for (; at < size; at++) {
+    const double x = post[at];
+    post[at] = w[at] * (x < negligible ? outlier : exp(x) * sqrt(s / widen[at]) + outlier);
+    total += post[at];
+  }
+  return total;
+}
+
+/* x[at] *= scale over size doubles. */
+VECTOR_TARGET static void scale_v(size_t size, double* x, double scale) {
+  const __m256d sv = _mm256_set1_pd(scale);
+  size_t at = 0;
+  for (; at + 4 <= size; at += 4)
+    _mm256_storeu_pd(x + at, _mm256_mul_pd(_mm256_loadu_pd(x + at), sv));
+  for (; at < size; at++) x[at] *= scale;
+}
+#endif
 
 /*
   One sample's update. Reads the prior weights w and the gain per node l; writes the
@@ -487,10 +803,17 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
       sq1[j] = o1 * o1;
     }
   }
+  const int vec = n_axes != 1 && uwoc_belief_vector(-1);
   for (int i = 0; i < n; i++) {
     const double o0 = base0 - hu0[i];
     double* lg = log_g + (size_t)i * n1;
     double* wd = widen + (size_t)i * n1;
+#if HAS_VECTOR
+    if (vec) {
+      lookup_row_v(n, o0 * o0, sq1, per_theta, log_table, table_n, widen_table, lg, wd);
+      continue;
+    }
+#endif
     if (n_axes == 1) {
       long index = (long)(fabs(o0) * per_theta + 0.5);
       if (index > table_n - 1) index = table_n - 1;
@@ -518,6 +841,14 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
     for (int i = 0; i < n; i++) {
       const double q0 = lq0 ? lq0[i] : 0.0;
       const size_t row = (size_t)i * n1;
+#if HAS_VECTOR
+      if (vec) {
+        terms_row_v(n, w + row, l + row, log_g + row, widen + row, post + row,
+                    predictive ? z_pred + row : NULL, lq0 ? lq1 : NULL, q0, init_l, log_v, s,
+                    p_l, inv_sd0, &we, &we2);
+        continue;
+      }
+#endif
       for (int j = 0; j < n1; j++) {
         const size_t at = row + j;
         const double lg = log_g[at];
@@ -535,6 +866,10 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
         if (p_l != 0.0) l[at] = l[at] + d * (p_l / s_node);
       }
     }
+#if HAS_VECTOR
+    if (vec) total = posterior_v(size, w, widen, post, s, outlier, negligible);
+    else
+#endif
     for (size_t at = 0; at < size; at++) {
       const double ll = post[at];
       post[at] = w[at] * (ll < negligible ? outlier : exp(ll) * sqrt(s / widen[at]) + outlier);
@@ -544,16 +879,20 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   const int kept = total > 0.0 && isfinite(total);
   if (kept) {
     const double scale = 1.0 / total;
+#if HAS_VECTOR
+    if (vec) scale_v(size, post, scale);
+    else
+#endif
     for (size_t at = 0; at < size; at++) post[at] *= scale;
   }
   out[0] = total;
   uwoc_belief_moments(n_axes, n, kept ? post : w, hu0, hu1, log_g, out + 1);
   out[6] = we;
   out[7] = we2;
-  out[10] = dot_sum((long)size, kept ? post : w, l);
+  out[10] = dot_sum_any((long)size, kept ? post : w, l);
   out[8] = out[9] = NAN;
   if (predictive) {
-    double u = cdf_sum((long)size, w, z_pred);
+    double u = cdf_sum_any((long)size, w, z_pred);
     out[8] = u;
     /* Python's max(u, 1e-12), then min(.., 1 - 1e-12); the square as Python's ** 2 (pow). */
     u = 1e-12 > u ? 1e-12 : u;
@@ -561,6 +900,47 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
     out[9] = pow(uwoc_belief_ndtri(u), 2.0);
   }
 }
+
+#if HAS_VECTOR
+/* uwoc_belief_in_view's pass over one row of a two-axis grid: per column the two table
+   indices (the clip taken on the double: the same index) and the weights times the
+   fractions, added column by column in order onto *sa and *sb. */
+VECTOR_TARGET static void in_view_row_v(int n, const double* wr, double pa2, double pb2,
+                                        const double* qa2, const double* qb2,
+                                        const double* table, long table_n, double per2,
+                                        double* sa_sum, double* sb_sum) {
+  const __m256d pav = _mm256_set1_pd(pa2), pbv = _mm256_set1_pd(pb2);
+  const __m256d per = _mm256_set1_pd(per2), half = _mm256_set1_pd(0.5);
+  const __m256d last = _mm256_set1_pd((double)(table_n - 1));
+  double sa = *sa_sum, sb = *sb_sum, ta[4], tb[4];
+  int j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d wv = _mm256_loadu_pd(wr + j);
+    const __m256d ra2 = _mm256_add_pd(pav, _mm256_loadu_pd(qa2 + j));
+    const __m256d rb2 = _mm256_add_pd(pbv, _mm256_loadu_pd(qb2 + j));
+    const __m128i ia = _mm256_cvttpd_epi32(
+        _mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(ra2, per), half), last));
+    const __m128i ib = _mm256_cvttpd_epi32(
+        _mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(rb2, per), half), last));
+    _mm256_storeu_pd(ta, _mm256_mul_pd(wv, _mm256_i32gather_pd(table, ia, 8)));
+    _mm256_storeu_pd(tb, _mm256_mul_pd(wv, _mm256_i32gather_pd(table, ib, 8)));
+    for (int k = 0; k < 4; k++) {
+      sa += ta[k];
+      sb += tb[k];
+    }
+  }
+  for (; j < n; j++) {
+    const double ra2 = pa2 + qa2[j], rb2 = pb2 + qb2[j];
+    long ia = (long)(ra2 * per2 + 0.5), ib = (long)(rb2 * per2 + 0.5);
+    if (ia > table_n - 1) ia = table_n - 1;
+    if (ib > table_n - 1) ib = table_n - 1;
+    sa += wr[j] * table[ia];
+    sb += wr[j] * table[ib];
+  }
+  *sa_sum = sa;
+  *sb_sum = sb;
+}
+#endif
 
 /*
   The posterior's expected in-view fraction at two positions of the gimbal's axis: per axis
@@ -583,10 +963,19 @@ void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
       qb2[j] = qb * qb;
     }
   }
+#if HAS_VECTOR
+  const int vec = n_axes != 1 && uwoc_belief_vector(-1);
+#endif
   for (int i = 0; i < n; i++) {
     const double pa = a0 - hu0[i], pb = b0 - hu0[i];
     const double pa2 = pa * pa, pb2 = pb * pb;
     const double* wr = w + (size_t)i * n1;
+#if HAS_VECTOR
+    if (vec) {
+      in_view_row_v(n, wr, pa2, pb2, qa2, qb2, table, table_n, per2, &sa, &sb);
+      continue;
+    }
+#endif
     for (int j = 0; j < n1; j++) {
       double ra2 = pa2, rb2 = pb2;
       if (n_axes != 1) {
@@ -711,9 +1100,37 @@ void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double*
   the n entries of log g, out[j] = (lg[min(j + h, n - 1)] - lg[|j - h|])^2 (1 / 12), at most
   cap2 (the steepest slope's, (cap^2) / 12, as Python took it): numpy's steps, each rounded.
 */
+#if HAS_VECTOR
+/* uwoc_belief_widen_table's entries j from lo while j + 4 <= hi (hi <= n - h, lo >= h:
+   both neighbours inside the table, lg[j + h] - lg[j - h]); returns the first not done. */
+VECTOR_TARGET static long widen_middle_v(long lo, long hi, const double* lg, long h,
+                                         double cap2, double* out) {
+  const __m256d twelfth = _mm256_set1_pd(1.0 / 12.0), cap = _mm256_set1_pd(cap2);
+  long j = lo;
+  for (; j + 4 <= hi; j += 4) {
+    const __m256d change = _mm256_sub_pd(_mm256_loadu_pd(lg + j + h),
+                                         _mm256_loadu_pd(lg + j - h));
+    const __m256d v = _mm256_mul_pd(_mm256_mul_pd(change, change), twelfth);
+    _mm256_storeu_pd(out + j, _mm256_min_pd(cap, v)); /* cap2 < v ? cap2 : v */
+  }
+  return j;
+}
+#endif
+
 void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out) {
   const double twelfth = 1.0 / 12.0;
-  for (long j = 0; j < n; j++) {
+  long j = 0;
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1) && h >= 0 && n - h > h) {
+    for (; j < h; j++) {
+      const double change = lg[j + h < n - 1 ? j + h : n - 1] - lg[j > h ? j - h : h - j];
+      const double v = change * change * twelfth;
+      out[j] = cap2 < v ? cap2 : v;
+    }
+    j = widen_middle_v(h, n - h, lg, h, cap2, out);
+  }
+#endif
+  for (; j < n; j++) {
     const double change = lg[j + h < n - 1 ? j + h : n - 1] - lg[j > h ? j - h : h - j];
     const double v = change * change * twelfth;
     out[j] = cap2 < v ? cap2 : v;

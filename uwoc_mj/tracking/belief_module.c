@@ -11,7 +11,8 @@
   `resample` the re-zoom's products of the weights and gains, `table_interp` numpy.interp
   on a response table (the supervisor's first-light fit),
   `view_cosines` the in-view table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
-  update sums, for the tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
+  update sums, and `vector` whether belief.c's vector kernels run (off and on), for the
+  tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
   `export`, `process_scale`, `window` and `posterior` are the period's scalar state, written here on the
   Python objects (below, before the method table).
   uwoc_mj/tracking/belief_native.py is the Python side. `layout` is belief.c's argument
@@ -34,6 +35,8 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
                         double* widen);
 double uwoc_belief_ndtr(double a);
 double uwoc_belief_ndtri(double y0);
+void uwoc_belief_ndtr_into(long n, const double* x, double* out);
+int uwoc_belief_vector(int on);
 void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
                          const double* hu1, const double* log_g, double* out);
 void uwoc_belief_qpd_terms(int n, double base, const double* hu, const double* theta,
@@ -448,9 +451,17 @@ static PyObject* ndtr(PyObject* self, PyObject* args) {
   }
   const double* x = v[0].buf;
   double* out = v[1].buf;
-  for (Py_ssize_t i = 0; i < n; i++) out[i] = uwoc_belief_ndtr(x[i]);
+  uwoc_belief_ndtr_into((long)n, x, out);
   release(v, 2);
   Py_RETURN_NONE;
+}
+
+/* vector(on): belief.c's uwoc_belief_vector (on -1 asks; 0 the scalar code, 1 the vector
+   kernels where the processor has them); returns whether the vector kernels run. */
+static PyObject* vector(PyObject* self, PyObject* arg) {
+  const long on = PyLong_AsLong(arg);
+  if (on == -1 && PyErr_Occurred()) return NULL;
+  return PyBool_FromLong(uwoc_belief_vector(on < 0 ? -1 : on > 0));
 }
 
 /* ndtri(y): belief.c's uwoc_belief_ndtri (scipy.special.ndtri's arithmetic) of a float. */
@@ -1020,6 +1031,8 @@ static PyObject* posterior(PyObject* self, PyObject* const* args, Py_ssize_t nar
 static PyMethodDef methods[] = {
   {"ndtr", ndtr, METH_VARARGS,
    "The standard normal CDF over a buffer, scipy's arithmetic (belief.c: uwoc_belief_ndtr)."},
+  {"vector", vector, METH_O,
+   "Whether the vector kernels run; -1 asks, 0 or 1 sets (belief.c: uwoc_belief_vector)."},
   {"ndtri", ndtri, METH_O,
    "The standard normal CDF's inverse, scipy's arithmetic (belief.c: uwoc_belief_ndtri)."},
   {"view_cosines", view_cosines, METH_VARARGS,
