@@ -570,8 +570,8 @@ def test_the_turn_signal_is_made_as_with_a_fresh_circle_and_linspace_bit_for_bit
 
 @pytest.mark.parametrize("n_axes", [1, 2])
 def test_the_in_view_tables_are_the_numpy_references_bit_for_bit(n_axes):
-    """The in-view fraction's table (its cosines in belief.c with the compiled kernel, the
-    arccos numpy's) is the numpy reference's to the last bit, for scan radii from a
+    """The in-view fraction's table (made in one pass in belief.c with the compiled kernel)
+    is the numpy reference's to the last bit, for scan radii from a
     hundredth of the in-view radius to beyond it (every node out of view there), and its
     flat part and amplitude are the same."""
     c, ref = _pair(n_axes, False, gain_v=0.8)
@@ -581,7 +581,7 @@ def test_the_in_view_tables_are_the_numpy_references_bit_for_bit(n_axes):
               *(big_r * 10.0 ** rng.uniform(-2.0, 0.3, 100))]:
         c._view_tables, ref._view_tables = {}, {}  # each built afresh
         got, want = c._in_view_table(float(a)), ref._in_view_table(float(a))
-        assert np.array_equal(got[0], want[0])
+        assert got[0].tobytes() == want[0].tobytes()
         assert got[1:] == want[1:]
 
 

@@ -20,7 +20,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 11; }
+int uwoc_belief_layout(void) { return 12; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -1093,6 +1093,24 @@ void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double*
       out[i] = c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c);
     }
   }
+}
+
+/*
+  The in-view table itself (belief.py's _in_view_table with a > 0) in one pass: the cosines
+  of uwoc_belief_view_cosines into scratch (n, or 2 n with one axis), then per entry numpy's
+  steps, each rounded: one axis (acos(lo) - acos(hi)) / pi, two 1 - acos(c) / pi. A cosine
+  clipped to +-1 takes acos(+-1) computed once (the same bits as the call per entry).
+*/
+void uwoc_belief_view_table(int n_axes, int n, double big_r, double a, double* scratch,
+                            double* out) {
+  uwoc_belief_view_cosines(n_axes, n, big_r, a, scratch);
+  const double acos_one = acos(1.0), acos_minus_one = acos(-1.0);
+  for (int i = 0; i < n * (n_axes == 1 ? 2 : 1); i++) {
+    const double c = scratch[i];
+    scratch[i] = c == 1.0 ? acos_one : (c == -1.0 ? acos_minus_one : acos(c));
+  }
+  for (int i = 0; i < n; i++)
+    out[i] = n_axes == 1 ? (scratch[i] - scratch[n + i]) / M_PI : 1.0 - scratch[i] / M_PI;
 }
 
 /*

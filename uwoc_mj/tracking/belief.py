@@ -1137,13 +1137,9 @@ class BeliefTracker(TrackerKind):
         big_r = self.in_view_deg
         n = IN_VIEW_TABLE_POINTS
         if a > 0.0 and self._native is not None:
-            # The cosines in belief.c (the same bits as the numpy below), the arccos numpy's.
-            cos = np.empty(n * (3 - self.n_axes))
-            self._native[7](self.n_axes, n, big_r, a, cos)
-            if self.n_axes == 1:
-                f = (np.arccos(cos[:n]) - np.arccos(cos[n:])) / math.pi
-            else:
-                f = 1.0 - np.arccos(cos) / math.pi
+            # The table in belief.c in one pass (the same bits as the numpy below).
+            f = np.empty(n)
+            self._native[23](self.n_axes, n, big_r, a, np.empty(n * (3 - self.n_axes)), f)
             return self._keep_view_table(key, f, a)
         r = np.sqrt(np.linspace(0.0, (big_r + a) ** 2, n))
         if a <= 0.0:

@@ -53,6 +53,8 @@ void uwoc_belief_kernel(int n, const double* e, double* k);
 void uwoc_belief_diffuse(int n, const double* k0, const double* k1, const double* w,
                          double* tmp, double* out, int portable);
 void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double* out);
+void uwoc_belief_view_table(int n_axes, int n, double big_r, double a, double* scratch,
+                            double* out);
 void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out);
 double uwoc_belief_resample(int n, const double* m0, const double* m1t, const double* w,
                             const double* l, double mean_l, double* tmp, double* wl,
@@ -435,6 +437,29 @@ static PyObject* view_cosines(PyObject* self, PyObject* args) {
   }
   uwoc_belief_view_cosines(n_axes, n, big_r, a, v[0].buf);
   release(v, 1);
+  Py_RETURN_NONE;
+}
+
+/* view_table(n_axes, n, big_r, a, scratch, out): belief.c's uwoc_belief_view_table (scratch
+   n doubles, 2 n with one axis; out n). */
+static PyObject* view_table(PyObject* self, PyObject* args) {
+  int n_axes, n;
+  double big_r, a;
+  Py_buffer v[2];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "iiddw*w*", &n_axes, &n, &big_r, &a, &v[0], &v[1])) {
+    release(v, 2);
+    return NULL;
+  }
+  const Py_ssize_t need[2] = {(Py_ssize_t)n * (n_axes == 1 ? 2 : 1), (Py_ssize_t)n};
+  if ((n_axes != 1 && n_axes != 2) || n < 2 || !(a > 0.0) || !check(v, need, 2)) {
+    if (!PyErr_Occurred())
+      PyErr_SetString(PyExc_ValueError, "_belief: n_axes 1 or 2, n >= 2, a > 0");
+    release(v, 2);
+    return NULL;
+  }
+  uwoc_belief_view_table(n_axes, n, big_r, a, v[0].buf, v[1].buf);
+  release(v, 2);
   Py_RETURN_NONE;
 }
 
@@ -1037,6 +1062,8 @@ static PyMethodDef methods[] = {
    "The standard normal CDF's inverse, scipy's arithmetic (belief.c: uwoc_belief_ndtri)."},
   {"view_cosines", view_cosines, METH_VARARGS,
    "The in-view table's cosines (belief.c: uwoc_belief_view_cosines)."},
+  {"view_table", view_table, METH_VARARGS,
+   "The in-view table in one pass (belief.c: uwoc_belief_view_table)."},
   {"resample", resample, METH_VARARGS,
    "The re-zoom of the weights and gains, two axes (belief.c: uwoc_belief_resample)."},
   {"table_interp", table_interp, METH_VARARGS,

@@ -34,7 +34,7 @@ from uwoc_mj.resources import (
 #: The extension module built from belief.c.
 MODULE = "uwoc_mj.tracking._belief"
 #: belief.c's argument layout (uwoc_belief_layout).
-LAYOUT = 11
+LAYOUT = 12
 #: What the compiled arithmetic is called where a kernel is chosen (``kernel`` of the belief
 #: tracker and of the light evidence; the Kalman filters' kernel is called the same).
 COMPILED = "c"
@@ -63,7 +63,8 @@ def missing() -> str | None:
 def functions():
     """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel,
     view_cosines, ndtr, ndtri, advance, take_moments, finish, gate, fading, export,
-    process_scale, window, posterior, diffuse, widen_table, resample, table_interp): the
+    process_scale, window, posterior, diffuse, widen_table, resample, table_interp,
+    view_table): the
     module's functions (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("update", "moments", "qpd_terms", "in_view", "turn_sums",
@@ -71,4 +72,4 @@ def functions():
                                 "ndtri", "advance", "take_moments", "finish", "gate",
                                 "fading", "export", "process_scale", "window",
                                 "posterior", "diffuse", "widen_table",
-                                "resample", "table_interp"))
+                                "resample", "table_interp", "view_table"))
