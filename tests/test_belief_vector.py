@@ -237,3 +237,20 @@ def test_the_gate_the_moments_and_the_widening_tables_are_the_scalar_codes_bit_f
     for h in (0, 1, 2, 3, 7, 100, 4999, 5000, 5001, 10000):
         got, want = _both(native, functools.partial(_widen, widen_table, lg, h))
         assert got == want, h
+
+
+def _kernel(kernel, e) -> bytes:
+    k = np.empty((e.size, e.size))
+    kernel(e, k)
+    return k.tobytes()
+
+
+def test_the_diffusion_kernels_are_the_scalar_codes_bit_for_bit(native):
+    """Grids of 2 to 33 points a row, walks from a tenth of a cell to beyond the grid."""
+    kernel = belief_native.functions()[6]
+    for n in (2, 3, 4, 5, 13, 31, 32, 33):
+        d2 = np.arange(n, dtype=float) ** 2
+        for variance in (0.1, 0.25, 1.0, 7.5, 400.0):
+            e = np.exp(d2 * (-0.5 / variance))
+            got, want = _both(native, functools.partial(_kernel, kernel, e))
+            assert got == want, (n, variance)

@@ -251,8 +251,8 @@ double uwoc_belief_cdf_sum(long n, const double* w, const double* z) { return cd
 
 /*
   The vector kernels: the update's passes, the predictive CDF's and the mean gain's sums,
-  the moments' column sums, the gate's fractions and the widening table four nodes at a
-  time in 256-bit registers (AVX2 with its fused multiply-add, compiled for it and chosen
+  the moments' column sums, the gate's fractions, the diffusion's kernel and the widening
+  table four nodes at a time in 256-bit registers (AVX2 with its fused multiply-add, compiled for it and chosen
   once where the processor has both). Each lane takes the scalar code's operations in its
   order, each rounded as there (add, subtract, multiply, divide and square root are exact
   IEEE operations in either form; no contraction, setup.py's flags), libm's exp per lane
@@ -712,11 +712,14 @@ VECTOR_TARGET static double posterior_v(size_t size, const double* w, const doub
     const __m256d llv = _mm256_loadu_pd(post + at);
     const __m256d small = _mm256_cmp_pd(llv, neg, _CMP_LT_OQ);
     const int small_bits = _mm256_movemask_pd(small);
-    _mm256_storeu_pd(ll, llv);
-    for (int k = 0; k < 4; k++) ex[k] = small_bits >> k & 1 ? 0.0 : exp(ll[k]);
-    const __m256d root = _mm256_sqrt_pd(_mm256_div_pd(sv, _mm256_loadu_pd(widen + at)));
-    const __m256d lik = _mm256_blendv_pd(
-        _mm256_add_pd(_mm256_mul_pd(_mm256_loadu_pd(ex), root), out_v), out_v, small);
+    __m256d lik = out_v;
+    if (small_bits != 15) {
+      _mm256_storeu_pd(ll, llv);
+      for (int k = 0; k < 4; k++) ex[k] = small_bits >> k & 1 ? 0.0 : exp(ll[k]);
+      const __m256d root = _mm256_sqrt_pd(_mm256_div_pd(sv, _mm256_loadu_pd(widen + at)));
+      lik = _mm256_blendv_pd(
+          _mm256_add_pd(_mm256_mul_pd(_mm256_loadu_pd(ex), root), out_v), out_v, small);
+    }
     const __m256d pv = _mm256_mul_pd(_mm256_loadu_pd(w + at), lik);
     _mm256_storeu_pd(post + at, pv);
     _mm256_storeu_pd(p, pv);
@@ -1055,7 +1058,47 @@ void uwoc_belief_interpolation(int n_new, const double* new_nodes, int n_old, do
   exp(-d^2 / (2 v)) per index distance d: k[i * n + j] = e[|i - j|] over its column's sum
   (summed over i in order, as numpy's sum over the first axis).
 */
+#if HAS_VECTOR
+/* uwoc_belief_kernel four columns at a time: the entries e[|i - j|] gathered, each
+   column's sum over i in order, then each entry times its column's 1 / sum. */
+VECTOR_TARGET static void kernel_v(int n, const double* e, double* k) {
+  double sums[n];
+  for (int j = 0; j < n; j++) sums[j] = 0.0;
+  const __m128i lanes = _mm_setr_epi32(0, 1, 2, 3);
+  for (int i = 0; i < n; i++) {
+    double* ki = k + (size_t)i * n;
+    int j = 0;
+    for (; j + 4 <= n; j += 4) {
+      const __m128i d = _mm_abs_epi32(_mm_sub_epi32(_mm_add_epi32(_mm_set1_epi32(j), lanes),
+                                                   _mm_set1_epi32(i)));
+      const __m256d v = _mm256_i32gather_pd(e, d, 8);
+      _mm256_storeu_pd(ki + j, v);
+      _mm256_storeu_pd(sums + j, _mm256_add_pd(_mm256_loadu_pd(sums + j), v));
+    }
+    for (; j < n; j++) {
+      const double v = e[i > j ? i - j : j - i];
+      ki[j] = v;
+      sums[j] += v;
+    }
+  }
+  for (int j = 0; j < n; j++) sums[j] = 1.0 / sums[j];
+  for (int i = 0; i < n; i++) {
+    double* ki = k + (size_t)i * n;
+    int j = 0;
+    for (; j + 4 <= n; j += 4)
+      _mm256_storeu_pd(ki + j, _mm256_mul_pd(_mm256_loadu_pd(ki + j), _mm256_loadu_pd(sums + j)));
+    for (; j < n; j++) ki[j] = ki[j] * sums[j];
+  }
+}
+#endif
+
 void uwoc_belief_kernel(int n, const double* e, double* k) {
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1)) {
+    kernel_v(n, e, k);
+    return;
+  }
+#endif
   double sums[n];
   for (int j = 0; j < n; j++) sums[j] = 0.0;
   for (int i = 0; i < n; i++)
