@@ -2,8 +2,9 @@
 against its scalar code, which stays the reference and the path on other processors: the
 same calls with ``_belief.vector(1)`` and ``_belief.vector(0)`` give the same bits, over
 swaying runs (lit, dark and first samples, a quadrant detector, the gate, re-zooms) on grids
-whose rows end inside a vector and on random inputs that reach every branch of the normal
-CDF; and the vector ndtr is scipy's bit for bit at its branch points."""
+whose rows end inside a vector, on random inputs that reach every branch of the normal CDF,
+and for the diffusion's kernels and the widening tables; and the vector ndtr is scipy's bit
+for bit at its branch points."""
 
 import functools
 import importlib
@@ -195,45 +196,16 @@ def test_the_vector_ndtr_is_scipys_bit_for_bit_at_its_branch_points(native):
     assert out[[0, 2, 4]].tolist() == ndtr([1.0, -2.0, 3.0]).tolist()
 
 
-def _gate(in_view, n, w, hu0, hu1, positions, table, per2) -> bytes:
-    out = np.zeros(2)
-    in_view(2, n, w, hu0, hu1, *positions, table, per2, out)
-    return out.tobytes()
-
-
-def _moments(moments, n, w, hu0, hu1, log_g) -> bytes:
-    out = np.zeros(5)
-    moments(2, n, w, hu0, hu1, log_g is not None, w if log_g is None else log_g, out)
-    return out.tobytes()
-
-
 def _widen(widen_table, lg, h) -> bytes:
     out = np.empty(lg.size)
     widen_table(lg, h, 0.05, out)
     return out.tobytes()
 
 
-def test_the_gate_the_moments_and_the_widening_tables_are_the_scalar_codes_bit_for_bit(native):
-    """in_view on grids of 5 to 33 nodes a row, moments with and without log g, and the
-    widening table from h = 0 to past half the table (no middle part)."""
-    functions = belief_native.functions()
-    moments, in_view, widen_table = functions[1], functions[3], functions[20]
-    rng = np.random.default_rng(2)
-    table = np.concatenate([np.ones(300), np.linspace(1.0, 0.0, 724)])
-    for n in (5, 8, 13, 31, 33):
-        w = rng.random((n, n)) ** 3
-        hu0, hu1 = np.sort(rng.normal(0.0, 2.0, n)), np.sort(rng.normal(0.0, 2.0, n))
-        log_g = rng.normal(-1.0, 2.0, (n, n))
-        for _ in range(5):
-            positions = rng.normal(0.0, 3.0, 4).tolist()
-            per2 = float(rng.uniform(5.0, 200.0))
-            got, want = _both(native, functools.partial(_gate, in_view, n, w, hu0, hu1,
-                                                        positions, table, per2))
-            assert got == want
-        for lg in (None, log_g):
-            got, want = _both(native, functools.partial(_moments, moments, n, w, hu0, hu1, lg))
-            assert got == want
-    lg = np.log(np.maximum(rng.random(10001), 1e-9))
+def test_the_widening_tables_are_the_scalar_codes_bit_for_bit(native):
+    """From h = 0 to past half the table (no middle part left to the vector code)."""
+    widen_table = belief_native.functions()[20]
+    lg = np.log(np.maximum(np.random.default_rng(2).random(10001), 1e-9))
     for h in (0, 1, 2, 3, 7, 100, 4999, 5000, 5001, 10000):
         got, want = _both(native, functools.partial(_widen, widen_table, lg, h))
         assert got == want, h

@@ -251,15 +251,16 @@ double uwoc_belief_cdf_sum(long n, const double* w, const double* z) { return cd
 
 /*
   The vector kernels: the update's passes, the predictive CDF's and the mean gain's sums,
-  the moments' column sums, the gate's fractions, the diffusion's kernel and the widening
-  table four nodes at a time in 256-bit registers (AVX2 with its fused multiply-add, compiled for it and chosen
-  once where the processor has both). Each lane takes the scalar code's operations in its
-  order, each rounded as there (add, subtract, multiply, divide and square root are exact
-  IEEE operations in either form; no contraction, setup.py's flags), libm's exp per lane
-  where the scalar code calls it, and every sum that runs over the nodes in node order is
-  still added one node at a time in that order: the same bits as the scalar code, which
-  stays the reference and the path elsewhere (uwoc_belief_vector(0) selects it, for the
-  tests).
+  the diffusion's kernel and the widening table four nodes at a time in 256-bit registers
+  (AVX2 with its fused multiply-add, compiled for it and chosen once where the processor
+  has both). Each lane takes the scalar code's operations in its order, each rounded as
+  there (add, subtract, multiply, divide and square root are exact IEEE operations in
+  either form; no contraction, setup.py's flags), libm's exp per lane where the scalar code
+  calls it, and every sum that runs over the nodes in node order is still added one node at
+  a time in that order: the same bits as the scalar code, which stays the reference and the
+  path elsewhere (uwoc_belief_vector(0) selects it, for the tests). A pass that is such a
+  sum and little else (the moments, the gate's fractions) is as fast in scalar code (the
+  sum's chain of additions is its time), so it stays scalar.
 */
 #if defined(__GNUC__) && defined(__x86_64__)
 #include <immintrin.h>
@@ -538,36 +539,6 @@ void uwoc_belief_diffuse(int n, const double* k0, const double* k1, const double
   product(n, tmp, k1, out, portable);
 }
 
-#if HAS_VECTOR
-/* uwoc_belief_moments' pass over one row of a two-axis grid (n columns): the row's sum and
-   the sum of w log g (lg not NULL) added column by column in order, each column's sum
-   (col) four columns at a time. */
-VECTOR_TARGET static void moments_row_v(int n, const double* row, const double* lg,
-                                        double* col, double* r_sum, double* wlg_sum) {
-  double r = *r_sum, wlg = *wlg_sum, p[4];
-  int j = 0;
-  for (; j + 4 <= n; j += 4) {
-    const __m256d x = _mm256_loadu_pd(row + j);
-    _mm256_storeu_pd(col + j, _mm256_add_pd(_mm256_loadu_pd(col + j), x));
-    r += row[j];
-    r += row[j + 1];
-    r += row[j + 2];
-    r += row[j + 3];
-    if (lg) {
-      _mm256_storeu_pd(p, _mm256_mul_pd(x, _mm256_loadu_pd(lg + j)));
-      for (int k = 0; k < 4; k++) wlg += p[k];
-    }
-  }
-  for (; j < n; j++) {
-    r += row[j];
-    if (lg) wlg += row[j] * lg[j];
-    col[j] += row[j];
-  }
-  *r_sum = r;
-  *wlg_sum = wlg;
-}
-#endif
-
 /* The moments of the weights w: out[0], out[1] the pan marginal's sums of hu0 and hu0^2,
    out[2], out[3] the tilt's (two axes), out[4] the sum of w * log_g (log_g NULL: 0). */
 void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
@@ -584,18 +555,10 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
        sums as a pass per column). */
     double col[n];
     for (int j = 0; j < n; j++) col[j] = 0.0;
-#if HAS_VECTOR
-    const int vec = uwoc_belief_vector(-1);
-#endif
     for (int i = 0; i < n; i++) {
       const double* row = w + (size_t)i * n;
       const double* lg = log_g ? log_g + (size_t)i * n : NULL;
       double r = 0.0;
-#if HAS_VECTOR
-      if (vec) {
-        moments_row_v(n, row, lg, col, &r, &wlg);
-      } else
-#endif
       if (lg) {
         for (int j = 0; j < n; j++) {
           r += row[j];
@@ -904,47 +867,6 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   }
 }
 
-#if HAS_VECTOR
-/* uwoc_belief_in_view's pass over one row of a two-axis grid: per column the two table
-   indices (the clip taken on the double: the same index) and the weights times the
-   fractions, added column by column in order onto *sa and *sb. */
-VECTOR_TARGET static void in_view_row_v(int n, const double* wr, double pa2, double pb2,
-                                        const double* qa2, const double* qb2,
-                                        const double* table, long table_n, double per2,
-                                        double* sa_sum, double* sb_sum) {
-  const __m256d pav = _mm256_set1_pd(pa2), pbv = _mm256_set1_pd(pb2);
-  const __m256d per = _mm256_set1_pd(per2), half = _mm256_set1_pd(0.5);
-  const __m256d last = _mm256_set1_pd((double)(table_n - 1));
-  double sa = *sa_sum, sb = *sb_sum, ta[4], tb[4];
-  int j = 0;
-  for (; j + 4 <= n; j += 4) {
-    const __m256d wv = _mm256_loadu_pd(wr + j);
-    const __m256d ra2 = _mm256_add_pd(pav, _mm256_loadu_pd(qa2 + j));
-    const __m256d rb2 = _mm256_add_pd(pbv, _mm256_loadu_pd(qb2 + j));
-    const __m128i ia = _mm256_cvttpd_epi32(
-        _mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(ra2, per), half), last));
-    const __m128i ib = _mm256_cvttpd_epi32(
-        _mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(rb2, per), half), last));
-    _mm256_storeu_pd(ta, _mm256_mul_pd(wv, _mm256_i32gather_pd(table, ia, 8)));
-    _mm256_storeu_pd(tb, _mm256_mul_pd(wv, _mm256_i32gather_pd(table, ib, 8)));
-    for (int k = 0; k < 4; k++) {
-      sa += ta[k];
-      sb += tb[k];
-    }
-  }
-  for (; j < n; j++) {
-    const double ra2 = pa2 + qa2[j], rb2 = pb2 + qb2[j];
-    long ia = (long)(ra2 * per2 + 0.5), ib = (long)(rb2 * per2 + 0.5);
-    if (ia > table_n - 1) ia = table_n - 1;
-    if (ib > table_n - 1) ib = table_n - 1;
-    sa += wr[j] * table[ia];
-    sb += wr[j] * table[ib];
-  }
-  *sa_sum = sa;
-  *sb_sum = sb;
-}
-#endif
-
 /*
   The posterior's expected in-view fraction at two positions of the gimbal's axis: per axis
   the node (i, j) is off_a = base_a - hu_a off it (a0, a1 for the first position, b0, b1 for
@@ -966,19 +888,10 @@ void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
       qb2[j] = qb * qb;
     }
   }
-#if HAS_VECTOR
-  const int vec = n_axes != 1 && uwoc_belief_vector(-1);
-#endif
   for (int i = 0; i < n; i++) {
     const double pa = a0 - hu0[i], pb = b0 - hu0[i];
     const double pa2 = pa * pa, pb2 = pb * pb;
     const double* wr = w + (size_t)i * n1;
-#if HAS_VECTOR
-    if (vec) {
-      in_view_row_v(n, wr, pa2, pb2, qa2, qb2, table, table_n, per2, &sa, &sb);
-      continue;
-    }
-#endif
     for (int j = 0; j < n1; j++) {
       double ra2 = pa2, rb2 = pb2;
       if (n_axes != 1) {
