@@ -250,17 +250,18 @@ static double dot_sum(long n, const double* w, const double* z) {
 double uwoc_belief_cdf_sum(long n, const double* w, const double* z) { return cdf_sum(n, w, z); }
 
 /*
-  The vector kernels: the update's passes, the predictive CDF's and the mean gain's sums,
-  the diffusion's kernel and the widening table four nodes at a time in 256-bit registers
-  (AVX2 with its fused multiply-add, compiled for it and chosen once where the processor
-  has both). Each lane takes the scalar code's operations in its order, each rounded as
-  there (add, subtract, multiply, divide and square root are exact IEEE operations in
-  either form; no contraction, setup.py's flags), libm's exp per lane where the scalar code
-  calls it, and every sum that runs over the nodes in node order is still added one node at
-  a time in that order: the same bits as the scalar code, which stays the reference and the
-  path elsewhere (uwoc_belief_vector(0) selects it, for the tests). A pass that is such a
-  sum and little else (the moments, the gate's fractions) is as fast in scalar code (the
-  sum's chain of additions is its time), so it stays scalar.
+  The vector kernels: the update's first two passes, the predictive CDF's and the mean
+  gain's sums, the diffusion's kernel and the widening table four nodes at a time in
+  256-bit registers (AVX2 with its fused multiply-add, compiled for it and chosen once
+  where the processor has both). Each lane takes the scalar code's operations in its order,
+  each rounded as there (add, subtract, multiply, divide and square root are exact IEEE
+  operations in either form; no contraction, setup.py's flags), libm's exp per lane where
+  the scalar code calls it, and every sum that runs over the nodes in node order is still
+  added one node at a time in that order: the same bits as the scalar code, which stays the
+  reference and the path elsewhere (uwoc_belief_vector(0) selects it, for the tests). A
+  pass that is such a sum and little else (the moments, the gate's fractions, the
+  posterior's pass with its exp per node) is as fast in scalar code (the chain of additions
+  and the calls are its time), so it stays scalar.
 */
 #if defined(__GNUC__) && defined(__x86_64__)
 #include <immintrin.h>
@@ -660,50 +661,6 @@ VECTOR_TARGET static void terms_row_v(int n, const double* w, double* l, const d
   *we = sum;
   *we2 = sum2;
 }
-
-/* The update's third pass on a lit sample over size nodes: post = w (exp(ll) sqrt(s /
-   s_node) + outlier), outlier alone below negligible (no exp there), the total added node by
-   node in order; returns it. */
-VECTOR_TARGET static double posterior_v(size_t size, const double* w, const double* widen,
-                                        double* post, double s, double outlier,
-                                        double negligible) {
-  const __m256d sv = _mm256_set1_pd(s), out_v = _mm256_set1_pd(outlier);
-  const __m256d neg = _mm256_set1_pd(negligible);
-  double total = 0.0, ll[4], ex[4], p[4];
-  size_t at = 0;
-  for (; at + 4 <= size; at += 4) {
-    const __m256d llv = _mm256_loadu_pd(post + at);
-    const __m256d small = _mm256_cmp_pd(llv, neg, _CMP_LT_OQ);
-    const int small_bits = _mm256_movemask_pd(small);
-    __m256d lik = out_v;
-    if (small_bits != 15) {
-      _mm256_storeu_pd(ll, llv);
-      for (int k = 0; k < 4; k++) ex[k] = small_bits >> k & 1 ? 0.0 : exp(ll[k]);
-      const __m256d root = _mm256_sqrt_pd(_mm256_div_pd(sv, _mm256_loadu_pd(widen + at)));
-      lik = _mm256_blendv_pd(
-          _mm256_add_pd(_mm256_mul_pd(_mm256_loadu_pd(ex), root), out_v), out_v, small);
-    }
-    const __m256d pv = _mm256_mul_pd(_mm256_loadu_pd(w + at), lik);
-    _mm256_storeu_pd(post + at, pv);
-    _mm256_storeu_pd(p, pv);
-    for (int k = 0; k < 4; k++) total += p[k];
-  }
-  for (; at < size; at++) {
-    const double x = post[at];
-    post[at] = w[at] * (x < negligible ? outlier : exp(x) * sqrt(s / widen[at]) + outlier);
-    total += post[at];
-  }
-  return total;
-}
-
-/* x[at] *= scale over size doubles. */
-VECTOR_TARGET static void scale_v(size_t size, double* x, double scale) {
-  const __m256d sv = _mm256_set1_pd(scale);
-  size_t at = 0;
-  for (; at + 4 <= size; at += 4)
-    _mm256_storeu_pd(x + at, _mm256_mul_pd(_mm256_loadu_pd(x + at), sv));
-  for (; at < size; at++) x[at] *= scale;
-}
 #endif
 
 /*
@@ -832,10 +789,6 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
         if (p_l != 0.0) l[at] = l[at] + d * (p_l / s_node);
       }
     }
-#if HAS_VECTOR
-    if (vec) total = posterior_v(size, w, widen, post, s, outlier, negligible);
-    else
-#endif
     for (size_t at = 0; at < size; at++) {
       const double ll = post[at];
       post[at] = w[at] * (ll < negligible ? outlier : exp(ll) * sqrt(s / widen[at]) + outlier);
@@ -845,10 +798,6 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   const int kept = total > 0.0 && isfinite(total);
   if (kept) {
     const double scale = 1.0 / total;
-#if HAS_VECTOR
-    if (vec) scale_v(size, post, scale);
-    else
-#endif
     for (size_t at = 0; at < size; at++) post[at] *= scale;
   }
   out[0] = total;
