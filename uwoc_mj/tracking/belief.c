@@ -584,13 +584,13 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
 }
 
 #if HAS_VECTOR
-/* The update's first pass on row i of a two-axis grid (n columns): per column the table
-   index (long)(sqrt(sq0 + sq1[j]) per_theta + 0.5), at most table_n - 1 (the clip taken on
-   the double: the same index), log g and the widening gathered from the tables. */
-VECTOR_TARGET static void lookup_row_v(int n, double sq0, const double* sq1,
-                                       double per_theta, const double* log_table,
-                                       long table_n, const double* widen_table, double* lg,
-                                       double* wd) {
+/* The update's first pass over the whole vectors of row i of a two-axis grid (n columns):
+   per column the table index (long)(sqrt(sq0 + sq1[j]) per_theta + 0.5), at most table_n - 1
+   (the clip taken on the double: the same index), log g and the widening gathered from the
+   tables. Returns the first column not done (the scalar loop takes the rest). */
+VECTOR_TARGET static int lookup_row_v(int n, double sq0, const double* sq1, double per_theta,
+                                      const double* log_table, long table_n,
+                                      const double* widen_table, double* lg, double* wd) {
   const __m256d s0 = _mm256_set1_pd(sq0), per = _mm256_set1_pd(per_theta);
   const __m256d half = _mm256_set1_pd(0.5), last = _mm256_set1_pd((double)(table_n - 1));
   int j = 0;
@@ -601,22 +601,18 @@ VECTOR_TARGET static void lookup_row_v(int n, double sq0, const double* sq1,
     _mm256_storeu_pd(lg + j, _mm256_i32gather_pd(log_table, index, 8));
     _mm256_storeu_pd(wd + j, _mm256_i32gather_pd(widen_table, index, 8));
   }
-  for (; j < n; j++) {
-    long index = (long)(sqrt(sq0 + sq1[j]) * per_theta + 0.5);
-    if (index > table_n - 1) index = table_n - 1;
-    lg[j] = log_table[index];
-    wd[j] = widen_table[index];
-  }
+  return j;
 }
 
-/* The update's second pass on a lit sample, row at of a two-axis grid (n nodes from at,
-   q0 + lq1[j] the quadrant's terms when lq1 is not NULL): the scalar loop's arithmetic per
-   node, the prior's sums of w e and w e^2 added node by node in order. */
-VECTOR_TARGET static void terms_row_v(int n, const double* w, double* l, const double* log_g,
-                                      double* widen, double* post, double* z_pred,
-                                      const double* lq1, double q0, int init_l, double log_v,
-                                      double s, double p_l, double inv_sd0, double* we,
-                                      double* we2) {
+/* The update's second pass on a lit sample over the whole vectors of a row of a two-axis
+   grid (n nodes; q0 + lq1[j] the quadrant's terms when lq1 is not NULL): the scalar loop's
+   arithmetic per node, the prior's sums of w e and w e^2 added node by node in order onto
+   *we and *we2. Returns the first column not done (the scalar loop takes the rest). */
+VECTOR_TARGET static int terms_row_v(int n, const double* w, double* l, const double* log_g,
+                                     double* widen, double* post, double* z_pred,
+                                     const double* lq1, double q0, int init_l, double log_v,
+                                     double s, double p_l, double inv_sd0, double* we,
+                                     double* we2) {
   const __m256d lv = _mm256_set1_pd(log_v), sv = _mm256_set1_pd(s);
   const __m256d minus_half = _mm256_set1_pd(-0.5), pl = _mm256_set1_pd(p_l);
   const __m256d inv = _mm256_set1_pd(inv_sd0), q0v = _mm256_set1_pd(q0);
@@ -643,23 +639,9 @@ VECTOR_TARGET static void terms_row_v(int n, const double* w, double* l, const d
     if (p_l != 0.0) lj = _mm256_add_pd(lj, _mm256_mul_pd(d, _mm256_div_pd(pl, s_node)));
     if (init_l || p_l != 0.0) _mm256_storeu_pd(l + j, lj);
   }
-  for (; j < n; j++) {
-    const double lg = log_g[j];
-    const double e = l[j] + lg;
-    sum += w[j] * e;
-    sum2 += w[j] * (e * e);
-    if (init_l) l[j] = log_v - lg;
-    const double d = (log_v - l[j]) - lg;
-    if (z_pred) z_pred[j] = d * inv_sd0;
-    const double s_node = widen[j] + s;
-    double ll = ((d * d) * -0.5) / s_node;
-    if (lq1) ll = ll + (q0 + lq1[j]);
-    post[j] = ll;
-    widen[j] = s_node;
-    if (p_l != 0.0) l[j] = l[j] + d * (p_l / s_node);
-  }
   *we = sum;
   *we2 = sum2;
+  return j;
 }
 #endif
 
@@ -727,16 +709,11 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
     }
   }
   const int vec = n_axes != 1 && uwoc_belief_vector(-1);
+  (void)vec;  /* read only with the vector kernels */
   for (int i = 0; i < n; i++) {
     const double o0 = base0 - hu0[i];
     double* lg = log_g + (size_t)i * n1;
     double* wd = widen + (size_t)i * n1;
-#if HAS_VECTOR
-    if (vec) {
-      lookup_row_v(n, o0 * o0, sq1, per_theta, log_table, table_n, widen_table, lg, wd);
-      continue;
-    }
-#endif
     if (n_axes == 1) {
       long index = (long)(fabs(o0) * per_theta + 0.5);
       if (index > table_n - 1) index = table_n - 1;
@@ -744,7 +721,12 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
       wd[0] = widen_table[index];
     } else {
       const double sq0 = o0 * o0;
-      for (int j = 0; j < n; j++) {
+      int j0 = 0;
+#if HAS_VECTOR
+      if (vec)
+        j0 = lookup_row_v(n, sq0, sq1, per_theta, log_table, table_n, widen_table, lg, wd);
+#endif
+      for (int j = j0; j < n; j++) {
         long index = (long)(sqrt(sq0 + sq1[j]) * per_theta + 0.5);
         if (index > table_n - 1) index = table_n - 1;
         lg[j] = log_table[index];
@@ -764,15 +746,14 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
     for (int i = 0; i < n; i++) {
       const double q0 = lq0 ? lq0[i] : 0.0;
       const size_t row = (size_t)i * n1;
+      int j0 = 0;
 #if HAS_VECTOR
-      if (vec) {
-        terms_row_v(n, w + row, l + row, log_g + row, widen + row, post + row,
-                    predictive ? z_pred + row : NULL, lq0 ? lq1 : NULL, q0, init_l, log_v, s,
-                    p_l, inv_sd0, &we, &we2);
-        continue;
-      }
+      if (vec)
+        j0 = terms_row_v(n, w + row, l + row, log_g + row, widen + row, post + row,
+                         predictive ? z_pred + row : NULL, lq0 ? lq1 : NULL, q0, init_l,
+                         log_v, s, p_l, inv_sd0, &we, &we2);
 #endif
-      for (int j = 0; j < n1; j++) {
+      for (int j = j0; j < n1; j++) {
         const size_t at = row + j;
         const double lg = log_g[at];
         const double e = l[at] + lg;
