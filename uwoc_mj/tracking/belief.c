@@ -271,7 +271,9 @@ double uwoc_belief_cdf_sum(long n, const double* w, const double* z) { return cd
 #define HAS_VECTOR 0
 #endif
 
+#if HAS_VECTOR
 static int vector_state = -1;
+#endif
 
 /* Whether the vector kernels run: on < 0 asks, 0 or 1 sets (1 only where the processor has
    AVX2 and FMA). Returns the state in force after the call. */
