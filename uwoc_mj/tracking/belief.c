@@ -5,8 +5,8 @@
   moments, and the sample's surprise under the prior's predictive mixture (its CDF, with
   scipy's ndtr and ndtri written out); the diffusion's products (numpy's dot's summation
   order); the gate's in-view sums, the light evidence's sums
-  over a turn, and the re-zoom's matrices and the in-view table's cosines; the hot passes also
-  four nodes at a time (the vector kernels below, the scalar code's bits). belief.py's numpy methods (light_evidence.py's
+  over a turn, and the re-zoom's matrices and the in-view table; the hot passes also four
+  nodes at a time (the vector kernels below, the scalar code's bits). belief.py's numpy methods (light_evidence.py's
   Python loop) are the reference (tests/test_belief_native.py holds the two together to
   1e-12, the matrices and tables bit for bit; tests/test_light_evidence.py the sums). Plain C99, no Python: belief_module.c makes them the extension
   uwoc_mj.tracking._belief (the arrays passed as buffers), uwoc_mj/tracking/belief_native.py
@@ -295,14 +295,16 @@ int uwoc_belief_vector(int on) {
 VECTOR_TARGET static inline __m256d polevl_v(__m256d x, const double* coef, int n) {
   __m256d ans = _mm256_set1_pd(coef[0]);
 #pragma GCC unroll 8
-  for (int i = 1; i <= n; i++) ans = _mm256_add_pd(_mm256_mul_pd(ans, x), _mm256_set1_pd(coef[i]));
+  for (int i = 1; i <= n; i++)
+    ans = _mm256_add_pd(_mm256_mul_pd(ans, x), _mm256_set1_pd(coef[i]));
   return ans;
 }
 
 VECTOR_TARGET static inline __m256d p1evl_v(__m256d x, const double* coef, int n) {
   __m256d ans = _mm256_add_pd(x, _mm256_set1_pd(coef[0]));
 #pragma GCC unroll 8
-  for (int i = 1; i < n; i++) ans = _mm256_add_pd(_mm256_mul_pd(ans, x), _mm256_set1_pd(coef[i]));
+  for (int i = 1; i < n; i++)
+    ans = _mm256_add_pd(_mm256_mul_pd(ans, x), _mm256_set1_pd(coef[i]));
   return ans;
 }
 
@@ -344,7 +346,8 @@ VECTOR_TARGET static __m256d cdf_of_v(__m256d zk) {
       p = polevl_v(a, NDTR_P, 8);
       q = p1evl_v(a, NDTR_Q, 8);
     }
-    const __m256d y = _mm256_mul_pd(half, _mm256_div_pd(_mm256_mul_pd(_mm256_loadu_pd(e), p), q));
+    const __m256d ep = _mm256_mul_pd(_mm256_loadu_pd(e), p);
+    const __m256d y = _mm256_mul_pd(half, _mm256_div_pd(ep, q));
     const __m256d positive = _mm256_cmp_pd(x, _mm256_setzero_pd(), _CMP_GT_OQ);
     r = _mm256_blendv_pd(_mm256_blendv_pd(y, _mm256_sub_pd(one, y), positive), r, small);
   }
@@ -395,16 +398,14 @@ static double dot_sum_any(long n, const double* w, const double* z) {
   return dot_sum(n, w, z);
 }
 
-/* ndtr over n doubles into out (CDF_OF's shortcuts left out: ndtr_inline's bits lane by
-   lane, four at a time with the vector kernels). */
+/* ndtr_inline over n doubles into out; with the vector kernels four at a time by cdf_of_v,
+   whose shortcuts are ndtr's own values there (1 and 0 exactly past 8.5 and -40: its
+   rounding and its underflow), so its lanes are ndtr's bits. */
 void uwoc_belief_ndtr_into(long n, const double* x, double* out) {
   long k = 0;
 #if HAS_VECTOR
-  if (uwoc_belief_vector(-1)) {
-    /* cdf_of_v's shortcuts give ndtr's own values there (1 and 0 exactly past 8.5 and
-       -40, ndtr's underflow and rounding), so its lanes are ndtr's. */
+  if (uwoc_belief_vector(-1))
     for (; k + 4 <= n; k += 4) ndtr_lanes(x + k, out + k);
-  }
 #endif
   for (; k < n; k++) out[k] = ndtr_inline(x[k]);
 }
@@ -931,7 +932,8 @@ VECTOR_TARGET static void kernel_v(int n, const double* e, double* k) {
     double* ki = k + (size_t)i * n;
     int j = 0;
     for (; j + 4 <= n; j += 4)
-      _mm256_storeu_pd(ki + j, _mm256_mul_pd(_mm256_loadu_pd(ki + j), _mm256_loadu_pd(sums + j)));
+      _mm256_storeu_pd(ki + j,
+                       _mm256_mul_pd(_mm256_loadu_pd(ki + j), _mm256_loadu_pd(sums + j)));
     for (; j < n; j++) ki[j] = ki[j] * sums[j];
   }
 }
@@ -1023,24 +1025,26 @@ VECTOR_TARGET static long widen_middle_v(long lo, long hi, const double* lg, lon
 }
 #endif
 
-void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out) {
+/* uwoc_belief_widen_table's entries from j while j < end. */
+static void widen_entries(long n, const double* lg, long h, double cap2, long j, long end,
+                          double* out) {
   const double twelfth = 1.0 / 12.0;
-  long j = 0;
-#if HAS_VECTOR
-  if (uwoc_belief_vector(-1) && h >= 0 && n - h > h) {
-    for (; j < h; j++) {
-      const double change = lg[j + h < n - 1 ? j + h : n - 1] - lg[j > h ? j - h : h - j];
-      const double v = change * change * twelfth;
-      out[j] = cap2 < v ? cap2 : v;
-    }
-    j = widen_middle_v(h, n - h, lg, h, cap2, out);
-  }
-#endif
-  for (; j < n; j++) {
+  for (; j < end; j++) {
     const double change = lg[j + h < n - 1 ? j + h : n - 1] - lg[j > h ? j - h : h - j];
     const double v = change * change * twelfth;
     out[j] = cap2 < v ? cap2 : v;
   }
+}
+
+void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out) {
+  long j = 0;
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1) && h >= 0 && n - h > h) {
+    widen_entries(n, lg, h, cap2, 0, h, out);
+    j = widen_middle_v(h, n - h, lg, h, cap2, out);
+  }
+#endif
+  widen_entries(n, lg, h, cap2, j, n, out);
 }
 
 /* numpy's sum of n contiguous doubles (its pairwise summation: eight accumulators over
