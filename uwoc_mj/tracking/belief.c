@@ -5,7 +5,8 @@
   moments, and the sample's surprise under the prior's predictive mixture (its CDF, with
   scipy's ndtr and ndtri written out); the diffusion's products (numpy's dot's summation
   order); the gate's in-view sums, the light evidence's sums
-  over a turn, and the re-zoom's matrices and the in-view table's cosines. belief.py's numpy methods (light_evidence.py's
+  over a turn, and the re-zoom's matrices and the in-view table; the hot passes also four
+  nodes at a time (the vector kernels below, the scalar code's bits). belief.py's numpy methods (light_evidence.py's
   Python loop) are the reference (tests/test_belief_native.py holds the two together to
   1e-12, the matrices and tables bit for bit; tests/test_light_evidence.py the sums). Plain C99, no Python: belief_module.c makes them the extension
   uwoc_mj.tracking._belief (the arrays passed as buffers), uwoc_mj/tracking/belief_native.py
@@ -19,7 +20,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 11; }
+int uwoc_belief_layout(void) { return 12; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -249,6 +250,167 @@ static double dot_sum(long n, const double* w, const double* z) {
 double uwoc_belief_cdf_sum(long n, const double* w, const double* z) { return cdf_sum(n, w, z); }
 
 /*
+  The vector kernels: the update's first two passes, the predictive CDF's and the mean
+  gain's sums, the diffusion's kernel and the widening table four nodes at a time in
+  256-bit registers (AVX2 with its fused multiply-add, compiled for it and chosen once
+  where the processor has both). Each lane takes the scalar code's operations in its order,
+  each rounded as there (add, subtract, multiply, divide and square root are exact IEEE
+  operations in either form; no contraction, setup.py's flags), libm's exp per lane where
+  the scalar code calls it, and every sum that runs over the nodes in node order is still
+  added one node at a time in that order: the same bits as the scalar code, which stays the
+  reference and the path elsewhere (uwoc_belief_vector(0) selects it, for the tests). A
+  pass that is such a sum and little else (the moments, the gate's fractions, the
+  posterior's pass with its exp per node) is as fast in scalar code (the chain of additions
+  and the calls are its time), so it stays scalar.
+*/
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#define VECTOR_TARGET __attribute__((target("avx2,fma")))
+#define HAS_VECTOR 1
+#else
+#define HAS_VECTOR 0
+#endif
+
+#if HAS_VECTOR
+static int vector_state = -1;
+#endif
+
+/* Whether the vector kernels run: on < 0 asks, 0 or 1 sets (1 only where the processor has
+   AVX2 and FMA). Returns the state in force after the call. */
+int uwoc_belief_vector(int on) {
+#if HAS_VECTOR
+  if (vector_state < 0)
+    vector_state = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") ? 1 : 0;
+  if (on >= 0)
+    vector_state = on && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return vector_state;
+#else
+  (void)on;
+  return 0;
+#endif
+}
+
+#if HAS_VECTOR
+/* polevl and p1evl over four lanes (the same Horner steps). */
+VECTOR_TARGET static inline __m256d polevl_v(__m256d x, const double* coef, int n) {
+  __m256d ans = _mm256_set1_pd(coef[0]);
+#pragma GCC unroll 8
+  for (int i = 1; i <= n; i++)
+    ans = _mm256_add_pd(_mm256_mul_pd(ans, x), _mm256_set1_pd(coef[i]));
+  return ans;
+}
+
+VECTOR_TARGET static inline __m256d p1evl_v(__m256d x, const double* coef, int n) {
+  __m256d ans = _mm256_add_pd(x, _mm256_set1_pd(coef[0]));
+#pragma GCC unroll 8
+  for (int i = 1; i < n; i++)
+    ans = _mm256_add_pd(_mm256_mul_pd(ans, x), _mm256_set1_pd(coef[i]));
+  return ans;
+}
+
+/*
+  CDF_OF over four lanes: ndtr_inline lane by lane (its erf branch for |x| < 1 is x T(x^2) /
+  U(x^2) for either sign: a sign flipped in and out of a product and a quotient is exact),
+  exp per lane only where the scalar code calls it; 1 above 8.5, 0 below -40, nan kept.
+*/
+VECTOR_TARGET static __m256d cdf_of_v(__m256d zk) {
+  const __m256d sign = _mm256_set1_pd(-0.0), one = _mm256_set1_pd(1.0);
+  const __m256d half = _mm256_set1_pd(0.5);
+  const __m256d high = _mm256_cmp_pd(zk, _mm256_set1_pd(8.5), _CMP_GT_OQ);
+  const __m256d low = _mm256_cmp_pd(zk, _mm256_set1_pd(-40.0), _CMP_LT_OQ);
+  const __m256d nan = _mm256_cmp_pd(zk, zk, _CMP_UNORD_Q);
+  const int skip = _mm256_movemask_pd(_mm256_or_pd(_mm256_or_pd(high, low), nan));
+  const __m256d x = _mm256_mul_pd(zk, _mm256_set1_pd(M_SQRT1_2));
+  const __m256d a = _mm256_andnot_pd(sign, x);
+  const __m256d small = _mm256_cmp_pd(a, one, _CMP_LT_OQ);
+  const int small_bits = _mm256_movemask_pd(small);
+  __m256d r = _mm256_setzero_pd();
+  if (small_bits & ~skip) {
+    const __m256d z = _mm256_mul_pd(x, x);
+    const __m256d erf = _mm256_div_pd(_mm256_mul_pd(x, polevl_v(z, NDTR_T, 4)),
+                                      p1evl_v(z, NDTR_U, 5));
+    r = _mm256_add_pd(half, _mm256_mul_pd(half, erf));
+  }
+  const int tail_bits = ~small_bits & ~skip & 15;
+  if (tail_bits) {
+    double arg[4], e[4];
+    _mm256_storeu_pd(arg, _mm256_mul_pd(_mm256_xor_pd(a, sign), a)); /* -a * a */
+    for (int k = 0; k < 4; k++)
+      e[k] = (tail_bits >> k & 1) && !(arg[k] < -CEPHES_MAXLOG) ? exp(arg[k]) : 0.0;
+    const __m256d big = _mm256_cmp_pd(a, _mm256_set1_pd(8.0), _CMP_GE_OQ);
+    __m256d p, q;
+    if (_mm256_movemask_pd(big) & tail_bits) {
+      p = _mm256_blendv_pd(polevl_v(a, NDTR_P, 8), polevl_v(a, NDTR_R, 5), big);
+      q = _mm256_blendv_pd(p1evl_v(a, NDTR_Q, 8), p1evl_v(a, NDTR_S, 6), big);
+    } else {
+      p = polevl_v(a, NDTR_P, 8);
+      q = p1evl_v(a, NDTR_Q, 8);
+    }
+    const __m256d ep = _mm256_mul_pd(_mm256_loadu_pd(e), p);
+    const __m256d y = _mm256_mul_pd(half, _mm256_div_pd(ep, q));
+    const __m256d positive = _mm256_cmp_pd(x, _mm256_setzero_pd(), _CMP_GT_OQ);
+    r = _mm256_blendv_pd(_mm256_blendv_pd(y, _mm256_sub_pd(one, y), positive), r, small);
+  }
+  r = _mm256_blendv_pd(r, one, high);
+  r = _mm256_blendv_pd(r, _mm256_setzero_pd(), low);
+  return _mm256_blendv_pd(r, zk, nan);
+}
+
+VECTOR_TARGET static void ndtr_lanes(const double* x, double* out) {
+  _mm256_storeu_pd(out, cdf_of_v(_mm256_loadu_pd(x)));
+}
+
+/* BLAS_DOT_BODY with the 16 accumulators as four vectors (lane k mod 16 is vector (k / 4)
+   mod 4's lane k mod 4: the same fused chains), cdf != 0 with f = CDF_OF. */
+VECTOR_TARGET static double blas_dot_v(long n, const double* w, const double* z, int cdf) {
+  __m256d acc[4] = {_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd(),
+                    _mm256_setzero_pd()};
+  const long blocked = n & ~15L;
+  for (long k = 0; k < blocked; k += 4) {
+    __m256d f = _mm256_loadu_pd(z + k);
+    if (cdf) f = cdf_of_v(f);
+    acc[(k >> 2) & 3] = _mm256_fmadd_pd(_mm256_loadu_pd(w + k), f, acc[(k >> 2) & 3]);
+  }
+  double a[16];
+  for (int v = 0; v < 4; v++) _mm256_storeu_pd(a + 4 * v, acc[v]);
+  const double even = ((a[0] + a[2]) + (a[4] + a[6])) + ((a[8] + a[10]) + (a[12] + a[14]));
+  const double odd = ((a[1] + a[3]) + (a[5] + a[7])) + ((a[9] + a[11]) + (a[13] + a[15]));
+  double dot = even + odd;
+  for (long k = blocked; k < n; k++) {
+    const double zk = z[k];
+    dot += (cdf ? CDF_OF(zk) : zk) * w[k];
+  }
+  return dot;
+}
+#endif
+
+static double cdf_sum_any(long n, const double* w, const double* z) {
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1)) return blas_dot_v(n, w, z, 1);
+#endif
+  return cdf_sum(n, w, z);
+}
+
+static double dot_sum_any(long n, const double* w, const double* z) {
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1)) return blas_dot_v(n, w, z, 0);
+#endif
+  return dot_sum(n, w, z);
+}
+
+/* ndtr_inline over n doubles into out; with the vector kernels four at a time by cdf_of_v,
+   whose shortcuts are ndtr's own values there (1 and 0 exactly past 8.5 and -40: its
+   rounding and its underflow), so its lanes are ndtr's bits. */
+void uwoc_belief_ndtr_into(long n, const double* x, double* out) {
+  long k = 0;
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1))
+    for (; k + 4 <= n; k += 4) ndtr_lanes(x + k, out + k);
+#endif
+  for (; k < n; k++) out[k] = ndtr_inline(x[k]);
+}
+
+/*
   The diffusion's product c = a b of n x n row-major matrices, as numpy's dot of two such
   matrices adds it with OpenBLAS's dgemm on its Haswell-class kernel (which sees the
   column-major c^T = b^T a^T): each entry a fused multiply-add chain over the inner index m
@@ -424,6 +586,68 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
   out[0] = m0; out[1] = m02; out[2] = m1; out[3] = m12; out[4] = wlg;
 }
 
+#if HAS_VECTOR
+/* The update's first pass over the whole vectors of row i of a two-axis grid (n columns):
+   per column the table index (long)(sqrt(sq0 + sq1[j]) per_theta + 0.5), at most table_n - 1
+   (the clip taken on the double: the same index), log g and the widening gathered from the
+   tables. Returns the first column not done (the scalar loop takes the rest). */
+VECTOR_TARGET static int lookup_row_v(int n, double sq0, const double* sq1, double per_theta,
+                                      const double* log_table, long table_n,
+                                      const double* widen_table, double* lg, double* wd) {
+  const __m256d s0 = _mm256_set1_pd(sq0), per = _mm256_set1_pd(per_theta);
+  const __m256d half = _mm256_set1_pd(0.5), last = _mm256_set1_pd((double)(table_n - 1));
+  int j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d r = _mm256_sqrt_pd(_mm256_add_pd(s0, _mm256_loadu_pd(sq1 + j)));
+    const __m256d at = _mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(r, per), half), last);
+    const __m128i index = _mm256_cvttpd_epi32(at);
+    _mm256_storeu_pd(lg + j, _mm256_i32gather_pd(log_table, index, 8));
+    _mm256_storeu_pd(wd + j, _mm256_i32gather_pd(widen_table, index, 8));
+  }
+  return j;
+}
+
+/* The update's second pass on a lit sample over the whole vectors of a row of a two-axis
+   grid (n nodes; q0 + lq1[j] the quadrant's terms when lq1 is not NULL): the scalar loop's
+   arithmetic per node, the prior's sums of w e and w e^2 added node by node in order onto
+   *we and *we2. Returns the first column not done (the scalar loop takes the rest). */
+VECTOR_TARGET static int terms_row_v(int n, const double* w, double* l, const double* log_g,
+                                     double* widen, double* post, double* z_pred,
+                                     const double* lq1, double q0, int init_l, double log_v,
+                                     double s, double p_l, double inv_sd0, double* we,
+                                     double* we2) {
+  const __m256d lv = _mm256_set1_pd(log_v), sv = _mm256_set1_pd(s);
+  const __m256d minus_half = _mm256_set1_pd(-0.5), pl = _mm256_set1_pd(p_l);
+  const __m256d inv = _mm256_set1_pd(inv_sd0), q0v = _mm256_set1_pd(q0);
+  double sum = *we, sum2 = *we2, pe[4], pe2[4];
+  int j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d lg = _mm256_loadu_pd(log_g + j), wv = _mm256_loadu_pd(w + j);
+    __m256d lj = _mm256_loadu_pd(l + j);
+    const __m256d e = _mm256_add_pd(lj, lg);
+    _mm256_storeu_pd(pe, _mm256_mul_pd(wv, e));
+    _mm256_storeu_pd(pe2, _mm256_mul_pd(wv, _mm256_mul_pd(e, e)));
+    for (int k = 0; k < 4; k++) {
+      sum += pe[k];
+      sum2 += pe2[k];
+    }
+    if (init_l) lj = _mm256_sub_pd(lv, lg);
+    const __m256d d = _mm256_sub_pd(_mm256_sub_pd(lv, lj), lg);
+    if (z_pred) _mm256_storeu_pd(z_pred + j, _mm256_mul_pd(d, inv));
+    const __m256d s_node = _mm256_add_pd(_mm256_loadu_pd(widen + j), sv);
+    __m256d ll = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(d, d), minus_half), s_node);
+    if (lq1) ll = _mm256_add_pd(ll, _mm256_add_pd(q0v, _mm256_loadu_pd(lq1 + j)));
+    _mm256_storeu_pd(post + j, ll);
+    _mm256_storeu_pd(widen + j, s_node);
+    if (p_l != 0.0) lj = _mm256_add_pd(lj, _mm256_mul_pd(d, _mm256_div_pd(pl, s_node)));
+    if (init_l || p_l != 0.0) _mm256_storeu_pd(l + j, lj);
+  }
+  *we = sum;
+  *we2 = sum2;
+  return j;
+}
+#endif
+
 /*
   One sample's update. Reads the prior weights w and the gain per node l; writes the
   posterior into post (normalised when its total is positive and finite) and log g per
@@ -487,6 +711,8 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
       sq1[j] = o1 * o1;
     }
   }
+  const int vec = n_axes != 1 && uwoc_belief_vector(-1);
+  (void)vec;  /* read only with the vector kernels */
   for (int i = 0; i < n; i++) {
     const double o0 = base0 - hu0[i];
     double* lg = log_g + (size_t)i * n1;
@@ -498,7 +724,12 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
       wd[0] = widen_table[index];
     } else {
       const double sq0 = o0 * o0;
-      for (int j = 0; j < n; j++) {
+      int j0 = 0;
+#if HAS_VECTOR
+      if (vec)
+        j0 = lookup_row_v(n, sq0, sq1, per_theta, log_table, table_n, widen_table, lg, wd);
+#endif
+      for (int j = j0; j < n; j++) {
         long index = (long)(sqrt(sq0 + sq1[j]) * per_theta + 0.5);
         if (index > table_n - 1) index = table_n - 1;
         lg[j] = log_table[index];
@@ -518,7 +749,14 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
     for (int i = 0; i < n; i++) {
       const double q0 = lq0 ? lq0[i] : 0.0;
       const size_t row = (size_t)i * n1;
-      for (int j = 0; j < n1; j++) {
+      int j0 = 0;
+#if HAS_VECTOR
+      if (vec)
+        j0 = terms_row_v(n, w + row, l + row, log_g + row, widen + row, post + row,
+                         predictive ? z_pred + row : NULL, lq0 ? lq1 : NULL, q0, init_l,
+                         log_v, s, p_l, inv_sd0, &we, &we2);
+#endif
+      for (int j = j0; j < n1; j++) {
         const size_t at = row + j;
         const double lg = log_g[at];
         const double e = l[at] + lg;
@@ -550,10 +788,10 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   uwoc_belief_moments(n_axes, n, kept ? post : w, hu0, hu1, log_g, out + 1);
   out[6] = we;
   out[7] = we2;
-  out[10] = dot_sum((long)size, kept ? post : w, l);
+  out[10] = dot_sum_any((long)size, kept ? post : w, l);
   out[8] = out[9] = NAN;
   if (predictive) {
-    double u = cdf_sum((long)size, w, z_pred);
+    double u = cdf_sum_any((long)size, w, z_pred);
     out[8] = u;
     /* Python's max(u, 1e-12), then min(.., 1 - 1e-12); the square as Python's ** 2 (pow). */
     u = 1e-12 > u ? 1e-12 : u;
@@ -666,7 +904,48 @@ void uwoc_belief_interpolation(int n_new, const double* new_nodes, int n_old, do
   exp(-d^2 / (2 v)) per index distance d: k[i * n + j] = e[|i - j|] over its column's sum
   (summed over i in order, as numpy's sum over the first axis).
 */
+#if HAS_VECTOR
+/* uwoc_belief_kernel four columns at a time: the entries e[|i - j|] gathered, each
+   column's sum over i in order, then each entry times its column's 1 / sum. */
+VECTOR_TARGET static void kernel_v(int n, const double* e, double* k) {
+  double sums[n];
+  for (int j = 0; j < n; j++) sums[j] = 0.0;
+  const __m128i lanes = _mm_setr_epi32(0, 1, 2, 3);
+  for (int i = 0; i < n; i++) {
+    double* ki = k + (size_t)i * n;
+    int j = 0;
+    for (; j + 4 <= n; j += 4) {
+      const __m128i d = _mm_abs_epi32(_mm_sub_epi32(_mm_add_epi32(_mm_set1_epi32(j), lanes),
+                                                   _mm_set1_epi32(i)));
+      const __m256d v = _mm256_i32gather_pd(e, d, 8);
+      _mm256_storeu_pd(ki + j, v);
+      _mm256_storeu_pd(sums + j, _mm256_add_pd(_mm256_loadu_pd(sums + j), v));
+    }
+    for (; j < n; j++) {
+      const double v = e[i > j ? i - j : j - i];
+      ki[j] = v;
+      sums[j] += v;
+    }
+  }
+  for (int j = 0; j < n; j++) sums[j] = 1.0 / sums[j];
+  for (int i = 0; i < n; i++) {
+    double* ki = k + (size_t)i * n;
+    int j = 0;
+    for (; j + 4 <= n; j += 4)
+      _mm256_storeu_pd(ki + j,
+                       _mm256_mul_pd(_mm256_loadu_pd(ki + j), _mm256_loadu_pd(sums + j)));
+    for (; j < n; j++) ki[j] = ki[j] * sums[j];
+  }
+}
+#endif
+
 void uwoc_belief_kernel(int n, const double* e, double* k) {
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1)) {
+    kernel_v(n, e, k);
+    return;
+  }
+#endif
   double sums[n];
   for (int j = 0; j < n; j++) sums[j] = 0.0;
   for (int i = 0; i < n; i++)
@@ -707,17 +986,65 @@ void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double*
 }
 
 /*
+  The in-view table itself (belief.py's _in_view_table with a > 0) in one pass: the cosines
+  of uwoc_belief_view_cosines into scratch (n, or 2 n with one axis), then per entry numpy's
+  steps, each rounded: one axis (acos(lo) - acos(hi)) / pi, two 1 - acos(c) / pi. A cosine
+  clipped to +-1 takes acos(+-1) computed once (the same bits as the call per entry).
+*/
+void uwoc_belief_view_table(int n_axes, int n, double big_r, double a, double* scratch,
+                            double* out) {
+  uwoc_belief_view_cosines(n_axes, n, big_r, a, scratch);
+  const double acos_one = acos(1.0), acos_minus_one = acos(-1.0);
+  for (int i = 0; i < n * (n_axes == 1 ? 2 : 1); i++) {
+    const double c = scratch[i];
+    scratch[i] = c == 1.0 ? acos_one : (c == -1.0 ? acos_minus_one : acos(c));
+  }
+  for (int i = 0; i < n; i++)
+    out[i] = n_axes == 1 ? (scratch[i] - scratch[n + i]) / M_PI : 1.0 - scratch[i] / M_PI;
+}
+
+/*
   The likelihood's widening per entry of the response table (belief.py's _widen_table): over
   the n entries of log g, out[j] = (lg[min(j + h, n - 1)] - lg[|j - h|])^2 (1 / 12), at most
   cap2 (the steepest slope's, (cap^2) / 12, as Python took it): numpy's steps, each rounded.
 */
-void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out) {
+#if HAS_VECTOR
+/* uwoc_belief_widen_table's entries j from lo while j + 4 <= hi (hi <= n - h, lo >= h:
+   both neighbours inside the table, lg[j + h] - lg[j - h]); returns the first not done. */
+VECTOR_TARGET static long widen_middle_v(long lo, long hi, const double* lg, long h,
+                                         double cap2, double* out) {
+  const __m256d twelfth = _mm256_set1_pd(1.0 / 12.0), cap = _mm256_set1_pd(cap2);
+  long j = lo;
+  for (; j + 4 <= hi; j += 4) {
+    const __m256d change = _mm256_sub_pd(_mm256_loadu_pd(lg + j + h),
+                                         _mm256_loadu_pd(lg + j - h));
+    const __m256d v = _mm256_mul_pd(_mm256_mul_pd(change, change), twelfth);
+    _mm256_storeu_pd(out + j, _mm256_min_pd(cap, v)); /* cap2 < v ? cap2 : v */
+  }
+  return j;
+}
+#endif
+
+/* uwoc_belief_widen_table's entries from j while j < end. */
+static void widen_entries(long n, const double* lg, long h, double cap2, long j, long end,
+                          double* out) {
   const double twelfth = 1.0 / 12.0;
-  for (long j = 0; j < n; j++) {
+  for (; j < end; j++) {
     const double change = lg[j + h < n - 1 ? j + h : n - 1] - lg[j > h ? j - h : h - j];
     const double v = change * change * twelfth;
     out[j] = cap2 < v ? cap2 : v;
   }
+}
+
+void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out) {
+  long j = 0;
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1) && h >= 0 && n - h > h) {
+    widen_entries(n, lg, h, cap2, 0, h, out);
+    j = widen_middle_v(h, n - h, lg, h, cap2, out);
+  }
+#endif
+  widen_entries(n, lg, h, cap2, j, n, out);
 }
 
 /* numpy's sum of n contiguous doubles (its pairwise summation: eight accumulators over

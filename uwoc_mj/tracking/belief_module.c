@@ -11,7 +11,8 @@
   `resample` the re-zoom's products of the weights and gains, `table_interp` numpy.interp
   on a response table (the supervisor's first-light fit),
   `view_cosines` the in-view table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
-  update sums, for the tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
+  update sums, and `vector` whether belief.c's vector kernels run (off and on), for the
+  tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
   `export`, `process_scale`, `window` and `posterior` are the period's scalar state, written here on the
   Python objects (below, before the method table).
   uwoc_mj/tracking/belief_native.py is the Python side. `layout` is belief.c's argument
@@ -34,6 +35,8 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
                         double* widen);
 double uwoc_belief_ndtr(double a);
 double uwoc_belief_ndtri(double y0);
+void uwoc_belief_ndtr_into(long n, const double* x, double* out);
+int uwoc_belief_vector(int on);
 void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
                          const double* hu1, const double* log_g, double* out);
 void uwoc_belief_qpd_terms(int n, double base, const double* hu, const double* theta,
@@ -50,6 +53,8 @@ void uwoc_belief_kernel(int n, const double* e, double* k);
 void uwoc_belief_diffuse(int n, const double* k0, const double* k1, const double* w,
                          double* tmp, double* out, int portable);
 void uwoc_belief_view_cosines(int n_axes, int n, double big_r, double a, double* out);
+void uwoc_belief_view_table(int n_axes, int n, double big_r, double a, double* scratch,
+                            double* out);
 void uwoc_belief_widen_table(long n, const double* lg, long h, double cap2, double* out);
 double uwoc_belief_resample(int n, const double* m0, const double* m1t, const double* w,
                             const double* l, double mean_l, double* tmp, double* wl,
@@ -435,6 +440,29 @@ static PyObject* view_cosines(PyObject* self, PyObject* args) {
   Py_RETURN_NONE;
 }
 
+/* view_table(n_axes, n, big_r, a, scratch, out): belief.c's uwoc_belief_view_table (scratch
+   n doubles, 2 n with one axis; out n). */
+static PyObject* view_table(PyObject* self, PyObject* args) {
+  int n_axes, n;
+  double big_r, a;
+  Py_buffer v[2];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "iiddw*w*", &n_axes, &n, &big_r, &a, &v[0], &v[1])) {
+    release(v, 2);
+    return NULL;
+  }
+  const Py_ssize_t need[2] = {(Py_ssize_t)n * (n_axes == 1 ? 2 : 1), (Py_ssize_t)n};
+  if ((n_axes != 1 && n_axes != 2) || n < 2 || !(a > 0.0) || !check(v, need, 2)) {
+    if (!PyErr_Occurred())
+      PyErr_SetString(PyExc_ValueError, "_belief: n_axes 1 or 2, n >= 2, a > 0");
+    release(v, 2);
+    return NULL;
+  }
+  uwoc_belief_view_table(n_axes, n, big_r, a, v[0].buf, v[1].buf);
+  release(v, 2);
+  Py_RETURN_NONE;
+}
+
 /* ndtr(x, out): belief.c's uwoc_belief_ndtr (scipy.special.ndtr's arithmetic) over a buffer
    of doubles, into out (at least as long). */
 static PyObject* ndtr(PyObject* self, PyObject* args) {
@@ -448,9 +476,17 @@ static PyObject* ndtr(PyObject* self, PyObject* args) {
   }
   const double* x = v[0].buf;
   double* out = v[1].buf;
-  for (Py_ssize_t i = 0; i < n; i++) out[i] = uwoc_belief_ndtr(x[i]);
+  uwoc_belief_ndtr_into((long)n, x, out);
   release(v, 2);
   Py_RETURN_NONE;
+}
+
+/* vector(on): belief.c's uwoc_belief_vector (on -1 asks; 0 the scalar code, 1 the vector
+   kernels where the processor has them); returns whether the vector kernels run. */
+static PyObject* vector(PyObject* self, PyObject* arg) {
+  const long on = PyLong_AsLong(arg);
+  if (on == -1 && PyErr_Occurred()) return NULL;
+  return PyBool_FromLong(uwoc_belief_vector(on < 0 ? -1 : on > 0));
 }
 
 /* ndtri(y): belief.c's uwoc_belief_ndtri (scipy.special.ndtri's arithmetic) of a float. */
@@ -1020,10 +1056,14 @@ static PyObject* posterior(PyObject* self, PyObject* const* args, Py_ssize_t nar
 static PyMethodDef methods[] = {
   {"ndtr", ndtr, METH_VARARGS,
    "The standard normal CDF over a buffer, scipy's arithmetic (belief.c: uwoc_belief_ndtr)."},
+  {"vector", vector, METH_O,
+   "Whether the vector kernels run; -1 asks, 0 or 1 sets (belief.c: uwoc_belief_vector)."},
   {"ndtri", ndtri, METH_O,
    "The standard normal CDF's inverse, scipy's arithmetic (belief.c: uwoc_belief_ndtri)."},
   {"view_cosines", view_cosines, METH_VARARGS,
    "The in-view table's cosines (belief.c: uwoc_belief_view_cosines)."},
+  {"view_table", view_table, METH_VARARGS,
+   "The in-view table in one pass (belief.c: uwoc_belief_view_table)."},
   {"resample", resample, METH_VARARGS,
    "The re-zoom of the weights and gains, two axes (belief.c: uwoc_belief_resample)."},
   {"table_interp", table_interp, METH_VARARGS,
