@@ -176,6 +176,13 @@ class Channel:
         self._native = channel_native.module()
         #: Bubbles the rays are tested against (centres (n, 3), radii (n,)); set by the loop.
         self.spheres: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 3)), np.zeros(0))
+        #: The geometry and the central ray's cast in one call, and the aperture's rays'
+        #: casts in another (channel_native.sight: MuJoCo's mj_ray from C), or None.
+        self._sight = self._rays_clear = None
+        sight = channel_native.sight(model, data, self._ray_dir, BLOCKING_GROUPS, ids,
+                                     casts=radius <= 0)
+        if sight is not None:
+            self._sight, self._rays_clear = sight
 
     def _clear(self, start: np.ndarray, direction: np.ndarray, distance_m: float) -> bool:
         """True when nothing but the LED's lens is hit from ``start`` along ``direction``:
@@ -210,14 +217,17 @@ class Channel:
         reach = native.aperture_rays(site_xpos, site_xmat, ids.rx_photodiode_site,
                                      ids.tx_led_site, self._ray_dir, distance_m, self._ring,
                                      starts, directions, lengths)
-        model, d, geom = self.model, self.data, self._ray_geom
-        lens, body, ray = ids.tx_led_lens_geom, ids.rx_scan_body, mujoco.mj_ray
-        clear = 0
-        for bit, (start, direction), length in zip(_RAY_BITS, self._ray_rows, reach,
-                                                   strict=True):
-            hit = ray(model, d, start, direction, BLOCKING_GROUPS, 1, body, geom)
-            if hit < 0 or geom[0] == lens or hit >= length:
-                clear |= bit
+        if self._rays_clear is not None:  # the seven casts from C (channel_native.sight)
+            clear = self._rays_clear(starts, directions, lengths)
+        else:
+            model, d, geom = self.model, self.data, self._ray_geom
+            lens, body, ray = ids.tx_led_lens_geom, ids.rx_scan_body, mujoco.mj_ray
+            clear = 0
+            for bit, (start, direction), length in zip(_RAY_BITS, self._ray_rows, reach,
+                                                       strict=True):
+                hit = ray(model, d, start, direction, BLOCKING_GROUPS, 1, body, geom)
+                if hit < 0 or geom[0] == lens or hit >= length:
+                    clear |= bit
         centres, radii = self.spheres
         return native.aperture_unblocked(starts, directions, lengths, clear, centres, radii,
                                          site_xpos, ids.rx_photodiode_site, self._ray_dir,
@@ -281,6 +291,11 @@ class Channel:
         """The geometry now as this channel's detector meets it (module docstring): the
         distance, the emission and off-axis angles, the misalignment, the optics' response to
         the line to the LED and the aperture's clear fraction (``mj_ray`` and the bubbles)."""
+        sight = self._sight
+        if sight is not None:  # the arithmetic and the central ray's cast, compiled
+            got = sight()
+            if got is not None:
+                return self._seen(*got)
         got = (self._native_geometry(*self._native_args)
                if self._native_geometry is not None else None)
         if got is None:  # not built, or a zero distance: the reference
@@ -288,19 +303,24 @@ class Channel:
         return self._seen(*got)
 
     def _seen(self, dist: float, cos_theta: float, cos_off: float, pan: float, tilt: float,
-              px: float, py: float) -> Geometry:
+              px: float, py: float, geoms_clear: float | None = None) -> Geometry:
         """The geometry's arithmetic (channel.c's or the reference's) with what the receiver
         sees of it: the optics' response to the line to the LED (``px``, ``py``: its x and y
-        in the photodiode's frame) and the aperture's clear fraction."""
+        in the photodiode's frame) and the aperture's clear fraction. ``geoms_clear``: the
+        central ray's cast already done (1.0: no geom but the LED's lens short of the LED,
+        0.0: blocked; ``_sight``), else None: cast it here."""
         resp = self.optics.respond(px, py, cos_off)
         if self._ring.size:
             clear = self._aperture_clear(dist)
         else:  # float(self.line_of_sight(dist)), its _clear and _geoms_clear written out
-            ids, geom = self.ids, self._ray_geom
-            hit = mujoco.mj_ray(self.model, self.data, self._pd_pos, self._ray_dir,
-                                BLOCKING_GROUPS, 1, ids.rx_scan_body, geom)
+            if geoms_clear is None:
+                ids, geom = self.ids, self._ray_geom
+                hit = mujoco.mj_ray(self.model, self.data, self._pd_pos, self._ray_dir,
+                                    BLOCKING_GROUPS, 1, ids.rx_scan_body, geom)
+                geoms_clear = (1.0 if hit < 0 or geom[0] == ids.tx_led_lens_geom
+                               or hit >= dist else 0.0)
             clear = 0.0
-            if hit < 0 or geom[0] == ids.tx_led_lens_geom or hit >= dist:
+            if geoms_clear:
                 centres, radii = self.spheres
                 clear = 0.0 if radii.size and segment_hits_spheres(
                     self._pd_pos, self._ray_dir, dist, centres, radii) else 1.0

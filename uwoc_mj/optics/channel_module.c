@@ -18,11 +18,28 @@
 
   quadrants(...): the physical chain's four quadrant samples (optics/chains.py,
   PhysicalChain.read_quadrants), CPython's round (halves to even) written out.
+
+  sight_bind(model, data, model_address, data_address, mj_ray_address, site_xpos,
+  site_xmat, xmat, ray, led, photodiode, boresight, base, groups, exclude_body, lens_geom,
+  cast): a handle on one channel's geometry and central ray in one world: the MjData
+  arrays' buffers held, the mjModel and mjData pointers (model._address, data._address)
+  and MuJoCo's own mj_ray (its address in libmujoco) kept, with references to the objects
+  they belong to. sight(handle): geometry's numbers and, when cast, MuJoCo's mj_ray along
+  the central ray (groups: mj_ray's geom groups, 6 bytes; flg_static 1; exclude_body
+  excluded) as 1.0 when no geom but the LED's lens (lens_geom) is hit before the LED, else
+  0.0 (None for cast 0), as Channel._seen computes it through the binding: (distance,
+  cos theta, cos off-axis, pan, tilt, x, y, clear of geoms), or None for a zero distance.
+  rays_clear(handle, starts, dirs, lengths): the bit mask (bit i: ray i) of the seven
+  aperture rays (7 x 3 starts and unit directions, 7 lengths) that mj_ray finds clear of
+  geoms but the LED's lens short of their length, as Channel._aperture_clear's loop does.
+  mujoco_version: mjVERSION_HEADER of the headers compiled against (mj_ray's signature;
+  channel_native.py uses sight only with that MuJoCo).
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
 #include <string.h>
+#include <mujoco/mujoco.h>
 #include "../py_buffer.h"
 #include "../py_math.h"
 
@@ -212,7 +229,172 @@ static PyObject* aperture_unblocked(PyObject* self, PyObject* const* args,
   return result;
 }
 
+/* MuJoCo's mj_ray, called through its address (the headers give its signature). */
+typedef mjtNum (*mj_ray_fn)(const mjModel*, const mjData*, const mjtNum*, const mjtNum*,
+                            const mjtByte*, mjtBool, int, int*, mjtNum*);
+
+#define SIGHT_CAPSULE "uwoc_mj.optics._channel.sight"
+
+/* sight_bind's handle: the buffers (site_xpos, site_xmat, xmat, ray) held for its life. */
+typedef struct {
+  PyObject* keep;  /* (model, data): the objects the pointers below belong to */
+  Py_buffer view[4];
+  const double *lp, *pp, *lm, *pm, *bm, *rm;
+  double* ray;
+  const mjModel* m;
+  const mjData* d;
+  mj_ray_fn cast;
+  mjtByte groups[mjNGROUP];
+  int exclude, lens, casts;
+} Sight;
+
+static void sight_free(PyObject* capsule) {
+  Sight* s = PyCapsule_GetPointer(capsule, SIGHT_CAPSULE);
+  if (s == NULL) return;
+  for (int i = 0; i < 4; i++) PyBuffer_Release(&s->view[i]);
+  Py_XDECREF(s->keep);
+  PyMem_Free(s);
+}
+
+static PyObject* sight_bind(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 17) {
+    PyErr_Format(PyExc_TypeError, "_channel.sight_bind: expected 17 arguments, got %zd",
+                 nargs);
+    return NULL;
+  }
+  void* address[3];
+  for (int i = 0; i < 3; i++) {
+    address[i] = PyLong_AsVoidPtr(args[2 + i]);
+    if (address[i] == NULL) {
+      if (!PyErr_Occurred())
+        PyErr_SetString(PyExc_ValueError, "_channel.sight_bind: a null address");
+      return NULL;
+    }
+  }
+  long id[7];  /* led, photodiode, boresight, base, (groups), exclude_body, lens, cast */
+  for (int i = 0; i < 7; i++) {
+    PyObject* arg = args[i < 4 ? 9 + i : 10 + i];
+    id[i] = PyLong_AsLong(arg);
+    if (id[i] == -1 && PyErr_Occurred()) return NULL;
+  }
+  Py_buffer groups;
+  if (PyObject_GetBuffer(args[13], &groups, PyBUF_SIMPLE) < 0) return NULL;
+  const int groups_ok = groups.len == mjNGROUP;
+  Sight* s = PyMem_Calloc(1, sizeof(Sight));
+  if (s == NULL || !groups_ok) {
+    PyBuffer_Release(&groups);
+    PyMem_Free(s);
+    if (groups_ok) return PyErr_NoMemory();
+    PyErr_Format(PyExc_ValueError, "_channel.sight_bind: expected %d geom groups", mjNGROUP);
+    return NULL;
+  }
+  memcpy(s->groups, groups.buf, mjNGROUP);
+  PyBuffer_Release(&groups);
+  const Py_ssize_t least[4] = {3, 9, 9, 3};
+  Py_ssize_t n[4];
+  if (!float64_views("sight_bind", args + 5, 4, 0x8, least, s->view, n)) {
+    PyMem_Free(s);
+    return NULL;
+  }
+  const long led = id[0], pd = id[1], bs = id[2], base = id[3];
+  if (led < 0 || pd < 0 || bs < 0 || base < 0 || 3 * led + 3 > n[0] || 3 * pd + 3 > n[0] ||
+      9 * led + 9 > n[1] || 9 * pd + 9 > n[1] || 9 * bs + 9 > n[1] || 9 * base + 9 > n[2]) {
+    for (int i = 0; i < 4; i++) PyBuffer_Release(&s->view[i]);
+    PyMem_Free(s);
+    PyErr_SetString(PyExc_IndexError, "_channel.sight_bind: an id outside MjData's arrays");
+    return NULL;
+  }
+  const double *xpos = s->view[0].buf, *smat = s->view[1].buf, *bmat = s->view[2].buf;
+  s->lp = xpos + 3 * led;
+  s->pp = xpos + 3 * pd;
+  s->lm = smat + 9 * led;
+  s->pm = smat + 9 * pd;
+  s->bm = smat + 9 * bs;
+  s->rm = bmat + 9 * base;
+  s->ray = s->view[3].buf;
+  s->m = address[0];
+  s->d = address[1];
+  s->cast = (mj_ray_fn)address[2];
+  s->exclude = (int)id[4];
+  s->lens = (int)id[5];
+  s->casts = id[6] != 0;
+  s->keep = PyTuple_Pack(2, args[0], args[1]);
+  PyObject* capsule = s->keep == NULL ? NULL : PyCapsule_New(s, SIGHT_CAPSULE, sight_free);
+  if (capsule == NULL) {
+    for (int i = 0; i < 4; i++) PyBuffer_Release(&s->view[i]);
+    Py_XDECREF(s->keep);
+    PyMem_Free(s);
+  }
+  return capsule;
+}
+
+static PyObject* sight(PyObject* self, PyObject* capsule) {
+  Sight* s = PyCapsule_GetPointer(capsule, SIGHT_CAPSULE);
+  if (s == NULL) return NULL;
+  double out[7], bl[6], hb, hl;
+  if (uwoc_channel_geometry(s->lp, s->pp, s->lm, s->pm, s->bm, s->rm, s->ray, out, bl))
+    Py_RETURN_NONE;
+  if (!call_hypot(bl[0], bl[1], &hb) || !call_hypot(bl[3], bl[4], &hl)) return NULL;
+  uwoc_channel_angles(bl, hb, hl, out);
+  PyObject* clear = Py_None;
+  if (s->casts) {
+    int geom = -1;
+    const mjtNum hit = s->cast(s->m, s->d, s->pp, s->ray, s->groups, 1, s->exclude, &geom,
+                               NULL);
+    clear = PyFloat_FromDouble(hit < 0 || geom == s->lens || hit >= out[0] ? 1.0 : 0.0);
+    if (clear == NULL) return NULL;
+  } else {
+    Py_INCREF(clear);
+  }
+  PyObject* result = PyTuple_New(8);
+  if (result == NULL) {
+    Py_DECREF(clear);
+    return NULL;
+  }
+  for (int i = 0; i < 7; i++) {
+    PyObject* v = PyFloat_FromDouble(out[i]);
+    if (v == NULL) {
+      Py_DECREF(clear);
+      Py_DECREF(result);
+      return NULL;
+    }
+    PyTuple_SET_ITEM(result, i, v);
+  }
+  PyTuple_SET_ITEM(result, 7, clear);
+  return result;
+}
+
+static PyObject* rays_clear(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 4) {
+    PyErr_Format(PyExc_TypeError, "_channel.rays_clear: expected 4 arguments, got %zd",
+                 nargs);
+    return NULL;
+  }
+  Sight* s = PyCapsule_GetPointer(args[0], SIGHT_CAPSULE);
+  if (s == NULL) return NULL;
+  const Py_ssize_t least[3] = {21, 21, 7};
+  Py_buffer v[3];
+  Py_ssize_t n[3];
+  if (!float64_views("rays_clear", args + 1, 3, 0, least, v, n)) return NULL;
+  const double *starts = v[0].buf, *dirs = v[1].buf, *lengths = v[2].buf;
+  long clear = 0;
+  for (int i = 0; i < 7; i++) {
+    int geom = -1;
+    const mjtNum hit = s->cast(s->m, s->d, starts + 3 * i, dirs + 3 * i, s->groups, 1,
+                               s->exclude, &geom, NULL);
+    if (hit < 0 || geom == s->lens || hit >= lengths[i]) clear |= 1L << i;
+  }
+  for (int i = 0; i < 3; i++) PyBuffer_Release(&v[i]);
+  return PyLong_FromLong(clear);
+}
+
 static PyMethodDef methods[] = {
+    {"rays_clear", (PyCFunction)(void (*)(void))rays_clear, METH_FASTCALL,
+     "The bit mask of the aperture's seven rays clear of geoms (MuJoCo's mj_ray)."},
+    {"sight_bind", (PyCFunction)(void (*)(void))sight_bind, METH_FASTCALL,
+     "A handle on one channel's geometry and central ray (channel.c, MuJoCo's mj_ray)."},
+    {"sight", (PyCFunction)sight, METH_O,
+     "The geometry and the central ray's verdict through a sight_bind handle."},
     {"aperture_rays", (PyCFunction)(void (*)(void))aperture_rays, METH_FASTCALL,
      "Channel._aperture_clear's seven rays (channel.c)."},
     {"aperture_unblocked", (PyCFunction)(void (*)(void))aperture_unblocked, METH_FASTCALL,
@@ -234,7 +416,8 @@ PyMODINIT_FUNC PyInit__channel(void) {
   if (py_hypot == NULL) return NULL;
   PyObject* m = PyModule_Create(&module);
   if (m == NULL) return NULL;
-  if (PyModule_AddIntConstant(m, "layout", uwoc_channel_layout()) < 0) {
+  if (PyModule_AddIntConstant(m, "layout", uwoc_channel_layout()) < 0 ||
+      PyModule_AddIntConstant(m, "mujoco_version", mjVERSION_HEADER) < 0) {
     Py_DECREF(m);
     return NULL;
   }

@@ -4,9 +4,23 @@ package into ``uwoc_mj.optics._channel``: the geometry of ``Channel.geometry``
 aperture's seven rays and their test against the bubbles (``Channel._aperture_clear``), each
 the Python reference's numbers bit for bit (tests/test_channel_native.py,
 tests/test_bubbles_native.py). Without the build they are computed in Python.
+
+:func:`sight` binds the geometry and the central ray's cast to one channel's world: MuJoCo's
+own ``mj_ray`` called from C through the model's and data's pointers, without the Python
+binding's conversion of its eight arguments (about 10 000 instructions a call, against
+1 500 in ``mj_ray`` itself). It needs the MuJoCo the module was compiled against (its
+headers give ``mj_ray``'s signature) and libmujoco's file in the mujoco package; else the
+channel casts through the binding (the same ray, the same numbers).
 """
 
 from __future__ import annotations
+
+import ctypes
+import functools
+from collections.abc import Callable
+from pathlib import Path
+
+import mujoco
 
 from uwoc_mj.resources import optional_extension
 
@@ -14,6 +28,8 @@ from uwoc_mj.resources import optional_extension
 MODULE = "uwoc_mj.optics._channel"
 #: channel.c's argument layout (its ``layout``).
 LAYOUT = 2
+#: libmujoco's file names in the mujoco package (Linux, macOS, Windows).
+_LIBRARIES = ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll")
 
 _loaded: dict[str, object] = {}
 
@@ -22,3 +38,47 @@ def module():
     """The compiled module, or None when it is not built or was built from another
     channel.c (loaded once)."""
     return optional_extension(_loaded, MODULE, {"layout": LAYOUT})
+
+
+def mj_ray_address() -> int | None:
+    """The address of ``mj_ray`` in the libmujoco the mujoco package loaded, or None when the
+    compiled module is missing, was compiled against other MuJoCo headers, or the library is
+    not found (loaded once)."""
+    if "mj_ray" not in _loaded:
+        found, address = module(), None
+        if found is not None and getattr(found, "mujoco_version", None) == mujoco.mj_version():
+            folder = Path(mujoco.__file__).parent
+            paths = sorted(p for pattern in _LIBRARIES for p in folder.glob(pattern))
+            if paths:
+                try:
+                    function = ctypes.CDLL(str(paths[0])).mj_ray
+                    address = ctypes.cast(function, ctypes.c_void_p).value
+                except (OSError, AttributeError):
+                    address = None
+        _loaded["mj_ray"] = address
+    return _loaded["mj_ray"]
+
+
+def sight(model: mujoco.MjModel, data: mujoco.MjData, ray, groups, ids, casts: bool
+          ) -> tuple[Callable[[], tuple | None], Callable[..., int]] | None:
+    """``sight()`` -> (distance, cos theta, cos off-axis, pan, tilt, x, y of the line to the
+    LED in the photodiode's frame, clear of geoms): ``Channel.geometry``'s arithmetic on
+    ``data`` (the unit line to the LED written into ``ray``, float64 (3,)) and, when
+    ``casts``, ``mj_ray`` from the photodiode along it over geom ``groups`` (uint8, 6),
+    static geoms included, ``ids.rx_scan_body`` excluded: 1.0 when nothing but the LED's lens
+    (``ids.tx_led_lens_geom``) is hit short of the LED, else 0.0 (None without ``casts``);
+    None for a zero distance. With it ``rays_clear(starts, directions, lengths)`` -> the
+    bit mask (bit i: ray i) of seven rays (float64 (7, 3), (7, 3), (7,)) that the same
+    ``mj_ray`` finds clear of geoms but the lens short of their length (the aperture's,
+    ``Channel._aperture_clear``). None when the compiled ray is not available
+    (:func:`mj_ray_address`)."""
+    address = mj_ray_address()
+    if address is None:
+        return None
+    found = module()
+    handle = found.sight_bind(
+        model, data, model._address, data._address, address, data.site_xpos, data.site_xmat,
+        data.xmat, ray, ids.tx_led_site, ids.rx_photodiode_site, ids.rx_boresight_site,
+        ids.rx_base_body, groups, ids.rx_scan_body, ids.tx_led_lens_geom, int(casts))
+    return (functools.partial(found.sight, handle),
+            functools.partial(found.rays_clear, handle))
