@@ -48,3 +48,82 @@ def test_the_waterline_reads_each_hull_through_a_view_resolved_once():
     for k in range(5):
         loop.waterline.tick(data, 0.1 * k)
     assert data.lookups == len(loop.waterline._hulls) >= 1
+
+
+def _reference_track(pilot, drift, p_ref, v_ref, a_ref) -> None:
+    """ThrusterPilot.track through _pid, one call per axis (the reference of its written-out
+    loop)."""
+    import mujoco
+
+    mujoco.mju_quat2Mat(pilot._rot, drift.attitude_quat)
+    r, pos, vel = pilot._rot.tolist(), drift.position_m.tolist(), drift.velocity_m_s.tolist()
+    e = (p_ref[0] - pos[0], p_ref[1] - pos[1], p_ref[2] - pos[2])
+    de = (v_ref[0] - vel[0], v_ref[1] - vel[1], v_ref[2] - vel[2])
+    for i in range(3):
+        v_i = r[i] * v_ref[0] + r[3 + i] * v_ref[1] + r[6 + i] * v_ref[2]
+        pilot.body_wrench[i] = (
+            pilot._pid(i, r[i] * e[0] + r[3 + i] * e[1] + r[6 + i] * e[2],
+                       r[i] * de[0] + r[3 + i] * de[1] + r[6 + i] * de[2],
+                       r[i] * a_ref[0] + r[3 + i] * a_ref[1] + r[6 + i] * a_ref[2])
+            + (pilot.linear_damping[i] + pilot.quadratic_damping[i] * abs(v_i)) * v_i)
+
+
+def _reference_hold(pilot, drift) -> None:
+    """ThrusterPilot.hold_attitude through _pid (the reference of its written-out loop)."""
+    import mujoco
+
+    mujoco.mju_subQuat(pilot._error, drift.start_quat, drift.attitude_quat)
+    error, omega = pilot._error.tolist(), drift.angular_velocity_rad_s.tolist()
+    for i in range(3):
+        pilot.body_wrench[3 + i] = pilot._pid(3 + i, error[i], -omega[i], 0.0)
+
+
+def test_the_thruster_pilots_written_out_pid_is_its_reference_bit_for_bit():
+    """ThrusterPilot.track and hold_attitude with the PID written out (no _pid frame per axis)
+    against the same through _pid: the wrench and the integrals bit for bit at random poses,
+    rates and references (numpy and float references, integrals within and at their
+    clamps)."""
+    from types import SimpleNamespace
+
+    from helpers import scenario
+
+    from uwoc_mj.runner import Run
+
+    loop = Run(scenario(duration_s=0.5, transmitter={"vehicle": "bluerov2_heavy"})
+               ).loop
+    pilot = loop.disturbance.pilot
+    assert type(pilot).__name__ == "ThrusterPilot"
+    pilot.period_s = 0.1
+    rng = np.random.default_rng(8)
+
+    def calls(*_args):
+        raise AssertionError("the period calls _pid")
+
+    clamped = 0
+    for n in range(3000):
+        quat = rng.normal(size=4)
+        drift = SimpleNamespace(
+            attitude_quat=quat / np.linalg.norm(quat),
+            start_quat=np.array([1.0, 0.0, 0.0, 0.0]) + rng.normal(0.0, 0.1, 4),
+            position_m=rng.normal(0.0, 2.0, 3), velocity_m_s=rng.normal(0.0, 0.5, 3),
+            angular_velocity_rad_s=rng.normal(0.0, 0.5, 3))
+        scale = 10.0 ** rng.uniform(-3, 3)
+        p_ref = rng.normal(0.0, scale, 3)
+        refs = (p_ref if n % 2 else tuple(p_ref.tolist()), tuple(rng.normal(0.0, 1.0, 3)),
+                (0.0, 0.0, 0.0) if n % 3 == 0 else tuple(rng.normal(0.0, 1.0, 3)))
+        start = [float(v) for v in rng.normal(0.0, 1.0, 6) * np.array(pilot.integral_bound)]
+        pilot.integral = list(start)
+        _reference_track(pilot, drift, *refs)
+        _reference_hold(pilot, drift)
+        want = (list(pilot.body_wrench), list(pilot.integral))
+        pilot.integral = list(start)
+        pilot.body_wrench = [0.0] * 6
+        pilot._pid = calls
+        pilot.track(drift, *refs)
+        pilot.hold_attitude(drift)
+        del pilot._pid
+        assert _bits(pilot.body_wrench) == _bits(want[0])
+        assert _bits(pilot.integral) == _bits(want[1])
+        clamped += sum(abs(v) == b for v, b in zip(pilot.integral, pilot.integral_bound,
+                                                   strict=True))
+    assert clamped > 100

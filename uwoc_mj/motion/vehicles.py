@@ -534,6 +534,9 @@ class ThrusterPilot(Pilot):
             slot[b + native.SLOT_WAVES: b + native.SLOT_WAVES + 6] = waves
 
     def _pid(self, i: int, error: float, rate_error: float, feed_forward: float) -> float:
+        """Body axis i's PID force (N) or torque (N m): the integral stepped and clamped,
+        then the inertia times the feed-forward plus the three terms. :meth:`track` and
+        :meth:`hold_attitude` do these operations written out (no frame per axis)."""
         kp, kd, ki = self.gains[i]
         bound = self.integral_bound[i]
         integral = self.integral[i] + error * self.period_s
@@ -549,21 +552,39 @@ class ThrusterPilot(Pilot):
         r, pos, vel = self._rot.tolist(), drift.position_m.tolist(), drift.velocity_m_s.tolist()
         e = (p_ref[0] - pos[0], p_ref[1] - pos[1], p_ref[2] - pos[2])
         de = (v_ref[0] - vel[0], v_ref[1] - vel[1], v_ref[2] - vel[2])
-        wrench = self.body_wrench
-        for i in range(3):  # body axis i: column i of R (R^T x)
-            v_i = r[i] * v_ref[0] + r[3 + i] * v_ref[1] + r[6 + i] * v_ref[2]
-            wrench[i] = (self._pid(i, r[i] * e[0] + r[3 + i] * e[1] + r[6 + i] * e[2],
-                                   r[i] * de[0] + r[3 + i] * de[1] + r[6 + i] * de[2],
-                                   r[i] * a_ref[0] + r[3 + i] * a_ref[1] + r[6 + i] * a_ref[2])
-                         + (self.linear_damping[i] + self.quadratic_damping[i] * abs(v_i)) * v_i)
+        wrench, integrals, period = self.body_wrench, self.integral, self.period_s
+        gains, bounds, inertia = self.gains, self.integral_bound, self.inertia
+        linear, quadratic = self.linear_damping, self.quadratic_damping
+        for i in range(3):  # body axis i: column i of R (R^T x); _pid written out
+            r0, r1, r2 = r[i], r[3 + i], r[6 + i]
+            v_i = r0 * v_ref[0] + r1 * v_ref[1] + r2 * v_ref[2]
+            error = r0 * e[0] + r1 * e[1] + r2 * e[2]
+            kp, kd, ki = gains[i]
+            bound = bounds[i]
+            integral = integrals[i] + error * period
+            integral = integral if integral > -bound else -bound
+            integral = integral if integral < bound else bound
+            integrals[i] = integral
+            wrench[i] = (inertia[i] * (r0 * a_ref[0] + r1 * a_ref[1] + r2 * a_ref[2]
+                                       + kp * error + kd * (r0 * de[0] + r1 * de[1] + r2 * de[2])
+                                       + ki * integral)
+                         + (linear[i] + quadratic[i] * abs(v_i)) * v_i)
         self._tracking = True
 
     def hold_attitude(self, drift) -> None:
         mujoco.mju_subQuat(self._error, drift.start_quat, drift.attitude_quat)  # body frame
         error, omega = self._error.tolist(), drift.angular_velocity_rad_s.tolist()
-        wrench = self.body_wrench
-        for i in range(3):
-            wrench[3 + i] = self._pid(3 + i, error[i], -omega[i], 0.0)
+        wrench, integrals, period = self.body_wrench, self.integral, self.period_s
+        gains, bounds, inertia = self.gains, self.integral_bound, self.inertia
+        for i in range(3):  # _pid(3 + i, error[i], -omega[i], 0.0) written out
+            kp, kd, ki = gains[3 + i]
+            bound = bounds[3 + i]
+            e_i = error[i]
+            integral = integrals[3 + i] + e_i * period
+            integral = integral if integral > -bound else -bound
+            integral = integral if integral < bound else bound
+            integrals[3 + i] = integral
+            wrench[3 + i] = inertia[3 + i] * (0.0 + kp * e_i + kd * -omega[i] + ki * integral)
         self._holding = True
 
     def finish(self, drift, k: int, t: float, data: mujoco.MjData) -> None:
