@@ -127,3 +127,55 @@ def test_the_thruster_pilots_written_out_pid_is_its_reference_bit_for_bit():
         clamped += sum(abs(v) == b for v, b in zip(pilot.integral, pilot.integral_bound,
                                                    strict=True))
     assert clamped > 100
+
+
+def test_the_compiled_thruster_period_is_the_pilots_own_bit_for_bit():
+    """ThrusterPilot's period in one call (sim/_tick's thrust, with MuJoCo's mju_quat2Mat and
+    mju_subQuat called from C) against its track, hold_attitude and finish in Python: the
+    thrust wrench written for fossen.c, the thrusters' forces, the integrals, the rotation and
+    the attitude error bit for bit at random hull states and references, tracking or not,
+    holding or not, within and beyond the thrusters' limits."""
+    import copy
+
+    import pytest
+    from helpers import scenario
+
+    from uwoc_mj.motion import native
+    from uwoc_mj.runner import Run
+
+    loop = Run(scenario(duration_s=0.5, transmitter={"vehicle": "bluerov2_heavy"})).loop
+    loop.begin()
+    drift, d = loop.disturbance, loop.world.data
+    fast = drift.pilot
+    if fast.compiled is None:
+        pytest.skip("sim/_tick or MuJoCo's functions from C are not available")
+    slow = copy.copy(fast)
+    slow.compiled, slow.integral = None, list(fast.integral)
+    slow._rot, slow._error = fast._rot.copy(), fast._error.copy()
+    slot = slice(fast.base + native.SLOT_THRUST, fast.base + native.SLOT_THRUST + 6)
+    rng = np.random.default_rng(12)
+    saturated = 0
+    for n in range(3000):
+        quat = rng.normal(size=4)
+        drift._quat[:] = quat / np.linalg.norm(quat)
+        drift._pos[:] = rng.normal(0.0, 2.0, 3)
+        drift._vel[:] = rng.normal(0.0, 0.5, 3)
+        drift._omega[:] = rng.normal(0.0, 0.5, 3)
+        scale = 10.0 ** rng.uniform(-3, 2)
+        refs = (tuple(rng.normal(0.0, scale, 3)), tuple(rng.normal(0.0, scale, 3)),
+                tuple(rng.normal(0.0, 1.0, 3)))
+        tracking, holding = n % 4 != 1, n % 4 != 2
+        start = [float(v) for v in rng.normal(0.0, 1.0, 6) * np.array(fast.integral_bound)]
+        got = []
+        for pilot in (slow, fast):
+            pilot.integral = list(start)
+            if tracking:
+                pilot.track(drift, *refs)
+            if holding:
+                pilot.hold_attitude(drift)
+            pilot.finish(drift, n, 0.1 * n, d)
+            got.append((_bits(d.userdata[slot]), _bits(pilot.allocation.forces),
+                        _bits(pilot.integral), _bits(pilot._rot), _bits(pilot._error)))
+        assert got[1] == got[0]
+        saturated += max(map(abs, fast.allocation.forces)) >= fast.allocation.max_n * (1 - 1e-12)
+    assert 100 < saturated < 2900

@@ -507,6 +507,23 @@ class ThrusterPilot(Pilot):
         self.period_s = 0.0
         self._userdata_of: mujoco.MjData | None = None
         self._userdata_view = np.zeros(0)
+        #: The period in one call, ``compiled(integral, rot, error, quat, start_quat, pos,
+        #: vel, omega, userdata, offset, p_ref, v_ref, a_ref, holding) -> forces``: the loop
+        #: sets it when it is built (``sim/tick_native.py``, ``thrust_stage``; the same
+        #: numbers); None: the methods below compute it.
+        self.compiled = None
+        self._refs = (None, None, None)
+
+    def block(self) -> np.ndarray:
+        """The period's constants for the compiled call (float64): the period, the net
+        buoyancy, the thrusters' limit and count, each axis's (kp, kd, ki), integral bound,
+        inertia, the linear and quadratic damping (3 each), then T^+ (n x 6) and T (6 x n)
+        row by row."""
+        a = self.allocation
+        return np.array([self.period_s, self.net_buoyancy, a.max_n, len(a.forces),
+                         *[g for gains in self.gains for g in gains], *self.integral_bound,
+                         *self.inertia, *self.linear_damping, *self.quadratic_damping,
+                         *a.inverse.ravel().tolist(), *a.matrix.ravel().tolist()], dtype=float)
 
     def reset(self) -> None:
         self.integral = [0.0] * 6
@@ -547,6 +564,10 @@ class ThrusterPilot(Pilot):
         return self.inertia[i] * (feed_forward + kp * error + kd * rate_error + ki * integral)
 
     def track(self, drift, p_ref, v_ref, a_ref) -> None:
+        if self.compiled is not None:  # finish computes it
+            self._refs = (p_ref, v_ref, a_ref)
+            self._tracking = True
+            return
         mujoco.mju_quat2Mat(self._rot, drift.attitude_quat)
         # As floats (the same IEEE operations as on numpy's scalars, several times cheaper).
         r, pos, vel = self._rot.tolist(), drift.position_m.tolist(), drift.velocity_m_s.tolist()
@@ -572,6 +593,9 @@ class ThrusterPilot(Pilot):
         self._tracking = True
 
     def hold_attitude(self, drift) -> None:
+        if self.compiled is not None:  # finish computes it
+            self._holding = True
+            return
         mujoco.mju_subQuat(self._error, drift.start_quat, drift.attitude_quat)  # body frame
         error, omega = self._error.tolist(), drift.angular_velocity_rad_s.tolist()
         wrench, integrals, period = self.body_wrench, self.integral, self.period_s
@@ -588,6 +612,15 @@ class ThrusterPilot(Pilot):
         self._holding = True
 
     def finish(self, drift, k: int, t: float, data: mujoco.MjData) -> None:
+        if self.compiled is not None:  # track, hold_attitude and this in one call
+            self.allocation.forces = self.compiled(
+                self.integral, self._rot, self._error, drift.attitude_quat, drift.start_quat,
+                drift.position_m, drift.velocity_m_s, drift.angular_velocity_rad_s,
+                self._userdata(data), self.base + native.SLOT_THRUST,
+                *(self._refs if self._tracking else (None, None, None)), self._holding)
+            self.write_water(data, t, drift.hull_water(t))
+            self._tracking = self._holding = False
+            return
         wrench = self.body_wrench
         if self._tracking or self._holding:  # a free vehicle (thrusters off) trims nothing
             if not self._tracking:

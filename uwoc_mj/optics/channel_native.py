@@ -40,23 +40,30 @@ def module():
     return optional_extension(_loaded, MODULE, {"layout": LAYOUT})
 
 
-def mj_ray_address() -> int | None:
-    """The address of ``mj_ray`` in the libmujoco the mujoco package loaded, or None when the
-    compiled module is missing, was compiled against other MuJoCo headers, or the library is
-    not found (loaded once)."""
-    if "mj_ray" not in _loaded:
+def mujoco_address(name: str) -> int | None:
+    """The address of MuJoCo's C function ``name`` (``mj_ray``, ``mju_quat2Mat``, ...) in the
+    libmujoco the mujoco package loaded, or None when the compiled module is missing, was
+    compiled against other MuJoCo headers (its ``mujoco_version``: the functions' signatures
+    come from them), or the library or the function is not found (looked up once each)."""
+    key = f"address:{name}"
+    if key not in _loaded:
         found, address = module(), None
         if found is not None and getattr(found, "mujoco_version", None) == mujoco.mj_version():
             folder = Path(mujoco.__file__).parent
             paths = sorted(p for pattern in _LIBRARIES for p in folder.glob(pattern))
             if paths:
                 try:
-                    function = ctypes.CDLL(str(paths[0])).mj_ray
+                    function = getattr(ctypes.CDLL(str(paths[0])), name)
                     address = ctypes.cast(function, ctypes.c_void_p).value
                 except (OSError, AttributeError):
                     address = None
-        _loaded["mj_ray"] = address
-    return _loaded["mj_ray"]
+        _loaded[key] = address
+    return _loaded[key]
+
+
+def mj_ray_address() -> int | None:
+    """:func:`mujoco_address` of ``mj_ray``."""
+    return mujoco_address("mj_ray")
 
 
 def sight(model: mujoco.MjModel, data: mujoco.MjData, ray, groups, ids, casts: bool

@@ -61,7 +61,7 @@ from uwoc_mj.sim.memory import memory_available
 from uwoc_mj.sim.mujoco_log import capturing
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
-from uwoc_mj.sim.tick_native import put_function, sway_stage
+from uwoc_mj.sim.tick_native import put_function, sway_stage, use_compiled_thrust
 from uwoc_mj.sim.trace import (
     COL,
     COLUMN,
@@ -342,6 +342,9 @@ class ClosedLoop:
         self.disturbance.reset()
         self.disturbance.begin(d)
         self._sway = sway_stage(self.disturbance, d, self.world.ids.tx_body)
+        for pilot in (getattr(self.disturbance, "pilot", None),
+                      None if self.station is None else self.station.pilot):
+            use_compiled_thrust(pilot)  # a thruster pilot's period in one call
         if self.station is not None:
             self.station.begin(d)
         if self.occluders.active:

@@ -28,6 +28,14 @@
     (motion/drift.py SwayDrift.apply with motion/vehicles.py IdealPilot: sway_reference and
     IdealPilot.track, the same operations in the same order): the tracking force into
     wrench[:3], then wrench (6) into xfrc (6); terms = SwayDrift.ideal_terms().
+  - thrust(block, quat2mat, subquat, integral, rot, error, quat, start_quat, pos, vel, omega,
+    userdata, offset, p_ref, v_ref, a_ref, holding): motion/vehicles.py ThrusterPilot's
+    period, its track (p_ref, v_ref, a_ref; p_ref None: not tracking), hold_attitude
+    (holding) and finish's trim and Allocation.apply, the same operations in the same order
+    (sum() as a left-to-right sum from 0), with MuJoCo's own mju_quat2Mat and mju_subQuat
+    (their addresses) into rot and error; the hull's body-frame thrust wrench into
+    userdata[offset:offset + 6], the six integrals updated in their list; returns the
+    thrusters' forces as a list. block: ThrusterPilot.block()'s constants.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -663,6 +671,153 @@ static PyObject* sway(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   Py_RETURN_NONE;
 }
 
+/* MuJoCo's mju_quat2Mat and mju_subQuat, called through their addresses in libmujoco. */
+typedef void (*quat2mat_fn)(double* res, const double* quat);
+typedef void (*subquat_fn)(double* res, const double* qa, const double* qb);
+
+/* Three floats of a reference (a tuple, list or array of 3) into out. */
+static int three(PyObject* seq, double* out) {
+  PyObject* fast = PySequence_Fast(seq, "_tick.thrust: a reference must be a sequence");
+  if (fast == NULL) return 0;
+  int ok = PySequence_Fast_GET_SIZE(fast) == 3;
+  if (!ok) PyErr_SetString(PyExc_ValueError, "_tick.thrust: a reference of 3 expected");
+  PyObject** items = PySequence_Fast_ITEMS(fast);
+  for (int i = 0; i < 3 && ok; i++) ok = as_double(items[i], &out[i]);
+  Py_DECREF(fast);
+  return ok;
+}
+
+/* thrust(block, quat2mat, subquat, integral, rot, error, quat, start_quat, pos, vel, omega,
+   userdata, offset, p_ref, v_ref, a_ref, holding): see the module's docstring. */
+static PyObject* thrust(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 17) {
+    PyErr_Format(PyExc_TypeError, "_tick.thrust: expected 17 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject* integral = args[3];
+  if (!PyList_CheckExact(integral) || PyList_GET_SIZE(integral) != 6) {
+    PyErr_SetString(PyExc_TypeError, "_tick.thrust: the integrals must be a list of 6");
+    return NULL;
+  }
+  double in[6];
+  for (int i = 0; i < 6; i++)
+    if (!as_double(PyList_GET_ITEM(integral, i), &in[i])) return NULL;
+  const Py_ssize_t offset = PyLong_AsSsize_t(args[12]);
+  if (offset == -1 && PyErr_Occurred()) return NULL;
+  const int tracking = args[13] != Py_None;
+  double pr[3], vr[3], ar[3];
+  if (tracking && (!three(args[13], pr) || !three(args[14], vr) || !three(args[15], ar)))
+    return NULL;
+  const int holding = PyObject_IsTrue(args[16]);
+  if (holding < 0) return NULL;
+  quat2mat_fn quat2mat = (quat2mat_fn)PyLong_AsVoidPtr(args[1]);
+  subquat_fn subquat = (subquat_fn)PyLong_AsVoidPtr(args[2]);
+  if (quat2mat == NULL || subquat == NULL) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_tick.thrust: a null address");
+    return NULL;
+  }
+  /* block, rot, error, quat, start_quat, pos, vel, omega, userdata */
+  PyObject* const arrays[9] = {args[0], args[4], args[5], args[6], args[7], args[8], args[9],
+                               args[10], args[11]};
+  const Py_ssize_t least[9] = {4, 9, 3, 4, 4, 3, 3, 3, 0};
+  Py_buffer v[9];
+  int got = 0;
+  for (; got < 9; got++) {
+    const int ok = uwoc_float64(arrays[got], &v[got], got == 1 || got == 2 || got == 8);
+    if (ok <= 0) {
+      if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.thrust: expected float64 arrays");
+      break;
+    }
+    if (v[got].len < least[got] * (Py_ssize_t)sizeof(double)) {
+      PyBuffer_Release(&v[got]);
+      PyErr_SetString(PyExc_ValueError, "_tick.thrust: an array too short");
+      break;
+    }
+  }
+  PyObject* result = NULL;
+  if (got == 9) {
+    const double* p = v[0].buf;
+    const Py_ssize_t n = (Py_ssize_t)p[3];
+    const Py_ssize_t size = 4 + 18 + 6 + 6 + 3 + 3 + 12 * n;
+    if (n < 1 || n > 16 || v[0].len < size * (Py_ssize_t)sizeof(double) || offset < 0 ||
+        v[8].len < (offset + 6) * (Py_ssize_t)sizeof(double)) {
+      PyErr_SetString(PyExc_ValueError, "_tick.thrust: a block or userdata of another size");
+    } else {
+      const double period = p[0], buoyancy = p[1], max_n = p[2];
+      const double *gains = p + 4, *bounds = p + 22, *inertia = p + 28, *linear = p + 34,
+                   *quadratic = p + 37, *inv = p + 40, *mat = p + 40 + 6 * n;
+      double *rot = v[1].buf, *error = v[2].buf, *slot = (double*)v[8].buf + offset;
+      const double *quat = v[3].buf, *start = v[4].buf, *pos = v[5].buf, *vel = v[6].buf,
+                   *omega = v[7].buf;
+      double w[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, f[16];
+      if (tracking) { /* ThrusterPilot.track */
+        quat2mat(rot, quat);
+        const double e[3] = {pr[0] - pos[0], pr[1] - pos[1], pr[2] - pos[2]};
+        const double de[3] = {vr[0] - vel[0], vr[1] - vel[1], vr[2] - vel[2]};
+        for (int i = 0; i < 3; i++) {
+          const double r0 = rot[i], r1 = rot[3 + i], r2 = rot[6 + i];
+          const double v_i = r0 * vr[0] + r1 * vr[1] + r2 * vr[2];
+          const double err = r0 * e[0] + r1 * e[1] + r2 * e[2];
+          const double kp = gains[3 * i], kd = gains[3 * i + 1], ki = gains[3 * i + 2];
+          const double bound = bounds[i];
+          double x = in[i] + err * period;
+          x = x > -bound ? x : -bound;
+          x = x < bound ? x : bound;
+          in[i] = x;
+          w[i] = inertia[i] * (r0 * ar[0] + r1 * ar[1] + r2 * ar[2] + kp * err +
+                               kd * (r0 * de[0] + r1 * de[1] + r2 * de[2]) + ki * x) +
+                 (linear[i] + quadratic[i] * fabs(v_i)) * v_i;
+        }
+      }
+      if (holding) { /* ThrusterPilot.hold_attitude */
+        subquat(error, start, quat);
+        for (int i = 3; i < 6; i++) {
+          const double kp = gains[3 * i], kd = gains[3 * i + 1], ki = gains[3 * i + 2];
+          const double bound = bounds[i], e_i = error[i - 3];
+          double x = in[i] + e_i * period;
+          x = x > -bound ? x : -bound;
+          x = x < bound ? x : bound;
+          in[i] = x;
+          w[i] = inertia[i] * (0.0 + kp * e_i + kd * -omega[i - 3] + ki * x);
+        }
+      }
+      if (tracking || holding) { /* ThrusterPilot.finish: the net buoyancy trimmed out */
+        if (!tracking) quat2mat(rot, quat);
+        for (int i = 0; i < 3; i++) w[i] -= rot[6 + i] * buoyancy;
+      }
+      /* Allocation.apply: sum() over the products in order, from 0 */
+      double largest = 0.0;
+      for (Py_ssize_t k = 0; k < n; k++) {
+        double acc = 0.0;
+        for (int j = 0; j < 6; j++) acc = acc + inv[6 * k + j] * w[j];
+        f[k] = acc;
+        const double size_k = fabs(acc);
+        if (k == 0 || size_k > largest) largest = size_k; /* max(map(abs, forces)) */
+      }
+      if (largest > max_n) {
+        const double scale = max_n / largest;
+        for (Py_ssize_t k = 0; k < n; k++) f[k] = f[k] * scale;
+      }
+      for (int i = 0; i < 6; i++) {
+        double acc = 0.0;
+        for (Py_ssize_t k = 0; k < n; k++) acc = acc + mat[n * i + k] * f[k];
+        slot[i] = acc;
+      }
+      result = float_tuple(f, (int)n, 1);
+      for (int i = 0; i < 6 && result != NULL; i++) {
+        PyObject* x = PyFloat_FromDouble(in[i]);
+        if (x == NULL) {
+          Py_CLEAR(result);
+        } else {
+          PyList_SetItem(integral, i, x);
+        }
+      }
+    }
+  }
+  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  return result;
+}
+
 static PyMethodDef methods[] = {
     {"bubbles", (PyCFunction)(void (*)(void))bubbles, METH_FASTCALL,
      "Occluders._bubbles: one plume's live bubbles' centres."},
@@ -684,6 +839,8 @@ static PyMethodDef methods[] = {
      "row[index[i]] = float(values[i]) for each i."},
     {"sway", (PyCFunction)(void (*)(void))sway, METH_FASTCALL,
      "SwayDrift.apply on the default hull (IdealPilot)."},
+    {"thrust", (PyCFunction)(void (*)(void))thrust, METH_FASTCALL,
+     "ThrusterPilot's period: track, hold_attitude and finish's allocation."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",

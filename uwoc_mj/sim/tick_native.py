@@ -12,8 +12,9 @@ Velocities and state are the Python reference's bit for bit (tests/test_tick_nat
 written out), ``first`` the stage's first Goal Velocities into ``ctrl`` as
 ``servo_command.send_first`` writes them, and ``sway`` the sway drift's wrench on the default
 hull with the operations of ``motion/drift.py``'s ``sway_reference`` and
-``motion/vehicles.py``'s ``IdealPilot.track`` (tests/test_tick_native.py). Nothing is
-compiled at run time.
+``motion/vehicles.py``'s ``IdealPilot.track`` (tests/test_tick_native.py), and ``thrust``
+a thruster pilot's period (``ThrusterPilot``'s track, hold_attitude and allocation,
+tests/test_vehicle_floats.py). Nothing is compiled at run time.
 
 Without the build the loop uses the Python reference of each (the same numbers, slower), as
 the receivers' responses do (``optics/receivers_native.py``).
@@ -27,6 +28,8 @@ from collections.abc import Callable
 import mujoco
 
 from uwoc_mj.motion.drift import SwayDrift
+from uwoc_mj.motion.vehicles import ThrusterPilot
+from uwoc_mj.optics.channel_native import mujoco_address
 from uwoc_mj.resources import optional_extension
 
 #: The extension module built from servo_command.c and tick_module.c.
@@ -70,3 +73,18 @@ def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None]
         return None
     return functools.partial(found.sway, drift.position_m, drift.velocity_m_s, drift.wrench,
                              data.xfrc_applied[body], terms)
+
+
+def use_compiled_thrust(pilot) -> None:
+    """Give a :class:`~uwoc_mj.motion.vehicles.ThrusterPilot` its compiled period (its
+    ``compiled``: the module's ``thrust`` on ``pilot.block()``, track, hold_attitude and
+    finish's allocation in one call, the same numbers) when the module is built and MuJoCo's
+    ``mju_quat2Mat`` and ``mju_subQuat`` can be called from C (``optics/channel_native.py``),
+    else None (its methods compute the period); any other pilot is left as it is. Call after
+    ``make_pilot`` (its period)."""
+    if type(pilot) is not ThrusterPilot:
+        return
+    found = module()
+    quat2mat, subquat = mujoco_address("mju_quat2Mat"), mujoco_address("mju_subQuat")
+    pilot.compiled = (None if found is None or quat2mat is None or subquat is None else
+                      functools.partial(found.thrust, pilot.block(), quat2mat, subquat))
