@@ -317,3 +317,73 @@ def test_the_sway_stage_is_only_for_the_ideal_pilot_and_float_keys():
     still = Run(scenario(transmitter={"drift": {"kind": "none"}})).loop
     still.begin()
     assert tick_native.sway_stage(still.disturbance, still.world.data, body) is None
+
+
+@pytest.mark.parametrize("sections", [
+    {}, {"receiver": {"axes": ["pan", "tilt"]}},
+    {"link": {"mode": "duplex"}, "transmitter": {"steering": "gimbal"}},
+], ids=["one axis", "two axes", "duplex transmitter"])
+def test_the_compiled_steer_is_send_first_and_the_pointing_row(sections):
+    """End._steer after its supervisor in one call (_tick.steer) against its Python steps
+    (send, the joints' rates, send_first, trace.pointing_values and the row's put): the same
+    ctrl, backlash gaps, command stage state and Goal Velocities and the same row, bit for
+    bit, at random rates, scan angles, encoder readings, joint rates and estimates (as
+    numpy arrays, strided ones, lists), and None with nothing but send's writes when the
+    stage leaves a tick to its Python reference."""
+    from uwoc_mj.sim.servo_command import send_first
+    from uwoc_mj.sim.trace import pointing_values
+
+    loop = Run(scenario(duration_s=0.5, **sections)).loop
+    loop.begin()
+    end = loop.transmitter if "duplex" in str(sections) else loop.receiver
+    assert end._steer_out is not None  # the end steers through the one call
+    native, stage = tick_native.module(), end.servo_command
+    ctrl, qvel, qpos = end._ctrl, end._qvel, end._qpos
+    gaps = end.servo.gap_rad
+    two = end.two_axes
+    rng = np.random.default_rng(21)
+    row = np.zeros(len(loop.trace.data[0]))
+    fallbacks = 0
+
+    def state():
+        return (_bits(ctrl), _bits(gaps), _bits(stage._block), _bits(row),
+                _bits(stage.first), _bits(stage.second))
+
+    for n in range(1500):
+        qvel[:] = rng.normal(0.0, 1.0, len(qvel))
+        qpos[:] = rng.normal(0.0, 1.0, len(qpos))
+        rate = rng.normal(0.0, 10.0 ** rng.uniform(-3, 1), 2).tolist()
+        if n % 97 == 5:
+            rate[n % 2] = math.nan  # the stage's rounding meets it: the reference plans
+        scan = rng.normal(0.0, 2.0, 2).tolist()
+        encoder = tuple(rng.normal(0.0, 0.5, 2).tolist())
+        x_hat = rng.normal(0.0, 3.0, 12)
+        x_hat = (x_hat[:6], x_hat[::2], x_hat[:6].tolist())[n % 3]
+        u, psi = rng.normal(0.0, 1.0, 2).tolist(), rng.normal(0.0, 5.0, 2).tolist()
+        nis, updated, searching, status = float(rng.exponential()), n % 2 == 0, n % 5 == 0, n % 4
+        angles = (None if end._angle_columns is None
+                  else (qpos.item(end._gimbal_qpos[0]), qpos.item(end._gimbal_qpos[1])))
+        before = (ctrl.copy(), list(gaps), stage._block.copy(), row.copy(), stage.first,
+                  stage.second)
+        got = native.steer(*end._send_args, rate[0], rate[1], scan[0], scan[1], two,
+                           stage._block, *encoder, qvel, *end._rate_dof, row,
+                           end._pointing_index, x_hat, u, psi, nis, updated, searching, status,
+                           end._to_rad_s, angles)
+        if got is not None:
+            stage.first, stage.second = [got[0], got[2]], [got[1], got[3]]
+        fused = state()
+        ctrl[:], gaps[:], stage._block[:], row[:] = before[:4]
+        stage.first, stage.second = before[4], before[5]
+        native.send(*end._send_args, rate[0], rate[1], scan[0], scan[1], two)
+        if got is None:  # send's writes only
+            fallbacks += 1
+            assert fused == state()
+            gaps[:] = [0.0, 0.0]  # the backlash's play, not left at nan
+            continue
+        rates = (qvel.item(end._rate_dof[0]), qvel.item(end._rate_dof[1]))
+        send_first(ctrl, stage, end._act_rate, encoder, rates)
+        values = pointing_values(x_hat, u, psi, rate, rates, nis, updated, searching, two,
+                                 end._to_rad_s) + (status,) + (angles or ())
+        end._put(row, end._pointing_index, values)
+        assert fused == state()
+    assert 5 < fallbacks < 100

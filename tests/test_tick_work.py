@@ -23,12 +23,16 @@ def _same(a, b) -> bool:
 
 def test_a_beacon_end_casts_one_ray_a_tick_for_its_pointing_and_data_detectors(monkeypatch):
     """With beacons each end's data detector sits behind its pointing detector's optics: the
-    same line of sight, read once a tick for both (one mj_ray an end without an aperture)."""
+    same line of sight, read once a tick for both (one mj_ray an end without an aperture,
+    through the binding or from C in the channel's compiled sight)."""
     loop = Run(scenario(duration_s=0.5, **BEACONS)).loop
     assert all(end.data_channel is not None for end in loop.ends)
     calls = []
     ray = mujoco.mj_ray
     monkeypatch.setattr(mujoco, "mj_ray", lambda *a: calls.append(1) or ray(*a))
+    for channel in loop._channels:  # each call of a sight casts the central ray once
+        if channel._sight is not None:
+            channel._sight = lambda sight=channel._sight: calls.append(1) or sight()
     trace = loop.run(max_ticks=4)
     assert trace.rows == 4 and len(calls) == 4 * len(loop.ends)
 
@@ -110,8 +114,9 @@ def test_the_live_bubbles_are_those_below_the_surface_every_period():
 
 def test_a_tick_writes_its_row_in_three_puts_and_the_attitudes():
     """The receiver's measurement, in-view flag and link columns go into the row in one
-    ``put``, its tracker's and gimbal's in another, the time and the transmitter's position
-    in a third (the loop's); nothing else writes the row but the hulls' attitudes."""
+    ``put``, its tracker's and gimbal's in another (or in the compiled steer's call), the time
+    and the transmitter's position in a third (the loop's); nothing else writes the row but
+    the hulls' attitudes."""
     loop = Run(scenario(duration_s=0.5)).loop
     puts = []
 
@@ -120,6 +125,9 @@ def test_a_tick_writes_its_row_in_three_puts_and_the_attitudes():
 
     loop.receiver._put = counting(loop.receiver._put)
     loop._put = counting(loop._put)
+    steer = loop.receiver._steer_out  # the compiled steer puts the pointing columns itself
+    if steer is not None:
+        loop.receiver._steer_out = lambda *a: puts.append(len(a[18])) or steer(*a)
     trace = loop.run(max_ticks=3)
     assert trace.rows == 3 and len(puts) == 9
     assert puts[:3] == [len(loop.receiver._row_index), len(loop.receiver._pointing_index), 4]

@@ -281,6 +281,11 @@ class End:
         self._eq6 = (None if native is None else getattr(native, "eq6_compensated", None)
                      if self.servo.compensating else native.eq6)
         self._send_ids = (*self._act_rate[0], *self._act_rate[1], *self._act_scan)
+        #: The tick after the supervisor in one call (send, the command stage's first Goal
+        #: Velocities, the row's pointing columns: sim/tick_native.py) where the stage is
+        #: compiled, else None.
+        self._steer_out = (None if native is None or self.servo_command._native is None
+                           else native.steer)
         self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
                                 + (angle_columns or ()))
 
@@ -464,20 +469,32 @@ class End:
         if timer is not None:
             timer.stop("controller")
         scan = supervisor.scan_deg(k + 1)
-        if self._send is not None:  # gimbal.send, compiled (sim/tick_native.py)
+        angles = (None if self._angle_columns is None else
+                  (qpos.item(self._gimbal_qpos[0]), qpos.item(self._gimbal_qpos[1])))
+        dof, stage = self._rate_dof, self.servo_command
+        self._u_prev = u
+        if self._steer_out is not None:  # what follows, in one call (sim/tick_native.py)
+            got = self._steer_out(
+                *self._send_args, rate_cmd[0], rate_cmd[1], scan[0], scan[1] if two else 0.0,
+                two, stage._block, *self._encoder_now_rad, qvel, *dof, row,
+                self._pointing_index, x_hat, u, psi_deg, self.tracker.nis, updated, searching,
+                supervisor.state, to_rad_s, angles)
+            if got is not None:
+                stage.first, stage.second = [got[0], got[2]], [got[1], got[3]]
+                return
+            # sent; the command stage's Python reference plans this tick
+        elif self._send is not None:  # gimbal.send, compiled (sim/tick_native.py)
             self._send(*self._send_args, rate_cmd[0], rate_cmd[1], scan[0],
                        scan[1] if two else 0.0, two)
         else:
             send(ctrl, servo, self._act_rate, rate_cmd, self._act_scan, scan, two)
-        dof = self._rate_dof
         rates = (qvel.item(dof[0]), qvel.item(dof[1]))
-        send_first(ctrl, self.servo_command, self._act_rate, self._encoder_now_rad, rates)
+        send_first(ctrl, stage, self._act_rate, self._encoder_now_rad, rates)
         values = pointing_values(x_hat, u, psi_deg, rate_cmd, rates, self.tracker.nis,
                                  updated, searching, two, to_rad_s) + (supervisor.state,)
-        if self._angle_columns is not None:
-            values += (qpos.item(self._gimbal_qpos[0]), qpos.item(self._gimbal_qpos[1]))
+        if angles is not None:
+            values += angles
         self._put(row, self._pointing_index, values)
-        self._u_prev = u
 
     def _reading(self, meas: Measurement, psi_deg: list[float], extra: float) -> Reading:
         """What the tracker is told: the sample, the scan, the gimbal's rate over the period

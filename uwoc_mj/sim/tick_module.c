@@ -28,6 +28,14 @@
     (motion/drift.py SwayDrift.apply with motion/vehicles.py IdealPilot: sway_reference and
     IdealPilot.track, the same operations in the same order): the tracking force into
     wrench[:3], then wrench (6) into xfrc (6); terms = SwayDrift.ideal_terms().
+  - steer(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two,
+    block, encoder_0, encoder_1, qvel, pan_dof, tilt_dof, row, index, x_hat, u, psi_deg,
+    nis, updated, searching, state, to_rad_s, angles): the end's tick after its supervisor
+    (sim/end.py End._steer): send (its first 11 arguments), the joints' rates from qvel,
+    first on them (block, the encoder's angles; ids' first four the actuators), then
+    trace.pointing_values with the state and the angles (None, or the gimbal's two joint
+    angles) into row[index]; returns first's four numbers, or None when first leaves the
+    tick to the Python reference (send done, nothing else written).
   - thrust(block, quat2mat, subquat, integral, rot, error, quat, start_quat, pos, vel, omega,
     userdata, offset, p_ref, v_ref, a_ref, holding): motion/vehicles.py ThrusterPilot's
     period, its track (p_ref, v_ref, a_ref; p_ref None: not tracking), hold_attitude
@@ -818,6 +826,144 @@ static PyObject* thrust(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
   return result;
 }
 
+/* row[index[i]] = v[i] for the count doubles v, into a float64 row: 1, or 0 with an error. */
+static int put_doubles(PyObject* row_obj, PyObject* index, const double* v, Py_ssize_t count) {
+  if (!PyTuple_CheckExact(index) || PyTuple_GET_SIZE(index) != count) {
+    PyErr_Format(PyExc_ValueError, "_tick.steer: expected a tuple of %zd columns", count);
+    return 0;
+  }
+  Py_buffer view;
+  if (!doubles(row_obj, &view, -1, "steer")) return 0;
+  double* row = (double*)view.buf;
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  int ok = 1;
+  for (Py_ssize_t i = 0; i < count && ok; i++) {
+    const Py_ssize_t at = PyLong_AsSsize_t(PyTuple_GET_ITEM(index, i));
+    if (at == -1 && PyErr_Occurred()) {
+      ok = 0;
+    } else if (at < 0 || at >= length) {
+      PyErr_Format(PyExc_IndexError, "_tick.steer: index %zd outside a row of %zd", at, length);
+      ok = 0;
+    } else {
+      row[at] = v[i];
+    }
+  }
+  PyBuffer_Release(&view);
+  return ok;
+}
+
+/* The first n floats of a sequence (a list, tuple or array; a float64 array read through its
+   buffer, without a scalar per item) into out. */
+static int floats_of(PyObject* seq, Py_ssize_t n, double* out) {
+  if (!PyList_CheckExact(seq) && !PyTuple_CheckExact(seq)) {
+    Py_buffer view;
+    const int got = PyObject_CheckBuffer(seq) ? uwoc_float64(seq, &view, 0) : -1;
+    if (got == 0) PyErr_Clear(); /* not C-contiguous: read as a sequence */
+    if (got > 0) {
+      const int ok = view.len >= n * (Py_ssize_t)sizeof(double);
+      if (ok) memcpy(out, view.buf, (size_t)n * sizeof(double));
+      PyBuffer_Release(&view);
+      if (!ok) PyErr_SetString(PyExc_ValueError, "_tick.steer: a sequence too short");
+      return ok;
+    }
+  }
+  PyObject* fast = PySequence_Fast(seq, "_tick.steer: expected a sequence of floats");
+  if (fast == NULL) return 0;
+  int ok = PySequence_Fast_GET_SIZE(fast) >= n;
+  if (!ok) PyErr_SetString(PyExc_ValueError, "_tick.steer: a sequence too short");
+  PyObject** items = PySequence_Fast_ITEMS(fast);
+  for (Py_ssize_t i = 0; i < n && ok; i++) ok = as_double(items[i], &out[i]);
+  Py_DECREF(fast);
+  return ok;
+}
+
+/* steer(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two,
+   block, encoder_0, encoder_1, qvel, pan_dof, tilt_dof, row, index, x_hat, u, psi_deg, nis,
+   updated, searching, state, to_rad_s, angles): see the module's docstring. */
+static PyObject* steer(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 28) {
+    PyErr_Format(PyExc_TypeError, "_tick.steer: expected 28 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject* sent = send(self, args, 11);
+  if (sent == NULL) return NULL;
+  Py_DECREF(sent);
+  const Py_ssize_t pan_dof = PyLong_AsSsize_t(args[15]), tilt_dof = PyLong_AsSsize_t(args[16]);
+  if (PyErr_Occurred()) return NULL;
+  double joint[2];
+  Py_buffer qvel;
+  if (!doubles(args[14], &qvel, -1, "steer")) return NULL;
+  const Py_ssize_t n_dof = qvel.len / (Py_ssize_t)sizeof(double);
+  const int inside = pan_dof >= 0 && pan_dof < n_dof && tilt_dof >= 0 && tilt_dof < n_dof;
+  if (inside) {
+    joint[0] = ((double*)qvel.buf)[pan_dof];
+    joint[1] = ((double*)qvel.buf)[tilt_dof];
+  }
+  PyBuffer_Release(&qvel);
+  if (!inside) {
+    PyErr_SetString(PyExc_IndexError, "_tick.steer: a dof outside qvel");
+    return NULL;
+  }
+  PyObject* ids = args[5]; /* send checked it: a tuple of 6 */
+  PyObject* joints[2] = {PyFloat_FromDouble(joint[0]), PyFloat_FromDouble(joint[1])};
+  PyObject* planned = NULL;
+  if (joints[0] != NULL && joints[1] != NULL) {
+    PyObject* const first_args[10] = {
+        args[0], args[11], PyTuple_GET_ITEM(ids, 0), PyTuple_GET_ITEM(ids, 1),
+        PyTuple_GET_ITEM(ids, 2), PyTuple_GET_ITEM(ids, 3), args[12], args[13], joints[0],
+        joints[1]};
+    planned = first(self, first_args, 10);
+  }
+  Py_XDECREF(joints[0]);
+  Py_XDECREF(joints[1]);
+  if (planned == NULL || planned == Py_None) return planned; /* None: the reference plans */
+  /* trace.pointing_values, then the supervisor's state and the gimbal's angles */
+  const int two = PyObject_IsTrue(args[10]);
+  const double deg = M_PI / 180.0; /* np.pi / 180.0 */
+  double x[5], u[2], psi[2], rate[2], nis, to_rad_s, state, v[19];
+  int ok = two >= 0 && floats_of(args[19], two ? 5 : 3, x) &&
+           floats_of(args[20], two ? 2 : 1, u) && floats_of(args[21], two ? 2 : 1, psi) &&
+           as_double(args[6], &rate[0]) && as_double(args[7], &rate[1]) &&
+           as_double(args[22], &nis) && as_double(args[25], &state) &&
+           as_double(args[26], &to_rad_s);
+  const int updated = ok ? PyObject_IsTrue(args[23]) : 0;
+  const int searching = ok ? PyObject_IsTrue(args[24]) : 0;
+  Py_ssize_t n = 0;
+  if (ok && updated >= 0 && searching >= 0) {
+    v[n++] = x[0];
+    v[n++] = x[1] * deg;
+    v[n++] = x[2] * to_rad_s;
+    v[n++] = u[0];
+    v[n++] = psi[0] * deg;
+    v[n++] = rate[0];
+    v[n++] = joint[0];
+    v[n++] = nis;
+    v[n++] = updated ? 1.0 : 0.0;
+    if (two) {
+      v[n++] = x[3] * deg;
+      v[n++] = x[4] * to_rad_s;
+      v[n++] = u[1];
+      v[n++] = psi[1] * deg;
+    }
+    v[n++] = rate[1];
+    v[n++] = joint[1];
+    v[n++] = searching ? 1.0 : 0.0;
+    v[n++] = state;
+    if (args[27] != Py_None) {
+      ok = floats_of(args[27], 2, v + n);
+      n += 2;
+    }
+    if (ok) ok = put_doubles(args[17], args[18], v, n);
+  } else {
+    ok = 0;
+  }
+  if (!ok) {
+    Py_DECREF(planned);
+    return NULL;
+  }
+  return planned;
+}
+
 static PyMethodDef methods[] = {
     {"bubbles", (PyCFunction)(void (*)(void))bubbles, METH_FASTCALL,
      "Occluders._bubbles: one plume's live bubbles' centres."},
@@ -839,6 +985,8 @@ static PyMethodDef methods[] = {
      "row[index[i]] = float(values[i]) for each i."},
     {"sway", (PyCFunction)(void (*)(void))sway, METH_FASTCALL,
      "SwayDrift.apply on the default hull (IdealPilot)."},
+    {"steer", (PyCFunction)(void (*)(void))steer, METH_FASTCALL,
+     "End._steer after the supervisor: send, first and the row's pointing columns."},
     {"thrust", (PyCFunction)(void (*)(void))thrust, METH_FASTCALL,
      "ThrusterPilot's period: track, hold_attitude and finish's allocation."},
     {NULL, NULL, 0, NULL}};
