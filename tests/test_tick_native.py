@@ -299,6 +299,44 @@ def test_the_compiled_sway_is_the_drifts_apply(drift):
         assert _bits(d.xfrc_applied[body]) == _bits(want[1])
 
 
+@pytest.mark.parametrize("sections", [
+    {"transmitter": {"drift": {"kind": "waves"}}},
+    {"transmitter": {"drift": {"kind": "waves", "height_m": 3.0, "wave_period_s": 0.5,
+                               "direction_deg": 30.0}},
+     "water": {"surface_z_m": 60.0}},
+], ids=["default", "deep water"])
+def test_the_compiled_waves_are_the_drifts_apply(sections):
+    """The waves drift on the default hull (the ideal pilot) at random hull positions (below
+    the seabed and above the surface too, where the depth is clamped) and times: the same
+    medium velocity, wrench and xfrc_applied as WavesDrift.apply, bit for bit, in shallow
+    water and where k h passes the exponentials' threshold."""
+    from uwoc_mj.motion.drift import _SINH_SAFE
+
+    loop = Run(scenario(**sections)).loop
+    loop.begin()
+    d, body, drift = loop.world.data, loop.world.ids.tx_body, loop.disturbance
+    stage = tick_native.sway_stage(drift, d, body)
+    assert stage is not None and loop._sway is not None
+    assert (drift._k * drift.depth_m >= _SINH_SAFE) == ("surface_z_m" in str(sections))
+    pos, wind = drift.position_m, loop.world.model.opt.wind
+    rng = np.random.default_rng(6)
+    start = pos.copy()
+    for k in range(3000):
+        pos[:] = start + rng.normal(scale=10.0 ** rng.uniform(-6, 1.5), size=3)
+        t = k * 0.1 if k % 2 else rng.uniform(0.0, 1e4)
+        drift.apply(k, t, d)
+        want = (wind.copy(), drift.wrench.copy(), d.xfrc_applied[body].copy())
+        d.xfrc_applied[body] = np.nan
+        wind[:] = np.nan
+        drift.wrench[:3] = np.nan
+        assert stage(t) is True
+        got = (wind, drift.wrench, d.xfrc_applied[body])
+        assert [_bits(g) for g in got] == [_bits(w) for w in want]
+    pos[0] = np.nan  # a velocity that is not finite: left to apply, nothing written
+    wind[:] = 1.5
+    assert stage(1.0) is False and wind.tolist() == [1.5, 1.5, 1.5]
+
+
 def test_the_sway_stage_is_only_for_the_ideal_pilot_and_float_keys():
     """Another pilot (a thruster-allocated hull), another drift or an int among the terms: no
     compiled stage, the drift's own apply."""

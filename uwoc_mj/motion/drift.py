@@ -420,6 +420,19 @@ class WavesDrift(Drift):
         (c0, c1, c2), wind = self._current, self._wind
         wind[0], wind[1], wind[2] = c0 + u0, c1 + u1, c2 + u2
 
+    def ideal_terms(self) -> tuple[float, ...] | None:
+        """What :meth:`apply` computes with when the pilot is :class:`IdealPilot` (the
+        medium's velocity only, no force): (height (m), period (s), heading (deg), k (1/m),
+        depth (m), current x, y, z (m/s)), all floats, for a compiled copy of the same
+        operations (``sim/tick_native.py``); None for another pilot, or a key that is not a
+        float (the Python arithmetic then)."""
+        c = self.config
+        terms = (c.height_m, c.wave_period_s, c.direction_deg, self._k, self.depth_m,
+                 *self._current)
+        if type(self.pilot) is not IdealPilot or any(type(v) is not float for v in terms):
+            return None
+        return terms
+
     def hull_water(self, t: float) -> tuple:
         c = self.config
         heading = math.radians(c.direction_deg)

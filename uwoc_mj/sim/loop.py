@@ -315,9 +315,10 @@ class ClosedLoop:
         if self.disturbance.active or self.station is not None:
             if timer is not None:
                 timer.start("disturbance")
-            if self._sway is not None:  # the drift's apply, compiled (sim/tick_native.py)
-                self._sway(k * self.period_s)
-            elif self.disturbance.active:  # k * period: exact, unlike d.time
+            # The drift's apply, compiled (sim/tick_native.py; False: left to the drift), or
+            # the drift's own; k * period: exact, unlike d.time.
+            if (self._sway is None or self._sway(k * self.period_s) is False) and \
+                    self.disturbance.active:
                 self.disturbance.apply(k, k * self.period_s, self._data)
             if self.station is not None:
                 self.station.apply(k, k * self.period_s, self._data)

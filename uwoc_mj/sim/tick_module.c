@@ -28,6 +28,13 @@
     (motion/drift.py SwayDrift.apply with motion/vehicles.py IdealPilot: sway_reference and
     IdealPilot.track, the same operations in the same order): the tracking force into
     wrench[:3], then wrench (6) into xfrc (6); terms = SwayDrift.ideal_terms().
+  - waves(pos, wind, wrench, xfrc, terms, t): the waves drift's period on the default hull
+    (motion/drift.py WavesDrift.apply with IdealPilot: wave_velocity_xyz at the hull, the
+    same operations in the same order, CPython's math functions being the C library's):
+    the current plus the orbital velocity into wind (MuJoCo's medium velocity, 3), the
+    zero force into wrench[:3] and wrench (6) into xfrc (6); returns True, or False with
+    nothing written when a velocity is not finite (CPython's math may raise: the Python
+    reference computes that period); terms = WavesDrift.ideal_terms().
   - steer(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two,
     block, encoder_0, encoder_1, qvel, pan_dof, tilt_dof, row, index, x_hat, u, psi_deg,
     nis, updated, searching, state, to_rad_s, angles): the end's tick after its supervisor
@@ -964,6 +971,79 @@ static PyObject* steer(PyObject* self, PyObject* const* args, Py_ssize_t nargs) 
   return planned;
 }
 
+/* waves(pos, wind, wrench, xfrc, terms, t): see the module's docstring. terms (height,
+   wave period, direction (deg), k, depth, current x, y, z). */
+static PyObject* waves(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 6) {
+    PyErr_Format(PyExc_TypeError, "_tick.waves: expected 6 arguments, got %zd", nargs);
+    return NULL;
+  }
+  double t, p[8];
+  if (!as_double(args[5], &t)) return NULL;
+  if (!PyTuple_CheckExact(args[4]) || PyTuple_GET_SIZE(args[4]) != 8) {
+    PyErr_SetString(PyExc_TypeError, "_tick.waves: terms must be a tuple of 8 floats");
+    return NULL;
+  }
+  for (int i = 0; i < 8; i++)
+    if (!as_double(PyTuple_GET_ITEM(args[4], i), &p[i])) return NULL;
+  Py_buffer v[4];
+  const Py_ssize_t least[4] = {3, 3, 6, 6};
+  int got = 0;
+  for (; got < 4; got++) {
+    const int ok = uwoc_float64(args[got], &v[got], got >= 1);
+    if (ok <= 0) {
+      if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.waves: expected float64 arrays");
+      break;
+    }
+    if (v[got].len < least[got] * (Py_ssize_t)sizeof(double)) {
+      PyBuffer_Release(&v[got]);
+      PyErr_SetString(PyExc_ValueError,
+                      "_tick.waves: expected pos and wind of 3, wrench and xfrc of 6");
+      break;
+    }
+  }
+  PyObject* result = NULL;
+  if (got == 4) {
+    const double* pos = v[0].buf;
+    double *wind = v[1].buf, *wrench = v[2].buf, *xfrc = v[3].buf;
+    const double height = p[0], period = p[1], k = p[3], depth = p[4];
+    /* motion/drift.py wave_velocity_xyz */
+    const double omega = 2.0 * M_PI / period;
+    const double heading = p[2] * (M_PI / 180.0); /* math.radians */
+    const double along = cos(heading) * pos[0] + sin(heading) * pos[1];
+    double z = pos[2];
+    z = 0.0 > z ? 0.0 : z;
+    z = depth < z ? depth : z;
+    const double phase = k * along - omega * t;
+    const double amplitude = M_PI * height / period;
+    double scale, cosh_kz, sinh_kz;
+    if (k * depth < 700.0) { /* drift.py's _SINH_SAFE */
+      scale = amplitude / sinh(k * depth);
+      cosh_kz = cosh(k * z);
+      sinh_kz = sinh(k * z);
+    } else {
+      scale = amplitude * 2.0 / (1.0 - exp(-2.0 * k * depth));
+      const double below = k * (z - depth);
+      cosh_kz = 0.5 * (exp(below) + exp(below - 2.0 * k * z));
+      sinh_kz = 0.5 * (exp(below) - exp(below - 2.0 * k * z));
+    }
+    const double horizontal = scale * cosh_kz * cos(phase);
+    const double u[3] = {horizontal * cos(heading), horizontal * sin(heading),
+                         scale * sinh_kz * sin(phase)};
+    if (isfinite(u[0]) && isfinite(u[1]) && isfinite(u[2])) {
+      /* WavesDrift.apply: no force of its own, the medium's velocity */
+      wrench[0] = wrench[1] = wrench[2] = 0.0;
+      for (int i = 0; i < 3; i++) wind[i] = p[5 + i] + u[i];
+      for (int i = 0; i < 6; i++) xfrc[i] = wrench[i];
+      result = Py_NewRef(Py_True);
+    } else { /* CPython's math raises or returns what the reference then computes */
+      result = Py_NewRef(Py_False);
+    }
+  }
+  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  return result;
+}
+
 static PyMethodDef methods[] = {
     {"bubbles", (PyCFunction)(void (*)(void))bubbles, METH_FASTCALL,
      "Occluders._bubbles: one plume's live bubbles' centres."},
@@ -987,6 +1067,8 @@ static PyMethodDef methods[] = {
      "SwayDrift.apply on the default hull (IdealPilot)."},
     {"steer", (PyCFunction)(void (*)(void))steer, METH_FASTCALL,
      "End._steer after the supervisor: send, first and the row's pointing columns."},
+    {"waves", (PyCFunction)(void (*)(void))waves, METH_FASTCALL,
+     "WavesDrift.apply on the default hull (IdealPilot)."},
     {"thrust", (PyCFunction)(void (*)(void))thrust, METH_FASTCALL,
      "ThrusterPilot's period: track, hold_attitude and finish's allocation."},
     {NULL, NULL, 0, NULL}};

@@ -27,7 +27,7 @@ from collections.abc import Callable
 
 import mujoco
 
-from uwoc_mj.motion.drift import SwayDrift
+from uwoc_mj.motion.drift import SwayDrift, WavesDrift
 from uwoc_mj.motion.vehicles import ThrusterPilot
 from uwoc_mj.optics.channel_native import mujoco_address
 from uwoc_mj.resources import optional_extension
@@ -63,14 +63,19 @@ def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None]
     """The compiled ``sway`` for ``drift``'s period at time t (``stage(t)`` in place of
     ``drift.apply(k, t, data)``: the same wrench into ``data.xfrc_applied[body]``, the
     hull's), when ``drift`` is a :class:`~uwoc_mj.motion.drift.SwayDrift` on the ideal pilot
-    (``SwayDrift.ideal_terms``) and the module is built; else None. Call after
+    (``SwayDrift.ideal_terms``) and the module is built; the compiled ``waves`` likewise for
+    a :class:`~uwoc_mj.motion.drift.WavesDrift` (the medium's velocity too; ``stage(t)`` is
+    False when that period is left to ``drift.apply``); else None. Call after
     ``drift.begin(data)`` (its views of ``data``)."""
     found = module()
-    if found is None or type(drift) is not SwayDrift:
+    if found is None or type(drift) not in (SwayDrift, WavesDrift):
         return None
     terms = drift.ideal_terms()
     if terms is None:
         return None
+    if type(drift) is WavesDrift:  # False when it leaves a period to drift.apply
+        return functools.partial(found.waves, drift.position_m, drift._wind, drift.wrench,
+                                 data.xfrc_applied[body], terms)
     return functools.partial(found.sway, drift.position_m, drift.velocity_m_s, drift.wrench,
                              data.xfrc_applied[body], terms)
 
