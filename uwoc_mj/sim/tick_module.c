@@ -28,6 +28,29 @@
     (motion/drift.py SwayDrift.apply with motion/vehicles.py IdealPilot: sway_reference and
     IdealPilot.track, the same operations in the same order): the tracking force into
     wrench[:3], then wrench (6) into xfrc (6); terms = SwayDrift.ideal_terms().
+  - waves(pos, wind, wrench, xfrc, terms, t): the waves drift's period on the default hull
+    (motion/drift.py WavesDrift.apply with IdealPilot: wave_velocity_xyz at the hull, the
+    same operations in the same order, CPython's math functions being the C library's):
+    the current plus the orbital velocity into wind (MuJoCo's medium velocity, 3), the
+    zero force into wrench[:3] and wrench (6) into xfrc (6); returns True, or False with
+    nothing written when a velocity is not finite (CPython's math may raise: the Python
+    reference computes that period); terms = WavesDrift.ideal_terms().
+  - steer(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two,
+    block, encoder_0, encoder_1, qvel, pan_dof, tilt_dof, row, index, x_hat, u, psi_deg,
+    nis, updated, searching, state, to_rad_s, angles): the end's tick after its supervisor
+    (sim/end.py End._steer): send (its first 11 arguments), the joints' rates from qvel,
+    first on them (block, the encoder's angles; ids' first four the actuators), then
+    trace.pointing_values with the state and the angles (None, or the gimbal's two joint
+    angles) into row[index]; returns first's four numbers, or None when first leaves the
+    tick to the Python reference (send done, nothing else written).
+  - thrust(block, quat2mat, subquat, integral, rot, error, quat, start_quat, pos, vel, omega,
+    userdata, offset, p_ref, v_ref, a_ref, holding): motion/vehicles.py ThrusterPilot's
+    period, its track (p_ref, v_ref, a_ref; p_ref None: not tracking), hold_attitude
+    (holding) and finish's trim and Allocation.apply, the same operations in the same order
+    (sum() as a left-to-right sum from 0), with MuJoCo's own mju_quat2Mat and mju_subQuat
+    (their addresses) into rot and error; the hull's body-frame thrust wrench into
+    userdata[offset:offset + 6], the six integrals updated in their list; returns the
+    thrusters' forces as a list. block: ThrusterPilot.block()'s constants.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -663,6 +686,364 @@ static PyObject* sway(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   Py_RETURN_NONE;
 }
 
+/* MuJoCo's mju_quat2Mat and mju_subQuat, called through their addresses in libmujoco. */
+typedef void (*quat2mat_fn)(double* res, const double* quat);
+typedef void (*subquat_fn)(double* res, const double* qa, const double* qb);
+
+/* Three floats of a reference (a tuple, list or array of 3) into out. */
+static int three(PyObject* seq, double* out) {
+  PyObject* fast = PySequence_Fast(seq, "_tick.thrust: a reference must be a sequence");
+  if (fast == NULL) return 0;
+  int ok = PySequence_Fast_GET_SIZE(fast) == 3;
+  if (!ok) PyErr_SetString(PyExc_ValueError, "_tick.thrust: a reference of 3 expected");
+  PyObject** items = PySequence_Fast_ITEMS(fast);
+  for (int i = 0; i < 3 && ok; i++) ok = as_double(items[i], &out[i]);
+  Py_DECREF(fast);
+  return ok;
+}
+
+/* thrust(block, quat2mat, subquat, integral, rot, error, quat, start_quat, pos, vel, omega,
+   userdata, offset, p_ref, v_ref, a_ref, holding): see the module's docstring. */
+static PyObject* thrust(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 17) {
+    PyErr_Format(PyExc_TypeError, "_tick.thrust: expected 17 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject* integral = args[3];
+  if (!PyList_CheckExact(integral) || PyList_GET_SIZE(integral) != 6) {
+    PyErr_SetString(PyExc_TypeError, "_tick.thrust: the integrals must be a list of 6");
+    return NULL;
+  }
+  double in[6];
+  for (int i = 0; i < 6; i++)
+    if (!as_double(PyList_GET_ITEM(integral, i), &in[i])) return NULL;
+  const Py_ssize_t offset = PyLong_AsSsize_t(args[12]);
+  if (offset == -1 && PyErr_Occurred()) return NULL;
+  const int tracking = args[13] != Py_None;
+  double pr[3], vr[3], ar[3];
+  if (tracking && (!three(args[13], pr) || !three(args[14], vr) || !three(args[15], ar)))
+    return NULL;
+  const int holding = PyObject_IsTrue(args[16]);
+  if (holding < 0) return NULL;
+  quat2mat_fn quat2mat = (quat2mat_fn)PyLong_AsVoidPtr(args[1]);
+  subquat_fn subquat = (subquat_fn)PyLong_AsVoidPtr(args[2]);
+  if (quat2mat == NULL || subquat == NULL) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_tick.thrust: a null address");
+    return NULL;
+  }
+  /* block, rot, error, quat, start_quat, pos, vel, omega, userdata */
+  PyObject* const arrays[9] = {args[0], args[4], args[5], args[6], args[7], args[8], args[9],
+                               args[10], args[11]};
+  const Py_ssize_t least[9] = {4, 9, 3, 4, 4, 3, 3, 3, 0};
+  Py_buffer v[9];
+  int got = 0;
+  for (; got < 9; got++) {
+    const int ok = uwoc_float64(arrays[got], &v[got], got == 1 || got == 2 || got == 8);
+    if (ok <= 0) {
+      if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.thrust: expected float64 arrays");
+      break;
+    }
+    if (v[got].len < least[got] * (Py_ssize_t)sizeof(double)) {
+      PyBuffer_Release(&v[got]);
+      PyErr_SetString(PyExc_ValueError, "_tick.thrust: an array too short");
+      break;
+    }
+  }
+  PyObject* result = NULL;
+  if (got == 9) {
+    const double* p = v[0].buf;
+    const Py_ssize_t n = (Py_ssize_t)p[3];
+    const Py_ssize_t size = 4 + 18 + 6 + 6 + 3 + 3 + 12 * n;
+    if (n < 1 || n > 16 || v[0].len < size * (Py_ssize_t)sizeof(double) || offset < 0 ||
+        v[8].len < (offset + 6) * (Py_ssize_t)sizeof(double)) {
+      PyErr_SetString(PyExc_ValueError, "_tick.thrust: a block or userdata of another size");
+    } else {
+      const double period = p[0], buoyancy = p[1], max_n = p[2];
+      const double *gains = p + 4, *bounds = p + 22, *inertia = p + 28, *linear = p + 34,
+                   *quadratic = p + 37, *inv = p + 40, *mat = p + 40 + 6 * n;
+      double *rot = v[1].buf, *error = v[2].buf, *slot = (double*)v[8].buf + offset;
+      const double *quat = v[3].buf, *start = v[4].buf, *pos = v[5].buf, *vel = v[6].buf,
+                   *omega = v[7].buf;
+      double w[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, f[16];
+      if (tracking) { /* ThrusterPilot.track */
+        quat2mat(rot, quat);
+        const double e[3] = {pr[0] - pos[0], pr[1] - pos[1], pr[2] - pos[2]};
+        const double de[3] = {vr[0] - vel[0], vr[1] - vel[1], vr[2] - vel[2]};
+        for (int i = 0; i < 3; i++) {
+          const double r0 = rot[i], r1 = rot[3 + i], r2 = rot[6 + i];
+          const double v_i = r0 * vr[0] + r1 * vr[1] + r2 * vr[2];
+          const double err = r0 * e[0] + r1 * e[1] + r2 * e[2];
+          const double kp = gains[3 * i], kd = gains[3 * i + 1], ki = gains[3 * i + 2];
+          const double bound = bounds[i];
+          double x = in[i] + err * period;
+          x = x > -bound ? x : -bound;
+          x = x < bound ? x : bound;
+          in[i] = x;
+          w[i] = inertia[i] * (r0 * ar[0] + r1 * ar[1] + r2 * ar[2] + kp * err +
+                               kd * (r0 * de[0] + r1 * de[1] + r2 * de[2]) + ki * x) +
+                 (linear[i] + quadratic[i] * fabs(v_i)) * v_i;
+        }
+      }
+      if (holding) { /* ThrusterPilot.hold_attitude */
+        subquat(error, start, quat);
+        for (int i = 3; i < 6; i++) {
+          const double kp = gains[3 * i], kd = gains[3 * i + 1], ki = gains[3 * i + 2];
+          const double bound = bounds[i], e_i = error[i - 3];
+          double x = in[i] + e_i * period;
+          x = x > -bound ? x : -bound;
+          x = x < bound ? x : bound;
+          in[i] = x;
+          w[i] = inertia[i] * (0.0 + kp * e_i + kd * -omega[i - 3] + ki * x);
+        }
+      }
+      if (tracking || holding) { /* ThrusterPilot.finish: the net buoyancy trimmed out */
+        if (!tracking) quat2mat(rot, quat);
+        for (int i = 0; i < 3; i++) w[i] -= rot[6 + i] * buoyancy;
+      }
+      /* Allocation.apply: sum() over the products in order, from 0 */
+      double largest = 0.0;
+      for (Py_ssize_t k = 0; k < n; k++) {
+        double acc = 0.0;
+        for (int j = 0; j < 6; j++) acc = acc + inv[6 * k + j] * w[j];
+        f[k] = acc;
+        const double size_k = fabs(acc);
+        if (k == 0 || size_k > largest) largest = size_k; /* max(map(abs, forces)) */
+      }
+      if (largest > max_n) {
+        const double scale = max_n / largest;
+        for (Py_ssize_t k = 0; k < n; k++) f[k] = f[k] * scale;
+      }
+      for (int i = 0; i < 6; i++) {
+        double acc = 0.0;
+        for (Py_ssize_t k = 0; k < n; k++) acc = acc + mat[n * i + k] * f[k];
+        slot[i] = acc;
+      }
+      result = float_tuple(f, (int)n, 1);
+      for (int i = 0; i < 6 && result != NULL; i++) {
+        PyObject* x = PyFloat_FromDouble(in[i]);
+        if (x == NULL) {
+          Py_CLEAR(result);
+        } else {
+          PyList_SetItem(integral, i, x);
+        }
+      }
+    }
+  }
+  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  return result;
+}
+
+/* row[index[i]] = v[i] for the count doubles v, into a float64 row: 1, or 0 with an error. */
+static int put_doubles(PyObject* row_obj, PyObject* index, const double* v, Py_ssize_t count) {
+  if (!PyTuple_CheckExact(index) || PyTuple_GET_SIZE(index) != count) {
+    PyErr_Format(PyExc_ValueError, "_tick.steer: expected a tuple of %zd columns", count);
+    return 0;
+  }
+  Py_buffer view;
+  if (!doubles(row_obj, &view, -1, "steer")) return 0;
+  double* row = (double*)view.buf;
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  int ok = 1;
+  for (Py_ssize_t i = 0; i < count && ok; i++) {
+    const Py_ssize_t at = PyLong_AsSsize_t(PyTuple_GET_ITEM(index, i));
+    if (at == -1 && PyErr_Occurred()) {
+      ok = 0;
+    } else if (at < 0 || at >= length) {
+      PyErr_Format(PyExc_IndexError, "_tick.steer: index %zd outside a row of %zd", at, length);
+      ok = 0;
+    } else {
+      row[at] = v[i];
+    }
+  }
+  PyBuffer_Release(&view);
+  return ok;
+}
+
+/* The first n floats of a sequence (a list, tuple or array; a float64 array read through its
+   buffer, without a scalar per item) into out. */
+static int floats_of(PyObject* seq, Py_ssize_t n, double* out) {
+  if (!PyList_CheckExact(seq) && !PyTuple_CheckExact(seq)) {
+    Py_buffer view;
+    const int got = PyObject_CheckBuffer(seq) ? uwoc_float64(seq, &view, 0) : -1;
+    if (got == 0) PyErr_Clear(); /* not C-contiguous: read as a sequence */
+    if (got > 0) {
+      const int ok = view.len >= n * (Py_ssize_t)sizeof(double);
+      if (ok) memcpy(out, view.buf, (size_t)n * sizeof(double));
+      PyBuffer_Release(&view);
+      if (!ok) PyErr_SetString(PyExc_ValueError, "_tick.steer: a sequence too short");
+      return ok;
+    }
+  }
+  PyObject* fast = PySequence_Fast(seq, "_tick.steer: expected a sequence of floats");
+  if (fast == NULL) return 0;
+  int ok = PySequence_Fast_GET_SIZE(fast) >= n;
+  if (!ok) PyErr_SetString(PyExc_ValueError, "_tick.steer: a sequence too short");
+  PyObject** items = PySequence_Fast_ITEMS(fast);
+  for (Py_ssize_t i = 0; i < n && ok; i++) ok = as_double(items[i], &out[i]);
+  Py_DECREF(fast);
+  return ok;
+}
+
+/* steer(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two,
+   block, encoder_0, encoder_1, qvel, pan_dof, tilt_dof, row, index, x_hat, u, psi_deg, nis,
+   updated, searching, state, to_rad_s, angles): see the module's docstring. */
+static PyObject* steer(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 28) {
+    PyErr_Format(PyExc_TypeError, "_tick.steer: expected 28 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject* sent = send(self, args, 11);
+  if (sent == NULL) return NULL;
+  Py_DECREF(sent);
+  const Py_ssize_t pan_dof = PyLong_AsSsize_t(args[15]), tilt_dof = PyLong_AsSsize_t(args[16]);
+  if (PyErr_Occurred()) return NULL;
+  double joint[2];
+  Py_buffer qvel;
+  if (!doubles(args[14], &qvel, -1, "steer")) return NULL;
+  const Py_ssize_t n_dof = qvel.len / (Py_ssize_t)sizeof(double);
+  const int inside = pan_dof >= 0 && pan_dof < n_dof && tilt_dof >= 0 && tilt_dof < n_dof;
+  if (inside) {
+    joint[0] = ((double*)qvel.buf)[pan_dof];
+    joint[1] = ((double*)qvel.buf)[tilt_dof];
+  }
+  PyBuffer_Release(&qvel);
+  if (!inside) {
+    PyErr_SetString(PyExc_IndexError, "_tick.steer: a dof outside qvel");
+    return NULL;
+  }
+  PyObject* ids = args[5]; /* send checked it: a tuple of 6 */
+  PyObject* joints[2] = {PyFloat_FromDouble(joint[0]), PyFloat_FromDouble(joint[1])};
+  PyObject* planned = NULL;
+  if (joints[0] != NULL && joints[1] != NULL) {
+    PyObject* const first_args[10] = {
+        args[0], args[11], PyTuple_GET_ITEM(ids, 0), PyTuple_GET_ITEM(ids, 1),
+        PyTuple_GET_ITEM(ids, 2), PyTuple_GET_ITEM(ids, 3), args[12], args[13], joints[0],
+        joints[1]};
+    planned = first(self, first_args, 10);
+  }
+  Py_XDECREF(joints[0]);
+  Py_XDECREF(joints[1]);
+  if (planned == NULL || planned == Py_None) return planned; /* None: the reference plans */
+  /* trace.pointing_values, then the supervisor's state and the gimbal's angles */
+  const int two = PyObject_IsTrue(args[10]);
+  const double deg = M_PI / 180.0; /* np.pi / 180.0 */
+  double x[5], u[2], psi[2], rate[2], nis, to_rad_s, state, v[19];
+  int ok = two >= 0 && floats_of(args[19], two ? 5 : 3, x) &&
+           floats_of(args[20], two ? 2 : 1, u) && floats_of(args[21], two ? 2 : 1, psi) &&
+           as_double(args[6], &rate[0]) && as_double(args[7], &rate[1]) &&
+           as_double(args[22], &nis) && as_double(args[25], &state) &&
+           as_double(args[26], &to_rad_s);
+  const int updated = ok ? PyObject_IsTrue(args[23]) : 0;
+  const int searching = ok ? PyObject_IsTrue(args[24]) : 0;
+  Py_ssize_t n = 0;
+  if (ok && updated >= 0 && searching >= 0) {
+    v[n++] = x[0];
+    v[n++] = x[1] * deg;
+    v[n++] = x[2] * to_rad_s;
+    v[n++] = u[0];
+    v[n++] = psi[0] * deg;
+    v[n++] = rate[0];
+    v[n++] = joint[0];
+    v[n++] = nis;
+    v[n++] = updated ? 1.0 : 0.0;
+    if (two) {
+      v[n++] = x[3] * deg;
+      v[n++] = x[4] * to_rad_s;
+      v[n++] = u[1];
+      v[n++] = psi[1] * deg;
+    }
+    v[n++] = rate[1];
+    v[n++] = joint[1];
+    v[n++] = searching ? 1.0 : 0.0;
+    v[n++] = state;
+    if (args[27] != Py_None) {
+      ok = floats_of(args[27], 2, v + n);
+      n += 2;
+    }
+    if (ok) ok = put_doubles(args[17], args[18], v, n);
+  } else {
+    ok = 0;
+  }
+  if (!ok) {
+    Py_DECREF(planned);
+    return NULL;
+  }
+  return planned;
+}
+
+/* waves(pos, wind, wrench, xfrc, terms, t): see the module's docstring. terms (height,
+   wave period, direction (deg), k, depth, current x, y, z). */
+static PyObject* waves(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 6) {
+    PyErr_Format(PyExc_TypeError, "_tick.waves: expected 6 arguments, got %zd", nargs);
+    return NULL;
+  }
+  double t, p[8];
+  if (!as_double(args[5], &t)) return NULL;
+  if (!PyTuple_CheckExact(args[4]) || PyTuple_GET_SIZE(args[4]) != 8) {
+    PyErr_SetString(PyExc_TypeError, "_tick.waves: terms must be a tuple of 8 floats");
+    return NULL;
+  }
+  for (int i = 0; i < 8; i++)
+    if (!as_double(PyTuple_GET_ITEM(args[4], i), &p[i])) return NULL;
+  Py_buffer v[4];
+  const Py_ssize_t least[4] = {3, 3, 6, 6};
+  int got = 0;
+  for (; got < 4; got++) {
+    const int ok = uwoc_float64(args[got], &v[got], got >= 1);
+    if (ok <= 0) {
+      if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.waves: expected float64 arrays");
+      break;
+    }
+    if (v[got].len < least[got] * (Py_ssize_t)sizeof(double)) {
+      PyBuffer_Release(&v[got]);
+      PyErr_SetString(PyExc_ValueError,
+                      "_tick.waves: expected pos and wind of 3, wrench and xfrc of 6");
+      break;
+    }
+  }
+  PyObject* result = NULL;
+  if (got == 4) {
+    const double* pos = v[0].buf;
+    double *wind = v[1].buf, *wrench = v[2].buf, *xfrc = v[3].buf;
+    const double height = p[0], period = p[1], k = p[3], depth = p[4];
+    /* motion/drift.py wave_velocity_xyz */
+    const double omega = 2.0 * M_PI / period;
+    const double heading = p[2] * (M_PI / 180.0); /* math.radians */
+    const double along = cos(heading) * pos[0] + sin(heading) * pos[1];
+    double z = pos[2];
+    z = 0.0 > z ? 0.0 : z;
+    z = depth < z ? depth : z;
+    const double phase = k * along - omega * t;
+    const double amplitude = M_PI * height / period;
+    double scale, cosh_kz, sinh_kz;
+    if (k * depth < 700.0) { /* drift.py's _SINH_SAFE */
+      scale = amplitude / sinh(k * depth);
+      cosh_kz = cosh(k * z);
+      sinh_kz = sinh(k * z);
+    } else {
+      scale = amplitude * 2.0 / (1.0 - exp(-2.0 * k * depth));
+      const double below = k * (z - depth);
+      cosh_kz = 0.5 * (exp(below) + exp(below - 2.0 * k * z));
+      sinh_kz = 0.5 * (exp(below) - exp(below - 2.0 * k * z));
+    }
+    const double horizontal = scale * cosh_kz * cos(phase);
+    const double u[3] = {horizontal * cos(heading), horizontal * sin(heading),
+                         scale * sinh_kz * sin(phase)};
+    if (isfinite(u[0]) && isfinite(u[1]) && isfinite(u[2])) {
+      /* WavesDrift.apply: no force of its own, the medium's velocity */
+      wrench[0] = wrench[1] = wrench[2] = 0.0;
+      for (int i = 0; i < 3; i++) wind[i] = p[5 + i] + u[i];
+      for (int i = 0; i < 6; i++) xfrc[i] = wrench[i];
+      result = Py_NewRef(Py_True);
+    } else { /* CPython's math raises or returns what the reference then computes */
+      result = Py_NewRef(Py_False);
+    }
+  }
+  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  return result;
+}
+
 static PyMethodDef methods[] = {
     {"bubbles", (PyCFunction)(void (*)(void))bubbles, METH_FASTCALL,
      "Occluders._bubbles: one plume's live bubbles' centres."},
@@ -684,6 +1065,12 @@ static PyMethodDef methods[] = {
      "row[index[i]] = float(values[i]) for each i."},
     {"sway", (PyCFunction)(void (*)(void))sway, METH_FASTCALL,
      "SwayDrift.apply on the default hull (IdealPilot)."},
+    {"steer", (PyCFunction)(void (*)(void))steer, METH_FASTCALL,
+     "End._steer after the supervisor: send, first and the row's pointing columns."},
+    {"waves", (PyCFunction)(void (*)(void))waves, METH_FASTCALL,
+     "WavesDrift.apply on the default hull (IdealPilot)."},
+    {"thrust", (PyCFunction)(void (*)(void))thrust, METH_FASTCALL,
+     "ThrusterPilot's period: track, hold_attitude and finish's allocation."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",
