@@ -324,3 +324,39 @@ def test_the_transmitters_end_takes_an_action_hook_in_place_of_its_controllers()
     pan = run.trace.column("tx_pan_rad")
     assert np.all(np.abs(pan - pan[0]) < 0.05 * DEG)
     assert np.abs(np.degrees(run.trace.column("uplink_phi_rad"))[-1]) > 0.5
+
+
+def _beam_pointed_pair(estimator: str):
+    """Two 0.5 deg blue lasers 25 m apart in clear ocean, lens-coupled APDs at both ends,
+    each end pointing on the partner's beam (no beacons), the transmitter swaying 0.3 m
+    across the line over 30 s: the partner's beam angle to each end swings its level
+    20-50 fold (docs/duplex.md, "Beam pointing with the belief at both ends")."""
+    return Run(scenario(
+        duration_s=20.0, water={"preset": "clear_ocean", "current_m_s": [0.0, 0.03, 0.0]},
+        transmitter={"position_m": [25.0, 0.0, 3.0], "beam": "gaussian",
+                     "divergence_deg": 0.5, "optical_power_w": 0.1, "wavelength_nm": 450.0,
+                     "steering": "gimbal",
+                     "drift": {"kind": "sway", "amplitude_m": [0.0, 0.3, 0.0],
+                               "period_s": 30.0}},
+        receiver={"position_m": [0.0, 0.0, 3.0], "optics": "lens",
+                  "detector_diameter_m": 0.001, "spot_diameter_m": 0.0008,
+                  "axes": ["pan", "tilt"], "detector": {"kind": "apd"}},
+        channel={"model": "physical"}, estimator={"kind": estimator},
+        link={"mode": "duplex", "pointing": "beam"}))
+
+
+def test_beliefs_at_both_ends_of_a_beam_pointed_pair_keep_both_links_as_still_gimbals_do():
+    """Where each end's samples are dominated by the partner's aim (a narrow beam swept
+    across it by the sway), each belief holds as a still gimbal does: both links stay up
+    and neither end's aim is worse than a still one's. Letting the moves through there (a
+    fading bound that leaves the level's trend out) loses both links most of the time: the
+    two ends' moves swing each other's light."""
+    runs = {kind: _beam_pointed_pair(kind) for kind in ("belief", "still")}
+    for r in runs.values():
+        r.simulate()
+    belief, still = (runs[k].metrics() for k in ("belief", "still"))
+    assert belief["outage_fraction"] == 0.0
+    assert belief["uplink_outage_fraction"] == 0.0
+    assert belief["rmse_phi_deg"] <= 1.01 * still["rmse_phi_deg"]
+    assert belief["uplink_rmse_phi_deg"] <= 1.01 * still["uplink_rmse_phi_deg"]
+    assert still["rmse_phi_deg"] > 0.4  # the sway moves the line of sight (0.69 deg peak)
