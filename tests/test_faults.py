@@ -368,11 +368,13 @@ def test_a_sweep_that_fills_the_disk_stops_and_leaves_no_half_summary(tiny_disk,
     assert "The sweep stopped:" in err and "--resume runs the rest" in err
     assert "Traceback" not in err
     assert not [p for p in out.rglob("*") if "partial" in p.name]
-    from uwoc_mj.outputs.rundir import read_trace_csv
-
     for metrics in out.glob("*/metrics.json"):  # what is there says what it is
         values = json.loads(metrics.read_text())
-        rows = read_trace_csv(metrics.parent / "trace.csv")["t_s"].size
+        # A run the stop caught before its first period has a header and no rows (which
+        # read_trace_csv, for plots, refuses): count the lines whichever the timing was.
+        lines = (metrics.parent / "trace.csv").read_text().splitlines()
+        assert lines and lines[0].startswith("t_s,")
+        rows = len(lines) - 1
         assert values["control_steps"] == rows and (rows == 50) == values["complete"]
     if (out / "summary.csv").exists():
         assert (out / "summary.csv").stat().st_size > 0
