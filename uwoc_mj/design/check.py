@@ -1603,15 +1603,35 @@ def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: flo
                                 "share of the time", change))
 
 
+def _power_keys(s: Scenario, short_db: float) -> str:
+    """The budget's keys to change, with the transmitter's power that closes it: the received
+    power is proportional to ``transmitter.optical_power_w`` and the sensitivity does not
+    depend on it, so the power times 10^(short/10) (rounded up) meets the target BER."""
+    tx = s.transmitter
+    needed_w = _up(tx.optical_power_w * 10.0 ** (short_db / 10.0))
+    top_w = _field_hi(type(tx), "optical_power_w")
+    power = ("raise transmitter.optical_power_w (or average_power_w)" if needed_w > top_w else
+             f"raise transmitter.optical_power_w from {tx.optical_power_w:.3g} W to >= "
+             f"{needed_w:.3g} W (average_power_w >= {needed_w / OOK_ON_OVER_AVERAGE:.3g} W; "
+             f"that closes it at 0 dB: each dB of margin kept for the scan, the tracker's "
+             f"error and fading is 1.26 times the power)")
+    return (f"{power}, lower channel.bit_rate_bps, relax channel.target_ber, or shorten "
+            "the link")
+
+
+def _field_hi(config: type, name: str) -> float:
+    """The upper end of a config field's documented range (``config.param``'s ``hi``)."""
+    return next(f.metadata["hi"] for f in dataclasses.fields(config) if f.name == name)
+
+
 def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budget,
                      worst: Budget, range_aligned: float, range_servo: float) -> None:
-    power_keys = ("raise transmitter.optical_power_w (or average_power_w), lower "
-                  "channel.bit_rate_bps, relax channel.target_ber, or shorten the link")
     if aligned.margin_db < 0:
         where = ("the budget does not close at any distance" if range_aligned <= 0 else
                  f"the budget closes only within {range_aligned:.2f} m in this water")
         verdicts.append(Verdict(INFEASIBLE, f"{where} (the link is {distance:.2f} m: "
-                                f"{_short_text(-aligned.margin_db)} dB short aligned)", power_keys))
+                                f"{_short_text(-aligned.margin_db)} dB short aligned)",
+                                _power_keys(s, -aligned.margin_db)))
     elif worst.margin_db < 0:
         verdicts.append(Verdict(
             INFEASIBLE, f"at the pointing error the servos allow (beam "
@@ -1619,7 +1639,8 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
             f"the budget is {_short_text(-worst.margin_db)} dB short (it closes within "
             f"{_range_text(range_servo)} there)",
             f"widen {_beam_key(s)}, use finer servos (*.gimbal.backlash_deg, "
-            f"velocity_unit_rad_s, encoder_counts_per_rev), or {power_keys}"))
+            f"velocity_unit_rad_s, encoder_counts_per_rev), or "
+            f"{_power_keys(s, -worst.margin_db)}"))
 
 
 def _rate_verdict(verdicts: list, s: Scenario, link) -> None:

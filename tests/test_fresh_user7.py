@@ -1,0 +1,54 @@
+"""A seventh new user's design questions: the check's advice names a value that closes the
+budget (the transmitter's power), checked by applying it and against the budget by hand."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import uwoc_mj
+
+#: The default LED into the bare photodiode at 1 Mb/s in turbid harbour water at night,
+#: 2.77 m apart: the budget closes only within 1.63 m.
+HARBOUR_1MBPS = {"water": {"preset": "turbid_harbor"},
+                 "transmitter": {"position_m": [3.0, 0.0, 2.0]},
+                 "channel": {"model": "physical", "bit_rate_bps": 1e6, "sunlight": 0.0}}
+
+
+def _budget_verdict(checked):
+    return next(v for v in checked.verdicts if "budget closes" in v.reason
+                or "budget is" in v.reason)
+
+
+def test_a_short_budget_names_the_power_that_closes_it():
+    """The received power is proportional to ``transmitter.optical_power_w`` and the
+    sensitivity does not depend on it: the power that closes a budget S dB short is
+    P 10^(S/10). The verdict names it; applied, the margin is 0 to the verdict's rounding."""
+    checked = uwoc_mj.check(HARBOUR_1MBPS, motion=False)
+    verdict = _budget_verdict(checked)
+    short_db = -checked.aligned.margin_db
+    assert 15.0 < short_db < 16.0
+    found = re.search(r"optical_power_w from 0\.2 W to >= ([0-9.]+) W \(average_power_w "
+                      r">= ([0-9.]+) W", verdict.change)
+    assert found, verdict.change
+    needed_w, average_w = float(found[1]), float(found[2])
+    by_hand_w = 0.2 * 10.0 ** (short_db / 10.0)
+    assert by_hand_w <= needed_w <= by_hand_w * 1.001
+    assert average_w == needed_w / 2
+    applied = uwoc_mj.check(uwoc_mj.load_scenario(HARBOUR_1MBPS).with_(
+        {"transmitter.optical_power_w": needed_w}), motion=False)
+    assert 0.0 <= applied.aligned.margin_db < 0.01
+    assert not any("budget" in v.reason for v in applied.verdicts)
+    # the received power follows the transmitter's power exactly (10 log10 of the ratio)
+    gain_db = 10.0 * math.log10(needed_w / 0.2)
+    assert math.isclose(applied.aligned.margin_db - checked.aligned.margin_db, gain_db,
+                        abs_tol=1e-9)
+
+
+def test_a_power_beyond_the_keys_range_is_not_offered():
+    """At 60 m in harbour water no power within optical_power_w's 1000 W closes it: the
+    verdict names the key without a value rather than one the loader would refuse."""
+    far = {**HARBOUR_1MBPS, "transmitter": {"position_m": [60.0, 0.0, 2.0]}}
+    verdict = _budget_verdict(uwoc_mj.check(far, motion=False))
+    assert "raise transmitter.optical_power_w (or average_power_w)" in verdict.change
+    assert " W to >= " not in verdict.change
