@@ -52,3 +52,25 @@ def test_a_power_beyond_the_keys_range_is_not_offered():
     verdict = _budget_verdict(uwoc_mj.check(far, motion=False))
     assert "raise transmitter.optical_power_w (or average_power_w)" in verdict.change
     assert " W to >= " not in verdict.change
+
+
+def test_a_bit_rate_beyond_the_rc_pole_names_the_load_that_carries_it():
+    """10 Mb/s into the APD (6 pF) at its 10 kOhm load: the RC pole 1 / (2 pi R C) is
+    2.65 MHz, the Nyquist rate 5.3 Mb/s. The load whose pole makes 2 B = 10 Mb/s is
+    1 / (2 pi 6 pF 5 MHz) = 5305 ohm; the verdict names it (rounded down) and, applied, the
+    rate fits the receiver."""
+    apd = {"transmitter": {"position_m": [10.0, 0.0, 2.0]},
+           "receiver": {"detector": {"kind": "apd"}},
+           "channel": {"model": "physical", "bit_rate_bps": 1e7, "sunlight": 0.0}}
+    checked = uwoc_mj.check(apd, motion=False)
+    verdict = next(v for v in checked.verdicts if "beyond the fastest rate" in v.reason)
+    found = re.search(r"receiver\.detector\.load_ohm from 1e\+04 to <= ([0-9.]+) ohm",
+                      verdict.change)
+    assert found, verdict.change
+    load_ohm = float(found[1])
+    by_hand_ohm = 1.0 / (2.0 * math.pi * 6e-12 * 5e6)
+    assert by_hand_ohm * 0.999 <= load_ohm <= by_hand_ohm
+    applied = uwoc_mj.check({**apd, "receiver": {"detector": {"kind": "apd",
+                                                              "load_ohm": load_ohm}}},
+                            motion=False)
+    assert not any("beyond the fastest rate" in v.reason for v in applied.verdicts)

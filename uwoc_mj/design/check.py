@@ -1652,12 +1652,21 @@ def _rate_verdict(verdicts: list, s: Scenario, link) -> None:
     given = s.channel.max_bit_rate_bps is not None
     limit = ("channel.max_bit_rate_bps" if given else
              f"twice the receiver's {link.receiver_bandwidth_hz:.4g} Hz bandwidth (Nyquist)")
+    widen = "channel.receiver_bandwidth_hz, receiver.detector.load_ohm"
+    if not given and s.channel.receiver_bandwidth_hz is None:
+        # The bandwidth is the RC pole 1 / (2 pi R C): the load that makes 2 B the bit rate.
+        detector = link.detector
+        load_ohm = _down(detector.config.load_ohm * link.max_bit_rate_bps / link.bit_rate_bps)
+        widen = (f"receiver.detector.load_ohm from {detector.config.load_ohm:.4g} to <= "
+                 f"{load_ohm:.4g} ohm (the RC pole with the part's "
+                 f"{detector.part.capacitance_f * 1e12:.3g} pF; its thermal noise 4kT/R "
+                 "rises as the load falls), or channel.receiver_bandwidth_hz")
     verdicts.append(Verdict(
         INFEASIBLE, f"channel.bit_rate_bps = {link.bit_rate_bps:.4g} b/s is beyond the fastest "
         f"rate the link can run, {link.max_bit_rate_bps:.4g} b/s ({limit}): the BER and the "
         "budget at that rate assume a receiver fast enough for it",
         f"lower channel.bit_rate_bps to at most {link.max_bit_rate_bps:.4g}, or widen the "
-        "receiver (channel.receiver_bandwidth_hz, receiver.detector.load_ohm)"
+        f"receiver ({widen})"
         + (", or raise channel.max_bit_rate_bps" if given else "")))
 
 
