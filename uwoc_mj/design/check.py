@@ -157,6 +157,9 @@ from uwoc_mj.tracking.trackers import TRACKERS
 BACKLASH_BEAM_FRACTION = 0.25
 #: A response within this of its peak counts as flat.
 FLAT_RESPONSE = 0.99
+#: The widths a fixed beam's advice tries (a geometric grid from its own to its key's
+#: range's end) and the bisections between the last too narrow and the first wide enough.
+BEAM_WIDTH_GRID, BEAM_WIDTH_BISECTIONS = 16, 14
 #: A scanning tracker's response may be flat over at most this fraction of the half field
 #: of view.
 FLAT_TOP_FRACTION = 0.5
@@ -1477,6 +1480,18 @@ def _simulated(m: Motion, s: Scenario) -> str:
             f"check --motion-s {s.duration_s:g} simulates it all)")
 
 
+def _period_text(s: Scenario, period_s: float) -> str:
+    """" to <= T s": the longest control period within ``period_s`` that the loader takes
+    (a whole number of physics timesteps, at least ``controller.period_s``'s lower end),
+    or nothing when none is."""
+    timestep = s.physics.timestep_s
+    steps = math.floor(period_s / timestep + 1e-9)
+    lowest = _field_lo(type(s.controller), "period_s")
+    if steps < 1 or steps * timestep < lowest:
+        return ""
+    return f" from {s.controller.period_s:g} to <= {steps * timestep:.6g} s"
+
+
 def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
     s, period, distance = ctx.s, ctx.period_s, ctx.distance_m
     half_fov, half_angle = ctx.half_fov_deg, ctx.half_angle_deg
@@ -1496,8 +1511,9 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"half-angle) allows at the control period {period:g} s: "
                 f"{rate * period:.3f} deg a period, over {FOV_FRACTION_PER_PERIOD:g} of "
                 f"the half field of view ({fastest:.2f} deg/s)",
-                f"widen the field of view ({_fov_keys(s)}), shorten controller.period_s, or "
-                "lengthen the link"))
+                f"widen the field of view ({_fov_keys(s)}), shorten controller.period_s"
+                f"{_period_text(s, FOV_FRACTION_PER_PERIOD * half_fov / rate)}, or lengthen "
+                "the link"))
     _cliff_verdict(verdicts, ctx, m, pointing)
     spin = m.hull_rate_deg_s
     if spin is not None and spin > HULL_SPIN_DEG_S:  # the run's summary warns of it after
@@ -1531,9 +1547,9 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
             "readings saturate between samples: the quadrant tracker steps back by the "
             "differences' sign, the belief tracker was seen to lose the transmitter on the "
             "fastest of such sways (docs/design.md)",
-            "shorten controller.period_s, widen the linear range (a larger "
-            "receiver.spot_diameter_m or a shorter receiver.focal_length_m), or lengthen the "
-            "link"))
+            f"shorten controller.period_s{_period_text(s, linear / m.receiver_rate_deg_s)}, "
+            "widen the linear range (a larger receiver.spot_diameter_m or a shorter "
+            "receiver.focal_length_m), or lengthen the link"))
     aiming = {"transmitter": m.transmitter_rate_deg_s if ctx.steered and not ctx.held else None,
               "receiver": m.receiver_rate_deg_s if ctx.duplex and not ctx.held else None}
     for end, rate in aiming.items():
@@ -1545,13 +1561,20 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"{end} ({rate:.2f} deg/s at {distance:.1f} m), "
                 f"{lag_deg / half_angle:.2f} of the beam's {half_angle:g} deg: a period's "
                 f"lag costs {loss:.1f} dB, the aim must lead the motion",
-                f"shorten controller.period_s, widen {_beam_key(s)}, or lengthen the link"))
+                f"shorten controller.period_s"
+                f"{_period_text(s, LAG_BEAM_FRACTION * half_angle / rate)}, widen "
+                f"{_beam_key(s)}, or lengthen the link"))
     off = 0.0
     if not ctx.steered and ctx.aligned.margin_db > 0:
         limit = ctx.beam_error_for_margin_deg
         off = float(np.mean(m.theta_deg > limit))
         pointing["fixed beam: time the hull turns it past the margin"] = f"{off:.0%}"
         change = f"steer it (transmitter.steering = \"gimbal\") or widen {_beam_key(s)}"
+        wide = _beam_width_for(ctx, float(np.nanmax(m.theta_deg))) if off > 0.0 else None
+        if wide is not None:
+            change += (f" from {getattr(s.transmitter.beam, _beam_key(s).split('.')[-1]):g} "
+                       f"to >= {wide:.3g} deg (its margin then spent no nearer than the "
+                       "motion's widest angle)")
         if off > FIXED_BEAM_OFF_FRACTION:
             verdicts.append(Verdict(
                 INFEASIBLE, f"the beam is fixed to the hull and the motion turns it beyond "
@@ -1564,6 +1587,35 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"{_simulated(m, s)}: the data link is down at least that share of "
                 "the time", change))
     _motion_budget_verdict(verdicts, ctx, m, off, pointing)
+
+
+def _beam_width_for(ctx: _Link, angle_deg: float) -> float | None:
+    """The narrowest width of the beam's key (deg, rounded up) whose margin at the link's
+    distance is spent no nearer than ``angle_deg`` off its axis: a wider beam spreads the
+    light over more angle but lowers its on-axis power, so the angle where the margin is
+    spent rises with the width only while the margin lasts. Scanned on a geometric grid up
+    to the key's range, then bisected; None when no width within the range reaches it."""
+    s, distance = ctx.s, ctx.distance_m
+    name = _beam_key(s).split(".")[-1]
+    if name == "beam":
+        return None
+    start = float(getattr(s.transmitter.beam, name))
+    top = float(_field_hi(type(s.transmitter.beam), name))
+
+    def reaches(width: float) -> float:
+        model = LinkModel(s.with_({_beam_key(s): width}))
+        margin = model.budget(distance).margin_db
+        spent = error_for_loss(lambda e: model.beam_factor(distance, e), margin,
+                               math.radians(89.0))
+        return math.degrees(spent) - angle_deg
+
+    grid = np.geomspace(start, top, BEAM_WIDTH_GRID)
+    previous = start
+    for width in grid[1:]:
+        if reaches(float(width)) >= 0.0:
+            return _up(_bisect(reaches, previous, float(width), BEAM_WIDTH_BISECTIONS))
+        previous = float(width)
+    return None
 
 
 def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: float,
@@ -1622,6 +1674,11 @@ def _power_keys(s: Scenario, short_db: float) -> str:
 def _field_hi(config: type, name: str) -> float:
     """The upper end of a config field's documented range (``config.param``'s ``hi``)."""
     return next(f.metadata["hi"] for f in dataclasses.fields(config) if f.name == name)
+
+
+def _field_lo(config: type, name: str) -> float:
+    """The lower end of a config field's documented range (``config.param``'s ``lo``)."""
+    return next(f.metadata["lo"] for f in dataclasses.fields(config) if f.name == name)
 
 
 def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budget,
