@@ -157,6 +157,9 @@ from uwoc_mj.tracking.trackers import TRACKERS
 BACKLASH_BEAM_FRACTION = 0.25
 #: A response within this of its peak counts as flat.
 FLAT_RESPONSE = 0.99
+#: The widths a fixed beam's advice tries (a geometric grid from its own to its key's
+#: range's end) and the bisections between the last too narrow and the first wide enough.
+BEAM_WIDTH_GRID, BEAM_WIDTH_BISECTIONS = 16, 14
 #: A scanning tracker's response may be flat over at most this fraction of the half field
 #: of view.
 FLAT_TOP_FRACTION = 0.5
@@ -1477,6 +1480,18 @@ def _simulated(m: Motion, s: Scenario) -> str:
             f"check --motion-s {s.duration_s:g} simulates it all)")
 
 
+def _period_text(s: Scenario, period_s: float) -> str:
+    """" to <= T s": the longest control period within ``period_s`` that the loader takes
+    (a whole number of physics timesteps, at least ``controller.period_s``'s lower end),
+    or nothing when none is."""
+    timestep = s.physics.timestep_s
+    steps = math.floor(period_s / timestep + 1e-9)
+    lowest = _field_lo(type(s.controller), "period_s")
+    if steps < 1 or steps * timestep < lowest:
+        return ""
+    return f" from {s.controller.period_s:g} to <= {steps * timestep:.6g} s"
+
+
 def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
     s, period, distance = ctx.s, ctx.period_s, ctx.distance_m
     half_fov, half_angle = ctx.half_fov_deg, ctx.half_angle_deg
@@ -1496,8 +1511,9 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"half-angle) allows at the control period {period:g} s: "
                 f"{rate * period:.3f} deg a period, over {FOV_FRACTION_PER_PERIOD:g} of "
                 f"the half field of view ({fastest:.2f} deg/s)",
-                f"widen the field of view ({_fov_keys(s)}), shorten controller.period_s, or "
-                "lengthen the link"))
+                f"widen the field of view ({_fov_keys(s)}), shorten controller.period_s"
+                f"{_period_text(s, FOV_FRACTION_PER_PERIOD * half_fov / rate)}, or lengthen "
+                "the link"))
     _cliff_verdict(verdicts, ctx, m, pointing)
     spin = m.hull_rate_deg_s
     if spin is not None and spin > HULL_SPIN_DEG_S:  # the run's summary warns of it after
@@ -1531,9 +1547,9 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
             "readings saturate between samples: the quadrant tracker steps back by the "
             "differences' sign, the belief tracker was seen to lose the transmitter on the "
             "fastest of such sways (docs/design.md)",
-            "shorten controller.period_s, widen the linear range (a larger "
-            "receiver.spot_diameter_m or a shorter receiver.focal_length_m), or lengthen the "
-            "link"))
+            f"shorten controller.period_s{_period_text(s, linear / m.receiver_rate_deg_s)}, "
+            "widen the linear range (a larger receiver.spot_diameter_m or a shorter "
+            "receiver.focal_length_m), or lengthen the link"))
     aiming = {"transmitter": m.transmitter_rate_deg_s if ctx.steered and not ctx.held else None,
               "receiver": m.receiver_rate_deg_s if ctx.duplex and not ctx.held else None}
     for end, rate in aiming.items():
@@ -1545,13 +1561,20 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"{end} ({rate:.2f} deg/s at {distance:.1f} m), "
                 f"{lag_deg / half_angle:.2f} of the beam's {half_angle:g} deg: a period's "
                 f"lag costs {loss:.1f} dB, the aim must lead the motion",
-                f"shorten controller.period_s, widen {_beam_key(s)}, or lengthen the link"))
+                f"shorten controller.period_s"
+                f"{_period_text(s, LAG_BEAM_FRACTION * half_angle / rate)}, widen "
+                f"{_beam_key(s)}, or lengthen the link"))
     off = 0.0
     if not ctx.steered and ctx.aligned.margin_db > 0:
         limit = ctx.beam_error_for_margin_deg
         off = float(np.mean(m.theta_deg > limit))
         pointing["fixed beam: time the hull turns it past the margin"] = f"{off:.0%}"
         change = f"steer it (transmitter.steering = \"gimbal\") or widen {_beam_key(s)}"
+        wide = _beam_width_for(ctx, float(np.nanmax(m.theta_deg))) if off > 0.0 else None
+        if wide is not None:
+            change += (f" from {getattr(s.transmitter.beam, _beam_key(s).split('.')[-1]):g} "
+                       f"to >= {wide:.3g} deg (its margin then spent no nearer than the "
+                       "motion's widest angle)")
         if off > FIXED_BEAM_OFF_FRACTION:
             verdicts.append(Verdict(
                 INFEASIBLE, f"the beam is fixed to the hull and the motion turns it beyond "
@@ -1564,6 +1587,35 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"{_simulated(m, s)}: the data link is down at least that share of "
                 "the time", change))
     _motion_budget_verdict(verdicts, ctx, m, off, pointing)
+
+
+def _beam_width_for(ctx: _Link, angle_deg: float) -> float | None:
+    """The narrowest width of the beam's key (deg, rounded up) whose margin at the link's
+    distance is spent no nearer than ``angle_deg`` off its axis: a wider beam spreads the
+    light over more angle but lowers its on-axis power, so the angle where the margin is
+    spent rises with the width only while the margin lasts. Scanned on a geometric grid up
+    to the key's range, then bisected; None when no width within the range reaches it."""
+    s, distance = ctx.s, ctx.distance_m
+    name = _beam_key(s).split(".")[-1]
+    if name == "beam":
+        return None
+    start = float(getattr(s.transmitter.beam, name))
+    top = float(_field_hi(type(s.transmitter.beam), name))
+
+    def reaches(width: float) -> float:
+        model = LinkModel(s.with_({_beam_key(s): width}))
+        margin = model.budget(distance).margin_db
+        spent = error_for_loss(lambda e: model.beam_factor(distance, e), margin,
+                               math.radians(89.0))
+        return math.degrees(spent) - angle_deg
+
+    grid = np.geomspace(start, top, BEAM_WIDTH_GRID)
+    previous = start
+    for width in grid[1:]:
+        if reaches(float(width)) >= 0.0:
+            return _up(_bisect(reaches, previous, float(width), BEAM_WIDTH_BISECTIONS))
+        previous = float(width)
+    return None
 
 
 def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: float,
@@ -1603,15 +1655,40 @@ def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: flo
                                 "share of the time", change))
 
 
+def _power_keys(s: Scenario, short_db: float) -> str:
+    """The budget's keys to change, with the transmitter's power that closes it: the received
+    power is proportional to ``transmitter.optical_power_w`` and the sensitivity does not
+    depend on it, so the power times 10^(short/10) (rounded up) meets the target BER."""
+    tx = s.transmitter
+    needed_w = _up(tx.optical_power_w * 10.0 ** (short_db / 10.0))
+    top_w = _field_hi(type(tx), "optical_power_w")
+    power = ("raise transmitter.optical_power_w (or average_power_w)" if needed_w > top_w else
+             f"raise transmitter.optical_power_w from {tx.optical_power_w:.3g} W to >= "
+             f"{needed_w:.3g} W (average_power_w >= {needed_w / OOK_ON_OVER_AVERAGE:.3g} W; "
+             f"that closes it at 0 dB: each dB of margin kept for the scan, the tracker's "
+             f"error and fading is 1.26 times the power)")
+    return (f"{power}, lower channel.bit_rate_bps, relax channel.target_ber, or shorten "
+            "the link")
+
+
+def _field_hi(config: type, name: str) -> float:
+    """The upper end of a config field's documented range (``config.param``'s ``hi``)."""
+    return next(f.metadata["hi"] for f in dataclasses.fields(config) if f.name == name)
+
+
+def _field_lo(config: type, name: str) -> float:
+    """The lower end of a config field's documented range (``config.param``'s ``lo``)."""
+    return next(f.metadata["lo"] for f in dataclasses.fields(config) if f.name == name)
+
+
 def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budget,
                      worst: Budget, range_aligned: float, range_servo: float) -> None:
-    power_keys = ("raise transmitter.optical_power_w (or average_power_w), lower "
-                  "channel.bit_rate_bps, relax channel.target_ber, or shorten the link")
     if aligned.margin_db < 0:
         where = ("the budget does not close at any distance" if range_aligned <= 0 else
                  f"the budget closes only within {range_aligned:.2f} m in this water")
         verdicts.append(Verdict(INFEASIBLE, f"{where} (the link is {distance:.2f} m: "
-                                f"{_short_text(-aligned.margin_db)} dB short aligned)", power_keys))
+                                f"{_short_text(-aligned.margin_db)} dB short aligned)",
+                                _power_keys(s, -aligned.margin_db)))
     elif worst.margin_db < 0:
         verdicts.append(Verdict(
             INFEASIBLE, f"at the pointing error the servos allow (beam "
@@ -1619,7 +1696,8 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
             f"the budget is {_short_text(-worst.margin_db)} dB short (it closes within "
             f"{_range_text(range_servo)} there)",
             f"widen {_beam_key(s)}, use finer servos (*.gimbal.backlash_deg, "
-            f"velocity_unit_rad_s, encoder_counts_per_rev), or {power_keys}"))
+            f"velocity_unit_rad_s, encoder_counts_per_rev), or "
+            f"{_power_keys(s, -worst.margin_db)}"))
 
 
 def _rate_verdict(verdicts: list, s: Scenario, link) -> None:
@@ -1631,12 +1709,21 @@ def _rate_verdict(verdicts: list, s: Scenario, link) -> None:
     given = s.channel.max_bit_rate_bps is not None
     limit = ("channel.max_bit_rate_bps" if given else
              f"twice the receiver's {link.receiver_bandwidth_hz:.4g} Hz bandwidth (Nyquist)")
+    widen = "channel.receiver_bandwidth_hz, receiver.detector.load_ohm"
+    if not given and s.channel.receiver_bandwidth_hz is None:
+        # The bandwidth is the RC pole 1 / (2 pi R C): the load that makes 2 B the bit rate.
+        detector = link.detector
+        load_ohm = _down(detector.config.load_ohm * link.max_bit_rate_bps / link.bit_rate_bps)
+        widen = (f"receiver.detector.load_ohm from {detector.config.load_ohm:.4g} to <= "
+                 f"{load_ohm:.4g} ohm (the RC pole with the part's "
+                 f"{detector.part.capacitance_f * 1e12:.3g} pF; its thermal noise 4kT/R "
+                 "rises as the load falls), or channel.receiver_bandwidth_hz")
     verdicts.append(Verdict(
         INFEASIBLE, f"channel.bit_rate_bps = {link.bit_rate_bps:.4g} b/s is beyond the fastest "
         f"rate the link can run, {link.max_bit_rate_bps:.4g} b/s ({limit}): the BER and the "
         "budget at that rate assume a receiver fast enough for it",
         f"lower channel.bit_rate_bps to at most {link.max_bit_rate_bps:.4g}, or widen the "
-        "receiver (channel.receiver_bandwidth_hz, receiver.detector.load_ohm)"
+        f"receiver ({widen})"
         + (", or raise channel.max_bit_rate_bps" if given else "")))
 
 
