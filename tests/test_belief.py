@@ -279,6 +279,55 @@ def test_a_search_after_a_loss_covers_the_posterior_then_parks_on_its_mean():
     assert supervisor.state == FIT and not supervisor.parked
 
 
+def test_light_lost_soon_after_a_sure_bearing_is_held_there_not_searched_for():
+    """The posterior sure of the transmitter on the axis (std 0.2 deg) over ten lit
+    periods; then the light falls at every bearing (a narrow beam turned away), and the
+    falling samples walk the posterior to the view's edge and beyond (put there directly
+    here: 4 deg, std 0.5, moving out at 0.3 deg a period, as on the swaying quadrant link
+    of docs/trackers.md), then no light. The bearing cannot have crossed the view the
+    posterior was sure of in the few periods since (``sure_periods``, 32 here): the
+    supervisor turns the gimbal back to the sure bearing and holds it there, parked,
+    without a search (before, a search swept the gimbal 18 deg away); light then
+    starts a first-light fit."""
+    from uwoc_mj.tracking.acquisition import SpiralSearch
+    from uwoc_mj.tracking.supervisor import COAST, FIT, SEARCH, Supervisor
+
+    tracker = _sharp_at(0.0, 0.2)
+    search = SpiralSearch(n_axes=1, pitch_deg=4.5, speed_deg=3.0, slew_deg=10.0,
+                          max_radius_deg=90.0)
+    supervisor = Supervisor(tracker, [_Fixed(0.0)], search, n_axes=1,
+                            half_fov_deg=HALF_FOV_DEG, response=gaussian_response,
+                            rate_limit_deg=27.5, search_after_periods=10, fit_periods=20,
+                            fit_at_start=False)
+    lit = Reading(v_d=1.0, psi_deg=(0.0, 0.0), gimbal_rate_deg=(0.0, 0.0),
+                  extra_variance=1e-4)
+    dark = lit._replace(v_d=0.0)
+    angle, rate, u, states, angles = 0.0, 0.0, [0.0], [], []
+    for k in range(80):
+        if k == 10:  # what the falling samples made of the bearing
+            tracker._gaussian([4.0], [0.5], tracker.log_gain)
+            tracker.rates[0].omega = 0.3
+        reading = lit if k < 10 else dark
+        tick = supervisor.tick(reading, k < 10, u, [rate], [angle], 1e-4)
+        u = supervisor.command(tick, [rate])
+        angle += rate  # eq. 6: the rate over the coming period, then that plus u
+        rate += u[0]
+        states.append(supervisor.state)
+        angles.append(angle)
+    assert SEARCH not in states and supervisor.state == COAST and supervisor.parked
+    assert supervisor.losses == 1
+    assert abs(rate) < 1e-12 and abs(angle) < 1e-9
+    assert max(abs(a) for a in angles) < 1.0
+    supervisor.tick(lit, True, u, [rate], [angle], 1e-4)
+    assert supervisor.state == FIT and not supervisor.parked
+    # n b^2 + q n^3 / 3 = R^2, solved by scipy: b = 0.05 and q = 0.01 half fields of view
+    from scipy.optimize import brentq
+
+    b, q, r = 0.05 * HALF_FOV_DEG, 0.01 * HALF_FOV_DEG, tracker.in_view_deg
+    n = brentq(lambda m: m * b * b + q * q * m ** 3 / 3.0 - r * r, 1.0, 1e4, xtol=1e-12)
+    assert abs(tracker.sure_periods() - n) < 1e-9 and 30.0 < n < 33.0
+
+
 # --------------------------------------------------------------------------- the servo
 
 

@@ -592,6 +592,7 @@ class BeliefTracker(TrackerKind):
         self.nis = math.nan
         self.confidence = 0.0
         self.view_gain = 0.0
+        self.sure_in_view = False
         self._x = None
 
     def _lay_grid(self, centre, half_span) -> None:
@@ -1006,7 +1007,10 @@ class BeliefTracker(TrackerKind):
         as they would; where the view is at stake, only a move that the posterior says gains
         more view than it risks is made. :attr:`view_gain` keeps U_move - U_hold (0 where
         both are 1): the supervisor asks the samples' own evidence for a move that gains
-        less than :attr:`view_margin` (``light_evidence.py``)."""
+        less than :attr:`view_margin` (``light_evidence.py``); :attr:`sure_in_view` whether
+        U_hold >= :data:`SURE_IN_VIEW` (the transmitter off the view with less probability
+        than the likelihood gives a sample no bearing explains, ``outlier``): the
+        supervisor holds there through a loss of light that follows soon after."""
         table, table_amplitude, flat_r2 = self._in_view_table(self.amplitude_deg)
         if self._native is not None:  # _gate_positions and _fractions, one compiled call
             reach = self.in_view_deg + table_amplitude
@@ -1020,9 +1024,11 @@ class BeliefTracker(TrackerKind):
                          else self._fractions(*positions, table, table_amplitude))
         if fractions is None:
             self.view_gain = 0.0
+            self.sure_in_view = True
             return True
         u_move, u_hold = fractions
         self.view_gain = u_move - u_hold
+        self.sure_in_view = u_hold >= SURE_IN_VIEW
         return self._decide(u_move, u_hold)
 
     def _gate_positions(self, u_deg, rate_now_deg, flat_r2: float):
@@ -1062,6 +1068,32 @@ class BeliefTracker(TrackerKind):
         and carried by its rate, says the transmitter has more likely left the view."""
         base = [self.G[a] - self.centre[a] for a in range(self.n_axes)]
         return self.in_view_fractions(base, base, amplitude_deg=0.0)[0] > 0.5
+
+    def sure_periods(self) -> float:
+        """How long (control periods) a bearing the posterior was sure of stays credible
+        through a loss of light: the n at which the motion model's own walks, unscaled (the
+        bearing's b^2 and its rate's q a period), spread it by the in-view radius R at one
+        standard deviation, n b^2 + q n^3 / 3 = R^2 (eq. 6's walk, the rate's integrated).
+        Light lost within n periods of a sample at which the posterior was sure of the
+        transmitter in view (:attr:`sure_in_view`) went at every bearing, not with the
+        bearing: the supervisor holds on that bearing rather than search
+        (``supervisor.py``). The rate filters' estimate is left out: while the light falls
+        it is what the falling samples make of it (0.4 deg a period at a sure sample on
+        docs/trackers.md's swaying quadrant link, whose bearing moves under 0.04)."""
+        b2, q, r2 = self._walk_var, self._q_omega0, self.in_view_deg ** 2
+
+        def spread2(n: float) -> float:
+            return n * b2 + q * n ** 3 / 3.0
+
+        if b2 <= 0.0 and q <= 0.0:
+            return math.inf  # no walk: a sure bearing stays
+        lo, hi = 0.0, 1.0
+        while spread2(hi) < r2:
+            hi *= 2.0
+        for _ in range(60):  # the spread grows with n: bisect for where it meets R^2
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if spread2(mid) < r2 else (lo, mid)
+        return hi
 
     def search_radius_deg(self) -> float:
         """How far from the gimbal's axis a search after a loss looks (deg): the in-view

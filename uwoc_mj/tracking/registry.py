@@ -97,7 +97,7 @@ class TrackerContract(Protocol):
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
                     "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
                     "scan_key", "holds_still", "fixed_fading", "first_light_scan_deg",
-                    "kernel")
+                    "kernel", "sure_in_view", "sure_periods")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -156,6 +156,14 @@ class TrackerContract(Protocol):
     def believes_in_view(self) -> bool:
         """Whether the coasted posterior still puts the transmitter in view through a loss of
         light; the search waits while it does."""
+
+    #: Whether the posterior was sure of the transmitter in view at the move last asked
+    #: about (``supports_move``).
+    sure_in_view: bool
+
+    def sure_periods(self) -> float:
+        """How many periods a bearing the posterior was sure of stays credible without
+        light: light lost within them is held through on that bearing, not searched for."""
 
     def search_radius_deg(self) -> float:
         """How far from the last bearing the coasted posterior puts the transmitter: a search

@@ -30,7 +30,9 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
 - ``COAST`` (1): tracking without signal; after ``search_after_periods`` of it, ``SEARCH``
   (a tracker with ``believes_in_view``, one that keeps a posterior, holds on while its
   coasted posterior puts the transmitter in view more likely than not: light lost at every
-  bearing alike is a fade, a blockage or a beam turned away, not a transmitter gone).
+  bearing alike is a fade, a blockage or a beam turned away, not a transmitter gone; and
+  one whose posterior was ``sure_in_view`` at a lit sample within its ``sure_periods()``
+  of the light's loss has the gimbal turned back to that bearing and parked there instead).
 - ``SEARCH`` (2): the search's pattern drives the gimbal (around the last known bearing,
   moving with its last rate; at the pattern's top speed for a tracker that
   ``searches_at_top_speed``), the scan stage at rest; the first sample with signal starts a
@@ -374,6 +376,11 @@ class Supervisor:
         # And whether it still believes the transmitter in view through a loss of light
         # (``believes_in_view()``): the search waits until it does not.
         self._believes_in_view = getattr(tracker, "believes_in_view", None)
+        # And whether its posterior was sure of the transmitter in view at the move it was
+        # last asked about (``sure_in_view``), and for how many periods such a bearing stays
+        # credible without light (``sure_periods()``): light lost within them is held
+        # through on that bearing instead of searched for (:meth:`_hold_where_sure`).
+        self._sure_periods = getattr(tracker, "sure_periods", None)
         # And how far from the last bearing its coasted posterior puts the transmitter
         # (``search_radius_deg()``): a search after a loss covers that far, then the gimbal
         # returns to the last confident bearing and holds (is parked) until light returns.
@@ -455,6 +462,12 @@ class Supervisor:
         # TRACK and COAST periods since the last one with signal (this one's 0): one lit
         # within the last scan cycle (fit_periods) when below fit_periods.
         self._since_lit = math.inf
+        # Where the posterior last said the transmitter surely in view (``sure_in_view``,
+        # after a move it was asked about): the bearing (gimbal less the estimate's error,
+        # deg per axis), and TRACK and COAST periods since.
+        self._sure_home = None
+        self._sure_since = math.inf
+        self._gimbal_now = None
         self._search_end = None
         self._home = None
         self.parked = False
@@ -475,12 +488,14 @@ class Supervisor:
         encoder angles now, ``variance`` V_d's noise variance (V^2), ``saturated`` whether the
         sample clipped (it says nothing then, light or dark)."""
         tracker = self.tracker
+        self._gimbal_now = gimbal_deg
         if self._turn is not None:
             self._sample_light(self._turn, reading, signal, variance, saturated)
         if self.parked and signal:  # the light is back where the gimbal waits: fit it
             self._start_fit()
         if self.state == TRACK or self.state == COAST:
             self._since_lit = 0 if signal else self._since_lit + 1
+            self._sure_since += 1
             if not signal and self._uses_dark and not saturated and \
                     self._since_lit < self.fit_periods:
                 # A dark sample among lit ones of the same scan cycle says where the
@@ -522,6 +537,10 @@ class Supervisor:
             left = self.linear_range is not None and self.linear_range.saturated
             if (left or self._dark >= self.search_after) and not (
                     self._believes_in_view is not None and self._believes_in_view()):
+                if self._sure_periods is not None and \
+                        self._sure_since - self._since_lit <= self._sure_periods():
+                    self._hold_where_sure(gimbal_deg)
+                    return Tick(x, SLEW if self._slew else HOLD)
                 self._lose(divergence=False)
                 if self.search is not None:
                     self._start_search(gimbal_deg)
@@ -570,9 +589,16 @@ class Supervisor:
                 u = [float(command(view if floats or type(view) is np.ndarray
                                    else np.array(view)))
                      for (command, floats), view in zip(self._controls, views, strict=True)]
-            if self._supports_move is not None and not self._supports_move(u, rate_now_deg):
-                self.gated += 1
-                return self._hold(rate_now_deg)
+            if self._supports_move is not None:
+                supported = self._supports_move(u, rate_now_deg)
+                if self._since_lit == 0 and getattr(self.tracker, "sure_in_view", False):
+                    gimbal = self._gimbal_now
+                    self._sure_home = [float(gimbal[a]) - float(views[a][1])
+                                       for a in range(self.n_axes)]
+                    self._sure_since = 0
+                if not supported:
+                    self.gated += 1
+                    return self._hold(rate_now_deg)
             if self._light is not None and not self._light_allows(u, rate_now_deg):
                 self.gated += 1
                 return self._hold(rate_now_deg)
@@ -730,6 +756,24 @@ class Supervisor:
             self.state = SEARCH if self.search is not None else COAST
             self._dark = 0 if self.search is None else self._dark
 
+    def _hold_where_sure(self, gimbal_deg) -> None:
+        """Light lost within the tracker's ``sure_periods()`` of a sample at which the
+        posterior was sure of the transmitter in view (``sure_in_view``: off the view with
+        less probability than a sample no bearing explains): the light went at every bearing
+        (the transmitter's narrow beam turned away, a blockage, a deep fade), not the bearing
+        from the view, which in that time its motion model moves by less than the view's
+        radius. Whatever the posterior read into the falling samples since (a
+        gain that falls over a few samples reads as the bearing walking to the view's edge),
+        the gimbal turns back to that bearing and holds there (parked, as after a bounded
+        search) until light returns and starts a fit. A loss of lock all the same."""
+        if self.acquired:
+            self.losses += 1
+        self._bad = 0
+        self._plan_slew([self._sure_home[a] - float(gimbal_deg[a])
+                         for a in range(self.n_axes)])
+        self.state, self._dark, self.parked = COAST, 0, True
+        self._sure_since = math.inf
+
     def _start_search(self, gimbal_deg) -> None:
         """Around the last known bearing: where the gimbal was at the last sample with
         signal, less the estimate's error there; the pattern moving with the estimate's last
@@ -775,6 +819,7 @@ class Supervisor:
     def _start_fit(self) -> None:
         self.state, self._samples, self._slew = FIT, [], []
         self.parked = False
+        self._sure_since = math.inf  # a bearing from before the fit is not held on
         if self.linear_range is not None:  # light again: where it left says nothing now
             self.linear_range.reset()
 
