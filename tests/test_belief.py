@@ -239,6 +239,19 @@ def test_light_lost_at_every_bearing_alike_holds_until_the_posterior_leaves_the_
     assert 10 <= first <= 14 and set(moving[:first]) == {COAST}
 
 
+def _searching(tracker: BeliefTracker):
+    """A supervisor of ``tracker`` on one axis with a spiral search, its gimbal held by the
+    controller, searching after 10 dark periods."""
+    from uwoc_mj.tracking.acquisition import SpiralSearch
+    from uwoc_mj.tracking.supervisor import Supervisor
+
+    search = SpiralSearch(n_axes=1, pitch_deg=4.5, speed_deg=3.0, slew_deg=10.0,
+                          max_radius_deg=90.0)
+    return Supervisor(tracker, [_Fixed(0.0)], search, n_axes=1, half_fov_deg=HALF_FOV_DEG,
+                      response=gaussian_response, rate_limit_deg=27.5,
+                      search_after_periods=10, fit_periods=20, fit_at_start=False)
+
+
 def test_a_search_after_a_loss_covers_the_posterior_then_parks_on_its_mean():
     """The transmitter believed on the axis (std 0.2 deg) moving out at 0.3 deg a period,
     then no light at all (a beam walked off the receiver). The search starts once the
@@ -247,17 +260,11 @@ def test_a_search_after_a_loss_covers_the_posterior_then_parks_on_its_mean():
     centre) and holds it there: 300 dark periods later the gimbal is still, parked within
     1e-9 deg of that bearing, and the search never went farther from it than its radius
     (and the sweep's two last steps). Light then starts a first-light fit."""
-    from uwoc_mj.tracking.acquisition import SpiralSearch
-    from uwoc_mj.tracking.supervisor import COAST, FIT, SEARCH, Supervisor
+    from uwoc_mj.tracking.supervisor import COAST, FIT, SEARCH
 
     tracker = _sharp_at(0.0, 0.2)
     tracker.rates[0].omega = 0.3
-    search = SpiralSearch(n_axes=1, pitch_deg=4.5, speed_deg=3.0, slew_deg=10.0,
-                          max_radius_deg=90.0)
-    supervisor = Supervisor(tracker, [_Fixed(0.0)], search, n_axes=1,
-                            half_fov_deg=HALF_FOV_DEG, response=gaussian_response,
-                            rate_limit_deg=27.5, search_after_periods=10, fit_periods=20,
-                            fit_at_start=False)
+    supervisor = _searching(tracker)
     dark = Reading(v_d=0.0, psi_deg=(0.0, 0.0), gimbal_rate_deg=(0.0, 0.0),
                    extra_variance=1e-4)
     angle, rate, u, states, angles, radius = 0.0, 0.0, [0.0], [], [], None
@@ -289,16 +296,10 @@ def test_light_lost_soon_after_a_sure_bearing_is_held_there_not_searched_for():
     supervisor turns the gimbal back to the sure bearing and holds it there, parked,
     without a search (before, a search swept the gimbal 18 deg away); light then
     starts a first-light fit."""
-    from uwoc_mj.tracking.acquisition import SpiralSearch
-    from uwoc_mj.tracking.supervisor import COAST, FIT, SEARCH, Supervisor
+    from uwoc_mj.tracking.supervisor import COAST, FIT, SEARCH
 
     tracker = _sharp_at(0.0, 0.2)
-    search = SpiralSearch(n_axes=1, pitch_deg=4.5, speed_deg=3.0, slew_deg=10.0,
-                          max_radius_deg=90.0)
-    supervisor = Supervisor(tracker, [_Fixed(0.0)], search, n_axes=1,
-                            half_fov_deg=HALF_FOV_DEG, response=gaussian_response,
-                            rate_limit_deg=27.5, search_after_periods=10, fit_periods=20,
-                            fit_at_start=False)
+    supervisor = _searching(tracker)
     lit = Reading(v_d=1.0, psi_deg=(0.0, 0.0), gimbal_rate_deg=(0.0, 0.0),
                   extra_variance=1e-4)
     dark = lit._replace(v_d=0.0)
