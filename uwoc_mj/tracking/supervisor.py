@@ -463,9 +463,9 @@ class Supervisor:
         # within the last scan cycle (fit_periods) when below fit_periods.
         self._since_lit = math.inf
         # Where the posterior last said the transmitter surely in view (``sure_in_view``,
-        # after a move it was asked about): the bearing (gimbal less the estimate's error,
-        # deg per axis), and TRACK and COAST periods since.
-        self._sure_home = None
+        # after a move it was asked about): the gimbal's encoder angles then and each axis's
+        # view of the estimate (deg), and TRACK and COAST periods since.
+        self._sure_at = None
         self._sure_since = math.inf
         self._gimbal_now = None
         self._search_end = None
@@ -591,11 +591,9 @@ class Supervisor:
                      for (command, floats), view in zip(self._controls, views, strict=True)]
             if self._supports_move is not None:
                 supported = self._supports_move(u, rate_now_deg)
-                if self._since_lit == 0 and getattr(self.tracker, "sure_in_view", False):
-                    gimbal = self._gimbal_now
-                    self._sure_home = [float(gimbal[a]) - float(views[a][1])
-                                       for a in range(self.n_axes)]
-                    self._sure_since = 0
+                if self._since_lit == 0 and self._sure_periods is not None and \
+                        self.tracker.sure_in_view:  # the gimbal's angles and the views
+                    self._sure_at, self._sure_since = (list(self._gimbal_now), views), 0
                 if not supported:
                     self.gated += 1
                     return self._hold(rate_now_deg)
@@ -769,7 +767,8 @@ class Supervisor:
         if self.acquired:
             self.losses += 1
         self._bad = 0
-        self._plan_slew([self._sure_home[a] - float(gimbal_deg[a])
+        gimbal, views = self._sure_at  # the bearing: the gimbal then less the error then
+        self._plan_slew([float(gimbal[a]) - float(views[a][1]) - float(gimbal_deg[a])
                          for a in range(self.n_axes)])
         self.state, self._dark, self.parked = COAST, 0, True
         self._sure_since = math.inf
