@@ -357,8 +357,14 @@ class End:
         if servo.compensating:  # and its model of the gap and residuals (lists it updates)
             self._eq6_args = (servo.model_gap_rad, servo.residual_deg,
                               *self._eq6_args[:-1], servo.half_gap_rad, servo.period_s)
-        self._send_args = (self._ctrl, servo.gap_rad, servo.half_gap_rad, servo.period_s,
-                           servo.backlash, self._send_ids)
+        # MjData's arrays and the stage's block as the compiled calls take them, each buffer
+        # acquired once for the run (tick_native.hold).
+        hold = tick_native.hold
+        self._send_args = (hold(self._ctrl), servo.gap_rad, servo.half_gap_rad,
+                           servo.period_s, servo.backlash, self._send_ids)
+        self._qpos_held, self._qvel_held = hold(self._qpos, False), hold(self._qvel, False)
+        self._block_held = (None if self._steer_out is None else
+                            hold(self.servo_command._block))
         pan, tilt = self.encoder_rad()
         self._encoder_deg = (pan / DEG, tilt / DEG)
         self.servo_command.begin((pan, tilt))
@@ -476,7 +482,7 @@ class End:
         if self._steer_out is not None:  # what follows, in one call (sim/tick_native.py)
             got = self._steer_out(
                 *self._send_args, rate_cmd[0], rate_cmd[1], scan[0], scan[1] if two else 0.0,
-                two, stage._block, *self._encoder_now_rad, qvel, *dof, row,
+                two, self._block_held, *self._encoder_now_rad, self._qvel_held, *dof, row,
                 self._pointing_index, x_hat, u, psi_deg, self.tracker.nis, updated, searching,
                 supervisor.state, to_rad_s, angles)
             if got is not None:
@@ -505,7 +511,7 @@ class End:
         encoder = self._encoder  # encoder_rad, compiled, without its frame
         self._encoder_now_rad = pan, tilt = (  # this tick's, for the servo too
             self.encoder_rad() if encoder is None else
-            encoder(self._qpos, *self._gimbal_qpos, self.servo.count_rad))
+            encoder(self._qpos_held, *self._gimbal_qpos, self.servo.count_rad))
         now = (pan / DEG, tilt / DEG)
         rate = (now[0] - self._encoder_deg[0], now[1] - self._encoder_deg[1])
         self._encoder_deg = now

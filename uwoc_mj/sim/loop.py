@@ -61,7 +61,7 @@ from uwoc_mj.sim.memory import memory_available
 from uwoc_mj.sim.mujoco_log import capturing
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
-from uwoc_mj.sim.tick_native import put_function, sway_stage, use_compiled_thrust
+from uwoc_mj.sim.tick_native import hold, put_function, sway_stage, use_compiled_thrust
 from uwoc_mj.sim.trace import (
     COL,
     COLUMN,
@@ -69,6 +69,7 @@ from uwoc_mj.sim.trace import (
     Trace,
     attitude_columns,
     attitude_function,
+    attitude_python,
 )
 from uwoc_mj.sim.world import World, waterline
 
@@ -154,6 +155,9 @@ class ClosedLoop:
                        for name, q, v in (("tx", ids.tx_qpos, ids.tx_dof),
                                           ("rx", ids.rx_qpos, ids.rx_dof)) if q >= 0]
         self._attitude = attitude_function()  # trace.write_attitude (sim/tick_native.py)
+        if self._attitude is not attitude_python:  # the views' buffers held for the run
+            self._hulls = [(hold(quat, False), hold(omega, False),
+                            columns) for quat, omega, columns in self._hulls]
         self._put = put_function()  # the row's writes (sim/tick_native.py)
         self._sway = None  # the drift's compiled stage, resolved by begin()
         self.trace = Trace.empty(self.n_ticks if trace_ticks is None

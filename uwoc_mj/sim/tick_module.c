@@ -51,6 +51,8 @@
     (their addresses) into rot and error; the hull's body-frame thrust wrench into
     userdata[offset:offset + 6], the six integrals updated in their list; returns the
     thrusters' forces as a list. block: ThrusterPilot.block()'s constants.
+  - hold(array, writable): the array's float64 buffer acquired once, a capsule every array
+    argument above takes in the array's place (../py_buffer.h): no acquisition a call.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -899,7 +901,11 @@ static PyObject* steer(PyObject* self, PyObject* const* args, Py_ssize_t nargs) 
   if (PyErr_Occurred()) return NULL;
   double joint[2];
   Py_buffer qvel;
-  if (!doubles(args[14], &qvel, -1, "steer")) return NULL;
+  const int got_qvel = uwoc_float64(args[14], &qvel, 0); /* read only */
+  if (got_qvel <= 0) {
+    if (got_qvel < 0) PyErr_SetString(PyExc_ValueError, "_tick.steer: expected a float64 qvel");
+    return NULL;
+  }
   const Py_ssize_t n_dof = qvel.len / (Py_ssize_t)sizeof(double);
   const int inside = pan_dof >= 0 && pan_dof < n_dof && tilt_dof >= 0 && tilt_dof < n_dof;
   if (inside) {
@@ -1071,6 +1077,8 @@ static PyMethodDef methods[] = {
      "WavesDrift.apply on the default hull (IdealPilot)."},
     {"thrust", (PyCFunction)(void (*)(void))thrust, METH_FASTCALL,
      "ThrusterPilot's period: track, hold_attitude and finish's allocation."},
+    {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
+     "hold(array, writable): the array's float64 buffer acquired once (py_buffer.h)."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",

@@ -47,6 +47,18 @@ def module():
     return optional_extension(_loaded, MODULE, {"layout": LAYOUT, "n_params": N_PARAMS})
 
 
+def hold(array, writable: bool = True):
+    """``array`` (a float64, C-contiguous numpy array: MjData's, a stage's block) bound once
+    for the compiled helpers (``hold`` in ``tick_module.c``): a capsule that owns the
+    array's buffer, which every array argument of this module's helpers takes in the array's
+    place, so that a call acquires no buffer (numpy builds the format string at each
+    acquisition, about 125 instructions); ``array`` itself when the module is not built (the
+    Python references take only arrays). The capsule keeps ``array`` alive and refuses its
+    resize while it lives."""
+    found = module()
+    return array if found is None else found.hold(array, writable)
+
+
 def put_python(row, index: tuple[int, ...], values) -> None:
     """``row[index[i]] = values[i]`` for each i: the reference of the compiled ``put``."""
     for i, v in zip(index, values, strict=True):
@@ -73,11 +85,15 @@ def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None]
     terms = drift.ideal_terms()
     if terms is None:
         return None
+    # The arrays' buffers held for the run: the hull's views, the medium's velocity (the
+    # model's), the drift's wrench (made once, written in place) and the hull's wrench slot.
+    wrench, xfrc = found.hold(drift.wrench, True), found.hold(data.xfrc_applied[body], True)
+    position = found.hold(drift.position_m, False)
     if type(drift) is WavesDrift:  # False when it leaves a period to drift.apply
-        return functools.partial(found.waves, drift.position_m, drift._wind, drift.wrench,
-                                 data.xfrc_applied[body], terms)
-    return functools.partial(found.sway, drift.position_m, drift.velocity_m_s, drift.wrench,
-                             data.xfrc_applied[body], terms)
+        return functools.partial(found.waves, position, found.hold(drift._wind, True), wrench,
+                                 xfrc, terms)
+    return functools.partial(found.sway, position, found.hold(drift.velocity_m_s, False),
+                             wrench, xfrc, terms)
 
 
 def use_compiled_thrust(pilot) -> None:
