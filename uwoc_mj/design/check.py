@@ -1597,7 +1597,7 @@ def _beam_width_for(ctx: _Link, angle_deg: float) -> float | None:
     to the key's range, then bisected; None when no width within the range reaches it."""
     s, distance = ctx.s, ctx.distance_m
     name = _beam_key(s).split(".")[-1]
-    if name == "beam":
+    if not hasattr(s.transmitter.beam, name):  # a kind with no width key
         return None
     start = float(getattr(s.transmitter.beam, name))
     top = float(_field_hi(type(s.transmitter.beam), name))
