@@ -256,8 +256,9 @@ def test_a_long_walk_judged_on_its_first_seconds_says_so_and_can_be_judged_whole
 
 def test_coasting_after_a_noticed_loss_is_not_summarised_as_a_divergence_unnoticed(
         long_walk_metrics):
-    """The walk's beam leaves the receiver: the belief tracker loses lock twice, searches and
-    parks, coasting without signal three quarters of the run. The summary warned "the
+    """The walk's beam leaves the receiver: the belief tracker loses lock (once: the light
+    goes soon after a sure bearing, where it then holds), coasting without signal most of
+    the run. The summary warned "the
     supervisor reported tracking for 94.3% of the run ... the estimate diverged unnoticed";
     the lock line now gives the coasting's share from metrics.json and the warning is gone.
     (the metrics of drift_none in strong turbulence as they were before the strong-fading
@@ -268,11 +269,11 @@ def test_coasting_after_a_noticed_loss_is_not_summarised_as_a_divergence_unnotic
     from uwoc_mj import runner
 
     m = long_walk_metrics
-    assert m["lock_losses"] == 2 and m["tracking_fraction"] > 0.9
-    assert 0.7 < m["coasting_fraction"] < 0.8 and m["in_view_fraction"] < 0.25
+    assert m["lock_losses"] == 1 and m["tracking_fraction"] > 0.9
+    assert 0.75 < m["coasting_fraction"] < 0.9 and m["in_view_fraction"] < 0.25
     text = runner.summary(m, Path("out"))
     lock = next(line for line in text.splitlines() if line.startswith("  lock "))
-    assert lock.endswith(f"lost 2 times; coasting without signal "
+    assert lock.endswith(f"lost 1 time; coasting without signal "
                          f"{100 * m['coasting_fraction']:.1f}% of the run")
     assert "diverged unnoticed" not in text
     assert "diverged unnoticed" in runner.summary(m | {"lock_losses": 0}, Path("out"))
