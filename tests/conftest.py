@@ -1,4 +1,6 @@
+import importlib.util
 import os
+from pathlib import Path
 
 import pytest
 
@@ -14,6 +16,19 @@ def backend():
         return ensure_gl_backend()
     except RenderingUnavailable as error:
         pytest.skip(f"no offscreen OpenGL here: {error}")
+
+
+@pytest.fixture(scope="session")
+def load_benchmark():
+    """A loader of benchmarks/NAME.py as a module (the benchmarks are scripts, not a
+    package): ``load_benchmark("zoo_turbulence")``."""
+    def load(name: str):
+        spec = importlib.util.spec_from_file_location(
+            name, Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+    return load
 
 
 def _hypothesis_profiles() -> None:

@@ -1,24 +1,16 @@
 """benchmarks/belief_calibration.py: the posterior's z per period, the tracker's updates
 matched to the trace's rows by their scan offset."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.stats import norm
 
-ROOT = Path(__file__).resolve().parents[1]
-
 
 @pytest.fixture(scope="module")
-def tool():
-    spec = importlib.util.spec_from_file_location("belief_calibration",
-                                                  ROOT / "benchmarks" / "belief_calibration.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def tool(load_benchmark):
+    return load_benchmark("belief_calibration")
 
 
 def test_z_skips_rows_without_an_update_and_reads_both_axes(tool):

@@ -1,7 +1,6 @@
 """benchmarks/zoo_turbulence.py: the pointing loss at the gimbal's axis, and which stage a
 period out of view (with the still gimbal in view) is counted against."""
 
-import importlib.util
 import math
 from pathlib import Path
 
@@ -16,12 +15,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def tool():
-    spec = importlib.util.spec_from_file_location("zoo_turbulence",
-                                                  ROOT / "benchmarks" / "zoo_turbulence.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def tool(load_benchmark):
+    return load_benchmark("zoo_turbulence")
 
 
 def test_the_axis_loss_is_the_channels_pointing_loss_at_the_same_angle(tool):
