@@ -52,6 +52,18 @@ def test_the_circle_rides_the_edge_only_where_the_response_has_one_within_reach(
     assert lens.scan_deg(0) == (lens.amplitude_deg, 0.0)
 
 
+def test_a_quadrant_detector_has_no_circle_to_ride_and_keeps_the_gains_walk():
+    """Without a scan (a quadrant detector's differences read the bearing) there is no
+    circle, so none rides an edge; the gain's walk keeps GAIN_WALK's floor, the first-light
+    turn and the scan are at rest."""
+    quadrant = BeliefTracker(n_axes=2, half_fov_deg=3.0, response=_lens, scan_reach_deg=5.0,
+                             qpd_response=lambda e_rad: math.tanh(math.degrees(e_rad) / 0.8))
+    assert not quadrant.scan and quadrant.amplitude_deg == 0.0
+    assert not quadrant.rides_edge
+    assert quadrant.walk_L == belief.GAIN_WALK
+    assert quadrant.scan_deg(0) == quadrant.first_light_scan_deg(0, True) == (0.0, 0.0)
+
+
 def test_the_far_side_is_pulled_in_to_the_stop_less_two_stds_and_the_near_side_kept():
     """One axis, the transmitter believed 12 deg off (phi = G - b = 12) just after a fit
     (std 6 deg, the fit's floor of a fifth of the half field of view): the detector may look

@@ -520,12 +520,14 @@ class BeliefTracker(TrackerKind):
         edge = edge_radius_deg(response, self.hf, scan_reach_deg)
         self.a_min_deg = max(0.3 * min(1.0, self.hf / 3.0), edge)
         self.a_max_deg = max(self.a_min_deg, min(10.0, 0.5 * self.hf))
-        # Whether the response falls to EDGE_RESPONSE within the stage's reach (a lens: the
-        # circle rides that edge); if not (a bare photodiode's cosine), the gain's walk is
-        # floored at NO_EDGE_GAIN_WALK and the circle is pulled in where the posterior puts
-        # the field stop within its reach (:meth:`scan_deg`).
-        self.rides_edge = response(scan_reach_deg) <= EDGE_RESPONSE or not self.scan
-        self._gain_walk = GAIN_WALK if self.rides_edge else NO_EDGE_GAIN_WALK
+        # Whether the scan's circle rides an edge: the response falls to EDGE_RESPONSE within
+        # the stage's reach (a lens). Where the circle has none to ride (a bare photodiode's
+        # cosine), the gain's walk is floored at NO_EDGE_GAIN_WALK and the circle is pulled
+        # in where the posterior puts the field stop within its reach (:meth:`scan_deg`);
+        # without a circle (a quadrant detector) neither: the walk keeps GAIN_WALK's floor.
+        self.rides_edge = self.scan and response(scan_reach_deg) <= EDGE_RESPONSE
+        self._gain_walk = (GAIN_WALK if self.rides_edge or not self.scan
+                           else NO_EDGE_GAIN_WALK)
         self._fading_constants = ((FADING_LAG, 1.0 / FADING_WINDOW, self._gain_walk)
                                   + _FADING_CONSTANTS[3:])
         # A response flat over the circle's inside (a focused lens's top, to within
