@@ -29,19 +29,14 @@ def _in_view(seed: int, **overrides) -> float:
     return float(np.mean(r.trace["in_view"]))
 
 
-@pytest.mark.parametrize("seed", [
-    pytest.param(0, marks=pytest.mark.xfail(strict=True, reason=(
-        "the bare photodiode's 10 deg first-light turn reads the wrong side under this "
-        "fading (9.4 deg against -1.3); the full circle kept under the fading then crosses "
-        "the 30 deg stop twice, at 6.4 s and 14.0 s: in view 0.99 (docs/trackers.md)"))),
-    4,
-])
+@pytest.mark.parametrize("seed", range(8))
 def test_strong_fast_scintillation_does_not_walk_the_belief_off_a_bare_photodiode(seed):
-    """Seeds 0 and 4 (in view 0.925 and 0.95 while a fading the prior had not yet learnt
-    passed for a gradient, and the posterior's word carried the gimbal where the cosine's
-    gradient, 0.004 in |h|^2, could never stand above the fading's 0.5): in view all the
-    time, as the still gimbal; seed 0 again short of it since the smaller first-light turn
-    (strict: the test fails once seed 0 is held again)."""
+    """Seeds 0-7: in view all the time, as the still gimbal. Seeds 0 and 4 were in view 0.925
+    and 0.95 while a fading the prior had not yet learnt passed for a gradient (the cosine's
+    gradient, 0.004 in |h|^2, never stands above the fading's 0.5); seed 0 again 0.990 and
+    seed 6 0.995 while the first-light fit read the fading's side of a 10 deg turn (9.4 deg
+    against -1.3): the fit the response cannot explain is now refused and the gimbal held
+    (``supervisor.FIT_MISFIT_P``)."""
     still = _in_view(seed, **{"controller.kind": "none"})
     assert still == 1.0
     assert _in_view(seed) == still

@@ -74,7 +74,9 @@ towards the axis as far as keeps the detector within the in-view radius less
 :data:`FAR_SIDE_SIGMAS` posterior stds of the believed bearing, the first-light turn is a
 third of the half field of view where the axis sees the transmitter, and the gain's walk is
 floored at :data:`NO_EDGE_GAIN_WALK`, so that the circle's first harmonic, not the stop's
-crossings, centres the gimbal.
+crossings, centres the gimbal; a first-light fit that the response cannot explain there is
+refused and the turn taken again with the gimbal held (:attr:`refits_unexplained_light`,
+``supervisor.FIT_MISFIT_P``): the turn's modulation is then the fading's.
 
 Acquisition is the supervisor's (``supervisor.py``): its search and first-light fit, after
 which :meth:`BeliefTracker.start_from` lays the grid around the fit (its std at least
@@ -528,6 +530,11 @@ class BeliefTracker(TrackerKind):
         self.rides_edge = self.scan and response(scan_reach_deg) <= EDGE_RESPONSE
         self._gain_walk = (GAIN_WALK if self.rides_edge or not self.scan
                            else NO_EDGE_GAIN_WALK)
+        # Where the circle has no edge to ride, a first-light fit reads the bearing from the
+        # turn's modulation of V alone, a few % that fading writes as well: a fit the
+        # response cannot explain is refused and the turn taken again, the gimbal held
+        # (``supervisor.FIT_MISFIT_P``). A lens's fit reads where its turn crosses the edge.
+        self.refits_unexplained_light = self.scan and not self.rides_edge
         self._fading_constants = ((FADING_LAG, 1.0 / FADING_WINDOW, self._gain_walk)
                                   + _FADING_CONSTANTS[3:])
         # A response flat over the circle's inside (a focused lens's top, to within

@@ -97,7 +97,7 @@ class TrackerContract(Protocol):
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
                     "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
                     "scan_key", "holds_still", "fixed_fading", "first_light_scan_deg",
-                    "kernel", "sure_in_view", "sure_periods")
+                    "kernel", "sure_in_view", "sure_periods", "refits_unexplained_light")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -143,6 +143,11 @@ class TrackerContract(Protocol):
     #: How a kind whose config has no ``fading`` choice treats turbulence, one of
     #: ``fading.FADING_MODES`` (the metric ``estimator_fading``; :func:`fading_treatment`).
     fixed_fading: ClassVar[str | None]
+    #: A first-light fit of a turn lit at every sample that its response cannot explain (the
+    #: fit's score past ``supervisor.FIT_MISFIT_P``'s chi-square quantile) is refused: the
+    #: supervisor holds the gimbal and takes the turn again (fading wrote the turn's
+    #: modulation where the response has no edge within it: a bare photodiode's cosine).
+    refits_unexplained_light: bool
     #: Its likelihood is the whole calibrated response, a focused lens's flat top and cliff
     #: included: the design check asks no slope of the level, only that the line of sight
     #: cross the band where the response falls slowly enough to be seen there.

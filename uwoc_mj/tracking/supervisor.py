@@ -67,6 +67,7 @@ import math
 from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from statistics import NormalDist
 from typing import NamedTuple
 
 import numpy as np
@@ -87,6 +88,12 @@ FIT_CHI2_BAND = 4.0
 #: The relative change of the aligned signal over a fit's samples that the fit allows for
 #: (a swaying Gaussian beam's x1 changes by several % per period).
 FIT_SIGNAL_CHANGE = 0.05
+#: The chance that a still transmitter's samples score past the first-light fit's refusal:
+#: where the tracker asks for it (``refits_unexplained_light``), a fit of a turn lit at every
+#: sample whose best score exceeds the chi-square's 1 - FIT_MISFIT_P quantile at its
+#: degrees of freedom (samples less x1 and phi's axes, :func:`chi2_quantile`) is not acted
+#: on: the turn is taken again with the gimbal held (:meth:`Supervisor._finish_fit`).
+FIT_MISFIT_P = 1e-3
 #: The turns of the scan a posterior gathers the light's evidence over, for the test of a
 #: move made on its word against the fading (:meth:`Supervisor._bearing_above_fading`).
 EVIDENCE_TURNS = 6.0
@@ -210,6 +217,18 @@ class FitResult:
     x1: float
     phi_deg: tuple[float, ...]  # the pointing error at the last sample, per axis
     phi_std_deg: float
+    score: float = 0.0  # the best weighted residual: chi-square over the samples
+
+
+def chi2_quantile(p: float, dof: int) -> float:
+    """The chi-square's upper ``p`` quantile at ``dof`` degrees of freedom, x with P(X > x)
+    = p, by Wilson and Hilferty's cube root (X / k)^(1/3) ~ N(1 - 2 / (9k), 2 / (9k)): for
+    p = 1e-3 within 2 % of the exact quantile at k >= 3 and 1 % at k >= 6 (above it: the
+    refusal a little rarer; tests/test_first_light_fading.py, against scipy.stats.chi2)."""
+    k = max(int(dof), 1)
+    z = NormalDist().inv_cdf(1.0 - p)
+    c = 2.0 / (9.0 * k)
+    return k * (1.0 - c + z * math.sqrt(c)) ** 3
 
 
 def _median(values: np.ndarray) -> float:
@@ -289,7 +308,7 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
     if not (np.all(np.isfinite(centre)) and math.isfinite(x1_c) and x1_c > 0.0):
         return None
     return FitResult(x1=x1_c, phi_deg=tuple(float(c) for c in centre),
-                     phi_std_deg=max(spread, step))
+                     phi_std_deg=max(spread, step), score=best)
 
 
 #: A :class:`Tick` made without its Python ``__new__`` (``_new_tick(Tick, (x, drive,
@@ -409,6 +428,10 @@ class Supervisor:
         # (``first_light_scan_deg(k, in_view)``, in_view: the transmitter in view of the
         # gimbal's axis): the fit's samples are taken on it.
         self._fit_scan = getattr(tracker, "first_light_scan_deg", None)
+        # And whether a first-light fit whose samples its response cannot explain is refused
+        # (``refits_unexplained_light``): the turn is taken again, the gimbal held
+        # (:data:`FIT_MISFIT_P`, :meth:`_finish_fit`).
+        self._refits = bool(getattr(tracker, "refits_unexplained_light", False))
         # And whether its searches run at the pattern's top speed (``searches_at_top_speed``:
         # a half field of view per period up to the gimbal's whole rate limit, where the
         # others' run at a quarter of it).
@@ -440,6 +463,10 @@ class Supervisor:
         self.divergences = 0
         self.gated = 0
         self.contradicted = 0
+        # First-light fits refused as unexplained (:meth:`_finish_fit`), and whether the turn
+        # under way follows one (its first sample then taken on the in-view turn too).
+        self.refits = 0
+        self._refitting = False
         # Periods since the scan stage was last sent a pattern, and whether it ever was.
         self._unscanned, self._scanned = 0, False
         # The turn's sums compiled as the tracker's own arithmetic is (its ``kernel``).
@@ -817,6 +844,7 @@ class Supervisor:
 
     def _start_fit(self) -> None:
         self.state, self._samples, self._slew = FIT, [], []
+        self._refitting = False
         self.parked = False
         self._sure_since = math.inf  # a bearing from before the fit is not held on
         if self.linear_range is not None:  # light again: where it left says nothing now
@@ -843,6 +871,17 @@ class Supervisor:
         if lit:
             result = fit_first_light(samples, self.table, self.n_axes, self.half_fov,
                                      self.qpd_table, resolution_deg=self.fit_resolution)
+        if result is not None and self._refits and lit == len(samples) and result.score > \
+                chi2_quantile(FIT_MISFIT_P, len(samples) - 1 - self.n_axes):
+            # Lit at every sample, yet no pointing on the response explains the turn: what
+            # moved V is not the bearing but the fading (a bare photodiode's cosine puts a
+            # few % into a turn; strong scintillation tens), and a fit that reads it reads
+            # the fading's side. The gimbal holds, as a still one, and the turn is taken
+            # again (in view: every sample of this one was lit), until one is explained.
+            self.refits += 1
+            self._refitting = True
+            self.state = FIT
+            return False
         if result is not None and lit < 0.5 * len(samples) and self._recentred < 2:
             # Only a glimpse (the search caught the transmitter at the edge of the field of
             # view): turn towards it and fit again there.
@@ -898,8 +937,8 @@ class Supervisor:
         elif self.state == FIT and self._fit_scan is not None:
             # In view on the fit's first sample with the gimbal where it was left (no search
             # since the last fit): where a still gimbal keeps the transmitter in view.
-            psi = self._fit_scan(k, not self._searched and bool(self._samples)
-                                 and self._samples[0].v_d > 0.0)
+            psi = self._fit_scan(k, not self._searched and (self._refitting or bool(
+                self._samples) and self._samples[0].v_d > 0.0))
         else:
             psi = self.tracker.scan_deg(k)
         # Scanning: a pattern sent within the last turn (a one-axis circle passes through
