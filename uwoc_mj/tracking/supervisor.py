@@ -11,7 +11,9 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
   quadrant differences too, with a quadrant detector), and the tracker starts from them
   (``start_from``). This is how a run begins when the estimator's x0 is not given, and how
   tracking resumes after a search or a loss of lock: nothing is assumed of where the
-  transmitter is but what the samples say.
+  transmitter is but what the samples say. For a tracker that asks
+  (``refits_unexplained_light``) a fit of a turn lit at every sample that no pointing on the
+  response explains (:data:`FIT_MISFIT_P`) is refused: the gimbal held, the turn taken again.
 - ``TRACK`` (0): the tracker steps on each sample with signal and the controllers drive the
   gimbal (a tracker with ``supports_move``, one that keeps a posterior, is asked first
   whether it supports their command; if not, the gimbal holds: ``gated`` counts those; one
