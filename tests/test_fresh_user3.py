@@ -388,5 +388,5 @@ def test_an_envelope_point_that_is_not_a_value_names_the_envelopes_axes_not_grid
                  "transmitter.optical_power_w=0.1:1", "--points", "2", "--refine", "0"]) == 2
     err = capsys.readouterr().err
     assert "(envelope): point transmitter.beam=0 transmitter.optical_power_w=0.1: " \
-           "transmitter.beam: expected a string, got 0.0" in err
+           "transmitter.beam: expected one of 'lambertian', 'gaussian', got 0.0" in err
     assert "--grid" not in err

@@ -466,9 +466,10 @@ def convert(value, typ, key: str, where: str, meta: dict):
     if typ is float or typ is int:
         return _number(value, key, where, meta, want_int=typ is int)
     if typ is str:
-        if not isinstance(value, str):
-            raise UserInputError(f"{where}: {key}: expected a string, got {value!r}")
         choices = meta.get("choices")
+        if not isinstance(value, str):
+            expected = f"one of {', '.join(map(repr, choices))}" if choices else "a string"
+            raise UserInputError(f"{where}: {key}: expected {expected}, got {_written(value)}")
         if choices and value not in choices:
             raise UserInputError(f"{where}: {key}: expected one of "
                                  f"{', '.join(map(repr, choices))}, got {value!r}"
@@ -483,7 +484,9 @@ def _did_you_mean(word: str, options, quote: bool = False, prefix: str = "",
     the fewest edits away (a misspelt key is a letter or two off, ``divergance_deg``), then
     the most similar. ``owners`` names the kind a key belongs to, when not the one in use."""
     word = str(word)
-    near = difflib.get_close_matches(word, list(options), n=8, cutoff=0.6 if quote else 0.5)
+    same_but_case = [o for o in options if o.lower() == word.lower()]
+    near = same_but_case or difflib.get_close_matches(word, list(options), n=8,
+                                                      cutoff=0.6 if quote else 0.5)
     if not near:
         return ""
     best = min(near, key=lambda o: (edit_distance(word, o),
@@ -602,7 +605,8 @@ def _kind_subtable(e: Entry, prefix: str, key: str, kind: str, value: dict, wher
 def _unknown_key(entries: tuple[Entry, ...], table: dict, prefix: str, key: str,
                  where: str) -> UserInputError:
     """An unknown key's error, suggesting the nearest key of the table or of any kind of its
-    inline families (and whose key it is, when not the kind in use's)."""
+    inline families (and whose key it is, when not the kind in use's); for an unknown table
+    whose keys belong to another table of the parent, that table instead of a near name."""
     known: list[str] = []
     owners: dict[str, str] = {}
     for e in entries:
@@ -612,9 +616,39 @@ def _unknown_key(entries: tuple[Entry, ...], table: dict, prefix: str, key: str,
             known += keys
             owners.update(_owner_texts(keys, table.get(e.name, e.default_kind),
                                        _dotted(prefix, e.name)))
-    return UserInputError(f"{where}: {_dotted(prefix, key)}: unknown key"
-                          + _did_you_mean(key, known, prefix=prefix + "." if prefix else "",
-                                          owners=owners))
+    hint = _did_you_mean(key, known, prefix=prefix + "." if prefix else "", owners=owners)
+    if isinstance(table[key], dict) and table[key]:
+        homes = _home_tables(entries, table[key], prefix)
+        if homes and not any(repr(home) in hint for home in homes):
+            sub = table[key]
+            hint = (f"; its keys ({', '.join(sub)}) are keys of "
+                    + " or ".join(f"[{home}]" for home in homes)
+                    + (f": write them there ({', '.join(_dotted(homes[0], k) for k in sub)})"
+                       if len(homes) == 1 else ""))
+    return UserInputError(f"{where}: {_dotted(prefix, key)}: unknown key{hint}")
+
+
+def _home_tables(entries: tuple[Entry, ...], sub: dict, prefix: str) -> list[str]:
+    """The parent's tables that hold every key of the unknown table ``sub`` (a
+    ``[supervisor]`` holding ``search_after_s``: ``estimator``), by their dotted keys; a
+    kind's table only if ``sub``'s kind, when given, is one of its kinds."""
+    homes = []
+    for e in entries:
+        if e.form == "table":
+            keys = {x.name for x in layout(e.typ)}
+            for x in layout(e.typ):
+                if x.form == "kind" and x.inline:
+                    keys |= set(family(x.registry))
+        elif e.form == "kind" and not e.inline:
+            kind = sub.get(KIND_KEY)
+            if KIND_KEY in sub and not (isinstance(kind, str) and kind in e.registry):
+                continue
+            keys = {*family(e.registry), KIND_KEY}
+        else:
+            continue
+        if set(sub) <= keys:
+            homes.append(_dotted(prefix, e.name))
+    return homes
 
 
 def _owner_texts(keys: dict[str, dict], kind, kind_key: str) -> dict[str, str]:
@@ -628,13 +662,22 @@ def _quoted(names) -> str:
 
 
 def _kind_name(registry: Registry, value, key: str, where: str) -> str:
+    choices = ", ".join(map(repr, registry.names()))
     if not isinstance(value, str):
-        raise UserInputError(f"{where}: {key}: expected a string, got {value!r}")
+        raise UserInputError(f"{where}: {key}: expected one of {choices}, got {_written(value)}")
     if value not in registry:
-        raise UserInputError(f"{where}: {key}: expected one of "
-                             f"{', '.join(map(repr, registry.names()))}, got {value!r}"
-                             f"{_did_you_mean(value, registry.names(), quote=True)}")
+        raise UserInputError(f"{where}: {key}: expected one of {choices}, got {value!r}"
+                             f"{_did_you_mean(value, registry.names(), quote=True)}"
+                             f"{_other_family(registry, value)}")
     return value
+
+
+def _other_family(registry: Registry, name: str) -> str:
+    """A hint for a kind's name given to the wrong family ('lqr' as the estimator)."""
+    others = [r.family for r in Registry.instances if r is not registry and name in r]
+    if not others:
+        return ""
+    return f" ({name!r} is a kind of {' and of '.join(others)}, not of {registry.family})"
 
 
 def check(obj, prefix: str, where: str) -> None:

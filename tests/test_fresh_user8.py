@@ -1,0 +1,82 @@
+"""An eighth new user's mistakes in the tracker, controller and gimbal keys, each refused with
+the file, the dotted key and what was expected (exit 2, no traceback, no folder), where the
+loader had named the key but not what to write."""
+
+from __future__ import annotations
+
+import pytest
+
+from uwoc_mj.cli import main
+from uwoc_mj.errors import UserInputError
+from uwoc_mj.scenario import from_dict
+
+
+def _refused(tmp_path, capsys, text: str, *flags: str) -> str:
+    path = tmp_path / "mine.toml"
+    path.write_text(text)
+    out = tmp_path / "r"
+    assert main(["run", str(path), "--out", str(out), "--duration-s", "0.2", *flags]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}" in err and "Traceback" not in err
+    assert not out.exists()
+    return err
+
+
+def test_a_kind_in_upper_case_gets_the_kind_in_lower_case(tmp_path, capsys):
+    """``--controller LQR`` listed the kinds but, unlike ``Belief``, suggested none (difflib
+    finds no likeness between 'LQR' and 'lqr')."""
+    err = _refused(tmp_path, capsys, 'name = "mine"\n', "--controller", "LQR")
+    assert "controller.kind: expected one of 'lqr'" in err
+    assert "got 'LQR' (did you mean 'lqr'?)" in err
+    with pytest.raises(UserInputError, match=r"got 'PI' \(did you mean 'pi'\?\)"):
+        from_dict({"controller": {"kind": "PI"}}, "test")
+
+
+def test_a_controller_named_as_the_estimator_says_which_family_it_is(tmp_path, capsys):
+    err = _refused(tmp_path, capsys, '[estimator]\nkind = "lqr"\n')
+    assert "estimator.kind: expected one of 'circular_scan', 'belief'" in err
+    assert "got 'lqr' ('lqr' is a kind of controller, not of estimator)" in err
+    with pytest.raises(UserInputError, match=r"controller\.kind: .*got 'belief' \('belief' "
+                                             r"is a kind of estimator, not of controller\)"):
+        from_dict({"controller": {"kind": "belief"}}, "test")
+
+
+def test_a_choice_given_as_true_lists_the_choices_in_toml_spelling(tmp_path, capsys):
+    """``compensation = true`` said "expected a string, got True": neither the words the
+    key takes nor the value as the file wrote it."""
+    err = _refused(tmp_path, capsys, "[receiver.gimbal]\ncompensation = true\n")
+    assert ("receiver.gimbal.compensation: expected one of 'auto', 'on', 'off', got true"
+            in err)
+    with pytest.raises(UserInputError, match=r"estimator\.kind: expected one of "
+                                             r"'circular_scan', .*'target_motion', got 3$"):
+        from_dict({"estimator": {"kind": 3}}, "test")
+    with pytest.raises(UserInputError, match=r"name: expected a string, got 7$"):
+        from_dict({"name": 7}, "test")
+
+
+def test_a_supervisor_table_is_pointed_at_the_estimator_keys_it_holds(tmp_path, capsys):
+    """The supervisor's settings are estimator keys; ``[supervisor]`` said only "unknown
+    key", with no near name to suggest."""
+    err = _refused(tmp_path, capsys, "[supervisor]\nsearch_after_s = 1.0\nsearch = true\n")
+    assert ("supervisor: unknown key; its keys (search_after_s, search) are keys of "
+            "[estimator]: write them there (estimator.search_after_s, estimator.search)"
+            in err)
+    with pytest.raises(UserInputError, match=r"^test: tracker: unknown key; its keys "
+                                             r"\(kind, grid_points\) are keys of \[estimator\]: "
+                                             r"write them there \(estimator\.kind, "
+                                             r"estimator\.grid_points\)$"):
+        from_dict({"tracker": {"kind": "belief", "grid_points": 41}}, "test")
+    with pytest.raises(UserInputError, match=r"lens: unknown key; its keys \(focal_length_m\) "
+                                             r"are keys of \[receiver\]: write them there "
+                                             r"\(receiver\.focal_length_m\)$"):
+        from_dict({"lens": {"focal_length_m": 0.02}}, "test")
+    with pytest.raises(UserInputError, match=r"^test: supervisor: unknown key$"):
+        from_dict({"supervisor": {"patience_s": 1.0}}, "test")
+    with pytest.raises(UserInputError, match=r"^test: controler: unknown key; did you mean "
+                                             r"'controller'\?$"):
+        from_dict({"controler": {"kind": "lqr"}}, "test")
+    with pytest.raises(UserInputError, match=r"^test: loop: unknown key; its keys \(q_diag\) "
+                                             r"are keys of \[estimator\] or \[controller\]$"):
+        from_dict({"loop": {"q_diag": [30.0, 1.0]}}, "test")
+    with pytest.raises(UserInputError, match=r"^test: loop: unknown key$"):
+        from_dict({"loop": {"kind": "x"}}, "test")
