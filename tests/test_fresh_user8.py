@@ -80,3 +80,21 @@ def test_a_supervisor_table_is_pointed_at_the_estimator_keys_it_holds(tmp_path, 
         from_dict({"loop": {"q_diag": [30.0, 1.0]}}, "test")
     with pytest.raises(UserInputError, match=r"^test: loop: unknown key$"):
         from_dict({"loop": {"kind": "x"}}, "test")
+
+
+def test_a_sweep_controller_list_names_the_kind_it_does_not_know(tmp_path, capsys):
+    """``--controllers lqr,LQG,belief`` repeated the list back; it now says which entries are
+    no controller, the nearest kind and the family a tracker's name belongs to."""
+    out = tmp_path / "sw"
+    with pytest.raises(SystemExit) as stop:
+        main(["sweep", "default", "--controllers", "lqr,LQG,belief", "--seeds", "0",
+              "--out", str(out)])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "argument --controllers: expected a comma-separated list of lqr, p" in err
+    assert "'LQG' is none of them (did you mean 'lqr'?)" in err
+    assert "'belief' is none of them ('belief' is a kind of estimator, not of controller)" in err
+    assert "Traceback" not in err and not out.exists()
+    with pytest.raises(UserInputError, match=r"Duration_S: unknown key; did you mean "
+                                             r"'duration_s'\?"):
+        from_dict({"Duration_S": 5.0}, "test")

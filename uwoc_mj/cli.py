@@ -352,7 +352,7 @@ def _seed_list(text: str) -> list[int]:
 
 
 def _controller_list(text: str) -> list[str]:
-    from uwoc_mj.config import load_plugins
+    from uwoc_mj.config import _did_you_mean, _other_family, load_plugins
     from uwoc_mj.tracking.control import CONTROLLERS
 
     try:
@@ -362,9 +362,12 @@ def _controller_list(text: str) -> list[str]:
     kinds = list(dict.fromkeys(k.strip() for k in text.split(",") if k.strip()))  # no repeats
     unknown = [k for k in kinds if k not in CONTROLLERS]
     if not kinds or unknown:
+        which = "".join(f"; {k!r} is none of them"
+                        f"{_did_you_mean(k, CONTROLLERS.names(), quote=True)}"
+                        f"{_other_family(CONTROLLERS, k)}" for k in unknown)
         raise argparse.ArgumentTypeError(
             f"expected a comma-separated list of {', '.join(CONTROLLERS.names())}, got "
-            f"{text!r}")
+            f"{text!r}{which}")
     return kinds
 
 

@@ -484,12 +484,12 @@ def _did_you_mean(word: str, options, quote: bool = False, prefix: str = "",
     the fewest edits away (a misspelt key is a letter or two off, ``divergance_deg``), then
     the most similar. ``owners`` names the kind a key belongs to, when not the one in use."""
     word = str(word)
-    same_but_case = [o for o in options if o.lower() == word.lower()]
-    near = same_but_case or difflib.get_close_matches(word, list(options), n=8,
-                                                      cutoff=0.6 if quote else 0.5)
+    lowered = {o.lower(): o for o in reversed(list(options))}  # case aside: 'LQG' is near 'lqr'
+    near = [lowered[o] for o in difflib.get_close_matches(word.lower(), list(lowered), n=8,
+                                                          cutoff=0.6 if quote else 0.5)]
     if not near:
         return ""
-    best = min(near, key=lambda o: (edit_distance(word, o),
+    best = min(near, key=lambda o: (edit_distance(word.lower(), o.lower()),
                                     -difflib.SequenceMatcher(None, word, o).ratio()))
     if quote:
         return f" (did you mean {best!r}?)"
