@@ -98,3 +98,14 @@ def test_a_sweep_controller_list_names_the_kind_it_does_not_know(tmp_path, capsy
     with pytest.raises(UserInputError, match=r"Duration_S: unknown key; did you mean "
                                              r"'duration_s'\?"):
         from_dict({"Duration_S": 5.0}, "test")
+
+
+def test_check_refuses_a_motion_length_beside_no_motion(capsys):
+    """``check --no-motion --motion-s 5`` ran the check without motion and said nothing of
+    the seconds asked for."""
+    assert main(["check", "default", "--no-motion", "--motion-s", "5"]) == 2
+    err = capsys.readouterr().err
+    assert ("--motion-s: seconds of the motion to simulate, and --no-motion simulates none: "
+            "expected one of the two, got --no-motion --motion-s 5") in err
+    assert "Traceback" not in err
+    assert main(["check", "default", "--no-motion"]) in (0, 1)

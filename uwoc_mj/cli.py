@@ -181,6 +181,10 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     from uwoc_mj.design.check import check
 
+    if args.no_motion and args.motion_s is not None:
+        raise UserInputError(f"--motion-s: seconds of the motion to simulate, and --no-motion "
+                             f"simulates none: expected one of the two, got --no-motion "
+                             f"--motion-s {args.motion_s:g}")
     result = check(_load_scenario(args), motion=not args.no_motion, motion_s=args.motion_s)
     if args.json:
         print(json.dumps(result.to_dict(), default=float))
