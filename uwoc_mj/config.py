@@ -674,7 +674,9 @@ def _kind_name(registry: Registry, value, key: str, where: str) -> str:
 
 def _other_family(registry: Registry, name: str) -> str:
     """A hint for a kind's name given to the wrong family ('lqr' as the estimator)."""
-    others = [r.family for r in Registry.instances if r is not registry and name in r]
+    others = list(dict.fromkeys(r.family for r in Registry.instances
+                                if r is not registry and r.family != registry.family
+                                and name in r))
     if not others:
         return ""
     return f" ({name!r} is a kind of {' and of '.join(others)}, not of {registry.family})"
