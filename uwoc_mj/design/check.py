@@ -151,6 +151,7 @@ from uwoc_mj.sim.occluders import obstacle_track
 from uwoc_mj.sim.pointing import PointingConfig, make_search, tracker_context
 from uwoc_mj.sim.world import World
 from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL
+from uwoc_mj.tracking.registry import gimbals_held
 from uwoc_mj.tracking.trackers import TRACKERS
 
 #: Backlash may be at most this fraction of the half-angle of the beam its gimbal aims.
@@ -1159,20 +1160,20 @@ def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
 
 
 def _gimbals_held(s: Scenario) -> bool:
-    """No control turns the gimbals and no search does (``uwoc-mj run --still``,
-    ``STILL_GIMBAL``), or the tracker is one that holds still (the ``still`` kind: its estimate
-    says aligned, so a shipped controller commands nothing): they never reverse, so their
-    backlash never opens."""
+    """Nothing turns the gimbals (``tracking/registry.py``'s :func:`gimbals_held`, the
+    supervisor's own predicate, on the scenario's tracker kind and controller): no control
+    and no search (``uwoc-mj run --still``, ``STILL_GIMBAL``), or the still kind. They never
+    reverse, so their backlash never opens. A user's controller object is not known here:
+    taken to turn them."""
     from uwoc_mj.tracking.control import CONTROLLERS, PAPER_PLANT
 
     if s.user_objects.controller is not None:
         return False
-    if getattr(TRACKERS.of(s.estimator), "holds_still", False):
-        return True
-    if getattr(s.estimator, "search", False):
-        return False
+    kind, search = TRACKERS.of(s.estimator), bool(getattr(s.estimator, "search", False))
+    if getattr(kind, "holds_still", False) or search:  # known without the controller
+        return gimbals_held(kind, [], search)
     built = CONTROLLERS.of(s.controller).from_config(s.controller, PAPER_PLANT)
-    return not getattr(built, "steers", True)
+    return gimbals_held(kind, [built], search)
 
 
 def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:

@@ -321,3 +321,24 @@ def fading_treatment(config) -> str | None:
     if chosen is not None:
         return chosen
     return getattr(TRACKERS.of(config), "fixed_fading", None)
+
+
+def control_holds_still(tracker, controllers: Sequence) -> bool:
+    """Whether the control step leaves the gimbals still: the tracker (a kind or the object
+    it builds) holds still (``holds_still``: the still kind, whose estimate always says
+    aligned), or a controller does not turn the gimbal towards its estimate (``steers =
+    False``: the open loop of ``controller.kind = "none"``). The supervisor then adds no step
+    of its own (a quadrant detector's linear range, ``quadrant_recovery.py``); a search may
+    still turn the gimbals (:func:`gimbals_held`)."""
+    return (bool(getattr(tracker, "holds_still", False))
+            or not all(getattr(c, "steers", True) for c in controllers))
+
+
+def gimbals_held(tracker, controllers: Sequence, search: bool) -> bool:
+    """Whether nothing turns the gimbals all run: the control step leaves them still
+    (:func:`control_holds_still`) and no search runs (``search``: the tracker's config asks
+    for one; a kind that holds still never searches). They then never reverse, so their
+    backlash never opens (``uwoc-mj run --still``, ``scenario.STILL_GIMBAL``; the design
+    check's ``held``)."""
+    return control_holds_still(tracker, controllers) and (
+        not search or bool(getattr(tracker, "holds_still", False)))

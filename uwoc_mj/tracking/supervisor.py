@@ -73,6 +73,7 @@ import numpy as np
 
 from uwoc_mj.tracking.light_evidence import COMPILED, REFERENCE, LightEvidence
 from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL, LinearRange
+from uwoc_mj.tracking.registry import control_holds_still
 from uwoc_mj.tracking.turn_fading import TurnFading
 
 TRACK, COAST, SEARCH, FIT = 0, 1, 2, 3
@@ -424,8 +425,7 @@ class Supervisor:
             table = self.qpd_table
             linear = table.theta[np.argmax(table.values >= SATURATION_LEVEL)]
             self.fit_resolution = max(float(linear), 1e-4) / 5.0
-            if all(getattr(c, "steers", True) for c in controllers) and not getattr(
-                    tracker, "holds_still", False):  # not for an open loop or a still gimbal
+            if not control_holds_still(tracker, controllers):  # an open loop, a still gimbal
                 self.linear_range = LinearRange(n_axes, max(float(linear), 1e-4),
                                                 self.half_fov)
         self.begin()
