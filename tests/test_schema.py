@@ -93,6 +93,7 @@ BAD = [
     {"transmitter": {"drift": {"kind": "path", "path": {"speed_m_s": 0.1}}}},
     {"transmitter": {"drift": {"kind": "path", "path": {"waypoints_m": [[5.0, 0.0, 2.0]]}}}},
     {"obstacles": [{}] * (sc.MAX_OCCLUDERS + 1)},             # the obstacle limit
+    {"estimator": {"kind": "still", "search": True}},         # a still gimbal never searches
 ]
 GOOD = [
     {"receiver": {"optics": "lens", "focal_length_m": 0.03}},  # the kind's key beside it
@@ -104,6 +105,7 @@ GOOD = [
     {"receiver": {"axes": ["pan", "tilt"]}},
     {"transmitter": {"drift": {"kind": "path", "waypoints_m": [[5.0, 0.0, 2.0]]}}},
     {"obstacles": [{}] * sc.MAX_OCCLUDERS},
+    {"estimator": {"kind": "still", "search": False}}, {"estimator": {"search": True}},
 ]
 
 

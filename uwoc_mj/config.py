@@ -1083,7 +1083,7 @@ def _value_schema(typ, meta: dict, dotted: str) -> dict:
             schema["exclusiveMinimum" if meta.get("lo_open") else "minimum"] = lo
         if hi is not None:
             schema["maximum"] = hi
-    if typ is str and meta.get("choices"):
+    if meta.get("choices"):  # a string's, or a flag one kind fixes (the still kind's search)
         schema["enum"] = list(meta["choices"])
     return schema
 

@@ -34,7 +34,8 @@ class StillGimbal(TrackerKind):
 
     @dataclass(frozen=True)
     class Config(TrackerConfig):
-        search: bool = param(False, doc="false: a still gimbal never searches")
+        search: bool = param(False, choices=(False,),
+                              doc="false: a still gimbal never searches")
 
         def validate(self) -> None:
             if self.search:
