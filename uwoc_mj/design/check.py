@@ -45,10 +45,14 @@ The rules behind the verdicts (each a module constant):
 - The line of sight at the start geometry must be clear of obstacles that stay all run,
   and of the obstacles as they come, go and move for more than :data:`BLOCKED_FRACTION` of
   the run (a warning when one that stays blocks it from some time to the end).
-- Backlash at most :data:`BACKLASH_BEAM_FRACTION` of the half-angle of a beam its gimbal
-  aims: on every reversal the output shaft stays still while the motor takes up the play,
-  and a tracker that integrates its error limit-cycles on the dead band (docs/duplex.md
-  measures what a 0.25 deg dead band does to a 0.5 deg beam). A gimbal whose command path
+- Backlash of a gimbal that aims a beam: on every reversal the output shaft stays still
+  while the motor takes up the play, and the beam is off by about the dead band. One way,
+  with a tracker that reads the response's level, at most :data:`BACKLASH_MARGIN_FRACTION`
+  of the pointing error that spends the beam's aligned margin (runs of a steered laser held
+  up to 0.98 of it, docs/design.md); in duplex, where each aim follows the other's beacon,
+  or with a tracker that reads a quadrant's differences (the shipped duplex pair's quadrant
+  trackers put a 0.5 deg beam 2.85 deg off with 0.25 deg of backlash), at most
+  :data:`BACKLASH_BEAM_FRACTION` of the beam's half-angle. A gimbal whose command path
   compensates it (``sim/gimbal.py``: the take-up on reversals, for a tracker kind that asks
   for it or ``compensation = "on"``) has no dead band left to limit-cycle on: the rule is
   not applied to it (docs/design.md measures the new user's link with it).
@@ -58,8 +62,10 @@ The rules behind the verdicts (each a module constant):
   flat (within :data:`FLAT_RESPONSE` of its peak) over at most :data:`FLAT_TOP_FRACTION` of
   the half field of view. A focused lens is flat inside its field of view and a cliff at its
   edge (docs/trackers.md). A warning instead when the motion (simulated with the gimbal
-  held) keeps the line of sight within the flat top less the servo's pointing error bound:
-  the light then stays on the flat top however the tracker wanders, though it cannot centre.
+  held) keeps the line of sight within the flat top less the servo's pointing error bound,
+  and the flat top is at most :data:`FLAT_TOP_HELD_FRACTION` of the half field of view: the
+  light then stays on the flat top, though the tracker cannot centre it; flatter, runs lost
+  it all the same (docs/design.md).
 - The line of sight may move at most :data:`FOV_FRACTION_PER_PERIOD` of the half field of
   view in one control period (the 95th percentile of the motion's bearing rate): the trackers
   need several samples in view to see which way it went.
@@ -154,8 +160,14 @@ from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL
 from uwoc_mj.tracking.registry import gimbals_held
 from uwoc_mj.tracking.trackers import TRACKERS
 
-#: Backlash may be at most this fraction of the half-angle of the beam its gimbal aims.
+#: Backlash may be at most this fraction of the half-angle of the beam its gimbal aims, in
+#: duplex or with a tracker that reads a quadrant detector's differences.
 BACKLASH_BEAM_FRACTION = 0.25
+#: One way, with a tracker that reads the response's level, backlash may be at most this
+#: fraction of the pointing error that spends the beam's aligned margin: a steered laser
+#: swaying at 10 m held its link all the time up to 0.98 of it and lost 3.5 % at 1.10, 11 %
+#: at 1.25 (docs/design.md).
+BACKLASH_MARGIN_FRACTION = 1.0
 #: A response within this of its peak counts as flat.
 FLAT_RESPONSE = 0.99
 #: The widths a fixed beam's advice tries (a geometric grid from its own to its key's
@@ -164,6 +176,11 @@ BEAM_WIDTH_GRID, BEAM_WIDTH_BISECTIONS = 16, 14
 #: A scanning tracker's response may be flat over at most this fraction of the half field
 #: of view.
 FLAT_TOP_FRACTION = 0.5
+#: Beyond this fraction the motion held within the flat top is no warning but a refusal:
+#: circular_scan at both ends of a steered laser lost all ten links flat over 0.835-0.91 of
+#: the half field of view (up 9.5-90 %) and held six of the eight over 0.77-0.81, the two
+#: others up 83 and 88.5 %, in view throughout (docs/design.md).
+FLAT_TOP_HELD_FRACTION = 0.82
 #: The line of sight may move at most this fraction of the half field of view a period.
 FOV_FRACTION_PER_PERIOD = 0.25
 #: A warning when the line of sight moves more than this fraction of the half-angle of a beam
@@ -781,7 +798,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     edge_deg, response = _sample_verdict(verdicts, ctx, world, pointing)
     _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
-    _backlash_verdicts(verdicts, ctx)
+    _backlash_verdicts(verdicts, ctx, _LINEAR_KEY in pointing)
     spot_at = len(verdicts)  # its place among them; judged once the motion is known
     _scan_verdict(verdicts, ctx, pointing, edge_deg, response)
     _fading_verdict(verdicts, s, aligned)
@@ -1176,22 +1193,44 @@ def _gimbals_held(s: Scenario) -> bool:
     return gimbals_held(kind, [built], search)
 
 
-def _backlash_verdicts(verdicts: list, ctx: _Link) -> None:
+def _reads_differences(s: Scenario, has_qpd: bool) -> bool:
+    """The tracker kind reads a quadrant detector's normalised differences (``reads_qpd``, or
+    ``uses_qpd`` on a receiver that has them), not the response's level."""
+    kind = TRACKERS.of(s.estimator)
+    return bool(kind.reads_qpd or (has_qpd and getattr(kind, "uses_qpd", False)))
+
+
+def _backlash_verdicts(verdicts: list, ctx: _Link, has_qpd: bool) -> None:
+    """Backlash of a gimbal that aims a beam, not compensated: one way with a tracker that
+    reads the level, against the pointing error that spends the beam's aligned margin (the
+    dead band turns the beam off by about its own width on reversals); in duplex, or read by
+    a quadrant's differences, against the beam's half-angle (excursions of many backlashes
+    were measured there, module docstring)."""
     s, half_angle = ctx.s, ctx.half_angle_deg
     if ctx.held:
         return
     beam_gimbals = ([("transmitter", s.transmitter.gimbal)] if ctx.steered else []) + (
         [("receiver", s.receiver.gimbal)] if ctx.duplex else [])
-    limit = BACKLASH_BEAM_FRACTION * half_angle
+    by_margin = not ctx.duplex and not _reads_differences(s, has_qpd)
+    spend_deg = ctx.beam_error_for_margin_deg
+    limit = (BACKLASH_MARGIN_FRACTION * spend_deg if by_margin
+             else BACKLASH_BEAM_FRACTION * half_angle)
     for end, g in beam_gimbals:
-        if g.backlash_deg > limit and not compensates(g, s.estimator):
+        if g.backlash_deg <= limit or compensates(g, s.estimator):
+            continue
+        if by_margin:
+            what = (f"backlash {g.backlash_deg:g} deg is {g.backlash_deg / spend_deg:.2f} of "
+                    f"the {spend_deg:.3g} deg pointing error that spends the beam's aligned "
+                    f"margin ({end}'s gimbal aims it): expect the beam off the receiver on "
+                    "reversals")
+        else:
             ratio = g.backlash_deg / half_angle
             share = "half" if abs(ratio - 0.5) < 0.01 else f"{ratio:.2f} of"
-            verdicts.append(Verdict(
-                INFEASIBLE, f"backlash {g.backlash_deg:g} deg is {share} the beam's "
-                f"{half_angle:g} deg ({end}'s gimbal aims it): expect the beam off the "
-                "receiver on every reversal",
-                f"set {end}.gimbal.backlash_deg <= {_down(limit):.3g} or widen {_beam_key(s)}"))
+            what = (f"backlash {g.backlash_deg:g} deg is {share} the beam's {half_angle:g} "
+                    f"deg ({end}'s gimbal aims it): expect the beam off the receiver on every "
+                    "reversal")
+        verdicts.append(Verdict(INFEASIBLE, what, f"set {end}.gimbal.backlash_deg <= "
+                                f"{_down(limit):.3g} or widen {_beam_key(s)}"))
 
 
 def _held_view_verdict(verdicts: list, ctx: _Link, m: Motion, edge_deg: float,
@@ -1233,10 +1272,11 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool,
     """A tracker that reads the response's level needs a slope; one that reads a quadrant
     detector's differences (``reads_qpd``, or ``uses_qpd`` with a quadrant receiver) not.
     With the motion ``m``: a warning, not a refusal, when its held swing plus the servo's
-    error bound ``servo_deg`` stays within the flat top ``flat_deg``."""
+    error bound ``servo_deg`` stays within the flat top ``flat_deg`` and that is flat over at
+    most :data:`FLAT_TOP_HELD_FRACTION` of the half field of view."""
     s, half_fov = ctx.s, ctx.half_fov_deg
     kind = TRACKERS.of(s.estimator)
-    if ctx.held or kind.reads_qpd or (has_qpd and getattr(kind, "uses_qpd", False)):
+    if ctx.held or _reads_differences(s, has_qpd):
         return
     if flat_deg <= FLAT_TOP_FRACTION * half_fov:
         return
@@ -1250,13 +1290,19 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool,
         return
     what = f"{_flat_text(ctx, flat_deg)}: the scan sees no direction there"
     swing = None if m is None else held_swing_deg(m)
-    if swing is not None and swing + servo_deg <= flat_deg:
+    if (swing is not None and swing + servo_deg <= flat_deg
+            and flat_deg <= FLAT_TOP_HELD_FRACTION * half_fov):
         verdicts.append(Verdict(
             WARNING, f"{what}; the motion keeps the line of sight within {swing:.2f} deg of "
             f"the held gimbal's axis ({_simulated(m, ctx.s)}), {swing + servo_deg:.2f} deg "
             "with the servo's error bound: the light stays on the flat top, but the tracker "
             "cannot centre it, and a wider motion loses it", _slope_change(ctx)))
         return
+    if swing is not None and swing + servo_deg <= flat_deg:
+        what += (f"; the motion keeps the line of sight within {swing + servo_deg:.2f} deg with "
+                 f"the servo's error bound, but on a response flat over more than "
+                 f"{FLAT_TOP_HELD_FRACTION:g} of the half field of view a scanning tracker was "
+                 "seen to lose the light all the same")
     verdicts.append(Verdict(INFEASIBLE, what, _slope_change(ctx)))
 
 
