@@ -51,8 +51,8 @@ def _spend_by_hand_deg(result) -> float:
 
 def test_one_way_backlash_within_the_margins_error_is_not_refused_and_the_run_holds():
     """0.5 deg of backlash on the 1 deg beam is half its half-angle, but a quarter of the
-    2.04 deg error that spends the 36 dB margin: the runs were up 100 % (20 s, and 60 s on
-    three seeds), the beam at most 0.53 deg off."""
+    2.04 deg error that spends the 36 dB margin: its 20 s run was up 100 %, the beam at most
+    0.52 deg off."""
     result = check(_laser(), motion=False)
     assert _lines(result, "backlash") == [], result.verdict_lines()
     assert result.feasible, result.verdict_lines()
