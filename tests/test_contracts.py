@@ -354,15 +354,17 @@ def test_every_registered_kind_runs_round_trips_and_validates(key, name):
 
 
 def test_every_hook_the_supervisor_asks_of_its_tracker_is_named_by_the_contract():
-    """Each ``getattr(tracker, "name", ...)`` in tracking/supervisor.py (the hooks a kind may
-    offer) is a member of TrackerContract, required or optional, so a user's kind can learn
-    of it from the contract."""
+    """Each ``getattr(tracker, "name", ...)`` in tracking/supervisor.py and the registry's
+    held-still predicate it calls (the hooks a kind may offer) is a member of
+    TrackerContract, required or optional, so a user's kind can learn of it from the
+    contract."""
     import ast
 
     from uwoc_mj.tracking import registry, supervisor
 
-    tree = ast.parse(inspect.getsource(supervisor))
-    asked = {node.args[1].value for node in ast.walk(tree)
+    sources = (supervisor, registry.control_holds_still, registry.gimbals_held)
+    asked = {node.args[1].value for source in sources
+             for node in ast.walk(ast.parse(inspect.getsource(source)))
              if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "getattr"
              and ast.unparse(node.args[0]) in ("tracker", "self.tracker")
              and isinstance(node.args[1], ast.Constant)}
