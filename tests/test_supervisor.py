@@ -146,12 +146,16 @@ def _scores_over_the_full_grid(samples, response, n_axes, axis, qpd_response, qp
 
 @pytest.mark.parametrize("n_axes", [1, 2])
 @pytest.mark.parametrize("quadrant", [False, True])
+@pytest.mark.parametrize("n_samples", [2, 5, 8])
 def test_the_fits_per_axis_angles_give_the_full_grids_numbers_to_the_bit(n_axes, quadrant,
+                                                                        n_samples,
                                                                         monkeypatch):
     """The fit makes its squares and quadrant differences per axis and spreads them onto the
-    grid (the n^2 points take n values per axis): its x1 and scores, hence its result, are
-    those of the (points, samples, axes) arrays bit for bit, on random circles, gimbal
-    motion, dark samples and quadrant readings."""
+    grid (the n^2 points take n values per axis), sums over fewer than 8 samples by columns
+    and takes the chosen points from their indices: its x1, scores and result are those of
+    the (points, samples, axes) arrays and numpy's sums over them bit for bit, on random
+    circles, gimbal motion, dark samples and quadrant readings (2 samples: a quadrant
+    detector's fit)."""
     from uwoc_mj.tracking import supervisor
 
     g = _lens()
@@ -166,11 +170,12 @@ def test_the_fits_per_axis_angles_give_the_full_grids_numbers_to_the_bit(n_axes,
         return real_min(score, *args, **kwargs)
 
     monkeypatch.setattr(supervisor.np, "min", spy)
+    fitted = 0
     for _ in range(20):
         phi = tuple(rng.normal(0.0, 1.0, 2))
         samples = []
         for j, s in enumerate(_circle_samples(phi, 10.0, g, float(rng.uniform(0.3, 1.5)),
-                                               noise=0.05, rng=rng)):
+                                               n=n_samples, noise=0.05, rng=rng)):
             gimbal = tuple(rng.normal(0.0, 0.1, 2))
             q = tuple(np.tanh(np.add(phi, s.psi_deg) / 0.5)) if quadrant and j % 3 else None
             samples.append(FitSample(0.0 if j == 2 else s.v_d, s.psi_deg, gimbal, q,
@@ -178,7 +183,9 @@ def test_the_fits_per_axis_angles_give_the_full_grids_numbers_to_the_bit(n_axes,
         seen.clear()
         fit = fit_first_light(samples, table, n_axes, 2.0, qpd, 1e-4,
                               0.05 if quadrant else None)
-        assert fit is not None and len(seen) == 1
+        if fit is None and not seen:  # every sample dark: no fit, nothing scored
+            continue
+        assert len(seen) == 1
         psi = np.array([s.psi_deg[:n_axes] for s in samples])
         g_rel = np.array([s.gimbal_deg[:n_axes] for s in samples])
         g_rel -= g_rel[-1]
@@ -190,8 +197,31 @@ def test_the_fits_per_axis_angles_give_the_full_grids_numbers_to_the_bit(n_axes,
         points, x1, score = _scores_over_the_full_grid(samples, table, n_axes, axis, qpd, 1e-4)
         assert np.array_equal(seen[0], score)
         near = score <= float(real_min(score)) + supervisor.FIT_CHI2_BAND
+        if fit is None:  # no aligned signal above zero where the scores are best
+            assert not _median(x1[near]) > 0.0
+            continue
+        fitted += 1
         assert fit.x1 == _median(x1[near])
-        assert fit.phi_deg == tuple(float(c) for c in points[near].mean(axis=0))
+        centre = points[near].mean(axis=0)
+        assert fit.phi_deg == tuple(float(c) for c in centre)
+        spread = float(np.sqrt(np.mean(np.sum((points[near] - centre) ** 2, axis=1))
+                               / n_axes))
+        assert fit.phi_std_deg == max(spread, step)
+    assert fitted >= 10
+
+
+@pytest.mark.parametrize("columns", list(range(1, 13)))
+def test_row_sums_are_numpys_sums_along_rows_to_the_bit(columns):
+    """The fit's row sums (columns added onto 0.0 below 8 entries a row, numpy's beyond)
+    against ``np.sum(axis=1)`` on values over 16 decades with signed zeros among them."""
+    from uwoc_mj.tracking.supervisor import _row_sums
+
+    rng = np.random.default_rng(columns)
+    values = rng.standard_normal((4000, columns)) * 10.0 ** rng.integers(-8, 8, (4000, columns))
+    values[rng.random(values.shape) < 0.1] = -0.0
+    values[rng.random(values.shape) < 0.02] = 0.0
+    assert np.array_equal(_row_sums(values).view(np.int64),
+                          np.sum(values, axis=1).view(np.int64))
 
 
 def test_no_light_is_no_fit_and_the_gimbals_motion_is_accounted_for():

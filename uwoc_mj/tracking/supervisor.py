@@ -253,8 +253,6 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
     if resolution_deg is not None:  # a quadrant detector's linear range wants a finer grid
         step = max(min(step, resolution_deg), reach / 400.0)
     axis = np.arange(-reach, reach + 0.5 * step, step)
-    grids = np.meshgrid(*([axis] * n_axes), indexing="ij")
-    phi = np.stack([g.ravel() for g in grids], axis=1)  # (P, n_axes)
     # Per axis the angles phi_a + G_j + psi_j over the axis's own points (n, J): the grid's
     # P = n^n points take only those, so the squares and the quadrant's differences are
     # made per axis and spread onto the grid (the same numbers as over (P, J, n_axes)).
@@ -266,30 +264,56 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
         squares = squares[0]
     g = response(np.sqrt(squares))  # (P, J)
     w = 1.0 / var
-    x1 = np.maximum(np.sum(w * v * g, axis=1) / np.maximum(np.sum(w * g * g, axis=1), 1e-300),
-                    0.0)
-    score = np.sum(w * (v[None, :] - x1[:, None] * g) ** 2, axis=1)
+    x1 = np.maximum(_row_sums(w * v * g) / np.maximum(_row_sums(w * g * g), 1e-300), 0.0)
+    score = _row_sums(w * (v[None, :] - x1[:, None] * g) ** 2)
     if qpd_response is not None:
         q = [qpd_response(np.abs(x)) * np.sign(x) for x in ang]  # (n, J) per axis
         n = axis.size
+        # On two axes the score as the (n, n) grid it is: point p = (p // n, p % n).
+        grid = score.reshape(n, n) if n_axes == 2 else score
         for j, s in enumerate(samples):
             if s.qpd is None or s.v_d <= 0.0:
                 continue
             for a in range(n_axes):
                 term = (s.qpd[a] - q[a][:, j]) ** 2 / qpd_variance  # per point of the axis
-                if n_axes == 2:  # phi[p] = (axis[p // n], axis[p % n])
-                    term = np.repeat(term, n) if a == 0 else np.tile(term, n)
-                score += term
+                if n_axes == 2:  # spread along the grid's other axis
+                    term = term[:, None] if a == 0 else term[None, :]
+                grid += term
     best = float(np.min(score))
     near = score <= best + FIT_CHI2_BAND
-    centre = phi[near].mean(axis=0)
-    spread = float(np.sqrt(np.mean(np.sum((phi[near] - centre) ** 2, axis=1)) / n_axes))
+    chosen = _grid_points(axis, n_axes, np.flatnonzero(near))  # the grid's phi[near]
+    centre = chosen.mean(axis=0)
+    spread = float(np.sqrt(np.mean(_row_sums((chosen - centre) ** 2)) / n_axes))
     # x1 at the chosen centre (the region's points share about the same x1).
     x1_c = _median(x1[near])
     if not (np.all(np.isfinite(centre)) and math.isfinite(x1_c) and x1_c > 0.0):
         return None
     return FitResult(x1=x1_c, phi_deg=tuple(float(c) for c in centre),
                      phi_std_deg=max(spread, step))
+
+
+def _row_sums(values: np.ndarray) -> np.ndarray:
+    """``np.sum(values, axis=1)`` of a 2-D float array to the bit: for rows of fewer than 8
+    entries numpy adds each row's entries in order onto 0.0 (its pairwise sum's short case),
+    which column adds do without a reduction's work per row (the first-light fit's rows are
+    its samples: 2 for a quadrant detector); longer rows go to numpy."""
+    rows, columns = values.shape
+    if columns >= 8:
+        return np.sum(values, axis=1)
+    out = np.zeros(rows)
+    for j in range(columns):
+        out += values[:, j]
+    return out
+
+
+def _grid_points(axis: np.ndarray, n_axes: int, index: np.ndarray) -> np.ndarray:
+    """Rows ``index`` of the fit's grid of pointing errors, (len(index), n_axes): the points
+    of ``np.meshgrid(axis, ..., indexing="ij")`` raveled (point p = (axis[p // n], axis[p %
+    n]) on two axes), without building the whole grid."""
+    if n_axes == 1:
+        return axis[index][:, None]
+    n = axis.size
+    return np.stack([axis[index // n], axis[index % n]], axis=1)
 
 
 #: A :class:`Tick` made without its Python ``__new__`` (``_new_tick(Tick, (x, drive,
