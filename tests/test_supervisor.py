@@ -210,18 +210,21 @@ def test_the_fits_per_axis_angles_give_the_full_grids_numbers_to_the_bit(n_axes,
     assert fitted >= 10
 
 
-@pytest.mark.parametrize("columns", list(range(1, 13)))
-def test_row_sums_are_numpys_sums_along_rows_to_the_bit(columns):
-    """The fit's row sums (columns added onto 0.0 below 8 entries a row, numpy's beyond)
-    against ``np.sum(axis=1)`` on values over 16 decades with signed zeros among them."""
-    from uwoc_mj.tracking.supervisor import _row_sums
+@pytest.mark.parametrize("samples", list(range(1, 13)))
+def test_sums_over_samples_are_numpys_sums_along_rows_to_the_bit(samples):
+    """The fit's sums over its samples of (samples, points) arrays (rows added onto 0.0 below
+    8 samples, numpy's beyond) against ``np.sum(axis=1)`` of the (points, samples) layout,
+    on values over 16 decades with signed zeros among them."""
+    from uwoc_mj.tracking.supervisor import _sample_sums
 
-    rng = np.random.default_rng(columns)
-    values = rng.standard_normal((4000, columns)) * 10.0 ** rng.integers(-8, 8, (4000, columns))
+    rng = np.random.default_rng(samples)
+    values = rng.standard_normal((4000, samples)) * 10.0 ** rng.integers(-8, 8, (4000, samples))
     values[rng.random(values.shape) < 0.1] = -0.0
     values[rng.random(values.shape) < 0.02] = 0.0
-    assert np.array_equal(_row_sums(values).view(np.int64),
-                          np.sum(values, axis=1).view(np.int64))
+    expected = np.sum(values, axis=1).view(np.int64)
+    assert np.array_equal(_sample_sums(values.T).view(np.int64), expected)
+    assert np.array_equal(_sample_sums(np.ascontiguousarray(values.T)).view(np.int64),
+                          expected)
 
 
 def test_no_light_is_no_fit_and_the_gimbals_motion_is_accounted_for():

@@ -253,21 +253,24 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
     if resolution_deg is not None:  # a quadrant detector's linear range wants a finer grid
         step = max(min(step, resolution_deg), reach / 400.0)
     axis = np.arange(-reach, reach + 0.5 * step, step)
-    # Per axis the angles phi_a + G_j + psi_j over the axis's own points (n, J): the grid's
+    # Per axis the angles phi_a + G_j + psi_j over the axis's own points (J, n): the grid's
     # P = n^n points take only those, so the squares and the quadrant's differences are
     # made per axis and spread onto the grid (the same numbers as over (P, J, n_axes)).
-    ang = [axis[:, None] + (g_rel + psi)[None, :, a] for a in range(n_axes)]
+    # Arrays run over the points along their last axis (J, P): numpy's elementwise loops
+    # then go over the points, not over the few samples.
+    ang = [axis[None, :] + (g_rel + psi)[:, a, None] for a in range(n_axes)]
     squares = [x * x for x in ang]
     if n_axes == 2:
-        squares = (squares[0][:, None, :] + squares[1][None, :, :]).reshape(-1, v.size)
+        squares = (squares[0][:, :, None] + squares[1][:, None, :]).reshape(v.size, -1)
     else:
         squares = squares[0]
-    g = response(np.sqrt(squares))  # (P, J)
+    g = response(np.sqrt(squares))  # (J, P)
     w = 1.0 / var
-    x1 = np.maximum(_row_sums(w * v * g) / np.maximum(_row_sums(w * g * g), 1e-300), 0.0)
-    score = _row_sums(w * (v[None, :] - x1[:, None] * g) ** 2)
+    wv, w1 = (w * v)[:, None], w[:, None]
+    x1 = np.maximum(_sample_sums(wv * g) / np.maximum(_sample_sums(w1 * g * g), 1e-300), 0.0)
+    score = _sample_sums(w1 * (v[:, None] - x1[None, :] * g) ** 2)
     if qpd_response is not None:
-        q = [qpd_response(np.abs(x)) * np.sign(x) for x in ang]  # (n, J) per axis
+        q = [qpd_response(np.abs(x)) * np.sign(x) for x in ang]  # (J, n) per axis
         n = axis.size
         # On two axes the score as the (n, n) grid it is: point p = (p // n, p % n).
         grid = score.reshape(n, n) if n_axes == 2 else score
@@ -275,7 +278,7 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
             if s.qpd is None or s.v_d <= 0.0:
                 continue
             for a in range(n_axes):
-                term = (s.qpd[a] - q[a][:, j]) ** 2 / qpd_variance  # per point of the axis
+                term = (s.qpd[a] - q[a][j]) ** 2 / qpd_variance  # per point of the axis
                 if n_axes == 2:  # spread along the grid's other axis
                     term = term[:, None] if a == 0 else term[None, :]
                 grid += term
@@ -283,7 +286,7 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
     near = score <= best + FIT_CHI2_BAND
     chosen = _grid_points(axis, n_axes, np.flatnonzero(near))  # the grid's phi[near]
     centre = chosen.mean(axis=0)
-    spread = float(np.sqrt(np.mean(_row_sums((chosen - centre) ** 2)) / n_axes))
+    spread = float(np.sqrt(np.mean(_sample_sums(((chosen - centre) ** 2).T)) / n_axes))
     # x1 at the chosen centre (the region's points share about the same x1).
     x1_c = _median(x1[near])
     if not (np.all(np.isfinite(centre)) and math.isfinite(x1_c) and x1_c > 0.0):
@@ -292,17 +295,18 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
                      phi_std_deg=max(spread, step))
 
 
-def _row_sums(values: np.ndarray) -> np.ndarray:
-    """``np.sum(values, axis=1)`` of a 2-D float array to the bit: for rows of fewer than 8
+def _sample_sums(values: np.ndarray) -> np.ndarray:
+    """The sums over the first axis of a (J, P) float array, to the bit as numpy's
+    ``np.sum(M, axis=1)`` of M, its transpose in rows (P, J): for rows of fewer than 8
     entries numpy adds each row's entries in order onto 0.0 (its pairwise sum's short case),
-    which column adds do without a reduction's work per row (the first-light fit's rows are
-    its samples: 2 for a quadrant detector); longer rows go to numpy."""
-    rows, columns = values.shape
-    if columns >= 8:
-        return np.sum(values, axis=1)
-    out = np.zeros(rows)
-    for j in range(columns):
-        out += values[:, j]
+    which adds along the points repeat without a reduction's set-up per point (the
+    first-light fit's J is its samples: 2 for a quadrant detector); longer rows go to numpy
+    on that contiguous transpose."""
+    if values.shape[0] >= 8:
+        return np.sum(np.ascontiguousarray(values.T), axis=1)
+    out = np.zeros(values.shape[1])
+    for j in range(values.shape[0]):  # by index: iterating an array ends in an IndexError
+        out += values[j]
     return out
 
 
