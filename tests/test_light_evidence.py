@@ -117,3 +117,25 @@ def test_the_compiled_turn_sums_are_the_python_loops_bit_for_bit(n_axes):
 def test_an_unknown_kernel_is_refused():
     with pytest.raises(ValueError, match="kernel must be 'c' or 'python'"):
         LightEvidence(2, TURN, kernel="numpy")
+
+
+@pytest.mark.parametrize("kernel", ["c", "python"])
+def test_clearing_forgets_the_turn_and_an_empty_turn_is_kept_as_it_is(kernel):
+    """A cleared turn has no sample and fits nothing until a whole turn is sampled again;
+    clearing a turn without a sample (every period of a tracker that does not scan) leaves
+    its lists as they are instead of making new ones."""
+    light = LightEvidence(2, TURN, kernel=kernel)
+    psi = _circle(2)
+    for k in range(TURN):
+        light.sample(0.1 * k, psi[k])
+    assert light.fit() is not None
+    light.clear()
+    assert light._logs == [] and light._psi == [[], []] and light.fit() is None
+    logs, angles = light._logs, light._psi
+    light.clear()
+    assert light._logs is logs and light._psi is angles
+    for k in range(TURN - 1):
+        light.sample(0.1 * k, psi[k])
+    assert light.fit() is None and len(light._logs) == TURN - 1
+    light.sample(0.7, psi[TURN - 1])
+    assert light.fit() is not None

@@ -68,10 +68,17 @@ class LightEvidence:
         self._j = [k - 0.5 * (self.turn - 1) for k in range(self.turn)]  # j - mean j
         self._jj = sum(v * v for v in self._j)
 
+    #: log V per sample (None before the first :meth:`clear`).
+    _logs: list[float] | None = None
+
     def clear(self) -> None:
-        """Forget the turn under way (the scan at rest: a search)."""
+        """Forget the turn under way (the scan at rest: a search). A turn without a sample
+        stays as it is (a tracker that does not scan, a quadrant detector's, has its turn
+        cleared every period)."""
+        if self._logs is not None and not self._logs:  # no log, so no angle either
+            return
         # log V per sample, and the scan angles per axis (a list per axis, sample order).
-        self._logs: list[float] = []
+        self._logs = []
         self._psi: list[list[float]] = [[] for _ in range(self.n_axes)]
 
     def sample(self, log_v: float, psi_deg: Sequence[float]) -> None:
