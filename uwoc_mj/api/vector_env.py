@@ -51,6 +51,12 @@ class AlignVectorEnv(VectorEnv):
         self._steps = [0] * num_envs
         self._ended = [False] * num_envs
         self._obs = np.zeros(self.observation_space.shape, dtype=np.float64)
+        self._rewards = np.zeros(num_envs, dtype=np.float64)  # filled by each step, copied out
+        #: Where a world's ``_read`` holds its info columns, and the infos' keys in
+        #: ``AlignEnv._info``'s order (``truth`` last, with ``privileged``).
+        self._info_span = (first._reward_end, first._info_end)
+        self._privileged = bool(first.privileged)
+        self._info_keys = _INFO_KEYS + (("truth",) if self._privileged else ())
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         super().reset(seed=seed if isinstance(seed, int) else None)
@@ -75,14 +81,20 @@ class AlignVectorEnv(VectorEnv):
 
     def step(self, actions):
         actions = np.asarray(actions, dtype=np.float64)
-        n = self.num_envs
-        rewards, truncated = [0.0] * n, [False] * n
+        n, envs = self.num_envs, self.envs
+        rewards = self._rewards
+        rewards[:] = 0.0
+        truncated = [False] * n
         steps, ended, limit = self._steps, self._ended, self.max_episode_steps
         # The worlds' actions as floats in one call (each world takes its row, or its array
         # where the row is not n_axes finite numbers or the batch not of the action's shape).
         floats = actions.tolist() if actions.shape == self.action_space.shape else None
-        rows = []
-        for i, env in enumerate(self.envs):
+        # What the infos read of each world, gathered in the same pass (one flat list of the
+        # trace rows' info columns; the rest per world).
+        a, b = self._info_span
+        rows, flat, ticks, clipped, refused = [], [], [], [], []
+        for i in range(n):
+            env = envs[i]
             if ended[i]:  # the episode ended at the last step: start the next
                 env._start(None, None)
                 steps[i], ended[i] = 0, False
@@ -94,43 +106,46 @@ class AlignVectorEnv(VectorEnv):
                     done = True
                 truncated[i] = ended[i] = bool(done)  # the task never terminates
             rows.append(env._observation_values())
-        # A new batch each step (a reset copies it before writing a world's first observation
-        # into it), so the batch returned is the one kept.
-        self._obs = obs = without_nan(np.array(rows, dtype=np.float64))
-        return (obs, np.array(rewards, dtype=np.float64), np.zeros(n, dtype=bool),
-                np.array(truncated, dtype=bool), self._step_infos())
-
-    def _step_infos(self) -> dict:
-        """The worlds' infos (``AlignEnv._info``'s keys, in its order) as Gymnasium's vector
-        infos, from what each world read of its trace row, a column at a time: the arrays and
-        masks Gymnasium's ``_add_info`` makes of the worlds' own infos world by world (a key's
-        values in an array of its first value's type; tests/test_env.py compares them). The
-        reads go to numpy as one flat list (no nested shape to discover) and the columns are
-        taken by index (iterating an array ends in a formatted IndexError)."""
-        n, first = self.num_envs, self.envs[0]
-        a, b = first._reward_end, first._info_end
-        flat: list[float] = []
-        for env in self.envs:
             flat += env._read[a:b]
+            ticks.append(env._loop.trace.rows - 1)
+            clipped.append(env._clipped)
+            refused.append(env._refused)
+        # A new batch each step (a reset copies it before writing a world's first observation
+        # into it), so the batch returned is the one kept; the rewards likewise.
+        self._obs = obs = without_nan(np.array(rows, dtype=np.float64))
+        return (obs, rewards.copy(), np.zeros(n, dtype=bool), np.array(truncated, dtype=bool),
+                self._step_infos(flat, ticks, clipped, refused))
+
+    def _step_infos(self, flat: list[float], ticks: list[int], clipped: list[bool],
+                    refused: list[str]) -> dict:
+        """The worlds' infos (``AlignEnv._info``'s keys, in its order) as Gymnasium's vector
+        infos, from what each world read of its trace row (``flat``: the info columns of
+        every world's row, world after world) and its control step, clip and refusal: the
+        arrays and masks Gymnasium's ``_add_info`` makes of the worlds' own infos world by
+        world (a key's values in an array of its first value's type; tests/test_env.py
+        compares them). The reads go to numpy as one flat list (no nested shape to discover)
+        and the columns are taken by index (iterating an array ends in a formatted
+        IndexError)."""
+        n = self.num_envs
+        a, b = self._info_span
         columns = np.array(flat, dtype=np.float64).reshape(n, b - a).T.copy()
         t, loss, power, view, up, state, saturated = (columns[i] for i in range(7))
-        infos = {"t_s": t,
-                 "control_step": np.array([env.trace.rows - 1 for env in self.envs],
-                                          dtype=int),
-                 "pointing_loss_db": loss, "received_power_w": power, "in_view": view > 0.5,
-                 "data_link_up": up > 0.5,
-                 "link_state": _objects([LINK_STATES[int(v)] for v in state.tolist()]),
-                 "saturated": saturated > 0.5,
-                 "action_clipped": np.array([env._clipped for env in self.envs], dtype=bool),
-                 "action_refused": _objects([env._refused for env in self.envs])}
-        if first.privileged:
-            infos["truth"] = _masked({name: columns[7 + i]
-                                      for i, name in enumerate(_TRUTH_NAMES)}, n)
-        return _masked(infos, n)
+        values = [t, np.array(ticks, dtype=int), loss, power, view > 0.5, up > 0.5,
+                  _objects([LINK_STATES[int(v)] for v in state.tolist()]), saturated > 0.5,
+                  np.array(clipped, dtype=bool), _objects(refused)]
+        if self._privileged:
+            values.append(_masked({name: columns[7 + i]
+                                   for i, name in enumerate(_TRUTH_NAMES)}, n))
+        return _masked(dict(zip(self._info_keys, values, strict=True)), n)
 
     def close_extras(self, **kwargs) -> None:
         for env in self.envs:
             env.close()
+
+
+#: The step infos' keys but ``truth``, in ``AlignEnv._info``'s order.
+_INFO_KEYS = ("t_s", "control_step", "pointing_loss_db", "received_power_w", "in_view",
+              "data_link_up", "link_state", "saturated", "action_clipped", "action_refused")
 
 
 def _objects(values: list) -> np.ndarray:
