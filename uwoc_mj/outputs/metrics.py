@@ -70,7 +70,8 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   receiver optics' half field of view (deg).
 - With two axes: rmse_tilt_deg, estimation_rmse_tilt_deg, settling_time_tilt_s, and
   rmse_pointing_deg, the RMS of the total misalignment sqrt(phi^2 + tilt^2).
-- sim_time_s, wall_time_s, realtime_factor = sim / wall.
+- sim_time_s, wall_time_s, realtime_factor = sim / wall; a run that stopped part way
+  (``complete`` false) has its last row's time as sim_time_s (sim/loop.py).
 - start_link_length_m, mean_link_length_m: the distance between the optical sites (the
   transmitter's emitter and the receiver's detector, trace ``d_m``) at the first step and
   over the run; transmitter_steering ("gimbal" or "fixed") and pointing_light.

@@ -300,9 +300,13 @@ class ClosedLoop:
 
     @property
     def sim_time_s(self) -> float:
-        """Simulated time reached: MuJoCo's clock, or where a blown-up run stopped."""
+        """Simulated time reached: MuJoCo's clock, or, for a run that stopped part way (a
+        blow-up, Ctrl-C, any error: :attr:`error`), the time of its last trace row, so that
+        what it reports describes exactly the rows it kept."""
         if isinstance(self.error, PhysicsUnstable):
             return self.error.time_s
+        if self.error is not None:
+            return self.last_good_time_s()
         return float(self.world.data.time)
 
     def _control_period(self, time_s: float) -> None:
@@ -377,8 +381,8 @@ class ClosedLoop:
         """Step the physics through every control period, in chunks of ``chunk_s``.
 
         ``progress`` is called after each chunk; ``frames`` (if given) records the state at
-        its frame rate. An exception (or Ctrl-C) stops the run; the trace keeps the rows done
-        so far and the exception propagates. A physics blow-up raises
+        its frame rate. An exception (or Ctrl-C) stops the run at once, kept in :attr:`error`;
+        the trace keeps the rows done so far and the exception propagates. A physics blow-up raises
         :class:`PhysicsUnstable`. ``max_ticks`` stops after that many control periods (the
         same rows, bit for bit, as the start of a full run: the randomness is drawn for all).
         """
@@ -396,7 +400,12 @@ class ClosedLoop:
             if 0 in frame_steps:
                 frames.record(d, self.occluders.spheres)
         with capturing() as self.warning_log:  # no MUJOCO_LOG.TXT; MuJoCo's words kept
-            self._step(progress, frames, total, chunk, stops, frame_steps)
+            try:
+                self._step(progress, frames, total, chunk, stops, frame_steps)
+            except BaseException as error:  # Ctrl-C between ticks, say: the run stopped
+                if self.error is None:
+                    self.error = error
+                raise
         return self.trace
 
     def _step(self, progress, frames, total, chunk, stops, frame_steps) -> None:
@@ -415,6 +424,8 @@ class ClosedLoop:
                 if done % period == 0:
                     step_tick()
                     done += 1
+                    if self.error is not None:  # the tick failed: no further step
+                        break
                 else:
                     phase = done % period
                     step_to = min(stop, done - phase + period)
