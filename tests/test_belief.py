@@ -329,6 +329,57 @@ def test_light_lost_soon_after_a_sure_bearing_is_held_there_not_searched_for():
     assert abs(tracker.sure_periods() - n) < 1e-9 and 30.0 < n < 33.0
 
 
+def _lines_run(function) -> tuple[float, int]:
+    """``function()`` and how many lines of belief.py it ran (sys.settrace's line events)."""
+    import sys
+
+    from uwoc_mj.tracking import belief
+
+    lines = 0
+
+    def trace(frame, event, arg):
+        nonlocal lines
+        if frame.f_code.co_filename != belief.__file__:
+            return None
+        if event == "line":
+            lines += 1
+        return trace
+
+    sys.settrace(trace)
+    try:
+        value = function()
+    finally:
+        sys.settrace(None)
+    return value, lines
+
+
+def test_sure_periods_is_solved_once_per_walk_and_radius():
+    """The bisection for n b^2 + q n^3 / 3 = R^2 runs once for the quantities it depends on
+    (the walks b^2 and q, the in-view radius R): the supervisor asks every dark period. A
+    change of any of them is solved again, the same value bit for bit as a fresh tracker's;
+    each checked against scipy's brentq."""
+    from scipy.optimize import brentq
+
+    def solved(tracker):
+        b2, q, r = tracker._walk_var, tracker._q_omega0, tracker.in_view_deg
+        return brentq(lambda m: m * b2 + q * m ** 3 / 3.0 - r * r, 1e-6, 1e6, xtol=1e-12)
+
+    tracker = _sharp_at(0.0, 0.2)
+    first, first_lines = _lines_run(tracker.sure_periods)
+    again, again_lines = _lines_run(tracker.sure_periods)
+    assert again == first and abs(first - solved(tracker)) < 1e-9
+    assert first_lines > 100 and again_lines <= 10, (first_lines, again_lines)
+    tracker.in_view_deg *= 1.5
+    wider, wider_lines = _lines_run(tracker.sure_periods)
+    assert wider_lines > 100 and abs(wider - solved(tracker)) < 1e-9 and wider > first
+    tracker._walk_var *= 4.0
+    faster = tracker.sure_periods()
+    assert abs(faster - solved(tracker)) < 1e-9 and faster < wider
+    fresh = _sharp_at(0.0, 0.2)
+    fresh.in_view_deg, fresh._walk_var = tracker.in_view_deg, tracker._walk_var
+    assert fresh.sure_periods() == faster
+
+
 # --------------------------------------------------------------------------- the servo
 
 

@@ -1069,6 +1069,9 @@ class BeliefTracker(TrackerKind):
         base = [self.G[a] - self.centre[a] for a in range(self.n_axes)]
         return self.in_view_fractions(base, base, amplitude_deg=0.0)[0] > 0.5
 
+    #: :meth:`sure_periods`' last quantities (b^2, q, R^2) and its n for them.
+    _sure_solved: tuple[tuple[float, float, float], float] | None = None
+
     def sure_periods(self) -> float:
         """How long (control periods) a bearing the posterior was sure of stays credible
         through a loss of light: the n at which the motion model's own walks, unscaled (the
@@ -1079,20 +1082,26 @@ class BeliefTracker(TrackerKind):
         bearing: the supervisor holds on that bearing rather than search
         (``supervisor.py``). The rate filters' estimate is left out: while the light falls
         it is what the falling samples make of it (0.4 deg a period at a sure sample on
-        docs/trackers.md's swaying quadrant link, whose bearing moves under 0.04)."""
+        docs/trackers.md's swaying quadrant link, whose bearing moves under 0.04). Solved
+        once for each (b^2, q, R) it is asked with (the supervisor asks every dark period)."""
         b2, q, r2 = self._walk_var, self._q_omega0, self.in_view_deg ** 2
+        solved = self._sure_solved
+        if solved is not None and solved[0] == (b2, q, r2):
+            return solved[1]
 
         def spread2(n: float) -> float:
             return n * b2 + q * n ** 3 / 3.0
 
         if b2 <= 0.0 and q <= 0.0:
-            return math.inf  # no walk: a sure bearing stays
-        lo, hi = 0.0, 1.0
-        while spread2(hi) < r2:
-            hi *= 2.0
-        for _ in range(60):  # the spread grows with n: bisect for where it meets R^2
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if spread2(mid) < r2 else (lo, mid)
+            hi = math.inf  # no walk: a sure bearing stays
+        else:
+            lo, hi = 0.0, 1.0
+            while spread2(hi) < r2:
+                hi *= 2.0
+            for _ in range(60):  # the spread grows with n: bisect for where it meets R^2
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if spread2(mid) < r2 else (lo, mid)
+        self._sure_solved = ((b2, q, r2), hi)
         return hi
 
     def search_radius_deg(self) -> float:
