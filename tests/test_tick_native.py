@@ -337,6 +337,51 @@ def test_the_compiled_waves_are_the_drifts_apply(sections):
     assert stage(1.0) is False and wind.tolist() == [1.5, 1.5, 1.5]
 
 
+@pytest.mark.parametrize(("name", "n_terms", "writable_from", "sizes"), [
+    ("sway", 11, 2, "pos and vel of 3, wrench and xfrc of 6"),
+    ("waves", 8, 1, "pos and wind of 3, wrench and xfrc of 6")])
+def test_the_drift_stages_refuse_bad_arguments_and_hold_no_buffer(name, n_terms,
+                                                                   writable_from, sizes):
+    """The compiled sway and waves read their six arguments alike: each wrong one refused
+    with its message, and a refused call keeps no export of any array (each can still be
+    resized); the good call writes the arrays it may write."""
+    stage = getattr(tick_native.module(), name)
+    terms = tuple(float(i + 1) for i in range(n_terms))
+
+    def arrays():
+        return [np.zeros(3), np.zeros(3), np.zeros(6), np.zeros(6)]
+
+    def refused(args, error, text):
+        with pytest.raises(error, match=text):
+            stage(*args)
+        for a in args[:4]:
+            if isinstance(a, np.ndarray) and a.base is None:
+                a.resize(a.size + 1, refcheck=False)  # BufferError if still exported
+
+    refused([*arrays(), terms], TypeError, f"_tick.{name}: expected 6 arguments, got 5")
+    refused([*arrays(), terms[:-1], 0.5], TypeError,
+            rf"_tick.{name}: terms must be a tuple of {n_terms} floats")
+    refused([*arrays(), list(terms), 0.5], TypeError, "must be a tuple")
+    for bad in range(4):
+        short = arrays()
+        short[bad] = short[bad][:2].copy()
+        refused([*short, terms, 0.5], ValueError, rf"_tick.{name}: expected {sizes}$")
+        ints = arrays()
+        ints[bad] = np.zeros(6, dtype=np.int64)
+        refused([*ints, terms, 0.5], ValueError, rf"_tick.{name}: expected float64 arrays")
+        frozen = arrays()
+        frozen[bad].flags.writeable = False
+        if bad >= writable_from:
+            refused([*frozen, terms, 0.5], (ValueError, BufferError), "read-only")
+        else:
+            stage(*frozen, terms, 0.5)  # read only: accepted
+    good = arrays()
+    stage(*good, terms, 0.5)
+    assert np.any(good[2][:3] != 0.0) or name == "waves"
+    for a in good:
+        a.resize(a.size + 1, refcheck=False)
+
+
 def test_the_sway_stage_is_only_for_the_ideal_pilot_and_float_keys():
     """Another pilot (a thruster-allocated hull), another drift or an int among the terms: no
     compiled stage, the drift's own apply."""

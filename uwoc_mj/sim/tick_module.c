@@ -634,37 +634,53 @@ static PyObject* bubbles(PyObject* self, PyObject* const* args, Py_ssize_t nargs
   return result;
 }
 
+/* A drift stage's arguments (pos, vel or wind, wrench, xfrc, terms, t): its n_terms terms
+   into p, t, and its four arrays into v, each float64 of at least least[i] doubles, writable
+   from writable_from on. 1 with the four acquired (the caller releases them); 0 with the
+   error set (sizes: what the arrays' lengths should be) and none held. */
+static int drift_args(PyObject* const* args, Py_ssize_t nargs, const char* name, int n_terms,
+                      double* p, double* t, Py_buffer* v, const Py_ssize_t* least,
+                      int writable_from, const char* sizes) {
+  if (nargs != 6) {
+    PyErr_Format(PyExc_TypeError, "_tick.%s: expected 6 arguments, got %zd", name, nargs);
+    return 0;
+  }
+  if (!as_double(args[5], t)) return 0;
+  if (!PyTuple_CheckExact(args[4]) || PyTuple_GET_SIZE(args[4]) != n_terms) {
+    PyErr_Format(PyExc_TypeError, "_tick.%s: terms must be a tuple of %d floats", name,
+                 n_terms);
+    return 0;
+  }
+  for (int i = 0; i < n_terms; i++)
+    if (!as_double(PyTuple_GET_ITEM(args[4], i), &p[i])) return 0;
+  int got = 0;
+  for (; got < 4; got++) {
+    const int ok = uwoc_float64(args[got], &v[got], got >= writable_from);
+    if (ok <= 0) {
+      if (ok < 0) PyErr_Format(PyExc_ValueError, "_tick.%s: expected float64 arrays", name);
+      break;
+    }
+    if (v[got].len < least[got] * (Py_ssize_t)sizeof(double)) {
+      PyBuffer_Release(&v[got]);
+      PyErr_Format(PyExc_ValueError, "_tick.%s: expected %s", name, sizes);
+      break;
+    }
+  }
+  if (got == 4) return 1;
+  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  return 0;
+}
+
 /* sway(pos, vel, wrench, xfrc, terms, t): pos and vel the hull's (3,) views, wrench and xfrc
    (6,); terms (x0, y0, z0, a_x, a_y, a_z, period_s, mass, stiffness, damping, limit). */
 static PyObject* sway(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 6) {
-    PyErr_Format(PyExc_TypeError, "_tick.sway: expected 6 arguments, got %zd", nargs);
-    return NULL;
-  }
+  static const Py_ssize_t least[4] = {3, 3, 6, 6};
   double t, p[11];
-  if (!as_double(args[5], &t)) return NULL;
-  if (!PyTuple_CheckExact(args[4]) || PyTuple_GET_SIZE(args[4]) != 11) {
-    PyErr_SetString(PyExc_TypeError, "_tick.sway: terms must be a tuple of 11 floats");
-    return NULL;
-  }
-  for (int i = 0; i < 11; i++)
-    if (!as_double(PyTuple_GET_ITEM(args[4], i), &p[i])) return NULL;
   Py_buffer v[4];
-  int got = 0;
-  for (; got < 4; got++) {
-    const int ok = uwoc_float64(args[got], &v[got], got >= 2);
-    if (ok <= 0) {
-      if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.sway: expected float64 arrays");
-      break;
-    }
-    if (v[got].len < (got < 2 ? 3 : 6) * (Py_ssize_t)sizeof(double)) {
-      PyBuffer_Release(&v[got]);
-      PyErr_SetString(PyExc_ValueError,
-                      "_tick.sway: expected pos and vel of 3, wrench and xfrc of 6");
-      break;
-    }
-  }
-  if (got == 4) {
+  if (!drift_args(args, nargs, "sway", 11, p, &t, v, least, 2,
+                  "pos and vel of 3, wrench and xfrc of 6"))
+    return NULL;
+  {
     const double *pos = v[0].buf, *vel = v[1].buf;
     double *wrench = v[2].buf, *xfrc = v[3].buf;
     const double *p0 = p, *a = p + 3;
@@ -683,8 +699,7 @@ static PyObject* sway(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
     }
     for (int i = 0; i < 6; i++) xfrc[i] = wrench[i];
   }
-  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
-  if (got < 4) return NULL;
+  for (int i = 0; i < 4; i++) PyBuffer_Release(&v[i]);
   Py_RETURN_NONE;
 }
 
@@ -980,36 +995,14 @@ static PyObject* steer(PyObject* self, PyObject* const* args, Py_ssize_t nargs) 
 /* waves(pos, wind, wrench, xfrc, terms, t): see the module's docstring. terms (height,
    wave period, direction (deg), k, depth, current x, y, z). */
 static PyObject* waves(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 6) {
-    PyErr_Format(PyExc_TypeError, "_tick.waves: expected 6 arguments, got %zd", nargs);
-    return NULL;
-  }
+  static const Py_ssize_t least[4] = {3, 3, 6, 6};
   double t, p[8];
-  if (!as_double(args[5], &t)) return NULL;
-  if (!PyTuple_CheckExact(args[4]) || PyTuple_GET_SIZE(args[4]) != 8) {
-    PyErr_SetString(PyExc_TypeError, "_tick.waves: terms must be a tuple of 8 floats");
-    return NULL;
-  }
-  for (int i = 0; i < 8; i++)
-    if (!as_double(PyTuple_GET_ITEM(args[4], i), &p[i])) return NULL;
   Py_buffer v[4];
-  const Py_ssize_t least[4] = {3, 3, 6, 6};
-  int got = 0;
-  for (; got < 4; got++) {
-    const int ok = uwoc_float64(args[got], &v[got], got >= 1);
-    if (ok <= 0) {
-      if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.waves: expected float64 arrays");
-      break;
-    }
-    if (v[got].len < least[got] * (Py_ssize_t)sizeof(double)) {
-      PyBuffer_Release(&v[got]);
-      PyErr_SetString(PyExc_ValueError,
-                      "_tick.waves: expected pos and wind of 3, wrench and xfrc of 6");
-      break;
-    }
-  }
-  PyObject* result = NULL;
-  if (got == 4) {
+  if (!drift_args(args, nargs, "waves", 8, p, &t, v, least, 1,
+                  "pos and wind of 3, wrench and xfrc of 6"))
+    return NULL;
+  PyObject* result;
+  {
     const double* pos = v[0].buf;
     double *wind = v[1].buf, *wrench = v[2].buf, *xfrc = v[3].buf;
     const double height = p[0], period = p[1], k = p[3], depth = p[4];
@@ -1046,7 +1039,7 @@ static PyObject* waves(PyObject* self, PyObject* const* args, Py_ssize_t nargs) 
       result = Py_NewRef(Py_False);
     }
   }
-  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  for (int i = 0; i < 4; i++) PyBuffer_Release(&v[i]);
   return result;
 }
 
