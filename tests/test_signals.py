@@ -257,6 +257,52 @@ def test_sigterm_while_mujoco_is_imported_exits_130_quietly(tmp_path):
     assert not (tmp_path / "run").exists()
 
 
+def _signal_while_importing(module, signum, marker):
+    """A prelude that sends ``signum`` when ``module`` is first looked up (its import begins)
+    and marks that it did."""
+    send = ("os.killpg(os.getpgrp(), signal.SIGINT)" if signum == signal.SIGINT
+            else "os.kill(os.getpid(), signal.SIGTERM)")
+    return (
+        "import os, signal, sys\n"
+        "class SignalAtImport:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        f"        if name == {module!r}:\n"
+        f"            open({str(marker)!r}, 'w').close()\n"
+        f"            {send}\n"
+        "        return None\n"
+        "sys.meta_path.insert(0, SignalAtImport())")
+
+
+@SIGNALS
+@pytest.mark.parametrize("module", ["argparse", "uwoc_mj.cli"])
+@pytest.mark.parametrize("entry", ["python -m", "script"])
+def test_a_signal_while_the_command_loads_exits_130_with_one_line(tmp_path, signum, module,
+                                                                  entry):
+    # Before cli.py's main runs: while Python imports the command's modules, from
+    # uwoc_mj/__main__.py's first statement on (`python -m uwoc_mj`, or the `uwoc-mj`
+    # script, which calls uwoc_mj.__main__:console_main as pyproject.toml says).
+    marker = tmp_path / "sent"
+    prelude = _signal_while_importing(module, signum, marker)
+    if entry == "script":  # what pip's generated script does, argv as it sets it
+        prelude += ("\nsys.argv = ['uwoc-mj', 'run', '--out', 'run', '--duration-s', '1']"
+                    "\nfrom uwoc_mj.__main__ import console_main\nsys.exit(console_main())")
+    with _command(["run", "--out", str(tmp_path / "run"), "--duration-s", "1"], tmp_path,
+                  prelude) as process:
+        rc, _, err = _finish(process)
+    assert marker.exists(), f"the signal was not sent while {module} was imported"
+    assert rc == 130 and err == f"uwoc-mj: {_kind(signum)}\n", (rc, err)
+    assert not (tmp_path / "run").exists()
+
+
+def test_the_console_script_is_the_entry_that_takes_signals_first():
+    import tomllib
+    from pathlib import Path
+
+    pyproject = Path(__file__).resolve().parent.parent / "pyproject.toml"
+    scripts = tomllib.loads(pyproject.read_text())["project"]["scripts"]
+    assert scripts == {"uwoc-mj": "uwoc_mj.__main__:console_main"}
+
+
 def test_ctrl_c_as_the_command_exits_is_ignored(tmp_path):
     # A buffered stdout reaches the pipe only when Python flushes it on the way out: main()
     # has returned its status, the recording's helper is stopped, the interpreter tears down.

@@ -805,12 +805,16 @@ def main(argv: list[str] | None = None) -> int:
         return _interrupted(error)
 
 
-def console_main() -> None:
+def console_main(loading_handler=None) -> None:
     """``uwoc-mj`` and ``python -m uwoc_mj``: exit with :func:`main`'s status. Once it has
     one, Ctrl-C and SIGTERM are ignored while the process exits (the work is done or
     stopped and the status says which; Python restores the default handlers late in its
-    teardown, where a signal would kill the process with nothing said)."""
+    teardown, where a signal would kill the process with nothing said).
+    ``loading_handler``: the handler ``uwoc_mj/__main__.py`` gave Ctrl-C while this module
+    loaded; Python's own (a KeyboardInterrupt, which :func:`main` handles) replaces it here."""
     try:
+        if loading_handler is not None and signal.getsignal(signal.SIGINT) is loading_handler:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
         status = main()
     except KeyboardInterrupt:  # between main's return and here
         status = 130
