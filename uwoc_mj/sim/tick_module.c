@@ -635,12 +635,13 @@ static PyObject* bubbles(PyObject* self, PyObject* const* args, Py_ssize_t nargs
 }
 
 /* A drift stage's arguments (pos, vel or wind, wrench, xfrc, terms, t): its n_terms terms
-   into p, t, and its four arrays into v, each float64 of at least least[i] doubles, writable
+   into p, t, and its four arrays into v, float64 of at least 3, 3, 6 and 6 doubles, writable
    from writable_from on. 1 with the four acquired (the caller releases them); 0 with the
-   error set (sizes: what the arrays' lengths should be) and none held. */
+   error set (sizes: the arrays' names and lengths) and none held. */
 static int drift_args(PyObject* const* args, Py_ssize_t nargs, const char* name, int n_terms,
-                      double* p, double* t, Py_buffer* v, const Py_ssize_t* least,
-                      int writable_from, const char* sizes) {
+                      double* p, double* t, Py_buffer* v, int writable_from,
+                      const char* sizes) {
+  static const Py_ssize_t least[4] = {3, 3, 6, 6};
   if (nargs != 6) {
     PyErr_Format(PyExc_TypeError, "_tick.%s: expected 6 arguments, got %zd", name, nargs);
     return 0;
@@ -674,10 +675,9 @@ static int drift_args(PyObject* const* args, Py_ssize_t nargs, const char* name,
 /* sway(pos, vel, wrench, xfrc, terms, t): pos and vel the hull's (3,) views, wrench and xfrc
    (6,); terms (x0, y0, z0, a_x, a_y, a_z, period_s, mass, stiffness, damping, limit). */
 static PyObject* sway(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  static const Py_ssize_t least[4] = {3, 3, 6, 6};
   double t, p[11];
   Py_buffer v[4];
-  if (!drift_args(args, nargs, "sway", 11, p, &t, v, least, 2,
+  if (!drift_args(args, nargs, "sway", 11, p, &t, v, 2,
                   "pos and vel of 3, wrench and xfrc of 6"))
     return NULL;
   {
@@ -995,10 +995,9 @@ static PyObject* steer(PyObject* self, PyObject* const* args, Py_ssize_t nargs) 
 /* waves(pos, wind, wrench, xfrc, terms, t): see the module's docstring. terms (height,
    wave period, direction (deg), k, depth, current x, y, z). */
 static PyObject* waves(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  static const Py_ssize_t least[4] = {3, 3, 6, 6};
   double t, p[8];
   Py_buffer v[4];
-  if (!drift_args(args, nargs, "waves", 8, p, &t, v, least, 1,
+  if (!drift_args(args, nargs, "waves", 8, p, &t, v, 1,
                   "pos and wind of 3, wrench and xfrc of 6"))
     return NULL;
   PyObject* result;
