@@ -202,3 +202,28 @@ def test_every_room_ships_in_the_wheel():
     project = tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text())
     listed = set(project["tool"]["setuptools"]["packages"])
     assert {f"uwoc_mj.{sub}" for sub in SUBPACKAGES} <= listed
+
+
+def test_the_layout_in_the_docs_names_every_module():
+    """docs/architecture.md's layout block names every module of the package, each in its
+    room's rows (a module added without it leaves the page's map behind)."""
+    import re
+
+    page = (PACKAGE.parent / "docs" / "architecture.md").read_text()
+    block = page[page.index("```\nuwoc_mj/\n") + 4:]
+    block = block[:block.index("```")]
+    named: dict[str, set[str]] = {}
+    room = ""
+    for line in block.splitlines()[1:]:
+        head = re.match(r"  (\w+)/", line)
+        if head:
+            room = head.group(1)
+        elif not line.startswith("   "):
+            room = ""  # a flat module's row
+        named.setdefault(room, set()).update(re.findall(r"(\w+)\.py\b", line))
+    found = {"": {p.stem for p in PACKAGE.glob("*.py")} - {"__init__", "__main__"}}
+    for sub in SUBPACKAGES:
+        found[sub] = {p.stem for p in (PACKAGE / sub).glob("*.py")} - {"__init__"}
+    missing = {r: sorted(found[r] - named.get(r, set())) for r in found}
+    stale = {r: sorted(named.get(r, set()) - found[r]) for r in found}
+    assert not any(missing.values()) and not any(stale.values()), (missing, stale)
