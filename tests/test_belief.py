@@ -329,6 +329,32 @@ def test_light_lost_soon_after_a_sure_bearing_is_held_there_not_searched_for():
     assert abs(tracker.sure_periods() - n) < 1e-9 and 30.0 < n < 33.0
 
 
+class _WithoutSureInView:
+    """A belief tracker seen through a kind that has ``sure_periods`` but not
+    ``sure_in_view`` (each optional on its own in ``TrackerContract``)."""
+
+    def __init__(self, tracker: BeliefTracker) -> None:
+        self._inner = tracker
+
+    def __getattr__(self, name: str):
+        if name == "sure_in_view":
+            raise AttributeError(name)
+        return getattr(self._inner, name)
+
+
+def test_a_tracker_with_sure_periods_but_no_sure_in_view_is_supervised_without_the_hold():
+    """The hold on a sure bearing needs both members; a kind with one of them runs as one
+    with neither (no AttributeError at its first lit period)."""
+    tracker = _sharp_at(0.0, 0.2)
+    supervisor = _searching(_WithoutSureInView(tracker))
+    lit = Reading(v_d=1.0, psi_deg=(0.0, 0.0), gimbal_rate_deg=(0.0, 0.0),
+                  extra_variance=1e-4)
+    u = [0.0]
+    for _ in range(5):
+        u = supervisor.command(supervisor.tick(lit, True, u, [0.0], [0.0], 1e-4), [0.0])
+    assert u == [0.0]
+
+
 def _lines_run(function) -> tuple[float, int]:
     """``function()`` and how many lines of belief.py it ran (sys.settrace's line events)."""
     import sys

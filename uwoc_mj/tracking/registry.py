@@ -163,7 +163,8 @@ class TrackerContract(Protocol):
 
     def sure_periods(self) -> float:
         """How many periods a bearing the posterior was sure of stays credible without
-        light: light lost within them is held through on that bearing, not searched for."""
+        light: light lost within them is held through on that bearing, not searched for.
+        Read only with :attr:`sure_in_view` (and ``supports_move``): the hold needs all."""
 
     def search_radius_deg(self) -> float:
         """How far from the last bearing the coasted posterior puts the transmitter: a search

@@ -379,8 +379,10 @@ class Supervisor:
         # And whether its posterior was sure of the transmitter in view at the move it was
         # last asked about (``sure_in_view``), and for how many periods such a bearing stays
         # credible without light (``sure_periods()``): light lost within them is held
-        # through on that bearing instead of searched for (:meth:`_hold_where_sure`).
-        self._sure_periods = getattr(tracker, "sure_periods", None)
+        # through on that bearing instead of searched for (:meth:`_hold_where_sure`). The
+        # hold needs both: a kind with one of them runs without it.
+        self._sure_periods = (getattr(tracker, "sure_periods", None)
+                              if hasattr(tracker, "sure_in_view") else None)
         # And how far from the last bearing its coasted posterior puts the transmitter
         # (``search_radius_deg()``): a search after a loss covers that far, then the gimbal
         # returns to the last confident bearing and holds (is parked) until light returns.
