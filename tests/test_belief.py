@@ -371,11 +371,12 @@ def _lines_run(function) -> tuple[float, int]:
             lines += 1
         return trace
 
+    previous = sys.gettrace()  # a coverage tool's, say: put back after
     sys.settrace(trace)
     try:
         value = function()
     finally:
-        sys.settrace(None)
+        sys.settrace(previous)
     return value, lines
 
 
