@@ -294,6 +294,19 @@ def test_a_signal_while_the_command_loads_exits_130_with_one_line(tmp_path, sign
     assert not (tmp_path / "run").exists()
 
 
+@SIGNALS
+def test_a_signal_while_numpy_initialises_exits_130_with_one_line(tmp_path, signum):
+    # numpy's C initialisation imports datetime through PyCapsule_Import: the interrupt
+    # raised there comes out as an ImportError whose message, not its cause, names it.
+    marker = tmp_path / "sent"
+    with _command(["run", "--out", str(tmp_path / "run"), "--duration-s", "1"], tmp_path,
+                  _signal_while_importing("datetime", signum, marker)) as process:
+        rc, _, err = _finish(process)
+    assert marker.exists(), "the signal was not sent while datetime was imported"
+    assert rc == 130 and err == f"uwoc-mj: {_kind(signum)}\n", (rc, err)
+    assert not (tmp_path / "run").exists()
+
+
 def test_the_console_script_is_the_entry_that_takes_signals_first():
     import tomllib
     from pathlib import Path

@@ -61,3 +61,18 @@ def test_importing_gymnasium_then_uwoc_mj_registers_the_environment():
         "gym.make('uwoc_mj:uwoc_mj/Align-v0', duration_s=0.5).close()\n")
     assert done.returncode == 0, done.stderr
     assert "REGISTERED True" in done.stdout
+
+
+def test_importing_the_package_loads_only_what_python_started_with():
+    # `python -m uwoc_mj` and the uwoc-mj script import the package before uwoc_mj/__main__.py
+    # takes Ctrl-C and SIGTERM: what that import loads is time in which a signal still ends
+    # Python with a traceback. The package's __init__ and resources.py load nothing new but
+    # __future__ (their annotations' import, a few lines).
+    done = fresh_python(
+        "import sys\n"
+        "before = set(sys.modules)\n"
+        "import uwoc_mj\n"
+        "print('NEW', sorted(m for m in set(sys.modules) - before\n"
+        "                    if not m.startswith('uwoc_mj')))\n")
+    assert done.returncode == 0, done.stderr
+    assert "NEW ['__future__']" in done.stdout, done.stdout

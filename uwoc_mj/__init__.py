@@ -12,7 +12,6 @@ As a library (docs/api.md)::
 The library names are imported on first use, so the command line starts quickly.
 """
 
-import importlib.util
 import sys
 
 from uwoc_mj.resources import lazy_exports
@@ -64,6 +63,8 @@ class _RegisterWhenGymnasiumLoads:
     def find_spec(self, name, path=None, target=None):
         if name != "gymnasium" or self._busy:
             return None
+        import importlib.util  # here: importing the package loads nothing new
+
         self._busy = True  # the look-up below asks every finder again, this one included
         try:
             spec = importlib.util.find_spec(name)

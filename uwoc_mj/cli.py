@@ -776,22 +776,42 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: The signals whose handler raised while :func:`main` ran, in order: an interrupt raised
+#: inside a C extension's initialisation can come out as an ImportError that names it only in
+#: words (numpy's, when its C code imports datetime).
+_SIGNALLED: list[int] = []
+
+
 def _raise_terminated(signum, frame) -> None:
+    _SIGNALLED.append(signum)
     raise Terminated()
+
+
+def _raise_interrupted(signum, frame) -> None:
+    _SIGNALLED.append(signum)
+    raise KeyboardInterrupt
 
 
 @contextlib.contextmanager
 def _terminate_like_ctrl_c():
     """While inside, SIGTERM raises :class:`Terminated` (a KeyboardInterrupt) in the main
-    thread, so every exit path of Ctrl-C (rows kept, partial files removed) serves it too."""
+    thread, so every exit path of Ctrl-C (rows kept, partial files removed) serves it too;
+    both are noted in :data:`_SIGNALLED` as they raise (Ctrl-C only where Python's own
+    KeyboardInterrupt handles it: a disposition the parent chose stays)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    _SIGNALLED.clear()
     previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    ctrl_c = signal.getsignal(signal.SIGINT)
+    if ctrl_c is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _raise_interrupted)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+        if ctrl_c is signal.default_int_handler:
+            signal.signal(signal.SIGINT, ctrl_c)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -803,6 +823,11 @@ def main(argv: list[str] | None = None) -> int:
             return _main(argv)
     except KeyboardInterrupt as error:  # outside _main's handlers: parsing, teardown
         return _interrupted(error)
+    except ImportError as error:  # parsing: the parser's choices import the registries
+        interrupt = _interrupt_behind(error)
+        if interrupt is None:
+            raise
+        return _interrupted(interrupt)
 
 
 def console_main(loading_handler=None) -> None:
@@ -878,6 +903,16 @@ def _interrupt_in(error: BaseException) -> KeyboardInterrupt | None:
     return None
 
 
+def _interrupt_behind(error: ImportError) -> KeyboardInterrupt | None:
+    """The Ctrl-C or SIGTERM that made an import fail: one in its causes
+    (:func:`_interrupt_in`), or, for an ImportError that names it only in words (numpy's C
+    initialisation), the last signal that raised while :func:`main` ran; None if neither."""
+    interrupt = _interrupt_in(error)
+    if interrupt is None and _SIGNALLED:
+        interrupt = Terminated() if _SIGNALLED[-1] == signal.SIGTERM else KeyboardInterrupt()
+    return interrupt
+
+
 def _main(argv: list[str] | None) -> int:
     from uwoc_mj.errors import Failed, PhysicsUnstable, is_disk_error, why_write_failed
     from uwoc_mj.outputs.gl import RenderingUnavailable, select_gl_backend_env
@@ -919,7 +954,7 @@ def _main(argv: list[str] | None) -> int:
               file=sys.stderr)
         return 1
     except ImportError as error:
-        interrupt = _interrupt_in(error)  # Ctrl-C while mujoco (say) was being imported
+        interrupt = _interrupt_behind(error)  # Ctrl-C while mujoco (say) was being imported
         if interrupt is None:
             raise
         return _interrupted(interrupt)

@@ -8,16 +8,24 @@ uwoc_mj/models and uwoc_mj/scenarios); a source checkout has them beside the pac
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable
-from pathlib import Path
+import os
 
-_PACKAGE = Path(__file__).resolve().parent
+TYPE_CHECKING = False  # typing.TYPE_CHECKING, without importing typing
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from pathlib import Path
+
+# pathlib and importlib are imported where they are used: ``import uwoc_mj`` loads no module
+# Python did not start with, and the command takes its signals that much sooner
+# (uwoc_mj/__main__.py).
+_PACKAGE = os.path.dirname(os.path.realpath(__file__))
 
 
 def _shipped(folder: str) -> Path:
-    installed = _PACKAGE / folder
-    return installed if installed.is_dir() else _PACKAGE.parent / folder
+    from pathlib import Path
+
+    installed = Path(_PACKAGE) / folder
+    return installed if installed.is_dir() else installed.parent.parent / folder
 
 
 def models_dir() -> Path:
@@ -66,6 +74,8 @@ def description(path: Path) -> str:
 def find_scenario(text: str) -> Path:
     """A scenario file: ``text`` as a path if it is one, else the shipped scenario of that
     name (``two_axis`` or ``two_axis.toml``). Raises UserInputError naming the choices."""
+    from pathlib import Path
+
     from uwoc_mj.errors import UserInputError
 
     path = Path(text)
@@ -90,6 +100,8 @@ def lazy_exports(package: str, exports: dict[str, str]) -> tuple[Callable, list[
 
     def __getattr__(name: str):  # noqa: N807 - the module hook's name
         if name in exports:
+            import importlib
+
             return getattr(importlib.import_module(f"{package}.{exports[name]}"), name)
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
 
@@ -99,7 +111,9 @@ def lazy_exports(package: str, exports: dict[str, str]) -> tuple[Callable, list[
 def build_command() -> str:
     """What builds the package's compiled extensions (``setup.py``): in a checkout (setup.py
     beside the package), the in-place build there; else reinstalling the package."""
-    root = _PACKAGE.parent
+    from pathlib import Path
+
+    root = Path(_PACKAGE).parent
     if (root / "setup.py").is_file():
         return (f"`cd {root} && python setup.py build_ext --inplace` (or `pip install -e .`; "
                 "it needs a C compiler and the Python headers)")
@@ -142,6 +156,8 @@ def optional_extension(cache: dict, module: str, expected: dict[str, int]):
     built or any of its attributes ``expected`` (its C file's ``layout``, counts) differs: a
     part whose Python reference computes the same numbers without it."""
     if "module" not in cache:
+        import importlib
+
         try:
             found = importlib.import_module(module)
         except ImportError:
