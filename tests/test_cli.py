@@ -226,12 +226,12 @@ def test_sweep_runs_every_combination_as_run_would(tmp_path, capsys):
     assert folders == ["lqr-seed0", "lqr-seed1", "none-seed0", "none-seed1", "plots"]
     assert [p.name for p in (out / "plots").iterdir()] == ["metrics_by_controller.png"]
     rows = (out / "summary.csv").read_text().strip().splitlines()
-    assert len(rows) == 1 + 4 and rows[0].startswith("controller,seed,rmse_phi_deg")
+    assert len(rows) == 1 + 4 and rows[0].startswith("controller,seed,estimator,rmse_phi_deg")
     single = tmp_path / "single"
     assert main(["run", "--seed", "1", "--controller", "lqr", "--duration-s", "1",
                  "--out", str(single)]) == 0
     assert (single / "trace.csv").read_bytes() == (out / "lqr-seed1" / "trace.csv").read_bytes()
-    assert "| lqr | 2 |" in (out / "summary.md").read_text()
+    assert "| lqr | paper | 2 |" in (out / "summary.md").read_text()
 
 
 @pytest.mark.parametrize("flags", [["--seeds", "3-x"], ["--seeds", "-2"],

@@ -266,7 +266,8 @@ def test_ctrl_c_as_the_command_exits_is_ignored(tmp_path):
         first = process.stdout.readline()
         os.killpg(process.pid, signal.SIGINT)
         rc, rest, err = _finish(process)
-    assert rc == 0 and first.startswith("default: lqr, seed 0") and err == "", (rc, err)
+    assert rc == 0 and err == "", (rc, err)
+    assert first.startswith("default: estimator paper, controller lqr, seed 0"), first
     assert "open with: rerun" in rest and (out / "recording.rrd").exists()
 
 

@@ -508,6 +508,14 @@ def _received_text(values: dict) -> str:
 COASTING_SHOWN_FRACTION = 0.1
 
 
+def _kinds_text(values: dict) -> str:
+    """The summary's first words: the estimator's and the controller's kinds (a metrics.json
+    written without ``estimator`` gives the controller alone)."""
+    estimator = values.get("estimator")
+    controller = f"controller {values['controller']}"
+    return controller if estimator is None else f"estimator {estimator}, {controller}"
+
+
 def _lock_text(values: dict) -> str:
     lock = values.get("time_to_lock_s")
     if lock is None:
@@ -525,7 +533,8 @@ def _lock_text(values: dict) -> str:
     coasting = values.get("coasting_fraction")
     if coasting and coasting >= COASTING_SHOWN_FRACTION:
         text += f"; coasting without signal {_percent(coasting)} of the run"
-    return text
+    final = values.get("final_lock_state")
+    return text + (f"; {final} at the end" if final not in (None, "tracking") else "")
 
 
 
@@ -613,7 +622,7 @@ def summary(values: dict, out_dir: Path) -> str:
     saturated = values.get("saturated_fraction") or 0.0
     light = values.get("pointing_light", "beam")
     return "\n".join([
-        f"{values['name']}: {values['controller']}, seed {values['seed']}, "
+        f"{values['name']}: {_kinds_text(values)}, seed {values['seed']}, "
         f"{_length_text(values)}{values['sim_time_s']:.1f} s simulated in "
         f"{values['wall_time_s']:.2f} s ({values['realtime_factor']:.0f}x real time)",
         *(["  NO SIGNAL     the transmitter was never in view: nothing below was tracked"]

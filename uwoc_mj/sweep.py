@@ -696,9 +696,10 @@ def check_sweep_dir(out_dir: Path) -> None:
 
 def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
                   grid_keys: list[str] | None = None) -> None:
-    """summary.csv (a row per run, finished or partial: grid values, controller, seed, every
-    summary metric) and summary.md (mean ± std per grid point and controller over the finished
-    runs; the partial ones listed below the table); plots/ (outputs/sweep_plots.py). An
+    """summary.csv (a row per run, finished or partial: grid values, controller, seed, the
+    estimator's kind, every summary metric) and summary.md (mean ± std per grid point and
+    controller over the finished runs, with the estimator's kind; the partial ones listed below
+    the table); plots/ (outputs/sweep_plots.py). An
     OSError writing the summary's files propagates; one drawing the plots, once those are
     written, is :class:`PlotsNotWritten`."""
     keys = list(grid_keys or [])
@@ -714,18 +715,18 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
     names = summary_metrics(results)
     table = io.StringIO(newline="")
     writer = csv.writer(table)
-    writer.writerow((*keys, "controller", "seed", *names, "complete"))
+    writer.writerow((*keys, "controller", "seed", "estimator", *names, "complete"))
     for r in results:
-        writer.writerow((*point(r), r["controller"], r["seed"],
+        writer.writerow((*point(r), r["controller"], r["seed"], r.get("estimator", ""),
                          *("" if r.get(k) is None else r.get(k) for k in names),
                          str(r.get("complete", True)).lower()))
     rundir.write_atomic(out_dir / "summary.csv", table.getvalue())  # whole, or not at all
     _write_parquet(out_dir / "summary.parquet", keys, results, point, names)
     results = [r for r in results if r.get("complete", True)]
     head = "".join(f"| {k} " for k in keys)
-    lines = [f"{head}| controller | runs | RMS φ (deg) | φ̂ RMSE (deg) | in view | "
+    lines = [f"{head}| controller | estimator | runs | RMS φ (deg) | φ̂ RMSE (deg) | in view | "
              "data link up | pointing loss (dB) | throughput (Mb/s) | settled runs |",
-             "|---" * (len(keys) + 9) + "|"]
+             "|---" * (len(keys) + 10) + "|"]
     groups = {(point(r), r["controller"]): order(r) for r in results}
     for group in sorted(groups, key=lambda g: (groups[g], g[1])):
         rows = [r for r in results if (point(r), r["controller"]) == group]
@@ -741,13 +742,15 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
 
         settled = sum(r.get("settling_time_s") is not None for r in rows)
         cells = "".join(f"| {v} " for v in group[0])
-        lines.append(f"{cells}| {group[1]} | {len(rows)} | {spread('rmse_phi_deg')} | "
+        estimators = ", ".join(dict.fromkeys(r.get("estimator", "?") for r in rows))
+        lines.append(f"{cells}| {group[1]} | {estimators} | {len(rows)} | "
+                     f"{spread('rmse_phi_deg')} | "
                      f"{spread('estimation_rmse_phi_deg')} | {spread('in_view_fraction')} | "
                      f"{spread('link_up_fraction')} | {spread('mean_pointing_loss_db')} | "
                      f"{spread('throughput_bps', scale=1e-6)} | {settled}/{len(rows)} |")
     name = name or (results[0]["name"] if results else "(none finished)")
     if not results:
-        lines.append("| (none finished) " + "| " * (len(keys) + 8) + "|")
+        lines.append("| (none finished) " + "| " * (len(keys) + 9) + "|")
     stopped = [r for r in partial if "failed" not in r]
     if stopped:
         lines += ["", "Partial runs (interrupted or stopped, `\"complete\": false`; not in the "
@@ -812,6 +815,7 @@ def _write_parquet(path: Path, keys: list[str], results: list[dict], point,
     columns: dict[str, list] = {k: [point(r)[i] for r in results] for i, k in enumerate(keys)}
     columns["controller"] = [r["controller"] for r in results]
     columns["seed"] = [int(r["seed"]) for r in results]
+    columns["estimator"] = [r.get("estimator", "") for r in results]
     for name in names:
         columns[name] = [None if r.get(name) is None else float(r[name]) for r in results]
     columns["complete"] = [bool(r.get("complete", True)) for r in results]

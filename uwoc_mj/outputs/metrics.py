@@ -47,7 +47,12 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   faster than the gimbal, or its innovations stayed large); tracking_fraction (``lock_state``
   0 or 1, tracking with or without signal, as lock_losses counts), coasting_fraction (1 alone:
   tracking without signal, parked or predicting), searching_fraction and fitting_fraction of
-  the steps.
+  the steps; lock_state_changes: how often ``lock_state`` changed from one step to the next;
+  final_lock_state: its name at the last step ("tracking", "coasting", "searching",
+  "fitting"; ``sim/trace.py``'s LOCK_STATES).
+- name, seed, controller and estimator: the scenario's name and seed, the controller's and the
+  estimator's kind (a user's object: its class's name, also under controller_object and
+  estimator_object).
 - time_to_acquire_s: when the transmitter was first in view with abs(phi) within the settle
   band (null if never); time_to_reacquire_s (mean) and max_time_to_reacquire_s: from the end
   of each loss of view to the first step in view and within the band (null if none).
@@ -94,7 +99,7 @@ from uwoc_mj.optics.photodetector import achievable_rate_bps, snr
 from uwoc_mj.optics.receivers import RECEIVERS
 from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario
 from uwoc_mj.sim.hardware import build_link
-from uwoc_mj.sim.trace import DOWN_METRICS, Trace
+from uwoc_mj.sim.trace import DOWN_METRICS, LOCK_STATES, Trace
 from uwoc_mj.tracking.registry import fading_treatment
 
 
@@ -151,6 +156,7 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
     return {
         "name": scenario.name,
         "controller": scenario.user_objects.controller or scenario.controller.kind,
+        "estimator": scenario.user_objects.estimator or scenario.estimator.kind,
         **{f"{key}_object": name for key in ("controller", "estimator")
            if (name := getattr(scenario.user_objects, key)) is not None},
         "seed": scenario.seed,
@@ -190,7 +196,7 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
 
 
 #: Keys of a run, not of a direction: the uplink has none of its own.
-_RUN_KEYS = frozenset({"name", "controller", "seed", "complete", "control_steps",
+_RUN_KEYS = frozenset({"name", "controller", "estimator", "seed", "complete", "control_steps",
                        "settle_band_deg", "estimator_fading", "sim_time_s", "wall_time_s",
                        "realtime_factor", "bit_rate_bps", "max_bit_rate_bps",
                        "receiver_bandwidth_hz", "target_ber",
@@ -352,7 +358,10 @@ def _lock_metrics(t: np.ndarray, state: np.ndarray) -> dict:
             "tracking_fraction": _fraction(tracking),
             "coasting_fraction": _fraction(state == 1),
             "searching_fraction": _fraction(state == 2),
-            "fitting_fraction": _fraction(state == 3)}
+            "fitting_fraction": _fraction(state == 3),
+            "lock_state_changes": int(np.count_nonzero(np.diff(state))),
+            "final_lock_state": (LOCK_STATES.get(int(state[-1]))
+                                 if state.size and np.isfinite(state[-1]) else None)}
 
 
 def _tilt_metrics(trace: Trace, t: np.ndarray, phi: np.ndarray, scenario: Scenario) -> dict:
