@@ -1,7 +1,11 @@
 """PNG plots of a finished run, from its trace.csv (``uwoc-mj plot DIR``, ``run --plots``).
 
 - states.png: phi true and estimated with the settle band, x1 true and estimated, V_d with
-  line-of-sight outages shaded, the gimbal's commanded and actual rate;
+  line-of-sight outages shaded, the pointing loss; why the link was lost: the scan angle psi,
+  the photodiode's off-axis angle against the receiver's half field of view with the in-view
+  and data-link-up bands, the supervisor's lock state and the data link's down reason (the
+  trace's ``lock_state`` and ``link_state``); the gimbal's commanded and actual rate. The
+  title names the estimator's and the controller's kinds;
 - phase.png: the phase portrait, phi rate against phi, true and estimated (the paper's Fig. 9);
 - geometry.png: top view of the transmitter's path and the receiver's pointing over time;
 - uplink_states.png: with a transceiver on the transmitter (docs/duplex.md), states.png of
@@ -24,6 +28,8 @@ import numpy as np  # noqa: E402
 from uwoc_mj.errors import UserInputError  # noqa: E402
 from uwoc_mj.outputs.rundir import read_trace_csv  # noqa: E402
 from uwoc_mj.scenario import Scenario, load  # noqa: E402
+from uwoc_mj.sim.hardware import build_link  # noqa: E402
+from uwoc_mj.sim.trace import LINK_STATES, LOCK_STATES  # noqa: E402
 
 
 def _shade_outages(ax, t: np.ndarray, los: np.ndarray) -> None:
@@ -50,11 +56,92 @@ def _steady_limits(ax, *series: np.ndarray) -> None:
         ax.set_ylim(centre - pad, centre + pad)
 
 
-def states_figure(trace: dict, scenario: Scenario, path: Path) -> None:
+def kinds_title(scenario: Scenario) -> str:
+    """The estimator's and the controller's kinds as a title says them (a user's object by its
+    class's name, as metrics.json's ``estimator`` and ``controller``)."""
+    objects = scenario.user_objects
+    return (f"estimator {objects.estimator or scenario.estimator.kind}, controller "
+            f"{(objects.controller or scenario.controller.kind).upper()}")
+
+
+def _shade_runs(ax, t: np.ndarray, on: np.ndarray, label: str, color: str,
+                ymin: float = 0.0, ymax: float = 1.0) -> None:
+    """Bands over the steps where ``on`` holds, each to the next step's time (the state in
+    force over its control period)."""
+    on = np.asarray(on, dtype=float) > 0.5
+    if not on.any():
+        return
+    edges = np.flatnonzero(np.diff(np.r_[0, on.astype(int), 0]))
+    dt = t[1] - t[0] if t.size > 1 else 0.0
+    for start, stop in zip(edges[::2], edges[1::2], strict=True):
+        ax.axvspan(t[start], t[stop - 1] + dt, ymin=ymin, ymax=ymax, color=color, alpha=0.25,
+                   lw=0, label=label if start == edges[0] else None)
+
+
+def _codes_panel(ax, t: np.ndarray, codes: np.ndarray, names: dict[int, str], label: str,
+                 color: str, ylabel: str) -> None:
+    """A step line of a trace's code column, its ticks named by ``names``."""
+    ax.step(t, codes, where="post", color=color, lw=1.2, label=label)
+    ax.set_yticks(list(names), [names[k] for k in names], fontsize=7)
+    ax.set_ylim(min(names) - 0.5, max(names) + 0.5)
+    ax.set_ylabel(ylabel)
+
+
+def _view_panels(axes, t: np.ndarray, trace: dict, half_fov_deg: float | None,
+                 two_axes: bool) -> None:
+    """Why the link is lost: the scan angle psi; the photodiode's off-axis angle (scan
+    included) against the half field of view, with the in-view and data-link-up bands; the
+    supervisor's lock state; the data link's down reason (``link_state``). A column the
+    trace lacks (a run folder written before it) draws as nan."""
+    trace = {name: trace.get(name, np.full_like(t, np.nan)) for name in (
+        "psi_rad", "psi_tilt_rad", "off_axis_rad", "in_view", "link_up", "lock_state",
+        "link_state")}
+    ax = next(axes)
+    ax.plot(t, np.degrees(trace["psi_rad"]), color="tab:green", lw=0.9, label="ψ pan scan")
+    if two_axes:
+        ax.plot(t, np.degrees(trace["psi_tilt_rad"]), color="tab:olive", lw=0.9, ls="--",
+                label="ψ tilt scan")
+    ax.set_ylabel("scan angle ψ (deg)")
+    _steady_limits(ax, np.degrees(trace["psi_rad"]))
+    ax = next(axes)
+    off = np.degrees(np.abs(trace["off_axis_rad"]))
+    ax.plot(t, off, color="k", lw=0.9, label="off-axis angle (scan included)")
+    if half_fov_deg is not None:
+        ax.axhline(half_fov_deg, color="tab:red", lw=1.0, ls="--",
+                   label=f"half field of view {half_fov_deg:.3g}° (field stop)")
+    _shade_runs(ax, t, trace["in_view"], "in view", "tab:green", 0.5, 1.0)
+    _shade_runs(ax, t, trace["link_up"], "data link up", "tab:blue", 0.0, 0.5)
+    ax.set_ylabel("off axis (deg)")
+    finite = off[np.isfinite(off)]
+    top = max(float(finite.max()) if finite.size else 0.0, half_fov_deg or 0.0)
+    ax.set_ylim(0.0, max(1e-3, 1.15 * top))
+    ax = next(axes)
+    _codes_panel(ax, t, trace["lock_state"], LOCK_STATES, "lock state", "tab:purple",
+                 "supervisor")
+    ax = next(axes)
+    _codes_panel(ax, t, trace["link_state"], LINK_STATES, "data link", "tab:red",
+                 "data link")
+
+
+#: The panels of states.png, top to bottom (the tilt panel only with two axes).
+STATES_PANELS = ("pan", "tilt", "x1", "v_d", "pointing_loss", "scan", "off_axis", "lock",
+                 "link_state", "gimbal_rate")
+
+
+def states_figure(trace: dict, scenario: Scenario, path: Path,
+                  half_fov_deg: float | None = None) -> None:
+    fig = states_axes(trace, scenario, half_fov_deg)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = None):
+    """The figure of states.png: one panel per :data:`STATES_PANELS` entry; ``half_fov_deg``
+    draws the field stop on the off-axis panel (None: not drawn)."""
     t = trace["t_s"]
     two_axes = "tilt" in scenario.receiver.axes and "tilt_hat_rad" in trace
-    rows = 6 if two_axes else 5
-    fig, axes = plt.subplots(rows, 1, figsize=(8, 2.2 * rows), sharex=True)
+    rows = len(STATES_PANELS) - (0 if two_axes else 1)
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 1.9 * rows), sharex=True)
     band = scenario.metrics.settle_band_deg
     panel = iter(axes)
     ax = next(panel)
@@ -90,6 +177,7 @@ def states_figure(trace: dict, scenario: Scenario, path: Path) -> None:
     ax.set_ylabel("pointing loss (dB)")
     ax.set_ylim(bottom=0.0, top=max(0.01, float(np.nanmax(loss)) * 1.1)
                 if np.any(np.isfinite(loss)) else None)
+    _view_panels(panel, t, trace, half_fov_deg, two_axes)
     ax = next(panel)
     ax.plot(t, np.degrees(trace["gimbal_rate_cmd_rad_s"]), color="tab:red", lw=1.0,
             label="commanded")
@@ -102,13 +190,12 @@ def states_figure(trace: dict, scenario: Scenario, path: Path) -> None:
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
-    fig.suptitle(f"{scenario.name}: {scenario.controller.kind.upper()}, seed {scenario.seed}, "
+    fig.suptitle(f"{scenario.name}: {kinds_title(scenario)}, seed {scenario.seed}, "
                  f"{scenario.transmitter.drift.kind} drift, c = "
                  f"{scenario.water.attenuation_at(scenario.transmitter.wavelength_nm):.3g} /m",
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
 def phase_figure(trace: dict, scenario: Scenario, path: Path) -> None:
@@ -126,7 +213,7 @@ def phase_figure(trace: dict, scenario: Scenario, path: Path) -> None:
     ax.set_ylabel("dφ/dt (deg/s)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(f"{scenario.name}: phase portrait", fontsize=10)
+    ax.set_title(f"{scenario.name}: phase portrait, {kinds_title(scenario)}", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -199,7 +286,12 @@ def plot_run(run_dir: Path) -> list[Path]:
     out = run_dir / "plots"
     out.mkdir(exist_ok=True)
     paths = [out / "states.png", out / "phase.png", out / "geometry.png"]
-    draws = [states_figure, phase_figure, geometry_figure]
+    half_fov_deg = math.degrees(build_link(scenario).optics.half_fov_rad)
+
+    def states(trace: dict, scenario: Scenario, path: Path) -> None:
+        states_figure(trace, scenario, path, half_fov_deg)
+
+    draws = [states, phase_figure, geometry_figure]
     if "uplink_d_m" in trace and np.isfinite(trace["uplink_d_m"]).any():
         paths.append(out / "uplink_states.png")
         draws.append(uplink_states_figure)

@@ -7,6 +7,9 @@ Entity tree (world frame z up, metres):
   obstacles (mocap bodies) included, and the bubbles as points (`world/bubbles`).
 - ``world/tx_hull/led_cone``: the LED's emission cone at its half-power angle (static; on
   ``world/tx_tilt_link`` when the beam rides on the transmitter's gimbal).
+- ``world/<body>/fov_cone``: the receiver's field of view, a cone at its half field of view
+  about the photodiode's axis (static, on the body that carries the photodiode, so it turns
+  with the gimbal and the scan: the transmitter is in view only inside it).
 - ``world/beam``: LED to photodiode, coloured by received power; when the line of sight is
   blocked, two short red stubs with a gap ("broken").
 - ``world/uplink_beam``: with a transceiver on the transmitter (docs/duplex.md), the light
@@ -16,7 +19,12 @@ Entity tree (world frame z up, metres):
   error. The transmitter's gimbal is in ``world/<body>`` like every body.
 - ``world/tx_path``: the transmitter's whole path (static).
 - ``signals/...``: time series at the control rate: V_d, x1 true/estimated, phi (pan, and
-  tilt) true/estimated, phi rate, psi, u, the gimbal's commanded and actual rate, link state.
+  tilt) true/estimated, phi rate, psi (pan, and tilt), u, the gimbal's commanded and actual
+  rate, in view and data link up; ``signals/state/lock_state`` and ``link_state`` (the
+  trace's codes: the supervisor's state, the data link's down reason) and
+  ``events/lock_state``, ``events/link_state``, a text line at the first step and at each
+  change of either, naming the new state ("searching", "blocked", ...). With an uplink, its
+  in view, data link up and link state too.
 
 Everything goes on the ``sim_time`` timeline (simulated seconds). Bulk data is sent with
 ``send_columns``, so writing costs little next to the run. The default blueprint puts the 3D
@@ -37,6 +45,7 @@ import rerun.blueprint as rrb
 
 from uwoc_mj.outputs.look import power_rgb_array, relative_power_array, trace_rows
 from uwoc_mj.outputs.partial import create_partial
+from uwoc_mj.sim.trace import LINK_STATES, LOCK_STATES
 
 TIMELINE = "sim_time"
 _PRIMITIVES = {
@@ -88,9 +97,18 @@ def geom_archetype(model: mujoco.MjModel, g: int):
                          quaternions=[quat], colors=color, fill_mode="solid")
 
 
+#: The field-of-view cone's colour (RGBA 0..255) and length (m); a half field of view at or
+#: beyond 90 deg is drawn at :data:`_FOV_DRAWN_MAX_RAD`.
+_FOV_RGBA = (120, 255, 160, 140)
+_FOV_LENGTH_M = 0.6
+_FOV_DRAWN_MAX_RAD = math.radians(85.0)
+
+
 def _led_cone(model: mujoco.MjModel, site: int, half_angle_rad: float,
-              length_m: float = 1.5, n: int = 24) -> rr.LineStrips3D:
-    """Lines from the LED along its half-power cone, and the cone's rim, in the body frame."""
+              length_m: float = 1.5, n: int = 24,
+              color: tuple[int, int, int, int] = (255, 230, 120, 160)) -> rr.LineStrips3D:
+    """Lines from a site (the LED, the photodiode) along a cone of ``half_angle_rad`` about
+    its z axis, and the cone's rim, in the body frame."""
     rot = np.zeros(9)
     mujoco.mju_quat2Mat(rot, model.site_quat[site])
     rot = rot.reshape(3, 3)
@@ -100,7 +118,7 @@ def _led_cone(model: mujoco.MjModel, site: int, half_angle_rad: float,
                       np.sin(phis), np.full_like(phis, np.cos(half_angle_rad))], axis=1)
     rim = origin + length_m * local @ rot.T
     spokes = [[origin, rim[i]] for i in range(0, n, n // 8)]
-    return rr.LineStrips3D([rim, *spokes], colors=[[255, 230, 120, 160]], radii=[0.003])
+    return rr.LineStrips3D([rim, *spokes], colors=[list(color)], radii=[0.003])
 
 
 def blueprint(two_axes: bool, look_at_m=(2.5, 0.0, 2.0), uplink: bool = False) -> rrb.Blueprint:
@@ -113,6 +131,8 @@ def blueprint(two_axes: bool, look_at_m=(2.5, 0.0, 2.0), uplink: bool = False) -
         rrb.TimeSeriesView(origin="signals/link", name="pointing loss (dB), received power (dBm)"),
         rrb.TimeSeriesView(origin="signals/gimbal_rate", name="gimbal rate (deg/s)"),
         rrb.TimeSeriesView(origin="signals/control", name="u, ψ, φ̇, link"),
+        rrb.TimeSeriesView(origin="signals/state", name="lock state, link state (codes)"),
+        rrb.TextLogView(origin="events", name="lock and link changes"),
     ]
     if two_axes:
         series.insert(1, rrb.TimeSeriesView(origin="signals/tilt", name="φ tilt (deg)"))
@@ -196,6 +216,11 @@ def _log_static_scene(rec: rr.RecordingStream, model: mujoco.MjModel,
     half_angle = scenario.transmitter.cone_half_angle_rad  # its beam kind's (beams.py)
     body = _name(model, mujoco.mjtObj.mjOBJ_BODY, model.site_bodyid[led], "body")
     rec.log(f"world/{body}/led_cone", _led_cone(model, led, half_angle), static=True)
+    pd = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "rx_photodiode")
+    half_fov = min(scenario.receiver.half_fov_rad, _FOV_DRAWN_MAX_RAD)
+    body = _name(model, mujoco.mjtObj.mjOBJ_BODY, model.site_bodyid[pd], "body")
+    rec.log(f"world/{body}/fov_cone", _led_cone(model, pd, half_fov, _FOV_LENGTH_M,
+                                                color=_FOV_RGBA), static=True)
 
 
 def _log_poses(rec: rr.RecordingStream, model: mujoco.MjModel, times: np.ndarray,
@@ -315,6 +340,9 @@ def _log_signals(rec: rr.RecordingStream, trace: dict[str, np.ndarray],
     _series(rec, "signals/control/phi_rate_estimated", t,
             np.degrees(trace["phi_rate_hat_rad_s"]), "φ̇ estimated (deg/s)", orange)
     _series(rec, "signals/control/psi", t, np.degrees(trace["psi_rad"]), "ψ scan (deg)", green)
+    if two_axes:
+        _series(rec, "signals/control/psi_tilt", t, np.degrees(trace["psi_tilt_rad"]),
+                "ψ tilt scan (deg)", [188, 189, 34, 255])
     _series(rec, "signals/control/u", t, trace["u"], "u (deg/period²)", red)
     _series(rec, "signals/control/in_view", t, trace["in_view"], "in view (1)", grey)
     _series(rec, "signals/control/data_link_up", t, trace["link_up"], "data link up (1)", green)
@@ -327,6 +355,37 @@ def _log_signals(rec: rr.RecordingStream, trace: dict[str, np.ndarray],
             np.degrees(trace["gimbal_rate_cmd_rad_s"]), "commanded", red)
     _series(rec, "signals/gimbal_rate/actual", t, np.degrees(trace["gimbal_rate_rad_s"]),
             "actual", grey)
+    _log_states(rec, t, trace, "")
+
+
+def _log_states(rec: rr.RecordingStream, t: np.ndarray, trace: dict[str, np.ndarray],
+                prefix: str) -> None:
+    """The supervisor's lock state and the data link's down reason (``prefix`` + the trace's
+    ``lock_state``, ``link_state``) as series of their codes and as text events where they
+    change (a column all nan, an uplink's data link in a one-way link, is left out)."""
+    for column, names, color in (("lock_state", LOCK_STATES, [148, 103, 189, 255]),
+                                 ("link_state", LINK_STATES, [214, 39, 40, 255])):
+        codes = trace[f"{prefix}{column}"]
+        if not np.isfinite(codes).any():
+            continue
+        entity = f"{prefix.rstrip('_') + '/' if prefix else ''}{column}"
+        _series(rec, f"signals/state/{entity}", t, codes, f"{prefix}{column} (code)", color)
+        changes = state_changes(codes)
+        rec.send_columns(f"events/{entity}", indexes=[rr.TimeColumn(TIMELINE,
+                                                                    duration=t[changes])],
+                         columns=rr.TextLog.columns(
+                             text=[f"{prefix}{column}: {names.get(int(c), '?')}"
+                                   if np.isfinite(c) else f"{prefix}{column}: none"
+                                   for c in codes[changes]],
+                             color=[color] * changes.size))
+
+
+def state_changes(codes: np.ndarray) -> np.ndarray:
+    """The steps where a code column takes a new value: the first step, then each change."""
+    codes = np.asarray(codes, dtype=float)
+    if codes.size == 0:
+        return np.zeros(0, dtype=int)
+    return np.r_[0, np.flatnonzero(codes[1:] != codes[:-1]) + 1]
 
 
 def _log_uplink_signals(rec: rr.RecordingStream, trace: dict[str, np.ndarray]) -> None:
@@ -340,8 +399,11 @@ def _log_uplink_signals(rec: rr.RecordingStream, trace: dict[str, np.ndarray]) -
             "uplink φ estimated (deg)", orange)
     _series(rec, "signals/uplink/tx_pointing_error", t,
             np.degrees(trace["tx_pointing_error_rad"]), "transmitter's beam off (deg)", red)
+    _series(rec, "signals/uplink/in_view", t, trace["uplink_in_view"], "uplink in view (1)",
+            [90, 90, 90, 255])
     _series(rec, "signals/uplink/data_link_up", t, trace["uplink_link_up"],
             "uplink data up (1)", green)
     _series(rec, "signals/uplink/received_power_dbm", t,
             10.0 * np.log10(np.maximum(trace["uplink_received_power_w"], 1e-30) / 1e-3),
             "uplink received power (dBm)", [148, 103, 189, 255])
+    _log_states(rec, t, trace, "uplink_")

@@ -125,15 +125,17 @@ _ANSI = re.compile(r"\x1b\[[0-9;]*m")  # Rerun's log lines are coloured
 
 def scenario_view(s) -> types.SimpleNamespace:
     """The scenario keys a recording reads (``recording.write_recording``), as plain values:
-    its name and seed, the receiver's axes and both positions, the half-angle of the cone its
-    beam kind draws, the control period."""
+    its name and seed, the receiver's axes, position and half field of view, both positions,
+    the half-angle of the cone its beam kind draws, the control period."""
     from uwoc_mj.optics.beams import make_beam
+    from uwoc_mj.sim.hardware import build_link
 
     ns = types.SimpleNamespace
     tx = s.transmitter
     cone = make_beam(tx.beam, tx.optical_power_w).drawn_half_angle_rad
     return ns(name=s.name, seed=s.seed,
-              receiver=ns(axes=tuple(s.receiver.axes), position_m=tuple(s.receiver.position_m)),
+              receiver=ns(axes=tuple(s.receiver.axes), position_m=tuple(s.receiver.position_m),
+                          half_fov_rad=float(build_link(s).optics.half_fov_rad)),
               transmitter=ns(position_m=tuple(tx.position_m), cone_half_angle_rad=cone),
               controller=ns(period_s=s.controller.period_s))
 

@@ -1,0 +1,136 @@
+"""What a run's outputs say about why the link was lost: the estimator's kind in metrics.json,
+the summary and the plot titles; states.png's scan, field-of-view, lock-state and down-reason
+panels; the recording's lock and link states and field-of-view cone. Each checked against the
+run's own trace."""
+
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+import rerun.chunk
+from helpers import run
+
+from uwoc_mj import runner
+from uwoc_mj.cli import main
+from uwoc_mj.outputs.plots import states_axes
+from uwoc_mj.outputs.recording import state_changes
+from uwoc_mj.outputs.rundir import read_trace_csv
+from uwoc_mj.scenario import load
+from uwoc_mj.sim.trace import LINK_STATES, LOCK_STATES
+
+
+@pytest.fixture(scope="module")
+def lost(tmp_path_factory):
+    """reacquire's box blocks the laser from 10 s: tracking, coasting, searching, a new fit,
+    and the data link blocked, then its beam not seen."""
+    out = tmp_path_factory.mktemp("why") / "run"
+    assert main(["run", "reacquire", "--out", str(out), "--duration-s", "14", "--rerun",
+                 "--plots"]) == 0
+    return out, read_trace_csv(out / "trace.csv"), json.loads((out / "metrics.json").read_text())
+
+
+def test_metrics_and_summary_name_the_estimator_of_runs_of_one_file():
+    """A still run and a paper run of the same file no longer read alike."""
+    lines = {}
+    for estimator, controller in (("still", "none"), ("paper", "lqr")):
+        _, r = run(duration_s=0.5, estimator={"kind": estimator},
+                   controller={"kind": controller})
+        values = r.metrics()
+        assert (values["estimator"], values["controller"]) == (estimator, controller)
+        lines[estimator] = runner.summary(values, Path("out")).splitlines()[0]
+    assert lines["still"].startswith("default: estimator still, controller none, seed 0")
+    assert lines["paper"].startswith("default: estimator paper, controller lqr, seed 0")
+
+
+def test_lock_metrics_count_the_traces_changes_and_name_its_last_state(lost):
+    _, trace, values = lost
+    lock = trace["lock_state"]
+    assert values["estimator"] == "quadrant"
+    assert values["lock_state_changes"] == int(np.count_nonzero(np.diff(lock))) >= 3
+    assert values["final_lock_state"] == LOCK_STATES[int(lock[-1])]
+    line = next(line for line in runner.summary(values, Path("out")).splitlines()
+                if line.startswith("  lock"))
+    assert line.endswith(f"; {values['final_lock_state']} at the end")
+
+
+def _panel(fig, ylabel):
+    return next(ax for ax in fig.axes if ax.get_ylabel() == ylabel)
+
+
+def test_states_png_shows_scan_field_stop_bands_lock_and_down_reason(lost):
+    out, trace, values = lost
+    scenario = load(out / "scenario.toml")
+    half_fov = values["receiver_half_fov_deg"]
+    assert (out / "plots" / "states.png").is_file()
+    fig = states_axes(trace, scenario, half_fov)
+    try:
+        assert "estimator quadrant, controller LQR" in fig._suptitle.get_text()
+        scan = _panel(fig, "scan angle ψ (deg)")
+        np.testing.assert_array_equal(scan.lines[0].get_ydata(), np.degrees(trace["psi_rad"]))
+        np.testing.assert_array_equal(scan.lines[1].get_ydata(),
+                                      np.degrees(trace["psi_tilt_rad"]))
+        off = _panel(fig, "off axis (deg)")
+        np.testing.assert_array_equal(off.lines[0].get_ydata(),
+                                      np.degrees(np.abs(trace["off_axis_rad"])))
+        assert list(off.lines[1].get_ydata()) == [half_fov, half_fov]
+        # One band per run of steps in view and per run of steps with the data link up.
+        runs = {name: int(np.sum(np.diff(np.r_[0, trace[name] > 0.5]) == 1))
+                for name in ("in_view", "link_up")}
+        assert runs["in_view"] >= 2 and runs["link_up"] >= 2
+        assert len(off.patches) == runs["in_view"] + runs["link_up"]
+        for ylabel, column, names in (("supervisor", "lock_state", LOCK_STATES),
+                                      ("data link", "link_state", LINK_STATES)):
+            ax = _panel(fig, ylabel)
+            np.testing.assert_array_equal(ax.lines[0].get_ydata(), trace[column])
+            assert [t.get_text() for t in ax.get_yticklabels()] == list(names.values())
+        assert set(trace["link_state"]) >= {0, 1, 2}  # up, blocked, beam not seen
+    finally:
+        plt.close(fig)
+
+
+def _chunks(path):
+    rows, static = defaultdict(list), {}
+    for chunk in rerun.chunk.RrdReader(path).store().stream().to_chunks():
+        if chunk.is_static:
+            static[chunk.entity_path] = chunk.to_record_batch()
+        else:
+            rows[chunk.entity_path].append(chunk.to_record_batch())
+    return rows, static
+
+
+def test_recording_logs_lock_and_link_states_their_changes_and_the_field_of_view(lost):
+    out, trace, values = lost
+    rows, static = _chunks(out / "recording.rrd")
+    # The cone's spokes leave the photodiode at the half field of view to its axis.
+    strips = static["/world/rx_scan/fov_cone"].column("LineStrips3D:strips").to_pylist()[0]
+    rim, spokes = np.array(strips[0]), np.array(strips[1:])
+    origin = spokes[0][0]
+    axis = (rim[:-1] - origin).mean(axis=0)
+    axis /= np.linalg.norm(axis)
+    rays = spokes[:, 1] - origin
+    angles = np.degrees(np.arccos(rays @ axis / np.linalg.norm(rays, axis=1)))
+    np.testing.assert_allclose(angles, values["receiver_half_fov_deg"], rtol=1e-6)
+    steps = values["control_steps"]
+    for column, names in (("lock_state", LOCK_STATES), ("link_state", LINK_STATES)):
+        series = np.concatenate([b.column("Scalars:scalars").flatten().to_numpy()
+                                 for b in rows[f"/signals/state/{column}"]])
+        np.testing.assert_array_equal(series, trace[column])
+        texts = [t for b in rows[f"/events/{column}"]
+                 for t in b.column("TextLog:text").flatten().to_pylist()]
+        changes = state_changes(trace[column])
+        assert len(texts) == 1 + int(np.count_nonzero(np.diff(trace[column])))
+        assert texts == [f"{column}: {names[int(c)]}" for c in trace[column][changes]]
+    assert values["lock_state_changes"] + 1 == len(state_changes(trace["lock_state"]))
+    psi_tilt = np.concatenate([b.column("Scalars:scalars").flatten().to_numpy()
+                               for b in rows["/signals/control/psi_tilt"]])
+    np.testing.assert_allclose(psi_tilt, np.degrees(trace["psi_tilt_rad"]), rtol=1e-12)
+    assert len(psi_tilt) == steps
+
+
+def test_state_changes_marks_the_first_step_and_each_change():
+    np.testing.assert_array_equal(state_changes(np.array([3, 3, 0, 0, 1, 2, 2, 0.0])),
+                                  [0, 2, 4, 5, 7])
+    assert state_changes(np.array([])).size == 0
