@@ -134,3 +134,50 @@ def test_state_changes_marks_the_first_step_and_each_change():
     np.testing.assert_array_equal(state_changes(np.array([3, 3, 0, 0, 1, 2, 2, 0.0])),
                                   [0, 2, 4, 5, 7])
     assert state_changes(np.array([])).size == 0
+
+
+def test_video_overlay_says_psi_the_off_axis_angle_against_the_field_stop_and_the_lock(
+        backend, lost):
+    """The text box names the scan angle, the off-axis angle (red beyond the half field of
+    view) and the lock state of the step in force; the field of view's ring is drawn."""
+    from uwoc_mj.outputs import video
+    from uwoc_mj.sim.world import World
+
+    out, trace, values = lost
+    half_fov = values["receiver_half_fov_deg"]
+    world = World(load(out / "scenario.toml"))
+    searching = int(np.flatnonzero(trace["lock_state"] == 2)[0])
+    with video.FrameRenderer(world.model, trace, width=320, height=240,
+                             half_fov_deg=half_fov) as renderer:
+        renderer.frame(world.start_qpos, float(trace["t_s"][searching]), searching)
+        with_ring = renderer._renderer.scene.ngeom
+        lines = dict(renderer._text_lines(float(trace["t_s"][searching]), searching))
+        renderer.half_fov_deg = None
+        renderer.frame(world.start_qpos, float(trace["t_s"][searching]), searching)
+        assert with_ring - renderer._renderer.scene.ngeom == video._FOV_RING_SEGMENTS
+    off = np.degrees(abs(trace["off_axis_rad"][searching]))
+    psi = np.degrees(trace["psi_rad"][searching]), np.degrees(trace["psi_tilt_rad"][searching])
+    assert f"psi = {psi[0]:+.1f}, {psi[1]:+.1f} deg" in lines
+    assert "LOCK searching" in lines
+    colour = lines[f"off axis {off:.1f} deg (FOV {half_fov:.1f})"]
+    assert colour == ((60, 60, 235) if off > half_fov else (80, 220, 80))
+
+
+def test_duplex_recording_logs_the_uplinks_in_view_and_states(tmp_path):
+    out = tmp_path / "duplex"
+    assert main(["run", "duplex", "--out", str(out), "--duration-s", "2", "--rerun"]) == 0
+    trace = read_trace_csv(out / "trace.csv")
+    rows, _ = _chunks(out / "recording.rrd")
+
+    def series(entity):
+        return np.concatenate([b.column("Scalars:scalars").flatten().to_numpy()
+                               for b in rows[entity]])
+
+    np.testing.assert_array_equal(series("/signals/uplink/in_view"), trace["uplink_in_view"])
+    for column in ("lock_state", "link_state"):
+        np.testing.assert_array_equal(series(f"/signals/state/uplink/{column}"),
+                                      trace[f"uplink_{column}"])
+        texts = [t for b in rows[f"/events/uplink/{column}"]
+                 for t in b.column("TextLog:text").flatten().to_pylist()]
+        assert len(texts) == len(state_changes(trace[f"uplink_{column}"]))
+        assert all(t.startswith(f"uplink_{column}: ") for t in texts)

@@ -40,7 +40,7 @@ def test_every_grid_point_is_an_ordinary_run_folder(swept, tmp_path):
     for name in ("trace.csv", "scenario.toml"):
         assert (again / name).read_bytes() == (folder / name).read_bytes()
     summary = (swept / "summary.md").read_text()
-    assert summary.count("| clear_ocean | 6,0,2 | lqr | 2 |") == 1
+    assert summary.count("| clear_ocean | 6,0,2 | lqr | paper | 2 |") == 1
     assert (swept / "plots" / "metrics_vs_transmitter.position_m.png").stat().st_size > 10_000
     plan = json.loads((swept / "sweep.json").read_text())
     assert plan["grid"]["water.preset"] == ["coastal", "clear_ocean"]

@@ -35,6 +35,7 @@ from uwoc_mj.outputs.rundir import (
     write_trace_csv,
 )
 from uwoc_mj.scenario import Scenario, check_replayable, dumps, load, resolve_topology
+from uwoc_mj.sim.hardware import build_link
 from uwoc_mj.sim.loop import ClosedLoop, FrameLog, PhysicsUnstable, check_memory
 from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.trace import COL, DOWN_METRICS, LINK_STATES, Trace
@@ -381,7 +382,9 @@ def render_frames(world: World, frames: FrameLog, columns: dict, options: VideoO
     stats = video.render_video(world.model, times, qpos, columns, path, camera=options.camera,
                                width=options.width, height=options.height, fps=options.fps,
                                shadows=options.shadows, progress=bar, mocap_pos=mocap,
-                               crf=options.crf, spheres=spheres)
+                               crf=options.crf, spheres=spheres,
+                               half_fov_deg=math.degrees(
+                                   build_link(world.scenario).optics.half_fov_rad))
     bar.done()
     return (f"video         {path} ({stats['frames']} frames, {stats['width']}x"
             f"{stats['height']}, {stats['frames_per_s']:.0f} frames/s rendered)")

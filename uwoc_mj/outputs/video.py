@@ -14,8 +14,13 @@ receiver and the transmitter's whole path in the trace) at any distance.
   stub at the LED;
 - the gimbal's pointing axis (site ``rx_boresight``, scan excluded), a thin white line as long
   as the link, so that a misalignment shows as the angle between it and the beam;
+- the receiver's field of view, given its half angle: a green ring about the photodiode's own
+  axis (scan included) at :data:`_FOV_RING_DISTANCE_M`, of radius that distance x tan(half
+  field of view): the transmitter is in view only while the beam passes inside it;
 - a text box, top left: simulated time, pan misalignment phi (deg), V_d (V), pointing loss
-  (dB), IN VIEW / NO SIGNAL / BLOCKED, DATA UP (its rate) / DATA DOWN (why).
+  (dB), the scan angle psi (deg), the photodiode's off-axis angle against the half field of
+  view (red beyond it), the supervisor's lock state, IN VIEW / NO SIGNAL / BLOCKED, DATA UP
+  (its rate) / DATA DOWN (why).
 
 Rendering is offscreen only. MuJoCo picks its GL backend from ``MUJOCO_GL`` when ``mujoco`` is
 first imported: ``gl.select_gl_backend_env`` (imports nothing from mujoco; call it first)
@@ -47,7 +52,7 @@ import numpy as np
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.outputs.gl import ensure_gl_backend
 from uwoc_mj.outputs.look import power_rgb, relative_power, trace_rows
-from uwoc_mj.sim.trace import LINK_STATES
+from uwoc_mj.sim.trace import LINK_STATES, LOCK_STATES
 
 if TYPE_CHECKING:  # mujoco is imported lazily: select_gl_backend_env must run before it
     import mujoco
@@ -60,6 +65,8 @@ PHOTODIODE_SITE = "rx_photodiode"
 BORESIGHT_SITE = "rx_boresight"
 #: With a transceiver on the transmitter (docs/duplex.md): the uplink's columns, its
 #: detector and the transmitter's pointing axis.
+#: Trace columns the text box shows when the trace has them (scan, field of view, lock).
+OPTIONAL_KEYS = ("psi_rad", "psi_tilt_rad", "off_axis_rad", "lock_state")
 UPLINK_KEYS = ("uplink_los", "uplink_pointing_loss_db", "uplink_phi_rad", "uplink_link_state",
                "uplink_rate_bps", "tx_pointing_error_rad")
 TX_PHOTODIODE_SITE = "tx_photodiode"
@@ -82,6 +89,13 @@ _ROBOT_ROOM_M = 0.8
 OVERVIEW_CAMERA = "overview"
 _BORESIGHT_RADIUS_M = 0.004
 _BORESIGHT_RGBA = (1.0, 1.0, 1.0, 0.55)
+#: The field-of-view ring: its distance along the photodiode's axis (m), segments, their
+#: radius (m) and colour; a half field of view beyond :data:`_FOV_RING_MAX_DEG` is drawn there.
+_FOV_RING_DISTANCE_M = 0.4
+_FOV_RING_SEGMENTS = 24
+_FOV_RING_RADIUS_M = 0.008
+_FOV_RING_RGBA = (0.45, 1.0, 0.6, 0.7)
+_FOV_RING_MAX_DEG = 80.0
 # --------------------------------------------------------------------------- frames
 
 class FrameRenderer:
@@ -96,9 +110,12 @@ class FrameRenderer:
 
     def __init__(self, model: mujoco.MjModel, trace: Mapping[str, np.ndarray], *,
                  camera: str = "overview", width: int = 1280, height: int = 720,
-                 shadows: bool = False) -> None:
+                 shadows: bool = False, half_fov_deg: float | None = None) -> None:
         import mujoco
 
+        #: The receiver's half field of view (deg): drawn as a ring, and the text box's
+        #: off-axis angle is red beyond it (None: neither).
+        self.half_fov_deg = half_fov_deg
         self.camera_id = camera_id(model, camera)
         self.camera = camera
         self.width, self.height = _check_size(width, height)
@@ -170,6 +187,8 @@ class FrameRenderer:
         if self._uplink is not None:
             self._add_boresight(self._uplink[1], self._boresight)
         self._add_beam(row)
+        if self.half_fov_deg is not None:
+            self._add_fov_ring()
         self._renderer.render(out=self._rgb)
         _draw_text_box(self._rgb, self._text_lines(time_s, row), rgb=True)
         return self._rgb
@@ -199,6 +218,23 @@ class FrameRenderer:
         axis = self.data.site_xmat[site].reshape(3, 3)[:, 2]
         length = float(np.linalg.norm(self.data.site_xpos[far_site] - start))
         self._add_capsule(start, start + axis * length, _BORESIGHT_RADIUS_M, _BORESIGHT_RGBA)
+
+    def _add_fov_ring(self) -> None:
+        """The field of view as a ring of capsules about the photodiode's z axis (scan
+        included), as many segments as the scene has room for."""
+        centre_axis = self.data.site_xmat[self._photodiode].reshape(3, 3)
+        origin = self.data.site_xpos[self._photodiode]
+        radius = _FOV_RING_DISTANCE_M * math.tan(math.radians(min(self.half_fov_deg,
+                                                                  _FOV_RING_MAX_DEG)))
+        angles = np.linspace(0.0, 2.0 * math.pi, _FOV_RING_SEGMENTS + 1)
+        local = np.stack([radius * np.cos(angles), radius * np.sin(angles),
+                          np.full_like(angles, _FOV_RING_DISTANCE_M)], axis=1)
+        points = origin + local @ centre_axis.T
+        scene = self._renderer.scene
+        for a, b in zip(points[:-1], points[1:], strict=True):
+            if scene.ngeom >= scene.maxgeom:
+                break
+            self._add_capsule(a, b, _FOV_RING_RADIUS_M, _FOV_RING_RGBA)
 
     def _add_beam(self, row: int) -> None:
         if row < 0:
@@ -275,8 +311,29 @@ class FrameRenderer:
             (f"phi = {phi_deg:+.2f} deg", white),
             (f"V_d = {float(self.trace['v_d'][row]):.2f} V", white),
             (f"pointing loss {float(self.trace['pointing_loss_db'][row]):.1f} dB", white),
-            view, data, *self._uplink_lines(row),
+            *self._scan_lines(row), view, data, *self._uplink_lines(row),
         ]
+
+    def _scan_lines(self, row: int) -> list[tuple[str, tuple[int, int, int]]]:
+        """The scan angle psi, the off-axis angle against the half field of view and the
+        lock state, each when the trace has its column."""
+        white, green, red = (235, 235, 235), (80, 220, 80), (60, 60, 235)
+        tr, lines = self.trace, []
+        if "psi_rad" in tr:
+            psi = f"psi = {math.degrees(float(tr['psi_rad'][row])):+.1f}"
+            tilt = float(tr["psi_tilt_rad"][row]) if "psi_tilt_rad" in tr else math.nan
+            lines.append((psi + (f", {math.degrees(tilt):+.1f}" if math.isfinite(tilt)
+                                 else "") + " deg", white))
+        if "off_axis_rad" in tr:
+            off = math.degrees(abs(float(tr["off_axis_rad"][row])))
+            if self.half_fov_deg is None:
+                lines.append((f"off axis {off:.1f} deg", white))
+            else:
+                lines.append((f"off axis {off:.1f} deg (FOV {self.half_fov_deg:.1f})",
+                              green if off <= self.half_fov_deg else red))
+        if "lock_state" in tr and math.isfinite(state := float(tr["lock_state"][row])):
+            lines.append((f"LOCK {LOCK_STATES.get(int(state), '?')}", white))
+        return lines
 
     def _uplink_lines(self, row: int) -> list[tuple[str, tuple[int, int, int]]]:
         """The transmitter's end: its beam's error, its gimbal's, the uplink's data."""
@@ -413,6 +470,7 @@ def _check_trace(trace: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     keys = TRACE_KEYS
     if "uplink_d_m" in trace and np.isfinite(np.asarray(trace["uplink_d_m"], dtype=float)).any():
         keys = TRACE_KEYS + UPLINK_KEYS
+    keys = keys + tuple(key for key in OPTIONAL_KEYS if key in trace)
     columns = {key: np.asarray(trace[key], dtype=float).ravel() for key in keys}
     lengths = {key: c.size for key, c in columns.items()}
     if len(set(lengths.values())) != 1:
@@ -510,7 +568,8 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
                  fps: float = 30.0, shadows: bool = False,
                  progress: Callable[[int, int], None] | None = None,
                  mocap_pos: np.ndarray | None = None, crf: int = DEFAULT_CRF,
-                 spheres: list[tuple[np.ndarray, np.ndarray]] | None = None) -> dict:
+                 spheres: list[tuple[np.ndarray, np.ndarray]] | None = None,
+                 half_fov_deg: float | None = None) -> dict:
     """Write an H.264 MP4 video of the states ``qpos`` (n, nq) at simulated ``times`` (n,), s.
 
     ``mocap_pos`` (n, nmocap, 3), if given, places the mocap bodies (obstacles); ``spheres``,
@@ -523,6 +582,9 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
     only when complete: it is written as ``<stem>.partial<suffix>`` beside it and renamed;
     on any error, Ctrl-C included, the partial file is removed. The caller's model is left
     unchanged.
+
+    ``half_fov_deg``, the receiver's half field of view, draws its ring and colours the text
+    box's off-axis angle (:class:`FrameRenderer`).
 
     ``crf`` is x264's constant rate factor (0 lossless ... 51; 23 its default, lower is better).
 
@@ -543,7 +605,7 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
     partial = out.with_name(f"{out.stem}.partial{out.suffix}")
     # Checks camera, size and trace, and makes the GL context, before any file exists.
     renderer = FrameRenderer(model, trace, camera=camera, width=width, height=height,
-                             shadows=shadows)
+                             shadows=shadows, half_fov_deg=half_fov_deg)
     writer = None
     done = False
     try:
