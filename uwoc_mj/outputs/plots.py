@@ -194,7 +194,7 @@ def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = No
                  f"{scenario.transmitter.drift.kind} drift, c = "
                  f"{scenario.water.attenuation_at(scenario.transmitter.wavelength_nm):.3g} /m",
                  fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.3 / fig.get_figheight()))  # room for the title
     return fig
 
 
