@@ -33,14 +33,7 @@ from uwoc_mj.sim.trace import LINK_STATES, LOCK_STATES  # noqa: E402
 
 
 def _shade_outages(ax, t: np.ndarray, los: np.ndarray) -> None:
-    blocked = los < 0.5
-    if not blocked.any():
-        return
-    edges = np.flatnonzero(np.diff(np.r_[0, blocked.astype(int), 0]))
-    dt = t[1] - t[0] if t.size > 1 else 0.0
-    for start, stop in zip(edges[::2], edges[1::2], strict=True):
-        ax.axvspan(t[start], t[stop - 1] + dt, color="0.85", lw=0,
-                   label="line of sight blocked" if start == edges[0] else None)
+    _shade_runs(ax, t, np.asarray(los) < 0.5, "line of sight blocked", "0.85", alpha=1.0)
 
 
 def _steady_limits(ax, *series: np.ndarray) -> None:
@@ -65,7 +58,7 @@ def kinds_title(scenario: Scenario) -> str:
 
 
 def _shade_runs(ax, t: np.ndarray, on: np.ndarray, label: str, color: str,
-                ymin: float = 0.0, ymax: float = 1.0) -> None:
+                ymin: float = 0.0, ymax: float = 1.0, alpha: float = 0.25) -> None:
     """Bands over the steps where ``on`` holds, each to the next step's time (the state in
     force over its control period)."""
     on = np.asarray(on, dtype=float) > 0.5
@@ -74,7 +67,7 @@ def _shade_runs(ax, t: np.ndarray, on: np.ndarray, label: str, color: str,
     edges = np.flatnonzero(np.diff(np.r_[0, on.astype(int), 0]))
     dt = t[1] - t[0] if t.size > 1 else 0.0
     for start, stop in zip(edges[::2], edges[1::2], strict=True):
-        ax.axvspan(t[start], t[stop - 1] + dt, ymin=ymin, ymax=ymax, color=color, alpha=0.25,
+        ax.axvspan(t[start], t[stop - 1] + dt, ymin=ymin, ymax=ymax, color=color, alpha=alpha,
                    lw=0, label=label if start == edges[0] else None)
 
 
