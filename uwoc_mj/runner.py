@@ -35,6 +35,7 @@ from uwoc_mj.outputs.rundir import (
     write_trace_csv,
 )
 from uwoc_mj.scenario import Scenario, check_replayable, dumps, load, resolve_topology
+from uwoc_mj.sim.hardware import build_link
 from uwoc_mj.sim.loop import ClosedLoop, FrameLog, PhysicsUnstable, check_memory
 from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.trace import COL, DOWN_METRICS, LINK_STATES, Trace
@@ -381,7 +382,9 @@ def render_frames(world: World, frames: FrameLog, columns: dict, options: VideoO
     stats = video.render_video(world.model, times, qpos, columns, path, camera=options.camera,
                                width=options.width, height=options.height, fps=options.fps,
                                shadows=options.shadows, progress=bar, mocap_pos=mocap,
-                               crf=options.crf, spheres=spheres)
+                               crf=options.crf, spheres=spheres,
+                               half_fov_deg=math.degrees(
+                                   build_link(world.scenario).optics.half_fov_rad))
     bar.done()
     return (f"video         {path} ({stats['frames']} frames, {stats['width']}x"
             f"{stats['height']}, {stats['frames_per_s']:.0f} frames/s rendered)")
@@ -508,6 +511,14 @@ def _received_text(values: dict) -> str:
 COASTING_SHOWN_FRACTION = 0.1
 
 
+def _kinds_text(values: dict) -> str:
+    """The summary's first words: the estimator's and the controller's kinds (a metrics.json
+    written without ``estimator`` gives the controller alone)."""
+    estimator = values.get("estimator")
+    controller = f"controller {values['controller']}"
+    return controller if estimator is None else f"estimator {estimator}, {controller}"
+
+
 def _lock_text(values: dict) -> str:
     lock = values.get("time_to_lock_s")
     if lock is None:
@@ -525,7 +536,8 @@ def _lock_text(values: dict) -> str:
     coasting = values.get("coasting_fraction")
     if coasting and coasting >= COASTING_SHOWN_FRACTION:
         text += f"; coasting without signal {_percent(coasting)} of the run"
-    return text
+    final = values.get("final_lock_state")
+    return text + (f"; {final} at the end" if final not in (None, "tracking") else "")
 
 
 
@@ -613,7 +625,7 @@ def summary(values: dict, out_dir: Path) -> str:
     saturated = values.get("saturated_fraction") or 0.0
     light = values.get("pointing_light", "beam")
     return "\n".join([
-        f"{values['name']}: {values['controller']}, seed {values['seed']}, "
+        f"{values['name']}: {_kinds_text(values)}, seed {values['seed']}, "
         f"{_length_text(values)}{values['sim_time_s']:.1f} s simulated in "
         f"{values['wall_time_s']:.2f} s ({values['realtime_factor']:.0f}x real time)",
         *(["  NO SIGNAL     the transmitter was never in view: nothing below was tracked"]
