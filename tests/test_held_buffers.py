@@ -104,3 +104,77 @@ def test_a_run_binds_mjdatas_arrays_and_the_drifts_at_its_start(drift):
     assert end._steer_out is None or _is_held(end._block_held)
     assert loop._hulls and all(_is_held(q) and _is_held(w) for q, w, _ in loop._hulls)
     assert loop._sway is not None and all(map(_is_held, loop._sway.args[:4]))
+
+
+def test_a_row_cursor_writes_and_reads_the_row_it_was_moved_to():
+    """A trace's row cursor (tick_native.Rows): put, attitude and take on the cursor after
+    seek(k) write and read row k of the trace, bit for bit as on the numpy row, and no
+    other row."""
+    native = tick_native.module()
+    rng = np.random.default_rng(5)
+    data, ref = np.full((40, len(COLUMN)), np.nan), np.full((40, len(COLUMN)), np.nan)
+    rows = tick_native.Rows(data)
+    assert _is_held(rows.cursor)
+    columns = attitude_columns("tx")
+    quat, omega = rng.normal(size=4), rng.normal(size=3)
+    for _ in range(300):
+        k = int(rng.integers(0, 40))
+        index = tuple(int(i) for i in rng.choice(len(COLUMN), 5, replace=False))
+        values = tuple(rng.normal(scale=10.0 ** rng.uniform(-6, 6), size=5).tolist())
+        rows.seek(rows.cursor, k)
+        native.put(rows.cursor, index, values)
+        native.put(ref[k], index, values)
+        native.attitude(rows.cursor, columns, quat, omega)
+        native.attitude(ref[k], columns, quat, omega)
+        assert _bits(data) == _bits(ref)
+        assert _bits(rows.take(rows.cursor, index)) == _bits(ref[k].take(index).tolist())
+        assert rows.at(k) is rows.cursor
+    assert rows.take(rows.cursor, ()) == []
+
+
+def test_a_row_cursor_refuses_rows_outside_its_trace_and_what_it_cannot_hold():
+    native = tick_native.module()
+    data = np.zeros((3, 4))
+    cursor = native.rows(data)
+    for k in (-1, 3):
+        with pytest.raises(IndexError, match="outside a trace of 3"):
+            native.seek(cursor, k)
+    with pytest.raises(IndexError, match="outside a row of 4"):
+        native.put(cursor, (4,), (1.0,))
+    with pytest.raises(IndexError, match="outside a row of 4"):
+        native.take(cursor, (0, 4))
+    with pytest.raises(TypeError, match="row cursor"):
+        native.seek(native.hold(np.zeros(4), True), 0)
+    with pytest.raises(ValueError, match="2-D float64"):
+        native.rows(np.zeros(4))
+    with pytest.raises(ValueError, match="2-D float64"):
+        native.rows(np.zeros((3, 4), dtype=np.float32))
+    frozen = np.zeros((3, 4))
+    frozen.flags.writeable = False
+    with pytest.raises((ValueError, BufferError)):
+        native.rows(frozen)
+
+
+def test_without_the_build_the_rows_are_the_numpy_rows(monkeypatch):
+    monkeypatch.setitem(tick_native._loaded, "module", None)
+    data = np.zeros((3, 4))
+    rows = tick_native.Rows(data)
+    assert rows.cursor is None and rows.take is tick_native.take_python
+    row = rows.at(2)
+    assert type(row) is np.ndarray and np.shares_memory(row, data[2])
+
+
+def test_a_run_writes_its_trace_through_the_row_cursor():
+    """After begin the loop's rows are a cursor on its trace; a trace put in place after
+    begin is written in its turn (the cursor made again for it), the same rows as a run
+    that had it from the start."""
+    loop = Run(scenario(duration_s=1.0)).loop
+    loop.begin()
+    assert _is_held(loop._rows.cursor) and loop._rows.data is loop.trace.data
+    first = loop.run().filled.copy()
+    loop.begin()
+    replaced = np.full_like(loop.trace.data, np.nan)
+    loop.trace.data = replaced
+    loop.step_tick()  # the physics step that carries tick 0
+    assert loop.error is None and loop._rows.data is replaced and loop.trace.rows == 1
+    assert _bits(replaced[0]) == _bits(first[0])

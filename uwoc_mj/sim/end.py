@@ -386,10 +386,12 @@ class End:
             send_second(self._ctrl, self.servo_command, self._act_rate)
 
     # ---- the tick ---------------------------------------------------------------------
-    def tick(self, k: int, row: np.ndarray, timer=None) -> Measurement:
+    def tick(self, k: int, row, timer=None) -> Measurement:
         """Control period k: measure, track, command the gimbal, fill the row's columns of
-        this end; returns the pointing detector's measurement. ``timer`` (``uwoc-mj bench``)
-        times the parts "channel", "estimator" and "controller"."""
+        this end (``row``: the trace's row k, a numpy row or the row cursor the compiled
+        helpers write, ``sim/tick_native.py``'s Rows); returns the pointing detector's
+        measurement. ``timer`` (``uwoc-mj bench``) times the parts "channel", "estimator"
+        and "controller"."""
         if timer is not None:
             timer.start("channel")
         quadrant = None if self.quadrant_noise is None else self.quadrant_noise[k].tolist()
@@ -418,8 +420,8 @@ class End:
                                              else self._zero_quadrants,
                                              geometry if self._same_view else None)
             data_in_view = in_view_of(self.data_channel, data, self.in_view_sigmas)
-            row[c.received_power_w] = data.received_power_w
-            row[c.pointing_loss_db] = data.pointing_loss_db
+            self._put(row, (c.received_power_w, c.pointing_loss_db),
+                      (data.received_power_w, data.pointing_loss_db))
             if self.config.judges_link:
                 self._put(row, self._link_index,
                           link_values(*link_state(self.link, data, data_in_view)))
@@ -427,7 +429,7 @@ class End:
             self._steer(k, row, meas, view_v, timer)
         return meas
 
-    def _steer(self, k: int, row: np.ndarray, meas: Measurement, view_v: float, timer
+    def _steer(self, k: int, row, meas: Measurement, view_v: float, timer
                ) -> None:
         qpos, ctrl, qvel = self._qpos, self._ctrl, self._qvel
         two = self.two_axes

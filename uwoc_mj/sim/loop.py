@@ -61,7 +61,7 @@ from uwoc_mj.sim.memory import memory_available
 from uwoc_mj.sim.mujoco_log import capturing
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
-from uwoc_mj.sim.tick_native import hold, put_function, sway_stage, use_compiled_thrust
+from uwoc_mj.sim.tick_native import Rows, hold, put_function, sway_stage, use_compiled_thrust
 from uwoc_mj.sim.trace import (
     COL,
     COLUMN,
@@ -99,6 +99,7 @@ _SCAN_REACH_RAD = 2 * 0.35
 _JUMP_MARGIN_RAD = math.radians(10.0)
 #: The row's time and transmitter position columns, as the tick writes them.
 _TIME_POSITION = (COL.t_s, COL.tx_x_m, COL.tx_y_m, COL.tx_z_m)
+_EMISSION = (COL.tx_pointing_error_rad,)
 _FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u",
                    "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
 
@@ -237,8 +238,7 @@ class ClosedLoop:
             k = self.trace.rows
             for hook in self.before_tick:
                 hook(self, k)
-            self._control_period(self._check_stable())
-            self._check_row()
+            self._check_row(self._control_period(self._check_stable()))
             for hook in self.after_tick:
                 hook(self, k)
         except BaseException as error:  # noqa: BLE001 - re-raised by run() outside MuJoCo
@@ -262,12 +262,13 @@ class ClosedLoop:
                                   f"to {time_s:.3f} s")
         return time_s
 
-    def _check_row(self) -> None:
-        """After a tick: its row's state, estimate and command must be finite and not huge
-        (an estimate running away to 1e300 overflows every metric); if not, drop the row."""
+    def _check_row(self, row) -> None:
+        """After a tick: its row (``row``, as :meth:`_control_period` wrote it) must have
+        its state, estimate and command finite and not huge (an estimate running away to
+        1e300 overflows every metric); if not, drop the row."""
         k = self.trace.rows - 1
-        row = self.trace.data[k]
-        values = row.take(self._check_index).tolist()  # one read, as floats
+        values = self._rows.take(row, self._check_index)  # one read, as floats
+        row = self.trace.data[k]  # for the rare paths below
         off_axis = values.pop()  # the rest: the columns that must be finite
         # Each |v| is at most their sum (a float sum of non-negatives only grows), so a sum
         # below the bound clears them all; nan or inf makes the sum fail it.
@@ -305,17 +306,25 @@ class ClosedLoop:
             return self.error.time_s
         return float(self.world.data.time)
 
-    def _control_period(self, time_s: float) -> None:
+    def _control_period(self, time_s: float):
         # Views into MjData (resolved once in __init__); this is the hot path of the callback.
-        # time_s: MuJoCo's time (the tick does not move it).
+        # time_s: MuJoCo's time (the tick does not move it). Returns the row it wrote (the
+        # trace's row cursor on it where compiled, sim/tick_native.py's Rows).
         k = self.trace.rows
-        row = self.trace.data[k]
+        rows = self._rows
+        if rows.data is not self.trace.data:  # a trace put in place since begin()
+            self._rows = rows = Rows(self.trace.data)
+        row = rows.cursor
+        if row is None:
+            row = self.trace.data[k]
+        else:
+            rows.seek(row, k)
         timer = self.timer
         self.waterline.tick(self._data, k * self.period_s)
         meas = self.receiver.tick(k, row, timer)
         if self.transmitter is not None:  # on the same geometry, before the occluders move
             self.transmitter.tick(k, row)
-            row[COL.tx_pointing_error_rad] = meas.theta_rad  # the downlink's emission angle
+            self._put(row, _EMISSION, (meas.theta_rad,))  # the downlink's emission angle
         if self.disturbance.active or self.station is not None:
             if timer is not None:
                 timer.start("disturbance")
@@ -337,6 +346,7 @@ class ClosedLoop:
         for quat, omega, columns in self._hulls:
             attitude(row, columns, quat, omega)
         self.trace.rows = k + 1
+        return row
 
     def begin(self) -> None:
         """Back to the start: world, tracker, controllers, disturbances, scan, trace. :meth:`run`
@@ -367,7 +377,8 @@ class ClosedLoop:
         self._unstable_counts = operator.itemgetter(*(i for _, i in self._warnings))
         self._finite_index = np.array([COLUMN[name] for name in _FINITE_COLUMNS])
         #: The checked columns and the off-axis angle (_check_row), read in one take.
-        self._check_index = np.append(self._finite_index, COL.off_axis_rad)
+        self._check_index = (*map(int, self._finite_index), COL.off_axis_rad)
+        self._rows = Rows(self.trace.data)  # the rows as the tick writes them
         #: The last accepted row's time and off-axis angle (before the first: none).
         self._last_row = (-math.inf, math.nan)
 

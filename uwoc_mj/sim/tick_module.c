@@ -53,6 +53,11 @@
     thrusters' forces as a list. block: ThrusterPilot.block()'s constants.
   - hold(array, writable): the array's float64 buffer acquired once, a capsule every array
     argument above takes in the array's place (../py_buffer.h): no acquisition a call.
+  - rows(trace): a whole trace (a C-contiguous float64 array, rows x columns) held once for
+    writing, as a row cursor: a held buffer (../py_buffer.h) that every row argument above
+    takes in the row's place, on the row seek(cursor, k) last moved it to (row 0 at first).
+  - take(row, index): [row[index[0]], row[index[1]], ...] as Python floats (a row, or a
+    cursor on one): numpy's row.take(index).tolist() for a tuple of ints.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -1050,6 +1055,124 @@ static PyObject* waves(PyObject* self, PyObject* const* args, Py_ssize_t nargs) 
   return result;
 }
 
+/* A row cursor (rows): its first member is the row's held buffer, so that the capsule reads as
+   one (UWOC_HELD, uwoc_float64 copies it); `whole` owns the trace's export. */
+typedef struct {
+  Py_buffer row;
+  Py_buffer whole;
+  Py_ssize_t n_rows, n_columns;
+  Py_ssize_t shape, stride; /* the row's, for row.shape and row.strides */
+} Cursor;
+
+static void cursor_free(PyObject* capsule) {
+  Cursor* cursor = (Cursor*)PyCapsule_GetPointer(capsule, UWOC_HELD);
+  if (cursor == NULL) return;
+  PyBuffer_Release(&cursor->whole);
+  PyMem_Free(cursor);
+}
+
+static PyObject* rows(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  (void)self;
+  if (nargs != 1) {
+    PyErr_Format(PyExc_TypeError, "_tick.rows: expected 1 argument, got %zd", nargs);
+    return NULL;
+  }
+  if (PyCapsule_CheckExact(args[0])) {
+    PyErr_SetString(PyExc_TypeError, "_tick.rows: expected an array, got a held buffer");
+    return NULL;
+  }
+  Cursor* cursor = (Cursor*)PyMem_Calloc(1, sizeof(Cursor));
+  if (cursor == NULL) return PyErr_NoMemory();
+  const int got = uwoc_float64(args[0], &cursor->whole, 1);
+  if (got <= 0 || cursor->whole.ndim != 2) {
+    if (got > 0) PyBuffer_Release(&cursor->whole);
+    PyMem_Free(cursor);
+    if (got != 0 || !PyErr_Occurred())
+      PyErr_SetString(PyExc_ValueError, "_tick.rows: expected a writable 2-D float64 array");
+    return NULL;
+  }
+  cursor->n_rows = cursor->whole.shape[0];
+  cursor->n_columns = cursor->whole.shape[1];
+  cursor->shape = cursor->n_columns;
+  cursor->stride = (Py_ssize_t)sizeof(double);
+  cursor->row = cursor->whole;
+  cursor->row.obj = NULL; /* the export is whole's */
+  cursor->row.len = cursor->n_columns * (Py_ssize_t)sizeof(double);
+  cursor->row.ndim = 1;
+  cursor->row.shape = &cursor->shape;
+  cursor->row.strides = &cursor->stride;
+  cursor->row.suboffsets = NULL;
+  PyObject* capsule = PyCapsule_New(cursor, UWOC_HELD, cursor_free);
+  if (capsule == NULL) {
+    PyBuffer_Release(&cursor->whole);
+    PyMem_Free(cursor);
+  }
+  return capsule;
+}
+
+/* seek(cursor, k): the cursor onto row k of its trace (0 <= k < its rows). */
+static PyObject* seek(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  (void)self;
+  if (nargs != 2) {
+    PyErr_Format(PyExc_TypeError, "_tick.seek: expected 2 arguments, got %zd", nargs);
+    return NULL;
+  }
+  if (!PyCapsule_CheckExact(args[0]) || PyCapsule_GetDestructor(args[0]) != cursor_free) {
+    PyErr_SetString(PyExc_TypeError, "_tick.seek: expected a row cursor (_tick.rows)");
+    return NULL;
+  }
+  Cursor* cursor = (Cursor*)PyCapsule_GetPointer(args[0], UWOC_HELD);
+  if (cursor == NULL) return NULL;
+  const Py_ssize_t k = PyLong_AsSsize_t(args[1]);
+  if (k == -1 && PyErr_Occurred()) return NULL;
+  if (k < 0 || k >= cursor->n_rows) {
+    PyErr_Format(PyExc_IndexError, "_tick.seek: row %zd outside a trace of %zd", k,
+                 cursor->n_rows);
+    return NULL;
+  }
+  cursor->row.buf = (char*)cursor->whole.buf + k * cursor->row.len;
+  Py_RETURN_NONE;
+}
+
+static PyObject* take(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  (void)self;
+  if (nargs != 2) {
+    PyErr_Format(PyExc_TypeError, "_tick.take: expected 2 arguments, got %zd", nargs);
+    return NULL;
+  }
+  if (!PyTuple_CheckExact(args[1])) {
+    PyErr_SetString(PyExc_TypeError, "_tick.take: index must be a tuple of ints");
+    return NULL;
+  }
+  Py_buffer view;
+  const int got = uwoc_float64(args[0], &view, 0);
+  if (got <= 0) {
+    if (got < 0) PyErr_SetString(PyExc_ValueError, "_tick.take: expected a float64 row");
+    return NULL;
+  }
+  const double* row = (const double*)view.buf;
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t count = PyTuple_GET_SIZE(args[1]);
+  PyObject* result = PyList_New(count);
+  for (Py_ssize_t i = 0; i < count && result != NULL; i++) {
+    const Py_ssize_t at = PyLong_AsSsize_t(PyTuple_GET_ITEM(args[1], i));
+    PyObject* item = NULL;
+    if (at == -1 && PyErr_Occurred()) {
+    } else if (at < 0 || at >= length) {
+      PyErr_Format(PyExc_IndexError, "_tick.take: index %zd outside a row of %zd", at, length);
+    } else {
+      item = PyFloat_FromDouble(row[at]);
+    }
+    if (item == NULL) {
+      Py_CLEAR(result);
+    } else {
+      PyList_SET_ITEM(result, i, item);
+    }
+  }
+  PyBuffer_Release(&view);
+  return result;
+}
+
 static PyMethodDef methods[] = {
     {"bubbles", (PyCFunction)(void (*)(void))bubbles, METH_FASTCALL,
      "Occluders._bubbles: one plume's live bubbles' centres."},
@@ -1079,6 +1202,12 @@ static PyMethodDef methods[] = {
      "ThrusterPilot's period: track, hold_attitude and finish's allocation."},
     {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
      "hold(array, writable): the array's float64 buffer acquired once (py_buffer.h)."},
+    {"rows", (PyCFunction)(void (*)(void))rows, METH_FASTCALL,
+     "rows(trace): a row cursor on a trace held for the run (a held row buffer)."},
+    {"seek", (PyCFunction)(void (*)(void))seek, METH_FASTCALL,
+     "seek(cursor, k): the cursor onto row k."},
+    {"take", (PyCFunction)(void (*)(void))take, METH_FASTCALL,
+     "take(row, index): row's values at index as a list of floats."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",

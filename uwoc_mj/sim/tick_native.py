@@ -71,6 +71,39 @@ def put_function():
     return put_python if found is None else found.put
 
 
+def take_python(row, index: tuple[int, ...]) -> list[float]:
+    """``row``'s values at ``index`` as floats: the reference of the compiled ``take``."""
+    return row.take(index).tolist()
+
+
+class Rows:
+    """The trace's rows as the tick writes them: row k of ``data`` as the compiled helpers
+    take it, a row cursor (``rows`` in ``tick_module.c``: ``data``'s buffer held once for the
+    run, ``seek(cursor, k)`` moves it onto row k), so that a tick makes no numpy view and its
+    helpers acquire no buffer; without the build ``cursor`` is None and the tick writes the
+    numpy row (the Python references). ``take(row, index)`` reads a row's values at
+    ``index`` (a tuple of ints) as floats, numpy's ``row.take(index).tolist()``. The cursor
+    keeps ``data`` alive, and writes where ``data``'s memory was when it was made: a trace
+    is never resized in place."""
+
+    def __init__(self, data) -> None:
+        found = module()
+        if found is not None and not hasattr(found, "rows"):  # built before the cursor
+            found = None
+        self.data = data
+        self.cursor = None if found is None else found.rows(data)
+        self.seek = None if found is None else found.seek
+        self.take = take_python if found is None else found.take
+
+    def at(self, k: int):
+        """Row ``k`` (0 <= k < rows) for writing: the cursor moved onto it (a row an earlier
+        call gave is then this one too), or the numpy row."""
+        if self.cursor is None:
+            return self.data[k]
+        self.seek(self.cursor, k)
+        return self.cursor
+
+
 def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None] | None:
     """The compiled ``sway`` for ``drift``'s period at time t (``stage(t)`` in place of
     ``drift.apply(k, t, data)``: the same wrench into ``data.xfrc_applied[body]``, the
