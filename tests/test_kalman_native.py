@@ -649,3 +649,49 @@ def test_a_quadrant_sum_the_kernel_cannot_evaluate_keeps_the_python_steps():
         own.step(reading, (0.0, 0.0))
         ours.step(reading, (0.0, 0.0))
         assert own.z.tobytes() == ours.z.tobytes() and own.P.tobytes() == ours.P.tobytes()
+
+
+def _unheld(ekf):
+    """``ekf`` with its kernel given the arrays themselves each call (kalman_native.hold as
+    the identity): the buffers acquired per call, the reference for the held ones."""
+    def arrays():
+        kf = ekf._kf
+        found = (kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R)
+        return (*found, found)
+    ekf._hold = arrays
+    return ekf
+
+
+@pytest.mark.parametrize("make", [lambda: PaperEKF(SETTINGS),
+                                  lambda: TwoAxisEKF(two_axis_settings())],
+                         ids=["paper", "two axis"])
+def test_the_kernels_held_arrays_are_the_arrays_and_follow_their_rebinding(make):
+    """The paper's one-call period reads x, P, F, B, Q and R through buffers held across
+    periods (kalman_native.hold): bit for bit what it computes on the arrays themselves,
+    and still so when the filter is reset, started from a fit, or a caller rebinds x, P
+    or Q to new arrays between periods (the held buffers follow the arrays in use)."""
+    rng = np.random.default_rng(21)
+    held, unheld = make(), _unheld(make())
+    two = isinstance(held, TwoAxisEKF)
+    for k in range(600):
+        event = rng.uniform()
+        if event < 0.02:
+            for f in (held, unheld):
+                f.reset()
+        elif event < 0.04:
+            x1, phi = float(rng.uniform(1.0, 6.0)), rng.normal(0.0, 3.0, 2 if two else 1).tolist()
+            for f in (held, unheld):
+                f.start_from(x1, phi, 2.0)
+        elif event < 0.08:
+            x, P = held._kf.x.copy(), held._kf.P.copy()  # noqa: N806
+            x[1] += float(rng.normal(0.0, 1.0))
+            for f in (held, unheld):
+                f._kf.x, f._kf.P, f._kf.Q = x.copy(), P.copy(), f._kf.Q.copy()
+        psi = rng.normal(0.0, 5.0, 2).tolist() if two else float(rng.normal(0.0, 5.0))
+        u = rng.normal(0.0, 0.3, 2).tolist() if two else float(rng.normal(0.0, 0.3))
+        args = (float(rng.normal(5.0, 0.5)), u, psi, float(rng.uniform(0.0, 1e-3)), 13.8)
+        a, b = held.step(*args), unheld.step(*args)
+        assert a.tobytes() == b.tobytes() and held.P.tobytes() == unheld.P.tobytes(), k
+        assert repr(held.nis) == repr(unheld.nis) and held.rejected == unheld.rejected
+    assert type(held._held[6][0]).__name__ == "PyCapsule"  # held, not the arrays
+    assert held._held[0] is held._kf.x and held._held[1] is held._kf.P

@@ -7,7 +7,9 @@
   buffers (the trackers compute them in Python floats). A size that does not fit is a
   ValueError. uwoc_mj/tracking/kalman_native.py is the Python side. The functions take their
   arguments as METH_FASTCALL (parse: PyArg_ParseTuple's conversions without the tuple and
-  the format's parsing, once a period or a sample each).
+  the format's parsing, once a period or a sample each). hold(array, writable) acquires an
+  array's buffer once (../py_buffer.h): every buffer argument takes the capsule in the
+  array's place, acquiring nothing.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -15,6 +17,7 @@
 #include <limits.h>
 #include <stdarg.h>
 #include <string.h>
+#include "../py_buffer.h"
 
 int uwoc_kalman_layout(void);
 int uwoc_kalman_max_n(void);
@@ -103,7 +106,7 @@ static int doubles(PyObject* o, double* out, Py_ssize_t max, Py_ssize_t* count) 
 
 /* PyArg_ParseTuple's conversions for the codes used here, on a METH_FASTCALL call's
    arguments (no tuple made, no format parsed by CPython): "w*" a writable C-contiguous
-   buffer, "y*" a C-contiguous one, "d" a float, "p" a truth value, "i" an int, "O" an object
+   buffer, "y*" a C-contiguous one (either also a held float64 buffer, hold), "d" a float, "p" a truth value, "i" an int, "O" an object
    and "O!" one of a type (the type first, then where the object goes). On an error every
    buffer it took is released and the error is set: 0. */
 static int parse(const char* name, PyObject* const* args, Py_ssize_t nargs, const char* format,
@@ -126,7 +129,20 @@ static int parse(const char* name, PyObject* const* args, Py_ssize_t nargs, cons
     if ((f[0] == 'w' || f[0] == 'y') && f[1] == '*') {
       Py_buffer* view = va_arg(va, Py_buffer*);
       const int flags = f[0] == 'w' ? PyBUF_WRITABLE : PyBUF_SIMPLE;
-      if (PyObject_GetBuffer(arg, view, flags) < 0) {
+      if (PyCapsule_CheckExact(arg)) { /* a held float64 buffer (hold): nothing acquired */
+        const Py_buffer* held_view = (const Py_buffer*)PyCapsule_GetPointer(arg, UWOC_HELD);
+        if (held_view == NULL) {
+          ok = 0;
+        } else if (f[0] == 'w' && held_view->readonly) {
+          PyErr_Format(PyExc_TypeError, "_kalman.%s: argument %zd must be a writable buffer, "
+                       "not one held for reading", name, i + 1);
+          ok = 0;
+        } else {
+          *view = *held_view;
+          view->obj = NULL; /* the capsule owns the export: releasing view does nothing */
+          taken[held++] = view;
+        }
+      } else if (PyObject_GetBuffer(arg, view, flags) < 0) {
         PyErr_Clear();
         PyErr_Format(PyExc_TypeError, "_kalman.%s: argument %zd must be a %s buffer", name,
                      i + 1, f[0] == 'w' ? "writable" : "bytes-like");
@@ -774,6 +790,9 @@ static PyMethodDef methods[] = {
    "One period of the quadrant tracker: Q's gain entry, predict, eq. 6, the measurement."},
   {"range_observe", (PyCFunction)(void (*)(void))range_observe, METH_FASTCALL,
    "The quadrant linear range's saturation signs from a sample (quadrant_recovery.py)."},
+  {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
+   "hold(array, writable): the array's float64 buffer acquired once (py_buffer.h), read by "
+   "every buffer argument in the array's place."},
   {NULL, NULL, 0, NULL},
 };
 

@@ -67,6 +67,17 @@ def functions():
                                 "quadrant_step"))
 
 
+def hold(array, writable: bool = True):
+    """``array`` (a C-contiguous float64 numpy array) bound once for the kernels: a capsule
+    owning its buffer (``hold`` in ``kalman_module.c``, ``py_buffer.h``'s ``uwoc_hold``) that
+    every buffer argument takes in the array's place, so that a call acquires no buffer
+    (numpy builds the array's format string at each acquisition); held for reading unless
+    ``writable`` (a kernel that writes it refuses it). ``array`` itself when the module is
+    built without it. The capsule keeps ``array`` alive and unresizable while it lives."""
+    found = getattr(_module(), "hold", None)
+    return array if found is None else found(array, writable)
+
+
 def check_kernel(kernel: str) -> str:
     """``kernel`` if it is one of :data:`KERNELS`, else a ValueError naming them."""
     if kernel not in KERNELS:

@@ -170,6 +170,9 @@ class TwoSampleEKF:
         kf.R = np.zeros((2, 2)) if r_diag is None else np.diag(
             as_matrix("estimator.r_diag", r_diag, (2,)))
         self._kf = kf
+        #: The kernel's arrays (x, P, F, B, Q, R) and their buffers held for its calls
+        #: (kalman_native.hold), made again when one of them is rebound (reset, start_from).
+        self._held: tuple = (None,) * 7
         self._one_axis = m == 1
         self._zero_u = 0.0 if m == 1 else np.zeros(m)
         self.reset()
@@ -411,11 +414,22 @@ class TwoSampleEKF:
         prev = self._prev_vd
         both = prev is not None
         may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
+        held = self._held
+        if held[0] is not kf.x or held[1] is not kf.P or held[4] is not kf.Q or \
+                held[2] is not kf.F or held[3] is not kf.B or held[5] is not kf.R:
+            held = self._held = self._hold()
+        x, P, F, B, Q, R = held[6]  # noqa: N806 - the buffers, held
         status, nis, y0, s00 = self._paper_step(
-            kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R, u, psi, self._prev_psi if both else psi, v_d,
+            x, P, F, B, Q, R, u, psi, self._prev_psi if both else psi, v_d,
             prev if both else 0.0, both, self._started, self.scale, float(extra_variance),
             may_reject)
         return self._updated(status, nis, y0, s00, both, v_d, psi)
+
+    def _hold(self) -> tuple:
+        """(x, P, F, B, Q, R, their buffers held for the kernel: x and P writable)."""
+        kf, hold = self._kf, kalman_native.hold
+        arrays = (kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R)
+        return (*arrays, tuple(hold(a, i < 2) for i, a in enumerate(arrays)))
 
     def _step_two_axis(self, v_d: float, u_prev, psi, extra_variance: float,
                        gate: float) -> np.ndarray:
@@ -435,8 +449,13 @@ class TwoSampleEKF:
         if self._x1_unknown:
             self._init_x1(v_d, psi)
         may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
+        held = self._held  # the buffers held, as _step_paper's
+        if held[0] is not kf.x or held[1] is not kf.P or held[4] is not kf.Q or \
+                held[2] is not kf.F or held[3] is not kf.B or held[5] is not kf.R:
+            held = self._held = self._hold()
+        x, P, F, B, Q, R = held[6]  # noqa: N806
         status, nis, y0, s00 = self._two_axis_step(
-            kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R, u_pan, u_tilt, psi_pan, psi_tilt, prev_pan,
+            x, P, F, B, Q, R, u_pan, u_tilt, psi_pan, psi_tilt, prev_pan,
             prev_tilt, v_d, prev if both else 0.0, both, self._started, self.scale,
             float(extra_variance), may_reject)
         return self._updated(status, nis, y0, s00, both, v_d, psi)
