@@ -656,8 +656,7 @@ def _unheld(ekf):
     the identity): the buffers acquired per call, the reference for the held ones."""
     def arrays():
         kf = ekf._kf
-        found = (kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R)
-        return (*found, found)
+        return kf.x, kf.P, kf.Q, (kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R)
     ekf._hold = arrays
     return ekf
 
@@ -693,5 +692,5 @@ def test_the_kernels_held_arrays_are_the_arrays_and_follow_their_rebinding(make)
         a, b = held.step(*args), unheld.step(*args)
         assert a.tobytes() == b.tobytes() and held.P.tobytes() == unheld.P.tobytes(), k
         assert repr(held.nis) == repr(unheld.nis) and held.rejected == unheld.rejected
-    assert type(held._held[6][0]).__name__ == "PyCapsule"  # held, not the arrays
+    assert type(held._held[3][0]).__name__ == "PyCapsule"  # held, not the arrays
     assert held._held[0] is held._kf.x and held._held[1] is held._kf.P

@@ -170,9 +170,9 @@ class TwoSampleEKF:
         kf.R = np.zeros((2, 2)) if r_diag is None else np.diag(
             as_matrix("estimator.r_diag", r_diag, (2,)))
         self._kf = kf
-        #: The kernel's arrays (x, P, F, B, Q, R) and their buffers held for its calls
-        #: (kalman_native.hold), made again when one of them is rebound (reset, start_from).
-        self._held: tuple = (None,) * 7
+        #: x, P and Q and the kernel's six arrays' buffers held for its calls (_hold), made
+        #: again when one of the three is rebound (reset, start_from).
+        self._held: tuple = (None,) * 4
         self._one_axis = m == 1
         self._zero_u = 0.0 if m == 1 else np.zeros(m)
         self.reset()
@@ -202,8 +202,9 @@ class TwoSampleEKF:
 
     @property
     def x1(self) -> float:
-        """The estimate's first entry, x1 (V), without copying x."""
-        return float(self._kf.x[0])
+        """The estimate's first entry, x1 (V), without copying x (``item``: a float, with
+        no numpy scalar made on the way)."""
+        return self._kf.x.item(0)
 
     @property
     def P(self) -> np.ndarray:  # noqa: N802 - the paper's name
@@ -415,10 +416,9 @@ class TwoSampleEKF:
         both = prev is not None
         may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
         held = self._held
-        if held[0] is not kf.x or held[1] is not kf.P or held[4] is not kf.Q or \
-                held[2] is not kf.F or held[3] is not kf.B or held[5] is not kf.R:
+        if held[0] is not kf.x or held[1] is not kf.P or held[2] is not kf.Q:
             held = self._held = self._hold()
-        x, P, F, B, Q, R = held[6]  # noqa: N806 - the buffers, held
+        x, P, F, B, Q, R = held[3]  # noqa: N806 - the buffers, held
         status, nis, y0, s00 = self._paper_step(
             x, P, F, B, Q, R, u, psi, self._prev_psi if both else psi, v_d,
             prev if both else 0.0, both, self._started, self.scale, float(extra_variance),
@@ -426,10 +426,12 @@ class TwoSampleEKF:
         return self._updated(status, nis, y0, s00, both, v_d, psi)
 
     def _hold(self) -> tuple:
-        """(x, P, F, B, Q, R, their buffers held for the kernel: x and P writable)."""
+        """(x, P, Q, the buffers of x, P, F, B, Q and R held for the kernel: x and P
+        writable). F, B and R are the filter's model, set once at construction; x, P and Q
+        are rebound (reset, start_from, a caller's), so the period checks those three."""
         kf, hold = self._kf, kalman_native.hold
         arrays = (kf.x, kf.P, kf.F, kf.B, kf.Q, kf.R)
-        return (*arrays, tuple(hold(a, i < 2) for i, a in enumerate(arrays)))
+        return (kf.x, kf.P, kf.Q, tuple(hold(a, i < 2) for i, a in enumerate(arrays)))
 
     def _step_two_axis(self, v_d: float, u_prev, psi, extra_variance: float,
                        gate: float) -> np.ndarray:
@@ -450,10 +452,9 @@ class TwoSampleEKF:
             self._init_x1(v_d, psi)
         may_reject = gate if gate and self._rejections < MAX_REJECTIONS else 0.0
         held = self._held  # the buffers held, as _step_paper's
-        if held[0] is not kf.x or held[1] is not kf.P or held[4] is not kf.Q or \
-                held[2] is not kf.F or held[3] is not kf.B or held[5] is not kf.R:
+        if held[0] is not kf.x or held[1] is not kf.P or held[2] is not kf.Q:
             held = self._held = self._hold()
-        x, P, F, B, Q, R = held[6]  # noqa: N806
+        x, P, F, B, Q, R = held[3]  # noqa: N806
         status, nis, y0, s00 = self._two_axis_step(
             x, P, F, B, Q, R, u_pan, u_tilt, psi_pan, psi_tilt, prev_pan,
             prev_tilt, v_d, prev if both else 0.0, both, self._started, self.scale,
