@@ -423,7 +423,18 @@ class TwoSampleEKF:
             x, P, F, B, Q, R, u, psi, self._prev_psi if both else psi, v_d,
             prev if both else 0.0, both, self._started, self.scale, float(extra_variance),
             may_reject)
-        return self._updated(status, nis, y0, s00, both, v_d, psi)
+        if status != kalman_native.UPDATED:
+            return self._updated(status, nis, y0, s00, both, v_d, psi)
+        # _updated's bookkeeping of an update taken, written out (no frame)
+        self.update_rows = 2 if both else 1
+        self.skipped = self.rejected = False
+        self._innovation = (y0, s00)
+        self.nis = nis
+        self._rejections = 0
+        self._prev_vd = v_d
+        self._prev_psi = psi
+        self._started = True
+        return kf.x.copy()
 
     def _hold(self) -> tuple:
         """(x, P, Q, the buffers of x, P, F, B, Q and R held for the kernel: x and P

@@ -188,16 +188,21 @@ class PaperTracker(TrackerKind):
         return np.asarray(u_prev, dtype=float)[:2], list(psi_deg[:2])
 
     def step(self, reading, u_prev) -> np.ndarray:
-        u, psi = self._axes(u_prev, reading.psi_deg)
+        ekf = self.ekf
+        if self.n_axes == 1 and type(u_prev) in (list, tuple) and len(u_prev) == 1:
+            u, psi = float(u_prev[0]), float(reading.psi_deg[0])  # _axes, written out
+        else:
+            u, psi = self._axes(u_prev, reading.psi_deg)
         extra = reading.extra_variance
         estimator = self._fading_estimator
         if self._fading_variance or estimator is not None:  # sigma_I^2 x1^2, added to R
-            x1 = self.ekf.x1
+            x1 = ekf.x1
             value = estimator.value if estimator is not None else self._fading_variance
             extra = value * x1 * x1 + extra
-        x = self.ekf.step(reading.v_d, u, psi, extra, self.gate)
-        if estimator is not None and not self.ekf.skipped:
-            estimator.update(*self.ekf.last_innovation, extra, x[0])
+        x = ekf.step(reading.v_d, u, psi, extra, self.gate)
+        if estimator is not None and not ekf.skipped:
+            innovation, variance = ekf.last_innovation
+            estimator.update(innovation, variance, extra, x.item(0))  # x1, a float
         return x
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
