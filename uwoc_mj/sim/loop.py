@@ -268,7 +268,6 @@ class ClosedLoop:
         1e300 overflows every metric); if not, drop the row."""
         k = self.trace.rows - 1
         values = self._rows.take(row, self._check_index)  # one read, as floats
-        row = self.trace.data[k]  # for the rare paths below
         off_axis = values.pop()  # the rest: the columns that must be finite
         # Each |v| is at most their sum (a float sum of non-negatives only grows), so a sum
         # below the bound clears them all; nan or inf makes the sum fail it.
@@ -276,7 +275,7 @@ class ClosedLoop:
                [TRACE_COLUMNS[i] for i, v in zip(self._finite_index, values, strict=True)
                 if not abs(v) < _HUGE])
         if bad:
-            row[:] = math.nan
+            self.trace.data[k] = math.nan
             self.trace.rows = k
             raise PhysicsUnstable(self.last_good_time_s(),
                                   f"non-finite or huge {', '.join(bad)}: the estimate or the "
@@ -285,7 +284,7 @@ class ClosedLoop:
             limit = self._jump_limit_rad
             turned = abs(off_axis - self._last_row[1])
             if turned > limit + _SCAN_REACH_RAD:
-                row[:] = math.nan
+                self.trace.data[k] = math.nan
                 self.trace.rows = k
                 raise PhysicsUnstable(
                     self.last_good_time_s(),
