@@ -665,10 +665,11 @@ def _unheld(ekf):
                                   lambda: TwoAxisEKF(two_axis_settings())],
                          ids=["paper", "two axis"])
 def test_the_kernels_held_arrays_are_the_arrays_and_follow_their_rebinding(make):
-    """The paper's one-call period reads x, P, F, B, Q and R through buffers held across
-    periods (kalman_native.hold): bit for bit what it computes on the arrays themselves,
-    and still so when the filter is reset, started from a fit, or a caller rebinds x, P
-    or Q to new arrays between periods (the held buffers follow the arrays in use)."""
+    """The paper's one-call period (and a coasted period's prediction) reads x, P, F, B, Q
+    and R through buffers held across periods (kalman_native.hold): bit for bit what it
+    computes on the arrays themselves, and still so when the filter is reset, started
+    from a fit, or a caller rebinds x, P or Q to new arrays between periods (the held
+    buffers follow the arrays in use)."""
     rng = np.random.default_rng(21)
     held, unheld = make(), _unheld(make())
     two = isinstance(held, TwoAxisEKF)
@@ -689,7 +690,10 @@ def test_the_kernels_held_arrays_are_the_arrays_and_follow_their_rebinding(make)
         psi = rng.normal(0.0, 5.0, 2).tolist() if two else float(rng.normal(0.0, 5.0))
         u = rng.normal(0.0, 0.3, 2).tolist() if two else float(rng.normal(0.0, 0.3))
         args = (float(rng.normal(5.0, 0.5)), u, psi, float(rng.uniform(0.0, 1e-3)), 13.8)
-        a, b = held.step(*args), unheld.step(*args)
+        if rng.uniform() < 0.1:  # a dark period: the prediction alone
+            a, b = held.coast(u), unheld.coast(u)
+        else:
+            a, b = held.step(*args), unheld.step(*args)
         assert a.tobytes() == b.tobytes() and held.P.tobytes() == unheld.P.tobytes(), k
         assert repr(held.nis) == repr(unheld.nis) and held.rejected == unheld.rejected
     assert type(held._held[3][0]).__name__ == "PyCapsule"  # held, not the arrays

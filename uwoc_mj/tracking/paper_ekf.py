@@ -267,7 +267,11 @@ class TwoSampleEKF:
                 kf = self._kf
                 u = (u_prev if isinstance(u_prev, float) and self._one_axis
                      else self._axis_arguments(u_prev, 0.0)[1])
-                self._native[0](kf.x, kf.P, kf.F, kf.B, u, kf.Q)
+                held = self._held  # the buffers held, as _step_paper's
+                if held[0] is not kf.x or held[1] is not kf.P or held[2] is not kf.Q:
+                    held = self._held = self._hold()
+                x, P, F, B, Q, _ = held[3]  # noqa: N806
+                self._native[0](x, P, F, B, u, Q)
             else:
                 self._kf.predict(u=self._axis_arguments(u_prev, 0.0)[0])
         self._prev_vd = None
