@@ -14,7 +14,9 @@ written out), ``first`` the stage's first Goal Velocities into ``ctrl`` as
 hull with the operations of ``motion/drift.py``'s ``sway_reference`` and
 ``motion/vehicles.py``'s ``IdealPilot.track`` (tests/test_tick_native.py), and ``thrust``
 a thruster pilot's period (``ThrusterPilot``'s track, hold_attitude and allocation,
-tests/test_vehicle_floats.py). Nothing is compiled at run time.
+tests/test_vehicle_floats.py). The trace's rows reach those helpers through one cursor on the
+trace (:class:`Rows`), its buffer held for the run (tests/test_held_buffers.py). Nothing is
+compiled at run time.
 
 Without the build the loop uses the Python reference of each (the same numbers, slower), as
 the receivers' responses do (``optics/receivers_native.py``).
