@@ -33,11 +33,15 @@ def _lens(theta_deg: float) -> float:
     return 0.5 * (1.0 - math.tanh((theta_deg - 2.5) / 0.3))
 
 
-def _believing(n_axes: int, error_deg, std_deg: float) -> BeliefTracker:
+def _believing(n_axes: int, error_deg, std_deg: float, measured: bool = True) -> BeliefTracker:
     """A bare-photodiode belief whose posterior puts the transmitter ``error_deg`` (per axis)
-    off the gimbal's axis with std ``std_deg``, still (no rate)."""
+    off the gimbal's axis with std ``std_deg``, still (no rate); ``measured``: the fading
+    taken as measured by a turn of samples, at its prior's value (the prior's weight in the
+    running mean gone)."""
     t = BeliefTracker(n_axes=n_axes, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
     t.start_from(1.0, error_deg, std_deg)
+    if measured:
+        t._d1_prior_weight = 0.0
     return t
 
 
@@ -83,14 +87,35 @@ def test_the_far_side_is_pulled_in_to_the_stop_less_two_stds_and_the_near_side_k
     assert t.scan_deg(2) == pytest.approx((0.0, 0.0), abs=1e-12)
 
 
-def test_under_fading_that_swamps_the_turn_the_circle_keeps_its_radius():
+def test_under_fading_that_swamps_the_turn_the_circle_is_the_first_light_turns():
     """Where a turn cannot carry the bearing against the fading (turn_snr below
-    PULL_IN_TURN_SNR: the fading's D_m raised a hundredfold), the stop's crossings are all
-    the samples say of the bearing, and the far point stays on the circle."""
+    PULL_IN_TURN_SNR: the fading's D_m raised a hundredfold), the posterior's spread is no
+    bound on its error: every point of the circle is at most a third of the 30 deg half field
+    of view off the axis, whatever the posterior says, so a transmitter up to 20 deg off the
+    axis stays in view (the whole 20 deg circle: 12 + 20 = 32 deg, past the stop)."""
     t = _believing(1, [12.0], 1.0)
     t._d1 *= 100.0
     assert t.turn_snr() < belief.PULL_IN_TURN_SNR
-    assert t.scan_deg(0)[0] == 20.0
+    assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
+    assert t.scan_deg(4) == pytest.approx((-10.0, 0.0), abs=1e-12)
+    two = _believing(2, [9.0, -7.0], 1.0)
+    two._d1 *= 100.0
+    for k in range(8):
+        w = 2.0 * math.pi * k / 8
+        assert two.scan_deg(k) == pytest.approx((10.0 * math.cos(w), 10.0 * math.sin(w)),
+                                                abs=1e-12)
+
+
+def test_before_the_fading_is_measured_the_circle_is_the_first_light_turns():
+    """Just after a fit, before a turn of samples has measured the fading, the turn signal
+    is the fading prior's (0.19 here, above PULL_IN_TURN_SNR), not the link's: the far
+    point is a third of the half field of view off the axis (10 deg), as under a fading that
+    swamps the turn; once measured, the posterior's pull-in (6 deg, the test above)."""
+    t = _believing(1, [12.0], 1.0, measured=False)
+    assert t.turn_snr() >= belief.PULL_IN_TURN_SNR
+    assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
+    t._d1_prior_weight = 0.0
+    assert t.scan_deg(0)[0] == pytest.approx(6.0, abs=0.15)
 
 
 def test_the_pulled_in_point_is_the_farthest_along_its_ray_that_stays_within_rho():
@@ -154,3 +179,27 @@ def test_a_bare_photodiode_stays_in_view_as_a_still_gimbal_does_and_still_centre
     phi_deg = np.degrees(tr["phi_rad"])
     assert abs(phi_deg[0]) > 16.0
     assert np.max(np.abs(phi_deg[-10:])) < 3.0
+
+
+#: A new user's link (docs/trackers.md, "a new user's bare photodiode under fading"): the
+#: shipped LED and bare photodiode 4.8 m apart, a 0.5 m sway over 15 s, sigma_I^2 = 0.3 with
+#: a 0.3 s coherence, started 8 deg off; seed 1 to 26 s.
+NEW_USER_FADING = {"name": "t1_bare_turb", "duration_s": 26.0, "seed": 1,
+                   "transmitter": {"drift": {"kind": "sway", "amplitude_m": [0.0, 0.5, 0.0],
+                                             "period_s": 15.0}},
+                   "receiver": {"initial_pan_deg": 8.0},
+                   "channel": {"model": "physical", "scintillation_index": 0.3,
+                               "coherence_time_s": 0.3},
+                   "estimator": {"kind": "belief"}}
+
+
+def test_a_fit_read_on_the_fadings_side_does_not_carry_the_circle_past_the_stop():
+    """The first tracked sample after a fit, 24 s in: the fit put the transmitter 5 deg to
+    one side with std 7.9 deg (truth 11 deg to the other), the fading not yet measured; the
+    posterior's pull-in (to 30 - 2 x 7.9 deg of the believed bearing) sent the circle's far
+    point to 19.2 deg, 30.5 deg off the transmitter: out of view one period where the still
+    gimbal keeps it in view. The first-light turn's radius keeps it in view."""
+    still = uwoc_mj.simulate(NEW_USER_FADING, overrides=STILL_GIMBAL).trace
+    assert np.all(still["in_view"] == 1)
+    tr = uwoc_mj.simulate(NEW_USER_FADING).trace
+    assert np.all(tr["in_view"] == 1)

@@ -71,7 +71,9 @@ confidence (:meth:`BeliefTracker.scan_deg`). On a response with no edge within t
 reach (a bare photodiode's cosine: the circle at the 20 deg reach, its far side past a 30 deg
 field stop wherever the pointing error passes 10 deg) each point of the circle is pulled in
 towards the axis as far as keeps the detector within the in-view radius less
-:data:`FAR_SIDE_SIGMAS` posterior stds of the believed bearing, the first-light turn is a
+:data:`FAR_SIDE_SIGMAS` posterior stds of the believed bearing (where the fading is measured
+and a turn can carry the bearing against it; else the circle is the first-light turn's,
+:data:`PULL_IN_TURN_SNR`), the first-light turn is a
 third of the half field of view where the axis sees the transmitter, and the gain's walk is
 floored at :data:`NO_EDGE_GAIN_WALK`, so that the circle's first harmonic, not the stop's
 crossings, centres the gimbal; a first-light fit that the response cannot explain there is
@@ -221,9 +223,12 @@ IN_VIEW_TABLE_POINTS = 1024
 #: that a still gimbal keeps in view.
 FAR_SIDE_SIGMAS = 2.0
 #: ... once a turn of the circle can carry the bearing against the fading (the turn's signal
-#: over the fading, :meth:`BeliefTracker.turn_snr`, at least this): under a fading that
-#: swamps the cosine's first harmonic the stop's crossings are all the samples say of the
-#: bearing, and the circle keeps its radius.
+#: over the fading, :meth:`BeliefTracker.turn_snr`, at least this) and a turn of samples has
+#: measured the fading: before, or under a fading that swamps the cosine's first harmonic,
+#: the posterior's spread is no bound on its error (a fit read on the fading's side, 2-3
+#: stds off), and the circle is the first-light turn's (:data:`FIT_RADIUS_FOVS`) whatever
+#: the posterior says: in view wherever the transmitter is within the in-view radius less
+#: that of the axis, as a still gimbal with the transmitter that far in.
 PULL_IN_TURN_SNR = 0.1
 #: The first-light turn's radius where the response has no edge within the stage's reach, in
 #: half fields of view (:meth:`BeliefTracker.first_light_scan_deg`): the fit's turn stays in
@@ -891,16 +896,21 @@ class BeliefTracker(TrackerKind):
         the posterior puts the transmitter at the next sample (R the in-view radius, s the
         widest axis's posterior std; the believed pointing error e = G + g - b - omega per
         axis, uncapped by the confidence): psi = t (pan, tilt) with t the largest in [0, 1]
-        with |e + t psi| <= rho (0 where none is), the circle itself where a turn cannot
-        carry the bearing against the fading (:data:`PULL_IN_TURN_SNR`)."""
+        with |e + t psi| <= rho (0 where none is). Where a turn cannot carry the bearing
+        against the fading or the fading is not yet measured (:data:`PULL_IN_TURN_SNR`),
+        the point at most :data:`FIT_RADIUS_FOVS` half fields of view off the axis, its
+        direction kept: the detector then sees a transmitter within R - that radius of the
+        axis, whatever the posterior says."""
+        if self.turn_snr() < PULL_IN_TURN_SNR or not self._turn_fading()[1]:
+            a = math.hypot(pan, tilt)
+            cap = FIT_RADIUS_FOVS * self.hf
+            return (pan, tilt) if a <= cap else (pan * cap / a, tilt * cap / a)
         n = self.n_axes
         e0 = self.G[0] + self._g_next[0] - self.mean[0] - self.rates[0].omega
         e1 = (self.G[1] + self._g_next[1] - self.mean[1] - self.rates[1].omega if n == 2
               else 0.0)
         rho = self.in_view_deg - FAR_SIDE_SIGMAS * math.sqrt(max(self.var))
         if rho > 0.0 and (e0 + pan) ** 2 + (e1 + tilt) ** 2 <= rho * rho:
-            return pan, tilt
-        if self.turn_snr() < PULL_IN_TURN_SNR:
             return pan, tilt
         a2 = pan * pan + tilt * tilt
         ue = pan * e0 + tilt * e1
