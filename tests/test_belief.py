@@ -514,14 +514,16 @@ def _phi_read_under_slow_fading(seed: int) -> float:
     """RMS (deg, after 100 periods) of the phi the controllers read from a one-axis belief on
     a bare photodiode, the transmitter on its axis and still, the gimbal still, the signal
     under log-normal fading of log-variance 0.25 (sigma_I^2 = 0.28) and a coherence of 15
-    periods, about two turns of the scan's circle (an AR(1) in log V)."""
+    periods, about two turns of the scan's circle (an AR(1) in log V). The samples are taken
+    on the whole 20 deg circle, the likelihood's case (under this fading the tracker's own
+    scan is the first-light turn's 10 deg, ``belief.PULL_IN_TURN_SNR``)."""
     rng = np.random.default_rng(seed)
     tracker = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
     tracker.start_from(1.0, (0.0,), 3.0)
     rho, x, read = math.exp(-1.0 / 15.0), 0.0, []
     for k in range(600):
         x = rho * x + math.sqrt((1.0 - rho * rho) * 0.25) * rng.standard_normal()
-        psi = tracker.scan_deg(k)
+        psi = (tracker.amplitude_deg * math.cos(2.0 * math.pi * k / 8), 0.0)
         v = _bare(abs(psi[0])) * math.exp(x) * (1.0 + 0.002 * rng.standard_normal())
         state = tracker.step(Reading(v_d=v, psi_deg=psi, extra_variance=1e-6), (0.0,))
         if k >= 100:
