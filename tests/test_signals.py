@@ -390,3 +390,75 @@ def test_a_second_signal_during_the_kept_rows_write_does_not_lose_them(tmp_path,
     assert values["complete"] is False
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "scenario.toml",
                                                       "trace.csv"]
+
+
+def _swallowed_signal(signum, marker, where, out=None):
+    """A prelude that, at ``where``, raises ``signum`` inside a weakref callback, where
+    Python prints the handler's exception as "Exception ignored in ..." and drops it (as it
+    does in importlib's module-lock clean-up during a lazy import), and marks that it did.
+    ``where``: "import av" (the video's encoder loads its modules) or "tick N" (the N-th
+    control step of the simulation that writes the run folder ``out``, as its row is checked;
+    the link-design check's short simulation before it does not count)."""
+    what, at = where.split()
+    begun = str(out / "scenario.toml") if out is not None else ""
+    return (
+        "import os, signal, sys, weakref\n"
+        f"MARKER, SIGNUM, WHAT, AT = {str(marker)!r}, {int(signum)}, {what!r}, {at!r}\n"
+        f"BEGUN = {begun!r}\n"
+        "class Box:\n"
+        "    pass\n"
+        "def swallowed(_):\n"
+        "    open(MARKER, 'w').close()\n"
+        "    signal.raise_signal(SIGNUM)  # the handler raises here, and Python drops it\n"
+        "def swallow():\n"
+        "    box = Box()\n"
+        "    ref = weakref.ref(box, swallowed)\n"
+        "    del box  # the callback runs now\n"
+        "class SwallowAtImport:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if WHAT == 'import' and name == AT:\n"
+        "            swallow()\n"
+        "        return None\n"
+        "sys.meta_path.insert(0, SwallowAtImport())\n"
+        "if WHAT == 'tick':\n"
+        "    from uwoc_mj.sim import loop\n"
+        "    real, calls = loop.ClosedLoop._check_row, []\n"
+        "    def checked(self, *args):\n"
+        "        if os.path.exists(BEGUN):\n"
+        "            calls.append(1)\n"
+        "        if len(calls) == int(AT):\n"
+        "            swallow()\n"
+        "        return real(self, *args)\n"
+        "    loop.ClosedLoop._check_row = checked\n")
+
+
+@SIGNALS
+def test_a_signal_python_swallows_during_the_simulation_stops_it_at_the_next_chunk(
+        tmp_path, signum):
+    # One chunk is 1 s of simulated time (10 control steps of 0.1 s): the signal comes in
+    # the 15th step, and the run stops as that chunk ends, with the rows of those 2 s.
+    out, marker = tmp_path / "run", tmp_path / "sent"
+    with _command(["run", "--out", str(out), "--duration-s", "20"], tmp_path,
+                  _swallowed_signal(signum, marker, "tick 15", out)) as process:
+        rc, _, err = _finish(process)
+    assert marker.exists(), "the signal was not raised in a weakref callback"
+    assert rc == 130, (rc, err)
+    assert f"uwoc-mj: {_kind(signum)} at t = " in err and "Exception ignored" not in err, err
+    values = _check_run_folder(out, 200)
+    assert values["complete"] is False and values["control_steps"] == 20
+
+
+@SIGNALS
+def test_a_signal_python_swallows_as_the_video_begins_stops_it_at_the_next_frame(
+        backend, tmp_path, signum):
+    out, marker = tmp_path / "run", tmp_path / "sent"
+    with _command(["run", "--out", str(out), "--duration-s", "4", *RUN], tmp_path,
+                  _swallowed_signal(signum, marker, "import av")) as process:
+        rc, _, err = _finish(process)
+    assert marker.exists(), "the signal was not raised in a weakref callback"
+    assert rc == 130, (rc, err)
+    assert f"uwoc-mj: {_kind(signum)}: the run in {out} is complete" in err, err
+    assert "recording.rrd written; not finished: video" in err and "Exception" not in err
+    assert _check_run_folder(out, 40)["complete"] is True
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "recording.rrd",
+                                                      "scenario.toml", "trace.csv"]

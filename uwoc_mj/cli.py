@@ -19,7 +19,7 @@ import threading
 import time
 from pathlib import Path
 
-from uwoc_mj.errors import Terminated, UserInputError
+from uwoc_mj.errors import STOPS_PENDING, Terminated, UserInputError
 
 
 def _positive_int(text: str) -> int:
@@ -791,12 +791,24 @@ _SIGNALLED: list[int] = []
 
 def _raise_terminated(signum, frame) -> None:
     _SIGNALLED.append(signum)
+    STOPS_PENDING.append(signum)
     raise Terminated()
 
 
 def _raise_interrupted(signum, frame) -> None:
     _SIGNALLED.append(signum)
+    STOPS_PENDING.append(signum)
     raise KeyboardInterrupt
+
+
+def _quiet_pending_stop(previous):
+    """A ``sys.unraisablehook`` that drops a swallowed Ctrl-C or SIGTERM noted in
+    :data:`~uwoc_mj.errors.STOPS_PENDING` (the next poll acts on it and says it in one line)
+    and hands anything else to ``previous``."""
+    def hook(unraisable) -> None:
+        if not (STOPS_PENDING and isinstance(unraisable.exc_value, KeyboardInterrupt)):
+            previous(unraisable)
+    return hook
 
 
 @contextlib.contextmanager
@@ -804,11 +816,17 @@ def _terminate_like_ctrl_c():
     """While inside, SIGTERM raises :class:`Terminated` (a KeyboardInterrupt) in the main
     thread, so every exit path of Ctrl-C (rows kept, partial files removed) serves it too;
     both are noted in :data:`_SIGNALLED` as they raise (Ctrl-C only where Python's own
-    KeyboardInterrupt handles it: a disposition the parent chose stays)."""
+    KeyboardInterrupt handles it: a disposition the parent chose stays). Each is also
+    noted in :data:`~uwoc_mj.errors.STOPS_PENDING` until the command handles it, so one whose
+    raise Python swallowed (in a weakref callback, say) stops the command at the next poll of
+    a long loop; Python's "Exception ignored" report of it is not printed."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     _SIGNALLED.clear()
+    STOPS_PENDING.clear()
+    unraisable = sys.unraisablehook
+    sys.unraisablehook = _quiet_pending_stop(unraisable)
     previous = signal.signal(signal.SIGTERM, _raise_terminated)
     ctrl_c = signal.getsignal(signal.SIGINT)
     if ctrl_c is signal.default_int_handler:
@@ -819,6 +837,8 @@ def _terminate_like_ctrl_c():
         signal.signal(signal.SIGTERM, previous)
         if ctrl_c is signal.default_int_handler:
             signal.signal(signal.SIGINT, ctrl_c)
+        sys.unraisablehook = unraisable
+        STOPS_PENDING.clear()  # nothing polls once the command is done
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -890,6 +910,7 @@ def _clipped(message: str) -> str:
 
 
 def _interrupted(error: BaseException) -> int:
+    STOPS_PENDING.clear()  # handled: the command ends here
     detail = str(error) or ("terminated (SIGTERM)" if isinstance(error, Terminated)
                             else "interrupted")
     with contextlib.suppress(Exception, KeyboardInterrupt):

@@ -13,6 +13,26 @@ class Terminated(KeyboardInterrupt):
     with ``"complete": false``, partial files are removed, the exit status is 130."""
 
 
+#: The stop signals (``signal.SIGINT``, ``signal.SIGTERM`` numbers) whose handler raised and
+#: that the command has not handled yet, in order. Only the command's handlers note them
+#: (``uwoc_mj/cli.py``) and its own except path clears them, so a library that never ran the
+#: command finds this empty. A stop noted here whose raise Python swallowed (one raised in a
+#: callback whose exceptions Python prints as "Exception ignored in ..." and drops: a weakref
+#: callback, ``__del__``, e.g. importlib's module-lock clean-up during a lazy import) is
+#: raised again by the long loops' polls: ``if STOPS_PENDING: raise_pending_stop()``.
+STOPS_PENDING: list[int] = []
+
+
+def raise_pending_stop() -> None:
+    """Raise the first stop in :data:`STOPS_PENDING`, if any: :class:`Terminated` for SIGTERM,
+    else KeyboardInterrupt (Ctrl-C), as the command's handler raised it. The list is left
+    as it is, for the command's except path to clear."""
+    if STOPS_PENDING:
+        import signal
+
+        raise Terminated() if STOPS_PENDING[0] == signal.SIGTERM else KeyboardInterrupt
+
+
 class PhysicsUnstable(RuntimeError):
     """The simulation blew up: MuJoCo reset its state, time went backwards, or the state or
     the estimate stopped being finite. The trace keeps the rows before it (exit status 1)."""

@@ -35,11 +35,13 @@ import numpy as np
 
 from uwoc_mj import runner
 from uwoc_mj.errors import (
+    STOPS_PENDING,
     Failed,
     OutputFailed,
     PhysicsUnstable,
     Terminated,
     UserInputError,
+    raise_pending_stop,
     why_write_failed,
 )
 from uwoc_mj.outputs import rundir
@@ -503,6 +505,8 @@ def _run_local(plans: list[dict], out_dir: Path, jobs: int, arrived) -> None:
         for plan in plans:  # a run makes its folder (and its grid point's) when it begins
             futures[pool.submit(_one, plan["scenario"], str(out_dir / plan["folder"]))] = plan
         for future in as_completed(futures):
+            if STOPS_PENDING:  # a stop whose raise Python swallowed (errors.py)
+                raise_pending_stop()
             seen.add(future)
             values = future.result()
             if values is not None:

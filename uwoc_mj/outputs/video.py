@@ -49,7 +49,7 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
-from uwoc_mj.errors import UserInputError
+from uwoc_mj.errors import STOPS_PENDING, UserInputError, raise_pending_stop
 from uwoc_mj.outputs.gl import ensure_gl_backend
 from uwoc_mj.outputs.look import power_rgb, relative_power, trace_rows
 from uwoc_mj.sim.trace import LINK_STATES, LOCK_STATES
@@ -615,6 +615,8 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
         rows = trace_rows(renderer.trace["t_s"], times)
         n = times.size
         for i in range(n):  # the renderer's buffer is reused: the writer gets a copy
+            if STOPS_PENDING:  # a stop whose raise Python swallowed (errors.py)
+                raise_pending_stop()
             writer.write(renderer.frame_rgb(qpos[i], float(times[i]), int(rows[i]),
                                             None if mocap_pos is None else mocap_pos[i],
                                             None if spheres is None else spheres[i]).copy())

@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from uwoc_mj.errors import PhysicsUnstable, UserInputError
+from uwoc_mj.errors import STOPS_PENDING, PhysicsUnstable, UserInputError, raise_pending_stop
 from uwoc_mj.motion.drift import DriftContext, make_drift
 from uwoc_mj.motion.vehicles import RX_HULL, TX_HULL, VEHICLES, Station, make_pilot
 from uwoc_mj.scenario import Scenario
@@ -438,6 +438,8 @@ class ClosedLoop:
                     self.error = error
             if self.error is not None:
                 raise self.error
+            if STOPS_PENDING:  # a stop whose raise Python swallowed (errors.py)
+                raise_pending_stop()
             if stop in frame_steps:
                 frames.record(d, self.occluders.spheres)
             if progress is not None and (stop % chunk == 0 or stop == total):
