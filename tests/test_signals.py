@@ -396,9 +396,10 @@ def _swallowed_signal(signum, marker, where, out=None):
     """A prelude that, at ``where``, raises ``signum`` inside a weakref callback, where
     Python prints the handler's exception as "Exception ignored in ..." and drops it (as it
     does in importlib's module-lock clean-up during a lazy import), and marks that it did.
-    ``where``: "import av" (the video's encoder loads its modules) or "tick N" (the N-th
+    ``where``: "import av" (the video's encoder loads its modules), "tick N" (the N-th
     control step of the simulation that writes the run folder ``out``, as its row is checked;
-    the link-design check's short simulation before it does not count)."""
+    the link-design check's short simulation before it does not count) or "progress N" (a
+    sweep reports its N-th finished run)."""
     what, at = where.split()
     begun = str(out / "scenario.toml") if out is not None else ""
     return (
@@ -429,7 +430,16 @@ def _swallowed_signal(signum, marker, where, out=None):
         "        if len(calls) == int(AT):\n"
         "            swallow()\n"
         "        return real(self, *args)\n"
-        "    loop.ClosedLoop._check_row = checked\n")
+        "    loop.ClosedLoop._check_row = checked\n"
+        "if WHAT == 'progress':\n"
+        "    from uwoc_mj import sweep\n"
+        "    report, reports = sweep.report_progress, []\n"
+        "    def reported(*args):\n"
+        "        report(*args)\n"
+        "        reports.append(1)\n"
+        "        if len(reports) == int(AT):\n"
+        "            swallow()\n"
+        "    sweep.report_progress = reported\n")
 
 
 @SIGNALS
@@ -462,3 +472,20 @@ def test_a_signal_python_swallows_as_the_video_begins_stops_it_at_the_next_frame
     assert _check_run_folder(out, 40)["complete"] is True
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "recording.rrd",
                                                       "scenario.toml", "trace.csv"]
+
+
+@SIGNALS
+def test_a_signal_python_swallows_in_a_sweep_stops_it_as_the_next_run_arrives(tmp_path,
+                                                                               signum):
+    out, marker = tmp_path / "sweep", tmp_path / "sent"
+    with _command(["sweep", "--seeds", "0-4", "--controllers", "lqr", "--jobs", "1",
+                   "--duration-s", "2", "--out", str(out)], tmp_path,
+                  _swallowed_signal(signum, marker, "progress 1")) as process:
+        rc, _, err = _finish(process)
+    assert marker.exists(), "the signal was not raised in a weakref callback"
+    assert rc == 130, (rc, err)
+    assert f"uwoc-mj: {_kind(signum)}: " in err and "Exception ignored" not in err, err
+    assert "[sweep] 1/5" in err and "[sweep] 2/5" not in err, err
+    runs = [_check_run_folder(f, 20) for f in out.iterdir() if (f / "metrics.json").exists()]
+    assert 2 <= len(runs) < 5 and sum(r["complete"] for r in runs) >= 2
+    assert len((out / "summary.csv").read_text().splitlines()) == 1 + len(runs)
