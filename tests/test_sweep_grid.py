@@ -328,6 +328,22 @@ def test_summary_csv_has_every_number_of_a_duplex_runs_metrics(tmp_path):
         assert row[key] == ("" if metrics[key] is None else str(metrics[key])), key
 
 
+def test_the_summary_takes_no_column_for_a_name_that_is_text_in_some_run(tmp_path):
+    # A run stopped before its first row says null where the others name a state.
+    from uwoc_mj.sweep import SUMMARY_METRICS, _write_parquet, summary_metrics
+
+    results = [{"controller": "lqr", "seed": 0, "complete": True, "rmse_phi_deg": 1.5,
+                "final_lock_state": "tracking", "uplink_snr_db": 12.0},
+               {"controller": "lqr", "seed": 1, "complete": False, "rmse_phi_deg": None,
+                "final_lock_state": None, "uplink_snr_db": None}]
+    names = summary_metrics(results)
+    assert names == [*SUMMARY_METRICS, "uplink_snr_db"]
+    pq = pytest.importorskip("pyarrow.parquet")
+    _write_parquet(tmp_path / "summary.parquet", [], results, lambda r: (), names)
+    table = pq.read_table(tmp_path / "summary.parquet").to_pydict()
+    assert table["uplink_snr_db"] == [12.0, None] and "final_lock_state" not in table
+
+
 def test_a_sweep_file_with_too_many_seeds_is_refused_in_a_short_message(tmp_path, capsys):
     study = tmp_path / "study.toml"
     study.write_text(f"[sweep]\nseeds = {list(range(100_000))}\n")

@@ -786,16 +786,21 @@ class PlotsNotWritten(Exception):
 
 def summary_metrics(results: list[dict]) -> list[str]:
     """summary.csv's metric columns: :data:`SUMMARY_METRICS`, then every other key that holds a
-    number (or null) in any run's metrics.json, in the order metrics.json gives them (the
-    duplex runs' uplink metrics, say). The seed and completeness have columns of their own."""
+    number (or null) in any run's metrics.json and nothing else in any, in the order
+    metrics.json gives them (the duplex runs' uplink metrics, say): a name that is null in a
+    run stopped before its first row and text in the others (``final_lock_state``) is no
+    column. The seed and completeness have columns of their own."""
     names = dict.fromkeys(SUMMARY_METRICS)
+    text = set()
     for r in results:
         for key, value in r.items():
-            if (key not in names and key not in ("seed", "complete")
-                    and (value is None or (isinstance(value, (int, float))
-                                           and not isinstance(value, bool)))):
-                names[key] = None
-    return list(names)
+            if value is None or (isinstance(value, (int, float))
+                                 and not isinstance(value, bool)):
+                if key not in names and key not in ("seed", "complete"):
+                    names[key] = None
+            else:
+                text.add(key)
+    return [name for name in names if name in SUMMARY_METRICS or name not in text]
 
 
 def _value_order(text: str) -> tuple:
