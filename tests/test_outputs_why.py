@@ -181,3 +181,87 @@ def test_duplex_recording_logs_the_uplinks_in_view_and_states(tmp_path):
                  for t in b.column("TextLog:text").flatten().to_pylist()]
         assert len(texts) == len(state_changes(trace[f"uplink_{column}"]))
         assert all(t.startswith(f"uplink_{column}: ") for t in texts)
+
+
+def _pointing_end(rx, tx, phi_rad, tilt_rad):
+    """The pointing line's far end by rotations (scipy): the unit x axis turned about z by
+    the hull's bearing plus phi, then pitched up about its new y by its elevation plus tilt,
+    as long as the distance to the hull."""
+    from scipy.spatial.transform import Rotation
+
+    delta = tx - rx
+    bearing = np.arctan2(delta[1], delta[0])
+    elevation = np.arctan2(delta[2], np.hypot(delta[0], delta[1]))
+    turn = Rotation.from_euler("ZY", [bearing + phi_rad, -(elevation + tilt_rad)])
+    return rx + np.linalg.norm(delta) * turn.apply([1.0, 0.0, 0.0])
+
+
+def test_geometry_png_shows_top_and_side_views_with_pointing_and_field_of_view(lost):
+    """Both views draw the transmitter's path (x-y and x-z), its start and end, the receiver,
+    the gimbal's pointing at a dozen instants and the field of view's wedge at the step of the
+    largest off-axis angle, each against the run's own trace."""
+    from matplotlib.patches import Wedge
+
+    from uwoc_mj.outputs.plots import POINTING_INSTANTS, geometry_axes
+
+    out, trace, values = lost
+    scenario = load(out / "scenario.toml")
+    half_fov = values["receiver_half_fov_deg"]
+    assert (out / "plots" / "geometry.png").is_file()
+    fig = geometry_axes(trace, scenario, half_fov)
+    try:
+        rx = np.asarray(scenario.receiver.position_m, dtype=float)
+        tx = np.stack([trace["tx_x_m"], trace["tx_y_m"], trace["tx_z_m"]], axis=1)
+        n = len(trace["t_s"]) // POINTING_INSTANTS
+        steps = np.arange(0, len(trace["t_s"]), n)
+        ends = np.array([_pointing_end(rx, tx[k], trace["phi_rad"][k], trace["tilt_rad"][k])
+                         for k in steps])
+        worst = int(np.argmax(np.abs(trace["off_axis_rad"])))
+        worst_end = _pointing_end(rx, tx[worst], trace["phi_rad"][worst],
+                                  trace["tilt_rad"][worst])
+        assert abs(np.degrees(trace["tilt_rad"][worst])) > 0.1  # the side view's wedge tilts
+        for ax, title, (h, v) in zip(fig.axes[:2], ("top view (x-y)", "side view (x-z)"),
+                                     ((0, 1), (0, 2)), strict=True):
+            assert ax.get_title().endswith(title)
+            assert (ax.get_xlabel(), ax.get_ylabel()) == ("x (m)", "xyz"[v] + " (m)")
+            path = next(c for c in ax.collections if c.get_label() == "transmitter path")
+            np.testing.assert_array_equal(path.get_offsets(), tx[:, [h, v]])
+            marks = {line.get_label().split()[0]: line.get_xydata()[0] for line in ax.lines
+                     if line.get_label().startswith(("start ", "end ", "receiver"))}
+            np.testing.assert_array_equal(marks["start"], tx[0, [h, v]])
+            np.testing.assert_array_equal(marks["end"], tx[-1, [h, v]])
+            np.testing.assert_array_equal(marks["receiver"], rx[[h, v]])
+            beams = [line.get_xydata() for line in ax.lines
+                     if line.get_color() == "tab:orange"]
+            assert len(beams) == len(steps) >= POINTING_INSTANTS
+            np.testing.assert_array_equal([b[0] for b in beams],
+                                          np.tile(rx[[h, v]], (len(beams), 1)))
+            np.testing.assert_allclose([b[1] for b in beams], ends[:, [h, v]], atol=1e-12)
+            (wedge,) = [p for p in ax.patches if isinstance(p, Wedge)]
+            centre = np.degrees(np.arctan2(*(worst_end - rx)[[v, h]]))
+            np.testing.assert_allclose([wedge.theta1, wedge.theta2],
+                                       [centre - half_fov, centre + half_fov], atol=1e-9)
+            np.testing.assert_allclose(wedge.r, np.linalg.norm(tx[worst] - rx), rtol=1e-12)
+            assert wedge.center == tuple(rx[[h, v]])
+            assert f"t = {trace['t_s'][worst]:g} s" in wedge.get_label()
+    finally:
+        plt.close(fig)
+
+
+def test_uplink_states_png_draws_the_transmitters_field_stop(tmp_path, monkeypatch):
+    """The duplex uplink's off-axis panel has the field-stop line of the transmitter's own
+    detector: the quadrant lens's atan(r_detector / f)."""
+    from uwoc_mj.outputs import plots
+
+    out = tmp_path / "duplex"
+    assert main(["run", "duplex", "--out", str(out), "--duration-s", "1"]) == 0
+    figures, states_axes_of = [], plots.states_axes
+    monkeypatch.setattr(plots, "states_axes",
+                        lambda *args: figures.append(states_axes_of(*args)) or figures[-1])
+    plots.plot_run(out)
+    optics = load(out / "scenario.toml").receiver.optics
+    half_fov = np.degrees(np.arctan(optics.detector_diameter_m / 2 / optics.focal_length_m))
+    (uplink,) = [f for f in figures if "uplink" in f._suptitle.get_text()]
+    line = _panel(uplink, "off axis (deg)").lines[1]
+    np.testing.assert_allclose(line.get_ydata(), [half_fov, half_fov], rtol=1e-12)
+    assert "field stop" in line.get_label()

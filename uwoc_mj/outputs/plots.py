@@ -7,9 +7,11 @@
   trace's ``lock_state`` and ``link_state``); the gimbal's commanded and actual rate. The
   title names the estimator's and the controller's kinds;
 - phase.png: the phase portrait, phi rate against phi, true and estimated (the paper's Fig. 9);
-- geometry.png: top view of the transmitter's path and the receiver's pointing over time;
+- geometry.png: the top view (x-y) beside the side view (x-z): the transmitter's path, the
+  receiver's pointing at a few instants and its field of view as a wedge;
 - uplink_states.png: with a transceiver on the transmitter (docs/duplex.md), states.png of
-  the other direction: the transmitter's gimbal on the light from the receiver.
+  the other direction: the transmitter's gimbal on the light from the receiver, against its
+  own detector's half field of view.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import os
 from pathlib import Path
 
 import matplotlib
+import matplotlib.patches
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -28,7 +31,8 @@ import numpy as np  # noqa: E402
 from uwoc_mj.errors import UserInputError  # noqa: E402
 from uwoc_mj.outputs.rundir import read_trace_csv  # noqa: E402
 from uwoc_mj.scenario import Scenario, load  # noqa: E402
-from uwoc_mj.sim.hardware import build_link  # noqa: E402
+from uwoc_mj.sim.end import EndConfig  # noqa: E402
+from uwoc_mj.sim.hardware import build_link, link_of  # noqa: E402
 from uwoc_mj.sim.trace import LINK_STATES, LOCK_STATES  # noqa: E402
 
 
@@ -212,55 +216,113 @@ def phase_figure(trace: dict, scenario: Scenario, path: Path) -> None:
     plt.close(fig)
 
 
-def geometry_figure(trace: dict, scenario: Scenario, path: Path) -> None:
-    fig = geometry_axes(trace, scenario)
+def geometry_figure(trace: dict, scenario: Scenario, path: Path,
+                    half_fov_deg: float | None = None) -> None:
+    fig = geometry_axes(trace, scenario, half_fov_deg)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def geometry_axes(trace: dict, scenario: Scenario):
-    """The top view: the transmitter's path coloured by time, its start and end marked on
-    top of it (a path that comes back over itself would hide where it began), the receiver
-    and its pointing every few seconds."""
-    fig, ax = plt.subplots(figsize=(7, 5))
-    x, y = trace["tx_x_m"], trace["tx_y_m"]
-    points = ax.scatter(x, y, c=trace["t_s"], s=4, cmap="viridis", label="transmitter path")
-    fig.colorbar(points, ax=ax, label="simulated time (s)")
-    ax.plot(x[0], y[0], "o", ms=8, mfc="white", mec="k", mew=1.5, zorder=5,
-            label=f"start (t = {trace['t_s'][0]:g} s)")
-    ax.plot(x[-1], y[-1], "X", ms=8, color="tab:red", mec="k", zorder=5,
-            label=f"end (t = {trace['t_s'][-1]:g} s)")
-    rx = np.asarray(scenario.receiver.position_m)
-    ax.plot(rx[0], rx[1], "s", color="k", ms=8, label="receiver")
-    # Pointing direction = bearing of the LED + phi, every few seconds.
-    n = max(1, len(x) // 12)
-    for i in range(0, len(x), n):
-        bearing = math.atan2(y[i] - rx[1], x[i] - rx[0])
-        heading = bearing + trace["phi_rad"][i]
-        reach = math.hypot(x[i] - rx[0], y[i] - rx[1])
-        ax.plot([rx[0], rx[0] + reach * math.cos(heading)],
-                [rx[1], rx[1] + reach * math.sin(heading)], color="tab:orange", lw=0.6,
-                alpha=0.7, label="gimbal pointing" if i == 0 else None)
-    for obstacle in scenario.obstacles:
-        (cx, cy, _), (hx, hy, _) = obstacle.position_m, obstacle.half_size_m
-        ax.add_patch(plt.Rectangle((cx - hx, cy - hy), 2 * hx, 2 * hy, color="0.5",
-                                   label="obstacle"))
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
-    ax.set_title(f"{scenario.name}: top view", fontsize=10)
-    fig.tight_layout()
+#: The views of geometry.png, left to right: (title, the world axes it shows).
+GEOMETRY_VIEWS = (("top view (x-y)", (0, 1)), ("side view (x-z)", (0, 2)))
+#: How many instants geometry.png draws the gimbal's pointing at.
+POINTING_INSTANTS = 12
+
+
+def pointing_lines(trace: dict, rx_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The gimbal's pointing axis (scan excluded) at :data:`POINTING_INSTANTS` steps: the
+    steps' indices and each line's far end (world frame, m), the receiver ``rx_m`` at the
+    near end. Its azimuth is the transmitter hull's bearing from ``rx_m`` plus ``phi_rad``,
+    its elevation the hull's elevation plus ``tilt_rad`` (the misalignments of the trace,
+    taken in a gimbal base level and aligned with the world, as a fixed receiver's); it is
+    as long as the distance to the hull."""
+    n = max(1, len(trace["t_s"]) // POINTING_INSTANTS)
+    steps = np.arange(0, len(trace["t_s"]), n)
+    delta = np.stack([trace[f"tx_{a}_m"][steps] - rx_m[i] for i, a in enumerate("xyz")], 1)
+    reach = np.linalg.norm(delta, axis=1)
+    azimuth = np.arctan2(delta[:, 1], delta[:, 0]) + trace["phi_rad"][steps]
+    elevation = (np.arctan2(delta[:, 2], np.hypot(delta[:, 0], delta[:, 1]))
+                 + np.nan_to_num(trace["tilt_rad"][steps]))
+    ends = rx_m + reach[:, None] * np.stack([np.cos(elevation) * np.cos(azimuth),
+                                             np.cos(elevation) * np.sin(azimuth),
+                                             np.sin(elevation)], 1)
+    return steps, ends
+
+
+def geometry_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = None):
+    """geometry.png: :data:`GEOMETRY_VIEWS`, the top view beside the side view (a bob or a
+    tilt shows only in the side view). Each shows the transmitter hull's path coloured by
+    time, its start and end marked on top of it (a path that comes back over itself would
+    hide where it began), the receiver, the gimbal's pointing (:func:`pointing_lines`) and,
+    with ``half_fov_deg``, the receiver's field of view as a wedge of +-half_fov_deg in the
+    view's plane about the pointing axis's projection there (the cone's outline when the
+    axis lies in that plane), at the step of the largest off-axis angle."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5), layout="constrained")
+    rx = np.asarray(scenario.receiver.position_m, dtype=float)
+    steps, ends = pointing_lines(trace, rx)
+    off = np.abs(trace["off_axis_rad"])
+    worst = int(np.nanargmax(off)) if np.isfinite(off).any() else None
+    floating = "rx_roll_rad" in trace and np.isfinite(trace["rx_roll_rad"]).any()
+    for ax, (title, (h, v)) in zip(axes, GEOMETRY_VIEWS, strict=True):
+        x, y = trace[f"tx_{'xyz'[h]}_m"], trace[f"tx_{'xyz'[v]}_m"]
+        points = ax.scatter(x, y, c=trace["t_s"], s=4, cmap="viridis", label="transmitter path")
+        ax.plot(x[0], y[0], "o", ms=8, mfc="white", mec="k", mew=1.5, zorder=5,
+                label=f"start (t = {trace['t_s'][0]:g} s)")
+        ax.plot(x[-1], y[-1], "X", ms=8, color="tab:red", mec="k", zorder=5,
+                label=f"end (t = {trace['t_s'][-1]:g} s)")
+        ax.plot(rx[h], rx[v], "s", color="k", ms=8,
+                label="receiver (start; its path is not traced)" if floating else "receiver")
+        for k, end in enumerate(ends):
+            ax.plot([rx[h], end[h]], [rx[v], end[v]], color="tab:orange", lw=0.6, alpha=0.7,
+                    label="gimbal pointing" if k == 0 else None)
+        if half_fov_deg is not None and worst is not None:
+            _fov_wedge(ax, trace, rx, worst, (h, v), half_fov_deg)
+        for obstacle in scenario.obstacles:
+            c, half = obstacle.position_m, obstacle.half_size_m
+            ax.add_patch(plt.Rectangle((c[h] - half[h], c[v] - half[v]), 2 * half[h],
+                                       2 * half[v], color="0.5", label="obstacle"))
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel(f"{'xyz'[h]} (m)")
+        ax.set_ylabel(f"{'xyz'[v]} (m)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+        ax.set_title(f"{scenario.name}: {title}", fontsize=10)
+    fig.colorbar(points, ax=list(axes), label="simulated time (s)")
     return fig
 
 
-def uplink_states_figure(trace: dict, scenario: Scenario, path: Path) -> None:
-    """states.png of the uplink: each column's ``uplink_`` twin under its own name."""
+def _fov_wedge(ax, trace: dict, rx: np.ndarray, step: int, view: tuple[int, int],
+               half_fov_deg: float) -> None:
+    """The field of view at ``step`` in the view of world axes ``view``: a wedge from the
+    receiver, +-half_fov_deg (at most 90) about the pointing axis's direction in the view."""
+    _, (end,) = pointing_lines({name: trace[name][step:step + 1] for name in (
+        "t_s", "tx_x_m", "tx_y_m", "tx_z_m", "phi_rad", "tilt_rad")}, rx)
+    h, v = view
+    centre_deg = math.degrees(math.atan2(end[v] - rx[v], end[h] - rx[h]))
+    half = min(half_fov_deg, 90.0)
+    ax.add_patch(matplotlib.patches.Wedge(
+        (rx[h], rx[v]), float(np.linalg.norm(end - rx)), centre_deg - half, centre_deg + half,
+        color="tab:red", alpha=0.12, lw=0,
+        label=f"field of view ±{half_fov_deg:.3g}° at t = {trace['t_s'][step]:g} s "
+              "(largest off-axis angle)"))
+
+
+def uplink_states_figure(trace: dict, scenario: Scenario, path: Path,
+                         half_fov_deg: float | None = None) -> None:
+    """states.png of the uplink: each column's ``uplink_`` twin under its own name;
+    ``half_fov_deg``, the transmitter's detector's (:func:`uplink_half_fov_deg`)."""
     up = {name[len("uplink_"):]: values for name, values in trace.items()
           if name.startswith("uplink_")}
     states_figure({**trace, **up}, dataclasses.replace(
-        scenario, name=f"{scenario.name} uplink (the transmitter's gimbal)"), path)
+        scenario, name=f"{scenario.name} uplink (the transmitter's gimbal)"), path,
+        half_fov_deg)
+
+
+def uplink_half_fov_deg(scenario: Scenario) -> float:
+    """The half field of view (deg) of the transmitter end's pointing detector: the optics
+    its end's light goes through (``sim/end.py``'s ``EndConfig.transmitter``)."""
+    light = EndConfig.transmitter(scenario).light
+    return math.degrees(link_of(light).optics.half_fov_rad)
 
 
 def plot_run(run_dir: Path) -> list[Path]:
@@ -284,10 +346,18 @@ def plot_run(run_dir: Path) -> list[Path]:
     def states(trace: dict, scenario: Scenario, path: Path) -> None:
         states_figure(trace, scenario, path, half_fov_deg)
 
-    draws = [states, phase_figure, geometry_figure]
+    def geometry(trace: dict, scenario: Scenario, path: Path) -> None:
+        geometry_figure(trace, scenario, path, half_fov_deg)
+
+    draws = [states, phase_figure, geometry]
     if "uplink_d_m" in trace and np.isfinite(trace["uplink_d_m"]).any():
+        uplink_fov_deg = uplink_half_fov_deg(scenario)
+
+        def uplink(trace: dict, scenario: Scenario, path: Path) -> None:
+            uplink_states_figure(trace, scenario, path, uplink_fov_deg)
+
         paths.append(out / "uplink_states.png")
-        draws.append(uplink_states_figure)
+        draws.append(uplink)
     for draw, path in zip(draws, paths, strict=True):
         partial = path.with_name(f"{path.stem}.partial{path.suffix}")  # no half-drawn PNG
         try:
