@@ -234,8 +234,10 @@ def pointing_lines(trace: dict, rx_m: np.ndarray) -> tuple[np.ndarray, np.ndarra
     steps' indices and each line's far end (world frame, m), the receiver ``rx_m`` at the
     near end. Its azimuth is the transmitter hull's bearing from ``rx_m`` plus ``phi_rad``,
     its elevation the hull's elevation plus ``tilt_rad`` (the misalignments of the trace,
-    taken in a gimbal base level and aligned with the world, as a fixed receiver's); it is
-    as long as the distance to the hull."""
+    taken in a gimbal base level and aligned with the world, as a fixed receiver's; a
+    floating receiver's lines leave its start, its hull's attitude (``rx_roll_rad``, ...)
+    not applied, as the trace has no path of it); it is as long as the distance to the
+    hull."""
     n = max(1, len(trace["t_s"]) // POINTING_INSTANTS)
     steps = np.arange(0, len(trace["t_s"]), n)
     delta = np.stack([trace[f"tx_{a}_m"][steps] - rx_m[i] for i, a in enumerate("xyz")], 1)
