@@ -341,7 +341,8 @@ def test_a_fixed_scan_wider_than_the_view_is_refused_and_one_within_it_is_not():
     14 of its 20 angles and the run, pointed on target throughout, was in view 2.7 % of the
     time. The light stays in view out to atan((1 mm + 1 mm) / 15 mm) = 7.59 deg by hand (the
     detector's radius plus the spot's), 7.57 at the in-view level; the sequence scaled within
-    it runs in view 89 %; the paper's +-10 deg scan, 6 of 20 beyond, is a warning (run: 40 %)."""
+    it runs in view 89 %; the paper's +-10 deg scan, 6 of 20 beyond (run: 40 %), is refused
+    too (more than SCAN_DARK_FRACTION of the angles, tests/test_check_scan_view.py)."""
     s = _scenario(SCAN_LENS)
     (line,) = [v for v in check(s, motion=False).verdict_lines() if "the scan" in v]
     assert line.startswith("INFEASIBLE: the scan (estimator.scan_deg, up to 20 deg) turns the "
@@ -354,7 +355,8 @@ def test_a_fixed_scan_wider_than_the_view_is_refused_and_one_within_it_is_not():
     assert not check(within, motion=False).verdict_lines()
     assert uwoc_mj.simulate(within).metrics["in_view_fraction"] > 0.8
     paper = check(s.with_({"estimator.kind": "paper"}), motion=False).verdict_lines()
-    assert any(v.startswith("WARNING: the scan") and "at 6 of its 20 angles" in v for v in paper)
+    assert any(v.startswith("INFEASIBLE: the scan") and "at 6 of its 20 angles" in v
+               for v in paper)
 
 
 @pytest.mark.parametrize(("table", "key"), [

@@ -113,7 +113,9 @@ The rules behind the verdicts (each a module constant):
 - A tracker whose scan is a fixed sequence of angles (``estimator.scan_deg``: the paper's,
   target_motion) must keep it within the angle where the detector still sees the aligned
   light (the response's in-view edge): a sample taken beyond it is dark wherever the gimbal
-  points. Infeasible when more than half the sequence is beyond it, else a warning.
+  points. Infeasible when more than :data:`SCAN_DARK_FRACTION` of the sequence is beyond it,
+  else a warning; the advice names the tracker kinds without a fixed scan that the receiver
+  serves.
 - A warning when a lens's (or quadrant's) detector disc, ``receiver.detector_diameter_m``, is
   larger than the photodetector part's active area (``optics/detectors.py``'s parts): the
   field of view and the light collected are then those of a detector the part does not have.
@@ -206,6 +208,12 @@ SEARCH_PLAN_SLACK = 1.25
 #: time; a warning from :data:`FADING_OUTAGE_WARNING`.
 FADING_OUTAGE_FRACTION = 0.5
 FADING_OUTAGE_WARNING = 0.01
+#: A fixed scan sequence (``estimator.scan_deg``) may turn the detector beyond the light's
+#: in-view edge at at most this fraction of its angles; a warning at fewer. The paper tracker
+#: on a defocused lens and a quadrant (20 s, seeds 0-1, the still gimbal in view 100 %) was in
+#: view 50.5-73 % of the time with 0.1 of its angles beyond the edge, 34.5-54.5 % with 0.2,
+#: 13-38.5 % with 0.3 and at most 21 % from 0.4 (docs/design.md).
+SCAN_DARK_FRACTION = 0.15
 #: The motion-only simulation's length (s) when the check heads a run (``uwoc-mj run``): a
 #: share of the run's own cost; the verdicts it judges name their window.
 MOTION_SIMULATION_S = 20.0
@@ -1402,10 +1410,32 @@ def _scan_verdict(verdicts: list, ctx: _Link, pointing: dict, edge: float | None
     reason = (f"the scan (estimator.scan_deg, up to {widest:g} deg) turns the detector beyond "
               f"{edge:.2f} deg, where it no longer sees the aligned light, at {dark} of its "
               f"{len(scan)} angles: those samples are dark wherever the gimbal points")
+    fits = _scanless_kinds(s)
+    named = [f'"{name}"' for name in fits]
+    kinds = ("estimator.kind = " + " or ".join(named)
+             + " (a tracker without a fixed scan that this receiver serves)"
+             if fits else "a tracker kind whose scan follows the field of view (one without "
+             "scan_deg)")
     change = (f"keep estimator.scan_deg within {edge:.2f} deg (the sequence scaled by "
-              f"{edge / widest:.2g}), widen the field of view ({_fov_keys(s)}), or use a "
-              "tracker kind whose scan follows the field of view (one without scan_deg)")
-    verdicts.append(Verdict(INFEASIBLE if dark > len(scan) / 2 else WARNING, reason, change))
+              f"{edge / widest:.2g}), widen the field of view ({_fov_keys(s)}), or use "
+              f"{kinds}")
+    verdicts.append(Verdict(INFEASIBLE if dark > SCAN_DARK_FRACTION * len(scan) else WARNING,
+                            reason, change))
+
+
+def _scanless_kinds(s: Scenario) -> list[str]:
+    """The registered tracker kinds without a fixed scan (no ``scan_deg``) that turn the
+    gimbals and that ``s``'s receiver serves (the schema refuses the others: a quadrant
+    detector's kind on a lens). Their own verdicts are the check's once chosen."""
+    fits = []
+    for name in TRACKERS.names():
+        try:
+            other = s.with_({"estimator.kind": name})
+        except UserInputError:
+            continue
+        if not hasattr(other.estimator, "scan_deg") and not _gimbals_held(other):
+            fits.append(name)
+    return fits
 
 
 def _detector_size_verdict(verdicts: list, s: Scenario) -> None:
