@@ -648,3 +648,60 @@ def test_the_supervisors_first_search_command_sends_the_patterns_first_period():
     assert search.slew_periods == 3 and search.centre[0] == pytest.approx(2.5)
     np.testing.assert_allclose(sent, [search.rate_command(j)[0] for j in range(len(sent))])
     assert sent[:3] == pytest.approx([2.5 / 3] * 3)  # the slew: all of it, from period 0
+
+
+def _arrays_iterated(run) -> list[str]:
+    """The comprehensions inside ``run()`` that loop over an ndarray: each such loop ends in an
+    IndexError numpy formats and Python clears (the array's iterator is the sequence protocol's),
+    a string made and dropped at every call. Seen by ``sys.settrace``: a comprehension's
+    argument ``.0`` is the iterator it loops over."""
+    seen = []
+
+    def trace(frame, event, arg):
+        if event == "call" and frame.f_code.co_name in ("<genexpr>", "<listcomp>"):
+            it = frame.f_locals.get(".0")
+            reduced = it.__reduce__() if type(it).__name__ == "iterator" else None
+            if reduced and reduced[1] and isinstance(reduced[1][0], np.ndarray):
+                seen.append(f"{frame.f_code.co_filename}:{frame.f_lineno}")
+        return None
+
+    sys.settrace(trace)
+    try:
+        run()
+    finally:
+        sys.settrace(None)
+    return seen
+
+
+def test_the_fit_and_the_search_loop_over_no_array():
+    """The first-light fit's result and each search period's commands come out as floats
+    without a loop over an ndarray (``_arrays_iterated``), at the same values."""
+    from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.supervisor import SEARCH, Supervisor
+
+    g = _lens()
+    samples = _circle_samples((0.3, -0.2), 40.0, g, 1.5, noise=0.05,
+                              rng=np.random.default_rng(1))
+    table, fits = ResponseTable(g, 20.0), []  # the table is built once, outside the ticks
+    assert _arrays_iterated(lambda: fits.append(fit_first_light(samples, table, 2, 2.0))) == []
+    assert all(type(c) is float for c in fits[0].phi_deg)
+
+    search = SpiralSearch(n_axes=1, pitch_deg=4.0, speed_deg=1.0, slew_deg=1.0,
+                          max_radius_deg=40.0)
+    sup = Supervisor(_StuckTracker(-2.5), [_Follow()], search, n_axes=1, half_fov_deg=2.9,
+                     response=_lens(2.9, 0.3), rate_limit_deg=27.5, search_after_periods=3,
+                     fit_periods=2, fit_at_start=False)
+    lit, dark = Reading(v_d=10.0), Reading(v_d=0.0)
+    sup.tick(lit, True, [0.0], [0.0], [0.0], 1e-4)
+    sup.tick(lit, True, [0.0], [0.0], [0.0], 1e-4)
+    sent = []
+
+    def periods():
+        for _ in range(8):
+            tick = sup.tick(dark, False, [0.0], [0.25], [0.0], 1e-4)
+            if sup.state == SEARCH:
+                sent.append((sup.command(tick, [0.25]), sup._search_j - 1))
+
+    assert _arrays_iterated(periods) == []
+    assert sent and all(type(u[0]) is float for u, _ in sent)
+    assert [u[0] for u, _ in sent] == [float(search.u_command(j, [0.25])[0]) for _, j in sent]

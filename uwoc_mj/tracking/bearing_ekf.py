@@ -151,6 +151,9 @@ class BearingEKF:
         self.i_phi = [1 + a * per for a in range(n_axes)]
         self.i_omega = [i + 1 for i in self.i_phi]
         self.i_alpha = [i + 2 for i in self.i_phi] if order == 2 else []
+        # The same places as an index array: numpy takes it as it is, where a list it first
+        # tries as an integer (a TypeError formatted and cleared at each coasting period).
+        self._alpha_at = np.array(self.i_alpha, dtype=np.intp)
         # Where x's entries come from in z (phidot's slot holds omega until the export
         # subtracts it from g_next), and where each axis's view sits in x: each taken in one
         # call (the export runs every period).
@@ -396,8 +399,7 @@ class BearingEKF:
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
         self._advance(u_prev, g)
         if self.order == 2:  # the target's acceleration is not extrapolated into an outage
-            i = self.i_alpha
-            self.z[i] *= COAST_ALPHA_DECAY
+            self.z[self._alpha_at] *= COAST_ALPHA_DECAY
 
         self._started = True
         self.nis, self.rejected = math.nan, False

@@ -313,7 +313,9 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
     x1_c = _median(x1[near])
     if not (np.all(np.isfinite(centre)) and math.isfinite(x1_c) and x1_c > 0.0):
         return None
-    return FitResult(x1=x1_c, phi_deg=tuple(float(c) for c in centre),
+    # tolist(), not a loop over the array: iterating an ndarray ends in an IndexError that
+    # numpy formats and Python clears.
+    return FitResult(x1=x1_c, phi_deg=tuple(centre.tolist()),
                      phi_std_deg=max(spread, step), score=best)
 
 
@@ -954,7 +956,7 @@ class Supervisor:
         self._search_j += 1
         for c in self.controllers:
             c.reset()
-        return [float(v) for v in u]
+        return np.asarray(u, dtype=float).tolist()  # no loop over the array (fit_first_light)
 
     @property
     def searching(self) -> bool:
