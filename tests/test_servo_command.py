@@ -207,6 +207,29 @@ def test_a_scratch_mjdata_gives_a_new_ones_model_bit_for_bit():
             assert fresh.gamma.tobytes() == reused.gamma.tobytes()
 
 
+def test_the_stacked_period_map_is_phi_and_gamma_stepped_apart_bit_for_bit():
+    """``AxisModel.of`` steps [Phi | Gamma] as one (3, 5) product; the reference steps Phi and
+    Gamma as two products: the same numbers bit for bit, over the servo's range of inertias,
+    gains, timesteps and periods (odd ones included)."""
+    from uwoc_mj.sim.servo_command import _step_map
+
+    rng = np.random.default_rng(11)
+    cases = [(0.0457, 0.863, 0.1509, 5.660, 0.002, 50)] + [
+        (rng.uniform(1e-3, 1.0), rng.uniform(0.05, 3.0), rng.uniform(0.01, 1.0),
+         rng.uniform(0.1, 20.0), float(rng.choice([0.001, 0.002, 0.005])),
+         int(rng.integers(1, 120))) for _ in range(200)]
+    for args in cases:
+        step, step_c = _step_map(*args[:5])
+        phi, gamma = np.eye(3), np.zeros((3, 2))
+        for i in range(args[5]):
+            phi, gamma = step @ phi, step @ gamma
+            gamma[:, 0 if i < args[5] // 2 else 1] += step_c
+        model = AxisModel.of(*args)
+        assert model.phi.tobytes() == phi.tobytes(), args
+        assert model.gamma.tobytes() == gamma.tobytes(), args
+        assert model.phi.flags.c_contiguous and model.gamma.flags.c_contiguous
+
+
 def test_a_run_start_makes_no_mjdata(monkeypatch):
     """A new loop on a world (a Gymnasium reset's) builds its servo command stage in the
     world's scratch MjData: making an MjData costs more than the rest of the stage."""

@@ -103,12 +103,16 @@ class AxisModel:
         step, step_c = _step_map(inertia_kg_m2, damping_n_m_s, kp_n_m_s, ki_n_m, timestep_s)
         steps = int(steps)
         switch = steps // 2
-        phi, gamma = np.eye(3), np.zeros((3, 2))
+        # [Phi | Gamma] as one (3, 5) product a step: each column is the product it would be
+        # alone (the same numbers bit for bit as Phi and Gamma stepped apart), in half the
+        # matrix products.
+        both = np.zeros((3, 5))
+        both[:, :3] = np.eye(3)
         for i in range(steps):
-            phi, gamma = step @ phi, step @ gamma
-            gamma[:, 0 if i < switch else 1] += step_c
+            both = step @ both
+            both[:, 3 if i < switch else 4] += step_c
         return cls(float(inertia_kg_m2), float(damping_n_m_s), float(kp_n_m_s), float(ki_n_m),
-                   float(timestep_s), steps, switch, phi, gamma)
+                   float(timestep_s), steps, switch, both[:, :3].copy(), both[:, 3:].copy())
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel, start_qpos: np.ndarray,
