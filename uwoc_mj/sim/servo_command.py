@@ -105,12 +105,18 @@ class AxisModel:
         switch = steps // 2
         # [Phi | Gamma] as one (3, 5) product a step: each column is the product it would be
         # alone (the same numbers bit for bit as Phi and Gamma stepped apart), in half the
-        # matrix products.
-        both = np.zeros((3, 5))
+        # matrix products, written into two arrays in turn; each array's two Gamma columns
+        # are views made once.
+        both, spare = np.zeros((3, 5)), np.empty((3, 5))
         both[:, :3] = np.eye(3)
+        now, other = (both, both[:, 3], both[:, 4]), (spare, spare[:, 3], spare[:, 4])
+        matmul = np.matmul
         for i in range(steps):
-            both = step @ both
-            both[:, 3 if i < switch else 4] += step_c
+            matmul(step, now[0], out=other[0])
+            now, other = other, now
+            column = now[1] if i < switch else now[2]
+            column += step_c
+        both = now[0]
         return cls(float(inertia_kg_m2), float(damping_n_m_s), float(kp_n_m_s), float(ki_n_m),
                    float(timestep_s), steps, switch, both[:, :3].copy(), both[:, 3:].copy())
 
