@@ -6,8 +6,10 @@
 /* A held buffer: a capsule of this name owns the Py_buffer of a C-contiguous float64 array,
    acquired once by uwoc_hold (a run binds MjData's arrays at its start), so that a call that
    reads or writes the array through uwoc_float64 acquires nothing (numpy's buffer protocol
-   builds the format string at every acquisition). The export keeps the array alive and
-   unresizable for as long as the capsule lives. */
+   builds the format string at every acquisition). The export keeps the array alive for as long
+   as the capsule lives; numpy's reference check refuses `a.resize(n)` meanwhile, but numpy
+   does not count buffer exports, so `a.resize(n, refcheck=False)` would go through and leave
+   the held pointer dangling: no held array is ever resized, and none is handed to a user. */
 #define UWOC_HELD "uwoc_mj.held"
 
 static inline void uwoc_held_free(PyObject* capsule) {

@@ -55,8 +55,9 @@ def hold(array, writable: bool = True):
     array's buffer, which every array argument of this module's helpers takes in the array's
     place, so that a call acquires no buffer (numpy builds the format string at each
     acquisition, about 125 instructions); ``array`` itself when the module is not built (the
-    Python references take only arrays). The capsule keeps ``array`` alive and refuses its
-    resize while it lives."""
+    Python references take only arrays). The capsule keeps ``array`` alive while it lives
+    (numpy's reference check then refuses a resize; one with ``refcheck=False`` it would not
+    stop: ``py_buffer.h``; held arrays are never resized)."""
     found = module()
     return array if found is None else found.hold(array, writable)
 

@@ -73,7 +73,8 @@ def hold(array, writable: bool = True):
     every buffer argument takes in the array's place, so that a call acquires no buffer
     (numpy builds the array's format string at each acquisition); held for reading unless
     ``writable`` (a kernel that writes it refuses it). ``array`` itself when the module is
-    built without it. The capsule keeps ``array`` alive and unresizable while it lives."""
+    built without it. The capsule keeps ``array`` alive while it lives (a resize with
+    ``refcheck=False`` it would not stop: ``py_buffer.h``; held arrays are never resized)."""
     found = getattr(_module(), "hold", None)
     return array if found is None else found(array, writable)
 
