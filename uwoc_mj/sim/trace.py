@@ -17,6 +17,7 @@ import numpy as np
 
 from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.tick_native import put_python
+from uwoc_mj.tracking.supervisor import LOCK_STATES  # noqa: F401 (the trace's names)
 
 
 @dataclass(frozen=True)
@@ -148,9 +149,6 @@ COLUMNS = COLUMNS + TRANSCEIVER_COLUMNS
 
 #: ``link_state`` codes and their names (docs, summary, overlay).
 LINK_STATES = {0: "up", 1: "blocked", 2: "beam not seen", 3: "below SNR", 4: "saturated"}
-#: ``lock_state`` codes and their names (tracking/supervisor.py's TRACK, COAST, SEARCH, FIT;
-#: summary, plots, overlay, recording).
-LOCK_STATES = {0: "tracking", 1: "coasting", 2: "searching", 3: "fitting"}
 #: metrics.json's key for the fraction of steps down for each reason.
 DOWN_METRICS = {code: f"down_{name.lower().replace(' ', '_')}_fraction"
                 for code, name in LINK_STATES.items() if code}

@@ -80,6 +80,8 @@ from uwoc_mj.tracking.registry import control_holds_still
 from uwoc_mj.tracking.turn_fading import TurnFading
 
 TRACK, COAST, SEARCH, FIT = 0, 1, 2, 3
+#: The trace's ``lock_state`` names of those codes (summary, metrics, plots, overlay, recording).
+LOCK_STATES = {TRACK: "tracking", COAST: "coasting", SEARCH: "searching", FIT: "fitting"}
 #: The fastest the search pattern follows the last bearing rate, in half fields of view per
 #: control period.
 SEARCH_DRIFT_FOVS = 0.1
