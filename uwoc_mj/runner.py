@@ -41,6 +41,7 @@ from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.trace import COL, DOWN_METRICS, LINK_STATES, Trace
 from uwoc_mj.sim.world import World, steps_per_period
 from uwoc_mj.tracking.fading import FADING_MODES, fading_mode
+from uwoc_mj.tracking.supervisor import LOCK_STATES, TRACK
 
 
 class Run:
@@ -537,7 +538,7 @@ def _lock_text(values: dict) -> str:
     if coasting and coasting >= COASTING_SHOWN_FRACTION:
         text += f"; coasting without signal {_percent(coasting)} of the run"
     final = values.get("final_lock_state")
-    return text + (f"; {final} at the end" if final not in (None, "tracking") else "")
+    return text + (f"; {final} at the end" if final not in (None, LOCK_STATES[TRACK]) else "")
 
 
 
