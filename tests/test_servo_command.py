@@ -241,3 +241,50 @@ def test_a_run_start_makes_no_mjdata(monkeypatch):
     for seed in range(3):
         ClosedLoop(world, np.random.default_rng(seed)).run()
     assert made == []
+
+
+def test_an_axis_made_again_for_the_same_numbers_is_copied_not_stepped(monkeypatch):
+    """A reset that leaves a joint's inertia as it was (the tilt axis's at every start) gets
+    the axis made before for the same numbers, bit for bit, without stepping the period
+    again; its arrays are its own; numbers that differ in any bit (-0.0 against 0.0 too)
+    are stepped."""
+    from uwoc_mj.sim import servo_command
+
+    stepped = []
+    step_map = servo_command._step_map
+    monkeypatch.setattr(servo_command, "_step_map",
+                        lambda *args: stepped.append(args) or step_map(*args))
+    monkeypatch.setattr(servo_command, "_MADE", {})
+    args = (0.045203166666666655, 0.863, 0.1509, 5.660, 0.002, 50)
+    first = AxisModel.of(*args)
+    again = AxisModel.of(*args)
+    assert len(stepped) == 1
+    assert again.phi.tobytes() == first.phi.tobytes()
+    assert again.gamma.tobytes() == first.gamma.tobytes()
+    assert again.phi is not first.phi and not np.shares_memory(again.gamma, first.gamma)
+    AxisModel.of(*args[:1], 0.863, 0.1509, 5.660, 0.002, 49)
+    AxisModel.of(np.nextafter(args[0], 1.0), *args[1:])
+    assert len(stepped) == 3
+    zero = AxisModel.of(0.0457, 0.0, 0.1509, 5.660, 0.002, 50)
+    negative = AxisModel.of(0.0457, -0.0, 0.1509, 5.660, 0.002, 50)
+    assert len(stepped) == 5 and math.copysign(1.0, negative.damping_n_m_s) == -1.0
+    assert zero.phi.tobytes() == servo_command.AxisModel._stepped(
+        0.0457, 0.0, 0.1509, 5.660, 0.002, 50).phi.tobytes()
+
+
+def test_the_axes_read_from_one_forward_pass_are_each_axis_read_alone():
+    """``from_models`` (a gimbal's axes from one forward pass at the start pose) gives each
+    axis as ``from_model`` does it alone in a new MjData, bit for bit, at several poses."""
+    world = _world()
+    scratch = world.scratch_data()
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        qpos = world.start_qpos.copy()
+        qpos[world.ids.tilt_qpos] += rng.uniform(-0.4, 0.4)
+        both = AxisModel.from_models(world.model, qpos, world.ids.velocity_loop,
+                                     world.steps_per_period, scratch)
+        for axis, got in zip(world.ids.velocity_loop, both, strict=True):
+            alone = AxisModel.from_model(world.model, qpos, axis, world.steps_per_period)
+            assert got.inertia_kg_m2.hex() == alone.inertia_kg_m2.hex()
+            assert got.phi.tobytes() == alone.phi.tobytes()
+            assert got.gamma.tobytes() == alone.gamma.tobytes()

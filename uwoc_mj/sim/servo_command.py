@@ -51,7 +51,9 @@ difference. So the encoder's counts neither bias the lag nor leave it adrift. Ex
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -63,6 +65,11 @@ from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.gimbal import Servo
 
 _DEG_PER_RAD = 180.0 / math.pi
+#: AxisModel.of's axes by their numbers' bits (struct-packed: -0.0 and 0.0 apart), at most
+#: _MADE_LIMIT of them (a training run's resets each meet a new pan inertia).
+_MADE: dict[bytes, AxisModel] = {}
+_MADE_LIMIT = 64
+_PACK = struct.Struct("<5dq").pack
 
 
 def _step_map(inertia_kg_m2: float, damping_n_m_s: float, kp_n_m_s: float, ki_n_m: float,
@@ -100,6 +107,24 @@ class AxisModel:
     @classmethod
     def of(cls, inertia_kg_m2: float, damping_n_m_s: float, kp_n_m_s: float, ki_n_m: float,
            timestep_s: float, steps: int) -> AxisModel:
+        """The axis of these numbers; one made for the same numbers bit for bit before (a
+        reset whose start pose leaves this joint's inertia as it was: the tilt axis's, the
+        pan axis's own at an unchanged tilt) is copied instead of stepped again."""
+        key = _PACK(float(inertia_kg_m2), float(damping_n_m_s), float(kp_n_m_s),
+                    float(ki_n_m), float(timestep_s), int(steps))
+        made = _MADE.get(key)
+        if made is None:
+            made = cls._stepped(inertia_kg_m2, damping_n_m_s, kp_n_m_s, ki_n_m, timestep_s,
+                                steps)
+            if len(_MADE) >= _MADE_LIMIT:
+                _MADE.clear()
+            _MADE[key] = made
+        return dataclasses.replace(made, phi=made.phi.copy(), gamma=made.gamma.copy())
+
+    @classmethod
+    def _stepped(cls, inertia_kg_m2: float, damping_n_m_s: float, kp_n_m_s: float,
+                 ki_n_m: float, timestep_s: float, steps: int) -> AxisModel:
+        """The axis stepped period by period (:meth:`of`'s numbers)."""
         step, step_c = _step_map(inertia_kg_m2, damping_n_m_s, kp_n_m_s, ki_n_m, timestep_s)
         steps = int(steps)
         switch = steps // 2
@@ -128,8 +153,14 @@ class AxisModel:
         ids; the joint's inertia is the mass matrix's diagonal (armature included) at
         ``start_qpos``, computed in ``scratch`` (an MjData of ``model``, reset first: its
         state is lost) or in a new MjData without it."""
-        vel, integral, joint = axis
-        dof = int(model.jnt_dofadr[joint])
+        return cls.from_models(model, start_qpos, [axis], steps, scratch)[0]
+
+    @classmethod
+    def from_models(cls, model: mujoco.MjModel, start_qpos: np.ndarray,
+                    axes: Sequence[tuple[int, int, int]], steps: int,
+                    scratch: mujoco.MjData | None = None) -> list[AxisModel]:
+        """:meth:`from_model` of each of ``axes``, their inertias read from one forward pass
+        at ``start_qpos``."""
         if scratch is None:
             data = mujoco.MjData(model)
         else:  # as a new one is, without its allocation
@@ -138,12 +169,17 @@ class AxisModel:
         data.qpos[:] = start_qpos
         mujoco.mj_forward(model, data)
         unit, column = np.zeros(model.nv), np.zeros(model.nv)
-        unit[dof] = 1.0
-        mujoco.mj_mulM(model, data, column, unit)  # the mass matrix's column of the joint
-        return cls.of(float(column[dof]), float(model.dof_damping[dof]),
-                      float(model.actuator_gainprm[vel, 0]),
-                      float(model.actuator_gainprm[integral, 0]), float(model.opt.timestep),
-                      steps)
+        made = []
+        for vel, integral, joint in axes:
+            dof = int(model.jnt_dofadr[joint])
+            unit[:] = 0.0
+            unit[dof] = 1.0
+            mujoco.mj_mulM(model, data, column, unit)  # the mass matrix's column of the joint
+            made.append(cls.of(float(column[dof]), float(model.dof_damping[dof]),
+                               float(model.actuator_gainprm[vel, 0]),
+                               float(model.actuator_gainprm[integral, 0]),
+                               float(model.opt.timestep), steps))
+        return made
 
     @property
     def period_s(self) -> float:
@@ -234,8 +270,8 @@ class ServoCommand:
         than all the rest of the stage; :meth:`AxisModel.from_model`)."""
         if scratch is None:
             scratch = mujoco.MjData(model)
-        axes = [AxisModel.from_model(model, start_qpos, axis, steps_per_period, scratch)
-                for axis in velocity_loop]
+        axes = AxisModel.from_models(model, start_qpos, velocity_loop, steps_per_period,
+                                     scratch)
         return cls(axes, servo, rate_limit_rad_s)
 
     def begin(self, encoder_rad: Sequence[float]) -> None:
