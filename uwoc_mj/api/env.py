@@ -91,6 +91,8 @@ REFUSED_ACTIONS = ("hold", "raise")
 #: Seeds the loop (and the scenario's ``seed``) take: [0, 2**32).
 SEED_LIMIT = 2**32
 RESET_OPTIONS = ("start_error_deg", "tx_offset_m")
+#: ``warning_handler``'s default: the step reads MuJoCo's handler and puts it back itself.
+_OWN = object()
 
 
 def link_reward(columns, rate_limit_rad_s: float, effort_weight: float):
@@ -288,10 +290,13 @@ class AlignEnv(gym.Env):
         return (without_nan(np.array(values, dtype=np.float64), sum(values)), reward, False,
                 truncated, self._info())
 
-    def _advance(self, action, stacklevel: int, taken: bool = False) -> tuple[float, bool]:
+    def _advance(self, action, stacklevel: int, taken: bool = False,
+                 warning_handler=_OWN) -> tuple[float, bool]:
         """The step without its observation and info: (reward, truncated). ``stacklevel``
         places a refused action's warning at the caller's caller; ``taken``: the caller has
-        taken the action already (:meth:`_take_floats`: the vector environment)."""
+        taken the action already (:meth:`_take_floats`), and ``warning_handler`` is MuJoCo's
+        warning handler as the caller read it, put back by the caller (:meth:`_step_physics`):
+        the vector environment's, for its worlds in turn."""
         loop = self._loop
         if loop is None:  # as Gymnasium's OrderEnforcing says it (registered without it)
             raise gym.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
@@ -326,7 +331,7 @@ class AlignEnv(gym.Env):
         rate, target = self._end.rate_deg, self._action.target_deg
         loop.revise_command([target[0] - rate[0], target[1] - rate[1]] if len(target) == 2
                             else [target[0] - rate[0]])
-        self._step_physics(self._plain_steps)
+        self._step_physics(self._plain_steps, warning_handler)
         truncated = loop.trace.rows >= loop.n_ticks
         self._ended = truncated
         # The reward of the row the step ends on (link_reward's, in floats).
@@ -378,15 +383,17 @@ class AlignEnv(gym.Env):
         scale = self.action_scale
         return [v * scale for v in a]
 
-    def _step_physics(self, plain_steps: int) -> None:
+    def _step_physics(self, plain_steps: int, warning_handler=_OWN) -> None:
         """``plain_steps`` physics steps, the rest of the period after a tick, then the one
         that carries the next tick, as ``ClosedLoop.run`` steps them
         (``ClosedLoop.step_between_ticks``, ``ClosedLoop.step_tick``: no control callback).
         MuJoCo's warnings are kept as a run keeps them (sim/mujoco_log.py's ``capturing``,
         written out here): no MUJOCO_LOG.TXT in the user's working directory, and a blow-up's
-        error gives MuJoCo's own words."""
+        error gives MuJoCo's own words. ``warning_handler``: MuJoCo's handler as the caller
+        read it, which the caller puts back (by default read and put back here)."""
         loop = self._loop
-        previous = mujoco.get_mju_user_warning()
+        own = warning_handler is _OWN
+        previous = mujoco.get_mju_user_warning() if own else warning_handler
         log = self._warnings
         if log is None or previous is not self._warnings_previous:  # one an episode, as a
             log = self._warnings = WarningLog(previous)  # run keeps one
@@ -398,7 +405,8 @@ class AlignEnv(gym.Env):
                 loop.step_between_ticks(1, 1 + plain_steps)
             loop.step_tick()
         finally:
-            mujoco.set_mju_user_warning(previous)
+            if own:
+                mujoco.set_mju_user_warning(previous)
         if loop.error is not None:
             raise loop.error
         trace = loop.trace

@@ -19,6 +19,7 @@ returns its first observation with reward 0 (Gymnasium's ``AutoresetMode.NEXT_ST
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -57,6 +58,8 @@ class AlignVectorEnv(VectorEnv):
         self._info_span = (first._reward_end, first._info_end)
         self._privileged = bool(first.privileged)
         self._info_keys = _INFO_KEYS + (("truth",) if self._privileged else ())
+        self._masked_keys = _with_masks(self._info_keys)
+        self._truth_keys = _with_masks(_TRUTH_NAMES)
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         super().reset(seed=seed if isinstance(seed, int) else None)
@@ -83,33 +86,40 @@ class AlignVectorEnv(VectorEnv):
         actions = np.asarray(actions, dtype=np.float64)
         n, envs = self.num_envs, self.envs
         rewards = self._rewards
-        rewards[:] = 0.0
         truncated = [False] * n
         steps, ended, limit = self._steps, self._ended, self.max_episode_steps
         # The worlds' actions as floats in one call (each world takes its row, or its array
         # where the row is not n_axes finite numbers or the batch not of the action's shape).
         floats = actions.tolist() if actions.shape == self.action_space.shape else None
         # What the infos read of each world, gathered in the same pass (one flat list of the
-        # trace rows' info columns; the rest per world).
+        # trace rows' info columns, then each world's control step, clip and refusal).
         a, b = self._info_span
         rows, flat, ticks, clipped, refused = [], [], [], [], []
-        for i in range(n):
-            env = envs[i]
-            if ended[i]:  # the episode ended at the last step: start the next
-                env._start(None, None)
-                steps[i], ended[i] = 0, False
-            else:
-                taken = floats is not None and env._take_floats(floats[i])
-                rewards[i], done = env._advance(None if taken else actions[i], 2, taken)
-                steps[i] += 1
-                if limit is not None and steps[i] >= limit:
-                    done = True
-                truncated[i] = ended[i] = bool(done)  # the task never terminates
-            rows.append(env._observation_values())
-            flat += env._read[a:b]
-            ticks.append(env._loop.trace.rows - 1)
-            clipped.append(env._clipped)
-            refused.append(env._refused)
+        # MuJoCo's warning handler as the caller has it, read once for the worlds and put
+        # back after them (each world's physics runs with its own WarningLog in place).
+        previous = mujoco.get_mju_user_warning()
+        try:
+            for i in range(n):
+                env = envs[i]
+                if ended[i]:  # the episode ended at the last step: start the next
+                    env._start(None, None)
+                    steps[i], ended[i] = 0, False
+                    rewards[i] = 0.0
+                else:
+                    taken = floats is not None and env._take_floats(floats[i])
+                    rewards[i], done = env._advance(None if taken else actions[i], 2, taken,
+                                                    previous)
+                    steps[i] += 1
+                    if limit is not None and steps[i] >= limit:
+                        done = True
+                    truncated[i] = ended[i] = done  # the task never terminates
+                rows.append(env._observation_values())
+                flat += env._read[a:b]
+                ticks.append(env._loop.trace.rows - 1)
+                clipped.append(env._clipped)
+                refused.append(env._refused)
+        finally:
+            mujoco.set_mju_user_warning(previous)
         # A new batch each step (a reset copies it before writing a world's first observation
         # into it), so the batch returned is the one kept; the rewards likewise.
         self._obs = obs = without_nan(np.array(rows, dtype=np.float64))
@@ -123,20 +133,20 @@ class AlignVectorEnv(VectorEnv):
         every world's row, world after world) and its control step, clip and refusal: the
         arrays and masks Gymnasium's ``_add_info`` makes of the worlds' own infos world by
         world (a key's values in an array of its first value's type; tests/test_env.py
-        compares them). The reads go to numpy as one flat list (no nested shape to discover)
-        and the columns are taken by index (iterating an array ends in a formatted
-        IndexError)."""
+        compares them). The reads go to numpy as one flat list (no nested shape to discover),
+        the columns are taken by index (iterating an array ends in a formatted IndexError)
+        and the flags compared in one operation."""
         n = self.num_envs
         a, b = self._info_span
         columns = np.array(flat, dtype=np.float64).reshape(n, b - a).T.copy()
-        t, loss, power, view, up, state, saturated = (columns[i] for i in range(7))
-        values = [t, np.array(ticks, dtype=int), loss, power, view > 0.5, up > 0.5,
-                  _objects([LINK_STATES[int(v)] for v in state.tolist()]), saturated > 0.5,
+        flags = columns[_FLAG_ROWS] > 0.5  # in view, link up, saturated
+        values = [columns[0], np.array(ticks, dtype=int), columns[1], columns[2], flags[0],
+                  flags[1], _LINK_STATE_NAMES.take(columns[5].astype(np.intp)), flags[2],
                   np.array(clipped, dtype=bool), _objects(refused)]
         if self._privileged:
-            values.append(_masked({name: columns[7 + i]
-                                   for i, name in enumerate(_TRUTH_NAMES)}, n))
-        return _masked(dict(zip(self._info_keys, values, strict=True)), n)
+            values.append(_masked(self._truth_keys, [columns[7 + i]
+                                                     for i in range(len(_TRUTH_NAMES))], n))
+        return _masked(self._masked_keys, values, n)
 
     def close_extras(self, **kwargs) -> None:
         for env in self.envs:
@@ -148,6 +158,14 @@ _INFO_KEYS = ("t_s", "control_step", "pointing_loss_db", "received_power_w", "in
               "data_link_up", "link_state", "saturated", "action_clipped", "action_refused")
 
 
+#: The info columns' rows that hold flags (in view, link up, saturated; ``AlignEnv``'s info
+#: columns' order), and the link states' names by code, as objects (as ``_add_info`` keeps
+#: strings).
+_FLAG_ROWS = [3, 4, 6]
+_LINK_STATE_NAMES = np.empty(max(LINK_STATES) + 1, dtype=object)
+_LINK_STATE_NAMES[:] = [LINK_STATES.get(code) for code in range(max(LINK_STATES) + 1)]
+
+
 def _objects(values: list) -> np.ndarray:
     """``values`` in an array of objects (as ``_add_info`` keeps strings)."""
     array = np.empty(len(values), dtype=object)
@@ -155,12 +173,16 @@ def _objects(values: list) -> np.ndarray:
     return array
 
 
-def _masked(infos: dict, n: int) -> dict:
-    """``infos`` with the mask ``_key`` after each key: every one of the n worlds has it (each
-    mask its own row of one array made for the lot)."""
-    masked: dict = {}
-    masks = np.ones((len(infos), n), dtype=np.bool_)
-    for i, (key, value) in enumerate(infos.items()):  # each mask by index: no IndexError
-        masked[key] = value
-        masked[f"_{key}"] = masks[i]
-    return masked
+def _masked(keys: tuple[str, ...], values: list, n: int) -> dict:
+    """The infos of ``values`` under ``keys`` (:func:`_with_masks`'s: each key, then its mask
+    ``_key``), every one of the n worlds having each: the masks are the rows of one array made
+    for the lot, each its own row."""
+    items = [None] * (2 * len(values))
+    items[0::2] = values
+    items[1::2] = np.ones((len(values), n), dtype=np.bool_)  # its rows
+    return dict(zip(keys, items, strict=True))
+
+
+def _with_masks(keys: tuple[str, ...]) -> tuple[str, ...]:
+    """``keys`` each followed by the name of its mask (``_key``), in Gymnasium's order."""
+    return tuple(name for key in keys for name in (key, f"_{key}"))
