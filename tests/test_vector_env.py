@@ -110,3 +110,49 @@ def test_a_step_reads_the_warning_handler_once_and_puts_it_back(monkeypatch):
         mujoco.set_mju_user_warning(None)
         vec.close()
     assert mine == []
+
+
+def test_a_reset_places_the_world_without_building_a_scenario_to_compare(monkeypatch):
+    """``World.place`` tells a start that differs only in its placement field by field, with
+    no scenario built for the comparison (a reset's: ``dataclasses.replace`` is not called)."""
+    import dataclasses
+
+    from uwoc_mj.sim import world as world_module
+
+    env = AlignEnv(duration_s=0.3)
+    env.reset(seed=0)
+    placed = env._episode_scenario({"start_error_deg": [1.5, -0.5],
+                                    "tx_offset_m": [0.1, 0.0, -0.1]})
+    built = []
+    replace = dataclasses.replace
+    monkeypatch.setattr(world_module.dataclasses, "replace",
+                        lambda *a, **k: built.append(a[0]) or replace(*a, **k))
+    env.world.place(placed)
+    monkeypatch.undo()
+    assert built == []
+    env.close()
+
+
+def test_same_but_placement_is_the_equality_of_the_unplaced_scenarios():
+    """``same_but_placement`` answers as ``_unplaced``'s equality does, on starts that differ
+    in the placement only and in one more field of the scenario, its transmitter or its
+    receiver."""
+    import dataclasses
+
+    from uwoc_mj.sim.world import _unplaced, same_but_placement
+
+    env = AlignEnv(duration_s=0.3)
+    base = env.base_scenario
+    placed = env._episode_scenario({"start_error_deg": [1.5, -0.5],
+                                    "tx_offset_m": [0.1, 0.0, -0.1]})
+    t, r = base.transmitter, base.receiver
+    others = [dataclasses.replace(base, duration_s=base.duration_s + 1.0),
+              dataclasses.replace(base, transmitter=dataclasses.replace(
+                  t, aim_offset_deg=t.aim_offset_deg + 1.0)),
+              dataclasses.replace(base, receiver=dataclasses.replace(
+                  r, position_m=(r.position_m[0] + 0.1, *r.position_m[1:])))]
+    assert same_but_placement(placed, base) and _unplaced(placed) == _unplaced(base)
+    for other in others:
+        assert _unplaced(other) != _unplaced(placed)
+        assert not same_but_placement(other, placed) and not same_but_placement(placed, other)
+    env.close()

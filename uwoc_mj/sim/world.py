@@ -24,7 +24,7 @@ from uwoc_mj.motion import hull as hull_physics
 from uwoc_mj.motion.drift import DRIFTS
 from uwoc_mj.motion.vehicles import RX_HULL, TX_HULL, VEHICLES
 from uwoc_mj.resources import scene_path
-from uwoc_mj.scenario import Scenario, dumps
+from uwoc_mj.scenario import Receiver, Scenario, Transmitter, dumps
 from uwoc_mj.sim import transceiver
 from uwoc_mj.sim.gimbal import set_velocity_loop, start_velocity_loop
 from uwoc_mj.sim.occluders import PARKED_Z_M, fixed, obstacle_position
@@ -366,7 +366,7 @@ class World:
         ``scenario`` may differ from this world's only in where the transmitter starts and
         how far off the gimbal starts (``transmitter.position_m``, ``receiver.initial_pan_deg``,
         ``receiver.initial_tilt_deg``). The Gymnasium environment's randomised starts."""
-        if _unplaced(scenario) != _unplaced(self.scenario) and \
+        if not same_but_placement(scenario, self.scenario) and \
                 placement_key(scenario) != placement_key(self.scenario):
             raise ValueError("the scenario differs in more than the start placement: build a "
                              "new World for it")
@@ -414,6 +414,37 @@ def world_key(scenario: Scenario) -> str:
 def placement_key(scenario: Scenario) -> str:
     """:func:`world_key` without the start placement (:meth:`World.place`)."""
     return world_key(_unplaced(scenario))
+
+
+def same_but_placement(a: Scenario, b: Scenario) -> bool:
+    """``_unplaced(a) == _unplaced(b)`` (the dataclasses' ``==``, field by field, on the
+    fields they compare), without building either: every compared field but the start
+    placement's, of the scenario, its transmitter and its receiver."""
+    if a is b:
+        return True
+    if type(a) is not type(b) or type(a.transmitter) is not type(b.transmitter) or \
+            type(a.receiver) is not type(b.receiver):
+        return False
+    for mine, theirs in ((a, b), (a.transmitter, b.transmitter), (a.receiver, b.receiver)):
+        names = _COMPARED.get(type(mine))
+        if names is None:  # a subclass: as its own == says
+            return _unplaced(a) == _unplaced(b)
+        if tuple(map(mine.__getattribute__, names)) != tuple(
+                map(theirs.__getattribute__, names)):
+            return False
+    return True
+
+
+def _compared_but(cls: type, placement: tuple[str, ...]) -> tuple[str, ...]:
+    """The fields ``cls``'s ``==`` compares, but ``placement``'s (or Scenario's parts that
+    hold them)."""
+    return tuple(f.name for f in dataclasses.fields(cls) if f.compare and f.name not in placement)
+
+
+#: Per class, the fields :func:`same_but_placement` compares (the placement's apart).
+_COMPARED = {Scenario: _compared_but(Scenario, ("transmitter", "receiver")),
+             Transmitter: _compared_but(Transmitter, ("position_m",)),
+             Receiver: _compared_but(Receiver, ("initial_pan_deg", "initial_tilt_deg"))}
 
 
 def _unplaced(scenario: Scenario) -> Scenario:
