@@ -262,6 +262,9 @@ def test_an_axis_made_again_for_the_same_numbers_is_copied_not_stepped(monkeypat
     assert again.phi.tobytes() == first.phi.tobytes()
     assert again.gamma.tobytes() == first.gamma.tobytes()
     assert again.phi is not first.phi and not np.shares_memory(again.gamma, first.gamma)
+    scalars = ('inertia_kg_m2', 'damping_n_m_s', 'kp_n_m_s', 'ki_n_m', 'timestep_s', 'steps',
+               'switch_step')
+    assert [getattr(again, k) for k in scalars] == [getattr(first, k) for k in scalars]
     AxisModel.of(*args[:1], 0.863, 0.1509, 5.660, 0.002, 49)
     AxisModel.of(np.nextafter(args[0], 1.0), *args[1:])
     assert len(stepped) == 3

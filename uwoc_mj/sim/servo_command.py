@@ -51,7 +51,6 @@ difference. So the encoder's counts neither bias the lag nor leave it adrift. Ex
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import struct
 from collections.abc import Sequence
@@ -119,7 +118,9 @@ class AxisModel:
             if len(_MADE) >= _MADE_LIMIT:
                 _MADE.clear()
             _MADE[key] = made
-        return dataclasses.replace(made, phi=made.phi.copy(), gamma=made.gamma.copy())
+        return cls(made.inertia_kg_m2, made.damping_n_m_s, made.kp_n_m_s, made.ki_n_m,
+                   made.timestep_s, made.steps, made.switch_step, made.phi.copy(),
+                   made.gamma.copy())
 
     @classmethod
     def _stepped(cls, inertia_kg_m2: float, damping_n_m_s: float, kp_n_m_s: float,
