@@ -4,9 +4,11 @@
 
 Runs ``uwoc-mj run`` on each ``scenarios/*.toml`` (or the NAMEs given) for ``--duration-s``
 from each tree (``PYTHONPATH`` set to it: e.g. ``git archive main | tar -x -C /tmp/old``),
-then prints per scenario whether ``trace.csv`` is byte-identical, else the first row that
-differs and the largest relative difference of any value, and the largest relative
-difference of any metric in ``metrics.json`` (wall time and the realtime factor left out).
+then prints per scenario whether ``trace.csv`` is byte-identical, else, comparing the columns
+by name, the first row that differs and the largest relative difference of any value in the
+columns both traces have, and the columns only one has (added or removed); and the largest
+relative difference of any metric in ``metrics.json`` (wall time and the realtime factor left
+out; a metric only one has is named as added or removed).
 A change of implementation may move a trace in the last bits; its metrics should then stay
 within 1e-9 relative. Asserts nothing.
 """
@@ -50,31 +52,68 @@ def _flat(d: dict, prefix: str = ""):
             yield f"{prefix}{key}", value
 
 
-def compare(old: Path, new: Path) -> str:
-    a, b = (old / "trace.csv").read_text(), (new / "trace.csv").read_text()
+def compare_traces(a: str, b: str) -> str:
+    """Two trace.csv texts compared column by column, by name: identical, or the first row
+    and the largest relative difference over the columns both have; the columns only one
+    has are named (added to the new, removed from the old), their values not compared."""
     if a == b:
-        trace = "trace identical"
-    else:
-        rows_a, rows_b = a.splitlines(), b.splitlines()
-        if rows_a[0] != rows_b[0] or len(rows_a) != len(rows_b):
-            return "trace: columns or row count differ"
-        first = next(i for i, (x, y) in enumerate(zip(rows_a, rows_b, strict=True)) if x != y)
-        worst = max(_relative(float(u), float(v))
-                    for x, y in zip(rows_a[1:], rows_b[1:], strict=True)
-                    for u, v in zip(x.split(","), y.split(","), strict=True) if u != v)
-        trace = f"trace differs from row {first}, worst relative {worst:.3g}"
+        return "trace identical"
+    rows_a, rows_b = a.splitlines(), b.splitlines()
+    names_a, names_b = rows_a[0].split(","), rows_b[0].split(",")
+    if len(rows_a) != len(rows_b):
+        return "trace: row count differs"
+    common = [name for name in names_a if name in names_b]
+    where_a = [names_a.index(name) for name in common]
+    where_b = [names_b.index(name) for name in common]
+    first, worst = None, 0.0
+    for i, (x, y) in enumerate(zip(rows_a[1:], rows_b[1:], strict=True), start=1):
+        u, v = x.split(","), y.split(",")
+        pairs = [(u[j], v[k]) for j, k in zip(where_a, where_b, strict=True) if u[j] != v[k]]
+        if pairs:
+            first = i if first is None else first
+            worst = max(worst, *(_relative(float(p), float(q)) for p, q in pairs))
+    added = [name for name in names_b if name not in names_a]
+    removed = [name for name in names_a if name not in names_b]
+    text = ("trace identical in every shared column" if first is None else
+            f"trace differs from row {first}, worst relative {worst:.3g}")
+    if added:
+        text += f" (columns added: {', '.join(added)})"
+    if removed:
+        text += f" (columns removed: {', '.join(removed)})"
+    if not added and not removed and common != names_b:
+        text += " (columns reordered)"
+    return text
+
+
+def compare(old: Path, new: Path) -> str:
+    trace = compare_traces((old / "trace.csv").read_text(), (new / "trace.csv").read_text())
     ma = dict(_flat(json.loads((old / "metrics.json").read_text())))
     mb = dict(_flat(json.loads((new / "metrics.json").read_text())))
+    return f"{trace}; {compare_metrics(ma, mb)}"
+
+
+def compare_metrics(ma: dict, mb: dict) -> str:
+    """The largest relative difference of the metrics both flat dicts have (timing left out;
+    a number against text or null is inf), and the metrics only one has."""
     worst, key = 0.0, None
     for k, u in ma.items():
-        v = mb.get(k)
+        if k not in mb:
+            continue
+        v = mb[k]
         if k.split(".")[-1] in TIMING_KEYS or u == v:
             continue
         numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (u, v))
         r = _relative(float(u), float(v)) if numbers else math.inf
         if r > worst:
             worst, key = r, k
-    return f"{trace}; metrics worst relative {worst:.3g}" + (f" ({key})" if key else "")
+    text = f"metrics worst relative {worst:.3g}" + (f" ({key})" if key else "")
+    added = [k for k in mb if k not in ma]
+    removed = [k for k in ma if k not in mb]
+    if added:
+        text += f" (metrics added: {', '.join(added)})"
+    if removed:
+        text += f" (metrics removed: {', '.join(removed)})"
+    return text
 
 
 def main() -> None:
