@@ -97,8 +97,9 @@ _HUGE = 1e15
 #: top of twice the gimbal's rate limit.
 _SCAN_REACH_RAD = 2 * 0.35
 _JUMP_MARGIN_RAD = math.radians(10.0)
-#: The row's time and transmitter position columns, as the tick writes them.
-_TIME_POSITION = (COL.t_s, COL.tx_x_m, COL.tx_y_m, COL.tx_z_m)
+#: The row's time, transmitter and receiver position columns, as the tick writes them.
+_TIME_POSITION = (COL.t_s, COL.tx_x_m, COL.tx_y_m, COL.tx_z_m, COL.rx_x_m, COL.rx_y_m,
+                  COL.rx_z_m)
 _EMISSION = (COL.tx_pointing_error_rad,)
 _FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u",
                    "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
@@ -151,6 +152,7 @@ class ClosedLoop:
         d = world.data
         self._data = d
         self._tx_pos = d.xpos[ids.tx_body]
+        self._rx_pos = d.xpos[ids.rx_gimbal_body]
         # Each free hull's attitude (quaternion, body-frame rates) and its trace columns.
         self._hulls = [(d.qpos[q + 3: q + 7], d.qvel[v + 3: v + 6], attitude_columns(name))
                        for name, q, v in (("tx", ids.tx_qpos, ids.tx_dof),
@@ -344,7 +346,8 @@ class ClosedLoop:
             self.occluders.update((k + 1) * self.period_s, self._data)  # for the next ray cast
             for channel in self._channels:
                 channel.spheres = self.occluders.spheres
-        self._put(row, _TIME_POSITION, (time_s, *self._tx_pos.tolist()))
+        self._put(row, _TIME_POSITION, (time_s, *self._tx_pos.tolist(),
+                                        *self._rx_pos.tolist()))
         attitude = self._attitude
         for quat, omega, columns in self._hulls:
             attitude(row, columns, quat, omega)

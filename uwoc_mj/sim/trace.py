@@ -56,6 +56,9 @@ COLUMNS = (
     Column("tx_x_m", "m", "transmitter hull position, x"),
     Column("tx_y_m", "m", "transmitter hull position, y"),
     Column("tx_z_m", "m", "transmitter hull position, z"),
+    *(Column(f"rx_{a}_m", "m", f"receiver position, {a}: its gimbal's (the pan link's origin, "
+             "on the pan axis, where receiver.position_m puts it) in the world frame at the "
+             "tick; it moves with a floating receiver's hull") for a in "xyz"),
     *(Column(f"{hull}_{name}", unit, f"{who}: {meaning}")
       for hull, who in (("tx", "transmitter hull"), ("rx", "floating receiver hull (nan when "
                                                              "fixed)"))

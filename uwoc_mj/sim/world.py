@@ -61,6 +61,9 @@ class Ids:
     obstacle_geoms: tuple[int, ...]
     rx_qpos: int  # floating receiver's free joint, or -1 when fixed
     rx_dof: int
+    #: The receiver's gimbal (its pan link, whose origin receiver.position_m places; a
+    #: vehicle's hull moves rx_base's origin to its own centre, not the gimbal).
+    rx_gimbal_body: int
 
     @classmethod
     def resolve(cls, m: mujoco.MjModel, n_obstacles: int) -> Ids:
@@ -102,6 +105,7 @@ class Ids:
             obstacle_geoms=tuple(obj(geom, f"obstacle_{i}") for i in range(n_obstacles)),
             rx_qpos=int(m.jnt_qposadr[rx_free]) if rx_free >= 0 else -1,
             rx_dof=int(m.jnt_dofadr[rx_free]) if rx_free >= 0 else -1,
+            rx_gimbal_body=obj(body, "rx_pan_link"),
         )
 
 
