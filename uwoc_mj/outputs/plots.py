@@ -8,7 +8,8 @@
   title names the estimator's and the controller's kinds;
 - phase.png: the phase portrait, phi rate against phi, true and estimated (the paper's Fig. 9);
 - geometry.png: the top view (x-y) beside the side view (x-z): the transmitter's path, the
-  receiver's pointing at a few instants and its field of view as a wedge;
+  receiver where it was (its path, when it moves), its pointing at a few instants and its
+  field of view as a wedge;
 - uplink_states.png: with a transceiver on the transmitter (docs/duplex.md), states.png of
   the other direction: the transmitter's gimbal on the light from the receiver, against its
   own detector's half field of view.
@@ -229,25 +230,39 @@ GEOMETRY_VIEWS = (("top view (x-y)", (0, 1)), ("side view (x-z)", (0, 2)))
 POINTING_INSTANTS = 12
 
 
+def receiver_path(trace: dict, scenario: Scenario) -> np.ndarray:
+    """Where the receiver (its gimbal base) was at each step, (rows, 3) in the world frame
+    (m): the trace's ``rx_x_m``, ``rx_y_m``, ``rx_z_m``, or ``receiver.position_m`` at every
+    step for a trace written before those columns."""
+    rows = len(trace["t_s"])
+    if all(f"rx_{a}_m" in trace for a in "xyz"):
+        path = np.stack([np.asarray(trace[f"rx_{a}_m"], dtype=float) for a in "xyz"], 1)
+        if np.isfinite(path).all():
+            return path
+    return np.tile(np.asarray(scenario.receiver.position_m, dtype=float), (rows, 1))
+
+
 def pointing_lines(trace: dict, rx_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The gimbal's pointing axis (scan excluded) at :data:`POINTING_INSTANTS` steps: the
-    steps' indices and each line's far end (world frame, m), the receiver ``rx_m`` at the
-    near end. Its azimuth is the transmitter hull's bearing from ``rx_m`` plus ``phi_rad``,
-    its elevation the hull's elevation plus ``tilt_rad`` (the misalignments of the trace,
-    taken in a gimbal base level and aligned with the world, as a fixed receiver's; a
-    floating receiver's lines leave its start, its hull's attitude (``rx_roll_rad``, ...)
-    not applied, as the trace has no path of it); it is as long as the distance to the
-    hull."""
-    n = max(1, len(trace["t_s"]) // POINTING_INSTANTS)
-    steps = np.arange(0, len(trace["t_s"]), n)
-    delta = np.stack([trace[f"tx_{a}_m"][steps] - rx_m[i] for i, a in enumerate("xyz")], 1)
+    steps' indices and each line's far end (world frame, m), the receiver at the near end
+    (``rx_m``: its position at every step, (rows, 3), or one position for all). Its azimuth
+    is the transmitter hull's bearing from the receiver plus ``phi_rad``, its elevation the
+    hull's elevation plus ``tilt_rad`` (the misalignments of the trace, taken in a gimbal
+    base level and aligned with the world, as a fixed receiver's; a floating receiver's
+    roll and pitch, ``rx_roll_rad`` and ``rx_pitch_rad``, are not applied); it is as long as
+    the distance to the hull."""
+    rows = len(trace["t_s"])
+    n = max(1, rows // POINTING_INSTANTS)
+    steps = np.arange(0, rows, n)
+    rx = np.broadcast_to(np.asarray(rx_m, dtype=float), (rows, 3))[steps]
+    delta = np.stack([trace[f"tx_{a}_m"][steps] - rx[:, i] for i, a in enumerate("xyz")], 1)
     reach = np.linalg.norm(delta, axis=1)
     azimuth = np.arctan2(delta[:, 1], delta[:, 0]) + trace["phi_rad"][steps]
     elevation = (np.arctan2(delta[:, 2], np.hypot(delta[:, 0], delta[:, 1]))
                  + np.nan_to_num(trace["tilt_rad"][steps]))
-    ends = rx_m + reach[:, None] * np.stack([np.cos(elevation) * np.cos(azimuth),
-                                             np.cos(elevation) * np.sin(azimuth),
-                                             np.sin(elevation)], 1)
+    ends = rx + reach[:, None] * np.stack([np.cos(elevation) * np.cos(azimuth),
+                                           np.cos(elevation) * np.sin(azimuth),
+                                           np.sin(elevation)], 1)
     return steps, ends
 
 
@@ -255,16 +270,19 @@ def geometry_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = 
     """geometry.png: :data:`GEOMETRY_VIEWS`, the top view beside the side view (a bob or a
     tilt shows only in the side view). Each shows the transmitter hull's path coloured by
     time, its start and end marked on top of it (a path that comes back over itself would
-    hide where it began), the receiver, the gimbal's pointing (:func:`pointing_lines`) and,
-    with ``half_fov_deg``, the receiver's field of view as a wedge of +-half_fov_deg in the
-    view's plane about the pointing axis's projection there (the cone's outline when the
-    axis lies in that plane), at the step of the largest off-axis angle."""
+    hide where it began), the receiver where it was (:func:`receiver_path`: a receiver that
+    moves, a floating one, as its path with a marker at each pointing instant; a fixed one as
+    one marker), the gimbal's pointing (:func:`pointing_lines`, each line from where the
+    receiver was then) and, with ``half_fov_deg``, the receiver's field of view as a wedge
+    of +-half_fov_deg in the view's plane about the pointing axis's projection there (the
+    cone's outline when the axis lies in that plane), at the step of the largest off-axis
+    angle."""
     fig, axes = plt.subplots(1, 2, figsize=(12, 5), layout="constrained")
-    rx = np.asarray(scenario.receiver.position_m, dtype=float)
+    rx = receiver_path(trace, scenario)
     steps, ends = pointing_lines(trace, rx)
+    moves = bool(np.ptp(rx, axis=0).max() > 0.0) if len(rx) else False
     off = np.abs(trace["off_axis_rad"])
     worst = int(np.nanargmax(off)) if np.isfinite(off).any() else None
-    floating = "rx_roll_rad" in trace and np.isfinite(trace["rx_roll_rad"]).any()
     for ax, (title, (h, v)) in zip(axes, GEOMETRY_VIEWS, strict=True):
         x, y = trace[f"tx_{'xyz'[h]}_m"], trace[f"tx_{'xyz'[v]}_m"]
         points = ax.scatter(x, y, c=trace["t_s"], s=4, cmap="viridis", label="transmitter path")
@@ -272,11 +290,15 @@ def geometry_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = 
                 label=f"start (t = {trace['t_s'][0]:g} s)")
         ax.plot(x[-1], y[-1], "X", ms=8, color="tab:red", mec="k", zorder=5,
                 label=f"end (t = {trace['t_s'][-1]:g} s)")
-        ax.plot(rx[h], rx[v], "s", color="k", ms=8,
-                label="receiver (start; its path is not traced)" if floating else "receiver")
-        for k, end in enumerate(ends):
-            ax.plot([rx[h], end[h]], [rx[v], end[v]], color="tab:orange", lw=0.6, alpha=0.7,
-                    label="gimbal pointing" if k == 0 else None)
+        if moves:
+            ax.plot(rx[:, h], rx[:, v], color="k", lw=0.8, label="receiver path")
+            ax.plot(rx[steps, h], rx[steps, v], "s", color="k", ms=4, zorder=4,
+                    label="receiver at the pointing instants")
+        else:
+            ax.plot(rx[0, h], rx[0, v], "s", color="k", ms=8, label="receiver")
+        for k, (step, end) in enumerate(zip(steps, ends, strict=True)):
+            ax.plot([rx[step, h], end[h]], [rx[step, v], end[v]], color="tab:orange", lw=0.6,
+                    alpha=0.7, label="gimbal pointing" if k == 0 else None)
         if half_fov_deg is not None and worst is not None:
             _fov_wedge(ax, trace, rx, worst, (h, v), half_fov_deg)
         for obstacle in scenario.obstacles:
@@ -295,15 +317,17 @@ def geometry_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = 
 
 def _fov_wedge(ax, trace: dict, rx: np.ndarray, step: int, view: tuple[int, int],
                half_fov_deg: float) -> None:
-    """The field of view at ``step`` in the view of world axes ``view``: a wedge from the
-    receiver, +-half_fov_deg (at most 90) about the pointing axis's direction in the view."""
+    """The field of view at ``step`` in the view of world axes ``view``: a wedge from where
+    the receiver was then (``rx``: :func:`receiver_path`), +-half_fov_deg (at most 90) about
+    the pointing axis's direction in the view."""
+    at = rx[step]
     _, (end,) = pointing_lines({name: trace[name][step:step + 1] for name in (
-        "t_s", "tx_x_m", "tx_y_m", "tx_z_m", "phi_rad", "tilt_rad")}, rx)
+        "t_s", "tx_x_m", "tx_y_m", "tx_z_m", "phi_rad", "tilt_rad")}, at)
     h, v = view
-    centre_deg = math.degrees(math.atan2(end[v] - rx[v], end[h] - rx[h]))
+    centre_deg = math.degrees(math.atan2(end[v] - at[v], end[h] - at[h]))
     half = min(half_fov_deg, 90.0)
     ax.add_patch(matplotlib.patches.Wedge(
-        (rx[h], rx[v]), float(np.linalg.norm(end - rx)), centre_deg - half, centre_deg + half,
+        (at[h], at[v]), float(np.linalg.norm(end - at)), centre_deg - half, centre_deg + half,
         color="tab:red", alpha=0.12, lw=0,
         label=f"field of view ±{half_fov_deg:.3g}° at t = {trace['t_s'][step]:g} s "
               "(largest off-axis angle)"))

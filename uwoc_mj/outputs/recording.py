@@ -17,13 +17,15 @@ Entity tree (world frame z up, metres):
   the same way; ``signals/uplink/...`` that direction's misalignment (the transmitter's gimbal)
   true and estimated, its received power, its data link and the transmitter's own pointing
   error. The transmitter's gimbal is in ``world/<body>`` like every body.
-- ``world/tx_path``: the transmitter's whole path (static).
+- ``world/tx_path``: the transmitter's whole path (static); ``world/rx_path`` a floating
+  receiver's (its gimbal, ``rx_pan_link``'s origin: the trace's ``rx_x_m``, ...), along which
+  its hull's pose (``world/rx_base``) carries it.
 - ``signals/...``: time series at the control rate: V_d, x1 true/estimated, phi (pan, and
   tilt) true/estimated, phi rate, psi (pan, and tilt), u, the gimbal's commanded and actual
   rate, in view and data link up; ``signals/state/lock_state`` and ``link_state`` (the
   trace's codes: the supervisor's state, the data link's down reason) and
   ``events/lock_state``, ``events/link_state``, a text line at the first step and at each
-  change of either, naming the new state ("searching", "blocked", ...). With an uplink, its
+  change of either, naming the new state ("searching", "held", "blocked", ...). With an uplink, its
   in view, data link up and link state too.
 
 Everything goes on the ``sim_time`` timeline (simulated seconds). Bulk data is sent with
@@ -258,6 +260,12 @@ def _log_poses(rec: rr.RecordingStream, model: mujoco.MjModel, times: np.ndarray
     tx = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "tx_hull")
     rec.log("world/tx_path", rr.LineStrips3D([xpos[:, tx]], colors=[[255, 170, 60, 200]],
                                              radii=[0.004]), static=True)
+    base, gimbal = (mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+                    for name in ("rx_base", "rx_pan_link"))
+    if base >= 0 and gimbal >= 0 and model.body_weldid[base] != 0:  # a floating receiver
+        rec.log("world/rx_path", rr.LineStrips3D([xpos[:, gimbal]],
+                                                 colors=[[120, 200, 255, 200]], radii=[0.004]),
+                static=True)
     rows = np.maximum(trace_rows(trace["t_s"], times), 0)  # the row in force, as in videos
     strips, colors, counts = beam_strips(ends, trace["los"][rows] > 0.5,
                                          trace["pointing_loss_db"][rows])

@@ -4,8 +4,9 @@ One video frame per recorded state (``uwoc_mj.sim.loop.FrameLog``: times in simu
 qpos rows of the model): the state is set into a private ``MjData``, drawn from one of the
 model's cameras, and the optical link is added on top. The ``overview`` camera is framed for
 the run (:func:`overview_camera`): from the side of the link and above, as scene.xml's camera
-of that name looks at the default 5 m link, as far back as it takes to see both robots (the
-receiver and the transmitter's whole path in the trace) at any distance.
+of that name looks at the default 5 m link, as far back as it takes to see both robots (their
+whole paths in the trace: the transmitter's, and a floating receiver's) at any distance. Each
+robot is drawn where its state puts it (a floating receiver's hull moves with its free joint).
 
 - the beam, LED site ``tx_led`` to photodiode site ``rx_photodiode`` (world frame, metres),
   coloured by the received voltage of the control step in force (the last trace row with
@@ -136,9 +137,9 @@ class FrameRenderer:
         #: The overview, framed at the first frame (None: the model's camera as it is).
         self._overview = mujoco.MjvCamera() if camera == OVERVIEW_CAMERA else None
         self._framed = False
-        path = [trace.get(k) for k in ("tx_x_m", "tx_y_m", "tx_z_m")]
-        self._tx_path = (np.column_stack([np.asarray(c, dtype=float).ravel() for c in path])
-                         if all(c is not None for c in path) else np.empty((0, 3)))
+        #: The robots' paths in the trace (the transmitter's; the receiver's, which moves
+        #: when it floats), for the overview's framing: (n, 3) each, empty without them.
+        self._paths = [_trace_path(trace, hull) for hull in ("tx", "rx")]
         self._bodies = (_body_id(model, "rx_base"), _body_id(model, "tx_hull"))
         self._renderer = _make_renderer(model, self.width, self.height)
         flags = self._renderer.scene.flags
@@ -195,14 +196,14 @@ class FrameRenderer:
 
     def view(self, d) -> int | mujoco.MjvCamera:
         """The camera a frame of state ``d`` is drawn from: the model's, or the overview
-        framed at the first frame on the receiver, the transmitter and its path."""
+        framed at the first frame on the receiver, the transmitter and their paths."""
         if self._overview is None:
             return self.camera_id
         if not self._framed:
             rx, tx = (d.xpos[b].copy() for b in self._bodies)
-            path = self._tx_path[np.all(np.isfinite(self._tx_path), axis=1)]
+            paths = [p[np.all(np.isfinite(p), axis=1)] for p in self._paths]
             lookat, distance, azimuth, elevation = overview_camera(
-                rx, tx, np.vstack([tx[None, :], path]), self.model.vis.global_.fovy,
+                rx, tx, np.vstack([tx[None, :], *paths]), self.model.vis.global_.fovy,
                 self.width / self.height)
             cam = self._overview
             cam.type = self._mj.mjtCamera.mjCAMERA_FREE
@@ -351,6 +352,15 @@ class FrameRenderer:
                           green) if state == 0 else
                          (f"UPLINK DOWN ({LINK_STATES.get(state, '?')})", red))
         return lines
+
+
+def _trace_path(trace: Mapping[str, np.ndarray], hull: str) -> np.ndarray:
+    """``hull``'s ("tx", "rx") positions in the trace (``tx_x_m``, ...), (n, 3); empty when
+    the trace lacks them (a trace written before the receiver's columns)."""
+    path = [trace.get(f"{hull}_{a}_m") for a in "xyz"]
+    if any(c is None for c in path):
+        return np.empty((0, 3))
+    return np.column_stack([np.asarray(c, dtype=float).ravel() for c in path])
 
 
 def _draw_text_box(image: np.ndarray, lines: list[tuple[str, tuple[int, int, int]]],
