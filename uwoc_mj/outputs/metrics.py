@@ -40,16 +40,18 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   kind does (``TrackerKind.fixed_fading``: "estimated" for the belief, which learns the
   fading's variance and coherence online; "ignored" for the still gimbal); null only for a
   kind that says neither (a user's).
-- time_to_lock_s: when the tracker first tracked (trace ``lock_state`` 0: after the
-  first-light fit, or at once with a given x0; null if never); lock_losses: how often tracking
-  gave way to a search or a new fit; divergences: those the supervisor found from the estimate
-  itself while the signal was there (it put the transmitter outside the field of view, ran
-  faster than the gimbal, or its innovations stayed large); tracking_fraction (``lock_state``
-  0 or 1, tracking with or without signal, as lock_losses counts), coasting_fraction (1 alone:
-  tracking without signal, parked or predicting), searching_fraction and fitting_fraction of
-  the steps; lock_state_changes: how often ``lock_state`` changed from one step to the next;
+- time_to_lock_s: when the tracker first tracked (trace ``lock_state`` 0, or 4, held: after
+  the first-light fit, or at once with a given x0; null if never); lock_losses: how often
+  tracking gave way to a search or a new fit; divergences: those the supervisor found from the
+  estimate itself while the signal was there (it put the transmitter outside the field of
+  view, ran faster than the gimbal, or its innovations stayed large); tracking_fraction
+  (``lock_state`` 0, 1 or 4, tracking with or without signal or held, as lock_losses counts),
+  coasting_fraction (1 alone: tracking without signal, parked or predicting),
+  searching_fraction, fitting_fraction and held_fraction (4: the controllers' move refused by
+  the supervisor's gate, the gimbal held, ``tracking/supervisor.py``) of the steps;
+  lock_state_changes: how often ``lock_state`` changed from one step to the next;
   final_lock_state: its name at the last step ("tracking", "coasting", "searching",
-  "fitting"; ``sim/trace.py``'s LOCK_STATES).
+  "fitting", "held"; ``sim/trace.py``'s LOCK_STATES).
 - name, seed, controller and estimator: the scenario's name and seed, the controller's and the
   estimator's kind (a user's object: its class's name, also under controller_object and
   estimator_object).
@@ -102,6 +104,7 @@ from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario
 from uwoc_mj.sim.hardware import build_link
 from uwoc_mj.sim.trace import DOWN_METRICS, LOCK_STATES, Trace
 from uwoc_mj.tracking.registry import fading_treatment
+from uwoc_mj.tracking.supervisor import COAST, FIT, HELD, SEARCH, TRACK
 
 
 def _rms(a: np.ndarray) -> float:
@@ -349,17 +352,21 @@ def _view_metrics(t, in_view, phi, band, period) -> dict:
 
 def _lock_metrics(t: np.ndarray, state: np.ndarray) -> dict:
     """Lock and loss from the trace's ``lock_state`` (tracking/supervisor.py's codes)."""
-    tracking = (state == 0) | (state == 1)
+    # HELD: in lock, the gimbal held by the gate (tracking, or coasting, the supervisor's
+    # state it was held in).
+    locked = (state == TRACK) | (state == HELD)
+    tracking = locked | (state == COAST)
     prev = np.r_[False, tracking[:-1]]
     lost = prev & ~tracking
-    diverged = np.r_[False, (state[:-1] == 0) & (state[1:] == 3)]
-    locked = np.flatnonzero(state == 0)
-    return {"time_to_lock_s": float(t[locked[0]]) if locked.size else None,
+    diverged = np.r_[False, locked[:-1] & (state[1:] == FIT)]
+    first = np.flatnonzero(locked)
+    return {"time_to_lock_s": float(t[first[0]]) if first.size else None,
             "lock_losses": int(np.sum(lost)), "divergences": int(np.sum(diverged)),
             "tracking_fraction": _fraction(tracking),
-            "coasting_fraction": _fraction(state == 1),
-            "searching_fraction": _fraction(state == 2),
-            "fitting_fraction": _fraction(state == 3),
+            "coasting_fraction": _fraction(state == COAST),
+            "searching_fraction": _fraction(state == SEARCH),
+            "fitting_fraction": _fraction(state == FIT),
+            "held_fraction": _fraction(state == HELD),
             "lock_state_changes": int(np.count_nonzero(np.diff(state))),
             "final_lock_state": (LOCK_STATES.get(int(state[-1]))
                                  if state.size and np.isfinite(state[-1]) else None)}

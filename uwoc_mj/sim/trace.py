@@ -114,7 +114,9 @@ COLUMNS = (
            "meets channel.target_ber, over the pointing jitter (0 or 1 without jitter)"),
     Column("lock_state", "code", "what drove the gimbal (tracking/supervisor.py): 0 tracking, "
            "1 coasting (tracking without signal), 2 searching, 3 fitting (held still while "
-           "the first samples say where the transmitter is)"),
+           "the first samples say where the transmitter is), 4 held (tracking or coasting, "
+           "the controllers' move refused by the supervisor's gate: the samples do not "
+           "support it, and the gimbal is stopped from the next period)"),
 )
 
 #: The columns the transmitter's end of a link measures too (``link.mode = "duplex"`` or a

@@ -20,7 +20,8 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
   that also says its fading's ``level_variance`` has each move checked against the light the
   last turn of the scan measured, ``light_evidence.py``; one with no fading estimate of its
   own has the fading estimated here from its samples, ``turn_fading.py``, and the gimbal
-  held where no turn of its scan could carry the bearing above it); it
+  held where no turn of its scan could carry the bearing above it; a period so held is
+  ``HELD`` (4) in the trace, and the next takes up ``TRACK`` or ``COAST`` again); it
   coasts (predicts only) through periods without signal, except that a tracker
   whose response covers the edge of the field of view (``uses_dark_samples``: the circular
   scan) takes a dark sample among the lit ones of the same scan cycle, since it says where
@@ -79,9 +80,10 @@ from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL, LinearRange
 from uwoc_mj.tracking.registry import control_holds_still
 from uwoc_mj.tracking.turn_fading import TurnFading
 
-TRACK, COAST, SEARCH, FIT = 0, 1, 2, 3
+TRACK, COAST, SEARCH, FIT, HELD = 0, 1, 2, 3, 4
 #: The trace's ``lock_state`` names of those codes (summary, metrics, plots, overlay, recording).
-LOCK_STATES = {TRACK: "tracking", COAST: "coasting", SEARCH: "searching", FIT: "fitting"}
+LOCK_STATES = {TRACK: "tracking", COAST: "coasting", SEARCH: "searching", FIT: "fitting",
+               HELD: "held"}
 #: The fastest the search pattern follows the last bearing rate, in half fields of view per
 #: control period.
 SEARCH_DRIFT_FOVS = 0.1
@@ -551,6 +553,8 @@ class Supervisor:
         encoder angles now, ``variance`` V_d's noise variance (V^2), ``saturated`` whether the
         sample clipped (it says nothing then, light or dark)."""
         tracker = self.tracker
+        if self.state == HELD:  # the last period's gated hold: the state it was held in
+            self.state = self._held_from
         self._gimbal_now = gimbal_deg
         if self._turn is not None:
             self._sample_light(self._turn, reading, signal, variance, saturated)
@@ -658,14 +662,11 @@ class Supervisor:
                         self.tracker.sure_in_view:  # the gimbal's angles and the views
                     self._sure_at, self._sure_since = (list(self._gimbal_now), views), 0
                 if not supported:
-                    self.gated += 1
-                    return self._hold(rate_now_deg)
+                    return self._gated_hold(rate_now_deg)
             if self._light is not None and not self._light_allows(u, rate_now_deg):
-                self.gated += 1
-                return self._hold(rate_now_deg)
+                return self._gated_hold(rate_now_deg)
             if self._fading is not None and not self._own_fading_allows(u, rate_now_deg):
-                self.gated += 1
-                return self._hold(rate_now_deg)
+                return self._gated_hold(rate_now_deg)
             return u
         if drive == STEP:  # the controllers on the axes in range, the step on the others
             views = tick.views
@@ -943,6 +944,14 @@ class Supervisor:
         return True
 
     # ---- what drives the gimbal when the controllers do not -----------------------------
+    def _gated_hold(self, rate_now_deg) -> list[float]:
+        """The controllers' move refused by the gate (:meth:`command`): the gimbal held, the
+        period counted in ``gated`` and its state :data:`HELD` (the trace's ``lock_state``)
+        until :meth:`tick` takes up the state it was held in."""
+        self.gated += 1
+        self._held_from, self.state = self.state, HELD
+        return self._hold(rate_now_deg)
+
     def _hold(self, rate_now_deg) -> list[float]:
         """u that stops the gimbal over the period after the coming one (eq. 6)."""
         for c in self.controllers:

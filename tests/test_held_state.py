@@ -1,0 +1,117 @@
+"""The "held" lock state: a period whose controllers' move the supervisor's gate refused (the
+samples do not support it) is HELD in the trace's ``lock_state``, and nothing else is."""
+
+import math
+
+import numpy as np
+import pytest
+from test_contracts import Still
+from test_turbulence_hold import STRONG_SCINTILLATION
+
+from uwoc_mj.runner import Run
+from uwoc_mj.scenario import from_dict
+from uwoc_mj.tracking.control import StateFeedback
+from uwoc_mj.tracking.readings import Reading
+from uwoc_mj.tracking.supervisor import (
+    COAST,
+    CONTROL,
+    HELD,
+    LOCK_STATES,
+    TRACK,
+    Supervisor,
+)
+
+
+class _Gated(Still):
+    """A toy tracker whose posterior supports a move only when told to."""
+
+    supports = False
+
+    def supports_move(self, u, rate_now_deg):
+        return self.supports
+
+
+def _supervisor(tracker):
+    return Supervisor(tracker, [StateFeedback((0.5, 1.0))], None, n_axes=1, half_fov_deg=30.0,
+                      response=lambda t: math.cos(math.radians(t)), rate_limit_deg=27.5,
+                      search_after_periods=20, fit_periods=1, fit_at_start=False)
+
+
+def _tick(supervisor, signal):
+    """One period as the loop runs it: the tick, then the scan stage's next angle asked (at
+    rest: the toy has no scan)."""
+    tick = supervisor.tick(Reading(v_d=1.0 if signal else 0.0), signal, [0.0], (0.0, 0.0),
+                           (0.0, 0.0), 1e-3)
+    supervisor.scan_deg(0)
+    return tick
+
+
+def test_held_has_its_own_code_and_name():
+    assert HELD not in (0, 1, 2, 3) and LOCK_STATES[HELD] == "held"
+    assert len(set(LOCK_STATES)) == len(LOCK_STATES) == 5
+
+
+@pytest.mark.parametrize("signal, held_in", [(True, TRACK), (False, COAST)])
+def test_a_gated_move_is_held_for_its_period_and_the_state_taken_up_after(signal, held_in):
+    """Tracking (or coasting on the prediction): the gate refuses the move, the gimbal is
+    stopped (u cancels the rate in force), ``gated`` counts it and the period is HELD; the
+    next tick goes on from the state it was held in, as if it had not been marked."""
+    tracker = _Gated()
+    sup = _supervisor(tracker)
+    tick = _tick(sup, signal)
+    assert tick.drive == CONTROL and sup.state == held_in
+    assert sup.command(tick, [0.3]) == pytest.approx([-0.3])
+    assert sup.state == HELD and sup.gated == 1
+    _tick(sup, signal)
+    assert sup.state == held_in
+    assert sup._dark == (0 if signal else 2)  # the coast's count goes on through the hold
+    tracker.supports = True  # a move the gate lets through: not held
+    sup.command(_tick(sup, signal), [0.3])
+    assert sup.state == held_in and sup.gated == 1
+
+
+def test_a_move_made_is_not_held():
+    sup = _supervisor(Still())  # no gate at all
+    sup.command(_tick(sup, True), [0.3])
+    assert sup.state == TRACK and sup.gated == 0
+
+
+@pytest.fixture(scope="module")
+def strong():
+    """tests/test_turbulence_hold.py's strong scintillation on a bare photodiode, seed 2: the
+    seed whose first-light fit is accepted, so that the belief tracks and its gate holds."""
+    run = Run(from_dict(STRONG_SCINTILLATION, "<test>"), seed=2)
+    run.simulate()
+    return run
+
+
+def test_the_belief_under_strong_fading_shows_held_where_the_gimbal_did_not_move(strong):
+    """Every period the gate held is HELD in the trace (as many as the supervisor's
+    ``gated``), the gimbal commanded still over the period after it (eq. 6: u sets the rate
+    from the next tick), and, held for two periods in a row, the gimbal's joint at rest."""
+    tr = strong.trace
+    state = tr.column("lock_state")
+    held = np.flatnonzero(state == HELD)
+    assert len(held) == strong.loop.receiver.pointing.supervisor.gated > 100
+    after = held[held + 1 < len(state)] + 1
+    assert np.all(tr.column("gimbal_rate_cmd_rad_s")[after] == 0.0)
+    still = held[np.isin(held - 1, held) & np.isin(held - 2, held)]
+    assert len(still) > 100
+    assert np.max(np.abs(np.degrees(tr.column("gimbal_rate_rad_s")[still]))) < 0.1
+    # The rest is the supervisor's other states; nothing held before the fit's first lock.
+    assert set(np.unique(state[state != HELD])) <= {0.0, 3.0}
+    assert held[0] > np.flatnonzero(state == 3.0)[-1] - 10
+
+
+def test_the_metrics_count_held_periods_as_in_lock(strong):
+    """tracking_fraction, lock_losses and time_to_lock_s take HELD for the lock it is (the
+    gimbal held in lock, not lost); held_fraction and final_lock_state name it."""
+    m = strong.metrics()
+    state = strong.trace.column("lock_state")
+    assert m["held_fraction"] == np.mean(state == HELD) > 0.5
+    assert m["tracking_fraction"] == np.mean(np.isin(state, (0.0, 1.0, 4.0)))
+    assert m["lock_losses"] == 0
+    first = np.flatnonzero(np.isin(state, (0.0, 4.0)))[0]
+    assert m["time_to_lock_s"] == strong.trace.column("t_s")[first]
+    assert m["final_lock_state"] == LOCK_STATES[int(state[-1])]
+    assert m["lock_state_changes"] == np.count_nonzero(np.diff(state))
