@@ -5,10 +5,10 @@
 Runs ``uwoc-mj run`` on each ``scenarios/*.toml`` (or the NAMEs given) for ``--duration-s``
 from each tree (``PYTHONPATH`` set to it: e.g. ``git archive main | tar -x -C /tmp/old``),
 then prints per scenario whether ``trace.csv`` is byte-identical, else, comparing the columns
-by name, the first row that differs and the largest relative difference of any value in the
-columns both traces have, and the columns only one has (added or removed); and the largest
-relative difference of any metric in ``metrics.json`` (wall time and the realtime factor left
-out; a metric only one has is named as added or removed).
+by name, the first row that differs, the columns that differ and the largest relative
+difference of any value in the columns both traces have, and the columns only one has (added
+or removed); and the largest relative difference of any metric in ``metrics.json`` (wall time
+and the realtime factor left out; a metric only one has is named as added or removed).
 A change of implementation may move a trace in the last bits; its metrics should then stay
 within 1e-9 relative. Asserts nothing.
 """
@@ -65,17 +65,20 @@ def compare_traces(a: str, b: str) -> str:
     common = [name for name in names_a if name in names_b]
     where_a = [names_a.index(name) for name in common]
     where_b = [names_b.index(name) for name in common]
-    first, worst = None, 0.0
+    first, worst, differ = None, 0.0, set()
     for i, (x, y) in enumerate(zip(rows_a[1:], rows_b[1:], strict=True), start=1):
         u, v = x.split(","), y.split(",")
-        pairs = [(u[j], v[k]) for j, k in zip(where_a, where_b, strict=True) if u[j] != v[k]]
+        pairs = [(n, u[j], v[k]) for n, j, k in zip(common, where_a, where_b, strict=True)
+                 if u[j] != v[k]]
         if pairs:
             first = i if first is None else first
-            worst = max(worst, *(_relative(float(p), float(q)) for p, q in pairs))
+            worst = max(worst, *(_relative(float(p), float(q)) for _, p, q in pairs))
+            differ.update(n for n, _, _ in pairs)
     added = [name for name in names_b if name not in names_a]
     removed = [name for name in names_a if name not in names_b]
     text = ("trace identical in every shared column" if first is None else
-            f"trace differs from row {first}, worst relative {worst:.3g}")
+            f"trace differs from row {first} in {', '.join(n for n in common if n in differ)}"
+            f", worst relative {worst:.3g}")
     if added:
         text += f" (columns added: {', '.join(added)})"
     if removed:

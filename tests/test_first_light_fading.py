@@ -13,6 +13,7 @@ from uwoc_mj.tracking.readings import Reading
 from uwoc_mj.tracking.supervisor import (
     FIT,
     FIT_MISFIT_P,
+    HELD,
     TRACK,
     FitSample,
     ResponseTable,
@@ -81,7 +82,8 @@ def test_a_turn_the_fading_wrote_is_refused_and_taken_again_in_view():
     assert drive == "hold"
     drive, sent, _ = _turn(sup, (1.0,) * 8, 8, psi)
     assert max(abs(p) for p in sent[:-1]) == pytest.approx(10.0)
-    assert sup.state == TRACK and sup.acquired and sup.refits == 1
+    # Tracking from the fit, its first move held by the gate (HELD until the next tick).
+    assert sup.state in (TRACK, HELD) and sup.acquired and sup.refits == 1
     assert abs(float(t.G[0] - t.mean[0]) - PHI_DEG) < 5.0  # phi = G - b
 
 

@@ -115,3 +115,54 @@ def test_the_metrics_count_held_periods_as_in_lock(strong):
     assert m["time_to_lock_s"] == strong.trace.column("t_s")[first]
     assert m["final_lock_state"] == LOCK_STATES[int(state[-1])]
     assert m["lock_state_changes"] == np.count_nonzero(np.diff(state))
+
+
+def test_the_pictures_name_the_held_periods(strong, tmp_path):
+    """states.png's lock-state panel has a "held" tick and steps to it, the recording's
+    events say "lock_state: held", the video's text box "LOCK held"."""
+    from types import SimpleNamespace
+
+    import rerun as rr
+    import rerun.chunk
+
+    from uwoc_mj.outputs.plots import states_axes
+    from uwoc_mj.outputs.recording import _log_states
+    from uwoc_mj.outputs.video import FrameRenderer
+
+    trace = {name: strong.trace.column(name) for name in ("t_s", "lock_state", "link_state")}
+    full = {name: strong.trace.column(name) for name in strong.trace.columns()}
+    fig = states_axes(full, strong.scenario)
+    (ax,) = [ax for ax in fig.axes if ax.get_ylabel() == "supervisor"]
+    assert "held" in [label.get_text() for label in ax.get_yticklabels()]
+    (line,) = [line for line in ax.lines if line.get_label() == "lock state"]
+    assert HELD in line.get_ydata()
+
+    rec = rr.RecordingStream("held-test")
+    memory = rec.memory_recording()
+    _log_states(rec, trace["t_s"], trace, "")
+    rec.flush()
+    (tmp_path / "r.rrd").write_bytes(memory.drain_as_bytes())
+    texts = []
+    for chunk in rerun.chunk.RrdReader(tmp_path / "r.rrd").store().stream().to_chunks():
+        if chunk.entity_path == "/events/lock_state":
+            batch = chunk.to_record_batch()
+            column = next(n for n in batch.schema.names if n.endswith("Text") or "text" in n)
+            texts += [row[0] for row in batch.column(column).to_pylist()]
+    assert "lock_state: held" in texts
+
+    held_row = int(np.flatnonzero(trace["lock_state"] == HELD)[0])
+    box = SimpleNamespace(trace={"lock_state": trace["lock_state"]}, half_fov_deg=None)
+    assert FrameRenderer._scan_lines(box, held_row) == [("LOCK held", (235, 235, 235))]
+
+
+def test_the_summary_takes_a_run_ending_held_for_one_in_lock():
+    """The lock line remarks on a run that ends out of lock, not on one whose last period
+    the gate held."""
+    from uwoc_mj.runner import _lock_text
+
+    values = {"time_to_lock_s": 3.1, "lock_losses": 0, "divergences": 0,
+              "coasting_fraction": 0.0}
+    assert _lock_text({**values, "final_lock_state": "held"}) == (
+        "tracking from 3.1 s, lost 0 times")
+    assert _lock_text({**values, "final_lock_state": "searching"}).endswith(
+        "; searching at the end")

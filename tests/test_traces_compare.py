@@ -18,7 +18,8 @@ def test_added_columns_are_named_and_the_shared_ones_compared(tool):
         "trace identical in every shared column (columns added: rx_x_m, rx_y_m)")
     moved = "t_s,tx_x_m,rx_x_m,v_d\n0,1,0,2.5\n0.1,1,0,3.0\n"
     assert tool.compare_traces(OLD, moved) == (
-        f"trace differs from row 2, worst relative {0.25 / 3.0:.3g} (columns added: rx_x_m)")
+        f"trace differs from row 2 in v_d, worst relative {0.25 / 3.0:.3g} (columns added: "
+        "rx_x_m)")
 
 
 def test_identical_removed_and_reordered_columns(tool):

@@ -41,7 +41,7 @@ from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.trace import COL, DOWN_METRICS, LINK_STATES, Trace
 from uwoc_mj.sim.world import World, steps_per_period
 from uwoc_mj.tracking.fading import FADING_MODES, fading_mode
-from uwoc_mj.tracking.supervisor import LOCK_STATES, TRACK
+from uwoc_mj.tracking.supervisor import HELD, LOCK_STATES, TRACK
 
 
 class Run:
@@ -538,7 +538,9 @@ def _lock_text(values: dict) -> str:
     if coasting and coasting >= COASTING_SHOWN_FRACTION:
         text += f"; coasting without signal {_percent(coasting)} of the run"
     final = values.get("final_lock_state")
-    return text + (f"; {final} at the end" if final not in (None, LOCK_STATES[TRACK]) else "")
+    # Held (the gate's hold) is in lock, as tracking is: no remark.
+    in_lock = (None, LOCK_STATES[TRACK], LOCK_STATES[HELD])
+    return text + (f"; {final} at the end" if final not in in_lock else "")
 
 
 
