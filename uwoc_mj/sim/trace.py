@@ -56,6 +56,9 @@ COLUMNS = (
     Column("tx_x_m", "m", "transmitter hull position, x"),
     Column("tx_y_m", "m", "transmitter hull position, y"),
     Column("tx_z_m", "m", "transmitter hull position, z"),
+    *(Column(f"rx_{a}_m", "m", f"receiver position, {a}: its gimbal's (the pan link's origin, "
+             "on the pan axis, where receiver.position_m puts it) in the world frame at the "
+             "tick; it moves with a floating receiver's hull") for a in "xyz"),
     *(Column(f"{hull}_{name}", unit, f"{who}: {meaning}")
       for hull, who in (("tx", "transmitter hull"), ("rx", "floating receiver hull (nan when "
                                                              "fixed)"))
@@ -111,7 +114,9 @@ COLUMNS = (
            "meets channel.target_ber, over the pointing jitter (0 or 1 without jitter)"),
     Column("lock_state", "code", "what drove the gimbal (tracking/supervisor.py): 0 tracking, "
            "1 coasting (tracking without signal), 2 searching, 3 fitting (held still while "
-           "the first samples say where the transmitter is)"),
+           "the first samples say where the transmitter is), 4 held (tracking or coasting, "
+           "the controllers' move refused by the supervisor's gate: the samples do not "
+           "support it, and the gimbal is stopped from the next period)"),
 )
 
 #: The columns the transmitter's end of a link measures too (``link.mode = "duplex"`` or a
