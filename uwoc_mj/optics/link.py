@@ -126,6 +126,28 @@ class Link:
         current = self._amps_per_watt * power_w
         return current * current / (self._var0 + self._var_per_watt * power_w)
 
+    def sensitivity_w(self) -> float:
+        """The on-state power (W) on the detector at which :meth:`data_snr` meets the SNR the
+        target BER needs: (R P)^2 = S (var0 + v P) solved for P > 0, R the amps per watt, S
+        the required SNR, var0 the noise without signal and v the signal's shot noise per
+        watt (A^2 at the bit rate), P = (S v + sqrt(S^2 v^2 + 4 R^2 S var0)) / (2 R^2)."""
+        r2, s = self._amps_per_watt ** 2, self.required_snr
+        v = self._var_per_watt
+        return (s * v + math.sqrt(s * s * v * v + 4.0 * r2 * s * self._var0)) / (2.0 * r2)
+
+    def aligned_margin_db(self, distance_m: float, attenuation_per_m: float) -> float:
+        """The optical margin (dB) to the target BER with both ends aligned at ``distance_m``
+        in water of attenuation ``attenuation_per_m`` (1/m), unfaded and unblocked: 10 log10
+        of the power on the detector, :attr:`watts_per_unit` pattern_a(0) e^{-cd} / d^2
+        rho(0), over :meth:`sensitivity_w` (the design check's "margin to the target BER",
+        ``design/check.py``), summed in dB so that it stays finite where e^{-cd} underflows."""
+        d = distance_m
+        unit = (self.watts_per_unit * self.beam.effective_pattern(1.0, d, self.collecting_radius_m)
+                * self.optics.aligned_fraction() / (d * d * self.sensitivity_w()))
+        if unit <= 0.0:
+            return -math.inf
+        return 10.0 * (math.log10(unit) - attenuation_per_m * d / math.log(10.0))
+
     def achievable_rate_bps(self, snr: float) -> float:
         """The highest OOK rate meeting the target BER at ``snr`` (measured at the bit rate):
         white noise scales with the rate, so R = bit rate * SNR / SNR_required, capped at
