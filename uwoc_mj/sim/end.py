@@ -46,7 +46,7 @@ from uwoc_mj.shapes import DEG
 from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.gimbal import Servo, compensates, send
 from uwoc_mj.sim.hardware import LightPath, channel_of
-from uwoc_mj.sim.pointing import PointingConfig, build_pointing
+from uwoc_mj.sim.pointing import PointingConfig, build_pointing, start_distance_m
 from uwoc_mj.sim.servo_command import ServoCommand, send_first, send_second
 from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.tick_native import put_function
@@ -259,7 +259,8 @@ class End:
             rate_limit = self.servo.rate_limit_rad_s
         self.rate_limit_deg_per_period = rate_limit * period_s / DEG
         # The tracker (estimator and its scan), one controller per axis, the search (pointing.py)
-        self.pointing = build_pointing(p, self.channel, self.rate_limit_deg_per_period)
+        self.pointing = build_pointing(p, self.channel, self.rate_limit_deg_per_period,
+                                       start_distance_m(self.channel, start_qpos, scratch))
         self.tracker = self.pointing.tracker
         self.two_axes = "tilt" in p.axes
         self.min_signal_v = p.estimator.min_signal_v  # None: its noise floor's in-view level

@@ -24,6 +24,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import mujoco
+import numpy as np
+
 from uwoc_mj.config import Invalid
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.optics.channel import Channel
@@ -236,10 +239,28 @@ class PointingConfig:
         return self.controller.period_s
 
 
-def tracker_context(p: PointingConfig, channel: Channel, rate_limit_deg: float
-                    ) -> TrackerContext:
-    """What the tracker of ``p`` is built from besides its config."""
+def start_distance_m(channel: Channel, start_qpos: np.ndarray,
+                     scratch: mujoco.MjData | None = None) -> float:
+    """The distance (m) between ``channel``'s LED and photodiode sites in the start pose
+    ``start_qpos``, computed in ``scratch`` (an MjData of the channel's model, its qpos
+    overwritten; None: a new one), whatever state the run's own data is in."""
+    if scratch is None:
+        scratch = mujoco.MjData(channel.model)
+    scratch.qpos[:] = start_qpos
+    mujoco.mj_kinematics(channel.model, scratch)
+    ids = channel.ids
+    return float(np.linalg.norm(scratch.site_xpos[ids.tx_led_site]
+                                - scratch.site_xpos[ids.rx_photodiode_site]))
+
+
+def tracker_context(p: PointingConfig, channel: Channel, rate_limit_deg: float,
+                    distance_m: float | None = None) -> TrackerContext:
+    """What the tracker of ``p`` is built from besides its config; with ``distance_m`` (the
+    start distance, :func:`start_distance_m`) the link's aligned margin there
+    (``TrackerContext.link_margin_db``: the channel's link and water), else None."""
     response, slope, *qpd = optics_responses(channel)
+    margin = (None if distance_m is None
+              else channel.link.aligned_margin_db(distance_m, channel.attenuation))
     return TrackerContext(
         n_axes=len(p.axes), period_s=p.period_s,
         rate_limit_deg=rate_limit_deg,
@@ -248,13 +269,15 @@ def tracker_context(p: PointingConfig, channel: Channel, rate_limit_deg: float
         scintillation_index=p.scintillation_index,
         coherence_time_s=p.coherence_time_s,
         encoder_step_deg=math.degrees(encoder_count_rad(p.gimbal)),
-        partner_steered=p.partner_steered)
+        partner_steered=p.partner_steered, link_margin_db=margin)
 
 
-def build_pointing(p: PointingConfig, channel: Channel, rate_limit_deg: float) -> Pointing:
-    """The tracker, one controller per axis and the search of ``p`` on ``channel``."""
+def build_pointing(p: PointingConfig, channel: Channel, rate_limit_deg: float,
+                   distance_m: float | None = None) -> Pointing:
+    """The tracker, one controller per axis and the search of ``p`` on ``channel``; the
+    tracker told the link's margin at ``distance_m`` (:func:`tracker_context`)."""
     e = p.estimator
-    context = tracker_context(p, channel, rate_limit_deg)
+    context = tracker_context(p, channel, rate_limit_deg, distance_m)
     kind = TRACKERS.of(e)
     tracker = kind.from_config(e, context)
     try:

@@ -284,6 +284,13 @@ class TrackerContext:
     #: end receives aligned (x1) changes whenever it turns: a steered transmitter seen from
     #: the receiver, and the receiver seen from a steered transmitter.
     partner_steered: bool = False
+    #: The link's optical margin to its target BER (dB) with both ends aligned at the start
+    #: distance, unfaded: 10 log10 of the power on the detector over the power at which the
+    #: data link meets its BER (``optics/link.py``'s ``Link.aligned_margin_db``, the design
+    #: check's "margin to the target BER"). A pointing loss beyond it takes the data link
+    #: down. None where the loop does not say (a tracker built outside a run): a kind reads
+    #: it, or not, as it likes.
+    link_margin_db: float | None = None
 
 
 class TrackerKind:
