@@ -70,14 +70,17 @@ def test_a_quadrant_detector_has_no_circle_to_ride_and_keeps_the_gains_walk():
 
 def test_the_far_side_is_pulled_in_to_the_stop_less_two_stds_and_the_near_side_kept():
     """One axis, the transmitter believed 12 deg off (phi = G - b = 12) just after a fit
-    (std 6 deg, the fit's floor of a fifth of the half field of view): the detector may look
-    at most rho = 30 - 2 x 6 = 18 deg off it. The far point (psi = +20, 12 + 20 = 32) comes in
-    to t = (18 - 12) / 20 = 0.3, psi = 6; the near one (psi = -20, |12 - 20| = 8) stays."""
+    (std 6 deg, the fit's floor of a fifth of the half field of view), a turn's signal well
+    above the fading (turn_snr 1.9, the fading's D_m a tenth of its prior: FAR_SIDE_SIGMAS
+    stds, not inflated): the detector may look at most rho = 30 - 2 x 6 = 18 deg off it.
+    The far point (psi = +20, 12 + 20 = 32) comes in to t = (18 - 12) / 20 = 0.3, psi = 6;
+    the near one (psi = -20, |12 - 20| = 8) stays."""
     t = _believing(1, [12.0], 1.0)
+    t._d1 /= 10.0
     e = t.G[0] - t.mean[0]
     s = math.sqrt(t.var[0])
     assert e == pytest.approx(12.0, abs=1e-6) and s == pytest.approx(6.0, rel=0.01)
-    assert t.turn_snr() >= belief.PULL_IN_TURN_SNR
+    assert t.turn_snr() >= belief.FADING_INFLATION_TURN_SNR
     assert t.in_view_deg == pytest.approx(30.0, abs=0.02)  # the stop, to the table's step
     rho = t.in_view_deg - 2.0 * s
     far = t.scan_deg(0)[0]
@@ -85,6 +88,57 @@ def test_the_far_side_is_pulled_in_to_the_stop_less_two_stds_and_the_near_side_k
     assert abs(e + far) == pytest.approx(rho, abs=1e-9)
     assert t.scan_deg(4)[0] == pytest.approx(-20.0, abs=1e-12)
     assert t.scan_deg(2) == pytest.approx((0.0, 0.0), abs=1e-12)
+
+
+def test_under_fading_the_far_point_keeps_three_posterior_stds_inside_the_stop():
+    """The same posterior std (6 deg) under a fading that leaves a turn's signal at 0.19 of
+    it (the fading prior, measured): above PULL_IN_TURN_SNR but under
+    FADING_INFLATION_TURN_SNR, where the posterior is overconfident (mean z^2 up to 2.26 on
+    the zoo's turbulent bare photodiodes): the std counts 1.5 times, rho = 30 - 2 x 1.5 x 6
+    = 12 deg. Believed 7 deg off: the far point (7 + 20 = 27, inside the stop, outside rho)
+    comes in to t = (12 - 7) / 20 = 0.25, psi = 5; the near one (|7 - 20| = 13 > 12) to
+    t = (12 + 7) / 20 = 0.95, psi = -19. With two stds (rho 18) the far point would stay at
+    14 deg, where a transmitter 2.1 stds off the mean (the zoo's lost periods: 2.1-2.3)
+    is out of view."""
+    t = _believing(1, [7.0], 1.0)
+    s = math.sqrt(t.var[0])
+    assert s == pytest.approx(6.0, rel=0.01)
+    assert belief.PULL_IN_TURN_SNR <= t.turn_snr() < belief.FADING_INFLATION_TURN_SNR
+    assert t.far_side_sigmas(t.turn_snr()) == 3.0
+    rho = t.in_view_deg - 3.0 * s
+    assert rho == pytest.approx(12.0, abs=0.2)
+    far, near = t.scan_deg(0)[0], t.scan_deg(4)[0]
+    assert far == pytest.approx(5.0, abs=0.2)
+    assert abs(7.0 + far) == pytest.approx(rho, abs=1e-6)
+    assert near == pytest.approx(-19.0, abs=0.2)
+    assert abs(7.0 + near) == pytest.approx(rho, abs=1e-6)
+
+
+def test_the_margin_bounds_the_circle_and_floors_at_the_first_light_turn():
+    """Told the link's margin (``TrackerContext.link_margin_db``), the circle's stop is the
+    angle whose cosine loss spends it: 0.3 dB at acos(10^-0.03) = 21.05 deg (by hand, to the
+    table's step); a margin the 30 deg stop never spends (1 dB: 0.62 dB there) leaves the
+    in-view radius; none at all (or under the first-light turn's 0.066 dB at 10 deg), the
+    first-light turn's 10 deg, below which the samples say nothing of pointing. Unknown
+    (None): the in-view radius."""
+    def told(margin_db):
+        return BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare,
+                             scan_reach_deg=20.0, link_margin_db=margin_db)
+    hand = math.degrees(math.acos(10.0 ** (-0.03)))
+    assert hand == pytest.approx(21.05, abs=0.01)
+    assert told(0.3).stop_deg == pytest.approx(hand, abs=0.02)
+    assert told(1.0).stop_deg == told(None).stop_deg == told(None).in_view_deg
+    assert told(-0.57).stop_deg == told(0.05).stop_deg == pytest.approx(10.0, abs=1e-12)
+    # Believed 2 deg off, std 6, the fading measured and the turn well above it: the far
+    # point within 21.05 - 2 x 6 = 9.05 deg of the transmitter, psi = 7.05.
+    t = told(0.3)
+    t.start_from(1.0, [2.0], 1.0)
+    t._d1_prior_weight = 0.0
+    t._d1 /= 10.0
+    e = t.G[0] - t.mean[0]
+    assert abs(e + t.scan_deg(0)[0]) == pytest.approx(t.stop_deg - 2.0 * math.sqrt(t.var[0]),
+                                                      abs=1e-6)
+    assert t.scan_deg(0)[0] == pytest.approx(7.05, abs=0.1)
 
 
 def test_under_fading_that_swamps_the_turn_the_circle_is_the_first_light_turns():
@@ -110,12 +164,13 @@ def test_before_the_fading_is_measured_the_circle_is_the_first_light_turns():
     """Just after a fit, before a turn of samples has measured the fading, the turn signal
     is the fading prior's (0.19 here, above PULL_IN_TURN_SNR), not the link's: the far
     point is a third of the half field of view off the axis (10 deg), as under a fading that
-    swamps the turn; once measured, the posterior's pull-in (6 deg, the test above)."""
+    swamps the turn; once measured, the posterior's pull-in (under that fading three stds:
+    rho = 30 - 18 = 12 deg, the believed error itself, so the far point stays on the axis)."""
     t = _believing(1, [12.0], 1.0, measured=False)
     assert t.turn_snr() >= belief.PULL_IN_TURN_SNR
     assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
     t._d1_prior_weight = 0.0
-    assert t.scan_deg(0)[0] == pytest.approx(6.0, abs=0.15)
+    assert t.scan_deg(0)[0] == pytest.approx(0.0, abs=0.15)
 
 
 def test_the_pulled_in_point_is_the_farthest_along_its_ray_that_stays_within_rho():
@@ -124,7 +179,7 @@ def test_the_pulled_in_point_is_the_farthest_along_its_ray_that_stays_within_rho
     fine grid over [0, 1] with |e + t psi| <= rho, found by brute force."""
     t = _believing(2, [9.0, -7.0], 1.0)
     e = np.array([t.G[a] - t.mean[a] for a in range(2)])
-    rho = t.in_view_deg - 2.0 * math.sqrt(max(t.var))
+    rho = t.in_view_deg - t.far_side_sigmas(t.turn_snr()) * math.sqrt(max(t.var))
     grid = np.linspace(0.0, 1.0, 200001)
     pulled = 0
     for k in range(8):

@@ -230,6 +230,17 @@ FAR_SIDE_SIGMAS = 2.0
 #: the posterior says: in view wherever the transmitter is within the in-view radius less
 #: that of the axis, as a still gimbal with the transmitter that far in.
 PULL_IN_TURN_SNR = 0.1
+#: Where a turn can say little of the bearing against the fading (:meth:`BeliefTracker.turn_snr`
+#: under FADING_INFLATION_TURN_SNR), the posterior's std is taken as FADING_STD_INFLATION
+#: times its own in the circle's pull-in (:meth:`BeliefTracker._pulled_in`): the posterior
+#: is overconfident there. Measured on the zoo's bare photodiodes (tuning seeds 2026's tune
+#: half and 2027, 60 s each, per period and axis, benchmarks/belief_calibration.py's z
+#: binned by turn_snr): turbulent, mean z^2 1.35 (turn_snr under 0.05), 2.26 (0.05-0.1),
+#: 1.83 (0.1-0.2), 1.45 (0.2-0.5); calm 0.53 (0.2-0.5), 0.18 (0.5-1), 0.02-0.06 above 1.
+#: 1.5 is the square root of the largest, 2.26: the far point's FAR_SIDE_SIGMAS stds become
+#: three of the posterior's own.
+FADING_INFLATION_TURN_SNR = 0.5
+FADING_STD_INFLATION = 1.5
 #: The first-light turn's radius where the response has no edge within the stage's reach, in
 #: half fields of view (:meth:`BeliefTracker.first_light_scan_deg`): the fit's turn stays in
 #: view for a transmitter within 1 - FIT_RADIUS_FOVS of the half field of view.
@@ -455,7 +466,8 @@ class BeliefTracker(TrackerKind):
                    scan_reach_deg=context.scan_reach_deg,
                    encoder_step_deg=context.encoder_step_deg,
                    grid_points=config.grid_points,
-                   r=0.0 if config.r_diag is None else float(config.r_diag[0]))
+                   r=0.0 if config.r_diag is None else float(config.r_diag[0]),
+                   link_margin_db=context.link_margin_db)
 
     def __init__(self, *, n_axes: int = 2, half_fov_deg: float = 3.0,
                  response: Callable[[float], float] | None = None,
@@ -466,7 +478,7 @@ class BeliefTracker(TrackerKind):
                  white_variance: float = WHITE_PRIOR,
                  bearing_walk_deg: float | None = None, rate_walk_deg: float | None = None,
                  rate_prior_deg: float | None = None, outlier: float = OUTLIER,
-                 kernel: str = "c") -> None:
+                 kernel: str = "c", link_margin_db: float | None = None) -> None:
         if n_axes not in (1, 2):
             raise ValueError(f"n_axes must be 1 or 2, got {n_axes}")
         if kernel not in (belief_native.COMPILED, "numpy"):
@@ -512,6 +524,11 @@ class BeliefTracker(TrackerKind):
         # IN_VIEW_RESPONSE (the table's reach if it never does).
         out = np.nonzero(table.values < IN_VIEW_RESPONSE)[0]
         self.in_view_deg = float(table.theta[out[0]]) if out.size else float(reach)
+        self.link_margin_db = None if link_margin_db is None else float(link_margin_db)
+        # The circle's stop (_pulled_in): the in-view radius, within the angle whose pointing
+        # loss spends the link's margin.
+        self.margin_deg = self._margin_deg(table)
+        self.stop_deg = min(self.in_view_deg, self.margin_deg)
         self._view_tables: dict = {}
         self._turn_signal = None  # (the amplitude it was taken at, turn_signal())
         self._view_out = np.zeros(2)
@@ -892,16 +909,21 @@ class BeliefTracker(TrackerKind):
 
     def _pulled_in(self, pan: float, tilt: float) -> tuple[float, float]:
         """The circle's point (``pan``, ``tilt``, deg) pulled in towards the gimbal's axis
-        as little as keeps the detector within rho = R - :data:`FAR_SIDE_SIGMAS` s of where
-        the posterior puts the transmitter at the next sample (R the in-view radius, s the
-        widest axis's posterior std; the believed pointing error e = G + g - b - omega per
-        axis, uncapped by the confidence): psi = t (pan, tilt) with t the largest in [0, 1]
-        with |e + t psi| <= rho (0 where none is). Where a turn cannot carry the bearing
-        against the fading or the fading is not yet measured (:data:`PULL_IN_TURN_SNR`),
-        the point at most :data:`FIT_RADIUS_FOVS` half fields of view off the axis, its
-        direction kept: the detector then sees a transmitter within R - that radius of the
-        axis, whatever the posterior says."""
-        if self.turn_snr() < PULL_IN_TURN_SNR or not self._turn_fading()[1]:
+        as little as keeps the detector within rho = R - k s of where the posterior puts the
+        transmitter at the next sample (R the stop, :attr:`stop_deg`: the in-view radius
+        within :attr:`margin_deg`, the angle whose pointing loss spends the link's margin;
+        s the widest axis's posterior std, k :meth:`far_side_sigmas`, inflated where the
+        fading leaves the posterior overconfident; the believed pointing error e = G + g -
+        b - omega per axis, uncapped by the confidence): psi = t (pan, tilt) with t the
+        largest in [0, 1] with |e + t psi| <= rho (0 where none is). The far point then
+        leaves the stop only where the transmitter is more than k s off the posterior's
+        mean. Where a turn cannot carry the bearing against the fading or the fading is not
+        yet measured (:data:`PULL_IN_TURN_SNR`), the point at most :data:`FIT_RADIUS_FOVS`
+        half fields of view off the axis (:attr:`margin_deg` is never less), its direction
+        kept: the detector then sees a transmitter within R - that radius of
+        the axis, whatever the posterior says."""
+        snr = self.turn_snr()
+        if snr < PULL_IN_TURN_SNR or not self._turn_fading()[1]:
             a = math.hypot(pan, tilt)
             cap = FIT_RADIUS_FOVS * self.hf
             return (pan, tilt) if a <= cap else (pan * cap / a, tilt * cap / a)
@@ -909,16 +931,41 @@ class BeliefTracker(TrackerKind):
         e0 = self.G[0] + self._g_next[0] - self.mean[0] - self.rates[0].omega
         e1 = (self.G[1] + self._g_next[1] - self.mean[1] - self.rates[1].omega if n == 2
               else 0.0)
-        rho = self.in_view_deg - FAR_SIDE_SIGMAS * math.sqrt(max(self.var))
+        rho = self.stop_deg - self.far_side_sigmas(snr) * math.sqrt(max(self.var))
         if rho > 0.0 and (e0 + pan) ** 2 + (e1 + tilt) ** 2 <= rho * rho:
             return pan, tilt
         a2 = pan * pan + tilt * tilt
         ue = pan * e0 + tilt * e1
         disc = ue * ue - a2 * (e0 * e0 + e1 * e1 - rho * rho)
-        if rho <= 0.0 or disc < 0.0:
+        if rho <= 0.0 or disc < 0.0 or a2 == 0.0:
             return 0.0, 0.0
         t = min(1.0, max(0.0, (math.sqrt(disc) - ue) / a2))
         return t * pan, t * tilt
+
+    def _margin_deg(self, table: ResponseTable) -> float:
+        """The off-axis angle (deg) whose pointing loss spends the link's margin
+        (``TrackerContext.link_margin_db``): the first angle of the response table where
+        -10 log10 g exceeds it, inf where the margin is not known or never spent within the
+        table's reach; at least the first-light turn's radius (:data:`FIT_RADIUS_FOVS`): a
+        circle pulled in further leaves samples that say nothing of pointing, and the
+        posterior reads the fading's level as pointing (a bare photodiode 0.57 dB short of
+        its margin under sigma_I^2 0.15 with no circle at all: in view 100 -> 23 %, 40 s,
+        one seed)."""
+        margin = self.link_margin_db
+        if margin is None:
+            return math.inf
+        spent = (np.nonzero(table.values < 10.0 ** (-margin / 10.0))[0] if margin > 0.0
+                 else np.zeros(1, dtype=int))
+        angle = float(table.theta[spent[0]]) if spent.size else math.inf
+        return max(angle, FIT_RADIUS_FOVS * self.hf)
+
+    def far_side_sigmas(self, turn_snr: float) -> float:
+        """The posterior stds of the believed bearing the circle's far point keeps inside the
+        stop (:meth:`_pulled_in`): :data:`FAR_SIDE_SIGMAS`, times :data:`FADING_STD_INFLATION`
+        where ``turn_snr`` is under :data:`FADING_INFLATION_TURN_SNR`."""
+        if turn_snr < FADING_INFLATION_TURN_SNR:
+            return FAR_SIDE_SIGMAS * FADING_STD_INFLATION
+        return FAR_SIDE_SIGMAS
 
     def first_light_scan_deg(self, k: int, in_view: bool) -> tuple[float, float]:
         """(psi_pan, psi_tilt) at tick k of a first-light fit's turn (``supervisor.py``'s
