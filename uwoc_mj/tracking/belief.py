@@ -70,8 +70,10 @@ lens) the circle is centred where the posterior puts the transmitter instead, sc
 confidence (:meth:`BeliefTracker.scan_deg`). On a response with no edge within the stage's
 reach (a bare photodiode's cosine: the circle at the 20 deg reach, its far side past a 30 deg
 field stop wherever the pointing error passes 10 deg) each point of the circle is pulled in
-towards the axis as far as keeps the detector within the in-view radius less
-:data:`FAR_SIDE_SIGMAS` posterior stds of the believed bearing (where the fading is measured
+towards the axis as far as keeps the detector within the in-view radius (within the angle
+whose pointing loss spends the link's margin, ``TrackerContext.link_margin_db``) less
+:data:`FAR_SIDE_SIGMAS` posterior stds of the believed bearing, :data:`FADING_STD_INFLATION`
+times that where a turn says little against the fading (where the fading is measured
 and a turn can carry the bearing against it; else the circle is the first-light turn's,
 :data:`PULL_IN_TURN_SNR`), the first-light turn is a
 third of the half field of view where the axis sees the transmitter, and the gain's walk is
