@@ -556,7 +556,14 @@ def test_interrupted_plots_leave_no_half_written_png(tmp_path, monkeypatch):
     monkeypatch.setattr(plots, "phase_figure", interrupted)
     with pytest.raises(KeyboardInterrupt):
         plots.plot_run(out)
-    assert sorted(p.name for p in (out / "plots").iterdir()) == ["states.png"]
+    # states.png was drawn before, but is not renamed into place: no set of plots looks whole
+    assert list((out / "plots").iterdir()) == []
+    monkeypatch.undo()
+    earlier = {p.name: p.read_bytes() for p in plots.plot_run(out)}
+    monkeypatch.setattr(plots, "phase_figure", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        plots.plot_run(out)  # plotted again, interrupted: the earlier plots stay as they were
+    assert {p.name: p.read_bytes() for p in (out / "plots").iterdir()} == earlier
 
 
 def test_ctrl_c_during_the_video_of_a_complete_run_says_the_video_was_not_finished(

@@ -398,8 +398,9 @@ def _swallowed_signal(signum, marker, where, out=None):
     does in importlib's module-lock clean-up during a lazy import), and marks that it did.
     ``where``: "import av" (the video's encoder loads its modules), "tick N" (the N-th
     control step of the simulation that writes the run folder ``out``, as its row is checked;
-    the link-design check's short simulation before it does not count) or "progress N" (a
-    sweep reports its N-th finished run)."""
+    the link-design check's short simulation before it does not count), "progress N" (a
+    sweep reports its N-th finished run) or "call MODULE:NAME" (as the function or method
+    NAME of MODULE is first called, before it runs)."""
     what, at = where.split()
     begun = str(out / "scenario.toml") if out is not None else ""
     return (
@@ -439,7 +440,21 @@ def _swallowed_signal(signum, marker, where, out=None):
         "        reports.append(1)\n"
         "        if len(reports) == int(AT):\n"
         "            swallow()\n"
-        "    sweep.report_progress = reported\n")
+        "    sweep.report_progress = reported\n"
+        "if WHAT == 'call':\n"
+        "    import importlib\n"
+        "    module, _, qualname = AT.partition(':')\n"
+        "    *path, name = qualname.split('.')\n"
+        "    owner = importlib.import_module(module)\n"
+        "    for part in path:\n"
+        "        owner = getattr(owner, part)\n"
+        "    real, done = getattr(owner, name), []\n"
+        "    def called(*args, **kwargs):\n"
+        "        if not done:\n"
+        "            done.append(1)\n"
+        "            swallow()\n"
+        "        return real(*args, **kwargs)\n"
+        "    setattr(owner, name, called)\n")
 
 
 @SIGNALS
@@ -489,3 +504,81 @@ def test_a_signal_python_swallows_in_a_sweep_stops_it_as_the_next_run_arrives(tm
     runs = [_check_run_folder(f, 20) for f in out.iterdir() if (f / "metrics.json").exists()]
     assert 2 <= len(runs) < 5 and sum(r["complete"] for r in runs) >= 2
     assert len((out / "summary.csv").read_text().splitlines()) == 1 + len(runs)
+
+
+# After the last poll of a long loop: a stop Python swallowed while the plots are drawn, the
+# recording is written, a sweep's last run arrives or the command finishes still ends the
+# command with 130 and its one line, and no output it did not finish is left looking whole.
+
+def _swallowed_in(args, tmp_path, signum, where):
+    """Run the command ``args`` with a stop swallowed at ``where``; (status, stdout, stderr)."""
+    marker = tmp_path / "sent"
+    with _command(args, tmp_path, _swallowed_signal(signum, marker, where)) as process:
+        rc, out, err = _finish(process)
+    assert marker.exists(), "the signal was not raised in a weakref callback"
+    assert "Exception" not in err, err
+    return rc, out, err
+
+
+def _complete(out, signum, rest=""):
+    return (f"uwoc-mj: {_kind(signum)}: the run in {out} is complete (metrics.json, "
+            f"trace.csv, scenario.toml){rest}\n")
+
+
+@SIGNALS
+def test_a_signal_python_swallows_during_the_plots_leaves_none_drawn(tmp_path, signum):
+    # Swallowed as the second of the three figures begins: the third is never drawn, and
+    # none is renamed into place.
+    out = tmp_path / "run"
+    rc, _, err = _swallowed_in(["run", "--out", str(out), "--duration-s", "2", "--plots"],
+                               tmp_path, signum, "call uwoc_mj.outputs.plots:phase_figure")
+    assert (rc, err) == (130, _complete(out, signum, "; not finished: plots"))
+    assert _check_run_folder(out, 20)["complete"] is True
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "plots", "scenario.toml",
+                                                      "trace.csv"]
+    assert list((out / "plots").iterdir()) == []
+
+
+def test_a_signal_python_swallows_during_the_recording_write_stops_before_the_plots(
+        tmp_path):
+    out = tmp_path / "run"
+    rc, _, err = _swallowed_in(
+        ["run", "--out", str(out), "--duration-s", "2", "--rerun", "--plots"], tmp_path,
+        signal.SIGTERM, "call uwoc_mj.outputs.recording_process:RecordingProcess.write")
+    assert (rc, err) == (130, _complete(out, signal.SIGTERM,
+                                        "; recording.rrd written; not finished: plots"))
+    assert _check_run_folder(out, 20)["complete"] is True
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "recording.rrd",
+                                                      "scenario.toml", "trace.csv"]
+
+
+def test_a_signal_python_swallows_as_the_run_is_summarised_ends_it_130(tmp_path):
+    out = tmp_path / "run"
+    rc, stdout, err = _swallowed_in(["run", "--out", str(out), "--duration-s", "2"],
+                                    tmp_path, signal.SIGINT, "call uwoc_mj.runner:summary")
+    assert (rc, err) == (130, _complete(out, signal.SIGINT))
+    assert stdout.startswith("default: estimator paper, controller lqr, seed 0"), stdout
+    assert _check_run_folder(out, 20)["complete"] is True
+
+
+def test_a_signal_python_swallows_in_a_command_without_a_poll_ends_it_130(tmp_path):
+    rc, stdout, err = _swallowed_in(["scenarios"], tmp_path, signal.SIGTERM,
+                                    "call uwoc_mj.resources:shipped_scenarios")
+    assert (rc, err) == (130, "uwoc-mj: terminated (SIGTERM)\n")
+    assert "run one by name from any folder" in stdout
+
+
+@SIGNALS
+def test_a_signal_python_swallows_as_a_sweeps_last_run_arrives_ends_it_130(tmp_path,
+                                                                          signum):
+    out = tmp_path / "sweep"
+    rc, _, err = _swallowed_in(["sweep", "--seeds", "0-1", "--controllers", "lqr", "--jobs",
+                                "1", "--duration-s", "2", "--out", str(out)], tmp_path,
+                               signum, "progress 2")
+    assert rc == 130, (rc, err)
+    assert "[sweep] 2/2" in err and err.splitlines()[-1] == (
+        f"uwoc-mj: {_kind(signum)}: 2 of 2 runs finished, 0 partial (\"complete\": false); "
+        f"summary in {out / 'summary.md'}"), err
+    runs = [_check_run_folder(f, 20) for f in out.iterdir() if (f / "metrics.json").exists()]
+    assert len(runs) == 2 and all(r["complete"] for r in runs)
+    assert len((out / "summary.csv").read_text().splitlines()) == 3

@@ -19,7 +19,7 @@ import threading
 import time
 from pathlib import Path
 
-from uwoc_mj.errors import STOPS_PENDING, Terminated, UserInputError
+from uwoc_mj.errors import STOPS_PENDING, Terminated, UserInputError, raise_pending_stop
 
 
 def _positive_int(text: str) -> int:
@@ -147,6 +147,7 @@ def _run(args: argparse.Namespace, recorder) -> int:
     print(runner.summary(values, out))
     for note in notes:
         print("  " + note)
+    raise_pending_stop(runner.complete_text(out, sinks, len(notes)))  # one Python swallowed
     return 0
 
 
@@ -424,6 +425,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     written += [name for name in ("summary.parquet",) if (out / name).is_file()]
     written += sorted(str(p.relative_to(out)) for p in (out / "plots").glob("*.png"))
     print(f"{len(results)} runs in {out}; wrote {', '.join(written)}")
+    raise_pending_stop(f"the sweep in {out} is complete ({len(results)} runs; summary in "
+                       f"{out / 'summary.md'})")  # a stop Python swallowed
     return 0
 
 
@@ -954,7 +957,12 @@ def _main(argv: list[str] | None) -> int:
         print(f"uwoc-mj: error: {_clipped(str(error))}", file=sys.stderr)
         return 2
     try:
-        return args.func(args)
+        status = args.func(args)
+        # A stop whose raise Python swallowed after the command's last poll (errors.py): the
+        # work is done, but the user asked to stop, so the status says interrupted.
+        if STOPS_PENDING:
+            raise_pending_stop()
+        return status
     except UserInputError as error:
         print(f"uwoc-mj: error: {_clipped(str(error))}", file=sys.stderr)
         return 2

@@ -23,14 +23,19 @@ class Terminated(KeyboardInterrupt):
 STOPS_PENDING: list[int] = []
 
 
-def raise_pending_stop() -> None:
+def raise_pending_stop(done: str | None = None) -> None:
     """Raise the first stop in :data:`STOPS_PENDING`, if any: :class:`Terminated` for SIGTERM,
-    else KeyboardInterrupt (Ctrl-C), as the command's handler raised it. The list is left
-    as it is, for the command's except path to clear."""
+    else KeyboardInterrupt (Ctrl-C), as the command's handler raised it; with ``done`` (what
+    the command has done, e.g. "the run in DIR is complete ...") its message is the command's
+    one line, "interrupted: DONE" ("terminated (SIGTERM): DONE"). The list is left as it is,
+    for the command's except path to clear."""
     if STOPS_PENDING:
         import signal
 
-        raise Terminated() if STOPS_PENDING[0] == signal.SIGTERM else KeyboardInterrupt
+        sigterm = STOPS_PENDING[0] == signal.SIGTERM
+        said = () if done is None else (
+            f"{'terminated (SIGTERM)' if sigterm else 'interrupted'}: {done}",)
+        raise Terminated(*said) if sigterm else KeyboardInterrupt(*said)
 
 
 class PhysicsUnstable(RuntimeError):

@@ -25,7 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
-from uwoc_mj.errors import OutputFailed, Terminated, UserInputError, why_write_failed
+from uwoc_mj.errors import (
+    STOPS_PENDING,
+    OutputFailed,
+    Terminated,
+    UserInputError,
+    raise_pending_stop,
+    why_write_failed,
+)
 from uwoc_mj.outputs import metrics
 from uwoc_mj.outputs.rundir import (
     prepare_run_dir,
@@ -241,12 +248,8 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
             write_sinks(out_dir, world, scenario, loop.trace, frames, sinks, notes, recorder)
         except KeyboardInterrupt as error:
             held.hold()
-            finished = "".join(f"; {note.split()[1]} written" for note in notes)
-            left = [name for name, _ in _outputs(sinks)[len(notes):]]
-            raise Interrupted(
-                f"{_kind(error)}: the run in {out_dir} is complete (metrics.json, trace.csv, "
-                f"scenario.toml){finished}"
-                + (f"; not finished: {', '.join(left)}" if left else "")) from None
+            raise Interrupted(f"{_kind(error)}: {complete_text(out_dir, sinks, len(notes))}"
+                              ) from None
         except (OSError, OutputFailed) as error:  # the disk full, say
             _output_failed(out_dir, _outputs(sinks)[len(notes)][1], error)
     return values, notes
@@ -309,6 +312,17 @@ def _outputs(sinks: Sinks) -> list[tuple[str, str]]:
         ("plots", "plots/", sinks.plots)) if wanted]
 
 
+def complete_text(out_dir: Path, sinks: Sinks, written: int) -> str:
+    """What a run stopped after its last row keeps: the run complete, the first ``written``
+    outputs of :func:`_outputs` written and the rest not finished (none of them left under
+    its final name)."""
+    outputs = _outputs(sinks)
+    finished = "".join(f"; {file} written" for _, file in outputs[:written])
+    left = [name for name, _ in outputs[written:]]
+    return (f"the run in {out_dir} is complete (metrics.json, trace.csv, scenario.toml)"
+            f"{finished}" + (f"; not finished: {', '.join(left)}" if left else ""))
+
+
 def _output_failed(out_dir: Path, file: str, error: BaseException) -> None:
     """An output asked for could not be written: no metrics.json, which would say the run is
     complete; the run's other files stay (see README's exit status 1)."""
@@ -348,6 +362,10 @@ def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
     writes the recording (needed with ``sinks.rerun``; :func:`run_scenario` provides one)."""
     notes = [] if notes is None else notes
     columns = trace.columns()
+    # Between outputs, and after the last: a stop whose raise Python swallowed (errors.py)
+    # acts there, not after the command has said it is done.
+    if STOPS_PENDING:
+        raise_pending_stop()
     if sinks.rerun:
         started = time.perf_counter()
         args = (world.model, scenario, *frames.arrays(), columns, frames.mocap_array(),
@@ -357,13 +375,19 @@ def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
                      f"{stats['frames']} poses at {frames.fps:g} per simulated second, "
                      f"written in {time.perf_counter() - started:.1f} s); "
                      f"open with: rerun {stats['path']}")
+        if STOPS_PENDING:
+            raise_pending_stop()
     if sinks.video is not None:
         notes.append(render_frames(world, frames, columns, sinks.video,
                                    out_dir / "video.mp4"))
+        if STOPS_PENDING:
+            raise_pending_stop()
     if sinks.plots:
         from uwoc_mj.outputs.plots import plot_run
 
         notes.append("plots         " + ", ".join(str(p) for p in plot_run(out_dir)))
+        if STOPS_PENDING:
+            raise_pending_stop()
     return notes
 
 

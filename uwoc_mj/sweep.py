@@ -410,6 +410,8 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
                 _run_local(plans, out_dir, jobs, arrived)
             else:
                 session.run(plans, out_dir, arrived, note, gave_up)
+            if STOPS_PENDING:  # one Python swallowed after the last run arrived (errors.py)
+                raise_pending_stop()
         except KeyboardInterrupt as error:
             results += failed
             summary = _summarise(out_dir, results, scenario.name, keys)
@@ -429,6 +431,13 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
         results += failed
         try:
             write_summary(out_dir, results, scenario.name, keys)
+        except KeyboardInterrupt as error:
+            raise runner.Interrupted(
+                f"{'terminated (SIGTERM)' if isinstance(error, Terminated) else 'interrupted'}"
+                f": all {len(all_plans) - len(failed)} runs that could finish did (their "
+                "folders are complete), but the summary was not finished (each of its "
+                "files is whole or absent); the same command with --resume writes it"
+            ) from None
         except PlotsNotWritten as error:
             raise OutputFailed(
                 f"all {len(all_plans) - len(failed)} runs that could finish did (their "
@@ -657,7 +666,8 @@ def _stop_workers(pool: ProcessPoolExecutor, stop, futures: dict, seen: set) -> 
     stop.set()
     for future in futures:
         future.cancel()
-    for process in list(getattr(pool, "_processes", {}).values()):
+    # None once the pool has shut down (a stop as it did): no worker is left
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
         with contextlib.suppress(ProcessLookupError):
             os.kill(process.pid, signal.SIGTERM)
     kept = []

@@ -57,7 +57,14 @@ import time
 from collections import deque
 from pathlib import Path
 
-from uwoc_mj.errors import ClusterUnavailable, OutputFailed, Terminated, UserInputError
+from uwoc_mj.errors import (
+    STOPS_PENDING,
+    ClusterUnavailable,
+    OutputFailed,
+    Terminated,
+    UserInputError,
+    raise_pending_stop,
+)
 
 #: Seconds each probe of ``--address`` may take (the TCP connection, the gRPC greeting).
 PROBE_TIMEOUT_S = 5.0
@@ -512,6 +519,8 @@ class RaySession:
         worker = ready = ref = None
         try:
             while queue or busy:
+                if STOPS_PENDING:  # a stop whose raise Python swallowed (errors.py)
+                    raise_pending_stop()
                 while idle and queue:
                     worker, (index, plan) = idle.pop(), queue.popleft()
                     attempts[index] = attempts.get(index, 0) + 1

@@ -28,7 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from uwoc_mj.errors import UserInputError  # noqa: E402
+from uwoc_mj.errors import STOPS_PENDING, UserInputError, raise_pending_stop  # noqa: E402
 from uwoc_mj.outputs.rundir import read_trace_csv  # noqa: E402
 from uwoc_mj.scenario import Scenario, load  # noqa: E402
 from uwoc_mj.sim.end import EndConfig  # noqa: E402
@@ -360,12 +360,22 @@ def plot_run(run_dir: Path) -> list[Path]:
 
         paths.append(out / "uplink_states.png")
         draws.append(uplink)
-    for draw, path in zip(draws, paths, strict=True):
-        partial = path.with_name(f"{path.stem}.partial{path.suffix}")  # no half-drawn PNG
-        try:
-            draw(trace, scenario, partial)
+    # Every figure is drawn under its .partial name first and renamed once all are drawn: a
+    # stop or an error half-way leaves no half-drawn PNG and no set of plots that looks whole
+    # (a folder plotted before keeps its earlier plots). Between figures a stop whose raise
+    # Python swallowed (errors.py) acts.
+    partials = [path.with_name(f"{path.stem}.partial{path.suffix}") for path in paths]
+    try:
+        for draw, partial in zip(draws, partials, strict=True):
+            if STOPS_PENDING:
+                raise_pending_stop()
+            try:
+                draw(trace, scenario, partial)
+            finally:
+                plt.close("all")
+        for partial, path in zip(partials, paths, strict=True):
             os.replace(partial, path)
-        finally:
+    finally:
+        for partial in partials:
             partial.unlink(missing_ok=True)
-            plt.close("all")
     return paths
