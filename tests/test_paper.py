@@ -58,3 +58,31 @@ def test_bad_seed_count_exits_2(capsys):
         main(["paper", "--seeds", "0"])
     assert exit_info.value.code == 2
     assert "positive integer" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("moment", ["savefig", "replace"])
+def test_a_stop_while_a_figure_is_written_leaves_no_half_written_png(tmp_path, monkeypatch,
+                                                                     moment):
+    import matplotlib.pyplot as plt
+
+    from uwoc_mj.paper import figures
+
+    fig = plt.figure()
+    real = fig.savefig
+
+    def half_then_stop(path, **kwargs):
+        real(path, **kwargs)
+        path.write_bytes(path.read_bytes()[:100])  # half-written, as a stop mid-write leaves
+        raise KeyboardInterrupt
+
+    def stop(*args):
+        raise KeyboardInterrupt
+
+    if moment == "savefig":
+        monkeypatch.setattr(fig, "savefig", half_then_stop)
+    else:
+        monkeypatch.setattr(figures.os, "replace", stop)
+    with pytest.raises(KeyboardInterrupt):
+        figures._save(fig, tmp_path / "fig4.png")
+    assert list(tmp_path.iterdir()) == []
+    assert not plt.fignum_exists(fig.number)

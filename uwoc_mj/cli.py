@@ -43,7 +43,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise UserInputError(f"{out}: --out: cannot make the folder ({error.strerror})") from None
-    result = reproduce(out, seeds=args.seeds, progress=lambda m: print(m, file=sys.stderr))
+    result = reproduce(out, seeds=args.seeds, progress=_progress_line)
     t2 = result["table2"]
     rad = result["readings"]["rad"]["table2"]
     print(f"K_LQR = [{result['k_lqr'][0]:.4f}, {result['k_lqr'][1]:.4f}] (paper 0.1287, 0.5764)")
@@ -57,6 +57,14 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     print(f"wrote {out / 'paper.json'}, {out / 'report.md'}, fig4-9.png "
           f"in {time.perf_counter() - started:.1f} s")
     return 0
+
+
+def _progress_line(text: str) -> None:
+    """A stage's line on stderr (``paper``), after a stop Python swallowed in the stage
+    before is acted on (errors.py)."""
+    if STOPS_PENDING:
+        raise_pending_stop()
+    print(text, file=sys.stderr)
 
 
 def _load_scenario(args: argparse.Namespace):
@@ -554,6 +562,8 @@ def _bench_all(args: argparse.Namespace) -> int:
     table("|---|---|---|---|---|")
     scenarios = []
     for name in shipped_scenarios():
+        if STOPS_PENDING:  # a stop whose raise Python swallowed (errors.py)
+            raise_pending_stop()
         s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"),
                               duration_s=args.duration_s or 20.0, where=name)
         r = bench.run(s, repeats=args.repeats)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -42,8 +43,19 @@ def _finish(fig, axes, setup: PaperSetup, rows, title: str, path: Path) -> None:
     axes[0].legend(fontsize=7, ncol=2, loc="upper right")
     fig.suptitle(f"{title} (angles read as {setup.angle_unit})", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
+
+
+def _save(fig, path: Path) -> None:
+    """``fig`` to ``path``: drawn under a .partial name and renamed, so a stop or an error
+    while it is drawn leaves no half-written PNG; the figure is closed."""
+    partial = path.with_name(f"{path.stem}.partial{path.suffix}")
+    try:
+        fig.savefig(partial, dpi=110)
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
+        plt.close(fig)
 
 
 def _state_figure(setup, runs: dict[str, tuple[PaperRun, str]], rows, title, path) -> None:
@@ -95,5 +107,4 @@ def _phase_portrait(setup: PaperSetup, runs: dict[str, PaperRun], path: Path) ->
     ax.set_title(f"Fig. 9: phase portrait (angles read as {setup.angle_unit}); dots: start",
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)

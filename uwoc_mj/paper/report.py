@@ -7,6 +7,7 @@ The report puts our numbers beside the paper's and lists every assumption
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import asdict, replace
 from pathlib import Path
 
@@ -48,9 +49,20 @@ def reproduce(out_dir: Path, seeds: int = 20, progress=print) -> dict:
     result["table2"] = readings["deg"]["table2"]
     result["readings"] = readings
     result["assumptions"] = ASSUMPTIONS
-    (out_dir / "paper.json").write_text(json.dumps(result, indent=2) + "\n")
-    (out_dir / "report.md").write_text(report_markdown(result))
+    _write_whole(out_dir / "paper.json", json.dumps(result, indent=2) + "\n")
+    _write_whole(out_dir / "report.md", report_markdown(result))
     return result
+
+
+def _write_whole(path: Path, text: str) -> None:
+    """``text`` to ``path`` under a .partial name, renamed once written: a stop or an error
+    while it is written leaves no half-written file."""
+    partial = path.with_name(path.name + ".partial")
+    try:
+        partial.write_text(text, encoding="utf-8")
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
 
 
 def _row(name: str, t: dict) -> str:
