@@ -400,7 +400,9 @@ def _swallowed_signal(signum, marker, where, out=None):
     control step of the simulation that writes the run folder ``out``, as its row is checked;
     the link-design check's short simulation before it does not count), "progress N" (a
     sweep reports its N-th finished run) or "call MODULE:NAME" (as the function or method
-    NAME of MODULE is first called, before it runs)."""
+    NAME of MODULE is first called, before it runs); "convert MODULE:NAME" raises it there
+    and turns its exception into ValueError('Invalid bounding box'), as C code that runs the
+    handler does (matplotlib's Agg renderer, converting its arguments)."""
     what, at = where.split()
     begun = str(out / "scenario.toml") if out is not None else ""
     return (
@@ -441,7 +443,14 @@ def _swallowed_signal(signum, marker, where, out=None):
         "        if len(reports) == int(AT):\n"
         "            swallow()\n"
         "    sweep.report_progress = reported\n"
-        "if WHAT == 'call':\n"
+        "def converted():\n"
+        "    open(MARKER, 'w').close()\n"
+        "    try:\n"
+        "        signal.raise_signal(SIGNUM)\n"
+        "    except KeyboardInterrupt:\n"
+        "        pass\n"
+        "    raise ValueError('Invalid bounding box')\n"
+        "if WHAT in ('call', 'convert'):\n"
         "    import importlib\n"
         "    module, _, qualname = AT.partition(':')\n"
         "    *path, name = qualname.split('.')\n"
@@ -452,7 +461,7 @@ def _swallowed_signal(signum, marker, where, out=None):
         "    def called(*args, **kwargs):\n"
         "        if not done:\n"
         "            done.append(1)\n"
-        "            swallow()\n"
+        "            swallow() if WHAT == 'call' else converted()\n"
         "        return real(*args, **kwargs)\n"
         "    setattr(owner, name, called)\n")
 
@@ -511,12 +520,13 @@ def test_a_signal_python_swallows_in_a_sweep_stops_it_as_the_next_run_arrives(tm
 # command with 130 and its one line, and no output it did not finish is left looking whole.
 
 def _swallowed_in(args, tmp_path, signum, where):
-    """Run the command ``args`` with a stop swallowed at ``where``; (status, stdout, stderr)."""
+    """Run the command ``args`` with a stop swallowed (or converted) at ``where``: (status,
+    stdout, stderr)."""
     marker = tmp_path / "sent"
     with _command(args, tmp_path, _swallowed_signal(signum, marker, where)) as process:
         rc, out, err = _finish(process)
-    assert marker.exists(), "the signal was not raised in a weakref callback"
-    assert "Exception" not in err, err
+    assert marker.exists(), "the signal was not raised"
+    assert "Exception" not in err and "Error" not in err, err
     return rc, out, err
 
 
@@ -582,3 +592,35 @@ def test_a_signal_python_swallows_as_a_sweeps_last_run_arrives_ends_it_130(tmp_p
     runs = [_check_run_folder(f, 20) for f in out.iterdir() if (f / "metrics.json").exists()]
     assert len(runs) == 2 and all(r["complete"] for r in runs)
     assert len((out / "summary.csv").read_text().splitlines()) == 3
+
+
+# A stop that C code turns into an error of its own (its handler ran inside the C call):
+# the command ends as the stop, not with that error's traceback.
+
+@SIGNALS
+def test_a_stop_c_code_turns_into_an_error_during_the_plots_ends_it_130(tmp_path, signum):
+    out = tmp_path / "run"
+    rc, _, err = _swallowed_in(["run", "--out", str(out), "--duration-s", "2", "--plots"],
+                               tmp_path, signum, "convert uwoc_mj.outputs.plots:phase_figure")
+    assert (rc, err) == (130, _complete(out, signum, "; not finished: plots"))
+    assert _check_run_folder(out, 20)["complete"] is True
+    assert list((out / "plots").iterdir()) == []
+
+
+def test_a_stop_c_code_turns_into_an_error_during_the_simulation_keeps_the_rows(tmp_path):
+    out = tmp_path / "run"
+    rc, _, err = _swallowed_in(["run", "--out", str(out), "--duration-s", "2"], tmp_path,
+                               signal.SIGTERM, "convert uwoc_mj.runner:Progress.__call__")
+    assert rc == 130 and err.startswith("uwoc-mj: terminated (SIGTERM) at t = "), (rc, err)
+    assert _check_run_folder(out, 20)["complete"] is False
+
+
+def test_a_stop_c_code_turns_into_an_error_in_plot_ends_it_130(tmp_path):
+    from uwoc_mj.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--duration-s", "1"]) == 0
+    rc, _, err = _swallowed_in(["plot", str(out)], tmp_path, signal.SIGINT,
+                               "convert uwoc_mj.outputs.plots:geometry_figure")
+    assert (rc, err) == (130, "uwoc-mj: interrupted\n")
+    assert not (out / "plots").exists() or list((out / "plots").iterdir()) == []

@@ -19,7 +19,13 @@ import threading
 import time
 from pathlib import Path
 
-from uwoc_mj.errors import STOPS_PENDING, Terminated, UserInputError, raise_pending_stop
+from uwoc_mj.errors import (
+    STOPS_PENDING,
+    Terminated,
+    UserInputError,
+    pending_stop,
+    raise_pending_stop,
+)
 
 
 def _positive_int(text: str) -> int:
@@ -860,7 +866,13 @@ def main(argv: list[str] | None = None) -> int:
     130 and a line on stderr, never a traceback."""
     try:
         with _terminate_like_ctrl_c():
-            return _main(argv)
+            try:
+                return _main(argv)
+            except Exception:
+                stop = pending_stop()  # a stop C code made an error of its own (errors.py)
+                if stop is None:
+                    raise
+                return _interrupted(stop)
     except KeyboardInterrupt as error:  # outside _main's handlers: parsing, teardown
         return _interrupted(error)
     except ImportError as error:  # parsing: the parser's choices import the registries
@@ -881,8 +893,10 @@ def console_main(loading_handler=None) -> None:
         if loading_handler is not None and signal.getsignal(signal.SIGINT) is loading_handler:
             signal.signal(signal.SIGINT, signal.default_int_handler)
         status = main()
-    except KeyboardInterrupt:  # between main's return and here
+    except KeyboardInterrupt as error:  # between main's return and here: said in one line
         status = 130
+        with contextlib.suppress(KeyboardInterrupt):
+            _interrupted(error)
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)

@@ -29,13 +29,25 @@ def raise_pending_stop(done: str | None = None) -> None:
     the command has done, e.g. "the run in DIR is complete ...") its message is the command's
     one line, "interrupted: DONE" ("terminated (SIGTERM): DONE"). The list is left as it is,
     for the command's except path to clear."""
-    if STOPS_PENDING:
-        import signal
+    stop = pending_stop(done)
+    if stop is not None:
+        raise stop
 
-        sigterm = STOPS_PENDING[0] == signal.SIGTERM
-        said = () if done is None else (
-            f"{'terminated (SIGTERM)' if sigterm else 'interrupted'}: {done}",)
-        raise Terminated(*said) if sigterm else KeyboardInterrupt(*said)
+
+def pending_stop(done: str | None = None) -> KeyboardInterrupt | None:
+    """The first stop in :data:`STOPS_PENDING` as :func:`raise_pending_stop` raises it, or
+    None. Besides a swallowed stop, a noted stop whose KeyboardInterrupt C code turned into
+    an error of its own (matplotlib's Agg renderer reports one raised while it converts its
+    arguments as ValueError('Invalid bounding box')): where such an error escapes while a
+    stop is noted, the stop is what happened."""
+    if not STOPS_PENDING:
+        return None
+    import signal
+
+    sigterm = STOPS_PENDING[0] == signal.SIGTERM
+    said = () if done is None else (
+        f"{'terminated (SIGTERM)' if sigterm else 'interrupted'}: {done}",)
+    return Terminated(*said) if sigterm else KeyboardInterrupt(*said)
 
 
 class PhysicsUnstable(RuntimeError):

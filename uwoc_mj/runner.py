@@ -30,6 +30,7 @@ from uwoc_mj.errors import (
     OutputFailed,
     Terminated,
     UserInputError,
+    pending_stop,
     raise_pending_stop,
     why_write_failed,
 )
@@ -228,30 +229,31 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
             write_atomic(out_dir / "scenario.toml", dumps(scenario))
             run.simulate(progress, frames=frames)
             held.hold()
-        except KeyboardInterrupt as error:  # Ctrl-C, or SIGTERM (cli.py makes it one)
+        except BaseException as error:  # Ctrl-C, SIGTERM (cli.py makes it one), an error
             held.hold()  # a second signal does not stop the rows' write
             _progress_done(progress)
             run.write(out_dir, complete=False)
+            stop = _stop_in(error)
+            if stop is None:
+                raise
             raise Interrupted(
-                f"{_kind(error)} at t = {loop.last_good_time_s():.1f} s: {out_dir} keeps the "
+                f"{_kind(stop)} at t = {loop.last_good_time_s():.1f} s: {out_dir} keeps the "
                 f"{loop.trace.rows} control steps done (\"complete\": false in metrics.json)"
             ) from None
-        except BaseException:
-            held.hold()
-            _progress_done(progress)
-            run.write(out_dir, complete=False)
-            raise
         _progress_done(progress)
         values = run.write(out_dir, complete=True)  # signals held: the rows are kept
         try:
             held.release()  # a signal that came during the write acts now
             write_sinks(out_dir, world, scenario, loop.trace, frames, sinks, notes, recorder)
-        except KeyboardInterrupt as error:
+        except BaseException as error:
+            stop = _stop_in(error)
+            if stop is None and isinstance(error, (OSError, OutputFailed)):  # the disk full
+                _output_failed(out_dir, _outputs(sinks)[len(notes)][1], error)
+            if stop is None:
+                raise
             held.hold()
-            raise Interrupted(f"{_kind(error)}: {complete_text(out_dir, sinks, len(notes))}"
+            raise Interrupted(f"{_kind(stop)}: {complete_text(out_dir, sinks, len(notes))}"
                               ) from None
-        except (OSError, OutputFailed) as error:  # the disk full, say
-            _output_failed(out_dir, _outputs(sinks)[len(notes)][1], error)
     return values, notes
 
 
@@ -347,6 +349,17 @@ def _progress_done(progress) -> None:
 
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C or SIGTERM, with what was kept (the CLI prints it; exit status 130)."""
+
+
+def _stop_in(error: BaseException) -> KeyboardInterrupt | None:
+    """The stop that ``error`` is: itself if a KeyboardInterrupt (Ctrl-C, or SIGTERM), the
+    stop noted if C code made an error of its own of it (:func:`~uwoc_mj.errors.pending_stop`),
+    else None (a blow-up, a failed write, an exit)."""
+    if isinstance(error, KeyboardInterrupt):
+        return error
+    if isinstance(error, Exception) and not isinstance(error, PhysicsUnstable):
+        return pending_stop()
+    return None
 
 
 def _kind(error: BaseException) -> str:
