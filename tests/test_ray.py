@@ -432,3 +432,21 @@ def test_a_local_ray_start_that_never_returns_after_a_signal_exits_130_writing_n
     assert ("uwoc-mj: terminated (SIGTERM) while connecting to a local Ray; nothing was "
             "written") in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_signal_python_swallows_in_a_ray_sweep_stops_it_at_the_next_dispatch(cluster,
+                                                                              tmp_path):
+    # Swallowed as the first run is reported: the second is never dispatched.
+    from test_signals import _swallowed_signal
+
+    out, marker = tmp_path / "sweep", tmp_path / "sent"
+    prelude = _swallowed_signal(signal.SIGTERM, marker, "progress 1")
+    rc, _, err = _finish(_start([*SWEEP, "--address", cluster, "--seeds", "0-3",
+                                 "--duration-s", "1", "--out", str(out)], tmp_path, prelude))
+    assert marker.exists(), "the signal was not raised in a weakref callback"
+    assert rc == 130 and "Traceback" not in err and "Exception ignored" not in err, err
+    assert "[sweep] 1/4" in err and "[sweep] 2/4" not in err, err
+    assert err.splitlines()[-1].startswith(
+        "uwoc-mj: terminated (SIGTERM): 1 of 4 runs finished, 0 partial"), err
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["lqr-seed0"]
+    assert len((out / "summary.csv").read_text().splitlines()) == 2

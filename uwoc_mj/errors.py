@@ -19,7 +19,10 @@ class Terminated(KeyboardInterrupt):
 #: command finds this empty. A stop noted here whose raise Python swallowed (one raised in a
 #: callback whose exceptions Python prints as "Exception ignored in ..." and drops: a weakref
 #: callback, ``__del__``, e.g. importlib's module-lock clean-up during a lazy import) is
-#: raised again by the long loops' polls: ``if STOPS_PENDING: raise_pending_stop()``.
+#: raised again by the polls, ``if STOPS_PENDING: raise_pending_stop()``: in the long loops
+#: (each sim chunk, video frame, finished sweep run, Ray dispatch), between a run's outputs
+#: and a run's plots, after a sweep's last run, and as the command ends (``cli.py``), so no
+#: stop is lost however late it lands.
 STOPS_PENDING: list[int] = []
 
 
