@@ -536,12 +536,13 @@ def _complete(out, signum, rest=""):
 
 
 @SIGNALS
-def test_a_signal_python_swallows_during_the_plots_leaves_none_drawn(tmp_path, signum):
-    # Swallowed as the second of the three figures begins: the third is never drawn, and
-    # none is renamed into place.
+@pytest.mark.parametrize("how", ["call", "convert"], ids=["swallowed", "turned-into-an-error"])
+def test_a_signal_python_swallows_during_the_plots_leaves_none_drawn(tmp_path, signum, how):
+    # As the second of the three figures begins: swallowed, the third is never drawn and none
+    # is renamed into place; turned into an error (see below), the same.
     out = tmp_path / "run"
     rc, _, err = _swallowed_in(["run", "--out", str(out), "--duration-s", "2", "--plots"],
-                               tmp_path, signum, "call uwoc_mj.outputs.plots:phase_figure")
+                               tmp_path, signum, f"{how} uwoc_mj.outputs.plots:phase_figure")
     assert (rc, err) == (130, _complete(out, signum, "; not finished: plots"))
     assert _check_run_folder(out, 20)["complete"] is True
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "plots", "scenario.toml",
@@ -595,17 +596,7 @@ def test_a_signal_python_swallows_as_a_sweeps_last_run_arrives_ends_it_130(tmp_p
 
 
 # A stop that C code turns into an error of its own (its handler ran inside the C call):
-# the command ends as the stop, not with that error's traceback.
-
-@SIGNALS
-def test_a_stop_c_code_turns_into_an_error_during_the_plots_ends_it_130(tmp_path, signum):
-    out = tmp_path / "run"
-    rc, _, err = _swallowed_in(["run", "--out", str(out), "--duration-s", "2", "--plots"],
-                               tmp_path, signum, "convert uwoc_mj.outputs.plots:phase_figure")
-    assert (rc, err) == (130, _complete(out, signum, "; not finished: plots"))
-    assert _check_run_folder(out, 20)["complete"] is True
-    assert list((out / "plots").iterdir()) == []
-
+# the command ends as the stop, not with that error's traceback (the plots: above).
 
 def test_a_stop_c_code_turns_into_an_error_during_the_simulation_keeps_the_rows(tmp_path):
     out = tmp_path / "run"
