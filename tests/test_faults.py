@@ -540,3 +540,24 @@ def test_a_stopped_sweep_whose_plots_fail_says_the_summary_is_written(tmp_path, 
     said = sweep._summarise(out, results, s.name, [])
     assert said.startswith(f"summary in {out / 'summary.md'}; its plots could not be written "
                            "(No space left on device (ENOSPC)"), said
+
+
+def test_a_stop_while_a_finished_sweeps_summary_is_drawn_says_the_runs_are_complete(
+        tmp_path, capsys, monkeypatch):
+    from uwoc_mj.outputs import sweep_plots
+
+    def stopped(fig, path):
+        sweep_plots._pyplot().close(fig)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep_plots, "_save", stopped)
+    out = tmp_path / "sweep"
+    assert main(["sweep", "still_water", "--seeds", "0", *FLAGS, "--controllers", "none,p",
+                 "--out", str(out)]) == 130  # two controllers: a figure to draw
+    err = capsys.readouterr().err
+    assert err.splitlines()[-1] == (
+        "uwoc-mj: interrupted: all 2 runs that could finish did (their folders are complete), "
+        "but the summary was not finished (each of its files is whole or absent); the same "
+        "command with --resume writes it"), err
+    assert (out / "summary.csv").read_text().count("\n") == 3 and (out / "summary.md").exists()
+    assert not list(out.rglob("*partial*"))
