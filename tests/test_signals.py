@@ -615,3 +615,12 @@ def test_a_stop_c_code_turns_into_an_error_in_plot_ends_it_130(tmp_path):
                                "convert uwoc_mj.outputs.plots:geometry_figure")
     assert (rc, err) == (130, "uwoc-mj: interrupted\n")
     assert not (out / "plots").exists() or list((out / "plots").iterdir()) == []
+
+
+def test_a_stop_c_code_turns_into_an_error_while_the_parser_loads_ends_it_130(tmp_path):
+    # As the parser's choices import the registries (a class body's __set_name__ makes one a
+    # RuntimeError, say): before any folder is made.
+    rc, _, err = _swallowed_in(["run", "--out", str(tmp_path / "run"), "--duration-s", "1"],
+                               tmp_path, signal.SIGINT, "convert uwoc_mj.cli:_controller_kinds")
+    assert (rc, err) == (130, "uwoc-mj: interrupted\n")
+    assert not (tmp_path / "run").exists()
