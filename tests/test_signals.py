@@ -398,8 +398,11 @@ def _swallowed_signal(signum, marker, where, out=None):
     does in importlib's module-lock clean-up during a lazy import), and marks that it did.
     ``where``: "import av" (the video's encoder loads its modules), "tick N" (the N-th
     control step of the simulation that writes the run folder ``out``, as its row is checked;
-    the link-design check's short simulation before it does not count) or "progress N" (a
-    sweep reports its N-th finished run)."""
+    the link-design check's short simulation before it does not count), "progress N" (a
+    sweep reports its N-th finished run) or "call MODULE:NAME" (as the function or method
+    NAME of MODULE is first called, before it runs); "convert MODULE:NAME" raises it there
+    and turns its exception into ValueError('Invalid bounding box'), as C code that runs the
+    handler does (matplotlib's Agg renderer, converting its arguments)."""
     what, at = where.split()
     begun = str(out / "scenario.toml") if out is not None else ""
     return (
@@ -439,7 +442,28 @@ def _swallowed_signal(signum, marker, where, out=None):
         "        reports.append(1)\n"
         "        if len(reports) == int(AT):\n"
         "            swallow()\n"
-        "    sweep.report_progress = reported\n")
+        "    sweep.report_progress = reported\n"
+        "def converted():\n"
+        "    open(MARKER, 'w').close()\n"
+        "    try:\n"
+        "        signal.raise_signal(SIGNUM)\n"
+        "    except KeyboardInterrupt:\n"
+        "        pass\n"
+        "    raise ValueError('Invalid bounding box')\n"
+        "if WHAT in ('call', 'convert'):\n"
+        "    import importlib\n"
+        "    module, _, qualname = AT.partition(':')\n"
+        "    *path, name = qualname.split('.')\n"
+        "    owner = importlib.import_module(module)\n"
+        "    for part in path:\n"
+        "        owner = getattr(owner, part)\n"
+        "    real, done = getattr(owner, name), []\n"
+        "    def called(*args, **kwargs):\n"
+        "        if not done:\n"
+        "            done.append(1)\n"
+        "            swallow() if WHAT == 'call' else converted()\n"
+        "        return real(*args, **kwargs)\n"
+        "    setattr(owner, name, called)\n")
 
 
 @SIGNALS
@@ -489,3 +513,114 @@ def test_a_signal_python_swallows_in_a_sweep_stops_it_as_the_next_run_arrives(tm
     runs = [_check_run_folder(f, 20) for f in out.iterdir() if (f / "metrics.json").exists()]
     assert 2 <= len(runs) < 5 and sum(r["complete"] for r in runs) >= 2
     assert len((out / "summary.csv").read_text().splitlines()) == 1 + len(runs)
+
+
+# After the last poll of a long loop: a stop Python swallowed while the plots are drawn, the
+# recording is written, a sweep's last run arrives or the command finishes still ends the
+# command with 130 and its one line, and no output it did not finish is left looking whole.
+
+def _swallowed_in(args, tmp_path, signum, where):
+    """Run the command ``args`` with a stop swallowed (or converted) at ``where``: (status,
+    stdout, stderr)."""
+    marker = tmp_path / "sent"
+    with _command(args, tmp_path, _swallowed_signal(signum, marker, where)) as process:
+        rc, out, err = _finish(process)
+    assert marker.exists(), "the signal was not raised"
+    assert "Exception" not in err and "Error" not in err, err
+    return rc, out, err
+
+
+def _complete(out, signum, rest=""):
+    return (f"uwoc-mj: {_kind(signum)}: the run in {out} is complete (metrics.json, "
+            f"trace.csv, scenario.toml){rest}\n")
+
+
+@SIGNALS
+@pytest.mark.parametrize("how", ["call", "convert"], ids=["swallowed", "turned-into-an-error"])
+def test_a_signal_python_swallows_during_the_plots_leaves_none_drawn(tmp_path, signum, how):
+    # As the second of the three figures begins: swallowed, the third is never drawn and none
+    # is renamed into place; turned into an error (see below), the same.
+    out = tmp_path / "run"
+    rc, _, err = _swallowed_in(["run", "--out", str(out), "--duration-s", "2", "--plots"],
+                               tmp_path, signum, f"{how} uwoc_mj.outputs.plots:phase_figure")
+    assert (rc, err) == (130, _complete(out, signum, "; not finished: plots"))
+    assert _check_run_folder(out, 20)["complete"] is True
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "plots", "scenario.toml",
+                                                      "trace.csv"]
+    assert list((out / "plots").iterdir()) == []
+
+
+def test_a_signal_python_swallows_during_the_recording_write_stops_before_the_plots(
+        tmp_path):
+    out = tmp_path / "run"
+    rc, _, err = _swallowed_in(
+        ["run", "--out", str(out), "--duration-s", "2", "--rerun", "--plots"], tmp_path,
+        signal.SIGTERM, "call uwoc_mj.outputs.recording_process:RecordingProcess.write")
+    assert (rc, err) == (130, _complete(out, signal.SIGTERM,
+                                        "; recording.rrd written; not finished: plots"))
+    assert _check_run_folder(out, 20)["complete"] is True
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "recording.rrd",
+                                                      "scenario.toml", "trace.csv"]
+
+
+def test_a_signal_python_swallows_as_the_run_is_summarised_ends_it_130(tmp_path):
+    out = tmp_path / "run"
+    rc, stdout, err = _swallowed_in(["run", "--out", str(out), "--duration-s", "2"],
+                                    tmp_path, signal.SIGINT, "call uwoc_mj.runner:summary")
+    assert (rc, err) == (130, _complete(out, signal.SIGINT))
+    assert stdout.startswith("default: estimator paper, controller lqr, seed 0"), stdout
+    assert _check_run_folder(out, 20)["complete"] is True
+
+
+def test_a_signal_python_swallows_in_a_command_without_a_poll_ends_it_130(tmp_path):
+    rc, stdout, err = _swallowed_in(["scenarios"], tmp_path, signal.SIGTERM,
+                                    "call uwoc_mj.resources:shipped_scenarios")
+    assert (rc, err) == (130, "uwoc-mj: terminated (SIGTERM)\n")
+    assert "run one by name from any folder" in stdout
+
+
+@SIGNALS
+def test_a_signal_python_swallows_as_a_sweeps_last_run_arrives_ends_it_130(tmp_path,
+                                                                          signum):
+    out = tmp_path / "sweep"
+    rc, _, err = _swallowed_in(["sweep", "--seeds", "0-1", "--controllers", "lqr", "--jobs",
+                                "1", "--duration-s", "2", "--out", str(out)], tmp_path,
+                               signum, "progress 2")
+    assert rc == 130, (rc, err)
+    assert "[sweep] 2/2" in err and err.splitlines()[-1] == (
+        f"uwoc-mj: {_kind(signum)}: 2 of 2 runs finished, 0 partial (\"complete\": false); "
+        f"summary in {out / 'summary.md'}"), err
+    runs = [_check_run_folder(f, 20) for f in out.iterdir() if (f / "metrics.json").exists()]
+    assert len(runs) == 2 and all(r["complete"] for r in runs)
+    assert len((out / "summary.csv").read_text().splitlines()) == 3
+
+
+# A stop that C code turns into an error of its own (its handler ran inside the C call):
+# the command ends as the stop, not with that error's traceback (the plots: above).
+
+def test_a_stop_c_code_turns_into_an_error_during_the_simulation_keeps_the_rows(tmp_path):
+    out = tmp_path / "run"
+    rc, _, err = _swallowed_in(["run", "--out", str(out), "--duration-s", "2"], tmp_path,
+                               signal.SIGTERM, "convert uwoc_mj.runner:Progress.__call__")
+    assert rc == 130 and err.startswith("uwoc-mj: terminated (SIGTERM) at t = "), (rc, err)
+    assert _check_run_folder(out, 20)["complete"] is False
+
+
+def test_a_stop_c_code_turns_into_an_error_in_plot_ends_it_130(tmp_path):
+    from uwoc_mj.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--duration-s", "1"]) == 0
+    rc, _, err = _swallowed_in(["plot", str(out)], tmp_path, signal.SIGINT,
+                               "convert uwoc_mj.outputs.plots:geometry_figure")
+    assert (rc, err) == (130, "uwoc-mj: interrupted\n")
+    assert not (out / "plots").exists() or list((out / "plots").iterdir()) == []
+
+
+def test_a_stop_c_code_turns_into_an_error_while_the_parser_loads_ends_it_130(tmp_path):
+    # As the parser's choices import the registries (a class body's __set_name__ makes one a
+    # RuntimeError, say): before any folder is made.
+    rc, _, err = _swallowed_in(["run", "--out", str(tmp_path / "run"), "--duration-s", "1"],
+                               tmp_path, signal.SIGINT, "convert uwoc_mj.cli:_controller_kinds")
+    assert (rc, err) == (130, "uwoc-mj: interrupted\n")
+    assert not (tmp_path / "run").exists()

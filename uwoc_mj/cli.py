@@ -19,7 +19,13 @@ import threading
 import time
 from pathlib import Path
 
-from uwoc_mj.errors import STOPS_PENDING, Terminated, UserInputError
+from uwoc_mj.errors import (
+    STOPS_PENDING,
+    Terminated,
+    UserInputError,
+    pending_stop,
+    raise_pending_stop,
+)
 
 
 def _positive_int(text: str) -> int:
@@ -43,7 +49,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise UserInputError(f"{out}: --out: cannot make the folder ({error.strerror})") from None
-    result = reproduce(out, seeds=args.seeds, progress=lambda m: print(m, file=sys.stderr))
+    result = reproduce(out, seeds=args.seeds, progress=_progress_line)
     t2 = result["table2"]
     rad = result["readings"]["rad"]["table2"]
     print(f"K_LQR = [{result['k_lqr'][0]:.4f}, {result['k_lqr'][1]:.4f}] (paper 0.1287, 0.5764)")
@@ -57,6 +63,14 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     print(f"wrote {out / 'paper.json'}, {out / 'report.md'}, fig4-9.png "
           f"in {time.perf_counter() - started:.1f} s")
     return 0
+
+
+def _progress_line(text: str) -> None:
+    """A stage's line on stderr (``paper``), after a stop Python swallowed in the stage
+    before is acted on (errors.py)."""
+    if STOPS_PENDING:
+        raise_pending_stop()
+    print(text, file=sys.stderr)
 
 
 def _load_scenario(args: argparse.Namespace):
@@ -147,6 +161,7 @@ def _run(args: argparse.Namespace, recorder) -> int:
     print(runner.summary(values, out))
     for note in notes:
         print("  " + note)
+    raise_pending_stop(runner.complete_text(out, sinks, len(notes)))  # one Python swallowed
     return 0
 
 
@@ -424,6 +439,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     written += [name for name in ("summary.parquet",) if (out / name).is_file()]
     written += sorted(str(p.relative_to(out)) for p in (out / "plots").glob("*.png"))
     print(f"{len(results)} runs in {out}; wrote {', '.join(written)}")
+    raise_pending_stop(f"the sweep in {out} is complete ({len(results)} runs; summary in "
+                       f"{out / 'summary.md'})")  # a stop Python swallowed
     return 0
 
 
@@ -551,6 +568,8 @@ def _bench_all(args: argparse.Namespace) -> int:
     table("|---|---|---|---|---|")
     scenarios = []
     for name in shipped_scenarios():
+        if STOPS_PENDING:  # a stop whose raise Python swallowed (errors.py)
+            raise_pending_stop()
         s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"),
                               duration_s=args.duration_s or 20.0, where=name)
         r = bench.run(s, repeats=args.repeats)
@@ -847,7 +866,13 @@ def main(argv: list[str] | None = None) -> int:
     130 and a line on stderr, never a traceback."""
     try:
         with _terminate_like_ctrl_c():
-            return _main(argv)
+            try:
+                return _main(argv)
+            except Exception:
+                stop = pending_stop()  # a stop C code made an error of its own (errors.py)
+                if stop is None:
+                    raise
+                return _interrupted(stop)
     except KeyboardInterrupt as error:  # outside _main's handlers: parsing, teardown
         return _interrupted(error)
     except ImportError as error:  # parsing: the parser's choices import the registries
@@ -868,8 +893,10 @@ def console_main(loading_handler=None) -> None:
         if loading_handler is not None and signal.getsignal(signal.SIGINT) is loading_handler:
             signal.signal(signal.SIGINT, signal.default_int_handler)
         status = main()
-    except KeyboardInterrupt:  # between main's return and here
+    except KeyboardInterrupt as error:  # between main's return and here: said in one line
         status = 130
+        with contextlib.suppress(KeyboardInterrupt):
+            _interrupted(error)
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -954,7 +981,12 @@ def _main(argv: list[str] | None) -> int:
         print(f"uwoc-mj: error: {_clipped(str(error))}", file=sys.stderr)
         return 2
     try:
-        return args.func(args)
+        status = args.func(args)
+        # A stop whose raise Python swallowed after the command's last poll (errors.py): the
+        # work is done, but the user asked to stop, so the status says interrupted.
+        if STOPS_PENDING:
+            raise_pending_stop()
+        return status
     except UserInputError as error:
         print(f"uwoc-mj: error: {_clipped(str(error))}", file=sys.stderr)
         return 2

@@ -19,18 +19,38 @@ class Terminated(KeyboardInterrupt):
 #: command finds this empty. A stop noted here whose raise Python swallowed (one raised in a
 #: callback whose exceptions Python prints as "Exception ignored in ..." and drops: a weakref
 #: callback, ``__del__``, e.g. importlib's module-lock clean-up during a lazy import) is
-#: raised again by the long loops' polls: ``if STOPS_PENDING: raise_pending_stop()``.
+#: raised again by the polls, ``if STOPS_PENDING: raise_pending_stop()``: in the long loops
+#: (each sim chunk, video frame, finished sweep run, Ray dispatch), between a run's outputs
+#: and a run's plots, after a sweep's last run, and as the command ends (``cli.py``), so no
+#: stop is lost however late it lands.
 STOPS_PENDING: list[int] = []
 
 
-def raise_pending_stop() -> None:
+def raise_pending_stop(done: str | None = None) -> None:
     """Raise the first stop in :data:`STOPS_PENDING`, if any: :class:`Terminated` for SIGTERM,
-    else KeyboardInterrupt (Ctrl-C), as the command's handler raised it. The list is left
-    as it is, for the command's except path to clear."""
-    if STOPS_PENDING:
-        import signal
+    else KeyboardInterrupt (Ctrl-C), as the command's handler raised it; with ``done`` (what
+    the command has done, e.g. "the run in DIR is complete ...") its message is the command's
+    one line, "interrupted: DONE" ("terminated (SIGTERM): DONE"). The list is left as it is,
+    for the command's except path to clear."""
+    stop = pending_stop(done)
+    if stop is not None:
+        raise stop
 
-        raise Terminated() if STOPS_PENDING[0] == signal.SIGTERM else KeyboardInterrupt
+
+def pending_stop(done: str | None = None) -> KeyboardInterrupt | None:
+    """The first stop in :data:`STOPS_PENDING` as :func:`raise_pending_stop` raises it, or
+    None. Besides a swallowed stop, a noted stop whose KeyboardInterrupt C code turned into
+    an error of its own (matplotlib's Agg renderer reports one raised while it converts its
+    arguments as ValueError('Invalid bounding box')): where such an error escapes while a
+    stop is noted, the stop is what happened."""
+    if not STOPS_PENDING:
+        return None
+    import signal
+
+    sigterm = STOPS_PENDING[0] == signal.SIGTERM
+    said = () if done is None else (
+        f"{'terminated (SIGTERM)' if sigterm else 'interrupted'}: {done}",)
+    return Terminated(*said) if sigterm else KeyboardInterrupt(*said)
 
 
 class PhysicsUnstable(RuntimeError):

@@ -25,7 +25,15 @@ from pathlib import Path
 
 import numpy as np
 
-from uwoc_mj.errors import OutputFailed, Terminated, UserInputError, why_write_failed
+from uwoc_mj.errors import (
+    STOPS_PENDING,
+    OutputFailed,
+    Terminated,
+    UserInputError,
+    pending_stop,
+    raise_pending_stop,
+    why_write_failed,
+)
 from uwoc_mj.outputs import metrics
 from uwoc_mj.outputs.rundir import (
     prepare_run_dir,
@@ -221,34 +229,31 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
             write_atomic(out_dir / "scenario.toml", dumps(scenario))
             run.simulate(progress, frames=frames)
             held.hold()
-        except KeyboardInterrupt as error:  # Ctrl-C, or SIGTERM (cli.py makes it one)
+        except BaseException as error:  # Ctrl-C, SIGTERM (cli.py makes it one), an error
             held.hold()  # a second signal does not stop the rows' write
             _progress_done(progress)
             run.write(out_dir, complete=False)
+            stop = _stop_in(error)
+            if stop is None:
+                raise
             raise Interrupted(
-                f"{_kind(error)} at t = {loop.last_good_time_s():.1f} s: {out_dir} keeps the "
+                f"{_kind(stop)} at t = {loop.last_good_time_s():.1f} s: {out_dir} keeps the "
                 f"{loop.trace.rows} control steps done (\"complete\": false in metrics.json)"
             ) from None
-        except BaseException:
-            held.hold()
-            _progress_done(progress)
-            run.write(out_dir, complete=False)
-            raise
         _progress_done(progress)
         values = run.write(out_dir, complete=True)  # signals held: the rows are kept
         try:
             held.release()  # a signal that came during the write acts now
             write_sinks(out_dir, world, scenario, loop.trace, frames, sinks, notes, recorder)
-        except KeyboardInterrupt as error:
+        except BaseException as error:
+            stop = _stop_in(error)
+            if stop is None and isinstance(error, (OSError, OutputFailed)):  # the disk full
+                _output_failed(out_dir, _outputs(sinks)[len(notes)][1], error)
+            if stop is None:
+                raise
             held.hold()
-            finished = "".join(f"; {note.split()[1]} written" for note in notes)
-            left = [name for name, _ in _outputs(sinks)[len(notes):]]
-            raise Interrupted(
-                f"{_kind(error)}: the run in {out_dir} is complete (metrics.json, trace.csv, "
-                f"scenario.toml){finished}"
-                + (f"; not finished: {', '.join(left)}" if left else "")) from None
-        except (OSError, OutputFailed) as error:  # the disk full, say
-            _output_failed(out_dir, _outputs(sinks)[len(notes)][1], error)
+            raise Interrupted(f"{_kind(stop)}: {complete_text(out_dir, sinks, len(notes))}"
+                              ) from None
     return values, notes
 
 
@@ -309,6 +314,17 @@ def _outputs(sinks: Sinks) -> list[tuple[str, str]]:
         ("plots", "plots/", sinks.plots)) if wanted]
 
 
+def complete_text(out_dir: Path, sinks: Sinks, written: int) -> str:
+    """What a run stopped after its last row keeps: the run complete, the first ``written``
+    outputs of :func:`_outputs` written and the rest not finished (none of them left under
+    its final name)."""
+    outputs = _outputs(sinks)
+    finished = "".join(f"; {file} written" for _, file in outputs[:written])
+    left = [name for name, _ in outputs[written:]]
+    return (f"the run in {out_dir} is complete (metrics.json, trace.csv, scenario.toml)"
+            f"{finished}" + (f"; not finished: {', '.join(left)}" if left else ""))
+
+
 def _output_failed(out_dir: Path, file: str, error: BaseException) -> None:
     """An output asked for could not be written: no metrics.json, which would say the run is
     complete; the run's other files stay (see README's exit status 1)."""
@@ -335,6 +351,17 @@ class Interrupted(KeyboardInterrupt):
     """Ctrl-C or SIGTERM, with what was kept (the CLI prints it; exit status 130)."""
 
 
+def _stop_in(error: BaseException) -> KeyboardInterrupt | None:
+    """The stop that ``error`` is: itself if a KeyboardInterrupt (Ctrl-C, or SIGTERM), the
+    stop noted if C code made an error of its own of it (:func:`~uwoc_mj.errors.pending_stop`),
+    else None (a blow-up, a failed write, an exit)."""
+    if isinstance(error, KeyboardInterrupt):
+        return error
+    if isinstance(error, Exception) and not isinstance(error, PhysicsUnstable):
+        return pending_stop()
+    return None
+
+
 def _kind(error: BaseException) -> str:
     return "terminated (SIGTERM)" if isinstance(error, Terminated) else "interrupted"
 
@@ -348,6 +375,10 @@ def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
     writes the recording (needed with ``sinks.rerun``; :func:`run_scenario` provides one)."""
     notes = [] if notes is None else notes
     columns = trace.columns()
+    # Between outputs, and after the last: a stop whose raise Python swallowed (errors.py)
+    # acts there, not after the command has said it is done.
+    if STOPS_PENDING:
+        raise_pending_stop()
     if sinks.rerun:
         started = time.perf_counter()
         args = (world.model, scenario, *frames.arrays(), columns, frames.mocap_array(),
@@ -357,13 +388,19 @@ def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
                      f"{stats['frames']} poses at {frames.fps:g} per simulated second, "
                      f"written in {time.perf_counter() - started:.1f} s); "
                      f"open with: rerun {stats['path']}")
+        if STOPS_PENDING:
+            raise_pending_stop()
     if sinks.video is not None:
         notes.append(render_frames(world, frames, columns, sinks.video,
                                    out_dir / "video.mp4"))
+        if STOPS_PENDING:
+            raise_pending_stop()
     if sinks.plots:
         from uwoc_mj.outputs.plots import plot_run
 
         notes.append("plots         " + ", ".join(str(p) for p in plot_run(out_dir)))
+        if STOPS_PENDING:
+            raise_pending_stop()
     return notes
 
 
