@@ -70,7 +70,9 @@ def test_a_supervisor_table_is_pointed_at_the_estimator_keys_it_holds(tmp_path, 
                                              r"are keys of \[receiver\]: write them there "
                                              r"\(receiver\.focal_length_m\)$"):
         from_dict({"lens": {"focal_length_m": 0.02}}, "test")
-    with pytest.raises(UserInputError, match=r"^test: supervisor: unknown key$"):
+    with pytest.raises(UserInputError, match=r"^test: supervisor: unknown key \(the keys of "
+                                             r"the file's top level: name, duration_s, seed, "
+                                             r"\[physics\], .*\[\[bubble_plumes\]\]\)$"):
         from_dict({"supervisor": {"patience_s": 1.0}}, "test")
     with pytest.raises(UserInputError, match=r"^test: controler: unknown key; did you mean "
                                              r"'controller'\?$"):
@@ -78,7 +80,8 @@ def test_a_supervisor_table_is_pointed_at_the_estimator_keys_it_holds(tmp_path, 
     with pytest.raises(UserInputError, match=r"^test: loop: unknown key; its keys \(q_diag\) "
                                              r"are keys of \[estimator\] or \[controller\]$"):
         from_dict({"loop": {"q_diag": [30.0, 1.0]}}, "test")
-    with pytest.raises(UserInputError, match=r"^test: loop: unknown key$"):
+    with pytest.raises(UserInputError, match=r"^test: loop: unknown key \(the keys of the "
+                                             r"file's top level: name, .*\)$"):
         from_dict({"loop": {"kind": "x"}}, "test")
 
 

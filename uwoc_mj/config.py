@@ -512,7 +512,9 @@ def edit_distance(a: str, b: str) -> int:
 def build(cls, table, prefix: str = "", where: str = "<config>"):
     """Make dataclass ``cls`` from a TOML table, every value checked (see the module doc).
 
-    ``prefix`` is the table's dotted key (errors name ``prefix.key``), ``where`` its source."""
+    ``prefix`` is the table's dotted key (errors name ``prefix.key``), ``where`` its source.
+    An unknown key raises :class:`UnknownKeyError`, which the caller that knows the whole
+    schema can place (:meth:`UnknownKeyError.placed`)."""
     if not isinstance(table, dict):
         raise UserInputError(f"{where}: {prefix}: expected a table, got {table!r}")
     entries = layout(cls)
@@ -580,10 +582,10 @@ def _build_kind(e: Entry, node: dict, prefix: str, where: str,
                 f"{where}: {dotted}: expected only with {kind_key} = {_quoted(keys[key])}, "
                 f"got it with {kind_key} = \"{kind}\" (set {kind_key}, or remove the key)")
         elif not e.inline:  # an inline kind leaves the table's other keys to the parent
-            raise UserInputError(
-                f"{where}: {dotted}: unknown key"
-                + _did_you_mean(key, [*keys, e.kind_key], prefix=prefix + ".",
-                                owners=_owner_texts(keys, kind, kind_key)))
+            hint = _did_you_mean(key, [*keys, e.kind_key], prefix=prefix + ".",
+                                 owners=_owner_texts(keys, kind, kind_key))
+            raise UnknownKeyError(where, dotted, hint, near=bool(hint),
+                                  table_valued=isinstance(value, dict))
     read = set(mine) | ({e.kind_key} & set(node))
     return build(config_cls, mine, prefix, where), read
 
@@ -617,6 +619,7 @@ def _unknown_key(entries: tuple[Entry, ...], table: dict, prefix: str, key: str,
             owners.update(_owner_texts(keys, table.get(e.name, e.default_kind),
                                        _dotted(prefix, e.name)))
     hint = _did_you_mean(key, known, prefix=prefix + "." if prefix else "", owners=owners)
+    near = bool(hint)
     if isinstance(table[key], dict) and table[key]:
         homes = _home_tables(entries, table[key], prefix)
         if homes and not any(repr(home) in hint for home in homes):
@@ -625,7 +628,86 @@ def _unknown_key(entries: tuple[Entry, ...], table: dict, prefix: str, key: str,
                     + " or ".join(f"[{home}]" for home in homes)
                     + (f": write them there ({', '.join(_dotted(homes[0], k) for k in sub)})"
                        if len(homes) == 1 else ""))
-    return UserInputError(f"{where}: {_dotted(prefix, key)}: unknown key{hint}")
+            near = False
+    return UnknownKeyError(where, _dotted(prefix, key), hint, near=near,
+                           placed=bool(hint) and not near,
+                           table_valued=isinstance(table[key], dict))
+
+
+class UnknownKeyError(UserInputError):
+    """A key its table does not have. ``hint`` is what the table itself suggests (a near name
+    when ``near``); :meth:`placed` adds where else the schema has a key of that name."""
+
+    #: At most this many other places are named for a key's name; a table's keys are listed
+    #: when it has at most :data:`LISTED_KEYS` of them.
+    PLACES = 3
+    LISTED_KEYS = 15
+
+    def __init__(self, where: str, dotted: str = "", hint: str = "", near: bool = False,
+                 placed: bool = False, table_valued: bool = False):
+        super().__init__(f"{where}: {dotted}: unknown key{hint}" if dotted else where)
+        self.where, self.dotted, self.hint = where, dotted, hint
+        self.near, self.done, self.table_valued = near, placed or not dotted, table_valued
+
+    def placed(self, every: list[Leaf]) -> UserInputError:
+        """The error with the other tables that hold a key of this name (``backlash_deg`` in
+        [receiver]: receiver.gimbal.backlash_deg), before a near name of the table, which the
+        exact name elsewhere outweighs; with none and no near name, the table's keys (its
+        values and sub-tables). ``every`` is the schema's keys (:func:`leaves`), less any a
+        user never writes."""
+        if self.done:
+            return UserInputError(str(self))
+        table, _, key = self.dotted.rpartition(".")
+        homes = [] if self.table_valued else [
+            leaf for leaf in every
+            if _leaf_name(leaf.key) == key and _leaf_table(leaf.key) != table]
+        if homes:
+            homes.sort(key=lambda leaf: -len(_shared_prefix(_leaf_table(leaf.key), table)))
+            places = " and of ".join(_place(leaf) for leaf in homes[:self.PLACES])
+            return UserInputError(f"{self.where}: {self.dotted}: unknown key; {key!r} is a key "
+                                  f"of {places}: write it there")
+        if self.near:
+            return UserInputError(str(self))
+        own: list[str] = []
+        for leaf in every:
+            parent = _leaf_table(leaf.key)
+            if parent == table:
+                own.append(_leaf_name(leaf.key))
+            elif parent and _leaf_table(parent) == table:
+                child = parent if parent.startswith("[[") else f"[{parent}]"
+                if child not in own:
+                    own.append(child)
+        what = f"[{table}]" if table else "the file's top level"
+        listed = (f"the keys of {what}: {', '.join(own)}" if 0 < len(own) <= self.LISTED_KEYS
+                  else f"every key of {what} is in docs/scenarios.md and `uwoc-mj schema`")
+        return UserInputError(f"{self.where}: {self.dotted}: unknown key ({listed})")
+
+
+def _leaf_table(dotted: str) -> str:
+    return dotted.rpartition(".")[0]
+
+
+def _leaf_name(dotted: str) -> str:
+    return dotted.rpartition(".")[2]
+
+
+def _shared_prefix(a: str, b: str) -> list[str]:
+    shared = []
+    for x, y in zip(a.split("."), b.split("."), strict=False):
+        if x != y:
+            break
+        shared.append(x)
+    return shared
+
+
+def _place(leaf: Leaf) -> str:
+    """Where a documented key sits: '[transmitter] (transmitter.divergence_deg, with
+    transmitter.beam = "gaussian")'."""
+    table = _leaf_table(leaf.key)
+    where = f"[{table}]" if table and not table.startswith("[[") else (table or
+                                                                        "the file's top level")
+    kinds = f", with {leaf.kind_key} = {_quoted(leaf.kinds)}" if leaf.kinds else ""
+    return f"{where} ({leaf.key}{kinds})"
 
 
 def _home_tables(entries: tuple[Entry, ...], sub: dict, prefix: str) -> list[str]:

@@ -481,9 +481,19 @@ def from_dict(table: dict, where: str = "<scenario>") -> Scenario:
     _refuse_replaced(table, where)
     _refuse_transmitter_receiver_keys(table, where)
     _check_exclusive(table, where)
-    scenario = build(Scenario, table, "", where)
+    try:
+        scenario = build(Scenario, table, "", where)
+    except config.UnknownKeyError as error:
+        raise error.placed(_written_keys()) from None
     _check_consistency(scenario, where)
     return scenario
+
+
+def _written_keys() -> list[config.Leaf]:
+    """Every key a scenario file may hold (the kinds registered now included), where an
+    unknown key's name is looked for elsewhere (``[user_objects]`` is the library's to
+    write, not a place to suggest)."""
+    return [leaf for leaf in config.leaves(Scenario) if not leaf.key.startswith("user_objects.")]
 
 
 def _check_in_water(s: Scenario, where: str) -> None:
