@@ -13,6 +13,21 @@ def scenario(**sections):
     return from_dict(sections, "<test>")
 
 
+def refused(tmp_path, capsys, text: str, *flags: str) -> str:
+    """The stderr of ``uwoc-mj run`` on a file holding ``text``, asserted refused as bad
+    input: exit 2, the file named, no traceback, no run folder."""
+    from uwoc_mj.cli import main
+
+    path = tmp_path / "mine.toml"
+    path.write_text(text)
+    out = tmp_path / "r"
+    assert main(["run", str(path), "--out", str(out), "--duration-s", "0.2", *flags]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}" in err and "Traceback" not in err
+    assert not out.exists()
+    return err
+
+
 def run(**sections):
     """(world, run) of a scenario run to its end; ``run.trace``, ``run.metrics()``."""
     r = Run(scenario(**sections))

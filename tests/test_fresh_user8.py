@@ -5,21 +5,11 @@ loader had named the key but not what to write."""
 from __future__ import annotations
 
 import pytest
+from helpers import refused as _refused
 
 from uwoc_mj.cli import main
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.scenario import from_dict
-
-
-def _refused(tmp_path, capsys, text: str, *flags: str) -> str:
-    path = tmp_path / "mine.toml"
-    path.write_text(text)
-    out = tmp_path / "r"
-    assert main(["run", str(path), "--out", str(out), "--duration-s", "0.2", *flags]) == 2
-    err = capsys.readouterr().err
-    assert f"{path}" in err and "Traceback" not in err
-    assert not out.exists()
-    return err
 
 
 def test_a_kind_in_upper_case_gets_the_kind_in_lower_case(tmp_path, capsys):
