@@ -5,21 +5,11 @@ loader had named the key but not what to write."""
 from __future__ import annotations
 
 import pytest
+from helpers import refused as _refused
 
 from uwoc_mj.cli import main
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.scenario import from_dict
-
-
-def _refused(tmp_path, capsys, text: str, *flags: str) -> str:
-    path = tmp_path / "mine.toml"
-    path.write_text(text)
-    out = tmp_path / "r"
-    assert main(["run", str(path), "--out", str(out), "--duration-s", "0.2", *flags]) == 2
-    err = capsys.readouterr().err
-    assert f"{path}" in err and "Traceback" not in err
-    assert not out.exists()
-    return err
 
 
 def test_a_kind_in_upper_case_gets_the_kind_in_lower_case(tmp_path, capsys):
@@ -70,7 +60,9 @@ def test_a_supervisor_table_is_pointed_at_the_estimator_keys_it_holds(tmp_path, 
                                              r"are keys of \[receiver\]: write them there "
                                              r"\(receiver\.focal_length_m\)$"):
         from_dict({"lens": {"focal_length_m": 0.02}}, "test")
-    with pytest.raises(UserInputError, match=r"^test: supervisor: unknown key$"):
+    with pytest.raises(UserInputError, match=r"^test: supervisor: unknown key \(the keys of "
+                                             r"the file's top level: name, duration_s, seed, "
+                                             r"\[physics\], .*\[\[bubble_plumes\]\]\)$"):
         from_dict({"supervisor": {"patience_s": 1.0}}, "test")
     with pytest.raises(UserInputError, match=r"^test: controler: unknown key; did you mean "
                                              r"'controller'\?$"):
@@ -78,7 +70,8 @@ def test_a_supervisor_table_is_pointed_at_the_estimator_keys_it_holds(tmp_path, 
     with pytest.raises(UserInputError, match=r"^test: loop: unknown key; its keys \(q_diag\) "
                                              r"are keys of \[estimator\] or \[controller\]$"):
         from_dict({"loop": {"q_diag": [30.0, 1.0]}}, "test")
-    with pytest.raises(UserInputError, match=r"^test: loop: unknown key$"):
+    with pytest.raises(UserInputError, match=r"^test: loop: unknown key \(the keys of the "
+                                             r"file's top level: name, .*\)$"):
         from_dict({"loop": {"kind": "x"}}, "test")
 
 
