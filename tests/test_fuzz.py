@@ -28,6 +28,7 @@ from hypothesis import strategies as st
 from uwoc_mj.cli import main
 from uwoc_mj.config import leaves, optional_table
 from uwoc_mj.config import toml_string as _toml_string
+from uwoc_mj.outputs.metrics import LOCK_METRIC_KEYS
 from uwoc_mj.outputs.rundir import read_trace_csv
 from uwoc_mj.scenario import Scenario, dumps, load
 
@@ -38,8 +39,9 @@ MAY_BE_NULL = {"settling_time_s", "settling_time_tilt_s", "time_to_acquire_s", "
                "mean_received_power_dbm",  # null when no light reached the detector at all
                "mean_received_average_power_dbm"}  # its OOK average: null with it
 #: The uplink's estimation and control, null in a duplex link whose transmitter is fixed.
-NULL_WITHOUT_TX_GIMBAL = {"uplink_estimation_rmse_phi_deg", "uplink_estimation_rmse_x1_v",
-                          "uplink_control_effort"}
+NULL_WITHOUT_TX_GIMBAL = ({"uplink_estimation_rmse_phi_deg", "uplink_estimation_rmse_x1_v",
+                           "uplink_control_effort"}
+                          | {f"uplink_{key}" for key in LOCK_METRIC_KEYS})
 #: The same for the other direction (a transceiver on the transmitter), and the pair's.
 MAY_BE_NULL |= {f"uplink_{key}" for key in MAY_BE_NULL} | {"pair_time_to_acquire_s"}
 FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad", "u")
@@ -221,6 +223,7 @@ def _check_run(out: Path, path: Path, rc: int, err: str) -> None:
                 "transmitter": {"drift": {"kind": "waves", "wave_period_s": 0.5}}})
 @example(table={"duration_s": 0.5, "controller": {"kind": "p", "gain": [1e3, 1e3]}})
 @example(table={"duration_s": 0.5, "name": "😀"})
+@example(table={"duration_s": 0.5, "link": {"mode": "duplex"}})  # a fixed transmitter's uplink
 @example(table={"duration_s": 0.5, "estimator": {"kind": "belief"}})  # no fading key
 @example(table={"duration_s": 0.5, "estimator": {"kind": "still"}})  # nor here
 @example(table={"duration_s": 0.1, "transmitter": {"steering": "gimbal"}})  # one row, both ends

@@ -166,3 +166,23 @@ def test_the_summary_takes_a_run_ending_held_for_one_in_lock():
         "tracking from 3.1 s, lost 0 times")
     assert _lock_text({**values, "final_lock_state": "searching"}).endswith(
         "; searching at the end")
+
+
+def test_an_end_without_a_tracker_has_null_lock_metrics_and_one_that_tracks_has_them_all():
+    """A duplex link's fixed transmitter runs no tracker: its uplink's lock_state is nan
+    throughout, so every lock metric is null (not 0 % tracking and a change counted at each
+    nan step); the keys are the same as a tracked end's."""
+    from uwoc_mj.outputs.metrics import LOCK_METRIC_KEYS, _lock_metrics
+
+    t = np.arange(5) * 0.1
+    none = _lock_metrics(t, np.full(5, np.nan))
+    tracked = _lock_metrics(t, np.array([3.0, 3.0, 0.0, 4.0, 0.0]))
+    assert tuple(none) == tuple(tracked) == LOCK_METRIC_KEYS
+    assert all(value is None for value in none.values())
+    assert tracked["lock_state_changes"] == 3 and tracked["final_lock_state"] == "tracking"
+    run = Run(from_dict({"duration_s": 0.5, "link": {"mode": "duplex"}}, "<test>"))
+    run.simulate()
+    values = run.metrics()
+    assert values["transmitter_steering"] == "fixed"
+    assert all(values[f"uplink_{key}"] is None for key in LOCK_METRIC_KEYS)
+    assert values["lock_state_changes"] is not None

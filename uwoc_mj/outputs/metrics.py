@@ -51,7 +51,8 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   the supervisor's gate, the gimbal held, ``tracking/supervisor.py``) of the steps;
   lock_state_changes: how often ``lock_state`` changed from one step to the next;
   final_lock_state: its name at the last step ("tracking", "coasting", "searching",
-  "fitting", "held"; ``sim/trace.py``'s LOCK_STATES).
+  "fitting", "held"; ``sim/trace.py``'s LOCK_STATES). All these null at an end without a
+  tracker (the uplink of a duplex link whose transmitter is fixed).
 - name, seed, controller and estimator: the scenario's name and seed, the controller's and the
   estimator's kind (a user's object: its class's name, also under controller_object and
   estimator_object).
@@ -350,8 +351,17 @@ def _view_metrics(t, in_view, phi, band, period) -> dict:
     }
 
 
+#: :func:`_lock_metrics`'s keys, in its order.
+LOCK_METRIC_KEYS = ("time_to_lock_s", "lock_losses", "divergences", "tracking_fraction",
+                    "coasting_fraction", "searching_fraction", "fitting_fraction",
+                    "held_fraction", "lock_state_changes", "final_lock_state")
+
+
 def _lock_metrics(t: np.ndarray, state: np.ndarray) -> dict:
-    """Lock and loss from the trace's ``lock_state`` (tracking/supervisor.py's codes)."""
+    """Lock and loss from the trace's ``lock_state`` (tracking/supervisor.py's codes); all
+    null for an end without a tracker (a fixed transmitter's uplink: the column all nan)."""
+    if not np.any(np.isfinite(state)):
+        return dict.fromkeys(LOCK_METRIC_KEYS)
     # HELD: in lock, the gimbal held by the gate (tracking, or coasting, the supervisor's
     # state it was held in).
     locked = (state == TRACK) | (state == HELD)
