@@ -222,6 +222,75 @@ def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
     assert ("rejected", True) in seen or not gate
 
 
+@pytest.mark.parametrize("n_axes, x1_0, p_stay, gated", [
+    (1, 5.0, 0.999, False), (2, 5.0, 0.999, False), (1, None, 0.9, True), (2, None, 0.98, True)])
+def test_a_target_motion_period_in_one_call_is_the_imms_steps_bit_for_bit(
+        n_axes, x1_0, p_stay, gated):
+    """The target-motion IMM's period on the kernel in one ``target_step`` (the mixing, both
+    models' prediction and measurement, the probabilities, the combination) gives the steps'
+    numbers bit for bit on random samples: dips below the floor, gain jumps, scans, gimbal
+    rates and u_{k-1} as tuples, lists, numpy floats and a scalar, extra variance, the
+    estimated fading, coasts, restarts from a fit and reacquisitions, the gain unknown at
+    the start, the gate: the mixture's z, P, mu, NIS and x, and each model's z, P, NIS,
+    log-likelihood, jump, rejections, previous sample and rates."""
+    from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.target_motion import TargetMotionIMM
+
+    def drive(f, seed):
+        rng = np.random.default_rng(seed)
+        for model in f.models:
+            model.use_fading("estimated")
+            model.gate = 4.0 if gated else 0.0
+        out = []
+        for _ in range(400):
+            u, g = rng.normal(0.0, 0.3, 3), rng.normal(0.0, 0.5, 3)
+            kind = rng.integers(5)
+            u = (tuple(u.tolist()) if kind == 0 else tuple(u) if kind == 1
+                 else u.tolist() if kind == 2 else float(u[0]) if kind == 3
+                 else tuple(u[:n_axes].tolist()))
+            g = tuple(g[:2].tolist()) if kind != 2 else g.tolist()
+            what = rng.uniform()
+            if what < 0.06:
+                x = f.coast(u, g)
+            elif what < 0.07:
+                f.start_from(5.0, (0.5, -0.3), 1.0)
+                x = f.x
+            else:
+                level = 5.0 * (0.2 if rng.uniform() < 0.05 else 1.0) * (
+                    0.0 if rng.uniform() < 0.03 else 1.0)
+                v_d = max(level + rng.normal(0.0, 0.1), 0.0)
+                reading = Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 6.0, 2)),
+                                  gimbal_rate_deg=g,
+                                  extra_variance=float(rng.uniform(0.0, 1e-3)))
+                x = f.step(reading, u)
+                if rng.uniform() < 0.01:
+                    x = f.reacquire(reading, 1.0)
+            models = tuple((m.z.tobytes(), m.P.tobytes(), repr(m.nis), m.nis_dim,
+                            repr(m.log_likelihood), m.jumped, m.rejected, m._rejections,
+                            repr(m._prev), repr(m._g_prev), repr(m._g_next),
+                            repr(m.fading_variance())) for m in f.models)
+            out.append((x.tobytes(), f.z.tobytes(), f.P.tobytes(), f.mu.tobytes(),
+                        repr(f.nis), f.nis_dim, models))
+        return out
+
+    kwargs = {"n_axes": n_axes, "x1_0": x1_0, "p_stay": p_stay}
+    calls = []
+    for seed in (7, 8):
+        one, steps = TargetMotionIMM(**kwargs), TargetMotionIMM(**kwargs)
+        assert one.step_in_one_call  # a run's path
+        native = list(one._native)
+        kernel = native[9]
+        native[9] = lambda *a, kernel=kernel: calls.append(1) or kernel(*a)
+        one._native = tuple(native)
+        steps.step_in_one_call = False
+        ours, theirs = drive(one, seed), drive(steps, seed)
+        assert ours == theirs
+        rows = {m[3] for *_, models in ours for m in models}
+        assert {1, 2} <= rows and any(m[5] for *_, models in ours for m in models)  # a jump
+        assert not gated or any(m[6] for *_, models in ours for m in models)  # a rejection
+    assert len(calls) > 600  # the one call was taken
+
+
 def test_a_target_motion_sample_in_one_call_computes_its_terms_only_in_the_kernel():
     """The one ``target_measure`` call takes the sample's terms, level and R itself: the
     Python steps that computed them before it (``_now_terms``, h) are not run as well."""

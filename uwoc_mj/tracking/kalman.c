@@ -18,6 +18,9 @@
               two_axis_rate_terms (six, x1's change per period last).
     a target-motion model's measurement: its log terms, the gain-jump test and the update
               (target_motion.py's TargetMotionEKF._measure, the same operations).
+    the target-motion IMM's period: the mixing, each model's prediction and measurement,
+              the models' likelihoods and probabilities, their combination
+              (target_motion.py's TargetMotionIMM.step, the same operations).
     the quadrant tracker's sample: its saturation rule, rows, R, terms and the update
               (quadrant.py's QuadrantKF._measure, the same operations; its responses
               evaluated through a function the caller gives).
@@ -32,7 +35,7 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 8; }
+int uwoc_kalman_layout(void) { return 9; }
 
 /* The quadrant tracker's responses (uwoc_kalman_quadrant_measure says which is which): the
    value into *out, 0 when the evaluation failed. */
@@ -408,6 +411,68 @@ int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
   out[6] = result[3];
   out[7] = rows;
   return status;
+}
+
+/* One period of target_motion.py's two-model IMM (TargetMotionIMM.step on the kernel with
+   both models' gains known and a sample above the floor: _mix_native, each model's
+   _step_floats with _measure_native, the probabilities and _combine, the same operations in
+   the same order). t is the 2 x 2 transition matrix, mu the models' probabilities (replaced
+   by the new ones). Mixing: c_j = t[0][j] mu_0 + t[1][j] mu_1, w[i][j] = t[i][j] mu_i / c_j,
+   the models' moments mixed in place. Then per model m: when started[m], Q[m][0] = q_gain[m]
+   and the prediction x <- F x + G g, P <- F P F' + Q (G n x n_axes); then
+   uwoc_kalman_target_measure on this sample (g_prev = g, jump_gate[m] and gate[m] as the
+   caller gives them, q_l = q_gain[m] with a previous sample), its 8 numbers into
+   out + 8 m and its status into status[m]. Its log-likelihood l_m = -(nis + log|det S| +
+   rows log_2pi) / 2 (0 when the update was singular or not finite); p_m = c_m exp(l_m -
+   max(l_0, l_1)) (Python's max: l_0 unless l_1 is greater), mu_m = p_m / (p_0 + p_1); the
+   combination (uwoc_kalman_mix of the models with w = mu) into z_out and P_out. Returns the
+   better model (0 when p_0 >= p_1). */
+typedef struct {
+  double* z;
+  double* P;
+  const double* F;
+  const double* G;
+  double* Q;
+  int started, order, have_prev;
+  const int* i_phi;
+  double alpha_decay, r_base, fading, jump_gate, gate, q_gain, y_prev, r_prev;
+  const double* psi_prev;
+} uwoc_target_model;
+
+int uwoc_kalman_target_step(int n, int n_axes, const double* t, double* mu,
+                            uwoc_target_model* models, const double* g, const double* psi,
+                            double y_now, double v_floor, double deg, double log_2pi,
+                            double* z_out, double* P_out, double* out, int* status) {
+  const double m0 = mu[0], m1 = mu[1];
+  const double c0 = t[0] * m0 + t[2] * m1, c1 = t[1] * m0 + t[3] * m1;
+  const double w[4] = {t[0] * m0 / c0, t[1] * m0 / c1, t[2] * m1 / c0, t[3] * m1 / c1};
+  const double* xs[2] = {models[0].z, models[1].z};
+  const double* ps[2] = {models[0].P, models[1].P};
+  double* xo[2] = {models[0].z, models[1].z};
+  double* po[2] = {models[0].P, models[1].P};
+  uwoc_kalman_mix(2, 2, n, w, xs, ps, xo, po);
+  double l[2];
+  for (int m = 0; m < 2; m++) {
+    uwoc_target_model* f = &models[m];
+    if (f->started) {
+      f->Q[0] = f->q_gain;
+      uwoc_kalman_predict(n, n_axes, f->z, f->P, f->F, f->G, g, f->Q);
+    }
+    double* o = out + 8 * m;
+    status[m] = uwoc_kalman_target_measure(
+        n, n_axes, f->order, f->alpha_decay, f->i_phi, f->z, f->P, psi, y_now, f->r_base,
+        f->fading, v_floor, f->jump_gate, f->have_prev, f->y_prev, f->psi_prev, f->r_prev, g,
+        f->have_prev ? f->q_gain : 0.0, f->gate, deg, o);
+    /* kalman_native.SINGULAR and above: no update, a log-likelihood of 0 */
+    l[m] = status[m] >= 2 ? 0.0 : -0.5 * (o[3] + o[6] + o[7] * log_2pi);
+  }
+  const double top = l[1] > l[0] ? l[1] : l[0];
+  const double p0 = c0 * exp(l[0] - top), p1 = c1 * exp(l[1] - top);
+  const double total = p0 + p1;
+  mu[0] = p0 / total;
+  mu[1] = p1 / total;
+  uwoc_kalman_mix(2, 1, n, mu, xs, ps, &z_out, &P_out);
+  return p0 >= p1 ? 0 : 1;
 }
 
 /* One period of the joint two-axis filter (two_axis_ekf.py's TwoAxisEKF on

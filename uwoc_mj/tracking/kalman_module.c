@@ -45,6 +45,22 @@ int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
                                const double* psi_prev, double r_prev, const double* g_prev,
                                double q_l, double gate, double deg, double* out);
 
+typedef struct {
+  double* z;
+  double* P;
+  const double* F;
+  const double* G;
+  double* Q;
+  int started, order, have_prev;
+  const int* i_phi;
+  double alpha_decay, r_base, fading, jump_gate, gate, q_gain, y_prev, r_prev;
+  const double* psi_prev;
+} uwoc_target_model;
+int uwoc_kalman_target_step(int n, int n_axes, const double* t, double* mu,
+                            uwoc_target_model* models, const double* g, const double* psi,
+                            double y_now, double v_floor, double deg, double log_2pi,
+                            double* z_out, double* P_out, double* out, int* status);
+
 typedef int (*uwoc_quadrant_fn)(void* ctx, int which, double a, double b, double* out);
 int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z, double* P,
                                  double* saturated, const double* psi, double v_d,
@@ -696,6 +712,119 @@ static PyObject* quadrant_step(PyObject* self, PyObject* const* args, Py_ssize_t
   return out;
 }
 
+/* The buffers of target_step's `held`: per model z, P (writable), F, G, Q (writable) and its
+   constants [order, alpha_decay, i_phi (two entries), r, jump_gate, q_gain]; then the IMM's
+   z and P (writable) and its constants [t (2 x 2), v_floor, deg, log(2 pi), n_axes]. */
+#define TARGET_HELD 15
+
+/* target_step(held, started_0, started_1, fading_0, fading_1, gate_0, gate_1, prev_0, prev_1,
+   mu_0, mu_1, gimbal_rate, psi, y_now, extra) -> (best, mu_0, mu_1, then per model: status,
+   level, r_now, jumped, nis, y_0, S_00, log|det S|, rows), or None when the gimbal's rate or
+   psi is not a tuple or list of at least n_axes floats (nothing done): kalman.c's
+   uwoc_kalman_target_step, one period of target_motion.py's IMM. held: TARGET_HELD buffers
+   (arrays, or capsules of hold) as above; prev_m None or (y_prev, psi_prev, r_prev); the
+   jump gate is the model's when started_m, else 0; r_base = r + extra. */
+static PyObject* target_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  PyObject *held, *prev[2], *g_obj, *psi_obj;
+  int started[2];
+  double fading[2], gate[2], mu[2], y_now, extra;
+  if (!parse("target_step", args, nargs, "O!ppddddOOddOOdd", &PyTuple_Type, &held,
+             &started[0], &started[1], &fading[0], &fading[1], &gate[0], &gate[1], &prev[0],
+             &prev[1], &mu[0], &mu[1], &g_obj, &psi_obj, &y_now, &extra)) {
+    return NULL;
+  }
+  if (PyTuple_GET_SIZE(held) != TARGET_HELD) {
+    PyErr_Format(PyExc_ValueError, "_kalman.target_step: %d held buffers expected", TARGET_HELD);
+    return NULL;
+  }
+  Py_buffer v[TARGET_HELD];
+  int taken = 0, ok = 1;
+  static const int writable[TARGET_HELD] = {1, 1, 0, 0, 1, 0, 1, 1, 0, 0, 1, 0, 1, 1, 0};
+  for (; taken < TARGET_HELD; taken++) {
+    const int got = uwoc_float64(PyTuple_GET_ITEM(held, taken), &v[taken], writable[taken]);
+    if (got != 1) {
+      if (got < 0) PyErr_SetString(PyExc_TypeError, "_kalman.target_step: float64 buffers");
+      ok = 0;
+      break;
+    }
+  }
+  PyObject* result = NULL;
+  if (!ok) goto done;
+  const double* imm = v[14].buf;
+  const Py_ssize_t n = doubles_in(&v[12]);
+  const int axes = doubles_in(&v[14]) == 8 ? (int)imm[7] : 0;
+  ok = (axes == 1 || axes == 2) && n >= 2 && n <= uwoc_kalman_max_n() &&
+       doubles_in(&v[13]) == n * n;
+  for (int m = 0; m < 2 && ok; m++) {
+    const Py_buffer* b = v + 6 * m;
+    ok = doubles_in(&b[0]) == n && doubles_in(&b[1]) == n * n && doubles_in(&b[2]) == n * n &&
+         doubles_in(&b[3]) == n * axes && doubles_in(&b[4]) == n * n &&
+         doubles_in(&b[5]) == 7;
+  }
+  if (!ok) {
+    PyErr_SetString(PyExc_ValueError, "_kalman.target_step: sizes do not fit");
+    goto done;
+  }
+  double g[2], psi[2];
+  if (!float_entries(g_obj, axes, g) || !float_entries(psi_obj, axes, psi)) {
+    result = Py_None;
+    Py_INCREF(result);
+    goto done;
+  }
+  uwoc_target_model models[2];
+  int i_phi[2][2];
+  double psi_prev[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
+  for (int m = 0; m < 2; m++) {
+    const double* k = v[6 * m + 5].buf;
+    uwoc_target_model* f = &models[m];
+    f->z = v[6 * m].buf;
+    f->P = v[6 * m + 1].buf;
+    f->F = v[6 * m + 2].buf;
+    f->G = v[6 * m + 3].buf;
+    f->Q = v[6 * m + 4].buf;
+    f->started = started[m];
+    f->order = (int)k[0];
+    f->alpha_decay = k[1];
+    for (int a = 0; a < axes; a++) {
+      i_phi[m][a] = (int)k[2 + a];
+      if (i_phi[m][a] < 1 || i_phi[m][a] + f->order > n - 1) ok = 0;
+    }
+    if (f->order != 1 && f->order != 2) ok = 0;
+    f->i_phi = i_phi[m];
+    f->r_base = k[4] + extra;
+    f->jump_gate = started[m] ? k[5] : 0.0;
+    f->q_gain = k[6];
+    f->fading = fading[m];
+    f->gate = gate[m];
+    f->have_prev = prev[m] != Py_None;
+    f->y_prev = f->r_prev = 0.0;
+    f->psi_prev = psi_prev[m];
+    if (f->have_prev) {
+      PyObject* psi_p;
+      Py_ssize_t count = 0;
+      if (!PyArg_ParseTuple(prev[m], "dOd", &f->y_prev, &psi_p, &f->r_prev) ||
+          !doubles(psi_p, psi_prev[m], 2, &count)) goto done;
+      if (count != axes) ok = 0;
+    }
+  }
+  if (!ok) {
+    PyErr_SetString(PyExc_ValueError, "_kalman.target_step: a model's states do not fit");
+    goto done;
+  }
+  double out[16];
+  int status[2];
+  const int best = uwoc_kalman_target_step((int)n, axes, imm, mu, models, g, psi, y_now,
+                                           imm[4], imm[5], imm[6], v[12].buf, v[13].buf, out,
+                                           status);
+  result = Py_BuildValue("(iddiddiddddiiddiddddi)", best, mu[0], mu[1], status[0], out[0],
+                         out[1], (int)out[2], out[3], out[4], out[5], out[6], (int)out[7],
+                         status[1], out[8], out[9], (int)out[10], out[11], out[12], out[13],
+                         out[14], (int)out[15]);
+done:
+  for (int k = 0; k < taken; k++) PyBuffer_Release(&v[k]);
+  return result;
+}
+
 /* float(item) as Python's float() takes a number (a float, numpy's scalars, an int). */
 static int as_double(PyObject* item, double* out) {
   *out = PyFloat_CheckExact(item) ? PyFloat_AS_DOUBLE(item) : PyFloat_AsDouble(item);
@@ -790,6 +919,8 @@ static PyMethodDef methods[] = {
    "One period of the quadrant tracker: Q's gain entry, predict, eq. 6, the measurement."},
   {"range_observe", (PyCFunction)(void (*)(void))range_observe, METH_FASTCALL,
    "The quadrant linear range's saturation signs from a sample (quadrant_recovery.py)."},
+  {"target_step", (PyCFunction)(void (*)(void))target_step, METH_FASTCALL,
+   "One period of the target-motion IMM: mixing, the models' periods, mu, the combination."},
   {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
    "hold(array, writable): the array's float64 buffer acquired once (py_buffer.h), read by "
    "every buffer argument in the array's place."},

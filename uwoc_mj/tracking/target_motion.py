@@ -274,6 +274,27 @@ class TargetMotionEKF(BearingEKF):
         self._learn_fading(fading, 1.0)
         self._prev = (y_now, psi, r_now) if self.two_sample else None
 
+    def _after_one_call(self, got: tuple, at: int, g: tuple[float, ...],
+                        u: tuple[float, ...], psi: tuple[float, ...], y_now: float,
+                        fading: float) -> None:
+        """This model's share of the IMM's ``target_step`` result (``got[at:at + 9]``: the
+        status, level, r_now, jumped, NIS, y_0, S_00, log|det S| and rows): the bookkeeping
+        :meth:`_step_floats`, :meth:`_advance_floats` and :meth:`_measure_native` do around
+        their kernels' calls, in their order."""
+        self._log_likelihood, self._likelihood_of = 0.0, None
+        lim = self.rate_limit_deg
+        self._g_prev = g
+        if self.n_axes == 2:
+            self._g_next = (min(max(g[0] + u[0], -lim), lim), min(max(g[1] + u[1], -lim), lim))
+        else:
+            self._g_next = (min(max(g[0] + u[0], -lim), lim),)
+        self.jumped = bool(got[at + 3])
+        self._kernel_status(got[at], got[at + 4], got[at + 5], got[at + 6], got[at + 7],
+                            got[at + 8])
+        self._learn_fading(fading, 1.0)
+        self._prev = (y_now, psi, got[at + 2]) if self.two_sample else None
+        self._started = True
+
     def _measure(self, reading, psi: tuple[float, ...] | None = None) -> None:
         """The update of ``reading``; ``psi``: its scan angles as ``_floats`` gives them (None:
         converted here)."""
@@ -414,7 +435,13 @@ class TargetMotionIMM(TrackerKind):
         self.transition = np.array([[p_stay, 1 - p_stay], [1 - p_stay, p_stay]])
         self.mu0 = np.array([0.5, 0.5])
         self._native = self.models[0]._native  # the models' kernel (bearing_ekf's default)
+        self._held = None  # the one call's buffers (:meth:`_held_buffers`)
         self.reset()
+
+    #: On the kernel: a period in one call (``target_step``: the mixing, both models'
+    #: prediction and one-call measurement, the probabilities and the combination), else in
+    #: the steps of :meth:`step` (the tests compare the two).
+    step_in_one_call = True
 
     def use_kernel(self, kernel: str) -> None:
         """Predict, update, mix and combine with ``kernel``: "c" (``kalman.c``, a run's) or
@@ -509,6 +536,10 @@ class TargetMotionIMM(TrackerKind):
         return np.sqrt(np.diag(self.P)[self.models[0].i_phi])
 
     def step(self, reading, u_prev) -> np.ndarray:
+        if self.step_in_one_call and self._native is not None:
+            x = self._step_one_call(reading, u_prev)
+            if x is not None:
+                return x
         self._mix()
         n = self.models[0].n_axes  # the reading's floats once for both models
         g = _floats(reading.gimbal_rate_deg, n)
@@ -532,6 +563,69 @@ class TargetMotionIMM(TrackerKind):
         self.nis, self.nis_dim = self.models[best].nis, self.models[best].nis_dim
         self._combine()
         return self.x
+
+    def _step_one_call(self, reading, u_prev) -> np.ndarray | None:
+        """:meth:`step` on the kernel in one ``target_step`` call (kalman.c: the same
+        operations in the same order as the steps, so the same bits), then each model's
+        bookkeeping as ``_step_floats``, ``_measure_native`` and ``_kernel_status`` keep it;
+        None (nothing done) where the steps take the period: a model's gain not yet known,
+        a sample below :data:`V_FLOOR`, a model measuring in steps, the gimbal's rate or the
+        scan not floats. The mixture's z and P are written in place."""
+        a, b = self.models
+        v_d = reading.v_d
+        if (a._gain_unknown or b._gain_unknown or v_d < V_FLOOR
+                or not (a.measure_in_one_call and b.measure_in_one_call)):
+            return None
+        n = a.n_axes
+        g = _floats(reading.gimbal_rate_deg, n)
+        u, psi = _floats(u_prev, n), _floats(reading.psi_deg, n)
+        y_now = math.log(v_d)
+        fading_a = (a._fading_est.value if a._fading_est is not None
+                    else math.log1p(a._fading_told))
+        fading_b = (b._fading_est.value if b._fading_est is not None
+                    else math.log1p(b._fading_told))
+        m0, m1 = self.mu.tolist()
+        got = self._native[9](
+            self._held_buffers(), a._started, b._started, fading_a, fading_b,
+            a.gate if a.gate and a._rejections < MAX_REJECTIONS else 0.0,
+            b.gate if b.gate and b._rejections < MAX_REJECTIONS else 0.0, a._prev, b._prev,
+            m0, m1, g, psi, y_now, reading.extra_variance)
+        if got is None:
+            return None
+        a._after_one_call(got, 3, g, u, psi, y_now, fading_a)
+        b._after_one_call(got, 12, g, u, psi, y_now, fading_b)
+        best = a if got[0] == 0 else b
+        self.mu = np.array(got[1:3])
+        self.nis, self.nis_dim = best.nis, best.nis_dim
+        return self.x
+
+    def __getstate__(self) -> dict:
+        """A copy's state without the held buffers (capsules do not pickle; made again)."""
+        return self.__dict__ | {"_held": None}
+
+    def _held_buffers(self) -> tuple:
+        """``target_step``'s buffers (kalman_module.c's TARGET_HELD), held
+        (``kalman_native.hold``) and made again when an array was rebound (reset,
+        start_from, the steps' combination). Each model's constants are read when they are
+        made: set at construction."""
+        a, b = self.models
+        held = self._held
+        if (held is None or held[0] is not a.z or held[1] is not a.P or held[2] is not b.z
+                or held[3] is not b.P or held[4] is not self.z or held[5] is not self.P):
+            hold = kalman_native.hold
+            buffers = []
+            for f in self.models:
+                i_phi = list(f.i_phi) + [0] * (2 - f.n_axes)
+                constants = np.array([f.order, f.alpha_decay, *i_phi, f.r, f.jump_gate,
+                                      f._q_gain], dtype=float)
+                buffers += [hold(f.z), hold(f.P), hold(f.F, False), hold(f.G, False),
+                            hold(f._q_now), hold(constants, False)]
+            (t00, t01), (t10, t11) = self.transition.tolist()
+            imm = np.array([t00, t01, t10, t11, V_FLOOR, DEG, math.log(2.0 * math.pi),
+                            a.n_axes])
+            buffers += [hold(self.z), hold(self.P), hold(imm, False)]
+            held = self._held = (a.z, a.P, b.z, b.P, self.z, self.P, tuple(buffers))
+        return held[6]
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         self._mix()
