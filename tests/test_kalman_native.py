@@ -559,6 +559,90 @@ def test_the_circular_scans_two_axis_terms_are_the_general_formula_bit_for_bit()
                 assert f.terms(z, psi) == f._axis_terms(z, psi)
 
 
+def _lens_like(t):
+    """A narrow response that falls to an int 0 past its edge (a user's may)."""
+    return 1.0 / (1.0 + t * t) if t < 2.5 else 0
+
+
+@pytest.mark.parametrize("n_axes, lens, gated, x1_0", [
+    (2, False, False, 5.0), (2, True, True, 5.0), (1, True, False, None), (1, False, True, 5.0)])
+def test_a_circular_scan_period_in_one_call_is_the_steps_bit_for_bit(n_axes, lens, gated, x1_0):
+    """The circular scan's period on the kernel in one ``circular_step`` (Q's gain entry with
+    the level's walk, the prediction, eq. 6's saturated rate, the terms through the
+    response, the update) gives BearingEKF's steps' numbers bit for bit on random samples:
+    u_{k-1} and the gimbal's rate as tuples, numpy's floats, lists and a scalar, dark and
+    faded samples, the estimated fading, coasts, the gain unknown at the start, the gate,
+    the paper's cos and a lens-like response: z, P, NIS, log-likelihood, rejections, the
+    rates, the level's walk and the scan's radius."""
+    from uwoc_mj.tracking.circular_scan import CircularScanEKF
+    from uwoc_mj.tracking.readings import Reading
+
+    def drive(f, seed):
+        rng = np.random.default_rng(seed)
+        f.use_fading("estimated")
+        out = []
+        for _ in range(400):
+            u, g = rng.normal(0.0, 0.3, 3), rng.normal(0.0, 0.5, 3)
+            kind = rng.integers(5)
+            u = (tuple(u.tolist()) if kind == 0 else tuple(u) if kind == 1
+                 else u.tolist() if kind == 2 else float(u[0]) if kind == 3
+                 else tuple(u[:n_axes].tolist()))
+            g = tuple(g[:2].tolist()) if kind != 2 else g.tolist()
+            if rng.uniform() < 0.05:
+                x = f.coast(u, g)
+            else:
+                dark = rng.uniform() < 0.05
+                v_d = 0.0 if dark else max(5.0 * rng.uniform(0.3, 1.0) + rng.normal(0.0, 0.1),
+                                           0.0)
+                reading = Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 1.5, 2).tolist()),
+                                  gimbal_rate_deg=g, dark=dark,
+                                  extra_variance=float(rng.uniform(0.0, 1e-3)))
+                x = f.step(reading, u)
+            out.append((x.tobytes(), f.z.tobytes(), f.P.tobytes(), repr(f.nis), f.nis_dim,
+                        repr(f.log_likelihood), f.rejected, f._rejections, repr(f._g_prev),
+                        repr(f._g_next), repr(f._level_walk), repr(f.amplitude_deg),
+                        repr(f.fading_variance())))
+        return out
+
+    kwargs = {"n_axes": n_axes, "x1_0": x1_0, "gate": 3.0 if gated else 0.0}
+    if lens:
+        kwargs |= {"response": _lens_like,
+                   "response_slope": lambda t: -2.0 * t / (1.0 + t * t) ** 2 if t < 2.5 else 0.0}
+    calls = []
+    for seed in (9, 10):
+        one, steps = CircularScanEKF(**kwargs), CircularScanEKF(**kwargs)
+        assert one.step_in_one_call and one._one_call_fits  # a run's path
+        native = list(one._native)
+        kernel = native[10]
+        native[10] = lambda *a, kernel=kernel: calls.append(1) or kernel(*a)
+        one._native = tuple(native)
+        steps.step_in_one_call = False
+        ours, theirs = drive(one, seed), drive(steps, seed)
+        assert ours == theirs
+        assert not gated or any(rejected for *_, rejected, _, _, _, _, _, _ in ours)
+    assert len(calls) > 500  # the one call was taken (a scalar u falls back to the steps)
+
+
+def test_a_circular_scan_of_the_users_own_terms_keeps_the_steps():
+    """A subclass with its own terms is measured by them (BearingEKF's steps), not by the
+    one call's copy of the class's."""
+    from uwoc_mj.tracking.circular_scan import CircularScanEKF
+    from uwoc_mj.tracking.readings import Reading
+
+    class Doubled(CircularScanEKF):
+        def terms(self, z, psi):
+            predicted, row = super().terms(z, psi)
+            return 2.0 * predicted, [2.0 * h for h in row]
+
+    own, plain = Doubled(n_axes=2), CircularScanEKF(n_axes=2)
+    assert not own._one_call_fits and plain._one_call_fits
+    reading = Reading(v_d=8.0, psi_deg=(1.0, 0.5), gimbal_rate_deg=(0.0, 0.0))
+    for f in (own, plain):
+        for _ in range(3):
+            f.step(reading, (0.0, 0.0))
+    assert abs(own.z[0] - 4.0) < abs(plain.z[0] - 4.0)  # its gain reads half the level
+
+
 def _quadrant_trackers():
     """Quadrant trackers over their options: the narrow link's own (the receiver's compiled
     cuts, the radial sum), and linear responses with the cos sum, R of q given or from the

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uwoc_mj.shapes import DEG
-from uwoc_mj.tracking.bearing_ekf import BearingEKF, _floats, _pair
+from uwoc_mj.tracking.bearing_ekf import MAX_REJECTIONS, BearingEKF, _floats, _pair
 from uwoc_mj.tracking.registry import (
     TRACKERS,
     TrackerConfig,
@@ -174,6 +174,49 @@ class CircularScanEKF(BearingEKF, TrackerKind):
                          q_angle=q_angle, rate_limit_deg=rate_limit_deg,
                          q_gain_relative=True, x0_phi=x0_phi, gate=gate,
                          encoder_step_deg=encoder_step_deg)
+        self._i_phi = tuple(self.i_phi)  # for the kernel's circular_step
+        # The one call computes this class's Q, terms and measurement: a subclass's own
+        # take the steps.
+        kind = type(self)
+        self._one_call_fits = all(getattr(kind, name) is getattr(CircularScanEKF, name)
+                                  for name in ("_q_gain_now", "terms", "_measure",
+                                               "_observe_level", "_adapt"))
+
+    #: On the kernel, with the gain known: a period in one call (``circular_step``: Q's gain
+    #: entry, the prediction, eq. 6's saturated rate, the terms through the response and the
+    #: update), else BearingEKF's steps (the tests compare the two).
+    step_in_one_call = True
+
+    def _step(self, reading, u_prev) -> None:
+        """On the kernel, with the gain known: the period's arithmetic in one ``circular_step``
+        call, then :meth:`_measure`'s bookkeeping (the fading, the level's walk, the radius);
+        else, for a subclass's own terms, Q or measurement, or for u_prev, the gimbal's rate
+        or the scan not tuples or lists of floats, BearingEKF's steps (the reference, the
+        same bits)."""
+        native = self._native
+        if (native is None or not self.step_in_one_call or self._gain_unknown
+                or not self._one_call_fits):
+            super()._step(reading, u_prev)
+            return
+        noise = self.r + reading.extra_variance
+        got = native[10](
+            self.n_axes, self._started, self._q_gain, self.level_walk, self._level_walk,
+            self.F, self.G, self._q_now, self._i_phi, self.z, self.P, u_prev,
+            reading.gimbal_rate_deg, reading.psi_deg, self.rate_limit_deg, reading.v_d, noise,
+            self.fading_variance(), reading.dark,
+            self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0,
+            self.response, self.response_slope)
+        if got is None:  # not floats: _floats' conversions
+            super()._step(reading, u_prev)
+            return
+        self._log_likelihood, self._likelihood_of = 0.0, None
+        status, nis, y0, s00, logdet, predicted, fading, self._g_prev, self._g_next = got
+        self._kernel_status(status, nis, y0, s00, logdet, 1)
+        if not reading.dark:
+            self._learn_fading(fading, predicted)
+        self._observe_level(reading.v_d, noise)
+        self._adapt()
+        self._started = True
 
     def reset(self) -> None:
         # V_d (V) and its noise variance (V^2) of the last two turns' periods (None: a period

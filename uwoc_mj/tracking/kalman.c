@@ -18,6 +18,9 @@
               two_axis_rate_terms (six, x1's change per period last).
     a target-motion model's measurement: its log terms, the gain-jump test and the update
               (target_motion.py's TargetMotionEKF._measure, the same operations).
+    the circular scan's period: Q's gain entry, the prediction, eq. 6, the terms through its
+              response and the update (circular_scan.py's CircularScanEKF._step, the same
+              operations).
     the target-motion IMM's period: the mixing, each model's prediction and measurement,
               the models' likelihoods and probabilities, their combination
               (target_motion.py's TargetMotionIMM.step, the same operations).
@@ -35,7 +38,7 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 9; }
+int uwoc_kalman_layout(void) { return 10; }
 
 /* The quadrant tracker's responses (uwoc_kalman_quadrant_measure says which is which): the
    value into *out, 0 when the evaluation failed. */
@@ -473,6 +476,68 @@ int uwoc_kalman_target_step(int n, int n_axes, const double* t, double* mu,
   mu[1] = p1 / total;
   uwoc_kalman_mix(2, 1, n, mu, xs, ps, &z_out, &P_out);
   return p0 >= p1 ? 0 : 1;
+}
+
+/* One period of circular_scan.py's filter on the kernel with its gain known (BearingEKF's
+   _step_floats with CircularScanEKF's _q_gain_now, terms and _measure, the same operations
+   in the same order). When `started`: Q's gain entry q = q_gain m^2, m = max(|z_0|, 1e-3)
+   (Python's max and `** 2`, libm's pow), raised to walk m^2 when `level_walk` and that is
+   greater; then x <- F x + B g, P <- F P F' + Q (B n x n_axes). g_next = min(max(g + u,
+   -limit), limit) per axis. The terms at the prediction: a = phi + psi per axis, theta =
+   sqrt(sum a^2), g = response(theta) (fn's which 0), the Jacobian row [g, d a per axis] with
+   d = z_0 response'(theta) / theta (which 1) where theta > 1e-9; predicted = z_0 g, fading
+   = fading_variance predicted^2; the update on v_d - predicted with R = r_base + fading, the
+   gain held when `dark`, P symmetrised. out = [nis, y_0, S_00, log|det S|, predicted,
+   fading]; returns uwoc_kalman_update's status, or -1 when fn failed (nothing updated). */
+int uwoc_kalman_circular_step(int n, int n_axes, const int* i_phi, double* z, double* P,
+                              const double* F, const double* B, double* Q, int started,
+                              double q_gain, int level_walk, double walk, const double* g,
+                              const double* u, double limit, double* g_next,
+                              const double* psi, double v_d, double r_base,
+                              double fading_variance, int dark, double gate,
+                              uwoc_quadrant_fn fn, void* ctx, double* out) {
+  if (started) {
+    volatile double two = 2.0;  /* Python's `** 2`: pow, not folded into m * m */
+    const double a = fabs(z[0]);
+    const double m = (1e-3 > a) ? 1e-3 : a;
+    double q = q_gain * pow(m, two);
+    if (level_walk) {
+      const double w = walk * pow(m, two);
+      if (w > q) q = w;
+    }
+    Q[0] = q;
+    uwoc_kalman_predict(n, n_axes, z, P, F, B, g, Q);
+  }
+  for (int k = 0; k < n_axes; k++) {
+    double v = g[k] + u[k];
+    if (-limit > v) v = -limit;
+    if (limit < v) v = limit;
+    g_next[k] = v;
+  }
+  double ang[2];
+  double sum = 0.0;
+  for (int k = 0; k < n_axes; k++) {
+    ang[k] = z[i_phi[k]] + psi[k];
+    sum += ang[k] * ang[k];
+  }
+  const double theta = sqrt(sum);
+  double response, slope;
+  if (!fn(ctx, 0, theta, 0.0, &response)) return -1;
+  double H[UWOC_KALMAN_MAX_N] = {0.0};
+  H[0] = response;
+  if (theta > 1e-9) {
+    if (!fn(ctx, 1, theta, 0.0, &slope)) return -1;
+    const double d = z[0] * slope / theta;
+    for (int k = 0; k < n_axes; k++) H[i_phi[k]] = d * ang[k];
+  }
+  const double predicted = z[0] * response;
+  const double fading = fading_variance * predicted * predicted;
+  const double y[1] = {v_d - predicted};
+  const double R[1] = {r_base + fading};
+  const int status = uwoc_kalman_update(n, 1, z, P, H, y, R, 1, 0.0, gate, dark, 1, out);
+  out[4] = predicted;
+  out[5] = fading;
+  return status;
 }
 
 /* One period of the joint two-axis filter (two_axis_ekf.py's TwoAxisEKF on

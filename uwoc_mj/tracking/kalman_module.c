@@ -62,6 +62,13 @@ int uwoc_kalman_target_step(int n, int n_axes, const double* t, double* mu,
                             double* z_out, double* P_out, double* out, int* status);
 
 typedef int (*uwoc_quadrant_fn)(void* ctx, int which, double a, double b, double* out);
+int uwoc_kalman_circular_step(int n, int n_axes, const int* i_phi, double* z, double* P,
+                              const double* F, const double* B, double* Q, int started,
+                              double q_gain, int level_walk, double walk, const double* g,
+                              const double* u, double limit, double* g_next,
+                              const double* psi, double v_d, double r_base,
+                              double fading_variance, int dark, double gate,
+                              uwoc_quadrant_fn fn, void* ctx, double* out);
 int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z, double* P,
                                  double* saturated, const double* psi, double v_d,
                                  double extra, int have_qpd, const double* qpd,
@@ -825,6 +832,85 @@ done:
   return result;
 }
 
+/* The circular scan's response g(theta) (which 0) and its slope (which 1): Python callables. */
+static int circular_response(void* ctx, int which, double a, double b, double* out) {
+  (void)b;
+  PyObject* arg = PyFloat_FromDouble(a);
+  if (arg == NULL) return 0;
+  PyObject* r = PyObject_Vectorcall(((PyObject**)ctx)[which], &arg, 1, NULL);
+  Py_DECREF(arg);
+  if (r == NULL) return 0;
+  *out = PyFloat_CheckExact(r) ? PyFloat_AS_DOUBLE(r) : PyFloat_AsDouble(r);
+  Py_DECREF(r);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* circular_step(n_axes, started, q_gain, level_walk, walk, F, B, Q, i_phi, z, P, u_prev,
+   gimbal_rate, psi, rate_limit, v_d, r_base, fading_variance, dark, gate, response,
+   response_slope) -> (status, nis, y_0, S_00, log|det S|, predicted, fading, g, g_next), or
+   None when u_prev, gimbal_rate or psi is not a tuple or list of at least n_axes floats
+   (nothing done; the first n_axes entries are taken, as _floats does): kalman.c's
+   uwoc_kalman_circular_step, one period of circular_scan.py's filter; i_phi one entry per
+   axis. */
+static PyObject* circular_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  int axes, started, level_walk, dark;
+  double q_gain, walk, limit, v_d, r_base, fading_variance, gate;
+  PyObject *i_obj, *u_obj, *g_obj, *psi_obj, *fns[2];
+  Py_buffer b[5];
+  memset(b, 0, sizeof(b));
+  if (!parse("circular_step", args, nargs, "ipdpdy*y*w*Ow*w*OOOddddpdOO", &axes, &started,
+             &q_gain, &level_walk, &walk, &b[0], &b[1], &b[2], &i_obj, &b[3], &b[4], &u_obj,
+             &g_obj, &psi_obj, &limit, &v_d, &r_base, &fading_variance, &dark, &gate, &fns[0],
+             &fns[1])) {
+    return NULL;
+  }
+  PyObject* result = NULL;
+  double u[2], g[2], psi[2], g_next[2], i_phi_d[2];
+  Py_ssize_t count = 0;
+  const Py_ssize_t n = doubles_in(&b[3]);
+  if (axes < 1 || axes > 2 || !doubles(i_obj, i_phi_d, 2, &count) || count != axes ||
+      n < 2 || n > uwoc_kalman_max_n() || doubles_in(&b[4]) != n * n ||
+      doubles_in(&b[0]) != n * n || doubles_in(&b[1]) != n * axes ||
+      doubles_in(&b[2]) != n * n) {
+    if (!PyErr_Occurred()) {
+      PyErr_SetString(PyExc_ValueError, "_kalman.circular_step: sizes do not fit");
+    }
+    goto done;
+  }
+  int i_phi[2];
+  for (int a = 0; a < axes; a++) {
+    i_phi[a] = (int)i_phi_d[a];
+    if (i_phi[a] < 1 || i_phi[a] > n - 1) {
+      PyErr_SetString(PyExc_ValueError, "_kalman.circular_step: an axis's states do not fit");
+      goto done;
+    }
+  }
+  if (!float_entries(u_obj, axes, u) || !float_entries(g_obj, axes, g) ||
+      !float_entries(psi_obj, axes, psi)) {
+    result = Py_None;
+    Py_INCREF(result);
+    goto done;
+  }
+  double out[6];
+  const int status = uwoc_kalman_circular_step(
+      (int)n, axes, i_phi, b[3].buf, b[4].buf, b[0].buf, b[1].buf, b[2].buf, started, q_gain,
+      level_walk, walk, g, u, limit, g_next, psi, v_d, r_base, fading_variance, dark, gate,
+      circular_response, fns, out);
+  if (status < 0) goto done;
+  PyObject* g_t = float_tuple(g, axes);
+  PyObject* n_t = float_tuple(g_next, axes);
+  if (g_t != NULL && n_t != NULL) {
+    result = Py_BuildValue("(iddddddNN)", status, out[0], out[1], out[2], out[3], out[4],
+                           out[5], g_t, n_t);
+  } else {
+    Py_XDECREF(g_t);
+    Py_XDECREF(n_t);
+  }
+done:
+  release(b, 5);
+  return result;
+}
+
 /* float(item) as Python's float() takes a number (a float, numpy's scalars, an int). */
 static int as_double(PyObject* item, double* out) {
   *out = PyFloat_CheckExact(item) ? PyFloat_AS_DOUBLE(item) : PyFloat_AsDouble(item);
@@ -921,6 +1007,8 @@ static PyMethodDef methods[] = {
    "The quadrant linear range's saturation signs from a sample (quadrant_recovery.py)."},
   {"target_step", (PyCFunction)(void (*)(void))target_step, METH_FASTCALL,
    "One period of the target-motion IMM: mixing, the models' periods, mu, the combination."},
+  {"circular_step", (PyCFunction)(void (*)(void))circular_step, METH_FASTCALL,
+   "One period of the circular scan's filter: Q's gain entry, predict, eq. 6, the update."},
   {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
    "hold(array, writable): the array's float64 buffer acquired once (py_buffer.h), read by "
    "every buffer argument in the array's place."},

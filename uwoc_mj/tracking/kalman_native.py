@@ -27,7 +27,7 @@ from uwoc_mj.resources import (
 #: The extension module built from kalman.c.
 MODULE = "uwoc_mj.tracking._kalman"
 #: kalman.c's argument layout (uwoc_kalman_layout).
-LAYOUT = 9
+LAYOUT = 10
 #: What the compiled kernel is called where an engine or kernel is chosen.
 COMPILED = "c"
 #: What the shipped filters' engines are called: the kernel, and numpy's reference.
@@ -59,12 +59,12 @@ def missing() -> str | None:
 
 def functions():
     """(predict, update, mix, paper_step, target_measure, two_axis_step,
-    quadrant_measure, range_observe, quadrant_step, target_step): the module's functions
-    (kalman_module.c; loaded once)."""
+    quadrant_measure, range_observe, quadrant_step, target_step, circular_step): the module's
+    functions (kalman_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("predict", "update", "mix", "paper_step", "target_measure",
                                 "two_axis_step", "quadrant_measure", "range_observe",
-                                "quadrant_step", "target_step"))
+                                "quadrant_step", "target_step", "circular_step"))
 
 
 def hold(array, writable: bool = True):
