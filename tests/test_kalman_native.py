@@ -173,6 +173,18 @@ def test_the_target_motion_terms_are_h_and_its_jacobian_bit_for_bit(n_axes, orde
             assert H == f.jacobian(z, psi, prev, g_prev).ravel().tolist()
 
 
+def _target_reading(rng, g):
+    """A target-motion sample: a level of 5 V that dims fivefold (a gain jump) or goes dark
+    now and then, noisy, on a wide scan, with extra variance."""
+    from uwoc_mj.tracking.readings import Reading
+
+    level = 5.0 * (0.2 if rng.uniform() < 0.05 else 1.0) * (
+        0.0 if rng.uniform() < 0.03 else 1.0)
+    v_d = max(level + rng.normal(0.0, 0.1), 0.0)
+    return Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 6.0, 2)), gimbal_rate_deg=g,
+                   extra_variance=float(rng.uniform(0.0, 1e-3)))
+
+
 @pytest.mark.parametrize("n_axes, order, two_sample, gate", [
     (1, 2, True, 0.0), (1, 1, True, 9.0), (2, 2, True, 0.0), (2, 2, False, 6.0)])
 def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
@@ -182,7 +194,6 @@ def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
     (dips below the floor, jumps), scans, gimbal rates, extra variance and fading, coasts,
     with and without the previous sample, with the gate: z, P, NIS, its rows, the
     log-likelihood, jumps, rejections and the innovation."""
-    from uwoc_mj.tracking.readings import Reading
     from uwoc_mj.tracking.target_motion import TargetMotionEKF
 
     def drive(f, seed):
@@ -195,12 +206,7 @@ def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
             if rng.uniform() < 0.08:
                 f.coast(u, g)
             else:
-                level = 5.0 * (0.2 if rng.uniform() < 0.05 else 1.0) * (
-                    0.0 if rng.uniform() < 0.03 else 1.0)
-                v_d = max(level + rng.normal(0.0, 0.1), 0.0)
-                reading = Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 6.0, 2)),
-                                  gimbal_rate_deg=g,
-                                  extra_variance=float(rng.uniform(0.0, 1e-3)))
+                reading = _target_reading(rng, g)
                 f.step(reading, u)
             out.append((f.z.tobytes(), f.P.tobytes(), repr(f.nis), f.nis_dim,
                         repr(f.log_likelihood), f.jumped, f.rejected, f.last_innovation))
@@ -222,6 +228,17 @@ def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
     assert ("rejected", True) in seen or not gate
 
 
+def _drawn_rates(rng, n_axes: int):
+    """(u_{k-1}, the gimbal's rate) drawn as a period's callers may pass them: tuples of
+    floats, of numpy's floats, lists longer than the axes, a scalar u, a tuple of n_axes."""
+    u, g = rng.normal(0.0, 0.3, 3), rng.normal(0.0, 0.5, 3)
+    kind = rng.integers(5)
+    u = (tuple(u.tolist()) if kind == 0 else tuple(u) if kind == 1
+         else u.tolist() if kind == 2 else float(u[0]) if kind == 3
+         else tuple(u[:n_axes].tolist()))
+    return u, tuple(g[:2].tolist()) if kind != 2 else g.tolist()
+
+
 @pytest.mark.parametrize("n_axes, x1_0, p_stay, gated", [
     (1, 5.0, 0.999, False), (2, 5.0, 0.999, False), (1, None, 0.9, True), (2, None, 0.98, True)])
 def test_a_target_motion_period_in_one_call_is_the_imms_steps_bit_for_bit(
@@ -233,7 +250,6 @@ def test_a_target_motion_period_in_one_call_is_the_imms_steps_bit_for_bit(
     estimated fading, coasts, restarts from a fit and reacquisitions, the gain unknown at
     the start, the gate: the mixture's z, P, mu, NIS and x, and each model's z, P, NIS,
     log-likelihood, jump, rejections, previous sample and rates."""
-    from uwoc_mj.tracking.readings import Reading
     from uwoc_mj.tracking.target_motion import TargetMotionIMM
 
     def drive(f, seed):
@@ -243,12 +259,7 @@ def test_a_target_motion_period_in_one_call_is_the_imms_steps_bit_for_bit(
             model.gate = 4.0 if gated else 0.0
         out = []
         for _ in range(400):
-            u, g = rng.normal(0.0, 0.3, 3), rng.normal(0.0, 0.5, 3)
-            kind = rng.integers(5)
-            u = (tuple(u.tolist()) if kind == 0 else tuple(u) if kind == 1
-                 else u.tolist() if kind == 2 else float(u[0]) if kind == 3
-                 else tuple(u[:n_axes].tolist()))
-            g = tuple(g[:2].tolist()) if kind != 2 else g.tolist()
+            u, g = _drawn_rates(rng, n_axes)
             what = rng.uniform()
             if what < 0.06:
                 x = f.coast(u, g)
@@ -256,12 +267,7 @@ def test_a_target_motion_period_in_one_call_is_the_imms_steps_bit_for_bit(
                 f.start_from(5.0, (0.5, -0.3), 1.0)
                 x = f.x
             else:
-                level = 5.0 * (0.2 if rng.uniform() < 0.05 else 1.0) * (
-                    0.0 if rng.uniform() < 0.03 else 1.0)
-                v_d = max(level + rng.normal(0.0, 0.1), 0.0)
-                reading = Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 6.0, 2)),
-                                  gimbal_rate_deg=g,
-                                  extra_variance=float(rng.uniform(0.0, 1e-3)))
+                reading = _target_reading(rng, g)
                 x = f.step(reading, u)
                 if rng.uniform() < 0.01:
                     x = f.reacquire(reading, 1.0)
@@ -582,12 +588,7 @@ def test_a_circular_scan_period_in_one_call_is_the_steps_bit_for_bit(n_axes, len
         f.use_fading("estimated")
         out = []
         for _ in range(400):
-            u, g = rng.normal(0.0, 0.3, 3), rng.normal(0.0, 0.5, 3)
-            kind = rng.integers(5)
-            u = (tuple(u.tolist()) if kind == 0 else tuple(u) if kind == 1
-                 else u.tolist() if kind == 2 else float(u[0]) if kind == 3
-                 else tuple(u[:n_axes].tolist()))
-            g = tuple(g[:2].tolist()) if kind != 2 else g.tolist()
+            u, g = _drawn_rates(rng, n_axes)
             if rng.uniform() < 0.05:
                 x = f.coast(u, g)
             else:
@@ -750,12 +751,7 @@ def test_a_quadrant_period_in_one_call_is_the_steps_bit_for_bit(name, make):
         f.use_fading("estimated")
         out = []
         for _ in range(400):
-            u, g = rng.normal(0.0, 0.3, 3), rng.normal(0.0, 0.5, 3)
-            kind = rng.integers(5)
-            u = (tuple(u.tolist()) if kind == 0 else tuple(u) if kind == 1
-                 else u.tolist() if kind == 2 else float(u[0]) if kind == 3
-                 else tuple(u[: f.n_axes].tolist()))
-            g = tuple(g[:2].tolist()) if kind != 2 else g.tolist()
+            u, g = _drawn_rates(rng, f.n_axes)
             if rng.uniform() < 0.05:
                 f.coast(u, g)
             else:

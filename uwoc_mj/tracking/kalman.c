@@ -419,55 +419,52 @@ int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
 /* One period of target_motion.py's two-model IMM (TargetMotionIMM.step on the kernel with
    both models' gains known and a sample above the floor: _mix_native, each model's
    _step_floats with _measure_native, the probabilities and _combine, the same operations in
-   the same order). t is the 2 x 2 transition matrix, mu the models' probabilities (replaced
-   by the new ones). Mixing: c_j = t[0][j] mu_0 + t[1][j] mu_1, w[i][j] = t[i][j] mu_i / c_j,
-   the models' moments mixed in place. Then per model m: when started[m], Q[m][0] = q_gain[m]
-   and the prediction x <- F x + G g, P <- F P F' + Q (G n x n_axes); then
-   uwoc_kalman_target_measure on this sample (g_prev = g, jump_gate[m] and gate[m] as the
-   caller gives them, q_l = q_gain[m] with a previous sample), its 8 numbers into
-   out + 8 m and its status into status[m]. Its log-likelihood l_m = -(nis + log|det S| +
-   rows log_2pi) / 2 (0 when the update was singular or not finite); p_m = c_m exp(l_m -
-   max(l_0, l_1)) (Python's max: l_0 unless l_1 is greater), mu_m = p_m / (p_0 + p_1); the
-   combination (uwoc_kalman_mix of the models with w = mu) into z_out and P_out. Returns the
-   better model (0 when p_0 >= p_1). */
-typedef struct {
-  double* z;
-  double* P;
-  const double* F;
-  const double* G;
-  double* Q;
-  int started, order, have_prev;
-  const int* i_phi;
-  double alpha_decay, r_base, fading, jump_gate, gate, q_gain, y_prev, r_prev;
-  const double* psi_prev;
-} uwoc_target_model;
-
-int uwoc_kalman_target_step(int n, int n_axes, const double* t, double* mu,
-                            uwoc_target_model* models, const double* g, const double* psi,
-                            double y_now, double v_floor, double deg, double log_2pi,
-                            double* z_out, double* P_out, double* out, int* status) {
+   the same order). imm = [t (the 2 x 2 transition matrix), v_floor, deg, log(2 pi)]; mu the
+   models' probabilities (replaced by the new ones). Per model m, arrays[6 m ...] = its z, P
+   (n, n x n, changed in place), F, G (n x n_axes), Q (its gain entry written) and constants
+   [order, alpha_decay, i_phi (two entries), r, jump_gate, q_gain]; period[8 m ...] =
+   [started, fading, gate, has a previous sample, y_prev, r_prev, psi_prev (two entries)].
+   Mixing: c_j = t[0][j] mu_0 + t[1][j] mu_1, w[i][j] = t[i][j] mu_i / c_j, the models'
+   moments mixed in place. Then per model: when started, Q[0] = q_gain and the prediction
+   x <- F x + G g, P <- F P F' + Q; then uwoc_kalman_target_measure on this sample (r_base
+   = r + extra, the jump gate when started, g_prev = g, q_l = q_gain with a previous
+   sample), its 8 numbers into out + 8 m and its status into status[m]. Its log-likelihood
+   l_m = -(nis + log|det S| + rows log(2 pi)) / 2 (0 when the update was singular or not
+   finite); p_m = c_m exp(l_m - max(l_0, l_1)) (Python's max: l_0 unless l_1 is greater),
+   mu_m = p_m / (p_0 + p_1); the combination (uwoc_kalman_mix of the models with w = mu)
+   into z_out and P_out. Returns the better model (0 when p_0 >= p_1). */
+int uwoc_kalman_target_step(int n, int n_axes, const double* imm, double* mu,
+                            double* const* arrays, const double* period, double extra,
+                            const double* g, const double* psi, double y_now, double* z_out,
+                            double* P_out, double* out, int* status) {
+  const double* t = imm;
   const double m0 = mu[0], m1 = mu[1];
   const double c0 = t[0] * m0 + t[2] * m1, c1 = t[1] * m0 + t[3] * m1;
   const double w[4] = {t[0] * m0 / c0, t[1] * m0 / c1, t[2] * m1 / c0, t[3] * m1 / c1};
-  const double* xs[2] = {models[0].z, models[1].z};
-  const double* ps[2] = {models[0].P, models[1].P};
-  double* xo[2] = {models[0].z, models[1].z};
-  double* po[2] = {models[0].P, models[1].P};
+  const double* xs[2] = {arrays[0], arrays[6]};
+  const double* ps[2] = {arrays[1], arrays[7]};
+  double* xo[2] = {arrays[0], arrays[6]};
+  double* po[2] = {arrays[1], arrays[7]};
   uwoc_kalman_mix(2, 2, n, w, xs, ps, xo, po);
   double l[2];
   for (int m = 0; m < 2; m++) {
-    uwoc_target_model* f = &models[m];
-    if (f->started) {
-      f->Q[0] = f->q_gain;
-      uwoc_kalman_predict(n, n_axes, f->z, f->P, f->F, f->G, g, f->Q);
+    double* const* a = arrays + 6 * m;
+    double *z = a[0], *P = a[1], *Q = a[4];
+    const double* k = a[5];
+    const double* f = period + 8 * m;
+    const int started = f[0] != 0.0, have_prev = f[3] != 0.0, order = (int)k[0];
+    const int i_phi[2] = {(int)k[2], (int)k[3]};
+    if (started) {
+      Q[0] = k[6];
+      uwoc_kalman_predict(n, n_axes, z, P, a[2], a[3], g, Q);
     }
     double* o = out + 8 * m;
     status[m] = uwoc_kalman_target_measure(
-        n, n_axes, f->order, f->alpha_decay, f->i_phi, f->z, f->P, psi, y_now, f->r_base,
-        f->fading, v_floor, f->jump_gate, f->have_prev, f->y_prev, f->psi_prev, f->r_prev, g,
-        f->have_prev ? f->q_gain : 0.0, f->gate, deg, o);
+        n, n_axes, order, k[1], i_phi, z, P, psi, y_now, k[4] + extra, f[1], imm[4],
+        started ? k[5] : 0.0, have_prev, f[4], f + 6, f[5], g, have_prev ? k[6] : 0.0, f[2],
+        imm[5], o);
     /* kalman_native.SINGULAR and above: no update, a log-likelihood of 0 */
-    l[m] = status[m] >= 2 ? 0.0 : -0.5 * (o[3] + o[6] + o[7] * log_2pi);
+    l[m] = status[m] >= 2 ? 0.0 : -0.5 * (o[3] + o[6] + o[7] * imm[6]);
   }
   const double top = l[1] > l[0] ? l[1] : l[0];
   const double p0 = c0 * exp(l[0] - top), p1 = c1 * exp(l[1] - top);

@@ -45,21 +45,10 @@ int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
                                const double* psi_prev, double r_prev, const double* g_prev,
                                double q_l, double gate, double deg, double* out);
 
-typedef struct {
-  double* z;
-  double* P;
-  const double* F;
-  const double* G;
-  double* Q;
-  int started, order, have_prev;
-  const int* i_phi;
-  double alpha_decay, r_base, fading, jump_gate, gate, q_gain, y_prev, r_prev;
-  const double* psi_prev;
-} uwoc_target_model;
-int uwoc_kalman_target_step(int n, int n_axes, const double* t, double* mu,
-                            uwoc_target_model* models, const double* g, const double* psi,
-                            double y_now, double v_floor, double deg, double log_2pi,
-                            double* z_out, double* P_out, double* out, int* status);
+int uwoc_kalman_target_step(int n, int n_axes, const double* imm, double* mu,
+                            double* const* arrays, const double* period, double extra,
+                            const double* g, const double* psi, double y_now, double* z_out,
+                            double* P_out, double* out, int* status);
 
 typedef int (*uwoc_quadrant_fn)(void* ctx, int which, double a, double b, double* out);
 int uwoc_kalman_circular_step(int n, int n_axes, const int* i_phi, double* z, double* P,
@@ -778,39 +767,28 @@ static PyObject* target_step(PyObject* self, PyObject* const* args, Py_ssize_t n
     Py_INCREF(result);
     goto done;
   }
-  uwoc_target_model models[2];
-  int i_phi[2][2];
-  double psi_prev[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
+  double* arrays[12];
+  double period[16];
   for (int m = 0; m < 2; m++) {
     const double* k = v[6 * m + 5].buf;
-    uwoc_target_model* f = &models[m];
-    f->z = v[6 * m].buf;
-    f->P = v[6 * m + 1].buf;
-    f->F = v[6 * m + 2].buf;
-    f->G = v[6 * m + 3].buf;
-    f->Q = v[6 * m + 4].buf;
-    f->started = started[m];
-    f->order = (int)k[0];
-    f->alpha_decay = k[1];
+    for (int j = 0; j < 6; j++) arrays[6 * m + j] = v[6 * m + j].buf;
+    const int order = (int)k[0];
+    if (order != 1 && order != 2) ok = 0;
     for (int a = 0; a < axes; a++) {
-      i_phi[m][a] = (int)k[2 + a];
-      if (i_phi[m][a] < 1 || i_phi[m][a] + f->order > n - 1) ok = 0;
+      const int i = (int)k[2 + a];
+      if (i < 1 || i + order > n - 1) ok = 0;  /* phi, omega (, alpha) within z */
     }
-    if (f->order != 1 && f->order != 2) ok = 0;
-    f->i_phi = i_phi[m];
-    f->r_base = k[4] + extra;
-    f->jump_gate = started[m] ? k[5] : 0.0;
-    f->q_gain = k[6];
-    f->fading = fading[m];
-    f->gate = gate[m];
-    f->have_prev = prev[m] != Py_None;
-    f->y_prev = f->r_prev = 0.0;
-    f->psi_prev = psi_prev[m];
-    if (f->have_prev) {
+    double* f = period + 8 * m;
+    f[0] = started[m];
+    f[1] = fading[m];
+    f[2] = gate[m];
+    f[3] = prev[m] != Py_None;
+    f[4] = f[5] = f[6] = f[7] = 0.0;
+    if (prev[m] != Py_None) {
       PyObject* psi_p;
       Py_ssize_t count = 0;
-      if (!PyArg_ParseTuple(prev[m], "dOd", &f->y_prev, &psi_p, &f->r_prev) ||
-          !doubles(psi_p, psi_prev[m], 2, &count)) goto done;
+      if (!PyArg_ParseTuple(prev[m], "dOd", &f[4], &psi_p, &f[5]) ||
+          !doubles(psi_p, f + 6, 2, &count)) goto done;
       if (count != axes) ok = 0;
     }
   }
@@ -820,9 +798,8 @@ static PyObject* target_step(PyObject* self, PyObject* const* args, Py_ssize_t n
   }
   double out[16];
   int status[2];
-  const int best = uwoc_kalman_target_step((int)n, axes, imm, mu, models, g, psi, y_now,
-                                           imm[4], imm[5], imm[6], v[12].buf, v[13].buf, out,
-                                           status);
+  const int best = uwoc_kalman_target_step((int)n, axes, imm, mu, arrays, period, extra, g,
+                                           psi, y_now, v[12].buf, v[13].buf, out, status);
   result = Py_BuildValue("(iddiddiddddiiddiddddi)", best, mu[0], mu[1], status[0], out[0],
                          out[1], (int)out[2], out[3], out[4], out[5], out[6], (int)out[7],
                          status[1], out[8], out[9], (int)out[10], out[11], out[12], out[13],
