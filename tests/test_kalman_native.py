@@ -847,3 +847,33 @@ def test_the_kernels_held_arrays_are_the_arrays_and_follow_their_rebinding(make)
         assert repr(held.nis) == repr(unheld.nis) and held.rejected == unheld.rejected
     assert type(held._held[3][0]).__name__ == "PyCapsule"  # held, not the arrays
     assert held._held[0] is held._kf.x and held._held[1] is held._kf.P
+
+
+def test_the_one_call_periods_refuse_buffers_that_do_not_fit():
+    """``target_step`` and ``circular_step`` name themselves and what does not fit: held
+    buffers too few, a P of the wrong size, an axis's states outside z."""
+    from uwoc_mj.tracking.circular_scan import CircularScanEKF
+    from uwoc_mj.tracking.target_motion import TargetMotionIMM
+
+    imm = TargetMotionIMM(n_axes=2)
+    held = imm._held_buffers()
+    step = kalman_native.functions()[9]
+    args = (0, 0, 0.0, 0.0, 0.0, 0.0, None, None, 0.5, 0.5, (0.0, 0.0), (1.0, 1.0), 1.6, 0.0)
+    with pytest.raises(ValueError, match="target_step: 15 held buffers"):
+        step(held[:-1], *args)
+    wrong = list(held)
+    wrong[1] = np.zeros((3, 3))
+    with pytest.raises(ValueError, match="target_step: sizes do not fit"):
+        step(tuple(wrong), *args)
+    f = CircularScanEKF(n_axes=2)
+    circular = kalman_native.functions()[10]
+
+    def call(i_phi, P):  # noqa: N803
+        return circular(2, 1, 1e-5, 1, 0.0, f.F, f.G, f._q_now, i_phi, f.z, P, (0.0, 0.0),
+                        (0.0, 0.0), (1.0, 1.0), 27.5, 5.0, 1e-3, 0.0, 0, 0.0, f.response,
+                        f.response_slope)
+    assert call(f._i_phi, f.P)[0] == kalman_native.UPDATED
+    with pytest.raises(ValueError, match="circular_step: sizes do not fit"):
+        call(f._i_phi, np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="circular_step: an axis's states do not fit"):
+        call((1, f.n), f.P)
