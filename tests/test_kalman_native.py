@@ -877,3 +877,23 @@ def test_the_one_call_periods_refuse_buffers_that_do_not_fit():
         call(f._i_phi, np.zeros((3, 3)))
     with pytest.raises(ValueError, match="circular_step: an axis's states do not fit"):
         call((1, f.n), f.P)
+
+
+def test_a_stepped_target_motion_imm_pickles_and_its_copy_steps_alike():
+    """The one call's held buffers (capsules) are left out of a copy's state and held again
+    by the copy: a pickled and a deep-copied IMM step on as the original does."""
+    import copy
+    import pickle
+
+    from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.target_motion import TargetMotionIMM
+
+    f = TargetMotionIMM(n_axes=2)
+    reading = Reading(v_d=5.0, psi_deg=(1.0, 2.0), gimbal_rate_deg=(0.0, 0.0))
+    for _ in range(3):
+        f.step(reading, (0.0, 0.0))
+    assert f._held is not None
+    copies = [pickle.loads(pickle.dumps(f)), copy.deepcopy(f)]
+    ours = f.step(reading, (0.1, 0.0)).tobytes()
+    for g in copies:
+        assert g.step(reading, (0.1, 0.0)).tobytes() == ours and g._held[4] is g.z
