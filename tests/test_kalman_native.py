@@ -173,6 +173,18 @@ def test_the_target_motion_terms_are_h_and_its_jacobian_bit_for_bit(n_axes, orde
             assert H == f.jacobian(z, psi, prev, g_prev).ravel().tolist()
 
 
+def _target_reading(rng, g):
+    """A target-motion sample: a level of 5 V that dims fivefold (a gain jump) or goes dark
+    now and then, noisy, on a wide scan, with extra variance."""
+    from uwoc_mj.tracking.readings import Reading
+
+    level = 5.0 * (0.2 if rng.uniform() < 0.05 else 1.0) * (
+        0.0 if rng.uniform() < 0.03 else 1.0)
+    v_d = max(level + rng.normal(0.0, 0.1), 0.0)
+    return Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 6.0, 2)), gimbal_rate_deg=g,
+                   extra_variance=float(rng.uniform(0.0, 1e-3)))
+
+
 @pytest.mark.parametrize("n_axes, order, two_sample, gate", [
     (1, 2, True, 0.0), (1, 1, True, 9.0), (2, 2, True, 0.0), (2, 2, False, 6.0)])
 def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
@@ -182,7 +194,6 @@ def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
     (dips below the floor, jumps), scans, gimbal rates, extra variance and fading, coasts,
     with and without the previous sample, with the gate: z, P, NIS, its rows, the
     log-likelihood, jumps, rejections and the innovation."""
-    from uwoc_mj.tracking.readings import Reading
     from uwoc_mj.tracking.target_motion import TargetMotionEKF
 
     def drive(f, seed):
@@ -195,12 +206,7 @@ def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
             if rng.uniform() < 0.08:
                 f.coast(u, g)
             else:
-                level = 5.0 * (0.2 if rng.uniform() < 0.05 else 1.0) * (
-                    0.0 if rng.uniform() < 0.03 else 1.0)
-                v_d = max(level + rng.normal(0.0, 0.1), 0.0)
-                reading = Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 6.0, 2)),
-                                  gimbal_rate_deg=g,
-                                  extra_variance=float(rng.uniform(0.0, 1e-3)))
+                reading = _target_reading(rng, g)
                 f.step(reading, u)
             out.append((f.z.tobytes(), f.P.tobytes(), repr(f.nis), f.nis_dim,
                         repr(f.log_likelihood), f.jumped, f.rejected, f.last_innovation))
@@ -220,6 +226,75 @@ def test_a_target_motion_sample_in_one_call_is_the_three_steps_bit_for_bit(
     assert {("rows", 1), ("jumped", True)} <= seen
     assert ("rows", 2) in seen or not two_sample
     assert ("rejected", True) in seen or not gate
+
+
+def _drawn_rates(rng, n_axes: int):
+    """(u_{k-1}, the gimbal's rate) drawn as a period's callers may pass them: tuples of
+    floats, of numpy's floats, lists longer than the axes, a scalar u, a tuple of n_axes."""
+    u, g = rng.normal(0.0, 0.3, 3), rng.normal(0.0, 0.5, 3)
+    kind = rng.integers(5)
+    u = (tuple(u.tolist()) if kind == 0 else tuple(u) if kind == 1
+         else u.tolist() if kind == 2 else float(u[0]) if kind == 3
+         else tuple(u[:n_axes].tolist()))
+    return u, tuple(g[:2].tolist()) if kind != 2 else g.tolist()
+
+
+@pytest.mark.parametrize("n_axes, x1_0, p_stay, gated", [
+    (1, 5.0, 0.999, False), (2, 5.0, 0.999, False), (1, None, 0.9, True), (2, None, 0.98, True)])
+def test_a_target_motion_period_in_one_call_is_the_imms_steps_bit_for_bit(
+        n_axes, x1_0, p_stay, gated):
+    """The target-motion IMM's period on the kernel in one ``target_step`` (the mixing, both
+    models' prediction and measurement, the probabilities, the combination) gives the steps'
+    numbers bit for bit on random samples: dips below the floor, gain jumps, scans, gimbal
+    rates and u_{k-1} as tuples, lists, numpy floats and a scalar, extra variance, the
+    estimated fading, coasts, restarts from a fit and reacquisitions, the gain unknown at
+    the start, the gate: the mixture's z, P, mu, NIS and x, and each model's z, P, NIS,
+    log-likelihood, jump, rejections, previous sample and rates."""
+    from uwoc_mj.tracking.target_motion import TargetMotionIMM
+
+    def drive(f, seed):
+        rng = np.random.default_rng(seed)
+        for model in f.models:
+            model.use_fading("estimated")
+            model.gate = 4.0 if gated else 0.0
+        out = []
+        for _ in range(400):
+            u, g = _drawn_rates(rng, n_axes)
+            what = rng.uniform()
+            if what < 0.06:
+                x = f.coast(u, g)
+            elif what < 0.07:
+                f.start_from(5.0, (0.5, -0.3), 1.0)
+                x = f.x
+            else:
+                reading = _target_reading(rng, g)
+                x = f.step(reading, u)
+                if rng.uniform() < 0.01:
+                    x = f.reacquire(reading, 1.0)
+            models = tuple((m.z.tobytes(), m.P.tobytes(), repr(m.nis), m.nis_dim,
+                            repr(m.log_likelihood), m.jumped, m.rejected, m._rejections,
+                            repr(m._prev), repr(m._g_prev), repr(m._g_next),
+                            repr(m.fading_variance())) for m in f.models)
+            out.append((x.tobytes(), f.z.tobytes(), f.P.tobytes(), f.mu.tobytes(),
+                        repr(f.nis), f.nis_dim, models))
+        return out
+
+    kwargs = {"n_axes": n_axes, "x1_0": x1_0, "p_stay": p_stay}
+    calls = []
+    for seed in (7, 8):
+        one, steps = TargetMotionIMM(**kwargs), TargetMotionIMM(**kwargs)
+        assert one.step_in_one_call  # a run's path
+        native = list(one._native)
+        kernel = native[9]
+        native[9] = lambda *a, kernel=kernel: calls.append(1) or kernel(*a)
+        one._native = tuple(native)
+        steps.step_in_one_call = False
+        ours, theirs = drive(one, seed), drive(steps, seed)
+        assert ours == theirs
+        rows = {m[3] for *_, models in ours for m in models}
+        assert {1, 2} <= rows and any(m[5] for *_, models in ours for m in models)  # a jump
+        assert not gated or any(m[6] for *_, models in ours for m in models)  # a rejection
+    assert len(calls) > 600  # the one call was taken
 
 
 def test_a_target_motion_sample_in_one_call_computes_its_terms_only_in_the_kernel():
@@ -490,6 +565,85 @@ def test_the_circular_scans_two_axis_terms_are_the_general_formula_bit_for_bit()
                 assert f.terms(z, psi) == f._axis_terms(z, psi)
 
 
+def _lens_like(t):
+    """A narrow response that falls to an int 0 past its edge (a user's may)."""
+    return 1.0 / (1.0 + t * t) if t < 2.5 else 0
+
+
+@pytest.mark.parametrize("n_axes, lens, gated, x1_0", [
+    (2, False, False, 5.0), (2, True, True, 5.0), (1, True, False, None), (1, False, True, 5.0)])
+def test_a_circular_scan_period_in_one_call_is_the_steps_bit_for_bit(n_axes, lens, gated, x1_0):
+    """The circular scan's period on the kernel in one ``circular_step`` (Q's gain entry with
+    the level's walk, the prediction, eq. 6's saturated rate, the terms through the
+    response, the update) gives BearingEKF's steps' numbers bit for bit on random samples:
+    u_{k-1} and the gimbal's rate as tuples, numpy's floats, lists and a scalar, dark and
+    faded samples, the estimated fading, coasts, the gain unknown at the start, the gate,
+    the paper's cos and a lens-like response: z, P, NIS, log-likelihood, rejections, the
+    rates, the level's walk and the scan's radius."""
+    from uwoc_mj.tracking.circular_scan import CircularScanEKF
+    from uwoc_mj.tracking.readings import Reading
+
+    def drive(f, seed):
+        rng = np.random.default_rng(seed)
+        f.use_fading("estimated")
+        out = []
+        for _ in range(400):
+            u, g = _drawn_rates(rng, n_axes)
+            if rng.uniform() < 0.05:
+                x = f.coast(u, g)
+            else:
+                dark = rng.uniform() < 0.05
+                v_d = 0.0 if dark else max(5.0 * rng.uniform(0.3, 1.0) + rng.normal(0.0, 0.1),
+                                           0.0)
+                reading = Reading(v_d=v_d, psi_deg=tuple(rng.normal(0.0, 1.5, 2).tolist()),
+                                  gimbal_rate_deg=g, dark=dark,
+                                  extra_variance=float(rng.uniform(0.0, 1e-3)))
+                x = f.step(reading, u)
+            out.append((x.tobytes(), f.z.tobytes(), f.P.tobytes(), repr(f.nis), f.nis_dim,
+                        repr(f.log_likelihood), f.rejected, f._rejections, repr(f._g_prev),
+                        repr(f._g_next), repr(f._level_walk), repr(f.amplitude_deg),
+                        repr(f.fading_variance())))
+        return out
+
+    kwargs = {"n_axes": n_axes, "x1_0": x1_0, "gate": 3.0 if gated else 0.0}
+    if lens:
+        kwargs |= {"response": _lens_like,
+                   "response_slope": lambda t: -2.0 * t / (1.0 + t * t) ** 2 if t < 2.5 else 0.0}
+    calls = []
+    for seed in (9, 10):
+        one, steps = CircularScanEKF(**kwargs), CircularScanEKF(**kwargs)
+        assert one.step_in_one_call and one._one_call_fits  # a run's path
+        native = list(one._native)
+        kernel = native[10]
+        native[10] = lambda *a, kernel=kernel: calls.append(1) or kernel(*a)
+        one._native = tuple(native)
+        steps.step_in_one_call = False
+        ours, theirs = drive(one, seed), drive(steps, seed)
+        assert ours == theirs
+        assert not gated or any(rejected for *_, rejected, _, _, _, _, _, _ in ours)
+    assert len(calls) > 500  # the one call was taken (a scalar u falls back to the steps)
+
+
+def test_a_circular_scan_of_the_users_own_terms_keeps_the_steps():
+    """A subclass with its own terms is measured by them (BearingEKF's steps), not by the
+    one call's copy of the class's."""
+    from uwoc_mj.tracking.circular_scan import CircularScanEKF
+    from uwoc_mj.tracking.readings import Reading
+
+    class Doubled(CircularScanEKF):
+        def terms(self, z, psi):
+            predicted, row = super().terms(z, psi)
+            return 2.0 * predicted, [2.0 * h for h in row]
+
+    own, plain = Doubled(n_axes=2), CircularScanEKF(n_axes=2)
+    assert not own._one_call_fits and plain._one_call_fits
+    reading = Reading(v_d=8.0, psi_deg=(1.0, 0.5), gimbal_rate_deg=(0.0, 0.0))
+    for f in (own, plain):
+        for _ in range(3):
+            f.step(reading, (0.0, 0.0))
+    assert abs(own.z[0] - 4.0) < abs(plain.z[0] - 4.0)  # its gain reads half the level
+
+
 def _quadrant_trackers():
     """Quadrant trackers over their options: the narrow link's own (the receiver's compiled
     cuts, the radial sum), and linear responses with the cos sum, R of q given or from the
@@ -597,12 +751,7 @@ def test_a_quadrant_period_in_one_call_is_the_steps_bit_for_bit(name, make):
         f.use_fading("estimated")
         out = []
         for _ in range(400):
-            u, g = rng.normal(0.0, 0.3, 3), rng.normal(0.0, 0.5, 3)
-            kind = rng.integers(5)
-            u = (tuple(u.tolist()) if kind == 0 else tuple(u) if kind == 1
-                 else u.tolist() if kind == 2 else float(u[0]) if kind == 3
-                 else tuple(u[: f.n_axes].tolist()))
-            g = tuple(g[:2].tolist()) if kind != 2 else g.tolist()
+            u, g = _drawn_rates(rng, f.n_axes)
             if rng.uniform() < 0.05:
                 f.coast(u, g)
             else:
@@ -698,3 +847,53 @@ def test_the_kernels_held_arrays_are_the_arrays_and_follow_their_rebinding(make)
         assert repr(held.nis) == repr(unheld.nis) and held.rejected == unheld.rejected
     assert type(held._held[3][0]).__name__ == "PyCapsule"  # held, not the arrays
     assert held._held[0] is held._kf.x and held._held[1] is held._kf.P
+
+
+def test_the_one_call_periods_refuse_buffers_that_do_not_fit():
+    """``target_step`` and ``circular_step`` name themselves and what does not fit: held
+    buffers too few, a P of the wrong size, an axis's states outside z."""
+    from uwoc_mj.tracking.circular_scan import CircularScanEKF
+    from uwoc_mj.tracking.target_motion import TargetMotionIMM
+
+    imm = TargetMotionIMM(n_axes=2)
+    held = imm._held_buffers()
+    step = kalman_native.functions()[9]
+    args = (0, 0, 0.0, 0.0, 0.0, 0.0, None, None, 0.5, 0.5, (0.0, 0.0), (1.0, 1.0), 1.6, 0.0)
+    with pytest.raises(ValueError, match="target_step: 15 held buffers"):
+        step(held[:-1], *args)
+    wrong = list(held)
+    wrong[1] = np.zeros((3, 3))
+    with pytest.raises(ValueError, match="target_step: sizes do not fit"):
+        step(tuple(wrong), *args)
+    f = CircularScanEKF(n_axes=2)
+    circular = kalman_native.functions()[10]
+
+    def call(i_phi, P):  # noqa: N803
+        return circular(2, 1, 1e-5, 1, 0.0, f.F, f.G, f._q_now, i_phi, f.z, P, (0.0, 0.0),
+                        (0.0, 0.0), (1.0, 1.0), 27.5, 5.0, 1e-3, 0.0, 0, 0.0, f.response,
+                        f.response_slope)
+    assert call(f._i_phi, f.P)[0] == kalman_native.UPDATED
+    with pytest.raises(ValueError, match="circular_step: sizes do not fit"):
+        call(f._i_phi, np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="circular_step: an axis's states do not fit"):
+        call((1, f.n), f.P)
+
+
+def test_a_stepped_target_motion_imm_pickles_and_its_copy_steps_alike():
+    """The one call's held buffers (capsules) are left out of a copy's state and held again
+    by the copy: a pickled and a deep-copied IMM step on as the original does."""
+    import copy
+    import pickle
+
+    from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.target_motion import TargetMotionIMM
+
+    f = TargetMotionIMM(n_axes=2)
+    reading = Reading(v_d=5.0, psi_deg=(1.0, 2.0), gimbal_rate_deg=(0.0, 0.0))
+    for _ in range(3):
+        f.step(reading, (0.0, 0.0))
+    assert f._held is not None
+    copies = [pickle.loads(pickle.dumps(f)), copy.deepcopy(f)]
+    ours = f.step(reading, (0.1, 0.0)).tobytes()
+    for g in copies:
+        assert g.step(reading, (0.1, 0.0)).tobytes() == ours and g._held[4] is g.z

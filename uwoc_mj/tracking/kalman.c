@@ -18,6 +18,12 @@
               two_axis_rate_terms (six, x1's change per period last).
     a target-motion model's measurement: its log terms, the gain-jump test and the update
               (target_motion.py's TargetMotionEKF._measure, the same operations).
+    the circular scan's period: Q's gain entry, the prediction, eq. 6, the terms through its
+              response and the update (circular_scan.py's CircularScanEKF._step, the same
+              operations).
+    the target-motion IMM's period: the mixing, each model's prediction and measurement,
+              the models' likelihoods and probabilities, their combination
+              (target_motion.py's TargetMotionIMM.step, the same operations).
     the quadrant tracker's sample: its saturation rule, rows, R, terms and the update
               (quadrant.py's QuadrantKF._measure, the same operations; its responses
               evaluated through a function the caller gives).
@@ -32,7 +38,7 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 8; }
+int uwoc_kalman_layout(void) { return 10; }
 
 /* The quadrant tracker's responses (uwoc_kalman_quadrant_measure says which is which): the
    value into *out, 0 when the evaluation failed. */
@@ -407,6 +413,127 @@ int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
   out[5] = result[2];
   out[6] = result[3];
   out[7] = rows;
+  return status;
+}
+
+/* One period of target_motion.py's two-model IMM (TargetMotionIMM.step on the kernel with
+   both models' gains known and a sample above the floor: _mix_native, each model's
+   _step_floats with _measure_native, the probabilities and _combine, the same operations in
+   the same order). imm = [t (the 2 x 2 transition matrix), v_floor, deg, log(2 pi)]; mu the
+   models' probabilities (replaced by the new ones). Per model m, arrays[6 m ...] = its z, P
+   (n, n x n, changed in place), F, G (n x n_axes), Q (its gain entry written) and constants
+   [order, alpha_decay, i_phi (two entries), r, jump_gate, q_gain]; period[8 m ...] =
+   [started, fading, gate, has a previous sample, y_prev, r_prev, psi_prev (two entries)].
+   Mixing: c_j = t[0][j] mu_0 + t[1][j] mu_1, w[i][j] = t[i][j] mu_i / c_j, the models'
+   moments mixed in place. Then per model: when started, Q[0] = q_gain and the prediction
+   x <- F x + G g, P <- F P F' + Q; then uwoc_kalman_target_measure on this sample (r_base
+   = r + extra, the jump gate when started, g_prev = g, q_l = q_gain with a previous
+   sample), its 8 numbers into out + 8 m and its status into status[m]. Its log-likelihood
+   l_m = -(nis + log|det S| + rows log(2 pi)) / 2 (0 when the update was singular or not
+   finite); p_m = c_m exp(l_m - max(l_0, l_1)) (Python's max: l_0 unless l_1 is greater),
+   mu_m = p_m / (p_0 + p_1); the combination (uwoc_kalman_mix of the models with w = mu)
+   into z_out and P_out. Returns the better model (0 when p_0 >= p_1). */
+int uwoc_kalman_target_step(int n, int n_axes, const double* imm, double* mu,
+                            double* const* arrays, const double* period, double extra,
+                            const double* g, const double* psi, double y_now, double* z_out,
+                            double* P_out, double* out, int* status) {
+  const double* t = imm;
+  const double m0 = mu[0], m1 = mu[1];
+  const double c0 = t[0] * m0 + t[2] * m1, c1 = t[1] * m0 + t[3] * m1;
+  const double w[4] = {t[0] * m0 / c0, t[1] * m0 / c1, t[2] * m1 / c0, t[3] * m1 / c1};
+  const double* xs[2] = {arrays[0], arrays[6]};
+  const double* ps[2] = {arrays[1], arrays[7]};
+  double* xo[2] = {arrays[0], arrays[6]};
+  double* po[2] = {arrays[1], arrays[7]};
+  uwoc_kalman_mix(2, 2, n, w, xs, ps, xo, po);
+  double l[2];
+  for (int m = 0; m < 2; m++) {
+    double* const* a = arrays + 6 * m;
+    double *z = a[0], *P = a[1], *Q = a[4];
+    const double* k = a[5];
+    const double* f = period + 8 * m;
+    const int started = f[0] != 0.0, have_prev = f[3] != 0.0, order = (int)k[0];
+    const int i_phi[2] = {(int)k[2], (int)k[3]};
+    if (started) {
+      Q[0] = k[6];
+      uwoc_kalman_predict(n, n_axes, z, P, a[2], a[3], g, Q);
+    }
+    double* o = out + 8 * m;
+    status[m] = uwoc_kalman_target_measure(
+        n, n_axes, order, k[1], i_phi, z, P, psi, y_now, k[4] + extra, f[1], imm[4],
+        started ? k[5] : 0.0, have_prev, f[4], f + 6, f[5], g, have_prev ? k[6] : 0.0, f[2],
+        imm[5], o);
+    /* kalman_native.SINGULAR and above: no update, a log-likelihood of 0 */
+    l[m] = status[m] >= 2 ? 0.0 : -0.5 * (o[3] + o[6] + o[7] * imm[6]);
+  }
+  const double top = l[1] > l[0] ? l[1] : l[0];
+  const double p0 = c0 * exp(l[0] - top), p1 = c1 * exp(l[1] - top);
+  const double total = p0 + p1;
+  mu[0] = p0 / total;
+  mu[1] = p1 / total;
+  uwoc_kalman_mix(2, 1, n, mu, xs, ps, &z_out, &P_out);
+  return p0 >= p1 ? 0 : 1;
+}
+
+/* One period of circular_scan.py's filter on the kernel with its gain known (BearingEKF's
+   _step_floats with CircularScanEKF's _q_gain_now, terms and _measure, the same operations
+   in the same order). When `started`: Q's gain entry q = q_gain m^2, m = max(|z_0|, 1e-3)
+   (Python's max and `** 2`, libm's pow), raised to walk m^2 when `level_walk` and that is
+   greater; then x <- F x + B g, P <- F P F' + Q (B n x n_axes). g_next = min(max(g + u,
+   -limit), limit) per axis. The terms at the prediction: a = phi + psi per axis, theta =
+   sqrt(sum a^2), g = response(theta) (fn's which 0), the Jacobian row [g, d a per axis] with
+   d = z_0 response'(theta) / theta (which 1) where theta > 1e-9; predicted = z_0 g, fading
+   = fading_variance predicted^2; the update on v_d - predicted with R = r_base + fading, the
+   gain held when `dark`, P symmetrised. out = [nis, y_0, S_00, log|det S|, predicted,
+   fading]; returns uwoc_kalman_update's status, or -1 when fn failed (nothing updated). */
+int uwoc_kalman_circular_step(int n, int n_axes, const int* i_phi, double* z, double* P,
+                              const double* F, const double* B, double* Q, int started,
+                              double q_gain, int level_walk, double walk, const double* g,
+                              const double* u, double limit, double* g_next,
+                              const double* psi, double v_d, double r_base,
+                              double fading_variance, int dark, double gate,
+                              uwoc_quadrant_fn fn, void* ctx, double* out) {
+  if (started) {
+    volatile double two = 2.0;  /* Python's `** 2`: pow, not folded into m * m */
+    const double a = fabs(z[0]);
+    const double m = (1e-3 > a) ? 1e-3 : a;
+    double q = q_gain * pow(m, two);
+    if (level_walk) {
+      const double w = walk * pow(m, two);
+      if (w > q) q = w;
+    }
+    Q[0] = q;
+    uwoc_kalman_predict(n, n_axes, z, P, F, B, g, Q);
+  }
+  for (int k = 0; k < n_axes; k++) {
+    double v = g[k] + u[k];
+    if (-limit > v) v = -limit;
+    if (limit < v) v = limit;
+    g_next[k] = v;
+  }
+  double ang[2];
+  double sum = 0.0;
+  for (int k = 0; k < n_axes; k++) {
+    ang[k] = z[i_phi[k]] + psi[k];
+    sum += ang[k] * ang[k];
+  }
+  const double theta = sqrt(sum);
+  double response, slope;
+  if (!fn(ctx, 0, theta, 0.0, &response)) return -1;
+  double H[UWOC_KALMAN_MAX_N] = {0.0};
+  H[0] = response;
+  if (theta > 1e-9) {
+    if (!fn(ctx, 1, theta, 0.0, &slope)) return -1;
+    const double d = z[0] * slope / theta;
+    for (int k = 0; k < n_axes; k++) H[i_phi[k]] = d * ang[k];
+  }
+  const double predicted = z[0] * response;
+  const double fading = fading_variance * predicted * predicted;
+  const double y[1] = {v_d - predicted};
+  const double R[1] = {r_base + fading};
+  const int status = uwoc_kalman_update(n, 1, z, P, H, y, R, 1, 0.0, gate, dark, 1, out);
+  out[4] = predicted;
+  out[5] = fading;
   return status;
 }
 

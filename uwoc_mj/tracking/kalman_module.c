@@ -45,7 +45,19 @@ int uwoc_kalman_target_measure(int n, int n_axes, int order, double alpha_decay,
                                const double* psi_prev, double r_prev, const double* g_prev,
                                double q_l, double gate, double deg, double* out);
 
+int uwoc_kalman_target_step(int n, int n_axes, const double* imm, double* mu,
+                            double* const* arrays, const double* period, double extra,
+                            const double* g, const double* psi, double y_now, double* z_out,
+                            double* P_out, double* out, int* status);
+
 typedef int (*uwoc_quadrant_fn)(void* ctx, int which, double a, double b, double* out);
+int uwoc_kalman_circular_step(int n, int n_axes, const int* i_phi, double* z, double* P,
+                              const double* F, const double* B, double* Q, int started,
+                              double q_gain, int level_walk, double walk, const double* g,
+                              const double* u, double limit, double* g_next,
+                              const double* psi, double v_d, double r_base,
+                              double fading_variance, int dark, double gate,
+                              uwoc_quadrant_fn fn, void* ctx, double* out);
 int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z, double* P,
                                  double* saturated, const double* psi, double v_d,
                                  double extra, int have_qpd, const double* qpd,
@@ -696,6 +708,186 @@ static PyObject* quadrant_step(PyObject* self, PyObject* const* args, Py_ssize_t
   return out;
 }
 
+/* The buffers of target_step's `held`: per model z, P (writable), F, G, Q (writable) and its
+   constants [order, alpha_decay, i_phi (two entries), r, jump_gate, q_gain]; then the IMM's
+   z and P (writable) and its constants [t (2 x 2), v_floor, deg, log(2 pi), n_axes]. */
+#define TARGET_HELD 15
+
+/* target_step(held, started_0, started_1, fading_0, fading_1, gate_0, gate_1, prev_0, prev_1,
+   mu_0, mu_1, gimbal_rate, psi, y_now, extra) -> (best, mu_0, mu_1, then per model: status,
+   level, r_now, jumped, nis, y_0, S_00, log|det S|, rows), or None when the gimbal's rate or
+   psi is not a tuple or list of at least n_axes floats (nothing done): kalman.c's
+   uwoc_kalman_target_step, one period of target_motion.py's IMM. held: TARGET_HELD buffers
+   (arrays, or capsules of hold) as above; prev_m None or (y_prev, psi_prev, r_prev); the
+   jump gate is the model's when started_m, else 0; r_base = r + extra. */
+static PyObject* target_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  PyObject *held, *prev[2], *g_obj, *psi_obj;
+  int started[2];
+  double fading[2], gate[2], mu[2], y_now, extra;
+  if (!parse("target_step", args, nargs, "O!ppddddOOddOOdd", &PyTuple_Type, &held,
+             &started[0], &started[1], &fading[0], &fading[1], &gate[0], &gate[1], &prev[0],
+             &prev[1], &mu[0], &mu[1], &g_obj, &psi_obj, &y_now, &extra)) {
+    return NULL;
+  }
+  if (PyTuple_GET_SIZE(held) != TARGET_HELD) {
+    PyErr_Format(PyExc_ValueError, "_kalman.target_step: %d held buffers expected", TARGET_HELD);
+    return NULL;
+  }
+  Py_buffer v[TARGET_HELD];
+  int taken = 0, ok = 1;
+  static const int writable[TARGET_HELD] = {1, 1, 0, 0, 1, 0, 1, 1, 0, 0, 1, 0, 1, 1, 0};
+  for (; taken < TARGET_HELD; taken++) {
+    const int got = uwoc_float64(PyTuple_GET_ITEM(held, taken), &v[taken], writable[taken]);
+    if (got != 1) {
+      if (got < 0) PyErr_SetString(PyExc_TypeError, "_kalman.target_step: float64 buffers");
+      ok = 0;
+      break;
+    }
+  }
+  PyObject* result = NULL;
+  if (!ok) goto done;
+  const double* imm = v[14].buf;
+  const Py_ssize_t n = doubles_in(&v[12]);
+  const int axes = doubles_in(&v[14]) == 8 ? (int)imm[7] : 0;
+  ok = (axes == 1 || axes == 2) && n >= 2 && n <= uwoc_kalman_max_n() &&
+       doubles_in(&v[13]) == n * n;
+  for (int m = 0; m < 2 && ok; m++) {
+    const Py_buffer* b = v + 6 * m;
+    ok = doubles_in(&b[0]) == n && doubles_in(&b[1]) == n * n && doubles_in(&b[2]) == n * n &&
+         doubles_in(&b[3]) == n * axes && doubles_in(&b[4]) == n * n &&
+         doubles_in(&b[5]) == 7;
+  }
+  if (!ok) {
+    PyErr_SetString(PyExc_ValueError, "_kalman.target_step: sizes do not fit");
+    goto done;
+  }
+  double g[2], psi[2];
+  if (!float_entries(g_obj, axes, g) || !float_entries(psi_obj, axes, psi)) {
+    result = Py_None;
+    Py_INCREF(result);
+    goto done;
+  }
+  double* arrays[12];
+  double period[16];
+  for (int m = 0; m < 2; m++) {
+    const double* k = v[6 * m + 5].buf;
+    for (int j = 0; j < 6; j++) arrays[6 * m + j] = v[6 * m + j].buf;
+    const int order = (int)k[0];
+    if (order != 1 && order != 2) ok = 0;
+    for (int a = 0; a < axes; a++) {
+      const int i = (int)k[2 + a];
+      if (i < 1 || i + order > n - 1) ok = 0;  /* phi, omega (, alpha) within z */
+    }
+    double* f = period + 8 * m;
+    f[0] = started[m];
+    f[1] = fading[m];
+    f[2] = gate[m];
+    f[3] = prev[m] != Py_None;
+    f[4] = f[5] = f[6] = f[7] = 0.0;
+    if (prev[m] != Py_None) {
+      PyObject* psi_p;
+      Py_ssize_t count = 0;
+      if (!PyArg_ParseTuple(prev[m], "dOd", &f[4], &psi_p, &f[5]) ||
+          !doubles(psi_p, f + 6, 2, &count)) goto done;
+      if (count != axes) ok = 0;
+    }
+  }
+  if (!ok) {
+    PyErr_SetString(PyExc_ValueError, "_kalman.target_step: a model's states do not fit");
+    goto done;
+  }
+  double out[16];
+  int status[2];
+  const int best = uwoc_kalman_target_step((int)n, axes, imm, mu, arrays, period, extra, g,
+                                           psi, y_now, v[12].buf, v[13].buf, out, status);
+  result = Py_BuildValue("(iddiddiddddiiddiddddi)", best, mu[0], mu[1], status[0], out[0],
+                         out[1], (int)out[2], out[3], out[4], out[5], out[6], (int)out[7],
+                         status[1], out[8], out[9], (int)out[10], out[11], out[12], out[13],
+                         out[14], (int)out[15]);
+done:
+  for (int k = 0; k < taken; k++) PyBuffer_Release(&v[k]);
+  return result;
+}
+
+/* The circular scan's response g(theta) (which 0) and its slope (which 1): Python callables. */
+static int circular_response(void* ctx, int which, double a, double b, double* out) {
+  (void)b;
+  PyObject* arg = PyFloat_FromDouble(a);
+  if (arg == NULL) return 0;
+  PyObject* r = PyObject_Vectorcall(((PyObject**)ctx)[which], &arg, 1, NULL);
+  Py_DECREF(arg);
+  if (r == NULL) return 0;
+  *out = PyFloat_CheckExact(r) ? PyFloat_AS_DOUBLE(r) : PyFloat_AsDouble(r);
+  Py_DECREF(r);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* circular_step(n_axes, started, q_gain, level_walk, walk, F, B, Q, i_phi, z, P, u_prev,
+   gimbal_rate, psi, rate_limit, v_d, r_base, fading_variance, dark, gate, response,
+   response_slope) -> (status, nis, y_0, S_00, log|det S|, predicted, fading, g, g_next), or
+   None when u_prev, gimbal_rate or psi is not a tuple or list of at least n_axes floats
+   (nothing done; the first n_axes entries are taken, as _floats does): kalman.c's
+   uwoc_kalman_circular_step, one period of circular_scan.py's filter; i_phi one entry per
+   axis. */
+static PyObject* circular_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  int axes, started, level_walk, dark;
+  double q_gain, walk, limit, v_d, r_base, fading_variance, gate;
+  PyObject *i_obj, *u_obj, *g_obj, *psi_obj, *fns[2];
+  Py_buffer b[5];
+  memset(b, 0, sizeof(b));
+  if (!parse("circular_step", args, nargs, "ipdpdy*y*w*Ow*w*OOOddddpdOO", &axes, &started,
+             &q_gain, &level_walk, &walk, &b[0], &b[1], &b[2], &i_obj, &b[3], &b[4], &u_obj,
+             &g_obj, &psi_obj, &limit, &v_d, &r_base, &fading_variance, &dark, &gate, &fns[0],
+             &fns[1])) {
+    return NULL;
+  }
+  PyObject* result = NULL;
+  double u[2], g[2], psi[2], g_next[2], i_phi_d[2];
+  Py_ssize_t count = 0;
+  const Py_ssize_t n = doubles_in(&b[3]);
+  if (axes < 1 || axes > 2 || !doubles(i_obj, i_phi_d, 2, &count) || count != axes ||
+      n < 2 || n > uwoc_kalman_max_n() || doubles_in(&b[4]) != n * n ||
+      doubles_in(&b[0]) != n * n || doubles_in(&b[1]) != n * axes ||
+      doubles_in(&b[2]) != n * n) {
+    if (!PyErr_Occurred()) {
+      PyErr_SetString(PyExc_ValueError, "_kalman.circular_step: sizes do not fit");
+    }
+    goto done;
+  }
+  int i_phi[2];
+  for (int a = 0; a < axes; a++) {
+    i_phi[a] = (int)i_phi_d[a];
+    if (i_phi[a] < 1 || i_phi[a] > n - 1) {
+      PyErr_SetString(PyExc_ValueError, "_kalman.circular_step: an axis's states do not fit");
+      goto done;
+    }
+  }
+  if (!float_entries(u_obj, axes, u) || !float_entries(g_obj, axes, g) ||
+      !float_entries(psi_obj, axes, psi)) {
+    result = Py_None;
+    Py_INCREF(result);
+    goto done;
+  }
+  double out[6];
+  const int status = uwoc_kalman_circular_step(
+      (int)n, axes, i_phi, b[3].buf, b[4].buf, b[0].buf, b[1].buf, b[2].buf, started, q_gain,
+      level_walk, walk, g, u, limit, g_next, psi, v_d, r_base, fading_variance, dark, gate,
+      circular_response, fns, out);
+  if (status < 0) goto done;
+  PyObject* g_t = float_tuple(g, axes);
+  PyObject* n_t = float_tuple(g_next, axes);
+  if (g_t != NULL && n_t != NULL) {
+    result = Py_BuildValue("(iddddddNN)", status, out[0], out[1], out[2], out[3], out[4],
+                           out[5], g_t, n_t);
+  } else {
+    Py_XDECREF(g_t);
+    Py_XDECREF(n_t);
+  }
+done:
+  release(b, 5);
+  return result;
+}
+
 /* float(item) as Python's float() takes a number (a float, numpy's scalars, an int). */
 static int as_double(PyObject* item, double* out) {
   *out = PyFloat_CheckExact(item) ? PyFloat_AS_DOUBLE(item) : PyFloat_AsDouble(item);
@@ -790,6 +982,10 @@ static PyMethodDef methods[] = {
    "One period of the quadrant tracker: Q's gain entry, predict, eq. 6, the measurement."},
   {"range_observe", (PyCFunction)(void (*)(void))range_observe, METH_FASTCALL,
    "The quadrant linear range's saturation signs from a sample (quadrant_recovery.py)."},
+  {"target_step", (PyCFunction)(void (*)(void))target_step, METH_FASTCALL,
+   "One period of the target-motion IMM: mixing, the models' periods, mu, the combination."},
+  {"circular_step", (PyCFunction)(void (*)(void))circular_step, METH_FASTCALL,
+   "One period of the circular scan's filter: Q's gain entry, predict, eq. 6, the update."},
   {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
    "hold(array, writable): the array's float64 buffer acquired once (py_buffer.h), read by "
    "every buffer argument in the array's place."},
