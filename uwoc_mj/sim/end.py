@@ -461,10 +461,18 @@ class End:
             extra = noise_variance(0.0 if 0.0 > x1_hat else x1_hat)
         reading = self._reading(meas, psi_deg, extra)
         supervisor = self.pointing.supervisor
-        decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
-                                  self._encoder_deg,
-                                  noise_variance(0.0 if 0.0 > meas.v_d else meas.v_d),
-                                  meas.saturated)
+        variance = noise_variance(0.0 if 0.0 > meas.v_d else meas.v_d)
+        # The tracker's steady period and the controllers' command in one call where it is
+        # compiled (Supervisor.compiled_period; None from it: not this period's path).
+        compiled = supervisor.compiled_period if self.action is None else None
+        got = None if compiled is None else compiled(
+            supervisor, reading, updated, applied, self._encoder_deg, variance,
+            meas.saturated, self._rate_deg, supervisor.period_plan)
+        if got is None:
+            decided, u = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
+                                         self._encoder_deg, variance, meas.saturated), None
+        else:
+            decided, u = got
         x_hat = decided.x_hat
         if timer is not None:
             timer.stop("estimator")
@@ -472,7 +480,7 @@ class End:
         searching = supervisor.searching
         if self.action is not None:
             u = list(map(float, self.action(self)))  # no comprehension frame
-        else:
+        elif u is None:
             u = supervisor.command(decided, self._rate_deg)
         if timer is not None:
             timer.stop("controller")

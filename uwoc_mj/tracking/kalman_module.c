@@ -55,6 +55,9 @@ int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z,
                                  double fading_variance, double gate, double deg,
                                  uwoc_quadrant_fn fn, void* ctx, double* out);
 
+/* period.c: the paper tracker's tracking period whole (supervisor included). */
+PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
+
 #define MAX_VALUES 96
 #define UWOC_MIX_MAX 6
 
@@ -790,6 +793,8 @@ static PyMethodDef methods[] = {
    "One period of the quadrant tracker: Q's gain entry, predict, eq. 6, the measurement."},
   {"range_observe", (PyCFunction)(void (*)(void))range_observe, METH_FASTCALL,
    "The quadrant linear range's saturation signs from a sample (quadrant_recovery.py)."},
+  {"paper_period", (PyCFunction)(void (*)(void))uwoc_paper_period, METH_FASTCALL,
+   "The paper tracker's steady tracking period on one axis, supervisor included (period.c)."},
   {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
    "hold(array, writable): the array's float64 buffer acquired once (py_buffer.h), read by "
    "every buffer argument in the array's place."},

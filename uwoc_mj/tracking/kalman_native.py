@@ -67,6 +67,15 @@ def functions():
                                 "quadrant_step"))
 
 
+def paper_period():
+    """``period.c``'s ``paper_period`` (the paper tracker's tracking period whole, the
+    supervisor's steady path included: ``supervisor.py``), or None where the module is not
+    built or was built without it (the Python methods then, the same numbers)."""
+    if missing() is not None:
+        return None
+    return getattr(_module(), "paper_period", None)
+
+
 def hold(array, writable: bool = True):
     """``array`` (a C-contiguous float64 numpy array) bound once for the kernels: a capsule
     owning its buffer (``hold`` in ``kalman_module.c``, ``py_buffer.h``'s ``uwoc_hold``) that

@@ -205,6 +205,20 @@ class PaperTracker(TrackerKind):
             estimator.update(innovation, variance, extra, x.item(0))  # x1, a float
         return x
 
+    def compiled_period(self) -> tuple | None:
+        """(``period.c``'s ``paper_period``, this tracker, its filter, the filter's state
+        holder, its fading estimator or None) for the supervisor's steady period in one call
+        (``Supervisor.compiled_period``), where that call does what :meth:`step` does: one
+        axis, the compiled filter, none of these methods replaced by a subclass; else None."""
+        kind, ekf = type(self), self.ekf
+        function = kalman_native.paper_period()
+        if (function is None or self.n_axes != 1 or type(ekf) is not PaperEKF
+                or ekf._paper_step is None or kind.step is not PaperTracker.step
+                or kind.axis_floats is not PaperTracker.axis_floats
+                or kind.axis_view is not PaperTracker.axis_view):
+            return None
+        return function, self, ekf, ekf._kf, self._fading_estimator
+
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         return self.ekf.coast(self._axes(u_prev, (0.0, 0.0))[0])
 

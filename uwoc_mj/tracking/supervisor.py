@@ -74,7 +74,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from uwoc_mj.tracking.control import StateFeedback
 from uwoc_mj.tracking.light_evidence import COMPILED, REFERENCE, LightEvidence
+from uwoc_mj.tracking.paper_ekf import MAX_REJECTIONS
 from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL, LinearRange
 from uwoc_mj.tracking.registry import control_holds_still
 from uwoc_mj.tracking.turn_fading import TurnFading
@@ -518,6 +520,13 @@ class Supervisor:
         self._turn = self._light if self._light is not None else self._fading_light
         self._own_signal = (None, math.inf)  # (the turn's scan pattern, its turn signal)
         self._own_key = _NO_KEY  # the tracker's scan_key() when _own_signal was taken
+        # The tracker's period with this one's steady path in one call, where it has one
+        # (:meth:`_compiled_plan`): ``compiled_period(self, reading, signal, applied_u,
+        # gimbal_deg, variance, saturated, rate_now_deg, period_plan)`` -> None (not its
+        # path: :meth:`tick` and :meth:`command` then, nothing changed) or (the Tick of
+        # :meth:`tick`, :meth:`command`'s u, or None: command(tick, rate_now_deg) to call).
+        # None: those two methods every period, the reference.
+        self.compiled_period, self.period_plan = self._compiled_plan()
         self.acquired = not self.fit_at_start
         self._last_seen = None
         self._slew: list[np.ndarray] = []
@@ -540,6 +549,31 @@ class Supervisor:
         self._searched = False
         if self.linear_range is not None:
             self.linear_range.reset()
+
+    def _compiled_plan(self) -> tuple:
+        """(the tracker's compiled period, its plan: the objects it reads and updates, in
+        ``period.c``'s order) where the tracker offers one
+        (``compiled_period()``: the paper tracker's, ``period.c``) and this supervisor's
+        steady period is the one it computes: one axis, no quadrant's linear range, the
+        fading estimated here (no posterior's own tests of a move), one state feedback of two
+        gains, the turn's sums and fading compiled; else (None, None)."""
+        offer = getattr(self.tracker, "compiled_period", None)
+        got = offer() if offer is not None else None
+        light, fading = self._fading_light, self._fading
+        controllers = self.controllers
+        if (got is None or self.n_axes != 1 or self.linear_range is not None
+                or fading is None or self._turn is not light or self._light is not None
+                or self._supports_move is not None or light._window is None
+                or light._native is None or len(controllers) != 1
+                or type(controllers[0]) is not StateFeedback
+                or len(controllers[0].gain) != 2 or self._float_commands is None):
+            return None, None
+        function, tracker, ekf, kf, estimator = got
+        xs, ys = self.table._nodes
+        plan = (tracker, ekf, kf, estimator, fading, fading._kernel, light, light._window,
+                light._native, xs, ys, controllers[0], Tick, CONTROL, HOLD, MAX_REJECTIONS,
+                float(EVIDENCE_TURNS))
+        return function, plan
 
     # ---- the tick ----------------------------------------------------------------------
     def tick(self, reading, signal: bool, applied_u: Sequence[float], encoder_rate,

@@ -1,0 +1,178 @@
+"""The paper tracker's tracking period compiled whole (tracking/period.c's paper_period, the
+supervisor's steady path included) against the Python methods it stands for
+(Supervisor.tick and Supervisor.command, PaperTracker.step): the same numbers and the same
+state after every period, on each branch it takes, and the same traces from the loop."""
+
+import collections
+import math
+
+import numpy as np
+import pytest
+from helpers import scenario
+
+from uwoc_mj.runner import Run
+from uwoc_mj.tracking import kalman_native
+from uwoc_mj.tracking.readings import Reading
+
+pytestmark = pytest.mark.skipif(kalman_native.paper_period() is None,
+                                reason="the compiled period is not built")
+
+#: What the comparison leaves out: the objects both supervisors share by construction, and
+#: the callables and tables a period never changes.
+_SKIP = {"compiled_period", "period_plan", "table", "qpd_table", "controllers", "search",
+         "_controls", "_float_commands", "tracker", "_kernel", "_native", "_window", "_h",
+         "_held", "_paper_step", "_two_axis_step", "_constants", "F", "B", "R", "_x0", "_p0",
+         "_q0", "_zero_u", "_fit_scan"}
+
+
+def _canon(value, depth=0):
+    """``value`` as nested tuples of exact reprs (a float's repr is its bits: -0.0 and nan
+    included), recursing into the state objects of a period."""
+    if isinstance(value, np.ndarray):
+        return ("array", value.shape, repr(value.tolist()))
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, (list, tuple)):
+        return (type(value).__name__, tuple(_canon(v, depth) for v in value))
+    if isinstance(value, dict):
+        return tuple((k, _canon(v, depth)) for k, v in sorted(value.items()) if k not in _SKIP)
+    if callable(value) and not hasattr(value, "__dict__"):
+        return "callable"
+    if hasattr(value, "__dict__") and depth < 3:
+        return (type(value).__name__, _canon(vars(value), depth + 1))
+    if isinstance(value, (int, str, bool, type(None))):
+        return repr(value)
+    return type(value).__name__  # an object of slots: the filter's arrays, compared apart
+
+
+def _state(sup):
+    """Everything a period may change: the supervisor's, its tracker's (the filter, its
+    state and its fading estimate), the turn's light and fading."""
+    ekf = sup.tracker.ekf
+    kf = ekf._kf
+    return (_canon(vars(sup)), _canon(vars(ekf)), _canon(vars(sup.tracker)),
+            _canon((kf.x, kf.P, kf.Q)))
+
+
+def _twins():
+    """Two supervisors of the default scenario's receiver, built alike: compiled, reference."""
+    supervisors = []
+    for _ in range(2):
+        run = Run(scenario(duration_s=1.0))
+        end = run.loop.receiver
+        end.begin()
+        supervisors.append(end.pointing.supervisor)
+    compiled, reference = supervisors
+    assert compiled.compiled_period is not None
+    reference.compiled_period = None
+    return compiled, reference
+
+
+def _period(sup, reading, signal, applied, gimbal, variance, rate_now, taken):
+    """One period as End._steer runs it: the compiled call where it takes the period, else
+    (and with compiled_period None, always) tick then command. ``taken`` counts the branches
+    the compiled call took."""
+    if sup.compiled_period is not None:
+        before = (sup.gated, sup.divergences)
+        got = sup.compiled_period(sup, reading, signal, applied, gimbal, variance, False,
+                                  rate_now, sup.period_plan)
+        if got is not None:
+            tick, u = got
+            taken["whole" if u is not None else "command left"] += 1
+            taken["gated"] += sup.gated > before[0]
+            taken["diverged"] += sup.divergences > before[1]
+            taken["rejected"] += bool(sup.tracker.ekf.rejected)
+            return tick, (sup.command(tick, rate_now) if u is None else u)
+        taken["declined"] += 1
+    tick = sup.tick(reading, signal, applied, (0.0, 0.0), gimbal, variance, False)
+    return tick, sup.command(tick, rate_now)
+
+
+def _drive(sup, events, taken, periods=260, seed=3):
+    """``periods`` periods of a crude plant (the gimbal turns by eq. 6's rate, the target at
+    a bearing of 2 deg, V_d = x1 g(|phi + psi|) times a fading, with noise), with
+    ``events(k)`` a dict of what to do to period k: "dark", "v_scale", "fading", "jump_deg".
+    Yields each period's (tick, u)."""
+    rng = np.random.default_rng(seed)
+    target, gimbal, rate = 2.0, 0.0, [0.0]
+    u_prev = [0.0]
+    psi = sup.scan_deg(0)
+    x1 = 5.0
+    for k in range(periods):
+        e = events(k)
+        target += e.get("jump_deg", 0.0)
+        applied = [u_prev[0]]
+        rate[0] += u_prev[0]
+        gimbal += rate[0]
+        phi = gimbal - target  # eq. 6: the rate adds to phi
+        fading = math.exp(e.get("fading", 0.02) * rng.standard_normal())
+        v = x1 * sup.table.at(abs(phi + psi[0])) * fading + 0.01 * rng.standard_normal()
+        v *= e.get("v_scale", 1.0)
+        if e.get("dark"):
+            v = 0.0
+        signal = v >= 0.05
+        reading = Reading(v, (psi[0], 0.0), (0.0, 0.0), None, e.get("extra", 0.0), False)
+        got = _period(sup, reading, signal, applied, (gimbal,), 1e-4, rate, taken)
+        u_prev = list(got[1])
+        psi = sup.scan_deg(k + 1)
+        yield got
+
+
+def _events(k):
+    if 40 <= k < 44 or 200 <= k < 230:  # a short blockage (coasting), then a loss
+        return {"dark": True}
+    if k in (60, 61, 62):  # outliers: the gate rejects two, the third is taken
+        return {"v_scale": 40.0}
+    if 80 <= k < 130:  # strong fading: moves held against it
+        return {"fading": 0.6}
+    if k == 150:  # the target jumps out of the estimate's view: a divergence, a refit
+        return {"jump_deg": 25.0}
+    return {}
+
+
+def test_the_compiled_period_keeps_every_number_and_state_of_the_python_one():
+    compiled, reference = _twins()
+    taken = collections.Counter()
+    for k, (a, b) in enumerate(zip(_drive(compiled, _events, taken),
+                                   _drive(reference, _events, collections.Counter()),
+                                   strict=True)):
+        assert _canon(a[0]) == _canon(b[0]), f"period {k}: the tick"
+        assert _canon(list(a[1])) == _canon(list(b[1])), f"period {k}: u"
+        assert _state(compiled) == _state(reference), f"period {k}: the state"
+    # Each branch of the compiled call was taken: the whole period, a move gated against the
+    # fading, an outlier rejected by the gate, a divergence (a hold left to command, then a
+    # refit); and the periods it leaves to the Python methods (the fits, coasting).
+    assert taken["whole"] > 100 and taken["gated"] > 20 and taken["rejected"] >= 2
+    assert taken["diverged"] >= 1 and taken["command left"] >= taken["diverged"]
+    assert taken["declined"] > 40 and compiled.losses >= 2
+
+
+@pytest.mark.parametrize("name, seconds", [("default", 16.0), ("turbulence", 16.0),
+                                           ("blockage", 20.0)])
+def test_the_loop_writes_the_same_trace_with_the_period_compiled_or_not(
+        name, seconds, monkeypatch):
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.resources import scenarios_dir
+
+    s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"), duration_s=seconds,
+                          where=name)
+    function = kalman_native.paper_period()
+    calls = []
+
+    def counted(*args):
+        got = function(*args)
+        calls.append(got is not None)
+        return got
+
+    monkeypatch.setattr(kalman_native, "paper_period", lambda: counted)
+    compiled = Run(s)
+    compiled.simulate()
+    monkeypatch.setattr(kalman_native, "paper_period", lambda: None)
+    reference = Run(s)
+    reference.simulate()
+    assert sum(calls) > 0.5 * len(calls) > 10  # the compiled period ran most periods
+    a, b = compiled.trace.filled, reference.trace.filled
+    assert a.shape == b.shape and a.tobytes() == b.tobytes()  # bit for bit
+    sa, sb = (r.loop.receiver.pointing.supervisor for r in (compiled, reference))
+    assert (sa.losses, sa.divergences, sa.gated, sa.refits) == (
+        sb.losses, sb.divergences, sb.gated, sb.refits)

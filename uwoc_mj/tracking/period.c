@@ -1,0 +1,713 @@
+/*
+  The paper tracker's tracking period whole, in one call: the supervisor's steady path
+  (tracking/supervisor.py's Supervisor.tick with signal in TRACK, then Supervisor.command on
+  the controllers' branch) around the paper filter's period on one axis (paper_ekf.py's
+  PaperEKF._step_paper, kalman.c's uwoc_kalman_paper_step) and its fading estimate
+  (paper_tracker.py's PaperTracker.step, fading.py's FadingVarianceEstimator), with the
+  turn's light and fading (supervisor.py's _sample_light, _residual and _own_fading_allows;
+  light_evidence.py's LightEvidence.fit; turn_fading.py's TurnFading.update and
+  samples_fading), the divergence test (_diverged) and the LQR's command (control.py's
+  StateFeedback.command). The same operations in the same order as those Python methods,
+  which stay the reference (tests/test_paper_period.py runs both on the same periods) and
+  the path of every other kind. The belief extension's window, turn sums and fading kernels
+  are called as the Python methods call them; the rare branches (a broken or diverged
+  estimate, a gated move, a new scan pattern, an update not taken) call the supervisor's
+  and the filter's own Python methods.
+
+  paper_period(supervisor, reading, signal, applied_u, gimbal_deg, variance, saturated,
+  rate_now_deg, plan) -> None (not this period's path: the caller runs Supervisor.tick and
+  Supervisor.command, nothing has changed) or (tick, u): the Tick of Supervisor.tick and
+  Supervisor.command's u, or None where the caller is to call Supervisor.command(tick, ...).
+  plan is Supervisor._period_plan (supervisor.py's _paper_plan).
+*/
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+
+int uwoc_kalman_paper_step(double* x, double* P, const double* F, const double* B,
+                           const double* Q, const double* R, double u, double psi,
+                           double psi_prev, double v_d, double v_prev, int both, int started,
+                           double scale, double extra, double gate, double* out);
+
+#define HELD "uwoc_mj.held"
+
+/* The attribute names, interned once. */
+enum {
+  A_STATE, A_PARKED, A_UNSCANNED, A_SCANNED, A_FIT_PERIODS, A_GIMBAL_NOW, A_SINCE_LIT,
+  A_SURE_SINCE, A_DARK, A_LAST_SEEN, A_BAD, A_MARGIN, A_HALF_FOV, A_LOST_PERIODS,
+  A_RATE_LIMIT, A_SCAN_KEY, A_OWN_KEY, A_OWN_SIGNAL, A_OWN_TURN_SIGNAL, A_GATED, A_HOLD,
+  A_LOSE, A_X1_UNKNOWN, A_HELD_, A_X, A_P, A_Q, A_FADING_VARIANCE, A_GATE, A_PREV_VD,
+  A_PREV_PSI, A_STARTED, A_SCALE, A_REJECTIONS, A_UPDATED, A_UPDATE_ROWS, A_SKIPPED,
+  A_REJECTED, A_INNOVATION, A_NIS, A_MEAN, A_ALPHA, A_CLEAR, A_LOGS, A_PSI, A_TURN, A_J,
+  A_JJ, A_RESIDUALS, A_SQUARES, A_CONSTANTS, A_D1, A_DM, A_LAG, A_PRIOR_WEIGHT,
+  A_DM_PRIOR_WEIGHT, A_D1_PRIOR, A_DM_PRIOR, A_MEASURED_WEIGHT, A_GAIN, A_INDICES, A_RESET,
+  A_COPY, A_ALPHA_, A_N
+};
+static const char* const NAMES[A_N] = {
+  "state", "parked", "_unscanned", "_scanned", "fit_periods", "_gimbal_now", "_since_lit",
+  "_sure_since", "_dark", "_last_seen", "_bad", "margin", "half_fov", "lost_periods",
+  "rate_limit", "_scan_key", "_own_key", "_own_signal", "_own_turn_signal", "gated", "_hold",
+  "_lose", "_x1_unknown", "_held", "x", "P", "Q", "_fading_variance", "gate", "_prev_vd",
+  "_prev_psi", "_started", "scale", "_rejections", "_updated", "update_rows", "skipped",
+  "rejected", "_innovation", "nis", "_mean", "alpha", "clear", "_logs", "_psi", "turn", "_j",
+  "_jj", "_residuals", "_squares", "_constants", "_d1", "_dm", "lag", "_prior_weight",
+  "_dm_prior_weight", "_d1_prior", "_dm_prior", "_measured_weight", "gain", "indices",
+  "reset", "copy", "_alpha",
+};
+static PyObject* name[A_N];
+
+static int intern_names(void) {
+  if (name[0] != NULL) return 1;
+  for (int k = 0; k < A_N; k++) {
+    name[k] = PyUnicode_InternFromString(NAMES[k]);
+    if (name[k] == NULL) return 0;
+  }
+  return 1;
+}
+
+/* o.attr as a float (an int too): 1, or 0 with the error set. */
+static int get_f(PyObject* o, int a, double* out) {
+  PyObject* v = PyObject_GetAttr(o, name[a]);
+  if (v == NULL) return 0;
+  *out = PyFloat_AsDouble(v);
+  Py_DECREF(v);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+static int get_l(PyObject* o, int a, long* out) {
+  PyObject* v = PyObject_GetAttr(o, name[a]);
+  if (v == NULL) return 0;
+  *out = PyLong_AsLong(v);
+  Py_DECREF(v);
+  return !(*out == -1 && PyErr_Occurred());
+}
+
+/* The truth of o.attr: 1 or 0, -1 with the error set. */
+static int get_b(PyObject* o, int a) {
+  PyObject* v = PyObject_GetAttr(o, name[a]);
+  if (v == NULL) return -1;
+  const int t = PyObject_IsTrue(v);
+  Py_DECREF(v);
+  return t;
+}
+
+/* o.attr = v (a new reference, stolen; NULL passes the error on): 1, or 0. */
+static int set_new(PyObject* o, int a, PyObject* v) {
+  if (v == NULL) return 0;
+  const int rc = PyObject_SetAttr(o, name[a], v);
+  Py_DECREF(v);
+  return rc == 0;
+}
+
+static int set_f(PyObject* o, int a, double v) { return set_new(o, a, PyFloat_FromDouble(v)); }
+static int set_l(PyObject* o, int a, long v) { return set_new(o, a, PyLong_FromLong(v)); }
+static int set_o(PyObject* o, int a, PyObject* v) { return PyObject_SetAttr(o, name[a], v) == 0; }
+
+/* o.method(args...) with nargs positional arguments: a new reference or NULL. */
+static PyObject* call(PyObject* o, int a, PyObject* const* args, size_t nargs) {
+  PyObject* stack[8];
+  stack[0] = o;
+  for (size_t k = 0; k < nargs; k++) stack[k + 1] = args[k];
+  return PyObject_VectorcallMethod(name[a], stack, (nargs + 1) | PY_VECTORCALL_ARGUMENTS_OFFSET,
+                                   NULL);
+}
+
+/* A held buffer's data (kalman_native.hold's capsule), or NULL (no error set: not one). */
+static double* held_data(PyObject* capsule) {
+  if (!PyCapsule_CheckExact(capsule)) return NULL;
+  Py_buffer* held = (Py_buffer*)PyCapsule_GetPointer(capsule, HELD);
+  if (held == NULL) {
+    PyErr_Clear();
+    return NULL;
+  }
+  return (double*)held->buf;
+}
+
+/* A float of a list or tuple item (an int too), as float() takes it. */
+static double item_f(PyObject* seq, Py_ssize_t k) {
+  PyObject* v = PySequence_Fast_GET_ITEM(seq, k);
+  return PyFloat_CheckExact(v) ? PyFloat_AS_DOUBLE(v) : PyFloat_AsDouble(v);
+}
+
+/* Python's max(a, b) of two floats: a unless b > a. */
+static double py_max(double a, double b) { return b > a ? b : a; }
+
+/* supervisor.py's ResponseTable.at on its nodes (xs, ys: lists of floats). */
+static double table_at(PyObject* xs, PyObject* ys, double theta) {
+  if (theta != theta) return theta;
+  const Py_ssize_t n = PyList_GET_SIZE(xs);
+  Py_ssize_t lo = 0, hi = n; /* bisect_right */
+  while (lo < hi) {
+    const Py_ssize_t mid = (lo + hi) / 2;
+    if (theta < PyFloat_AS_DOUBLE(PyList_GET_ITEM(xs, mid)))
+      hi = mid;
+    else
+      lo = mid + 1;
+  }
+  const Py_ssize_t j = lo - 1;
+#define X(i) PyFloat_AS_DOUBLE(PyList_GET_ITEM(xs, (i)))
+#define Y(i) PyFloat_AS_DOUBLE(PyList_GET_ITEM(ys, (i)))
+  if (j < 0) return Y(0);
+  if (j >= n - 1 || X(j) == theta) return Y(j);
+  const double slope = (Y(j + 1) - Y(j)) / (X(j + 1) - X(j));
+  double g = slope * (theta - X(j)) + Y(j);
+  if (g != g) {
+    g = slope * (theta - X(j + 1)) + Y(j + 1);
+    if (g != g && Y(j) == Y(j + 1)) g = Y(j);
+  }
+#undef X
+#undef Y
+  return g;
+}
+
+/* Tick(x, drive, views) (views NULL: None), as tuple.__new__(Tick, ...) makes it: a new
+   reference, or NULL. */
+static PyObject* tick_of(PyObject* tick_type, PyObject* x, PyObject* drive, PyObject* views) {
+  PyObject* fields = PyTuple_Pack(3, x, drive, views == NULL ? Py_None : views);
+  if (fields == NULL) return NULL;
+  PyObject* args = PyTuple_Pack(1, fields);
+  Py_DECREF(fields);
+  if (args == NULL) return NULL;
+  PyObject* tick = PyTuple_Type.tp_new((PyTypeObject*)tick_type, args, NULL);
+  Py_DECREF(args);
+  return tick;
+}
+
+/* (tick, u) with u a new reference or NULL for None; steals tick and u. */
+static PyObject* decided(PyObject* tick, PyObject* u) {
+  if (tick == NULL) {
+    Py_XDECREF(u);
+    return NULL;
+  }
+  PyObject* out = PyTuple_Pack(2, tick, u == NULL ? Py_None : u);
+  Py_DECREF(tick);
+  Py_XDECREF(u);
+  return out;
+}
+
+/* The plan's entries (supervisor.py's _paper_plan, in its order). */
+enum {
+  P_TRACKER, P_EKF, P_KF, P_ESTIMATOR, P_FADING, P_FADING_KERNEL, P_LIGHT, P_WINDOW, P_SUMS,
+  P_XS, P_YS, P_CONTROLLER, P_TICK, P_CONTROL, P_HOLD, P_MAX_REJECTIONS, P_EVIDENCE_TURNS,
+  P_N
+};
+
+/* supervisor.py's _sample_light for a sample with signal (TRACK, not clipped). */
+static int sample_light(PyObject* sup, PyObject* const* plan, double v_d, double variance,
+                        PyObject* psi_deg) {
+  PyObject* light = plan[P_LIGHT];
+  long unscanned, fit_periods;
+  if (!get_l(sup, A_UNSCANNED, &unscanned) || !get_l(sup, A_FIT_PERIODS, &fit_periods))
+    return 0;
+  const int scanned = get_b(sup, A_SCANNED);
+  if (scanned < 0) return 0;
+  if (unscanned >= (scanned ? fit_periods : 1)) {
+    PyObject* r = call(light, A_CLEAR, NULL, 0);
+    Py_XDECREF(r);
+    return r != NULL;
+  }
+  const double dark = 2.0 * sqrt(0.0 > variance ? 0.0 : variance);
+  const double level = dark > v_d ? dark : v_d;
+  const double log_v = level > 0.0 ? log(level) : -INFINITY;
+  if (!isfinite(log_v)) { /* LightEvidence.sample */
+    PyObject* r = call(light, A_CLEAR, NULL, 0);
+    Py_XDECREF(r);
+    return r != NULL;
+  }
+  PyObject* logs = PyObject_GetAttr(light, name[A_LOGS]);
+  PyObject* psi = logs == NULL ? NULL : PyObject_GetAttr(light, name[A_PSI]);
+  PyObject* turn = psi == NULL ? NULL : PyObject_GetAttr(light, name[A_TURN]);
+  PyObject* lv = turn == NULL ? NULL : PyFloat_FromDouble(log_v);
+  PyObject* r = NULL;
+  if (lv != NULL) {
+    PyObject* args[5] = {logs, psi, lv, psi_deg, turn};
+    r = PyObject_Vectorcall(plan[P_WINDOW], args, 5, NULL);
+  }
+  Py_XDECREF(r);
+  Py_XDECREF(lv);
+  Py_XDECREF(turn);
+  Py_XDECREF(psi);
+  Py_XDECREF(logs);
+  return r != NULL;
+}
+
+/* turn_fading.py's TurnFading.update(residual). */
+static int fading_update(PyObject* const* plan, double residual) {
+  if (!isfinite(residual)) return 1;
+  PyObject* f = plan[P_FADING];
+  PyObject *res = PyObject_GetAttr(f, name[A_RESIDUALS]), *sq = NULL, *con = NULL, *d1 = NULL,
+           *dm = NULL, *r = NULL, *got = NULL;
+  if (res == NULL) return 0;
+  int ok = 0;
+  if ((sq = PyObject_GetAttr(f, name[A_SQUARES])) == NULL) goto done;
+  if ((con = PyObject_GetAttr(f, name[A_CONSTANTS])) == NULL) goto done;
+  if ((d1 = PyObject_GetAttr(f, name[A_D1])) == NULL) goto done;
+  if ((dm = PyObject_GetAttr(f, name[A_DM])) == NULL) goto done;
+  if ((r = PyFloat_FromDouble(residual)) == NULL) goto done;
+  {
+    PyObject* args[6] = {res, sq, r, con, d1, dm};
+    got = PyObject_Vectorcall(plan[P_FADING_KERNEL], args, 6, NULL);
+  }
+  if (got == NULL) goto done;
+  if (!PyTuple_Check(got) || PyTuple_GET_SIZE(got) < 2) {
+    PyErr_SetString(PyExc_TypeError, "paper_period: the fading kernel's result");
+    goto done;
+  }
+  if (!set_o(f, A_D1, PyTuple_GET_ITEM(got, 0)) || !set_o(f, A_DM, PyTuple_GET_ITEM(got, 1)))
+    goto done;
+  {
+    long lag;
+    double alpha, w;
+    if (!get_l(f, A_LAG, &lag) || !get_f(f, A_ALPHA_, &alpha)) goto done;
+    const Py_ssize_t n = PyList_Size(res);
+    if (n < 0) goto done;
+    if (n >= lag + 1) { /* D_m moved: its prior's weight */
+      if (!get_f(f, A_PRIOR_WEIGHT, &w) || !set_f(f, A_PRIOR_WEIGHT, w * (1.0 - alpha)))
+        goto done;
+    }
+    if (n == 2 * lag + 1) { /* and D_2m */
+      if (!get_f(f, A_DM_PRIOR_WEIGHT, &w) || !set_f(f, A_DM_PRIOR_WEIGHT, w * (1.0 - alpha)))
+        goto done;
+    }
+  }
+  ok = 1;
+done:
+  Py_XDECREF(got);
+  Py_XDECREF(r);
+  Py_XDECREF(dm);
+  Py_XDECREF(d1);
+  Py_XDECREF(con);
+  Py_XDECREF(sq);
+  Py_DECREF(res);
+  return ok;
+}
+
+/* turn_fading.py's TurnFading.samples_fading: (2 w, measured) into *two_w, *measured. */
+static int samples_fading(PyObject* f, double* two_w, int* measured) {
+  double w1, w2, d1s, dms, d1p, dmp, mw;
+  long lag;
+  if (!get_f(f, A_PRIOR_WEIGHT, &w1) || !get_f(f, A_DM_PRIOR_WEIGHT, &w2)) return 0;
+  if (w1 >= 1.0 || w2 >= 1.0) {
+    *two_w = 0.0;
+    *measured = 0;
+    return 1;
+  }
+  if (!get_f(f, A_D1, &d1s) || !get_f(f, A_DM, &dms) || !get_f(f, A_D1_PRIOR, &d1p) ||
+      !get_f(f, A_DM_PRIOR, &dmp) || !get_f(f, A_MEASURED_WEIGHT, &mw) || !get_l(f, A_LAG, &lag))
+    return 0;
+  const double d1 = (d1s - w1 * d1p) / (1.0 - w1);
+  const double dm = (dms - w2 * dmp) / (1.0 - w2);
+  const double q = py_max((dm - d1) / (double)lag, 0.0);
+  const double white = py_max(0.5 * (d1 - (double)lag * q), 0.0);
+  *two_w = 2.0 * white;
+  *measured = w1 <= mw;
+  return 1;
+}
+
+/* light_evidence.py's LightEvidence.fit on one axis: 1 with *spread set (h unused here),
+   2 where it is None, 0 on an error. */
+static int light_fit(PyObject* const* plan, double* spread) {
+  PyObject* light = plan[P_LIGHT];
+  long n;
+  double jj;
+  if (!get_l(light, A_TURN, &n)) return 0;
+  PyObject* logs = PyObject_GetAttr(light, name[A_LOGS]);
+  if (logs == NULL) return 0;
+  const Py_ssize_t have = PyList_Size(logs);
+  if (have < 0 || have < n) {
+    Py_DECREF(logs);
+    return have < 0 ? 0 : 2;
+  }
+  PyObject* j = PyObject_GetAttr(light, name[A_J]);
+  PyObject* psi = j == NULL ? NULL : PyObject_GetAttr(light, name[A_PSI]);
+  PyObject* sums = NULL;
+  if (psi != NULL && PyList_Check(psi) && PyList_GET_SIZE(psi) == 1 && get_f(light, A_JJ, &jj)) {
+    PyObject* args[3] = {j, logs, PyList_GET_ITEM(psi, 0)};
+    sums = PyObject_Vectorcall(plan[P_SUMS], args, 3, NULL);
+  } else if (psi != NULL && !PyErr_Occurred()) {
+    PyErr_SetString(PyExc_TypeError, "paper_period: one axis's scan angles expected");
+  }
+  Py_XDECREF(psi);
+  Py_XDECREF(j);
+  Py_DECREF(logs);
+  if (sums == NULL) return 0;
+  if (!PyTuple_Check(sums) || PyTuple_GET_SIZE(sums) != 12) {
+    Py_DECREF(sums);
+    PyErr_SetString(PyExc_TypeError, "paper_period: the turn's sums");
+    return 0;
+  }
+  double s[12];
+  for (int k = 0; k < 12; k++) s[k] = PyFloat_AsDouble(PyTuple_GET_ITEM(sums, k));
+  Py_DECREF(sums);
+  if (PyErr_Occurred()) return 0;
+  const double sp = s[0], tp = s[2], spp = s[4], reach = s[11];
+  const double nd = (double)n;
+  const double a11 = spp - sp * sp / nd - tp * tp / jj;
+  if (reach <= 0.0 || a11 <= 1e-12 * reach * reach) return 2;
+  *spread = nd / a11 * reach * reach;
+  return 1;
+}
+
+/* supervisor.py's _own_fading_allows(u, rate_now) on one axis: 1 allowed, 0 held, -1 error. */
+static int own_fading_allows(PyObject* sup, PyObject* const* plan, double u, double rate_now) {
+  const double step = rate_now + u;
+  if (!(step != 0.0)) return 1; /* not any(step): a zero (a nan counts as true) */
+  double d1, spread;
+  int measured;
+  if (!samples_fading(plan[P_FADING], &d1, &measured)) return -1;
+  if (!(measured && d1 > 0.0)) return 1;
+  const int fitted = light_fit(plan, &spread);
+  if (fitted == 0) return -1;
+  if (fitted == 2) return 1;
+  /* _own_turn_signal: the kept signal while the tracker's scan_key() is the one it was kept
+     for, else the method itself. */
+  double signal;
+  PyObject* key_of = PyObject_GetAttr(sup, name[A_SCAN_KEY]);
+  if (key_of == NULL) return -1;
+  PyObject* key = key_of == Py_None ? NULL : PyObject_CallNoArgs(key_of);
+  Py_DECREF(key_of);
+  int same = 0;
+  if (key != NULL) {
+    PyObject* own = PyObject_GetAttr(sup, name[A_OWN_KEY]);
+    same = own == NULL ? -1 : PyObject_RichCompareBool(key, own, Py_EQ);
+    Py_XDECREF(own);
+    Py_DECREF(key);
+  } else if (PyErr_Occurred()) {
+    return -1;
+  }
+  if (same < 0) return -1;
+  if (same) {
+    PyObject* kept = PyObject_GetAttr(sup, name[A_OWN_SIGNAL]);
+    if (kept == NULL) return -1;
+    signal = PyTuple_Check(kept) && PyTuple_GET_SIZE(kept) == 2
+                 ? PyFloat_AsDouble(PyTuple_GET_ITEM(kept, 1))
+                 : (PyErr_SetString(PyExc_TypeError, "paper_period: _own_signal"), -1.0);
+    Py_DECREF(kept);
+  } else {
+    PyObject* got = call(sup, A_OWN_TURN_SIGNAL, NULL, 0);
+    if (got == NULL) return -1;
+    signal = PyFloat_AsDouble(got);
+    Py_DECREF(got);
+  }
+  if (PyErr_Occurred()) return -1;
+  const double evidence_turns = PyFloat_AS_DOUBLE(plan[P_EVIDENCE_TURNS]);
+  return evidence_turns * signal / d1 > 0.5 * spread * 1.0;
+}
+
+/* paper_tracker.py's PaperTracker.step on one axis (the filter's _step_paper and the fading
+   estimator), from the checks' numbers: x (a copy) or NULL. */
+static PyObject* tracker_step(PyObject* const* plan, double* const* buf, double v_d, double u,
+                              double psi, double extra) {
+  PyObject *tracker = plan[P_TRACKER], *ekf = plan[P_EKF], *kf = plan[P_KF];
+  PyObject* estimator = plan[P_ESTIMATOR];
+  double fading_variance, gate, scale, x1;
+  if (!get_f(tracker, A_FADING_VARIANCE, &fading_variance) || !get_f(tracker, A_GATE, &gate) ||
+      !get_f(ekf, A_SCALE, &scale))
+    return NULL;
+  x1 = buf[0][0];
+  if (fading_variance != 0.0 || estimator != Py_None) { /* sigma_I^2 x1^2, added to R */
+    double value = fading_variance;
+    if (estimator != Py_None) {
+      double mean;
+      if (!get_f(estimator, A_MEAN, &mean)) return NULL;
+      value = py_max(0.0, mean);
+    }
+    extra = value * x1 * x1 + extra;
+  }
+  /* _step_paper */
+  PyObject* prev = PyObject_GetAttr(ekf, name[A_PREV_VD]);
+  if (prev == NULL) return NULL;
+  const int both = prev != Py_None;
+  double v_prev = 0.0, psi_prev = psi;
+  if (both) {
+    v_prev = PyFloat_AsDouble(prev);
+    if (!get_f(ekf, A_PREV_PSI, &psi_prev)) v_prev = -1.0;
+  }
+  Py_DECREF(prev);
+  if (PyErr_Occurred()) return NULL;
+  long rejections, max_rejections = PyLong_AsLong(plan[P_MAX_REJECTIONS]);
+  if (!get_l(ekf, A_REJECTIONS, &rejections)) return NULL;
+  const double may_reject = gate != 0.0 && rejections < max_rejections ? gate : 0.0;
+  const int started = get_b(ekf, A_STARTED);
+  if (started < 0) return NULL;
+  double out[3];
+  const int status = uwoc_kalman_paper_step(buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], u,
+                                            psi, psi_prev, v_d, v_prev, both, started, scale,
+                                            extra, may_reject, out);
+  PyObject* x;
+  int skipped = 0;
+  if (status != 0) { /* the filter's own bookkeeping of an update not taken */
+    PyObject* args[7];
+    args[0] = PyLong_FromLong(status);
+    args[1] = PyFloat_FromDouble(out[0]);
+    args[2] = PyFloat_FromDouble(out[1]);
+    args[3] = PyFloat_FromDouble(out[2]);
+    args[4] = PyBool_FromLong(both);
+    args[5] = PyFloat_FromDouble(v_d);
+    args[6] = PyFloat_FromDouble(psi);
+    x = NULL;
+    if (args[0] && args[1] && args[2] && args[3] && args[5] && args[6])
+      x = call(ekf, A_UPDATED, args, 7);
+    for (int k = 0; k < 7; k++) Py_XDECREF(args[k]);
+    if (x == NULL) return NULL;
+    skipped = get_b(ekf, A_SKIPPED);
+    if (skipped < 0) {
+      Py_DECREF(x);
+      return NULL;
+    }
+  } else { /* _updated's bookkeeping of an update taken, as _step_paper writes it out */
+    PyObject* innovation = Py_BuildValue("(dd)", out[1], out[2]);
+    if (!set_l(ekf, A_UPDATE_ROWS, both ? 2 : 1) || !set_o(ekf, A_SKIPPED, Py_False) ||
+        !set_o(ekf, A_REJECTED, Py_False) || !set_new(ekf, A_INNOVATION, innovation) ||
+        !set_f(ekf, A_NIS, out[0]) || !set_l(ekf, A_REJECTIONS, 0) ||
+        !set_f(ekf, A_PREV_VD, v_d) || !set_f(ekf, A_PREV_PSI, psi) ||
+        !set_o(ekf, A_STARTED, Py_True))
+      return NULL;
+    PyObject* kx = PyObject_GetAttr(kf, name[A_X]);
+    if (kx == NULL) return NULL;
+    x = call(kx, A_COPY, NULL, 0);
+    Py_DECREF(kx);
+    if (x == NULL) return NULL;
+  }
+  if (estimator != Py_None && !skipped) { /* FadingVarianceEstimator.update */
+    PyObject* inn = PyObject_GetAttr(ekf, name[A_INNOVATION]);
+    if (inn == NULL || !PyTuple_Check(inn) || PyTuple_GET_SIZE(inn) != 2) {
+      if (inn != NULL) PyErr_SetString(PyExc_TypeError, "paper_period: _innovation");
+      Py_XDECREF(inn);
+      Py_DECREF(x);
+      return NULL;
+    }
+    const double y0 = PyFloat_AsDouble(PyTuple_GET_ITEM(inn, 0));
+    const double s00 = PyFloat_AsDouble(PyTuple_GET_ITEM(inn, 1));
+    Py_DECREF(inn);
+    const double signal = buf[0][0];
+    double mean, alpha;
+    if (signal > 0.0) {
+      if (!get_f(estimator, A_MEAN, &mean) || !get_f(estimator, A_ALPHA, &alpha) ||
+          !set_f(estimator, A_MEAN,
+                 mean + alpha * ((y0 * y0 - (s00 - extra)) / (signal * signal) - mean))) {
+        Py_DECREF(x);
+        return NULL;
+      }
+    }
+  }
+  return x;
+}
+
+/* The checks made before anything changes: 1 this period is the path, 0 it is not, -1 an
+   error. Fills buf with the filter's held buffers (x, P, F, B, Q, R). */
+static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int signal,
+                   PyObject* applied_u, PyObject* gimbal_deg, int saturated, double** buf) {
+  if (!signal || saturated || !PyList_CheckExact(applied_u) || PyList_GET_SIZE(applied_u) != 1 ||
+      !PyTuple_Check(reading) || PyTuple_GET_SIZE(reading) < 5 ||
+      !PyTuple_Check(PyTuple_GET_ITEM(reading, 1)) || !PyTuple_Check(gimbal_deg) ||
+      PyTuple_GET_SIZE(gimbal_deg) < 1 ||
+      PyTuple_GET_SIZE(PyTuple_GET_ITEM(reading, 1)) < 1)
+    return 0;
+  long state;
+  if (!get_l(sup, A_STATE, &state)) return -1;
+  if (state != 0) return 0; /* TRACK */
+  const int parked = get_b(sup, A_PARKED);
+  if (parked) return parked < 0 ? -1 : 0;
+  PyObject *ekf = plan[P_EKF], *kf = plan[P_KF];
+  const int unknown = get_b(ekf, A_X1_UNKNOWN);
+  if (unknown) return unknown < 0 ? -1 : 0;
+  /* The filter's held buffers, still those of its x, P and Q (PaperEKF._step_paper). */
+  PyObject* held = PyObject_GetAttr(ekf, name[A_HELD_]);
+  if (held == NULL) return -1;
+  int ok = PyTuple_Check(held) && PyTuple_GET_SIZE(held) == 4 &&
+           PyTuple_Check(PyTuple_GET_ITEM(held, 3)) &&
+           PyTuple_GET_SIZE(PyTuple_GET_ITEM(held, 3)) == 6;
+  const int attrs[3] = {A_X, A_P, A_Q};
+  for (int k = 0; ok && k < 3; k++) {
+    PyObject* a = PyObject_GetAttr(kf, name[attrs[k]]);
+    if (a == NULL) {
+      Py_DECREF(held);
+      return -1;
+    }
+    ok = a == PyTuple_GET_ITEM(held, k);
+    Py_DECREF(a);
+  }
+  for (int k = 0; ok && k < 6; k++) {
+    buf[k] = held_data(PyTuple_GET_ITEM(PyTuple_GET_ITEM(held, 3), k));
+    ok = buf[k] != NULL;
+  }
+  Py_DECREF(held); /* the filter keeps the capsules alive */
+  return ok;
+}
+
+PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 9 || !PyTuple_Check(args[8]) || PyTuple_GET_SIZE(args[8]) != P_N ||
+      !PyList_Check(args[7]) || PyList_GET_SIZE(args[7]) < 1) {
+    PyErr_SetString(PyExc_TypeError, "paper_period(supervisor, reading, signal, applied_u, "
+                    "gimbal_deg, variance, saturated, rate_now_deg, plan)");
+    return NULL;
+  }
+  if (!intern_names()) return NULL;
+  PyObject *sup = args[0], *reading = args[1], *applied_u = args[3], *gimbal_deg = args[4];
+  PyObject* const* plan = &PyTuple_GET_ITEM(args[8], 0);
+  const int signal = PyObject_IsTrue(args[2]), saturated = PyObject_IsTrue(args[6]);
+  if (signal < 0 || saturated < 0) return NULL;
+  double* buf[6];
+  const int path = on_path(sup, plan, reading, signal, applied_u, gimbal_deg, saturated, buf);
+  if (path <= 0) {
+    if (path < 0) return NULL;
+    Py_RETURN_NONE;
+  }
+  const double variance = PyFloat_AsDouble(args[5]);
+  const double v_d = PyFloat_AsDouble(PyTuple_GET_ITEM(reading, 0));
+  PyObject* psi_deg = PyTuple_GET_ITEM(reading, 1);
+  const double psi0 = item_f(psi_deg, 0);
+  const double extra = PyFloat_AsDouble(PyTuple_GET_ITEM(reading, 4));
+  const double u_prev = item_f(applied_u, 0);
+  if (PyErr_Occurred()) return NULL;
+  /* Supervisor.tick: the turn's sample, then TRACK with signal. */
+  if (!set_o(sup, A_GIMBAL_NOW, gimbal_deg)) return NULL;
+  if (!sample_light(sup, plan, v_d, variance, psi_deg)) return NULL;
+  if (!set_l(sup, A_SINCE_LIT, 0)) return NULL;
+  {
+    PyObject* since = PyObject_GetAttr(sup, name[A_SURE_SINCE]);
+    if (since == NULL) return NULL;
+    PyObject* one = PyLong_FromLong(1);
+    PyObject* next = one == NULL ? NULL : PyNumber_Add(since, one);
+    Py_XDECREF(one);
+    Py_DECREF(since);
+    if (!set_new(sup, A_SURE_SINCE, next)) return NULL;
+  }
+  PyObject* x = tracker_step(plan, buf, v_d, u_prev, psi0, extra);
+  if (x == NULL) return NULL;
+  /* _views: x's entries as floats, the one axis's view the list itself */
+  double xs[3];
+  for (int k = 0; k < 3; k++) xs[k] = buf[0][k];
+  PyObject* values = PyList_New(3);
+  if (values == NULL) {
+    Py_DECREF(x);
+    return NULL;
+  }
+  for (int k = 0; k < 3; k++) {
+    PyObject* v = PyFloat_FromDouble(xs[k]);
+    if (v == NULL) {
+      Py_DECREF(values);
+      Py_DECREF(x);
+      return NULL;
+    }
+    PyList_SET_ITEM(values, k, v);
+  }
+  if (!(isfinite(xs[0]) && isfinite(xs[1]) && isfinite(xs[2]))) {
+    /* the filter broke down: start it afresh (Supervisor.tick) */
+    Py_DECREF(values);
+    Py_DECREF(x);
+    PyObject* r = call(plan[P_TRACKER], A_RESET, NULL, 0);
+    if (r == NULL) return NULL;
+    Py_DECREF(r);
+    r = call(sup, A_LOSE, (PyObject* []){Py_True}, 1);
+    if (r == NULL) return NULL;
+    Py_DECREF(r);
+    PyObject* xa = PyObject_GetAttr(plan[P_TRACKER], name[A_X]);
+    if (xa == NULL) return NULL;
+    PyObject* tick = tick_of(plan[P_TICK], xa, plan[P_HOLD], NULL);
+    Py_DECREF(xa);
+    return decided(tick, NULL);
+  }
+  PyObject* views = PyList_New(1);
+  if (views == NULL) {
+    Py_DECREF(values);
+    Py_DECREF(x);
+    return NULL;
+  }
+  PyList_SET_ITEM(views, 0, values); /* stolen */
+  PyObject* result = NULL;
+  PyObject* seen_at = NULL;
+  if (!set_l(sup, A_DARK, 0) || !set_l(sup, A_STATE, 0)) goto fail;
+  seen_at = PyTuple_GetSlice(gimbal_deg, 0, 1);
+  if (seen_at == NULL || !set_new(sup, A_LAST_SEEN, PyTuple_Pack(2, seen_at, x))) goto fail;
+  /* _fading.update(_residual(reading, views)) */
+  {
+    double g = table_at(plan[P_XS], plan[P_YS], fabs(xs[1] + psi0));
+    const double residual = v_d > 0.0 && g > 0.0 ? log(v_d / g) : NAN;
+    if (!fading_update(plan, residual)) goto fail;
+  }
+  /* _diverged */
+  {
+    double margin, half_fov, rate_limit;
+    long bad, lost;
+    if (!get_f(sup, A_MARGIN, &margin) || !get_f(sup, A_HALF_FOV, &half_fov) ||
+        !get_f(sup, A_RATE_LIMIT, &rate_limit) || !get_l(sup, A_BAD, &bad) ||
+        !get_l(sup, A_LOST_PERIODS, &lost))
+      goto fail;
+    const double p0 = PyFloat_AsDouble(PyTuple_GET_ITEM(psi_deg, 0));
+    if (PyErr_Occurred()) goto fail;
+    const double off = 0.0 + pow(xs[1] + p0, 2.0);
+    const double rate = py_max(0.0, fabs(xs[2]));
+    bad = sqrt(off) > margin * half_fov ? bad + 1 : 0;
+    if (!set_l(sup, A_BAD, bad)) goto fail;
+    if (bad >= lost || rate > rate_limit) {
+      PyObject* r = call(sup, A_LOSE, (PyObject* []){Py_True}, 1);
+      if (r == NULL) goto fail;
+      Py_DECREF(r);
+      result = decided(tick_of(plan[P_TICK], x, plan[P_HOLD], NULL), NULL);
+      goto out;
+    }
+    if (bad) { /* suspect: the gimbal holds */
+      result = decided(tick_of(plan[P_TICK], x, plan[P_HOLD], NULL), NULL);
+      goto out;
+    }
+  }
+  /* Supervisor.command on the controllers' branch: StateFeedback.command on the view */
+  {
+    PyObject* tick = tick_of(plan[P_TICK], x, plan[P_CONTROL], views);
+    if (tick == NULL) goto fail;
+    PyObject* gain = PyObject_GetAttr(plan[P_CONTROLLER], name[A_GAIN]);
+    PyObject* indices = gain == NULL ? NULL : PyObject_GetAttr(plan[P_CONTROLLER], name[A_INDICES]);
+    long i0 = -1, i1 = -1;
+    double g0 = 0.0, g1 = 0.0;
+    int gains_ok = indices != NULL && PyTuple_Check(gain) && PyTuple_Check(indices) &&
+                   PyTuple_GET_SIZE(gain) == 2 && PyTuple_GET_SIZE(indices) == 2;
+    if (gains_ok) {
+      g0 = PyFloat_AsDouble(PyTuple_GET_ITEM(gain, 0));
+      g1 = PyFloat_AsDouble(PyTuple_GET_ITEM(gain, 1));
+      i0 = PyLong_AsLong(PyTuple_GET_ITEM(indices, 0));
+      i1 = PyLong_AsLong(PyTuple_GET_ITEM(indices, 1));
+      gains_ok = !PyErr_Occurred() && i0 >= 0 && i0 < 3 && i1 >= 0 && i1 < 3;
+    }
+    Py_XDECREF(gain);
+    Py_XDECREF(indices);
+    if (!gains_ok) { /* not the two gains on the view's entries: the controller's own call */
+      PyErr_Clear();
+      result = decided(tick, NULL);
+      goto out;
+    }
+    const double u = -(g0 * xs[i0] + g1 * xs[i1]);
+    const double rate_now = item_f(args[7], 0);
+    if (PyErr_Occurred()) {
+      Py_DECREF(tick);
+      goto fail;
+    }
+    const int allowed = own_fading_allows(sup, plan, u, rate_now);
+    if (allowed < 0) {
+      Py_DECREF(tick);
+      goto fail;
+    }
+    if (!allowed) {
+      long gated;
+      PyObject* held = NULL;
+      if (get_l(sup, A_GATED, &gated) && set_l(sup, A_GATED, gated + 1))
+        held = call(sup, A_HOLD, &args[7], 1);
+      result = decided(tick, held);
+      if (held == NULL) Py_CLEAR(result);
+      goto out;
+    }
+    PyObject* us = Py_BuildValue("[d]", u);
+    if (us == NULL) {
+      Py_DECREF(tick);
+      goto fail;
+    }
+    result = decided(tick, us);
+  }
+out:
+fail:
+  Py_XDECREF(seen_at);
+  Py_DECREF(views);
+  Py_DECREF(x);
+  return result;
+}
