@@ -68,31 +68,36 @@ def _twins():
     return compiled, reference
 
 
-def _period(sup, reading, signal, applied, gimbal, variance, rate_now, taken):
-    """One period as End._steer runs it: the compiled call where it takes the period, else
-    (and with compiled_period None, always) tick then command. ``taken`` counts the branches
+def _period(sup, k, reading, signal, applied, gimbal, variance, rate_now, taken):
+    """Period k as End._steer runs it: the compiled call where it takes the period, else
+    (and with compiled_period None, always) tick, command and scan_deg(k + 1): (the tick,
+    u, the next scan). ``taken`` counts the branches
     the compiled call took."""
     if sup.compiled_period is not None:
         before = (sup.gated, sup.divergences)
         got = sup.compiled_period(sup, reading, signal, applied, gimbal, variance, False,
-                                  rate_now, sup.period_plan)
+                                  rate_now, k + 1, sup.period_plan)
         if got is not None:
-            tick, u = got
+            tick, u, scan = got
+            assert (u is None) == (scan is None)
             taken["whole" if u is not None else "command left"] += 1
             taken["gated"] += sup.gated > before[0]
             taken["diverged"] += sup.divergences > before[1]
             taken["rejected"] += bool(sup.tracker.ekf.rejected)
-            return tick, (sup.command(tick, rate_now) if u is None else u)
+            if u is None:
+                u, scan = sup.command(tick, rate_now), sup.scan_deg(k + 1)
+            return tick, u, scan
         taken["declined"] += 1
     tick = sup.tick(reading, signal, applied, (0.0, 0.0), gimbal, variance, False)
-    return tick, sup.command(tick, rate_now)
+    return tick, sup.command(tick, rate_now), sup.scan_deg(k + 1)
 
 
 def _drive(sup, events, taken, periods=260, seed=3):
     """``periods`` periods of a crude plant (the gimbal turns by eq. 6's rate, the target at
     a bearing of 2 deg, V_d = x1 g(|phi + psi|) times a fading, with noise), with
-    ``events(k)`` a dict of what to do to period k: "dark", "v_scale", "fading", "jump_deg".
-    Yields each period's (tick, u)."""
+    ``events(k)`` a dict of what to do to period k: "dark", "v_scale", "fading", "jump_deg",
+    "new_scan".
+    Yields each period's (tick, u, the next scan)."""
     rng = np.random.default_rng(seed)
     target, gimbal, rate = 2.0, 0.0, [0.0]
     u_prev = [0.0]
@@ -101,6 +106,8 @@ def _drive(sup, events, taken, periods=260, seed=3):
     for k in range(periods):
         e = events(k)
         target += e.get("jump_deg", 0.0)
+        if e.get("new_scan"):  # a pattern of half the angles: the scan's table and turn anew
+            sup.tracker.scan_sequence = tuple(0.5 * a for a in sup.tracker.scan_sequence)
         applied = [u_prev[0]]
         rate[0] += u_prev[0]
         gimbal += rate[0]
@@ -112,9 +119,9 @@ def _drive(sup, events, taken, periods=260, seed=3):
             v = 0.0
         signal = v >= 0.05
         reading = Reading(v, (psi[0], 0.0), (0.0, 0.0), None, e.get("extra", 0.0), False)
-        got = _period(sup, reading, signal, applied, (gimbal,), 1e-4, rate, taken)
+        got = _period(sup, k, reading, signal, applied, (gimbal,), 1e-4, rate, taken)
         u_prev = list(got[1])
-        psi = sup.scan_deg(k + 1)
+        psi = got[2]
         yield got
 
 
@@ -127,6 +134,8 @@ def _events(k):
         return {"fading": 0.6}
     if k == 150:  # the target jumps out of the estimate's view: a divergence, a refit
         return {"jump_deg": 25.0}
+    if k == 180:
+        return {"new_scan": True}
     return {}
 
 
@@ -138,6 +147,7 @@ def test_the_compiled_period_keeps_every_number_and_state_of_the_python_one():
                                    strict=True)):
         assert _canon(a[0]) == _canon(b[0]), f"period {k}: the tick"
         assert _canon(list(a[1])) == _canon(list(b[1])), f"period {k}: u"
+        assert _canon(a[2]) == _canon(b[2]), f"period {k}: the scan"
         assert _state(compiled) == _state(reference), f"period {k}: the state"
     # Each branch of the compiled call was taken: the whole period, a move gated against the
     # fading, an outlier rejected by the gate, a divergence (a hold left to command, then a

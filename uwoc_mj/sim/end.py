@@ -467,24 +467,27 @@ class End:
         compiled = supervisor.compiled_period if self.action is None else None
         got = None if compiled is None else compiled(
             supervisor, reading, updated, applied, self._encoder_deg, variance,
-            meas.saturated, self._rate_deg, supervisor.period_plan)
+            meas.saturated, self._rate_deg, k + 1, supervisor.period_plan)
         if got is None:
-            decided, u = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
-                                         self._encoder_deg, variance, meas.saturated), None
-        else:
-            decided, u = got
+            decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
+                                      self._encoder_deg, variance, meas.saturated)
+            u = scan = None
+            searching = supervisor.searching
+        else:  # in TRACK or, after a divergence, FIT
+            decided, u, scan = got
+            searching = False
         x_hat = decided.x_hat
         if timer is not None:
             timer.stop("estimator")
             timer.start("controller")
-        searching = supervisor.searching
         if self.action is not None:
             u = list(map(float, self.action(self)))  # no comprehension frame
         elif u is None:
             u = supervisor.command(decided, self._rate_deg)
         if timer is not None:
             timer.stop("controller")
-        scan = supervisor.scan_deg(k + 1)
+        if scan is None:
+            scan = supervisor.scan_deg(k + 1)
         angles = (None if self._angle_columns is None else
                   (qpos.item(self._gimbal_qpos[0]), qpos.item(self._gimbal_qpos[1])))
         dof, stage = self._rate_dof, self.servo_command

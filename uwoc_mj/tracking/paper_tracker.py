@@ -215,7 +215,9 @@ class PaperTracker(TrackerKind):
         if (function is None or self.n_axes != 1 or type(ekf) is not PaperEKF
                 or ekf._paper_step is None or kind.step is not PaperTracker.step
                 or kind.axis_floats is not PaperTracker.axis_floats
-                or kind.axis_view is not PaperTracker.axis_view):
+                or kind.axis_view is not PaperTracker.axis_view
+                or kind.scan_deg is not PaperTracker.scan_deg
+                or kind.scan_key is not PaperTracker.scan_key):
             return None
         return function, self, ekf, ekf._kf, self._fading_estimator
 

@@ -15,9 +15,10 @@
   and the filter's own Python methods.
 
   paper_period(supervisor, reading, signal, applied_u, gimbal_deg, variance, saturated,
-  rate_now_deg, plan) -> None (not this period's path: the caller runs Supervisor.tick and
-  Supervisor.command, nothing has changed) or (tick, u): the Tick of Supervisor.tick and
-  Supervisor.command's u, or None where the caller is to call Supervisor.command(tick, ...).
+  rate_now_deg, k_next, plan) -> None (not this period's path: the caller runs
+  Supervisor.tick and Supervisor.command, nothing has changed) or (tick, u, scan): the Tick
+  of Supervisor.tick, Supervisor.command's u and Supervisor.scan_deg(k_next) after it, u and
+  scan None where the caller is to call Supervisor.command(tick, ...) and scan_deg itself.
   plan is Supervisor._period_plan (supervisor.py's _paper_plan).
 */
 #define PY_SSIZE_T_CLEAN
@@ -41,7 +42,7 @@ enum {
   A_REJECTED, A_INNOVATION, A_NIS, A_MEAN, A_ALPHA, A_CLEAR, A_LOGS, A_PSI, A_TURN, A_J,
   A_JJ, A_RESIDUALS, A_SQUARES, A_CONSTANTS, A_D1, A_DM, A_LAG, A_PRIOR_WEIGHT,
   A_DM_PRIOR_WEIGHT, A_D1_PRIOR, A_DM_PRIOR, A_MEASURED_WEIGHT, A_GAIN, A_INDICES, A_RESET,
-  A_COPY, A_ALPHA_, A_N
+  A_COPY, A_ALPHA_, A_SCAN_SEQUENCE, A_SCAN_TABLE, A_SCAN_DEG, A_N
 };
 static const char* const NAMES[A_N] = {
   "state", "parked", "_unscanned", "_scanned", "fit_periods", "_gimbal_now", "_since_lit",
@@ -52,7 +53,7 @@ static const char* const NAMES[A_N] = {
   "rejected", "_innovation", "nis", "_mean", "alpha", "clear", "_logs", "_psi", "turn", "_j",
   "_jj", "_residuals", "_squares", "_constants", "_d1", "_dm", "lag", "_prior_weight",
   "_dm_prior_weight", "_d1_prior", "_dm_prior", "_measured_weight", "gain", "indices",
-  "reset", "copy", "_alpha",
+  "reset", "copy", "_alpha", "scan_sequence", "_scan_table", "scan_deg",
 };
 static PyObject* name[A_N];
 
@@ -173,15 +174,14 @@ static PyObject* tick_of(PyObject* tick_type, PyObject* x, PyObject* drive, PyOb
   return tick;
 }
 
-/* (tick, u) with u a new reference or NULL for None; steals tick and u. */
-static PyObject* decided(PyObject* tick, PyObject* u) {
-  if (tick == NULL) {
-    Py_XDECREF(u);
-    return NULL;
-  }
-  PyObject* out = PyTuple_Pack(2, tick, u == NULL ? Py_None : u);
-  Py_DECREF(tick);
+/* (tick, u, scan) with u and scan new references or NULL for None; steals all three. */
+static PyObject* decided(PyObject* tick, PyObject* u, PyObject* scan) {
+  PyObject* out = tick == NULL ? NULL
+                               : PyTuple_Pack(3, tick, u == NULL ? Py_None : u,
+                                              scan == NULL ? Py_None : scan);
+  Py_XDECREF(tick);
   Py_XDECREF(u);
+  Py_XDECREF(scan);
   return out;
 }
 
@@ -364,7 +364,12 @@ static int own_fading_allows(PyObject* sup, PyObject* const* plan, double u, dou
   double signal;
   PyObject* key_of = PyObject_GetAttr(sup, name[A_SCAN_KEY]);
   if (key_of == NULL) return -1;
-  PyObject* key = key_of == Py_None ? NULL : PyObject_CallNoArgs(key_of);
+  PyObject* key = NULL;
+  if (key_of != Py_None) { /* PaperTracker.scan_key: tuple(self.scan_sequence) */
+    PyObject* sequence = PyObject_GetAttr(plan[P_TRACKER], name[A_SCAN_SEQUENCE]);
+    key = sequence == NULL ? NULL : PySequence_Tuple(sequence);
+    Py_XDECREF(sequence);
+  }
   Py_DECREF(key_of);
   int same = 0;
   if (key != NULL) {
@@ -494,6 +499,65 @@ static PyObject* tracker_step(PyObject* const* plan, double* const* buf, double 
   return x;
 }
 
+/* Supervisor.scan_deg(k) in TRACK: the tracker's pattern (PaperTracker.scan_deg: its table of
+   one cycle, the method itself where the sequence was replaced), and whether the stage was
+   sent one: a new reference, or NULL. */
+static PyObject* scan_deg(PyObject* sup, PyObject* const* plan, long k) {
+  PyObject* tracker = plan[P_TRACKER];
+  PyObject* table = PyObject_GetAttr(tracker, name[A_SCAN_TABLE]);
+  if (table == NULL) return NULL;
+  PyObject* sequence = PyObject_GetAttr(tracker, name[A_SCAN_SEQUENCE]);
+  if (sequence == NULL) {
+    Py_DECREF(table);
+    return NULL;
+  }
+  PyObject* psi = NULL;
+  if (PyTuple_Check(table) && PyTuple_GET_SIZE(table) == 2 &&
+      PyTuple_GET_ITEM(table, 0) == sequence && PyTuple_Check(PyTuple_GET_ITEM(table, 1)) &&
+      PyTuple_GET_SIZE(PyTuple_GET_ITEM(table, 1)) > 0 && k >= 0) {
+    PyObject* pairs = PyTuple_GET_ITEM(table, 1);
+    psi = PyTuple_GET_ITEM(pairs, k % PyTuple_GET_SIZE(pairs));
+    Py_INCREF(psi);
+  }
+  Py_DECREF(sequence);
+  Py_DECREF(table);
+  if (psi == NULL) {
+    PyObject* kk = PyLong_FromLong(k);
+    if (kk == NULL) return NULL;
+    psi = call(tracker, A_SCAN_DEG, &kk, 1);
+    Py_DECREF(kk);
+    if (psi == NULL) return NULL;
+  }
+  /* any(psi), then _unscanned and _scanned */
+  PyObject* seq = PySequence_Fast(psi, "paper_period: a scan pair");
+  if (seq == NULL) {
+    Py_DECREF(psi);
+    return NULL;
+  }
+  int any = 0;
+  for (Py_ssize_t a = 0; !any && a < PySequence_Fast_GET_SIZE(seq); a++) {
+    any = PyObject_IsTrue(PySequence_Fast_GET_ITEM(seq, a));
+    if (any < 0) break;
+  }
+  Py_DECREF(seq);
+  long unscanned = 0;
+  if (any < 0 || (!any && !get_l(sup, A_UNSCANNED, &unscanned))) {
+    Py_DECREF(psi);
+    return NULL;
+  }
+  unscanned = any ? 0 : unscanned + 1;
+  if (!set_l(sup, A_UNSCANNED, unscanned)) {
+    Py_DECREF(psi);
+    return NULL;
+  }
+  const int scanned = get_b(sup, A_SCANNED);
+  if (scanned < 0 || (!scanned && !set_o(sup, A_SCANNED, unscanned == 0 ? Py_True : Py_False))) {
+    Py_DECREF(psi);
+    return NULL;
+  }
+  return psi;
+}
+
 /* The checks made before anything changes: 1 this period is the path, 0 it is not, -1 an
    error. Fills buf with the filter's held buffers (x, P, F, B, Q, R). */
 static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int signal,
@@ -537,15 +601,17 @@ static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int 
 }
 
 PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 9 || !PyTuple_Check(args[8]) || PyTuple_GET_SIZE(args[8]) != P_N ||
+  if (nargs != 10 || !PyTuple_Check(args[9]) || PyTuple_GET_SIZE(args[9]) != P_N ||
       !PyList_Check(args[7]) || PyList_GET_SIZE(args[7]) < 1) {
     PyErr_SetString(PyExc_TypeError, "paper_period(supervisor, reading, signal, applied_u, "
-                    "gimbal_deg, variance, saturated, rate_now_deg, plan)");
+                    "gimbal_deg, variance, saturated, rate_now_deg, k_next, plan)");
     return NULL;
   }
   if (!intern_names()) return NULL;
   PyObject *sup = args[0], *reading = args[1], *applied_u = args[3], *gimbal_deg = args[4];
-  PyObject* const* plan = &PyTuple_GET_ITEM(args[8], 0);
+  PyObject* const* plan = &PyTuple_GET_ITEM(args[9], 0);
+  const long k_next = PyLong_AsLong(args[8]);
+  if (k_next == -1 && PyErr_Occurred()) return NULL;
   const int signal = PyObject_IsTrue(args[2]), saturated = PyObject_IsTrue(args[6]);
   if (signal < 0 || saturated < 0) return NULL;
   double* buf[6];
@@ -607,7 +673,7 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
     if (xa == NULL) return NULL;
     PyObject* tick = tick_of(plan[P_TICK], xa, plan[P_HOLD], NULL);
     Py_DECREF(xa);
-    return decided(tick, NULL);
+    return decided(tick, NULL, NULL);
   }
   PyObject* views = PyList_New(1);
   if (views == NULL) {
@@ -645,11 +711,11 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
       PyObject* r = call(sup, A_LOSE, (PyObject* []){Py_True}, 1);
       if (r == NULL) goto fail;
       Py_DECREF(r);
-      result = decided(tick_of(plan[P_TICK], x, plan[P_HOLD], NULL), NULL);
+      result = decided(tick_of(plan[P_TICK], x, plan[P_HOLD], NULL), NULL, NULL);
       goto out;
     }
     if (bad) { /* suspect: the gimbal holds */
-      result = decided(tick_of(plan[P_TICK], x, plan[P_HOLD], NULL), NULL);
+      result = decided(tick_of(plan[P_TICK], x, plan[P_HOLD], NULL), NULL, NULL);
       goto out;
     }
   }
@@ -674,7 +740,7 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
     Py_XDECREF(indices);
     if (!gains_ok) { /* not the two gains on the view's entries: the controller's own call */
       PyErr_Clear();
-      result = decided(tick, NULL);
+      result = decided(tick, NULL, NULL);
       goto out;
     }
     const double u = -(g0 * xs[i0] + g1 * xs[i1]);
@@ -693,16 +759,22 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
       PyObject* held = NULL;
       if (get_l(sup, A_GATED, &gated) && set_l(sup, A_GATED, gated + 1))
         held = call(sup, A_HOLD, &args[7], 1);
-      result = decided(tick, held);
-      if (held == NULL) Py_CLEAR(result);
+      PyObject* scan = held == NULL ? NULL : scan_deg(sup, plan, k_next);
+      result = scan == NULL ? NULL : decided(tick, held, scan);
+      if (scan == NULL) {
+        Py_DECREF(tick);
+        Py_XDECREF(held);
+      }
       goto out;
     }
     PyObject* us = Py_BuildValue("[d]", u);
-    if (us == NULL) {
+    PyObject* scan = us == NULL ? NULL : scan_deg(sup, plan, k_next);
+    if (scan == NULL) {
       Py_DECREF(tick);
+      Py_XDECREF(us);
       goto fail;
     }
-    result = decided(tick, us);
+    result = decided(tick, us, scan);
   }
 out:
 fail:

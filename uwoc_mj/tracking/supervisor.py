@@ -522,10 +522,11 @@ class Supervisor:
         self._own_key = _NO_KEY  # the tracker's scan_key() when _own_signal was taken
         # The tracker's period with this one's steady path in one call, where it has one
         # (:meth:`_compiled_plan`): ``compiled_period(self, reading, signal, applied_u,
-        # gimbal_deg, variance, saturated, rate_now_deg, period_plan)`` -> None (not its
-        # path: :meth:`tick` and :meth:`command` then, nothing changed) or (the Tick of
-        # :meth:`tick`, :meth:`command`'s u, or None: command(tick, rate_now_deg) to call).
-        # None: those two methods every period, the reference.
+        # gimbal_deg, variance, saturated, rate_now_deg, k_next, period_plan)`` -> None (not
+        # its path: :meth:`tick`, :meth:`command` and :meth:`scan_deg` then, nothing
+        # changed) or (the Tick of :meth:`tick`, :meth:`command`'s u, then
+        # ``scan_deg(k_next)``; u and the scan None: command(tick, rate_now_deg) and
+        # scan_deg(k_next) to call). None: those methods every period, the reference.
         self.compiled_period, self.period_plan = self._compiled_plan()
         self.acquired = not self.fit_at_start
         self._last_seen = None
