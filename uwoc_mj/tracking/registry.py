@@ -97,7 +97,8 @@ class TrackerContract(Protocol):
                     "believes_in_view", "search_radius_deg", "level_variance", "view_margin",
                     "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
                     "scan_key", "holds_still", "fixed_fading", "first_light_scan_deg",
-                    "kernel", "sure_in_view", "sure_periods", "refits_unexplained_light")
+                    "kernel", "sure_in_view", "sure_periods", "refits_unexplained_light",
+                    "compiled_period")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -112,6 +113,11 @@ class TrackerContract(Protocol):
         """The scan stage's (pan, tilt; deg) at tick k of a first-light fit, where it differs
         from :meth:`scan_deg`; ``in_view``: the fit's first sample lit with no search since
         the last fit (the transmitter in view of the gimbal's axis)."""
+
+    def compiled_period(self) -> tuple | None:
+        """Its period with the supervisor's steady one compiled into one call, or None: (the
+        function, then what it reads, ``Supervisor._compiled_plan``); the paper tracker's
+        (``period.c``). A kind without it runs the supervisor's Python methods."""
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per
