@@ -464,18 +464,17 @@ class End:
         variance = noise_variance(0.0 if 0.0 > meas.v_d else meas.v_d)
         # The tracker's steady period and the controllers' command in one call where it is
         # compiled (Supervisor.compiled_period; None from it: not this period's path).
-        compiled = supervisor.compiled_period if self.action is None else None
-        got = None if compiled is None else compiled(
-            supervisor, reading, updated, applied, self._encoder_deg, variance,
-            meas.saturated, self._rate_deg, k + 1, supervisor.period_plan)
-        if got is None:
+        compiled = supervisor.compiled_period
+        if compiled is not None and self.action is None and (got := compiled(
+                supervisor, reading, updated, applied, self._encoder_deg, variance,
+                meas.saturated, self._rate_deg, k + 1, supervisor.period_plan)) is not None:
+            decided, u, scan = got
+            searching = False  # in TRACK or, after a divergence, FIT
+        else:
             decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
                                       self._encoder_deg, variance, meas.saturated)
             u = scan = None
             searching = supervisor.searching
-        else:  # in TRACK or, after a divergence, FIT
-            decided, u, scan = got
-            searching = False
         x_hat = decided.x_hat
         if timer is not None:
             timer.stop("estimator")
