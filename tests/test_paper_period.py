@@ -186,3 +186,33 @@ def test_the_loop_writes_the_same_trace_with_the_period_compiled_or_not(
     sa, sb = (r.loop.receiver.pointing.supervisor for r in (compiled, reference))
     assert (sa.losses, sa.divergences, sa.gated, sa.refits) == (
         sb.losses, sb.divergences, sb.gated, sb.refits)
+
+
+@pytest.mark.parametrize("where, name", [("tracker", "step"), ("tracker", "scan_deg"),
+                                         ("filter", "step"), ("controller", "command"),
+                                         ("StateFeedback", "command"), ("Supervisor", "tick"),
+                                         ("Supervisor", "command"), ("TurnFading", "update")])
+def test_a_replaced_method_turns_the_compiled_period_off(where, name, monkeypatch):
+    """A method the compiled call does the work of, replaced on its object (a recording
+    wrapper, as tests/test_gimbal.py's) or on its class (a patch, as tests/test_loop.py's),
+    is called: the period runs the Python methods."""
+    from uwoc_mj.tracking import supervisor as module
+    from uwoc_mj.tracking.control import StateFeedback
+    from uwoc_mj.tracking.turn_fading import TurnFading
+
+    run = Run(scenario(duration_s=1.0))
+    end = run.loop.receiver
+    end.begin()
+    sup = end.pointing.supervisor
+    assert sup.compiled_period is not None
+    owners = {"tracker": sup.tracker, "filter": sup.tracker.ekf,
+              "controller": sup.controllers[0], "StateFeedback": StateFeedback,
+              "Supervisor": module.Supervisor, "TurnFading": TurnFading}
+    owner = owners[where]
+    original = getattr(owner, name)
+    if isinstance(owner, type):
+        monkeypatch.setattr(owner, name, lambda self, *a, **k: original(self, *a, **k))
+    else:
+        monkeypatch.setattr(owner, name, lambda *a, **k: original(*a, **k), raising=False)
+    end.begin()
+    assert end.pointing.supervisor.compiled_period is None

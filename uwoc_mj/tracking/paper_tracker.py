@@ -47,6 +47,7 @@ from uwoc_mj.tracking.registry import (
     r_diag_param,
     x0_param,
 )
+from uwoc_mj.tracking.supervisor import as_defined
 from uwoc_mj.tracking.two_axis_ekf import (
     QUARTER_PERIOD_STEPS,
     X1_RATE_Q_V2,
@@ -210,16 +211,15 @@ class PaperTracker(TrackerKind):
         holder, its fading estimator or None) for the supervisor's steady period in one call
         (``Supervisor.compiled_period``), where that call does what :meth:`step` does: one
         axis, the compiled filter, none of these methods replaced by a subclass; else None."""
-        kind, ekf = type(self), self.ekf
+        ekf, estimator = self.ekf, self._fading_estimator
         function = kalman_native.paper_period()
         if (function is None or self.n_axes != 1 or type(ekf) is not PaperEKF
-                or ekf._paper_step is None or kind.step is not PaperTracker.step
-                or kind.axis_floats is not PaperTracker.axis_floats
-                or kind.axis_view is not PaperTracker.axis_view
-                or kind.scan_deg is not PaperTracker.scan_deg
-                or kind.scan_key is not PaperTracker.scan_key):
+                or ekf._paper_step is None or not as_defined(self, _OWN_METHODS)
+                or not as_defined(ekf, _FILTER_METHODS) or estimator is not None and (
+                    type(estimator) is not FadingVarianceEstimator
+                    or not as_defined(estimator, _ESTIMATOR_METHODS))):
             return None
-        return function, self, ekf, ekf._kf, self._fading_estimator
+        return function, self, ekf, ekf._kf, estimator
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         return self.ekf.coast(self._axes(u_prev, (0.0, 0.0))[0])
@@ -239,6 +239,16 @@ class PaperTracker(TrackerKind):
     def axis_model(self) -> tuple[np.ndarray, np.ndarray]:
         """The paper's (x2, x3) subsystem of eq. 8, on which Table 1's LQR is designed."""
         return A_PHI.copy(), B_PHI.copy()
+
+
+#: What the compiled period does in PaperTracker's, the filter's and the fading estimator's
+#: place, as defined (:func:`as_defined`).
+_OWN_METHODS = {name: getattr(PaperTracker, name) for name in (
+    "step", "axis_floats", "axis_view", "scan_deg", "scan_key")}
+_FILTER_METHODS = {name: getattr(PaperEKF, name) for name in (
+    "step", "_step_paper", "x1", "last_innovation")}
+_ESTIMATOR_METHODS = {name: getattr(FadingVarianceEstimator, name) for name in (
+    "update", "value")}
 
 
 #: The defaults of :class:`PaperTracker.Config` as the filter's settings, for a tracker built

@@ -567,7 +567,12 @@ class Supervisor:
                 or self._supports_move is not None or light._window is None
                 or light._native is None or len(controllers) != 1
                 or type(controllers[0]) is not StateFeedback
-                or len(controllers[0].gain) != 2 or self._float_commands is None):
+                or len(controllers[0].gain) != 2 or self._float_commands is None
+                or not (as_defined(self, _SUPERVISOR_METHODS)
+                        and as_defined(controllers[0], _FEEDBACK_METHODS)
+                        and as_defined(fading, _FADING_METHODS)
+                        and as_defined(light, _LIGHT_METHODS)
+                        and as_defined(self.table, _TABLE_METHODS))):
             return None, None
         function, tracker, ekf, kf, estimator = got
         xs, ys = self.table._nodes
@@ -1057,3 +1062,26 @@ class Supervisor:
                 rate = max(rate, abs(float(view[2])))
         self._bad = self._bad + 1 if math.sqrt(off) > self.margin * self.half_fov else 0
         return self._bad >= self.lost_periods or rate > self.rate_limit
+
+
+def as_defined(obj, methods: dict) -> bool:
+    """Whether ``obj``'s attributes ``methods`` (names to the functions its class defines
+    them as, taken when the module was imported) are those functions still: none replaced on
+    its class or set on ``obj`` itself (a recording wrapper, a test's or a user's patch), so
+    that a compiled call doing what they do may stand in for them."""
+    own = getattr(obj, "__dict__", {})
+    cls = type(obj)
+    return all(getattr(cls, name, None) is f and name not in own for name, f in methods.items())
+
+
+#: What a compiled period (:meth:`Supervisor._compiled_plan`) does in these methods' place,
+#: as defined when the module was imported: a replaced one (a recording, a patch) turns it
+#: off (:func:`as_defined`).
+_SUPERVISOR_METHODS = {name: getattr(Supervisor, name) for name in (
+    "tick", "command", "scan_deg", "_sample_light", "_views", "_residual", "_diverged",
+    "_own_fading_allows", "_own_turn_signal", "_compiled_plan")}
+_FEEDBACK_METHODS = {"command": StateFeedback.command}
+_FADING_METHODS = {name: getattr(TurnFading, name) for name in ("update", "samples_fading")}
+_LIGHT_METHODS = {name: getattr(LightEvidence, name) for name in ("sample", "fit",
+                                                                   "_turn_sums", "bound")}
+_TABLE_METHODS = {"at": ResponseTable.at}
