@@ -19,7 +19,7 @@
   Supervisor.tick and Supervisor.command, nothing has changed) or (tick, u, scan): the Tick
   of Supervisor.tick, Supervisor.command's u and Supervisor.scan_deg(k_next) after it, u and
   scan None where the caller is to call Supervisor.command(tick, ...) and scan_deg itself.
-  plan is Supervisor._period_plan (supervisor.py's _paper_plan).
+  plan is Supervisor.period_plan (supervisor.py's Supervisor._compiled_plan).
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -185,7 +185,7 @@ static PyObject* decided(PyObject* tick, PyObject* u, PyObject* scan) {
   return out;
 }
 
-/* The plan's entries (supervisor.py's _paper_plan, in its order). */
+/* The plan's entries (supervisor.py's Supervisor._compiled_plan, in its order). */
 enum {
   P_TRACKER, P_EKF, P_KF, P_ESTIMATOR, P_FADING, P_FADING_KERNEL, P_LIGHT, P_WINDOW, P_SUMS,
   P_XS, P_YS, P_CONTROLLER, P_TICK, P_CONTROL, P_HOLD, P_MAX_REJECTIONS, P_EVIDENCE_TURNS,
