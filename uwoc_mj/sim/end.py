@@ -462,22 +462,32 @@ class End:
             extra = noise_variance(0.0 if 0.0 > x1_hat else x1_hat)
         reading = self._reading(meas, psi_deg, extra)
         supervisor = self.pointing.supervisor
-        decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
-                                  self._encoder_deg,
-                                  noise_variance(0.0 if 0.0 > meas.v_d else meas.v_d),
-                                  meas.saturated)
+        variance = noise_variance(0.0 if 0.0 > meas.v_d else meas.v_d)
+        # The tracker's steady period and the controllers' command in one call where it is
+        # compiled (Supervisor.compiled_period; None from it: not this period's path).
+        compiled = supervisor.compiled_period
+        if compiled is not None and self.action is None and (got := compiled(
+                supervisor, reading, updated, applied, self._encoder_deg, variance,
+                meas.saturated, self._rate_deg, k + 1, supervisor.period_plan)) is not None:
+            decided, u, scan = got
+            searching = False  # in TRACK or, after a divergence, FIT
+        else:
+            decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
+                                      self._encoder_deg, variance, meas.saturated)
+            u = scan = None
+            searching = supervisor.searching
         x_hat = decided.x_hat
         if timer is not None:
             timer.stop("estimator")
             timer.start("controller")
-        searching = supervisor.searching
         if self.action is not None:
             u = list(map(float, self.action(self)))  # no comprehension frame
-        else:
+        elif u is None:
             u = supervisor.command(decided, self._rate_deg)
         if timer is not None:
             timer.stop("controller")
-        scan = supervisor.scan_deg(k + 1)
+        if scan is None:
+            scan = supervisor.scan_deg(k + 1)
         angles = (None if self._angle_columns is None else
                   (qpos.item(self._gimbal_qpos[0]), qpos.item(self._gimbal_qpos[1])))
         dof, stage = self._rate_dof, self.servo_command

@@ -67,6 +67,9 @@ int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z,
                                  double fading_variance, double gate, double deg,
                                  uwoc_quadrant_fn fn, void* ctx, double* out);
 
+/* period.c: the paper tracker's tracking period whole (supervisor included). */
+PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
+
 #define MAX_VALUES 96
 #define UWOC_MIX_MAX 6
 
@@ -986,6 +989,8 @@ static PyMethodDef methods[] = {
    "One period of the target-motion IMM: mixing, the models' periods, mu, the combination."},
   {"circular_step", (PyCFunction)(void (*)(void))circular_step, METH_FASTCALL,
    "One period of the circular scan's filter: Q's gain entry, predict, eq. 6, the update."},
+  {"paper_period", (PyCFunction)(void (*)(void))uwoc_paper_period, METH_FASTCALL,
+   "The paper tracker's steady tracking period on one axis, supervisor included (period.c)."},
   {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
    "hold(array, writable): the array's float64 buffer acquired once (py_buffer.h), read by "
    "every buffer argument in the array's place."},

@@ -27,7 +27,7 @@ from uwoc_mj.resources import (
 #: The extension module built from kalman.c.
 MODULE = "uwoc_mj.tracking._kalman"
 #: kalman.c's argument layout (uwoc_kalman_layout).
-LAYOUT = 10
+LAYOUT = 11
 #: What the compiled kernel is called where an engine or kernel is chosen.
 COMPILED = "c"
 #: What the shipped filters' engines are called: the kernel, and numpy's reference.
@@ -65,6 +65,15 @@ def functions():
                                ("predict", "update", "mix", "paper_step", "target_measure",
                                 "two_axis_step", "quadrant_measure", "range_observe",
                                 "quadrant_step", "target_step", "circular_step"))
+
+
+def paper_period():
+    """``period.c``'s ``paper_period`` (the paper tracker's tracking period whole, the
+    supervisor's steady path included: ``supervisor.py``), or None where the module is not
+    built or was built without it (the Python methods then, the same numbers)."""
+    if missing() is not None:
+        return None
+    return getattr(_module(), "paper_period", None)
 
 
 def hold(array, writable: bool = True):
