@@ -16,7 +16,8 @@
 
   paper_period(supervisor, reading, signal, applied_u, gimbal_deg, variance, saturated,
   rate_now_deg, k_next, plan) -> None (not this period's path: the caller runs
-  Supervisor.tick and Supervisor.command, nothing has changed) or (tick, u, scan): the Tick
+  Supervisor.tick and Supervisor.command, nothing has changed but a HELD state taken back to
+  the state it was held in, which Supervisor.tick does first) or (tick, u, scan): the Tick
   of Supervisor.tick, Supervisor.command's u and Supervisor.scan_deg(k_next) after it, u and
   scan None where the caller is to call Supervisor.command(tick, ...) and scan_deg itself.
   plan is Supervisor.period_plan (supervisor.py's Supervisor._compiled_plan).
@@ -42,18 +43,18 @@ enum {
   A_REJECTED, A_INNOVATION, A_NIS, A_MEAN, A_ALPHA, A_CLEAR, A_LOGS, A_PSI, A_TURN, A_J,
   A_JJ, A_RESIDUALS, A_SQUARES, A_CONSTANTS, A_D1, A_DM, A_LAG, A_PRIOR_WEIGHT,
   A_DM_PRIOR_WEIGHT, A_D1_PRIOR, A_DM_PRIOR, A_MEASURED_WEIGHT, A_GAIN, A_INDICES, A_RESET,
-  A_COPY, A_ALPHA_, A_SCAN_SEQUENCE, A_SCAN_TABLE, A_SCAN_DEG, A_N
+  A_COPY, A_ALPHA_, A_SCAN_SEQUENCE, A_SCAN_TABLE, A_SCAN_DEG, A_HELD_FROM, A_N
 };
 static const char* const NAMES[A_N] = {
   "state", "parked", "_unscanned", "_scanned", "fit_periods", "_gimbal_now", "_since_lit",
   "_sure_since", "_dark", "_last_seen", "_bad", "margin", "half_fov", "lost_periods",
-  "rate_limit", "_scan_key", "_own_key", "_own_signal", "_own_turn_signal", "gated", "_hold",
+  "rate_limit", "_scan_key", "_own_key", "_own_signal", "_own_turn_signal", "gated", "_gated_hold",
   "_lose", "_x1_unknown", "_held", "x", "P", "Q", "_fading_variance", "gate", "_prev_vd",
   "_prev_psi", "_started", "scale", "_rejections", "_updated", "update_rows", "skipped",
   "rejected", "_innovation", "nis", "_mean", "alpha", "clear", "_logs", "_psi", "turn", "_j",
   "_jj", "_residuals", "_squares", "_constants", "_d1", "_dm", "lag", "_prior_weight",
   "_dm_prior_weight", "_d1_prior", "_dm_prior", "_measured_weight", "gain", "indices",
-  "reset", "copy", "_alpha", "scan_sequence", "_scan_table", "scan_deg",
+  "reset", "copy", "_alpha", "scan_sequence", "_scan_table", "scan_deg", "_held_from",
 };
 static PyObject* name[A_N];
 
@@ -570,6 +571,16 @@ static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int 
     return 0;
   long state;
   if (!get_l(sup, A_STATE, &state)) return -1;
+  if (state == 4) { /* HELD: the last period's gated hold; the state it was held in, as tick() */
+    PyObject* from = PyObject_GetAttr(sup, name[A_HELD_FROM]);
+    if (from == NULL || !set_o(sup, A_STATE, from)) {
+      Py_XDECREF(from);
+      return -1;
+    }
+    state = PyLong_AsLong(from);
+    Py_DECREF(from);
+    if (state == -1 && PyErr_Occurred()) return -1;
+  }
   if (state != 0) return 0; /* TRACK */
   const int parked = get_b(sup, A_PARKED);
   if (parked) return parked < 0 ? -1 : 0;
@@ -755,10 +766,8 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
       goto fail;
     }
     if (!allowed) {
-      long gated;
-      PyObject* held = NULL;
-      if (get_l(sup, A_GATED, &gated) && set_l(sup, A_GATED, gated + 1))
-        held = call(sup, A_HOLD, &args[7], 1);
+      /* Supervisor._gated_hold: gated counted, the state HELD, the gimbal held. */
+      PyObject* held = call(sup, A_HOLD, &args[7], 1);
       PyObject* scan = held == NULL ? NULL : scan_deg(sup, plan, k_next);
       result = scan == NULL ? NULL : decided(tick, held, scan);
       if (scan == NULL) {
