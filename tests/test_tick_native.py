@@ -337,6 +337,68 @@ def test_the_compiled_waves_are_the_drifts_apply(sections):
     assert stage(1.0) is False and wind.tolist() == [1.5, 1.5, 1.5]
 
 
+@pytest.mark.parametrize("drift", [
+    {},
+    {"waypoints_m": [[5.0, 1.0, 2.0], [5.0, 1.0, 2.0], [9.0, -3.0, 2.5]], "speed_m_s": 3.0,
+     "max_thrust_n": 5.0},
+    {"waypoints_m": [[6.0, 1.0, 2.0], [6.0, -1.0, 3.0]], "loop": False, "speed_m_s": 0.7},
+], ids=["default", "a zero-length leg, clipped", "open"])
+def test_the_compiled_path_is_the_drifts_apply(drift):
+    """The path drift on the default hull (the ideal pilot) at random hull positions,
+    velocities and times (past the end of an open path, on every leg of a closed one, some far
+    off so that the thrust limit clips; a leg of no length among them): the same wrench and
+    the same xfrc_applied as PathDrift.apply, bit for bit."""
+    from uwoc_mj.motion.drift import PathDrift
+
+    loop = Run(scenario(transmitter={"drift": {"kind": "path", **PathDrift.example,
+                                               **drift}})).loop
+    loop.begin()
+    d, body, drift_ = loop.world.data, loop.world.ids.tx_body, loop.disturbance
+    stage = tick_native.sway_stage(drift_, d, body)
+    assert stage is not None and loop._sway is not None
+    pos, vel = drift_.position_m, drift_.velocity_m_s
+    rng = np.random.default_rng(7)
+    start = pos.copy()
+    total = drift_._path.total / drift_.config.speed_m_s  # seconds round the path
+    for k in range(3000):
+        pos[:] = start + rng.normal(scale=10.0 ** rng.uniform(-6, 1), size=3)
+        vel[:] = rng.normal(scale=10.0 ** rng.uniform(-6, 1), size=3)
+        t = k * 0.1 if k % 2 else rng.uniform(0.0, 3.0 * total)
+        drift_.apply(k, t, d)
+        want = (drift_.wrench.copy(), d.xfrc_applied[body].copy())
+        d.xfrc_applied[body] = np.nan
+        drift_.wrench[:3] = np.nan  # apply writes these three (and copies all six)
+        stage(t)
+        assert _bits(drift_.wrench) == _bits(want[0])
+        assert _bits(d.xfrc_applied[body]) == _bits(want[1])
+
+
+def test_the_compiled_path_refuses_a_bad_polyline_and_holds_no_buffer():
+    """The compiled path's seventh argument: not float64, or not (n, 8) rows, refused with
+    its message and no export kept; its other six read as the other drift stages read
+    theirs."""
+    path = tick_native.module().path
+    arrays = [np.zeros(3), np.zeros(3), np.zeros(6), np.zeros(6)]
+    terms = (0.2, 1.0, 4.0, 13.0, 60.0, 60.0, 40.0)
+    with pytest.raises(TypeError, match="_tick.path: expected 7 arguments, got 6"):
+        path(*arrays, terms, 0.5)
+    for bad, text in ((np.zeros((2, 8), dtype=np.int64), "expected float64 arrays"),
+                      (np.zeros((2, 7)), r"expected a polyline of \(n, 8\), n >= 1"),
+                      (np.zeros((0, 8)), r"expected a polyline of \(n, 8\), n >= 1")):
+        with pytest.raises(ValueError, match=text):
+            path(*arrays, terms, bad, 0.5)
+        bad.resize(bad.size + 1, refcheck=False)  # BufferError if still exported
+    line = np.zeros((1, 8))
+    line[0, 3], line[0, 7] = 1.0, 4.0  # one leg of 4 m along x
+    with pytest.raises(TypeError, match="terms must be a tuple of 7 floats"):
+        path(*arrays, terms[:-1], line, 0.5)
+    path(*arrays, terms, line, 0.5)  # 0.1 m along: 60 N/m * 0.1 m + 60 N s/m * 0.2 m/s
+    assert arrays[3].tolist() == [60.0 * 0.1 + 60.0 * 0.2, 0.0, 0.0, 0.0, 0.0, 0.0]
+    assert arrays[3][0] == pytest.approx(18.0)
+    for a in (*arrays, line):
+        a.resize(a.size + 1, refcheck=False)
+
+
 @pytest.mark.parametrize(("name", "n_terms", "writable_from", "sizes"), [
     ("sway", 11, 2, "pos and vel of 3, wrench and xfrc of 6"),
     ("waves", 8, 1, "pos and wind of 3, wrench and xfrc of 6")])

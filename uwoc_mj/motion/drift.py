@@ -470,6 +470,29 @@ class PathDrift(Drift):
         p_ref, v_ref = self._path.at(self.config.speed_m_s, t)
         self._track(p_ref, v_ref, (0.0, 0.0, 0.0))
 
+    def ideal_terms(self) -> tuple[tuple[float, ...], np.ndarray] | None:
+        """What :meth:`apply` computes with when the pilot is :class:`IdealPilot` (it then
+        only tracks :meth:`PolylinePath.at`): the terms (speed (m/s), loop (1.0 or 0.0),
+        the path's length (m), mass (kg), stiffness (N/m), damping (N s/m), thrust limit
+        (N)), all floats, and the polyline (n, 8): per segment its start point (m), unit
+        direction, and the distances along the path where it starts and ends (m), for a
+        compiled copy of the same operations (``sim/tick_native.py``); None for another
+        pilot, a path of no length, or a key that is not a float (the Python arithmetic
+        then)."""
+        c, path = self.config, self._path
+        terms = (c.speed_m_s, float(path.loop), path.total, self.mass, c.stiffness_n_m,
+                 c.damping_n_s_m, c.max_thrust_n)
+        if (type(self.pilot) is not IdealPilot or any(type(v) is not float for v in terms)
+                or not path.total > 0.0):
+            return None
+        n = len(path._ends)
+        polyline = np.empty((n, 8))
+        polyline[:, :3] = path.points[:n]
+        polyline[:, 3:6] = path._directions
+        polyline[:, 6] = path._starts
+        polyline[:, 7] = path._ends
+        return terms, polyline
+
 
 def make_drift(config: Any, context: DriftContext) -> Drift:
     """The drift of kind ``config`` (a registered kind's Config)."""

@@ -35,6 +35,10 @@
     zero force into wrench[:3] and wrench (6) into xfrc (6); returns True, or False with
     nothing written when a velocity is not finite (CPython's math may raise: the Python
     reference computes that period); terms = WavesDrift.ideal_terms().
+  - path(pos, vel, wrench, xfrc, terms, polyline, t): the path drift's period on the default
+    hull (motion/drift.py PathDrift.apply with IdealPilot: PolylinePath.at and
+    IdealPilot.track, the same operations in the same order, CPython's float remainder and
+    bisect_right written out); terms and polyline = PathDrift.ideal_terms().
   - steer(ctrl, gaps, half_gap, period, backlash, ids, rate_0, rate_1, scan_0, scan_1, two,
     block, encoder_0, encoder_1, qvel, pan_dof, tilt_dof, row, index, x_hat, u, psi_deg,
     nis, updated, searching, state, to_rad_s, angles): the end's tick after its supervisor
@@ -708,6 +712,77 @@ static PyObject* sway(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   Py_RETURN_NONE;
 }
 
+/* path(pos, vel, wrench, xfrc, terms, polyline, t): pos and vel the hull's (3,) views, wrench
+   and xfrc (6,); terms (speed, loop (1.0 or 0.0), total length, mass, stiffness, damping,
+   limit); polyline (n, 8), per segment its start point (3), unit direction (3), the distance
+   along the path where it starts and where it ends (motion/drift.py PolylinePath). */
+static PyObject* path(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 7) {
+    PyErr_Format(PyExc_TypeError, "_tick.path: expected 7 arguments, got %zd", nargs);
+    return NULL;
+  }
+  Py_buffer line;
+  const int ok = uwoc_float64(args[5], &line, 0);
+  if (ok <= 0) {
+    if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.path: expected float64 arrays");
+    return NULL;
+  }
+  const Py_ssize_t n = line.len / (Py_ssize_t)(8 * sizeof(double));
+  if (n < 1 || line.len != n * 8 * (Py_ssize_t)sizeof(double)) {
+    PyBuffer_Release(&line);
+    PyErr_SetString(PyExc_ValueError, "_tick.path: expected a polyline of (n, 8), n >= 1");
+    return NULL;
+  }
+  PyObject* const drift[6] = {args[0], args[1], args[2], args[3], args[4], args[6]};
+  double t, p[7];
+  Py_buffer v[4];
+  if (!drift_args(drift, 6, "path", 7, p, &t, v, 2, "pos and vel of 3, wrench and xfrc of 6")) {
+    PyBuffer_Release(&line);
+    return NULL;
+  }
+  {
+    const double *pos = v[0].buf, *vel = v[1].buf, *seg = line.buf;
+    double *wrench = v[2].buf, *xfrc = v[3].buf;
+    const double speed = p[0], total = p[2], mass = p[3], k = p[4], c = p[5], limit = p[6];
+    const double low = -limit;
+    const int loop = p[1] != 0.0;
+    /* PolylinePath.at: travelled % total (CPython's float remainder) or min(travelled, total) */
+    double travelled = speed * t;
+    if (loop) {
+      double mod = fmod(travelled, total);
+      if (mod != 0.0) {
+        if ((total < 0.0) != (mod < 0.0)) mod += total;
+      } else {
+        mod = copysign(0.0, total);
+      }
+      travelled = mod;
+    } else {
+      travelled = total < travelled ? total : travelled;
+    }
+    /* bisect.bisect_right on the segments' ends, then min(i, n - 1) */
+    Py_ssize_t lo = 0, hi = n;
+    while (lo < hi) {
+      const Py_ssize_t mid = (lo + hi) / 2;
+      if (travelled < seg[8 * mid + 7]) hi = mid; else lo = mid + 1;
+    }
+    const double* s = seg + 8 * (lo < n - 1 ? lo : n - 1);
+    const double moving = (loop || travelled < total) ? 1.0 : 0.0;
+    const double along = travelled - s[6];
+    for (int i = 0; i < 3; i++) {
+      const double p_ref = s[i] + s[3 + i] * along;
+      const double v_ref = s[3 + i] * speed * moving;
+      /* IdealPilot.track with a_ref = 0.0: min(limit, max(-limit, f)) as its conditionals */
+      double f = mass * 0.0 + k * (p_ref - pos[i]) + c * (v_ref - vel[i]);
+      f = f > low ? f : low;
+      wrench[i] = f < limit ? f : limit;
+    }
+    for (int i = 0; i < 6; i++) xfrc[i] = wrench[i];
+  }
+  for (int i = 0; i < 4; i++) PyBuffer_Release(&v[i]);
+  PyBuffer_Release(&line);
+  Py_RETURN_NONE;
+}
+
 /* MuJoCo's mju_quat2Mat and mju_subQuat, called through their addresses in libmujoco. */
 typedef void (*quat2mat_fn)(double* res, const double* quat);
 typedef void (*subquat_fn)(double* res, const double* qa, const double* qb);
@@ -1186,6 +1261,8 @@ static PyMethodDef methods[] = {
      "row[index[i]] = float(values[i]) for each i."},
     {"sway", (PyCFunction)(void (*)(void))sway, METH_FASTCALL,
      "SwayDrift.apply on the default hull (IdealPilot)."},
+    {"path", (PyCFunction)(void (*)(void))path, METH_FASTCALL,
+     "PathDrift.apply on the default hull (IdealPilot)."},
     {"steer", (PyCFunction)(void (*)(void))steer, METH_FASTCALL,
      "End._steer after the supervisor: send, first and the row's pointing columns."},
     {"waves", (PyCFunction)(void (*)(void))waves, METH_FASTCALL,

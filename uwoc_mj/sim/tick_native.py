@@ -29,7 +29,7 @@ from collections.abc import Callable
 
 import mujoco
 
-from uwoc_mj.motion.drift import SwayDrift, WavesDrift
+from uwoc_mj.motion.drift import PathDrift, SwayDrift, WavesDrift
 from uwoc_mj.motion.vehicles import ThrusterPilot
 from uwoc_mj.optics.channel_native import mujoco_address
 from uwoc_mj.resources import optional_extension
@@ -113,10 +113,12 @@ def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None]
     hull's), when ``drift`` is a :class:`~uwoc_mj.motion.drift.SwayDrift` on the ideal pilot
     (``SwayDrift.ideal_terms``) and the module is built; the compiled ``waves`` likewise for
     a :class:`~uwoc_mj.motion.drift.WavesDrift` (the medium's velocity too; ``stage(t)`` is
-    False when that period is left to ``drift.apply``); else None. Call after
+    False when that period is left to ``drift.apply``) and the compiled ``path`` for a
+    :class:`~uwoc_mj.motion.drift.PathDrift`; else None. Call after
     ``drift.begin(data)`` (its views of ``data``)."""
     found = module()
-    if found is None or type(drift) not in (SwayDrift, WavesDrift):
+    if found is None or type(drift) not in (SwayDrift, WavesDrift, PathDrift) or (
+            type(drift) is PathDrift and not hasattr(found, "path")):  # built before path
         return None
     terms = drift.ideal_terms()
     if terms is None:
@@ -125,6 +127,10 @@ def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None]
     # model's), the drift's wrench (made once, written in place) and the hull's wrench slot.
     wrench, xfrc = found.hold(drift.wrench, True), found.hold(data.xfrc_applied[body], True)
     position = found.hold(drift.position_m, False)
+    if type(drift) is PathDrift:
+        terms, polyline = terms
+        return functools.partial(found.path, position, found.hold(drift.velocity_m_s, False),
+                                 wrench, xfrc, terms, found.hold(polyline, False))
     if type(drift) is WavesDrift:  # False when it leaves a period to drift.apply
         return functools.partial(found.waves, position, found.hold(drift._wind, True), wrench,
                                  xfrc, terms)
