@@ -100,3 +100,36 @@ def test_an_obstacles_track_is_its_position_at_each_time():
         if expected is not None:
             assert np.array_equal(centre, expected)
     assert present.any() and not present.all()
+
+
+def test_a_moving_obstacle_is_where_obstacle_position_puts_it_and_parked_once_when_absent():
+    """A moving obstacle that appears and goes, placed by the occluders at every control
+    period: its mocap position is ``obstacle_position``'s (numpy) at each time, bit for bit,
+    while present; parked when absent, and while it stays absent not written again."""
+    from uwoc_mj.scenario import Obstacle
+    from uwoc_mj.sim.occluders import obstacle_position
+
+    moving = dict(ON_BEAM, position_m=[2.0, -0.3, 1.5], velocity_m_s=[0.03, 0.11, -0.02],
+                  appear_s=0.7, disappear_s=2.1)
+    s = scenario(obstacles=[moving])
+    world = World(s)
+    d = world.data
+    occluders = Occluders(s, world.model, np.random.default_rng(0), 3.0)
+    mocap = world.model.body_mocapid[world.model.geom_bodyid[_geom(world, 0)]]
+    occluders.place(0.0, d)
+    assert d.mocap_pos[mocap].tolist() == [0.0, 0.0, PARKED_Z_M]
+    sentinel = [7.0, 7.0, 7.0]
+    d.mocap_pos[mocap] = sentinel
+    occluders.update(0.6, d)  # still absent: not written again
+    assert d.mocap_pos[mocap].tolist() == sentinel
+    o = Obstacle(**{k: tuple(v) if isinstance(v, list) else v for k, v in moving.items()})
+    for t in np.arange(0.7, 2.1, 0.1).tolist() + [2.0999999999999996]:
+        occluders.update(t, d)
+        expected = obstacle_position(o, t)
+        assert expected is not None
+        assert d.mocap_pos[mocap].view(np.int64).tolist() == expected.view(np.int64).tolist()
+    occluders.update(2.1, d)  # gone: parked, then left alone
+    assert d.mocap_pos[mocap].tolist() == [0.0, 0.0, PARKED_Z_M]
+    d.mocap_pos[mocap] = sentinel
+    occluders.update(2.2, d)
+    assert d.mocap_pos[mocap].tolist() == sentinel

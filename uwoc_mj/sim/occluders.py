@@ -51,10 +51,6 @@ def fixed(obstacle: Obstacle) -> bool:
             and not any(obstacle.velocity_m_s))
 
 
-def _present(obstacle: Obstacle, t: float) -> bool:
-    return t >= obstacle.appear_s and (obstacle.disappear_s is None or t < obstacle.disappear_s)
-
-
 @dataclass
 class _Plume:
     radius_m: float
@@ -81,9 +77,15 @@ class Occluders:
         placed = [(obstacle, int(model.body_mocapid[mujoco.mj_name2id(
             model, mujoco.mjtObj.mjOBJ_BODY, f"obstacle_{i}")]))
             for i, obstacle in enumerate(scenario.obstacles) if not fixed(obstacle)]
-        self._moving = [(o, mocap) for o, mocap in placed if any(o.velocity_m_s)]
-        self._timed = [(o, mocap) for o, mocap in placed if not any(o.velocity_m_s)]
-        self._shown = [False] * len(self._timed)  # each timed obstacle where it was placed
+        #: Per mocap obstacle, as floats: its mocap id, whether it moves, its position and
+        #: velocity (m, m/s), when it appears and goes (s; inf: never).
+        self._placed = [(mocap, any(o.velocity_m_s), *map(float, o.position_m),
+                         *map(float, o.velocity_m_s), float(o.appear_s),
+                         math.inf if o.disappear_s is None else float(o.disappear_s))
+                        for o, mocap in placed]
+        self._shown = [False] * len(placed)  # each obstacle present where it was last placed
+        self._rows_of: mujoco.MjData | None = None
+        self._rows: list[np.ndarray] = []  # each obstacle's mocap_pos row, resolved once
         self.plumes = []
         for plume in scenario.bubble_plumes:
             expected = plume.rate_hz * duration_s
@@ -108,20 +110,40 @@ class Occluders:
 
     def place(self, t: float, data: mujoco.MjData) -> None:
         """Place every mocap obstacle and bubble for time t (at the start of a run)."""
-        for i, (obstacle, mocap) in enumerate(self._timed):
-            self._shown[i] = _present(obstacle, t)
-            _put(data, mocap, obstacle, t)
-        self.update(t, data)
+        self._put_obstacles(t, data, True)
+        self._put_bubbles(t)
 
     def update(self, t: float, data: mujoco.MjData) -> None:
-        """Move the moving obstacles, show or park the timed ones that appear or go (after
-        :meth:`place`) and set the bubbles (:attr:`spheres`) for time t."""
-        for obstacle, mocap in self._moving:
-            _put(data, mocap, obstacle, t)
-        for i, (obstacle, mocap) in enumerate(self._timed):
-            if _present(obstacle, t) != self._shown[i]:
-                self._shown[i] = not self._shown[i]
-                _put(data, mocap, obstacle, t)
+        """Move the moving obstacles while they are present, show or park those that appear
+        or go (after :meth:`place`) and set the bubbles (:attr:`spheres`) for time t."""
+        if self._placed:
+            self._put_obstacles(t, data, False)
+        if self.plumes:
+            self._put_bubbles(t)
+
+    def _put_obstacles(self, t: float, data: mujoco.MjData, every: bool) -> None:
+        """Each mocap obstacle's position at t (:func:`obstacle_position`'s arithmetic on
+        floats, the same numbers) into ``data.mocap_pos``, or the parked position while it
+        is absent: written when it moves and is present, when it appears or goes, and for
+        ``every`` one (a run's start)."""
+        if data is not self._rows_of:
+            mocap_pos = data.mocap_pos
+            self._rows = [mocap_pos[placed[0]] for placed in self._placed]
+            self._rows_of = data
+        shown = self._shown
+        for i, (_, moves, px, py, pz, vx, vy, vz, appear, gone) in enumerate(self._placed):
+            present = appear <= t < gone
+            if present != shown[i] or (present and moves) or every:
+                shown[i] = present
+                row = self._rows[i]
+                if present:
+                    dt = t - appear
+                    row[0], row[1], row[2] = px + vx * dt, py + vy * dt, pz + vz * dt
+                else:
+                    row[0], row[1], row[2] = 0.0, 0.0, PARKED_Z_M
+
+    def _put_bubbles(self, t: float) -> None:
+        """The live bubbles at t into :attr:`spheres`."""
         if len(self.plumes) == 1:
             self.spheres = self._bubbles(self.plumes[0], t)
         elif self.plumes:
@@ -159,8 +181,3 @@ class Occluders:
 def _read_only(array: np.ndarray) -> np.ndarray:
     array.flags.writeable = False
     return array
-
-
-def _put(data: mujoco.MjData, mocap: int, obstacle: Obstacle, t: float) -> None:
-    position = obstacle_position(obstacle, t)
-    data.mocap_pos[mocap] = position if position is not None else (0, 0, PARKED_Z_M)
