@@ -64,6 +64,10 @@ class _Plume:
     scratch: np.ndarray | None = None
     #: Every bubble's radius (n,), read-only: the live ones' are its head.
     radii: np.ndarray | None = None
+    #: The compiled ``bubbles``' six array arguments (scratch, release_s, offset_m,
+    #: lateral_m_s, origin, the current), their buffers held for the run
+    #: (``tick_native.hold``), or None without the build.
+    held: tuple | None = None
 
 
 class Occluders:
@@ -104,6 +108,12 @@ class Occluders:
                 radii=_read_only(np.full(n, plume.radius_m))))
         #: The compiled ``bubbles`` (sim/tick_native.py), or None: the same centres.
         self._native = getattr(tick_native.module(), "bubbles", None)
+        if self._native is not None:
+            for plume in self.plumes:
+                plume.held = (tick_native.hold(plume.scratch), *(
+                    tick_native.hold(a, False) for a in (plume.release_s, plume.offset_m,
+                                                         plume.lateral_m_s, plume.origin,
+                                                         self.current)))
         self.active = bool(placed or self.plumes)
         #: The live bubbles after the last :meth:`update`: centres (n, 3) m, radii (n,) m.
         self.spheres: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 3)), np.zeros(0))
@@ -157,8 +167,7 @@ class Occluders:
         native = self._native
         if native is None:
             return self._bubbles_python(plume, t)
-        n = native(plume.scratch, plume.release_s, plume.offset_m, plume.lateral_m_s,
-                   plume.origin, self.current, plume.rise_m_s, plume.top_z_m, t)
+        n = native(*plume.held, plume.rise_m_s, plume.top_z_m, t)
         return plume.scratch[:n].copy(), plume.radii[:n]
 
     def _bubbles_python(self, plume: _Plume, t: float) -> tuple[np.ndarray, np.ndarray]:
