@@ -175,6 +175,25 @@ def test_random_walk_force_is_ornstein_uhlenbeck_and_horizontal():
     assert np.all(f[:, 2] == 0.0)
 
 
+def test_a_random_walk_pushes_with_its_walk_clipped_to_the_thrust_limit():
+    """Each period's force is the walk's value clipped to +-max_thrust_n, min and max on
+    numpy's values bit for bit (a walk that often passes the limit, a nan and both signs of
+    zero among its values); the vertical force stays zero."""
+    world, dist = _disturbance(kind="random_walk", sigma_n=2.0, tau_s=1.0, max_thrust_n=1.5)
+    dist._ou[5] = [math.nan, -0.0, 0.0]
+    dist._ou[6] = [1.5, -1.5, 0.0]
+    limit = 1.5
+    dist.begin(world.data)
+    clipped = 0
+    for k in range(2000):
+        dist.apply(k, k * dist.period_s, world.data)
+        want = [min(limit, max(-limit, dist._ou[k, i])) for i in range(3)]
+        assert np.array(want).view(np.int64).tolist() == dist.wrench[:3].view(np.int64).tolist()
+        assert dist.wrench[2] == 0.0
+        clipped += int(np.any(np.abs(dist._ou[k, :2]) > limit))
+    assert clipped > 200
+
+
 def test_a_random_walk_is_the_same_walk_however_long_the_run():
     """The start's force was drawn after every period's shocks, so a run of another length
     walked another path from its first period: a 10 s run and a 20 s one of the same seed

@@ -393,8 +393,15 @@ class RandomWalkDrift(Drift):
 
     def _drive(self, k: int, t: float) -> None:
         limit, wrench = self.config.max_thrust_n, self.wrench
-        for i in range(3):
-            wrench[i] = min(limit, max(-limit, self._ou[k, i]))
+        low = -limit
+        f0, f1, f2 = self._ou[k].tolist()  # floats: one numpy call, not three indexings
+        # min(limit, max(-limit, f)) per axis as conditionals (the same result)
+        f0 = f0 if f0 > low else low
+        f1 = f1 if f1 > low else low
+        f2 = f2 if f2 > low else low
+        wrench[0] = f0 if f0 < limit else limit
+        wrench[1] = f1 if f1 < limit else limit
+        wrench[2] = f2 if f2 < limit else limit
 
 
 @DRIFTS.register("waves")
