@@ -72,6 +72,27 @@ def test_the_compiled_aperture_test_is_the_references_with_bubbles_on_the_rays()
     assert len(fractions) >= 6  # from all seven rays blocked to none
 
 
+def test_the_aperture_rays_and_the_plumes_arrays_are_held_for_the_run():
+    """The aperture's compiled calls and the plumes' take their unchanging arrays as held
+    buffers (acquired once, not at every call): capsules in the arrays' places, each array
+    exported while they live (a resize is refused), and the same rays as the arrays give."""
+    loop = _loop()
+    ch = loop.receiver.channel
+    assert all(type(a).__name__ == "PyCapsule" for a in ch._aperture_args)
+    for plume in loop.occluders.plumes:
+        assert all(type(a).__name__ == "PyCapsule" for a in plume.held)
+        with pytest.raises(ValueError, match="reference"):
+            plume.release_s.resize(plume.release_s.size + 1)
+    with pytest.raises(ValueError, match="reference"):
+        ch._rays[0].resize(30)
+    dist = ch.geometry().distance_m
+    ch.spheres = (np.zeros((0, 3)), np.zeros(0))
+    held = ch._aperture_clear(dist)
+    rays = [r.copy() for r in ch._rays]
+    assert held == ch._aperture_clear_python(dist)
+    assert all(_bits(a) == _bits(b) for a, b in zip(rays, ch._rays, strict=True))
+
+
 def test_the_compiled_aperture_test_refuses_mismatched_bubbles():
     ch = _loop().receiver.channel
     starts, directions, lengths = ch._rays

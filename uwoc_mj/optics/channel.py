@@ -174,6 +174,12 @@ class Channel:
         self._ray_rows = [(self._rays[0][i], self._rays[1][i]) for i in range(7)]
         #: The compiled aperture rays and bubble test (channel.c), or None.
         self._native = channel_native.module()
+        #: Their array arguments that stay the same (site_xpos, site_xmat, the line to the
+        #: LED, the ring, the rays' starts, directions and lengths), buffers held for the
+        #: channel's life (``channel_native.held``: the arrays themselves without the build).
+        self._aperture_args = channel_native.held(
+            (data.site_xpos, False), (data.site_xmat, False), (self._ray_dir, False),
+            (self._ring, False), *((a, True) for a in self._rays))
         #: Bubbles the rays are tested against (centres (n, 3), radii (n,)); set by the loop.
         self.spheres: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 3)), np.zeros(0))
         #: The geometry and the central ray's cast in one call, and the aperture's rays'
@@ -211,12 +217,12 @@ class Channel:
         native = self._native
         if native is None:
             return self._aperture_clear_python(distance_m)
-        starts, directions, lengths = self._rays
-        site_xpos, site_xmat = self._native_args[0], self._native_args[1]  # MjData's views
+        # MjData's site_xpos, site_xmat, the line to the LED, the ring and the seven rays
+        site_xpos, site_xmat, ray, ring, starts, directions, lengths = self._aperture_args
         ids = self.ids
         reach = native.aperture_rays(site_xpos, site_xmat, ids.rx_photodiode_site,
-                                     ids.tx_led_site, self._ray_dir, distance_m, self._ring,
-                                     starts, directions, lengths)
+                                     ids.tx_led_site, ray, distance_m, ring, starts,
+                                     directions, lengths)
         if self._rays_clear is not None:  # the seven casts from C (channel_native.sight)
             clear = self._rays_clear(starts, directions, lengths)
         else:
@@ -230,8 +236,8 @@ class Channel:
                     clear |= bit
         centres, radii = self.spheres
         return native.aperture_unblocked(starts, directions, lengths, clear, centres, radii,
-                                         site_xpos, ids.rx_photodiode_site, self._ray_dir,
-                                         distance_m, self._ring_radius_m) / 7.0
+                                         site_xpos, ids.rx_photodiode_site, ray, distance_m,
+                                         self._ring_radius_m) / 7.0
 
     def _aperture_clear_python(self, distance_m: float) -> float:
         """The reference of :meth:`_aperture_clear`: the rays in numpy, every ray cast with

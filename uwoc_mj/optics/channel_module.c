@@ -403,6 +403,8 @@ static PyMethodDef methods[] = {
      "chains.PhysicalChain.read_quadrants' samples (channel.c)."},
     {"geometry", (PyCFunction)(void (*)(void))geometry, METH_FASTCALL,
      "Channel.geometry's arithmetic (channel.c)."},
+    {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
+     "hold(array, writable): the array's float64 buffer acquired once (py_buffer.h)."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_channel",

@@ -40,6 +40,19 @@ def module():
     return optional_extension(_loaded, MODULE, {"layout": LAYOUT})
 
 
+def held(*arrays: tuple) -> tuple:
+    """Each ``(array, writable)``'s float64, C-contiguous buffer acquired once (the module's
+    ``hold``, ``py_buffer.h``): a capsule that the module's array arguments take in the
+    array's place, so that a call acquires no buffer; the arrays themselves when the module
+    is not built (or was built without ``hold``). A capsule keeps its array alive; a held
+    array is never resized."""
+    found = module()
+    hold = getattr(found, "hold", None)
+    if hold is None:
+        return tuple(array for array, _ in arrays)
+    return tuple(hold(array, writable) for array, writable in arrays)
+
+
 def mujoco_address(name: str) -> int | None:
     """The address of MuJoCo's C function ``name`` (``mj_ray``, ``mju_quat2Mat``, ...) in the
     libmujoco the mujoco package loaded, or None when the compiled module is missing, was
