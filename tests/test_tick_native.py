@@ -283,19 +283,26 @@ def test_the_compiled_sway_is_the_drifts_apply(drift):
     d, body = loop.world.data, loop.world.ids.tx_body
     stage = tick_native.sway_stage(loop.disturbance, d, body)
     assert stage is not None
-    drift_, pos, vel = loop.disturbance, loop.disturbance.position_m, loop.disturbance.velocity_m_s
-    rng = np.random.default_rng(5)
+    _stage_is_apply(loop.disturbance, stage, d, body, np.random.default_rng(5), 1e4)
+
+
+def _stage_is_apply(drift, stage, d, body, rng, t_max) -> None:
+    """``stage(t)`` writes the wrench and xfrc_applied that ``drift.apply`` writes, bit for
+    bit, over 3000 periods at random hull positions and velocities (some far off the
+    reference, so that the thrust limit clips), on the 0.1 s grid and at random times up to
+    ``t_max``."""
+    pos, vel = drift.position_m, drift.velocity_m_s
     start = pos.copy()
     for k in range(3000):
         pos[:] = start + rng.normal(scale=10.0 ** rng.uniform(-6, 1), size=3)
         vel[:] = rng.normal(scale=10.0 ** rng.uniform(-6, 1), size=3)
-        t = k * 0.1 if k % 2 else rng.uniform(0.0, 1e4)
-        drift_.apply(k, t, d)
-        want = (drift_.wrench.copy(), d.xfrc_applied[body].copy())
+        t = k * 0.1 if k % 2 else rng.uniform(0.0, t_max)
+        drift.apply(k, t, d)
+        want = (drift.wrench.copy(), d.xfrc_applied[body].copy())
         d.xfrc_applied[body] = np.nan
-        drift_.wrench[:3] = np.nan  # apply writes these three (and copies all six)
+        drift.wrench[:3] = np.nan  # apply writes these three (and copies all six)
         stage(t)
-        assert _bits(drift_.wrench) == _bits(want[0])
+        assert _bits(drift.wrench) == _bits(want[0])
         assert _bits(d.xfrc_applied[body]) == _bits(want[1])
 
 
@@ -356,21 +363,8 @@ def test_the_compiled_path_is_the_drifts_apply(drift):
     d, body, drift_ = loop.world.data, loop.world.ids.tx_body, loop.disturbance
     stage = tick_native.sway_stage(drift_, d, body)
     assert stage is not None and loop._sway is not None
-    pos, vel = drift_.position_m, drift_.velocity_m_s
-    rng = np.random.default_rng(7)
-    start = pos.copy()
-    total = drift_._path.total / drift_.config.speed_m_s  # seconds round the path
-    for k in range(3000):
-        pos[:] = start + rng.normal(scale=10.0 ** rng.uniform(-6, 1), size=3)
-        vel[:] = rng.normal(scale=10.0 ** rng.uniform(-6, 1), size=3)
-        t = k * 0.1 if k % 2 else rng.uniform(0.0, 3.0 * total)
-        drift_.apply(k, t, d)
-        want = (drift_.wrench.copy(), d.xfrc_applied[body].copy())
-        d.xfrc_applied[body] = np.nan
-        drift_.wrench[:3] = np.nan  # apply writes these three (and copies all six)
-        stage(t)
-        assert _bits(drift_.wrench) == _bits(want[0])
-        assert _bits(d.xfrc_applied[body]) == _bits(want[1])
+    round_s = drift_._path.total / drift_.config.speed_m_s  # once round the path
+    _stage_is_apply(drift_, stage, d, body, np.random.default_rng(7), 3.0 * round_s)
 
 
 def test_the_compiled_path_refuses_a_bad_polyline_and_holds_no_buffer():
