@@ -179,3 +179,33 @@ def test_the_compiled_thruster_period_is_the_pilots_own_bit_for_bit():
         assert got[1] == got[0]
         saturated += max(map(abs, fast.allocation.forces)) >= fast.allocation.max_n * (1 - 1e-12)
     assert 100 < saturated < 2900
+
+
+def test_the_compiled_thruster_period_holds_its_arrays_and_follows_a_rebound_one():
+    """The compiled period's arrays go as buffers held once (capsules), and a rotation array
+    put in the pilot's place afterwards is the one the next period writes (the held ones are
+    made again), the same rotation the Python period computes."""
+    import mujoco
+    import pytest
+    from helpers import scenario
+
+    from uwoc_mj.runner import Run
+
+    loop = Run(scenario(duration_s=0.5, transmitter={"vehicle": "bluerov2_heavy",
+                                                     "drift": {"kind": "sway"}})).loop
+    loop.begin()
+    drift, d = loop.disturbance, loop.world.data
+    pilot = drift.pilot
+    if pilot.compiled is None:
+        pytest.skip("sim/_tick or MuJoCo's functions from C are not available")
+    drift.apply(0, 0.0, d)
+    assert all(type(a).__name__ == "PyCapsule" for a in pilot._held_arrays)
+    quat = np.array([0.9, 0.1, -0.3, 0.2])
+    drift._quat[:] = quat / np.linalg.norm(quat)
+    old, pilot._rot = pilot._rot, np.zeros(9)
+    old[:] = 7.0
+    drift.apply(1, 0.1, d)
+    want = np.zeros(9)
+    mujoco.mju_quat2Mat(want, drift.attitude_quat)
+    assert _bits(pilot._rot) == _bits(want)
+    assert old.tolist() == [7.0] * 9

@@ -512,6 +512,11 @@ class ThrusterPilot(Pilot):
         #: sets it when it is built (``sim/tick_native.py``, ``thrust_stage``; the same
         #: numbers); None: the methods below compute it.
         self.compiled = None
+        #: ``hold(array, writable)`` of the compiled module (``sim/tick_native.py`` sets it
+        #: with ``compiled``): the call's arrays then go as buffers held once (:meth:`_held`).
+        self.hold = None
+        self._held_for: tuple = ()
+        self._held_arrays: tuple = ()
         self._refs = (None, None, None)
 
     def block(self) -> np.ndarray:
@@ -614,9 +619,7 @@ class ThrusterPilot(Pilot):
     def finish(self, drift, k: int, t: float, data: mujoco.MjData) -> None:
         if self.compiled is not None:  # track, hold_attitude and this in one call
             self.allocation.forces = self.compiled(
-                self.integral, self._rot, self._error, drift.attitude_quat, drift.start_quat,
-                drift.position_m, drift.velocity_m_s, drift.angular_velocity_rad_s,
-                self._userdata(data), self.base + native.SLOT_THRUST,
+                self.integral, *self._held(drift, data), self.base + native.SLOT_THRUST,
                 *(self._refs if self._tracking else (None, None, None)), self._holding)
             self.write_water(data, t, drift.hull_water(t))
             self._tracking = self._holding = False
@@ -634,6 +637,24 @@ class ThrusterPilot(Pilot):
             wrench[i] = 0.0
         self.write_water(data, t, drift.hull_water(t))
         self._tracking = self._holding = False
+
+    def _held(self, drift, data: mujoco.MjData) -> tuple:
+        """The compiled period's arrays (the rotation and attitude error it writes, the hull's
+        attitude, start attitude, position, velocity and angular velocity, ``userdata``): held
+        once per drift, MjData and pair of the pilot's own arrays (:attr:`hold`), or the
+        arrays themselves without it."""
+        held = self._held_for
+        if (held and held[0] is drift and held[1] is data and held[2] is self._rot
+                and held[3] is self._error):
+            return self._held_arrays
+        arrays = ((self._rot, True), (self._error, True), (drift.attitude_quat, False),
+                  (drift.start_quat, False), (drift.position_m, False),
+                  (drift.velocity_m_s, False), (drift.angular_velocity_rad_s, False),
+                  (self._userdata(data), True))
+        hold = self.hold
+        self._held_arrays = tuple(a if hold is None else hold(a, w) for a, w in arrays)
+        self._held_for = (drift, data, self._rot, self._error)
+        return self._held_arrays
 
 
 def make_pilot(config, model: mujoco.MjModel, hull: HullSpec, period_s: float) -> Pilot:

@@ -151,3 +151,4 @@ def use_compiled_thrust(pilot) -> None:
     quat2mat, subquat = mujoco_address("mju_quat2Mat"), mujoco_address("mju_subQuat")
     pilot.compiled = (None if found is None or quat2mat is None or subquat is None else
                       functools.partial(found.thrust, pilot.block(), quat2mat, subquat))
+    pilot.hold = None if pilot.compiled is None else found.hold
