@@ -5,8 +5,10 @@ qpos rows of the model): the state is set into a private ``MjData``, drawn from 
 model's cameras, and the optical link is added on top. The ``overview`` camera is framed for
 the run (:func:`overview_camera`): from the side of the link and above, as scene.xml's camera
 of that name looks at the default 5 m link, as far back as it takes to see both robots (their
-whole paths in the trace: the transmitter's, and a floating receiver's) at any distance. Each
-robot is drawn where its state puts it (a floating receiver's hull moves with its free joint).
+whole paths in the trace: the transmitter's, and a floating receiver's) at any distance; the
+haze moves back and the beam thickens with that distance (:func:`overview_fog_shift_m`), so
+that a long link is not lost in the fog. Each robot is drawn where its state puts it (a
+floating receiver's hull moves with its free joint).
 
 - the beam, LED site ``tx_led`` to photodiode site ``rx_photodiode`` (world frame, metres),
   coloured by the received voltage of the control step in force (the last trace row with
@@ -18,10 +20,11 @@ robot is drawn where its state puts it (a floating receiver's hull moves with it
 - the receiver's field of view, given its half angle: a green ring about the photodiode's own
   axis (scan included) at :data:`_FOV_RING_DISTANCE_M`, of radius that distance x tan(half
   field of view): the transmitter is in view only while the beam passes inside it;
-- a text box, top left: simulated time, pan misalignment phi (deg), V_d (V), pointing loss
-  (dB), the scan angle psi (deg), the photodiode's off-axis angle against the half field of
-  view (red beyond it), the supervisor's lock state, IN VIEW / NO SIGNAL / BLOCKED, DATA UP
-  (its rate) / DATA DOWN (why).
+- a text box, top left: simulated time, pan misalignment phi (deg), V_d (V, with an SI prefix
+  below 0.1 V: :func:`look.si_text`), pointing loss (dB), the scan angle psi (deg), the
+  photodiode's off-axis angle against the half field of view (red beyond it), the
+  supervisor's lock state, IN VIEW / NO SIGNAL / BLOCKED, DATA UP (its rate, kb/s below
+  1 Mb/s) / DATA DOWN (why).
 
 Rendering is offscreen only. MuJoCo picks its GL backend from ``MUJOCO_GL`` when ``mujoco`` is
 first imported: ``gl.select_gl_backend_env`` (imports nothing from mujoco; call it first)
@@ -52,7 +55,7 @@ import numpy as np
 
 from uwoc_mj.errors import STOPS_PENDING, UserInputError, raise_pending_stop
 from uwoc_mj.outputs.gl import ensure_gl_backend
-from uwoc_mj.outputs.look import power_rgb, relative_power, trace_rows
+from uwoc_mj.outputs.look import power_rgb, relative_power, si_text, trace_rows
 from uwoc_mj.sim.trace import LINK_STATES, LOCK_STATES
 
 if TYPE_CHECKING:  # mujoco is imported lazily: select_gl_backend_env must run before it
@@ -137,14 +140,26 @@ class FrameRenderer:
         #: The overview, framed at the first frame (None: the model's camera as it is).
         self._overview = mujoco.MjvCamera() if camera == OVERVIEW_CAMERA else None
         self._framed = False
+        #: How much thicker the beam and the pointing axis are drawn: the overview's distance
+        #: over _OVERVIEW_MIN_DISTANCE_M (1 for the model's own cameras), so that they cover
+        #: as many pixels on a long link as on the default one.
+        self._scale = 1.0
         #: The robots' paths in the trace (the transmitter's; the receiver's, which moves
         #: when it floats), for the overview's framing: (n, 3) each, empty without them.
         self._paths = [_trace_path(trace, hull) for hull in ("tx", "rx")]
         self._bodies = (_body_id(model, "rx_base"), _body_id(model, "tx_hull"))
-        self._renderer = _make_renderer(model, self.width, self.height)
-        flags = self._renderer.scene.flags
-        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
-        flags[mujoco.mjtRndFlag.mjRND_FOG] = True  # scene.xml's underwater haze
+        self._shadows = bool(shadows)
+        self._renderer = self._new_renderer(0.0)
+
+    def _new_renderer(self, fog_shift_m: float) -> mujoco.Renderer:
+        """A renderer with shadows as asked and scene.xml's underwater haze, moved back by
+        ``fog_shift_m`` (MuJoCo fixes the fog when it makes the GL context)."""
+        mj = self._mj
+        renderer = _make_renderer(self.model, self.width, self.height, fog_shift_m)
+        flags = renderer.scene.flags
+        flags[mj.mjtRndFlag.mjRND_SHADOW] = self._shadows
+        flags[mj.mjtRndFlag.mjRND_FOG] = True
+        return renderer
 
     def __enter__(self) -> FrameRenderer:
         return self
@@ -181,7 +196,8 @@ class FrameRenderer:
         if mocap_pos is not None:
             d.mocap_pos[:] = mocap_pos
         mj.mj_forward(m, d)
-        self._renderer.update_scene(d, camera=self.view(d))
+        camera = self.view(d)  # first: framing a long link makes a new renderer
+        self._renderer.update_scene(d, camera=camera)
         if spheres is not None:
             self._add_spheres(*spheres)
         self._add_boresight(self._boresight, self._led)
@@ -209,6 +225,10 @@ class FrameRenderer:
             cam.type = self._mj.mjtCamera.mjCAMERA_FREE
             cam.lookat[:], cam.distance = lookat, distance
             cam.azimuth, cam.elevation = azimuth, elevation
+            self._scale = distance / _OVERVIEW_MIN_DISTANCE_M
+            if (shift := overview_fog_shift_m(distance)) > 0.0:
+                self._renderer.close()
+                self._renderer = self._new_renderer(shift)
             self._framed = True
         return self._overview
 
@@ -218,7 +238,8 @@ class FrameRenderer:
         start = self.data.site_xpos[site].copy()
         axis = self.data.site_xmat[site].reshape(3, 3)[:, 2]
         length = float(np.linalg.norm(self.data.site_xpos[far_site] - start))
-        self._add_capsule(start, start + axis * length, _BORESIGHT_RADIUS_M, _BORESIGHT_RGBA)
+        self._add_capsule(start, start + axis * length, _BORESIGHT_RADIUS_M * self._scale,
+                          _BORESIGHT_RGBA)
 
     def _add_fov_ring(self) -> None:
         """The field of view as a ring of capsules about the photodiode's z axis (scan
@@ -242,22 +263,23 @@ class FrameRenderer:
             return
         led = self.data.site_xpos[self._led].copy()
         photodiode = self.data.site_xpos[self._photodiode].copy()
+        scale = self._scale
         if self.trace["los"][row] > 0.5:
             rgb = power_rgb(relative_power(self.trace["pointing_loss_db"][row]))
-            self._add_capsule(led, photodiode, _GLOW_RADIUS_M, (*rgb, _GLOW_ALPHA))
-            self._add_capsule(led, photodiode, _CORE_RADIUS_M, (*rgb, _CORE_ALPHA))
+            self._add_capsule(led, photodiode, _GLOW_RADIUS_M * scale, (*rgb, _GLOW_ALPHA))
+            self._add_capsule(led, photodiode, _CORE_RADIUS_M * scale, (*rgb, _CORE_ALPHA))
         else:
             span = photodiode - led
             length = float(np.linalg.norm(span))
             if length > 0:
-                end = led + span * min(1.0, _STUB_LENGTH_M / length)
-                self._add_capsule(led, end, _CORE_RADIUS_M, _STUB_RGBA)
+                end = led + span * min(1.0, _STUB_LENGTH_M * scale / length)
+                self._add_capsule(led, end, _CORE_RADIUS_M * scale, _STUB_RGBA)
         if self._uplink is not None and self.trace["uplink_los"][row] > 0.5:
             # The uplink shares the downlink's line: a thin core inside it, by its own power.
             start = self.data.site_xpos[self._boresight].copy()
             end = self.data.site_xpos[self._uplink[0]].copy()
             rgb = power_rgb(relative_power(self.trace["uplink_pointing_loss_db"][row]))
-            self._add_capsule(start, end, _UPLINK_CORE_RADIUS_M, (*rgb, 1.0))
+            self._add_capsule(start, end, _UPLINK_CORE_RADIUS_M * scale, (*rgb, 1.0))
 
     def _add_spheres(self, centres: np.ndarray, radii: np.ndarray) -> None:
         """Bubbles as translucent spheres, as many as the scene has room for."""
@@ -305,12 +327,12 @@ class FrameRenderer:
         else:
             view = ("NO SIGNAL", red)
         state = int(self.trace["link_state"][row])
-        data = (f"DATA UP {float(self.trace['rate_bps'][row]) / 1e6:.1f} Mb/s", green) \
+        data = (f"DATA UP {si_text(self.trace['rate_bps'][row], 'b/s', 6, 1)}", green) \
             if state == 0 else (f"DATA DOWN ({LINK_STATES.get(state, '?')})", red)
         return [
             *lines,
             (f"phi = {phi_deg:+.2f} deg", white),
-            (f"V_d = {float(self.trace['v_d'][row]):.2f} V", white),
+            (f"V_d = {si_text(self.trace['v_d'][row], 'V')}", white),
             (f"pointing loss {float(self.trace['pointing_loss_db'][row]):.1f} dB", white),
             *self._scan_lines(row), view, data, *self._uplink_lines(row),
         ]
@@ -348,7 +370,7 @@ class FrameRenderer:
         state = tr["uplink_link_state"][row]
         if np.isfinite(state):  # a duplex link
             state = int(state)
-            lines.append((f"UPLINK UP {float(tr['uplink_rate_bps'][row]) / 1e6:.1f} Mb/s",
+            lines.append((f"UPLINK UP {si_text(tr['uplink_rate_bps'][row], 'b/s', 6, 1)}",
                           green) if state == 0 else
                          (f"UPLINK DOWN ({LINK_STATES.get(state, '?')})", red))
         return lines
@@ -385,18 +407,23 @@ def _draw_text_box(image: np.ndarray, lines: list[tuple[str, tuple[int, int, int
         cv2.putText(image, text, (pad, baseline_y), font, scale, color, thickness, cv2.LINE_AA)
 
 
-def _make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+def _make_renderer(model: mujoco.MjModel, width: int, height: int,
+                   fog_shift_m: float = 0.0) -> mujoco.Renderer:
     """A renderer of ``width`` x ``height`` px, the model's offscreen buffer enlarged if need
-    be for the context's creation only (MuJoCo sizes its framebuffer then)."""
+    be and its fog moved back by ``fog_shift_m`` (m) for the context's creation only (MuJoCo
+    sizes its framebuffer and sets the fog then)."""
     import mujoco
 
-    global_ = model.vis.global_
-    saved = (global_.offwidth, global_.offheight)
+    global_, fog = model.vis.global_, model.vis.map
+    saved = (global_.offwidth, global_.offheight, fog.fogstart, fog.fogend)
     global_.offwidth, global_.offheight = max(saved[0], width), max(saved[1], height)
+    # fogstart / fogend are in units of the model's extent.
+    fog.fogstart += fog_shift_m / model.stat.extent
+    fog.fogend += fog_shift_m / model.stat.extent
     try:
         return mujoco.Renderer(model, height=height, width=width)
     finally:
-        global_.offwidth, global_.offheight = saved
+        global_.offwidth, global_.offheight, fog.fogstart, fog.fogend = saved
 
 
 def overview_camera(receiver: np.ndarray, transmitter: np.ndarray, others: np.ndarray,
@@ -428,6 +455,14 @@ def overview_camera(receiver: np.ndarray, transmitter: np.ndarray, others: np.nd
                       (np.abs(q @ up) + _ROBOT_ROOM_M) / tan_v) - depth + _ROBOT_ROOM_M
     distance = max(_OVERVIEW_MIN_DISTANCE_M, float(np.max(need)))
     return lookat, distance, azimuth, _OVERVIEW_ELEVATION_DEG
+
+
+def overview_fog_shift_m(distance_m: float) -> float:
+    """How far (m) the haze (scene.xml's, from 3 m to 12 m off the camera, for its camera 6.7
+    m from the default link) moves back for an overview at ``distance_m``: as far as the camera
+    is beyond _OVERVIEW_MIN_DISTANCE_M, so that the robots are seen through as much haze at any
+    distance and a long link is not lost in the fog (0 for the default link)."""
+    return max(0.0, distance_m - _OVERVIEW_MIN_DISTANCE_M)
 
 
 def _body_id(model: mujoco.MjModel, name: str) -> int:
