@@ -97,3 +97,54 @@ def test_the_default_link_keeps_the_scenes_haze_and_beam(backend):
         assert renderer._scale == 1.0 and min(_fog_kept(renderer, world)) > 0.5
     assert overview_fog_shift_m(math.hypot(3.0, 6.0)) == 0.0
     assert overview_fog_shift_m(20.0) == pytest.approx(20.0 - math.hypot(3.0, 6.0))
+
+
+def _approach_run(duration_s: float, speed_m_s: float):
+    from uwoc_mj.api.library import simulate
+    drift = {**DOCK["transmitter"]["drift"], "speed_m_s": speed_m_s}
+    return simulate(from_dict({**DOCK, "duration_s": duration_s,
+                               "transmitter": {**DOCK["transmitter"], "drift": drift}}))
+
+
+def _labelled(fig, label: str):
+    return [ax for ax in fig.axes if ax.get_ylabel() == label]
+
+
+def test_states_png_of_an_approach_draws_the_distance_and_the_margin():
+    import scipy.optimize
+
+    from uwoc_mj.optics.photodetector import required_snr, snr
+    from uwoc_mj.outputs.plots import states_axes
+    from uwoc_mj.sim.hardware import build_link
+
+    run = _approach_run(2.0, 2.0)  # 20 m -> about 16 m: an approach
+    trace = {name: np.asarray(run.trace[name]) for name in run.trace}
+    link = build_link(run.scenario)
+    sensitivity_w = link.sensitivity_w()
+    # independently: the on-state power at which the detector's SNR meets the target BER's
+    target = required_snr(run.scenario.channel.target_ber)
+    root = scipy.optimize.brentq(lambda p: snr(link.data_detector, p) - target, 1e-15, 1.0,
+                                 xtol=1e-30, rtol=1e-12)
+    assert sensitivity_w == pytest.approx(root, rel=1e-9)
+    fig = states_axes(trace, run.scenario, 30.0, sensitivity_w)
+    (distance,) = _labelled(fig, "distance d (m)")
+    np.testing.assert_array_equal(distance.lines[0].get_ydata(), trace["d_m"])
+    (margin,) = _labelled(fig, "margin (dB)")
+    with np.errstate(divide="ignore"):
+        expected = 10.0 * np.log10(trace["received_power_w"] / root)
+    np.testing.assert_allclose(margin.lines[0].get_ydata(), expected, rtol=1e-9, atol=1e-9)
+    assert margin.lines[1].get_ydata()[0] == 0.0  # the target BER's line
+    # far out of range: the data link is down wherever the margin is below 0 dB
+    below = np.isfinite(expected) & (expected < 0.0)
+    assert below.any() and not np.any(trace["link_up"][below] > 0.5)
+
+
+def test_states_png_of_a_steady_link_has_no_distance_panel():
+    from uwoc_mj.api.library import simulate
+    from uwoc_mj.outputs.plots import STATES_PANELS, states_axes
+
+    run = simulate("default", duration_s=1.0)
+    trace = {name: np.asarray(run.trace[name]) for name in run.trace}
+    fig = states_axes(trace, run.scenario, 30.0, 1e-8)
+    assert not _labelled(fig, "distance d (m)")
+    assert len(fig.axes) == len(STATES_PANELS) - 2  # no tilt, no distance

@@ -1,7 +1,9 @@
 """PNG plots of a finished run, from its trace.csv (``uwoc-mj plot DIR``, ``run --plots``).
 
 - states.png: phi true and estimated with the settle band, x1 true and estimated, V_d with
-  line-of-sight outages shaded, the pointing loss; why the link was lost: the scan angle psi,
+  line-of-sight outages shaded, the pointing loss; on an approach (the distance changing by
+  more than :data:`DISTANCE_PANEL_CHANGE`), the distance d beside the data link's margin,
+  received power over its sensitivity (dB); why the link was lost: the scan angle psi,
   the photodiode's off-axis angle against the receiver's half field of view with the in-view
   and data-link-up bands, the supervisor's lock state and the data link's down reason (the
   trace's ``lock_state`` and ``link_state``); the gimbal's commanded and actual rate. The
@@ -121,24 +123,67 @@ def _view_panels(axes, t: np.ndarray, trace: dict, half_fov_deg: float | None,
                  "data link")
 
 
-#: The panels of states.png, top to bottom (the tilt panel only with two axes).
-STATES_PANELS = ("pan", "tilt", "x1", "v_d", "pointing_loss", "scan", "off_axis", "lock",
-                 "link_state", "gimbal_rate")
+#: The panels of states.png, top to bottom (the tilt panel only with two axes, the distance
+#: panel only on an approach: :func:`distance_changes`).
+STATES_PANELS = ("pan", "tilt", "x1", "v_d", "pointing_loss", "distance", "scan", "off_axis",
+                 "lock", "link_state", "gimbal_rate")
+#: The distance's change over the run, (max - min) / max, beyond which states.png has the
+#: distance panel.
+DISTANCE_PANEL_CHANGE = 0.05
+
+
+def distance_changes(trace: dict) -> bool:
+    """Whether the run's distance ``d_m`` changes by more than :data:`DISTANCE_PANEL_CHANGE`
+    of its largest value (an approach, a retreat): then d and the margin are worth a panel."""
+    d = np.asarray(trace.get("d_m", []), dtype=float)
+    d = d[np.isfinite(d)]
+    return d.size > 1 and float(d.max()) > 0.0 and float(np.ptp(d)) > (
+        DISTANCE_PANEL_CHANGE * float(d.max()))
+
+
+def margin_db(received_power_w: np.ndarray, sensitivity_w: float) -> np.ndarray:
+    """The data link's margin (dB) at each step: 10 log10(P / P_s), P the on-state power on
+    the detector (``received_power_w``), P_s the on-state power at which the data SNR meets
+    the target BER (``optics.link.Link.sensitivity_w``); -inf at no power."""
+    with np.errstate(divide="ignore"):
+        return 10.0 * np.log10(np.asarray(received_power_w, dtype=float) / sensitivity_w)
+
+
+def _distance_panel(ax, t: np.ndarray, trace: dict, sensitivity_w: float | None) -> None:
+    """The distance d (m, left axis) and, given the link's sensitivity (W), the margin to the
+    target BER (dB, right axis, its 0 dB line: below it the data cannot get through)."""
+    ax.plot(t, trace["d_m"], color="k", lw=1.2, label="distance d")
+    ax.set_ylabel("distance d (m)")
+    if sensitivity_w is None or "received_power_w" not in trace:
+        return
+    twin = ax.twinx()
+    margin = margin_db(trace["received_power_w"], sensitivity_w)
+    twin.plot(t, margin, color="tab:blue", lw=0.9,
+              label=f"margin: received power over sensitivity {sensitivity_w:.3g} W")
+    twin.axhline(0.0, color="tab:blue", lw=0.8, ls="--", label="target BER met above")
+    twin.set_ylabel("margin (dB)", color="tab:blue")
+    finite = margin[np.isfinite(margin)]
+    if finite.size:
+        twin.set_ylim(min(float(finite.min()), -3.0) - 3.0, max(float(finite.max()), 3.0) + 3.0)
+    twin.legend(fontsize=7, loc="upper center")
 
 
 def states_figure(trace: dict, scenario: Scenario, path: Path,
-                  half_fov_deg: float | None = None) -> None:
-    fig = states_axes(trace, scenario, half_fov_deg)
+                  half_fov_deg: float | None = None, sensitivity_w: float | None = None) -> None:
+    fig = states_axes(trace, scenario, half_fov_deg, sensitivity_w)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = None):
+def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = None,
+                sensitivity_w: float | None = None):
     """The figure of states.png: one panel per :data:`STATES_PANELS` entry; ``half_fov_deg``
-    draws the field stop on the off-axis panel (None: not drawn)."""
+    draws the field stop on the off-axis panel, ``sensitivity_w`` (W) the margin on the
+    distance panel (None: not drawn)."""
     t = trace["t_s"]
     two_axes = "tilt" in scenario.receiver.axes and "tilt_hat_rad" in trace
-    rows = len(STATES_PANELS) - (0 if two_axes else 1)
+    approach = distance_changes(trace)
+    rows = len(STATES_PANELS) - (0 if two_axes else 1) - (0 if approach else 1)
     fig, axes = plt.subplots(rows, 1, figsize=(8, 1.9 * rows), sharex=True)
     band = scenario.metrics.settle_band_deg
     panel = iter(axes)
@@ -175,6 +220,8 @@ def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = No
     ax.set_ylabel("pointing loss (dB)")
     ax.set_ylim(bottom=0.0, top=max(0.01, float(np.nanmax(loss)) * 1.1)
                 if np.any(np.isfinite(loss)) else None)
+    if approach:
+        _distance_panel(next(panel), t, trace, sensitivity_w)
     _view_panels(panel, t, trace, half_fov_deg, two_axes)
     ax = next(panel)
     ax.plot(t, np.degrees(trace["gimbal_rate_cmd_rad_s"]), color="tab:red", lw=1.0,
@@ -334,14 +381,16 @@ def _fov_wedge(ax, trace: dict, rx: np.ndarray, step: int, view: tuple[int, int]
 
 
 def uplink_states_figure(trace: dict, scenario: Scenario, path: Path,
-                         half_fov_deg: float | None = None) -> None:
+                         half_fov_deg: float | None = None,
+                         sensitivity_w: float | None = None) -> None:
     """states.png of the uplink: each column's ``uplink_`` twin under its own name;
-    ``half_fov_deg``, the transmitter's detector's (:func:`uplink_half_fov_deg`)."""
+    ``half_fov_deg`` and ``sensitivity_w``, the transmitter's detector's
+    (:func:`uplink_half_fov_deg`, the sensitivity of ``link_of`` its light)."""
     up = {name[len("uplink_"):]: values for name, values in trace.items()
           if name.startswith("uplink_")}
     states_figure({**trace, **up}, dataclasses.replace(
         scenario, name=f"{scenario.name} uplink (the transmitter's gimbal)"), path,
-        half_fov_deg)
+        half_fov_deg, sensitivity_w)
 
 
 def uplink_half_fov_deg(scenario: Scenario) -> float:
@@ -367,10 +416,11 @@ def plot_run(run_dir: Path) -> list[Path]:
     out = run_dir / "plots"
     out.mkdir(exist_ok=True)
     paths = [out / "states.png", out / "phase.png", out / "geometry.png"]
-    half_fov_deg = math.degrees(build_link(scenario).optics.half_fov_rad)
+    link = build_link(scenario)
+    half_fov_deg = math.degrees(link.optics.half_fov_rad)
 
     def states(trace: dict, scenario: Scenario, path: Path) -> None:
-        states_figure(trace, scenario, path, half_fov_deg)
+        states_figure(trace, scenario, path, half_fov_deg, link.sensitivity_w())
 
     def geometry(trace: dict, scenario: Scenario, path: Path) -> None:
         geometry_figure(trace, scenario, path, half_fov_deg)
@@ -378,9 +428,10 @@ def plot_run(run_dir: Path) -> list[Path]:
     draws = [states, phase_figure, geometry]
     if "uplink_d_m" in trace and np.isfinite(trace["uplink_d_m"]).any():
         uplink_fov_deg = uplink_half_fov_deg(scenario)
+        uplink_sensitivity_w = link_of(EndConfig.transmitter(scenario).light).sensitivity_w()
 
         def uplink(trace: dict, scenario: Scenario, path: Path) -> None:
-            uplink_states_figure(trace, scenario, path, uplink_fov_deg)
+            uplink_states_figure(trace, scenario, path, uplink_fov_deg, uplink_sensitivity_w)
 
         paths.append(out / "uplink_states.png")
         draws.append(uplink)
