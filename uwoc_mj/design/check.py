@@ -200,6 +200,11 @@ FIXED_BEAM_OFF_FRACTION = 0.5
 #: angle alone at the start distance before a verdict of its own names the distance
 #: (judgement: two periods in a hundred).
 MOTION_BUDGET_EXTRA = 0.02
+#: A start where the budget does not close, or the aligned pointing sample is below the
+#: in-view level, that the motion brings within (a docking approach): infeasible when it
+#: stays outside more than this fraction of the motion, else a warning (judgement, as
+#: :data:`FIXED_BEAM_OFF_FRACTION`).
+APPROACH_OUT_FRACTION = 0.5
 #: The search's planned time to a start outside the field of view may exceed the run by this
 #: factor before the check refuses it: runs found the transmitter 0.78-1.1 times the planned
 #: time (a 2.86 deg half field of view started 40 deg off, one axis and two).
@@ -636,6 +641,8 @@ class Motion:
     pan_deg: np.ndarray | None = None  # the receiver's pan misalignment (held), every period
     tx_start_off_deg: float | None = None  # a steered transmitter's misalignment at the start
     distance_m: np.ndarray | None = None  # the optical sites' distance (trace d_m), every period
+    x1_v: np.ndarray | None = None  # the aligned, unfaded pointing signal (trace x1), every period
+    los: np.ndarray | None = None  # the line of sight clear (trace los), every period
 
 
 def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
@@ -677,7 +684,9 @@ def simulate_motion(s: Scenario, world: World | None = None,
     return Motion(seconds, _rate_p95(trace, "phi_rad", "tilt_rad", period), tx_rate,
                   np.degrees(trace.column("theta_rad")), np.degrees(trace.column("tilt_rad")),
                   max_hull_rate_deg_s(trace), np.degrees(trace.column("phi_rad")), tx_off,
-                  np.asarray(trace.column("d_m"), dtype=float))
+                  np.asarray(trace.column("d_m"), dtype=float),
+                  np.asarray(trace.column("x1"), dtype=float),
+                  np.asarray(trace.column("los"), dtype=float) > 0.0)
 
 
 # --------------------------------------------------------------------------- the check
@@ -727,13 +736,15 @@ def _sample_change(s: Scenario, beacon: bool) -> str:
     return f"raise {power}, or bring the ends closer"
 
 
-def _pointing_sample_v(world: World) -> tuple[float, float]:
+def _pointing_sample_v(world: World) -> tuple[float, float, float]:
     """(the pointing sample's noise-free signal with the detector aligned at the start
-    geometry, the in-view level) in volts, from the run's own pointing channel."""
+    geometry, the in-view level) in volts, from the run's own pointing channel, and the
+    receiver's aligned response rho(0) that turns its x1 into that sample."""
     channel = build_channel(world)
     meas = channel.measure(0.0, 1.0, np.zeros(4))
     return (meas.x1 * channel.rho_aligned,
-            world.scenario.metrics.in_view_sigmas * channel.chain.noise_floor_v())
+            world.scenario.metrics.in_view_sigmas * channel.chain.noise_floor_v(),
+            channel.rho_aligned)
 
 
 @dataclass(frozen=True)
@@ -801,9 +812,9 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                     math.radians(89.0))), _gimbals_held(s))
     pointing = _pointing_table(ctx, world)
     verdicts: list[Verdict] = []
-    _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
+    short = _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
     _rate_verdict(verdicts, s, link)
-    edge_deg, response = _sample_verdict(verdicts, ctx, world, pointing)
+    edge_deg, response, unseen = _sample_verdict(verdicts, ctx, world, pointing)
     _saturation_verdict(verdicts, ctx, world)
     _blocked_verdict(verdicts, ctx, world)
     _backlash_verdicts(verdicts, ctx, _LINEAR_KEY in pointing)
@@ -828,6 +839,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                                     f"({error})", "the run will too: see the message"))
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing)
+            _approach_verdicts(verdicts, ctx, m, pointing, short, range_aligned, unseen)
             if ctx.held and edge_deg is not None:
                 _held_view_verdict(verdicts, ctx, m, edge_deg, pointing)
     spot: list[Verdict] = []
@@ -892,13 +904,24 @@ def _receiver_response(s: Scenario, world: World):
                            1.0).response
 
 
+@dataclass(frozen=True)
+class _Unseen:
+    """A start whose aligned pointing sample is below the in-view level: its verdict, judged
+    again along the motion (:func:`_approach_verdicts`)."""
+
+    verdict: Verdict
+    rho_aligned: float  # the receiver's aligned response: the sample is x1 times it
+    in_view_v: float
+
+
 def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) -> tuple:
-    """The pointing sample aligned against the in-view level; returns how far off the
-    detector's axis (deg) the light stays in view (``view_edge_deg`` at the level over the
-    sample) and the receiver's response it was found on (:func:`_receiver_response`), both
-    None where it is never in view aligned (this verdict says so)."""
+    """The pointing sample aligned at the start against the in-view level; returns how far
+    off the detector's axis (deg) the light stays in view (``view_edge_deg`` at the level
+    over the sample) and the receiver's response it was found on
+    (:func:`_receiver_response`), both None where it is not in view aligned at the start,
+    and then an :class:`_Unseen` (else None): this verdict, which the motion may change."""
     s = ctx.s
-    sample_v, in_view_v = _pointing_sample_v(world)
+    sample_v, in_view_v, rho = _pointing_sample_v(world)
     edge_deg = response = None
     if sample_v and sample_v >= in_view_v:
         response = _receiver_response(s, world)
@@ -907,14 +930,71 @@ def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) ->
             pointing[_EDGE_KEY] = edge_deg
     pointing[_SAMPLE_KEY] = sample_v
     pointing[_level_key(s)] = in_view_v
+    unseen = None
     if sample_v < in_view_v:
         light = "beacon's " if s.topology.uses_beacons else ""
-        verdicts.append(Verdict(
+        verdict = Verdict(
             INFEASIBLE, f"the pointing sample aligned at {ctx.distance_m:.2f} m is "
             f"{sample_v:.3g} V of the {light}light, below the in-view level {in_view_v:.3g} V "
             f"({s.metrics.in_view_sigmas:g} noise floors of the {s.channel.model.kind} "
-            "chain): no tracker ever sees the transmitter", _sample_change(s, bool(light))))
-    return edge_deg, response
+            "chain): no tracker ever sees the transmitter", _sample_change(s, bool(light)))
+        verdicts.append(verdict)
+        unseen = _Unseen(verdict, rho, in_view_v)
+    return edge_deg, response, unseen
+
+
+def _first_s(inside: np.ndarray, m: Motion, period_s: float) -> tuple[float, float]:
+    """(the time (s) of the motion's first period where ``inside`` holds, the distance (m)
+    there); the motion's trace has one row a control period from t = 0."""
+    k = int(np.argmax(inside))
+    return k * period_s, float(m.distance_m[k])
+
+
+def _approach_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict,
+                       short: Verdict | None, range_m: float, unseen: _Unseen | None) -> None:
+    """A start out of budget (``short``, :func:`_budget_verdicts`) or out of view
+    (``unseen``, :func:`_sample_verdict`) judged again along the motion, as the budget is
+    judged along it (:func:`_budget_short`): where and when the motion first brings the link
+    within, and the share of the motion's periods it is there. The light is in view where
+    the line of sight is clear and the aligned sample, x1 rho(0), reaches the in-view level
+    (as the run's ``in_view``, the detector aligned); the budget closes where the received
+    power, aligned, reaches the sensitivity. Infeasible when outside more than
+    :data:`APPROACH_OUT_FRACTION` of the motion, else a warning."""
+    s, period = ctx.s, ctx.period_s
+    if m.distance_m is None or m.distance_m.size == 0:
+        return
+    window = _simulated(m, s)
+    if short is not None:
+        closes = ~_budget_short(ctx, m)
+        up = float(np.mean(closes))
+        pointing["budget along the motion: time it does not close"] = f"{1.0 - up:.0%}"
+        if up > 0.0:
+            t_s, d_m = _first_s(closes, m, period)
+            reason = (f"{short.reason}; the motion brings it within at {t_s:.1f} s "
+                      f"({d_m:.2f} m): the data link up at most {up:.0%} of {window}")
+            level = INFEASIBLE if 1.0 - up > APPROACH_OUT_FRACTION else WARNING
+            verdicts[verdicts.index(short)] = Verdict(level, reason, short.change)
+        else:
+            far = float(np.nanmax(m.distance_m))
+            near = float(np.nanmin(m.distance_m))
+            verdicts[verdicts.index(short)] = Verdict(
+                short.level, f"{short.reason}; the motion ({near:.2f}-{far:.2f} m) never "
+                f"brings it within {_range_text(range_m)} in {window}", short.change)
+    if unseen is not None and m.x1_v is not None and m.x1_v.size == m.distance_m.size:
+        seen = m.los & (np.nan_to_num(m.x1_v) * unseen.rho_aligned >= unseen.in_view_v)
+        frac = float(np.mean(seen))
+        pointing["aligned light in view along the motion: time"] = f"{frac:.0%}"
+        old = unseen.verdict
+        head = old.reason.split(": no tracker ever sees")[0]
+        if frac > 0.0:
+            t_s, d_m = _first_s(seen, m, period)
+            level = INFEASIBLE if 1.0 - frac > APPROACH_OUT_FRACTION else WARNING
+            reason = (f"{head}; the motion brings it above at {t_s:.1f} s ({d_m:.2f} m): "
+                      f"the trackers see the transmitter at most {frac:.0%} of {window}")
+        else:
+            level = old.level
+            reason = f"{head}, and stays below in {window}: no tracker ever sees the transmitter"
+        verdicts[verdicts.index(old)] = Verdict(level, reason, old.change)
 
 
 def _aligned_sample(world: World, beacon: bool):
@@ -1695,6 +1775,19 @@ def _beam_width_for(ctx: _Link, angle_deg: float) -> float | None:
     return None
 
 
+def _budget_short(ctx: _Link, m: Motion) -> np.ndarray:
+    """Where along the motion the budget does not close (one bool a period): the received
+    power at that period's distance and, for a beam fixed to the hull, its emission angle,
+    the detector aligned (``LinkModel.received_w``), below the sensitivity."""
+    model = ctx.model
+    theta = np.radians(m.theta_deg) if not ctx.steered else np.zeros_like(m.distance_m)
+    floor = math.log(model.sensitivity_w())
+    return np.array([not (p > 0.0 and math.log(p) >= floor)
+                     for p in (model.received_w(float(d), float(e))
+                               for d, e in zip(m.distance_m, np.nan_to_num(theta),
+                                               strict=True))], dtype=bool)
+
+
 def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: float,
                            pointing: dict) -> None:
     """The budget at every period of the motion: its distance and, for a beam fixed to the
@@ -1704,14 +1797,8 @@ def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: flo
     beyond the range the start geometry's margin gives."""
     if m.distance_m is None or m.distance_m.size == 0 or ctx.aligned.margin_db <= 0:
         return
-    s, model = ctx.s, ctx.model
-    theta = np.radians(m.theta_deg) if not ctx.steered else np.zeros_like(m.distance_m)
-    floor = math.log(model.sensitivity_w())
-    short = np.array([not (p > 0.0 and math.log(p) >= floor)
-                      for p in (model.received_w(float(d), float(e))
-                                for d, e in zip(m.distance_m, np.nan_to_num(theta),
-                                                strict=True))])
-    down = float(np.mean(short))
+    s = ctx.s
+    down = float(np.mean(_budget_short(ctx, m)))
     pointing["budget along the motion: time it does not close"] = f"{down:.0%}"
     if down - angle_off < MOTION_BUDGET_EXTRA:
         return
@@ -1759,14 +1846,19 @@ def _field_lo(config: type, name: str) -> float:
 
 
 def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budget,
-                     worst: Budget, range_aligned: float, range_servo: float) -> None:
+                     worst: Budget, range_aligned: float, range_servo: float
+                     ) -> Verdict | None:
+    """The budget at the start geometry; returns the verdict of a budget short aligned
+    (None if it closes), which the motion may change (:func:`_approach_verdicts`)."""
     if aligned.margin_db < 0:
         where = ("the budget does not close at any distance" if range_aligned <= 0 else
                  f"the budget closes only within {range_aligned:.2f} m in this water")
-        verdicts.append(Verdict(INFEASIBLE, f"{where} (the link is {distance:.2f} m: "
-                                f"{_short_text(-aligned.margin_db)} dB short aligned)",
-                                _power_keys(s, -aligned.margin_db)))
-    elif worst.margin_db < 0:
+        verdict = Verdict(INFEASIBLE, f"{where} (the link is {distance:.2f} m at the start: "
+                          f"{_short_text(-aligned.margin_db)} dB short aligned)",
+                          _power_keys(s, -aligned.margin_db))
+        verdicts.append(verdict)
+        return verdict
+    if worst.margin_db < 0:
         verdicts.append(Verdict(
             INFEASIBLE, f"at the pointing error the servos allow (beam "
             f"{worst.beam_error_deg:.3f} deg, detector {worst.detector_error_deg:.3f} deg off) "
@@ -1775,6 +1867,7 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
             f"widen {_beam_key(s)}, use finer servos (*.gimbal.backlash_deg, "
             f"velocity_unit_rad_s, encoder_counts_per_rev), or "
             f"{_power_keys(s, -worst.margin_db)}"))
+    return None
 
 
 def _rate_verdict(verdicts: list, s: Scenario, link) -> None:
