@@ -13,8 +13,10 @@ import math
 
 import numpy as np
 import pytest
+from helpers import scenario
 
 import uwoc_mj
+from uwoc_mj.runner import Run
 from uwoc_mj.scenario import STILL_GIMBAL
 from uwoc_mj.tracking import belief
 from uwoc_mj.tracking.belief import BeliefTracker
@@ -115,30 +117,57 @@ def test_under_fading_the_far_point_keeps_three_posterior_stds_inside_the_stop()
 
 
 def test_the_margin_bounds_the_circle_and_floors_at_the_first_light_turn():
-    """Told the link's margin (``TrackerContext.link_margin_db``), the circle's stop is the
-    angle whose cosine loss spends it: 0.3 dB at acos(10^-0.03) = 21.05 deg (by hand, to the
-    table's step); a margin the 30 deg stop never spends (1 dB: 0.62 dB there) leaves the
-    in-view radius; none at all (or under the first-light turn's 0.066 dB at 10 deg), the
-    first-light turn's 10 deg, below which the samples say nothing of pointing. Unknown
-    (None): the in-view radius."""
+    """Told the link's margin (``TrackerContext.link_margin_db``), the circle's far point
+    keeps the believed bearing within the angle whose cosine loss spends it: 0.3 dB at
+    acos(10^-0.03) = 21.05 deg, 0.1 dB at acos(10^-0.01) = 12.28 deg (by hand, to the table's
+    step); a margin the 30 deg stop never spends (1 dB: 0.62 dB there) leaves the in-view
+    radius; under the first-light turn's 0.066 dB at 10 deg, that turn's 10 deg, below which
+    the samples say nothing of pointing. Unknown (None) or none at all (the budget does not
+    close aligned, the data link down wherever the circle points): the in-view radius."""
     def told(margin_db):
         return BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare,
                              scan_reach_deg=20.0, link_margin_db=margin_db)
     hand = math.degrees(math.acos(10.0 ** (-0.03)))
     assert hand == pytest.approx(21.05, abs=0.01)
-    assert told(0.3).stop_deg == pytest.approx(hand, abs=0.02)
+    assert told(0.3).margin_deg == pytest.approx(hand, abs=0.02)
     assert told(1.0).stop_deg == told(None).stop_deg == told(None).in_view_deg
-    assert told(-0.57).stop_deg == told(0.05).stop_deg == pytest.approx(10.0, abs=1e-12)
+    assert told(-0.57).margin_deg == told(0.0).margin_deg == told(None).margin_deg == math.inf
+    assert told(0.05).margin_deg == pytest.approx(10.0, abs=1e-12)
     # Believed 2 deg off, std 6, the fading measured and the turn well above it: the far
-    # point within 21.05 - 2 x 6 = 9.05 deg of the transmitter, psi = 7.05.
-    t = told(0.3)
-    t.start_from(1.0, [2.0], 1.0)
-    t._d1_prior_weight = 0.0
-    t._d1 /= 10.0
-    e = t.G[0] - t.mean[0]
-    assert abs(e + t.scan_deg(0)[0]) == pytest.approx(t.stop_deg - 2.0 * math.sqrt(t.var[0]),
-                                                      abs=1e-6)
-    assert t.scan_deg(0)[0] == pytest.approx(7.05, abs=0.1)
+    # point within min(30 - 2 x 6, 12.28) = 12.28 deg of the transmitter with 0.1 dB, psi
+    # 10.28; with 0.3 dB the view's 18 binds, psi 16.
+    small = math.degrees(math.acos(10.0 ** (-0.01)))
+    for margin_db, rho in ((0.1, small), (0.3, None)):
+        t = told(margin_db)
+        t.start_from(1.0, [2.0], 1.0)
+        t._d1_prior_weight = 0.0
+        t._d1 /= 10.0
+        s = math.sqrt(t.var[0])
+        assert s == pytest.approx(6.0, rel=0.01)
+        e = t.G[0] - t.mean[0]
+        want = min(t.in_view_deg - 2.0 * s, t.margin_deg)
+        if rho is not None:
+            assert t.margin_deg == pytest.approx(rho, abs=0.02) and want == t.margin_deg
+        else:
+            assert want == t.in_view_deg - 2.0 * s < t.margin_deg
+        assert abs(e + t.scan_deg(0)[0]) == pytest.approx(want, abs=1e-6)
+
+
+def test_a_link_whose_budget_does_not_close_keeps_a_still_transmitter_in_calm_water():
+    """The paper's bare photodiode 99 deg off a still transmitter in calm water, 8 s: its
+    budget 0.01 dB short aligned (the data link never up). With the circle held to the
+    first-light turn's 10 deg for want of a margin, the belief walked the axis 1.6 -> 11.7
+    deg off after finding it; with no margin to keep the circle is the view's and the axis
+    stays within 5 deg over the last 4 s (3.3)."""
+    s = scenario(duration_s=8.0, water={"current_m_s": [0.0, 0.0, 0.0]},
+                 transmitter={"drift": {"kind": "none"}},
+                 receiver={"initial_pan_deg": -99.0}, estimator={"kind": "belief"})
+    run = Run(s)
+    assert run.loop.receiver.pointing.supervisor.tracker.link_margin_db < 0.0
+    tr = run.simulate()
+    phi = np.degrees(tr.column("phi_rad"))
+    late = tr.column("t_s") >= 4.0
+    assert np.max(np.abs(phi[late])) < 5.0
 
 
 def test_under_fading_that_swamps_the_turn_the_circle_is_the_first_light_turns():

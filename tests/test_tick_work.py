@@ -10,6 +10,7 @@ from helpers import scenario
 
 from uwoc_mj.errors import PhysicsUnstable
 from uwoc_mj.runner import Run
+from uwoc_mj.sim.loop import _TIME_POSITION
 
 BEACONS = {"transmitter": {"steering": "gimbal", "drift": {"kind": "none"}},
            "link": {"mode": "duplex", "pointing": "beacon"}}
@@ -115,7 +116,7 @@ def test_the_live_bubbles_are_those_below_the_surface_every_period():
 def test_a_tick_writes_its_row_in_three_puts_and_the_attitudes():
     """The receiver's measurement, in-view flag and link columns go into the row in one
     ``put``, its tracker's and gimbal's in another (or in the compiled steer's call), the time
-    and the transmitter's position in a third (the loop's); nothing else writes the row but
+    and the two ends' positions in a third (the loop's); nothing else writes the row but
     the hulls' attitudes."""
     loop = Run(scenario(duration_s=0.5)).loop
     puts = []
@@ -130,7 +131,9 @@ def test_a_tick_writes_its_row_in_three_puts_and_the_attitudes():
         loop.receiver._steer_out = lambda *a: puts.append(len(a[18])) or steer(*a)
     trace = loop.run(max_ticks=3)
     assert trace.rows == 3 and len(puts) == 9
-    assert puts[:3] == [len(loop.receiver._row_index), len(loop.receiver._pointing_index), 4]
+    assert puts[:3] == [len(loop.receiver._row_index), len(loop.receiver._pointing_index),
+                        len(_TIME_POSITION)]
+    assert len(_TIME_POSITION) == 7  # the time, the transmitter's and the receiver's positions
 
 
 def test_the_row_checks_catch_a_jump_and_time_going_back_from_the_last_row():

@@ -911,14 +911,14 @@ class BeliefTracker(TrackerKind):
 
     def _pulled_in(self, pan: float, tilt: float) -> tuple[float, float]:
         """The circle's point (``pan``, ``tilt``, deg) pulled in towards the gimbal's axis
-        as little as keeps the detector within rho = R - k s of where the posterior puts the
-        transmitter at the next sample (R the stop, :attr:`stop_deg`: the in-view radius
-        within :attr:`margin_deg`, the angle whose pointing loss spends the link's margin;
-        s the widest axis's posterior std, k :meth:`far_side_sigmas`, inflated where the
-        fading leaves the posterior overconfident; the believed pointing error e = G + g -
-        b - omega per axis, uncapped by the confidence): psi = t (pan, tilt) with t the
-        largest in [0, 1] with |e + t psi| <= rho (0 where none is). The far point then
-        leaves the stop only where the transmitter is more than k s off the posterior's
+        as little as keeps the detector within rho = min(R - k s, M) of where the posterior
+        puts the transmitter at the next sample (R the in-view radius, s the widest axis's
+        posterior std, k :meth:`far_side_sigmas`, inflated where the fading leaves the
+        posterior overconfident; M :attr:`margin_deg`, the angle whose pointing loss spends
+        the link's margin, for the believed bearing itself; the believed pointing error e =
+        G + g - b - omega per axis, uncapped by the confidence): psi = t (pan, tilt) with t
+        the largest in [0, 1] with |e + t psi| <= rho (0 where none is). The far point then
+        leaves the view only where the transmitter is more than k s off the posterior's
         mean. Where a turn cannot carry the bearing against the fading or the fading is not
         yet measured (:data:`PULL_IN_TURN_SNR`), the point at most :data:`FIT_RADIUS_FOVS`
         half fields of view off the axis (:attr:`margin_deg` is never less), its direction
@@ -933,7 +933,8 @@ class BeliefTracker(TrackerKind):
         e0 = self.G[0] + self._g_next[0] - self.mean[0] - self.rates[0].omega
         e1 = (self.G[1] + self._g_next[1] - self.mean[1] - self.rates[1].omega if n == 2
               else 0.0)
-        rho = self.stop_deg - self.far_side_sigmas(snr) * math.sqrt(max(self.var))
+        rho = min(self.in_view_deg - self.far_side_sigmas(snr) * math.sqrt(max(self.var)),
+                  self.margin_deg)
         if rho > 0.0 and (e0 + pan) ** 2 + (e1 + tilt) ** 2 <= rho * rho:
             return pan, tilt
         a2 = pan * pan + tilt * tilt
@@ -947,17 +948,17 @@ class BeliefTracker(TrackerKind):
     def _margin_deg(self, table: ResponseTable) -> float:
         """The off-axis angle (deg) whose pointing loss spends the link's margin
         (``TrackerContext.link_margin_db``): the first angle of the response table where
-        -10 log10 g exceeds it, inf where the margin is not known or never spent within the
-        table's reach; at least the first-light turn's radius (:data:`FIT_RADIUS_FOVS`): a
-        circle pulled in further leaves samples that say nothing of pointing, and the
-        posterior reads the fading's level as pointing (a bare photodiode 0.57 dB short of
-        its margin under sigma_I^2 0.15 with no circle at all: in view 100 -> 23 %, 40 s,
-        one seed)."""
+        -10 log10 g exceeds it, inf where the margin is not known, never spent within the
+        table's reach or not there at all (the budget does not close aligned: the data link
+        is down wherever the circle points, and a circle held in only loses the bearing: the
+        paper's bare photodiode at -0.01 dB, pulled in to 10 deg, walked 1.6 -> 11.7 deg off
+        a still transmitter in calm water); at least the first-light turn's radius
+        (:data:`FIT_RADIUS_FOVS`): a circle pulled in further leaves samples that say
+        nothing of pointing, and the posterior reads the fading's level as pointing."""
         margin = self.link_margin_db
-        if margin is None:
+        if margin is None or not margin > 0.0:
             return math.inf
-        spent = (np.nonzero(table.values < 10.0 ** (-margin / 10.0))[0] if margin > 0.0
-                 else np.zeros(1, dtype=int))
+        spent = np.nonzero(table.values < 10.0 ** (-margin / 10.0))[0]
         angle = float(table.theta[spent[0]]) if spent.size else math.inf
         return max(angle, FIT_RADIUS_FOVS * self.hf)
 
