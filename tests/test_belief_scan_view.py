@@ -258,3 +258,43 @@ def test_a_fit_read_on_the_fadings_side_does_not_carry_the_circle_past_the_stop(
     assert np.all(still["in_view"] == 1)
     tr = uwoc_mj.simulate(NEW_USER_FADING).trace
     assert np.all(tr["in_view"] == 1)
+
+
+def _held_periods(t: BeliefTracker, n: int) -> list[bool]:
+    """n periods of a gimbal at rest whose controllers send nothing (u = 0, the hold itself):
+    each period a coast, then the gate's verdict on the move; the verdicts."""
+    verdicts = []
+    for _ in range(n):
+        t.coast([0.0], [0.0])
+        verdicts.append(t.supports_move([0.0], [0.0]))
+    return verdicts
+
+
+def test_while_the_gate_holds_under_fading_that_swamps_the_turn_the_circle_goes_to_the_axis():
+    """Under a fading that swamps the turn (turn_snr below PULL_IN_TURN_SNR) with the gate
+    refusing the move (U_move = U_hold: nothing gained) in each of the last
+    HELD_SCAN_PERIODS periods, the gimbal is held and the detector on its axis: a still
+    gimbal. The circle (the first-light turn's 10 deg) is back the first period the gate lets
+    a move through, the first it is not asked (a coast only), and where the turn's signal
+    rises to the threshold."""
+    t = _believing(1, [12.0], 8.0)
+    t._d1 *= 100.0
+    assert t.turn_snr() < belief.PULL_IN_TURN_SNR
+    k = belief.HELD_SCAN_PERIODS
+    assert not any(_held_periods(t, k - 1))
+    assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
+    assert not any(_held_periods(t, 1))
+    assert t.scan_deg(0) == (0.0, 0.0) and t.scan_deg(4) == (0.0, 0.0)
+    assert t.supports_move([-12.0], [0.0])  # towards the posterior's mean: let through
+    assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
+    assert not any(_held_periods(t, k))
+    assert t.scan_deg(4) == (0.0, 0.0)
+    t.coast([0.0], [0.0])  # not asked this period
+    assert t.scan_deg(4) == pytest.approx((-10.0, 0.0), abs=1e-12)
+    # The turn's signal at the threshold or above: the posterior's pull-in, held or not.
+    sure = _believing(1, [12.0], 1.0)
+    assert sure.turn_snr() >= belief.PULL_IN_TURN_SNR
+    free = [sure.scan_deg(j) for j in range(belief.POINTS_PER_CIRCLE)]
+    sure._gate_asked, sure._refused_periods = True, k
+    assert [sure.scan_deg(j) for j in range(belief.POINTS_PER_CIRCLE)] == free
+    assert sure.scan_deg(4)[0] < -10.0  # the near side beyond the first-light turn's
