@@ -247,13 +247,6 @@ FADING_STD_INFLATION = 1.5
 #: half fields of view (:meth:`BeliefTracker.first_light_scan_deg`): the fit's turn stays in
 #: view for a transmitter within 1 - FIT_RADIUS_FOVS of the half field of view.
 FIT_RADIUS_FOVS = 1.0 / 3.0
-#: Where the response has no edge within the stage's reach and a turn cannot carry the bearing
-#: against the fading (:data:`PULL_IN_TURN_SNR`), the circle's radius is 0 while the gate
-#: (:meth:`BeliefTracker.supports_move`) has refused the controllers' move in each of the last
-#: HELD_SCAN_PERIODS periods: the gimbal is then held and the detector on its axis, as a
-#: still gimbal's; the circle is back the first period the gate lets a move through, it is
-#: not asked, or the turn's signal rises to the threshold.
-HELD_SCAN_PERIODS = 40
 
 
 #: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
@@ -600,9 +593,6 @@ class BeliefTracker(TrackerKind):
         the first sample with signal."""
         n = self.n_axes
         self._log_gain = None
-        # The gate's verdicts (:meth:`supports_move`): asked this period, and the periods in a
-        # row it refused the move (:data:`HELD_SCAN_PERIODS`).
-        self._gate_asked, self._refused_periods = False, 0
         self.G = [0.0] * n
         self._g_next = [0.0] * n
         self._lay_grid([0.0] * n, [MAX_SPAN_FOVS * self.hf] * n)
@@ -933,13 +923,8 @@ class BeliefTracker(TrackerKind):
         yet measured (:data:`PULL_IN_TURN_SNR`), the point at most :data:`FIT_RADIUS_FOVS`
         half fields of view off the axis (:attr:`margin_deg` is never less), its direction
         kept: the detector then sees a transmitter within R - that radius of
-        the axis, whatever the posterior says; and under such a fading, with the gate
-        refusing the move in each of the last :data:`HELD_SCAN_PERIODS` periods, the point
-        is on the axis (the held gimbal is a still gimbal)."""
+        the axis, whatever the posterior says."""
         snr = self.turn_snr()
-        if snr < PULL_IN_TURN_SNR and self._gate_asked and \
-                self._refused_periods >= HELD_SCAN_PERIODS:
-            return 0.0, 0.0
         if snr < PULL_IN_TURN_SNR or not self._turn_fading()[1]:
             a = math.hypot(pan, tilt)
             cap = FIT_RADIUS_FOVS * self.hf
@@ -1012,7 +997,6 @@ class BeliefTracker(TrackerKind):
         self.P_L = START_GAIN_VARIANCE
         self._gain_unknown = False
         self._residuals = []
-        self._gate_asked, self._refused_periods = False, 0
         self._update_confidence()
 
     def _gaussian(self, mean, std, log_gain: float) -> None:
@@ -1038,7 +1022,6 @@ class BeliefTracker(TrackerKind):
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         """No usable sample: predict only."""
-        self._gate_asked = False
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
         self._advance(u_prev, g)
         self._moments()
@@ -1049,7 +1032,6 @@ class BeliefTracker(TrackerKind):
 
     def step(self, reading, u_prev) -> np.ndarray:
         """Predict over the period that ended, then take this period's sample."""
-        self._gate_asked = False
         self._advance(u_prev, reading.gimbal_rate_deg)
         # The level's surprise is the bearing's where the level is what the bearing is read
         # from; with a quadrant detector's differences it is not (its sum is flat), and the
@@ -1112,15 +1094,11 @@ class BeliefTracker(TrackerKind):
         if fractions is None:
             self.view_gain = 0.0
             self.sure_in_view = True
-            self._gate_asked, self._refused_periods = True, 0
             return True
         u_move, u_hold = fractions
         self.view_gain = u_move - u_hold
         self.sure_in_view = u_hold >= SURE_IN_VIEW
-        supported = self._decide(u_move, u_hold)
-        self._gate_asked = True
-        self._refused_periods = 0 if supported else self._refused_periods + 1
-        return supported
+        return self._decide(u_move, u_hold)
 
     def _gate_positions(self, u_deg, rate_now_deg, flat_r2: float):
         """:meth:`supports_move`'s (move, hold): per axis the gimbal's axis relative to the
