@@ -50,6 +50,9 @@ def main() -> None:
     args = parser.parse_args()
     cli = [sys.executable, "-m", "uwoc_mj"]
     scratch = Path(tempfile.mkdtemp(prefix="uwoc-startup-"))
+    # The children start in the scratch folder: ``python -m uwoc_mj`` from a checkout's root
+    # would import the checkout (its C extensions unbuilt) instead of the installed package.
+    os.chdir(scratch)
     try:
         bare, short, plain, rerun, sim, rerun_import = [], [], [], [], [], []
         bare_cpu, short_cpu = [], []
