@@ -130,7 +130,8 @@ def test_the_margin_bounds_the_circle_and_floors_at_the_first_light_turn():
     hand = math.degrees(math.acos(10.0 ** (-0.03)))
     assert hand == pytest.approx(21.05, abs=0.01)
     assert told(0.3).margin_deg == pytest.approx(hand, abs=0.02)
-    assert told(1.0).stop_deg == told(None).stop_deg == told(None).in_view_deg
+    assert (min(told(1.0).in_view_deg, told(1.0).margin_deg)
+            == min(told(None).in_view_deg, told(None).margin_deg) == told(None).in_view_deg)
     assert told(-0.57).margin_deg == told(0.0).margin_deg == told(None).margin_deg == math.inf
     assert told(0.05).margin_deg == pytest.approx(10.0, abs=1e-12)
     # Believed 2 deg off, std 6, the fading measured and the turn well above it: the far

@@ -527,10 +527,9 @@ class BeliefTracker(TrackerKind):
         out = np.nonzero(table.values < IN_VIEW_RESPONSE)[0]
         self.in_view_deg = float(table.theta[out[0]]) if out.size else float(reach)
         self.link_margin_db = None if link_margin_db is None else float(link_margin_db)
-        # The circle's stop (_pulled_in): the in-view radius, within the angle whose pointing
-        # loss spends the link's margin.
+        # How far the circle's far point may put the believed bearing (_pulled_in): the
+        # angle whose pointing loss spends the link's margin.
         self.margin_deg = self._margin_deg(table)
-        self.stop_deg = min(self.in_view_deg, self.margin_deg)
         self._view_tables: dict = {}
         self._turn_signal = None  # (the amplitude it was taken at, turn_signal())
         self._view_out = np.zeros(2)
