@@ -13,7 +13,9 @@ a step out of view is a step down with the beam not seen; with beacons the beaco
 view while the narrow beam is not seen (a transmitter that does not aim its beam).
 
 - rmse_phi_deg: RMS of the true pan misalignment phi over all control steps.
-- rmse_phi_rate_deg_s: RMS of phi's rate, (phi_k - phi_{k-1}) / period (null for one row).
+- rmse_phi_rate_deg_s: RMS of phi's rate, (phi_k - phi_{k-1}) / period (null for one row),
+  the change taken the short way round (phi is wrapped to +-180 deg: a gimbal that turns past
+  the transmitter's back is not a jump of 360 deg).
 - settling_time_s: the first time after which |phi| stays within ``metrics.settle_band_deg``
   to the end of the run; null if it never does, or only in the run's last tenth (too short
   to show that it settled).
@@ -28,7 +30,8 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
 - mean_v_d: mean measured V_d (V; for the physical chain in volts at its reference
   transimpedance, :func:`adc_metrics`); with the physical chain mean_adc_v, the same at the
   ADC per channel (within its +-adc_full_scale_v), adc_channels, reference_transimpedance_v_a.
-- estimation_rmse_phi_deg: RMS of phi_hat - phi.
+- estimation_rmse_phi_deg: RMS of phi_hat - phi, the difference taken the short way round
+  (phi_hat is not wrapped: a gimbal searching in circles turns it by whole turns).
 - control_effort: RMS of u, in the paper's units (deg per period per period).
 - view_loss_count: how often the view was lost: runs of consecutive steps out of view, one
   from the start counted (the light not yet found); a run never in view has none (0: it
@@ -146,6 +149,16 @@ def reacquisition_times(t: np.ndarray, up: np.ndarray, phi_deg: np.ndarray,
     return times
 
 
+def angle_difference_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a - b in degrees, taken the short way round: within [-180, 180), and exactly a - b
+    (to the bit) wherever that is already within +-180."""
+    diff = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    far = np.abs(diff) > 180.0
+    if far.any():
+        diff = np.where(far, np.mod(diff + 180.0, 360.0) - 180.0, diff)
+    return diff
+
+
 def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: float,
             complete: bool = True, *, uplink: bool = True) -> dict:
     """metrics.json's content (the README's contract, and a few more); ``uplink`` adds the
@@ -170,7 +183,8 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
         "rmse_phi_deg": _rms(phi),
         "rmse_phi_second_half_deg": _rms(half),
         "max_abs_phi_deg": float(np.max(np.abs(phi))) if phi.size else math.nan,
-        "rmse_phi_rate_deg_s": _rms(np.diff(phi) / period) if phi.size > 1 else None,
+        "rmse_phi_rate_deg_s": _rms(angle_difference_deg(phi[1:], phi[:-1]) / period)
+        if phi.size > 1 else None,
         "settling_time_s": settling_time(t, phi, scenario.metrics.settle_band_deg),
         "settle_band_deg": scenario.metrics.settle_band_deg,
         "time_in_band": float(np.mean(np.abs(phi) <= scenario.metrics.settle_band_deg))
@@ -180,7 +194,7 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
         **_data_link_metrics(trace),
         "mean_v_d": float(np.mean(v_d)) if v_d.size else math.nan,
         **(adc_metrics(trace, scenario) if uplink else {}),
-        "estimation_rmse_phi_deg": _rms(phi_hat - phi),
+        "estimation_rmse_phi_deg": _rms(angle_difference_deg(phi_hat, phi)),
         "estimation_rmse_x1_v": _rms(trace.column("x1_hat") - trace.column("x1")),
         "control_effort": _rms(trace.column("u")),
         **_view_metrics(t, in_view, phi, band, period),

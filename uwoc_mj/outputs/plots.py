@@ -32,6 +32,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from uwoc_mj.errors import STOPS_PENDING, UserInputError, raise_pending_stop  # noqa: E402
+from uwoc_mj.outputs.metrics import angle_difference_deg  # noqa: E402
 from uwoc_mj.outputs.rundir import read_trace_csv  # noqa: E402
 from uwoc_mj.scenario import Scenario, load  # noqa: E402
 from uwoc_mj.sim.end import EndConfig  # noqa: E402
@@ -246,7 +247,7 @@ def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = No
 def phase_figure(trace: dict, scenario: Scenario, path: Path) -> None:
     period = scenario.controller.period_s
     phi = np.degrees(trace["phi_rad"])
-    rate = np.r_[np.nan, np.diff(phi) / period]
+    rate = np.r_[np.nan, angle_difference_deg(phi[1:], phi[:-1]) / period]
     fig, ax = plt.subplots(figsize=(6, 5))
     ax.plot(phi, rate, color="tab:blue", lw=1.0, label="true")
     ax.plot(np.degrees(trace["phi_hat_rad"]), np.degrees(trace["phi_rate_hat_rad_s"]),

@@ -46,6 +46,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from uwoc_mj.outputs.look import power_rgb_array, relative_power_array, trace_rows
+from uwoc_mj.outputs.metrics import angle_difference_deg
 from uwoc_mj.outputs.partial import create_partial
 from uwoc_mj.sim.trace import LINK_STATES, LOCK_STATES
 
@@ -330,7 +331,7 @@ def _log_signals(rec: rr.RecordingStream, trace: dict[str, np.ndarray],
     t = trace["t_s"]
     period = scenario.controller.period_s
     phi = np.degrees(trace["phi_rad"])
-    rate = np.r_[np.nan, np.diff(phi) / period]
+    rate = np.r_[np.nan, angle_difference_deg(phi[1:], phi[:-1]) / period]
     blue, orange, green, red, grey = ([31, 119, 180, 255], [255, 127, 14, 255],
                                       [44, 160, 44, 255], [214, 39, 40, 255],
                                       [90, 90, 90, 255])
