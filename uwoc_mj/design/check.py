@@ -1722,9 +1722,13 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"{_period_text(s, LAG_BEAM_FRACTION * half_angle / rate)}, widen "
                 f"{_beam_key(s)}, or lengthen the link"))
     off = 0.0
+    short = _budget_short(ctx, m) if _has_distance(m) and ctx.aligned.margin_db > 0 else None
     if not ctx.steered and ctx.aligned.margin_db > 0:
         limit = ctx.beam_error_for_margin_deg
-        off = float(np.mean(m.theta_deg > limit))
+        beyond = m.theta_deg > limit
+        if short is not None:  # the margin at each period's own distance: an approach's grows
+            beyond = beyond & short
+        off = float(np.mean(beyond))
         pointing["fixed beam: time the hull turns it past the margin"] = f"{off:.0%}"
         change = f"steer it (transmitter.steering = \"gimbal\") or widen {_beam_key(s)}"
         wide = _beam_width_for(ctx, float(np.nanmax(m.theta_deg))) if off > 0.0 else None
@@ -1743,7 +1747,12 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"{limit:.2f} deg (where the margin is spent) {off:.0%} of "
                 f"{_simulated(m, s)}: the data link is down at least that share of "
                 "the time", change))
-    _motion_budget_verdict(verdicts, ctx, m, off, pointing)
+    _motion_budget_verdict(verdicts, ctx, m, off, pointing, short)
+
+
+def _has_distance(m: Motion) -> bool:
+    """Did the motion record the optical sites' distance at every period?"""
+    return m.distance_m is not None and m.distance_m.size > 0
 
 
 def _beam_width_for(ctx: _Link, angle_deg: float) -> float | None:
@@ -1789,16 +1798,17 @@ def _budget_short(ctx: _Link, m: Motion) -> np.ndarray:
 
 
 def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: float,
-                           pointing: dict) -> None:
+                           pointing: dict, short: np.ndarray | None = None) -> None:
     """The budget at every period of the motion: its distance and, for a beam fixed to the
     hull, its emission angle, the detector aligned (``LinkModel.received_w``). A verdict when
     the link fails there more of the time than the fixed beam's angle alone (``angle_off``,
     judged at the start distance) explains: a random walk or waves that carry the hull
-    beyond the range the start geometry's margin gives."""
-    if m.distance_m is None or m.distance_m.size == 0 or ctx.aligned.margin_db <= 0:
+    beyond the range the start geometry's margin gives. ``short``: :func:`_budget_short`'s,
+    when the caller has it."""
+    if not _has_distance(m) or ctx.aligned.margin_db <= 0:
         return
     s = ctx.s
-    down = float(np.mean(_budget_short(ctx, m)))
+    down = float(np.mean(_budget_short(ctx, m) if short is None else short))
     pointing["budget along the motion: time it does not close"] = f"{down:.0%}"
     if down - angle_off < MOTION_BUDGET_EXTRA:
         return
