@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from helpers import run
 
 from uwoc_mj.outputs import metrics
@@ -67,3 +68,75 @@ def test_a_run_that_never_wraps_keeps_its_metrics_to_the_bit():
     rate = np.diff(phi) / r.scenario.controller.period_s
     assert m["rmse_phi_rate_deg_s"] == float(np.sqrt(np.mean(np.square(rate))))
 
+
+#: A docking approach: a 5 deg laser carried 15 m -> 3 m onto a quadrant receiver, ending
+#: 0.3 m to the side; the transmitter's hull holds its attitude, so its fixed beam ends 6 deg
+#: off the receiver, where the margin at 3 m is still tens of dB.
+DOCKING = {"name": "docking", "duration_s": 30.0,
+           "transmitter": {"position_m": [15.0, 0.0, 2.0], "beam": "gaussian",
+                           "divergence_deg": 5.0,
+                           "drift": {"kind": "path", "waypoints_m": [[3.0, 0.3, 2.0]],
+                                     "speed_m_s": 0.5, "loop": False}},
+           "receiver": {"optics": "quadrant", "axes": ["pan", "tilt"]},
+           "channel": {"model": "physical"}, "estimator": {"kind": "quadrant"}}
+
+
+def test_a_fixed_beam_on_an_approach_is_judged_at_each_distance():
+    """The check judged the fixed beam's angle against the margin at the start's 14.8 m
+    (3.5 deg) and warned that the data link would be down at least 29 % of the time as the
+    approach turned it past that; the margin grows as the link shortens, and the run's data
+    link was up all the time. The angle now counts only where the budget at that period's
+    own distance does not close."""
+    import uwoc_mj
+    from uwoc_mj.design.check import check
+    from uwoc_mj.scenario import from_dict
+
+    s = from_dict(DOCKING, "<test>")
+    result = check(s)
+    assert not any("fixed to the hull" in line for line in result.verdict_lines())
+    assert result.pointing["fixed beam: time the hull turns it past the margin"] == "0%"
+    assert result.feasible
+    # the angle did pass the start's limit (the old verdict's premise), yet the link held
+    limit = result.pointing["beam error that spends the aligned margin (deg)"]
+    run = uwoc_mj.simulate(s)
+    assert np.mean(np.degrees(run.trace["theta_rad"]) > limit) > 0.2
+    assert run.metrics["link_up_fraction"] == 1.0
+
+
+def test_plots_of_a_one_period_run_are_refused_before_it_runs(tmp_path, capsys):
+    """``uwoc-mj run --duration-s 0.1 --plots`` ran the one control period, wrote a complete
+    run folder (metrics.json "complete": true) and only then failed with exit 2, "trace.csv:
+    expected at least two control steps to plot": bad input, yet a folder made that claims
+    a run whose plots were asked for and are missing."""
+    from uwoc_mj.cli import main
+
+    out = tmp_path / "one"
+    assert main(["run", "default", "--duration-s", "0.1", "--plots", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "default (with command-line flags): --plots: expected a run of at least two " \
+           "control periods to plot (duration_s >= 0.2 s at controller.period_s = 0.1 s), " \
+           "got duration_s = 0.1 s (1 period)" in err
+    assert "Traceback" not in err and not out.exists()
+    # two periods plot
+    assert main(["run", "default", "--duration-s", "0.2", "--plots", "--out", str(out)]) == 0
+    assert (out / "plots" / "states.png").is_file()
+
+
+def test_an_output_that_fails_otherwise_leaves_no_complete_metrics(tmp_path, monkeypatch):
+    """Only a failed write (the disk full) removed metrics.json; any other failure of the
+    plots, the video or the recording (here the plots' own error) left metrics.json saying
+    "complete": true beside the missing output the run was asked for."""
+    from uwoc_mj.outputs import plots
+    from uwoc_mj.runner import Sinks, run_scenario
+    from uwoc_mj.scenario import from_dict
+
+    def broken(run_dir):
+        raise RuntimeError("a plotting bug")
+
+    monkeypatch.setattr(plots, "plot_run", broken)
+    out = tmp_path / "r"
+    out.mkdir()
+    s = from_dict({"duration_s": 0.5}, "<test>")
+    with pytest.raises(RuntimeError, match="a plotting bug"):
+        run_scenario(s, out, None, Sinks(plots=True))
+    assert sorted(p.name for p in out.iterdir()) == ["scenario.toml", "trace.csv"]

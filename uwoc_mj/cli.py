@@ -139,12 +139,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, recorder) -> int:
     from uwoc_mj import runner
     from uwoc_mj.outputs import rundir
-    from uwoc_mj.sim.loop import check_memory
+    from uwoc_mj.sim.loop import check_memory, control_steps
     from uwoc_mj.sim.world import World
 
     scenario = _load_scenario(args)
     sinks = runner.Sinks(rerun=args.rerun, video=_video_options(args), plots=args.plots)
     check_memory(scenario, _where(args), sinks.frame_rate)
+    if sinks.plots and control_steps(scenario) < 2:  # refused now, not after the run
+        raise UserInputError(
+            f"{_where(args)}: --plots: expected a run of at least two control periods to plot "
+            f"(duration_s >= {2 * scenario.controller.period_s:g} s at controller.period_s = "
+            f"{scenario.controller.period_s:g} s), got duration_s = {scenario.duration_s:g} s "
+            f"({control_steps(scenario)} period): lengthen the run, or drop --plots")
     if sinks.video is not None:  # fail before any folder is made, not after the run
         from uwoc_mj.outputs.gl import ensure_gl_backend
 

@@ -44,7 +44,13 @@ from uwoc_mj.outputs.rundir import (
 )
 from uwoc_mj.scenario import Scenario, check_replayable, dumps, load, resolve_topology
 from uwoc_mj.sim.hardware import build_link
-from uwoc_mj.sim.loop import ClosedLoop, FrameLog, PhysicsUnstable, check_memory
+from uwoc_mj.sim.loop import (
+    ClosedLoop,
+    FrameLog,
+    PhysicsUnstable,
+    check_memory,
+    control_steps,
+)
 from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.trace import COL, DOWN_METRICS, LINK_STATES, Trace
 from uwoc_mj.sim.world import World, steps_per_period
@@ -249,7 +255,8 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
             stop = _stop_in(error)
             if stop is None and isinstance(error, (OSError, OutputFailed)):  # the disk full
                 _output_failed(out_dir, _outputs(sinks)[len(notes)][1], error)
-            if stop is None:
+            if stop is None:  # any other failure: nothing claims complete without it either
+                (out_dir / "metrics.json").unlink(missing_ok=True)
                 raise
             held.hold()
             raise Interrupted(f"{_kind(stop)}: {complete_text(out_dir, sinks, len(notes))}"
@@ -476,7 +483,7 @@ def rerun_for_frames(run_dir: Path, fps: float,
     check_replayable(scenario, str(scenario_path))
     check_memory(scenario, str(scenario_path), fps, window_s)
     period_s = scenario.controller.period_s
-    n_ticks = int(math.floor(scenario.duration_s / period_s + 1e-9))
+    n_ticks = control_steps(scenario)
     ticks = _ticks_for_window(scenario, fps, window_s, n_ticks, check=False)
     # one row past the window's periods tells a longer run; a whole run's, an edited one
     stored = read_trace_csv(trace_path, None if ticks >= n_ticks else ticks + 1)

@@ -105,6 +105,11 @@ _FINITE_COLUMNS = ("t_s", "d_m", "phi_rad", "v_d", "x1", "x1_hat", "phi_hat_rad"
                    "gimbal_rate_cmd_rad_s", "gimbal_rate_rad_s", "tx_x_m", "tx_y_m", "tx_z_m")
 
 
+def control_steps(s) -> int:
+    """The control periods a run of scenario ``s`` has: its trace's rows when it completes."""
+    return int(math.floor(s.duration_s / s.controller.period_s + 1e-9))
+
+
 class ClosedLoop:
     """The scenario's ends (:attr:`receiver`, :attr:`transmitter`), disturbances and occluders
     around one world."""
@@ -121,7 +126,7 @@ class ClosedLoop:
         m, ids = world.model, world.ids
         self.world = world
         self.period_s = s.controller.period_s
-        self.n_ticks = int(math.floor(s.duration_s / self.period_s + 1e-9))
+        self.n_ticks = control_steps(s)
         # Each robot's end (sim/end.py): the receiver's, and the transmitter's when it carries
         # a transceiver, each with its channels, servo, tracker and streams of its own.
         self.receiver = End.receiver(world, streams, self.n_ticks)
