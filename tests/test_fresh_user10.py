@@ -140,3 +140,19 @@ def test_an_output_that_fails_otherwise_leaves_no_complete_metrics(tmp_path, mon
     with pytest.raises(RuntimeError, match="a plotting bug"):
         run_scenario(s, out, None, Sinks(plots=True))
     assert sorted(p.name for p in out.iterdir()) == ["scenario.toml", "trace.csv"]
+
+
+def test_render_says_when_the_window_runs_past_the_run(tmp_path, capsys):
+    """``render DIR --from-s 25 --to-s 40`` of a 30 s run rendered 25-30 s and said only "151
+    frames"; a window wholly past the end is refused, one partly past it was cut silently."""
+    from uwoc_mj.cli import main
+
+    run_dir = tmp_path / "r"
+    assert main(["run", "still_water", "--duration-s", "1", "--out", str(run_dir)]) == 0
+    capsys.readouterr()
+    args = ["render", str(run_dir), "--from-s", "0.5", "--size", "32x18", "--fps", "10"]
+    assert main([*args, "--to-s", "3", "--out", str(tmp_path / "a.mp4")]) == 0
+    assert "--to-s 3 is past the run's last frame at 1.00 s: the video ends there" in \
+        capsys.readouterr().out
+    assert main([*args, "--to-s", "1", "--out", str(tmp_path / "b.mp4")]) == 0
+    assert "past the run's last frame" not in capsys.readouterr().out
