@@ -156,3 +156,17 @@ def test_render_says_when_the_window_runs_past_the_run(tmp_path, capsys):
         capsys.readouterr().out
     assert main([*args, "--to-s", "1", "--out", str(tmp_path / "b.mp4")]) == 0
     assert "past the run's last frame" not in capsys.readouterr().out
+
+
+def test_the_lock_line_says_how_long_the_gimbal_was_held():
+    """The paper's loop under turbulence (sigma_I^2 = 0.4) and bubbles, started 8 deg off:
+    its first-light fit turned the gimbal the wrong way, to 20 deg, and the gate then refused
+    the controllers' moves for 82.5 % of the run (``held_fraction``), the gimbal kept 23 deg
+    off; the summary said only "tracking from 1.9 s, lost 0 times"."""
+    from uwoc_mj.runner import _lock_text
+
+    values = {"time_to_lock_s": 1.9, "lock_losses": 0, "divergences": 0,
+              "coasting_fraction": 0.0, "held_fraction": 0.825, "final_lock_state": "held"}
+    assert _lock_text(values) == ("tracking from 1.9 s, lost 0 times; held (the controllers' "
+                                  "moves refused) 82.5% of the run")
+    assert _lock_text(values | {"held_fraction": 0.45}) == "tracking from 1.9 s, lost 0 times"

@@ -554,6 +554,10 @@ def _received_text(values: dict) -> str:
 #: The lock line names the share of the run spent coasting (tracking without signal) from
 #: this fraction.
 COASTING_SHOWN_FRACTION = 0.1
+#: ... and the share held (in lock, the controllers' moves refused) from this one: the belief
+#: tracker holds as part of its work (14.5 % of tests/test_fresh_user3.py's long walk), the
+#: summary names a hold of most of the run.
+HELD_SHOWN_FRACTION = 0.5
 
 
 def _kinds_text(values: dict) -> str:
@@ -581,6 +585,9 @@ def _lock_text(values: dict) -> str:
     coasting = values.get("coasting_fraction")
     if coasting and coasting >= COASTING_SHOWN_FRACTION:
         text += f"; coasting without signal {_percent(coasting)} of the run"
+    held = values.get("held_fraction")
+    if held and held >= HELD_SHOWN_FRACTION:  # in lock, but the gimbal kept still
+        text += f"; held (the controllers' moves refused) {_percent(held)} of the run"
     final = values.get("final_lock_state")
     # Held (the gate's hold) is in lock, as tracking is: no remark.
     in_lock = (None, LOCK_STATES[TRACK], LOCK_STATES[HELD])
