@@ -200,6 +200,19 @@ def draw_zoo(n_cases: int, zoo_seed: int) -> list[dict]:
     return cases
 
 
+def development_cases(zoo_seed: int, half: str, only=None) -> list[dict]:
+    """The first 200 cases of ``zoo_seed`` on ``half`` ("tune" or "all"), those numbered in
+    ``only`` where it is given: a diagnostic's cases. The :data:`ZOO_SEED` draw's report half
+    is refused (SystemExit): only the lead runs it (docs/zoo.md)."""
+    if zoo_seed == ZOO_SEED and half != "tune":
+        raise SystemExit(f"zoo seed {ZOO_SEED}: only --half tune (its report half is the "
+                         "lead's, docs/zoo.md)")
+    chosen = None if not only else set(only)
+    return [c for c in draw_zoo(200, zoo_seed)
+            if (half == "all" or c["info"]["half"] == half)
+            and (chosen is None or c["info"]["index"] in chosen)]
+
+
 def aligned_light(trace, s) -> tuple[np.ndarray, np.ndarray]:
     """(the pointing sample's noise-free signal a perfectly pointed receiver would have, the
     in-view level it would be judged against), both in V, per control period of the run of
