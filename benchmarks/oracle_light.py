@@ -2,11 +2,11 @@
 run once with the gimbal pointed at the truth (an oracle), against ``zoo.light_at_receiver``.
 
 The oracle: the case's scenario with the gimbal left still (``STILL_GIMBAL``: no scan, no
-search) and an ideal servo's command path (no velocity quantum, no backlash), and the loop's
-action hook (``ClosedLoop.action``) in place of the controllers: each tick it reads the true
-misalignment of the gimbal's axis (the channel's own geometry, ``Channel.geometry``) and
-commands the rate that nulls it two periods on (eq. 6: phi_k+1 = phi_k + g_k - omega_k, the
-bearing's change omega taken from the last two true errors and the rate that was in force).
+search) and an ideal servo's command path (no velocity quantum, no backlash, an exact
+encoder), and the loop's action hook (``ClosedLoop.action``) in place of the controllers:
+each tick it reads the true misalignment of the gimbal's axis (the channel's own geometry,
+``Channel.geometry``) and commands the rate that closes most of the error left two periods
+on (:class:`Oracle`; eq. 6: phi_k+1 = phi_k + g_k - omega_k).
 What it reports per case: the oracle's pointing error (RMS and largest, deg, after its
 first second), its share of the run in view by the zoo's measure (pointing loss < 10 dB),
 the share the light is seen by the trace's own ``in_view`` column (the detector's signal
