@@ -414,8 +414,9 @@ def light_lines(results: list[dict]) -> list[str]:
 
     lines = [f"Light available (pointed perfectly, the receiver would have the transmitter's "
              f"beam above the in-view level, metrics.in_view_sigmas noise floors, for >= "
-             f"{100 * LIGHT_SHARE:.0f} % of the run; without it no receiver-side tracker can "
-             "hold the case). In view >= 90 % of the time, tracked and with the gimbal still:",
+             f"{100 * LIGHT_SHARE:.0f} % of the run; without it a receiver-side tracker has "
+             "samples for less of the run, and a miss is counted the link's: docs/zoo.md). In "
+             "view >= 90 % of the time, tracked and with the gimbal still:",
              "", "| optics | cases | light-available | all cases: tracked | still | "
              "light-available: tracked | still | misses, light available (the tracker's) | "
              "misses, light not available (the link's) |",
