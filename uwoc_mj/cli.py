@@ -154,10 +154,10 @@ def _run(args: argparse.Namespace, recorder) -> int:
     out = Path(args.out) if args.out else rundir.default_run_dir(scenario)
     with _removed_if_left_empty(out, existed):
         world = World(scenario)  # one compiled world for the check and the run
-        _print_check_verdicts(scenario, world)
+        verdicts = _print_check_verdicts(scenario, world)
         rundir.prepare_run_dir(out)  # refuse an earlier run's folder before any work
         values, notes = runner.run_scenario(scenario, out, runner.Progress(), sinks, recorder,
-                                            world=world)
+                                            world=world, check=verdicts)
     print(runner.summary(values, out))
     for note in notes:
         print("  " + note)
@@ -178,17 +178,19 @@ def _removed_if_left_empty(folder: Path, existed: bool):
         raise
 
 
-def _print_check_verdicts(scenario, world) -> None:
+def _print_check_verdicts(scenario, world) -> dict:
     """The link-design check's verdicts at the head of a run (nothing when it has none), on
-    the run's own compiled ``world`` (left at its start state)."""
-    from uwoc_mj.design.check import MOTION_SIMULATION_S, check
+    the run's own compiled ``world`` (left at its start state); its record, which the run
+    keeps (``outputs/verdicts.py``)."""
+    from uwoc_mj.design.check import run_record
+    from uwoc_mj.outputs import verdicts
 
-    try:
-        lines = check(scenario, world=world, motion_s=MOTION_SIMULATION_S).verdict_lines()
-    except Exception as error:  # a user's kind, say: the check never stops the run itself
-        lines = [f"skipped ({type(error).__name__}: {error})"]
+    record = run_record(scenario, world)  # a user's kind, say: skipped, never stops the run
+    lines = (verdicts.lines(record) if record["feasible"] is not None
+             else [verdicts.headline(record)])
     for line in lines:
         print(f"check: {line}")
+    return record
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
@@ -394,6 +396,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     import dataclasses
 
     from uwoc_mj import sweep
+    from uwoc_mj.design.check import run_record
     from uwoc_mj.outputs import rundir
     from uwoc_mj.resources import default_scenario_path, find_scenario
     from uwoc_mj.sim.loop import check_memory
@@ -433,7 +436,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         results = sweep.run_sweep(scenario, out, seeds, controllers,
                                   args.jobs or sweep.default_jobs(), where=f"{path} (sweep)",
                                   grid=grid, resume=args.resume, engine=args.engine,
-                                  address=args.address, grid_label=label)
+                                  address=args.address, grid_label=label,
+                                  head_check=run_record)
     print((out / "summary.md").read_text().strip())
     written = ([] if args.resume else ["sweep.json"]) + ["summary.csv", "summary.md"]
     written += [name for name in ("summary.parquet",) if (out / name).is_file()]

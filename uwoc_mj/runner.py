@@ -34,7 +34,7 @@ from uwoc_mj.errors import (
     raise_pending_stop,
     why_write_failed,
 )
-from uwoc_mj.outputs import metrics
+from uwoc_mj.outputs import metrics, verdicts
 from uwoc_mj.outputs.rundir import (
     prepare_run_dir,
     read_trace_csv,
@@ -57,7 +57,9 @@ class Run:
     for an equal model, reused) and :class:`ClosedLoop` with the generator of ``seed`` (the
     scenario's by default); ``controller`` and ``estimator`` are a user's objects that replace
     the scenario's (tracking/control.py's and tracking/registry.py's interfaces);
-    ``trace_ticks`` sizes the trace for a run stopped early (ClosedLoop)."""
+    ``trace_ticks`` sizes the trace for a run stopped early (ClosedLoop). ``check``: the
+    link-design check's record made at the run's head (``outputs/verdicts.py``), kept in its
+    metrics (None: not checked)."""
 
     def __init__(self, scenario: Scenario, *, world: World | None = None,
                  seed: int | None = None, controller=None, estimator=None,
@@ -74,6 +76,7 @@ class Run:
         if estimator is not None:
             self.loop.use_estimator(estimator)
         self.wall_time_s = 0.0
+        self.check: dict | None = None
 
     @property
     def trace(self) -> Trace:
@@ -94,9 +97,12 @@ class Run:
             self.wall_time_s = time.perf_counter() - started
 
     def metrics(self, complete: bool = True) -> dict:
-        """metrics.json's content for the rows done."""
-        return metrics.compute(self.loop.trace, self.scenario, self.wall_time_s,
-                               self.loop.sim_time_s, complete)
+        """metrics.json's content for the rows done (with the check's record, if made)."""
+        values = metrics.compute(self.loop.trace, self.scenario, self.wall_time_s,
+                                 self.loop.sim_time_s, complete)
+        if self.check is not None:
+            values[verdicts.KEY] = self.check
+        return values
 
     def write(self, out_dir: Path, complete: bool) -> dict:
         """trace.csv and metrics.json (last) of the rows done; the metrics. A file the disk
@@ -188,14 +194,17 @@ RECORDING_FPS = 30.0
 
 def run_scenario(scenario: Scenario, out_dir: Path, progress: Progress | None = None,
                  sinks: Sinks = Sinks(), recorder=None,
-                 world: World | None = None) -> tuple[dict, list[str]]:
+                 world: World | None = None, check: dict | None = None
+                 ) -> tuple[dict, list[str]]:
     """Run ``scenario`` into ``out_dir`` (already validated); return metrics and sink notes.
 
     With ``sinks.rerun`` the recording is written by a helper process
     (``outputs/recording_process.py``) that imports Rerun while this one simulates:
     ``recorder`` if the caller started one earlier (the CLI does, before it loads the
     simulator), else one started and stopped here. ``world``: a compiled world to reuse
-    (see :class:`Run`)."""
+    (see :class:`Run`). ``check``: the link-design check's record made at the run's head
+    (``design/check.py``'s ``run_record``), kept in metrics.json, its summary, states.png and
+    the recording (``outputs/verdicts.py``)."""
     check_memory(scenario, "scenario", sinks.frame_rate)  # before anything is allocated
     own = sinks.rerun and recorder is None
     if own:
@@ -204,15 +213,16 @@ def run_scenario(scenario: Scenario, out_dir: Path, progress: Progress | None = 
         recorder = RecordingProcess()
     try:
         return _run(scenario, out_dir, progress, sinks, recorder if sinks.rerun else None,
-                    world)
+                    world, check)
     finally:
         if own:
             recorder.close()
 
 
 def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Sinks,
-         recorder, world: World | None) -> tuple[dict, list[str]]:
+         recorder, world: World | None, check: dict | None) -> tuple[dict, list[str]]:
     run = Run(scenario, world=world)  # compile before anything is written
+    run.check = check
     world, loop = run.world, run.loop
     if recorder is not None:
         recorder.send_model(world.model, scenario)
@@ -244,7 +254,8 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
         values = run.write(out_dir, complete=True)  # signals held: the rows are kept
         try:
             held.release()  # a signal that came during the write acts now
-            write_sinks(out_dir, world, scenario, loop.trace, frames, sinks, notes, recorder)
+            write_sinks(out_dir, world, scenario, loop.trace, frames, sinks, notes, recorder,
+                        check)
         except BaseException as error:
             stop = _stop_in(error)
             if stop is None and isinstance(error, (OSError, OutputFailed)):  # the disk full
@@ -368,11 +379,13 @@ def _kind(error: BaseException) -> str:
 
 def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
                 frames: FrameLog | None, sinks: Sinks,
-                notes: list[str] | None = None, recorder=None) -> list[str]:
+                notes: list[str] | None = None, recorder=None,
+                check: dict | None = None) -> list[str]:
     """Write the asked-for recording, video and plots of a finished run, in that order;
     return notes, one per output written (appended to ``notes`` as each is done).
     ``recorder``: the :class:`~uwoc_mj.outputs.recording_process.RecordingProcess` that
-    writes the recording (needed with ``sinks.rerun``; :func:`run_scenario` provides one)."""
+    writes the recording (needed with ``sinks.rerun``; :func:`run_scenario` provides one);
+    ``check``: the check's record, logged to the recording (the plots read metrics.json's)."""
     notes = [] if notes is None else notes
     columns = trace.columns()
     # Between outputs, and after the last: a stop whose raise Python swallowed (errors.py)
@@ -382,7 +395,7 @@ def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,
     if sinks.rerun:
         started = time.perf_counter()
         args = (world.model, scenario, *frames.arrays(), columns, frames.mocap_array(),
-                frames.spheres)
+                frames.spheres, check)
         stats = recorder.write(out_dir / "recording.rrd", *args)
         notes.append(f"recording     {stats['path']} ({stats['bytes'] / 1e6:.2f} MB, "
                      f"{stats['frames']} poses at {frames.fps:g} per simulated second, "
@@ -703,6 +716,7 @@ def summary(values: dict, out_dir: Path) -> str:
         "receiver's detector" + (" (its own pointing: steered by its gimbal)"
                                  if _tx_steered(values) else " (fixed to its hull)"),
         *_uplink_lines(values),
+        *verdicts.summary_lines(values),
         f"  wrote         {out_dir}/{{metrics.json, trace.csv, scenario.toml}}",
     ])
 

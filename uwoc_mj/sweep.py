@@ -44,7 +44,7 @@ from uwoc_mj.errors import (
     raise_pending_stop,
     why_write_failed,
 )
-from uwoc_mj.outputs import rundir
+from uwoc_mj.outputs import rundir, verdicts
 from uwoc_mj.scenario import (
     Scenario,
     check_replayable,
@@ -97,9 +97,10 @@ def _terminate_run(signum, frame) -> None:
         raise Terminated()
 
 
-def _one(scenario: Scenario, folder: str) -> dict | None:
+def _one(scenario: Scenario, folder: str, head_check=None) -> dict | None:
     """Run one combination; its metrics (``complete`` false if stopped), or None if it was
-    never started (the sweep was being stopped)."""
+    never started (the sweep was being stopped). ``head_check(scenario, world)``: the
+    link-design check's record the run keeps (:func:`run_sweep`)."""
     global _running, _world, _world_key
     if _stop is not None and _stop.is_set():
         return None
@@ -111,7 +112,8 @@ def _one(scenario: Scenario, folder: str) -> dict | None:
         if key != _world_key:
             _world, _world_key = None, None  # a failed build leaves no stale world
             _world, _world_key = World(scenario), key
-        values, _ = runner.run_scenario(scenario, Path(folder), world=_world)
+        check = None if head_check is None else head_check(scenario, _world)
+        values, _ = runner.run_scenario(scenario, Path(folder), world=_world, check=check)
         return values
     except (KeyboardInterrupt, PhysicsUnstable):
         return _partial_metrics(Path(folder))
@@ -321,7 +323,8 @@ def _finished(folder: Path, plan: dict) -> dict | None:
 def _metrics_agree(values: dict, columns: dict, scenario: Scenario) -> bool:
     """Are ``values`` (metrics.json) what the metrics of the trace's ``columns`` are? The
     trace is written to the last bit (``%.17g``), so a finished run's metrics come out the
-    same; the wall time is the one thing not in the trace, and is taken as stored."""
+    same; the wall time and the check's record made at the run's head (``"check"``) are the
+    things not in the trace, and are taken as stored."""
     from uwoc_mj.outputs import metrics
     from uwoc_mj.sim.trace import COLUMN, Trace
 
@@ -338,14 +341,15 @@ def _metrics_agree(values: dict, columns: dict, scenario: Scenario) -> bool:
         again = metrics.compute(trace, scenario, float(wall_s), float(sim_s), True)
     except (ValueError, ArithmeticError):
         return False
-    return rundir.as_written(again) == values
+    stored = {k: v for k, v in values.items() if k != verdicts.KEY}
+    return rundir.as_written(again) == stored
 
 
 def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: list[str],
               jobs: int, where: str, stream=None, grid: dict[str, list] | None = None,
               resume: bool = False, engine: str = "local",
               address: str | None = None, points: list[dict] | None = None,
-              grid_label: str = "--grid") -> list[dict]:
+              grid_label: str = "--grid", head_check=None) -> list[dict]:
     """Run every (grid point, controller, seed) into ``out_dir``; return every run's metrics
     (the finished ones kept from an earlier attempt with ``resume``, too).
 
@@ -355,6 +359,12 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
     the sweep the same way and raises :class:`OutputFailed`; runs that failed on Ray (their
     worker died twice) are summarised with the rest, then :class:`Failed` is raised. Nothing
     is made in ``out_dir`` before the engine is ready (Ray joined or started).
+
+    ``head_check(scenario, world) -> dict``: the link-design check made at each run's head,
+    on its worker's compiled world, whose record the run keeps (metrics.json's ``"check"``,
+    summary.csv's ``check`` and ``check_verdicts``, summary.md's verdicts:
+    ``outputs/verdicts.py``); the command passes ``design/check.py``'s ``run_record`` (a
+    layer above this one), None checks nothing.
     """
     stream = sys.stderr if stream is None else stream  # the current one, not import time's
     grid = grid or {}
@@ -407,9 +417,9 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
 
         try:
             if session is None:
-                _run_local(plans, out_dir, jobs, arrived)
+                _run_local(plans, out_dir, jobs, arrived, head_check)
             else:
-                session.run(plans, out_dir, arrived, note, gave_up)
+                session.run(plans, out_dir, arrived, note, gave_up, head_check)
             if STOPS_PENDING:  # one Python swallowed after the last run arrived (errors.py)
                 raise_pending_stop()
         except KeyboardInterrupt as error:
@@ -496,7 +506,8 @@ def _summarise(out_dir: Path, results: list[dict], name: str, keys: list[str]) -
     return f"summary in {out_dir / 'summary.md'}"
 
 
-def _run_local(plans: list[dict], out_dir: Path, jobs: int, arrived) -> None:
+def _run_local(plans: list[dict], out_dir: Path, jobs: int, arrived,
+               head_check=None) -> None:
     """Run ``plans`` in ``jobs`` processes, calling ``arrived(plan, metrics)`` as each
     finishes. Ctrl-C, SIGTERM or a run's error stops the workers (their runs keep their rows:
     ``arrived(plan, metrics, report=False)``) and propagates."""
@@ -512,7 +523,8 @@ def _run_local(plans: list[dict], out_dir: Path, jobs: int, arrived) -> None:
     seen: set = set()
     try:
         for plan in plans:  # a run makes its folder (and its grid point's) when it begins
-            futures[pool.submit(_one, plan["scenario"], str(out_dir / plan["folder"]))] = plan
+            futures[pool.submit(_one, plan["scenario"], str(out_dir / plan["folder"]),
+                                head_check)] = plan
         for future in as_completed(futures):
             if STOPS_PENDING:  # a stop whose raise Python swallowed (errors.py)
                 raise_pending_stop()
@@ -729,11 +741,12 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
     names = summary_metrics(results)
     table = io.StringIO(newline="")
     writer = csv.writer(table)
-    writer.writerow((*keys, "controller", "seed", "estimator", *names, "complete"))
+    writer.writerow((*keys, "controller", "seed", "estimator", *names, "complete", "check",
+                     "check_verdicts"))
     for r in results:
         writer.writerow((*point(r), r["controller"], r["seed"], r.get("estimator", ""),
                          *("" if r.get(k) is None else r.get(k) for k in names),
-                         str(r.get("complete", True)).lower()))
+                         str(r.get("complete", True)).lower(), *_check_cells(r)))
     rundir.write_atomic(out_dir / "summary.csv", table.getvalue())  # whole, or not at all
     _write_parquet(out_dir / "summary.parquet", keys, results, point, names)
     results = [r for r in results if r.get("complete", True)]
@@ -775,6 +788,7 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
         lines += ["", "Failed runs (no run folder; `--resume` runs them again): " + ", ".join(
             f"{r.get('folder', r['controller'])} ({r['failed']})" for r in partial
             if "failed" in r)]
+    lines += _check_section(results + stopped)
     rundir.write_atomic(out_dir / "summary.md", f"# Sweep of {name}\n\nMean ± std over "
                         "seeds.\n\n" + "\n".join(lines) + "\n")
     if results:
@@ -784,6 +798,34 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
             plot_sweep(out_dir)
         except OSError as error:  # summary.csv and summary.md are written by now
             raise PlotsNotWritten(error) from None
+
+
+def _check_cells(r: dict) -> tuple[str, str]:
+    """summary.csv's ``check`` (the headline: ``outputs/verdicts.py``) and
+    ``check_verdicts`` (every verdict's line, `` | ``-joined on one line) of run ``r``."""
+    rec = r.get(verdicts.KEY)
+    said = verdicts.lines(rec) if isinstance(rec, dict) else []
+    return verdicts.sweep_cell(rec), " | ".join(line.replace("\n", " ") for line in said)
+
+
+def _check_section(results: list[dict]) -> list[str]:
+    """summary.md's verdicts of the link-design check at each run's head: the runs that
+    share what it said, named together, with its verdicts; nothing when no run was
+    checked."""
+    said: dict[tuple, list[str]] = {}
+    for r in results:
+        rec = r.get(verdicts.KEY)
+        if isinstance(rec, dict):
+            key = (verdicts.headline(rec), tuple(verdicts.lines(rec)))
+            said.setdefault(key, []).append(r.get("folder", r["controller"]))
+    if not said:
+        return []
+    lines = ["", "The link-design check at each run's head (`uwoc-mj check`; metrics.json's "
+             "\"check\"):", ""]
+    for (headline, text), folders in said.items():
+        lines.append(f"- {', '.join(folders)}: {headline}")
+        lines += [f"  - {line}" for line in text]
+    return lines
 
 
 class PlotsNotWritten(Exception):

@@ -104,12 +104,13 @@ class SweepWorker:
         self._model_key = None
         self._last: tuple[int, dict] | None = None
 
-    def run(self, scenario, token: int = 0) -> dict:
+    def run(self, scenario, token: int = 0, head_check=None) -> dict:
         """The run's metrics and files; cancelled (``ray.cancel``), it stops at the next
         simulated second and keeps the rows done. The reply is also kept for
         :meth:`take_last`, since Ray does not return a cancelled task's value. ``scenario``
         comes pickled (bytes), so that the installed plugins' kinds are loaded in this
-        process before it is unpickled."""
+        process before it is unpickled. ``head_check(scenario, world)``: the link-design
+        check's record the run keeps (``sweep.run_sweep``)."""
         import ray
 
         from uwoc_mj.config import load_plugins
@@ -134,7 +135,9 @@ class SweepWorker:
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "run"
             try:
-                values, _ = run_scenario(scenario, out, stop_if_cancelled, world=self._world)
+                check = None if head_check is None else head_check(scenario, self._world)
+                values, _ = run_scenario(scenario, out, stop_if_cancelled, world=self._world,
+                                         check=check)
             except (PhysicsUnstable, KeyboardInterrupt):
                 # the rows before it are kept, as `uwoc-mj run` keeps them
                 values = json.loads((out / "metrics.json").read_text())
@@ -505,12 +508,14 @@ class RaySession:
             "RayActorError", "ActorUnavailableError", "WorkerCrashedError")
             if hasattr(errors, name))
 
-    def run(self, plans: list[dict], out_dir: Path, on_result, on_note, on_failed) -> None:
+    def run(self, plans: list[dict], out_dir: Path, on_result, on_note, on_failed,
+            head_check=None) -> None:
         """Run ``plans`` (sweep.plan_sweep's), one at a time per worker; write each run
         folder; ``on_result(plan, metrics)`` as each arrives, ``on_note(text)`` when a worker
         dies and its run starts again, ``on_failed(plan, why)`` for a run given up. Ctrl-C
         (KeyboardInterrupt) stops the running runs, keeps what they ran (``on_result(plan,
-        metrics, report=False)``, ``"complete": false``) and propagates."""
+        metrics, report=False)``, ``"complete": false``) and propagates. ``head_check``: as
+        ``sweep.run_sweep`` takes it, called in the worker."""
         ray = self.ray
         queue = deque(enumerate(plans))
         attempts: dict[int, int] = {}
@@ -524,7 +529,8 @@ class RaySession:
                 while idle and queue:
                     worker, (index, plan) = idle.pop(), queue.popleft()
                     attempts[index] = attempts.get(index, 0) + 1
-                    busy[worker.run.remote(pickle.dumps(plan["scenario"]), index)] = (
+                    busy[worker.run.remote(pickle.dumps(plan["scenario"]), index,
+                                           head_check)] = (
                         worker, index, plan)
                 ready, _ = ray.wait(list(busy), num_returns=1)
                 for ref in ready:

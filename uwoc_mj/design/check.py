@@ -141,7 +141,9 @@ from uwoc_mj.optics.chains import AGC_TARGET
 from uwoc_mj.optics.detectors import DETECTORS, FilterConfig
 from uwoc_mj.optics.link import ChannelConfig
 from uwoc_mj.optics.receivers import make_receiver
+from uwoc_mj.outputs import verdicts as kept
 from uwoc_mj.outputs.metrics import HULL_SPIN_DEG_S, max_hull_rate_deg_s
+from uwoc_mj.outputs.verdicts import INFEASIBLE, WARNING
 from uwoc_mj.scenario import (
     OOK_ON_OVER_AVERAGE,
     Gimbal,
@@ -250,8 +252,6 @@ NAMED_OBSTACLES = 5
 #: The range search's bracket (m).
 RANGE_BRACKET_M = (0.05, 1000.0)
 
-INFEASIBLE, WARNING = "infeasible", "warning"
-
 
 @dataclass(frozen=True)
 class Stage:
@@ -271,7 +271,7 @@ class Verdict:
     change: str  # what to change, naming the keys
 
     def line(self) -> str:
-        return f"{self.level.upper()}: {self.reason}; {self.change}"
+        return kept.verdict_line(self.level, self.reason, self.change)
 
 
 @dataclass(frozen=True)
@@ -301,6 +301,8 @@ class Check:
     range_at_servo_error_m: float
     pointing: dict = field(default_factory=dict)
     verdicts: tuple[Verdict, ...] = ()
+    motion_s: float | None = None  # the motion simulated (s); None: none
+
 
     @property
     def feasible(self) -> bool:
@@ -314,6 +316,12 @@ class Check:
 
     def verdict_lines(self) -> list[str]:
         return [v.line() for v in self.verdicts]
+
+    def run_record(self) -> dict:
+        """The verdicts as a run keeps them (metrics.json's ``"check"``,
+        ``outputs/verdicts.py``)."""
+        return kept.record(self.feasible, [dataclasses.asdict(v) for v in self.verdicts],
+                           self.motion_s)
 
     def report(self) -> str:
         """The budget table, the pointing budget and the verdicts, as ``uwoc-mj check``
@@ -787,6 +795,18 @@ def check(scenario, *, motion: bool = True, world: World | None = None,
         world.rebind(s).reset()
 
 
+def run_record(scenario, world: World | None = None,
+               motion_s: float | None = MOTION_SIMULATION_S) -> dict:
+    """The check at the head of a run, as the run keeps it (metrics.json's ``"check"``,
+    ``outputs/verdicts.py``): :func:`check` on the run's own compiled ``world`` (left at its
+    start state), its first ``motion_s`` of motion. A check that fails (a user's kind, say)
+    never stops the run: its record says it was skipped, and why."""
+    try:
+        return check(scenario, world=world, motion_s=motion_s).run_record()
+    except Exception as error:  # noqa: BLE001 - the run goes on; the record names it
+        return kept.skipped(f"{type(error).__name__}: {error}")
+
+
 def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = None) -> Check:
     model = LinkModel(s)
     start = _start_measurement(world)  # one measurement: the distance and the pointing
@@ -848,7 +868,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     verdicts[spot_at:spot_at] = spot
     _start_outside_verdicts(verdicts, ctx, world, pointing, m, start_off_deg, edge_deg)
     return Check(s.name, distance, aligned, worst, range_aligned, range_servo, pointing,
-                 tuple(verdicts))
+                 tuple(verdicts), None if m is None else m.seconds)
 
 
 _FLAT_KEY = f"response flat (within {FLAT_RESPONSE:g} of its peak) out to (deg)"

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from uwoc_mj import sweep
+from uwoc_mj.design.check import run_record
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.outputs import rundir
 from uwoc_mj.outputs.sweep_plots import clopper_pearson
@@ -177,7 +178,7 @@ def find_envelope(scenario: Scenario, out_dir: Path, x: Axis, y: Axis, *, target
                   for key in dict.fromkeys((x.key, y.key))},
             points=[point(*ij) for ij in todo],
             resume=resume and (out_dir / f"level-{level}" / "sweep.json").is_file(),
-            engine=engine, address=address)
+            engine=engine, address=address, head_check=run_record)
         runs += len(results)
         by_point = _by_lattice(results, x, y, n_fine)
         for ij in todo:

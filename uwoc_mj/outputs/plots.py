@@ -7,7 +7,9 @@
   the photodiode's off-axis angle against the receiver's half field of view with the in-view
   and data-link-up bands, the supervisor's lock state and the data link's down reason (the
   trace's ``lock_state`` and ``link_state``); the gimbal's commanded and actual rate. The
-  title names the estimator's and the controller's kinds;
+  title names the estimator's and the controller's kinds; a line under the panels says what
+  the link-design check at the run's head found (metrics.json's ``"check"``,
+  ``outputs/verdicts.py``: feasible, or its first verdict), when the run was checked;
 - phase.png: the phase portrait, phi rate against phi, true and estimated (the paper's Fig. 9);
 - geometry.png: the top view (x-y) beside the side view (x-z): the transmitter's path, the
   receiver where it was (its path, when it moves), its pointing at a few instants and its
@@ -20,6 +22,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 from pathlib import Path
@@ -32,6 +35,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from uwoc_mj.errors import STOPS_PENDING, UserInputError, raise_pending_stop  # noqa: E402
+from uwoc_mj.outputs import verdicts  # noqa: E402
 from uwoc_mj.outputs.rundir import read_trace_csv  # noqa: E402
 from uwoc_mj.scenario import Scenario, load  # noqa: E402
 from uwoc_mj.sim.end import EndConfig  # noqa: E402
@@ -169,17 +173,19 @@ def _distance_panel(ax, t: np.ndarray, trace: dict, sensitivity_w: float | None)
 
 
 def states_figure(trace: dict, scenario: Scenario, path: Path,
-                  half_fov_deg: float | None = None, sensitivity_w: float | None = None) -> None:
-    fig = states_axes(trace, scenario, half_fov_deg, sensitivity_w)
+                  half_fov_deg: float | None = None, sensitivity_w: float | None = None,
+                  check: dict | None = None) -> None:
+    fig = states_axes(trace, scenario, half_fov_deg, sensitivity_w, check)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = None,
-                sensitivity_w: float | None = None):
+                sensitivity_w: float | None = None, check: dict | None = None):
     """The figure of states.png: one panel per :data:`STATES_PANELS` entry; ``half_fov_deg``
     draws the field stop on the off-axis panel, ``sensitivity_w`` (W) the margin on the
-    distance panel (None: not drawn)."""
+    distance panel, ``check`` (metrics.json's record) its line under the panels (None: not
+    drawn)."""
     t = trace["t_s"]
     two_axes = "tilt" in scenario.receiver.axes and "tilt_hat_rad" in trace
     approach = distance_changes(trace)
@@ -239,7 +245,16 @@ def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = No
                  f"{scenario.transmitter.drift.kind} drift, c = "
                  f"{scenario.water.attenuation_at(scenario.transmitter.wavelength_nm):.3g} /m",
                  fontsize=10)
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.3 / fig.get_figheight()))  # room for the title
+    bottom = 0.0
+    if check is not None:  # one line under the panels, coloured by what the check said
+        warned = verdicts.counts(check)[1]
+        colour = ("tab:red" if check.get("feasible") is False else "tab:orange"
+                  if warned or check.get("feasible") is None else "tab:green")
+        line = verdicts.plot_line(check).replace("$", r"\$")  # no mathtext
+        fig.text(0.01, 0.1 / fig.get_figheight(), line, fontsize=6.5, color=colour,
+                 ha="left", va="bottom")
+        bottom = (0.2 + 0.13 * line.count("\n")) / fig.get_figheight()
+    fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0 - 0.3 / fig.get_figheight()))  # the title's room
     return fig
 
 
@@ -382,7 +397,8 @@ def _fov_wedge(ax, trace: dict, rx: np.ndarray, step: int, view: tuple[int, int]
 
 def uplink_states_figure(trace: dict, scenario: Scenario, path: Path,
                          half_fov_deg: float | None = None,
-                         sensitivity_w: float | None = None) -> None:
+                         sensitivity_w: float | None = None,
+                         check: dict | None = None) -> None:
     """states.png of the uplink: each column's ``uplink_`` twin under its own name;
     ``half_fov_deg`` and ``sensitivity_w``, the transmitter's detector's
     (:func:`uplink_half_fov_deg`, the sensitivity of ``link_of`` its light)."""
@@ -390,7 +406,7 @@ def uplink_states_figure(trace: dict, scenario: Scenario, path: Path,
           if name.startswith("uplink_")}
     states_figure({**trace, **up}, dataclasses.replace(
         scenario, name=f"{scenario.name} uplink (the transmitter's gimbal)"), path,
-        half_fov_deg, sensitivity_w)
+        half_fov_deg, sensitivity_w, check)
 
 
 def uplink_half_fov_deg(scenario: Scenario) -> float:
@@ -398,6 +414,17 @@ def uplink_half_fov_deg(scenario: Scenario) -> float:
     its end's light goes through (``sim/end.py``'s ``EndConfig.transmitter``)."""
     light = EndConfig.transmitter(scenario).light
     return math.degrees(link_of(light).optics.half_fov_rad)
+
+
+def run_check(run_dir: Path) -> dict | None:
+    """The check's record in ``run_dir``'s metrics.json (None: no metrics.json, one that
+    cannot be read, or a run made without the check)."""
+    try:
+        values = json.loads((run_dir / "metrics.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return None
+    rec = values.get(verdicts.KEY) if isinstance(values, dict) else None
+    return rec if isinstance(rec, dict) and isinstance(rec.get("verdicts", []), list) else None
 
 
 def plot_run(run_dir: Path) -> list[Path]:
@@ -418,9 +445,10 @@ def plot_run(run_dir: Path) -> list[Path]:
     paths = [out / "states.png", out / "phase.png", out / "geometry.png"]
     link = build_link(scenario)
     half_fov_deg = math.degrees(link.optics.half_fov_rad)
+    check = run_check(run_dir)
 
     def states(trace: dict, scenario: Scenario, path: Path) -> None:
-        states_figure(trace, scenario, path, half_fov_deg, link.sensitivity_w())
+        states_figure(trace, scenario, path, half_fov_deg, link.sensitivity_w(), check)
 
     def geometry(trace: dict, scenario: Scenario, path: Path) -> None:
         geometry_figure(trace, scenario, path, half_fov_deg)
@@ -431,7 +459,8 @@ def plot_run(run_dir: Path) -> list[Path]:
         uplink_sensitivity_w = link_of(EndConfig.transmitter(scenario).light).sensitivity_w()
 
         def uplink(trace: dict, scenario: Scenario, path: Path) -> None:
-            uplink_states_figure(trace, scenario, path, uplink_fov_deg, uplink_sensitivity_w)
+            uplink_states_figure(trace, scenario, path, uplink_fov_deg, uplink_sensitivity_w,
+                                 check)
 
         paths.append(out / "uplink_states.png")
         draws.append(uplink)

@@ -27,6 +27,10 @@ Entity tree (world frame z up, metres):
   ``events/lock_state``, ``events/link_state``, a text line at the first step and at each
   change of either, naming the new state ("searching", "held", "blocked", ...). With an uplink, its
   in view, data link up and link state too.
+- ``events/check``: what the link-design check at the run's head found (metrics.json's
+  ``"check"``, ``outputs/verdicts.py``), text at t = 0: its headline ("feasible", "INFEASIBLE
+  (2 verdicts)", ...), then each verdict with its reason and the keys to change, at level
+  ERROR (infeasible) or WARN (a warning). A run made without the check has none.
 
 Everything goes on the ``sim_time`` timeline (simulated seconds). Bulk data is sent with
 ``send_columns``, so writing costs little next to the run. The default blueprint puts the 3D
@@ -45,6 +49,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from uwoc_mj.outputs import verdicts
 from uwoc_mj.outputs.look import power_rgb_array, relative_power_array, trace_rows
 from uwoc_mj.outputs.partial import create_partial
 from uwoc_mj.sim.trace import LINK_STATES, LOCK_STATES
@@ -134,7 +139,7 @@ def blueprint(two_axes: bool, look_at_m=(2.5, 0.0, 2.0), uplink: bool = False) -
         rrb.TimeSeriesView(origin="signals/gimbal_rate", name="gimbal rate (deg/s)"),
         rrb.TimeSeriesView(origin="signals/control", name="u, ψ, φ̇, link"),
         rrb.TimeSeriesView(origin="signals/state", name="lock state, link state (codes)"),
-        rrb.TextLogView(origin="events", name="lock and link changes"),
+        rrb.TextLogView(origin="events", name="the check; lock and link changes"),
     ]
     if two_axes:
         series.insert(1, rrb.TimeSeriesView(origin="signals/tilt", name="φ tilt (deg)"))
@@ -163,12 +168,14 @@ def _series(rec: rr.RecordingStream, path: str, t: np.ndarray, values: np.ndarra
 def write_recording(path: Path, model: mujoco.MjModel, scenario: SimpleNamespace,
                     frame_times: np.ndarray, frame_qpos: np.ndarray,
                     trace: dict[str, np.ndarray], frame_mocap: np.ndarray | None = None,
-                    frame_spheres: list[tuple[np.ndarray, np.ndarray]] | None = None) -> dict:
+                    frame_spheres: list[tuple[np.ndarray, np.ndarray]] | None = None,
+                    check: dict | None = None) -> dict:
     """Write ``path`` (.rrd) from a run's frames and trace; return its size and counts.
 
     ``scenario``: the keys of the run's scenario a recording reads, as plain values
     (``recording_process.scenario_view``: what the helper process is sent);
-    ``frame_spheres``: the bubbles of each frame (centres (n, 3), radii (n,)), if any.
+    ``frame_spheres``: the bubbles of each frame (centres (n, 3), radii (n,)), if any;
+    ``check``: the link-design check's record (``events/check``), if the run was checked.
     """
     path = Path(path)
     tmp = create_partial(path)  # never through a planted symlink
@@ -192,6 +199,8 @@ def write_recording(path: Path, model: mujoco.MjModel, scenario: SimpleNamespace
             _log_signals(rec, trace, scenario, two_axes)
             if uplink:
                 _log_uplink_signals(rec, trace)
+            if check is not None:
+                _log_check(rec, check)
         finally:
             rec.flush()
             rec.disconnect()
@@ -386,6 +395,27 @@ def _log_states(rec: rr.RecordingStream, t: np.ndarray, trace: dict[str, np.ndar
                                    if np.isfinite(c) else f"{prefix}{column}: none"
                                    for c in codes[changes]],
                              color=[color] * changes.size))
+
+
+#: The Rerun text level of each verdict's level, and of the headline.
+_CHECK_LEVELS = {verdicts.INFEASIBLE: "ERROR", verdicts.WARNING: "WARN"}
+
+
+def check_entries(check: dict) -> list[tuple[str, str]]:
+    """(text, Rerun level) of ``events/check``: the headline, then each verdict's line."""
+    head = f"check before the run: {verdicts.headline(check)}"
+    level = ("ERROR" if check.get("feasible") is False else
+             "WARN" if check.get("feasible") is None or verdicts.counts(check)[1] else "INFO")
+    return [(head, level)] + [
+        (line, _CHECK_LEVELS.get(v.get("level"), "INFO"))
+        for v, line in zip(check.get("verdicts", ()), verdicts.lines(check), strict=True)]
+
+
+def _log_check(rec: rr.RecordingStream, check: dict) -> None:
+    entries = check_entries(check)
+    rec.send_columns("events/check", indexes=[rr.TimeColumn(
+        TIMELINE, duration=np.zeros(len(entries)))], columns=rr.TextLog.columns(
+            text=[text for text, _ in entries], level=[level for _, level in entries]))
 
 
 def state_changes(codes: np.ndarray) -> np.ndarray:
