@@ -30,8 +30,13 @@ def test_simulate_matches_the_cli_run_folder(tmp_path):
     result = uwoc_mj.simulate("two_axis", seed=4, duration_s=6.0)
     stored = json.loads((out / "metrics.json").read_text())
     mine = json.loads(json.dumps({k: v for k, v in result.metrics.items()}, default=float))
+    # The command's run keeps the link-design check it made at its head; the library's
+    # simulate makes none, and the library's check gives the same record (docs/api.md).
+    assert set(stored) - set(mine) == {"check"} and set(mine) <= set(stored)
+    checked = uwoc_mj.check(result.scenario, motion_s=20.0)
+    assert stored["check"] == json.loads(json.dumps(checked.run_record()))
     for key, value in stored.items():
-        if key not in TIMING:
+        if key not in TIMING and key != "check":
             assert mine[key] == value or (value is None and mine[key] != mine[key]), key
     saved = result.save(tmp_path / "lib")
     assert (saved / "trace.csv").read_bytes() == (out / "trace.csv").read_bytes()

@@ -7,8 +7,10 @@ writes for that resolved scenario, named by its grid point:
 ``DIR/water.preset=coastal/transmitter.position_m=3,0,2/lqr-seed0/`` (``DIR/lqr-seed0/``
 without a grid), so any of them can be plotted or rendered later. ``DIR/sweep.json`` records
 the plan; ``DIR/summary.csv`` has one row per run (a column per grid key, the controller, the
-seed, every summary metric); ``DIR/summary.md`` the mean and spread per grid point and
-controller (and ``DIR/summary.parquet``, the csv's rows typed, when pyarrow is installed);
+seed, every summary metric, and what the link-design check at the run's head said: ``check``
+and ``check_verdicts``); ``DIR/summary.md`` the mean and spread per grid point and controller,
+and the check's verdicts with the runs they were said of (and ``DIR/summary.parquet``, the
+csv's rows typed, when pyarrow is installed);
 ``DIR/plots/`` the main metrics against each grid key (lines for numbers, bars for text).
 
 ``--resume`` re-runs only the runs whose folders are missing, incomplete or inconsistent

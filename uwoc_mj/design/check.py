@@ -860,6 +860,10 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing)
             _approach_verdicts(verdicts, ctx, m, pointing, short, range_aligned, unseen)
+            if unseen is not None:  # the approach may bring it in view: judged there
+                edge_deg, response, sample_v = _approach_edge(ctx, world, m, unseen, pointing)
+                if edge_deg is not None:
+                    _scan_verdict(verdicts, ctx, pointing, edge_deg, response, sample_v)
             if ctx.held and edge_deg is not None:
                 _held_view_verdict(verdicts, ctx, m, edge_deg, pointing)
     spot: list[Verdict] = []
@@ -961,6 +965,33 @@ def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) ->
         verdicts.append(verdict)
         unseen = _Unseen(verdict, rho, in_view_v)
     return edge_deg, response, unseen
+
+
+_BRIGHTEST_KEY = "pointing sample aligned, brightest along the motion (V)"
+_EDGE_BRIGHTEST_KEY = ("the light in view out to at its brightest along the motion, aligned "
+                       "sample over the in-view level (deg)")
+
+
+def _approach_edge(ctx: _Link, world: World, m: Motion, unseen: _Unseen,
+                   pointing: dict) -> tuple:
+    """A start out of view (``unseen``) that the motion brings into view: how far off the
+    detector's axis the light is in view where it is brightest along the motion (the aligned
+    sample x1 rho(0) at its largest with the line of sight clear), the receiver's response
+    it was found on and that sample (V); (None, None, None) where it is never in view. The
+    verdicts judged on the start's edge (the scan's angles, a held gimbal's view, the
+    search's reach) are judged on this one: the light's widest reach, so a verdict on it
+    is a lower bound on what the run loses."""
+    if m.x1_v is None or m.los is None or m.x1_v.size != m.los.size:
+        return None, None, None
+    seen = np.nan_to_num(m.x1_v) * unseen.rho_aligned * m.los
+    brightest = float(np.max(seen, initial=0.0))
+    if brightest < unseen.in_view_v:
+        return None, None, None
+    response = _receiver_response(ctx.s, world)
+    edge_deg = view_edge_deg(response, unseen.in_view_v / brightest)
+    pointing[_BRIGHTEST_KEY] = brightest
+    pointing[_EDGE_BRIGHTEST_KEY] = edge_deg
+    return edge_deg, response, brightest
 
 
 def _first_s(inside: np.ndarray, m: Motion, period_s: float) -> tuple[float, float]:
@@ -1493,14 +1524,15 @@ def _fading_verdict(verdicts: list, s: Scenario, aligned: Budget) -> None:
 
 
 def _scan_verdict(verdicts: list, ctx: _Link, pointing: dict, edge: float | None,
-                  response) -> None:
+                  response, sample_v: float | None = None) -> None:
     """Module docstring: a fixed scan sequence against the response's in-view edge
-    (``_sample_verdict``'s ``edge``, deg, and the ``response`` it was found on)."""
+    (``_sample_verdict``'s ``edge``, deg, and the ``response`` it was found on, at the
+    aligned sample ``sample_v``: the start's when None, else :func:`_approach_edge`'s)."""
     s = ctx.s
     scan = getattr(s.estimator, "scan_deg", None)
     if not scan or edge is None:  # None: never in view aligned, its own verdict says so
         return
-    level = pointing[_level_key(s)] / pointing[_SAMPLE_KEY]
+    level = pointing[_level_key(s)] / (pointing[_SAMPLE_KEY] if sample_v is None else sample_v)
     if all(response(abs(float(angle))) >= level for angle in set(scan)):
         return  # every angle in view (the common case: no edge to find)
     dark = sum(abs(angle) > edge for angle in scan)

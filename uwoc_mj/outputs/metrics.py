@@ -91,6 +91,9 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
 - With a transceiver on the transmitter (a steered beam, or ``link.mode = "duplex"``):
   ``uplink_`` + each name above for the other direction (:func:`uplink_metrics`), and in a
   duplex link pair_time_to_acquire_s and both_up_fraction.
+- check: not from the trace: what the link-design check said before the run (the command's
+  runs: ``uwoc-mj run``, each run of ``sweep`` and ``envelope``), each verdict with its reason
+  and the keys to change (``outputs/verdicts.py``; absent from a run made without it).
 """
 
 from __future__ import annotations
