@@ -173,6 +173,10 @@ def test_a_sweep_keeps_each_runs_verdicts_in_its_summary(tmp_path, capsys):
         assert rec["feasible"] is False  # the paper chain's beacon stays unseen either way
     assert "receiver.gimbal.backlash_deg <= 0.125" in rows["0.25"]["check_verdicts"]
     assert "receiver.gimbal.backlash_deg <= 0.125" not in rows["0"]["check_verdicts"]
+    pq = pytest.importorskip("pyarrow.parquet")
+    table = pq.read_table(out / "summary.parquet").to_pydict()
+    assert sorted(zip(table["check"], table["check_verdicts"], strict=True)) == sorted(
+        (r["check"], r["check_verdicts"]) for r in rows.values())
     md = (out / "summary.md").read_text()
     assert "The link-design check at each run's head" in md
     for value, row in rows.items():

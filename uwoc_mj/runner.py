@@ -57,9 +57,9 @@ class Run:
     for an equal model, reused) and :class:`ClosedLoop` with the generator of ``seed`` (the
     scenario's by default); ``controller`` and ``estimator`` are a user's objects that replace
     the scenario's (tracking/control.py's and tracking/registry.py's interfaces);
-    ``trace_ticks`` sizes the trace for a run stopped early (ClosedLoop). ``check``: the
-    link-design check's record made at the run's head (``outputs/verdicts.py``), kept in its
-    metrics (None: not checked)."""
+    ``trace_ticks`` sizes the trace for a run stopped early (ClosedLoop). The attribute
+    ``check``: the link-design check's record made at the run's head
+    (``outputs/verdicts.py``), kept in its metrics (None, the default: not checked)."""
 
     def __init__(self, scenario: Scenario, *, world: World | None = None,
                  seed: int | None = None, controller=None, estimator=None,

@@ -882,6 +882,9 @@ def _write_parquet(path: Path, keys: list[str], results: list[dict], point,
     for name in names:
         columns[name] = [None if r.get(name) is None else float(r[name]) for r in results]
     columns["complete"] = [bool(r.get("complete", True)) for r in results]
+    cells = [_check_cells(r) for r in results]
+    columns["check"] = [cell[0] for cell in cells]
+    columns["check_verdicts"] = [cell[1] for cell in cells]
     partial = path.with_name(path.name + ".partial")
     try:
         pq.write_table(_arrow_table(pa, columns), partial)
