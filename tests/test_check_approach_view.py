@@ -83,3 +83,18 @@ def test_a_scan_within_the_lights_reach_there_is_not_refused(held):
     dark = [line for line in wide.verdict_lines() if "the scan (estimator.scan_deg" in line]
     assert len(dark) == 1 and dark[0].startswith("INFEASIBLE")  # 2 of 3 angles dark
     assert f"beyond {edge:.2f} deg" in dark[0]
+
+
+def test_the_search_s_reach_is_the_lights_there_too(held):
+    """Started 10 deg off (outside the 2.86 deg half field of view) with a tracker that
+    searches: the search is planned to see the light out to its reach at its brightest
+    (past the half field of view, the defocused spot's tail), not the half field of view."""
+    s, _ = held
+    searching = s.with_({"controller.kind": "lqr", "estimator.kind": "target_motion",
+                         "receiver.initial_pan_deg": 10.0})
+    result = check(searching, motion_s=45.0)
+    edge = result.pointing[_EDGE_BRIGHTEST_KEY]
+    assert result.pointing["the light in view out to, off the detector's axis (deg)"] == edge
+    assert edge > result.pointing["receiver half field of view (deg)"]
+    assert any("the receiver's gimbal starts 10.0 deg off the line of sight" in line
+               for line in result.verdict_lines())
