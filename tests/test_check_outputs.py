@@ -212,3 +212,22 @@ def test_a_run_that_held_despite_a_warning_names_it_in_one_line():
     assert verdicts.summary_lines(values) == [
         "  check         feasible, 1 warning before the run (printed at its head; "
         "metrics.json \"check\")"]
+
+
+def test_a_sweep_without_the_check_runs_the_same_runs(tmp_path):
+    flags = ["sweep", "kekatos_budget", "--seeds", "0", "--controllers", "lqr",
+             "--duration-s", "2.5", "--jobs", "1"]
+    assert main([*flags, "--out", str(tmp_path / "checked")]) == 0
+    assert main([*flags, "--no-check", "--out", str(tmp_path / "plain")]) == 0
+    run = "lqr-seed0"
+    checked = json.loads((tmp_path / "checked" / run / "metrics.json").read_text())
+    plain = json.loads((tmp_path / "plain" / run / "metrics.json").read_text())
+    assert checked["check"]["feasible"] is True and "check" not in plain
+    assert checked["check"]["motion_s"] == pytest.approx(2.5)
+    assert ((tmp_path / "checked" / run / "trace.csv").read_bytes()
+            == (tmp_path / "plain" / run / "trace.csv").read_bytes())
+    for name, cell in (("checked", "feasible"), ("plain", "not checked")):
+        with (tmp_path / name / "summary.csv").open(newline="") as handle:
+            (row,) = csv.DictReader(handle)
+        assert (row["check"], row["check_verdicts"]) == (cell, "")
+    assert "The link-design check" not in (tmp_path / "plain" / "summary.md").read_text()

@@ -437,7 +437,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                                   args.jobs or sweep.default_jobs(), where=f"{path} (sweep)",
                                   grid=grid, resume=args.resume, engine=args.engine,
                                   address=args.address, grid_label=label,
-                                  head_check=run_record)
+                                  head_check=None if args.no_check else run_record)
     print((out / "summary.md").read_text().strip())
     written = ([] if args.resume else ["sweep.json"]) + ["summary.csv", "summary.md"]
     written += [name for name in ("summary.parquet",) if (out / name).is_file()]
@@ -486,7 +486,7 @@ def _cmd_envelope(args: argparse.Namespace) -> int:
         points=args.points or DEFAULT_POINTS,
         refine=DEFAULT_REFINE if args.refine is None else args.refine, metric=args.metric,
         resume=args.resume,
-        engine=args.engine, address=args.address)
+        engine=args.engine, address=args.address, check=not args.no_check)
     print(result.summary())
     print(f"wrote {out / 'envelope.csv'}, boundary.csv, envelope.png and the run folders "
           "(level-0, level-1, ...)")
@@ -759,6 +759,10 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--jobs", type=_positive_int, default=None,
                        help="parallel processes (default: one per core)")
     sweep.add_argument("--duration-s", type=float, help="override the scenario's duration_s")
+    sweep.add_argument("--no-check", action="store_true",
+                       help="skip the link-design check at each run's head (its verdicts "
+                       "kept in metrics.json and the summary; it costs up to 20 s of motion "
+                       "simulated a run: docs/design.md); the runs are the same")
     sweep.add_argument("--out", help="sweep folder (default: runs/<name>-sweep-<timestamp>)")
     sweep.set_defaults(func=_cmd_sweep, seed=None)
 
@@ -792,6 +796,10 @@ def build_parser() -> argparse.ArgumentParser:
     envelope.add_argument("--jobs", type=_positive_int, default=None,
                           help="parallel processes (default: one per core)")
     envelope.add_argument("--duration-s", type=float, help="override the scenario's duration_s")
+    envelope.add_argument("--no-check", action="store_true",
+                          help="skip the link-design check at each run's head (its verdicts "
+                          "kept in metrics.json and the summary; it costs up to 20 s of motion "
+                          "simulated a run: docs/design.md); the runs are the same")
     envelope.add_argument("--out", help="envelope folder (default: "
                           "runs/<name>-envelope-<timestamp>)")
     envelope.set_defaults(func=_cmd_envelope, seed=None)

@@ -133,9 +133,10 @@ def find_envelope(scenario: Scenario, out_dir: Path, x: Axis, y: Axis, *, target
                   seeds: list[int], controllers: list[str], jobs: int, where: str,
                   points: int = DEFAULT_POINTS, refine: int = DEFAULT_REFINE,
                   metric: str = "link_up_fraction", resume: bool = False,
-                  engine: str = "local", address: str | None = None, stream=None
-                  ) -> Envelope:
-    """The envelope of ``scenario`` over ``x`` and ``y`` into ``out_dir`` (module docstring)."""
+                  engine: str = "local", address: str | None = None, stream=None,
+                  check: bool = True) -> Envelope:
+    """The envelope of ``scenario`` over ``x`` and ``y`` into ``out_dir`` (module docstring);
+    ``check``: each run keeps the link-design check made at its head (``run_record``)."""
     if x.label == y.label:
         raise UserInputError(f"--x, --y: expected two different keys, got {x.label} twice")
     if not 0.0 < target <= 1.0:
@@ -178,7 +179,7 @@ def find_envelope(scenario: Scenario, out_dir: Path, x: Axis, y: Axis, *, target
                   for key in dict.fromkeys((x.key, y.key))},
             points=[point(*ij) for ij in todo],
             resume=resume and (out_dir / f"level-{level}" / "sweep.json").is_file(),
-            engine=engine, address=address, head_check=run_record)
+            engine=engine, address=address, head_check=run_record if check else None)
         runs += len(results)
         by_point = _by_lattice(results, x, y, n_fine)
         for ij in todo:
