@@ -193,6 +193,12 @@ def _print_check_verdicts(scenario, world) -> dict:
     return record
 
 
+#: ``sweep --no-check`` and ``envelope --no-check``.
+_NO_CHECK_HELP = ("skip the link-design check made at each run's head, whose verdicts "
+                  "metrics.json and the summary keep (it simulates up to 20 s of motion a "
+                  "run: docs/design.md); the runs are the same")
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     import json
 
@@ -760,9 +766,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="parallel processes (default: one per core)")
     sweep.add_argument("--duration-s", type=float, help="override the scenario's duration_s")
     sweep.add_argument("--no-check", action="store_true",
-                       help="skip the link-design check at each run's head (its verdicts "
-                       "kept in metrics.json and the summary; it costs up to 20 s of motion "
-                       "simulated a run: docs/design.md); the runs are the same")
+                       help=_NO_CHECK_HELP)
     sweep.add_argument("--out", help="sweep folder (default: runs/<name>-sweep-<timestamp>)")
     sweep.set_defaults(func=_cmd_sweep, seed=None)
 
@@ -797,9 +801,7 @@ def build_parser() -> argparse.ArgumentParser:
                           help="parallel processes (default: one per core)")
     envelope.add_argument("--duration-s", type=float, help="override the scenario's duration_s")
     envelope.add_argument("--no-check", action="store_true",
-                          help="skip the link-design check at each run's head (its verdicts "
-                          "kept in metrics.json and the summary; it costs up to 20 s of motion "
-                          "simulated a run: docs/design.md); the runs are the same")
+                          help=_NO_CHECK_HELP)
     envelope.add_argument("--out", help="envelope folder (default: "
                           "runs/<name>-envelope-<timestamp>)")
     envelope.set_defaults(func=_cmd_envelope, seed=None)
