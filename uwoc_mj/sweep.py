@@ -743,12 +743,12 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
     names = summary_metrics(results)
     table = io.StringIO(newline="")
     writer = csv.writer(table)
-    writer.writerow((*keys, "controller", "seed", "estimator", *names, "complete", "check",
-                     "check_verdicts"))
+    writer.writerow((*keys, "controller", "seed", "estimator", *names, "check",
+                     "check_verdicts", "complete"))
     for r in results:
         writer.writerow((*point(r), r["controller"], r["seed"], r.get("estimator", ""),
                          *("" if r.get(k) is None else r.get(k) for k in names),
-                         str(r.get("complete", True)).lower(), *_check_cells(r)))
+                         *_check_cells(r), str(r.get("complete", True)).lower()))
     rundir.write_atomic(out_dir / "summary.csv", table.getvalue())  # whole, or not at all
     _write_parquet(out_dir / "summary.parquet", keys, results, point, names)
     results = [r for r in results if r.get("complete", True)]
@@ -881,10 +881,10 @@ def _write_parquet(path: Path, keys: list[str], results: list[dict], point,
     columns["estimator"] = [r.get("estimator", "") for r in results]
     for name in names:
         columns[name] = [None if r.get(name) is None else float(r[name]) for r in results]
-    columns["complete"] = [bool(r.get("complete", True)) for r in results]
     cells = [_check_cells(r) for r in results]
     columns["check"] = [cell[0] for cell in cells]
     columns["check_verdicts"] = [cell[1] for cell in cells]
+    columns["complete"] = [bool(r.get("complete", True)) for r in results]
     partial = path.with_name(path.name + ".partial")
     try:
         pq.write_table(_arrow_table(pa, columns), partial)
