@@ -160,10 +160,10 @@ def _run(args: argparse.Namespace, recorder) -> int:
     out = Path(args.out) if args.out else rundir.default_run_dir(scenario)
     with _removed_if_left_empty(out, existed):
         world = World(scenario)  # one compiled world for the check and the run
-        _print_check_verdicts(scenario, world)
+        verdicts = _print_check_verdicts(scenario, world)
         rundir.prepare_run_dir(out)  # refuse an earlier run's folder before any work
         values, notes = runner.run_scenario(scenario, out, runner.Progress(), sinks, recorder,
-                                            world=world)
+                                            world=world, check=verdicts)
     print(runner.summary(values, out))
     for note in notes:
         print("  " + note)
@@ -184,17 +184,25 @@ def _removed_if_left_empty(folder: Path, existed: bool):
         raise
 
 
-def _print_check_verdicts(scenario, world) -> None:
+def _print_check_verdicts(scenario, world) -> dict:
     """The link-design check's verdicts at the head of a run (nothing when it has none), on
-    the run's own compiled ``world`` (left at its start state)."""
-    from uwoc_mj.design.check import MOTION_SIMULATION_S, check
+    the run's own compiled ``world`` (left at its start state); its record, which the run
+    keeps (``outputs/verdicts.py``)."""
+    from uwoc_mj.design.check import run_record
+    from uwoc_mj.outputs import verdicts
 
-    try:
-        lines = check(scenario, world=world, motion_s=MOTION_SIMULATION_S).verdict_lines()
-    except Exception as error:  # a user's kind, say: the check never stops the run itself
-        lines = [f"skipped ({type(error).__name__}: {error})"]
+    record = run_record(scenario, world)  # a user's kind, say: skipped, never stops the run
+    lines = (verdicts.lines(record) if record["feasible"] is not None
+             else [verdicts.headline(record)])
     for line in lines:
         print(f"check: {line}")
+    return record
+
+
+#: ``sweep --no-check`` and ``envelope --no-check``.
+_NO_CHECK_HELP = ("skip the link-design check made at each run's head, whose verdicts "
+                  "metrics.json and the summary keep (it simulates up to 20 s of motion a "
+                  "run: docs/design.md); the runs are the same")
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
@@ -404,6 +412,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     import dataclasses
 
     from uwoc_mj import sweep
+    from uwoc_mj.design.check import run_record
     from uwoc_mj.outputs import rundir
     from uwoc_mj.resources import default_scenario_path, find_scenario
     from uwoc_mj.sim.loop import check_memory
@@ -443,7 +452,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         results = sweep.run_sweep(scenario, out, seeds, controllers,
                                   args.jobs or sweep.default_jobs(), where=f"{path} (sweep)",
                                   grid=grid, resume=args.resume, engine=args.engine,
-                                  address=args.address, grid_label=label)
+                                  address=args.address, grid_label=label,
+                                  head_check=None if args.no_check else run_record)
     print((out / "summary.md").read_text().strip())
     written = ([] if args.resume else ["sweep.json"]) + ["summary.csv", "summary.md"]
     written += [name for name in ("summary.parquet",) if (out / name).is_file()]
@@ -492,7 +502,7 @@ def _cmd_envelope(args: argparse.Namespace) -> int:
         points=args.points or DEFAULT_POINTS,
         refine=DEFAULT_REFINE if args.refine is None else args.refine, metric=args.metric,
         resume=args.resume,
-        engine=args.engine, address=args.address)
+        engine=args.engine, address=args.address, check=not args.no_check)
     print(result.summary())
     print(f"wrote {out / 'envelope.csv'}, boundary.csv, envelope.png and the run folders "
           "(level-0, level-1, ...)")
@@ -765,6 +775,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--jobs", type=_positive_int, default=None,
                        help="parallel processes (default: one per core)")
     sweep.add_argument("--duration-s", type=float, help="override the scenario's duration_s")
+    sweep.add_argument("--no-check", action="store_true",
+                       help=_NO_CHECK_HELP)
     sweep.add_argument("--out", help="sweep folder (default: runs/<name>-sweep-<timestamp>)")
     sweep.set_defaults(func=_cmd_sweep, seed=None)
 
@@ -798,6 +810,8 @@ def build_parser() -> argparse.ArgumentParser:
     envelope.add_argument("--jobs", type=_positive_int, default=None,
                           help="parallel processes (default: one per core)")
     envelope.add_argument("--duration-s", type=float, help="override the scenario's duration_s")
+    envelope.add_argument("--no-check", action="store_true",
+                          help=_NO_CHECK_HELP)
     envelope.add_argument("--out", help="envelope folder (default: "
                           "runs/<name>-envelope-<timestamp>)")
     envelope.set_defaults(func=_cmd_envelope, seed=None)
