@@ -76,6 +76,7 @@ setup(
                 ("py_buffer.h", "py_math.h")),
         plain_c("uwoc_mj.sim._tick", ["sim/servo_command.c", "sim/tick_module.c"],
                 ("py_buffer.h", "py_math.h")),
+        plain_c("uwoc_mj.api._env", ["api/env_module.c"], ("py_buffer.h",)),
     ],
     cmdclass={"build_ext": BuildExt},
 )

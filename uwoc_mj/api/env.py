@@ -75,6 +75,7 @@ from gymnasium import spaces
 from uwoc_mj.api.library import ScenarioSource, load_scenario
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.optics.receivers import RECEIVERS
+from uwoc_mj.resources import optional_extension
 from uwoc_mj.runner import Run
 from uwoc_mj.scenario import Receiver, Scenario, Transmitter, with_dotted
 from uwoc_mj.shapes import DEG
@@ -207,15 +208,21 @@ class AlignEnv(gym.Env):
         reward = ["pointing_loss_db", "los", "gimbal_rate_cmd_rad_s", "tilt_rate_cmd_rad_s"]
         info = ["t_s", "pointing_loss_db", "received_power_w", "in_view", "link_up",
                 "link_state", "saturated"] + ([c for _, c in _TRUTH] if self.privileged else [])
-        #: The columns a step reads from the row it ends on, in one ``take``: the reward's,
-        #: the info's, the observation's head (before the gimbal's) and tail.
-        self._step_columns = _column_index(reward + info + head + tail)
+        #: The columns a step reads from the row it ends on, in one read (:func:`observe`):
+        #: the reward's, the info's, the observation's head (before the gimbal's) and tail;
+        #: where each part ends in them.
+        self._step_columns = tuple(COLUMN[name] for name in reward + info + head + tail)
         self._reward_end = len(reward)
         self._info_end = len(reward) + len(info)
         self._head_end = self._info_end + len(head)
+        self._spans = (self._reward_end, self._info_end, self._head_end)
         self._gimbal_index = ((ids.scan_pan_qpos, ids.scan_tilt_qpos, ids.pan_dof, ids.tilt_dof)
                               if two else (ids.scan_pan_qpos, ids.pan_dof))
-        self._read: list[float] = []
+        self._n_obs = len(head) + len(self._gimbal_index) + (2 if two else 1) + len(tail)
+        # MjData's arrays as the compiled read takes them (held once: the world's, for good).
+        self._qpos_held, self._qvel_held = _hold(self._qpos, False), _hold(self._qvel, False)
+        #: The info columns of the row the last step or reset ended on (floats).
+        self._info_values: list[float] = []
 
     def _names(self) -> list[str]:
         axes = self.scenario.receiver.axes
@@ -234,10 +241,13 @@ class AlignEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         self._start(seed, options)
-        return self._observation(), self._info()
+        obs = np.empty(self._n_obs)
+        self._observe(obs, 0)
+        return obs, self._info()
 
-    def _start(self, seed: int | None, options: dict | None) -> None:
-        """A new episode, up to its tick 0 (the first measurement and estimate)."""
+    def _start(self, seed: int | None, options: dict | None, warning_handler=_OWN) -> None:
+        """A new episode, up to its tick 0 (the first measurement and estimate);
+        ``warning_handler`` as :meth:`_step_physics` takes it."""
         if seed is not None:
             self.episode_seed = loop_seed(int(seed))
         elif self._loop is not None:  # a new episode of the same scenario: a new draw
@@ -250,7 +260,7 @@ class AlignEnv(gym.Env):
         self._loop = loop
         self._end = loop.receiver
         # Constant over the episode: the servo's reported rate unit, the encoder's reading.
-        self._unit_rad_s = loop.receiver.servo.unit_rad_s
+        self._unit_rad_s = float(loop.receiver.servo.unit_rad_s or 0.0)  # 0: none
         self._encoder_rad = loop.receiver.encoder_rad
         self._warnings = self._warnings_previous = None  # the episode's WarningLog, and whom
         self._to_deg_per_period = loop.period_s / DEG
@@ -258,7 +268,7 @@ class AlignEnv(gym.Env):
         self._clipped = False
         self._refused = ""
         self._ended = False
-        self._step_physics(0)  # tick 0: the first measurement and estimate
+        self._step_physics(0, warning_handler)  # tick 0: the first measurement and estimate
 
     def _episode_scenario(self, options: dict | None) -> Scenario:
         """The base scenario with this episode's start: drawn, or as ``options`` set it."""
@@ -285,14 +295,14 @@ class AlignEnv(gym.Env):
         return with_dotted(base, values, where="AlignEnv.reset (the episode's start)")
 
     def step(self, action):
-        reward, truncated = self._advance(action, 3)
-        values = self._observation_values()  # _observation's, written out
-        return (without_nan(np.array(values, dtype=np.float64), sum(values)), reward, False,
-                truncated, self._info())
+        truncated = self._advance(action, 3)
+        obs = np.empty(self._n_obs)
+        return obs, self._observe(obs, 0), False, truncated, self._info()
 
     def _advance(self, action, stacklevel: int, taken: bool = False,
-                 warning_handler=_OWN) -> tuple[float, bool]:
-        """The step without its observation and info: (reward, truncated). ``stacklevel``
+                 warning_handler=_OWN) -> bool:
+        """The step without its observation, reward and info (:meth:`_observe`): whether
+        it truncated the episode. ``stacklevel``
         places a refused action's warning at the caller's caller; ``taken``: the caller has
         taken the action already (:meth:`_take_floats`), and ``warning_handler`` is MuJoCo's
         warning handler as the caller read it, put back by the caller (:meth:`_step_physics`):
@@ -334,11 +344,7 @@ class AlignEnv(gym.Env):
         self._step_physics(self._plain_steps, warning_handler)
         truncated = loop.trace.rows >= loop.n_ticks
         self._ended = truncated
-        # The reward of the row the step ends on (link_reward's, in floats).
-        loss, los, pan, tilt = self._read[: self._reward_end]
-        power = 10.0 ** (-loss / 10.0) if los > 0.5 else 0.0
-        pan, tilt = pan / self.rate_limit, tilt / self.rate_limit
-        return power - self.effort_weight * (pan * pan + tilt * tilt), truncated
+        return truncated
 
     def _take_floats(self, values: list[float]) -> bool:
         """The common action's entries (a float64 array of the action's shape: its ``tolist``)
@@ -409,8 +415,18 @@ class AlignEnv(gym.Env):
                 mujoco.set_mju_user_warning(previous)
         if loop.error is not None:
             raise loop.error
+
+    def _observe(self, out: np.ndarray, offset: int) -> float:
+        """The row the last step (or reset) ended on read out (:func:`observe`): the
+        observation written into ``out`` (a float64 array, flat) from ``offset``, the info
+        columns kept for :meth:`_info`; returns the step's reward."""
+        loop = self._loop
         trace = loop.trace
-        self._read = trace.data[trace.rows - 1].take(self._step_columns).tolist()
+        reward, self._info_values = observe(
+            out, offset, trace.data, trace.rows - 1, self._step_columns, self._qpos_held,
+            self._qvel_held, self._gimbal_index, self._unit_rad_s, self._encoder_rad(),
+            self._spans, self.rate_limit, self.effort_weight)
+        return reward
 
     # ---- what the agent sees --------------------------------------------------------------
     def _row(self) -> np.ndarray:
@@ -418,40 +434,13 @@ class AlignEnv(gym.Env):
         return loop.trace.data[loop.trace.rows - 1]
 
     def _observation(self) -> np.ndarray:
-        values = self._observation_values()
-        return without_nan(np.array(values, dtype=np.float64), sum(values))
-
-    def _observation_values(self) -> list[float]:
-        """The observation as floats (observation_names' order), a NaN left as it is
-        (:func:`without_nan` makes it 0 in the array)."""
-        read, head_end = self._read, self._head_end
-        head, tail = read[self._info_end: head_end], read[head_end:]
-        qpos, qvel = self._qpos, self._qvel
-        # The gimbal as its servos report it: angles in encoder counts, rates in velocity
-        # units (receiver.gimbal; exact when those are 0).
-        pan, tilt = self._encoder_rad()
-        unit = self._unit_rad_s  # Servo.reported_rate's whole units, written out
-        if self.n_axes == 2:
-            scan_pan, scan_tilt, pan_dof, tilt_dof = self._gimbal_index
-            pan_rate, tilt_rate = qvel.item(pan_dof), qvel.item(tilt_dof)
-            if unit:
-                if pan_rate - pan_rate == 0.0:  # finite
-                    pan_rate = math.floor(pan_rate / unit + 0.5) * unit
-                if tilt_rate - tilt_rate == 0.0:
-                    tilt_rate = math.floor(tilt_rate / unit + 0.5) * unit
-            obs = [*head, qpos.item(scan_pan), qpos.item(scan_tilt), pan, tilt, pan_rate,
-                   tilt_rate, *tail]
-        else:
-            scan_pan, pan_dof = self._gimbal_index
-            pan_rate = qvel.item(pan_dof)
-            if unit and pan_rate - pan_rate == 0.0:
-                pan_rate = math.floor(pan_rate / unit + 0.5) * unit
-            obs = [*head, qpos.item(scan_pan), pan, pan_rate, *tail]
+        """The observation of the row the last step (or reset) ended on, as a new array."""
+        obs = np.empty(self._n_obs)
+        self._observe(obs, 0)
         return obs
 
     def _info(self) -> dict:
-        read = self._read[self._reward_end: self._info_end]
-        t, loss, power, view, up, state, saturated, *truth = read
+        t, loss, power, view, up, state, saturated, *truth = self._info_values
         info = {"t_s": t, "control_step": self._loop.trace.rows - 1, "pointing_loss_db": loss,
                 "received_power_w": power, "in_view": view > 0.5, "data_link_up": up > 0.5,
                 "link_state": LINK_STATES[int(state)], "saturated": saturated > 0.5,
@@ -562,9 +551,59 @@ _TRUTH = (("phi_rad", "phi_rad"), ("tilt_rad", "tilt_rad"), ("distance_m", "d_m"
 _TRUTH_NAMES = tuple(name for name, _ in _TRUTH)
 
 
-def _column_index(names: list[str]) -> np.ndarray:
-    """The trace columns of ``names``, for one ``take`` of a row."""
-    return np.array([COLUMN[name] for name in names], dtype=np.intp)
+def observe_python(out: np.ndarray, offset: int, data: np.ndarray, k: int,
+                   index: tuple[int, ...], qpos: np.ndarray, qvel: np.ndarray,
+                   gimbal: tuple[int, ...], unit: float, encoder: tuple[float, float],
+                   spans: tuple[int, int, int], rate_limit: float, effort_weight: float
+                   ) -> tuple[float, list[float]]:
+    """A step read out of trace row ``k`` of ``data`` and MjData's ``qpos``, ``qvel``:
+    the reference of the compiled ``observe`` (``env_module.c``, the same numbers bit for
+    bit: tests/test_env_native.py). ``index``: the row's columns read, the reward's four, the
+    info's, the observation's head and tail (``spans``: where the first three end). Writes the
+    observation (observation_names' order) into ``out`` (float64, flat) from ``offset``: the
+    head, the scan stage's angles (``qpos`` at ``gimbal``'s scan entries), the gimbal's angles
+    as its encoders read them (``encoder``: pan, tilt) and its rates as the servo reports
+    them (``qvel`` at ``gimbal``'s dof entries, in whole ``unit``s when ``unit`` is not 0:
+    receiver.gimbal; exact when those are 0), the tail; each NaN (no quadrant signal without
+    light) made 0. ``gimbal``: (scan pan, scan tilt, pan dof, tilt dof), or (scan pan, pan
+    dof) with one axis. Returns the reward (:func:`link_reward`'s, in floats) and the info
+    columns as floats."""
+    read = data[k].take(index).tolist()
+    reward_end, info_end, head_end = spans
+    head, tail = read[info_end: head_end], read[head_end:]
+    pan, tilt = encoder
+    if len(gimbal) == 4:
+        scan_pan, scan_tilt, pan_dof, tilt_dof = gimbal
+        pan_rate, tilt_rate = qvel.item(pan_dof), qvel.item(tilt_dof)
+        if unit:  # Servo.reported_rate's whole units, written out
+            if pan_rate - pan_rate == 0.0:  # finite
+                pan_rate = math.floor(pan_rate / unit + 0.5) * unit
+            if tilt_rate - tilt_rate == 0.0:
+                tilt_rate = math.floor(tilt_rate / unit + 0.5) * unit
+        values = [*head, qpos.item(scan_pan), qpos.item(scan_tilt), pan, tilt, pan_rate,
+                  tilt_rate, *tail]
+    else:
+        scan_pan, pan_dof = gimbal
+        pan_rate = qvel.item(pan_dof)
+        if unit and pan_rate - pan_rate == 0.0:
+            pan_rate = math.floor(pan_rate / unit + 0.5) * unit
+        values = [*head, qpos.item(scan_pan), pan, pan_rate, *tail]
+    flat = out.reshape(-1)
+    flat[offset: offset + len(values)] = without_nan(np.array(values, dtype=np.float64),
+                                                     sum(values))
+    loss, los, pan_cmd, tilt_cmd = read[:reward_end]
+    power = 10.0 ** (-loss / 10.0) if los > 0.5 else 0.0
+    pan_cmd, tilt_cmd = pan_cmd / rate_limit, tilt_cmd / rate_limit
+    return (power - effort_weight * (pan_cmd * pan_cmd + tilt_cmd * tilt_cmd),
+            read[reward_end: info_end])
+
+
+#: The compiled read (``env_module.c``), or None when it is not built or was built from
+#: another env_module.c; :func:`observe` and :func:`_hold` are then the Python references.
+_native = optional_extension({}, "uwoc_mj.api._env", {"layout": 1})
+observe = observe_python if _native is None else _native.observe
+#: An array bound once for ``observe`` (py_buffer.h's held buffer), or the array itself.
+_hold = (lambda array, writable: array) if _native is None else _native.hold
 
 
 def _started(base: Scenario, position_m: list[float], pan_deg: float, tilt_deg: float

@@ -24,7 +24,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from uwoc_mj.api.env import _TRUTH_NAMES, AlignEnv, without_nan
+from uwoc_mj.api.env import _TRUTH_NAMES, AlignEnv
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.sim.trace import LINK_STATES
 
@@ -53,9 +53,10 @@ class AlignVectorEnv(VectorEnv):
         self._ended = [False] * num_envs
         self._obs = np.zeros(self.observation_space.shape, dtype=np.float64)
         self._rewards = np.zeros(num_envs, dtype=np.float64)  # filled by each step, copied out
-        #: Where a world's ``_read`` holds its info columns, and the infos' keys in
+        #: How many info columns a world reads of its row, and the infos' keys in
         #: ``AlignEnv._info``'s order (``truth`` last, with ``privileged``).
         self._info_span = (first._reward_end, first._info_end)
+        self._n_obs = first._n_obs
         self._privileged = bool(first.privileged)
         self._info_keys = _INFO_KEYS + (("truth",) if self._privileged else ())
         self._masked_keys = _with_masks(self._info_keys)
@@ -91,38 +92,41 @@ class AlignVectorEnv(VectorEnv):
         # The worlds' actions as floats in one call (each world takes its row, or its array
         # where the row is not n_axes finite numbers or the batch not of the action's shape).
         floats = actions.tolist() if actions.shape == self.action_space.shape else None
+        # A new batch each step, each world's observation written into its row, kept once
+        # the step is done (a reset copies it before writing a world's first observation
+        # into it), so the batch returned is the one kept; the rewards are copied out.
+        n_obs = self._n_obs
+        obs = np.empty((n, n_obs))
         # What the infos read of each world, gathered in the same pass (one flat list of the
         # trace rows' info columns, then each world's control step, clip and refusal).
-        a, b = self._info_span
-        rows, flat, ticks, clipped, refused = [], [], [], [], []
+        flat, ticks, clipped, refused = [], [], [], []
         # MuJoCo's warning handler as the caller has it, read once for the worlds and put
-        # back after them (each world's physics runs with its own WarningLog in place).
+        # back after them (each world's physics runs with its own WarningLog in place, a
+        # world's reset too).
         previous = mujoco.get_mju_user_warning()
         try:
             for i in range(n):
                 env = envs[i]
                 if ended[i]:  # the episode ended at the last step: start the next
-                    env._start(None, None)
+                    env._start(None, None, previous)
                     steps[i], ended[i] = 0, False
+                    env._observe(obs, i * n_obs)
                     rewards[i] = 0.0
                 else:
                     taken = floats is not None and env._take_floats(floats[i])
-                    rewards[i], done = env._advance(None if taken else actions[i], 2, taken,
-                                                    previous)
+                    done = env._advance(None if taken else actions[i], 2, taken, previous)
+                    rewards[i] = env._observe(obs, i * n_obs)
                     steps[i] += 1
                     if limit is not None and steps[i] >= limit:
                         done = True
                     truncated[i] = ended[i] = done  # the task never terminates
-                rows.append(env._observation_values())
-                flat += env._read[a:b]
+                flat += env._info_values
                 ticks.append(env._loop.trace.rows - 1)
                 clipped.append(env._clipped)
                 refused.append(env._refused)
         finally:
             mujoco.set_mju_user_warning(previous)
-        # A new batch each step (a reset copies it before writing a world's first observation
-        # into it), so the batch returned is the one kept; the rewards likewise.
-        self._obs = obs = without_nan(np.array(rows, dtype=np.float64))
+        self._obs = obs
         return (obs, rewards.copy(), np.zeros(n, dtype=bool), np.array(truncated, dtype=bool),
                 self._step_infos(flat, ticks, clipped, refused))
 
