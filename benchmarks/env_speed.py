@@ -22,7 +22,9 @@ of the environment's own work. ``--parts`` splits an agent step's thread CPU tim
 tick, the physics and the environment's own work (``mujoco.mj_step``, ``mj_step1``,
 ``mj_step2`` and ``ClosedLoop._tick`` timed in place), fastest of ``--repeats`` episodes, and
 times the closed loop's own run of the same episode (``ClosedLoop.run``: the scenario's
-tracker and controller instead of the agent) beside it.
+tracker and controller instead of the agent) beside it; with ``--vector`` also a world's step
+of the vector environment split the same way (its autoresets included), from repeats timed
+in place between the untimed ones that give its ratio.
 """
 
 from __future__ import annotations
@@ -130,6 +132,57 @@ def main() -> None:
     env.close()
 
 
+class TimedParts:
+    """``mujoco.mj_step``, ``mj_step1``, ``mj_step2`` and ``ClosedLoop._tick`` timed in place
+    while on (a context manager): :attr:`physics_s` the thread CPU time in the physics calls
+    less a tick run inside one as its control callback, :attr:`tick_s` in the ticks."""
+
+    def __init__(self) -> None:
+        self.spent = [0.0, 0.0, 0.0]  # in the physics calls, in the tick, in a tick inside them
+        self._inside = False
+
+    @property
+    def physics_s(self) -> float:
+        return self.spent[0] - self.spent[2]
+
+    @property
+    def tick_s(self) -> float:
+        return self.spent[1] + self.spent[2]
+
+    def __enter__(self):
+        from uwoc_mj.sim.loop import ClosedLoop
+
+        self.spent[:] = [0.0, 0.0, 0.0]
+        self._saved = (mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2, ClosedLoop._tick)
+        step, step1, step2, tick = self._saved
+
+        def timed(physics_call):
+            """``physics_call`` wrapped to add its thread CPU time to ``spent[0]``."""
+            def call(*args) -> None:
+                started, self._inside = time.thread_time(), True
+                try:
+                    physics_call(*args)
+                finally:
+                    self._inside = False
+                self.spent[0] += time.thread_time() - started
+            return call
+
+        def timed_tick(loop) -> None:
+            started = time.thread_time()
+            tick(loop)
+            self.spent[1 if not self._inside else 2] += time.thread_time() - started
+
+        mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2 = timed(step), timed(step1), \
+            timed(step2)
+        ClosedLoop._tick = timed_tick
+        return self
+
+    def __exit__(self, *exc) -> None:
+        from uwoc_mj.sim.loop import ClosedLoop
+
+        mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2, ClosedLoop._tick = self._saved
+
+
 def parts(env, policy, repeats: int) -> None:
     """An agent step's thread CPU time split in place: the tick (``ClosedLoop._tick``), the
     physics (``mujoco.mj_step``, ``mj_step1``, ``mj_step2``, less a tick run inside one as its
@@ -137,38 +190,13 @@ def parts(env, policy, repeats: int) -> None:
     ``repeats`` episodes; then the closed loop's run of the same episode and bare ``mj_step``,
     per control period."""
     from uwoc_mj.runner import Run
-    from uwoc_mj.sim.loop import ClosedLoop
 
     task = env.unwrapped
-    spent = [0.0, 0.0, 0.0]  # in the physics calls, in the tick, in a tick inside them
-    inside = [False]  # in a physics call
-    step, step1, step2, tick = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2, ClosedLoop._tick
-
-    def timed(physics_call):
-        """``physics_call`` wrapped to add its thread CPU time to ``spent[0]``."""
-        def call(*args) -> None:
-            started, inside[0] = time.thread_time(), True
-            try:
-                physics_call(*args)
-            finally:
-                inside[0] = False
-            spent[0] += time.thread_time() - started
-        return call
-
-    timed_step, timed_step1, timed_step2 = timed(step), timed(step1), timed(step2)
-
-    def timed_tick(loop) -> None:
-        started = time.thread_time()
-        tick(loop)
-        spent[1 if not inside[0] else 2] += time.thread_time() - started
-
     best = None
     for _ in range(repeats):
         _, info = env.reset(seed=0)
-        mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2 = timed_step, timed_step1, timed_step2
-        ClosedLoop._tick = timed_tick
-        try:
-            total, steps, spent[:] = 0.0, 0, [0.0, 0.0, 0.0]
+        with TimedParts() as timer:
+            total, steps = 0.0, 0
             done = False
             while not done:
                 action = policy(info)
@@ -177,10 +205,7 @@ def parts(env, policy, repeats: int) -> None:
                 total += time.thread_time() - started
                 steps += 1
                 done = terminated or truncated
-        finally:
-            mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2 = step, step1, step2
-            ClosedLoop._tick = tick
-        tick_s, physics_s = spent[1] + spent[2], spent[0] - spent[2]
+        tick_s, physics_s = timer.tick_s, timer.physics_s
         one = (total / steps, tick_s / steps, physics_s / steps,
                (total - physics_s - tick_s) / steps)
         best = one if best is None or one[0] < best[0] else best
@@ -257,18 +282,32 @@ def vector(args) -> None:
     gain = 0.5 / task.scenario.controller.period_s / task.action_scale
     best_env = best_bare = best_turns = float("inf")
     steps = 0
-    for _ in range(args.repeats):
+    timer = TimedParts()
+    best_parts = None
+    for repeat in range(2 * args.repeats if args.parts else args.repeats):
+        timed = args.parts and repeat % 2 == 1  # every other repeat timed in place
         started = time.thread_time()
         _, info = envs.reset(seed=0)
         steps = ended = 0
+        stepping = 0.0  # in the steps (the autoresets included)
+        if timed:
+            timer.__enter__()
         while ended < args.episodes * n:
             if args.policy == "hold":
                 actions = np.stack([-gain * info["truth"][a] for a in axes], axis=1)
             else:
                 actions = np.zeros(envs.action_space.shape)
+            stepped = time.thread_time()
             _, _, terminated, truncated, info = envs.step(actions)
+            stepping += time.thread_time() - stepped
             steps += n
             ended += int(np.count_nonzero(terminated | truncated))
+        if timed:
+            timer.__exit__()
+            one = tuple(v / steps for v in (stepping, timer.tick_s, timer.physics_s,
+                                            stepping - timer.tick_s - timer.physics_s))
+            best_parts = one if best_parts is None or one[0] < best_parts[0] else best_parts
+            continue
         best_env = min(best_env, time.thread_time() - started)
         world = task.world
         world.reset()
@@ -287,6 +326,12 @@ def vector(args) -> None:
           f"bare mj_step {steps / best_bare:7.0f}: ratio {best_bare / best_env:.2f}; "
           f"bare mj_step of the {n} worlds in turn {steps / best_turns:7.0f}: ratio "
           f"{best_turns / best_env:.2f}")
+    if best_parts is not None:
+        total_us, tick_us, physics_us, rest_us = (1e6 * v for v in best_parts)
+        print(f"a world's step: {total_us:.0f} us = tick {tick_us:.0f} + physics "
+              f"{physics_us:.0f} + environment {rest_us:.0f} (its autoresets included; "
+              f"thread CPU time, timed in place, fastest of {args.repeats}); bare mj_step of "
+              f"one world {1e6 * best_bare / steps:.0f} us a period")
     if args.bytecodes:
         zeros = np.zeros(envs.action_space.shape)
         outside, _ = bytecodes(lambda: envs.step(zeros), 5)

@@ -40,10 +40,20 @@ static Py_ssize_t column(PyObject* tuple, Py_ssize_t i, Py_ssize_t limit) {
   return at;
 }
 
-/* A rate in whole units, as Servo.reported_rate (env.py's observe_python) rounds it. */
-static double reported(double rate, double unit) {
-  if (unit != 0.0 && rate - rate == 0.0) return floor(rate / unit + 0.5) * unit;
-  return rate;
+/* A rate in whole units into *out, as Servo.reported_rate (env.py's observe_python) rounds
+   it: 1, else 0 with Python's error for math.floor of an infinity (a finite rate whose count
+   of units overflows). */
+static int reported(double rate, double unit, double* out) {
+  *out = rate;
+  if (unit != 0.0 && rate - rate == 0.0) {
+    const double units = rate / unit + 0.5;
+    if (isinf(units)) {
+      PyErr_SetString(PyExc_OverflowError, "cannot convert float infinity to integer");
+      return 0;
+    }
+    *out = floor(units) * unit;
+  }
+  return 1;
 }
 
 static PyObject* observe(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
@@ -135,15 +145,16 @@ static PyObject* observe(PyObject* self, PyObject* const* args, Py_ssize_t nargs
     middle[1] = qpos[scan_tilt];
     middle[2] = pan;
     middle[3] = tilt;
-    middle[4] = reported(qvel[pan_dof], unit);
-    middle[5] = reported(qvel[tilt_dof], unit);
+    if (!reported(qvel[pan_dof], unit, &middle[4]) ||
+        !reported(qvel[tilt_dof], unit, &middle[5]))
+      goto done;
   } else {
     Py_ssize_t scan_pan, pan_dof;
     if ((scan_pan = column(gimbal, 0, nq)) < 0 || (pan_dof = column(gimbal, 1, nv)) < 0)
       goto done;
     middle[0] = qpos[scan_pan];
     middle[1] = pan;
-    middle[2] = reported(qvel[pan_dof], unit);
+    if (!reported(qvel[pan_dof], unit, &middle[2])) goto done;
   }
   double* obs = (double*)out_view.buf + offset;
   Py_ssize_t j = 0;
