@@ -1,10 +1,11 @@
-"""The Gymnasium task's compiled read of a step (``uwoc_mj.api._env.observe``,
-``uwoc_mj/api/env_module.c``) gives its Python reference's numbers bit for bit
-(``uwoc_mj.api.env.observe_python``): the observation written (NaN made 0, signed zeros and
-infinities kept), the reward and the info columns, on drawn rows with NaN, infinities,
-signed zeros and huge values, one and two axes, with and without the servo's velocity
-units, into a batch's row; and an environment stepped with the reference returns what the
-compiled one does."""
+"""The Gymnasium task's compiled read of a step and its action (``uwoc_mj.api._env``'s
+``observe`` and ``act``, ``uwoc_mj/api/env_module.c``) give their Python references' numbers
+bit for bit (``uwoc_mj.api.env.observe_python``, ``act_python``): the observation written (NaN
+made 0, signed zeros and infinities kept), the reward and the info columns, on drawn rows with
+NaN, infinities, signed zeros and huge values, one and two axes, with and without the servo's
+velocity units, into a batch's row; the rate command taken (clipped, or refused when not
+finite); and the environments stepped with the references return what the compiled ones
+do."""
 
 import math
 import struct
@@ -14,7 +15,7 @@ import numpy as np
 import pytest
 
 from uwoc_mj.api import env as env_module
-from uwoc_mj.api.env import AlignEnv, observe_python
+from uwoc_mj.api.env import AlignEnv, act_python, observe_python
 from uwoc_mj.api.vector_env import AlignVectorEnv
 from uwoc_mj.sim.trace import TRACE_COLUMNS
 
@@ -108,11 +109,35 @@ def test_observe_reads_held_buffers_as_their_arrays_and_refuses_what_does_not_fi
         native.observe(a, 0, data)
 
 
+@pytest.mark.parametrize("n", [1, 2])
+def test_act_gives_the_python_reference_bit_for_bit(n):
+    rng = np.random.default_rng(n)
+    for case in range(3000):
+        with np.errstate(over="ignore"):
+            batch = _drawn(rng, (3, n)) * rng.choice([1.0, 0.1, 3.0])
+        offset = int(rng.integers(0, 3)) * n
+        scale, limit = float(rng.choice([4.8, 1.0, 1e300])), float(rng.choice([4.8, 0.5]))
+        to_deg = float(rng.choice([5.729577951308232, 1.0, -0.0]))
+        got = native.act(batch, offset, n, scale, limit, to_deg)
+        expected = act_python(batch, offset, n, scale, limit, to_deg)
+        if expected is None:
+            assert got is None, case
+            continue
+        assert _bits(got[0]) == _bits(expected[0]) and got[1] is expected[1], case
+    strided = np.zeros((2, 4))[:, ::2]
+    assert native.act(strided, 0, 2, 1.0, 1.0, 1.0) is None
+    assert act_python(strided, 0, 2, 1.0, 1.0, 1.0) is None
+    assert native.act([0.1, 0.2], 0, 2, 1.0, 1.0, 1.0) is None  # not an array: left to the env
+    with pytest.raises(IndexError, match="outside"):
+        native.act(np.zeros(3), 2, 2, 1.0, 1.0, 1.0)
+
+
 def _rollout(monkeypatch, reference: bool) -> list:
     """Every value a single environment and a vector one return, with the compiled read or
     its reference."""
     if reference:
         monkeypatch.setattr(env_module, "observe", observe_python)
+        monkeypatch.setattr(env_module, "act", act_python)
         monkeypatch.setattr(env_module, "_hold", lambda array, writable: array)
     out = []
     env = AlignEnv(duration_s=3.0, privileged=True)
@@ -122,6 +147,8 @@ def _rollout(monkeypatch, reference: bool) -> list:
         warnings.simplefilter("ignore")
         for i in range(35):
             action = rng.uniform(-1.5, 1.5, 2) if i % 9 else np.array([np.nan, 0.0])
+            if i % 7 == 3:
+                action = np.repeat(action, 2)[::2]  # a strided view: the general path
             out.append(env.step(action))
             if out[-1][3]:
                 out.append(env.reset())

@@ -304,7 +304,7 @@ class AlignEnv(gym.Env):
         """The step without its observation, reward and info (:meth:`_observe`): whether
         it truncated the episode. ``stacklevel``
         places a refused action's warning at the caller's caller; ``taken``: the caller has
-        taken the action already (:meth:`_take_floats`), and ``warning_handler`` is MuJoCo's
+        taken the action already (:meth:`_take`), and ``warning_handler`` is MuJoCo's
         warning handler as the caller read it, put back by the caller (:meth:`_step_physics`):
         the vector environment's, for its worlds in turn."""
         loop = self._loop
@@ -317,7 +317,7 @@ class AlignEnv(gym.Env):
         # The common action (a float64 array of the action's shape) as floats; anything else
         # as _checked_action takes it.
         if not (taken or type(action) is np.ndarray and action.dtype is _FLOAT64 and
-                action.shape == self._action_shape and self._take_floats(action.tolist())):
+                action.shape == self._action_shape and self._take(action, 0)):
             try:
                 wanted = self._checked_action(action)
             except UserInputError as error:
@@ -346,30 +346,16 @@ class AlignEnv(gym.Env):
         self._ended = truncated
         return truncated
 
-    def _take_floats(self, values: list[float]) -> bool:
-        """The common action's entries (a float64 array of the action's shape: its ``tolist``)
-        as n_axes Python floats: True if all are finite and the action is taken (as
-        :meth:`_checked_action` and the clip take it: the same operations, in floats, for one
-        or two axes), else False: left to them."""
-        isfinite, scale, limit = math.isfinite, self.action_scale, self.rate_limit
-        to_deg_per_period = self._to_deg_per_period
-        if self.n_axes == 2:
-            pan, tilt = values
-            if not (isfinite(pan) and isfinite(tilt)):
-                return False
-            pan, tilt = pan * scale, tilt * scale
-            sent_pan, sent_tilt = min(limit, max(-limit, pan)), min(limit, max(-limit, tilt))
-            self._clipped = sent_pan != pan or sent_tilt != tilt
-            self._action.target_deg = [sent_pan * to_deg_per_period,
-                                       sent_tilt * to_deg_per_period]
-        else:
-            pan = values[0]
-            if not isfinite(pan):
-                return False
-            pan *= scale
-            sent_pan = min(limit, max(-limit, pan))
-            self._clipped = sent_pan != pan
-            self._action.target_deg = [sent_pan * to_deg_per_period]
+    def _take(self, values: np.ndarray, offset: int) -> bool:
+        """The common action: the n_axes entries of ``values`` (a float64 array, flat: the
+        action, or the vector environment's batch) from ``offset``, taken (:func:`act`: as
+        :meth:`_checked_action` and the clip take them, in floats): True, else False (an
+        entry not finite, or not a contiguous array): left to them."""
+        got = act(values, offset, self.n_axes, self.action_scale, self.rate_limit,
+                  self._to_deg_per_period)
+        if got is None:
+            return False
+        self._action.target_deg, self._clipped = got
         self._refused = ""
         return True
 
@@ -598,10 +584,31 @@ def observe_python(out: np.ndarray, offset: int, data: np.ndarray, k: int,
             read[reward_end: info_end])
 
 
-#: The compiled read (``env_module.c``), or None when it is not built or was built from
-#: another env_module.c; :func:`observe` and :func:`_hold` are then the Python references.
-_native = optional_extension({}, "uwoc_mj.api._env", {"layout": 1})
+def act_python(values: np.ndarray, offset: int, n: int, scale: float, limit: float,
+               to_deg: float) -> tuple[list[float], bool] | None:
+    """The ``n`` entries of ``values`` (a float64 array) from ``offset`` as the rate command a
+    step takes: each times ``scale`` (rad/s), clipped to +-``limit``, then times ``to_deg``
+    (deg per period), and whether any was clipped; None when one is not finite, or ``values``
+    is not C-contiguous (as the compiled ``act`` cannot read it). The reference of the
+    compiled ``act`` (``env_module.c``; tests/test_env_native.py)."""
+    if not values.flags.c_contiguous:
+        return None
+    wanted = values.reshape(-1)[offset: offset + n].tolist()
+    if len(wanted) != n:
+        raise IndexError(f"act: {n} values from {offset} outside {values.size}")
+    if not all(map(math.isfinite, wanted)):
+        return None
+    rates = [rate * scale for rate in wanted]
+    sent = [min(limit, max(-limit, rate)) for rate in rates]
+    return [rate * to_deg for rate in sent], sent != rates
+
+
+#: The compiled read and action (``env_module.c``), or None when it is not built or was
+#: built from another env_module.c; :func:`observe`, :func:`act` and :func:`_hold` are then
+#: the Python references.
+_native = optional_extension({}, "uwoc_mj.api._env", {"layout": 2})
 observe = observe_python if _native is None else _native.observe
+act = act_python if _native is None else _native.act
 #: An array bound once for ``observe`` (py_buffer.h's held buffer), or the array itself.
 _hold = (lambda array, writable: array) if _native is None else _native.hold
 

@@ -1,4 +1,5 @@
-/* uwoc_mj.api._env: the Gymnasium task's step read out in one call (uwoc_mj/api/env.py).
+/* uwoc_mj.api._env: the Gymnasium task's step read out in one call (uwoc_mj/api/env.py), and
+   its action taken in another (act, below).
 
    observe(out, offset, trace, k, index, qpos, qvel, gimbal, unit, encoder, spans, rate_limit,
            effort_weight) -> (reward, info values)
@@ -203,9 +204,69 @@ done:
   return result;
 }
 
+/* act(action, offset, n, scale, limit, to_deg) -> (target, clipped) or None: the n entries
+   of `action` (a C-contiguous float64 buffer, flat) from `offset` as the rate command a step
+   takes, env.act_python's operations: each times `scale` (rad/s), clipped to +-`limit` as
+   Python's min(limit, max(-limit, x)) clips it, then times `to_deg` (deg per period), with
+   whether any was clipped; None when one is not finite, or `action` is not such a buffer
+   (the caller's general path then says what it makes of it). */
+static PyObject* act(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  (void)self;
+  if (nargs != 6) {
+    PyErr_Format(PyExc_TypeError, "_env.act: expected 6 arguments, got %zd", nargs);
+    return NULL;
+  }
+  const Py_ssize_t offset = PyLong_AsSsize_t(args[1]);
+  const Py_ssize_t n = PyLong_AsSsize_t(args[2]);
+  const double scale = PyFloat_AsDouble(args[3]);
+  const double limit = PyFloat_AsDouble(args[4]);
+  const double to_deg = PyFloat_AsDouble(args[5]);
+  if (PyErr_Occurred()) return NULL;
+  if (n < 1 || n > 2) {
+    PyErr_Format(PyExc_ValueError, "_env.act: expected 1 or 2 axes, got %zd", n);
+    return NULL;
+  }
+  Py_buffer view;
+  if (PyCapsule_CheckExact(args[0]) || uwoc_float64(args[0], &view, 0) <= 0) {
+    PyErr_Clear(); /* not a contiguous float64 buffer: the general path's */
+    Py_RETURN_NONE;
+  }
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  if (offset < 0 || offset + n > length) {
+    PyBuffer_Release(&view);
+    PyErr_Format(PyExc_IndexError, "_env.act: %zd values from %zd outside %zd", n, offset,
+                 length);
+    return NULL;
+  }
+  double wanted[2], sent[2];
+  int clipped = 0;
+  for (Py_ssize_t i = 0; i < n; i++) wanted[i] = ((const double*)view.buf)[offset + i];
+  PyBuffer_Release(&view);
+  for (Py_ssize_t i = 0; i < n; i++)
+    if (!isfinite(wanted[i])) Py_RETURN_NONE;
+  PyObject* target = PyList_New(n);
+  if (target == NULL) return NULL;
+  for (Py_ssize_t i = 0; i < n; i++) {
+    const double rate = wanted[i] * scale;
+    const double above = rate > -limit ? rate : -limit; /* max(-limit, rate) */
+    sent[i] = above < limit ? above : limit;            /* min(limit, above) */
+    clipped |= sent[i] != rate;
+    PyObject* item = PyFloat_FromDouble(sent[i] * to_deg);
+    if (item == NULL) {
+      Py_DECREF(target);
+      return NULL;
+    }
+    PyList_SET_ITEM(target, i, item);
+  }
+  PyObject* result = Py_BuildValue("(NO)", target, clipped ? Py_True : Py_False);
+  return result;
+}
+
 static PyMethodDef methods[] = {
     {"observe", (PyCFunction)(void (*)(void))observe, METH_FASTCALL,
      "The observation written, the reward and the info columns of a step (env_module.c)."},
+    {"act", (PyCFunction)(void (*)(void))act, METH_FASTCALL,
+     "A step's action as the rate command it takes, or None (env_module.c)."},
     {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
      "An array's float64 buffer held once (py_buffer.h)."},
     {NULL, NULL, 0, NULL}};
@@ -215,7 +276,7 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_env",
                                     methods};
 
 /* What env.py checks before it uses the module: its arguments' layout. */
-#define UWOC_ENV_LAYOUT 1
+#define UWOC_ENV_LAYOUT 2
 
 PyMODINIT_FUNC PyInit__env(void) {
   PyObject* m = PyModule_Create(&module);

@@ -89,9 +89,10 @@ class AlignVectorEnv(VectorEnv):
         rewards = self._rewards
         truncated = [False] * n
         steps, ended, limit = self._steps, self._ended, self.max_episode_steps
-        # The worlds' actions as floats in one call (each world takes its row, or its array
-        # where the row is not n_axes finite numbers or the batch not of the action's shape).
-        floats = actions.tolist() if actions.shape == self.action_space.shape else None
+        # Each world takes its row of the batch in one call (or its array where the row is not
+        # n_axes finite numbers or the batch not of the action's shape).
+        whole = actions.shape == self.action_space.shape
+        n_axes = self.single_action_space.shape[0]
         # A new batch each step, each world's observation written into its row, kept once
         # the step is done (a reset copies it before writing a world's first observation
         # into it), so the batch returned is the one kept; the rewards are copied out.
@@ -113,7 +114,7 @@ class AlignVectorEnv(VectorEnv):
                     env._observe(obs, i * n_obs)
                     rewards[i] = 0.0
                 else:
-                    taken = floats is not None and env._take_floats(floats[i])
+                    taken = whole and env._take(actions, i * n_axes)
                     done = env._advance(None if taken else actions[i], 2, taken, previous)
                     rewards[i] = env._observe(obs, i * n_obs)
                     steps[i] += 1
