@@ -1,9 +1,10 @@
 """The package's compiled parts: the vehicles' hydrodynamics, uwoc_mj.motion._fossen, the
 belief tracker's grid arithmetic, uwoc_mj.tracking._belief, the Kalman filters' predict
 and update, uwoc_mj.tracking._kalman, the lens and quadrant receivers' responses,
-uwoc_mj.optics._receivers, the channel's geometry and ray casts, uwoc_mj.optics._channel, and
+uwoc_mj.optics._receivers, the channel's geometry and ray casts, uwoc_mj.optics._channel,
 the closed loop's per-tick helpers (the servo command stage, the trace row's writes, the
-drifts' and the thruster pilot's periods), uwoc_mj.sim._tick. None links against libmujoco:
+drifts' and the thruster pilot's periods), uwoc_mj.sim._tick, and the Gymnasium task's step
+read out of its trace row and its action taken, uwoc_mj.api._env. None links against libmujoco:
 _channel and _tick call MuJoCo's own functions (mj_ray, mju_quat2Mat, mju_subQuat) through
 the addresses uwoc_mj/optics/channel_native.py finds in the libmujoco the mujoco package
 loaded, with _channel's record of the MuJoCo headers it was compiled against checked first.

@@ -288,10 +288,11 @@ def test_a_step_installs_no_control_callback(monkeypatch):
     assert installed == []
 
 
-def test_the_vector_env_takes_its_worlds_actions_from_one_tolist(monkeypatch):
-    """A step of the vector environment takes each world's action from one ``tolist`` of the
-    batch (no per-world array, no per-world check of it); a world whose row is refused falls
-    back to its array and says what the single environment says of it."""
+def test_the_vector_env_takes_its_worlds_actions_from_the_batch(monkeypatch):
+    """A step of the vector environment takes each world's action from the batch itself (one
+    compiled call per world on its row, ``env.act``: no per-world array, no per-world check of
+    it); a world whose row is refused falls back to its array and says what the single
+    environment says of it."""
     vec = AlignVectorEnv(num_envs=2, duration_s=1.0)
     vec.reset(seed=0)
     seen = []
