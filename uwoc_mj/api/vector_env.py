@@ -7,9 +7,13 @@ the other in this process by one ``step`` call, without the per-world wrappers a
 checks that ``SyncVectorEnv`` stacks on each (for PPO with many worlds on one process; on one
 core the worlds share it). Observations, rewards and flags are stacked; infos are Gymnasium's
 vector infos (a key's values in an array, ``_key`` the mask of the worlds that have it). A step
-asks each world only for its reward and its observation's floats (written into the batch in
-place) and builds the infos from what each world read of its trace row, a column at a time,
-with no per-world info dict (the same arrays as Gymnasium's ``_add_info`` world by world).
+has each world take its row of the batch of actions and write its observation into its row of
+the batch of observations (one compiled call each, ``env_module.c``'s ``act`` and
+``observe``), returning its reward, and builds the infos from what each world read of its
+trace row, a column at a time, with no per-world info dict (the same arrays as Gymnasium's
+``_add_info`` world by world). A step that raises (a blow-up's PhysicsUnstable, a refused
+action with ``refused_action="raise"``) leaves the worlds before the one that raised stepped:
+reset before stepping again.
 
 Episodes end as ``gym.make``'s do (truncated at the scenario's last control period, or after
 ``max_episode_steps``); a world whose episode ended is reset by the next ``step``, which
