@@ -24,8 +24,9 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   the pointing light (``pointing_light``: "beacon" or "beam") in the pointing detector's view.
 - link_up_fraction: fraction of steps the data link is up; outage_fraction = 1 - it;
   down_blocked_fraction, down_beam_not_seen_fraction (before: down_out_of_view_fraction),
-  down_below_snr_fraction, down_saturated_fraction: the steps down, by reason (they add up to
-  outage_fraction); "beam not seen" is the data beam lost in the data detector's noise.
+  down_below_snr_fraction, down_saturated_fraction, down_over_bandwidth_fraction: the steps
+  down, by reason (they add up to outage_fraction); "beam not seen" is the data beam lost in
+  the data detector's noise; "over bandwidth" a bit rate above the receiver's rate cap.
 - saturated_fraction: steps whose pointing sample clipped.
 - mean_v_d: mean measured V_d (V; for the physical chain in volts at its reference
   transimpedance, :func:`adc_metrics`); with the physical chain mean_adc_v, the same at the

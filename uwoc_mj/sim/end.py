@@ -160,6 +160,8 @@ def link_state(link, meas: Measurement, in_view: bool) -> tuple[int, Verdict]:
         state = 2
     elif meas.saturated:
         state = 4
+    elif not link.rate_fits:  # down whatever the SNR: not "below SNR" (trace.LINK_STATES)
+        state = 5
     elif not verdict.meets:
         state = 3
     else:

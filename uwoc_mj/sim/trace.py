@@ -103,7 +103,9 @@ COLUMNS = (
            "sight), 2 beam not seen (the data beam below metrics.in_view_sigmas of the data "
            "detector's noise floor: aimed elsewhere, or the detector pointed away; with a "
            "beacon the beacon may be in view meanwhile), 3 below the SNR the target BER "
-           "needs, 4 saturated"),
+           "needs, 4 saturated, 5 over the bandwidth (channel.bit_rate_bps above the "
+           "receiver's rate cap, metrics.json's max_bit_rate_bps: its bits smear into each "
+           "other whatever the SNR)"),
     Column("rate_bps", "bit/s", "the fastest OOK rate whose BER (averaged over any pointing "
            "jitter) meets the target at this step, whatever channel.bit_rate_bps, up to "
            "metrics.json's max_bit_rate_bps; 0 while the data link is blocked, the beam not "
@@ -153,7 +155,8 @@ BASE_COLUMNS = COLUMNS
 COLUMNS = COLUMNS + TRANSCEIVER_COLUMNS
 
 #: ``link_state`` codes and their names (docs, summary, overlay).
-LINK_STATES = {0: "up", 1: "blocked", 2: "beam not seen", 3: "below SNR", 4: "saturated"}
+LINK_STATES = {0: "up", 1: "blocked", 2: "beam not seen", 3: "below SNR", 4: "saturated",
+               5: "over bandwidth"}
 #: metrics.json's key for the fraction of steps down for each reason.
 DOWN_METRICS = {code: f"down_{name.lower().replace(' ', '_')}_fraction"
                 for code, name in LINK_STATES.items() if code}
