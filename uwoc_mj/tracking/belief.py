@@ -217,6 +217,14 @@ SEARCH_SIGMAS = 1.0
 #: Points of the in-view fraction's table, evenly spaced in r^2 from 0 to its reach (R + a)^2:
 #: steps of a few thousandths of a degree near the view's edge for a narrow field of view.
 IN_VIEW_TABLE_POINTS = 1024
+
+
+def _libm_acos(x: np.ndarray) -> np.ndarray:
+    """acos of each entry by the C library, as belief.c's table takes it: numpy's arccos is
+    its own SIMD code on CPUs with AVX-512 (SVML), which differs from the C library's in the
+    last bit for about one argument in ten; the table is built once per scan radius, so the
+    loop over its points costs nothing that matters."""
+    return np.fromiter(map(math.acos, x.tolist()), float, x.size)
 #: Where the response has no edge within the stage's reach, the circle's points are pulled in
 #: towards the gimbal's axis so that the detector stays within the in-view radius less
 #: FAR_SIDE_SIGMAS posterior stds of where the posterior puts the transmitter
@@ -1341,12 +1349,12 @@ class BeliefTracker(TrackerKind):
         elif self.n_axes == 1:
             lo = np.clip(-(big_r + r) / a, -1.0, 1.0)
             hi = np.clip((big_r - r) / a, -1.0, 1.0)
-            f = (np.arccos(lo) - np.arccos(hi)) / math.pi
+            f = (_libm_acos(lo) - _libm_acos(hi)) / math.pi
         else:
             with np.errstate(divide="ignore", invalid="ignore"):
                 c = (big_r * big_r - r * r - a * a) / (2.0 * r * a)
             c[0] = 1.0 if a < big_r else -1.0
-            f = 1.0 - np.arccos(np.clip(c, -1.0, 1.0)) / math.pi
+            f = 1.0 - _libm_acos(np.clip(c, -1.0, 1.0)) / math.pi
         return self._keep_view_table(key, f, a)
 
     def _keep_view_table(self, key: str, f: np.ndarray, a: float
