@@ -68,7 +68,7 @@ setup(
         ),
         plain_c("uwoc_mj.tracking._belief", ["tracking/belief.c", "tracking/belief_module.c"]),
         plain_c("uwoc_mj.tracking._kalman", ["tracking/kalman.c", "tracking/kalman_module.c",
-                                                    "tracking/period.c"]),
+                                                    "tracking/period.c"], ("py_math.h",)),
         plain_c("uwoc_mj.optics._receivers",
                 ["optics/receivers.c", "optics/receivers_module.c"],
                 ("py_buffer.h", "py_math.h")),

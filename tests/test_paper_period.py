@@ -1,9 +1,13 @@
 """The paper tracker's tracking period compiled whole (tracking/period.c's paper_period, the
 supervisor's steady path included) against the Python methods it stands for
-(Supervisor.tick and Supervisor.command, PaperTracker.step): the same numbers and the same
-state after every period, on each branch it takes, and the same traces from the loop."""
+(Supervisor.tick and Supervisor.command, PaperTracker.step), on one axis (the paper's filter)
+and on two (the joint filter, five states or six with x1's change per period): the same
+numbers and the same state after every period, on each branch it takes, the move's test
+against the fading decided alike a billionth either side of its bound, and the same traces
+from the loop."""
 
 import collections
+import dataclasses
 import math
 
 import numpy as np
@@ -22,7 +26,7 @@ pytestmark = pytest.mark.skipif(kalman_native.paper_period() is None,
 _SKIP = {"compiled_period", "period_plan", "table", "qpd_table", "controllers", "search",
          "_controls", "_float_commands", "tracker", "_kernel", "_native", "_window", "_h",
          "_held", "_paper_step", "_two_axis_step", "_constants", "F", "B", "R", "_x0", "_p0",
-         "_q0", "_zero_u", "_fit_scan"}
+         "_q0", "_zero_u", "_fit_scan", "_own_fading_allows"}
 
 
 def _canon(value, depth=0):
@@ -54,16 +58,33 @@ def _state(sup):
             _canon((kf.x, kf.P, kf.Q)))
 
 
-def _twins():
-    """Two supervisors of the default scenario's receiver, built alike: compiled, reference."""
+#: The layouts the compiled period takes: the paper's filter on one axis, the joint filter
+#: on two (five states), and on two with x1's change per period (six: a steered partner).
+LAYOUTS = ("one axis", "two axes", "two axes, x1's rate")
+
+
+def _twins(layout="one axis"):
+    """Two supervisors of the default scenario's receiver (with ``layout``'s axes and
+    filter), built alike: compiled, reference."""
+    from uwoc_mj.tracking.two_axis_ekf import X1_RATE_Q_V2, TwoAxisEKF
+
+    sections = {} if layout == "one axis" else {"receiver": {"axes": ["pan", "tilt"]}}
     supervisors = []
     for _ in range(2):
-        run = Run(scenario(duration_s=1.0))
+        run = Run(scenario(duration_s=1.0, **sections))
         end = run.loop.receiver
         end.begin()
-        supervisors.append(end.pointing.supervisor)
+        sup = end.pointing.supervisor
+        if layout == "two axes, x1's rate":  # the joint filter as a steered partner has it
+            tracker = sup.tracker
+            tracker.ekf = TwoAxisEKF(dataclasses.replace(tracker.ekf.settings,
+                                                         x1_rate_q=X1_RATE_Q_V2))
+            tracker.reset()
+            sup.begin()
+        supervisors.append(sup)
     compiled, reference = supervisors
     assert compiled.compiled_period is not None
+    assert compiled.tracker.ekf._kf.x.size == {"one axis": 3, "two axes": 5}.get(layout, 6)
     reference.compiled_period = None
     return compiled, reference
 
@@ -93,33 +114,39 @@ def _period(sup, k, reading, signal, applied, gimbal, variance, rate_now, taken)
 
 
 def _drive(sup, events, taken, periods=260, seed=3):
-    """``periods`` periods of a crude plant (the gimbal turns by eq. 6's rate, the target at
-    a bearing of 2 deg, V_d = x1 g(|phi + psi|) times a fading, with noise), with
-    ``events(k)`` a dict of what to do to period k: "dark", "v_scale", "fading", "jump_deg",
-    "new_scan".
-    Yields each period's (tick, u, the next scan)."""
+    """``periods`` periods of a crude plant on the supervisor's axes (the gimbal turns by
+    eq. 6's rate, the target at a bearing of 2 deg (and -1.5 deg in tilt), V_d = x1
+    g(|phi + psi|) times a fading, with noise), with ``events(k)`` a dict of what to do to
+    period k: "dark", "v_scale", "fading", "jump_deg", "new_scan", "kick" (added to the
+    filter's rate estimate, in place: an estimate run away). Yields each period's (tick, u,
+    the next scan)."""
     rng = np.random.default_rng(seed)
-    target, gimbal, rate = 2.0, 0.0, [0.0]
-    u_prev = [0.0]
+    axes = sup.n_axes
+    target = [2.0, -1.5][:axes]
+    gimbal, rate, u_prev = [0.0] * axes, [0.0] * axes, [0.0] * axes
     psi = sup.scan_deg(0)
     x1 = 5.0
     for k in range(periods):
         e = events(k)
-        target += e.get("jump_deg", 0.0)
+        target = [t + e.get("jump_deg", 0.0) * (1.0, 0.4)[a] for a, t in enumerate(target)]
         if e.get("new_scan"):  # a pattern of half the angles: the scan's table and turn anew
             sup.tracker.scan_sequence = tuple(0.5 * a for a in sup.tracker.scan_sequence)
-        applied = [u_prev[0]]
-        rate[0] += u_prev[0]
-        gimbal += rate[0]
-        phi = gimbal - target  # eq. 6: the rate adds to phi
+        sup.tracker.ekf._kf.x[2] += e.get("kick", 0.0)
+        applied = list(u_prev)
+        for a in range(axes):
+            rate[a] += u_prev[a]
+            gimbal[a] += rate[a]
+        phi = [g - t for g, t in zip(gimbal, target, strict=True)]  # eq. 6: the rate adds
         fading = math.exp(e.get("fading", 0.02) * rng.standard_normal())
-        v = x1 * sup.table.at(abs(phi + psi[0])) * fading + 0.01 * rng.standard_normal()
+        theta = math.hypot(*[phi[a] + psi[a] for a in range(axes)])
+        v = x1 * sup.table.at(theta) * fading + 0.01 * rng.standard_normal()
         v *= e.get("v_scale", 1.0)
         if e.get("dark"):
             v = 0.0
         signal = v >= 0.05
-        reading = Reading(v, (psi[0], 0.0), (0.0, 0.0), None, e.get("extra", 0.0), False)
-        got = _period(sup, k, reading, signal, applied, (gimbal,), 1e-4, rate, taken)
+        psi_deg = (psi[0], psi[1] if axes == 2 else 0.0)
+        reading = Reading(v, psi_deg, (0.0, 0.0), None, e.get("extra", 0.0), False)
+        got = _period(sup, k, reading, signal, applied, tuple(gimbal), 1e-4, rate, taken)
         u_prev = list(got[1])
         psi = got[2]
         yield got
@@ -134,13 +161,16 @@ def _events(k):
         return {"fading": 0.6}
     if k == 150:  # the target jumps out of the estimate's view: a divergence, a refit
         return {"jump_deg": 25.0}
+    if k == 170:  # the rate estimate beyond the gimbal's limit: a divergence, a refit
+        return {"kick": 40.0}
     if k == 180:
         return {"new_scan": True}
     return {}
 
 
-def test_the_compiled_period_keeps_every_number_and_state_of_the_python_one():
-    compiled, reference = _twins()
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_the_compiled_period_keeps_every_number_and_state_of_the_python_one(layout):
+    compiled, reference = _twins(layout)
     taken = collections.Counter()
     for k, (a, b) in enumerate(zip(_drive(compiled, _events, taken),
                                    _drive(reference, _events, collections.Counter()),
@@ -157,8 +187,51 @@ def test_the_compiled_period_keeps_every_number_and_state_of_the_python_one():
     assert taken["declined"] > 40 and compiled.losses >= 2
 
 
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_the_compiled_move_test_meets_the_fading_bound_where_the_python_one_does(layout):
+    """The test of a move against the fading decided a billionth either side of its bound:
+    the reference's turn signal set, in each period that reaches the bound, to 1 +- 1e-9
+    times what puts the move exactly on it (from the reference's own fading and turn fit
+    then), and handed to the compiled supervisor before its same period. The compiled call
+    allows and holds the same moves only if its turn fit's spread and fading are the
+    reference's to well within 1e-9 (the periods above sit far from the bound)."""
+    from uwoc_mj.tracking.supervisor import EVIDENCE_TURNS
+
+    compiled, reference = _twins(layout)
+    sides = collections.Counter()
+    allows = type(reference)._own_fading_allows
+
+    def at_the_bound(u, rate_now):  # the reference's own test, its signal set first
+        fading, light = reference._fading, reference._fading_light
+        d1, measured = fading.samples_fading()
+        fitted = light.fit() if measured and d1 > 0.0 else None
+        if fitted is not None:
+            reference._own_turn_signal()  # the pattern's key kept, then its signal set
+            side = 1.0 + 1e-9 if sum(sides.values()) % 2 else 1.0 - 1e-9
+            signal = light.bound(fitted[1], 1.0) * d1 / EVIDENCE_TURNS * side
+            reference._own_signal = (reference._own_signal[0], signal)
+        allowed = allows(reference, u, rate_now)
+        if fitted is not None:
+            sides[allowed] += 1
+        return allowed
+
+    reference._own_fading_allows = at_the_bound
+
+    def handed(k):  # the compiled supervisor's period k, after the reference's
+        compiled._own_key, compiled._own_signal = reference._own_key, reference._own_signal
+        return _events(k)
+
+    taken = collections.Counter()
+    for k, (b, a) in enumerate(zip(_drive(reference, _events, collections.Counter()),
+                                   _drive(compiled, handed, taken), strict=True)):
+        assert _canon(a[0]) == _canon(b[0]), f"period {k}: the tick"
+        assert _canon(list(a[1])) == _canon(list(b[1])), f"period {k}: u"
+        assert _state(compiled) == _state(reference), f"period {k}: the state"
+    assert sides[True] >= 20 and sides[False] >= 20 and taken["gated"] >= 15
+
+
 @pytest.mark.parametrize("name, seconds", [("default", 16.0), ("turbulence", 16.0),
-                                           ("blockage", 20.0)])
+                                           ("blockage", 20.0), ("two_axis", 20.0)])
 def test_the_loop_writes_the_same_trace_with_the_period_compiled_or_not(
         name, seconds, monkeypatch):
     from uwoc_mj import scenario as sc
@@ -188,26 +261,32 @@ def test_the_loop_writes_the_same_trace_with_the_period_compiled_or_not(
         sb.losses, sb.divergences, sb.gated, sb.refits)
 
 
-@pytest.mark.parametrize("where, name", [("tracker", "step"), ("tracker", "scan_deg"),
-                                         ("filter", "step"), ("controller", "command"),
-                                         ("StateFeedback", "command"), ("Supervisor", "tick"),
-                                         ("Supervisor", "command"), ("TurnFading", "update")])
-def test_a_replaced_method_turns_the_compiled_period_off(where, name, monkeypatch):
+@pytest.mark.parametrize("axes, where, name", [
+    (1, "tracker", "step"), (1, "tracker", "scan_deg"), (1, "filter", "step"),
+    (1, "controller", "command"), (1, "StateFeedback", "command"), (1, "Supervisor", "tick"),
+    (1, "Supervisor", "command"), (1, "TurnFading", "update"), (2, "tracker", "step"),
+    (2, "tracker", "_axes"), (2, "filter", "_step_two_axis"), (2, "filter", "_updated"),
+    (2, "TwoAxisEKF", "_updated"), (2, "tilt controller", "command"),
+    (2, "Supervisor", "_residual")])
+def test_a_replaced_method_turns_the_compiled_period_off(axes, where, name, monkeypatch):
     """A method the compiled call does the work of, replaced on its object (a recording
     wrapper, as tests/test_gimbal.py's) or on its class (a patch, as tests/test_loop.py's),
     is called: the period runs the Python methods."""
     from uwoc_mj.tracking import supervisor as module
     from uwoc_mj.tracking.control import StateFeedback
     from uwoc_mj.tracking.turn_fading import TurnFading
+    from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF
 
-    run = Run(scenario(duration_s=1.0))
+    sections = {"receiver": {"axes": ["pan", "tilt"]}} if axes == 2 else {}
+    run = Run(scenario(duration_s=1.0, **sections))
     end = run.loop.receiver
     end.begin()
     sup = end.pointing.supervisor
-    assert sup.compiled_period is not None
+    assert sup.compiled_period is not None and sup.n_axes == axes
     owners = {"tracker": sup.tracker, "filter": sup.tracker.ekf,
-              "controller": sup.controllers[0], "StateFeedback": StateFeedback,
-              "Supervisor": module.Supervisor, "TurnFading": TurnFading}
+              "controller": sup.controllers[0], "tilt controller": sup.controllers[-1],
+              "StateFeedback": StateFeedback, "Supervisor": module.Supervisor,
+              "TurnFading": TurnFading, "TwoAxisEKF": TwoAxisEKF}
     owner = owners[where]
     original = getattr(owner, name)
     if isinstance(owner, type):

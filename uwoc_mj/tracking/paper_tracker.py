@@ -209,13 +209,20 @@ class PaperTracker(TrackerKind):
     def compiled_period(self) -> tuple | None:
         """(``period.c``'s ``paper_period``, this tracker, its filter, the filter's state
         holder, its fading estimator or None) for the supervisor's steady period in one call
-        (``Supervisor.compiled_period``), where that call does what :meth:`step` does: one
-        axis, the compiled filter, none of these methods replaced by a subclass; else None."""
+        (``Supervisor.compiled_period``), where that call does what :meth:`step` does: the
+        paper's filter on one axis or the joint filter on two, compiled, none of these methods
+        replaced (on the object or its class); else None."""
         ekf, estimator = self.ekf, self._fading_estimator
         function = kalman_native.paper_period()
-        if (function is None or self.n_axes != 1 or type(ekf) is not PaperEKF
-                or ekf._paper_step is None or not as_defined(self, _OWN_METHODS)
-                or not as_defined(ekf, _FILTER_METHODS) or estimator is not None and (
+        if self.n_axes == 1:
+            filter_ok = (type(ekf) is PaperEKF and ekf._paper_step is not None
+                         and as_defined(ekf, _FILTER_METHODS))
+        else:
+            filter_ok = (self.n_axes == 2 and type(ekf) is TwoAxisEKF
+                         and ekf._two_axis_step is not None
+                         and as_defined(ekf, _TWO_AXIS_FILTER_METHODS))
+        if (function is None or not filter_ok or not as_defined(self, _OWN_METHODS)
+                or estimator is not None and (
                     type(estimator) is not FadingVarianceEstimator
                     or not as_defined(estimator, _ESTIMATOR_METHODS))):
             return None
@@ -244,9 +251,11 @@ class PaperTracker(TrackerKind):
 #: What the compiled period does in PaperTracker's, the filter's and the fading estimator's
 #: place, as defined (:func:`as_defined`).
 _OWN_METHODS = {name: getattr(PaperTracker, name) for name in (
-    "step", "axis_floats", "axis_view", "scan_deg", "scan_key")}
+    "step", "_axes", "axis_floats", "axis_view", "scan_deg", "scan_key")}
 _FILTER_METHODS = {name: getattr(PaperEKF, name) for name in (
     "step", "_step_paper", "x1", "last_innovation")}
+_TWO_AXIS_FILTER_METHODS = {name: getattr(TwoAxisEKF, name) for name in (
+    "step", "_step_two_axis", "_updated", "x1", "last_innovation")}
 _ESTIMATOR_METHODS = {name: getattr(FadingVarianceEstimator, name) for name in (
     "update", "value")}
 

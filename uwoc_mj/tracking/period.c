@@ -25,11 +25,17 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include "../py_math.h"
 
 int uwoc_kalman_paper_step(double* x, double* P, const double* F, const double* B,
                            const double* Q, const double* R, double u, double psi,
                            double psi_prev, double v_d, double v_prev, int both, int started,
                            double scale, double extra, double gate, double* out);
+int uwoc_kalman_two_axis_step(int n, double* x, double* P, const double* F, const double* B,
+                              const double* Q, const double* R, const double* u,
+                              const double* psi, const double* psi_prev, double v_d,
+                              double v_prev, int both, int started, double scale,
+                              double extra, double gate, double* out);
 
 #define HELD "uwoc_mj.held"
 
@@ -114,14 +120,16 @@ static PyObject* call(PyObject* o, int a, PyObject* const* args, size_t nargs) {
                                    NULL);
 }
 
-/* A held buffer's data (kalman_native.hold's capsule), or NULL (no error set: not one). */
-static double* held_data(PyObject* capsule) {
+/* A held buffer's data (kalman_native.hold's capsule) and its doubles into *size, or NULL
+   (no error set: not one). */
+static double* held_data(PyObject* capsule, Py_ssize_t* size) {
   if (!PyCapsule_CheckExact(capsule)) return NULL;
   Py_buffer* held = (Py_buffer*)PyCapsule_GetPointer(capsule, HELD);
   if (held == NULL) {
     PyErr_Clear();
     return NULL;
   }
+  *size = held->len / (Py_ssize_t)sizeof(double);
   return (double*)held->buf;
 }
 
@@ -190,7 +198,7 @@ static PyObject* decided(PyObject* tick, PyObject* u, PyObject* scan) {
 enum {
   P_TRACKER, P_EKF, P_KF, P_ESTIMATOR, P_FADING, P_FADING_KERNEL, P_LIGHT, P_WINDOW, P_SUMS,
   P_XS, P_YS, P_CONTROLLER, P_TICK, P_CONTROL, P_HOLD, P_MAX_REJECTIONS, P_EVIDENCE_TURNS,
-  P_N
+  P_CONTROLLER_TILT, P_HYPOT, P_N
 };
 
 /* supervisor.py's _sample_light for a sample with signal (TRACK, not clipped). */
@@ -305,9 +313,9 @@ static int samples_fading(PyObject* f, double* two_w, int* measured) {
   return 1;
 }
 
-/* light_evidence.py's LightEvidence.fit on one axis: 1 with *spread set (h unused here),
-   2 where it is None, 0 on an error. */
-static int light_fit(PyObject* const* plan, double* spread) {
+/* light_evidence.py's LightEvidence.fit on `axes` axes (1 or 2): 1 with *spread set (h
+   unused here), 2 where it is None, 0 on an error. */
+static int light_fit(PyObject* const* plan, int axes, double* spread) {
   PyObject* light = plan[P_LIGHT];
   long n;
   double jj;
@@ -322,11 +330,13 @@ static int light_fit(PyObject* const* plan, double* spread) {
   PyObject* j = PyObject_GetAttr(light, name[A_J]);
   PyObject* psi = j == NULL ? NULL : PyObject_GetAttr(light, name[A_PSI]);
   PyObject* sums = NULL;
-  if (psi != NULL && PyList_Check(psi) && PyList_GET_SIZE(psi) == 1 && get_f(light, A_JJ, &jj)) {
-    PyObject* args[3] = {j, logs, PyList_GET_ITEM(psi, 0)};
-    sums = PyObject_Vectorcall(plan[P_SUMS], args, 3, NULL);
+  if (psi != NULL && PyList_Check(psi) && PyList_GET_SIZE(psi) == axes &&
+      get_f(light, A_JJ, &jj)) {
+    PyObject* args[4] = {j, logs, PyList_GET_ITEM(psi, 0),
+                         axes == 2 ? PyList_GET_ITEM(psi, 1) : NULL};
+    sums = PyObject_Vectorcall(plan[P_SUMS], args, 2 + axes, NULL);
   } else if (psi != NULL && !PyErr_Occurred()) {
-    PyErr_SetString(PyExc_TypeError, "paper_period: one axis's scan angles expected");
+    PyErr_SetString(PyExc_TypeError, "paper_period: each axis's scan angles expected");
   }
   Py_XDECREF(psi);
   Py_XDECREF(j);
@@ -341,23 +351,39 @@ static int light_fit(PyObject* const* plan, double* spread) {
   for (int k = 0; k < 12; k++) s[k] = PyFloat_AsDouble(PyTuple_GET_ITEM(sums, k));
   Py_DECREF(sums);
   if (PyErr_Occurred()) return 0;
-  const double sp = s[0], tp = s[2], spp = s[4], reach = s[11];
+  const double sp = s[0], sq = s[1], tp = s[2], tq = s[3], spp = s[4], sqq = s[5], spq = s[6];
+  const double reach = s[11];
   const double nd = (double)n;
   const double a11 = spp - sp * sp / nd - tp * tp / jj;
-  if (reach <= 0.0 || a11 <= 1e-12 * reach * reach) return 2;
-  *spread = nd / a11 * reach * reach;
+  if (axes == 1) {
+    if (reach <= 0.0 || a11 <= 1e-12 * reach * reach) return 2;
+    *spread = nd / a11 * reach * reach;
+    return 1;
+  }
+  const double a22 = sqq - sq * sq / nd - tq * tq / jj;
+  const double a12 = spq - sp * sq / nd - tp * tq / jj;
+  const double det = a11 * a22 - a12 * a12;
+  double root;
+  if (!py_call_hypot(plan[P_HYPOT], 0.5 * (a11 - a22), a12, &root)) return 0;
+  const double least = 0.5 * (a11 + a22) - root;
+  if (reach <= 0.0 || det <= 1e-12 * pow(a11 + a22, 2.0) || least <= 1e-12 * reach * reach)
+    return 2;
+  *spread = nd / least * reach * reach;
   return 1;
 }
 
-/* supervisor.py's _own_fading_allows(u, rate_now) on one axis: 1 allowed, 0 held, -1 error. */
-static int own_fading_allows(PyObject* sup, PyObject* const* plan, double u, double rate_now) {
-  const double step = rate_now + u;
-  if (!(step != 0.0)) return 1; /* not any(step): a zero (a nan counts as true) */
+/* supervisor.py's _own_fading_allows(u, rate_now) on `axes` axes: 1 allowed, 0 held, -1
+   an error. */
+static int own_fading_allows(PyObject* sup, PyObject* const* plan, int axes, const double* u,
+                             const double* rate_now) {
+  int any = 0; /* any(step): a step not zero (a nan counts as true) */
+  for (int a = 0; a < axes; a++) any = any || rate_now[a] + u[a] != 0.0;
+  if (!any) return 1;
   double d1, spread;
   int measured;
   if (!samples_fading(plan[P_FADING], &d1, &measured)) return -1;
   if (!(measured && d1 > 0.0)) return 1;
-  const int fitted = light_fit(plan, &spread);
+  const int fitted = light_fit(plan, axes, &spread);
   if (fitted == 0) return -1;
   if (fitted == 2) return 1;
   /* _own_turn_signal: the kept signal while the tracker's scan_key() is the one it was kept
@@ -400,12 +426,24 @@ static int own_fading_allows(PyObject* sup, PyObject* const* plan, double u, dou
   return evidence_turns * signal / d1 > 0.5 * spread * 1.0;
 }
 
-/* paper_tracker.py's PaperTracker.step on one axis (the filter's _step_paper and the fading
-   estimator), from the checks' numbers: x (a copy) or NULL. */
-static PyObject* tracker_step(PyObject* const* plan, double* const* buf, double v_d, double u,
-                              double psi, double extra) {
+/* What the checks (on_path) found, before anything changed: the axes, the filter's states
+   and held buffers (x, P, F, B, Q, R), and on two axes the previous sample's scan angles
+   (where the filter has a previous sample). */
+typedef struct {
+  int axes, states;
+  double* buf[6];
+  double psi_prev[2];
+} Period;
+
+/* paper_tracker.py's PaperTracker.step (the filter's _step_paper on one axis, _step_two_axis
+   on two, and the fading estimator), from the checks' numbers: x (a copy) or NULL. u and psi
+   one entry per axis. */
+static PyObject* tracker_step(PyObject* const* plan, const Period* p, double v_d,
+                              const double* u, const double* psi, double extra) {
   PyObject *tracker = plan[P_TRACKER], *ekf = plan[P_EKF], *kf = plan[P_KF];
   PyObject* estimator = plan[P_ESTIMATOR];
+  double* const* buf = p->buf;
+  const int two = p->axes == 2;
   double fading_variance, gate, scale, x1;
   if (!get_f(tracker, A_FADING_VARIANCE, &fading_variance) || !get_f(tracker, A_GATE, &gate) ||
       !get_f(ekf, A_SCALE, &scale))
@@ -420,14 +458,19 @@ static PyObject* tracker_step(PyObject* const* plan, double* const* buf, double 
     }
     extra = value * x1 * x1 + extra;
   }
-  /* _step_paper */
+  /* _step_paper, _step_two_axis */
   PyObject* prev = PyObject_GetAttr(ekf, name[A_PREV_VD]);
   if (prev == NULL) return NULL;
   const int both = prev != Py_None;
-  double v_prev = 0.0, psi_prev = psi;
+  double v_prev = 0.0, psi_prev[2] = {psi[0], two ? psi[1] : 0.0};
   if (both) {
     v_prev = PyFloat_AsDouble(prev);
-    if (!get_f(ekf, A_PREV_PSI, &psi_prev)) v_prev = -1.0;
+    if (two) {
+      psi_prev[0] = p->psi_prev[0];
+      psi_prev[1] = p->psi_prev[1];
+    } else if (!get_f(ekf, A_PREV_PSI, &psi_prev[0])) {
+      v_prev = -1.0;
+    }
   }
   Py_DECREF(prev);
   if (PyErr_Occurred()) return NULL;
@@ -437,9 +480,16 @@ static PyObject* tracker_step(PyObject* const* plan, double* const* buf, double 
   const int started = get_b(ekf, A_STARTED);
   if (started < 0) return NULL;
   double out[3];
-  const int status = uwoc_kalman_paper_step(buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], u,
-                                            psi, psi_prev, v_d, v_prev, both, started, scale,
-                                            extra, may_reject, out);
+  const int status =
+      two ? uwoc_kalman_two_axis_step(p->states, buf[0], buf[1], buf[2], buf[3], buf[4], buf[5],
+                                      u, psi, psi_prev, v_d, v_prev, both, started, scale, extra,
+                                      may_reject, out)
+          : uwoc_kalman_paper_step(buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], u[0], psi[0],
+                                   psi_prev[0], v_d, v_prev, both, started, scale, extra,
+                                   may_reject, out);
+  /* the sample's scan, as the filter keeps it: a float on one axis, a pair on two */
+  PyObject* kept = two ? Py_BuildValue("(dd)", psi[0], psi[1]) : PyFloat_FromDouble(psi[0]);
+  if (kept == NULL) return NULL;
   PyObject* x;
   int skipped = 0;
   if (status != 0) { /* the filter's own bookkeeping of an update not taken */
@@ -450,9 +500,9 @@ static PyObject* tracker_step(PyObject* const* plan, double* const* buf, double 
     args[3] = PyFloat_FromDouble(out[2]);
     args[4] = PyBool_FromLong(both);
     args[5] = PyFloat_FromDouble(v_d);
-    args[6] = PyFloat_FromDouble(psi);
+    args[6] = kept;
     x = NULL;
-    if (args[0] && args[1] && args[2] && args[3] && args[5] && args[6])
+    if (args[0] && args[1] && args[2] && args[3] && args[5])
       x = call(ekf, A_UPDATED, args, 7);
     for (int k = 0; k < 7; k++) Py_XDECREF(args[k]);
     if (x == NULL) return NULL;
@@ -463,12 +513,14 @@ static PyObject* tracker_step(PyObject* const* plan, double* const* buf, double 
     }
   } else { /* _updated's bookkeeping of an update taken, as _step_paper writes it out */
     PyObject* innovation = Py_BuildValue("(dd)", out[1], out[2]);
-    if (!set_l(ekf, A_UPDATE_ROWS, both ? 2 : 1) || !set_o(ekf, A_SKIPPED, Py_False) ||
-        !set_o(ekf, A_REJECTED, Py_False) || !set_new(ekf, A_INNOVATION, innovation) ||
-        !set_f(ekf, A_NIS, out[0]) || !set_l(ekf, A_REJECTIONS, 0) ||
-        !set_f(ekf, A_PREV_VD, v_d) || !set_f(ekf, A_PREV_PSI, psi) ||
-        !set_o(ekf, A_STARTED, Py_True))
-      return NULL;
+    const int ok = innovation != NULL && set_o(ekf, A_INNOVATION, innovation) &&
+                   set_o(ekf, A_PREV_PSI, kept) && set_l(ekf, A_UPDATE_ROWS, both ? 2 : 1) &&
+                   set_o(ekf, A_SKIPPED, Py_False) && set_o(ekf, A_REJECTED, Py_False) &&
+                   set_f(ekf, A_NIS, out[0]) && set_l(ekf, A_REJECTIONS, 0) &&
+                   set_f(ekf, A_PREV_VD, v_d) && set_o(ekf, A_STARTED, Py_True);
+    Py_XDECREF(innovation);
+    Py_DECREF(kept);
+    if (!ok) return NULL;
     PyObject* kx = PyObject_GetAttr(kf, name[A_X]);
     if (kx == NULL) return NULL;
     x = call(kx, A_COPY, NULL, 0);
@@ -559,15 +611,29 @@ static PyObject* scan_deg(PyObject* sup, PyObject* const* plan, long k) {
   return psi;
 }
 
+/* A pair (a tuple of two floats) as two doubles: 1, else 0 (not such a pair; no error). */
+static int float_pair(PyObject* v, double* out) {
+  if (!PyTuple_CheckExact(v) || PyTuple_GET_SIZE(v) != 2 ||
+      !PyFloat_CheckExact(PyTuple_GET_ITEM(v, 0)) || !PyFloat_CheckExact(PyTuple_GET_ITEM(v, 1)))
+    return 0;
+  out[0] = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(v, 0));
+  out[1] = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(v, 1));
+  return 1;
+}
+
 /* The checks made before anything changes: 1 this period is the path, 0 it is not, -1 an
-   error. Fills buf with the filter's held buffers (x, P, F, B, Q, R). */
+   error. Fills p: the axes (1, or 2 where the plan has the tilt's controller), the filter's
+   held buffers (x, P, F, B, Q, R) and states (3 on one axis; 5, or 6 with x1's change per
+   period, on two) and on two axes the previous sample's scan. */
 static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int signal,
-                   PyObject* applied_u, PyObject* gimbal_deg, int saturated, double** buf) {
-  if (!signal || saturated || !PyList_CheckExact(applied_u) || PyList_GET_SIZE(applied_u) != 1 ||
-      !PyTuple_Check(reading) || PyTuple_GET_SIZE(reading) < 5 ||
-      !PyTuple_Check(PyTuple_GET_ITEM(reading, 1)) || !PyTuple_Check(gimbal_deg) ||
-      PyTuple_GET_SIZE(gimbal_deg) < 1 ||
-      PyTuple_GET_SIZE(PyTuple_GET_ITEM(reading, 1)) < 1)
+                   PyObject* applied_u, PyObject* gimbal_deg, int saturated,
+                   PyObject* rate_now, Period* p) {
+  const int axes = p->axes = plan[P_CONTROLLER_TILT] == Py_None ? 1 : 2;
+  if (!signal || saturated || !PyList_CheckExact(applied_u) ||
+      PyList_GET_SIZE(applied_u) != axes || !PyTuple_Check(reading) ||
+      PyTuple_GET_SIZE(reading) < 5 || !PyTuple_Check(PyTuple_GET_ITEM(reading, 1)) ||
+      !PyTuple_Check(gimbal_deg) || PyTuple_GET_SIZE(gimbal_deg) < axes ||
+      PyTuple_GET_SIZE(PyTuple_GET_ITEM(reading, 1)) < axes || PyList_GET_SIZE(rate_now) < axes)
     return 0;
   long state;
   if (!get_l(sup, A_STATE, &state)) return -1;
@@ -587,7 +653,21 @@ static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int 
   PyObject *ekf = plan[P_EKF], *kf = plan[P_KF];
   const int unknown = get_b(ekf, A_X1_UNKNOWN);
   if (unknown) return unknown < 0 ? -1 : 0;
-  /* The filter's held buffers, still those of its x, P and Q (PaperEKF._step_paper). */
+  if (axes == 2) { /* _step_two_axis's previous scan: the pair its last update kept */
+    PyObject* prev = PyObject_GetAttr(ekf, name[A_PREV_VD]);
+    if (prev == NULL) return -1;
+    const int both = prev != Py_None;
+    Py_DECREF(prev);
+    if (both) {
+      PyObject* psi_prev = PyObject_GetAttr(ekf, name[A_PREV_PSI]);
+      if (psi_prev == NULL) return -1;
+      const int pair = float_pair(psi_prev, p->psi_prev);
+      Py_DECREF(psi_prev);
+      if (!pair) return 0;
+    }
+  }
+  /* The filter's held buffers, still those of its x, P and Q (PaperEKF._step_paper), of the
+     sizes its kernel takes. */
   PyObject* held = PyObject_GetAttr(ekf, name[A_HELD_]);
   if (held == NULL) return -1;
   int ok = PyTuple_Check(held) && PyTuple_GET_SIZE(held) == 4 &&
@@ -603,12 +683,16 @@ static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int 
     ok = a == PyTuple_GET_ITEM(held, k);
     Py_DECREF(a);
   }
+  Py_ssize_t size[6];
   for (int k = 0; ok && k < 6; k++) {
-    buf[k] = held_data(PyTuple_GET_ITEM(PyTuple_GET_ITEM(held, 3), k));
-    ok = buf[k] != NULL;
+    p->buf[k] = held_data(PyTuple_GET_ITEM(PyTuple_GET_ITEM(held, 3), k), &size[k]);
+    ok = p->buf[k] != NULL;
   }
   Py_DECREF(held); /* the filter keeps the capsules alive */
-  return ok;
+  if (!ok) return 0;
+  const Py_ssize_t n = p->states = (int)size[0];
+  return (axes == 1 ? n == 3 : n == 5 || n == 6) && size[1] == n * n && size[2] == n * n &&
+         size[3] == n * axes && size[4] == n * n && size[5] == 4;
 }
 
 PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
@@ -625,18 +709,23 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
   if (k_next == -1 && PyErr_Occurred()) return NULL;
   const int signal = PyObject_IsTrue(args[2]), saturated = PyObject_IsTrue(args[6]);
   if (signal < 0 || saturated < 0) return NULL;
-  double* buf[6];
-  const int path = on_path(sup, plan, reading, signal, applied_u, gimbal_deg, saturated, buf);
+  Period p = {0};
+  const int path = on_path(sup, plan, reading, signal, applied_u, gimbal_deg, saturated,
+                           args[7], &p);
   if (path <= 0) {
     if (path < 0) return NULL;
     Py_RETURN_NONE;
   }
+  const int axes = p.axes, n = p.states;
   const double variance = PyFloat_AsDouble(args[5]);
   const double v_d = PyFloat_AsDouble(PyTuple_GET_ITEM(reading, 0));
   PyObject* psi_deg = PyTuple_GET_ITEM(reading, 1);
-  const double psi0 = item_f(psi_deg, 0);
+  double psi[2] = {0.0, 0.0}, u_prev[2] = {0.0, 0.0};
+  for (int a = 0; a < axes; a++) {
+    psi[a] = item_f(psi_deg, a);
+    u_prev[a] = item_f(applied_u, a);
+  }
   const double extra = PyFloat_AsDouble(PyTuple_GET_ITEM(reading, 4));
-  const double u_prev = item_f(applied_u, 0);
   if (PyErr_Occurred()) return NULL;
   /* Supervisor.tick: the turn's sample, then TRACK with signal. */
   if (!set_o(sup, A_GIMBAL_NOW, gimbal_deg)) return NULL;
@@ -651,17 +740,20 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
     Py_DECREF(since);
     if (!set_new(sup, A_SURE_SINCE, next)) return NULL;
   }
-  PyObject* x = tracker_step(plan, buf, v_d, u_prev, psi0, extra);
+  PyObject* x = tracker_step(plan, &p, v_d, u_prev, psi, extra);
   if (x == NULL) return NULL;
-  /* _views: x's entries as floats, the one axis's view the list itself */
-  double xs[3];
-  for (int k = 0; k < 3; k++) xs[k] = buf[0][k];
-  PyObject* values = PyList_New(3);
+  /* _views: x's entries as floats (x.tolist()), the pan's view the list itself, the tilt's
+     (x1, phi_t, phidot_t) of the same floats (PaperTracker.axis_floats) */
+  double xs[6];
+  int finite = 1;
+  PyObject* values = PyList_New(n);
   if (values == NULL) {
     Py_DECREF(x);
     return NULL;
   }
-  for (int k = 0; k < 3; k++) {
+  for (int k = 0; k < n; k++) {
+    xs[k] = p.buf[0][k];
+    finite = finite && isfinite(xs[k]);
     PyObject* v = PyFloat_FromDouble(xs[k]);
     if (v == NULL) {
       Py_DECREF(values);
@@ -670,7 +762,7 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
     }
     PyList_SET_ITEM(values, k, v);
   }
-  if (!(isfinite(xs[0]) && isfinite(xs[1]) && isfinite(xs[2]))) {
+  if (!finite) {
     /* the filter broke down: start it afresh (Supervisor.tick) */
     Py_DECREF(values);
     Py_DECREF(x);
@@ -686,7 +778,7 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
     Py_DECREF(xa);
     return decided(tick, NULL, NULL);
   }
-  PyObject* views = PyList_New(1);
+  PyObject* views = PyList_New(axes);
   if (views == NULL) {
     Py_DECREF(values);
     Py_DECREF(x);
@@ -695,12 +787,21 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
   PyList_SET_ITEM(views, 0, values); /* stolen */
   PyObject* result = NULL;
   PyObject* seen_at = NULL;
+  if (axes == 2) {
+    PyObject* tilt = PyTuple_Pack(3, PyList_GET_ITEM(values, 0), PyList_GET_ITEM(values, 3),
+                                  PyList_GET_ITEM(values, 4));
+    if (tilt == NULL) goto fail;
+    PyList_SET_ITEM(views, 1, tilt);
+  }
   if (!set_l(sup, A_DARK, 0) || !set_l(sup, A_STATE, 0)) goto fail;
-  seen_at = PyTuple_GetSlice(gimbal_deg, 0, 1);
+  seen_at = PyTuple_GetSlice(gimbal_deg, 0, axes);
   if (seen_at == NULL || !set_new(sup, A_LAST_SEEN, PyTuple_Pack(2, seen_at, x))) goto fail;
   /* _fading.update(_residual(reading, views)) */
   {
-    double g = table_at(plan[P_XS], plan[P_YS], fabs(xs[1] + psi0));
+    double theta = fabs(xs[1] + psi[0]);
+    if (axes == 2 && !py_call_hypot(plan[P_HYPOT], xs[1] + psi[0], xs[3] + psi[1], &theta))
+      goto fail;
+    const double g = table_at(plan[P_XS], plan[P_YS], theta);
     const double residual = v_d > 0.0 && g > 0.0 ? log(v_d / g) : NAN;
     if (!fading_update(plan, residual)) goto fail;
   }
@@ -712,10 +813,12 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
         !get_f(sup, A_RATE_LIMIT, &rate_limit) || !get_l(sup, A_BAD, &bad) ||
         !get_l(sup, A_LOST_PERIODS, &lost))
       goto fail;
-    const double p0 = PyFloat_AsDouble(PyTuple_GET_ITEM(psi_deg, 0));
-    if (PyErr_Occurred()) goto fail;
-    const double off = 0.0 + pow(xs[1] + p0, 2.0);
-    const double rate = py_max(0.0, fabs(xs[2]));
+    double off = 0.0 + pow(xs[1] + psi[0], 2.0);
+    double rate = py_max(0.0, fabs(xs[2]));
+    if (axes == 2) {
+      off += pow(xs[3] + psi[1], 2.0);
+      rate = py_max(rate, fabs(xs[4]));
+    }
     bad = sqrt(off) > margin * half_fov ? bad + 1 : 0;
     if (!set_l(sup, A_BAD, bad)) goto fail;
     if (bad >= lost || rate > rate_limit) {
@@ -730,37 +833,47 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
       goto out;
     }
   }
-  /* Supervisor.command on the controllers' branch: StateFeedback.command on the view */
+  /* Supervisor.command on the controllers' branch: StateFeedback.command on each view */
   {
     PyObject* tick = tick_of(plan[P_TICK], x, plan[P_CONTROL], views);
     if (tick == NULL) goto fail;
-    PyObject* gain = PyObject_GetAttr(plan[P_CONTROLLER], name[A_GAIN]);
-    PyObject* indices = gain == NULL ? NULL : PyObject_GetAttr(plan[P_CONTROLLER], name[A_INDICES]);
-    long i0 = -1, i1 = -1;
-    double g0 = 0.0, g1 = 0.0;
-    int gains_ok = indices != NULL && PyTuple_Check(gain) && PyTuple_Check(indices) &&
-                   PyTuple_GET_SIZE(gain) == 2 && PyTuple_GET_SIZE(indices) == 2;
-    if (gains_ok) {
-      g0 = PyFloat_AsDouble(PyTuple_GET_ITEM(gain, 0));
-      g1 = PyFloat_AsDouble(PyTuple_GET_ITEM(gain, 1));
-      i0 = PyLong_AsLong(PyTuple_GET_ITEM(indices, 0));
-      i1 = PyLong_AsLong(PyTuple_GET_ITEM(indices, 1));
-      gains_ok = !PyErr_Occurred() && i0 >= 0 && i0 < 3 && i1 >= 0 && i1 < 3;
+    double u[2], rate_now[2];
+    int gains_ok = 1;
+    for (int a = 0; gains_ok && a < axes; a++) {
+      PyObject* controller = plan[a == 0 ? P_CONTROLLER : P_CONTROLLER_TILT];
+      PyObject* gain = PyObject_GetAttr(controller, name[A_GAIN]);
+      PyObject* indices = gain == NULL ? NULL : PyObject_GetAttr(controller, name[A_INDICES]);
+      gains_ok = indices != NULL && PyTuple_Check(gain) && PyTuple_Check(indices) &&
+                 PyTuple_GET_SIZE(gain) == 2 && PyTuple_GET_SIZE(indices) == 2;
+      if (gains_ok) {
+        /* the view's entries: x's own on the pan, (x1, phi_t, phidot_t) on the tilt */
+        static const int tilt_view[3] = {0, 3, 4};
+        const long size = a == 0 ? n : 3;
+        const double g0 = PyFloat_AsDouble(PyTuple_GET_ITEM(gain, 0));
+        const double g1 = PyFloat_AsDouble(PyTuple_GET_ITEM(gain, 1));
+        const long i0 = PyLong_AsLong(PyTuple_GET_ITEM(indices, 0));
+        const long i1 = PyLong_AsLong(PyTuple_GET_ITEM(indices, 1));
+        gains_ok = !PyErr_Occurred() && i0 >= 0 && i0 < size && i1 >= 0 && i1 < size;
+        if (gains_ok) {
+          const double v0 = xs[a == 0 ? i0 : tilt_view[i0]];
+          const double v1 = xs[a == 0 ? i1 : tilt_view[i1]];
+          u[a] = -(g0 * v0 + g1 * v1);
+          rate_now[a] = item_f(args[7], a);
+        }
+      }
+      Py_XDECREF(gain);
+      Py_XDECREF(indices);
     }
-    Py_XDECREF(gain);
-    Py_XDECREF(indices);
-    if (!gains_ok) { /* not the two gains on the view's entries: the controller's own call */
+    if (!gains_ok) { /* not two gains on each view's entries: the controllers' own calls */
       PyErr_Clear();
       result = decided(tick, NULL, NULL);
       goto out;
     }
-    const double u = -(g0 * xs[i0] + g1 * xs[i1]);
-    const double rate_now = item_f(args[7], 0);
     if (PyErr_Occurred()) {
       Py_DECREF(tick);
       goto fail;
     }
-    const int allowed = own_fading_allows(sup, plan, u, rate_now);
+    const int allowed = own_fading_allows(sup, plan, axes, u, rate_now);
     if (allowed < 0) {
       Py_DECREF(tick);
       goto fail;
@@ -776,7 +889,7 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
       }
       goto out;
     }
-    PyObject* us = Py_BuildValue("[d]", u);
+    PyObject* us = axes == 2 ? Py_BuildValue("[dd]", u[0], u[1]) : Py_BuildValue("[d]", u[0]);
     PyObject* scan = us == NULL ? NULL : scan_deg(sup, plan, k_next);
     if (scan == NULL) {
       Py_DECREF(tick);

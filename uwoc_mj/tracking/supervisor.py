@@ -557,21 +557,21 @@ class Supervisor:
         """(the tracker's compiled period, its plan: the objects it reads and updates, in
         ``period.c``'s order) where the tracker offers one
         (``compiled_period()``: the paper tracker's, ``period.c``) and this supervisor's
-        steady period is the one it computes: one axis, no quadrant's linear range, the
-        fading estimated here (no posterior's own tests of a move), one state feedback of two
-        gains, the turn's sums and fading compiled; else (None, None)."""
+        steady period is the one it computes: one axis or two, no quadrant's linear range,
+        the fading estimated here (no posterior's own tests of a move), one state feedback of
+        two gains per axis, the turn's sums and fading compiled; else (None, None)."""
         offer = getattr(self.tracker, "compiled_period", None)
         got = offer() if offer is not None else None
         light, fading = self._fading_light, self._fading
         controllers = self.controllers
-        if (got is None or self.n_axes != 1 or self.linear_range is not None
+        if (got is None or self.n_axes not in (1, 2) or self.linear_range is not None
                 or fading is None or self._turn is not light or self._light is not None
                 or self._supports_move is not None or light._window is None
-                or light._native is None or len(controllers) != 1
-                or type(controllers[0]) is not StateFeedback
-                or len(controllers[0].gain) != 2 or self._float_commands is None
+                or light._native is None or len(controllers) != self.n_axes
+                or any(type(c) is not StateFeedback or len(c.gain) != 2
+                       or not as_defined(c, _FEEDBACK_METHODS) for c in controllers)
+                or self._float_commands is None
                 or not (as_defined(self, _SUPERVISOR_METHODS)
-                        and as_defined(controllers[0], _FEEDBACK_METHODS)
                         and as_defined(fading, _FADING_METHODS)
                         and as_defined(light, _LIGHT_METHODS)
                         and as_defined(self.table, _TABLE_METHODS))):
@@ -580,7 +580,8 @@ class Supervisor:
         xs, ys = self.table._nodes
         plan = (tracker, ekf, kf, estimator, fading, fading._kernel, light, light._window,
                 light._native, xs, ys, controllers[0], Tick, CONTROL, HOLD, MAX_REJECTIONS,
-                float(EVIDENCE_TURNS))
+                float(EVIDENCE_TURNS), controllers[1] if self.n_axes == 2 else None,
+                math.hypot)
         return function, plan
 
     # ---- the tick ----------------------------------------------------------------------
