@@ -51,27 +51,53 @@ def _canon(value, depth=0):
 
 def _state(sup):
     """Everything a period may change: the supervisor's, its tracker's (the filter, its
-    state and its fading estimate), the turn's light and fading."""
-    ekf = sup.tracker.ekf
+    state and its fading estimate; another kind's models), the turn's light and fading."""
+    ekf = getattr(sup.tracker, "ekf", None)
+    if ekf is None:
+        return _canon(vars(sup)), _canon(vars(sup.tracker))
     kf = ekf._kf
     return (_canon(vars(sup)), _canon(vars(ekf)), _canon(vars(sup.tracker)),
             _canon((kf.x, kf.P, kf.Q)))
 
 
 #: The layouts the compiled period takes: the paper's filter on one axis, the joint filter
-#: on two (five states), and on two with x1's change per period (six: a steered partner).
-LAYOUTS = ("one axis", "two axes", "two axes, x1's rate")
+#: on two (five states), and on two with x1's change per period (six: a steered partner);
+#: and around another kind's own step (kalman_native.steady_period): the target-motion
+#: tracker on one axis (tracking_sway's), the circular scan on two (laser_narrow_fov's).
+PAPER_LAYOUTS = ("one axis", "two axes", "two axes, x1's rate")
+_SHIPPED = {"target motion": "tracking_sway", "circular scan": "laser_narrow_fov"}
+LAYOUTS = PAPER_LAYOUTS + tuple(_SHIPPED)
 
 
-def _twins(layout="one axis"):
-    """Two supervisors of the default scenario's receiver (with ``layout``'s axes and
-    filter), built alike: compiled, reference."""
+def _scenario_of(layout, seconds, scintillation=0.0):
+    """The default scenario (with ``layout``'s axes), or the shipped one with ``layout``'s
+    tracker, for ``seconds``; with ``scintillation`` the channel's scintillation index
+    (coherence 0.2 s)."""
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.resources import scenarios_dir
+
+    if layout in _SHIPPED:
+        name = _SHIPPED[layout]
+        s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"), duration_s=seconds,
+                              where=name)
+    else:
+        s = scenario(duration_s=seconds, **(
+            {} if layout == "one axis" else {"receiver": {"axes": ["pan", "tilt"]}}))
+    if scintillation:
+        s = sc.with_dotted(s, {"channel.scintillation_index": scintillation,
+                               "channel.coherence_time_s": 0.2}, "the test")
+    return s
+
+
+def _twins(layout="one axis", seconds=1.0, scintillation=0.0):
+    """Two supervisors of ``layout``'s scenario's receiver (:func:`_scenario_of`), built
+    alike: compiled, reference."""
     from uwoc_mj.tracking.two_axis_ekf import X1_RATE_Q_V2, TwoAxisEKF
 
-    sections = {} if layout == "one axis" else {"receiver": {"axes": ["pan", "tilt"]}}
     supervisors = []
     for _ in range(2):
-        run = Run(scenario(duration_s=1.0, **sections))
+        s = _scenario_of(layout, seconds, scintillation)
+        run = Run(s)
         end = run.loop.receiver
         end.begin()
         sup = end.pointing.supervisor
@@ -84,7 +110,8 @@ def _twins(layout="one axis"):
         supervisors.append(sup)
     compiled, reference = supervisors
     assert compiled.compiled_period is not None
-    assert compiled.tracker.ekf._kf.x.size == {"one axis": 3, "two axes": 5}.get(layout, 6)
+    if layout not in _SHIPPED:
+        assert compiled.tracker.ekf._kf.x.size == {"one axis": 3, "two axes": 5}.get(layout, 6)
     reference.compiled_period = None
     return compiled, reference
 
@@ -104,7 +131,8 @@ def _period(sup, k, reading, signal, applied, gimbal, variance, rate_now, taken)
             taken["whole" if u is not None else "command left"] += 1
             taken["gated"] += sup.gated > before[0]
             taken["diverged"] += sup.divergences > before[1]
-            taken["rejected"] += bool(sup.tracker.ekf.rejected)
+            taken["rejected"] += bool(getattr(getattr(sup.tracker, "ekf", sup.tracker),
+                                              "rejected", False))
             if u is None:
                 u, scan = sup.command(tick, rate_now), sup.scan_deg(k + 1)
             return tick, u, scan
@@ -129,9 +157,11 @@ def _drive(sup, events, taken, periods=260, seed=3):
     for k in range(periods):
         e = events(k)
         target = [t + e.get("jump_deg", 0.0) * (1.0, 0.4)[a] for a, t in enumerate(target)]
-        if e.get("new_scan"):  # a pattern of half the angles: the scan's table and turn anew
+        paper = hasattr(sup.tracker, "scan_sequence")  # the paper tracker's scan and filter
+        if e.get("new_scan") and paper:  # a pattern of half the angles: its table and turn anew
             sup.tracker.scan_sequence = tuple(0.5 * a for a in sup.tracker.scan_sequence)
-        sup.tracker.ekf._kf.x[2] += e.get("kick", 0.0)
+        if paper:
+            sup.tracker.ekf._kf.x[2] += e.get("kick", 0.0)
         applied = list(u_prev)
         for a in range(axes):
             rate[a] += u_prev[a]
@@ -168,7 +198,7 @@ def _events(k):
     return {}
 
 
-@pytest.mark.parametrize("layout", LAYOUTS)
+@pytest.mark.parametrize("layout", PAPER_LAYOUTS)
 def test_the_compiled_period_keeps_every_number_and_state_of_the_python_one(layout):
     compiled, reference = _twins(layout)
     taken = collections.Counter()
@@ -187,7 +217,7 @@ def test_the_compiled_period_keeps_every_number_and_state_of_the_python_one(layo
     assert taken["declined"] > 40 and compiled.losses >= 2
 
 
-@pytest.mark.parametrize("layout", LAYOUTS)
+@pytest.mark.parametrize("layout", PAPER_LAYOUTS)
 def test_the_compiled_move_test_meets_the_fading_bound_where_the_python_one_does(layout):
     """The test of a move against the fading decided a billionth either side of its bound:
     the reference's turn signal set, in each period that reaches the bound, to 1 +- 1e-9
@@ -228,6 +258,73 @@ def test_the_compiled_move_test_meets_the_fading_bound_where_the_python_one_does
         assert _canon(list(a[1])) == _canon(list(b[1])), f"period {k}: u"
         assert _state(compiled) == _state(reference), f"period {k}: the state"
     assert sides[True] >= 20 and sides[False] >= 20 and taken["gated"] >= 15
+
+
+def _recorded(layout: str, seconds: float, scintillation: float) -> tuple:
+    """What the loop handed the supervisor in each period of a run of ``layout``'s scenario
+    (:func:`_scenario_of`) on the Python methods (recording wrappers turn the compiled call
+    off): (tick's arguments, command's rate, scan_deg's k) per period."""
+    s = _scenario_of(layout, seconds, scintillation)
+    run = Run(s)
+    sup = run.loop.receiver.pointing.supervisor
+    periods = []
+    tick, command, scan_deg = sup.tick, sup.command, sup.scan_deg
+
+    def ticked(reading, signal, applied, encoder_rate, gimbal, variance, saturated=False):
+        periods.append([(reading, signal, list(applied), encoder_rate, gimbal, variance,
+                         saturated), None, None])
+        return tick(reading, signal, applied, encoder_rate, gimbal, variance, saturated)
+
+    def commanded(decided, rate_now):
+        periods[-1][1] = list(rate_now)
+        return command(decided, rate_now)
+
+    def scanned(k):
+        periods[-1][2] = k
+        return scan_deg(k)
+
+    sup.tick, sup.command, sup.scan_deg = ticked, commanded, scanned
+    run.simulate()
+    assert sup.compiled_period is None and all(p[1] is not None for p in periods)
+    return tuple(tuple(p) for p in periods)
+
+
+@pytest.mark.parametrize("layout, scintillation, gated", [
+    ("two axes", 0.0, 0), ("target motion", 0.0, 0), ("circular scan", 0.0, 0),
+    ("two axes", 0.05, 50), ("target motion", 0.01, 30), ("circular scan", 0.2, 3)])
+def test_the_compiled_period_keeps_a_recorded_run_s_numbers_and_states(layout, scintillation,
+                                                                       gated):
+    """The supervisor's inputs of a real run (20 s of the loop on its Python methods: the
+    first-light fit, the tracking of a swaying transmitter, the scan's turns; with
+    scintillation, moves gated against the fading and losses) replayed into a compiled and
+    a reference supervisor built alike: every period's tick, u, next scan and state the
+    same, the compiled call taking most periods (around the tracker's own step for the
+    target-motion and circular-scan trackers)."""
+    compiled, reference = _twins(layout, 20.0, scintillation)
+    taken = collections.Counter()
+    for k, (args, rate_now, k_next) in enumerate(_recorded(layout, 20.0, scintillation)):
+        reading, signal, applied, _, gimbal, variance, saturated = args
+        outputs = []
+        for sup in (compiled, reference):
+            got = None
+            if sup.compiled_period is not None:
+                got = sup.compiled_period(sup, reading, signal, list(applied), gimbal,
+                                          variance, saturated, list(rate_now), k_next,
+                                          sup.period_plan)
+                taken["whole" if got is not None and got[1] is not None else
+                      "declined" if got is None else "command left"] += 1
+            if got is None:
+                decided = sup.tick(*args[:2], list(applied), *args[3:])
+                got = decided, sup.command(decided, list(rate_now)), sup.scan_deg(k_next)
+            elif got[1] is None:
+                got = got[0], sup.command(got[0], list(rate_now)), sup.scan_deg(k_next)
+            outputs.append(got)
+        (ta, ua, sa), (tb, ub, sb) = outputs
+        assert _canon(ta) == _canon(tb), f"period {k}: the tick"
+        assert _canon(list(ua)) == _canon(list(ub)), f"period {k}: u"
+        assert _canon(sa) == _canon(sb), f"period {k}: the scan"
+        assert _state(compiled) == _state(reference), f"period {k}: the state"
+    assert taken["whole"] > 80 and taken["declined"] > 5 and compiled.gated >= gated
 
 
 @pytest.mark.parametrize("name, seconds", [("default", 16.0), ("turbulence", 16.0),

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uwoc_mj.shapes import DEG
+from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.bearing_ekf import MAX_REJECTIONS, BearingEKF, _floats, _pair
 from uwoc_mj.tracking.registry import (
     TRACKERS,
@@ -271,6 +272,12 @@ class CircularScanEKF(BearingEKF, TrackerKind):
         if self.n_axes == 1:
             return a * math.cos(w), 0.0
         return a * math.cos(w), a * math.sin(w)
+
+    def compiled_period(self) -> tuple | None:
+        """The supervisor's steady period in one call around this tracker's :meth:`step`
+        (``kalman_native.steady_period``: ``period.c``, the step called as the supervisor's
+        tick calls it)."""
+        return kalman_native.steady_period(self)
 
     def scan_key(self) -> tuple[float, int]:
         """What :meth:`scan_deg`'s pattern is made from: the circle's radius and points."""

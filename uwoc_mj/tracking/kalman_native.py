@@ -69,11 +69,22 @@ def functions():
 
 def paper_period():
     """``period.c``'s ``paper_period`` (the paper tracker's tracking period whole, the
-    supervisor's steady path included: ``supervisor.py``), or None where the module is not
-    built or was built without it (the Python methods then, the same numbers)."""
+    supervisor's steady path included: ``supervisor.py``; around another kind's own step,
+    :func:`steady_period`), or None where the module is not built or was built without it
+    (the Python methods then, the same numbers)."""
     if missing() is not None:
         return None
     return getattr(_module(), "paper_period", None)
+
+
+def steady_period(tracker):
+    """(``paper_period``, ``tracker``, None, None, None): the supervisor's steady period in
+    one call around a tracker's own ``step`` (called from it as ``Supervisor.tick`` calls
+    it, then ``Supervisor._views``), for a kind without a posterior's own tests of a move
+    (``TrackerKind.compiled_period``; ``Supervisor._compiled_plan`` decides where it
+    applies); None where :func:`paper_period` is."""
+    function = paper_period()
+    return None if function is None else (function, tracker, None, None, None)
 
 
 def hold(array, writable: bool = True):

@@ -49,7 +49,8 @@ enum {
   A_REJECTED, A_INNOVATION, A_NIS, A_MEAN, A_ALPHA, A_CLEAR, A_LOGS, A_PSI, A_TURN, A_J,
   A_JJ, A_RESIDUALS, A_SQUARES, A_CONSTANTS, A_D1, A_DM, A_LAG, A_PRIOR_WEIGHT,
   A_DM_PRIOR_WEIGHT, A_D1_PRIOR, A_DM_PRIOR, A_MEASURED_WEIGHT, A_GAIN, A_INDICES, A_RESET,
-  A_COPY, A_ALPHA_, A_SCAN_SEQUENCE, A_SCAN_TABLE, A_SCAN_DEG, A_HELD_FROM, A_N
+  A_COPY, A_ALPHA_, A_SCAN_SEQUENCE, A_SCAN_TABLE, A_SCAN_DEG, A_HELD_FROM, A_STEP, A_VIEWS,
+  A_N
 };
 static const char* const NAMES[A_N] = {
   "state", "parked", "_unscanned", "_scanned", "fit_periods", "_gimbal_now", "_since_lit",
@@ -60,7 +61,8 @@ static const char* const NAMES[A_N] = {
   "rejected", "_innovation", "nis", "_mean", "alpha", "clear", "_logs", "_psi", "turn", "_j",
   "_jj", "_residuals", "_squares", "_constants", "_d1", "_dm", "lag", "_prior_weight",
   "_dm_prior_weight", "_d1_prior", "_dm_prior", "_measured_weight", "gain", "indices",
-  "reset", "copy", "_alpha", "scan_sequence", "_scan_table", "scan_deg", "_held_from",
+  "reset", "copy", "_alpha", "scan_sequence", "_scan_table", "scan_deg", "_held_from", "step",
+  "_views",
 };
 static PyObject* name[A_N];
 
@@ -392,7 +394,9 @@ static int own_fading_allows(PyObject* sup, PyObject* const* plan, int axes, con
   PyObject* key_of = PyObject_GetAttr(sup, name[A_SCAN_KEY]);
   if (key_of == NULL) return -1;
   PyObject* key = NULL;
-  if (key_of != Py_None) { /* PaperTracker.scan_key: tuple(self.scan_sequence) */
+  if (key_of != Py_None && plan[P_EKF] == Py_None) { /* another kind's: its scan_key() */
+    key = PyObject_CallNoArgs(key_of);
+  } else if (key_of != Py_None) { /* PaperTracker.scan_key: tuple(self.scan_sequence) */
     PyObject* sequence = PyObject_GetAttr(plan[P_TRACKER], name[A_SCAN_SEQUENCE]);
     key = sequence == NULL ? NULL : PySequence_Tuple(sequence);
     Py_XDECREF(sequence);
@@ -557,9 +561,11 @@ static PyObject* tracker_step(PyObject* const* plan, const Period* p, double v_d
    sent one: a new reference, or NULL. */
 static PyObject* scan_deg(PyObject* sup, PyObject* const* plan, long k) {
   PyObject* tracker = plan[P_TRACKER];
-  PyObject* table = PyObject_GetAttr(tracker, name[A_SCAN_TABLE]);
+  PyObject* table = plan[P_EKF] == Py_None ? Py_NewRef(Py_None) /* another kind: its method */
+                                           : PyObject_GetAttr(tracker, name[A_SCAN_TABLE]);
   if (table == NULL) return NULL;
-  PyObject* sequence = PyObject_GetAttr(tracker, name[A_SCAN_SEQUENCE]);
+  PyObject* sequence = table == Py_None ? Py_NewRef(Py_None)
+                                        : PyObject_GetAttr(tracker, name[A_SCAN_SEQUENCE]);
   if (sequence == NULL) {
     Py_DECREF(table);
     return NULL;
@@ -651,6 +657,7 @@ static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int 
   const int parked = get_b(sup, A_PARKED);
   if (parked) return parked < 0 ? -1 : 0;
   PyObject *ekf = plan[P_EKF], *kf = plan[P_KF];
+  if (ekf == Py_None) return 1; /* another kind: its own step, called as the tick calls it */
   const int unknown = get_b(ekf, A_X1_UNKNOWN);
   if (unknown) return unknown < 0 ? -1 : 0;
   if (axes == 2) { /* _step_two_axis's previous scan: the pair its last update kept */
@@ -693,6 +700,87 @@ static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int 
   const Py_ssize_t n = p->states = (int)size[0];
   return (axes == 1 ? n == 3 : n == 5 || n == 6) && size[1] == n * n && size[2] == n * n &&
          size[3] == n * axes && size[4] == n * n && size[5] == 4;
+}
+
+/* Supervisor._views for the paper tracker's filter, from x's held buffer (n entries, a copy
+   of which the step returned): [x.tolist()] on one axis, [x.tolist(), (x1, phi_t, phidot_t)
+   of the same floats] on two (PaperTracker.axis_floats); None where an entry is not finite.
+   A new reference, or NULL. */
+static PyObject* paper_views(const double* x, int n, int axes) {
+  int finite = 1;
+  for (int k = 0; k < n; k++) finite = finite && isfinite(x[k]);
+  if (!finite) Py_RETURN_NONE;
+  PyObject* values = PyList_New(n);
+  if (values == NULL) return NULL;
+  for (int k = 0; k < n; k++) {
+    PyObject* v = PyFloat_FromDouble(x[k]);
+    if (v == NULL) {
+      Py_DECREF(values);
+      return NULL;
+    }
+    PyList_SET_ITEM(values, k, v);
+  }
+  PyObject* tilt = axes == 2 ? PyTuple_Pack(3, PyList_GET_ITEM(values, 0),
+                                            PyList_GET_ITEM(values, 3),
+                                            PyList_GET_ITEM(values, 4))
+                             : NULL;
+  PyObject* views = (axes == 1 || tilt != NULL) ? PyList_New(axes) : NULL;
+  if (views == NULL) {
+    Py_DECREF(values);
+    Py_XDECREF(tilt);
+    return NULL;
+  }
+  PyList_SET_ITEM(views, 0, values);
+  if (tilt != NULL) PyList_SET_ITEM(views, 1, tilt);
+  return views;
+}
+
+/* float(views[a][i]) into *out (a view a list or tuple): 1, or 0 with the error set. */
+static int view_f(PyObject* views, int a, Py_ssize_t i, double* out) {
+  PyObject* view = PyList_Check(views) && a < PyList_GET_SIZE(views) ? PyList_GET_ITEM(views, a)
+                                                                     : NULL;
+  if (view == NULL || !(PyList_Check(view) || PyTuple_Check(view)) ||
+      i >= PySequence_Fast_GET_SIZE(view)) {
+    PyErr_SetString(PyExc_IndexError, "paper_period: an axis's view");
+    return 0;
+  }
+  *out = item_f(view, i);
+  return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* StateFeedback.command on each axis's view into u (the supervisor's controllers' branch,
+   which takes floats): -(gain[0] v[indices[0]] + gain[1] v[indices[1]] + ...), summed left
+   to right. 1; 0 where a controller's gains or indices are not those of the view's entries
+   (the controllers' own calls then: nothing has changed); -1 on an error. */
+static int feedback(PyObject* const* plan, PyObject* views, int axes, double* u) {
+  for (int a = 0; a < axes; a++) {
+    PyObject* controller = plan[a == 0 ? P_CONTROLLER : P_CONTROLLER_TILT];
+    PyObject* view = PyList_GET_ITEM(views, a); /* a list or tuple (view_f checked) */
+    PyObject* gain = PyObject_GetAttr(controller, name[A_GAIN]);
+    PyObject* indices = gain == NULL ? NULL : PyObject_GetAttr(controller, name[A_INDICES]);
+    const Py_ssize_t size = PySequence_Fast_GET_SIZE(view);
+    int ok = indices != NULL && PyTuple_Check(gain) && PyTuple_Check(indices) &&
+             PyTuple_GET_SIZE(gain) == PyTuple_GET_SIZE(indices) && PyTuple_GET_SIZE(gain) > 0;
+    double total = 0.0;
+    for (Py_ssize_t k = 0; ok && k < PyTuple_GET_SIZE(gain); k++) {
+      const double g = PyFloat_AsDouble(PyTuple_GET_ITEM(gain, k));
+      const long i = PyLong_AsLong(PyTuple_GET_ITEM(indices, k));
+      ok = !PyErr_Occurred() && i >= 0 && i < size;
+      if (ok) {
+        const double term = g * item_f(view, i);
+        total = k == 0 ? term : total + term;
+        ok = !PyErr_Occurred();
+      }
+    }
+    Py_XDECREF(gain);
+    Py_XDECREF(indices);
+    if (!ok) {
+      PyErr_Clear();
+      return 0;
+    }
+    u[a] = -total;
+  }
+  return 1;
 }
 
 PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
@@ -740,31 +828,25 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
     Py_DECREF(since);
     if (!set_new(sup, A_SURE_SINCE, next)) return NULL;
   }
-  PyObject* x = tracker_step(plan, &p, v_d, u_prev, psi, extra);
-  if (x == NULL) return NULL;
-  /* _views: x's entries as floats (x.tolist()), the pan's view the list itself, the tilt's
-     (x1, phi_t, phidot_t) of the same floats (PaperTracker.axis_floats) */
-  double xs[6];
-  int finite = 1;
-  PyObject* values = PyList_New(n);
-  if (values == NULL) {
-    Py_DECREF(x);
+  /* The tracker's step, then each axis's view (Supervisor._views): None where x is not
+     finite. */
+  PyObject* x;
+  PyObject* views;
+  if (plan[P_EKF] == Py_None) { /* another kind: tracker.step(reading, applied_u), _views(x) */
+    PyObject* step_args[2] = {reading, applied_u};
+    x = call(plan[P_TRACKER], A_STEP, step_args, 2);
+    views = x == NULL ? NULL : call(sup, A_VIEWS, &x, 1);
+  } else {
+    x = tracker_step(plan, &p, v_d, u_prev, psi, extra);
+    views = x == NULL ? NULL : paper_views(p.buf[0], n, axes);
+  }
+  if (views == NULL) {
+    Py_XDECREF(x);
     return NULL;
   }
-  for (int k = 0; k < n; k++) {
-    xs[k] = p.buf[0][k];
-    finite = finite && isfinite(xs[k]);
-    PyObject* v = PyFloat_FromDouble(xs[k]);
-    if (v == NULL) {
-      Py_DECREF(values);
-      Py_DECREF(x);
-      return NULL;
-    }
-    PyList_SET_ITEM(values, k, v);
-  }
-  if (!finite) {
+  if (views == Py_None) {
     /* the filter broke down: start it afresh (Supervisor.tick) */
-    Py_DECREF(values);
+    Py_DECREF(views);
     Py_DECREF(x);
     PyObject* r = call(plan[P_TRACKER], A_RESET, NULL, 0);
     if (r == NULL) return NULL;
@@ -778,28 +860,18 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
     Py_DECREF(xa);
     return decided(tick, NULL, NULL);
   }
-  PyObject* views = PyList_New(axes);
-  if (views == NULL) {
-    Py_DECREF(values);
-    Py_DECREF(x);
-    return NULL;
-  }
-  PyList_SET_ITEM(views, 0, values); /* stolen */
   PyObject* result = NULL;
   PyObject* seen_at = NULL;
-  if (axes == 2) {
-    PyObject* tilt = PyTuple_Pack(3, PyList_GET_ITEM(values, 0), PyList_GET_ITEM(values, 3),
-                                  PyList_GET_ITEM(values, 4));
-    if (tilt == NULL) goto fail;
-    PyList_SET_ITEM(views, 1, tilt);
-  }
+  double phi[2], omega[2]; /* each view's entries 1 and 2: the error and its rate */
+  for (int a = 0; a < axes; a++)
+    if (!view_f(views, a, 1, &phi[a]) || !view_f(views, a, 2, &omega[a])) goto fail;
   if (!set_l(sup, A_DARK, 0) || !set_l(sup, A_STATE, 0)) goto fail;
   seen_at = PyTuple_GetSlice(gimbal_deg, 0, axes);
   if (seen_at == NULL || !set_new(sup, A_LAST_SEEN, PyTuple_Pack(2, seen_at, x))) goto fail;
   /* _fading.update(_residual(reading, views)) */
   {
-    double theta = fabs(xs[1] + psi[0]);
-    if (axes == 2 && !py_call_hypot(plan[P_HYPOT], xs[1] + psi[0], xs[3] + psi[1], &theta))
+    double theta = fabs(phi[0] + psi[0]);
+    if (axes == 2 && !py_call_hypot(plan[P_HYPOT], phi[0] + psi[0], phi[1] + psi[1], &theta))
       goto fail;
     const double g = table_at(plan[P_XS], plan[P_YS], theta);
     const double residual = v_d > 0.0 && g > 0.0 ? log(v_d / g) : NAN;
@@ -813,11 +885,11 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
         !get_f(sup, A_RATE_LIMIT, &rate_limit) || !get_l(sup, A_BAD, &bad) ||
         !get_l(sup, A_LOST_PERIODS, &lost))
       goto fail;
-    double off = 0.0 + pow(xs[1] + psi[0], 2.0);
-    double rate = py_max(0.0, fabs(xs[2]));
+    double off = 0.0 + pow(phi[0] + psi[0], 2.0);
+    double rate = py_max(0.0, fabs(omega[0]));
     if (axes == 2) {
-      off += pow(xs[3] + psi[1], 2.0);
-      rate = py_max(rate, fabs(xs[4]));
+      off += pow(phi[1] + psi[1], 2.0);
+      rate = py_max(rate, fabs(omega[1]));
     }
     bad = sqrt(off) > margin * half_fov ? bad + 1 : 0;
     if (!set_l(sup, A_BAD, bad)) goto fail;
@@ -838,37 +910,16 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
     PyObject* tick = tick_of(plan[P_TICK], x, plan[P_CONTROL], views);
     if (tick == NULL) goto fail;
     double u[2], rate_now[2];
-    int gains_ok = 1;
-    for (int a = 0; gains_ok && a < axes; a++) {
-      PyObject* controller = plan[a == 0 ? P_CONTROLLER : P_CONTROLLER_TILT];
-      PyObject* gain = PyObject_GetAttr(controller, name[A_GAIN]);
-      PyObject* indices = gain == NULL ? NULL : PyObject_GetAttr(controller, name[A_INDICES]);
-      gains_ok = indices != NULL && PyTuple_Check(gain) && PyTuple_Check(indices) &&
-                 PyTuple_GET_SIZE(gain) == 2 && PyTuple_GET_SIZE(indices) == 2;
-      if (gains_ok) {
-        /* the view's entries: x's own on the pan, (x1, phi_t, phidot_t) on the tilt */
-        static const int tilt_view[3] = {0, 3, 4};
-        const long size = a == 0 ? n : 3;
-        const double g0 = PyFloat_AsDouble(PyTuple_GET_ITEM(gain, 0));
-        const double g1 = PyFloat_AsDouble(PyTuple_GET_ITEM(gain, 1));
-        const long i0 = PyLong_AsLong(PyTuple_GET_ITEM(indices, 0));
-        const long i1 = PyLong_AsLong(PyTuple_GET_ITEM(indices, 1));
-        gains_ok = !PyErr_Occurred() && i0 >= 0 && i0 < size && i1 >= 0 && i1 < size;
-        if (gains_ok) {
-          const double v0 = xs[a == 0 ? i0 : tilt_view[i0]];
-          const double v1 = xs[a == 0 ? i1 : tilt_view[i1]];
-          u[a] = -(g0 * v0 + g1 * v1);
-          rate_now[a] = item_f(args[7], a);
-        }
+    const int fed = feedback(plan, views, axes, u);
+    if (fed <= 0) { /* not state feedback on each view's entries: the controllers' own calls */
+      if (fed < 0) {
+        Py_DECREF(tick);
+        goto fail;
       }
-      Py_XDECREF(gain);
-      Py_XDECREF(indices);
-    }
-    if (!gains_ok) { /* not two gains on each view's entries: the controllers' own calls */
-      PyErr_Clear();
       result = decided(tick, NULL, NULL);
       goto out;
     }
+    for (int a = 0; a < axes; a++) rate_now[a] = item_f(args[7], a);
     if (PyErr_Occurred()) {
       Py_DECREF(tick);
       goto fail;

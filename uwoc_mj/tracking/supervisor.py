@@ -556,10 +556,12 @@ class Supervisor:
     def _compiled_plan(self) -> tuple:
         """(the tracker's compiled period, its plan: the objects it reads and updates, in
         ``period.c``'s order) where the tracker offers one
-        (``compiled_period()``: the paper tracker's, ``period.c``) and this supervisor's
-        steady period is the one it computes: one axis or two, no quadrant's linear range,
-        the fading estimated here (no posterior's own tests of a move), one state feedback of
-        two gains per axis, the turn's sums and fading compiled; else (None, None)."""
+        (``compiled_period()``: the paper tracker's, ``period.c``, its filter's step
+        compiled; the target-motion and circular-scan trackers', their own ``step`` called
+        from it, ``kalman_native.steady_period``) and this supervisor's steady period is the
+        one it computes: one axis or two, no quadrant's linear range,
+        the fading estimated here (no posterior's own tests of a move), one state feedback
+        per axis, the turn's sums and fading compiled; else (None, None)."""
         offer = getattr(self.tracker, "compiled_period", None)
         got = offer() if offer is not None else None
         light, fading = self._fading_light, self._fading
@@ -568,7 +570,7 @@ class Supervisor:
                 or fading is None or self._turn is not light or self._light is not None
                 or self._supports_move is not None or light._window is None
                 or light._native is None or len(controllers) != self.n_axes
-                or any(type(c) is not StateFeedback or len(c.gain) != 2
+                or any(type(c) is not StateFeedback or not c.gain
                        or not as_defined(c, _FEEDBACK_METHODS) for c in controllers)
                 or self._float_commands is None
                 or not (as_defined(self, _SUPERVISOR_METHODS)
@@ -577,6 +579,8 @@ class Supervisor:
                         and as_defined(self.table, _TABLE_METHODS))):
             return None, None
         function, tracker, ekf, kf, estimator = got
+        if ekf is None and self._axis_floats is None:  # another kind's step: views as floats
+            return None, None
         xs, ys = self.table._nodes
         plan = (tracker, ekf, kf, estimator, fading, fading._kernel, light, light._window,
                 light._native, xs, ys, controllers[0], Tick, CONTROL, HOLD, MAX_REJECTIONS,

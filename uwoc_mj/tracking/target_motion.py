@@ -474,6 +474,12 @@ class TargetMotionIMM(TrackerKind):
     def scan_deg(self, k: int):
         return self.models[0].scan_deg(k)
 
+    def compiled_period(self) -> tuple | None:
+        """The supervisor's steady period in one call around this tracker's :meth:`step`
+        (``kalman_native.steady_period``: ``period.c``, the step called as the supervisor's
+        tick calls it)."""
+        return kalman_native.steady_period(self)
+
     def scan_key(self) -> tuple:
         return self.models[0].scan_key()
 
