@@ -579,7 +579,10 @@ class Supervisor:
                         and as_defined(self.table, _TABLE_METHODS))):
             return None, None
         function, tracker, ekf, kf, estimator = got
-        if ekf is None and self._axis_floats is None:  # another kind's step: views as floats
+        # The offer's tracker is this supervisor's own (not one that a wrapper, such as a
+        # user's object delegating to a shipped tracker, passes the call on to); another
+        # kind's step has its views as floats.
+        if tracker is not self.tracker or ekf is None and self._axis_floats is None:
             return None, None
         xs, ys = self.table._nodes
         plan = (tracker, ekf, kf, estimator, fading, fading._kernel, light, light._window,
