@@ -2,12 +2,17 @@
   The paper tracker's tracking period whole, in one call: the supervisor's steady path
   (tracking/supervisor.py's Supervisor.tick with signal in TRACK, then Supervisor.command on
   the controllers' branch) around the paper filter's period on one axis (paper_ekf.py's
-  PaperEKF._step_paper, kalman.c's uwoc_kalman_paper_step) and its fading estimate
-  (paper_tracker.py's PaperTracker.step, fading.py's FadingVarianceEstimator), with the
-  turn's light and fading (supervisor.py's _sample_light, _residual and _own_fading_allows;
-  light_evidence.py's LightEvidence.fit; turn_fading.py's TurnFading.update and
-  samples_fading), the divergence test (_diverged) and the LQR's command (control.py's
-  StateFeedback.command). The same operations in the same order as those Python methods,
+  PaperEKF._step_paper, kalman.c's uwoc_kalman_paper_step) or the joint filter's on two
+  (TwoSampleEKF._step_two_axis and _updated, uwoc_kalman_two_axis_step: five states, or six
+  with x1's change per period) and its fading estimate (paper_tracker.py's PaperTracker.step,
+  fading.py's FadingVarianceEstimator), with the turn's light and fading (supervisor.py's
+  _sample_light, _residual and _own_fading_allows; light_evidence.py's LightEvidence.fit;
+  turn_fading.py's TurnFading.update and samples_fading), the divergence test (_diverged)
+  and the LQR's command on each axis (control.py's StateFeedback.command); math.hypot is
+  CPython's own, called (py_math.h). Around another kind's own step (the plan without a
+  filter: kalman_native.steady_period, the target-motion and circular-scan trackers'), the
+  same with the tracker's step, Supervisor._views, scan_deg and scan_key called as the
+  Python methods call them. The same operations in the same order as those Python methods,
   which stay the reference (tests/test_paper_period.py runs both on the same periods) and
   the path of every other kind. The belief extension's window, turn sums and fading kernels
   are called as the Python methods call them; the rare branches (a broken or diverged
