@@ -1,9 +1,13 @@
 """The paper tracker's tracking period compiled whole (tracking/period.c's paper_period, the
 supervisor's steady path included) against the Python methods it stands for
-(Supervisor.tick and Supervisor.command, PaperTracker.step): the same numbers and the same
-state after every period, on each branch it takes, and the same traces from the loop."""
+(Supervisor.tick and Supervisor.command, PaperTracker.step), on one axis (the paper's filter)
+and on two (the joint filter, five states or six with x1's change per period): the same
+numbers and the same state after every period, on each branch it takes, the move's test
+against the fading decided alike a billionth either side of its bound, and the same traces
+from the loop."""
 
 import collections
+import dataclasses
 import math
 
 import numpy as np
@@ -22,7 +26,7 @@ pytestmark = pytest.mark.skipif(kalman_native.paper_period() is None,
 _SKIP = {"compiled_period", "period_plan", "table", "qpd_table", "controllers", "search",
          "_controls", "_float_commands", "tracker", "_kernel", "_native", "_window", "_h",
          "_held", "_paper_step", "_two_axis_step", "_constants", "F", "B", "R", "_x0", "_p0",
-         "_q0", "_zero_u", "_fit_scan"}
+         "_q0", "_zero_u", "_fit_scan", "_own_fading_allows"}
 
 
 def _canon(value, depth=0):
@@ -47,23 +51,67 @@ def _canon(value, depth=0):
 
 def _state(sup):
     """Everything a period may change: the supervisor's, its tracker's (the filter, its
-    state and its fading estimate), the turn's light and fading."""
-    ekf = sup.tracker.ekf
+    state and its fading estimate; another kind's models), the turn's light and fading."""
+    ekf = getattr(sup.tracker, "ekf", None)
+    if ekf is None:
+        return _canon(vars(sup)), _canon(vars(sup.tracker))
     kf = ekf._kf
     return (_canon(vars(sup)), _canon(vars(ekf)), _canon(vars(sup.tracker)),
             _canon((kf.x, kf.P, kf.Q)))
 
 
-def _twins():
-    """Two supervisors of the default scenario's receiver, built alike: compiled, reference."""
+#: The layouts the compiled period takes: the paper's filter on one axis, the joint filter
+#: on two (five states), and on two with x1's change per period (six: a steered partner);
+#: and around another kind's own step (kalman_native.steady_period): the target-motion
+#: tracker on one axis (tracking_sway's), the circular scan on two (laser_narrow_fov's).
+PAPER_LAYOUTS = ("one axis", "two axes", "two axes, x1's rate")
+_SHIPPED = {"target motion": "tracking_sway", "circular scan": "laser_narrow_fov"}
+LAYOUTS = PAPER_LAYOUTS + tuple(_SHIPPED)
+
+
+def _scenario_of(layout, seconds, scintillation=0.0):
+    """The default scenario (with ``layout``'s axes), or the shipped one with ``layout``'s
+    tracker, for ``seconds``; with ``scintillation`` the channel's scintillation index
+    (coherence 0.2 s)."""
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.resources import scenarios_dir
+
+    if layout in _SHIPPED:
+        name = _SHIPPED[layout]
+        s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"), duration_s=seconds,
+                              where=name)
+    else:
+        s = scenario(duration_s=seconds, **(
+            {} if layout == "one axis" else {"receiver": {"axes": ["pan", "tilt"]}}))
+    if scintillation:
+        s = sc.with_dotted(s, {"channel.scintillation_index": scintillation,
+                               "channel.coherence_time_s": 0.2}, "the test")
+    return s
+
+
+def _twins(layout="one axis", seconds=1.0, scintillation=0.0):
+    """Two supervisors of ``layout``'s scenario's receiver (:func:`_scenario_of`), built
+    alike: compiled, reference."""
+    from uwoc_mj.tracking.two_axis_ekf import X1_RATE_Q_V2, TwoAxisEKF
+
     supervisors = []
     for _ in range(2):
-        run = Run(scenario(duration_s=1.0))
+        s = _scenario_of(layout, seconds, scintillation)
+        run = Run(s)
         end = run.loop.receiver
         end.begin()
-        supervisors.append(end.pointing.supervisor)
+        sup = end.pointing.supervisor
+        if layout == "two axes, x1's rate":  # the joint filter as a steered partner has it
+            tracker = sup.tracker
+            tracker.ekf = TwoAxisEKF(dataclasses.replace(tracker.ekf.settings,
+                                                         x1_rate_q=X1_RATE_Q_V2))
+            tracker.reset()
+            sup.begin()
+        supervisors.append(sup)
     compiled, reference = supervisors
     assert compiled.compiled_period is not None
+    if layout not in _SHIPPED:
+        assert compiled.tracker.ekf._kf.x.size == {"one axis": 3, "two axes": 5}.get(layout, 6)
     reference.compiled_period = None
     return compiled, reference
 
@@ -83,7 +131,8 @@ def _period(sup, k, reading, signal, applied, gimbal, variance, rate_now, taken)
             taken["whole" if u is not None else "command left"] += 1
             taken["gated"] += sup.gated > before[0]
             taken["diverged"] += sup.divergences > before[1]
-            taken["rejected"] += bool(sup.tracker.ekf.rejected)
+            taken["rejected"] += bool(getattr(getattr(sup.tracker, "ekf", sup.tracker),
+                                              "rejected", False))
             if u is None:
                 u, scan = sup.command(tick, rate_now), sup.scan_deg(k + 1)
             return tick, u, scan
@@ -93,33 +142,41 @@ def _period(sup, k, reading, signal, applied, gimbal, variance, rate_now, taken)
 
 
 def _drive(sup, events, taken, periods=260, seed=3):
-    """``periods`` periods of a crude plant (the gimbal turns by eq. 6's rate, the target at
-    a bearing of 2 deg, V_d = x1 g(|phi + psi|) times a fading, with noise), with
-    ``events(k)`` a dict of what to do to period k: "dark", "v_scale", "fading", "jump_deg",
-    "new_scan".
-    Yields each period's (tick, u, the next scan)."""
+    """``periods`` periods of a crude plant on the supervisor's axes (the gimbal turns by
+    eq. 6's rate, the target at a bearing of 2 deg (and -1.5 deg in tilt), V_d = x1
+    g(|phi + psi|) times a fading, with noise), with ``events(k)`` a dict of what to do to
+    period k: "dark", "v_scale", "fading", "jump_deg", "new_scan", "kick" (added to the
+    filter's rate estimate, in place: an estimate run away). Yields each period's (tick, u,
+    the next scan)."""
     rng = np.random.default_rng(seed)
-    target, gimbal, rate = 2.0, 0.0, [0.0]
-    u_prev = [0.0]
+    axes = sup.n_axes
+    target = [2.0, -1.5][:axes]
+    gimbal, rate, u_prev = [0.0] * axes, [0.0] * axes, [0.0] * axes
     psi = sup.scan_deg(0)
     x1 = 5.0
     for k in range(periods):
         e = events(k)
-        target += e.get("jump_deg", 0.0)
-        if e.get("new_scan"):  # a pattern of half the angles: the scan's table and turn anew
+        target = [t + e.get("jump_deg", 0.0) * (1.0, 0.4)[a] for a, t in enumerate(target)]
+        paper = hasattr(sup.tracker, "scan_sequence")  # the paper tracker's scan and filter
+        if e.get("new_scan") and paper:  # a pattern of half the angles: its table and turn anew
             sup.tracker.scan_sequence = tuple(0.5 * a for a in sup.tracker.scan_sequence)
-        applied = [u_prev[0]]
-        rate[0] += u_prev[0]
-        gimbal += rate[0]
-        phi = gimbal - target  # eq. 6: the rate adds to phi
+        if paper:
+            sup.tracker.ekf._kf.x[2] += e.get("kick", 0.0)
+        applied = list(u_prev)
+        for a in range(axes):
+            rate[a] += u_prev[a]
+            gimbal[a] += rate[a]
+        phi = [g - t for g, t in zip(gimbal, target, strict=True)]  # eq. 6: the rate adds
         fading = math.exp(e.get("fading", 0.02) * rng.standard_normal())
-        v = x1 * sup.table.at(abs(phi + psi[0])) * fading + 0.01 * rng.standard_normal()
+        theta = math.hypot(*[phi[a] + psi[a] for a in range(axes)])
+        v = x1 * sup.table.at(theta) * fading + 0.01 * rng.standard_normal()
         v *= e.get("v_scale", 1.0)
         if e.get("dark"):
             v = 0.0
         signal = v >= 0.05
-        reading = Reading(v, (psi[0], 0.0), (0.0, 0.0), None, e.get("extra", 0.0), False)
-        got = _period(sup, k, reading, signal, applied, (gimbal,), 1e-4, rate, taken)
+        psi_deg = (psi[0], psi[1] if axes == 2 else 0.0)
+        reading = Reading(v, psi_deg, (0.0, 0.0), None, e.get("extra", 0.0), False)
+        got = _period(sup, k, reading, signal, applied, tuple(gimbal), 1e-4, rate, taken)
         u_prev = list(got[1])
         psi = got[2]
         yield got
@@ -134,13 +191,16 @@ def _events(k):
         return {"fading": 0.6}
     if k == 150:  # the target jumps out of the estimate's view: a divergence, a refit
         return {"jump_deg": 25.0}
+    if k == 170:  # the rate estimate beyond the gimbal's limit: a divergence, a refit
+        return {"kick": 40.0}
     if k == 180:
         return {"new_scan": True}
     return {}
 
 
-def test_the_compiled_period_keeps_every_number_and_state_of_the_python_one():
-    compiled, reference = _twins()
+@pytest.mark.parametrize("layout", PAPER_LAYOUTS)
+def test_the_compiled_period_keeps_every_number_and_state_of_the_python_one(layout):
+    compiled, reference = _twins(layout)
     taken = collections.Counter()
     for k, (a, b) in enumerate(zip(_drive(compiled, _events, taken),
                                    _drive(reference, _events, collections.Counter()),
@@ -157,8 +217,118 @@ def test_the_compiled_period_keeps_every_number_and_state_of_the_python_one():
     assert taken["declined"] > 40 and compiled.losses >= 2
 
 
+@pytest.mark.parametrize("layout", PAPER_LAYOUTS)
+def test_the_compiled_move_test_meets_the_fading_bound_where_the_python_one_does(layout):
+    """The test of a move against the fading decided a billionth either side of its bound:
+    the reference's turn signal set, in each period that reaches the bound, to 1 +- 1e-9
+    times what puts the move exactly on it (from the reference's own fading and turn fit
+    then), and handed to the compiled supervisor before its same period. The compiled call
+    allows and holds the same moves only if its turn fit's spread and fading are the
+    reference's to well within 1e-9 (the periods above sit far from the bound)."""
+    from uwoc_mj.tracking.supervisor import EVIDENCE_TURNS
+
+    compiled, reference = _twins(layout)
+    sides = collections.Counter()
+    allows = type(reference)._own_fading_allows
+
+    def at_the_bound(u, rate_now):  # the reference's own test, its signal set first
+        fading, light = reference._fading, reference._fading_light
+        d1, measured = fading.samples_fading()
+        fitted = light.fit() if measured and d1 > 0.0 else None
+        if fitted is not None:
+            reference._own_turn_signal()  # the pattern's key kept, then its signal set
+            side = 1.0 + 1e-9 if sum(sides.values()) % 2 else 1.0 - 1e-9
+            signal = light.bound(fitted[1], 1.0) * d1 / EVIDENCE_TURNS * side
+            reference._own_signal = (reference._own_signal[0], signal)
+        allowed = allows(reference, u, rate_now)
+        if fitted is not None:
+            sides[allowed] += 1
+        return allowed
+
+    reference._own_fading_allows = at_the_bound
+
+    def handed(k):  # the compiled supervisor's period k, after the reference's
+        compiled._own_key, compiled._own_signal = reference._own_key, reference._own_signal
+        return _events(k)
+
+    taken = collections.Counter()
+    for k, (b, a) in enumerate(zip(_drive(reference, _events, collections.Counter()),
+                                   _drive(compiled, handed, taken), strict=True)):
+        assert _canon(a[0]) == _canon(b[0]), f"period {k}: the tick"
+        assert _canon(list(a[1])) == _canon(list(b[1])), f"period {k}: u"
+        assert _state(compiled) == _state(reference), f"period {k}: the state"
+    assert sides[True] >= 20 and sides[False] >= 20 and taken["gated"] >= 15
+
+
+def _recorded(layout: str, seconds: float, scintillation: float) -> tuple:
+    """What the loop handed the supervisor in each period of a run of ``layout``'s scenario
+    (:func:`_scenario_of`) on the Python methods (recording wrappers turn the compiled call
+    off): (tick's arguments, command's rate, scan_deg's k) per period."""
+    s = _scenario_of(layout, seconds, scintillation)
+    run = Run(s)
+    sup = run.loop.receiver.pointing.supervisor
+    periods = []
+    tick, command, scan_deg = sup.tick, sup.command, sup.scan_deg
+
+    def ticked(reading, signal, applied, encoder_rate, gimbal, variance, saturated=False):
+        periods.append([(reading, signal, list(applied), encoder_rate, gimbal, variance,
+                         saturated), None, None])
+        return tick(reading, signal, applied, encoder_rate, gimbal, variance, saturated)
+
+    def commanded(decided, rate_now):
+        periods[-1][1] = list(rate_now)
+        return command(decided, rate_now)
+
+    def scanned(k):
+        periods[-1][2] = k
+        return scan_deg(k)
+
+    sup.tick, sup.command, sup.scan_deg = ticked, commanded, scanned
+    run.simulate()
+    assert sup.compiled_period is None and all(p[1] is not None for p in periods)
+    return tuple(tuple(p) for p in periods)
+
+
+@pytest.mark.parametrize("layout, scintillation, gated", [
+    ("two axes", 0.0, 0), ("target motion", 0.0, 0), ("circular scan", 0.0, 0),
+    ("two axes", 0.05, 50), ("target motion", 0.01, 30), ("circular scan", 0.2, 3)])
+def test_the_compiled_period_keeps_a_recorded_run_s_numbers_and_states(layout, scintillation,
+                                                                       gated):
+    """The supervisor's inputs of a real run (20 s of the loop on its Python methods: the
+    first-light fit, the tracking of a swaying transmitter, the scan's turns; with
+    scintillation, moves gated against the fading and losses) replayed into a compiled and
+    a reference supervisor built alike: every period's tick, u, next scan and state the
+    same, the compiled call taking most periods (around the tracker's own step for the
+    target-motion and circular-scan trackers)."""
+    compiled, reference = _twins(layout, 20.0, scintillation)
+    taken = collections.Counter()
+    for k, (args, rate_now, k_next) in enumerate(_recorded(layout, 20.0, scintillation)):
+        reading, signal, applied, _, gimbal, variance, saturated = args
+        outputs = []
+        for sup in (compiled, reference):
+            got = None
+            if sup.compiled_period is not None:
+                got = sup.compiled_period(sup, reading, signal, list(applied), gimbal,
+                                          variance, saturated, list(rate_now), k_next,
+                                          sup.period_plan)
+                taken["whole" if got is not None and got[1] is not None else
+                      "declined" if got is None else "command left"] += 1
+            if got is None:
+                decided = sup.tick(*args[:2], list(applied), *args[3:])
+                got = decided, sup.command(decided, list(rate_now)), sup.scan_deg(k_next)
+            elif got[1] is None:
+                got = got[0], sup.command(got[0], list(rate_now)), sup.scan_deg(k_next)
+            outputs.append(got)
+        (ta, ua, sa), (tb, ub, sb) = outputs
+        assert _canon(ta) == _canon(tb), f"period {k}: the tick"
+        assert _canon(list(ua)) == _canon(list(ub)), f"period {k}: u"
+        assert _canon(sa) == _canon(sb), f"period {k}: the scan"
+        assert _state(compiled) == _state(reference), f"period {k}: the state"
+    assert taken["whole"] > 80 and taken["declined"] > 5 and compiled.gated >= gated
+
+
 @pytest.mark.parametrize("name, seconds", [("default", 16.0), ("turbulence", 16.0),
-                                           ("blockage", 20.0)])
+                                           ("blockage", 20.0), ("two_axis", 20.0)])
 def test_the_loop_writes_the_same_trace_with_the_period_compiled_or_not(
         name, seconds, monkeypatch):
     from uwoc_mj import scenario as sc
@@ -188,26 +358,32 @@ def test_the_loop_writes_the_same_trace_with_the_period_compiled_or_not(
         sb.losses, sb.divergences, sb.gated, sb.refits)
 
 
-@pytest.mark.parametrize("where, name", [("tracker", "step"), ("tracker", "scan_deg"),
-                                         ("filter", "step"), ("controller", "command"),
-                                         ("StateFeedback", "command"), ("Supervisor", "tick"),
-                                         ("Supervisor", "command"), ("TurnFading", "update")])
-def test_a_replaced_method_turns_the_compiled_period_off(where, name, monkeypatch):
+@pytest.mark.parametrize("axes, where, name", [
+    (1, "tracker", "step"), (1, "tracker", "scan_deg"), (1, "filter", "step"),
+    (1, "controller", "command"), (1, "StateFeedback", "command"), (1, "Supervisor", "tick"),
+    (1, "Supervisor", "command"), (1, "TurnFading", "update"), (2, "tracker", "step"),
+    (2, "tracker", "_axes"), (2, "filter", "_step_two_axis"), (2, "filter", "_updated"),
+    (2, "TwoAxisEKF", "_updated"), (2, "tilt controller", "command"),
+    (2, "Supervisor", "_residual")])
+def test_a_replaced_method_turns_the_compiled_period_off(axes, where, name, monkeypatch):
     """A method the compiled call does the work of, replaced on its object (a recording
     wrapper, as tests/test_gimbal.py's) or on its class (a patch, as tests/test_loop.py's),
     is called: the period runs the Python methods."""
     from uwoc_mj.tracking import supervisor as module
     from uwoc_mj.tracking.control import StateFeedback
     from uwoc_mj.tracking.turn_fading import TurnFading
+    from uwoc_mj.tracking.two_axis_ekf import TwoAxisEKF
 
-    run = Run(scenario(duration_s=1.0))
+    sections = {"receiver": {"axes": ["pan", "tilt"]}} if axes == 2 else {}
+    run = Run(scenario(duration_s=1.0, **sections))
     end = run.loop.receiver
     end.begin()
     sup = end.pointing.supervisor
-    assert sup.compiled_period is not None
+    assert sup.compiled_period is not None and sup.n_axes == axes
     owners = {"tracker": sup.tracker, "filter": sup.tracker.ekf,
-              "controller": sup.controllers[0], "StateFeedback": StateFeedback,
-              "Supervisor": module.Supervisor, "TurnFading": TurnFading}
+              "controller": sup.controllers[0], "tilt controller": sup.controllers[-1],
+              "StateFeedback": StateFeedback, "Supervisor": module.Supervisor,
+              "TurnFading": TurnFading, "TwoAxisEKF": TwoAxisEKF}
     owner = owners[where]
     original = getattr(owner, name)
     if isinstance(owner, type):
