@@ -4,7 +4,9 @@ Runs one turbulent zoo case (``benchmarks/zoo_turbulence.py``'s draw, 60 s) with
 tracker and with the gimbal left still, and prints, for each period within ``--before``
 periods of one the tracker is out of view while the still gimbal is in: t (s), the
 supervisor's drive, the posterior's pointing error phi = G - b and its std (deg, pan), the
-turn's SNR (``BeliefTracker.turn_snr()``), the gate's verdict (``supports_move``: True a
+turn's SNR (``BeliefTracker.turn_snr()``) and its SNR against the fading's white part alone
+(``white_turn_snr()``: a moving transmitter's walk left out), whether the gimbal is held as
+a still gimbal (``held_still``: H), the gate's verdict (``supports_move``: True a
 move supported, False held, - not asked), the command u sent (deg per period, eq. 6), the
 gimbal's rate in force (deg per period), the axis's true error phi (deg, the trace's
 ``phi_rad``) and the still gimbal's, the scan's offset psi (deg) and the pointing loss (dB)
@@ -34,7 +36,8 @@ import zoo_turbulence  # noqa: E402 - the zoo's turbulent cases, the report half
 
 def gate_rows(table: dict) -> tuple[list[dict], dict]:
     """(one row per supervisor command of the belief tracker's run of ``table``, the run's
-    trace): the posterior's pan phi and std (deg), turn_snr, the gate's verdict and u."""
+    trace): the posterior's pan phi and std (deg), turn_snr and white_turn_snr, whether the
+    gimbal is held as a still gimbal, the gate's verdict and u."""
     import uwoc_mj
     from uwoc_mj.tracking import supervisor
     from uwoc_mj.tracking.belief import BeliefTracker
@@ -53,7 +56,8 @@ def gate_rows(table: dict) -> tuple[list[dict], dict]:
         t = self.tracker
         rows.append({"drive": tick.drive, "u": float(u[0]), "rate": float(rate_now_deg[0]),
                      "phi_hat": float(t.G[0] - t.mean[0]), "std": math.sqrt(t.var[0]),
-                     "snr": float(t.turn_snr()), "verdict": verdict[0]})
+                     "snr": float(t.turn_snr()), "white_snr": float(t.white_turn_snr()),
+                     "still": bool(t.held_still), "verdict": verdict[0]})
         return u
 
     table = json.loads(json.dumps(table))
@@ -92,13 +96,14 @@ def main() -> None:
     seen, still_seen = loss < zoo.IN_VIEW_LOSS_DB, still_loss < zoo.IN_VIEW_LOSS_DB
     print(f"zoo seed {args.zoo_seed} case {args.case}: in view {seen.mean():.3f}, still "
           f"{still_seen.mean():.3f}; lost periods {lost.tolist()}")
-    print("   k    t_s  drive    phi_hat   std  turn_snr gate      u    rate  phi  still_phi"
-          "    psi  loss_dB still_dB")
+    print("   k    t_s  drive    phi_hat   std  turn_snr white   H gate      u    rate  phi"
+          "  still_phi    psi  loss_dB still_dB")
     for k in shown:
         r = rows[k]
         gate = "-" if r["verdict"] is None else str(r["verdict"])
         print(f"{k:4d} {tr['t_s'][k]:6.2f}  {r['drive']:7s} {r['phi_hat']:7.2f} {r['std']:5.2f}"
-              f"  {r['snr']:6.3f}  {gate:5s} {r['u']:7.2f} {r['rate']:6.2f} {phi[k]:6.2f}"
+              f"  {r['snr']:6.3f} {min(r['white_snr'], 999.0):6.3f}  {'H' if r['still'] else '-'}"
+              f" {gate:5s} {r['u']:7.2f} {r['rate']:6.2f} {phi[k]:6.2f}"
               f" {still_phi[k]:7.2f} {psi[k]:7.2f} {loss[k]:7.2f} {still_loss[k]:7.2f}")
     print("periods with a change of rate commanded (u + rate not zero):")
     for k, r in enumerate(rows):

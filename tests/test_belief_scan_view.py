@@ -288,3 +288,111 @@ def test_a_fit_read_on_the_fadings_side_does_not_carry_the_circle_past_the_stop(
     assert np.all(still["in_view"] == 1)
     tr = uwoc_mj.simulate(NEW_USER_FADING).trace
     assert np.all(tr["in_view"] == 1)
+
+
+def _at_rest(t: BeliefTracker, n: int) -> None:
+    """n periods of a gimbal at rest (u and its rate 0: a hold), a coast each."""
+    for _ in range(n):
+        t.coast([0.0] * t.n_axes, [0.0] * t.n_axes)
+
+
+def test_held_a_turn_under_the_channels_fading_the_gimbal_is_a_still_gimbal():
+    """A fading that swamps the turn (turn_snr below PULL_IN_TURN_SNR: D_m raised a
+    hundredfold), all of it the white part a turn's trend cannot take out (white_turn_snr
+    below FADING_INFLATION_TURN_SNR): once the gimbal has been at rest a whole turn
+    (HELD_STILL_PERIODS), the circle is at rest on the axis and every move is refused, a move
+    the posterior supported a period before too; the circle and the gate are back the first
+    period the gimbal turns, and once the turn's signal over D_m rises to the threshold."""
+    t = _believing(1, [12.0], 8.0)
+    t._d1 *= 100.0
+    t.white = 0.5 * t._d1
+    assert t.turn_snr() < belief.PULL_IN_TURN_SNR
+    assert t.white_turn_snr() < belief.FADING_INFLATION_TURN_SNR
+    _at_rest(t, belief.HELD_STILL_PERIODS - 1)
+    assert not t.held_still
+    assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
+    assert t.supports_move([-12.0], [0.0])  # towards the posterior's mean: let through
+    _at_rest(t, 1)
+    assert t.held_still
+    assert all(t.scan_deg(k) == (0.0, 0.0) for k in range(belief.POINTS_PER_CIRCLE))
+    assert not t.supports_move([-12.0], [0.0])
+    _at_rest(t, 3 * belief.HELD_STILL_PERIODS)
+    assert t.held_still and not t.supports_move([-12.0], [0.0])
+    t.coast([1.0], [0.0])  # the gimbal turns over the coming period (a search's step)
+    assert not t.held_still
+    assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
+    _at_rest(t, belief.HELD_STILL_PERIODS)
+    assert t.held_still
+    t._d1 /= 100.0  # the turn's signal back above the threshold
+    assert t.turn_snr() >= belief.PULL_IN_TURN_SNR
+    _at_rest(t, 1)
+    assert not t.held_still
+    # Two axes alike.
+    two = _believing(2, [9.0, -7.0], 8.0)
+    two._d1 *= 100.0
+    two.white = 0.5 * two._d1
+    _at_rest(two, belief.HELD_STILL_PERIODS)
+    assert two.held_still and two.scan_deg(2) == (0.0, 0.0)
+
+
+def test_a_fading_that_is_the_transmitters_walk_keeps_the_circle_and_the_gate():
+    """The same D_m, but a walk (no white part, then one under the turn's signal: a moving
+    transmitter's beam, a gain that the turn's trend takes out, white_turn_snr at least
+    FADING_INFLATION_TURN_SNR): at rest for many turns the gimbal is not held as a still
+    gimbal; the circle keeps the first-light turn's 10 deg and the gate decides as it did."""
+    t = _believing(1, [12.0], 8.0)
+    t._d1 *= 100.0
+    t.white = 0.0
+    assert t.turn_snr() < belief.PULL_IN_TURN_SNR and t.white_turn_snr() == math.inf
+    _at_rest(t, 10 * belief.HELD_STILL_PERIODS)
+    assert not t.held_still
+    assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
+    assert t.supports_move([-12.0], [0.0])
+    t.white = 0.9 * t.turn_signal()  # 2 w = 1.8 |h|^2: a turn still says half its signal
+    assert t.white_turn_snr() >= belief.FADING_INFLATION_TURN_SNR
+    _at_rest(t, belief.HELD_STILL_PERIODS)
+    assert not t.held_still
+    # A lens's circle rides its edge: never held this way.
+    lens = BeliefTracker(n_axes=1, half_fov_deg=3.0, response=_lens, scan_reach_deg=5.0)
+    lens.start_from(1.0, [0.5], 0.5)
+    lens._d1_prior_weight = 0.0
+    lens._d1 *= 1e4
+    lens.white = 0.5 * lens._d1
+    _at_rest(lens, 10 * belief.HELD_STILL_PERIODS)
+    assert not lens.held_still
+
+
+#: Zoo seed 2030's case 128 (a tuning case of benchmarks/zoo_turbulence.py), its first 8 s:
+#: the bare photodiode on the pan axis started 16.7 deg off a transmitter swaying 1.23 m at
+#: 9.9 m under scintillation (sigma_I^2 0.149, 1.77 s coherence). The gimbal turns twice
+#: towards it (1.6 s, 2.3 s), then the gate holds it while the sway carries the transmitter
+#: 21 deg off the axis; main at 89941c2 kept the 10 deg circle there and its far point was
+#: out of view 3 periods (6.3-6.5 s) where the still gimbal kept the light.
+SWAY_UNDER_FADING = {
+    "name": "zoo_2030_128", "seed": 635, "duration_s": 8.0,
+    "water": {"preset": "pure_sea", "current_m_s": [0.0, 0.0, 0.0],
+              "surface_z_m": 28.6215079573084},
+    "transmitter": {"position_m": [9.903930433745955, 0.0, 2.0],
+                    "wavelength_nm": 540.88246681087, "beam": "lambertian",
+                    "half_power_angle_deg": 19.899225720146823,
+                    "optical_power_w": 0.1431077667522019,
+                    "drift": {"kind": "sway", "amplitude_m": [0.0, 1.2275907003043467, 0.0],
+                              "period_s": 8.492764162304924}},
+    "receiver": {"optics": "bare", "axes": ["pan"], "initial_pan_deg": 16.72434751829743},
+    "channel": {"model": "physical", "scintillation_index": 0.1491053284025426,
+                "coherence_time_s": 1.7655793241824984},
+    "estimator": {"kind": "belief"}, "controller": {"kind": "lqr"},
+}
+
+
+def test_a_gimbal_held_under_the_channels_fading_is_in_view_as_the_still_gimbal():
+    """SWAY_UNDER_FADING: in view all 8 s, as the still gimbal; the gimbal is held (the
+    trace's lock_state HELD) with the scan stage at rest for the periods main lost."""
+    still = uwoc_mj.simulate(SWAY_UNDER_FADING, overrides=STILL_GIMBAL).trace
+    assert np.all(still["in_view"] == 1)
+    tr = uwoc_mj.simulate(SWAY_UNDER_FADING).trace
+    assert np.all(tr["in_view"] == 1)
+    lost_on_main = (tr["t_s"] > 6.25) & (tr["t_s"] < 6.55)
+    assert lost_on_main.sum() == 3
+    assert np.all(np.abs(tr["psi_rad"][lost_on_main]) < 1e-5)  # the stage at rest (10 deg: 0.17)
+    assert np.all(tr["lock_state"][lost_on_main] == 4)

@@ -31,6 +31,7 @@ def test_the_gate_is_read_once_a_period_and_the_run_is_the_same(tool):
     assert np.array_equal(u, trace["u"]) and np.any(u != 0.0)
     assert {type(r["verdict"]) for r in rows} <= {bool, type(None)}
     assert all(r["std"] > 0.0 for r in rows)
+    assert all(r["white_snr"] > 0.0 and type(r["still"]) is bool for r in rows)
 
 
 def test_the_2026_report_half_is_not_run(tool, monkeypatch):

@@ -247,6 +247,16 @@ FADING_STD_INFLATION = 1.5
 #: half fields of view (:meth:`BeliefTracker.first_light_scan_deg`): the fit's turn stays in
 #: view for a transmitter within 1 - FIT_RADIUS_FOVS of the half field of view.
 FIT_RADIUS_FOVS = 1.0 / 3.0
+#: Where the response has no edge within the stage's reach, the gimbal held still: once it has
+#: been at rest (no rate commanded) for HELD_STILL_PERIODS periods, a whole turn of the
+#: circle, under a fading that swamps the turn (:meth:`BeliefTracker.turn_snr` under
+#: :data:`PULL_IN_TURN_SNR`, measured) whose white part, the part a turn's trend cannot take
+#: out, is the channel's (the turn's signal under :data:`FADING_INFLATION_TURN_SNR` of it
+#: alone, :meth:`BeliefTracker.white_turn_snr`: a moving transmitter's level, a walk, raises
+#: D_m, not the white part), the gimbal is a still gimbal (:attr:`BeliefTracker.held_still`):
+#: the circle at rest on the axis and every move refused, until the turn's signal rises to
+#: :data:`PULL_IN_TURN_SNR`, the gimbal turns (a search) or a fit starts the belief again.
+HELD_STILL_PERIODS = POINTS_PER_CIRCLE
 
 
 #: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
@@ -594,6 +604,9 @@ class BeliefTracker(TrackerKind):
         self._log_gain = None
         self.G = [0.0] * n
         self._g_next = [0.0] * n
+        # The periods in a row the gimbal has been at rest, and whether it is held as a still
+        # gimbal (:attr:`held_still`).
+        self._rest_periods, self.held_still = 0, False
         self._lay_grid([0.0] * n, [MAX_SPAN_FOVS * self.hf] * n)
         self.W = np.full((self.n_points,) * n, 1.0 / self.n_points ** n)
         self._moments()
@@ -922,7 +935,10 @@ class BeliefTracker(TrackerKind):
         yet measured (:data:`PULL_IN_TURN_SNR`), the point at most :data:`FIT_RADIUS_FOVS`
         half fields of view off the axis (:attr:`margin_deg` is never less), its direction
         kept: the detector then sees a transmitter within R - that radius of
-        the axis, whatever the posterior says."""
+        the axis, whatever the posterior says; on the axis while the gimbal is held as a
+        still gimbal (:attr:`held_still`)."""
+        if self.held_still:
+            return 0.0, 0.0
         snr = self.turn_snr()
         if snr < PULL_IN_TURN_SNR or not self._turn_fading()[1]:
             a = math.hypot(pan, tilt)
@@ -943,6 +959,35 @@ class BeliefTracker(TrackerKind):
             return 0.0, 0.0
         t = min(1.0, max(0.0, (math.sqrt(disc) - ue) / a2))
         return t * pan, t * tilt
+
+    def _hold_still(self) -> None:
+        """Whether the gimbal is held as a still gimbal from the coming period
+        (:attr:`held_still`, :data:`HELD_STILL_PERIODS`), after each period's update: where
+        the response has no edge within the stage's reach, set once the gimbal has been at
+        rest a whole turn under a fading that swamps the turn (:meth:`turn_snr` under
+        :data:`PULL_IN_TURN_SNR`, measured) and whose white part alone does
+        (:meth:`white_turn_snr` under :data:`FADING_INFLATION_TURN_SNR`); cleared when the
+        gimbal turns, or the turn's signal over D_m rises to :data:`PULL_IN_TURN_SNR` or
+        the fading is not measured. Under such a fading the circle's samples carry no
+        bearing a move can be made on (the supervisor's light test holds them), only its
+        far point's crossings of the stop: each a period out of view where a still gimbal
+        is in view (docs/trackers.md)."""
+        if self.rides_edge or not self.scan:
+            return
+        if self._rest_periods == 0 or not self._turn_fading()[1] or \
+                self.turn_snr() >= PULL_IN_TURN_SNR:
+            self.held_still = False
+        elif not self.held_still and self._rest_periods >= HELD_STILL_PERIODS:
+            self.held_still = self.white_turn_snr() < FADING_INFLATION_TURN_SNR
+
+    def white_turn_snr(self) -> float:
+        """The :meth:`turn_signal` over the fading's white part's mean square change over
+        a turn, 2 w (:meth:`_fading_python`'s split of D_m and D_2m into a walk and a white
+        part): what a turn can say of the bearing against the fading its trend cannot take
+        out. A gain that walks (a moving transmitter's beam, a slow fading) raises D_m and
+        :meth:`turn_snr`'s denominator, not this one's. inf where the white part is 0."""
+        white = 2.0 * self.white
+        return self.turn_signal() / white if white > 0.0 else math.inf
 
     def _margin_deg(self, table: ResponseTable) -> float:
         """The off-axis angle (deg) whose pointing loss spends the link's margin
@@ -996,6 +1041,7 @@ class BeliefTracker(TrackerKind):
         self.P_L = START_GAIN_VARIANCE
         self._gain_unknown = False
         self._residuals = []
+        self._rest_periods, self.held_still = 0, False
         self._update_confidence()
 
     def _gaussian(self, mean, std, log_gain: float) -> None:
@@ -1023,15 +1069,18 @@ class BeliefTracker(TrackerKind):
         """No usable sample: predict only."""
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
         self._advance(u_prev, g)
+        self._rest_periods = 0 if any(self._g_next) else self._rest_periods + 1
         self._moments()
         self._residuals = []
         self.nis = math.nan
         self._finish()
+        self._hold_still()
         return self.x
 
     def step(self, reading, u_prev) -> np.ndarray:
         """Predict over the period that ended, then take this period's sample."""
         self._advance(u_prev, reading.gimbal_rate_deg)
+        self._rest_periods = 0 if any(self._g_next) else self._rest_periods + 1
         # The level's surprise is the bearing's where the level is what the bearing is read
         # from; with a quadrant detector's differences it is not (its sum is flat), and the
         # predictive NIS of the sum alone, large while the gain is learnt, would widen the
@@ -1060,6 +1109,7 @@ class BeliefTracker(TrackerKind):
         self._learn_process(motion_nis)
         self.nis = motion_nis
         self._finish()
+        self._hold_still()
         return self.x
 
     # ---- the gating -------------------------------------------------------------------
@@ -1078,7 +1128,8 @@ class BeliefTracker(TrackerKind):
         less than :attr:`view_margin` (``light_evidence.py``); :attr:`sure_in_view` whether
         U_hold >= :data:`SURE_IN_VIEW` (the transmitter off the view with less probability
         than the likelihood gives a sample no bearing explains, ``outlier``): the
-        supervisor holds there through a loss of light that follows soon after."""
+        supervisor holds there through a loss of light that follows soon after. While the
+        gimbal is held as a still gimbal (:attr:`held_still`) every move is refused."""
         table, table_amplitude, flat_r2 = self._in_view_table(self.amplitude_deg)
         if self._native is not None:  # _gate_positions and _fractions, one compiled call
             reach = self.in_view_deg + table_amplitude
@@ -1093,11 +1144,11 @@ class BeliefTracker(TrackerKind):
         if fractions is None:
             self.view_gain = 0.0
             self.sure_in_view = True
-            return True
+            return not self.held_still
         u_move, u_hold = fractions
         self.view_gain = u_move - u_hold
         self.sure_in_view = u_hold >= SURE_IN_VIEW
-        return self._decide(u_move, u_hold)
+        return not self.held_still and self._decide(u_move, u_hold)
 
     def _gate_positions(self, u_deg, rate_now_deg, flat_r2: float):
         """:meth:`supports_move`'s (move, hold): per axis the gimbal's axis relative to the
