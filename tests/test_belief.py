@@ -18,7 +18,6 @@ import uwoc_mj
 from uwoc_mj.scenario import Gimbal
 from uwoc_mj.sim.end import eq6_rates
 from uwoc_mj.sim.gimbal import Servo, compensates
-from uwoc_mj.tracking import belief
 from uwoc_mj.tracking.belief import OUTLIER, BeliefTracker
 from uwoc_mj.tracking.readings import Reading
 from uwoc_mj.tracking.trackers import TRACKERS, make_tracker_controllers
@@ -679,24 +678,19 @@ def _focused(theta_deg: float) -> float:
     return 0.5 * (1.0 - math.tanh((theta_deg - 1.1) / 0.075))
 
 
-def test_strong_slow_fading_no_longer_walks_the_gimbal_off_a_still_transmitter(monkeypatch):
+def test_strong_slow_fading_no_longer_walks_the_gimbal_off_a_still_transmitter():
     """The bare photodiode on a still transmitter under strong slow fading (sigma_I^2 =
     0.28, a coherence of two turns of the scan): the belief reads the fading as pointing and,
-    without the light's check (and without the still gimbal's hold under the channel's
-    fading: ``HELD_STILL_PERIODS`` out of reach), the gimbal walks out of the 30 deg view (in
-    view less of the time than the still gimbal in both seeds); with the light's check, the
-    samples never show light elsewhere beyond what the fading can, the posterior never says
-    the view needs a move, and the gimbal is in view exactly as long as the still one; with
-    the hold alone (no light's check), as long too."""
+    without the light's check, the gimbal walks out of the 30 deg view (in view less of the
+    time than the still gimbal in both seeds); with it, the samples never show light
+    elsewhere beyond what the fading can, the posterior never says the view needs a move,
+    and the gimbal is in view exactly as long as the still one."""
     for seed in (0, 1):
         still, _ = _closed_loop(seed, still=True)
-        with monkeypatch.context() as m:
-            m.setattr(belief, "HELD_STILL_PERIODS", 10 ** 9)
-            walked, _ = _closed_loop(seed, evidence=False)
-        alone, _ = _closed_loop(seed, evidence=False)
+        walked, _ = _closed_loop(seed, evidence=False)
         held, supervisor = _closed_loop(seed)
         assert walked < still
-        assert held == alone == still == 1.0
+        assert held == still == 1.0
         assert supervisor.gated > 0
 
 

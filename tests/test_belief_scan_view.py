@@ -35,12 +35,14 @@ def _lens(theta_deg: float) -> float:
     return 0.5 * (1.0 - math.tanh((theta_deg - 2.5) / 0.3))
 
 
-def _believing(n_axes: int, error_deg, std_deg: float, measured: bool = True) -> BeliefTracker:
+def _believing(n_axes: int, error_deg, std_deg: float, measured: bool = True,
+               hold_still: bool = False) -> BeliefTracker:
     """A bare-photodiode belief whose posterior puts the transmitter ``error_deg`` (per axis)
     off the gimbal's axis with std ``std_deg``, still (no rate); ``measured``: the fading
     taken as measured by a turn of samples, at its prior's value (the prior's weight in the
     running mean gone)."""
-    t = BeliefTracker(n_axes=n_axes, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
+    t = BeliefTracker(n_axes=n_axes, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0,
+                      hold_still=hold_still)
     t.start_from(1.0, error_deg, std_deg)
     if measured:
         t._d1_prior_weight = 0.0
@@ -303,7 +305,7 @@ def test_held_a_turn_under_the_channels_fading_the_gimbal_is_a_still_gimbal():
     (HELD_STILL_PERIODS), the circle is at rest on the axis and every move is refused, a move
     the posterior supported a period before too; the circle and the gate are back the first
     period the gimbal turns, and once the turn's signal over D_m rises to the threshold."""
-    t = _believing(1, [12.0], 8.0)
+    t = _believing(1, [12.0], 8.0, hold_still=True)
     t._d1 *= 100.0
     t.white = 0.5 * t._d1
     assert t.turn_snr() < belief.PULL_IN_TURN_SNR
@@ -328,7 +330,7 @@ def test_held_a_turn_under_the_channels_fading_the_gimbal_is_a_still_gimbal():
     _at_rest(t, 1)
     assert not t.held_still
     # Two axes alike.
-    two = _believing(2, [9.0, -7.0], 8.0)
+    two = _believing(2, [9.0, -7.0], 8.0, hold_still=True)
     two._d1 *= 100.0
     two.white = 0.5 * two._d1
     _at_rest(two, belief.HELD_STILL_PERIODS)
@@ -340,7 +342,7 @@ def test_a_fading_that_is_the_transmitters_walk_keeps_the_circle_and_the_gate():
     transmitter's beam, a gain that the turn's trend takes out, white_turn_snr at least
     FADING_INFLATION_TURN_SNR): at rest for many turns the gimbal is not held as a still
     gimbal; the circle keeps the first-light turn's 10 deg and the gate decides as it did."""
-    t = _believing(1, [12.0], 8.0)
+    t = _believing(1, [12.0], 8.0, hold_still=True)
     t._d1 *= 100.0
     t.white = 0.0
     assert t.turn_snr() < belief.PULL_IN_TURN_SNR and t.white_turn_snr() == math.inf
@@ -353,7 +355,8 @@ def test_a_fading_that_is_the_transmitters_walk_keeps_the_circle_and_the_gate():
     _at_rest(t, belief.HELD_STILL_PERIODS)
     assert not t.held_still
     # A lens's circle rides its edge: never held this way.
-    lens = BeliefTracker(n_axes=1, half_fov_deg=3.0, response=_lens, scan_reach_deg=5.0)
+    lens = BeliefTracker(n_axes=1, half_fov_deg=3.0, response=_lens, scan_reach_deg=5.0,
+                         hold_still=True)
     lens.start_from(1.0, [0.5], 0.5)
     lens._d1_prior_weight = 0.0
     lens._d1 *= 1e4
@@ -381,7 +384,7 @@ SWAY_UNDER_FADING = {
     "receiver": {"optics": "bare", "axes": ["pan"], "initial_pan_deg": 16.72434751829743},
     "channel": {"model": "physical", "scintillation_index": 0.1491053284025426,
                 "coherence_time_s": 1.7655793241824984},
-    "estimator": {"kind": "belief"}, "controller": {"kind": "lqr"},
+    "estimator": {"kind": "belief", "hold_still": True}, "controller": {"kind": "lqr"},
 }
 
 
@@ -396,3 +399,17 @@ def test_a_gimbal_held_under_the_channels_fading_is_in_view_as_the_still_gimbal(
     assert lost_on_main.sum() == 3
     assert np.all(np.abs(tr["psi_rad"][lost_on_main]) < 1e-5)  # the stage at rest (10 deg: 0.17)
     assert np.all(tr["lock_state"][lost_on_main] == 4)
+    # Off by default (a walk held still is not followed: docs/trackers.md): as main then.
+    default = uwoc_mj.simulate(SWAY_UNDER_FADING,
+                               overrides={"estimator.hold_still": False}).trace
+    assert np.sum(default["in_view"][lost_on_main] == 0) == 3
+
+
+def test_the_hold_is_off_unless_asked():
+    """A tracker made without the key never holds the gimbal as a still gimbal, whatever
+    the fading: the circle keeps its turn."""
+    t = _believing(1, [12.0], 8.0)
+    t._d1 *= 100.0
+    t.white = 0.5 * t._d1
+    _at_rest(t, 3 * belief.HELD_STILL_PERIODS)
+    assert not t.held_still and t.supports_move([-12.0], [0.0])

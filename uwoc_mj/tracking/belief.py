@@ -444,6 +444,11 @@ class BeliefTracker(TrackerKind):
         grid_points: int = param(31, lo=11, hi=201,
                                  doc="points of the belief's grid per axis (one axis: twice "
                                  "as many, less one)")
+        hold_still: bool = param(
+            False, doc="under a fading that swamps the scan's turn, hold the gimbal as a still "
+            "gimbal (circle and moves stopped) once it has rested a turn: never in view less "
+            "than a still gimbal there, but a transmitter that walks off is not followed "
+            "(docs/trackers.md, 'The held gimbal made a still gimbal')")
 
     reacquires_on_first_light = True
     #: The strongest sigma_I^2 the zoo draws (benchmarks/zoo.py); how it fares there is in
@@ -487,7 +492,7 @@ class BeliefTracker(TrackerKind):
                    encoder_step_deg=context.encoder_step_deg,
                    grid_points=config.grid_points,
                    r=0.0 if config.r_diag is None else float(config.r_diag[0]),
-                   link_margin_db=context.link_margin_db)
+                   link_margin_db=context.link_margin_db, hold_still=config.hold_still)
 
     def __init__(self, *, n_axes: int = 2, half_fov_deg: float = 3.0,
                  response: Callable[[float], float] | None = None,
@@ -498,7 +503,8 @@ class BeliefTracker(TrackerKind):
                  white_variance: float = WHITE_PRIOR,
                  bearing_walk_deg: float | None = None, rate_walk_deg: float | None = None,
                  rate_prior_deg: float | None = None, outlier: float = OUTLIER,
-                 kernel: str = "c", link_margin_db: float | None = None) -> None:
+                 kernel: str = "c", link_margin_db: float | None = None,
+                 hold_still: bool = False) -> None:
         if n_axes not in (1, 2):
             raise ValueError(f"n_axes must be 1 or 2, got {n_axes}")
         if kernel not in (belief_native.COMPILED, "numpy"):
@@ -516,6 +522,9 @@ class BeliefTracker(TrackerKind):
         self.r = float(r)
         self.learn = bool(learn)
         self.outlier = float(outlier)
+        #: Whether the gimbal may be held as a still gimbal (:meth:`_hold_still`; the
+        #: ``hold_still`` key, off by default: docs/trackers.md).
+        self.may_hold_still = bool(hold_still)
         self.n_points = int(grid_points) if n_axes == 2 else 2 * int(grid_points) - 1
         self._log_g_nodes = np.zeros((self.n_points,) * n_axes)
         # belief.c's update writes each node's standardised predictive residual here.
@@ -980,7 +989,7 @@ class BeliefTracker(TrackerKind):
         bearing a move can be made on (the supervisor's light test holds them), only its
         far point's crossings of the stop: each a period out of view where a still gimbal
         is in view (docs/trackers.md)."""
-        if self.rides_edge or not self.scan:
+        if not self.may_hold_still or self.rides_edge or not self.scan:
             return
         if self._rest_periods == 0 or not self._turn_fading()[1] or \
                 self.turn_snr() >= PULL_IN_TURN_SNR:
