@@ -3,10 +3,11 @@ belief tracker's grid arithmetic, uwoc_mj.tracking._belief, the Kalman filters' 
 and update, uwoc_mj.tracking._kalman, the lens and quadrant receivers' responses,
 uwoc_mj.optics._receivers, the channel's geometry and ray casts, uwoc_mj.optics._channel, and
 the closed loop's per-tick helpers (the servo command stage, the trace row's writes, the
-drifts' and the thruster pilot's periods), uwoc_mj.sim._tick. None links against libmujoco:
-_channel and _tick call MuJoCo's own functions (mj_ray, mju_quat2Mat, mju_subQuat) through
-the addresses uwoc_mj/optics/channel_native.py finds in the libmujoco the mujoco package
-loaded, with _channel's record of the MuJoCo headers it was compiled against checked first.
+drifts' and the thruster pilot's periods, a whole period's physics), uwoc_mj.sim._tick. None
+links against libmujoco: _channel and _tick call MuJoCo's own functions (mj_ray,
+mju_quat2Mat, mju_subQuat, mj_step1, mj_step2, mj_step) through the addresses
+uwoc_mj/optics/channel_native.py finds in the libmujoco the mujoco package loaded, with the
+record of the MuJoCo headers they were compiled against checked first.
 
 Everything else is in pyproject.toml. ``pip install .`` (and the wheel it builds) compiles it;
 a checkout used in place (PYTHONPATH) builds it with ``python setup.py build_ext --inplace``.
@@ -74,7 +75,8 @@ setup(
                 ("py_buffer.h", "py_math.h")),
         plain_c("uwoc_mj.optics._channel", ["optics/channel.c", "optics/channel_module.c"],
                 ("py_buffer.h", "py_math.h")),
-        plain_c("uwoc_mj.sim._tick", ["sim/servo_command.c", "sim/tick_module.c"],
+        plain_c("uwoc_mj.sim._tick", ["sim/servo_command.c", "sim/tick_module.c",
+                                               "sim/stepper.c"],
                 ("py_buffer.h", "py_math.h")),
     ],
     cmdclass={"build_ext": BuildExt},

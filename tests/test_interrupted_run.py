@@ -76,9 +76,11 @@ def test_an_interrupted_runs_metrics_and_message_describe_its_last_row(tmp_path,
 
 def test_ctrl_c_between_ticks_reports_the_last_rows_time(monkeypatch):
     # Ctrl-C acts when mj_step returns to Python: between ticks, mid-period, MuJoCo's clock
-    # is past the last row's time by part of a period.
+    # is past the last row's time by part of a period. (The loop's Python methods, which
+    # call mj_step through the binding: the compiled period calls MuJoCo from C, below.)
     s = Scenario(duration_s=3.0)
     loop = ClosedLoop(World(s), np.random.default_rng(0))
+    loop._period_stepper = lambda: None
     real_step = loop_module.mujoco.mj_step
     stop_s = (STOP_TICK + 0.5) * s.controller.period_s
 
@@ -93,6 +95,38 @@ def test_ctrl_c_between_ticks_reports_the_last_rows_time(monkeypatch):
     assert loop.world.data.time > loop.trace.column("t_s")[-1] + 1e-9
     assert loop.trace.rows == STOP_TICK + 1
     assert loop.sim_time_s == loop.trace.column("t_s")[-1]
+
+
+def test_ctrl_c_after_a_compiled_period_reports_the_last_rows_time():
+    # With the period compiled (sim/stepper.c) Python runs between its physics only in the
+    # tick (the test above, a tick's hook); a signal that lands in the physics acts there or
+    # when the period returns to the loop's Python: MuJoCo's clock is then a whole period
+    # past the last row's time.
+    s = Scenario(duration_s=3.0)
+    loop = ClosedLoop(World(s), np.random.default_rng(0))
+    stop_s = (STOP_TICK + 0.5) * s.controller.period_s
+    real = loop._period_stepper
+
+    def stepper():
+        whole = real()
+        if whole is None:
+            pytest.skip("uwoc_mj.sim._tick is not built")
+
+        def interrupted(tick, lp):
+            done = whole(tick, lp)
+            if lp.world.data.time >= stop_s:
+                raise KeyboardInterrupt
+            return done
+
+        return interrupted
+
+    loop._period_stepper = stepper
+    with pytest.raises(KeyboardInterrupt):
+        loop.run()
+    last_t = loop.trace.column("t_s")[-1]
+    assert loop.trace.rows == STOP_TICK + 1
+    assert loop.world.data.time == pytest.approx(last_t + s.controller.period_s)
+    assert loop.sim_time_s == last_t
 
 
 def test_a_whole_run_still_reports_mujocos_clock():

@@ -7,6 +7,13 @@ fastest of each counts. Every figure is the thread's CPU time (``time.thread_tim
 wall time: on a shared machine the other processes' turns on the core do not count, so the
 ratios hold under load (what load still does, evicting caches and slowing memory, it does to both).
 
+The closed loop steps with MuJoCo's profiling timer off (``sim/mujoco_log.py``'s
+``untimed``: the mujoco package's clock, read some 38 times a step for ``MjData.timer``, which
+nothing in a run reads), and so does the bare stepping it is compared with, so that the ratio
+measures the loop's own cost; ``plain_mj_step_us_per_step`` and ``ratio_to_plain_mj_step``
+compare it with ``mj_step`` as the mujoco package leaves it, its timer on (what a plain Python
+loop of ``mj_step`` costs).
+
 A vehicle's compiled hydrodynamics (motion/native.py) are part of its model's physics: bare
 stepping keeps them (without them the BlueROV2 sinks onto the seabed, and the contacts make
 that a different, dearer simulation). What they cost is measured apart, with gravity off so
@@ -25,6 +32,7 @@ from uwoc_mj.motion import native
 from uwoc_mj.motion.vehicles import VEHICLES
 from uwoc_mj.runner import Run
 from uwoc_mj.scenario import Scenario
+from uwoc_mj.sim.mujoco_log import untimed
 from uwoc_mj.sim.world import vehicle_hulls
 
 
@@ -45,9 +53,13 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
     hydrodynamics = any(VEHICLES.of(config).own_hydrodynamics
                         for config, _ in vehicle_hulls(scenario))
 
-    def bare() -> None:
+    def plain() -> None:  # mj_step as the mujoco package leaves it: its timer on
         world.reset()
         mujoco.mj_step(m, d, steps)
+
+    def bare() -> None:  # as the loop steps the physics: MuJoCo's timer off
+        with untimed():
+            plain()
 
     def weightless(with_forces: bool) -> None:  # the hull stays clear of the seabed either way
         gravity = m.opt.gravity.copy()
@@ -56,20 +68,22 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
         if not with_forces:
             native.uninstall()
         try:
-            mujoco.mj_step(m, d, steps)
+            with untimed():
+                mujoco.mj_step(m, d, steps)
         finally:
             m.opt.gravity[:] = gravity
             native.install()
 
     # Interleaved, so that a burst of load on the machine hits all alike; fastest counts.
-    closed, bare_times, with_forces, without_forces = [], [], [], []
+    closed, bare_times, plain_times, with_forces, without_forces = [], [], [], [], []
     for _ in range(repeats):
         closed.append(_timed(loop.run))
         bare_times.append(_timed(bare))
+        plain_times.append(_timed(plain))
         if hydrodynamics:
             with_forces.append(_timed(lambda: weightless(True)))
             without_forces.append(_timed(lambda: weightless(False)))
-    closed_s, bare_s = min(closed), min(bare_times)
+    closed_s, bare_s, plain_s = min(closed), min(bare_times), min(plain_times)
     extra = {}
     if hydrodynamics:
         cost_s = max(0.0, min(with_forces) - min(without_forces))
@@ -86,6 +100,8 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
         "bare_us_per_step": 1e6 * bare_s / steps,
         "repeats": repeats,
         "ratio_to_bare_physics": bare_s / closed_s,
+        "plain_mj_step_us_per_step": 1e6 * plain_s / steps,
+        "ratio_to_plain_mj_step": plain_s / closed_s,
         **extra,
     }
 
@@ -95,8 +111,9 @@ def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
     each part of a control period is timed inside a real run (after 49 physics steps the
     caches are cold, and a part costs up to twice what it costs in a tight loop of its own).
 
-    - ``bare``: ``mj_step`` alone; ``split``: the tick's step split as the loop splits it
-      (``mj_step1``, a no-op in place of the tick, ``mj_step2``), beyond bare;
+    - ``bare``: ``mj_step`` alone (MuJoCo's timer off, as the loop steps); ``split``: the
+      periods stepped as the loop steps them (``ClosedLoop.step_period``, compiled where
+      built: ``mj_step1``, a no-op in place of the tick, ``mj_step2``, the rest), beyond bare;
     - ``channel``, ``estimator`` (the tracker's step or coast), ``controller``,
       ``disturbance`` (drift force, current, waves), ``rest_of_tick`` (eq. 6, the scan,
       the trace row and its checks): the tick's parts;
@@ -115,17 +132,23 @@ def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
     def no_op() -> None:
         pass
 
-    def bare() -> None:
+    def bare() -> None:  # MuJoCo's timer off, as the loop steps (run's docstring)
         world.reset()
-        mujoco.mj_step(m, d, steps)
+        with untimed():
+            mujoco.mj_step(m, d, steps)
 
-    def split() -> None:  # as ClosedLoop.run steps: the tick's step in two
+    def split() -> None:  # as ClosedLoop.run steps: a period whole, a no-op for the tick
         world.reset()
-        for _ in range(ticks):
-            mujoco.mj_step1(m, d)
-            no_op()
-            mujoco.mj_step2(m, d)
-            mujoco.mj_step(m, d, steps_per_period - 1)
+        whole = loop._whole  # the compiled period (ClosedLoop.step_period), bound by run()
+        with untimed():
+            for _ in range(ticks):
+                if whole is not None:
+                    whole(no_op, loop)
+                    continue
+                mujoco.mj_step1(m, d)
+                no_op()
+                mujoco.mj_step2(m, d)
+                mujoco.mj_step(m, d, steps_per_period - 1)
 
     timer = PartTimer()
     loop.timer = timer  # the tick's parts, timed by the loop's own hooks

@@ -61,17 +61,31 @@ def mujoco_address(name: str) -> int | None:
     key = f"address:{name}"
     if key not in _loaded:
         found, address = module(), None
-        if found is not None and getattr(found, "mujoco_version", None) == mujoco.mj_version():
-            folder = Path(mujoco.__file__).parent
-            paths = sorted(p for pattern in _LIBRARIES for p in folder.glob(pattern))
-            if paths:
-                try:
-                    function = getattr(ctypes.CDLL(str(paths[0])), name)
-                    address = ctypes.cast(function, ctypes.c_void_p).value
-                except (OSError, AttributeError):
-                    address = None
+        library = libmujoco()
+        if (found is not None and library is not None
+                and getattr(found, "mujoco_version", None) == mujoco.mj_version()):
+            try:
+                address = ctypes.cast(getattr(library, name), ctypes.c_void_p).value
+            except AttributeError:
+                address = None
         _loaded[key] = address
     return _loaded[key]
+
+
+def libmujoco() -> ctypes.CDLL | None:
+    """The libmujoco the mujoco package loaded, opened by ctypes (the same library, not a
+    second copy), or None when its file is not found in the package (looked up once)."""
+    if "library" not in _loaded:
+        library = None
+        folder = Path(mujoco.__file__).parent
+        paths = sorted(p for pattern in _LIBRARIES for p in folder.glob(pattern))
+        if paths:
+            try:
+                library = ctypes.CDLL(str(paths[0]))
+            except OSError:
+                library = None
+        _loaded["library"] = library
+    return _loaded["library"]
 
 
 def mj_ray_address() -> int | None:

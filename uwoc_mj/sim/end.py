@@ -386,6 +386,15 @@ class End:
         if self.gimbal is not None:
             send_second(self._ctrl, self.servo_command, self._act_rate)
 
+    @property
+    def second_goal(self) -> tuple[ServoCommand, tuple[int, int, int, int]] | None:
+        """What :meth:`send_second` writes from: the command stage and the actuators (pan,
+        pan_i, tilt, tilt_i) its second Goal Velocities go to; None without a gimbal."""
+        if self.gimbal is None:
+            return None
+        (pan, pan_i), (tilt, tilt_i) = self._act_rate
+        return self.servo_command, (pan, pan_i, tilt, tilt_i)
+
     # ---- the tick ---------------------------------------------------------------------
     def tick(self, k: int, row, timer=None) -> Measurement:
         """Control period k: measure, track, command the gimbal, fill the row's columns of

@@ -58,10 +58,17 @@ from uwoc_mj.shapes import DEG
 from uwoc_mj.sim.end import End
 from uwoc_mj.sim.gimbal import Servo
 from uwoc_mj.sim.memory import memory_available
-from uwoc_mj.sim.mujoco_log import capturing
+from uwoc_mj.sim.mujoco_log import capturing, untimed
 from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
-from uwoc_mj.sim.tick_native import Rows, hold, put_function, sway_stage, use_compiled_thrust
+from uwoc_mj.sim.tick_native import (
+    Rows,
+    hold,
+    period_stepper,
+    put_function,
+    sway_stage,
+    use_compiled_thrust,
+)
 from uwoc_mj.sim.trace import (
     COL,
     COLUMN,
@@ -163,6 +170,7 @@ class ClosedLoop:
                             columns) for quat, omega, columns in self._hulls]
         self._put = put_function()  # the row's writes (sim/tick_native.py)
         self._sway = None  # the drift's compiled stage, resolved by begin()
+        self._whole = None  # the compiled period (step_period), resolved by begin()
         self.trace = Trace.empty(self.n_ticks if trace_ticks is None
                                  else max(0, min(self.n_ticks, int(trace_ticks))))
         self.error: BaseException | None = None
@@ -385,6 +393,8 @@ class ClosedLoop:
         #: The checked columns and the off-axis angle (_check_row), read in one take.
         self._check_index = (*map(int, self._finite_index), COL.off_axis_rad)
         self._rows = Rows(self.trace.data)  # the rows as the tick writes them
+        #: step_period in one call (sim/tick_native.py), or None: its Python reference.
+        self._whole = self._period_stepper()
         #: The last accepted row's time and off-axis angle (before the first: none).
         self._last_row = (-math.inf, math.nan)
 
@@ -412,7 +422,9 @@ class ClosedLoop:
             stops |= frame_steps
             if 0 in frame_steps:
                 frames.record(d, self.occluders.spheres)
-        with capturing() as self.warning_log:  # no MUJOCO_LOG.TXT; MuJoCo's words kept
+        # No MUJOCO_LOG.TXT, MuJoCo's words kept; MuJoCo's profiling timer off (nothing reads
+        # MjData.timer; a tenth of a bare step's time here: sim/mujoco_log.py).
+        with capturing() as self.warning_log, untimed():
             try:
                 self._step(progress, frames, total, chunk, stops, frame_steps)
             except BaseException as error:  # Ctrl-C between ticks, say: the run stopped
@@ -430,11 +442,17 @@ class ClosedLoop:
         # without the callback's cost of entering Python from C, and the other steps pay
         # nothing for it (docs/performance.md).
         period = self.world.steps_per_period
-        step_tick = self.step_tick
+        step_tick, step_period = self.step_tick, self.step_period
         done = 0
         for stop in sorted(s for s in stops if 0 < s <= total):
             while done < stop:
                 if done % period == 0:
+                    if done + period <= stop:  # the whole period
+                        if step_period():
+                            done += period
+                            continue
+                        done += 1  # the tick failed: no further step
+                        break
                     step_tick()
                     done += 1
                     if self.error is not None:  # the tick failed: no further step
@@ -457,6 +475,36 @@ class ClosedLoop:
                 frames.record(d, self.occluders.spheres)
             if progress is not None and (stop % chunk == 0 or stop == total):
                 progress(self)
+
+    def step_period(self) -> bool:
+        """A whole control period: :meth:`step_tick`, then, unless the tick failed (False:
+        its error in :attr:`error`, no further step), :meth:`step_between_ticks` for the
+        rest of the period. Compiled where it can be (``sim/tick_native.py``'s
+        ``period_stepper``: MuJoCo's own functions called from C, the same steps bit for bit,
+        tests/test_stepper.py); these methods are its reference, and it is not used when
+        one of them is replaced (:meth:`_period_stepper`)."""
+        whole = self._whole
+        if whole is not None:
+            return whole(self._tick, self)
+        self.step_tick()
+        if self.error is not None:
+            return False
+        self.step_between_ticks(1, self.world.steps_per_period)
+        return True
+
+    #: The methods the compiled period stands for (:meth:`step_period`).
+    _PERIOD_METHODS = ("step_tick", "step_between_ticks", "_send_second")
+
+    def _period_stepper(self):
+        """The compiled period for this world (``tick_native.period_stepper``), or None
+        where it is not built or a method it stands for is replaced (on the loop or in a
+        subclass: a caller that wraps ``_send_second``, say, gets it called)."""
+        for name in self._PERIOD_METHODS:
+            if name in vars(self) or getattr(type(self), name) is not getattr(ClosedLoop, name):
+                return None
+        seconds = [goal for goal in (end.second_goal for end in self.ends) if goal is not None]
+        return period_stepper(self.world.model, self.world.data, self.world.steps_per_period,
+                              self.receiver.servo_command.switch_step, seconds)
 
     def step_tick(self) -> None:
         """The physics step that carries the next tick: ``mj_step1`` (position and velocity

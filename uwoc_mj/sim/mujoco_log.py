@@ -8,15 +8,26 @@ Time = ...") are kept for the run's error message, which then gives MuJoCo's own
 time; any other warning is printed on stderr as MuJoCo would have. The handler is
 process-wide, like the control callback: installed for the run, the previous one restored
 after (a handler the caller had installed still gets every message).
+
+:func:`untimed` takes MuJoCo's profiling timer off while a run steps: the mujoco package
+installs a clock as ``mjcb_time`` when it loads (``mujoco.get_mjcb_time()`` still says None),
+and MuJoCo reads it some 38 times a physics step for ``MjData.timer`` (``clock_gettime``,
+about 2 000 instructions a step through the binding's trampoline; on this project's machine
+about a tenth of a bare step's time, docs/performance.md). Nothing in a run reads
+``MjData.timer``, and the timer moves no number of the physics. Process-wide like the
+warning handler: the previous callback is put back after the block.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import re
 import sys
 
 import mujoco
+
+from uwoc_mj.optics.channel_native import libmujoco
 
 _UNSTABLE = "The simulation is unstable."
 _TIME = re.compile(r"\s*Time = ([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\.?\s*$")
@@ -58,3 +69,36 @@ def capturing():
         yield log
     finally:
         mujoco.set_mju_user_warning(previous)
+
+
+_TIMER: list = []
+
+
+def timer_callback() -> ctypes.c_void_p | None:
+    """libmujoco's ``mjcb_time`` global as a ``ctypes.c_void_p`` living at its address (its
+    ``value`` the callback's address, None for none), or None when the library the mujoco
+    package loaded is not found (looked up once)."""
+    if not _TIMER:
+        library = libmujoco()
+        try:
+            _TIMER.append(None if library is None else
+                          ctypes.c_void_p.in_dll(library, "mjcb_time"))
+        except ValueError:
+            _TIMER.append(None)
+    return _TIMER[0]
+
+
+@contextlib.contextmanager
+def untimed():
+    """MuJoCo's profiling timer (``mjcb_time``) off for the block, the previous one put back
+    after it (module docstring); nothing changes where libmujoco is not found."""
+    timer = timer_callback()
+    if timer is None:
+        yield
+        return
+    previous = timer.value
+    timer.value = None
+    try:
+        yield
+    finally:
+        timer.value = previous

@@ -62,6 +62,9 @@
     takes in the row's place, on the row seek(cursor, k) last moved it to (row 0 at first).
   - take(row, index): [row[index[0]], row[index[1]], ...] as Python floats (a row, or a
     cursor on one): numpy's row.take(index).tolist() for a tuple of ints.
+  - stepper_bind(...), step_period(handle, tick, loop): a whole control period's physics
+    with the tick, MuJoCo's own mj_step1, mj_step2 and mj_step called from C (stepper.c);
+    mujoco_version: mjVERSION_HEADER of the MuJoCo headers stepper.c was compiled against.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -77,6 +80,11 @@ int uwoc_servo_plan(const double* p, const double* coef, double* state, int n_ax
                     const double* joint_rad_s, double* out);
 
 double uwoc_servo_units(double unit_deg, double max_units, double wanted_deg);
+
+/* stepper.c: a whole control period's physics in one call. */
+PyObject* uwoc_stepper_bind(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
+PyObject* uwoc_step_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
+int uwoc_stepper_mujoco_version(void);
 
 /* A writable C-contiguous float64 buffer of at least `need` doubles (need < 0: any). */
 static int doubles(PyObject* obj, Py_buffer* view, Py_ssize_t need, const char* name) {
@@ -1277,6 +1285,10 @@ static PyMethodDef methods[] = {
      "seek(cursor, k): the cursor onto row k."},
     {"take", (PyCFunction)(void (*)(void))take, METH_FASTCALL,
      "take(row, index): row's values at index as a list of floats."},
+    {"stepper_bind", (PyCFunction)(void (*)(void))uwoc_stepper_bind, METH_FASTCALL,
+     "stepper_bind(...): a handle on one world's stepping (stepper.c)."},
+    {"step_period", (PyCFunction)(void (*)(void))uwoc_step_period, METH_FASTCALL,
+     "step_period(handle, tick, loop): a control period's physics and tick (stepper.c)."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",
@@ -1287,7 +1299,8 @@ PyMODINIT_FUNC PyInit__tick(void) {
   PyObject* m = PyModule_Create(&module);
   if (m == NULL) return NULL;
   if (PyModule_AddIntConstant(m, "layout", uwoc_servo_layout()) < 0 ||
-      PyModule_AddIntConstant(m, "n_params", uwoc_servo_n_params()) < 0) {
+      PyModule_AddIntConstant(m, "n_params", uwoc_servo_n_params()) < 0 ||
+      PyModule_AddIntConstant(m, "mujoco_version", uwoc_stepper_mujoco_version()) < 0) {
     Py_DECREF(m);
     return NULL;
   }

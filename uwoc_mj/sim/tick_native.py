@@ -14,9 +14,11 @@ written out), ``first`` the stage's first Goal Velocities into ``ctrl`` as
 hull with the operations of ``motion/drift.py``'s ``sway_reference`` and
 ``motion/vehicles.py``'s ``IdealPilot.track`` (tests/test_tick_native.py), and ``thrust``
 a thruster pilot's period (``ThrusterPilot``'s track, hold_attitude and allocation,
-tests/test_vehicle_floats.py). The trace's rows reach those helpers through one cursor on the
-trace (:class:`Rows`), its buffer held for the run (tests/test_held_buffers.py). Nothing is
-compiled at run time.
+tests/test_vehicle_floats.py), and ``step_period`` a whole control period's physics with
+the tick (``stepper.c``: MuJoCo's own ``mj_step1``, ``mj_step2`` and ``mj_step`` called from
+C where the loop's Python called them through the binding, tests/test_stepper.py). The
+trace's rows reach those helpers through one cursor on the trace (:class:`Rows`), its buffer
+held for the run (tests/test_held_buffers.py). Nothing is compiled at run time.
 
 Without the build the loop uses the Python reference of each (the same numbers, slower), as
 the receivers' responses do (``optics/receivers_native.py``).
@@ -25,7 +27,7 @@ the receivers' responses do (``optics/receivers_native.py``).
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import mujoco
 
@@ -152,3 +154,33 @@ def use_compiled_thrust(pilot) -> None:
     pilot.compiled = (None if found is None or quat2mat is None or subquat is None else
                       functools.partial(found.thrust, pilot.block(), quat2mat, subquat))
     pilot.hold = None if pilot.compiled is None else found.hold
+
+
+#: MuJoCo's functions a period's stepping calls from C (stepper.c): the physics, and the
+#: thread-local log handler the binding itself installs around each call into MuJoCo.
+_STEPPER_FUNCTIONS = ("mj_step1", "mj_step2", "mj_step", "_mjPRIVATE_setTlsLogHandler",
+                      "_mjPRIVATE_getGlobalLogHandler")
+
+
+def period_stepper(model: mujoco.MjModel, data: mujoco.MjData, steps: int, switch_step: int,
+                   seconds: Sequence[tuple[object, tuple[int, int, int, int]]]
+                   ) -> Callable[[Callable[[], None], object], bool] | None:
+    """``step(tick, loop)``: ``ClosedLoop.step_period`` in one call (``stepper.c``: mj_step1,
+    ``tick()``, mj_step2, then unless ``loop.error`` is set the period's other ``steps - 1``
+    physics steps with each end's second Goal Velocities after ``switch_step`` of them;
+    False when the tick failed), on ``model`` and ``data``; ``seconds``: per end with a
+    gimbal, its command stage and the actuators (pan, pan_i, tilt, tilt_i) its second Goal
+    Velocities go to. None when the module is not built, was compiled against other MuJoCo
+    headers, or MuJoCo's functions are not found (``optics/channel_native.py``): the loop
+    then steps through the binding (the same physics)."""
+    found = module()
+    if (found is None or not hasattr(found, "step_period")
+            or getattr(found, "mujoco_version", None) != mujoco.mj_version()):
+        return None
+    addresses = [mujoco_address(name) for name in _STEPPER_FUNCTIONS]
+    if None in addresses:
+        return None
+    handle = found.stepper_bind(model, data, model._address, data._address, *addresses,
+                                mujoco.FatalError, int(steps), int(switch_step),
+                                tuple((stage, tuple(ids)) for stage, ids in seconds))
+    return functools.partial(found.step_period, handle)
