@@ -543,6 +543,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
               f"({result['bare_us_per_step']:.2f} us/step)")
         print(f"  closed loop        {result['closed_loop_steps_per_s']:12.0f} steps/s "
               f"({result['closed_loop_us_per_step']:.2f} us/step)")
+        print(f"  (both with MuJoCo's profiling timer off; plain mj_step with it on "
+              f"{result['plain_mj_step_us_per_step']:.2f} us/step, ratio "
+              f"{result['ratio_to_plain_mj_step']:.3f}: uwoc_mj/bench.py)")
         if "hydrodynamics_us_per_step" in result:
             print(f"  the vehicle's compiled hydrodynamics "
                   f"{result['hydrodynamics_us_per_step']:.2f} us/step of bare (ratio counting "
