@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import time
+import types
 
 import mujoco
 
@@ -137,13 +138,17 @@ def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
         with untimed():
             mujoco.mj_step(m, d, steps)
 
+    # What the compiled period reads of a loop, for one that has written no row: no second
+    # Goal Velocities sent (ClosedLoop._send_second), so that the physics stays bare's.
+    idle = types.SimpleNamespace(error=None, trace=types.SimpleNamespace(rows=0))
+
     def split() -> None:  # as ClosedLoop.run steps: a period whole, a no-op for the tick
         world.reset()
         whole = loop._whole  # the compiled period (ClosedLoop.step_period), bound by run()
         with untimed():
             for _ in range(ticks):
                 if whole is not None:
-                    whole(no_op, loop)
+                    whole(no_op, idle)
                     continue
                 mujoco.mj_step1(m, d)
                 no_op()
