@@ -65,7 +65,8 @@ def _state(sup):
 #: and around another kind's own step (kalman_native.steady_period): the target-motion
 #: tracker on one axis (tracking_sway's), the circular scan on two (laser_narrow_fov's).
 PAPER_LAYOUTS = ("one axis", "two axes", "two axes, x1's rate")
-_SHIPPED = {"target motion": "tracking_sway", "circular scan": "laser_narrow_fov"}
+_SHIPPED = {"target motion": "tracking_sway", "circular scan": "laser_narrow_fov",
+            "quadrant": "reacquire", "quadrant, narrow": "narrow_link"}
 LAYOUTS = PAPER_LAYOUTS + tuple(_SHIPPED)
 
 
@@ -289,9 +290,41 @@ def _recorded(layout: str, seconds: float, scintillation: float) -> tuple:
     return tuple(tuple(p) for p in periods)
 
 
+def _replayed(compiled, reference, k, args, rate_now, k_next, taken):
+    """Period k of recorded inputs (tick's arguments, command's rate, scan_deg's k) into both
+    supervisors, the compiled call where it takes the period: the same tick, u, next scan
+    and state asserted; ``taken`` counts the compiled call's outcomes and its ticks' drives.
+    Returns the compiled side's tick."""
+    reading, signal, applied, encoder_rate, gimbal, variance, saturated = args
+    outputs = []
+    for sup in (compiled, reference):
+        got = None
+        if sup.compiled_period is not None:
+            got = sup.compiled_period(sup, reading, signal, list(applied), gimbal, variance,
+                                      saturated, list(rate_now), k_next, sup.period_plan)
+            taken["whole" if got is not None and got[1] is not None else
+                  "declined" if got is None else "command left"] += 1
+            if got is not None:
+                taken[got[0].drive] += 1
+        if got is None:
+            decided = sup.tick(reading, signal, list(applied), encoder_rate, gimbal,
+                               variance, saturated)
+            got = decided, sup.command(decided, list(rate_now)), sup.scan_deg(k_next)
+        elif got[1] is None:
+            got = got[0], sup.command(got[0], list(rate_now)), sup.scan_deg(k_next)
+        outputs.append(got)
+    (ta, ua, sa), (tb, ub, sb) = outputs
+    assert _canon(ta) == _canon(tb), f"period {k}: the tick"
+    assert _canon(list(ua)) == _canon(list(ub)), f"period {k}: u"
+    assert _canon(sa) == _canon(sb), f"period {k}: the scan"
+    assert _state(compiled) == _state(reference), f"period {k}: the state"
+    return ta
+
+
 @pytest.mark.parametrize("layout, scintillation, gated", [
     ("two axes", 0.0, 0), ("target motion", 0.0, 0), ("circular scan", 0.0, 0),
-    ("two axes", 0.05, 50), ("target motion", 0.01, 30), ("circular scan", 0.2, 3)])
+    ("two axes", 0.05, 50), ("target motion", 0.01, 30), ("circular scan", 0.2, 3),
+    ("quadrant", 0.0, 0), ("quadrant", 0.05, 0), ("quadrant, narrow", 0.0, 0)])
 def test_the_compiled_period_keeps_a_recorded_run_s_numbers_and_states(layout, scintillation,
                                                                        gated):
     """The supervisor's inputs of a real run (20 s of the loop on its Python methods: the
@@ -303,32 +336,18 @@ def test_the_compiled_period_keeps_a_recorded_run_s_numbers_and_states(layout, s
     compiled, reference = _twins(layout, 20.0, scintillation)
     taken = collections.Counter()
     for k, (args, rate_now, k_next) in enumerate(_recorded(layout, 20.0, scintillation)):
-        reading, signal, applied, _, gimbal, variance, saturated = args
-        outputs = []
-        for sup in (compiled, reference):
-            got = None
-            if sup.compiled_period is not None:
-                got = sup.compiled_period(sup, reading, signal, list(applied), gimbal,
-                                          variance, saturated, list(rate_now), k_next,
-                                          sup.period_plan)
-                taken["whole" if got is not None and got[1] is not None else
-                      "declined" if got is None else "command left"] += 1
-            if got is None:
-                decided = sup.tick(*args[:2], list(applied), *args[3:])
-                got = decided, sup.command(decided, list(rate_now)), sup.scan_deg(k_next)
-            elif got[1] is None:
-                got = got[0], sup.command(got[0], list(rate_now)), sup.scan_deg(k_next)
-            outputs.append(got)
-        (ta, ua, sa), (tb, ub, sb) = outputs
-        assert _canon(ta) == _canon(tb), f"period {k}: the tick"
-        assert _canon(list(ua)) == _canon(list(ub)), f"period {k}: u"
-        assert _canon(sa) == _canon(sb), f"period {k}: the scan"
-        assert _state(compiled) == _state(reference), f"period {k}: the state"
-    assert taken["whole"] > 80 and taken["declined"] > 5 and compiled.gated >= gated
+        _replayed(compiled, reference, k, args, rate_now, k_next, taken)
+    # (narrow_link's fit is two periods: the quadrant's differences say where)
+    declined = 2 if layout == "quadrant, narrow" else 6
+    assert taken["whole"] > 80 and taken["declined"] >= declined and compiled.gated >= gated
+    if compiled.linear_range is not None:  # the quadrant's steps beyond its linear range
+        assert taken["step"] >= 3, taken
 
 
 @pytest.mark.parametrize("name, seconds", [("default", 16.0), ("turbulence", 16.0),
-                                           ("blockage", 20.0), ("two_axis", 20.0)])
+                                           ("blockage", 20.0), ("two_axis", 20.0),
+                                           ("quadrant", 16.0), ("reacquire", 20.0),
+                                           ("narrow_link", 16.0)])
 def test_the_loop_writes_the_same_trace_with_the_period_compiled_or_not(
         name, seconds, monkeypatch):
     from uwoc_mj import scenario as sc
@@ -392,3 +411,81 @@ def test_a_replaced_method_turns_the_compiled_period_off(axes, where, name, monk
         monkeypatch.setattr(owner, name, lambda *a, **k: original(*a, **k), raising=False)
     end.begin()
     assert end.pointing.supervisor.compiled_period is None
+
+
+def test_the_compiled_step_beyond_the_quadrant_s_linear_range_keeps_the_python_one_s():
+    """LinearRange's law compiled (period.c's range_command) on every branch: after 12 s of
+    reacquire's recorded inputs, periods whose differences are saturated on one axis or
+    both, either side, held for up to 12 samples (the step grown past DELAY), in range
+    again, with the rate in force closing on the light or not and the target's rate
+    running away or not: every tick, u, next scan and state the same as the Python's."""
+    compiled, reference = _twins("quadrant", 20.0)
+    recorded = _recorded("quadrant", 12.0, 0.0)
+    rng = np.random.default_rng(5)  # the synthetic periods' rates
+    taken, branches = collections.Counter(), collections.Counter()
+    edge = compiled.linear_range.edge_deg
+    for k in range(len(recorded) + 160):
+        args, rate_now, k_next = recorded[min(k, len(recorded) - 1)]
+        reading, signal, applied, encoder_rate, gimbal, variance, saturated = args
+        if k >= len(recorded):  # the synthetic periods
+            j = k - len(recorded)
+            side = (1.0, -1.0)[(j // 12) % 2]
+            q = [side * 0.99 if (j // 24) % 3 != 1 else 0.3 * side,
+                 -side * 0.995 if (j // 24) % 3 != 2 else 0.1]
+            if j % 12 == 11:
+                q[0] = 0.5 * side  # back in range: the rate estimate kept
+            reading = reading._replace(qpd=tuple(q))
+            rate_now = [float(v) for v in 2.5 * edge * rng.standard_normal(2)]
+            omega = [float(w) for w in 2.0 * edge * rng.standard_normal(2)]
+            k_next += j + 1
+            signal, saturated = True, False
+            for sup in (compiled, reference):  # a target running away at times, on both
+                sup.state = 0
+                sup.linear_range._omega = list(omega)
+        args = (reading, signal, applied, encoder_rate, gimbal, variance, saturated)
+        ta = _replayed(compiled, reference, k, args, rate_now, k_next, taken)
+        if ta.drive == "step":
+            r = reference.linear_range
+            for a, s in enumerate(r.signs):
+                if s:
+                    branches["closing" if -s * rate_now[a] >= edge else "stepped"] += 1
+                    branches["grown"] += r._held[a] > 4
+                    branches["away"] += -s * r._omega[a] > 0.0
+    assert taken["step"] >= 100 and taken["control"] >= 20, taken
+    assert min(branches[b] for b in ("closing", "stepped", "grown", "away")) >= 10, branches
+
+
+@pytest.mark.parametrize("where, name", [
+    ("range", "observe"), ("range", "command"), ("LinearRange", "observe"),
+    ("LinearRange", "_observe_python"), ("LinearRange", "command"),
+    ("StateFeedback", "reset"), ("Supervisor", "command")])
+def test_a_replaced_linear_range_method_turns_the_quadrant_s_compiled_period_off(
+        where, name, monkeypatch):
+    """The quadrant's linear range's methods, which the compiled call does the work of
+    (LinearRange.observe and command, the controllers' reset on a saturated axis),
+    replaced on the range or its class: the period runs the Python methods."""
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.resources import scenarios_dir
+    from uwoc_mj.tracking import supervisor as module
+    from uwoc_mj.tracking.control import StateFeedback
+    from uwoc_mj.tracking.quadrant_recovery import LinearRange
+
+    s = sc.with_overrides(sc.load(scenarios_dir() / "quadrant.toml"), duration_s=1.0,
+                          where="quadrant")
+    end = Run(s).loop.receiver
+    end.begin()
+    sup = end.pointing.supervisor
+    assert sup.compiled_period is not None and sup.linear_range is not None
+    owner = {"range": sup.linear_range, "LinearRange": LinearRange,
+             "StateFeedback": StateFeedback, "Supervisor": module.Supervisor}[where]
+    original = getattr(owner, name)
+    if isinstance(owner, type):
+        monkeypatch.setattr(owner, name, lambda self, *a, **k: original(self, *a, **k))
+    else:
+        monkeypatch.setattr(owner, name, lambda *a, **k: original(*a, **k), raising=False)
+    if where == "range":  # the same range, its method replaced on it
+        sup.compiled_period, sup.period_plan = sup._compiled_plan()
+    else:
+        end.begin()
+        sup = end.pointing.supervisor
+    assert sup.compiled_period is None

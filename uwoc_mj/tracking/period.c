@@ -12,7 +12,10 @@
   CPython's own, called (py_math.h). Around another kind's own step (the plan without a
   filter: kalman_native.steady_period, the target-motion and circular-scan trackers'), the
   same with the tracker's step, Supervisor._views, scan_deg and scan_key called as the
-  Python methods call them. The same operations in the same order as those Python methods,
+  Python methods call them; for the quadrant tracker also its linear range (the plan's
+  range: quadrant_recovery.py's LinearRange.observe, through the kernel's range_observe the
+  range holds, and on a saturated sample Supervisor.command's STEP branch with
+  LinearRange.command written out). The same operations in the same order as those Python methods,
   which stay the reference (tests/test_paper_period.py runs both on the same periods) and
   the path of every other kind. The belief extension's window, turn sums and fading kernels
   are called as the Python methods call them; the rare branches (a broken or diverged
@@ -55,7 +58,7 @@ enum {
   A_JJ, A_RESIDUALS, A_SQUARES, A_CONSTANTS, A_D1, A_DM, A_LAG, A_PRIOR_WEIGHT,
   A_DM_PRIOR_WEIGHT, A_D1_PRIOR, A_DM_PRIOR, A_MEASURED_WEIGHT, A_GAIN, A_INDICES, A_RESET,
   A_COPY, A_ALPHA_, A_SCAN_SEQUENCE, A_SCAN_TABLE, A_SCAN_DEG, A_HELD_FROM, A_STEP, A_VIEWS,
-  A_N
+  A_OBSERVE_IN_ONE_CALL, A_OBSERVE, A_SIGNS, A_OMEGA, A_LEVEL, A_EDGE_DEG, A_HALF_FOV_DEG, A_N
 };
 static const char* const NAMES[A_N] = {
   "state", "parked", "_unscanned", "_scanned", "fit_periods", "_gimbal_now", "_since_lit",
@@ -67,7 +70,8 @@ static const char* const NAMES[A_N] = {
   "_jj", "_residuals", "_squares", "_constants", "_d1", "_dm", "lag", "_prior_weight",
   "_dm_prior_weight", "_d1_prior", "_dm_prior", "_measured_weight", "gain", "indices",
   "reset", "copy", "_alpha", "scan_sequence", "_scan_table", "scan_deg", "_held_from", "step",
-  "_views",
+  "_views", "observe_in_one_call", "observe", "signs", "_omega", "level", "edge_deg",
+  "half_fov_deg",
 };
 static PyObject* name[A_N];
 
@@ -205,7 +209,7 @@ static PyObject* decided(PyObject* tick, PyObject* u, PyObject* scan) {
 enum {
   P_TRACKER, P_EKF, P_KF, P_ESTIMATOR, P_FADING, P_FADING_KERNEL, P_LIGHT, P_WINDOW, P_SUMS,
   P_XS, P_YS, P_CONTROLLER, P_TICK, P_CONTROL, P_HOLD, P_MAX_REJECTIONS, P_EVIDENCE_TURNS,
-  P_CONTROLLER_TILT, P_HYPOT, P_N
+  P_CONTROLLER_TILT, P_HYPOT, P_RANGE, P_RANGE_OBSERVE, P_STEP, P_GROWTH, P_DELAY, P_N
 };
 
 /* supervisor.py's _sample_light for a sample with signal (TRACK, not clipped). */
@@ -788,6 +792,118 @@ static int feedback(PyObject* const* plan, PyObject* views, int axes, double* u)
   return 1;
 }
 
+/* quadrant_recovery.py's LinearRange.observe(reading.qpd, views) on the plan's range: the
+   kernel's range_observe (the one the range holds) on its own lists where it observes in
+   one call (as the method does), else the method itself (its Python reference). 1 saturated on some axis, 0
+   not, -1 an error. */
+static int range_observe(PyObject* const* plan, PyObject* qpd, PyObject* views) {
+  PyObject* range = plan[P_RANGE];
+  const int one = get_b(range, A_OBSERVE_IN_ONE_CALL);
+  if (one < 0) return -1;
+  PyObject* got = NULL;
+  if (one && plan[P_RANGE_OBSERVE] != Py_None) {
+    PyObject *signs = PyObject_GetAttr(range, name[A_SIGNS]), *held = NULL, *omega = NULL,
+             *level = NULL;
+    if (signs != NULL && (held = PyObject_GetAttr(range, name[A_HELD_])) != NULL &&
+        (omega = PyObject_GetAttr(range, name[A_OMEGA])) != NULL &&
+        (level = PyObject_GetAttr(range, name[A_LEVEL])) != NULL) {
+      PyObject* args[6] = {qpd, views, level, signs, held, omega};
+      got = PyObject_Vectorcall(plan[P_RANGE_OBSERVE], args, 6, NULL);
+    }
+    Py_XDECREF(level);
+    Py_XDECREF(omega);
+    Py_XDECREF(held);
+    Py_XDECREF(signs);
+  } else {
+    PyObject* args[2] = {qpd, views};
+    got = call(range, A_OBSERVE, args, 2);
+  }
+  if (got == NULL) return -1;
+  const int saturated = PyObject_IsTrue(got);
+  Py_DECREF(got);
+  return saturated;
+}
+
+/* LinearRange.command(u, rate_now_deg) on u in place (the module's law: on each saturated
+   axis where the rate in force does not close on the light, the bounded step towards it):
+   the same operations in the same order, Python's max and min as conditionals. 1, or 0
+   with the error set. */
+static int range_command(PyObject* const* plan, int axes, double* u, const double* rate_now) {
+  PyObject* range = plan[P_RANGE];
+  double edge, half_fov;
+  if (!get_f(range, A_EDGE_DEG, &edge) || !get_f(range, A_HALF_FOV_DEG, &half_fov)) return 0;
+  const double growth = PyFloat_AsDouble(plan[P_GROWTH]);
+  const long delay = PyLong_AsLong(plan[P_DELAY]);
+  if (PyErr_Occurred()) return 0;
+  PyObject *signs = PyObject_GetAttr(range, name[A_SIGNS]), *held = NULL, *omega = NULL;
+  int ok = signs != NULL && (held = PyObject_GetAttr(range, name[A_HELD_])) != NULL &&
+           (omega = PyObject_GetAttr(range, name[A_OMEGA])) != NULL;
+  if (ok && !(PyList_Check(signs) && PyList_Check(held) && PyList_Check(omega) &&
+              PyList_GET_SIZE(signs) == axes && PyList_GET_SIZE(held) == axes &&
+              PyList_GET_SIZE(omega) == axes)) {
+    PyErr_SetString(PyExc_TypeError, "paper_period: the linear range's lists");
+    ok = 0;
+  }
+  const double cap = py_max(0.5 * half_fov, edge);
+  for (int a = 0; ok && a < axes; a++) {
+    const long s = PyLong_AsLong(PyList_GET_ITEM(signs, a));
+    if (s == -1 && PyErr_Occurred()) {
+      ok = 0;
+    } else if (s && -(double)s * rate_now[a] < edge) { /* the rate does not close on it */
+      const double w = item_f(omega, a);
+      const long count = PyLong_AsLong(PyList_GET_ITEM(held, a));
+      if (PyErr_Occurred()) {
+        ok = 0;
+        break;
+      }
+      double away = py_max(0.0, -(double)s * w); /* min(max(0.0, -s omega), edge) */
+      away = edge < away ? edge : away;
+      const long beyond = count - delay > 0 ? count - delay : 0; /* max(0, held - DELAY) */
+      const double step = edge * (1.0 + growth * (double)beyond) + away;
+      u[a] = -(double)s * (cap < step ? cap : step) - rate_now[a];
+    }
+  }
+  Py_XDECREF(omega);
+  Py_XDECREF(held);
+  Py_XDECREF(signs);
+  return ok;
+}
+
+/* Tick(x, drive, views) into *tick, the controllers' u on each view (StateFeedback.command,
+   feedback) and the rate in force (rates, one float per axis): 1; else 0 with *result the
+   tick left to Supervisor.command (the controllers not state feedback on the views'
+   entries: their own calls then), or NULL on an error. */
+static int fed_tick(PyObject* const* plan, PyObject* x, PyObject* drive, PyObject* views,
+                    PyObject* rates, int axes, double* u, double* rate_now, PyObject** tick,
+                    PyObject** result) {
+  *result = NULL;
+  *tick = tick_of(plan[P_TICK], x, drive, views);
+  if (*tick == NULL) return 0;
+  const int fed = feedback(plan, views, axes, u);
+  if (fed > 0) {
+    for (int a = 0; a < axes; a++) rate_now[a] = item_f(rates, a);
+    if (!PyErr_Occurred()) return 1;
+  }
+  if (fed == 0)
+    *result = decided(*tick, NULL, NULL);
+  else
+    Py_DECREF(*tick);
+  return 0;
+}
+
+/* (tick, [u...], Supervisor.scan_deg(k_next)): a move decided; steals tick. */
+static PyObject* moved(PyObject* sup, PyObject* const* plan, PyObject* tick, const double* u,
+                       int axes, long k_next) {
+  PyObject* us = axes == 2 ? Py_BuildValue("[dd]", u[0], u[1]) : Py_BuildValue("[d]", u[0]);
+  PyObject* scan = us == NULL ? NULL : scan_deg(sup, plan, k_next);
+  if (scan == NULL) {
+    Py_DECREF(tick);
+    Py_XDECREF(us);
+    return NULL;
+  }
+  return decided(tick, us, scan);
+}
+
 PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   if (nargs != 10 || !PyTuple_Check(args[9]) || PyTuple_GET_SIZE(args[9]) != P_N ||
       !PyList_Check(args[7]) || PyList_GET_SIZE(args[7]) < 1) {
@@ -873,6 +989,25 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
   if (!set_l(sup, A_DARK, 0) || !set_l(sup, A_STATE, 0)) goto fail;
   seen_at = PyTuple_GetSlice(gimbal_deg, 0, axes);
   if (seen_at == NULL || !set_new(sup, A_LAST_SEEN, PyTuple_Pack(2, seen_at, x))) goto fail;
+  /* The quadrant's linear range: a sample saturated on some axis steps the gimbal towards
+     its sign there (Tick(x, STEP, views); Supervisor.command's STEP branch: the controllers
+     on every view, StateFeedback.reset doing nothing, then LinearRange.command). */
+  if (plan[P_RANGE] != Py_None) {
+    const int beyond = range_observe(plan, PyTuple_GET_ITEM(reading, 3), views);
+    if (beyond < 0 || (beyond && !set_l(sup, A_BAD, 0))) goto fail;
+    if (beyond) {
+      PyObject* tick;
+      double u[2], rate_now[2];
+      if (!fed_tick(plan, x, plan[P_STEP], views, args[7], axes, u, rate_now, &tick, &result))
+        goto out;
+      if (!range_command(plan, axes, u, rate_now)) {
+        Py_DECREF(tick);
+        goto fail;
+      }
+      result = moved(sup, plan, tick, u, axes, k_next);
+      goto out;
+    }
+  }
   /* _fading.update(_residual(reading, views)) */
   {
     double theta = fabs(phi[0] + psi[0]);
@@ -912,23 +1047,10 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
   }
   /* Supervisor.command on the controllers' branch: StateFeedback.command on each view */
   {
-    PyObject* tick = tick_of(plan[P_TICK], x, plan[P_CONTROL], views);
-    if (tick == NULL) goto fail;
+    PyObject* tick;
     double u[2], rate_now[2];
-    const int fed = feedback(plan, views, axes, u);
-    if (fed <= 0) { /* not state feedback on each view's entries: the controllers' own calls */
-      if (fed < 0) {
-        Py_DECREF(tick);
-        goto fail;
-      }
-      result = decided(tick, NULL, NULL);
+    if (!fed_tick(plan, x, plan[P_CONTROL], views, args[7], axes, u, rate_now, &tick, &result))
       goto out;
-    }
-    for (int a = 0; a < axes; a++) rate_now[a] = item_f(args[7], a);
-    if (PyErr_Occurred()) {
-      Py_DECREF(tick);
-      goto fail;
-    }
     const int allowed = own_fading_allows(sup, plan, axes, u, rate_now);
     if (allowed < 0) {
       Py_DECREF(tick);
@@ -945,14 +1067,7 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
       }
       goto out;
     }
-    PyObject* us = axes == 2 ? Py_BuildValue("[dd]", u[0], u[1]) : Py_BuildValue("[d]", u[0]);
-    PyObject* scan = us == NULL ? NULL : scan_deg(sup, plan, k_next);
-    if (scan == NULL) {
-      Py_DECREF(tick);
-      Py_XDECREF(us);
-      goto fail;
-    }
-    result = decided(tick, us, scan);
+    result = moved(sup, plan, tick, u, axes, k_next);
   }
 out:
 fail:

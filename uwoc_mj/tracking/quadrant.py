@@ -189,6 +189,12 @@ class QuadrantKF(BearingEKF, TrackerKind):
                          encoder_step_deg=encoder_step_deg)
         self._i_phi = tuple(self.i_phi)  # for the kernel's quadrant_measure
 
+    def compiled_period(self) -> tuple | None:
+        """The supervisor's steady period in one call around this tracker's :meth:`step`
+        (``kalman_native.steady_period``: ``period.c``, the step called as the supervisor's
+        tick calls it, the linear range's sample and step in C)."""
+        return kalman_native.steady_period(self)
+
     def _edge_deg(self) -> float:
         """Where |h| reaches the saturation level (bisection on [0, 45 deg])."""
         lo, hi = 0.0, 45.0 * DEG

@@ -117,8 +117,9 @@ class TrackerContract(Protocol):
     def compiled_period(self) -> tuple | None:
         """Its period with the supervisor's steady one compiled into one call, or None: (the
         function, this tracker, then what it reads, ``Supervisor._compiled_plan``); the paper
-        tracker's (``period.c``, its filter compiled in), the target-motion and circular-scan
-        trackers' (``kalman_native.steady_period``: their own ``step`` called from it). A
+        tracker's (``period.c``, its filter compiled in), the target-motion, circular-scan
+        and quadrant trackers' (``kalman_native.steady_period``: their own ``step`` called
+        from it; the quadrant's linear range in C). A
         kind without it runs the supervisor's Python methods."""
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:

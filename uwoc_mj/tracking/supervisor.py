@@ -78,6 +78,8 @@ import numpy as np
 from uwoc_mj.tracking.control import StateFeedback
 from uwoc_mj.tracking.light_evidence import COMPILED, REFERENCE, LightEvidence
 from uwoc_mj.tracking.paper_ekf import MAX_REJECTIONS
+from uwoc_mj.tracking.quadrant_recovery import DELAY as RANGE_DELAY
+from uwoc_mj.tracking.quadrant_recovery import GROWTH as RANGE_GROWTH
 from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL, LinearRange
 from uwoc_mj.tracking.registry import control_holds_still
 from uwoc_mj.tracking.turn_fading import TurnFading
@@ -558,15 +560,20 @@ class Supervisor:
         ``period.c``'s order) where the tracker offers one
         (``compiled_period()``: the paper tracker's, ``period.c``, its filter's step
         compiled; the target-motion and circular-scan trackers', their own ``step`` called
-        from it, ``kalman_native.steady_period``) and this supervisor's steady period is the
-        one it computes: one axis or two, no quadrant's linear range,
+        from it, ``kalman_native.steady_period``; the quadrant tracker's too) and this
+        supervisor's steady period is the one it computes: one axis or two, a quadrant's
+        linear range with its own methods (``LinearRange.observe`` and ``command``) or none,
         the fading estimated here (no posterior's own tests of a move), one state feedback
         per axis, the turn's sums and fading compiled; else (None, None)."""
         offer = getattr(self.tracker, "compiled_period", None)
         got = offer() if offer is not None else None
         light, fading = self._fading_light, self._fading
         controllers = self.controllers
-        if (got is None or self.n_axes not in (1, 2) or self.linear_range is not None
+        linear = self.linear_range
+        if (got is None or self.n_axes not in (1, 2)
+                or linear is not None and (type(linear) is not LinearRange
+                                           or linear.n_axes != self.n_axes
+                                           or not as_defined(linear, _RANGE_METHODS))
                 or fading is None or self._turn is not light or self._light is not None
                 or self._supports_move is not None or light._window is None
                 or light._native is None or len(controllers) != self.n_axes
@@ -588,7 +595,8 @@ class Supervisor:
         plan = (tracker, ekf, kf, estimator, fading, fading._kernel, light, light._window,
                 light._native, xs, ys, controllers[0], Tick, CONTROL, HOLD, MAX_REJECTIONS,
                 float(EVIDENCE_TURNS), controllers[1] if self.n_axes == 2 else None,
-                math.hypot)
+                math.hypot, linear, getattr(linear, "_native_observe", None), STEP,
+                float(RANGE_GROWTH), int(RANGE_DELAY))
         return function, plan
 
     # ---- the tick ----------------------------------------------------------------------
@@ -1097,7 +1105,9 @@ def as_defined(obj, methods: dict) -> bool:
 _SUPERVISOR_METHODS = {name: getattr(Supervisor, name) for name in (
     "tick", "command", "scan_deg", "_sample_light", "_views", "_residual", "_diverged",
     "_own_fading_allows", "_own_turn_signal", "_compiled_plan")}
-_FEEDBACK_METHODS = {"command": StateFeedback.command}
+_FEEDBACK_METHODS = {"command": StateFeedback.command, "reset": StateFeedback.reset}
+_RANGE_METHODS = {name: getattr(LinearRange, name) for name in ("observe", "_observe_python",
+                                                                 "command")}
 _FADING_METHODS = {name: getattr(TurnFading, name) for name in ("update", "samples_fading")}
 _LIGHT_METHODS = {name: getattr(LightEvidence, name) for name in ("sample", "fit",
                                                                    "_turn_sums", "bound")}
