@@ -47,7 +47,13 @@ def main() -> None:
     parser.add_argument("--duration-s", type=float, default=1.0)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--check", action="store_true",
+                        help="each sweep run checked first, as `uwoc-mj sweep` does (without "
+                        "--no-check): the one process runs the same check before each run")
     args = parser.parse_args()
+    head_check = None
+    if args.check:
+        from uwoc_mj.design.check import run_record as head_check
     s = with_overrides(load(find_scenario("default")), duration_s=args.duration_s,
                        where="default")
     seeds = list(range(args.runs))
@@ -57,17 +63,20 @@ def main() -> None:
         for i in range(args.repeats):
             children, own = _children_cpu(), _own_cpu()
             sweep.run_sweep(s, scratch / f"sweep{i}", seeds, [s.controller.kind], args.jobs,
-                            "<bench>", stream=io.StringIO())
+                            "<bench>", stream=io.StringIO(), head_check=head_check)
             sweeps.append(_children_cpu() - children + _own_cpu() - own)
             own = _own_cpu()
             world = World(s)
             for seed in seeds:
+                if head_check is not None:
+                    head_check(dataclasses.replace(s, seed=seed), world)
                 runner.run_scenario(dataclasses.replace(s, seed=seed),
                                     scratch / f"one{i}" / str(seed), world=world)
             ones.append(_own_cpu() - own)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
-    print(f"{args.runs} runs of {args.duration_s:g} s, {args.jobs} worker(s): sweep "
+    print(f"{args.runs} runs of {args.duration_s:g} s, {args.jobs} worker(s)"
+          f"{', each checked first' if args.check else ''}: sweep "
           f"{min(sweeps):.2f} CPU s, one process with one world {min(ones):.2f} CPU s, "
           f"ratio {min(sweeps) / min(ones):.2f} (first repeat: {sweeps[0]:.2f} against "
           f"{ones[0]:.2f}, {sweeps[0] / ones[0]:.2f})")
