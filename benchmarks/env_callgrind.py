@@ -10,11 +10,16 @@ Runs under ``valgrind --tool=callgrind --collect-atstart=no`` a child that makes
 one episode uncounted with benchmarks/env_speed.py's holding policy, then counts, each apart
 (a callgrind client request toggled around it and its counters dumped after it): the next
 episode's reset, its steps, and bare ``mujoco.mj_step(m, d, N)`` of the environment's own
-model for the same physics steps (the ceiling). With ``--vector N`` also
+model for the same physics steps (the ceiling), plain (MuJoCo's profiling timer on, as the
+mujoco package leaves it) and with the timer off (``sim/mujoco_log.py``'s ``untimed``); the
+environment's own step is printed with the timer as it has it (read inside its tick), and
+the ratio to the bare stepping with the same timer is the one that compares like with
+like. With ``--vector N`` also
 ``gym.make_vec(..., vectorization_mode="vector_entry_point")`` of N worlds, episodes of
 ``--vector-duration-s``: one step uncounted, then the steps until every world's episode
 ended and the step that resets them, against bare ``mj_step`` of one world's model and of
-the N worlds' models in turn, a period at a time, for the same periods.
+the N worlds' models in turn, a period at a time, for the same periods (plain and with the
+timer off).
 Prints instructions per agent step and the ratios bare / environment. ``--without-tick``
 leaves the loop's tick out of every count (collection off while ``ClosedLoop._tick`` runs):
 what is left outside the physics is the environment's own work, Gymnasium's wrappers and the
@@ -97,6 +102,7 @@ def child(duration_s: float, n_vector: int, vector_duration_s: float,
     from env_speed import holding_policy
 
     import uwoc_mj  # noqa: F401 - registers the environments
+    from uwoc_mj.sim.mujoco_log import timer_callback, untimed
 
     env = gym.make("uwoc_mj/Align-v1", privileged=True, duration_s=duration_s)
     task = env.unwrapped
@@ -123,12 +129,19 @@ def child(duration_s: float, n_vector: int, vector_duration_s: float,
             done = terminated or truncated
         return count
 
+    timer, seen = timer_callback(), []
+    task._loop.after_tick.append(lambda _loop, _k: seen.append(
+        None if timer is None else timer.value))
     n = counted(steps)
     world = task.world
     world.reset()
     physics_steps = n * world.steps_per_period
     counted(lambda: mujoco.mj_step(world.model, world.data, physics_steps))
+    world.reset()
+    with untimed():
+        counted(lambda: mujoco.mj_step(world.model, world.data, physics_steps))
     print(f"STEPS {n} {world.steps_per_period}")
+    print(f"UNTIMED {int(timer is not None and set(seen) == {None})}")
     if not n_vector:
         return
     envs = gym.make_vec("uwoc_mj/Align-v1", num_envs=n_vector,
@@ -161,6 +174,10 @@ def child(duration_s: float, n_vector: int, vector_duration_s: float,
                 mujoco.mj_step(e.world.model, e.world.data, world.steps_per_period)
 
     counted(turns)
+    for e in envs.envs:
+        e.world.reset()
+    with untimed():
+        counted(turns)
     print(f"VECTOR {calls}")
 
 
@@ -224,27 +241,34 @@ def main() -> None:
             args.keep.mkdir(parents=True, exist_ok=True)
             for part in folder.glob(out_file.name + ".*"):
                 shutil.copy(part, args.keep / part.name)
-        reset, stepped, bare = counts[:3]
+        reset, stepped, plain, bare = counts[:4]
+        timer_off = re.search(r"UNTIMED (\d)", run.stdout).group(1) == "1"
+        like = "timer off" if timer_off else "plain"
         print(f"uwoc_mj/Align-v1, {args.duration_s:g} s episodes: {steps} agent steps of "
-              f"{per_period} physics steps" + (" (the tick left out of every count: the "
-              "ratios are not the task's)" if args.without_tick else ""))
+              f"{per_period} physics steps; the environment steps with MuJoCo's timer "
+              f"{'off' if timer_off else 'on'}: like for like is {like}"
+              + (" (the tick left out of every count: the ratios are not the task's)"
+                 if args.without_tick else ""))
         print(f"a reset {reset:,} instructions; a step {stepped / steps:,.0f}; bare mj_step "
-              f"{bare / steps:,.0f} a period")
+              f"timer off {bare / steps:,.0f} a period, plain {plain / steps:,.0f}")
         print(f"outside the physics: {(stepped - physics) / steps:,.0f} a step (the physics "
               f"{physics / steps:,.0f})")
-        print(f"ratio to bare physics: {bare / stepped:.3f} (steps only), "
-              f"{bare * (1 + 1 / (steps * per_period)) / (stepped + reset):.3f} (the reset "
-              f"included, its tick 0's physics step in the ceiling)")
+        for name, ceiling in (("bare mj_step, timer off", bare), ("plain mj_step", plain)):
+            print(f"ratio to {name}: {ceiling / stepped:.3f} (steps only), "
+                  f"{ceiling * (1 + 1 / (steps * per_period)) / (stepped + reset):.3f} (the "
+                  f"reset included, its tick 0's physics step in the ceiling)")
         if args.vector:
             calls = int(re.search(r"VECTOR (\d+)", run.stdout).group(1))
-            vec, turns = counts[3:5]
+            vec, turns, turns_off = counts[4:7]
             worlds = calls * args.vector
-            vec_physics = physics_in(out_file.parent / (out_file.name + ".4"))
+            vec_physics = physics_in(out_file.parent / (out_file.name + ".5"))
             print(f"make_vec, {args.vector} worlds: {calls} calls, a world's step "
                   f"{vec / worlds:,.0f} instructions (resets included; outside the physics "
-                  f"{(vec - vec_physics) / worlds:,.0f}); ratio to bare "
-                  f"mj_step of one world {bare / steps * worlds / vec:.3f}, of the worlds in "
-                  f"turn ({turns / worlds:,.0f} a period) {turns / vec:.3f}")
+                  f"{(vec - vec_physics) / worlds:,.0f})")
+            for name, one, many in (("bare mj_step, timer off", bare, turns_off),
+                                    ("plain mj_step", plain, turns)):
+                print(f"  ratio to {name}: of one world {one / steps * worlds / vec:.3f}, of "
+                      f"the worlds in turn ({many / worlds:,.0f} a period) {many / vec:.3f}")
 
 
 if __name__ == "__main__":

@@ -5,15 +5,19 @@
 Plays whole episodes of the environment made by ``gym.make`` (its wrappers included, resets
 counted), then steps the environment's own compiled model with
 ``mj_step(m, d, N)`` and no callback for the same number of physics steps: the ceiling that
-``uwoc-mj bench`` measures for a run (uwoc_mj/bench.py). The two alternate ``--repeats`` times
-and the fastest of each counts, in the thread's CPU time (``time.thread_time``: on a shared
-machine wall time also counts other processes' turns). Prints
-agent steps per second, physics steps per second and the ratio to bare physics, with and
-without the resets. The policy matters: a tick costs more while the tracker has the
-transmitter in view (its update) or finds it again than while it coasts. ``--policy hold``
-(the default) holds the link with a proportional law on the true misalignment
-(``privileged=True``: for timing, not a receiver's policy); ``zero`` holds the gimbal still
-and loses the link more than half of the time.
+``uwoc-mj bench`` measures for a run (uwoc_mj/bench.py), twice: with MuJoCo's profiling timer
+off (``sim/mujoco_log.py``'s ``untimed``, as a run and the environment step) and plain
+(``mj_step`` as the mujoco package leaves it, its clock read some 38 times a physics step).
+They alternate ``--repeats`` times and the fastest of each counts, in the thread's CPU time
+(``time.thread_time``: on a shared machine wall time also counts other processes' turns).
+Prints agent steps per second, physics steps per second and the ratios to both bare
+physics, with and without the resets, and whether the environment steps with the timer off
+(read inside its tick): the ratio that compares like with like is the one with the timer as
+the environment has it; the other is labelled as what it is. The policy matters: a tick
+costs more while the tracker has the transmitter in view (its update) or finds it again
+than while it coasts. ``--policy hold`` (the default) holds the link with a proportional law
+on the true misalignment (``privileged=True``: for timing, not a receiver's policy);
+``zero`` holds the gimbal still and loses the link more than half of the time.
 
 ``--bytecodes`` also counts the Python bytecodes the environment executes outside the loop's
 tick (``sys.settrace``, as benchmarks/tick_bytecodes.py counts the tick's), per agent step and
@@ -30,6 +34,7 @@ in place between the untimed ones that give its ratio.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 
@@ -38,6 +43,54 @@ import mujoco
 import numpy as np
 
 import uwoc_mj  # noqa: F401 - registers the environments
+from uwoc_mj.sim.mujoco_log import timer_callback, untimed
+
+
+def bare_seconds(model, data, steps: int, reset) -> tuple[float, float]:
+    """Thread CPU time of ``steps`` bare ``mj_step`` calls (one call, no callback), each from
+    ``reset()``: with MuJoCo's profiling timer off, then plain (the package's clock)."""
+    times = []
+    for timer_off in (True, False):
+        reset()
+        with untimed() if timer_off else contextlib.nullcontext():
+            started = time.thread_time()
+            mujoco.mj_step(model, data, steps)
+            times.append(time.thread_time() - started)
+    return times[0], times[1]
+
+
+def steps_untimed(task, step=None) -> bool | None:
+    """Whether the environment's physics runs with MuJoCo's profiling timer off: read inside
+    the tick of one step (``task``: the unwrapped environment, reset; ``step()`` steps it, by
+    default ``task.step`` with a zero action); None where libmujoco's ``mjcb_time`` is not
+    found."""
+    timer = timer_callback()
+    if timer is None:
+        return None
+    seen = []
+    hook = lambda _loop, _k: seen.append(timer.value)  # noqa: E731
+    task._loop.after_tick.append(hook)
+    try:
+        if step is None:
+            task.step(np.zeros(task.action_space.shape))
+        else:
+            step()
+    finally:
+        task._loop.after_tick.remove(hook)
+    return seen == [None]
+
+
+def ratios_line(what: str, off_s: float, plain_s: float, env_s: list[tuple[str, float]],
+                untimed_env: bool | None) -> str:
+    """The environment's ratios to bare physics with the timer off and to plain mj_step,
+    the like-for-like one named."""
+    like = ("timer off" if untimed_env else "plain" if untimed_env is False else "unknown")
+    off = ", ".join(f"{off_s / t:.2f} ({label})" for label, t in env_s)
+    plain = ", ".join(f"{plain_s / t:.2f} ({label})" for label, t in env_s)
+    return (f"{what} ratio to bare mj_step with MuJoCo's timer off: {off}; to plain mj_step "
+            f"(timer on): {plain}; the environment steps with the timer "
+            f"{'off' if untimed_env else 'on' if untimed_env is False else '?'}: like for "
+            f"like is {like}")
 
 
 def holding_policy(task):
@@ -95,16 +148,15 @@ def main() -> None:
     env.reset(seed=0)  # compile and warm up
     world = task.world
     m, d = world.model, world.data
-    best_env = best_steps_only = best_bare = float("inf")
+    untimed_env = steps_untimed(task)
+    best_env = best_steps_only = best_bare = best_plain = float("inf")
     for _ in range(args.repeats):
         total, resets, steps = episodes()
         physics_steps = steps * per_period + args.episodes  # each reset's tick 0 steps once
         best_env = min(best_env, total)
         best_steps_only = min(best_steps_only, total - resets)
-        world.reset()
-        started = time.thread_time()
-        mujoco.mj_step(m, d, physics_steps)
-        best_bare = min(best_bare, time.thread_time() - started)
+        off, plain = bare_seconds(m, d, physics_steps, world.reset)
+        best_bare, best_plain = min(best_bare, off), min(best_plain, plain)
     print(f"{args.env}: scenario {task.base_scenario.name}, {steps} agent steps of "
           f"{per_period} physics steps ({args.episodes} episodes), fastest of {args.repeats}; "
           f"policy {args.policy}: in view {np.mean(in_view):.0%} of the steps")
@@ -112,10 +164,13 @@ def main() -> None:
           f"{physics_steps / best_env:8.0f} physics steps/s")
     print(f"environment, steps only:      {steps / best_steps_only:7.0f} agent steps/s, "
           f"{physics_steps / best_steps_only:8.0f} physics steps/s")
-    print(f"bare mj_step, same model:     {steps / best_bare:7.0f} agent steps/s, "
+    print(f"bare mj_step, timer off:      {steps / best_bare:7.0f} agent steps/s, "
           f"{physics_steps / best_bare:8.0f} physics steps/s")
-    print(f"ratio to bare physics: {best_bare / best_env:.2f} (resets included), "
-          f"{best_bare / best_steps_only:.2f} (steps only)")
+    print(f"plain mj_step (timer on):     {steps / best_plain:7.0f} agent steps/s, "
+          f"{physics_steps / best_plain:8.0f} physics steps/s")
+    print(ratios_line("", best_bare, best_plain, [("resets included", best_env),
+                                                  ("steps only", best_steps_only)],
+                      untimed_env).lstrip())
     resets = []
     for seed in range(10):
         started = time.thread_time()
@@ -154,6 +209,11 @@ class TimedParts:
 
         self.spent[:] = [0.0, 0.0, 0.0]
         self._saved = (mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2, ClosedLoop._tick)
+        # The compiled stepping calls MuJoCo from C, past these wrappers: while timed, the
+        # environment steps through its Python reference (the same physics, bit for bit).
+        self._across = ClosedLoop.step_across if hasattr(ClosedLoop, "step_across") else None
+        if self._across is not None:
+            ClosedLoop.step_across = _across_reference
         step, step1, step2, tick = self._saved
 
         def timed(physics_call):
@@ -181,6 +241,14 @@ class TimedParts:
         from uwoc_mj.sim.loop import ClosedLoop
 
         mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2, ClosedLoop._tick = self._saved
+        if self._across is not None:
+            ClosedLoop.step_across = self._across
+
+
+def _across_reference(loop) -> None:
+    """``ClosedLoop.step_across`` through its Python reference (the binding's calls)."""
+    loop.step_between_ticks(1, loop.world.steps_per_period)
+    loop.step_tick()
 
 
 def parts(env, policy, repeats: int) -> None:
@@ -209,23 +277,25 @@ def parts(env, policy, repeats: int) -> None:
         one = (total / steps, tick_s / steps, physics_s / steps,
                (total - physics_s - tick_s) / steps)
         best = one if best is None or one[0] < best[0] else best
-    loop_s = bare_s = float("inf")
+    loop_s = bare_s = plain_s = float("inf")
     world = task.world
     for _ in range(repeats):
         run = Run(task.scenario, world=world, seed=task.episode_seed)
         started = time.thread_time()
         run.loop.run()
         loop_s = min(loop_s, time.thread_time() - started)
-        world.reset()
-        started = time.thread_time()
-        mujoco.mj_step(world.model, world.data, steps * world.steps_per_period + 1)
-        bare_s = min(bare_s, time.thread_time() - started)
+        off, plain = bare_seconds(world.model, world.data, steps * world.steps_per_period + 1,
+                                  world.reset)
+        bare_s, plain_s = min(bare_s, off), min(plain_s, plain)
     total_us, tick_us, physics_us, rest_us = (1e6 * v for v in best)
     print(f"an agent step: {total_us:.0f} us = tick {tick_us:.0f} + physics {physics_us:.0f} + "
-          f"environment {rest_us:.0f} (thread CPU time, timed in place, fastest of {repeats})")
-    loop_us, bare_us = 1e6 * loop_s / steps, 1e6 * bare_s / steps
-    print(f"per control period: closed loop's run {loop_us:.0f} us, bare mj_step {bare_us:.0f} "
-          f"us: the loop at {bare_us / loop_us:.2f} of bare physics")
+          f"environment {rest_us:.0f} (thread CPU time, timed in place, fastest of {repeats}; "
+          f"the physics through the binding, as the compiled stepping's Python reference "
+          f"steps it)")
+    loop_us, bare_us, plain_us = (1e6 * v / steps for v in (loop_s, bare_s, plain_s))
+    print(f"per control period: closed loop's run {loop_us:.0f} us (timer off), bare mj_step "
+          f"timer off {bare_us:.0f} us: the loop at {bare_us / loop_us:.2f} of bare physics; "
+          f"plain mj_step {plain_us:.0f} us")
 
 
 def bytecodes(call, repeats: int) -> tuple[float, float]:
@@ -280,7 +350,9 @@ def vector(args) -> None:
     per_period, n = task.world.steps_per_period, args.vector
     axes = ("phi_rad", "tilt_rad")[: task.n_axes]
     gain = 0.5 / task.scenario.controller.period_s / task.action_scale
-    best_env = best_bare = best_turns = float("inf")
+    envs.reset(seed=0)
+    untimed_env = steps_untimed(task, lambda: envs.step(np.zeros(envs.action_space.shape)))
+    best_env = best_bare = best_turns = best_plain = best_plain_turns = float("inf")
     steps = 0
     timer = TimedParts()
     best_parts = None
@@ -310,22 +382,30 @@ def vector(args) -> None:
             continue
         best_env = min(best_env, time.thread_time() - started)
         world = task.world
-        world.reset()
-        started = time.thread_time()
-        mujoco.mj_step(world.model, world.data, steps * per_period)
-        best_bare = min(best_bare, time.thread_time() - started)
+        off, plain = bare_seconds(world.model, world.data, steps * per_period, world.reset)
+        best_bare, best_plain = min(best_bare, off), min(best_plain, plain)
         # The same physics steps on each world's own model in turn, a period at a time.
-        for env in envs.envs:
-            env.world.reset()
-        started = time.thread_time()
-        for _ in range(steps // n):
+        for timer_off in (True, False):
             for env in envs.envs:
-                mujoco.mj_step(env.world.model, env.world.data, per_period)
-        best_turns = min(best_turns, time.thread_time() - started)
-    print(f"make_vec, {n} worlds per call: {steps / best_env:7.0f} agent steps/s summed, "
-          f"bare mj_step {steps / best_bare:7.0f}: ratio {best_bare / best_env:.2f}; "
-          f"bare mj_step of the {n} worlds in turn {steps / best_turns:7.0f}: ratio "
-          f"{best_turns / best_env:.2f}")
+                env.world.reset()
+            with untimed() if timer_off else contextlib.nullcontext():
+                started = time.thread_time()
+                for _ in range(steps // n):
+                    for env in envs.envs:
+                        mujoco.mj_step(env.world.model, env.world.data, per_period)
+                spent = time.thread_time() - started
+            if timer_off:
+                best_turns = min(best_turns, spent)
+            else:
+                best_plain_turns = min(best_plain_turns, spent)
+    print(f"make_vec, {n} worlds per call: {steps / best_env:7.0f} agent steps/s summed; "
+          f"bare mj_step timer off {steps / best_bare:7.0f}, plain {steps / best_plain:7.0f}; "
+          f"the {n} worlds in turn timer off {steps / best_turns:7.0f}, plain "
+          f"{steps / best_plain_turns:7.0f}")
+    print(ratios_line("make_vec's", best_bare, best_plain, [("one world's model", best_env)],
+                      untimed_env))
+    print(ratios_line("make_vec's", best_turns, best_plain_turns,
+                      [(f"the {n} worlds in turn", best_env)], untimed_env))
     if best_parts is not None:
         total_us, tick_us, physics_us, rest_us = (1e6 * v for v in best_parts)
         print(f"a world's step: {total_us:.0f} us = tick {tick_us:.0f} + physics "

@@ -395,3 +395,63 @@ def _assert_same_infos(got: dict, expected: dict) -> None:
         else:
             assert got[key].dtype == value.dtype and got[key].shape == value.shape, key
             assert got[key].tolist() == value.tolist(), key
+
+
+def test_mujocos_timer_is_off_while_the_env_steps_and_back_when_it_returns():
+    """MuJoCo's profiling timer (mjcb_time) is none inside every step and reset of the task
+    and of the vector environment, and whatever the user had installed is back when control
+    returns, a step that raised included: a clock of the user's own is called by the user's
+    mj_step between env steps and never by the env's physics."""
+    import ctypes
+
+    from uwoc_mj.sim.mujoco_log import timer_callback
+
+    timer = timer_callback()
+    if timer is None:
+        pytest.skip("libmujoco not found in the mujoco package")
+    package = timer.value
+    calls = []
+    clock = ctypes.CFUNCTYPE(ctypes.c_double)(lambda: calls.append(1) or float(len(calls)))
+    mine = ctypes.cast(clock, ctypes.c_void_p).value
+    seen = []
+
+    def watch(_loop, _k):
+        seen.append(timer.value)
+
+    env = gym.make("uwoc_mj/Align-v1", duration_s=2.0).unwrapped
+    vec = gym.make_vec("uwoc_mj/Align-v1", num_envs=2, duration_s=0.3,
+                       vectorization_mode="vector_entry_point")
+    try:
+        for installed in (package, mine):
+            timer.value = installed
+            env.reset(seed=1)
+            env._loop.after_tick.append(watch)
+            vec.reset(seed=2)
+            for world in vec.unwrapped.envs:
+                world._loop.after_tick.append(watch)
+            for _ in range(4):  # the vector env autoresets its 3-step episodes
+                env.step(env.action_space.sample())
+                assert timer.value == installed
+                vec.step(vec.action_space.sample())
+                assert timer.value == installed
+                for world in vec.unwrapped.envs:
+                    if watch not in world._loop.after_tick:
+                        world._loop.after_tick.append(watch)
+            d = env.world.data
+            before = len(calls)
+            mujoco.mj_step(env.world.model, d)  # the user's own step between env steps
+            assert (len(calls) > before) is (installed == mine)
+        assert len(seen) >= 20 and set(seen) == {None}
+        calls.clear()
+
+        def fail(_loop, _k):
+            raise RuntimeError("a tick that fails")
+
+        env._loop.after_tick.append(fail)
+        with pytest.raises(RuntimeError, match="a tick that fails"):
+            env.step(env.action_space.sample())
+        assert timer.value == mine and not calls  # put back; the env's physics never timed
+    finally:
+        timer.value = package
+        env.close()
+        vec.close()

@@ -173,3 +173,68 @@ def test_a_run_steps_with_mujocos_timer_off_and_puts_it_back():
     assert seen[:10] == [None] * 10 and seen[10:] == [before] * 10
     for ours, theirs in zip(*runs, strict=True):
         assert _bits(ours) == _bits(theirs)
+
+
+def _across_run(sections: dict, native: bool, periods: int) -> list:
+    """The Gymnasium task's stepping on a loop: tick 0's step, then ``periods`` times the
+    rest of the period and the next tick's step (``ClosedLoop.step_across``)."""
+    loop = Run(scenario(duration_s=3.0, **sections)).loop
+    if not native:
+        _python_only(loop)
+    loop.begin()
+    assert (loop._across is not None) is native
+    loop.step_tick()
+    for _ in range(periods):
+        loop.step_across()
+        assert loop.error is None
+    return _state(loop)
+
+
+@compiled
+@pytest.mark.parametrize("sections", [
+    {},
+    {"link": {"mode": "duplex"}, "transmitter": {"steering": "gimbal"}},  # two ends' seconds
+    {"transmitter": {"drift": {"kind": "waves"}}},
+], ids=["default", "duplex", "waves"])
+def test_the_compiled_step_across_steps_what_its_python_reference_does(sections):
+    """The env's step compiled (stepper.c's step_across) and through the Python methods
+    (step_between_ticks, step_tick): trace, qpos, qvel, act, ctrl and time bit for bit after
+    25 periods; and the rows are those of the loop's own run (its periods whole)."""
+    ours, theirs = (_across_run(sections, native, 25) for native in (True, False))
+    for a, b in zip(ours, theirs, strict=True):
+        assert a.shape == b.shape and _bits(a) == _bits(b)
+    loop = Run(scenario(duration_s=3.0, **sections)).loop
+    loop.run(max_ticks=26)
+    assert _bits(loop.trace.filled) == _bits(ours[0])
+
+
+@compiled
+def test_the_compiled_step_across_keeps_a_ticks_error_and_sends_no_second_after_it():
+    """A tick that fails in step_across keeps its error in loop.error (the caller raises
+    it), as step_tick does; the next step_across then sends no second Goal Velocities (as
+    _send_second does not), compiled and not: the same state. (Tick 25 of ``default``: its
+    second Goal Velocity differs from its first, so sending it would show.)"""
+    states = []
+    for native in (True, False):
+        loop = Run(scenario(duration_s=6.0)).loop
+        if not native:
+            _python_only(loop)
+        loop.begin()
+        loop.step_tick()
+        stage = loop.receiver.servo_command
+
+        def fail(_loop, k, stage=stage):
+            if k == 25:
+                assert stage.second[0] != stage.first[0]
+                raise RuntimeError("tick 25")
+
+        loop.after_tick.append(fail)
+        for _ in range(25):
+            loop.step_across()
+        assert isinstance(loop.error, RuntimeError) and loop.trace.rows == 26
+        ctrl = loop.world.data.ctrl.copy()
+        loop.after_tick.clear()
+        loop.step_across()  # the rest with no second sent, then a tick
+        states.append(_state(loop) + [ctrl])
+    for a, b in zip(*states, strict=True):
+        assert _bits(a) == _bits(b)

@@ -101,7 +101,7 @@ def test_a_step_reads_the_warning_handler_once_and_puts_it_back(monkeypatch):
         logs = [env._warnings for env in vec.envs]
         assert len({id(log) for log in logs}) == 4  # each world its own
         # An error in a world's step: the handler is put back all the same.
-        monkeypatch.setattr(vec.envs[2]._loop, "step_tick",
+        monkeypatch.setattr(vec.envs[2]._loop, "step_across",
                             lambda: (_ for _ in ()).throw(RuntimeError("boom")))
         with pytest.raises(RuntimeError, match="boom"):
             vec.step(np.zeros((4, 2)))

@@ -4,8 +4,9 @@ One episode is one scenario run (``scenario=``, by default ``scenarios/narrow_li
 narrow link that a gimbal held still loses; ``duration_s`` sets its length, 30 s: 299 steps).
 It wraps the same world and loop as ``uwoc-mj run`` (``runner.Run``, ``sim/loop.py``): every
 ``step`` advances one control period, stepped as the loop's run steps it (the physics step
-that carries the tick split around it, ``ClosedLoop.step_tick``: no control callback, so
-nothing process-wide is installed and other MuJoCo code can run in between).
+that carries the tick split around it, ``ClosedLoop.step_across``: the loop's compiled
+stepping, no control callback; MuJoCo's warning handler and profiling timer set for the step
+and put back before it returns, so other MuJoCo code can run in between as it would).
 docs/learning.md documents the task, with measured returns.
 
 Action (``Box(-1, 1)``, one per controlled axis, as Gymnasium's MuJoCo v5 tasks normalise
@@ -80,7 +81,7 @@ from uwoc_mj.runner import Run
 from uwoc_mj.scenario import Receiver, Scenario, Transmitter, with_dotted
 from uwoc_mj.shapes import DEG
 from uwoc_mj.sim.loop import ClosedLoop
-from uwoc_mj.sim.mujoco_log import WarningLog
+from uwoc_mj.sim.mujoco_log import WarningLog, timer_callback
 from uwoc_mj.sim.trace import COLUMN, LINK_STATES
 from uwoc_mj.sim.world import World
 
@@ -94,6 +95,9 @@ SEED_LIMIT = 2**32
 RESET_OPTIONS = ("start_error_deg", "tx_offset_m")
 #: ``warning_handler``'s default: the step reads MuJoCo's handler and puts it back itself.
 _OWN = object()
+#: libmujoco's ``mjcb_time`` (sim/mujoco_log.py's ``timer_callback``), or None where the
+#: library is not found: a step takes the profiling timer off while it steps.
+_CLOCK = timer_callback()
 
 
 def link_reward(columns, rate_limit_rad_s: float, effort_weight: float):
@@ -378,11 +382,16 @@ class AlignEnv(gym.Env):
     def _step_physics(self, plain_steps: int, warning_handler=_OWN) -> None:
         """``plain_steps`` physics steps, the rest of the period after a tick, then the one
         that carries the next tick, as ``ClosedLoop.run`` steps them
-        (``ClosedLoop.step_between_ticks``, ``ClosedLoop.step_tick``: no control callback).
-        MuJoCo's warnings are kept as a run keeps them (sim/mujoco_log.py's ``capturing``,
-        written out here): no MUJOCO_LOG.TXT in the user's working directory, and a blow-up's
-        error gives MuJoCo's own words. ``warning_handler``: MuJoCo's handler as the caller
-        read it, which the caller puts back (by default read and put back here)."""
+        (``ClosedLoop.step_across``: the loop's compiled stepping where it is built, no
+        control callback; ``step_tick`` alone when ``plain_steps`` is 0). MuJoCo's warnings
+        are kept as a run keeps them (sim/mujoco_log.py's ``capturing``, written out here):
+        no MUJOCO_LOG.TXT in the user's working directory, and a blow-up's error gives
+        MuJoCo's own words; MuJoCo's profiling timer is off while it steps, as in a run
+        (``untimed``, written out here: nothing reads ``MjData.timer``). Both are put back
+        before control returns to the caller, whatever happens, so MuJoCo called between
+        steps has the user's handler and timer. ``warning_handler``: MuJoCo's handler as the
+        caller read it, which the caller puts back, the timer with it (by default read and
+        put back here: the vector environment does it once for its worlds)."""
         loop = self._loop
         own = warning_handler is _OWN
         previous = mujoco.get_mju_user_warning() if own else warning_handler
@@ -391,14 +400,20 @@ class AlignEnv(gym.Env):
             log = self._warnings = WarningLog(previous)  # run keeps one
             self._warnings_previous = previous
             loop.warning_log = log
+        clock = _CLOCK if own else None
         mujoco.set_mju_user_warning(log)
+        if clock is not None:
+            timed, clock.value = clock.value, None
         try:
             if plain_steps:
-                loop.step_between_ticks(1, 1 + plain_steps)
-            loop.step_tick()
+                loop.step_across()
+            else:
+                loop.step_tick()
         finally:
             if own:
                 mujoco.set_mju_user_warning(previous)
+                if clock is not None:
+                    clock.value = timed
         if loop.error is not None:
             raise loop.error
 

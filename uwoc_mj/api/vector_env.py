@@ -30,6 +30,7 @@ from gymnasium.vector.utils import batch_space
 
 from uwoc_mj.api.env import _TRUTH_NAMES, AlignEnv
 from uwoc_mj.errors import UserInputError
+from uwoc_mj.sim.mujoco_log import untimed
 from uwoc_mj.sim.trace import LINK_STATES
 
 
@@ -107,30 +108,31 @@ class AlignVectorEnv(VectorEnv):
         flat, ticks, clipped, refused = [], [], [], []
         # MuJoCo's warning handler as the caller has it, read once for the worlds and put
         # back after them (each world's physics runs with its own WarningLog in place, a
-        # world's reset too).
+        # world's reset too); MuJoCo's profiling timer off for them, put back with it.
         previous = mujoco.get_mju_user_warning()
-        try:
-            for i in range(n):
-                env = envs[i]
-                if ended[i]:  # the episode ended at the last step: start the next
-                    env._start(None, None, previous)
-                    steps[i], ended[i] = 0, False
-                    env._observe(obs, i * n_obs)
-                    rewards[i] = 0.0
-                else:
-                    taken = whole and env._take(actions, i * n_axes)
-                    done = env._advance(None if taken else actions[i], 2, taken, previous)
-                    rewards[i] = env._observe(obs, i * n_obs)
-                    steps[i] += 1
-                    if limit is not None and steps[i] >= limit:
-                        done = True
-                    truncated[i] = ended[i] = done  # the task never terminates
-                flat += env._info_values
-                ticks.append(env._loop.trace.rows - 1)
-                clipped.append(env._clipped)
-                refused.append(env._refused)
-        finally:
-            mujoco.set_mju_user_warning(previous)
+        with untimed():
+            try:
+                for i in range(n):
+                    env = envs[i]
+                    if ended[i]:  # the episode ended at the last step: start the next
+                        env._start(None, None, previous)
+                        steps[i], ended[i] = 0, False
+                        env._observe(obs, i * n_obs)
+                        rewards[i] = 0.0
+                    else:
+                        taken = whole and env._take(actions, i * n_axes)
+                        done = env._advance(None if taken else actions[i], 2, taken, previous)
+                        rewards[i] = env._observe(obs, i * n_obs)
+                        steps[i] += 1
+                        if limit is not None and steps[i] >= limit:
+                            done = True
+                        truncated[i] = ended[i] = done  # the task never terminates
+                    flat += env._info_values
+                    ticks.append(env._loop.trace.rows - 1)
+                    clipped.append(env._clipped)
+                    refused.append(env._refused)
+            finally:
+                mujoco.set_mju_user_warning(previous)
         self._obs = obs
         return (obs, rewards.copy(), np.zeros(n, dtype=bool), np.array(truncated, dtype=bool),
                 self._step_infos(flat, ticks, clipped, refused))

@@ -63,6 +63,7 @@ from uwoc_mj.sim.occluders import Occluders
 from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.tick_native import (
     Rows,
+    across_stepper,
     hold,
     period_stepper,
     put_function,
@@ -176,6 +177,7 @@ class ClosedLoop:
         self._put = put_function()  # the row's writes (sim/tick_native.py)
         self._sway = None  # the drift's compiled stage, resolved by begin()
         self._whole = None  # the compiled period (step_period), resolved by begin()
+        self._across = None  # the compiled step_across, resolved by begin()
         self.trace = Trace.empty(self.n_ticks if trace_ticks is None
                                  else max(0, min(self.n_ticks, int(trace_ticks))))
         self.error: BaseException | None = None
@@ -400,6 +402,8 @@ class ClosedLoop:
         self._rows = Rows(self.trace.data)  # the rows as the tick writes them
         #: step_period in one call (sim/tick_native.py), or None: its Python reference.
         self._whole = self._period_stepper()
+        #: step_across in one call (the same world's compiled stepping), or None.
+        self._across = across_stepper(self._whole)
         #: The last accepted row's time and off-axis angle (before the first: none).
         self._last_row = (-math.inf, math.nan)
 
@@ -496,6 +500,20 @@ class ClosedLoop:
             return False
         self.step_between_ticks(1, self.world.steps_per_period)
         return True
+
+    def step_across(self) -> None:
+        """The rest of a control period after its tick (:meth:`step_between_ticks` from 1),
+        then the physics step that carries the next tick (:meth:`step_tick`): the Gymnasium
+        task's step, between whose calls the agent acts (``api/env.py``). An error in the
+        tick is kept in :attr:`error` for the caller to raise, as :meth:`step_tick` keeps
+        it. Compiled where :meth:`step_period` is (``tick_native.across_stepper``, the same
+        steps bit for bit, tests/test_stepper.py); these methods are its reference."""
+        across = self._across
+        if across is not None:
+            across(self._tick, self)
+            return
+        self.step_between_ticks(1, self.world.steps_per_period)
+        self.step_tick()
 
     #: The methods the compiled period stands for (:meth:`step_period`).
     _PERIOD_METHODS = ("step_tick", "step_between_ticks", "_send_second")

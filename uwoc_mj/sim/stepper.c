@@ -20,6 +20,11 @@
     step); else the steps up to switch_step, the second Goal Velocities (ClosedLoop
     ._send_second: none when loop.trace.rows is 0), the rest of the period; True. An
     exception from tick() propagates at once (mj_step2 not done, as in step_tick).
+  - step_across(handle, tick, loop): ClosedLoop.step_across, the Gymnasium task's step: the
+    rest of a period after its tick (step_between_ticks from 1 to steps, the second Goal
+    Velocities as _send_second gives them: none when loop.trace.rows is 0 or loop.error is
+    set), then the physics step that carries the next tick (mj_step1, tick(), mj_step2);
+    None. The caller reads loop.error after it, as after step_tick.
 
   Each call into MuJoCo is made as the binding makes it: the GIL released, a thread-local log
   handler installed (MuJoCo's private _mjPRIVATE_setTlsLogHandler, which the binding itself
@@ -251,36 +256,67 @@ static int send_seconds(const Stepper* s) {
   return 1;
 }
 
-PyObject* uwoc_step_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  (void)self;
+/* The period's physics steps 1 to steps after its tick, as ClosedLoop.step_between_ticks
+   takes them: the steps up to switch_step, the second Goal Velocities (ClosedLoop
+   ._send_second: none when loop.trace.rows is 0 or check_error and loop.error is set), the
+   rest; 0 with an error set. */
+static int rest_of_period(const Stepper* s, PyObject* loop, int check_error) {
+  int start = 1;
+  const int stop = s->steps, at = s->switch_step;
+  if (start <= at && at < stop) { /* step_between_ticks: the second Goal Velocities */
+    if (at > start && !physics(s, s->step, at - start)) return 0;
+    int skip = no_rows(s, loop);
+    if (skip < 0) return 0;
+    if (!skip && check_error) {
+      PyObject* error = PyObject_GetAttr(loop, s->name_error);
+      if (error == NULL) return 0;
+      skip = error != Py_None;
+      Py_DECREF(error);
+    }
+    if (!skip && !send_seconds(s)) return 0;
+    start = at;
+  }
+  return stop > start ? physics(s, s->step, stop - start) : 1;
+}
+
+/* ClosedLoop.step_tick: mj_step1, tick(), mj_step2; 0 with an error set (an exception from
+   tick() at once, mj_step2 not done). */
+static int tick_step(const Stepper* s, PyObject* tick) {
+  if (!physics(s, s->step1, 1)) return 0;
+  PyObject* got = PyObject_CallNoArgs(tick);
+  if (got == NULL) return 0;
+  Py_DECREF(got);
+  return physics(s, s->step2, 1);
+}
+
+static const Stepper* stepper_args(PyObject* const* args, Py_ssize_t nargs, const char* name) {
   if (nargs != 3) {
-    PyErr_Format(PyExc_TypeError, "_tick.step_period: expected 3 arguments, got %zd", nargs);
+    PyErr_Format(PyExc_TypeError, "_tick.%s: expected 3 arguments, got %zd", name, nargs);
     return NULL;
   }
-  const Stepper* s = (const Stepper*)PyCapsule_GetPointer(args[0], STEPPER_CAPSULE);
+  return (const Stepper*)PyCapsule_GetPointer(args[0], STEPPER_CAPSULE);
+}
+
+PyObject* uwoc_step_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  (void)self;
+  const Stepper* s = stepper_args(args, nargs, "step_period");
   if (s == NULL) return NULL;
   PyObject *tick = args[1], *loop = args[2];
-  if (!physics(s, s->step1, 1)) return NULL;
-  PyObject* got = PyObject_CallNoArgs(tick);
-  if (got == NULL) return NULL;
-  Py_DECREF(got);
-  if (!physics(s, s->step2, 1)) return NULL;
+  if (!tick_step(s, tick)) return NULL;
   PyObject* error = PyObject_GetAttr(loop, s->name_error);
   if (error == NULL) return NULL;
   const int failed = error != Py_None;
   Py_DECREF(error);
   if (failed) Py_RETURN_FALSE;
-  int start = 1;
-  const int stop = s->steps, at = s->switch_step;
-  if (start <= at && at < stop) { /* step_between_ticks: the second Goal Velocities */
-    if (at > start && !physics(s, s->step, at - start)) return NULL;
-    const int zero = no_rows(s, loop);
-    if (zero < 0) return NULL;
-    if (!zero) { /* loop.error is None: checked above, and nothing Python ran since */
-      if (!send_seconds(s)) return NULL;
-    }
-    start = at;
-  }
-  if (stop > start && !physics(s, s->step, stop - start)) return NULL;
+  /* loop.error is None: checked above, and nothing Python ran since */
+  if (!rest_of_period(s, loop, 0)) return NULL;
   Py_RETURN_TRUE;
+}
+
+PyObject* uwoc_step_across(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  (void)self;
+  const Stepper* s = stepper_args(args, nargs, "step_across");
+  if (s == NULL) return NULL;
+  if (!rest_of_period(s, args[2], 1) || !tick_step(s, args[1])) return NULL;
+  Py_RETURN_NONE;
 }

@@ -64,6 +64,8 @@
     cursor on one): numpy's row.take(index).tolist() for a tuple of ints.
   - stepper_bind(...), step_period(handle, tick, loop): a whole control period's physics
     with the tick, MuJoCo's own mj_step1, mj_step2 and mj_step called from C (stepper.c);
+    step_across(handle, tick, loop): the rest of a period, then the next tick's step (the
+    Gymnasium task's step, stepper.c);
     mujoco_version: mjVERSION_HEADER of the MuJoCo headers stepper.c was compiled against.
 */
 #define PY_SSIZE_T_CLEAN
@@ -84,6 +86,7 @@ double uwoc_servo_units(double unit_deg, double max_units, double wanted_deg);
 /* stepper.c: a whole control period's physics in one call. */
 PyObject* uwoc_stepper_bind(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
 PyObject* uwoc_step_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
+PyObject* uwoc_step_across(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
 int uwoc_stepper_mujoco_version(void);
 
 /* A writable C-contiguous float64 buffer of at least `need` doubles (need < 0: any). */
@@ -1289,6 +1292,9 @@ static PyMethodDef methods[] = {
      "stepper_bind(...): a handle on one world's stepping (stepper.c)."},
     {"step_period", (PyCFunction)(void (*)(void))uwoc_step_period, METH_FASTCALL,
      "step_period(handle, tick, loop): a control period's physics and tick (stepper.c)."},
+    {"step_across", (PyCFunction)(void (*)(void))uwoc_step_across, METH_FASTCALL,
+     "step_across(handle, tick, loop): a period's rest, then the next tick's step "
+     "(stepper.c)."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",

@@ -184,3 +184,17 @@ def period_stepper(model: mujoco.MjModel, data: mujoco.MjData, steps: int, switc
                                 mujoco.FatalError, int(steps), int(switch_step),
                                 tuple((stage, tuple(ids)) for stage, ids in seconds))
     return functools.partial(found.step_period, handle)
+
+
+def across_stepper(whole) -> Callable[[Callable[[], None], object], None] | None:
+    """``step(tick, loop)``: ``ClosedLoop.step_across`` in one call (``stepper.c``'s
+    ``step_across``: the period's physics steps after its tick, the second Goal Velocities
+    as ``step_between_ticks`` sends them, then mj_step1, ``tick()``, mj_step2), on the world
+    ``whole`` (a :func:`period_stepper`) was bound to; None when ``whole`` is not one (None,
+    or a caller's stand-in) or the module has no ``step_across``."""
+    found = module()
+    if (not isinstance(whole, functools.partial) or found is None
+            or whole.func is not getattr(found, "step_period", None)
+            or not hasattr(found, "step_across")):
+        return None
+    return functools.partial(found.step_across, *whole.args)
