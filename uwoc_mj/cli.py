@@ -317,7 +317,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     print(runner.render_frames(world, frames, columns, options, out, window).strip())
     last_s = float(frames.arrays()[0][-1])
     if args.to_s is not None and args.to_s > last_s + 0.5 / options.fps:  # said, not silent
-        print(f"  note          --to-s {args.to_s:g} is past the run's last frame at "
+        print(f"note          --to-s {args.to_s:g} is past the run's last frame at "
               f"{last_s:.2f} s: the video ends there")
     return 0
 

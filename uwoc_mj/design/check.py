@@ -832,7 +832,8 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                     math.radians(89.0))), _gimbals_held(s))
     pointing = _pointing_table(ctx, world)
     verdicts: list[Verdict] = []
-    short = _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo)
+    short = _budget_verdicts(verdicts, s, distance, aligned, worst, range_aligned, range_servo,
+                             link)
     _rate_verdict(verdicts, s, link)
     edge_deg, response, unseen = _sample_verdict(verdicts, ctx, world, pointing)
     _saturation_verdict(verdicts, ctx, world)
@@ -1881,11 +1882,19 @@ def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: flo
                                 "share of the time", change))
 
 
-def _power_keys(s: Scenario, short_db: float) -> str:
+def _power_keys(s: Scenario, short_db: float, link) -> str:
     """The budget's keys to change, with the transmitter's power that closes it: the received
     power is proportional to ``transmitter.optical_power_w`` and the sensitivity does not
-    depend on it, so the power times 10^(short/10) (rounded up) meets the target BER."""
+    depend on it, so the power times 10^(short/10) (rounded up) meets the target BER. At a
+    bit rate beyond the fastest the link can run (:func:`_rate_verdict`) no power brings the
+    link up: the rate comes first, and no power is named (it would be the impossible rate's)."""
     tx = s.transmitter
+    if link.bit_rate_bps > link.max_bit_rate_bps:
+        return (f"first bring channel.bit_rate_bps within the {link.max_bit_rate_bps:.4g} b/s "
+                "the link can run (the bit rate's verdict: lower it or widen the receiver; "
+                "beyond it no power brings the link up), then raise "
+                "transmitter.optical_power_w (or average_power_w), relax channel.target_ber, "
+                "or shorten the link")
     needed_w = _up(tx.optical_power_w * 10.0 ** (short_db / 10.0))
     top_w = _field_hi(type(tx), "optical_power_w")
     power = ("raise transmitter.optical_power_w (or average_power_w)" if needed_w > top_w else
@@ -1908,7 +1917,7 @@ def _field_lo(config: type, name: str) -> float:
 
 
 def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budget,
-                     worst: Budget, range_aligned: float, range_servo: float
+                     worst: Budget, range_aligned: float, range_servo: float, link
                      ) -> Verdict | None:
     """The budget at the start geometry; returns the verdict of a budget short aligned
     (None if it closes), which the motion may change (:func:`_approach_verdicts`)."""
@@ -1917,7 +1926,7 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
                  f"the budget closes only within {range_aligned:.2f} m in this water")
         verdict = Verdict(INFEASIBLE, f"{where} (the link is {distance:.2f} m at the start: "
                           f"{_short_text(-aligned.margin_db)} dB short aligned)",
-                          _power_keys(s, -aligned.margin_db))
+                          _power_keys(s, -aligned.margin_db, link))
         verdicts.append(verdict)
         return verdict
     if worst.margin_db < 0:
@@ -1928,7 +1937,7 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
             f"{_range_text(range_servo)} there)",
             f"widen {_beam_key(s)}, use finer servos (*.gimbal.backlash_deg, "
             f"velocity_unit_rad_s, encoder_counts_per_rev), or "
-            f"{_power_keys(s, -worst.margin_db)}"))
+            f"{_power_keys(s, -worst.margin_db, link)}"))
     return None
 
 

@@ -417,15 +417,30 @@ def uplink_half_fov_deg(scenario: Scenario) -> float:
     return math.degrees(link_of(light).optics.half_fov_rad)
 
 
-def run_check(run_dir: Path) -> dict | None:
-    """The check's record in ``run_dir``'s metrics.json (None: no metrics.json, one that
-    cannot be read, or a run made without the check)."""
+def _run_metrics(run_dir: Path) -> dict:
+    """``run_dir``'s metrics.json ({}: none, or one that cannot be read)."""
     try:
         values = json.loads((run_dir / "metrics.json").read_text(encoding="utf-8"))
     except (OSError, ValueError, RecursionError):
-        return None
-    rec = values.get(verdicts.KEY) if isinstance(values, dict) else None
+        return {}
+    return values if isinstance(values, dict) else {}
+
+
+def run_check(run_dir: Path) -> dict | None:
+    """The check's record in ``run_dir``'s metrics.json (None: no metrics.json, one that
+    cannot be read, or a run made without the check)."""
+    rec = _run_metrics(run_dir).get(verdicts.KEY)
     return rec if isinstance(rec, dict) and isinstance(rec.get("verdicts", []), list) else None
+
+
+def incomplete_note(run_dir: Path, trace: dict, scenario: Scenario) -> str:
+    """What the titles add for a run metrics.json calls incomplete (interrupted, or stopped
+    by an unstable loop): where its trace ends, of the run asked for ("": complete, or no
+    metrics.json to say)."""
+    if _run_metrics(run_dir).get("complete") is not False:
+        return ""
+    return (f" (incomplete: its trace ends at {float(trace['t_s'][-1]):.1f} s of "
+            f"{scenario.duration_s:g} s)")
 
 
 def plot_run(run_dir: Path) -> list[Path]:
@@ -440,7 +455,8 @@ def plot_run(run_dir: Path) -> list[Path]:
         raise UserInputError(f"{trace_path}: expected at least two control steps to plot")
     scenario = load(scenario_path)
     # Titles show the name as typed: a "$" would start matplotlib's mathtext.
-    scenario = dataclasses.replace(scenario, name=scenario.name.replace("$", r"\$"))
+    scenario = dataclasses.replace(scenario, name=scenario.name.replace("$", r"\$")
+                                   + incomplete_note(run_dir, trace, scenario))
     out = run_dir / "plots"
     out.mkdir(exist_ok=True)
     paths = [out / "states.png", out / "phase.png", out / "geometry.png"]
