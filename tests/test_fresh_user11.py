@@ -106,3 +106,18 @@ def test_the_plots_of_an_interrupted_run_say_where_it_stopped(tmp_path, monkeypa
     assert main(["run", "--out", str(tmp_path / "done"), "--duration-s", "1", "--plots"]) == 0
     assert titles == ["default"] * 3
     capsys.readouterr()
+
+
+def test_the_summary_says_why_a_bit_rate_over_bandwidth_never_meets_a_ber_it_would(tmp_path):
+    """The duplex pair at 10 Gb/s (its photodiodes carry 1.59 Mb/s) said "OOK BER 0 (meets
+    0.001 0.0% of the time)": a BER that meets the target, said never to meet it, with no
+    reason on that line. Here Kekatos's link at 5 Gb/s (BER 0.37 at its SNR) and 10 Mb/s."""
+    from uwoc_mj.runner import summary
+
+    over = uwoc_mj.simulate(FAST).metrics
+    assert over["down_over_bandwidth_fraction"] == 1.0 and over["ber_met_fraction"] == 0.0
+    line = next(x for x in summary(over, tmp_path).splitlines() if "link budget" in x)
+    assert "(meets 1e-06 0.0% of the time, never over bandwidth: 100.0% of the run)" in line
+    within = uwoc_mj.simulate({**FAST, "channel": {**FAST["channel"], "bit_rate_bps": 1e7}})
+    line = next(x for x in summary(within.metrics, tmp_path).splitlines() if "link budget" in x)
+    assert "of the time)" in line and "over bandwidth" not in line

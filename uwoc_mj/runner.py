@@ -673,6 +673,13 @@ def _down_reasons(values: dict) -> str:
     return ", ".join(parts) if parts else "never down"
 
 
+def _never_met_text(values: dict) -> str:
+    """Over the receiver's bandwidth the BER is not met whatever its value (trace
+    ``ber_met_fraction`` 0, link_state 5): said beside a BER that would meet it."""
+    over = values.get("down_over_bandwidth_fraction")
+    return f", never over bandwidth: {_percent(over)} of the run" if over else ""
+
+
 def summary(values: dict, out_dir: Path) -> str:
     """The short summary printed at the end of a run, in the vocabulary of metrics.py: in
     view (the pointing signal), data link up (the bit rate at the target BER)."""
@@ -715,7 +722,8 @@ def summary(values: dict, out_dir: Path) -> str:
         f"{_mbps(values['bit_rate_bps'])} and BER {values['target_ber']:g}; down: "
         f"{_down_reasons(values)}",
         f"  link budget   {snr_text}, OOK BER {values['ber']:.2g} (meets "
-        f"{values['target_ber']:g} {_percent(values['ber_met_fraction'])} of the time), "
+        f"{values['target_ber']:g} {_percent(values['ber_met_fraction'])} of the time"
+        f"{_never_met_text(values)}), "
         f"received {_received_text(values)}, pointing loss "
         f"{values['mean_pointing_loss_db']:.2f} dB, throughput "
         f"{_mbps(values['throughput_bps'])} over the run (at each step the fastest OOK rate "
