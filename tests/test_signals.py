@@ -588,7 +588,8 @@ def test_a_signal_python_swallows_as_a_sweeps_last_run_arrives_ends_it_130(tmp_p
                                signum, "progress 2")
     assert rc == 130, (rc, err)
     assert "[sweep] 2/2" in err and err.splitlines()[-1] == (
-        f"uwoc-mj: {_kind(signum)}: 2 of 2 runs finished, 0 partial (\"complete\": false); "
+        f"uwoc-mj: {_kind(signum)}: 2 of 2 runs finished, 0 partial (\"complete\": false), 0 not "
+        f"started; "
         f"summary in {out / 'summary.md'}"), err
     runs = [_check_run_folder(f, 20) for f in out.iterdir() if (f / "metrics.json").exists()]
     assert len(runs) == 2 and all(r["complete"] for r in runs)

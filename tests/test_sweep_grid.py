@@ -372,10 +372,19 @@ def test_a_sweep_stopped_before_a_grid_point_runs_leaves_no_folder_for_it(tmp_pa
     monkeypatch.setattr(ProcessPoolExecutor, "submit", submit)
     out = tmp_path / "s"
     s = sc.with_overrides(sc.Scenario(), duration_s=0.5)
-    with pytest.raises(runner.Interrupted):
+    with pytest.raises(runner.Interrupted) as stopped:
         run_sweep(s, out, [0], ["none"], 1, "<test>", grid={"receiver.initial_pan_deg": [3, 5]},
                   stream=io.StringIO())
     assert not (out / "receiver.initial_pan_deg=5").exists()
+    # ... and the message and summary.md name the runs the stop cancelled before they
+    # started (no folder of either: the first was queued, not run), which they left out
+    # (fresh11)
+    assert not [f for f in out.iterdir() if f.is_dir()]
+    assert "0 of 2 runs finished, 0 partial (\"complete\": false), 2 not started" in str(
+        stopped.value)
+    assert ("Not started (the stop came first; `--resume` runs them): "
+            "receiver.initial_pan_deg=3/none-seed0, receiver.initial_pan_deg=5/none-seed0"
+            ) in (out / "summary.md").read_text()
 
 
 def test_a_grid_of_a_controllers_own_key_sits_beside_the_swept_controller_kind():

@@ -426,12 +426,14 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
                 raise_pending_stop()
         except KeyboardInterrupt as error:
             results += failed
-            summary = _summarise(out_dir, results, scenario.name, keys)
+            unstarted = _not_started(all_plans, results)
+            summary = _summarise(out_dir, results, scenario.name, keys, unstarted)
             partial = sum(not r.get("complete") for r in results)
             raise runner.Interrupted(
                 f"{'terminated (SIGTERM)' if isinstance(error, Terminated) else 'interrupted'}"
                 f": {len(results) - partial} of {len(all_plans)} runs finished, {partial} "
-                f"partial (\"complete\": false); {summary}") from None
+                f"partial (\"complete\": false), {len(unstarted)} not started; "
+                f"{summary}") from None
         except OutputFailed as error:
             results += failed
             summary = _summarise(out_dir, results, scenario.name, keys)
@@ -495,10 +497,18 @@ def _engine(engine: str, jobs: int, address: str | None, out_dir: Path):
                                  f"{out_dir / 'summary.md'}") from None
 
 
-def _summarise(out_dir: Path, results: list[dict], name: str, keys: list[str]) -> str:
+def _not_started(plans: list[dict], results: list[dict]) -> list[str]:
+    """The folders of ``plans`` no run of ``results`` (finished, partial or failed) came
+    from: the runs a stop cancelled before they started."""
+    seen = {r.get("folder") for r in results}
+    return [str(p["folder"]) for p in plans if str(p["folder"]) not in seen]
+
+
+def _summarise(out_dir: Path, results: list[dict], name: str, keys: list[str],
+               not_started: list[str] | None = None) -> str:
     """Write the summary; say where it is, or why it could not be written."""
     try:
-        write_summary(out_dir, results, name, keys)
+        write_summary(out_dir, results, name, keys, not_started)
     except PlotsNotWritten as error:
         return (f"summary in {out_dir / 'summary.md'}; its plots could not be written "
                 f"({why_write_failed(error.error, out_dir)})")
@@ -723,11 +733,13 @@ def check_sweep_dir(out_dir: Path) -> None:
 
 
 def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
-                  grid_keys: list[str] | None = None) -> None:
+                  grid_keys: list[str] | None = None,
+                  not_started: list[str] | None = None) -> None:
     """summary.csv (a row per run, finished or partial: grid values, controller, seed, the
     estimator's kind, every summary metric) and summary.md (mean ± std per grid point and
     controller over the finished runs, with the estimator's kind; the partial ones listed below
-    the table); plots/ (outputs/sweep_plots.py). An
+    the table, and the folders of ``not_started``, the runs a stop cancelled before they
+    started); plots/ (outputs/sweep_plots.py). An
     OSError writing the summary's files propagates; one drawing the plots, once those are
     written, is :class:`PlotsNotWritten`."""
     keys = list(grid_keys or [])
@@ -790,6 +802,9 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
         lines += ["", "Failed runs (no run folder; `--resume` runs them again): " + ", ".join(
             f"{r.get('folder', r['controller'])} ({r['failed']})" for r in partial
             if "failed" in r)]
+    if not_started:
+        lines += ["", "Not started (the stop came first; `--resume` runs them): "
+                  + ", ".join(not_started)]
     lines += _check_section(results + stopped)
     rundir.write_atomic(out_dir / "summary.md", f"# Sweep of {name}\n\nMean ± std over "
                         "seeds.\n\n" + "\n".join(lines) + "\n")
