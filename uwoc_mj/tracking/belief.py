@@ -991,6 +991,8 @@ class BeliefTracker(TrackerKind):
         is in view (docs/trackers.md)."""
         if not self.may_hold_still or self.rides_edge or not self.scan:
             return
+        # the periods in a row the gimbal has rested (no rate over the period just advanced)
+        self._rest_periods = 0 if any(self._g_next) else self._rest_periods + 1
         if self._rest_periods == 0 or not self._turn_fading()[1] or \
                 self.turn_snr() >= PULL_IN_TURN_SNR:
             self.held_still = False
@@ -1086,7 +1088,6 @@ class BeliefTracker(TrackerKind):
         """No usable sample: predict only."""
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
         self._advance(u_prev, g)
-        self._rest_periods = 0 if any(self._g_next) else self._rest_periods + 1
         self._moments()
         self._residuals = []
         self.nis = math.nan
@@ -1097,7 +1098,6 @@ class BeliefTracker(TrackerKind):
     def step(self, reading, u_prev) -> np.ndarray:
         """Predict over the period that ended, then take this period's sample."""
         self._advance(u_prev, reading.gimbal_rate_deg)
-        self._rest_periods = 0 if any(self._g_next) else self._rest_periods + 1
         # The level's surprise is the bearing's where the level is what the bearing is read
         # from; with a quadrant detector's differences it is not (its sum is flat), and the
         # predictive NIS of the sum alone, large while the gain is learnt, would widen the
