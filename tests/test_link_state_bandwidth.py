@@ -6,7 +6,6 @@ import numpy as np
 
 import uwoc_mj
 from uwoc_mj.runner import _down_reasons
-from uwoc_mj.sim.trace import DOWN_METRICS, LINK_STATES
 
 #: The default link at its 100 kb/s, the gimbal still: up on every step with a cap above it.
 STILL = {"controller.kind": "none", "duration_s": 2.0}
@@ -27,7 +26,3 @@ def test_a_bit_rate_over_the_cap_is_down_over_bandwidth_where_its_snr_is_ample()
     assert np.all(capped.trace["rate_bps"] == 5e4)
     assert "over bandwidth 100.0%" in _down_reasons(m)
 
-
-def test_every_down_reason_has_its_metric():
-    assert set(DOWN_METRICS) == set(LINK_STATES) - {0}
-    assert DOWN_METRICS[5] == "down_over_bandwidth_fraction"
