@@ -574,16 +574,16 @@ def test_the_trace_reads_the_samples_normalised_innovation():
 
 def test_the_learnt_motion_noise_is_the_same_in_c_and_numpy():
     """The sway run's posterior and learnt scale after 150 periods (the scale grown several
-    times), compiled against the numpy reference, to the project's 1e-9 relative for a change
-    of implementation: the grid's likelihood is exp'd by the C library in belief.c and by
-    numpy's own SIMD code (SVML) on CPUs with AVX-512, which differ in the last bit for about
-    one argument in twenty, and 150 periods of the closed loop grow that to about 1e-12."""
+    times), compiled against the numpy reference, to 1e-11 relative: the grid's likelihood
+    is exp'd by the C library in belief.c and by numpy's own SIMD code (SVML) on CPUs with
+    AVX-512, which differ in the last bit for about one argument in twenty, and 150 periods of
+    the closed loop grow that to about 1.3e-12."""
     _, c = _sway_coverage("c", periods=150)
     _, ref = _sway_coverage("numpy", periods=150)
     assert c.process_scale > 2.0
-    assert c.process_scale == pytest.approx(ref.process_scale, rel=1e-9)
-    assert c.mean[0] == pytest.approx(ref.mean[0], rel=1e-9, abs=1e-12)
-    assert c.var[0] == pytest.approx(ref.var[0], rel=1e-9)
+    assert c.process_scale == pytest.approx(ref.process_scale, rel=1e-11)
+    assert c.mean[0] == pytest.approx(ref.mean[0], rel=1e-11, abs=1e-12)
+    assert c.var[0] == pytest.approx(ref.var[0], rel=1e-11)
 
 
 def _bare(theta_deg: float) -> float:

@@ -21,7 +21,7 @@ from uwoc_mj.scenario import STILL_GIMBAL
 from uwoc_mj.tracking import belief
 from uwoc_mj.tracking.belief import BeliefTracker
 from uwoc_mj.tracking.readings import Reading
-from uwoc_mj.tracking.supervisor import FIT, Supervisor
+from uwoc_mj.tracking.supervisor import FIT, HELD, Supervisor
 from uwoc_mj.tracking.trackers import make_tracker_controllers
 
 
@@ -398,7 +398,7 @@ def test_a_gimbal_held_under_the_channels_fading_is_in_view_as_the_still_gimbal(
     lost_on_main = (tr["t_s"] > 6.25) & (tr["t_s"] < 6.55)
     assert lost_on_main.sum() == 3
     assert np.all(np.abs(tr["psi_rad"][lost_on_main]) < 1e-5)  # the stage at rest (10 deg: 0.17)
-    assert np.all(tr["lock_state"][lost_on_main] == 4)
+    assert np.all(tr["lock_state"][lost_on_main] == HELD)
     # Off by default (a walk held still is not followed: docs/trackers.md): as main then.
     default = uwoc_mj.simulate(SWAY_UNDER_FADING,
                                overrides={"estimator.hold_still": False}).trace

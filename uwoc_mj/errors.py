@@ -13,6 +13,11 @@ class Terminated(KeyboardInterrupt):
     with ``"complete": false``, partial files are removed, the exit status is 130."""
 
 
+def stop_kind(error: BaseException) -> str:
+    """How a stop is named in its one line: "terminated (SIGTERM)" or "interrupted"."""
+    return "terminated (SIGTERM)" if isinstance(error, Terminated) else "interrupted"
+
+
 #: The stop signals (``signal.SIGINT``, ``signal.SIGTERM`` numbers) whose handler raised and
 #: that the command has not handled yet, in order. Only the command's handlers note them
 #: (``uwoc_mj/cli.py``) and its own except path clears them, so a library that never ran the

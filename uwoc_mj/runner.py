@@ -28,10 +28,10 @@ import numpy as np
 from uwoc_mj.errors import (
     STOPS_PENDING,
     OutputFailed,
-    Terminated,
     UserInputError,
     pending_stop,
     raise_pending_stop,
+    stop_kind,
     why_write_failed,
 )
 from uwoc_mj.outputs import metrics, verdicts
@@ -253,7 +253,7 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
             if stop is None:
                 raise
             raise Interrupted(
-                f"{_kind(stop)} at t = {loop.last_good_time_s():.1f} s: {out_dir} keeps the "
+                f"{stop_kind(stop)} at t = {loop.last_good_time_s():.1f} s: {out_dir} keeps the "
                 f"{loop.trace.rows} control steps done (\"complete\": false in metrics.json)"
             ) from None
         _progress_done(progress)
@@ -270,7 +270,7 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
                 (out_dir / "metrics.json").unlink(missing_ok=True)
                 raise
             held.hold()
-            raise Interrupted(f"{_kind(stop)}: {complete_text(out_dir, sinks, len(notes))}"
+            raise Interrupted(f"{stop_kind(stop)}: {complete_text(out_dir, sinks, len(notes))}"
                               ) from None
     return values, notes
 
@@ -378,10 +378,6 @@ def _stop_in(error: BaseException) -> KeyboardInterrupt | None:
     if isinstance(error, Exception) and not isinstance(error, PhysicsUnstable):
         return pending_stop()
     return None
-
-
-def _kind(error: BaseException) -> str:
-    return "terminated (SIGTERM)" if isinstance(error, Terminated) else "interrupted"
 
 
 def write_sinks(out_dir: Path, world: World, scenario: Scenario, trace: Trace,

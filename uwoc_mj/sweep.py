@@ -44,6 +44,7 @@ from uwoc_mj.errors import (
     Terminated,
     UserInputError,
     raise_pending_stop,
+    stop_kind,
     why_write_failed,
 )
 from uwoc_mj.outputs import rundir, verdicts
@@ -430,7 +431,7 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
             summary = _summarise(out_dir, results, scenario.name, keys, unstarted)
             partial = sum(not r.get("complete") for r in results)
             raise runner.Interrupted(
-                f"{'terminated (SIGTERM)' if isinstance(error, Terminated) else 'interrupted'}"
+                f"{stop_kind(error)}"
                 f": {len(results) - partial} of {len(all_plans)} runs finished, {partial} "
                 f"partial (\"complete\": false), {len(unstarted)} not started; "
                 f"{summary}") from None
@@ -447,7 +448,7 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
             write_summary(out_dir, results, scenario.name, keys)
         except KeyboardInterrupt as error:
             raise runner.Interrupted(
-                f"{'terminated (SIGTERM)' if isinstance(error, Terminated) else 'interrupted'}"
+                f"{stop_kind(error)}"
                 f": all {len(all_plans) - len(failed)} runs that could finish did (their "
                 "folders are complete), but the summary was not finished (each of its "
                 "files is whole or absent); the same command with --resume writes it"

@@ -245,9 +245,7 @@ class AlignEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         self._start(seed, options)
-        obs = np.empty(self._n_obs)
-        self._observe(obs, 0)
-        return obs, self._info()
+        return self._observation(), self._info()
 
     def _start(self, seed: int | None, options: dict | None, warning_handler=_OWN) -> None:
         """A new episode, up to its tick 0 (the first measurement and estimate);
