@@ -637,6 +637,19 @@ def test_a_circular_scan_of_the_users_own_terms_keeps_the_steps():
 
     own, plain = Doubled(n_axes=2), CircularScanEKF(n_axes=2)
     assert not own._one_call_fits and plain._one_call_fits
+    # a method set on the object, or replaced on the class after it was made, too
+    patched = CircularScanEKF(n_axes=2)
+    patched.terms = lambda z, psi: CircularScanEKF.terms(patched, z, psi)
+    assert not patched._one_call_fits
+    del patched.terms
+    assert patched._one_call_fits
+    original = CircularScanEKF._measure
+    try:
+        CircularScanEKF._measure = lambda self, *a, **k: original(self, *a, **k)
+        assert not plain._one_call_fits
+    finally:
+        CircularScanEKF._measure = original
+    assert plain._one_call_fits
     reading = Reading(v_d=8.0, psi_deg=(1.0, 0.5), gimbal_rate_deg=(0.0, 0.0))
     for f in (own, plain):
         for _ in range(3):

@@ -61,6 +61,7 @@ from uwoc_mj.tracking.registry import (
     r_diag_param,
     x0_param,
 )
+from uwoc_mj.tracking.supervisor import as_defined
 
 #: Relative variance per control period of the gain's random walk in the embodied filter,
 #: the floor under the walk the samples' level shows (``level_walk``): it stands before the
@@ -176,12 +177,13 @@ class CircularScanEKF(BearingEKF, TrackerKind):
                          q_gain_relative=True, x0_phi=x0_phi, gate=gate,
                          encoder_step_deg=encoder_step_deg)
         self._i_phi = tuple(self.i_phi)  # for the kernel's circular_step
-        # The one call computes this class's Q, terms and measurement: a subclass's own
-        # take the steps.
-        kind = type(self)
-        self._one_call_fits = all(getattr(kind, name) is getattr(CircularScanEKF, name)
-                                  for name in ("_q_gain_now", "terms", "_measure",
-                                               "_observe_level", "_adapt"))
+
+    @property
+    def _one_call_fits(self) -> bool:
+        """Whether the one call may stand in for this object's Q, terms and measurement
+        (:data:`_ONE_CALL_METHODS`): none of them a subclass's own, replaced on the class or
+        set on the object (``supervisor.as_defined``); else the steps compute them."""
+        return as_defined(self, _ONE_CALL_METHODS)
 
     #: On the kernel, with the gain known: a period in one call (``circular_step``: Q's gain
     #: entry, the prediction, eq. 6's saturated rate, the terms through the response and the
@@ -360,3 +362,8 @@ class CircularScanEKF(BearingEKF, TrackerKind):
         self._observe_level(None, 0.0)
         self._adapt()
         return x
+
+
+#: What ``circular_step`` computes in these methods' place (:attr:`CircularScanEKF._one_call_fits`).
+_ONE_CALL_METHODS = {name: getattr(CircularScanEKF, name)
+                     for name in ("_q_gain_now", "terms", "_measure")}
