@@ -5,6 +5,14 @@
 #define UWOC_PY_MATH_H
 
 /* CPython's math.atan2 (Modules/mathmodule.c, m_atan2). */
+/* Python's `x ** 2` on floats: the C library's pow, which CPython calls, and which differs
+   in the last bit from the x * x a compiler folds pow(x, 2.0) into for about 1 x in 1000;
+   the exponent read through a volatile keeps the call a call. */
+static inline double py_square(double x) {
+  volatile double two = 2.0;
+  return pow(x, two);
+}
+
 static inline double py_atan2(double y, double x) {
   if (isnan(x) || isnan(y)) return Py_NAN;
   if (isinf(y)) {

@@ -377,7 +377,7 @@ static int light_fit(PyObject* const* plan, int axes, double* spread) {
   double root;
   if (!py_call_hypot(plan[P_HYPOT], 0.5 * (a11 - a22), a12, &root)) return 0;
   const double least = 0.5 * (a11 + a22) - root;
-  if (reach <= 0.0 || det <= 1e-12 * pow(a11 + a22, 2.0) || least <= 1e-12 * reach * reach)
+  if (reach <= 0.0 || det <= 1e-12 * py_square(a11 + a22) || least <= 1e-12 * reach * reach)
     return 2;
   *spread = nd / least * reach * reach;
   return 1;
@@ -1025,10 +1025,10 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
         !get_f(sup, A_RATE_LIMIT, &rate_limit) || !get_l(sup, A_BAD, &bad) ||
         !get_l(sup, A_LOST_PERIODS, &lost))
       goto fail;
-    double off = 0.0 + pow(phi[0] + psi[0], 2.0);
+    double off = 0.0 + py_square(phi[0] + psi[0]);
     double rate = py_max(0.0, fabs(omega[0]));
     if (axes == 2) {
-      off += pow(phi[1] + psi[1], 2.0);
+      off += py_square(phi[1] + psi[1]);
       rate = py_max(rate, fabs(omega[1]));
     }
     bad = sqrt(off) > margin * half_fov ? bad + 1 : 0;
