@@ -937,6 +937,11 @@ class _Unseen:
     verdict: Verdict
     rho_aligned: float  # the receiver's aligned response: the sample is x1 times it
     in_view_v: float
+    head: str  # the verdict's reason before its conclusion (_NEVER_SEEN)
+
+
+#: The conclusion of the start's verdict where the light is below the in-view level.
+_NEVER_SEEN = "no tracker ever sees the transmitter"
 
 
 def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) -> tuple:
@@ -958,13 +963,13 @@ def _sample_verdict(verdicts: list, ctx: _Link, world: World, pointing: dict) ->
     unseen = None
     if sample_v < in_view_v:
         light = "beacon's " if s.topology.uses_beacons else ""
-        verdict = Verdict(
-            INFEASIBLE, f"the pointing sample aligned at {ctx.distance_m:.2f} m is "
-            f"{sample_v:.3g} V of the {light}light, below the in-view level {in_view_v:.3g} V "
-            f"({s.metrics.in_view_sigmas:g} noise floors of the {s.channel.model.kind} "
-            "chain): no tracker ever sees the transmitter", _sample_change(s, bool(light)))
+        head = (f"the pointing sample aligned at {ctx.distance_m:.2f} m is {sample_v:.3g} V "
+                f"of the {light}light, below the in-view level {in_view_v:.3g} V "
+                f"({s.metrics.in_view_sigmas:g} noise floors of the {s.channel.model.kind} "
+                "chain)")
+        verdict = Verdict(INFEASIBLE, f"{head}: {_NEVER_SEEN}", _sample_change(s, bool(light)))
         verdicts.append(verdict)
-        unseen = _Unseen(verdict, rho, in_view_v)
+        unseen = _Unseen(verdict, rho, in_view_v, head)
     return edge_deg, response, unseen
 
 
@@ -1036,8 +1041,7 @@ def _approach_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict,
         seen = m.los & (np.nan_to_num(m.x1_v) * unseen.rho_aligned >= unseen.in_view_v)
         frac = float(np.mean(seen))
         pointing["aligned light in view along the motion: time"] = f"{frac:.0%}"
-        old = unseen.verdict
-        head = old.reason.split(": no tracker ever sees")[0]
+        old, head = unseen.verdict, unseen.head
         if frac > 0.0:
             t_s, d_m = _first_s(seen, m, period)
             level = INFEASIBLE if 1.0 - frac > APPROACH_OUT_FRACTION else WARNING
@@ -1045,7 +1049,7 @@ def _approach_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict,
                       f"the trackers see the transmitter at most {frac:.0%} of {window}")
         else:
             level = old.level
-            reason = f"{head}, and stays below in {window}: no tracker ever sees the transmitter"
+            reason = f"{head}, and stays below in {window}: {_NEVER_SEEN}"
         verdicts[verdicts.index(old)] = Verdict(level, reason, old.change)
 
 
