@@ -51,9 +51,9 @@ def test_metrics_of_a_gimbal_turning_whole_turns_are_the_short_way_round():
     r, trace, unwrapped_deg = _wrapped_run()
     assert np.ptp(np.degrees(trace.column("phi_rad"))) > 300.0  # it did wrap
     m = metrics.compute(trace, r.scenario, 1.0, 3.0)
-    # the estimate is 1 deg behind everywhere; before, whole turns counted (hundreds of deg)
+    # the estimate is 1 deg behind everywhere: whole turns between it and phi do not count
     assert math.isclose(m["estimation_rmse_phi_deg"], 1.0, rel_tol=1e-9)
-    # the true rate is 180 deg/s at every step; before, each wrap read as -3600 deg/s more
+    # the true rate is 180 deg/s at every step: a wrap of phi is not a jump of -3600 deg/s
     assert math.isclose(m["rmse_phi_rate_deg_s"], 180.0, rel_tol=1e-9)
 
 
@@ -85,8 +85,8 @@ def test_a_fixed_beam_on_an_approach_is_judged_at_each_distance():
     """The check judged the fixed beam's angle against the margin at the start's 14.8 m
     (3.5 deg) and warned that the data link would be down at least 29 % of the time as the
     approach turned it past that; the margin grows as the link shortens, and the run's data
-    link was up all the time. The angle now counts only where the budget at that period's
-    own distance does not close."""
+    link was up all the time. The angle counts only where the budget at that period's own
+    distance does not close."""
     import uwoc_mj
     from uwoc_mj.design.check import check
     from uwoc_mj.scenario import from_dict
@@ -96,7 +96,7 @@ def test_a_fixed_beam_on_an_approach_is_judged_at_each_distance():
     assert not any("fixed to the hull" in line for line in result.verdict_lines())
     assert result.pointing["fixed beam: time the hull turns it past the margin"] == "0%"
     assert result.feasible
-    # the angle did pass the start's limit (the old verdict's premise), yet the link held
+    # the angle does pass the start's limit, yet the link holds
     limit = result.pointing["beam error that spends the aligned margin (deg)"]
     run = uwoc_mj.simulate(s)
     assert np.mean(np.degrees(run.trace["theta_rad"]) > limit) > 0.2

@@ -42,8 +42,8 @@ def test_a_budget_short_at_a_bit_rate_the_receiver_cannot_run_names_the_rate_fir
     assert change.startswith("first bring channel.bit_rate_bps within the 1.592e+08 b/s the "
                              "link can run"), change
     assert " W to >= " not in change  # no power computed at the impossible rate
-    # the power the verdict named before, 2.9 W on-state (1.45 W average), leaves the run
-    # down every step: over the bandwidth, whatever the SNR
+    # the power that would close the budget at that rate, 2.9 W on-state (1.45 W average),
+    # leaves the run down every step: over the bandwidth, whatever the SNR
     named = {**FAST, "transmitter": {**FAST["transmitter"], "average_power_w": 1.45}}
     metrics = uwoc_mj.simulate(named).metrics
     assert metrics["link_up_fraction"] == 0.0
