@@ -240,6 +240,7 @@ class Drift(HullViews):
         self.config = config
         self.model = context.model
         self._q, self._v, self._body = context.tx_qpos, context.tx_dof, context.tx_body
+        self._pushed = pushed_body(context.model, context.tx_body)
         self.period_s = context.period_s
         self.current = np.asarray(context.current_m_s, dtype=float)
         self._current = tuple(self.current.tolist())
@@ -268,7 +269,7 @@ class Drift(HullViews):
         """The hull's position, velocity, attitude and wrench slots in ``data``, resolved once
         per MjData (the loop passes the same one every period)."""
         super()._views(data)
-        self._xfrc = data.xfrc_applied[self._body]
+        self._xfrc = data.xfrc_applied[self._pushed]
 
     def apply(self, k: int, t: float, data: mujoco.MjData) -> None:
         """Set this period's hull wrench and medium velocity (tick k, time t)."""
@@ -297,6 +298,19 @@ class Drift(HullViews):
 
 
 DRIFTS.contract = Drift
+
+
+def pushed_body(model: mujoco.MjModel, body: int) -> int:
+    """The body that carries hull ``body``'s wrench (``xfrc_applied``, which MuJoCo applies
+    at a body's own centre of mass): the hull itself, or, for a massless hull (a vehicle's,
+    motion/vehicles.py: the vehicle's body welded to it keeps the mass), its heaviest welded
+    child. A massless body's own centre of mass is not the hull's (the BlueROV2's tx_hull
+    had it 5 m away), so a force put there turned the hull."""
+    if model.body_mass[body] > 0.0:
+        return body
+    welded = [b for b in range(model.nbody) if model.body_parentid[b] == body
+              and b != body and model.body_weldid[b] == model.body_weldid[body]]
+    return max(welded, key=lambda b: float(model.body_mass[b]), default=body)
 
 
 @DRIFTS.register("none")

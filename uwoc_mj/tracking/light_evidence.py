@@ -141,9 +141,11 @@ class LightEvidence:
         out) and the bound's factor (module docstring); None before a whole turn, or where
         the scan does not determine h. By Frisch-Waugh: the scan angles less their mean and
         trend, X, give h = (X^T X)^-1 X^T l, and P P^T = (X^T X)^-1, so s^2 is one over
-        the least eigenvalue of X^T X."""
+        the least eigenvalue of X^T X. None too for a turn of one sample."""
         n = self.turn
-        if len(self._logs) < n:
+        # A turn of one sample has no trend to take out (jj = 0) and no gradient to show: a
+        # tracker whose kind leaves ``first_light_periods`` at 1 (a user's kind that scans).
+        if len(self._logs) < n or self._jj <= 0.0:
             return None
         # One pass for the sums; the scan angles' mean and trend are taken out from them
         # (X^T X = S_pp - s_p s_p^T / n - t_p t_p^T / jj, X^T l likewise).
