@@ -103,3 +103,37 @@ def test_a_users_scanning_tracker_with_the_default_first_light_runs(dither):
     assert r.trace.rows == 30
     assert np.all(np.isfinite(r.trace["phi_rad"]))
     assert np.any(r.trace["u"] != 0.0)  # the controller moved the gimbal
+
+
+def test_the_videos_text_box_calls_the_half_field_of_view_so():
+    # receiver.fov_deg is the full field of view (60 deg by default); the text box gave its
+    # half as "FOV 30.0", which reads as a scenario with a 30 deg field of view.
+    from uwoc_mj.outputs import video
+
+    r = uwoc_mj.simulate("default", duration_s=0.3)
+    world = World(r.scenario)
+    trace = {name: r.trace[name] for name in r.trace}
+    with video.FrameRenderer(world.model, trace, width=160, height=120,
+                             half_fov_deg=30.0) as renderer:
+        lines = [text for text, _ in renderer._text_lines(0.1, 1)]
+    off = np.degrees(abs(trace["off_axis_rad"][1]))
+    assert f"off axis {off:.1f} deg (half FOV 30.0)" in lines, lines
+
+
+def test_a_still_gimbal_out_of_view_is_not_called_a_divergence_unnoticed(tmp_path):
+    # `uwoc-mj run --still` of a survey line that leaves the field of view: the still kind's
+    # estimate is "aligned" by construction (tracking/still.py), so the summary's warning
+    # "the estimate diverged unnoticed" said something false of the baseline.
+    from uwoc_mj.runner import summary
+    from uwoc_mj.scenario import STILL_GIMBAL
+
+    survey = {"transmitter.position_m": [6.0, -3.0, 2.0], "transmitter.drift.kind": "path",
+              "transmitter.drift.waypoints_m": [[6.0, 6.0, 2.0]],
+              "transmitter.drift.speed_m_s": 0.5, "transmitter.drift.loop": False}
+    still = uwoc_mj.simulate("default", duration_s=20.0, overrides={**survey, **STILL_GIMBAL})
+    values = dict(still.metrics, wall_time_s=1.0, realtime_factor=20.0)
+    assert values["in_view_fraction"] < 0.5  # out of view: the condition the warning names
+    assert "diverged unnoticed" not in summary(values, tmp_path)
+    # the warning stays for a tracker that estimates: the same values named as the paper's
+    values["estimator"] = "paper"
+    assert "diverged unnoticed" in summary(values, tmp_path)

@@ -159,7 +159,7 @@ def test_video_overlay_says_psi_the_off_axis_angle_against_the_field_stop_and_th
     psi = np.degrees(trace["psi_rad"][searching]), np.degrees(trace["psi_tilt_rad"][searching])
     assert f"psi = {psi[0]:+.1f}, {psi[1]:+.1f} deg" in lines
     assert "LOCK searching" in lines
-    colour = lines[f"off axis {off:.1f} deg (FOV {half_fov:.1f})"]
+    colour = lines[f"off axis {off:.1f} deg (half FOV {half_fov:.1f})"]
     assert colour == ((60, 60, 235) if off > half_fov else (80, 220, 80))
 
 

@@ -55,6 +55,7 @@ from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.trace import COL, DOWN_METRICS, LINK_STATES, Trace
 from uwoc_mj.sim.world import World, steps_per_period
 from uwoc_mj.tracking.fading import FADING_MODES, fading_mode
+from uwoc_mj.tracking.registry import TRACKERS
 from uwoc_mj.tracking.supervisor import HELD, LOCK_STATES, TRACK
 
 
@@ -615,11 +616,15 @@ def _diverged_text(values: dict) -> str | None:
     half field of view, or in view under :data:`LOW_IN_VIEW_FRACTION` of the run. None
     otherwise, and when it never tracked with signal (``time_to_lock_s`` null), or tracked
     with signal under half the run and lost lock (``lock_losses``): it coasted knowing it had
-    none, which the lock line says."""
+    none, which the lock line says; and for a tracker kind that holds the gimbal still (the
+    still kind), whose estimate says "aligned" by construction."""
     tracking, rms = values.get("tracking_fraction"), values["rmse_phi_deg"]
     half_fov, in_view = values.get("receiver_half_fov_deg"), values["in_view_fraction"]
     if not tracking or tracking < 0.5 or half_fov is None:
         return None
+    kind = values.get("estimator")
+    if kind in TRACKERS and getattr(TRACKERS[kind], "holds_still", False):
+        return None  # a still gimbal's "aligned" is its baseline (tracking/still.py), not a belief
     if values.get("time_to_lock_s") is None:  # never tracked with signal: nothing unnoticed
         return None
     # Without signal the supervisor knows it has none: coasting after a loss it noticed

@@ -352,7 +352,7 @@ class FrameRenderer:
             if self.half_fov_deg is None:
                 lines.append((f"off axis {off:.1f} deg", white))
             else:
-                lines.append((f"off axis {off:.1f} deg (FOV {self.half_fov_deg:.1f})",
+                lines.append((f"off axis {off:.1f} deg (half FOV {self.half_fov_deg:.1f})",
                               green if off <= self.half_fov_deg else red))
         if "lock_state" in tr and math.isfinite(state := float(tr["lock_state"][row])):
             lines.append((f"LOCK {LOCK_STATES.get(int(state), '?')}", white))
