@@ -73,7 +73,7 @@ def recorded_run(table: dict) -> tuple[list[dict], object, object]:
 
 def classify(case: dict) -> dict:
     """The case's lost periods by cause (:data:`CAUSES`) and its posterior's calibration."""
-    from uwoc_mj.tracking.supervisor import COAST, FIT, HELD, SEARCH, TRACK
+    from uwoc_mj.tracking.supervisor import COAST, FIT, HELD, HELD_STILL, SEARCH, TRACK
 
     rows, tr, scenario = recorded_run(case["table"])
     n = len(tr["t_s"])
@@ -95,7 +95,7 @@ def classify(case: dict) -> dict:
     z, err, std = [], [], []
     two = case["table"]["receiver"]["axes"] == ["pan", "tilt"]
     for k in range(min(n, len(rows))):
-        if state[k] not in (TRACK, HELD) or not seen[k]:
+        if state[k] not in (TRACK, HELD, HELD_STILL) or not seen[k]:
             continue
         r = rows[k]
         truth = [phi[k], tilt[k]] if two else [phi[k]]

@@ -21,7 +21,7 @@ from uwoc_mj.scenario import STILL_GIMBAL
 from uwoc_mj.tracking import belief
 from uwoc_mj.tracking.belief import BeliefTracker
 from uwoc_mj.tracking.readings import Reading
-from uwoc_mj.tracking.supervisor import FIT, HELD, Supervisor
+from uwoc_mj.tracking.supervisor import FIT, HELD_STILL, Supervisor
 from uwoc_mj.tracking.trackers import make_tracker_controllers
 
 
@@ -390,7 +390,7 @@ SWAY_UNDER_FADING = {
 
 def test_a_gimbal_held_under_the_channels_fading_is_in_view_as_the_still_gimbal():
     """SWAY_UNDER_FADING: in view all 8 s, as the still gimbal; the gimbal is held (the
-    trace's lock_state HELD) with the scan stage at rest for the periods main lost."""
+    trace's lock_state HELD_STILL) with the scan stage at rest for the periods main lost."""
     still = uwoc_mj.simulate(SWAY_UNDER_FADING, overrides=STILL_GIMBAL).trace
     assert np.all(still["in_view"] == 1)
     tr = uwoc_mj.simulate(SWAY_UNDER_FADING).trace
@@ -398,7 +398,7 @@ def test_a_gimbal_held_under_the_channels_fading_is_in_view_as_the_still_gimbal(
     lost_on_main = (tr["t_s"] > 6.25) & (tr["t_s"] < 6.55)
     assert lost_on_main.sum() == 3
     assert np.all(np.abs(tr["psi_rad"][lost_on_main]) < 1e-5)  # the stage at rest (10 deg: 0.17)
-    assert np.all(tr["lock_state"][lost_on_main] == HELD)
+    assert np.all(tr["lock_state"][lost_on_main] == HELD_STILL)  # held for the still gimbal
     # Off by default (a walk held still is not followed: docs/trackers.md): as main then.
     default = uwoc_mj.simulate(SWAY_UNDER_FADING,
                                overrides={"estimator.hold_still": False}).trace

@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from test_belief_scan_view import SWAY_UNDER_FADING
 from test_contracts import Still
 from test_turbulence_hold import STRONG_SCINTILLATION
 
@@ -16,6 +17,7 @@ from uwoc_mj.tracking.supervisor import (
     COAST,
     CONTROL,
     HELD,
+    HELD_STILL,
     LOCK_STATES,
     TRACK,
     Supervisor,
@@ -48,7 +50,8 @@ def _tick(supervisor, signal):
 
 def test_held_has_its_own_code_and_name():
     assert HELD not in (0, 1, 2, 3) and LOCK_STATES[HELD] == "held"
-    assert len(set(LOCK_STATES)) == len(LOCK_STATES) == 5
+    assert HELD_STILL not in (0, 1, 2, 3, 4) and LOCK_STATES[HELD_STILL] == "held still"
+    assert len(set(LOCK_STATES)) == len(LOCK_STATES) == 6
 
 
 @pytest.mark.parametrize("signal, held_in", [(True, TRACK), (False, COAST)])
@@ -122,11 +125,7 @@ def test_the_pictures_name_the_held_periods(strong, tmp_path):
     events say "lock_state: held", the video's text box "LOCK held"."""
     from types import SimpleNamespace
 
-    import rerun as rr
-    import rerun.chunk
-
     from uwoc_mj.outputs.plots import states_axes
-    from uwoc_mj.outputs.recording import _log_states
     from uwoc_mj.outputs.video import FrameRenderer
 
     trace = {name: strong.trace.column(name) for name in ("t_s", "lock_state", "link_state")}
@@ -136,6 +135,20 @@ def test_the_pictures_name_the_held_periods(strong, tmp_path):
     assert "held" in [label.get_text() for label in ax.get_yticklabels()]
     (line,) = [line for line in ax.lines if line.get_label() == "lock state"]
     assert HELD in line.get_ydata()
+
+    assert "lock_state: held" in _lock_events(trace, tmp_path)
+
+    held_row = int(np.flatnonzero(trace["lock_state"] == HELD)[0])
+    box = SimpleNamespace(trace={"lock_state": trace["lock_state"]}, half_fov_deg=None)
+    assert FrameRenderer._scan_lines(box, held_row) == [("LOCK held", (235, 235, 235))]
+
+
+def _lock_events(trace: dict, tmp_path) -> list[str]:
+    """The texts of the recording's ``events/lock_state`` for ``trace``'s lock_state."""
+    import rerun as rr
+    import rerun.chunk
+
+    from uwoc_mj.outputs.recording import _log_states
 
     rec = rr.RecordingStream("held-test")
     memory = rec.memory_recording()
@@ -148,11 +161,55 @@ def test_the_pictures_name_the_held_periods(strong, tmp_path):
             batch = chunk.to_record_batch()
             column = next(n for n in batch.schema.names if n.endswith("Text") or "text" in n)
             texts += [row[0] for row in batch.column(column).to_pylist()]
-    assert "lock_state: held" in texts
+    return texts
 
-    held_row = int(np.flatnonzero(trace["lock_state"] == HELD)[0])
-    box = SimpleNamespace(trace={"lock_state": trace["lock_state"]}, half_fov_deg=None)
-    assert FrameRenderer._scan_lines(box, held_row) == [("LOCK held", (235, 235, 235))]
+
+def test_the_still_gimbal_hold_shows_in_the_trace_metrics_summary_and_recording(tmp_path):
+    """``estimator.hold_still`` engaged (tests/test_belief_scan_view.py's sway under the
+    channel's fading, held from 3.3 s): each period the gate held while the tracker held the
+    gimbal as a still gimbal is HELD_STILL in lock_state, the others HELD as before (the two
+    together the supervisor's ``gated``), the scan stage at rest there; held_still_fraction
+    and held_still_from_s say how much and from when, held_fraction counts both; the summary's
+    lock line, the recording's events, the plot's ticks and the video's box name it. The key
+    off: no HELD_STILL, held_still_fraction 0."""
+    from uwoc_mj.outputs.plots import states_axes
+    from uwoc_mj.runner import _lock_text
+
+    run = Run(from_dict(SWAY_UNDER_FADING, "<test>"))
+    run.simulate()
+    tr = run.trace
+    state, t = tr.column("lock_state"), tr.column("t_s")
+    still = np.flatnonzero(state == HELD_STILL)
+    assert len(still) > 20
+    assert np.count_nonzero(np.isin(state, (HELD, HELD_STILL))) == \
+        run.loop.receiver.pointing.supervisor.gated
+    assert run.loop.receiver.tracker.held_still  # held at the end: its last period is one
+    assert state[-1] == HELD_STILL
+    settled = still[np.isin(still - 1, still)]  # a period after another held still
+    assert np.max(np.abs(tr.column("psi_rad")[settled])) < 1e-5  # the circle at rest
+    m = run.metrics()
+    assert m["held_still_fraction"] == np.mean(state == HELD_STILL)
+    assert m["held_fraction"] == np.mean(np.isin(state, (HELD, HELD_STILL)))
+    assert m["held_still_from_s"] == t[still[0]]
+    assert m["final_lock_state"] == "held still"
+    assert m["tracking_fraction"] == np.mean(np.isin(state, (0.0, 1.0, 4.0, 5.0)))
+    text = _lock_text(m)
+    assert (f"; held as a still gimbal (estimator.hold_still) "
+            f"{100 * m['held_still_fraction']:.1f}% of the run, first at "
+            f"{t[still[0]]:.1f} s") in text
+    assert "at the end" not in text  # held still is in lock
+    trace = {name: tr.column(name) for name in ("t_s", "lock_state", "link_state")}
+    assert "lock_state: held still" in _lock_events(trace, tmp_path)
+    fig = states_axes({name: tr.column(name) for name in tr.columns()}, run.scenario)
+    (ax,) = [ax for ax in fig.axes if ax.get_ylabel() == "supervisor"]
+    assert "held still" in [label.get_text() for label in ax.get_yticklabels()]
+
+    off = Run(from_dict({**SWAY_UNDER_FADING, "estimator": {"kind": "belief"}}, "<test>"))
+    off.simulate()
+    assert HELD_STILL not in off.trace.column("lock_state")
+    assert off.metrics()["held_still_fraction"] == 0.0
+    assert off.metrics()["held_still_from_s"] is None
+    assert "still gimbal" not in _lock_text(off.metrics())
 
 
 def test_the_summary_takes_a_run_ending_held_for_one_in_lock():

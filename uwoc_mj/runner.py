@@ -55,7 +55,7 @@ from uwoc_mj.sim.streams import Streams
 from uwoc_mj.sim.trace import COL, DOWN_METRICS, LINK_STATES, Trace
 from uwoc_mj.sim.world import World, steps_per_period
 from uwoc_mj.tracking.fading import FADING_MODES, fading_mode
-from uwoc_mj.tracking.supervisor import HELD, LOCK_STATES, TRACK
+from uwoc_mj.tracking.supervisor import HELD, HELD_STILL, LOCK_STATES, TRACK
 
 
 class Run:
@@ -597,9 +597,14 @@ def _lock_text(values: dict) -> str:
     held = values.get("held_fraction")
     if held and held >= HELD_SHOWN_FRACTION:  # in lock, but the gimbal kept still
         text += f"; held (the controllers' moves refused) {_percent(held)} of the run"
+    still = values.get("held_still_fraction")
+    if still:  # asked for (estimator.hold_still), and it engaged: always said
+        start = values.get("held_still_from_s")
+        text += (f"; held as a still gimbal (estimator.hold_still) {_percent(still)} of the "
+                 "run" + ("" if start is None else f", first at {start:.1f} s"))
     final = values.get("final_lock_state")
-    # Held (the gate's hold) is in lock, as tracking is: no remark.
-    in_lock = (None, LOCK_STATES[TRACK], LOCK_STATES[HELD])
+    # Held (the gate's hold, for the still gimbal too) is in lock, as tracking is: no remark.
+    in_lock = (None, LOCK_STATES[TRACK], LOCK_STATES[HELD], LOCK_STATES[HELD_STILL])
     return text + (f"; {final} at the end" if final not in in_lock else "")
 
 

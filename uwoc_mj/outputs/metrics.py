@@ -44,18 +44,21 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   kind does (``TrackerKind.fixed_fading``: "estimated" for the belief, which learns the
   fading's variance and coherence online; "ignored" for the still gimbal); null only for a
   kind that says neither (a user's).
-- time_to_lock_s: when the tracker first tracked (trace ``lock_state`` 0, or 4, held: after
-  the first-light fit, or at once with a given x0; null if never); lock_losses: how often
+- time_to_lock_s: when the tracker first tracked (trace ``lock_state`` 0, or 4 or 5, held:
+  after the first-light fit, or at once with a given x0; null if never); lock_losses: how often
   tracking gave way to a search or a new fit; divergences: those the supervisor found from the
   estimate itself while the signal was there (it put the transmitter outside the field of
   view, ran faster than the gimbal, or its innovations stayed large); tracking_fraction
-  (``lock_state`` 0, 1 or 4, tracking with or without signal or held, as lock_losses counts),
-  coasting_fraction (1 alone: tracking without signal, parked or predicting),
-  searching_fraction, fitting_fraction and held_fraction (4: the controllers' move refused by
-  the supervisor's gate, the gimbal held, ``tracking/supervisor.py``) of the steps;
-  lock_state_changes: how often ``lock_state`` changed from one step to the next;
-  final_lock_state: its name at the last step ("tracking", "coasting", "searching",
-  "fitting", "held"; ``sim/trace.py``'s LOCK_STATES). All these null at an end without a
+  (``lock_state`` 0, 1, 4 or 5, tracking with or without signal or held, as lock_losses
+  counts), coasting_fraction (1 alone: tracking without signal, parked or predicting),
+  searching_fraction, fitting_fraction and held_fraction (4 or 5: the controllers' move
+  refused by the supervisor's gate, the gimbal held, ``tracking/supervisor.py``) of the steps,
+  and held_still_fraction (5 alone: held for the tracker's still-gimbal hold, the belief's
+  ``estimator.hold_still``; 0 for a tracker without it), held_still_from_s when that hold
+  first held the gimbal (null if never); lock_state_changes: how often
+  ``lock_state`` changed from one step to the next; final_lock_state: its name at the last
+  step ("tracking", "coasting", "searching", "fitting", "held", "held still";
+  ``sim/trace.py``'s LOCK_STATES). All these null at an end without a
   tracker (the uplink of a duplex link whose transmitter is fixed).
 - name, seed, controller and estimator: the scenario's name and seed, the controller's and the
   estimator's kind (a user's object: its class's name, also under controller_object and
@@ -112,7 +115,7 @@ from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario
 from uwoc_mj.sim.hardware import build_link
 from uwoc_mj.sim.trace import DOWN_METRICS, LOCK_STATES, Trace
 from uwoc_mj.tracking.registry import fading_treatment
-from uwoc_mj.tracking.supervisor import COAST, FIT, HELD, SEARCH, TRACK
+from uwoc_mj.tracking.supervisor import COAST, FIT, HELD, HELD_STILL, SEARCH, TRACK
 
 
 def _rms(a: np.ndarray) -> float:
@@ -372,7 +375,9 @@ def _view_metrics(t, in_view, phi, band, period) -> dict:
 #: :func:`_lock_metrics`'s keys, in its order.
 LOCK_METRIC_KEYS = ("time_to_lock_s", "lock_losses", "divergences", "tracking_fraction",
                     "coasting_fraction", "searching_fraction", "fitting_fraction",
-                    "held_fraction", "lock_state_changes", "final_lock_state")
+                    "held_fraction", "held_still_fraction", "held_still_from_s",
+                    "lock_state_changes",
+                    "final_lock_state")
 
 
 def _lock_metrics(t: np.ndarray, state: np.ndarray) -> dict:
@@ -381,8 +386,10 @@ def _lock_metrics(t: np.ndarray, state: np.ndarray) -> dict:
     if not np.any(np.isfinite(state)):
         return dict.fromkeys(LOCK_METRIC_KEYS)
     # HELD: in lock, the gimbal held by the gate (tracking, or coasting, the supervisor's
-    # state it was held in).
-    locked = (state == TRACK) | (state == HELD)
+    # state it was held in); HELD_STILL the same, for the tracker's still-gimbal hold.
+    still = state == HELD_STILL
+    held = (state == HELD) | still
+    locked = (state == TRACK) | held
     tracking = locked | (state == COAST)
     prev = np.r_[False, tracking[:-1]]
     lost = prev & ~tracking
@@ -394,7 +401,9 @@ def _lock_metrics(t: np.ndarray, state: np.ndarray) -> dict:
             "coasting_fraction": _fraction(state == COAST),
             "searching_fraction": _fraction(state == SEARCH),
             "fitting_fraction": _fraction(state == FIT),
-            "held_fraction": _fraction(state == HELD),
+            "held_fraction": _fraction(held),
+            "held_still_fraction": _fraction(still),
+            "held_still_from_s": float(t[still][0]) if still.any() else None,
             "lock_state_changes": int(np.count_nonzero(np.diff(state))),
             "final_lock_state": (LOCK_STATES.get(int(state[-1]))
                                  if state.size and np.isfinite(state[-1]) else None)}

@@ -53,6 +53,7 @@ from uwoc_mj.sim.tick_native import put_function
 from uwoc_mj.sim.trace import COL, COLUMN, measurement_index, pointing_index, pointing_values
 from uwoc_mj.sim.transceiver import GimbalIds, gimbal_ids, uplink_ids
 from uwoc_mj.tracking.readings import Reading
+from uwoc_mj.tracking.supervisor import HELD, HELD_STILL
 
 __all__ = ["End", "EndConfig", "eq6_rates", "in_view_of", "link_state"]
 
@@ -264,6 +265,7 @@ class End:
         self.pointing = build_pointing(p, self.channel, self.rate_limit_deg_per_period,
                                        start_distance_m(self.channel, start_qpos, scratch))
         self.tracker = self.pointing.tracker
+        self._watch_hold()
         self.two_axes = "tilt" in p.axes
         self.min_signal_v = p.estimator.min_signal_v  # None: its noise floor's in-view level
         # The filters are told the detector's variance at the estimated signal when the chain's
@@ -320,6 +322,26 @@ class End:
         its ``axis_view``."""
         self.pointing.rebuild(tracker=tracker)
         self.tracker = tracker
+        self._watch_hold()
+
+    def _watch_hold(self) -> None:
+        """The trace's ``lock_state`` :data:`~uwoc_mj.tracking.supervisor.HELD_STILL` for a
+        period held (``HELD``) while the tracker holds the gimbal as a still gimbal (its
+        ``held_still``), for a tracker that may (``may_hold_still``: the belief's
+        ``estimator.hold_still``): each period's steer followed by that write. Any other
+        tracker keeps the class's steer: no work for it each period."""
+        if getattr(self.tracker, "may_hold_still", False):
+            self._steer = self._steer_marking_hold
+        else:
+            self.__dict__.pop("_steer", None)
+
+    def _steer_marking_hold(self, k: int, row, meas: Measurement, view_v: float, timer
+                            ) -> None:
+        """:meth:`_steer`, then ``lock_state`` HELD_STILL where the period was held for the
+        tracker's still-gimbal hold (:meth:`_watch_hold`)."""
+        End._steer(self, k, row, meas, view_v, timer)
+        if self.tracker.held_still and self.pointing.supervisor.state == HELD:
+            self._put(row, (self.columns.lock_state,), (float(HELD_STILL),))
 
     def use_controllers(self, controllers: list) -> None:
         """Close this end's loop with ``controllers``, one per axis."""

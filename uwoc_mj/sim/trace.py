@@ -118,7 +118,9 @@ COLUMNS = (
            "1 coasting (tracking without signal), 2 searching, 3 fitting (held still while "
            "the first samples say where the transmitter is), 4 held (tracking or coasting, "
            "the controllers' move refused by the supervisor's gate: the samples do not "
-           "support it, and the gimbal is stopped from the next period)"),
+           "support it, and the gimbal is stopped from the next period), 5 held still (4, "
+           "the move refused because the tracker holds the gimbal as a still gimbal: the "
+           "belief's estimator.hold_still, engaged; metrics.json's held_still_fraction)"),
 )
 
 #: The columns the transmitter's end of a link measures too (``link.mode = "duplex"`` or a
@@ -298,10 +300,13 @@ def columns_markdown() -> str:
 
 
 def update_docs(path: Path) -> None:
-    """Rewrite the table that ends ``path`` (everything after its '## Columns' heading)."""
+    """Rewrite the table under ``path``'s '## Columns' heading (its lines that start with
+    '|'), keeping what follows it."""
     text = path.read_text()
-    head = text[: text.index("## Columns") + len("## Columns")]
-    path.write_text(f"{head}\n\n{columns_markdown()}")
+    at = text.index("## Columns") + len("## Columns")
+    lines = text[at:].lstrip("\n").splitlines(keepends=True)
+    rows = next((i for i, line in enumerate(lines) if not line.startswith("|")), len(lines))
+    path.write_text(f"{text[:at]}\n\n{columns_markdown()}{''.join(lines[rows:])}")
 
 
 if __name__ == "__main__":  # python -m uwoc_mj.sim.trace [docs/trace.md]

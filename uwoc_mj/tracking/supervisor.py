@@ -85,9 +85,13 @@ from uwoc_mj.tracking.registry import control_holds_still
 from uwoc_mj.tracking.turn_fading import TurnFading
 
 TRACK, COAST, SEARCH, FIT, HELD = 0, 1, 2, 3, 4
+#: The trace's code of a ``HELD`` period while the tracker holds the gimbal as a still gimbal
+#: (its ``held_still``: the belief's ``estimator.hold_still``, every move refused); a code of
+#: the trace only, the supervisor's state stays ``HELD`` (``sim/end.py`` writes it).
+HELD_STILL = 5
 #: The trace's ``lock_state`` names of those codes (summary, metrics, plots, overlay, recording).
 LOCK_STATES = {TRACK: "tracking", COAST: "coasting", SEARCH: "searching", FIT: "fitting",
-               HELD: "held"}
+               HELD: "held", HELD_STILL: "held still"}
 #: The fastest the search pattern follows the last bearing rate, in half fields of view per
 #: control period.
 SEARCH_DRIFT_FOVS = 0.1
