@@ -171,12 +171,14 @@ def test_a_sweep_keeps_each_runs_verdicts_in_its_summary(tmp_path, capsys):
         assert row["check"] == verdicts.headline(rec)
         assert row["check_verdicts"] == " | ".join(verdicts.lines(rec))
         assert rec["feasible"] is False  # the paper chain's beacon stays unseen either way
+        assert row["check_feasible"] == "false"
     assert "receiver.gimbal.backlash_deg <= 0.125" in rows["0.25"]["check_verdicts"]
     assert "receiver.gimbal.backlash_deg <= 0.125" not in rows["0"]["check_verdicts"]
     pq = pytest.importorskip("pyarrow.parquet")
     table = pq.read_table(out / "summary.parquet").to_pydict()
     assert sorted(zip(table["check"], table["check_verdicts"], strict=True)) == sorted(
         (r["check"], r["check_verdicts"]) for r in rows.values())
+    assert table["check_feasible"] == [False, False]
     md = (out / "summary.md").read_text()
     assert "The link-design check at each run's head" in md
     for value, row in rows.items():
@@ -230,4 +232,5 @@ def test_a_sweep_without_the_check_runs_the_same_runs(tmp_path):
         with (tmp_path / name / "summary.csv").open(newline="") as handle:
             (row,) = csv.DictReader(handle)
         assert (row["check"], row["check_verdicts"]) == (cell, "")
+        assert row["check_feasible"] == ("true" if name == "checked" else "")
     assert "The link-design check" not in (tmp_path / "plain" / "summary.md").read_text()

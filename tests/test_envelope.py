@@ -70,6 +70,50 @@ def test_the_envelope_takes_fewer_runs_than_its_grid_and_finds_its_boundary(
         assert (r["holds_lqr"] == "True") == holds[key]
 
 
+def test_each_point_of_the_envelope_says_what_the_check_said_at_its_runs_head(envelope):
+    """envelope.csv's check_feasible_lqr, check_lqr and check_verdicts_lqr are the check's
+    record in the point's run folder (its metrics.json's "check", as the sweep's summary.csv
+    gives a run's); the budget's far, murky corner refused and its near, clear one passed."""
+    from uwoc_mj.outputs import verdicts
+
+    rows = _rows(envelope / "envelope.csv")
+    by_folder = {}
+    for path in envelope.glob("level-*/*/*/lqr-seed0/metrics.json"):
+        c = float(path.parent.parent.parent.name.split("=")[1])
+        x = float(path.parent.parent.name.split("=")[1].split(",")[0])
+        by_folder[c, x] = json.loads(path.read_text())["check"]
+    assert len(by_folder) == len(rows)
+    for r in rows:
+        rec = by_folder[float(r["water.attenuation_per_m"]),
+                        float(r["transmitter.position_m[0]"])]
+        assert r["check_feasible_lqr"] == str(rec["feasible"]).lower()
+        assert r["check_lqr"] == verdicts.headline(rec)
+        assert r["check_verdicts_lqr"] == " | ".join(verdicts.lines(rec))
+    corner = {(r["water.attenuation_per_m"], r["transmitter.position_m[0]"]): r for r in rows}
+    far, near = corner["2.3", "11.5"], corner["0.1", "1.5"]
+    assert far["check_feasible_lqr"] == "false" and far["check_lqr"].startswith("INFEASIBLE")
+    assert "INFEASIBLE: " in far["check_verdicts_lqr"]
+    assert near["check_feasible_lqr"] == "true" and near["holds_lqr"] == "True"
+
+
+def test_the_check_cells_of_several_runs_say_a_refusal_and_each_verdict_once():
+    """A point's seeds (envelope.csv): refused by any, "false"; passed by all, "true"; one
+    unchecked or skipped, ""; each headline and each verdict's line once, in order."""
+    from uwoc_mj.outputs import verdicts
+
+    ok = verdicts.record(True, [], 1.0)
+    warned = verdicts.record(True, [{"level": "warning", "reason": "r", "change": "c"}], 1.0)
+    bad = verdicts.record(False, [{"level": "infeasible", "reason": "far", "change": "nearer"},
+                                  {"level": "warning", "reason": "r", "change": "c"}], 1.0)
+    assert verdicts.table_cells([ok, ok]) == ("true", "feasible", "")
+    assert verdicts.table_cells([warned, bad]) == (
+        "false", "feasible, 1 warning / INFEASIBLE (1 verdict), 1 warning",
+        "WARNING: r; c | INFEASIBLE: far; nearer")
+    assert verdicts.table_cells([ok, None]) == ("", "feasible / not checked", "")
+    assert verdicts.table_cells([verdicts.skipped("E: x")]) == ("", "skipped (E: x)", "")
+    assert verdicts.table_cells([]) == ("", "", "")
+
+
 def test_the_envelope_says_how_many_runs_and_resumes(envelope, capsys):
     before = {p: p.stat().st_mtime_ns for p in envelope.rglob("metrics.json")}
     assert main(["envelope", "kekatos_budget", "--x", X, "--y", Y, "--points", "3",

@@ -189,7 +189,8 @@ def test_a_sweep_of_one_controller_without_a_grid_draws_nothing_and_imports_no_m
 
 def test_the_summarys_parquet_table_is_what_pyarrow_infers_from_the_columns():
     """Read back from CSV by Arrow's reader (no pandas import), the table has pa.table's
-    schema and values: NaN stays NaN, None a null, text keeps its commas and quotes; a
+    schema and values: NaN stays NaN, None a null (among floats or booleans), text keeps its
+    commas and quotes; a
     column it cannot carry (arrays, None in text) is left to pa.table."""
     pa = pytest.importorskip("pyarrow")
     from uwoc_mj.sweep import _arrow_table
@@ -198,7 +199,8 @@ def test_the_summarys_parquet_table_is_what_pyarrow_infers_from_the_columns():
                "controller": ["lqr", "p", "lqr"], "seed": [0, 4294967295, 7],
                "rmse_phi_deg": [0.1 + 0.2, float("nan"), None],
                "snr_db": [float("inf"), -1e-300, 5e-324], "mixed": [1, 2.5, None],
-               "settling_time_s": [None, None, None], "complete": [True, False, True]}
+               "settling_time_s": [None, None, None], "complete": [True, False, True],
+               "check_feasible": [True, None, False]}
     arrays = dict(columns, **{"transmitter.position_m": [[3.0, 0.0, 2.0]] * 3})
     gaps = dict(columns, controller=["lqr", None, "p"])
     for case in (columns, arrays, gaps):

@@ -7,8 +7,9 @@ writes for that resolved scenario, named by its grid point:
 ``DIR/water.preset=coastal/transmitter.position_m=3,0,2/lqr-seed0/`` (``DIR/lqr-seed0/``
 without a grid), so any of them can be plotted or rendered later. ``DIR/sweep.json`` records
 the plan; ``DIR/summary.csv`` has one row per run (a column per grid key, the controller, the
-seed, every summary metric, and what the link-design check at the run's head said: ``check``
-and ``check_verdicts``); ``DIR/summary.md`` the mean and spread per grid point and controller,
+seed, every summary metric, and what the link-design check at the run's head said:
+``check_feasible``, ``check`` and ``check_verdicts``, ``verdicts.table_cells``);
+``DIR/summary.md`` the mean and spread per grid point and controller,
 and the check's verdicts with the runs they were said of (and ``DIR/summary.parquet``, the
 csv's rows typed, when pyarrow is installed);
 ``DIR/plots/`` the main metrics against each grid key (lines for numbers, bars for text).
@@ -365,7 +366,7 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
 
     ``head_check(scenario, world) -> dict``: the link-design check made at each run's head,
     on its worker's compiled world, whose record the run keeps (metrics.json's ``"check"``,
-    summary.csv's ``check`` and ``check_verdicts``, summary.md's verdicts:
+    summary.csv's ``check_feasible``, ``check`` and ``check_verdicts``, summary.md's verdicts:
     ``outputs/verdicts.py``); the command passes ``design/check.py``'s ``run_record`` (a
     layer above this one), None checks nothing.
     """
@@ -756,8 +757,8 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
     names = summary_metrics(results)
     table = io.StringIO(newline="")
     writer = csv.writer(table)
-    writer.writerow((*keys, "controller", "seed", "estimator", *names, "check",
-                     "check_verdicts", "complete"))
+    writer.writerow((*keys, "controller", "seed", "estimator", *names,
+                     *verdicts.TABLE_COLUMNS, "complete"))
     for r in results:
         writer.writerow((*point(r), r["controller"], r["seed"], r.get("estimator", ""),
                          *("" if r.get(k) is None else r.get(k) for k in names),
@@ -818,12 +819,11 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
             raise PlotsNotWritten(error) from None
 
 
-def _check_cells(r: dict) -> tuple[str, str]:
-    """summary.csv's ``check`` (the headline: ``outputs/verdicts.py``) and
-    ``check_verdicts`` (every verdict's line, `` | ``-joined on one line) of run ``r``."""
-    rec = r.get(verdicts.KEY)
-    said = verdicts.lines(rec) if isinstance(rec, dict) else []
-    return verdicts.sweep_cell(rec), " | ".join(line.replace("\n", " ") for line in said)
+def _check_cells(r: dict) -> tuple[str, str, str]:
+    """summary.csv's ``check_feasible``, ``check`` (the headline) and ``check_verdicts``
+    (every verdict's line, `` | ``-joined on one line) of run ``r``
+    (``verdicts.table_cells``)."""
+    return verdicts.table_cells([r.get(verdicts.KEY)])
 
 
 def _check_section(results: list[dict]) -> list[str]:
@@ -898,8 +898,10 @@ def _write_parquet(path: Path, keys: list[str], results: list[dict], point,
     for name in names:
         columns[name] = [None if r.get(name) is None else float(r[name]) for r in results]
     cells = [_check_cells(r) for r in results]
-    columns["check"] = [cell[0] for cell in cells]
-    columns["check_verdicts"] = [cell[1] for cell in cells]
+    columns["check_feasible"] = [{"true": True, "false": False}.get(cell[0])
+                                 for cell in cells]
+    columns["check"] = [cell[1] for cell in cells]
+    columns["check_verdicts"] = [cell[2] for cell in cells]
     columns["complete"] = [bool(r.get("complete", True)) for r in results]
     partial = path.with_name(path.name + ".partial")
     try:
@@ -911,7 +913,7 @@ def _write_parquet(path: Path, keys: list[str], results: list[dict], point,
 
 def _arrow_table(pa, columns: dict[str, list]):
     """``pa.table(columns)``, read by Arrow's CSV reader from the columns written as CSV when
-    each holds integers, floats (with None), booleans, text (without None or line breaks) or
+    each holds integers, floats or booleans (with None), text (without None or line breaks) or
     nothing but None:
     the same schema and values as ``pa.table``'s inference gives them, without it asking
     whether each list is a pandas object (which imports pandas when it is installed: 0.45 s
@@ -934,7 +936,7 @@ def _arrow_table(pa, columns: dict[str, list]):
             types[name] = pa.string()
         else:
             return pa.table(columns)
-        if None in values and types[name] != pa.float64():
+        if None in values and types[name] not in (pa.float64(), pa.bool_()):
             return pa.table(columns)
     text = io.StringIO(newline="")
     writer = csv.writer(text)

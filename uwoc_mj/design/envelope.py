@@ -20,7 +20,9 @@ it cannot see: a boundary that enters and leaves between two coarse neighbours t
 
 ``DIR/level-<k>/`` holds each level's sweep (``level-0`` the coarse grid), ``DIR/envelope.csv``
 every point run (its level, each controller's mean metric, the seeds that held and their
-Clopper-Pearson interval, whether it holds), ``DIR/boundary.csv`` the final brackets (where a
+Clopper-Pearson interval, whether it holds, and what the link-design check said at the head
+of its runs: ``check_feasible``, ``check`` and ``check_verdicts``, as a sweep's summary.csv
+has them), ``DIR/boundary.csv`` the final brackets (where a
 crossing lies, to the fine step), ``DIR/envelope.png`` both, and ``DIR/envelope.json`` the
 plan (what ``--resume`` must match).
 """
@@ -38,7 +40,7 @@ from pathlib import Path
 from uwoc_mj import sweep
 from uwoc_mj.design.check import run_record
 from uwoc_mj.errors import UserInputError
-from uwoc_mj.outputs import rundir
+from uwoc_mj.outputs import rundir, verdicts
 from uwoc_mj.outputs.sweep_plots import clopper_pearson
 from uwoc_mj.scenario import Scenario, to_dict
 
@@ -252,16 +254,18 @@ def _by_lattice(results: list[dict], x: Axis, y: Axis, n_fine: int) -> dict:
 
 def _decide(mine: list[dict], controllers: list[str], metric: str, target: float) -> dict:
     """Per controller: the mean of ``metric`` over the point's seeds, the seeds that reached
-    ``target`` and whether the mean does."""
+    ``target`` and whether the mean does; what the link-design check said at the head of
+    the point's runs (``verdicts.table_cells``, as a sweep's summary.csv has it)."""
     out = {}
     for c in controllers:
-        values = [float(r[metric]) for r in mine if r["controller"] == c
-                  and r.get(metric) is not None]
+        runs = [r for r in mine if r["controller"] == c]
+        values = [float(r[metric]) for r in runs if r.get(metric) is not None]
         mean = sum(values) / len(values) if values else math.nan
         k = sum(v >= target for v in values)
         lo, hi = clopper_pearson(k, len(values))
         out[c] = {"mean": mean, "held": k, "runs": len(values), "ci_lo": lo, "ci_hi": hi,
-                  "holds": bool(values) and mean >= target}
+                  "holds": bool(values) and mean >= target,
+                  "check": verdicts.table_cells(r.get(verdicts.KEY) for r in runs)}
     return out
 
 
@@ -275,6 +279,8 @@ def _row(ij, decided: dict, level: int, x: Axis, y: Axis, value, controllers) ->
         d = decided[c]
         row |= {f"mean_{c}": d["mean"], f"held_{c}": d["held"], f"runs_{c}": d["runs"],
                 f"ci_lo_{c}": d["ci_lo"], f"ci_hi_{c}": d["ci_hi"], f"holds_{c}": d["holds"]}
+        row |= {f"{column}_{c}": cell
+                for column, cell in zip(verdicts.TABLE_COLUMNS, d["check"], strict=True)}
     return row
 
 

@@ -131,3 +131,26 @@ def summary_lines(values: dict) -> list[str]:
 def sweep_cell(rec) -> str:
     """summary.csv's ``check`` column: the headline, or 'not checked'."""
     return headline(rec) if isinstance(rec, dict) else "not checked"
+
+
+#: A table's columns of the check (a sweep's summary.csv; an envelope's envelope.csv, each
+#: with ``_`` + the controller after it): :func:`table_cells`.
+TABLE_COLUMNS = ("check_feasible", "check", "check_verdicts")
+
+
+def table_cells(records) -> tuple[str, str, str]:
+    """The check's cells of a table's row (:data:`TABLE_COLUMNS`) for the runs it stands for,
+    ``records`` their metrics.json ``"check"`` (None or absent for a run made without it):
+    one run's in a sweep's summary.csv, a point's seeds in envelope.csv. ``check_feasible``
+    "false" when the check refused any of them, "true" when it passed every one, "" when one
+    was not checked or its check skipped; ``check`` the headlines (:func:`sweep_cell`), each
+    once, `` / ``-joined; ``check_verdicts`` every verdict's line (:func:`lines`), each once
+    in order, `` | ``-joined on one line."""
+    records = list(records)
+    flags = [rec.get("feasible") if isinstance(rec, dict) else None for rec in records]
+    feasible = ("false" if False in flags else
+                "true" if flags and all(flag is True for flag in flags) else "")
+    said = dict.fromkeys(line.replace("\n", " ") for rec in records if isinstance(rec, dict)
+                         for line in lines(rec))
+    return (feasible, " / ".join(dict.fromkeys(sweep_cell(rec) for rec in records)),
+            " | ".join(said))
