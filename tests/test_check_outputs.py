@@ -106,6 +106,32 @@ def test_states_png_carries_the_check_line(new_user_run):
     assert not _lines(states_axes(trace, scenario))  # unchecked: no line
 
 
+@pytest.mark.parametrize(("rec", "expected"), [
+    (verdicts.record(True, [], 1.0), verdicts.FEASIBLE),
+    (verdicts.record(True, [{"level": "warning", "reason": "r", "change": "c"}], 1.0),
+     verdicts.WARNING),
+    (verdicts.skipped("TypeError: x"), verdicts.WARNING),
+    (verdicts.record(False, [{"level": "infeasible", "reason": "r", "change": "c"}], 1.0),
+     verdicts.INFEASIBLE),
+])
+def test_the_plots_colour_and_the_recordings_level_are_the_one_severity(rec, expected,
+                                                                        new_user_run):
+    """states.png's line's colour and events/check's headline level are both read off
+    verdicts.severity: red and ERROR when the link cannot work, orange and WARN with a
+    warning or a skipped check, green and INFO else."""
+    from uwoc_mj.outputs.recording import check_entries
+
+    assert verdicts.severity(rec) == expected
+    colour, level = {verdicts.INFEASIBLE: ("tab:red", "ERROR"),
+                     verdicts.WARNING: ("tab:orange", "WARN"),
+                     verdicts.FEASIBLE: ("tab:green", "INFO")}[expected]
+    assert check_entries(rec)[0][1] == level
+    out, _ = new_user_run
+    fig = states_axes(read_trace_csv(out / "trace.csv"), load(out / "scenario.toml"), check=rec)
+    (drawn,) = [t for t in fig.texts if t is not fig._suptitle]
+    assert drawn.get_color() == colour
+
+
 def test_a_feasible_run_says_so_everywhere(tmp_path, capsys):
     out = tmp_path / "k"
     assert main(["run", "kekatos_budget", "--duration-s", "0.5", "--out", str(out),

@@ -181,6 +181,11 @@ def states_figure(trace: dict, scenario: Scenario, path: Path,
     plt.close(fig)
 
 
+#: states.png's check line's colour for each ``verdicts.severity``.
+CHECK_COLOURS = {verdicts.INFEASIBLE: "tab:red", verdicts.WARNING: "tab:orange",
+                 verdicts.FEASIBLE: "tab:green"}
+
+
 def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = None,
                 sensitivity_w: float | None = None, check: dict | None = None):
     """The figure of states.png: one panel per :data:`STATES_PANELS` entry; ``half_fov_deg``
@@ -248,9 +253,7 @@ def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = No
                  fontsize=10)
     bottom = 0.0
     if check is not None:  # one line under the panels, coloured by what the check said
-        warned = verdicts.counts(check)[1]
-        colour = ("tab:red" if check.get("feasible") is False else "tab:orange"
-                  if warned or check.get("feasible") is None else "tab:green")
+        colour = CHECK_COLOURS[verdicts.severity(check)]
         line = verdicts.plot_line(check).replace("$", r"\$")  # no mathtext
         fig.text(0.01, 0.1 / fig.get_figheight(), line, fontsize=6.5, color=colour,
                  ha="left", va="bottom")

@@ -398,17 +398,17 @@ def _log_states(rec: rr.RecordingStream, t: np.ndarray, trace: dict[str, np.ndar
                              color=[color] * changes.size))
 
 
-#: The Rerun text level of each verdict's level, and of the headline.
-_CHECK_LEVELS = {verdicts.INFEASIBLE: "ERROR", verdicts.WARNING: "WARN"}
+#: The Rerun text level of each verdict's level, and of the headline's
+#: (``verdicts.severity``).
+CHECK_LEVELS = {verdicts.INFEASIBLE: "ERROR", verdicts.WARNING: "WARN",
+                verdicts.FEASIBLE: "INFO"}
 
 
 def check_entries(check: dict) -> list[tuple[str, str]]:
     """(text, Rerun level) of ``events/check``: the headline, then each verdict's line."""
     head = f"check before the run: {verdicts.headline(check)}"
-    level = ("ERROR" if check.get("feasible") is False else
-             "WARN" if check.get("feasible") is None or verdicts.counts(check)[1] else "INFO")
-    return [(head, level)] + [
-        (line, _CHECK_LEVELS.get(v.get("level"), "INFO"))
+    return [(head, CHECK_LEVELS[verdicts.severity(check)])] + [
+        (line, CHECK_LEVELS.get(v.get("level"), "INFO"))
         for v, line in zip(check.get("verdicts", ()), verdicts.lines(check), strict=True)]
 
 

@@ -24,6 +24,8 @@ from __future__ import annotations
 #: metrics.json's key for the record.
 KEY = "check"
 INFEASIBLE, WARNING = "infeasible", "warning"
+#: :func:`severity` of a record with nothing against the link.
+FEASIBLE = "feasible"
 
 #: A run fell short where it was in view, its data link up or (duplex) both ways up less of
 #: the time than this: the summary prints the check's verdicts again (the zoo's "held").
@@ -63,6 +65,17 @@ def counts(rec: dict) -> tuple[int, int]:
     """(infeasible verdicts, warnings)."""
     levels = [v.get("level") for v in rec.get("verdicts", ())]
     return levels.count(INFEASIBLE), levels.count(WARNING)
+
+
+def severity(rec: dict) -> str:
+    """How bad what the check said is, which states.png's colour and the recording's level
+    show: :data:`INFEASIBLE` when it says the link cannot work, :data:`WARNING` with a
+    warning or when it could not be made (skipped), else :data:`FEASIBLE`."""
+    if rec.get("feasible") is False:
+        return INFEASIBLE
+    if rec.get("feasible") is None or counts(rec)[1]:
+        return WARNING
+    return FEASIBLE
 
 
 def headline(rec: dict) -> str:
