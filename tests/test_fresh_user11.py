@@ -42,6 +42,8 @@ def test_a_budget_short_at_a_bit_rate_the_receiver_cannot_run_names_the_rate_fir
     assert change.startswith("first bring channel.bit_rate_bps within the 1.592e+08 b/s the "
                              "link can run"), change
     assert " W to >= " not in change  # no power computed at the impossible rate
+    # the file gave average_power_w: that is the key named (fresh11)
+    assert "then raise transmitter.average_power_w (or optical_power_w)" in change
     # the power that would close the budget at that rate, 2.9 W on-state (1.45 W average),
     # leaves the run down every step: over the bandwidth, whatever the SNR
     named = {**FAST, "transmitter": {**FAST["transmitter"], "average_power_w": 1.45}}
@@ -51,12 +53,37 @@ def test_a_budget_short_at_a_bit_rate_the_receiver_cannot_run_names_the_rate_fir
 
 
 def test_within_the_rate_the_budget_still_names_the_power_that_closes_it():
-    """At 159 Mb/s (the cap) the budget is short too; there power does close it."""
+    """At 159 Mb/s (the cap) the budget is short too; there power does close it. The file
+    gave average_power_w (0.1 W): the advice names that key, with the average that closes
+    the budget (P 10^(S/10), S dB short, rounded up) and the on-state power beside it;
+    applied, the margin is 0 to the rounding (the third digit's share of the power)."""
+    import math
+    import re
+
     at_cap = {**FAST, "channel": {**FAST["channel"], "bit_rate_bps": 1.59e8}}
     checked = uwoc_mj.check(at_cap, motion=False)
     assert not any("beyond the fastest rate" in v.reason for v in checked.verdicts)
     change = _budget(checked).change
+    found = re.match(r"raise transmitter\.average_power_w from 0\.1 W to >= ([0-9.]+) W "
+                     r"\(optical_power_w >= ([0-9.]+) W; that closes it", change)
+    assert found, change
+    needed_w, on_w = float(found[1]), float(found[2])
+    by_hand_w = 0.1 * 10.0 ** (-checked.aligned.margin_db / 10.0)
+    digit = 10.0 ** (math.floor(math.log10(by_hand_w)) - 2)  # rounded up to 3 digits
+    assert by_hand_w <= needed_w < by_hand_w + digit and on_w == 2 * needed_w
+    applied = uwoc_mj.check({**at_cap, "transmitter": {**FAST["transmitter"],
+                                                        "average_power_w": needed_w}},
+                            motion=False)
+    assert 0.0 <= applied.aligned.margin_db < 10.0 * math.log10(1.0 + digit / by_hand_w)
+    assert math.isclose(applied.aligned.margin_db - checked.aligned.margin_db,
+                        10.0 * math.log10(needed_w / 0.1), abs_tol=1e-9)
+    # the same file with the on-state power named: that key, as before
+    on_state = {**at_cap, "transmitter": {**{k: v for k, v in FAST["transmitter"].items()
+                                             if k != "average_power_w"},
+                                          "optical_power_w": 0.2}}
+    change = _budget(uwoc_mj.check(on_state, motion=False)).change
     assert change.startswith("raise transmitter.optical_power_w from 0.2 W to >= "), change
+    assert "(average_power_w >= " in change
 
 
 def test_render_prints_its_note_in_the_column_of_its_video_line(tmp_path, capsys):

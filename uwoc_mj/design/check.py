@@ -736,7 +736,7 @@ def _start_pointing_error_deg(s: Scenario, meas) -> float:
 
 
 def _sample_change(s: Scenario, beacon: bool) -> str:
-    power = "link.beacon_power_w" if beacon else "transmitter.optical_power_w"
+    power = "link.beacon_power_w" if beacon else _power_key(s.transmitter)[0]
     if hasattr(s.channel.model, "gain_v_m2"):  # a lumped gain: the light's power is not in it
         return ("set channel.model = \"physical\" (the detector's own signal and noise, with "
                 "automatic gain) or raise channel.gain_v_m2 (the lumped gain does not follow "
@@ -1197,8 +1197,8 @@ def _saturation_verdict(verdicts: list, ctx: _Link, world: World) -> None:
         else:
             why = (f"even at the automatic gain's lowest transimpedance "
                    f"{meas.gain_v_a:g} V/A")
-            power = "link.beacon_power_w" if beacon else "transmitter.optical_power_w"
-            change = (f"lower {power} (or average_power_w), lengthen the link, or raise "
+            power = "link.beacon_power_w" if beacon else _power_key_text(s.transmitter)
+            change = (f"lower {power}, lengthen the link, or raise "
                       "channel.adc_full_scale_v")
         verdicts.append(Verdict(
             INFEASIBLE, f"the {light}light aligned at {ctx.distance_m:.2f} m clips the ADC: "
@@ -1519,8 +1519,9 @@ def _fading_verdict(verdicts: list, s: Scenario, aligned: Budget) -> None:
     reason = (f"the turbulence's fading (channel.scintillation_index = {index:g}, log-normal) "
               f"fades the received power by more than the aligned margin, "
               f"{aligned.margin_db:.2f} dB, {share:.1%} of the time")
-    change = ("raise the margin (transmitter.optical_power_w or average_power_w, a lower "
-              "channel.bit_rate_bps, a relaxed channel.target_ber) or shorten the link")
+    key, other = _power_key(s.transmitter)
+    change = (f"raise the margin ({key} or {other}, a lower channel.bit_rate_bps, a relaxed "
+              "channel.target_ber) or shorten the link")
     if share > FADING_OUTAGE_FRACTION:
         verdicts.append(Verdict(INFEASIBLE, reason, change))
     else:
@@ -1875,7 +1876,7 @@ def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: flo
             f"{float(np.nanmin(m.distance_m)):.2f}-{far:.2f} m{with_angle}; aligned at "
             f"{ctx.distance_m:.2f} m the margin is {ctx.aligned.margin_db:+.2f} dB) "
             f"{down:.0%} of {_simulated(m, s)}")
-    change = ("raise transmitter.optical_power_w (or average_power_w), lower "
+    change = (f"raise {_power_key_text(s.transmitter)}, lower "
               "channel.bit_rate_bps, relax channel.target_ber, "
               + ("" if ctx.steered else f"widen {_beam_key(s)}, ")
               + "or hold the transmitter nearer (its drift's keys)")
@@ -1884,6 +1885,22 @@ def _motion_budget_verdict(verdicts: list, ctx: _Link, m: Motion, angle_off: flo
     else:
         verdicts.append(Verdict(WARNING, what + ": the data link is down at least that "
                                 "share of the time", change))
+
+
+def _power_key(tx) -> tuple[str, str]:
+    """(the transmitter's power key the scenario gave, the other one's name): a verdict names
+    the key the user wrote, ``transmitter.average_power_w`` where the file gave the average
+    over OOK's bits, else ``transmitter.optical_power_w`` (the on-state power)."""
+    if tx.average_power_w is not None:
+        return "transmitter.average_power_w", "optical_power_w"
+    return "transmitter.optical_power_w", "average_power_w"
+
+
+def _power_key_text(tx) -> str:
+    """'transmitter.optical_power_w (or average_power_w)', the key the file gave first
+    (:func:`_power_key`)."""
+    key, other = _power_key(tx)
+    return f"{key} (or {other})"
 
 
 def _power_keys(s: Scenario, short_db: float, link) -> str:
@@ -1896,16 +1913,20 @@ def _power_keys(s: Scenario, short_db: float, link) -> str:
     if link.bit_rate_bps > link.max_bit_rate_bps:
         return (f"first bring channel.bit_rate_bps within the {link.max_bit_rate_bps:.4g} b/s "
                 "the link can run (the bit rate's verdict: lower it or widen the receiver; "
-                "beyond it no power brings the link up), then raise "
-                "transmitter.optical_power_w (or average_power_w), relax channel.target_ber, "
-                "or shorten the link")
-    needed_w = _up(tx.optical_power_w * 10.0 ** (short_db / 10.0))
-    top_w = _field_hi(type(tx), "optical_power_w")
-    power = ("raise transmitter.optical_power_w (or average_power_w)" if needed_w > top_w else
-             f"raise transmitter.optical_power_w from {tx.optical_power_w:.3g} W to >= "
-             f"{needed_w:.3g} W (average_power_w >= {needed_w / OOK_ON_OVER_AVERAGE:.3g} W; "
-             f"that closes it at 0 dB: each dB of margin kept for the scan, the tracker's "
-             f"error and fading is 1.26 times the power)")
+                f"beyond it no power brings the link up), then raise {_power_key_text(tx)}, "
+                "relax channel.target_ber, or shorten the link")
+    gain = 10.0 ** (short_db / 10.0)
+    if tx.average_power_w is None:
+        now_w, needed_w = tx.optical_power_w, _up(tx.optical_power_w * gain)
+        other_w, top_w = needed_w / OOK_ON_OVER_AVERAGE, _field_hi(type(tx), "optical_power_w")
+    else:  # the file gave the average: name it, the on-state power beside it
+        now_w, needed_w = tx.average_power_w, _up(tx.average_power_w * gain)
+        other_w, top_w = needed_w * OOK_ON_OVER_AVERAGE, _field_hi(type(tx), "average_power_w")
+    key, other = _power_key(tx)
+    power = (f"raise {_power_key_text(tx)}" if needed_w > top_w else
+             f"raise {key} from {now_w:.3g} W to >= {needed_w:.3g} W ({other} >= "
+             f"{other_w:.3g} W; that closes it at 0 dB: each dB of margin kept for the scan, "
+             "the tracker's error and fading is 1.26 times the power)")
     return (f"{power}, lower channel.bit_rate_bps, relax channel.target_ber, or shorten "
             "the link")
 
