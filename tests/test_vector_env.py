@@ -156,3 +156,22 @@ def test_same_but_placement_is_the_equality_of_the_unplaced_scenarios():
         assert _unplaced(other) != _unplaced(placed)
         assert not same_but_placement(other, placed) and not same_but_placement(placed, other)
     env.close()
+
+
+def test_the_info_columns_are_read_by_name_from_one_definition():
+    """The single environment reads env.py's INFO_COLUMNS (the privileged truth after them)
+    and the vector environment takes its flags and values by those names, not by place."""
+    from uwoc_mj.api import env as single
+    from uwoc_mj.api import vector_env
+    from uwoc_mj.sim.trace import TRACE_COLUMNS
+
+    env = AlignEnv(duration_s=0.3, privileged=True)
+    env.reset(seed=0)
+    read = [TRACE_COLUMNS[i] for i in env._step_columns[env._reward_end:env._info_end]]
+    assert read == [*single.INFO_COLUMNS, *(c for _, c in single._TRUTH)]
+    assert [single.INFO_COLUMNS[i] for i in vector_env._FLAG_ROWS] == [
+        "in_view", "link_up", "saturated"]
+    assert [single.INFO_COLUMNS[i] for i in (single.T_S, single.POINTING_LOSS,
+                                             single.RECEIVED_POWER, single.LINK_STATE)] == [
+        "t_s", "pointing_loss_db", "received_power_w", "link_state"]
+    env.close()

@@ -210,8 +210,7 @@ class AlignEnv(gym.Env):
         if self.privileged == "observation":
             tail += [c for _, c in _TRUTH]
         reward = ["pointing_loss_db", "los", "gimbal_rate_cmd_rad_s", "tilt_rate_cmd_rad_s"]
-        info = ["t_s", "pointing_loss_db", "received_power_w", "in_view", "link_up",
-                "link_state", "saturated"] + ([c for _, c in _TRUTH] if self.privileged else [])
+        info = list(INFO_COLUMNS) + ([c for _, c in _TRUTH] if self.privileged else [])
         #: The columns a step reads from the row it ends on, in one read (:func:`observe`):
         #: the reward's, the info's, the observation's head (before the gimbal's) and tail;
         #: where each part ends in them.
@@ -439,13 +438,14 @@ class AlignEnv(gym.Env):
         return obs
 
     def _info(self) -> dict:
-        t, loss, power, view, up, state, saturated, *truth = self._info_values
-        info = {"t_s": t, "control_step": self._loop.trace.rows - 1, "pointing_loss_db": loss,
-                "received_power_w": power, "in_view": view > 0.5, "data_link_up": up > 0.5,
-                "link_state": LINK_STATES[int(state)], "saturated": saturated > 0.5,
+        v = self._info_values  # INFO_COLUMNS' values, then the truth's
+        info = {"t_s": v[T_S], "control_step": self._loop.trace.rows - 1,
+                "pointing_loss_db": v[POINTING_LOSS], "received_power_w": v[RECEIVED_POWER],
+                "in_view": v[IN_VIEW] > 0.5, "data_link_up": v[LINK_UP] > 0.5,
+                "link_state": LINK_STATES[int(v[LINK_STATE])], "saturated": v[SATURATED] > 0.5,
                 "action_clipped": self._clipped, "action_refused": self._refused}
         if self.privileged:
-            info["truth"] = dict(zip(_TRUTH_NAMES, truth, strict=True))
+            info["truth"] = dict(zip(_TRUTH_NAMES, v[TRUTH_START:], strict=True))
         return info
 
     @property
@@ -548,6 +548,17 @@ _add_reduce = np.add.reduce  # an array's sum, one C call
 _TRUTH = (("phi_rad", "phi_rad"), ("tilt_rad", "tilt_rad"), ("distance_m", "d_m"),
           ("theta_rad", "theta_rad"), ("x1_v", "x1"), ("los", "los"))
 _TRUTH_NAMES = tuple(name for name, _ in _TRUTH)
+#: The trace columns a step's info reads from the row it ends on (``AlignEnv._info``'s and
+#: ``AlignVectorEnv``'s infos), in the read's order; with ``privileged``, the truth's columns
+#: (:data:`_TRUTH`) follow them from ``TRUTH_START``.
+INFO_COLUMNS = ("t_s", "pointing_loss_db", "received_power_w", "in_view", "link_up",
+                "link_state", "saturated")
+#: Each info column's place in the read, by its name.
+INFO_AT = {name: i for i, name in enumerate(INFO_COLUMNS)}
+T_S, POINTING_LOSS, RECEIVED_POWER, IN_VIEW, LINK_UP, LINK_STATE, SATURATED = (
+    INFO_AT["t_s"], INFO_AT["pointing_loss_db"], INFO_AT["received_power_w"],
+    INFO_AT["in_view"], INFO_AT["link_up"], INFO_AT["link_state"], INFO_AT["saturated"])
+TRUTH_START = len(INFO_COLUMNS)
 
 
 def observe_python(out: np.ndarray, offset: int, data: np.ndarray, k: int,

@@ -28,7 +28,18 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from uwoc_mj.api.env import _TRUTH_NAMES, AlignEnv
+from uwoc_mj.api.env import (
+    _TRUTH_NAMES,
+    IN_VIEW,
+    LINK_STATE,
+    LINK_UP,
+    POINTING_LOSS,
+    RECEIVED_POWER,
+    SATURATED,
+    T_S,
+    TRUTH_START,
+    AlignEnv,
+)
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.sim.mujoco_log import untimed
 from uwoc_mj.sim.trace import LINK_STATES
@@ -151,11 +162,12 @@ class AlignVectorEnv(VectorEnv):
         a, b = self._info_span
         columns = np.array(flat, dtype=np.float64).reshape(n, b - a).T.copy()
         flags = columns[_FLAG_ROWS] > 0.5  # in view, link up, saturated
-        values = [columns[0], np.array(ticks, dtype=int), columns[1], columns[2], flags[0],
-                  flags[1], _LINK_STATE_NAMES.take(columns[5].astype(np.intp)), flags[2],
+        values = [columns[T_S], np.array(ticks, dtype=int), columns[POINTING_LOSS],
+                  columns[RECEIVED_POWER], flags[0], flags[1],
+                  _LINK_STATE_NAMES.take(columns[LINK_STATE].astype(np.intp)), flags[2],
                   np.array(clipped, dtype=bool), _objects(refused)]
         if self._privileged:
-            values.append(_masked(self._truth_keys, [columns[7 + i]
+            values.append(_masked(self._truth_keys, [columns[TRUTH_START + i]
                                                      for i in range(len(_TRUTH_NAMES))], n))
         return _masked(self._masked_keys, values, n)
 
@@ -169,10 +181,10 @@ _INFO_KEYS = ("t_s", "control_step", "pointing_loss_db", "received_power_w", "in
               "data_link_up", "link_state", "saturated", "action_clipped", "action_refused")
 
 
-#: The info columns' rows that hold flags (in view, link up, saturated; ``AlignEnv``'s info
-#: columns' order), and the link states' names by code, as objects (as ``_add_info`` keeps
-#: strings).
-_FLAG_ROWS = [3, 4, 6]
+#: The info columns' rows that hold flags (in view, link up, saturated: ``env.py``'s
+#: ``INFO_COLUMNS`` by name), and the link states' names by code, as objects (as
+#: ``_add_info`` keeps strings).
+_FLAG_ROWS = [IN_VIEW, LINK_UP, SATURATED]
 _LINK_STATE_NAMES = np.empty(max(LINK_STATES) + 1, dtype=object)
 _LINK_STATE_NAMES[:] = [LINK_STATES.get(code) for code in range(max(LINK_STATES) + 1)]
 
