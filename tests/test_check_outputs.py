@@ -132,6 +132,27 @@ def test_the_plots_colour_and_the_recordings_level_are_the_one_severity(rec, exp
     assert drawn.get_color() == colour
 
 
+def test_plot_reads_metrics_json_once(new_user_run, monkeypatch):
+    """``uwoc-mj plot DIR`` takes the check's line and the titles' note from one read of
+    metrics.json (it read the file for each)."""
+    from pathlib import Path
+
+    from uwoc_mj.outputs import plots
+
+    out, _ = new_user_run
+    reads = []
+    real = Path.read_text
+    monkeypatch.setattr(Path, "read_text", lambda self, *a, **k: (
+        reads.append(self.name), real(self, *a, **k))[1])
+    drawn, draw = [], plots.states_figure
+    monkeypatch.setattr(plots, "states_figure", lambda *args: (drawn.append(args[-1]),
+                                                               draw(*args)))
+    plots.plot_run(out)
+    assert reads.count("metrics.json") == 1
+    rec = json.loads(real(out / "metrics.json"))["check"]
+    assert len(drawn) == 2 and all(check == rec for check in drawn)  # states and uplink
+
+
 def test_a_feasible_run_says_so_everywhere(tmp_path, capsys):
     out = tmp_path / "k"
     assert main(["run", "kekatos_budget", "--duration-s", "0.5", "--out", str(out),

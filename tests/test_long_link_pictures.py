@@ -148,3 +148,31 @@ def test_states_png_of_a_steady_link_has_no_distance_panel():
     fig = states_axes(trace, run.scenario, 30.0, 1e-8)
     assert not _labelled(fig, "distance d (m)")
     assert len(fig.axes) == len(STATES_PANELS) - 2  # no tilt, no distance
+
+
+def test_the_video_of_a_long_link_makes_its_gl_context_once(backend, tmp_path, monkeypatch):
+    """Framed on the first frame's state when it is made (render_video passes it), the
+    renderer of a 20 m link makes its GL context once, with the fog moved back, where it
+    was made at the scene's fog and again at the first frame; the frames are the same."""
+    from uwoc_mj.outputs import video
+
+    made = []
+    real = video._make_renderer
+    monkeypatch.setattr(video, "_make_renderer",
+                        lambda *args: made.append(args[-1]) or real(*args))
+    world = World(from_dict(DOCK))
+    trace = _trace(3, 0.002, 1e4, DOCK_PATH_M)
+    with FrameRenderer(world.model, trace, width=320, height=180) as late:
+        before = late.frame(world.start_qpos, 0.0).copy()
+    assert len(made) == 2 and made[0] == 0.0 < made[1]  # the scene's fog, then moved back
+    made.clear()
+    with FrameRenderer(world.model, trace, width=320, height=180,
+                       first_qpos=world.start_qpos) as framed:
+        assert len(made) == 1 and made[0] > 0.0
+        assert np.array_equal(framed.frame(world.start_qpos, 0.0), before)
+    assert len(made) == 1
+    made.clear()
+    video.render_video(world.model, np.array([0.0, 0.5]),
+                       np.stack([world.start_qpos] * 2), trace, tmp_path / "v.mp4",
+                       width=320, height=180, fps=2.0)
+    assert len(made) == 1 and (tmp_path / "v.mp4").stat().st_size > 0

@@ -463,10 +463,12 @@ class AlignEnv(gym.Env):
 
         trace = self._loop.trace
         columns = trace.columns()
-        if self._renderer is None:
-            self._renderer = FrameRenderer(self.world.model, columns, **self._render_options)
-        self._renderer.trace = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
         d = self.world.data
+        if self._renderer is None:  # framed on this frame's state, its GL context made once
+            self._renderer = FrameRenderer(self.world.model, columns, **self._render_options,
+                                           first_qpos=d.qpos.copy(),
+                                           first_mocap_pos=d.mocap_pos.copy())
+        self._renderer.trace = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
         rgb = self._renderer.frame_rgb(d.qpos.copy(), float(d.time), trace.rows - 1,
                                        d.mocap_pos.copy(), self._loop.occluders.spheres)
         return rgb.copy()  # RGB, as Gymnasium expects; the renderer reuses its buffer

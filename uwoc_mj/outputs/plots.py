@@ -432,15 +432,21 @@ def _run_metrics(run_dir: Path) -> dict:
 def run_check(run_dir: Path) -> dict | None:
     """The check's record in ``run_dir``'s metrics.json (None: no metrics.json, one that
     cannot be read, or a run made without the check)."""
-    rec = _run_metrics(run_dir).get(verdicts.KEY)
+    return check_of(_run_metrics(run_dir))
+
+
+def check_of(values: dict) -> dict | None:
+    """The check's record in a run's metrics (:func:`_run_metrics`; None: a run made without
+    the check, or a record that is not one)."""
+    rec = values.get(verdicts.KEY)
     return rec if isinstance(rec, dict) and isinstance(rec.get("verdicts", []), list) else None
 
 
-def incomplete_note(run_dir: Path, trace: dict, scenario: Scenario) -> str:
-    """What the titles add for a run metrics.json calls incomplete (interrupted, or stopped
-    by an unstable loop): where its trace ends, of the run asked for ("": complete, or no
-    metrics.json to say)."""
-    if _run_metrics(run_dir).get("complete") is not False:
+def incomplete_note(values: dict, trace: dict, scenario: Scenario) -> str:
+    """What the titles add for a run whose metrics (``values``, :func:`_run_metrics`) call it
+    incomplete (interrupted, or stopped by an unstable loop): where its trace ends, of the
+    run asked for ("": complete, or no metrics.json to say)."""
+    if values.get("complete") is not False:
         return ""
     return (f" (incomplete: its trace ends at {float(trace['t_s'][-1]):.1f} s of "
             f"{scenario.duration_s:g} s)")
@@ -457,15 +463,16 @@ def plot_run(run_dir: Path) -> list[Path]:
     if trace["t_s"].size < 2:
         raise UserInputError(f"{trace_path}: expected at least two control steps to plot")
     scenario = load(scenario_path)
+    values = _run_metrics(run_dir)  # read once: the titles' note and the check's line
     # Titles show the name as typed: a "$" would start matplotlib's mathtext.
     scenario = dataclasses.replace(scenario, name=scenario.name.replace("$", r"\$")
-                                   + incomplete_note(run_dir, trace, scenario))
+                                   + incomplete_note(values, trace, scenario))
     out = run_dir / "plots"
     out.mkdir(exist_ok=True)
     paths = [out / "states.png", out / "phase.png", out / "geometry.png"]
     link = build_link(scenario)
     half_fov_deg = math.degrees(link.optics.half_fov_rad)
-    check = run_check(run_dir)
+    check = check_of(values)
 
     def states(trace: dict, scenario: Scenario, path: Path) -> None:
         states_figure(trace, scenario, path, half_fov_deg, link.sensitivity_w(), check)

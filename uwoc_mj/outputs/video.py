@@ -114,7 +114,13 @@ class FrameRenderer:
 
     def __init__(self, model: mujoco.MjModel, trace: Mapping[str, np.ndarray], *,
                  camera: str = "overview", width: int = 1280, height: int = 720,
-                 shadows: bool = False, half_fov_deg: float | None = None) -> None:
+                 shadows: bool = False, half_fov_deg: float | None = None,
+                 first_qpos: np.ndarray | None = None,
+                 first_mocap_pos: np.ndarray | None = None) -> None:
+        """``first_qpos`` (and ``first_mocap_pos``): the first frame's state, when the caller
+        knows it: the overview is framed on it here and the GL context made once, with the
+        fog that framing needs (without it the overview is framed at the first frame, and a
+        long link's context made again there)."""
         import mujoco
 
         #: The receiver's half field of view (deg): drawn as a ring, and the text box's
@@ -149,7 +155,12 @@ class FrameRenderer:
         self._paths = [_trace_path(trace, hull) for hull in ("tx", "rx")]
         self._bodies = (_body_id(model, "rx_base"), _body_id(model, "tx_hull"))
         self._shadows = bool(shadows)
-        self._renderer = self._new_renderer(0.0)
+        self._renderer = None
+        if self._overview is not None and first_qpos is not None:
+            self._place(first_qpos, first_mocap_pos)
+            self.view(self.data)  # frames it and makes the renderer, its fog moved back
+        if self._renderer is None:
+            self._renderer = self._new_renderer(0.0)
 
     def _new_renderer(self, fog_shift_m: float) -> mujoco.Renderer:
         """A renderer with shadows as asked and scene.xml's underwater haze, moved back by
@@ -189,13 +200,10 @@ class FrameRenderer:
                   spheres: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """:meth:`frame` in RGB order, as the renderer reads it (no colour conversion). The
         array is this renderer's buffer: the next frame overwrites it."""
-        mj, m, d = self._mj, self.model, self.data
+        d = self.data
         if row is None:
             row = int(trace_rows(self.trace["t_s"], np.array([time_s]))[0])
-        d.qpos[:] = qpos
-        if mocap_pos is not None:
-            d.mocap_pos[:] = mocap_pos
-        mj.mj_forward(m, d)
+        self._place(qpos, mocap_pos)
         camera = self.view(d)  # first: framing a long link makes a new renderer
         self._renderer.update_scene(d, camera=camera)
         if spheres is not None:
@@ -209,6 +217,14 @@ class FrameRenderer:
         self._renderer.render(out=self._rgb)
         _draw_text_box(self._rgb, self._text_lines(time_s, row), rgb=True)
         return self._rgb
+
+    def _place(self, qpos: np.ndarray, mocap_pos: np.ndarray | None) -> None:
+        """The frame's state into this renderer's MjData, forward kinematics done."""
+        d = self.data
+        d.qpos[:] = qpos
+        if mocap_pos is not None:
+            d.mocap_pos[:] = mocap_pos
+        self._mj.mj_forward(self.model, d)
 
     def view(self, d) -> int | mujoco.MjvCamera:
         """The camera a frame of state ``d`` is drawn from: the model's, or the overview
@@ -226,8 +242,10 @@ class FrameRenderer:
             cam.lookat[:], cam.distance = lookat, distance
             cam.azimuth, cam.elevation = azimuth, elevation
             self._scale = distance / _OVERVIEW_MIN_DISTANCE_M
-            if (shift := overview_fog_shift_m(distance)) > 0.0:
-                self._renderer.close()
+            shift = overview_fog_shift_m(distance)
+            if self._renderer is None or shift > 0.0:  # (None: made here, framed first)
+                if self._renderer is not None:
+                    self._renderer.close()
                 self._renderer = self._new_renderer(shift)
             self._framed = True
         return self._overview
@@ -650,7 +668,8 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
     partial = out.with_name(f"{out.stem}.partial{out.suffix}")
     # Checks camera, size and trace, and makes the GL context, before any file exists.
     renderer = FrameRenderer(model, trace, camera=camera, width=width, height=height,
-                             shadows=shadows, half_fov_deg=half_fov_deg)
+                             shadows=shadows, half_fov_deg=half_fov_deg, first_qpos=qpos[0],
+                             first_mocap_pos=None if mocap_pos is None else mocap_pos[0])
     writer = None
     done = False
     try:
