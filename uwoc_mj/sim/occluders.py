@@ -27,21 +27,40 @@ from uwoc_mj.sim import tick_native
 PARKED_Z_M = -100.0
 
 
+def obstacle_present(appear_s: float, gone_s: float, t):
+    """Whether an obstacle that appears at ``appear_s`` and goes at ``gone_s`` (s; inf:
+    never) is there at ``t`` (s: a float, or an array of times)."""
+    return (t >= appear_s) & (t < gone_s)
+
+
+def obstacle_centre(position, velocity, appear_s: float, t):
+    """An obstacle's centre (m) at ``t`` (s) while present, ``position + velocity (t -
+    appear_s)`` per component: the one arithmetic of :func:`obstacle_position`,
+    :func:`obstacle_track` and the occluders' placing (numpy arrays that broadcast, or
+    floats: the same numbers per component)."""
+    return position + velocity * (t - appear_s)
+
+
+def gone_s(obstacle: Obstacle) -> float:
+    """When the obstacle goes (s; inf: never)."""
+    return math.inf if obstacle.disappear_s is None else float(obstacle.disappear_s)
+
+
 def obstacle_position(obstacle: Obstacle, t: float) -> np.ndarray | None:
     """Where the obstacle is at time t, or None when it is absent."""
-    if t < obstacle.appear_s or (obstacle.disappear_s is not None and t >= obstacle.disappear_s):
+    if not obstacle_present(obstacle.appear_s, gone_s(obstacle), t):
         return None
-    return (np.asarray(obstacle.position_m)
-            + np.asarray(obstacle.velocity_m_s) * (t - obstacle.appear_s))
+    return obstacle_centre(np.asarray(obstacle.position_m), np.asarray(obstacle.velocity_m_s),
+                           obstacle.appear_s, t)
 
 
 def obstacle_track(obstacle: Obstacle, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`obstacle_position` at each of ``times`` (s): whether it is present then, and
     where its centre is ((n, 3), m; the same arithmetic per time)."""
-    gone = math.inf if obstacle.disappear_s is None else obstacle.disappear_s
-    present = (times >= obstacle.appear_s) & (times < gone)
-    centres = (np.asarray(obstacle.position_m)[None, :]
-               + np.asarray(obstacle.velocity_m_s)[None, :] * (times - obstacle.appear_s)[:, None])
+    present = obstacle_present(obstacle.appear_s, gone_s(obstacle), times)
+    centres = obstacle_centre(np.asarray(obstacle.position_m)[None, :],
+                              np.asarray(obstacle.velocity_m_s)[None, :], obstacle.appear_s,
+                              times[:, None])
     return present, centres
 
 
@@ -81,11 +100,10 @@ class Occluders:
         placed = [(obstacle, int(model.body_mocapid[mujoco.mj_name2id(
             model, mujoco.mjtObj.mjOBJ_BODY, f"obstacle_{i}")]))
             for i, obstacle in enumerate(scenario.obstacles) if not fixed(obstacle)]
-        #: Per mocap obstacle, as floats: its mocap id, whether it moves, its position and
-        #: velocity (m, m/s), when it appears and goes (s; inf: never).
-        self._placed = [(mocap, any(o.velocity_m_s), *map(float, o.position_m),
-                         *map(float, o.velocity_m_s), float(o.appear_s),
-                         math.inf if o.disappear_s is None else float(o.disappear_s))
+        #: Per mocap obstacle: its mocap id, whether it moves, its position and velocity
+        #: (m, m/s; float arrays), when it appears and goes (s; inf: never).
+        self._placed = [(mocap, any(o.velocity_m_s), np.array(o.position_m, dtype=float),
+                         np.array(o.velocity_m_s, dtype=float), float(o.appear_s), gone_s(o))
                         for o, mocap in placed]
         self._shown = [False] * len(placed)  # each obstacle present where it was last placed
         self._rows_of: mujoco.MjData | None = None
@@ -132,23 +150,22 @@ class Occluders:
             self._put_bubbles(t)
 
     def _put_obstacles(self, t: float, data: mujoco.MjData, every: bool) -> None:
-        """Each mocap obstacle's position at t (:func:`obstacle_position`'s arithmetic on
-        floats, the same numbers) into ``data.mocap_pos``, or the parked position while it
-        is absent: written when it moves and is present, when it appears or goes, and for
-        ``every`` one (a run's start)."""
+        """Each mocap obstacle's position at t (:func:`obstacle_centre`, as
+        :func:`obstacle_position` has it) into ``data.mocap_pos``, or the parked position
+        while it is absent: written when it moves and is present, when it appears or goes,
+        and for ``every`` one (a run's start)."""
         if data is not self._rows_of:
             mocap_pos = data.mocap_pos
             self._rows = [mocap_pos[placed[0]] for placed in self._placed]
             self._rows_of = data
         shown = self._shown
-        for i, (_, moves, px, py, pz, vx, vy, vz, appear, gone) in enumerate(self._placed):
-            present = appear <= t < gone
+        for i, (_, moves, position, velocity, appear, gone) in enumerate(self._placed):
+            present = obstacle_present(appear, gone, t)
             if present != shown[i] or (present and moves) or every:
                 shown[i] = present
                 row = self._rows[i]
                 if present:
-                    dt = t - appear
-                    row[0], row[1], row[2] = px + vx * dt, py + vy * dt, pz + vz * dt
+                    row[:] = obstacle_centre(position, velocity, appear, t)
                 else:
                     row[0], row[1], row[2] = 0.0, 0.0, PARKED_Z_M
 

@@ -420,16 +420,22 @@ def placement_key(scenario: Scenario) -> str:
     return world_key(_unplaced(scenario))
 
 
+#: The start placement :meth:`World.place` may change (its docstring's keys), by the part of
+#: the scenario that holds it, each field with its value in :func:`_unplaced`.
+PLACEMENT = {"transmitter": {"position_m": (0.0, 0.0, 0.0)},
+             "receiver": {"initial_pan_deg": 0.0, "initial_tilt_deg": 0.0}}
+
+
 def same_but_placement(a: Scenario, b: Scenario) -> bool:
     """``_unplaced(a) == _unplaced(b)`` (the dataclasses' ``==``, field by field, on the
     fields they compare), without building either: every compared field but the start
-    placement's, of the scenario, its transmitter and its receiver."""
+    placement's (:data:`PLACEMENT`), of the scenario and the parts that hold it."""
     if a is b:
         return True
-    if type(a) is not type(b) or type(a.transmitter) is not type(b.transmitter) or \
-            type(a.receiver) is not type(b.receiver):
+    pairs = ((a, b), *((getattr(a, part), getattr(b, part)) for part in PLACEMENT))
+    if any(type(mine) is not type(theirs) for mine, theirs in pairs):
         return False
-    for mine, theirs in ((a, b), (a.transmitter, b.transmitter), (a.receiver, b.receiver)):
+    for mine, theirs in pairs:
         names = _COMPARED.get(type(mine))
         if names is None:  # a subclass: as its own == says
             return _unplaced(a) == _unplaced(b)
@@ -446,20 +452,18 @@ def _compared_but(cls: type, placement: tuple[str, ...]) -> tuple[str, ...]:
 
 
 #: Per class, the fields :func:`same_but_placement` compares (the placement's apart).
-_COMPARED = {Scenario: _compared_but(Scenario, ("transmitter", "receiver")),
-             Transmitter: _compared_but(Transmitter, ("position_m",)),
-             Receiver: _compared_but(Receiver, ("initial_pan_deg", "initial_tilt_deg"))}
+_COMPARED = {Scenario: _compared_but(Scenario, tuple(PLACEMENT)),
+             **{cls: _compared_but(cls, tuple(PLACEMENT[part]))
+                for part, cls in (("transmitter", Transmitter), ("receiver", Receiver))}}
 
 
 def _unplaced(scenario: Scenario) -> Scenario:
-    """``scenario`` with the start placement that :meth:`World.place` may change set to 0:
-    two equal ones (``==``, field by field) have the same :func:`placement_key`, found without
-    writing either as TOML."""
-    return dataclasses.replace(
-        scenario,
-        transmitter=dataclasses.replace(scenario.transmitter, position_m=(0.0, 0.0, 0.0)),
-        receiver=dataclasses.replace(scenario.receiver, initial_pan_deg=0.0,
-                                     initial_tilt_deg=0.0))
+    """``scenario`` with the start placement that :meth:`World.place` may change
+    (:data:`PLACEMENT`) set to 0: two equal ones (``==``, field by field) have the same
+    :func:`placement_key`, found without writing either as TOML."""
+    return dataclasses.replace(scenario, **{
+        part: dataclasses.replace(getattr(scenario, part), **fields)
+        for part, fields in PLACEMENT.items()})
 
 
 def export_xml(world: World) -> str:
