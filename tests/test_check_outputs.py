@@ -106,6 +106,53 @@ def test_states_png_carries_the_check_line(new_user_run):
     assert not _lines(states_axes(trace, scenario))  # unchecked: no line
 
 
+@pytest.mark.parametrize(("rec", "expected"), [
+    (verdicts.record(True, [], 1.0), verdicts.FEASIBLE),
+    (verdicts.record(True, [{"level": "warning", "reason": "r", "change": "c"}], 1.0),
+     verdicts.WARNING),
+    (verdicts.skipped("TypeError: x"), verdicts.WARNING),
+    (verdicts.record(False, [{"level": "infeasible", "reason": "r", "change": "c"}], 1.0),
+     verdicts.INFEASIBLE),
+])
+def test_the_plots_colour_and_the_recordings_level_are_the_one_severity(rec, expected,
+                                                                        new_user_run):
+    """states.png's line's colour and events/check's headline level are both read off
+    verdicts.severity: red and ERROR when the link cannot work, orange and WARN with a
+    warning or a skipped check, green and INFO else."""
+    from uwoc_mj.outputs.recording import check_entries
+
+    assert verdicts.severity(rec) == expected
+    colour, level = {verdicts.INFEASIBLE: ("tab:red", "ERROR"),
+                     verdicts.WARNING: ("tab:orange", "WARN"),
+                     verdicts.FEASIBLE: ("tab:green", "INFO")}[expected]
+    assert check_entries(rec)[0][1] == level
+    out, _ = new_user_run
+    fig = states_axes(read_trace_csv(out / "trace.csv"), load(out / "scenario.toml"), check=rec)
+    (drawn,) = [t for t in fig.texts if t is not fig._suptitle]
+    assert drawn.get_color() == colour
+
+
+def test_plot_reads_metrics_json_once(new_user_run, monkeypatch):
+    """``uwoc-mj plot DIR`` takes the check's line and the titles' note from one read of
+    metrics.json (it read the file for each)."""
+    from pathlib import Path
+
+    from uwoc_mj.outputs import plots
+
+    out, _ = new_user_run
+    reads = []
+    real = Path.read_text
+    monkeypatch.setattr(Path, "read_text", lambda self, *a, **k: (
+        reads.append(self.name), real(self, *a, **k))[1])
+    drawn, draw = [], plots.states_figure
+    monkeypatch.setattr(plots, "states_figure", lambda *args: (drawn.append(args[-1]),
+                                                               draw(*args)))
+    plots.plot_run(out)
+    assert reads.count("metrics.json") == 1
+    rec = json.loads(real(out / "metrics.json"))["check"]
+    assert len(drawn) == 2 and all(check == rec for check in drawn)  # states and uplink
+
+
 def test_a_feasible_run_says_so_everywhere(tmp_path, capsys):
     out = tmp_path / "k"
     assert main(["run", "kekatos_budget", "--duration-s", "0.5", "--out", str(out),
@@ -171,12 +218,14 @@ def test_a_sweep_keeps_each_runs_verdicts_in_its_summary(tmp_path, capsys):
         assert row["check"] == verdicts.headline(rec)
         assert row["check_verdicts"] == " | ".join(verdicts.lines(rec))
         assert rec["feasible"] is False  # the paper chain's beacon stays unseen either way
+        assert row["check_feasible"] == "false"
     assert "receiver.gimbal.backlash_deg <= 0.125" in rows["0.25"]["check_verdicts"]
     assert "receiver.gimbal.backlash_deg <= 0.125" not in rows["0"]["check_verdicts"]
     pq = pytest.importorskip("pyarrow.parquet")
     table = pq.read_table(out / "summary.parquet").to_pydict()
     assert sorted(zip(table["check"], table["check_verdicts"], strict=True)) == sorted(
         (r["check"], r["check_verdicts"]) for r in rows.values())
+    assert table["check_feasible"] == [False, False]
     md = (out / "summary.md").read_text()
     assert "The link-design check at each run's head" in md
     for value, row in rows.items():
@@ -230,4 +279,5 @@ def test_a_sweep_without_the_check_runs_the_same_runs(tmp_path):
         with (tmp_path / name / "summary.csv").open(newline="") as handle:
             (row,) = csv.DictReader(handle)
         assert (row["check"], row["check_verdicts"]) == (cell, "")
+        assert row["check_feasible"] == ("true" if name == "checked" else "")
     assert "The link-design check" not in (tmp_path / "plain" / "summary.md").read_text()

@@ -24,6 +24,8 @@ from __future__ import annotations
 #: metrics.json's key for the record.
 KEY = "check"
 INFEASIBLE, WARNING = "infeasible", "warning"
+#: :func:`severity` of a record with nothing against the link.
+FEASIBLE = "feasible"
 
 #: A run fell short where it was in view, its data link up or (duplex) both ways up less of
 #: the time than this: the summary prints the check's verdicts again (the zoo's "held").
@@ -63,6 +65,17 @@ def counts(rec: dict) -> tuple[int, int]:
     """(infeasible verdicts, warnings)."""
     levels = [v.get("level") for v in rec.get("verdicts", ())]
     return levels.count(INFEASIBLE), levels.count(WARNING)
+
+
+def severity(rec: dict) -> str:
+    """How bad what the check said is, which states.png's colour and the recording's level
+    show: :data:`INFEASIBLE` when it says the link cannot work, :data:`WARNING` with a
+    warning or when it could not be made (skipped), else :data:`FEASIBLE`."""
+    if rec.get("feasible") is False:
+        return INFEASIBLE
+    if rec.get("feasible") is None or counts(rec)[1]:
+        return WARNING
+    return FEASIBLE
 
 
 def headline(rec: dict) -> str:
@@ -131,3 +144,26 @@ def summary_lines(values: dict) -> list[str]:
 def sweep_cell(rec) -> str:
     """summary.csv's ``check`` column: the headline, or 'not checked'."""
     return headline(rec) if isinstance(rec, dict) else "not checked"
+
+
+#: A table's columns of the check (a sweep's summary.csv; an envelope's envelope.csv, each
+#: with ``_`` + the controller after it): :func:`table_cells`.
+TABLE_COLUMNS = ("check_feasible", "check", "check_verdicts")
+
+
+def table_cells(records) -> tuple[str, str, str]:
+    """The check's cells of a table's row (:data:`TABLE_COLUMNS`) for the runs it stands for,
+    ``records`` their metrics.json ``"check"`` (None or absent for a run made without it):
+    one run's in a sweep's summary.csv, a point's seeds in envelope.csv. ``check_feasible``
+    "false" when the check refused any of them, "true" when it passed every one, "" when one
+    was not checked or its check skipped; ``check`` the headlines (:func:`sweep_cell`), each
+    once, `` / ``-joined; ``check_verdicts`` every verdict's line (:func:`lines`), each once
+    in order, `` | ``-joined on one line."""
+    records = list(records)
+    flags = [rec.get("feasible") if isinstance(rec, dict) else None for rec in records]
+    feasible = ("false" if False in flags else
+                "true" if flags and all(flag is True for flag in flags) else "")
+    said = dict.fromkeys(line.replace("\n", " ") for rec in records if isinstance(rec, dict)
+                         for line in lines(rec))
+    return (feasible, " / ".join(dict.fromkeys(sweep_cell(rec) for rec in records)),
+            " | ".join(said))
