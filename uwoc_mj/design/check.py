@@ -1948,10 +1948,21 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
 def _rate_verdict(verdicts: list, s: Scenario, link) -> None:
     """OOK at ``channel.bit_rate_bps`` must be within the fastest rate the link can run
     (``Link.max_bit_rate_bps``: ``channel.max_bit_rate_bps``, else the Nyquist rate of the
-    receiver's bandwidth); faster, its pulses smear into each other whatever the SNR."""
+    receiver's bandwidth); faster, its pulses smear into each other whatever the SNR. A
+    ``channel.max_bit_rate_bps`` above the receiver's Nyquist rate is not the cap (the lesser
+    is, ``optics/link.py``): a warning says so."""
+    nyquist, cap_given = 2.0 * link.receiver_bandwidth_hz, s.channel.max_bit_rate_bps
+    if cap_given is not None and cap_given > nyquist:
+        verdicts.append(Verdict(
+            WARNING, f"channel.max_bit_rate_bps = {cap_given:.4g} b/s is above twice the "
+            f"receiver's {link.receiver_bandwidth_hz:.4g} Hz bandwidth: a faster transmitter "
+            f"does not make the receiver faster, so the link runs at most {nyquist:.4g} b/s "
+            "(Nyquist)",
+            "give the receiver's own bandwidth (channel.receiver_bandwidth_hz, or "
+            f"receiver.detector.load_ohm), or lower channel.max_bit_rate_bps to <= {nyquist:.4g}"))
     if link.bit_rate_bps <= link.max_bit_rate_bps:
         return
-    given = s.channel.max_bit_rate_bps is not None
+    given = cap_given is not None and cap_given < nyquist
     limit = ("channel.max_bit_rate_bps" if given else
              f"twice the receiver's {link.receiver_bandwidth_hz:.4g} Hz bandwidth (Nyquist)")
     widen = "channel.receiver_bandwidth_hz, receiver.detector.load_ohm"

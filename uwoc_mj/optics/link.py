@@ -21,8 +21,9 @@ The data link (``channel.bit_rate_bps``) has the detector's noise at the bit rat
 the BER is averaged over the jitter and the fraction of time it meets the target is
 reported beside it (``jitter.py``). The step's rate is the fastest OOK rate meeting the target
 (white noise scales with the rate: bit rate * SNR / SNR_required without jitter), whatever the
-bit rate, up to :attr:`Link.max_bit_rate_bps`: ``channel.max_bit_rate_bps`` when given, else
-twice the receiver's bandwidth B, the Nyquist rate of a channel of bandwidth B (H. Nyquist,
+bit rate, up to :attr:`Link.max_bit_rate_bps`: twice the receiver's bandwidth B, or
+``channel.max_bit_rate_bps`` (the transmitter's driver, say) where that is less; 2 B is the
+Nyquist rate of a channel of bandwidth B (H. Nyquist,
 "Certain topics in telegraph transmission theory", Trans. AIEE 47, 1928: at most 2 B
 independent pulses a second without intersymbol interference); a bit rate above that cap is
 never up, whatever its SNR (the verdict's BER is then the noise's alone, the intersymbol
@@ -101,8 +102,11 @@ class Link:
         self.target_ber = target_ber
         #: The receiver's bandwidth (Hz) and the fastest rate the link runs (module docstring).
         self.receiver_bandwidth_hz = bandwidth_of(detector, receiver_bandwidth_hz)
-        self.max_bit_rate_bps = (float(max_bit_rate_bps) if max_bit_rate_bps is not None
-                                 else 2.0 * self.receiver_bandwidth_hz)
+        #: A given cap (the transmitter's driver, say) does not make the receiver faster:
+        #: the lesser of it and the receiver's Nyquist rate.
+        self.max_bit_rate_bps = min(2.0 * self.receiver_bandwidth_hz,
+                                    float("inf") if max_bit_rate_bps is None
+                                    else float(max_bit_rate_bps))
         #: Radius of the entrance the beam is integrated over: the aperture, or a
         #: concentrator's entrance (g times the detector's area).
         self.collecting_radius_m = math.sqrt(optics.aperture_area_m2 * gain / math.pi)
@@ -224,7 +228,8 @@ class ChannelConfig:
     max_bit_rate_bps: float | None = param(
         None, lo=1.0, hi=1e11, unset="twice the receiver's bandwidth",
         doc="the fastest OOK rate the link can run (e.g. the transmitter's driver): caps the "
-        "achievable rate; default: the Nyquist rate 2 B of the receiver's bandwidth B "
+        "achievable rate, with the Nyquist rate 2 B of the receiver's bandwidth B, the lesser "
+        "of the two (a faster driver does not make the receiver faster); default: 2 B "
         "(docs/photodetector.md)")
     receiver_bandwidth_hz: float | None = param(
         None, lo=1.0, hi=1e12, unset="1 / (2 pi R C) of the load and the detector",

@@ -77,9 +77,9 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   the detector sees nothing), throughput_bps (the mean over the run of the trace's
   ``rate_bps``: at each step the fastest OOK rate whose BER meets the target, whatever the
   bit rate, 0 while the link is blocked, out of view or saturated), bit_rate_bps,
-  max_bit_rate_bps (the rate's cap, given or twice receiver_bandwidth_hz), receiver_bandwidth_hz,
-  target_ber; los_fraction: steps with a clear line of sight; receiver_half_fov_deg: the
-  receiver optics' half field of view (deg).
+  max_bit_rate_bps (the rate's cap: twice receiver_bandwidth_hz, or the given cap where
+  less), receiver_bandwidth_hz, target_ber; los_fraction: steps with a clear line of sight;
+  receiver_half_fov_deg: the receiver optics' half field of view (deg).
 - With two axes: rmse_tilt_deg, estimation_rmse_tilt_deg, settling_time_tilt_s, and
   rmse_pointing_deg, the RMS of the total misalignment sqrt(phi^2 + tilt^2).
 - sim_time_s, wall_time_s, realtime_factor = sim / wall; a run that stopped part way

@@ -1,0 +1,76 @@
+"""A twelfth new user's round (an optical-communication engineer's own links): what it found
+wrong.
+
+A 10 Mb/s laser link into the default S1223-01 (its 20 pF into 10 kOhm: an RC pole at
+796 kHz, a Nyquist rate of 1.59 Mb/s) with ``channel.max_bit_rate_bps = 2e7``, the user's
+driver, as the key's own words invite ("the fastest OOK rate the link can run, e.g. the
+transmitter's driver"): the given cap replaced the receiver's, so the run said the data link
+was up 100 % at 10 Mb/s with 20 Mb/s of throughput through a receiver a twelfth as fast, and
+the check said feasible. The cap is now the lesser of the two, and the check warns when the
+given one is above the receiver's."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+import uwoc_mj
+from uwoc_mj.scenario import from_dict
+from uwoc_mj.sim.hardware import build_link
+
+#: The S1223-01's RC pole at the default 10 kOhm load: 1 / (2 pi 10 kOhm 20 pF).
+NYQUIST_BPS = 2.0 / (2.0 * math.pi * 1e4 * 20e-12)
+
+DRIVER = {"name": "fast_driver", "duration_s": 1.0,
+          "transmitter": {"position_m": [3.0, 0.0, 2.0], "beam": "gaussian",
+                          "divergence_deg": 5.0, "optical_power_w": 1.0},
+          "receiver": {"optics": "lens", "spot_diameter_m": 0.0012},
+          "channel": {"model": "physical", "sunlight": 0.0, "bit_rate_bps": 1e7,
+                      "max_bit_rate_bps": 2e7},
+          "estimator": {"kind": "circular_scan"}}
+
+
+def _with_channel(**channel):
+    return {**DRIVER, "channel": {**DRIVER["channel"], **channel}}
+
+
+def test_a_drivers_cap_above_the_receivers_nyquist_rate_leaves_the_receivers():
+    assert 2e7 > 10 * NYQUIST_BPS  # the user's driver is over ten times the receiver
+    link = build_link(from_dict(DRIVER, "test"))
+    assert link.max_bit_rate_bps == NYQUIST_BPS
+    assert not link.rate_fits
+    # a slower driver is the cap, as before
+    slow = build_link(from_dict(_with_channel(bit_rate_bps=1e5, max_bit_rate_bps=3e5),
+                                where="test"))
+    assert slow.max_bit_rate_bps == 3e5 and slow.rate_fits
+    # a receiver given the bandwidth for it carries the driver's rate
+    fast = build_link(from_dict(_with_channel(receiver_bandwidth_hz=2e7), "test"))
+    assert fast.max_bit_rate_bps == 2e7 and fast.rate_fits
+
+
+def test_the_run_is_down_over_bandwidth_and_its_rate_stops_at_the_receivers():
+    run = uwoc_mj.simulate(_with_channel(), overrides={"controller.kind": "none"})
+    m = run.metrics
+    # its SNR at 10 Mb/s is ample: bandwidth, not noise, is why it is down
+    assert m["snr_db"] > 60.0
+    assert m["link_up_fraction"] == 0.0 and m["down_over_bandwidth_fraction"] == 1.0
+    assert m["max_bit_rate_bps"] == NYQUIST_BPS
+    assert np.all(run.trace["rate_bps"] == NYQUIST_BPS)
+
+
+def test_the_check_warns_of_the_cap_and_refuses_the_rate():
+    checked = uwoc_mj.check(DRIVER, motion=False)
+    assert not checked.feasible
+    warned = [v for v in checked.verdicts if v.level == "warning"
+              and "channel.max_bit_rate_bps = 2e+07 b/s is above twice the receiver's" in v.reason]
+    assert len(warned) == 1 and "channel.receiver_bandwidth_hz" in warned[0].change
+    refused = [v for v in checked.verdicts if v.level == "infeasible"
+               and "beyond the fastest rate the link can run, 1.592e+06 b/s" in v.reason]
+    assert len(refused) == 1
+    # the load that carries the rate is advised, not the driver's cap (which does not bind)
+    assert "receiver.detector.load_ohm" in refused[0].change
+    assert "raise channel.max_bit_rate_bps" not in refused[0].change
+    # a cap within the receiver's rate says nothing
+    quiet = uwoc_mj.check(_with_channel(bit_rate_bps=1e5, max_bit_rate_bps=1e6), motion=False)
+    assert not any("max_bit_rate_bps" in v.reason for v in quiet.verdicts)
