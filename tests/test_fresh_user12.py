@@ -7,7 +7,10 @@ driver, as the key's own words invite ("the fastest OOK rate the link can run, e
 transmitter's driver"): the given cap replaced the receiver's, so the run said the data link
 was up 100 % at 10 Mb/s with 20 Mb/s of throughput through a receiver a twelfth as fast, and
 the check said feasible. The cap is now the lesser of the two, and the check warns when the
-given one is above the receiver's."""
+given one is above the receiver's.
+
+A fixed beam yawed away at the start (``transmitter.aim_offset_deg``), too dim to be seen, was
+told only to raise its power or come closer; the check now names the aim too."""
 
 from __future__ import annotations
 
@@ -74,3 +77,27 @@ def test_the_check_warns_of_the_cap_and_refuses_the_rate():
     # a cap within the receiver's rate says nothing
     quiet = uwoc_mj.check(_with_channel(bit_rate_bps=1e5, max_bit_rate_bps=1e6), motion=False)
     assert not any("max_bit_rate_bps" in v.reason for v in quiet.verdicts)
+
+
+#: A fixed 1 deg laser yawed 3 deg away from the receiver at the start (its light on the
+#: detector 4.5e-5 V against the in-view level 8.2e-4 V).
+YAWED = {"name": "yawed", "duration_s": 1.0,
+         "transmitter": {"beam": "gaussian", "divergence_deg": 1.0, "aim_offset_deg": 3.0},
+         "receiver": {"optics": "lens", "spot_diameter_m": 0.0012},
+         "channel": {"model": "physical"}, "estimator": {"kind": "belief"}}
+
+
+def _never_seen(checked):
+    return [v for v in checked.verdicts if "below the in-view level" in v.reason]
+
+
+def test_a_beam_yawed_off_the_receiver_is_told_to_aim_not_only_to_raise_its_power():
+    """It said "raise transmitter.optical_power_w, or bring the ends closer" alone."""
+    (verdict,) = _never_seen(uwoc_mj.check(YAWED, motion=False))
+    assert "raise transmitter.optical_power_w" in verdict.change
+    assert "transmitter.aim_offset_deg = 3" in verdict.change
+    # aimed at the receiver, too dim for another reason (1 nW at 5 m): no word of the aim
+    dim = {**YAWED, "transmitter": {**YAWED["transmitter"], "aim_offset_deg": 0.0,
+                                    "optical_power_w": 1e-9}}
+    (verdict,) = _never_seen(uwoc_mj.check(dim, motion=False))
+    assert "aim_offset_deg" not in verdict.change

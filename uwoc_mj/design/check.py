@@ -737,11 +737,17 @@ def _start_pointing_error_deg(s: Scenario, meas) -> float:
 
 def _sample_change(s: Scenario, beacon: bool) -> str:
     power = "link.beacon_power_w" if beacon else "transmitter.optical_power_w"
+    offset = s.transmitter.aim_offset_deg
+    # A beam yawed away at the start (not a beacon, which leaves its gimbal's axis) is dim
+    # for that reason too: say so beside the power.
+    aim = ("" if beacon or offset == 0.0 else
+           f"; or aim the beam at the receiver (transmitter.aim_offset_deg = {offset:g} turns "
+           "it away at the start)")
     if hasattr(s.channel.model, "gain_v_m2"):  # a lumped gain: the light's power is not in it
         return ("set channel.model = \"physical\" (the detector's own signal and noise, with "
                 "automatic gain) or raise channel.gain_v_m2 (the lumped gain does not follow "
-                f"the light's power, so {power} does not help)")
-    return f"raise {power}, or bring the ends closer"
+                f"the light's power, so {power} does not help)" + aim)
+    return f"raise {power}, or bring the ends closer" + aim
 
 
 def _pointing_sample_v(world: World) -> tuple[float, float, float]:
