@@ -10,7 +10,9 @@ the check said feasible. The cap is now the lesser of the two, and the check war
 given one is above the receiver's.
 
 A fixed beam yawed away at the start (``transmitter.aim_offset_deg``), too dim to be seen, was
-told only to raise its power or come closer; the check now names the aim too."""
+told only to raise its power or come closer; the check now names the aim too. And ``run --out``
+into a folder holding a video.mp4, recording.rrd or plots/ that no run's metrics.json came
+with replaced them; it is refused now, as a folder holding a run's files was."""
 
 from __future__ import annotations
 
@@ -101,3 +103,38 @@ def test_a_beam_yawed_off_the_receiver_is_told_to_aim_not_only_to_raise_its_powe
                                     "optical_power_w": 1e-9}}
     (verdict,) = _never_seen(uwoc_mj.check(dim, motion=False))
     assert "aim_offset_deg" not in verdict.change
+
+
+def test_a_run_never_writes_over_a_video_recording_or_plots_already_in_its_folder(tmp_path,
+                                                                                   capsys):
+    """``--out`` refused only a folder holding metrics.json, trace.csv or scenario.toml; a
+    folder holding a video.mp4 (the user's own, or an earlier run's whose files were moved)
+    had it replaced by the new run's, and a plots/ folder had its figures replaced."""
+    from uwoc_mj.cli import main
+
+    for name in ("video.mp4", "recording.rrd", "plots"):
+        out = tmp_path / name.replace(".", "_")
+        out.mkdir()
+        mine = out / name
+        if name == "plots":
+            mine.mkdir()
+            (mine / "states.png").write_bytes(b"mine")
+        else:
+            mine.write_bytes(b"mine")
+        code = main(["run", "still_water", "--duration-s", "0.5", "--plots", "--video",
+                     "--size", "64x48", "--rerun", "--out", str(out)])
+        assert code == 2
+        err = capsys.readouterr().err
+        assert f"{out}: --out: expected a new or empty folder, or one without a run's " \
+               f"outputs; it already holds {name}, which a run writes" in err
+        assert "Traceback" not in err
+        # nothing written beside it, and the user's file as it was
+        assert sorted(p.name for p in out.iterdir()) == [name]
+        assert (mine / "states.png" if name == "plots" else mine).read_bytes() == b"mine"
+    # a folder of the user's other files still takes a run
+    other = tmp_path / "notes"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    assert main(["run", "still_water", "--duration-s", "0.5", "--out", str(other)]) == 0
+    assert {"metrics.json", "trace.csv", "scenario.toml", "notes.txt"} <= {
+        p.name for p in other.iterdir()}

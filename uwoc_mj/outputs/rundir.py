@@ -21,6 +21,9 @@ from uwoc_mj.scenario import Scenario
 from uwoc_mj.sim.trace import INTEGER_COLUMNS, Trace
 
 RUN_FILES = ("metrics.json", "trace.csv", "scenario.toml")
+#: What a run writes besides, on request (--rerun, --video, --plots): never over a file of
+#: that name already there (a user's own, or an earlier run's whose RUN_FILES are gone).
+RUN_OUTPUTS = ("recording.rrd", "video.mp4", "plots")
 
 
 def default_run_dir(scenario: Scenario, root: Path = Path("runs")) -> Path:
@@ -46,7 +49,7 @@ def default_run_dir(scenario: Scenario, root: Path = Path("runs")) -> Path:
 
 
 def prepare_run_dir(path: Path) -> Path:
-    """Create ``path``, refusing one that already holds a run's files."""
+    """Create ``path``, refusing one that already holds a run's files or outputs."""
     if path.exists() and not path.is_dir():
         raise UserInputError(f"{path}: --out: expected a folder, found a file")
     if path.is_dir():
@@ -55,6 +58,12 @@ def prepare_run_dir(path: Path) -> Path:
             raise UserInputError(
                 f"{path}: --out: expected a new or empty folder; it already holds "
                 f"{', '.join(taken)} from an earlier run (choose another --out)")
+        taken = [name for name in RUN_OUTPUTS if os.path.lexists(path / name)]
+        if taken:
+            raise UserInputError(
+                f"{path}: --out: expected a new or empty folder, or one without a run's "
+                f"outputs; it already holds {', '.join(taken)}, which a run writes (choose "
+                "another --out)")
     existed = path.is_dir()
     try:
         path.mkdir(parents=True, exist_ok=True)
