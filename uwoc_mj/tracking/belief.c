@@ -309,9 +309,191 @@ VECTOR_TARGET static inline __m256d p1evl_v(__m256d x, const double* coef, int n
 }
 
 /*
+  The C library's exp over four lanes, its bits: glibc's exp (2.28 on, from Arm's optimized
+  routines: sysdeps/ieee754/dbl-64/e_exp.c, EXP_TABLE_BITS 7) as its FMA variant
+  (__exp_fma, which the library's ifunc picks on a processor with FMA and AVX2) computes it
+  on its main path, |x| in [2^-54, 512): kd = fma(x, N / ln 2, shift), ki its bits, kd -=
+  shift, r = fma(kd, -ln 2 / N lo, fma(kd, -ln 2 / N hi, x)), then with the table's tail and
+  scale for ki mod N, tmp = fma(r^2 r^2, fma(r, C5, C4), fma(fma(r, C3, C2), r^2, r + tail)),
+  exp = fma(scale, tmp, scale): each operation the one the library's machine code takes (read
+  from this machine's libm.so.6, Debian's glibc 2.36), on the same constants and table
+  (__exp_data: 2^(i / N) = scale (1 + tail), the table's 128 pairs as the library holds
+  them). Lanes off the main path (tiny, large, inf, nan) call the library's exp itself. Used
+  only where a check against the library's exp passes (exp_replica: once, on inputs that
+  reach each of the table's entries, both signs of r and the path's ends), else the library's
+  exp per lane; tests/test_belief_vector.py holds it to math.exp bit for bit.
+*/
+static const unsigned long long EXP_TAB[256] = {
+    0x0000000000000000, 0x3ff0000000000000, 0x3c9b3b4f1a88bf6e, 0x3feff63da9fb3335,
+    0xbc7160139cd8dc5d, 0x3fefec9a3e778061, 0xbc905e7a108766d1, 0x3fefe315e86e7f85,
+    0x3c8cd2523567f613, 0x3fefd9b0d3158574, 0xbc8bce8023f98efa, 0x3fefd06b29ddf6de,
+    0x3c60f74e61e6c861, 0x3fefc74518759bc8, 0x3c90a3e45b33d399, 0x3fefbe3ecac6f383,
+    0x3c979aa65d837b6d, 0x3fefb5586cf9890f, 0x3c8eb51a92fdeffc, 0x3fefac922b7247f7,
+    0x3c3ebe3d702f9cd1, 0x3fefa3ec32d3d1a2, 0xbc6a033489906e0b, 0x3fef9b66affed31b,
+    0xbc9556522a2fbd0e, 0x3fef9301d0125b51, 0xbc5080ef8c4eea55, 0x3fef8abdc06c31cc,
+    0xbc91c923b9d5f416, 0x3fef829aaea92de0, 0x3c80d3e3e95c55af, 0x3fef7a98c8a58e51,
+    0xbc801b15eaa59348, 0x3fef72b83c7d517b, 0xbc8f1ff055de323d, 0x3fef6af9388c8dea,
+    0x3c8b898c3f1353bf, 0x3fef635beb6fcb75, 0xbc96d99c7611eb26, 0x3fef5be084045cd4,
+    0x3c9aecf73e3a2f60, 0x3fef54873168b9aa, 0xbc8fe782cb86389d, 0x3fef4d5022fcd91d,
+    0x3c8a6f4144a6c38d, 0x3fef463b88628cd6, 0x3c807a05b0e4047d, 0x3fef3f49917ddc96,
+    0x3c968efde3a8a894, 0x3fef387a6e756238, 0x3c875e18f274487d, 0x3fef31ce4fb2a63f,
+    0x3c80472b981fe7f2, 0x3fef2b4565e27cdd, 0xbc96b87b3f71085e, 0x3fef24dfe1f56381,
+    0x3c82f7e16d09ab31, 0x3fef1e9df51fdee1, 0xbc3d219b1a6fbffa, 0x3fef187fd0dad990,
+    0x3c8b3782720c0ab4, 0x3fef1285a6e4030b, 0x3c6e149289cecb8f, 0x3fef0cafa93e2f56,
+    0x3c834d754db0abb6, 0x3fef06fe0a31b715, 0x3c864201e2ac744c, 0x3fef0170fc4cd831,
+    0x3c8fdd395dd3f84a, 0x3feefc08b26416ff, 0xbc86a3803b8e5b04, 0x3feef6c55f929ff1,
+    0xbc924aedcc4b5068, 0x3feef1a7373aa9cb, 0xbc9907f81b512d8e, 0x3feeecae6d05d866,
+    0xbc71d1e83e9436d2, 0x3feee7db34e59ff7, 0xbc991919b3ce1b15, 0x3feee32dc313a8e5,
+    0x3c859f48a72a4c6d, 0x3feedea64c123422, 0xbc9312607a28698a, 0x3feeda4504ac801c,
+    0xbc58a78f4817895b, 0x3feed60a21f72e2a, 0xbc7c2c9b67499a1b, 0x3feed1f5d950a897,
+    0x3c4363ed60c2ac11, 0x3feece086061892d, 0x3c9666093b0664ef, 0x3feeca41ed1d0057,
+    0x3c6ecce1daa10379, 0x3feec6a2b5c13cd0, 0x3c93ff8e3f0f1230, 0x3feec32af0d7d3de,
+    0x3c7690cebb7aafb0, 0x3feebfdad5362a27, 0x3c931dbdeb54e077, 0x3feebcb299fddd0d,
+    0xbc8f94340071a38e, 0x3feeb9b2769d2ca7, 0xbc87deccdc93a349, 0x3feeb6daa2cf6642,
+    0xbc78dec6bd0f385f, 0x3feeb42b569d4f82, 0xbc861246ec7b5cf6, 0x3feeb1a4ca5d920f,
+    0x3c93350518fdd78e, 0x3feeaf4736b527da, 0x3c7b98b72f8a9b05, 0x3feead12d497c7fd,
+    0x3c9063e1e21c5409, 0x3feeab07dd485429, 0x3c34c7855019c6ea, 0x3feea9268a5946b7,
+    0x3c9432e62b64c035, 0x3feea76f15ad2148, 0xbc8ce44a6199769f, 0x3feea5e1b976dc09,
+    0xbc8c33c53bef4da8, 0x3feea47eb03a5585, 0xbc845378892be9ae, 0x3feea34634ccc320,
+    0xbc93cedd78565858, 0x3feea23882552225, 0x3c5710aa807e1964, 0x3feea155d44ca973,
+    0xbc93b3efbf5e2228, 0x3feea09e667f3bcd, 0xbc6a12ad8734b982, 0x3feea012750bdabf,
+    0xbc6367efb86da9ee, 0x3fee9fb23c651a2f, 0xbc80dc3d54e08851, 0x3fee9f7df9519484,
+    0xbc781f647e5a3ecf, 0x3fee9f75e8ec5f74, 0xbc86ee4ac08b7db0, 0x3fee9f9a48a58174,
+    0xbc8619321e55e68a, 0x3fee9feb564267c9, 0x3c909ccb5e09d4d3, 0x3feea0694fde5d3f,
+    0xbc7b32dcb94da51d, 0x3feea11473eb0187, 0x3c94ecfd5467c06b, 0x3feea1ed0130c132,
+    0x3c65ebe1abd66c55, 0x3feea2f336cf4e62, 0xbc88a1c52fb3cf42, 0x3feea427543e1a12,
+    0xbc9369b6f13b3734, 0x3feea589994cce13, 0xbc805e843a19ff1e, 0x3feea71a4623c7ad,
+    0xbc94d450d872576e, 0x3feea8d99b4492ed, 0x3c90ad675b0e8a00, 0x3feeaac7d98a6699,
+    0x3c8db72fc1f0eab4, 0x3feeace5422aa0db, 0xbc65b6609cc5e7ff, 0x3feeaf3216b5448c,
+    0x3c7bf68359f35f44, 0x3feeb1ae99157736, 0xbc93091fa71e3d83, 0x3feeb45b0b91ffc6,
+    0xbc5da9b88b6c1e29, 0x3feeb737b0cdc5e5, 0xbc6c23f97c90b959, 0x3feeba44cbc8520f,
+    0xbc92434322f4f9aa, 0x3feebd829fde4e50, 0xbc85ca6cd7668e4b, 0x3feec0f170ca07ba,
+    0x3c71affc2b91ce27, 0x3feec49182a3f090, 0x3c6dd235e10a73bb, 0x3feec86319e32323,
+    0xbc87c50422622263, 0x3feecc667b5de565, 0x3c8b1c86e3e231d5, 0x3feed09bec4a2d33,
+    0xbc91bbd1d3bcbb15, 0x3feed503b23e255d, 0x3c90cc319cee31d2, 0x3feed99e1330b358,
+    0x3c8469846e735ab3, 0x3feede6b5579fdbf, 0xbc82dfcd978e9db4, 0x3feee36bbfd3f37a,
+    0x3c8c1a7792cb3387, 0x3feee89f995ad3ad, 0xbc907b8f4ad1d9fa, 0x3feeee07298db666,
+    0xbc55c3d956dcaeba, 0x3feef3a2b84f15fb, 0xbc90a40e3da6f640, 0x3feef9728de5593a,
+    0xbc68d6f438ad9334, 0x3feeff76f2fb5e47, 0xbc91eee26b588a35, 0x3fef05b030a1064a,
+    0x3c74ffd70a5fddcd, 0x3fef0c1e904bc1d2, 0xbc91bdfbfa9298ac, 0x3fef12c25bd71e09,
+    0x3c736eae30af0cb3, 0x3fef199bdd85529c, 0x3c8ee3325c9ffd94, 0x3fef20ab5fffd07a,
+    0x3c84e08fd10959ac, 0x3fef27f12e57d14b, 0x3c63cdaf384e1a67, 0x3fef2f6d9406e7b5,
+    0x3c676b2c6c921968, 0x3fef3720dcef9069, 0xbc808a1883ccb5d2, 0x3fef3f0b555dc3fa,
+    0xbc8fad5d3ffffa6f, 0x3fef472d4a07897c, 0xbc900dae3875a949, 0x3fef4f87080d89f2,
+    0x3c74a385a63d07a7, 0x3fef5818dcfba487, 0xbc82919e2040220f, 0x3fef60e316c98398,
+    0x3c8e5a50d5c192ac, 0x3fef69e603db3285, 0x3c843a59ac016b4b, 0x3fef7321f301b460,
+    0xbc82d52107b43e1f, 0x3fef7c97337b9b5f, 0xbc892ab93b470dc9, 0x3fef864614f5a129,
+    0x3c74b604603a88d3, 0x3fef902ee78b3ff6, 0x3c83c5ec519d7271, 0x3fef9a51fbc74c83,
+    0xbc8ff7128fd391f0, 0x3fefa4afa2a490da, 0xbc8dae98e223747d, 0x3fefaf482d8e67f1,
+    0x3c8ec3bc41aa2008, 0x3fefba1bee615a27, 0x3c842b94c3a9eb32, 0x3fefc52b376bba97,
+    0x3c8a64a931d185ee, 0x3fefd0765b6e4540, 0xbc8e37bae43be3ed, 0x3fefdbfdad9cbe14,
+    0x3c77893b4d91cd9d, 0x3fefe7c1819e90d8, 0x3c5305c14160cc89, 0x3feff3c22b8f71f1,
+};
+static const unsigned long long EXP_CONSTANTS[8] = {
+    0x40671547652b82fe, /* N / ln 2 */
+    0xbf762e42fefa0000, /* -ln 2 / N, its high part */
+    0xbd0cf79abc9e3b3a, /* ... its low part */
+    0x3fdffffffffffdbd, /* C2 */
+    0x3fc555555555543c, /* C3 */
+    0x3fa55555cf172b91, /* C4 */
+    0x3f81111167a4d017, /* C5 */
+    0x4338000000000000, /* shift, 1.5 2^52 */
+};
+
+/* exp over four lanes on the main path (every lane, whatever its x). */
+VECTOR_TARGET static inline __m256d exp_main_v(__m256d x) {
+  const __m256d inv_ln2n = _mm256_castsi256_pd(_mm256_set1_epi64x((long long)EXP_CONSTANTS[0]));
+  const __m256d neg_hi = _mm256_castsi256_pd(_mm256_set1_epi64x((long long)EXP_CONSTANTS[1]));
+  const __m256d neg_lo = _mm256_castsi256_pd(_mm256_set1_epi64x((long long)EXP_CONSTANTS[2]));
+  const __m256d c2 = _mm256_castsi256_pd(_mm256_set1_epi64x((long long)EXP_CONSTANTS[3]));
+  const __m256d c3 = _mm256_castsi256_pd(_mm256_set1_epi64x((long long)EXP_CONSTANTS[4]));
+  const __m256d c4 = _mm256_castsi256_pd(_mm256_set1_epi64x((long long)EXP_CONSTANTS[5]));
+  const __m256d c5 = _mm256_castsi256_pd(_mm256_set1_epi64x((long long)EXP_CONSTANTS[6]));
+  const __m256d shift = _mm256_castsi256_pd(_mm256_set1_epi64x((long long)EXP_CONSTANTS[7]));
+  __m256d kd = _mm256_fmadd_pd(x, inv_ln2n, shift);
+  const __m256i ki = _mm256_castpd_si256(kd);
+  kd = _mm256_sub_pd(kd, shift);
+  __m256d r = _mm256_fmadd_pd(kd, neg_hi, x);
+  r = _mm256_fmadd_pd(kd, neg_lo, r);
+  const __m256i at = _mm256_slli_epi64(_mm256_and_si256(ki, _mm256_set1_epi64x(127)), 1);
+  const __m256d tail = _mm256_i64gather_pd((const double*)EXP_TAB, at, 8);
+  const __m256i sbits = _mm256_add_epi64(
+      _mm256_i64gather_epi64((const long long*)EXP_TAB + 1, at, 8), _mm256_slli_epi64(ki, 45));
+  const __m256d r2 = _mm256_mul_pd(r, r);
+  const __m256d u = _mm256_fmadd_pd(_mm256_fmadd_pd(r, c3, c2), r2, _mm256_add_pd(r, tail));
+  const __m256d tmp = _mm256_fmadd_pd(_mm256_mul_pd(r2, r2), _mm256_fmadd_pd(r, c5, c4), u);
+  const __m256d scale = _mm256_castsi256_pd(sbits);
+  return _mm256_fmadd_pd(scale, tmp, scale);
+}
+
+/* The lanes of x on exp's main path, |x| in [2^-54, 512) (a 4-bit mask; nan is off it). */
+VECTOR_TARGET static inline int exp_main_lanes(__m256d x) {
+  const __m256d a = _mm256_andnot_pd(_mm256_set1_pd(-0.0), x);
+  const __m256d lo = _mm256_cmp_pd(a, _mm256_set1_pd(0x1p-54), _CMP_GE_OQ);
+  const __m256d hi = _mm256_cmp_pd(a, _mm256_set1_pd(512.0), _CMP_LT_OQ);
+  return _mm256_movemask_pd(_mm256_and_pd(lo, hi));
+}
+
+static int exp_replica_state = -1;
+
+/* Whether exp_main_v gives the C library's exp here (checked once). */
+VECTOR_TARGET static int exp_replica(void) {
+  if (exp_replica_state >= 0) return exp_replica_state;
+  int same = 1;
+  /* Each table entry at both ends of its r range and inside, over the path's range: x =
+     (k + f) ln 2 / N for k over [-92000, 92000) in steps of 37 (every residue mod N) and f
+     in {-0.5, -0.49, -0.25, 0, 0.25, 0.49}, inside [2^-54, 512). */
+  static const double fractions[6] = {-0.5, -0.49, -0.25, 0.0, 0.25, 0.49};
+  double x[4], got[4];
+  int filled = 0;
+  for (long k = -94000; k < 94000 && same; k += 127) {
+    for (int f = 0; f < 6 && same; f++) {
+      const double v = ((double)k + fractions[f]) * (0.69314718055994530942 / 128.0);
+      if (!(fabs(v) >= 0x1p-54 && fabs(v) < 512.0)) continue;
+      x[filled++] = v;
+      if (filled < 4) continue;
+      filled = 0;
+      _mm256_storeu_pd(got, exp_main_v(_mm256_loadu_pd(x)));
+      for (int lane = 0; lane < 4; lane++)
+        if (got[lane] != exp(x[lane])) same = 0;
+    }
+  }
+  exp_replica_state = same;
+  return same;
+}
+
+/* The lanes of a 4-bit mask as a vector mask. */
+VECTOR_TARGET static inline __m256d lanes_of(int bits) {
+  const __m256i lane = _mm256_setr_epi64x(1, 2, 4, 8);
+  return _mm256_castsi256_pd(
+      _mm256_cmpeq_epi64(_mm256_and_si256(_mm256_set1_epi64x(bits), lane), lane));
+}
+
+/* exp(x) in the lanes of `wanted` (a 4-bit mask; the others 0): exp_main_v where the lane
+   is on the main path and the replica holds, else the C library's exp. */
+VECTOR_TARGET static inline __m256d exp_v(__m256d x, int wanted) {
+  int library = wanted;
+  __m256d r = _mm256_setzero_pd();
+  if (exp_replica()) {
+    library = wanted & ~exp_main_lanes(x);
+    if (wanted & ~library) r = _mm256_and_pd(exp_main_v(x), lanes_of(wanted & ~library));
+  }
+  if (library) {
+    double xs[4], rs[4];
+    _mm256_storeu_pd(xs, x);
+    _mm256_storeu_pd(rs, r);
+    for (int k = 0; k < 4; k++)
+      if (library >> k & 1) rs[k] = exp(xs[k]);
+    r = _mm256_loadu_pd(rs);
+  }
+  return r;
+}
+
+/*
   CDF_OF over four lanes: ndtr_inline lane by lane (its erf branch for |x| < 1 is x T(x^2) /
   U(x^2) for either sign: a sign flipped in and out of a product and a quotient is exact),
-  exp per lane only where the scalar code calls it; 1 above 8.5, 0 below -40, nan kept.
+  exp (exp_v, the C library's bits) only in the lanes where the scalar code calls it; 1
+  above 8.5, 0 below -40, nan kept.
 */
 VECTOR_TARGET static __m256d cdf_of_v(__m256d zk) {
   const __m256d sign = _mm256_set1_pd(-0.0), one = _mm256_set1_pd(1.0);
@@ -333,10 +515,10 @@ VECTOR_TARGET static __m256d cdf_of_v(__m256d zk) {
   }
   const int tail_bits = ~small_bits & ~skip & 15;
   if (tail_bits) {
-    double arg[4], e[4];
-    _mm256_storeu_pd(arg, _mm256_mul_pd(_mm256_xor_pd(a, sign), a)); /* -a * a */
-    for (int k = 0; k < 4; k++)
-      e[k] = (tail_bits >> k & 1) && !(arg[k] < -CEPHES_MAXLOG) ? exp(arg[k]) : 0.0;
+    const __m256d arg = _mm256_mul_pd(_mm256_xor_pd(a, sign), a); /* -a * a */
+    const int under = _mm256_movemask_pd(
+        _mm256_cmp_pd(arg, _mm256_set1_pd(-CEPHES_MAXLOG), _CMP_LT_OQ));
+    const __m256d e = exp_v(arg, tail_bits & ~under); /* 0 where erfc underflows */
     const __m256d big = _mm256_cmp_pd(a, _mm256_set1_pd(8.0), _CMP_GE_OQ);
     __m256d p, q;
     if (_mm256_movemask_pd(big) & tail_bits) {
@@ -346,7 +528,7 @@ VECTOR_TARGET static __m256d cdf_of_v(__m256d zk) {
       p = polevl_v(a, NDTR_P, 8);
       q = p1evl_v(a, NDTR_Q, 8);
     }
-    const __m256d ep = _mm256_mul_pd(_mm256_loadu_pd(e), p);
+    const __m256d ep = _mm256_mul_pd(e, p);
     const __m256d y = _mm256_mul_pd(half, _mm256_div_pd(ep, q));
     const __m256d positive = _mm256_cmp_pd(x, _mm256_setzero_pd(), _CMP_GT_OQ);
     r = _mm256_blendv_pd(_mm256_blendv_pd(y, _mm256_sub_pd(one, y), positive), r, small);
@@ -359,6 +541,12 @@ VECTOR_TARGET static __m256d cdf_of_v(__m256d zk) {
 VECTOR_TARGET static void ndtr_lanes(const double* x, double* out) {
   _mm256_storeu_pd(out, cdf_of_v(_mm256_loadu_pd(x)));
 }
+
+VECTOR_TARGET static void exp_lanes(const double* x, double* out) {
+  _mm256_storeu_pd(out, exp_v(_mm256_loadu_pd(x), 15));
+}
+
+VECTOR_TARGET static int exp_replica_checked(void) { return exp_replica(); }
 
 /* BLAS_DOT_BODY with the 16 accumulators as four vectors (lane k mod 16 is vector (k / 4)
    mod 4's lane k mod 4: the same fused chains), cdf != 0 with f = CDF_OF. */
@@ -396,6 +584,26 @@ static double dot_sum_any(long n, const double* w, const double* z) {
   if (uwoc_belief_vector(-1)) return blas_dot_v(n, w, z, 0);
 #endif
   return dot_sum(n, w, z);
+}
+
+/* exp over n doubles into out: with the vector kernels four at a time by exp_v (the C
+   library's bits), else the library's exp (for the tests). */
+void uwoc_belief_exp_into(long n, const double* x, double* out) {
+  long k = 0;
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1))
+    for (; k + 4 <= n; k += 4) exp_lanes(x + k, out + k);
+#endif
+  for (; k < n; k++) out[k] = exp(x[k]);
+}
+
+/* Whether the vector kernels' exp is the replica of the library's (1), or calls it (0). */
+int uwoc_belief_exp_replica(void) {
+#if HAS_VECTOR
+  return uwoc_belief_vector(-1) ? exp_replica_checked() : 0;
+#else
+  return 0;
+#endif
 }
 
 /* ndtr_inline over n doubles into out; with the vector kernels four at a time by cdf_of_v,
@@ -646,6 +854,39 @@ VECTOR_TARGET static int terms_row_v(int n, const double* w, double* l, const do
   *we2 = sum2;
   return j;
 }
+
+/* The update's third pass on a lit sample over the whole vectors of the grid's size nodes:
+   post[at] = w[at] (ll < negligible ? outlier : exp(ll) sqrt(s / s_node) + outlier) with ll
+   the log-likelihood post holds and s_node widen's, exp by exp_v (the library's bits), each
+   node's posterior added onto *total in node order. Returns the first node not done. */
+VECTOR_TARGET static size_t posterior_v(size_t size, const double* w, const double* widen,
+                                        double s, double negligible, double outlier,
+                                        double* post, double* total) {
+  const __m256d sv = _mm256_set1_pd(s), neg = _mm256_set1_pd(negligible);
+  const __m256d least = _mm256_set1_pd(outlier);
+  double sum = *total, p[4];
+  size_t at = 0;
+  for (; at + 4 <= size; at += 4) {
+    const __m256d ll = _mm256_loadu_pd(post + at);
+    const __m256d low = _mm256_cmp_pd(ll, neg, _CMP_LT_OQ);
+    const int wanted = ~_mm256_movemask_pd(low) & 15;
+    __m256d f = least;
+    if (wanted) {
+      const __m256d root = _mm256_sqrt_pd(_mm256_div_pd(sv, _mm256_loadu_pd(widen + at)));
+      const __m256d g = _mm256_add_pd(_mm256_mul_pd(exp_v(ll, wanted), root), least);
+      f = _mm256_blendv_pd(g, least, low);
+    }
+    const __m256d pv = _mm256_mul_pd(_mm256_loadu_pd(w + at), f);
+    _mm256_storeu_pd(post + at, pv);
+    _mm256_storeu_pd(p, pv);
+    sum += p[0];
+    sum += p[1];
+    sum += p[2];
+    sum += p[3];
+  }
+  *total = sum;
+  return at;
+}
 #endif
 
 /*
@@ -773,7 +1014,11 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
         if (p_l != 0.0) l[at] = l[at] + d * (p_l / s_node);
       }
     }
-    for (size_t at = 0; at < size; at++) {
+    size_t at0 = 0;
+#if HAS_VECTOR
+    if (vec) at0 = posterior_v(size, w, widen, s, negligible, outlier, post, &total);
+#endif
+    for (size_t at = at0; at < size; at++) {
       const double ll = post[at];
       post[at] = w[at] * (ll < negligible ? outlier : exp(ll) * sqrt(s / widen[at]) + outlier);
       total += post[at];

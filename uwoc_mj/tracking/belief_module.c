@@ -36,6 +36,8 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
 double uwoc_belief_ndtr(double a);
 double uwoc_belief_ndtri(double y0);
 void uwoc_belief_ndtr_into(long n, const double* x, double* out);
+void uwoc_belief_exp_into(long n, const double* x, double* out);
+int uwoc_belief_exp_replica(void);
 int uwoc_belief_vector(int on);
 void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
                          const double* hu1, const double* log_g, double* out);
@@ -479,6 +481,28 @@ static PyObject* ndtr(PyObject* self, PyObject* args) {
   uwoc_belief_ndtr_into((long)n, x, out);
   release(v, 2);
   Py_RETURN_NONE;
+}
+
+/* exp(x, out): belief.c's uwoc_belief_exp_into (the vector kernels' exp, the C library's
+   bits; the library's exp with them off) over a buffer of doubles, into out. */
+static PyObject* exp_into(PyObject* self, PyObject* args) {
+  Py_buffer v[2];
+  if (!in_out(args, v)) return NULL;
+  const Py_ssize_t n = v[0].len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t need[2] = {n, n};
+  if (!check(v, need, 2)) {
+    release(v, 2);
+    return NULL;
+  }
+  uwoc_belief_exp_into((long)n, v[0].buf, v[1].buf);
+  release(v, 2);
+  Py_RETURN_NONE;
+}
+
+/* exp_replica(): whether the vector kernels' exp is belief.c's replica of the library's
+   (its check passed here) rather than the library's own per lane. */
+static PyObject* exp_replica(PyObject* self, PyObject* unused) {
+  return PyBool_FromLong(uwoc_belief_exp_replica());
 }
 
 /* vector(on): belief.c's uwoc_belief_vector (on -1 asks; 0 the scalar code, 1 the vector
@@ -1056,6 +1080,10 @@ static PyObject* posterior(PyObject* self, PyObject* const* args, Py_ssize_t nar
 static PyMethodDef methods[] = {
   {"ndtr", ndtr, METH_VARARGS,
    "The standard normal CDF over a buffer, scipy's arithmetic (belief.c: uwoc_belief_ndtr)."},
+  {"exp", exp_into, METH_VARARGS,
+   "exp over a buffer, the C library's bits (belief.c: uwoc_belief_exp_into)."},
+  {"exp_replica", exp_replica, METH_NOARGS,
+   "Whether the vector exp is the library's replica (belief.c: uwoc_belief_exp_replica)."},
   {"vector", vector, METH_O,
    "Whether the vector kernels run; -1 asks, 0 or 1 sets (belief.c: uwoc_belief_vector)."},
   {"ndtri", ndtri, METH_O,
