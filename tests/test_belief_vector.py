@@ -4,7 +4,7 @@ same calls with ``_belief.vector(1)`` and ``_belief.vector(0)`` give the same bi
 swaying runs (lit, dark and first samples, a quadrant detector, the gate, re-zooms) on grids
 whose rows end inside a vector, on random inputs that reach every branch of the normal CDF,
 and for the diffusion's kernels and the widening tables; and the vector ndtr is scipy's bit
-for bit at its branch points."""
+for bit at its branch points, the vector exp the C library's."""
 
 import functools
 import importlib
@@ -194,6 +194,64 @@ def test_the_vector_ndtr_is_scipys_bit_for_bit_at_its_branch_points(native):
     c_ndtr(np.array([1.0, math.nan, -2.0, math.nan, 3.0]), out)
     assert np.isnan(out[[1, 3]]).all()
     assert out[[0, 2, 4]].tolist() == ndtr([1.0, -2.0, 3.0]).tolist()
+
+
+def _library_exp(x: np.ndarray) -> bytes:
+    """The C library's exp of each entry (math.exp calls it; inf where it overflows)."""
+    def one(v: float) -> float:
+        try:
+            return math.exp(v)
+        except OverflowError:
+            return math.inf
+    return np.fromiter(map(one, x.tolist()), float, x.size).tobytes()
+
+
+def test_the_vector_exp_is_the_c_librarys_bit_for_bit(native):
+    """belief.c's exp_v, four lanes at a time (the library's FMA path replicated where its
+    check passes, the library per lane off that path or where it does not), against
+    math.exp: random inputs over the whole range, the main path's ends (|x| at 2^-54 and
+    512), every entry of its table at both ends of its r range, the underflow, signed zeros,
+    infinities and nan; with the vector kernels off it is the library's exp itself."""
+    exp = importlib.import_module(belief_native.MODULE).exp
+    rng = np.random.default_rng(7)
+    step = math.log(2.0) / 128.0
+    k = np.arange(-94000, 94000, 61, dtype=float)
+    edges = [2.0 ** -54, 512.0, 709.78, 745.13, 745.14, 708.39, 1e-300, 5e-324]
+    special = []
+    for e in edges:
+        for v in (e, -e):
+            special += [np.nextafter(v, -math.inf), v, np.nextafter(v, math.inf)]
+    x = np.concatenate([rng.uniform(-750.0, 710.0, 200_000), rng.uniform(-45.0, 0.0, 100_000),
+                        rng.standard_normal(20_000) * 1e-12, (k - 0.5) * step,
+                        (k + 0.4999) * step, k * step, special,
+                        [0.0, -0.0, math.inf, -math.inf, -1e308, 1e308]])
+    for length in (x.size, x.size - 1, x.size - 2, x.size - 3):
+        chunk = np.ascontiguousarray(x[:length])
+
+        def run(chunk=chunk):
+            out = np.empty_like(chunk)
+            exp(chunk, out)
+            return out.tobytes()
+
+        got, want = _both(native, run)
+        assert got == want == _library_exp(chunk)
+    out = np.empty(4)
+    exp(np.array([1.0, math.nan, -2.0, math.nan]), out)
+    assert np.isnan(out[[1, 3]]).all() and out[[0, 2]].tolist() == [math.e, math.exp(-2.0)]
+
+
+@pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64")
+                    or platform.libc_ver()[0] != "glibc", reason="glibc on x86-64 only")
+def test_the_vector_exp_replicates_glibcs_where_the_processor_has_fma(native):
+    """Where glibc (2.28 on: the exp belief.c replicates) runs on a processor with FMA and
+    AVX2, its check passes and the vector exp is the replica, not a call per lane (a
+    failure here costs speed, not bits: the library's exp is called instead)."""
+    version = tuple(int(p) for p in platform.libc_ver()[1].split(".")[:2])
+    if version < (2, 28) or not {"avx2", "fma"} <= _cpu_flags():
+        pytest.skip("no glibc 2.28 or later, or no AVX2 and FMA")
+    assert native.vector(1) and native.exp_replica() is True
+    native.vector(0)
+    assert native.exp_replica() is False
 
 
 def _widen(widen_table, lg, h) -> bytes:

@@ -586,15 +586,28 @@ static double dot_sum_any(long n, const double* w, const double* z) {
   return dot_sum(n, w, z);
 }
 
-/* exp over n doubles into out: with the vector kernels four at a time by exp_v (the C
-   library's bits), else the library's exp (for the tests). */
-void uwoc_belief_exp_into(long n, const double* x, double* out) {
+/* one(x[k]) over n doubles into out, with the vector kernels four at a time by lanes. */
+static void elementwise(long n, const double* x, double* out, double (*one)(double),
+                        void (*lanes)(const double*, double*)) {
   long k = 0;
 #if HAS_VECTOR
   if (uwoc_belief_vector(-1))
-    for (; k + 4 <= n; k += 4) exp_lanes(x + k, out + k);
+    for (; k + 4 <= n; k += 4) lanes(x + k, out + k);
+#else
+  (void)lanes;
 #endif
-  for (; k < n; k++) out[k] = exp(x[k]);
+  for (; k < n; k++) out[k] = one(x[k]);
+}
+
+#if !HAS_VECTOR
+#define exp_lanes NULL
+#define ndtr_lanes NULL
+#endif
+
+/* exp over n doubles into out: with the vector kernels four at a time by exp_v (the C
+   library's bits), else the library's exp (for the tests). */
+void uwoc_belief_exp_into(long n, const double* x, double* out) {
+  elementwise(n, x, out, exp, exp_lanes);
 }
 
 /* Whether the vector kernels' exp is the replica of the library's (1), or calls it (0). */
@@ -610,12 +623,7 @@ int uwoc_belief_exp_replica(void) {
    whose shortcuts are ndtr's own values there (1 and 0 exactly past 8.5 and -40: its
    rounding and its underflow), so its lanes are ndtr's bits. */
 void uwoc_belief_ndtr_into(long n, const double* x, double* out) {
-  long k = 0;
-#if HAS_VECTOR
-  if (uwoc_belief_vector(-1))
-    for (; k + 4 <= n; k += 4) ndtr_lanes(x + k, out + k);
-#endif
-  for (; k < n; k++) out[k] = ndtr_inline(x[k]);
+  elementwise(n, x, out, uwoc_belief_ndtr, ndtr_lanes);
 }
 
 /*

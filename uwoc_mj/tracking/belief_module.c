@@ -465,9 +465,8 @@ static PyObject* view_table(PyObject* self, PyObject* args) {
   Py_RETURN_NONE;
 }
 
-/* ndtr(x, out): belief.c's uwoc_belief_ndtr (scipy.special.ndtr's arithmetic) over a buffer
-   of doubles, into out (at least as long). */
-static PyObject* ndtr(PyObject* self, PyObject* args) {
+/* fn(n, x, out) over a buffer x of n doubles, into out (at least as long). */
+static PyObject* elementwise(PyObject* args, void (*fn)(long, const double*, double*)) {
   Py_buffer v[2];
   if (!in_out(args, v)) return NULL;
   const Py_ssize_t n = v[0].len / (Py_ssize_t)sizeof(double);
@@ -476,27 +475,21 @@ static PyObject* ndtr(PyObject* self, PyObject* args) {
     release(v, 2);
     return NULL;
   }
-  const double* x = v[0].buf;
-  double* out = v[1].buf;
-  uwoc_belief_ndtr_into((long)n, x, out);
+  fn((long)n, v[0].buf, v[1].buf);
   release(v, 2);
   Py_RETURN_NONE;
+}
+
+/* ndtr(x, out): belief.c's uwoc_belief_ndtr (scipy.special.ndtr's arithmetic) over a buffer
+   of doubles, into out (at least as long). */
+static PyObject* ndtr(PyObject* self, PyObject* args) {
+  return elementwise(args, uwoc_belief_ndtr_into);
 }
 
 /* exp(x, out): belief.c's uwoc_belief_exp_into (the vector kernels' exp, the C library's
    bits; the library's exp with them off) over a buffer of doubles, into out. */
 static PyObject* exp_into(PyObject* self, PyObject* args) {
-  Py_buffer v[2];
-  if (!in_out(args, v)) return NULL;
-  const Py_ssize_t n = v[0].len / (Py_ssize_t)sizeof(double);
-  const Py_ssize_t need[2] = {n, n};
-  if (!check(v, need, 2)) {
-    release(v, 2);
-    return NULL;
-  }
-  uwoc_belief_exp_into((long)n, v[0].buf, v[1].buf);
-  release(v, 2);
-  Py_RETURN_NONE;
+  return elementwise(args, uwoc_belief_exp_into);
 }
 
 /* exp_replica(): whether the vector kernels' exp is belief.c's replica of the library's
