@@ -863,6 +863,50 @@ VECTOR_TARGET static int terms_row_v(int n, const double* w, double* l, const do
   return j;
 }
 
+/* The posterior's normalisation (post *= scale) and uwoc_belief_moments of it with log_g
+   on a two-axis grid (n x n) in one pass: each row's entries scaled four at a time, the
+   row's sums of w and w log g added node by node in order, the columns' sums over the rows
+   in order (the same sums as the two passes). */
+VECTOR_TARGET static void scaled_moments_v(int n, double* post, double scale,
+                                           const double* hu0, const double* hu1,
+                                           const double* log_g, double* out) {
+  const __m256d sv = _mm256_set1_pd(scale);
+  double m0 = 0.0, m02 = 0.0, m1 = 0.0, m12 = 0.0, wlg = 0.0, pw[4], pl[4];
+  double col[n];
+  for (int j = 0; j < n; j++) col[j] = 0.0;
+  for (int i = 0; i < n; i++) {
+    double* row = post + (size_t)i * n;
+    const double* lg = log_g + (size_t)i * n;
+    double r = 0.0;
+    int j = 0;
+    for (; j + 4 <= n; j += 4) {
+      const __m256d v = _mm256_mul_pd(_mm256_loadu_pd(row + j), sv);
+      _mm256_storeu_pd(row + j, v);
+      _mm256_storeu_pd(col + j, _mm256_add_pd(_mm256_loadu_pd(col + j), v));
+      _mm256_storeu_pd(pw, v);
+      _mm256_storeu_pd(pl, _mm256_mul_pd(v, _mm256_loadu_pd(lg + j)));
+      for (int k = 0; k < 4; k++) {
+        r += pw[k];
+        wlg += pl[k];
+      }
+    }
+    for (; j < n; j++) {
+      const double v = row[j] * scale;
+      row[j] = v;
+      r += v;
+      wlg += v * lg[j];
+      col[j] += v;
+    }
+    m0 += r * hu0[i];
+    m02 += r * (hu0[i] * hu0[i]);
+  }
+  for (int j = 0; j < n; j++) {
+    m1 += col[j] * hu1[j];
+    m12 += col[j] * (hu1[j] * hu1[j]);
+  }
+  out[0] = m0; out[1] = m02; out[2] = m1; out[3] = m12; out[4] = wlg;
+}
+
 /* The update's third pass on a lit sample over the whole vectors of the grid's size nodes:
    post[at] = w[at] (ll < negligible ? outlier : exp(ll) sqrt(s / s_node) + outlier) with ll
    the log-likelihood post holds and s_node widen's, exp by exp_v (the library's bits), each
@@ -1033,12 +1077,19 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
     }
   }
   const int kept = total > 0.0 && isfinite(total);
-  if (kept) {
-    const double scale = 1.0 / total;
-    for (size_t at = 0; at < size; at++) post[at] *= scale;
-  }
   out[0] = total;
-  uwoc_belief_moments(n_axes, n, kept ? post : w, hu0, hu1, log_g, out + 1);
+#if HAS_VECTOR
+  if (kept && vec) {
+    scaled_moments_v(n, post, 1.0 / total, hu0, hu1, log_g, out + 1);
+  } else
+#endif
+  {
+    if (kept) {
+      const double scale = 1.0 / total;
+      for (size_t at = 0; at < size; at++) post[at] *= scale;
+    }
+    uwoc_belief_moments(n_axes, n, kept ? post : w, hu0, hu1, log_g, out + 1);
+  }
   out[6] = we;
   out[7] = we2;
   out[10] = dot_sum_any((long)size, kept ? post : w, l);
@@ -1060,6 +1111,42 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   table's nearest entry in r2, table[min((long)(r2 per2 + 0.5), table_n - 1)] (no square
   root). out[0], out[1] = the sums of w times the fraction.
 */
+#if HAS_VECTOR
+/* uwoc_belief_in_view's pass over the whole vectors of a row of a two-axis grid (n
+   columns, weights wr; pa2, pb2 the row's squared pan offsets, qa2, qb2 the columns' tilt
+   ones): per node the indices (long)(r2 per2 + 0.5), at most table_n - 1 (the clip taken on
+   the double: the same index), the table's entries gathered, w times each, added onto *sa
+   and *sb node by node in order. Returns the first column not done. */
+VECTOR_TARGET static int in_view_row_v(int n, const double* wr, double pa2, double pb2,
+                                       const double* qa2, const double* qb2, double per2,
+                                       const double* table, long table_n, double* sa,
+                                       double* sb) {
+  const __m256d ra = _mm256_set1_pd(pa2), rb = _mm256_set1_pd(pb2);
+  const __m256d per = _mm256_set1_pd(per2), half = _mm256_set1_pd(0.5);
+  const __m256d last = _mm256_set1_pd((double)(table_n - 1));
+  double suma = *sa, sumb = *sb, fa[4], fb[4];
+  int j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d wv = _mm256_loadu_pd(wr + j);
+    const __m256d ta = _mm256_add_pd(_mm256_mul_pd(_mm256_add_pd(ra, _mm256_loadu_pd(qa2 + j)),
+                                                   per), half);
+    const __m256d tb = _mm256_add_pd(_mm256_mul_pd(_mm256_add_pd(rb, _mm256_loadu_pd(qb2 + j)),
+                                                   per), half);
+    const __m128i ia = _mm256_cvttpd_epi32(_mm256_min_pd(ta, last));
+    const __m128i ib = _mm256_cvttpd_epi32(_mm256_min_pd(tb, last));
+    _mm256_storeu_pd(fa, _mm256_mul_pd(wv, _mm256_i32gather_pd(table, ia, 8)));
+    _mm256_storeu_pd(fb, _mm256_mul_pd(wv, _mm256_i32gather_pd(table, ib, 8)));
+    for (int k = 0; k < 4; k++) {
+      suma += fa[k];
+      sumb += fb[k];
+    }
+  }
+  *sa = suma;
+  *sb = sumb;
+  return j;
+}
+#endif
+
 void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
                          const double* hu1, double a0, double a1, double b0, double b1,
                          const double* table, long table_n, double per2, double* out) {
@@ -1074,11 +1161,17 @@ void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
       qb2[j] = qb * qb;
     }
   }
+  const int vec = n_axes != 1 && uwoc_belief_vector(-1);
+  (void)vec;  /* read only with the vector kernels */
   for (int i = 0; i < n; i++) {
     const double pa = a0 - hu0[i], pb = b0 - hu0[i];
     const double pa2 = pa * pa, pb2 = pb * pb;
     const double* wr = w + (size_t)i * n1;
-    for (int j = 0; j < n1; j++) {
+    int j0 = 0;
+#if HAS_VECTOR
+    if (vec) j0 = in_view_row_v(n, wr, pa2, pb2, qa2, qb2, per2, table, table_n, &sa, &sb);
+#endif
+    for (int j = j0; j < n1; j++) {
       double ra2 = pa2, rb2 = pb2;
       if (n_axes != 1) {
         ra2 = pa2 + qa2[j];
