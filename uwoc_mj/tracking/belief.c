@@ -759,6 +759,18 @@ void uwoc_belief_diffuse(int n, const double* k0, const double* k1, const double
   product(n, tmp, k1, out, portable);
 }
 
+/* uwoc_belief_moments' out on two axes from the pan's sums, the sum of w log g and the
+   columns' sums col (the tilt marginal's sums of hu1 and hu1^2 added over j in order). */
+static inline void tilt_moments(int n, const double* col, const double* hu1, double m0,
+                                double m02, double wlg, double* out) {
+  double m1 = 0.0, m12 = 0.0;
+  for (int j = 0; j < n; j++) {
+    m1 += col[j] * hu1[j];
+    m12 += col[j] * (hu1[j] * hu1[j]);
+  }
+  out[0] = m0; out[1] = m02; out[2] = m1; out[3] = m12; out[4] = wlg;
+}
+
 /* The moments of the weights w: out[0], out[1] the pan marginal's sums of hu0 and hu0^2,
    out[2], out[3] the tilt's (two axes), out[4] the sum of w * log_g (log_g NULL: 0). */
 void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
@@ -794,10 +806,8 @@ void uwoc_belief_moments(int n_axes, int n, const double* w, const double* hu0,
       m0 += r * hu0[i];
       m02 += r * (hu0[i] * hu0[i]);
     }
-    for (int j = 0; j < n; j++) {
-      m1 += col[j] * hu1[j];
-      m12 += col[j] * (hu1[j] * hu1[j]);
-    }
+    tilt_moments(n, col, hu1, m0, m02, wlg, out);
+    return;
   }
   out[0] = m0; out[1] = m02; out[2] = m1; out[3] = m12; out[4] = wlg;
 }
@@ -871,7 +881,7 @@ VECTOR_TARGET static void scaled_moments_v(int n, double* post, double scale,
                                            const double* hu0, const double* hu1,
                                            const double* log_g, double* out) {
   const __m256d sv = _mm256_set1_pd(scale);
-  double m0 = 0.0, m02 = 0.0, m1 = 0.0, m12 = 0.0, wlg = 0.0, pw[4], pl[4];
+  double m0 = 0.0, m02 = 0.0, wlg = 0.0, pw[4], pl[4];
   double col[n];
   for (int j = 0; j < n; j++) col[j] = 0.0;
   for (int i = 0; i < n; i++) {
@@ -900,11 +910,7 @@ VECTOR_TARGET static void scaled_moments_v(int n, double* post, double scale,
     m0 += r * hu0[i];
     m02 += r * (hu0[i] * hu0[i]);
   }
-  for (int j = 0; j < n; j++) {
-    m1 += col[j] * hu1[j];
-    m12 += col[j] * (hu1[j] * hu1[j]);
-  }
-  out[0] = m0; out[1] = m02; out[2] = m1; out[3] = m12; out[4] = wlg;
+  tilt_moments(n, col, hu1, m0, m02, wlg, out);
 }
 
 /* The update's third pass on a lit sample over the whole vectors of the grid's size nodes:
