@@ -163,31 +163,6 @@ def test_the_update_on_random_nodes_is_the_scalar_codes_bit_for_bit(native, n):
                         assert got == want, (dark, init, predictive, qpd, p_l)
 
 
-@pytest.mark.parametrize("n", [31, 32, 30, 29, 13, 2])
-def test_the_in_view_sums_are_the_scalar_codes_bit_for_bit(native, n):
-    """The gate's expected in-view fractions on random weights (some zero) and offsets, rows
-    ending one to three nodes past a whole vector, tables of 1024 entries and fewer, with
-    positions far enough off that the indices clip at the table's last entry."""
-    in_view = belief_native.functions()[3]
-    rng = np.random.default_rng(40 + n)
-    for table_n in (1024, 37, 1):
-        for far in (0.5, 3.0, 40.0):
-            w = rng.random((n, n)) ** 3
-            w[rng.random((n, n)) < 0.1] = 0.0
-            hu0, hu1 = np.sort(rng.normal(0.0, 2.0, n)), np.sort(rng.normal(0.0, 2.0, n))
-            table = rng.random(table_n)
-            positions = (rng.normal(0.0, far, 4) if far < 40.0
-                         else np.array([far, -far, 0.3, far]))
-
-            def run(w=w, hu0=hu0, hu1=hu1, table=table, positions=positions):
-                out = np.zeros(2)
-                in_view(2, n, w, hu0, hu1, *positions.tolist(), table, 1023.0 / 36.0, out)
-                return out.tobytes()
-
-            got, want = _both(native, run)
-            assert got == want, (table_n, far)
-
-
 def test_the_vector_ndtr_is_scipys_bit_for_bit_at_its_branch_points(native):
     """Four lanes at a time, the scalar code the rest (lengths 1 to 9): the branch points
     of Cephes' ndtr (|z| / sqrt 2 at 1 and 8), the shortcuts' (8.5, -40), the underflow

@@ -1117,42 +1117,6 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
   table's nearest entry in r2, table[min((long)(r2 per2 + 0.5), table_n - 1)] (no square
   root). out[0], out[1] = the sums of w times the fraction.
 */
-#if HAS_VECTOR
-/* uwoc_belief_in_view's pass over the whole vectors of a row of a two-axis grid (n
-   columns, weights wr; pa2, pb2 the row's squared pan offsets, qa2, qb2 the columns' tilt
-   ones): per node the indices (long)(r2 per2 + 0.5), at most table_n - 1 (the clip taken on
-   the double: the same index), the table's entries gathered, w times each, added onto *sa
-   and *sb node by node in order. Returns the first column not done. */
-VECTOR_TARGET static int in_view_row_v(int n, const double* wr, double pa2, double pb2,
-                                       const double* qa2, const double* qb2, double per2,
-                                       const double* table, long table_n, double* sa,
-                                       double* sb) {
-  const __m256d ra = _mm256_set1_pd(pa2), rb = _mm256_set1_pd(pb2);
-  const __m256d per = _mm256_set1_pd(per2), half = _mm256_set1_pd(0.5);
-  const __m256d last = _mm256_set1_pd((double)(table_n - 1));
-  double suma = *sa, sumb = *sb, fa[4], fb[4];
-  int j = 0;
-  for (; j + 4 <= n; j += 4) {
-    const __m256d wv = _mm256_loadu_pd(wr + j);
-    const __m256d ta = _mm256_add_pd(_mm256_mul_pd(_mm256_add_pd(ra, _mm256_loadu_pd(qa2 + j)),
-                                                   per), half);
-    const __m256d tb = _mm256_add_pd(_mm256_mul_pd(_mm256_add_pd(rb, _mm256_loadu_pd(qb2 + j)),
-                                                   per), half);
-    const __m128i ia = _mm256_cvttpd_epi32(_mm256_min_pd(ta, last));
-    const __m128i ib = _mm256_cvttpd_epi32(_mm256_min_pd(tb, last));
-    _mm256_storeu_pd(fa, _mm256_mul_pd(wv, _mm256_i32gather_pd(table, ia, 8)));
-    _mm256_storeu_pd(fb, _mm256_mul_pd(wv, _mm256_i32gather_pd(table, ib, 8)));
-    for (int k = 0; k < 4; k++) {
-      suma += fa[k];
-      sumb += fb[k];
-    }
-  }
-  *sa = suma;
-  *sb = sumb;
-  return j;
-}
-#endif
-
 void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
                          const double* hu1, double a0, double a1, double b0, double b1,
                          const double* table, long table_n, double per2, double* out) {
@@ -1167,17 +1131,11 @@ void uwoc_belief_in_view(int n_axes, int n, const double* w, const double* hu0,
       qb2[j] = qb * qb;
     }
   }
-  const int vec = n_axes != 1 && uwoc_belief_vector(-1);
-  (void)vec;  /* read only with the vector kernels */
   for (int i = 0; i < n; i++) {
     const double pa = a0 - hu0[i], pb = b0 - hu0[i];
     const double pa2 = pa * pa, pb2 = pb * pb;
     const double* wr = w + (size_t)i * n1;
-    int j0 = 0;
-#if HAS_VECTOR
-    if (vec) j0 = in_view_row_v(n, wr, pa2, pb2, qa2, qb2, per2, table, table_n, &sa, &sb);
-#endif
-    for (int j = j0; j < n1; j++) {
+    for (int j = 0; j < n1; j++) {
       double ra2 = pa2, rb2 = pb2;
       if (n_axes != 1) {
         ra2 = pa2 + qa2[j];
