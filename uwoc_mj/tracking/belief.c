@@ -6,7 +6,8 @@
   scipy's ndtr and ndtri written out); the diffusion's products (numpy's dot's summation
   order); the gate's in-view sums, the light evidence's sums
   over a turn, and the re-zoom's matrices and the in-view table; the hot passes also four
-  nodes at a time (the vector kernels below, the scalar code's bits). belief.py's numpy methods (light_evidence.py's
+  nodes at a time (the vector kernels below, the scalar code's bits; the C library's exp among
+  them four lanes at a time, its bits). belief.py's numpy methods (light_evidence.py's
   Python loop) are the reference (tests/test_belief_native.py holds the two together to
   1e-12, the matrices and tables bit for bit; tests/test_light_evidence.py the sums). Plain C99, no Python: belief_module.c makes them the extension
   uwoc_mj.tracking._belief (the arrays passed as buffers), uwoc_mj/tracking/belief_native.py
@@ -255,13 +256,14 @@ double uwoc_belief_cdf_sum(long n, const double* w, const double* z) { return cd
   256-bit registers (AVX2 with its fused multiply-add, compiled for it and chosen once
   where the processor has both). Each lane takes the scalar code's operations in its order,
   each rounded as there (add, subtract, multiply, divide and square root are exact IEEE
-  operations in either form; no contraction, setup.py's flags), libm's exp per lane where
-  the scalar code calls it, and every sum that runs over the nodes in node order is still
+  operations in either form; no contraction, setup.py's flags), libm's exp (or exp_v, its
+  bits) per lane where the scalar code calls it, and every sum that runs over the nodes in node order is still
   added one node at a time in that order: the same bits as the scalar code, which stays the
   reference and the path elsewhere (uwoc_belief_vector(0) selects it, for the tests). A
-  pass that is such a sum and little else (the moments, the gate's fractions, the
-  posterior's pass with its exp per node) is as fast in scalar code (the chain of additions
-  and the calls are its time), so it stays scalar.
+  pass that is such a sum and little else (the gate's fractions) is as fast in scalar code
+  (the chain of additions is its time: four at a time with gathers it was slower on an AMD
+  Zen 5), so it stays scalar; the posterior's pass, whose time was its exp per node, is four
+  at a time with exp_v, and the moments are taken in the normalisation's pass.
 */
 #if defined(__GNUC__) && defined(__x86_64__)
 #include <immintrin.h>
