@@ -16,6 +16,9 @@ The gate is read by wrapping ``Supervisor.command`` and ``BeliefTracker.supports
 (a wrapped method turns the supervisor's compiled period off: ``supervisor.as_defined``;
 the numbers are the same). The 2026 zoo's report half is never run (``--half tune``).
 
+``--set SECTION.KEY=VALUE`` (repeatable, the value TOML: ``estimator.hold_still=true``) sets a
+key in the belief's run after its estimator table (``benchmarks/zoo.py``'s ``--set``).
+
     PYTHONPATH=$PWD python benchmarks/gate_table.py --zoo-seed 2030 --half all --case 128
 """
 
@@ -34,10 +37,11 @@ import zoo  # noqa: E402 - the zoo's in-view level
 import zoo_turbulence  # noqa: E402 - the zoo's turbulent cases, the report half refused
 
 
-def gate_rows(table: dict) -> tuple[list[dict], dict]:
-    """(one row per supervisor command of the belief tracker's run of ``table``, the run's
-    trace): the posterior's pan phi and std (deg), turn_snr and white_turn_snr, whether the
-    gimbal is held as a still gimbal, the gate's verdict and u."""
+def gate_rows(table: dict, sets: dict | None = None) -> tuple[list[dict], dict]:
+    """(one row per supervisor command of the belief tracker's run of ``table``, ``sets``'
+    dotted keys set after its estimator table (``zoo.apply_sets``), the run's trace): the
+    posterior's pan phi and std (deg), turn_snr and white_turn_snr, whether the gimbal is
+    held as a still gimbal, the gate's verdict and u."""
     import uwoc_mj
     from uwoc_mj.tracking import supervisor
     from uwoc_mj.tracking.belief import BeliefTracker
@@ -62,6 +66,7 @@ def gate_rows(table: dict) -> tuple[list[dict], dict]:
 
     table = json.loads(json.dumps(table))
     table["estimator"] = {"kind": "belief"}
+    zoo.apply_sets(table, sets or {}, "gate_table.py")
     supervisor.Supervisor.command, BeliefTracker.supports_move = commanded, asked
     try:
         trace = uwoc_mj.simulate(table).trace
@@ -76,7 +81,11 @@ def main() -> None:
     parser.add_argument("--half", choices=("tune", "all"), default="tune")
     parser.add_argument("--case", type=int, required=True, help="the zoo case's index")
     parser.add_argument("--before", type=int, default=6, help="periods shown before a loss")
+    parser.add_argument("--set", dest="sets", action="append", default=[],
+                        metavar="SECTION.KEY=VALUE", help="set this key (its value TOML) in "
+                        "the belief's run, after its estimator table; may be repeated")
     args = parser.parse_args()
+    sets = zoo.parse_sets(args.sets, "gate_table.py")
     cases = zoo_turbulence.chosen_cases(args.zoo_seed, args.half, {args.case})
     if not cases:
         raise SystemExit(f"zoo seed {args.zoo_seed} ({args.half}): no turbulent case "
@@ -85,7 +94,7 @@ def main() -> None:
     from uwoc_mj.scenario import STILL_GIMBAL
 
     table = cases[0]["table"]
-    rows, tr = gate_rows(table)
+    rows, tr = gate_rows(table, sets)
     still = uwoc_mj.simulate(json.loads(json.dumps(table)), overrides=STILL_GIMBAL).trace
     loss, still_loss = tr["pointing_loss_db"], still["pointing_loss_db"]
     phi, still_phi = np.degrees(tr["phi_rad"]), np.degrees(still["phi_rad"])

@@ -19,6 +19,9 @@ For tracked periods it also gives the posterior's error against the truth in its
 median std and error (deg). ``--periods`` prints each lost period with its neighbours.
 The 2026 zoo's report half is never run (``--half tune``, or another ``--zoo-seed``).
 
+``--set SECTION.KEY=VALUE`` (repeatable, the value TOML: ``estimator.hold_still=true``) sets a
+key in the belief's runs after its estimator table (``benchmarks/zoo.py``'s ``--set``).
+
     PYTHONPATH=$PWD python benchmarks/loss_causes.py --zoo-seed 2032 --half all --only 10 11
 """
 
@@ -39,9 +42,10 @@ import zoo  # noqa: E402 - the zoo's draw, its in-view level and light
 CAUSES = ("search", "fit", "coast", "axis", "probe")
 
 
-def recorded_run(table: dict) -> tuple[list[dict], object, object]:
-    """(one row per supervisor command of the belief tracker's run of ``table``, the run's
-    trace, its scenario): the drive, the posterior's phi = G - b and std per axis (deg), the
+def recorded_run(table: dict, sets: dict | None = None) -> tuple[list[dict], object, object]:
+    """(one row per supervisor command of the belief tracker's run of ``table``, ``sets``'
+    dotted keys set after its estimator table (``zoo.apply_sets``), the run's trace, its
+    scenario): the drive, the posterior's phi = G - b and std per axis (deg), the
     confidence, the circle's radius, the in-view radius and whether the gate held."""
     import uwoc_mj
     from uwoc_mj.tracking import supervisor
@@ -63,6 +67,7 @@ def recorded_run(table: dict) -> tuple[list[dict], object, object]:
 
     table = json.loads(json.dumps(table))
     table["estimator"] = {"kind": "belief"}
+    zoo.apply_sets(table, sets or {}, "loss_causes.py")
     supervisor.Supervisor.command = commanded
     try:
         result = uwoc_mj.simulate(table)
@@ -71,11 +76,12 @@ def recorded_run(table: dict) -> tuple[list[dict], object, object]:
     return rows, result.trace, result.scenario
 
 
-def classify(case: dict) -> dict:
-    """The case's lost periods by cause (:data:`CAUSES`) and its posterior's calibration."""
+def classify(case: dict, sets: dict | None = None) -> dict:
+    """The case's lost periods by cause (:data:`CAUSES`) and its posterior's calibration, the
+    belief run with ``sets``' dotted keys (:func:`recorded_run`)."""
     from uwoc_mj.tracking.supervisor import COAST, FIT, HELD, SEARCH, TRACK
 
-    rows, tr, scenario = recorded_run(case["table"])
+    rows, tr, scenario = recorded_run(case["table"], sets)
     n = len(tr["t_s"])
     seen = tr["pointing_loss_db"] < zoo.IN_VIEW_LOSS_DB
     lit = zoo.light_at_receiver(tr, scenario)
@@ -117,11 +123,11 @@ def classify(case: dict) -> dict:
             "scale_max": max((r["scale"] for r in rows), default=None)}
 
 
-def period_table(case: dict, around: int = 3) -> str:
+def period_table(case: dict, around: int = 3, sets: dict | None = None) -> str:
     """Each lost period (light there) with ``around`` periods either side: t, lock state,
     the axis's true error and the posterior's (deg, pan; tilt where two), std, confidence,
     the scan's offset and the pointing loss."""
-    rows, tr, scenario = recorded_run(case["table"])
+    rows, tr, scenario = recorded_run(case["table"], sets)
     seen = tr["pointing_loss_db"] < zoo.IN_VIEW_LOSS_DB
     lit = zoo.light_at_receiver(tr, scenario)
     lost = np.flatnonzero(~seen & lit)
@@ -152,15 +158,21 @@ def main() -> None:
     parser.add_argument("--periods", action="store_true",
                         help="print each lost period with its neighbours")
     parser.add_argument("--json", type=Path, help="write every case's result here")
+    parser.add_argument("--set", dest="sets", action="append", default=[],
+                        metavar="SECTION.KEY=VALUE", help="set this key (its value TOML) in "
+                        "the belief's runs, after its estimator table; may be repeated")
     args = parser.parse_args()
+    sets = zoo.parse_sets(args.sets, "loss_causes.py")
     cases = zoo.development_cases(args.zoo_seed, args.half, args.only)
+    for c in cases[:1]:  # a bad key stops the tool here, not in a worker
+        zoo.apply_sets({**c["table"], "estimator": {"kind": "belief"}}, sets, "loss_causes.py")
     if args.periods:
         for c in cases:
             print(f"case {c['info']['index']} ({c['info']['family']}, {c['info']['motion']})")
-            print(period_table(c))
+            print(period_table(c, sets=sets))
         return
     with ProcessPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(classify, cases))
+        results = list(pool.map(classify, cases, [sets] * len(cases)))
     print("case family         motion      axes turb in_view light lit_in_view R_deg "
           + " ".join(f"{c:>6s}" for c in CAUSES) + "  >3std  std_deg err_deg scale_max")
     for r in results:

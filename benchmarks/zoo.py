@@ -4,7 +4,7 @@ its optics call for with no per-scenario keys. docs/zoo.md.
     python benchmarks/zoo.py [--cases 200] [--half report|tune|all] [--jobs 2]
                              [--write docs/zoo.md] [--json F | --from-json F] [--save-worst DIR]
                              [--tracker KIND] [--import MODULE ...] [--duration-s S]
-                             [--still-all]
+                             [--still-all] [--set SECTION.KEY=VALUE ...]
 
 Each case is drawn from one generator (``--zoo-seed``, default 2026) and numbered; even
 numbers are the *tuning* half (any constant in the trackers may be chosen looking at them),
@@ -22,6 +22,11 @@ circular_scan, quadrant -> quadrant; LQR on each axis; 60 s. ``--tracker KIND`` 
 case with that registered tracker instead (a user's too: ``--import MODULE`` imports the module
 that registers it, here and in every worker), ``--duration-s`` shortens the runs, and
 ``--still-all`` runs every case, not only the turbulent ones, also with the gimbal still.
+``--set SECTION.KEY=VALUE`` (repeatable; the value TOML, ``estimator.hold_still=true``) sets a
+key in every case after its tracker's table (``--tracker`` replaces the case's estimator
+table with the kind alone, so a tracker's key is set here); a key the scenario does not have
+or a bad value stops the run before it starts (exit 2). The still runs take the keys too, then
+``STILL_GIMBAL``'s (a kind set drops the old kind's keys).
 
 Per case: in view (pointing loss under 10 dB) as a fraction of the run, RMS pointing error
 over the second half, time to acquire (first step in view), whether it was then held (in
@@ -164,6 +169,58 @@ def draw_case(rng: np.random.Generator, index: int) -> dict:
             "distance_m": d, "two_axes": two, "motion": str(motion), "inside": inside,
             "start_deg": start, "half_fov_deg": fov, "turbulence": turbulence}
     return {"table": table, "info": info}
+
+
+def parse_sets(items: list[str] | None, tool: str = "zoo.py") -> dict:
+    """``--set SECTION.KEY=VALUE`` arguments (a top-level key too: ``seed=3``) as dotted keys
+    and their TOML-parsed values (``["estimator.hold_still=true"]`` ->
+    ``{"estimator.hold_still": True}``). An item without ``=`` or a key, or whose value is
+    not TOML, stops the tool (exit 2) naming it and what was expected."""
+    import tomllib
+
+    sets: dict = {}
+    for item in items or ():
+        key, eq, text = item.partition("=")
+        key = key.strip()
+        if not eq or not all(key.split(".")):
+            _bad_set(tool, item, "expected SECTION.KEY=VALUE, e.g. estimator.hold_still=true")
+        try:
+            sets[key] = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            _bad_set(tool, item, f"the value {text.strip()!r} is not a TOML value (a string "
+                     "is quoted: estimator.kind=\"belief\")")
+    return sets
+
+
+def _bad_set(tool: str, item: str, expected: str):
+    print(f"{tool}: --set {item}: {expected}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def apply_sets(table: dict, sets: dict, tool: str = "zoo.py") -> dict:
+    """``table`` (a scenario's TOML table) with ``sets``' dotted keys set, in place (each
+    section made a table where the case has none; :func:`parse_sets`), then read as a scenario
+    (``scenario.from_dict``): a key it does not have, or a bad value, stops the tool (exit 2)
+    with the scenario's own message, which names the key and what was expected."""
+    from uwoc_mj.errors import UserInputError
+    from uwoc_mj.scenario import from_dict
+
+    if not sets:
+        return table
+    for dotted, value in sets.items():
+        *sections, key = dotted.split(".")
+        node = table
+        for part in sections:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                _bad_set(tool, f"{dotted}={value!r}", f"{part} is not a table")
+        node[key] = value
+    try:
+        from_dict(table, "--set")
+    except UserInputError as error:
+        print(f"{tool}: {error}", file=sys.stderr)
+        raise SystemExit(2) from None
+    return table
 
 
 def budget_closes(table: dict) -> tuple[bool, float]:
@@ -503,7 +560,11 @@ def main() -> None:
     parser.add_argument("--still-all", action="store_true",
                         help="run every case also with the gimbal still, not only the "
                         "turbulent ones")
+    parser.add_argument("--set", dest="sets", action="append", default=[],
+                        metavar="SECTION.KEY=VALUE", help="set this key (its value TOML) in "
+                        "every case, after the tracker's table; may be repeated")
     args = parser.parse_args()
+    sets = parse_sets(args.sets)
     _import_all(args.modules)
     if args.tracker is not None:
         from uwoc_mj.tracking.trackers import TRACKERS
@@ -517,6 +578,7 @@ def main() -> None:
             case["table"]["estimator"] = {"kind": args.tracker}
         if args.duration_s is not None:
             case["table"]["duration_s"] = args.duration_s
+        apply_sets(case["table"], sets)
         case["info"]["duration_s"] = case["table"]["duration_s"]
     chosen = [c for c in cases if args.half == "all" or c["info"]["half"] == args.half]
     if args.only:

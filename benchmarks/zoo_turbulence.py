@@ -17,6 +17,10 @@ that put the detector there (:func:`stage_of`):
 In view is the zoo's: the pointing loss under ``zoo.IN_VIEW_LOSS_DB`` (docs/zoo.md). The
 2026 zoo's report half is never run: with ``--zoo-seed 2026`` only ``--half tune``.
 
+``--set SECTION.KEY=VALUE`` (repeatable, the value TOML: ``estimator.hold_still=true``) sets a
+key in the tracked runs after the tracker's table (``benchmarks/zoo.py``'s ``--set``); the still
+runs take ``STILL_GIMBAL`` over it.
+
     PYTHONPATH=$PWD python benchmarks/zoo_turbulence.py --zoo-seed 2027 --half all
 """
 
@@ -74,14 +78,16 @@ def stage_of(lock_state: np.ndarray, axis_loss: np.ndarray, seen: np.ndarray,
             "scan": int(scan.sum())}
 
 
-def run_pair(case: dict, tracker: str) -> dict:
-    """One case tracked (``tracker``) and still: in view, and the stages of the periods lost."""
+def run_pair(case: dict, tracker: str, sets: dict | None = None) -> dict:
+    """One case tracked (``tracker``, then ``sets``' dotted keys: ``zoo.apply_sets``) and still:
+    in view, and the stages of the periods lost."""
     import uwoc_mj
     from uwoc_mj.scenario import STILL_GIMBAL
     from uwoc_mj.sim.hardware import build_link
 
     table = json.loads(json.dumps(case["table"]))
     table["estimator"] = {"kind": tracker}
+    zoo.apply_sets(table, sets or {}, "zoo_turbulence.py")
     tracked = uwoc_mj.simulate(table)
     still = uwoc_mj.simulate(json.loads(json.dumps(table)), overrides=STILL_GIMBAL)
     tr, st = tracked.trace, still.trace
@@ -94,7 +100,7 @@ def run_pair(case: dict, tracker: str) -> dict:
             "stages": stage_of(tr["lock_state"], loss, seen, still_seen)}
 
 
-def _run(job: tuple[dict, str]) -> dict:
+def _run(job: tuple[dict, str, dict]) -> dict:
     return run_pair(*job)
 
 
@@ -117,11 +123,18 @@ def main() -> None:
     parser.add_argument("--only", default=None, help="comma-separated case indices")
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", default=None, help="write every case's result (JSON)")
+    parser.add_argument("--set", dest="sets", action="append", default=[],
+                        metavar="SECTION.KEY=VALUE", help="set this key (its value TOML) in "
+                        "the tracked runs, after the tracker's table; may be repeated")
     args = parser.parse_args()
+    sets = zoo.parse_sets(args.sets, "zoo_turbulence.py")
     only = None if args.only is None else {int(i) for i in args.only.split(",")}
     cases = chosen_cases(args.zoo_seed, args.half, only)
+    for c in cases[:1]:  # a bad key stops the tool here, not in a worker
+        zoo.apply_sets({**c["table"], "estimator": {"kind": args.tracker}}, sets,
+                       "zoo_turbulence.py")
     with ProcessPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(_run, [(c, args.tracker) for c in cases]))
+        results = list(pool.map(_run, [(c, args.tracker, sets) for c in cases]))
     if args.out:
         Path(args.out).write_text(json.dumps(results, indent=1))
     below = [r for r in results if r["in_view"] < r["still_in_view"]]
