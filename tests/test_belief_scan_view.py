@@ -17,7 +17,7 @@ from helpers import scenario
 
 import uwoc_mj
 from uwoc_mj.runner import Run
-from uwoc_mj.scenario import STILL_GIMBAL
+from uwoc_mj.scenario import STILL_GIMBAL, from_dict
 from uwoc_mj.tracking import belief
 from uwoc_mj.tracking.belief import BeliefTracker
 from uwoc_mj.tracking.readings import Reading
@@ -298,23 +298,36 @@ def _at_rest(t: BeliefTracker, n: int) -> None:
         t.coast([0.0] * t.n_axes, [0.0] * t.n_axes)
 
 
+def _at_rest_lit(t: BeliefTracker, n: int, log_v: float = 0.0) -> None:
+    """n periods of a gimbal at rest with a lit sample of log V ``log_v`` each: the level
+    window and the hold's decision as a step makes them (the posterior left as it is)."""
+    for _ in range(n):
+        t._g_next = [0.0] * t.n_axes
+        t._take_level(math.exp(log_v))
+        t._hold_still()
+
+
 def test_held_a_turn_under_the_channels_fading_the_gimbal_is_a_still_gimbal():
     """A fading that swamps the turn (turn_snr below PULL_IN_TURN_SNR: D_m raised a
     hundredfold), all of it the white part a turn's trend cannot take out (white_turn_snr
     below FADING_INFLATION_TURN_SNR): once the gimbal has been at rest a whole turn
-    (HELD_STILL_PERIODS), the circle is at rest on the axis and every move is refused, a move
-    the posterior supported a period before too; the circle and the gate are back the first
-    period the gimbal turns, and once the turn's signal over D_m rises to the threshold."""
+    (HELD_STILL_PERIODS) with the light steadily (HOLD_LEVEL_PERIODS lit samples in a row;
+    dark ones, coasts, do not count), the circle is at rest on the axis and every move is
+    refused, a move the posterior supported a period before too; the circle and the gate are
+    back the first period the gimbal turns, and once the turn's signal over D_m rises to the
+    threshold."""
     t = _believing(1, [12.0], 8.0, hold_still=True)
     t._d1 *= 100.0
     t.white = 0.5 * t._d1
     assert t.turn_snr() < belief.PULL_IN_TURN_SNR
     assert t.white_turn_snr() < belief.FADING_INFLATION_TURN_SNR
-    _at_rest(t, belief.HELD_STILL_PERIODS - 1)
+    _at_rest(t, 3 * belief.HELD_STILL_PERIODS)  # at rest, but dark: no level to hold on
+    assert not t.held_still
+    _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS - 1)
     assert not t.held_still
     assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
     assert t.supports_move([-12.0], [0.0])  # towards the posterior's mean: let through
-    _at_rest(t, 1)
+    _at_rest_lit(t, 1)
     assert t.held_still
     assert all(t.scan_deg(k) == (0.0, 0.0) for k in range(belief.POINTS_PER_CIRCLE))
     assert not t.supports_move([-12.0], [0.0])
@@ -323,18 +336,99 @@ def test_held_a_turn_under_the_channels_fading_the_gimbal_is_a_still_gimbal():
     t.coast([1.0], [0.0])  # the gimbal turns over the coming period (a search's step)
     assert not t.held_still
     assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
-    _at_rest(t, belief.HELD_STILL_PERIODS)
+    _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
     assert t.held_still
     t._d1 /= 100.0  # the turn's signal back above the threshold
     assert t.turn_snr() >= belief.PULL_IN_TURN_SNR
-    _at_rest(t, 1)
+    _at_rest_lit(t, 1)
     assert not t.held_still
     # Two axes alike.
     two = _believing(2, [9.0, -7.0], 8.0, hold_still=True)
     two._d1 *= 100.0
     two.white = 0.5 * two._d1
-    _at_rest(two, belief.HELD_STILL_PERIODS)
+    _at_rest_lit(two, belief.HOLD_LEVEL_PERIODS)
     assert two.held_still and two.scan_deg(2) == (0.0, 0.0)
+
+
+def test_a_hold_is_let_go_where_the_level_stays_fallen_and_not_made_again_until_it_moves():
+    """Held on a level window of log V 0 (its mean the reference), D_2m d: a window whose mean
+    is 2.9 sqrt(d) lower, or a rise, keeps the hold; a fall past 3 sqrt(d) that lasts under
+    HOLD_FALL_PERIODS periods (a deep fade) keeps it; one that lasts HOLD_FALL_PERIODS in a
+    row lets it go (the transmitter's own level trends: it moves away). At rest, whatever the
+    level, it is not held again until the gimbal has turned; then a window at rest holds it
+    on that window's level."""
+    t = _believing(1, [12.0], 8.0, hold_still=True)
+    t._d1 *= 100.0
+    t.white = 0.5 * t._d1
+    _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
+    assert t.held_still
+    sigma = math.sqrt(t._dm)
+    n, fall = belief.HOLD_LEVEL_PERIODS, belief.HOLD_FALL_PERIODS
+    _at_rest_lit(t, 5 * n, 10.0 * sigma)
+    _at_rest_lit(t, 5 * n, -2.9 * sigma)
+    assert t.held_still
+    # -4 sqrt(d) after a window of -2.9: the window's mean is under -3 from the 2nd period
+    # ((n - 2) 2.9 + 2 x 4 > 3 n), so the fall has lasted HOLD_FALL_PERIODS at the
+    # (fall + 1)th. A fade first: fall - 6 periods at -4 and back to 0, the window's mean
+    # under -3 for its first 4 (4 (n - 4) > 3 n), 27 in all; the count starts again.
+    _at_rest_lit(t, fall - 6, -4.0 * sigma)
+    _at_rest_lit(t, n, 0.0)
+    assert t.held_still
+    _at_rest_lit(t, n, -2.9 * sigma)
+    _at_rest_lit(t, fall, -4.0 * sigma)
+    assert t.held_still
+    _at_rest_lit(t, 1, -4.0 * sigma)
+    assert not t.held_still
+    assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
+    assert t.supports_move([-12.0], [0.0])
+    _at_rest_lit(t, 5 * n, 0.0)
+    assert not t.held_still
+    t.coast([1.0], [0.0])  # the gimbal turns
+    _at_rest_lit(t, n, -4.0 * sigma)
+    assert t.held_still  # held on the new level: -4 sqrt(d) is its reference
+    _at_rest_lit(t, 2 * fall, -6.9 * sigma)
+    assert t.held_still
+    _at_rest_lit(t, 2 * fall, -7.1 * sigma)
+    assert not t.held_still
+
+
+def test_off_the_axis_it_started_on_the_gimbal_is_not_held_as_a_still_gimbal():
+    """Told the supervisor turned the gimbal off the axis it started on (a search, a slew, a
+    fit that found the light off it: ``left_still_axis``), the belief lets a hold go and
+    makes none again, however long at rest under the fading: a still gimbal keeps the axis
+    it started on, and only there is it the reference (its light)."""
+    t = _believing(1, [12.0], 8.0, hold_still=True)
+    t._d1 *= 100.0
+    t.white = 0.5 * t._d1
+    _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
+    assert t.held_still and not t.left_start
+    t.left_still_axis()
+    assert not t.held_still and t.left_start
+    _at_rest_lit(t, 10 * belief.HOLD_LEVEL_PERIODS)
+    t.start_from(1.0, [12.0], 8.0)  # a fit does not bring it back
+    t._d1_prior_weight = 0.0
+    _at_rest_lit(t, 10 * belief.HOLD_LEVEL_PERIODS)
+    assert not t.held_still and t.supports_move([-12.0], [0.0])
+
+
+def test_the_supervisor_tells_the_belief_when_it_leaves_the_still_axis():
+    """Embodied, 8 s: the paper's bare photodiode started 99 deg off (outside the view: the
+    fit finds nothing, the search turns the gimbal) is told; FIRST_LIGHT, started 17 deg
+    off (the fit's first sample lit, no search, no slew), is not."""
+    outside = scenario(duration_s=8.0, water={"current_m_s": [0.0, 0.0, 0.0]},
+                       transmitter={"drift": {"kind": "none"}},
+                       receiver={"initial_pan_deg": -99.0},
+                       estimator={"kind": "belief", "hold_still": True})
+    told = {}
+    for name, s in (("outside", outside),
+                    ("inside", from_dict({**FIRST_LIGHT, "estimator": {
+                        "kind": "belief", "hold_still": True}}, "first_light"))):
+        run = Run(s)
+        tracker = run.loop.receiver.pointing.supervisor.tracker
+        assert not tracker.left_start
+        run.simulate()
+        told[name] = tracker.left_start
+    assert told == {"outside": True, "inside": False}
 
 
 def test_a_fading_that_is_the_transmitters_walk_keeps_the_circle_and_the_gate():
@@ -346,13 +440,13 @@ def test_a_fading_that_is_the_transmitters_walk_keeps_the_circle_and_the_gate():
     t._d1 *= 100.0
     t.white = 0.0
     assert t.turn_snr() < belief.PULL_IN_TURN_SNR and t.white_turn_snr() == math.inf
-    _at_rest(t, 10 * belief.HELD_STILL_PERIODS)
+    _at_rest_lit(t, 10 * belief.HELD_STILL_PERIODS)
     assert not t.held_still
     assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
     assert t.supports_move([-12.0], [0.0])
     t.white = 0.9 * t.turn_signal()  # 2 w = 1.8 |h|^2: a turn still says half its signal
     assert t.white_turn_snr() >= belief.FADING_INFLATION_TURN_SNR
-    _at_rest(t, belief.HELD_STILL_PERIODS)
+    _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
     assert not t.held_still
     # A lens's circle rides its edge: never held this way.
     lens = BeliefTracker(n_axes=1, half_fov_deg=3.0, response=_lens, scan_reach_deg=5.0,
@@ -361,7 +455,7 @@ def test_a_fading_that_is_the_transmitters_walk_keeps_the_circle_and_the_gate():
     lens._d1_prior_weight = 0.0
     lens._d1 *= 1e4
     lens.white = 0.5 * lens._d1
-    _at_rest(lens, 10 * belief.HELD_STILL_PERIODS)
+    _at_rest_lit(lens, 10 * belief.HELD_STILL_PERIODS)
     assert not lens.held_still
 
 
@@ -411,5 +505,5 @@ def test_the_hold_is_off_unless_asked():
     t = _believing(1, [12.0], 8.0)
     t._d1 *= 100.0
     t.white = 0.5 * t._d1
-    _at_rest(t, 3 * belief.HELD_STILL_PERIODS)
+    _at_rest_lit(t, 3 * belief.HOLD_LEVEL_PERIODS)
     assert not t.held_still and t.supports_move([-12.0], [0.0])

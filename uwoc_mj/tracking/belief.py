@@ -265,6 +265,21 @@ FIT_RADIUS_FOVS = 1.0 / 3.0
 #: the circle at rest on the axis and every move refused, until the turn's signal rises to
 #: :data:`PULL_IN_TURN_SNR`, the gimbal turns (a search) or a fit starts the belief again.
 HELD_STILL_PERIODS = POINTS_PER_CIRCLE
+#: A hold is made only on HOLD_LEVEL_PERIODS lit samples in a row at rest (two turns, the
+#: fading estimate's longest lag's window: the light had steadily), and the mean log V of
+#: that window is its reference (:meth:`BeliefTracker._hold_still`).
+HOLD_LEVEL_PERIODS = 2 * POINTS_PER_CIRCLE + 1
+#: A hold is let go, and not made again until the gimbal has moved, where the mean log V of the
+#: last HOLD_LEVEL_PERIODS lit samples in a row has stayed under the reference less
+#: HOLD_LEVEL_SIGMAS sqrt(D_2m) (D_2m at the hold: the fading's mean square change of log V
+#: over two turns) for HOLD_FALL_PERIODS periods in a row: the transmitter's own level trends
+#: (a walk carries it off its beam or away, and a gimbal held still loses it), which pure
+#: fading does not beyond its coherence time; 3 s is 1.5 of the longest coherence the zoo
+#: draws (2 s). A deep fade of a strong, slow fading passes the level bound for a second or
+#: so (zoo seed 2030's 16 and 104, 1.8 s coherence: let go there, the gate let a move through
+#: on a posterior 44 and 31 deg off the truth and the view was lost).
+HOLD_LEVEL_SIGMAS = 3.0
+HOLD_FALL_PERIODS = 30
 
 
 #: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
@@ -525,6 +540,10 @@ class BeliefTracker(TrackerKind):
         #: Whether the gimbal may be held as a still gimbal (:meth:`_hold_still`; the
         #: ``hold_still`` key, off by default: docs/trackers.md).
         self.may_hold_still = bool(hold_still)
+        #: Whether the supervisor has turned the gimbal off the axis it started on, or found
+        #: the light off it, in this run (:meth:`left_still_axis`): a gimbal held still is no
+        #: still gimbal then.
+        self.left_start = False
         self.n_points = int(grid_points) if n_axes == 2 else 2 * int(grid_points) - 1
         self._log_g_nodes = np.zeros((self.n_points,) * n_axes)
         # belief.c's update writes each node's standardised predictive residual here.
@@ -624,6 +643,7 @@ class BeliefTracker(TrackerKind):
         # The periods in a row the gimbal has been at rest, and whether it is held as a still
         # gimbal (:attr:`held_still`).
         self._rest_periods, self.held_still = 0, False
+        self._forget_hold()
         self._lay_grid([0.0] * n, [MAX_SPAN_FOVS * self.hf] * n)
         self.W = np.full((self.n_points,) * n, 1.0 / self.n_points ** n)
         self._moments()
@@ -983,21 +1003,75 @@ class BeliefTracker(TrackerKind):
         the response has no edge within the stage's reach, set once the gimbal has been at
         rest a whole turn under a fading that swamps the turn (:meth:`turn_snr` under
         :data:`PULL_IN_TURN_SNR`, measured) and whose white part alone does
-        (:meth:`white_turn_snr` under :data:`FADING_INFLATION_TURN_SNR`); cleared when the
-        gimbal turns, or the turn's signal over D_m rises to :data:`PULL_IN_TURN_SNR` or
-        the fading is not measured. Under such a fading the circle's samples carry no
-        bearing a move can be made on (the supervisor's light test holds them), only its
-        far point's crossings of the stop: each a period out of view where a still gimbal
-        is in view (docs/trackers.md)."""
+        (:meth:`white_turn_snr` under :data:`FADING_INFLATION_TURN_SNR`), on
+        :data:`HOLD_LEVEL_PERIODS` lit samples in a row, and only where the supervisor has not
+        turned the gimbal off the axis it started on (:attr:`left_start`); cleared when the
+        gimbal turns, or
+        the turn's signal over D_m rises to :data:`PULL_IN_TURN_SNR` or the fading is not
+        measured; and cleared, not to be set again until the gimbal has moved, where the
+        level has fallen under the hold's reference for :data:`HOLD_FALL_PERIODS` (the
+        transmitter moves away, and a gimbal held still loses it). Under such a fading the
+        circle's samples carry no bearing a move can be made on (the supervisor's light test
+        holds them), only its far point's crossings of the stop: each a period out of view
+        where a still gimbal is in view (docs/trackers.md)."""
         if not self.may_hold_still or self.rides_edge or not self.scan:
             return
         # the periods in a row the gimbal has rested (no rate over the period just advanced)
         self._rest_periods = 0 if any(self._g_next) else self._rest_periods + 1
+        if self._rest_periods == 0:
+            self._moving = False
         if self._rest_periods == 0 or not self._turn_fading()[1] or \
                 self.turn_snr() >= PULL_IN_TURN_SNR:
             self.held_still = False
-        elif not self.held_still and self._rest_periods >= HELD_STILL_PERIODS:
+        elif self.held_still:
+            if self._level_fell():
+                self.held_still, self._moving = False, True
+        elif self._rest_periods >= HELD_STILL_PERIODS and not self._moving and \
+                not self.left_start and len(self._levels) == HOLD_LEVEL_PERIODS:
             self.held_still = self.white_turn_snr() < FADING_INFLATION_TURN_SNR
+            if self.held_still:
+                self._hold_level = (math.fsum(self._levels) / HOLD_LEVEL_PERIODS
+                                    - HOLD_LEVEL_SIGMAS * math.sqrt(max(self._dm, 0.0)))
+                self._fallen = 0
+
+    def left_still_axis(self) -> None:
+        """The supervisor turns the gimbal off the axis where it was left (a search, a slew)
+        or found the light off it (a fit whose first sample was dark,
+        ``Supervisor._leave_still_axis``): from now on the gimbal is not held as a still
+        gimbal (:attr:`left_start`). A still gimbal is the reference only where it has the
+        light: a run started outside the field of view, or one that lost the light and
+        searched, has the gimbal off the still gimbal's axis, and a hold there only loses a
+        transmitter that walks off (docs/trackers.md)."""
+        self.left_start = True
+        self.held_still = False
+
+    def _forget_hold(self) -> None:
+        """No level window, no hold's reference, not moving (:meth:`_hold_still`)."""
+        self._levels: list[float] = []
+        self._hold_level = -math.inf
+        self._fallen = 0
+        self._moving = False
+
+    def _take_level(self, v_d: float | None) -> None:
+        """This period's log V into the window :meth:`_hold_still` compares (``v_d`` None: a
+        dark sample, which empties it: the window is of lit samples in a row)."""
+        if v_d is None:
+            self._levels = []
+            return
+        self._levels.append(math.log(float(v_d)))
+        if len(self._levels) > HOLD_LEVEL_PERIODS:
+            del self._levels[0]
+
+    def _level_fell(self) -> bool:
+        """Whether the last :data:`HOLD_LEVEL_PERIODS` lit samples' mean log V has been under
+        the hold's reference less :data:`HOLD_LEVEL_SIGMAS` sqrt(D_2m) (``_hold_level``) for
+        :data:`HOLD_FALL_PERIODS` periods in a row (a period without a whole window of lit
+        samples neither counts nor breaks the run)."""
+        levels = self._levels
+        if len(levels) == HOLD_LEVEL_PERIODS:
+            below = math.fsum(levels) / HOLD_LEVEL_PERIODS < self._hold_level
+            self._fallen = self._fallen + 1 if below else 0
+        return self._fallen >= HOLD_FALL_PERIODS
 
     def white_turn_snr(self) -> float:
         """The :meth:`turn_signal` over the fading's white part's mean square change over
@@ -1061,6 +1135,7 @@ class BeliefTracker(TrackerKind):
         self._gain_unknown = False
         self._residuals = []
         self._rest_periods, self.held_still = 0, False
+        self._forget_hold()
         self._update_confidence()
 
     def _gaussian(self, mean, std, log_gain: float) -> None:
@@ -1090,6 +1165,7 @@ class BeliefTracker(TrackerKind):
         self._advance(u_prev, g)
         self._moments()
         self._residuals = []
+        self._levels = []
         self.nis = math.nan
         self._finish()
         self._hold_still()
@@ -1119,6 +1195,8 @@ class BeliefTracker(TrackerKind):
             self._learn_fading(reading, mean_log_g)
         else:
             self._residuals = []
+        if self.may_hold_still:
+            self._take_level(reading.v_d if lit else None)
         if self._native is None:  # (the compiled update takes the moments itself)
             mean, var = self.mean, self.var
             for a, f in enumerate(self.rates):

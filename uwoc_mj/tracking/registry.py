@@ -98,7 +98,7 @@ class TrackerContract(Protocol):
                     "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
                     "scan_key", "holds_still", "fixed_fading", "first_light_scan_deg",
                     "kernel", "sure_in_view", "sure_periods", "refits_unexplained_light",
-                    "compiled_period")
+                    "compiled_period", "left_still_axis")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -121,6 +121,12 @@ class TrackerContract(Protocol):
         and quadrant trackers' (``kalman_native.steady_period``: their own ``step`` called
         from it; the quadrant's linear range in C). A
         kind without it runs the supervisor's Python methods."""
+
+    def left_still_axis(self) -> None:
+        """The supervisor turns the gimbal off the axis where it was left (a search, a slew)
+        or found the light off it (a first-light fit whose first sample was dark): the
+        gimbal is no longer where a still gimbal would be (the belief's hold,
+        docs/trackers.md)."""
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per

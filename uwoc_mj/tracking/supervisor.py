@@ -479,6 +479,9 @@ class Supervisor:
         # a half field of view per period up to the gimbal's whole rate limit, where the
         # others' run at a quarter of it).
         self._top_speed = bool(getattr(tracker, "searches_at_top_speed", False))
+        # And what it is told when the gimbal leaves the axis a still gimbal would keep
+        # (``left_still_axis``: a search, a slew, a fit that found the light off the axis).
+        self._left_still_axis = getattr(tracker, "left_still_axis", None)
         reach = 4.0 * self.half_fov + 2.0 * scan_reach_deg + 10.0
         self.table = shared_table(response, reach, lambda: ResponseTable(response, reach))
         self.qpd_table = None
@@ -916,6 +919,7 @@ class Supervisor:
                                         if self._top_speed else None))
         self.state, self._search_j = SEARCH, 0
         self._searched = True
+        self._leave_still_axis()
         self._search_end = None
         if self._search_radius is not None and self.acquired:
             self._search_end = self.search.periods_to_cover(float(self._search_radius()))
@@ -949,6 +953,15 @@ class Supervisor:
         offset = np.asarray(offset_deg, dtype=float)[: self.n_axes]
         n = max(1, int(math.ceil(float(np.max(np.abs(offset))) / self.half_fov)))
         self._slew = [offset / n] * n + [np.zeros(self.n_axes)] * 2
+        self._leave_still_axis()
+
+    def _leave_still_axis(self) -> None:
+        """Tell the tracker (``left_still_axis``, where it has one) the supervisor turns the
+        gimbal off the axis where it was left (a search, a slew) or found the light off it
+        (a fit whose first sample was dark): a gimbal held still from now on is not the
+        still gimbal, which keeps the axis it started on."""
+        if self._left_still_axis is not None:
+            self._left_still_axis()
 
     def _slew_step(self, rate_now_deg) -> list[float]:
         """u for the slew's next period (eq. 6: it sets the rate after the coming one)."""
@@ -989,6 +1002,8 @@ class Supervisor:
             else:
                 self.state, self._dark = COAST, 0
             return False
+        if not samples[0].v_d > 0.0:  # found off the axis where the gimbal was left
+            self._leave_still_axis()
         self._recentred = 0
         self._searched = False
         self.tracker.reset()
