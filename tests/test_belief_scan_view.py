@@ -411,6 +411,26 @@ def test_off_the_axis_it_started_on_the_gimbal_is_not_held_as_a_still_gimbal():
     assert not t.held_still and t.supports_move([-12.0], [0.0])
 
 
+def test_a_gimbal_turned_off_its_start_by_tracking_is_not_held():
+    """The rates read over the periods tracked (``travel_deg``) turn the gimbal off the axis
+    it started on: within HOLD_TRAVEL_FOVS half fields of view (3 deg here) a hold is made,
+    beyond it not, and back within it again."""
+    t = _believing(1, [12.0], 8.0, hold_still=True)
+    t._d1 *= 100.0
+    t.white = 0.5 * t._d1
+    limit = belief.HOLD_TRAVEL_FOVS * t.hf
+    t.coast([0.0], [0.6 * limit])  # the gimbal turned by 0.6 of the limit (a period's rate)
+    assert t.travel_deg == [pytest.approx(0.6 * limit)]
+    _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
+    assert t.held_still
+    t.coast([0.0], [0.6 * limit])  # 1.2 of it
+    _at_rest_lit(t, 10 * belief.HOLD_LEVEL_PERIODS)
+    assert not t.held_still
+    t.coast([0.0], [-0.4 * limit])  # 0.8 of it
+    _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
+    assert t.held_still
+
+
 def test_the_supervisor_tells_the_belief_when_it_leaves_the_still_axis():
     """Embodied, 8 s: the paper's bare photodiode started 99 deg off (outside the view: the
     fit finds nothing, the search turns the gimbal) is told; FIRST_LIGHT, started 17 deg

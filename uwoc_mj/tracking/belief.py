@@ -280,6 +280,13 @@ HOLD_LEVEL_PERIODS = 2 * POINTS_PER_CIRCLE + 1
 #: on a posterior 44 and 31 deg off the truth and the view was lost).
 HOLD_LEVEL_SIGMAS = 3.0
 HOLD_FALL_PERIODS = 30
+#: A hold is made only while the gimbal has turned by at most HOLD_TRAVEL_FOVS half fields
+#: of view (on each axis, the sum of its rates over the periods tracked) from the axis it
+#: started on, and the supervisor has not turned it (a search, a slew:
+#: :meth:`BeliefTracker.left_still_axis`): held there, it keeps the still gimbal's view of a
+#: transmitter within the in-view radius less that of the still gimbal's axis. Held farther
+#: off, a transmitter the still gimbal keeps walks out of the held gimbal's view.
+HOLD_TRAVEL_FOVS = 0.1
 
 
 #: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
@@ -461,9 +468,10 @@ class BeliefTracker(TrackerKind):
                                  "as many, less one)")
         hold_still: bool = param(
             False, doc="under a fading that swamps the scan's turn, hold the gimbal as a still "
-            "gimbal (circle and moves stopped) once it has rested a turn: never in view less "
-            "than a still gimbal there, but a transmitter that walks off is not followed "
-            "(docs/trackers.md, 'The held gimbal made a still gimbal')")
+            "gimbal (circle and moves stopped) once it has rested a turn with the light, on "
+            "the axis it started on; let go where the level keeps falling: in view as a still "
+            "gimbal while held, but the moves after a hold can lose the light "
+            "(docs/trackers.md, 'The hold only where the gimbal is the still gimbal's')")
 
     reacquires_on_first_light = True
     #: The strongest sigma_I^2 the zoo draws (benchmarks/zoo.py); how it fares there is in
@@ -544,6 +552,9 @@ class BeliefTracker(TrackerKind):
         #: the light off it, in this run (:meth:`left_still_axis`): a gimbal held still is no
         #: still gimbal then.
         self.left_start = False
+        #: How far the gimbal has turned from the axis it started on over the periods
+        #: tracked (deg per axis, the sum of the rates read: :meth:`_hold_still`).
+        self.travel_deg = [0.0] * n_axes
         self.n_points = int(grid_points) if n_axes == 2 else 2 * int(grid_points) - 1
         self._log_g_nodes = np.zeros((self.n_points,) * n_axes)
         # belief.c's update writes each node's standardised predictive residual here.
@@ -1004,9 +1015,9 @@ class BeliefTracker(TrackerKind):
         rest a whole turn under a fading that swamps the turn (:meth:`turn_snr` under
         :data:`PULL_IN_TURN_SNR`, measured) and whose white part alone does
         (:meth:`white_turn_snr` under :data:`FADING_INFLATION_TURN_SNR`), on
-        :data:`HOLD_LEVEL_PERIODS` lit samples in a row, and only where the supervisor has not
-        turned the gimbal off the axis it started on (:attr:`left_start`); cleared when the
-        gimbal turns, or
+        :data:`HOLD_LEVEL_PERIODS` lit samples in a row, and only where the gimbal is within
+        :data:`HOLD_TRAVEL_FOVS` of the axis it started on (:attr:`travel_deg`, and the
+        supervisor has not turned it: :attr:`left_start`); cleared when the gimbal turns, or
         the turn's signal over D_m rises to :data:`PULL_IN_TURN_SNR` or the fading is not
         measured; and cleared, not to be set again until the gimbal has moved, where the
         level has fallen under the hold's reference for :data:`HOLD_FALL_PERIODS` (the
@@ -1027,7 +1038,8 @@ class BeliefTracker(TrackerKind):
             if self._level_fell():
                 self.held_still, self._moving = False, True
         elif self._rest_periods >= HELD_STILL_PERIODS and not self._moving and \
-                not self.left_start and len(self._levels) == HOLD_LEVEL_PERIODS:
+                not self.left_start and len(self._levels) == HOLD_LEVEL_PERIODS and \
+                max(map(abs, self.travel_deg)) <= HOLD_TRAVEL_FOVS * self.hf:
             self.held_still = self.white_turn_snr() < FADING_INFLATION_TURN_SNR
             if self.held_still:
                 self._hold_level = (math.fsum(self._levels) / HOLD_LEVEL_PERIODS
@@ -1044,6 +1056,12 @@ class BeliefTracker(TrackerKind):
         transmitter that walks off (docs/trackers.md)."""
         self.left_start = True
         self.held_still = False
+
+    def _travel(self, rate_deg) -> None:
+        """The gimbal's rate over the period just advanced (deg per period) into
+        :attr:`travel_deg`."""
+        for a in range(self.n_axes):
+            self.travel_deg[a] += float(rate_deg[a])
 
     def _forget_hold(self) -> None:
         """No level window, no hold's reference, not moving (:meth:`_hold_still`)."""
@@ -1163,6 +1181,8 @@ class BeliefTracker(TrackerKind):
         """No usable sample: predict only."""
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
         self._advance(u_prev, g)
+        if self.may_hold_still:
+            self._travel(g)
         self._moments()
         self._residuals = []
         self._levels = []
@@ -1174,6 +1194,8 @@ class BeliefTracker(TrackerKind):
     def step(self, reading, u_prev) -> np.ndarray:
         """Predict over the period that ended, then take this period's sample."""
         self._advance(u_prev, reading.gimbal_rate_deg)
+        if self.may_hold_still:
+            self._travel(reading.gimbal_rate_deg)
         # The level's surprise is the bearing's where the level is what the bearing is read
         # from; with a quadrant detector's differences it is not (its sum is flat), and the
         # predictive NIS of the sum alone, large while the gain is learnt, would widen the
