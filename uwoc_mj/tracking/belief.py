@@ -276,8 +276,9 @@ HOLD_LEVEL_PERIODS = 2 * POINTS_PER_CIRCLE + 1
 #: (a walk carries it off its beam or away, and a gimbal held still loses it), which pure
 #: fading does not beyond its coherence time; 3 s is 1.5 of the longest coherence the zoo
 #: draws (2 s). A deep fade of a strong, slow fading passes the level bound for a second or
-#: so (zoo seed 2030's 16 and 104, 1.8 s coherence: let go there, the gate let a move through
-#: on a posterior 44 and 31 deg off the truth and the view was lost).
+#: so (zoo seed 2030's 16 and 104, sigma_I^2 0.22 and 0.16, 1.2 and 1.8 s coherence: let go
+#: there on the first window under the bound, the gate let a move through on a posterior 28
+#: and 31 deg off the truth and the view was lost: docs/trackers.md).
 HOLD_LEVEL_SIGMAS = 3.0
 HOLD_FALL_PERIODS = 30
 #: A hold is made only while the gimbal has turned by at most HOLD_TRAVEL_FOVS half fields
