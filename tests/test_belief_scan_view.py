@@ -315,7 +315,7 @@ def test_held_a_turn_under_the_channels_fading_the_gimbal_is_a_still_gimbal():
     dark ones, coasts, do not count), the circle is at rest on the axis and every move is
     refused, a move the posterior supported a period before too; the circle and the gate are
     back the first period the gimbal turns, and once the turn's signal over D_m rises to the
-    threshold."""
+    hold's release (HOLD_RELEASE_TURN_SNR)."""
     t = _believing(1, [12.0], 8.0, hold_still=True)
     t._d1 *= 100.0
     t.white = 0.5 * t._d1
@@ -338,8 +338,8 @@ def test_held_a_turn_under_the_channels_fading_the_gimbal_is_a_still_gimbal():
     assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
     _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
     assert t.held_still
-    t._d1 /= 100.0  # the turn's signal back above the threshold
-    assert t.turn_snr() >= belief.PULL_IN_TURN_SNR
+    t._d1 /= 200.0  # the turn's signal back above the hold's release
+    assert t.turn_snr() >= belief.HOLD_RELEASE_TURN_SNR
     _at_rest_lit(t, 1)
     assert not t.held_still
     # Two axes alike.
@@ -428,6 +428,26 @@ def test_a_gimbal_turned_off_its_start_by_tracking_is_not_held():
     assert not t.held_still
     t.coast([0.0], [-0.4 * limit])  # 0.8 of it
     _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
+    assert t.held_still
+
+
+def test_a_hold_is_let_go_at_twice_the_turn_signal_it_was_made_under():
+    """Made under turn_snr < PULL_IN_TURN_SNR, a hold is kept while the turn's signal over
+    D_m stays under HOLD_RELEASE_TURN_SNR (twice it) and let go once it reaches it."""
+    t = _believing(1, [12.0], 8.0, hold_still=True)
+    t._d1 *= 100.0
+    t.white = 0.5 * t._d1
+    _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
+    assert t.held_still
+    d1 = t._d1
+    t._d1 = t.turn_signal() / (1.5 * belief.PULL_IN_TURN_SNR)  # turn_snr 0.15
+    _at_rest_lit(t, 3 * belief.HOLD_LEVEL_PERIODS)
+    assert t.held_still
+    t._d1 = t.turn_signal() / (1.01 * belief.HOLD_RELEASE_TURN_SNR)
+    _at_rest_lit(t, 1)
+    assert not t.held_still
+    t._d1 = d1  # under PULL_IN_TURN_SNR again: a turn at rest holds it again
+    _at_rest_lit(t, belief.HELD_STILL_PERIODS)
     assert t.held_still
 
 

@@ -288,6 +288,11 @@ HOLD_FALL_PERIODS = 30
 #: transmitter within the in-view radius less that of the still gimbal's axis. Held farther
 #: off, a transmitter the still gimbal keeps walks out of the held gimbal's view.
 HOLD_TRAVEL_FOVS = 0.1
+#: A hold is let go where the turn's signal over D_m (:meth:`BeliefTracker.turn_snr`) rises
+#: to HOLD_RELEASE_TURN_SNR, twice the :data:`PULL_IN_TURN_SNR` it is made under: where it
+#: hovers at the threshold (zoo seed 2034's 104: 0.08-0.10), a hold let go at it leaves the
+#: gate a posterior the rest taught no bearing.
+HOLD_RELEASE_TURN_SNR = 2.0 * PULL_IN_TURN_SNR
 
 
 #: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
@@ -1019,8 +1024,8 @@ class BeliefTracker(TrackerKind):
         :data:`HOLD_LEVEL_PERIODS` lit samples in a row, and only where the gimbal is within
         :data:`HOLD_TRAVEL_FOVS` of the axis it started on (:attr:`travel_deg`, and the
         supervisor has not turned it: :attr:`left_start`); cleared when the gimbal turns, or
-        the turn's signal over D_m rises to :data:`PULL_IN_TURN_SNR` or the fading is not
-        measured; and cleared, not to be set again until the gimbal has moved, where the
+        the turn's signal over D_m rises to :data:`HOLD_RELEASE_TURN_SNR` or the fading is
+        not measured; and cleared, not to be set again until the gimbal has moved, where the
         level has fallen under the hold's reference for :data:`HOLD_FALL_PERIODS` (the
         transmitter moves away, and a gimbal held still loses it). Under such a fading the
         circle's samples carry no bearing a move can be made on (the supervisor's light test
@@ -1032,8 +1037,9 @@ class BeliefTracker(TrackerKind):
         self._rest_periods = 0 if any(self._g_next) else self._rest_periods + 1
         if self._rest_periods == 0:
             self._moving = False
+        release = HOLD_RELEASE_TURN_SNR if self.held_still else PULL_IN_TURN_SNR
         if self._rest_periods == 0 or not self._turn_fading()[1] or \
-                self.turn_snr() >= PULL_IN_TURN_SNR:
+                self.turn_snr() >= release:
             self.held_still = False
         elif self.held_still:
             if self._level_fell():
