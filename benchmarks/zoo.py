@@ -543,7 +543,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=200)
     parser.add_argument("--zoo-seed", type=int, default=ZOO_SEED)
-    parser.add_argument("--half", choices=("report", "tune", "all"), default="report")
+    parser.add_argument("--half", choices=("report", "tune", "all"), default="tune",
+                        help="the tuning half unless asked (default tune): the report half is "
+                        "for measuring, never for choosing (docs/zoo.md)")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--only", type=int, nargs="*", help="run only these case numbers")
     parser.add_argument("--json", type=Path, help="write every result here")
