@@ -145,6 +145,17 @@ PROCESS_SCALE_MAX = 100.0
 PROCESS_REBUILD = 1.25
 #: The bearing rate's prior std after a first-light fit, in half fields of view per period.
 RATE_PRIOR_FOVS = 0.02
+#: The rates a first-light fit tries for a moving transmitter, either side of 0, in half
+#: fields of view per period (``supervisor.fit_moving_light``): the zoo's fastest sways peak
+#: at 0.2-0.4 (docs/zoo.md, "Lens and quadrant cases the belief loses").
+FIT_RATE_SPAN_FOVS = 0.4
+#: The std of a moving fit's rate is taken as at least this share of the rate itself: the
+#: fit reads the rate's mean over a turn of the scan (0.8 s), and a sway's rate turns over
+#: its swing; held tighter (its grid's 0.025 half fields of view a period), the posterior
+#: carried on at the turn's rate after the sway had turned and the light held the gimbal
+#: (zoo seed 2032's 61, a defocused one-axis sway: in view 0.83 with a still fit, 0.33 with
+#: the moving fit's rate held to its spread, 0.94 with it at half the rate; docs/zoo.md).
+START_RATE_STD_SHARE = 0.5
 #: The confidence's corners, in half fields of view of the posterior std: sharp (track
 #: fully) and flat (hold).
 SHARP_FOVS = 0.1
@@ -585,6 +596,13 @@ class BeliefTracker(TrackerKind):
         # response cannot explain is refused and the turn taken again, the gimbal held
         # (``supervisor.FIT_MISFIT_P``). A lens's fit reads where its turn crosses the edge.
         self.refits_unexplained_light = self.scan and not self.rides_edge
+        #: The rates (half fields of view per period, either side of 0) the supervisor's
+        #: first-light fit tries for a moving transmitter (``supervisor.fit_moving_light``,
+        #: ``MOVING_FIT_P``) where the response has an edge the turn crosses or quadrant
+        #: differences (a lens, a quadrant detector); 0 on a bare photodiode's cosine (its
+        #: fit reads a few % of modulation, which a rate would only fit the fading with).
+        self.fit_rate_span_fovs = (FIT_RATE_SPAN_FOVS if self.rides_edge or self._qpd is not
+                                   None else 0.0)
         self._fading_constants = ((FADING_LAG, 1.0 / FADING_WINDOW, self._gain_walk)
                                   + _FADING_CONSTANTS[3:])
         # A response flat over the circle's inside (a focused lens's top, to within
@@ -1048,15 +1066,28 @@ class BeliefTracker(TrackerKind):
         w = 2.0 * math.pi * k / POINTS_PER_CIRCLE
         return a * math.cos(w), (0.0 if self.n_axes == 1 else a * math.sin(w))
 
-    def start_from(self, x1: float, phi_deg, phi_std_deg: float) -> None:
+    def start_from(self, x1: float, phi_deg, phi_std_deg: float, rate_deg=None,
+                   rate_std_deg: float = 0.0) -> None:
         """The grid around a first-light fit: b = G - phi, std at least
-        :data:`START_STD_FOVS` half fields of view; the gain x1 (V) to 10 %."""
+        :data:`START_STD_FOVS` half fields of view; the gain x1 (V) to 10 %; the bearing's
+        rate ``rate_deg`` per axis (deg per period) where the fit took the transmitter as
+        moving (``supervisor.fit_moving_light``, :attr:`fit_rate_span_fovs`), its std
+        ``rate_std_deg``, at least the rate's prior and :data:`START_RATE_STD_SHARE` of the
+        rate itself, else 0 at the prior's std."""
         n = self.n_axes
         std = max(float(phi_std_deg), START_STD_FOVS * self.hf)
         b = [self.G[a] - float(phi_deg[a]) for a in range(n)]
         self._gaussian(b, [std] * n, math.log(max(float(x1), 1e-12)))
-        self.rates = [RateFilter(b[a], self.var[a], self.rate_prior_deg ** 2,
-                                 self.q_omega) for a in range(n)]
+        rate_var = max(float(rate_std_deg), self.rate_prior_deg) ** 2
+        if rate_deg is not None:  # a turn's mean rate, of a sway's that turns: loosely held
+            rate_var = max(rate_var, max((START_RATE_STD_SHARE * abs(float(r))) ** 2
+                                         for r in rate_deg))
+        self.rates = [RateFilter(b[a], self.var[a], rate_var if rate_deg is not None
+                                 else self.rate_prior_deg ** 2, self.q_omega)
+                      for a in range(n)]
+        if rate_deg is not None:
+            for a, f in enumerate(self.rates):
+                f.omega = float(rate_deg[a])
         self.P_L = START_GAIN_VARIANCE
         self._gain_unknown = False
         self._residuals = []

@@ -98,7 +98,7 @@ class TrackerContract(Protocol):
                     "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
                     "scan_key", "holds_still", "fixed_fading", "first_light_scan_deg",
                     "kernel", "sure_in_view", "sure_periods", "refits_unexplained_light",
-                    "compiled_period")
+                    "compiled_period", "fit_rate_span_fovs")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -157,6 +157,12 @@ class TrackerContract(Protocol):
     #: supervisor holds the gimbal and takes the turn again (fading wrote the turn's
     #: modulation where the response has no edge within it: a bare photodiode's cosine).
     refits_unexplained_light: bool
+    #: The bearing rates (half fields of view per period, either side of 0) its first-light
+    #: fit also tries for a moving transmitter (``supervisor.fit_moving_light``); the
+    #: supervisor starts it from that fit (``start_from(..., rate_deg=, rate_std_deg=)``)
+    #: where the rate explains the turn better than a still transmitter by more than
+    #: ``supervisor.MOVING_FIT_P`` allows. 0 or absent: the still fit alone.
+    fit_rate_span_fovs: float
     #: Its likelihood is the whole calibrated response, a focused lens's flat top and cliff
     #: included: the design check asks no slope of the level, only that the line of sight
     #: cross the band where the response falls slowly enough to be seen there.

@@ -14,6 +14,12 @@ what drives the gimbal. Its states (the trace's ``lock_state``):
   transmitter is but what the samples say. For a tracker that asks
   (``refits_unexplained_light``) a fit of a turn lit at every sample that no pointing on the
   response explains (:data:`FIT_MISFIT_P`) is refused: the gimbal held, the turn taken again.
+  For a tracker that asks (``fit_rate_span_fovs``: the belief on a lens or a quadrant
+  detector) the turn is also fitted with the transmitter moving at a constant rate
+  (:func:`fit_moving_light`), and the tracker starts from that fit, at the last sample and
+  with the rate, where it explains the turn better than a still transmitter beyond chance
+  (:data:`MOVING_FIT_P`) and the rate is fast (:data:`MOVING_FIT_MIN_FOVS`): a fast sway
+  crosses a narrow view within a turn.
 - ``TRACK`` (0): the tracker steps on each sample with signal and the controllers drive the
   gimbal (a tracker with ``supports_move``, one that keeps a posterior, is asked first
   whether it supports their command; if not, the gimbal holds: ``gated`` counts those; one
@@ -105,6 +111,30 @@ FIT_SIGNAL_CHANGE = 0.05
 #: degrees of freedom (samples less x1 and phi's axes, :func:`chi2_quantile`) is not acted
 #: on: the turn is taken again with the gimbal held (:meth:`Supervisor._finish_fit`).
 FIT_MISFIT_P = 1e-3
+#: A tracker that asks for it (``fit_rate_span_fovs``, half fields of view per period: the
+#: rates the fit tries either side of 0) has its first-light turn fitted also with the
+#: transmitter moving (:func:`fit_moving_light`, its rates in steps of MOVING_FIT_STEP_FOVS
+#: half fields of view per period, at least MOVING_FIT_LIT samples lit), and starts from the
+#: moving fit where its score is better than the still one's by more than the chi-square's
+#: 1 - MOVING_FIT_P quantile at one degree per axis (the rate's: a still transmitter's
+#: samples pass it once in 1 / MOVING_FIT_P fits) and its rate is fast
+#: (:meth:`Supervisor._moving_fit_taken`).
+MOVING_FIT_STEP_FOVS = 0.025
+#: ... and only where the moving fit's rate is at least MOVING_FIT_MIN_FOVS half fields of
+#: view a period on some axis: slower, the still fit's error (half a turn's motion, under
+#: 0.45 half fields of view) is what the belief was tuned with, and the zoo's lens and
+#: quadrant sways peaking under 0.14 are held (docs/zoo.md). Without the bound a slow
+#: focused sway's loop (tests/test_belief.py, peak 0.095) fell from 0.755 to 0.693 in view
+#: on rates of 0.09-0.1 taken, and the shipped quadrant link on a 0.3 m, 5 s sway
+#: (tests/test_quadrant_recovery.py) from 1.0 to 0.965 on one of 0.100.
+MOVING_FIT_MIN_FOVS = 0.125
+#: The moving fit's first stage tries the rates in steps of this many MOVING_FIT_STEP_FOVS
+#: (0.1 half fields of view per period), its second the fine steps around the best of them
+#: (:func:`fit_moving_light`): on two axes 81 rate pairs and those the first stage leaves
+#: (25 where it is sure of the rate), not the fine grid's 1089.
+MOVING_FIT_COARSE = 4
+MOVING_FIT_LIT = 3
+MOVING_FIT_P = 1e-3
 #: The turns of the scan a posterior gathers the light's evidence over, for the test of a
 #: move made on its word against the fading (:meth:`Supervisor._bearing_above_fading`).
 EVIDENCE_TURNS = 6.0
@@ -229,6 +259,10 @@ class FitResult:
     phi_deg: tuple[float, ...]  # the pointing error at the last sample, per axis
     phi_std_deg: float
     score: float = 0.0  # the best weighted residual: chi-square over the samples
+    # A moving transmitter's fit (:func:`fit_moving_light`): its bearing rate per axis (deg
+    # per sample, belief.py's sign) and that rate's spread; None for a still fit.
+    rate_deg: tuple[float, ...] | None = None
+    rate_std_deg: float = 0.0
 
 
 def chi2_quantile(p: float, dof: int) -> float:
@@ -270,19 +304,8 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
     region, not a point: the region's centre). None without any sample above zero signal."""
     if not samples or max(s.v_d for s in samples) <= 0.0:
         return None
-    psi = np.array([s.psi_deg[:n_axes] for s in samples], dtype=float)
-    g_rel = np.array([s.gimbal_deg[:n_axes] for s in samples], dtype=float)
-    g_rel -= g_rel[-1]
-    v = np.array([s.v_d for s in samples], dtype=float)
-    # Each sample's variance: its noise, and what the model leaves out, FIT_SIGNAL_CHANGE of
-    # the signal (x1 itself changes over a cycle as the transmitter moves).
-    var = np.array([max(s.variance, 1e-30) for s in samples], dtype=float) + (
-        FIT_SIGNAL_CHANGE * np.max(v)) ** 2
-    reach = half_fov_deg + float(np.max(np.abs(psi + g_rel)))
-    step = max(half_fov_deg / 12.0, reach / 80.0)
-    if resolution_deg is not None:  # a quadrant detector's linear range wants a finer grid
-        step = max(min(step, resolution_deg), reach / 400.0)
-    axis = np.arange(-reach, reach + 0.5 * step, step)
+    psi, g_rel, v, var, step, axis = _fit_inputs(samples, n_axes, half_fov_deg,
+                                                 resolution_deg)
     # Per axis the angles phi_a + G_j + psi_j over the axis's own points (J, n): the grid's
     # P = n^n points take only those, so the squares and the quadrant's differences are
     # made per axis and spread onto the grid (the same numbers as over (P, J, n_axes)).
@@ -325,6 +348,136 @@ def fit_first_light(samples: Sequence[FitSample], response: ResponseTable, n_axe
     # numpy formats and Python clears.
     return FitResult(x1=x1_c, phi_deg=tuple(centre.tolist()),
                      phi_std_deg=max(spread, step), score=best)
+
+
+def _fit_inputs(samples: Sequence[FitSample], n_axes: int, half_fov_deg: float,
+                resolution_deg: float | None) -> tuple:
+    """The first-light fits' inputs (:func:`fit_first_light`, :func:`fit_moving_light`):
+    each sample's scan angle psi and gimbal angle less the last sample's (J, n_axes), V and
+    its variance (J,), and the grid of the pointing error per axis (its step, its points)."""
+    psi = np.array([s.psi_deg[:n_axes] for s in samples], dtype=float)
+    g_rel = np.array([s.gimbal_deg[:n_axes] for s in samples], dtype=float)
+    g_rel -= g_rel[-1]
+    v = np.array([s.v_d for s in samples], dtype=float)
+    # Each sample's variance: its noise, and what the model leaves out, FIT_SIGNAL_CHANGE of
+    # the signal (x1 itself changes over a cycle as the transmitter moves).
+    var = np.array([max(s.variance, 1e-30) for s in samples], dtype=float) + (
+        FIT_SIGNAL_CHANGE * np.max(v)) ** 2
+    reach = half_fov_deg + float(np.max(np.abs(psi + g_rel)))
+    step = max(half_fov_deg / 12.0, reach / 80.0)
+    if resolution_deg is not None:  # a quadrant detector's linear range wants a finer grid
+        step = max(min(step, resolution_deg), reach / 400.0)
+    axis = np.arange(-reach, reach + 0.5 * step, step)
+    return psi, g_rel, v, var, step, axis
+
+
+def fit_moving_light(samples: Sequence[FitSample], response: ResponseTable, n_axes: int,
+                     half_fov_deg: float, rate_span_deg: float, rate_step_deg: float,
+                     qpd_response: ResponseTable | None = None, qpd_variance: float = 1e-4,
+                     resolution_deg: float | None = None) -> FitResult | None:
+    """:func:`fit_first_light` with the transmitter moving at a constant rate over the
+    samples: at sample j the pointing error is p + (G_j - G_last) + omega (c - j) per axis,
+    c = (J - 1) / 2 the samples' middle (where p and omega are least correlated), omega the
+    bearing's rate (deg per sample, ``belief.py``'s sign: the bearing b_j = b_c + omega (j -
+    c), phi = G - b), p on the grid of :func:`fit_first_light`'s pointing errors. The rates
+    in two stages: from -``rate_span_deg`` to +``rate_span_deg`` in steps of
+    :data:`MOVING_FIT_COARSE` times ``rate_step_deg`` (0 among them: the still fit's points
+    are this grid's at omega = 0, so its best score is at most the still fit's), then per
+    axis in steps of ``rate_step_deg`` over the first stage's rates within
+    :data:`FIT_CHI2_BAND` of its best score and half a coarse step beyond (its best score at
+    most the first stage's). The result's phi is the error at the last sample,
+    p - omega (J - 1 - c), averaged as the still fit's over the second stage's points within
+    :data:`FIT_CHI2_BAND` of its best score, ``rate_deg`` the rates' mean there
+    (``rate_std_deg`` their spread, at least ``rate_step_deg``). A fast sway crosses a narrow
+    view within a turn of the scan (docs/zoo.md): a still fit reads its mean bearing over
+    the turn, behind the last sample by half a turn's motion, and no rate. None where
+    :func:`fit_first_light` gives none."""
+    if not samples or max(s.v_d for s in samples) <= 0.0:
+        return None
+    inputs = _fit_inputs(samples, n_axes, half_fov_deg, resolution_deg)
+    step, axis = inputs[4], inputs[5]
+    coarse = MOVING_FIT_COARSE * rate_step_deg
+    m = max(int(math.floor(rate_span_deg / coarse + 1e-9)), 0)
+    rates = [coarse * np.arange(-m, m + 1, dtype=float)] * n_axes
+    x1, score = _moving_scores(samples, inputs, rates, response, qpd_response, qpd_variance)
+    index = np.unravel_index(np.flatnonzero(score.ravel() <= float(np.min(score))
+                                            + FIT_CHI2_BAND), score.shape)
+    half = MOVING_FIT_COARSE // 2
+    fine = []
+    for a in range(n_axes):  # the coarse band's rates, and half a coarse step either side
+        chosen = rates[a][index[2 * a]]
+        lo = int(round(float(np.min(chosen)) / rate_step_deg)) - half
+        hi = int(round(float(np.max(chosen)) / rate_step_deg)) + half
+        fine.append(rate_step_deg * np.arange(lo, hi + 1, dtype=float))
+    rates = fine
+    x1, score = _moving_scores(samples, inputs, rates, response, qpd_response, qpd_variance)
+    j_count = len(samples)
+    centre = 0.5 * (j_count - 1)
+    best = float(np.min(score))
+    near = np.flatnonzero(score.ravel() <= best + FIT_CHI2_BAND)
+    index = np.unravel_index(near, score.shape)
+    omega = np.stack([rates[a][index[2 * a]] for a in range(n_axes)], axis=1)
+    phi = np.stack([axis[index[2 * a + 1]] for a in range(n_axes)], axis=1) - \
+        omega * (j_count - 1 - centre)
+    phi_c, omega_c = phi.mean(axis=0), omega.mean(axis=0)
+    spread = float(np.sqrt(np.mean(np.sum((phi - phi_c) ** 2, axis=1)) / n_axes))
+    rate_spread = float(np.sqrt(np.mean(np.sum((omega - omega_c) ** 2, axis=1)) / n_axes))
+    x1_c = _median(x1.ravel()[near])
+    if not (np.all(np.isfinite(phi_c)) and math.isfinite(x1_c) and x1_c > 0.0):
+        return None
+    return FitResult(x1=x1_c, phi_deg=tuple(phi_c.tolist()), phi_std_deg=max(spread, step),
+                     score=best, rate_deg=tuple(omega_c.tolist()),
+                     rate_std_deg=max(rate_spread, rate_step_deg))
+
+
+def _moving_scores(samples: Sequence[FitSample], inputs: tuple, rates: list[np.ndarray],
+                   response: ResponseTable, qpd_response: ResponseTable | None,
+                   qpd_variance: float) -> tuple[np.ndarray, np.ndarray]:
+    """(x1, score) of :func:`fit_moving_light`'s model over each axis's ``rates`` and the
+    grid's points: arrays of shape (R, N) on one axis, (R_pan, N, R_tilt, N) on two (rate,
+    point per axis), x1 the least-squares aligned signal (>= 0) and the score the weighted
+    residual (with a quadrant detector's differences, as :func:`fit_first_light`'s)."""
+    psi, g_rel, v, var, _, axis = inputs
+    n_axes, j_count, n = len(rates), v.size, axis.size
+    lag = 0.5 * (j_count - 1) - np.arange(j_count, dtype=float)  # c - j
+    # Per axis the detector's angle off the transmitter (J, R, N): sample, rate, point.
+    ang = [axis[None, None, :] + (g_rel + psi)[:, a, None, None]
+           + rates[a][None, :, None] * lag[:, None, None] for a in range(n_axes)]
+    w = (1.0 / var)[:, None]
+    wv = w * v[:, None]
+    qpd_terms = []
+    if qpd_response is not None:
+        for a in range(n_axes):
+            q = qpd_response(np.ascontiguousarray(np.abs(ang[a]))) * np.sign(ang[a])
+            term = np.zeros(ang[a].shape[1:])
+            for j, s in enumerate(samples):
+                if s.qpd is not None and s.v_d > 0.0:
+                    term += (s.qpd[a] - q[j]) ** 2 / qpd_variance
+            qpd_terms.append(term)
+
+    def scored(squares: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        g = response(np.sqrt(squares.reshape(j_count, -1)))  # (J, points)
+        x1 = np.maximum(np.sum(wv * g, axis=0)
+                        / np.maximum(np.sum(w * g * g, axis=0), 1e-300), 0.0)
+        return x1, np.sum(w * (v[:, None] - x1[None, :] * g) ** 2, axis=0)
+
+    if n_axes == 1:
+        x1, score = scored(ang[0] * ang[0])
+        shape = (rates[0].size, n)
+        x1, score = x1.reshape(shape), score.reshape(shape)
+        if qpd_terms:
+            score = score + qpd_terms[0]
+        return x1, score
+    shape = (rates[0].size, n, rates[1].size, n)
+    x1, score = np.empty(shape), np.empty(shape)
+    tilt2 = ang[1] * ang[1]  # (J, R, N)
+    for i in range(shape[0]):  # the pan's rate i: (J, N, R, N) at a time
+        pan2 = ang[0][:, i, :] ** 2
+        x1_i, score_i = scored(pan2[:, :, None, None] + tilt2[:, None, :, :])
+        x1[i], score[i] = x1_i.reshape(shape[1:]), score_i.reshape(shape[1:])
+        if qpd_terms:
+            score[i] += qpd_terms[0][i][:, None, None] + qpd_terms[1][None, :, :]
+    return x1, score
 
 
 def _sample_sums(values: np.ndarray) -> np.ndarray:
@@ -475,6 +628,9 @@ class Supervisor:
         # (``refits_unexplained_light``): the turn is taken again, the gimbal held
         # (:data:`FIT_MISFIT_P`, :meth:`_finish_fit`).
         self._refits = bool(getattr(tracker, "refits_unexplained_light", False))
+        # And the rates its first-light fit tries for a moving transmitter
+        # (``fit_rate_span_fovs``, :data:`MOVING_FIT_P`; 0: the still fit alone).
+        self._fit_rate = float(getattr(tracker, "fit_rate_span_fovs", 0.0))
         # And whether its searches run at the pattern's top speed (``searches_at_top_speed``:
         # a half field of view per period up to the gimbal's whole rate limit, where the
         # others' run at a quarter of it).
@@ -975,6 +1131,13 @@ class Supervisor:
             self._refitting = True
             self.state = FIT
             return False
+        if result is not None and self._fit_rate > 0.0 and lit >= MOVING_FIT_LIT:
+            moving = fit_moving_light(samples, self.table, self.n_axes, self.half_fov,
+                                      self._fit_rate * self.half_fov,
+                                      MOVING_FIT_STEP_FOVS * self.half_fov, self.qpd_table,
+                                      resolution_deg=self.fit_resolution)
+            if moving is not None and self._moving_fit_taken(result, moving):
+                result = moving
         if result is not None and lit < 0.5 * len(samples) and self._recentred < 2:
             # Only a glimpse (the search caught the transmitter at the edge of the field of
             # view): turn towards it and fit again there.
@@ -992,12 +1155,25 @@ class Supervisor:
         self._recentred = 0
         self._searched = False
         self.tracker.reset()
-        self.tracker.start_from(result.x1, result.phi_deg, result.phi_std_deg)
+        if result.rate_deg is None:
+            self.tracker.start_from(result.x1, result.phi_deg, result.phi_std_deg)
+        else:
+            self.tracker.start_from(result.x1, result.phi_deg, result.phi_std_deg,
+                                    rate_deg=result.rate_deg, rate_std_deg=result.rate_std_deg)
         for c in self.controllers:
             c.reset()
         self.state, self._dark, self._bad = TRACK, 0, 0
         self.acquired = True
         return True
+
+    def _moving_fit_taken(self, still: FitResult, moving: FitResult) -> bool:
+        """Whether the tracker starts from the moving fit of a turn rather than the still
+        one: its score better by more than the chi-square's 1 - :data:`MOVING_FIT_P` quantile
+        at one degree per axis, and its rate on some axis at least
+        :data:`MOVING_FIT_MIN_FOVS` half fields of view a period."""
+        fast = MOVING_FIT_MIN_FOVS * self.half_fov
+        return (still.score - moving.score > chi2_quantile(MOVING_FIT_P, self.n_axes)
+                and max(abs(r) for r in moving.rate_deg) >= fast)
 
     # ---- what drives the gimbal when the controllers do not -----------------------------
     def _gated_hold(self, rate_now_deg) -> list[float]:
