@@ -21,7 +21,6 @@ zoo's report half is never run (``--half tune``, or another ``--zoo-seed``).
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -29,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import loss_causes  # noqa: E402 - its command line of development cases
 import zoo  # noqa: E402 - the zoo's draw and its in-view level
 
 
@@ -107,11 +107,7 @@ def fit_table(case: dict) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--zoo-seed", type=int, default=zoo.ZOO_SEED)
-    parser.add_argument("--half", choices=("tune", "all"), default="tune")
-    parser.add_argument("--only", type=int, nargs="+", required=True)
-    args = parser.parse_args()
+    args = loss_causes.case_parser(__doc__).parse_args()
     for case in zoo.development_cases(args.zoo_seed, args.half, args.only):
         print(fit_table(case))
 

@@ -143,11 +143,19 @@ def period_table(case: dict, around: int = 3) -> str:
     return "\n".join(out)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def case_parser(doc: str) -> argparse.ArgumentParser:
+    """The command line that names development cases of the zoo (``--zoo-seed``, ``--half``
+    tune or all, never the 2026 zoo's report half alone, ``--only`` their numbers), described
+    by ``doc``'s first paragraph (``benchmarks/first_light_fits.py`` takes it too)."""
+    parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
     parser.add_argument("--zoo-seed", type=int, default=zoo.ZOO_SEED)
     parser.add_argument("--half", choices=("tune", "all"), default="tune")
     parser.add_argument("--only", type=int, nargs="+", required=True)
+    return parser
+
+
+def main() -> None:
+    parser = case_parser(__doc__)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--periods", action="store_true",
                         help="print each lost period with its neighbours")

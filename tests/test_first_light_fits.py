@@ -3,6 +3,7 @@ moving fit and which was taken, read without changing the run."""
 
 import numpy as np
 import pytest
+from test_loss_causes import _case
 
 import uwoc_mj
 
@@ -13,21 +14,9 @@ def tool(load_benchmark):
 
 
 def _table(initial_pan_deg: float) -> dict:
-    """A still 2 deg laser 5 m from a one-axis lens receiver (2.86 deg half field of view)
-    started ``initial_pan_deg`` off, 4 s."""
-    return {
-        "name": "hand", "seed": 3, "duration_s": 4.0,
-        "water": {"preset": "clear_ocean"},
-        "transmitter": {"position_m": [5.0, 0.0, 2.0], "wavelength_nm": 520.0,
-                        "beam": "gaussian", "divergence_deg": 2.0, "beam_waist_m": 1e-3,
-                        "optical_power_w": 0.1},
-        "receiver": {"optics": "lens", "focal_length_m": 0.02, "detector_diameter_m": 0.002,
-                     "spot_diameter_m": 0.0004, "aperture_diameter_m": 0.03,
-                     "axes": ["pan"], "initial_pan_deg": initial_pan_deg},
-        "channel": {"model": "physical"},
-        "estimator": {"kind": "belief"},
-        "controller": {"kind": "lqr"},
-    }
+    """tests/test_loss_causes.py's hand lens case (a still 2 deg laser 5 m from a one-axis
+    lens receiver, 2.86 deg half field of view, 4 s) started ``initial_pan_deg`` off."""
+    return _case(initial_pan_deg)["table"]
 
 
 def test_a_still_transmitters_fits_are_recorded_and_the_run_is_the_same(tool):
