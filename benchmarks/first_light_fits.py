@@ -8,10 +8,11 @@ period and time, the samples lit, the truth at the last sample (the axis's point
 per axis, deg, and the bearing's rate, deg per period: the gimbal is held through a fit, so
 omega = -(the error's change over the last period)), the still fit
 (``supervisor.fit_first_light``: phi and its score), the moving fit
-(``supervisor.fit_moving_light``, where the tracker asks for it and the turn has
-``MOVING_FIT_LIT`` lit samples: phi, the rate, its score), and which one the tracker started
-from ("moving" where the still fit's score exceeds the moving one's by more than
-``MOVING_FIT_P``'s chi-square quantile and its rate is fast, ``MOVING_FIT_MIN_FOVS``;
+(``supervisor.fit_moving_light``, where the tracker asks for it and more than
+``MOVING_FIT_LIT`` of the turn's samples are lit: phi, the rate, its score), and which one
+the tracker started from ("moving" where the still fit's score exceeds the moving one's by more than
+``MOVING_FIT_P``'s chi-square quantile and ``MOVING_FIT_F_P``'s F test, and its rate is
+fast, ``MOVING_FIT_MIN_FOVS``;
 "refit" where the turn was taken again, "recentre" where a glimpse turned the gimbal
 towards it for another, "none" where nothing was seen). The 2026
 zoo's report half is never run (``--half tune``, or another ``--zoo-seed``).
@@ -53,14 +54,14 @@ def recorded_fits(table: dict) -> tuple[list[dict], object]:
         still = (sv.fit_first_light(*args, self.qpd_table, resolution_deg=self.fit_resolution)
                  if lit else None)
         moving = None
-        if still is not None and self._fit_rate > 0.0 and lit >= sv.MOVING_FIT_LIT:
+        if still is not None and self._fit_rate > 0.0 and lit > sv.MOVING_FIT_LIT * len(samples):
             moving = sv.fit_moving_light(*args, self._fit_rate * self.half_fov,
                                          sv.MOVING_FIT_STEP_FOVS * self.half_fov,
                                          self.qpd_table, resolution_deg=self.fit_resolution)
         refits = self.refits
         started = finish(self)
         taken = ("refit" if self.refits > refits else "moving" if started and moving is not None
-                 and self._moving_fit_taken(still, moving)
+                 and self._moving_fit_taken(still, moving, samples)
                  else "still" if started else "recentre" if self.state == sv.FIT else "none")
         rows.append({"k": periods[0] - 1, "lit": lit, "samples": len(samples),
                      "still": still, "moving": moving, "taken": taken})

@@ -84,7 +84,10 @@ refused and the turn taken again with the gimbal held (:attr:`refits_unexplained
 
 Acquisition is the supervisor's (``supervisor.py``): its search and first-light fit, after
 which :meth:`BeliefTracker.start_from` lays the grid around the fit (its std at least
-:data:`START_STD_FOVS` half fields of view). Numbers in, numbers out (the tracking room):
+:data:`START_STD_FOVS` half fields of view); on a lens or a quadrant detector the fit also
+tries a transmitter moving over the turn (:attr:`BeliefTracker.fit_rate_span_fovs`,
+``supervisor.fit_moving_light``), and where that is taken the rate filters start from its
+rate (std at least :data:`START_RATE_STD_SHARE` of it). Numbers in, numbers out (the tracking room):
 degrees and control periods.
 """
 

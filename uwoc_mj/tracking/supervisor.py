@@ -114,7 +114,10 @@ FIT_MISFIT_P = 1e-3
 #: A tracker that asks for it (``fit_rate_span_fovs``, half fields of view per period: the
 #: rates the fit tries either side of 0) has its first-light turn fitted also with the
 #: transmitter moving (:func:`fit_moving_light`, its rates in steps of MOVING_FIT_STEP_FOVS
-#: half fields of view per period, at least MOVING_FIT_LIT samples lit), and starts from the
+#: half fields of view per period, more than a share MOVING_FIT_LIT of the turn's samples
+#: lit: a glimpse's few lit samples leave the rate to where on the circle they fell, zoo
+#: seed 2032's 133 took 0.16 h a period from 4 of 8 with the truth at 0.03 and fell from
+#: 0.942 to 0.782 in view), and starts from the
 #: moving fit where its score is better than the still one's by more than the chi-square's
 #: 1 - MOVING_FIT_P quantile at one degree per axis (the rate's: a still transmitter's
 #: samples pass it once in 1 / MOVING_FIT_P fits) and its rate is fast
@@ -133,8 +136,16 @@ MOVING_FIT_MIN_FOVS = 0.125
 #: (:func:`fit_moving_light`): on two axes 81 rate pairs and those the first stage leaves
 #: (25 where it is sure of the rate), not the fine grid's 1089.
 MOVING_FIT_COARSE = 4
-MOVING_FIT_LIT = 3
+MOVING_FIT_LIT = 0.5
 MOVING_FIT_P = 1e-3
+#: ... and by the F test's 1 - MOVING_FIT_F_P quantile, which does not take the samples'
+#: spread as known (:meth:`Supervisor._moving_fit_taken`): under scintillation the still
+#: fit's score is far above its chi-square and a rate passes that test by fitting the
+#: fading's pattern (zoo seed 2032's 146, a still transmitter under turbulence, took a rate
+#: of 0.27 h a period and fell from 0.995 to 0.472 in view, below the still gimbal's 1.0;
+#: its F 2.0 against the 30.8 of this quantile at (2, 3); the sways whose moving fits
+#: read them right give 43 and more, docs/zoo.md).
+MOVING_FIT_F_P = 0.01
 #: The turns of the scan a posterior gathers the light's evidence over, for the test of a
 #: move made on its word against the fading (:meth:`Supervisor._bearing_above_fading`).
 EVIDENCE_TURNS = 6.0
@@ -274,6 +285,19 @@ def chi2_quantile(p: float, dof: int) -> float:
     z = NormalDist().inv_cdf(1.0 - p)
     c = 2.0 / (9.0 * k)
     return k * (1.0 - c + z * math.sqrt(c)) ** 3
+
+
+_F_QUANTILES: dict = {}
+
+
+def f_quantile(p: float, dfn: int, dfd: int) -> float:
+    """The F distribution's upper ``p`` quantile at (``dfn``, ``dfd``) degrees of freedom,
+    x with P(X > x) = p (``scipy.special.fdtri``), kept for each it is asked with."""
+    key = (p, dfn, dfd)
+    if key not in _F_QUANTILES:
+        from scipy.special import fdtri
+        _F_QUANTILES[key] = float(fdtri(dfn, dfd, 1.0 - p))
+    return _F_QUANTILES[key]
 
 
 def _median(values: np.ndarray) -> float:
@@ -1131,12 +1155,12 @@ class Supervisor:
             self._refitting = True
             self.state = FIT
             return False
-        if result is not None and self._fit_rate > 0.0 and lit >= MOVING_FIT_LIT:
+        if result is not None and self._fit_rate > 0.0 and lit > MOVING_FIT_LIT * len(samples):
             moving = fit_moving_light(samples, self.table, self.n_axes, self.half_fov,
                                       self._fit_rate * self.half_fov,
                                       MOVING_FIT_STEP_FOVS * self.half_fov, self.qpd_table,
                                       resolution_deg=self.fit_resolution)
-            if moving is not None and self._moving_fit_taken(result, moving):
+            if moving is not None and self._moving_fit_taken(result, moving, samples):
                 result = moving
         if result is not None and lit < 0.5 * len(samples) and self._recentred < 2:
             # Only a glimpse (the search caught the transmitter at the edge of the field of
@@ -1166,14 +1190,31 @@ class Supervisor:
         self.acquired = True
         return True
 
-    def _moving_fit_taken(self, still: FitResult, moving: FitResult) -> bool:
-        """Whether the tracker starts from the moving fit of a turn rather than the still
-        one: its score better by more than the chi-square's 1 - :data:`MOVING_FIT_P` quantile
-        at one degree per axis, and its rate on some axis at least
+    def _moving_fit_taken(self, still: FitResult, moving: FitResult,
+                          samples: Sequence[FitSample]) -> bool:
+        """Whether the tracker starts from the moving fit of ``samples`` (a turn) rather
+        than the still one: its score better by more than the chi-square's 1 -
+        :data:`MOVING_FIT_P` quantile at one degree per axis; better also by more than the
+        F test's 1 - :data:`MOVING_FIT_F_P` quantile allows where the samples' spread is not
+        known (the fading's: F = (S_still - S_moving) / n over S_moving / d, n the axes, d
+        the observations, V and a quadrant's differences, less x1 and the moving fit's
+        2 n; a turn under scintillation scores both fits far above their chi-square, and
+        the rate then only fits the fading's pattern); and its rate on some axis at least
         :data:`MOVING_FIT_MIN_FOVS` half fields of view a period."""
         fast = MOVING_FIT_MIN_FOVS * self.half_fov
-        return (still.score - moving.score > chi2_quantile(MOVING_FIT_P, self.n_axes)
-                and max(abs(r) for r in moving.rate_deg) >= fast)
+        n = self.n_axes
+        if not (still.score - moving.score > chi2_quantile(MOVING_FIT_P, n)
+                and max(abs(r) for r in moving.rate_deg) >= fast):
+            return False
+        differences = sum(s.qpd is not None and s.v_d > 0.0 for s in samples) \
+            if self.qpd_table is not None else 0
+        dof = len(samples) + n * differences - 1 - 2 * n
+        if dof <= 0:
+            return False
+        if moving.score <= 0.0:
+            return True
+        return (still.score - moving.score) / n > f_quantile(MOVING_FIT_F_P, n, dof) * (
+            moving.score / dof)
 
     # ---- what drives the gimbal when the controllers do not -----------------------------
     def _gated_hold(self, rate_now_deg) -> list[float]:
