@@ -123,3 +123,57 @@ def test_the_moving_fits_best_score_is_the_brute_force_one(n_axes):
     rates = step * np.arange(-3, 4)
     score, _ = _brute_force(samples, table, n_axes, axis, rates)
     assert moving.score == pytest.approx(score, rel=1e-9, abs=1e-12)
+
+
+def _supervisor(half_fov_deg=1.0):
+    """A two-axis belief and its supervisor on the test lens (for the decision's numbers:
+    the table, the axes, the half field of view, the rates the belief asks for)."""
+    from uwoc_mj.tracking.belief import BeliefTracker
+    from uwoc_mj.tracking.supervisor import Supervisor
+    from uwoc_mj.tracking.trackers import make_tracker_controllers
+
+    g = _lens(half_fov_deg)
+    tracker = BeliefTracker(n_axes=2, half_fov_deg=half_fov_deg, response=g, scan_reach_deg=5.0)
+    return Supervisor(tracker, make_tracker_controllers(tracker), None, n_axes=2,
+                      half_fov_deg=half_fov_deg, response=g, rate_limit_deg=27.5,
+                      search_after_periods=20, fit_periods=8, fit_at_start=True), g
+
+
+def _decide(sup, samples):
+    args = (samples, sup.table, 2, sup.half_fov)
+    still = fit_first_light(*args)
+    moving = fit_moving_light(*args, sup._fit_rate * sup.half_fov,
+                              supervisor.MOVING_FIT_STEP_FOVS * sup.half_fov)
+    return sup._moving_fit_taken(still, moving, samples), still, moving
+
+
+def test_a_fast_rate_is_taken_a_slow_one_and_the_fadings_pattern_are_not():
+    sup, g = _supervisor()
+    assert sup._fit_rate == pytest.approx(0.4)  # the belief on a lens asks for the moving fit
+    rng = np.random.default_rng(11)
+    # A sway at 0.2 h a period, well over the bound and read from a clean turn: taken.
+    fast = _moving_samples((-0.6, 0.1), (0.2, 0.05), 40.0, g, 0.8, noise=0.05, rng=rng)
+    assert _decide(sup, fast)[0]
+    # A motion at 0.11 h a period, read as such and past the chi-square's test, but under
+    # MOVING_FIT_MIN_FOVS (the half field of view is 1 deg): the still fit stands.
+    slow = _moving_samples((-0.6, 0.1), (0.11, 0.0), 40.0, g, 0.8, noise=0.05, rng=rng)
+    taken, still, moving = _decide(sup, slow)
+    assert not taken and still.score - moving.score > chi2_quantile(supervisor.MOVING_FIT_P, 2)
+    assert max(abs(r) for r in moving.rate_deg) < supervisor.MOVING_FIT_MIN_FOVS
+    # A still transmitter under strong log-normal fading (sigma of log V 0.5, fresh every
+    # sample): the chi-square's test, which takes the spread as the noise's and the 5 %
+    # model error's, passes a fast rate in many turns (10 of 20 here); the F test, which
+    # does not take the spread as known, refuses them all.
+    chi2_only, taken = 0, 0
+    for _ in range(20):
+        phi = rng.uniform(-0.3, 0.3, size=2)
+        samples = _moving_samples(phi, (0.0, 0.0), 40.0, g, 0.8, rng=rng)
+        samples = [FitSample(v_d=s.v_d * math.exp(0.5 * rng.standard_normal()),
+                             psi_deg=s.psi_deg, gimbal_deg=s.gimbal_deg, qpd=None,
+                             variance=s.variance) for s in samples]
+        ok, still, moving = _decide(sup, samples)
+        fast_rate = max(abs(r) for r in moving.rate_deg) >= supervisor.MOVING_FIT_MIN_FOVS
+        chi2_only += fast_rate and still.score - moving.score > chi2_quantile(
+            supervisor.MOVING_FIT_P, 2)
+        taken += ok
+    assert chi2_only >= 5 and taken == 0
