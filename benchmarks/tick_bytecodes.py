@@ -29,9 +29,10 @@ TICK_MODULES = ("sim/end.py", "sim/loop.py", "sim/trace.py", "sim/servo_command.
                 "sim/gimbal.py", "sim/occluders.py", "sim/transceiver.py", "optics/channel.py")
 
 
-def count(name: str, duration_s: float, skip_s: float = 0.0) -> tuple[int, collections.Counter]:
-    """(ticks counted, bytecodes by module) of one run of scenario ``name``, over its ticks
-    after the first ``skip_s`` seconds."""
+def count(name: str, duration_s: float, skip_s: float = 0.0, functions: bool = False
+          ) -> tuple[int, collections.Counter]:
+    """(ticks counted, bytecodes by module, or by function with ``functions``) of one run of
+    scenario ``name``, over its ticks after the first ``skip_s`` seconds."""
     s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"), duration_s=duration_s,
                           where=name)
     loop = Run(s).loop
@@ -40,8 +41,9 @@ def count(name: str, duration_s: float, skip_s: float = 0.0) -> tuple[int, colle
 
     def local(frame, event, arg):
         if event == "opcode":
-            path = frame.f_code.co_filename
-            ops[path.split("uwoc_mj/")[-1].split("site-packages/")[-1]] += 1
+            code = frame.f_code
+            path = code.co_filename.split("uwoc_mj/")[-1].split("site-packages/")[-1]
+            ops[f"{path}:{code.co_qualname}" if functions else path] += 1
         return local
 
     def start(frame, event, arg):
@@ -73,6 +75,8 @@ def main() -> None:
     p.add_argument("--duration-s", type=float, default=5.0)
     p.add_argument("--skip-s", type=float, default=0.0,
                    help="count only the ticks after this many seconds (default: all)")
+    p.add_argument("--functions", type=int, default=0, metavar="N",
+                   help="also list the N functions that execute most (module:qualname)")
     p.add_argument("names", nargs="*")
     args = p.parse_args()
     for name in args.names or shipped_scenarios():
@@ -81,6 +85,10 @@ def main() -> None:
         tick = sum(v for k, v in ops.items() if k in TICK_MODULES) / ticks
         top = ", ".join(f"{k} {v / ticks:.0f}" for k, v in ops.most_common(6))
         print(f"{name}: {total:.0f} bytecodes a tick, {tick:.0f} in the tick's modules; {top}")
+        if args.functions:
+            ticks, ops = count(name, args.duration_s, args.skip_s, functions=True)
+            for k, v in ops.most_common(args.functions):
+                print(f"    {v / ticks:7.1f}  {k}")
 
 
 if __name__ == "__main__":

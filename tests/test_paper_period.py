@@ -489,3 +489,196 @@ def test_a_replaced_linear_range_method_turns_the_quadrant_s_compiled_period_off
         end.begin()
         sup = end.pointing.supervisor
     assert sup.compiled_period is None
+
+
+def test_the_lock_states_period_c_reads_are_the_supervisor_s():
+    """period.c's TRACK and HELD (lock_states.h) are supervisor.py's: the compiled period
+    takes a held state back and writes TRACK by those numbers."""
+    from uwoc_mj.tracking.supervisor import HELD, TRACK
+
+    assert kalman_native.lock_states() == (TRACK, HELD)
+
+
+def test_the_compiled_as_defined_answers_as_the_python_one(monkeypatch):
+    """period.c's as_defined against supervisor.py's Python reference: functions, a
+    property, a static method, inherited ones, one replaced on the class, one set on the
+    object, a name the class lacks, an object without a __dict__, a name that is no
+    string (both refuse it)."""
+    from uwoc_mj.tracking import supervisor as module
+
+    compiled = kalman_native.compiled_as_defined()
+    assert module.as_defined is compiled
+
+    class Base:
+        def f(self):
+            return 1
+
+        @property
+        def p(self):
+            return 2
+
+        @staticmethod
+        def s():
+            return 3
+
+    class Child(Base):
+        def g(self):
+            return 4
+
+    class Slots:
+        __slots__ = ("a",)
+
+        def f(self):
+            return 5
+
+    methods = {name: getattr(Child, name) for name in ("f", "p", "s", "g")}
+    obj = Child()
+    cases = [(obj, methods), (obj, {"f": Base.f, "missing": Base.f}), (Slots(), {"f": Slots.f}),
+             (Slots(), {"f": Base.f}), (obj, {}), (obj, {"f": Child.g})]
+    answers = [module.as_defined_python(o, m) for o, m in cases]
+    assert [compiled(o, m) for o, m in cases] == answers == [True, False, True, False, True,
+                                                              False]
+    obj.g = lambda: 0  # set on the object
+    assert compiled(obj, methods) is module.as_defined_python(obj, methods) is False
+    del obj.g
+    monkeypatch.setattr(Child, "s", staticmethod(lambda: 0))  # replaced on the class
+    assert compiled(obj, methods) is module.as_defined_python(obj, methods) is False
+    monkeypatch.undo()
+    assert compiled(obj, methods) is True
+    for check in (compiled, module.as_defined_python):
+        with pytest.raises(TypeError):
+            check(obj, {1: Base.f})
+
+
+#: The kernel's outcomes forced onto the quadrant tracker's period k (k % 9), on both twins
+#: alike: the compiled step's bookkeeping of each (quadrant_own_step) against _step's.
+_FORCED = {2: "rejected", 4: "singular", 6: "no rows", 8: "not floats"}
+
+
+def _forcing(native, periods):
+    """The Kalman functions ``native`` with quadrant_step (index 8) replaced by a call that
+    returns the kernel's own result with its status forced as :data:`_FORCED` says for the
+    period ``periods[0]`` (None for "not floats": the methods' path), counting its calls by
+    outcome in ``periods[1]``."""
+    step = native[8]
+    codes = {"rejected": kalman_native.REJECTED, "singular": kalman_native.SINGULAR,
+             "no rows": kalman_native.NO_ROWS}
+
+    def forced(*args):
+        what = _FORCED.get(periods[0] % 9)
+        periods[1][what] += 1
+        if what == "not floats":
+            return None
+        got = step(*args)
+        return got if what is None else (codes[what],) + got[1:]
+
+    return native[:8] + (forced,) + native[9:]
+
+
+@pytest.mark.parametrize("variant", ["shipped", "gated", "no sum", "fading ignored",
+                                     "fading told"])
+def test_the_compiled_quadrant_step_keeps_the_python_step_s_numbers_and_state(variant):
+    """period.c's quadrant_own_step (QuadrantKF.step's one call, its bookkeeping, the
+    fading estimate and the export, with the supervisor's views) against the tracker's
+    Python methods, on 12 s of reacquire's recorded inputs and on their differences
+    dropped every fifth period: every tick, u, next scan and tracker state the same, through
+    each outcome of the kernel (an update taken, rejected by the gate, a singular S, no rows,
+    inputs not floats), with the fading estimated, told or ignored, the sum read or not;
+    and the compiled step runs no Python method of the tracker where it takes the period."""
+    import sys
+
+    from uwoc_mj.tracking.fading import FadingVarianceEstimator
+
+    compiled, reference = _twins("quadrant", 20.0)
+    periods = [0, collections.Counter()]
+    for sup in (compiled, reference):
+        tracker = sup.tracker
+        tracker._native = _forcing(tracker._native, periods)
+        if variant == "gated":
+            tracker.gate = 3.0
+        elif variant == "no sum":
+            tracker.use_sum = False
+        elif variant == "fading ignored":
+            tracker._fading_est = None
+        elif variant == "fading told":
+            tracker._fading_est, tracker._fading_told = None, 0.02
+        assert (tracker._fading_est is None) == variant.startswith("fading")
+        if tracker._fading_est is not None:
+            assert type(tracker._fading_est) is FadingVarianceEstimator
+    from uwoc_mj.tracking.quadrant import _ESTIMATOR_METHODS, _STEP_METHODS
+
+    own = (compiled.tracker, compiled.tracker._fading_est)
+    names = {"tolist"} | set(_STEP_METHODS) | set(_ESTIMATOR_METHODS)
+    calls = [0]
+
+    def profiled(frame, event, arg):  # the compiled twin's step's Python methods
+        if event == "call" and frame.f_code.co_name in names and any(
+                frame.f_locals.get("self") is o for o in own if o is not None):
+            calls[0] += 1
+
+    taken, ran = collections.Counter(), collections.Counter()
+    recorded = _recorded("quadrant", 12.0, 0.0)
+    for k, (args, rate_now, k_next) in enumerate(recorded):
+        periods[0] = k
+        if k % 5 == 3 and args[0].qpd is not None:  # no quadrant sample: the sum alone
+            args = (args[0]._replace(qpd=None),) + args[1:]
+        declined, calls[0] = taken["declined"], 0
+        sys.setprofile(profiled)
+        try:
+            _replayed(compiled, reference, k, args, rate_now, k_next, taken)
+        finally:
+            sys.setprofile(None)
+        if taken["declined"] == declined:  # the compiled period took it
+            ran[_FORCED.get(k % 9, "taken"), calls[0] > 0] += 1
+    assert taken["whole"] > 80, taken
+    assert min(periods[1][what] for what in _FORCED.values()) >= 8, periods[1]
+    # The methods the compiled step stands in for ran only where it left the period to
+    # them: inputs not floats (the fits and coasting the compiled period declines).
+    assert ran["not floats", True] >= 8 and not ran["not floats", False], ran
+    assert ran["taken", False] > 40 and ran["rejected", False] >= 8, ran
+    assert not any(ran[what, True] for what in ("taken", "rejected", "singular", "no rows"))
+
+
+@pytest.mark.parametrize("owner, name", [
+    ("tracker", "_after_measure"), ("tracker", "_learn_fading"), ("QuadrantKF", "_step"),
+    ("QuadrantKF", "_x_floats_of"), ("BearingEKF", "_kernel_status"),
+    ("FadingVarianceEstimator", "update"), ("estimator", "update")])
+def test_a_replaced_quadrant_method_has_the_compiled_period_call_the_step(owner, name,
+                                                                        monkeypatch):
+    """A method the compiled quadrant step does the work of, replaced on the tracker, its
+    fading estimator or a class after the supervisor was made: the compiled period calls the
+    tracker's step (the recording sees every period's call) and its numbers are the
+    reference's."""
+    from uwoc_mj.tracking.bearing_ekf import BearingEKF
+    from uwoc_mj.tracking.fading import FadingVarianceEstimator
+    from uwoc_mj.tracking.quadrant import QuadrantKF
+
+    compiled, reference = _twins("quadrant", 20.0)
+    seen = collections.Counter()
+    classes = {"QuadrantKF": QuadrantKF, "BearingEKF": BearingEKF,
+               "FadingVarianceEstimator": FadingVarianceEstimator}
+
+    def recording(original, counted):
+        def wrapper(*a, **k):
+            seen[name] += counted
+            return original(*a, **k)
+        return wrapper
+
+    if owner in classes:  # replaced on the class: the compiled twin's calls counted
+        original = getattr(classes[owner], name)
+        mine = (compiled.tracker, compiled.tracker._fading_est)
+
+        def on_class(self, *a, **k):
+            seen[name] += any(self is o for o in mine)
+            return original(self, *a, **k)
+        monkeypatch.setattr(classes[owner], name, on_class)
+    else:  # set on each twin's object alike (their states compared), the compiled one's counted
+        for sup, counted in ((compiled, 1), (reference, 0)):
+            target = sup.tracker if owner == "tracker" else sup.tracker._fading_est
+            monkeypatch.setattr(target, name, recording(getattr(target, name), counted),
+                                raising=False)
+    taken = collections.Counter()
+    for k, (args, rate_now, k_next) in enumerate(_recorded("quadrant", 6.0, 0.0)):
+        _replayed(compiled, reference, k, args, rate_now, k_next, taken)
+    # Every period the compiled call took ran the step's Python methods.
+    assert taken["whole"] > 40 and seen[name] >= taken["whole"], (taken, seen)

@@ -66,7 +66,9 @@
     with the tick, MuJoCo's own mj_step1, mj_step2 and mj_step called from C (stepper.c);
     step_across(handle, tick, loop): the rest of a period, then the next tick's step (the
     Gymnasium task's step, stepper.c);
-    mujoco_version: mjVERSION_HEADER of the MuJoCo headers stepper.c was compiled against.
+    mujoco_version: mjVERSION_HEADER of the MuJoCo headers stepper.c was compiled against;
+    version: UWOC_TICK_VERSION, the functions above and their arguments (tick_native.py's
+    VERSION, checked once when the module loads).
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -74,6 +76,11 @@
 #include <string.h>
 #include "../py_buffer.h"
 #include "../py_math.h"
+
+/* This module's functions and their arguments: raised with each one added or changed, so
+   that a module built from an older tick_module.c is not loaded (tick_native.py's VERSION
+   must be the same). */
+#define UWOC_TICK_VERSION 2
 
 int uwoc_servo_layout(void);
 int uwoc_servo_n_params(void);
@@ -1306,7 +1313,8 @@ PyMODINIT_FUNC PyInit__tick(void) {
   if (m == NULL) return NULL;
   if (PyModule_AddIntConstant(m, "layout", uwoc_servo_layout()) < 0 ||
       PyModule_AddIntConstant(m, "n_params", uwoc_servo_n_params()) < 0 ||
-      PyModule_AddIntConstant(m, "mujoco_version", uwoc_stepper_mujoco_version()) < 0) {
+      PyModule_AddIntConstant(m, "mujoco_version", uwoc_stepper_mujoco_version()) < 0 ||
+      PyModule_AddIntConstant(m, "version", UWOC_TICK_VERSION) < 0) {
     Py_DECREF(m);
     return NULL;
   }

@@ -41,14 +41,19 @@ MODULE = "uwoc_mj.sim._tick"
 #: servo_command.c's layout (uwoc_servo_layout) and its count of the stage's numbers.
 LAYOUT = 1
 N_PARAMS = 8
+#: tick_module.c's UWOC_TICK_VERSION: its functions and their arguments (rows, path,
+#: step_period, step_across and the rest), checked once when the module loads, so that no
+#: function needs its own test of whether the build has it.
+VERSION = 2
 
 _loaded: dict[str, object] = {}
 
 
 def module():
     """The compiled module, or None when it is not built or was built from another
-    servo_command.c (loaded once)."""
-    return optional_extension(_loaded, MODULE, {"layout": LAYOUT, "n_params": N_PARAMS})
+    servo_command.c or tick_module.c (loaded once)."""
+    return optional_extension(_loaded, MODULE, {"layout": LAYOUT, "n_params": N_PARAMS,
+                                                "version": VERSION})
 
 
 def hold(array, writable: bool = True):
@@ -93,8 +98,6 @@ class Rows:
 
     def __init__(self, data) -> None:
         found = module()
-        if found is not None and not hasattr(found, "rows"):  # built before the cursor
-            found = None
         self.data = data
         self.cursor = None if found is None else found.rows(data)
         self.seek = None if found is None else found.seek
@@ -119,8 +122,7 @@ def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None]
     :class:`~uwoc_mj.motion.drift.PathDrift`; else None. Call after
     ``drift.begin(data)`` (its views of ``data``)."""
     found = module()
-    if found is None or type(drift) not in (SwayDrift, WavesDrift, PathDrift) or (
-            type(drift) is PathDrift and not hasattr(found, "path")):  # built before path
+    if found is None or type(drift) not in (SwayDrift, WavesDrift, PathDrift):
         return None
     terms = drift.ideal_terms()
     if terms is None:
@@ -174,8 +176,7 @@ def period_stepper(model: mujoco.MjModel, data: mujoco.MjData, steps: int, switc
     headers, or MuJoCo's functions are not found (``optics/channel_native.py``): the loop
     then steps through the binding (the same physics)."""
     found = module()
-    if (found is None or not hasattr(found, "step_period")
-            or getattr(found, "mujoco_version", None) != mujoco.mj_version()):
+    if found is None or found.mujoco_version != mujoco.mj_version():
         return None
     addresses = [mujoco_address(name) for name in _STEPPER_FUNCTIONS]
     if None in addresses:
@@ -191,10 +192,9 @@ def across_stepper(whole) -> Callable[[Callable[[], None], object], None] | None
     ``step_across``: the period's physics steps after its tick, the second Goal Velocities
     as ``step_between_ticks`` sends them, then mj_step1, ``tick()``, mj_step2), on the world
     ``whole`` (a :func:`period_stepper`) was bound to; None when ``whole`` is not one (None,
-    or a caller's stand-in) or the module has no ``step_across``."""
+    or a caller's stand-in)."""
     found = module()
     if (not isinstance(whole, functools.partial) or found is None
-            or whole.func is not getattr(found, "step_period", None)
-            or not hasattr(found, "step_across")):
+            or whole.func is not found.step_period):
         return None
     return functools.partial(found.step_across, *whole.args)

@@ -18,6 +18,7 @@
 #include <stdarg.h>
 #include <string.h>
 #include "../py_buffer.h"
+#include "lock_states.h"
 
 int uwoc_kalman_layout(void);
 int uwoc_kalman_max_n(void);
@@ -69,6 +70,8 @@ int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z,
 
 /* period.c: the paper tracker's tracking period whole (supervisor included). */
 PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
+/* period.c: supervisor.py's as_defined. */
+PyObject* uwoc_as_defined(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
 
 #define MAX_VALUES 96
 #define UWOC_MIX_MAX 6
@@ -989,6 +992,8 @@ static PyMethodDef methods[] = {
    "One period of the target-motion IMM: mixing, the models' periods, mu, the combination."},
   {"circular_step", (PyCFunction)(void (*)(void))circular_step, METH_FASTCALL,
    "One period of the circular scan's filter: Q's gain entry, predict, eq. 6, the update."},
+  {"as_defined", (PyCFunction)(void (*)(void))uwoc_as_defined, METH_FASTCALL,
+   "as_defined(obj, methods) -> bool: supervisor.py's as_defined (period.c)."},
   {"paper_period", (PyCFunction)(void (*)(void))uwoc_paper_period, METH_FASTCALL,
    "The paper tracker's steady tracking period on one axis, supervisor included (period.c)."},
   {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
@@ -1012,7 +1017,9 @@ PyMODINIT_FUNC PyInit__kalman(void) {
   if (mod == NULL) return NULL;
   if (PyModule_AddIntConstant(mod, "layout", uwoc_kalman_layout()) < 0 ||
       PyModule_AddIntConstant(mod, "max_n", uwoc_kalman_max_n()) < 0 ||
-      PyModule_AddIntConstant(mod, "max_m", uwoc_kalman_max_m()) < 0) {
+      PyModule_AddIntConstant(mod, "max_m", uwoc_kalman_max_m()) < 0 ||
+      PyModule_AddIntConstant(mod, "TRACK_STATE", UWOC_LOCK_TRACK) < 0 ||
+      PyModule_AddIntConstant(mod, "HELD_STATE", UWOC_LOCK_HELD) < 0) {
     Py_DECREF(mod);
     return NULL;
   }

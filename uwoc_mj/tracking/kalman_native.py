@@ -27,7 +27,7 @@ from uwoc_mj.resources import (
 #: The extension module built from kalman.c.
 MODULE = "uwoc_mj.tracking._kalman"
 #: kalman.c's argument layout (uwoc_kalman_layout).
-LAYOUT = 11
+LAYOUT = 12
 #: What the compiled kernel is called where an engine or kernel is chosen.
 COMPILED = "c"
 #: What the shipped filters' engines are called: the kernel, and numpy's reference.
@@ -70,21 +70,36 @@ def functions():
 def paper_period():
     """``period.c``'s ``paper_period`` (the paper tracker's tracking period whole, the
     supervisor's steady path included: ``supervisor.py``; around another kind's own step,
-    :func:`steady_period`), or None where the module is not built or was built without it
-    (the Python methods then, the same numbers)."""
+    :func:`steady_period`), or None where the module is not built (the Python methods then,
+    the same numbers)."""
+    return None if missing() is not None else _module().paper_period
+
+
+def steady_period(tracker, own_step: tuple | None = None):
+    """(``paper_period``, ``tracker``, None, None, None, ``own_step``): the supervisor's
+    steady period in one call around a tracker's own ``step`` (called from it as
+    ``Supervisor.tick`` calls it, then ``Supervisor._views``), for a kind without a
+    posterior's own tests of a move (``TrackerKind.compiled_period``;
+    ``Supervisor._compiled_plan`` decides where it applies); ``own_step``: the constants of
+    ``period.c``'s compiled stand-in for that step and those views (the quadrant tracker's,
+    ``QuadrantKF.compiled_period``), else None. None where :func:`paper_period` is."""
+    function = paper_period()
+    return None if function is None else (function, tracker, None, None, None, own_step)
+
+
+def compiled_as_defined():
+    """``period.c``'s ``as_defined`` (``supervisor.as_defined``'s test in one call, held to
+    it by tests/test_paper_period.py), or None where the module is not built."""
+    return None if missing() is not None else _module().as_defined
+
+
+def lock_states() -> tuple[int, int] | None:
+    """(TRACK, HELD) as ``period.c`` has them (``lock_states.h``), or None where the module
+    is not built."""
     if missing() is not None:
         return None
-    return getattr(_module(), "paper_period", None)
-
-
-def steady_period(tracker):
-    """(``paper_period``, ``tracker``, None, None, None): the supervisor's steady period in
-    one call around a tracker's own ``step`` (called from it as ``Supervisor.tick`` calls
-    it, then ``Supervisor._views``), for a kind without a posterior's own tests of a move
-    (``TrackerKind.compiled_period``; ``Supervisor._compiled_plan`` decides where it
-    applies); None where :func:`paper_period` is."""
-    function = paper_period()
-    return None if function is None else (function, tracker, None, None, None)
+    found = _module()
+    return found.TRACK_STATE, found.HELD_STATE
 
 
 def hold(array, writable: bool = True):

@@ -34,6 +34,7 @@
 #include <Python.h>
 #include <math.h>
 #include "../py_math.h"
+#include "lock_states.h"
 
 int uwoc_kalman_paper_step(double* x, double* P, const double* F, const double* B,
                            const double* Q, const double* R, double u, double psi,
@@ -58,7 +59,13 @@ enum {
   A_JJ, A_RESIDUALS, A_SQUARES, A_CONSTANTS, A_D1, A_DM, A_LAG, A_PRIOR_WEIGHT,
   A_DM_PRIOR_WEIGHT, A_D1_PRIOR, A_DM_PRIOR, A_MEASURED_WEIGHT, A_GAIN, A_INDICES, A_RESET,
   A_COPY, A_ALPHA_, A_SCAN_SEQUENCE, A_SCAN_TABLE, A_SCAN_DEG, A_HELD_FROM, A_STEP, A_VIEWS,
-  A_OBSERVE_IN_ONE_CALL, A_OBSERVE, A_SIGNS, A_OMEGA, A_LEVEL, A_EDGE_DEG, A_HALF_FOV_DEG, A_N
+  A_OBSERVE_IN_ONE_CALL, A_OBSERVE, A_SIGNS, A_OMEGA, A_LEVEL, A_EDGE_DEG, A_HALF_FOV_DEG,
+  /* the quadrant tracker's own step (quadrant_own_step) */
+  A_NATIVE, A_STEP_IN_ONE_CALL, A_MEASURE_IN_ONE_CALL, A_RESPONSES, A_GAIN_UNKNOWN,
+  A_FADING_EST, A_FADING_TOLD, A_N_AXES, A_Q_GAIN, A_Q_GAIN_RELATIVE, A_F, A_G, A_Q_NOW,
+  A_RATE_LIMIT_DEG, A_Z, A_SATURATED, A_I_PHI, A_USE_SUM, A_R, A_R_QPD, A_SATURATION_LEVEL,
+  A_EDGE_Y, A_EDGE_R, A_LOG_LIKELIHOOD, A_LIKELIHOOD_OF, A_G_PREV, A_G_NEXT,
+  A_LAST_INNOVATION, A_NIS_DIM, A_TOLIST, A_X_FROM_Z, A_AXIS_OF_X, A_N
 };
 static const char* const NAMES[A_N] = {
   "state", "parked", "_unscanned", "_scanned", "fit_periods", "_gimbal_now", "_since_lit",
@@ -72,6 +79,11 @@ static const char* const NAMES[A_N] = {
   "reset", "copy", "_alpha", "scan_sequence", "_scan_table", "scan_deg", "_held_from", "step",
   "_views", "observe_in_one_call", "observe", "signs", "_omega", "level", "edge_deg",
   "half_fov_deg",
+  "_native", "step_in_one_call", "measure_in_one_call", "_responses", "_gain_unknown",
+  "_fading_est", "_fading_told", "n_axes", "_q_gain", "_q_gain_relative", "F", "G", "_q_now",
+  "rate_limit_deg", "z", "_saturated", "_i_phi", "use_sum", "r", "r_qpd", "saturation_level",
+  "_edge_y", "_edge_r", "_log_likelihood", "_likelihood_of", "_g_prev", "_g_next",
+  "last_innovation", "nis_dim", "tolist", "_x_from_z", "_axis_of_x",
 };
 static PyObject* name[A_N];
 
@@ -209,7 +221,8 @@ static PyObject* decided(PyObject* tick, PyObject* u, PyObject* scan) {
 enum {
   P_TRACKER, P_EKF, P_KF, P_ESTIMATOR, P_FADING, P_FADING_KERNEL, P_LIGHT, P_WINDOW, P_SUMS,
   P_XS, P_YS, P_CONTROLLER, P_TICK, P_CONTROL, P_HOLD, P_MAX_REJECTIONS, P_EVIDENCE_TURNS,
-  P_CONTROLLER_TILT, P_HYPOT, P_RANGE, P_RANGE_OBSERVE, P_STEP, P_GROWTH, P_DELAY, P_N
+  P_CONTROLLER_TILT, P_HYPOT, P_RANGE, P_RANGE_OBSERVE, P_STEP, P_GROWTH, P_DELAY, P_OWN_STEP,
+  P_N
 };
 
 /* supervisor.py's _sample_light for a sample with signal (TRACK, not clipped). */
@@ -652,7 +665,8 @@ static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int 
     return 0;
   long state;
   if (!get_l(sup, A_STATE, &state)) return -1;
-  if (state == 4) { /* HELD: the last period's gated hold; the state it was held in, as tick() */
+  if (state == UWOC_LOCK_HELD) { /* the last period's gated hold: the state it was held in,
+                                    as tick() */
     PyObject* from = PyObject_GetAttr(sup, name[A_HELD_FROM]);
     if (from == NULL || !set_o(sup, A_STATE, from)) {
       Py_XDECREF(from);
@@ -662,7 +676,7 @@ static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int 
     Py_DECREF(from);
     if (state == -1 && PyErr_Occurred()) return -1;
   }
-  if (state != 0) return 0; /* TRACK */
+  if (state != UWOC_LOCK_TRACK) return 0;
   const int parked = get_b(sup, A_PARKED);
   if (parked) return parked < 0 ? -1 : 0;
   PyObject *ekf = plan[P_EKF], *kf = plan[P_KF];
@@ -904,6 +918,304 @@ static PyObject* moved(PyObject* sup, PyObject* const* plan, PyObject* tick, con
   return decided(tick, us, scan);
 }
 
+/* supervisor.py's as_defined_python(obj, methods) (methods a dict of names to the functions
+   obj's class defines them as): getattr(type(obj), name, None) that very object for each
+   name, and none in obj's own __dict__ (Python's getattr(obj, "__dict__") makes it, as this
+   does). 1, 0, or -1 with the error set. */
+static int defined_as(PyObject* obj, PyObject* methods) {
+  if (!PyDict_Check(methods)) {
+    PyErr_SetString(PyExc_TypeError, "as_defined: methods must be a dict");
+    return -1;
+  }
+  PyObject** own = _PyObject_GetDictPtr(obj);
+  PyObject* dict = own == NULL ? NULL : *own;
+  PyTypeObject* type = Py_TYPE(obj);
+  Py_ssize_t pos = 0;
+  PyObject *key, *function;
+  while (PyDict_Next(methods, &pos, &key, &function)) {
+    PyObject* found = PyObject_GetAttr((PyObject*)type, key);
+    if (found == NULL) {
+      if (!PyErr_ExceptionMatches(PyExc_AttributeError)) return -1;
+      PyErr_Clear(); /* getattr(cls, name, None): None, not the function */
+      return 0;
+    }
+    Py_DECREF(found); /* the class keeps it (compared by identity only) */
+    if (found != function) return 0;
+    if (dict != NULL) {
+      const int has = PyDict_Contains(dict, key);
+      if (has) return has < 0 ? -1 : 0;
+    }
+  }
+  return 1;
+}
+
+PyObject* uwoc_as_defined(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 2) {
+    PyErr_SetString(PyExc_TypeError, "as_defined(obj, methods)");
+    return NULL;
+  }
+  const int got = defined_as(args[0], args[1]);
+  if (got < 0) return NULL;
+  return PyBool_FromLong(got);
+}
+
+/* The quadrant tracker's own step's constants (quadrant.py's QuadrantKF.compiled_period, in
+   its order). */
+enum {
+  S_METHODS, S_ESTIMATOR_TYPE, S_ESTIMATOR_METHODS, S_ARRAY, S_MODEL_VARIANCE, S_DEG,
+  S_MAX_REJECTIONS, S_NO_ROWS, S_SINGULAR, S_REJECTED, S_N
+};
+
+/* The tracker's attributes _step passes its kernel, in quadrant_step's order of arguments
+   (the reading's and the computed ones left out: NONE). */
+#define NONE (-1)
+static const int STEP_ARGS[30] = {
+  A_N_AXES, A_STARTED, A_Q_GAIN, A_Q_GAIN_RELATIVE, A_F, A_G, A_Q_NOW, NONE, NONE,
+  A_RATE_LIMIT_DEG, A_Z, A_P, A_SATURATED, A_I_PHI, NONE, NONE, NONE, NONE, A_USE_SUM,
+  A_RESPONSES, A_R, A_R_QPD, NONE, A_SATURATION_LEVEL, A_EDGE_DEG, A_EDGE_Y, A_EDGE_R, NONE,
+  NONE, NONE,
+};
+
+/* a - b of two floats (Python's float subtraction; another number's through PyNumber). */
+static PyObject* minus(PyObject* a, PyObject* b) {
+  if (PyFloat_CheckExact(a) && PyFloat_CheckExact(b))
+    return PyFloat_FromDouble(PyFloat_AS_DOUBLE(a) - PyFloat_AS_DOUBLE(b));
+  return PyNumber_Subtract(a, b);
+}
+
+/* quadrant.py's QuadrantKF.step(reading, applied_u) on its one-call path (_step: the kernel's
+   quadrant_step, then _after_measure, _kernel_status, _learn_fading and
+   FadingVarianceEstimator.update; the export x, _x_floats_of's operations) and
+   Supervisor._views(x) (axis_floats on x's floats), where the tracker's and its estimator's
+   methods are those the constants name (as_defined, each period) and _step would take its
+   one call. 1 with *x and *views (views None where an entry of x is not finite), 0 not this
+   path (nothing changed: the caller calls the methods), -1 an error. */
+static int quadrant_own_step(PyObject* const* plan, PyObject* reading, PyObject* applied_u,
+                             int axes, PyObject** x_out, PyObject** views_out) {
+  PyObject* const* spec = &PyTuple_GET_ITEM(plan[P_OWN_STEP], 0);
+  PyObject* tracker = plan[P_TRACKER];
+  PyObject* args[30] = {NULL};
+  PyObject *est = NULL, *native = NULL, *got = NULL, *fading = NULL, *gate = NULL;
+  int result = -1, t;
+  if ((t = defined_as(tracker, spec[S_METHODS])) <= 0) return t;
+  if ((est = PyObject_GetAttr(tracker, name[A_FADING_EST])) == NULL) return -1;
+  if (est != Py_None && ((PyObject*)Py_TYPE(est) != spec[S_ESTIMATOR_TYPE] ||
+                         (t = defined_as(est, spec[S_ESTIMATOR_METHODS])) <= 0)) {
+    result = est == Py_None || (PyObject*)Py_TYPE(est) != spec[S_ESTIMATOR_TYPE] ? 0 : t;
+    goto done;
+  }
+  /* _step's test of its one call: the kernel, both one-call switches, the responses the
+     kernel takes, x1 known */
+  if ((native = PyObject_GetAttr(tracker, name[A_NATIVE])) == NULL) goto done;
+  if (native == Py_None || !PyTuple_Check(native) || PyTuple_GET_SIZE(native) < 9) {
+    result = 0;
+    goto done;
+  }
+  {
+    const int switches[3] = {A_STEP_IN_ONE_CALL, A_MEASURE_IN_ONE_CALL, A_GAIN_UNKNOWN};
+    for (int k = 0; k < 3; k++) {
+      if ((t = get_b(tracker, switches[k])) < 0) goto done;
+      if (t == (k == 2)) {
+        result = 0;
+        goto done;
+      }
+    }
+  }
+  for (int k = 0; k < 30; k++) {
+    if (STEP_ARGS[k] != NONE && (args[k] = PyObject_GetAttr(tracker, name[STEP_ARGS[k]])) == NULL)
+      goto done;
+  }
+  if (args[19] == Py_None) { /* _responses None: a sum the kernel cannot take */
+    result = 0;
+    goto done;
+  }
+  /* gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0 */
+  {
+    PyObject* own_gate = PyObject_GetAttr(tracker, name[A_GATE]);
+    if (own_gate == NULL) goto done;
+    int take = PyObject_IsTrue(own_gate);
+    if (take > 0) {
+      PyObject* rejections = PyObject_GetAttr(tracker, name[A_REJECTIONS]);
+      take = rejections == NULL ? -1
+                                : PyObject_RichCompareBool(rejections, spec[S_MAX_REJECTIONS],
+                                                           Py_LT);
+      Py_XDECREF(rejections);
+    }
+    if (take < 0) {
+      Py_DECREF(own_gate);
+      goto done;
+    }
+    if (take) {
+      gate = own_gate;
+    } else {
+      Py_DECREF(own_gate);
+      if ((gate = PyFloat_FromDouble(0.0)) == NULL) goto done;
+    }
+  }
+  /* fading_variance(): the estimator's value, max(0.0, _mean), else the told one */
+  if (est != Py_None) {
+    double mean;
+    if (!get_f(est, A_MEAN, &mean) || (fading = PyFloat_FromDouble(py_max(0.0, mean))) == NULL)
+      goto done;
+  } else if ((fading = PyObject_GetAttr(tracker, name[A_FADING_TOLD])) == NULL) {
+    goto done;
+  }
+  args[7] = Py_NewRef(applied_u);
+  args[8] = Py_NewRef(PyTuple_GET_ITEM(reading, 2)); /* gimbal_rate_deg */
+  args[14] = Py_NewRef(PyTuple_GET_ITEM(reading, 1)); /* psi_deg */
+  args[15] = Py_NewRef(PyTuple_GET_ITEM(reading, 0)); /* v_d */
+  args[16] = Py_NewRef(PyTuple_GET_ITEM(reading, 4)); /* extra_variance */
+  args[17] = Py_NewRef(PyTuple_GET_ITEM(reading, 3)); /* qpd */
+  args[22] = Py_NewRef(spec[S_MODEL_VARIANCE]);
+  args[27] = Py_NewRef(fading);
+  args[28] = Py_NewRef(gate);
+  args[29] = Py_NewRef(spec[S_DEG]);
+  got = PyObject_Vectorcall(PyTuple_GET_ITEM(native, 8), args, 30, NULL);
+  if (got == NULL) goto done;
+  if (got == Py_None) { /* not floats: _floats' conversions, the methods' path */
+    result = 0;
+    goto done;
+  }
+  if (!PyTuple_Check(got) || PyTuple_GET_SIZE(got) != 11) {
+    PyErr_SetString(PyExc_TypeError, "paper_period: quadrant_step's result");
+    goto done;
+  }
+  PyObject* const* r = &PyTuple_GET_ITEM(got, 0);
+  /* _step's bookkeeping */
+  if (!set_f(tracker, A_LOG_LIKELIHOOD, 0.0) || !set_o(tracker, A_LIKELIHOOD_OF, Py_None) ||
+      !set_o(tracker, A_STARTED, Py_True) || !set_o(tracker, A_G_PREV, r[9]) ||
+      !set_o(tracker, A_G_NEXT, r[10]))
+    goto done;
+  /* _after_measure(status, nis, y0, s00, logdet, m, predicted, fading, recentred) */
+  {
+    const int same = PyObject_RichCompareBool(r[0], spec[S_NO_ROWS], Py_EQ);
+    if (same < 0) goto done;
+    if (same) {
+      if (!set_f(tracker, A_NIS, Py_NAN) || !set_o(tracker, A_REJECTED, Py_False)) goto done;
+    } else {
+      /* _kernel_status(status, nis, y0, s00, logdet, m) */
+      int rejected = 0;
+      if (!set_new(tracker, A_LAST_INNOVATION, PyTuple_Pack(2, r[2], r[3])) ||
+          !set_o(tracker, A_NIS_DIM, r[5]))
+        goto done;
+      const int singular = PyObject_RichCompareBool(r[0], spec[S_SINGULAR], Py_GE);
+      if (singular < 0) goto done;
+      if (singular) {
+        if (!set_f(tracker, A_NIS, Py_NAN) || !set_o(tracker, A_REJECTED, Py_False) ||
+            !set_o(tracker, A_LIKELIHOOD_OF, Py_None))
+          goto done;
+      } else {
+        rejected = PyObject_RichCompareBool(r[0], spec[S_REJECTED], Py_EQ);
+        if (rejected < 0 || !set_o(tracker, A_NIS, r[1]) ||
+            !set_new(tracker, A_LIKELIHOOD_OF, PyTuple_Pack(2, r[1], r[4])) ||
+            !set_o(tracker, A_REJECTED, rejected ? Py_True : Py_False))
+          goto done;
+        long count = 0;
+        if (rejected && !get_l(tracker, A_REJECTIONS, &count)) goto done;
+        if (!set_l(tracker, A_REJECTIONS, rejected ? count + 1 : 0)) goto done;
+      }
+      /* if self.use_sum: _learn_fading(fading, predicted), the estimator's update */
+      const int use_sum = PyObject_IsTrue(args[18]);
+      if (use_sum < 0) goto done;
+      if (use_sum && est != Py_None && !rejected) {
+        const double nu = PyFloat_AsDouble(r[2]), s = PyFloat_AsDouble(r[3]);
+        const double added = PyFloat_AsDouble(r[7]), signal = PyFloat_AsDouble(r[6]);
+        double alpha, mean;
+        if (PyErr_Occurred()) goto done;
+        if (signal > 0.0) {
+          if (!get_f(est, A_ALPHA, &alpha) || !get_f(est, A_MEAN, &mean)) goto done;
+          const double squared = signal * signal;
+          if (squared == 0.0) {
+            PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+            goto done;
+          }
+          const double sample = (nu * nu - (s - added)) / squared;
+          if (!set_f(est, A_MEAN, mean + alpha * (sample - mean))) goto done;
+        }
+      }
+    }
+  }
+  /* x: _x_floats_of(self.z), then Supervisor._views' floats of it */
+  {
+    PyObject* z = PyObject_GetAttr(tracker, name[A_Z]);
+    PyObject* listed = z == NULL ? NULL : PyObject_CallMethodNoArgs(z, name[A_TOLIST]);
+    Py_XDECREF(z);
+    PyObject* from = listed == NULL ? NULL : PyObject_GetAttr(tracker, name[A_X_FROM_Z]);
+    PyObject* taken = from == NULL ? NULL : PyObject_CallOneArg(from, listed);
+    Py_XDECREF(from);
+    Py_XDECREF(listed);
+    PyObject* out = taken == NULL ? NULL : PySequence_List(taken);
+    Py_XDECREF(taken);
+    if (out == NULL) goto done;
+    long n_axes;
+    PyObject* g_next = r[10];
+    const Py_ssize_t size = PyList_GET_SIZE(out);
+    if (!get_l(tracker, A_N_AXES, &n_axes) || !PyTuple_Check(g_next) ||
+        PyTuple_GET_SIZE(g_next) < (n_axes == 2 ? 2 : 1) || size < (n_axes == 2 ? 5 : 3)) {
+      if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "paper_period: the export");
+      Py_DECREF(out);
+      goto done;
+    }
+    /* x1_of_gain(out[0]) is out[0] (BearingEKF's, as defined); phidot = g_next - omega */
+    for (int a = 0; a < (n_axes == 2 ? 2 : 1); a++) {
+      PyObject* phidot = minus(PyTuple_GET_ITEM(g_next, a), PyList_GET_ITEM(out, 2 + 2 * a));
+      if (phidot == NULL || PyList_SetItem(out, 2 + 2 * a, phidot) < 0) {
+        Py_DECREF(out);
+        goto done;
+      }
+    }
+    PyObject* x = PyObject_CallOneArg(spec[S_ARRAY], out);
+    if (x == NULL) {
+      Py_DECREF(out);
+      goto done;
+    }
+    int finite = 1;
+    for (Py_ssize_t k = 0; finite && k < size; k++) {
+      const double v = PyFloat_AsDouble(PyList_GET_ITEM(out, k));
+      finite = isfinite(v);
+    }
+    if (PyErr_Occurred()) {
+      Py_DECREF(out);
+      Py_DECREF(x);
+      goto done;
+    }
+    PyObject* views;
+    if (!finite) {
+      views = Py_NewRef(Py_None);
+    } else if (axes == 1) { /* axis_floats(values, 0): the list itself on one axis */
+      views = PyList_New(1);
+      if (views != NULL) PyList_SET_ITEM(views, 0, Py_NewRef(out));
+    } else { /* _axis_of_x[a](values) per axis */
+      PyObject* getters = PyObject_GetAttr(tracker, name[A_AXIS_OF_X]);
+      views = getters == NULL ? NULL : PyList_New(2);
+      for (int a = 0; views != NULL && a < 2; a++) {
+        PyObject* getter = PySequence_GetItem(getters, a);
+        PyObject* view = getter == NULL ? NULL : PyObject_CallOneArg(getter, out);
+        Py_XDECREF(getter);
+        if (view == NULL) Py_CLEAR(views);
+        else PyList_SET_ITEM(views, a, view);
+      }
+      Py_XDECREF(getters);
+    }
+    Py_DECREF(out);
+    if (views == NULL) {
+      Py_DECREF(x);
+      goto done;
+    }
+    *x_out = x;
+    *views_out = views;
+    result = 1;
+  }
+done:
+  for (int k = 0; k < 30; k++) Py_XDECREF(args[k]);
+  Py_XDECREF(got);
+  Py_XDECREF(gate);
+  Py_XDECREF(fading);
+  Py_XDECREF(native);
+  Py_XDECREF(est);
+  return result;
+}
+
 PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   if (nargs != 10 || !PyTuple_Check(args[9]) || PyTuple_GET_SIZE(args[9]) != P_N ||
       !PyList_Check(args[7]) || PyList_GET_SIZE(args[7]) < 1) {
@@ -951,12 +1263,18 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
   }
   /* The tracker's step, then each axis's view (Supervisor._views): None where x is not
      finite. */
-  PyObject* x;
-  PyObject* views;
+  PyObject* x = NULL;
+  PyObject* views = NULL;
   if (plan[P_EKF] == Py_None) { /* another kind: tracker.step(reading, applied_u), _views(x) */
-    PyObject* step_args[2] = {reading, applied_u};
-    x = call(plan[P_TRACKER], A_STEP, step_args, 2);
-    views = x == NULL ? NULL : call(sup, A_VIEWS, &x, 1);
+    const int own = plan[P_OWN_STEP] == Py_None
+                        ? 0
+                        : quadrant_own_step(plan, reading, applied_u, axes, &x, &views);
+    if (own < 0) return NULL;
+    if (!own) {
+      PyObject* step_args[2] = {reading, applied_u};
+      x = call(plan[P_TRACKER], A_STEP, step_args, 2);
+      views = x == NULL ? NULL : call(sup, A_VIEWS, &x, 1);
+    }
   } else {
     x = tracker_step(plan, &p, v_d, u_prev, psi, extra);
     views = x == NULL ? NULL : paper_views(p.buf[0], n, axes);
@@ -986,7 +1304,7 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
   double phi[2], omega[2]; /* each view's entries 1 and 2: the error and its rate */
   for (int a = 0; a < axes; a++)
     if (!view_f(views, a, 1, &phi[a]) || !view_f(views, a, 2, &omega[a])) goto fail;
-  if (!set_l(sup, A_DARK, 0) || !set_l(sup, A_STATE, 0)) goto fail;
+  if (!set_l(sup, A_DARK, 0) || !set_l(sup, A_STATE, UWOC_LOCK_TRACK)) goto fail;
   seen_at = PyTuple_GetSlice(gimbal_deg, 0, axes);
   if (seen_at == NULL || !set_new(sup, A_LAST_SEEN, PyTuple_Pack(2, seen_at, x))) goto fail;
   /* The quadrant's linear range: a sample saturated on some axis steps the gimbal towards

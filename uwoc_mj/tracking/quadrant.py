@@ -37,6 +37,7 @@ from uwoc_mj.config import param
 from uwoc_mj.shapes import DEG
 from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.bearing_ekf import MAX_REJECTIONS, BearingEKF, _floats, _pair
+from uwoc_mj.tracking.fading import FadingVarianceEstimator
 from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL
 from uwoc_mj.tracking.registry import (
     TRACKERS,
@@ -191,9 +192,19 @@ class QuadrantKF(BearingEKF, TrackerKind):
 
     def compiled_period(self) -> tuple | None:
         """The supervisor's steady period in one call around this tracker's :meth:`step`
-        (``kalman_native.steady_period``: ``period.c``, the step called as the supervisor's
-        tick calls it, the linear range's sample and step in C)."""
-        return kalman_native.steady_period(self)
+        (``kalman_native.steady_period``: ``period.c``, the linear range's sample and step in
+        C), the step itself too: ``period.c``'s ``quadrant_own_step`` does :meth:`step`'s
+        one call and its bookkeeping (:meth:`_step`, :meth:`_after_measure`,
+        ``_kernel_status``, ``_learn_fading``, the fading estimator's ``update``) and the
+        export x with the supervisor's views of it, in each period where the methods it
+        stands in for (:data:`_STEP_METHODS`, :data:`_ESTIMATOR_METHODS`) are the classes'
+        own (``supervisor.as_defined``, asked in C every period) and :meth:`_step` would
+        take its one call; else it calls :meth:`step` (the reference, the same numbers:
+        tests/test_paper_period.py)."""
+        return kalman_native.steady_period(self, (
+            _STEP_METHODS, FadingVarianceEstimator, _ESTIMATOR_METHODS, np.array,
+            QPD_MODEL_VARIANCE, DEG, MAX_REJECTIONS, kalman_native.NO_ROWS,
+            kalman_native.SINGULAR, kalman_native.REJECTED))
 
     def _edge_deg(self) -> float:
         """Where |h| reaches the saturation level (bisection on [0, 45 deg])."""
@@ -425,3 +436,13 @@ class QuadrantKF(BearingEKF, TrackerKind):
                          lambda z: self.jacobian(z, psi, rows), np.diag(r))
         if self.use_sum:
             self._learn_fading(fading, predicted)
+
+
+#: What ``period.c``'s compiled step does in these methods' place (:meth:`QuadrantKF.
+#: compiled_period`), as defined when the module was imported: one replaced on the class or
+#: set on the tracker (a recording, a patch) has the period call :meth:`QuadrantKF.step`.
+_STEP_METHODS = {name: getattr(QuadrantKF, name) for name in (
+    "step", "_step", "_after_measure", "_kernel_status", "_learn_fading", "fading_variance",
+    "x", "_x_floats", "_x_floats_of", "x1_of_gain", "axis_floats")}
+_ESTIMATOR_METHODS = {"update": FadingVarianceEstimator.update,
+                      "value": FadingVarianceEstimator.value}

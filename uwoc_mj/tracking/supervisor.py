@@ -75,6 +75,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.control import StateFeedback
 from uwoc_mj.tracking.light_evidence import COMPILED, REFERENCE, LightEvidence
 from uwoc_mj.tracking.paper_ekf import MAX_REJECTIONS
@@ -585,18 +586,26 @@ class Supervisor:
                         and as_defined(light, _LIGHT_METHODS)
                         and as_defined(self.table, _TABLE_METHODS))):
             return None, None
-        function, tracker, ekf, kf, estimator = got
+        function, tracker, ekf, kf, estimator, *own = got
         # The offer's tracker is this supervisor's own (not one that a wrapper, such as a
         # user's object delegating to a shipped tracker, passes the call on to); another
-        # kind's step has its views as floats.
-        if tracker is not self.tracker or ekf is None and self._axis_floats is None:
+        # kind's step has its views as floats; the lock states are period.c's.
+        if (tracker is not self.tracker or ekf is None and self._axis_floats is None
+                or kalman_native.lock_states() != (TRACK, HELD)):
             return None, None
+        # Another kind's step compiled too (the quadrant tracker's, period.c's
+        # quadrant_own_step), where this supervisor's views are that tracker's own
+        # axis_floats on its axes.
+        own_step = own[0] if own else None
+        if own_step is not None and (self._axis_floats != getattr(tracker, "axis_floats", None)
+                                     or getattr(tracker, "n_axes", None) != self.n_axes):
+            own_step = None
         xs, ys = self.table._nodes
         plan = (tracker, ekf, kf, estimator, fading, fading._kernel, light, light._window,
                 light._native, xs, ys, controllers[0], Tick, CONTROL, HOLD, MAX_REJECTIONS,
                 float(EVIDENCE_TURNS), controllers[1] if self.n_axes == 2 else None,
                 math.hypot, linear, getattr(linear, "_native_observe", None), STEP,
-                float(RANGE_GROWTH), int(RANGE_DELAY))
+                float(RANGE_GROWTH), int(RANGE_DELAY), own_step)
         return function, plan
 
     # ---- the tick ----------------------------------------------------------------------
@@ -1089,14 +1098,21 @@ class Supervisor:
         return self._bad >= self.lost_periods or rate > self.rate_limit
 
 
-def as_defined(obj, methods: dict) -> bool:
+def as_defined_python(obj, methods: dict) -> bool:
     """Whether ``obj``'s attributes ``methods`` (names to the functions its class defines
     them as, taken when the module was imported) are those functions still: none replaced on
     its class or set on ``obj`` itself (a recording wrapper, a test's or a user's patch), so
-    that a compiled call doing what they do may stand in for them."""
+    that a compiled call doing what they do may stand in for them. The reference of
+    :func:`as_defined` (for functions and properties, the methods it is given)."""
     own = getattr(obj, "__dict__", {})
     cls = type(obj)
     return all(getattr(cls, name, None) is f and name not in own for name, f in methods.items())
+
+
+#: :func:`as_defined_python` in one call (``period.c``'s, which the circular scan asks every
+#: period; tests/test_paper_period.py holds the two to the same answers), or the Python
+#: where the Kalman kernels are not built.
+as_defined = kalman_native.compiled_as_defined() or as_defined_python
 
 
 #: What a compiled period (:meth:`Supervisor._compiled_plan`) does in these methods' place,
