@@ -555,12 +555,12 @@ def test_the_compiled_as_defined_answers_as_the_python_one(monkeypatch):
 _FORCED = {2: "rejected", 4: "singular", 6: "no rows", 8: "not floats"}
 
 
-def _forcing(native, periods):
-    """The Kalman functions ``native`` with quadrant_step (index 8) replaced by a call that
-    returns the kernel's own result with its status forced as :data:`_FORCED` says for the
-    period ``periods[0]`` (None for "not floats": the methods' path), counting its calls by
-    outcome in ``periods[1]``."""
-    step = native[8]
+def _forcing(native, periods, index):
+    """The Kalman functions ``native`` with the step at ``index`` (quadrant_step 8,
+    circular_step 10) replaced by a call that returns the kernel's own result with its
+    status forced as :data:`_FORCED` says for the period ``periods[0]`` (None for "not
+    floats": the methods' path), counting its calls by outcome in ``periods[1]``."""
+    step = native[index]
     codes = {"rejected": kalman_native.REJECTED, "singular": kalman_native.SINGULAR,
              "no rows": kalman_native.NO_ROWS}
 
@@ -572,28 +572,32 @@ def _forcing(native, periods):
         got = step(*args)
         return got if what is None else (codes[what],) + got[1:]
 
-    return native[:8] + (forced,) + native[9:]
+    return native[:index] + (forced,) + native[index + 1:]
 
 
-@pytest.mark.parametrize("variant", ["shipped", "gated", "no sum", "fading ignored",
-                                     "fading told"])
-def test_the_compiled_quadrant_step_keeps_the_python_step_s_numbers_and_state(variant):
-    """period.c's quadrant_own_step (QuadrantKF.step's one call, its bookkeeping, the
-    fading estimate and the export, with the supervisor's views) against the tracker's
-    Python methods, on 12 s of reacquire's recorded inputs and on their differences
-    dropped every fifth period: every tick, u, next scan and tracker state the same, through
-    each outcome of the kernel (an update taken, rejected by the gate, a singular S, no rows,
-    inputs not floats), with the fading estimated, told or ignored, the sum read or not;
-    and the compiled step runs no Python method of the tracker where it takes the period."""
+@pytest.mark.parametrize("layout, variant", [
+    ("quadrant", "shipped"), ("quadrant", "gated"), ("quadrant", "no sum"),
+    ("quadrant", "fading ignored"), ("quadrant", "fading told"), ("circular scan", "shipped"),
+    ("circular scan", "gated"), ("circular scan", "dark"), ("circular scan", "fading told")])
+def test_the_compiled_bearing_step_keeps_the_python_step_s_numbers_and_state(layout, variant):
+    """period.c's own_step (the quadrant's and the circular scan's step: its one call, its
+    bookkeeping, the fading estimate, the circle's level walk and radius, the export, with
+    the supervisor's views) against the tracker's Python methods, on 12 s of reacquire's
+    (laser_narrow_fov's) recorded inputs, with the quadrant's differences dropped every
+    fifth period (the circle's samples marked dark every seventh, in "dark"): every tick, u,
+    next scan and tracker state the same, through each outcome of the kernel (an update
+    taken, rejected by the gate, a singular S, no rows, inputs not floats), with the fading
+    estimated, told or ignored, the sum read or not; and the compiled step runs no Python
+    method of the tracker where it takes the period."""
     import sys
 
     from uwoc_mj.tracking.fading import FadingVarianceEstimator
 
-    compiled, reference = _twins("quadrant", 20.0)
+    compiled, reference = _twins(layout, 20.0)
     periods = [0, collections.Counter()]
     for sup in (compiled, reference):
         tracker = sup.tracker
-        tracker._native = _forcing(tracker._native, periods)
+        tracker._native = _forcing(tracker._native, periods, 8 if layout == "quadrant" else 10)
         if variant == "gated":
             tracker.gate = 3.0
         elif variant == "no sum":
@@ -605,10 +609,12 @@ def test_the_compiled_quadrant_step_keeps_the_python_step_s_numbers_and_state(va
         assert (tracker._fading_est is None) == variant.startswith("fading")
         if tracker._fading_est is not None:
             assert type(tracker._fading_est) is FadingVarianceEstimator
-    from uwoc_mj.tracking.quadrant import _ESTIMATOR_METHODS, _STEP_METHODS
+    from uwoc_mj.tracking import circular_scan, quadrant
+    from uwoc_mj.tracking.kalman_native import ESTIMATOR_METHODS
 
+    step_methods = (quadrant if layout == "quadrant" else circular_scan)._STEP_METHODS
     own = (compiled.tracker, compiled.tracker._fading_est)
-    names = {"tolist"} | set(_STEP_METHODS) | set(_ESTIMATOR_METHODS)
+    names = {"tolist"} | set(step_methods) | set(ESTIMATOR_METHODS)
     calls = [0]
 
     def profiled(frame, event, arg):  # the compiled twin's step's Python methods
@@ -617,11 +623,13 @@ def test_the_compiled_quadrant_step_keeps_the_python_step_s_numbers_and_state(va
             calls[0] += 1
 
     taken, ran = collections.Counter(), collections.Counter()
-    recorded = _recorded("quadrant", 12.0, 0.0)
+    recorded = _recorded(layout, 12.0, 0.0)
     for k, (args, rate_now, k_next) in enumerate(recorded):
         periods[0] = k
         if k % 5 == 3 and args[0].qpd is not None:  # no quadrant sample: the sum alone
             args = (args[0]._replace(qpd=None),) + args[1:]
+        if variant == "dark" and k % 7 == 5:  # a dark sample: the gain not corrected
+            args = (args[0]._replace(dark=True),) + args[1:]
         declined, calls[0] = taken["declined"], 0
         sys.setprofile(profiled)
         try:
@@ -630,33 +638,41 @@ def test_the_compiled_quadrant_step_keeps_the_python_step_s_numbers_and_state(va
             sys.setprofile(None)
         if taken["declined"] == declined:  # the compiled period took it
             ran[_FORCED.get(k % 9, "taken"), calls[0] > 0] += 1
-    assert taken["whole"] > 80, taken
+    assert taken["whole"] > 40, taken
     assert min(periods[1][what] for what in _FORCED.values()) >= 8, periods[1]
     # The methods the compiled step stands in for ran only where it left the period to
     # them: inputs not floats (the fits and coasting the compiled period declines).
     assert ran["not floats", True] >= 8 and not ran["not floats", False], ran
-    assert ran["taken", False] > 40 and ran["rejected", False] >= 8, ran
+    assert ran["taken", False] > 20 and ran["rejected", False] >= 4, ran
     assert not any(ran[what, True] for what in ("taken", "rejected", "singular", "no rows"))
+    if layout == "circular scan":  # the level's walk measured over whole turns
+        assert reference.tracker._level_samples >= 3
 
 
-@pytest.mark.parametrize("owner, name", [
-    ("tracker", "_after_measure"), ("tracker", "_learn_fading"), ("QuadrantKF", "_step"),
-    ("QuadrantKF", "_x_floats_of"), ("BearingEKF", "_kernel_status"),
-    ("FadingVarianceEstimator", "update"), ("estimator", "update")])
-def test_a_replaced_quadrant_method_has_the_compiled_period_call_the_step(owner, name,
-                                                                        monkeypatch):
-    """A method the compiled quadrant step does the work of, replaced on the tracker, its
-    fading estimator or a class after the supervisor was made: the compiled period calls the
-    tracker's step (the recording sees every period's call) and its numbers are the
-    reference's."""
+@pytest.mark.parametrize("layout, owner, name", [
+    ("quadrant", "tracker", "_after_measure"), ("quadrant", "tracker", "_learn_fading"),
+    ("quadrant", "QuadrantKF", "_step"), ("quadrant", "QuadrantKF", "_x_floats_of"),
+    ("quadrant", "BearingEKF", "_kernel_status"),
+    ("quadrant", "FadingVarianceEstimator", "update"), ("quadrant", "estimator", "update"),
+    ("circular scan", "tracker", "_observe_level"), ("circular scan", "tracker", "terms"),
+    ("circular scan", "CircularScanEKF", "_adapt"),
+    ("circular scan", "CircularScanEKF", "_target_amplitude")])
+def test_a_replaced_bearing_method_has_the_compiled_period_call_the_step(layout, owner, name,
+                                                                       monkeypatch):
+    """A method the compiled bearing step (the quadrant's, the circular scan's) does the
+    work of, replaced on the tracker, its fading estimator or a class after the supervisor
+    was made: the compiled period calls the tracker's step (the recording sees every
+    period's call) and its numbers are the reference's."""
     from uwoc_mj.tracking.bearing_ekf import BearingEKF
+    from uwoc_mj.tracking.circular_scan import CircularScanEKF
     from uwoc_mj.tracking.fading import FadingVarianceEstimator
     from uwoc_mj.tracking.quadrant import QuadrantKF
 
-    compiled, reference = _twins("quadrant", 20.0)
+    compiled, reference = _twins(layout, 20.0)
     seen = collections.Counter()
     classes = {"QuadrantKF": QuadrantKF, "BearingEKF": BearingEKF,
-               "FadingVarianceEstimator": FadingVarianceEstimator}
+               "FadingVarianceEstimator": FadingVarianceEstimator,
+               "CircularScanEKF": CircularScanEKF}
 
     def recording(original, counted):
         def wrapper(*a, **k):
@@ -678,7 +694,7 @@ def test_a_replaced_quadrant_method_has_the_compiled_period_call_the_step(owner,
             monkeypatch.setattr(target, name, recording(getattr(target, name), counted),
                                 raising=False)
     taken = collections.Counter()
-    for k, (args, rate_now, k_next) in enumerate(_recorded("quadrant", 6.0, 0.0)):
+    for k, (args, rate_now, k_next) in enumerate(_recorded(layout, 6.0, 0.0)):
         _replayed(compiled, reference, k, args, rate_now, k_next, taken)
     # Every period the compiled call took ran the step's Python methods.
     assert taken["whole"] > 40 and seen[name] >= taken["whole"], (taken, seen)

@@ -277,9 +277,17 @@ class CircularScanEKF(BearingEKF, TrackerKind):
 
     def compiled_period(self) -> tuple | None:
         """The supervisor's steady period in one call around this tracker's :meth:`step`
-        (``kalman_native.steady_period``: ``period.c``, the step called as the supervisor's
-        tick calls it)."""
-        return kalman_native.steady_period(self)
+        (``kalman_native.steady_period``: ``period.c``), the step itself too: ``period.c``'s
+        ``own_step`` does :meth:`step`'s one call and its bookkeeping (:meth:`_step`:
+        ``_kernel_status``, ``_learn_fading`` and the fading estimator's ``update``,
+        :meth:`_observe_level`, :meth:`_adapt`) and the export x with the supervisor's
+        views of it, in each period where the methods it stands in for
+        (:data:`_STEP_METHODS`, ``kalman_native.ESTIMATOR_METHODS``) are the classes' own
+        (``supervisor.as_defined``, asked in C every period) and :meth:`_step` would take
+        its one call; else it calls :meth:`step` (the reference, the same numbers:
+        tests/test_paper_period.py)."""
+        return kalman_native.steady_period(self, kalman_native.own_step(
+            kalman_native.OWN_CIRCULAR, _STEP_METHODS))
 
     def scan_key(self) -> tuple[float, int]:
         """What :meth:`scan_deg`'s pattern is made from: the circle's radius and points."""
@@ -367,3 +375,11 @@ class CircularScanEKF(BearingEKF, TrackerKind):
 #: What ``circular_step`` computes in these methods' place (:attr:`CircularScanEKF._one_call_fits`).
 _ONE_CALL_METHODS = {name: getattr(CircularScanEKF, name)
                      for name in ("_q_gain_now", "terms", "_measure")}
+
+#: What ``period.c``'s compiled step does in these methods' place
+#: (:meth:`CircularScanEKF.compiled_period`), as defined when the module was imported; with
+#: :data:`_ONE_CALL_METHODS`, which :attr:`CircularScanEKF._one_call_fits` asks of.
+_STEP_METHODS = {name: getattr(CircularScanEKF, name) for name in (
+    "step", "_step", "_kernel_status", "_learn_fading", "fading_variance", "x", "_x_floats",
+    "_x_floats_of", "x1_of_gain", "axis_floats", "_observe_level", "_adapt",
+    "_target_amplitude", "_one_call_fits", *_ONE_CALL_METHODS)}

@@ -23,6 +23,7 @@ from uwoc_mj.resources import (
     extension_functions,
     extension_missing,
 )
+from uwoc_mj.tracking.fading import FadingVarianceEstimator
 
 #: The extension module built from kalman.c.
 MODULE = "uwoc_mj.tracking._kalman"
@@ -85,6 +86,30 @@ def steady_period(tracker, own_step: tuple | None = None):
     ``QuadrantKF.compiled_period``), else None. None where :func:`paper_period` is."""
     function = paper_period()
     return None if function is None else (function, tracker, None, None, None, own_step)
+
+
+#: The kinds of bearing tracker whose own step ``period.c`` compiles (:func:`own_step`).
+OWN_QUADRANT, OWN_CIRCULAR = 1, 2
+
+
+#: The fading estimator's methods a compiled step does the work of (:func:`own_step`).
+ESTIMATOR_METHODS = {"update": FadingVarianceEstimator.update,
+                     "value": FadingVarianceEstimator.value}
+
+
+def own_step(kind: int, methods: dict, model_variance: float | None = None,
+             deg: float | None = None) -> tuple:
+    """The constants of ``period.c``'s compiled step of a bearing tracker of ``kind``
+    (:data:`OWN_QUADRANT`, :data:`OWN_CIRCULAR`), for :func:`steady_period`: the kind, the
+    tracker's ``methods`` it stands in for, the fading estimator's type and its methods
+    (:data:`ESTIMATOR_METHODS`), numpy.array, the bearing filters' MAX_REJECTIONS, the
+    update's status codes, and the quadrant's model variance and DEG."""
+    import numpy as np
+
+    from uwoc_mj.tracking.bearing_ekf import MAX_REJECTIONS  # it imports this module
+
+    return (kind, methods, FadingVarianceEstimator, ESTIMATOR_METHODS, np.array, MAX_REJECTIONS,
+            NO_ROWS, SINGULAR, REJECTED, model_variance, deg)
 
 
 def compiled_as_defined():

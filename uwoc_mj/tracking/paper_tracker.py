@@ -256,8 +256,7 @@ _FILTER_METHODS = {name: getattr(PaperEKF, name) for name in (
     "step", "_step_paper", "x1", "last_innovation")}
 _TWO_AXIS_FILTER_METHODS = {name: getattr(TwoAxisEKF, name) for name in (
     "step", "_step_two_axis", "_updated", "x1", "last_innovation")}
-_ESTIMATOR_METHODS = {name: getattr(FadingVarianceEstimator, name) for name in (
-    "update", "value")}
+_ESTIMATOR_METHODS = kalman_native.ESTIMATOR_METHODS
 
 
 #: The defaults of :class:`PaperTracker.Config` as the filter's settings, for a tracker built

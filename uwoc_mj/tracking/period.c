@@ -60,12 +60,14 @@ enum {
   A_DM_PRIOR_WEIGHT, A_D1_PRIOR, A_DM_PRIOR, A_MEASURED_WEIGHT, A_GAIN, A_INDICES, A_RESET,
   A_COPY, A_ALPHA_, A_SCAN_SEQUENCE, A_SCAN_TABLE, A_SCAN_DEG, A_HELD_FROM, A_STEP, A_VIEWS,
   A_OBSERVE_IN_ONE_CALL, A_OBSERVE, A_SIGNS, A_OMEGA, A_LEVEL, A_EDGE_DEG, A_HALF_FOV_DEG,
-  /* the quadrant tracker's own step (quadrant_own_step) */
+  /* a bearing tracker's own step (own_step) */
   A_NATIVE, A_STEP_IN_ONE_CALL, A_MEASURE_IN_ONE_CALL, A_RESPONSES, A_GAIN_UNKNOWN,
   A_FADING_EST, A_FADING_TOLD, A_N_AXES, A_Q_GAIN, A_Q_GAIN_RELATIVE, A_F, A_G, A_Q_NOW,
   A_RATE_LIMIT_DEG, A_Z, A_SATURATED, A_I_PHI, A_USE_SUM, A_R, A_R_QPD, A_SATURATION_LEVEL,
   A_EDGE_Y, A_EDGE_R, A_LOG_LIKELIHOOD, A_LIKELIHOOD_OF, A_G_PREV, A_G_NEXT,
-  A_LAST_INNOVATION, A_NIS_DIM, A_TOLIST, A_X_FROM_Z, A_AXIS_OF_X, A_N
+  A_LAST_INNOVATION, A_NIS_DIM, A_TOLIST, A_X_FROM_Z, A_AXIS_OF_X, A_LEVEL_WALK,
+  A_LEVEL_WALK_, A_RESPONSE, A_RESPONSE_SLOPE, A_POINTS_PER_CIRCLE, A_LEVELS, A_LEVEL_SAMPLES,
+  A_AMPLITUDE_SMOOTHING, A_AMPLITUDE_DEG, A_A_MAX_DEG, A_A_MIN_DEG, A_KAPPA, A_I_PHI_LIST, A_N
 };
 static const char* const NAMES[A_N] = {
   "state", "parked", "_unscanned", "_scanned", "fit_periods", "_gimbal_now", "_since_lit",
@@ -83,7 +85,10 @@ static const char* const NAMES[A_N] = {
   "_fading_est", "_fading_told", "n_axes", "_q_gain", "_q_gain_relative", "F", "G", "_q_now",
   "rate_limit_deg", "z", "_saturated", "_i_phi", "use_sum", "r", "r_qpd", "saturation_level",
   "_edge_y", "_edge_r", "_log_likelihood", "_likelihood_of", "_g_prev", "_g_next",
-  "last_innovation", "nis_dim", "tolist", "_x_from_z", "_axis_of_x",
+  "last_innovation", "nis_dim", "tolist", "_x_from_z", "_axis_of_x", "level_walk",
+  "_level_walk", "response", "response_slope", "points_per_circle", "_levels",
+  "_level_samples", "amplitude_smoothing", "amplitude_deg", "a_max_deg", "a_min_deg", "kappa",
+  "i_phi",
 };
 static PyObject* name[A_N];
 
@@ -959,21 +964,31 @@ PyObject* uwoc_as_defined(PyObject* self, PyObject* const* args, Py_ssize_t narg
   return PyBool_FromLong(got);
 }
 
-/* The quadrant tracker's own step's constants (quadrant.py's QuadrantKF.compiled_period, in
-   its order). */
+/* A bearing tracker's own step's constants (quadrant.py's QuadrantKF.compiled_period,
+   circular_scan.py's CircularScanEKF.compiled_period, in their order): its kind (1 the
+   quadrant's, 2 the circular scan's), the methods the compiled step stands in for, its
+   fading estimator's type and methods, numpy.array, bearing_ekf.py's MAX_REJECTIONS,
+   kalman_native's NO_ROWS, SINGULAR and REJECTED; the quadrant's QPD_MODEL_VARIANCE and
+   DEG. */
 enum {
-  S_METHODS, S_ESTIMATOR_TYPE, S_ESTIMATOR_METHODS, S_ARRAY, S_MODEL_VARIANCE, S_DEG,
-  S_MAX_REJECTIONS, S_NO_ROWS, S_SINGULAR, S_REJECTED, S_N
+  S_KIND, S_METHODS, S_ESTIMATOR_TYPE, S_ESTIMATOR_METHODS, S_ARRAY, S_MAX_REJECTIONS,
+  S_NO_ROWS, S_SINGULAR, S_REJECTED, S_MODEL_VARIANCE, S_DEG, S_N
 };
+enum { KIND_QUADRANT = 1, KIND_CIRCULAR = 2 };
 
-/* The tracker's attributes _step passes its kernel, in quadrant_step's order of arguments
-   (the reading's and the computed ones left out: NONE). */
+/* The tracker's attributes a kind's _step passes its kernel, in the kernel's order of
+   arguments (the reading's and the computed ones: NONE). */
 #define NONE (-1)
-static const int STEP_ARGS[30] = {
+static const int QUADRANT_ARGS[30] = {
   A_N_AXES, A_STARTED, A_Q_GAIN, A_Q_GAIN_RELATIVE, A_F, A_G, A_Q_NOW, NONE, NONE,
   A_RATE_LIMIT_DEG, A_Z, A_P, A_SATURATED, A_I_PHI, NONE, NONE, NONE, NONE, A_USE_SUM,
   A_RESPONSES, A_R, A_R_QPD, NONE, A_SATURATION_LEVEL, A_EDGE_DEG, A_EDGE_Y, A_EDGE_R, NONE,
   NONE, NONE,
+};
+static const int CIRCULAR_ARGS[22] = {
+  A_N_AXES, A_STARTED, A_Q_GAIN, A_LEVEL_WALK, A_LEVEL_WALK_, A_F, A_G, A_Q_NOW, A_I_PHI, A_Z,
+  A_P, NONE, NONE, NONE, A_RATE_LIMIT_DEG, NONE, NONE, NONE, NONE, NONE, A_RESPONSE,
+  A_RESPONSE_SLOPE,
 };
 
 /* a - b of two floats (Python's float subtraction; another number's through PyNumber). */
@@ -983,17 +998,247 @@ static PyObject* minus(PyObject* a, PyObject* b) {
   return PyNumber_Subtract(a, b);
 }
 
-/* quadrant.py's QuadrantKF.step(reading, applied_u) on its one-call path (_step: the kernel's
-   quadrant_step, then _after_measure, _kernel_status, _learn_fading and
-   FadingVarianceEstimator.update; the export x, _x_floats_of's operations) and
-   Supervisor._views(x) (axis_floats on x's floats), where the tracker's and its estimator's
-   methods are those the constants name (as_defined, each period) and _step would take its
-   one call. 1 with *x and *views (views None where an entry of x is not finite), 0 not this
-   path (nothing changed: the caller calls the methods), -1 an error. */
-static int quadrant_own_step(PyObject* const* plan, PyObject* reading, PyObject* applied_u,
-                             int axes, PyObject** x_out, PyObject** views_out) {
+/* bearing_ekf.py's _kernel_status(status, nis, y0, s00, logdet, rows) on the tracker, the
+   status and numbers Python objects; *rejected the verdict. 1, or 0 with the error set. */
+static int kernel_status(PyObject* tracker, PyObject* const* spec, PyObject* status,
+                         PyObject* nis, PyObject* y0, PyObject* s00, PyObject* logdet,
+                         PyObject* rows, int* rejected) {
+  *rejected = 0;
+  if (!set_new(tracker, A_LAST_INNOVATION, PyTuple_Pack(2, y0, s00)) ||
+      !set_o(tracker, A_NIS_DIM, rows))
+    return 0;
+  const int singular = PyObject_RichCompareBool(status, spec[S_SINGULAR], Py_GE);
+  if (singular < 0) return 0;
+  if (singular)
+    return set_f(tracker, A_NIS, Py_NAN) && set_o(tracker, A_REJECTED, Py_False) &&
+           set_o(tracker, A_LIKELIHOOD_OF, Py_None);
+  *rejected = PyObject_RichCompareBool(status, spec[S_REJECTED], Py_EQ);
+  if (*rejected < 0 || !set_o(tracker, A_NIS, nis) ||
+      !set_new(tracker, A_LIKELIHOOD_OF, PyTuple_Pack(2, nis, logdet)) ||
+      !set_o(tracker, A_REJECTED, *rejected ? Py_True : Py_False))
+    return 0;
+  long count = 0;
+  if (*rejected && !get_l(tracker, A_REJECTIONS, &count)) return 0;
+  return set_l(tracker, A_REJECTIONS, *rejected ? count + 1 : 0);
+}
+
+/* _learn_fading(added, signal) after an update not rejected, with the estimator est (not
+   None): FadingVarianceEstimator.update(y0, s00, added, signal), the innovation and its
+   variance y0 and s00. 1, or 0 with the error set. */
+static int learn_fading(PyObject* est, PyObject* y0, PyObject* s00, PyObject* added_obj,
+                        PyObject* signal_obj) {
+  const double nu = PyFloat_AsDouble(y0), s = PyFloat_AsDouble(s00);
+  const double added = PyFloat_AsDouble(added_obj), signal = PyFloat_AsDouble(signal_obj);
+  double alpha, mean;
+  if (PyErr_Occurred()) return 0;
+  if (!(signal > 0.0)) return 1;
+  if (!get_f(est, A_ALPHA, &alpha) || !get_f(est, A_MEAN, &mean)) return 0;
+  const double squared = signal * signal;
+  if (squared == 0.0) {
+    PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+    return 0;
+  }
+  const double sample = (nu * nu - (s - added)) / squared;
+  return set_f(est, A_MEAN, mean + alpha * (sample - mean));
+}
+
+/* The export x (bearing_ekf.py's _x_floats_of(self.z): x1_of_gain BearingEKF's, phidot =
+   g_next - omega per axis) as numpy.array makes it, and Supervisor._views(x) on it (the
+   tracker's axis_floats on x's floats; None where an entry is not finite). 1, or 0 with the
+   error set. */
+static int bearing_export(PyObject* tracker, PyObject* const* spec, int axes, PyObject* g_next,
+                          PyObject** x_out, PyObject** views_out) {
+  PyObject* z = PyObject_GetAttr(tracker, name[A_Z]);
+  PyObject* listed = z == NULL ? NULL : PyObject_CallMethodNoArgs(z, name[A_TOLIST]);
+  Py_XDECREF(z);
+  PyObject* from = listed == NULL ? NULL : PyObject_GetAttr(tracker, name[A_X_FROM_Z]);
+  PyObject* taken = from == NULL ? NULL : PyObject_CallOneArg(from, listed);
+  Py_XDECREF(from);
+  Py_XDECREF(listed);
+  PyObject* out = taken == NULL ? NULL : PySequence_List(taken);
+  Py_XDECREF(taken);
+  if (out == NULL) return 0;
+  long n_axes;
+  const Py_ssize_t size = PyList_GET_SIZE(out);
+  if (!get_l(tracker, A_N_AXES, &n_axes) || !PyTuple_Check(g_next) ||
+      PyTuple_GET_SIZE(g_next) < (n_axes == 2 ? 2 : 1) || size < (n_axes == 2 ? 5 : 3)) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "paper_period: the export");
+    Py_DECREF(out);
+    return 0;
+  }
+  for (int a = 0; a < (n_axes == 2 ? 2 : 1); a++) {
+    PyObject* phidot = minus(PyTuple_GET_ITEM(g_next, a), PyList_GET_ITEM(out, 2 + 2 * a));
+    if (phidot == NULL || PyList_SetItem(out, 2 + 2 * a, phidot) < 0) {
+      Py_DECREF(out);
+      return 0;
+    }
+  }
+  PyObject* x = PyObject_CallOneArg(spec[S_ARRAY], out);
+  if (x == NULL) {
+    Py_DECREF(out);
+    return 0;
+  }
+  int finite = 1;
+  for (Py_ssize_t k = 0; finite && k < size; k++) {
+    const double v = PyFloat_AsDouble(PyList_GET_ITEM(out, k));
+    finite = isfinite(v);
+  }
+  PyObject* views = NULL;
+  if (PyErr_Occurred()) {
+    views = NULL;
+  } else if (!finite) {
+    views = Py_NewRef(Py_None);
+  } else if (axes == 1) { /* axis_floats(values, 0): the list itself on one axis */
+    views = PyList_New(1);
+    if (views != NULL) PyList_SET_ITEM(views, 0, Py_NewRef(out));
+  } else { /* _axis_of_x[a](values) per axis */
+    PyObject* getters = PyObject_GetAttr(tracker, name[A_AXIS_OF_X]);
+    views = getters == NULL ? NULL : PyList_New(2);
+    for (int a = 0; views != NULL && a < 2; a++) {
+      PyObject* getter = PySequence_GetItem(getters, a);
+      PyObject* view = getter == NULL ? NULL : PyObject_CallOneArg(getter, out);
+      Py_XDECREF(getter);
+      if (view == NULL)
+        Py_CLEAR(views);
+      else
+        PyList_SET_ITEM(views, a, view);
+    }
+    Py_XDECREF(getters);
+  }
+  Py_DECREF(out);
+  if (views == NULL) {
+    Py_DECREF(x);
+    return 0;
+  }
+  *x_out = x;
+  *views_out = views;
+  return 1;
+}
+
+/* circular_scan.py's _observe_level(v_d, variance) for a sample (v_d a float) and _adapt()
+   with its _target_amplitude(), on the tracker. 1, or 0 with the error set. */
+static int observe_and_adapt(PyObject* tracker, double v_d, double variance) {
+  long n, samples;
+  if (!get_l(tracker, A_POINTS_PER_CIRCLE, &n)) return 0;
+  PyObject* levels = PyObject_GetAttr(tracker, name[A_LEVELS]);
+  if (levels == NULL) return 0;
+  int ok = 0;
+  if (!PyList_Check(levels)) {
+    PyErr_SetString(PyExc_TypeError, "paper_period: the circle's levels");
+    goto done;
+  }
+  {
+    PyObject* level = Py_BuildValue("(dd)", py_max(v_d, 0.0), variance);
+    if (level == NULL || PyList_Append(levels, level) < 0) {
+      Py_XDECREF(level);
+      goto done;
+    }
+    Py_DECREF(level);
+  }
+  const Py_ssize_t keep = 2 * (Py_ssize_t)n, have = PyList_GET_SIZE(levels); /* n >= 3 */
+  if (keep >= 0 && have > keep && PyList_SetSlice(levels, 0, have - keep, NULL) < 0) goto done;
+  const Py_ssize_t size = PyList_GET_SIZE(levels);
+  int complete = size >= keep;
+  for (Py_ssize_t k = 0; complete && k < size; k++)
+    complete = PyList_GET_ITEM(levels, k) != Py_None;
+  if (complete && n > 0) {
+    double sums[4] = {0.0, 0.0, 0.0, 0.0}; /* levels and variances, old then new */
+    for (Py_ssize_t k = 0; k < size; k++) {
+      PyObject* entry = PyList_GET_ITEM(levels, k);
+      if (!PyTuple_Check(entry) || PyTuple_GET_SIZE(entry) < 2) {
+        PyErr_SetString(PyExc_TypeError, "paper_period: a level's entry");
+        goto done;
+      }
+      const int half = k < n ? 0 : 1;
+      sums[half] += PyFloat_AsDouble(PyTuple_GET_ITEM(entry, 0));
+      sums[2 + half] += PyFloat_AsDouble(PyTuple_GET_ITEM(entry, 1));
+    }
+    if (PyErr_Occurred()) goto done;
+    const double nd = (double)n, m_old = sums[0] / nd, m_new = sums[1] / nd;
+    if (m_old > 0.0 && m_new > 0.0) {
+      const double n2 = (double)(n * n);
+      const double noise = (sums[2] / (m_old * m_old) + sums[3] / (m_new * m_new)) / n2;
+      const double ratio = m_new / m_old;
+      if (ratio == 0.0) { /* math.log's refusal */
+        PyErr_SetString(PyExc_ValueError, "math domain error");
+        goto done;
+      }
+      const double change = log(ratio) / nd;
+      const double sample = py_max(0.0, change * change - noise / n2);
+      double walk;
+      if (!get_l(tracker, A_LEVEL_SAMPLES, &samples) || !get_f(tracker, A_LEVEL_WALK_, &walk))
+        goto done;
+      samples += 1;
+      if (!set_l(tracker, A_LEVEL_SAMPLES, samples) ||
+          !set_f(tracker, A_LEVEL_WALK_, walk + (sample - walk) / (double)(samples < n ? samples
+                                                                                     : n)))
+        goto done;
+    }
+  }
+  /* _adapt: amplitude_deg += amplitude_smoothing * (_target_amplitude() - amplitude_deg) */
+  {
+    double smoothing, amplitude, a_max, a_min, kappa;
+    if (!get_f(tracker, A_AMPLITUDE_SMOOTHING, &smoothing) ||
+        !get_f(tracker, A_AMPLITUDE_DEG, &amplitude) || !get_f(tracker, A_A_MAX_DEG, &a_max) ||
+        !get_f(tracker, A_A_MIN_DEG, &a_min) || !get_f(tracker, A_KAPPA, &kappa))
+      goto done;
+    PyObject* i_phi = PyObject_GetAttr(tracker, name[A_I_PHI_LIST]);
+    PyObject* P = i_phi == NULL ? NULL : PyObject_GetAttr(tracker, name[A_P]);
+    Py_buffer view;
+    int got = P != NULL && PyList_Check(i_phi) && PyList_GET_SIZE(i_phi) >= 1 &&
+              PyObject_GetBuffer(P, &view, PyBUF_ND | PyBUF_C_CONTIGUOUS) == 0;
+    double variance_max = 0.0;
+    if (got) {
+      const Py_ssize_t side = view.ndim == 2 ? view.shape[1] : 0;
+      got = view.ndim == 2 && view.shape[0] == side;
+      const double* p = (const double*)view.buf;
+      for (Py_ssize_t a = 0; got && a < PyList_GET_SIZE(i_phi); a++) {
+        const long i = PyLong_AsLong(PyList_GET_ITEM(i_phi, a));
+        got = !PyErr_Occurred() && i >= 0 && i < side && view.itemsize == sizeof(double);
+        if (got) variance_max = a == 0 ? p[i * side + i] : py_max(variance_max, p[i * side + i]);
+      }
+      PyBuffer_Release(&view);
+    }
+    Py_XDECREF(P);
+    Py_XDECREF(i_phi);
+    if (!got) {
+      if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "paper_period: the circle's P");
+      goto done;
+    }
+    if (variance_max < 0.0) {
+      PyErr_SetString(PyExc_ValueError, "math domain error");
+      goto done;
+    }
+    const double wanted = kappa * sqrt(variance_max);
+    const double floor = py_max(a_min, wanted);
+    const double target = floor < a_max ? floor : a_max; /* min(a_max, max(a_min, ...)) */
+    if (!set_f(tracker, A_AMPLITUDE_DEG, amplitude + smoothing * (target - amplitude))) goto done;
+  }
+  ok = 1;
+done:
+  Py_DECREF(levels);
+  return ok;
+}
+
+/* A bearing tracker's step on its one-call path and Supervisor._views(x), compiled (the
+   plan's own step: quadrant.py's QuadrantKF.step, circular_scan.py's CircularScanEKF.step):
+   _step's kernel call (quadrant_step, circular_step) and its bookkeeping (_after_measure,
+   _kernel_status, _learn_fading and FadingVarianceEstimator.update; the circle's
+   _observe_level and _adapt), the export x (_x_floats_of's operations) and each axis's view
+   (axis_floats), where the tracker's and its estimator's methods are those the constants
+   name (as_defined, each period) and _step would take its one call. 1 with *x and *views
+   (views None where an entry of x is not finite), 0 not this path (nothing changed: the
+   caller calls the methods), -1 an error. */
+static int own_step(PyObject* const* plan, PyObject* reading, PyObject* applied_u, int axes,
+                    PyObject** x_out, PyObject** views_out) {
   PyObject* const* spec = &PyTuple_GET_ITEM(plan[P_OWN_STEP], 0);
   PyObject* tracker = plan[P_TRACKER];
+  const long kind = PyLong_AsLong(spec[S_KIND]);
+  if (kind == -1 && PyErr_Occurred()) return -1;
+  const int quadrant = kind == KIND_QUADRANT;
+  const int nargs = quadrant ? 30 : 22;
+  const int* which = quadrant ? QUADRANT_ARGS : CIRCULAR_ARGS;
+  if (!quadrant && (kind != KIND_CIRCULAR || PyTuple_GET_SIZE(reading) < 6)) return 0;
   PyObject* args[30] = {NULL};
   PyObject *est = NULL, *native = NULL, *got = NULL, *fading = NULL, *gate = NULL;
   int result = -1, t;
@@ -1001,31 +1246,32 @@ static int quadrant_own_step(PyObject* const* plan, PyObject* reading, PyObject*
   if ((est = PyObject_GetAttr(tracker, name[A_FADING_EST])) == NULL) return -1;
   if (est != Py_None && ((PyObject*)Py_TYPE(est) != spec[S_ESTIMATOR_TYPE] ||
                          (t = defined_as(est, spec[S_ESTIMATOR_METHODS])) <= 0)) {
-    result = est == Py_None || (PyObject*)Py_TYPE(est) != spec[S_ESTIMATOR_TYPE] ? 0 : t;
+    result = (PyObject*)Py_TYPE(est) != spec[S_ESTIMATOR_TYPE] ? 0 : t;
     goto done;
   }
-  /* _step's test of its one call: the kernel, both one-call switches, the responses the
-     kernel takes, x1 known */
+  /* _step's test of its one call: the kernel, the one-call switches, x1 known (and the
+     responses the quadrant's kernel takes) */
   if ((native = PyObject_GetAttr(tracker, name[A_NATIVE])) == NULL) goto done;
-  if (native == Py_None || !PyTuple_Check(native) || PyTuple_GET_SIZE(native) < 9) {
+  if (native == Py_None || !PyTuple_Check(native) || PyTuple_GET_SIZE(native) < 11) {
     result = 0;
     goto done;
   }
   {
     const int switches[3] = {A_STEP_IN_ONE_CALL, A_MEASURE_IN_ONE_CALL, A_GAIN_UNKNOWN};
-    for (int k = 0; k < 3; k++) {
-      if ((t = get_b(tracker, switches[k])) < 0) goto done;
+    for (int k = quadrant ? 0 : 1; k < 3; k++) {
+      const int a = k == 1 && !quadrant ? A_STEP_IN_ONE_CALL : switches[k];
+      if ((t = get_b(tracker, a)) < 0) goto done;
       if (t == (k == 2)) {
         result = 0;
         goto done;
       }
     }
   }
-  for (int k = 0; k < 30; k++) {
-    if (STEP_ARGS[k] != NONE && (args[k] = PyObject_GetAttr(tracker, name[STEP_ARGS[k]])) == NULL)
+  for (int k = 0; k < nargs; k++) {
+    if (which[k] != NONE && (args[k] = PyObject_GetAttr(tracker, name[which[k]])) == NULL)
       goto done;
   }
-  if (args[19] == Py_None) { /* _responses None: a sum the kernel cannot take */
+  if (quadrant && args[19] == Py_None) { /* _responses None: a sum the kernel cannot take */
     result = 0;
     goto done;
   }
@@ -1060,152 +1306,84 @@ static int quadrant_own_step(PyObject* const* plan, PyObject* reading, PyObject*
   } else if ((fading = PyObject_GetAttr(tracker, name[A_FADING_TOLD])) == NULL) {
     goto done;
   }
-  args[7] = Py_NewRef(applied_u);
-  args[8] = Py_NewRef(PyTuple_GET_ITEM(reading, 2)); /* gimbal_rate_deg */
-  args[14] = Py_NewRef(PyTuple_GET_ITEM(reading, 1)); /* psi_deg */
-  args[15] = Py_NewRef(PyTuple_GET_ITEM(reading, 0)); /* v_d */
-  args[16] = Py_NewRef(PyTuple_GET_ITEM(reading, 4)); /* extra_variance */
-  args[17] = Py_NewRef(PyTuple_GET_ITEM(reading, 3)); /* qpd */
-  args[22] = Py_NewRef(spec[S_MODEL_VARIANCE]);
-  args[27] = Py_NewRef(fading);
-  args[28] = Py_NewRef(gate);
-  args[29] = Py_NewRef(spec[S_DEG]);
-  got = PyObject_Vectorcall(PyTuple_GET_ITEM(native, 8), args, 30, NULL);
+  PyObject* const* field = &PyTuple_GET_ITEM(reading, 0);
+  if (quadrant) {
+    args[7] = Py_NewRef(applied_u);
+    args[8] = Py_NewRef(field[2]);  /* gimbal_rate_deg */
+    args[14] = Py_NewRef(field[1]); /* psi_deg */
+    args[15] = Py_NewRef(field[0]); /* v_d */
+    args[16] = Py_NewRef(field[4]); /* extra_variance */
+    args[17] = Py_NewRef(field[3]); /* qpd */
+    args[22] = Py_NewRef(spec[S_MODEL_VARIANCE]);
+    args[27] = Py_NewRef(fading);
+    args[28] = Py_NewRef(gate);
+    args[29] = Py_NewRef(spec[S_DEG]);
+  } else {
+    args[11] = Py_NewRef(applied_u);
+    args[12] = Py_NewRef(field[2]); /* gimbal_rate_deg */
+    args[13] = Py_NewRef(field[1]); /* psi_deg */
+    args[15] = Py_NewRef(field[0]); /* v_d */
+    {
+      PyObject* r = PyObject_GetAttr(tracker, name[A_R]);
+      args[16] = r == NULL ? NULL : PyNumber_Add(r, field[4]); /* noise = r + extra */
+      Py_XDECREF(r);
+      if (args[16] == NULL) goto done;
+    }
+    args[17] = Py_NewRef(fading);
+    args[18] = Py_NewRef(field[5]); /* dark */
+    args[19] = Py_NewRef(gate);
+  }
+  got = PyObject_Vectorcall(PyTuple_GET_ITEM(native, quadrant ? 8 : 10), args, nargs, NULL);
   if (got == NULL) goto done;
   if (got == Py_None) { /* not floats: _floats' conversions, the methods' path */
     result = 0;
     goto done;
   }
-  if (!PyTuple_Check(got) || PyTuple_GET_SIZE(got) != 11) {
-    PyErr_SetString(PyExc_TypeError, "paper_period: quadrant_step's result");
+  if (!PyTuple_Check(got) || PyTuple_GET_SIZE(got) != (quadrant ? 11 : 9)) {
+    PyErr_SetString(PyExc_TypeError, "paper_period: the step kernel's result");
     goto done;
   }
   PyObject* const* r = &PyTuple_GET_ITEM(got, 0);
+  PyObject* g_next = r[quadrant ? 10 : 8];
   /* _step's bookkeeping */
   if (!set_f(tracker, A_LOG_LIKELIHOOD, 0.0) || !set_o(tracker, A_LIKELIHOOD_OF, Py_None) ||
-      !set_o(tracker, A_STARTED, Py_True) || !set_o(tracker, A_G_PREV, r[9]) ||
-      !set_o(tracker, A_G_NEXT, r[10]))
+      !set_o(tracker, A_G_PREV, r[quadrant ? 9 : 7]) || !set_o(tracker, A_G_NEXT, g_next))
     goto done;
-  /* _after_measure(status, nis, y0, s00, logdet, m, predicted, fading, recentred) */
-  {
+  if (quadrant) {
+    /* _after_measure(status, nis, y0, s00, logdet, m, predicted, fading, recentred) */
+    if (!set_o(tracker, A_STARTED, Py_True)) goto done;
     const int same = PyObject_RichCompareBool(r[0], spec[S_NO_ROWS], Py_EQ);
     if (same < 0) goto done;
     if (same) {
       if (!set_f(tracker, A_NIS, Py_NAN) || !set_o(tracker, A_REJECTED, Py_False)) goto done;
     } else {
-      /* _kernel_status(status, nis, y0, s00, logdet, m) */
-      int rejected = 0;
-      if (!set_new(tracker, A_LAST_INNOVATION, PyTuple_Pack(2, r[2], r[3])) ||
-          !set_o(tracker, A_NIS_DIM, r[5]))
+      int rejected;
+      if (!kernel_status(tracker, spec, r[0], r[1], r[2], r[3], r[4], r[5], &rejected))
         goto done;
-      const int singular = PyObject_RichCompareBool(r[0], spec[S_SINGULAR], Py_GE);
-      if (singular < 0) goto done;
-      if (singular) {
-        if (!set_f(tracker, A_NIS, Py_NAN) || !set_o(tracker, A_REJECTED, Py_False) ||
-            !set_o(tracker, A_LIKELIHOOD_OF, Py_None))
-          goto done;
-      } else {
-        rejected = PyObject_RichCompareBool(r[0], spec[S_REJECTED], Py_EQ);
-        if (rejected < 0 || !set_o(tracker, A_NIS, r[1]) ||
-            !set_new(tracker, A_LIKELIHOOD_OF, PyTuple_Pack(2, r[1], r[4])) ||
-            !set_o(tracker, A_REJECTED, rejected ? Py_True : Py_False))
-          goto done;
-        long count = 0;
-        if (rejected && !get_l(tracker, A_REJECTIONS, &count)) goto done;
-        if (!set_l(tracker, A_REJECTIONS, rejected ? count + 1 : 0)) goto done;
-      }
-      /* if self.use_sum: _learn_fading(fading, predicted), the estimator's update */
       const int use_sum = PyObject_IsTrue(args[18]);
       if (use_sum < 0) goto done;
-      if (use_sum && est != Py_None && !rejected) {
-        const double nu = PyFloat_AsDouble(r[2]), s = PyFloat_AsDouble(r[3]);
-        const double added = PyFloat_AsDouble(r[7]), signal = PyFloat_AsDouble(r[6]);
-        double alpha, mean;
-        if (PyErr_Occurred()) goto done;
-        if (signal > 0.0) {
-          if (!get_f(est, A_ALPHA, &alpha) || !get_f(est, A_MEAN, &mean)) goto done;
-          const double squared = signal * signal;
-          if (squared == 0.0) {
-            PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
-            goto done;
-          }
-          const double sample = (nu * nu - (s - added)) / squared;
-          if (!set_f(est, A_MEAN, mean + alpha * (sample - mean))) goto done;
-        }
-      }
-    }
-  }
-  /* x: _x_floats_of(self.z), then Supervisor._views' floats of it */
-  {
-    PyObject* z = PyObject_GetAttr(tracker, name[A_Z]);
-    PyObject* listed = z == NULL ? NULL : PyObject_CallMethodNoArgs(z, name[A_TOLIST]);
-    Py_XDECREF(z);
-    PyObject* from = listed == NULL ? NULL : PyObject_GetAttr(tracker, name[A_X_FROM_Z]);
-    PyObject* taken = from == NULL ? NULL : PyObject_CallOneArg(from, listed);
-    Py_XDECREF(from);
-    Py_XDECREF(listed);
-    PyObject* out = taken == NULL ? NULL : PySequence_List(taken);
-    Py_XDECREF(taken);
-    if (out == NULL) goto done;
-    long n_axes;
-    PyObject* g_next = r[10];
-    const Py_ssize_t size = PyList_GET_SIZE(out);
-    if (!get_l(tracker, A_N_AXES, &n_axes) || !PyTuple_Check(g_next) ||
-        PyTuple_GET_SIZE(g_next) < (n_axes == 2 ? 2 : 1) || size < (n_axes == 2 ? 5 : 3)) {
-      if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "paper_period: the export");
-      Py_DECREF(out);
-      goto done;
-    }
-    /* x1_of_gain(out[0]) is out[0] (BearingEKF's, as defined); phidot = g_next - omega */
-    for (int a = 0; a < (n_axes == 2 ? 2 : 1); a++) {
-      PyObject* phidot = minus(PyTuple_GET_ITEM(g_next, a), PyList_GET_ITEM(out, 2 + 2 * a));
-      if (phidot == NULL || PyList_SetItem(out, 2 + 2 * a, phidot) < 0) {
-        Py_DECREF(out);
+      if (use_sum && est != Py_None && !rejected && !learn_fading(est, r[2], r[3], r[7], r[6]))
         goto done;
-      }
     }
-    PyObject* x = PyObject_CallOneArg(spec[S_ARRAY], out);
-    if (x == NULL) {
-      Py_DECREF(out);
+  } else {
+    /* (status, nis, y0, s00, logdet, predicted, fading, g, g_next): _kernel_status(..., 1),
+       the fading learnt from a lit sample, the level observed, the radius adapted */
+    int rejected;
+    PyObject* one = PyLong_FromLong(1);
+    const int ok = one != NULL && kernel_status(tracker, spec, r[0], r[1], r[2], r[3], r[4],
+                                                one, &rejected);
+    Py_XDECREF(one);
+    if (!ok) goto done;
+    const int dark = PyObject_IsTrue(field[5]);
+    if (dark < 0) goto done;
+    if (!dark && est != Py_None && !rejected && !learn_fading(est, r[2], r[3], r[6], r[5]))
       goto done;
-    }
-    int finite = 1;
-    for (Py_ssize_t k = 0; finite && k < size; k++) {
-      const double v = PyFloat_AsDouble(PyList_GET_ITEM(out, k));
-      finite = isfinite(v);
-    }
-    if (PyErr_Occurred()) {
-      Py_DECREF(out);
-      Py_DECREF(x);
+    const double v_d = PyFloat_AsDouble(field[0]), noise = PyFloat_AsDouble(args[16]);
+    if (PyErr_Occurred() || !observe_and_adapt(tracker, v_d, noise) ||
+        !set_o(tracker, A_STARTED, Py_True))
       goto done;
-    }
-    PyObject* views;
-    if (!finite) {
-      views = Py_NewRef(Py_None);
-    } else if (axes == 1) { /* axis_floats(values, 0): the list itself on one axis */
-      views = PyList_New(1);
-      if (views != NULL) PyList_SET_ITEM(views, 0, Py_NewRef(out));
-    } else { /* _axis_of_x[a](values) per axis */
-      PyObject* getters = PyObject_GetAttr(tracker, name[A_AXIS_OF_X]);
-      views = getters == NULL ? NULL : PyList_New(2);
-      for (int a = 0; views != NULL && a < 2; a++) {
-        PyObject* getter = PySequence_GetItem(getters, a);
-        PyObject* view = getter == NULL ? NULL : PyObject_CallOneArg(getter, out);
-        Py_XDECREF(getter);
-        if (view == NULL) Py_CLEAR(views);
-        else PyList_SET_ITEM(views, a, view);
-      }
-      Py_XDECREF(getters);
-    }
-    Py_DECREF(out);
-    if (views == NULL) {
-      Py_DECREF(x);
-      goto done;
-    }
-    *x_out = x;
-    *views_out = views;
-    result = 1;
   }
+  result = bearing_export(tracker, spec, axes, g_next, x_out, views_out) ? 1 : -1;
 done:
   for (int k = 0; k < 30; k++) Py_XDECREF(args[k]);
   Py_XDECREF(got);
@@ -1268,7 +1446,7 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
   if (plan[P_EKF] == Py_None) { /* another kind: tracker.step(reading, applied_u), _views(x) */
     const int own = plan[P_OWN_STEP] == Py_None
                         ? 0
-                        : quadrant_own_step(plan, reading, applied_u, axes, &x, &views);
+                        : own_step(plan, reading, applied_u, axes, &x, &views);
     if (own < 0) return NULL;
     if (!own) {
       PyObject* step_args[2] = {reading, applied_u};

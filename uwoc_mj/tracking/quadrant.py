@@ -37,7 +37,6 @@ from uwoc_mj.config import param
 from uwoc_mj.shapes import DEG
 from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.bearing_ekf import MAX_REJECTIONS, BearingEKF, _floats, _pair
-from uwoc_mj.tracking.fading import FadingVarianceEstimator
 from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL
 from uwoc_mj.tracking.registry import (
     TRACKERS,
@@ -197,14 +196,12 @@ class QuadrantKF(BearingEKF, TrackerKind):
         one call and its bookkeeping (:meth:`_step`, :meth:`_after_measure`,
         ``_kernel_status``, ``_learn_fading``, the fading estimator's ``update``) and the
         export x with the supervisor's views of it, in each period where the methods it
-        stands in for (:data:`_STEP_METHODS`, :data:`_ESTIMATOR_METHODS`) are the classes'
-        own (``supervisor.as_defined``, asked in C every period) and :meth:`_step` would
+        stands in for (:data:`_STEP_METHODS`, ``kalman_native.ESTIMATOR_METHODS``) are the
+        classes' own (``supervisor.as_defined``, asked in C every period) and :meth:`_step` would
         take its one call; else it calls :meth:`step` (the reference, the same numbers:
         tests/test_paper_period.py)."""
-        return kalman_native.steady_period(self, (
-            _STEP_METHODS, FadingVarianceEstimator, _ESTIMATOR_METHODS, np.array,
-            QPD_MODEL_VARIANCE, DEG, MAX_REJECTIONS, kalman_native.NO_ROWS,
-            kalman_native.SINGULAR, kalman_native.REJECTED))
+        return kalman_native.steady_period(self, kalman_native.own_step(
+            kalman_native.OWN_QUADRANT, _STEP_METHODS, QPD_MODEL_VARIANCE, DEG))
 
     def _edge_deg(self) -> float:
         """Where |h| reaches the saturation level (bisection on [0, 45 deg])."""
@@ -444,5 +441,3 @@ class QuadrantKF(BearingEKF, TrackerKind):
 _STEP_METHODS = {name: getattr(QuadrantKF, name) for name in (
     "step", "_step", "_after_measure", "_kernel_status", "_learn_fading", "fading_variance",
     "x", "_x_floats", "_x_floats_of", "x1_of_gain", "axis_floats")}
-_ESTIMATOR_METHODS = {"update": FadingVarianceEstimator.update,
-                      "value": FadingVarianceEstimator.value}
