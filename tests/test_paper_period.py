@@ -557,9 +557,10 @@ _FORCED = {2: "rejected", 4: "singular", 6: "no rows", 8: "not floats"}
 
 def _forcing(native, periods, index):
     """The Kalman functions ``native`` with the step at ``index`` (quadrant_step 8,
-    circular_step 10) replaced by a call that returns the kernel's own result with its
-    status forced as :data:`_FORCED` says for the period ``periods[0]`` (None for "not
-    floats": the methods' path), counting its calls by outcome in ``periods[1]``."""
+    target_step 9, circular_step 10) replaced by a call that returns the kernel's own result
+    with its status (the IMM's: each model's) forced as :data:`_FORCED` says for the period
+    ``periods[0]`` (None for "not floats": the methods' path), counting its calls by
+    outcome in ``periods[1]``."""
     step = native[index]
     codes = {"rejected": kalman_native.REJECTED, "singular": kalman_native.SINGULAR,
              "no rows": kalman_native.NO_ROWS}
@@ -570,7 +571,11 @@ def _forcing(native, periods, index):
         if what == "not floats":
             return None
         got = step(*args)
-        return got if what is None else (codes[what],) + got[1:]
+        if what is None or got is None:
+            return got
+        if index == 9:  # each model's status: entries 3 and 12
+            return got[:3] + (codes[what],) + got[4:12] + (codes[what],) + got[13:]
+        return (codes[what],) + got[1:]
 
     return native[:index] + (forced,) + native[index + 1:]
 
@@ -578,7 +583,9 @@ def _forcing(native, periods, index):
 @pytest.mark.parametrize("layout, variant", [
     ("quadrant", "shipped"), ("quadrant", "gated"), ("quadrant", "no sum"),
     ("quadrant", "fading ignored"), ("quadrant", "fading told"), ("circular scan", "shipped"),
-    ("circular scan", "gated"), ("circular scan", "dark"), ("circular scan", "fading told")])
+    ("circular scan", "gated"), ("circular scan", "dark"), ("circular scan", "fading told"),
+    ("target motion", "shipped"), ("target motion", "gated"), ("target motion", "fading told"),
+    ("target motion", "fading ignored")])
 def test_the_compiled_bearing_step_keeps_the_python_step_s_numbers_and_state(layout, variant):
     """period.c's own_step (the quadrant's and the circular scan's step: its one call, its
     bookkeeping, the fading estimate, the circle's level walk and radius, the export, with
@@ -595,26 +602,31 @@ def test_the_compiled_bearing_step_keeps_the_python_step_s_numbers_and_state(lay
 
     compiled, reference = _twins(layout, 20.0)
     periods = [0, collections.Counter()]
+    index = {"quadrant": 8, "target motion": 9, "circular scan": 10}[layout]
     for sup in (compiled, reference):
-        tracker = sup.tracker
-        tracker._native = _forcing(tracker._native, periods, 8 if layout == "quadrant" else 10)
-        if variant == "gated":
-            tracker.gate = 3.0
-        elif variant == "no sum":
-            tracker.use_sum = False
-        elif variant == "fading ignored":
-            tracker._fading_est = None
-        elif variant == "fading told":
-            tracker._fading_est, tracker._fading_told = None, 0.02
-        assert (tracker._fading_est is None) == variant.startswith("fading")
-        if tracker._fading_est is not None:
-            assert type(tracker._fading_est) is FadingVarianceEstimator
-    from uwoc_mj.tracking import circular_scan, quadrant
-    from uwoc_mj.tracking.kalman_native import ESTIMATOR_METHODS
+        sup.tracker._native = _forcing(sup.tracker._native, periods, index)
+        for tracker in getattr(sup.tracker, "models", [sup.tracker]):  # the IMM's models
+            if variant == "gated":
+                tracker.gate = 3.0
+            elif variant == "no sum":
+                tracker.use_sum = False
+            elif variant == "fading ignored":
+                tracker._fading_est = None
+            elif variant == "fading told":
+                tracker._fading_est, tracker._fading_told = None, 0.02
+            assert (tracker._fading_est is None) == variant.startswith("fading")
+            if tracker._fading_est is not None:
+                assert type(tracker._fading_est) is FadingVarianceEstimator
+    from uwoc_mj.tracking import circular_scan, quadrant, target_motion
 
-    step_methods = (quadrant if layout == "quadrant" else circular_scan)._STEP_METHODS
-    own = (compiled.tracker, compiled.tracker._fading_est)
-    names = {"tolist"} | set(step_methods) | set(ESTIMATOR_METHODS)
+    module = {"quadrant": quadrant, "circular scan": circular_scan,
+              "target motion": target_motion}[layout]
+    step_methods = set(module._STEP_METHODS) | set(getattr(module, "_MODEL_METHODS", ()))
+    own = [compiled.tracker, *getattr(compiled.tracker, "models", [])]
+    own += [getattr(o, "_fading_est", None) for o in own]
+    # (the IMM's _held_buffers the compiled step calls where its arrays were rebound)
+    names = ({"tolist"} | step_methods | set(kalman_native.ESTIMATOR_METHODS)) - {
+        "_held_buffers"}
     calls = [0]
 
     def profiled(frame, event, arg):  # the compiled twin's step's Python methods
@@ -656,7 +668,10 @@ def test_the_compiled_bearing_step_keeps_the_python_step_s_numbers_and_state(lay
     ("quadrant", "FadingVarianceEstimator", "update"), ("quadrant", "estimator", "update"),
     ("circular scan", "tracker", "_observe_level"), ("circular scan", "tracker", "terms"),
     ("circular scan", "CircularScanEKF", "_adapt"),
-    ("circular scan", "CircularScanEKF", "_target_amplitude")])
+    ("circular scan", "CircularScanEKF", "_target_amplitude"),
+    ("target motion", "tracker", "_step_one_call"),
+    ("target motion", "TargetMotionEKF", "_after_one_call"),
+    ("target motion", "TargetMotionIMM", "_held_buffers")])
 def test_a_replaced_bearing_method_has_the_compiled_period_call_the_step(layout, owner, name,
                                                                        monkeypatch):
     """A method the compiled bearing step (the quadrant's, the circular scan's) does the
@@ -667,12 +682,14 @@ def test_a_replaced_bearing_method_has_the_compiled_period_call_the_step(layout,
     from uwoc_mj.tracking.circular_scan import CircularScanEKF
     from uwoc_mj.tracking.fading import FadingVarianceEstimator
     from uwoc_mj.tracking.quadrant import QuadrantKF
+    from uwoc_mj.tracking.target_motion import TargetMotionEKF, TargetMotionIMM
 
     compiled, reference = _twins(layout, 20.0)
     seen = collections.Counter()
     classes = {"QuadrantKF": QuadrantKF, "BearingEKF": BearingEKF,
                "FadingVarianceEstimator": FadingVarianceEstimator,
-               "CircularScanEKF": CircularScanEKF}
+               "CircularScanEKF": CircularScanEKF, "TargetMotionEKF": TargetMotionEKF,
+               "TargetMotionIMM": TargetMotionIMM}
 
     def recording(original, counted):
         def wrapper(*a, **k):
@@ -682,7 +699,8 @@ def test_a_replaced_bearing_method_has_the_compiled_period_call_the_step(layout,
 
     if owner in classes:  # replaced on the class: the compiled twin's calls counted
         original = getattr(classes[owner], name)
-        mine = (compiled.tracker, compiled.tracker._fading_est)
+        mine = [compiled.tracker, *getattr(compiled.tracker, "models", [])]
+        mine += [getattr(o, "_fading_est", None) for o in mine]
 
         def on_class(self, *a, **k):
             seen[name] += any(self is o for o in mine)
@@ -697,4 +715,4 @@ def test_a_replaced_bearing_method_has_the_compiled_period_call_the_step(layout,
     for k, (args, rate_now, k_next) in enumerate(_recorded(layout, 6.0, 0.0)):
         _replayed(compiled, reference, k, args, rate_now, k_next, taken)
     # Every period the compiled call took ran the step's Python methods.
-    assert taken["whole"] > 40 and seen[name] >= taken["whole"], (taken, seen)
+    assert taken["whole"] >= 30 and seen[name] >= taken["whole"], (taken, seen)

@@ -287,7 +287,7 @@ class CircularScanEKF(BearingEKF, TrackerKind):
         its one call; else it calls :meth:`step` (the reference, the same numbers:
         tests/test_paper_period.py)."""
         return kalman_native.steady_period(self, kalman_native.own_step(
-            kalman_native.OWN_CIRCULAR, _STEP_METHODS))
+            kalman_native.OWN_CIRCULAR, _STEP_METHODS, MAX_REJECTIONS))
 
     def scan_key(self) -> tuple[float, int]:
         """What :meth:`scan_deg`'s pattern is made from: the circle's radius and points."""

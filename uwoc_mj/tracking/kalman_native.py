@@ -18,6 +18,8 @@ kind a user writes in Python needs none of this.
 
 from __future__ import annotations
 
+import numpy as np
+
 from uwoc_mj.resources import (
     build_command,  # noqa: F401 - the command its refusals name
     extension_functions,
@@ -89,7 +91,7 @@ def steady_period(tracker, own_step: tuple | None = None):
 
 
 #: The kinds of bearing tracker whose own step ``period.c`` compiles (:func:`own_step`).
-OWN_QUADRANT, OWN_CIRCULAR = 1, 2
+OWN_QUADRANT, OWN_CIRCULAR, OWN_TARGET = 1, 2, 3
 
 
 #: The fading estimator's methods a compiled step does the work of (:func:`own_step`).
@@ -97,19 +99,16 @@ ESTIMATOR_METHODS = {"update": FadingVarianceEstimator.update,
                      "value": FadingVarianceEstimator.value}
 
 
-def own_step(kind: int, methods: dict, model_variance: float | None = None,
-             deg: float | None = None) -> tuple:
+def own_step(kind: int, methods: dict, max_rejections: int,
+             model_variance: float | None = None, deg: float | None = None) -> tuple:
     """The constants of ``period.c``'s compiled step of a bearing tracker of ``kind``
-    (:data:`OWN_QUADRANT`, :data:`OWN_CIRCULAR`), for :func:`steady_period`: the kind, the
-    tracker's ``methods`` it stands in for, the fading estimator's type and its methods
-    (:data:`ESTIMATOR_METHODS`), numpy.array, the bearing filters' MAX_REJECTIONS, the
-    update's status codes, and the quadrant's model variance and DEG."""
-    import numpy as np
-
-    from uwoc_mj.tracking.bearing_ekf import MAX_REJECTIONS  # it imports this module
-
-    return (kind, methods, FadingVarianceEstimator, ESTIMATOR_METHODS, np.array, MAX_REJECTIONS,
-            NO_ROWS, SINGULAR, REJECTED, model_variance, deg)
+    (:data:`OWN_QUADRANT`, :data:`OWN_CIRCULAR`, :data:`OWN_TARGET`), for
+    :func:`steady_period`: the kind, the tracker's ``methods`` it stands in for, the fading
+    estimator's type and its methods (:data:`ESTIMATOR_METHODS`), numpy.array, the bearing
+    filters' MAX_REJECTIONS, the update's status codes, and the quadrant's model variance
+    and DEG (the target-motion IMM's: its models' methods and V_FLOOR)."""
+    return (kind, methods, FadingVarianceEstimator, ESTIMATOR_METHODS, np.array,
+            max_rejections, NO_ROWS, SINGULAR, REJECTED, model_variance, deg)
 
 
 def compiled_as_defined():

@@ -67,7 +67,8 @@ enum {
   A_EDGE_Y, A_EDGE_R, A_LOG_LIKELIHOOD, A_LIKELIHOOD_OF, A_G_PREV, A_G_NEXT,
   A_LAST_INNOVATION, A_NIS_DIM, A_TOLIST, A_X_FROM_Z, A_AXIS_OF_X, A_LEVEL_WALK,
   A_LEVEL_WALK_, A_RESPONSE, A_RESPONSE_SLOPE, A_POINTS_PER_CIRCLE, A_LEVELS, A_LEVEL_SAMPLES,
-  A_AMPLITUDE_SMOOTHING, A_AMPLITUDE_DEG, A_A_MAX_DEG, A_A_MIN_DEG, A_KAPPA, A_I_PHI_LIST, A_N
+  A_AMPLITUDE_SMOOTHING, A_AMPLITUDE_DEG, A_A_MAX_DEG, A_A_MIN_DEG, A_KAPPA, A_I_PHI_LIST,
+  A_MODELS, A_MU, A_JUMPED, A_TWO_SAMPLE, A_PREV, A_X1_OF_GAIN, A_HELD_BUFFERS, A_N
 };
 static const char* const NAMES[A_N] = {
   "state", "parked", "_unscanned", "_scanned", "fit_periods", "_gimbal_now", "_since_lit",
@@ -88,7 +89,7 @@ static const char* const NAMES[A_N] = {
   "last_innovation", "nis_dim", "tolist", "_x_from_z", "_axis_of_x", "level_walk",
   "_level_walk", "response", "response_slope", "points_per_circle", "_levels",
   "_level_samples", "amplitude_smoothing", "amplitude_deg", "a_max_deg", "a_min_deg", "kappa",
-  "i_phi",
+  "i_phi", "models", "mu", "jumped", "two_sample", "_prev", "x1_of_gain", "_held_buffers",
 };
 static PyObject* name[A_N];
 
@@ -966,15 +967,16 @@ PyObject* uwoc_as_defined(PyObject* self, PyObject* const* args, Py_ssize_t narg
 
 /* A bearing tracker's own step's constants (quadrant.py's QuadrantKF.compiled_period,
    circular_scan.py's CircularScanEKF.compiled_period, in their order): its kind (1 the
-   quadrant's, 2 the circular scan's), the methods the compiled step stands in for, its
-   fading estimator's type and methods, numpy.array, bearing_ekf.py's MAX_REJECTIONS,
-   kalman_native's NO_ROWS, SINGULAR and REJECTED; the quadrant's QPD_MODEL_VARIANCE and
-   DEG. */
+   quadrant's, 2 the circular scan's, 3 the target-motion IMM's), the methods the compiled
+   step stands in for (the IMM's own), its fading estimator's type and methods,
+   numpy.array, bearing_ekf.py's MAX_REJECTIONS, kalman_native's NO_ROWS, SINGULAR and
+   REJECTED; the quadrant's QPD_MODEL_VARIANCE and DEG (the IMM's: its models' methods and
+   V_FLOOR). */
 enum {
   S_KIND, S_METHODS, S_ESTIMATOR_TYPE, S_ESTIMATOR_METHODS, S_ARRAY, S_MAX_REJECTIONS,
   S_NO_ROWS, S_SINGULAR, S_REJECTED, S_MODEL_VARIANCE, S_DEG, S_N
 };
-enum { KIND_QUADRANT = 1, KIND_CIRCULAR = 2 };
+enum { KIND_QUADRANT = 1, KIND_CIRCULAR = 2, KIND_TARGET = 3 };
 
 /* The tracker's attributes a kind's _step passes its kernel, in the kernel's order of
    arguments (the reading's and the computed ones: NONE). */
@@ -1042,13 +1044,14 @@ static int learn_fading(PyObject* est, PyObject* y0, PyObject* s00, PyObject* ad
   return set_f(est, A_MEAN, mean + alpha * (sample - mean));
 }
 
-/* The export x (bearing_ekf.py's _x_floats_of(self.z): x1_of_gain BearingEKF's, phidot =
-   g_next - omega per axis) as numpy.array makes it, and Supervisor._views(x) on it (the
-   tracker's axis_floats on x's floats; None where an entry is not finite). 1, or 0 with the
+/* model's _x_floats_of(source.z) (x1_of_gain called where `call_gain`, else out[0] as it is:
+   BearingEKF's) as numpy.array makes it, and each axis's view as model.axis_floats takes it
+   from x's floats (Supervisor._views; None where an entry is not finite). 1, or 0 with the
    error set. */
-static int bearing_export(PyObject* tracker, PyObject* const* spec, int axes, PyObject* g_next,
-                          PyObject** x_out, PyObject** views_out) {
-  PyObject* z = PyObject_GetAttr(tracker, name[A_Z]);
+static int model_export(PyObject* model, PyObject* source, int call_gain, PyObject* const* spec,
+                        int axes, PyObject* g_next, PyObject** x_out, PyObject** views_out) {
+  PyObject* tracker = model;
+  PyObject* z = PyObject_GetAttr(source, name[A_Z]);
   PyObject* listed = z == NULL ? NULL : PyObject_CallMethodNoArgs(z, name[A_TOLIST]);
   Py_XDECREF(z);
   PyObject* from = listed == NULL ? NULL : PyObject_GetAttr(tracker, name[A_X_FROM_Z]);
@@ -1065,6 +1068,13 @@ static int bearing_export(PyObject* tracker, PyObject* const* spec, int axes, Py
     if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "paper_period: the export");
     Py_DECREF(out);
     return 0;
+  }
+  if (call_gain) { /* out[0] = self.x1_of_gain(out[0]) */
+    PyObject* x1 = PyObject_CallMethodOneArg(tracker, name[A_X1_OF_GAIN], PyList_GET_ITEM(out, 0));
+    if (x1 == NULL || PyList_SetItem(out, 0, x1) < 0) {
+      Py_DECREF(out);
+      return 0;
+    }
   }
   for (int a = 0; a < (n_axes == 2 ? 2 : 1); a++) {
     PyObject* phidot = minus(PyTuple_GET_ITEM(g_next, a), PyList_GET_ITEM(out, 2 + 2 * a));
@@ -1113,6 +1123,15 @@ static int bearing_export(PyObject* tracker, PyObject* const* spec, int axes, Py
   *x_out = x;
   *views_out = views;
   return 1;
+}
+
+/* The export x (bearing_ekf.py's _x_floats_of(self.z): x1_of_gain BearingEKF's, phidot =
+   g_next - omega per axis) as numpy.array makes it, and Supervisor._views(x) on it (the
+   tracker's axis_floats on x's floats; None where an entry is not finite). 1, or 0 with the
+   error set. */
+static int bearing_export(PyObject* tracker, PyObject* const* spec, int axes, PyObject* g_next,
+                          PyObject** x_out, PyObject** views_out) {
+  return model_export(tracker, tracker, 0, spec, axes, g_next, x_out, views_out);
 }
 
 /* circular_scan.py's _observe_level(v_d, variance) for a sample (v_d a float) and _adapt()
@@ -1220,6 +1239,277 @@ done:
   return ok;
 }
 
+/* A bearing filter's gate for this update: self.gate if self.gate and self._rejections <
+   MAX_REJECTIONS else 0.0 (the filter m's). A new reference, or NULL with the error set. */
+static PyObject* update_gate(PyObject* m, PyObject* max_rejections) {
+  PyObject* own_gate = PyObject_GetAttr(m, name[A_GATE]);
+  if (own_gate == NULL) return NULL;
+  int take = PyObject_IsTrue(own_gate);
+  if (take > 0) {
+    PyObject* rejections = PyObject_GetAttr(m, name[A_REJECTIONS]);
+    take = rejections == NULL ? -1 : PyObject_RichCompareBool(rejections, max_rejections, Py_LT);
+    Py_XDECREF(rejections);
+  }
+  if (take > 0) return own_gate;
+  Py_DECREF(own_gate);
+  return take < 0 ? NULL : PyFloat_FromDouble(0.0);
+}
+
+/* math.log1p, once asked for (target_own_step). */
+static PyObject* py_log1p = NULL;
+
+/* bearing_ekf.py's _floats(value, n) where it converts nothing: a tuple or list of at least
+   n floats (exactly float): value itself for a tuple of two on two axes, else the tuple of
+   its first n. A new reference, or NULL (no error: _floats would convert; the caller
+   leaves the period to the methods). */
+static PyObject* exact_floats(PyObject* value, long n) {
+  if (!(PyTuple_CheckExact(value) || PyList_CheckExact(value)) || n < 1 || n > 2 ||
+      PySequence_Fast_GET_SIZE(value) < n)
+    return NULL;
+  PyObject** items = PySequence_Fast_ITEMS(value);
+  for (long a = 0; a < n; a++)
+    if (!PyFloat_CheckExact(items[a])) return NULL;
+  if (n == 2 && PyTuple_CheckExact(value) && PyTuple_GET_SIZE(value) == 2)
+    return Py_NewRef(value);
+  return n == 2 ? PyTuple_Pack(2, items[0], items[1]) : PyTuple_Pack(1, items[0]);
+}
+
+/* target_motion.py's TargetMotionEKF._after_one_call(got, at, g, u, psi, y_now, fading) on
+   the model m (est its fading estimator or None), the rates and angles n_axes tuples of
+   floats. 1, or 0 with the error set. */
+static int after_one_call(PyObject* m, PyObject* est, PyObject* const* spec, PyObject* got,
+                          int at, PyObject* g, PyObject* u, PyObject* psi, PyObject* y_now,
+                          PyObject* fading) {
+  PyObject* const* r = &PyTuple_GET_ITEM(got, at);
+  double lim;
+  if (!set_f(m, A_LOG_LIKELIHOOD, 0.0) || !set_o(m, A_LIKELIHOOD_OF, Py_None) ||
+      !get_f(m, A_RATE_LIMIT_DEG, &lim) || !set_o(m, A_G_PREV, g))
+    return 0;
+  const Py_ssize_t n = PyTuple_GET_SIZE(g);
+  double next[2];
+  for (Py_ssize_t a = 0; a < n; a++) { /* min(max(g + u, -lim), lim) */
+    double v = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(g, a)) + PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(u, a));
+    if (-lim > v) v = -lim;
+    if (lim < v) v = lim;
+    next[a] = v;
+  }
+  if (!set_new(m, A_G_NEXT, n == 2 ? Py_BuildValue("(dd)", next[0], next[1])
+                                   : Py_BuildValue("(d)", next[0])))
+    return 0;
+  const int jumped = PyObject_IsTrue(r[3]);
+  int rejected;
+  if (jumped < 0 || !set_o(m, A_JUMPED, jumped ? Py_True : Py_False) ||
+      !kernel_status(m, spec, r[0], r[4], r[5], r[6], r[7], r[8], &rejected))
+    return 0;
+  if (est != Py_None && !rejected) {
+    PyObject* one = PyFloat_FromDouble(1.0);
+    const int ok = one != NULL && learn_fading(est, r[5], r[6], fading, one);
+    Py_XDECREF(one);
+    if (!ok) return 0;
+  }
+  const int two = get_b(m, A_TWO_SAMPLE);
+  if (two < 0 || !(two ? set_new(m, A_PREV, PyTuple_Pack(3, y_now, psi, r[2]))
+                       : set_o(m, A_PREV, Py_None)))
+    return 0;
+  return set_o(m, A_STARTED, Py_True);
+}
+
+/* target_motion.py's TargetMotionIMM.step on its one-call path (_step_one_call: the kernel's
+   target_step, each model's _after_one_call, the probabilities, the best model's NIS) and
+   the export x (the manoeuvring model's _x_floats_of of the mixture's z) with the
+   supervisor's views (its axis_floats), where the IMM's, its models' and their estimators'
+   methods are those the constants name (as_defined, each period) and _step_one_call would
+   take the period. As own_step: 1, 0 (nothing changed) or -1. */
+static int target_own_step(PyObject* const* plan, PyObject* reading, PyObject* applied_u,
+                           int axes, PyObject** x_out, PyObject** views_out) {
+  PyObject* const* spec = &PyTuple_GET_ITEM(plan[P_OWN_STEP], 0);
+  PyObject* imm = plan[P_TRACKER];
+  PyObject *models = NULL, *native = NULL, *ests[2] = {NULL, NULL}, *fadings[2] = {NULL, NULL};
+  PyObject *gates[2] = {NULL, NULL}, *prevs[2] = {NULL, NULL}, *g = NULL, *u = NULL;
+  PyObject *psi = NULL, *y_now = NULL, *mu = NULL, *held = NULL, *got = NULL;
+  PyObject *starts[2] = {NULL, NULL}, *m_values[2] = {NULL, NULL};
+  int result = -1, t;
+  if ((t = defined_as(imm, spec[S_METHODS])) <= 0) return t;
+  if ((models = PyObject_GetAttr(imm, name[A_MODELS])) == NULL) return -1;
+  PyObject* model[2];
+  if (!(PyList_CheckExact(models) || PyTuple_CheckExact(models)) ||
+      PySequence_Fast_GET_SIZE(models) != 2) {
+    result = 0;
+    goto done;
+  }
+  model[0] = PySequence_Fast_GET_ITEM(models, 0);
+  model[1] = PySequence_Fast_GET_ITEM(models, 1);
+  for (int k = 0; k < 2; k++) {
+    if ((t = defined_as(model[k], spec[S_MODEL_VARIANCE])) <= 0) {
+      result = t;
+      goto done;
+    }
+    if ((ests[k] = PyObject_GetAttr(model[k], name[A_FADING_EST])) == NULL) goto done;
+    if (ests[k] != Py_None && ((PyObject*)Py_TYPE(ests[k]) != spec[S_ESTIMATOR_TYPE] ||
+                               (t = defined_as(ests[k], spec[S_ESTIMATOR_METHODS])) <= 0)) {
+      result = (PyObject*)Py_TYPE(ests[k]) != spec[S_ESTIMATOR_TYPE] ? 0 : t;
+      goto done;
+    }
+  }
+  /* step: on the kernel in one call; _step_one_call's tests */
+  if ((native = PyObject_GetAttr(imm, name[A_NATIVE])) == NULL) goto done;
+  if (native == Py_None || !PyTuple_Check(native) || PyTuple_GET_SIZE(native) < 10) {
+    result = 0;
+    goto done;
+  }
+  if ((t = get_b(imm, A_STEP_IN_ONE_CALL)) <= 0) {
+    result = t;
+    goto done;
+  }
+  PyObject* v_d_obj = PyTuple_GET_ITEM(reading, 0);
+  double floor_v;
+  if (!PyFloat_CheckExact(v_d_obj) || (floor_v = PyFloat_AsDouble(spec[S_DEG])) == -1.0) {
+    result = PyErr_Occurred() ? -1 : 0;
+    goto done;
+  }
+  const double v_d = PyFloat_AS_DOUBLE(v_d_obj);
+  for (int k = 0; k < 2; k++) {
+    if ((t = get_b(model[k], A_GAIN_UNKNOWN)) != 0) {
+      result = t < 0 ? -1 : 0;
+      goto done;
+    }
+  }
+  if (v_d < floor_v) {
+    result = 0;
+    goto done;
+  }
+  for (int k = 0; k < 2; k++) {
+    if ((t = get_b(model[k], A_MEASURE_IN_ONE_CALL)) <= 0) {
+      result = t;
+      goto done;
+    }
+  }
+  long n;
+  if (!get_l(model[0], A_N_AXES, &n)) goto done;
+  g = exact_floats(PyTuple_GET_ITEM(reading, 2), n);
+  u = g == NULL ? NULL : exact_floats(applied_u, n);
+  psi = u == NULL ? NULL : exact_floats(PyTuple_GET_ITEM(reading, 1), n);
+  if (psi == NULL) {
+    result = PyErr_Occurred() ? -1 : 0;
+    goto done;
+  }
+  if ((y_now = PyFloat_FromDouble(log(v_d))) == NULL) goto done;
+  for (int k = 0; k < 2; k++) { /* the estimator's value, else log1p of the told one */
+    if (ests[k] != Py_None) {
+      double mean;
+      if (!get_f(ests[k], A_MEAN, &mean) ||
+          (fadings[k] = PyFloat_FromDouble(py_max(0.0, mean))) == NULL)
+        goto done;
+    } else {
+      /* math.log1p itself (CPython's, called): its bits and its refusals */
+      PyObject* told = PyObject_GetAttr(model[k], name[A_FADING_TOLD]);
+      if (told == NULL) goto done;
+      if (py_log1p == NULL) {
+        PyObject* math = PyImport_ImportModule("math");
+        py_log1p = math == NULL ? NULL : PyObject_GetAttrString(math, "log1p");
+        Py_XDECREF(math);
+      }
+      fadings[k] = py_log1p == NULL ? NULL : PyObject_CallOneArg(py_log1p, told);
+      Py_DECREF(told);
+      if (fadings[k] == NULL) goto done;
+    }
+    gates[k] = update_gate(model[k], spec[S_MAX_REJECTIONS]);
+    if (gates[k] == NULL || (prevs[k] = PyObject_GetAttr(model[k], name[A_PREV])) == NULL ||
+        (starts[k] = PyObject_GetAttr(model[k], name[A_STARTED])) == NULL)
+      goto done;
+  }
+  {
+    PyObject* mu_now = PyObject_GetAttr(imm, name[A_MU]);
+    mu = mu_now == NULL ? NULL : PyObject_CallMethodNoArgs(mu_now, name[A_TOLIST]);
+    Py_XDECREF(mu_now);
+    if (mu == NULL) goto done;
+    if (!PyList_Check(mu) || PyList_GET_SIZE(mu) != 2) {
+      PyErr_SetString(PyExc_ValueError, "paper_period: the IMM's two probabilities");
+      goto done;
+    }
+    m_values[0] = PyList_GET_ITEM(mu, 0);
+    m_values[1] = PyList_GET_ITEM(mu, 1);
+  }
+  { /* _held_buffers(): the held tuple's buffers while its arrays are the models' and the
+       mixture's, else the method (which makes them again) */
+    PyObject* kept = PyObject_GetAttr(imm, name[A_HELD_]);
+    if (kept == NULL) goto done;
+    int same = PyTuple_Check(kept) && PyTuple_GET_SIZE(kept) == 7;
+    PyObject* const owners[6] = {model[0], model[0], model[1], model[1], imm, imm};
+    for (int k = 0; same && k < 6; k++) {
+      PyObject* array = PyObject_GetAttr(owners[k], name[k % 2 ? A_P : A_Z]);
+      if (array == NULL) {
+        Py_DECREF(kept);
+        goto done;
+      }
+      same = array == PyTuple_GET_ITEM(kept, k);
+      Py_DECREF(array);
+    }
+    held = same ? Py_NewRef(PyTuple_GET_ITEM(kept, 6))
+                : PyObject_CallMethodNoArgs(imm, name[A_HELD_BUFFERS]);
+    Py_DECREF(kept);
+    if (held == NULL) goto done;
+  }
+  {
+    PyObject* args[15] = {held, starts[0], starts[1], fadings[0], fadings[1], gates[0],
+                          gates[1], prevs[0], prevs[1], m_values[0], m_values[1], g, psi,
+                          y_now, PyTuple_GET_ITEM(reading, 4)};
+    got = PyObject_Vectorcall(PyTuple_GET_ITEM(native, 9), args, 15, NULL);
+  }
+  if (got == NULL) goto done;
+  if (got == Py_None) {
+    result = 0;
+    goto done;
+  }
+  if (!PyTuple_Check(got) || PyTuple_GET_SIZE(got) != 21) {
+    PyErr_SetString(PyExc_TypeError, "paper_period: target_step's result");
+    goto done;
+  }
+  if (!after_one_call(model[0], ests[0], spec, got, 3, g, u, psi, y_now, fadings[0]) ||
+      !after_one_call(model[1], ests[1], spec, got, 12, g, u, psi, y_now, fadings[1]))
+    goto done;
+  {
+    PyObject* zero = PyLong_FromLong(0);
+    const int first = zero == NULL ? -1 : PyObject_RichCompareBool(PyTuple_GET_ITEM(got, 0),
+                                                                   zero, Py_EQ);
+    Py_XDECREF(zero);
+    if (first < 0) goto done;
+    PyObject* best = model[first ? 0 : 1];
+    PyObject* pair = PyTuple_GetSlice(got, 1, 3);
+    PyObject* probabilities = pair == NULL ? NULL : PyObject_CallOneArg(spec[S_ARRAY], pair);
+    Py_XDECREF(pair);
+    if (!set_new(imm, A_MU, probabilities)) goto done;
+    PyObject* nis = PyObject_GetAttr(best, name[A_NIS]);
+    if (!set_new(imm, A_NIS, nis)) goto done;
+    PyObject* dim = PyObject_GetAttr(best, name[A_NIS_DIM]);
+    if (!set_new(imm, A_NIS_DIM, dim)) goto done;
+  }
+  {
+    PyObject* g_next = PyObject_GetAttr(model[1], name[A_G_NEXT]);
+    if (g_next == NULL) goto done;
+    result = model_export(model[1], imm, 1, spec, axes, g_next, x_out, views_out) ? 1 : -1;
+    Py_DECREF(g_next);
+  }
+done:
+  Py_XDECREF(got);
+  Py_XDECREF(held);
+  Py_XDECREF(mu);
+  Py_XDECREF(y_now);
+  Py_XDECREF(psi);
+  Py_XDECREF(u);
+  Py_XDECREF(g);
+  for (int k = 0; k < 2; k++) {
+    Py_XDECREF(starts[k]);
+    Py_XDECREF(prevs[k]);
+    Py_XDECREF(gates[k]);
+    Py_XDECREF(fadings[k]);
+    Py_XDECREF(ests[k]);
+  }
+  Py_XDECREF(native);
+  Py_XDECREF(models);
+  return result;
+}
+
 /* A bearing tracker's step on its one-call path and Supervisor._views(x), compiled (the
    plan's own step: quadrant.py's QuadrantKF.step, circular_scan.py's CircularScanEKF.step):
    _step's kernel call (quadrant_step, circular_step) and its bookkeeping (_after_measure,
@@ -1235,6 +1525,7 @@ static int own_step(PyObject* const* plan, PyObject* reading, PyObject* applied_
   PyObject* tracker = plan[P_TRACKER];
   const long kind = PyLong_AsLong(spec[S_KIND]);
   if (kind == -1 && PyErr_Occurred()) return -1;
+  if (kind == KIND_TARGET) return target_own_step(plan, reading, applied_u, axes, x_out, views_out);
   const int quadrant = kind == KIND_QUADRANT;
   const int nargs = quadrant ? 30 : 22;
   const int* which = quadrant ? QUADRANT_ARGS : CIRCULAR_ARGS;
@@ -1276,28 +1567,7 @@ static int own_step(PyObject* const* plan, PyObject* reading, PyObject* applied_
     goto done;
   }
   /* gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0 */
-  {
-    PyObject* own_gate = PyObject_GetAttr(tracker, name[A_GATE]);
-    if (own_gate == NULL) goto done;
-    int take = PyObject_IsTrue(own_gate);
-    if (take > 0) {
-      PyObject* rejections = PyObject_GetAttr(tracker, name[A_REJECTIONS]);
-      take = rejections == NULL ? -1
-                                : PyObject_RichCompareBool(rejections, spec[S_MAX_REJECTIONS],
-                                                           Py_LT);
-      Py_XDECREF(rejections);
-    }
-    if (take < 0) {
-      Py_DECREF(own_gate);
-      goto done;
-    }
-    if (take) {
-      gate = own_gate;
-    } else {
-      Py_DECREF(own_gate);
-      if ((gate = PyFloat_FromDouble(0.0)) == NULL) goto done;
-    }
-  }
+  if ((gate = update_gate(tracker, spec[S_MAX_REJECTIONS])) == NULL) goto done;
   /* fading_variance(): the estimator's value, max(0.0, _mean), else the told one */
   if (est != Py_None) {
     double mean;

@@ -201,7 +201,7 @@ class QuadrantKF(BearingEKF, TrackerKind):
         take its one call; else it calls :meth:`step` (the reference, the same numbers:
         tests/test_paper_period.py)."""
         return kalman_native.steady_period(self, kalman_native.own_step(
-            kalman_native.OWN_QUADRANT, _STEP_METHODS, QPD_MODEL_VARIANCE, DEG))
+            kalman_native.OWN_QUADRANT, _STEP_METHODS, MAX_REJECTIONS, QPD_MODEL_VARIANCE, DEG))
 
     def _edge_deg(self) -> float:
         """Where |h| reaches the saturation level (bisection on [0, 45 deg])."""

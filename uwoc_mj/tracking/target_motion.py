@@ -476,9 +476,16 @@ class TargetMotionIMM(TrackerKind):
 
     def compiled_period(self) -> tuple | None:
         """The supervisor's steady period in one call around this tracker's :meth:`step`
-        (``kalman_native.steady_period``: ``period.c``, the step called as the supervisor's
-        tick calls it)."""
-        return kalman_native.steady_period(self)
+        (``kalman_native.steady_period``: ``period.c``), the step itself too: ``period.c``'s
+        ``target_own_step`` does :meth:`_step_one_call` (the kernel's call, each model's
+        ``_after_one_call``, the probabilities) and the export x with the supervisor's views
+        of it, in each period where the methods it stands in for (:data:`_STEP_METHODS`,
+        the models' :data:`_MODEL_METHODS`, ``kalman_native.ESTIMATOR_METHODS``) are the
+        classes' own (``supervisor.as_defined``, asked in C every period) and
+        :meth:`_step_one_call` would take the period; else it calls :meth:`step` (the
+        reference, the same numbers: tests/test_paper_period.py)."""
+        return kalman_native.steady_period(self, kalman_native.own_step(
+            kalman_native.OWN_TARGET, _STEP_METHODS, MAX_REJECTIONS, _MODEL_METHODS, V_FLOOR))
 
     def scan_key(self) -> tuple:
         return self.models[0].scan_key()
@@ -654,3 +661,12 @@ class TargetMotionIMM(TrackerKind):
             f.reacquire(reading, phi_std_deg, omega_std_deg)
         self._combine()
         return self.x
+
+
+#: What ``period.c``'s compiled step does in these methods' place
+#: (:meth:`TargetMotionIMM.compiled_period`), as defined when the module was imported: the
+#: IMM's, and each model's.
+_STEP_METHODS = {name: getattr(TargetMotionIMM, name) for name in (
+    "step", "_step_one_call", "_held_buffers", "x", "axis_floats", "n_axes")}
+_MODEL_METHODS = {name: getattr(TargetMotionEKF, name) for name in (
+    "_after_one_call", "_kernel_status", "_learn_fading", "_x_floats_of", "axis_floats")}
