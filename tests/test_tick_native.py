@@ -526,3 +526,26 @@ def test_the_compiled_steer_is_send_first_and_the_pointing_row(sections):
         end._put(row, end._pointing_index, values)
         assert fused == state()
     assert 5 < fallbacks < 100
+
+
+def test_a_tick_module_of_another_version_is_not_loaded(monkeypatch):
+    """_tick's version (tick_module.c's UWOC_TICK_VERSION) is tick_native.VERSION, checked
+    once when the module loads: a build from an older tick_module.c (another version, or none)
+    is not used at all, so that no function needs its own test of whether the build has it."""
+    import importlib
+    import types
+
+    found = tick_native.module()
+    assert found.version == tick_native.VERSION
+    assert all(callable(getattr(found, name)) for name in ("rows", "path", "step_period",
+                                                           "step_across"))
+    fields = {"layout": tick_native.LAYOUT, "n_params": tick_native.N_PARAMS}
+    for version in ({}, {"version": tick_native.VERSION - 1}):
+        stale = types.SimpleNamespace(**fields, **version)
+        monkeypatch.setattr(tick_native, "_loaded", {})
+        monkeypatch.setattr(importlib, "import_module", lambda name, *args, s=stale: s)
+        assert tick_native.module() is None
+    current = types.SimpleNamespace(**fields, version=tick_native.VERSION)
+    monkeypatch.setattr(tick_native, "_loaded", {})
+    monkeypatch.setattr(importlib, "import_module", lambda name, *args: current)
+    assert tick_native.module() is current
