@@ -716,3 +716,53 @@ def test_a_replaced_bearing_method_has_the_compiled_period_call_the_step(layout,
         _replayed(compiled, reference, k, args, rate_now, k_next, taken)
     # Every period the compiled call took ran the step's Python methods.
     assert taken["whole"] >= 30 and seen[name] >= taken["whole"], (taken, seen)
+
+
+@pytest.mark.parametrize("layout", ["quadrant", "circular scan", "target motion"])
+def test_the_supervisor_s_tick_takes_the_compiled_step_as_the_python_one(layout):
+    """Supervisor.tick with a compiled period that did not take the period (an agent's
+    action drives the gimbal: the Gymnasium task's every step; a period off the call's
+    path) steps the tracker through the plan's own step (period.c's own_step): 12 s of
+    recorded inputs through tick and command alone on a supervisor with the compiled period
+    and on one without: every tick, u, next scan and state the same, and the tracker's
+    step's Python methods not called on the first while it tracks."""
+    import sys
+
+    from uwoc_mj.tracking import circular_scan, quadrant, target_motion
+
+    module = {"quadrant": quadrant, "circular scan": circular_scan,
+              "target motion": target_motion}[layout]
+    names = (set(module._STEP_METHODS) | set(getattr(module, "_MODEL_METHODS", ()))) - {
+        "_held_buffers"}  # which the compiled step calls where the IMM's arrays were rebound
+    compiled, reference = _twins(layout, 20.0)
+    assert compiled._own_step is not None and reference.compiled_period is None
+    own = [compiled.tracker, *getattr(compiled.tracker, "models", [])]
+    calls = collections.Counter()
+
+    def profiled(frame, event, arg):
+        if event == "call" and frame.f_code.co_name in names and any(
+                frame.f_locals.get("self") is o for o in own):
+            calls[frame.f_code.co_name] += 1
+
+    tracked, stepped = 0, collections.Counter()
+    for k, (args, rate_now, k_next) in enumerate(_recorded(layout, 12.0, 0.0)):
+        reading, signal, applied, encoder_rate, gimbal, variance, saturated = args
+        outputs, before, was = [], sum(calls.values()), compiled.state
+        for sup in (compiled, reference):
+            if sup is compiled:
+                sys.setprofile(profiled)
+            try:
+                tick = sup.tick(reading, signal, list(applied), encoder_rate, gimbal,
+                                variance, saturated)
+            finally:
+                sys.setprofile(None)
+            outputs.append((tick, sup.command(tick, list(rate_now)), sup.scan_deg(k_next)))
+        (ta, ua, sa), (tb, ub, sb) = outputs
+        assert _canon(ta) == _canon(tb), f"period {k}: the tick"
+        assert _canon(list(ua)) == _canon(list(ub)), f"period {k}: u"
+        assert _canon(sa) == _canon(sb), f"period {k}: the scan"
+        assert _state(compiled) == _state(reference), f"period {k}: the state"
+        if signal and was == compiled.state == 0 and ta.drive == "control":  # tracking
+            tracked += 1
+            stepped[sum(calls.values()) > before] += 1
+    assert tracked > 40 and not stepped[True], (tracked, stepped, calls)

@@ -38,7 +38,7 @@
 #define UWOC_KALMAN_MAX_M 6
 
 /* The argument layout of these functions: kalman_native.py checks it. */
-int uwoc_kalman_layout(void) { return 12; }
+int uwoc_kalman_layout(void) { return 13; }
 
 /* The quadrant tracker's responses (uwoc_kalman_quadrant_measure says which is which): the
    value into *out, 0 when the evaluation failed. */

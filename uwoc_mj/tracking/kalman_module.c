@@ -72,6 +72,8 @@ int uwoc_kalman_quadrant_measure(int n, int n_axes, const int* i_phi, double* z,
 PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
 /* period.c: supervisor.py's as_defined. */
 PyObject* uwoc_as_defined(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
+/* period.c: a plan's own step of its tracker, for Supervisor.tick. */
+PyObject* uwoc_own_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs);
 
 #define MAX_VALUES 96
 #define UWOC_MIX_MAX 6
@@ -994,6 +996,9 @@ static PyMethodDef methods[] = {
    "One period of the circular scan's filter: Q's gain entry, predict, eq. 6, the update."},
   {"as_defined", (PyCFunction)(void (*)(void))uwoc_as_defined, METH_FASTCALL,
    "as_defined(obj, methods) -> bool: supervisor.py's as_defined (period.c)."},
+  {"own_step", (PyCFunction)(void (*)(void))uwoc_own_step, METH_FASTCALL,
+   "own_step(plan, reading, applied_u) -> (x, views) or None: the plan's own step of its "
+   "tracker (period.c)."},
   {"paper_period", (PyCFunction)(void (*)(void))uwoc_paper_period, METH_FASTCALL,
    "The paper tracker's steady tracking period on one axis, supervisor included (period.c)."},
   {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,

@@ -30,7 +30,7 @@ from uwoc_mj.tracking.fading import FadingVarianceEstimator
 #: The extension module built from kalman.c.
 MODULE = "uwoc_mj.tracking._kalman"
 #: kalman.c's argument layout (uwoc_kalman_layout).
-LAYOUT = 12
+LAYOUT = 13
 #: What the compiled kernel is called where an engine or kernel is chosen.
 COMPILED = "c"
 #: What the shipped filters' engines are called: the kernel, and numpy's reference.
@@ -109,6 +109,13 @@ def own_step(kind: int, methods: dict, max_rejections: int,
     and DEG (the target-motion IMM's: its models' methods and V_FLOOR)."""
     return (kind, methods, FadingVarianceEstimator, ESTIMATOR_METHODS, np.array,
             max_rejections, NO_ROWS, SINGULAR, REJECTED, model_variance, deg)
+
+
+def compiled_own_step():
+    """``period.c``'s ``own_step(plan, reading, applied_u)``: a compiled period's plan's own
+    step of its tracker for ``Supervisor.tick`` (``(x, views)``, or None where the methods
+    take the period), or None where the module is not built."""
+    return None if missing() is not None else _module().own_step
 
 
 def compiled_as_defined():

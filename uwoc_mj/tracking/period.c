@@ -1664,6 +1664,34 @@ done:
   return result;
 }
 
+/* own_step(plan, reading, applied_u) -> (x, views) or None: the plan's own step of its
+   tracker (own_step above) for Supervisor.tick's TRACK or COAST period with signal, where
+   the compiled period does not take the period (an agent's action drives the gimbal, or the
+   period is off its path): tracker.step(reading, applied_u) and Supervisor._views(x); None
+   where the plan has no own step or the step leaves the period to the methods (nothing
+   changed). */
+PyObject* uwoc_own_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3 || !PyTuple_Check(args[0]) || PyTuple_GET_SIZE(args[0]) != P_N) {
+    PyErr_SetString(PyExc_TypeError, "own_step(plan, reading, applied_u)");
+    return NULL;
+  }
+  if (!intern_names()) return NULL;
+  PyObject* const* plan = &PyTuple_GET_ITEM(args[0], 0);
+  PyObject* reading = args[1];
+  if (plan[P_OWN_STEP] == Py_None || plan[P_EKF] != Py_None || !PyTuple_Check(reading) ||
+      PyTuple_GET_SIZE(reading) < 5)
+    Py_RETURN_NONE;
+  const int axes = plan[P_CONTROLLER_TILT] == Py_None ? 1 : 2;
+  PyObject *x = NULL, *views = NULL;
+  const int done = own_step(plan, reading, args[2], axes, &x, &views);
+  if (done < 0) return NULL;
+  if (done == 0) Py_RETURN_NONE;
+  PyObject* out = PyTuple_Pack(2, x, views);
+  Py_DECREF(x);
+  Py_DECREF(views);
+  return out;
+}
+
 PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   if (nargs != 10 || !PyTuple_Check(args[9]) || PyTuple_GET_SIZE(args[9]) != P_N ||
       !PyList_Check(args[7]) || PyList_GET_SIZE(args[7]) < 1) {

@@ -533,6 +533,10 @@ class Supervisor:
         # ``scan_deg(k_next)``; u and the scan None: command(tick, rate_now_deg) and
         # scan_deg(k_next) to call). None: those methods every period, the reference.
         self.compiled_period, self.period_plan = self._compiled_plan()
+        # The plan's own step of the tracker, for tick (None: the tracker's step).
+        self._own_step = (kalman_native.compiled_own_step()
+                          if self.period_plan is not None and self.period_plan[-1] is not None
+                          else None)
         self.acquired = not self.fit_at_start
         self._last_seen = None
         self._slew: list[np.ndarray] = []
@@ -636,8 +640,17 @@ class Supervisor:
                 self._dark += 1
                 return Tick(tracker.step(reading._replace(dark=True), applied_u), CONTROL)
             if signal:
-                x = tracker.step(reading, applied_u)
-                views = self._views(x)
+                # The tracker's own step compiled (its plan's, Supervisor._compiled_plan)
+                # where the compiled period has one and left this period to these methods
+                # (an agent's action drives the gimbal; a period off its path); else, and
+                # always without the compiled period, the tracker's step and the views.
+                stepped = (None if self._own_step is None or self.compiled_period is None
+                           else self._own_step(self.period_plan, reading, applied_u))
+                if stepped is None:
+                    x = tracker.step(reading, applied_u)
+                    views = self._views(x)
+                else:
+                    x, views = stepped
                 if views is None:  # the filter broke down: start it afresh
                     tracker.reset()
                     self._lose(divergence=True)
