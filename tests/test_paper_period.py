@@ -489,3 +489,280 @@ def test_a_replaced_linear_range_method_turns_the_quadrant_s_compiled_period_off
         end.begin()
         sup = end.pointing.supervisor
     assert sup.compiled_period is None
+
+
+def test_the_lock_states_period_c_reads_are_the_supervisor_s():
+    """period.c's TRACK and HELD (lock_states.h) are supervisor.py's: the compiled period
+    takes a held state back and writes TRACK by those numbers."""
+    from uwoc_mj.tracking.supervisor import HELD, TRACK
+
+    assert kalman_native.lock_states() == (TRACK, HELD)
+
+
+def test_the_compiled_as_defined_answers_as_the_python_one(monkeypatch):
+    """period.c's as_defined against supervisor.py's Python reference: functions, a
+    property, a static method, inherited ones, one replaced on the class, one set on the
+    object, a name the class lacks, an object without a __dict__, a name that is no
+    string (both refuse it)."""
+    from uwoc_mj.tracking import supervisor as module
+
+    compiled = kalman_native.compiled_as_defined()
+    assert module.as_defined is compiled
+
+    class Base:
+        def f(self):
+            return 1
+
+        @property
+        def p(self):
+            return 2
+
+        @staticmethod
+        def s():
+            return 3
+
+    class Child(Base):
+        def g(self):
+            return 4
+
+    class Slots:
+        __slots__ = ("a",)
+
+        def f(self):
+            return 5
+
+    methods = {name: getattr(Child, name) for name in ("f", "p", "s", "g")}
+    obj = Child()
+    cases = [(obj, methods), (obj, {"f": Base.f, "missing": Base.f}), (Slots(), {"f": Slots.f}),
+             (Slots(), {"f": Base.f}), (obj, {}), (obj, {"f": Child.g})]
+    answers = [module.as_defined_python(o, m) for o, m in cases]
+    assert [compiled(o, m) for o, m in cases] == answers == [True, False, True, False, True,
+                                                              False]
+    obj.g = lambda: 0  # set on the object
+    assert compiled(obj, methods) is module.as_defined_python(obj, methods) is False
+    del obj.g
+    monkeypatch.setattr(Child, "s", staticmethod(lambda: 0))  # replaced on the class
+    assert compiled(obj, methods) is module.as_defined_python(obj, methods) is False
+    monkeypatch.undo()
+    assert compiled(obj, methods) is True
+    for check in (compiled, module.as_defined_python):
+        with pytest.raises(TypeError):
+            check(obj, {1: Base.f})
+
+
+#: The kernel's outcomes forced onto the quadrant tracker's period k (k % 9), on both twins
+#: alike: the compiled step's bookkeeping of each (quadrant_own_step) against _step's.
+_FORCED = {2: "rejected", 4: "singular", 6: "no rows", 8: "not floats"}
+
+
+def _forcing(native, periods, index):
+    """The Kalman functions ``native`` with the step at ``index`` (quadrant_step 8,
+    target_step 9, circular_step 10) replaced by a call that returns the kernel's own result
+    with its status (the IMM's: each model's) forced as :data:`_FORCED` says for the period
+    ``periods[0]`` (None for "not floats": the methods' path), counting its calls by
+    outcome in ``periods[1]``."""
+    step = native[index]
+    codes = {"rejected": kalman_native.REJECTED, "singular": kalman_native.SINGULAR,
+             "no rows": kalman_native.NO_ROWS}
+
+    def forced(*args):
+        what = _FORCED.get(periods[0] % 9)
+        periods[1][what] += 1
+        if what == "not floats":
+            return None
+        got = step(*args)
+        if what is None or got is None:
+            return got
+        if index == 9:  # each model's status: entries 3 and 12
+            return got[:3] + (codes[what],) + got[4:12] + (codes[what],) + got[13:]
+        return (codes[what],) + got[1:]
+
+    return native[:index] + (forced,) + native[index + 1:]
+
+
+@pytest.mark.parametrize("layout, variant", [
+    ("quadrant", "shipped"), ("quadrant", "gated"), ("quadrant", "no sum"),
+    ("quadrant", "fading ignored"), ("quadrant", "fading told"), ("circular scan", "shipped"),
+    ("circular scan", "gated"), ("circular scan", "dark"), ("circular scan", "fading told"),
+    ("target motion", "shipped"), ("target motion", "gated"), ("target motion", "fading told"),
+    ("target motion", "fading ignored")])
+def test_the_compiled_bearing_step_keeps_the_python_step_s_numbers_and_state(layout, variant):
+    """period.c's own_step (the quadrant's and the circular scan's step: its one call, its
+    bookkeeping, the fading estimate, the circle's level walk and radius, the export, with
+    the supervisor's views) against the tracker's Python methods, on 12 s of reacquire's
+    (laser_narrow_fov's) recorded inputs, with the quadrant's differences dropped every
+    fifth period (the circle's samples marked dark every seventh, in "dark"): every tick, u,
+    next scan and tracker state the same, through each outcome of the kernel (an update
+    taken, rejected by the gate, a singular S, no rows, inputs not floats), with the fading
+    estimated, told or ignored, the sum read or not; and the compiled step runs no Python
+    method of the tracker where it takes the period."""
+    import sys
+
+    from uwoc_mj.tracking.fading import FadingVarianceEstimator
+
+    compiled, reference = _twins(layout, 20.0)
+    periods = [0, collections.Counter()]
+    index = {"quadrant": 8, "target motion": 9, "circular scan": 10}[layout]
+    for sup in (compiled, reference):
+        sup.tracker._native = _forcing(sup.tracker._native, periods, index)
+        for tracker in getattr(sup.tracker, "models", [sup.tracker]):  # the IMM's models
+            if variant == "gated":
+                tracker.gate = 3.0
+            elif variant == "no sum":
+                tracker.use_sum = False
+            elif variant == "fading ignored":
+                tracker._fading_est = None
+            elif variant == "fading told":
+                tracker._fading_est, tracker._fading_told = None, 0.02
+            assert (tracker._fading_est is None) == variant.startswith("fading")
+            if tracker._fading_est is not None:
+                assert type(tracker._fading_est) is FadingVarianceEstimator
+    from uwoc_mj.tracking import circular_scan, quadrant, target_motion
+
+    module = {"quadrant": quadrant, "circular scan": circular_scan,
+              "target motion": target_motion}[layout]
+    step_methods = set(module._STEP_METHODS) | set(getattr(module, "_MODEL_METHODS", ()))
+    own = [compiled.tracker, *getattr(compiled.tracker, "models", [])]
+    own += [getattr(o, "_fading_est", None) for o in own]
+    # (the IMM's _held_buffers the compiled step calls where its arrays were rebound)
+    names = ({"tolist"} | step_methods | set(kalman_native.ESTIMATOR_METHODS)) - {
+        "_held_buffers"}
+    calls = [0]
+
+    def profiled(frame, event, arg):  # the compiled twin's step's Python methods
+        if event == "call" and frame.f_code.co_name in names and any(
+                frame.f_locals.get("self") is o for o in own if o is not None):
+            calls[0] += 1
+
+    taken, ran = collections.Counter(), collections.Counter()
+    recorded = _recorded(layout, 12.0, 0.0)
+    for k, (args, rate_now, k_next) in enumerate(recorded):
+        periods[0] = k
+        if k % 5 == 3 and args[0].qpd is not None:  # no quadrant sample: the sum alone
+            args = (args[0]._replace(qpd=None),) + args[1:]
+        if variant == "dark" and k % 7 == 5:  # a dark sample: the gain not corrected
+            args = (args[0]._replace(dark=True),) + args[1:]
+        declined, calls[0] = taken["declined"], 0
+        sys.setprofile(profiled)
+        try:
+            _replayed(compiled, reference, k, args, rate_now, k_next, taken)
+        finally:
+            sys.setprofile(None)
+        if taken["declined"] == declined:  # the compiled period took it
+            ran[_FORCED.get(k % 9, "taken"), calls[0] > 0] += 1
+    assert taken["whole"] > 40, taken
+    assert min(periods[1][what] for what in _FORCED.values()) >= 8, periods[1]
+    # The methods the compiled step stands in for ran only where it left the period to
+    # them: inputs not floats (the fits and coasting the compiled period declines).
+    assert ran["not floats", True] >= 8 and not ran["not floats", False], ran
+    assert ran["taken", False] > 20 and ran["rejected", False] >= 4, ran
+    assert not any(ran[what, True] for what in ("taken", "rejected", "singular", "no rows"))
+    if layout == "circular scan":  # the level's walk measured over whole turns
+        assert reference.tracker._level_samples >= 3
+
+
+@pytest.mark.parametrize("layout, owner, name", [
+    ("quadrant", "tracker", "_after_measure"), ("quadrant", "tracker", "_learn_fading"),
+    ("quadrant", "QuadrantKF", "_step"), ("quadrant", "QuadrantKF", "_x_floats_of"),
+    ("quadrant", "BearingEKF", "_kernel_status"),
+    ("quadrant", "FadingVarianceEstimator", "update"), ("quadrant", "estimator", "update"),
+    ("circular scan", "tracker", "_observe_level"), ("circular scan", "tracker", "terms"),
+    ("circular scan", "CircularScanEKF", "_adapt"),
+    ("circular scan", "CircularScanEKF", "_target_amplitude"),
+    ("target motion", "tracker", "_step_one_call"),
+    ("target motion", "TargetMotionEKF", "_after_one_call"),
+    ("target motion", "TargetMotionIMM", "_held_buffers")])
+def test_a_replaced_bearing_method_has_the_compiled_period_call_the_step(layout, owner, name,
+                                                                       monkeypatch):
+    """A method the compiled bearing step (the quadrant's, the circular scan's) does the
+    work of, replaced on the tracker, its fading estimator or a class after the supervisor
+    was made: the compiled period calls the tracker's step (the recording sees every
+    period's call) and its numbers are the reference's."""
+    from uwoc_mj.tracking.bearing_ekf import BearingEKF
+    from uwoc_mj.tracking.circular_scan import CircularScanEKF
+    from uwoc_mj.tracking.fading import FadingVarianceEstimator
+    from uwoc_mj.tracking.quadrant import QuadrantKF
+    from uwoc_mj.tracking.target_motion import TargetMotionEKF, TargetMotionIMM
+
+    compiled, reference = _twins(layout, 20.0)
+    seen = collections.Counter()
+    classes = {"QuadrantKF": QuadrantKF, "BearingEKF": BearingEKF,
+               "FadingVarianceEstimator": FadingVarianceEstimator,
+               "CircularScanEKF": CircularScanEKF, "TargetMotionEKF": TargetMotionEKF,
+               "TargetMotionIMM": TargetMotionIMM}
+
+    def recording(original, counted):
+        def wrapper(*a, **k):
+            seen[name] += counted
+            return original(*a, **k)
+        return wrapper
+
+    if owner in classes:  # replaced on the class: the compiled twin's calls counted
+        original = getattr(classes[owner], name)
+        mine = [compiled.tracker, *getattr(compiled.tracker, "models", [])]
+        mine += [getattr(o, "_fading_est", None) for o in mine]
+
+        def on_class(self, *a, **k):
+            seen[name] += any(self is o for o in mine)
+            return original(self, *a, **k)
+        monkeypatch.setattr(classes[owner], name, on_class)
+    else:  # set on each twin's object alike (their states compared), the compiled one's counted
+        for sup, counted in ((compiled, 1), (reference, 0)):
+            target = sup.tracker if owner == "tracker" else sup.tracker._fading_est
+            monkeypatch.setattr(target, name, recording(getattr(target, name), counted),
+                                raising=False)
+    taken = collections.Counter()
+    for k, (args, rate_now, k_next) in enumerate(_recorded(layout, 6.0, 0.0)):
+        _replayed(compiled, reference, k, args, rate_now, k_next, taken)
+    # Every period the compiled call took ran the step's Python methods.
+    assert taken["whole"] >= 30 and seen[name] >= taken["whole"], (taken, seen)
+
+
+@pytest.mark.parametrize("layout", ["quadrant", "circular scan", "target motion"])
+def test_the_supervisor_s_tick_takes_the_compiled_step_as_the_python_one(layout):
+    """Supervisor.tick with a compiled period that did not take the period (an agent's
+    action drives the gimbal: the Gymnasium task's every step; a period off the call's
+    path) steps the tracker through the plan's own step (period.c's own_step): 12 s of
+    recorded inputs through tick and command alone on a supervisor with the compiled period
+    and on one without: every tick, u, next scan and state the same, and the tracker's
+    step's Python methods not called on the first while it tracks."""
+    import sys
+
+    from uwoc_mj.tracking import circular_scan, quadrant, target_motion
+
+    module = {"quadrant": quadrant, "circular scan": circular_scan,
+              "target motion": target_motion}[layout]
+    names = (set(module._STEP_METHODS) | set(getattr(module, "_MODEL_METHODS", ()))) - {
+        "_held_buffers"}  # which the compiled step calls where the IMM's arrays were rebound
+    compiled, reference = _twins(layout, 20.0)
+    assert compiled._own_step is not None and reference.compiled_period is None
+    own = [compiled.tracker, *getattr(compiled.tracker, "models", [])]
+    calls = collections.Counter()
+
+    def profiled(frame, event, arg):
+        if event == "call" and frame.f_code.co_name in names and any(
+                frame.f_locals.get("self") is o for o in own):
+            calls[frame.f_code.co_name] += 1
+
+    tracked, stepped = 0, collections.Counter()
+    for k, (args, rate_now, k_next) in enumerate(_recorded(layout, 12.0, 0.0)):
+        reading, signal, applied, encoder_rate, gimbal, variance, saturated = args
+        outputs, before, was = [], sum(calls.values()), compiled.state
+        for sup in (compiled, reference):
+            if sup is compiled:
+                sys.setprofile(profiled)
+            try:
+                tick = sup.tick(reading, signal, list(applied), encoder_rate, gimbal,
+                                variance, saturated)
+            finally:
+                sys.setprofile(None)
+            outputs.append((tick, sup.command(tick, list(rate_now)), sup.scan_deg(k_next)))
+        (ta, ua, sa), (tb, ub, sb) = outputs
+        assert _canon(ta) == _canon(tb), f"period {k}: the tick"
+        assert _canon(list(ua)) == _canon(list(ub)), f"period {k}: u"
+        assert _canon(sa) == _canon(sb), f"period {k}: the scan"
+        assert _state(compiled) == _state(reference), f"period {k}: the state"
+        if signal and was == compiled.state == 0 and ta.drive == "control":  # tracking
+            tracked += 1
+            stepped[sum(calls.values()) > before] += 1
+    assert tracked > 40 and not stepped[True], (tracked, stepped, calls)

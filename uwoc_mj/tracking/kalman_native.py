@@ -18,16 +18,19 @@ kind a user writes in Python needs none of this.
 
 from __future__ import annotations
 
+import numpy as np
+
 from uwoc_mj.resources import (
     build_command,  # noqa: F401 - the command its refusals name
     extension_functions,
     extension_missing,
 )
+from uwoc_mj.tracking.fading import FadingVarianceEstimator
 
 #: The extension module built from kalman.c.
 MODULE = "uwoc_mj.tracking._kalman"
 #: kalman.c's argument layout (uwoc_kalman_layout).
-LAYOUT = 11
+LAYOUT = 13
 #: What the compiled kernel is called where an engine or kernel is chosen.
 COMPILED = "c"
 #: What the shipped filters' engines are called: the kernel, and numpy's reference.
@@ -70,21 +73,64 @@ def functions():
 def paper_period():
     """``period.c``'s ``paper_period`` (the paper tracker's tracking period whole, the
     supervisor's steady path included: ``supervisor.py``; around another kind's own step,
-    :func:`steady_period`), or None where the module is not built or was built without it
-    (the Python methods then, the same numbers)."""
+    :func:`steady_period`), or None where the module is not built (the Python methods then,
+    the same numbers)."""
+    return None if missing() is not None else _module().paper_period
+
+
+def steady_period(tracker, own_step: tuple | None = None):
+    """(``paper_period``, ``tracker``, None, None, None, ``own_step``): the supervisor's
+    steady period in one call around a tracker's own ``step`` (called from it as
+    ``Supervisor.tick`` calls it, then ``Supervisor._views``), for a kind without a
+    posterior's own tests of a move (``TrackerKind.compiled_period``;
+    ``Supervisor._compiled_plan`` decides where it applies); ``own_step``: the constants of
+    ``period.c``'s compiled stand-in for that step and those views (the quadrant tracker's,
+    ``QuadrantKF.compiled_period``), else None. None where :func:`paper_period` is."""
+    function = paper_period()
+    return None if function is None else (function, tracker, None, None, None, own_step)
+
+
+#: The kinds of bearing tracker whose own step ``period.c`` compiles (:func:`own_step`).
+OWN_QUADRANT, OWN_CIRCULAR, OWN_TARGET = 1, 2, 3
+
+
+#: The fading estimator's methods a compiled step does the work of (:func:`own_step`).
+ESTIMATOR_METHODS = {"update": FadingVarianceEstimator.update,
+                     "value": FadingVarianceEstimator.value}
+
+
+def own_step(kind: int, methods: dict, max_rejections: int,
+             model_variance: float | None = None, deg: float | None = None) -> tuple:
+    """The constants of ``period.c``'s compiled step of a bearing tracker of ``kind``
+    (:data:`OWN_QUADRANT`, :data:`OWN_CIRCULAR`, :data:`OWN_TARGET`), for
+    :func:`steady_period`: the kind, the tracker's ``methods`` it stands in for, the fading
+    estimator's type and its methods (:data:`ESTIMATOR_METHODS`), numpy.array, the bearing
+    filters' MAX_REJECTIONS, the update's status codes, and the quadrant's model variance
+    and DEG (the target-motion IMM's: its models' methods and V_FLOOR)."""
+    return (kind, methods, FadingVarianceEstimator, ESTIMATOR_METHODS, np.array,
+            max_rejections, NO_ROWS, SINGULAR, REJECTED, model_variance, deg)
+
+
+def compiled_own_step():
+    """``period.c``'s ``own_step(plan, reading, applied_u)``: a compiled period's plan's own
+    step of its tracker for ``Supervisor.tick`` (``(x, views)``, or None where the methods
+    take the period), or None where the module is not built."""
+    return None if missing() is not None else _module().own_step
+
+
+def compiled_as_defined():
+    """``period.c``'s ``as_defined`` (``supervisor.as_defined``'s test in one call, held to
+    it by tests/test_paper_period.py), or None where the module is not built."""
+    return None if missing() is not None else _module().as_defined
+
+
+def lock_states() -> tuple[int, int] | None:
+    """(TRACK, HELD) as ``period.c`` has them (``lock_states.h``), or None where the module
+    is not built."""
     if missing() is not None:
         return None
-    return getattr(_module(), "paper_period", None)
-
-
-def steady_period(tracker):
-    """(``paper_period``, ``tracker``, None, None, None): the supervisor's steady period in
-    one call around a tracker's own ``step`` (called from it as ``Supervisor.tick`` calls
-    it, then ``Supervisor._views``), for a kind without a posterior's own tests of a move
-    (``TrackerKind.compiled_period``; ``Supervisor._compiled_plan`` decides where it
-    applies); None where :func:`paper_period` is."""
-    function = paper_period()
-    return None if function is None else (function, tracker, None, None, None)
+    found = _module()
+    return found.TRACK_STATE, found.HELD_STATE
 
 
 def hold(array, writable: bool = True):

@@ -34,6 +34,7 @@
 #include <Python.h>
 #include <math.h>
 #include "../py_math.h"
+#include "lock_states.h"
 
 int uwoc_kalman_paper_step(double* x, double* P, const double* F, const double* B,
                            const double* Q, const double* R, double u, double psi,
@@ -58,7 +59,16 @@ enum {
   A_JJ, A_RESIDUALS, A_SQUARES, A_CONSTANTS, A_D1, A_DM, A_LAG, A_PRIOR_WEIGHT,
   A_DM_PRIOR_WEIGHT, A_D1_PRIOR, A_DM_PRIOR, A_MEASURED_WEIGHT, A_GAIN, A_INDICES, A_RESET,
   A_COPY, A_ALPHA_, A_SCAN_SEQUENCE, A_SCAN_TABLE, A_SCAN_DEG, A_HELD_FROM, A_STEP, A_VIEWS,
-  A_OBSERVE_IN_ONE_CALL, A_OBSERVE, A_SIGNS, A_OMEGA, A_LEVEL, A_EDGE_DEG, A_HALF_FOV_DEG, A_N
+  A_OBSERVE_IN_ONE_CALL, A_OBSERVE, A_SIGNS, A_OMEGA, A_LEVEL, A_EDGE_DEG, A_HALF_FOV_DEG,
+  /* a bearing tracker's own step (own_step) */
+  A_NATIVE, A_STEP_IN_ONE_CALL, A_MEASURE_IN_ONE_CALL, A_RESPONSES, A_GAIN_UNKNOWN,
+  A_FADING_EST, A_FADING_TOLD, A_N_AXES, A_Q_GAIN, A_Q_GAIN_RELATIVE, A_F, A_G, A_Q_NOW,
+  A_RATE_LIMIT_DEG, A_Z, A_SATURATED, A_I_PHI, A_USE_SUM, A_R, A_R_QPD, A_SATURATION_LEVEL,
+  A_EDGE_Y, A_EDGE_R, A_LOG_LIKELIHOOD, A_LIKELIHOOD_OF, A_G_PREV, A_G_NEXT,
+  A_LAST_INNOVATION, A_NIS_DIM, A_TOLIST, A_X_FROM_Z, A_AXIS_OF_X, A_LEVEL_WALK,
+  A_LEVEL_WALK_, A_RESPONSE, A_RESPONSE_SLOPE, A_POINTS_PER_CIRCLE, A_LEVELS, A_LEVEL_SAMPLES,
+  A_AMPLITUDE_SMOOTHING, A_AMPLITUDE_DEG, A_A_MAX_DEG, A_A_MIN_DEG, A_KAPPA, A_I_PHI_LIST,
+  A_MODELS, A_MU, A_JUMPED, A_TWO_SAMPLE, A_PREV, A_X1_OF_GAIN, A_HELD_BUFFERS, A_N
 };
 static const char* const NAMES[A_N] = {
   "state", "parked", "_unscanned", "_scanned", "fit_periods", "_gimbal_now", "_since_lit",
@@ -72,6 +82,14 @@ static const char* const NAMES[A_N] = {
   "reset", "copy", "_alpha", "scan_sequence", "_scan_table", "scan_deg", "_held_from", "step",
   "_views", "observe_in_one_call", "observe", "signs", "_omega", "level", "edge_deg",
   "half_fov_deg",
+  "_native", "step_in_one_call", "measure_in_one_call", "_responses", "_gain_unknown",
+  "_fading_est", "_fading_told", "n_axes", "_q_gain", "_q_gain_relative", "F", "G", "_q_now",
+  "rate_limit_deg", "z", "_saturated", "_i_phi", "use_sum", "r", "r_qpd", "saturation_level",
+  "_edge_y", "_edge_r", "_log_likelihood", "_likelihood_of", "_g_prev", "_g_next",
+  "last_innovation", "nis_dim", "tolist", "_x_from_z", "_axis_of_x", "level_walk",
+  "_level_walk", "response", "response_slope", "points_per_circle", "_levels",
+  "_level_samples", "amplitude_smoothing", "amplitude_deg", "a_max_deg", "a_min_deg", "kappa",
+  "i_phi", "models", "mu", "jumped", "two_sample", "_prev", "x1_of_gain", "_held_buffers",
 };
 static PyObject* name[A_N];
 
@@ -209,7 +227,8 @@ static PyObject* decided(PyObject* tick, PyObject* u, PyObject* scan) {
 enum {
   P_TRACKER, P_EKF, P_KF, P_ESTIMATOR, P_FADING, P_FADING_KERNEL, P_LIGHT, P_WINDOW, P_SUMS,
   P_XS, P_YS, P_CONTROLLER, P_TICK, P_CONTROL, P_HOLD, P_MAX_REJECTIONS, P_EVIDENCE_TURNS,
-  P_CONTROLLER_TILT, P_HYPOT, P_RANGE, P_RANGE_OBSERVE, P_STEP, P_GROWTH, P_DELAY, P_N
+  P_CONTROLLER_TILT, P_HYPOT, P_RANGE, P_RANGE_OBSERVE, P_STEP, P_GROWTH, P_DELAY, P_OWN_STEP,
+  P_N
 };
 
 /* supervisor.py's _sample_light for a sample with signal (TRACK, not clipped). */
@@ -652,7 +671,8 @@ static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int 
     return 0;
   long state;
   if (!get_l(sup, A_STATE, &state)) return -1;
-  if (state == 4) { /* HELD: the last period's gated hold; the state it was held in, as tick() */
+  if (state == UWOC_LOCK_HELD) { /* the last period's gated hold: the state it was held in,
+                                    as tick() */
     PyObject* from = PyObject_GetAttr(sup, name[A_HELD_FROM]);
     if (from == NULL || !set_o(sup, A_STATE, from)) {
       Py_XDECREF(from);
@@ -662,7 +682,7 @@ static int on_path(PyObject* sup, PyObject* const* plan, PyObject* reading, int 
     Py_DECREF(from);
     if (state == -1 && PyErr_Occurred()) return -1;
   }
-  if (state != 0) return 0; /* TRACK */
+  if (state != UWOC_LOCK_TRACK) return 0;
   const int parked = get_b(sup, A_PARKED);
   if (parked) return parked < 0 ? -1 : 0;
   PyObject *ekf = plan[P_EKF], *kf = plan[P_KF];
@@ -904,6 +924,774 @@ static PyObject* moved(PyObject* sup, PyObject* const* plan, PyObject* tick, con
   return decided(tick, us, scan);
 }
 
+/* supervisor.py's as_defined_python(obj, methods) (methods a dict of names to the functions
+   obj's class defines them as): getattr(type(obj), name, None) that very object for each
+   name, and none in obj's own __dict__ (Python's getattr(obj, "__dict__") makes it, as this
+   does). 1, 0, or -1 with the error set. */
+static int defined_as(PyObject* obj, PyObject* methods) {
+  if (!PyDict_Check(methods)) {
+    PyErr_SetString(PyExc_TypeError, "as_defined: methods must be a dict");
+    return -1;
+  }
+  PyObject** own = _PyObject_GetDictPtr(obj);
+  PyObject* dict = own == NULL ? NULL : *own;
+  PyTypeObject* type = Py_TYPE(obj);
+  Py_ssize_t pos = 0;
+  PyObject *key, *function;
+  while (PyDict_Next(methods, &pos, &key, &function)) {
+    PyObject* found = PyObject_GetAttr((PyObject*)type, key);
+    if (found == NULL) {
+      if (!PyErr_ExceptionMatches(PyExc_AttributeError)) return -1;
+      PyErr_Clear(); /* getattr(cls, name, None): None, not the function */
+      return 0;
+    }
+    Py_DECREF(found); /* the class keeps it (compared by identity only) */
+    if (found != function) return 0;
+    if (dict != NULL) {
+      const int has = PyDict_Contains(dict, key);
+      if (has) return has < 0 ? -1 : 0;
+    }
+  }
+  return 1;
+}
+
+PyObject* uwoc_as_defined(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 2) {
+    PyErr_SetString(PyExc_TypeError, "as_defined(obj, methods)");
+    return NULL;
+  }
+  const int got = defined_as(args[0], args[1]);
+  if (got < 0) return NULL;
+  return PyBool_FromLong(got);
+}
+
+/* A bearing tracker's own step's constants (quadrant.py's QuadrantKF.compiled_period,
+   circular_scan.py's CircularScanEKF.compiled_period, in their order): its kind (1 the
+   quadrant's, 2 the circular scan's, 3 the target-motion IMM's), the methods the compiled
+   step stands in for (the IMM's own), its fading estimator's type and methods,
+   numpy.array, bearing_ekf.py's MAX_REJECTIONS, kalman_native's NO_ROWS, SINGULAR and
+   REJECTED; the quadrant's QPD_MODEL_VARIANCE and DEG (the IMM's: its models' methods and
+   V_FLOOR). */
+enum {
+  S_KIND, S_METHODS, S_ESTIMATOR_TYPE, S_ESTIMATOR_METHODS, S_ARRAY, S_MAX_REJECTIONS,
+  S_NO_ROWS, S_SINGULAR, S_REJECTED, S_MODEL_VARIANCE, S_DEG, S_N
+};
+enum { KIND_QUADRANT = 1, KIND_CIRCULAR = 2, KIND_TARGET = 3 };
+
+/* The tracker's attributes a kind's _step passes its kernel, in the kernel's order of
+   arguments (the reading's and the computed ones: NONE). */
+#define NONE (-1)
+static const int QUADRANT_ARGS[30] = {
+  A_N_AXES, A_STARTED, A_Q_GAIN, A_Q_GAIN_RELATIVE, A_F, A_G, A_Q_NOW, NONE, NONE,
+  A_RATE_LIMIT_DEG, A_Z, A_P, A_SATURATED, A_I_PHI, NONE, NONE, NONE, NONE, A_USE_SUM,
+  A_RESPONSES, A_R, A_R_QPD, NONE, A_SATURATION_LEVEL, A_EDGE_DEG, A_EDGE_Y, A_EDGE_R, NONE,
+  NONE, NONE,
+};
+static const int CIRCULAR_ARGS[22] = {
+  A_N_AXES, A_STARTED, A_Q_GAIN, A_LEVEL_WALK, A_LEVEL_WALK_, A_F, A_G, A_Q_NOW, A_I_PHI, A_Z,
+  A_P, NONE, NONE, NONE, A_RATE_LIMIT_DEG, NONE, NONE, NONE, NONE, NONE, A_RESPONSE,
+  A_RESPONSE_SLOPE,
+};
+
+/* a - b of two floats (Python's float subtraction; another number's through PyNumber). */
+static PyObject* minus(PyObject* a, PyObject* b) {
+  if (PyFloat_CheckExact(a) && PyFloat_CheckExact(b))
+    return PyFloat_FromDouble(PyFloat_AS_DOUBLE(a) - PyFloat_AS_DOUBLE(b));
+  return PyNumber_Subtract(a, b);
+}
+
+/* bearing_ekf.py's _kernel_status(status, nis, y0, s00, logdet, rows) on the tracker, the
+   status and numbers Python objects; *rejected the verdict. 1, or 0 with the error set. */
+static int kernel_status(PyObject* tracker, PyObject* const* spec, PyObject* status,
+                         PyObject* nis, PyObject* y0, PyObject* s00, PyObject* logdet,
+                         PyObject* rows, int* rejected) {
+  *rejected = 0;
+  if (!set_new(tracker, A_LAST_INNOVATION, PyTuple_Pack(2, y0, s00)) ||
+      !set_o(tracker, A_NIS_DIM, rows))
+    return 0;
+  const int singular = PyObject_RichCompareBool(status, spec[S_SINGULAR], Py_GE);
+  if (singular < 0) return 0;
+  if (singular)
+    return set_f(tracker, A_NIS, Py_NAN) && set_o(tracker, A_REJECTED, Py_False) &&
+           set_o(tracker, A_LIKELIHOOD_OF, Py_None);
+  *rejected = PyObject_RichCompareBool(status, spec[S_REJECTED], Py_EQ);
+  if (*rejected < 0 || !set_o(tracker, A_NIS, nis) ||
+      !set_new(tracker, A_LIKELIHOOD_OF, PyTuple_Pack(2, nis, logdet)) ||
+      !set_o(tracker, A_REJECTED, *rejected ? Py_True : Py_False))
+    return 0;
+  long count = 0;
+  if (*rejected && !get_l(tracker, A_REJECTIONS, &count)) return 0;
+  return set_l(tracker, A_REJECTIONS, *rejected ? count + 1 : 0);
+}
+
+/* _learn_fading(added, signal) after an update not rejected, with the estimator est (not
+   None): FadingVarianceEstimator.update(y0, s00, added, signal), the innovation and its
+   variance y0 and s00. 1, or 0 with the error set. */
+static int learn_fading(PyObject* est, PyObject* y0, PyObject* s00, PyObject* added_obj,
+                        PyObject* signal_obj) {
+  const double nu = PyFloat_AsDouble(y0), s = PyFloat_AsDouble(s00);
+  const double added = PyFloat_AsDouble(added_obj), signal = PyFloat_AsDouble(signal_obj);
+  double alpha, mean;
+  if (PyErr_Occurred()) return 0;
+  if (!(signal > 0.0)) return 1;
+  if (!get_f(est, A_ALPHA, &alpha) || !get_f(est, A_MEAN, &mean)) return 0;
+  const double squared = signal * signal;
+  if (squared == 0.0) {
+    PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+    return 0;
+  }
+  const double sample = (nu * nu - (s - added)) / squared;
+  return set_f(est, A_MEAN, mean + alpha * (sample - mean));
+}
+
+/* model's _x_floats_of(source.z) (x1_of_gain called where `call_gain`, else out[0] as it is:
+   BearingEKF's) as numpy.array makes it, and each axis's view as model.axis_floats takes it
+   from x's floats (Supervisor._views; None where an entry is not finite). 1, or 0 with the
+   error set. */
+static int model_export(PyObject* model, PyObject* source, int call_gain, PyObject* const* spec,
+                        int axes, PyObject* g_next, PyObject** x_out, PyObject** views_out) {
+  PyObject* tracker = model;
+  PyObject* z = PyObject_GetAttr(source, name[A_Z]);
+  PyObject* listed = z == NULL ? NULL : PyObject_CallMethodNoArgs(z, name[A_TOLIST]);
+  Py_XDECREF(z);
+  PyObject* from = listed == NULL ? NULL : PyObject_GetAttr(tracker, name[A_X_FROM_Z]);
+  PyObject* taken = from == NULL ? NULL : PyObject_CallOneArg(from, listed);
+  Py_XDECREF(from);
+  Py_XDECREF(listed);
+  PyObject* out = taken == NULL ? NULL : PySequence_List(taken);
+  Py_XDECREF(taken);
+  if (out == NULL) return 0;
+  long n_axes;
+  const Py_ssize_t size = PyList_GET_SIZE(out);
+  if (!get_l(tracker, A_N_AXES, &n_axes) || !PyTuple_Check(g_next) ||
+      PyTuple_GET_SIZE(g_next) < (n_axes == 2 ? 2 : 1) || size < (n_axes == 2 ? 5 : 3)) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "paper_period: the export");
+    Py_DECREF(out);
+    return 0;
+  }
+  if (call_gain) { /* out[0] = self.x1_of_gain(out[0]) */
+    PyObject* x1 = PyObject_CallMethodOneArg(tracker, name[A_X1_OF_GAIN], PyList_GET_ITEM(out, 0));
+    if (x1 == NULL || PyList_SetItem(out, 0, x1) < 0) {
+      Py_DECREF(out);
+      return 0;
+    }
+  }
+  for (int a = 0; a < (n_axes == 2 ? 2 : 1); a++) {
+    PyObject* phidot = minus(PyTuple_GET_ITEM(g_next, a), PyList_GET_ITEM(out, 2 + 2 * a));
+    if (phidot == NULL || PyList_SetItem(out, 2 + 2 * a, phidot) < 0) {
+      Py_DECREF(out);
+      return 0;
+    }
+  }
+  PyObject* x = PyObject_CallOneArg(spec[S_ARRAY], out);
+  if (x == NULL) {
+    Py_DECREF(out);
+    return 0;
+  }
+  int finite = 1;
+  for (Py_ssize_t k = 0; finite && k < size; k++) {
+    const double v = PyFloat_AsDouble(PyList_GET_ITEM(out, k));
+    finite = isfinite(v);
+  }
+  PyObject* views = NULL;
+  if (PyErr_Occurred()) {
+    views = NULL;
+  } else if (!finite) {
+    views = Py_NewRef(Py_None);
+  } else if (axes == 1) { /* axis_floats(values, 0): the list itself on one axis */
+    views = PyList_New(1);
+    if (views != NULL) PyList_SET_ITEM(views, 0, Py_NewRef(out));
+  } else { /* _axis_of_x[a](values) per axis */
+    PyObject* getters = PyObject_GetAttr(tracker, name[A_AXIS_OF_X]);
+    views = getters == NULL ? NULL : PyList_New(2);
+    for (int a = 0; views != NULL && a < 2; a++) {
+      PyObject* getter = PySequence_GetItem(getters, a);
+      PyObject* view = getter == NULL ? NULL : PyObject_CallOneArg(getter, out);
+      Py_XDECREF(getter);
+      if (view == NULL)
+        Py_CLEAR(views);
+      else
+        PyList_SET_ITEM(views, a, view);
+    }
+    Py_XDECREF(getters);
+  }
+  Py_DECREF(out);
+  if (views == NULL) {
+    Py_DECREF(x);
+    return 0;
+  }
+  *x_out = x;
+  *views_out = views;
+  return 1;
+}
+
+/* The export x (bearing_ekf.py's _x_floats_of(self.z): x1_of_gain BearingEKF's, phidot =
+   g_next - omega per axis) as numpy.array makes it, and Supervisor._views(x) on it (the
+   tracker's axis_floats on x's floats; None where an entry is not finite). 1, or 0 with the
+   error set. */
+static int bearing_export(PyObject* tracker, PyObject* const* spec, int axes, PyObject* g_next,
+                          PyObject** x_out, PyObject** views_out) {
+  return model_export(tracker, tracker, 0, spec, axes, g_next, x_out, views_out);
+}
+
+/* circular_scan.py's _observe_level(v_d, variance) for a sample (v_d a float) and _adapt()
+   with its _target_amplitude(), on the tracker. 1, or 0 with the error set. */
+static int observe_and_adapt(PyObject* tracker, double v_d, double variance) {
+  long n, samples;
+  if (!get_l(tracker, A_POINTS_PER_CIRCLE, &n)) return 0;
+  PyObject* levels = PyObject_GetAttr(tracker, name[A_LEVELS]);
+  if (levels == NULL) return 0;
+  int ok = 0;
+  if (!PyList_Check(levels)) {
+    PyErr_SetString(PyExc_TypeError, "paper_period: the circle's levels");
+    goto done;
+  }
+  {
+    PyObject* level = Py_BuildValue("(dd)", py_max(v_d, 0.0), variance);
+    if (level == NULL || PyList_Append(levels, level) < 0) {
+      Py_XDECREF(level);
+      goto done;
+    }
+    Py_DECREF(level);
+  }
+  const Py_ssize_t keep = 2 * (Py_ssize_t)n, have = PyList_GET_SIZE(levels); /* n >= 3 */
+  if (keep >= 0 && have > keep && PyList_SetSlice(levels, 0, have - keep, NULL) < 0) goto done;
+  const Py_ssize_t size = PyList_GET_SIZE(levels);
+  int complete = size >= keep;
+  for (Py_ssize_t k = 0; complete && k < size; k++)
+    complete = PyList_GET_ITEM(levels, k) != Py_None;
+  if (complete && n > 0) {
+    double sums[4] = {0.0, 0.0, 0.0, 0.0}; /* levels and variances, old then new */
+    for (Py_ssize_t k = 0; k < size; k++) {
+      PyObject* entry = PyList_GET_ITEM(levels, k);
+      if (!PyTuple_Check(entry) || PyTuple_GET_SIZE(entry) < 2) {
+        PyErr_SetString(PyExc_TypeError, "paper_period: a level's entry");
+        goto done;
+      }
+      const int half = k < n ? 0 : 1;
+      sums[half] += PyFloat_AsDouble(PyTuple_GET_ITEM(entry, 0));
+      sums[2 + half] += PyFloat_AsDouble(PyTuple_GET_ITEM(entry, 1));
+    }
+    if (PyErr_Occurred()) goto done;
+    const double nd = (double)n, m_old = sums[0] / nd, m_new = sums[1] / nd;
+    if (m_old > 0.0 && m_new > 0.0) {
+      const double n2 = (double)(n * n);
+      const double noise = (sums[2] / (m_old * m_old) + sums[3] / (m_new * m_new)) / n2;
+      const double ratio = m_new / m_old;
+      if (ratio == 0.0) { /* math.log's refusal */
+        PyErr_SetString(PyExc_ValueError, "math domain error");
+        goto done;
+      }
+      const double change = log(ratio) / nd;
+      const double sample = py_max(0.0, change * change - noise / n2);
+      double walk;
+      if (!get_l(tracker, A_LEVEL_SAMPLES, &samples) || !get_f(tracker, A_LEVEL_WALK_, &walk))
+        goto done;
+      samples += 1;
+      if (!set_l(tracker, A_LEVEL_SAMPLES, samples) ||
+          !set_f(tracker, A_LEVEL_WALK_, walk + (sample - walk) / (double)(samples < n ? samples
+                                                                                     : n)))
+        goto done;
+    }
+  }
+  /* _adapt: amplitude_deg += amplitude_smoothing * (_target_amplitude() - amplitude_deg) */
+  {
+    double smoothing, amplitude, a_max, a_min, kappa;
+    if (!get_f(tracker, A_AMPLITUDE_SMOOTHING, &smoothing) ||
+        !get_f(tracker, A_AMPLITUDE_DEG, &amplitude) || !get_f(tracker, A_A_MAX_DEG, &a_max) ||
+        !get_f(tracker, A_A_MIN_DEG, &a_min) || !get_f(tracker, A_KAPPA, &kappa))
+      goto done;
+    PyObject* i_phi = PyObject_GetAttr(tracker, name[A_I_PHI_LIST]);
+    PyObject* P = i_phi == NULL ? NULL : PyObject_GetAttr(tracker, name[A_P]);
+    Py_buffer view;
+    int got = P != NULL && PyList_Check(i_phi) && PyList_GET_SIZE(i_phi) >= 1 &&
+              PyObject_GetBuffer(P, &view, PyBUF_ND | PyBUF_C_CONTIGUOUS) == 0;
+    double variance_max = 0.0;
+    if (got) {
+      const Py_ssize_t side = view.ndim == 2 ? view.shape[1] : 0;
+      got = view.ndim == 2 && view.shape[0] == side;
+      const double* p = (const double*)view.buf;
+      for (Py_ssize_t a = 0; got && a < PyList_GET_SIZE(i_phi); a++) {
+        const long i = PyLong_AsLong(PyList_GET_ITEM(i_phi, a));
+        got = !PyErr_Occurred() && i >= 0 && i < side && view.itemsize == sizeof(double);
+        if (got) variance_max = a == 0 ? p[i * side + i] : py_max(variance_max, p[i * side + i]);
+      }
+      PyBuffer_Release(&view);
+    }
+    Py_XDECREF(P);
+    Py_XDECREF(i_phi);
+    if (!got) {
+      if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "paper_period: the circle's P");
+      goto done;
+    }
+    if (variance_max < 0.0) {
+      PyErr_SetString(PyExc_ValueError, "math domain error");
+      goto done;
+    }
+    const double wanted = kappa * sqrt(variance_max);
+    const double floor = py_max(a_min, wanted);
+    const double target = floor < a_max ? floor : a_max; /* min(a_max, max(a_min, ...)) */
+    if (!set_f(tracker, A_AMPLITUDE_DEG, amplitude + smoothing * (target - amplitude))) goto done;
+  }
+  ok = 1;
+done:
+  Py_DECREF(levels);
+  return ok;
+}
+
+/* A bearing filter's gate for this update: self.gate if self.gate and self._rejections <
+   MAX_REJECTIONS else 0.0 (the filter m's). A new reference, or NULL with the error set. */
+static PyObject* update_gate(PyObject* m, PyObject* max_rejections) {
+  PyObject* own_gate = PyObject_GetAttr(m, name[A_GATE]);
+  if (own_gate == NULL) return NULL;
+  int take = PyObject_IsTrue(own_gate);
+  if (take > 0) {
+    PyObject* rejections = PyObject_GetAttr(m, name[A_REJECTIONS]);
+    take = rejections == NULL ? -1 : PyObject_RichCompareBool(rejections, max_rejections, Py_LT);
+    Py_XDECREF(rejections);
+  }
+  if (take > 0) return own_gate;
+  Py_DECREF(own_gate);
+  return take < 0 ? NULL : PyFloat_FromDouble(0.0);
+}
+
+/* math.log1p, once asked for (target_own_step). */
+static PyObject* py_log1p = NULL;
+
+/* bearing_ekf.py's _floats(value, n) where it converts nothing: a tuple or list of at least
+   n floats (exactly float): value itself for a tuple of two on two axes, else the tuple of
+   its first n. A new reference, or NULL (no error: _floats would convert; the caller
+   leaves the period to the methods). */
+static PyObject* exact_floats(PyObject* value, long n) {
+  if (!(PyTuple_CheckExact(value) || PyList_CheckExact(value)) || n < 1 || n > 2 ||
+      PySequence_Fast_GET_SIZE(value) < n)
+    return NULL;
+  PyObject** items = PySequence_Fast_ITEMS(value);
+  for (long a = 0; a < n; a++)
+    if (!PyFloat_CheckExact(items[a])) return NULL;
+  if (n == 2 && PyTuple_CheckExact(value) && PyTuple_GET_SIZE(value) == 2)
+    return Py_NewRef(value);
+  return n == 2 ? PyTuple_Pack(2, items[0], items[1]) : PyTuple_Pack(1, items[0]);
+}
+
+/* target_motion.py's TargetMotionEKF._after_one_call(got, at, g, u, psi, y_now, fading) on
+   the model m (est its fading estimator or None), the rates and angles n_axes tuples of
+   floats. 1, or 0 with the error set. */
+static int after_one_call(PyObject* m, PyObject* est, PyObject* const* spec, PyObject* got,
+                          int at, PyObject* g, PyObject* u, PyObject* psi, PyObject* y_now,
+                          PyObject* fading) {
+  PyObject* const* r = &PyTuple_GET_ITEM(got, at);
+  double lim;
+  if (!set_f(m, A_LOG_LIKELIHOOD, 0.0) || !set_o(m, A_LIKELIHOOD_OF, Py_None) ||
+      !get_f(m, A_RATE_LIMIT_DEG, &lim) || !set_o(m, A_G_PREV, g))
+    return 0;
+  const Py_ssize_t n = PyTuple_GET_SIZE(g);
+  double next[2];
+  for (Py_ssize_t a = 0; a < n; a++) { /* min(max(g + u, -lim), lim) */
+    double v = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(g, a)) + PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(u, a));
+    if (-lim > v) v = -lim;
+    if (lim < v) v = lim;
+    next[a] = v;
+  }
+  if (!set_new(m, A_G_NEXT, n == 2 ? Py_BuildValue("(dd)", next[0], next[1])
+                                   : Py_BuildValue("(d)", next[0])))
+    return 0;
+  const int jumped = PyObject_IsTrue(r[3]);
+  int rejected;
+  if (jumped < 0 || !set_o(m, A_JUMPED, jumped ? Py_True : Py_False) ||
+      !kernel_status(m, spec, r[0], r[4], r[5], r[6], r[7], r[8], &rejected))
+    return 0;
+  if (est != Py_None && !rejected) {
+    PyObject* one = PyFloat_FromDouble(1.0);
+    const int ok = one != NULL && learn_fading(est, r[5], r[6], fading, one);
+    Py_XDECREF(one);
+    if (!ok) return 0;
+  }
+  const int two = get_b(m, A_TWO_SAMPLE);
+  if (two < 0 || !(two ? set_new(m, A_PREV, PyTuple_Pack(3, y_now, psi, r[2]))
+                       : set_o(m, A_PREV, Py_None)))
+    return 0;
+  return set_o(m, A_STARTED, Py_True);
+}
+
+/* target_motion.py's TargetMotionIMM.step on its one-call path (_step_one_call: the kernel's
+   target_step, each model's _after_one_call, the probabilities, the best model's NIS) and
+   the export x (the manoeuvring model's _x_floats_of of the mixture's z) with the
+   supervisor's views (its axis_floats), where the IMM's, its models' and their estimators'
+   methods are those the constants name (as_defined, each period) and _step_one_call would
+   take the period. As own_step: 1, 0 (nothing changed) or -1. */
+static int target_own_step(PyObject* const* plan, PyObject* reading, PyObject* applied_u,
+                           int axes, PyObject** x_out, PyObject** views_out) {
+  PyObject* const* spec = &PyTuple_GET_ITEM(plan[P_OWN_STEP], 0);
+  PyObject* imm = plan[P_TRACKER];
+  PyObject *models = NULL, *native = NULL, *ests[2] = {NULL, NULL}, *fadings[2] = {NULL, NULL};
+  PyObject *gates[2] = {NULL, NULL}, *prevs[2] = {NULL, NULL}, *g = NULL, *u = NULL;
+  PyObject *psi = NULL, *y_now = NULL, *mu = NULL, *held = NULL, *got = NULL;
+  PyObject *starts[2] = {NULL, NULL}, *m_values[2] = {NULL, NULL};
+  int result = -1, t;
+  if ((t = defined_as(imm, spec[S_METHODS])) <= 0) return t;
+  if ((models = PyObject_GetAttr(imm, name[A_MODELS])) == NULL) return -1;
+  PyObject* model[2];
+  if (!(PyList_CheckExact(models) || PyTuple_CheckExact(models)) ||
+      PySequence_Fast_GET_SIZE(models) != 2) {
+    result = 0;
+    goto done;
+  }
+  model[0] = PySequence_Fast_GET_ITEM(models, 0);
+  model[1] = PySequence_Fast_GET_ITEM(models, 1);
+  for (int k = 0; k < 2; k++) {
+    if ((t = defined_as(model[k], spec[S_MODEL_VARIANCE])) <= 0) {
+      result = t;
+      goto done;
+    }
+    if ((ests[k] = PyObject_GetAttr(model[k], name[A_FADING_EST])) == NULL) goto done;
+    if (ests[k] != Py_None && ((PyObject*)Py_TYPE(ests[k]) != spec[S_ESTIMATOR_TYPE] ||
+                               (t = defined_as(ests[k], spec[S_ESTIMATOR_METHODS])) <= 0)) {
+      result = (PyObject*)Py_TYPE(ests[k]) != spec[S_ESTIMATOR_TYPE] ? 0 : t;
+      goto done;
+    }
+  }
+  /* step: on the kernel in one call; _step_one_call's tests */
+  if ((native = PyObject_GetAttr(imm, name[A_NATIVE])) == NULL) goto done;
+  if (native == Py_None || !PyTuple_Check(native) || PyTuple_GET_SIZE(native) < 10) {
+    result = 0;
+    goto done;
+  }
+  if ((t = get_b(imm, A_STEP_IN_ONE_CALL)) <= 0) {
+    result = t;
+    goto done;
+  }
+  PyObject* v_d_obj = PyTuple_GET_ITEM(reading, 0);
+  double floor_v;
+  if (!PyFloat_CheckExact(v_d_obj) || (floor_v = PyFloat_AsDouble(spec[S_DEG])) == -1.0) {
+    result = PyErr_Occurred() ? -1 : 0;
+    goto done;
+  }
+  const double v_d = PyFloat_AS_DOUBLE(v_d_obj);
+  for (int k = 0; k < 2; k++) {
+    if ((t = get_b(model[k], A_GAIN_UNKNOWN)) != 0) {
+      result = t < 0 ? -1 : 0;
+      goto done;
+    }
+  }
+  if (v_d < floor_v) {
+    result = 0;
+    goto done;
+  }
+  for (int k = 0; k < 2; k++) {
+    if ((t = get_b(model[k], A_MEASURE_IN_ONE_CALL)) <= 0) {
+      result = t;
+      goto done;
+    }
+  }
+  long n;
+  if (!get_l(model[0], A_N_AXES, &n)) goto done;
+  g = exact_floats(PyTuple_GET_ITEM(reading, 2), n);
+  u = g == NULL ? NULL : exact_floats(applied_u, n);
+  psi = u == NULL ? NULL : exact_floats(PyTuple_GET_ITEM(reading, 1), n);
+  if (psi == NULL) {
+    result = PyErr_Occurred() ? -1 : 0;
+    goto done;
+  }
+  if ((y_now = PyFloat_FromDouble(log(v_d))) == NULL) goto done;
+  for (int k = 0; k < 2; k++) { /* the estimator's value, else log1p of the told one */
+    if (ests[k] != Py_None) {
+      double mean;
+      if (!get_f(ests[k], A_MEAN, &mean) ||
+          (fadings[k] = PyFloat_FromDouble(py_max(0.0, mean))) == NULL)
+        goto done;
+    } else {
+      /* math.log1p itself (CPython's, called): its bits and its refusals */
+      PyObject* told = PyObject_GetAttr(model[k], name[A_FADING_TOLD]);
+      if (told == NULL) goto done;
+      if (py_log1p == NULL) {
+        PyObject* math = PyImport_ImportModule("math");
+        py_log1p = math == NULL ? NULL : PyObject_GetAttrString(math, "log1p");
+        Py_XDECREF(math);
+      }
+      fadings[k] = py_log1p == NULL ? NULL : PyObject_CallOneArg(py_log1p, told);
+      Py_DECREF(told);
+      if (fadings[k] == NULL) goto done;
+    }
+    gates[k] = update_gate(model[k], spec[S_MAX_REJECTIONS]);
+    if (gates[k] == NULL || (prevs[k] = PyObject_GetAttr(model[k], name[A_PREV])) == NULL ||
+        (starts[k] = PyObject_GetAttr(model[k], name[A_STARTED])) == NULL)
+      goto done;
+  }
+  {
+    PyObject* mu_now = PyObject_GetAttr(imm, name[A_MU]);
+    mu = mu_now == NULL ? NULL : PyObject_CallMethodNoArgs(mu_now, name[A_TOLIST]);
+    Py_XDECREF(mu_now);
+    if (mu == NULL) goto done;
+    if (!PyList_Check(mu) || PyList_GET_SIZE(mu) != 2) {
+      PyErr_SetString(PyExc_ValueError, "paper_period: the IMM's two probabilities");
+      goto done;
+    }
+    m_values[0] = PyList_GET_ITEM(mu, 0);
+    m_values[1] = PyList_GET_ITEM(mu, 1);
+  }
+  { /* _held_buffers(): the held tuple's buffers while its arrays are the models' and the
+       mixture's, else the method (which makes them again) */
+    PyObject* kept = PyObject_GetAttr(imm, name[A_HELD_]);
+    if (kept == NULL) goto done;
+    int same = PyTuple_Check(kept) && PyTuple_GET_SIZE(kept) == 7;
+    PyObject* const owners[6] = {model[0], model[0], model[1], model[1], imm, imm};
+    for (int k = 0; same && k < 6; k++) {
+      PyObject* array = PyObject_GetAttr(owners[k], name[k % 2 ? A_P : A_Z]);
+      if (array == NULL) {
+        Py_DECREF(kept);
+        goto done;
+      }
+      same = array == PyTuple_GET_ITEM(kept, k);
+      Py_DECREF(array);
+    }
+    held = same ? Py_NewRef(PyTuple_GET_ITEM(kept, 6))
+                : PyObject_CallMethodNoArgs(imm, name[A_HELD_BUFFERS]);
+    Py_DECREF(kept);
+    if (held == NULL) goto done;
+  }
+  {
+    PyObject* args[15] = {held, starts[0], starts[1], fadings[0], fadings[1], gates[0],
+                          gates[1], prevs[0], prevs[1], m_values[0], m_values[1], g, psi,
+                          y_now, PyTuple_GET_ITEM(reading, 4)};
+    got = PyObject_Vectorcall(PyTuple_GET_ITEM(native, 9), args, 15, NULL);
+  }
+  if (got == NULL) goto done;
+  if (got == Py_None) {
+    result = 0;
+    goto done;
+  }
+  if (!PyTuple_Check(got) || PyTuple_GET_SIZE(got) != 21) {
+    PyErr_SetString(PyExc_TypeError, "paper_period: target_step's result");
+    goto done;
+  }
+  if (!after_one_call(model[0], ests[0], spec, got, 3, g, u, psi, y_now, fadings[0]) ||
+      !after_one_call(model[1], ests[1], spec, got, 12, g, u, psi, y_now, fadings[1]))
+    goto done;
+  {
+    PyObject* zero = PyLong_FromLong(0);
+    const int first = zero == NULL ? -1 : PyObject_RichCompareBool(PyTuple_GET_ITEM(got, 0),
+                                                                   zero, Py_EQ);
+    Py_XDECREF(zero);
+    if (first < 0) goto done;
+    PyObject* best = model[first ? 0 : 1];
+    PyObject* pair = PyTuple_GetSlice(got, 1, 3);
+    PyObject* probabilities = pair == NULL ? NULL : PyObject_CallOneArg(spec[S_ARRAY], pair);
+    Py_XDECREF(pair);
+    if (!set_new(imm, A_MU, probabilities)) goto done;
+    PyObject* nis = PyObject_GetAttr(best, name[A_NIS]);
+    if (!set_new(imm, A_NIS, nis)) goto done;
+    PyObject* dim = PyObject_GetAttr(best, name[A_NIS_DIM]);
+    if (!set_new(imm, A_NIS_DIM, dim)) goto done;
+  }
+  {
+    PyObject* g_next = PyObject_GetAttr(model[1], name[A_G_NEXT]);
+    if (g_next == NULL) goto done;
+    result = model_export(model[1], imm, 1, spec, axes, g_next, x_out, views_out) ? 1 : -1;
+    Py_DECREF(g_next);
+  }
+done:
+  Py_XDECREF(got);
+  Py_XDECREF(held);
+  Py_XDECREF(mu);
+  Py_XDECREF(y_now);
+  Py_XDECREF(psi);
+  Py_XDECREF(u);
+  Py_XDECREF(g);
+  for (int k = 0; k < 2; k++) {
+    Py_XDECREF(starts[k]);
+    Py_XDECREF(prevs[k]);
+    Py_XDECREF(gates[k]);
+    Py_XDECREF(fadings[k]);
+    Py_XDECREF(ests[k]);
+  }
+  Py_XDECREF(native);
+  Py_XDECREF(models);
+  return result;
+}
+
+/* A bearing tracker's step on its one-call path and Supervisor._views(x), compiled (the
+   plan's own step: quadrant.py's QuadrantKF.step, circular_scan.py's CircularScanEKF.step):
+   _step's kernel call (quadrant_step, circular_step) and its bookkeeping (_after_measure,
+   _kernel_status, _learn_fading and FadingVarianceEstimator.update; the circle's
+   _observe_level and _adapt), the export x (_x_floats_of's operations) and each axis's view
+   (axis_floats), where the tracker's and its estimator's methods are those the constants
+   name (as_defined, each period) and _step would take its one call. 1 with *x and *views
+   (views None where an entry of x is not finite), 0 not this path (nothing changed: the
+   caller calls the methods), -1 an error. */
+static int own_step(PyObject* const* plan, PyObject* reading, PyObject* applied_u, int axes,
+                    PyObject** x_out, PyObject** views_out) {
+  PyObject* const* spec = &PyTuple_GET_ITEM(plan[P_OWN_STEP], 0);
+  PyObject* tracker = plan[P_TRACKER];
+  const long kind = PyLong_AsLong(spec[S_KIND]);
+  if (kind == -1 && PyErr_Occurred()) return -1;
+  if (kind == KIND_TARGET) return target_own_step(plan, reading, applied_u, axes, x_out, views_out);
+  const int quadrant = kind == KIND_QUADRANT;
+  const int nargs = quadrant ? 30 : 22;
+  const int* which = quadrant ? QUADRANT_ARGS : CIRCULAR_ARGS;
+  if (!quadrant && (kind != KIND_CIRCULAR || PyTuple_GET_SIZE(reading) < 6)) return 0;
+  PyObject* args[30] = {NULL};
+  PyObject *est = NULL, *native = NULL, *got = NULL, *fading = NULL, *gate = NULL;
+  int result = -1, t;
+  if ((t = defined_as(tracker, spec[S_METHODS])) <= 0) return t;
+  if ((est = PyObject_GetAttr(tracker, name[A_FADING_EST])) == NULL) return -1;
+  if (est != Py_None && ((PyObject*)Py_TYPE(est) != spec[S_ESTIMATOR_TYPE] ||
+                         (t = defined_as(est, spec[S_ESTIMATOR_METHODS])) <= 0)) {
+    result = (PyObject*)Py_TYPE(est) != spec[S_ESTIMATOR_TYPE] ? 0 : t;
+    goto done;
+  }
+  /* _step's test of its one call: the kernel, the one-call switches, x1 known (and the
+     responses the quadrant's kernel takes) */
+  if ((native = PyObject_GetAttr(tracker, name[A_NATIVE])) == NULL) goto done;
+  if (native == Py_None || !PyTuple_Check(native) || PyTuple_GET_SIZE(native) < 11) {
+    result = 0;
+    goto done;
+  }
+  {
+    const int switches[3] = {A_STEP_IN_ONE_CALL, A_MEASURE_IN_ONE_CALL, A_GAIN_UNKNOWN};
+    for (int k = quadrant ? 0 : 1; k < 3; k++) {
+      const int a = k == 1 && !quadrant ? A_STEP_IN_ONE_CALL : switches[k];
+      if ((t = get_b(tracker, a)) < 0) goto done;
+      if (t == (k == 2)) {
+        result = 0;
+        goto done;
+      }
+    }
+  }
+  for (int k = 0; k < nargs; k++) {
+    if (which[k] != NONE && (args[k] = PyObject_GetAttr(tracker, name[which[k]])) == NULL)
+      goto done;
+  }
+  if (quadrant && args[19] == Py_None) { /* _responses None: a sum the kernel cannot take */
+    result = 0;
+    goto done;
+  }
+  /* gate = self.gate if self.gate and self._rejections < MAX_REJECTIONS else 0.0 */
+  if ((gate = update_gate(tracker, spec[S_MAX_REJECTIONS])) == NULL) goto done;
+  /* fading_variance(): the estimator's value, max(0.0, _mean), else the told one */
+  if (est != Py_None) {
+    double mean;
+    if (!get_f(est, A_MEAN, &mean) || (fading = PyFloat_FromDouble(py_max(0.0, mean))) == NULL)
+      goto done;
+  } else if ((fading = PyObject_GetAttr(tracker, name[A_FADING_TOLD])) == NULL) {
+    goto done;
+  }
+  PyObject* const* field = &PyTuple_GET_ITEM(reading, 0);
+  if (quadrant) {
+    args[7] = Py_NewRef(applied_u);
+    args[8] = Py_NewRef(field[2]);  /* gimbal_rate_deg */
+    args[14] = Py_NewRef(field[1]); /* psi_deg */
+    args[15] = Py_NewRef(field[0]); /* v_d */
+    args[16] = Py_NewRef(field[4]); /* extra_variance */
+    args[17] = Py_NewRef(field[3]); /* qpd */
+    args[22] = Py_NewRef(spec[S_MODEL_VARIANCE]);
+    args[27] = Py_NewRef(fading);
+    args[28] = Py_NewRef(gate);
+    args[29] = Py_NewRef(spec[S_DEG]);
+  } else {
+    args[11] = Py_NewRef(applied_u);
+    args[12] = Py_NewRef(field[2]); /* gimbal_rate_deg */
+    args[13] = Py_NewRef(field[1]); /* psi_deg */
+    args[15] = Py_NewRef(field[0]); /* v_d */
+    {
+      PyObject* r = PyObject_GetAttr(tracker, name[A_R]);
+      args[16] = r == NULL ? NULL : PyNumber_Add(r, field[4]); /* noise = r + extra */
+      Py_XDECREF(r);
+      if (args[16] == NULL) goto done;
+    }
+    args[17] = Py_NewRef(fading);
+    args[18] = Py_NewRef(field[5]); /* dark */
+    args[19] = Py_NewRef(gate);
+  }
+  got = PyObject_Vectorcall(PyTuple_GET_ITEM(native, quadrant ? 8 : 10), args, nargs, NULL);
+  if (got == NULL) goto done;
+  if (got == Py_None) { /* not floats: _floats' conversions, the methods' path */
+    result = 0;
+    goto done;
+  }
+  if (!PyTuple_Check(got) || PyTuple_GET_SIZE(got) != (quadrant ? 11 : 9)) {
+    PyErr_SetString(PyExc_TypeError, "paper_period: the step kernel's result");
+    goto done;
+  }
+  PyObject* const* r = &PyTuple_GET_ITEM(got, 0);
+  PyObject* g_next = r[quadrant ? 10 : 8];
+  /* _step's bookkeeping */
+  if (!set_f(tracker, A_LOG_LIKELIHOOD, 0.0) || !set_o(tracker, A_LIKELIHOOD_OF, Py_None) ||
+      !set_o(tracker, A_G_PREV, r[quadrant ? 9 : 7]) || !set_o(tracker, A_G_NEXT, g_next))
+    goto done;
+  if (quadrant) {
+    /* _after_measure(status, nis, y0, s00, logdet, m, predicted, fading, recentred) */
+    if (!set_o(tracker, A_STARTED, Py_True)) goto done;
+    const int same = PyObject_RichCompareBool(r[0], spec[S_NO_ROWS], Py_EQ);
+    if (same < 0) goto done;
+    if (same) {
+      if (!set_f(tracker, A_NIS, Py_NAN) || !set_o(tracker, A_REJECTED, Py_False)) goto done;
+    } else {
+      int rejected;
+      if (!kernel_status(tracker, spec, r[0], r[1], r[2], r[3], r[4], r[5], &rejected))
+        goto done;
+      const int use_sum = PyObject_IsTrue(args[18]);
+      if (use_sum < 0) goto done;
+      if (use_sum && est != Py_None && !rejected && !learn_fading(est, r[2], r[3], r[7], r[6]))
+        goto done;
+    }
+  } else {
+    /* (status, nis, y0, s00, logdet, predicted, fading, g, g_next): _kernel_status(..., 1),
+       the fading learnt from a lit sample, the level observed, the radius adapted */
+    int rejected;
+    PyObject* one = PyLong_FromLong(1);
+    const int ok = one != NULL && kernel_status(tracker, spec, r[0], r[1], r[2], r[3], r[4],
+                                                one, &rejected);
+    Py_XDECREF(one);
+    if (!ok) goto done;
+    const int dark = PyObject_IsTrue(field[5]);
+    if (dark < 0) goto done;
+    if (!dark && est != Py_None && !rejected && !learn_fading(est, r[2], r[3], r[6], r[5]))
+      goto done;
+    const double v_d = PyFloat_AsDouble(field[0]), noise = PyFloat_AsDouble(args[16]);
+    if (PyErr_Occurred() || !observe_and_adapt(tracker, v_d, noise) ||
+        !set_o(tracker, A_STARTED, Py_True))
+      goto done;
+  }
+  result = bearing_export(tracker, spec, axes, g_next, x_out, views_out) ? 1 : -1;
+done:
+  for (int k = 0; k < 30; k++) Py_XDECREF(args[k]);
+  Py_XDECREF(got);
+  Py_XDECREF(gate);
+  Py_XDECREF(fading);
+  Py_XDECREF(native);
+  Py_XDECREF(est);
+  return result;
+}
+
+/* own_step(plan, reading, applied_u) -> (x, views) or None: the plan's own step of its
+   tracker (own_step above) for Supervisor.tick's TRACK or COAST period with signal, where
+   the compiled period does not take the period (an agent's action drives the gimbal, or the
+   period is off its path): tracker.step(reading, applied_u) and Supervisor._views(x); None
+   where the plan has no own step or the step leaves the period to the methods (nothing
+   changed). */
+PyObject* uwoc_own_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3 || !PyTuple_Check(args[0]) || PyTuple_GET_SIZE(args[0]) != P_N) {
+    PyErr_SetString(PyExc_TypeError, "own_step(plan, reading, applied_u)");
+    return NULL;
+  }
+  if (!intern_names()) return NULL;
+  PyObject* const* plan = &PyTuple_GET_ITEM(args[0], 0);
+  PyObject* reading = args[1];
+  if (plan[P_OWN_STEP] == Py_None || plan[P_EKF] != Py_None || !PyTuple_Check(reading) ||
+      PyTuple_GET_SIZE(reading) < 5)
+    Py_RETURN_NONE;
+  const int axes = plan[P_CONTROLLER_TILT] == Py_None ? 1 : 2;
+  PyObject *x = NULL, *views = NULL;
+  const int done = own_step(plan, reading, args[2], axes, &x, &views);
+  if (done < 0) return NULL;
+  if (done == 0) Py_RETURN_NONE;
+  PyObject* out = PyTuple_Pack(2, x, views);
+  Py_DECREF(x);
+  Py_DECREF(views);
+  return out;
+}
+
 PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   if (nargs != 10 || !PyTuple_Check(args[9]) || PyTuple_GET_SIZE(args[9]) != P_N ||
       !PyList_Check(args[7]) || PyList_GET_SIZE(args[7]) < 1) {
@@ -951,12 +1739,18 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
   }
   /* The tracker's step, then each axis's view (Supervisor._views): None where x is not
      finite. */
-  PyObject* x;
-  PyObject* views;
+  PyObject* x = NULL;
+  PyObject* views = NULL;
   if (plan[P_EKF] == Py_None) { /* another kind: tracker.step(reading, applied_u), _views(x) */
-    PyObject* step_args[2] = {reading, applied_u};
-    x = call(plan[P_TRACKER], A_STEP, step_args, 2);
-    views = x == NULL ? NULL : call(sup, A_VIEWS, &x, 1);
+    const int own = plan[P_OWN_STEP] == Py_None
+                        ? 0
+                        : own_step(plan, reading, applied_u, axes, &x, &views);
+    if (own < 0) return NULL;
+    if (!own) {
+      PyObject* step_args[2] = {reading, applied_u};
+      x = call(plan[P_TRACKER], A_STEP, step_args, 2);
+      views = x == NULL ? NULL : call(sup, A_VIEWS, &x, 1);
+    }
   } else {
     x = tracker_step(plan, &p, v_d, u_prev, psi, extra);
     views = x == NULL ? NULL : paper_views(p.buf[0], n, axes);
@@ -986,7 +1780,7 @@ PyObject* uwoc_paper_period(PyObject* self, PyObject* const* args, Py_ssize_t na
   double phi[2], omega[2]; /* each view's entries 1 and 2: the error and its rate */
   for (int a = 0; a < axes; a++)
     if (!view_f(views, a, 1, &phi[a]) || !view_f(views, a, 2, &omega[a])) goto fail;
-  if (!set_l(sup, A_DARK, 0) || !set_l(sup, A_STATE, 0)) goto fail;
+  if (!set_l(sup, A_DARK, 0) || !set_l(sup, A_STATE, UWOC_LOCK_TRACK)) goto fail;
   seen_at = PyTuple_GetSlice(gimbal_deg, 0, axes);
   if (seen_at == NULL || !set_new(sup, A_LAST_SEEN, PyTuple_Pack(2, seen_at, x))) goto fail;
   /* The quadrant's linear range: a sample saturated on some axis steps the gimbal towards
