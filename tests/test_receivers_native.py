@@ -4,6 +4,7 @@ whole spots, spots on the detector's edge (the sunflower count) and spots off it
 
 import math
 import random
+import warnings
 
 import numpy as np
 import pytest
@@ -185,7 +186,8 @@ def test_without_the_build_the_receivers_use_their_python(monkeypatch):
     old = types.SimpleNamespace(layout=receivers_native.LAYOUT - 1)  # another receivers.c
     monkeypatch.setattr(receivers_native, "_loaded", {})
     monkeypatch.setattr(importlib, "import_module", lambda name, *args: old)
-    assert receivers_native.module(receivers._UNIT_DISC) is None
+    with pytest.warns(RuntimeWarning, match="rebuild it"):
+        assert receivers_native.module(receivers._UNIT_DISC) is None
     # A kind whose cuts are not compiled: pointing.py evaluates respond, remembered.
     monkeypatch.setattr(receivers, "_NATIVE", None)
     assert QuadrantDetector(QuadrantDetector.Config()).compiled_cuts(1.0, 1e-4) is None
@@ -197,7 +199,7 @@ def test_an_optional_extension_is_none_unbuilt_or_stale_and_loaded_once(monkeypa
     import importlib
     import types
 
-    from uwoc_mj.resources import optional_extension
+    from uwoc_mj.resources import build_command, optional_extension
 
     imports = []
     built = types.SimpleNamespace(layout=2, n_params=8)
@@ -209,10 +211,25 @@ def test_an_optional_extension_is_none_unbuilt_or_stale_and_loaded_once(monkeypa
         return built
 
     monkeypatch.setattr(importlib, "import_module", load)
-    assert optional_extension({}, "absent", {"layout": 2}) is None
-    assert optional_extension({}, "stale", {"layout": 2, "n_params": 7}) is None
-    assert optional_extension({}, "old", {"layout": 2, "n_count": 8}) is None
-    cache = {}
-    assert optional_extension(cache, "fits", {"layout": 2, "n_params": 8}) is built
-    assert optional_extension(cache, "fits", {"layout": 2, "n_params": 8}) is built
-    assert imports == ["absent", "stale", "old", "fits"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # neither an absent build nor a current one warns
+        absent = {}
+        assert optional_extension(absent, "absent", {"layout": 2}) is None
+        assert "problem" not in absent
+        cache = {}
+        assert optional_extension(cache, "fits", {"layout": 2, "n_params": 8}) is built
+        assert optional_extension(cache, "fits", {"layout": 2, "n_params": 8}) is built
+    # A stale build (built, from other C files) is not used, and says so once: what differs
+    # and the command that rebuilds it.
+    for name, expected, differs in (("stale", {"layout": 2, "n_params": 7}, "n_params 8, "
+                                     "expected 7"),
+                                    ("old", {"layout": 2, "n_count": 8}, "n_count None, "
+                                     "expected 8")):
+        stale = {}
+        with pytest.warns(RuntimeWarning) as warned:
+            assert optional_extension(stale, name, expected) is None
+            assert optional_extension(stale, name, expected) is None
+        assert len(warned) == 1 and str(warned[0].message) == stale["problem"]
+        assert stale["problem"].startswith(f"{name} was built from other C files ({differs})")
+        assert build_command() in stale["problem"]
+    assert imports == ["absent", "fits", "stale", "old"]

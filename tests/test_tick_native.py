@@ -272,6 +272,31 @@ def test_asking_for_the_compiled_stage_unbuilt_names_the_package_s_build_command
     assert build_command() in str(refused.value)
 
 
+def test_asking_for_the_compiled_stage_of_a_stale_build_says_it_is_stale(monkeypatch):
+    """A _tick built from an older tick_module.c (its version not tick_native.VERSION) is not
+    loaded: asked for by name (kernel "c"), the stage says what differs and how to rebuild,
+    not that nothing is built; tick_native.missing() the same."""
+    import importlib
+    import types
+
+    from uwoc_mj.resources import build_command
+
+    model = AxisModel.of(0.0457, 0.863, 0.1509, 5.660, 0.002, 50)
+    servo = Servo(scenario().receiver.gimbal, 0.1, 4.8)
+    stale = types.SimpleNamespace(layout=tick_native.LAYOUT, n_params=tick_native.N_PARAMS,
+                                  version=tick_native.VERSION - 1)
+    monkeypatch.setattr(tick_native, "_loaded", {})
+    monkeypatch.setattr(importlib, "import_module", lambda name, *args: stale)
+    with pytest.warns(RuntimeWarning, match="rebuild it"):
+        assert tick_native.module() is None
+    assert tick_native.missing() == tick_native._loaded["problem"]
+    with pytest.raises(RuntimeError, match="built from other C files") as refused:
+        ServoCommand([model, model], servo, 4.8, kernel="c")
+    assert f"version {tick_native.VERSION - 1}, expected {tick_native.VERSION}" in str(
+        refused.value) and build_command() in str(refused.value)
+    assert "not built" not in str(refused.value)
+
+
 @pytest.mark.parametrize("drift", [{}, {"amplitude_m": [3.0, 20.0, 0.5], "period_s": 0.7,
                                         "max_thrust_n": 5.0}], ids=["default", "clipped"])
 def test_the_compiled_sway_is_the_drifts_apply(drift):
@@ -544,7 +569,9 @@ def test_a_tick_module_of_another_version_is_not_loaded(monkeypatch):
         stale = types.SimpleNamespace(**fields, **version)
         monkeypatch.setattr(tick_native, "_loaded", {})
         monkeypatch.setattr(importlib, "import_module", lambda name, *args, s=stale: s)
-        assert tick_native.module() is None
+        with pytest.warns(RuntimeWarning, match="version .*, expected 2"):
+            assert tick_native.module() is None
+        assert "rebuild it" in tick_native.missing()
     current = types.SimpleNamespace(**fields, version=tick_native.VERSION)
     monkeypatch.setattr(tick_native, "_loaded", {})
     monkeypatch.setattr(importlib, "import_module", lambda name, *args: current)

@@ -154,7 +154,10 @@ def extension_functions(cache: dict, load: Callable, missing: Callable, error: t
 def optional_extension(cache: dict, module: str, expected: dict[str, int]):
     """The compiled extension ``module`` (loaded once into ``cache``), or None when it is not
     built or any of its attributes ``expected`` (its C file's ``layout``, counts) differs: a
-    part whose Python reference computes the same numbers without it."""
+    part whose Python reference computes the same numbers without it. A build from other C
+    files (an attribute differs) is stale, not absent: it is not used, and a RuntimeWarning
+    (once, when it is loaded) says so and names the command that rebuilds it, which
+    ``cache["problem"]`` keeps (a stale build otherwise only runs slower, silently)."""
     if "module" not in cache:
         import importlib
 
@@ -162,8 +165,17 @@ def optional_extension(cache: dict, module: str, expected: dict[str, int]):
             found = importlib.import_module(module)
         except ImportError:
             found = None
-        if found is not None and any(getattr(found, name, None) != value
-                                     for name, value in expected.items()):
-            found = None
+        if found is not None:
+            differ = [f"{name} {getattr(found, name, None)}, expected {value}"
+                      for name, value in expected.items()
+                      if getattr(found, name, None) != value]
+            if differ:
+                import warnings
+
+                cache["problem"] = (f"{module} was built from other C files ({'; '.join(differ)})"
+                                    f" and is not used (the Python reference runs instead, the"
+                                    f" same numbers, slower): rebuild it: {build_command()}")
+                warnings.warn(cache["problem"], RuntimeWarning, stacklevel=3)
+                found = None
         cache["module"] = found
     return cache["module"]

@@ -59,7 +59,6 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from uwoc_mj.resources import build_command
 from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.gimbal import Servo
 
@@ -245,9 +244,9 @@ class ServoCommand:
         # The compiled stage (sim/tick_native.py): its numbers, coefficients and state (per
         # axis: the angle's interval lo, hi, the lag, the model's rate) in one array.
         native = None if kernel == "python" else tick_native.module()
-        if kernel == "c" and native is None:
-            raise RuntimeError(f"the servo command stage's compiled arithmetic "
-                               f"({tick_native.MODULE}) is not built: run {build_command()}")
+        if kernel == "c" and native is None:  # not built, or stale (tick_native.missing)
+            raise RuntimeError(f"the servo command stage's compiled arithmetic: "
+                               f"{tick_native.missing()}")
         if kernel not in (None, "c", "python"):
             raise ValueError(f"kernel: expected 'c', 'python' or None, got {kernel!r}")
         self._native = native if not self.passthrough and len(self.axes) == 2 else None

@@ -34,7 +34,7 @@ import mujoco
 from uwoc_mj.motion.drift import PathDrift, SwayDrift, WavesDrift
 from uwoc_mj.motion.vehicles import ThrusterPilot
 from uwoc_mj.optics.channel_native import mujoco_address
-from uwoc_mj.resources import optional_extension
+from uwoc_mj.resources import build_command, optional_extension
 
 #: The extension module built from servo_command.c and tick_module.c.
 MODULE = "uwoc_mj.sim._tick"
@@ -54,6 +54,14 @@ def module():
     servo_command.c or tick_module.c (loaded once)."""
     return optional_extension(_loaded, MODULE, {"layout": LAYOUT, "n_params": N_PARAMS,
                                                 "version": VERSION})
+
+
+def missing() -> str | None:
+    """None where :func:`module` loads; else why not (not built, or built from another
+    servo_command.c or tick_module.c) and the command that builds it."""
+    if module() is not None:
+        return None
+    return _loaded.get("problem") or f"{MODULE} is not built: run {build_command()}"
 
 
 def hold(array, writable: bool = True):
