@@ -443,8 +443,10 @@ VECTOR_TARGET static int exp_replica(void) {
   if (exp_replica_state >= 0) return exp_replica_state;
   int same = 1;
   /* Each table entry at both ends of its r range and inside, over the path's range: x =
-     (k + f) ln 2 / N for k over [-92000, 92000) in steps of 37 (every residue mod N) and f
-     in {-0.5, -0.49, -0.25, 0, 0.25, 0.49}, inside [2^-54, 512). */
+     (k + f) ln 2 / N for k over [-94000, 94000) in steps of 127 (every residue mod N: 127 is
+     -1 mod 128) and f in {-0.5, -0.49, -0.25, 0, 0.25, 0.49}, those inside [2^-54, 512):
+     8 884 inputs, |x| up to 509 (the path's very ends, 2^-54 and just under 512, are held to
+     the library by tests/test_belief_vector.py, not here). */
   static const double fractions[6] = {-0.5, -0.49, -0.25, 0.0, 0.25, 0.49};
   double x[4], got[4];
   int filled = 0;
