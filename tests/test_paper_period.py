@@ -344,17 +344,10 @@ def test_the_compiled_period_keeps_a_recorded_run_s_numbers_and_states(layout, s
         assert taken["step"] >= 3, taken
 
 
-@pytest.mark.parametrize("name, seconds", [("default", 16.0), ("turbulence", 16.0),
-                                           ("blockage", 20.0), ("two_axis", 20.0),
-                                           ("quadrant", 16.0), ("reacquire", 20.0),
-                                           ("narrow_link", 16.0)])
-def test_the_loop_writes_the_same_trace_with_the_period_compiled_or_not(
-        name, seconds, monkeypatch):
-    from uwoc_mj import scenario as sc
-    from uwoc_mj.resources import scenarios_dir
-
-    s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"), duration_s=seconds,
-                          where=name)
+def _runs_compiled_or_not(s, monkeypatch) -> tuple[Run, Run]:
+    """(a run of ``s`` with the compiled period, one without it), after checking that the
+    compiled period took most of its periods and that the two traces are the same bit for
+    bit."""
     function = kalman_native.paper_period()
     calls = []
 
@@ -372,9 +365,41 @@ def test_the_loop_writes_the_same_trace_with_the_period_compiled_or_not(
     assert sum(calls) > 0.5 * len(calls) > 10  # the compiled period ran most periods
     a, b = compiled.trace.filled, reference.trace.filled
     assert a.shape == b.shape and a.tobytes() == b.tobytes()  # bit for bit
+    return compiled, reference
+
+
+@pytest.mark.parametrize("name, seconds", [("default", 16.0), ("turbulence", 16.0),
+                                           ("blockage", 20.0), ("two_axis", 20.0),
+                                           ("quadrant", 16.0), ("reacquire", 20.0),
+                                           ("narrow_link", 16.0)])
+def test_the_loop_writes_the_same_trace_with_the_period_compiled_or_not(
+        name, seconds, monkeypatch):
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.resources import scenarios_dir
+
+    s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"), duration_s=seconds,
+                          where=name)
+    compiled, reference = _runs_compiled_or_not(s, monkeypatch)
     sa, sb = (r.loop.receiver.pointing.supervisor for r in (compiled, reference))
     assert (sa.losses, sa.divergences, sa.gated, sa.refits) == (
         sb.losses, sb.divergences, sb.gated, sb.refits)
+
+
+def test_a_turn_of_one_scan_angle_has_no_light_fit_compiled_or_not(monkeypatch):
+    """A scan of one angle (``estimator.scan_deg = [-2.0]``: a turn of one sample, whose
+    trend sum jj is 0) has no light fit: LightEvidence.fit gives None (fresh13), and so does
+    period.c's light_fit, its compiled twin, which took 0 / 0 for the spread before (nan: the
+    compiled period held the gimbal 97 of 100 periods of the sway where the Python tracked
+    them all). The loop's trace the same bit for bit with the period compiled or not."""
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.resources import scenarios_dir
+
+    s = sc.with_dotted(sc.load(scenarios_dir() / "default.toml"),
+                       {"estimator.scan_deg": [-2.0], "duration_s": 10.0}, "<test>")
+    compiled, reference = _runs_compiled_or_not(s, monkeypatch)
+    assert compiled.loop.receiver.pointing.supervisor._turn.turn == 1
+    assert compiled.loop.receiver.pointing.supervisor.gated == \
+        reference.loop.receiver.pointing.supervisor.gated
 
 
 @pytest.mark.parametrize("axes, where, name", [

@@ -383,6 +383,8 @@ static int light_fit(PyObject* const* plan, int axes, double* spread) {
   if (PyErr_Occurred()) return 0;
   const double sp = s[0], sq = s[1], tp = s[2], tq = s[3], spp = s[4], sqq = s[5], spq = s[6];
   const double reach = s[11];
+  /* A turn of one sample: no trend to take out, no gradient (fit's test of _jj, fresh13) */
+  if (jj <= 0.0) return 2;
   const double nd = (double)n;
   const double a11 = spp - sp * sp / nd - tp * tp / jj;
   if (axes == 1) {
