@@ -297,6 +297,34 @@ def test_asking_for_the_compiled_stage_of_a_stale_build_says_it_is_stale(monkeyp
     assert "not built" not in str(refused.value)
 
 
+def test_the_compiled_sway_pushes_the_body_the_drift_pushes(monkeypatch):
+    """A vehicle's hull is massless (its welded body keeps the mass: drift.pushed_body,
+    fresh13), and the drift's apply pushes that body; the compiled sway stage, with the ideal
+    pilot (a vehicle kind that keeps the base's pilot, here the BlueROV2's hull given one),
+    pushes it too: the run's trace the same bit for bit with the stage or without (it pushed
+    the massless hull before, 1.8 rad apart in theta within 3 s)."""
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.motion.vehicles import IdealPilot
+    from uwoc_mj.resources import scenarios_dir
+    from uwoc_mj.sim import loop as loop_module
+
+    s = sc.with_overrides(sc.load(scenarios_dir() / "bluerov2_sway.toml"), duration_s=3.0)
+
+    def run() -> Run:
+        r = Run(s)
+        r.loop.disturbance.pilot = IdealPilot()
+        r.simulate()
+        return r
+
+    staged = run()
+    assert staged.loop._sway is not None
+    assert staged.loop.world.model.body_mass[staged.loop.world.ids.tx_body] == 0.0
+    monkeypatch.setattr(loop_module, "sway_stage", lambda *args: None)
+    applied = run()
+    assert applied.loop._sway is None
+    assert staged.trace.filled.tobytes() == applied.trace.filled.tobytes()
+
+
 @pytest.mark.parametrize("drift", [{}, {"amplitude_m": [3.0, 20.0, 0.5], "period_s": 0.7,
                                         "max_thrust_n": 5.0}], ids=["default", "clipped"])
 def test_the_compiled_sway_is_the_drifts_apply(drift):

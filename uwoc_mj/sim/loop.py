@@ -51,7 +51,7 @@ import mujoco
 import numpy as np
 
 from uwoc_mj.errors import STOPS_PENDING, PhysicsUnstable, UserInputError, raise_pending_stop
-from uwoc_mj.motion.drift import DriftContext, make_drift
+from uwoc_mj.motion.drift import DriftContext, make_drift, pushed_body
 from uwoc_mj.motion.vehicles import RX_HULL, TX_HULL, VEHICLES, Station, make_pilot
 from uwoc_mj.scenario import Scenario
 from uwoc_mj.shapes import DEG
@@ -377,7 +377,9 @@ class ClosedLoop:
         self.waterline.reset()
         self.disturbance.reset()
         self.disturbance.begin(d)
-        self._sway = sway_stage(self.disturbance, d, self.world.ids.tx_body)
+        # The wrench where the drift's apply puts it: the hull, or a vehicle's welded body
+        # that carries its mass (drift.pushed_body; fresh13 moved apply's, not this).
+        self._sway = sway_stage(self.disturbance, d, pushed_body(m, self.world.ids.tx_body))
         for pilot in (getattr(self.disturbance, "pilot", None),
                       None if self.station is None else self.station.pilot):
             use_compiled_thrust(pilot)  # a thruster pilot's period in one call

@@ -123,7 +123,8 @@ class Rows:
 def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None] | None:
     """The compiled ``sway`` for ``drift``'s period at time t (``stage(t)`` in place of
     ``drift.apply(k, t, data)``: the same wrench into ``data.xfrc_applied[body]``, the
-    hull's), when ``drift`` is a :class:`~uwoc_mj.motion.drift.SwayDrift` on the ideal pilot
+    body that carries the hull's wrench, ``drift.pushed_body``: the hull, or a vehicle's
+    welded body), when ``drift`` is a :class:`~uwoc_mj.motion.drift.SwayDrift` on the ideal pilot
     (``SwayDrift.ideal_terms``) and the module is built; the compiled ``waves`` likewise for
     a :class:`~uwoc_mj.motion.drift.WavesDrift` (the medium's velocity too; ``stage(t)`` is
     False when that period is left to ``drift.apply``) and the compiled ``path`` for a
