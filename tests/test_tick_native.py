@@ -272,6 +272,59 @@ def test_asking_for_the_compiled_stage_unbuilt_names_the_package_s_build_command
     assert build_command() in str(refused.value)
 
 
+def test_asking_for_the_compiled_stage_of_a_stale_build_says_it_is_stale(monkeypatch):
+    """A _tick built from an older tick_module.c (its version not tick_native.VERSION) is not
+    loaded: asked for by name (kernel "c"), the stage says what differs and how to rebuild,
+    not that nothing is built; tick_native.missing() the same."""
+    import importlib
+    import types
+
+    from uwoc_mj.resources import build_command
+
+    model = AxisModel.of(0.0457, 0.863, 0.1509, 5.660, 0.002, 50)
+    servo = Servo(scenario().receiver.gimbal, 0.1, 4.8)
+    stale = types.SimpleNamespace(layout=tick_native.LAYOUT, n_params=tick_native.N_PARAMS,
+                                  version=tick_native.VERSION - 1)
+    monkeypatch.setattr(tick_native, "_loaded", {})
+    monkeypatch.setattr(importlib, "import_module", lambda name, *args: stale)
+    with pytest.warns(RuntimeWarning, match="rebuild it"):
+        assert tick_native.module() is None
+    assert tick_native.missing() == tick_native._loaded["problem"]
+    with pytest.raises(RuntimeError, match="built from other C files") as refused:
+        ServoCommand([model, model], servo, 4.8, kernel="c")
+    assert f"version {tick_native.VERSION - 1}, expected {tick_native.VERSION}" in str(
+        refused.value) and build_command() in str(refused.value)
+    assert "not built" not in str(refused.value)
+
+
+def test_the_compiled_sway_pushes_the_body_the_drift_pushes(monkeypatch):
+    """A vehicle's hull is massless (its welded body keeps the mass: drift.pushed_body,
+    fresh13), and the drift's apply pushes that body; the compiled sway stage, with the ideal
+    pilot (a vehicle kind that keeps the base's pilot, here the BlueROV2's hull given one),
+    pushes it too: the run's trace the same bit for bit with the stage or without (it pushed
+    the massless hull before, 1.8 rad apart in theta within 3 s)."""
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.motion.vehicles import IdealPilot
+    from uwoc_mj.resources import scenarios_dir
+    from uwoc_mj.sim import loop as loop_module
+
+    s = sc.with_overrides(sc.load(scenarios_dir() / "bluerov2_sway.toml"), duration_s=3.0)
+
+    def run() -> Run:
+        r = Run(s)
+        r.loop.disturbance.pilot = IdealPilot()
+        r.simulate()
+        return r
+
+    staged = run()
+    assert staged.loop._sway is not None
+    assert staged.loop.world.model.body_mass[staged.loop.world.ids.tx_body] == 0.0
+    monkeypatch.setattr(loop_module, "sway_stage", lambda *args: None)
+    applied = run()
+    assert applied.loop._sway is None
+    assert staged.trace.filled.tobytes() == applied.trace.filled.tobytes()
+
+
 @pytest.mark.parametrize("drift", [{}, {"amplitude_m": [3.0, 20.0, 0.5], "period_s": 0.7,
                                         "max_thrust_n": 5.0}], ids=["default", "clipped"])
 def test_the_compiled_sway_is_the_drifts_apply(drift):
@@ -544,7 +597,9 @@ def test_a_tick_module_of_another_version_is_not_loaded(monkeypatch):
         stale = types.SimpleNamespace(**fields, **version)
         monkeypatch.setattr(tick_native, "_loaded", {})
         monkeypatch.setattr(importlib, "import_module", lambda name, *args, s=stale: s)
-        assert tick_native.module() is None
+        with pytest.warns(RuntimeWarning, match="version .*, expected 2"):
+            assert tick_native.module() is None
+        assert "rebuild it" in tick_native.missing()
     current = types.SimpleNamespace(**fields, version=tick_native.VERSION)
     monkeypatch.setattr(tick_native, "_loaded", {})
     monkeypatch.setattr(importlib, "import_module", lambda name, *args: current)

@@ -34,7 +34,7 @@ import mujoco
 from uwoc_mj.motion.drift import PathDrift, SwayDrift, WavesDrift
 from uwoc_mj.motion.vehicles import ThrusterPilot
 from uwoc_mj.optics.channel_native import mujoco_address
-from uwoc_mj.resources import optional_extension
+from uwoc_mj.resources import build_command, optional_extension
 
 #: The extension module built from servo_command.c and tick_module.c.
 MODULE = "uwoc_mj.sim._tick"
@@ -54,6 +54,14 @@ def module():
     servo_command.c or tick_module.c (loaded once)."""
     return optional_extension(_loaded, MODULE, {"layout": LAYOUT, "n_params": N_PARAMS,
                                                 "version": VERSION})
+
+
+def missing() -> str | None:
+    """None where :func:`module` loads; else why not (not built, or built from another
+    servo_command.c or tick_module.c) and the command that builds it."""
+    if module() is not None:
+        return None
+    return _loaded.get("problem") or f"{MODULE} is not built: run {build_command()}"
 
 
 def hold(array, writable: bool = True):
@@ -115,7 +123,8 @@ class Rows:
 def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None] | None:
     """The compiled ``sway`` for ``drift``'s period at time t (``stage(t)`` in place of
     ``drift.apply(k, t, data)``: the same wrench into ``data.xfrc_applied[body]``, the
-    hull's), when ``drift`` is a :class:`~uwoc_mj.motion.drift.SwayDrift` on the ideal pilot
+    body that carries the hull's wrench, ``drift.pushed_body``: the hull, or a vehicle's
+    welded body), when ``drift`` is a :class:`~uwoc_mj.motion.drift.SwayDrift` on the ideal pilot
     (``SwayDrift.ideal_terms``) and the module is built; the compiled ``waves`` likewise for
     a :class:`~uwoc_mj.motion.drift.WavesDrift` (the medium's velocity too; ``stage(t)`` is
     False when that period is left to ``drift.apply``) and the compiled ``path`` for a
