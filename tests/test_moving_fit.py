@@ -177,3 +177,34 @@ def test_a_fast_rate_is_taken_a_slow_one_and_the_fadings_pattern_are_not():
             supervisor.MOVING_FIT_P, 2)
         taken += ok
     assert chi2_only >= 5 and taken == 0
+
+
+def test_a_still_fit_within_the_quantile_never_leaves_a_moving_fit_to_take(monkeypatch):
+    """_finish_fit makes the moving fit only where the still fit scores above the chi-square
+    quantile _moving_fit_taken asks it to be bettered by: sound only because a moving fit's
+    score is never negative. Over turns of moving and still transmitters, noisy and not, on
+    one axis and two: every moving score >= 0, and no still fit within the quantile has a
+    moving fit that _moving_fit_taken would take."""
+    g = _lens()
+    table = ResponseTable(g, 20.0)
+    rng = np.random.default_rng(11)
+    sup = supervisor.Supervisor.__new__(supervisor.Supervisor)
+    within = 0
+    for trial in range(80):
+        n_axes = 1 + trial % 2
+        sup.n_axes, sup.half_fov, sup.qpd_table = n_axes, 1.0, None
+        phi = tuple(rng.uniform(-0.8, 0.8, size=n_axes))
+        rate = tuple(rng.uniform(-0.3, 0.3, size=n_axes) * (trial % 3 != 0))
+        samples = _moving_samples(phi, rate, 40.0, g, 0.8, noise=float(rng.uniform(0.01, 0.5)),
+                                  rng=rng, n_axes=n_axes)
+        if sum(s.v_d > 0.0 for s in samples) == 0:
+            continue
+        still = fit_first_light(samples, table, n_axes, 1.0)
+        moving = fit_moving_light(samples, table, n_axes, 1.0, 0.4, 0.025)
+        if still is None or moving is None:
+            continue
+        assert moving.score >= 0.0
+        if still.score <= chi2_quantile(supervisor.MOVING_FIT_P, n_axes):
+            within += 1
+            assert not sup._moving_fit_taken(still, moving, samples)
+    assert within >= 10  # the shortcut's side is exercised

@@ -1194,7 +1194,11 @@ class Supervisor:
             self._refitting = True
             self.state = FIT
             return False
-        if result is not None and self._fit_rate > 0.0 and lit > MOVING_FIT_LIT * len(samples):
+        if result is not None and self._fit_rate > 0.0 and lit > MOVING_FIT_LIT * len(samples) \
+                and result.score > chi2_quantile(MOVING_FIT_P, self.n_axes):
+            # A moving fit's score is a sum of squares (>= 0): where the still one scores at
+            # most the quantile _moving_fit_taken asks the moving fit to better it by, no rate
+            # can be taken, and the fit (35 ms on two axes) is not made.
             moving = fit_moving_light(samples, self.table, self.n_axes, self.half_fov,
                                       self._fit_rate * self.half_fov,
                                       MOVING_FIT_STEP_FOVS * self.half_fov, self.qpd_table,
