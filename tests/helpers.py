@@ -1,6 +1,7 @@
 """Small builders shared by the embodied tests."""
 
 import os
+import signal
 import subprocess
 import sys
 
@@ -59,6 +60,29 @@ def import_root():
     from uwoc_mj.api.ray_engine import import_root as root
 
     return str(root())
+
+
+def _as_at_a_terminal() -> None:
+    """In the child before exec: Ctrl-C's disposition as a terminal's shell leaves it. A
+    pytest started in the background of a non-interactive shell (``pytest &``, nohup) has
+    SIGINT ignored, and a Python child that inherits the ignore installs no KeyboardInterrupt
+    at all: the tests of what Ctrl-C does would measure the shell, not the command."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def start_command(args, cwd, prelude=None, buffered=False):
+    """``python -m uwoc_mj ARGS`` in a new session, as from a terminal (SIGINT's default
+    disposition whatever the test runner's); ``prelude``, Python code, runs first;
+    ``buffered``: its stdout reaches the pipe only when it exits (PYTHONUNBUFFERED unset)."""
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    if buffered:
+        env.pop("PYTHONUNBUFFERED", None)
+    command = [sys.executable, "-m", "uwoc_mj", *args] if prelude is None else [
+        sys.executable, "-c", f"{prelude}\nimport runpy, sys\nsys.argv = ['uwoc-mj', "
+        f"*{args!r}]\nrunpy.run_module('uwoc_mj', run_name='__main__')"]
+    return subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_as_at_a_terminal)
 
 
 def fresh_python(code, timeout=300, **env):

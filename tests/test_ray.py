@@ -17,7 +17,7 @@ import pytest
 
 ray = pytest.importorskip("ray")
 
-from helpers import process_group  # noqa: E402
+from helpers import process_group, start_command  # noqa: E402
 
 from uwoc_mj.outputs.rundir import read_trace_csv  # noqa: E402
 
@@ -37,14 +37,7 @@ def cluster():
         ray.shutdown()
 
 
-def _start(args, cwd, prelude=None):
-    """``python -m uwoc_mj ARGS`` in a new session; ``prelude``, Python code, runs first."""
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    command = [sys.executable, "-m", "uwoc_mj", *args] if prelude is None else [
-        sys.executable, "-c", f"{prelude}\nimport runpy, sys\nsys.argv = ['uwoc-mj', "
-        f"*{args!r}]\nrunpy.run_module('uwoc_mj', run_name='__main__')"]
-    return subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+_start = start_command  # tests/helpers.py
 
 
 def _finish(process, timeout=120):

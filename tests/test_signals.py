@@ -14,12 +14,10 @@ import json
 import os
 import select
 import signal
-import subprocess
-import sys
 import time
 
 import pytest
-from helpers import process_group
+from helpers import process_group, start_command
 
 from uwoc_mj.outputs.rundir import read_trace_csv
 from uwoc_mj.sim.trace import BASE_COLUMNS
@@ -28,17 +26,7 @@ SIGNALS = pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM],
                                   ids=["ctrl-c", "sigterm"])
 
 
-def _start(args, cwd, prelude=None, buffered=False):
-    """``python -m uwoc_mj ARGS`` in a new session; ``prelude``, Python code, runs first;
-    ``buffered``: its stdout reaches the pipe only when it exits (PYTHONUNBUFFERED unset)."""
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    if buffered:
-        env.pop("PYTHONUNBUFFERED", None)
-    command = [sys.executable, "-m", "uwoc_mj", *args] if prelude is None else [
-        sys.executable, "-c", f"{prelude}\nimport runpy, sys\nsys.argv = ['uwoc-mj', "
-        f"*{args!r}]\nrunpy.run_module('uwoc_mj', run_name='__main__')"]
-    return subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+_start = start_command  # tests/helpers.py
 
 
 def _wait_until(process, condition, what):
