@@ -33,8 +33,10 @@ from uwoc_mj.resources import (
 
 #: The extension module built from belief.c.
 MODULE = "uwoc_mj.tracking._belief"
-#: belief.c's argument layout (uwoc_belief_layout).
-LAYOUT = 12
+#: belief.c's argument layout (uwoc_belief_layout); 13 since the module gained ``exp`` and
+#: ``exp_replica`` (a build from before is reported stale, with the rebuild, not met with an
+#: AttributeError in the first call of either).
+LAYOUT = 13
 #: What the compiled arithmetic is called where a kernel is chosen (``kernel`` of the belief
 #: tracker and of the light evidence; the Kalman filters' kernel is called the same).
 COMPILED = "c"
