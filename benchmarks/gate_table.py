@@ -81,9 +81,7 @@ def main() -> None:
     parser.add_argument("--half", choices=("tune", "all"), default="tune")
     parser.add_argument("--case", type=int, required=True, help="the zoo case's index")
     parser.add_argument("--before", type=int, default=6, help="periods shown before a loss")
-    parser.add_argument("--set", dest="sets", action="append", default=[],
-                        metavar="SECTION.KEY=VALUE", help="set this key (its value TOML) in "
-                        "the belief's run, after its estimator table; may be repeated")
+    zoo.add_set_option(parser, "the belief's run")
     args = parser.parse_args()
     sets = zoo.parse_sets(args.sets, "gate_table.py")
     cases = zoo_turbulence.chosen_cases(args.zoo_seed, args.half, {args.case})

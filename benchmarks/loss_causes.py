@@ -166,14 +166,11 @@ def main() -> None:
     parser.add_argument("--periods", action="store_true",
                         help="print each lost period with its neighbours")
     parser.add_argument("--json", type=Path, help="write every case's result here")
-    parser.add_argument("--set", dest="sets", action="append", default=[],
-                        metavar="SECTION.KEY=VALUE", help="set this key (its value TOML) in "
-                        "the belief's runs, after its estimator table; may be repeated")
+    zoo.add_set_option(parser, "the belief's runs")
     args = parser.parse_args()
     sets = zoo.parse_sets(args.sets, "loss_causes.py")
     cases = zoo.development_cases(args.zoo_seed, args.half, args.only)
-    for c in cases[:1]:  # a bad key stops the tool here, not in a worker
-        zoo.apply_sets({**c["table"], "estimator": {"kind": "belief"}}, sets, "loss_causes.py")
+    zoo.check_sets(cases, "belief", sets, "loss_causes.py")
     if args.periods:
         for c in cases:
             print(f"case {c['info']['index']} ({c['info']['family']}, {c['info']['motion']})")

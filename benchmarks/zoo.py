@@ -197,6 +197,22 @@ def _bad_set(tool: str, item: str, expected: str):
     raise SystemExit(2)
 
 
+def add_set_option(parser, runs: str) -> None:
+    """The zoo tools' ``--set SECTION.KEY=VALUE`` (repeatable; :func:`parse_sets` reads it
+    into ``args.sets``), set in ``runs`` after the tracker's table."""
+    parser.add_argument("--set", dest="sets", action="append", default=[],
+                        metavar="SECTION.KEY=VALUE", help=f"set this key (its value TOML) in "
+                        f"{runs}, after the tracker's table; may be repeated")
+
+
+def check_sets(cases: list, kind: str, sets: dict, tool: str) -> None:
+    """A bad ``--set`` stops the tool before any worker starts (exit 2, :func:`apply_sets`):
+    tried on a copy of the first case's table with the tracker ``kind``."""
+    for case in cases[:1]:
+        table = json.loads(json.dumps(case["table"]))
+        apply_sets({**table, "estimator": {"kind": kind}}, sets, tool)
+
+
 def apply_sets(table: dict, sets: dict, tool: str = "zoo.py") -> dict:
     """``table`` (a scenario's TOML table) with ``sets``' dotted keys set, in place (each
     section made a table where the case has none; :func:`parse_sets`), then read as a scenario
@@ -562,9 +578,7 @@ def main() -> None:
     parser.add_argument("--still-all", action="store_true",
                         help="run every case also with the gimbal still, not only the "
                         "turbulent ones")
-    parser.add_argument("--set", dest="sets", action="append", default=[],
-                        metavar="SECTION.KEY=VALUE", help="set this key (its value TOML) in "
-                        "every case, after the tracker's table; may be repeated")
+    add_set_option(parser, "every case")
     args = parser.parse_args()
     sets = parse_sets(args.sets)
     _import_all(args.modules)

@@ -123,16 +123,12 @@ def main() -> None:
     parser.add_argument("--only", default=None, help="comma-separated case indices")
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", default=None, help="write every case's result (JSON)")
-    parser.add_argument("--set", dest="sets", action="append", default=[],
-                        metavar="SECTION.KEY=VALUE", help="set this key (its value TOML) in "
-                        "the tracked runs, after the tracker's table; may be repeated")
+    zoo.add_set_option(parser, "the tracked runs")
     args = parser.parse_args()
     sets = zoo.parse_sets(args.sets, "zoo_turbulence.py")
     only = None if args.only is None else {int(i) for i in args.only.split(",")}
     cases = chosen_cases(args.zoo_seed, args.half, only)
-    for c in cases[:1]:  # a bad key stops the tool here, not in a worker
-        zoo.apply_sets({**c["table"], "estimator": {"kind": args.tracker}}, sets,
-                       "zoo_turbulence.py")
+    zoo.check_sets(cases, args.tracker, sets, "zoo_turbulence.py")
     with ProcessPoolExecutor(args.jobs) as pool:
         results = list(pool.map(_run, [(c, args.tracker, sets) for c in cases]))
     if args.out:
