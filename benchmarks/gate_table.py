@@ -66,7 +66,7 @@ def gate_rows(table: dict, sets: dict | None = None) -> tuple[list[dict], dict]:
 
     table = json.loads(json.dumps(table))
     table["estimator"] = {"kind": "belief"}
-    zoo.apply_sets(table, sets or {}, "gate_table.py")
+    table = zoo.apply_sets(table, sets or {}, "gate_table.py")
     supervisor.Supervisor.command, BeliefTracker.supports_move = commanded, asked
     try:
         trace = uwoc_mj.simulate(table).trace

@@ -67,7 +67,7 @@ def recorded_run(table: dict, sets: dict | None = None) -> tuple[list[dict], obj
 
     table = json.loads(json.dumps(table))
     table["estimator"] = {"kind": "belief"}
-    zoo.apply_sets(table, sets or {}, "loss_causes.py")
+    table = zoo.apply_sets(table, sets or {}, "loss_causes.py")
     supervisor.Supervisor.command = commanded
     try:
         result = uwoc_mj.simulate(table)

@@ -22,11 +22,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import zoo  # noqa: E402 - the tools' one --set
 
 SCENARIOS = ["drift_none", "drift_current", "drift_sway", "drift_random_walk", "drift_waves",
              "drift_path", "turbulence", "blockage", "tracking_sway", "laser_narrow_fov",
@@ -45,15 +47,21 @@ def _kinds(scenario) -> list[str]:
             if quadrants or not TRACKERS[k].reads_qpd]
 
 
+def _overrides(vehicle: str, kind: str, controller: str, extra: tuple) -> dict:
+    """A run's dotted keys: the --set keys, then its tracker, controller and vehicle."""
+    overrides = {**dict(extra), "estimator.kind": kind, "controller.kind": controller}
+    if vehicle != "default":
+        overrides["transmitter.vehicle"] = vehicle
+    return overrides
+
+
 def _one(job: tuple[str, str, str, str, int, tuple]) -> dict:
     import uwoc_mj
 
     name, vehicle, kind, controller, seed, extra = job
-    overrides = {**dict(extra), "estimator.kind": kind, "controller.kind": controller}
-    if vehicle != "default":
-        overrides["transmitter.vehicle"] = vehicle
     try:
-        r = uwoc_mj.simulate(name, seed=seed, overrides=overrides)
+        r = uwoc_mj.simulate(name, seed=seed, overrides=_overrides(vehicle, kind, controller,
+                                                                   extra))
     except Exception as error:  # noqa: BLE001 - a tracker that fails is a result too
         return {"job": job, "error": f"{type(error).__name__}: {error}"}
     m, tr = r.metrics, r.trace
@@ -82,16 +90,9 @@ def main() -> None:
     parser.add_argument("--write", type=Path)
     parser.add_argument("--vehicles", default="default,bluerov2_heavy",
                         help="transmitter vehicles the drift_* scenarios run on, comma-separated")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="a dotted scenario key for every run, its value as TOML")
+    zoo.add_set_option(parser, "every run", after=None)
     args = parser.parse_args()
-    extra = []
-    for item in args.set:
-        key, sep, value = item.partition("=")
-        if not sep:
-            parser.error(f"--set {item!r}: expected KEY=VALUE")
-        extra.append((key.strip(), tomllib.loads(f"v = {value}")["v"]))
-    extra = tuple(extra)
+    extra = tuple(zoo.parse_sets(args.sets, "trackers.py").items())
     from uwoc_mj import load_scenario
 
     jobs = []
@@ -104,6 +105,9 @@ def main() -> None:
                     jobs += [(name, vehicle, kind, controller, seed, extra)
                              for seed in range(args.seeds)]
             jobs += [(name, vehicle, "paper", "none", seed, extra) for seed in range(args.seeds)]
+    if extra:  # a bad --set stops the tool before any run (exit 2), not each run
+        for job in dict.fromkeys(job[:4] + job[5:] for job in jobs):
+            zoo.check_overrides(job[0], _overrides(*job[1:]), "trackers.py")
     started = time.perf_counter()
     results: dict[tuple, list[dict]] = {}
     with ProcessPoolExecutor(args.jobs) as pool:

@@ -130,21 +130,17 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration-s", type=float)
     parser.add_argument("--estimator", help="override estimator.kind for the tracker's run")
-    parser.add_argument("--set", dest="sets", action="append", default=[],
-                        help="SECTION.KEY=VALUE (TOML) for the tracker's run")
+    zoo.add_set_option(parser, "the tracker's run", after="--estimator")
     parser.add_argument("--periods", type=int, default=0)
     args = parser.parse_args()
-    import tomllib
-
     from uwoc_mj import scenario as sc
     over: dict = {}
     if args.duration_s:
         over["duration_s"] = args.duration_s
     if args.estimator:
         over["estimator.kind"] = args.estimator
-    for s in args.sets:
-        key, value = s.split("=", 1)
-        over[key] = tomllib.loads(f"v = {value}")["v"]
+    over |= zoo.parse_sets(args.sets, "unseen_vs_still.py")
+    zoo.check_overrides(args.scenario, over, "unseen_vs_still.py")
     trk, ends = recorded(args.scenario, args.seed, over)
     still_over = {k: v for k, v in over.items() if k == "duration_s"} | sc.STILL_GIMBAL
     still, _ = recorded(args.scenario, args.seed, still_over)

@@ -197,45 +197,60 @@ def _bad_set(tool: str, item: str, expected: str):
     raise SystemExit(2)
 
 
-def add_set_option(parser, runs: str) -> None:
-    """The zoo tools' ``--set SECTION.KEY=VALUE`` (repeatable; :func:`parse_sets` reads it
-    into ``args.sets``), set in ``runs`` after the tracker's table."""
+def _stop(tool: str, error) -> None:
+    """A scenario's own message for a bad key (UserInputError), under the tool's name: exit 2."""
+    print(f"{tool}: {error}", file=sys.stderr)
+    raise SystemExit(2) from None
+
+
+def add_set_option(parser, runs: str, after: str | None = "the tracker's table") -> None:
+    """The tools' ``--set SECTION.KEY=VALUE`` (repeatable; :func:`parse_sets` reads it into
+    ``args.sets``), set in ``runs`` (after ``after``, when it is given)."""
+    when = f", after {after}" if after else ""
     parser.add_argument("--set", dest="sets", action="append", default=[],
                         metavar="SECTION.KEY=VALUE", help=f"set this key (its value TOML) in "
-                        f"{runs}, after the tracker's table; may be repeated")
+                        f"{runs}{when}; may be repeated")
 
 
 def check_sets(cases: list, kind: str, sets: dict, tool: str) -> None:
     """A bad ``--set`` stops the tool before any worker starts (exit 2, :func:`apply_sets`):
-    tried on a copy of the first case's table with the tracker ``kind``."""
+    tried on the first case's table with the tracker ``kind`` (the case is left as drawn)."""
     for case in cases[:1]:
-        table = json.loads(json.dumps(case["table"]))
-        apply_sets({**table, "estimator": {"kind": kind}}, sets, tool)
+        apply_sets({**case["table"], "estimator": {"kind": kind}}, sets, tool)
+
+
+def check_overrides(scenario, overrides: dict, tool: str) -> None:
+    """A bad ``--set`` stops a tool that hands its keys to ``uwoc_mj.simulate`` as
+    ``overrides`` before any run starts (exit 2, the scenario's own message): ``overrides``
+    set on ``scenario`` (a name, a file or a Scenario) as ``simulate`` sets them."""
+    from uwoc_mj import load_scenario
+    from uwoc_mj.errors import UserInputError
+    from uwoc_mj.scenario import with_dotted
+
+    try:
+        with_dotted(load_scenario(scenario), overrides, "--set")
+    except UserInputError as error:
+        _stop(tool, error)
 
 
 def apply_sets(table: dict, sets: dict, tool: str = "zoo.py") -> dict:
-    """``table`` (a scenario's TOML table) with ``sets``' dotted keys set, in place (each
-    section made a table where the case has none; :func:`parse_sets`), then read as a scenario
-    (``scenario.from_dict``): a key it does not have, or a bad value, stops the tool (exit 2)
-    with the scenario's own message, which names the key and what was expected."""
+    """A copy of ``table`` (a scenario's TOML table) with ``sets``' dotted keys set
+    (:func:`parse_sets`) as every dotted change is (``config.set_dotted``: each section made a
+    table where the case has none; a kind set drops the keys of the kind it replaces), then
+    read as a scenario (``scenario.from_dict``): a key it does not have, or a bad value, stops
+    the tool (exit 2) with the scenario's own message, which names the key and what was
+    expected. ``table`` itself is left as it was."""
+    from uwoc_mj.config import set_dotted
     from uwoc_mj.errors import UserInputError
-    from uwoc_mj.scenario import from_dict
+    from uwoc_mj.scenario import Scenario, from_dict
 
     if not sets:
         return table
-    for dotted, value in sets.items():
-        *sections, key = dotted.split(".")
-        node = table
-        for part in sections:
-            node = node.setdefault(part, {})
-            if not isinstance(node, dict):
-                _bad_set(tool, f"{dotted}={value!r}", f"{part} is not a table")
-        node[key] = value
     try:
+        table = set_dotted(Scenario, table, sets, "--set")
         from_dict(table, "--set")
     except UserInputError as error:
-        print(f"{tool}: {error}", file=sys.stderr)
-        raise SystemExit(2) from None
+        _stop(tool, error)
     return table
 
 
@@ -594,7 +609,7 @@ def main() -> None:
             case["table"]["estimator"] = {"kind": args.tracker}
         if args.duration_s is not None:
             case["table"]["duration_s"] = args.duration_s
-        apply_sets(case["table"], sets)
+        case["table"] = apply_sets(case["table"], sets)
         case["info"]["duration_s"] = case["table"]["duration_s"]
     chosen = [c for c in cases if args.half == "all" or c["info"]["half"] == args.half]
     if args.only:

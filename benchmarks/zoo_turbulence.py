@@ -87,7 +87,7 @@ def run_pair(case: dict, tracker: str, sets: dict | None = None) -> dict:
 
     table = json.loads(json.dumps(case["table"]))
     table["estimator"] = {"kind": tracker}
-    zoo.apply_sets(table, sets or {}, "zoo_turbulence.py")
+    table = zoo.apply_sets(table, sets or {}, "zoo_turbulence.py")
     tracked = uwoc_mj.simulate(table)
     still = uwoc_mj.simulate(json.loads(json.dumps(table)), overrides=STILL_GIMBAL)
     tr, st = tracked.trace, still.trace

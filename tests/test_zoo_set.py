@@ -1,6 +1,8 @@
-"""The zoo tools' ``--set SECTION.KEY=VALUE`` (benchmarks/zoo.py, zoo_turbulence.py,
-gate_table.py, loss_causes.py): a key the tracker's own table replaced can be set after it,
-its value read as TOML; a bad item or key stops the tool with exit 2 and a message naming it."""
+"""The tools' ``--set SECTION.KEY=VALUE`` (benchmarks/zoo.py, zoo_turbulence.py,
+gate_table.py, loss_causes.py, trackers.py, unseen_vs_still.py; one parser, zoo.parse_sets, and
+one applier, config.set_dotted): a key the tracker's own table replaced can be set after it,
+its value read as TOML; a bad item or key stops the tool with exit 2 and a message naming it,
+before anything runs."""
 
 import tomllib
 from pathlib import Path
@@ -50,7 +52,10 @@ def test_a_malformed_item_exits_2_naming_it(zoo, capsys, item, said):
     ({"estimator.hold_stil": True}, "estimator.hold_stil: unknown key; did you mean "
                                     "'estimator.hold_still'"),
     ({"estimator.hold_still": 3}, "estimator.hold_still: expected true or false, got 3"),
-    ({"water.current_m_s.x": 1}, "current_m_s is not a table"),
+    # config.set_dotted's wording, as every dotted change says it (until tidy16 the zoo's
+    # own copy said "current_m_s is not a table")
+    ({"water.current_m_s.x": 1}, "--set: water.current_m_s: is not a table, so "
+                                 "'water.current_m_s.x' cannot be set"),
 ])
 def test_a_key_the_scenario_lacks_or_a_bad_value_exits_2_naming_it(zoo, capsys, sets, said):
     table = {**_table(), "estimator": {"kind": "belief"}}
@@ -63,10 +68,18 @@ def test_a_key_the_scenario_lacks_or_a_bad_value_exits_2_naming_it(zoo, capsys, 
 
 def test_the_key_is_set_after_the_trackers_table(zoo):
     table = {**_table(), "estimator": {"kind": "belief"}}
+    drawn = {**table, "estimator": {"kind": "belief"}}
     out = zoo.apply_sets(table, {"estimator.hold_still": True, "duration_s": 2.0})
-    assert out is table and table["estimator"] == {"kind": "belief", "hold_still": True}
-    assert table["duration_s"] == 2.0
+    assert out["estimator"] == {"kind": "belief", "hold_still": True}
+    assert out["duration_s"] == 2.0 and table == drawn  # a copy: the case left as drawn
     assert zoo.apply_sets(table, {}) is table
+
+
+def test_a_kind_set_drops_the_keys_of_the_kind_it_replaces(zoo):
+    """As every dotted change does (config.set_dotted): the belief's key goes with it."""
+    table = {**_table(), "estimator": {"kind": "belief", "hold_still": True}}
+    out = zoo.apply_sets(table, {"estimator.kind": "paper"})
+    assert out["estimator"] == {"kind": "paper"}
 
 
 def _recording(monkeypatch) -> list:
@@ -122,3 +135,30 @@ def test_every_tool_stops_on_a_bad_key_before_it_runs(load_benchmark, monkeypatc
     assert stop.value.code == 2 and calls == []
     err = capsys.readouterr().err
     assert f"{tool}.py: " in err and "estimator.hold_stil: unknown key" in err
+
+
+@pytest.mark.parametrize("tool, argv", [
+    ("trackers", ["drift_none", "--seeds", "1", "--jobs", "1"]),
+    ("unseen_vs_still", [str(ROOT / "scenarios" / "turbulence.toml")]),
+])
+@pytest.mark.parametrize("item, said", [
+    ("receiver.gimbal.backlash_dg=0", "receiver.gimbal.backlash_dg: unknown key; did you mean "
+                                      "'receiver.gimbal.backlash_deg'"),
+    ("receiver.gimbal.backlash_deg", "--set receiver.gimbal.backlash_deg: expected "
+                                     "SECTION.KEY=VALUE"),
+    ("receiver.gimbal.backlash_deg=x", "the value 'x' is not a TOML value"),
+])
+def test_the_other_tools_parse_set_alike_and_stop_before_they_run(load_benchmark, monkeypatch,
+                                                                  capsys, tool, argv, item,
+                                                                  said):
+    """trackers.py and unseen_vs_still.py hand their keys to uwoc_mj.simulate as overrides:
+    the same parser, and a bad key stops them before any run (until tidy16 trackers.py
+    reported it as every run's failure and unseen_vs_still.py ended with a traceback)."""
+    module = load_benchmark(tool)
+    calls = _recording(monkeypatch)
+    monkeypatch.setattr("sys.argv", [f"{tool}.py", *argv, "--set", item])
+    with pytest.raises(SystemExit) as stop:
+        module.main()
+    assert stop.value.code == 2 and calls == []
+    err = capsys.readouterr().err
+    assert err.startswith(f"{tool}.py: ") and said in err and "Traceback" not in err
