@@ -145,6 +145,9 @@ def test_a_lock_found_and_then_lost_unnoticed_is_still_warned_about():
     assert "the estimate diverged unnoticed" in runner.summary(values, Path("out"))
 
 
+ROV_SWAY = {"transmitter": {"vehicle": "bluerov2_heavy", "drift": {"kind": "sway"}}}
+
+
 @pytest.mark.parametrize(("table", "key", "value", "default"), [
     ({}, "receiver.station_time_constant_s", 2.0, 0.5),
     ({"receiver": {"mount": "floating", "vehicle": "bluerov2_heavy"}},
@@ -163,6 +166,14 @@ def test_a_lock_found_and_then_lost_unnoticed_is_still_warned_about():
      "water.diffuse_attenuation_per_m", 1.0, None),
     ({"estimator": {"kind": "target_motion", "search": False}},
      "estimator.search_after_s", 5.0, 2.0),
+    # A BlueROV2's own pilot follows the sway and holds the attitude (tidy16, 24 Dec 2026:
+    # these were accepted without a word, documented in docs/vehicles.md only)
+    (ROV_SWAY, "transmitter.drift.stiffness_n_m", 100.0, 60.0),
+    (ROV_SWAY, "transmitter.drift.damping_n_s_m", 10.0, 60.0),
+    (ROV_SWAY, "transmitter.drift.max_thrust_n", 10.0, 40.0),
+    (ROV_SWAY, "transmitter.drift.attitude_stiffness_n_m_rad", 10.0, 5.0),
+    ({"transmitter": {"vehicle": "bluerov2_heavy", "drift": {"kind": "waves"}}},
+     "transmitter.drift.attitude_damping_n_m_s_rad", 3.0, 2.0),
 ])
 def test_a_setting_the_scenario_never_reads_is_warned_about(table, key, value, default):
     """Each of these settings changes nothing (the trace is the default's bit for bit); the
@@ -191,6 +202,17 @@ def test_the_same_settings_where_they_are_read_get_no_warning():
                          "estimator": {"kind": "quadrant", "search_after_s": 5.0}})
     assert not any("is not read" in line
                    for line in check(steered, motion=False).verdict_lines())
+
+
+
+@pytest.mark.parametrize("transmitter", [
+    {"drift": {"kind": "sway", "stiffness_n_m": 100.0, "damping_n_s_m": 10.0,
+               "max_thrust_n": 10.0, "attitude_stiffness_n_m_rad": 10.0}},
+    {"vehicle": "bluerov2_heavy", "drift": {"kind": "random_walk", "max_thrust_n": 10.0}},
+], ids=["the default hull's drift", "a random walk's force limit on a BlueROV2"])
+def test_the_drifts_keys_where_the_hull_reads_them_get_no_warning(transmitter):
+    s = _scenario({"name": "read", "duration_s": 1.0, "transmitter": transmitter})
+    assert not any("is not read" in line for line in check(s, motion=False).verdict_lines())
 
 
 #: The default LED carried along waypoints 1 m either side and 0.5 m up and down at 5 m, a

@@ -1653,6 +1653,7 @@ def _unread_verdicts(verdicts: list, s: Scenario) -> None:
                        "the weld it times holds only a floating receiver on a vehicle that "
                        "does not keep station itself", 'set receiver.mount = "floating" with '
                        'receiver.vehicle = "default", or remove it'))
+    unread += _unread_by_the_vehicle(s)
     c = s.channel
     if c.scintillation_index == 0.0:
         unread.append((_changed(c, ChannelConfig(), "channel", ["coherence_time_s"]),
@@ -1684,6 +1685,31 @@ def _unread_verdicts(verdicts: list, s: Scenario) -> None:
         for key, value in keys:
             verdicts.append(Verdict(WARNING, f"{key} = {_shown(value)} is not read: {why}",
                                     change))
+
+
+def _unread_by_the_vehicle(s: Scenario) -> list:
+    """The transmitter drift's keys its vehicle's pilot does not read (``unread`` entries of
+    :func:`_unread_verdicts`): the tracking force's (``Tracking``) where the pilot follows
+    the reference with a loop of its own (``Vehicle.tracks_with_force``), the attitude
+    hold's (``AttitudeHold``) where the pilot holds the attitude itself
+    (``Vehicle.holds_attitude_in_model``). A random walk's ``max_thrust_n`` is its force's
+    limit, read on every hull."""
+    from uwoc_mj.motion.drift import AttitudeHold, Tracking
+
+    drift, vehicle = s.transmitter.drift, s.transmitter.vehicle
+    kind = VEHICLES.of(vehicle)
+    own = ", ".join(f"transmitter.{f.name}" for f in dataclasses.fields(vehicle))
+    takes = f" (its keys: {own})" if own else ""
+    out = []
+    for part, read, what in ((Tracking, kind.tracks_with_force, "follows the drift's reference"),
+                             (AttitudeHold, kind.holds_attitude_in_model,
+                              "holds the start attitude")):
+        if isinstance(drift, part) and not read:
+            names = [f.name for f in dataclasses.fields(part)]
+            out.append((_changed(drift, part(), "transmitter.drift", names),
+                        f'transmitter.vehicle = "{vehicle.kind}" {what} with a pilot of '
+                        f"its own{takes}", "remove it"))
+    return out
 
 
 def _shown(value) -> str:

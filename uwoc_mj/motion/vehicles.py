@@ -302,6 +302,10 @@ class Vehicle:
     #: Whether a drift's attitude hold (``AttitudeHold``'s keys) is the model's per-step
     #: spring-damper (``motion/hull.py``); else its pilot holds the attitude itself.
     holds_attitude_in_model = True
+    #: Whether a drift's tracking force (``Tracking``'s keys: its stiffness, damping and
+    #: thrust limit) moves the hull onto the drift's reference (:class:`IdealPilot`); else its
+    #: pilot follows the reference with a loop of its own and those keys are not read.
+    tracks_with_force = True
 
     @classmethod
     def buoyancy_n(cls, config, model: mujoco.MjModel, hull: HullSpec) -> float:
@@ -374,6 +378,7 @@ class BlueROV2Heavy(Vehicle):
     own_hydrodynamics = True
     keeps_station = True
     holds_attitude_in_model = False
+    tracks_with_force = False
     parameters = BLUEROV2_HEAVY
     model_file = "bluerov2_heavy/bluerov2_heavy.xml"
 
