@@ -3,8 +3,9 @@
 
 Exit status: 0 done; 2 bad input (a message naming the file, the key and what was expected, no
 traceback); 1 anything else (a simulation that became unstable keeps its rows; a file that
-cannot be written leaves no metrics.json); 130 interrupted (Ctrl-C or SIGTERM: the rows done
-are kept, partial files removed).
+cannot be written leaves no metrics.json); 3 a user's kind (a plugin's) raised (named, with the
+simulated time and its traceback from its own code on; the rows done kept); 130 interrupted
+(Ctrl-C or SIGTERM: the rows done are kept, partial files removed).
 """
 
 from __future__ import annotations
@@ -996,7 +997,13 @@ def _interrupt_behind(error: ImportError) -> KeyboardInterrupt | None:
 
 
 def _main(argv: list[str] | None) -> int:
-    from uwoc_mj.errors import Failed, PhysicsUnstable, is_disk_error, why_write_failed
+    from uwoc_mj.errors import (
+        Failed,
+        KindFailed,
+        PhysicsUnstable,
+        is_disk_error,
+        why_write_failed,
+    )
     from uwoc_mj.outputs.gl import RenderingUnavailable, select_gl_backend_env
 
     parser = build_parser()
@@ -1020,6 +1027,9 @@ def _main(argv: list[str] | None) -> int:
     except RenderingUnavailable as error:
         print(f"uwoc-mj: cannot render: {error}", file=sys.stderr)
         return 1
+    except KindFailed as error:  # a user's kind raised: its traceback, from its own code
+        print(f"uwoc-mj: error: {error}", file=sys.stderr)
+        return KindFailed.exit_status
     except (PhysicsUnstable, Failed) as error:
         print(f"uwoc-mj: error: {error}", file=sys.stderr)
         return 1

@@ -96,6 +96,16 @@ class LeftTheWater(PhysicsUnstable):
             "boundaries\")")
 
 
+class KindFailed(RuntimeError):
+    """A user's kind (a plugin's, or one registered by hand: a class from outside uwoc_mj)
+    raised while its run was built or ran. The message names the kind, its plugin, the method,
+    the simulated time and what the run folder keeps, and ends with the traceback from the
+    kind's own code on (exit status 3: ``uwoc-mj``'s status for "your kind failed", neither
+    bad input, 2, nor the simulator's failure, 1; docs/architecture.md)."""
+
+    exit_status = 3
+
+
 class Failed(RuntimeError):
     """A failure that the message explains in full (exit status 1, no traceback)."""
 

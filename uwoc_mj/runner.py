@@ -20,13 +20,17 @@ import signal
 import sys
 import threading
 import time
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from uwoc_mj.errors import (
     STOPS_PENDING,
+    Failed,
+    KindFailed,
     OutputFailed,
     UserInputError,
     pending_stop,
@@ -42,7 +46,15 @@ from uwoc_mj.outputs.rundir import (
     write_metrics,
     write_trace_csv,
 )
-from uwoc_mj.scenario import Scenario, check_replayable, dumps, load, resolve_topology
+from uwoc_mj.scenario import (
+    Scenario,
+    check_replayable,
+    dumps,
+    kind_at,
+    kind_keys,
+    load,
+    resolve_topology,
+)
 from uwoc_mj.sim.hardware import build_link
 from uwoc_mj.sim.loop import (
     ClosedLoop,
@@ -84,6 +96,8 @@ class Run:
             self.loop.use_estimator(estimator)
         self.wall_time_s = 0.0
         self.check: dict | None = None
+        #: The user's kind whose code stopped :meth:`simulate`, if one did (kind_failure).
+        self.kind_failure: KindFailure | None = None
 
     @property
     def trace(self) -> Trace:
@@ -100,6 +114,12 @@ class Run:
         started = time.perf_counter()
         try:
             return self.loop.run(progress, frames=frames, max_ticks=max_ticks)
+        except Exception as error:  # a user's kind that raised is named (a note, PEP 678)
+            self.kind_failure = kind_failure(error, self.scenario)
+            if self.kind_failure is not None:
+                error.add_note(self.kind_failure.said(
+                    f"at t = {self.loop.failed_at_s():.3f} s"))
+            raise
         finally:
             self.wall_time_s = time.perf_counter() - started
 
@@ -226,9 +246,77 @@ def run_scenario(scenario: Scenario, out_dir: Path, progress: Progress | None = 
             recorder.close()
 
 
+class KindFailure(NamedTuple):
+    """A user's kind whose code raised (:func:`kind_failure`): its dotted key, its name, the
+    plugin that provides it ("distribution version", or None for one registered by hand),
+    the method called into its code, and the traceback from that call on."""
+
+    key: str
+    kind: str
+    plugin: str | None
+    method: str
+    frames: str
+
+    def said(self, when: str) -> str:
+        """One sentence: which kind raised in which method, ``when`` ("at t = 0.500 s")."""
+        source = f"plugin {self.plugin}" if self.plugin else "a kind registered outside uwoc-mj"
+        return f"{self.key} = {self.kind!r} ({source}) raised in {self.method} {when}"
+
+
+def kind_failure(error: BaseException, scenario: Scenario) -> KindFailure | None:
+    """The user's kind (a plugin's, or a class registered from outside the package) whose code
+    ``error`` was raised in, or None: the scenario's kinds whose class is not uwoc_mj's, found
+    in the traceback's frames, outermost first (a frame of the class's own methods, or of a
+    function nested in one: a controller's ``command`` lambda; else any frame of its module).
+    Bad input, a blow-up and the failures the simulator explains are not a kind's
+    (:class:`UserInputError`, :class:`PhysicsUnstable`, :class:`Failed`)."""
+    if (isinstance(error, (UserInputError, PhysicsUnstable, Failed, KindFailed))
+            or error.__traceback__ is None):
+        return None
+    users = []
+    for key, registry in kind_keys():
+        name = type(kind_at(scenario, key)).kind
+        cls = registry[name] if name in registry else None
+        module = getattr(cls, "__module__", "uwoc_mj")
+        if module != "uwoc_mj" and not module.startswith("uwoc_mj."):
+            users.append((key, name, registry, cls))
+    if not users:
+        return None
+    frames = list(traceback.walk_tb(error.__traceback__))
+    found = None
+    for i, (frame, _) in enumerate(frames):
+        module, qual = frame.f_globals.get("__name__"), frame.f_code.co_qualname
+        for key, name, registry, cls in users:
+            prefix = cls.__qualname__ + "."
+            if module == cls.__module__ and qual.startswith(prefix):
+                found = (i, key, name, registry, qual[len(prefix):].split(".")[0])
+                break
+        if found is None:
+            found = next(((i, key, name, registry, qual) for key, name, registry, cls in users
+                          if module == cls.__module__), None)
+        if found is not None:
+            break
+    if found is None:
+        return None
+    i, key, name, registry, method = found
+    plugin = registry.plugin(name)
+    shown = traceback.StackSummary.extract((f, n) for f, n in frames[i:])
+    text = "".join(shown.format() + traceback.format_exception_only(error)).rstrip("\n")
+    return KindFailure(key, name, " ".join(plugin) if plugin else None, f"{method}()",
+                       "Traceback (most recent call last):\n" + text)
+
+
 def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Sinks,
          recorder, world: World | None, check: dict | None) -> tuple[dict, list[str]]:
-    run = Run(scenario, world=world)  # compile before anything is written
+    try:
+        run = Run(scenario, world=world)  # compile before anything is written
+    except Exception as error:
+        failure = kind_failure(error, scenario)
+        if failure is None:
+            raise
+        raise KindFailed(f"{failure.said('while the run was being built')}: "
+                         f"{type(error).__name__}: {error}; nothing was written.\n"
+                         f"{failure.frames}") from error
     run.check = check
     world, loop = run.world, run.loop
     if recorder is not None:
@@ -251,6 +339,13 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
             _progress_done(progress)
             run.write(out_dir, complete=False)
             stop = _stop_in(error)
+            failure = run.kind_failure if stop is None else None
+            if failure is not None:
+                raise KindFailed(
+                    f"{failure.said(f'at t = {loop.failed_at_s():.3f} s')}: "
+                    f"{type(error).__name__}: {error}; {out_dir} keeps the {loop.trace.rows} "
+                    f"control steps before it (\"complete\": false in metrics.json).\n"
+                    f"{failure.frames}") from error
             if stop is None:
                 raise
             raise Interrupted(

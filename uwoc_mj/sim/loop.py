@@ -315,6 +315,11 @@ class ClosedLoop:
         k = self.trace.rows
         return float(self.trace.data[k - 1, COL.t_s]) if k else 0.0
 
+    def failed_at_s(self) -> float:
+        """Simulated time of the control period a stopped run did not finish (the row after
+        the last kept): the tick it failed in."""
+        return self.trace.rows * self.period_s
+
     @property
     def sim_time_s(self) -> float:
         """Simulated time reached: MuJoCo's clock, or, for a run that stopped part way (a
