@@ -18,9 +18,10 @@ from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.loop import ClosedLoop, FrameLog
 from uwoc_mj.sim.mujoco_log import timer_callback
 
-compiled = pytest.mark.skipif(
-    tick_native.module() is None or not hasattr(tick_native.module(), "step_period"),
-    reason="uwoc_mj.sim._tick is not built")
+#: module() loads only a build of this tick_module.c (its UWOC_TICK_VERSION, which has
+#: step_period and step_across): no test of whether the build has them.
+compiled = pytest.mark.skipif(tick_native.module() is None,
+                              reason="uwoc_mj.sim._tick is not built (or is stale)")
 
 
 def _bits(values) -> list[int]:
