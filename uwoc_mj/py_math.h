@@ -29,6 +29,16 @@ static inline double py_atan2(double y, double x) {
   return atan2(y, x);
 }
 
+/* math.hypot, CPython's own (not the C library's hypot), for a module's init to keep (a new
+   reference; NULL with the error set). */
+static inline PyObject* py_math_hypot(void) {
+  PyObject* math = PyImport_ImportModule("math");
+  if (math == NULL) return NULL;
+  PyObject* hypot = PyObject_GetAttrString(math, "hypot");
+  Py_DECREF(math);
+  return hypot;
+}
+
 /* CPython's math.hypot(x, y) (its own, not the C library's hypot), by calling `hypot`, the
    math module's function, into out: 1, else 0 with the error set. */
 static inline int py_call_hypot(PyObject* hypot, double x, double y, double* out) {

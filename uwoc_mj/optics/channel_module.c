@@ -411,10 +411,7 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_channel",
                                     "The channel's geometry (channel.c).", -1, methods};
 
 PyMODINIT_FUNC PyInit__channel(void) {
-  PyObject* math = PyImport_ImportModule("math");
-  if (math == NULL) return NULL;
-  py_hypot = PyObject_GetAttrString(math, "hypot");
-  Py_DECREF(math);
+  py_hypot = py_math_hypot();
   if (py_hypot == NULL) return NULL;
   PyObject* m = PyModule_Create(&module);
   if (m == NULL) return NULL;

@@ -155,10 +155,7 @@ static struct PyModuleDef module = {
 };
 
 PyMODINIT_FUNC PyInit__receivers(void) {
-  PyObject* math = PyImport_ImportModule("math");
-  if (math == NULL) return NULL;
-  py_hypot = PyObject_GetAttrString(math, "hypot");
-  Py_DECREF(math);
+  py_hypot = py_math_hypot();
   if (py_hypot == NULL) return NULL;
   PyObject* mod = PyModule_Create(&module);
   if (mod == NULL) return NULL;

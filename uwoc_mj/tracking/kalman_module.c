@@ -18,6 +18,7 @@
 #include <stdarg.h>
 #include <string.h>
 #include "../py_buffer.h"
+#include "../py_math.h"
 #include "lock_states.h"
 
 int uwoc_kalman_layout(void);
@@ -1013,10 +1014,7 @@ static struct PyModuleDef module = {
 };
 
 PyMODINIT_FUNC PyInit__kalman(void) {
-  PyObject* math = PyImport_ImportModule("math");
-  if (math == NULL) return NULL;
-  py_hypot = PyObject_GetAttrString(math, "hypot");
-  Py_DECREF(math);
+  py_hypot = py_math_hypot();
   if (py_hypot == NULL) return NULL;
   PyObject* mod = PyModule_Create(&module);
   if (mod == NULL) return NULL;
