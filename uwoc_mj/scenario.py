@@ -792,8 +792,9 @@ def with_dotted(s: Scenario, values: dict, where: str = "overrides") -> Scenario
 
 def with_overrides(s: Scenario, *, seed: int | None = None, controller: str | None = None,
                    duration_s: float | None = None, where: str = "command line",
-                   estimator: str | None = None) -> Scenario:
-    """Apply CLI overrides, validated like file values."""
+                   estimator: str | None = None, dotted=None) -> Scenario:
+    """Apply CLI overrides, validated like file values; ``dotted``: more dotted keys, set
+    after them in the same change (``uwoc_mj.simulate``'s ``overrides``)."""
     values: dict[str, Any] = {}
     if seed is not None:
         values["seed"] = seed
@@ -803,6 +804,7 @@ def with_overrides(s: Scenario, *, seed: int | None = None, controller: str | No
         values["estimator.kind"] = estimator
     if duration_s is not None:
         values["duration_s"] = duration_s
+    values.update(dotted or {})
     return with_dotted(s, values, where) if values else s
 
 

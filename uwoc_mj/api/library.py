@@ -33,7 +33,7 @@ from uwoc_mj.scenario import (
     from_dict,
     load,
     to_dict,
-    with_dotted,
+    with_overrides,
 )
 from uwoc_mj.sim.loop import FrameLog
 from uwoc_mj.sim.trace import COLUMN, TRACE_COLUMNS, Trace
@@ -167,16 +167,8 @@ def simulate(scenario: ScenarioSource = "default", *, seed: int | None = None,
         raise UserInputError("overrides: expected a mapping of dotted keys to values, such as "
                              "{'water.preset': 'clear_ocean'}, got "
                              f"{type(overrides).__name__} {overrides!r}")
-    table = {}
-    if seed is not None:
-        table["seed"] = seed
-    if controller is not None:
-        table["controller.kind"] = controller
-    if duration_s is not None:
-        table["duration_s"] = duration_s
-    table.update(overrides or {})
-    if table:
-        s = with_dotted(s, table, where="simulate()")
+    s = with_overrides(s, seed=seed, controller=controller, duration_s=duration_s,
+                       where="simulate()", dotted=overrides)
     if controller_object is not None:
         for required in ("command", "reset"):
             if not callable(getattr(controller_object, required, None)):
