@@ -116,6 +116,10 @@ The rules behind the verdicts (each a module constant):
   points. Infeasible when more than :data:`SCAN_DARK_FRACTION` of the sequence is beyond it,
   else a warning; the advice names the tracker kinds without a fixed scan that the receiver
   serves.
+- A Gaussian beam with pointing jitter (``transmitter.pointing_jitter_urad``): the run
+  judges the data link by the BER averaged over the jitter (``optics/jitter.py``), which a
+  budget at the mean power does not show; infeasible when that average, aligned at the
+  start geometry, misses the target, naming the power that brings it there.
 - A warning when a lens's (or quadrant's) detector disc, ``receiver.detector_diameter_m``, is
   larger than the photodetector part's active area (``optics/detectors.py``'s parts): the
   field of view and the light collected are then those of a detector the part does not have.
@@ -848,6 +852,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     spot_at = len(verdicts)  # its place among them; judged once the motion is known
     _scan_verdict(verdicts, ctx, pointing, edge_deg, response)
     _fading_verdict(verdicts, s, aligned)
+    _jitter_verdict(verdicts, s, aligned, link)
     _detector_size_verdict(verdicts, s)
     if not ctx.held:  # a tracker's limits: a still gimbal tracks nothing
         _turbulence_verdict(verdicts, s)
@@ -1533,6 +1538,46 @@ def _fading_verdict(verdicts: list, s: Scenario, aligned: Budget) -> None:
     else:
         verdicts.append(Verdict(WARNING, reason + ": the data link is down at least that share "
                                 "of the time, however well the ends point", change))
+
+
+def _jitter_verdict(verdicts: list, s: Scenario, aligned: Budget, link) -> None:
+    """The data link over the transmitter's pointing jitter, aligned at the start geometry
+    (module docstring): the run judges each step by the BER averaged over the jitter
+    (``optics/jitter.py``, ``Link.judge``), so a budget that closes at the mean power can
+    still be down at every aligned step. Nothing without jitter, or when the budget does
+    not close (its own verdict says so)."""
+    if link.jitter_rad <= 0.0 or aligned.margin_db < 0.0:
+        return
+    d = aligned.distance_m
+    judged = link.judge(aligned.received_power_w, d, 0.0)
+    if judged.ber <= link.target_ber:
+        return
+    # The average BER falls as the power rises (every jitter state's SNR rises): bisect the
+    # factor on the transmitter's power that brings it to the target (the received power is
+    # proportional to it), in dB, within the power key's range.
+    lo, hi = 0.0, 0.1
+    while hi < 120.0 and link.judge(aligned.received_power_w * 10.0 ** (hi / 10.0), d,
+                                    0.0).ber > link.target_ber:
+        lo, hi = hi, 2.0 * hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if link.judge(aligned.received_power_w * 10.0 ** (mid / 10.0), d, 0.0).ber > \
+                link.target_ber:
+            lo = mid
+        else:
+            hi = mid
+    jitter_urad = link.jitter_rad * 1e6
+    verdicts.append(Verdict(
+        INFEASIBLE,
+        f"the transmitter's pointing jitter (transmitter.pointing_jitter_urad = "
+        f"{jitter_urad:g}) leaves the aligned link's BER averaged over it at {judged.ber:.3g}, "
+        f"above the target {link.target_ber:g}, though the budget at the mean power closes "
+        f"with {aligned.margin_db:+.2f} dB (the BER meets the target "
+        f"{judged.met_fraction:.1%} of the time within each step): the run judges the data "
+        f"link by the average BER, so it is down at every aligned step; "
+        f"{hi:.2f} dB more power brings the average to the target",
+        f"lower transmitter.pointing_jitter_urad, widen transmitter.divergence_deg, or "
+        f"{_power_keys(s, hi, link)}"))
 
 
 def _scan_verdict(verdicts: list, ctx: _Link, pointing: dict, edge: float | None,
