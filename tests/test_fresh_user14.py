@@ -7,7 +7,12 @@ closed with +2.69 dB and it said "feasible", while the run, which judges each st
 averaged over the jitter (docs/optics.md, ``optics/jitter.py``), was down below the SNR at
 every step (the average BER 2.7e-3 against 1e-3: the rare deep fades dominate), and its
 summary said the check "found no reason for the shortfall". The check now judges the aligned
-link over the jitter as the run does, and names the power that brings it up."""
+link over the jitter as the run does, and names the power that brings it up.
+
+A SiPM entered as an ``apd`` (docs/photodetector.md) and an S12023-10 run at M = 50 showed
+that the APD's default dark current did not follow ``apd_gain``: it stayed the part's total at
+M = 100, so the primary current was taken as 0.2 nA / M (twice the part's at M = 50, a tenth at
+M = 1000). It is the part's 2 pA primary now, whatever the gain."""
 
 from __future__ import annotations
 
@@ -104,3 +109,29 @@ def test_no_jitter_verdict_without_jitter_or_with_margin_to_spare():
     assert not _jitter_verdicts(uwoc_mj.check(_with_tx(pointing_jitter_urad=0.0), motion=False))
     ample = uwoc_mj.check(_with_tx(optical_power_w=5e-4), motion=False)
     assert ample.feasible and not _jitter_verdicts(ample)
+
+
+def _apd(**detector):
+    return {"receiver": {"detector": {"kind": "apd", **detector}},
+            "channel": {"sunlight": 0.0, "bit_rate_bps": 1e6}}
+
+
+def test_the_apds_default_dark_current_follows_its_gain():
+    """At ``apd_gain = 50`` the default dark current stayed the S12023-10's total at M = 100,
+    0.2 nA, so the primary current the noise multiplies was taken as 0.2 nA / 50 = 4 pA, twice
+    the part's 2 pA (and a tenth of it at M = 1000): the data sheet's 0.2 nA at M = 100 is
+    2 pA multiplied by 100, and the primary current does not change with the bias."""
+    from uwoc_mj.scenario import from_dict
+    from uwoc_mj.sim.hardware import build_link
+
+    by_default = {m: build_link(from_dict(_apd(apd_gain=m))) for m in (100.0, 50.0, 1000.0)}
+    for m, link in by_default.items():
+        assert link.data_detector.dark_current_a == 0.2e-9 / 100.0, m  # 2 pA, whatever M
+    given = build_link(from_dict(_apd(apd_gain=50.0, dark_current_a=0.2e-9)))
+    assert given.data_detector.dark_current_a == 0.2e-9 / 50.0  # a total given at M = 50
+    # the dark shot noise by hand at M = 50, F = 50^0.3, 1 Mb/s: 2 q M^2 F I_db B
+    m, f, b = 50.0, 50.0 ** 0.3, 1e6
+    hand = 2 * Q_E * m * m * f * 2e-12 * b
+    checked = uwoc_mj.check(_apd(apd_gain=50.0), motion=False)
+    (row,) = [st for st in checked.aligned.stages if st.name == "noise: dark shot"]
+    assert f"{hand:.3g}" in row.value  # 1.03e-20 A^2; 2.06e-20 before

@@ -1065,7 +1065,8 @@ def _kind_leaves(e: Entry, prefix: str) -> list[Leaf]:
         defaults = tuple((tuple(names), value) for names, value in groups.values())
         owners = () if len(kinds) == len(registry.names()) else kinds
         first = next(iter(entries.values()))
-        meta = (first.meta if len(set(unsets.values())) <= 1
+        # one meta when every kind (or none) is unset alike; else each unset kind's own words
+        meta = (first.meta if len(set(unsets.values())) <= 1 and len(unsets) in (0, len(entries))
                 else {**first.meta, "unset_of_kind": unsets})
         out.append(Leaf(f"{base}{key}", first.typ, meta, defaults, owners, kind_key))
         table = optional_table(first.typ)

@@ -350,9 +350,10 @@ class AvalanchePhotodiode(Detector):
     class Config:
         responsivity_a_w: float | None = _responsivity_param(
             "silicon's curve scaled to the S12023-10's 0.50 A/W at 800 nm (assumed)")
-        dark_current_a: float = param(0.2e-9, lo=0.0, hi=1e-3,
-                                      doc="total dark current at apd_gain (S12023-10: "
-                                      "0.2 nA at M = 100), all taken as multiplied")
+        dark_current_a: float | None = param(
+            None, lo=0.0, hi=1e-3,
+            unset="the S12023-10's 0.2 nA at M = 100 scaled to apd_gain (2 pA times M)",
+            doc="total dark current at apd_gain, all taken as multiplied")
         load_ohm: float = _load_param()
         temperature_k: float = _temperature_param()
         apd_gain: float = param(100.0, lo=1.0, hi=1e4, doc="avalanche gain M (S12023-10: "
@@ -373,6 +374,18 @@ class AvalanchePhotodiode(Detector):
         f = self.config.apd_excess_noise_factor
         return float(f) if f is not None else excess_noise_factor(
             self.gain, x=_S12023.excess_noise_index)
+
+    @property
+    def primary_dark_current_a(self) -> float:
+        """The dark current before multiplication (A): the given total at ``apd_gain`` over
+        the gain, or by default the S12023-10's own, its 0.2 nA at M = 100 over 100 (the
+        data sheet's total taken as all multiplied, module docstring), whatever the gain:
+        the primary current does not change with the bias, so at M = 50 the part's total is
+        0.1 nA, not the 0.2 nA it has at 100."""
+        given = self.config.dark_current_a
+        if given is None:
+            return _S12023.dark_currents_a()[0]
+        return given / self.gain
 
 
 def make_detector(config) -> Detector:
