@@ -12,7 +12,8 @@ link over the jitter as the run does, and names the power that brings it up.
 A SiPM entered as an ``apd`` (docs/photodetector.md) and an S12023-10 run at M = 50 showed
 that the APD's default dark current did not follow ``apd_gain``: it stayed the part's total at
 M = 100, so the primary current was taken as 0.2 nA / M (twice the part's at M = 50, a tenth at
-M = 1000). It is the part's 2 pA primary now, whatever the gain."""
+M = 1000). It is the part's 2 pA primary now, whatever the gain. And a number given as a
+boolean or a string was quoted in Python's spelling (``True``, ``'50 mW'``), not the file's."""
 
 from __future__ import annotations
 
@@ -135,3 +136,19 @@ def test_the_apds_default_dark_current_follows_its_gain():
     checked = uwoc_mj.check(_apd(apd_gain=50.0), motion=False)
     (row,) = [st for st in checked.aligned.stages if st.name == "noise: dark shot"]
     assert f"{hand:.3g}" in row.value  # 1.03e-20 A^2; 2.06e-20 before
+
+
+def test_a_number_given_as_something_else_is_quoted_as_the_file_wrote_it(tmp_path, capsys):
+    """``optical_power_w = true`` said "expected a number, got True" (Python's spelling, not
+    the file's), and a quoted string came back in Python's quotes."""
+    from uwoc_mj.cli import main
+
+    for text, written in (("optical_power_w = true", "got true"),
+                          ('optical_power_w = "50 mW"', 'got "50 mW"'),
+                          ("position_m = false", "got false")):
+        path = tmp_path / "bad.toml"
+        path.write_text(f"[transmitter]\n{text}\n")
+        assert main(["check", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert err.strip().endswith(written), err
+        assert "Traceback" not in err

@@ -420,7 +420,7 @@ def type_name(typ) -> str:
 
 def _number(value, key: str, where: str, meta: dict, want_int: bool = False):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise UserInputError(f"{where}: {key}: expected a number, got {value!r}")
+        raise UserInputError(f"{where}: {key}: expected a number, got {_written(value)}")
     if want_int and isinstance(value, float) and value.is_integer():
         value = int(value)  # 2.0 is the integer 2, as JSON Schema's "integer" reads it
     if want_int and not isinstance(value, int):
@@ -448,7 +448,8 @@ def convert(value, typ, key: str, where: str, meta: dict):
         args = typing.get_args(typ)
         variable = len(args) == 2 and args[1] is Ellipsis
         if not isinstance(value, list):
-            raise UserInputError(f"{where}: {key}: expected {type_name(typ)}, got {value!r}")
+            raise UserInputError(
+                f"{where}: {key}: expected {type_name(typ)}, got {_written(value)}")
         if variable and not value and meta.get("nonempty"):
             raise UserInputError(f"{where}: {key}: expected a non-empty array, got []")
         if not variable and len(value) != len(args):
