@@ -380,6 +380,7 @@ def test_a_hold_is_let_go_where_the_level_stays_fallen_and_not_made_again_until_
     _at_rest_lit(t, 1, -4.0 * sigma)
     assert not t.held_still
     assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
+    _at_rest_lit(t, belief.HOLD_SETTLE_PERIODS)  # the settle after a hold (its own test)
     assert t.supports_move([-12.0], [0.0])
     _at_rest_lit(t, 5 * n, 0.0)
     assert not t.held_still
@@ -390,6 +391,36 @@ def test_a_hold_is_let_go_where_the_level_stays_fallen_and_not_made_again_until_
     assert t.held_still
     _at_rest_lit(t, 2 * fall, -7.1 * sigma)
     assert not t.held_still
+
+
+def test_a_hold_let_go_refuses_every_move_until_the_circle_has_turned_once():
+    """Let go (the turn's signal at HOLD_RELEASE_TURN_SNR, or the level fallen), the circle is
+    back at once but every move is refused for HOLD_SETTLE_PERIODS periods more, a whole turn
+    of it: the rest left the supervisor's test against the light no turn to test and the
+    posterior no bearing. Then the gate decides as before the hold. A hold ended because the
+    gimbal turns (the supervisor's search or slew) has no settle: the gate is not asked then."""
+    t = _believing(1, [12.0], 8.0, hold_still=True)
+    assert t.supports_move([-12.0], [0.0])  # towards the posterior's mean: supported
+    t._d1 *= 100.0
+    t.white = 0.5 * t._d1
+    _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
+    assert t.held_still
+    d1 = t._d1
+    t._d1 = t.turn_signal() / (1.01 * belief.HOLD_RELEASE_TURN_SNR)
+    _at_rest_lit(t, 1)
+    assert not t.held_still and t.settling == belief.HOLD_SETTLE_PERIODS
+    refused = []
+    for _ in range(belief.HOLD_SETTLE_PERIODS + 2):
+        refused.append(not t.supports_move([-12.0], [0.0]))
+        _at_rest_lit(t, 1)
+    assert refused == [True] * belief.HOLD_SETTLE_PERIODS + [False, False]
+    # Ended by the gimbal's own turn: no settle.
+    t._d1 = d1
+    t.coast([1.0], [0.0])
+    _at_rest_lit(t, belief.HOLD_LEVEL_PERIODS)
+    assert t.held_still
+    t.coast([1.0], [0.0])
+    assert not t.held_still and t.settling == 0
 
 
 def test_off_the_axis_it_started_on_the_gimbal_is_not_held_as_a_still_gimbal():
@@ -547,3 +578,32 @@ def test_the_hold_is_off_unless_asked():
     t.white = 0.5 * t._d1
     _at_rest_lit(t, 3 * belief.HOLD_LEVEL_PERIODS)
     assert not t.held_still and t.supports_move([-12.0], [0.0])
+
+
+@pytest.mark.parametrize("name, why", [
+    ("belief_lens.toml", "the response falls to its edge within the scan stage's"),
+    ("quadrant.toml", "a quadrant detector has no scan circle to stop"),
+])
+def test_hold_still_on_a_lens_or_a_quadrant_warns_naming_the_key_and_is_ignored(name, why):
+    """The hold is the bare photodiode's (``can_hold_still``): asked of a lens (its circle
+    rides its edge) or a quadrant detector (no circle), the run warns once with the key and
+    the reason, and the tracker is one that never holds (``may_hold_still`` off); on the bare
+    photodiode the key is taken without a word."""
+    import warnings
+
+    import uwoc_mj.scenario as sc
+    from uwoc_mj.resources import scenarios_dir
+
+    s = sc.with_dotted(sc.load(scenarios_dir() / name),
+                       {"estimator.kind": "belief", "estimator.hold_still": True})
+    with pytest.warns(RuntimeWarning, match="estimator.hold_still = true has no effect") as got:
+        run = Run(s)
+    assert len(got) == 1 and why in str(got[0].message)
+    tracker = run.loop.receiver.pointing.supervisor.tracker
+    assert not tracker.can_hold_still and not tracker.may_hold_still
+    bare = from_dict({**FIRST_LIGHT, "estimator": {"kind": "belief", "hold_still": True}},
+                     "first_light")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tracker = Run(bare).loop.receiver.pointing.supervisor.tracker
+    assert tracker.can_hold_still and tracker.may_hold_still

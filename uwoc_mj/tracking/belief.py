@@ -307,6 +307,14 @@ HOLD_TRAVEL_FOVS = 0.1
 #: hovers at the threshold (zoo seed 2034's 104: 0.08-0.10), a hold let go at it leaves the
 #: gate a posterior the rest taught no bearing.
 HOLD_RELEASE_TURN_SNR = 2.0 * PULL_IN_TURN_SNR
+#: A hold let go (:meth:`BeliefTracker._hold_still`) refuses every move for HOLD_SETTLE_PERIODS
+#: periods more, a whole turn of the circle: while held the circle is at rest on the axis, so
+#: the supervisor's test of a move against the light the last turn measured
+#: (``light_evidence.py``) has no turn to test (its scan angles all 0, or the turn forgotten:
+#: the scan stage idle) and lets every move through, and the posterior, which the rest taught
+#: no bearing, would be acted on alone (zoo seed 2035's 40: let go at 3.8 s, a move of
+#: -0.9 deg at 4.0 s, two samples into the turn, and the axis 12 -> 15 deg off: docs/trackers.md).
+HOLD_SETTLE_PERIODS = POINTS_PER_CIRCLE
 
 
 #: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
@@ -528,14 +536,39 @@ class BeliefTracker(TrackerKind):
 
     @classmethod
     def from_config(cls, config: Config, context: TrackerContext) -> BeliefTracker:
-        return cls(n_axes=context.n_axes, half_fov_deg=context.half_fov_deg,
-                   response=context.response, qpd_response=context.qpd_response,
-                   rate_limit_deg=context.rate_limit_deg,
-                   scan_reach_deg=context.scan_reach_deg,
-                   encoder_step_deg=context.encoder_step_deg,
-                   grid_points=config.grid_points,
-                   r=0.0 if config.r_diag is None else float(config.r_diag[0]),
-                   link_margin_db=context.link_margin_db, hold_still=config.hold_still)
+        tracker = cls(n_axes=context.n_axes, half_fov_deg=context.half_fov_deg,
+                      response=context.response, qpd_response=context.qpd_response,
+                      rate_limit_deg=context.rate_limit_deg,
+                      scan_reach_deg=context.scan_reach_deg,
+                      encoder_step_deg=context.encoder_step_deg,
+                      grid_points=config.grid_points,
+                      r=0.0 if config.r_diag is None else float(config.r_diag[0]),
+                      link_margin_db=context.link_margin_db, hold_still=config.hold_still)
+        if tracker.may_hold_still and not tracker.can_hold_still:
+            tracker.may_hold_still = False  # (no lock_state 5 to mark: sim/end.py)
+            import warnings
+
+            warnings.warn(tracker.hold_still_refused(), RuntimeWarning, stacklevel=2)
+        return tracker
+
+    @property
+    def can_hold_still(self) -> bool:
+        """Whether the gimbal can be held as a still gimbal (:meth:`_hold_still`): a scanned
+        response with no edge within the stage's reach (a bare photodiode's cosine). A lens's
+        circle rides its edge, where a turn's crossings carry the bearing whatever the fading,
+        and a quadrant detector has no circle to stop (its differences are the bearing)."""
+        return self.scan and not self.rides_edge
+
+    def hold_still_refused(self) -> str:
+        """Why ``estimator.hold_still = true`` does nothing for this receiver."""
+        why = ("a quadrant detector has no scan circle to stop (its differences read the "
+               "bearing)" if not self.scan else
+               f"the response falls to its edge within the scan stage's "
+               f"{self.scan_reach_deg:g} deg reach (a lens: the circle rides the edge, whose "
+               "crossings carry the bearing)")
+        return ("estimator.hold_still = true has no effect on this receiver and is ignored: "
+                f"{why}; the hold is a bare photodiode's (docs/trackers.md, 'The belief "
+                "tracker')")
 
     def __init__(self, *, n_axes: int = 2, half_fov_deg: float = 3.0,
                  response: Callable[[float], float] | None = None,
@@ -681,6 +714,9 @@ class BeliefTracker(TrackerKind):
         # The periods in a row the gimbal has been at rest, and whether it is held as a still
         # gimbal (:attr:`held_still`).
         self._rest_periods, self.held_still = 0, False
+        #: Periods left in which every move is refused after a hold let go
+        #: (:data:`HOLD_SETTLE_PERIODS`).
+        self.settling = 0
         self._forget_hold()
         self._lay_grid([0.0] * n, [MAX_SPAN_FOVS * self.hf] * n)
         self.W = np.full((self.n_points,) * n, 1.0 / self.n_points ** n)
@@ -1052,19 +1088,24 @@ class BeliefTracker(TrackerKind):
         circle's samples carry no bearing a move can be made on (the supervisor's light test
         holds them), only its far point's crossings of the stop: each a period out of view
         where a still gimbal is in view (docs/trackers.md)."""
-        if not self.may_hold_still or self.rides_edge or not self.scan:
+        if not self.may_hold_still or not self.can_hold_still:
             return
         # the periods in a row the gimbal has rested (no rate over the period just advanced)
         self._rest_periods = 0 if any(self._g_next) else self._rest_periods + 1
         if self._rest_periods == 0:
             self._moving = False
+        if self.settling:
+            self.settling -= 1
         release = HOLD_RELEASE_TURN_SNR if self.held_still else PULL_IN_TURN_SNR
         if self._rest_periods == 0 or not self._turn_fading()[1] or \
                 self.turn_snr() >= release:
+            if self.held_still and self._rest_periods:
+                self.settling = HOLD_SETTLE_PERIODS
             self.held_still = False
         elif self.held_still:
             if self._level_fell():
                 self.held_still, self._moving = False, True
+                self.settling = HOLD_SETTLE_PERIODS
         elif self._rest_periods >= HELD_STILL_PERIODS and not self._moving and \
                 not self.left_start and len(self._levels) == HOLD_LEVEL_PERIODS and \
                 max(map(abs, self.travel_deg)) <= HOLD_TRAVEL_FOVS * self.hf:
@@ -1194,6 +1235,7 @@ class BeliefTracker(TrackerKind):
         self._gain_unknown = False
         self._residuals = []
         self._rest_periods, self.held_still = 0, False
+        self.settling = 0
         self._forget_hold()
         self._update_confidence()
 
@@ -1302,11 +1344,11 @@ class BeliefTracker(TrackerKind):
         if fractions is None:
             self.view_gain = 0.0
             self.sure_in_view = True
-            return not self.held_still
+            return not (self.held_still or self.settling)
         u_move, u_hold = fractions
         self.view_gain = u_move - u_hold
         self.sure_in_view = u_hold >= SURE_IN_VIEW
-        return not self.held_still and self._decide(u_move, u_hold)
+        return not (self.held_still or self.settling) and self._decide(u_move, u_hold)
 
     def _gate_positions(self, u_deg, rate_now_deg, flat_r2: float):
         """:meth:`supports_move`'s (move, hold): per axis the gimbal's axis relative to the
