@@ -580,30 +580,30 @@ def test_the_hold_is_off_unless_asked():
     assert not t.held_still and t.supports_move([-12.0], [0.0])
 
 
-@pytest.mark.parametrize("name, why", [
-    ("belief_lens.toml", "the response falls to its edge within the scan stage's"),
-    ("quadrant.toml", "a quadrant detector has no scan circle to stop"),
-])
-def test_hold_still_on_a_lens_or_a_quadrant_warns_naming_the_key_and_is_ignored(name, why):
-    """The hold is the bare photodiode's (``can_hold_still``): asked of a lens (its circle
-    rides its edge) or a quadrant detector (no circle), the run warns once with the key and
-    the reason, and the tracker is one that never holds (``may_hold_still`` off); on the bare
-    photodiode the key is taken without a word."""
+@pytest.mark.parametrize("name", ["belief_lens.toml", "quadrant.toml"])
+def test_a_lens_or_a_quadrant_never_holds_whatever_the_key(name):
+    """The hold is the bare photodiode's (``can_hold_still``): a lens's circle rides its edge
+    and a quadrant detector has none, so with the key at its default (true) or set, the
+    tracker is one that never holds (``may_hold_still`` off: no lock_state 5 to mark) and
+    the run says nothing of it; on the bare photodiode the key holds as asked, and false
+    turns it off."""
     import warnings
 
     import uwoc_mj.scenario as sc
     from uwoc_mj.resources import scenarios_dir
 
-    s = sc.with_dotted(sc.load(scenarios_dir() / name),
-                       {"estimator.kind": "belief", "estimator.hold_still": True})
-    with pytest.warns(RuntimeWarning, match="estimator.hold_still = true has no effect") as got:
-        run = Run(s)
-    assert len(got) == 1 and why in str(got[0].message)
-    tracker = run.loop.receiver.pointing.supervisor.tracker
-    assert not tracker.can_hold_still and not tracker.may_hold_still
-    bare = from_dict({**FIRST_LIGHT, "estimator": {"kind": "belief", "hold_still": True}},
-                     "first_light")
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
+    assert BeliefTracker.Config().hold_still is True  # the default
+    for value in (None, True):
+        keys = {"estimator.kind": "belief"}
+        if value is not None:
+            keys["estimator.hold_still"] = value
+        s = sc.with_dotted(sc.load(scenarios_dir() / name), keys)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            tracker = Run(s).loop.receiver.pointing.supervisor.tracker
+        assert not tracker.can_hold_still and not tracker.may_hold_still
+    for value in (True, False):
+        bare = from_dict({**FIRST_LIGHT, "estimator": {"kind": "belief", "hold_still": value}},
+                         "first_light")
         tracker = Run(bare).loop.receiver.pointing.supervisor.tracker
-    assert tracker.can_hold_still and tracker.may_hold_still
+        assert tracker.can_hold_still and tracker.may_hold_still is value

@@ -204,7 +204,8 @@ def test_the_still_gimbal_hold_shows_in_the_trace_metrics_summary_and_recording(
     (ax,) = [ax for ax in fig.axes if ax.get_ylabel() == "supervisor"]
     assert "held still" in [label.get_text() for label in ax.get_yticklabels()]
 
-    off = Run(from_dict({**SWAY_UNDER_FADING, "estimator": {"kind": "belief"}}, "<test>"))
+    off = Run(from_dict({**SWAY_UNDER_FADING, "estimator": {"kind": "belief",
+                                                             "hold_still": False}}, "<test>"))
     off.simulate()
     assert HELD_STILL not in off.trace.column("lock_state")
     assert off.metrics()["held_still_fraction"] == 0.0

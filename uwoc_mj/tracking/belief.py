@@ -495,11 +495,12 @@ class BeliefTracker(TrackerKind):
                                  doc="points of the belief's grid per axis (one axis: twice "
                                  "as many, less one)")
         hold_still: bool = param(
-            False, doc="under a fading that swamps the scan's turn, hold the gimbal as a still "
+            True, doc="under a fading that swamps the scan's turn, hold the gimbal as a still "
             "gimbal (circle and moves stopped) once it has rested a turn with the light, on "
-            "the axis it started on; let go where the level keeps falling: in view as a still "
-            "gimbal while held, but the moves after a hold can lose the light "
-            "(docs/trackers.md, 'The hold only where the gimbal is the still gimbal's')")
+            "the axis it started on; let go where the turn's signal returns or the level keeps "
+            "falling, every move refused for a turn more; a bare photodiode's only (a lens's "
+            "circle rides its edge, a quadrant detector has none: never held there); false: "
+            "never held (docs/trackers.md, 'A hold let go settles a turn')")
 
     reacquires_on_first_light = True
     #: The strongest sigma_I^2 the zoo draws (benchmarks/zoo.py); how it fares there is in
@@ -544,11 +545,9 @@ class BeliefTracker(TrackerKind):
                       grid_points=config.grid_points,
                       r=0.0 if config.r_diag is None else float(config.r_diag[0]),
                       link_margin_db=context.link_margin_db, hold_still=config.hold_still)
-        if tracker.may_hold_still and not tracker.can_hold_still:
-            tracker.may_hold_still = False  # (no lock_state 5 to mark: sim/end.py)
-            import warnings
-
-            warnings.warn(tracker.hold_still_refused(), RuntimeWarning, stacklevel=2)
+        # A lens or a quadrant detector never holds (the key's default, true, included):
+        # no lock_state 5 to mark (sim/end.py).
+        tracker.may_hold_still = tracker.may_hold_still and tracker.can_hold_still
         return tracker
 
     @property
@@ -558,17 +557,6 @@ class BeliefTracker(TrackerKind):
         circle rides its edge, where a turn's crossings carry the bearing whatever the fading,
         and a quadrant detector has no circle to stop (its differences are the bearing)."""
         return self.scan and not self.rides_edge
-
-    def hold_still_refused(self) -> str:
-        """Why ``estimator.hold_still = true`` does nothing for this receiver."""
-        why = ("a quadrant detector has no scan circle to stop (its differences read the "
-               "bearing)" if not self.scan else
-               f"the response falls to its edge within the scan stage's "
-               f"{self.scan_reach_deg:g} deg reach (a lens: the circle rides the edge, whose "
-               "crossings carry the bearing)")
-        return ("estimator.hold_still = true has no effect on this receiver and is ignored: "
-                f"{why}; the hold is a bare photodiode's (docs/trackers.md, 'The belief "
-                "tracker')")
 
     def __init__(self, *, n_axes: int = 2, half_fov_deg: float = 3.0,
                  response: Callable[[float], float] | None = None,
@@ -599,7 +587,7 @@ class BeliefTracker(TrackerKind):
         self.learn = bool(learn)
         self.outlier = float(outlier)
         #: Whether the gimbal may be held as a still gimbal (:meth:`_hold_still`; the
-        #: ``hold_still`` key, off by default: docs/trackers.md).
+        #: ``hold_still`` key, on by default; a bare photodiode's only: docs/trackers.md).
         self.may_hold_still = bool(hold_still)
         #: Whether the supervisor has turned the gimbal off the axis it started on, or found
         #: the light off it, in this run (:meth:`left_still_axis`): a gimbal held still is no
@@ -1084,7 +1072,9 @@ class BeliefTracker(TrackerKind):
         the turn's signal over D_m rises to :data:`HOLD_RELEASE_TURN_SNR` or the fading is
         not measured; and cleared, not to be set again until the gimbal has moved, where the
         level has fallen under the hold's reference for :data:`HOLD_FALL_PERIODS` (the
-        transmitter moves away, and a gimbal held still loses it). Under such a fading the
+        transmitter moves away, and a gimbal held still loses it); a hold let go other than
+        by the gimbal's turn refuses every move for :data:`HOLD_SETTLE_PERIODS` more
+        (:attr:`settling`, :meth:`supports_move`). Under such a fading the
         circle's samples carry no bearing a move can be made on (the supervisor's light test
         holds them), only its far point's crossings of the stop: each a period out of view
         where a still gimbal is in view (docs/trackers.md)."""
@@ -1329,7 +1319,9 @@ class BeliefTracker(TrackerKind):
         U_hold >= :data:`SURE_IN_VIEW` (the transmitter off the view with less probability
         than the likelihood gives a sample no bearing explains, ``outlier``): the
         supervisor holds there through a loss of light that follows soon after. While the
-        gimbal is held as a still gimbal (:attr:`held_still`) every move is refused."""
+        gimbal is held as a still gimbal (:attr:`held_still`), and for
+        :data:`HOLD_SETTLE_PERIODS` after such a hold is let go (:attr:`settling`), every move
+        is refused."""
         table, table_amplitude, flat_r2 = self._in_view_table(self.amplitude_deg)
         if self._native is not None:  # _gate_positions and _fractions, one compiled call
             reach = self.in_view_deg + table_amplitude
