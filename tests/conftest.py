@@ -1,3 +1,4 @@
+import importlib
 import importlib.util
 import os
 from pathlib import Path
@@ -16,6 +17,19 @@ def backend():
         return ensure_gl_backend()
     except RenderingUnavailable as error:
         pytest.skip(f"no offscreen OpenGL here: {error}")
+
+
+@pytest.fixture
+def native():
+    """The belief's extension module (belief.c, ``belief_native.MODULE``); the vector
+    kernels' state (``vector``) restored afterwards (tests/test_belief_vector.py,
+    tests/test_moving_fit_native.py)."""
+    from uwoc_mj.tracking import belief_native
+
+    module = importlib.import_module(belief_native.MODULE)
+    before = module.vector(-1)
+    yield module
+    module.vector(int(before))
 
 
 @pytest.fixture(scope="session")

@@ -28,15 +28,6 @@ def qpd_response(e_rad: float) -> float:
     return math.tanh(math.degrees(e_rad) / 0.8)
 
 
-@pytest.fixture
-def native():
-    """The extension module; the vector kernels' state restored afterwards."""
-    module = importlib.import_module(belief_native.MODULE)
-    before = module.vector(-1)
-    yield module
-    module.vector(int(before))
-
-
 def _both(native, run):
     """run() with the vector kernels and with the scalar code; (vector's, scalar's)."""
     if not native.vector(1):

@@ -21,7 +21,7 @@
 #include <stddef.h>
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 13; }
+int uwoc_belief_layout(void) { return 14; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -1420,6 +1420,26 @@ double uwoc_belief_resample(int n, const double* m0, const double* m1t, const do
   slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) (the other end where that is nan, fp[j]
   where both are and fp[j] = fp[j + 1]); nan for nan.
 */
+/* numpy.interp's value at v (not nan, within [xp[0], xp[n - 1]]) on the table: the index
+   guessed from the spacing `per`, then moved to the j with xp[j] <= v < xp[j + 1]; slope the
+   table's (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) per node where given (the same bits as
+   made here), else made here. */
+static inline double interp_within(double v, long n, const double* xp, const double* fp,
+                                   double per, const double* slopes) {
+  double guess = (v - xp[0]) * per;
+  long j = guess < (double)(n - 1) ? (long)guess : n - 1;
+  while (j > 0 && xp[j] > v) j--;
+  while (j < n - 1 && xp[j + 1] <= v) j++;
+  if (j == n - 1 || xp[j] == v) return fp[j];
+  const double slope = slopes != NULL ? slopes[j] : (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]);
+  double r = slope * (v - xp[j]) + fp[j];
+  if (isnan(r)) {
+    r = slope * (v - xp[j + 1]) + fp[j + 1];
+    if (isnan(r) && fp[j] == fp[j + 1]) r = fp[j];
+  }
+  return r;
+}
+
 void uwoc_belief_table_interp(long n_x, const double* x, long n, const double* xp,
                               const double* fp, double right, double* out) {
   const double per = (double)(n - 1) / (xp[n - 1] - xp[0]);
@@ -1437,20 +1457,174 @@ void uwoc_belief_table_interp(long n_x, const double* x, long n, const double* x
       out[i] = right;
       continue;
     }
-    double guess = (v - xp[0]) * per;
-    long j = guess < (double)(n - 1) ? (long)guess : n - 1;
-    while (j > 0 && xp[j] > v) j--;
-    while (j < n - 1 && xp[j + 1] <= v) j++;
-    if (j == n - 1 || xp[j] == v) {
-      out[i] = fp[j];
-      continue;
-    }
-    const double slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]);
-    double r = slope * (v - xp[j]) + fp[j];
-    if (isnan(r)) {
-      r = slope * (v - xp[j + 1]) + fp[j + 1];
-      if (isnan(r) && fp[j] == fp[j + 1]) r = fp[j];
-    }
-    out[i] = r;
+    out[i] = interp_within(v, n, xp, fp, per, NULL);
   }
+}
+
+/* np.maximum(a, b) for a b that is not nan, as numpy's vector loop takes it: a where a is nan
+   or greater, else b (b for a = -0.0, b = 0.0). */
+static inline double np_maximum(double a, double b) { return isnan(a) || a > b ? a : b; }
+
+/* A response table as the moving fit looks it up: numpy.interp's value at theta (its
+   ends, nan for nan), the slopes per node made once. */
+typedef struct {
+  long n;
+  const double *xp, *fp, *slopes;
+  double per, right;
+} fit_table;
+
+static inline double fit_table_at(const fit_table* t, double theta) {
+  if (isnan(theta)) return theta;
+  if (theta < t->xp[0]) return t->fp[0];
+  if (theta > t->xp[t->n - 1]) return t->right;
+  return interp_within(theta, t->n, t->xp, t->fp, t->per, t->slopes);
+}
+
+/* One run of `count` grid points of the moving fit (uwoc_belief_moving_scores): at point i
+   and sample j the squared angle a[j * sa + i] (+ b[j * sb] where b is given), the response
+   g_j at its root, x1 and the score as documented there (+ qs + qv[i], qs first where b is
+   given, qv[i] alone otherwise, where qv is given), written to x1_out[i], score_out[i]. */
+static void moving_run_scalar(long count, int j_count, const double* a, long sa,
+                              const double* b, long sb, const double* v, const double* w,
+                              const double* wv, const fit_table* t, double qs,
+                              const double* qv, double* gbuf, double* x1_out,
+                              double* score_out) {
+  for (long i = 0; i < count; i++) {
+    double s1 = 0.0, s2 = 0.0;
+    for (int j = 0; j < j_count; j++) {
+      double sq = a[j * sa + i];
+      if (b != NULL) sq = b[j * sb] + sq;
+      const double g = fit_table_at(t, sqrt(sq));
+      gbuf[j] = g;
+      s1 += wv[j] * g;
+      s2 += w[j] * g * g;
+    }
+    const double x1 = np_maximum(s1 / np_maximum(s2, 1e-300), 0.0);
+    double score = 0.0;
+    for (int j = 0; j < j_count; j++) {
+      const double d = v[j] - x1 * gbuf[j];
+      score += w[j] * (d * d);
+    }
+    if (qv != NULL) score = score + (b != NULL ? qs + qv[i] : qv[i]);
+    x1_out[i] = x1;
+    score_out[i] = score;
+  }
+}
+
+#if HAS_VECTOR
+/* np_maximum over four lanes: maxpd (a > b ? a : b), a where a is nan. */
+VECTOR_TARGET static inline __m256d np_maximum_v(__m256d a, __m256d b) {
+  return _mm256_blendv_pd(_mm256_max_pd(a, b), a, _mm256_cmp_pd(a, a, _CMP_UNORD_Q));
+}
+
+/* moving_run_scalar four points at a time (the scalar code's operations per lane, each sum
+   in sample order): the node found from the spacing, checked against the table (gathers),
+   and any lane whose guess is not the node, or whose angle is below the table, nan or at
+   its last node, taken by fit_table_at; the rest as moving_run_scalar. gbuf holds 4 J. */
+VECTOR_TARGET static void moving_run_vector(long count, int j_count, const double* a, long sa,
+                                            const double* b, long sb, const double* v,
+                                            const double* w, const double* wv,
+                                            const fit_table* t, double qs, const double* qv,
+                                            double* gbuf, double* x1_out,
+                                            double* score_out) {
+  const __m256d lo = _mm256_set1_pd(t->xp[0]), hi = _mm256_set1_pd(t->xp[t->n - 1]);
+  const __m256d per = _mm256_set1_pd(t->per), last = _mm256_set1_pd((double)(t->n - 1));
+  const __m256d right = _mm256_set1_pd(t->right), zero = _mm256_setzero_pd();
+  const __m256d tiny = _mm256_set1_pd(1e-300);
+  long i = 0;
+  for (; i + 4 <= count; i += 4) {
+    __m256d s1 = zero, s2 = zero;
+    for (int j = 0; j < j_count; j++) {
+      __m256d sq = _mm256_loadu_pd(a + j * sa + i);
+      if (b != NULL) sq = _mm256_add_pd(_mm256_set1_pd(b[j * sb]), sq);
+      const __m256d theta = _mm256_sqrt_pd(sq);
+      const __m256d guess = _mm256_mul_pd(_mm256_sub_pd(theta, lo), per);
+      const __m256d beyond = _mm256_cmp_pd(theta, hi, _CMP_GT_OQ);
+      /* within: lo <= theta and guess < n - 1 (false for nan) */
+      const __m256d within = _mm256_and_pd(_mm256_cmp_pd(theta, lo, _CMP_GE_OQ),
+                                           _mm256_cmp_pd(guess, last, _CMP_LT_OQ));
+      const __m128i at = _mm256_cvttpd_epi32(_mm256_and_pd(guess, within));
+      const __m256d x0 = _mm256_i32gather_pd(t->xp, at, 8);
+      const __m256d x1n = _mm256_i32gather_pd(t->xp + 1, at, 8);
+      const __m256d f0 = _mm256_i32gather_pd(t->fp, at, 8);
+      const __m256d slope = _mm256_i32gather_pd(t->slopes, at, 8);
+      __m256d r = _mm256_add_pd(_mm256_mul_pd(slope, _mm256_sub_pd(theta, x0)), f0);
+      r = _mm256_blendv_pd(r, f0, _mm256_cmp_pd(theta, x0, _CMP_EQ_OQ));
+      /* the node right (x0 <= theta < x1n) and r not nan, within; or beyond the table */
+      const __m256d good = _mm256_and_pd(
+          _mm256_and_pd(within, _mm256_cmp_pd(r, r, _CMP_ORD_Q)),
+          _mm256_and_pd(_mm256_cmp_pd(x0, theta, _CMP_LE_OQ),
+                        _mm256_cmp_pd(theta, x1n, _CMP_LT_OQ)));
+      __m256d g = _mm256_blendv_pd(r, right, beyond);
+      const int bad = ~_mm256_movemask_pd(_mm256_or_pd(good, beyond)) & 15;
+      _mm256_storeu_pd(gbuf + 4 * j, g);
+      if (bad) {
+        double th[4];
+        _mm256_storeu_pd(th, theta);
+        for (int k = 0; k < 4; k++)
+          if (bad & (1 << k)) gbuf[4 * j + k] = fit_table_at(t, th[k]);
+        g = _mm256_loadu_pd(gbuf + 4 * j);
+      }
+      s1 = _mm256_add_pd(s1, _mm256_mul_pd(_mm256_set1_pd(wv[j]), g));
+      const __m256d wj = _mm256_set1_pd(w[j]);
+      s2 = _mm256_add_pd(s2, _mm256_mul_pd(_mm256_mul_pd(wj, g), g));
+    }
+    const __m256d x1 = np_maximum_v(_mm256_div_pd(s1, np_maximum_v(s2, tiny)), zero);
+    __m256d score = zero;
+    for (int j = 0; j < j_count; j++) {
+      const __m256d d = _mm256_sub_pd(_mm256_set1_pd(v[j]),
+                                      _mm256_mul_pd(x1, _mm256_loadu_pd(gbuf + 4 * j)));
+      score = _mm256_add_pd(score, _mm256_mul_pd(_mm256_set1_pd(w[j]), _mm256_mul_pd(d, d)));
+    }
+    if (qv != NULL) {
+      const __m256d q = _mm256_loadu_pd(qv + i);
+      score = _mm256_add_pd(score, b != NULL ? _mm256_add_pd(_mm256_set1_pd(qs), q) : q);
+    }
+    _mm256_storeu_pd(x1_out + i, x1);
+    _mm256_storeu_pd(score_out + i, score);
+  }
+  if (i < count)
+    moving_run_scalar(count - i, j_count, a + i, sa, b, sb, v, w, wv, t, qs,
+                      qv != NULL ? qv + i : NULL, gbuf, x1_out + i, score_out + i);
+}
+#endif
+
+/*
+  The moving first-light fit's scores (supervisor.py's _moving_scores, its `scored` and the
+  quadrant's terms added) over the grid of (rate, point) per axis: sq0 (J, r0, n) and, on two
+  axes, sq1 (J, r1, n) the squares of each axis's detector angle off the transmitter per
+  sample j, rate and point. At each grid point (i, p0) on one axis, (i, p0, k, p1) on two
+  (row-major, as x1 and score are written): the angle theta_j = sqrt(sq0[j, i, p0] (+ sq1[j,
+  k, p1])), g_j = numpy.interp(theta_j) on the response table (xp, fp, n_table entries;
+  `right` beyond its end), x1 = max(sum_j wv_j g_j / max(sum_j (w_j g_j) g_j, 1e-300), 0)
+  and score = sum_j w_j (v_j - x1 g_j)^2, each sum in sample order onto 0.0 (numpy's sum over
+  the first axis of a (J, P) array: row after row), plus qt0[i, p0] (+ qt1[k, p1], the two
+  added first) where qt0 is given. Four points at a time where the vector kernels run (the
+  same bits). gbuf holds 4 J doubles, slopes n_table - 1 (scratch).
+*/
+void uwoc_belief_moving_scores(int n_axes, int j_count, int r0, int r1, int n,
+                               const double* sq0, const double* sq1, const double* v,
+                               const double* w, const double* wv, long n_table,
+                               const double* xp, const double* fp, double right,
+                               const double* qt0, const double* qt1, double* gbuf,
+                               double* slopes, double* x1_out, double* score_out) {
+  for (long k = 0; k + 1 < n_table; k++) slopes[k] = (fp[k + 1] - fp[k]) / (xp[k + 1] - xp[k]);
+  const fit_table t = {n_table, xp, fp, slopes,
+                       (double)(n_table - 1) / (xp[n_table - 1] - xp[0]), right};
+  void (*run)(long, int, const double*, long, const double*, long, const double*,
+              const double*, const double*, const fit_table*, double, const double*, double*,
+              double*, double*) = moving_run_scalar;
+#if HAS_VECTOR
+  if (uwoc_belief_vector(-1)) run = moving_run_vector;
+#endif
+  const long stride0 = (long)r0 * n, stride1 = (long)r1 * n;
+  if (n_axes == 1) {
+    run(stride0, j_count, sq0, stride0, NULL, 0, v, w, wv, &t, 0.0, qt0, gbuf, x1_out,
+        score_out);
+    return;
+  }
+  for (long ip = 0; ip < stride0; ip++) /* (rate, point) of the pan: a run over the tilt's */
+    run(stride1, j_count, sq1, stride1, sq0 + ip, stride0, v, w, wv, &t,
+        qt0 != NULL ? qt0[ip] : 0.0, qt1, gbuf, x1_out + ip * stride1,
+        score_out + ip * stride1);
 }

@@ -9,7 +9,8 @@
   `kernel` write the re-zoom's and the diffusion's matrices, `diffuse` applies the latter,
   `widen_table` the likelihood's widening per response-table entry for a grid cell,
   `resample` the re-zoom's products of the weights and gains, `table_interp` numpy.interp
-  on a response table (the supervisor's first-light fit),
+  on a response table (the supervisor's first-light fit), `moving_scores` the moving
+  first-light fit's scores over its grid,
   `view_cosines` the in-view table's cosines; `ndtr` (a buffer) and `ndtri` (a float) the normal CDF and its inverse the
   update sums, and `vector` whether belief.c's vector kernels run (off and on), for the
   tests. `advance`, `take_moments`, `finish`, `gate`, `fading`,
@@ -63,6 +64,12 @@ double uwoc_belief_resample(int n, const double* m0, const double* m1t, const do
                             double* w_out, double* l_out, int portable);
 void uwoc_belief_table_interp(long n_x, const double* x, long n, const double* xp,
                               const double* fp, double right, double* out);
+void uwoc_belief_moving_scores(int n_axes, int j_count, int r0, int r1, int n,
+                               const double* sq0, const double* sq1, const double* v,
+                               const double* w, const double* wv, long n_table,
+                               const double* xp, const double* fp, double right,
+                               const double* qt0, const double* qt1, double* gbuf,
+                               double* slopes, double* x1_out, double* score_out);
 int uwoc_belief_layout(void);
 
 /* Each buffer holds at least `need` doubles. */
@@ -1070,6 +1077,72 @@ static PyObject* posterior(PyObject* self, PyObject* const* args, Py_ssize_t nar
   return Py_BuildValue("[dd][dd]", mean[0], mean[1], var[0], var[1]);
 }
 
+/* moving_scores(sq0, sq1, j_count, r0, r1, n, v, w, wv, xp, fp, right, qt0, qt1, x1, score):
+   belief.c's uwoc_belief_moving_scores; sq1 None on one axis (then r1 is not used), qt0 and
+   qt1 None without a quadrant's terms. Sizes: sq0 J r0 n, sq1 J r1 n, v w wv J, xp fp as
+   many (2 or more), qt0 r0 n, qt1 r1 n, x1 and score r0 n (r1 n on two axes). */
+static PyObject* moving_scores(PyObject* self, PyObject* args) {
+  PyObject *o_sq1, *o_qt0, *o_qt1;
+  int j_count, r0, r1, n;
+  double right;
+  Py_buffer v[11];
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*Oiiiiy*y*y*y*y*dOOw*w*", &v[0], &o_sq1, &j_count, &r0, &r1,
+                        &n, &v[1], &v[2], &v[3], &v[4], &v[5], &right, &o_qt0, &o_qt1, &v[6],
+                        &v[7])) {
+    release(v, 8);
+    return NULL;
+  }
+  const int two = o_sq1 != Py_None, quadrant = o_qt0 != Py_None;
+  int count = 8;
+  PyObject* result = NULL;
+  double *gbuf = NULL, *slopes = NULL;
+  if (j_count < 1 || r0 < 1 || n < 1 || (two && r1 < 1)) {
+    PyErr_SetString(PyExc_ValueError, "_belief.moving_scores: empty grid");
+    goto done;
+  }
+  if (two && PyObject_GetBuffer(o_sq1, &v[count++], PyBUF_SIMPLE) < 0) goto done;
+  if (quadrant) {
+    if (PyObject_GetBuffer(o_qt0, &v[count++], PyBUF_SIMPLE) < 0) goto done;
+    if (two && PyObject_GetBuffer(o_qt1, &v[count++], PyBUF_SIMPLE) < 0) goto done;
+  }
+  const Py_ssize_t n_table = v[4].len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t points = (Py_ssize_t)r0 * n * (two ? (Py_ssize_t)r1 * n : 1);
+  Py_ssize_t need[11] = {(Py_ssize_t)j_count * r0 * n, j_count, j_count, j_count, n_table,
+                         n_table, points, points};
+  int k = 8;
+  if (two) need[k++] = (Py_ssize_t)j_count * r1 * n;
+  if (quadrant) {
+    need[k++] = (Py_ssize_t)r0 * n;
+    if (two) need[k++] = (Py_ssize_t)r1 * n;
+  }
+  if (n_table < 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.moving_scores: a table of 2 or more");
+    goto done;
+  }
+  if (!check(v, need, count)) goto done;
+  gbuf = PyMem_Malloc((size_t)j_count * 4 * sizeof(double));
+  slopes = PyMem_Malloc((size_t)(n_table - 1) * sizeof(double));
+  if (gbuf == NULL || slopes == NULL) {
+    PyErr_NoMemory();
+    goto done;
+  }
+  k = 8;
+  const double* sq1 = two ? v[k++].buf : NULL;
+  const double* qt0 = quadrant ? v[k++].buf : NULL;
+  const double* qt1 = quadrant && two ? v[k++].buf : NULL;
+  uwoc_belief_moving_scores(two ? 2 : 1, j_count, r0, two ? r1 : 1, n, v[0].buf, sq1,
+                            v[1].buf, v[2].buf, v[3].buf, (long)n_table, v[4].buf, v[5].buf,
+                            right, qt0, qt1, gbuf, slopes, v[6].buf, v[7].buf);
+  result = Py_None;
+  Py_INCREF(result);
+done:
+  PyMem_Free(gbuf);
+  PyMem_Free(slopes);
+  release(v, count);
+  return result;
+}
+
 static PyMethodDef methods[] = {
   {"ndtr", ndtr, METH_VARARGS,
    "The standard normal CDF over a buffer, scipy's arithmetic (belief.c: uwoc_belief_ndtr)."},
@@ -1089,6 +1162,9 @@ static PyMethodDef methods[] = {
    "The re-zoom of the weights and gains, two axes (belief.c: uwoc_belief_resample)."},
   {"table_interp", table_interp, METH_VARARGS,
    "numpy.interp on an evenly spaced response table (belief.c: uwoc_belief_table_interp)."},
+  {"moving_scores", moving_scores, METH_VARARGS,
+   "The moving first-light fit's x1 and scores over its grid (belief.c: "
+   "uwoc_belief_moving_scores)."},
   {"widen_table", widen_table, METH_VARARGS,
    "The likelihood's widening per table entry (belief.c: uwoc_belief_widen_table)."},
   {"interpolation", interpolation, METH_VARARGS,

@@ -35,8 +35,9 @@ from uwoc_mj.resources import (
 MODULE = "uwoc_mj.tracking._belief"
 #: belief.c's argument layout (uwoc_belief_layout); 13 since the module gained ``exp`` and
 #: ``exp_replica`` (a build from before is reported stale, with the rebuild, not met with an
-#: AttributeError in the first call of either).
-LAYOUT = 13
+#: AttributeError in the first call of either), 14 since ``moving_scores`` (the moving
+#: first-light fit's grid, ``supervisor._moving_scores``).
+LAYOUT = 14
 #: What the compiled arithmetic is called where a kernel is chosen (``kernel`` of the belief
 #: tracker and of the light evidence; the Kalman filters' kernel is called the same).
 COMPILED = "c"
@@ -66,7 +67,7 @@ def functions():
     """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel,
     view_cosines, ndtr, ndtri, advance, take_moments, finish, gate, fading, export,
     process_scale, window, posterior, diffuse, widen_table, resample, table_interp,
-    view_table): the
+    view_table, moving_scores): the
     module's functions (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("update", "moments", "qpd_terms", "in_view", "turn_sums",
@@ -74,4 +75,5 @@ def functions():
                                 "ndtri", "advance", "take_moments", "finish", "gate",
                                 "fading", "export", "process_scale", "window",
                                 "posterior", "diffuse", "widen_table",
-                                "resample", "table_interp", "view_table"))
+                                "resample", "table_interp", "view_table",
+                                "moving_scores"))

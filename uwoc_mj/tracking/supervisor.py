@@ -465,9 +465,62 @@ def _moving_scores(samples: Sequence[FitSample], inputs: tuple, rates: list[np.n
     """(x1, score) of :func:`fit_moving_light`'s model over each axis's ``rates`` and the
     grid's points: arrays of shape (R, N) on one axis, (R_pan, N, R_tilt, N) on two (rate,
     point per axis), x1 the least-squares aligned signal (>= 0) and the score the weighted
-    residual (with a quadrant detector's differences, as :func:`fit_first_light`'s)."""
+    residual (with a quadrant detector's differences, as :func:`fit_first_light`'s).
+    belief.c's ``moving_scores`` over the grid (one pass per point, its sums in numpy's
+    order: the same bits, tests/test_moving_fit_native.py) where the belief's kernels are
+    built and both tables are :class:`ResponseTable`'s own (:func:`_compiled_grid`); else
+    :func:`_moving_scores_python`, the reference."""
+    grid = _compiled_grid(response, qpd_response)
+    if grid is None:
+        return _moving_scores_python(samples, inputs, rates, response, qpd_response,
+                                     qpd_variance)
+    ang, w, wv, qpd_terms = _moving_terms(samples, inputs, rates, qpd_response, qpd_variance)
+    v, n_axes, j_count, n = inputs[2], len(rates), inputs[2].size, inputs[5].size
+    shape = (rates[0].size, n) if n_axes == 1 else (rates[0].size, n, rates[1].size, n)
+    x1, score = np.empty(shape), np.empty(shape)
+    grid(ang[0] * ang[0], ang[1] * ang[1] if n_axes == 2 else None, j_count, rates[0].size,
+         rates[-1].size, n, v, np.ascontiguousarray(w.ravel()), np.ascontiguousarray(
+             wv.ravel()), response.theta, response.values, float(response.values[-1]),
+         qpd_terms[0] if qpd_terms else None, qpd_terms[1] if len(qpd_terms) == 2 else None,
+         x1, score)
+    return x1, score
+
+
+#: [belief.c's moving_scores, or None where the belief's kernels are not built], once asked.
+_MOVING_GRID: list = []
+_TABLE_CALL = {"__call__": ResponseTable.__call__}
+
+
+def _compiled_grid(response, qpd_response):
+    """belief.c's ``moving_scores`` where it can stand in for :func:`_moving_scores_python`:
+    the belief's kernels built and each table a :class:`ResponseTable` looking values up
+    with them (its ``__call__`` as defined, not replaced on its class or the object:
+    :func:`as_defined`; float64 tables); else None."""
+    if not _MOVING_GRID:
+        from uwoc_mj.tracking import belief_native
+
+        _MOVING_GRID.append(None if belief_native.missing() else belief_native.functions()[24])
+    for table in (response, qpd_response):
+        if table is None:
+            continue
+        if not (isinstance(table, ResponseTable) and as_defined(table, _TABLE_CALL)
+                and getattr(table, "_interp", None) is not None):
+            return None
+        if not all(type(x) is np.ndarray and x.dtype == np.float64 and x.ndim == 1
+                   and x.flags.c_contiguous for x in (table.theta, table.values)):
+            return None
+        if table.theta.size < 2 or table.theta.size != table.values.size:
+            return None
+    return _MOVING_GRID[0]
+
+
+def _moving_terms(samples: Sequence[FitSample], inputs: tuple, rates: list[np.ndarray],
+                  qpd_response: ResponseTable | None, qpd_variance: float) -> tuple:
+    """:func:`_moving_scores`'s pieces over (sample, rate, point): per axis the detector's
+    angle off the transmitter (J, R, N), the weights 1 / var and w V (J, 1), and per axis a
+    quadrant detector's terms of the score (R, N; none without one)."""
     psi, g_rel, v, var, _, axis = inputs
-    n_axes, j_count, n = len(rates), v.size, axis.size
+    n_axes, j_count = len(rates), v.size
     lag = 0.5 * (j_count - 1) - np.arange(j_count, dtype=float)  # c - j
     # Per axis the detector's angle off the transmitter (J, R, N): sample, rate, point.
     ang = [axis[None, None, :] + (g_rel + psi)[:, a, None, None]
@@ -483,6 +536,19 @@ def _moving_scores(samples: Sequence[FitSample], inputs: tuple, rates: list[np.n
                 if s.qpd is not None and s.v_d > 0.0:
                     term += (s.qpd[a] - q[j]) ** 2 / qpd_variance
             qpd_terms.append(term)
+    return ang, w, wv, qpd_terms
+
+
+def _moving_scores_python(samples: Sequence[FitSample], inputs: tuple,
+                          rates: list[np.ndarray], response: ResponseTable,
+                          qpd_response: ResponseTable | None,
+                          qpd_variance: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_moving_scores` in numpy: the reference belief.c's ``moving_scores`` is held
+    to bit for bit (tests/test_moving_fit_native.py), and what runs where that is not
+    built or a table's look-up is not :class:`ResponseTable`'s own."""
+    v, n = inputs[2], inputs[5].size
+    n_axes, j_count = len(rates), v.size
+    ang, w, wv, qpd_terms = _moving_terms(samples, inputs, rates, qpd_response, qpd_variance)
 
     def scored(squares: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         g = response(np.sqrt(squares.reshape(j_count, -1)))  # (J, points)
