@@ -87,7 +87,7 @@ def _same(a, b) -> None:
 
 
 def test_the_kernel_has_the_scalar_functions():
-    assert len(belief_native.functions()) == 24
+    assert len(belief_native.functions()) == 25  # moving_scores the last
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])
