@@ -813,6 +813,15 @@ def test_a_flat_top_and_its_cliff_give_bayes_rules_posterior(kernel, truth, radi
     assert tracker.std_deg[0] < 2.5 * std
 
 
+def _level_moment_nis(tracker, log_g, v: float) -> float:
+    """The level's moment-matched NIS under the prior: (log V - m)^2 / (s + v_e), m and v_e
+    the prior's mean and variance of L + log g over the nodes, s the likelihood's spread."""
+    e = tracker.L + log_g
+    m = float(np.vdot(tracker.W, e))
+    var_e = max(float(np.vdot(tracker.W, e * e)) - m * m, 0.0)
+    return (math.log(v) - m) ** 2 / (tracker._spread() + var_e)
+
+
 def test_the_predictive_nis_has_mean_one_under_a_right_prior():
     """Truth drawn from the prior (a Gaussian over a flat-topped response's cliff), the sample
     from the model given it: the predictive NIS (Phi^-1 of the mixture's CDF, squared) has
@@ -832,8 +841,7 @@ def test_the_predictive_nis_has_mean_one_under_a_right_prior():
         v = math.exp(tracker.L[i] + log_g[i] + math.sqrt(s0) * rng.standard_normal())
         reading = Reading(v_d=v, psi_deg=psi)
         predictive.append(tracker._predictive_nis(reading))
-        moment.append(tracker._sample_nis(tracker.W, tracker.L, log_g, reading,
-                                          tracker._spread()))
+        moment.append(_level_moment_nis(tracker, log_g, v))
     assert nodes[-1] - nodes[0] > 2.0  # the prior spans the cliff (2.55 .. 3.45 deg off)
     from uwoc_mj.tracking.belief import PROCESS_NIS_CAP
 
@@ -940,19 +948,83 @@ def test_the_scan_circle_is_aimed_at_the_posterior_on_a_flat_top_only():
     assert all(spot.scan_deg(k) == circle(spot, k) for k in range(POINTS_PER_CIRCLE))
 
 
-def test_the_moment_matched_nis_is_computed_with_a_quadrant_detector_only(monkeypatch):
+def test_the_difference_nis_is_computed_with_a_quadrant_detector_only(monkeypatch):
     """Without a quadrant detector the predictive NIS drives the learnt motion noise and the
-    sample's moment-matched one is never read: neither kernel's update computes it."""
+    differences' moment-matched one is never read: neither kernel's update computes it."""
     for kernel in ("numpy", "c"):
         tracker = BeliefTracker(n_axes=1, half_fov_deg=HALF_FOV_DEG, scan_reach_deg=5.0,
                                 gain_v=1.0, kernel=kernel)
         tracker.start_from(1.0, (0.0,), 0.6)
 
         def unread(*args):
-            raise AssertionError("the moment-matched NIS is computed and never read")
+            raise AssertionError("the differences' NIS is computed and never read")
 
-        monkeypatch.setattr(tracker, "_sample_nis", unread)
-        monkeypatch.setattr(tracker, "_nis_of", unread)
+        monkeypatch.setattr(tracker, "_difference_nis", unread)
         for psi in (2.0, -1.0, 0.5):
             tracker.step(Reading(v_d=0.9, psi_deg=(psi,)), 0.0)
         assert math.isnan(tracker._nis) and math.isfinite(tracker.nis)
+
+
+def _linear_quadrant(angle_rad: float) -> float:
+    """A quadrant difference linear to 0.5 deg off the axis, saturated beyond."""
+    return max(-1.0, min(1.0, math.degrees(angle_rad) / 0.5))
+
+
+def _quadrant_belief(kernel: str) -> BeliefTracker:
+    return BeliefTracker(n_axes=2, half_fov_deg=HALF_FOV_DEG, qpd_response=_linear_quadrant,
+                         scan_reach_deg=5.0, gain_v=1.0, kernel=kernel)
+
+
+def _difference(truth: float) -> float:
+    """The difference a detector on the gimbal's axis (G = psi = 0) reads of a transmitter at
+    bearing ``truth`` (off = -truth)."""
+    return math.copysign(min(abs(truth) / 0.5, 1.0), -truth)
+
+
+def test_a_quadrant_detectors_difference_nis_has_mean_one_under_a_right_prior():
+    """Truth drawn from the prior (a Gaussian of 0.6 deg about the axis, wider than the
+    differences' 0.5 deg linear range), the differences from the model given it (the
+    likelihood's variance): the NIS the learnt motion noise reads of a quadrant detector
+    (its differences', moment-matched, averaged over the axes) has mean 1 (2000 draws:
+    1 +- 0.08; its standard error about 0.03)."""
+    rng = np.random.default_rng(5)
+    tracker = _quadrant_belief("numpy")
+    tracker.start_from(1.0, (0.0, 0.0), 0.6)
+    w = tracker.W / tracker.W.sum()
+    nodes = [tracker.nodes(a) for a in range(2)]
+    var_q = tracker._qpd_variance(1.0, tracker._noise_variance(Reading(v_d=1.0)))
+    draws = []
+    for _ in range(2000):
+        at = np.unravel_index(rng.choice(w.size, p=w.reshape(-1)), w.shape)
+        truth = [float(nodes[a][at[a]]) for a in range(2)]
+        qpd = tuple(math.copysign(min(abs(b) / 0.5, 1.0), -b) + math.sqrt(var_q)
+                    * float(rng.standard_normal()) for b in truth)
+        draws.append(tracker._difference_nis(tracker.W, Reading(v_d=1.0, qpd=qpd)))
+    assert nodes[0][-1] - nodes[0][0] > 2.0  # the prior spans the saturated differences
+    assert abs(np.mean(draws) - 1.0) < 0.08
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "c"])
+def test_a_quadrant_detectors_motion_noise_is_learnt_from_its_differences(kernel):
+    """With a quadrant detector the learnt motion noise reads the differences, which carry
+    the bearing, not the sum's level, which is the gain's: a level ramping 15 % a period (a
+    random walk carrying the receiver back into its transmitter's beam: zoo seed 2030's 71,
+    docs/zoo.md) with the differences steady leaves the motion noise at its floor (the
+    sum's NIS read the ramp as motion and raised it 17-fold there, here 10.4-fold on
+    main 3543469, both kernels), while a steady level
+    with the transmitter swinging 0.4 deg over 6 periods, inside the differences' linear
+    range (0.42 deg a period at its fastest, against the walk's 0.15), raises it."""
+    truth = (0.2, -0.1)
+    ramp = _quadrant_belief(kernel)
+    ramp.start_from(0.01, (ramp.G[0] - truth[0], ramp.G[1] - truth[1]), 0.1)
+    for k in range(40):
+        qpd = (_difference(truth[0]), _difference(truth[1]))
+        ramp.step(Reading(v_d=0.01 * 1.15 ** k, qpd=qpd), (0.0, 0.0))
+    assert ramp.process_scale == 1.0
+    moving = _quadrant_belief(kernel)
+    moving.start_from(0.01, (moving.G[0] - truth[0], moving.G[1] - truth[1]), 0.1)
+    for k in range(40):
+        b = 0.4 * math.sin(2.0 * math.pi * k / 6.0)
+        moving.step(Reading(v_d=0.01, qpd=(_difference(b), _difference(truth[1]))),
+                    (0.0, 0.0))
+    assert moving.process_scale > 2.0

@@ -138,10 +138,10 @@ RATE_WALK_FOVS = 0.01
 #: PROCESS_NIS_CAP) - 1)), NIS the sample's
 #: probability integral transform under the prior's predictive mixture made a chi-square
 #: of one degree (``_predictive_nis``, a dark sample's in expectation given that it was
-#: dark, ``_dark_predictive_of``; with a quadrant detector's differences the sample's
-#: moment-matched one, ``_sample_nis``), so that its mean is driven to 1 (a prior as wide as
-#: its errors); s within 1 .. PROCESS_SCALE_MAX, the diffusion kernels rebuilt when s has
-#: moved by a factor PROCESS_REBUILD since they were.
+#: dark, ``_dark_predictive_of``; with a quadrant detector the differences' moment-matched
+#: one, ``_difference_nis``: the sum's level is the gain's), so that its mean is driven to 1
+#: (a prior as wide as its errors); s within 1 .. PROCESS_SCALE_MAX, the diffusion kernels
+#: rebuilt when s has moved by a factor PROCESS_REBUILD since they were.
 PROCESS_GAIN = 0.05
 PROCESS_NIS_CAP = 9.0
 PROCESS_SCALE_MAX = 100.0
@@ -807,7 +807,7 @@ class BeliefTracker(TrackerKind):
 
     def _learn_process(self, nis: float) -> None:
         """The process noise's scale from this period's normalised innovation squared
-        (:meth:`_predictive_nis`, with a quadrant detector :meth:`_sample_nis`; the module's
+        (:meth:`_predictive_nis`, with a quadrant detector :meth:`_difference_nis`; the module's
         PROCESS_* constants); the walks follow it in steps of a factor PROCESS_REBUILD (its
         nearest power), applied between diffusions."""
         if not (self.adapt_process and self.learn and math.isfinite(nis)):
@@ -1240,8 +1240,10 @@ class BeliefTracker(TrackerKind):
         # The level's surprise is the bearing's where the level is what the bearing is read
         # from; with a quadrant detector's differences it is not (its sum is flat), and the
         # predictive NIS of the sum alone, large while the gain is learnt, would widen the
-        # walks until the gate holds (the shipped quadrant link: in view 0.72 against 1.0):
-        # there the sample's moment-matched NIS drives the learning.
+        # walks until the gate holds (the shipped quadrant link: in view 0.72 against 1.0),
+        # and so did the sum's moment-matched NIS where the level ramps (a random walk across
+        # the beam's edge, zoo seed 2030's 71): there the differences' NIS drives the
+        # learning (_difference_nis), the differences being what the bearing is read from.
         level_only = self._qpd is None
         prior_mean, prior_var = self.mean, self.var
         lit = not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d)
@@ -1580,7 +1582,7 @@ class BeliefTracker(TrackerKind):
             self._gain_unknown = False
         widen = self._widen[index]
         lik, d, s = self._likelihood(reading, log_g, widen)
-        self._nis = self._sample_nis(self.W, self.L, log_g, reading, s) \
+        self._nis = self._difference_nis(self.W, reading) \
             if d is not None and not init and self._qpd is not None else math.nan
         post = np.multiply(self.W, lik, out=lik)
         total = float(post.sum())
@@ -1649,13 +1651,13 @@ class BeliefTracker(TrackerKind):
             float(qpd[0]) if has_qpd else 0.0, float(qpd[-1]) if has_qpd else 0.0, var_q,
             self.P_L if k else 0.0, predictive and not dark, inv_sd0, self.centre,
             self._cell_var, self._pending * self.q_bearing, self.rates, self.mean, self.var)
-        total, _, _, _, _, mean_log_g, we, we2, _, nis_c, log_gain = self._update_out.tolist()
+        total, _, _, _, _, mean_log_g, _, _, _, nis_c, log_gain = self._update_out.tolist()
         if predictive and not dark:
             nis = nis_c
         elif asked and dark and not self._gain_unknown:
             nis = self._dark_predictive_of(log_v, s, w, self._l, self._log_g_nodes)
         self._nis = (math.nan if (dark or init or table is None)
-                     else self._nis_of(we, we2, log_v, s))
+                     else self._difference_nis(w, reading))
         # The posterior mean of L over the weights kept and L as written in place (what
         # log_gain's vdot gives, summed in its order by the update).
         self._log_gain = log_gain
@@ -1681,31 +1683,46 @@ class BeliefTracker(TrackerKind):
                 self._l, self._log_g_nodes, *q, self.outlier, self._z_nodes,
                 self._update_out, self._widen, self._widen_nodes)
 
-    def _sample_nis(self, w, log_a, log_g, reading, s: float) -> float:
-        """The sample's normalised innovation squared under the prior (moment-matched):
-        (log V - m)^2 / (s + v_e), m and v_e the prior's mean and variance of L + log g
-        over the nodes (weights ``w``, gains ``log_a``), s the variance of log V given a
-        node. Its mean is 1 when the prior is as wide as its errors. It drives the learnt
-        motion noise with a quadrant detector's differences only (:meth:`step`); the
-        updates compute it (``_nis``) there alone."""
-        e = np.add(log_a, log_g)
-        m = float(np.vdot(w, e))
-        return self._nis_of(m, float(np.vdot(w, np.multiply(e, e, out=e))),
-                            math.log(float(reading.v_d)), s)
-
-    @staticmethod
-    def _nis_of(m: float, m2: float, log_v: float, s: float) -> float:
-        """:meth:`_sample_nis` from the prior's sums m = sum w e and m2 = sum w e^2."""
-        var_e = max(m2 - m * m, 0.0)
-        return (log_v - m) ** 2 / (s + var_e)
+    def _difference_nis(self, w: np.ndarray, reading) -> float:
+        """A quadrant detector's sample's normalised innovation squared under the prior, from
+        its normalised differences alone (moment-matched, per axis, averaged over the axes):
+        (q_a - m_a)^2 / (var_q + v_a), m_a and v_a the prior's mean and variance of the
+        difference h(phi + psi) the nodes predict (weights ``w``, each axis's marginal),
+        var_q the likelihood's (:meth:`_qpd_variance`). Its mean is 1 when the prior is as
+        wide as its errors. It drives the learnt motion noise with a quadrant detector
+        (:meth:`step`; the updates compute it, ``_nis``, there alone): the differences are
+        what a quadrant detector reads the bearing from (normalised by the sum, they do not
+        move with the gain); the sum's level is the gain's, and its surprise is not the
+        bearing's. A random walk that carries the receiver across its transmitter's beam
+        edge ramps the level by 15 % a period (zoo seed 2030's 71: x 2000 in 6 s as the light
+        came back); the sum's moment-matched NIS, which drove the learning until 24 Dec 2026,
+        read that as motion, the walks grew 17-fold, the posterior went flat, the gate held
+        the gimbal and the tilt's rate ran the posterior's mean 72 deg off a transmitter
+        still in view (docs/zoo.md, "Random walks at a small field of view"). nan without
+        its reading."""
+        qpd = reading.qpd
+        if qpd is None:
+            return math.nan
+        v = float(reading.v_d)
+        var_q = self._qpd_variance(v, self._noise_variance(reading))
+        table, n = self._qpd, self.n_axes
+        total = 0.0
+        for a, off in enumerate(self._offsets(reading.psi_deg)):
+            q = np.copysign(np.interp(np.abs(off), table.theta, table.values), off)
+            marginal = w if n == 1 else w.sum(axis=1 - a)
+            m = float(np.dot(marginal, q))
+            var_e = max(float(np.dot(marginal, q * q)) - m * m, 0.0)
+            total += (float(qpd[a]) - m) ** 2 / (var_q + var_e)
+        return total / n
 
     def _predictive_nis(self, reading) -> float:
         """A lit sample's surprise under the prior, as a normalised innovation squared with
         mean 1 when the prior is right: z^2, z = Phi^-1(u), u = sum W Phi((log V - L - log g)
         / sqrt(s0)) the prior predictive's CDF at the sample, the mixture over the nodes of
         log V ~ N(L + log g, s0), s0 the likelihood's variance without the grid cells'
-        widening (the nodes themselves spread log g). The moment-matched ``_nis`` is not: with nodes
-        past a focused lens's cliff predicting log g at the table's floor its variance is
+        widening (the nodes themselves spread log g). The level's moment-matched NIS,
+        (log V - m)^2 / (s + v_e) with m, v_e the prior's mean and variance of L + log g, is
+        not: with nodes past a focused lens's cliff predicting log g at the table's floor v_e is
         many times a lit sample's spread, so a lit sample on the flat top reads as far
         better explained than it is and the learnt noise is driven to its floor while the
         bearing drifts. A dark sample's is :meth:`_dark_predictive_of`'s; nan before the
