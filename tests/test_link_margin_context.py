@@ -43,3 +43,49 @@ def test_a_run_tells_its_tracker_the_design_checks_aligned_margin():
 
 def test_the_margin_is_unknown_where_nobody_says():
     assert TrackerContext().link_margin_db is None
+
+
+
+#: fresh12's s06 (a new user's link, written outside the repository), 1 s of it.
+STEERED = """name = "steered"
+duration_s = 1.0
+[transmitter]
+position_m = [10.0, 0.0, 2.0]
+beam = "lambertian"
+half_power_angle_deg = 10.0
+optical_power_w = 1.0
+steering = "gimbal"
+[transmitter.drift]
+kind = "random_walk"
+[receiver]
+axes = ["pan", "tilt"]
+[channel]
+model = "physical"
+[estimator]
+kind = "belief"
+[link]
+mode = "MODE"
+"""
+
+
+@pytest.mark.parametrize("mode", ["duplex", "one_way"])
+def test_a_steered_transmitters_ends_are_told_the_data_links_margin_not_the_beacons(
+        mode, tmp_path):
+    """A steered transmitter (fresh12's s06 link: 1 W 10 deg LEDs, bare PIN, 10 m): the ends
+    point on beacons (``link.pointing = "beacon"``), and each end's tracker is told the
+    design check's aligned margin of the data link (+1.51 dB at the start distance), in
+    duplex and one way (the transmitter's end has no data detector there: the downlink it
+    aims), not the beacon's 0.5 W 20 deg light against the data receiver's sensitivity
+    (-7.31 dB, the channel the ends point on), which the trackers were told before."""
+    path = tmp_path / "steered.toml"
+    path.write_text(STEERED.replace("MODE", mode))
+    s = load(str(path))
+    assert s.topology.uses_beacons and s.topology.tx_steered
+    budget = check(s, motion=False)
+    assert budget.aligned.margin_db == pytest.approx(1.51, abs=0.01)
+    loop = Run(s).loop
+    for end in (loop.receiver, loop.transmitter):
+        told = end.pointing.context.link_margin_db
+        assert told == pytest.approx(budget.aligned.margin_db, abs=1e-9)
+        beacon = end.channel.link.aligned_margin_db(budget.distance_m, end.channel.attenuation)
+        assert beacon == pytest.approx(-7.31, abs=0.01)

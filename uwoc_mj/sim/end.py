@@ -45,7 +45,7 @@ from uwoc_mj.scenario import Scenario
 from uwoc_mj.shapes import DEG
 from uwoc_mj.sim import tick_native
 from uwoc_mj.sim.gimbal import Servo, compensates, send
-from uwoc_mj.sim.hardware import LightPath, channel_of
+from uwoc_mj.sim.hardware import LightPath, channel_of, link_of
 from uwoc_mj.sim.pointing import PointingConfig, build_pointing, start_distance_m
 from uwoc_mj.sim.servo_command import ServoCommand, send_first, send_second
 from uwoc_mj.sim.streams import Streams
@@ -63,15 +63,20 @@ class EndConfig:
     """One end's configuration: ``role`` ("receiver", "transmitter"); ``streams``, the prefix
     of its random streams' names; ``light``, what its pointing detector receives, and
     ``data_light`` its data detector's when that is other light (``sim/hardware.py``);
-    ``judges_link``: it writes the data link's columns; ``pointing``: its tracker and
-    controllers on its servos (None: a fixed end); ``compensates``: its command path
-    compensates the servo (``sim/gimbal.py``); ``in_view_sigmas``: how far above its noise
-    floor the emitter is in view; the control ``period_s`` and the channel's turbulence."""
+    ``margin_light``, the data beam's (``LightPath.of(s)``, whether or not this end has a
+    data detector: a simplex transmitter's aims the downlink), whose aligned margin its
+    tracker is told (``TrackerContext.link_margin_db``, the design check's budget, not the
+    beacon's it points on); ``judges_link``: it writes the data link's columns;
+    ``pointing``: its tracker and controllers on its servos (None: a fixed end);
+    ``compensates``: its command path compensates the servo (``sim/gimbal.py``);
+    ``in_view_sigmas``: how far above its noise floor the emitter is in view; the control
+    ``period_s`` and the channel's turbulence."""
 
     role: str
     streams: str
     light: LightPath
     data_light: LightPath | None
+    margin_light: LightPath
     judges_link: bool
     pointing: PointingConfig | None
     compensates: bool
@@ -107,7 +112,7 @@ class EndConfig:
             gimbal, partner_steered: bool) -> EndConfig:
         pointing = None if gimbal is None else PointingConfig.of(s, gimbal, partner_steered)
         return cls(role=role, streams=streams, light=light, data_light=data_light,
-                   judges_link=judges_link, pointing=pointing,
+                   margin_light=LightPath.of(s), judges_link=judges_link, pointing=pointing,
                    compensates=gimbal is not None and compensates(gimbal, s.estimator),
                    in_view_sigmas=s.metrics.in_view_sigmas, period_s=s.controller.period_s,
                    scintillation_index=s.channel.scintillation_index,
@@ -263,7 +268,8 @@ class End:
         self.rate_limit_deg_per_period = rate_limit * period_s / DEG
         # The tracker (estimator and its scan), one controller per axis, the search (pointing.py)
         self.pointing = build_pointing(p, self.channel, self.rate_limit_deg_per_period,
-                                       start_distance_m(self.channel, start_qpos, scratch))
+                                       start_distance_m(self.channel, start_qpos, scratch),
+                                       link_of(config.margin_light))
         self.tracker = self.pointing.tracker
         self._watch_hold()
         self.two_axes = "tilt" in p.axes

@@ -30,6 +30,7 @@ import numpy as np
 from uwoc_mj.config import Invalid
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.optics.channel import Channel
+from uwoc_mj.optics.link import Link
 from uwoc_mj.scenario import Gimbal, Scenario
 from uwoc_mj.sim.gimbal import encoder_count_rad
 from uwoc_mj.tracking.acquisition import SpiralSearch
@@ -254,13 +255,19 @@ def start_distance_m(channel: Channel, start_qpos: np.ndarray,
 
 
 def tracker_context(p: PointingConfig, channel: Channel, rate_limit_deg: float,
-                    distance_m: float | None = None) -> TrackerContext:
+                    distance_m: float | None = None,
+                    data_link: Link | None = None) -> TrackerContext:
     """What the tracker of ``p`` is built from besides its config; with ``distance_m`` (the
-    start distance, :func:`start_distance_m`) the link's aligned margin there
-    (``TrackerContext.link_margin_db``: the channel's link and water), else None."""
+    start distance, :func:`start_distance_m`) the data link's aligned margin there
+    (``TrackerContext.link_margin_db``: ``data_link``, the data beam into the data detector,
+    in the channel's water; None: the channel's own link, the data link where the ends point
+    on the beam itself), else None. Where the ends point on beacons the channel's link is
+    the beacon's, whose margin is not the one the data link has to spend (fresh12's s06: the
+    beacon's -7.31 dB where the design check says +1.51 dB)."""
     response, slope, *qpd = optics_responses(channel)
     margin = (None if distance_m is None
-              else channel.link.aligned_margin_db(distance_m, channel.attenuation))
+              else (data_link or channel.link).aligned_margin_db(distance_m,
+                                                                 channel.attenuation))
     return TrackerContext(
         n_axes=len(p.axes), period_s=p.period_s,
         rate_limit_deg=rate_limit_deg,
@@ -273,11 +280,12 @@ def tracker_context(p: PointingConfig, channel: Channel, rate_limit_deg: float,
 
 
 def build_pointing(p: PointingConfig, channel: Channel, rate_limit_deg: float,
-                   distance_m: float | None = None) -> Pointing:
+                   distance_m: float | None = None,
+                   data_link: Link | None = None) -> Pointing:
     """The tracker, one controller per axis and the search of ``p`` on ``channel``; the
-    tracker told the link's margin at ``distance_m`` (:func:`tracker_context`)."""
+    tracker told ``data_link``'s margin at ``distance_m`` (:func:`tracker_context`)."""
     e = p.estimator
-    context = tracker_context(p, channel, rate_limit_deg, distance_m)
+    context = tracker_context(p, channel, rate_limit_deg, distance_m, data_link)
     kind = TRACKERS.of(e)
     tracker = kind.from_config(e, context)
     try:
