@@ -21,7 +21,7 @@ from uwoc_mj.scenario import STILL_GIMBAL, from_dict
 from uwoc_mj.tracking import belief
 from uwoc_mj.tracking.belief import BeliefTracker
 from uwoc_mj.tracking.readings import Reading
-from uwoc_mj.tracking.supervisor import FIT, HELD_STILL, Supervisor
+from uwoc_mj.tracking.supervisor import CONTROL, FIT, HELD, HELD_STILL, Supervisor
 from uwoc_mj.tracking.trackers import make_tracker_controllers
 
 
@@ -119,13 +119,16 @@ def test_under_fading_the_far_point_keeps_three_posterior_stds_inside_the_stop()
 
 
 def test_the_margin_bounds_the_circle_and_floors_at_the_first_light_turn():
-    """Told the link's margin (``TrackerContext.link_margin_db``), the circle's far point
-    keeps the believed bearing within the angle whose cosine loss spends it: 0.3 dB at
-    acos(10^-0.03) = 21.05 deg, 0.1 dB at acos(10^-0.01) = 12.28 deg (by hand, to the table's
-    step); a margin the 30 deg stop never spends (1 dB: 0.62 dB there) leaves the in-view
-    radius; under the first-light turn's 0.066 dB at 10 deg, that turn's 10 deg, below which
-    the samples say nothing of pointing. Unknown (None) or none at all (the budget does not
-    close aligned, the data link down wherever the circle points): the in-view radius."""
+    """Told the link's margin (``TrackerContext.link_margin_db``): the angle whose cosine loss
+    spends it (:attr:`margin_deg`), 0.3 dB at acos(10^-0.03) = 21.05 deg (by hand, to the
+    table's step), the in-view radius where the 30 deg stop never spends it (1 dB: 0.62 dB
+    there), at least the first-light turn's 10 deg, below which the samples say nothing of
+    pointing; unknown (None) or none at all (the budget does not close aligned, the data
+    link down wherever the circle points): inf. Believed 2 deg off, std 6, the fading
+    measured and the turn well above it, moves made: the far point keeps the believed
+    bearing within the angle that spends the margin less the far point's 2 stds (0.5 dB:
+    acos(10^-0.05) - 12 = 14.97 deg), at least 10 deg (0.1 dB: 12.28 - 12), and the view's
+    30 - 12 = 18 deg where the stop never spends it (1 dB) or none is told."""
     def told(margin_db):
         return BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare,
                              scan_reach_deg=20.0, link_margin_db=margin_db)
@@ -136,11 +139,9 @@ def test_the_margin_bounds_the_circle_and_floors_at_the_first_light_turn():
             == min(told(None).in_view_deg, told(None).margin_deg) == told(None).in_view_deg)
     assert told(-0.57).margin_deg == told(0.0).margin_deg == told(None).margin_deg == math.inf
     assert told(0.05).margin_deg == pytest.approx(10.0, abs=1e-12)
-    # Believed 2 deg off, std 6, the fading measured and the turn well above it: the far
-    # point within min(30 - 2 x 6, 12.28) = 12.28 deg of the transmitter with 0.1 dB, psi
-    # 10.28; with 0.3 dB the view's 18 binds, psi 16.
-    small = math.degrees(math.acos(10.0 ** (-0.01)))
-    for margin_db, rho in ((0.1, small), (0.3, None)):
+    half = math.degrees(math.acos(10.0 ** (-0.05)))
+    assert half == pytest.approx(26.97, abs=0.01)
+    for margin_db, rho in ((0.1, 10.0), (0.5, half), (1.0, None), (None, None)):
         t = told(margin_db)
         t.start_from(1.0, [2.0], 1.0)
         t._d1_prior_weight = 0.0
@@ -148,12 +149,86 @@ def test_the_margin_bounds_the_circle_and_floors_at_the_first_light_turn():
         s = math.sqrt(t.var[0])
         assert s == pytest.approx(6.0, rel=0.01)
         e = t.G[0] - t.mean[0]
-        want = min(t.in_view_deg - 2.0 * s, t.margin_deg)
-        if rho is not None:
-            assert t.margin_deg == pytest.approx(rho, abs=0.02) and want == t.margin_deg
-        else:
-            assert want == t.in_view_deg - 2.0 * s < t.margin_deg
-        assert abs(e + t.scan_deg(0)[0]) == pytest.approx(want, abs=1e-6)
+        want = (t.in_view_deg - 2.0 * s if rho is None else rho - 2.0 * s if rho == half
+                else rho)
+        t.moved(True)
+        assert abs(e + t.scan_deg(0)[0]) == pytest.approx(want, abs=0.02)
+
+
+def test_the_present_margin_follows_the_level_and_a_refused_move_pulls_the_circle_in():
+    """The circle weighed against its cost (``BeliefTracker._spend_deg``): the margin now is
+    the one told plus 10 log10 of the receiver's level on the axis (V over the response at
+    the scan's offset, over two turns of lit samples) since the first such window: 0.7 dB
+    told, samples on a 20 deg circle at cos psi, then at 10^-0.02 of that: 0.5 dB, by hand
+    (the window sliding over both in between), and a dark sample starts the window again.
+    Where the angle that spends it is inside the in-view radius (acos 10^-0.05 = 26.97 deg)
+    the far point keeps the believed bearing within it less 2 stds (14.97 deg) while the
+    supervisor makes the moves, and within the first-light turn's 10 deg while it refuses
+    them (the samples then change nothing the gimbal does); a margin the stop never spends
+    (0.7 dB, 0.62 dB at 30 deg) or none at all (-0.1 dB: the data link down wherever the
+    circle points) leaves the view's bound, 30 - 2 x 6 = 18 deg, refused or not."""
+    t = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0,
+                      link_margin_db=0.7)
+    t.start_from(1.0, [2.0], 1.0)
+    t._d1_prior_weight = 0.0
+    t._d1 /= 10.0
+    s = math.sqrt(t.var[0])
+    view = t.in_view_deg - 2.0 * s
+    assert view == pytest.approx(18.0, abs=0.1)
+    e = t.G[0] - t.mean[0]
+
+    def far():
+        return abs(e + t.scan_deg(0)[0])
+
+    def read(level, n=belief.MARGIN_LEVEL_PERIODS):
+        for k in range(n):
+            psi = 20.0 * math.cos(2.0 * math.pi * k / 8)
+            t._take_margin(Reading(v_d=level * math.cos(math.radians(psi)),
+                                   psi_deg=(psi, 0.0)), True)
+    assert t.present_margin_db() == 0.7  # the margin told until a window is whole
+    read(1.0)
+    assert t.present_margin_db() == pytest.approx(0.7, abs=1e-4)  # the table's step
+    for refused in (False, True):
+        t.moved(not refused)
+        assert far() == pytest.approx(view, abs=1e-6)
+    read(10.0 ** (-0.02), belief.MARGIN_LEVEL_PERIODS - 1)
+    # the window slides: 15 of its 16 samples 0.2 dB down
+    assert t.present_margin_db() == pytest.approx(0.7 - 0.2 * 15 / 16, abs=1e-4)
+    t._take_margin(Reading(v_d=0.0), False)
+    read(10.0 ** (-0.02), belief.MARGIN_LEVEL_PERIODS - 1)  # after the dark, not yet whole
+    assert t.present_margin_db() == pytest.approx(0.7 - 0.2 * 15 / 16, abs=1e-4)
+    read(10.0 ** (-0.02), 1)
+    assert t.present_margin_db() == pytest.approx(0.5, abs=1e-4)
+    t.moved(True)
+    assert not t.move_refused
+    assert far() == pytest.approx(math.degrees(math.acos(10.0 ** (-0.05))) - 2.0 * s,
+                                  abs=0.02)
+    t.moved(False)
+    assert t.move_refused
+    assert far() == pytest.approx(10.0, abs=1e-9)
+    read(10.0 ** (-0.08))  # the margin now -0.1 dB: the link down wherever the circle points
+    assert t.present_margin_db() == pytest.approx(-0.1, abs=1e-4)
+    assert far() == pytest.approx(view, abs=1e-6)
+
+
+def test_the_supervisor_tells_the_belief_whether_it_made_the_move():
+    """``Supervisor.command`` tells the tracker (``moved``) after each controlled period:
+    refused (a gated hold, the period's state HELD) or made."""
+    seen = []
+    command = Supervisor.command
+
+    def commanded(self, tick, rate_now_deg):
+        u = command(self, tick, rate_now_deg)
+        if tick.drive == CONTROL and isinstance(self.tracker, BeliefTracker):
+            seen.append((self.tracker.move_refused, self.state == HELD))
+        return u
+    Supervisor.command = commanded
+    try:
+        uwoc_mj.simulate(FIRST_LIGHT)
+    finally:
+        Supervisor.command = command
+    assert seen and all(refused == held for refused, held in seen)
+    assert {held for _, held in seen} == {True, False}
 
 
 def test_a_link_whose_budget_does_not_close_keeps_a_still_transmitter_in_calm_water():

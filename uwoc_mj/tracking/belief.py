@@ -309,6 +309,12 @@ HOLD_TRAVEL_FOVS = 0.1
 HOLD_RELEASE_TURN_SNR = 2.0 * PULL_IN_TURN_SNR
 
 
+#: The data link's present margin (:meth:`BeliefTracker.present_margin_db`) is read from the
+#: mean log level of this many lit samples in a row (two turns of the circle: under a
+#: log-normal fading of variance s^2 the mean's std is s / 4).
+MARGIN_LEVEL_PERIODS = 2 * POINTS_PER_CIRCLE
+
+
 #: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
 #: belief.c's (``uwoc_belief_diffuse``: numpy's dot's bits, the call's overhead saved) on
 #: grids of up to this many points per axis: OpenBLAS computes a product of up to 64^3
@@ -607,6 +613,20 @@ class BeliefTracker(TrackerKind):
         # How far the circle's far point may put the believed bearing (_pulled_in): the
         # angle whose pointing loss spends the link's margin.
         self.margin_deg = self._margin_deg(table)
+        # The response's running minimum over the table's angles, negated (non-decreasing):
+        # the first angle where the response falls under a level, by one bisection
+        # (:meth:`_spent_at_deg`), the same comparison as :meth:`_margin_deg`'s.
+        self._falls = -np.minimum.accumulate(table.values)
+        self._theta = table.theta
+        #: The data link's margin read from the receiver's own level (:meth:`_take_margin`,
+        #: :meth:`present_margin_db`): the window of the last lit samples' log V less the
+        #: log response at the scan's offset, the first whole window's mean (the level at
+        #: the margin told), and the margin at the last whole window (dB). Kept where the
+        #: circle has no edge to ride and the margin is told (the only circle it bounds).
+        self.margin_level: float | None = None
+        self._present_db = self.link_margin_db
+        #: Whether the supervisor refused the controllers' last move (:meth:`moved`).
+        self.move_refused = False
         self._view_tables: dict = {}
         self._turn_signal = None  # (the amplitude it was taken at, turn_signal())
         self._view_out = np.zeros(2)
@@ -628,6 +648,9 @@ class BeliefTracker(TrackerKind):
         # in where the posterior puts the field stop within its reach (:meth:`scan_deg`);
         # without a circle (a quadrant detector) neither: the walk keeps GAIN_WALK's floor.
         self.rides_edge = self.scan and response(scan_reach_deg) <= EDGE_RESPONSE
+        self._margin_window: list[float] | None = (
+            [] if self.link_margin_db is not None and self.scan and not self.rides_edge
+            else None)
         self._gain_walk = (GAIN_WALK if self.rides_edge or not self.scan
                            else NO_EDGE_GAIN_WALK)
         # Where the circle has no edge to ride, a first-light fit reads the bearing from the
@@ -1023,8 +1046,8 @@ class BeliefTracker(TrackerKind):
         e0 = self.G[0] + self._g_next[0] - self.mean[0] - self.rates[0].omega
         e1 = (self.G[1] + self._g_next[1] - self.mean[1] - self.rates[1].omega if n == 2
               else 0.0)
-        rho = min(self.in_view_deg - self.far_side_sigmas(snr) * math.sqrt(max(self.var)),
-                  self.margin_deg)
+        spread = self.far_side_sigmas(snr) * math.sqrt(max(self.var))
+        rho = min(self.in_view_deg - spread, self._spend_deg(spread))
         if rho > 0.0 and (e0 + pan) ** 2 + (e1 + tilt) ** 2 <= rho * rho:
             return pan, tilt
         a2 = pan * pan + tilt * tilt
@@ -1145,6 +1168,83 @@ class BeliefTracker(TrackerKind):
         angle = float(table.theta[spent[0]]) if spent.size else math.inf
         return max(angle, FIT_RADIUS_FOVS * self.hf)
 
+    def moved(self, made: bool) -> None:
+        """The supervisor made the controllers' move (``made``) or refused it (a gated
+        hold: this tracker's gate, the light's or the fading's test): :attr:`move_refused`."""
+        self.move_refused = not made
+
+    def _take_margin(self, reading, lit: bool) -> None:
+        """This period's sample into the margin's window (:meth:`present_margin_db`): log V
+        less the log response at the scan's offset |psi| (the level the detector would read
+        on the gimbal's axis, whatever the circle spends), :data:`MARGIN_LEVEL_PERIODS` lit
+        samples in a row (a dark one empties it); at each whole window its mean against
+        the first whole window's (:attr:`margin_level`, the level at the margin told)."""
+        window = self._margin_window
+        if not lit:
+            window.clear()
+            return
+        psi = reading.psi_deg
+        off = abs(float(psi[0])) if self.n_axes == 1 else math.hypot(float(psi[0]),
+                                                                     float(psi[1]))
+        i = min(int(off * self._per_theta + 0.5), RESPONSE_TABLE_POINTS - 1)
+        window.append(math.log(float(reading.v_d)) - float(self._log_g[i]))
+        if len(window) > MARGIN_LEVEL_PERIODS:
+            del window[0]
+        if len(window) == MARGIN_LEVEL_PERIODS:
+            level = math.fsum(window) / MARGIN_LEVEL_PERIODS
+            if self.margin_level is None:
+                self.margin_level = level
+            self._present_db = self.link_margin_db + (10.0 / math.log(10.0)) * (
+                level - self.margin_level)
+
+    def present_margin_db(self) -> float | None:
+        """The data link's margin on the gimbal's axis now (dB, optical): the margin told at
+        the start (``link_margin_db``) plus the change of the receiver's own level, its
+        samples' log V less the log response at the scan's offset over the last
+        :data:`MARGIN_LEVEL_PERIODS` lit samples in a row, since the first such window
+        (:meth:`_take_margin`; V is proportional to the optical power on the detector): what
+        a walk's distance, the water or the axis's own pointing took since, read from the
+        light and not from the posterior (whose gain, where the samples say little of the
+        bearing, carries the bearing's error: fresh12's s06, the gain read 11 dB up while
+        the link fell 1 dB). The margin told until a window is whole, the last whole
+        window's through a loss of light; None where the margin was not told."""
+        return self._present_db
+
+    def _spent_at_deg(self, margin_db: float) -> float:
+        """The first angle of the response table whose pointing loss exceeds ``margin_db``
+        (the response under 10^(-margin / 10)), inf where none does."""
+        i = int(np.searchsorted(self._falls, -(10.0 ** (-margin_db / 10.0)), side="right"))
+        return float(self._theta[i]) if i < self._theta.size else math.inf
+
+    def _spend_deg(self, spread_deg: float) -> float:
+        """How far the circle's far point may put the believed bearing for the data link's
+        sake (:meth:`_pulled_in`'s M): the probe weighed against its cost on the data link,
+        ``spread_deg`` the posterior stds of the bearing the far point keeps (k s). The
+        circle's samples are worth their pointing loss only while they can change what the
+        gimbal does. With the margin told, against the present margin m on the gimbal's axis
+        (:meth:`present_margin_db`): where m is not positive the data link is down wherever
+        the circle points (inf, as :meth:`_margin_deg`); where the angle that spends m is
+        beyond the in-view radius R the circle costs the data link nothing the view does not
+        bound already (inf); else, while the supervisor refuses the moves the circle informs
+        (:attr:`move_refused`: the gimbal is a still gimbal whatever the samples say), the
+        first-light turn's radius (:data:`FIT_RADIUS_FOVS` half fields of view, the least
+        circle whose samples say something of pointing: fresh12's s06, the gate refusing
+        98 % of the moves, lost exactly the periods a 20 deg circle's 0.27 dB spent of a
+        0.11-0.13 dB margin, docs/trackers.md), and while moves are made the angle that
+        spends m less k s (the far point spends m wherever the transmitter is within k s of
+        the posterior's mean, as the view's bound R - k s keeps it in view), at least that
+        radius. Without a margin told, :attr:`margin_deg` (the aligned margin's angle)."""
+        margin = self._present_db
+        if margin is None:
+            return self.margin_deg
+        if not margin > 0.0:
+            return math.inf
+        angle = self._spent_at_deg(margin)
+        if angle >= self.in_view_deg:
+            return math.inf
+        floor = FIT_RADIUS_FOVS * self.hf
+        return floor if self.move_refused else max(angle - spread_deg, floor)
+
     def far_side_sigmas(self, turn_snr: float) -> float:
         """The posterior stds of the believed bearing the circle's far point keeps inside the
         stop (:meth:`_pulled_in`): :data:`FAR_SIDE_SIGMAS`, times :data:`FADING_STD_INFLATION`
@@ -1260,6 +1360,8 @@ class BeliefTracker(TrackerKind):
             self._residuals = []
         if self.may_hold_still:
             self._take_level(reading.v_d if lit else None)
+        if self._margin_window is not None:
+            self._take_margin(reading, lit)
         if self._native is None:  # (the compiled update takes the moments itself)
             mean, var = self.mean, self.var
             for a, f in enumerate(self.rates):
