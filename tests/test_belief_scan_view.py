@@ -151,7 +151,7 @@ def test_the_margin_bounds_the_circle_and_floors_at_the_first_light_turn():
         e = t.G[0] - t.mean[0]
         want = (t.in_view_deg - 2.0 * s if rho is None else rho - 2.0 * s if rho == half
                 else rho)
-        t.moved(True)
+        t.move_decided(True)
         assert abs(e + t.scan_deg(0)[0]) == pytest.approx(want, abs=0.02)
 
 
@@ -189,7 +189,7 @@ def test_the_present_margin_follows_the_level_and_a_refused_move_pulls_the_circl
     read(1.0)
     assert t.present_margin_db() == pytest.approx(0.7, abs=1e-4)  # the table's step
     for refused in (False, True):
-        t.moved(not refused)
+        t.move_decided(not refused)
         assert far() == pytest.approx(view, abs=1e-6)
     read(10.0 ** (-0.02), belief.MARGIN_LEVEL_PERIODS - 1)
     # the window slides: 15 of its 16 samples 0.2 dB down
@@ -199,11 +199,11 @@ def test_the_present_margin_follows_the_level_and_a_refused_move_pulls_the_circl
     assert t.present_margin_db() == pytest.approx(0.7 - 0.2 * 15 / 16, abs=1e-4)
     read(10.0 ** (-0.02), 1)
     assert t.present_margin_db() == pytest.approx(0.5, abs=1e-4)
-    t.moved(True)
+    t.move_decided(True)
     assert not t.move_refused
     assert far() == pytest.approx(math.degrees(math.acos(10.0 ** (-0.05))) - 2.0 * s,
                                   abs=0.02)
-    t.moved(False)
+    t.move_decided(False)
     assert t.move_refused
     assert far() == pytest.approx(10.0, abs=1e-9)
     read(10.0 ** (-0.08))  # the margin now -0.1 dB: the link down wherever the circle points
@@ -212,7 +212,7 @@ def test_the_present_margin_follows_the_level_and_a_refused_move_pulls_the_circl
 
 
 def test_the_supervisor_tells_the_belief_whether_it_made_the_move():
-    """``Supervisor.command`` tells the tracker (``moved``) after each controlled period:
+    """``Supervisor.command`` tells the tracker (``move_decided``) after each controlled period:
     refused (a gated hold, the period's state HELD) or made."""
     seen = []
     command = Supervisor.command

@@ -71,7 +71,9 @@ confidence (:meth:`BeliefTracker.scan_deg`). On a response with no edge within t
 reach (a bare photodiode's cosine: the circle at the 20 deg reach, its far side past a 30 deg
 field stop wherever the pointing error passes 10 deg) each point of the circle is pulled in
 towards the axis as far as keeps the detector within the in-view radius (within the angle
-whose pointing loss spends the link's margin, ``TrackerContext.link_margin_db``) less
+whose pointing loss spends the data link's present margin, ``TrackerContext.link_margin_db``
+moved by the receiver's own level since, and within the first-light turn's radius while the
+supervisor refuses the moves the circle informs: :meth:`BeliefTracker._spend_deg`) less
 :data:`FAR_SIDE_SIGMAS` posterior stds of the believed bearing, :data:`FADING_STD_INFLATION`
 times that where a turn says little against the fading (where the fading is measured
 and a turn can carry the bearing against it; else the circle is the first-light turn's,
@@ -619,13 +621,13 @@ class BeliefTracker(TrackerKind):
         self._falls = -np.minimum.accumulate(table.values)
         self._theta = table.theta
         #: The data link's margin read from the receiver's own level (:meth:`_take_margin`,
-        #: :meth:`present_margin_db`): the window of the last lit samples' log V less the
-        #: log response at the scan's offset, the first whole window's mean (the level at
-        #: the margin told), and the margin at the last whole window (dB). Kept where the
-        #: circle has no edge to ride and the margin is told (the only circle it bounds).
+        #: :meth:`present_margin_db`): the first whole window's mean log level (the level at
+        #: the margin told; the window, ``_margin_window``, is kept where the circle has no
+        #: edge to ride and the margin is told, the only circle it bounds), and the margin
+        #: at the last whole window (dB).
         self.margin_level: float | None = None
         self._present_db = self.link_margin_db
-        #: Whether the supervisor refused the controllers' last move (:meth:`moved`).
+        #: Whether the supervisor refused the controllers' last move (:meth:`move_decided`).
         self.move_refused = False
         self._view_tables: dict = {}
         self._turn_signal = None  # (the amplitude it was taken at, turn_signal())
@@ -1168,7 +1170,7 @@ class BeliefTracker(TrackerKind):
         angle = float(table.theta[spent[0]]) if spent.size else math.inf
         return max(angle, FIT_RADIUS_FOVS * self.hf)
 
-    def moved(self, made: bool) -> None:
+    def move_decided(self, made: bool) -> None:
         """The supervisor made the controllers' move (``made``) or refused it (a gated
         hold: this tracker's gate, the light's or the fading's test): :attr:`move_refused`."""
         self.move_refused = not made

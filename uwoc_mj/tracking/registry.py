@@ -98,7 +98,8 @@ class TrackerContract(Protocol):
                     "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
                     "scan_key", "holds_still", "fixed_fading", "first_light_scan_deg",
                     "kernel", "sure_in_view", "sure_periods", "refits_unexplained_light",
-                    "compiled_period", "left_still_axis", "fit_rate_span_fovs")
+                    "compiled_period", "left_still_axis", "fit_rate_span_fovs",
+                    "move_decided")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -182,6 +183,11 @@ class TrackerContract(Protocol):
     def believes_in_view(self) -> bool:
         """Whether the coasted posterior still puts the transmitter in view through a loss of
         light; the search waits while it does."""
+
+    def move_decided(self, made: bool) -> None:
+        """The supervisor made the controllers' move (``made``) or refused it (a gated hold:
+        ``supports_move``, the light's or the fading's test), told after each controlled
+        period: a probe is worth its cost only while it can change what the gimbal does."""
 
     #: Whether the posterior was sure of the transmitter in view at the move last asked
     #: about (``supports_move``).

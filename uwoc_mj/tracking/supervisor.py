@@ -615,9 +615,9 @@ class Supervisor:
         # A tracker that keeps a posterior says whether it supports the controllers' move
         # (``supports_move(u, rate_now)``); a move it does not support becomes a hold.
         self._supports_move = getattr(tracker, "supports_move", None)
-        # And is told whether the move was made or refused (``moved(made)``): its probe is
+        # And is told whether the move was made or refused (``move_decided(made)``): its probe is
         # worth its cost only while it can change what the gimbal does.
-        self._moved = getattr(tracker, "moved", None)
+        self._move_decided = getattr(tracker, "move_decided", None)
         # And whether it still believes the transmitter in view through a loss of light
         # (``believes_in_view()``): the search waits until it does not.
         self._believes_in_view = getattr(tracker, "believes_in_view", None)
@@ -935,8 +935,8 @@ class Supervisor:
                 return self._gated_hold(rate_now_deg)
             if self._fading is not None and not self._own_fading_allows(u, rate_now_deg):
                 return self._gated_hold(rate_now_deg)
-            if self._moved is not None:
-                self._moved(True)
+            if self._move_decided is not None:
+                self._move_decided(True)
             return u
         if drive == STEP:  # the controllers on the axes in range, the step on the others
             views = tick.views
@@ -1272,8 +1272,8 @@ class Supervisor:
         period counted in ``gated`` and its state :data:`HELD` (the trace's ``lock_state``)
         until :meth:`tick` takes up the state it was held in."""
         self.gated += 1
-        if self._moved is not None:
-            self._moved(False)
+        if self._move_decided is not None:
+            self._move_decided(False)
         self._held_from, self.state = self.state, HELD
         return self._hold(rate_now_deg)
 
