@@ -713,6 +713,7 @@ class BeliefTracker(TrackerKind):
         self.confidence = 0.0
         self.view_gain = 0.0
         self.sure_in_view = False
+        self.view_hold = 1.0
         self._x = None
 
     def _lay_grid(self, centre, half_span) -> None:
@@ -1302,10 +1303,12 @@ class BeliefTracker(TrackerKind):
         if fractions is None:
             self.view_gain = 0.0
             self.sure_in_view = True
+            self.view_hold = 1.0
             return not self.held_still
         u_move, u_hold = fractions
         self.view_gain = u_move - u_hold
         self.sure_in_view = u_hold >= SURE_IN_VIEW
+        self.view_hold = u_hold
         return not self.held_still and self._decide(u_move, u_hold)
 
     def _gate_positions(self, u_deg, rate_now_deg, flat_r2: float):

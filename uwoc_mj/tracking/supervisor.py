@@ -102,6 +102,14 @@ LOCK_STATES = {TRACK: "tracking", COAST: "coasting", SEARCH: "searching", FIT: "
 #: The fastest the search pattern follows the last bearing rate, in half fields of view per
 #: control period.
 SEARCH_DRIFT_FOVS = 0.1
+#: A tracker that says how much of the view its posterior expects to keep either way
+#: (``view_hold``, U_hold, and ``view_gain``, U_move - U_hold, of the move it was last asked
+#: about, ``supports_move``) is contradicted by the light where a lit sample comes while the
+#: posterior expects less than CONTRADICTED_VIEW of its scan in view whether the gimbal moves
+#: or holds: the transmitter is where the detector is, the posterior says it is not. After
+#: ``lost_periods`` such lit periods in a row the posterior is taken as diverged (a
+#: first-light fit, :meth:`Supervisor._contradicted_by_light`).
+CONTRADICTED_VIEW = 0.5
 #: Periods without signal that the controllers keep following the tracker's prediction (a
 #: short blockage of a moving target); after them the gimbal holds until the search starts.
 COAST_FOLLOW_PERIODS = 5
@@ -693,6 +701,9 @@ class Supervisor:
         self.divergences = 0
         self.gated = 0
         self.contradicted = 0
+        # Lit periods in a row at which the posterior expected the transmitter out of view
+        # either way (:data:`CONTRADICTED_VIEW`).
+        self._unexplained_lit = 0
         # First-light fits refused as unexplained (:meth:`_finish_fit`), and whether the turn
         # under way follows one (its first sample then taken on the in-view turn too).
         self.refits = 0
@@ -923,6 +934,8 @@ class Supervisor:
                      for (command, floats), view in zip(self._controls, views, strict=True)]
             if self._supports_move is not None:
                 supported = self._supports_move(u, rate_now_deg)
+                if self._since_lit == 0 and self._contradicted_by_light():
+                    return self._hold(rate_now_deg)
                 if self._since_lit == 0 and self._sure_periods is not None and \
                         self.tracker.sure_in_view:  # the gimbal's angles and the views
                     self._sure_at, self._sure_since = (list(self._gimbal_now), views), 0
@@ -1072,6 +1085,28 @@ class Supervisor:
         return signal
 
     # ---- transitions --------------------------------------------------------------------
+    def _contradicted_by_light(self) -> bool:
+        """After a lit period's ``supports_move``: whether the posterior has now been
+        contradicted by the light for ``lost_periods`` lit periods in a row (it expected less
+        than :data:`CONTRADICTED_VIEW` of its scan in view, moving or held, each time): then
+        it has diverged, and a first-light fit starts (the gimbal held for it). A posterior
+        carried off by a wrong rate, whose confidence has fallen to 0, hands the controllers
+        no error, so :meth:`_diverged` never sees it; the gate then holds the gimbal while
+        the transmitter is still in view, and the samples that would correct the posterior
+        are past every node it keeps (zoo seed 2032's 91, docs/zoo.md)."""
+        hold = getattr(self.tracker, "view_hold", None)
+        if hold is None:
+            return False
+        gain = float(self.tracker.view_gain)
+        if max(hold, hold + gain) >= CONTRADICTED_VIEW:
+            self._unexplained_lit = 0
+            return False
+        self._unexplained_lit += 1
+        if self._unexplained_lit < self.lost_periods:
+            return False
+        self._lose(divergence=True)
+        return True
+
     def _lose(self, divergence: bool) -> None:
         if self.acquired:
             self.losses += 1
@@ -1147,6 +1182,7 @@ class Supervisor:
 
     def _start_fit(self) -> None:
         self.state, self._samples, self._slew = FIT, [], []
+        self._unexplained_lit = 0
         self._refitting = False
         self.parked = False
         self._sure_since = math.inf  # a bearing from before the fit is not held on
