@@ -1384,6 +1384,15 @@ class BeliefTracker(TrackerKind):
         self._sure_solved = ((b2, q, r2), hi)
         return hi
 
+    def coasted_bearing(self) -> tuple[list[float], list[float], list[float]]:
+        """Where the coasted posterior puts the transmitter: per axis the offset of its mean
+        from the gimbal's axis (deg, b - G: the turn that points at it), the rate filters'
+        bearing rate and its std (deg a period): a search after a loss of a moving
+        transmitter starts there (``supervisor.py``)."""
+        return ([self.mean[a] - self.G[a] for a in range(self.n_axes)],
+                [f.omega for f in self.rates],
+                [math.sqrt(max(f.var_omega, 0.0)) for f in self.rates])
+
     def search_radius_deg(self) -> float:
         """How far from the gimbal's axis a search after a loss looks (deg): the in-view
         radius beyond the coasted posterior's mean offset plus :data:`SEARCH_SIGMAS` of its

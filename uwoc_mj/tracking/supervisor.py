@@ -144,6 +144,12 @@ MOVING_FIT_STEP_FOVS = 0.025
 #: on rates of 0.09-0.1 taken, and the shipped quadrant link on a 0.3 m, 5 s sway
 #: (tests/test_quadrant_recovery.py) from 1.0 to 0.965 on one of 0.100.
 MOVING_FIT_MIN_FOVS = 0.125
+#: A posterior's bearing rate at which light lost is taken as lost with the bearing (a
+#: sway carrying the transmitter off) rather than by the beam: at least MOVING_LOSS_FOVS
+#: half fields of view a period on some axis and MOVING_LOSS_SIGMAS of its own std
+#: (:meth:`Supervisor._moving_loss`).
+MOVING_LOSS_FOVS = MOVING_FIT_MIN_FOVS
+MOVING_LOSS_SIGMAS = 2.0
 #: The moving fit's first stage tries the rates in steps of this many MOVING_FIT_STEP_FOVS
 #: (0.1 half fields of view per period), its second the fine steps around the best of them
 #: (:func:`fit_moving_light`): on two axes 81 rate pairs and those the first stage leaves
@@ -637,6 +643,12 @@ class Supervisor:
         # (``search_radius_deg()``): a search after a loss covers that far, then the gimbal
         # returns to the last confident bearing and holds (is parked) until light returns.
         self._search_radius = getattr(tracker, "search_radius_deg", None)
+        # And where its coasted posterior puts the transmitter, with its rate and the
+        # rate's std (``coasted_bearing()``): light lost while the posterior reads a fast
+        # rate (:data:`MOVING_LOSS_FOVS`, :data:`MOVING_LOSS_SIGMAS`) went with the
+        # bearing, not the beam: no hold on the last sure bearing, and the search starts
+        # where the posterior has carried the transmitter, moving at its rate.
+        self._coasted = getattr(tracker, "coasted_bearing", None)
         # And the fading's variance of log V's change over a lag (``level_variance(lag)``):
         # then each move is checked against the light the last turn of the scan measured
         # (``light_evidence.py``): never against it, and without it only where the
@@ -737,6 +749,7 @@ class Supervisor:
                           else None)
         self.acquired = not self.fit_at_start
         self._last_seen = None
+        self._lit_rate = None  # (rate, its std) per axis at the last lit sample (_moving_loss)
         self._slew: list[np.ndarray] = []
         self._recentred = 0
         # TRACK and COAST periods since the last one with signal (this one's 0): one lit
@@ -856,6 +869,8 @@ class Supervisor:
                 self._dark = 0
                 self.state = TRACK
                 self._last_seen = (tuple(gimbal_deg[: self.n_axes]), x)
+                if self._coasted is not None:  # the rate and its std at the last lit sample
+                    self._lit_rate = self._coasted()[1:]
                 if self.linear_range is not None and self.linear_range.observe(reading.qpd,
                                                                                views):
                     self._bad = 0  # the differences' sign says where the light is
@@ -881,7 +896,8 @@ class Supervisor:
             if (left or self._dark >= self.search_after) and not (
                     self._believes_in_view is not None and self._believes_in_view()):
                 if self._sure_periods is not None and \
-                        self._sure_since - self._since_lit <= self._sure_periods():
+                        self._sure_since - self._since_lit <= self._sure_periods() and \
+                        self._moving_loss() is None:
                     self._hold_where_sure(gimbal_deg)
                     return Tick(x, SLEW if self._slew else HOLD)
                 self._lose(divergence=False)
@@ -1143,7 +1159,12 @@ class Supervisor:
         bearing rate, at most :data:`SEARCH_DRIFT_FOVS` half fields of view per period (a
         diverged estimate's rate is not to be followed far)."""
         centre, drift = [0.0] * self.n_axes, [0.0] * self.n_axes
-        if self._last_seen is not None:
+        moving = self._moving_loss() if self._last_seen is not None else None
+        if moving is not None:
+            centre, rate = moving
+            cap = self._fit_rate * self.half_fov
+            drift = [max(-cap, min(cap, r)) for r in rate]
+        elif self._last_seen is not None:
             seen_at, x = self._last_seen
             exits = self.linear_range
             for a in range(self.n_axes):
@@ -1165,6 +1186,24 @@ class Supervisor:
         if self._search_radius is not None and self.acquired:
             self._search_end = self.search.periods_to_cover(float(self._search_radius()))
             self._home = [gimbal_deg[a] + centre[a] for a in range(self.n_axes)]
+
+    def _moving_loss(self) -> tuple[list[float], list[float]] | None:
+        """(the coasted posterior's offset from the axis, its rate; per axis, deg and deg a
+        period) where the tracker says them (``coasted_bearing``), its first-light fit
+        tries moving transmitters (``fit_rate_span_fovs``) and the rate at the last lit
+        sample was fast on some axis (:data:`MOVING_LOSS_FOVS`, and
+        :data:`MOVING_LOSS_SIGMAS` of its std then: the coast's walk widens it since; the
+        rate the dark samples among lit ones make, taken too, lost zoo seed 2032's 19 and
+        2027's 85: 0.59 -> 0.18 and 0.72 -> 0.03 in view); else None."""
+        if self._coasted is None or self._fit_rate <= 0.0 or self._lit_rate is None:
+            return None
+        fast = MOVING_LOSS_FOVS * self.half_fov
+        lit_rate, lit_std = self._lit_rate
+        if any(abs(r) >= fast and abs(r) >= MOVING_LOSS_SIGMAS * s
+               for r, s in zip(lit_rate, lit_std, strict=True)):
+            offset, rate, _ = self._coasted()
+            return offset, rate
+        return None
 
     def _park(self, gimbal_deg) -> None:
         """The bounded search has covered what the posterior allows without light: turn back
