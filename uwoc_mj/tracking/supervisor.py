@@ -1109,9 +1109,13 @@ class Supervisor:
         carried off by a wrong rate, whose confidence has fallen to 0, hands the controllers
         no error, so :meth:`_diverged` never sees it; the gate then holds the gimbal while
         the transmitter is still in view, and the samples that would correct the posterior
-        are past every node it keeps (zoo seed 2032's 91, docs/zoo.md)."""
+        are past every node it keeps (zoo seed 2032's 91, docs/zoo.md). Only where the
+        first-light fit reads moving transmitters (``fit_rate_span_fovs``: a lens or a
+        quadrant detector, whose light is the field of view's): a bare photodiode's cosine
+        gives light well past the in-view radius, and under turbulence the rule took zoo
+        seed 2026's 168 from 1.000 to 0.997 in view, below the still gimbal's 1.000."""
         hold = getattr(self.tracker, "view_hold", None)
-        if hold is None:
+        if hold is None or self._fit_rate <= 0.0:
             return False
         gain = float(self.tracker.view_gain)
         if max(hold, hold + gain) >= CONTRADICTED_VIEW:
