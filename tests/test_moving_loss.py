@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from test_supervisor import _Follow, _StuckTracker
 
 from uwoc_mj.tracking.readings import Reading
 from uwoc_mj.tracking.supervisor import COAST, FIT, MOVING_LOSS_FOVS, SEARCH, TRACK, Supervisor
@@ -20,35 +21,20 @@ def _lens(theta):
     return float(np.clip((HALF_FOV + 0.3 - theta) / 0.6, 0.0, 1.0))
 
 
-class _Posterior:
+class _Posterior(_StuckTracker):
     """A one-axis tracker with a posterior's answers set by the test: the estimate's error
-    (x = [x1, phi, phidot, omega]), U_hold and U_move - U_hold of the gate
+    (x = [x1, phi, phidot, omega], 0), U_hold and U_move - U_hold of the gate
     (``view_hold``, ``view_gain``), the coasted bearing and rate with its std
     (``coasted_bearing``), whether it was sure of the view (``sure_in_view``), and a
     first-light fit that tries moving transmitters where ``fit_rate`` > 0."""
 
     def __init__(self, fit_rate=0.4):
-        self.x = np.array([10.0, 0.0, 0.0, 0.0])
+        super().__init__(0.0)
         self.fit_rate_span_fovs = fit_rate
         self.view_hold, self.view_gain = 1.0, 0.0
         self.sure_in_view = False
         self.coasted = ([0.0], [0.0], [1.0])
         self.in_view = True
-
-    def step(self, reading, u_prev):
-        return self.x.copy()
-
-    def coast(self, u_prev, rate=None):
-        return self.x.copy()
-
-    def axis_view(self, x, axis=0):
-        return x
-
-    def scan_deg(self, k):
-        return 0.0, 0.0
-
-    def reset(self):
-        pass
 
     def start_from(self, x1, phi_deg, phi_std_deg, **rate):
         self.x = np.array([x1, phi_deg[0], 0.0, 0.0])
@@ -64,14 +50,6 @@ class _Posterior:
 
     def coasted_bearing(self):
         return self.coasted
-
-
-class _Follow:
-    def command(self, view):
-        return -float(view[1])
-
-    def reset(self):
-        pass
 
 
 class _Search:
