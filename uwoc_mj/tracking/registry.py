@@ -98,7 +98,8 @@ class TrackerContract(Protocol):
                     "view_gain", "widen", "turn_snr", "searches_at_top_speed", "reads_cliff",
                     "scan_key", "holds_still", "fixed_fading", "first_light_scan_deg",
                     "kernel", "sure_in_view", "sure_periods", "refits_unexplained_light",
-                    "compiled_period", "left_still_axis", "fit_rate_span_fovs")
+                    "compiled_period", "left_still_axis", "fit_rate_span_fovs", "view_hold",
+                    "coasted_bearing")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -206,6 +207,17 @@ class TrackerContract(Protocol):
     view_margin: ClassVar[float]
     #: What the last :meth:`supports_move` found the move gains of the view over a hold.
     view_gain: float
+    #: And the view a hold keeps there (U_hold, 0-1): with ``fit_rate_span_fovs``, lit
+    #: samples while the posterior expects less than ``supervisor.CONTRADICTED_VIEW`` in
+    #: view moving or held (``lost_periods`` in a row) take the posterior as diverged.
+    view_hold: float
+
+    def coasted_bearing(self) -> tuple[list[float], list[float], list[float]]:
+        """Per axis the coasted posterior's offset of the transmitter from the gimbal's axis
+        (deg), its bearing rate and the rate's std (deg a period): with
+        ``fit_rate_span_fovs``, light lost while the rate at the last lit sample was fast
+        (``supervisor.MOVING_LOSS_FOVS``) is searched for from that offset, drifting at that
+        rate, not held on the last sure bearing."""
 
     def widen(self) -> None:
         """The samples contradict the posterior (they measured the light against a move it
