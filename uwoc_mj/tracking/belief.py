@@ -762,6 +762,7 @@ class BeliefTracker(TrackerKind):
         self.confidence = 0.0
         self.view_gain = 0.0
         self.sure_in_view = False
+        self.view_hold = 1.0
         self._x = None
 
     def _lay_grid(self, centre, half_span) -> None:
@@ -1442,10 +1443,12 @@ class BeliefTracker(TrackerKind):
         if fractions is None:
             self.view_gain = 0.0
             self.sure_in_view = True
+            self.view_hold = 1.0
             return not (self.held_still or self.settling)
         u_move, u_hold = fractions
         self.view_gain = u_move - u_hold
         self.sure_in_view = u_hold >= SURE_IN_VIEW
+        self.view_hold = u_hold
         return not (self.held_still or self.settling) and self._decide(u_move, u_hold)
 
     def _gate_positions(self, u_deg, rate_now_deg, flat_r2: float):
@@ -1520,6 +1523,15 @@ class BeliefTracker(TrackerKind):
                 lo, hi = (mid, hi) if spread2(mid) < r2 else (lo, mid)
         self._sure_solved = ((b2, q, r2), hi)
         return hi
+
+    def coasted_bearing(self) -> tuple[list[float], list[float], list[float]]:
+        """Where the coasted posterior puts the transmitter: per axis the offset of its mean
+        from the gimbal's axis (deg, b - G: the turn that points at it), the rate filters'
+        bearing rate and its std (deg a period): a search after a loss of a moving
+        transmitter starts there (``supervisor.py``)."""
+        return ([self.mean[a] - self.G[a] for a in range(self.n_axes)],
+                [f.omega for f in self.rates],
+                [math.sqrt(max(f.var_omega, 0.0)) for f in self.rates])
 
     def search_radius_deg(self) -> float:
         """How far from the gimbal's axis a search after a loss looks (deg): the in-view

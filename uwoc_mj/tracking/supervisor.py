@@ -102,6 +102,14 @@ LOCK_STATES = {TRACK: "tracking", COAST: "coasting", SEARCH: "searching", FIT: "
 #: The fastest the search pattern follows the last bearing rate, in half fields of view per
 #: control period.
 SEARCH_DRIFT_FOVS = 0.1
+#: A tracker that says how much of the view its posterior expects to keep either way
+#: (``view_hold``, U_hold, and ``view_gain``, U_move - U_hold, of the move it was last asked
+#: about, ``supports_move``) is contradicted by the light where a lit sample comes while the
+#: posterior expects less than CONTRADICTED_VIEW of its scan in view whether the gimbal moves
+#: or holds: the transmitter is where the detector is, the posterior says it is not. After
+#: ``lost_periods`` such lit periods in a row the posterior is taken as diverged (a
+#: first-light fit, :meth:`Supervisor._contradicted_by_light`).
+CONTRADICTED_VIEW = 0.5
 #: Periods without signal that the controllers keep following the tracker's prediction (a
 #: short blockage of a moving target); after them the gimbal holds until the search starts.
 COAST_FOLLOW_PERIODS = 5
@@ -136,6 +144,12 @@ MOVING_FIT_STEP_FOVS = 0.025
 #: on rates of 0.09-0.1 taken, and the shipped quadrant link on a 0.3 m, 5 s sway
 #: (tests/test_quadrant_recovery.py) from 1.0 to 0.965 on one of 0.100.
 MOVING_FIT_MIN_FOVS = 0.125
+#: A posterior's bearing rate at which light lost is taken as lost with the bearing (a
+#: sway carrying the transmitter off) rather than by the beam: at least MOVING_LOSS_FOVS
+#: half fields of view a period on some axis and MOVING_LOSS_SIGMAS of its own std
+#: (:meth:`Supervisor._moving_loss`).
+MOVING_LOSS_FOVS = MOVING_FIT_MIN_FOVS
+MOVING_LOSS_SIGMAS = 2.0
 #: The moving fit's first stage tries the rates in steps of this many MOVING_FIT_STEP_FOVS
 #: (0.1 half fields of view per period), its second the fine steps around the best of them
 #: (:func:`fit_moving_light`): on two axes 81 rate pairs and those the first stage leaves
@@ -698,6 +712,12 @@ class Supervisor:
         # (``search_radius_deg()``): a search after a loss covers that far, then the gimbal
         # returns to the last confident bearing and holds (is parked) until light returns.
         self._search_radius = getattr(tracker, "search_radius_deg", None)
+        # And where its coasted posterior puts the transmitter, with its rate and the
+        # rate's std (``coasted_bearing()``): light lost while the posterior reads a fast
+        # rate (:data:`MOVING_LOSS_FOVS`, :data:`MOVING_LOSS_SIGMAS`) went with the
+        # bearing, not the beam: no hold on the last sure bearing, and the search starts
+        # where the posterior has carried the transmitter, moving at its rate.
+        self._coasted = getattr(tracker, "coasted_bearing", None)
         # And the fading's variance of log V's change over a lag (``level_variance(lag)``):
         # then each move is checked against the light the last turn of the scan measured
         # (``light_evidence.py``): never against it, and without it only where the
@@ -762,6 +782,9 @@ class Supervisor:
         self.divergences = 0
         self.gated = 0
         self.contradicted = 0
+        # Lit periods in a row at which the posterior expected the transmitter out of view
+        # either way (:data:`CONTRADICTED_VIEW`).
+        self._unexplained_lit = 0
         # First-light fits refused as unexplained (:meth:`_finish_fit`), and whether the turn
         # under way follows one (its first sample then taken on the in-view turn too).
         self.refits = 0
@@ -795,6 +818,7 @@ class Supervisor:
                           else None)
         self.acquired = not self.fit_at_start
         self._last_seen = None
+        self._lit_rate = None  # (rate, its std) per axis at the last lit sample (_moving_loss)
         self._slew: list[np.ndarray] = []
         self._recentred = 0
         # TRACK and COAST periods since the last one with signal (this one's 0): one lit
@@ -914,6 +938,8 @@ class Supervisor:
                 self._dark = 0
                 self.state = TRACK
                 self._last_seen = (tuple(gimbal_deg[: self.n_axes]), x)
+                if self._coasted is not None:  # the rate and its std at the last lit sample
+                    self._lit_rate = self._coasted()[1:]
                 if self.linear_range is not None and self.linear_range.observe(reading.qpd,
                                                                                views):
                     self._bad = 0  # the differences' sign says where the light is
@@ -939,7 +965,8 @@ class Supervisor:
             if (left or self._dark >= self.search_after) and not (
                     self._believes_in_view is not None and self._believes_in_view()):
                 if self._sure_periods is not None and \
-                        self._sure_since - self._since_lit <= self._sure_periods():
+                        self._sure_since - self._since_lit <= self._sure_periods() and \
+                        self._moving_loss() is None:
                     self._hold_where_sure(gimbal_deg)
                     return Tick(x, SLEW if self._slew else HOLD)
                 self._lose(divergence=False)
@@ -992,6 +1019,10 @@ class Supervisor:
                      for (command, floats), view in zip(self._controls, views, strict=True)]
             if self._supports_move is not None:
                 supported = self._supports_move(u, rate_now_deg)
+                if self._since_lit == 0 and self._contradicted_by_light():
+                    if self._move_decided is not None:  # refused: the posterior is not held
+                        self._move_decided(False)
+                    return self._hold(rate_now_deg)
                 if self._since_lit == 0 and self._sure_periods is not None and \
                         self.tracker.sure_in_view:  # the gimbal's angles and the views
                     self._sure_at, self._sure_since = (list(self._gimbal_now), views), 0
@@ -1143,6 +1174,32 @@ class Supervisor:
         return signal
 
     # ---- transitions --------------------------------------------------------------------
+    def _contradicted_by_light(self) -> bool:
+        """After a lit period's ``supports_move``: whether the posterior has now been
+        contradicted by the light for ``lost_periods`` lit periods in a row (it expected less
+        than :data:`CONTRADICTED_VIEW` of its scan in view, moving or held, each time): then
+        it has diverged, and a first-light fit starts (the gimbal held for it). A posterior
+        carried off by a wrong rate, whose confidence has fallen to 0, hands the controllers
+        no error, so :meth:`_diverged` never sees it; the gate then holds the gimbal while
+        the transmitter is still in view, and the samples that would correct the posterior
+        are past every node it keeps (zoo seed 2032's 91, docs/zoo.md). Only where the
+        first-light fit reads moving transmitters (``fit_rate_span_fovs``: a lens or a
+        quadrant detector, whose light is the field of view's): a bare photodiode's cosine
+        gives light well past the in-view radius, and under turbulence the rule took zoo
+        seed 2026's 168 from 1.000 to 0.997 in view, below the still gimbal's 1.000."""
+        hold = getattr(self.tracker, "view_hold", None)
+        if hold is None or self._fit_rate <= 0.0:
+            return False
+        gain = float(self.tracker.view_gain)
+        if max(hold, hold + gain) >= CONTRADICTED_VIEW:
+            self._unexplained_lit = 0
+            return False
+        self._unexplained_lit += 1
+        if self._unexplained_lit < self.lost_periods:
+            return False
+        self._lose(divergence=True)
+        return True
+
     def _lose(self, divergence: bool) -> None:
         if self.acquired:
             self.losses += 1
@@ -1179,7 +1236,12 @@ class Supervisor:
         bearing rate, at most :data:`SEARCH_DRIFT_FOVS` half fields of view per period (a
         diverged estimate's rate is not to be followed far)."""
         centre, drift = [0.0] * self.n_axes, [0.0] * self.n_axes
-        if self._last_seen is not None:
+        moving = self._moving_loss() if self._last_seen is not None else None
+        if moving is not None:
+            centre, rate = moving
+            cap = self._fit_rate * self.half_fov
+            drift = [max(-cap, min(cap, r)) for r in rate]
+        elif self._last_seen is not None:
             seen_at, x = self._last_seen
             exits = self.linear_range
             for a in range(self.n_axes):
@@ -1202,6 +1264,24 @@ class Supervisor:
             self._search_end = self.search.periods_to_cover(float(self._search_radius()))
             self._home = [gimbal_deg[a] + centre[a] for a in range(self.n_axes)]
 
+    def _moving_loss(self) -> tuple[list[float], list[float]] | None:
+        """(the coasted posterior's offset from the axis, its rate; per axis, deg and deg a
+        period) where the tracker says them (``coasted_bearing``), its first-light fit
+        tries moving transmitters (``fit_rate_span_fovs``) and the rate at the last lit
+        sample was fast on some axis (:data:`MOVING_LOSS_FOVS`, and
+        :data:`MOVING_LOSS_SIGMAS` of its std then: the coast's walk widens it since; the
+        rate the dark samples among lit ones make, taken too, lost zoo seed 2032's 19 and
+        2027's 85: 0.59 -> 0.18 and 0.72 -> 0.03 in view); else None."""
+        if self._coasted is None or self._fit_rate <= 0.0 or self._lit_rate is None:
+            return None
+        fast = MOVING_LOSS_FOVS * self.half_fov
+        lit_rate, lit_std = self._lit_rate
+        if any(abs(r) >= fast and abs(r) >= MOVING_LOSS_SIGMAS * s
+               for r, s in zip(lit_rate, lit_std, strict=True)):
+            offset, rate, _ = self._coasted()
+            return offset, rate
+        return None
+
     def _park(self, gimbal_deg) -> None:
         """The bounded search has covered what the posterior allows without light: turn back
         to the last confident bearing (the search's centre: where the gimbal was at the last
@@ -1218,6 +1298,7 @@ class Supervisor:
 
     def _start_fit(self) -> None:
         self.state, self._samples, self._slew = FIT, [], []
+        self._unexplained_lit = 0
         self._refitting = False
         self.parked = False
         self._sure_since = math.inf  # a bearing from before the fit is not held on
