@@ -126,9 +126,9 @@ def test_a_tick_writes_its_row_in_three_puts_and_the_attitudes():
 
     loop.receiver._put = counting(loop.receiver._put)
     loop._put = counting(loop._put)
-    steer = loop.receiver._steer_out  # the compiled steer puts the pointing columns itself
-    if steer is not None:
-        loop.receiver._steer_out = lambda *a: puts.append(len(a[18])) or steer(*a)
+    steer = loop.receiver._native_steer  # the compiled steer puts the pointing columns itself
+    if steer is not None:  # (bound to send's first six arguments by begin())
+        loop.receiver._native_steer = lambda *a: puts.append(len(a[18])) or steer(*a)
     trace = loop.run(max_ticks=3)
     assert trace.rows == 3 and len(puts) == 9
     assert puts[:3] == [len(loop.receiver._row_index), len(loop.receiver._pointing_index),

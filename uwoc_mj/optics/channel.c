@@ -17,12 +17,29 @@
   in the same order: numpy's einsum over three components sums them as (0 + 2) + 1):
   uwoc_aperture_rays writes the seven rays' starts, unit directions and lengths, and
   uwoc_aperture_unblocked counts the rays clear of geoms that no bubble blocks.
+
+  The measurement after the geometry (Channel.measure's arithmetic for the paper's chain,
+  chains.PaperChain, on the paper's LED, beams.LambertianBeam: their pattern,
+  effective_pattern, read and noise_variance written out in their order): uwoc_channel_measure
+  takes the bound constants c (UWOC_MEASURE_CONSTANTS, channel.py's _measure_constants) and
+  the period's inputs in (distance, cos theta, cos off-axis, fraction, clear, fading, unit
+  noise) and writes (v_d, signal, x1, theta, off-axis, power, loss, fading) into out. Returns
+  0, or 1 where Python would raise (a zero divisor, exp's overflow, the square root of a
+  negative variance): the caller then runs the reference, which raises.
+
+  The data link's columns of a row (sim/end.py's link_values(*link_state(link, meas,
+  in_view)) with optics/link.py's Link.judge without pointing jitter written out):
+  uwoc_link_columns takes the link's constants c (UWOC_LINK_CONSTANTS, Link._columns_bound)
+  and the period's power on the detector, line of sight, in view and clipped, and writes
+  (link_up, link_state, rate_bps, ber, ber_met_fraction) into out; 1 where Python would
+  raise (a zero divisor, the square root of a negative SNR).
 */
+#include <float.h>
 #include <math.h>
 #include <Python.h>
 #include "../py_math.h"
 
-#define UWOC_CHANNEL_LAYOUT 2
+#define UWOC_CHANNEL_LAYOUT 3
 
 int uwoc_channel_layout(void) { return UWOC_CHANNEL_LAYOUT; }
 
@@ -184,4 +201,145 @@ int uwoc_aperture_unblocked(const double* starts, const double* dirs, const doub
   }
   for (int i = 0; i < 7; i++) count -= (blocked >> i) & 1;
   return count;
+}
+
+
+/* Python's float ** (Objects/floatobject.c, float_pow) for a finite, non-zero exponent and
+   a base that is not negative: a nan base returned as it is (its sign kept, where the C
+   library's pow may return another nan), a base of 1 as 1, else the C library's pow, the
+   exponent read through a volatile so that the call stays a call (py_square: a compiler
+   folds pow(x, 2.0) into x * x, another last bit for about 1 x in 1000). */
+static double py_pow(double base, double exponent) {
+  if (isnan(base)) return base;
+  if (base == 1.0) return 1.0;
+  volatile double e = exponent;
+  return pow(base, e);
+}
+
+/* -x as Python's unary minus computes it, before what it multiplies or divides: through a
+   volatile, so that the compiler does not move the sign onto the product (-(a b) for (-a) b:
+   the same for every number, another nan's sign for a nan operand). */
+static double negated(double x) {
+  volatile double v = -x;
+  return v;
+}
+
+/* The paper LED's cos^m (beams.LambertianBeam.pattern). */
+static double lambertian_pattern(double order, double cos_theta) {
+  return cos_theta <= 0.0 ? 0.0 : py_pow(cos_theta, order);
+}
+
+/* Where Python's float ** raises for a positive base (float_pow's errno): an overflow, or a
+   result below the normal range that is not zero (ERANGE kept). */
+static int pow_raises(double result) {
+  return isinf(result) || (result != 0.0 && fabs(result) < DBL_MIN);
+}
+
+int uwoc_channel_measure(const double* c, const double* in, double* out) {
+  const double order = c[0], attenuation = c[1], gain = c[2], radius = c[3];
+  const double fraction_per_unit = c[4], watts_per_unit = c[5], rho_aligned = c[6];
+  const double noise_std = c[7], detector = c[8], volts_per_watt = c[9];
+  const double shot = c[10], bandwidth = c[11], background = c[12], dark = c[13];
+  const double thermal = c[14], volts_per_amp = c[15], point = c[16], cap_ratio = c[17];
+  const double cap_db = c[18];
+  const double dist = in[0], cos_theta = in[1], cos_off = in[2], fraction = in[3];
+  const double clear = in[4], unit_noise = in[6];
+  double fading = in[5];
+  /* LambertianBeam.effective_pattern */
+  if (dist == 0.0) return 1;
+  const double t = radius / dist;
+  if (t < 0.0) return 1; /* not met: a distance and a radius are not negative */
+  const double t2 = py_pow(t, 2.0);
+  const double k = 0.5 * (order + 1.0);
+  const double kt2 = k * t2;
+  if (kt2 == 0.0) return 1;
+  const double grown = negated(k) * log1p(t2);
+  const double shrunk = expm1(grown);
+  if (isinf(shrunk) && isfinite(grown)) return 1; /* math.expm1's OverflowError */
+  const double share = negated(shrunk) / kt2;
+  const double base = lambertian_pattern(order, cos_theta);
+  if (isfinite(cos_theta) && pow_raises(base)) return 1;
+  const double collected = base * share;
+  const double pattern = point != 0.0 ? lambertian_pattern(order, cos_theta) : collected;
+  const double exponent = negated(attenuation) * dist;
+  const double path = exp(exponent);
+  if (isinf(path) && isfinite(exponent)) return 1; /* math.exp's OverflowError */
+  const double d2 = dist * dist;
+  if (d2 == 0.0) return 1;
+  const double unit = collected * path / d2;
+  const double x1 = gain * pattern * path / d2;
+  if (fading > 1.0) {
+    double most = INFINITY;
+    if (collected > 0.0) {
+      const double denominator = collected * fraction_per_unit;
+      if (denominator == 0.0) return 1;
+      most = d2 / denominator;
+    }
+    if (fading > most) fading = most;
+  }
+  const double signal = x1 * fraction * clear * fading;
+  const double power = watts_per_unit * unit * fraction * clear * fading;
+  if (rho_aligned == 0.0) return 1;
+  const double ratio = fraction / rho_aligned;
+  const double loss = ratio > cap_ratio ? -10.0 * log10(ratio) : cap_db;
+  /* PaperChain.read and noise_variance */
+  double std = noise_std;
+  if (detector != 0.0) {
+    if (volts_per_watt == 0.0) return 1;
+    const double p = (0.0 > signal ? 0.0 : signal) / volts_per_watt;
+    const double var_i = shot * p * bandwidth + background + dark + thermal;
+    const double variance = var_i * volts_per_amp * volts_per_amp;
+    if (variance < 0.0) return 1; /* math.sqrt's ValueError */
+    std = sqrt(variance);
+  }
+  out[0] = signal + std * unit_noise;
+  out[1] = signal;
+  out[2] = x1;
+  const double ct = cos_theta < 1.0 ? cos_theta : 1.0;
+  const double co = cos_off < 1.0 ? cos_off : 1.0;
+  out[3] = acos(ct > -1.0 ? ct : -1.0);
+  out[4] = acos(co > -1.0 ? co : -1.0);
+  out[5] = power;
+  out[6] = loss;
+  out[7] = fading;
+  return 0;
+}
+
+int uwoc_link_columns(const double* c, double power, int los, int in_view, int saturated,
+                      double* out) {
+  const double amps_per_watt = c[0], var0 = c[1], var_per_watt = c[2], required = c[3];
+  const double bit_rate = c[4], cap = c[5], rate_fits = c[6];
+  if (!los) { /* DARK: Verdict(0.0, 0.5, 0.0, False, 0.0) */
+    out[0] = 0.0;
+    out[1] = 1.0;
+    out[2] = c[9];
+    out[3] = c[7];
+    out[4] = c[8];
+    return 0;
+  }
+  const double current = amps_per_watt * power;
+  const double noise = var0 + var_per_watt * power;
+  if (noise == 0.0 || required == 0.0) return 1;
+  const double snr = current * current / noise;
+  const double eighth = snr * 0.125;
+  if (eighth < 0.0) return 1; /* math.sqrt's ValueError */
+  const double ber = 0.5 * erfc(sqrt(eighth));
+  const int meets = snr >= required && rate_fits != 0.0;
+  const double rate = bit_rate * snr / required;
+  double state = 0.0;
+  if (!in_view) {
+    state = 2.0;
+  } else if (saturated) {
+    state = 4.0;
+  } else if (rate_fits == 0.0) {
+    state = 5.0;
+  } else if (!meets) {
+    state = 3.0;
+  }
+  out[0] = state == 0.0 ? 1.0 : 0.0;
+  out[1] = state;
+  out[2] = state == 2.0 || state == 4.0 ? 0.0 : rate < cap ? rate : cap;
+  out[3] = ber;
+  out[4] = meets ? 1.0 : 0.0;
+  return 0;
 }

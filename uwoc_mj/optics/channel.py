@@ -44,6 +44,7 @@ the mean of the applied factor is below 1 (the light the draw would have added i
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple, Protocol
 
@@ -51,8 +52,9 @@ import mujoco
 import numpy as np
 
 from uwoc_mj.optics import channel_native
+from uwoc_mj.optics.beams import LambertianBeam
 from uwoc_mj.optics.bubbles import segment_hits_spheres, segments_hit_spheres
-from uwoc_mj.optics.chains import SignalChain
+from uwoc_mj.optics.chains import PaperChain, SignalChain
 from uwoc_mj.optics.link import Link
 from uwoc_mj.optics.receivers import Response
 
@@ -111,6 +113,23 @@ _RAY_BITS = tuple(1 << i for i in range(7))
 #: of view); beyond this the link is out whatever the power budget.
 POINTING_LOSS_CAP_DB = 60.0
 _CAP_RATIO = 10.0 ** (-POINTING_LOSS_CAP_DB / 10.0)
+
+
+#: What the compiled measurement (channel.c's ``uwoc_channel_measure``) does in these methods'
+#: place, as their classes define them when the module was imported: the paper's LED's
+#: pattern and the paper chain's read (a replaced one, on the class or the object, keeps the
+#: Python's measurement: :func:`_own_methods`).
+_LAMBERTIAN_METHODS = {name: getattr(LambertianBeam, name)
+                       for name in ("pattern", "effective_pattern")}
+_PAPER_METHODS = {name: getattr(PaperChain, name) for name in ("read", "noise_variance")}
+
+
+def _own_methods(obj, methods: dict) -> bool:
+    """Whether ``obj``'s ``methods`` (names to functions) are its class's and those
+    functions still (``tracking/supervisor.py``'s ``as_defined``, which optics may not
+    import)."""
+    own, cls = vars(obj), type(obj)
+    return all(getattr(cls, name, None) is f and name not in own for name, f in methods.items())
 
 
 class ChannelIds(Protocol):
@@ -189,6 +208,32 @@ class Channel:
                                      casts=radius <= 0)
         if sight is not None:
             self._sight, self._rays_clear = sight
+        #: :meth:`measure`'s arithmetic after the geometry in one call (channel.c) for the
+        #: paper's chain on the paper's LED as their classes define them, or None.
+        self._measure_native = self._bind_measure()
+
+    def _bind_measure(self):
+        """``measure(distance, cos theta, cos off-axis, pan, tilt, fraction, clear, fading,
+        unit noise)`` -> the :class:`Measurement` :meth:`measure` computes from them (None
+        where Python would raise), bound to this channel's constants, read once: the beam's
+        order and this channel's path and gains; the chain's noise and, with the detector's
+        noise model, its terms; or None where it does not stand in: not built, a quadrant
+        detector, a beam or chain of another kind, or with a method of theirs replaced."""
+        found = channel_native.module()
+        beam, chain = self.beam, self.chain
+        if (getattr(found, "measure", None) is None or self.quadrant
+                or type(beam) is not LambertianBeam or type(chain) is not PaperChain
+                or not _own_methods(beam, _LAMBERTIAN_METHODS)
+                or not _own_methods(chain, _PAPER_METHODS)):
+            return None
+        constants = (
+            beam.order, self.attenuation, self.gain, self._collect_radius,
+            self._fraction_per_unit, self._watts_per_unit, self.rho_aligned, chain.noise_std_v,
+            float(chain.detector_noise), chain.volts_per_watt, chain._shot_a2_per_w_hz,
+            chain._bandwidth_hz, chain._background_a2, chain._dark_a2, chain._thermal_a2,
+            chain._volts_per_amp, float(self._point), _CAP_RATIO, POINTING_LOSS_CAP_DB,
+            float(chain.saturated), chain.gain_v_a)
+        return functools.partial(found.measure, found.measure_bind(Measurement, constants))
 
     def _clear(self, start: np.ndarray, direction: np.ndarray, distance_m: float) -> bool:
         """True when nothing but the LED's lens is hit from ``start`` along ``direction``:
@@ -372,6 +417,12 @@ class Channel:
         the same optics, another light), read once for both."""
         dist, cos_theta, cos_off, pan, tilt, resp, clear = (
             self.geometry() if geometry is None else geometry)
+        compiled = self._measure_native  # what follows in one call (_bind_measure)
+        if compiled is not None:
+            got = compiled(dist, cos_theta, cos_off, pan, tilt, resp.fraction, clear, fading,
+                           unit_noise)
+            if got is not None:
+                return got
         # Beam and path (no receiver yet): x1 is the aligned, unfaded signal. The power on the
         # detector is always what the aperture collects (never more than arrives); the paper's
         # lumped gain is per unit of the point pattern (eq. 4).

@@ -32,6 +32,16 @@
   rays_clear(handle, starts, dirs, lengths): the bit mask (bit i: ray i) of the seven
   aperture rays (7 x 3 starts and unit directions, 7 lengths) that mj_ray finds clear of
   geoms but the LED's lens short of their length, as Channel._aperture_clear's loop does.
+  measure_bind(measurement, constants): a handle on one channel's measurement (channel.py's
+  _measure_constants, UWOC_MEASURE_CONSTANTS floats; measurement: the Measurement class, a
+  tuple subclass). measure(handle, distance, cos theta, cos off-axis, pan, tilt, fraction,
+  clear, fading, unit noise): Channel.measure's arithmetic after the geometry for the
+  paper's chain on the paper's LED (channel.c's uwoc_channel_measure) as a Measurement, or
+  None where Python would raise (the reference then runs, and raises).
+  link_columns(handle, power, los, in_view, saturated): sim/end.py's
+  link_values(*link_state(...)) for a link without pointing jitter (channel.c's
+  uwoc_link_columns), a handle from measure_bind(None, UWOC_LINK_CONSTANTS floats:
+  Link._columns_bound), or None where Python would raise.
   mujoco_version: mjVERSION_HEADER of the headers compiled against (mj_ray's signature;
   channel_native.py uses sight only with that MuJoCo).
 */
@@ -49,6 +59,9 @@ int uwoc_channel_geometry(const double* lp, const double* pp, const double* lm,
                           double* out, double* bl);
 void uwoc_channel_angles(const double* bl, double hypot_b, double hypot_l, double* out);
 int uwoc_chain_quadrants(const double* p, double* out);
+int uwoc_channel_measure(const double* c, const double* in, double* out);
+int uwoc_link_columns(const double* c, double power, int los, int in_view, int saturated,
+                      double* out);
 void uwoc_aperture_rays(const double* pp, const double* pm, const double* lp,
                         const double* ray, double dist, const double* ring, double* starts,
                         double* dirs, double* lengths);
@@ -388,7 +401,137 @@ static PyObject* rays_clear(PyObject* self, PyObject* const* args, Py_ssize_t na
   return PyLong_FromLong(clear);
 }
 
+#define UWOC_MEASURE_CONSTANTS 21
+#define UWOC_LINK_CONSTANTS 10
+#define MEASURE_CAPSULE "uwoc_mj.optics._channel.measure"
+
+typedef struct {
+  double c[UWOC_MEASURE_CONSTANTS]; /* channel.c's 19, then saturated and gain_v_a; or the
+                                       link's UWOC_LINK_CONSTANTS */
+  Py_ssize_t n;                     /* how many */
+  PyTypeObject* type;               /* Measurement (a reference held), or NULL: a link's */
+} Measure;
+
+static void measure_free(PyObject* capsule) {
+  Measure* s = PyCapsule_GetPointer(capsule, MEASURE_CAPSULE);
+  if (s == NULL) return;
+  Py_XDECREF(s->type);
+  PyMem_Free(s);
+}
+
+static PyObject* measure_bind(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  const int link = nargs == 2 && args[0] == Py_None;
+  if (nargs != 2 || !(link || (PyType_Check(args[0]) &&
+                               PyType_IsSubtype((PyTypeObject*)args[0], &PyTuple_Type))) ||
+      !PyTuple_Check(args[1]) ||
+      PyTuple_GET_SIZE(args[1]) != (link ? UWOC_LINK_CONSTANTS : UWOC_MEASURE_CONSTANTS)) {
+    PyErr_Format(PyExc_TypeError, "_channel.measure_bind: expected a tuple subclass and %d "
+                 "constants, or None and %d", UWOC_MEASURE_CONSTANTS, UWOC_LINK_CONSTANTS);
+    return NULL;
+  }
+  Measure* s = PyMem_Calloc(1, sizeof(Measure));
+  if (s == NULL) return PyErr_NoMemory();
+  s->n = PyTuple_GET_SIZE(args[1]);
+  for (Py_ssize_t i = 0; i < s->n; i++) {
+    s->c[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(args[1], i));
+    if (s->c[i] == -1.0 && PyErr_Occurred()) {
+      PyMem_Free(s);
+      return NULL;
+    }
+  }
+  s->type = link ? NULL : (PyTypeObject*)Py_NewRef(args[0]);
+  PyObject* capsule = PyCapsule_New(s, MEASURE_CAPSULE, measure_free);
+  if (capsule == NULL) {
+    Py_XDECREF(s->type);
+    PyMem_Free(s);
+  }
+  return capsule;
+}
+
+static PyObject* measure(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 10) {
+    PyErr_Format(PyExc_TypeError, "_channel.measure: expected 10 arguments, got %zd", nargs);
+    return NULL;
+  }
+  Measure* s = PyCapsule_GetPointer(args[0], MEASURE_CAPSULE);
+  if (s == NULL) return NULL;
+  if (s->type == NULL) {
+    PyErr_SetString(PyExc_TypeError, "_channel.measure: a link's handle");
+    return NULL;
+  }
+  double x[9]; /* distance, cos theta, cos off, pan, tilt, fraction, clear, fading, noise */
+  for (int i = 0; i < 9; i++) {
+    PyObject* v = args[1 + i];
+    x[i] = PyFloat_CheckExact(v) ? PyFloat_AS_DOUBLE(v) : PyFloat_AsDouble(v);
+    if (x[i] == -1.0 && PyErr_Occurred()) return NULL;
+  }
+  const double in[7] = {x[0], x[1], x[2], x[5], x[6], x[7], x[8]};
+  double out[8];
+  if (uwoc_channel_measure(s->c, in, out)) Py_RETURN_NONE;
+  /* v_d, signal, x1, distance, theta, pan, tilt, off-axis, los, clear, power, loss,
+     qpd_pan, qpd_tilt, saturated, gain_v_a, fading (Measurement's fields in order) */
+  const double fields[17] = {out[0], out[1], out[2], x[0], out[3], x[3], x[4], out[4], 0.0,
+                             x[6], out[5], out[6], NAN, NAN, 0.0, s->c[20], out[7]};
+  PyObject* result = s->type->tp_alloc(s->type, 17);
+  if (result == NULL) return NULL;
+  /* the fields Python passes through as they came: the distance, pan, tilt and clear */
+  PyObject* passed[17] = {NULL};
+  passed[3] = args[1];
+  passed[5] = args[4];
+  passed[6] = args[5];
+  passed[9] = args[7];
+  for (int i = 0; i < 17; i++) {
+    PyObject* item;
+    if (i == 8) {
+      item = PyBool_FromLong(x[6] > 0.0);
+    } else if (i == 14) {
+      item = PyBool_FromLong(s->c[19] != 0.0);
+    } else if (passed[i] != NULL) {
+      item = Py_NewRef(passed[i]);
+    } else {
+      item = PyFloat_FromDouble(fields[i]);
+    }
+    if (item == NULL) {
+      Py_DECREF(result);
+      return NULL;
+    }
+    PyTuple_SET_ITEM(result, i, item);
+  }
+  return result;
+}
+
+static PyObject* link_columns(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 5) {
+    PyErr_Format(PyExc_TypeError, "_channel.link_columns: expected 5 arguments, got %zd",
+                 nargs);
+    return NULL;
+  }
+  Measure* s = PyCapsule_GetPointer(args[0], MEASURE_CAPSULE);
+  if (s == NULL) return NULL;
+  if (s->type != NULL) {
+    PyErr_SetString(PyExc_TypeError, "_channel.link_columns: a measurement's handle");
+    return NULL;
+  }
+  const double power = PyFloat_CheckExact(args[1]) ? PyFloat_AS_DOUBLE(args[1])
+                                                   : PyFloat_AsDouble(args[1]);
+  if (power == -1.0 && PyErr_Occurred()) return NULL;
+  int flag[3];
+  for (int i = 0; i < 3; i++) {
+    flag[i] = PyObject_IsTrue(args[2 + i]);
+    if (flag[i] < 0) return NULL;
+  }
+  double out[5];
+  if (uwoc_link_columns(s->c, power, flag[0], flag[1], flag[2], out)) Py_RETURN_NONE;
+  return Py_BuildValue("(ddddd)", out[0], out[1], out[2], out[3], out[4]);
+}
+
 static PyMethodDef methods[] = {
+    {"link_columns", (PyCFunction)(void (*)(void))link_columns, METH_FASTCALL,
+     "The data link's columns of a row, without pointing jitter (channel.c)."},
+    {"measure_bind", (PyCFunction)(void (*)(void))measure_bind, METH_FASTCALL,
+     "A handle on one channel's measurement after the geometry (channel.c)."},
+    {"measure", (PyCFunction)(void (*)(void))measure, METH_FASTCALL,
+     "Channel.measure's arithmetic for the paper's chain on the paper's LED (channel.c)."},
     {"rays_clear", (PyCFunction)(void (*)(void))rays_clear, METH_FASTCALL,
      "The bit mask of the aperture's seven rays clear of geoms (MuJoCo's mj_ray)."},
     {"sight_bind", (PyCFunction)(void (*)(void))sight_bind, METH_FASTCALL,

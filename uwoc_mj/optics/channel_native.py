@@ -1,7 +1,9 @@
 """The channel's compiled arithmetic (``channel.c``, ``channel_module.c``), built with the
 package into ``uwoc_mj.optics._channel``: the geometry of ``Channel.geometry``
-(``channel.py``), the physical chain's four quadrant samples (``chains.py``) and the
-aperture's seven rays and their test against the bubbles (``Channel._aperture_clear``), each
+(``channel.py``), the physical chain's four quadrant samples (``chains.py``), the
+aperture's seven rays and their test against the bubbles (``Channel._aperture_clear``) and
+the measurement after the geometry for the paper's chain on the paper's LED
+(``Channel.measure``, ``Channel._bind_measure``), each
 the Python reference's numbers bit for bit (tests/test_channel_native.py,
 tests/test_bubbles_native.py). Without the build they are computed in Python.
 
@@ -27,7 +29,7 @@ from uwoc_mj.resources import optional_extension
 #: The extension module built from channel.c.
 MODULE = "uwoc_mj.optics._channel"
 #: channel.c's argument layout (its ``layout``).
-LAYOUT = 2
+LAYOUT = 3
 #: libmujoco's file names in the mujoco package (Linux, macOS, Windows).
 _LIBRARIES = ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll")
 

@@ -30,6 +30,7 @@ omega = x3 (deg/period) * (pi/180) / period_s.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -38,8 +39,9 @@ from types import SimpleNamespace
 import mujoco
 import numpy as np
 
+from uwoc_mj.optics import channel_native
 from uwoc_mj.optics.channel import Channel, ChannelIds, Measurement
-from uwoc_mj.optics.link import DARK, Verdict
+from uwoc_mj.optics.link import DARK, Link, Verdict
 from uwoc_mj.optics.turbulence import lognormal_fading
 from uwoc_mj.scenario import Scenario
 from uwoc_mj.shapes import DEG
@@ -53,7 +55,7 @@ from uwoc_mj.sim.tick_native import put_function
 from uwoc_mj.sim.trace import COL, COLUMN, measurement_index, pointing_index, pointing_values
 from uwoc_mj.sim.transceiver import GimbalIds, gimbal_ids, uplink_ids
 from uwoc_mj.tracking.readings import Reading
-from uwoc_mj.tracking.supervisor import HELD, HELD_STILL
+from uwoc_mj.tracking.supervisor import HELD, HELD_STILL, as_defined
 
 __all__ = ["End", "EndConfig", "eq6_rates", "in_view_of", "link_state"]
 
@@ -184,6 +186,27 @@ def link_values(state: int, verdict: Verdict) -> tuple[float, ...]:
             verdict.met_fraction)
 
 
+#: What :func:`link_columns_of`'s compiled call does in its place, as the class defines it.
+_JUDGE_METHODS = {"judge": Link.judge}
+
+
+def link_columns_of(link: Link) -> Callable[[float, bool, bool, bool], tuple | None] | None:
+    """``columns(power_w, los, in_view, saturated)`` -> ``link_values(*link_state(link, meas,
+    in_view))`` for a measurement with that power on the detector, line of sight and clip
+    (None where Python would raise: then ask them), in one call (``optics/channel.c``'s
+    ``uwoc_link_columns``: ``Link.judge``'s operations without pointing jitter, the same
+    numbers); None where it does not stand in: not built, a link with pointing jitter, of
+    another class, or with its ``judge`` replaced (:func:`as_defined`)."""
+    found = channel_native.module()
+    if (getattr(found, "link_columns", None) is None or type(link) is not Link
+            or link.jitter_rad != 0.0 or not as_defined(link, _JUDGE_METHODS)):
+        return None
+    constants = (link._amps_per_watt, link._var0, link._var_per_watt, link.required_snr,
+                 link.bit_rate_bps, link.max_bit_rate_bps, float(link.rate_fits),
+                 DARK.ber, DARK.met_fraction, DARK.rate_bps)
+    return functools.partial(found.link_columns, found.measure_bind(None, constants))
+
+
 def in_view_of(channel: Channel, meas: Measurement, sigmas: float) -> bool:
     """The detector sees the emitter above its own noise floor (the end can tell this)."""
     return meas.los and meas.signal_v >= sigmas * channel.chain.noise_floor_v()
@@ -226,6 +249,8 @@ class End:
         self.data_channel = (channel_of(model, data, optics, config.data_light)
                              if config.data_light is not None else None)
         self.link = (self.data_channel or self.channel).link
+        #: The data link's columns of a row in one call (:func:`link_columns_of`), or None.
+        self._link_columns = link_columns_of(self.link)
         #: The data detector meets the geometry as the pointing one does: read once for both.
         self._same_view = (self.data_channel is not None
                            and self.data_channel.sees_as(self.channel))
@@ -274,6 +299,7 @@ class End:
         self.detector_noise = (self.channel.chain.signal_dependent_noise
                                or getattr(p.estimator, "r_diag", ()) is None)
         self._to_rad_s = DEG / period_s
+        self._quadrant = self.channel.quadrant
         self._act_rate = tuple(axis[:2] for axis in g.velocity_loop)  # both loop actuators
         self._rate_dof = (g.pan_dof, g.tilt_dof)
         self._act_scan = (g.act_scan_pan, g.act_scan_tilt)
@@ -289,8 +315,9 @@ class End:
         #: The tick after the supervisor in one call (send, the command stage's first Goal
         #: Velocities, the row's pointing columns: sim/tick_native.py) where the stage is
         #: compiled, else None.
-        self._steer_out = (None if native is None or self.servo_command._native is None
-                           else native.steer)
+        self._native_steer = (None if native is None or self.servo_command._native is None
+                              else native.steer)
+        self._steer_out = None  # bound to the run's buffers in begin()
         self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
                                 + (angle_columns or ()))
 
@@ -388,8 +415,12 @@ class End:
         self._send_args = (hold(self._ctrl), servo.gap_rad, servo.half_gap_rad,
                            servo.period_s, servo.backlash, self._send_ids)
         self._qpos_held, self._qvel_held = hold(self._qpos, False), hold(self._qvel, False)
-        self._block_held = (None if self._steer_out is None else
+        self._block_held = (None if self._native_steer is None else
                             hold(self.servo_command._block))
+        # The compiled steer with send's arguments that hold for the run bound first (a call
+        # without a star: no argument tuple built), or None.
+        self._steer_out = (None if self._native_steer is None else
+                           functools.partial(self._native_steer, *self._send_args))
         pan, tilt = self.encoder_rad()
         self._encoder_deg = (pan / DEG, tilt / DEG)
         self.servo_command.begin((pan, tilt))
@@ -440,11 +471,13 @@ class End:
         in_view = meas.los and meas.signal_v >= view_v
         if self.data_channel is None:  # the measurement, in view and the link: one put
             values = meas + (float(in_view),)
-            if self.config.judges_link:  # link_values written out (no frame)
-                state, verdict = link_state(self.link, meas, in_view)
+            if self.config.judges_link:  # the link's columns compiled where they may be
+                columns = self._link_columns
+                got = None if columns is None else columns(
+                    meas.received_power_w, meas.los, in_view, meas.saturated)
                 self._put(row, self._row_index, values + (
-                    float(state == 0), float(state), verdict.rate_bps, verdict.ber,
-                    verdict.met_fraction))
+                    got if got is not None else link_values(*link_state(self.link, meas,
+                                                                        in_view))))
             else:
                 self._put(row, self._view_index, values)
         else:  # the beam, beside the beacon it points on
@@ -465,23 +498,22 @@ class End:
 
     def _steer(self, k: int, row, meas: Measurement, view_v: float, timer
                ) -> None:
-        qpos, ctrl, qvel = self._qpos, self._ctrl, self._qvel
-        two = self.two_axes
-        psi_deg = [qpos.item(self._scan_qpos[0]) / DEG]
+        qpos, two = self._qpos, self.two_axes
+        scan_pan, scan_tilt = self._scan_qpos
+        psi_deg = [qpos.item(scan_pan) / DEG]
         if two:
-            psi_deg.append(qpos.item(self._scan_qpos[1]) / DEG)
+            psi_deg.append(qpos.item(scan_tilt) / DEG)
         # Eq. 6: the rate over [k, k+1] is the last one plus u_{k-1}, saturated like the motor
         # and, for a servo that takes whole velocity units, rounded to one; the filter is told
         # the u that was applied (the change of the rate sent).
-        servo, to_rad_s = self.servo, self._to_rad_s
-        got = (None if self._eq6 is None else
-               self._eq6(self._rate_deg, self._u_prev, *self._eq6_args))
+        eq6, to_rad_s = self._eq6, self._to_rad_s
+        got = None if eq6 is None else eq6(self._rate_deg, self._u_prev, *self._eq6_args)
         rate_cmd, applied = got if got is not None else eq6_rates(
-            servo, self._rate_deg, self._u_prev, self.rate_limit_deg_per_period, to_rad_s)
+            self.servo, self._rate_deg, self._u_prev, self.rate_limit_deg_per_period, to_rad_s)
         # The tracker takes samples above the in-view level (or estimator.min_signal_v), and
         # none that clipped.
-        threshold = view_v if self.min_signal_v is None else self.min_signal_v
-        updated = meas.v_d >= threshold and not meas.saturated
+        v_d, saturated, min_signal_v = meas.v_d, meas.saturated, self.min_signal_v
+        updated = v_d >= (view_v if min_signal_v is None else min_signal_v) and not saturated
         if timer is not None:
             timer.start("estimator")
         # The supervisor (tracking/supervisor.py) steps or coasts the tracker, and says what
@@ -493,28 +525,43 @@ class End:
             x1_of = getattr(tracker, "x1_hat", None)
             x1_hat = x1_of() if x1_of is not None else tracker.x[0]
             extra = noise_variance(0.0 if 0.0 > x1_hat else x1_hat)
-        reading = self._reading(meas, psi_deg, extra)
+        # What the tracker is told (a Reading): the sample, the scan, the gimbal's rate over
+        # the period that just ended from its encoders (deg/period; this tick's angles kept
+        # for the next and for the servo).
+        qpd = None
+        if self._quadrant and math.isfinite(meas.qpd_pan):
+            qpd = (meas.qpd_pan, meas.qpd_tilt)
+        encoder, (pan_q, tilt_q) = self._encoder, self._gimbal_qpos
+        self._encoder_now_rad = pan, tilt = (  # encoder_rad, compiled, without its frame
+            self.encoder_rad() if encoder is None else
+            encoder(self._qpos_held, pan_q, tilt_q, self.servo.count_rad))
+        pan_deg, tilt_deg = pan / DEG, tilt / DEG
+        last_pan, last_tilt = self._encoder_deg
+        self._encoder_deg = now = (pan_deg, tilt_deg)
+        # Reading's fields in order (tuple.__new__: no Python frame for NamedTuple's __new__).
+        reading = _new(Reading, (v_d, (psi_deg[0], psi_deg[1] if two else 0.0),
+                                 (pan_deg - last_pan, tilt_deg - last_tilt), qpd, extra, False))
         supervisor = self.pointing.supervisor
-        variance = noise_variance(0.0 if 0.0 > meas.v_d else meas.v_d)
+        variance = noise_variance(0.0 if 0.0 > v_d else v_d)
         # The tracker's steady period and the controllers' command in one call where it is
         # compiled (Supervisor.compiled_period; None from it: not this period's path).
-        compiled = supervisor.compiled_period
-        if compiled is not None and self.action is None and (got := compiled(
-                supervisor, reading, updated, applied, self._encoder_deg, variance,
-                meas.saturated, self._rate_deg, k + 1, supervisor.period_plan)) is not None:
+        compiled, action = supervisor.compiled_period, self.action
+        if compiled is not None and action is None and (got := compiled(
+                supervisor, reading, updated, applied, now, variance, saturated,
+                self._rate_deg, k + 1, supervisor.period_plan)) is not None:
             decided, u, scan = got
             searching = False  # in TRACK or, after a divergence, FIT
         else:
-            decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg,
-                                      self._encoder_deg, variance, meas.saturated)
+            decided = supervisor.tick(reading, updated, applied, reading.gimbal_rate_deg, now,
+                                      variance, saturated)
             u = scan = None
             searching = supervisor.searching
         x_hat = decided.x_hat
         if timer is not None:
             timer.stop("estimator")
             timer.start("controller")
-        if self.action is not None:
-            u = list(map(float, self.action(self)))  # no comprehension frame
+        if action is not None:
+            u = list(map(float, action(self)))  # no comprehension frame
         elif u is None:
             u = supervisor.command(decided, self._rate_deg)
         if timer is not None:
@@ -522,45 +569,32 @@ class End:
         if scan is None:
             scan = supervisor.scan_deg(k + 1)
         angles = (None if self._angle_columns is None else
-                  (qpos.item(self._gimbal_qpos[0]), qpos.item(self._gimbal_qpos[1])))
-        dof, stage = self._rate_dof, self.servo_command
+                  (qpos.item(pan_q), qpos.item(tilt_q)))
         self._u_prev = u
-        if self._steer_out is not None:  # what follows, in one call (sim/tick_native.py)
-            got = self._steer_out(
-                *self._send_args, rate_cmd[0], rate_cmd[1], scan[0], scan[1] if two else 0.0,
-                two, self._block_held, *self._encoder_now_rad, self._qvel_held, *dof, row,
+        steer_out = self._steer_out
+        if steer_out is not None:  # what follows, in one call (sim/tick_native.py)
+            pan_dof, tilt_dof = self._rate_dof
+            got = steer_out(  # its first six arguments bound in begin()
+                rate_cmd[0], rate_cmd[1], scan[0], scan[1] if two else 0.0, two,
+                self._block_held, pan, tilt, self._qvel_held, pan_dof, tilt_dof, row,
                 self._pointing_index, x_hat, u, psi_deg, self.tracker.nis, updated, searching,
                 supervisor.state, to_rad_s, angles)
             if got is not None:
-                stage.first, stage.second = [got[0], got[2]], [got[1], got[3]]
+                first_pan, second_pan, first_tilt, second_tilt = got
+                stage = self.servo_command
+                stage.first, stage.second = [first_pan, first_tilt], [second_pan, second_tilt]
                 return
             # sent; the command stage's Python reference plans this tick
         elif self._send is not None:  # gimbal.send, compiled (sim/tick_native.py)
             self._send(*self._send_args, rate_cmd[0], rate_cmd[1], scan[0],
                        scan[1] if two else 0.0, two)
         else:
-            send(ctrl, servo, self._act_rate, rate_cmd, self._act_scan, scan, two)
+            send(self._ctrl, self.servo, self._act_rate, rate_cmd, self._act_scan, scan, two)
+        dof, qvel = self._rate_dof, self._qvel
         rates = (qvel.item(dof[0]), qvel.item(dof[1]))
-        send_first(ctrl, stage, self._act_rate, self._encoder_now_rad, rates)
+        send_first(self._ctrl, self.servo_command, self._act_rate, self._encoder_now_rad, rates)
         values = pointing_values(x_hat, u, psi_deg, rate_cmd, rates, self.tracker.nis,
                                  updated, searching, two, to_rad_s) + (supervisor.state,)
         if angles is not None:
             values += angles
         self._put(row, self._pointing_index, values)
-
-    def _reading(self, meas: Measurement, psi_deg: list[float], extra: float) -> Reading:
-        """What the tracker is told: the sample, the scan, the gimbal's rate over the period
-        that just ended from its encoders (deg/period; this tick's angles kept for the next)."""
-        qpd = None
-        if self.channel.quadrant and math.isfinite(meas.qpd_pan):
-            qpd = (meas.qpd_pan, meas.qpd_tilt)
-        encoder = self._encoder  # encoder_rad, compiled, without its frame
-        self._encoder_now_rad = pan, tilt = (  # this tick's, for the servo too
-            self.encoder_rad() if encoder is None else
-            encoder(self._qpos_held, *self._gimbal_qpos, self.servo.count_rad))
-        now = (pan / DEG, tilt / DEG)
-        rate = (now[0] - self._encoder_deg[0], now[1] - self._encoder_deg[1])
-        self._encoder_deg = now
-        psi = (psi_deg[0], psi_deg[1] if self.two_axes else 0.0)
-        # Reading's fields in order (tuple.__new__: no Python frame for NamedTuple's __new__).
-        return _new(Reading, (meas.v_d, psi, rate, qpd, extra, False))
