@@ -86,3 +86,24 @@ def test_where_python_divides_by_zero_it_declines():
     handle = found.measure_bind(None, (1.0, 0.0, 0.0, 9.0, 1e6, 1e7, 1.0, 0.5, 0.0, 0.0))
     assert found.link_columns(handle, 0.0, True, True, False) is None
     assert found.link_columns(handle, 0.0, False, True, False) == (0.0, 1.0, 0.0, 0.5, 0.0)
+
+
+@pytest.mark.parametrize("name", ["default", "duplex"])
+def test_a_runs_trace_is_the_same_without_it(name, monkeypatch):
+    """A shipped scenario's trace, with the link's columns compiled and without: duplex's
+    both ends judge their link on a data detector beside the beacon they point on."""
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.resources import scenarios_dir
+    from uwoc_mj.sim import end as end_module
+
+    s = sc.with_overrides(sc.load(scenarios_dir() / f"{name}.toml"), duration_s=1.5,
+                          where=name)
+    with_it = Run(s).loop
+    assert with_it.receiver._link_columns is not None
+    with_it.run()
+    monkeypatch.setattr(end_module, "link_columns_of", lambda link: None)
+    without = Run(s).loop
+    assert without.receiver._link_columns is None
+    without.run()
+    a, b = with_it.trace.filled, without.trace.filled
+    assert a.shape == b.shape and a.tobytes() == b.tobytes()

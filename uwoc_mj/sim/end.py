@@ -489,8 +489,11 @@ class End:
             data_in_view = in_view_of(self.data_channel, data, self.in_view_sigmas)
             self._put(row, (c.received_power_w, c.pointing_loss_db),
                       (data.received_power_w, data.pointing_loss_db))
-            if self.config.judges_link:
-                self._put(row, self._link_index,
+            if self.config.judges_link:  # on the data detector's sample
+                columns = self._link_columns
+                got = None if columns is None else columns(
+                    data.received_power_w, data.los, data_in_view, data.saturated)
+                self._put(row, self._link_index, got if got is not None else
                           link_values(*link_state(self.link, data, data_in_view)))
         if self.gimbal is not None:
             self._steer(k, row, meas, view_v, timer)
