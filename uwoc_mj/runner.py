@@ -683,13 +683,17 @@ def _lock_text(values: dict) -> str:
             ("searching", "searching_fraction")) if values.get(key)]
         return "never locked" + (f" ({', '.join(spent)})" if spent else "")
     losses, diverged = values.get("lock_losses", 0), values.get("divergences", 0)
-    text = f"tracking from {lock:.1f} s, lost {losses} time{'' if losses == 1 else 's'}"
+    text = (f"{_lock_start_text(values, lock)}, lost {losses} "
+            f"time{'' if losses == 1 else 's'}")
     if diverged:
         text += (f" ({diverged} by the estimate's own divergence, restarted from a "
                  "first-light fit)")
     coasting = values.get("coasting_fraction")
     if coasting and coasting >= COASTING_SHOWN_FRACTION:
         text += f"; coasting without signal {_percent(coasting)} of the run"
+    dark = values.get("locked_out_of_view_fraction")
+    if dark and dark >= COASTING_SHOWN_FRACTION and values.get("in_view_fraction"):
+        text += f"; in lock with the transmitter out of view {_percent(dark)} of the run"
     held = values.get("held_fraction")
     if held and held >= HELD_SHOWN_FRACTION:  # in lock, but the gimbal kept still
         text += f"; held (the controllers' moves refused) {_percent(held)} of the run"
@@ -703,6 +707,24 @@ def _lock_text(values: dict) -> str:
     in_lock = (None, LOCK_STATES[TRACK], LOCK_STATES[HELD], LOCK_STATES[HELD_STILL])
     return text + (f"; {final} at the end" if final not in in_lock else "")
 
+
+
+def _lock_start_text(values: dict, lock: float) -> str:
+    """'tracking from 1.9 s' where the first lock (``time_to_lock_s``) had the transmitter in
+    view; the tracker's word and the in-view record (``time_to_lock_in_view_s``) apart where
+    they disagree: a lock on noise is no tracking of the light. A metrics.json written without
+    the key gives the lock time alone."""
+    if "time_to_lock_in_view_s" not in values:
+        return f"tracking from {lock:.1f} s"
+    seen = values["time_to_lock_in_view_s"]
+    if seen is None:
+        return (f"never locked on the light: the tracker reported lock from {lock:.1f} s, "
+                "the transmitter " + ("never in view" if not values.get("in_view_fraction")
+                                      else "out of view whenever it was in lock"))
+    if seen > lock:
+        return (f"tracking from {seen:.1f} s (the tracker reported lock from {lock:.1f} s, "
+                "the transmitter out of view)")
+    return f"tracking from {lock:.1f} s"
 
 
 #: In view less of the run than this while the supervisor tracked, the summary warns that
@@ -736,12 +758,25 @@ def _diverged_text(values: dict) -> str | None:
     wide, dark = rms > half_fov, in_view < LOW_IN_VIEW_FRACTION
     if not (wide or dark):
         return None
+    # A divergence is the estimate and the truth parted: an estimate within the settle band
+    # (or the field of view, if narrower) of the truth did not diverge, whatever the light
+    # did (a beam never seen on an aligned gimbal: the lock and in-view lines say so).
+    error, apart = values.get("estimation_rmse_phi_deg"), _parted_deg(values)
+    if error is None or not error > apart:
+        return None
     truth = [f"the true RMS misalignment was {rms:.1f} deg"
              + (f", beyond the {half_fov:.3g} deg half field of view" if wide else "")]
     if dark:
         truth.append(f"the transmitter was in view {_percent(in_view)} of the time")
     return (f"the supervisor reported tracking for {_percent(tracking)} of the run while "
-            f"{' and '.join(truth)}: the estimate diverged unnoticed")
+            f"{' and '.join(truth)}, the estimate RMS {error:.1f} deg from the truth (beyond "
+            f"{apart:.3g} deg): the estimate diverged unnoticed")
+
+
+def _parted_deg(values: dict) -> float:
+    """How far (RMS) the estimate must be from the truth to have parted from it: the settle
+    band, or the receiver's half field of view where that is narrower."""
+    return min(values["settle_band_deg"], values["receiver_half_fov_deg"])
 
 
 def _mean_v_d_text(values: dict) -> str:

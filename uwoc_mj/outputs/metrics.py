@@ -60,6 +60,10 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   step ("tracking", "coasting", "searching", "fitting", "held", "held still";
   ``sim/trace.py``'s LOCK_STATES). All these null at an end without a
   tracker (the uplink of a duplex link whose transmitter is fixed).
+- time_to_lock_in_view_s: the first step in lock (as time_to_lock_s) with the transmitter in
+  view (null if never: a tracker that reported lock on noise, never seeing the light);
+  locked_out_of_view_fraction: the steps in lock while it was out of view (null, as the lock
+  metrics, without a tracker). The summary's lock line is held to these.
 - name, seed, controller and estimator: the scenario's name and seed, the controller's and the
   estimator's kind (a user's object: its class's name, also under controller_object and
   estimator_object).
@@ -206,6 +210,7 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
         "control_effort": _rms(trace.column("u")),
         **_view_metrics(t, in_view, phi, band, period),
         **_lock_metrics(t, trace.column("lock_state")),
+        **_lock_view_metrics(t, trace.column("lock_state"), in_view),
         "estimator_fading": fading_treatment(scenario.estimator),
         **_tilt_metrics(trace, t, phi, scenario),
         **link_quality(trace, scenario),
@@ -407,6 +412,20 @@ def _lock_metrics(t: np.ndarray, state: np.ndarray) -> dict:
             "lock_state_changes": int(np.count_nonzero(np.diff(state))),
             "final_lock_state": (LOCK_STATES.get(int(state[-1]))
                                  if state.size and np.isfinite(state[-1]) else None)}
+
+
+def _lock_view_metrics(t: np.ndarray, state: np.ndarray, in_view: np.ndarray) -> dict:
+    """The lock against the in-view record: ``time_to_lock_in_view_s``, the first step in
+    lock (``lock_state`` 0, 4 or 5, as ``time_to_lock_s``) with the transmitter in view (null
+    if never), and ``locked_out_of_view_fraction``, the steps in lock while it was not: a
+    tracker's own word against the truth (a lock on noise, or held while the light was
+    gone). Both null at an end without a tracker."""
+    if not np.any(np.isfinite(state)):
+        return {"time_to_lock_in_view_s": None, "locked_out_of_view_fraction": None}
+    locked = (state == TRACK) | (state == HELD) | (state == HELD_STILL)
+    first = np.flatnonzero(locked & in_view)
+    return {"time_to_lock_in_view_s": float(t[first[0]]) if first.size else None,
+            "locked_out_of_view_fraction": _fraction(locked & ~in_view)}
 
 
 def _tilt_metrics(trace: Trace, t: np.ndarray, phi: np.ndarray, scenario: Scenario) -> dict:
