@@ -489,3 +489,73 @@ def test_the_scan_verdict_reads_the_response_the_in_view_edge_was_found_on(monke
                         lambda *a: built.append(real(*a)) or built[-1])
     check(load(find_scenario("default")), motion=False)
     assert len(built) == 1
+
+
+# fresh14's s03b: a 1 W 10 deg 450 nm LED into the bare APD at M = 50, clear ocean 20 m, night,
+# 1 Mb/s, the physical chain, the belief tracker: +0.05 dB aligned, and the belief's 10 deg
+# circle spends more than that.
+S03B = {"name": "s03b_apd_physical", "duration_s": 30.0, "water": {"preset": "clear_ocean"},
+        "transmitter": {"position_m": [20.2, 0.0, 2.0], "optical_power_w": 1.0,
+                        "half_power_angle_deg": 10.0, "wavelength_nm": 450.0},
+        "receiver": {"detector": {"kind": "apd", "apd_gain": 50.0,
+                                  "apd_excess_noise_factor": 3.23}},
+        "channel": {"sunlight": 0.0, "model": "physical", "bit_rate_bps": 1e6},
+        "estimator": {"kind": "belief"}}
+
+
+def _probe(result) -> list[str]:
+    return [line for line in result.verdict_lines() if "the tracker's scan" in line]
+
+
+def _probe_loss_db(line: str) -> float:
+    return float(line.split("loses up to ")[1].split(" dB")[0])
+
+
+def _with(base: dict, **sections) -> dict:
+    out = {key: dict(value) if isinstance(value, dict) else value for key, value in base.items()}
+    for section, values in sections.items():
+        out[section] = {**out.get(section, {}), **values}
+    return out
+
+
+def test_the_trackers_scan_that_eats_the_margin_is_budgeted_and_the_named_power_restores_it():
+    """s03b was feasible and silent, and its run up 36 %: the belief's circle loses 0.066 dB
+    at 10 deg on the bare APD, beyond the 0.05 dB aligned margin. The check now says so, with
+    the loss the run's own channel gives at the scan's angles (the trace's pointing_loss_db,
+    channel.c, not the check's budget), and the power it names brings the run up."""
+    result = check(S03B, motion=False)
+    [line] = _probe(result)
+    assert line.startswith("INFEASIBLE: the tracker's scan (belief: ") and "6 of its 8" in line
+    assert "no key sets its amplitude" in line
+    run = uwoc_mj.simulate(S03B, duration_s=3.0)
+    loss = np.asarray(run.trace["pointing_loss_db"])
+    assert _probe_loss_db(line) == pytest.approx(loss.max(), abs=2e-3)  # the circle's 10 deg
+    # by hand: the bare detector's cosine at the circle's 10 deg, 10 log10(1 / cos 10 deg)
+    assert _probe_loss_db(line) == pytest.approx(-10 * math.log10(math.cos(math.radians(10))),
+                                                 abs=1e-3)
+    assert run.metrics["link_up_fraction"] < 0.75
+    named = float(line.split(">= ")[1].split(" W")[0])
+    stronger = _with(S03B, transmitter={"optical_power_w": named})
+    assert not _probe(check(stronger, motion=False))
+    assert uwoc_mj.simulate(stronger, duration_s=3.0).metrics["link_up_fraction"] > 0.95
+
+
+def test_a_scan_sequence_that_eats_the_margin_is_named_with_the_amplitude_that_keeps_it():
+    """The paper's triangle on the same link (up to 10 deg): the check names
+    estimator.scan_deg's reach on this response; the sequence scaled to it is silent, and its
+    run's link is up more of the time than the full triangle's."""
+    paper = _with(S03B, estimator={"kind": "paper"})
+    [line] = _probe(check(paper, motion=False))
+    assert "keep estimator.scan_deg within " in line
+    scale = float(line.split("the sequence scaled by ")[1].split(")")[0])
+    scan = load(find_scenario("default")).estimator.scan_deg
+    scaled = _with(paper, estimator={"scan_deg": [scale * a for a in scan]})
+    assert not _probe(check(scaled, motion=False))
+    wide = uwoc_mj.simulate(paper, duration_s=4.0).metrics["link_up_fraction"]
+    narrow = uwoc_mj.simulate(scaled, duration_s=4.0).metrics["link_up_fraction"]
+    assert narrow > wide
+
+
+def test_a_scan_well_within_the_margin_is_not_warned_about():
+    assert not _probe(check("default", motion=False))
+    assert not _probe(check(_with(S03B, transmitter={"optical_power_w": 2.0}), motion=False))

@@ -116,6 +116,15 @@ The rules behind the verdicts (each a module constant):
   points. Infeasible when more than :data:`SCAN_DARK_FRACTION` of the sequence is beyond it,
   else a warning; the advice names the tracker kinds without a fixed scan that the receiver
   serves.
+- The tracker's own probing (its scan stage's angles over the first turn of its pattern, read
+  from the kind's ``scan_deg``: the paper's and target_motion's sequence, circular_scan's
+  circle, the belief's circle at its start radius) costs the data link the receiver's
+  response at those angles, a loss the aligned budget does not show. A warning where the
+  turn's worst sample loses more than :data:`SCAN_MARGIN_FRACTION` of the aligned margin
+  (the servo, the motion and the noise spend the rest), infeasible where more than
+  :data:`SCAN_DARK_FRACTION` of its samples lose all of it; the advice names the power that
+  keeps the scan within that fraction and, for a kind whose scan is a key
+  (``estimator.scan_deg``), the amplitude that does.
 - A Gaussian beam with pointing jitter (``transmitter.pointing_jitter_urad``): the run
   judges the data link by the BER averaged over the jitter (``optics/jitter.py``), which a
   budget at the mean power does not show; infeasible when that average, aligned at the
@@ -225,6 +234,10 @@ FADING_OUTAGE_WARNING = 0.01
 #: view 50.5-73 % of the time with 0.1 of its angles beyond the edge, 34.5-54.5 % with 0.2,
 #: 13-38.5 % with 0.3 and at most 21 % from 0.4 (docs/design.md).
 SCAN_DARK_FRACTION = 0.15
+#: The tracker's scan may spend at most this fraction of the aligned margin at its worst
+#: sample (:func:`_probe_verdict`): fresh14's s03b (belief's 10 deg circle on a bare APD,
+#: 0.066 dB of a 0.05 dB margin) was up 36 % of a 30 s run.
+SCAN_MARGIN_FRACTION = 0.5
 #: The motion-only simulation's length (s) when the check heads a run (``uwoc-mj run``): a
 #: share of the run's own cost; the verdicts it judges name their window.
 MOTION_SIMULATION_S = 20.0
@@ -851,6 +864,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _backlash_verdicts(verdicts, ctx, _LINEAR_KEY in pointing)
     spot_at = len(verdicts)  # its place among them; judged once the motion is known
     _scan_verdict(verdicts, ctx, pointing, edge_deg, response)
+    _probe_verdict(verdicts, ctx, world)
     _fading_verdict(verdicts, s, aligned)
     _jitter_verdict(verdicts, s, aligned, link)
     _detector_size_verdict(verdicts, s)
@@ -1102,12 +1116,7 @@ def _start_outside(ctx: _Link, world: World, end: str, off_deg: float, gimbal: G
         return None
     if not getattr(s.estimator, "search", False):
         return _StartOutside(end, off_deg, None)
-    limit_rad_s = float(world.model.actuator_ctrlrange[world.ids.act_pan, 1])
-    servo = Servo(gimbal, period, limit_rad_s)
-    if servo.quantised:
-        limit_rad_s = servo.rate_limit_rad_s
-    p = PointingConfig.of(s, gimbal)
-    context = tracker_context(p, build_channel(world), math.degrees(limit_rad_s * period))
+    context = _tracker_context(s, world, gimbal, period)
     search = make_search(context)
     kind = TRACKERS.of(s.estimator)
     top = getattr(kind, "searches_at_top_speed", False)
@@ -1122,6 +1131,69 @@ def _start_outside(ctx: _Link, world: World, end: str, off_deg: float, gimbal: G
     # known: it is seen within one more of them.
     turn = (2.0 * math.pi if context.n_axes == 2 else 4.0) * off_deg / search.path_speed
     return _StartOutside(end, off_deg, periods * period, (periods + turn) * period)
+
+
+def _tracker_context(s: Scenario, world: World, gimbal: Gimbal, period_s: float):
+    """The context the run builds the tracker of ``gimbal``'s end from (``sim/pointing.py``),
+    at the gimbal's real rate limit (its servo's, where quantised)."""
+    limit_rad_s = float(world.model.actuator_ctrlrange[world.ids.act_pan, 1])
+    servo = Servo(gimbal, period_s, limit_rad_s)
+    if servo.quantised:
+        limit_rad_s = servo.rate_limit_rad_s
+    return tracker_context(PointingConfig.of(s, gimbal), build_channel(world),
+                           math.degrees(limit_rad_s * period_s))
+
+
+def probe_deg(s: Scenario, context) -> list[float]:
+    """The receiver's tracker's scan angles off the gimbal's axis (deg) over the first turn
+    of its pattern: the kind's own ``scan_deg`` on a tracker built as the run builds it (its
+    first-light cycle's ticks, a fixed sequence's length at least)."""
+    kind = TRACKERS.of(s.estimator)
+    tracker = kind.from_config(s.estimator, context)
+    ticks = max(kind.first_light_periods(s.estimator, context.n_axes),
+                len(getattr(s.estimator, "scan_deg", None) or ()), 1)
+    return [math.hypot(*tracker.scan_deg(k)) for k in range(ticks)]
+
+
+def _probe_verdict(verdicts: list, ctx: _Link, world: World) -> None:
+    """Module docstring: the tracker's scan against the aligned margin."""
+    s, model, margin = ctx.s, ctx.model, ctx.aligned.margin_db
+    if ctx.held or margin <= 0:  # a still gimbal scans nothing; a budget short says so
+        return
+    angles = probe_deg(s, _tracker_context(s, world, s.receiver.gimbal, ctx.period_s))
+    factors = [model.detector_factor(math.radians(a)) for a in angles]
+    if not all(f > 0.0 for f in factors):  # dark samples: the fixed scan's verdict judges them
+        return
+    losses = [-_db(f) for f in factors]
+    worst = max(losses, default=0.0)
+    if worst <= SCAN_MARGIN_FRACTION * margin:
+        return
+    widest, over = max(angles), sum(loss > margin for loss in losses)
+    keep_db = SCAN_MARGIN_FRACTION * margin
+    what = (f"the tracker's scan ({s.estimator.kind}: {len(angles)} samples a turn, up to "
+            f"{widest:.3g} deg off the axis) loses up to {worst:.3g} dB on this receiver's "
+            f"response, of the {margin:.3g} dB aligned margin"
+            + (f": {over} of its {len(angles)} samples lose all of it" if over else
+               f": more than {SCAN_MARGIN_FRACTION:g} of it, leaving the servo, the motion and "
+               "the noise the rest"))
+    tx = s.transmitter
+    key = _power_key(tx)[0]
+    now_w = tx.average_power_w if tx.average_power_w is not None else tx.optical_power_w
+    gain_db = worst / SCAN_MARGIN_FRACTION - margin
+    needed_w = _up(now_w * 10.0 ** (gain_db / 10.0)) if gain_db < 100.0 else math.inf
+    power = (f"raise {key}" if needed_w > _field_hi(type(tx), key.split(".")[1]) else
+             f"raise {key} from {now_w:.3g} W to >= {needed_w:.3g} W (the scan then spends "
+             f"{SCAN_MARGIN_FRACTION:g} of the margin)")
+    if getattr(s.estimator, "scan_deg", None):
+        reach = math.degrees(error_for_loss(model.detector_factor, keep_db,
+                                            model.link.optics.half_fov_rad))
+        change = (f"keep estimator.scan_deg within {_down(reach):.3g} deg (the sequence scaled "
+                  f"by {_down(reach / widest):.3g}), or {power}")
+    else:
+        change = (f"{power}; the {s.estimator.kind} tracker's scan follows the receiver's "
+                  "response (no key sets its amplitude)")
+    verdicts.append(Verdict(INFEASIBLE if over > SCAN_DARK_FRACTION * len(angles) else WARNING,
+                            what, change))
 
 
 def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: dict,
