@@ -95,6 +95,15 @@ def _claims_hold(values: dict, trace: dict, text: str) -> None:
     # the data link's share up
     up = _line(text, "data link")
     assert f"up {100 * np.mean(trace['link_up'] > 0.5):.1f}% at" in up, up
+    # the BER met: its share of the run, and beside "beam not seen" the share met out of view
+    los = trace["los"] > 0.5
+    met = np.where(los, trace["ber_met_fraction"], 0.0)
+    assert f"(meets {values['target_ber']:g} {100 * np.mean(met):.1f}% of the time" in text
+    unseen = np.mean(np.where(trace["link_state"] == 2, met, 0.0))
+    said = re.search(r"the BER met the target on ([0-9.]+)% of the run meanwhile", up)
+    assert (said is not None) == (unseen > 0), up
+    if said:
+        assert float(said.group(1)) == pytest.approx(100 * unseen, abs=0.051)
     # a divergence claimed only where the estimate and the truth parted
     error = np.degrees(np.sqrt(np.mean(np.angle(
         np.exp(1j * (trace["phi_hat_rad"] - trace["phi_rad"]))) ** 2)))
@@ -126,6 +135,11 @@ def test_a_beam_never_seen_by_an_aligned_gimbal_is_not_called_a_divergence(fresh
     assert "diverged" not in text
     assert "never in view" in _line(text, "in view")
     assert "never locked on the light" in _line(text, "lock")
+    # the data detector met the BER at the scan's zero crossings (30 % of the steps), the
+    # pointing chain never saw the light: said beside "beam not seen"
+    assert values["unseen_ber_met_fraction"] == pytest.approx(values["ber_met_fraction"])
+    assert values["ber_met_fraction"] > 0.2
+    assert "beam not seen 100.0% (out of the detector's view" in _line(text, "data link")
 
 
 def test_a_lock_on_noise_is_not_called_tracking(fresh):
@@ -136,9 +150,10 @@ def test_a_lock_on_noise_is_not_called_tracking(fresh):
     assert values["time_to_lock_in_view_s"] is None
     lock = _line(text, "lock")
     assert "tracking from" not in lock
+    losses = values["lock_losses"]
     assert lock.startswith(f"  lock          never locked on the light: the tracker reported "
-                           f"lock from {values['time_to_lock_s']:.1f} s, the transmitter never "
-                           "in view")
+                           f"lock from {values['time_to_lock_s']:.1f} s (lost {losses} "
+                           f"time{'' if losses == 1 else 's'}), the transmitter never in view")
 
 
 def test_the_lock_line_separates_the_trackers_word_from_the_view():
@@ -151,8 +166,8 @@ def test_the_lock_line_separates_the_trackers_word_from_the_view():
         "tracking from 2.5 s (the tracker reported lock from 1.0 s, the transmitter out of "
         "view), lost 0 times")
     assert runner._lock_text(base | {"time_to_lock_in_view_s": None}).startswith(
-        "never locked on the light: the tracker reported lock from 1.0 s, the transmitter out "
-        "of view whenever it was in lock")
+        "never locked on the light: the tracker reported lock from 1.0 s (lost 0 times), the "
+        "transmitter out of view whenever it was in lock")
     assert runner._lock_text(base).startswith("tracking from 1.0 s")
     assert runner._lock_text(base | {"time_to_lock_in_view_s": 1.0,
                                      "locked_out_of_view_fraction": 0.25}).endswith(

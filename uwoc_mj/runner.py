@@ -683,8 +683,8 @@ def _lock_text(values: dict) -> str:
             ("searching", "searching_fraction")) if values.get(key)]
         return "never locked" + (f" ({', '.join(spent)})" if spent else "")
     losses, diverged = values.get("lock_losses", 0), values.get("divergences", 0)
-    text = (f"{_lock_start_text(values, lock)}, lost {losses} "
-            f"time{'' if losses == 1 else 's'}")
+    lost = f"lost {losses} time{'' if losses == 1 else 's'}"
+    text = _lock_start_text(values, lock, lost)
     if diverged:
         text += (f" ({diverged} by the estimate's own divergence, restarted from a "
                  "first-light fit)")
@@ -709,22 +709,23 @@ def _lock_text(values: dict) -> str:
 
 
 
-def _lock_start_text(values: dict, lock: float) -> str:
-    """'tracking from 1.9 s' where the first lock (``time_to_lock_s``) had the transmitter in
-    view; the tracker's word and the in-view record (``time_to_lock_in_view_s``) apart where
-    they disagree: a lock on noise is no tracking of the light. A metrics.json written without
-    the key gives the lock time alone."""
+def _lock_start_text(values: dict, lock: float, lost: str) -> str:
+    """'tracking from 1.9 s, lost 0 times' where the first lock (``time_to_lock_s``) had the
+    transmitter in view; the tracker's word and the in-view record
+    (``time_to_lock_in_view_s``) apart where they disagree: a lock on noise is no tracking of
+    the light. A metrics.json written without the key gives the lock time alone."""
     if "time_to_lock_in_view_s" not in values:
-        return f"tracking from {lock:.1f} s"
+        return f"tracking from {lock:.1f} s, {lost}"
     seen = values["time_to_lock_in_view_s"]
     if seen is None:
-        return (f"never locked on the light: the tracker reported lock from {lock:.1f} s, "
-                "the transmitter " + ("never in view" if not values.get("in_view_fraction")
-                                      else "out of view whenever it was in lock"))
+        return (f"never locked on the light: the tracker reported lock from {lock:.1f} s "
+                f"({lost}), the transmitter " + (
+                    "never in view" if not values.get("in_view_fraction")
+                    else "out of view whenever it was in lock"))
     if seen > lock:
         return (f"tracking from {seen:.1f} s (the tracker reported lock from {lock:.1f} s, "
-                "the transmitter out of view)")
-    return f"tracking from {lock:.1f} s"
+                f"the transmitter out of view), {lost}")
+    return f"tracking from {lock:.1f} s, {lost}"
 
 
 #: In view less of the run than this while the supervisor tracked, the summary warns that
@@ -804,9 +805,22 @@ def _percent(value: float | None) -> str:
 
 def _down_reasons(values: dict) -> str:
     """'blocked 3.0%, out of view 1.2%' for the reasons the data link was down."""
-    parts = [f"{LINK_STATES[code]} {_percent(values[key])}" for code, key in DOWN_METRICS.items()
-             if values.get(key)]
+    parts = [f"{LINK_STATES[code]} {_percent(values[key])}" + (
+        _unseen_met_text(values) if key == "down_beam_not_seen_fraction" else "")
+        for code, key in DOWN_METRICS.items() if values.get(key)]
     return ", ".join(parts) if parts else "never down"
+
+
+def _unseen_met_text(values: dict) -> str:
+    """Beside "beam not seen": the share of the run whose BER met the target while the beam
+    was out of the detector's view (metrics ``unseen_ber_met_fraction``), which
+    the link budget line's "meets" counts ('' when none)."""
+    met = values.get("unseen_ber_met_fraction")
+    if not met:
+        return ""
+    return (f" (out of the detector's view, its sample below the in-view level: the BER met "
+            f"the target on {_percent(met)} of the run meanwhile, but the link is up only in "
+            "view)")
 
 
 def _never_met_text(values: dict) -> str:

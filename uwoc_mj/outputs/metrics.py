@@ -27,6 +27,10 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   down_below_snr_fraction, down_saturated_fraction, down_over_bandwidth_fraction: the steps
   down, by reason (they add up to outage_fraction); "beam not seen" is the data beam lost in
   the data detector's noise; "over bandwidth" a bit rate above the receiver's rate cap.
+  unseen_ber_met_fraction: the share of the run down as "beam not seen" whose
+  BER at the bit rate met the target all the same (the mean over those steps of the trace's
+  ``ber_met_fraction``, 0 elsewhere): the light reached the data detector, but the link counts
+  up only in view.
 - saturated_fraction: steps whose pointing sample clipped.
 - mean_v_d: mean measured V_d (V; for the physical chain in volts at its reference
   transimpedance, :func:`adc_metrics`); with the physical chain mean_adc_v, the same at the
@@ -323,6 +327,12 @@ def _data_link_metrics(trace: Trace) -> dict:
            "outage_fraction": _fraction(state != 0)}
     for code, key in DOWN_METRICS.items():
         out[key] = _fraction(state == code)
+    # Down as "beam not seen" (out of the detector's view) while the BER at the bit rate met
+    # the target: the link counts up only in view (sim/end.py's link_state).
+    unseen = state == 2
+    out["unseen_ber_met_fraction"] = (
+        float(np.mean(np.where(unseen, trace.column("ber_met_fraction"), 0.0)))
+        if state.size else math.nan)
     out["saturated_fraction"] = _fraction(trace.column("saturated") > 0.5)
     return out
 
