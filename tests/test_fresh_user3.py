@@ -352,7 +352,12 @@ def test_a_fixed_scan_wider_than_the_view_is_refused_and_one_within_it_is_not():
     assert math.degrees(math.atan(2.0 / 15.0)) == pytest.approx(7.59, abs=0.005)
     assert uwoc_mj.simulate(s).metrics["in_view_fraction"] < 0.1
     within = s.with_({"estimator.scan_deg": [0.37 * a for a in s.estimator.scan_deg]})
-    assert not check(within, motion=False).verdict_lines()
+    lines = check(within, motion=False).verdict_lines()
+    assert not [line for line in lines if "the scan (estimator.scan_deg" in line]
+    # its data link still pays the scan's loss at the widest angles (23 dB beyond the lens's
+    # 12 dB margin at 4 of the 20; tests/test_check.py budgets the tracker's own scan): a
+    # warning, its 15 s run up 69 %
+    assert [line.split(" (")[0] for line in lines] == ["WARNING: the tracker's scan"]
     assert uwoc_mj.simulate(within).metrics["in_view_fraction"] > 0.8
     paper = check(s.with_({"estimator.kind": "paper"}), motion=False).verdict_lines()
     assert any(v.startswith("INFEASIBLE: the scan") and "at 6 of its 20 angles" in v

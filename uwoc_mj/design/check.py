@@ -122,7 +122,7 @@ The rules behind the verdicts (each a module constant):
   response at those angles, a loss the aligned budget does not show. A warning where the
   turn's worst sample loses more than :data:`SCAN_MARGIN_FRACTION` of the aligned margin
   (the servo, the motion and the noise spend the rest), infeasible where more than
-  :data:`SCAN_DARK_FRACTION` of its samples lose all of it; the advice names the power that
+  :data:`SCAN_DOWN_FRACTION` of its samples lose all of it; the advice names the power that
   keeps the scan within that fraction and, for a kind whose scan is a key
   (``estimator.scan_deg``), the amplitude that does.
 - A Gaussian beam with pointing jitter (``transmitter.pointing_jitter_urad``): the run
@@ -238,6 +238,10 @@ SCAN_DARK_FRACTION = 0.15
 #: sample (:func:`_probe_verdict`): fresh14's s03b (belief's 10 deg circle on a bare APD,
 #: 0.066 dB of a 0.05 dB margin) was up 36 % of a 30 s run.
 SCAN_MARGIN_FRACTION = 0.5
+#: ... and is infeasible where more than this fraction of its samples lose all of it: s03b's
+#: 6 of 8 ran up 36 % (30 s); tests/test_fresh_user3.py's target_motion on a defocused lens,
+#: 4 of 20 samples, up 69 % (15 s, every step down at a loss beyond the margin): a warning.
+SCAN_DOWN_FRACTION = 0.5
 #: The motion-only simulation's length (s) when the check heads a run (``uwoc-mj run``): a
 #: share of the run's own cost; the verdicts it judges name their window.
 MOTION_SIMULATION_S = 20.0
@@ -1192,7 +1196,7 @@ def _probe_verdict(verdicts: list, ctx: _Link, world: World) -> None:
     else:
         change = (f"{power}; the {s.estimator.kind} tracker's scan follows the receiver's "
                   "response (no key sets its amplitude)")
-    verdicts.append(Verdict(INFEASIBLE if over > SCAN_DARK_FRACTION * len(angles) else WARNING,
+    verdicts.append(Verdict(INFEASIBLE if over > SCAN_DOWN_FRACTION * len(angles) else WARNING,
                             what, change))
 
 
