@@ -35,13 +35,15 @@ from uwoc_mj.scenario import Scenario, dumps, load
 #: Metrics that are null by design (never settled, never reacquired, no signal at all).
 MAY_BE_NULL = {"settling_time_s", "settling_time_tilt_s", "time_to_acquire_s", "time_to_lock_s",
                "held_still_from_s",  # the still-gimbal hold never held (estimator.hold_still)
+               "time_to_lock_in_view_s",  # never in lock with the transmitter in view
                "time_to_reacquire_s",
                "max_time_to_reacquire_s", "snr_db",
                "mean_received_power_dbm",  # null when no light reached the detector at all
                "mean_received_average_power_dbm"}  # its OOK average: null with it
 #: The uplink's estimation and control, null in a duplex link whose transmitter is fixed.
 NULL_WITHOUT_TX_GIMBAL = ({"uplink_estimation_rmse_phi_deg", "uplink_estimation_rmse_x1_v",
-                           "uplink_control_effort"}
+                           "uplink_control_effort", "uplink_time_to_lock_in_view_s",
+                           "uplink_locked_out_of_view_fraction"}  # no tracker: null
                           | {f"uplink_{key}" for key in LOCK_METRIC_KEYS})
 #: The same for the other direction (a transceiver on the transmitter), and the pair's.
 MAY_BE_NULL |= {f"uplink_{key}" for key in MAY_BE_NULL} | {"pair_time_to_acquire_s"}

@@ -14,8 +14,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import import_root
 
 PLUGIN = '''
 """The still tracker, raising on the call whose period starts at t = 0.5 s (its sixth step, at
@@ -69,7 +68,8 @@ def plugin_path(tmp_path_factory) -> Path:
 
 
 def _python(plugin_path: Path, *args: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{plugin_path}", "MUJOCO_GL": "egl"}
+    env = {**os.environ, "PYTHONPATH": f"{import_root()}{os.pathsep}{plugin_path}",
+           "MUJOCO_GL": "egl"}  # the package the tests import, installed or the checkout
     return subprocess.run([sys.executable, *args], cwd=cwd, env=env, capture_output=True,
                           text=True, timeout=300)
 
