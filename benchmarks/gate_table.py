@@ -16,7 +16,7 @@ The gate is read by wrapping ``Supervisor.command`` and ``BeliefTracker.supports
 (a wrapped method turns the supervisor's compiled period off: ``supervisor.as_defined``;
 the numbers are the same). The 2026 zoo's report half is never run (``--half tune``).
 
-``--set SECTION.KEY=VALUE`` (repeatable, the value TOML: ``estimator.hold_still=true``) sets a
+``--set SECTION.KEY=VALUE`` (repeatable, the value TOML: ``estimator.hold_still=false``) sets a
 key in the belief's run after its estimator table (``benchmarks/zoo.py``'s ``--set``).
 
     PYTHONPATH=$PWD python benchmarks/gate_table.py --zoo-seed 2030 --half all --case 128

@@ -19,7 +19,7 @@ For tracked periods it also gives the posterior's error against the truth in its
 median std and error (deg). ``--periods`` prints each lost period with its neighbours.
 The 2026 zoo's report half is never run (``--half tune``, or another ``--zoo-seed``).
 
-``--set SECTION.KEY=VALUE`` (repeatable, the value TOML: ``estimator.hold_still=true``) sets a
+``--set SECTION.KEY=VALUE`` (repeatable, the value TOML: ``estimator.hold_still=false``) sets a
 key in the belief's runs after its estimator table (``benchmarks/zoo.py``'s ``--set``).
 
     PYTHONPATH=$PWD python benchmarks/loss_causes.py --zoo-seed 2032 --half all --only 10 11

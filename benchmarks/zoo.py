@@ -22,7 +22,7 @@ circular_scan, quadrant -> quadrant; LQR on each axis; 60 s. ``--tracker KIND`` 
 case with that registered tracker instead (a user's too: ``--import MODULE`` imports the module
 that registers it, here and in every worker), ``--duration-s`` shortens the runs, and
 ``--still-all`` runs every case, not only the turbulent ones, also with the gimbal still.
-``--set SECTION.KEY=VALUE`` (repeatable; the value TOML, ``estimator.hold_still=true``) sets a
+``--set SECTION.KEY=VALUE`` (repeatable; the value TOML, ``estimator.hold_still=false``) sets a
 key in every case after its tracker's table (``--tracker`` replaces the case's estimator
 table with the kind alone, so a tracker's key is set here); a key the scenario does not have
 or a bad value stops the run before it starts (exit 2). The still runs take the keys too, then
@@ -183,7 +183,7 @@ def parse_sets(items: list[str] | None, tool: str = "zoo.py") -> dict:
         key, eq, text = item.partition("=")
         key = key.strip()
         if not eq or not all(key.split(".")):
-            _bad_set(tool, item, "expected SECTION.KEY=VALUE, e.g. estimator.hold_still=true")
+            _bad_set(tool, item, "expected SECTION.KEY=VALUE, e.g. estimator.hold_still=false")
         try:
             sets[key] = tomllib.loads(f"v = {text.strip()}")["v"]
         except tomllib.TOMLDecodeError:

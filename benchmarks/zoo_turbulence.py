@@ -17,7 +17,7 @@ that put the detector there (:func:`stage_of`):
 In view is the zoo's: the pointing loss under ``zoo.IN_VIEW_LOSS_DB`` (docs/zoo.md). The
 2026 zoo's report half is never run: with ``--zoo-seed 2026`` only ``--half tune``.
 
-``--set SECTION.KEY=VALUE`` (repeatable, the value TOML: ``estimator.hold_still=true``) sets a
+``--set SECTION.KEY=VALUE`` (repeatable, the value TOML: ``estimator.hold_still=false``) sets a
 key in the tracked runs after the tracker's table (``benchmarks/zoo.py``'s ``--set``); the still
 runs take ``STILL_GIMBAL`` over it.
 
