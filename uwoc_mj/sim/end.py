@@ -294,7 +294,8 @@ class End:
         # The tracker (estimator and its scan), one controller per axis, the search (pointing.py)
         self.pointing = build_pointing(p, self.channel, self.rate_limit_deg_per_period,
                                        start_distance_m(self.channel, start_qpos, scratch),
-                                       link_of(config.margin_light))
+                                       None if config.margin_light == config.light
+                                       else link_of(config.margin_light))  # None: the channel's
         self.tracker = self.pointing.tracker
         self._watch_hold()
         self.two_axes = "tilt" in p.axes
