@@ -100,9 +100,11 @@ COLUMNS = (
     Column("link_up", "0/1", "1 when the data link is up: in view, not saturated, and the BER "
            "at channel.bit_rate_bps meets channel.target_ber"),
     Column("link_state", "code", "why the data link is down: 0 up, 1 blocked (no line of "
-           "sight), 2 beam not seen (the data beam below metrics.in_view_sigmas of the data "
-           "detector's noise floor: aimed elsewhere, or the detector pointed away; with a "
-           "beacon the beacon may be in view meanwhile), 3 below the SNR the target BER "
+           "sight), 2 beam not seen (the data beam's noise-free sample below "
+           "metrics.in_view_sigmas noise floors of the chain that reads it, the pointing "
+           "sample's (channel.model), or with a beacon the data detector's own: aimed "
+           "elsewhere, or the detector pointed away; with a beacon the beacon may be in view "
+           "meanwhile), 3 below the SNR the target BER "
            "needs, 4 saturated, 5 over the bandwidth (channel.bit_rate_bps above the "
            "receiver's rate cap, metrics.json's max_bit_rate_bps: its bits smear into each "
            "other whatever the SNR)"),
