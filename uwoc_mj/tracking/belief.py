@@ -545,18 +545,14 @@ class BeliefTracker(TrackerKind):
 
     @classmethod
     def from_config(cls, config: Config, context: TrackerContext) -> BeliefTracker:
-        tracker = cls(n_axes=context.n_axes, half_fov_deg=context.half_fov_deg,
-                      response=context.response, qpd_response=context.qpd_response,
-                      rate_limit_deg=context.rate_limit_deg,
-                      scan_reach_deg=context.scan_reach_deg,
-                      encoder_step_deg=context.encoder_step_deg,
-                      grid_points=config.grid_points,
-                      r=0.0 if config.r_diag is None else float(config.r_diag[0]),
-                      link_margin_db=context.link_margin_db, hold_still=config.hold_still)
-        # A lens or a quadrant detector never holds (the key's default, true, included):
-        # no lock_state 5 to mark (sim/end.py).
-        tracker.may_hold_still = tracker.may_hold_still and tracker.can_hold_still
-        return tracker
+        return cls(n_axes=context.n_axes, half_fov_deg=context.half_fov_deg,
+                   response=context.response, qpd_response=context.qpd_response,
+                   rate_limit_deg=context.rate_limit_deg,
+                   scan_reach_deg=context.scan_reach_deg,
+                   encoder_step_deg=context.encoder_step_deg,
+                   grid_points=config.grid_points,
+                   r=0.0 if config.r_diag is None else float(config.r_diag[0]),
+                   link_margin_db=context.link_margin_db, hold_still=config.hold_still)
 
     @property
     def can_hold_still(self) -> bool:
@@ -671,6 +667,9 @@ class BeliefTracker(TrackerKind):
         # in where the posterior puts the field stop within its reach (:meth:`scan_deg`);
         # without a circle (a quadrant detector) neither: the walk keeps GAIN_WALK's floor.
         self.rides_edge = self.scan and response(scan_reach_deg) <= EDGE_RESPONSE
+        # A lens or a quadrant detector never holds (the key's default, true, included): no
+        # lock_state 5 to mark (sim/end.py).
+        self.may_hold_still = self.may_hold_still and self.can_hold_still
         self._margin_window: list[float] | None = (
             [] if self.link_margin_db is not None and self.scan and not self.rides_edge
             else None)
@@ -1104,7 +1103,7 @@ class BeliefTracker(TrackerKind):
         circle's samples carry no bearing a move can be made on (the supervisor's light test
         holds them), only its far point's crossings of the stop: each a period out of view
         where a still gimbal is in view (docs/trackers.md)."""
-        if not self.may_hold_still or not self.can_hold_still:
+        if not self.may_hold_still:  # the key off, or a response that cannot be held on
             return
         # the periods in a row the gimbal has rested (no rate over the period just advanced)
         self._rest_periods = 0 if any(self._g_next) else self._rest_periods + 1

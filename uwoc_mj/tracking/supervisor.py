@@ -749,6 +749,8 @@ class Supervisor:
         # And the rates its first-light fit tries for a moving transmitter
         # (``fit_rate_span_fovs``, :data:`MOVING_FIT_P`; 0: the still fit alone).
         self._fit_rate = float(getattr(tracker, "fit_rate_span_fovs", 0.0))
+        if self._fit_rate <= 0.0:  # the fast-loss rule is for moving fits only: no rate
+            self._coasted = None   # asked of the tracker at each lit period (_moving_loss)
         # And whether its searches run at the pattern's top speed (``searches_at_top_speed``:
         # a half field of view per period up to the gimbal's whole rate limit, where the
         # others' run at a quarter of it).
@@ -1272,7 +1274,7 @@ class Supervisor:
         :data:`MOVING_LOSS_SIGMAS` of its std then: the coast's walk widens it since; the
         rate the dark samples among lit ones make, taken too, lost zoo seed 2032's 19 and
         2027's 85: 0.59 -> 0.18 and 0.72 -> 0.03 in view); else None."""
-        if self._coasted is None or self._fit_rate <= 0.0 or self._lit_rate is None:
+        if self._coasted is None or self._lit_rate is None:  # None: no moving fit either
             return None
         fast = MOVING_LOSS_FOVS * self.half_fov
         lit_rate, lit_std = self._lit_rate
