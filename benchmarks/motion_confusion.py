@@ -1,4 +1,4 @@
-"""The motion selector (``tracking/motion_select.py``) and the sway fit's own gates
+"""The motion selector (``benchmarks/motion_select.py``) and the sway fit's own gates
 (``SwayHistory.fit``) on simulated bearings whose motion is known: still, a constant trend,
 a random walk (an OU velocity), a sway; each with white noise on the bearings. Prints the
 confusion table (rows the truth, columns what was chosen) of the selector and, per truth,
@@ -24,11 +24,16 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 
-from uwoc_mj.tracking.motion_select import MODELS, STILL, SWAY, TREND, WALK, select_motion
+from uwoc_mj.tracking import sway
 from uwoc_mj.tracking.sway import SWAY_MIN_SPAN, SwayHistory
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from motion_select import MODELS, STILL, SWAY, TREND, WALK, select_motion  # noqa: E402
 
 RADIUS = 1.0
 
@@ -71,12 +76,17 @@ def simulate(motion: str, rng: np.random.Generator, n_periods: int = 240,
 
 
 def gates_follow(k: np.ndarray, b: np.ndarray, min_span: float = SWAY_MIN_SPAN) -> bool:
-    """Whether ``SwayHistory.fit``'s gates alone (a span of ``min_span`` of the period) make
-    a sway to follow of these bearings."""
+    """Whether ``SwayHistory.fit``'s gates alone (a span of ``min_span`` of the period, set
+    as ``sway.SWAY_MIN_SPAN`` for the call) make a sway to follow of these bearings."""
     h = SwayHistory()
     for kk, bb in zip(k, b, strict=True):
         h.add(int(kk), bb)
-    return h.fit(RADIUS, min_span=min_span) is not None
+    kept = sway.SWAY_MIN_SPAN
+    sway.SWAY_MIN_SPAN = min_span
+    try:
+        return h.fit(RADIUS) is not None
+    finally:
+        sway.SWAY_MIN_SPAN = kept
 
 
 def confusion(n: int, seed: int, n_periods: int, sway_share: float | None,

@@ -89,8 +89,6 @@ import numpy as np
 from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.control import StateFeedback
 from uwoc_mj.tracking.light_evidence import COMPILED, REFERENCE, LightEvidence
-from uwoc_mj.tracking.motion_select import SWAY as SWAY_MOTION
-from uwoc_mj.tracking.motion_select import select_motion
 from uwoc_mj.tracking.paper_ekf import MAX_REJECTIONS
 from uwoc_mj.tracking.quadrant_recovery import DELAY as RANGE_DELAY
 from uwoc_mj.tracking.quadrant_recovery import GROWTH as RANGE_GROWTH
@@ -192,13 +190,6 @@ SWAY_CONFIDENCE = 0.5
 SWAY_REFIT = 16
 SWAY_RECENT = 0.25
 SWAY_RATE_SIGMAS = 1.0
-#: A sway is followed (and its rate told) only where the bearings' held-out prediction picks
-#: it over still, a trend and a walk (``motion_select.py``: a sinusoid of a long period fits
-#: a walk's curve too), and then from SWAY_SELECT_MIN_SPAN of its period of bearings, where
-#: ``sway.SWAY_MIN_SPAN`` (0.75) asks without the test (docs/zoo.md, "Which motion is
-#: this?": zoo seed 2032's 19, a fast focused sway, 0.897 -> 0.942 in view; at 0.5 and 0.6
-#: its 36, a defocused sway held at 1.000, fell to 0.983 and 0.988).
-SWAY_SELECT_MIN_SPAN = 0.65
 #: What drives the gimbal in a period (:class:`Tick`): the controllers on the estimate, the
 #: search's pattern, a re-centring slew, a hold, or the step towards a saturated quadrant
 #: difference's sign (``quadrant_recovery.py``).
@@ -1404,22 +1395,11 @@ class Supervisor:
             return
         if self._path_due <= 0:
             self._path_due = SWAY_REFIT
-            self._path = self._fit_sway()
+            self._path = self._sways.fit(self._sway_radius)
         path = self._path
         if path is not None and self._k - path.last_k <= SWAY_RECENT * path.period:
             std = SWAY_RATE_SIGMAS * 2.0 * math.pi / path.period * path.rms_deg
             self._take_rate(path.rate(self._k), [std] * self.n_axes)
-
-    def _fit_sway(self) -> SwayFit | None:
-        """The kept bearings' sway where one is to follow (:meth:`SwayHistory.fit`) and the
-        held-out prediction picks it (:data:`SWAY_SELECT_MIN_SPAN`)."""
-        radius = self._sway_radius
-
-        def wins(ks, bearings) -> bool:
-            got = select_motion(ks, bearings, radius)
-            return got is not None and got.motion == SWAY_MOTION
-
-        return self._sways.fit(radius, accept=wins, min_span=SWAY_SELECT_MIN_SPAN)
 
     def _sway_fitted(self) -> bool:
         """Whether this loss has a sway to follow: fitted once a loss, at its first coasting
@@ -1429,7 +1409,7 @@ class Supervisor:
             if self._sway_tried or self.parked or self.searching:
                 return False
             self._sway_tried = True
-            self._sway = self._fit_sway()
+            self._sway = self._sways.fit(self._sway_radius)
             if self._sway is None:
                 return False
             self._sway_from = self._k

@@ -204,13 +204,11 @@ class SwayHistory:
         while rows[0][0] < k - SWAY_HISTORY_PERIODS:
             rows.popleft()
 
-    def fit(self, radius_deg: float, accept=None,
-            min_span: float = SWAY_MIN_SPAN) -> SwayFit | None:
+    def fit(self, radius_deg: float) -> SwayFit | None:
         """The sway of the kept bearings where its period is inside the grid's ends, it spans
-        ``min_span`` (:data:`SWAY_MIN_SPAN`) of its period, fits to
-        :data:`SWAY_MAX_RMS_RADII` of ``radius_deg`` (the in-view radius) and swings at least
-        ``radius_deg`` on some axis, and ``accept(ks, bearings)`` (the run of bearings
-        fitted) is true where given (``motion_select.py``'s test); else None."""
+        :data:`SWAY_MIN_SPAN` of its period, fits to :data:`SWAY_MAX_RMS_RADII` of
+        ``radius_deg`` (the in-view radius) and swings at least ``radius_deg`` on some axis;
+        else None."""
         rows = list(self._rows)
         ks = [r[0] for r in rows]
         # From the oldest bearing, else from after each gap a sway of the shortest period
@@ -227,11 +225,9 @@ class SwayHistory:
                 continue
             if not SWAY_MIN_PERIODS * SWAY_PERIOD_STEP < got.period \
                     < SWAY_MAX_PERIODS / SWAY_PERIOD_STEP \
-                    or got.span < min_span * got.period \
+                    or got.span < SWAY_MIN_SPAN * got.period \
                     or got.rms_deg > SWAY_MAX_RMS_RADII * radius_deg \
                     or max(got.amplitude_deg) < radius_deg:
-                continue
-            if accept is not None and not accept(ks[first:], [r[1] for r in rows[first:]]):
                 continue
             return got
         return None

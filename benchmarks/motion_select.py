@@ -1,29 +1,29 @@
 """Which motion is this? Still, a trend, a random walk or a sway, told apart by how well each
-predicts the newest of the bearings a tracker was sure of from the ones before them.
+predicts the newest of the bearings a tracker was sure of from the ones before them: a
+diagnostic (tried in the supervisor on branch motion18 and not kept: docs/zoo.md, "Which
+motion is this?").
 
-The supervisor follows a sway's fitted path through a loss (``sway.py``) and otherwise coasts
-the posterior's constant rate (``belief.py``), or follows the last lit rate in the dark
-(``dark_follow.py``). A sinusoid of a long period fits most curves, a random walk's among
-them, to well within an in-view radius (docs/zoo.md: the tune half's 92, a walk fitted as a
-sway of 399 periods), so a fit's rms does not say which motion made the bearings. What does
-is prediction, the thing a follow through a loss needs: the bearings up to a cut, the last
-:data:`HOLDOUT_SHARE` of the span held out, each model fitted to the bearings before the cut
-and scored by the rms of its prediction of the held-out ones (per axis pooled, in in-view
-radii):
+The supervisor follows a sway's fitted path through a loss (``tracking/sway.py``) and
+otherwise coasts the posterior's constant rate (``tracking/belief.py``), or follows the last
+lit rate in the dark (``tracking/dark_follow.py``). A sinusoid of a long period fits most
+curves, a random walk's among them, to well within an in-view radius (docs/zoo.md: the tune
+half's 92, a walk fitted as a sway of 399 periods), so a fit's rms does not say which motion
+made the bearings. What does is prediction, the thing a follow through a loss needs: the
+last :data:`HOLDOUT_SHARE` of the bearings' span held out, each model fitted to the bearings
+before the cut and scored by the rms of its prediction of the held-out ones (the axes
+pooled, in in-view radii):
 
 - **still**: the fitted bearings' mean;
 - **trend**: a straight line through all of them (a constant rate);
 - **walk**: a straight line through the newest :data:`WALK_WINDOW_SHARE` of them (the rate a
   walk has now; its rate wanders, so only the recent one predicts);
-- **sway**: :func:`sway.fit_sway`'s sinusoid, where its period is inside the grid's ends.
+- **sway**: ``sway.fit_sway``'s sinusoid, where its period is inside the grid's ends.
 
-The models are ranked by complexity (still, trend, walk, sway) and the simplest whose
-prediction error is within :data:`OCCAM` of the best is the motion (a sway must predict the
-held-out bearings :data:`OCCAM` times better than every straight line to be one); where
-every model predicts to within :data:`FLOOR_RADII` of the radius the simplest does. The
-false-alarm rate of "sway" on walks, and the whole confusion table on simulated bearings
-with known answers, are measured in tests/test_motion_select.py and docs/zoo.md ("Which
-motion is this?").
+The models are ranked by complexity (still, trend, walk, sway): the simplest that predicts
+to :data:`FLOOR_RADII` of the radius is the motion; else, from the simplest up, a model is
+taken over the one chosen so far where its error is under :data:`OCCAM` times that one's.
+The confusion table on simulated bearings with known answers (``motion_confusion.py``) is
+in docs/zoo.md; tests/test_motion_select.py holds it to bounds.
 
 Numbers in, numbers out (the tracking room): degrees and control periods.
 """
@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -56,8 +56,7 @@ MIN_FIT_POINTS = 12
 MIN_HELD_POINTS = 4
 
 
-@dataclass(frozen=True)
-class MotionChoice:
+class MotionChoice(NamedTuple):
     """The motion chosen and each model's held-out rms (in-view radii; inf where it made no
     prediction)."""
 
