@@ -88,6 +88,7 @@ import numpy as np
 
 from uwoc_mj.tracking import kalman_native
 from uwoc_mj.tracking.control import StateFeedback
+from uwoc_mj.tracking.dark_follow import WalkHistory
 from uwoc_mj.tracking.light_evidence import COMPILED, REFERENCE, LightEvidence
 from uwoc_mj.tracking.paper_ekf import MAX_REJECTIONS
 from uwoc_mj.tracking.quadrant_recovery import DELAY as RANGE_DELAY
@@ -868,6 +869,10 @@ class Supervisor:
         # has been offered one (one fit a loss).
         self._k = -1
         self._sways = SwayHistory() if self._sway_radius is not None else None
+        # The same sure bearings kept for the dark follow's walk (``dark_follow.py``'s
+        # WalkHistory: its correlation time and step learnt from them at a loss).
+        self._walks = (WalkHistory() if self._sways is not None
+                       and self._dark_follow is not None else None)
         self._sway: SwayFit | None = None
         self._sway_from = 0
         self._sway_tried = False
@@ -1077,7 +1082,7 @@ class Supervisor:
         """A dark period followed (``dark_follow.py``): started from the tracker's last lit
         posterior at the light's loss, stepped on; the tracker coasts, the state COAST."""
         if self._follow is None:
-            self._follow = self._dark_follow()
+            self._follow = self._dark_follow(self._walks)
         x = self.tracker.coast(applied_u, encoder_rate)
         follow = self._follow
         follow.step()
@@ -1388,8 +1393,10 @@ class Supervisor:
         (:data:`SWAY_CONFIDENCE`); a lit period also ends the loss a sway was fitted for."""
         self._sway_tried = False
         if float(self.tracker.confidence) >= SWAY_CONFIDENCE:
-            self._sways.add(self._k, [float(gimbal_deg[a]) + float(offset_deg[a])
-                                      for a in range(self.n_axes)])
+            bearing = [float(gimbal_deg[a]) + float(offset_deg[a]) for a in range(self.n_axes)]
+            self._sways.add(self._k, bearing)
+            if self._walks is not None:
+                self._walks.add(self._k, bearing)
             self._path_due -= 1
         if self._take_rate is None:
             return
