@@ -108,7 +108,7 @@ from uwoc_mj.config import param
 from uwoc_mj.tracking import belief_native
 from uwoc_mj.tracking.bearing_ekf import axis_model, encoder_rate_variance
 from uwoc_mj.tracking.circular_scan import EDGE_RESPONSE, POINTS_PER_CIRCLE, edge_radius_deg
-from uwoc_mj.tracking.dark_follow import DarkFollow, WalkHistory, learnt_tau_s
+from uwoc_mj.tracking.dark_follow import DarkFollow, WalkHistory, fused_rate, learnt_tau_s
 from uwoc_mj.tracking.registry import (
     TRACKERS,
     TrackerConfig,
@@ -1619,11 +1619,14 @@ class BeliefTracker(TrackerKind):
         """Light lost while tracking (the supervisor asks at the first dark period): the
         bearing the gimbal follows in the dark, from the posterior's mean and the rate
         filters' rate at the last lit sample (``dark_follow.py``: a random walk carries the
-        transmitter on past the beam's cone at about that rate), the rate's decay learnt
-        from ``walks``, the sure bearings the supervisor kept (:func:`dark_follow.learnt_tau_s`;
-        the prior's where they do not bound it)."""
-        return DarkFollow(list(self.mean), [f.omega for f in self.rates], self.period_s,
-                          lambda: self.G, tau_s=learnt_tau_s(walks, self.period_s))
+        transmitter on past the beam's cone at about that rate), learnt from ``walks``, the
+        sure bearings the supervisor kept: the rate fused with the walk filter's over them
+        (:func:`dark_follow.fused_rate`), its decay their fitted tau
+        (:func:`dark_follow.learnt_tau_s`; the prior's where they do not bound it)."""
+        rates = fused_rate([f.omega for f in self.rates], [f.var_omega for f in self.rates],
+                           walks, self.period_s)
+        return DarkFollow(list(self.mean), rates, self.period_s, lambda: self.G,
+                          tau_s=learnt_tau_s(walks, self.period_s))
 
     def search_radius_deg(self) -> float:
         """How far from the gimbal's axis a search after a loss looks (deg): the in-view

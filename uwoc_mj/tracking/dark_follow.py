@@ -91,7 +91,7 @@ def ou_structure(lag_s, tau_s: float):
     return 2.0 * tau_s * tau_s * (x - 1.0 + np.exp(-x))
 
 
-def walk_likelihood(ks: Sequence[int], bearings, period_s: float):
+def walk_likelihood(ks: Sequence[int], bearings, period_s: float, state: bool = False):
     """The profile log likelihood of the walk's model over :data:`WALK_TAU_GRID_S` (tau) x
     :data:`WALK_NOISE_GRID_S` (r) per axis, and the velocity's variance at its top for
     each (arrays (taus, rs, axes)): the bearing b_k+1 = b_k + T v_k, the velocity an OU
@@ -99,7 +99,8 @@ def walk_likelihood(ks: Sequence[int], bearings, period_s: float):
     noise of std r sigma; a Kalman filter over every period from the first sample to the
     last (a period without a sample predicted only), run with sigma = 1 and sigma^2 then
     the innovations' mean normalised square (its maximum likelihood), the first sample's
-    bearing taken as known to its noise."""
+    bearing taken as known to its noise. ``state``: also the filter's velocity (deg/s) and
+    its variance (at that sigma^2) after the last sample, (taus, rs, axes) each."""
     ks = np.asarray(ks, int)
     y = np.asarray(bearings, float).reshape(len(ks), -1)
     n_axes = y.shape[1]
@@ -139,7 +140,8 @@ def walk_likelihood(ks: Sequence[int], bearings, period_s: float):
         e2s += e * e / s
         n += 1
     var = np.maximum(e2s / max(n, 1), 1e-300)
-    return -0.5 * (log_s + n * np.log(var) + n), var
+    ll = -0.5 * (log_s + n * np.log(var) + n)
+    return (ll, var, v, pvv * var) if state else (ll, var)
 
 
 def fit_walk(ks: Sequence[int], bearings: Sequence[Sequence[float]],
@@ -188,6 +190,40 @@ def fit_walk(ks: Sequence[int], bearings: Sequence[Sequence[float]],
                    tuple(float(x) for x in r * sig[top]), len(ks), span_s)
 
 
+def walk_rate(ks: Sequence[int], bearings: Sequence[Sequence[float]], period_s: float
+              ) -> tuple[list[float], list[float]] | None:
+    """The walk's filter at its maximum likelihood (:func:`walk_likelihood`; tau, bounded
+    or not, and each axis's noise on their grids) after the last sample: the bearing's
+    velocity (deg/s) and its std per axis; None under :data:`WALK_MIN_POINTS` samples."""
+    if len(ks) < WALK_MIN_POINTS:
+        return None
+    ll, _, v, pvv = walk_likelihood(ks, bearings, period_s, state=True)
+    best_r = np.argmax(ll, axis=1)
+    axes = range(ll.shape[2])
+    top = int(np.argmax(sum(ll[:, :, a].max(axis=1) for a in axes)))
+    return ([float(v[top, best_r[top, a], a]) for a in axes],
+            [math.sqrt(float(pvv[top, best_r[top, a], a])) for a in axes])
+
+
+def fused_rate(omega: Sequence[float], var_omega: Sequence[float],
+               walks: WalkHistory | None, period_s: float) -> list[float]:
+    """The rate (deg a period per axis) a follow starts from: the tracker's own
+    (``omega``, its variance ``var_omega``) and the walk filter's over the sure bearings
+    (:func:`walk_rate`, where there are enough), each weighted by the inverse of its
+    variance (two estimates of one rate, taken as independent); the tracker's alone
+    without the walk's."""
+    rows = walks.rows() if walks is not None else ()
+    got = walk_rate([r[0] for r in rows], [r[1] for r in rows], period_s) if rows else None
+    if got is None:
+        return [float(w) for w in omega]
+    out = []
+    for w1, v1, w2, s2 in zip(omega, var_omega, *got, strict=False):
+        p1 = 1.0 / max(float(v1), 1e-30)
+        p2 = 1.0 / max((s2 * period_s) ** 2, 1e-30)
+        out.append((float(w1) * p1 + w2 * period_s * p2) / (p1 + p2))
+    return out
+
+
 def _cross(x0, x1, y0, y1, level) -> float:
     """Where the line through (x0, y0) and (x1, y1) crosses ``level`` (log x)."""
     f = (level - y0) / (y1 - y0) if y1 != y0 else 0.5
@@ -212,6 +248,10 @@ class WalkHistory:
 
     def __len__(self) -> int:
         return len(self._rows)
+
+    def rows(self) -> list[tuple[int, tuple[float, ...]]]:
+        """The kept (period, bearing) rows, oldest first."""
+        return list(self._rows)
 
     def add(self, k: int, bearing: Sequence[float]) -> None:
         rows = self._rows
