@@ -185,6 +185,43 @@ def test_a_learnt_walk_sets_the_decay_and_is_refitted_only_every_so_many_bearing
     assert walks.fit(0.1) is not first
 
 
+def test_the_walk_filters_rate_is_the_truths_within_its_std():
+    # 24 records of 60 s (tau 3 s, 0.5 deg/s, 0.03 deg of noise): the filter's velocity
+    # after the last sample against the velocity that moves the bearing on (the generator's
+    # next, a v_last: its own draw left out), within two stds in at least 80 % of them, the
+    # std under half the walk's own.
+    rng = np.random.default_rng(13)
+    a = math.exp(-0.1 / 3.0)
+    within, n = 0, 24
+    for _ in range(n):
+        v = np.empty(600)
+        v[0] = 0.5 * rng.standard_normal()
+        for k in range(1, 600):
+            v[k] = a * v[k - 1] + 0.5 * math.sqrt(1 - a * a) * rng.standard_normal()
+        b = np.cumsum(v * 0.1) + 0.03 * rng.standard_normal(600)
+        rate, std = dark_follow.walk_rate(range(600), b[:, None], 0.1)
+        assert std[0] < 0.25
+        within += abs(rate[0] - a * v[-1]) < 2.0 * math.hypot(std[0], 0.5 * math.sqrt(1 - a * a))
+    assert within >= 0.8 * n
+
+
+def test_the_follows_rate_is_the_two_rates_weighted_by_their_inverse_variances():
+    rng = np.random.default_rng(17)
+    walks = dark_follow.WalkHistory()
+    rows = _ou_bearings(rng, 300, 0.1, 3.0, 0.5, 0.03)
+    for k, row in enumerate(rows):
+        walks.add(k, row)
+    rate, std = dark_follow.walk_rate(range(300), rows, 0.1)
+    omega, var = [0.02, -0.01], [0.004, 1e-4]
+    got = dark_follow.fused_rate(omega, var, walks, 0.1)
+    for a in range(2):
+        w2, v2 = rate[a] * 0.1, (std[a] * 0.1) ** 2
+        assert got[a] == pytest.approx((omega[a] / var[a] + w2 / v2) / (1 / var[a] + 1 / v2),
+                                       rel=1e-12)
+    assert dark_follow.fused_rate(omega, var, None, 0.1) == omega
+    assert dark_follow.fused_rate(omega, var, dark_follow.WalkHistory(), 0.1) == omega
+
+
 def _fading_still() -> dict:
     """The quadrant of :func:`_walk_past` 20 m from a still transmitter of 10 uW under
     strong scintillation (index 1, 1 s coherence): the light fades below the tracker's

@@ -20,6 +20,8 @@ grid of tau and the noise, :func:`walk_likelihood`), with tau's interval and sig
 the samples are too few or do not bound tau (a walk slower than the record looks like a
 constant rate: the interval reaches the grid's end), the prior's :data:`TAU_S` (the zoo's
 walks draw their force's correlation time from 3-20 s, the drift's default is 10 s). The
+rate the follow starts from is the tracker's fused with the same filter's at its maximum
+likelihood (:func:`walk_rate`, :func:`fused_rate`: weighted by their inverse variances). The
 follow's length stays :data:`MAX_S`: lengths learnt from the fit lost more than they won on
 the tuning data (docs/zoo.md, "The dark follow learnt from the lit periods").
 """
