@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import uwoc_mj
+from uwoc_mj.tracking import belief as belief_module
 from uwoc_mj.tracking import dark_follow
 from uwoc_mj.tracking.belief import BeliefTracker
 from uwoc_mj.tracking.supervisor import COAST, TRACK
@@ -247,6 +248,10 @@ def test_a_fade_with_the_transmitter_still_is_not_walked_away_from(monkeypatch):
     step = dark_follow.DarkFollow.step
     monkeypatch.setattr(dark_follow.DarkFollow, "step",
                         lambda self: (steps.append(list(self.gimbal)), step(self))[1])
+    starts = []
+    fuse = belief_module.fused_rate
+    monkeypatch.setattr(belief_module, "fused_rate", lambda omega, var, walks, period: (
+        starts.append((list(omega), fuse(omega, var, walks, period))), starts[-1][1])[1])
     run = uwoc_mj.simulate(_fading_still())
     still = uwoc_mj.simulate(_fading_still(), overrides=STILL_GIMBAL)
     seen = run.trace["pointing_loss_db"] < zoo.IN_VIEW_LOSS_DB
@@ -256,3 +261,8 @@ def test_a_fade_with_the_transmitter_still_is_not_walked_away_from(monkeypatch):
     assert len(steps) > 20  # and followed
     assert seen.mean() >= seen_still.mean()
     assert seen.all()
+    # The walk learnt from the sure bearings of a still bearing pulls the follow's rate
+    # toward 0 (measured 25 Dec 2026: mean |rate| 0.0078 the rate filters', 0.0035 fused).
+    own = np.abs([o for o, _ in starts]).mean()
+    fused = np.abs([f for _, f in starts]).mean()
+    assert fused < 0.7 * own
