@@ -1082,7 +1082,10 @@ class Supervisor:
         """A dark period followed (``dark_follow.py``): started from the tracker's last lit
         posterior at the light's loss, stepped on; the tracker coasts, the state COAST."""
         if self._follow is None:
-            self._follow = self._dark_follow(self._walks)
+            # (The sure bearings kept, where there are: a tracker's ``dark_follow`` without
+            # them is asked as before.)
+            walks = self._walks
+            self._follow = self._dark_follow(walks) if walks is not None else self._dark_follow()
         x = self.tracker.coast(applied_u, encoder_rate)
         follow = self._follow
         follow.step()
