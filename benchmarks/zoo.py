@@ -83,6 +83,8 @@ ZOO_SEED = 2026
 
 
 def _lens(rng, focused: bool, quadrant: bool) -> dict:
+    from uwoc_mj.optics.receivers import MIN_F_NUMBER
+
     focal = float(rng.uniform(0.015, 0.05))
     detector = float(rng.uniform(0.0015, 0.003))
     if quadrant:
@@ -91,9 +93,13 @@ def _lens(rng, focused: bool, quadrant: bool) -> dict:
         spot = float(rng.uniform(0.1, 0.3)) * detector
     else:
         spot = float(rng.uniform(0.6, 0.9)) * detector
+    # No lens is faster than f/0.5 (receivers.MIN_F_NUMBER, refused since 25 Dec 2026): a
+    # draw wider than focal / 0.5 is that fastest lens (the same draws, so every other case
+    # is as before; about 7 % of the lens cases were faster).
+    aperture = min(float(rng.uniform(0.01, 0.05)), focal / MIN_F_NUMBER)
     return {"optics": "quadrant" if quadrant else "lens", "focal_length_m": focal,
             "detector_diameter_m": detector, "spot_diameter_m": spot,
-            "aperture_diameter_m": float(rng.uniform(0.01, 0.05))}
+            "aperture_diameter_m": aperture}
 
 
 def half_fov_deg(receiver: dict) -> float:

@@ -40,7 +40,7 @@ from uwoc_mj.optics.bubbles import MAX_BUBBLES_PER_PLUME, pool_size
 from uwoc_mj.optics.detectors import DETECTORS, FilterConfig
 from uwoc_mj.optics.link import ChannelConfig
 from uwoc_mj.optics.photodetector import Transmitter as LED
-from uwoc_mj.optics.receivers import RECEIVERS
+from uwoc_mj.optics.receivers import RECEIVERS, diffraction_spot_m
 from uwoc_mj.optics.water import PRESETS
 from uwoc_mj.tracking.control import CONTROLLERS
 from uwoc_mj.tracking.trackers import TRACKERS
@@ -566,6 +566,7 @@ def _check_consistency(s: Scenario, where: str) -> None:
             f"{where}: receiver.vehicle: a vehicle needs receiver.mount = \"floating\", got "
             f"receiver.vehicle = {s.receiver.vehicle.kind!r} with mount = {s.receiver.mount!r}")
     _check_transmitter_gimbal_used(s, where)
+    _check_optics_physical(s, where)
     for key, vehicle in (("transmitter.vehicle", s.transmitter.vehicle),
                          ("receiver.vehicle", s.receiver.vehicle)):
         for field_name, expected in VEHICLES.of(vehicle).unstable_keys(vehicle, period):
@@ -605,6 +606,37 @@ def _check_consistency(s: Scenario, where: str) -> None:
             f"collision arena), got {len(s.obstacles)}")
     # A controller designed with the tracker's own R must be designable too.
     config.check(s.resolved().controller, "controller", where)
+
+
+def _check_optics_physical(s: Scenario, where: str) -> None:
+    """The receiver's optics as physics allows them at the light's wavelength (what its own
+    table cannot check, its ``validate`` having no wavelength): a lens's blur spot no smaller
+    than its diffraction limit, and a concentrator that concentrates (docs/optics.md,
+    "Optics no lens can be")."""
+    optics, wavelength = s.receiver.optics, s.transmitter.wavelength_nm
+    water_index = float(seawater.refractive_index(wavelength))
+    spot = getattr(optics, "spot_diameter_m", None)
+    if spot is not None:
+        airy = diffraction_spot_m(optics.focal_length_m, optics.aperture_diameter_m,
+                                  wavelength, water_index)
+        if spot < airy:
+            raise UserInputError(
+                f"{where}: receiver.spot_diameter_m: expected at least the lens's diffraction "
+                f"limit, the Airy disc 2.44 lambda f / (n_w D) = {airy:.3g} m (lambda = "
+                f"transmitter.wavelength_nm = {wavelength:g} nm, f = {optics.focal_length_m:g} "
+                f"m, D = {optics.aperture_diameter_m:g} m, water index {water_index:.4f}), got "
+                f"{spot:g} m")
+    c = getattr(optics, "concentrator", None)
+    if c is not None:
+        outer = water_index if c.water_index is None else c.water_index
+        sine = math.sin(math.radians(c.half_angle_deg))
+        if c.index < outer * sine:
+            raise UserInputError(
+                f"{where}: receiver.concentrator.half_angle_deg: expected an acceptance whose "
+                f"sine is at most index / water index = {c.index:g} / {outer:.4f} (an ideal "
+                f"concentrator's gain (n_c / n_w)^2 / sin^2 of it is at least 1; beyond it "
+                f"the entrance would be smaller than the detector), got {c.half_angle_deg:g} "
+                f"deg (gain {(c.index / outer / sine) ** 2:.3g})")
 
 
 def _check_transmitter_gimbal_used(s: Scenario, where: str) -> None:

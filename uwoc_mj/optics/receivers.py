@@ -66,6 +66,24 @@ RECEIVERS = Registry("receiver optics", doc="bare photodiode (the paper's), lens
 
 _SUNFLOWER_N = 2048
 
+#: The fastest lens: f / D >= 0.5. With f the focal length that maps the in-water angle psi
+#: to f tan psi on the detector (the front focal length), the image-side numerical aperture is
+#: n_w D / (2 f); it cannot exceed the index n_i of the medium the detector sits in, so
+#: f / D >= n_w / (2 n_i), which is 0.5 for a detector in a medium as dense as the water and
+#: n_w / 2 = 0.67 for one in air (docs/optics.md, "Lenses no lens can be").
+MIN_F_NUMBER = 0.5
+#: The Airy disc's first dark ring, diameter 2.44 lambda N for a lens of working f-number N.
+AIRY_DIAMETER_PER_LAMBDA_N = 2.44
+
+
+def diffraction_spot_m(focal_length_m: float, aperture_diameter_m: float,
+                       wavelength_nm: float, water_index: float) -> float:
+    """The smallest blur spot a lens can make (m): the Airy disc's first dark ring, of
+    diameter 1.22 lambda_0 / NA_i with the image-side NA n_w D / (2 f), i.e.
+    2.44 lambda_0 f / (n_w D), whatever the medium behind the lens (its index cancels)."""
+    return (AIRY_DIAMETER_PER_LAMBDA_N * wavelength_nm * 1e-9 * focal_length_m
+            / (water_index * aperture_diameter_m))
+
 
 def _sunflower(n: int) -> np.ndarray:
     """n points spread uniformly over the unit disc (Vogel's spiral), shape (n, 2)."""
@@ -242,6 +260,16 @@ class LensReceiver(ReceiverOptics):
                                        doc="blur spot (defocus) on the detector")
 
         def validate(self) -> None:
+            if self.focal_length_m < MIN_F_NUMBER * self.aperture_diameter_m:
+                raise Invalid("focal_length_m", "expected an f-number (focal_length_m / "
+                              f"aperture_diameter_m) of at least {MIN_F_NUMBER:g}, the fastest "
+                              "a lens can be (its image-side numerical aperture n_w D / (2 f) "
+                              "cannot exceed the index of the medium behind it, at most the "
+                              f"water's): with aperture_diameter_m = "
+                              f"{self.aperture_diameter_m:g} m, f >= "
+                              f"{MIN_F_NUMBER * self.aperture_diameter_m:g} m; got "
+                              f"{self.focal_length_m:g} m (f/"
+                              f"{self.focal_length_m / self.aperture_diameter_m:.3g})")
             if self.detector_diameter_m > self.aperture_diameter_m:
                 raise Invalid("detector_diameter_m", "expected at most the aperture "
                               f"(aperture_diameter_m = {self.aperture_diameter_m} m), got "

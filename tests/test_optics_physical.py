@@ -1,0 +1,91 @@
+"""Optics no lens can be (docs/optics.md, "Optics no lens can be"): the fastest lens, the
+diffraction limit of its blur spot, and a concentrator that concentrates, each checked against
+an independent number (the Bessel function's first zero from scipy, Snell's law by hand) and
+at its boundary, both sides."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from scipy.special import jn_zeros
+
+from uwoc_mj.config import Invalid
+from uwoc_mj.errors import UserInputError
+from uwoc_mj.optics import seawater
+from uwoc_mj.optics.receivers import MIN_F_NUMBER, RECEIVERS, diffraction_spot_m
+from uwoc_mj.resources import scenarios_dir
+from uwoc_mj.scenario import from_dict, load
+
+
+def _lens(kind="lens", **keys):
+    return RECEIVERS.config(kind)(**keys)
+
+
+def test_the_airy_disc_is_the_bessel_functions_first_zero():
+    # The Airy pattern's first dark ring: J1(x) = 0 at x = k NA r, so r = j_11 lambda /
+    # (2 pi NA) with j_11 = 3.8317 (scipy), and NA = n_w D / (2 f) on the image side.
+    wavelength_nm, f, d, n = 520.0, 0.02, 0.0127, 1.342
+    na = n * d / (2 * f)
+    radius = jn_zeros(1, 1)[0] * wavelength_nm * 1e-9 / (2 * math.pi * na)
+    assert diffraction_spot_m(f, d, wavelength_nm, n) == pytest.approx(2 * radius, rel=1e-3)
+    # by hand: 2.44 * 520e-9 * 0.02 / (1.342 * 0.0127) = 1.489e-6 m
+    assert diffraction_spot_m(f, d, wavelength_nm, n) == pytest.approx(1.489e-6, rel=1e-3)
+
+
+def test_the_fastest_lens_is_f_over_half_on_both_sides_of_the_limit():
+    d = 0.0127
+    config = _lens(aperture_diameter_m=d, focal_length_m=MIN_F_NUMBER * d)
+    config.validate()  # f/0.5 exactly: the limit is a lens
+    for kind in ("lens", "quadrant"):
+        with pytest.raises(Invalid, match=r"f-number .*0\.5.*f/0\.2") as err:
+            _lens(kind, aperture_diameter_m=d, focal_length_m=0.2 * d).validate()
+        assert err.value.key == "focal_length_m"
+        with pytest.raises(Invalid, match="f-number"):
+            _lens(kind, aperture_diameter_m=d, focal_length_m=0.499 * d).validate()
+
+
+def test_the_image_side_na_of_the_fastest_lens_is_the_waters_index():
+    # With f mapping the in-water angle to f tan psi, the image-side NA is n_w D / (2 f): at
+    # f/0.5 it is n_w, the most a detector immersed in the water can take (Abbe: NA <= n).
+    n = float(seawater.refractive_index(520.0))
+    d = 0.0127
+    assert n * d / (2 * MIN_F_NUMBER * d) == pytest.approx(n)
+
+
+def _table(receiver: dict, wavelength_nm: float = 520.0) -> dict:
+    return {"transmitter": {"wavelength_nm": wavelength_nm}, "receiver": receiver}
+
+
+def test_a_spot_below_the_diffraction_limit_is_refused_and_one_at_it_accepted():
+    n = float(seawater.refractive_index(450.0))
+    airy = 2.44 * 450e-9 * 0.03 / (n * 0.02)  # by hand, the formula's own numbers
+    receiver = {"optics": "quadrant", "focal_length_m": 0.03, "aperture_diameter_m": 0.02}
+    with pytest.raises(UserInputError, match=r"receiver\.spot_diameter_m: .*diffraction limit"):
+        from_dict(_table({**receiver, "spot_diameter_m": 0.99 * airy}, 450.0), "t.toml")
+    s = from_dict(_table({**receiver, "spot_diameter_m": 1.01 * airy}, 450.0), "t.toml")
+    assert s.receiver.optics.spot_diameter_m == pytest.approx(1.01 * airy)
+    # a longer wavelength has a larger limit: the same spot refused at 700 nm
+    with pytest.raises(UserInputError, match="diffraction limit"):
+        from_dict(_table({**receiver, "spot_diameter_m": 1.01 * airy}, 700.0), "t.toml")
+
+
+def test_a_concentrator_must_concentrate_its_boundary_is_snells():
+    # An ideal concentrator's gain (n_c / n_w)^2 / sin^2 Psi is at least 1 while
+    # n_w sin Psi <= n_c: an air-filled one (n_c = 1) in water of 1.333 takes at most
+    # asin(1 / 1.333) = 48.6 deg (the critical angle, by hand).
+    critical = math.degrees(math.asin(1.0 / 1.333))
+    assert critical == pytest.approx(48.6, abs=0.05)
+    conc = {"index": 1.0, "water_index": 1.333}
+    s = from_dict(_table({"concentrator": {**conc, "half_angle_deg": critical - 0.1}}),
+                  where="t.toml")
+    assert s.receiver.optics.concentrator.half_angle_deg == pytest.approx(critical - 0.1)
+    # 1 / (1.333^2 sin^2 49.1 deg) = 0.985, by hand
+    with pytest.raises(UserInputError, match=r"concentrator\.half_angle_deg: .*gain 0\.985"):
+        from_dict(_table({"concentrator": {**conc, "half_angle_deg": critical + 0.5}}),
+                  where="t.toml")
+
+
+def test_every_shipped_scenario_is_an_optics_physics_allows():
+    for path in sorted(scenarios_dir().glob("*.toml")):
+        load(path)  # raises on an impossible lens, spot or concentrator
