@@ -133,7 +133,9 @@ The rules behind the verdicts (each a module constant):
   at or above the power that puts its output at ``receiver.detector.amplifier_swing_v`` is
   infeasible (the data link down, saturated, whatever its SNR); a warning when only the
   motion-only simulation's nearest approach does. The advice names the power, the load and
-  the swing that fit there.
+  the swing that fit there. A quadrant receiver under the rail centred but not off centre
+  (its largest quadrant's amplifier, ``Link.quadrant_saturates``): a warning naming the
+  pointing error from which it saturates.
 - A Gaussian beam with pointing jitter (``transmitter.pointing_jitter_urad``): the run
   judges the data link by the BER averaged over the jitter (``optics/jitter.py``), which a
   budget at the mean power does not show; infeasible when that average, aligned at the
@@ -167,7 +169,7 @@ from uwoc_mj.optics.chains import AGC_TARGET
 from uwoc_mj.optics.detectors import DETECTORS, TYPICAL_AMPLIFIER_NOISE_NV_RTHZ, FilterConfig
 from uwoc_mj.optics.gaussian import beam_quality_m2
 from uwoc_mj.optics.link import ChannelConfig
-from uwoc_mj.optics.receivers import make_receiver
+from uwoc_mj.optics.receivers import half_difference, make_receiver
 from uwoc_mj.optics.seawater import refractive_index
 from uwoc_mj.outputs import verdicts as kept
 from uwoc_mj.outputs.metrics import HULL_SPIN_DEG_S, max_hull_rate_deg_s
@@ -1393,6 +1395,7 @@ def _data_rail_verdict(verdicts: list, ctx: _Link, m: Motion | None) -> None:
         ctx.distance_m, float(np.min(distances)))
     power = model.received_w(nearest)
     if power < rail_w:
+        _quadrant_rail_verdict(verdicts, ctx, nearest, power)
         return
     pd, det = link.data_detector, s.receiver.detector
     load, swing = det.load_ohm, link.amplifier_swing_v
@@ -1424,6 +1427,45 @@ def _data_rail_verdict(verdicts: list, ctx: _Link, m: Motion | None) -> None:
                   f"raise receiver.detector.amplifier_swing_v above {_up(current * load):.3g} V "
                   "(the background's DC alone reaches the swing)")
     verdicts.append(Verdict(INFEASIBLE if at_start else WARNING, what, change))
+
+
+def _quadrant_rail_verdict(verdicts: list, ctx: _Link, nearest_m: float, power_w: float
+                           ) -> None:
+    """A quadrant receiver whose centred spot keeps its largest quadrant's data amplifier
+    under the rail at the link's closest range (``power_w`` aligned there) but whose spot
+    off centre does not (``Link.quadrant_saturates``): a warning naming the pointing error
+    from which it saturates, the spot's largest share (1 + D(t)) / 4 on one axis (to a half),
+    ((1 + D(t)) / 2)^2 on both at once (to the whole spot), D the half difference of a spot t
+    of its radius off a split line (``receivers.half_difference``)."""
+    link = ctx.model.link
+    if link.rail_share >= 1.0 or not power_w > 0.0:
+        return
+    needed = link.rail_share * link.saturation_power_w / power_w  # the share at the rail
+    if needed > 1.0:  # even the whole spot on one quadrant stays under it
+        return
+    one_axis = needed <= 0.5
+    target = 4.0 * needed - 1.0 if one_axis else 2.0 * math.sqrt(needed) - 1.0
+    lo, hi = 0.0, 1.0  # D rises from 0 to 1 over t in [0, 1]: bisection
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if half_difference(mid, 1.0) < target:
+            lo = mid
+        else:
+            hi = mid
+    optics = link.optics
+    error_deg = math.degrees(math.atan(hi * optics.spot_radius_m / optics.focal_m))
+    where = ("on one axis" if one_axis else "on both axes at once (the spot towards one "
+             "quadrant)")
+    verdicts.append(Verdict(
+        WARNING, f"the data receiver's largest quadrant saturates off centre: at "
+        f"{nearest_m:.2f} m the centred spot puts {link.rail_share:.0%} of the "
+        f"{power_w * 1e3:.3g} mW on each quadrant, under the rail's "
+        f"{link.saturation_power_w * 1e3:.3g} mW, but a pointing error of {error_deg:.2f} deg "
+        f"{where} puts {needed:.0%} of it on one quadrant, whose amplifier is then at its "
+        "output swing (receiver.detector.amplifier_swing_v): the data link is down "
+        "(saturated) while the pointing is that far off",
+        f"lower {_power_key(ctx.s.transmitter)[0]} below {needed:.2f} of its value for no "
+        "pointing error to reach it, or receiver.detector.load_ohm likewise"))
 
 
 def _share_within(distances: np.ndarray, model: LinkModel, rail_w: float) -> str:

@@ -37,7 +37,8 @@ The data receiver's amplifier (``[receiver.detector]`` ``amplifier_swing_v``,
 M (R P + R P_bg + I_d) times the load (a DC-coupled transimpedance amplifier: the
 background's DC level is on it too; a quadrant receiver's, one quadrant's amplifier at the
 aligned spot's largest share, a quarter when centred: an off-centre spot that puts more on
-one quadrant saturates it sooner, not modelled), saturates at the swing, so the data link is down
+one quadrant saturates it sooner: :meth:`Link.quadrant_saturates` at the step's spot, since
+25 Dec 2026), saturates at the swing, so the data link is down
 (``link_state`` 4, saturated) at powers from :attr:`Link.saturation_power_w` up, whatever the
 SNR. Its voltage noise e_n adds e_n^2 B / R^2 (white) and (2 pi C e_n)^2 B^3 / 3 (the e_n C
 term, ``photodetector.amplifier_noise_a2``) at the bit rate B. The latter is not white: the
@@ -197,6 +198,21 @@ class Link:
         """Whether ``power_w`` on the detector puts the data receiver's amplifier at its rail
         (:attr:`saturation_power_w`, module docstring)."""
         return power_w >= self.saturation_power_w
+
+    def quadrant_saturates(self, power_w: float, quadrants) -> bool:
+        """Whether ``power_w`` on a quadrant receiver's detector, split over its quadrants as
+        the spot's shares ``quadrants`` (``receivers.Response.quadrants``, the step's), puts
+        the largest quadrant's amplifier at its rail: R s P + (R P_bg + I_d) / 4 at the rail,
+        s = max / sum of the shares, i.e. P s at least :attr:`saturation_power_w` times the
+        aligned spot's :attr:`rail_share` (a quarter). An off-centre spot reaches it sooner:
+        a spot wholly on one half (s = 1/2) at half the aligned rail's power, one wholly on
+        one quadrant at a quarter. False for a detector without quadrants or no light on it
+        (:meth:`saturates` judges those)."""
+        total = quadrants[0] + quadrants[1] + quadrants[2] + quadrants[3]
+        if not total > 0.0:
+            return False
+        share = max(quadrants[0], quadrants[1], quadrants[2], quadrants[3]) / total
+        return power_w * share >= self.saturation_power_w * self.rail_share
 
     def achievable_rate_bps(self, snr: float) -> float:
         """The highest OOK rate meeting the target BER at ``snr`` (measured at the bit rate),

@@ -270,6 +270,10 @@ class End:
         #: The data detector meets the geometry as the pointing one does: read once for both.
         self._same_view = (self.data_channel is not None
                            and self.data_channel.sees_as(self.channel))
+        #: A quadrant data receiver with a rail: each step its largest quadrant's amplifier
+        #: is judged at the step's spot (``Link.quadrant_saturates``).
+        self._quadrant_rail = ((self.data_channel or self.channel).quadrant
+                               and math.isfinite(self.link.saturation_power_w))
         self._data, self._qpos, self._qvel, self._ctrl = data, data.qpos, data.qvel, data.ctrl
         # Its own randomness: the pointing sample's noise, the fading, a quadrant detector's
         # four draws.
@@ -502,11 +506,14 @@ class End:
         if self.data_channel is None:  # the measurement, in view and the link: one put
             values = meas + (float(in_view),)
             if self.config.judges_link:  # the link's columns compiled where they may be
+                judged = meas
+                if self._quadrant_rail:
+                    judged = self._quadrant_railed(meas, geometry)
                 columns = self._link_columns
                 got = None if columns is None else columns(
-                    meas.received_power_w, meas.los, in_view, meas.saturated)
+                    judged.received_power_w, judged.los, in_view, judged.saturated)
                 self._put(row, self._row_index, values + (
-                    got if got is not None else link_values(*link_state(self.link, meas,
+                    got if got is not None else link_values(*link_state(self.link, judged,
                                                                         in_view))))
             else:
                 self._put(row, self._view_index, values)
@@ -520,6 +527,9 @@ class End:
             self._put(row, (c.received_power_w, c.pointing_loss_db),
                       (data.received_power_w, data.pointing_loss_db))
             if self.config.judges_link:  # on the data detector's sample
+                if self._quadrant_rail:
+                    data = self._quadrant_railed(data, geometry if self._same_view
+                                                 else self.data_channel.geometry())
                 columns = self._link_columns
                 got = None if columns is None else columns(
                     data.received_power_w, data.los, data_in_view, data.saturated)
@@ -528,6 +538,15 @@ class End:
         if self.gimbal is not None:
             self._steer(k, row, meas, view_v, timer)
         return meas
+
+    def _quadrant_railed(self, meas: Measurement, geometry) -> Measurement:
+        """``meas`` as the data link judges it: marked saturated (``link_state`` 4, the trace's
+        ``saturated`` column left the pointing sample's) when the step's spot puts the
+        largest quadrant's amplifier at its rail (``Link.quadrant_saturates``)."""
+        if meas.saturated or not meas.los or not self.link.quadrant_saturates(
+                meas.received_power_w, geometry.response.quadrants):
+            return meas
+        return meas._replace(saturated=True)
 
     def _steer(self, k: int, row, meas: Measurement, view_v: float, timer
                ) -> None:
