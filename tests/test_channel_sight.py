@@ -71,7 +71,7 @@ def test_the_aperture_rays_from_c_are_the_bindings_on_random_poses():
         dist = ch.geometry().distance_m
         ch._native.aperture_rays(d.site_xpos, d.site_xmat, ids.rx_photodiode_site,
                                  ids.tx_led_site, ch._ray_dir, dist, ch._ring, starts,
-                                 directions, lengths)
+                                 directions, lengths, ch._source_scale)
         got = ch._rays_clear(starts, directions, lengths)
         geom = np.zeros(1, dtype=np.int32)
         want = 0

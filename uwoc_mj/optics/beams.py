@@ -70,6 +70,10 @@ class Beam(abc.ABC):
     power_w: float
     #: RMS pointing jitter per axis (rad) faster than the control period (0: none).
     pointing_jitter_rad = 0.0
+    #: The radius of the source's emitting aperture (m; 0: a point), over which the
+    #: channel's aperture rays end (optics/channel.py): the LED's emitting area, the laser's
+    #: waist.
+    source_radius_m = 0.0
 
     def __init__(self, config, power_w: float) -> None:
         if not (math.isfinite(power_w) and power_w > 0.0):
@@ -125,10 +129,16 @@ class LambertianBeam(Beam):
     class Config:
         half_power_angle_deg: float = param(
             30.0, lo=0.5, hi=89.0, doc="half-power angle; the Lambertian order follows")
+        emitter_diameter_m: float = param(
+            0.01, lo=0.0, hi=0.04, doc="the emitting aperture the light leaves (assumed: a "
+            "10 mm collimating optic on the LED; at most the transmitter model's 40 mm lens); "
+            "a bubble or obstacle near the source blocks its share of it (with "
+            "channel.aperture_radius_m > 0; 0: a point source)")
 
     def __init__(self, config: Config, power_w: float) -> None:
         super().__init__(config, power_w)
         self.order = lambertian_order(config.half_power_angle_deg)
+        self.source_radius_m = 0.5 * config.emitter_diameter_m
 
     @property
     def on_axis_intensity_w_sr(self) -> float:
@@ -174,6 +184,7 @@ class GaussianBeam(Beam):
         self._w0_2 = config.beam_waist_m * config.beam_waist_m
         self.pointing_jitter_rad = config.pointing_jitter_urad * 1e-6
         self._jitter2 = 4.0 * self.pointing_jitter_rad ** 2
+        self.source_radius_m = float(config.beam_waist_m)  # the 1/e^2 radius at the exit
 
     @property
     def on_axis_intensity_w_sr(self) -> float:

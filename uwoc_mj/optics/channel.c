@@ -49,7 +49,7 @@
 #include <Python.h>
 #include "../py_math.h"
 
-#define UWOC_CHANNEL_LAYOUT 5
+#define UWOC_CHANNEL_LAYOUT 6
 
 /* scipy.special's chndtr(x, k, lambda) for doubles (cython_special's, the function its ufunc
    calls; its last argument is Cython's skip-dispatch flag). */
@@ -153,10 +153,11 @@ int uwoc_chain_quadrants(const double* p, double* out) {
 
 /* The seven aperture rays (7 x 3 starts and directions, 7 lengths): the central one from pp
    along ray over dist, then one from each ring point (ring: 6 x 2, in the photodiode's x, y
-   plane, pm its row-major rotation) to the LED at lp. */
+   plane, pm its row-major rotation) to the source's aperture: the LED at lp plus scale times
+   the ring point's offset from pp (scale 0: the LED's point). */
 void uwoc_aperture_rays(const double* pp, const double* pm, const double* lp,
                         const double* ray, double dist, const double* ring, double* starts,
-                        double* dirs, double* lengths) {
+                        double* dirs, double* lengths, double scale) {
   for (int j = 0; j < 3; j++) {
     starts[j] = pp[j];
     dirs[j] = ray[j];
@@ -168,7 +169,7 @@ void uwoc_aperture_rays(const double* pp, const double* pm, const double* lp,
     double to[3];
     for (int j = 0; j < 3; j++) {
       s[j] = (pp[j] + r0 * pm[3 * j]) + r1 * pm[3 * j + 1];
-      to[j] = lp[j] - s[j];
+      to[j] = scale > 0.0 ? (lp[j] + scale * (s[j] - pp[j])) - s[j] : lp[j] - s[j];
     }
     const double length = sqrt((to[0] * to[0] + to[2] * to[2]) + to[1] * to[1]);
     lengths[i] = length;

@@ -31,9 +31,13 @@ Line of sight: ``mj_ray`` from the photodiode towards the LED over every geom gr
 when the first geom hit is the LED's lens (or nothing short of the LED) and no bubble
 (analytic ray-sphere tests, ``bubbles.py``: bubbles are not in the MuJoCo model). With
 ``channel.aperture_radius_m`` > 0, six more rays leave points of the aperture (a ring at 3/4
-of its radius) for the LED (those clear of geoms are tested against the bubbles together),
-and the signal is scaled by the fraction ``clear`` of the seven that are clear: a bubble
-smaller than the aperture dims the link instead of cutting it.
+of its radius) for the source (those clear of geoms are tested against the bubbles
+together), and the signal is scaled by the fraction ``clear`` of the seven that are clear: a
+bubble smaller than the aperture dims the link instead of cutting it. The source has an
+aperture too (``Beam.source_radius_m``: the LED's emitting optic, the laser's waist): ring ray
+i ends at the LED plus k times ring point i's offset from the aperture's centre, k = source
+radius / aperture radius, so the rays run side by side from one aperture to the other and a
+bubble next to the source blocks its share of them, not all six.
 Turbulence multiplies the signal by a fading factor h (turbulence.py), limited so that the
 aperture never collects more than the whole beam after the water: with f the fraction of the
 beam's power the aperture collects unfaded, h is applied as min(h, 1 / f) (fading redistributes
@@ -183,7 +187,7 @@ class Channel:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, ids: ChannelIds,
                  link: Link, chain: SignalChain, *, attenuation_per_m: float,
-                 aperture_radius_m: float = 0.0) -> None:
+                 aperture_radius_m: float = 0.0, source_radius_m: float = 0.0) -> None:
         self.model, self.data, self.ids = model, data, ids
         self.attenuation = attenuation_per_m
         self.link, self.chain = link, chain
@@ -220,6 +224,13 @@ class Channel:
         self._ring = (0.75 * radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
                       if radius > 0 else np.zeros((0, 2)))
         self._ring_radius_m = 0.75 * radius
+        #: The ring's points' offsets scaled to the source's aperture, where the ring's rays
+        #: end: ray i from ring point p_i to the LED plus k (p_i - the aperture's centre),
+        #: k = source radius / aperture radius (0: all end at the LED's point).
+        self._source_scale = source_radius_m / radius if radius > 0 else 0.0
+        #: How far from the central line an aperture ray may pass: the ring's radius at the
+        #: aperture, k times it at the source, straight between (the bubbles' cull).
+        self._reach_radius_m = max(1.0, self._source_scale) * self._ring_radius_m
         #: The aperture rays' starts, unit directions (7, 3) and lengths (7,) (m), centre first.
         self._rays = (np.zeros((7, 3)), np.zeros((7, 3)), np.zeros(7))
         #: Each ray's start and direction rows (views, for mj_ray).
@@ -332,7 +343,7 @@ class Channel:
         ids = self.ids
         reach = native.aperture_rays(site_xpos, site_xmat, ids.rx_photodiode_site,
                                      ids.tx_led_site, ray, distance_m, ring, starts,
-                                     directions, lengths)
+                                     directions, lengths, self._source_scale)
         if self._rays_clear is not None:  # the seven casts from C (channel_native.sight)
             clear = self._rays_clear(starts, directions, lengths)
         else:
@@ -347,7 +358,7 @@ class Channel:
         centres, radii = self.spheres
         return native.aperture_unblocked(starts, directions, lengths, clear, centres, radii,
                                          site_xpos, ids.rx_photodiode_site, ray, distance_m,
-                                         self._ring_radius_m) / 7.0
+                                         self._reach_radius_m) / 7.0
 
     def _aperture_clear_python(self, distance_m: float) -> float:
         """The reference of :meth:`_aperture_clear`: the rays in numpy, every ray cast with
@@ -362,7 +373,10 @@ class Channel:
         ring = self._ring
         starts[1:] = (self._pd_pos + ring[:, 0:1] * pm[0::3][None, :]
                       + ring[:, 1:2] * pm[1::3][None, :])
-        to_led = self._led_pos - starts[1:]
+        k = self._source_scale
+        # each ring ray ends on the source's aperture: the LED plus k times its offset
+        to_led = ((self._led_pos + k * (starts[1:] - self._pd_pos)) - starts[1:] if k > 0.0
+                  else self._led_pos - starts[1:])
         lengths[1:] = np.sqrt(np.einsum("ij,ij->i", to_led, to_led))
         directions[1:] = to_led / lengths[1:, None]
         clear = [self._geoms_clear(starts[i], directions[i], float(lengths[i]))
@@ -377,13 +391,14 @@ class Channel:
 
     def _near_beam(self, distance_m: float) -> tuple[np.ndarray, np.ndarray]:
         """The bubbles that may meet an aperture ray: every point of a ray lies within the
-        ring's radius of the central ray (they start that far apart and meet at the LED), so
-        a sphere farther than its radius plus the ring's from the central line, or beyond its
-        ends, meets none."""
+        larger of the ring's radius and the source's ring's of the central ray (they start
+        the one apart and end the other apart, at the source's aperture), so a sphere
+        farther than its radius plus that from the central line, or beyond its ends, meets
+        none."""
         centres, radii = self.spheres
         if radii.size == 0:
             return centres, radii
-        reach = float(radii.max()) + self._ring_radius_m + 1e-9
+        reach = float(radii.max()) + self._reach_radius_m + 1e-9
         w = centres - self._pd_pos
         t = w @ self._ray_dir
         near = (np.einsum("ij,ij->i", w, w) - t * t <= reach * reach) & (np.abs(
@@ -397,7 +412,8 @@ class Channel:
         return (other.ids is self.ids and other.model is self.model
                 and other.data is self.data and type(other.optics) is type(self.optics)
                 and other.optics.config == self.optics.config
-                and other._ring_radius_m == self._ring_radius_m)
+                and other._ring_radius_m == self._ring_radius_m
+                and other._source_scale == self._source_scale)
 
     def noise_variance(self, signal_v: float) -> float:
         """Variance of V_d's noise (V^2) at this noise-free signal level."""

@@ -8,10 +8,11 @@
   (distance, cos theta, cos off-axis, pan, tilt, x, y of the line in the photodiode's
   frame), or None for a zero distance (the reference says what happens then).
 
-  aperture_rays(pos, mat, photodiode, led, ray, dist, ring, starts, dirs, lengths): the
-  seven aperture rays of Channel._aperture_clear (site_xpos, site_xmat, the sites' ids, the
-  central ray's direction and length, the ring's 6 x 2 points; starts and dirs 7 x 3 and
-  lengths 7 written); returns the lengths as a tuple of floats.
+  aperture_rays(pos, mat, photodiode, led, ray, dist, ring, starts, dirs, lengths, scale):
+  the seven aperture rays of Channel._aperture_clear (site_xpos, site_xmat, the sites' ids,
+  the central ray's direction and length, the ring's 6 x 2 points; starts and dirs 7 x 3 and
+  lengths 7 written; the ring's rays end at the LED plus scale times their offset, the
+  source's aperture); returns the lengths as a tuple of floats.
 
   aperture_unblocked(starts, dirs, lengths, clear, centres, radii, pos, photodiode, ray,
   dist, ring_radius): how many of the rays in the bit mask clear no bubble blocks.
@@ -72,7 +73,7 @@ int uwoc_link_columns(const double* c, double power, int los, int in_view, int s
                       double* out);
 void uwoc_aperture_rays(const double* pp, const double* pm, const double* lp,
                         const double* ray, double dist, const double* ring, double* starts,
-                        double* dirs, double* lengths);
+                        double* dirs, double* lengths, double scale);
 int uwoc_aperture_unblocked(const double* starts, const double* dirs, const double* lengths,
                             int clear, const double* centres, const double* radii,
                             Py_ssize_t n, const double* pp, const double* ray, double dist,
@@ -187,13 +188,13 @@ static int site_id(PyObject* arg, Py_ssize_t n_pos, Py_ssize_t* id) {
 }
 
 static PyObject* aperture_rays(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 10) {
-    PyErr_Format(PyExc_TypeError, "_channel.aperture_rays: expected 10 arguments, got %zd",
+  if (nargs != 11) {
+    PyErr_Format(PyExc_TypeError, "_channel.aperture_rays: expected 11 arguments, got %zd",
                  nargs);
     return NULL;
   }
-  const double dist = PyFloat_AsDouble(args[5]);
-  if (dist == -1.0 && PyErr_Occurred()) return NULL;
+  const double dist = PyFloat_AsDouble(args[5]), scale = PyFloat_AsDouble(args[10]);
+  if (PyErr_Occurred()) return NULL;
   /* site_xpos, site_xmat, ray, ring, starts, dirs, lengths */
   PyObject* const arrays[7] = {args[0], args[1], args[4], args[6], args[7], args[8], args[9]};
   const Py_ssize_t least[7] = {3, 9, 3, 12, 21, 21, 7};
@@ -209,7 +210,7 @@ static PyObject* aperture_rays(PyObject* self, PyObject* const* args, Py_ssize_t
       const double *pos = v[0].buf, *mat = v[1].buf;
       double* lengths = v[6].buf;
       uwoc_aperture_rays(pos + 3 * pd, mat + 9 * pd, pos + 3 * led, v[2].buf, dist, v[3].buf,
-                         v[4].buf, v[5].buf, lengths);
+                         v[4].buf, v[5].buf, lengths, scale);
       result = Py_BuildValue("(ddddddd)", lengths[0], lengths[1], lengths[2], lengths[3],
                              lengths[4], lengths[5], lengths[6]);
     }

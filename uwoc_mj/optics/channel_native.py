@@ -29,7 +29,9 @@ from uwoc_mj.resources import optional_extension
 #: The extension module built from channel.c.
 MODULE = "uwoc_mj.optics._channel"
 #: channel.c's argument layout (its ``layout``).
-LAYOUT = 5  # 4: the physical chain measured (chain17); 5: with the link's 12 constants (phys17)
+#: 4: the physical chain measured (chain17); 5: with the link's 12 constants (phys17); 6: the
+#: aperture rays end on the source's aperture (phys18).
+LAYOUT = 6
 #: libmujoco's file names in the mujoco package (Linux, macOS, Windows).
 _LIBRARIES = ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll")
 

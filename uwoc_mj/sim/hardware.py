@@ -120,7 +120,8 @@ def channel_of(model: mujoco.MjModel, data: mujoco.MjData, ids: ChannelIds,
     link = link_of(light)
     return Channel(model, data, ids, link, chain_of(light, link),
                    attenuation_per_m=light.attenuation_per_m,
-                   aperture_radius_m=light.channel.aperture_radius_m)
+                   aperture_radius_m=light.channel.aperture_radius_m,
+                   source_radius_m=link.beam.source_radius_m)
 
 
 def build_link(s: Scenario) -> Link:
