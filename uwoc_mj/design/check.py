@@ -531,6 +531,9 @@ class LinkModel:
         if pd.amplifier_noise_v_rthz > 0.0:  # the amplifier's e_n named (docs/photodetector.md)
             names += ("amplifier e_n (white)", "amplifier e_n C")
             terms += pd.amplifier_terms_a2()
+        if pd.amplifier_current_noise_a_rthz > 0.0:  # and its i_n
+            names += ("amplifier i_n",)
+            terms += (pd.amplifier_current_a2(),)
         total = sum(terms)
         for name, var in zip(names, terms, strict=True):
             stages.append(Stage(f"noise: {name}", f"{var:.3g} A^2 ({100 * var / total:.1f} %)"))
@@ -2373,8 +2376,10 @@ def _rate_verdict(verdicts: list, s: Scenario, link) -> None:
         detector = link.detector
         load_ohm = _down(detector.config.load_ohm * link.max_bit_rate_bps / link.bit_rate_bps)
         widen = (f"receiver.detector.load_ohm from {detector.config.load_ohm:.4g} to <= "
-                 f"{load_ohm:.4g} ohm (the RC pole with the part's "
-                 f"{detector.part.capacitance_f * 1e12:.3g} pF; its thermal noise 4kT/R "
+                 f"{load_ohm:.4g} ohm (the RC pole with the part's"
+                 + (" and the amplifier's" if detector.input_capacitance_f
+                    != detector.part.capacitance_f else "")
+                 + f" {detector.input_capacitance_f * 1e12:.3g} pF; its thermal noise 4kT/R "
                  "rises as the load falls), or channel.receiver_bandwidth_hz")
     verdicts.append(Verdict(
         INFEASIBLE, f"channel.bit_rate_bps = {link.bit_rate_bps:.4g} b/s is beyond the fastest "

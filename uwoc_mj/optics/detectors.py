@@ -318,6 +318,19 @@ class Detector:
         """The amplifier's input voltage noise e_n (V/sqrt(Hz); 0 where a kind names none)."""
         return 1e-9 * float(getattr(self.config, "amplifier_noise_nv_rthz", 0.0))
 
+    @property
+    def amplifier_current_noise_a_rthz(self) -> float:
+        """The amplifier's input current noise i_n (A/sqrt(Hz); 0 where a kind names none)."""
+        return 1e-15 * float(getattr(self.config, "amplifier_current_noise_fa_rthz", 0.0))
+
+    @property
+    def input_capacitance_f(self) -> float:
+        """The capacitance at the amplifier's input (F): the part's junction capacitance C_t
+        plus the amplifier's own input capacitance (0 where a kind names none): the RC pole's
+        and the e_n C noise's."""
+        return self.part.capacitance_f + 1e-12 * float(
+            getattr(self.config, "amplifier_input_capacitance_pf", 0.0))
+
 
 DETECTORS.contract = Detector
 
@@ -355,6 +368,22 @@ def _swing_param():
                  "data link is down (saturated; assumed: +-15 V supplies less 1.5 V)")
 
 
+def _amplifier_current_noise_param():
+    return param(0.0, lo=0.0, hi=1e6,
+                 doc="the data receiver's amplifier's input current noise i_n (fA/sqrt(Hz)): "
+                 "i_n^2 B joins the noise at the bit rate (default 0, left out: no op-amp "
+                 "named; a FET-input part has about 1-10, a bipolar one 100-2000, against the "
+                 "10 kOhm load's 1300)")
+
+
+def _amplifier_capacitance_param():
+    return param(0.0, lo=0.0, hi=1e3,
+                 doc="the data receiver's amplifier's input capacitance (pF), beside the "
+                 "photodiode's C_t: the receiver's RC pole 1 / (2 pi R (C_t + C_in)) and the "
+                 "e_n C noise see their sum (default 0: no op-amp named; a FET-input part has "
+                 "a few pF)")
+
+
 def _amplifier_noise_param():
     return param(AMPLIFIER_NOISE_NV_RTHZ, lo=0.0, hi=1e4,
                  doc="the data receiver's amplifier's input voltage noise e_n (nV/sqrt(Hz)): "
@@ -379,6 +408,8 @@ class PinPhotodiode(Detector):
         temperature_k: float = _temperature_param()
         amplifier_swing_v: float = _swing_param()
         amplifier_noise_nv_rthz: float = _amplifier_noise_param()
+        amplifier_current_noise_fa_rthz: float = _amplifier_current_noise_param()
+        amplifier_input_capacitance_pf: float = _amplifier_capacitance_param()
 
 
 @DETECTORS.register("apd")
@@ -399,6 +430,8 @@ class AvalanchePhotodiode(Detector):
         temperature_k: float = _temperature_param()
         amplifier_swing_v: float = _swing_param()
         amplifier_noise_nv_rthz: float = _amplifier_noise_param()
+        amplifier_current_noise_fa_rthz: float = _amplifier_current_noise_param()
+        amplifier_input_capacitance_pf: float = _amplifier_capacitance_param()
         apd_gain: float = param(100.0, lo=1.0, hi=1e4, doc="avalanche gain M (S12023-10: "
                                 "specified at 100)")
         apd_excess_noise_factor: float | None = param(

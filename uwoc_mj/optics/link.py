@@ -86,7 +86,7 @@ def bandwidth_of(detector: Detector, given_hz: float | None) -> float:
     """The receiver's bandwidth (Hz): ``given_hz``, else 1 / (2 pi R C) (module docstring)."""
     if given_hz is not None:
         return float(given_hz)
-    return 1.0 / (2.0 * math.pi * detector.config.load_ohm * detector.part.capacitance_f)
+    return 1.0 / (2.0 * math.pi * detector.config.load_ohm * detector.input_capacitance_f)
 
 
 class Link:
@@ -116,7 +116,8 @@ class Link:
             fov_half_angle_deg=half_fov_deg, apd_gain=detector.gain,
             excess_noise_factor=detector.excess_noise_factor,
             amplifier_noise_v_rthz=detector.amplifier_noise_v_rthz,
-            capacitance_f=detector.part.capacitance_f)
+            capacitance_f=detector.input_capacitance_f,
+            amplifier_current_noise_a_rthz=detector.amplifier_current_noise_a_rthz)
         self.target_ber = target_ber
         #: The receiver's bandwidth (Hz) and the fastest rate the link runs (module docstring).
         self.receiver_bandwidth_hz = bandwidth_of(detector, receiver_bandwidth_hz)
@@ -137,6 +138,9 @@ class Link:
         amplifier_white, en_c = pd.amplifier_terms_a2()
         if amplifier_white or en_c:  # e_n's terms (module docstring); none: _var0 as it was
             self._var0 = self._var0 + amplifier_white + en_c
+        current_noise = pd.amplifier_current_a2()
+        if current_noise:  # i_n's white term; none: _var0 as it was
+            self._var0 = self._var0 + current_noise
         #: The e_n C term at the bit rate (A^2; 0 without an e_n): the noise not white.
         self._en_c_a2 = en_c
         self._var_per_watt = pd.noise_terms_a2(1.0)[0]  # the signal's shot noise per watt

@@ -47,9 +47,12 @@ e_n C noise of a transimpedance amplifier; J. G. Graeme, "Photodiode Amplifiers:
 Solutions", McGraw-Hill 1996, ch. 3, the noise gain 1 + j 2 pi f R_L C_t; neither book read
 here: the formula is derived in the docs and checked by quadrature in the tests).
 :class:`Photodetector` adds them where it names an e_n (``amplifier_noise_v_rthz``, 0 by
-default here; the scenario's detector names one). Not modelled: the op-amp's current noise
-(fA/sqrt(Hz) for a FET input), its input capacitance beside C_t, relative intensity noise,
-multipath dispersion (ISI), turbulence, the LED's modulation bandwidth.
+default here; the scenario's detector names one). The amplifier's input current noise i_n
+adds i_n^2 B (white; ``amplifier_current_noise_a_rthz``, :meth:`Photodetector.
+amplifier_current_a2`), and its input capacitance sits beside C_t (the scenario's detector
+adds it to ``capacitance_f``: the e_n C term and the RC pole see the sum); both 0 by default,
+no op-amp named (since 25 Dec 2026). Not modelled: relative intensity noise, multipath
+dispersion (ISI), turbulence, the LED's modulation bandwidth.
 
 SNR and BER (on-off keying, NRZ, threshold halfway between the levels): ``received_power_w`` is
 the power while the LED is on (P_t is the on-state optical power), so the two current levels are
@@ -175,6 +178,8 @@ class Photodetector:
     #: C_t it works across (F): :func:`amplifier_noise_a2`.
     amplifier_noise_v_rthz: float = 0.0
     capacitance_f: float = 0.0
+    #: The amplifier's input current noise i_n (A/sqrt(Hz); 0: left out): i_n^2 B, white.
+    amplifier_current_noise_a_rthz: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("responsivity_a_w", "active_area_m2", "bandwidth_hz", "load_ohm",
@@ -187,6 +192,8 @@ class Photodetector:
         check_non_negative("ambient_w_m2", self.ambient_w_m2)
         check_non_negative("amplifier_noise_v_rthz", self.amplifier_noise_v_rthz)
         check_non_negative("capacitance_f", self.capacitance_f)
+        check_non_negative("amplifier_current_noise_a_rthz",
+                           self.amplifier_current_noise_a_rthz)
         if not 0.0 < self.filter_transmission <= 1.0:
             raise ValueError(
                 f"filter_transmission must be in (0, 1], got {self.filter_transmission!r}")
@@ -227,6 +234,13 @@ class Photodetector:
         return amplifier_noise_a2(self.amplifier_noise_v_rthz, self.capacitance_f,
                                   self.load_ohm,
                                   self.bandwidth_hz if bandwidth_hz is None else bandwidth_hz)
+
+
+    def amplifier_current_a2(self, bandwidth_hz: Any = None) -> Any:
+        """The amplifier's input current noise over 0 ... B (A^2): i_n^2 B, white (its own
+        bandwidth unless given)."""
+        i_n = self.amplifier_current_noise_a_rthz
+        return i_n * i_n * (self.bandwidth_hz if bandwidth_hz is None else bandwidth_hz)
 
 
 def received_power_w(tx: Transmitter, pd: Photodetector, distance_m: Any, cos_theta: Any,
@@ -279,14 +293,17 @@ def noise_variances_a2(pd: Photodetector, received_power_w: Any) -> dict[str, An
 
     Keys: signal_shot (2 q R P_r B), background_shot (2 q R P_bg B), dark_shot (2 q I_d B),
     thermal (4 k T B / R_L), amplifier_white (e_n^2 B / R_L^2), amplifier_en_c
-    ((2 pi C_t e_n)^2 B^3 / 3; both 0 without an e_n), total (their sum).
+    ((2 pi C_t e_n)^2 B^3 / 3; both 0 without an e_n; C_t with the amplifier's input
+    capacitance), amplifier_i_n (i_n^2 B; 0 without an i_n), total (their sum).
     """
     p = np.asarray(received_power_w, dtype=float)
     if np.any(p < 0.0):
         raise ValueError("received_power_w must be >= 0")
     values = pd.noise_terms_a2(p) + pd.amplifier_terms_a2()
+    values = values + (pd.amplifier_current_a2() + 0.0 * p,)
     terms = dict(zip(("signal_shot", "background_shot", "dark_shot", "thermal",
-                      "amplifier_white", "amplifier_en_c"), values, strict=True))
+                      "amplifier_white", "amplifier_en_c", "amplifier_i_n"), values,
+                     strict=True))
     terms["total"] = sum(terms.values())
     return {name: scalar_or_array(value) for name, value in terms.items()}
 
