@@ -368,20 +368,24 @@ def _swing_param():
                  "data link is down (saturated; assumed: +-15 V supplies less 1.5 V)")
 
 
+def _unnamed_amplifier_param(hi: float, doc: str):
+    """A key of the data receiver's amplifier that is 0 (left out) unless a part is named."""
+    return param(0.0, lo=0.0, hi=hi, doc=f"the data receiver's amplifier's {doc} (default 0, "
+                 "left out: no op-amp named)")
+
+
 def _amplifier_current_noise_param():
-    return param(0.0, lo=0.0, hi=1e6,
-                 doc="the data receiver's amplifier's input current noise i_n (fA/sqrt(Hz)): "
-                 "i_n^2 B joins the noise at the bit rate (default 0, left out: no op-amp "
-                 "named; a FET-input part has about 1-10, a bipolar one 100-2000, against the "
-                 "10 kOhm load's 1300)")
+    return _unnamed_amplifier_param(1e6, "input current noise i_n (fA/sqrt(Hz)): i_n^2 B "
+                                    "joins the noise at the bit rate; a FET-input part has "
+                                    "about 1-10, a bipolar one 100-2000, against the 10 kOhm "
+                                    "load's 1300")
 
 
 def _amplifier_capacitance_param():
-    return param(0.0, lo=0.0, hi=1e3,
-                 doc="the data receiver's amplifier's input capacitance (pF), beside the "
-                 "photodiode's C_t: the receiver's RC pole 1 / (2 pi R (C_t + C_in)) and the "
-                 "e_n C noise see their sum (default 0: no op-amp named; a FET-input part has "
-                 "a few pF)")
+    return _unnamed_amplifier_param(1e3, "input capacitance (pF), beside the photodiode's "
+                                    "C_t: the receiver's RC pole 1 / (2 pi R (C_t + C_in)) "
+                                    "and the e_n C noise see their sum; a FET-input part has "
+                                    "a few pF")
 
 
 def _amplifier_noise_param():
