@@ -270,10 +270,13 @@ class End:
         #: The data detector meets the geometry as the pointing one does: read once for both.
         self._same_view = (self.data_channel is not None
                            and self.data_channel.sees_as(self.channel))
-        #: A quadrant data receiver with a rail: each step its largest quadrant's amplifier
-        #: is judged at the step's spot (``Link.quadrant_saturates``).
+        #: A quadrant data receiver with a rail: each step whose power could put its largest
+        #: quadrant's amplifier at the rail (at least the power that does with the whole spot
+        #: on one quadrant, P_sat times the centred share) is judged at the step's spot
+        #: (``Link.quadrant_saturates``; below that power it is never at the rail).
         self._quadrant_rail = ((self.data_channel or self.channel).quadrant
                                and math.isfinite(self.link.saturation_power_w))
+        self._quadrant_rail_w = self.link.saturation_power_w * self.link.rail_share
         self._data, self._qpos, self._qvel, self._ctrl = data, data.qpos, data.qvel, data.ctrl
         # Its own randomness: the pointing sample's noise, the fading, a quadrant detector's
         # four draws.
@@ -507,7 +510,7 @@ class End:
             values = meas + (float(in_view),)
             if self.config.judges_link:  # the link's columns compiled where they may be
                 judged = meas
-                if self._quadrant_rail:
+                if self._quadrant_rail and meas.received_power_w >= self._quadrant_rail_w:
                     judged = self._quadrant_railed(meas, geometry)
                 columns = self._link_columns
                 got = None if columns is None else columns(
@@ -527,7 +530,7 @@ class End:
             self._put(row, (c.received_power_w, c.pointing_loss_db),
                       (data.received_power_w, data.pointing_loss_db))
             if self.config.judges_link:  # on the data detector's sample
-                if self._quadrant_rail:
+                if self._quadrant_rail and data.received_power_w >= self._quadrant_rail_w:
                     data = self._quadrant_railed(data, geometry if self._same_view
                                                  else self.data_channel.geometry())
                 columns = self._link_columns
