@@ -37,7 +37,8 @@ The data receiver's amplifier (``[receiver.detector]`` ``amplifier_swing_v``,
 M (R P + R P_bg + I_d) times the load (a DC-coupled transimpedance amplifier: the
 background's DC level is on it too; a quadrant receiver's, one quadrant's amplifier at the
 aligned spot's largest share, a quarter when centred: an off-centre spot that puts more on
-one quadrant saturates it sooner, not modelled), saturates at the swing, so the data link is down
+one quadrant saturates it sooner: :meth:`Link.quadrant_saturates` at the step's spot, since
+25 Dec 2026), saturates at the swing, so the data link is down
 (``link_state`` 4, saturated) at powers from :attr:`Link.saturation_power_w` up, whatever the
 SNR. Its voltage noise e_n adds e_n^2 B / R^2 (white) and (2 pi C e_n)^2 B^3 / 3 (the e_n C
 term, ``photodetector.amplifier_noise_a2``) at the bit rate B. The latter is not white: the
@@ -85,7 +86,7 @@ def bandwidth_of(detector: Detector, given_hz: float | None) -> float:
     """The receiver's bandwidth (Hz): ``given_hz``, else 1 / (2 pi R C) (module docstring)."""
     if given_hz is not None:
         return float(given_hz)
-    return 1.0 / (2.0 * math.pi * detector.config.load_ohm * detector.part.capacitance_f)
+    return 1.0 / (2.0 * math.pi * detector.config.load_ohm * detector.input_capacitance_f)
 
 
 class Link:
@@ -115,7 +116,8 @@ class Link:
             fov_half_angle_deg=half_fov_deg, apd_gain=detector.gain,
             excess_noise_factor=detector.excess_noise_factor,
             amplifier_noise_v_rthz=detector.amplifier_noise_v_rthz,
-            capacitance_f=detector.part.capacitance_f)
+            capacitance_f=detector.input_capacitance_f,
+            amplifier_current_noise_a_rthz=detector.amplifier_current_noise_a_rthz)
         self.target_ber = target_ber
         #: The receiver's bandwidth (Hz) and the fastest rate the link runs (module docstring).
         self.receiver_bandwidth_hz = bandwidth_of(detector, receiver_bandwidth_hz)
@@ -136,6 +138,9 @@ class Link:
         amplifier_white, en_c = pd.amplifier_terms_a2()
         if amplifier_white or en_c:  # e_n's terms (module docstring); none: _var0 as it was
             self._var0 = self._var0 + amplifier_white + en_c
+        current_noise = pd.amplifier_current_a2()
+        if current_noise:  # i_n's white term; none: _var0 as it was
+            self._var0 = self._var0 + current_noise
         #: The e_n C term at the bit rate (A^2; 0 without an e_n): the noise not white.
         self._en_c_a2 = en_c
         self._var_per_watt = pd.noise_terms_a2(1.0)[0]  # the signal's shot noise per watt
@@ -197,6 +202,21 @@ class Link:
         """Whether ``power_w`` on the detector puts the data receiver's amplifier at its rail
         (:attr:`saturation_power_w`, module docstring)."""
         return power_w >= self.saturation_power_w
+
+    def quadrant_saturates(self, power_w: float, quadrants) -> bool:
+        """Whether ``power_w`` on a quadrant receiver's detector, split over its quadrants as
+        the spot's shares ``quadrants`` (``receivers.Response.quadrants``, the step's), puts
+        the largest quadrant's amplifier at its rail: R s P + (R P_bg + I_d) / 4 at the rail,
+        s = max / sum of the shares, i.e. P s at least :attr:`saturation_power_w` times the
+        aligned spot's :attr:`rail_share` (a quarter). An off-centre spot reaches it sooner:
+        a spot wholly on one half (s = 1/2) at half the aligned rail's power, one wholly on
+        one quadrant at a quarter. False for a detector without quadrants or no light on it
+        (:meth:`saturates` judges those)."""
+        total = quadrants[0] + quadrants[1] + quadrants[2] + quadrants[3]
+        if not total > 0.0:
+            return False
+        share = max(quadrants[0], quadrants[1], quadrants[2], quadrants[3]) / total
+        return power_w * share >= self.saturation_power_w * self.rail_share
 
     def achievable_rate_bps(self, snr: float) -> float:
         """The highest OOK rate meeting the target BER at ``snr`` (measured at the bit rate),
