@@ -222,9 +222,6 @@ CHI2_1_MEDIAN = 0.45493642311957283
 FADING_MEASURED_WEIGHT = (1.0 - 1.0 / FADING_WINDOW) ** FADING_LAG
 #: Without a noise figure, a dark sample is taken as below this fraction of the gain.
 DARK_FRACTION = 0.05
-#: The largest floor a dark sample's likelihood takes in a run of them (a blockage all but
-#: sure: the sample then moves the posterior by under 1e-12, :meth:`BeliefTracker._dark_floor`).
-DARK_FLOOR_MAX = 1e12
 #: A move is made only if it raises the posterior's expected in-view fraction by at least
 #: MOVE_MARGIN, or leaves it at least SURE_IN_VIEW (the posterior sure the transmitter stays
 #: in view): the expected gain must exceed the expected loss by more than the grid's own
@@ -597,10 +594,6 @@ class BeliefTracker(TrackerKind):
         self.r = float(r)
         self.learn = bool(learn)
         self.outlier = float(outlier)
-        #: In a run of dark samples on a response with no edge within the scan's reach (a
-        #: bare photodiode's cosine), the probability that the light is blocked since the
-        #: run's first (:meth:`_dark_floor`); None after a lit sample.
-        self.blocked_share: float | None = None
         #: Whether the gimbal may be held as a still gimbal (:meth:`_hold_still`; the
         #: ``hold_still`` key, on by default; a bare photodiode's only: docs/trackers.md).
         self.may_hold_still = bool(hold_still)
@@ -1439,23 +1432,13 @@ class BeliefTracker(TrackerKind):
         # The level's surprise drives the learnt process noise, which a held sample's does
         # not (_blind): not computed there (nis nan).
         surprise = level_only and held is None
-        floor = self.outlier
-        if lit:
-            self.blocked_share = None
-        elif self.can_hold_still and not self._gain_unknown:
-            self.outlier = self._dark_floor(reading)
-            self._update_fixed = None
-        try:
-            if self._native is not None:
-                # The update sums the predictive NIS on the prior's L (_predictive_nis's
-                # bits), and the rate filters take the moments.
-                mean_log_g, motion_nis = self._update_native(reading, lit, surprise)
-            else:
-                motion_nis = (self._predictive_nis(reading) if surprise else None)
-                mean_log_g = self._update_numpy(reading, lit)
-        finally:
-            if self.outlier != floor:
-                self.outlier, self._update_fixed = floor, None
+        if self._native is not None:
+            # The update sums the predictive NIS on the prior's L (_predictive_nis's bits),
+            # and the rate filters take the moments.
+            mean_log_g, motion_nis = self._update_native(reading, lit, surprise)
+        else:
+            motion_nis = (self._predictive_nis(reading) if surprise else None)
+            mean_log_g = self._update_numpy(reading, lit)
         if motion_nis is None:
             motion_nis = self._nis
         if lit:
@@ -1478,38 +1461,6 @@ class BeliefTracker(TrackerKind):
         self._finish()
         self._hold_still()
         return self.x
-
-    def _dark_floor(self, reading) -> float:
-        """The likelihood's floor for a dark sample on a response with no edge within the
-        scan's reach, where darkness is a blockage (or a deep fade) or the bearing past the
-        field stop. A blockage persists: it is paid for once, at the first dark sample of a
-        run (its onset's probability the outlier floor, ``outlier``: the floor as for any
-        sample), and a dark sample says nothing under it after that. With b the probability
-        that the light is blocked since the run's first dark sample and p the prior's
-        probability of this one with it not blocked (:meth:`_dark_probability`), the
-        posterior b B + (1 - b) N Phi, its two parts taken of the prior's shape, is the
-        update with the floor b / (1 - b); b then becomes b / (b + (1 - b) p). Without it
-        the floor multiplied in at every dark sample of one blockage (1e-3 squared, cubed)
-        and a run of them left only the grid's tail beyond the stop (docs/zoo.md, "Links
-        other users wrote")."""
-        p = self._dark_probability(reading)
-        b = self.blocked_share
-        floor = self.outlier if b is None else min(b / max(1.0 - b, 1e-300), DARK_FLOOR_MAX)
-        b = floor / (floor + p) if b is None else b / (b + (1.0 - b) * p)
-        self.blocked_share = b
-        return floor
-
-    def _dark_probability(self, reading) -> float:
-        """The prior's probability of this dark sample (:meth:`_dark_predictive_of`'s p:
-        sum W Phi((log_level - L - log g) / sqrt(s0)), without the cells' widening and the
-        floor)."""
-        ndtr_into, _ = _normal()
-        noise = self._noise_variance(reading)
-        sigma_n = math.sqrt(noise) if noise > 0.0 else DARK_FRACTION * self.gain_v
-        e = np.subtract(math.log(max(float(reading.v_d), 0.0) + 2.0 * sigma_n), self.L)
-        e -= self._log_response(reading.psi_deg)
-        e *= 1.0 / math.sqrt(self._spread())
-        return float(np.dot(self.W.reshape(-1), ndtr_into(e).reshape(-1)))
 
     # ---- the gating -------------------------------------------------------------------
     def supports_move(self, u_deg, rate_now_deg) -> bool:
