@@ -5,27 +5,26 @@ beam that only block light (the default), and 100 that collide (``collides = tru
 
 The default scenario with the boxes on a grid beside the link (static and always there, so
 built into the world body), and the same 100 boxes timed (appearing at 0.5 s: mocap bodies,
-placed when they appear). Each case runs the closed loop ``--repeats`` times, interleaved
-with bare ``mj_step`` of the same model; the fastest of each counts, in the thread's CPU
-time (``time.thread_time``), so that other processes' turns on a shared machine do not
-count. Prints microseconds per physics step and the ratio to no obstacles; asserts nothing.
+placed when they appear). The cases' closed loops run in rounds, each case once a round
+(``uwoc_mj/bench.py``'s ``rounds``, the order turned each round), ``--repeats`` rounds, in
+the thread's CPU time (``time.thread_time``), so that other processes' turns on a shared
+machine do not count; then bare ``mj_step`` of each model (MuJoCo's timer off, as the loop
+steps) the same way. Prints microseconds per physics step (the fastest of each) and the
+ratio to no obstacles: the median over the rounds of the case's run over the bare scene's
+run of the same round (cases run one after another's repeats met different states of this
+machine, which moved the ratio by tenths: docs/performance.md). Asserts nothing.
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 
 import mujoco
 
+from uwoc_mj.bench import median_ratios, rounds
 from uwoc_mj.runner import Run
 from uwoc_mj.scenario import from_dict
-
-
-def _cpu(fn) -> float:
-    started = time.thread_time()
-    fn()
-    return time.thread_time() - started
+from uwoc_mj.sim.mujoco_log import untimed
 
 
 def scenario(n: int, seconds: float, *, collides: bool = False, appear_s: float = 0.0):
@@ -33,22 +32,28 @@ def scenario(n: int, seconds: float, *, collides: bool = False, appear_s: float 
                              + 4.5 * (i // 100)],
               "half_size_m": [0.1, 0.1, 0.1], "collides": collides, "appear_s": appear_s}
              for i in range(n)]
-    return from_dict({"duration_s": seconds, "obstacles": boxes}, "<obstacles>")
+    # Water deep enough for the 1000 boxes' ten layers (up to z = 45 m), in every case alike.
+    return from_dict({"duration_s": seconds, "water": {"surface_z_m": 50.0},
+                      "obstacles": boxes}, "<obstacles>")
 
 
-def measure(s, repeats: int) -> tuple[float, float]:
-    """(closed loop, bare mj_step) microseconds per physics step, fastest of ``repeats``."""
-    run = Run(s)
-    world, loop = run.world, run.loop
-    steps = loop.n_ticks * world.steps_per_period
+def measure(cases, repeats: int) -> list[tuple[float, float, float]]:
+    """(closed loop, bare mj_step) microseconds per physics step, fastest of ``repeats``
+    rounds, and the closed loop's ratio to the first case's (the median of the rounds')."""
+    runs = [Run(s) for s in cases]
 
-    def bare() -> None:
-        world.reset()
-        mujoco.mj_step(world.model, world.data, steps)
+    def bare(world, steps):
+        def step() -> None:
+            world.reset()
+            with untimed():
+                mujoco.mj_step(world.model, world.data, steps)
+        return step
 
-    closed = min(_cpu(loop.run) for _ in range(repeats))
-    physics = min(_cpu(bare) for _ in range(repeats))
-    return 1e6 * closed / steps, 1e6 * physics / steps
+    steps = [run.loop.n_ticks * run.world.steps_per_period for run in runs]
+    closed = rounds([run.loop.run for run in runs], repeats)
+    physics = rounds([bare(run.world, n) for run, n in zip(runs, steps, strict=True)], repeats)
+    return [(1e6 * min(c) / n, 1e6 * min(p) / n, ratio) for c, p, n, ratio in
+            zip(closed, physics, steps, median_ratios(closed), strict=True)]
 
 
 def main() -> None:
@@ -62,11 +67,9 @@ def main() -> None:
     cases.append(("100 colliding", scenario(100, args.seconds, collides=True)))
     print("| obstacles | closed loop us/step | ratio to none | bare mj_step us/step |")
     print("|---|---|---|---|")
-    base = None
-    for name, s in cases:
-        closed, physics = measure(s, args.repeats)
-        base = base or closed
-        print(f"| {name} | {closed:.1f} | {closed / base:.2f} | {physics:.1f} |", flush=True)
+    measured = measure([s for _, s in cases], args.repeats)
+    for (name, _), (closed, physics, ratio) in zip(cases, measured, strict=True):
+        print(f"| {name} | {closed:.1f} | {ratio:.2f} | {physics:.1f} |", flush=True)
 
 
 if __name__ == "__main__":

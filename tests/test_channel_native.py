@@ -85,3 +85,52 @@ def test_the_compiled_quadrant_samples_are_the_chains_own():
         written_out = chain._read_quadrants_python(x1, shares, gain, noise)
         assert _bits(written_out) == _bits(want) and state[1] == chain.saturated
     assert 0 < saturated < 3000  # both sides of the ADC's range were met
+
+
+def test_the_compiled_noise_variances_are_the_physical_chains_own():
+    """The physical chain's noise variance at two signals in one call (channel.c's
+    noise_variances, End._steer's x1_hat and v_d) against PhysicalChain.noise_variance, bit
+    for bit, at gains across the AGC's range and signals from below zero (max(s, 0)) to
+    clipping, nan included; None (the method asked) where the method would divide by zero;
+    and not bound for a chain whose method is replaced or of another class."""
+    import math
+    import types
+
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.optics.chains import AGC_RANGE_V_A, PhysicalChain
+    from uwoc_mj.resources import scenarios_dir
+    from uwoc_mj.sim.end import noise_variances_of
+
+    loop = Run(sc.load(scenarios_dir() / "reacquire.toml")).loop
+    loop.begin()
+    end = loop.receiver
+    chain = end.channel.chain
+    pair = noise_variances_of(chain)
+    assert pair is not None and end._noise_variances is pair  # the tick's path uses it
+    rng = np.random.default_rng(30)
+    lo, hi = AGC_RANGE_V_A
+    signals = [0.0, -0.0, -1.0, math.nan, math.inf, 5e-324]
+    for i in range(2000):
+        chain._set_gain(float(np.exp(rng.uniform(np.log(lo), np.log(hi)))))
+        a, b = (signals[i % len(signals)] if i < 2 * len(signals) else
+                float(rng.choice([-1.0, 1.0]) * 10.0 ** rng.uniform(-9, 2)),
+                float(10.0 ** rng.uniform(-9, 2)))
+        got = pair(chain, a, b)
+        want = (PhysicalChain.noise_variance(chain, a), PhysicalChain.noise_variance(chain, b))
+        assert _bits(got) == _bits(want), (a, b)
+    # where Python raises ZeroDivisionError: None, for the caller to ask the method
+    held = chain.volts_per_watt
+    chain.volts_per_watt = 0.0
+    assert pair(chain, 1.0, 2.0) is None
+    chain.volts_per_watt = held
+    # a replaced method, or a subclass: not stood in for
+    chain.noise_variance = types.MethodType(lambda self, s: 1.0, chain)
+    assert noise_variances_of(chain) is None
+    del chain.noise_variance
+
+    class Louder(PhysicalChain):
+        pass
+
+    chain.__class__ = Louder
+    assert noise_variances_of(chain) is None
+    chain.__class__ = PhysicalChain

@@ -26,10 +26,34 @@ def test_bench_times_the_threads_cpu_not_the_wall(monkeypatch):
     _fake_clock(monkeypatch)
     result = bench.run(scenario(duration_s=0.2), repeats=1)
     assert result["ratio_to_bare_physics"] == 1.0  # each timed block: one count
+    # The pairs: one a simulated second (PAIR_S), the run's 0.2 s in one; the fastest runs'
+    # ratio from the closed loop's own time (its pairs' closed shares), not the pairs'.
+    assert result["pairs"] == 1 and result["ratio_of_fastest_runs"] == 1.0
+    assert result["ratio_to_plain_mj_step"] == 1.0
     timer = bench.PartTimer()
     timer.start("channel")
     timer.stop("channel")
     assert timer.totals == {"channel": 1.0}
+
+
+def test_bench_rounds_compare_cases_within_a_round_in_turned_order(monkeypatch):
+    # A machine whose speed moves between rounds (here 1x, 1.6x, 1x, 1.3x): each case's cost
+    # over the first's, within a round, is the cases' own ratio whatever the state, where
+    # the fastest of each case would pair states that differ.
+    clock = {"now": 0.0}
+    monkeypatch.setattr(bench, "time", types.SimpleNamespace(thread_time=lambda: clock["now"]))
+    states, calls = iter([1.0] * 3 + [1.6] * 3 + [1.0] * 3 + [1.3] * 3), []
+
+    def case(cost: float, name: str):
+        def fn() -> None:
+            calls.append(name)
+            clock["now"] += cost * next(states)
+        return fn
+
+    times = bench.rounds([case(1.0, "a"), case(1.25, "b"), case(2.0, "c")], repeats=4)
+    assert calls == list("abcbcacababc")  # each round starts one case later
+    assert bench.median_ratios(times) == pytest.approx([1.0, 1.25, 2.0], rel=1e-12)
+    assert [len(t) for t in times] == [4, 4, 4]
 
 
 def _modules_after_a_run(tmp_path, scenario_name: str, *flags: str,

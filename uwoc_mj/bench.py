@@ -3,9 +3,24 @@
 Both run in one process on one compiled model: the closed loop (the tick's split step,
 channel, EKF, controller, drift, trace) for the scenario's duration, then ``mj_step(m, d,
 N)`` for the same number of steps with no tick. The two alternate ``repeats`` times and the
-fastest of each counts. Every figure is the thread's CPU time (``time.thread_time``), not
-wall time: on a shared machine the other processes' turns on the core do not count, so the
-ratios hold under load (what load still does, evicting caches and slowing memory, it does to both).
+fastest of each counts for the steps a second. Every figure is the thread's CPU time
+(``time.thread_time``), not wall time: on a shared machine the other processes' turns on the
+core do not count.
+
+What load still does, thread CPU time does not hide: on this project's machine (a KVM guest)
+bare ``mj_step`` of one model takes either about 11.5 or about 16-17 µs a step of thread CPU
+depending on the moment, for seconds at a time (docs/performance.md, "`bench`'s method"). The
+fastest closed-loop run and the fastest bare run of a few may then come from different
+states, and their ratio moved by up to 0.3 between passes. So the ratio
+(``ratio_to_bare_physics``) is paired: inside each closed-loop run, after every second of
+simulated time (``PAIR_S``), the same number of bare ``mj_step`` steps of the same model on
+a second ``MjData`` (stepped on from its reset, MuJoCo's timer off as in the run) and of
+plain ``mj_step`` on a third (the timer on), each timed apart; the ratio is the median over
+all such pairs of bare's time over the closed loop's (its quartiles beside it), each pair
+taken a few milliseconds apart, in one state of the machine. The closed loop's share keeps
+everything its run does in that second (its ``begin()`` in the first), and the refill of
+its caches after the bare steps. The fastest-runs ratio is kept as
+``ratio_of_fastest_runs``.
 
 The closed loop steps with MuJoCo's profiling timer off (``sim/mujoco_log.py``'s
 ``untimed``: the mujoco package's clock, read some 38 times a step for ``MjData.timer``, which
@@ -24,8 +39,10 @@ that the hull stays clear of the seabed either way: ``hydrodynamics_us_per_step`
 from __future__ import annotations
 
 import math
+import statistics
 import time
 import types
+from collections.abc import Callable
 
 import mujoco
 
@@ -33,8 +50,11 @@ from uwoc_mj.motion import native
 from uwoc_mj.motion.vehicles import VEHICLES
 from uwoc_mj.runner import Run
 from uwoc_mj.scenario import Scenario
-from uwoc_mj.sim.mujoco_log import untimed
+from uwoc_mj.sim.mujoco_log import current_timer, timed_by, untimed
 from uwoc_mj.sim.world import vehicle_hulls
+
+#: Simulated seconds of closed loop between the bare and plain steps that pair with them.
+PAIR_S = 1.0
 
 
 def _timed(fn) -> float:
@@ -75,16 +95,53 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
             m.opt.gravity[:] = gravity
             native.install()
 
+    # The pairs (module docstring): after each PAIR_S of the closed loop, as many bare and
+    # plain steps on their own MjData, each timed apart.
+    pairs: list[tuple[float, float, float]] = []  # closed, bare, plain (s) of the same steps
+    bare_data, plain_data = mujoco.MjData(m), mujoco.MjData(m)
+    package_timer = current_timer()  # the mujoco package's clock, for the plain steps
+    timestep = m.opt.timestep
+    mark = {"time": 0.0, "cpu": 0.0, "closed": 0.0}
+
+    def pair(_loop) -> None:
+        now = time.thread_time()
+        closed_s = now - mark["cpu"]
+        mark["closed"] += closed_s
+        n = round((d.time - mark["time"]) / timestep)
+        started = time.thread_time()
+        mujoco.mj_step(m, bare_data, n)  # the run's untimed(): MuJoCo's timer off
+        between = time.thread_time()
+        with timed_by(package_timer):
+            mujoco.mj_step(m, plain_data, n)
+        ended = time.thread_time()
+        if n > 0:
+            pairs.append((closed_s, between - started, ended - between))
+        mark["time"] = d.time
+        mark["cpu"] = time.thread_time()
+
+    def closed_loop() -> float:
+        """One closed-loop run with its pairs; its own thread CPU time (s), the pairs' out."""
+        mujoco.mj_resetData(m, bare_data)
+        mujoco.mj_resetData(m, plain_data)
+        mark["time"] = mark["closed"] = 0.0
+        mark["cpu"] = time.thread_time()
+        loop.run(progress=pair, chunk_s=PAIR_S)
+        return mark["closed"]
+
     # Interleaved, so that a burst of load on the machine hits all alike; fastest counts.
     closed, bare_times, plain_times, with_forces, without_forces = [], [], [], [], []
     for _ in range(repeats):
-        closed.append(_timed(loop.run))
+        closed.append(closed_loop())
         bare_times.append(_timed(bare))
         plain_times.append(_timed(plain))
         if hydrodynamics:
             with_forces.append(_timed(lambda: weightless(True)))
             without_forces.append(_timed(lambda: weightless(False)))
     closed_s, bare_s, plain_s = min(closed), min(bare_times), min(plain_times)
+    to_bare = [b / c for c, b, _ in pairs]
+    to_plain = [p / c for c, _, p in pairs]
+    quartiles = (statistics.quantiles(to_bare, n=4, method="inclusive") if len(to_bare) > 1
+                 else [to_bare[0]] * 3)
     extra = {}
     if hydrodynamics:
         cost_s = max(0.0, min(with_forces) - min(without_forces))
@@ -100,9 +157,12 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
         "closed_loop_us_per_step": 1e6 * closed_s / steps,
         "bare_us_per_step": 1e6 * bare_s / steps,
         "repeats": repeats,
-        "ratio_to_bare_physics": bare_s / closed_s,
+        "ratio_to_bare_physics": statistics.median(to_bare),
+        "ratio_quartiles": [quartiles[0], quartiles[2]],
+        "pairs": len(pairs),
+        "ratio_of_fastest_runs": bare_s / closed_s,
         "plain_mj_step_us_per_step": 1e6 * plain_s / steps,
-        "ratio_to_plain_mj_step": plain_s / closed_s,
+        "ratio_to_plain_mj_step": statistics.median(to_plain),
         **extra,
     }
 
@@ -202,13 +262,35 @@ class PartTimer:
         self.totals[part] = self.totals.get(part, 0.0) + elapsed
 
 
-def scene_growth(seconds: float = 20.0) -> list[dict]:
+def rounds(fns: list[Callable[[], object]], repeats: int) -> list[list[float]]:
+    """Each of ``fns`` timed once a round (the thread's CPU time, s), ``repeats`` rounds, the
+    order turned by one each round so that none always runs first: ``times[i][r]``. Cases
+    compared within a round ran a fraction of a second apart, in one state of the machine
+    (the module docstring: a state lasts seconds, and one case run after another's repeats
+    may meet another)."""
+    times: list[list[float]] = [[] for _ in fns]
+    for r in range(repeats):
+        for i in [(r + j) % len(fns) for j in range(len(fns))]:
+            times[i].append(_timed(fns[i]))
+    return times
+
+
+def median_ratios(times: list[list[float]]) -> list[float]:
+    """Each case's time over the first case's, within each round (:func:`rounds`), the median
+    over the rounds."""
+    return [statistics.median(t / base for t, base in zip(case, times[0], strict=True))
+            for case in times]
+
+
+def scene_growth(seconds: float = 20.0, repeats: int = 5) -> list[dict]:
     """Cost of the closed loop as the scene grows: obstacles (boxes off the beam, in the
     MuJoCo model) 0/10/100 and bubble plumes releasing 0/20/200 bubbles a second (outside the
-    model, ray-tested analytically). CPU time per control period and per physics step."""
+    model, ray-tested analytically). CPU time per control period and per physics step
+    (the fastest of ``repeats``), and ``ratio_to_none``: the median over :func:`rounds` of
+    each scene's run over the bare scene's run of the same round."""
     from uwoc_mj.scenario import from_dict
 
-    rows = []
+    rows, runs = [], []
     for obstacles, rate in ((0, 0), (10, 0), (100, 0), (0, 20), (0, 200)):
         table = {"duration_s": seconds, "water": {"surface_z_m": 4.0},
                  "obstacles": [{"position_m": [2.5, 3.0 + 0.5 * (i % 10), 0.5 + 0.4 * (i // 10)],
@@ -216,10 +298,12 @@ def scene_growth(seconds: float = 20.0) -> list[dict]:
         if rate:
             table["bubble_plumes"] = [{"position_m": [2.5, 0.0, 0.0], "rate_hz": rate / 2},
                                       {"position_m": [2.0, 0.2, 0.0], "rate_hz": rate / 2}]
-        run = Run(from_dict(table, "<bench>"))
-        best = min(_timed(run.loop.run) for _ in range(3))
-        ticks = run.loop.n_ticks
-        rows.append({"obstacles": obstacles, "bubbles_per_s": rate,
-                     "us_per_control_period": 1e6 * best / ticks,
-                     "us_per_step": 1e6 * best / (ticks * run.world.steps_per_period)})
+        runs.append(Run(from_dict(table, "<bench>")))
+        rows.append({"obstacles": obstacles, "bubbles_per_s": rate})
+    times = rounds([run.loop.run for run in runs], repeats)
+    for row, run, case, ratio in zip(rows, runs, times, median_ratios(times), strict=True):
+        ticks, best = run.loop.n_ticks, min(case)
+        row.update(us_per_control_period=1e6 * best / ticks,
+                   us_per_step=1e6 * best / (ticks * run.world.steps_per_period),
+                   ratio_to_none=ratio)
     return rows

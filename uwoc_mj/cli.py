@@ -564,6 +564,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
               f"({result['bare_us_per_step']:.2f} us/step)")
         print(f"  closed loop        {result['closed_loop_steps_per_s']:12.0f} steps/s "
               f"({result['closed_loop_us_per_step']:.2f} us/step)")
+        low, high = result["ratio_quartiles"]
+        print(f"  ratio to bare      {result['ratio_to_bare_physics']:.3f} (the median of "
+              f"{result['pairs']} paired seconds, quartiles {low:.3f}-{high:.3f}; the fastest "
+              f"runs' {result['ratio_of_fastest_runs']:.3f})")
         print(f"  (both with MuJoCo's profiling timer off; plain mj_step with it on "
               f"{result['plain_mj_step_us_per_step']:.2f} us/step, ratio "
               f"{result['ratio_to_plain_mj_step']:.3f}: uwoc_mj/bench.py)")
@@ -588,7 +592,8 @@ def _bench_all(args: argparse.Namespace) -> int:
     from uwoc_mj.resources import scenarios_dir, shipped_scenarios
 
     table = print if not args.json else (lambda *a, **k: None)  # --json: only the JSON line
-    table("| scenario | bare (us/step) | closed loop (us/step) | ratio to bare | realtime factor |")
+    table("| scenario | bare (us/step) | closed loop (us/step) | ratio to bare (paired median, "
+          "quartiles) | realtime factor |")
     table("|---|---|---|---|---|")
     scenarios = []
     for name in shipped_scenarios():
@@ -599,14 +604,18 @@ def _bench_all(args: argparse.Namespace) -> int:
         r = bench.run(s, repeats=args.repeats)
         realtime = s.physics.timestep_s * 1e6 / r["closed_loop_us_per_step"]
         scenarios.append(r | {"name": name, "realtime_factor": realtime})
+        low, high = r.get("ratio_quartiles", (math.nan, math.nan))
         table(f"| {name} | {r['bare_us_per_step']:.2f} | {r['closed_loop_us_per_step']:.2f} | "
-              f"{r['ratio_to_bare_physics']:.2f} | {realtime:.0f} |", flush=True)
-    table("\n| obstacles | bubbles per s | us per control period | us per step |")
-    table("|---|---|---|---|")
+              f"{r['ratio_to_bare_physics']:.2f} ({low:.2f}-{high:.2f}) | {realtime:.0f} |",
+              flush=True)
+    table("\n| obstacles | bubbles per s | us per control period | us per step | "
+          "ratio to none (median of rounds) |")
+    table("|---|---|---|---|---|")
     growth = bench.scene_growth()
     for row in growth:
         table(f"| {row['obstacles']} | {row['bubbles_per_s']} | "
-              f"{row['us_per_control_period']:.0f} | {row['us_per_step']:.2f} |", flush=True)
+              f"{row['us_per_control_period']:.0f} | {row['us_per_step']:.2f} | "
+              f"{row.get('ratio_to_none', math.nan):.3f} |", flush=True)
     if args.json:
         print(json.dumps({"scenarios": scenarios, "scene_growth": growth}))
     return 0

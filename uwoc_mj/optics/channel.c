@@ -151,6 +151,20 @@ int uwoc_chain_quadrants(const double* p, double* out) {
   return 0;
 }
 
+/* chains.PhysicalChain.noise_variance at signal_v (p: volts per watt, the channels, z^2,
+   the current variance's constant and slope, the quantisation's variance, the reported
+   volts per ADC volt), its operations in its order: max(signal_v, 0) as its conditional
+   (a nan stays nan), the share of each channel, their variances summed, scaled twice. */
+double uwoc_chain_noise_variance(const double* p, double signal_v) {
+  const double vpw = p[0], n = p[1], z2 = p[2], cst = p[3], slope = p[4], q2 = p[5];
+  const double scale = p[6];
+  const double power = (0.0 > signal_v ? 0.0 : signal_v) / vpw;
+  const double share = power / n;
+  const double channel = z2 * (cst + slope * share);
+  const double adc = n * (channel + q2);
+  return adc * scale * scale;
+}
+
 /* The seven aperture rays (7 x 3 starts and directions, 7 lengths): the central one from pp
    along ray over dist, then one from each ring point (ring: 6 x 2, in the photodiode's x, y
    plane, pm its row-major rotation) to the LED at lp. */

@@ -19,6 +19,10 @@
   quadrants(...): the physical chain's four quadrant samples (optics/chains.py,
   PhysicalChain.read_quadrants), CPython's round (halves to even) written out.
 
+  noise_variances(chain, a, b): the physical chain's noise_variance at a and at b, its
+  attributes read now (optics/chains.py, PhysicalChain.noise_variance), or None where the
+  method would divide by zero.
+
   sight_bind(model, data, model_address, data_address, mj_ray_address, site_xpos,
   site_xmat, xmat, ray, led, photodiode, boresight, base, groups, exclude_body, lens_geom,
   cast): a handle on one channel's geometry and central ray in one world: the MjData
@@ -65,6 +69,7 @@ int uwoc_channel_geometry(const double* lp, const double* pp, const double* lm,
                           double* out, double* bl);
 void uwoc_channel_angles(const double* bl, double hypot_b, double hypot_l, double* out);
 int uwoc_chain_quadrants(const double* p, double* out);
+double uwoc_chain_noise_variance(const double* p, double signal_v);
 typedef double (*uwoc_chndtr_fn)(double, double, double, int);
 int uwoc_channel_measure(const double* c, const double* in, const double* quad,
                          uwoc_chndtr_fn chndtr, double* g, double* out);
@@ -153,6 +158,41 @@ static PyObject* quadrants(PyObject* self, PyObject* const* args, Py_ssize_t nar
   }
   if (uwoc_chain_quadrants(p, out)) Py_RETURN_NONE;
   return Py_BuildValue("(dddO)", out[0], out[1], out[2], out[3] ? Py_True : Py_False);
+}
+
+/* The physical chain's attributes its noise variance reads, in uwoc_chain_noise_variance's
+   order; interned at the module's init. */
+static const char* NOISE_NAMES[7] = {"volts_per_watt", "channels", "_z2", "_i_var_const",
+                                     "_i_var_slope", "_quantisation_v2", "_scale"};
+static PyObject* noise_names[7];
+
+/* noise_variances(chain, a, b): (chain.noise_variance(a), chain.noise_variance(b)) for a
+   chains.PhysicalChain as its class defines it (the caller checks), the chain's attributes
+   read as the method reads them, now (its gain moves them); None where Python would raise
+   (no volts per watt or no channels: a division by zero), for the caller to ask the
+   method. */
+static PyObject* noise_variances(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3) {
+    PyErr_Format(PyExc_TypeError, "_channel.noise_variances: expected 3 arguments, got %zd",
+                 nargs);
+    return NULL;
+  }
+  double p[7], signal[2];
+  for (int i = 0; i < 7; i++) {
+    PyObject* v = PyObject_GetAttr(args[0], noise_names[i]);
+    if (v == NULL) return NULL;
+    p[i] = PyFloat_Check(v) ? PyFloat_AS_DOUBLE(v) : PyFloat_AsDouble(v);
+    Py_DECREF(v);
+    if (p[i] == -1.0 && PyErr_Occurred()) return NULL;
+  }
+  for (int i = 0; i < 2; i++) {
+    signal[i] = PyFloat_Check(args[1 + i]) ? PyFloat_AS_DOUBLE(args[1 + i])
+                                           : PyFloat_AsDouble(args[1 + i]);
+    if (signal[i] == -1.0 && PyErr_Occurred()) return NULL;
+  }
+  if (p[0] == 0.0 || p[1] == 0.0) Py_RETURN_NONE;
+  return Py_BuildValue("(dd)", uwoc_chain_noise_variance(p, signal[0]),
+                       uwoc_chain_noise_variance(p, signal[1]));
 }
 
 /* Buffers args[first..first+count) as float64 (writable where the mask's bit is set), each
@@ -663,6 +703,8 @@ static PyMethodDef methods[] = {
      "How many clear aperture rays no bubble blocks (channel.c)."},
     {"quadrants", (PyCFunction)(void (*)(void))quadrants, METH_FASTCALL,
      "chains.PhysicalChain.read_quadrants' samples (channel.c)."},
+    {"noise_variances", (PyCFunction)(void (*)(void))noise_variances, METH_FASTCALL,
+     "chains.PhysicalChain.noise_variance at two signals (channel.c)."},
     {"geometry", (PyCFunction)(void (*)(void))geometry, METH_FASTCALL,
      "Channel.geometry's arithmetic (channel.c)."},
     {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
@@ -678,7 +720,8 @@ PyMODINIT_FUNC PyInit__channel(void) {
   if (py_hypot == NULL) return NULL;
   for (int i = 0; i < 7; i++) {
     gain_names[i] = PyUnicode_InternFromString(GAIN_NAMES[i]);
-    if (gain_names[i] == NULL) return NULL;
+    noise_names[i] = PyUnicode_InternFromString(NOISE_NAMES[i]);
+    if (gain_names[i] == NULL || noise_names[i] == NULL) return NULL;
   }
   PyObject* m = PyModule_Create(&module);
   if (m == NULL) return NULL;

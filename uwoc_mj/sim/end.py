@@ -40,7 +40,7 @@ import mujoco
 import numpy as np
 
 from uwoc_mj.optics import channel_native
-from uwoc_mj.optics.chains import PaperChain
+from uwoc_mj.optics.chains import PaperChain, PhysicalChain
 from uwoc_mj.optics.channel import Channel, ChannelIds, Measurement
 from uwoc_mj.optics.link import DARK, Link, Verdict
 from uwoc_mj.optics.turbulence import lognormal_fading
@@ -202,6 +202,23 @@ _PAPER_NOISE_METHODS = {name: getattr(PaperChain, name)
                         for name in ("noise_variance", "noise_floor_v")}
 
 
+#: The physical chain's noise as its class defines it (:func:`noise_variances_of`).
+_PHYSICAL_NOISE_METHODS = {"noise_variance": PhysicalChain.noise_variance}
+
+
+def noise_variances_of(chain) -> Callable[[object, float, float], tuple | None] | None:
+    """``pair(chain, a, b)`` -> ``(chain.noise_variance(a), chain.noise_variance(b))`` in one
+    call (``optics/channel.c``'s ``uwoc_chain_noise_variance``, the method's operations,
+    the same numbers; None where the method would raise: then ask it), for a physical chain
+    as its class defines it; None where it does not stand in: not built, a chain of another
+    class (a subclass too), or with its ``noise_variance`` replaced (:func:`as_defined`)."""
+    found = getattr(channel_native.module(), "noise_variances", None)
+    if (found is None or type(chain) is not PhysicalChain
+            or not as_defined(chain, _PHYSICAL_NOISE_METHODS)):
+        return None
+    return found
+
+
 def link_columns_of(link: Link) -> Callable[[float, bool, bool, bool], tuple | None] | None:
     """``columns(power_w, los, in_view, saturated)`` -> ``link_values(*link_state(link, meas,
     in_view))`` for a measurement with that power on the detector, line of sight and clip
@@ -260,7 +277,7 @@ class End:
         self.channel = channel_of(model, data, optics, config.light)
         #: The in-view level and the sample's noise variance where they are constants of the
         #: run (the paper chain's, :meth:`begin`), else None: asked of the chain each tick.
-        self._view_v = self._variance = None
+        self._view_v = self._variance = self._noise_variances = None
         #: The data detector when pointing and data use different light.
         self.data_channel = (channel_of(model, data, optics, config.data_light)
                              if config.data_light is not None else None)
@@ -420,6 +437,10 @@ class End:
                           if constant and not chain.signal_dependent_noise else None)
         if self.gimbal is None:
             return
+        # Both of a tick's variances from the chain (at x1_hat and at v_d) in one call, where
+        # the tick asks for both and the physical chain's own method would give them.
+        self._noise_variances = (noise_variances_of(chain) if self.detector_noise
+                                 and self._variance is None else None)
         self.tracker.reset()
         for controller in self.pointing.controllers:
             controller.reset()
@@ -551,12 +572,16 @@ class End:
             timer.start("estimator")
         # The supervisor (tracking/supervisor.py) steps or coasts the tracker, and says what
         # drives the gimbal: the controllers on the estimate, the search, or a hold.
-        extra = 0.0
+        extra, variance = 0.0, self._variance  # R_sys read once (begin), or None
         if self.detector_noise:  # max(x1_hat, 0.0) and max(v_d, 0.0) as conditionals
             tracker = self.tracker  # x[0], without building x where the tracker can say it
             x1_of = getattr(tracker, "x1_hat", None)
             x1_hat = x1_of() if x1_of is not None else tracker.x[0]
-            extra = self.channel.chain.noise_variance(0.0 if 0.0 > x1_hat else x1_hat)
+            pair = self._noise_variances  # the two calls, in one (noise_variances_of)
+            if pair is not None and (got := pair(self.channel.chain, x1_hat, v_d)) is not None:
+                extra, variance = got
+            else:
+                extra = self.channel.chain.noise_variance(0.0 if 0.0 > x1_hat else x1_hat)
         # What the tracker is told (a Reading): the sample, the scan, the gimbal's rate over
         # the period that just ended from its encoders (deg/period; this tick's angles kept
         # for the next and for the servo).
@@ -574,8 +599,7 @@ class End:
         reading = _new(Reading, (v_d, (psi_deg[0], psi_deg[1] if two else 0.0),
                                  (pan_deg - last_pan, tilt_deg - last_tilt), qpd, extra, False))
         supervisor = self.pointing.supervisor
-        variance = self._variance  # R_sys read once (begin), or the chain's at v_d
-        if variance is None:
+        if variance is None:  # the chain's at v_d
             variance = self.channel.chain.noise_variance(0.0 if 0.0 > v_d else v_d)
         # The tracker's steady period and the controllers' command in one call where it is
         # compiled (Supervisor.compiled_period; None from it: not this period's path).

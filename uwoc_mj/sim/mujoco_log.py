@@ -88,16 +88,28 @@ def timer_callback() -> ctypes.c_void_p | None:
     return _TIMER[0]
 
 
-@contextlib.contextmanager
 def untimed():
     """MuJoCo's profiling timer (``mjcb_time``) off for the block, the previous one put back
     after it (module docstring); nothing changes where libmujoco is not found."""
+    return timed_by(None)
+
+
+def current_timer() -> int | None:
+    """The address of the ``mjcb_time`` in place now (None: none, or libmujoco not found)."""
+    timer = timer_callback()
+    return None if timer is None else timer.value
+
+
+@contextlib.contextmanager
+def timed_by(address: int | None):
+    """``mjcb_time`` set to ``address`` (from :func:`current_timer`; None: off) for the block,
+    the previous one put back after it; nothing changes where libmujoco is not found."""
     timer = timer_callback()
     if timer is None:
         yield
         return
     previous = timer.value
-    timer.value = None
+    timer.value = address
     try:
         yield
     finally:
