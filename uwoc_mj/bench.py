@@ -14,8 +14,9 @@ fastest closed-loop run and the fastest bare run of a few may then come from dif
 states, and their ratio moved by up to 0.3 between passes. So the ratio
 (``ratio_to_bare_physics``) is paired: inside each closed-loop run, after every second of
 simulated time (``PAIR_S``), the same number of bare ``mj_step`` steps of the same model on
-a second ``MjData`` (stepped on from its reset, MuJoCo's timer off as in the run) and of
-plain ``mj_step`` on a third (the timer on), each timed apart; the ratio is the median over
+a second ``MjData`` (stepped on from the world's start state, with the water as compiled and
+MuJoCo's timer off, as ``bare`` steps) and of plain ``mj_step`` on a third (the timer on),
+each timed apart; the ratio is the median over
 all such pairs of bare's time over the closed loop's (its quartiles beside it), each pair
 taken a few milliseconds apart, in one state of the machine. The closed loop's share keeps
 everything its run does in that second (its ``begin()`` in the first), and the refill of
@@ -108,12 +109,16 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
         closed_s = now - mark["cpu"]
         mark["closed"] += closed_s
         n = round((d.time - mark["time"]) / timestep)
+        # the water as compiled, as bare() steps it (the run's current moves the model's)
+        wind, fluid = m.opt.wind.copy(), m.geom_fluid.copy()
+        m.opt.wind[:], m.geom_fluid[:] = world.wind, world.geom_fluid
         started = time.thread_time()
         mujoco.mj_step(m, bare_data, n)  # the run's untimed(): MuJoCo's timer off
         between = time.thread_time()
         with timed_by(package_timer):
             mujoco.mj_step(m, plain_data, n)
         ended = time.thread_time()
+        m.opt.wind[:], m.geom_fluid[:] = wind, fluid
         if n > 0:
             pairs.append((closed_s, between - started, ended - between))
         mark["time"] = d.time
@@ -121,8 +126,9 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
 
     def closed_loop() -> float:
         """One closed-loop run with its pairs; its own thread CPU time (s), the pairs' out."""
-        mujoco.mj_resetData(m, bare_data)
-        mujoco.mj_resetData(m, plain_data)
+        world.reset()  # the start state, as bare() steps from it (the run resets it again)
+        mujoco.mj_copyData(bare_data, m, d)
+        mujoco.mj_copyData(plain_data, m, d)
         mark["time"] = mark["closed"] = 0.0
         mark["cpu"] = time.thread_time()
         loop.run(progress=pair, chunk_s=PAIR_S)
