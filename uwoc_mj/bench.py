@@ -15,12 +15,14 @@ states, and their ratio moved by up to 0.3 between passes. So the ratio
 (``ratio_to_bare_physics``) is paired: inside each closed-loop run, after every second of
 simulated time (``PAIR_S``), the same number of bare ``mj_step`` steps of the same model on
 a second ``MjData`` (stepped on from the world's start state, with the water as compiled and
-MuJoCo's timer off, as ``bare`` steps) and of plain ``mj_step`` on a third (the timer on),
-each timed apart; the ratio is the median over
-all such pairs of bare's time over the closed loop's (its quartiles beside it), each pair
-taken a few milliseconds apart, in one state of the machine. The closed loop's share keeps
-everything its run does in that second (its ``begin()`` in the first), and the refill of
-its caches after the bare steps. The fastest-runs ratio is kept as
+MuJoCo's timer off, as ``bare`` steps), timed apart, each pair a few milliseconds apart, in
+one state of the machine. The ratio is the pairs' bare time summed over their closed-loop
+time summed: both sides meet the same mix of states, and every second of the run weighs
+what it costs (the median of the pairs' ratios, ``ratio_median_of_pairs``, with their
+quartiles, ``ratio_quartiles``, passes over the rare dear seconds, a first-light fit or a
+search, and read kinder). The
+closed loop's share keeps everything its run does in that second (its ``begin()`` in the
+first), and the refill of its caches after the bare steps. The fastest-runs ratio is kept as
 ``ratio_of_fastest_runs``.
 
 The closed loop steps with MuJoCo's profiling timer off (``sim/mujoco_log.py``'s
@@ -51,7 +53,7 @@ from uwoc_mj.motion import native
 from uwoc_mj.motion.vehicles import VEHICLES
 from uwoc_mj.runner import Run
 from uwoc_mj.scenario import Scenario
-from uwoc_mj.sim.mujoco_log import current_timer, timed_by, untimed
+from uwoc_mj.sim.mujoco_log import untimed
 from uwoc_mj.sim.world import vehicle_hulls
 
 #: Simulated seconds of closed loop between the bare and plain steps that pair with them.
@@ -98,9 +100,8 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
 
     # The pairs (module docstring): after each PAIR_S of the closed loop, as many bare and
     # plain steps on their own MjData, each timed apart.
-    pairs: list[tuple[float, float, float]] = []  # closed, bare, plain (s) of the same steps
-    bare_data, plain_data = mujoco.MjData(m), mujoco.MjData(m)
-    package_timer = current_timer()  # the mujoco package's clock, for the plain steps
+    pairs: list[tuple[float, float]] = []  # closed, bare (s) of the same steps
+    bare_data = mujoco.MjData(m)
     timestep = m.opt.timestep
     mark = {"time": 0.0, "cpu": 0.0, "closed": 0.0}
 
@@ -114,13 +115,10 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
         m.opt.wind[:], m.geom_fluid[:] = world.wind, world.geom_fluid
         started = time.thread_time()
         mujoco.mj_step(m, bare_data, n)  # the run's untimed(): MuJoCo's timer off
-        between = time.thread_time()
-        with timed_by(package_timer):
-            mujoco.mj_step(m, plain_data, n)
         ended = time.thread_time()
         m.opt.wind[:], m.geom_fluid[:] = wind, fluid
         if n > 0:
-            pairs.append((closed_s, between - started, ended - between))
+            pairs.append((closed_s, ended - started))
         mark["time"] = d.time
         mark["cpu"] = time.thread_time()
 
@@ -128,7 +126,6 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
         """One closed-loop run with its pairs; its own thread CPU time (s), the pairs' out."""
         world.reset()  # the start state, as bare() steps from it (the run resets it again)
         mujoco.mj_copyData(bare_data, m, d)
-        mujoco.mj_copyData(plain_data, m, d)
         mark["time"] = mark["closed"] = 0.0
         mark["cpu"] = time.thread_time()
         loop.run(progress=pair, chunk_s=PAIR_S)
@@ -144,8 +141,7 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
             with_forces.append(_timed(lambda: weightless(True)))
             without_forces.append(_timed(lambda: weightless(False)))
     closed_s, bare_s, plain_s = min(closed), min(bare_times), min(plain_times)
-    to_bare = [b / c for c, b, _ in pairs]
-    to_plain = [p / c for c, _, p in pairs]
+    to_bare = [b / c for c, b in pairs]
     quartiles = (statistics.quantiles(to_bare, n=4, method="inclusive") if len(to_bare) > 1
                  else [to_bare[0]] * 3)
     extra = {}
@@ -163,12 +159,13 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
         "closed_loop_us_per_step": 1e6 * closed_s / steps,
         "bare_us_per_step": 1e6 * bare_s / steps,
         "repeats": repeats,
-        "ratio_to_bare_physics": statistics.median(to_bare),
+        "ratio_to_bare_physics": sum(b for _, b in pairs) / sum(c for c, _ in pairs),
+        "ratio_median_of_pairs": statistics.median(to_bare),
         "ratio_quartiles": [quartiles[0], quartiles[2]],
         "pairs": len(pairs),
         "ratio_of_fastest_runs": bare_s / closed_s,
         "plain_mj_step_us_per_step": 1e6 * plain_s / steps,
-        "ratio_to_plain_mj_step": statistics.median(to_plain),
+        "ratio_to_plain_mj_step": plain_s / closed_s,
         **extra,
     }
 

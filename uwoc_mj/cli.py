@@ -565,9 +565,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(f"  closed loop        {result['closed_loop_steps_per_s']:12.0f} steps/s "
               f"({result['closed_loop_us_per_step']:.2f} us/step)")
         low, high = result["ratio_quartiles"]
-        print(f"  ratio to bare      {result['ratio_to_bare_physics']:.3f} (the median of "
-              f"{result['pairs']} paired seconds, quartiles {low:.3f}-{high:.3f}; the fastest "
-              f"runs' {result['ratio_of_fastest_runs']:.3f})")
+        print(f"  ratio to bare      {result['ratio_to_bare_physics']:.3f} (over "
+              f"{result['pairs']} paired seconds; their median "
+              f"{result['ratio_median_of_pairs']:.3f}, quartiles {low:.3f}-{high:.3f}; the "
+              f"fastest runs' "
+              f"{result['ratio_of_fastest_runs']:.3f})")
         print(f"  (both with MuJoCo's profiling timer off; plain mj_step with it on "
               f"{result['plain_mj_step_us_per_step']:.2f} us/step, ratio "
               f"{result['ratio_to_plain_mj_step']:.3f}: uwoc_mj/bench.py)")
@@ -592,8 +594,8 @@ def _bench_all(args: argparse.Namespace) -> int:
     from uwoc_mj.resources import scenarios_dir, shipped_scenarios
 
     table = print if not args.json else (lambda *a, **k: None)  # --json: only the JSON line
-    table("| scenario | bare (us/step) | closed loop (us/step) | ratio to bare (paired median, "
-          "quartiles) | realtime factor |")
+    table("| scenario | bare (us/step) | closed loop (us/step) | ratio to bare (paired; the "
+          "pairs' quartiles) | realtime factor |")
     table("|---|---|---|---|---|")
     scenarios = []
     for name in shipped_scenarios():

@@ -94,15 +94,9 @@ def untimed():
     return timed_by(None)
 
 
-def current_timer() -> int | None:
-    """The address of the ``mjcb_time`` in place now (None: none, or libmujoco not found)."""
-    timer = timer_callback()
-    return None if timer is None else timer.value
-
-
 @contextlib.contextmanager
 def timed_by(address: int | None):
-    """``mjcb_time`` set to ``address`` (from :func:`current_timer`; None: off) for the block,
+    """``mjcb_time`` set to ``address`` (a callback's address; None: off) for the block,
     the previous one put back after it; nothing changes where libmujoco is not found."""
     timer = timer_callback()
     if timer is None:
