@@ -36,6 +36,37 @@ def test_bench_times_the_threads_cpu_not_the_wall(monkeypatch):
     assert timer.totals == {"channel": 1.0}
 
 
+def test_bench_pairs_step_bare_physics_from_the_worlds_start(monkeypatch):
+    # The paired bare steps are bare()'s physics: from the world's start state in every
+    # repeat (its poses, not the model's qpos0, nor where the last run ended), as many steps
+    # as the closed loop's second, stepped on from one second to the next.
+    import mujoco
+
+    calls = []
+    real_step = mujoco.mj_step
+
+    def recording_step(m, d, n=1):
+        calls.append((d.qpos.copy(), d.time, n))
+        real_step(m, d, n)
+
+    monkeypatch.setattr(bench, "mujoco", types.SimpleNamespace(
+        MjData=mujoco.MjData, mj_copyData=mujoco.mj_copyData, mj_step=recording_step))
+    swaying = scenario(duration_s=2.5)
+    result = bench.run(swaying, repeats=2)
+    assert result["pairs"] == 6
+    # each repeat: its closed loop's three pairs, then bare() and plain() (one call each)
+    pairs = calls[0:3] + calls[5:8]
+    assert [n for *_, n in pairs] == [500, 500, 250] * 2
+    assert [t for _, t, _ in pairs] == pytest.approx([0.0, 1.0, 2.0] * 2)
+    from uwoc_mj.runner import Run
+
+    world = Run(swaying).world
+    world.reset()
+    start_qpos = world.data.qpos.copy()
+    assert not np.array_equal(start_qpos, world.model.qpos0)  # the test can tell them apart
+    assert np.array_equal(pairs[0][0], start_qpos) and np.array_equal(pairs[3][0], start_qpos)
+
+
 def test_bench_rounds_compare_cases_within_a_round_in_turned_order(monkeypatch):
     # A machine whose speed moves between rounds (here 1x, 1.6x, 1x, 1.3x): each case's cost
     # over the first's, within a round, is the cases' own ratio whatever the state, where
