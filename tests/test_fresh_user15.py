@@ -326,7 +326,7 @@ def test_the_v_d_panel_says_the_reference_its_volts_are_at():
 
     from uwoc_mj.outputs.plots import states_axes
 
-    for name, label in (("quadrant", "V_d (V at the reference 1e+08 V/A)"),
+    for name, label in (("quadrant", "V_d (V at the\nreference 1e+08 V/A)"),
                         ("default", "V_d (V)")):
         r = uwoc_mj.simulate(name, duration_s=0.5)
         trace = {key: r.trace[key] for key in r.trace}

@@ -911,7 +911,7 @@ def summary(values: dict, out_dir: Path) -> str:
         f"  data link     the transmitter's beam up {_percent(values['link_up_fraction'])} at "
         f"{_mbps(values['bit_rate_bps'])} and BER {values['target_ber']:g}; down: "
         f"{_down_reasons(values)}",
-        f"  link budget   {snr_text}, OOK BER {values['ber']:.2g} (meets "
+        f"  link budget   {snr_text}, mean OOK BER {values['ber']:.2g} (meets "
         f"{values['target_ber']:g} {_percent(values['ber_met_fraction'])} of the time"
         f"{_never_met_text(values)}{_saturated_met_text(values)}), "
         f"received {_received_text(values)}, pointing loss "

@@ -691,6 +691,7 @@ class Motion:
     distance_m: np.ndarray | None = None  # the optical sites' distance (trace d_m), every period
     x1_v: np.ndarray | None = None  # the aligned, unfaded pointing signal (trace x1), every period
     los: np.ndarray | None = None  # the line of sight clear (trace los), every period
+    tx_path_m: np.ndarray | None = None  # the transmitter hull's position (N x 3), every period
 
 
 def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
@@ -747,7 +748,9 @@ def simulate_motion(s: Scenario, world: World | None = None,
                   max_hull_rate_deg_s(trace), np.degrees(trace.column("phi_rad")), tx_off,
                   np.asarray(trace.column("d_m"), dtype=float),
                   np.asarray(trace.column("x1"), dtype=float),
-                  np.asarray(trace.column("los"), dtype=float) > 0.0)
+                  np.asarray(trace.column("los"), dtype=float) > 0.0,
+                  np.column_stack([np.asarray(trace.column(f"tx_{axis}_m"), dtype=float)
+                                   for axis in "xyz"]))
 
 
 # --------------------------------------------------------------------------- the check
@@ -2023,8 +2026,41 @@ def _period_text(s: Scenario, period_s: float) -> str:
     return f" from {s.controller.period_s:g} to <= {steps * timestep:.6g} s"
 
 
+#: A vehicle left adrift (:func:`_adrift_verdict`) carried further than this from its start.
+ADRIFT_TRAVEL_M = 0.5
+
+
+def _adrift_verdict(verdicts: list, s: Scenario, m: Motion) -> None:
+    """A transmitter on a vehicle with thrusters (``Vehicle.own_hydrodynamics``: the BlueROV2)
+    whose drift neither tracks a reference nor holds the attitude (``none``, ``current``)
+    has its thrusters off: buoyant and carried by the current, it leaves its place. A user
+    who wrote it to hover (fresh16: a BlueROV2 "hovering" 10 m off in a 0.15 m/s current was
+    carried 5.3 m sideways and 2.0 m up in 37 s) was told only that the beam turned; this
+    names the motion and the drift that holds station."""
+    from uwoc_mj.motion.drift import AttitudeHold, Tracking
+
+    drift, vehicle = s.transmitter.drift, s.transmitter.vehicle
+    if (m.tx_path_m is None or len(m.tx_path_m) < 2 or isinstance(drift, (Tracking, AttitudeHold))
+            or not VEHICLES.of(vehicle).own_hydrodynamics):
+        return
+    offset = m.tx_path_m - m.tx_path_m[0]
+    travel = np.linalg.norm(offset, axis=1)
+    far = int(np.argmax(travel))
+    if not travel[far] > ADRIFT_TRAVEL_M:
+        return
+    verdicts.append(Verdict(
+        WARNING, f'transmitter.drift.kind = "{drift.kind}" leaves transmitter.vehicle = '
+        f'"{vehicle.kind}" adrift, its thrusters off (docs/vehicles.md): the motion carried '
+        f"it {travel[far]:.2f} m from its start ({offset[far, 2]:+.2f} m in z) in "
+        f"{_simulated(m, s)}, and the verdicts here judge that motion",
+        'to hold it on station (hover), write [transmitter.drift] kind = "sway" with '
+        "amplitude_m = [0.0, 0.0, 0.0]: its thrusters then hold the start pose "
+        "(docs/disturbances.md)"))
+
+
 def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
     s, period, distance = ctx.s, ctx.period_s, ctx.distance_m
+    _adrift_verdict(verdicts, s, m)
     half_fov, half_angle = ctx.half_fov_deg, ctx.half_angle_deg
     fastest = pointing[_FASTEST_KEY]
     pointing[f"bearing rate at the receiver, 95th percentile (deg/s; {m.seconds:g} s of "

@@ -18,7 +18,9 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   the transmitter's back is not a jump of 360 deg).
 - settling_time_s: the first time after which |phi| stays within ``metrics.settle_band_deg``
   to the end of the run; null if it never does, or only in the run's last tenth (too short
-  to show that it settled).
+  to show that it settled), or if the transmitter was never in view (nothing was aligned:
+  a gimbal that started on the bearing and was never moved is not a settled loop; until
+  fresh16, 25 Dec 2026, 0.0, which a sweep's summary counted as settled).
 - time_in_band: fraction of control steps with |phi| within the band.
 - link_availability, in_view_fraction: fraction of control steps in view (the same number):
   the pointing light (``pointing_light``: "beacon" or "beam") in the pointing detector's view.
@@ -208,7 +210,10 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
         "max_abs_phi_deg": float(np.max(np.abs(phi))) if phi.size else math.nan,
         "rmse_phi_rate_deg_s": _rms(angle_difference_deg(phi[1:], phi[:-1]) / period)
         if phi.size > 1 else None,
-        "settling_time_s": settling_time(t, phi, scenario.metrics.settle_band_deg),
+        # a run that never saw the transmitter aligned nothing: not settled (the printed
+        # summary said so; metrics.json said 0.0 and a sweep counted it settled, fresh16)
+        "settling_time_s": settling_time(t, phi, scenario.metrics.settle_band_deg)
+        if in_view.any() else None,
         "settle_band_deg": scenario.metrics.settle_band_deg,
         "time_in_band": float(np.mean(np.abs(phi) <= scenario.metrics.settle_band_deg))
         if phi.size else math.nan,

@@ -177,9 +177,10 @@ def v_d_label(scenario: Scenario) -> str:
     """The V_d panel's axis: volts, and with an amplifier whose gain is set (the physical
     chain) the reference transimpedance they are scaled to, which the trace's V_d is in (the
     ADC's own reading, within its rails, is the summary's: fresh15's s14 plotted 320 V beside
-    a +-10 V ADC under a bare "V_d (V)")."""
+    a +-10 V ADC under a bare "V_d (V)"); on two lines, as a panel's height holds it (on one,
+    it ran into the x1 and pointing-loss panels' labels, fresh16)."""
     reference = getattr(scenario.channel.model, "transimpedance_v_a", None)
-    return "V_d (V)" if reference is None else f"V_d (V at the reference {reference:g} V/A)"
+    return "V_d (V)" if reference is None else f"V_d (V at the\nreference {reference:g} V/A)"
 
 
 def states_figure(trace: dict, scenario: Scenario, path: Path,
