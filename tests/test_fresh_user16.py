@@ -11,7 +11,9 @@ before its fix:
   the check said only that the fixed beam turned and to steer or widen it: it now names the
   motion and the drift that holds station;
 - the run's summary printed the mean BER over the run (a step without light counts 0.5) as
-  "OOK BER" beside the median SNR ("median SNR 81.8 dB, OOK BER 0.0025"): it says "mean".
+  "OOK BER" beside the median SNR ("median SNR 81.8 dB, OOK BER 0.0025"): it says "mean";
+- states.png's V_d label on the physical chain ran over its neighbours' labels;
+- a run interrupted with --plots --rerun did not say that those were not made.
 """
 
 import csv
@@ -109,3 +111,25 @@ def test_the_states_figures_axis_labels_do_not_run_into_each_other():
         assert [(a, b) for (a, box_a), (b, box_b) in itertools.combinations(boxes, 2)
                 if box_a.overlaps(box_b)] == []
         plt.close(fig)
+
+
+def test_an_interrupted_run_names_the_outputs_it_did_not_make(tmp_path, monkeypatch, capsys):
+    """fresh16: Ctrl-C half way through a run with --plots --rerun kept the rows and said so,
+    but not that the plots and recording asked for were not made."""
+    from test_interrupted_run import STOP_TICK, _interrupting_runs
+
+    from uwoc_mj.cli import main
+
+    _interrupting_runs(monkeypatch, STOP_TICK)
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--duration-s", "3", "--plots", "--rerun"]) == 130
+    err = capsys.readouterr().err
+    assert err.rstrip().endswith(f"{STOP_TICK} control steps done (\"complete\": false in "
+                                 "metrics.json); not made: recording, plots (`uwoc-mj plot "
+                                 "DIR` draws the plots from the rows kept)")
+    assert not (out / "plots").exists() and not (out / "recording.rrd").exists()
+    # without outputs asked for, the message is as before
+    monkeypatch.undo()
+    _interrupting_runs(monkeypatch, STOP_TICK)
+    assert main(["run", "--out", str(tmp_path / "bare"), "--duration-s", "3"]) == 130
+    assert capsys.readouterr().err.rstrip().endswith("(\"complete\": false in metrics.json)")

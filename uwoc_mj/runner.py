@@ -363,7 +363,7 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
             raise Interrupted(
                 f"{stop_kind(stop)} at t = {loop.last_good_time_s():.1f} s: {out_dir} keeps the "
                 f"{loop.trace.rows} control steps done (\"complete\": false in metrics.json)"
-            ) from None
+                f"{_not_made_text(sinks)}") from None
         _progress_done(progress)
         values = run.write(out_dir, complete=True)  # signals held: the rows are kept
         try:
@@ -438,6 +438,21 @@ def _outputs(sinks: Sinks) -> list[tuple[str, str]]:
     return [(name, file) for name, file, wanted in (
         ("recording", "recording.rrd", sinks.rerun), ("video", "video.mp4", sinks.video),
         ("plots", "plots/", sinks.plots)) if wanted]
+
+
+def _not_made_text(sinks: Sinks) -> str:
+    """What a run stopped before its last row did not make of the outputs asked for (none of
+    them: they are drawn from the whole run), and the commands that make them from the rows
+    kept ('' when none was asked for). fresh16: a run interrupted with --plots --rerun said
+    only what it kept."""
+    outputs = _outputs(sinks)
+    if not outputs:
+        return ""
+    names = ", ".join(name for name, _ in outputs)
+    how = [how for name, how in (("plots", "`uwoc-mj plot DIR` draws the plots"),
+                                 ("video", "`uwoc-mj render DIR` the video"))
+           if any(name == asked for asked, _ in outputs)]
+    return f"; not made: {names}" + (f" ({', '.join(how)} from the rows kept)" if how else "")
 
 
 def complete_text(out_dir: Path, sinks: Sinks, written: int) -> str:
