@@ -13,10 +13,14 @@ before its fix:
 - the run's summary printed the mean BER over the run (a step without light counts 0.5) as
   "OOK BER" beside the median SNR ("median SNR 81.8 dB, OOK BER 0.0025"): it says "mean";
 - states.png's V_d label on the physical chain ran over its neighbours' labels;
-- a run interrupted with --plots --rerun did not say that those were not made.
+- a run interrupted with --plots --rerun did not say that those were not made;
+- a laser dock's margin panel showed 60-80 dB where the link was down, saturated: the data
+  amplifier's saturation level is drawn beside the margin.
 """
 
 import csv
+
+import pytest
 
 import uwoc_mj
 from uwoc_mj import runner
@@ -133,3 +137,45 @@ def test_an_interrupted_run_names_the_outputs_it_did_not_make(tmp_path, monkeypa
     _interrupting_runs(monkeypatch, STOP_TICK)
     assert main(["run", "--out", str(tmp_path / "bare"), "--duration-s", "3"]) == 130
     assert capsys.readouterr().err.rstrip().endswith("(\"complete\": false in metrics.json)")
+
+
+def test_the_distance_panel_draws_where_the_data_amplifier_saturates():
+    """fresh16's s14 (a laser dock into an APD, down "saturated" 37 % of the run): the margin
+    panel showed 60-80 dB, its highest where the link was down, and no word of the rail. By
+    hand the S12023-10 at M = 100 (0.337 A/W at 520 nm, docs/photodetector.md) into 10 kOhm
+    reaches the 13.5 V swing at 13.5 / (100 x 0.337 x 1e4) = 4.006e-5 W."""
+    import math
+
+    import matplotlib.pyplot as plt
+
+    from uwoc_mj.outputs.plots import states_axes
+    from uwoc_mj.sim.hardware import build_link
+
+    dock = {"duration_s": 3.0, "water": {"preset": "clear_ocean"}, "channel": {
+        "model": "physical", "sunlight": 0.0},
+        "transmitter": {"position_m": [6.0, 0.0, 2.0], "beam": "gaussian", "divergence_deg": 2.0,
+                        "drift": {"kind": "path", "waypoints_m": [[2.0, 0.0, 2.0]],
+                                  "speed_m_s": 1.0, "loop": False}},
+        "receiver": {"optics": "lens", "detector_diameter_m": 0.001, "detector": {"kind": "apd"}},
+        "estimator": {"kind": "still"}, "controller": {"kind": "none"}}  # on the axis it moves on
+    r = uwoc_mj.simulate(dock)
+    assert r.metrics["down_saturated_fraction"] > 0.5
+    link = build_link(r.scenario)
+    assert link.saturation_power_w == pytest.approx(4.006e-5, rel=2e-3)
+    trace = {key: r.trace[key] for key in r.trace}
+    fig = states_axes(trace, r.scenario, None, link.sensitivity_w(), None,
+                      link.saturation_power_w)
+    lines = [line for ax in fig.axes for line in ax.get_lines()
+             if line.get_label().startswith("data amplifier saturates above")]
+    assert len(lines) == 1
+    assert lines[0].get_ydata()[0] == pytest.approx(
+        10 * math.log10(link.saturation_power_w / link.sensitivity_w()), rel=1e-12)
+    plt.close(fig)
+    # a link far from its rail (the default LED) draws none
+    r = uwoc_mj.simulate("drift_path", duration_s=3.0)
+    link = build_link(r.scenario)
+    fig = states_axes({key: r.trace[key] for key in r.trace}, r.scenario, None,
+                      link.sensitivity_w(), None, link.saturation_power_w)
+    assert not [line for ax in fig.axes for line in ax.get_lines()
+                if line.get_label().startswith("data amplifier")]
+    plt.close(fig)

@@ -154,9 +154,19 @@ def margin_db(received_power_w: np.ndarray, sensitivity_w: float) -> np.ndarray:
         return 10.0 * np.log10(np.asarray(received_power_w, dtype=float) / sensitivity_w)
 
 
-def _distance_panel(ax, t: np.ndarray, trace: dict, sensitivity_w: float | None) -> None:
+#: The data amplifier's saturation is drawn on the margin axis when the light comes this close
+#: to it (dB), the margin's highest then not the link's best (fresh16).
+SATURATION_SHOWN_WITHIN_DB = 10.0
+
+
+def _distance_panel(ax, t: np.ndarray, trace: dict, sensitivity_w: float | None,
+                    saturation_w: float | None = None) -> None:
     """The distance d (m, left axis) and, given the link's sensitivity (W), the margin to the
-    target BER (dB, right axis, its 0 dB line: below it the data cannot get through)."""
+    target BER (dB, right axis, its 0 dB line: below it the data cannot get through); given
+    the power at which the data receiver's amplifier saturates (W, ``Link.saturation_power_w``)
+    and light within :data:`SATURATION_SHOWN_WITHIN_DB` of it, that level too (above it the
+    link is down, saturated: fresh16's laser dock showed its margin at 60-80 dB exactly where
+    the link was down)."""
     ax.plot(t, trace["d_m"], color="k", lw=1.2, label="distance d")
     ax.set_ylabel("distance d (m)")
     if sensitivity_w is None or "received_power_w" not in trace:
@@ -168,8 +178,16 @@ def _distance_panel(ax, t: np.ndarray, trace: dict, sensitivity_w: float | None)
     twin.axhline(0.0, color="tab:blue", lw=0.8, ls="--", label="target BER met above")
     twin.set_ylabel("margin (dB)", color="tab:blue")
     finite = margin[np.isfinite(margin)]
+    top = max(float(finite.max()), 3.0) if finite.size else 3.0
+    if (saturation_w is not None and math.isfinite(saturation_w) and finite.size
+            and float(finite.max()) >= margin_db(saturation_w, sensitivity_w)
+            - SATURATION_SHOWN_WITHIN_DB):
+        rail_db = float(margin_db(saturation_w, sensitivity_w))
+        twin.axhline(rail_db, color="tab:red", lw=0.8, ls=":",
+                     label="data amplifier saturates above (link down)")
+        top = max(top, rail_db + 3.0)
     if finite.size:
-        twin.set_ylim(min(float(finite.min()), -3.0) - 3.0, max(float(finite.max()), 3.0) + 3.0)
+        twin.set_ylim(min(float(finite.min()), -3.0) - 3.0, top + 3.0)
     twin.legend(fontsize=7, loc="upper center")
 
 
@@ -185,8 +203,8 @@ def v_d_label(scenario: Scenario) -> str:
 
 def states_figure(trace: dict, scenario: Scenario, path: Path,
                   half_fov_deg: float | None = None, sensitivity_w: float | None = None,
-                  check: dict | None = None) -> None:
-    fig = states_axes(trace, scenario, half_fov_deg, sensitivity_w, check)
+                  check: dict | None = None, saturation_w: float | None = None) -> None:
+    fig = states_axes(trace, scenario, half_fov_deg, sensitivity_w, check, saturation_w)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -197,11 +215,12 @@ CHECK_COLOURS = {verdicts.INFEASIBLE: "tab:red", verdicts.WARNING: "tab:orange",
 
 
 def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = None,
-                sensitivity_w: float | None = None, check: dict | None = None):
+                sensitivity_w: float | None = None, check: dict | None = None,
+                saturation_w: float | None = None):
     """The figure of states.png: one panel per :data:`STATES_PANELS` entry; ``half_fov_deg``
     draws the field stop on the off-axis panel, ``sensitivity_w`` (W) the margin on the
-    distance panel, ``check`` (metrics.json's record) its line under the panels (None: not
-    drawn)."""
+    distance panel and ``saturation_w`` (W) the data amplifier's saturation beside it,
+    ``check`` (metrics.json's record) its line under the panels (None: not drawn)."""
     t = trace["t_s"]
     two_axes = "tilt" in scenario.receiver.axes and "tilt_hat_rad" in trace
     approach = distance_changes(trace)
@@ -243,7 +262,7 @@ def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = No
     ax.set_ylim(bottom=0.0, top=max(0.01, float(np.nanmax(loss)) * 1.1)
                 if np.any(np.isfinite(loss)) else None)
     if approach:
-        _distance_panel(next(panel), t, trace, sensitivity_w)
+        _distance_panel(next(panel), t, trace, sensitivity_w, saturation_w)
     _view_panels(panel, t, trace, half_fov_deg, two_axes)
     ax = next(panel)
     ax.plot(t, np.degrees(trace["gimbal_rate_cmd_rad_s"]), color="tab:red", lw=1.0,
@@ -485,7 +504,8 @@ def plot_run(run_dir: Path) -> list[Path]:
     check = check_of(values)
 
     def states(trace: dict, scenario: Scenario, path: Path) -> None:
-        states_figure(trace, scenario, path, half_fov_deg, link.sensitivity_w(), check)
+        states_figure(trace, scenario, path, half_fov_deg, link.sensitivity_w(), check,
+                      link.saturation_power_w)
 
     def geometry(trace: dict, scenario: Scenario, path: Path) -> None:
         geometry_figure(trace, scenario, path, half_fov_deg)
