@@ -145,8 +145,8 @@ def test_plot_reads_metrics_json_once(new_user_run, monkeypatch):
     monkeypatch.setattr(Path, "read_text", lambda self, *a, **k: (
         reads.append(self.name), real(self, *a, **k))[1])
     drawn, draw = [], plots.states_figure
-    monkeypatch.setattr(plots, "states_figure", lambda *args: (drawn.append(args[-1]),
-                                                               draw(*args)))
+    monkeypatch.setattr(plots, "states_figure", lambda *args, **kwargs: (
+        drawn.append(args[-1]), draw(*args, **kwargs)))  # the check: the last positional
     plots.plot_run(out)
     assert reads.count("metrics.json") == 1
     rec = json.loads(real(out / "metrics.json"))["check"]

@@ -505,7 +505,7 @@ def plot_run(run_dir: Path) -> list[Path]:
 
     def states(trace: dict, scenario: Scenario, path: Path) -> None:
         states_figure(trace, scenario, path, half_fov_deg, link.sensitivity_w(), check,
-                      link.saturation_power_w)
+                      saturation_w=link.saturation_power_w)
 
     def geometry(trace: dict, scenario: Scenario, path: Path) -> None:
         geometry_figure(trace, scenario, path, half_fov_deg)
