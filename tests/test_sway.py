@@ -215,21 +215,102 @@ def test_a_period_at_the_grids_end_is_not_one_to_follow():
     assert _history(k, b).fit(1.5) is None
 
 
-@pytest.mark.parametrize("gapped", [False, True])
-def test_the_coarse_grids_table_gives_the_computed_fits_bits(monkeypatch, gapped):
-    """The coarse grid's cos and sin made once (``sway._coarse_table``) and gathered (or, with
-    every period kept, sliced) give every fit the same bits as computing them at each fit
-    (the path a bearing history too long or not in whole periods takes)."""
-    rng = np.random.default_rng(7 + gapped)
+def _random_fits(rng, count, gapped):
+    """(ks, bearings) of random sways on one or two axes, every period kept or gapped."""
     fits = []
-    for _ in range(40):
+    for _ in range(count):
         n = int(rng.integers(10, 601))
         ks = (np.sort(rng.choice(601, size=n, replace=False)) if gapped else np.arange(n))
         ks = ks.astype(float) + float(rng.integers(0, 5000))
         period = rng.uniform(40.0, 400.0)
         bearings = np.stack([3.0 * np.sin(2 * np.pi * ks / period + 1.0)
                              + rng.normal(0.0, 0.3, n), np.cos(2 * np.pi * ks / period)], 1)
-        fits.append((list(ks), bearings.tolist(), sway.fit_sway(list(ks), bearings.tolist())))
+        fits.append((list(ks), bearings[:, : int(rng.integers(1, 3))].tolist()))
+    return fits
+
+
+@pytest.mark.parametrize("gapped", [False, True])
+def test_the_grids_tables_give_the_computed_fits_bits(monkeypatch, gapped):
+    """The coarse and the refined grids' terms made once (``sway._coarse_table``,
+    ``sway._fine_table``) and gathered (or, with every period kept, sliced) give every fit the
+    same bits as computing them at each fit (the path a bearing history too long or not in
+    whole periods takes), the refined grids' tables made anew or kept (two kept at most
+    here, so most are made again)."""
+    monkeypatch.setattr(sway, "_FINE", {})
+    monkeypatch.setattr(sway, "_MAX_FINE", 2)
+    fits = _random_fits(np.random.default_rng(7 + gapped), 60, gapped)
+    tabled = [sway.fit_sway(ks, bearings) for ks, bearings in fits]
+    again = [sway.fit_sway(ks, bearings) for ks, bearings in reversed(fits)][::-1]
+    assert len(sway._FINE) == 2
     monkeypatch.setattr(sway, "SWAY_HISTORY_PERIODS", -1)  # no table fits: computed
-    for ks, bearings, tabled in fits:
-        assert sway.fit_sway(ks, bearings) == tabled
+    for (ks, bearings), one, two in zip(fits, tabled, again, strict=True):
+        assert sway.fit_sway(ks, bearings) == one == two
+
+
+def _reference_history_fit(rows, radius_deg):
+    """:meth:`SwayHistory.fit` on (k, bearing) rows as it was written on lists (before its
+    arrays, 25 Dec): every gap tested in Python."""
+    ks = [r[0] for r in rows]
+    starts = [0] + [i for i in range(1, len(ks))
+                    if ks[i] - ks[i - 1] > SWAY_MAX_GAP * sway.SWAY_MIN_PERIODS]
+    for first in starts:
+        if len(rows) - first < sway.SWAY_MIN_POINTS:
+            return None
+        got = fit_sway(ks[first:], [r[1] for r in rows[first:]])
+        if got is None or any(ks[i] - ks[i - 1] > SWAY_MAX_GAP * got.period
+                              for i in range(first + 1, len(ks))):
+            continue
+        if not sway.SWAY_MIN_PERIODS * sway.SWAY_PERIOD_STEP < got.period \
+                < SWAY_MAX_PERIODS / sway.SWAY_PERIOD_STEP \
+                or got.span < SWAY_MIN_SPAN * got.period \
+                or got.rms_deg > sway.SWAY_MAX_RMS_RADII * radius_deg \
+                or max(got.amplitude_deg) < radius_deg:
+            continue
+        return got
+    return None
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_historys_arrays_fit_as_its_rows_did(seed):
+    """SwayHistory's arrays (the oldest dropped by moving the first row, compacted when full)
+    fit every history as the rows it holds fitted on lists: random sways on one or two axes,
+    periods skipped (short and long gaps), the window sliding past SWAY_HISTORY_PERIODS,
+    cleared now and then; the same fit (or None) field for field, the same length."""
+    rng = np.random.default_rng(seed)
+    fitted = found = 0
+    for _ in range(12):
+        axes = int(rng.integers(1, 3))
+        period, amplitude = rng.uniform(35.0, 420.0), rng.uniform(0.5, 6.0, axes)
+        noise, skip = rng.uniform(0.01, 1.5), rng.uniform(0.0, 0.5)
+        history, rows = SwayHistory(), []
+        k = int(rng.integers(0, 100))
+        for _ in range(int(rng.integers(100, 2000))):
+            k += 1
+            if rng.random() < skip:
+                k += int(rng.integers(10, 200)) if rng.random() < 0.05 else 0
+                continue
+            bearing = [float(amplitude[a] * np.sin(2 * np.pi * k / period + a)
+                             + rng.normal(0.0, noise)) for a in range(axes)]
+            history.add(k, bearing)
+            rows = [r for r in rows + [(k, tuple(bearing))]
+                    if r[0] >= k - sway.SWAY_HISTORY_PERIODS]
+            assert len(history) == len(rows)
+            if rng.random() < 0.05:
+                radius = float(rng.uniform(0.3, 3.0))
+                got = history.fit(radius)
+                assert got == _reference_history_fit(rows, radius)
+                fitted, found = fitted + 1, found + (got is not None)
+            if rng.random() < 0.002:
+                history.clear()
+                rows = []
+    assert fitted > 100 and found > 10  # fits made, and sways among them
+
+
+def test_a_bearing_on_other_axes_than_the_historys_is_refused():
+    history = SwayHistory()
+    history.add(0, [1.0, 2.0])
+    with pytest.raises(ValueError, match="1 axes in a sway history on 2"):
+        history.add(1, [1.0])
+    history.clear()
+    history.add(2, [1.0])  # a cleared history takes any
+    assert len(history) == 1

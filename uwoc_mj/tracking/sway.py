@@ -96,46 +96,100 @@ class SwayFit:
         return [w * (q * c - p * s) for p, q in zip(self.p, self.q, strict=True)]
 
 
-#: The coarse grid's cos and sin at whole periods 0..SWAY_HISTORY_PERIODS, made once per
-#: grid (:func:`_coarse_table`): the same products w k and the same np.cos / np.sin of them
-#: as :func:`_solve` makes, gathered instead of computed again at every fit.
+#: The grids' terms at whole periods j = 0..SWAY_HISTORY_PERIODS, made once per grid
+#: (:func:`_coarse_table`, :func:`_fine_table`): the rows cos(w_T j), sin(w_T j), their
+#: squares and their product, period after period of the grid in each, from the same products
+#: w k, the same np.cos / np.sin of them and the same products of those as :func:`_solve`
+#: makes where they are computed, gathered (or, with every period kept, sliced) instead of
+#: computed again at every fit.
 _TABLES: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+#: The refined grids' terms, by (min_periods, max_periods, the coarse grid's best index):
+#: [its periods, its terms, how many of its columns are made]; at most _MAX_FINE of them kept
+#: (a run's fits come back to a few of its periods).
+_FINE: dict[tuple[float, float, int], list] = {}
+_MAX_FINE = 16
+#: The whole periods j the tables hold.
+_WHOLE = np.arange(SWAY_HISTORY_PERIODS + 1, dtype=float)
+
+
+def _terms(periods: np.ndarray, ks: np.ndarray) -> np.ndarray:
+    """(5 n_T, n): cos(w_T k), sin(w_T k), cos^2, sin^2 and cos sin, w_T = 2 pi / T, a block
+    of n_T rows each (:func:`_solve`'s terms)."""
+    phase = np.multiply.outer(2.0 * math.pi / periods, ks)  # (n_T, n)
+    cos, sin = np.cos(phase), np.sin(phase)
+    return np.concatenate((cos, sin, cos * cos, sin * sin, cos * sin))
 
 
 def _coarse_table(min_periods: float, max_periods: float):
-    """(the coarse grid's periods, cos(w_T j), sin(w_T j)) for j = 0..SWAY_HISTORY_PERIODS."""
+    """(the coarse grid's periods, its :func:`_terms` at j = 0..SWAY_HISTORY_PERIODS, the
+    same a row a j)."""
     key = (min_periods, max_periods)
     table = _TABLES.get(key)
     if table is None:
         steps = int(math.floor(math.log(max_periods / min_periods)
                                / math.log(SWAY_PERIOD_STEP)))
         coarse = min_periods * SWAY_PERIOD_STEP ** np.arange(steps + 1)
-        phase = np.multiply.outer(2.0 * math.pi / coarse,
-                                  np.arange(SWAY_HISTORY_PERIODS + 1, dtype=float))
-        table = _TABLES[key] = (coarse, np.cos(phase), np.sin(phase))
+        terms = _terms(coarse, _WHOLE)
+        table = _TABLES[key] = (coarse, terms, np.ascontiguousarray(terms.T))
     return table
 
 
+def _fine_periods(best: float, min_periods: float, max_periods: float) -> np.ndarray:
+    """The refined grid about the coarse grid's best period, within the grid's ends."""
+    fine = best * SWAY_REFINE_STEP ** np.arange(-SWAY_REFINE, SWAY_REFINE + 1)
+    return fine[(fine >= min_periods) & (fine <= max_periods)]
+
+
+def _fine_table(min_periods: float, max_periods: float, best_index: int, columns: int):
+    """(the refined grid about the coarse grid's period ``best_index``, its :func:`_terms` at
+    j = 0..SWAY_HISTORY_PERIODS, made at least for j < ``columns``: a table's columns are
+    made as fits first need them)."""
+    key = (min_periods, max_periods, best_index)
+    entry = _FINE.get(key)
+    if entry is None:
+        if len(_FINE) >= _MAX_FINE:
+            del _FINE[next(iter(_FINE))]  # the oldest made
+        coarse = _coarse_table(min_periods, max_periods)[0]
+        fine = _fine_periods(float(coarse[best_index]), min_periods, max_periods)
+        entry = _FINE[key] = [fine, np.empty((5 * len(fine), len(_WHOLE))), 0]
+    fine, table, made = entry
+    if made < columns:
+        table[:, made:columns] = _terms(fine, _WHOLE[made:columns])
+        entry[2] = columns
+    return fine, table
+
+
 def _solve(ks: np.ndarray, bs: np.ndarray, periods: np.ndarray,
-           trig: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, ...]:
+           terms: np.ndarray | None = None,
+           columns: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """(coefficients (n_T, 3, n_axes), summed squared residuals (n_T,)) of the fits at each of
-    ``periods``, by the normal equations of [1, cos, sin] (3 x 3 each); ``trig``: cos and sin
-    of the phases w_T k already made (the coarse table's columns)."""
-    if trig is None:
+    ``periods``, by the normal equations of [1, cos, sin] (3 x 3 each). ``terms``: the
+    :func:`_terms` of the phases w_T k already made (a table's columns), each row's sum
+    numpy's pairwise one, as where they are computed; ``columns``: the same a row a bearing
+    (a row-major table's rows gathered), their sums added bearing after bearing, the order
+    numpy adds the columns of ``table[:, index]`` in (laid out down its columns)."""
+    t = len(periods)
+    if columns is not None:  # the sums in one reduction down the bearings
+        cos, sin = columns[:, :t].T, columns[:, t:2 * t].T
+        sums = columns.sum(axis=0).reshape(5, t)
+    elif terms is not None:  # the same sums, each row's, in one reduction
+        cos, sin = terms[:t], terms[t:2 * t]
+        sums = terms.sum(axis=1).reshape(5, t)
+    else:
         w = 2.0 * math.pi / periods
         phase = np.multiply.outer(w, ks)  # (n_T, n)
         cos, sin = np.cos(phase), np.sin(phase)
-    else:
-        cos, sin = trig
+        sums = (cos.sum(axis=1), sin.sum(axis=1), (cos * cos).sum(axis=1),
+                (sin * sin).sum(axis=1), (cos * sin).sum(axis=1))
     n = float(len(ks))
-    m = np.empty((len(periods), 3, 3))
+    m = np.empty((t, 3, 3))
     m[:, 0, 0] = n
-    m[:, 0, 1] = m[:, 1, 0] = cos.sum(axis=1)
-    m[:, 0, 2] = m[:, 2, 0] = sin.sum(axis=1)
-    m[:, 1, 1] = (cos * cos).sum(axis=1)
-    m[:, 2, 2] = (sin * sin).sum(axis=1)
-    m[:, 1, 2] = m[:, 2, 1] = (cos * sin).sum(axis=1)
-    rhs = np.empty((len(periods), 3, bs.shape[1]))
+    m[:, 0, 1] = m[:, 1, 0] = sums[0]
+    m[:, 0, 2] = m[:, 2, 0] = sums[1]
+    m[:, 1, 1] = sums[2]
+    m[:, 2, 2] = sums[3]
+    m[:, 1, 2] = m[:, 2, 1] = sums[4]
+    rhs = np.empty((t, 3, bs.shape[1]))
     rhs[:, 0, :] = bs.sum(axis=0)
     rhs[:, 1, :] = cos @ bs
     rhs[:, 2, :] = sin @ bs
@@ -158,18 +212,27 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
         return None
     k0, mean = float(k[0]), b.mean(axis=0)
     k_rel, b_rel = k - k0, b - mean
-    coarse, cos_table, sin_table = _coarse_table(min_periods, max_periods)
+    coarse, table, rows = _coarse_table(min_periods, max_periods)
     whole = k_rel.astype(np.intp)
-    if np.array_equal(whole, k_rel) and whole[-1] <= SWAY_HISTORY_PERIODS and whole.min() >= 0:
-        # Every period kept (no gap): the table's first columns, a view; else gathered.
-        cols = (slice(0, len(whole)) if whole[-1] == len(whole) - 1 else whole)
-        _, squares = _solve(k_rel, b_rel, coarse, (cos_table[:, cols], sin_table[:, cols]))
+    tabled = (np.array_equal(whole, k_rel) and whole[-1] <= SWAY_HISTORY_PERIODS
+              and whole.min() >= 0)
+    every = tabled and whole[-1] == len(whole) - 1
+    if every:  # every period kept (no gap): the table's first columns, a view
+        _, squares = _solve(k_rel, b_rel, coarse, table[:, : len(whole)])
+    elif tabled:  # gathered: their sums down the bearings, as table[:, whole] adds them
+        _, squares = _solve(k_rel, b_rel, coarse, columns=rows[whole])
     else:  # not whole periods within the table: computed
         _, squares = _solve(k_rel, b_rel, coarse)
-    best = float(coarse[int(np.argmin(squares))])
-    fine = best * SWAY_REFINE_STEP ** np.arange(-SWAY_REFINE, SWAY_REFINE + 1)
-    fine = fine[(fine >= min_periods) & (fine <= max_periods)]
-    coef, squares = _solve(k_rel, b_rel, fine)
+    best_index = int(np.argmin(squares))
+    if tabled:
+        # The refined grid's terms in rows, as computing them lays them out (each row's sum
+        # numpy's pairwise one).
+        fine, table = _fine_table(min_periods, max_periods, best_index, int(whole[-1]) + 1)
+        coef, squares = _solve(k_rel, b_rel, fine, table[:, : len(whole)] if every
+                               else table.take(whole, axis=1))
+    else:
+        fine = _fine_periods(float(coarse[best_index]), min_periods, max_periods)
+        coef, squares = _solve(k_rel, b_rel, fine)
     i = int(np.argmin(squares))
     period = float(fine[i])
     c, p, q = coef[i]
@@ -187,41 +250,78 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
 class SwayHistory:
     """The bearings a tracker was sure of (period, deg per axis), the newest
     :data:`SWAY_HISTORY_PERIODS` periods of them, and the sway they make where it is one to
-    follow (:meth:`fit`)."""
+    follow (:meth:`fit`). Kept in arrays, a row a bearing, the oldest dropped by moving past
+    its row (the rows kept moved to the front when the arrays are full): :meth:`fit` hands
+    :func:`fit_sway` views of them, the same numbers as the lists of rows it was handed
+    before (a period a float, each bearing's floats)."""
 
     def __init__(self) -> None:
-        self._rows: deque[tuple[int, tuple[float, ...]]] = deque()
+        self._ks = np.empty(0)  # the bearings' periods, a row each, ...
+        self._bs = np.empty((0, 0))  # ... their bearings (deg, a column per axis) ...
+        self._end = 0  # ... up to this row: the kept ones the last len(self._kept)
+        self._kept: deque[int] = deque()  # the kept bearings' periods, oldest first
 
     def clear(self) -> None:
-        self._rows.clear()
+        self._kept.clear()
+        self._end = 0
 
     def __len__(self) -> int:
-        return len(self._rows)
+        return len(self._kept)
+
+    def _room(self, n_axes: int) -> None:
+        """A free row at the end: the kept rows moved to the front, the arrays made anew (twice
+        as long where the rows fill them, or for a history's first bearing or another count
+        of axes)."""
+        kept, end = len(self._kept), self._end
+        first = end - kept
+        if kept and n_axes != self._bs.shape[1]:
+            raise ValueError(f"a bearing on {n_axes} axes in a sway history on "
+                             f"{self._bs.shape[1]}")
+        if not kept or kept == len(self._ks):
+            size = max(2 * (SWAY_HISTORY_PERIODS + 1), 2 * kept)
+            ks, bs = np.empty(size), np.empty((size, n_axes))
+            if kept:
+                ks[:kept], bs[:kept] = self._ks[first:end], self._bs[first:end]
+            self._ks, self._bs = ks, bs
+        else:
+            self._ks[:kept] = self._ks[first:end].copy()
+            self._bs[:kept] = self._bs[first:end].copy()
+        self._end = kept
 
     def add(self, k: int, bearing: Sequence[float]) -> None:
-        rows = self._rows
-        rows.append((int(k), tuple(float(v) for v in bearing)))
-        while rows[0][0] < k - SWAY_HISTORY_PERIODS:
-            rows.popleft()
+        k, kept = int(k), self._kept
+        if self._end == len(self._ks) or not kept or len(bearing) != self._bs.shape[1]:
+            self._room(len(bearing))
+        end = self._end
+        self._ks[end] = k
+        self._bs[end] = bearing  # each as float64, as float() makes it
+        self._end = end + 1
+        kept.append(k)
+        oldest = k - SWAY_HISTORY_PERIODS
+        while kept[0] < oldest:
+            kept.popleft()
 
     def fit(self, radius_deg: float) -> SwayFit | None:
         """The sway of the kept bearings where its period is inside the grid's ends, it spans
         :data:`SWAY_MIN_SPAN` of its period, fits to :data:`SWAY_MAX_RMS_RADII` of
         ``radius_deg`` (the in-view radius) and swings at least ``radius_deg`` on some axis;
         else None."""
-        rows = list(self._rows)
-        ks = [r[0] for r in rows]
+        end = self._end
+        first = end - len(self._kept)
+        ks, bs = self._ks[first:end], self._bs[first:end]
+        n = len(ks)
+        if n < SWAY_MIN_POINTS:
+            return None
+        steps = np.diff(ks)  # steps[i] = ks[i + 1] - ks[i], whole periods
         # From the oldest bearing, else from after each gap a sway of the shortest period
         # could hold (SWAY_MAX_GAP of SWAY_MIN_PERIODS): the longest run of bearings that
         # makes a sway with no gap over SWAY_MAX_GAP of its own period.
-        starts = [0] + [i for i in range(1, len(ks))
-                        if ks[i] - ks[i - 1] > SWAY_MAX_GAP * SWAY_MIN_PERIODS]
+        starts = [0] + (np.flatnonzero(steps > SWAY_MAX_GAP * SWAY_MIN_PERIODS) + 1).tolist()
         for first in starts:
-            if len(rows) - first < SWAY_MIN_POINTS:
+            if n - first < SWAY_MIN_POINTS:
                 return None
-            got = fit_sway(ks[first:], [r[1] for r in rows[first:]])
-            if got is None or any(ks[i] - ks[i - 1] > SWAY_MAX_GAP * got.period
-                                  for i in range(first + 1, len(ks))):
+            got = fit_sway(ks[first:], bs[first:])
+            if got is None or (steps[first:] > SWAY_MAX_GAP * got.period).any():
                 continue
             if not SWAY_MIN_PERIODS * SWAY_PERIOD_STEP < got.period \
                     < SWAY_MAX_PERIODS / SWAY_PERIOD_STEP \
