@@ -115,6 +115,13 @@ def counted(ops_file: Path, what: str, folder: Path, warm: bool) -> tuple[int, i
     return int(re.search(r"Collected : (\d+)", out.stderr).group(1)), calls
 
 
+def _thread_s(f, *args) -> float:
+    """The thread CPU time (s) of one call of ``f(*args)``."""
+    start = time.thread_time()
+    f(*args)
+    return time.thread_time() - start
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--ops", required=True, help="the recorded operations (made if missing)")
@@ -139,11 +146,7 @@ def main() -> None:
     results = replay(ops)  # the tables made
     if args.results:
         Path(args.results).write_bytes(pickle.dumps(results))
-    best = float("inf")
-    for _ in range(args.repeats):
-        start = time.thread_time()
-        replay(ops)
-        best = min(best, time.thread_time() - start)
+    best = min(_thread_s(replay, ops) for _ in range(args.repeats))
     found = sum(r is not None for r in results)
     print(f"{len(ops)} operations, {fits} fits ({found} sways): {1e3 * best:.2f} ms thread CPU"
           f" a replay (least of {args.repeats})")

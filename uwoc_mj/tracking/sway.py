@@ -104,9 +104,9 @@ class SwayFit:
 #: computed again at every fit.
 _TABLES: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 #: The refined grids' terms, by (min_periods, max_periods, the coarse grid's best index):
-#: [its periods, its terms, how many of its columns are made]; at most _MAX_FINE of them kept
+#: (its periods, its terms, which of its columns are made); at most _MAX_FINE of them kept
 #: (a run's fits come back to a few of its periods).
-_FINE: dict[tuple[float, float, int], list] = {}
+_FINE: dict[tuple[float, float, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 _MAX_FINE = 16
 #: The whole periods j the tables hold.
 _WHOLE = np.arange(SWAY_HISTORY_PERIODS + 1, dtype=float)
@@ -140,10 +140,11 @@ def _fine_periods(best: float, min_periods: float, max_periods: float) -> np.nda
     return fine[(fine >= min_periods) & (fine <= max_periods)]
 
 
-def _fine_table(min_periods: float, max_periods: float, best_index: int, columns: int):
+def _fine_table(min_periods: float, max_periods: float, best_index: int,
+                whole: np.ndarray):
     """(the refined grid about the coarse grid's period ``best_index``, its :func:`_terms` at
-    j = 0..SWAY_HISTORY_PERIODS, made at least for j < ``columns``: a table's columns are
-    made as fits first need them)."""
+    j = 0..SWAY_HISTORY_PERIODS, made at least at the j of ``whole``: a table's columns are
+    made as fits first need them, none twice and none a fit does not gather)."""
     key = (min_periods, max_periods, best_index)
     entry = _FINE.get(key)
     if entry is None:
@@ -151,11 +152,13 @@ def _fine_table(min_periods: float, max_periods: float, best_index: int, columns
             del _FINE[next(iter(_FINE))]  # the oldest made
         coarse = _coarse_table(min_periods, max_periods)[0]
         fine = _fine_periods(float(coarse[best_index]), min_periods, max_periods)
-        entry = _FINE[key] = [fine, np.empty((5 * len(fine), len(_WHOLE))), 0]
+        entry = _FINE[key] = (fine, np.empty((5 * len(fine), len(_WHOLE))),
+                              np.zeros(len(_WHOLE), dtype=bool))
     fine, table, made = entry
-    if made < columns:
-        table[:, made:columns] = _terms(fine, _WHOLE[made:columns])
-        entry[2] = columns
+    new = whole[~made[whole]]
+    if len(new):
+        table[:, new] = _terms(fine, _WHOLE[new])
+        made[new] = True
     return fine, table
 
 
@@ -227,7 +230,7 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
     if tabled:
         # The refined grid's terms in rows, as computing them lays them out (each row's sum
         # numpy's pairwise one).
-        fine, table = _fine_table(min_periods, max_periods, best_index, int(whole[-1]) + 1)
+        fine, table = _fine_table(min_periods, max_periods, best_index, whole)
         coef, squares = _solve(k_rel, b_rel, fine, table[:, : len(whole)] if every
                                else table.take(whole, axis=1))
     else:
