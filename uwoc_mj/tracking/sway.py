@@ -102,7 +102,7 @@ class SwayFit:
 #: w k, the same np.cos / np.sin of them and the same products of those as :func:`_solve`
 #: makes where they are computed, gathered (or, with every period kept, sliced) instead of
 #: computed again at every fit.
-_TABLES: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+_TABLES: dict[tuple[float, float], list] = {}
 #: The refined grids' terms, by (min_periods, max_periods, the coarse grid's best index):
 #: (its periods, its terms, which of its columns are made); at most _MAX_FINE of them kept
 #: (a run's fits come back to a few of its periods).
@@ -112,26 +112,35 @@ _MAX_FINE = 16
 _WHOLE = np.arange(SWAY_HISTORY_PERIODS + 1, dtype=float)
 
 
-def _terms(periods: np.ndarray, ks: np.ndarray) -> np.ndarray:
+def _terms(periods: np.ndarray, ks: np.ndarray, rows: bool = False) -> np.ndarray:
     """(5 n_T, n): cos(w_T k), sin(w_T k), cos^2, sin^2 and cos sin, w_T = 2 pi / T, a block
-    of n_T rows each (:func:`_solve`'s terms)."""
-    phase = np.multiply.outer(2.0 * math.pi / periods, ks)  # (n_T, n)
+    of n_T rows each (:func:`_solve`'s terms); ``rows``: the same (n, 5 n_T), a row a k
+    (k w_T is w_T k, the same product)."""
+    w = 2.0 * math.pi / periods
+    phase = np.multiply.outer(ks, w) if rows else np.multiply.outer(w, ks)
     cos, sin = np.cos(phase), np.sin(phase)
-    return np.concatenate((cos, sin, cos * cos, sin * sin, cos * sin))
+    return np.concatenate((cos, sin, cos * cos, sin * sin, cos * sin), axis=int(rows))
 
 
 def _coarse_table(min_periods: float, max_periods: float):
-    """(the coarse grid's periods, its :func:`_terms` at j = 0..SWAY_HISTORY_PERIODS, the
-    same a row a j)."""
+    """[the coarse grid's periods, its :func:`_terms` at j = 0..SWAY_HISTORY_PERIODS a row a
+    j, the same a column a j (None until a fit with every period kept needs it:
+    :func:`_coarse_columns`)]."""
     key = (min_periods, max_periods)
     table = _TABLES.get(key)
     if table is None:
         steps = int(math.floor(math.log(max_periods / min_periods)
                                / math.log(SWAY_PERIOD_STEP)))
         coarse = min_periods * SWAY_PERIOD_STEP ** np.arange(steps + 1)
-        terms = _terms(coarse, _WHOLE)
-        table = _TABLES[key] = (coarse, terms, np.ascontiguousarray(terms.T))
+        table = _TABLES[key] = [coarse, _terms(coarse, _WHOLE, rows=True), None]
     return table
+
+
+def _coarse_columns(table: list) -> np.ndarray:
+    """The coarse grid's terms a column a j (:func:`_coarse_table`'s last, made once)."""
+    if table[2] is None:
+        table[2] = np.ascontiguousarray(table[1].T)
+    return table[2]
 
 
 def _fine_periods(best: float, min_periods: float, max_periods: float) -> np.ndarray:
@@ -215,15 +224,17 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
         return None
     k0, mean = float(k[0]), b.mean(axis=0)
     k_rel, b_rel = k - k0, b - mean
-    coarse, table, rows = _coarse_table(min_periods, max_periods)
+    coarse_table = _coarse_table(min_periods, max_periods)
+    coarse = coarse_table[0]
     whole = k_rel.astype(np.intp)
     tabled = (np.array_equal(whole, k_rel) and whole[-1] <= SWAY_HISTORY_PERIODS
               and whole.min() >= 0)
     every = tabled and whole[-1] == len(whole) - 1
     if every:  # every period kept (no gap): the table's first columns, a view
-        _, squares = _solve(k_rel, b_rel, coarse, table[:, : len(whole)])
+        _, squares = _solve(k_rel, b_rel, coarse,
+                            _coarse_columns(coarse_table)[:, : len(whole)])
     elif tabled:  # gathered: their sums down the bearings, as table[:, whole] adds them
-        _, squares = _solve(k_rel, b_rel, coarse, columns=rows[whole])
+        _, squares = _solve(k_rel, b_rel, coarse, columns=coarse_table[1][whole])
     else:  # not whole periods within the table: computed
         _, squares = _solve(k_rel, b_rel, coarse)
     best_index = int(np.argmin(squares))
