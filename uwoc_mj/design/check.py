@@ -192,6 +192,7 @@ from uwoc_mj.sim.occluders import obstacle_track
 from uwoc_mj.sim.pointing import PointingConfig, make_search, tracker_context
 from uwoc_mj.sim.world import World
 from uwoc_mj.tracking.quadrant_recovery import SATURATION_LEVEL
+from uwoc_mj.tracking.readings import REFERENCE_X1_V
 from uwoc_mj.tracking.registry import gimbals_held
 from uwoc_mj.tracking.trackers import TRACKERS
 
@@ -238,6 +239,14 @@ MOTION_BUDGET_EXTRA = 0.02
 #: stays outside more than this fraction of the motion, else a warning (judgement, as
 #: :data:`FIXED_BEAM_OFF_FRACTION`).
 APPROACH_OUT_FRACTION = 0.5
+#: A kind that learns the aligned level at first light (``learns_level_once``: the paper and
+#: target-motion trackers) may see the aligned level along the motion change by at most this
+#: factor (up or down, over the periods the light is in view, from the first) before a
+#: warning. Measured (docs/design.md, "The paper's filter on a docking approach": s02's APD
+#: at night closing from 20 m over 30 s, seed 0, one axis): the paper tracker's RMS
+#: misalignment 1.76 deg at a level 1.96x (the still gimbal 3.01), 3.19 at 3.79x, 11.5 at
+#: 4.77x, 21.5-21.9 at 18-100x; target_motion 1.13, 6.79, 7.27, 14.4 at 1.96, 4.77, 18, 100x.
+LEVEL_FOLLOW_RATIO = 3.0
 #: The search's planned time to a start outside the field of view may exceed the run by this
 #: factor before the check refuses it: runs found the transmitter 0.78-1.1 times the planned
 #: time (a 2.86 deg half field of view started 40 deg off, one axis and two).
@@ -959,6 +968,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing)
             _approach_verdicts(verdicts, ctx, m, pointing, short, range_aligned, unseen)
+            _level_follow_verdict(verdicts, ctx, m, pointing)
             if unseen is not None:  # the approach may bring it in view: judged there
                 edge_deg, response, sample_v = _approach_edge(ctx, world, m, unseen, pointing)
                 if edge_deg is not None:
@@ -1767,6 +1777,57 @@ def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> Non
             f"{CLIFF_BAND_FRACTION_PER_PERIOD:g}): it crosses the band between samples",
             _slope_change(ctx, 1.0 - step / (CLIFF_BAND_FRACTION_PER_PERIOD * half_fov))
             + ", or shorten controller.period_s"))
+
+
+#: The shipped kind that follows the level's change (docs/design.md: measured on the
+#: approaches the threshold was calibrated on).
+_RELEARNS_KIND = "circular_scan"
+
+
+def _level_follow_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
+    """A kind that learns the aligned level once (``learns_level_once``) judged on the
+    motion's aligned level x1 (trace ``x1``; the gimbals still): its ratio over the periods
+    the light is in view aligned (the line of sight clear, the aligned sample at the in-view
+    level), from the first of them, against :data:`LEVEL_FOLLOW_RATIO`; a warning naming the
+    ratio, the filter's x1 process noise and the keys."""
+    s = ctx.s
+    kind = TRACKERS.of(s.estimator)
+    if ctx.held or not getattr(kind, "learns_level_once", False) or m.x1_v is None \
+            or m.los is None or m.x1_v.size != m.los.size or m.x1_v.size == 0:
+        return
+    x1 = np.nan_to_num(m.x1_v)
+    sample_v, in_view_v = pointing.get(_SAMPLE_KEY), pointing.get(_level_key(s))
+    if not sample_v or not in_view_v or x1[0] <= 0.0:
+        return
+    rho = sample_v / x1[0]  # the aligned response: the sample is x1 times it
+    lit = m.los & (x1 * rho >= in_view_v)
+    if not lit.any():
+        return
+    first = int(np.argmax(lit))
+    seen = x1[first:][lit[first:]]
+    up, down = float(seen.max() / seen[0]), float(seen[0] / seen.min())
+    ratio = max(up, down)
+    pointing["aligned level along the motion, largest change from first light (x)"] = ratio
+    if ratio <= LEVEL_FOLLOW_RATIO:
+        return
+    k = first + int(np.argmax(seen) if up >= down else np.argmin(seen))
+    q1 = s.estimator.q_diag[0]
+    x0 = getattr(s.estimator, "x0", None)
+    ref = REFERENCE_X1_V if x0 is None else x0[0]
+    periods = int(lit[first:].sum())
+    walk = math.sqrt(q1 * periods) / ref  # x1's random walk over the lit periods, relative
+    verdicts.append(Verdict(
+        WARNING, f"the aligned level changes {ratio:.3g}x along the motion (x1 "
+        f"{seen[0]:.3g} V at first light, {first * ctx.period_s:.1f} s, to {x1[k]:.3g} V at "
+        f"{k * ctx.period_s:.1f} s, {_simulated(m, s)}; at most {LEVEL_FOLLOW_RATIO:g}x), "
+        f"and {s.estimator.kind} learns x1 at first light and follows it only by its x1 "
+        f"process noise (estimator.q_diag[0] = {q1:g} V^2 at {ref:g} V: +-{walk:.1%} of x1 "
+        f"over the {periods} periods in view, one sigma): its estimate stays on the first "
+        "light's level and reads the change as misalignment",
+        f'set estimator.kind = "{_RELEARNS_KIND}" (its x1 walks relative to x1_hat: on '
+        "the same approaches RMS 0.6-1.0 deg, the still gimbal 3.0; docs/design.md); raising "
+        "estimator.q_diag[0] helped the paper tracker only partly (18x: RMS 21.5 deg at the "
+        "default 1e-4 V^2, 7.1 at 0.01, 8.8 at 1)"))
 
 
 def fading_outage(scintillation_index: float, margin_db: float) -> float:

@@ -84,6 +84,10 @@ class PaperTracker(TrackerKind):
     #: docs/optics.md, "Turbulence in the filter": on turbulence.toml it held in every seed
     #: at sigma_I^2 = 0.001 and lost the transmitter in 2 of 5 seeds at 0.003.
     tolerates_scintillation = 0.001
+    #: Q_EKF's x1 entry is an absolute random walk scaled by the first sample's x1 squared
+    #: (the module docstring): the level of a docking approach outgrows it (docs/design.md,
+    #: "The paper's filter on a docking approach").
+    learns_level_once = True
     native_missing = staticmethod(kalman_native.missing)
 
     def __init__(self, settings: EKFSettings | None = None, n_axes: int = 1,

@@ -100,7 +100,8 @@ class TrackerContract(Protocol):
                     "kernel", "sure_in_view", "sure_periods", "refits_unexplained_light",
                     "compiled_period", "left_still_axis", "fit_rate_span_fovs",
                     "move_decided", "view_hold", "coasted_bearing", "dark_follow",
-                    "follows_in_dark", "confidence", "in_view_deg", "gain_v", "take_rate")
+                    "follows_in_dark", "confidence", "in_view_deg", "gain_v", "take_rate",
+                    "learns_level_once")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -175,6 +176,12 @@ class TrackerContract(Protocol):
     #: included: the design check asks no slope of the level, only that the line of sight
     #: cross the band where the response falls slowly enough to be seen there.
     reads_cliff: ClassVar[bool]
+    #: It learns the aligned level x1 at first light and follows it afterwards only by its
+    #: process noise on x1 (``estimator.q_diag``'s first entry, stated at
+    #: ``readings.REFERENCE_X1_V`` and scaled with the first sample's x1 squared): the design
+    #: check warns where the aligned level along the motion changes by more than that follows
+    #: (a docking approach, ``check.LEVEL_FOLLOW_RATIO``).
+    learns_level_once: ClassVar[bool]
 
     # A kind that keeps a posterior over the bearing (``belief.py``) may also say:
     def supports_move(self, u: Any, rate_now_deg: Any) -> bool:

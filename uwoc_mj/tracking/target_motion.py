@@ -393,6 +393,10 @@ class TargetMotionIMM(TrackerKind):
         fading: str = fading_param()
 
     reacquires_on_first_light = True
+    #: x1's log gain walks by q_diag[0] / x1_0^2 a period from the first light's x1: a docking
+    #: approach's level outgrows it (docs/design.md, "The paper's filter on a docking
+    #: approach": RMS 6.8-14.4 deg at a level 4.8-100x, the still gimbal 3.01).
+    learns_level_once = True
 
     @classmethod
     def from_config(cls, config: Config, context: TrackerContext) -> TargetMotionIMM:
