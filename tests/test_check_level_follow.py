@@ -39,7 +39,7 @@ def _approach(end_m: float, kind: str = "paper", axes: int = 1):
 
 
 def _level_lines(result) -> list[str]:
-    return [line for line in result.verdict_lines() if "aligned level changes" in line]
+    return [line for line in result.verdict_lines() if "aligned level rises" in line]
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +56,7 @@ def test_the_paper_filter_on_a_closing_approach_is_warned_before_the_run(closing
     assert line.startswith("WARNING"), line
     assert "estimator.q_diag[0] = 0.0001 V^2" in line
     assert 'estimator.kind = "circular_scan"' in line
-    ratio = float(re.search(r"changes ([0-9.]+)x", line).group(1))
+    ratio = float(re.search(r"rises ([0-9.]+)x", line).group(1))
     assert ratio > LEVEL_FOLLOW_RATIO
 
 
@@ -65,7 +65,7 @@ def test_the_ratio_is_the_still_gimbals_trace(closing):
     its largest over x1 at the start (the light in view from the start, the level rising)."""
     s, result = closing
     x1 = np.asarray(Run(s.with_(STILL_GIMBAL)).simulate().column("x1"))
-    key = "aligned level along the motion, largest change from first light (x)"
+    key = "aligned level along the motion, largest rise from first light (x)"
     assert result.pointing[key] == pytest.approx(x1.max() / x1[0], rel=1e-3)
 
 
@@ -77,6 +77,16 @@ def test_a_kind_that_follows_the_level_is_not_warned():
 def test_a_small_change_is_not_warned():
     result = check(_approach(18.0))  # the level ~1.7x
     assert _level_lines(result) == [], result.verdict_lines()
+
+
+def test_a_falling_level_is_not_judged():
+    """A receding transmitter (10 m out to 20 m): not calibrated, no warning (docs/design.md)."""
+    s = _approach(10.0).with_({"transmitter.position_m": [10.0, 0.0, 2.0],
+                               "transmitter.drift.waypoints_m": [[20.0, 0.0, 2.0]]})
+    result = check(s)
+    assert result.pointing["aligned level along the motion, largest rise from first light "
+                           "(x)"] < 1.01  # it falls from the start
+    assert _level_lines(result) == []
 
 
 def test_two_axes_are_warned_too():

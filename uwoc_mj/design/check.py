@@ -240,10 +240,11 @@ MOTION_BUDGET_EXTRA = 0.02
 #: :data:`FIXED_BEAM_OFF_FRACTION`).
 APPROACH_OUT_FRACTION = 0.5
 #: A kind that learns the aligned level at first light (``learns_level_once``: the paper and
-#: target-motion trackers) may see the aligned level along the motion change by at most this
-#: factor (up or down, over the periods the light is in view, from the first) before a
-#: warning. Measured (docs/design.md, "The paper's filter on a docking approach": s02's APD
-#: at night closing from 20 m over 30 s, seed 0, one axis): the paper tracker's RMS
+#: target-motion trackers) may see the aligned level along the motion rise by at most this
+#: factor (over the periods the light is in view, from the first; a falling level is not
+#: judged: not calibrated) before a warning. Measured (docs/design.md, "The paper's filter on
+#: a docking approach": s02's APD at night closing from 20 m over 30 s, seed 0, one axis):
+#: the paper tracker's RMS
 #: misalignment 1.76 deg at a level 1.96x (the still gimbal 3.01), 3.19 at 3.79x, 11.5 at
 #: 4.77x, 21.5-21.9 at 18-100x; target_motion 1.13, 6.79, 7.27, 14.4 at 1.96, 4.77, 18, 100x.
 LEVEL_FOLLOW_RATIO = 3.0
@@ -1786,7 +1787,7 @@ _RELEARNS_KIND = "circular_scan"
 
 def _level_follow_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
     """A kind that learns the aligned level once (``learns_level_once``) judged on the
-    motion's aligned level x1 (trace ``x1``; the gimbals still): its ratio over the periods
+    motion's aligned level x1 (trace ``x1``; the gimbals still): its rise over the periods
     the light is in view aligned (the line of sight clear, the aligned sample at the in-view
     level), from the first of them, against :data:`LEVEL_FOLLOW_RATIO`; a warning naming the
     ratio, the filter's x1 process noise and the keys."""
@@ -1805,19 +1806,18 @@ def _level_follow_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict)
         return
     first = int(np.argmax(lit))
     seen = x1[first:][lit[first:]]
-    up, down = float(seen.max() / seen[0]), float(seen[0] / seen.min())
-    ratio = max(up, down)
-    pointing["aligned level along the motion, largest change from first light (x)"] = ratio
+    ratio = float(seen.max() / seen[0])  # a rise only: a falling level is not calibrated
+    pointing["aligned level along the motion, largest rise from first light (x)"] = ratio
     if ratio <= LEVEL_FOLLOW_RATIO:
         return
-    k = first + int(np.argmax(seen) if up >= down else np.argmin(seen))
+    k = first + int(np.argmax(lit[first:] & (x1[first:] == seen.max())))
     q1 = s.estimator.q_diag[0]
     x0 = getattr(s.estimator, "x0", None)
     ref = REFERENCE_X1_V if x0 is None else x0[0]
     periods = int(lit[first:].sum())
     walk = math.sqrt(q1 * periods) / ref  # x1's random walk over the lit periods, relative
     verdicts.append(Verdict(
-        WARNING, f"the aligned level changes {ratio:.3g}x along the motion (x1 "
+        WARNING, f"the aligned level rises {ratio:.3g}x along the motion (x1 "
         f"{seen[0]:.3g} V at first light, {first * ctx.period_s:.1f} s, to {x1[k]:.3g} V at "
         f"{k * ctx.period_s:.1f} s, {_simulated(m, s)}; at most {LEVEL_FOLLOW_RATIO:g}x), "
         f"and {s.estimator.kind} learns x1 at first light and follows it only by its x1 "
