@@ -87,6 +87,22 @@ def test_the_compiled_quadrant_samples_are_the_chains_own():
     assert 0 < saturated < 3000  # both sides of the ADC's range were met
 
 
+def _not_stood_in_for_when_replaced(chain) -> None:
+    """noise_variances_of binds no compiled pair for ``chain`` with its noise_variance
+    replaced on it, nor for it as a subclass of its class (both undone after)."""
+    import types
+
+    from uwoc_mj.sim.end import noise_variances_of
+
+    cls = type(chain)
+    chain.noise_variance = types.MethodType(lambda self, s: 1.0, chain)
+    assert noise_variances_of(chain) is None
+    del chain.noise_variance
+    chain.__class__ = type("Louder", (cls,), {})
+    assert noise_variances_of(chain) is None
+    chain.__class__ = cls
+
+
 def test_the_compiled_noise_variances_are_the_physical_chains_own():
     """The physical chain's noise variance at two signals in one call (channel.c's
     noise_variances, End._steer's x1_hat and v_d) against PhysicalChain.noise_variance, bit
@@ -94,7 +110,6 @@ def test_the_compiled_noise_variances_are_the_physical_chains_own():
     clipping, nan included; None (the method asked) where the method would divide by zero;
     and not bound for a chain whose method is replaced or of another class."""
     import math
-    import types
 
     from uwoc_mj import scenario as sc
     from uwoc_mj.optics.chains import AGC_RANGE_V_A, PhysicalChain
@@ -123,14 +138,58 @@ def test_the_compiled_noise_variances_are_the_physical_chains_own():
     chain.volts_per_watt = 0.0
     assert pair(chain, 1.0, 2.0) is None
     chain.volts_per_watt = held
-    # a replaced method, or a subclass: not stood in for
-    chain.noise_variance = types.MethodType(lambda self, s: 1.0, chain)
-    assert noise_variances_of(chain) is None
-    del chain.noise_variance
+    _not_stood_in_for_when_replaced(chain)
 
-    class Louder(PhysicalChain):
-        pass
 
-    chain.__class__ = Louder
-    assert noise_variances_of(chain) is None
-    chain.__class__ = PhysicalChain
+def test_the_compiled_paper_noise_variances_are_the_paper_chains_own():
+    """The paper chain's noise variance with the detector's noise at two signals in one call
+    (channel.c's paper_noise_variances, End._steer's x1_hat and v_d in
+    scenarios/photodetector.toml) against PaperChain.noise_variance, bit for bit, at
+    signals from below zero (max(s, 0)) to far above clipping, nan and inf included, and at
+    other detector constants; None (the method asked) where the method would divide by zero
+    or would return its constant R_sys; not bound for a replaced method or a subclass."""
+    import math
+
+    from uwoc_mj import scenario as sc
+    from uwoc_mj.optics.chains import PaperChain
+    from uwoc_mj.resources import scenarios_dir
+    from uwoc_mj.sim.end import noise_variances_of
+
+    loop = Run(sc.load(scenarios_dir() / "photodetector.toml")).loop
+    loop.begin()
+    end = loop.receiver
+    chain = end.channel.chain
+    assert type(chain) is PaperChain and chain.detector_noise
+    pair = noise_variances_of(chain)
+    assert pair is not None and end._noise_variances is pair  # the tick's path uses it
+    names = ("_shot_a2_per_w_hz", "_bandwidth_hz", "_background_a2", "_dark_a2",
+             "_thermal_a2", "_volts_per_amp", "volts_per_watt")
+    held = {name: getattr(chain, name) for name in names}
+    rng = np.random.default_rng(31)
+    signals = [0.0, -0.0, -1.0, math.nan, math.inf, -math.inf, 5e-324]
+    for i in range(3000):
+        if i >= 2 * len(signals) and i % 3 == 0:  # other constants, each within 1e-3..1e3
+            for name in names:
+                setattr(chain, name, held[name] * float(10.0 ** rng.uniform(-3, 3)))
+        a, b = (signals[i % len(signals)], signals[(i * 3) % len(signals)])\
+            if i < 2 * len(signals) else (
+                float(rng.choice([-1.0, 1.0]) * 10.0 ** rng.uniform(-9, 2)),
+                float(10.0 ** rng.uniform(-9, 2)))
+        got = pair(chain, a, b)
+        want = (PaperChain.noise_variance(chain, a), PaperChain.noise_variance(chain, b))
+        assert _bits(got) == _bits(want), (a, b)
+    for name, value in held.items():
+        setattr(chain, name, value)
+    # where Python raises ZeroDivisionError, or takes the constant R_sys: None
+    chain.volts_per_watt = 0.0
+    with pytest.raises(ZeroDivisionError):
+        PaperChain.noise_variance(chain, 1.0)
+    assert pair(chain, 1.0, 2.0) is None
+    chain.volts_per_watt = held["volts_per_watt"]
+    chain.detector_noise = False
+    assert pair(chain, 1.0, 2.0) is None
+    chain.detector_noise = True
+    with pytest.raises(TypeError):
+        pair(chain, 1.0)
+    _not_stood_in_for_when_replaced(chain)
+    assert noise_variances_of(chain) is pair

@@ -67,6 +67,80 @@ def test_bench_pairs_step_bare_physics_from_the_worlds_start(monkeypatch):
     assert np.array_equal(pairs[0][0], start_qpos) and np.array_equal(pairs[3][0], start_qpos)
 
 
+def test_bench_pairs_keep_each_sides_seconds_and_each_parts_growth_apart():
+    # Pairs' bookkeeping on a scripted clock: the closed loop's seconds since the last pair
+    # (not the bare steps', not the pair's own), the bare steps' seconds (2 a step here),
+    # as many steps as the simulated time moved, and what each part's total grew by.
+    from uwoc_mj.runner import Run
+
+    world = Run(scenario(duration_s=3.0)).world
+    clock = {"now": 100.0}
+    stepped = []
+
+    def step(m, d, n):
+        stepped.append(n)
+        clock["now"] += 2.0 * n
+
+    totals = {"tick": 0.0}
+    pairs = bench.Pairs(world, totals, clock=lambda: clock["now"], step=step)
+    pairs.start()
+    dt = world.model.opt.timestep
+    for closed_s, tick_s, channel_s, simulated_s in ((5.0, 3.0, 1.0, 1.0), (7.0, 4.0, 0.5, 1.0),
+                                                   (1.0, 0.0, 0.0, 0.0)):
+        clock["now"] += closed_s
+        totals["tick"] += tick_s
+        totals["channel"] = totals.get("channel", 0.0) + channel_s
+        world.data.time += simulated_s
+        pairs(None)
+    n = round(1.0 / dt)
+    assert stepped == [n, n, 0]
+    # the third call: no simulated time, no row (its closed second still counts in the run's)
+    assert pairs.rows == [(n, 5.0, 2.0 * n, {"tick": 3.0, "channel": 1.0}),
+                          (n, 7.0, 2.0 * n, {"tick": 4.0, "channel": 0.5})]
+    assert pairs.closed_s == 13.0
+    got = bench.paired_parts(pairs.rows, 0.25, 50)
+    us = 1e6 / (2 * n)
+    assert got["bare_us_per_step"] == pytest.approx(4.0 * n * us, rel=1e-12)
+    assert got["split_us_per_step"] == pytest.approx(0.25 * 4.0 * n * us, rel=1e-12)
+    assert got["channel_us_per_step"] == pytest.approx(1.5 * us, rel=1e-12)
+    assert got["rest_of_tick_us_per_step"] == pytest.approx(5.5 * us, rel=1e-12)
+    assert got["tick_us_per_period"] == pytest.approx(7.0 * 1e6 * 50 / (2 * n), rel=1e-12)
+    assert got["ratio_to_bare_physics"] == pytest.approx(4.0 * n / 12.0, rel=1e-12)
+    assert got["pairs"] == 2 and got["paired_steps"] == 2 * n
+    assert got["timers_us_per_step"] == 0.0  # no untimed runs: nothing to tell them by
+    # untimed runs whose closed loop is 10 s where bare took 4n: the timed runs' 12 s at the
+    # same bare less 10 s are the timers', and the ratio is the untimed runs'
+    untimed = [(n, 4.0, 1.0 * n, {}), (n, 6.0, 3.0 * n, {})]
+    got = bench.paired_parts(pairs.rows, 0.25, 50, untimed)
+    assert got["ratio_to_bare_physics"] == pytest.approx(4.0 * n / 10.0, rel=1e-12)
+    assert got["ratio_of_timed_runs"] == pytest.approx(4.0 * n / 12.0, rel=1e-12)
+    assert got["timers_us_per_step"] == pytest.approx(2.0 * us, rel=1e-12)
+    assert got["closed_loop_us_per_step"] == pytest.approx(10.0 * us, rel=1e-12)
+
+
+def test_bench_breakdown_parts_add_up_to_its_closed_loop_and_its_ratio(monkeypatch):
+    # On the counting clock: the breakdown's bare, split, tick parts and slowdown, less the
+    # timers, sum to its closed loop over the pairs of every repeat, and bare over the closed
+    # loop is its ratio (the untimed runs' pairs', not the fastest runs').
+    _fake_clock(monkeypatch)
+    swaying = scenario(duration_s=2.5)
+    got = bench.breakdown(swaying, repeats=2)
+    assert got["pairs"] == 6 and got["paired_steps"] == 2 * 1250
+    names = ("bare", "split", "channel", "estimator", "controller", "disturbance",
+             "rest_of_tick", "physics_slowdown")
+    total = sum(got[f"{name}_us_per_step"] for name in names) - got["timers_us_per_step"]
+    assert total == pytest.approx(got["closed_loop_us_per_step"], rel=1e-12)
+    # the counting clock reads more often with the part timer: its runs count more
+    assert got["timers_us_per_step"] > 0
+    assert got["ratio_of_timed_runs"] < got["ratio_to_bare_physics"]
+    assert got["ratio_to_bare_physics"] == pytest.approx(
+        got["bare_us_per_step"] / got["closed_loop_us_per_step"], rel=1e-12)
+    # each pair's bare steps: one count; bare() and split(): one count each (fraction 0)
+    assert got["bare_us_per_step"] == pytest.approx(6 * 1e6 / 2500, rel=1e-12)
+    assert got["split_fraction_of_bare"] == 0.0
+    assert got["tick_us_per_period"] > 0 and got["channel_us_per_step"] > 0
+
+
 def test_bench_rounds_compare_cases_within_a_round_in_turned_order(monkeypatch):
     # A machine whose speed moves between rounds (here 1x, 1.6x, 1x, 1.3x): each case's cost
     # over the first's, within a round, is the cases' own ratio whatever the state, where

@@ -23,7 +23,8 @@ quartiles, ``ratio_quartiles``, passes over the rare dear seconds, a first-light
 search, and read kinder). The
 closed loop's share keeps everything its run does in that second (its ``begin()`` in the
 first), and the refill of its caches after the bare steps. The fastest-runs ratio is kept as
-``ratio_of_fastest_runs``.
+``ratio_of_fastest_runs``. :func:`breakdown` pairs its parts the same way (:class:`Pairs`),
+so that they add up to its closed loop and its bare part over the closed loop is its ratio.
 
 The closed loop steps with MuJoCo's profiling timer off (``sim/mujoco_log.py``'s
 ``untimed``: the mujoco package's clock, read some 38 times a step for ``MjData.timer``, which
@@ -41,7 +42,6 @@ that the hull stays clear of the seabed either way: ``hydrodynamics_us_per_step`
 
 from __future__ import annotations
 
-import math
 import statistics
 import time
 import types
@@ -65,6 +65,112 @@ def _timed(fn) -> float:
     started = time.thread_time()
     fn()
     return time.thread_time() - started
+
+
+class Pairs:
+    """The pairs (module docstring): called as a closed-loop run's ``progress`` after each
+    ``PAIR_S`` of it, steps as many bare ``mj_step`` steps on its own ``MjData`` (stepped on
+    from the world's start state, with the water as compiled) and times them apart. Each row
+    of ``rows``: (steps, the closed loop's seconds since the last pair, the bare steps'
+    seconds, and, given a :class:`PartTimer`'s ``totals``, what each part's total grew by in
+    those closed-loop seconds). The pair's own bookkeeping and bare steps count in neither
+    side. ``clock`` and ``step`` are ``time.thread_time`` and ``mujoco.mj_step`` (a test's
+    stand-ins)."""
+
+    def __init__(self, world, totals: dict[str, float] | None = None,
+                 clock: Callable[[], float] | None = None, step=None) -> None:
+        self.world, self.totals = world, totals
+        self.clock = clock if clock is not None else time.thread_time  # bench.time's, now
+        self.step = mujoco.mj_step if step is None else step
+        self.bare_data = mujoco.MjData(world.model)
+        self.rows: list[tuple[int, float, float, dict[str, float]]] = []
+        self.closed_s = 0.0  # the closed loop's seconds in the run under way
+        self._time = self._cpu = 0.0
+        self._seen: dict[str, float] = {}
+
+    def start(self) -> None:
+        """Before a closed-loop run: the world and the bare data at the start state."""
+        world = self.world
+        world.reset()  # the start state, as bare() steps from it (the run resets it again)
+        mujoco.mj_copyData(self.bare_data, world.model, world.data)
+        self._time = self.closed_s = 0.0
+        self._seen = dict(self.totals) if self.totals is not None else {}
+        self._cpu = self.clock()
+
+    def __call__(self, _loop) -> None:
+        now = self.clock()
+        closed_s = now - self._cpu
+        self.closed_s += closed_s
+        world = self.world
+        m, d = world.model, world.data
+        n = round((d.time - self._time) / m.opt.timestep)
+        # the water as compiled, as bare() steps it (the run's current moves the model's)
+        wind, fluid = m.opt.wind.copy(), m.geom_fluid.copy()
+        m.opt.wind[:], m.geom_fluid[:] = world.wind, world.geom_fluid
+        started = self.clock()
+        self.step(m, self.bare_data, n)  # the run's untimed(): MuJoCo's timer off
+        ended = self.clock()
+        m.opt.wind[:], m.geom_fluid[:] = wind, fluid
+        totals, seen = self.totals, self._seen
+        if n > 0:
+            grown = ({} if totals is None else
+                     {name: total - seen.get(name, 0.0) for name, total in totals.items()})
+            self.rows.append((n, closed_s, ended - started, grown))
+        if totals is not None:
+            self._seen = dict(totals)
+        self._time = d.time
+        self._cpu = self.clock()
+
+
+def _sums(rows) -> tuple[int, float, float]:
+    """:class:`Pairs`' rows summed: steps, closed-loop seconds, bare seconds."""
+    return (sum(n for n, _, _, _ in rows), sum(c for _, c, _, _ in rows),
+            sum(b for _, _, b, _ in rows))
+
+
+def paired_parts(rows: list[tuple[int, float, float, dict[str, float]]],
+                 split_fraction: float, steps_per_period: int,
+                 untimed_rows: list[tuple[int, float, float, dict[str, float]]] | None = None
+                 ) -> dict:
+    """:func:`breakdown`'s figures from :class:`Pairs`' rows of the runs with the part timer
+    (``rows``) and, given, of the runs without it (``untimed_rows``): in µs a physics step
+    over the paired seconds, ``bare`` the bare steps beside them, the tick's parts what they
+    took in the timed closed-loop seconds, ``split`` the split stepping's cost beyond bare
+    (``split_fraction`` of bare, a ratio of adjacent runs), ``timers`` what the part timer's
+    own clock reads and hooks add (the timed closed loop less the untimed one at the same
+    bare: its ratio, ``ratio_to_bare_physics``, is the untimed runs' pairs', as :func:`run`
+    measures it; 0 without ``untimed_rows``), ``physics_slowdown`` the timed closed loop
+    less bare, split and tick. So bare, split, the tick's parts (``rest_of_tick`` its
+    remainder) and the slowdown, less the timers, add up to ``closed_loop``, the untimed
+    closed loop at the timed runs' bare, and bare over it is the ratio."""
+    steps, closed, bare = _sums(rows)
+    ratio = bare / closed
+    if untimed_rows:
+        _, untimed_closed, untimed_bare = _sums(untimed_rows)
+        ratio = untimed_bare / untimed_closed
+    grown: dict[str, float] = {}
+    for _, _, _, parts in rows:
+        for name, value in parts.items():
+            grown[name] = grown.get(name, 0.0) + value
+    parts = {name: grown.get(name, 0.0) for name in
+             ("channel", "estimator", "controller", "disturbance")}
+    tick = grown.get("tick", 0.0)
+    split = split_fraction * bare
+    timers = closed - bare / ratio
+    us = 1e6 / steps
+    out = {"steps_per_period": steps_per_period, "pairs": len(rows), "paired_steps": steps,
+           "bare_us_per_step": bare * us, "split_us_per_step": split * us}
+    out.update({f"{name}_us_per_step": value * us for name, value in parts.items()})
+    out["rest_of_tick_us_per_step"] = (tick - sum(parts.values())) * us
+    out["physics_slowdown_us_per_step"] = (closed - bare - split - tick) * us
+    out["timers_us_per_step"] = timers * us
+    out["closed_loop_us_per_step"] = (closed - timers) * us
+    out["timed_closed_loop_us_per_step"] = closed * us
+    out["tick_us_per_period"] = tick * 1e6 * steps_per_period / steps
+    out["ratio_to_bare_physics"] = ratio
+    out["ratio_of_timed_runs"] = bare / closed
+    out["split_fraction_of_bare"] = split_fraction
+    return out
 
 
 def run(scenario: Scenario, repeats: int = 3) -> dict:
@@ -98,38 +204,13 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
             m.opt.gravity[:] = gravity
             native.install()
 
-    # The pairs (module docstring): after each PAIR_S of the closed loop, as many bare and
-    # plain steps on their own MjData, each timed apart.
-    pairs: list[tuple[float, float]] = []  # closed, bare (s) of the same steps
-    bare_data = mujoco.MjData(m)
-    timestep = m.opt.timestep
-    mark = {"time": 0.0, "cpu": 0.0, "closed": 0.0}
-
-    def pair(_loop) -> None:
-        now = time.thread_time()
-        closed_s = now - mark["cpu"]
-        mark["closed"] += closed_s
-        n = round((d.time - mark["time"]) / timestep)
-        # the water as compiled, as bare() steps it (the run's current moves the model's)
-        wind, fluid = m.opt.wind.copy(), m.geom_fluid.copy()
-        m.opt.wind[:], m.geom_fluid[:] = world.wind, world.geom_fluid
-        started = time.thread_time()
-        mujoco.mj_step(m, bare_data, n)  # the run's untimed(): MuJoCo's timer off
-        ended = time.thread_time()
-        m.opt.wind[:], m.geom_fluid[:] = wind, fluid
-        if n > 0:
-            pairs.append((closed_s, ended - started))
-        mark["time"] = d.time
-        mark["cpu"] = time.thread_time()
+    pairs = Pairs(world)
 
     def closed_loop() -> float:
         """One closed-loop run with its pairs; its own thread CPU time (s), the pairs' out."""
-        world.reset()  # the start state, as bare() steps from it (the run resets it again)
-        mujoco.mj_copyData(bare_data, m, d)
-        mark["time"] = mark["closed"] = 0.0
-        mark["cpu"] = time.thread_time()
-        loop.run(progress=pair, chunk_s=PAIR_S)
-        return mark["closed"]
+        pairs.start()
+        loop.run(progress=pairs, chunk_s=PAIR_S)
+        return pairs.closed_s
 
     # Interleaved, so that a burst of load on the machine hits all alike; fastest counts.
     closed, bare_times, plain_times, with_forces, without_forces = [], [], [], [], []
@@ -141,7 +222,7 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
             with_forces.append(_timed(lambda: weightless(True)))
             without_forces.append(_timed(lambda: weightless(False)))
     closed_s, bare_s, plain_s = min(closed), min(bare_times), min(plain_times)
-    to_bare = [b / c for c, b in pairs]
+    to_bare = [b / c for _, c, b, _ in pairs.rows]
     quartiles = (statistics.quantiles(to_bare, n=4, method="inclusive") if len(to_bare) > 1
                  else [to_bare[0]] * 3)
     extra = {}
@@ -159,10 +240,10 @@ def run(scenario: Scenario, repeats: int = 3) -> dict:
         "closed_loop_us_per_step": 1e6 * closed_s / steps,
         "bare_us_per_step": 1e6 * bare_s / steps,
         "repeats": repeats,
-        "ratio_to_bare_physics": sum(b for _, b in pairs) / sum(c for c, _ in pairs),
+        "ratio_to_bare_physics": _sums(pairs.rows)[2] / _sums(pairs.rows)[1],
         "ratio_median_of_pairs": statistics.median(to_bare),
         "ratio_quartiles": [quartiles[0], quartiles[2]],
-        "pairs": len(pairs),
+        "pairs": len(pairs.rows),
         "ratio_of_fastest_runs": bare_s / closed_s,
         "plain_mj_step_us_per_step": 1e6 * plain_s / steps,
         "ratio_to_plain_mj_step": plain_s / closed_s,
@@ -184,7 +265,13 @@ def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
     - ``physics_slowdown``: what the physics steps lose to the tick (its Python evicts
       MuJoCo's caches): the closed loop less bare, split and tick.
 
-    Fastest of ``repeats`` for bare, split and closed loop; the parts from the fastest run.
+    Paired as :func:`run`'s ratio is (the module docstring): each part's time and the closed
+    loop's over the seconds of ``repeats`` runs with the part timer, against the bare steps
+    timed beside each second (:class:`Pairs`), and as many runs without it, interleaved, for
+    what the timer itself costs (``timers``) and the ratio (:func:`paired_parts`): bare,
+    split, the tick's parts and the slowdown, less the timers, add up to the closed loop, and
+    bare over it is the untimed runs' paired ratio. ``split`` is the median over the repeats
+    of the split stepping over the bare run beside it, less one, times the paired bare.
     """
     run = Run(scenario)
     world, loop = run.world, run.loop
@@ -219,34 +306,37 @@ def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
                 mujoco.mj_step(m, d, steps_per_period - 1)
 
     timer = PartTimer()
-    loop.timer = timer  # the tick's parts, timed by the loop's own hooks
-    loop.before_tick.append(lambda _loop, _k: timer.start("tick"))
-    loop.after_tick.append(lambda _loop, _k: timer.stop("tick"))
-    totals = timer.totals
+    hooks = (lambda _loop, _k: timer.start("tick"), lambda _loop, _k: timer.stop("tick"))
 
-    # Interleaved, so that a burst of load on the machine hits all three alike.
-    best: dict[str, float] = {}
-    closed = bare_s = split_s = math.inf
+    def paired_run(pairs: Pairs, timed: bool) -> None:
+        """One closed-loop run paired, with the part timer (the tick's parts, by the loop's
+        own hooks) or without it (the loop as :func:`run` times it)."""
+        loop.timer = timer if timed else None
+        if timed:
+            loop.before_tick.append(hooks[0])
+            loop.after_tick.append(hooks[1])
+        try:
+            pairs.start()
+            loop.run(progress=pairs, chunk_s=PAIR_S)
+        finally:
+            loop.timer = None
+            if timed:
+                loop.before_tick.remove(hooks[0])
+                loop.after_tick.remove(hooks[1])
+
+    # Interleaved: a run with the part timer, one without, each paired with the bare steps
+    # timed beside it each PAIR_S (Pairs); the split stepping's cost a fraction of the bare
+    # run next to it.
+    timed, plain = Pairs(world, timer.totals), Pairs(world)
+    fractions = []
     for _ in range(repeats):
-        totals.clear()
-        elapsed = _timed(loop.run)
-        if elapsed < closed:
-            closed, best = elapsed, dict(totals)
-        bare_s = min(bare_s, _timed(bare))
-        split_s = min(split_s, _timed(split))
-    split_cost_s = split_s - bare_s
-    parts = {name: best.get(name, 0.0) for name in
-             ("channel", "estimator", "controller", "disturbance")}
-    tick = best["tick"]
-    us = 1e6 / steps
-    out = {"scenario": scenario.name, "steps_per_period": steps_per_period,
-           "bare_us_per_step": bare_s * us, "split_us_per_step": split_cost_s * us}
-    out.update({f"{name}_us_per_step": value * us for name, value in parts.items()})
-    out["rest_of_tick_us_per_step"] = (tick - sum(parts.values())) * us
-    out["physics_slowdown_us_per_step"] = (closed - bare_s - split_cost_s - tick) * us
-    out["closed_loop_us_per_step"] = closed * us
-    out["tick_us_per_period"] = tick * 1e6 / ticks
-    return out
+        paired_run(timed, True)
+        paired_run(plain, False)
+        bare_s = _timed(bare)
+        fractions.append(_timed(split) / bare_s - 1.0)
+    return {"scenario": scenario.name,
+            **paired_parts(timed.rows, statistics.median(fractions), steps_per_period,
+                           plain.rows)}
 
 
 class PartTimer:

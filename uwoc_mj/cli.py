@@ -581,6 +581,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print("  per physics step (us): " + ", ".join(
             f"{name.removesuffix('_us_per_step')} {value:.2f}" for name, value in parts.items()
             if name.endswith("_us_per_step")))
+        print(f"  (the breakdown paired over its own {parts['pairs']} seconds with the part "
+              f"timer and as many without: bare, split, the tick's parts and the slowdown, "
+              f"less the timers, add up to the closed loop; ratio "
+              f"{parts['ratio_to_bare_physics']:.3f}, {parts['ratio_of_timed_runs']:.3f} "
+              f"timed; split {parts['split_fraction_of_bare']:.3f} of bare)")
     print(json.dumps(result))
     return 0
 

@@ -165,6 +165,17 @@ double uwoc_chain_noise_variance(const double* p, double signal_v) {
   return adc * scale * scale;
 }
 
+/* chains.PaperChain.noise_variance at signal_v with the detector's noise (p: volts per
+   watt, the shot noise's factor per watt and hertz, the bandwidth, the background, dark and
+   thermal variances, paper volts per amp), its operations in its order: max(signal_v, 0) as
+   its conditional (a nan stays nan), the power, the four terms summed, scaled twice. The
+   caller checks the volts per watt is not zero (Python's ZeroDivisionError). */
+double uwoc_paper_noise_variance(const double* p, double signal_v) {
+  const double power = (0.0 > signal_v ? 0.0 : signal_v) / p[0];
+  const double var_i = p[1] * power * p[2] + p[3] + p[4] + p[5];
+  return var_i * p[6] * p[6];
+}
+
 /* The seven aperture rays (7 x 3 starts and directions, 7 lengths): the central one from pp
    along ray over dist, then one from each ring point (ring: 6 x 2, in the photodiode's x, y
    plane, pm its row-major rotation) to the source's aperture: the LED at lp plus scale times
@@ -417,9 +428,9 @@ int uwoc_channel_measure(const double* c, const double* in, const double* quad,
     double std = noise_std;
     if (detector != 0.0) {
       if (volts_per_watt == 0.0) return 1;
-      const double p = (0.0 > signal ? 0.0 : signal) / volts_per_watt;
-      const double var_i = shot * p * bandwidth + background + dark + thermal;
-      const double variance = var_i * volts_per_amp * volts_per_amp;
+      const double p[7] = {volts_per_watt, shot, bandwidth, background, dark, thermal,
+                           volts_per_amp};
+      const double variance = uwoc_paper_noise_variance(p, signal);
       if (variance < 0.0) return 1; /* math.sqrt's ValueError */
       std = sqrt(variance);
     }

@@ -22,7 +22,8 @@
 
   noise_variances(chain, a, b): the physical chain's noise_variance at a and at b, its
   attributes read now (optics/chains.py, PhysicalChain.noise_variance), or None where the
-  method would divide by zero.
+  method would divide by zero. paper_noise_variances(chain, a, b): the same for the paper
+  chain with the detector's noise (PaperChain.noise_variance), or None.
 
   sight_bind(model, data, model_address, data_address, mj_ray_address, site_xpos,
   site_xmat, xmat, ray, led, photodiode, boresight, base, groups, exclude_body, lens_geom,
@@ -71,6 +72,7 @@ int uwoc_channel_geometry(const double* lp, const double* pp, const double* lm,
 void uwoc_channel_angles(const double* bl, double hypot_b, double hypot_l, double* out);
 int uwoc_chain_quadrants(const double* p, double* out);
 double uwoc_chain_noise_variance(const double* p, double signal_v);
+double uwoc_paper_noise_variance(const double* p, double signal_v);
 typedef double (*uwoc_chndtr_fn)(double, double, double, int);
 int uwoc_channel_measure(const double* c, const double* in, const double* quad,
                          uwoc_chndtr_fn chndtr, double* g, double* out);
@@ -162,25 +164,32 @@ static PyObject* quadrants(PyObject* self, PyObject* const* args, Py_ssize_t nar
 }
 
 /* The physical chain's attributes its noise variance reads, in uwoc_chain_noise_variance's
-   order; interned at the module's init. */
+   order, and the paper chain's with the detector's noise, in uwoc_paper_noise_variance's;
+   interned at the module's init. */
 static const char* NOISE_NAMES[7] = {"volts_per_watt", "channels", "_z2", "_i_var_const",
                                      "_i_var_slope", "_quantisation_v2", "_scale"};
 static PyObject* noise_names[7];
+static const char* PAPER_NOISE_NAMES[7] = {"volts_per_watt", "_shot_a2_per_w_hz",
+                                           "_bandwidth_hz", "_background_a2", "_dark_a2",
+                                           "_thermal_a2", "_volts_per_amp"};
+static PyObject* paper_noise_names[7];
+static PyObject* detector_noise_name;
 
-/* noise_variances(chain, a, b): (chain.noise_variance(a), chain.noise_variance(b)) for a
-   chains.PhysicalChain as its class defines it (the caller checks), the chain's attributes
-   read as the method reads them, now (its gain moves them); None where Python would raise
-   (no volts per watt or no channels: a division by zero), for the caller to ask the
-   method. */
-static PyObject* noise_variances(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+typedef double (*noise_variance_fn)(const double*, double);
+
+/* (f(p, a), f(p, b)) with p the chain's seven attributes names, read now as the method reads
+   them; None where the method would divide by zero (p[0], or p[1] where check_second), for
+   the caller to ask the method. */
+static PyObject* two_variances(const char* name, PyObject* const* args, Py_ssize_t nargs,
+                               PyObject* const* names, noise_variance_fn f,
+                               int check_second) {
   if (nargs != 3) {
-    PyErr_Format(PyExc_TypeError, "_channel.noise_variances: expected 3 arguments, got %zd",
-                 nargs);
+    PyErr_Format(PyExc_TypeError, "_channel.%s: expected 3 arguments, got %zd", name, nargs);
     return NULL;
   }
   double p[7], signal[2];
   for (int i = 0; i < 7; i++) {
-    PyObject* v = PyObject_GetAttr(args[0], noise_names[i]);
+    PyObject* v = PyObject_GetAttr(args[0], names[i]);
     if (v == NULL) return NULL;
     p[i] = PyFloat_Check(v) ? PyFloat_AS_DOUBLE(v) : PyFloat_AsDouble(v);
     Py_DECREF(v);
@@ -191,9 +200,36 @@ static PyObject* noise_variances(PyObject* self, PyObject* const* args, Py_ssize
                                            : PyFloat_AsDouble(args[1 + i]);
     if (signal[i] == -1.0 && PyErr_Occurred()) return NULL;
   }
-  if (p[0] == 0.0 || p[1] == 0.0) Py_RETURN_NONE;
-  return Py_BuildValue("(dd)", uwoc_chain_noise_variance(p, signal[0]),
-                       uwoc_chain_noise_variance(p, signal[1]));
+  if (p[0] == 0.0 || (check_second && p[1] == 0.0)) Py_RETURN_NONE;
+  return Py_BuildValue("(dd)", f(p, signal[0]), f(p, signal[1]));
+}
+
+/* noise_variances(chain, a, b): (chain.noise_variance(a), chain.noise_variance(b)) for a
+   chains.PhysicalChain as its class defines it (the caller checks), the chain's attributes
+   read as the method reads them, now (its gain moves them); None where Python would raise
+   (no volts per watt or no channels: a division by zero), for the caller to ask the
+   method. */
+static PyObject* noise_variances(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  return two_variances("noise_variances", args, nargs, noise_names,
+                       uwoc_chain_noise_variance, 1);
+}
+
+/* paper_noise_variances(chain, a, b): the same for a chains.PaperChain as its class
+   defines it (the caller checks) with the detector's noise; None where the method would
+   not take that path (detector_noise false: its constant R_sys) or would divide by zero
+   (no volts per watt), for the caller to ask the method. */
+static PyObject* paper_noise_variances(PyObject* self, PyObject* const* args,
+                                       Py_ssize_t nargs) {
+  if (nargs == 3) {
+    PyObject* flag = PyObject_GetAttr(args[0], detector_noise_name);
+    if (flag == NULL) return NULL;
+    const int on = PyObject_IsTrue(flag);
+    Py_DECREF(flag);
+    if (on < 0) return NULL;
+    if (!on) Py_RETURN_NONE;
+  }
+  return two_variances("paper_noise_variances", args, nargs, paper_noise_names,
+                       uwoc_paper_noise_variance, 0);
 }
 
 /* Buffers args[first..first+count) as float64 (writable where the mask's bit is set), each
@@ -706,6 +742,8 @@ static PyMethodDef methods[] = {
      "chains.PhysicalChain.read_quadrants' samples (channel.c)."},
     {"noise_variances", (PyCFunction)(void (*)(void))noise_variances, METH_FASTCALL,
      "chains.PhysicalChain.noise_variance at two signals (channel.c)."},
+    {"paper_noise_variances", (PyCFunction)(void (*)(void))paper_noise_variances,
+     METH_FASTCALL, "chains.PaperChain.noise_variance at two signals (channel.c)."},
     {"geometry", (PyCFunction)(void (*)(void))geometry, METH_FASTCALL,
      "Channel.geometry's arithmetic (channel.c)."},
     {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
@@ -722,8 +760,12 @@ PyMODINIT_FUNC PyInit__channel(void) {
   for (int i = 0; i < 7; i++) {
     gain_names[i] = PyUnicode_InternFromString(GAIN_NAMES[i]);
     noise_names[i] = PyUnicode_InternFromString(NOISE_NAMES[i]);
-    if (gain_names[i] == NULL || noise_names[i] == NULL) return NULL;
+    paper_noise_names[i] = PyUnicode_InternFromString(PAPER_NOISE_NAMES[i]);
+    if (gain_names[i] == NULL || noise_names[i] == NULL || paper_noise_names[i] == NULL)
+      return NULL;
   }
+  detector_noise_name = PyUnicode_InternFromString("detector_noise");
+  if (detector_noise_name == NULL) return NULL;
   PyObject* m = PyModule_Create(&module);
   if (m == NULL) return NULL;
   if (PyModule_AddIntConstant(m, "layout", uwoc_channel_layout()) < 0 ||

@@ -204,19 +204,28 @@ _PAPER_NOISE_METHODS = {name: getattr(PaperChain, name)
 
 #: The physical chain's noise as its class defines it (:func:`noise_variances_of`).
 _PHYSICAL_NOISE_METHODS = {"noise_variance": PhysicalChain.noise_variance}
+#: The paper chain's noise variance as its class defines it (:func:`noise_variances_of`).
+_PAPER_VARIANCE_METHODS = {"noise_variance": PaperChain.noise_variance}
+#: The chains whose noise variance has a compiled pair: the class, its methods as defined,
+#: and the name of ``_channel``'s call.
+_NOISE_PAIRS = ((PhysicalChain, _PHYSICAL_NOISE_METHODS, "noise_variances"),
+                (PaperChain, _PAPER_VARIANCE_METHODS, "paper_noise_variances"))
 
 
 def noise_variances_of(chain) -> Callable[[object, float, float], tuple | None] | None:
     """``pair(chain, a, b)`` -> ``(chain.noise_variance(a), chain.noise_variance(b))`` in one
-    call (``optics/channel.c``'s ``uwoc_chain_noise_variance``, the method's operations,
-    the same numbers; None where the method would raise: then ask it), for a physical chain
-    as its class defines it; None where it does not stand in: not built, a chain of another
-    class (a subclass too), or with its ``noise_variance`` replaced (:func:`as_defined`)."""
-    found = getattr(channel_native.module(), "noise_variances", None)
-    if (found is None or type(chain) is not PhysicalChain
-            or not as_defined(chain, _PHYSICAL_NOISE_METHODS)):
-        return None
-    return found
+    call (``optics/channel.c``'s ``uwoc_chain_noise_variance`` for the physical chain,
+    ``uwoc_paper_noise_variance`` for the paper chain with the detector's noise: the method's
+    operations, the same numbers; None where the method would raise or, for the paper chain,
+    would not take the detector's path: then ask it), for a chain of those classes as its
+    class defines it; None where it does not stand in: not built, a chain of another class
+    (a subclass too), or with its ``noise_variance`` replaced (:func:`as_defined`)."""
+    module = channel_native.module()
+    for cls, methods, name in _NOISE_PAIRS:
+        if type(chain) is cls:
+            found = getattr(module, name, None)
+            return found if found is not None and as_defined(chain, methods) else None
+    return None
 
 
 def link_columns_of(link: Link) -> Callable[[float, bool, bool, bool], tuple | None] | None:
@@ -445,7 +454,7 @@ class End:
         if self.gimbal is None:
             return
         # Both of a tick's variances from the chain (at x1_hat and at v_d) in one call, where
-        # the tick asks for both and the physical chain's own method would give them.
+        # the tick asks for both and the chain's own method (physical or paper) would give them.
         self._noise_variances = (noise_variances_of(chain) if self.detector_noise
                                  and self._variance is None else None)
         self.tracker.reset()
