@@ -1,6 +1,8 @@
 """The "still" tracker kind (tracking/still.py): the gimbal left still, written in a file as
 ``[estimator] kind = "still"``, and ``STILL_GIMBAL`` on it."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -131,3 +133,19 @@ def test_the_check_judges_the_still_kind_under_a_controller_as_a_gimbal_held_sti
     assert not any("scan" in v or "backlash" in v for v in verdicts), verdicts
     held = next(v for v in verdicts if "held still" in v)
     assert held.endswith("(estimator.kind)"), held
+
+
+def test_a_still_gimbal_under_lqr_says_its_controller_is_idle(tmp_path, capsys):
+    """``--estimator still`` keeps the file's LQR, whose command on an estimate that always
+    says aligned is 0: metrics.json and the summary say the controller is idle (they said
+    "controller lqr" as if it ran); a run with a tracker that steers says nothing of it."""
+    path = tmp_path / "s.toml"
+    path.write_text('name = "s"\nduration_s = 0.5\n')
+    assert main(["run", str(path), "--estimator", "still", "--out", str(tmp_path / "a")]) == 0
+    out = capsys.readouterr().out
+    assert "controller lqr idle (the still estimator holds the gimbal still" in out
+    values = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    assert values["controller"] == "lqr" and values["controller_idle"] is True
+    assert main(["run", str(path), "--out", str(tmp_path / "b")]) == 0
+    assert "idle" not in capsys.readouterr().out
+    assert json.loads((tmp_path / "b" / "metrics.json").read_text())["controller_idle"] is False

@@ -694,9 +694,12 @@ HELD_SHOWN_FRACTION = 0.5
 
 def _kinds_text(values: dict) -> str:
     """The summary's first words: the estimator's and the controller's kinds (a metrics.json
-    written without ``estimator`` gives the controller alone)."""
+    written without ``estimator`` gives the controller alone; ``controller_idle``, a still
+    gimbal under a controller that never acts, says so)."""
     estimator = values.get("estimator")
     controller = f"controller {values['controller']}"
+    if values.get("controller_idle"):  # the still kind: the controller's command is always 0
+        controller += f" idle (the {estimator} estimator holds the gimbal still: no control runs)"
     return controller if estimator is None else f"estimator {estimator}, {controller}"
 
 

@@ -52,6 +52,8 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   from the start counted (the light not yet found); a run never in view has none (0: it
   never had the view; in_view_fraction 0, and the summary says "never in view").
   longest_view_loss_s: the longest such run (the whole run when never in view; 0 if always).
+- controller_idle: true when the tracker kind holds the gimbal still (the still kind) under a
+  ``controller.kind`` other than "none": that controller never acts (its command is 0).
 - estimator_fading: how the estimator treated turbulence ("estimated" from its own
   innovations, "oracle" when told the channel's scintillation index, which a receiver could not
   know, "ignored"): the ``estimator.fading`` choice, or for a kind without the choice what the
@@ -132,7 +134,7 @@ from uwoc_mj.optics.receivers import RECEIVERS
 from uwoc_mj.scenario import OOK_ON_OVER_AVERAGE, Scenario
 from uwoc_mj.sim.hardware import build_link
 from uwoc_mj.sim.trace import DOWN_METRICS, LOCK_STATES, Trace
-from uwoc_mj.tracking.registry import fading_treatment
+from uwoc_mj.tracking.registry import TRACKERS, fading_treatment
 from uwoc_mj.tracking.supervisor import COAST, FIT, HELD, HELD_STILL, SEARCH, TRACK
 
 
@@ -200,6 +202,7 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
         "name": scenario.name,
         "controller": scenario.user_objects.controller or scenario.controller.kind,
         "estimator": scenario.user_objects.estimator or scenario.estimator.kind,
+        "controller_idle": controller_idle(scenario),
         **{f"{key}_object": name for key in ("controller", "estimator")
            if (name := getattr(scenario.user_objects, key)) is not None},
         "seed": scenario.seed,
@@ -245,8 +248,20 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
     }
 
 
+def controller_idle(scenario: Scenario) -> bool:
+    """Whether ``controller.kind`` names a controller that never acts: the tracker kind
+    holds the gimbal still (``holds_still``, the still kind: its estimate always says aligned,
+    so every shipped controller's command is 0) while the file asks for a controller other than
+    "none". The summary then says the controller is idle, not that an LQR ran."""
+    if scenario.user_objects.estimator is not None or scenario.user_objects.controller:
+        return False
+    return (scenario.controller.kind != "none"
+            and bool(getattr(TRACKERS.of(scenario.estimator), "holds_still", False)))
+
+
 #: Keys of a run, not of a direction: the uplink has none of its own.
-_RUN_KEYS = frozenset({"name", "controller", "estimator", "seed", "complete", "control_steps",
+_RUN_KEYS = frozenset({"name", "controller", "controller_idle", "estimator", "seed", "complete",
+                       "control_steps",
                        "settle_band_deg", "estimator_fading", "sim_time_s", "wall_time_s",
                        "realtime_factor", "bit_rate_bps", "max_bit_rate_bps",
                        "receiver_bandwidth_hz", "target_ber",
