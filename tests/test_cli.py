@@ -3,6 +3,9 @@
 import csv
 import json
 import math
+import os
+import subprocess
+import sys
 
 import pytest
 from helpers import import_root
@@ -10,6 +13,7 @@ from test_optics import BAD_OPTICS
 
 from uwoc_mj import runner
 from uwoc_mj.cli import main
+from uwoc_mj.errors import UserInputError
 from uwoc_mj.optics import seawater
 from uwoc_mj.outputs import rundir
 from uwoc_mj.resources import scenarios_dir
@@ -58,6 +62,26 @@ def test_run_never_overwrites_an_earlier_run(tmp_path, capsys):
     assert main(["run", "--out", str(out), "--duration-s", "2"]) == 2
     assert "already holds" in capsys.readouterr().err
     assert (out / "trace.csv").read_bytes() == before
+
+
+def test_a_run_into_a_folder_another_run_is_writing_says_so(tmp_path, capsys):
+    """A run still going holds rundir.RUNNING_FILE (its pid, here this live process's): a
+    second run into that --out is refused naming the pid, not "from an earlier run"; the
+    claim is removed when a run ends, and one a dead process left is taken over."""
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / rundir.RUNNING_FILE).write_text(f"{os.getpid()}\n")
+    assert main(["run", "--out", str(out), "--duration-s", "0.5"]) == 2
+    err = capsys.readouterr().err
+    assert f"another run (pid {os.getpid()}) is writing there now" in err
+    assert "earlier run" not in err and "Traceback" not in err
+    with pytest.raises(UserInputError, match="another run"), rundir.claimed_run_dir(out):
+        pass
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    (out / rundir.RUNNING_FILE).write_text(f"{dead.pid}\n")
+    assert main(["run", "--out", str(out), "--duration-s", "0.5"]) == 0
+    assert not (out / rundir.RUNNING_FILE).exists() and (out / "metrics.json").exists()
 
 
 def test_default_run_folders_are_named_and_never_shared(tmp_path):

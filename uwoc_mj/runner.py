@@ -41,6 +41,7 @@ from uwoc_mj.errors import (
 )
 from uwoc_mj.outputs import metrics, verdicts
 from uwoc_mj.outputs.rundir import (
+    claimed_run_dir,
     prepare_run_dir,
     read_trace_csv,
     write_atomic,
@@ -340,7 +341,7 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
     frames = FrameLog(sinks.frame_rate) if sinks.frame_rate else None
     prepare_run_dir(out_dir)
     notes: list[str] = []
-    with SignalsHeld() as held:
+    with claimed_run_dir(out_dir), SignalsHeld() as held:
         try:
             # inside the try: a signal from the moment scenario.toml exists keeps the rows
             write_atomic(out_dir / "scenario.toml", dumps(scenario))

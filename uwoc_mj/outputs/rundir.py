@@ -7,6 +7,7 @@ render and sweeps read runs back through :func:`read_trace_csv`.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -48,11 +49,62 @@ def default_run_dir(scenario: Scenario, root: Path = Path("runs")) -> Path:
                              "choose one with --out") from None
 
 
+#: A run writing into its folder holds this file (its process id) until it ends: a second run
+#: into the same --out is told another run is writing there, not that an earlier one did.
+RUNNING_FILE = ".running.pid"
+
+
+def running_pid(path: Path) -> int | None:
+    """The process id of a live run writing into folder ``path`` (its :data:`RUNNING_FILE`),
+    else None (none there, unreadable, or the process gone: a run killed outright)."""
+    try:
+        pid = int((path / RUNNING_FILE).read_text(encoding="ascii").strip())
+        os.kill(pid, 0)
+    except PermissionError:  # alive, another user's
+        return pid
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    return pid
+
+
+def _another_run(path: Path, pid: int) -> UserInputError:
+    return UserInputError(
+        f"{path}: --out: another run (pid {pid}) is writing there now; wait for it to end, "
+        "or choose another --out")
+
+
+@contextlib.contextmanager
+def claimed_run_dir(path: Path):
+    """Inside, folder ``path`` holds :data:`RUNNING_FILE` with this process's id (made
+    exclusively: of two runs claiming it at once, the second is refused); removed on the way
+    out, whatever stops the run. A file a dead process left is taken over."""
+    pid_path = path / RUNNING_FILE
+    for _ in range(2):
+        try:
+            fd = os.open(pid_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+            break
+        except FileExistsError:
+            if (pid := running_pid(path)) is not None:
+                raise _another_run(path, pid) from None
+            pid_path.unlink(missing_ok=True)
+    else:
+        raise _another_run(path, running_pid(path) or 0)
+    try:
+        with os.fdopen(fd, "w", encoding="ascii") as handle:
+            handle.write(f"{os.getpid()}\n")
+        yield path
+    finally:
+        pid_path.unlink(missing_ok=True)
+
+
 def prepare_run_dir(path: Path) -> Path:
-    """Create ``path``, refusing one that already holds a run's files or outputs."""
+    """Create ``path``, refusing one that already holds a run's files or outputs, or that a
+    live run is writing into (:func:`claimed_run_dir`)."""
     if path.exists() and not path.is_dir():
         raise UserInputError(f"{path}: --out: expected a folder, found a file")
     if path.is_dir():
+        if (pid := running_pid(path)) is not None:
+            raise _another_run(path, pid)
         taken = [name for name in RUN_FILES if (path / name).exists()]
         if taken:
             raise UserInputError(
