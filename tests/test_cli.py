@@ -429,3 +429,18 @@ def test_the_readmes_run_usage_names_every_registered_tracker_and_controller():
     for flag, registry in (("--controller", CONTROLLERS), ("--estimator", TRACKERS)):
         listed = re.search(rf"\[{flag} ([a-z_|]+)\]", readme).group(1).split("|")
         assert sorted(listed) == sorted(registry.names()), flag
+
+
+@pytest.mark.parametrize("text", ["", "# only a comment\n\n# and another\n"])
+def test_a_scenario_file_that_sets_nothing_warns_and_runs_the_defaults(tmp_path, capsys, text):
+    """An empty file (or comments alone) ran the built-in defaults without a word: it still
+    runs them, warning on stderr with the file's name; a file that sets a key says nothing."""
+    path = tmp_path / "empty.toml"
+    path.write_text(text)
+    assert main(["run", str(path), "--duration-s", "0.5", "--out", str(tmp_path / "a")]) == 0
+    err = capsys.readouterr().err
+    assert f"warning: {path} sets nothing: the built-in defaults run" in err
+    assert load(tmp_path / "a" / "scenario.toml").name == Scenario().name
+    path.write_text(text + 'name = "set"\n')
+    assert main(["run", str(path), "--duration-s", "0.5", "--out", str(tmp_path / "b")]) == 0
+    assert "sets nothing" not in capsys.readouterr().err

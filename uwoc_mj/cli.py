@@ -79,7 +79,10 @@ def _load_scenario(args: argparse.Namespace):
     from uwoc_mj.resources import default_scenario_path, find_scenario
 
     path = find_scenario(args.scenario) if args.scenario else default_scenario_path()
-    if "sweep" in sc.read_table(path):  # a study file: its scenario; its [sweep] is sweep's
+    table = sc.read_table(path)
+    if not {key for key in table if key != "sweep"}:  # empty, comments alone, or [sweep] alone
+        print(f"warning: {path} sets nothing: the built-in defaults run", file=sys.stderr)
+    if "sweep" in table:  # a study file: its scenario; its [sweep] is sweep's
         from uwoc_mj.sweep import load_study
 
         loaded = load_study(path)  # the [sweep] table checked too
