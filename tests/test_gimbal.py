@@ -379,3 +379,26 @@ def test_both_velocity_gains_at_zero_are_refused():
                      ("velocity_loop_hz", 0.0), ("velocity_loop_hz", 2e4)]:
         with pytest.raises(UserInputError, match=f"receiver.gimbal.{key}"):
             scenario(receiver={"gimbal": {key: bad}})
+
+
+def test_a_velocity_unit_written_as_the_data_sheets_rpm_figure_is_warned_about():
+    """The XM430-W350's Goal Velocity unit is 0.229 rpm = 0.229 * 2 pi / 60 = 0.02398 rad/s;
+    the data sheet's 0.229 written as rad/s was taken without a word, a unit of 13.1 deg/s.
+    The check warns above 0.05 rad/s (at the output), naming the rpm conversion; the default
+    unit, 0.05 itself and a gimbal held still (no command sent) are silent."""
+    from uwoc_mj.design.check import check
+    from uwoc_mj.scenario import STILL_GIMBAL, Scenario
+
+    def lines(unit, **more):
+        s = Scenario().with_({"receiver.gimbal.velocity_unit_rad_s": unit, **more})
+        return [v for v in check(s, motion=False).verdict_lines() if "velocity_unit" in v]
+
+    (line,) = lines(0.229)
+    assert line.startswith("WARNING: receiver.gimbal.velocity_unit_rad_s = 0.229 rad/s (at the "
+                           f"output) is {math.degrees(0.229):.3g} deg/s a unit, "
+                           f"{0.229 / 4.8:.3g} of the gimbal's 4.8 rad/s rate limit")
+    assert f"0.229 rpm = {0.229 * 2 * math.pi / 60:.4f} rad/s" in line
+    assert "0.229 rpm = 0.0240 rad/s" in line
+    assert len(lines(0.051)) == 1
+    assert lines(Gimbal().velocity_unit_rad_s) == [] and lines(0.05) == []
+    assert lines(0.229, **STILL_GIMBAL) == []

@@ -150,6 +150,10 @@ The rules behind the verdicts (each a module constant):
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
+- A warning when a gimbal's velocity unit (``*.gimbal.velocity_unit_rad_s``, rad/s at the
+  output) exceeds :data:`MAX_VELOCITY_UNIT_RAD_S` or :data:`MAX_VELOCITY_UNIT_FRACTION` of the
+  gimbal's rate limit: most likely the data sheet's rpm figure written as rad/s (0.229 for
+  the XM430-W350's 0.229 rpm = 0.0240 rad/s), a unit coarser than the motions tracked.
 """
 
 from __future__ import annotations
@@ -940,6 +944,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _fading_verdict(verdicts, s, aligned)
     _jitter_verdict(verdicts, s, aligned, link)
     _detector_size_verdict(verdicts, s)
+    _velocity_unit_verdicts(verdicts, ctx, world)
     _diffraction_verdict(verdicts, s)
     if not ctx.held:  # a tracker's limits: a still gimbal tracks nothing
         _turbulence_verdict(verdicts, s)
@@ -1887,6 +1892,42 @@ def _scanless_kinds(s: Scenario) -> list[str]:
         if not hasattr(other.estimator, "scan_deg") and not _gimbals_held(other):
             fits.append(name)
     return fits
+
+
+#: The coarsest velocity unit (rad/s, at the output) the check takes without a word: 0.05
+#: rad/s is 2.9 deg/s a unit, twice the XM430-W350's 0.024 rad/s; the data sheet's "0.229"
+#: (rpm) written as rad/s is 13 deg/s a unit.
+MAX_VELOCITY_UNIT_RAD_S = 0.05
+#: ... nor one coarser than this fraction of the gimbal's rate limit (fewer than ten units
+#: from still to the fastest command).
+MAX_VELOCITY_UNIT_FRACTION = 0.1
+#: rad/s in one rpm.
+RPM_RAD_S = 2.0 * math.pi / 60.0
+
+
+def _velocity_unit_verdicts(verdicts: list, ctx: _Link, world: World) -> None:
+    """Module docstring: each commanded gimbal's velocity unit against
+    :data:`MAX_VELOCITY_UNIT_RAD_S` and :data:`MAX_VELOCITY_UNIT_FRACTION` of its rate limit
+    (the MJCF actuator's, as the run's servo reads it)."""
+    s = ctx.s
+    if ctx.held:  # no command is sent: its unit does not matter
+        return
+    gimbals = [("receiver", s.receiver.gimbal, world.ids.act_pan)] + (
+        [("transmitter", s.transmitter.gimbal, world.tx_gimbal.act_pan)]
+        if ctx.steered and world.tx_gimbal is not None else [])
+    for end, g, actuator in gimbals:
+        limit_rad_s = float(world.model.actuator_ctrlrange[actuator, 1])
+        unit = g.velocity_unit_rad_s
+        if unit <= MAX_VELOCITY_UNIT_RAD_S and unit <= MAX_VELOCITY_UNIT_FRACTION * limit_rad_s:
+            continue
+        verdicts.append(Verdict(
+            WARNING, f"{end}.gimbal.velocity_unit_rad_s = {unit:g} rad/s (at the output) is "
+            f"{math.degrees(unit):.3g} deg/s a unit, {unit / limit_rad_s:.3g} of the gimbal's "
+            f"{limit_rad_s:g} rad/s rate limit: rate commands that coarse are larger than the "
+            "motions tracked; a data sheet's figure is often in rpm (the XM430-W350's 0.229 rpm "
+            f"= {0.229 * RPM_RAD_S:.4f} rad/s)",
+            f"set {end}.gimbal.velocity_unit_rad_s in rad/s: the rpm figure times 2 pi / 60 "
+            f"(at most {MAX_VELOCITY_UNIT_RAD_S:g} rad/s here)"))
 
 
 def _detector_size_verdict(verdicts: list, s: Scenario) -> None:
