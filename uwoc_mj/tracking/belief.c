@@ -251,8 +251,6 @@ static double dot_sum(long n, const double* w, const double* z) {
 }
 #endif
 
-double uwoc_belief_cdf_sum(long n, const double* w, const double* z) { return cdf_sum(n, w, z); }
-
 /*
   The vector kernels: the update's first two passes, the predictive CDF's and the mean
   gain's sums, the diffusion's kernel and the widening table four nodes at a time in

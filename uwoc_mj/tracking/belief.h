@@ -16,7 +16,6 @@ void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n
                         double* z_pred, double* out, const double* widen_table,
                         double* widen);
 double uwoc_belief_ndtr(double a);
-double uwoc_belief_cdf_sum(long n, const double* w, const double* z);
 double uwoc_belief_ndtri(double y0);
 void uwoc_belief_ndtr_into(long n, const double* x, double* out);
 void uwoc_belief_exp_into(long n, const double* x, double* out);
