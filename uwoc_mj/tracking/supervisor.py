@@ -1149,8 +1149,7 @@ class Supervisor:
         if drive == SLEW:
             return self._slew_step(rate_now_deg)
         if drive == FOLLOW:
-            for c in self.controllers:
-                c.reset()
+            self._reset_controllers()
             return self._follow.command(rate_now_deg)
         if drive == SWAY:
             return self._sway_step(rate_now_deg)
@@ -1446,8 +1445,7 @@ class Supervisor:
         """u that puts the gimbal on the sway's path after the coming period and the next
         (:meth:`_sway_follow`'s offset less the coming period's turn), its rate within a half
         field of view a period (a slew's)."""
-        for c in self.controllers:
-            c.reset()
+        self._reset_controllers()
         h = self.half_fov
         u = []
         for a in range(self.n_axes):
@@ -1469,8 +1467,7 @@ class Supervisor:
         tracker.start_from(gain, [float(gimbal_deg[a]) - path[a] for a in range(self.n_axes)],
                            sway.rms_deg, rate_deg=rate,
                            rate_std_deg=0.5 * max(abs(r) for r in rate))
-        for c in self.controllers:
-            c.reset()
+        self._reset_controllers()
         self._dark, self._bad = 0, 0
 
     def _park(self, gimbal_deg) -> None:
@@ -1515,8 +1512,7 @@ class Supervisor:
     def _slew_step(self, rate_now_deg) -> list[float]:
         """u for the slew's next period (eq. 6: it sets the rate after the coming one)."""
         target = self._slew.pop(0)
-        for c in self.controllers:
-            c.reset()
+        self._reset_controllers()
         return [float(target[a]) - float(rate_now_deg[a]) for a in range(self.n_axes)]
 
     def _finish_fit(self) -> bool:
@@ -1572,8 +1568,7 @@ class Supervisor:
         else:
             self.tracker.start_from(result.x1, result.phi_deg, result.phi_std_deg,
                                     rate_deg=result.rate_deg, rate_std_deg=result.rate_std_deg)
-        for c in self.controllers:
-            c.reset()
+        self._reset_controllers()
         self.state, self._dark, self._bad = TRACK, 0, 0
         self.acquired = True
         return True
@@ -1615,10 +1610,15 @@ class Supervisor:
         self._held_from, self.state = self.state, HELD
         return self._hold(rate_now_deg)
 
-    def _hold(self, rate_now_deg) -> list[float]:
-        """u that stops the gimbal over the period after the coming one (eq. 6)."""
+    def _reset_controllers(self) -> None:
+        """Every drive but the controllers' own (a hold, a search, a slew, a follow, a sway,
+        a new start) leaves their state behind: they start afresh when they drive again."""
         for c in self.controllers:
             c.reset()
+
+    def _hold(self, rate_now_deg) -> list[float]:
+        """u that stops the gimbal over the period after the coming one (eq. 6)."""
+        self._reset_controllers()
         if self.n_axes == 2:  # the comprehension below, written out (most periods hold)
             return [-float(rate_now_deg[0]), -float(rate_now_deg[1])]
         return [-float(r) for r in rate_now_deg[: self.n_axes]]
@@ -1628,8 +1628,7 @@ class Supervisor:
             return self._hold(rate_now_deg)
         u = self.search.u_command(self._search_j, rate_now_deg)
         self._search_j += 1
-        for c in self.controllers:
-            c.reset()
+        self._reset_controllers()
         return np.asarray(u, dtype=float).tolist()  # no loop over the array (fit_first_light)
 
     @property
