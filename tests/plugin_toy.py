@@ -1,123 +1,35 @@
-"""A plugin package with a toy beam, tracker and controller, as docs/architecture.md shows it:
-its files (:data:`FILES`), the wheel a build of them makes (:func:`write_wheel`), and a
-scenario that names its kinds (:data:`SCENARIO`)."""
+"""A plugin package with a toy beam, tracker and controller, read from docs/architecture.md
+("A plugin package end to end"), where it is written once: its files (:data:`FILES`), the
+wheel a build of them makes (:func:`write_wheel`), and a scenario that names its kinds
+(:data:`SCENARIO`). The tests install what the docs show, so the two cannot part."""
 
 import base64
 import hashlib
+import re
 import tomllib
 import zipfile
 from pathlib import Path
 
-PYPROJECT = '''\
-[build-system]
-requires = ["setuptools>=61"]
-build-backend = "setuptools.build_meta"
-
-[project]
-name = "uwoc-toy-kinds"
-version = "0.1.0"
-description = "Toy kinds for uwoc-mj: a uniform cone, a staring tracker, a nudge"
-dependencies = ["uwoc-mj"]
-
-[project.entry-points."uwoc_mj.kinds"]
-toy = "uwoc_toy_kinds"
-
-[tool.setuptools]
-packages = ["uwoc_toy_kinds"]
-'''
-
-MODULE = '''\
-"""Toy kinds for uwoc-mj: a beam, a tracker and a controller. Importing this module (the
-entry point of group uwoc_mj.kinds) registers them."""
-
-import math
-from dataclasses import dataclass
-
-import numpy as np
-
-from uwoc_mj.config import param
-from uwoc_mj.optics.beams import BEAMS, Beam
-from uwoc_mj.tracking.control import CONTROLLERS, ControllerConfig, StateFeedback
-from uwoc_mj.tracking.registry import TRACKERS, TrackerConfig, TrackerKind
+DOCS = Path(__file__).resolve().parent.parent / "docs" / "architecture.md"
+#: The words that open the docs' section; its code blocks up to the next heading are the
+#: package's pyproject.toml, its module and the scenario, in that order.
+SECTION = "A plugin package end to end"
 
 
-@BEAMS.register("toy_cone")
-class ToyCone(Beam):
-    """The same intensity everywhere inside a cone, none outside."""
-
-    @dataclass(frozen=True)
-    class Config:
-        cone_deg: float = param(20.0, lo=1.0, hi=80.0, doc="half-angle of the cone")
-
-    def __init__(self, config, power_w):
-        super().__init__(config, power_w)
-        self.cos_cone = math.cos(math.radians(config.cone_deg))
-
-    @property
-    def on_axis_intensity_w_sr(self):
-        return self.power_w / (2 * math.pi * (1 - self.cos_cone))  # P over the solid angle
-
-    def pattern(self, cos_theta):
-        return 1.0 if cos_theta >= self.cos_cone else 0.0
-
-    @property
-    def drawn_half_angle_rad(self):
-        return math.radians(self.config.cone_deg)
+def _docs_blocks() -> tuple[str, str, str]:
+    """The section's three code blocks (toml, python, toml), each as the file it shows."""
+    text = DOCS.read_text(encoding="utf-8")
+    start = text.index(SECTION)
+    section = text[start:text.find("\n## ", start)]
+    blocks = re.findall(r"^```(\w+)\n(.*?)^```$", section, re.S | re.M)
+    languages = tuple(language for language, _ in blocks)
+    if languages != ("toml", "python", "toml"):
+        raise AssertionError(f"{DOCS}: {SECTION!r}: expected three code blocks (toml, python, "
+                             f"toml), got {languages}")
+    return tuple(body for _, body in blocks)
 
 
-@TRACKERS.register("toy_stare")
-class ToyStare(TrackerKind):
-    """No scan; believes it is aligned; x1 is the last reading."""
-
-    @dataclass(frozen=True)
-    class Config(TrackerConfig):
-        search: bool = param(False, doc="search when lost")
-
-    def __init__(self, n_axes=1):
-        self.n_axes = n_axes
-        self.reset()
-
-    @classmethod
-    def from_config(cls, config, context):
-        return cls(context.n_axes)
-
-    def reset(self):
-        self.x, self.nis = np.zeros(3), math.nan
-
-    def scan_deg(self, k):
-        return 0.0, 0.0
-
-    def step(self, reading, u_prev):
-        self.x = np.array([reading.v_d, 0.0, 0.0])
-        return self.x
-
-    def coast(self, u_prev, gimbal_rate_deg=None):
-        return self.x
-
-    def axis_view(self, x, axis=0):
-        return x
-
-    def controller_indices(self):
-        return (1, 2)
-
-    def axis_model(self):
-        return np.array([[1.0, 1.0], [0.0, 1.0]]), np.array([[0.0], [1.0]])
-
-
-@CONTROLLERS.register("toy_nudge")
-class ToyNudge:
-    """A constant change of rate, whatever the estimate."""
-
-    @dataclass(frozen=True)
-    class Config(ControllerConfig):
-        step_deg: float = param(0.01, lo=-1.0, hi=1.0, doc="u every period")
-
-    @staticmethod
-    def from_config(config, plant):
-        nudge = StateFeedback((0.0, 0.0))
-        nudge.command = lambda x_hat: config.step_deg
-        return nudge
-'''
+PYPROJECT, MODULE, SCENARIO = _docs_blocks()
 
 FILES = {"pyproject.toml": PYPROJECT, "uwoc_toy_kinds/__init__.py": MODULE}
 
@@ -149,18 +61,3 @@ def write_wheel(folder: Path) -> Path:
         for path, text in files.items():
             archive.writestr(path, text)
     return wheel
-
-SCENARIO = '''\
-name = "toy"
-duration_s = 1.0
-
-[transmitter]
-beam = "toy_cone"
-cone_deg = 25.0
-
-[estimator]
-kind = "toy_stare"
-
-[controller]
-kind = "toy_nudge"
-'''

@@ -19,12 +19,14 @@ installed (CI) or through ``PYTHONPATH`` (a checkout), which the commands inheri
 import importlib.util
 import json
 import os
+import re
 import site
 import subprocess
 import sys
 import tomllib
 from pathlib import Path
 
+import plugin_toy
 import pytest
 from plugin_toy import MODULE, PYPROJECT, SCENARIO, write_wheel
 
@@ -229,7 +231,14 @@ def test_ray_workers_load_the_plugin_before_they_read_a_run(made_with_plugin, pl
         root / "sweep" / "toy_nudge-seed0" / "trace.csv").read_bytes()  # the local run's
 
 
-def test_the_docs_show_the_plugin_package_that_is_tested():
-    text = DOCS.read_text()
-    for part in (PYPROJECT, MODULE, SCENARIO):
-        assert part.rstrip() in text
+def test_the_docs_plugin_package_is_whole():
+    """plugin_toy.py reads the package from docs/architecture.md (written there once): the
+    pyproject's entry point names the module the docs show, which compiles, and the scenario
+    names the module's three kinds."""
+    assert DOCS == plugin_toy.DOCS
+    project = tomllib.loads(PYPROJECT)["project"]
+    assert project["entry-points"]["uwoc_mj.kinds"] == {"toy": "uwoc_toy_kinds"}
+    compile(MODULE, "uwoc_toy_kinds/__init__.py", "exec")
+    names = re.findall(r'@\w+\.register\("(\w+)"\)', MODULE)
+    assert names == ["toy_cone", "toy_stare", "toy_nudge"]
+    assert all(f'"{name}"' in SCENARIO for name in names)
