@@ -3,6 +3,9 @@
 import csv
 import json
 import math
+import os
+import subprocess
+import sys
 
 import pytest
 from helpers import import_root
@@ -10,6 +13,7 @@ from test_optics import BAD_OPTICS
 
 from uwoc_mj import runner
 from uwoc_mj.cli import main
+from uwoc_mj.errors import UserInputError
 from uwoc_mj.optics import seawater
 from uwoc_mj.outputs import rundir
 from uwoc_mj.resources import scenarios_dir
@@ -58,6 +62,26 @@ def test_run_never_overwrites_an_earlier_run(tmp_path, capsys):
     assert main(["run", "--out", str(out), "--duration-s", "2"]) == 2
     assert "already holds" in capsys.readouterr().err
     assert (out / "trace.csv").read_bytes() == before
+
+
+def test_a_run_into_a_folder_another_run_is_writing_says_so(tmp_path, capsys):
+    """A run still going holds rundir.RUNNING_FILE (its pid, here this live process's): a
+    second run into that --out is refused naming the pid, not "from an earlier run"; the
+    claim is removed when a run ends, and one a dead process left is taken over."""
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / rundir.RUNNING_FILE).write_text(f"{os.getpid()}\n")
+    assert main(["run", "--out", str(out), "--duration-s", "0.5"]) == 2
+    err = capsys.readouterr().err
+    assert f"another run (pid {os.getpid()}) is writing there now" in err
+    assert "earlier run" not in err and "Traceback" not in err
+    with pytest.raises(UserInputError, match="another run"), rundir.claimed_run_dir(out):
+        pass
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    (out / rundir.RUNNING_FILE).write_text(f"{dead.pid}\n")
+    assert main(["run", "--out", str(out), "--duration-s", "0.5"]) == 0
+    assert not (out / rundir.RUNNING_FILE).exists() and (out / "metrics.json").exists()
 
 
 def test_default_run_folders_are_named_and_never_shared(tmp_path):
@@ -405,3 +429,18 @@ def test_the_readmes_run_usage_names_every_registered_tracker_and_controller():
     for flag, registry in (("--controller", CONTROLLERS), ("--estimator", TRACKERS)):
         listed = re.search(rf"\[{flag} ([a-z_|]+)\]", readme).group(1).split("|")
         assert sorted(listed) == sorted(registry.names()), flag
+
+
+@pytest.mark.parametrize("text", ["", "# only a comment\n\n# and another\n"])
+def test_a_scenario_file_that_sets_nothing_warns_and_runs_the_defaults(tmp_path, capsys, text):
+    """An empty file (or comments alone) ran the built-in defaults without a word: it still
+    runs them, warning on stderr with the file's name; a file that sets a key says nothing."""
+    path = tmp_path / "empty.toml"
+    path.write_text(text)
+    assert main(["run", str(path), "--duration-s", "0.5", "--out", str(tmp_path / "a")]) == 0
+    err = capsys.readouterr().err
+    assert f"warning: {path} sets nothing: the built-in defaults run" in err
+    assert load(tmp_path / "a" / "scenario.toml").name == Scenario().name
+    path.write_text(text + 'name = "set"\n')
+    assert main(["run", str(path), "--duration-s", "0.5", "--out", str(tmp_path / "b")]) == 0
+    assert "sets nothing" not in capsys.readouterr().err

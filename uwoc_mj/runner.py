@@ -41,6 +41,7 @@ from uwoc_mj.errors import (
 )
 from uwoc_mj.outputs import metrics, verdicts
 from uwoc_mj.outputs.rundir import (
+    claimed_run_dir,
     prepare_run_dir,
     read_trace_csv,
     write_atomic,
@@ -340,7 +341,7 @@ def _run(scenario: Scenario, out_dir: Path, progress: Progress | None, sinks: Si
     frames = FrameLog(sinks.frame_rate) if sinks.frame_rate else None
     prepare_run_dir(out_dir)
     notes: list[str] = []
-    with SignalsHeld() as held:
+    with claimed_run_dir(out_dir), SignalsHeld() as held:
         try:
             # inside the try: a signal from the moment scenario.toml exists keeps the rows
             write_atomic(out_dir / "scenario.toml", dumps(scenario))
@@ -694,9 +695,12 @@ HELD_SHOWN_FRACTION = 0.5
 
 def _kinds_text(values: dict) -> str:
     """The summary's first words: the estimator's and the controller's kinds (a metrics.json
-    written without ``estimator`` gives the controller alone)."""
+    written without ``estimator`` gives the controller alone; ``controller_idle``, a still
+    gimbal under a controller that never acts, says so)."""
     estimator = values.get("estimator")
     controller = f"controller {values['controller']}"
+    if values.get("controller_idle"):  # the still kind: the controller's command is always 0
+        controller += f" idle (the {estimator} estimator holds the gimbal still: no control runs)"
     return controller if estimator is None else f"estimator {estimator}, {controller}"
 
 
