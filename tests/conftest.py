@@ -46,14 +46,17 @@ def load_benchmark():
 
 
 def _hypothesis_profiles() -> None:
-    """Bounded fuzzing: 'default' (a fresh sample each run), 'ci' (CI=true: derandomised,
-    the same examples every time), 'long' (HYPOTHESIS_PROFILE=long, for a deeper search)."""
+    """Bounded fuzzing, derandomised unless asked: 'default' and 'ci' (the same 100 examples
+    every run: the suite is deterministic), 'fresh' (HYPOTHESIS_PROFILE=fresh: a new sample of
+    100 each run, for looking), 'long' (HYPOTHESIS_PROFILE=long: 2000, a deeper search).
+    A fresh sample found the concentrator refused as a table (tests/test_fuzz.py's example)."""
     try:
         from hypothesis import settings
     except ImportError:
         return
-    settings.register_profile("default", max_examples=100)
+    settings.register_profile("default", max_examples=100, derandomize=True)
     settings.register_profile("ci", max_examples=100, derandomize=True, print_blob=True)
+    settings.register_profile("fresh", max_examples=100)
     settings.register_profile("long", max_examples=2000)
     default = "ci" if os.environ.get("CI", "").lower() == "true" else "default"
     settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", default))

@@ -8,7 +8,7 @@ with the rows before it kept (exit 1, ``"complete": false``); or is refused nami
 and a key (exit 2, nothing written). Never a traceback, never exit 0 with a broken run.
 
 Bounded for CI: ``HYPOTHESIS_PROFILE`` (tests/conftest.py) picks the number of examples;
-with ``CI=true`` the examples are derandomised (the same every time).
+they are derandomised (the same every run) unless ``HYPOTHESIS_PROFILE=fresh`` or ``long``.
 """
 
 import contextlib
@@ -72,7 +72,11 @@ def _leaves():
 #: Not fuzzed: duration_s has its own short values below.
 NOT_FUZZED = {"duration_s"}
 LEAVES = [leaf for leaf in _leaves() if leaf[0] not in NOT_FUZZED]
-KNOWN = {key for key, _, _ in _leaves()} | {"obstacles", "bubble_plumes", "duration_s"}
+#: An optional table (``receiver.concentrator``...) is named whole where it is refused as a
+#: table (e.g. a concentrator without the bare optics it goes with).
+OPTIONAL_TABLES = {leaf.key for leaf in leaves(Scenario) if optional_table(leaf.type) is not None}
+KNOWN = ({key for key, _, _ in _leaves()} | OPTIONAL_TABLES
+         | {"obstacles", "bubble_plumes", "duration_s"})
 
 
 def _number(typ, meta):
@@ -227,6 +231,8 @@ def _check_run(out: Path, path: Path, rc: int, err: str) -> None:
                 "transmitter": {"drift": {"kind": "waves", "wave_period_s": 0.5}}})
 @example(table={"duration_s": 0.5, "controller": {"kind": "p", "gain": [1e3, 1e3]}})
 @example(table={"duration_s": 0.5, "name": "😀"})
+@example(table={"duration_s": 0.5, "receiver": {  # refused naming the table, not a leaf
+    "optics": "lens", "concentrator": {"index": 1.0}}})
 @example(table={"duration_s": 0.5, "link": {"mode": "duplex"}})  # a fixed transmitter's uplink
 @example(table={"duration_s": 0.5, "estimator": {"kind": "belief"}})  # no fading key
 @example(table={"duration_s": 0.5, "estimator": {"kind": "still"}})  # nor here
