@@ -116,10 +116,10 @@ def test_bubbles_dim_the_link_and_the_gated_filter_holds_alignment():
     clear = result.trace.column("clear_fraction")
     assert np.any((clear > 0) & (clear < 1)), "some bubbles cross part of the aperture"
     phi = np.degrees(result.trace.column("phi_rad"))
-    # held, well inside the 30 deg half field of view: 3.05 deg at most since the aperture's
-    # rays end on the LED's 10 mm emitter (a wider tube of rays mid-path, 13 steps dimmed;
-    # 1.56 deg and 7 steps while they met at the LED's point, main a278edd; docs/optics.md,
-    # "Blocking: the two apertures")
+    # held, well inside the 30 deg half field of view (3.05 deg at most on this seed): the
+    # aperture's rays end on the LED's 10 mm emitter, a wider tube of rays mid-path than rays
+    # meeting at a point, so more steps are dimmed in part (docs/optics.md, "Blocking: the two
+    # apertures")
     assert np.max(np.abs(phi)) < 4.0
     assert np.all(np.isfinite(result.trace.column("phi_hat_rad")))
 
