@@ -9,8 +9,8 @@ core do not count.
 
 What load still does, thread CPU time does not hide: on this project's machine (a KVM guest)
 bare ``mj_step`` of one model takes either about 11.5 or about 16-17 µs a step of thread CPU
-depending on the moment, for seconds at a time (docs/performance.md, "`bench`'s method"). The
-fastest closed-loop run and the fastest bare run of a few may then come from different
+depending on the moment, for seconds at a time (docs/history/performance.md, "`bench`'s
+method"). The fastest closed-loop run and the fastest bare run of a few may then come from different
 states, and their ratio moved by up to 0.3 between passes. So the ratio
 (``ratio_to_bare_physics``) is paired: inside each closed-loop run, after every second of
 simulated time (``PAIR_S``), the same number of bare ``mj_step`` steps of the same model on
