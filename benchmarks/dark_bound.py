@@ -1,5 +1,5 @@
 """What a receiver could do while the light is not there: the in view of idealised receivers
-that know the truth while lit, on zoo cases whose light is not available (docs/zoo.md, "What
+that know the truth while lit, on zoo cases whose light is not available (docs/history/zoo.md, "What
 a receiver can do in the dark").
 
 Each case is run with the belief tracker (its own in view is printed beside); from its trace's

@@ -2,7 +2,7 @@
 (``SwayHistory.fit``) on simulated bearings whose motion is known: still, a constant trend,
 a random walk (an OU velocity), a sway; each with white noise on the bearings. Prints the
 confusion table (rows the truth, columns what was chosen) of the selector and, per truth,
-how often the sway fit's gates alone would follow a sway (docs/zoo.md, "Which motion is
+how often the sway fit's gates alone would follow a sway (docs/history/zoo.md, "Which motion is
 this?").
 
 In in-view radii R = 1 deg (the selector's and the gates' numbers scale with R):

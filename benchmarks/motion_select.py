@@ -1,6 +1,6 @@
 """Which motion is this? Still, a trend, a random walk or a sway, told apart by how well each
 predicts the newest of the bearings a tracker was sure of from the ones before them: a
-diagnostic (tried in the supervisor on branch motion18 and not kept: docs/zoo.md, "Which
+diagnostic (tried in the supervisor on branch motion18 and not kept: docs/history/zoo.md, "Which
 motion is this?").
 
 The supervisor follows a sway's fitted path through a loss (``tracking/sway.py``) and

@@ -7,7 +7,7 @@ counted against issue 29's targets.
                                                 [--duration-s S] [--causes]
 
 The default corpus is ``benchmarks/unseen/``: the valid scenarios new users wrote from the
-docs alone (each file's origin in its header comment; docs/zoo.md, "Links other users
+docs alone (each file's origin in its header comment; docs/history/zoo.md, "Links other users
 wrote"). A folder is searched for ``*.toml``; a file that does not load (a user's misuse,
 a plugin kind not installed) is listed as refused with the reason, a sweep as not run.
 

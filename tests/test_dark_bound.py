@@ -1,5 +1,5 @@
 """benchmarks/dark_bound.py: the idealised receivers in the dark, on hand cases whose in view
-is counted by hand (docs/zoo.md, "What a receiver can do in the dark")."""
+is counted by hand (docs/history/zoo.md, "What a receiver can do in the dark")."""
 
 import math
 

@@ -1,6 +1,6 @@
 """The dark follow (uwoc_mj/tracking/dark_follow.py): light lost while a quadrant detector's
 belief tracks a transmitter walking past the beam's cone, the gimbal follows the last lit
-posterior's bearing and rate (docs/zoo.md, "What a receiver can do in the dark")."""
+posterior's bearing and rate (docs/history/zoo.md, "What a receiver can do in the dark")."""
 
 import math
 

@@ -1,7 +1,7 @@
 """Which motion is this (``benchmarks/motion_select.py``, a diagnostic): each model's
 held-out prediction against a hand calculation, the choice's margin, and the selector's
 confusion table on simulated bearings whose motion is known (``benchmarks/motion_confusion.py``:
-still, trend, walk, sway, each with noise; docs/zoo.md, "Which motion is this?")."""
+still, trend, walk, sway, each with noise; docs/history/zoo.md, "Which motion is this?")."""
 
 import math
 

@@ -3,7 +3,7 @@ last lit posterior predicts, its rate decaying as a random walk's, until the lig
 
 A random walk carries the transmitter, not its beam: the receiver goes dark when the bearing
 leaves the beam's cone, and the bearing walks on in the dark at about the rate it had
-(docs/zoo.md, "What a receiver can do in the dark": an idealised receiver that follows the
+(docs/history/zoo.md, "What a receiver can do in the dark": an idealised receiver that follows the
 walk's prediction keeps seed 2026's quadrant case 6 in view 0.74 of the run where one held
 at the last lit bearing keeps 0.41). A tracker asks for it with ``follows_in_dark`` (the
 belief tracker); it gives the bearing and its rate at the last lit sample (its posterior's
@@ -23,7 +23,7 @@ walks draw their force's correlation time from 3-20 s, the drift's default is 10
 rate the follow starts from is the tracker's fused with the same filter's at its maximum
 likelihood (:func:`walk_rate`, :func:`fused_rate`: weighted by their inverse variances). The
 follow's length stays :data:`MAX_S`: lengths learnt from the fit lost more than they won on
-the tuning data (docs/zoo.md, "The dark follow learnt from the lit periods").
+the tuning data (docs/history/zoo.md, "The dark follow learnt from the lit periods").
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ a per cent over the zoo's swings (under 8 deg: atan(A sin / d) against A sin / d
 own p0 + A sin(2 pi t / T) (``motion/drift.py``'s "sway"), one period and one phase on every
 axis. Where the light is lost on a fast sway, a posterior that carries on at its last rate
 (``belief.py``'s rate filters) goes straight on while the transmitter turns back, and a gimbal
-held or parked where the light went waits most of a period for it (docs/zoo.md, "The sway's
+held or parked where the light went waits most of a period for it (docs/history/zoo.md, "The sway's
 path followed through a loss"). The bearings a posterior was sure of, in the encoder's frame
 (the gimbal's angle plus the posterior's offset, ``coasted_bearing``), fitted with
 
