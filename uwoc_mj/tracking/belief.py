@@ -153,7 +153,7 @@ PROCESS_REBUILD = 1.25
 RATE_PRIOR_FOVS = 0.02
 #: The rates a first-light fit tries for a moving transmitter, either side of 0, in half
 #: fields of view per period (``supervisor.fit_moving_light``): the zoo's fastest sways peak
-#: at 0.2-0.4 (docs/zoo.md, "Lens and quadrant cases the belief loses").
+#: at 0.2-0.4 (docs/history/zoo.md, "Lens and quadrant cases the belief loses").
 FIT_RATE_SPAN_FOVS = 0.4
 #: The std of a moving fit's rate is taken as at least this share of the rate itself: the
 #: fit reads the rate's mean over a turn of the scan (0.8 s), and a sway's rate turns over
@@ -511,7 +511,7 @@ class BeliefTracker(TrackerKind):
             "sample moves it); let go where the turn's signal returns or the level keeps "
             "falling, every move refused for a turn more; a bare photodiode's only (a lens's "
             "circle rides its edge, a quadrant detector has none: never held there); false: "
-            "never held (docs/trackers.md, 'A hold let go settles a turn')")
+            "never held (docs/history/trackers.md, 'A hold let go settles a turn')")
 
     reacquires_on_first_light = True
     #: The strongest sigma_I^2 the zoo draws (benchmarks/zoo.py); how it fares there is in
@@ -1152,7 +1152,7 @@ class BeliefTracker(TrackerKind):
         the rate the filters took from the turns before it is the fading's (zoo seed 2026's
         160: 0.32 deg a period at the hold's start against the truth's 0.01); carried
         through a hold it runs the held posterior's mean off by the rate times the hold's
-        length (docs/trackers.md, "The held posterior")."""
+        length (docs/history/trackers.md, "The held posterior")."""
         var = self.rate_prior_deg ** 2
         for f in self.rates:
             f.omega, f.cov, f.var_omega = 0.0, 0.0, var
@@ -1943,7 +1943,7 @@ class BeliefTracker(TrackerKind):
         came back); the sum's moment-matched NIS, which drove the learning until 24 Dec 2026,
         read that as motion, the walks grew 17-fold, the posterior went flat, the gate held
         the gimbal and the tilt's rate ran the posterior's mean 72 deg off a transmitter
-        still in view (docs/zoo.md, "Random walks at a small field of view"). nan without
+        still in view (docs/history/zoo.md, "Random walks at a small field of view"). nan without
         its reading."""
         qpd = reading.qpd
         if qpd is None:
