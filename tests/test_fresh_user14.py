@@ -7,7 +7,10 @@ closed with +2.69 dB and it said "feasible", while the run, which judges each st
 averaged over the jitter (docs/optics.md, ``optics/jitter.py``), was down below the SNR at
 every step (the average BER 2.7e-3 against 1e-3: the rare deep fades dominate), and its
 summary said the check "found no reason for the shortfall". The check now judges the aligned
-link over the jitter as the run does, and names the power that brings it up.
+link over the jitter as the run does, and names the power that brings it up. (Since fresh18,
+25 Dec 2026, a quadrant receiver's data signal carries its four amplifiers' thermal noise, so
+the user's 5 uW no longer closes even at the mean power: the link here is 10 uW, which closes
+there with the same +2.69 dB.)
 
 A SiPM entered as an ``apd`` (docs/photodetector.md) and an S12023-10 run at M = 50 showed
 that the APD's default dark current did not follow ``apd_gain``: it stayed the part's total at
@@ -30,7 +33,7 @@ Q_E, K_B = 1.602176634e-19, 1.380649e-23
 JITTERED = {"name": "jittered", "duration_s": 1.0,
             "water": {"preset": "clear_ocean"},
             "transmitter": {"position_m": [15.2, 0.0, 2.0], "beam": "gaussian",
-                            "divergence_deg": 0.05, "optical_power_w": 5e-6,
+                            "divergence_deg": 0.05, "optical_power_w": 1e-5,
                             "wavelength_nm": 532.0, "pointing_jitter_urad": 300.0},
             "receiver": {"optics": "quadrant", "axes": ["pan", "tilt"],
                          "detector": {"load_ohm": 1000.0}},
@@ -52,7 +55,8 @@ def _hand_average_ber(power_w, distance_m):
     there): the Gaussian's power in the lens's disc at each radial offset r by a polar
     midpoint sum over the disc, the Rayleigh density of r (per-axis sigma = d sigma_j) on a
     fine grid, the S1223-01's responsivity at 532 nm (0.34 + 0.04 x 32 / 50 A/W), its 0.1 nA
-    dark current and the 1 kOhm load's thermal noise at 1 Mb/s; c(532) = 0.1515 /m for
+    dark current and the thermal noise of the quadrant receiver's four 1 kOhm loads (their
+    amplifiers' outputs summed into the data signal) at 1 Mb/s; c(532) = 0.1515 /m for
     clear_ocean (docs/optics.md's table) and the filter's 0.9."""
     a, d, c, tf = 0.00635, distance_m, 0.1515, 0.9
     w = math.hypot(1e-3, d * math.tan(math.radians(0.05)))
@@ -74,10 +78,10 @@ def _hand_average_ber(power_w, distance_m):
     mean_frac = 1 - math.exp(-2 * a * a / weff2)  # on axis: the mean over the jitter, exact
     p = power_w * frac / mean_frac  # the step's mean power spread over the jitter states
     current = resp * p
-    var = 2 * Q_E * (current + dark) * bw + 4 * K_B * temp * bw / load
+    var = 2 * Q_E * (current + dark) * bw + 4 * (4 * K_B * temp * bw / load)
     ber = 0.5 * erfc(np.sqrt(current * current / var / 8))
     return float(np.trapezoid(ber * pdf, r)), float(np.trapezoid(pdf, r)), \
-        5e-6 * mean_frac * math.exp(-c * d) * tf
+        1e-5 * mean_frac * math.exp(-c * d) * tf
 
 
 def test_the_check_refuses_a_link_the_jitter_holds_below_its_ber_on_average():
@@ -90,19 +94,19 @@ def test_the_check_refuses_a_link_the_jitter_holds_below_its_ber_on_average():
     assert aligned.margin_db > 2.5  # it closes at the mean power ...
     (verdict,) = _jitter_verdicts(checked)  # ... and is refused all the same
     assert verdict.level == "infeasible" and not checked.feasible
-    # the average BER the verdict states is the hand's (2.76e-3) to within a few per cent
+    # the average BER the verdict states is the hand's (2.7e-3) to within a few per cent
     stated = float(verdict.reason.split("averaged over it at ")[1].split(",")[0])
     assert ber > 2e-3 and abs(stated / ber - 1.0) < 0.05
-    assert "raise transmitter.optical_power_w from 5e-06 W to >= 7.32e-06 W" in verdict.change
+    assert "raise transmitter.optical_power_w from 1e-05 W to >= 1.47e-05 W" in verdict.change
     assert "transmitter.pointing_jitter_urad" in verdict.change
 
 
 def test_the_power_the_verdict_names_brings_the_run_up_and_a_little_less_does_not():
-    below = uwoc_mj.simulate(_with_tx(optical_power_w=7.2e-6), overrides=STILL).metrics
-    named = uwoc_mj.simulate(_with_tx(optical_power_w=7.32e-6), overrides=STILL).metrics
+    below = uwoc_mj.simulate(_with_tx(optical_power_w=1.44e-5), overrides=STILL).metrics
+    named = uwoc_mj.simulate(_with_tx(optical_power_w=1.47e-5), overrides=STILL).metrics
     assert below["link_up_fraction"] == 0.0 and below["down_below_snr_fraction"] == 1.0
     assert named["link_up_fraction"] == 1.0
-    assert not _jitter_verdicts(uwoc_mj.check(_with_tx(optical_power_w=7.32e-6),
+    assert not _jitter_verdicts(uwoc_mj.check(_with_tx(optical_power_w=1.47e-5),
                                               motion=False))
 
 

@@ -548,6 +548,10 @@ class LinkModel:
         if pd.amplifier_current_noise_a_rthz > 0.0:  # and its i_n
             names += ("amplifier i_n",)
             terms += (pd.amplifier_current_a2(),)
+        if pd.amplifiers != 1:  # a quadrant receiver: its four amplifiers' noise summed
+            n = pd.amplifiers
+            terms = terms[:3] + tuple(n * v for v in terms[3:])
+            names = names[:3] + tuple(f"{name} ({n} amplifiers)" for name in names[3:])
         total = sum(terms)
         for name, var in zip(names, terms, strict=True):
             stages.append(Stage(f"noise: {name}", f"{var:.3g} A^2 ({100 * var / total:.1f} %)"))

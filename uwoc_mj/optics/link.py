@@ -117,7 +117,8 @@ class Link:
             excess_noise_factor=detector.excess_noise_factor,
             amplifier_noise_v_rthz=detector.amplifier_noise_v_rthz,
             capacitance_f=detector.input_capacitance_f,
-            amplifier_current_noise_a_rthz=detector.amplifier_current_noise_a_rthz)
+            amplifier_current_noise_a_rthz=detector.amplifier_current_noise_a_rthz,
+            amplifiers=4 if optics.has_quadrants else 1)
         self.target_ber = target_ber
         #: The receiver's bandwidth (Hz) and the fastest rate the link runs (module docstring).
         self.receiver_bandwidth_hz = bandwidth_of(detector, receiver_bandwidth_hz)
@@ -141,6 +142,11 @@ class Link:
         current_noise = pd.amplifier_current_a2()
         if current_noise:  # i_n's white term; none: _var0 as it was
             self._var0 = self._var0 + current_noise
+        if pd.amplifiers != 1:  # a quadrant receiver: each summed amplifier's own noise
+            extra = pd.amplifiers - 1
+            self._var0 = self._var0 + extra * (pd.noise_terms_a2(0.0)[3] + amplifier_white
+                                               + en_c + current_noise)
+            en_c = pd.amplifiers * en_c
         #: The e_n C term at the bit rate (A^2; 0 without an e_n): the noise not white.
         self._en_c_a2 = en_c
         self._var_per_watt = pd.noise_terms_a2(1.0)[0]  # the signal's shot noise per watt

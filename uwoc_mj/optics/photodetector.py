@@ -180,6 +180,13 @@ class Photodetector:
     capacitance_f: float = 0.0
     #: The amplifier's input current noise i_n (A/sqrt(Hz); 0: left out): i_n^2 B, white.
     amplifier_current_noise_a_rthz: float = 0.0
+    #: How many amplifiers' outputs are summed into the data signal: 1, or 4 for a quadrant
+    #: receiver, whose data signal is its four quadrants' sum, each quadrant through its own
+    #: load and amplifier. Each adds its own thermal and amplifier noise to the sum (the
+    #: photocurrent's shot noise is the whole detector's, once): :func:`noise_variances_a2`
+    #: counts those terms this many times, each at the load and capacitance given (fresh18,
+    #: 25 Dec 2026; before, a quadrant receiver's data link counted one amplifier's).
+    amplifiers: int = 1
 
     def __post_init__(self) -> None:
         for name in ("responsivity_a_w", "active_area_m2", "bandwidth_hz", "load_ohm",
@@ -194,6 +201,8 @@ class Photodetector:
         check_non_negative("capacitance_f", self.capacitance_f)
         check_non_negative("amplifier_current_noise_a_rthz",
                            self.amplifier_current_noise_a_rthz)
+        if not (isinstance(self.amplifiers, int) and self.amplifiers >= 1):
+            raise ValueError(f"amplifiers must be an int >= 1, got {self.amplifiers!r}")
         if not 0.0 < self.filter_transmission <= 1.0:
             raise ValueError(
                 f"filter_transmission must be in (0, 1], got {self.filter_transmission!r}")
@@ -294,13 +303,18 @@ def noise_variances_a2(pd: Photodetector, received_power_w: Any) -> dict[str, An
     Keys: signal_shot (2 q R P_r B), background_shot (2 q R P_bg B), dark_shot (2 q I_d B),
     thermal (4 k T B / R_L), amplifier_white (e_n^2 B / R_L^2), amplifier_en_c
     ((2 pi C_t e_n)^2 B^3 / 3; both 0 without an e_n; C_t with the amplifier's input
-    capacitance), amplifier_i_n (i_n^2 B; 0 without an i_n), total (their sum).
+    capacitance), amplifier_i_n (i_n^2 B; 0 without an i_n), total (their sum). The thermal
+    and the three amplifier terms are counted ``pd.amplifiers`` times (a quadrant
+    receiver's four amplifiers summed into its data signal).
     """
     p = np.asarray(received_power_w, dtype=float)
     if np.any(p < 0.0):
         raise ValueError("received_power_w must be >= 0")
     values = pd.noise_terms_a2(p) + pd.amplifier_terms_a2()
     values = values + (pd.amplifier_current_a2() + 0.0 * p,)
+    if pd.amplifiers != 1:  # each summed amplifier's own thermal and amplifier noise
+        n = pd.amplifiers
+        values = values[:3] + tuple(n * v for v in values[3:])
     terms = dict(zip(("signal_shot", "background_shot", "dark_shot", "thermal",
                       "amplifier_white", "amplifier_en_c", "amplifier_i_n"), values,
                      strict=True))
