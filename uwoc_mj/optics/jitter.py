@@ -13,11 +13,17 @@ w_eff), and the link is judged over the distribution of r, as in Farid and Hrani
 Lightwave Technol. 25(7), 2007 (their Rayleigh case, s = 0, with boresight s > 0 beside it):
 
 - the average BER, E[BER(SNR(P(r)))], by quadrature: in polar coordinates delta = sigma rho
-  (cos alpha, sin alpha), rho^2 / 2 = u ~ Exp(1) by an ``N_RADIAL``-point Gauss-Laguerre
-  rule in u and alpha by an ``N_ANGLE``-point midpoint rule on [0, pi] (the integrand is even
-  and periodic in alpha). The circle average of a smooth function of delta is a smooth
-  function of rho^2, so the rule converges; 16 x 8 nodes agree with ``scipy.integrate.
-  dblquad`` to about 1e-3 relative (tests/test_jitter.py checks 1e-2, and a Monte Carlo);
+  (cos alpha, sin alpha), rho with the Rayleigh density rho e^{-rho^2 / 2} by a composite
+  Gauss-Legendre rule, ``N_PANELS`` equal panels of ``N_PANEL_NODES`` nodes on [0,
+  ``RHO_MAX``] (the density beyond holds e^{-40.5} = 2.6e-18), and alpha by an
+  ``N_ANGLE``-point midpoint rule on [0, pi] (the integrand is even and periodic in alpha).
+  Where the jitter's spread is comparable to the beam's radius the BER turns from 0 to 1/2
+  within it, a steep step in rho that a few global nodes miss: the 16 x 8 Gauss-Laguerre
+  rule in rho^2 / 2 used until fresh18 (25 Dec 2026) was up to 34 % off there (a 0.1 deg
+  laser at 15 m with 1000 urad of jitter) and put the link up where the average BER missed
+  its target; 96 x 8 nodes agree with adaptive quadrature to 6e-3 relative at worst over
+  that grid (5e-4 at 1000 urad, 1e-4 with the aperture off the axis;
+  tests/test_jitter_quadrature.py, tests/test_jitter.py's dblquad and Monte Carlo);
 - the fraction of time the BER meets the target, exactly: the BER meets it while P(r) >=
   P_req (the power at which the SNR is the required one), i.e. while r <= r*, f(r*, a, w) =
   P_req f(s, a, w_eff) / P_mean (f falls with r); the probability that delta lies within r*
@@ -29,8 +35,9 @@ Lightwave Technol. 25(7), 2007 (their Rayleigh case, s = 0, with boresight s > 0
   the bit rate B, rising as R^3: ``link.py``) the node's SNR at R = B e^{-y} is
   SNR(B) / ((1 - f) e^{-y} + f e^{-3y}), and the same search runs on it.
 
-Cost: the nodes are fixed (built once); a step evaluates f at the 128 nodes (one vectorised
-``scipy.special.chndtr``) and a few scalar root searches.
+Cost: the nodes are fixed (built once); a step evaluates f at the 768 nodes (one vectorised
+``scipy.special.chndtr``) and a few scalar root searches (a ``Link.judge`` with jitter 191 ->
+273 us of process CPU against the 128 nodes before, fresh18).
 """
 
 from __future__ import annotations
@@ -42,14 +49,28 @@ import numpy as np
 from uwoc_mj.optics._checks import scipy_special
 from uwoc_mj.optics.gaussian import fraction_on_disc
 
-#: Gauss-Laguerre nodes in u = rho^2 / 2 and midpoint nodes in alpha (module docstring).
-N_RADIAL, N_ANGLE = 16, 8
-_U, _U_WEIGHT = np.polynomial.laguerre.laggauss(N_RADIAL)
+#: The composite Gauss-Legendre rule in rho (panels, nodes a panel, its end) and the
+#: midpoint nodes in alpha (module docstring).
+N_PANELS, N_PANEL_NODES, RHO_MAX, N_ANGLE = 12, 8, 9.0, 8
+N_RADIAL = N_PANELS * N_PANEL_NODES
+
+
+def _radial_rule() -> tuple[np.ndarray, np.ndarray]:
+    """rho at the radial nodes and their weights under the Rayleigh density, added up to 1."""
+    x, wx = np.polynomial.legendre.leggauss(N_PANEL_NODES)
+    half = 0.5 * RHO_MAX / N_PANELS
+    centres = (np.arange(N_PANELS) * 2.0 + 1.0) * half
+    rho = (centres[:, None] + half * x[None, :]).ravel()
+    weight = np.tile(wx * half, N_PANELS) * rho * np.exp(-0.5 * rho * rho)
+    return rho, weight / weight.sum()
+
+
+_RHO, _RHO_WEIGHT = _radial_rule()
 _ALPHA = (np.arange(N_ANGLE) + 0.5) * (math.pi / N_ANGLE)
 #: rho and cos(alpha) of every node, and its weight (the weights add up to 1).
-RHO = np.repeat(np.sqrt(2.0 * _U), N_ANGLE)
+RHO = np.repeat(_RHO, N_ANGLE)
 COS_ALPHA = np.tile(np.cos(_ALPHA), N_RADIAL)
-WEIGHT = np.repeat(_U_WEIGHT / N_ANGLE, N_ANGLE)
+WEIGHT = np.repeat(_RHO_WEIGHT / N_ANGLE, N_ANGLE)
 RHO2 = RHO * RHO
 #: The slowest rate that counts as one (bit/s): ``channel.bit_rate_bps``'s lower bound.
 MIN_RATE_BPS = 1.0
