@@ -37,7 +37,7 @@ from uwoc_mj.motion.vehicles import VEHICLES
 from uwoc_mj.optics import seawater
 from uwoc_mj.optics.beams import BEAMS
 from uwoc_mj.optics.bubbles import MAX_BUBBLES_PER_PLUME, pool_size
-from uwoc_mj.optics.detectors import DETECTORS, FilterConfig
+from uwoc_mj.optics.detectors import DETECTORS, FilterConfig, responsivity_from_qe
 from uwoc_mj.optics.link import ChannelConfig
 from uwoc_mj.optics.photodetector import Transmitter as LED
 from uwoc_mj.optics.receivers import RECEIVERS, diffraction_spot_m
@@ -611,8 +611,9 @@ def _check_consistency(s: Scenario, where: str) -> None:
 def _check_optics_physical(s: Scenario, where: str) -> None:
     """The receiver's optics as physics allows them at the light's wavelength (what its own
     table cannot check, its ``validate`` having no wavelength): a lens's blur spot no smaller
-    than its diffraction limit, and a concentrator that concentrates (docs/optics.md,
-    "Optics no lens can be")."""
+    than its diffraction limit, a concentrator that concentrates (docs/optics.md,
+    "Optics no lens can be") and a detector's responsivity within the quantum limit
+    (docs/photodetector.md)."""
     optics, wavelength = s.receiver.optics, s.transmitter.wavelength_nm
     water_index = float(seawater.refractive_index(wavelength))
     spot = getattr(optics, "spot_diameter_m", None)
@@ -626,6 +627,18 @@ def _check_optics_physical(s: Scenario, where: str) -> None:
                 f"transmitter.wavelength_nm = {wavelength:g} nm, f = {optics.focal_length_m:g} "
                 f"m, D = {optics.aperture_diameter_m:g} m, water index {water_index:.4f}), got "
                 f"{spot:g} m")
+    given = getattr(s.receiver.detector, "responsivity_a_w", None)
+    if given is not None:
+        # A photon gives at most one electron before any gain: R = eta q lambda / (h c) with
+        # the quantum efficiency eta at most 1 (fresh18, 25 Dec 2026: 2 A/W at 520 nm ran).
+        limit = float(responsivity_from_qe(1.0, wavelength))
+        if given > limit:
+            raise UserInputError(
+                f"{where}: receiver.detector.responsivity_a_w: expected at most the quantum "
+                f"limit q lambda / (h c) = {limit:.4g} A/W at transmitter.wavelength_nm = "
+                f"{wavelength:g} nm (a quantum efficiency of 1: R = eta q lambda / (h c); "
+                f"the responsivity at unit gain, an APD's gain is apd_gain), got {given:g} "
+                f"A/W (eta = {given / limit:.3g})")
     c = getattr(optics, "concentrator", None)
     if c is not None:
         outer = water_index if c.water_index is None else c.water_index
