@@ -1443,15 +1443,17 @@ def _data_rail_verdict(verdicts: list, ctx: _Link, m: Motion | None) -> None:
     key = _power_key(s.transmitter)[0]
     tx = s.transmitter
     now_w = tx.average_power_w if tx.average_power_w is not None else tx.optical_power_w
-    fits_w = _down(now_w * rail_w / power)
-    change = (f"lower {key} from {now_w:.3g} W to < {fits_w:.3g} W, or "
-              f"receiver.detector.load_ohm to < {_down(swing / current):.3g} Ohm (more thermal "
-              "noise, a wider bandwidth), or raise receiver.detector.amplifier_swing_v above "
-              f"{_up(current * load):.3g} V")
-    if standing * load >= swing:  # the background's DC alone: no power fits
+    if standing * load >= swing:  # the background's DC alone: no power fits (rail_w is 0)
         change = (f"lower receiver.detector.load_ohm to < {_down(swing / current):.3g} Ohm or "
                   f"raise receiver.detector.amplifier_swing_v above {_up(current * load):.3g} V "
-                  "(the background's DC alone reaches the swing)")
+                  "(the background's DC alone reaches the swing: "
+                  f"{standing * load:.3g} V; or let in less of it)")
+    else:
+        fits_w = _down(now_w * rail_w / power)
+        change = (f"lower {key} from {now_w:.3g} W to < {fits_w:.3g} W, or "
+                  f"receiver.detector.load_ohm to < {_down(swing / current):.3g} Ohm (more "
+                  "thermal noise, a wider bandwidth), or raise "
+                  f"receiver.detector.amplifier_swing_v above {_up(current * load):.3g} V")
     verdicts.append(Verdict(INFEASIBLE if at_start else WARNING, what, change))
 
 
@@ -2418,7 +2420,9 @@ def _power_keys(s: Scenario, short_db: float, link) -> str:
                 "the link can run (the bit rate's verdict: lower it or widen the receiver; "
                 f"beyond it no power brings the link up), then raise {_power_key_text(tx)}, "
                 "relax channel.target_ber, or shorten the link")
-    gain = 10.0 ** (short_db / 10.0)
+    # Beyond 3000 dB short (a link of kilometres) 10^(short/10) overflows: no power in the
+    # key's range closes it, and the text names none (needed_w > top_w below).
+    gain = 10.0 ** (min(short_db, 3000.0) / 10.0)
     if tx.average_power_w is None:
         now_w, needed_w = tx.optical_power_w, _up(tx.optical_power_w * gain)
         other_w, top_w = needed_w / OOK_ON_OVER_AVERAGE, _field_hi(type(tx), "optical_power_w")
