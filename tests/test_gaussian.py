@@ -8,7 +8,6 @@ down to 1e-100); energy is conserved (hypothesis); the jitter formula is checked
 
 import math
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -249,14 +248,26 @@ def test_bad_arguments_are_refused():
 
 
 def test_the_beams_collected_power_is_cheap():
-    """Called once per control period: a few microseconds (loose bound on a shared machine)."""
+    """Called once per control period, so it stays float arithmetic: its Python frames and the
+    C functions it calls, counted with ``sys.setprofile`` (the same on any machine, whatever
+    its load; the project never asserts a time), are the beam's own few and math's."""
     beam = beams.GaussianBeam(beams.GaussianBeam.Config(divergence_deg=0.05, beam_waist_m=0.002),
                               1.0)
     args = (math.cos(0.001), 5.0, 0.01)
-    beam.effective_pattern(*args)
-    n = 20_000
-    start = time.perf_counter()
-    for _ in range(n):
+    beam.effective_pattern(*args)  # scipy's ufunc looked up once
+    frames, c_calls = [], []
+
+    def profile(frame, event, arg):
+        if event == "call":
+            frames.append(frame.f_code.co_qualname)
+        elif event == "c_call":
+            c_calls.append(f"{getattr(arg, '__module__', None)}.{arg.__qualname__}")
+
+    sys.setprofile(profile)
+    try:
         beam.effective_pattern(*args)
-    per_call_us = (time.perf_counter() - start) / n * 1e6
-    assert per_call_us < 50.0
+    finally:
+        sys.setprofile(None)
+    assert len(frames) <= 4, frames
+    c_calls.remove("sys.setprofile")  # the profile's own switch-off
+    assert all(c.split(".")[0] in ("builtins", "math") for c in c_calls), c_calls
