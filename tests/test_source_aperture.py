@@ -135,5 +135,94 @@ def test_the_compiled_rays_are_the_references_for_any_source(transmitter):
     # the ring's rays end on the source's aperture: k times their offset from the centre
     starts, _, lengths = ch._rays
     end = starts[1:] + ch._rays[1][1:] * lengths[1:, None]
-    scale = ch.beam.source_radius_m / 0.01
+    scale = ch.beam.source_ring_share / 0.75 * ch.beam.source_radius_m / 0.01
     assert np.allclose(end - led, scale * (starts[1:] - pd), atol=1e-12)
+
+
+def _gaussian_channel(share=None):
+    """A 3 mm laser waist seen from a point-like receiver (a 0.1 mm aperture); ``share``
+    replaces the waist's ring share (the uniform disc's 3/4: the placement before)."""
+    ch, dist = _channel(0.0, 1e-4, beam={"beam": "gaussian", "beam_waist_m": 0.003})
+    if share is not None:
+        ch._source_scale = share / 0.75 * ch.beam.source_radius_m / 1e-4
+    return ch, dist
+
+
+def _knife_edge_rms(ch, dist, delta=0.01):
+    """The seven rays' blocked share under a straight edge (a 50 m sphere's side, delta in
+    front of the source) against the Gaussian's share beyond it by hand, 0.5 erfc(sqrt(2)
+    x / w0), x the edge's shadow on the source's plane (x L / (L - delta) from a point
+    receiver): RMS over edges at 61 orientations across 60 deg (the ring's symmetry) and
+    -2.5 w0 to 2.5 w0."""
+    w0, big = ch.beam.source_radius_m, 50.0
+    u, e1, e2 = _frame(ch)
+    errors = []
+    for angle in np.linspace(0.0, math.pi / 3, 61):
+        across = math.cos(angle) * e1 + math.sin(angle) * e2
+        for x in np.linspace(-2.5, 2.5, 101) * w0 * (dist - delta) / dist:
+            ch.spheres = (np.array([ch._led_pos - delta * u + (x + big) * across]),
+                          np.array([big]))
+            got = 1.0 - ch._aperture_clear(dist)
+            hand = 0.5 * math.erfc(math.sqrt(2.0) * x * dist / (dist - delta) / w0)
+            errors.append(got - hand)
+    return float(np.sqrt(np.mean(np.square(errors))))
+
+
+def test_a_knife_edge_at_a_laser_blocks_the_gaussians_share():
+    """A laser's waist is Gaussian: its ring sits at 0.66 w0 (beams.GAUSSIAN_RING_SHARE), where
+    seven equal rays follow 0.5 erfc(sqrt(2) x / w0) best; at the uniform disc's 3/4 (the
+    placement before) they were further off. Measured: 0.0406 against 0.0444 RMS, the
+    seven rays' resolution."""
+    ch, dist = _gaussian_channel()
+    assert ch.beam.source_ring_share == 0.66
+    assert np.allclose(np.linalg.norm(ch._rays[0][1:] + ch._rays[1][1:] * ch._rays[2][1:, None]
+                                      - ch._led_pos, axis=1), 0.66 * 0.003, rtol=1e-6)
+    now = _knife_edge_rms(ch, dist)
+    before = _knife_edge_rms(*_gaussian_channel(0.75))
+    assert now < 0.042 < before, (now, before)
+    # the edge far out on either side: all clear, all blocked
+    u, e1, _ = _frame(ch)
+    for x, clear in ((0.01, 1.0), (-0.01, 0.0)):
+        ch.spheres = (np.array([ch._led_pos - 0.01 * u + (x + 50.0) * e1]), np.array([50.0]))
+        assert ch._aperture_clear(dist) == clear
+
+
+def _gaussian_in_disc(centre_m: float, radius_m: float, w0: float) -> float:
+    """The share of a Gaussian beam (1/e^2 radius w0) inside a disc of ``radius_m`` whose
+    centre is ``centre_m`` off the beam's axis: a 2-d midpoint sum over the disc (1201^2
+    points), independent of the package's ``fraction_on_disc``."""
+    n = 1201
+    s = (np.arange(n) + 0.5) / n * 2.0 - 1.0
+    x, y = np.meshgrid(s * radius_m, s * radius_m)
+    inside = x * x + y * y <= radius_m * radius_m
+    density = 2.0 / (math.pi * w0 * w0) * np.exp(-2.0 * ((x + centre_m) ** 2 + y * y) / w0**2)
+    return float(np.sum(density * inside) * (2.0 * radius_m / n) ** 2)
+
+
+def test_a_bubble_at_a_laser_blocks_the_gaussians_share():
+    """Bubbles of 1-4 mm 2 cm in front of the 3 mm waist at random offsets up to 6 mm: the
+    rays' blocked share against the Gaussian's share of the bubble's shadow (the tangent cone
+    from the point receiver, ``_shadowed``'s geometry) by a midpoint sum; RMS nearer than at
+    the uniform disc's placement (measured 0.0662 against 0.0677: seven rays resolve a
+    bubble no finer)."""
+    rng = np.random.default_rng(5)
+    n, delta = 300, 0.02
+    radii = rng.uniform(0.001, 0.004, n)
+    offsets = 0.006 * np.sqrt(rng.uniform(0.0, 1.0, n))
+    angles = rng.uniform(0.0, 2 * math.pi, n)
+    rms = {}
+    for share in (None, 0.75):
+        ch, dist = _gaussian_channel(share)
+        u, e1, e2 = _frame(ch)
+        errors = []
+        for rho, r, a in zip(radii, offsets, angles, strict=True):
+            centre = ch._led_pos - delta * u + r * (math.cos(a) * e1 + math.sin(a) * e2)
+            ch.spheres = (np.array([centre]), np.array([rho]))
+            got = 1.0 - ch._aperture_clear(dist)
+            w = centre - ch._pd_pos
+            along = float(w @ u)
+            shadow = dist * math.tan(math.asin(rho / math.sqrt(w @ w)))
+            errors.append(got - _gaussian_in_disc(r * dist / along, shadow, 0.003))
+        rms[share] = float(np.sqrt(np.mean(np.square(errors))))
+    assert rms[None] < rms[0.75], rms
+    assert rms[None] < 0.07, rms

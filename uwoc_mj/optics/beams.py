@@ -49,6 +49,17 @@ from uwoc_mj.optics.gaussian import fraction_on_disc
 
 BEAMS = Registry("beam", doc="the transmitter's beam pattern (docs/optics.md)")
 
+#: The channel's aperture rays (optics/channel.py): the centre and six on a ring at this share
+#: of the radius, at the receiver's aperture and a uniform emitter's.
+UNIFORM_RING_SHARE = 0.75
+#: The same ring at a Gaussian waist, as a share of w0 (the 1/e^2 radius): the seven equal
+#: rays' blocked share nearest the Gaussian's (intensity exp(-2 r^2 / w0^2)) under a knife
+#: edge at x (0.5 erfc(sqrt(2) x / w0)) and under a disc, RMS over positions and
+#: orientations (a least-squares fit, docs/optics.md "Blocking: the two apertures": 0.652
+#: for the edge, 0.667 for discs; at 0.66 0.040 and 0.046 RMS, at the uniform disc's 0.75
+#: 0.044 and 0.050: seven rays resolve no finer).
+GAUSSIAN_RING_SHARE = 0.66
+
 
 def lambertian_order(half_power_angle_deg: float) -> float:
     """m such that cos^m(Phi_1/2) = 1/2: the LED pattern of eq. 4 and of the link budget."""
@@ -74,6 +85,10 @@ class Beam(abc.ABC):
     #: channel's aperture rays end (optics/channel.py): the LED's emitting area, the laser's
     #: waist.
     source_radius_m = 0.0
+    #: The radius of the ring the channel's six ring rays end on at the source, as a share of
+    #: :attr:`source_radius_m` (the seven rays weigh the same): 3/4 for a uniform emitter,
+    #: as the receiver's ring on its aperture (:data:`UNIFORM_RING_SHARE`).
+    source_ring_share = UNIFORM_RING_SHARE
 
     def __init__(self, config, power_w: float) -> None:
         if not (math.isfinite(power_w) and power_w > 0.0):
@@ -185,6 +200,7 @@ class GaussianBeam(Beam):
         self.pointing_jitter_rad = config.pointing_jitter_urad * 1e-6
         self._jitter2 = 4.0 * self.pointing_jitter_rad ** 2
         self.source_radius_m = float(config.beam_waist_m)  # the 1/e^2 radius at the exit
+        self.source_ring_share = GAUSSIAN_RING_SHARE  # its ring where the profile puts it
 
     @property
     def on_axis_intensity_w_sr(self) -> float:

@@ -37,7 +37,9 @@ bubble smaller than the aperture dims the link instead of cutting it. The source
 aperture too (``Beam.source_radius_m``: the LED's emitting optic, the laser's waist): ring ray
 i ends at the LED plus k times ring point i's offset from the aperture's centre, k = source
 radius / aperture radius, so the rays run side by side from one aperture to the other and a
-bubble next to the source blocks its share of them, not all six.
+bubble next to the source blocks its share of them, not all six. The seven weigh the same; a
+Gaussian waist's ring lies where its profile puts the seven equal points
+(``Beam.source_ring_share``, 0.66 w0; a uniform emitter's at 3/4 of its radius).
 Turbulence multiplies the signal by a fading factor h (turbulence.py), limited so that the
 aperture never collects more than the whole beam after the water: with f the fraction of the
 beam's power the aperture collects unfaded, h is applied as min(h, 1 / f) (fading redistributes
@@ -187,7 +189,8 @@ class Channel:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, ids: ChannelIds,
                  link: Link, chain: SignalChain, *, attenuation_per_m: float,
-                 aperture_radius_m: float = 0.0, source_radius_m: float = 0.0) -> None:
+                 aperture_radius_m: float = 0.0, source_radius_m: float = 0.0,
+                 source_ring_share: float = beams.UNIFORM_RING_SHARE) -> None:
         self.model, self.data, self.ids = model, data, ids
         self.attenuation = attenuation_per_m
         self.link, self.chain = link, chain
@@ -221,13 +224,17 @@ class Channel:
         radius = aperture_radius_m
         angles = np.arange(6) * (math.pi / 3)
         #: Aperture ray origins in the photodiode's (x, y) plane (m), centre excluded.
-        self._ring = (0.75 * radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        share = beams.UNIFORM_RING_SHARE
+        self._ring = (share * radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
                       if radius > 0 else np.zeros((0, 2)))
-        self._ring_radius_m = 0.75 * radius
+        self._ring_radius_m = share * radius
         #: The ring's points' offsets scaled to the source's aperture, where the ring's rays
         #: end: ray i from ring point p_i to the LED plus k (p_i - the aperture's centre),
-        #: k = source radius / aperture radius (0: all end at the LED's point).
-        self._source_scale = source_radius_m / radius if radius > 0 else 0.0
+        #: k = the source's ring / the aperture's (0: all end at the LED's point): the source
+        #: radius / the aperture radius for a uniform emitter (the factor exactly 1), a
+        #: Gaussian waist's ring at its own share of w0 (``Beam.source_ring_share``).
+        self._source_scale = ((source_ring_share / share) * source_radius_m / radius
+                              if radius > 0 else 0.0)
         #: How far from the central line an aperture ray may pass: the ring's radius at the
         #: aperture, k times it at the source, straight between (the bubbles' cull).
         self._reach_radius_m = max(1.0, self._source_scale) * self._ring_radius_m

@@ -121,7 +121,8 @@ def channel_of(model: mujoco.MjModel, data: mujoco.MjData, ids: ChannelIds,
     return Channel(model, data, ids, link, chain_of(light, link),
                    attenuation_per_m=light.attenuation_per_m,
                    aperture_radius_m=light.channel.aperture_radius_m,
-                   source_radius_m=link.beam.source_radius_m)
+                   source_radius_m=link.beam.source_radius_m,
+                   source_ring_share=link.beam.source_ring_share)
 
 
 def build_link(s: Scenario) -> Link:
