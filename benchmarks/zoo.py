@@ -82,8 +82,13 @@ DURATION_S = 60.0
 ZOO_SEED = 2026
 
 
+#: The transmitters' wavelengths the zoo draws from (nm).
+WAVELENGTH_RANGE_NM = (450.0, 560.0)
+
+
 def _lens(rng, focused: bool, quadrant: bool) -> dict:
-    from uwoc_mj.optics.receivers import MIN_F_NUMBER
+    from uwoc_mj.optics.receivers import min_f_number
+    from uwoc_mj.optics.seawater import refractive_index
 
     focal = float(rng.uniform(0.015, 0.05))
     detector = float(rng.uniform(0.0015, 0.003))
@@ -93,10 +98,13 @@ def _lens(rng, focused: bool, quadrant: bool) -> dict:
         spot = float(rng.uniform(0.1, 0.3)) * detector
     else:
         spot = float(rng.uniform(0.6, 0.9)) * detector
-    # No lens is faster than f/0.5 (receivers.MIN_F_NUMBER, refused since 25 Dec 2026): a
-    # draw wider than focal / 0.5 is that fastest lens (the same draws, so every other case
-    # is as before; about 7 % of the lens cases were faster).
-    aperture = min(float(rng.uniform(0.01, 0.05)), focal / MIN_F_NUMBER)
+    # No lens is faster than n_w / 2 (receivers.min_f_number, the detector in air: refused
+    # since 25 Dec 2026, f/0.5 before phys20): a draw wider than focal over it at the zoo's
+    # shortest wavelength (450 nm, the largest index: no case refused whatever its
+    # wavelength, drawn after) is that fastest lens (the same draws, so every other case is
+    # as before).
+    fastest = min_f_number(float(refractive_index(WAVELENGTH_RANGE_NM[0])))
+    aperture = min(float(rng.uniform(0.01, 0.05)), focal / fastest)
     return {"optics": "quadrant" if quadrant else "lens", "focal_length_m": focal,
             "detector_diameter_m": detector, "spot_diameter_m": spot,
             "aperture_diameter_m": aperture}
@@ -167,7 +175,8 @@ def draw_case(rng: np.random.Generator, index: int) -> dict:
         "duration_s": DURATION_S,
         "water": {"preset": str(rng.choice(PRESETS)), "current_m_s": current,
                   "surface_z_m": float(rng.uniform(4.0, 40.0))},
-        "transmitter": {"position_m": [d, 0.0, 2.0], "wavelength_nm": float(rng.uniform(450, 560)),
+        "transmitter": {"position_m": [d, 0.0, 2.0],
+                        "wavelength_nm": float(rng.uniform(*WAVELENGTH_RANGE_NM)),
                         **beam, "drift": drift},
         "receiver": receiver,
         "channel": channel,

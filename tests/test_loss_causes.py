@@ -22,7 +22,7 @@ def _case(initial_pan_deg: float) -> dict:
                         "beam": "gaussian", "divergence_deg": 2.0, "beam_waist_m": 1e-3,
                         "optical_power_w": 0.1},
         "receiver": {"optics": "lens", "focal_length_m": 0.02, "detector_diameter_m": 0.002,
-                     "spot_diameter_m": 0.0004, "aperture_diameter_m": 0.03,
+                     "spot_diameter_m": 0.0004, "aperture_diameter_m": 0.029,
                      "axes": ["pan"], "initial_pan_deg": initial_pan_deg},
         "channel": {"model": "physical"},
         "estimator": {"kind": "belief"},

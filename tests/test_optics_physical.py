@@ -10,10 +10,9 @@ import math
 import pytest
 from scipy.special import jn_zeros
 
-from uwoc_mj.config import Invalid
 from uwoc_mj.errors import UserInputError
 from uwoc_mj.optics import seawater
-from uwoc_mj.optics.receivers import MIN_F_NUMBER, RECEIVERS, diffraction_spot_m
+from uwoc_mj.optics.receivers import RECEIVERS, diffraction_spot_m, min_f_number
 from uwoc_mj.resources import scenarios_dir
 from uwoc_mj.scenario import from_dict, load
 
@@ -33,28 +32,54 @@ def test_the_airy_disc_is_the_bessel_functions_first_zero():
     assert diffraction_spot_m(f, d, wavelength_nm, n) == pytest.approx(1.489e-6, rel=1e-3)
 
 
-def test_the_fastest_lens_is_f_over_half_on_both_sides_of_the_limit():
-    d = 0.0127
-    config = _lens(aperture_diameter_m=d, focal_length_m=MIN_F_NUMBER * d)
-    config.validate()  # f/0.5 exactly: the limit is a lens
-    for kind in ("lens", "quadrant"):
-        with pytest.raises(Invalid, match=r"f-number .*0\.5.*f/0\.2") as err:
-            _lens(kind, aperture_diameter_m=d, focal_length_m=0.2 * d).validate()
-        assert err.value.key == "focal_length_m"
-        with pytest.raises(Invalid, match="f-number"):
-            _lens(kind, aperture_diameter_m=d, focal_length_m=0.499 * d).validate()
-
-
-def test_the_image_side_na_of_the_fastest_lens_is_the_waters_index():
-    # With f mapping the in-water angle to f tan psi, the image-side NA is n_w D / (2 f): at
-    # f/0.5 it is n_w, the most a detector immersed in the water can take (Abbe: NA <= n).
-    n = float(seawater.refractive_index(520.0))
-    d = 0.0127
-    assert n * d / (2 * MIN_F_NUMBER * d) == pytest.approx(n)
-
-
 def _table(receiver: dict, wavelength_nm: float = 520.0) -> dict:
     return {"transmitter": {"wavelength_nm": wavelength_nm}, "receiver": receiver}
+
+
+def test_the_fastest_lens_behind_a_flat_port_is_half_the_waters_index():
+    """Independent of the package: a lens in air (focal length f_a, aperture D) behind a
+    flat port. A ray in the water at psi enters the air at asin(n_w sin psi) (Snell) and lands
+    at f_a tan of that, so the model's f (image height f tan psi) is its slope at psi -> 0,
+    n_w f_a (a central difference here); the lens's own marginal ray leaves it at sin u' =
+    D / (2 f_a) (Abbe's sine condition, the image in air), at most 1: f_a >= D / 2, so
+    f / D >= n_w / 2, 0.671 at 520 nm. The image-side NA n_w D / (2 f) is 1 there."""
+    n = float(seawater.refractive_index(520.0))
+    d, f_air, h = 0.0127, 0.0127 / 2, 1e-6
+    height = [f_air * math.tan(math.asin(n * math.sin(p))) for p in (-h, h)]
+    f_water = (height[1] - height[0]) / (math.tan(h) - math.tan(-h))
+    assert f_water == pytest.approx(n * f_air, rel=1e-9)
+    assert min_f_number(n) == pytest.approx(f_water / d, rel=1e-9)
+    assert min_f_number(n) == pytest.approx(0.6710, abs=1e-4)
+    assert n * d / (2 * min_f_number(n) * d) == pytest.approx(1.0)
+    # a detector immersed in the water (n_i = n_w) would take f/0.5: not this model's
+    assert min_f_number(n, image_index=n) == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("kind", ["lens", "quadrant"])
+def test_the_fastest_lens_is_refused_on_both_sides_of_the_limit(kind):
+    d = 0.0127
+    for wavelength in (400.0, 520.0, 700.0):
+        fastest = float(seawater.refractive_index(wavelength)) / 2
+        at = {"optics": kind, "aperture_diameter_m": d}
+        s = from_dict(_table({**at, "focal_length_m": 1.0001 * fastest * d}, wavelength),
+                      "t.toml")
+        assert s.receiver.optics.focal_length_m == pytest.approx(1.0001 * fastest * d)
+        with pytest.raises(UserInputError, match=(
+                rf"t\.toml: receiver\.focal_length_m: expected an f-number .* at least n_w "
+                rf"/ 2 = {fastest:.4g}, .*detector in air.*{wavelength:g} nm.*f >= "
+                rf"{fastest * d:.4g} m; got .*\(f/{0.9999 * fastest:.3g}\)$")):
+            from_dict(_table({**at, "focal_length_m": 0.9999 * fastest * d}, wavelength),
+                      "t.toml")
+    # f/0.6, which the bound for a detector in water (f/0.5) let run before, is refused
+    with pytest.raises(UserInputError, match=r"receiver\.focal_length_m: .*f/0\.6\)"):
+        from_dict(_table({"optics": kind, "aperture_diameter_m": d,
+                          "focal_length_m": 0.6 * d}), "t.toml")
+    # the limit depends on the wavelength (the water's index): f/0.671 runs at 700 nm
+    # (n_w / 2 = 0.668) and not at 400 nm (0.675)
+    lens = {"optics": kind, "aperture_diameter_m": d, "focal_length_m": 0.671 * d}
+    from_dict(_table(lens, 700.0), "t.toml")
+    with pytest.raises(UserInputError, match="f-number"):
+        from_dict(_table(lens, 400.0), "t.toml")
 
 
 def test_a_spot_below_the_diffraction_limit_is_refused_and_one_at_it_accepted():

@@ -23,7 +23,7 @@ def _swaying(power_w: float) -> dict:
                         "drift": {"kind": "sway", "amplitude_m": [0.0, 0.6, 0.0],
                                   "period_s": 8.0}},
         "receiver": {"optics": "lens", "focal_length_m": 0.02, "detector_diameter_m": 0.002,
-                     "spot_diameter_m": 0.0004, "aperture_diameter_m": 0.03,
+                     "spot_diameter_m": 0.0004, "aperture_diameter_m": 0.029,
                      "axes": ["pan"], "initial_pan_deg": 1.0},
         "channel": {"model": "physical"},
         "estimator": {"kind": "circular_scan"},

@@ -22,7 +22,8 @@ def zoo():
 
 def _case(aim_offset_deg: float) -> dict:
     """A still transmitter 5 m away with a 2 deg laser, its beam turned ``aim_offset_deg`` away
-    from the receiver (the yaw of its LED's axis), and a lens receiver on its boresight."""
+    from the receiver (the yaw of its LED's axis), and a lens receiver on its boresight (29 mm
+    at f = 20 mm, f/0.69: a lens can be no faster than f/0.671 at 520 nm, docs/optics.md)."""
     table = {
         "name": f"hand_{aim_offset_deg:g}", "seed": 3, "duration_s": 1.0,
         "water": {"preset": "clear_ocean"},
@@ -30,7 +31,7 @@ def _case(aim_offset_deg: float) -> dict:
                         "beam": "gaussian", "divergence_deg": 2.0, "beam_waist_m": 1e-3,
                         "optical_power_w": 0.1, "aim_offset_deg": aim_offset_deg},
         "receiver": {"optics": "lens", "focal_length_m": 0.02, "detector_diameter_m": 0.002,
-                     "spot_diameter_m": 0.0004, "aperture_diameter_m": 0.03,
+                     "spot_diameter_m": 0.0004, "aperture_diameter_m": 0.029,
                      "axes": ["pan"], "initial_pan_deg": 0.0},
         "channel": {"model": "physical"},
         "estimator": {"kind": "circular_scan"},

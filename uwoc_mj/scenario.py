@@ -40,7 +40,7 @@ from uwoc_mj.optics.bubbles import MAX_BUBBLES_PER_PLUME, pool_size
 from uwoc_mj.optics.detectors import DETECTORS, FilterConfig
 from uwoc_mj.optics.link import ChannelConfig
 from uwoc_mj.optics.photodetector import Transmitter as LED
-from uwoc_mj.optics.receivers import RECEIVERS, diffraction_spot_m
+from uwoc_mj.optics.receivers import RECEIVERS, diffraction_spot_m, min_f_number
 from uwoc_mj.optics.water import PRESETS
 from uwoc_mj.tracking.control import CONTROLLERS
 from uwoc_mj.tracking.trackers import TRACKERS
@@ -611,10 +611,23 @@ def _check_consistency(s: Scenario, where: str) -> None:
 def _check_optics_physical(s: Scenario, where: str) -> None:
     """The receiver's optics as physics allows them at the light's wavelength (what its own
     table cannot check, its ``validate`` having no wavelength): a lens's blur spot no smaller
-    than its diffraction limit, and a concentrator that concentrates (docs/optics.md,
-    "Optics no lens can be")."""
+    than its diffraction limit, a lens no faster than the water's index allows with the
+    detector in air, and a concentrator that concentrates (docs/optics.md, "Optics no lens
+    can be")."""
     optics, wavelength = s.receiver.optics, s.transmitter.wavelength_nm
     water_index = float(seawater.refractive_index(wavelength))
+    focal = getattr(optics, "focal_length_m", None)
+    if focal is not None:
+        fastest, d = min_f_number(water_index), optics.aperture_diameter_m
+        if focal < fastest * d:
+            raise UserInputError(
+                f"{where}: receiver.focal_length_m: expected an f-number (focal_length_m / "
+                f"aperture_diameter_m) of at least n_w / 2 = {fastest:.4g}, the fastest a lens "
+                f"can be in water with the detector in air (Abbe's sine condition: its "
+                f"image-side numerical aperture n_w D / (2 f) is at most 1; water index "
+                f"{water_index:.4f} at transmitter.wavelength_nm = {wavelength:g} nm): with "
+                f"aperture_diameter_m = {d:g} m, f >= {fastest * d:.4g} m; got {focal:g} m "
+                f"(f/{focal / d:.3g})")
     spot = getattr(optics, "spot_diameter_m", None)
     if spot is not None:
         airy = diffraction_spot_m(optics.focal_length_m, optics.aperture_diameter_m,

@@ -66,12 +66,23 @@ RECEIVERS = Registry("receiver optics", doc="bare photodiode (the paper's), lens
 
 _SUNFLOWER_N = 2048
 
-#: The fastest lens: f / D >= 0.5. With f the focal length that maps the in-water angle psi
-#: to f tan psi on the detector (the front focal length), the image-side numerical aperture is
-#: n_w D / (2 f); it cannot exceed the index n_i of the medium the detector sits in, so
-#: f / D >= n_w / (2 n_i), which is 0.5 for a detector in a medium as dense as the water and
-#: n_w / 2 = 0.67 for one in air (docs/optics.md, "Lenses no lens can be").
-MIN_F_NUMBER = 0.5
+#: The index of the medium the detector sits in, where the lens forms its image: air (a
+#: photodiode's chip in its can, behind its window, in a dry housing; docs/optics.md, "Optics
+#: no lens can be").
+DETECTOR_MEDIUM_INDEX = 1.0
+
+
+def min_f_number(water_index: float, image_index: float = DETECTOR_MEDIUM_INDEX) -> float:
+    """The fastest lens, f / D at least n_w / (2 n_i). With f the focal length that maps the
+    in-water angle psi to f tan psi on the detector (the front focal length: n_w over the
+    lens's power), the image-side numerical aperture is n_w D / (2 f) (Lagrange's
+    invariant); Abbe's sine condition makes it n_i sin u' <= n_i, the index of the medium
+    the image forms in. The detector in air: n_w / 2 (0.671 at 520 nm), whether the lens is
+    in air behind a flat port (its own f-number in air at least 0.5, f = n_w times its focal
+    length in air) or wet in front of the detector's can."""
+    return water_index / (2.0 * image_index)
+
+
 #: The Airy disc's first dark ring, diameter 2.44 lambda N for a lens of working f-number N.
 AIRY_DIAMETER_PER_LAMBDA_N = 2.44
 
@@ -260,16 +271,6 @@ class LensReceiver(ReceiverOptics):
                                        doc="blur spot (defocus) on the detector")
 
         def validate(self) -> None:
-            if self.focal_length_m < MIN_F_NUMBER * self.aperture_diameter_m:
-                raise Invalid("focal_length_m", "expected an f-number (focal_length_m / "
-                              f"aperture_diameter_m) of at least {MIN_F_NUMBER:g}, the fastest "
-                              "a lens can be (its image-side numerical aperture n_w D / (2 f) "
-                              "cannot exceed the index of the medium behind it, at most the "
-                              f"water's): with aperture_diameter_m = "
-                              f"{self.aperture_diameter_m:g} m, f >= "
-                              f"{MIN_F_NUMBER * self.aperture_diameter_m:g} m; got "
-                              f"{self.focal_length_m:g} m (f/"
-                              f"{self.focal_length_m / self.aperture_diameter_m:.3g})")
             if self.detector_diameter_m > self.aperture_diameter_m:
                 raise Invalid("detector_diameter_m", "expected at most the aperture "
                               f"(aperture_diameter_m = {self.aperture_diameter_m} m), got "
