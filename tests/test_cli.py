@@ -84,6 +84,54 @@ def test_a_run_into_a_folder_another_run_is_writing_says_so(tmp_path, capsys):
     assert not (out / rundir.RUNNING_FILE).exists() and (out / "metrics.json").exists()
 
 
+@pytest.mark.skipif(not os.path.exists(f"/proc/{os.getpid()}/stat"), reason="Linux's /proc")
+def test_a_claim_whose_pid_another_process_has_now_is_taken_over(tmp_path, capsys):
+    """A run killed outright (kill -9) leaves its RUNNING_FILE; when the kernel hands its pid
+    to another process, that process is alive but started later: the file records the
+    start time (/proc/PID/stat field 22) beside the pid, and a different one is read as the
+    run gone. Here a fake file names this live process with another start time."""
+    out = tmp_path / "run"
+    out.mkdir()
+    me, start = os.getpid(), rundir.process_start(os.getpid())
+    assert start is not None and start.isdigit()
+    (out / rundir.RUNNING_FILE).write_text(f"{me} {start}\n")  # this very process: busy
+    assert rundir.running_pid(out) == me
+    assert main(["run", "--out", str(out), "--duration-s", "0.5"]) == 2
+    assert f"another run (pid {me}) is writing there now" in capsys.readouterr().err
+    (out / rundir.RUNNING_FILE).write_text(f"{me} {int(start) + 1}\n")  # the pid reused
+    assert rundir.running_pid(out) is None
+    assert main(["run", "--out", str(out), "--duration-s", "0.5"]) == 0
+    assert not (out / rundir.RUNNING_FILE).exists() and (out / "metrics.json").exists()
+
+
+@pytest.mark.skipif(not os.path.exists(f"/proc/{os.getpid()}/stat"), reason="Linux's /proc")
+def test_the_start_time_is_field_22_whatever_the_process_is_called(tmp_path):
+    """Field 22 counted from the left in this process's stat (its name has no spaces) is a
+    fixed count from the right on this kernel; a child named "a) b (c" (the name may hold
+    both parentheses and spaces) has its start time that count from the right, later than
+    this process's; the claim a run writes holds its pid and its start time."""
+    own = open(f"/proc/{os.getpid()}/stat", encoding="ascii").read().split()
+    assert len(own) >= 22 and own[1].count(" ") == 0
+    from_right = len(own) - 21  # field 22 is own[21]
+    assert rundir.process_start(os.getpid()) == own[21]
+    named = ("import sys; open('/proc/self/comm', 'w').write('a) b (c'); print(flush=True); "
+             "sys.stdin.read()")
+    child = subprocess.Popen([sys.executable, "-c", named], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE)
+    try:
+        child.stdout.readline()  # named
+        stat = open(f"/proc/{child.pid}/stat", encoding="ascii").read()
+        assert "(a) b (c)" in stat
+        got = rundir.process_start(child.pid)
+        assert got == stat.split()[-from_right] and int(got) >= int(own[21])
+    finally:
+        child.communicate(b"")
+    assert rundir.process_start(child.pid) is None  # gone
+    with rundir.claimed_run_dir(tmp_path):
+        assert (tmp_path / rundir.RUNNING_FILE).read_text().split() == [str(os.getpid()),
+                                                                       own[21]]
+
+
 def test_default_run_folders_are_named_and_never_shared(tmp_path):
     folders = {rundir.default_run_dir(Scenario(), tmp_path) for _ in range(5)}
     assert len(folders) == 5 and all(f.is_dir() for f in folders)

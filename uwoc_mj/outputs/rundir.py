@@ -49,21 +49,41 @@ def default_run_dir(scenario: Scenario, root: Path = Path("runs")) -> Path:
                              "choose one with --out") from None
 
 
-#: A run writing into its folder holds this file (its process id) until it ends: a second run
-#: into the same --out is told another run is writing there, not that an earlier one did.
+#: A run writing into its folder holds this file (its process id and, on Linux, the process's
+#: start time: :func:`process_start`) until it ends: a second run into the same --out is told
+#: another run is writing there, not that an earlier one did.
 RUNNING_FILE = ".running.pid"
+
+
+def process_start(pid: int) -> str | None:
+    """Process ``pid``'s start time, in clock ticks after boot (field 22 of Linux's
+    /proc/PID/stat), or None where that cannot be read (no such process, no /proc). With the
+    pid it names one process: a pid the kernel hands to another process after the first
+    died comes with a later start time."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as handle:
+            stat = handle.read()
+    except OSError:
+        return None
+    # pid (comm) state ...: comm may hold spaces and parentheses, so split after the last ')'
+    fields = stat[stat.rfind(b")") + 2:].split()
+    return fields[19].decode("ascii") if len(fields) > 19 else None  # field 3 is fields[0]
 
 
 def running_pid(path: Path) -> int | None:
     """The process id of a live run writing into folder ``path`` (its :data:`RUNNING_FILE`),
-    else None (none there, unreadable, or the process gone: a run killed outright)."""
+    else None (none there, unreadable, or the process gone: a run killed outright, and its
+    pid since given to another process, whose start time differs from the one recorded)."""
     try:
-        pid = int((path / RUNNING_FILE).read_text(encoding="ascii").strip())
+        words = (path / RUNNING_FILE).read_text(encoding="ascii").split()
+        pid = int(words[0])
         os.kill(pid, 0)
     except PermissionError:  # alive, another user's
-        return pid
-    except (OSError, ValueError, UnicodeDecodeError):
+        pass
+    except (OSError, ValueError, UnicodeDecodeError, IndexError):
         return None
+    if len(words) > 1 and (start := process_start(pid)) is not None and start != words[1]:
+        return None  # the pid is another process's now
     return pid
 
 
@@ -75,9 +95,10 @@ def _another_run(path: Path, pid: int) -> UserInputError:
 
 @contextlib.contextmanager
 def claimed_run_dir(path: Path):
-    """Inside, folder ``path`` holds :data:`RUNNING_FILE` with this process's id (made
-    exclusively: of two runs claiming it at once, the second is refused); removed on the way
-    out, whatever stops the run. A file a dead process left is taken over."""
+    """Inside, folder ``path`` holds :data:`RUNNING_FILE` with this process's id and start
+    time (made exclusively: of two runs claiming it at once, the second is refused); removed
+    on the way out, whatever stops the run. A file a dead process left is taken over, and
+    one whose pid another process has now (a different start time)."""
     pid_path = path / RUNNING_FILE
     for _ in range(2):
         try:
@@ -91,7 +112,8 @@ def claimed_run_dir(path: Path):
         raise _another_run(path, running_pid(path) or 0)
     try:
         with os.fdopen(fd, "w", encoding="ascii") as handle:
-            handle.write(f"{os.getpid()}\n")
+            pid = os.getpid()
+            handle.write(f"{pid} {process_start(pid) or ''}".rstrip() + "\n")
         yield path
     finally:
         pid_path.unlink(missing_ok=True)
