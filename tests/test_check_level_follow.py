@@ -11,7 +11,7 @@ import re
 import numpy as np
 import pytest
 
-from uwoc_mj.design.check import LEVEL_FOLLOW_RATIO, check
+from uwoc_mj.design.check import LEVEL_FOLLOW_RATIO, check, level_fall_ratio
 from uwoc_mj.runner import Run
 from uwoc_mj.scenario import STILL_GIMBAL, from_dict
 from uwoc_mj.tracking.trackers import TRACKERS
@@ -19,18 +19,19 @@ from uwoc_mj.tracking.trackers import TRACKERS
 DURATION_S = 30.0
 
 
-def _approach(end_m: float, kind: str = "paper", axes: int = 1):
-    """s02 of docs/trackers.md's fresh16 (an APD at night in clear ocean) closing from 20 m
-    to ``end_m`` over the run."""
+def _approach(end_m: float, kind: str = "paper", axes: int = 1, start_m: float = 20.0):
+    """s02 of docs/trackers.md's fresh16 (an APD at night in clear ocean) closing from
+    ``start_m`` (20 m) to ``end_m`` over the run (receding when ``end_m`` is the farther)."""
     receiver = {"initial_pan_deg": 3.0, "detector": {"kind": "apd"}}
     if axes == 2:
         receiver |= {"axes": ["pan", "tilt"], "initial_tilt_deg": -2.0}
     table = {
         "name": "dock", "duration_s": DURATION_S,
         "water": {"preset": "clear_ocean"},
-        "transmitter": {"position_m": [20.0, 0.0, 2.0], "optical_power_w": 0.5,
+        "transmitter": {"position_m": [start_m, 0.0, 2.0], "optical_power_w": 0.5,
                         "drift": {"kind": "path", "waypoints_m": [[end_m, 0.0, 2.0]],
-                                  "speed_m_s": (20.0 - end_m) / DURATION_S, "loop": False}},
+                                  "speed_m_s": abs(start_m - end_m) / DURATION_S,
+                                  "loop": False}},
         "receiver": receiver,
         "channel": {"model": "physical", "sunlight": 0.0},
         "estimator": {"kind": kind},
@@ -38,8 +39,8 @@ def _approach(end_m: float, kind: str = "paper", axes: int = 1):
     return from_dict(table, "<dock>")
 
 
-def _level_lines(result) -> list[str]:
-    return [line for line in result.verdict_lines() if "aligned level rises" in line]
+def _level_lines(result, word: str = "rises") -> list[str]:
+    return [line for line in result.verdict_lines() if f"aligned level {word}" in line]
 
 
 @pytest.fixture(scope="module")
@@ -98,3 +99,42 @@ def test_which_kinds_learn_the_level_once():
                                 "quadrant", "still")
               if getattr(TRACKERS[name], "learns_level_once", False)}
     assert learns == {"paper", "target_motion"}
+
+
+
+FALL_KEY = "aligned level along the motion, largest fall from first light (x)"
+
+
+@pytest.mark.parametrize(("start_m", "kind", "axes", "warned"), [
+    (15.0, "target_motion", 2, True),   # 3.79x: its RMS 17.0 and 16.4 deg (seeds 0, 1),
+    (16.0, "target_motion", 2, False),  # 2.87x: 2.03, 2.84 deg; the still gimbal's 3.01
+    (14.2, "paper", 2, True),           # 4.78x: the paper tracker lost the light (18 % in view)
+    (16.0, "paper", 2, False),          # 2.87x: 1.76, 1.97 deg
+    (10.0, "paper", 1, True),           # 18.2x on one axis: 3.55, 3.56 deg, worse than still
+    (14.2, "paper", 1, False),          # 4.78x on one axis: 2.06, 1.89 deg
+])
+def test_a_falling_level_is_judged_by_the_kinds_measured_ratio(start_m, kind, axes, warned):
+    """A receding transmitter (docs/design.md, "A falling level, judged"): a warning where
+    the runs had the kind worse than the still gimbal, naming the ratio, the threshold and
+    circular_scan; none short of it. The ratio is the still gimbal's own trace's x1 at the
+    start over its least (independent of the check's code)."""
+    s = _approach(20.0, kind, axes, start_m=start_m)
+    result = check(s)
+    lines = _level_lines(result, "falls")
+    assert _level_lines(result) == []  # nothing rises
+    x1 = np.asarray(Run(s.with_(STILL_GIMBAL)).simulate().column("x1"))
+    assert result.pointing[FALL_KEY] == pytest.approx(x1[0] / x1.min(), rel=1e-3)
+    most = level_fall_ratio(kind, axes)
+    assert (result.pointing[FALL_KEY] > most) == warned
+    if not warned:
+        assert lines == [], result.verdict_lines()
+        return
+    assert len(lines) == 1 and lines[0].startswith("WARNING"), result.verdict_lines()
+    assert f"at most {most:g}x" in lines[0]
+    assert 'estimator.kind = "circular_scan"' in lines[0]
+    assert float(re.search(r"falls ([0-9.]+)x", lines[0]).group(1)) > most
+
+
+def test_a_kind_that_follows_the_level_is_not_warned_of_a_fall():
+    result = check(_approach(20.0, "circular_scan", 2, start_m=10.0))
+    assert _level_lines(result, "falls") == []

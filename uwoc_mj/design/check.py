@@ -245,13 +245,24 @@ MOTION_BUDGET_EXTRA = 0.02
 APPROACH_OUT_FRACTION = 0.5
 #: A kind that learns the aligned level at first light (``learns_level_once``: the paper and
 #: target-motion trackers) may see the aligned level along the motion rise by at most this
-#: factor (over the periods the light is in view, from the first; a falling level is not
-#: judged: not calibrated) before a warning. Measured (docs/design.md, "The paper's filter on
-#: a docking approach": s02's APD at night closing from 20 m over 30 s, seed 0, one axis):
-#: the paper tracker's RMS
-#: misalignment 1.76 deg at a level 1.96x (the still gimbal 3.01), 3.19 at 3.79x, 11.5 at
-#: 4.77x, 21.5-21.9 at 18-100x; target_motion 1.13, 6.79, 7.27, 14.4 at 1.96, 4.77, 18, 100x.
+#: factor (over the periods the light is in view, from the first; a falling level is
+#: judged by :data:`LEVEL_FALL_RATIO`) before a warning. Measured (docs/design.md, "The
+#: paper's filter on a docking approach": s02's APD at night closing from 20 m over 30 s,
+#: seed 0, one axis): the paper tracker's RMS misalignment 1.76 deg at a level 1.96x (the
+#: still gimbal 3.01), 3.19 at 3.79x, 11.5 at 4.77x, 21.5-21.9 at 18-100x; target_motion
+#: 1.13, 6.79, 7.27, 14.4 at 1.96, 4.77, 18, 100x.
 LEVEL_FOLLOW_RATIO = 3.0
+#: The same for a falling level (a receding transmitter), per kind and number of gimbal axes
+#: (one, two); a kind not named here takes :data:`LEVEL_FALL_DEFAULT`. Measured
+#: (docs/design.md, "A falling level, judged": the same APD receding from 2.4-18 m to 20 m
+#: over 30 s, seeds 0 and 1; the still gimbal's RMS 3.01 deg): at falls up to 2.87x every
+#: kind beat the still gimbal; target_motion was worse from 3.29x (two axes: RMS 15.3 deg, in
+#: view 78 %, seed 0) and 3.79x (one axis), out of view from 12.9x; the paper tracker on two
+#: axes worse from 3.79x (5.12 deg, seed 1) and lost the light at 4.78x (in view 18 % and
+#: 21 %); on one axis it kept the light at every fall to 1130x and was worse only from 18x
+#: (3.55, 9.50 at 1130x; 3.03 at 12.9x).
+LEVEL_FALL_RATIO = {"paper": (15.0, 3.0)}
+LEVEL_FALL_DEFAULT = 3.0
 #: The search's planned time to a start outside the field of view may exceed the run by this
 #: factor before the check refuses it: runs found the transmitter 0.78-1.1 times the planned
 #: time (a 2.86 deg half field of view started 40 deg off, one axis and two).
@@ -1790,12 +1801,19 @@ def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> Non
 _RELEARNS_KIND = "circular_scan"
 
 
+def level_fall_ratio(kind: str, axes: int) -> float:
+    """The fall of the aligned level a kind that learns it once may see on ``axes`` gimbal
+    axes before a warning (:data:`LEVEL_FALL_RATIO`)."""
+    return LEVEL_FALL_RATIO.get(kind, (LEVEL_FALL_DEFAULT,) * 2)[min(axes, 2) - 1]
+
+
 def _level_follow_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
     """A kind that learns the aligned level once (``learns_level_once``) judged on the
-    motion's aligned level x1 (trace ``x1``; the gimbals still): its rise over the periods
-    the light is in view aligned (the line of sight clear, the aligned sample at the in-view
-    level), from the first of them, against :data:`LEVEL_FOLLOW_RATIO`; a warning naming the
-    ratio, the filter's x1 process noise and the keys."""
+    motion's aligned level x1 (trace ``x1``; the gimbals still) over the periods the light is
+    in view aligned (the line of sight clear, the aligned sample at the in-view level), from
+    the first of them: its rise against :data:`LEVEL_FOLLOW_RATIO`, its fall against the
+    kind's :data:`LEVEL_FALL_RATIO`; a warning for each naming the ratio, the filter's x1
+    process noise and the keys."""
     s = ctx.s
     kind = TRACKERS.of(s.estimator)
     if ctx.held or not getattr(kind, "learns_level_once", False) or m.x1_v is None \
@@ -1811,28 +1829,37 @@ def _level_follow_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict)
         return
     first = int(np.argmax(lit))
     seen = x1[first:][lit[first:]]
-    ratio = float(seen.max() / seen[0])  # a rise only: a falling level is not calibrated
-    pointing["aligned level along the motion, largest rise from first light (x)"] = ratio
-    if ratio <= LEVEL_FOLLOW_RATIO:
-        return
-    k = first + int(np.argmax(lit[first:] & (x1[first:] == seen.max())))
+    rise, fall = float(seen.max() / seen[0]), float(seen[0] / seen.min())
+    pointing["aligned level along the motion, largest rise from first light (x)"] = rise
+    pointing["aligned level along the motion, largest fall from first light (x)"] = fall
+    two = 1 if len(s.receiver.axes) > 1 else 0
+    fall_at = level_fall_ratio(s.estimator.kind, two + 1)
     q1 = s.estimator.q_diag[0]
     x0 = getattr(s.estimator, "x0", None)
     ref = REFERENCE_X1_V if x0 is None else x0[0]
     periods = int(lit[first:].sum())
     walk = math.sqrt(q1 * periods) / ref  # x1's random walk over the lit periods, relative
-    verdicts.append(Verdict(
-        WARNING, f"the aligned level rises {ratio:.3g}x along the motion (x1 "
-        f"{seen[0]:.3g} V at first light, {first * ctx.period_s:.1f} s, to {x1[k]:.3g} V at "
-        f"{k * ctx.period_s:.1f} s, {_simulated(m, s)}; at most {LEVEL_FOLLOW_RATIO:g}x), "
-        f"and {s.estimator.kind} learns x1 at first light and follows it only by its x1 "
-        f"process noise (estimator.q_diag[0] = {q1:g} V^2 at {ref:g} V: +-{walk:.1%} of x1 "
-        f"over the {periods} periods in view, one sigma): its estimate stays on the first "
-        "light's level and reads the change as misalignment",
-        f'set estimator.kind = "{_RELEARNS_KIND}" (its x1 walks relative to x1_hat: on '
-        "the same approaches RMS 0.6-1.0 deg, the still gimbal 3.0; docs/design.md); raising "
-        "estimator.q_diag[0] helped the paper tracker only partly (18x: RMS 21.5 deg at the "
-        "default 1e-4 V^2, 7.1 at 0.01, 8.8 at 1)"))
+    relearns = (f'set estimator.kind = "{_RELEARNS_KIND}" (its x1 walks relative to x1_hat: '
+                "on the same ")
+    for ratio, most, extreme, word, advice in (
+            (rise, LEVEL_FOLLOW_RATIO, seen.max(), "rises", relearns + (
+                "approaches RMS 0.6-1.0 deg, the still gimbal 3.0; docs/design.md); raising "
+                "estimator.q_diag[0] helped the paper tracker only partly (18x: RMS 21.5 deg "
+                "at the default 1e-4 V^2, 7.1 at 0.01, 8.8 at 1)")),
+            (fall, fall_at, seen.min(), "falls", relearns + (
+                "receding runs RMS 0.6-1.3 deg, the still gimbal 3.0; docs/design.md, \"A "
+                "falling level, judged\")"))):
+        if ratio <= most:
+            continue
+        k = first + int(np.argmax(lit[first:] & (x1[first:] == extreme)))
+        verdicts.append(Verdict(
+            WARNING, f"the aligned level {word} {ratio:.3g}x along the motion (x1 "
+            f"{seen[0]:.3g} V at first light, {first * ctx.period_s:.1f} s, to {x1[k]:.3g} V "
+            f"at {k * ctx.period_s:.1f} s, {_simulated(m, s)}; at most {most:g}x), and "
+            f"{s.estimator.kind} learns x1 at first light and follows it only by its x1 "
+            f"process noise (estimator.q_diag[0] = {q1:g} V^2 at {ref:g} V: +-{walk:.1%} of "
+            f"x1 over the {periods} periods in view, one sigma): its estimate stays on the "
+            "first light's level and reads the change as misalignment", advice))
 
 
 def fading_outage(scintillation_index: float, margin_db: float) -> float:
