@@ -6,7 +6,9 @@ its optics call for with no per-scenario keys. docs/zoo.md.
                              [--tracker KIND] [--import MODULE ...] [--duration-s S]
                              [--still-all] [--check] [--set SECTION.KEY=VALUE ...]
 
-Each case is drawn from one generator (``--zoo-seed``, default 2026) and numbered; even
+Each case is drawn from its own generator (``--zoo-seed``, default 2026, with the case's
+number and its attempt: :func:`case_rng`; since 25 Dec 2026, before which one generator drew
+every case in turn, so a redrawn case moved all after it) and numbered; even
 numbers are the *tuning* half (any constant in the trackers may be chosen looking at them),
 odd numbers the *report* half (only measured). A case draws: the receiver optics (bare
 photodiode, lens-coupled photodiode with a focused or a defocused spot, quadrant detector,
@@ -289,20 +291,33 @@ def budget_closes(table: dict) -> tuple[bool, float]:
     return bool(snr >= link.required_snr and pointing >= 20 * chain.noise_floor_v()), snr
 
 
+#: The most draws a case may take before its budget closes (the zoo's links are feasible).
+MAX_TRIES_PER_CASE = 50
+
+
+def case_rng(zoo_seed: int, index: int, attempt: int) -> np.random.Generator:
+    """Case ``index``'s own stream for its ``attempt``-th draw: a case is what it is whatever
+    the cases before it drew, so a change to the budget (a physics fix) redraws only the
+    cases whose budget it moves, not every case after the first it moves."""
+    return np.random.default_rng([zoo_seed, index, attempt])
+
+
 def draw_zoo(n_cases: int, zoo_seed: int) -> list[dict]:
-    """The first ``n_cases`` draws whose budget closes (a draw that fails is drawn again)."""
-    rng = np.random.default_rng(zoo_seed)
-    cases, index, tries = [], 0, 0
-    while len(cases) < n_cases:
-        case = draw_case(rng, index)
-        tries += 1
-        ok, snr = budget_closes(case["table"])
-        if ok:
-            case["info"]["aligned_snr_db"] = 10 * math.log10(snr)
-            cases.append(case)
-            index += 1
-        if tries > 50 * n_cases:
-            raise RuntimeError("too few draws close their budget")
+    """Cases 0 .. ``n_cases`` - 1, each its first draw whose budget closes (a draw that fails
+    is drawn again from the case's next stream, :func:`case_rng`)."""
+    cases = []
+    for index in range(n_cases):
+        for attempt in range(MAX_TRIES_PER_CASE):
+            case = draw_case(case_rng(zoo_seed, index, attempt), index)
+            ok, snr = budget_closes(case["table"])
+            if ok:
+                case["info"]["aligned_snr_db"] = 10 * math.log10(snr)
+                case["info"]["attempt"] = attempt
+                cases.append(case)
+                break
+        else:
+            raise RuntimeError(f"zoo case {index}: no budget closed in {MAX_TRIES_PER_CASE} "
+                               "draws")
     return cases
 
 
