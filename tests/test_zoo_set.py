@@ -120,10 +120,10 @@ def test_each_tools_belief_run_takes_the_key_and_the_still_run_drops_it(load_ben
 
 
 @pytest.mark.parametrize("tool, argv", [
-    ("zoo", ["--zoo-seed", "2027", "--half", "all", "--only", "16", "--tracker", "belief"]),
-    ("zoo_turbulence", ["--zoo-seed", "2027", "--half", "all", "--only", "16"]),
-    ("gate_table", ["--zoo-seed", "2027", "--half", "all", "--case", "16"]),
-    ("loss_causes", ["--zoo-seed", "2027", "--half", "all", "--only", "16"]),
+    ("zoo", ["--zoo-seed", "2027", "--half", "all", "--only", "8", "--tracker", "belief"]),
+    ("zoo_turbulence", ["--zoo-seed", "2027", "--half", "all", "--only", "8"]),
+    ("gate_table", ["--zoo-seed", "2027", "--half", "all", "--case", "8"]),
+    ("loss_causes", ["--zoo-seed", "2027", "--half", "all", "--only", "8"]),
 ])
 def test_every_tool_stops_on_a_bad_key_before_it_runs(load_benchmark, monkeypatch, capsys,
                                                       tool, argv):
