@@ -57,7 +57,6 @@ from uwoc_mj.scenario import (
     load,
     resolve_topology,
 )
-from uwoc_mj.sim.hardware import build_link
 from uwoc_mj.sim.loop import (
     ClosedLoop,
     FrameLog,
@@ -561,8 +560,7 @@ def render_frames(world: World, frames: FrameLog, columns: dict, options: VideoO
                                width=options.width, height=options.height, fps=options.fps,
                                shadows=options.shadows, progress=bar, mocap_pos=mocap,
                                crf=options.crf, spheres=spheres,
-                               half_fov_deg=math.degrees(
-                                   build_link(world.scenario).optics.half_fov_rad))
+                               **video.overlay_of(world.scenario))
     bar.done()
     return (f"video         {path} ({stats['frames']} frames, {stats['width']}x"
             f"{stats['height']}, {stats['frames_per_s']:.0f} frames/s rendered)")

@@ -130,7 +130,8 @@ class Result:
         columns = {name: self.trace[name] for name in TRACE_COLUMNS}
         video.render_video(self._world.model, times, qpos, columns, Path(path), camera=camera,
                            width=width, height=height, fps=fps, shadows=shadows,
-                           mocap_pos=frames.mocap_array(), crf=crf, spheres=frames.spheres)
+                           mocap_pos=frames.mocap_array(), crf=crf, spheres=frames.spheres,
+                           **video.overlay_of(self._world.scenario))
         return Path(path)
 
     def recording(self, path: str | Path, *, fps: float = 30.0) -> Path:

@@ -429,6 +429,11 @@ def _up(value: float, digits: int = 3) -> float:
     return math.ceil(value * scale - 1e-9) / scale
 
 
+def _up_or_inf(value: float) -> float:
+    """:func:`_up`, infinity kept (a power no range holds)."""
+    return value if math.isinf(value) else _up(value)
+
+
 def _down(value: float, digits: int = 3) -> float:
     scale = 10.0 ** (digits - 1 - math.floor(math.log10(value)))
     return math.floor(value * scale + 1e-9) / scale
@@ -956,6 +961,8 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _detector_size_verdict(verdicts, s)
     _velocity_unit_verdicts(verdicts, ctx, world)
     _diffraction_verdict(verdicts, s)
+    _half_angle_units_verdict(verdicts, s)
+    _breaking_verdict(verdicts, s)
     if not ctx.held:  # a tracker's limits: a still gimbal tracks nothing
         _turbulence_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
@@ -1439,15 +1446,17 @@ def _data_rail_verdict(verdicts: list, ctx: _Link, m: Motion | None) -> None:
     key = _power_key(s.transmitter)[0]
     tx = s.transmitter
     now_w = tx.average_power_w if tx.average_power_w is not None else tx.optical_power_w
-    fits_w = _down(now_w * rail_w / power)
-    change = (f"lower {key} from {now_w:.3g} W to < {fits_w:.3g} W, or "
-              f"receiver.detector.load_ohm to < {_down(swing / current):.3g} Ohm (more thermal "
-              "noise, a wider bandwidth), or raise receiver.detector.amplifier_swing_v above "
-              f"{_up(current * load):.3g} V")
-    if standing * load >= swing:  # the background's DC alone: no power fits
+    if standing * load >= swing or not rail_w > 0.0:  # the background's (or dark) DC alone:
+        # no power fits (the rail at 0 W: fresh17's APD at M = 1e4, whose power that fits,
+        # 0 W, had no significant digits to round to: "math domain error", a traceback)
         change = (f"lower receiver.detector.load_ohm to < {_down(swing / current):.3g} Ohm or "
                   f"raise receiver.detector.amplifier_swing_v above {_up(current * load):.3g} V "
                   "(the background's DC alone reaches the swing)")
+    else:
+        change = (f"lower {key} from {now_w:.3g} W to < {_down(now_w * rail_w / power):.3g} W, "
+                  f"or receiver.detector.load_ohm to < {_down(swing / current):.3g} Ohm (more "
+                  "thermal noise, a wider bandwidth), or raise "
+                  f"receiver.detector.amplifier_swing_v above {_up(current * load):.3g} V")
     verdicts.append(Verdict(INFEASIBLE if at_start else WARNING, what, change))
 
 
@@ -1510,7 +1519,7 @@ def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> None:
     detector (infeasible); blocked by something that moves or goes, a warning."""
     s = ctx.s
     if build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4)).los:
-        _later_blocked_verdict(verdicts, s, world)
+        _later_blocked_verdict(verdicts, s, world, ctx.model.link.beam.source_radius_m)
         return
     present = [i for i, o in enumerate(s.obstacles) if o.appear_s <= 0.0]
     names = _obstacle_names(present) or "the robots or the seabed"
@@ -1568,24 +1577,51 @@ def _obstacle_names(indices: list[int]) -> str:
     return names + (f" and {more} more" if more > 0 else "")
 
 
-def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
+def _aperture_segments(s: Scenario, world: World, source_radius_m: float
+                       ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The channel's rays at the start geometry as segments (``optics/channel.py``): the
+    line from the photodiode to the LED, and with ``channel.aperture_radius_m`` > 0 the
+    six of the ring at 3/4 of the aperture's radius, each ending on the source's aperture
+    (the LED plus k times its start's offset, k = source radius / aperture radius)."""
+    ids, data = world.ids, world.data
+    a = data.site_xpos[ids.rx_photodiode_site].copy()
+    b = data.site_xpos[ids.tx_led_site].copy()
+    radius = s.channel.aperture_radius_m
+    segments = [(a, b)]
+    if radius > 0.0:
+        pm = data.site_xmat[ids.rx_photodiode_site]
+        k = source_radius_m / radius
+        for angle in np.arange(6) * (math.pi / 3):
+            offset = 0.75 * radius * (math.cos(angle) * pm[0::3] + math.sin(angle) * pm[1::3])
+            segments.append((a + offset, b + k * offset))
+    return segments
+
+
+def _later_blocked_verdict(verdicts: list, s: Scenario, world: World,
+                           source_radius_m: float = 0.0) -> None:
     """The obstacles where the scenario puts them over the run (``sim/occluders.py``; at
     most :data:`BLOCKED_SAMPLES` instants, one a control period), against the start
     geometry's line of sight, clear at the start: blocked more than
     :data:`BLOCKED_FRACTION` of the run, infeasible; blocked from some time to the end, a
-    warning."""
+    warning. With an aperture (``channel.aperture_radius_m`` > 0) the line of sight is the
+    channel's seven rays and blocked where all seven are; obstacles that cover only some of
+    them more than :data:`BLOCKED_FRACTION` of the run dim the light (a warning)."""
     if not s.obstacles:
         return
-    ids, data = world.ids, world.data
-    a = data.site_xpos[ids.rx_photodiode_site].copy()
-    b = data.site_xpos[ids.tx_led_site].copy()
     period = s.controller.period_s
     count = min(BLOCKED_SAMPLES, max(1, int(s.duration_s / period)))
     times = np.arange(count) * (s.duration_s / count)
-    hit = _blocking(s, a, b, times)
-    blocked = hit.any(axis=0)
+    # (rays, obstacles, times): each ray against each obstacle
+    rays = np.stack([_blocking(s, a, b, times)
+                     for a, b in _aperture_segments(s, world, source_radius_m)])
+    ray_blocked = rays.any(axis=1)  # (rays, times)
+    blocked = ray_blocked.all(axis=0)
+    hit = rays.any(axis=0) & blocked[None, :]  # the obstacles where the light is cut
     share = float(blocked.mean())
     named = [int(i) for i in np.flatnonzero(hit.any(axis=1))]
+    if share <= BLOCKED_FRACTION and not blocked[-1]:
+        _dimmed_verdict(verdicts, rays, ray_blocked)
+        return
     names = _obstacle_names(named) + (" stands" if len(named) == 1 else " stand")
     them, their = ("it", "its") if len(named) == 1 else ("them", "their")
     if share > BLOCKED_FRACTION:
@@ -1607,6 +1643,24 @@ def _later_blocked_verdict(verdicts: list, s: Scenario, world: World) -> None:
             WARNING, f"{names} in the line of sight (at the start geometry) from "
             f"{times[first]:g} s to the end of the run ({tail_share:.0%} of it{besides}): "
             "nothing is in view after", f"move or shrink {them}, or set {their} disappear_s"))
+
+
+def _dimmed_verdict(verdicts: list, rays: np.ndarray, ray_blocked: np.ndarray) -> None:
+    """Obstacles that cover some of the aperture's seven rays (never all) more than
+    :data:`BLOCKED_FRACTION` of the run: the signal is scaled by the clear fraction
+    (``optics/channel.py``), a warning with the mean clear fraction while they do."""
+    partly = ray_blocked.any(axis=0)
+    share = float(partly.mean())
+    if share <= BLOCKED_FRACTION:
+        return
+    clear = 1.0 - ray_blocked[:, partly].mean(axis=0)
+    named = [int(i) for i in np.flatnonzero(rays[:, :, partly].any(axis=(0, 2)))]
+    names = _obstacle_names(named) + (" covers" if len(named) == 1 else " cover")
+    verdicts.append(Verdict(
+        WARNING, f"{names} part of the aperture's rays (channel.aperture_radius_m; at the "
+        f"start geometry) {share:.0%} of the run: the light is dimmed to {clear.mean():.2f} "
+        f"of its clear level then (at least {clear.min():.2f}), which the budget above does "
+        "not count", "keep that much margin, or move or shrink them"))
 
 
 def _gimbals_held(s: Scenario) -> bool:
@@ -2173,6 +2227,62 @@ def _period_text(s: Scenario, period_s: float) -> str:
     return f" from {s.controller.period_s:g} to <= {steps * timestep:.6g} s"
 
 
+def _half_angle_units_verdict(verdicts: list, s: Scenario) -> None:
+    """A Lambertian LED's ``transmitter.half_power_angle_deg`` under pi / 2 (1.57 deg): a
+    number that would be radians of a valid angle (0.5-1.57 rad is 29-90 deg), and narrower
+    than LED optics make. fresh17 wrote 0.52 for 30 deg: the check then found 17.9 m of
+    range where the LED has 5.5 m, and said nothing."""
+    from uwoc_mj.optics.beams import lambertian_order
+
+    angle = getattr(s.transmitter.beam, "half_power_angle_deg", None)
+    if angle is None or angle >= math.pi / 2:
+        return
+    verdicts.append(Verdict(
+        WARNING, f"transmitter.half_power_angle_deg = {angle:g} deg is a beam narrower than "
+        f"LED optics make (a Lambertian order of {lambertian_order(angle):.3g}); "
+        f"if it is in radians, {angle:g} rad is {math.degrees(angle):.3g} deg",
+        f"write the angle in degrees (transmitter.half_power_angle_deg = "
+        f"{math.degrees(angle):.3g} for {angle:g} rad), or for a laser transmitter.beam = "
+        '"gaussian" with divergence_deg'))
+
+
+#: Miche's (1944) limit of steepness, H / L <= MICHE_STEEPNESS tanh(k h): the highest
+#: periodic wave of length L on water of depth h before it breaks (0.142 L in deep water,
+#: Michell 1893; 0.142 2 pi h = 0.89 h in shallow water).
+MICHE_STEEPNESS = 0.142
+
+
+def _breaking_verdict(verdicts: list, s: Scenario) -> None:
+    """Waves (``transmitter.drift.kind = "waves"``) higher than Miche's breaking limit on the
+    water's depth (``water.surface_z_m``): such waves break, and the drift's linear (Airy)
+    velocity, which it applies at any height, is then beyond its theory: fresh17's 8 m waves
+    on 3 m of water carried the hull 100 m in 20 s at 5 m/s, surfing a crest whose orbital
+    velocity exceeds the phase speed."""
+    from uwoc_mj.motion.drift import wave_number
+
+    drift = s.transmitter.drift
+    if getattr(drift, "kind", None) != "waves" or drift.height_m <= 0.0:
+        return
+    depth = s.water.surface_z_m
+    k = wave_number(drift.wave_period_s, depth)
+    limit = MICHE_STEEPNESS * (2.0 * math.pi / k) * math.tanh(k * depth)
+    if drift.height_m <= limit:
+        return
+    phase = 2.0 * math.pi / drift.wave_period_s / k
+    orbital = math.pi * drift.height_m / drift.wave_period_s / math.tanh(k * depth)
+    verdicts.append(Verdict(
+        WARNING, f"transmitter.drift.height_m = {drift.height_m:g} m exceeds the highest "
+        f"wave of period {drift.wave_period_s:g} s on water {depth:g} m deep before it breaks "
+        f"({limit:.3g} m, Miche's limit H = 0.142 L tanh(k h), L = {2.0 * math.pi / k:.3g} m): "
+        f"the linear (Airy) waves the drift applies do not hold there; their orbital velocity "
+        f"at the surface, {orbital:.3g} m/s, "
+        + ("exceeds" if orbital > phase else "is near")
+        + f" the phase speed {phase:.3g} m/s, so the hull can ride a crest and be carried "
+        "away (docs/disturbances.md)",
+        f"lower transmitter.drift.height_m to <= {_down(limit)} m, lengthen "
+        "transmitter.drift.wave_period_s, or deepen the water (water.surface_z_m)"))
+
+
 #: A vehicle left adrift (:func:`_adrift_verdict`) carried further than this from its start.
 ADRIFT_TRAVEL_M = 0.5
 
@@ -2414,12 +2524,14 @@ def _power_keys(s: Scenario, short_db: float, link) -> str:
                 "the link can run (the bit rate's verdict: lower it or widen the receiver; "
                 f"beyond it no power brings the link up), then raise {_power_key_text(tx)}, "
                 "relax channel.target_ber, or shorten the link")
-    gain = 10.0 ** (short_db / 10.0)
+    # beyond 100 dB short no power within any range closes it (a 5 km link: 10^2000, which
+    # overflows a float): the power is then named without a figure, as above its range
+    gain = 10.0 ** (short_db / 10.0) if short_db < 100.0 else math.inf
     if tx.average_power_w is None:
-        now_w, needed_w = tx.optical_power_w, _up(tx.optical_power_w * gain)
+        now_w, needed_w = tx.optical_power_w, _up_or_inf(tx.optical_power_w * gain)
         other_w, top_w = needed_w / OOK_ON_OVER_AVERAGE, _field_hi(type(tx), "optical_power_w")
     else:  # the file gave the average: name it, the on-state power beside it
-        now_w, needed_w = tx.average_power_w, _up(tx.average_power_w * gain)
+        now_w, needed_w = tx.average_power_w, _up_or_inf(tx.average_power_w * gain)
         other_w, top_w = needed_w * OOK_ON_OVER_AVERAGE, _field_hi(type(tx), "average_power_w")
     key, other = _power_key(tx)
     power = (f"raise {_power_key_text(tx)}" if needed_w > top_w else

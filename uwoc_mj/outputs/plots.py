@@ -61,6 +61,28 @@ def _steady_limits(ax, *series: np.ndarray) -> None:
         ax.set_ylim(centre - pad, centre + pad)
 
 
+def wrapped(text: str, width_in: float, fontsize: float) -> str:
+    """``text`` broken at spaces into lines no wider than ``width_in`` inches at
+    ``fontsize`` points, each line measured in matplotlib's own font (a long scenario name,
+    an interrupted run's note: fresh17's titles of 140 characters ran off both sides of
+    states.png and over each other on geometry.png). A title that fits stays one line."""
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import TextToPath
+
+    measure, font = TextToPath(), FontProperties(size=fontsize)
+
+    def width_in_of(line: str) -> float:
+        return measure.get_text_width_height_descent(line, font, ismath=False)[0] / 72.0
+
+    lines: list[str] = []
+    for word in text.split(" "):
+        if lines and width_in_of(f"{lines[-1]} {word}") <= width_in:
+            lines[-1] = f"{lines[-1]} {word}"
+        else:
+            lines.append(word)
+    return "\n".join(lines)
+
+
 def kinds_title(scenario: Scenario) -> str:
     """The estimator's and the controller's kinds as a title says them (a user's object by its
     class's name, as metrics.json's ``estimator`` and ``controller``)."""
@@ -276,10 +298,11 @@ def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = No
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
-    fig.suptitle(f"{scenario.name}: {kinds_title(scenario)}, seed {scenario.seed}, "
-                 f"{scenario.transmitter.drift.kind} drift, c = "
-                 f"{scenario.water.attenuation_at(scenario.transmitter.wavelength_nm):.3g} /m",
-                 fontsize=10)
+    title = wrapped(f"{scenario.name}: {kinds_title(scenario)}, seed {scenario.seed}, "
+                    f"{scenario.transmitter.drift.kind} drift, c = "
+                    f"{scenario.water.attenuation_at(scenario.transmitter.wavelength_nm):.3g}"
+                    " /m", 0.96 * fig.get_figwidth(), 10)
+    fig.suptitle(title, fontsize=10)
     bottom = 0.0
     if check is not None:  # one line under the panels, coloured by what the check said
         colour = CHECK_COLOURS[verdicts.severity(check)]
@@ -287,7 +310,8 @@ def states_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = No
         fig.text(0.01, 0.1 / fig.get_figheight(), line, fontsize=6.5, color=colour,
                  ha="left", va="bottom")
         bottom = (0.2 + 0.13 * line.count("\n")) / fig.get_figheight()
-    fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0 - 0.3 / fig.get_figheight()))  # the title's room
+    room = 0.3 + 0.17 * title.count("\n")  # the title's lines (inches)
+    fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0 - room / fig.get_figheight()))
     return fig
 
 
@@ -306,7 +330,8 @@ def phase_figure(trace: dict, scenario: Scenario, path: Path) -> None:
     ax.set_ylabel("dφ/dt (deg/s)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(f"{scenario.name}: phase portrait, {kinds_title(scenario)}", fontsize=10)
+    ax.set_title(wrapped(f"{scenario.name}: phase portrait, {kinds_title(scenario)}",
+                         0.85 * fig.get_figwidth(), 10), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -405,7 +430,8 @@ def geometry_axes(trace: dict, scenario: Scenario, half_fov_deg: float | None = 
         ax.set_ylabel(f"{'xyz'[v]} (m)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
-        ax.set_title(f"{scenario.name}: {title}", fontsize=10)
+        ax.set_title(wrapped(f"{scenario.name}: {title}", 0.4 * fig.get_figwidth(), 10),
+                     fontsize=10)
     fig.colorbar(points, ax=list(axes), label="simulated time (s)")
     return fig
 

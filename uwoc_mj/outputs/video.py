@@ -102,6 +102,16 @@ _FOV_RING_RGBA = (0.45, 1.0, 0.6, 0.7)
 _FOV_RING_MAX_DEG = 80.0
 # --------------------------------------------------------------------------- frames
 
+def overlay_of(scenario) -> dict:
+    """What a scenario gives the text box and the ring (:class:`FrameRenderer`): the
+    receiver's half field of view and, on a chain whose gain is set, the transimpedance its
+    V_d is scaled to (``uwoc-mj run --video`` and ``Result.video`` alike)."""
+    from uwoc_mj.sim.hardware import build_link
+
+    return {"half_fov_deg": math.degrees(build_link(scenario).optics.half_fov_rad),
+            "v_d_reference_v_a": getattr(scenario.channel.model, "transimpedance_v_a", None)}
+
+
 class FrameRenderer:
     """Draws frames of one model from one camera, with the beam and the text box.
 
@@ -116,7 +126,8 @@ class FrameRenderer:
                  camera: str = "overview", width: int = 1280, height: int = 720,
                  shadows: bool = False, half_fov_deg: float | None = None,
                  first_qpos: np.ndarray | None = None,
-                 first_mocap_pos: np.ndarray | None = None) -> None:
+                 first_mocap_pos: np.ndarray | None = None,
+                 v_d_reference_v_a: float | None = None) -> None:
         """``first_qpos`` (and ``first_mocap_pos``): the first frame's state, when the caller
         knows it: the overview is framed on it here and the GL context made once, with the
         fog that framing needs (without it the overview is framed at the first frame, and a
@@ -126,6 +137,10 @@ class FrameRenderer:
         #: The receiver's half field of view (deg): drawn as a ring, and the text box's
         #: off-axis angle is red beyond it (None: neither).
         self.half_fov_deg = half_fov_deg
+        #: The transimpedance the trace's V_d is scaled to, on a chain whose gain is set
+        #: (the physical chain): the text box says so, as states.png's axis does (fresh17:
+        #: "V_d = 39.80 V" on a video of a +-10 V ADC). None: the paper's volts.
+        self.v_d_reference_v_a = v_d_reference_v_a
         self.camera_id = camera_id(model, camera)
         self.camera = camera
         self.width, self.height = _check_size(width, height)
@@ -350,7 +365,9 @@ class FrameRenderer:
         return [
             *lines,
             (f"phi = {phi_deg:+.2f} deg", white),
-            (f"V_d = {si_text(self.trace['v_d'][row], 'V')}", white),
+            (f"V_d = {si_text(self.trace['v_d'][row], 'V')}"
+             + ("" if self.v_d_reference_v_a is None else
+                f" at {self.v_d_reference_v_a:g} V/A"), white),
             (f"pointing loss {float(self.trace['pointing_loss_db'][row]):.1f} dB", white),
             *self._scan_lines(row), view, data, *self._uplink_lines(row),
         ]
@@ -632,7 +649,8 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
                  progress: Callable[[int, int], None] | None = None,
                  mocap_pos: np.ndarray | None = None, crf: int = DEFAULT_CRF,
                  spheres: list[tuple[np.ndarray, np.ndarray]] | None = None,
-                 half_fov_deg: float | None = None) -> dict:
+                 half_fov_deg: float | None = None,
+                 v_d_reference_v_a: float | None = None) -> dict:
     """Write an H.264 MP4 video of the states ``qpos`` (n, nq) at simulated ``times`` (n,), s.
 
     ``mocap_pos`` (n, nmocap, 3), if given, places the mocap bodies (obstacles); ``spheres``,
@@ -669,6 +687,7 @@ def render_video(model: mujoco.MjModel, times: np.ndarray, qpos: np.ndarray,
     # Checks camera, size and trace, and makes the GL context, before any file exists.
     renderer = FrameRenderer(model, trace, camera=camera, width=width, height=height,
                              shadows=shadows, half_fov_deg=half_fov_deg, first_qpos=qpos[0],
+                             v_d_reference_v_a=v_d_reference_v_a,
                              first_mocap_pos=None if mocap_pos is None else mocap_pos[0])
     writer = None
     done = False
