@@ -154,6 +154,11 @@ The rules behind the verdicts (each a module constant):
   output) exceeds :data:`MAX_VELOCITY_UNIT_RAD_S` or :data:`MAX_VELOCITY_UNIT_FRACTION` of the
   gimbal's rate limit: most likely the data sheet's rpm figure written as rad/s (0.229 for
   the XM430-W350's 0.229 rpm = 0.0240 rad/s), a unit coarser than the motions tracked.
+- A warning when waves (``transmitter.drift.kind = "waves"``) are higher than Miche's
+  breaking limit on the water's depth (:func:`_breaking_verdict`), and when a Lambertian
+  LED's half-power angle is under pi / 2 deg, likely radians (:func:`_half_angle_units_verdict`).
+- Obstacles judged on the channel's seven aperture rays when ``channel.aperture_radius_m``
+  > 0 (:func:`_later_blocked_verdict`): cut where all are blocked, a warning where some are.
 """
 
 from __future__ import annotations
