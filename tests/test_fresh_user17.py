@@ -13,7 +13,12 @@ test fails before its fix:
   word: the linear waves' orbital velocity (7.5 m/s at the surface) passed the phase speed
   (5.3 m/s) and the hull surfed a crest 100 m away in 20 s;
 - a long title (a scenario's name, an interrupted run's note) ran off both sides of
-  states.png and phase.png and over its neighbour on geometry.png.
+  states.png and phase.png and over its neighbour on geometry.png;
+- the video's V_d on the physical chain did not say its reference gain, and
+  ``Result.video`` drew no field-of-view ring;
+- an LED half-power angle in radians (0.52) ran unsaid;
+- an APD whose daylight alone saturates its amplifier crashed the check;
+- envelope.png's legend hid a corner point.
 """
 
 import itertools
@@ -194,3 +199,25 @@ def test_an_apd_whose_background_alone_saturates_is_checked_without_a_traceback(
     [line] = [x for x in lines if "the data receiver's amplifier saturates" in x]
     assert line.startswith("INFEASIBLE")
     assert line.endswith("(the background's DC alone reaches the swing)")
+
+
+def test_the_envelopes_legend_hides_no_point():
+    """fresh17's envelope of s02 (link.length_m 5-25 m x c 0.05-0.4 /m): the legend, inside
+    the plane's upper right, sat over the corner point (25 m, 0.40 /m)."""
+    from uwoc_mj.design.envelope import Axis, Envelope, envelope_figure
+
+    x, y = Axis("link.length_m", None, 5.0, 25.0), Axis("water.attenuation_per_m", None,
+                                                          0.05, 0.4)
+    rows = [{"link.length_m": a, "water.attenuation_per_m": b, "holds_lqr": a + 50 * b < 20,
+             "level": 0} for a in (5.0, 15.0, 25.0) for b in (0.05, 0.225, 0.4)]
+    env = Envelope(x, y, ["lqr"], rows, [], 9, 25, (5.0, 0.0875))
+    fig = envelope_figure(env, 0.95, "link_up_fraction")
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    legend = ax.get_legend().get_window_extent(fig.canvas.get_renderer())
+    points = ax.transData.transform([(r["link.length_m"], r["water.attenuation_per_m"])
+                                     for r in rows])
+    assert not [tuple(p) for p in points if legend.contains(*p)]
+    assert legend.y1 < ax.get_window_extent().y0  # under the plane, inside the figure
+    assert legend.y0 >= 0.0
+    plt.close(fig)

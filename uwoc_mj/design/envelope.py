@@ -302,6 +302,21 @@ def _write(out_dir: Path, env: Envelope, target: float, metric: str) -> None:
 
 
 def _plot(path: Path, env: Envelope, target: float, metric: str) -> None:
+    import matplotlib.pyplot as plt
+
+    fig = envelope_figure(env, target, metric)
+    partial = path.with_name(path.name + ".partial.png")
+    try:
+        fig.savefig(partial, dpi=100)
+        partial.replace(path)
+    finally:
+        plt.close(fig)
+        partial.unlink(missing_ok=True)
+
+
+def envelope_figure(env: Envelope, target: float, metric: str):
+    """envelope.png's figure: each controller's points (holds, fails) and the boundary's
+    brackets, the legend under the plane (inside it, it hid a corner's point: fresh17)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -325,14 +340,9 @@ def _plot(path: Path, env: Envelope, target: float, metric: str) -> None:
         ax.set_ylabel(yl)
         ax.set_title(f"{c}: {metric} >= {target:g} (mean over seeds)", fontsize=9)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3,
+                  frameon=False)
     fig.suptitle(f"envelope: {env.runs} runs (the grid it replaces: {env.grid_runs})",
                  fontsize=10)
     fig.tight_layout()
-    partial = path.with_name(path.name + ".partial.png")
-    try:
-        fig.savefig(partial, dpi=100)
-        partial.replace(path)
-    finally:
-        plt.close(fig)
-        partial.unlink(missing_ok=True)
+    return fig
