@@ -199,6 +199,7 @@ def test_an_apd_whose_background_alone_saturates_is_checked_without_a_traceback(
     [line] = [x for x in lines if "the data receiver's amplifier saturates" in x]
     assert line.startswith("INFEASIBLE")
     assert "(the background's DC alone reaches the swing: " in line  # and its volts (fresh18)
+    assert "it saturates with no signal at all" in line and "from 0 mW" not in line
 
 
 def test_the_envelopes_legend_hides_no_point():

@@ -1461,8 +1461,10 @@ def _data_rail_verdict(verdicts: list, ctx: _Link, m: Motion | None) -> None:
             + (" on its largest quadrant" if link.rail_share < 1.0 else "")
             + f", {current * load:.3g} V across "
             f"receiver.detector.load_ohm = {load:g} Ohm against its {swing:g} V output swing "
-            f"(receiver.detector.amplifier_swing_v; it saturates from {rail_w * 1e3:.3g} mW): "
-            "the data link is down (saturated) whatever its SNR")
+            f"(receiver.detector.amplifier_swing_v; "
+            + (f"it saturates from {rail_w * 1e3:.3g} mW): " if rail_w > 0.0 else
+               "it saturates with no signal at all): ")
+            + "the data link is down (saturated) whatever its SNR")
     key = _power_key(s.transmitter)[0]
     tx = s.transmitter
     now_w = tx.average_power_w if tx.average_power_w is not None else tx.optical_power_w
