@@ -40,7 +40,11 @@ against V; the noise enters by the delta method), so a deep fade is explained by
 wherever the grid puts the transmitter, and moves the belief little. Each node's likelihood
 also carries a floor, :data:`OUTLIER` (relative to a perfectly explained sample): a sample no
 pointing explains says nothing about pointing. A dark sample (below the in-view level, among
-lit ones) has likelihood P(A g < V + 2 sigma_n). A quadrant detector's normalised differences
+lit ones) has likelihood P(A g < V + 2 sigma_n); on a response with no edge within the scan
+stage's reach (a bare photodiode's cosine) it is kept until the next lit sample of its scan
+cycle and taken then, on the detector's direction it had (a whole dark cycle, which the
+supervisor coasts through, is a blockage or a loss: its darks are dropped,
+:meth:`BeliefTracker._defer_dark`). A quadrant detector's normalised differences
 add q = h(phi + psi) + N(0, :data:`QPD_VARIANCE` + sigma_n^2 / V^2 + (slope cell)^2 / 12)
 per axis.
 
@@ -676,6 +680,10 @@ class BeliefTracker(TrackerKind):
         # A lens or a quadrant detector never holds (the key's default, true, included): no
         # lock_state 5 to mark (sim/end.py).
         self.may_hold_still = self.may_hold_still and self.can_hold_still
+        #: Whether a dark sample waits for the next lit one of its scan cycle before the
+        #: grid takes it (:meth:`_defer_dark`): a response with no edge within the stage's
+        #: reach (a bare photodiode's cosine).
+        self.defers_darks = self.can_hold_still
         self._margin_window: list[float] | None = (
             [] if self.link_margin_db is not None and self.scan and not self.rides_edge
             else None)
@@ -756,6 +764,7 @@ class BeliefTracker(TrackerKind):
         # D_m's prior and the weight it still has in the running mean ((1 - alpha)^n after
         # n differences): level_variance takes the prior out.
         self._d1_prior, self._d1_prior_weight = self._d1, 1.0
+        self._forget_darks()
         self._dm = 2 * FADING_LAG * self._gain_walk + 2.0 * self.white
         self._residuals: list[float] = []
         # The last FADING_WINDOW squared differences over one turn, the same in order, and
@@ -1370,6 +1379,7 @@ class BeliefTracker(TrackerKind):
         self.P_L = START_GAIN_VARIANCE
         self._gain_unknown = False
         self._residuals = []
+        self._forget_darks()
         self._rest_periods, self.held_still = 0, False
         self.settling = 0
         self._forget_hold()
@@ -1397,8 +1407,11 @@ class BeliefTracker(TrackerKind):
         return self.x
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
-        """No usable sample: predict only."""
+        """No usable sample: predict only (the dark samples waiting for a lit one,
+        :meth:`_defer_dark`, are dropped: the supervisor coasts through a whole dark scan
+        cycle, a blockage or a loss, where they were not among lit ones)."""
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
+        self._forget_darks()
         self._advance(u_prev, g)
         if self.may_hold_still:
             self._travel(g)
@@ -1411,10 +1424,25 @@ class BeliefTracker(TrackerKind):
         return self.x
 
     def step(self, reading, u_prev) -> np.ndarray:
-        """Predict over the period that ended, then take this period's sample."""
+        """Predict over the period that ended, then take this period's sample (a dark one
+        on a response with no edge within the stage's reach kept until the next lit one,
+        :meth:`_defer_dark`)."""
+        waiting = self._darks
+        if waiting:  # the rate's shift of the grid over the period, for the darks kept
+            drift = self._dark_drift
+            for a in range(self.n_axes):
+                drift[a] += self.rates[a].omega
         self._advance(u_prev, reading.gimbal_rate_deg)
         if self.may_hold_still:
             self._travel(reading.gimbal_rate_deg)
+        lit = not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d)
+        if self.defers_darks and not self._gain_unknown and not lit and (
+                reading.dark or reading.v_d <= 0.0):
+            return self._defer_dark(reading)
+        if waiting and lit:
+            self._take_darks()
+        elif waiting:
+            self._forget_darks()
         # The level's surprise is the bearing's where the level is what the bearing is read
         # from; with a quadrant detector's differences it is not (its sum is flat), and the
         # predictive NIS of the sum alone, large while the gain is learnt, would widen the
@@ -1424,7 +1452,6 @@ class BeliefTracker(TrackerKind):
         # learning (_difference_nis), the differences being what the bearing is read from.
         level_only = self._qpd is None
         prior_mean, prior_var = self.mean, self.var
-        lit = not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d)
         # Held as a still gimbal (decided after the last period): a lit sample, taken on the
         # axis under a fading that swamps a turn, carries no bearing (_held_prior); a dark
         # one does (the transmitter may have left the view).
@@ -1461,6 +1488,64 @@ class BeliefTracker(TrackerKind):
         self._finish()
         self._hold_still()
         return self.x
+
+    def _forget_darks(self) -> None:
+        """No dark samples kept (:meth:`_defer_dark`)."""
+        self._darks: list = []
+        self._dark_drift = [0.0] * self.n_axes
+
+    def _defer_dark(self, reading) -> np.ndarray:
+        """A dark sample on a response with no edge within the stage's reach (a bare
+        photodiode's cosine), kept for the next lit sample: the period is predicted only,
+        as a coast, its sample's level, window and margin bookkeeping a dark sample's. A dark
+        sample says where the transmitter is not only among lit ones of its scan cycle
+        (the supervisor's rule: ``supervisor.py`` takes a dark sample while a cycle has
+        not passed since the last lit one, and coasts through a whole dark cycle, a
+        blockage or a loss, where the darkness is at every point of the circle and says
+        nothing of the bearing). Whether it was among lit ones is known only when the
+        next lit sample comes; taken at once, a blockage's run of darks carried the
+        posterior to the grid's tail beyond the field stop, sharp (its std the prior's
+        thin Gaussian tail there, not evidence) and confident, and the gimbal slewed off a
+        transmitter that a box had hidden for 1.5 s (docs/zoo.md, "A blockage is not a
+        bearing"). Kept: the detector's direction G + psi per axis and the grid's shift by
+        the rate since (:attr:`_dark_drift`), so that :meth:`_take_darks` takes it on the
+        grid as it is then, where the transmitter it saw has moved with the rate."""
+        self._darks.append(([self.G[a] + float(reading.psi_deg[a])
+                             for a in range(self.n_axes)], list(self._dark_drift), reading))
+        self._moments()
+        self._residuals = []
+        if self.may_hold_still:
+            self._take_level(None)
+        if self._margin_window is not None:
+            self._take_margin(reading, False)
+        self.nis = math.nan
+        self._finish()
+        self._hold_still()
+        return self.x
+
+    def _take_darks(self) -> None:
+        """The dark samples kept (:meth:`_defer_dark`), taken in their order before this
+        period's lit sample: each on the detector's direction it had, G_k + psi_k, moved by
+        the grid's shift with the rate since (a node's bearing now less that shift is the
+        bearing it stood for then), its surprise into the learnt process noise as a dark
+        sample's taken at once (the diffusion between them and now is taken before them:
+        the out-of-sequence sample's usual approximation)."""
+        darks, drift = self._darks, self._dark_drift
+        self._forget_darks()
+        level_only = self._qpd is None
+        n = self.n_axes
+        for direction, drift_k, reading in darks:
+            psi = tuple(direction[a] + (drift[a] - drift_k[a]) - self.G[a] for a in range(n))
+            reading = reading._replace(psi_deg=psi)
+            prior_mean, prior_var = self.mean, self.var
+            if self._native is not None:
+                _, nis = self._update_native(reading, False, level_only)
+            else:
+                nis = self._predictive_nis(reading) if level_only else None
+                self._update_numpy(reading, False)
+                for a, f in enumerate(self.rates):
+                    f.take_moments(prior_mean[a], prior_var[a], self.mean[a], self.var[a])
+            self._learn_process(self._nis if nis is None else nis)
 
     # ---- the gating -------------------------------------------------------------------
     def supports_move(self, u_deg, rate_now_deg) -> bool:
