@@ -2,10 +2,10 @@
 samples as carrying no bearing (``tracking/belief.py``'s ``BeliefTracker._blind``): the
 bearing's posterior is the motion model's prediction, bit for bit what a coast (predict only)
 gives, the rates and the learnt process noise untouched (the sample's surprise not computed),
-while the gain per node learns the level; a dark sample still moves the posterior, and off
-the hold a lit sample does. The rate filters are put to their prior (rate 0) when the hold is
-made. Both kernels (the compiled one and its numpy reference) alike, to
-test_belief_native.py's 1e-12."""
+while the gain per node learns the level; a dark sample still moves the posterior (at the
+next lit sample: ``BeliefTracker._defer_dark``), and off the hold a lit sample does. The rate
+filters are put to their prior (rate 0) when the hold is made. Both kernels (the compiled one
+and its numpy reference) alike, to test_belief_native.py's 1e-12."""
 
 import copy
 import math
@@ -69,10 +69,17 @@ def test_a_held_lit_sample_leaves_the_bearing_to_the_motion_models_prediction(ke
         assert _same(_state(t), _state(predicted))
         assert not np.array_equal(t.L, gain_before)  # the gain took the level
         assert math.isnan(t.nis)  # its surprise not computed: no process noise learnt
-    # A dark sample says the transmitter may have left: it moves the posterior.
+    # A dark sample says the transmitter may have left: it moves the posterior, at the next
+    # lit sample of its cycle (kept until then, the period a coast's:
+    # BeliefTracker._defer_dark), the lit one itself carrying no bearing.
     predicted = copy.deepcopy(t)
     predicted.coast([0.0, 0.0], still)
     t.step(Reading(v_d=0.0, psi_deg=still, dark=True), [0.0, 0.0])
+    assert _same(_state(t), _state(predicted)) and len(t._darks) == 1
+    lit = Reading(v_d=1.0, psi_deg=still, extra_variance=1e-6)
+    predicted.step(lit, [0.0, 0.0])
+    t.step(lit, [0.0, 0.0])
+    assert t.held_still and predicted.held_still and t._darks == []
     assert not _same(_state(t), _state(predicted))
 
 
