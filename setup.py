@@ -69,7 +69,7 @@ setup(
             libraries=LIBM,
         ),
         plain_c("uwoc_mj.tracking._belief", ["tracking/belief.c", "tracking/belief_module.c"],
-                ("tracking/belief.h",)),
+                ("py_math.h", "tracking/belief.h")),
         plain_c("uwoc_mj.tracking._kalman", ["tracking/kalman.c", "tracking/kalman_module.c",
                                                     "tracking/period.c"],
                 ("py_buffer.h", "py_math.h", "tracking/lock_states.h",

@@ -1,8 +1,9 @@
 """The belief tracker's per-period scalar state in its compiled module (``belief_module.c``:
 ``advance``, ``take_moments``, ``finish``, ``gate``, ``fading``, ``export``,
-``process_scale``, ``window``, ``posterior``) against the Python reference methods of ``belief.py``
-(``_advance``'s loop, ``RateFilter.take_moments``, ``_finish_python``, ``_gate_positions``,
-``_fading_python``, ``_export_python``, ``_scale_python``, ``_moments``) and ``light_evidence.py``
+``process_scale``, ``window``, ``posterior``, ``take_rate``) against the Python reference
+methods of ``belief.py`` (``_advance``'s loop, ``RateFilter.take_moments``,
+``_finish_python``, ``_gate_positions``, ``_fading_python``, ``_export_python``,
+``_scale_python``, ``_moments``, ``take_rate``'s loop) and ``light_evidence.py``
 (``LightEvidence(kernel="python")``): on random states, one axis and two, every number equal
 bit for bit (Python's float arithmetic, written out in C)."""
 
@@ -87,7 +88,7 @@ def _same(a, b) -> None:
 
 
 def test_the_kernel_has_the_scalar_functions():
-    assert len(belief_native.functions()) == 25  # moving_scores the last
+    assert len(belief_native.functions()) == 27  # take_rate the last
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])
@@ -304,3 +305,29 @@ def test_posterior_matches_the_moments(n_axes):
         got = posterior(out, t.centre, t._cell_var, pending)
         t._moments(out[1:5].tolist())
         _same(got, (t.mean, t.var))
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_take_rate_matches_the_python_loop(n_axes):
+    """BeliefTracker.take_rate compiled (a run's) against its Python loop (the numpy kernel's):
+    random filters and measured rates, stds from 0 (var_omega + r = 0 where var_omega is 0 too:
+    the filter left alone) to 10 deg a period, negative ones, numpy floats and ints, tuples
+    and lists; every filter's state equal bit for bit after each of 300 updates in a row."""
+    rng = np.random.default_rng(47 + n_axes)
+    t = _tracker(n_axes, rng)
+    ref = _python(t)
+    for trial in range(300):
+        if trial % 50 == 7:  # a filter with no variance left, measured exactly: s = 0
+            for x in (t, ref):
+                x.rates[0].var_omega = 0.0
+            std = [0.0] * n_axes
+        else:
+            std = (rng.choice([-1.0, 1.0], n_axes) * 10.0 ** rng.uniform(-6.0, 1.0, n_axes))
+            std = std.tolist() if trial % 3 else tuple(np.float64(v) for v in std)
+        rate = rng.normal(0.0, 0.3, n_axes).tolist()
+        if trial % 5 == 0:
+            rate = [int(round(v)) for v in rate]
+        t.take_rate(rate, std)
+        ref.take_rate(rate, std)
+        _same(_state(t), _state(ref))
+    assert t._native is not None and ref._native is None

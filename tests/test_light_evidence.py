@@ -114,6 +114,39 @@ def test_the_compiled_turn_sums_are_the_python_loops_bit_for_bit(n_axes):
         assert lights[0].fit() == lights[1].fit()
 
 
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_compiled_fit_is_the_python_fit_bit_for_bit(n_axes):
+    """The whole fit compiled (``turn_fit``, a run's: the sums and the arithmetic on them)
+    gives the Python reference's (h, s^2 N) exactly, or None where it does: random turns of
+    angles and levels over twelve decades, turns that do not determine h (every angle the
+    same, one axis still, the two axes along one line, a reach of 0), not yet whole, and a
+    turn of one sample (jj = 0)."""
+    rng = np.random.default_rng(29 + n_axes)
+    nones = 0
+    for trial in range(600):
+        turn = 1 if trial % 97 == 0 else TURN
+        lights = [LightEvidence(n_axes, turn, kernel=k) for k in ("c", "python")]
+        scale = 10.0 ** rng.uniform(-6.0, 6.0)
+        kind = trial % 6
+        for _ in range(turn if trial % 11 else turn - 1):
+            psi = rng.normal(0.0, scale, n_axes)
+            if kind == 1:  # every angle the same
+                psi = np.full(n_axes, 0.7 * scale)
+            elif kind == 2:  # the last axis still
+                psi[-1] = 0.0
+            elif kind == 3 and n_axes == 2:  # along one line
+                psi[1] = -2.0 * psi[0]
+            elif kind == 4 and trial % 4 == 0:  # no reach at all
+                psi[:] = 0.0
+            log_v = float(rng.normal(0.0, 10.0 ** rng.uniform(-3.0, 2.0)))
+            for light in lights:
+                light.sample(log_v, psi.tolist())
+        got, want = lights[0].fit(), lights[1].fit()
+        assert repr(got) == repr(want)
+        nones += want is None
+    assert 60 < nones < 400  # both answers met
+
+
 def test_an_unknown_kernel_is_refused():
     with pytest.raises(ValueError, match="kernel must be 'c' or 'python'"):
         LightEvidence(2, TURN, kernel="numpy")

@@ -24,7 +24,7 @@
 #include "belief.h"
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 15; }
+int uwoc_belief_layout(void) { return 16; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),

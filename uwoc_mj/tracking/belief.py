@@ -1582,7 +1582,11 @@ class BeliefTracker(TrackerKind):
         period, and its std: the supervisor's fitted sway, ``sway.py``): each rate filter's
         Kalman update of (b, omega) by a measurement of omega alone (H = (0, 1)), its b left
         to the grid (whose samples say where b is), omega's variance and its covariance with
-        b reduced as the update does."""
+        b reduced as the update does. Compiled (``belief_module.c``'s ``take_rate``: the same
+        operations in the same order, the same bits) with the kernel."""
+        if self._native is not None:
+            self._native[26](self.rates, rate_deg, std_deg)
+            return
         for a, f in enumerate(self.rates):
             r = float(std_deg[a]) ** 2
             s = f.var_omega + r

@@ -25,6 +25,7 @@
 #include <limits.h>
 #include <math.h>
 
+#include "../py_math.h"
 #include "belief.h"
 
 /* Each buffer holds at least `need` doubles. */
@@ -523,6 +524,82 @@ static PyObject* turn_sums(PyObject* self, PyObject* const* args, Py_ssize_t nar
   return result;
 }
 
+/* CPython's math.hypot (the module's init keeps it): turn_fit's least eigenvalue. */
+static PyObject* s_hypot;
+
+/* Python's float division by zero. */
+static PyObject* zero_division(void) {
+  PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+  return NULL;
+}
+
+/* Python's x ** 2 on a float into *out (CPython's pow, py_square): 1, else 0 with
+   OverflowError set where a finite x overflows, as float_pow raises it. */
+static int py_pow2(double x, double* out) {
+  *out = py_square(x);
+  if (isinf(*out) && isfinite(x)) {
+    PyErr_SetString(PyExc_OverflowError, "(34, 'Numerical result out of range')");
+    return 0;
+  }
+  return 1;
+}
+
+/* turn_fit(j, l, jj, p[, q]): LightEvidence.fit (light_evidence.py) in one call: None while
+   l holds fewer samples than j (not a whole turn) or jj <= 0; else belief.c's
+   uwoc_belief_turn_sums and the fit's arithmetic on them, Python's float operations in the
+   method's order (x ** 2 as CPython's pow, math.hypot as CPython's own): None where the scan
+   does not determine h, else (h, s^2 N), h a list of one float per axis. */
+static PyObject* turn_fit(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if ((nargs != 4 && nargs != 5) || !PyList_Check(args[0]) || !PyList_Check(args[1])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.turn_fit: (j, l, jj, p) or (j, l, jj, p, q)");
+    return NULL;
+  }
+  const Py_ssize_t n = PyList_GET_SIZE(args[0]);
+  double jj;
+  if (!arg_d(args, 2, &jj)) return NULL;
+  if (PyList_GET_SIZE(args[1]) < n || jj <= 0.0) Py_RETURN_NONE;
+  if (n < 1 || n > 4096) {
+    PyErr_SetString(PyExc_ValueError, "_belief.turn_fit: 1 to 4096 samples");
+    return NULL;
+  }
+  const int two = nargs == 5;
+  double buf[4 * n], out[12];
+  PyObject* lists[4] = {args[0], args[1], args[3], two ? args[4] : NULL};
+  for (int a = 0; a < 3 + two; a++)
+    if (!floats(lists[a], n, buf + a * n)) return NULL;
+  uwoc_belief_turn_sums((int)n, buf, buf + n, buf + 2 * n, two ? buf + 3 * n : NULL, out);
+  const double sp = out[0], sq = out[1], tp = out[2], tq = out[3], spp = out[4];
+  const double sqq = out[5], spq = out[6], spl = out[7], sql = out[8], sl = out[9];
+  const double tl = out[10], reach = out[11], nf = (double)n;
+  const double a11 = spp - sp * sp / nf - tp * tp / jj;
+  const double b1 = spl - sp * sl / nf - tp * tl / jj;
+  double h0, h1 = 0.0, spread;
+  if (!two) {
+    if (reach <= 0.0 || a11 <= 1e-12 * reach * reach) Py_RETURN_NONE;
+    if (a11 == 0.0) return zero_division();
+    h0 = b1 / a11 * reach;
+    spread = nf / a11 * reach * reach;
+  } else {
+    const double a22 = sqq - sq * sq / nf - tq * tq / jj;
+    const double a12 = spq - sp * sq / nf - tp * tq / jj;
+    const double det = a11 * a22 - a12 * a12;
+    double root, trace2;
+    if (!py_call_hypot(s_hypot, 0.5 * (a11 - a22), a12, &root)) return NULL;
+    const double least = 0.5 * (a11 + a22) - root;
+    if (reach <= 0.0) Py_RETURN_NONE;
+    if (!py_pow2(a11 + a22, &trace2)) return NULL;
+    if (det <= 1e-12 * trace2 || least <= 1e-12 * reach * reach) Py_RETURN_NONE;
+    if (det == 0.0 || least == 0.0) return zero_division();
+    const double b2 = sql - sq * sl / nf - tq * tl / jj;
+    h0 = (a22 * b1 - a12 * b2) / det * reach;
+    h1 = (a11 * b2 - a12 * b1) / det * reach;
+    spread = nf / least * reach * reach;
+  }
+  PyObject* h = two ? Py_BuildValue("[dd]", h0, h1) : Py_BuildValue("[d]", h0);
+  if (h == NULL) return NULL;
+  return Py_BuildValue("Nd", h, spread);
+}
+
 /* The per-period scalar state of belief.py's tracker (its rate filters, the lists of its
    moments, the zoom check and the confidence), written with Python's own arithmetic: the
    same operations in the same order as belief.py's reference methods (RateFilter.predict
@@ -653,6 +730,33 @@ static PyObject* take_moments(PyObject* self, PyObject* const* args, Py_ssize_t 
     }
     if (!set_d(f, s_cov, c * sqrt(floor30(var_plus) / floor30(a)))) return NULL;
     if (!set_d(f, s_b, b_plus) || !set_d(f, s_var_b, var_plus)) return NULL;
+  }
+  Py_RETURN_NONE;
+}
+
+/* take_rate(rates, rate_deg, std_deg): BeliefTracker.take_rate, each filter in rates (a
+   list) updated by its axis's measured rate and std, Python's float operations in the
+   method's order (std ** 2 as CPython's pow; a filter whose var_omega + r is not above 0
+   left as it is). */
+static PyObject* take_rate(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3 || !PyList_Check(args[0])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.take_rate: (rates, rate_deg, std_deg)");
+    return NULL;
+  }
+  PyObject* rates = args[0];
+  for (Py_ssize_t a = 0; a < PyList_GET_SIZE(rates); a++) {
+    PyObject* f = PyList_GET_ITEM(rates, a);
+    double std, rate, var_omega, omega, cov;
+    if (!item_d(args[2], a, &std) || !get_d(f, s_var_omega, &var_omega)) return NULL;
+    double r;
+    if (!py_pow2(std, &r)) return NULL;
+    const double s = var_omega + r;
+    if (!(s > 0.0)) continue;
+    if (!item_d(args[1], a, &rate) || !get_d(f, s_omega, &omega)) return NULL;
+    if (!set_d(f, s_omega, omega + var_omega / s * (rate - omega))) return NULL;
+    if (!get_d(f, s_cov, &cov) || !get_d(f, s_var_omega, &var_omega)) return NULL;
+    if (!set_d(f, s_cov, cov * r / s) || !set_d(f, s_var_omega, var_omega * r / s))
+      return NULL;
   }
   Py_RETURN_NONE;
 }
@@ -1174,6 +1278,10 @@ static PyMethodDef methods[] = {
    "What the controllers read, as a list (belief.py: _export)."},
   {"process_scale", (PyCFunction)(void (*)(void))process_scale, METH_FASTCALL,
    "The learnt process noise's scale and level (belief.py: _learn_process)."},
+  {"turn_fit", (PyCFunction)(void (*)(void))turn_fit, METH_FASTCALL,
+   "The light evidence's fit of the last turn (light_evidence.py: LightEvidence.fit)."},
+  {"take_rate", (PyCFunction)(void (*)(void))take_rate, METH_FASTCALL,
+   "The rate filters' update by a measured rate (belief.py: BeliefTracker.take_rate)."},
   {"window", (PyCFunction)(void (*)(void))window, METH_FASTCALL,
    "The light evidence's lists of the last turn (light_evidence.py: sample)."},
   {"posterior", (PyCFunction)(void (*)(void))posterior, METH_FASTCALL,
@@ -1195,7 +1303,8 @@ PyMODINIT_FUNC PyInit__belief(void) {
   s_cov = PyUnicode_InternFromString("cov");
   s_var_omega = PyUnicode_InternFromString("var_omega");
   s_q_omega = PyUnicode_InternFromString("q_omega");
-  if (!s_b || !s_omega || !s_var_b || !s_cov || !s_var_omega || !s_q_omega) {
+  s_hypot = py_math_hypot();
+  if (!s_b || !s_omega || !s_var_b || !s_cov || !s_var_omega || !s_q_omega || !s_hypot) {
     Py_DECREF(m);
     return NULL;
   }

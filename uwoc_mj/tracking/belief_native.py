@@ -37,8 +37,10 @@ MODULE = "uwoc_mj.tracking._belief"
 #: ``exp_replica`` (a build from before is reported stale, with the rebuild, not met with an
 #: AttributeError in the first call of either), 14 since ``moving_scores`` (the moving
 #: first-light fit's grid, ``supervisor._moving_scores``), 15 since the update's out holds 9
-#: entries (the prior's sums of w e and w e^2, read by no one, no longer made).
-LAYOUT = 15
+#: entries (the prior's sums of w e and w e^2, read by no one, no longer made), 16 since
+#: ``turn_fit`` and ``take_rate`` (the light evidence's fit and the rate filters' update by
+#: the sway's rate, in one call each).
+LAYOUT = 16
 #: What the compiled arithmetic is called where a kernel is chosen (``kernel`` of the belief
 #: tracker and of the light evidence; the Kalman filters' kernel is called the same).
 COMPILED = "c"
@@ -68,7 +70,7 @@ def functions():
     """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel,
     view_cosines, ndtr, ndtri, advance, take_moments, finish, gate, fading, export,
     process_scale, window, posterior, diffuse, widen_table, resample, table_interp,
-    view_table, moving_scores): the
+    view_table, moving_scores, turn_fit, take_rate): the
     module's functions (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("update", "moments", "qpd_terms", "in_view", "turn_sums",
@@ -77,4 +79,4 @@ def functions():
                                 "fading", "export", "process_scale", "window",
                                 "posterior", "diffuse", "widen_table",
                                 "resample", "table_interp", "view_table",
-                                "moving_scores"))
+                                "moving_scores", "turn_fit", "take_rate"))

@@ -33,9 +33,10 @@ against light the receiver measured. What it does not: a move the view needs is 
 on the posterior's word where the samples say nothing, and a move towards the light may
 overshoot it. Numbers in, numbers out: degrees, control periods, log V.
 
-The turn's sums are taken by the belief tracker's compiled arithmetic (``belief.c``'s
-``uwoc_belief_turn_sums``, on the lists as kept here) with ``kernel="c"``, in Python with
-``kernel="python"``: the same sums in the same order, the same bits
+The turn's sums and the fit on them are taken by the belief tracker's compiled arithmetic
+(``belief.c``'s ``uwoc_belief_turn_sums``, on the lists as kept here, and
+``belief_module.c``'s ``turn_fit``) with ``kernel="c"``, in Python with
+``kernel="python"``: the same operations in the same order, the same bits
 (tests/test_light_evidence.py).
 """
 
@@ -64,6 +65,7 @@ class LightEvidence:
         functions = belief_native.functions() if kernel == COMPILED else None
         self._native = functions[4] if functions else None
         self._window = functions[17] if functions else None
+        self._fit = functions[25] if functions else None
         self.clear()
         self._j = [k - 0.5 * (self.turn - 1) for k in range(self.turn)]  # j - mean j
         self._jj = sum(v * v for v in self._j)
@@ -141,7 +143,11 @@ class LightEvidence:
         out) and the bound's factor (module docstring); None before a whole turn, or where
         the scan does not determine h. By Frisch-Waugh: the scan angles less their mean and
         trend, X, give h = (X^T X)^-1 X^T l, and P P^T = (X^T X)^-1, so s^2 is one over
-        the least eigenvalue of X^T X. None too for a turn of one sample."""
+        the least eigenvalue of X^T X. None too for a turn of one sample. Compiled (the
+        sums and the arithmetic below in one call, ``belief_module.c``'s ``turn_fit``: the
+        same operations in the same order, the same bits) with ``kernel="c"``."""
+        if self._fit is not None:
+            return self._fit(self._j, self._logs, self._jj, *self._psi)
         n = self.turn
         # A turn of one sample has no trend to take out (jj = 0) and no gradient to show: a
         # tracker whose kind leaves ``first_light_periods`` at 1 (a user's kind that scans).
