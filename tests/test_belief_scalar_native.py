@@ -1,9 +1,10 @@
 """The belief tracker's per-period scalar state in its compiled module (``belief_module.c``:
 ``advance``, ``take_moments``, ``finish``, ``gate``, ``fading``, ``export``,
-``process_scale``, ``window``, ``posterior``, ``take_rate``) against the Python reference
-methods of ``belief.py`` (``_advance``'s loop, ``RateFilter.take_moments``,
+``process_scale``, ``window``, ``posterior``, ``take_rate``, ``coasted``) against the Python
+reference methods of ``belief.py`` (``_advance``'s loop, ``RateFilter.take_moments``,
 ``_finish_python``, ``_gate_positions``, ``_fading_python``, ``_export_python``,
-``_scale_python``, ``_moments``, ``take_rate``'s loop) and ``light_evidence.py``
+``_scale_python``, ``_moments``, ``take_rate``'s loop, ``coasted_bearing``) and
+``light_evidence.py``
 (``LightEvidence(kernel="python")``): on random states, one axis and two, every number equal
 bit for bit (Python's float arithmetic, written out in C)."""
 
@@ -88,7 +89,7 @@ def _same(a, b) -> None:
 
 
 def test_the_kernel_has_the_scalar_functions():
-    assert len(belief_native.functions()) == 27  # take_rate the last
+    assert len(belief_native.functions()) == 31  # evidence the last
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])
@@ -331,3 +332,18 @@ def test_take_rate_matches_the_python_loop(n_axes):
         ref.take_rate(rate, std)
         _same(_state(t), _state(ref))
     assert t._native is not None and ref._native is None
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_coasted_bearing_matches_the_python_floats(n_axes):
+    """coasted_bearing compiled against its Python floats: random moments and filters, a
+    var_omega of 0, -0.0, negative (its std 0) and nan (the moments are lists of floats, as
+    the compiled update writes them)."""
+    rng = np.random.default_rng(53 + n_axes)
+    for trial in range(200):
+        t = _tracker(n_axes, rng)
+        odd = [0.0, -0.0, -1e-3, math.nan, float(rng.uniform(0.0, 1.0))][trial % 5]
+        t.rates[-1].var_omega = odd
+        ref = _python(t)
+        _same(t.coasted_bearing(), ref.coasted_bearing())
+        assert all(type(v) is float for part in t.coasted_bearing() for v in part)

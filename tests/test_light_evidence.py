@@ -147,6 +147,44 @@ def test_the_compiled_fit_is_the_python_fit_bit_for_bit(n_axes):
     assert 60 < nones < 400  # both answers met
 
 
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_compiled_evidence_is_the_python_evidence(n_axes):
+    """evidence_of compiled (``belief_module.c``'s ``evidence``, a run's) against the Python
+    method: random fits and steps (lists, tuples, numpy floats; zero, tiny and across the
+    gradient), noises below, at (the bound exactly) and above |h|^2, returned as float, int
+    or numpy float; the same answer, and the noise asked once with the turn each time."""
+    rng = np.random.default_rng(37 + n_axes)
+    lights = [LightEvidence(n_axes, TURN, kernel=k) for k in ("c", "python")]
+    answers = set()
+    for trial in range(2000):
+        h = rng.normal(0.0, 10.0 ** rng.uniform(-4.0, 1.0), n_axes).tolist()
+        spread = float(rng.uniform(0.5, 6.0))
+        length2 = sum(x * x for x in h) if n_axes == 2 else h[0] * h[0]
+        level = [0.5 * length2 / (0.5 * spread), 0.0, 1e3, float(rng.uniform(0.0, 2.0))
+                 * length2 / spread][trial % 4]
+        kind = trial % 3
+        step = rng.normal(0.0, 10.0 ** rng.uniform(-12.0, 1.0), n_axes)
+        if trial % 7 == 0:
+            step = np.zeros(n_axes)
+        if trial % 11 == 0 and n_axes == 2:
+            step = np.array([-h[1], h[0]])  # across the gradient
+        step = [step.tolist(), tuple(step.tolist()), list(step)][trial % 3]
+        said = []
+        returned = [level, np.float64(level), int(level)][kind]
+        for light in lights:
+            asked = []
+
+            def noise(turn, asked=asked, value=returned):
+                asked.append(turn)
+                return value
+
+            said.append(light.evidence_of((h, spread), step, noise))
+            assert asked == [TURN]
+        assert said[0] == said[1] and type(said[0]) is int
+        answers.add(said[0])
+    assert answers == {-1, 0, 1}
+
+
 def test_an_unknown_kernel_is_refused():
     with pytest.raises(ValueError, match="kernel must be 'c' or 'python'"):
         LightEvidence(2, TURN, kernel="numpy")

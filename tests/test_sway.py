@@ -247,6 +247,56 @@ def test_the_grids_tables_give_the_computed_fits_bits(monkeypatch, gapped):
         assert sway.fit_sway(ks, bearings) == one == two
 
 
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_compiled_gathers_and_sums_are_numpys_bit_for_bit(monkeypatch, n_axes):
+    """A gapped history's tabled fit compiled (``belief_module.c``'s ``row_sums`` and
+    ``gather_columns``, a run's) against numpy's (``kernel="numpy"``, the reference): the
+    coarse grid's sums down the gathered rows and its cos and sin rows, the refined grid's
+    gathered columns, the coarse grid's coefficients and squares from them (OpenBLAS's
+    products of the cos and sin rows, laid out with another row stride) and every fit, equal
+    bit for bit on 80 random gapped histories (10 to 600 bearings)."""
+    monkeypatch.setattr(sway, "_FINE", {})
+    gather, row_sums = sway._native_functions()
+    rng = np.random.default_rng(31 + n_axes)
+    for ks, bearings in _random_fits(rng, 80, gapped=True):
+        b = np.asarray(bearings)[:, :1] if n_axes == 1 else np.asarray(bearings)
+        if b.shape[1] != n_axes:
+            b = np.column_stack([b[:, 0], rng.normal(0.0, 1.0, len(b))])
+        k_rel = np.asarray(ks) - ks[0]
+        whole = k_rel.astype(np.intp)
+        b_rel = b - b.mean(axis=0)
+        coarse, table, _ = sway._coarse_table(sway.SWAY_MIN_PERIODS, sway.SWAY_MAX_PERIODS)
+        t = len(coarse)
+        columns = table[whole]
+        sums, heads = np.empty(5 * t), np.empty((len(whole), 2 * t))
+        row_sums(table, 5 * t, whole, sums, 2 * t, heads)
+        assert sums.tobytes() == columns.sum(axis=0).tobytes()
+        assert heads.tobytes() == columns[:, : 2 * t].tobytes()
+        compiled = sway._solve(k_rel, b_rel, coarse,
+                               summed=(sums.reshape(5, t), heads[:, :t].T, heads[:, t:].T))
+        reference = sway._solve(k_rel, b_rel, coarse, columns=columns)
+        for got, want in zip(compiled, reference, strict=True):
+            assert got.tobytes() == want.tobytes()
+        best = int(np.argmin(reference[1]))
+        _, fine_table = sway._fine_table(sway.SWAY_MIN_PERIODS, sway.SWAY_MAX_PERIODS, best,
+                                         whole)
+        gathered = np.empty((len(fine_table), len(whole)))
+        gather(fine_table, len(fine_table), whole, gathered)
+        assert gathered.tobytes() == fine_table.take(whole, axis=1).tobytes()
+        assert sway.fit_sway(ks, b.tolist()) == sway.fit_sway(ks, b.tolist(), kernel="numpy")
+
+
+def test_the_compiled_gathers_refuse_an_index_outside_the_table_and_kernels_are_named():
+    gather, row_sums = sway._native_functions()
+    table = np.zeros((3, 4))
+    with pytest.raises(ValueError, match="outside the table"):
+        gather(table, 3, np.array([0, 4], dtype=np.intp), np.empty((3, 2)))
+    with pytest.raises(ValueError, match="outside the table"):
+        row_sums(table, 4, np.array([3], dtype=np.intp), np.empty(4), 2, np.empty((1, 2)))
+    with pytest.raises(ValueError, match="kernel must be 'c' or 'numpy'"):
+        sway.fit_sway([0.0, 1.0, 2.0, 3.0], [[0.0]] * 4, kernel="python")
+
+
 def _reference_history_fit(rows, radius_deg):
     """:meth:`SwayHistory.fit` on (k, bearing) rows as it was written on lists (before its
     arrays, 25 Dec): every gap tested in Python."""

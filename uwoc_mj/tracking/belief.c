@@ -20,6 +20,7 @@
 */
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
 
 #include "belief.h"
 
@@ -1641,4 +1642,69 @@ void uwoc_belief_moving_scores(int n_axes, int j_count, int r0, int r1, int n,
     run(stride1, j_count, sq1, stride1, sq0 + ip, stride0, v, w, wv, &t,
         qt0 != NULL ? qt0[ip] : 0.0, qt1, gbuf, x1_out + ip * stride1,
         score_out + ip * stride1);
+}
+
+/*
+  The sway fit's tables (sway.py's _solve, tabled): the columns index[0..n) of a row-major
+  table of `rows` rows of `width` into out (rows x n, row-major): ndarray.take(index,
+  axis=1)'s copy, the same numbers where they are laid out.
+*/
+void uwoc_belief_gather_columns(long rows, long width, const double* table, long n,
+                                const int64_t* index, double* out) {
+  for (long r = 0; r < rows; r++) {
+    const double* row = table + r * width;
+    double* to = out + r * n;
+    for (long i = 0; i < n; i++) to[i] = row[index[i]];
+  }
+}
+
+/* Two doubles a lane pair (GCC's and Clang's vector extension: SSE2 on x86-64, scalar code
+   elsewhere): each lane's addition the same IEEE addition as a double's. Other compilers
+   take the columns one at a time. */
+#if defined(__GNUC__)
+typedef double uwoc_pair __attribute__((vector_size(16)));
+
+static uwoc_pair pair_at(const double* x) {
+  uwoc_pair v;
+  memcpy(&v, x, sizeof(v));
+  return v;
+}
+#endif
+
+/*
+  The sums down the rows index[0..n) (n >= 1) of a row-major table of `cols` columns, each
+  column's added row after row from the first (numpy's sum over axis 0 of table[index]: the
+  first row, then each next added), into sums (cols); and the first `head` columns of each of
+  those rows into heads (n x head, row-major), the part of table[index] the fit multiplies.
+  Eight columns at a time kept in registers down the rows (each column's additions in the
+  same order: the same bits as one column at a time).
+*/
+void uwoc_belief_row_sums(long cols, const double* table, long n, const int64_t* index,
+                          double* sums, long head, double* heads) {
+  long c = 0;
+#if defined(__GNUC__)
+  for (; c + 8 <= cols; c += 8) {
+    const double* first = table + index[0] * cols + c;
+    uwoc_pair a0 = pair_at(first), a1 = pair_at(first + 2), a2 = pair_at(first + 4),
+              a3 = pair_at(first + 6);
+    for (long i = 1; i < n; i++) {
+      const double* row = table + index[i] * cols + c;
+      a0 += pair_at(row);
+      a1 += pair_at(row + 2);
+      a2 += pair_at(row + 4);
+      a3 += pair_at(row + 6);
+    }
+    memcpy(sums + c, &a0, sizeof(a0));
+    memcpy(sums + c + 2, &a1, sizeof(a1));
+    memcpy(sums + c + 4, &a2, sizeof(a2));
+    memcpy(sums + c + 6, &a3, sizeof(a3));
+  }
+#endif
+  for (; c < cols; c++) {
+    double total = table[index[0] * cols + c];
+    for (long i = 1; i < n; i++) total += table[index[i] * cols + c];
+    sums[c] = total;
+  }
+  for (long i = 0; i < n; i++)
+    memcpy(heads + i * head, table + index[i] * cols, (size_t)head * sizeof(double));
 }

@@ -6,6 +6,8 @@
 #ifndef UWOC_BELIEF_H
 #define UWOC_BELIEF_H
 
+#include <stdint.h>
+
 void uwoc_belief_update(int n_axes, int n, const double* log_table, long table_n,
                         double per_theta, double base0, double base1, const double* hu0,
                         const double* hu1, const double* w, double* l, double* post,
@@ -52,5 +54,11 @@ void uwoc_belief_moving_scores(int n_axes, int j_count, int r0, int r1, int n,
                                const double* qt0, const double* qt1, double* gbuf,
                                double* slopes, double* x1_out, double* score_out);
 int uwoc_belief_layout(void);
+
+/* The sway fit's gathers and sums (belief.c). */
+void uwoc_belief_gather_columns(long rows, long width, const double* table, long n,
+                                const int64_t* index, double* out);
+void uwoc_belief_row_sums(long cols, const double* table, long n, const int64_t* index,
+                          double* sums, long head, double* heads);
 
 #endif

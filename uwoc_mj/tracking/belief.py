@@ -1600,7 +1600,10 @@ class BeliefTracker(TrackerKind):
         from the gimbal's axis (deg, b - G: the turn that points at it), the rate filters'
         bearing rate and its std (deg a period): a search after a loss of a moving
         transmitter starts there (``supervisor.py``). Asked at every lit period: written out
-        per axis (no comprehension's frame), the same floats."""
+        per axis (no comprehension's frame), the same floats; compiled with the kernel
+        (``belief_module.c``'s ``coasted``, the same operations)."""
+        if self._native is not None:
+            return self._native[29](self.mean, self.G, self.rates)
         mean, g, rates = self.mean, self.G, self.rates
         if self.n_axes == 1:
             f = rates[0]

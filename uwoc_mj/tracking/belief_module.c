@@ -24,6 +24,7 @@
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
+#include <string.h>
 
 #include "../py_math.h"
 #include "belief.h"
@@ -358,6 +359,75 @@ static PyObject* table_interp(PyObject* self, PyObject* args) {
   }
   uwoc_belief_table_interp((long)n_x, v[0].buf, (long)n, v[1].buf, v[2].buf, right, v[3].buf);
   release(v, 4);
+  Py_RETURN_NONE;
+}
+
+/* The int64 buffer v as n indices each in [0, bound): 1, else 0 with ValueError set. */
+static int indices(const Py_buffer* v, Py_ssize_t* n, long bound) {
+  *n = v->len / (Py_ssize_t)sizeof(int64_t);
+  if (*n < 1 || v->len != *n * (Py_ssize_t)sizeof(int64_t)) {
+    PyErr_SetString(PyExc_ValueError, "_belief: one or more int64 indices expected");
+    return 0;
+  }
+  const int64_t* index = v->buf;
+  for (Py_ssize_t i = 0; i < *n; i++) {
+    if (index[i] < 0 || index[i] >= bound) {
+      PyErr_SetString(PyExc_ValueError, "_belief: an index outside the table");
+      return 0;
+    }
+  }
+  return 1;
+}
+
+/* gather_columns(table, rows, index, out): belief.c's uwoc_belief_gather_columns, the
+   table's width from its buffer (rows x width doubles), index int64 (n), out rows x n. */
+static PyObject* gather_columns(PyObject* self, PyObject* args) {
+  Py_buffer v[3];
+  long rows;
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*ly*w*", &v[0], &rows, &v[1], &v[2])) {
+    release(v, 3);
+    return NULL;
+  }
+  const Py_ssize_t total = v[0].len / (Py_ssize_t)sizeof(double);
+  Py_ssize_t n = 0;
+  if (rows < 1 || total % rows != 0) {
+    PyErr_SetString(PyExc_ValueError, "_belief.gather_columns: a table of whole rows");
+  } else if (indices(&v[1], &n, (long)(total / rows))) {
+    Py_buffer outs[1] = {v[2]};
+    const Py_ssize_t need[1] = {rows * n};
+    if (check(outs, need, 1))
+      uwoc_belief_gather_columns(rows, (long)(total / rows), v[0].buf, (long)n, v[1].buf,
+                                 v[2].buf);
+  }
+  release(v, 3);
+  if (PyErr_Occurred()) return NULL;
+  Py_RETURN_NONE;
+}
+
+/* row_sums(table, cols, index, sums, head, heads): belief.c's uwoc_belief_row_sums, the
+   table's rows from its buffer (rows x cols doubles), index int64 (n), sums cols, heads
+   n x head (head <= cols). */
+static PyObject* row_sums(PyObject* self, PyObject* args) {
+  Py_buffer v[4];
+  long cols, head;
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*ly*w*lw*", &v[0], &cols, &v[1], &v[2], &head, &v[3])) {
+    release(v, 4);
+    return NULL;
+  }
+  const Py_ssize_t total = v[0].len / (Py_ssize_t)sizeof(double);
+  Py_ssize_t n = 0;
+  if (cols < 1 || total % cols != 0 || head < 0 || head > cols) {
+    PyErr_SetString(PyExc_ValueError, "_belief.row_sums: a table of whole rows, head <= cols");
+  } else if (indices(&v[1], &n, (long)(total / cols))) {
+    Py_buffer outs[2] = {v[2], v[3]};
+    const Py_ssize_t need[2] = {cols, n * head};
+    if (check(outs, need, 2))
+      uwoc_belief_row_sums(cols, v[0].buf, (long)n, v[1].buf, v[2].buf, head, v[3].buf);
+  }
+  release(v, 4);
+  if (PyErr_Occurred()) return NULL;
   Py_RETURN_NONE;
 }
 
@@ -759,6 +829,81 @@ static PyObject* take_rate(PyObject* self, PyObject* const* args, Py_ssize_t nar
       return NULL;
   }
   Py_RETURN_NONE;
+}
+
+/* coasted(mean, g, rates): BeliefTracker.coasted_bearing, per axis (rates' length) the
+   mean's offset mean[a] - g[a], the filter's omega and sqrt(max(var_omega, 0.0)) (Python's
+   max: var_omega unless 0.0 compares greater), three lists. */
+static PyObject* coasted(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3 || !PyList_Check(args[2])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.coasted: (mean, g, rates)");
+    return NULL;
+  }
+  PyObject* rates = args[2];
+  const Py_ssize_t n = PyList_GET_SIZE(rates);
+  PyObject* lists[3] = {PyList_New(n), PyList_New(n), PyList_New(n)};
+  if (lists[0] == NULL || lists[1] == NULL || lists[2] == NULL) goto fail;
+  for (Py_ssize_t a = 0; a < n; a++) {
+    PyObject* f = PyList_GET_ITEM(rates, a);
+    double mean, g, omega, var_omega;
+    if (!item_d(args[0], a, &mean) || !item_d(args[1], a, &g) || !get_d(f, s_omega, &omega)
+        || !get_d(f, s_var_omega, &var_omega))
+      goto fail;
+    const double values[3] = {mean - g, omega, sqrt(py_max(var_omega, 0.0))};
+    for (int k = 0; k < 3; k++) {
+      PyObject* v = PyFloat_FromDouble(values[k]);
+      if (v == NULL) goto fail;
+      PyList_SET_ITEM(lists[k], a, v);
+    }
+  }
+  return Py_BuildValue("NNN", lists[0], lists[1], lists[2]);
+fail:
+  for (int k = 0; k < 3; k++) Py_XDECREF(lists[k]);
+  return NULL;
+}
+
+/* evidence(h, spread, step, noise, turn): LightEvidence.evidence_of on a turn's fit (h, a
+   list of one float per axis, and spread): 0 where |h|^2 <= 0.5 spread float(noise(turn))
+   (noise a Python callable, asked as the method asks it), else 1 where h . step exceeds
+   1e-9 sqrt(|h|^2 sum(x ** 2 for x in step)), else -1; Python's float operations in the
+   method's order (sum() from 0, x ** 2 as CPython's pow). */
+static PyObject* evidence(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 5 || !PyList_Check(args[0])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.evidence: (h, spread, step, noise, turn)");
+    return NULL;
+  }
+  const Py_ssize_t n_axes = PyList_GET_SIZE(args[0]);
+  if (n_axes != 1 && n_axes != 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.evidence: h of one or two axes");
+    return NULL;
+  }
+  double h0, h1 = 0.0, spread;
+  if (!item_d(args[0], 0, &h0) || (n_axes == 2 && !item_d(args[0], 1, &h1))
+      || !arg_d(args, 1, &spread))
+    return NULL;
+  const double length2 = n_axes == 1 ? h0 * h0 : h0 * h0 + h1 * h1;
+  PyObject* asked = PyObject_CallOneArg(args[3], args[4]);
+  if (asked == NULL) return NULL;
+  const double noise = PyFloat_AsDouble(asked);
+  Py_DECREF(asked);
+  if (noise == -1.0 && PyErr_Occurred()) return NULL;
+  if (length2 <= 0.5 * spread * noise) return PyLong_FromLong(0);
+  const Py_ssize_t n = PySequence_Size(args[2]);
+  if (n < 0) return NULL;
+  if (n < n_axes) {
+    PyErr_SetString(PyExc_IndexError, "list index out of range");
+    return NULL;
+  }
+  double along = 0.0, squares = 0.0;
+  for (Py_ssize_t k = 0; k < n; k++) {
+    double x, x2;
+    if (!item_d(args[2], k, &x) || !py_pow2(x, &x2)) return NULL;
+    squares = k == 0 ? 0.0 + x2 : squares + x2;
+    if (k == 0) along = h0 * x;
+    if (k == 1 && n_axes == 2) along = along + h1 * x;
+  }
+  const double scale = sqrt(length2 * squares);
+  return PyLong_FromLong(along > 1e-9 * scale ? 1 : -1);
 }
 
 /* finish(constants, q, half_span, mean, var, centre, amplitude): BeliefTracker._finish's
@@ -1278,6 +1423,15 @@ static PyMethodDef methods[] = {
    "What the controllers read, as a list (belief.py: _export)."},
   {"process_scale", (PyCFunction)(void (*)(void))process_scale, METH_FASTCALL,
    "The learnt process noise's scale and level (belief.py: _learn_process)."},
+  {"gather_columns", gather_columns, METH_VARARGS,
+   "Columns of a table gathered (belief.c: uwoc_belief_gather_columns; sway.py)."},
+  {"row_sums", row_sums, METH_VARARGS,
+   "Rows of a table summed and their heads gathered (belief.c: uwoc_belief_row_sums; "
+   "sway.py)."},
+  {"coasted", (PyCFunction)(void (*)(void))coasted, METH_FASTCALL,
+   "Where the coasted posterior puts the transmitter (belief.py: coasted_bearing)."},
+  {"evidence", (PyCFunction)(void (*)(void))evidence, METH_FASTCALL,
+   "What a turn's fit says of a step (light_evidence.py: LightEvidence.evidence_of)."},
   {"turn_fit", (PyCFunction)(void (*)(void))turn_fit, METH_FASTCALL,
    "The light evidence's fit of the last turn (light_evidence.py: LightEvidence.fit)."},
   {"take_rate", (PyCFunction)(void (*)(void))take_rate, METH_FASTCALL,

@@ -39,7 +39,8 @@ MODULE = "uwoc_mj.tracking._belief"
 #: first-light fit's grid, ``supervisor._moving_scores``), 15 since the update's out holds 9
 #: entries (the prior's sums of w e and w e^2, read by no one, no longer made), 16 since
 #: ``turn_fit`` and ``take_rate`` (the light evidence's fit and the rate filters' update by
-#: the sway's rate, in one call each).
+#: the sway's rate, in one call each), the sway fit's ``gather_columns`` and ``row_sums`` and
+#: ``coasted`` (``coasted_bearing``) and ``evidence`` (the light evidence's ``evidence_of``).
 LAYOUT = 16
 #: What the compiled arithmetic is called where a kernel is chosen (``kernel`` of the belief
 #: tracker and of the light evidence; the Kalman filters' kernel is called the same).
@@ -70,7 +71,8 @@ def functions():
     """(update, moments, qpd_terms, in_view, turn_sums, interpolation, kernel,
     view_cosines, ndtr, ndtri, advance, take_moments, finish, gate, fading, export,
     process_scale, window, posterior, diffuse, widen_table, resample, table_interp,
-    view_table, moving_scores, turn_fit, take_rate): the
+    view_table, moving_scores, turn_fit, take_rate, gather_columns, row_sums, coasted,
+    evidence): the
     module's functions (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("update", "moments", "qpd_terms", "in_view", "turn_sums",
@@ -79,4 +81,5 @@ def functions():
                                 "fading", "export", "process_scale", "window",
                                 "posterior", "diffuse", "widen_table",
                                 "resample", "table_interp", "view_table",
-                                "moving_scores", "turn_fit", "take_rate"))
+                                "moving_scores", "turn_fit", "take_rate",
+                               "gather_columns", "row_sums", "coasted", "evidence"))

@@ -66,6 +66,7 @@ class LightEvidence:
         self._native = functions[4] if functions else None
         self._window = functions[17] if functions else None
         self._fit = functions[25] if functions else None
+        self._evidence = functions[30] if functions else None
         self.clear()
         self._j = [k - 0.5 * (self.turn - 1) for k in range(self.turn)]  # j - mean j
         self._jj = sum(v * v for v in self._j)
@@ -198,8 +199,12 @@ class LightEvidence:
 
     def evidence_of(self, fitted: tuple[list[float], float], step_deg: Sequence[float],
                     noise: Callable[[int], float]) -> int:
-        """:meth:`evidence` from the turn's :meth:`fit`, ``fitted`` (not None)."""
+        """:meth:`evidence` from the turn's :meth:`fit`, ``fitted`` (not None); compiled with
+        ``kernel="c"`` (``belief_module.c``'s ``evidence``: the same operations, the same
+        answer, ``noise`` asked as here)."""
         h, spread = fitted
+        if self._evidence is not None:
+            return self._evidence(h, spread, step_deg, noise, self.turn)
         # The sums over the axes written out, in axis order (as sum() adds them).
         if self.n_axes == 1:
             length2 = h[0] * h[0]

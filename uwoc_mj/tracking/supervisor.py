@@ -1395,7 +1395,12 @@ class Supervisor:
         (:data:`SWAY_CONFIDENCE`); a lit period also ends the loss a sway was fitted for."""
         self._sway_tried = False
         if float(self.tracker.confidence) >= SWAY_CONFIDENCE:
-            bearing = [float(gimbal_deg[a]) + float(offset_deg[a]) for a in range(self.n_axes)]
+            if self.n_axes == 2:  # the comprehension below, written out (no frame)
+                bearing = [float(gimbal_deg[0]) + float(offset_deg[0]),
+                           float(gimbal_deg[1]) + float(offset_deg[1])]
+            else:
+                bearing = [float(gimbal_deg[a]) + float(offset_deg[a])
+                           for a in range(self.n_axes)]
             self._sways.add(self._k, bearing)
             if self._walks is not None:
                 self._walks.add(self._k, bearing)

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uwoc_mj.tracking import belief_native
+
 #: The sway periods tried (control periods): from SWAY_MIN_PERIODS to SWAY_MAX_PERIODS in
 #: steps of SWAY_PERIOD_STEP (a ratio), then SWAY_REFINE steps of SWAY_REFINE_STEP (a ratio)
 #: either side of the best.
@@ -110,6 +112,22 @@ _FINE: dict[tuple[float, float, int], tuple[np.ndarray, np.ndarray, np.ndarray]]
 _MAX_FINE = 16
 #: The whole periods j the tables hold.
 _WHOLE = np.arange(SWAY_HISTORY_PERIODS + 1, dtype=float)
+#: What a tabled fit's gathers and sums are made with: compiled (``belief_native.py``'s
+#: ``gather_columns`` and ``row_sums``, the belief tracker's module; a run's where it is
+#: built) or "numpy" (the reference: ``take`` and a gathered table's sum), the same numbers.
+COMPILED, REFERENCE = belief_native.COMPILED, "numpy"
+#: The compiled (gather_columns, row_sums), or None where the module is not built (the
+#: reference then), looked up at the first compiled fit.
+_NATIVE: list = []
+
+
+def _native_functions():
+    """(gather_columns, row_sums) of the belief tracker's compiled module, or None where it is
+    not built (a fit then takes numpy's, the same numbers)."""
+    if not _NATIVE:
+        functions = belief_native.functions() if belief_native.missing() is None else None
+        _NATIVE.append(None if functions is None else (functions[27], functions[28]))
+    return _NATIVE[0]
 
 
 def _terms(periods: np.ndarray, ks: np.ndarray, rows: bool = False) -> np.ndarray:
@@ -173,15 +191,21 @@ def _fine_table(min_periods: float, max_periods: float, best_index: int,
 
 def _solve(ks: np.ndarray, bs: np.ndarray, periods: np.ndarray,
            terms: np.ndarray | None = None,
-           columns: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+           columns: np.ndarray | None = None,
+           summed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+           ) -> tuple[np.ndarray, ...]:
     """(coefficients (n_T, 3, n_axes), summed squared residuals (n_T,)) of the fits at each of
     ``periods``, by the normal equations of [1, cos, sin] (3 x 3 each). ``terms``: the
     :func:`_terms` of the phases w_T k already made (a table's columns), each row's sum
     numpy's pairwise one, as where they are computed; ``columns``: the same a row a bearing
     (a row-major table's rows gathered), their sums added bearing after bearing, the order
-    numpy adds the columns of ``table[:, index]`` in (laid out down its columns)."""
+    numpy adds the columns of ``table[:, index]`` in (laid out down its columns);
+    ``summed``: those sums (5, n_T) and the cos and sin rows (n_T, n each), made apart (the
+    compiled ``row_sums``: the same additions in the same order)."""
     t = len(periods)
-    if columns is not None:  # the sums in one reduction down the bearings
+    if summed is not None:
+        sums, cos, sin = summed
+    elif columns is not None:  # the sums in one reduction down the bearings
         cos, sin = columns[:, :t].T, columns[:, t:2 * t].T
         sums = columns.sum(axis=0).reshape(5, t)
     elif terms is not None:  # the same sums, each row's, in one reduction
@@ -213,11 +237,17 @@ def _solve(ks: np.ndarray, bs: np.ndarray, periods: np.ndarray,
 
 def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
              min_periods: float = SWAY_MIN_PERIODS,
-             max_periods: float = SWAY_MAX_PERIODS) -> SwayFit | None:
+             max_periods: float = SWAY_MAX_PERIODS,
+             kernel: str = COMPILED) -> SwayFit | None:
     """The least-squares sway through ``bearings`` (deg, one row per period of ``ks``, a
     column per axis) over the period grid (module docstring); None with fewer than four
     bearings. The bearings are taken relative to their mean and ks to their first (the
-    normal equations then well scaled)."""
+    normal equations then well scaled). ``kernel``: a gapped history's gathers and sums
+    compiled ("c", where built) or numpy's ("numpy"), the same numbers
+    (tests/test_sway.py)."""
+    if kernel not in (COMPILED, REFERENCE):
+        raise ValueError(f"kernel must be 'c' or 'numpy', got {kernel!r}")
+    native = _native_functions() if kernel == COMPILED else None
     k = np.asarray(ks, dtype=float)
     b = np.asarray(bearings, dtype=float)
     if b.ndim != 2 or len(k) != len(b) or len(k) < 4:
@@ -233,6 +263,12 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
     if every:  # every period kept (no gap): the table's first columns, a view
         _, squares = _solve(k_rel, b_rel, coarse,
                             _coarse_columns(coarse_table)[:, : len(whole)])
+    elif tabled and native is not None:  # the same, compiled: no whole row gathered
+        t = len(coarse)
+        sums, heads = np.empty(5 * t), np.empty((len(whole), 2 * t))
+        native[1](coarse_table[1], 5 * t, whole, sums, 2 * t, heads)
+        _, squares = _solve(k_rel, b_rel, coarse,
+                            summed=(sums.reshape(5, t), heads[:, :t].T, heads[:, t:].T))
     elif tabled:  # gathered: their sums down the bearings, as table[:, whole] adds them
         _, squares = _solve(k_rel, b_rel, coarse, columns=coarse_table[1][whole])
     else:  # not whole periods within the table: computed
@@ -242,8 +278,14 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
         # The refined grid's terms in rows, as computing them lays them out (each row's sum
         # numpy's pairwise one).
         fine, table = _fine_table(min_periods, max_periods, best_index, whole)
-        coef, squares = _solve(k_rel, b_rel, fine, table[:, : len(whole)] if every
-                               else table.take(whole, axis=1))
+        if every:
+            terms = table[:, : len(whole)]
+        elif native is not None:  # take's copy, compiled
+            terms = np.empty((len(table), len(whole)))
+            native[0](table, len(table), whole, terms)
+        else:
+            terms = table.take(whole, axis=1)
+        coef, squares = _solve(k_rel, b_rel, fine, terms)
     else:
         fine = _fine_periods(float(coarse[best_index]), min_periods, max_periods)
         coef, squares = _solve(k_rel, b_rel, fine)
