@@ -1667,7 +1667,11 @@ class BeliefTracker(TrackerKind):
         period, and its std: the supervisor's fitted sway, ``sway.py``): each rate filter's
         Kalman update of (b, omega) by a measurement of omega alone (H = (0, 1)), its b left
         to the grid (whose samples say where b is), omega's variance and its covariance with
-        b reduced as the update does."""
+        b reduced as the update does. Compiled (``belief_module.c``'s ``take_rate``: the same
+        operations in the same order, the same bits) with the kernel."""
+        if self._native is not None:
+            self._native[26](self.rates, rate_deg, std_deg)
+            return
         for a, f in enumerate(self.rates):
             r = float(std_deg[a]) ** 2
             s = f.var_omega + r
@@ -1681,7 +1685,10 @@ class BeliefTracker(TrackerKind):
         from the gimbal's axis (deg, b - G: the turn that points at it), the rate filters'
         bearing rate and its std (deg a period): a search after a loss of a moving
         transmitter starts there (``supervisor.py``). Asked at every lit period: written out
-        per axis (no comprehension's frame), the same floats."""
+        per axis (no comprehension's frame), the same floats; compiled with the kernel
+        (``belief_module.c``'s ``coasted``, the same operations)."""
+        if self._native is not None:
+            return self._native[29](self.mean, self.G, self.rates)
         mean, g, rates = self.mean, self.G, self.rates
         if self.n_axes == 1:
             f = rates[0]

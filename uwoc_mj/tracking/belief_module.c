@@ -24,7 +24,9 @@
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
+#include <string.h>
 
+#include "../py_math.h"
 #include "belief.h"
 
 /* Each buffer holds at least `need` doubles. */
@@ -360,6 +362,75 @@ static PyObject* table_interp(PyObject* self, PyObject* args) {
   Py_RETURN_NONE;
 }
 
+/* The int64 buffer v as n indices each in [0, bound): 1, else 0 with ValueError set. */
+static int indices(const Py_buffer* v, Py_ssize_t* n, long bound) {
+  *n = v->len / (Py_ssize_t)sizeof(int64_t);
+  if (*n < 1 || v->len != *n * (Py_ssize_t)sizeof(int64_t)) {
+    PyErr_SetString(PyExc_ValueError, "_belief: one or more int64 indices expected");
+    return 0;
+  }
+  const int64_t* index = v->buf;
+  for (Py_ssize_t i = 0; i < *n; i++) {
+    if (index[i] < 0 || index[i] >= bound) {
+      PyErr_SetString(PyExc_ValueError, "_belief: an index outside the table");
+      return 0;
+    }
+  }
+  return 1;
+}
+
+/* gather_columns(table, rows, index, out): belief.c's uwoc_belief_gather_columns, the
+   table's width from its buffer (rows x width doubles), index int64 (n), out rows x n. */
+static PyObject* gather_columns(PyObject* self, PyObject* args) {
+  Py_buffer v[3];
+  long rows;
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*ly*w*", &v[0], &rows, &v[1], &v[2])) {
+    release(v, 3);
+    return NULL;
+  }
+  const Py_ssize_t total = v[0].len / (Py_ssize_t)sizeof(double);
+  Py_ssize_t n = 0;
+  if (rows < 1 || total % rows != 0) {
+    PyErr_SetString(PyExc_ValueError, "_belief.gather_columns: a table of whole rows");
+  } else if (indices(&v[1], &n, (long)(total / rows))) {
+    Py_buffer outs[1] = {v[2]};
+    const Py_ssize_t need[1] = {rows * n};
+    if (check(outs, need, 1))
+      uwoc_belief_gather_columns(rows, (long)(total / rows), v[0].buf, (long)n, v[1].buf,
+                                 v[2].buf);
+  }
+  release(v, 3);
+  if (PyErr_Occurred()) return NULL;
+  Py_RETURN_NONE;
+}
+
+/* row_sums(table, cols, index, sums, head, heads): belief.c's uwoc_belief_row_sums, the
+   table's rows from its buffer (rows x cols doubles), index int64 (n), sums cols, heads
+   n x head (head <= cols). */
+static PyObject* row_sums(PyObject* self, PyObject* args) {
+  Py_buffer v[4];
+  long cols, head;
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "y*ly*w*lw*", &v[0], &cols, &v[1], &v[2], &head, &v[3])) {
+    release(v, 4);
+    return NULL;
+  }
+  const Py_ssize_t total = v[0].len / (Py_ssize_t)sizeof(double);
+  Py_ssize_t n = 0;
+  if (cols < 1 || total % cols != 0 || head < 0 || head > cols) {
+    PyErr_SetString(PyExc_ValueError, "_belief.row_sums: a table of whole rows, head <= cols");
+  } else if (indices(&v[1], &n, (long)(total / cols))) {
+    Py_buffer outs[2] = {v[2], v[3]};
+    const Py_ssize_t need[2] = {cols, n * head};
+    if (check(outs, need, 2))
+      uwoc_belief_row_sums(cols, v[0].buf, (long)n, v[1].buf, v[2].buf, head, v[3].buf);
+  }
+  release(v, 4);
+  if (PyErr_Occurred()) return NULL;
+  Py_RETURN_NONE;
+}
+
 /* widen_table(log_g, h, cap2, out): belief.c's uwoc_belief_widen_table over log_g's entries
    (out as many; 0 <= h < the entries). */
 static PyObject* widen_table(PyObject* self, PyObject* args) {
@@ -523,6 +594,82 @@ static PyObject* turn_sums(PyObject* self, PyObject* const* args, Py_ssize_t nar
   return result;
 }
 
+/* CPython's math.hypot (the module's init keeps it): turn_fit's least eigenvalue. */
+static PyObject* s_hypot;
+
+/* Python's float division by zero. */
+static PyObject* zero_division(void) {
+  PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+  return NULL;
+}
+
+/* Python's x ** 2 on a float into *out (CPython's pow, py_square): 1, else 0 with
+   OverflowError set where a finite x overflows, as float_pow raises it. */
+static int py_pow2(double x, double* out) {
+  *out = py_square(x);
+  if (isinf(*out) && isfinite(x)) {
+    PyErr_SetString(PyExc_OverflowError, "(34, 'Numerical result out of range')");
+    return 0;
+  }
+  return 1;
+}
+
+/* turn_fit(j, l, jj, p[, q]): LightEvidence.fit (light_evidence.py) in one call: None while
+   l holds fewer samples than j (not a whole turn) or jj <= 0; else belief.c's
+   uwoc_belief_turn_sums and the fit's arithmetic on them, Python's float operations in the
+   method's order (x ** 2 as CPython's pow, math.hypot as CPython's own): None where the scan
+   does not determine h, else (h, s^2 N), h a list of one float per axis. */
+static PyObject* turn_fit(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if ((nargs != 4 && nargs != 5) || !PyList_Check(args[0]) || !PyList_Check(args[1])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.turn_fit: (j, l, jj, p) or (j, l, jj, p, q)");
+    return NULL;
+  }
+  const Py_ssize_t n = PyList_GET_SIZE(args[0]);
+  double jj;
+  if (!arg_d(args, 2, &jj)) return NULL;
+  if (PyList_GET_SIZE(args[1]) < n || jj <= 0.0) Py_RETURN_NONE;
+  if (n < 1 || n > 4096) {
+    PyErr_SetString(PyExc_ValueError, "_belief.turn_fit: 1 to 4096 samples");
+    return NULL;
+  }
+  const int two = nargs == 5;
+  double buf[4 * n], out[12];
+  PyObject* lists[4] = {args[0], args[1], args[3], two ? args[4] : NULL};
+  for (int a = 0; a < 3 + two; a++)
+    if (!floats(lists[a], n, buf + a * n)) return NULL;
+  uwoc_belief_turn_sums((int)n, buf, buf + n, buf + 2 * n, two ? buf + 3 * n : NULL, out);
+  const double sp = out[0], sq = out[1], tp = out[2], tq = out[3], spp = out[4];
+  const double sqq = out[5], spq = out[6], spl = out[7], sql = out[8], sl = out[9];
+  const double tl = out[10], reach = out[11], nf = (double)n;
+  const double a11 = spp - sp * sp / nf - tp * tp / jj;
+  const double b1 = spl - sp * sl / nf - tp * tl / jj;
+  double h0, h1 = 0.0, spread;
+  if (!two) {
+    if (reach <= 0.0 || a11 <= 1e-12 * reach * reach) Py_RETURN_NONE;
+    if (a11 == 0.0) return zero_division();
+    h0 = b1 / a11 * reach;
+    spread = nf / a11 * reach * reach;
+  } else {
+    const double a22 = sqq - sq * sq / nf - tq * tq / jj;
+    const double a12 = spq - sp * sq / nf - tp * tq / jj;
+    const double det = a11 * a22 - a12 * a12;
+    double root, trace2;
+    if (!py_call_hypot(s_hypot, 0.5 * (a11 - a22), a12, &root)) return NULL;
+    const double least = 0.5 * (a11 + a22) - root;
+    if (reach <= 0.0) Py_RETURN_NONE;
+    if (!py_pow2(a11 + a22, &trace2)) return NULL;
+    if (det <= 1e-12 * trace2 || least <= 1e-12 * reach * reach) Py_RETURN_NONE;
+    if (det == 0.0 || least == 0.0) return zero_division();
+    const double b2 = sql - sq * sl / nf - tq * tl / jj;
+    h0 = (a22 * b1 - a12 * b2) / det * reach;
+    h1 = (a11 * b2 - a12 * b1) / det * reach;
+    spread = nf / least * reach * reach;
+  }
+  PyObject* h = two ? Py_BuildValue("[dd]", h0, h1) : Py_BuildValue("[d]", h0);
+  if (h == NULL) return NULL;
+  return Py_BuildValue("Nd", h, spread);
+}
+
 /* The per-period scalar state of belief.py's tracker (its rate filters, the lists of its
    moments, the zoom check and the confidence), written with Python's own arithmetic: the
    same operations in the same order as belief.py's reference methods (RateFilter.predict
@@ -655,6 +802,108 @@ static PyObject* take_moments(PyObject* self, PyObject* const* args, Py_ssize_t 
     if (!set_d(f, s_b, b_plus) || !set_d(f, s_var_b, var_plus)) return NULL;
   }
   Py_RETURN_NONE;
+}
+
+/* take_rate(rates, rate_deg, std_deg): BeliefTracker.take_rate, each filter in rates (a
+   list) updated by its axis's measured rate and std, Python's float operations in the
+   method's order (std ** 2 as CPython's pow; a filter whose var_omega + r is not above 0
+   left as it is). */
+static PyObject* take_rate(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3 || !PyList_Check(args[0])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.take_rate: (rates, rate_deg, std_deg)");
+    return NULL;
+  }
+  PyObject* rates = args[0];
+  for (Py_ssize_t a = 0; a < PyList_GET_SIZE(rates); a++) {
+    PyObject* f = PyList_GET_ITEM(rates, a);
+    double std, rate, var_omega, omega, cov;
+    if (!item_d(args[2], a, &std) || !get_d(f, s_var_omega, &var_omega)) return NULL;
+    double r;
+    if (!py_pow2(std, &r)) return NULL;
+    const double s = var_omega + r;
+    if (!(s > 0.0)) continue;
+    if (!item_d(args[1], a, &rate) || !get_d(f, s_omega, &omega)) return NULL;
+    if (!set_d(f, s_omega, omega + var_omega / s * (rate - omega))) return NULL;
+    if (!get_d(f, s_cov, &cov) || !get_d(f, s_var_omega, &var_omega)) return NULL;
+    if (!set_d(f, s_cov, cov * r / s) || !set_d(f, s_var_omega, var_omega * r / s))
+      return NULL;
+  }
+  Py_RETURN_NONE;
+}
+
+/* coasted(mean, g, rates): BeliefTracker.coasted_bearing, per axis (rates' length) the
+   mean's offset mean[a] - g[a], the filter's omega and sqrt(max(var_omega, 0.0)) (Python's
+   max: var_omega unless 0.0 compares greater), three lists. */
+static PyObject* coasted(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3 || !PyList_Check(args[2])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.coasted: (mean, g, rates)");
+    return NULL;
+  }
+  PyObject* rates = args[2];
+  const Py_ssize_t n = PyList_GET_SIZE(rates);
+  PyObject* lists[3] = {PyList_New(n), PyList_New(n), PyList_New(n)};
+  if (lists[0] == NULL || lists[1] == NULL || lists[2] == NULL) goto fail;
+  for (Py_ssize_t a = 0; a < n; a++) {
+    PyObject* f = PyList_GET_ITEM(rates, a);
+    double mean, g, omega, var_omega;
+    if (!item_d(args[0], a, &mean) || !item_d(args[1], a, &g) || !get_d(f, s_omega, &omega)
+        || !get_d(f, s_var_omega, &var_omega))
+      goto fail;
+    const double values[3] = {mean - g, omega, sqrt(py_max(var_omega, 0.0))};
+    for (int k = 0; k < 3; k++) {
+      PyObject* v = PyFloat_FromDouble(values[k]);
+      if (v == NULL) goto fail;
+      PyList_SET_ITEM(lists[k], a, v);
+    }
+  }
+  return Py_BuildValue("NNN", lists[0], lists[1], lists[2]);
+fail:
+  for (int k = 0; k < 3; k++) Py_XDECREF(lists[k]);
+  return NULL;
+}
+
+/* evidence(h, spread, step, noise, turn): LightEvidence.evidence_of on a turn's fit (h, a
+   list of one float per axis, and spread): 0 where |h|^2 <= 0.5 spread float(noise(turn))
+   (noise a Python callable, asked as the method asks it), else 1 where h . step exceeds
+   1e-9 sqrt(|h|^2 sum(x ** 2 for x in step)), else -1; Python's float operations in the
+   method's order (sum() from 0, x ** 2 as CPython's pow). */
+static PyObject* evidence(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 5 || !PyList_Check(args[0])) {
+    PyErr_SetString(PyExc_TypeError, "_belief.evidence: (h, spread, step, noise, turn)");
+    return NULL;
+  }
+  const Py_ssize_t n_axes = PyList_GET_SIZE(args[0]);
+  if (n_axes != 1 && n_axes != 2) {
+    PyErr_SetString(PyExc_ValueError, "_belief.evidence: h of one or two axes");
+    return NULL;
+  }
+  double h0, h1 = 0.0, spread;
+  if (!item_d(args[0], 0, &h0) || (n_axes == 2 && !item_d(args[0], 1, &h1))
+      || !arg_d(args, 1, &spread))
+    return NULL;
+  const double length2 = n_axes == 1 ? h0 * h0 : h0 * h0 + h1 * h1;
+  PyObject* asked = PyObject_CallOneArg(args[3], args[4]);
+  if (asked == NULL) return NULL;
+  const double noise = PyFloat_AsDouble(asked);
+  Py_DECREF(asked);
+  if (noise == -1.0 && PyErr_Occurred()) return NULL;
+  if (length2 <= 0.5 * spread * noise) return PyLong_FromLong(0);
+  const Py_ssize_t n = PySequence_Size(args[2]);
+  if (n < 0) return NULL;
+  if (n < n_axes) {
+    PyErr_SetString(PyExc_IndexError, "list index out of range");
+    return NULL;
+  }
+  double along = 0.0, squares = 0.0;
+  for (Py_ssize_t k = 0; k < n; k++) {
+    double x, x2;
+    if (!item_d(args[2], k, &x) || !py_pow2(x, &x2)) return NULL;
+    squares = k == 0 ? 0.0 + x2 : squares + x2;
+    if (k == 0) along = h0 * x;
+    if (k == 1 && n_axes == 2) along = along + h1 * x;
+  }
+  const double scale = sqrt(length2 * squares);
+  return PyLong_FromLong(along > 1e-9 * scale ? 1 : -1);
 }
 
 /* finish(constants, q, half_span, mean, var, centre, amplitude): BeliefTracker._finish's
@@ -1174,6 +1423,19 @@ static PyMethodDef methods[] = {
    "What the controllers read, as a list (belief.py: _export)."},
   {"process_scale", (PyCFunction)(void (*)(void))process_scale, METH_FASTCALL,
    "The learnt process noise's scale and level (belief.py: _learn_process)."},
+  {"gather_columns", gather_columns, METH_VARARGS,
+   "Columns of a table gathered (belief.c: uwoc_belief_gather_columns; sway.py)."},
+  {"row_sums", row_sums, METH_VARARGS,
+   "Rows of a table summed and their heads gathered (belief.c: uwoc_belief_row_sums; "
+   "sway.py)."},
+  {"coasted", (PyCFunction)(void (*)(void))coasted, METH_FASTCALL,
+   "Where the coasted posterior puts the transmitter (belief.py: coasted_bearing)."},
+  {"evidence", (PyCFunction)(void (*)(void))evidence, METH_FASTCALL,
+   "What a turn's fit says of a step (light_evidence.py: LightEvidence.evidence_of)."},
+  {"turn_fit", (PyCFunction)(void (*)(void))turn_fit, METH_FASTCALL,
+   "The light evidence's fit of the last turn (light_evidence.py: LightEvidence.fit)."},
+  {"take_rate", (PyCFunction)(void (*)(void))take_rate, METH_FASTCALL,
+   "The rate filters' update by a measured rate (belief.py: BeliefTracker.take_rate)."},
   {"window", (PyCFunction)(void (*)(void))window, METH_FASTCALL,
    "The light evidence's lists of the last turn (light_evidence.py: sample)."},
   {"posterior", (PyCFunction)(void (*)(void))posterior, METH_FASTCALL,
@@ -1195,7 +1457,8 @@ PyMODINIT_FUNC PyInit__belief(void) {
   s_cov = PyUnicode_InternFromString("cov");
   s_var_omega = PyUnicode_InternFromString("var_omega");
   s_q_omega = PyUnicode_InternFromString("q_omega");
-  if (!s_b || !s_omega || !s_var_b || !s_cov || !s_var_omega || !s_q_omega) {
+  s_hypot = py_math_hypot();
+  if (!s_b || !s_omega || !s_var_b || !s_cov || !s_var_omega || !s_q_omega || !s_hypot) {
     Py_DECREF(m);
     return NULL;
   }
