@@ -5,6 +5,7 @@ its optics call for with no per-scenario keys. docs/zoo.md.
                              [--write docs/zoo.md] [--json F | --from-json F] [--save-worst DIR]
                              [--tracker KIND] [--import MODULE ...] [--duration-s S]
                              [--still-all] [--check] [--set SECTION.KEY=VALUE ...]
+                             [--stress NAME ...]
 
 Each case is drawn from one generator (``--zoo-seed``, default 2026) and numbered; even
 numbers are the *tuning* half (any constant in the trackers may be chosen looking at them),
@@ -26,7 +27,11 @@ that registers it, here and in every worker), ``--duration-s`` shortens the runs
 key in every case after its tracker's table (``--tracker`` replaces the case's estimator
 table with the kind alone, so a tracker's key is set here); a key the scenario does not have
 or a bad value stops the run before it starts (exit 2). The still runs take the keys too, then
-``STILL_GIMBAL``'s (a kind set drops the old kind's keys).
+``STILL_GIMBAL``'s (a kind set drops the old kind's keys). ``--stress NAME`` (repeatable, or
+comma-separated: :data:`STRESSES`) changes every case to a link the zoo does not draw (a 5 or
+20 Hz control rate, a 120 s run, turbulence everywhere, waves, a worn or uncompensated servo,
+turbid water, half as far again, half the field of view, every lens focused) before
+``--set``; each result row names its stresses (``stress``).
 
 Per case: in view (pointing loss under 10 dB) as a fraction of the run, RMS pointing error
 over the second half, time to acquire (first step in view), whether it was then held (in
@@ -178,6 +183,82 @@ def draw_case(rng: np.random.Generator, index: int) -> dict:
             "distance_m": d, "two_axes": two, "motion": str(motion), "inside": inside,
             "start_deg": start, "half_fov_deg": fov, "turbulence": turbulence}
     return {"table": table, "info": info}
+
+
+def _lens_only(keys):
+    """A stress's keys for a lens receiver (``optics = "lens"``), none for the other optics."""
+    return lambda table: keys(table["receiver"]) if table["receiver"]["optics"] == "lens" else {}
+
+
+def _narrow(table: dict) -> dict:
+    """Half the field of view: a bare photodiode's fov_deg halved, a lens's or a quadrant
+    detector's focal length doubled (the detector and the spot as drawn)."""
+    receiver = table["receiver"]
+    if receiver["optics"] == "bare":
+        return {"receiver.fov_deg": 30.0}
+    return {"receiver.focal_length_m": min(1.0, 2.0 * receiver["focal_length_m"])}
+
+
+def _far(table: dict) -> dict:
+    """The transmitter half as far again (its motion as drawn)."""
+    x, y, z = table["transmitter"]["position_m"]
+    return {"transmitter.position_m": [1.5 * x, y, z]}
+
+
+#: ``--stress NAME``: links the zoo does not draw, each a change made to every case after its
+#: tracker's table and before ``--set`` (a function of the case's table: the keys it sets
+#: there), with what it stands for (docs/zoo.md, "The trackers on links the zoo does not
+#: draw"). Every case keeps its draw otherwise, so the stressed run is compared case by case
+#: with the unstressed one.
+STRESSES = {
+    "fast": ("a 20 Hz control rate (controller.period_s 0.05)",
+             lambda table: {"controller.period_s": 0.05}),
+    "slow": ("a 5 Hz control rate (controller.period_s 0.2)",
+             lambda table: {"controller.period_s": 0.2}),
+    "long": ("a 120 s run", lambda table: {"duration_s": 120.0}),
+    "scintillation": ("turbulence in every case, sigma_I^2 0.5 with a 0.5 s coherence time",
+                      lambda table: {"channel.scintillation_index": 0.5,
+                                     "channel.coherence_time_s": 0.5}),
+    "waves": ("the transmitter on the documented waves (0.5 m, 8 s) instead of its motion",
+              lambda table: {"transmitter.drift.kind": "waves"}),
+    "backlash": ("a worn gimbal: 1 deg of backlash (the XM430's 0.25 deg four times)",
+                 lambda table: {"receiver.gimbal.backlash_deg": 1.0}),
+    "uncompensated": ("the servo's command path without backlash take-up or velocity-unit "
+                      "error feedback (receiver.gimbal.compensation off)",
+                      lambda table: {"receiver.gimbal.compensation": "off"}),
+    "turbid": ("turbid harbour water in every case",
+               lambda table: {"water.preset": "turbid_harbor"}),
+    "far": ("the transmitter half as far again", _far),
+    "narrow": ("half the field of view (bare fov_deg 30; a lens's focal length doubled)",
+               _narrow),
+    "focused": ("every lens focused: the spot 0.15 of the detector",
+                _lens_only(lambda r: {"receiver.spot_diameter_m":
+                                      0.15 * r["detector_diameter_m"]})),
+}
+
+
+def parse_stresses(names: list[str] | None, tool: str = "zoo.py") -> list[str]:
+    """``--stress NAME`` arguments (repeatable, or comma-separated) as the :data:`STRESSES`
+    names, in order, each once; an unknown name stops the tool (exit 2) naming it and the
+    names there are."""
+    chosen: list[str] = []
+    for item in names or ():
+        for name in (part.strip() for part in item.split(",")):
+            if name not in STRESSES:
+                print(f"{tool}: --stress {name!r}: expected one of {', '.join(STRESSES)}",
+                      file=sys.stderr)
+                raise SystemExit(2)
+            if name not in chosen:
+                chosen.append(name)
+    return chosen
+
+
+def stress_sets(table: dict, names: list[str]) -> dict:
+    """The dotted keys the stresses ``names`` set in the case ``table``, later ones last."""
+    sets: dict = {}
+    for name in names:
+        sets.update(STRESSES[name][1](table))
+    return sets
 
 
 def parse_sets(items: list[str] | None, tool: str = "zoo.py") -> dict:
@@ -349,16 +430,18 @@ def light_at_receiver(trace, s) -> np.ndarray:
 
 def design_verdict(table: dict, motion_s: float | None = None) -> dict:
     """The link-design check's verdict on a case's ``table`` (``uwoc_mj.design.check``, its
-    own motion of ``motion_s``, None its default): ``check_feasible`` and the refusing
-    verdicts' lines, ``check_refusals``; a check that fails says so in ``check_error``."""
-    from uwoc_mj.design.check import INFEASIBLE, check
+    own motion of ``motion_s``, None its default): ``check_feasible``, the refusing
+    verdicts' lines, ``check_refusals``, and the warnings', ``check_warnings``; a check that
+    fails says so in ``check_error``."""
+    from uwoc_mj.design.check import INFEASIBLE, WARNING, check
 
     try:
         result = check(table, motion_s=motion_s)
     except Exception as error:  # noqa: BLE001 - a check that fails is a result
         return {"check_error": f"{type(error).__name__}: {error}"}
     return {"check_feasible": bool(result.feasible),
-            "check_refusals": [v.line() for v in result.verdicts if v.level == INFEASIBLE]}
+            "check_refusals": [v.line() for v in result.verdicts if v.level == INFEASIBLE],
+            "check_warnings": [v.line() for v in result.verdicts if v.level == WARNING]}
 
 
 def verdict_text(result: dict) -> str:
@@ -662,9 +745,14 @@ def main() -> None:
     parser.add_argument("--check", action="store_true",
                         help="also run the link-design check on every tracked case: its "
                         "verdict goes in the results and beside each miss in the report")
+    parser.add_argument("--stress", dest="stresses", action="append", default=[],
+                        metavar="NAME", help="change every case so (before --set): "
+                        + "; ".join(f"{k}: {v[0]}" for k, v in STRESSES.items())
+                        + "; may be repeated")
     add_set_option(parser, "every case")
     args = parser.parse_args()
     sets = parse_sets(args.sets)
+    stresses = parse_stresses(args.stresses)
     _import_all(args.modules)
     if args.tracker is not None:
         from uwoc_mj.tracking.trackers import TRACKERS
@@ -678,8 +766,11 @@ def main() -> None:
             case["table"]["estimator"] = {"kind": args.tracker}
         if args.duration_s is not None:
             case["table"]["duration_s"] = args.duration_s
-        case["table"] = apply_sets(case["table"], sets)
+        case["table"] = apply_sets(case["table"], {**stress_sets(case["table"], stresses),
+                                                   **sets})
         case["info"]["duration_s"] = case["table"]["duration_s"]
+        if stresses:
+            case["info"]["stress"] = ",".join(stresses)
     chosen = [c for c in cases if args.half == "all" or c["info"]["half"] == args.half]
     if args.only:
         chosen = [c for c in chosen if c["info"]["index"] in set(args.only)]

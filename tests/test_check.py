@@ -462,6 +462,42 @@ def test_fading_a_tracker_was_never_measured_under_is_warned_of():
     assert not any("never measured" in v for v in check(calm, motion=False).verdict_lines())
 
 
+def test_a_control_period_longer_than_the_tracker_was_measured_at_is_warned_of():
+    """The belief's constants are per control period, chosen at 0.1 s
+    (``longest_period_s``): at 0.2 s the zoo's tune half lost four feasible lens links with
+    the light there (docs/zoo.md, "The trackers on links the zoo does not draw"). A longer
+    period is warned of with the key; 0.1 s and 0.05 s are not, nor a kind measured at none
+    (the paper's)."""
+    s = load(find_scenario("belief_lens"))
+    assert s.estimator.kind == "belief" and s.controller.period_s == 0.1
+
+    def period_lines(scenario):
+        return [v for v in check(scenario, motion=False).verdict_lines()
+                if "controller.period_s =" in v]
+
+    (line,) = period_lines(s.with_({"controller.period_s": 0.2}))
+    assert line.startswith("WARNING:") and "longer than the 0.1 s the belief tracker" in line
+    assert "set controller.period_s <= 0.1" in line
+    assert not period_lines(s) and not period_lines(s.with_({"controller.period_s": 0.05}))
+    paper = s.with_({"estimator.kind": "paper", "controller.period_s": 0.2})
+    assert not period_lines(paper)
+
+
+def test_the_belief_at_the_warned_period_loses_a_zoo_link_it_holds_at_0_1_s(load_benchmark):
+    """What the warning rests on, one case of it: the zoo's tune case 36 (a defocused lens,
+    a two-axis sway, started outside the view, the light there all run; the check passes
+    it) is in view >= 90 % of the run at 0.1 s and under 90 % at 0.2 s (0.952 and 0.853,
+    measured 25 Dec 2026)."""
+    zoo = load_benchmark("zoo")
+    (case,) = [c for c in zoo.draw_zoo(37, zoo.ZOO_SEED) if c["info"]["index"] == 36]
+    case["table"]["estimator"] = {"kind": "belief"}
+    held = zoo.run_case(case)
+    slow = {**case, "table": zoo.apply_sets(case["table"], {"controller.period_s": 0.2})}
+    lost = zoo.run_case(slow)
+    assert held["light_available"] == 1.0 and lost["light_available"] == 1.0
+    assert held["in_view"] >= 0.9 > lost["in_view"]
+
+
 def test_the_start_s_distance_and_pointing_error_come_from_one_measurement(monkeypatch):
     """The check reads the start's distance and the gimbal's pointing error off one
     downlink measurement: one channel built for the start, not one for each."""

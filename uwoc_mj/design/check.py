@@ -150,6 +150,9 @@ The rules behind the verdicts (each a module constant):
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
+- A warning when ``controller.period_s`` is longer than the scenario's tracker kind was
+  measured to hold its links at (its ``longest_period_s``; a kind without a measured figure
+  gets none): the belief's constants are per control period, chosen at 0.1 s.
 - A warning when a gimbal's velocity unit (``*.gimbal.velocity_unit_rad_s``, rad/s at the
   output) exceeds :data:`MAX_VELOCITY_UNIT_RAD_S` or :data:`MAX_VELOCITY_UNIT_FRACTION` of the
   gimbal's rate limit: most likely the data sheet's rpm figure written as rad/s (0.229 for
@@ -958,6 +961,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _diffraction_verdict(verdicts, s)
     if not ctx.held:  # a tracker's limits: a still gimbal tracks nothing
         _turbulence_verdict(verdicts, s)
+        _period_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
     seconds = min(s.duration_s, MOTION_CHECK_MAX_S if motion_s is None else motion_s)
     if motion and seconds < MOTION_MIN_PERIODS * period:
@@ -2054,6 +2058,27 @@ def _turbulence_verdict(verdicts: list, s: Scenario) -> None:
         WARNING, f"channel.scintillation_index = {index:g} {measured} (docs/optics.md, "
         "docs/zoo.md): expect the estimate to lose the transmitter while the run says "
         "tracking", f"use {change}" if others else change))
+
+
+def _period_verdict(verdicts: list, s: Scenario) -> None:
+    """Warn when the control period is longer than the tracker kind was measured to hold its
+    links at (``longest_period_s``; a kind without a measured figure gets none), naming the
+    kinds measured at that period."""
+    period = s.controller.period_s
+    longest = getattr(TRACKERS.of(s.estimator), "longest_period_s", None)
+    if longest is None or period <= longest * (1.0 + 1e-9):
+        return
+    others = [name for name in TRACKERS.names() if name != s.estimator.kind
+              and (value := getattr(TRACKERS[name], "longest_period_s", None)) is not None
+              and value >= period * (1.0 - 1e-9)]
+    kinds = "".join(f', or estimator.kind = "{name}"' for name in others)
+    verdicts.append(Verdict(
+        WARNING, f"controller.period_s = {period:g} s is longer than the {longest:g} s the "
+        f"{s.estimator.kind} tracker was measured to hold its links at (its constants are per "
+        "control period; docs/zoo.md, \"The trackers on links the zoo does not draw\"): "
+        "expect it to lose links a faster loop holds, and to hold the gimbal while the "
+        "transmitter moves out of view",
+        f"set controller.period_s <= {longest:g}{kinds}"))
 
 
 def _changed(section, default, prefix: str, names=None) -> list[tuple[str, object]]:

@@ -517,6 +517,11 @@ class BeliefTracker(TrackerKind):
     #: The strongest sigma_I^2 the zoo draws (benchmarks/zoo.py); how it fares there is in
     #: docs/zoo.md.
     tolerates_scintillation = 0.3
+    #: Its constants are per control period, chosen at the zoo's 0.1 s: on the zoo's tune
+    #: half at 0.2 s it lost four feasible lens links with the light there and fell below the
+    #: still gimbal in six cases (one at 0.1 s); at 0.05 s every case with the light there held
+    #: (docs/zoo.md, "The trackers on links the zoo does not draw"). The check warns beyond.
+    longest_period_s = 0.1
     #: Its response covers the field of view's edge: a dark sample is a measurement.
     uses_dark_samples = True
     #: Its searches run at the pattern's top speed (``supervisor.py``: a half field of view

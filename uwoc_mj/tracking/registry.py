@@ -101,7 +101,7 @@ class TrackerContract(Protocol):
                     "compiled_period", "left_still_axis", "fit_rate_span_fovs",
                     "move_decided", "view_hold", "coasted_bearing", "dark_follow",
                     "follows_in_dark", "confidence", "in_view_deg", "gain_v", "take_rate",
-                    "learns_level_once")
+                    "learns_level_once", "longest_period_s")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -148,6 +148,9 @@ class TrackerContract(Protocol):
     #: The strongest scintillation index (sigma_I^2) the kind was measured to hold the link
     #: at, or None where nothing was measured (the design check warns beyond it).
     tolerates_scintillation: ClassVar[float | None]
+    #: The longest control period (controller.period_s, s) the kind was measured to hold the
+    #: zoo's links at, or None where nothing was measured (the design check warns beyond it).
+    longest_period_s: ClassVar[float | None]
     #: Its searches run at the pattern's top speed (``SpiralSearch.top_speed_deg``), not at
     #: the quarter of the gimbal's rate limit the others' keep to.
     searches_at_top_speed: ClassVar[bool]
@@ -377,6 +380,10 @@ class TrackerKind:
     #: at (docs/optics.md, docs/zoo.md), or None where nothing was measured: the design
     #: check (``design/check.py``) warns beyond it, and says nothing without one.
     tolerates_scintillation: float | None = None
+    #: The longest control period (``controller.period_s``, s) the kind was measured to hold
+    #: the links it serves at (docs/zoo.md), or None where nothing was measured: the design
+    #: check warns beyond it, and says nothing without one.
+    longest_period_s: float | None = None
     #: How the kind treats turbulence where its config has no ``fading`` choice (one of
     #: ``fading.FADING_MODES``), or None where it does not say (:func:`fading_treatment`).
     fixed_fading: str | None = None
