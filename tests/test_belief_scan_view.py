@@ -60,6 +60,49 @@ def test_the_circle_rides_the_edge_only_where_the_response_has_one_within_reach(
     assert lens.scan_deg(0) == (lens.amplitude_deg, 0.0)
 
 
+def _stop(half_deg: float):
+    """A bare photodiode with its field stop at ``half_deg``: cos theta inside, dark beyond."""
+    return lambda theta_deg: (math.cos(math.radians(theta_deg)) if theta_deg <= half_deg
+                              else 0.0)
+
+
+def test_a_field_stop_within_reach_is_a_cliff_no_circle_rides():
+    """A bare photodiode of fov_deg 30 (its stop at 15 deg, inside the 20 deg reach; cos 15
+    deg = 0.966) falls to EDGE_RESPONSE off the stop, not down a slope: it has no edge to
+    ride and is the cosine without one (pulled in, the gain's walk floored, held as a still
+    gimbal), as at the default 60 deg. Riding it, the circle sat at 13.5 deg, 0.9 of the half
+    field of view, 1.5 deg inside the stop. A lens's response falls continuously however
+    steep (a spot a hundredth of the half field of view wide): it still rides its edge."""
+    assert belief.falls_off_stop(_stop(15.0), 20.0)
+    assert not belief.falls_off_stop(_stop(30.0), 20.0)  # above EDGE_RESPONSE at the reach
+    assert not belief.falls_off_stop(_lens, 5.0)
+    steep = lambda t: 0.5 * (1.0 - math.tanh((t - 2.5) / 0.03))  # noqa: E731
+    assert not belief.falls_off_stop(steep, 5.0)
+    narrow = BeliefTracker(n_axes=2, half_fov_deg=15.0, response=_stop(15.0),
+                           scan_reach_deg=20.0, hold_still=True)
+    assert not narrow.rides_edge and narrow.can_hold_still and narrow.may_hold_still
+    assert narrow.walk_L == belief.NO_EDGE_GAIN_WALK
+    assert narrow.a_min_deg == narrow.a_max_deg == pytest.approx(13.5)
+    sharp = BeliefTracker(n_axes=1, half_fov_deg=3.0, response=steep, scan_reach_deg=5.0)
+    assert sharp.rides_edge and sharp.walk_L == belief.GAIN_WALK
+
+
+def test_a_narrow_bare_photodiode_stays_in_view_where_a_still_gimbal_does(load_benchmark):
+    """The zoo's tune case 32 (a bare photodiode, a two-axis sway, started 4.1 deg off) with
+    fov_deg 30 (``zoo.py --stress narrow``): a still gimbal is in view all run; the circle
+    riding the stop put the belief in view 0.797 of it (the detector past the stop 120 of
+    600 periods, the posterior 1.8 deg off; a1ce049), pulled in 1.0 (measured 25 Dec 2026)."""
+    zoo = load_benchmark("zoo")
+    (case,) = [c for c in zoo.draw_zoo(33, zoo.ZOO_SEED) if c["info"]["index"] == 32]
+    case["table"]["estimator"] = {"kind": "belief"}
+    case = {**case, "table": zoo.apply_sets(case["table"],
+                                            zoo.stress_sets(case["table"], ["narrow"]))}
+    assert case["table"]["receiver"]["fov_deg"] == 30.0
+    tracked, still = zoo.run_case(case), zoo.run_case(case, open_loop=True)
+    assert still["in_view"] == 1.0
+    assert tracked["in_view"] >= 0.99
+
+
 def test_a_quadrant_detector_has_no_circle_to_ride_and_keeps_the_gains_walk():
     """Without a scan (a quadrant detector's differences read the bearing) there is no
     circle, so none rides an edge; the gain's walk keeps GAIN_WALK's floor, the first-light

@@ -249,6 +249,25 @@ def _libm_acos(x: np.ndarray) -> np.ndarray:
 #: stop wherever the pointing error passes 10 deg, and each crossing is a period out of view
 #: that a still gimbal keeps in view.
 FAR_SIDE_SIGMAS = 2.0
+#: A response whose first point at or under EDGE_RESPONSE within the stage's reach is under
+#: this share of it has fallen off a field stop, not down a slope (:func:`falls_off_stop`).
+STOP_RESPONSE = 0.5
+
+
+def falls_off_stop(response: Callable[[float], float], reach_deg: float) -> bool:
+    """Whether ``response`` (relative, 1 on axis, deg) falls to EDGE_RESPONSE within
+    ``reach_deg`` off a field stop rather than down a slope: at the first angle where it is
+    at or under EDGE_RESPONSE (bisection) it is under STOP_RESPONSE of it. A bare
+    photodiode's cosine cut at a stop inside the reach is 0 there; a lens's response,
+    however focused, falls continuously and is found at EDGE_RESPONSE itself. Such a
+    response has no edge for the circle to ride (:attr:`BeliefTracker.rides_edge`)."""
+    if response(reach_deg) > EDGE_RESPONSE:
+        return False
+    lo, hi = 0.0, reach_deg
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if response(mid) > EDGE_RESPONSE else (lo, mid)
+    return response(hi) < STOP_RESPONSE * EDGE_RESPONSE
 #: ... once a turn of the circle can carry the bearing against the fading (the turn's signal
 #: over the fading, :meth:`BeliefTracker.turn_snr`, at least this) and a turn of samples has
 #: measured the fading: before, or under a fading that swamps the cosine's first harmonic,
@@ -677,7 +696,13 @@ class BeliefTracker(TrackerKind):
         # cosine), the gain's walk is floored at NO_EDGE_GAIN_WALK and the circle is pulled
         # in where the posterior puts the field stop within its reach (:meth:`scan_deg`);
         # without a circle (a quadrant detector) neither: the walk keeps GAIN_WALK's floor.
-        self.rides_edge = self.scan and response(scan_reach_deg) <= EDGE_RESPONSE
+        # A field stop within the reach (a bare photodiode of fov_deg under 40 deg: its
+        # cosine above EDGE_RESPONSE up to the stop, nothing beyond) is a cliff with no slope
+        # between: no edge to ride (:func:`falls_off_stop`). Riding it, the circle sat at
+        # 0.9 of the half field of view and crossed the stop wherever the posterior was
+        # 1.5 deg off (docs/zoo.md, "The trackers on links the zoo does not draw").
+        self.rides_edge = (self.scan and response(scan_reach_deg) <= EDGE_RESPONSE
+                           and not falls_off_stop(response, scan_reach_deg))
         # A lens or a quadrant detector never holds (the key's default, true, included): no
         # lock_state 5 to mark (sim/end.py).
         self.may_hold_still = self.may_hold_still and self.can_hold_still
