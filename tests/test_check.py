@@ -498,6 +498,23 @@ def test_the_belief_at_the_warned_period_loses_a_zoo_link_it_holds_at_0_1_s(load
     assert held["in_view"] >= 0.9 > lost["in_view"]
 
 
+def test_a_servo_error_past_the_view_is_refused_without_naming_a_power(load_benchmark):
+    """The zoo's tune case 30 (a quadrant receiver, 1.1 deg half field of view) with 1 deg of
+    backlash (``zoo.py --stress backlash``): at the servos' error bound the detector is 1.225
+    deg off and none of the light reaches it, the budget infinitely short. The check raised
+    OverflowError naming the power that closes it (10^inf); now it refuses, naming the
+    servos and the view, and no power."""
+    zoo = load_benchmark("zoo")
+    (case,) = [c for c in zoo.draw_zoo(31, zoo.ZOO_SEED) if c["info"]["index"] == 30]
+    table = {**case["table"], "estimator": {"kind": "belief"}}
+    table = zoo.apply_sets(table, zoo.stress_sets(table, ["backlash"]))
+    result = check(table)
+    (line,) = [v for v in result.verdict_lines() if "the servos allow" in v]
+    assert not result.feasible and line.startswith("INFEASIBLE:")
+    assert "none of the light reaches the detector" in line and "backlash_deg" in line
+    assert "optical_power_w" not in line and "inf" not in line.split(";")[1]
+
+
 def test_the_start_s_distance_and_pointing_error_come_from_one_measurement(monkeypatch):
     """The check reads the start's distance and the gimbal's pointing error off one
     downlink measurement: one channel built for the start, not one for each."""

@@ -2440,6 +2440,9 @@ def _power_keys(s: Scenario, short_db: float, link) -> str:
                 f"beyond it no power brings the link up), then raise {_power_key_text(tx)}, "
                 "relax channel.target_ber, or shorten the link")
     gain = 10.0 ** (short_db / 10.0)
+    if not math.isfinite(gain):  # no light on the detector there: no power is enough
+        return ("no transmitter power closes it (none of the light reaches the detector "
+                "there): lower the pointing error or widen the view")
     if tx.average_power_w is None:
         now_w, needed_w = tx.optical_power_w, _up(tx.optical_power_w * gain)
         other_w, top_w = needed_w / OOK_ON_OVER_AVERAGE, _field_hi(type(tx), "optical_power_w")
@@ -2478,7 +2481,17 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
                           _power_keys(s, -aligned.margin_db, link))
         verdicts.append(verdict)
         return verdict
-    if worst.margin_db < 0:
+    if worst.margin_db < 0 and not math.isfinite(worst.margin_db):
+        # Nothing of the beam reaches the detector at that error (past the receiver's view,
+        # or the beam's): no power closes it, the keys are the error's and the view's.
+        verdicts.append(Verdict(
+            INFEASIBLE, f"at the pointing error the servos allow (beam "
+            f"{worst.beam_error_deg:.3f} deg, detector {worst.detector_error_deg:.3f} deg off) "
+            "none of the light reaches the detector: no transmitter power closes the budget",
+            f"use finer servos (*.gimbal.backlash_deg, velocity_unit_rad_s, "
+            f"encoder_counts_per_rev), or widen {_beam_key(s)} and the field of view "
+            f"({_fov_keys(s)})"))
+    elif worst.margin_db < 0:
         verdicts.append(Verdict(
             INFEASIBLE, f"at the pointing error the servos allow (beam "
             f"{worst.beam_error_deg:.3f} deg, detector {worst.detector_error_deg:.3f} deg off) "

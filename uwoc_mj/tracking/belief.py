@@ -107,7 +107,12 @@ import numpy as np
 from uwoc_mj.config import param
 from uwoc_mj.tracking import belief_native
 from uwoc_mj.tracking.bearing_ekf import axis_model, encoder_rate_variance
-from uwoc_mj.tracking.circular_scan import EDGE_RESPONSE, POINTS_PER_CIRCLE, edge_radius_deg
+from uwoc_mj.tracking.circular_scan import (
+    EDGE_RESPONSE,
+    POINTS_PER_CIRCLE,
+    edge_radius_deg,
+    falls_to_deg,
+)
 from uwoc_mj.tracking.dark_follow import DarkFollow, WalkHistory, fused_rate, learnt_tau_s
 from uwoc_mj.tracking.registry import (
     TRACKERS,
@@ -263,11 +268,8 @@ def falls_off_stop(response: Callable[[float], float], reach_deg: float) -> bool
     response has no edge for the circle to ride (:attr:`BeliefTracker.rides_edge`)."""
     if response(reach_deg) > EDGE_RESPONSE:
         return False
-    lo, hi = 0.0, reach_deg
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if response(mid) > EDGE_RESPONSE else (lo, mid)
-    return response(hi) < STOP_RESPONSE * EDGE_RESPONSE
+    return response(falls_to_deg(response, EDGE_RESPONSE, reach_deg)) < (STOP_RESPONSE
+                                                                          * EDGE_RESPONSE)
 #: ... once a turn of the circle can carry the bearing against the fading (the turn's signal
 #: over the fading, :meth:`BeliefTracker.turn_snr`, at least this) and a turn of samples has
 #: measured the fading: before, or under a fading that swamps the cosine's first harmonic,

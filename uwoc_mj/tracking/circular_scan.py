@@ -95,10 +95,16 @@ def edge_radius_deg(response: Callable[[float], float], half_fov_deg: float,
     top = min(0.9 * half_fov_deg, reach_deg)
     if response(top) > EDGE_RESPONSE:
         return top
-    lo, hi = 0.0, top
+    return falls_to_deg(response, EDGE_RESPONSE, top)
+
+
+def falls_to_deg(response: Callable[[float], float], level: float, top_deg: float) -> float:
+    """The smallest off-axis angle in [0, ``top_deg``] where ``response`` is at or under
+    ``level`` (bisection, 50 halvings; ``response(top_deg)`` is at or under it)."""
+    lo, hi = 0.0, top_deg
     for _ in range(50):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if response(mid) > EDGE_RESPONSE else (lo, mid)
+        lo, hi = (mid, hi) if response(mid) > level else (lo, mid)
     return hi
 
 
