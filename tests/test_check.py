@@ -462,6 +462,83 @@ def test_fading_a_tracker_was_never_measured_under_is_warned_of():
     assert not any("never measured" in v for v in check(calm, motion=False).verdict_lines())
 
 
+def test_a_control_period_longer_than_the_tracker_was_measured_at_is_warned_of():
+    """The belief's constants are per control period, chosen at 0.1 s
+    (``longest_period_s``): at 0.2 s the zoo's tune half lost four feasible lens links with
+    the light there (docs/zoo.md, "The trackers on links the zoo does not draw"). A longer
+    period is warned of with the key; 0.1 s and 0.05 s are not, nor a kind measured at none
+    (the paper's)."""
+    s = load(find_scenario("belief_lens"))
+    assert s.estimator.kind == "belief" and s.controller.period_s == 0.1
+
+    def period_lines(scenario):
+        return [v for v in check(scenario, motion=False).verdict_lines()
+                if "controller.period_s =" in v]
+
+    (line,) = period_lines(s.with_({"controller.period_s": 0.2}))
+    assert line.startswith("WARNING:") and "longer than the 0.1 s the belief tracker" in line
+    assert "set controller.period_s <= 0.1" in line
+    assert not period_lines(s) and not period_lines(s.with_({"controller.period_s": 0.05}))
+    paper = s.with_({"estimator.kind": "paper", "controller.period_s": 0.2})
+    assert not period_lines(paper)
+
+
+def test_the_belief_at_the_warned_period_loses_a_zoo_link_it_holds_at_0_1_s(load_benchmark):
+    """What the warning rests on, one case of it: the zoo's tune case 186 (a focused lens, a
+    sway, started outside the view, the light there all run) is in view >= 90 % of the run at
+    0.1 s and under 90 % at 0.2 s (0.958 and 0.120, measured 25 Dec 2026 on the per-case
+    draw; stress20 measured the same of case 36 of the single generator's draw, 0.952 and
+    0.853)."""
+    zoo = load_benchmark("zoo")
+    (case,) = [c for c in zoo.draw_zoo(187, zoo.ZOO_SEED) if c["info"]["index"] == 186]
+    case["table"]["estimator"] = {"kind": "belief"}
+    held = zoo.run_case(case)
+    slow = {**case, "table": zoo.apply_sets(case["table"], {"controller.period_s": 0.2})}
+    lost = zoo.run_case(slow)
+    assert held["light_available"] == 1.0 and lost["light_available"] == 1.0
+    assert held["in_view"] >= 0.9 > lost["in_view"]
+
+
+#: The zoo's tune case 30 as the single generator drew it (a1ce049): a quadrant receiver with
+#: a 1.1 deg half field of view, kept whole so the test does not follow the zoo's draw.
+ZOO_030 = {
+    "name": "zoo_030", "seed": 555, "duration_s": 60.0,
+    "water": {"preset": "coastal", "current_m_s": [0.0, 0.0, 0.0],
+              "surface_z_m": 35.92456130735015},
+    "transmitter": {"position_m": [5.1323979757217675, 0.0, 2.0],
+                    "wavelength_nm": 485.4341427108946, "beam": "lambertian",
+                    "half_power_angle_deg": 17.058100795719696,
+                    "optical_power_w": 0.18186611577449735,
+                    "drift": {"kind": "random_walk", "sigma_n": 0.06256286904416905,
+                              "tau_s": 15.385528288075701}},
+    "receiver": {"optics": "quadrant", "focal_length_m": 0.04994757075126447,
+                 "detector_diameter_m": 0.0019194178790673919,
+                 "spot_diameter_m": 0.00019485588480788792,
+                 "aperture_diameter_m": 0.015699265146592065, "axes": ["pan", "tilt"],
+                 "initial_pan_deg": 0.4001007288423639,
+                 "initial_tilt_deg": 0.05411340988108725},
+    "channel": {"model": "physical"},
+    "estimator": {"kind": "quadrant"},
+    "controller": {"kind": "lqr"},
+}
+
+
+def test_a_servo_error_past_the_view_is_refused_without_naming_a_power(load_benchmark):
+    """The zoo's tune case 30 (a quadrant receiver, 1.1 deg half field of view) with 1 deg of
+    backlash (``zoo.py --stress backlash``): at the servos' error bound the detector is 1.225
+    deg off and none of the light reaches it, the budget infinitely short. The check raised
+    OverflowError naming the power that closes it (10^inf); now it refuses, naming the
+    servos and the view, and no power."""
+    zoo = load_benchmark("zoo")
+    table = {**ZOO_030, "estimator": {"kind": "belief"}}
+    table = zoo.apply_sets(table, zoo.stress_sets(table, ["backlash"]))
+    result = check(table)
+    (line,) = [v for v in result.verdict_lines() if "the servos allow" in v]
+    assert not result.feasible and line.startswith("INFEASIBLE:")
+    assert "none of the light reaches the detector" in line and "backlash_deg" in line
+    assert "optical_power_w" not in line and "inf" not in line.split(";")[1]
+
+
 def test_the_start_s_distance_and_pointing_error_come_from_one_measurement(monkeypatch):
     """The check reads the start's distance and the gimbal's pointing error off one
     downlink measurement: one channel built for the start, not one for each."""

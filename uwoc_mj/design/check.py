@@ -150,6 +150,9 @@ The rules behind the verdicts (each a module constant):
 - A warning when ``channel.scintillation_index`` exceeds the strongest the scenario's tracker
   kind was measured to hold the link at (its ``tolerates_scintillation``; a kind without a
   measured figure gets none), naming the kinds measured to hold it.
+- A warning when ``controller.period_s`` is longer than the scenario's tracker kind was
+  measured to hold its links at (its ``longest_period_s``; a kind without a measured figure
+  gets none): the belief's constants are per control period, chosen at 0.1 s.
 - A warning when a gimbal's velocity unit (``*.gimbal.velocity_unit_rad_s``, rad/s at the
   output) exceeds :data:`MAX_VELOCITY_UNIT_RAD_S` or :data:`MAX_VELOCITY_UNIT_FRACTION` of the
   gimbal's rate limit: most likely the data sheet's rpm figure written as rad/s (0.229 for
@@ -985,6 +988,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _breaking_verdict(verdicts, s)
     if not ctx.held:  # a tracker's limits: a still gimbal tracks nothing
         _turbulence_verdict(verdicts, s)
+        _period_verdict(verdicts, s)
     _unread_verdicts(verdicts, s)
     seconds = min(s.duration_s, MOTION_CHECK_MAX_S if motion_s is None else motion_s)
     if motion and seconds < MOTION_MIN_PERIODS * period:
@@ -2149,6 +2153,27 @@ def _turbulence_verdict(verdicts: list, s: Scenario) -> None:
         "tracking", f"use {change}" if others else change))
 
 
+def _period_verdict(verdicts: list, s: Scenario) -> None:
+    """Warn when the control period is longer than the tracker kind was measured to hold its
+    links at (``longest_period_s``; a kind without a measured figure gets none), naming the
+    kinds measured at that period."""
+    period = s.controller.period_s
+    longest = getattr(TRACKERS.of(s.estimator), "longest_period_s", None)
+    if longest is None or period <= longest * (1.0 + 1e-9):
+        return
+    others = [name for name in TRACKERS.names() if name != s.estimator.kind
+              and (value := getattr(TRACKERS[name], "longest_period_s", None)) is not None
+              and value >= period * (1.0 - 1e-9)]
+    kinds = "".join(f', or estimator.kind = "{name}"' for name in others)
+    verdicts.append(Verdict(
+        WARNING, f"controller.period_s = {period:g} s is longer than the {longest:g} s the "
+        f"{s.estimator.kind} tracker was measured to hold its links at (its constants are per "
+        "control period; docs/zoo.md, \"The trackers on links the zoo does not draw\"): "
+        "expect it to lose links a faster loop holds, and to hold the gimbal while the "
+        "transmitter moves out of view",
+        f"set controller.period_s <= {longest:g}{kinds}"))
+
+
 def _changed(section, default, prefix: str, names=None) -> list[tuple[str, object]]:
     """(dotted key, value) of ``section``'s fields (or ``names`` of them) away from
     ``default``'s."""
@@ -2563,6 +2588,9 @@ def _power_keys(s: Scenario, short_db: float, link) -> str:
                 "the link can run (the bit rate's verdict: lower it or widen the receiver; "
                 f"beyond it no power brings the link up), then raise {_power_key_text(tx)}, "
                 "relax channel.target_ber, or shorten the link")
+    if math.isinf(short_db):  # no light on the detector there: no power is enough (stress20)
+        return ("no transmitter power closes it (none of the light reaches the detector "
+                "there): lower the pointing error or widen the view")
     # beyond 100 dB short no power within any range closes it (a 5 km link: 10^2000, which
     # overflows a float): the power is then named without a figure, as above its range
     gain = 10.0 ** (short_db / 10.0) if short_db < 100.0 else math.inf
@@ -2604,7 +2632,17 @@ def _budget_verdicts(verdicts: list, s: Scenario, distance: float, aligned: Budg
                           _power_keys(s, -aligned.margin_db, link))
         verdicts.append(verdict)
         return verdict
-    if worst.margin_db < 0:
+    if worst.margin_db < 0 and not math.isfinite(worst.margin_db):
+        # Nothing of the beam reaches the detector at that error (past the receiver's view,
+        # or the beam's): no power closes it, the keys are the error's and the view's.
+        verdicts.append(Verdict(
+            INFEASIBLE, f"at the pointing error the servos allow (beam "
+            f"{worst.beam_error_deg:.3f} deg, detector {worst.detector_error_deg:.3f} deg off) "
+            "none of the light reaches the detector: no transmitter power closes the budget",
+            f"use finer servos (*.gimbal.backlash_deg, velocity_unit_rad_s, "
+            f"encoder_counts_per_rev), or widen {_beam_key(s)} and the field of view "
+            f"({_fov_keys(s)})"))
+    elif worst.margin_db < 0:
         verdicts.append(Verdict(
             INFEASIBLE, f"at the pointing error the servos allow (beam "
             f"{worst.beam_error_deg:.3f} deg, detector {worst.detector_error_deg:.3f} deg off) "

@@ -111,7 +111,12 @@ import numpy as np
 from uwoc_mj.config import param
 from uwoc_mj.tracking import belief_native
 from uwoc_mj.tracking.bearing_ekf import axis_model, encoder_rate_variance
-from uwoc_mj.tracking.circular_scan import EDGE_RESPONSE, POINTS_PER_CIRCLE, edge_radius_deg
+from uwoc_mj.tracking.circular_scan import (
+    EDGE_RESPONSE,
+    POINTS_PER_CIRCLE,
+    edge_radius_deg,
+    falls_to_deg,
+)
 from uwoc_mj.tracking.dark_follow import DarkFollow, WalkHistory, fused_rate, learnt_tau_s
 from uwoc_mj.tracking.registry import (
     TRACKERS,
@@ -253,6 +258,22 @@ def _libm_acos(x: np.ndarray) -> np.ndarray:
 #: stop wherever the pointing error passes 10 deg, and each crossing is a period out of view
 #: that a still gimbal keeps in view.
 FAR_SIDE_SIGMAS = 2.0
+#: A response whose first point at or under EDGE_RESPONSE within the stage's reach is under
+#: this share of it has fallen off a field stop, not down a slope (:func:`falls_off_stop`).
+STOP_RESPONSE = 0.5
+
+
+def falls_off_stop(response: Callable[[float], float], reach_deg: float) -> bool:
+    """Whether ``response`` (relative, 1 on axis, deg) falls to EDGE_RESPONSE within
+    ``reach_deg`` off a field stop rather than down a slope: at the first angle where it is
+    at or under EDGE_RESPONSE (bisection) it is under STOP_RESPONSE of it. A bare
+    photodiode's cosine cut at a stop inside the reach is 0 there; a lens's response,
+    however focused, falls continuously and is found at EDGE_RESPONSE itself. Such a
+    response has no edge for the circle to ride (:attr:`BeliefTracker.rides_edge`)."""
+    if response(reach_deg) > EDGE_RESPONSE:
+        return False
+    return response(falls_to_deg(response, EDGE_RESPONSE, reach_deg)) < (STOP_RESPONSE
+                                                                          * EDGE_RESPONSE)
 #: ... once a turn of the circle can carry the bearing against the fading (the turn's signal
 #: over the fading, :meth:`BeliefTracker.turn_snr`, at least this) and a turn of samples has
 #: measured the fading: before, or under a fading that swamps the cosine's first harmonic,
@@ -521,6 +542,11 @@ class BeliefTracker(TrackerKind):
     #: The strongest sigma_I^2 the zoo draws (benchmarks/zoo.py); how it fares there is in
     #: docs/zoo.md.
     tolerates_scintillation = 0.3
+    #: Its constants are per control period, chosen at the zoo's 0.1 s: on the zoo's tune
+    #: half at 0.2 s it lost four feasible lens links with the light there and fell below the
+    #: still gimbal in six cases (one at 0.1 s); at 0.05 s every case with the light there held
+    #: (docs/zoo.md, "The trackers on links the zoo does not draw"). The check warns beyond.
+    longest_period_s = 0.1
     #: Its response covers the field of view's edge: a dark sample is a measurement.
     uses_dark_samples = True
     #: Its searches run at the pattern's top speed (``supervisor.py``: a half field of view
@@ -676,7 +702,13 @@ class BeliefTracker(TrackerKind):
         # cosine), the gain's walk is floored at NO_EDGE_GAIN_WALK and the circle is pulled
         # in where the posterior puts the field stop within its reach (:meth:`scan_deg`);
         # without a circle (a quadrant detector) neither: the walk keeps GAIN_WALK's floor.
-        self.rides_edge = self.scan and response(scan_reach_deg) <= EDGE_RESPONSE
+        # A field stop within the reach (a bare photodiode of fov_deg under 40 deg: its
+        # cosine above EDGE_RESPONSE up to the stop, nothing beyond) is a cliff with no slope
+        # between: no edge to ride (:func:`falls_off_stop`). Riding it, the circle sat at
+        # 0.9 of the half field of view and crossed the stop wherever the posterior was
+        # 1.5 deg off (docs/zoo.md, "The trackers on links the zoo does not draw").
+        self.rides_edge = (self.scan and response(scan_reach_deg) <= EDGE_RESPONSE
+                           and not falls_off_stop(response, scan_reach_deg))
         # A lens or a quadrant detector never holds (the key's default, true, included): no
         # lock_state 5 to mark (sim/end.py).
         self.may_hold_still = self.may_hold_still and self.can_hold_still
