@@ -248,12 +248,20 @@ def test_trace_columns_are_unique():
 
 
 def test_docs_key_table_is_in_step_with_the_code():
+    """In a fresh interpreter: the table is of the registries as the package and its
+    installed plugins fill them, not of a kind another test registered in this process (the
+    suite in another file order failed here)."""
+    import subprocess
+    import sys
     from pathlib import Path
 
-    from uwoc_mj.scenario import key_reference_markdown
-
     docs = (Path(__file__).resolve().parent.parent / "docs" / "scenarios.md").read_text()
-    assert key_reference_markdown() in docs, "run: python -m uwoc_mj.scenario docs/scenarios.md"
+    table = subprocess.run(
+        [sys.executable, "-c",
+         "import sys; from uwoc_mj.scenario import key_reference_markdown; "
+         "sys.stdout.write(key_reference_markdown())"],
+        capture_output=True, text=True, check=True).stdout
+    assert table and table in docs, "run: python -m uwoc_mj.scenario docs/scenarios.md"
 
 
 def test_docs_trace_table_is_in_step_with_the_columns_and_the_csv(tmp_path):
