@@ -591,13 +591,13 @@ def test_a_tick_module_of_another_version_is_not_loaded(monkeypatch):
     found = tick_native.module()
     assert found.version == tick_native.VERSION
     assert all(callable(getattr(found, name)) for name in ("rows", "path", "step_period",
-                                                           "step_across"))
+                                                           "step_across", "steer_whole"))
     fields = {"layout": tick_native.LAYOUT, "n_params": tick_native.N_PARAMS}
     for version in ({}, {"version": tick_native.VERSION - 1}):
         stale = types.SimpleNamespace(**fields, **version)
         monkeypatch.setattr(tick_native, "_loaded", {})
         monkeypatch.setattr(importlib, "import_module", lambda name, *args, s=stale: s)
-        with pytest.warns(RuntimeWarning, match="version .*, expected 2"):
+        with pytest.warns(RuntimeWarning, match=f"version .*, expected {tick_native.VERSION}"):
             assert tick_native.module() is None
         assert "rebuild it" in tick_native.missing()
     current = types.SimpleNamespace(**fields, version=tick_native.VERSION)

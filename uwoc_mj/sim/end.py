@@ -370,6 +370,11 @@ class End:
         self._native_steer = (None if native is None or self.servo_command._native is None
                               else native.steer)
         self._steer_out = None  # bound to the run's buffers in begin()
+        #: The whole of _steer in one call where eq6, the encoder and the steer are compiled
+        #: (tick_module.c's steer_whole), else None; its run's arguments (_bind_whole).
+        self._native_whole = (None if native is None or self._native_steer is None
+                              or self._eq6 is None else native.steer_whole)
+        self._whole_bound = None
         self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
                                 + (angle_columns or ()))
 
@@ -401,6 +406,7 @@ class End:
         its ``axis_view``."""
         self.pointing.rebuild(tracker=tracker)
         self.tracker = tracker
+        self._whole_bound = None  # bound again by begin()
         self._watch_hold()
         self._trace_x = trace_layout(tracker, self.two_axes)
 
@@ -426,6 +432,7 @@ class End:
     def use_controllers(self, controllers: list) -> None:
         """Close this end's loop with ``controllers``, one per axis."""
         self.pointing.rebuild(controllers=controllers)
+        self._whole_bound = None  # bound again by begin()
 
     @property
     def rate_deg(self) -> tuple[float, ...]:
@@ -490,6 +497,32 @@ class End:
         self._encoder_deg = (pan / DEG, tilt / DEG)
         self.servo_command.begin((pan, tilt))
         self.pointing.supervisor.begin()
+        self._whole_bound = self._bind_whole()
+
+    def _bind_whole(self) -> tuple | None:
+        """What the compiled ``_steer`` (``steer_whole``) takes that holds for the run, in its
+        order (``B_*`` in tick_module.c), or None where it is not built or a method it stands
+        for is replaced (on the end or in a subclass: those run as written)."""
+        if self._native_whole is None or self._steer_out is None:
+            return None
+        for name in ("_steer_tail", "encoder_rad"):
+            if name in vars(self) or getattr(type(self), name) is not getattr(End, name):
+                return None
+        if type(self)._steer is not End._steer:
+            return None
+        servo, chain, tracker = self.servo, self.channel.chain, self.tracker
+        scan_pan, scan_tilt = self._scan_qpos
+        pan_q, tilt_q = self._gimbal_qpos
+        pan_dof, tilt_dof = self._rate_dof
+        return (self._qpos_held, scan_pan, scan_tilt, self.two_axes, self._eq6,
+                self._eq6_args, eq6_rates, servo, self.rate_limit_deg_per_period,
+                self._to_rad_s, self._rate_deg, self.min_signal_v, bool(self.detector_noise),
+                getattr(tracker, "x1_hat", None), tracker, self._noise_variances, chain,
+                chain.noise_variance, self._variance, bool(self._quadrant), self._encoder,
+                pan_q, tilt_q, servo.count_rad, Reading, self.pointing.supervisor,
+                self._trace_x, self._send_args, self._block_held, self._qvel_held, pan_dof,
+                tilt_dof, self._pointing_index, self._angle_columns is not None,
+                self.servo_command, self._steer_tail, DEG)
 
     def encoder_rad(self) -> tuple[float, float]:
         """The gimbal's angles (pan, tilt) as its encoders read them (rad): in whole counts
@@ -583,6 +616,13 @@ class End:
 
     def _steer(self, k: int, row, meas: Measurement, view_v: float, timer
                ) -> None:
+        whole = self._whole_bound
+        if whole is not None and timer is None and self.action is None:
+            # What follows, in one call (tick_module.c's steer_whole, the same steps in the
+            # same order: tests/test_steer_whole.py), with what holds for the run bound in
+            # begin() (_bind_whole).
+            self._native_whole(self, whole, k, row, meas, view_v)
+            return
         qpos, two = self._qpos, self.two_axes
         scan_pan, scan_tilt = self._scan_qpos
         psi_deg = [qpos.item(scan_pan) / DEG]
@@ -683,11 +723,18 @@ class End:
                        scan[1] if two else 0.0, two)
         else:
             send(self._ctrl, self.servo, self._act_rate, rate_cmd, self._act_scan, scan, two)
+        self._steer_tail(row, rate_cmd, x_hat, u, psi_deg, updated, searching, angles)
+
+    def _steer_tail(self, row, rate_cmd, x_hat, u, psi_deg, updated: bool, searching: bool,
+                    angles) -> None:
+        """The tick after the gimbal's send: the command stage's first Goal Velocities on the
+        joints' rates, then the row's pointing columns (and the gimbal's angles, ``angles``)."""
         dof, qvel = self._rate_dof, self._qvel
         rates = (qvel.item(dof[0]), qvel.item(dof[1]))
         send_first(self._ctrl, self.servo_command, self._act_rate, self._encoder_now_rad, rates)
         values = pointing_values(x_hat, u, psi_deg, rate_cmd, rates, self.tracker.nis,
-                                 updated, searching, two, to_rad_s) + (supervisor.state,)
+                                 updated, searching, self.two_axes, self._to_rad_s) + (
+            self.pointing.supervisor.state,)
         if angles is not None:
             values += angles
         self._put(row, self._pointing_index, values)

@@ -47,6 +47,10 @@
     trace.pointing_values with the state and the angles (None, or the gimbal's two joint
     angles) into row[index]; returns first's four numbers, or None when first leaves the
     tick to the Python reference (send done, nothing else written).
+  - steer_whole(end, bound, k, row, meas, view_v): End._steer whole (sim/end.py) on the
+    paths its Python reference takes (the supervisor's compiled period or its tick, command
+    and scan), the reference's steps in its order, steer above at its end; bound: what
+    holds for the run (End._bind_whole). Returns None.
   - thrust(block, quat2mat, subquat, integral, rot, error, quat, start_quat, pos, vel, omega,
     userdata, offset, p_ref, v_ref, a_ref, holding): motion/vehicles.py ThrusterPilot's
     period, its track (p_ref, v_ref, a_ref; p_ref None: not tracking), hold_attitude
@@ -80,7 +84,7 @@
 /* This module's functions and their arguments: raised with each one added or changed, so
    that a module built from an older tick_module.c is not loaded (tick_native.py's VERSION
    must be the same). */
-#define UWOC_TICK_VERSION 2
+#define UWOC_TICK_VERSION 3
 
 int uwoc_servo_layout(void);
 int uwoc_servo_n_params(void);
@@ -1090,6 +1094,397 @@ static PyObject* steer(PyObject* self, PyObject* const* args, Py_ssize_t nargs) 
   return planned;
 }
 
+/* steer_whole(end, bound, k, row, meas, view_v): End._steer (sim/end.py) whole on its steady
+   path, its Python reference's steps in its order: the scan's angles, eq6 (bound's eq6, or
+   end.eq6_rates where it gives None), the sample's gate, the detector's variances (the
+   tracker's x1_hat, the chain's pair or noise_variance), the encoder's angles, the Reading,
+   the supervisor's compiled period (or its tick, command and scan_deg), then steer above
+   (send, the command stage's first Goal Velocities, the row's pointing columns), or where
+   steer leaves the tick to the Python reference end._steer_tail. end's attributes that
+   change each period are read and written on it (_u_prev, _encoder_deg, _encoder_now_rad,
+   the stage's first and second); bound (End.begin, WHOLE_STEER's order in end.py) holds the
+   rest. Returns None. */
+enum {
+  B_QPOS, B_SCAN_PAN, B_SCAN_TILT, B_TWO, B_EQ6, B_EQ6_ARGS, B_EQ6_RATES, B_SERVO, B_LIMIT,
+  B_TO_RAD_S, B_RATE_DEG, B_MIN_SIGNAL, B_DETECTOR_NOISE, B_X1_OF, B_TRACKER, B_PAIR, B_CHAIN,
+  B_NOISE_VARIANCE, B_VARIANCE, B_QUADRANT, B_ENCODER, B_PAN_Q, B_TILT_Q, B_COUNT, B_READING,
+  B_SUPERVISOR, B_TRACE_X, B_SEND_ARGS, B_BLOCK, B_QVEL, B_PAN_DOF, B_TILT_DOF, B_INDEX,
+  B_ANGLES, B_STAGE, B_TAIL, B_DEG, B_N
+};
+
+/* Measurement's fields that _steer reads (optics/channel.py; tests/test_steer_whole.py). */
+enum { M_V_D = 0, M_QPD_PAN = 12, M_QPD_TILT = 13, M_SATURATED = 14, M_N = 15 };
+
+static PyObject* s_u_prev;
+static PyObject* s_encoder_deg;
+static PyObject* s_encoder_now_rad;
+static PyObject* s_compiled_period;
+static PyObject* s_period_plan;
+static PyObject* s_x_hat;
+static PyObject* s_tick;
+static PyObject* s_searching;
+static PyObject* s_command;
+static PyObject* s_scan_deg;
+static PyObject* s_nis;
+static PyObject* s_state;
+static PyObject* s_first;
+static PyObject* s_second;
+static PyObject* s_x;
+
+static int steer_names(void) {
+  struct { PyObject** slot; const char* name; } names[] = {
+      {&s_u_prev, "_u_prev"}, {&s_encoder_deg, "_encoder_deg"},
+      {&s_encoder_now_rad, "_encoder_now_rad"}, {&s_compiled_period, "compiled_period"},
+      {&s_period_plan, "period_plan"}, {&s_x_hat, "x_hat"}, {&s_tick, "tick"},
+      {&s_searching, "searching"}, {&s_command, "command"}, {&s_scan_deg, "scan_deg"},
+      {&s_nis, "nis"}, {&s_state, "state"}, {&s_first, "first"}, {&s_second, "second"},
+      {&s_x, "x"}};
+  for (size_t i = 0; i < sizeof(names) / sizeof(names[0]); i++) {
+    *names[i].slot = PyUnicode_InternFromString(names[i].name);
+    if (*names[i].slot == NULL) return 0;
+  }
+  return 1;
+}
+
+/* The n items of a sequence (a tuple or list) as new references: 1, or 0 with an error
+   (Python's unpacking's ValueError for another length). */
+static int unpack(PyObject* seq, Py_ssize_t n, PyObject** out) {
+  PyObject* fast = PySequence_Fast(seq, "cannot unpack a non-sequence");
+  if (fast == NULL) return 0;
+  if (PySequence_Fast_GET_SIZE(fast) != n) {
+    PyErr_Format(PyExc_ValueError, "expected %zd values to unpack, got %zd", n,
+                 PySequence_Fast_GET_SIZE(fast));
+    Py_DECREF(fast);
+    return 0;
+  }
+  for (Py_ssize_t i = 0; i < n; i++) out[i] = Py_NewRef(PySequence_Fast_GET_ITEM(fast, i));
+  Py_DECREF(fast);
+  return 1;
+}
+
+/* The owned references a steer_whole call makes, released together at its end. */
+#define KEEP_MAX 80
+typedef struct {
+  PyObject* refs[KEEP_MAX];
+  int n;
+} Kept;
+
+static PyObject* keep(Kept* kept, PyObject* obj) {
+  if (obj == NULL) return NULL;
+  if (kept->n == KEEP_MAX) { /* more than a call makes: never on its paths */
+    Py_DECREF(obj);
+    PyErr_SetString(PyExc_RuntimeError, "_tick.steer_whole: too many references");
+    return NULL;
+  }
+  kept->refs[kept->n++] = obj;
+  return obj;
+}
+
+static PyObject* float_of(Kept* kept, double v) { return keep(kept, PyFloat_FromDouble(v)); }
+
+/* unpack, its n items kept: 1, or 0 with an error. */
+static int unpack_kept(Kept* kept, PyObject* seq, Py_ssize_t n, PyObject** out) {
+  if (!unpack(seq, n, out)) return 0;
+  int ok = 1;
+  for (Py_ssize_t i = 0; i < n; i++)
+    if (ok) {
+      ok = keep(kept, out[i]) != NULL;
+    } else {
+      Py_DECREF(out[i]);
+    }
+  return ok;
+}
+
+static PyObject* steer_whole_body(PyObject* self, PyObject* const* args, Kept* kept) {
+  PyObject *end = args[0], *bound = args[1], *k = args[2], *row = args[3], *meas = args[4],
+           *view_v = args[5];
+  if (!PyTuple_CheckExact(bound) || PyTuple_GET_SIZE(bound) != B_N || !PyTuple_Check(meas) ||
+      PyTuple_GET_SIZE(meas) < M_N) {
+    PyErr_SetString(PyExc_TypeError, "_tick.steer_whole: expected End's bound tuple and a "
+                                     "Measurement");
+    return NULL;
+  }
+  PyObject* const* b = &PyTuple_GET_ITEM(bound, 0);
+  const int two = PyObject_IsTrue(b[B_TWO]);
+  double deg;
+  if (two < 0 || !as_double(b[B_DEG], &deg)) return NULL;
+  /* psi_deg: the scan's angles; angles: the gimbal's joints (qpos does not move in a tick) */
+  const Py_ssize_t scan_pan = PyLong_AsSsize_t(b[B_SCAN_PAN]),
+                   scan_tilt = PyLong_AsSsize_t(b[B_SCAN_TILT]),
+                   pan_q = PyLong_AsSsize_t(b[B_PAN_Q]), tilt_q = PyLong_AsSsize_t(b[B_TILT_Q]);
+  if (PyErr_Occurred()) return NULL;
+  double scan_q[2], joint_q[2];
+  {
+    Py_buffer view;
+    const int got = uwoc_float64(b[B_QPOS], &view, 0);
+    if (got <= 0) {
+      if (got < 0) PyErr_SetString(PyExc_ValueError, "_tick.steer_whole: expected a float64 "
+                                                     "qpos");
+      return NULL;
+    }
+    const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t at[4] = {scan_pan, scan_tilt, pan_q, tilt_q};
+    for (int i = 0; i < 4; i++)
+      if (at[i] < 0 || at[i] >= length) {
+        PyBuffer_Release(&view);
+        PyErr_SetString(PyExc_IndexError, "_tick.steer_whole: a joint outside qpos");
+        return NULL;
+      }
+    const double* q = (const double*)view.buf;
+    scan_q[0] = q[scan_pan];
+    scan_q[1] = q[scan_tilt];
+    joint_q[0] = q[pan_q];
+    joint_q[1] = q[tilt_q];
+    PyBuffer_Release(&view);
+  }
+  PyObject* psi_deg = keep(kept, PyList_New(0));
+  PyObject* psi0 = float_of(kept, scan_q[0] / deg);
+  if (psi_deg == NULL || psi0 == NULL || PyList_Append(psi_deg, psi0) < 0) return NULL;
+  PyObject* psi1 = NULL;
+  if (two) {
+    psi1 = float_of(kept, scan_q[1] / deg);
+    if (psi1 == NULL || PyList_Append(psi_deg, psi1) < 0) return NULL;
+  }
+  /* eq. 6 */
+  PyObject* rate_deg = b[B_RATE_DEG];
+  PyObject* u_prev = keep(kept, PyObject_GetAttr(end, s_u_prev));
+  if (u_prev == NULL) return NULL;
+  PyObject* eq6_args = b[B_EQ6_ARGS];
+  if (!PyTuple_CheckExact(eq6_args) || PyTuple_GET_SIZE(eq6_args) > 12) {
+    PyErr_SetString(PyExc_TypeError, "_tick.steer_whole: eq6's arguments");
+    return NULL;
+  }
+  PyObject* call[24];
+  call[0] = rate_deg;
+  call[1] = u_prev;
+  for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(eq6_args); i++)
+    call[2 + i] = PyTuple_GET_ITEM(eq6_args, i);
+  PyObject* got = keep(kept, PyObject_Vectorcall(b[B_EQ6], call,
+                                                 2 + PyTuple_GET_SIZE(eq6_args), NULL));
+  if (got == NULL) return NULL;
+  if (got == Py_None) {
+    PyObject* const ref[5] = {b[B_SERVO], rate_deg, u_prev, b[B_LIMIT], b[B_TO_RAD_S]};
+    got = keep(kept, PyObject_Vectorcall(b[B_EQ6_RATES], ref, 5, NULL));
+    if (got == NULL) return NULL;
+  }
+  PyObject* pair[2];
+  if (!unpack_kept(kept, got, 2, pair)) return NULL;
+  PyObject *rate_cmd = pair[0], *applied = pair[1];
+  /* the sample's gate */
+  PyObject *v_d = PyTuple_GET_ITEM(meas, M_V_D), *saturated = PyTuple_GET_ITEM(meas, M_SATURATED);
+  PyObject* level = b[B_MIN_SIGNAL] == Py_None ? view_v : b[B_MIN_SIGNAL];
+  PyObject* updated = keep(kept, PyObject_RichCompare(v_d, level, Py_GE));
+  if (updated == NULL) return NULL;
+  const int above = PyObject_IsTrue(updated);
+  if (above < 0) return NULL;
+  if (above) {
+    const int clipped = PyObject_IsTrue(saturated);
+    if (clipped < 0) return NULL;
+    updated = clipped ? Py_False : Py_True;
+  }
+  /* the detector's variances */
+  PyObject *extra = float_of(kept, 0.0), *variance = b[B_VARIANCE];
+  PyObject* zero = extra;
+  if (extra == NULL) return NULL;
+  const int detector_noise = PyObject_IsTrue(b[B_DETECTOR_NOISE]);
+  if (detector_noise < 0) return NULL;
+  if (detector_noise) {
+    PyObject* x1_hat;
+    if (b[B_X1_OF] != Py_None) {
+      x1_hat = keep(kept, PyObject_CallNoArgs(b[B_X1_OF]));
+    } else {
+      PyObject* x = keep(kept, PyObject_GetAttr(b[B_TRACKER], s_x));
+      x1_hat = x == NULL ? NULL : keep(kept, PySequence_GetItem(x, 0));
+    }
+    if (x1_hat == NULL) return NULL;
+    PyObject* both = Py_None;
+    if (b[B_PAIR] != Py_None) {
+      PyObject* const pa[3] = {b[B_CHAIN], x1_hat, v_d};
+      both = keep(kept, PyObject_Vectorcall(b[B_PAIR], pa, 3, NULL));
+      if (both == NULL) return NULL;
+    }
+    if (both != Py_None) {
+      PyObject* two_v[2];
+      if (!unpack_kept(kept, both, 2, two_v)) return NULL;
+      extra = two_v[0];
+      variance = two_v[1];
+    } else {
+      const int negative = PyObject_RichCompareBool(zero, x1_hat, Py_GT);
+      if (negative < 0) return NULL;
+      PyObject* at = negative ? zero : x1_hat;
+      extra = keep(kept, PyObject_Vectorcall(b[B_NOISE_VARIANCE], &at, 1, NULL));
+      if (extra == NULL) return NULL;
+    }
+  }
+  /* the quadrant's differences */
+  PyObject* qpd = Py_None;
+  const int quadrant = PyObject_IsTrue(b[B_QUADRANT]);
+  if (quadrant < 0) return NULL;
+  if (quadrant) {
+    PyObject *qpan = PyTuple_GET_ITEM(meas, M_QPD_PAN), *qtilt = PyTuple_GET_ITEM(meas, M_QPD_TILT);
+    double v;
+    if (!as_double(qpan, &v)) return NULL;
+    if (isfinite(v)) {
+      qpd = keep(kept, PyTuple_Pack(2, qpan, qtilt));
+      if (qpd == NULL) return NULL;
+    }
+  }
+  /* the encoder's angles, this tick's kept for the next and for the servo */
+  PyObject* const ea[4] = {b[B_QPOS], b[B_PAN_Q], b[B_TILT_Q], b[B_COUNT]};
+  PyObject* now_rad = keep(kept, PyObject_Vectorcall(b[B_ENCODER], ea, 4, NULL));
+  if (now_rad == NULL || PyObject_SetAttr(end, s_encoder_now_rad, now_rad) < 0) return NULL;
+  PyObject* pan_tilt[2];
+  if (!unpack_kept(kept, now_rad, 2, pan_tilt)) return NULL;
+  double pan, tilt;
+  if (!as_double(pan_tilt[0], &pan) || !as_double(pan_tilt[1], &tilt)) return NULL;
+  PyObject* last = keep(kept, PyObject_GetAttr(end, s_encoder_deg));
+  PyObject* last_pt[2];
+  if (last == NULL || !unpack_kept(kept, last, 2, last_pt)) return NULL;
+  PyObject *pan_deg = float_of(kept, pan / deg), *tilt_deg = float_of(kept, tilt / deg);
+  if (pan_deg == NULL || tilt_deg == NULL) return NULL;
+  PyObject* now = keep(kept, PyTuple_Pack(2, pan_deg, tilt_deg));
+  if (now == NULL || PyObject_SetAttr(end, s_encoder_deg, now) < 0) return NULL;
+  PyObject* d_pan = keep(kept, PyNumber_Subtract(pan_deg, last_pt[0]));
+  PyObject* d_tilt = keep(kept, PyNumber_Subtract(tilt_deg, last_pt[1]));
+  if (d_pan == NULL || d_tilt == NULL) return NULL;
+  /* the Reading (tuple.__new__ on its fields in order) */
+  PyObject* psi = keep(kept, PyTuple_Pack(2, psi0, two ? psi1 : zero));
+  PyObject* rate = keep(kept, PyTuple_Pack(2, d_pan, d_tilt));
+  if (psi == NULL || rate == NULL) return NULL;
+  PyObject* fields = keep(kept, PyTuple_Pack(6, v_d, psi, rate, qpd, extra, Py_False));
+  PyObject* packed = fields == NULL ? NULL : keep(kept, PyTuple_Pack(1, fields));
+  if (packed == NULL) return NULL;
+  if (!PyType_Check(b[B_READING])) {
+    PyErr_SetString(PyExc_TypeError, "_tick.steer_whole: expected the Reading type");
+    return NULL;
+  }
+  PyObject* reading = keep(kept, PyTuple_Type.tp_new((PyTypeObject*)b[B_READING], packed,
+                                                     NULL));
+  if (reading == NULL) return NULL;
+  if (variance == Py_None) {
+    const int negative = PyObject_RichCompareBool(zero, v_d, Py_GT);
+    if (negative < 0) return NULL;
+    PyObject* at = negative ? zero : v_d;
+    variance = keep(kept, PyObject_Vectorcall(b[B_NOISE_VARIANCE], &at, 1, NULL));
+    if (variance == NULL) return NULL;
+  }
+  /* the supervisor: its compiled period, else its tick and the command */
+  PyObject* supervisor = b[B_SUPERVISOR];
+  const Py_ssize_t k_now = PyLong_AsSsize_t(k);
+  if (k_now == -1 && PyErr_Occurred()) return NULL;
+  PyObject* k_next = keep(kept, PyLong_FromSsize_t(k_now + 1));
+  PyObject* compiled = keep(kept, PyObject_GetAttr(supervisor, s_compiled_period));
+  if (k_next == NULL || compiled == NULL) return NULL;
+  PyObject *decided = NULL, *u = Py_None, *scan = Py_None, *x_hat, *searching = Py_False;
+  got = Py_None;
+  if (compiled != Py_None) {
+    PyObject* plan_ = keep(kept, PyObject_GetAttr(supervisor, s_period_plan));
+    if (plan_ == NULL) return NULL;
+    PyObject* const ca[10] = {supervisor, reading, updated, applied, now, variance,
+                              saturated, rate_deg, k_next, plan_};
+    got = keep(kept, PyObject_Vectorcall(compiled, ca, 10, NULL));
+    if (got == NULL) return NULL;
+  }
+  if (got != Py_None) {
+    PyObject* three_[3];
+    if (!unpack_kept(kept, got, 3, three_)) return NULL;
+    decided = three_[0];
+    u = three_[1];
+    scan = three_[2];
+    x_hat = keep(kept, PyObject_GetAttr(decided, s_x_hat));
+    if (x_hat == NULL) return NULL;
+  } else {
+    PyObject* const ta[8] = {supervisor, reading, updated, applied, rate, now, variance,
+                             saturated};
+    decided = keep(kept, PyObject_VectorcallMethod(s_tick, ta,
+                                                   8, NULL));
+    if (decided == NULL) return NULL;
+    searching = keep(kept, PyObject_GetAttr(supervisor, s_searching));
+    x_hat = searching == NULL ? NULL : keep(kept, PyObject_GetAttr(decided, s_x_hat));
+    if (x_hat == NULL) return NULL;
+    if (b[B_TRACE_X] != Py_None) {
+      x_hat = keep(kept, PyObject_Vectorcall(b[B_TRACE_X], &x_hat, 1, NULL));
+      if (x_hat == NULL) return NULL;
+    }
+  }
+  if (u == Py_None) {
+    PyObject* const ua[3] = {supervisor, decided, rate_deg};
+    u = keep(kept, PyObject_VectorcallMethod(s_command, ua,
+                                             3, NULL));
+    if (u == NULL) return NULL;
+  }
+  if (scan == Py_None) {
+    PyObject* const sa[2] = {supervisor, k_next};
+    scan = keep(kept, PyObject_VectorcallMethod(s_scan_deg, sa,
+                                                2, NULL));
+    if (scan == NULL) return NULL;
+  }
+  PyObject* angles = Py_None;
+  const int with_angles = PyObject_IsTrue(b[B_ANGLES]);
+  if (with_angles < 0) return NULL;
+  if (with_angles) {
+    PyObject *a0 = float_of(kept, joint_q[0]), *a1 = float_of(kept, joint_q[1]);
+    angles = a0 == NULL || a1 == NULL ? NULL : keep(kept, PyTuple_Pack(2, a0, a1));
+    if (angles == NULL) return NULL;
+  }
+  if (PyObject_SetAttr(end, s_u_prev, u) < 0) return NULL;
+  /* send, the stage's first Goal Velocities and the row (steer) */
+  PyObject* send_args = b[B_SEND_ARGS];
+  if (!PyTuple_CheckExact(send_args) || PyTuple_GET_SIZE(send_args) != 6) {
+    PyErr_SetString(PyExc_TypeError, "_tick.steer_whole: send's six arguments");
+    return NULL;
+  }
+  PyObject *r0 = keep(kept, PySequence_GetItem(rate_cmd, 0)),
+           *r1 = keep(kept, PySequence_GetItem(rate_cmd, 1)),
+           *s0 = keep(kept, PySequence_GetItem(scan, 0)),
+           *s1 = two ? keep(kept, PySequence_GetItem(scan, 1)) : zero;
+  PyObject* tracker = b[B_TRACKER];
+  PyObject* nis = keep(kept, PyObject_GetAttr(tracker, s_nis));
+  PyObject* state = nis == NULL ? NULL : keep(kept, PyObject_GetAttr(supervisor, s_state));
+  if (r0 == NULL || r1 == NULL || s0 == NULL || s1 == NULL || state == NULL) return NULL;
+  PyObject* sa[28];
+  for (int i = 0; i < 6; i++) sa[i] = PyTuple_GET_ITEM(send_args, i);
+  PyObject* const rest[22] = {r0, r1, s0, s1, b[B_TWO], b[B_BLOCK], pan_tilt[0], pan_tilt[1],
+                              b[B_QVEL], b[B_PAN_DOF], b[B_TILT_DOF], row, b[B_INDEX], x_hat,
+                              u, psi_deg, nis, updated, searching, state, b[B_TO_RAD_S],
+                              angles};
+  memcpy(sa + 6, rest, sizeof(rest));
+  PyObject* planned = keep(kept, steer(self, sa, 28));
+  if (planned == NULL) return NULL;
+  if (planned == Py_None) { /* sent; the command stage's Python reference plans this tick */
+    PyObject* tail[8] = {end, rate_cmd, x_hat, u, psi_deg, updated, searching, angles};
+    PyObject* done = PyObject_Vectorcall(b[B_TAIL], tail + 1,
+                                         7 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL);
+    if (done == NULL) return NULL;
+    Py_DECREF(done);
+    Py_RETURN_NONE;
+  }
+  PyObject* four[4];
+  if (!unpack_kept(kept, planned, 4, four)) return NULL;
+  PyObject* firsts = keep(kept, PyList_New(2));
+  PyObject* seconds = keep(kept, PyList_New(2));
+  if (firsts == NULL || seconds == NULL) return NULL;
+  PyList_SET_ITEM(firsts, 0, Py_NewRef(four[0]));
+  PyList_SET_ITEM(firsts, 1, Py_NewRef(four[2]));
+  PyList_SET_ITEM(seconds, 0, Py_NewRef(four[1]));
+  PyList_SET_ITEM(seconds, 1, Py_NewRef(four[3]));
+  if (PyObject_SetAttr(b[B_STAGE], s_first, firsts) < 0 ||
+      PyObject_SetAttr(b[B_STAGE], s_second, seconds) < 0)
+    return NULL;
+  Py_RETURN_NONE;
+}
+
+static PyObject* steer_whole(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 6) {
+    PyErr_Format(PyExc_TypeError, "_tick.steer_whole: expected 6 arguments, got %zd", nargs);
+    return NULL;
+  }
+  Kept kept = {{NULL}, 0};
+  PyObject* result = steer_whole_body(self, args, &kept);
+  for (int i = 0; i < kept.n; i++) Py_DECREF(kept.refs[i]);
+  return result;
+}
+
 /* waves(pos, wind, wrench, xfrc, terms, t): see the module's docstring. terms (height,
    wave period, direction (deg), k, depth, current x, y, z). */
 static PyObject* waves(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
@@ -1283,6 +1678,8 @@ static PyMethodDef methods[] = {
      "PathDrift.apply on the default hull (IdealPilot)."},
     {"steer", (PyCFunction)(void (*)(void))steer, METH_FASTCALL,
      "End._steer after the supervisor: send, first and the row's pointing columns."},
+    {"steer_whole", (PyCFunction)(void (*)(void))steer_whole, METH_FASTCALL,
+     "End._steer whole: eq6, the Reading, the supervisor's period, then steer."},
     {"waves", (PyCFunction)(void (*)(void))waves, METH_FASTCALL,
      "WavesDrift.apply on the default hull (IdealPilot)."},
     {"thrust", (PyCFunction)(void (*)(void))thrust, METH_FASTCALL,
@@ -1309,6 +1706,7 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",
                                     methods};
 
 PyMODINIT_FUNC PyInit__tick(void) {
+  if (!steer_names()) return NULL;
   PyObject* m = PyModule_Create(&module);
   if (m == NULL) return NULL;
   if (PyModule_AddIntConstant(m, "layout", uwoc_servo_layout()) < 0 ||

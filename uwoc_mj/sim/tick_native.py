@@ -44,7 +44,7 @@ N_PARAMS = 8
 #: tick_module.c's UWOC_TICK_VERSION: its functions and their arguments (rows, path,
 #: step_period, step_across and the rest), checked once when the module loads, so that no
 #: function needs its own test of whether the build has it.
-VERSION = 2
+VERSION = 3
 
 _loaded: dict[str, object] = {}
 

@@ -1,0 +1,105 @@
+"""The end's steer whole in one call (tick_module.c's ``steer_whole``, ``End._steer``'s
+first lines) against its Python reference (the rest of ``End._steer``): the same trace, the
+same MuJoCo state and the same tracker and command stage bit for bit, on every path the
+compiled call takes (the paper tracker's compiled period, the supervisor's own tick for the
+other kinds and the search, two axes, the compensating and the continuous servo, the physical
+chain's variances, a quadrant detector, a duplex link's two ends, the belief's still hold),
+and off where it must be (a user's action, a replaced method)."""
+
+import numpy as np
+import pytest
+from helpers import scenario
+
+from uwoc_mj import scenario as sc
+from uwoc_mj.optics.channel import Measurement
+from uwoc_mj.resources import scenarios_dir
+from uwoc_mj.runner import Run
+from uwoc_mj.sim import tick_native
+from uwoc_mj.sim.end import End
+
+compiled = pytest.mark.skipif(tick_native.module() is None,
+                              reason="uwoc_mj.sim._tick is not built (or is stale)")
+
+
+def _bits(values) -> list[int]:
+    return np.asarray(values, dtype=float).view(np.int64).ravel().tolist()
+
+
+def _run(s, whole: bool):
+    loop = Run(s).loop
+    if not whole:
+        for end in loop.ends:
+            end._native_whole = None  # _bind_whole gives None: the Python reference
+    loop.run()
+    d = loop.world.data
+    ends = [end for end in loop.ends if end.gimbal is not None]
+    assert ends and all((end._whole_bound is not None) is whole for end in ends)
+    state = [loop.trace.filled.copy(), d.qpos.copy(), d.qvel.copy(), d.ctrl.copy()]
+    for end in ends:
+        stage = end.servo_command
+        state += [np.array(end._u_prev, dtype=float), np.array(end._rate_deg),
+                  np.array(end._encoder_deg), np.array(stage.first + stage.second),
+                  np.array(stage._block, dtype=float), np.array(end.tracker.x, dtype=float)]
+    return state
+
+
+def _same(s) -> None:
+    ours, theirs = _run(s, True), _run(s, False)
+    for a, b in zip(ours, theirs, strict=True):
+        assert a.shape == b.shape and _bits(a) == _bits(b)
+
+
+def test_steer_whole_reads_measurements_fields_where_they_are():
+    """steer_whole reads v_d, qpd_pan, qpd_tilt and saturated at Measurement's indices 0,
+    12, 13 and 14 (M_* in tick_module.c)."""
+    fields = Measurement._fields
+    assert (fields.index("v_d"), fields.index("qpd_pan"), fields.index("qpd_tilt"),
+            fields.index("saturated")) == (0, 12, 13, 14)
+
+
+@compiled
+@pytest.mark.parametrize("name", ["default", "two_axis", "photodetector", "quadrant",
+                                  "duplex", "belief_lens", "laser_narrow_fov", "reacquire",
+                                  "kekatos_budget"])
+def test_a_shipped_scenario_steers_as_its_python_reference(name):
+    """3 s of a shipped scenario (its first light, its search or its tracking): the compiled
+    steer and the Python reference bit for bit."""
+    base = sc.load(scenarios_dir() / f"{name}.toml")
+    _same(sc.with_overrides(base, duration_s=3.0, where=name))
+
+
+@compiled
+@pytest.mark.parametrize("sections", [
+    {"receiver": {"gimbal": {"compensation": "on"}}},
+    {"receiver": {"gimbal": {"velocity_unit_rad_s": 0.0, "encoder_counts_per_rev": 0}}},
+], ids=["compensating servo", "continuous servo"])
+def test_the_servos_steer_as_the_python_reference(sections):
+    """The compensating servo's eq. 6 (eq6_compensated) and a continuous servo's (no units,
+    exact encoders): bit for bit, 3 s."""
+    _same(scenario(duration_s=3.0, **sections))
+
+
+@compiled
+def test_a_users_action_or_a_replaced_method_runs_the_python_steer():
+    """A loop's action (checked each period) and a subclass's _steer_tail or encoder_rad
+    are what the Python runs: the compiled call is not taken for them."""
+    calls = []
+
+    class Tailed(End):
+        def _steer_tail(self, *args):
+            calls.append(1)
+            return End._steer_tail(self, *args)
+
+    loop = Run(scenario(duration_s=0.3)).loop
+    end = loop.receiver
+    end.__class__ = Tailed
+    loop.begin()
+    assert end._whole_bound is None
+    end.__class__ = End
+    loop.begin()
+    assert end._whole_bound is not None
+    seen = []
+    end.action = lambda e: (seen.append(1), [0.0] * e.n_axes)[1]
+    loop.run()
+    assert seen and not calls
+    assert end._whole_bound is not None  # bound, but not taken while the action is set
