@@ -38,6 +38,7 @@ seabed (z = 0) is the scene's plane, which the hulls' collision geoms touch (a c
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -231,6 +232,14 @@ class Waterline:
         self._hulls = [_Hull(model, fluid, *hull) for hull in hulls]
         self._rows_of: mujoco.MjData | None = None
         self._rows: list[np.ndarray] = []
+        #: The steady period in one call, ``steady(surface, *self._steady_args)`` (True:
+        #: every hull's fraction as it holds it, none leaving the water: nothing to do), given
+        #: by the loop where it is compiled (sim/tick_native.py, which then clears _rows_of so
+        #: that the next tick binds its arguments), and ``hold`` its rows' buffers held once;
+        #: None: the tick as written.
+        self.steady: Callable[..., bool] | None = None
+        self.hold: Callable | None = None
+        self._steady_args: tuple = ()
 
     def reset(self) -> None:
         """Every hull submerged: the fluid parameters as compiled."""
@@ -245,10 +254,18 @@ class Waterline:
 
     def tick(self, data: mujoco.MjData, t: float) -> None:
         """The fractions at this tick (``data``'s kinematics current), or stop the run."""
+        if data is self._rows_of and self.steady is not None and self.steady(
+                self.surface, *self._steady_args):
+            return
         surface = self.surface
         if data is not self._rows_of:  # each hull's subtree_com row, a view resolved once
             self._rows = [data.subtree_com[hull.root] for hull in self._hulls]
             self._rows_of = data
+            hulls = tuple(self._hulls)  # and steady's arguments, the rows' buffers held
+            self._steady_args = () if self.steady is None else (
+                tuple(self.hold(row, False) for row in self._rows), hulls,
+                tuple(hull.down for hull in hulls), tuple(hull.height for hull in hulls),
+                tuple(hull.geoms is None for hull in hulls))
         for hull, row in zip(self._hulls, self._rows, strict=True):
             z = row.item(2)  # a float: the same arithmetic as on numpy's scalar
             bottom = z - hull.down

@@ -67,8 +67,10 @@ from uwoc_mj.sim.tick_native import (
     hold,
     period_stepper,
     put_function,
+    row_checker,
     sway_stage,
     use_compiled_thrust,
+    use_compiled_waterline,
 )
 from uwoc_mj.sim.trace import (
     COL,
@@ -284,6 +286,11 @@ class ClosedLoop:
         its state, estimate and command finite and not huge (an estimate running away to
         1e300 overflows every metric); if not, drop the row."""
         k = self.trace.rows - 1
+        checked = self._row_checked  # a row that passes, in one call (tick_native)
+        if checked is not None and (last := checked(
+                row, self._check_index, _HUGE, self._last_row, self._turn_limit_rad, k)):
+            self._last_row = last
+            return
         values = self._rows.take(row, self._check_index)  # one read, as floats
         off_axis = values.pop()  # the rest: the columns that must be finite
         # Each |v| is at most their sum (a float sum of non-negatives only grows), so a sum
@@ -413,6 +420,11 @@ class ClosedLoop:
         self._across = across_stepper(self._whole)
         #: The last accepted row's time and off-axis angle (before the first: none).
         self._last_row = (-math.inf, math.nan)
+        #: _check_row's test of a row that passes it, compiled (None: not built), and the
+        #: turn it allows a period.
+        self._row_checked = row_checker()
+        self._turn_limit_rad = self._jump_limit_rad + _SCAN_REACH_RAD
+        use_compiled_waterline(self.waterline)  # its steady period in one call
 
     def run(self, progress: Callable[[ClosedLoop], None] | None = None,
             chunk_s: float = 1.0, frames: FrameLog | None = None,

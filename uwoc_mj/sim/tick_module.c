@@ -51,6 +51,10 @@
     paths its Python reference takes (the supervisor's compiled period or its tick, command
     and scan), the reference's steps in its order, steer above at its end; bound: what
     holds for the run (End._bind_whole). Returns None.
+  - row_checked(row, index, huge, last, limit, k): ClosedLoop._check_row on a row that
+    passes it (its next last row), None where the reference must judge it;
+    waterline(surface, rows, hulls, downs, heights, bare): Waterline.tick's steady period
+    (True: nothing to do), False where the reference must scale or stop.
   - thrust(block, quat2mat, subquat, integral, rot, error, quat, start_quat, pos, vel, omega,
     userdata, offset, p_ref, v_ref, a_ref, holding): motion/vehicles.py ThrusterPilot's
     period, its track (p_ref, v_ref, a_ref; p_ref None: not tracking), hold_attitude
@@ -1130,6 +1134,7 @@ static PyObject* s_state;
 static PyObject* s_first;
 static PyObject* s_second;
 static PyObject* s_x;
+static PyObject* s_fraction;
 
 static int steer_names(void) {
   struct { PyObject** slot; const char* name; } names[] = {
@@ -1138,7 +1143,7 @@ static int steer_names(void) {
       {&s_period_plan, "period_plan"}, {&s_x_hat, "x_hat"}, {&s_tick, "tick"},
       {&s_searching, "searching"}, {&s_command, "command"}, {&s_scan_deg, "scan_deg"},
       {&s_nis, "nis"}, {&s_state, "state"}, {&s_first, "first"}, {&s_second, "second"},
-      {&s_x, "x"}};
+      {&s_x, "x"}, {&s_fraction, "fraction"}};
   for (size_t i = 0; i < sizeof(names) / sizeof(names[0]); i++) {
     *names[i].slot = PyUnicode_InternFromString(names[i].name);
     if (*names[i].slot == NULL) return 0;
@@ -1485,6 +1490,119 @@ static PyObject* steer_whole(PyObject* self, PyObject* const* args, Py_ssize_t n
   return result;
 }
 
+/* row_checked(row, index, huge, last, limit, k): ClosedLoop._check_row's test of a row that
+   passes it (sim/loop.py): row's values at index (the checked columns, then the off-axis
+   angle), their absolute values summed below huge / 2 (so each, and the reference's own sum
+   however it adds, is below huge), and unless k is 0 the off-axis angle turned from last's
+   by no more than limit; returns (the first value, the off-axis angle), the loop's next
+   last row, or None where the Python reference must judge the row (it raises). */
+static PyObject* row_checked(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 6) {
+    PyErr_Format(PyExc_TypeError, "_tick.row_checked: expected 6 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject *index = args[1], *last = args[3];
+  if (!PyTuple_CheckExact(index) || PyTuple_GET_SIZE(index) < 2 || !PyTuple_CheckExact(last) ||
+      PyTuple_GET_SIZE(last) != 2) {
+    PyErr_SetString(PyExc_TypeError, "_tick.row_checked: expected a tuple of columns and the "
+                                     "last row's pair");
+    return NULL;
+  }
+  double huge, limit, last_off;
+  const long k = PyLong_AsLong(args[5]);
+  if (!as_double(args[2], &huge) || !as_double(args[4], &limit) ||
+      !as_double(PyTuple_GET_ITEM(last, 1), &last_off) || (k == -1 && PyErr_Occurred()))
+    return NULL;
+  Py_buffer view;
+  const int got = uwoc_float64(args[0], &view, 0);
+  if (got <= 0) {
+    if (got < 0) PyErr_SetString(PyExc_ValueError, "_tick.row_checked: expected a float64 row");
+    return NULL;
+  }
+  const double* row = (const double*)view.buf;
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  const Py_ssize_t n = PyTuple_GET_SIZE(index);
+  double sum = 0.0, first = 0.0, off = 0.0;
+  for (Py_ssize_t i = 0; i < n; i++) {
+    const Py_ssize_t at = PyLong_AsSsize_t(PyTuple_GET_ITEM(index, i));
+    if (at == -1 && PyErr_Occurred()) {
+      PyBuffer_Release(&view);
+      return NULL;
+    }
+    if (at < 0 || at >= length) {
+      PyBuffer_Release(&view);
+      PyErr_SetString(PyExc_IndexError, "_tick.row_checked: a column outside the row");
+      return NULL;
+    }
+    const double v = row[at];
+    if (i == 0) first = v;
+    if (i == n - 1) {
+      off = v;
+    } else {
+      sum += fabs(v);
+    }
+  }
+  PyBuffer_Release(&view);
+  if (!(sum < 0.5 * huge)) Py_RETURN_NONE;
+  if (k && fabs(off - last_off) > limit) Py_RETURN_NONE;
+  const double pair[2] = {first, off};
+  return float_tuple(pair, 2, 0);
+}
+
+/* waterline(surface, rows, hulls, downs, heights, bare): motion/hull.py Waterline.tick's
+   steady period: each hull's submerged fraction from its subtree_com row (rows: held
+   buffers), clipped as the reference clips it, is the fraction it holds (hulls' fraction),
+   no hull whose own hydrodynamics know no surface (bare) is out of the water and none is
+   below the seabed: True, nothing for the reference to do; else False (nothing done: the
+   reference then scales or raises). */
+static PyObject* waterline(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 6) {
+    PyErr_Format(PyExc_TypeError, "_tick.waterline: expected 6 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject *rows_ = args[1], *hulls = args[2], *downs = args[3], *heights = args[4],
+           *bare = args[5];
+  double surface;
+  if (!as_double(args[0], &surface)) return NULL;
+  const Py_ssize_t n = PyTuple_Check(rows_) ? PyTuple_GET_SIZE(rows_) : -1;
+  if (n < 0 || !PyTuple_Check(hulls) || PyTuple_GET_SIZE(hulls) != n || !PyTuple_Check(downs) ||
+      PyTuple_GET_SIZE(downs) != n || !PyTuple_Check(heights) ||
+      PyTuple_GET_SIZE(heights) != n || !PyTuple_Check(bare) || PyTuple_GET_SIZE(bare) != n) {
+    PyErr_SetString(PyExc_TypeError, "_tick.waterline: expected five tuples, one item a hull");
+    return NULL;
+  }
+  for (Py_ssize_t i = 0; i < n; i++) {
+    Py_buffer view;
+    const int got = uwoc_float64(PyTuple_GET_ITEM(rows_, i), &view, 0);
+    if (got <= 0) {
+      if (got < 0) PyErr_SetString(PyExc_ValueError, "_tick.waterline: expected float64 rows");
+      return NULL;
+    }
+    const int three_ = view.len >= 3 * (Py_ssize_t)sizeof(double);
+    const double z = three_ ? ((const double*)view.buf)[2] : 0.0;
+    PyBuffer_Release(&view);
+    if (!three_) {
+      PyErr_SetString(PyExc_ValueError, "_tick.waterline: a row of fewer than 3");
+      return NULL;
+    }
+    double down, height, held;
+    PyObject* fraction_obj = PyObject_GetAttr(PyTuple_GET_ITEM(hulls, i), s_fraction);
+    if (fraction_obj == NULL) return NULL;
+    const int ok = as_double(fraction_obj, &held);
+    Py_DECREF(fraction_obj);
+    const int no_surface = ok ? PyObject_IsTrue(PyTuple_GET_ITEM(bare, i)) : -1;
+    if (!ok || no_surface < 0 || !as_double(PyTuple_GET_ITEM(downs, i), &down) ||
+        !as_double(PyTuple_GET_ITEM(heights, i), &height))
+      return NULL;
+    const double bottom = z - down;
+    double fraction = (surface - bottom) / height;
+    fraction = fraction > 0.0 ? fraction : 0.0;
+    fraction = fraction < 1.0 ? fraction : 1.0;
+    if (fraction != held || (fraction <= 0.0 && no_surface) || z < 0.0) Py_RETURN_FALSE;
+  }
+  Py_RETURN_TRUE;
+}
+
 /* waves(pos, wind, wrench, xfrc, terms, t): see the module's docstring. terms (height,
    wave period, direction (deg), k, depth, current x, y, z). */
 static PyObject* waves(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
@@ -1680,6 +1798,10 @@ static PyMethodDef methods[] = {
      "End._steer after the supervisor: send, first and the row's pointing columns."},
     {"steer_whole", (PyCFunction)(void (*)(void))steer_whole, METH_FASTCALL,
      "End._steer whole: eq6, the Reading, the supervisor's period, then steer."},
+    {"row_checked", (PyCFunction)(void (*)(void))row_checked, METH_FASTCALL,
+     "ClosedLoop._check_row's test of a row that passes it."},
+    {"waterline", (PyCFunction)(void (*)(void))waterline, METH_FASTCALL,
+     "Waterline.tick's steady period: every hull's fraction as held."},
     {"waves", (PyCFunction)(void (*)(void))waves, METH_FASTCALL,
      "WavesDrift.apply on the default hull (IdealPilot)."},
     {"thrust", (PyCFunction)(void (*)(void))thrust, METH_FASTCALL,

@@ -151,6 +151,24 @@ def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None]
                              wrench, xfrc, terms)
 
 
+def row_checker():
+    """The compiled ``row_checked`` (``ClosedLoop._check_row``'s test of a row that passes
+    it, tests/test_tick_native.py), or None when the module is not built."""
+    found = module()
+    return None if found is None else found.row_checked
+
+
+def use_compiled_waterline(waterline) -> None:
+    """Give a :class:`~uwoc_mj.motion.hull.Waterline` its compiled steady period (its
+    ``steady``: the module's ``waterline``, every hull's fraction as it holds it and none
+    leaving the water, in one call) when the module is built, else None (its tick as
+    written)."""
+    found = module()
+    waterline.steady = None if found is None else found.waterline
+    waterline.hold = None if found is None else found.hold
+    waterline._rows_of = None  # its rows and steady's arguments bound at its next tick
+
+
 def use_compiled_thrust(pilot) -> None:
     """Give a :class:`~uwoc_mj.motion.vehicles.ThrusterPilot` its compiled period (its
     ``compiled``: the module's ``thrust`` on ``pilot.block()``, track, hold_attitude and
