@@ -129,6 +129,10 @@ def test_a_tick_writes_its_row_in_three_puts_and_the_attitudes():
     steer = loop.receiver._native_steer  # the compiled steer puts the pointing columns itself
     if steer is not None:  # (bound to send's first six arguments by begin())
         loop.receiver._native_steer = lambda *a: puts.append(len(a[18])) or steer(*a)
+    whole = loop.receiver._native_whole  # and so does the whole steer (steer_whole), once
+    if whole is not None:  # (its bound tuple's pointing index, B_INDEX)
+        loop.receiver._native_whole = lambda end, bound, *a: puts.append(
+            len(end._pointing_index)) or whole(end, bound, *a)
     trace = loop.run(max_ticks=3)
     assert trace.rows == 3 and len(puts) == 9
     assert puts[:3] == [len(loop.receiver._row_index), len(loop.receiver._pointing_index),
