@@ -44,7 +44,7 @@ N_PARAMS = 8
 #: tick_module.c's UWOC_TICK_VERSION: its functions and their arguments (rows, path,
 #: step_period, step_across and the rest), checked once when the module loads, so that no
 #: function needs its own test of whether the build has it.
-VERSION = 2
+VERSION = 3
 
 _loaded: dict[str, object] = {}
 
@@ -149,6 +149,24 @@ def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None]
                                  xfrc, terms)
     return functools.partial(found.sway, position, found.hold(drift.velocity_m_s, False),
                              wrench, xfrc, terms)
+
+
+def row_checker():
+    """The compiled ``row_checked`` (``ClosedLoop._check_row``'s test of a row that passes
+    it, tests/test_tick_native.py), or None when the module is not built."""
+    found = module()
+    return None if found is None else found.row_checked
+
+
+def use_compiled_waterline(waterline) -> None:
+    """Give a :class:`~uwoc_mj.motion.hull.Waterline` its compiled steady period (its
+    ``steady``: the module's ``waterline``, every hull's fraction as it holds it and none
+    leaving the water, in one call) when the module is built, else None (its tick as
+    written)."""
+    found = module()
+    waterline.steady = None if found is None else found.waterline
+    waterline.hold = None if found is None else found.hold
+    waterline._rows_of = None  # its rows and steady's arguments bound at its next tick
 
 
 def use_compiled_thrust(pilot) -> None:
