@@ -211,6 +211,76 @@ def test_the_present_margin_follows_the_level_and_a_refused_move_pulls_the_circl
     assert far() == pytest.approx(view, abs=1e-6)
 
 
+def test_a_small_margin_keeps_the_circle_to_what_the_margin_less_its_reading_error_keeps():
+    """The circle weighed against a small margin (``BeliefTracker._small_margin_cap_deg``):
+    while the supervisor refuses the moves the circle informs, a margin m read positive by more
+    than its reading error e keeps the believed bearing (here on the axis) within the angle
+    whose pointing loss is m - e: told 0.002 dB (fresh18's s11; e 0 for the margin told), acos
+    10^-0.0002 = 1.7387 deg by hand (the table's last angle before it, its loss within the
+    margin), not the first-light turn's 10 deg (0.066 dB: the data link down on 3 of 4 of the
+    turn's samples); moves made, the 10 deg floor as before. The reading's error by hand: two
+    windows of samples alternating +-d about their level (std d sqrt(16/15), over sqrt 16), 2
+    standard errors of their difference, 0.0317 dB for d = 0.01 nepers; a margin read at
+    +0.02 dB, within it, leaves the rule as it was (the 10 deg floor while refused: a circle of
+    0 there walked the paper's photodiode off, the test below); read at +0.05 dB, the angle
+    that keeps 0.05 - e; a margin not positive (-0.01 and -0.2 dB) leaves the view's bound,
+    refused or not, as before (the data link down aligned)."""
+    t = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0,
+                      link_margin_db=0.002)
+    t.start_from(1.0, [0.0], 1.0)  # the believed bearing on the axis
+    t._d1_prior_weight = 0.0
+    t._d1 /= 10.0
+    s = math.sqrt(t.var[0])
+    view = t.in_view_deg - 2.0 * s
+    e = t.G[0] - t.mean[0]
+    step = float(t._theta[1] - t._theta[0])  # the response table's angle step
+
+    def far():
+        return abs(e + t.scan_deg(0)[0])
+
+    def keeps(margin_db):
+        by_hand = math.degrees(math.acos(10.0 ** (-margin_db / 10.0)))
+        assert by_hand - step <= far() <= by_hand
+        assert -10.0 * math.log10(math.cos(math.radians(far()))) <= margin_db
+
+    assert math.degrees(math.acos(10.0 ** -0.0002)) == pytest.approx(1.7387, abs=1e-4)
+    t.move_decided(False)
+    assert t.move_refused and t.margin_error_db() == 0.0
+    keeps(0.002)
+    t.move_decided(True)
+    assert far() == pytest.approx(10.0, abs=1e-9)  # moves made: the floor, as before
+
+    d = 0.01  # each sample's log level +-d about the window's mean
+
+    def read(level_db):
+        for k in range(belief.MARGIN_LEVEL_PERIODS):
+            psi = 20.0 * math.cos(2.0 * math.pi * k / 8)
+            v = 10.0 ** (level_db / 10.0) * math.exp(d if k % 2 else -d)
+            t._take_margin(Reading(v_d=v * math.cos(math.radians(psi)), psi_deg=(psi, 0.0)),
+                           True)
+    read(0.0)
+    assert t.margin_error_db() == 0.0  # the first window is the margin told's
+    read(0.018)
+    n = belief.MARGIN_LEVEL_PERIODS
+    err = 2.0 * (10.0 / math.log(10.0)) * math.sqrt(2.0 * d * d * n / (n - 1) / n)
+    assert err == pytest.approx(0.0317, abs=1e-4)
+    assert t.margin_error_db() == pytest.approx(err, rel=1e-3)
+    assert t.present_margin_db() == pytest.approx(0.02, abs=1e-4)
+    for refused in (False, True):
+        t.move_decided(not refused)
+        assert far() == pytest.approx(10.0, abs=1e-9)
+    read(0.048)
+    assert t.present_margin_db() == pytest.approx(0.05, abs=1e-4)
+    t.move_decided(False)
+    keeps(t.present_margin_db() - t.margin_error_db())
+    for level in (-0.012, -0.202):
+        read(level)
+        assert t.present_margin_db() == pytest.approx(0.002 + level, abs=1e-4)
+        for refused in (False, True):
+            t.move_decided(not refused)
+            assert far() == pytest.approx(view, abs=1e-6)
+
+
 def test_the_supervisor_tells_the_belief_whether_it_made_the_move():
     """``Supervisor.command`` tells the tracker (``move_decided``) after each controlled period:
     refused (a gated hold, the period's state HELD) or made."""

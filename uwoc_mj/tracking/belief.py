@@ -325,6 +325,18 @@ HOLD_SETTLE_PERIODS = POINTS_PER_CIRCLE
 #: log-normal fading of variance s^2 the mean's std is s / 4).
 MARGIN_LEVEL_PERIODS = 2 * POINTS_PER_CIRCLE
 
+#: dB per neper of power (10 / ln 10): a log level's change in dB.
+DB_PER_NEPER = 10.0 / math.log(10.0)
+
+#: The present margin's reading error (:meth:`BeliefTracker.margin_error_db`) is this many
+#: standard errors of the change of the window's mean level since the first whole window
+#: (each window's samples' std over sqrt(:data:`MARGIN_LEVEL_PERIODS`)). Where the margin is
+#: read positive by more than it, an aligned axis surely keeps the data link, and while the
+#: supervisor refuses the moves the circle informs, the circle spends at most the margin less
+#: this error (:meth:`BeliefTracker._small_margin_cap_deg`; fresh18's
+#: s11, Kekatos's range at a 0.002 dB margin: docs/trackers.md).
+MARGIN_ERROR_STDS = 2.0
+
 
 #: With two axes and the compiled kernel, the diffusion's two products (``_advance``) are
 #: belief.c's (``uwoc_belief_diffuse``: numpy's dot's bits, the call's overhead saved) on
@@ -650,6 +662,11 @@ class BeliefTracker(TrackerKind):
         #: at the last whole window (dB).
         self.margin_level: float | None = None
         self._present_db = self.link_margin_db
+        #: The present margin's reading error (dB, :meth:`margin_error_db`): 0 for the margin
+        #: told, then :data:`MARGIN_ERROR_STDS` standard errors of the windows' difference;
+        #: the first whole window's variance of its mean (log V squared).
+        self._present_err_db = 0.0
+        self._margin_level_var = 0.0
         #: Whether the supervisor refused the controllers' last move (:meth:`move_decided`).
         self.move_refused = False
         self._view_tables: dict = {}
@@ -1071,16 +1088,18 @@ class BeliefTracker(TrackerKind):
         leaves the view only where the transmitter is more than k s off the posterior's
         mean. Where a turn cannot carry the bearing against the fading or the fading is not
         yet measured (:data:`PULL_IN_TURN_SNR`), the point at most :data:`FIT_RADIUS_FOVS`
-        half fields of view off the axis (:attr:`margin_deg` is never less), its direction
-        kept: the detector then sees a transmitter within R - that radius of
-        the axis, whatever the posterior says; on the axis while the gimbal is held as a
+        half fields of view off the axis (:attr:`margin_deg` is never less), and while the
+        moves are refused at most :meth:`_small_margin_cap_deg`, its direction kept: the
+        detector then sees a transmitter within R - that radius of the axis, whatever the
+        posterior says (fresh18's s03, a transmitter 20.33 deg off a 30.01 deg radius, is
+        not: docs/trackers.md); on the axis while the gimbal is held as a
         still gimbal (:attr:`held_still`)."""
         if self.held_still:
             return 0.0, 0.0
         snr = self.turn_snr()
         if snr < PULL_IN_TURN_SNR or not self._turn_fading()[1]:
             a = math.hypot(pan, tilt)
-            cap = FIT_RADIUS_FOVS * self.hf
+            cap = min(FIT_RADIUS_FOVS * self.hf, self._small_margin_cap_deg())
             return (pan, tilt) if a <= cap else (pan * cap / a, tilt * cap / a)
         n = self.n_axes
         e0 = self.G[0] + self._g_next[0] - self.mean[0] - self.rates[0].omega
@@ -1269,10 +1288,46 @@ class BeliefTracker(TrackerKind):
             del window[0]
         if len(window) == MARGIN_LEVEL_PERIODS:
             level = math.fsum(window) / MARGIN_LEVEL_PERIODS
+            var = math.fsum([(x - level) ** 2 for x in window]) / (
+                (MARGIN_LEVEL_PERIODS - 1) * MARGIN_LEVEL_PERIODS)
             if self.margin_level is None:
                 self.margin_level = level
-            self._present_db = self.link_margin_db + (10.0 / math.log(10.0)) * (
-                level - self.margin_level)
+                self._margin_level_var = var
+            else:
+                self._present_err_db = MARGIN_ERROR_STDS * DB_PER_NEPER * math.sqrt(
+                    var + self._margin_level_var)
+            self._present_db = self.link_margin_db + DB_PER_NEPER * (level - self.margin_level)
+
+    def margin_error_db(self) -> float:
+        """The reading error of :meth:`present_margin_db` (dB): 0 while the margin told stands
+        (until a second whole window), then :data:`MARGIN_ERROR_STDS` standard errors of the
+        difference of the present window's mean log level and the first's (each the window's
+        samples' std over sqrt(:data:`MARGIN_LEVEL_PERIODS`))."""
+        return self._present_err_db
+
+    def _small_margin_cap_deg(self) -> float:
+        """The circle's largest radius for the data link's sake while the supervisor refuses
+        the moves the circle informs (:attr:`move_refused`: the gimbal a still gimbal whatever
+        the samples say, so the circle's pointing loss buys nothing): with the margin told and
+        the present margin m read positive by more than its reading error e
+        (:meth:`margin_error_db`; an aligned axis keeps the link, surely), the angle that keeps
+        m - e; inf otherwise (moves made, no margin told, or m within e of zero or below,
+        where the rule is as it was: a circle of 0 there, on a margin told at -0.01 dB and
+        read up to +0.03 dB with e 0.05 dB, walked the paper's photodiode 6.6 deg off a still
+        transmitter, docs/trackers.md). Fresh18's s11 (Kekatos's range, told 0.002 dB, e 0
+        for the margin told): the 10 deg first-light turn spent 0.066 dB and kept the data
+        link down 73 % of the time, a still gimbal's 0 %."""
+        margin = self._present_db
+        if margin is None or not self.move_refused or not margin > self._present_err_db:
+            return math.inf
+        return min(self._kept_at_deg(margin - self._present_err_db), self.in_view_deg)
+
+    def _kept_at_deg(self, margin_db: float) -> float:
+        """The last angle of the response table before :meth:`_spent_at_deg`'s (the largest
+        whose pointing loss, and every nearer angle's, is within ``margin_db``; 0 where the
+        table's first already exceeds it), the table's reach where none exceeds it."""
+        i = int(np.searchsorted(self._falls, -(10.0 ** (-margin_db / 10.0)), side="right"))
+        return float(self._theta[i - 1]) if i > 0 else 0.0
 
     def present_margin_db(self) -> float | None:
         """The data link's margin on the gimbal's axis now (dB, optical): the margin told at
@@ -1310,7 +1365,9 @@ class BeliefTracker(TrackerKind):
         0.11-0.13 dB margin, docs/trackers.md), and while moves are made the angle that
         spends m less k s (the far point spends m wherever the transmitter is within k s of
         the posterior's mean, as the view's bound R - k s keeps it in view), at least that
-        radius. Without a margin told, :attr:`margin_deg` (the aligned margin's angle)."""
+        radius; while refused, at most :meth:`_small_margin_cap_deg` (the angle that keeps
+        the margin less its reading error: fresh18's s11). Without a margin told,
+        :attr:`margin_deg` (the aligned margin's angle)."""
         margin = self._present_db
         if margin is None:
             return self.margin_deg
@@ -1320,7 +1377,9 @@ class BeliefTracker(TrackerKind):
         if angle >= self.in_view_deg:
             return math.inf
         floor = FIT_RADIUS_FOVS * self.hf
-        return floor if self.move_refused else max(angle - spread_deg, floor)
+        if self.move_refused:
+            return min(floor, self._small_margin_cap_deg())
+        return max(angle - spread_deg, floor)
 
     def far_side_sigmas(self, turn_snr: float) -> float:
         """The posterior stds of the believed bearing the circle's far point keeps inside the
