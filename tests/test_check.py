@@ -613,7 +613,11 @@ def test_the_trackers_scan_that_eats_the_margin_is_budgeted_and_the_named_power_
     # by hand: the bare detector's cosine at the circle's 10 deg, 10 log10(1 / cos 10 deg)
     assert _probe_loss_db(line) == pytest.approx(-10 * math.log10(math.cos(math.radians(10))),
                                                  abs=1e-3)
-    assert run.metrics["link_up_fraction"] < 0.75
+    # Since margin21 (25 Dec 2026) the belief bounds its circle by a small margin read above
+    # its error once moves are refused: the first-light turn still spends the 10 deg above,
+    # the run is then up (0.967 of 3 s; 0.363 before). The check's verdict does not know the
+    # bound yet and stays the cautious one (docs/trackers.md, "Left for the next person").
+    assert run.metrics["link_up_fraction"] > 0.9
     named = float(line.split(">= ")[1].split(" W")[0])
     stronger = _with(S03B, transmitter={"optical_power_w": named})
     assert not _probe(check(stronger, motion=False))

@@ -41,9 +41,9 @@ def test_the_command_gives_verdicts_not_a_traceback(tmp_path):
     path.write_text('name = "bright"\n[receiver.detector]\nkind = "apd"\n'
                     '[channel]\nambient_w_m2 = 10000.0\n')
     done = subprocess.run([sys.executable, "-m", "uwoc_mj", "check", str(path), "--no-motion"],
-                          capture_output=True, text=True, timeout=300,
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path,
                           env={"PYTHONPATH": import_root(), "PATH": "/usr/bin:/bin",
-                               "MUJOCO_GL": "egl"})
+                               "MUJOCO_GL": "egl", "PYTHONSAFEPATH": "1"})
     assert done.returncode == 1, done.stderr
     assert "Traceback" not in done.stderr + done.stdout
     assert "verdict: INFEASIBLE" in done.stdout

@@ -503,8 +503,8 @@ class End:
         """What the compiled ``_steer`` (``steer_whole``) takes that holds for the run, in its
         order (``B_*`` in tick_module.c), or None where it is not built or a method it stands
         for is replaced (on the end or in a subclass: those run as written)."""
-        if self._native_whole is None or self._steer_out is None:
-            return None
+        if self._native_whole is None or self._steer_out is None or self._eq6 is None:
+            return None  # eq6 in Python (``_eq6`` None after construction) runs as written
         for name in ("_steer_tail", "encoder_rad"):
             if name in vars(self) or getattr(type(self), name) is not getattr(End, name):
                 return None
