@@ -1,20 +1,12 @@
 """benchmarks/zoo.py's draw: each case from its own stream (``case_rng``), so a budget that
 changes for one case redraws that case only (docs/zoo.md, "What a case draws")."""
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
 
-
-@pytest.fixture(scope="module")
-def zoo():
-    spec = importlib.util.spec_from_file_location("zoo_draw", ROOT / "benchmarks" / "zoo.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+@pytest.fixture
+def zoo(load_benchmark):
+    return load_benchmark("zoo")
 
 
 def test_the_draw_is_the_same_every_time_and_every_case_closes_its_budget(zoo):
