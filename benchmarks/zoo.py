@@ -8,8 +8,8 @@ its optics call for with no per-scenario keys. docs/zoo.md.
                              [--stress NAME ...]
 
 Each case is drawn from its own generator (``--zoo-seed``, default 2026, with the case's
-number and its attempt: :func:`case_rng`; since 25 Dec 2026, before which one generator drew
-every case in turn, so a redrawn case moved all after it) and numbered; even
+number and its attempt: :func:`case_rng`, so a case redrawn by a budget change moves no
+other case) and numbered; even
 numbers are the *tuning* half (any constant in the trackers may be chosen looking at them),
 odd numbers the *report* half (only measured). A case draws: the receiver optics (bare
 photodiode, lens-coupled photodiode with a focused or a defocused spot, quadrant detector,

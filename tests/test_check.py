@@ -486,9 +486,7 @@ def test_a_control_period_longer_than_the_tracker_was_measured_at_is_warned_of()
 def test_the_belief_at_the_warned_period_loses_a_zoo_link_it_holds_at_0_1_s(load_benchmark):
     """What the warning rests on, one case of it: the zoo's tune case 186 (a focused lens, a
     sway, started outside the view, the light there all run) is in view >= 90 % of the run at
-    0.1 s and under 90 % at 0.2 s (0.958 and 0.120, measured 25 Dec 2026 on the per-case
-    draw; stress20 measured the same of case 36 of the single generator's draw, 0.952 and
-    0.853)."""
+    0.1 s and under 90 % at 0.2 s (0.958 and 0.120, measured 25 Dec 2026)."""
     zoo = load_benchmark("zoo")
     (case,) = [c for c in zoo.draw_zoo(187, zoo.ZOO_SEED) if c["info"]["index"] == 186]
     case["table"]["estimator"] = {"kind": "belief"}
@@ -613,10 +611,10 @@ def test_the_trackers_scan_that_eats_the_margin_is_budgeted_and_the_named_power_
     # by hand: the bare detector's cosine at the circle's 10 deg, 10 log10(1 / cos 10 deg)
     assert _probe_loss_db(line) == pytest.approx(-10 * math.log10(math.cos(math.radians(10))),
                                                  abs=1e-3)
-    # Since margin21 (25 Dec 2026) the belief bounds its circle by a small margin read above
-    # its error once moves are refused: the first-light turn still spends the 10 deg above,
-    # the run is then up (0.967 of 3 s; 0.363 before). The check's verdict does not know the
-    # bound yet and stays the cautious one (docs/trackers.md, "Left for the next person").
+    # The belief bounds its circle by a small margin read above its error once moves are
+    # refused: the first-light turn still spends the 10 deg above, the run is then up (0.967
+    # of 3 s). The check's verdict does not know the bound and stays the cautious one
+    # (docs/trackers.md, "Left for the next person").
     assert run.metrics["link_up_fraction"] > 0.9
     named = float(line.split(">= ")[1].split(" W")[0])
     stronger = _with(S03B, transmitter={"optical_power_w": named})

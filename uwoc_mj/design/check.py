@@ -1473,8 +1473,7 @@ def _data_rail_verdict(verdicts: list, ctx: _Link, m: Motion | None) -> None:
     tx = s.transmitter
     now_w = tx.average_power_w if tx.average_power_w is not None else tx.optical_power_w
     if standing * load >= swing or not rail_w > 0.0:  # the background's (or dark) DC alone:
-        # no power fits (the rail at 0 W: fresh17's APD at M = 1e4, whose power that fits,
-        # 0 W, had no significant digits to round to: "math domain error", a traceback)
+        # no power fits (the rail at 0 W: no power that fits to round to three digits)
         change = (f"lower receiver.detector.load_ohm to < {_down(swing / current):.3g} Ohm or "
                   f"raise receiver.detector.amplifier_swing_v above {_up(current * load):.3g} V "
                   "(the background's DC alone reaches the swing: "
@@ -2322,10 +2321,10 @@ def _breaking_verdict(verdicts: list, s: Scenario) -> None:
     velocity, which it applies at any height, is then beyond its theory: fresh17's 8 m waves
     on 3 m of water carried the hull 100 m in 20 s at 5 m/s, surfing a crest whose orbital
     velocity exceeds the phase speed."""
-    from uwoc_mj.motion.drift import wave_number
+    from uwoc_mj.motion.drift import DRIFTS, WavesDrift, wave_number
 
     drift = s.transmitter.drift
-    if getattr(drift, "kind", None) != "waves" or drift.height_m <= 0.0:
+    if not issubclass(DRIFTS.of(drift), WavesDrift) or drift.height_m <= 0.0:
         return
     depth = s.water.surface_z_m
     k = wave_number(drift.wave_period_s, depth)
