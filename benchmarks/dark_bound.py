@@ -240,7 +240,8 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--json", type=Path, help="write every case's result here")
     args = parser.parse_args()
-    cases = zoo.development_cases(args.zoo_seed, args.half, args.only)
+    cases = zoo.development_cases(args.zoo_seed, args.half, args.only,
+                                  zoo.parse_stresses(args.stresses, "dark_bound.py"))
     with ProcessPoolExecutor(args.jobs) as pool:
         results = list(pool.map(case_bound, cases))
     print("case family         turb light  belief  lit    hold   coast  bayes  view_deg "

@@ -109,7 +109,8 @@ def fit_table(case: dict) -> str:
 
 def main() -> None:
     args = loss_causes.case_parser(__doc__).parse_args()
-    for case in zoo.development_cases(args.zoo_seed, args.half, args.only):
+    for case in zoo.development_cases(args.zoo_seed, args.half, args.only,
+                                      zoo.parse_stresses(args.stresses, "first_light_fits.py")):
         print(fit_table(case))
 
 

@@ -157,6 +157,9 @@ def case_parser(doc: str) -> argparse.ArgumentParser:
     parser.add_argument("--zoo-seed", type=int, default=zoo.ZOO_SEED)
     parser.add_argument("--half", choices=("tune", "all"), default="tune")
     parser.add_argument("--only", type=int, nargs="+", required=True)
+    parser.add_argument("--stress", dest="stresses", action="append", default=[],
+                        metavar="NAME", help="change every case as benchmarks/zoo.py's "
+                        f"--stress does ({', '.join(zoo.STRESSES)}); may be repeated")
     return parser
 
 
@@ -169,7 +172,8 @@ def main() -> None:
     zoo.add_set_option(parser, "the belief's runs")
     args = parser.parse_args()
     sets = zoo.parse_sets(args.sets, "loss_causes.py")
-    cases = zoo.development_cases(args.zoo_seed, args.half, args.only)
+    cases = zoo.development_cases(args.zoo_seed, args.half, args.only,
+                                  zoo.parse_stresses(args.stresses, "loss_causes.py"))
     zoo.check_sets(cases, "belief", sets, "loss_causes.py")
     if args.periods:
         for c in cases:

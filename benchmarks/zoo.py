@@ -402,17 +402,23 @@ def draw_zoo(n_cases: int, zoo_seed: int) -> list[dict]:
     return cases
 
 
-def development_cases(zoo_seed: int, half: str, only=None) -> list[dict]:
+def development_cases(zoo_seed: int, half: str, only=None, stresses=()) -> list[dict]:
     """The first 200 cases of ``zoo_seed`` on ``half`` ("tune" or "all"), those numbered in
-    ``only`` where it is given: a diagnostic's cases. The :data:`ZOO_SEED` draw's report half
-    is refused (SystemExit): only the lead runs it (docs/zoo.md)."""
+    ``only`` where it is given, each changed by the :data:`STRESSES` named in ``stresses``:
+    a diagnostic's cases. The :data:`ZOO_SEED` draw's report half is refused (SystemExit):
+    only the lead runs it (docs/zoo.md)."""
     if zoo_seed == ZOO_SEED and half != "tune":
         raise SystemExit(f"zoo seed {ZOO_SEED}: only --half tune (its report half is the "
                          "lead's, docs/zoo.md)")
     chosen = None if not only else set(only)
-    return [c for c in draw_zoo(200, zoo_seed)
-            if (half == "all" or c["info"]["half"] == half)
-            and (chosen is None or c["info"]["index"] in chosen)]
+    cases = [c for c in draw_zoo(200, zoo_seed)
+             if (half == "all" or c["info"]["half"] == half)
+             and (chosen is None or c["info"]["index"] in chosen)]
+    for case in cases:
+        if stresses:
+            case["table"] = apply_sets(case["table"], stress_sets(case["table"], stresses))
+            case["info"]["stress"] = ",".join(stresses)
+    return cases
 
 
 def aligned_light(trace, s) -> tuple[np.ndarray, np.ndarray]:

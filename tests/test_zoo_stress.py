@@ -80,3 +80,27 @@ def test_the_optics_stresses_change_what_they_say_and_nothing_else(zoo, cases):
     assert zoo.stress_sets(lens, ["far"]) == {"transmitter.position_m": [1.5 * x, y, z]}
     # later names last; --set after them all (main merges the two so)
     assert zoo.stress_sets(lens, ["slow", "fast"]) == {"controller.period_s": 0.05}
+
+
+def test_the_diagnostics_take_the_stresses_as_the_zoo_does(zoo, load_benchmark, monkeypatch,
+                                                           capsys):
+    """``development_cases`` (loss_causes.py, first_light_fits.py, dark_bound.py) changes its
+    cases by the stresses named, as zoo.py's --stress does, and marks them; none named, the
+    cases as drawn; an unknown name stops loss_causes.py before any run, exit 2."""
+    drawn = zoo.development_cases(2027, "all", [8, 9, 10, 11])
+    stressed = zoo.development_cases(2027, "all", [8, 9, 10, 11], ["focused", "slow"])
+    assert [c["info"]["index"] for c in stressed] == [8, 9, 10, 11]
+    for plain, case in zip(drawn, stressed, strict=True):
+        assert "stress" not in plain["info"] and case["info"]["stress"] == "focused,slow"
+        assert case["table"] == zoo.apply_sets(
+            plain["table"], zoo.stress_sets(plain["table"], ["focused", "slow"]))
+        assert case["table"]["controller"]["period_s"] == 0.2
+    assert any(c["table"] != p["table"] for c, p in zip(stressed, drawn, strict=True)
+               if c["table"]["receiver"]["optics"] == "lens")
+    tool = load_benchmark("loss_causes")
+    monkeypatch.setattr("sys.argv", ["loss_causes.py", "--zoo-seed", "2027", "--half", "all",
+                                     "--only", "8", "--stress", "focussed"])
+    with pytest.raises(SystemExit) as stop:
+        tool.main()
+    assert stop.value.code == 2
+    assert capsys.readouterr().err.startswith("loss_causes.py: --stress 'focussed'")
