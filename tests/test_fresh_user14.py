@@ -148,7 +148,8 @@ def test_a_number_given_as_something_else_is_quoted_as_the_file_wrote_it(tmp_pat
     from uwoc_mj.cli import main
 
     for text, written in (("optical_power_w = true", "got true"),
-                          ('optical_power_w = "50 mW"', 'got "50 mW"'),
+                          ('optical_power_w = "50 mW"', 'got "50 mW" (the unit is in the '
+                           "key's name, W: write 0.05 for 50 mW)"),  # the hint: fresh19
                           ("position_m = false", "got false")):
         path = tmp_path / "bad.toml"
         path.write_text(f"[transmitter]\n{text}\n")

@@ -8,12 +8,14 @@ The validator reads JSON Schema's "integer" as the standard says (2.0 is one), a
 loader (``seed = 2.0`` is seed 2).
 """
 
+import itertools
 import json
 import math
 import tomllib
 from unittest import mock
 
 import jsonschema
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
@@ -239,16 +241,35 @@ def _outside_the_water(table: dict) -> bool:
     return any(not 0.0 < p[2] < 10.0 for p in points)  # 10 m: the default surface
 
 
+def _path_near_the_receiver(table: dict) -> bool:
+    """A path the loader refuses for a leg within 0.5 m of the receiver (at its default
+    (0, 0, 2)): from the transmitter's default start (5, 0, 2) through the waypoints and,
+    looping by default, back; a distance between two keys' points, which no schema states."""
+    drift = table.get("transmitter", {}).get("drift")
+    if not isinstance(drift, dict):
+        return False
+    points = drift.get("waypoints_m", drift.get("path", {}).get("waypoints_m", []))
+    legs = [(5.0, 0.0, 2.0), *map(tuple, points), (5.0, 0.0, 2.0)]
+    rx = np.array([0.0, 0.0, 2.0])
+    for a, b in itertools.pairwise(legs):
+        a, b = np.array(a), np.array(b)
+        t = np.clip((rx - a) @ (b - a) / max((b - a) @ (b - a), 1e-300), 0.0, 1.0)
+        if np.linalg.norm(a + t * (b - a) - rx) < 0.5:
+            return True
+    return False
+
+
 @settings(deadline=None, max_examples=400, suppress_health_check=[HealthCheck.too_slow])
 @given(_SINGLE_KEY_EDITS)
 def test_the_schema_states_the_loaders_checks_of_single_keys(table):
     """Names, integers written as 2.0, axes, waypoints, the obstacle limit: what the schema
     accepts the loader accepts (but for waypoints out of the water, checked against
-    water.surface_z_m by the loader only), and the other way round (but for long names of
+    water.surface_z_m by the loader only, and paths within 0.5 m of the receiver), and the
+    other way round (but for long names of
     characters beyond U+07FF, whose UTF-8 bytes no JSON Schema keyword counts)."""
     schema_ok, loader_ok = _schema_accepts(table), _loader_accepts(table)
     event(f"schema {'accepts' if schema_ok else 'refuses'}")
-    if schema_ok and not _outside_the_water(table):
+    if schema_ok and not _outside_the_water(table) and not _path_near_the_receiver(table):
         assert loader_ok, table
     if loader_ok and not _bytes_beyond_what_the_schema_can_count(table):
         assert schema_ok, list(VALIDATOR.iter_errors(table))

@@ -418,9 +418,56 @@ def type_name(typ) -> str:
         typ, str(typ))
 
 
+#: A key's unit from its name's last words: (the unit as written, its size in SI units).
+_KEY_UNITS = (("_rad_s", "rad/s", 1.0), ("_n_s_m", "N s/m", 1.0), ("_n_m", "N/m", 1.0),
+              ("_per_m", "/m", 1.0), ("_v_a", "V/A", 1.0), ("_a_w", "A/W", 1.0),
+              ("_w_m2", "W/m^2", 1.0), ("_v_m2", "V m^2", 1.0), ("_m_s", "m/s", 1.0),
+              ("_n_m_rad", "N m/rad", 1.0), ("_n_m_s_rad", "N m s/rad", 1.0),
+              ("_urad", "urad", 1e-6), ("_nm", "nm", 1e-9), ("_pf", "pF", 1e-12),
+              ("_bps", "b/s", 1.0), ("_hz", "Hz", 1.0), ("_ohm", "Ohm", 1.0),
+              ("_deg", "deg", 1.0), ("_w", "W", 1.0), ("_m", "m", 1.0), ("_s", "s", 1.0),
+              ("_v", "V", 1.0), ("_a", "A", 1.0), ("_k", "K", 1.0), ("_n", "N", 1.0))
+#: The base units a value written with its unit may carry, by the key unit they measure
+#: (a compound unit only as written whole).
+_BASES = {"m/s": ("m/s",), "nm": ("m",), "pF": ("F",), "b/s": ("b/s", "bps", "bit/s"),
+          "Hz": ("Hz",), "Ohm": ("Ohm", "ohm", "Ω"), "deg": ("deg", "°"), "W": ("W",),
+          "m": ("m",), "s": ("s",), "V": ("V",), "A": ("A",), "K": ("K",), "N": ("N",),
+          "urad": ("rad",), "rad/s": ("rad/s",), "N s/m": ("Ns/m",), "N/m": ("N/m",),
+          "/m": ("/m", "1/m"), "V/A": ("V/A",), "A/W": ("A/W",), "W/m^2": ("W/m^2", "W/m2"),
+          "V m^2": ("Vm^2", "Vm2"), "N m/rad": ("Nm/rad",), "N m s/rad": ("Nms/rad",)}
+_PREFIXES = {"p": 1e-12, "n": 1e-9, "u": 1e-6, "µ": 1e-6, "μ": 1e-6, "m": 1e-3, "c": 1e-2,
+             "k": 1e3, "M": 1e6, "G": 1e9, "": 1.0}
+
+
+def _unit_hint(value, key: str) -> str:
+    """What to write for a number given as a string with (or without) its unit: the key's
+    name carries the unit (``optical_power_w = "200 mW"``: "write 0.2")."""
+    if not isinstance(value, str):
+        return ""
+    match = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(\S*)\s*", value)
+    if match is None:
+        return ""
+    number, written = float(match.group(1)), match.group(2)
+    name = key.split("[")[0]
+    unit = max(((suffix, label, size) for suffix, label, size in _KEY_UNITS
+                if name.endswith(suffix)), key=lambda u: len(u[0]), default=None)
+    if not written:
+        return f" (write the number without quotes: {match.group(1)})"
+    if unit is None:
+        return ""
+    _, label, size = unit
+    for base in _BASES[label]:
+        if written.endswith(base) and written[:-len(base)] in _PREFIXES:
+            scaled = number * _PREFIXES[written[:-len(base)]] / size
+            return (f" (the unit is in the key's name, {label}: write {scaled:.6g} for "
+                    f"{value.strip()})")
+    return f" (the unit is in the key's name, {label}: write the number alone)"
+
+
 def _number(value, key: str, where: str, meta: dict, want_int: bool = False):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise UserInputError(f"{where}: {key}: expected a number, got {_written(value)}")
+        raise UserInputError(f"{where}: {key}: expected a number, got {_written(value)}"
+                             f"{_unit_hint(value, key)}")
     if want_int and isinstance(value, float) and value.is_integer():
         value = int(value)  # 2.0 is the integer 2, as JSON Schema's "integer" reads it
     if want_int and not isinstance(value, int):

@@ -22,6 +22,7 @@ offers all come from them, so a kind registered anywhere is a scenario away.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import re
 from dataclasses import dataclass
@@ -529,6 +530,64 @@ def _check_in_water(s: Scenario, where: str) -> None:
                 f"{z - half:g} m to {z + half:g} m: it would block nothing")
 
 
+#: The receiver's tilt joint's stops (deg): rx_tilt's range="-1.5 1.5" (rad) in
+#: models/receiver/receiver.xml (tests/test_tilt_stop.py holds the two equal).
+TILT_STOPS_DEG = (math.degrees(-1.5), math.degrees(1.5))
+
+
+def tilt_beyond_stop(elevation_deg: float, initial_tilt_deg: float,
+                     stops_deg: tuple[float, float] = TILT_STOPS_DEG) -> str | None:
+    """Why a start that puts the receiver's tilt joint (the line of sight's elevation plus
+    ``receiver.initial_tilt_deg``) beyond its stops is refused, or None within them: the
+    joint would start against the stop, off the LED, and near the vertical the pan
+    misalignment (the azimuth of a line of sight above the pan axis) has no meaning: a
+    transmitter straight above a seabed receiver ran with phi 174 deg RMS while in view
+    100 % of the time (fresh19, 25 Dec 2026)."""
+    tilt = elevation_deg + initial_tilt_deg
+    low, high = stops_deg
+    if low <= tilt <= high:
+        return None
+    turned = (f" and receiver.initial_tilt_deg = {initial_tilt_deg:g} on top (tilt "
+              f"{tilt:.1f} deg)" if initial_tilt_deg else "")
+    return (f"transmitter.position_m: the line of sight from the receiver's gimbal to the "
+            f"transmitter starts {elevation_deg:.1f} deg above the gimbal's horizontal"
+            f"{turned}, beyond its tilt joint's stops at {low:.1f} to {high:.1f} deg (rx_tilt, "
+            "models/receiver/receiver.xml): the gimbal would start against its stop, off the "
+            "LED, and its pan misalignment has no meaning at the vertical; expected the "
+            "transmitter within that elevation of receiver.position_m (lower it, or move it "
+            "aside), or a smaller receiver.initial_tilt_deg")
+
+
+def _check_path_clear_of_receiver(s: Scenario, where: str) -> None:
+    """A path's legs (the start, its waypoints, and back to the start when it loops) keep the
+    0.5 m from the receiver that the start must: one that runs into the receiver drove the
+    transmitter's hull into it and stopped the run as "the physics is unstable (a smaller
+    physics.timestep_s helps)" (fresh19, 25 Dec 2026)."""
+    points = [tuple(p) for p in getattr(s.transmitter.drift, "waypoints_m", ())]
+    if not points:
+        return
+    rx = s.receiver.position_m
+    legs = [s.transmitter.position_m, *points]
+    if getattr(s.transmitter.drift, "loop", False):
+        legs.append(s.transmitter.position_m)
+    for i, (a, b) in enumerate(itertools.pairwise(legs)):
+        span = [q - p for p, q in zip(a, b, strict=True)]
+        length2 = sum(v * v for v in span)
+        along = (0.0 if length2 == 0.0 else min(1.0, max(0.0, sum(
+            (r - p) * v for r, p, v in zip(rx, a, span, strict=True)) / length2)))
+        nearest = math.dist([p + along * v for p, v in zip(a, span, strict=True)], rx)
+        if nearest < 0.5:
+            to = (f"transmitter.drift.waypoints_m[{i}]" if i < len(points)
+                  else "the start (transmitter.drift.loop = true)")
+            frm = ("transmitter.position_m" if i == 0
+                   else f"transmitter.drift.waypoints_m[{i - 1}]")
+            raise UserInputError(
+                f"{where}: transmitter.drift.waypoints_m: the path from {frm} to {to} passes "
+                f"{nearest:.3f} m from receiver.position_m: expected at least 0.5 m, as the "
+                "start keeps (the hull would run into the receiver); end a docking approach "
+                "short of the receiver")
+
+
 def _check_consistency(s: Scenario, where: str) -> None:
     """What one table cannot check alone: keys that must agree across tables."""
     period = s.controller.period_s
@@ -543,6 +602,11 @@ def _check_consistency(s: Scenario, where: str) -> None:
         raise UserInputError(
             f"{where}: transmitter.position_m: expected at least 0.5 m from "
             f"receiver.position_m, got {separation:.3f} m")
+    _check_path_clear_of_receiver(s, where)
+    rx, tx = s.receiver.position_m, s.transmitter.position_m
+    elevation = math.degrees(math.atan2(tx[2] - rx[2], math.hypot(tx[0] - rx[0], tx[1] - rx[1])))
+    if (why := tilt_beyond_stop(elevation, s.receiver.initial_tilt_deg)) is not None:
+        raise UserInputError(f"{where}: {why}")
     floor_w = MIN_OPTICAL_POWER_W
     if not s.transmitter.launched_power_w >= floor_w:
         raise UserInputError(

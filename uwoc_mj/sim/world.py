@@ -24,7 +24,7 @@ from uwoc_mj.motion import hull as hull_physics
 from uwoc_mj.motion.drift import DRIFTS
 from uwoc_mj.motion.vehicles import RX_HULL, TX_HULL, VEHICLES
 from uwoc_mj.resources import scene_path
-from uwoc_mj.scenario import Receiver, Scenario, Transmitter, dumps
+from uwoc_mj.scenario import Receiver, Scenario, Transmitter, dumps, tilt_beyond_stop
 from uwoc_mj.sim import transceiver
 from uwoc_mj.sim.gimbal import set_velocity_loop, start_velocity_loop
 from uwoc_mj.sim.occluders import PARKED_Z_M, fixed, obstacle_position
@@ -216,6 +216,17 @@ def _azimuth_elevation(v: np.ndarray) -> tuple[float, float]:
     return math.atan2(v[1], v[0]), math.atan2(v[2], math.hypot(v[0], v[1]))
 
 
+def _refuse_tilt_beyond_stop(tilt: float, elevation: float, limits: np.ndarray,
+                             initial_tilt_deg: float) -> None:
+    """The loader's refusal of a start beyond the tilt joint's stops
+    (``scenario.tilt_beyond_stop``, from the positions), here from the sites themselves and
+    the compiled joint's range (rad), which decide where the gimbal starts."""
+    low, high = (float(v) for v in limits)
+    if not low <= tilt <= high:
+        raise UserInputError(tilt_beyond_stop(math.degrees(elevation), initial_tilt_deg,
+                                              (math.degrees(low), math.degrees(high))))
+
+
 class World:
     """A compiled model and its data for one scenario, with the start state."""
 
@@ -316,7 +327,11 @@ class World:
         to_led = base_rot.T @ (d.site_xpos[ids.tx_led_site] - d.xanchor[ids.rx_pan_joint])
         azimuth, elevation = _azimuth_elevation(to_led)
         d.qpos[ids.pan_qpos] = azimuth + math.radians(self.scenario.receiver.initial_pan_deg)
-        d.qpos[ids.tilt_qpos] = elevation + math.radians(self.scenario.receiver.initial_tilt_deg)
+        tilt = elevation + math.radians(self.scenario.receiver.initial_tilt_deg)
+        tilt_joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "rx_tilt")
+        _refuse_tilt_beyond_stop(tilt, elevation, m.jnt_range[tilt_joint],
+                                 self.scenario.receiver.initial_tilt_deg)
+        d.qpos[ids.tilt_qpos] = tilt
         g = self.tx_gimbal
         if g is not None:  # the transmitter's gimbal starts turned away as asked
             d.qpos[g.pan_qpos] = math.radians(self.scenario.transmitter.initial_pan_deg)
