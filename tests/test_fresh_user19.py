@@ -145,3 +145,23 @@ def test_a_word_gets_no_hint():
     with pytest.raises(UserInputError) as error:
         from_dict({"transmitter": {"optical_power_w": "five"}}, "<t>")
     assert str(error.value) == '<t>: transmitter.optical_power_w: expected a number, got "five"'
+
+
+def test_a_gymnasium_start_drawn_past_the_tilt_stop_is_refused_in_the_loaders_words():
+    """The environment's fast start (``env._started``) checks what the loader checks of the
+    keys it draws, the tilt stops too, and leaves the rest to ``with_dotted``."""
+    import gymnasium as gym
+
+    steep = {"name": "steep_env", "duration_s": 1.0, "water": {"surface_z_m": 20.0},
+             "transmitter": {"position_m": [10.0 / math.tan(math.radians(80.0)), 0.0, 12.0]},
+             "receiver": {"axes": ["pan", "tilt"]}}
+    env = gym.make("uwoc_mj/Align-v1", scenario=steep, duration_s=1.0)
+    try:
+        still = [0.0, 0.0, 0.0]  # the transmitter where the file puts it, 80 deg up
+        env.reset(seed=0, options={"start_error_deg": [0.0, 1.0], "tx_offset_m": still})
+        with pytest.raises(UserInputError, match=r"AlignEnv.reset \(the episode's start\): "
+                           r"transmitter.position_m: .* and receiver.initial_tilt_deg = 10 on "
+                           r"top \(tilt 90.0 deg\), beyond its tilt joint's stops"):
+            env.reset(seed=0, options={"start_error_deg": [0.0, 10.0], "tx_offset_m": still})
+    finally:
+        env.close()

@@ -535,6 +535,12 @@ def _check_in_water(s: Scenario, where: str) -> None:
 TILT_STOPS_DEG = (math.degrees(-1.5), math.degrees(1.5))
 
 
+def elevation_deg(receiver_m, transmitter_m) -> float:
+    """The elevation of the transmitter seen from the receiver's position (deg)."""
+    dx, dy, dz = (t - r for t, r in zip(transmitter_m, receiver_m, strict=True))
+    return math.degrees(math.atan2(dz, math.hypot(dx, dy)))
+
+
 def tilt_beyond_stop(elevation_deg: float, initial_tilt_deg: float,
                      stops_deg: tuple[float, float] = TILT_STOPS_DEG) -> str | None:
     """Why a start that puts the receiver's tilt joint (the line of sight's elevation plus
@@ -603,8 +609,7 @@ def _check_consistency(s: Scenario, where: str) -> None:
             f"{where}: transmitter.position_m: expected at least 0.5 m from "
             f"receiver.position_m, got {separation:.3f} m")
     _check_path_clear_of_receiver(s, where)
-    rx, tx = s.receiver.position_m, s.transmitter.position_m
-    elevation = math.degrees(math.atan2(tx[2] - rx[2], math.hypot(tx[0] - rx[0], tx[1] - rx[1])))
+    elevation = elevation_deg(s.receiver.position_m, s.transmitter.position_m)
     if (why := tilt_beyond_stop(elevation, s.receiver.initial_tilt_deg)) is not None:
         raise UserInputError(f"{where}: {why}")
     floor_w = MIN_OPTICAL_POWER_W

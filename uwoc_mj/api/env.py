@@ -78,7 +78,14 @@ from uwoc_mj.errors import UserInputError
 from uwoc_mj.optics.receivers import RECEIVERS
 from uwoc_mj.resources import optional_extension
 from uwoc_mj.runner import Run
-from uwoc_mj.scenario import Receiver, Scenario, Transmitter, with_dotted
+from uwoc_mj.scenario import (
+    Receiver,
+    Scenario,
+    Transmitter,
+    elevation_deg,
+    tilt_beyond_stop,
+    with_dotted,
+)
 from uwoc_mj.shapes import DEG
 from uwoc_mj.sim.loop import ClosedLoop
 from uwoc_mj.sim.mujoco_log import WarningLog, timer_callback
@@ -644,13 +651,16 @@ def _started(base: Scenario, position_m: list[float], pan_deg: float, tilt_deg: 
     """``base`` with the transmitter at ``position_m`` and the gimbal's start angles, as
     ``with_dotted`` makes it (a field replaced, -0.0 read as 0.0) without rebuilding and
     checking the whole scenario: only the checks these keys enter (their ranges, the
-    transmitter in the water and at least 0.5 m from the receiver; scenario.py). None when one
-    fails: ``with_dotted`` then says which, in its words."""
+    transmitter in the water, at least 0.5 m from the receiver and within the gimbal's tilt
+    stops; scenario.py; a path's legs, which start at the position, are left to the loader).
+    None when one fails: ``with_dotted`` then says which, in its words."""
     position = tuple(v + 0.0 for v in position_m)
     pan, tilt = pan_deg + 0.0, tilt_deg + 0.0
     if not (all(map(_POSITION_OK, position)) and _PAN_OK(pan) and _TILT_OK(tilt)
             and 0.0 < position[2] < base.water.surface_z_m
-            and math.dist(position, base.receiver.position_m) >= 0.5):
+            and math.dist(position, base.receiver.position_m) >= 0.5
+            and tilt_beyond_stop(elevation_deg(base.receiver.position_m, position), tilt) is None
+            and not getattr(base.transmitter.drift, "waypoints_m", ())):
         return None
     return dataclasses.replace(
         base, transmitter=dataclasses.replace(base.transmitter, position_m=position),
