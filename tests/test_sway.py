@@ -256,7 +256,7 @@ def test_the_compiled_gathers_and_sums_are_numpys_bit_for_bit(monkeypatch, n_axe
     products of the cos and sin rows, laid out with another row stride) and every fit, equal
     bit for bit on 80 random gapped histories (10 to 600 bearings)."""
     monkeypatch.setattr(sway, "_FINE", {})
-    gather, row_sums = sway._native_functions()
+    gather, row_sums, _ = sway._native_functions()
     rng = np.random.default_rng(31 + n_axes)
     for ks, bearings in _random_fits(rng, 80, gapped=True):
         b = np.asarray(bearings)[:, :1] if n_axes == 1 else np.asarray(bearings)
@@ -287,7 +287,7 @@ def test_the_compiled_gathers_and_sums_are_numpys_bit_for_bit(monkeypatch, n_axe
 
 
 def test_the_compiled_gathers_refuse_an_index_outside_the_table_and_kernels_are_named():
-    gather, row_sums = sway._native_functions()
+    gather, row_sums, _ = sway._native_functions()
     table = np.zeros((3, 4))
     with pytest.raises(ValueError, match="outside the table"):
         gather(table, 3, np.array([0, 4], dtype=np.intp), np.empty((3, 2)))
@@ -295,6 +295,60 @@ def test_the_compiled_gathers_refuse_an_index_outside_the_table_and_kernels_are_
         row_sums(table, 4, np.array([3], dtype=np.intp), np.empty(4), 2, np.empty((1, 2)))
     with pytest.raises(ValueError, match="kernel must be 'c' or 'numpy'"):
         sway.fit_sway([0.0, 1.0, 2.0, 3.0], [[0.0]] * 4, kernel="python")
+
+
+def test_the_compiled_normal_solve_is_numpys_bit_for_bit():
+    """``solve_normal`` (belief.c: OpenBLAS's dgesv as numpy calls it, written out) against
+    ``np.linalg.solve`` on the same matrices: 3000 batches of 1 to 140 matrices, one, two
+    and three right-hand sides (trsv's path and trsm's), the sway's normal equations and
+    general ones (every pivot order, entries from 1e-4 to 1e4, a row nearly zero): every
+    coefficient the same bits. Where a matrix is not finite or a pivot is zero it declines
+    (False) and numpy's solve is taken."""
+    solve = sway._native_functions()[2]
+    rng = np.random.default_rng(2022)
+    for trial in range(3000):
+        t, k = int(rng.integers(1, 141)), int(rng.integers(1, 4))
+        kind = trial % 3
+        if kind == 0:  # the sway's: n bearings' sums of cos, sin and their products
+            n = float(rng.integers(4, 601))
+            sums = rng.normal(size=(5, t)) * n / 3.0
+            sums[2:4] = np.abs(sums[2:4]) + n / 4.0
+        else:
+            n = float(rng.normal())
+            sums = rng.normal(size=(5, t)) * 10.0 ** rng.integers(-4, 5, size=(5, t))
+            if kind == 2:
+                sums[:, rng.integers(t)] *= 1e-9
+        rhs = rng.normal(size=(t, 3, k)) * 10.0 ** float(rng.integers(-3, 4))
+        coef = np.empty_like(rhs)
+        assert solve(n, np.ascontiguousarray(sums), rhs, coef, k)
+        want = np.linalg.solve(sway._normal_matrices(sums, n, t), rhs)
+        assert coef.tobytes() == want.tobytes(), trial
+    rhs, coef = np.ones((1, 3, 2)), np.empty((1, 3, 2))
+    assert not solve(0.0, np.zeros(5), rhs, coef, 2)  # singular: numpy's (it raises)
+    assert not solve(1.0, np.array([0.5, np.nan, 1.0, 1.0, 0.0]), rhs, coef, 2)
+    with pytest.raises(ValueError, match="rhs of t x 3 x k"):
+        solve(1.0, np.zeros(5), np.ones((1, 3, 2)), np.empty((1, 3, 2)), 3)
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_the_fits_solves_compiled_are_the_references(n_axes):
+    """``_solve`` with the compiled solve against numpy's on 60 random histories (gapped and
+    not, computed terms): coefficients and squares the same bits; a singular system (every
+    bearing at one period's phase) still raises numpy's error."""
+    solve = sway._native_functions()[2]
+    rng = np.random.default_rng(77 + n_axes)
+    for gapped in (False, True):
+        for ks, bearings in _random_fits(rng, 30, gapped):
+            b = np.asarray(bearings)
+            b = np.column_stack([b[:, 0]] * n_axes) + rng.normal(0.0, 0.1, (len(b), n_axes))
+            k_rel = np.asarray(ks) - ks[0]
+            periods = sway._coarse_table(sway.SWAY_MIN_PERIODS, sway.SWAY_MAX_PERIODS)[0]
+            got = sway._solve(k_rel, b - b.mean(axis=0), periods, solve=solve)
+            want = sway._solve(k_rel, b - b.mean(axis=0), periods)
+            for g, w in zip(got, want, strict=True):
+                assert g.tobytes() == w.tobytes()
+    with pytest.raises(np.linalg.LinAlgError):
+        sway._solve(np.zeros(5), np.ones((5, n_axes)), np.array([50.0]), solve=solve)
 
 
 def _reference_history_fit(rows, radius_deg):

@@ -25,7 +25,7 @@
 #include "belief.h"
 
 /* The layout the Python side checks (bump when an argument list changes). */
-int uwoc_belief_layout(void) { return 16; }
+int uwoc_belief_layout(void) { return 17; }
 
 /*
   A quadrant detector's term per node on one axis: off = base - hu[i], q = sign(off) h(|off|),
@@ -1707,4 +1707,103 @@ void uwoc_belief_row_sums(long cols, const double* table, long n, const int64_t*
   }
   for (long i = 0; i < n; i++)
     memcpy(heads + i * head, table + index[i] * cols, (size_t)head * sizeof(double));
+}
+
+/* The sway fit's normal equations solved (tracking/sway.py's _solve): for each of t periods
+   the 3 x 3 matrix [[n, s0, s1], [s0, s2, s4], [s1, s4, s3]] (s_i = sums[i * t + p]) and its
+   k right-hand sides (rhs, t x 3 x k, row-major as numpy lays (t, 3, k) out) solved into
+   coef (the same layout), with the operations numpy's np.linalg.solve makes through
+   OpenBLAS's dgesv (0.3.x, its Haswell kernels): getf2's left-looking LU with partial
+   pivoting (the pivot idamax's first largest |.|, the column below it scaled by the
+   pivot's reciprocal), then getrs: the rows swapped, and for one right-hand side trsv's
+   substitutions (axpy updates, a division by each diagonal), for more trsm's (the blocks
+   the kernels solve: row 2 by gemm's one sum, a multiplication by each diagonal's
+   reciprocal). No fused multiply-add but the gemm kernel's one (fma(), the file being built
+   with -ffp-contract=off): the bits
+   numpy gives on this build, held to np.linalg.solve by tests/test_sway.py. Returns 0,
+   or 1 where a matrix has an entry that is not finite or a pivot under 1e-300 in magnitude
+   (coef then not all written: the caller takes numpy's solve, which raises or handles it). */
+int uwoc_belief_solve_normal(long t, long k, double n, const double* sums, const double* rhs,
+                             double* coef) {
+  for (long p = 0; p < t; p++) {
+    const double s0 = sums[p], s1 = sums[t + p], s2 = sums[2 * t + p],
+                 s3 = sums[3 * t + p], s4 = sums[4 * t + p];
+    double a[3][3] = {{n, s0, s1}, {s0, s2, s4}, {s1, s4, s3}};
+    int piv[3];
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++)
+        if (!isfinite(a[i][j])) return 1;
+    /* getf2, column after column. */
+    for (int j = 0; j < 3; j++) {
+      double b[3] = {a[0][j], a[1][j], a[2][j]};
+      for (int i = 0; i < j; i++) {
+        const int ip = piv[i];
+        if (ip != i) {
+          const double x = b[i];
+          b[i] = b[ip];
+          b[ip] = x;
+        }
+      }
+      if (j == 2) b[1] = b[1] - a[1][0] * b[0];  /* the unit lower triangle's dot */
+      for (int r = j; r < 3 && j > 0; r++) {  /* gemv: b[j:] -= A[j:, :j] b[:j] */
+        double s = 0.0;
+        for (int c = 0; c < j; c++) s = s + a[r][c] * b[c];
+        b[r] = b[r] - s;
+      }
+      int jp = j;
+      double best = fabs(b[j]);
+      for (int r = j + 1; r < 3; r++)
+        if (fabs(b[r]) > best) {
+          best = fabs(b[r]);
+          jp = r;
+        }
+      piv[j] = jp;
+      for (int i = 0; i < 3; i++) a[i][j] = b[i];
+      if (!(best >= 1e-300)) return 1;
+      if (jp != j)
+        for (int c = 0; c <= j; c++) {
+          const double x = a[j][c];
+          a[j][c] = a[jp][c];
+          a[jp][c] = x;
+        }
+      const double inv = 1.0 / b[jp];
+      for (int r = j + 1; r < 3; r++) a[r][j] = a[r][j] * inv;
+    }
+    const double inv0 = 1.0 / a[0][0], inv1 = 1.0 / a[1][1], inv2 = 1.0 / a[2][2];
+    for (long c = 0; c < k; c++) {
+      const double* in = rhs + p * 3 * k + c;
+      double x[3] = {in[0], in[k], in[2 * k]};
+      for (int i = 0; i < 3; i++)
+        if (piv[i] != i) {
+          const double v = x[i];
+          x[i] = x[piv[i]];
+          x[piv[i]] = v;
+        }
+      double y0, y1, y2;
+      if (k == 1) {  /* trsv: the unit lower, then the upper by divisions */
+        double x1 = x[1] + (-x[0]) * a[1][0];
+        double x2 = x[2] + (-x[0]) * a[2][0];
+        x2 = x2 + (-x1) * a[2][1];
+        y2 = x2 / a[2][2];
+        double x0 = x[0] + (-y2) * a[0][2];
+        x1 = x1 + (-y2) * a[1][2];
+        y1 = x1 / a[1][1];
+        x0 = x0 + (-y1) * a[0][1];
+        y0 = x0 / a[0][0];
+      } else {  /* trsm: rows 0-1 solved, row 2 by the gemm's sum; back by reciprocals */
+        const double x0 = x[0];
+        const double x1 = x[1] - x0 * a[1][0];
+        const double x2 = x[2] - fma(a[2][1], x1, a[2][0] * x0);  /* the kernel's FMA */
+        y2 = x2 * inv2;
+        const double c0 = x0 - a[0][2] * y2, c1 = x1 - a[1][2] * y2;
+        y1 = c1 * inv1;
+        y0 = (c0 - y1 * a[0][1]) * inv0;
+      }
+      double* out = coef + p * 3 * k + c;
+      out[0] = y0;
+      out[k] = y1;
+      out[2 * k] = y2;
+    }
+  }
+  return 0;
 }

@@ -55,7 +55,9 @@ void uwoc_belief_moving_scores(int n_axes, int j_count, int r0, int r1, int n,
                                double* slopes, double* x1_out, double* score_out);
 int uwoc_belief_layout(void);
 
-/* The sway fit's gathers and sums (belief.c). */
+/* The sway fit's gathers, sums and normal equations (belief.c). */
+int uwoc_belief_solve_normal(long t, long k, double n, const double* sums, const double* rhs,
+                             double* coef);
 void uwoc_belief_gather_columns(long rows, long width, const double* table, long n,
                                 const int64_t* index, double* out);
 void uwoc_belief_row_sums(long cols, const double* table, long n, const int64_t* index,

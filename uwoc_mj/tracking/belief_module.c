@@ -431,6 +431,33 @@ static PyObject* row_sums(PyObject* self, PyObject* args) {
   Py_RETURN_NONE;
 }
 
+/* solve_normal(n, sums, rhs, coef, k): belief.c's uwoc_belief_solve_normal, t from sums
+   (5 t doubles), rhs and coef t x 3 x k; True where solved, False where numpy's solve is to
+   be taken (a matrix not finite or a pivot too small: coef not all written). */
+static PyObject* solve_normal(PyObject* self, PyObject* args) {
+  Py_buffer v[3];
+  double n;
+  long k;
+  memset(v, 0, sizeof(v));
+  if (!PyArg_ParseTuple(args, "dy*y*w*l", &n, &v[0], &v[1], &v[2], &k)) {
+    release(v, 3);
+    return NULL;
+  }
+  const Py_ssize_t t = v[0].len / (Py_ssize_t)sizeof(double) / 5;
+  const Py_ssize_t need[3] = {5 * t, 3 * k * t, 3 * k * t};
+  int failed = -1;
+  if (k < 1 || t < 1 || v[0].len != 5 * t * (Py_ssize_t)sizeof(double)
+      || v[1].len != 3 * k * t * (Py_ssize_t)sizeof(double)) {
+    PyErr_SetString(PyExc_ValueError,
+                    "_belief.solve_normal: sums of 5 t doubles, rhs of t x 3 x k, k >= 1");
+  } else if (check(v, need, 3)) {
+    failed = uwoc_belief_solve_normal((long)t, k, n, v[0].buf, v[1].buf, v[2].buf);
+  }
+  release(v, 3);
+  if (failed < 0) return NULL;
+  return PyBool_FromLong(!failed);
+}
+
 /* widen_table(log_g, h, cap2, out): belief.c's uwoc_belief_widen_table over log_g's entries
    (out as many; 0 <= h < the entries). */
 static PyObject* widen_table(PyObject* self, PyObject* args) {
@@ -1425,6 +1452,9 @@ static PyMethodDef methods[] = {
    "The learnt process noise's scale and level (belief.py: _learn_process)."},
   {"gather_columns", gather_columns, METH_VARARGS,
    "Columns of a table gathered (belief.c: uwoc_belief_gather_columns; sway.py)."},
+  {"solve_normal", solve_normal, METH_VARARGS,
+   "The sway fit's normal equations, np.linalg.solve's bits (belief.c: "
+   "uwoc_belief_solve_normal)."},
   {"row_sums", row_sums, METH_VARARGS,
    "Rows of a table summed and their heads gathered (belief.c: uwoc_belief_row_sums; "
    "sway.py)."},

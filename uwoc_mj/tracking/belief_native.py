@@ -41,7 +41,7 @@ MODULE = "uwoc_mj.tracking._belief"
 #: ``turn_fit`` and ``take_rate`` (the light evidence's fit and the rate filters' update by
 #: the sway's rate, in one call each), the sway fit's ``gather_columns`` and ``row_sums`` and
 #: ``coasted`` (``coasted_bearing``) and ``evidence`` (the light evidence's ``evidence_of``).
-LAYOUT = 16
+LAYOUT = 17
 #: What the compiled arithmetic is called where a kernel is chosen (``kernel`` of the belief
 #: tracker and of the light evidence; the Kalman filters' kernel is called the same).
 COMPILED = "c"
@@ -72,7 +72,7 @@ def functions():
     view_cosines, ndtr, ndtri, advance, take_moments, finish, gate, fading, export,
     process_scale, window, posterior, diffuse, widen_table, resample, table_interp,
     view_table, moving_scores, turn_fit, take_rate, gather_columns, row_sums, coasted,
-    evidence): the
+    evidence, solve_normal): the
     module's functions (belief_module.c; loaded once)."""
     return extension_functions(_loaded, _module, missing, NativeBuildError,
                                ("update", "moments", "qpd_terms", "in_view", "turn_sums",
@@ -82,4 +82,5 @@ def functions():
                                 "posterior", "diffuse", "widen_table",
                                 "resample", "table_interp", "view_table",
                                 "moving_scores", "turn_fit", "take_rate",
-                               "gather_columns", "row_sums", "coasted", "evidence"))
+                               "gather_columns", "row_sums", "coasted", "evidence",
+                                "solve_normal"))

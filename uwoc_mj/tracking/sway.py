@@ -112,21 +112,23 @@ _FINE: dict[tuple[float, float, int], tuple[np.ndarray, np.ndarray, np.ndarray]]
 _MAX_FINE = 16
 #: The whole periods j the tables hold.
 _WHOLE = np.arange(SWAY_HISTORY_PERIODS + 1, dtype=float)
-#: What a tabled fit's gathers and sums are made with: compiled (``belief_native.py``'s
-#: ``gather_columns`` and ``row_sums``, the belief tracker's module; a run's where it is
-#: built) or "numpy" (the reference: ``take`` and a gathered table's sum), the same numbers.
+#: What a tabled fit's gathers and sums, and every fit's normal equations, are made with:
+#: compiled (``belief_native.py``'s ``gather_columns``, ``row_sums`` and ``solve_normal``,
+#: the belief tracker's module; a run's where it is built) or "numpy" (the reference:
+#: ``take``, a gathered table's sum and ``np.linalg.solve``), the same numbers.
 COMPILED, REFERENCE = belief_native.COMPILED, "numpy"
-#: The compiled (gather_columns, row_sums), or None where the module is not built (the
-#: reference then), looked up at the first compiled fit.
+#: The compiled (gather_columns, row_sums, solve_normal), or None where the module is not
+#: built (the reference then), looked up at the first compiled fit.
 _NATIVE: list = []
 
 
 def _native_functions():
-    """(gather_columns, row_sums) of the belief tracker's compiled module, or None where it is
-    not built (a fit then takes numpy's, the same numbers)."""
+    """(gather_columns, row_sums, solve_normal) of the belief tracker's compiled module, or
+    None where it is not built (a fit then takes numpy's, the same numbers)."""
     if not _NATIVE:
         functions = belief_native.functions() if belief_native.missing() is None else None
-        _NATIVE.append(None if functions is None else (functions[27], functions[28]))
+        _NATIVE.append(None if functions is None
+                       else (functions[27], functions[28], functions[31]))
     return _NATIVE[0]
 
 
@@ -189,11 +191,24 @@ def _fine_table(min_periods: float, max_periods: float, best_index: int,
     return fine, table
 
 
+def _normal_matrices(sums, n: float, t: int) -> np.ndarray:
+    """The normal equations' matrices (t, 3, 3) of [1, cos, sin] from ``n`` (the bearings)
+    and ``sums`` (5 rows of t: the sums of cos, sin, cos^2, sin^2 and cos sin)."""
+    m = np.empty((t, 3, 3))
+    m[:, 0, 0] = n
+    m[:, 0, 1] = m[:, 1, 0] = sums[0]
+    m[:, 0, 2] = m[:, 2, 0] = sums[1]
+    m[:, 1, 1] = sums[2]
+    m[:, 2, 2] = sums[3]
+    m[:, 1, 2] = m[:, 2, 1] = sums[4]
+    return m
+
+
 def _solve(ks: np.ndarray, bs: np.ndarray, periods: np.ndarray,
            terms: np.ndarray | None = None,
            columns: np.ndarray | None = None,
-           summed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-           ) -> tuple[np.ndarray, ...]:
+           summed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+           solve=None) -> tuple[np.ndarray, ...]:
     """(coefficients (n_T, 3, n_axes), summed squared residuals (n_T,)) of the fits at each of
     ``periods``, by the normal equations of [1, cos, sin] (3 x 3 each). ``terms``: the
     :func:`_terms` of the phases w_T k already made (a table's columns), each row's sum
@@ -201,7 +216,9 @@ def _solve(ks: np.ndarray, bs: np.ndarray, periods: np.ndarray,
     (a row-major table's rows gathered), their sums added bearing after bearing, the order
     numpy adds the columns of ``table[:, index]`` in (laid out down its columns);
     ``summed``: those sums (5, n_T) and the cos and sin rows (n_T, n each), made apart (the
-    compiled ``row_sums``: the same additions in the same order)."""
+    compiled ``row_sums``: the same additions in the same order); ``solve``: the compiled
+    ``solve_normal`` (np.linalg.solve's bits, OpenBLAS's dgesv written out: numpy's solve
+    where it declines, a matrix not finite or a pivot near zero), or None (numpy's)."""
     t = len(periods)
     if summed is not None:
         sums, cos, sin = summed
@@ -218,18 +235,17 @@ def _solve(ks: np.ndarray, bs: np.ndarray, periods: np.ndarray,
         sums = (cos.sum(axis=1), sin.sum(axis=1), (cos * cos).sum(axis=1),
                 (sin * sin).sum(axis=1), (cos * sin).sum(axis=1))
     n = float(len(ks))
-    m = np.empty((t, 3, 3))
-    m[:, 0, 0] = n
-    m[:, 0, 1] = m[:, 1, 0] = sums[0]
-    m[:, 0, 2] = m[:, 2, 0] = sums[1]
-    m[:, 1, 1] = sums[2]
-    m[:, 2, 2] = sums[3]
-    m[:, 1, 2] = m[:, 2, 1] = sums[4]
     rhs = np.empty((t, 3, bs.shape[1]))
     rhs[:, 0, :] = bs.sum(axis=0)
     rhs[:, 1, :] = cos @ bs
     rhs[:, 2, :] = sin @ bs
-    coef = np.linalg.solve(m, rhs)
+    coef = None
+    if solve is not None:  # the matrices made from the sums and solved in one call
+        coef = np.empty((t, 3, bs.shape[1]))
+        if not solve(n, np.ascontiguousarray(sums, dtype=float), rhs, coef, bs.shape[1]):
+            coef = None
+    if coef is None:
+        coef = np.linalg.solve(_normal_matrices(sums, n, t), rhs)
     # sum (b - A x)^2 = b.b - x.(A^T b) at the least-squares x
     squares = float((bs * bs).sum()) - np.einsum("tij,tij->t", coef, rhs)
     return coef, squares
@@ -242,12 +258,13 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
     """The least-squares sway through ``bearings`` (deg, one row per period of ``ks``, a
     column per axis) over the period grid (module docstring); None with fewer than four
     bearings. The bearings are taken relative to their mean and ks to their first (the
-    normal equations then well scaled). ``kernel``: a gapped history's gathers and sums
-    compiled ("c", where built) or numpy's ("numpy"), the same numbers
-    (tests/test_sway.py)."""
+    normal equations then well scaled). ``kernel``: a gapped history's gathers and sums and
+    the normal equations' solves compiled ("c", where built) or numpy's ("numpy"), the same
+    numbers (tests/test_sway.py)."""
     if kernel not in (COMPILED, REFERENCE):
         raise ValueError(f"kernel must be 'c' or 'numpy', got {kernel!r}")
     native = _native_functions() if kernel == COMPILED else None
+    solve = native[2] if native is not None else None
     k = np.asarray(ks, dtype=float)
     b = np.asarray(bearings, dtype=float)
     if b.ndim != 2 or len(k) != len(b) or len(k) < 4:
@@ -262,17 +279,19 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
     every = tabled and whole[-1] == len(whole) - 1
     if every:  # every period kept (no gap): the table's first columns, a view
         _, squares = _solve(k_rel, b_rel, coarse,
-                            _coarse_columns(coarse_table)[:, : len(whole)])
+                            _coarse_columns(coarse_table)[:, : len(whole)], solve=solve)
     elif tabled and native is not None:  # the same, compiled: no whole row gathered
         t = len(coarse)
         sums, heads = np.empty(5 * t), np.empty((len(whole), 2 * t))
         native[1](coarse_table[1], 5 * t, whole, sums, 2 * t, heads)
         _, squares = _solve(k_rel, b_rel, coarse,
-                            summed=(sums.reshape(5, t), heads[:, :t].T, heads[:, t:].T))
+                            summed=(sums.reshape(5, t), heads[:, :t].T, heads[:, t:].T),
+                            solve=solve)
     elif tabled:  # gathered: their sums down the bearings, as table[:, whole] adds them
-        _, squares = _solve(k_rel, b_rel, coarse, columns=coarse_table[1][whole])
+        _, squares = _solve(k_rel, b_rel, coarse, columns=coarse_table[1][whole],
+                            solve=solve)
     else:  # not whole periods within the table: computed
-        _, squares = _solve(k_rel, b_rel, coarse)
+        _, squares = _solve(k_rel, b_rel, coarse, solve=solve)
     best_index = int(np.argmin(squares))
     if tabled:
         # The refined grid's terms in rows, as computing them lays them out (each row's sum
@@ -285,10 +304,10 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
             native[0](table, len(table), whole, terms)
         else:
             terms = table.take(whole, axis=1)
-        coef, squares = _solve(k_rel, b_rel, fine, terms)
+        coef, squares = _solve(k_rel, b_rel, fine, terms, solve=solve)
     else:
         fine = _fine_periods(float(coarse[best_index]), min_periods, max_periods)
-        coef, squares = _solve(k_rel, b_rel, fine)
+        coef, squares = _solve(k_rel, b_rel, fine, solve=solve)
     i = int(np.argmin(squares))
     period = float(fine[i])
     c, p, q = coef[i]
