@@ -89,7 +89,7 @@ def _same(a, b) -> None:
 
 
 def test_the_kernel_has_the_scalar_functions():
-    assert len(belief_native.functions()) == 31  # evidence the last
+    assert len(belief_native.functions()) == 32  # solve_normal the last
 
 
 @pytest.mark.parametrize("n_axes", [1, 2])
