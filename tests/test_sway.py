@@ -24,6 +24,28 @@ from uwoc_mj.tracking.sway import (
 )
 
 
+def _blas_as_written():
+    """Whether numpy's BLAS is the one ``solve_normal``'s order was written out from
+    (OpenBLAS 0.3.31 on a machine with AVX-512, whose kernels it picks at run time):
+    there the compiled solve is numpy's bit for bit; under another BLAS or its kernels for
+    another processor, numpy may round in another order, and the two agree to rounding."""
+    from numpy._core._multiarray_umath import __cpu_features__
+
+    blas = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+    version = str(blas.get("version", ""))
+    return (blas.get("name") == "scipy-openblas" and version.startswith("0.3.31")
+            and bool(__cpu_features__.get("AVX512F")))
+
+
+BLAS_AS_WRITTEN = _blas_as_written()
+
+
+def _same_as_numpys(got, want):
+    if BLAS_AS_WRITTEN:
+        return got.tobytes() == want.tobytes()
+    return np.allclose(got, want, rtol=1e-10, atol=1e-12 * float(np.max(np.abs(want), initial=0.0)))
+
+
 def _sway(k, period, c, p, q):
     w = 2.0 * math.pi / period
     return np.column_stack([ci + pi * np.cos(w * k) + qi * np.sin(w * k)
@@ -302,7 +324,8 @@ def test_the_compiled_normal_solve_is_numpys_bit_for_bit():
     ``np.linalg.solve`` on the same matrices: 3000 batches of 1 to 140 matrices, one, two
     and three right-hand sides (trsv's path and trsm's), the sway's normal equations and
     general ones (every pivot order, entries from 1e-4 to 1e4, a row nearly zero): every
-    coefficient the same bits. Where a matrix is not finite or a pivot is zero it declines
+    coefficient the same bits (where numpy's BLAS is the one it was written from, else to
+    rounding: ``_blas_as_written``). Where a matrix is not finite or a pivot is zero it declines
     (False) and numpy's solve is taken."""
     solve = sway._native_functions()[2]
     rng = np.random.default_rng(2022)
@@ -322,7 +345,7 @@ def test_the_compiled_normal_solve_is_numpys_bit_for_bit():
         coef = np.empty_like(rhs)
         assert solve(n, np.ascontiguousarray(sums), rhs, coef, k)
         want = np.linalg.solve(sway._normal_matrices(sums, n, t), rhs)
-        assert coef.tobytes() == want.tobytes(), trial
+        assert _same_as_numpys(coef, want), trial
     rhs, coef = np.ones((1, 3, 2)), np.empty((1, 3, 2))
     assert not solve(0.0, np.zeros(5), rhs, coef, 2)  # singular: numpy's (it raises)
     assert not solve(1.0, np.array([0.5, np.nan, 1.0, 1.0, 0.0]), rhs, coef, 2)
@@ -346,7 +369,7 @@ def test_the_fits_solves_compiled_are_the_references(n_axes):
             got = sway._solve(k_rel, b - b.mean(axis=0), periods, solve=solve)
             want = sway._solve(k_rel, b - b.mean(axis=0), periods)
             for g, w in zip(got, want, strict=True):
-                assert g.tobytes() == w.tobytes()
+                assert _same_as_numpys(g, w)
     with pytest.raises(np.linalg.LinAlgError):
         sway._solve(np.zeros(5), np.ones((5, n_axes)), np.array([50.0]), solve=solve)
 
