@@ -209,3 +209,138 @@ def test_the_compiled_thruster_period_holds_its_arrays_and_follows_a_rebound_one
     mujoco.mju_quat2Mat(want, drift.attitude_quat)
     assert _bits(pilot._rot) == _bits(want)
     assert old.tolist() == [7.0] * 9
+
+
+def _vehicle_loop(drift_kind: str):
+    """A begun loop of a BlueROV2 transmitter on drift ``drift_kind`` and, with the waves, a
+    floating BlueROV2 receiver that keeps station (bluerov2_waves' layout)."""
+    from helpers import scenario
+
+    from uwoc_mj.runner import Run
+
+    receiver = ({"mount": "floating", "vehicle": "bluerov2_heavy"} if drift_kind == "waves"
+                else {})
+    loop = Run(scenario(duration_s=3.0, water={"current_m_s": [0.05, 0.1, 0.0]},
+                        transmitter={"vehicle": "bluerov2_heavy",
+                                     "drift": {"kind": drift_kind}},
+                        receiver=receiver)).loop
+    loop.begin()
+    return loop
+
+
+def _vehicle_state(loop) -> list:
+    d = loop.world.data
+    pilots = [loop.disturbance.pilot] + ([] if loop.station is None else [loop.station.pilot])
+    return [_bits(d.userdata), _bits(d.xfrc_applied), _bits(loop.world.model.opt.wind),
+            _bits(loop.disturbance.wrench)] + [
+        (_bits(p.integral), _bits(p.allocation.forces), _bits(p._rot), _bits(p._error))
+        for p in pilots]
+
+
+def test_a_thruster_vehicles_whole_period_compiled_is_its_python_bit_for_bit():
+    """sim/_tick's vehicle (sim/tick_native.py's vehicle_stage): the sway and the waves
+    drift's period on a BlueROV2 and a floating BlueROV2's station, each in one call, against
+    the drift's and the station's apply in Python (the pilot's own compiled thrust), at random
+    hull states and times, within and beyond the thrusters' limits: the userdata the
+    vehicle model reads (thrust, water, waves), xfrc_applied, the medium's velocity, the
+    drift's wrench, the integrals, the forces, the rotation and the attitude error bit for
+    bit; and the closed loop with the stages against the loop without them over 3 s."""
+    import pytest
+
+    from uwoc_mj.sim import tick_native
+
+    for kind in ("sway", "waves"):
+        loop = _vehicle_loop(kind)
+        if loop._sway is None:
+            pytest.skip("sim/_tick or MuJoCo's functions from C are not available")
+        hulls = [(loop.disturbance, loop._sway)]
+        if loop.station is not None:
+            assert loop._station is not None
+            hulls.append((loop.station, loop._station))
+        d = loop.world.data
+        rng = np.random.default_rng(21)
+        saturated = 0
+        for n in range(1500):
+            scale = 10.0 ** rng.uniform(-3, 0.5)  # from at rest on the reference to far off
+            for hull, _ in hulls:
+                quat = hull.start_quat + rng.normal(0.0, 0.1 * scale, 4)
+                hull._quat[:] = quat / np.linalg.norm(quat)
+                hull._pos[:] = hull.start + rng.normal(0.0, 1.0, 3) * scale
+                hull._vel[:] = rng.normal(0.0, 0.5, 3) * scale
+                hull._omega[:] = rng.normal(0.0, 0.5, 3) * scale
+            start = [[float(v) for v in rng.normal(0.0, 0.3, 6) * hull.pilot.integral_bound]
+                     for hull, _ in hulls]
+            t = float(rng.uniform(0.0, 100.0))
+            got: list = []
+            for compiled in (False, True):
+                d.userdata[:] = 0.0
+                d.xfrc_applied[:] = 0.0
+                loop.world.model.opt.wind[:] = 0.0
+                for (hull, stage), integral in zip(hulls, start, strict=True):
+                    hull.pilot.integral[:] = integral  # in place: the stage holds the list
+                    if compiled:
+                        assert stage(t) is True
+                    else:
+                        hull.apply(n, t, d)
+                got.append(_vehicle_state(loop))
+            assert got[1] == got[0]
+            saturated += max(map(abs, loop.disturbance.pilot.allocation.forces)) >= \
+                loop.disturbance.pilot.allocation.max_n * (1 - 1e-12)
+        assert 50 < saturated < 1450
+
+        runs = []
+        for stages in (True, False):
+            loop = _vehicle_loop(kind)
+            if not stages:
+                original = tick_native.vehicle_stage
+                import uwoc_mj.sim.loop as loop_module
+                loop_module.vehicle_stage = lambda hull, data: None
+                try:
+                    loop.run()
+                finally:
+                    loop_module.vehicle_stage = original
+                assert loop._sway is None and loop._station is None
+            else:
+                loop.run()
+                assert loop._sway is not None
+            d = loop.world.data
+            runs.append((_bits(loop.trace.data[:loop.trace.rows]), _bits(d.qpos),
+                         _bits(d.qvel), _vehicle_state(loop)))
+        assert runs[0] == runs[1]
+
+
+def test_a_vehicle_stage_is_bound_only_where_its_water_and_kind_hold_for_the_run():
+    """vehicle_stage leaves to the Python a drift kind it does not compile (the current's
+    water moves with t, a subclass may drive otherwise), a pilot without its compiled
+    period, and the station on such a drift's water."""
+    import pytest
+
+    from uwoc_mj.motion.drift import SwayDrift
+    from uwoc_mj.sim.tick_native import vehicle_stage
+
+    loop = _vehicle_loop("sway")
+    if loop._sway is None:
+        pytest.skip("sim/_tick or MuJoCo's functions from C are not available")
+    d = loop.world.data
+    drift = loop.disturbance
+    assert vehicle_stage(drift, d) is not None
+
+    class Mine(SwayDrift):
+        pass
+
+    drift.__class__ = Mine
+    assert vehicle_stage(drift, d) is None
+    drift.__class__ = SwayDrift
+    compiled, drift.pilot.compiled = drift.pilot.compiled, None
+    assert vehicle_stage(drift, d) is None
+    drift.pilot.compiled = compiled
+    current = _vehicle_loop("current")
+    assert current._sway is None
+    from helpers import scenario
+
+    from uwoc_mj.runner import Run
+
+    floating = Run(scenario(duration_s=1.0, transmitter={"drift": {"kind": "current"}},
+                            receiver={"mount": "floating", "vehicle": "bluerov2_heavy"})).loop
+    floating.begin()
+    assert floating.station is not None and floating._station is None

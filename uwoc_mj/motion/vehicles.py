@@ -536,7 +536,7 @@ class ThrusterPilot(Pilot):
                          *a.inverse.ravel().tolist(), *a.matrix.ravel().tolist()], dtype=float)
 
     def reset(self) -> None:
-        self.integral = [0.0] * 6
+        self.integral[:] = [0.0] * 6  # in place: the compiled whole period holds this list
         self.body_wrench = [0.0] * 6
         self._tracking = self._holding = False
 

@@ -71,6 +71,7 @@ from uwoc_mj.sim.tick_native import (
     sway_stage,
     use_compiled_thrust,
     use_compiled_waterline,
+    vehicle_stage,
 )
 from uwoc_mj.sim.trace import (
     COL,
@@ -178,6 +179,7 @@ class ClosedLoop:
                             columns) for quat, omega, columns in self._hulls]
         self._put = put_function()  # the row's writes (sim/tick_native.py)
         self._sway = None  # the drift's compiled stage, resolved by begin()
+        self._station = None  # the station's compiled stage, resolved by begin()
         self._whole = None  # the compiled period (step_period), resolved by begin()
         self._across = None  # the compiled step_across, resolved by begin()
         self.trace = Trace.empty(self.n_ticks if trace_ticks is None
@@ -365,7 +367,8 @@ class ClosedLoop:
             if (self._sway is None or self._sway(k * self.period_s) is False) and \
                     self.disturbance.active:
                 self.disturbance.apply(k, k * self.period_s, self._data)
-            if self.station is not None:
+            if self.station is not None and (self._station is None or
+                                             self._station(k * self.period_s) is False):
                 self.station.apply(k, k * self.period_s, self._data)
             if timer is not None:
                 timer.stop("disturbance")
@@ -395,8 +398,12 @@ class ClosedLoop:
         for pilot in (getattr(self.disturbance, "pilot", None),
                       None if self.station is None else self.station.pilot):
             use_compiled_thrust(pilot)  # a thruster pilot's period in one call
+        if self._sway is None:  # a thruster vehicle's whole period in one call
+            self._sway = vehicle_stage(self.disturbance, d)
+        self._station = None
         if self.station is not None:
             self.station.begin(d)
+            self._station = vehicle_stage(self.station, d)
         if self.occluders.active:
             self.occluders.place(0.0, d)
             for channel in self._channels:

@@ -63,6 +63,19 @@
     (their addresses) into rot and error; the hull's body-frame thrust wrench into
     userdata[offset:offset + 6], the six integrals updated in their list; returns the
     thrusters' forces as a list. block: ThrusterPilot.block()'s constants.
+  - vehicle(block, quat2mat, subquat, integral, rot, error, quat, start_quat, pos, vel,
+    omega, userdata, base, allocation, wrench, xfrc, wind, mode, terms, water, holding, t): a
+    thruster vehicle's whole period at t, thrust's arguments (the hull's slot at base) then
+    the hull's: mode 0 Station.apply (terms: the start position), 1 SwayDrift.apply (terms:
+    start x, y, z, amplitude x, y, z, period), 2 WavesDrift.apply (terms: height, period,
+    heading (deg), k, depth, current x, y, z: wave_velocity_xyz at the hull plus the current
+    into wind), each with its ThrusterPilot (motion/vehicles.py: the reference as track,
+    hold_attitude (holding) and finish compute it), the drift's zero force into wrench[:3]
+    and wrench into xfrc (modes 1 and 2; None in mode 0), then write_water: t and water (the
+    uniform water's velocity and acceleration, and the waves' six parameters when it has 12)
+    into the slot; the thrusters' forces into allocation.forces, the integrals in their list.
+    The same operations in the same order. True, or False with nothing written when a wave
+    velocity is not finite (the reference then computes the period).
   - hold(array, writable): the array's float64 buffer acquired once, a capsule every array
     argument above takes in the array's place (../py_buffer.h): no acquisition a call.
   - rows(trace): a whole trace (a C-contiguous float64 array, rows x columns) held once for
@@ -88,7 +101,7 @@
 /* This module's functions and their arguments: raised with each one added or changed, so
    that a module built from an older tick_module.c is not loaded (tick_native.py's VERSION
    must be the same). */
-#define UWOC_TICK_VERSION 3
+#define UWOC_TICK_VERSION 4
 
 int uwoc_servo_layout(void);
 int uwoc_servo_n_params(void);
@@ -669,6 +682,51 @@ static PyObject* bubbles(PyObject* self, PyObject* const* args, Py_ssize_t nargs
   return result;
 }
 
+/* motion/drift.py's sway_reference at t: terms (x0, y0, z0, a_x, a_y, a_z, period_s), the
+   same operations in the same order. */
+static void sway_reference(const double* p, double t, double* pr, double* vr, double* ar) {
+  const double *p0 = p, *a = p + 3;
+  const double omega = 2.0 * M_PI / p[6];
+  const double s = sin(omega * t), co = cos(omega * t);
+  for (int i = 0; i < 3; i++) {
+    pr[i] = p0[i] + a[i] * s;
+    vr[i] = a[i] * omega * co;
+    ar[i] = -a[i] * omega * omega * s;
+  }
+}
+
+/* motion/drift.py's wave_velocity_xyz at the point pos and t into u: terms (height, wave
+   period, direction (deg), k, depth), the same operations in the same order, CPython's math
+   functions being the C library's. 1 when all three are finite (else CPython's math may
+   raise: the caller leaves the period to the reference). */
+static int wave_velocity(const double* p, const double* pos, double t, double* u) {
+  const double height = p[0], period = p[1], k = p[3], depth = p[4];
+  const double omega = 2.0 * M_PI / period;
+  const double heading = p[2] * (M_PI / 180.0); /* math.radians */
+  const double along = cos(heading) * pos[0] + sin(heading) * pos[1];
+  double z = pos[2];
+  z = 0.0 > z ? 0.0 : z;
+  z = depth < z ? depth : z;
+  const double phase = k * along - omega * t;
+  const double amplitude = M_PI * height / period;
+  double scale, cosh_kz, sinh_kz;
+  if (k * depth < 700.0) { /* drift.py's _SINH_SAFE */
+    scale = amplitude / sinh(k * depth);
+    cosh_kz = cosh(k * z);
+    sinh_kz = sinh(k * z);
+  } else {
+    scale = amplitude * 2.0 / (1.0 - exp(-2.0 * k * depth));
+    const double below = k * (z - depth);
+    cosh_kz = 0.5 * (exp(below) + exp(below - 2.0 * k * z));
+    sinh_kz = 0.5 * (exp(below) - exp(below - 2.0 * k * z));
+  }
+  const double horizontal = scale * cosh_kz * cos(phase);
+  u[0] = horizontal * cos(heading);
+  u[1] = horizontal * sin(heading);
+  u[2] = scale * sinh_kz * sin(phase);
+  return isfinite(u[0]) && isfinite(u[1]) && isfinite(u[2]);
+}
+
 /* A drift stage's arguments (pos, vel or wind, wrench, xfrc, terms, t): its n_terms terms
    into p, t, and its four arrays into v, float64 of at least 3, 3, 6 and 6 doubles, writable
    from writable_from on. 1 with the four acquired (the caller releases them); 0 with the
@@ -718,17 +776,12 @@ static PyObject* sway(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   {
     const double *pos = v[0].buf, *vel = v[1].buf;
     double *wrench = v[2].buf, *xfrc = v[3].buf;
-    const double *p0 = p, *a = p + 3;
     const double mass = p[7], k = p[8], c = p[9], limit = p[10], low = -limit;
-    /* sway_reference */
-    const double omega = 2.0 * M_PI / p[6];
-    const double s = sin(omega * t), co = cos(omega * t);
+    double p_ref[3], v_ref[3], a_ref[3];
+    sway_reference(p, t, p_ref, v_ref, a_ref);
     for (int i = 0; i < 3; i++) {
-      const double p_ref = p0[i] + a[i] * s;
-      const double v_ref = a[i] * omega * co;
-      const double a_ref = -a[i] * omega * omega * s;
       /* IdealPilot.track: min(limit, max(-limit, f)) as its conditionals */
-      double f = mass * a_ref + k * (p_ref - pos[i]) + c * (v_ref - vel[i]);
+      double f = mass * a_ref[i] + k * (p_ref[i] - pos[i]) + c * (v_ref[i] - vel[i]);
       f = f > low ? f : low;
       wrench[i] = f < limit ? f : limit;
     }
@@ -825,6 +878,148 @@ static int three(PyObject* seq, double* out) {
   return ok;
 }
 
+/* The thruster period's nine arrays (block, rot, error, quat, start_quat, pos, vel, omega,
+   userdata; rot, error and userdata writable) into v: 1 with all acquired (the caller
+   releases them), 0 with the error set and none held. */
+static int thrust_arrays(PyObject* const* arrays, Py_buffer* v, const char* name) {
+  static const Py_ssize_t least[9] = {4, 9, 3, 4, 4, 3, 3, 3, 0};
+  int got = 0;
+  for (; got < 9; got++) {
+    const int ok = uwoc_float64(arrays[got], &v[got], got == 1 || got == 2 || got == 8);
+    if (ok <= 0) {
+      if (ok < 0) PyErr_Format(PyExc_ValueError, "_tick.%s: expected float64 arrays", name);
+      break;
+    }
+    if (v[got].len < least[got] * (Py_ssize_t)sizeof(double)) {
+      PyBuffer_Release(&v[got]);
+      PyErr_Format(PyExc_ValueError, "_tick.%s: an array too short", name);
+      break;
+    }
+  }
+  if (got == 9) return 1;
+  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  return 0;
+}
+
+/* The six integrals of their list into in: 1, or 0 with the error set. */
+static int thrust_integrals(PyObject* integral, double* in, const char* name) {
+  if (!PyList_CheckExact(integral) || PyList_GET_SIZE(integral) != 6) {
+    PyErr_Format(PyExc_TypeError, "_tick.%s: the integrals must be a list of 6", name);
+    return 0;
+  }
+  for (int i = 0; i < 6; i++)
+    if (!as_double(PyList_GET_ITEM(integral, i), &in[i])) return 0;
+  return 1;
+}
+
+/* MuJoCo's functions from their addresses (Python ints): 1, or 0 with the error set. */
+static int thrust_functions(PyObject* q2m, PyObject* sq, quat2mat_fn* quat2mat,
+                            subquat_fn* subquat, const char* name) {
+  *quat2mat = (quat2mat_fn)PyLong_AsVoidPtr(q2m);
+  *subquat = (subquat_fn)PyLong_AsVoidPtr(sq);
+  if (*quat2mat == NULL || *subquat == NULL) {
+    if (!PyErr_Occurred()) PyErr_Format(PyExc_ValueError, "_tick.%s: a null address", name);
+    return 0;
+  }
+  return 1;
+}
+
+/* ThrusterPilot's track (pr, vr, ar; tracking), hold_attitude (holding) and finish's trim and
+   Allocation.apply on thrust_arrays' v, the integrals in (updated): the body-frame thrust
+   wrench into userdata[offset:offset + 6], the thrusters' forces into f (*n of them). 1, or 0
+   with the error set (a block or userdata of another size) and nothing written. */
+static int thrust_period(Py_buffer* v, quat2mat_fn quat2mat, subquat_fn subquat,
+                         Py_ssize_t offset, double* in, int tracking, const double* pr,
+                         const double* vr, const double* ar, int holding, double* f,
+                         Py_ssize_t* n_out, const char* name) {
+  const double* p = v[0].buf;
+  const Py_ssize_t n = (Py_ssize_t)p[3];
+  const Py_ssize_t size = 4 + 18 + 6 + 6 + 3 + 3 + 12 * n;
+  if (n < 1 || n > 16 || v[0].len < size * (Py_ssize_t)sizeof(double) || offset < 0 ||
+      v[8].len < (offset + 6) * (Py_ssize_t)sizeof(double)) {
+    PyErr_Format(PyExc_ValueError, "_tick.%s: a block or userdata of another size", name);
+    return 0;
+  }
+  const double period = p[0], buoyancy = p[1], max_n = p[2];
+  const double *gains = p + 4, *bounds = p + 22, *inertia = p + 28, *linear = p + 34,
+               *quadratic = p + 37, *inv = p + 40, *mat = p + 40 + 6 * n;
+  double *rot = v[1].buf, *error = v[2].buf, *slot = (double*)v[8].buf + offset;
+  const double *quat = v[3].buf, *start = v[4].buf, *pos = v[5].buf, *vel = v[6].buf,
+               *omega = v[7].buf;
+  double w[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  if (tracking) { /* ThrusterPilot.track */
+    quat2mat(rot, quat);
+    const double e[3] = {pr[0] - pos[0], pr[1] - pos[1], pr[2] - pos[2]};
+    const double de[3] = {vr[0] - vel[0], vr[1] - vel[1], vr[2] - vel[2]};
+    for (int i = 0; i < 3; i++) {
+      const double r0 = rot[i], r1 = rot[3 + i], r2 = rot[6 + i];
+      const double v_i = r0 * vr[0] + r1 * vr[1] + r2 * vr[2];
+      const double err = r0 * e[0] + r1 * e[1] + r2 * e[2];
+      const double kp = gains[3 * i], kd = gains[3 * i + 1], ki = gains[3 * i + 2];
+      const double bound = bounds[i];
+      double x = in[i] + err * period;
+      x = x > -bound ? x : -bound;
+      x = x < bound ? x : bound;
+      in[i] = x;
+      w[i] = inertia[i] * (r0 * ar[0] + r1 * ar[1] + r2 * ar[2] + kp * err +
+                           kd * (r0 * de[0] + r1 * de[1] + r2 * de[2]) + ki * x) +
+             (linear[i] + quadratic[i] * fabs(v_i)) * v_i;
+    }
+  }
+  if (holding) { /* ThrusterPilot.hold_attitude */
+    subquat(error, start, quat);
+    for (int i = 3; i < 6; i++) {
+      const double kp = gains[3 * i], kd = gains[3 * i + 1], ki = gains[3 * i + 2];
+      const double bound = bounds[i], e_i = error[i - 3];
+      double x = in[i] + e_i * period;
+      x = x > -bound ? x : -bound;
+      x = x < bound ? x : bound;
+      in[i] = x;
+      w[i] = inertia[i] * (0.0 + kp * e_i + kd * -omega[i - 3] + ki * x);
+    }
+  }
+  if (tracking || holding) { /* ThrusterPilot.finish: the net buoyancy trimmed out */
+    if (!tracking) quat2mat(rot, quat);
+    for (int i = 0; i < 3; i++) w[i] -= rot[6 + i] * buoyancy;
+  }
+  /* Allocation.apply: sum() over the products in order, from 0 */
+  double largest = 0.0;
+  for (Py_ssize_t k = 0; k < n; k++) {
+    double acc = 0.0;
+    for (int j = 0; j < 6; j++) acc = acc + inv[6 * k + j] * w[j];
+    f[k] = acc;
+    const double size_k = fabs(acc);
+    if (k == 0 || size_k > largest) largest = size_k; /* max(map(abs, forces)) */
+  }
+  if (largest > max_n) {
+    const double scale = max_n / largest;
+    for (Py_ssize_t k = 0; k < n; k++) f[k] = f[k] * scale;
+  }
+  for (int i = 0; i < 6; i++) {
+    double acc = 0.0;
+    for (Py_ssize_t k = 0; k < n; k++) acc = acc + mat[n * i + k] * f[k];
+    slot[i] = acc;
+  }
+  *n_out = n;
+  return 1;
+}
+
+/* The forces as a new list, the integrals into their list: the list, or NULL with the error
+   set. */
+static PyObject* thrust_result(PyObject* integral, const double* in, const double* f,
+                               Py_ssize_t n) {
+  PyObject* result = float_tuple(f, (int)n, 1);
+  for (int i = 0; i < 6 && result != NULL; i++) {
+    PyObject* x = PyFloat_FromDouble(in[i]);
+    if (x == NULL) {
+      Py_CLEAR(result);
+    } else {
+      PyList_SetItem(integral, i, x);
+    }
+  }
+  return result;
+}
+
 /* thrust(block, quat2mat, subquat, integral, rot, error, quat, start_quat, pos, vel, omega,
    userdata, offset, p_ref, v_ref, a_ref, holding): see the module's docstring. */
 static PyObject* thrust(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
@@ -833,13 +1028,8 @@ static PyObject* thrust(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
     return NULL;
   }
   PyObject* integral = args[3];
-  if (!PyList_CheckExact(integral) || PyList_GET_SIZE(integral) != 6) {
-    PyErr_SetString(PyExc_TypeError, "_tick.thrust: the integrals must be a list of 6");
-    return NULL;
-  }
   double in[6];
-  for (int i = 0; i < 6; i++)
-    if (!as_double(PyList_GET_ITEM(integral, i), &in[i])) return NULL;
+  if (!thrust_integrals(integral, in, "thrust")) return NULL;
   const Py_ssize_t offset = PyLong_AsSsize_t(args[12]);
   if (offset == -1 && PyErr_Occurred()) return NULL;
   const int tracking = args[13] != Py_None;
@@ -848,111 +1038,130 @@ static PyObject* thrust(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
     return NULL;
   const int holding = PyObject_IsTrue(args[16]);
   if (holding < 0) return NULL;
-  quat2mat_fn quat2mat = (quat2mat_fn)PyLong_AsVoidPtr(args[1]);
-  subquat_fn subquat = (subquat_fn)PyLong_AsVoidPtr(args[2]);
-  if (quat2mat == NULL || subquat == NULL) {
-    if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "_tick.thrust: a null address");
-    return NULL;
-  }
+  quat2mat_fn quat2mat;
+  subquat_fn subquat;
+  if (!thrust_functions(args[1], args[2], &quat2mat, &subquat, "thrust")) return NULL;
   /* block, rot, error, quat, start_quat, pos, vel, omega, userdata */
   PyObject* const arrays[9] = {args[0], args[4], args[5], args[6], args[7], args[8], args[9],
                                args[10], args[11]};
-  const Py_ssize_t least[9] = {4, 9, 3, 4, 4, 3, 3, 3, 0};
   Py_buffer v[9];
+  if (!thrust_arrays(arrays, v, "thrust")) return NULL;
+  double f[16];
+  Py_ssize_t n = 0;
+  PyObject* result = NULL;
+  if (thrust_period(v, quat2mat, subquat, offset, in, tracking, pr, vr, ar, holding, f, &n,
+                    "thrust"))
+    result = thrust_result(integral, in, f, n);
+  for (int i = 0; i < 9; i++) PyBuffer_Release(&v[i]);
+  return result;
+}
+
+/* motion/native.py's slot layout: a hull's block in d->userdata (SLOT_T0, SLOT_WATER_V,
+   SLOT_WATER_A, SLOT_THRUST, SLOT_WAVES); tick_native.py checks native.py's are these. */
+enum { VEH_T0 = 0, VEH_WATER_V = 1, VEH_WATER_A = 4, VEH_THRUST = 7, VEH_WAVES = 13 };
+
+/* vehicle(block, quat2mat, subquat, integral, rot, error, quat, start_quat, pos, vel, omega,
+   userdata, base, allocation, wrench, xfrc, wind, mode, terms, water, holding, t): see the
+   module's docstring. */
+static PyObject* vehicle(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 22) {
+    PyErr_Format(PyExc_TypeError, "_tick.vehicle: expected 22 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject* integral = args[3];
+  double in[6], t, p[8], water[12];
+  if (!thrust_integrals(integral, in, "vehicle") || !as_double(args[21], &t)) return NULL;
+  const Py_ssize_t base = PyLong_AsSsize_t(args[12]);
+  if (base == -1 && PyErr_Occurred()) return NULL;
+  const long mode = PyLong_AsLong(args[17]);
+  if (mode == -1 && PyErr_Occurred()) return NULL;
+  static const int n_terms[3] = {3, 7, 8};
+  PyObject *terms = args[18], *water_obj = args[19];
+  if (mode < 0 || mode > 2 || !PyTuple_CheckExact(terms) ||
+      PyTuple_GET_SIZE(terms) != n_terms[mode] || !PyTuple_CheckExact(water_obj) ||
+      (PyTuple_GET_SIZE(water_obj) != 6 && PyTuple_GET_SIZE(water_obj) != 12)) {
+    PyErr_SetString(PyExc_TypeError, "_tick.vehicle: a mode of 0, 1 or 2, its terms and the "
+                    "water (a tuple of 6 or 12 floats)");
+    return NULL;
+  }
+  const Py_ssize_t n_water = PyTuple_GET_SIZE(water_obj);
+  for (int i = 0; i < n_terms[mode]; i++)
+    if (!as_double(PyTuple_GET_ITEM(terms, i), &p[i])) return NULL;
+  for (Py_ssize_t i = 0; i < n_water; i++)
+    if (!as_double(PyTuple_GET_ITEM(water_obj, i), &water[i])) return NULL;
+  const int holding = PyObject_IsTrue(args[20]);
+  if (holding < 0) return NULL;
+  quat2mat_fn quat2mat;
+  subquat_fn subquat;
+  if (!thrust_functions(args[1], args[2], &quat2mat, &subquat, "vehicle")) return NULL;
+  PyObject* const arrays[9] = {args[0], args[4], args[5], args[6], args[7], args[8], args[9],
+                               args[10], args[11]};
+  Py_buffer v[9], w[3]; /* the thruster's; the drift's wrench (6), xfrc (6) and wind (3) */
+  if (!thrust_arrays(arrays, v, "vehicle")) return NULL;
   int got = 0;
-  for (; got < 9; got++) {
-    const int ok = uwoc_float64(arrays[got], &v[got], got == 1 || got == 2 || got == 8);
-    if (ok <= 0) {
-      if (ok < 0) PyErr_SetString(PyExc_ValueError, "_tick.thrust: expected float64 arrays");
-      break;
-    }
-    if (v[got].len < least[got] * (Py_ssize_t)sizeof(double)) {
-      PyBuffer_Release(&v[got]);
-      PyErr_SetString(PyExc_ValueError, "_tick.thrust: an array too short");
-      break;
+  if (mode != 0) { /* a drift's own arrays */
+    static const Py_ssize_t least[3] = {6, 6, 3};
+    for (; got < 3; got++) {
+      const int ok = uwoc_float64(args[14 + got], &w[got], 1);
+      if (ok <= 0 || w[got].len < least[got] * (Py_ssize_t)sizeof(double)) {
+        if (ok > 0) PyBuffer_Release(&w[got]);
+        if (ok >= 0) PyErr_SetString(PyExc_ValueError, "_tick.vehicle: expected writable "
+                                     "float64 arrays: wrench and xfrc of 6, wind of 3");
+        break;
+      }
     }
   }
   PyObject* result = NULL;
-  if (got == 9) {
-    const double* p = v[0].buf;
-    const Py_ssize_t n = (Py_ssize_t)p[3];
-    const Py_ssize_t size = 4 + 18 + 6 + 6 + 3 + 3 + 12 * n;
-    if (n < 1 || n > 16 || v[0].len < size * (Py_ssize_t)sizeof(double) || offset < 0 ||
-        v[8].len < (offset + 6) * (Py_ssize_t)sizeof(double)) {
-      PyErr_SetString(PyExc_ValueError, "_tick.thrust: a block or userdata of another size");
+  const Py_ssize_t need = base + (n_water == 12 ? VEH_WAVES + 6 : VEH_THRUST + 6);
+  if ((mode == 0 || got == 3) && (base < 0 || v[8].len < need * (Py_ssize_t)sizeof(double))) {
+    PyErr_SetString(PyExc_ValueError, "_tick.vehicle: a userdata of another size");
+  } else if (mode == 0 || got == 3) {
+    const double* pos = v[5].buf;
+    double pr[3] = {0.0, 0.0, 0.0}, vr[3] = {0.0, 0.0, 0.0}, ar[3] = {0.0, 0.0, 0.0}, u[3];
+    int tracking = 1, finite = 1;
+    if (mode == 0) { /* Station.apply: the start position at rest */
+      for (int i = 0; i < 3; i++) pr[i] = p[i];
+    } else if (mode == 1) { /* SwayDrift._drive: sway_reference */
+      sway_reference(p, t, pr, vr, ar);
+    } else { /* WavesDrift._drive: wave_velocity_xyz at the hull */
+      tracking = 0;
+      finite = wave_velocity(p, pos, t, u);
+    }
+    if (!finite) { /* CPython's math may raise: the reference computes that period */
+      result = Py_NewRef(Py_False);
     } else {
-      const double period = p[0], buoyancy = p[1], max_n = p[2];
-      const double *gains = p + 4, *bounds = p + 22, *inertia = p + 28, *linear = p + 34,
-                   *quadratic = p + 37, *inv = p + 40, *mat = p + 40 + 6 * n;
-      double *rot = v[1].buf, *error = v[2].buf, *slot = (double*)v[8].buf + offset;
-      const double *quat = v[3].buf, *start = v[4].buf, *pos = v[5].buf, *vel = v[6].buf,
-                   *omega = v[7].buf;
-      double w[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, f[16];
-      if (tracking) { /* ThrusterPilot.track */
-        quat2mat(rot, quat);
-        const double e[3] = {pr[0] - pos[0], pr[1] - pos[1], pr[2] - pos[2]};
-        const double de[3] = {vr[0] - vel[0], vr[1] - vel[1], vr[2] - vel[2]};
-        for (int i = 0; i < 3; i++) {
-          const double r0 = rot[i], r1 = rot[3 + i], r2 = rot[6 + i];
-          const double v_i = r0 * vr[0] + r1 * vr[1] + r2 * vr[2];
-          const double err = r0 * e[0] + r1 * e[1] + r2 * e[2];
-          const double kp = gains[3 * i], kd = gains[3 * i + 1], ki = gains[3 * i + 2];
-          const double bound = bounds[i];
-          double x = in[i] + err * period;
-          x = x > -bound ? x : -bound;
-          x = x < bound ? x : bound;
-          in[i] = x;
-          w[i] = inertia[i] * (r0 * ar[0] + r1 * ar[1] + r2 * ar[2] + kp * err +
-                               kd * (r0 * de[0] + r1 * de[1] + r2 * de[2]) + ki * x) +
-                 (linear[i] + quadratic[i] * fabs(v_i)) * v_i;
+      double f[16];
+      Py_ssize_t n = 0;
+      /* Drift.apply: the drift's own force (none with thrusters) and, for the waves, the
+         medium's velocity, before the pilot's period */
+      if (thrust_period(v, quat2mat, subquat, base + VEH_THRUST, in, tracking, pr, vr, ar,
+                        holding, f, &n, "vehicle")) {
+        if (mode != 0) {
+          double *wrench = w[0].buf, *xfrc = w[1].buf, *wind = w[2].buf;
+          wrench[0] = wrench[1] = wrench[2] = 0.0;
+          if (mode == 2)
+            for (int i = 0; i < 3; i++) wind[i] = p[5 + i] + u[i];
+          for (int i = 0; i < 6; i++) xfrc[i] = wrench[i];
         }
-      }
-      if (holding) { /* ThrusterPilot.hold_attitude */
-        subquat(error, start, quat);
-        for (int i = 3; i < 6; i++) {
-          const double kp = gains[3 * i], kd = gains[3 * i + 1], ki = gains[3 * i + 2];
-          const double bound = bounds[i], e_i = error[i - 3];
-          double x = in[i] + e_i * period;
-          x = x > -bound ? x : -bound;
-          x = x < bound ? x : bound;
-          in[i] = x;
-          w[i] = inertia[i] * (0.0 + kp * e_i + kd * -omega[i - 3] + ki * x);
-        }
-      }
-      if (tracking || holding) { /* ThrusterPilot.finish: the net buoyancy trimmed out */
-        if (!tracking) quat2mat(rot, quat);
-        for (int i = 0; i < 3; i++) w[i] -= rot[6 + i] * buoyancy;
-      }
-      /* Allocation.apply: sum() over the products in order, from 0 */
-      double largest = 0.0;
-      for (Py_ssize_t k = 0; k < n; k++) {
-        double acc = 0.0;
-        for (int j = 0; j < 6; j++) acc = acc + inv[6 * k + j] * w[j];
-        f[k] = acc;
-        const double size_k = fabs(acc);
-        if (k == 0 || size_k > largest) largest = size_k; /* max(map(abs, forces)) */
-      }
-      if (largest > max_n) {
-        const double scale = max_n / largest;
-        for (Py_ssize_t k = 0; k < n; k++) f[k] = f[k] * scale;
-      }
-      for (int i = 0; i < 6; i++) {
-        double acc = 0.0;
-        for (Py_ssize_t k = 0; k < n; k++) acc = acc + mat[n * i + k] * f[k];
-        slot[i] = acc;
-      }
-      result = float_tuple(f, (int)n, 1);
-      for (int i = 0; i < 6 && result != NULL; i++) {
-        PyObject* x = PyFloat_FromDouble(in[i]);
-        if (x == NULL) {
-          Py_CLEAR(result);
-        } else {
-          PyList_SetItem(integral, i, x);
+        /* ThrusterPilot.write_water: t, the uniform water's velocity and acceleration, the
+           waves' parameters */
+        double* slot = (double*)v[8].buf + base; /* its size checked above */
+        slot[VEH_T0] = t;
+        for (int i = 0; i < 3; i++) slot[VEH_WATER_V + i] = water[i];
+        for (int i = 0; i < 3; i++) slot[VEH_WATER_A + i] = water[3 + i];
+        if (n_water == 12)
+          for (int i = 0; i < 6; i++) slot[VEH_WAVES + i] = water[6 + i];
+        PyObject* forces = thrust_result(integral, in, f, n);
+        if (forces != NULL) {
+          if (PyObject_SetAttrString(args[13], "forces", forces) == 0)
+            result = Py_NewRef(Py_True);
+          Py_DECREF(forces);
         }
       }
     }
   }
-  for (int i = 0; i < got; i++) PyBuffer_Release(&v[i]);
+  for (int i = 0; i < got; i++) PyBuffer_Release(&w[i]);
+  for (int i = 0; i < 9; i++) PyBuffer_Release(&v[i]);
   return result;
 }
 
@@ -1615,31 +1824,8 @@ static PyObject* waves(PyObject* self, PyObject* const* args, Py_ssize_t nargs) 
   {
     const double* pos = v[0].buf;
     double *wind = v[1].buf, *wrench = v[2].buf, *xfrc = v[3].buf;
-    const double height = p[0], period = p[1], k = p[3], depth = p[4];
-    /* motion/drift.py wave_velocity_xyz */
-    const double omega = 2.0 * M_PI / period;
-    const double heading = p[2] * (M_PI / 180.0); /* math.radians */
-    const double along = cos(heading) * pos[0] + sin(heading) * pos[1];
-    double z = pos[2];
-    z = 0.0 > z ? 0.0 : z;
-    z = depth < z ? depth : z;
-    const double phase = k * along - omega * t;
-    const double amplitude = M_PI * height / period;
-    double scale, cosh_kz, sinh_kz;
-    if (k * depth < 700.0) { /* drift.py's _SINH_SAFE */
-      scale = amplitude / sinh(k * depth);
-      cosh_kz = cosh(k * z);
-      sinh_kz = sinh(k * z);
-    } else {
-      scale = amplitude * 2.0 / (1.0 - exp(-2.0 * k * depth));
-      const double below = k * (z - depth);
-      cosh_kz = 0.5 * (exp(below) + exp(below - 2.0 * k * z));
-      sinh_kz = 0.5 * (exp(below) - exp(below - 2.0 * k * z));
-    }
-    const double horizontal = scale * cosh_kz * cos(phase);
-    const double u[3] = {horizontal * cos(heading), horizontal * sin(heading),
-                         scale * sinh_kz * sin(phase)};
-    if (isfinite(u[0]) && isfinite(u[1]) && isfinite(u[2])) {
+    double u[3];
+    if (wave_velocity(p, pos, t, u)) {
       /* WavesDrift.apply: no force of its own, the medium's velocity */
       wrench[0] = wrench[1] = wrench[2] = 0.0;
       for (int i = 0; i < 3; i++) wind[i] = p[5 + i] + u[i];
@@ -1806,6 +1992,8 @@ static PyMethodDef methods[] = {
      "WavesDrift.apply on the default hull (IdealPilot)."},
     {"thrust", (PyCFunction)(void (*)(void))thrust, METH_FASTCALL,
      "ThrusterPilot's period: track, hold_attitude and finish's allocation."},
+    {"vehicle", (PyCFunction)(void (*)(void))vehicle, METH_FASTCALL,
+     "A thruster vehicle's whole period: the drift's or the station's, the pilot's, the water."},
     {"hold", (PyCFunction)(void (*)(void))uwoc_hold, METH_FASTCALL,
      "hold(array, writable): the array's float64 buffer acquired once (py_buffer.h)."},
     {"rows", (PyCFunction)(void (*)(void))rows, METH_FASTCALL,

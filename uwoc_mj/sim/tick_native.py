@@ -14,6 +14,8 @@ written out), ``first`` the stage's first Goal Velocities into ``ctrl`` as
 hull with the operations of ``motion/drift.py``'s ``sway_reference`` and
 ``motion/vehicles.py``'s ``IdealPilot.track`` (tests/test_tick_native.py), and ``thrust``
 a thruster pilot's period (``ThrusterPilot``'s track, hold_attitude and allocation,
+tests/test_vehicle_floats.py), ``vehicle`` a thruster vehicle's whole period (the sway or
+waves drift's or the station's apply with its pilot and the water it writes,
 tests/test_vehicle_floats.py), and ``step_period`` a whole control period's physics with
 the tick (``stepper.c``: MuJoCo's own ``mj_step1``, ``mj_step2`` and ``mj_step`` called from
 C where the loop's Python called them through the binding, tests/test_stepper.py). The
@@ -31,8 +33,9 @@ from collections.abc import Callable, Sequence
 
 import mujoco
 
-from uwoc_mj.motion.drift import PathDrift, SwayDrift, WavesDrift
-from uwoc_mj.motion.vehicles import ThrusterPilot
+from uwoc_mj.motion import native
+from uwoc_mj.motion.drift import Drift, PathDrift, SwayDrift, WavesDrift
+from uwoc_mj.motion.vehicles import Station, ThrusterPilot
 from uwoc_mj.optics.channel_native import mujoco_address
 from uwoc_mj.resources import build_command, optional_extension
 
@@ -44,7 +47,7 @@ N_PARAMS = 8
 #: tick_module.c's UWOC_TICK_VERSION: its functions and their arguments (rows, path,
 #: step_period, step_across and the rest), checked once when the module loads, so that no
 #: function needs its own test of whether the build has it.
-VERSION = 3
+VERSION = 4
 
 _loaded: dict[str, object] = {}
 
@@ -183,6 +186,63 @@ def use_compiled_thrust(pilot) -> None:
     pilot.compiled = (None if found is None or quat2mat is None or subquat is None else
                       functools.partial(found.thrust, pilot.block(), quat2mat, subquat))
     pilot.hold = None if pilot.compiled is None else found.hold
+
+
+#: motion/native.py's slot layout as tick_module.c's ``vehicle`` writes it: (SLOT_T0,
+#: SLOT_WATER_V, SLOT_WATER_A, SLOT_THRUST, SLOT_WAVES, SLOT).
+_VEHICLE_SLOT = (0, 1, 4, 7, 13, 19)
+
+
+def _floats_only(values: tuple) -> bool:
+    return all(type(v) is float for v in values)
+
+
+def vehicle_stage(hull, data: mujoco.MjData) -> Callable[[float], bool] | None:
+    """The compiled ``vehicle`` for a thruster vehicle's period at time t (``stage(t)`` in
+    place of ``hull.apply(k, t, data)``, the same numbers into the same places: the pilot's
+    thrust and water in ``data.userdata``, its integrals and forces, and a drift's wrench,
+    ``xfrc_applied`` and the medium's velocity; False when that period is left to
+    ``hull.apply``), when ``hull`` is a :class:`~uwoc_mj.motion.drift.SwayDrift` or
+    :class:`~uwoc_mj.motion.drift.WavesDrift`, or a :class:`~uwoc_mj.motion.vehicles.Station`
+    whose water is such a drift's or another whose water holds for the run (not the
+    current drift's), and its pilot a :class:`~uwoc_mj.motion.vehicles.ThrusterPilot` given
+    its compiled period (:func:`use_compiled_thrust`), its keys floats; else None (the
+    Python computes it). What holds for the run is read here: the drift's keys, the start,
+    the water (``hull_water``, the same at every t for these kinds), the pilot's arrays and
+    its list of integrals (kept in place by its ``reset``). Call after
+    :func:`use_compiled_thrust` and ``hull.begin(data)``."""
+    found = module()
+    pilot = getattr(hull, "pilot", None)
+    if (found is None or type(pilot) is not ThrusterPilot or pilot.compiled is None
+            or (native.SLOT_T0, native.SLOT_WATER_V, native.SLOT_WATER_A, native.SLOT_THRUST,
+                native.SLOT_WAVES, native.SLOT) != _VEHICLE_SLOT):
+        return None
+    if type(hull) is Station:
+        water_of = getattr(hull.hull_water, "__func__", None)
+        if water_of not in (Drift.hull_water, WavesDrift.hull_water):
+            return None
+        mode, terms, holding = 0, tuple(hull.start.tolist()), True
+        drift_arrays: tuple = (None, None, None)
+    elif type(hull) in (SwayDrift, WavesDrift) and hull.pilot is pilot:
+        c = hull.config
+        if type(hull) is SwayDrift:
+            mode, terms = 1, (*hull._start_xyz, *c.amplitude_m, c.period_s)
+        else:
+            mode, terms = 2, (c.height_m, c.wave_period_s, c.direction_deg, hull._k,
+                              hull.depth_m, *hull._current)
+        holding = bool(hull.holds_attitude)
+        drift_arrays = (found.hold(hull.wrench, True), found.hold(hull._xfrc, True),
+                        found.hold(hull._wind, True))
+    else:
+        return None
+    v, a, waves = hull.hull_water(0.0)
+    water = (*v.tolist(), *a.tolist(), *(() if waves is None else waves))
+    if not (_floats_only(terms) and _floats_only(water)):
+        return None
+    block, quat2mat, subquat = pilot.compiled.args
+    return functools.partial(found.vehicle, found.hold(block, False), quat2mat, subquat,
+                             pilot.integral, *pilot._held(hull, data), pilot.base,
+                             pilot.allocation, *drift_arrays, mode, terms, water, holding)
 
 
 #: MuJoCo's functions a period's stepping calls from C (stepper.c): the physics, and the
