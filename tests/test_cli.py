@@ -235,8 +235,15 @@ def test_bench_breakdown_times_every_part_of_the_tick_in_place():
     # x0 given: the filter tracks from the first tick (no first-light fit holding it still).
     swaying = with_dotted(swaying, {"estimator.x0": [5.0, 0.0, 0.0]})
     parts = bench.breakdown(swaying, repeats=1)
-    for name in ("channel", "estimator", "controller", "disturbance", "rest_of_tick"):
+    # The end's steering as the run takes it: compiled whole, one part ("steer"), or the
+    # Python reference's parts (the estimator and the controller) where it is not built.
+    from uwoc_mj.sim import tick_native
+
+    steering = ("steer",) if tick_native.module() is not None else ("estimator", "controller")
+    for name in ("channel", *steering, "disturbance", "rest_of_tick"):
         assert parts[f"{name}_us_per_step"] > 0, name  # each wrapper was reached
+    for name in {"estimator", "controller", "steer"} - set(steering):
+        assert parts[f"{name}_us_per_step"] == 0, name  # not what the run runs
     # Which part costs more is the machine's and its load's to say (the compiled filter and
     # the tick are within the timer's noise of bare stepping): only that each was timed.
     assert parts["closed_loop_us_per_step"] > 0 and parts["bare_us_per_step"] > 0

@@ -133,3 +133,33 @@ def test_a_moving_obstacle_is_where_obstacle_position_puts_it_and_parked_once_wh
     d.mocap_pos[mocap] = sentinel
     occluders.update(2.2, d)
     assert d.mocap_pos[mocap].tolist() == sentinel
+
+
+def test_timed_obstacles_that_never_move_are_placed_as_at_every_period_in_any_order_of_times():
+    """With no obstacle moving, the occluders skip an update between two appearances or
+    goings (the interval around the last placing): at times forwards, backwards, on the
+    events and between them, each mocap position is what an occluders that places at every
+    period (the interval forgotten) writes, bit for bit."""
+    s = scenario(obstacles=[dict(ON_BEAM, appear_s=1.0, disappear_s=2.0),
+                            dict(ON_BEAM, position_m=[2.0, 0.5, 1.0], appear_s=1.5),
+                            dict(ON_BEAM, position_m=[3.0, -0.5, 1.0], appear_s=0.5,
+                                 disappear_s=2.5)])
+    worlds = [World(s), World(s)]
+    skipping, placing = (Occluders(s, w.model, np.random.default_rng(0), 3.0) for w in worlds)
+    assert skipping._events == [0.5, 1.0, 1.5, 2.0, 2.5]
+    for occluders, world in ((skipping, worlds[0]), (placing, worlds[1])):
+        occluders.place(0.0, world.data)
+    rng = np.random.default_rng(3)
+    times = [0.1, 0.5, 0.7, 1.0, 0.99, 1.0, 1.49, 1.5, 1.7, 2.0, 2.4, 2.5, 2.9, 1.2, 0.2, 1.8]
+    times += rng.uniform(0.0, 3.0, 100).round(1).tolist()  # jumping about
+    times += (0.02 * np.arange(150)).tolist()  # as a run's periods come
+    skipped = 0
+    for t in times:
+        still_from, still_until = skipping._still
+        skipped += still_from <= t < still_until
+        skipping.update(t, worlds[0].data)
+        placing._still = (np.inf, -np.inf)  # forgotten: places at every update
+        placing.update(t, worlds[1].data)
+        assert (worlds[0].data.mocap_pos.view(np.int64).tolist()
+                == worlds[1].data.mocap_pos.view(np.int64).tolist()), t
+    assert 100 < skipped < len(times) - 20

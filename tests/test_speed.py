@@ -126,7 +126,7 @@ def test_bench_breakdown_parts_add_up_to_its_closed_loop_and_its_ratio(monkeypat
     swaying = scenario(duration_s=2.5)
     got = bench.breakdown(swaying, repeats=2)
     assert got["pairs"] == 6 and got["paired_steps"] == 2 * 1250
-    names = ("bare", "split", "channel", "estimator", "controller", "disturbance",
+    names = ("bare", "split", "channel", "estimator", "controller", "steer", "disturbance",
              "rest_of_tick", "physics_slowdown")
     total = sum(got[f"{name}_us_per_step"] for name in names) - got["timers_us_per_step"]
     assert total == pytest.approx(got["closed_loop_us_per_step"], rel=1e-12)

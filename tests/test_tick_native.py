@@ -505,7 +505,9 @@ def test_the_sway_stage_is_only_for_the_ideal_pilot_and_float_keys():
                                         "vehicle": "bluerov2_heavy"})).loop
     bluerov.begin()
     assert tick_native.sway_stage(bluerov.disturbance, bluerov.world.data, body) is None
-    assert bluerov._sway is None
+    # the thruster vehicle's period: its own compiled stage (vehicle_stage,
+    # tests/test_vehicle_floats.py), not the ideal pilot's sway
+    assert bluerov._sway is None or bluerov._sway.func is tick_native.module().vehicle
     still = Run(scenario(transmitter={"drift": {"kind": "none"}})).loop
     still.begin()
     assert tick_native.sway_stage(still.disturbance, still.world.data, body) is None

@@ -153,7 +153,7 @@ def paired_parts(rows: list[tuple[int, float, float, dict[str, float]]],
         for name, value in parts.items():
             grown[name] = grown.get(name, 0.0) + value
     parts = {name: grown.get(name, 0.0) for name in
-             ("channel", "estimator", "controller", "disturbance")}
+             ("channel", "estimator", "controller", "steer", "disturbance")}
     tick = grown.get("tick", 0.0)
     split = split_fraction * bare
     timers = closed - bare / ratio
@@ -259,8 +259,10 @@ def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
     - ``bare``: ``mj_step`` alone (MuJoCo's timer off, as the loop steps); ``split``: the
       periods stepped as the loop steps them (``ClosedLoop.step_period``, compiled where
       built: ``mj_step1``, a no-op in place of the tick, ``mj_step2``, the rest), beyond bare;
-    - ``channel``, ``estimator`` (the tracker's step or coast), ``controller``,
-      ``disturbance`` (drift force, current, waves), ``rest_of_tick`` (eq. 6, the scan,
+    - ``channel``, ``estimator`` (the tracker's step or coast), ``controller``, ``steer``
+      (where the end's steering is compiled, ``End._steer`` in one call: the estimator, the
+      controller and the command as the run takes them, timed as one part; the other two
+      then 0), ``disturbance`` (drift force, current, waves), ``rest_of_tick`` (eq. 6, the scan,
       the trace row and its checks): the tick's parts;
     - ``physics_slowdown``: what the physics steps lose to the tick (its Python evicts
       MuJoCo's caches): the closed loop less bare, split and tick.
@@ -341,7 +343,10 @@ def breakdown(scenario: Scenario, repeats: int = 5) -> dict:
 
 class PartTimer:
     """The loop's ``timer`` hook: the thread's CPU time per part of the tick, summed over a
-    run (s)."""
+    run (s). ``whole``: an end's compiled steering runs under it, timed as the part "steer"
+    (sim/loop.py), so that the breakdown times what the untimed run runs."""
+
+    whole = True
 
     def __init__(self) -> None:
         self.totals: dict[str, float] = {}

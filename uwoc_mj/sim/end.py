@@ -617,12 +617,19 @@ class End:
     def _steer(self, k: int, row, meas: Measurement, view_v: float, timer
                ) -> None:
         whole = self._whole_bound
-        if whole is not None and timer is None and self.action is None:
+        if whole is not None and self.action is None:
             # What follows, in one call (tick_module.c's steer_whole, the same steps in the
             # same order: tests/test_steer_whole.py), with what holds for the run bound in
-            # begin() (_bind_whole).
-            self._native_whole(self, whole, k, row, meas, view_v)
-            return
+            # begin() (_bind_whole); under a timer that asks for it (``whole``: uwoc-mj
+            # bench's), timed as one part, "steer", as it runs.
+            if timer is None:
+                self._native_whole(self, whole, k, row, meas, view_v)
+                return
+            if getattr(timer, "whole", False):
+                timer.start("steer")
+                self._native_whole(self, whole, k, row, meas, view_v)
+                timer.stop("steer")
+                return
         qpos, two = self._qpos, self.two_axes
         scan_pan, scan_tilt = self._scan_qpos
         psi_deg = [qpos.item(scan_pan) / DEG]

@@ -33,7 +33,10 @@ Hooks, for callers that drive or watch the loop without reaching into it:
 - :attr:`ClosedLoop.before_tick` and :attr:`ClosedLoop.after_tick`: lists of
   ``hook(loop, k)`` called around each tick (after: its trace row is written).
 - :attr:`ClosedLoop.timer`: an object with ``start(part)`` and ``stop(part)`` around the
-  tick's parts ("channel", "estimator", "controller", "disturbance"), for ``uwoc-mj bench``.
+  tick's parts ("channel", "estimator", "controller", "disturbance"), for ``uwoc-mj bench``;
+  one whose ``whole`` is true has an end's compiled steering (``End._steer`` in one call,
+  where it is bound) run and timed as one part, "steer" (the estimator, the controller and
+  the command together), where another gets the Python reference's parts.
 
 ``mujoco.set_mjcb_control`` is process-wide: :func:`installed_callback` installs it only
 after every model is compiled and always removes it.
@@ -374,8 +377,9 @@ class ClosedLoop:
                 timer.stop("disturbance")
         if self.occluders.active:
             self.occluders.update((k + 1) * self.period_s, self._data)  # for the next ray cast
-            for channel in self._channels:
-                channel.spheres = self.occluders.spheres
+            if self.occluders.plumes:  # the bubbles moved (without, spheres stay begin()'s)
+                for channel in self._channels:
+                    channel.spheres = self.occluders.spheres
         self._put(row, _TIME_POSITION, (time_s, *self._tx_pos.tolist(),
                                         *self._rx_pos.tolist()))
         attitude = self._attitude

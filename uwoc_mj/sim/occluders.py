@@ -14,6 +14,7 @@ velocity, drift with the current and spread sideways.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -106,6 +107,12 @@ class Occluders:
                          np.array(o.velocity_m_s, dtype=float), float(o.appear_s), gone_s(o))
                         for o, mocap in placed]
         self._shown = [False] * len(placed)  # each obstacle present where it was last placed
+        #: With none moving: when any mocap obstacle appears or goes (s, sorted), and the
+        #: times around the last placing between which none does (:meth:`update` then has
+        #: nothing to write).
+        self._events = (sorted({v for p in self._placed for v in p[4:6] if math.isfinite(v)})
+                        if not any(p[1] for p in self._placed) else None)
+        self._still = (math.inf, -math.inf)  # none yet: every update places
         self._rows_of: mujoco.MjData | None = None
         self._rows: list[np.ndarray] = []  # each obstacle's mocap_pos row, resolved once
         self.plumes = []
@@ -145,7 +152,9 @@ class Occluders:
         """Move the moving obstacles while they are present, show or park those that appear
         or go (after :meth:`place`) and set the bubbles (:attr:`spheres`) for time t."""
         if self._placed:
-            self._put_obstacles(t, data, False)
+            still_from, still_until = self._still
+            if not still_from <= t < still_until:  # an obstacle may appear, go or move
+                self._put_obstacles(t, data, False)
         if self.plumes:
             self._put_bubbles(t)
 
@@ -168,6 +177,11 @@ class Occluders:
                     row[:] = obstacle_centre(position, velocity, appear, t)
                 else:
                     row[0], row[1], row[2] = 0.0, 0.0, PARKED_Z_M
+        events = self._events
+        if events is not None and t == t:  # none moves: until the next appearance or going
+            i = bisect.bisect_right(events, t)  # events[:i] <= t < events[i:]
+            self._still = (events[i - 1] if i else -math.inf,
+                           events[i] if i < len(events) else math.inf)
 
     def _put_bubbles(self, t: float) -> None:
         """The live bubbles at t into :attr:`spheres`."""
