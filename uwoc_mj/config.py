@@ -44,12 +44,14 @@ from uwoc_mj.errors import UserInputError
 
 
 def param(default, *, lo=None, hi=None, lo_open: bool = False, choices=None, doc: str = "",
-          nonempty: bool = False, unset: str = ""):
+          nonempty: bool = False, unset: str = "", hint=None):
     """A config field: its default, range (``lo``/``hi`` inclusive unless ``lo_open``),
     choices and doc. A ``None`` default means "filled in when the scenario is resolved";
-    ``unset`` says with what (for the docs)."""
+    ``unset`` says with what (for the docs). ``hint``: for a string outside ``choices``, a
+    function of the value written giving what the error adds ("" for nothing), as
+    ``water.preset``'s for a Jerlov type."""
     meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "doc": doc,
-            "nonempty": nonempty, "unset": unset}
+            "nonempty": nonempty, "unset": unset, "hint": hint}
     if isinstance(default, (dict, list)) or dataclasses.is_dataclass(default):
         return field(default_factory=lambda: default, metadata=meta)
     return field(default=default, metadata=meta)
@@ -472,9 +474,10 @@ def convert(value, typ, key: str, where: str, meta: dict):
             expected = f"one of {', '.join(map(repr, choices))}" if choices else "a string"
             raise UserInputError(f"{where}: {key}: expected {expected}, got {_written(value)}")
         if choices and value not in choices:
+            hint = meta.get("hint")
+            hint_text = (hint and hint(value)) or _did_you_mean(value, choices, quote=True)
             raise UserInputError(f"{where}: {key}: expected one of "
-                                 f"{', '.join(map(repr, choices))}, got {value!r}"
-                                 f"{_did_you_mean(value, choices, quote=True)}")
+                                 f"{', '.join(map(repr, choices))}, got {value!r}{hint_text}")
         return value
     raise TypeError(f"unsupported config field type {typ!r} for {key}")
 

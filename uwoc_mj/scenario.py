@@ -68,8 +68,10 @@ class Physics:
 
 @dataclass(frozen=True)
 class Water:
-    preset: str = param("coastal", choices=tuple(PRESETS),
-                        doc="water type; the nearest Jerlov types I, IB, 3, 9 in order "
+    preset: str = param("coastal", choices=tuple(PRESETS), hint=seawater.jerlov_hint,
+                        doc="water type, a measured water (not a Jerlov type: a type written "
+                            "here is refused, naming the nearest); the nearest Jerlov types "
+                            "oceanic I, oceanic IB, coastal 3C, coastal 9C in order "
                             "(docs/optics.md; uwoc_mj/optics/water.py, seawater.py)")
     attenuation_per_m: float | None = param(None, lo=0.0, hi=20.0,
                                             unset="the preset's at the wavelength",

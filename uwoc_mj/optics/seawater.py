@@ -433,3 +433,51 @@ def refractive_index(wavelength_nm: Any, salinity_psu: float = 35.0,
     n = (n0 + (n1 + n2 * t + n3 * t * t) * s + n4 * t * t
          + (n5 + n6 * s + n7 * t) / wl + n8 / wl ** 2 + n9 / wl ** 3)
     return scalar_or_array(n)
+
+
+#: Jerlov's (1976) water types as users write them (oceanic I-III, coastal 1-9), by the
+#: name of the row in ``spectra.JERLOV_1976_KD``: "III", "type 3C", "Jerlov II", "1c".
+_JERLOV_OCEANIC = ("I", "IA", "IB", "II", "III")
+_JERLOV_COASTAL = ("1", "3", "5", "7", "9")
+#: The wavelength of the preset's and the type's K_d in :func:`jerlov_hint` (nm): a printed
+#: row of Jerlov's table, nearest the presets' 530 nm.
+JERLOV_HINT_NM = 525.0
+
+
+def jerlov_types(written: str) -> list[str]:
+    """The Jerlov types (rows of ``spectra.JERLOV_1976_KD``) a ``water.preset`` value may
+    mean: an oceanic roman numeral ("III"), a coastal number ("3", "3C"), with or without
+    "Jerlov" and "type"; a bare "1" or "3" is both the coastal type and the oceanic one its
+    roman numeral names ("3": coastal 3 or oceanic III). [] for anything else."""
+    word = written.strip().upper()
+    for noise in ("JERLOV", "TYPE", "OCEANIC", "COASTAL", " ", "-", "_"):
+        word = word.replace(noise, "")
+    if word in _JERLOV_OCEANIC:
+        return [word]
+    if word.endswith("C") and word[:-1] in _JERLOV_COASTAL:
+        return [word[:-1]]
+    roman = {"1": "I", "2": "II", "3": "III"}.get(word)
+    return [t for t in ((word if word in _JERLOV_COASTAL else None), roman) if t]
+
+
+def jerlov_hint(written: str) -> str:
+    """For a ``water.preset`` value that names a Jerlov type (:func:`jerlov_types`), what it
+    means here: each type's K_d at :data:`JERLOV_HINT_NM` (Jerlov 1976, Table XXVII) beside the
+    preset whose own K_d is nearest (in ratio), and the keys that give the water's own
+    numbers; "" for anything else. The presets are Petzold's measured waters, not Jerlov's
+    classes (docs/optics.md), so a type is not read as one."""
+    types = jerlov_types(written)
+    if not types:
+        return ""
+    presets = {p: diffuse_attenuation_per_m(p, JERLOV_HINT_NM) for p in PRESET_IOPS}
+    parts = []
+    for t in types:
+        kd = float(np.interp(JERLOV_HINT_NM, *spectra.JERLOV_1976_KD[t].T))
+        nearest = min(presets, key=lambda p: abs(math.log(presets[p] / kd)))
+        name = f"oceanic type {t}" if t in _JERLOV_OCEANIC else f"coastal type {t}C"
+        parts.append(f"Jerlov's {name} has K_d {kd:.3g} /m at {JERLOV_HINT_NM:g} nm, "
+                     f"nearest {nearest!r} ({presets[nearest]:.3g} /m)")
+    return ("; a Jerlov type is not a preset (the presets are measured waters, "
+            f"docs/optics.md): {' and '.join(parts)}; write that preset, or give your water's "
+            "own numbers as water.attenuation_per_m (the beam's c) and "
+            "water.diffuse_attenuation_per_m (the sunlight's K_d)")
