@@ -523,13 +523,17 @@ ZOO_030 = {
 
 def test_a_servo_error_past_the_view_is_refused_without_naming_a_power(load_benchmark):
     """The zoo's tune case 30 (a quadrant receiver, 1.1 deg half field of view) with 1 deg of
-    backlash (``zoo.py --stress backlash``): at the servos' error bound the detector is 1.225
-    deg off and none of the light reaches it, the budget infinitely short. The check raised
-    OverflowError naming the power that closes it (10^inf); now it refuses, naming the
-    servos and the view, and no power."""
+    backlash (``zoo.py --stress backlash``), its take-up off: at the servos' error bound the
+    detector is 1.225 deg off and none of the light reaches it, the budget infinitely short.
+    The check raised OverflowError naming the power that closes it (10^inf); now it refuses,
+    naming the servos and the view, and no power. (With the belief's take-up on, the bound
+    is a count and a velocity unit, no backlash: tests/test_check_calibrated22.py.)"""
     zoo = load_benchmark("zoo")
     table = {**ZOO_030, "estimator": {"kind": "belief"}}
     table = zoo.apply_sets(table, zoo.stress_sets(table, ["backlash"]))
+    table["receiver"] = {**table["receiver"],
+                         "gimbal": {**table["receiver"].get("gimbal", {}),
+                                    "compensation": "off"}}
     result = check(table)
     (line,) = [v for v in result.verdict_lines() if "the servos allow" in v]
     assert not result.feasible and line.startswith("INFEASIBLE:")

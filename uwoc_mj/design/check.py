@@ -635,11 +635,20 @@ def _bisect(f, lo: float, hi: float, iterations: int = 200) -> float:
 # --------------------------------------------------------------------------- pointing
 
 
-def servo_error_deg(gimbal, period_s: float) -> float:
+def servo_error_deg(gimbal, period_s: float, estimator=None) -> float:
     """The pointing error the servo alone allows (deg): its backlash, one encoder count and
-    one velocity unit over a control period."""
-    return (gimbal.backlash_deg + math.degrees(encoder_count_rad(gimbal))
-            + math.degrees(gimbal.velocity_unit_rad_s) * period_s)
+    one velocity unit over a control period. Where the command path compensates
+    (``sim/gimbal.py``'s ``compensates`` for the tracker kind of ``estimator``) the backlash
+    is taken up on reversals on a model of the gap kept from the commands sent (the play
+    operator's own update, so the model is the gap): a count and a unit. Measured by driving
+    the servo (``tests/test_check_calibrated22.py``): the output's travel over a period
+    within 0.136 deg of the travel wanted with the take-up, at 0.25 and 1 deg of backlash
+    (one unit, 0.137 deg); up to 0.746 deg without (check22, 25 Dec 2026)."""
+    count = math.degrees(encoder_count_rad(gimbal))
+    unit = math.degrees(gimbal.velocity_unit_rad_s) * period_s
+    if estimator is not None and compensates(gimbal, estimator):
+        return count + unit
+    return gimbal.backlash_deg + count + unit
 
 
 def error_for_loss(factor, margin_db: float, top_rad: float) -> float:
@@ -949,8 +958,9 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     period = s.controller.period_s
     is_steered = s.topology.tx_steered
     # Which servo aims the beam and which the detector, each way.
-    rx_servo = math.radians(servo_error_deg(s.receiver.gimbal, period))
-    tx_servo = math.radians(servo_error_deg(s.transmitter.gimbal, period)) if is_steered else 0.0
+    rx_servo = math.radians(servo_error_deg(s.receiver.gimbal, period, s.estimator))
+    tx_servo = (math.radians(servo_error_deg(s.transmitter.gimbal, period, s.estimator))
+                if is_steered else 0.0)
     ways = [(tx_servo, rx_servo)]
     if s.topology.duplex:  # the uplink mirrors: the receiver's gimbal aims its beam
         ways.append((rx_servo, tx_servo))
@@ -978,7 +988,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _backlash_verdicts(verdicts, ctx, _LINEAR_KEY in pointing)
     spot_at = len(verdicts)  # its place among them; judged once the motion is known
     _scan_verdict(verdicts, ctx, pointing, edge_deg, response)
-    _probe_verdict(verdicts, ctx, world)
+    probe_at = len(verdicts)  # judged once the motion is known (a scan held within the margin)
     _fading_verdict(verdicts, s, aligned)
     _jitter_verdict(verdicts, s, aligned, link)
     _detector_size_verdict(verdicts, s)
@@ -1006,15 +1016,19 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
             _motion_verdicts(verdicts, ctx, m, pointing)
             _approach_verdicts(verdicts, ctx, m, pointing, short, range_aligned, unseen)
             _level_follow_verdict(verdicts, ctx, m, pointing)
+            _probe_view_verdict(verdicts, ctx, world, m, pointing)
             if unseen is not None:  # the approach may bring it in view: judged there
                 edge_deg, response, sample_v = _approach_edge(ctx, world, m, unseen, pointing)
                 if edge_deg is not None:
                     _scan_verdict(verdicts, ctx, pointing, edge_deg, response, sample_v)
             if ctx.held and edge_deg is not None:
                 _held_view_verdict(verdicts, ctx, m, edge_deg, pointing)
+    probe: list[Verdict] = []
+    _probe_verdict(probe, ctx, world, m)
+    verdicts[probe_at:probe_at] = probe
     spot: list[Verdict] = []
     _spot_verdict(spot, ctx, pointing[_FLAT_KEY], _LINEAR_KEY in pointing, m,
-                  servo_error_deg(s.receiver.gimbal, period))
+                  servo_error_deg(s.receiver.gimbal, period, s.estimator))
     verdicts[spot_at:spot_at] = spot
     _start_outside_verdicts(verdicts, ctx, world, pointing, m, start_off_deg, edge_deg)
     _data_rail_verdict(verdicts, ctx, m)
@@ -1062,7 +1076,8 @@ def _pointing_table(ctx: _Link, world: World) -> dict:
             f"{end}.gimbal: backlash (deg)": (
                 f"{g.backlash_deg:g}; compensated (taken up on reversals)"
                 if g.backlash_deg and compensates(g, s.estimator) else g.backlash_deg),
-            f"{end}.gimbal: servo pointing error bound (deg)": servo_error_deg(g, period),
+            f"{end}.gimbal: servo pointing error bound (deg)": servo_error_deg(g, period,
+                                                                              s.estimator),
         }
     pointing[_FASTEST_KEY] = FOV_FRACTION_PER_PERIOD * ctx.half_fov_deg / period
     return pointing
@@ -1279,20 +1294,43 @@ def probe_deg(s: Scenario, context) -> list[float]:
     return [math.hypot(*tracker.scan_deg(k)) for k in range(ticks)]
 
 
-def _probe_verdict(verdicts: list, ctx: _Link, world: World) -> None:
+def _probe_verdict(verdicts: list, ctx: _Link, world: World, m: Motion | None) -> None:
     """Module docstring: the tracker's scan against the aligned margin, at each end whose
     tracker scans the detector of a data link: the receiver's, and in duplex with a steered
     transmitter the transmitter's too (its scan turns the uplink's detector; the uplink's
-    hardware is the downlink's, so its aligned margin is the same)."""
+    hardware is the downlink's, so its aligned margin is the same). ``m``: the motion, for
+    a kind that holds its scan within the margin while its gimbal holds
+    (:func:`_held_within_margin`)."""
     s = ctx.s
     if ctx.held or ctx.aligned.margin_db <= 0:  # a still gimbal scans nothing; a budget
         return  # short says so
-    _end_probe_verdict(verdicts, ctx, world, "receiver", s.receiver.gimbal)
+    _end_probe_verdict(verdicts, ctx, world, "receiver", s.receiver.gimbal, m)
     if ctx.duplex and ctx.steered:
-        _end_probe_verdict(verdicts, ctx, world, "transmitter", s.transmitter.gimbal)
+        _end_probe_verdict(verdicts, ctx, world, "transmitter", s.transmitter.gimbal, m)
 
 
-def _end_probe_verdict(verdicts: list, ctx: _Link, world: World, end: str, gimbal) -> None:
+def _held_within_margin(ctx: _Link, m: Motion | None) -> tuple[float, float] | None:
+    """(the motion's largest angle off the held axis, the servo's error bound; deg) where the
+    tracker kind keeps its scan within the margin while its gimbal holds
+    (``holds_scan_within_margin``: the belief's ``_small_margin_cap_deg``) and the gimbal
+    has nothing to follow: the motion (gimbals held) keeps the line of sight within the
+    servo's error bound (:func:`servo_error_deg`), no fading (the belief reads the margin
+    from its own level, whose reading error the fading widens: the cap then lapses), one way
+    (the motion's angles are the receiver's). Where the line of sight moves more the belief
+    follows it and its circle is the first-light turn's again: fresh14's s03b (+0.05 dB) swayed
+    0.03-0.2 m across its 20 m, up 88-49 % of 30 s, calm 89.3 % (check22). None otherwise, a
+    motion not simulated among them."""
+    s = ctx.s
+    if (m is None or ctx.duplex or s.channel.scintillation_index > 0.0
+            or not getattr(TRACKERS.of(s.estimator), "holds_scan_within_margin", False)):
+        return None
+    swing = held_swing_deg(m)
+    bound = servo_error_deg(s.receiver.gimbal, ctx.period_s, s.estimator)
+    return (swing, bound) if swing <= bound else None
+
+
+def _end_probe_verdict(verdicts: list, ctx: _Link, world: World, end: str, gimbal,
+                       m: Motion | None = None) -> None:
     """:func:`_probe_verdict` for the tracker on ``end``'s ``gimbal``."""
     s, model, margin = ctx.s, ctx.model, ctx.aligned.margin_db
     angles = probe_deg(s, _tracker_context(s, world, gimbal, ctx.period_s))
@@ -1329,8 +1367,74 @@ def _end_probe_verdict(verdicts: list, ctx: _Link, world: World, end: str, gimba
     else:
         change = (f"{power}; the {s.estimator.kind} tracker's scan follows the receiver's "
                   "response (no key sets its amplitude)")
-    verdicts.append(Verdict(INFEASIBLE if over > SCAN_DOWN_FRACTION * len(angles) else WARNING,
-                            what, change))
+    level = INFEASIBLE if over > SCAN_DOWN_FRACTION * len(angles) else WARNING
+    held = _held_within_margin(ctx, m)
+    if held is not None:  # the first-light turn spends it; then the circle keeps the margin
+        fit_s = TRACKERS.of(s.estimator).first_light_periods(
+            s.estimator, len(s.receiver.axes)) * ctx.period_s
+        level, what = WARNING, (
+            f"{what}; at first light: the motion keeps the line of sight within "
+            f"{held[0]:.3g} deg of the held axis (the servo's error bound {held[1]:.3g} deg), "
+            f"so the gimbal holds and the {s.estimator.kind} tracker then keeps its circle "
+            "within the margin less its reading error: expect the data link down during the "
+            f"first-light turn ({fit_s:.3g} s) and wherever that error exceeds the margin "
+            "(fresh14's s03b at +0.05 dB: up 89.3 % of 30 s)")
+    verdicts.append(Verdict(level, what, change))
+
+
+#: The share of the motion's in-view periods (the aligned light in view) where the tracker's
+#: probe turns the detector beyond the light's in-view edge, from which it is warned of.
+PROBE_DARK_WARNING = 0.01
+
+
+def _probe_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion,
+                        pointing: dict) -> None:
+    """The tracker's own probe (:func:`probe_deg`: a circle's radius, the first-light fit's
+    turn; a fixed ``scan_deg`` has its own verdict) against the light's in-view edge along
+    the motion, on the paper's chain (its lumped gain does not follow the light's power, so a
+    strong light's sample can sit a few dB over the in-view level where the data detector
+    has tens of dB): over the periods the aligned light is in view (the line of sight clear,
+    x1 rho(0) at the level), the share where the probe's widest sample is not (the aligned
+    sample under the level over the response there). A warning from
+    :data:`PROBE_DARK_WARNING`: those samples are dark, the tracker loses the light where a
+    gimbal held on the bearing keeps it. fresh17's s04 (a 1 deg laser 15-17 m away on a
+    random walk into a 1.9 deg lens, 40 s): the still gimbal in view 94.0 %, the belief 93.5,
+    circular_scan 91.0 (docs/history/trackers.md); check22."""
+    s = ctx.s
+    if (ctx.held or s.channel.model.kind != "paper" or getattr(s.estimator, "scan_deg", None)
+            or m.x1_v is None or m.los is None or m.x1_v.size != m.los.size):
+        return
+    sample_v, in_view_v, rho = _pointing_sample_v(world)
+    if not sample_v or sample_v < in_view_v:  # never in view at the start: its own verdict
+        return
+    angles = probe_deg(s, _tracker_context(s, world, s.receiver.gimbal, ctx.period_s))
+    widest = max(angles, default=0.0)
+    response = _receiver_response(s, world)
+    reach = response(widest)
+    if not widest or reach <= 0.0:
+        return
+    seen = np.nan_to_num(m.x1_v) * rho * m.los
+    lit = seen >= in_view_v
+    if not lit.any():
+        return
+    dark = lit & (seen * reach < in_view_v)
+    share = float(dark.sum() / lit.sum())
+    if share < PROBE_DARK_WARNING:
+        return
+    first = float(np.argmax(dark)) * ctx.period_s
+    dimmest = float(np.min(seen[lit]))
+    needed = in_view_v / reach
+    reason = (f"the tracker's probe ({s.estimator.kind}: up to {widest:.3g} deg off the axis, "
+              f"where the response is {reach:.3g} of its peak) turns the detector beyond the "
+              f"light's in-view edge at {share:.0%} of the periods the aligned light is in "
+              f"view in {_simulated(m, s)}, from {first:.1f} s: the aligned pointing "
+              f"sample falls to {dimmest:.3g} V against the {in_view_v:.3g} V level (the "
+              f"probe needs {needed:.3g} V); the paper's chain's lumped gain does not follow "
+              "the light's power: expect the tracker to lose the light there where a gimbal "
+              "held on the bearing keeps it")
+    change = ('set channel.model = "physical" (the detector\'s own signal and noise, with '
+              f"automatic gain) or raise channel.gain_v_m2 by {needed / dimmest:.3g}x")
+    verdicts.append(Verdict(WARNING, reason, change))
 
 
 def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: dict,

@@ -574,6 +574,9 @@ class BeliefTracker(TrackerKind):
     #: It asks the servo's command path for backlash take-up and error feedback
     #: (``receiver.gimbal.compensation = "auto"``).
     compensates_servo = True
+    #: While its moves are refused its circle keeps the margin less its reading error
+    #: (:meth:`_small_margin_cap_deg`; the design check reads it).
+    holds_scan_within_margin = True
     #: It has no ``fading`` choice: it learns the fading's variance and coherence from its own
     #: samples (the module docstring), so the metric ``estimator_fading`` says "estimated".
     fixed_fading = "estimated"

@@ -101,7 +101,7 @@ class TrackerContract(Protocol):
                     "compiled_period", "left_still_axis", "fit_rate_span_fovs",
                     "move_decided", "view_hold", "coasted_bearing", "dark_follow",
                     "follows_in_dark", "confidence", "in_view_deg", "gain_v", "take_rate",
-                    "learns_level_once", "longest_period_s")
+                    "learns_level_once", "longest_period_s", "holds_scan_within_margin")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -185,6 +185,12 @@ class TrackerContract(Protocol):
     #: check warns where the aligned level along the motion changes by more than that follows
     #: (a docking approach, ``check.LEVEL_FOLLOW_RATIO``).
     learns_level_once: ClassVar[bool]
+    #: While the supervisor refuses its moves (the gimbal a still gimbal), it keeps its scan
+    #: within the data link's margin less its reading error (the belief's
+    #: ``_small_margin_cap_deg``): the design check judges its scan's cost on the data link
+    #: at first light only where the motion leaves the gimbal nothing to follow
+    #: (``check._held_within_margin``).
+    holds_scan_within_margin: ClassVar[bool]
 
     # A kind that keeps a posterior over the bearing (``belief.py``) may also say:
     def supports_move(self, u: Any, rate_now_deg: Any) -> bool:
