@@ -115,3 +115,21 @@ def test_a_probe_that_takes_the_paper_chains_sample_under_the_in_view_level_is_w
     assert scan < still  # 0.910 against 0.940 (seed 0)
     assert uwoc_mj.simulate(physical).metrics["in_view_fraction"] > 0.99
     assert not [v for v in check(physical).verdict_lines() if "the tracker's probe" in v]
+
+
+def test_a_scanning_tracker_on_a_flat_top_it_may_wander_off_is_told_so_with_the_spot_to_set():
+    """fresh18's s12 at 20 m (a 0.5 deg laser into the lens and the APD, flat over 0.81 of
+    the 1.43 deg half field of view, a 5 cm sway): circular_scan drove the pan from 0.5 to
+    4.3 deg off at 8.1 s and lost the light (in view 0.883, seeds 0-3 alike), the still
+    gimbal 1.000, and the check's warning said only that the tracker cannot centre it. The
+    warning stays a warning (the band holds at 10 and 30 m) and now says a scanning tracker
+    wandered off there, naming the spot that gives the response a slope."""
+    s = load("benchmarks/unseen/fresh18_s12_laser_apd_clear_20m.toml").with_(
+        {"estimator.kind": "circular_scan"})
+    result = check(s)
+    [line] = [v for v in result.verdict_lines() if "focused spot" in v]
+    assert line.startswith("WARNING:") and "wandered off where a still gimbal held" in line
+    assert "circular_scan needs receiver.spot_diameter_m >= " in line
+    scan = uwoc_mj.simulate(s).metrics["in_view_fraction"]
+    still = uwoc_mj.simulate(s.with_(STILL_GIMBAL)).metrics["in_view_fraction"]
+    assert scan < 0.9 < still

@@ -21,7 +21,8 @@ gimbal's servo config), never from a second copy of their formulas:
   view and the error that spends it there; each gimbal's encoder count, velocity unit (and
   what it is over a control period) and backlash; the servo's pointing error bound, their
   sum (backlash + one count + one velocity unit over a period: the play, the reading and the
-  command's resolution, all at once); the bearing rates the scenario's motion produces at its
+  command's resolution, all at once; a count and a unit where the servo takes the backlash
+  up, :func:`servo_error_deg`); the bearing rates the scenario's motion produces at its
   geometry (a short motion-only simulation: the scenario's own world with the gimbals held
   still, ``STILL_GIMBAL``: the still kind, no control, scan or search; the 95th percentile
   of the rate of the line of sight in each gimbal's base frame); and what a tracker needs of
@@ -128,7 +129,13 @@ The rules behind the verdicts (each a module constant):
   keeps the scan within that fraction and, for a kind whose scan is a key
   (``estimator.scan_deg``), the amplitude that does. In duplex with a steered transmitter the
   transmitter's tracker's scan is budgeted the same way on the uplink's detector (the uplink's
-  hardware is the downlink's: the same aligned margin).
+  hardware is the downlink's: the same aligned margin). A kind that keeps its scan within
+  the margin while its gimbal holds (``holds_scan_within_margin``: the belief), one way, on
+  a motion that keeps the line of sight within the servo's error bound and without fading,
+  is warned of its first-light turn instead of refused (:func:`_held_within_margin`).
+- The tracker's probe against the light's in-view edge along the motion, on the paper's
+  chain (:func:`_probe_view_verdict`): a warning where the probe's widest sample falls under
+  the in-view level at :data:`PROBE_DARK_WARNING` of the periods the aligned light is in view.
 - The data receiver's amplifier (``Link.saturation_power_w``): the light aligned at the start
   at or above the power that puts its output at ``receiver.detector.amplifier_swing_v`` is
   infeasible (the data link down, saturated, whatever its SNR); a warning when only the
@@ -1913,7 +1920,10 @@ def _spot_verdict(verdicts: list, ctx: _Link, flat_deg: float, has_qpd: bool,
             WARNING, f"{what}; the motion keeps the line of sight within {swing:.2f} deg of "
             f"the held gimbal's axis ({_simulated(m, ctx.s)}), {swing + servo_deg:.2f} deg "
             "with the servo's error bound: the light stays on the flat top, but the tracker "
-            "cannot centre it, and a wider motion loses it", _slope_change(ctx)))
+            "cannot centre it, and a wider motion loses it; on such a flat top a scanning "
+            "tracker wandered off where a still gimbal held (fresh18's 0.5 deg laser into a "
+            "lens flat over 0.81 of its view: circular_scan in view 88 % at 20 m, 100 % at 10 "
+            "and 30 m, the still gimbal 100 %)", _slope_change(ctx)))
         return
     if swing is not None and swing + servo_deg <= flat_deg:
         what += (f"; the motion keeps the line of sight within {swing + servo_deg:.2f} deg with "
