@@ -133,3 +133,22 @@ def test_a_scanning_tracker_on_a_flat_top_it_may_wander_off_is_told_so_with_the_
     scan = uwoc_mj.simulate(s).metrics["in_view_fraction"]
     still = uwoc_mj.simulate(s.with_(STILL_GIMBAL)).metrics["in_view_fraction"]
     assert scan < 0.9 < still
+
+
+def test_a_first_light_turn_the_motion_outruns_after_a_search_is_warned_of(load_benchmark):
+    """The zoo's seed 2027 case 174 (a quadrant receiver, 2.41 deg half field of view,
+    started 8.9 deg off, a 0.3 m sway at 3.9 m): passed with only the start's warning (out of
+    view 4-7 % of the run) while its run was in view 0.777: the search found the light at
+    4.7 s and the belief's first-light turn (8 periods, the gimbal still) lost it at 5.3 s,
+    the line of sight moving 3.05 deg/s (2.44 deg over the turn). Now a warning naming the
+    control period that keeps the turn within the half field of view; at that period the run
+    is in view more (0.861)."""
+    zoo = load_benchmark("zoo")
+    [case] = [c for c in zoo.draw_zoo(175, 2027) if c["info"]["index"] == 174]
+    table = {**case["table"], "estimator": {"kind": "belief"}}
+    [line] = [v for v in check(table).verdict_lines() if "first-light turn (8 periods" in v]
+    assert line.startswith("WARNING:") and "shorten controller.period_s to <= 0.098 s" in line
+    base = zoo.run_case({**case, "table": table})["in_view"]
+    named = zoo.run_case({**case, "table": {**table, "controller": {
+        **table.get("controller", {}), "period_s": 0.098}}})["in_view"]
+    assert base < 0.8 < named

@@ -1038,6 +1038,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                   servo_error_deg(s.receiver.gimbal, period, s.estimator))
     verdicts[spot_at:spot_at] = spot
     _start_outside_verdicts(verdicts, ctx, world, pointing, m, start_off_deg, edge_deg)
+    _fit_after_search_verdict(verdicts, ctx, m, start_off_deg)
     _data_rail_verdict(verdicts, ctx, m)
     return Check(s.name, distance, aligned, worst, range_aligned, range_servo, pointing,
                  tuple(verdicts), None if m is None else m.seconds)
@@ -1442,6 +1443,44 @@ def _probe_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion,
     change = ('set channel.model = "physical" (the detector\'s own signal and noise, with '
               f"automatic gain) or raise channel.gain_v_m2 by {needed / dimmest:.3g}x")
     verdicts.append(Verdict(WARNING, reason, change))
+
+
+#: The share of the half field of view the line of sight may move (95th percentile rate)
+#: over the first-light turn after a search before it is warned of.
+FIT_SWEEP_FRACTION = 1.0
+
+
+def _fit_after_search_verdict(verdicts: list, ctx: _Link, m: Motion | None,
+                              off_deg: float) -> None:
+    """A receiver started outside its field of view (``off_deg`` beyond the half field of
+    view) on a motion whose line of sight moves (95th percentile) more than
+    :data:`FIT_SWEEP_FRACTION` of the half field of view over the first-light turn that
+    follows the search (the kind's ``first_light_periods``): a warning, the turn may lose the
+    light the search found. The zoo's sways with the belief (check22; tune half and seed 2027,
+    123 cases, the rate from a 20 s motion): all 111 under the fraction held; at or over it,
+    started inside 4 of 4 held, started outside 5 of 7 (in view 0.917-0.958), 2 not (seed
+    2027's 90 at 0.892, 174 at 0.777: found at 4.7 s, lost at 5.3 s with the gimbal still
+    while the line of sight moved 1.5 deg). The advice names the control period that brings
+    the turn within the fraction."""
+    s = ctx.s
+    if ctx.held or m is None or off_deg <= ctx.half_fov_deg:
+        return
+    periods = TRACKERS.of(s.estimator).first_light_periods(s.estimator, len(s.receiver.axes))
+    turn_s = periods * ctx.period_s
+    swept = m.receiver_rate_deg_s * turn_s
+    if not periods or swept < FIT_SWEEP_FRACTION * ctx.half_fov_deg:
+        return
+    dt = s.physics.timestep_s  # whole physics timesteps, as the other period advice
+    period = math.floor(FIT_SWEEP_FRACTION * ctx.half_fov_deg
+                        / (m.receiver_rate_deg_s * periods) / dt + 1e-9) * dt
+    verdicts.append(Verdict(
+        WARNING, f"the receiver's gimbal starts outside its {ctx.half_fov_deg:.3g} deg half "
+        f"field of view and the line of sight moves {m.receiver_rate_deg_s:.3g} deg/s (95th "
+        f"percentile, {_simulated(m, s)}): {swept:.3g} deg over the {s.estimator.kind} "
+        f"tracker's first-light turn ({periods} periods, {turn_s:.3g} s) after the search "
+        "finds it: the turn may lose the light it found (zoo sways so: 2 of 7 lost)",
+        f"shorten controller.period_s to <= {_down(period):.3g} s (the turn then within "
+        f"the half field of view), or widen the field of view ({_fov_keys(s)})"))
 
 
 def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: dict,
