@@ -57,7 +57,12 @@ void uwoc_quadrant_split(double a, double r, double cx, double cy, double offset
       sy += (py > 0.0) - (py < 0.0);
     }
   }
-  const double n_on = (double)(on > 1 ? on : 1);
+  if (on == 0) { /* a sliver under one sample point's share: the nearest edge point's signs */
+    *d_pan = (double)((cy > 0.0) - (cy < 0.0));
+    *d_tilt = -(double)((cx > 0.0) - (cx < 0.0));
+    return;
+  }
+  const double n_on = (double)on;
   *d_pan = sy / n_on;
   *d_tilt = -sx / n_on;
 }

@@ -142,7 +142,16 @@ def quadrant_reading(a: float, r: float, vz: float, cx: float, cy: float, offset
         return rho, half_difference(cy, a), -half_difference(cx, a)
     pts = _UNIT_DISC * a + (cx, cy)
     on = (pts[:, 0] ** 2 + pts[:, 1] ** 2) <= r * r
-    n_on = max(1, int(on.sum()))
+    n_on = int(on.sum())
+    if n_on == 0:
+        # A sliver of the spot, under one sample point's share of it (1 / _SUNFLOWER_N), on
+        # the detector: it lies at the detector's edge nearest the spot's centre, r (cx, cy) /
+        # offset, and the differences are that point's signs (the limit of the exact ones as
+        # the sliver shrinks), not 0, which read as a centred spot: a quadrant receiver 1.4
+        # half fields of view off a bright transmitter read (0, 0) there every period and its
+        # tracker held the gimbal still, sure it was aligned (zoo case 78 with the servo
+        # uncompensated; docs/zoo.md, "The quadrant's sliver").
+        return (rho, float((cy > 0.0) - (cy < 0.0)), -float((cx > 0.0) - (cx < 0.0)))
     return (rho, float(np.sign(pts[on, 1]).sum()) / n_on,
             -float(np.sign(pts[on, 0]).sum()) / n_on)
 
