@@ -90,7 +90,7 @@ ZOO_078 = {
 def test_the_belief_finds_a_quadrant_started_on_the_sliver_with_the_servo_uncompensated():
     """Zoo case 78, ``--stress uncompensated``: out of view all 60 s while its detector read
     (0, 0); with the sliver's sides read, in view within 2 s and to the end (measured 25 Dec
-    2026: from 1.2 s)."""
+    2026: from 0.9 s)."""
     trace = uwoc_mj.simulate(ZOO_078).trace
     seen = trace["pointing_loss_db"] < 10.0
     assert not seen[0]
