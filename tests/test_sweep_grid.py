@@ -437,3 +437,60 @@ def test_a_reversed_seed_range_is_refused_saying_it_is_reversed(tmp_path, capsys
             "10000 of them), got '0,9-3': the range 9-3 is reversed (9 > 3): expected the "
             "first seed first, 3-9") in err
     assert "Traceback" not in err and not (tmp_path / "s").exists()
+
+
+def _bar_extents(fig):
+    """Per panel (its y label): the (x, bottom, top) of every error bar drawn, read back from
+    matplotlib's artists (the ErrorbarContainers: ax.errorbar's, and ax.bar's yerr's)."""
+    from matplotlib.container import ErrorbarContainer
+
+    out = {}
+    for ax in fig.axes:
+        spans = []
+        for container in ax.containers:
+            if not isinstance(container, ErrorbarContainer):
+                continue
+            for collection in container.lines[2]:
+                for (x0, y0), (_, y1) in collection.get_segments():
+                    spans.append((round(float(x0), 6), min(y0, y1), max(y0, y1)))
+        out[ax.get_ylabel()] = sorted(spans)
+    return out
+
+
+def test_sweep_error_bars_span_the_seeds_values_and_never_cross_a_bound(tmp_path, monkeypatch):
+    """Three seeds, two held and one lost: mean ± std would draw a pointing loss below 0 dB, an
+    in-view fraction above 1 and a throughput below 0; the bars are the seeds' min to max."""
+    from uwoc_mj.outputs import sweep_plots
+
+    grid = {"water.preset": ["coastal", "clear_ocean"], "transmitter.position_m": [4.0, 6.0]}
+    (tmp_path / "sweep.json").write_text(json.dumps({"grid": grid}))
+    metrics = ["rmse_phi_deg", "in_view_fraction", "link_up_fraction",
+               "mean_pointing_loss_db", "throughput_bps"]
+    held, lost = [0.2, 1.0, 1.0, 0.0, 1e6], [40.0, 0.1, 0.0, 30.0, 0.0]
+    with (tmp_path / "summary.csv").open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["controller", "seed", *grid, *metrics, "complete"])
+        for preset in grid["water.preset"]:
+            for x in grid["transmitter.position_m"]:
+                for seed, values in enumerate([held, held, lost]):
+                    writer.writerow(["lqr", seed, preset, x, *values, "true"])
+    drawn = {}
+
+    def keep(fig, path):
+        drawn[path.name] = (_bar_extents(fig), fig._suptitle.get_text())
+        sweep_plots._pyplot().close(fig)
+        return path
+
+    monkeypatch.setattr(sweep_plots, "_save", keep)
+    sweep_plots.plot_sweep(tmp_path)
+    assert set(drawn) == {"metrics_vs_transmitter.position_m.png",
+                          "metrics_by_water.preset.png"}
+    for name, (extents, title) in drawn.items():
+        for (metric, _, scale), (low, high) in zip(
+                sweep_plots.PANELS, zip(held, lost, strict=True), strict=True):
+            spans = extents[{p[0]: p[1] for p in sweep_plots.PANELS}[metric]]
+            assert len(spans) == 4, (name, metric)  # 2 values x 2 of the other key
+            for _, bottom, top in spans:
+                assert bottom == pytest.approx(min(low, high) * scale, abs=1e-12), (name, metric)
+                assert top == pytest.approx(max(low, high) * scale, abs=1e-12), (name, metric)
+        assert "min to max" in title and "std" not in title, name

@@ -3,10 +3,13 @@
 Read from ``DIR/summary.csv`` and ``DIR/sweep.json``, so ``uwoc-mj plot DIR`` redraws them.
 For each grid key whose values are numbers (or arrays in which one entry varies, e.g. the
 transmitter's x position), one figure ``metrics_vs_<key>.png``: RMS misalignment, link
-availability, mean pointing loss and throughput, mean over seeds with the standard deviation as
-error bars, one line per controller and value of the other grid keys. For a key whose values
+availability, mean pointing loss and throughput, mean over seeds with the seeds' range (min to
+max) as error bars, one line per controller and value of the other grid keys. The range, not
+mean ± std: every metric drawn is bounded (a fraction in [0, 1], a loss, an error or a
+throughput >= 0) and ± std runs past the bound (a pointing loss below 0 dB when most seeds
+held and one lost it); the range stays within what the runs did. For a key whose values
 are text (``water.preset``), ``metrics_by_<key>.png``: the same metrics as bars, one per value
-and group, with the same error bars; without a grid, ``metrics_by_controller.png`` when there
+and group, with the same range bars; without a grid, ``metrics_by_controller.png`` when there
 are two controllers or more to compare (one controller's figure would be a bar a panel: its
 mean ± std is summary.md's line, and drawing it would cost the sweep more than its runs).
 
@@ -217,14 +220,25 @@ def _groups(rows: list[dict], others: list[str]) -> list[tuple[str, list[dict]]]
     return out
 
 
+#: The figures' account of their bars.
+SPREAD = "mean over seeds, bars: the seeds' min to max"
+
+
 def _stats(rows: list[dict], key: str, text: str, metric: str, scale: float):
-    """Mean and standard deviation over seeds of ``metric`` where ``key`` is ``text``; None
-    when no run there has the metric."""
+    """(mean, mean - min, max - mean) over seeds of ``metric`` where ``key`` is ``text``: the
+    mean and the bar's extents below and above it, so the bar spans the seeds' values and no
+    further (within any bound they keep); None when no run there has the metric."""
     values = [float(r[metric]) * scale for r in rows
               if r[key] == text and r.get(metric) not in ("", None)]
     if not values:
         return None
-    return np.mean(values), (np.std(values, ddof=1) if len(values) > 1 else 0.0)
+    mean = float(np.mean(values))
+    return mean, max(mean - min(values), 0.0), max(max(values) - mean, 0.0)
+
+
+def _yerr(stats: list[tuple[float, float, float]]) -> list[list[float]]:
+    """matplotlib's asymmetric yerr (below, above) of :func:`_stats`' tuples."""
+    return [[s[1] for s in stats], [s[2] for s in stats]]
 
 
 def _lines(key: str, texts: list[str], xs: list[float], rows: list[dict], others: list[str]):
@@ -235,19 +249,19 @@ def _lines(key: str, texts: list[str], xs: list[float], rows: list[dict], others
             points = [(x_of[t], st) for t in texts
                       if (st := _stats(mine, key, t, metric, scale)) is not None]
             ax.errorbar([p[0] for p in points], [p[1][0] for p in points],
-                        yerr=[p[1][1] for p in points], marker="o", ms=3, capsize=3, lw=1.0,
+                        yerr=_yerr([p[1] for p in points]), marker="o", ms=3, capsize=3, lw=1.0,
                         label=label)
             ax.set_ylabel(ylabel)
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
     axes[-1].set_xlabel(key)
-    fig.suptitle(f"sweep: metrics against {key} (mean ± std over seeds)", fontsize=10)
+    fig.suptitle(f"sweep: metrics against {key} ({SPREAD})", fontsize=10)
     return fig
 
 
 def _bars(key: str, texts: list[str], rows: list[dict], others: list[str]):
-    """A bar per value of ``key`` (text) and group, the std over seeds as error bars."""
+    """A bar per value of ``key`` (text) and group, the seeds' range as error bars."""
     groups = _groups(rows, others) if key != "controller" else [("", rows)]
     width = 0.8 / len(groups)
     fig, axes = _pyplot().subplots(len(PANELS), 1, figsize=(max(7, 1.2 * len(texts)),
@@ -257,7 +271,7 @@ def _bars(key: str, texts: list[str], rows: list[dict], others: list[str]):
             bars = [(j, st) for j, t in enumerate(texts)
                     if (st := _stats(mine, key, t, metric, scale)) is not None]
             ax.bar([j - 0.4 + width * (i + 0.5) for j, _ in bars], [b[1][0] for b in bars],
-                   width * 0.9, yerr=[b[1][1] for b in bars], capsize=3,
+                   width * 0.9, yerr=_yerr([b[1] for b in bars]), capsize=3,
                    label=label or None)
             ax.set_ylabel(ylabel)
     for ax in axes:
@@ -266,7 +280,7 @@ def _bars(key: str, texts: list[str], rows: list[dict], others: list[str]):
         axes[0].legend(fontsize=7)
     axes[-1].set_xticks(range(len(texts)), texts, rotation=20 if len(texts) > 4 else 0)
     axes[-1].set_xlabel(key)
-    fig.suptitle(f"sweep: metrics by {key} (mean ± std over seeds)", fontsize=10)
+    fig.suptitle(f"sweep: metrics by {key} ({SPREAD})", fontsize=10)
     return fig
 
 
