@@ -941,6 +941,7 @@ def summary(values: dict, out_dir: Path) -> str:
         *([f"  amplifier     saturated {_percent(saturated)} of the pointing samples"]
           if saturated else []),
         *([f"  WARNING       {spun}"] if (spun := metrics.hull_warning(values)) else []),
+        *([f"  WARNING       {stop}"] if (stop := metrics.tilt_stop_warning(values)) else []),
         f"  transmitter   its beam RMS {values['rmse_tx_pointing_deg']:.2f} deg off the "
         "receiver's detector" + (" (its own pointing: steered by its gimbal)"
                                  if _tx_steered(values) else " (fixed to its hull)"),

@@ -564,6 +564,43 @@ def tilt_beyond_stop(elevation_deg: float, initial_tilt_deg: float,
             "aside), or a smaller receiver.initial_tilt_deg")
 
 
+#: The step (s) at which :func:`tilt_stop_crossing` samples a path.
+PATH_SAMPLE_S = 0.1
+
+
+def tilt_stop_crossing(s: Scenario) -> str | None:
+    """The run's pre-flight warning when a transmitter path (``transmitter.drift.kind =
+    "path"``) carries the line of sight from the receiver's position past the receiver's tilt
+    stops after a start within them (a start beyond them is refused: :func:`tilt_beyond_stop`),
+    else None: the time, the elevation and the stop. The path is the planned one
+    (motion/drift.py PolylinePath, the reference the hull's thrusters track), sampled every
+    :data:`PATH_SAMPLE_S` s over ``duration_s``, from a receiver held at receiver.position_m
+    (a drifting receiver's own motion is not included). A survey pass overhead (fresh19's
+    edge/e18) ran 60 s with RMS phi 131.6 deg and nothing said."""
+    drift = s.transmitter.drift
+    if getattr(drift, "kind", None) != "path":
+        return None
+    from uwoc_mj.motion.drift import PolylinePath
+
+    path = PolylinePath([s.transmitter.position_m, *drift.waypoints_m], drift.loop)
+    low, high = TILT_STOPS_DEG
+    steps = int(math.floor(s.duration_s / PATH_SAMPLE_S + 1e-9))
+    for k in range(steps + 1):
+        t = k * PATH_SAMPLE_S
+        elevation = elevation_deg(s.receiver.position_m, path.at(drift.speed_m_s, t)[0])
+        if not low <= elevation <= high:  # the joint follows the line of sight's elevation
+            return (f"transmitter.drift.waypoints_m: the path carries the line of sight from "
+                    f"receiver.position_m to {elevation:.1f} deg above the horizontal at t = "
+                    f"{t:.1f} s, beyond the receiver's tilt joint's stops at {low:.1f} to "
+                    f"{high:.1f} deg (rx_tilt, models/receiver/receiver.xml): the gimbal cannot "
+                    "point there, and once the transmitter has passed over the gimbal its "
+                    "bearing is on the far side of the pan axis, half a pan turn away (phi "
+                    "near 180 deg until the pan turns; metrics.json's "
+                    "beyond_tilt_stop_fraction); keep the path further aside "
+                    "of the receiver, or lower it")
+    return None
+
+
 def _check_path_clear_of_receiver(s: Scenario, where: str) -> None:
     """A path's legs (the start, its waypoints, and back to the start when it loops) keep the
     0.5 m from the receiver that the start must: one that runs into the receiver drove the

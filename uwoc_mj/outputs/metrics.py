@@ -112,6 +112,9 @@ view while the narrow beam is not seen (a transmitter that does not aim its beam
   over the run; transmitter_steering ("gimbal" or "fixed") and pointing_light.
 - rmse_tx_pointing_deg: RMS of the transmitter's own pointing error, its beam's axis to the
   line to the receiver's detector (the trace's ``theta_rad``).
+- beyond_tilt_stop_fraction, beyond_tilt_stop_from_s: the steps whose line of sight rose
+  beyond the receiver's tilt stops, and the first one's time (:func:`tilt_stop_metrics`); the
+  summary warns then (:func:`tilt_stop_warning`).
 - max_hull_rate_deg_s: the largest roll or pitch rate of a free hull (the transmitter's, a
   floating receiver's) at any control step; above :data:`HULL_SPIN_DEG_S` the run's summary
   warns that a hull spun (:func:`hull_warning`).
@@ -225,6 +228,7 @@ def compute(trace: Trace, scenario: Scenario, wall_time_s: float, sim_time_s: fl
         **_data_link_metrics(trace),
         "mean_v_d": float(np.mean(v_d)) if v_d.size else math.nan,
         **(adc_metrics(trace, scenario) if uplink else {}),
+        **(tilt_stop_metrics(trace) if uplink else {}),
         "estimation_rmse_phi_deg": _rms(angle_difference_deg(phi_hat, phi)),
         "tracking_estimation_rmse_phi_deg": _tracked_rms(
             angle_difference_deg(phi_hat, phi), trace.column("lock_state")),
@@ -290,6 +294,39 @@ def max_hull_rate_deg_s(trace: Trace) -> float | None:
     rates = [r[np.isfinite(r)] for r in rates]
     rates = [r for r in rates if r.size]
     return float(np.degrees(max(np.max(np.abs(r)) for r in rates))) if rates else None
+
+
+def tilt_stop_metrics(trace: Trace) -> dict:
+    """beyond_tilt_stop_fraction: the control steps whose line of sight, from the receiver's
+    gimbal (trace rx_*_m) to the transmitter's hull (tx_*_m), rose beyond the receiver's tilt
+    joint's stops (scenario.TILT_STOPS_DEG, the elevation above the world's horizontal: a
+    floating receiver's hull attitude is not included), where the gimbal cannot point;
+    beyond_tilt_stop_from_s, the first such step's time (null if none).
+    :func:`tilt_stop_warning` says it in the summary."""
+    from uwoc_mj.scenario import TILT_STOPS_DEG
+
+    t = trace.column("t_s")
+    rx = [trace.column(f"rx_{a}_m") for a in "xyz"]
+    tx = [trace.column(f"tx_{a}_m") for a in "xyz"]
+    elevation = np.degrees(np.arctan2(tx[2] - rx[2], np.hypot(tx[0] - rx[0], tx[1] - rx[1])))
+    beyond = (elevation < TILT_STOPS_DEG[0]) | (elevation > TILT_STOPS_DEG[1])
+    first = np.flatnonzero(beyond)
+    return {"beyond_tilt_stop_fraction": float(beyond.mean()) if beyond.size else 0.0,
+            "beyond_tilt_stop_from_s": float(t[first[0]]) if first.size else None}
+
+
+def tilt_stop_warning(values: dict) -> str | None:
+    """What the summary says when the line of sight went beyond the tilt stops, else None."""
+    fraction = values.get("beyond_tilt_stop_fraction")
+    if not fraction:
+        return None
+    from uwoc_mj.scenario import TILT_STOPS_DEG
+
+    return (f"the line of sight rose beyond the receiver's tilt stop ({TILT_STOPS_DEG[1]:.1f} "
+            f"deg of elevation) from t = {values['beyond_tilt_stop_from_s']:.1f} s, "
+            f"{fraction:.1%} of the run, where the gimbal cannot point; a transmitter that "
+            "passed over the gimbal went on half a pan turn from where it came: phi near "
+            "180 deg after it, until the pan turns, is that geometry (beyond_tilt_stop_fraction)")
 
 
 def hull_warning(values: dict) -> str | None:
