@@ -20,7 +20,12 @@ floating receiver's hull moves with its free joint).
 - the receiver's field of view, given its half angle: a green ring about the photodiode's own
   axis (scan included) at :data:`_FOV_RING_DISTANCE_M`, of radius that distance x tan(half
   field of view): the transmitter is in view only while the beam passes inside it;
-- a text box, top left: simulated time, pan misalignment phi (deg), V_d (V, with an SI prefix
+- a text box, top left unless the robots' images are there (then the first clear corner of
+  top right, bottom left, bottom right; :func:`_draw_text_box`), its text scaled to the
+  frame's height and its lines in columns to keep it within a third of the frame's height;
+  where no corner is clear of the receiver and the transmitter (their drawn geoms' bounding
+  spheres projected through the scene's camera: :func:`pixel_region`), its last lines are
+  left out until one is: simulated time, pan misalignment phi (deg), V_d (V, with an SI prefix
   below 0.1 V: :func:`look.si_text`), pointing loss (dB), the scan angle psi (deg), the
   photodiode's off-axis angle against the half field of view (red beyond it), the
   supervisor's lock state, IN VIEW / NO SIGNAL / BLOCKED, DATA UP (its rate, kb/s below
@@ -169,6 +174,10 @@ class FrameRenderer:
         #: when it floats), for the overview's framing: (n, 3) each, empty without them.
         self._paths = [_trace_path(trace, hull) for hull in ("tx", "rx")]
         self._bodies = (_body_id(model, "rx_base"), _body_id(model, "tx_hull"))
+        #: The receiver's and the transmitter's drawn geoms (the text box keeps clear).
+        self._subject_geoms = [subtree_geoms(model, b) for b in self._bodies]
+        self.subjects: tuple[Rect, ...] = ()
+        self.text_box: Rect | None = None
         self._shadows = bool(shadows)
         self._renderer = None
         if self._overview is not None and first_qpos is not None:
@@ -230,8 +239,20 @@ class FrameRenderer:
         if self.half_fov_deg is not None:
             self._add_fov_ring()
         self._renderer.render(out=self._rgb)
-        _draw_text_box(self._rgb, self._text_lines(time_s, row), rgb=True)
+        #: The robots' images in this frame, and the text box drawn clear of them.
+        self.subjects = self._subjects()
+        self.text_box = _draw_text_box(self._rgb, self._text_lines(time_s, row), rgb=True,
+                                       avoid=self.subjects)
         return self._rgb
+
+    def _subjects(self) -> tuple[Rect, ...]:
+        """The pixel rectangles of the receiver's and the transmitter's images (the scene
+        just drawn: its camera), for the text box to keep clear of."""
+        scene = self._renderer.scene
+        camera = self._mj.mjv_averageCamera(scene.camera[0], scene.camera[1])
+        rects = (pixel_region(self.model, self.data, camera, geoms, self.width, self.height)
+                 for geoms in self._subject_geoms)
+        return tuple(r for r in rects if r is not None)
 
     def _place(self, qpos: np.ndarray, mocap_pos: np.ndarray | None) -> None:
         """The frame's state into this renderer's MjData, forward kinematics done."""
@@ -420,26 +441,133 @@ def _trace_path(trace: Mapping[str, np.ndarray], hull: str) -> np.ndarray:
     return np.column_stack([np.asarray(c, dtype=float).ravel() for c in path])
 
 
-def _draw_text_box(image: np.ndarray, lines: list[tuple[str, tuple[int, int, int]]],
-                   rgb: bool = False) -> None:
-    """Text lines (BGR colours) on a translucent dark box at the top left, sized to the frame;
-    ``rgb``: the image is in RGB order (the colours are swapped to match)."""
-    if rgb:
-        lines = [(text, color[::-1]) for text, color in lines]
-    height = image.shape[0]
+#: The text box's height is kept within this fraction of the frame's where its lines fit in
+#: columns (more columns rather than a box that reaches the robots: fresh19's duplex video at
+#: 640x360 had a box 61 % of the frame high, over the receiver).
+_BOX_MAX_HEIGHT_FRACTION = 0.34
+#: The text's smallest scale (OpenCV's Hershey simplex; about 7 px capitals).
+_MIN_TEXT_SCALE = 0.3
+#: Where the box may go, in the order tried: (from the right, from the bottom).
+_CORNERS = ((False, False), (True, False), (False, True), (True, True))
+
+Rect = tuple[int, int, int, int]  # x0, y0, x1, y1 (pixels, x1 and y1 excluded)
+
+
+def _overlaps(a: Rect, b: Rect) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _box_layout(lines: list[tuple[str, tuple[int, int, int]]], width: int, height: int
+                ) -> tuple[float, int, int, int, list[list[tuple[str, tuple[int, int, int]]]],
+                           list[int], int, int]:
+    """The text box sized to the frame: (scale, thickness, line height, pad, columns of
+    lines, the columns' widths, box width, box height). The text scales with the frame's
+    height; the lines fill as few columns as keep the box within
+    :data:`_BOX_MAX_HEIGHT_FRACTION` of the frame's height and its width within the frame."""
     font = cv2.FONT_HERSHEY_SIMPLEX
-    scale = max(0.35, 0.75 * height / 720)
+    scale = max(_MIN_TEXT_SCALE, 0.75 * height / 720)
     thickness = max(1, round(2 * height / 720))
     sizes = [cv2.getTextSize(text, font, scale, thickness)[0] for text, _ in lines]
     line_h = int(max(h for _, h in sizes) * 1.7)
     pad = max(4, int(0.5 * line_h))
-    x1 = min(image.shape[1], 2 * pad + max(w for w, _ in sizes))
-    y1 = min(height, 2 * pad + line_h * len(lines))
-    box = image[:y1, :x1]
-    box[:] = (box * 0.4).astype(np.uint8)
-    for i, (text, color) in enumerate(lines):
-        baseline_y = pad + int(line_h * (i + 0.75))
-        cv2.putText(image, text, (pad, baseline_y), font, scale, color, thickness, cv2.LINE_AA)
+    best = None
+    for n_columns in range(1, len(lines) + 1):
+        rows = math.ceil(len(lines) / n_columns)
+        columns = [list(range(i * rows, min(len(lines), (i + 1) * rows)))
+                   for i in range(n_columns)]
+        columns = [c for c in columns if c]
+        widths = [max(sizes[i][0] for i in c) for c in columns]
+        box_w = pad * (len(columns) + 1) + sum(widths)
+        box_h = 2 * pad + line_h * rows
+        if box_w > width and best is not None:
+            break  # wider than the frame: the last that fitted
+        best = ([[lines[i] for i in c] for c in columns], widths, box_w, box_h)
+        if box_h <= _BOX_MAX_HEIGHT_FRACTION * height:
+            break
+    columns, widths, box_w, box_h = best
+    return scale, thickness, line_h, pad, columns, widths, min(width, box_w), min(height, box_h)
+
+
+def _draw_text_box(image: np.ndarray, lines: list[tuple[str, tuple[int, int, int]]],
+                   rgb: bool = False, avoid: tuple[Rect, ...] = ()) -> Rect | None:
+    """Text lines (BGR colours) on a translucent dark box sized to the frame
+    (:func:`_box_layout`), in the first corner of :data:`_CORNERS` (top left first) where it
+    covers none of the pixel rectangles ``avoid`` (the robots' images); where no corner is
+    clear, the last lines are left out until one is (the subject stays in sight; at the
+    least, no box). ``rgb``: the image is in RGB order (the colours are swapped to match).
+    Returns the box drawn (None: none)."""
+    if rgb:
+        lines = [(text, color[::-1]) for text, color in lines]
+    height, width = image.shape[:2]
+    for n in range(len(lines), 0, -1):
+        scale, thickness, line_h, pad, columns, widths, box_w, box_h = _box_layout(
+            lines[:n], width, height)
+        for right, bottom in _CORNERS:
+            x0 = width - box_w if right else 0
+            y0 = height - box_h if bottom else 0
+            rect = (x0, y0, x0 + box_w, y0 + box_h)
+            if not any(_overlaps(rect, other) for other in avoid):
+                break
+        else:
+            continue
+        box = image[rect[1]:rect[3], rect[0]:rect[2]]
+        box[:] = (box * 0.4).astype(np.uint8)
+        x = x0 + pad
+        for column, column_w in zip(columns, widths, strict=True):
+            for i, (text, color) in enumerate(column):
+                cv2.putText(image, text, (x, y0 + pad + int(line_h * (i + 0.75))),
+                            cv2.FONT_HERSHEY_SIMPLEX, scale, color, thickness, cv2.LINE_AA)
+            x += column_w + pad
+        return rect
+    return None
+
+
+def pixel_region(model: mujoco.MjModel, data: mujoco.MjData, camera: mujoco.MjvGLCamera,
+                  geoms: np.ndarray, width: int, height: int) -> Rect | None:
+    """The pixel rectangle that holds the images of ``geoms`` (ids; each its bounding sphere,
+    ``geom_rbound`` about ``geom_xpos``) seen by MuJoCo's GL camera ``camera`` (the scene's
+    two eyes averaged, ``mjv_averageCamera``) in a ``width`` x ``height`` frame, clipped to it
+    (None: none in front of the camera). Its frustum is MuJoCo's: ``frustum_width`` the half
+    width at the near plane, or (0) the half height times the aspect."""
+    pos, forward, up = (np.array(v, dtype=float) for v in (camera.pos, camera.forward,
+                                                           camera.up))
+    right = np.cross(forward, up)
+    near, bottom, top = camera.frustum_near, camera.frustum_bottom, camera.frustum_top
+    half_w = camera.frustum_width or 0.5 * (top - bottom) * width / height
+    left = camera.frustum_center - half_w
+    offset = data.geom_xpos[geoms] - pos
+    depth = offset @ forward
+    radius = model.geom_rbound[geoms]
+    ahead = depth > radius + 1e-6  # wholly in front: a sphere reaching behind is left out
+    if not ahead.any():
+        return None
+    depth, offset, radius = depth[ahead], offset[ahead], radius[ahead]
+    x = (offset @ right) * near / depth
+    y = (offset @ up) * near / depth
+    # A sphere's image off the axis is an ellipse stretched along the radial direction by
+    # about 1 / cos^2 of its angle off the axis: 1 + tan^2.
+    r = radius * near / depth
+    grow = 1.0 + (x * x + y * y) / (near * near)
+    cols = ((x - left) / (2 * half_w)) * width
+    rows = ((top - y) / (top - bottom)) * height
+    r_px = r * grow * height / (top - bottom)
+    x0, x1 = np.min(cols - r_px), np.max(cols + r_px)
+    y0, y1 = np.min(rows - r_px), np.max(rows + r_px)
+    if x1 < 0 or y1 < 0 or x0 >= width or y0 >= height:
+        return None
+    return (max(0, int(math.floor(x0))), max(0, int(math.floor(y0))),
+            min(width, int(math.ceil(x1)) + 1), min(height, int(math.ceil(y1)) + 1))
+
+
+def subtree_geoms(model: mujoco.MjModel, body: int) -> np.ndarray:
+    """The geoms drawn (groups 0-2, MuJoCo's visible by default; not transparent; a bounding
+    sphere) of ``body`` and the bodies below it."""
+    inside = np.zeros(model.nbody, dtype=bool)
+    inside[body] = True
+    for b in range(body + 1, model.nbody):  # a body's parent comes before it
+        inside[b] = inside[model.body_parentid[b]]
+    return np.flatnonzero(inside[model.geom_bodyid] & (model.geom_group < 3)
+                          & (model.geom_rgba[:, 3] > 0) & (model.geom_rbound > 0))
 
 
 def _make_renderer(model: mujoco.MjModel, width: int, height: int,
