@@ -814,6 +814,7 @@ class BeliefTracker(TrackerKind):
         # n differences): level_variance takes the prior out.
         self._d1_prior, self._d1_prior_weight = self._d1, 1.0
         self._forget_darks()
+        self._stop_seen = False
         self._dm = 2 * FADING_LAG * self._gain_walk + 2.0 * self.white
         self._residuals: list[float] = []
         # The last FADING_WINDOW squared differences over one turn, the same in order, and
@@ -1138,7 +1139,7 @@ class BeliefTracker(TrackerKind):
         if self.held_still:
             return 0.0, 0.0
         snr = self.turn_snr()
-        if snr < PULL_IN_TURN_SNR or not self._turn_fading()[1]:
+        if snr < PULL_IN_TURN_SNR or not (self._turn_fading()[1] or self._stop_seen):
             a = math.hypot(pan, tilt)
             cap = min(FIT_RADIUS_FOVS * self.hf, self._small_margin_cap_deg())
             return (pan, tilt) if a <= cap else (pan * cap / a, tilt * cap / a)
@@ -1471,6 +1472,7 @@ class BeliefTracker(TrackerKind):
         self._gain_unknown = False
         self._residuals = []
         self._forget_darks()
+        self._stop_seen = False
         self._rest_periods, self.held_still = 0, False
         self.settling = 0
         self._forget_hold()
@@ -1562,7 +1564,7 @@ class BeliefTracker(TrackerKind):
         if lit:
             self._learn_fading(reading, mean_log_g)
         else:
-            self._residuals = []
+            self._dark_residual()
         if self.may_hold_still:
             self._take_level(reading.v_d if lit else None)
         if self._margin_window is not None:
@@ -1604,7 +1606,7 @@ class BeliefTracker(TrackerKind):
         self._darks.append(([self.G[a] + float(reading.psi_deg[a])
                              for a in range(self.n_axes)], list(self._dark_drift), reading))
         self._moments()
-        self._residuals = []
+        self._dark_residual()
         if self.may_hold_still:
             self._take_level(None)
         if self._margin_window is not None:
@@ -1623,6 +1625,7 @@ class BeliefTracker(TrackerKind):
         the out-of-sequence sample's usual approximation)."""
         darks, drift = self._darks, self._dark_drift
         self._forget_darks()
+        self._stop_seen = True
         level_only = self._qpd is None
         n = self.n_axes
         for direction, drift_k, reading in darks:
@@ -2359,8 +2362,24 @@ class BeliefTracker(TrackerKind):
                 self._dm)
         else:
             self._fading_python(residual)
-        if len(self._residuals) >= FADING_LAG + 1:  # D_1 moved: its prior's weight
-            self._d1_prior_weight *= 1.0 - 1.0 / FADING_WINDOW
+        res = self._residuals
+        if len(res) >= FADING_LAG + 1 and res[-1 - FADING_LAG] == res[-1 - FADING_LAG]:
+            self._d1_prior_weight *= 1.0 - 1.0 / FADING_WINDOW  # D_1 moved: its prior's weight
+
+    def _dark_residual(self) -> None:
+        """A dark sample's place in the fading's residuals (:meth:`_learn_fading`): a gap
+        (nan), no difference taken across it, the lit samples a turn apart on either side
+        of it still compared. The dark far point of a turn is the view's edge, at the same
+        point of every turn: emptying the residuals there (as until 25 Dec 2026) left no
+        turn of lit differences, so the fading was never measured and the circle kept the
+        unmeasured fading's reach (fresh18's s03, docs/zoo.md). A run of darks a whole
+        turn long (a blockage, a loss) leaves no pair a turn apart across it."""
+        if not self.learn:
+            return
+        res = self._residuals
+        res.append(math.nan)
+        if len(res) > 2 * FADING_LAG + 1:
+            del res[0]
 
     def _fading_python(self, residual: float) -> None:
         """:meth:`_learn_fading`'s numbers from this period's residual, in Python (the
@@ -2371,10 +2390,11 @@ class BeliefTracker(TrackerKind):
         if len(res) > 2 * FADING_LAG + 1:
             del res[0]
         alpha = 1.0 / FADING_WINDOW
-        if len(res) >= FADING_LAG + 1:
+        # a difference across a dark sample's gap (nan, _dark_residual) is not taken
+        if len(res) >= FADING_LAG + 1 and res[-1 - FADING_LAG] == res[-1 - FADING_LAG]:
             square = _clipped(*self._squares[:2], (res[-1] - res[-1 - FADING_LAG]) ** 2)
             self._d1 += alpha * (square - self._d1)
-        if len(res) == 2 * FADING_LAG + 1:
+        if len(res) == 2 * FADING_LAG + 1 and res[0] == res[0]:
             square = _clipped(*self._squares[2:], (res[-1] - res[0]) ** 2)
             self._dm += alpha * (square - self._dm)
         q = max((self._dm - self._d1) / FADING_LAG, 0.0)
