@@ -82,3 +82,71 @@ def test_the_metrics_say_the_belief_estimates_the_fading_and_every_kind_says_som
     assert run.metrics["estimator_fading"] == "estimated"
     for kind in TRACKERS.names():
         assert fading_treatment(TRACKERS.config(kind)()) in FADING_MODES, kind
+
+
+def _gapped(kernel: str, lit) -> BeliefTracker:
+    """A one-axis belief on a bare photodiode (a stop inside the stage's reach: its darks
+    leave a gap, ``_dark_residual``) fed residuals ``lit`` (None: a dark sample)."""
+    t = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0,
+                      kernel=kernel)
+    assert t.defers_darks
+    for r in lit:
+        if r is None:
+            t._dark_residual()
+        else:
+            t._learn_fading(Reading(v_d=math.exp(r), psi_deg=(0.0,), extra_variance=1e-6),
+                            0.0)
+    return t
+
+
+def _one_dark_a_turn(n: int, seed: int = 0) -> list:
+    """n periods of white log-fading (std 0.1), the turn's far point (one period a turn,
+    the same point of every turn) dark."""
+    rng = np.random.default_rng(seed)
+    return [None if k % FADING_LAG == FADING_LAG - 1 else 0.1 * float(rng.standard_normal())
+            for k in range(n)]
+
+
+def test_a_dark_far_point_each_turn_leaves_the_fading_measured():
+    """A turn whose far point is past the stop every turn (fresh18's s03): the dark sample is
+    a gap in the residuals, the lit samples a turn apart still compared, so the fading is
+    measured (its prior's weight falls to FADING_MEASURED_WEIGHT) and read at its variance:
+    white log-fading of variance 0.01, half a turn's mean square difference 0.01 (within 25 %
+    over periods 200-600). Emptied at each dark sample (as until 25 Dec 2026) no difference
+    a turn apart is ever taken, and the fading stays unmeasured."""
+    read = []
+    t = _gapped("c", [])
+    for k, r in enumerate(_one_dark_a_turn(600)):
+        if r is None:
+            t._dark_residual()
+        else:
+            t._learn_fading(Reading(v_d=math.exp(r), psi_deg=(0.0,), extra_variance=1e-6),
+                            0.0)
+        if k >= 200:
+            read.append(t.scan_fading)
+    assert t._turn_fading()[1]
+    assert float(np.mean(read)) == pytest.approx(0.01, rel=0.25)
+    emptied = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
+    for r in _one_dark_a_turn(600):
+        if r is None:
+            emptied._residuals = []
+        else:
+            emptied._learn_fading(Reading(v_d=math.exp(r), psi_deg=(0.0,),
+                                          extra_variance=1e-6), 0.0)
+    assert not emptied._turn_fading()[1]
+
+
+def test_the_compiled_fading_takes_the_gaps_as_the_python_reference_bit_for_bit():
+    """belief_module.c's ``fading`` against ``_fading_python`` on residuals with dark gaps
+    (one a turn, and runs of several): the same residuals, D_1, D_m, walk, white part and
+    the prior's weight, bit for bit."""
+    rng = np.random.default_rng(3)
+    lit = [None if rng.uniform() < 0.15 or 40 <= k < 52 else 0.3 * float(rng.standard_normal())
+           for k in range(300)] + _one_dark_a_turn(200, seed=1)
+    c, ref = _gapped("c", lit), _gapped("numpy", lit)
+    assert c._native is not None and ref._native is None
+    assert any(math.isnan(r) for r in c._residuals)
+    np.testing.assert_array_equal(c._residuals, ref._residuals)
+    for name in ("_d1", "_dm", "walk_L", "white", "scan_fading", "_d1_prior_weight"):
+        assert getattr(c, name) == getattr(ref, name), name
+    assert c._squares == ref._squares
