@@ -2373,10 +2373,11 @@ class BeliefTracker(TrackerKind):
         bare photodiode's stop, :attr:`defers_darks`); on a lens's cliff the residuals are
         emptied (a gap there took tests/test_belief.py's focused sway from 0.86 in view to
         0.73, below the still gimbal's 0.83). The dark far point of a turn is the view's
-        edge, at the same point of every turn: emptying the residuals there (as until 25 Dec 2026) left no
-        turn of lit differences, so the fading was never measured and the circle kept the
-        unmeasured fading's reach (fresh18's s03, docs/zoo.md). A run of darks a whole
-        turn long (a blockage, a loss) leaves no pair a turn apart across it."""
+        edge, at the same point of every turn: emptying the residuals there (as until 25
+        Dec 2026) left no turn of lit differences, so the fading was never measured and the
+        circle kept the unmeasured fading's reach (fresh18's s03, docs/zoo.md). A run of
+        darks a whole turn long (a blockage, a loss) leaves no pair a turn apart across
+        it."""
         if not self.learn:
             return
         if not self.defers_darks:  # a lens's dark: its cliff, not a stop (emptied as before)
