@@ -814,6 +814,8 @@ class BeliefTracker(TrackerKind):
         # n differences): level_variance takes the prior out.
         self._d1_prior, self._d1_prior_weight = self._d1, 1.0
         self._forget_darks()
+        #: Whether a dark sample among lit ones (the turn's far point past the stop) has
+        #: been taken since the grid was last started (:meth:`_take_darks`, :meth:`_pulled_in`).
         self._stop_seen = False
         self._dm = 2 * FADING_LAG * self._gain_walk + 2.0 * self.white
         self._residuals: list[float] = []
@@ -1129,7 +1131,9 @@ class BeliefTracker(TrackerKind):
         the largest in [0, 1] with |e + t psi| <= rho (0 where none is). The far point then
         leaves the view only where the transmitter is more than k s off the posterior's
         mean. Where a turn cannot carry the bearing against the fading or the fading is not
-        yet measured (:data:`PULL_IN_TURN_SNR`), the point at most :data:`FIT_RADIUS_FOVS`
+        yet measured and no dark sample among lit ones has shown the stop since the fit
+        (:attr:`_stop_seen`: the edge read as it is, whatever the fading; fresh18's s03,
+        docs/zoo.md) (:data:`PULL_IN_TURN_SNR`), the point at most :data:`FIT_RADIUS_FOVS`
         half fields of view off the axis (:attr:`margin_deg` is never less), and while the
         moves are refused at most :meth:`_small_margin_cap_deg`, its direction kept: the
         detector then sees a transmitter within R - that radius of the axis, whatever the
