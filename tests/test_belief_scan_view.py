@@ -420,7 +420,7 @@ def test_once_a_turn_has_crossed_the_stop_the_circle_is_the_posteriors_pull_in()
     edge read as it is, whatever the fading: from then the posterior's pull-in bounds the
     far point (the transmitter believed 25.4 deg off a 30 deg stop, std 2.8 deg: rho = 30 -
     3 s = 21.7 deg, under the believed error itself, so the far point is on the axis) and
-    the near side is the whole circle's (fresh18's s03: 0.66 in view, then 0.96,
+    the near side is the whole circle's (fresh18's s03: 0.66 in view, then 0.90,
     docs/zoo.md)."""
     t = _believing(1, [25.0], 1.0, measured=False)
     assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
@@ -472,28 +472,6 @@ def test_the_fit_turns_on_a_third_of_the_field_where_the_axis_sees_the_transmitt
         assert sup.state == FIT
         radii[lit] = max(abs(sup.scan_deg(k)[0]) for k in range(1, 8))
     assert radii == {True: pytest.approx(10.0), False: pytest.approx(20.0)}
-
-
-def test_a_dark_sample_just_after_the_fit_is_taken_among_the_fits_lit_ones():
-    """The first-light turn's samples are the scan cycle's: a dark sample in the period after
-    a fit whose last sample was lit is taken by the tracker as a dark one (its turn's far
-    point past the stop, where the transmitter is not), not coasted as a whole dark cycle
-    (the supervisor's since-lit count started only in tracking: fresh18's s03 coasted its
-    first far point and lost it again a turn later)."""
-    t = BeliefTracker(n_axes=1, half_fov_deg=30.0, response=_bare, scan_reach_deg=20.0)
-    sup = Supervisor(t, make_tracker_controllers(t), None, n_axes=1, half_fov_deg=30.0,
-                     response=_bare, rate_limit_deg=27.5, search_after_periods=20,
-                     fit_periods=8, fit_at_start=True)
-    for k in range(8):
-        psi = sup.scan_deg(k)[0]
-        sup.tick(Reading(v_d=_bare(abs(15.0 + psi)), psi_deg=(psi,)), True, [0.0], [0.0],
-                 [0.0], 1e-6)
-    assert sup.state != FIT and sup._since_lit == 0
-    taken = []
-    step = t.step
-    t.step = lambda reading, u: taken.append(reading.dark) or step(reading, u)
-    sup.tick(Reading(v_d=0.0, psi_deg=(10.0,)), False, [0.0], [0.0], [0.0], 1e-6)
-    assert taken == [True]
 
 
 #: A 0.15 W Lambertian LED 3.8 m off in coastal water, the bare photodiode on the pan axis

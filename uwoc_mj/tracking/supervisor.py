@@ -1070,9 +1070,6 @@ class Supervisor:
             return Tick(x, SLEW)
         if saturated:
             return Tick(x, HOLD)
-        # The fit's samples are the scan cycle's too: a dark sample just after the fit
-        # (its turn's far point past the stop) is among lit ones, not a whole dark cycle.
-        self._since_lit = 0 if signal else self._since_lit + 1
         self._samples.append(FitSample(
             v_d=float(reading.v_d) if signal else 0.0, psi_deg=tuple(reading.psi_deg),
             gimbal_deg=tuple(gimbal_deg), qpd=reading.qpd if signal else None,
