@@ -414,28 +414,6 @@ def test_before_the_fading_is_measured_the_circle_is_the_first_light_turns():
     assert t.scan_deg(0)[0] == pytest.approx(0.0, abs=0.15)
 
 
-def test_once_a_turn_has_crossed_the_stop_the_circle_is_the_posteriors_pull_in():
-    """Before the fading is measured the far point is the first-light turn's 10 deg; a dark
-    sample among lit ones (the far point past the stop, taken at the next lit sample) is the
-    edge read as it is, whatever the fading: from then the posterior's pull-in bounds the
-    far point (the transmitter believed 25.4 deg off a 30 deg stop, std 2.8 deg: rho = 30 -
-    3 s = 21.7 deg, under the believed error itself, so the far point is on the axis) and
-    the near side is the whole circle's (fresh18's s03: 0.66 in view, then 0.90,
-    docs/zoo.md)."""
-    t = _believing(1, [25.0], 1.0, measured=False)
-    assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)
-    t.step(Reading(v_d=0.0, psi_deg=(10.0,), extra_variance=1e-6, dark=True), [0.0])
-    assert t.scan_deg(0) == pytest.approx((10.0, 0.0), abs=1e-12)  # kept, not yet taken
-    t.step(Reading(v_d=_bare(25.0), psi_deg=(0.0,), extra_variance=1e-6), [0.0])
-    assert not t._turn_fading()[1]
-    rho = t.in_view_deg - t.far_side_sigmas(t.turn_snr()) * math.sqrt(max(t.var))
-    e = t.G[0] + t._g_next[0] - t.mean[0] - t.rates[0].omega
-    assert t._stop_seen and 0.0 < rho < abs(e)
-    assert t.scan_deg(0) == (0.0, 0.0) and t.scan_deg(1) == (0.0, 0.0)
-    assert t.scan_deg(4)[0] == pytest.approx(-t.amplitude_deg, abs=1e-12)
-    assert abs(e - t.amplitude_deg) < rho
-
-
 def test_the_pulled_in_point_is_the_farthest_along_its_ray_that_stays_within_rho():
     """Two axes, the transmitter believed (9, -7) deg off just after a fit (std 6 deg): at
     every point of the turn, t (the share of the circle's point kept) is the largest of a

@@ -814,9 +814,6 @@ class BeliefTracker(TrackerKind):
         # n differences): level_variance takes the prior out.
         self._d1_prior, self._d1_prior_weight = self._d1, 1.0
         self._forget_darks()
-        #: Whether a dark sample among lit ones (the turn's far point past the stop) has
-        #: been taken since the grid was last started (:meth:`_take_darks`, :meth:`_pulled_in`).
-        self._stop_seen = False
         self._dm = 2 * FADING_LAG * self._gain_walk + 2.0 * self.white
         self._residuals: list[float] = []
         # The last FADING_WINDOW squared differences over one turn, the same in order, and
@@ -1131,9 +1128,7 @@ class BeliefTracker(TrackerKind):
         the largest in [0, 1] with |e + t psi| <= rho (0 where none is). The far point then
         leaves the view only where the transmitter is more than k s off the posterior's
         mean. Where a turn cannot carry the bearing against the fading or the fading is not
-        yet measured and no dark sample among lit ones has shown the stop since the fit
-        (:attr:`_stop_seen`: the edge read as it is, whatever the fading; fresh18's s03,
-        docs/zoo.md) (:data:`PULL_IN_TURN_SNR`), the point at most :data:`FIT_RADIUS_FOVS`
+        yet measured (:data:`PULL_IN_TURN_SNR`), the point at most :data:`FIT_RADIUS_FOVS`
         half fields of view off the axis (:attr:`margin_deg` is never less), and while the
         moves are refused at most :meth:`_small_margin_cap_deg`, its direction kept: the
         detector then sees a transmitter within R - that radius of the axis, whatever the
@@ -1143,7 +1138,7 @@ class BeliefTracker(TrackerKind):
         if self.held_still:
             return 0.0, 0.0
         snr = self.turn_snr()
-        if snr < PULL_IN_TURN_SNR or not (self._turn_fading()[1] or self._stop_seen):
+        if snr < PULL_IN_TURN_SNR or not self._turn_fading()[1]:
             a = math.hypot(pan, tilt)
             cap = min(FIT_RADIUS_FOVS * self.hf, self._small_margin_cap_deg())
             return (pan, tilt) if a <= cap else (pan * cap / a, tilt * cap / a)
@@ -1476,7 +1471,6 @@ class BeliefTracker(TrackerKind):
         self._gain_unknown = False
         self._residuals = []
         self._forget_darks()
-        self._stop_seen = False
         self._rest_periods, self.held_still = 0, False
         self.settling = 0
         self._forget_hold()
@@ -1629,7 +1623,6 @@ class BeliefTracker(TrackerKind):
         the out-of-sequence sample's usual approximation)."""
         darks, drift = self._darks, self._dark_drift
         self._forget_darks()
-        self._stop_seen = True
         level_only = self._qpd is None
         n = self.n_axes
         for direction, drift_k, reading in darks:
