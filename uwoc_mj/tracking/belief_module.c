@@ -1079,7 +1079,8 @@ static int clipped(PyObject* window, PyObject* ordered, double square, long n, l
    1 / FADING_WINDOW, GAIN_WALK, FADING_WINDOW's differences, FADING_CLIP / CHI2_1_MEDIAN):
    residual appended to the list residuals (its first dropped past 2 lag + 1), the squared
    differences over lag and 2 lag clipped against their windows (squares, four lists: each
-   lag's window and the same in order, clipped) and their running means moved by alpha (none across a nan, a dark sample's gap).
+   lag's window and the same in order, clipped) and their running means moved by alpha
+   (none across a nan, a dark sample's gap).
    Returns (d1, dm, walk_L, white, scan_fading). */
 static PyObject* fading(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   PyObject* squares[4];
