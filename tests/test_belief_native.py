@@ -64,7 +64,7 @@ def _close(actual, desired, floor: float) -> None:
     """Equal to 1e-12 relative to the array's largest magnitude, at least ``floor``: a gain L
     or a mean at zero (deg, log V) has no relative error of its own."""
     desired = np.asarray(desired, dtype=float)
-    scale = float(np.nanmax(np.abs(desired), initial=floor))  # nan: a dark sample's gap
+    scale = float(np.max(np.abs(desired), initial=floor))
     np.testing.assert_allclose(actual, desired, rtol=0.0, atol=RTOL * scale)
 
 

@@ -1562,7 +1562,7 @@ class BeliefTracker(TrackerKind):
         if lit:
             self._learn_fading(reading, mean_log_g)
         else:
-            self._dark_residual()
+            self._residuals = []
         if self.may_hold_still:
             self._take_level(reading.v_d if lit else None)
         if self._margin_window is not None:
@@ -1604,7 +1604,7 @@ class BeliefTracker(TrackerKind):
         self._darks.append(([self.G[a] + float(reading.psi_deg[a])
                              for a in range(self.n_axes)], list(self._dark_drift), reading))
         self._moments()
-        self._dark_residual()
+        self._residuals = []
         if self.may_hold_still:
             self._take_level(None)
         if self._margin_window is not None:
@@ -2359,31 +2359,8 @@ class BeliefTracker(TrackerKind):
                 self._dm)
         else:
             self._fading_python(residual)
-        res = self._residuals
-        if len(res) >= FADING_LAG + 1 and res[-1 - FADING_LAG] == res[-1 - FADING_LAG]:
-            self._d1_prior_weight *= 1.0 - 1.0 / FADING_WINDOW  # D_1 moved: its prior's weight
-
-    def _dark_residual(self) -> None:
-        """A dark sample's place in the fading's residuals (:meth:`_learn_fading`): a gap
-        (nan), no difference taken across it, the lit samples a turn apart on either side
-        of it still compared, where the response has no edge within the stage's reach (a
-        bare photodiode's stop, :attr:`defers_darks`); on a lens's cliff the residuals are
-        emptied (a gap there took tests/test_belief.py's focused sway from 0.86 in view to
-        0.73, below the still gimbal's 0.83). The dark far point of a turn is the view's
-        edge, at the same point of every turn: emptying the residuals there (as until 25
-        Dec 2026) left no turn of lit differences, so the fading was never measured and the
-        circle kept the unmeasured fading's reach (fresh18's s03, docs/zoo.md). A run of
-        darks a whole turn long (a blockage, a loss) leaves no pair a turn apart across
-        it."""
-        if not self.learn:
-            return
-        if not self.defers_darks:  # a lens's dark: its cliff, not a stop (emptied as before)
-            self._residuals = []
-            return
-        res = self._residuals
-        res.append(math.nan)
-        if len(res) > 2 * FADING_LAG + 1:
-            del res[0]
+        if len(self._residuals) >= FADING_LAG + 1:  # D_1 moved: its prior's weight
+            self._d1_prior_weight *= 1.0 - 1.0 / FADING_WINDOW
 
     def _fading_python(self, residual: float) -> None:
         """:meth:`_learn_fading`'s numbers from this period's residual, in Python (the
@@ -2394,11 +2371,10 @@ class BeliefTracker(TrackerKind):
         if len(res) > 2 * FADING_LAG + 1:
             del res[0]
         alpha = 1.0 / FADING_WINDOW
-        # a difference across a dark sample's gap (nan, _dark_residual) is not taken
-        if len(res) >= FADING_LAG + 1 and res[-1 - FADING_LAG] == res[-1 - FADING_LAG]:
+        if len(res) >= FADING_LAG + 1:
             square = _clipped(*self._squares[:2], (res[-1] - res[-1 - FADING_LAG]) ** 2)
             self._d1 += alpha * (square - self._d1)
-        if len(res) == 2 * FADING_LAG + 1 and res[0] == res[0]:
+        if len(res) == 2 * FADING_LAG + 1:
             square = _clipped(*self._squares[2:], (res[-1] - res[0]) ** 2)
             self._dm += alpha * (square - self._dm)
         q = max((self._dm - self._d1) / FADING_LAG, 0.0)

@@ -1079,8 +1079,7 @@ static int clipped(PyObject* window, PyObject* ordered, double square, long n, l
    1 / FADING_WINDOW, GAIN_WALK, FADING_WINDOW's differences, FADING_CLIP / CHI2_1_MEDIAN):
    residual appended to the list residuals (its first dropped past 2 lag + 1), the squared
    differences over lag and 2 lag clipped against their windows (squares, four lists: each
-   lag's window and the same in order, clipped) and their running means moved by alpha
-   (none across a nan, a dark sample's gap).
+   lag's window and the same in order, clipped) and their running means moved by alpha.
    Returns (d1, dm, walk_L, white, scan_fading). */
 static PyObject* fading(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   PyObject* squares[4];
@@ -1116,20 +1115,14 @@ static PyObject* fading(PyObject* self, PyObject* const* args, Py_ssize_t nargs)
   if (PyList_GET_SIZE(res) > 2 * lag + 1 && PySequence_DelItem(res, 0) < 0) return NULL;
   const Py_ssize_t size = PyList_GET_SIZE(res);
   double last, other, square;
-  /* a difference across a dark sample's gap (nan, belief.py's _dark_residual) is not
-     taken */
   if (size >= lag + 1) {
     if (!item_d(res, size - 1, &last) || !item_d(res, size - 1 - lag, &other)) return NULL;
-  }
-  if (size >= lag + 1 && !isnan(other)) {
     if (!clipped(squares[0], squares[1], pow(last - other, 2.0), window, lag, cap, &square))
       return NULL;
     d1 += alpha * (square - d1);
   }
   if (size == 2 * lag + 1) {
     if (!item_d(res, size - 1, &last) || !item_d(res, 0, &other)) return NULL;
-  }
-  if (size == 2 * lag + 1 && !isnan(other)) {
     if (!clipped(squares[2], squares[3], pow(last - other, 2.0), window, lag, cap, &square))
       return NULL;
     dm += alpha * (square - dm);
