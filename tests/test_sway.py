@@ -19,6 +19,7 @@ from uwoc_mj.tracking.sway import (
     SWAY_MAX_GAP,
     SWAY_MAX_PERIODS,
     SWAY_MIN_SPAN,
+    SWAY_SPELLS_SPAN,
     SwayHistory,
     fit_sway,
 )
@@ -299,22 +300,35 @@ def test_the_compiled_gathers_refuse_an_index_outside_the_table_and_kernels_are_
 
 def _reference_history_fit(rows, radius_deg):
     """:meth:`SwayHistory.fit` on (k, bearing) rows as it was written on lists (before its
-    arrays, 25 Dec): every gap tested in Python."""
+    arrays, 25 Dec): every gap tested in Python; then, where no run makes a sway so, the
+    same from several spells (sway22: SWAY_SPELLS_SPAN, the spells counted in Python)."""
+    return (_reference_runs_fit(rows, radius_deg, SWAY_MAX_GAP, SWAY_MIN_SPAN, 1,
+                                sway.SWAY_MAX_RMS_RADII)
+            or _reference_runs_fit(rows, radius_deg, sway.SWAY_SPELLS_MAX_GAP,
+                                   SWAY_SPELLS_SPAN, sway.SWAY_MIN_SPELLS,
+                                   sway.SWAY_SPELLS_MAX_RMS_RADII))
+
+
+def _reference_runs_fit(rows, radius_deg, max_gap, min_span, min_spells, max_rms_radii):
     ks = [r[0] for r in rows]
     starts = [0] + [i for i in range(1, len(ks))
-                    if ks[i] - ks[i - 1] > SWAY_MAX_GAP * sway.SWAY_MIN_PERIODS]
+                    if ks[i] - ks[i - 1] > max_gap * sway.SWAY_MIN_PERIODS]
     for first in starts:
         if len(rows) - first < sway.SWAY_MIN_POINTS:
             return None
         got = fit_sway(ks[first:], [r[1] for r in rows[first:]])
-        if got is None or any(ks[i] - ks[i - 1] > SWAY_MAX_GAP * got.period
+        if got is None or any(ks[i] - ks[i - 1] > max_gap * got.period
                               for i in range(first + 1, len(ks))):
             continue
         if not sway.SWAY_MIN_PERIODS * sway.SWAY_PERIOD_STEP < got.period \
                 < SWAY_MAX_PERIODS / sway.SWAY_PERIOD_STEP \
-                or got.span < SWAY_MIN_SPAN * got.period \
-                or got.rms_deg > sway.SWAY_MAX_RMS_RADII * radius_deg \
+                or got.span < min_span * got.period \
+                or got.rms_deg > max_rms_radii * radius_deg \
                 or max(got.amplitude_deg) < radius_deg:
+            continue
+        spells = 1 + sum(ks[i] - ks[i - 1] > sway.SWAY_SPELL_GAP * got.period
+                         for i in range(first + 1, len(ks)))
+        if spells < min_spells:
             continue
         return got
     return None
@@ -364,3 +378,64 @@ def test_a_bearing_on_other_axes_than_the_historys_is_refused():
     history.clear()
     history.add(2, [1.0])  # a cleared history takes any
     assert len(history) == 1
+
+
+def _lit_spells(period, amplitude=4.0, radius=1.1, still_at=1.5, periods=600):
+    """(ks, bearings) a gimbal held still at ``still_at`` keeps of a sway faster than its
+    view: the periods the transmitter is within ``radius`` of it, spells of under a fifth
+    of the sway's period each (docs/zoo.md, lens22: a quarter)."""
+    k = np.arange(periods)
+    b = _sway(k, period, [0.0], [amplitude], [0.0])
+    lit = np.abs(b[:, 0] - still_at) < radius
+    return k[lit], b[lit]
+
+
+@pytest.mark.parametrize("period", [60.0, 120.0, 270.0])
+def test_a_fast_sway_is_fitted_from_the_short_lit_spells_it_leaves(period):
+    """A sway of 4 deg past a view of 1.1 deg held at 1.5 deg: lit spells of 0.1-0.2 of its
+    period, none spanning SWAY_MIN_SPAN of it, so no single run makes a sway; the spells
+    together (one period and phase through them, SWAY_SPELLS_SPAN) give its period to the
+    refined grid's step and its path half a period on to the phase that step's half (0.1 %)
+    makes over the periods from the first bearing (2 pi 0.001 4 deg a period: 0.26 deg
+    at T = 60, 10.5 periods; 0.08 measured)."""
+    k, b = _lit_spells(period)
+    runs = np.split(k, np.flatnonzero(np.diff(k) > 1) + 1)
+    assert max(r[-1] - r[0] for r in runs) < 0.25 * period < SWAY_MIN_SPAN * period
+    steps = np.diff(k).astype(float)
+    assert SwayHistory._fit_from(k.astype(float), b, steps, 1.1, SWAY_MAX_GAP, SWAY_MIN_SPAN,
+                                 1, sway.SWAY_MAX_RMS_RADII, {}) is None  # main's alone
+    got = _history(k, b).fit(1.1)
+    assert got is not None and got.period == pytest.approx(period, rel=2e-3)
+    ahead = k[-1] + 0.5 * period
+    assert got.bearing(ahead)[0] == pytest.approx(
+        _sway(np.array([ahead]), period, [0.0], [4.0], [0.0])[0, 0],
+        abs=2.0 * math.pi * 1e-3 * 4.0 * (ahead - k[0]) / period)
+
+
+def test_spells_spanning_under_their_span_are_not_a_sway():
+    """The same spells cut to under SWAY_SPELLS_SPAN of the period (two or three spells over
+    less than a period and a quarter): a period is not told from a curve through them."""
+    period = 120.0
+    k, b = _lit_spells(period)
+    short = k < (SWAY_SPELLS_SPAN - 0.1) * period
+    assert _history(k[short], b[short]).fit(1.1) is None
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_a_random_walk_seen_in_spells_is_not_taken_for_a_sway(seed):
+    """The random walk of :func:`test_a_random_walk_is_not_taken_for_a_sway` seen lit for 15
+    periods in every 50 over 600: the spells' fit (SWAY_SPELLS_MAX_RMS_RADII, four spells)
+    takes none of seeds 0-9 for a sway (the runs' fit, SWAY_MAX_GAP, takes seeds 0, 1, 5,
+    6 and 9 itself, as on main: left as it was, docs/zoo.md's sway22 section)."""
+    rng = np.random.default_rng(seed)
+    k = np.arange(600)
+    b = np.cumsum(rng.normal(0.0, 0.3, (600, 1)), axis=0)
+    lit = k % 50 < 15
+    h = _history(k[lit], b[lit])
+    steps = np.diff(k[lit]).astype(float)
+    assert SwayHistory._fit_from(k[lit].astype(float), b[lit], steps, 1.5,
+                                 sway.SWAY_SPELLS_MAX_GAP, SWAY_SPELLS_SPAN,
+                                 sway.SWAY_MIN_SPELLS, sway.SWAY_SPELLS_MAX_RMS_RADII,
+                                 {}) is None
+    if seed in (2, 3, 4, 7, 8):  # and where the runs' fit takes none, the history none
+        assert h.fit(1.5) is None

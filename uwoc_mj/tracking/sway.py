@@ -67,6 +67,27 @@ SWAY_MAX_GAP = 0.5
 #: with gaps of 161 and 89 periods, followed, and fell from 0.638 to 0.512 in view).
 #: The fewest bearings a fit is made from.
 SWAY_MIN_POINTS = 24
+#: Where no run of bearings makes a sway so (a fast sway past a narrow view leaves lit spells
+#: of a quarter of its period, docs/zoo.md's lens22 and sway22 sections), the fit is tried
+#: again from several spells: bearings spanning at least SWAY_SPELLS_SPAN of the fitted
+#: period, in at least SWAY_MIN_SPELLS spells (runs apart by more than SWAY_SPELL_GAP of
+#: the period), no gap longer than SWAY_SPELLS_MAX_GAP of it, one period and one phase
+#: through them all (the same least squares), residuals' rms at most
+#: SWAY_SPELLS_MAX_RMS_RADII in-view radii, the same swing. The span of more than a period
+#: across the spells is what tells the period from a curve through two stretches (the
+#: SWAY_MAX_GAP case above spans 0.6 of its fitted period); the tighter rms and the four
+#: spells are what tell a sway from a random walk seen in spells (a 0.3 deg a period walk lit
+#: 15 periods in 50, or 10 in 40, over 600, seeds 0-39: 10 of the 80 taken by this path at
+#: 0.3 R and 3 spells, none at 0.2 R and 4 (the runs' path above takes some of them itself:
+#: seeds 0, 1, 5, 6, 9 of the first ten at 15 in 50); sways of 4 deg, T 50-270, past a
+#: 1.1 deg view held at 0.5-2.5 deg, 0.15 deg of noise: 15 of 18 found by :meth:`fit`
+#: either way; sway22, 25 Dec 2026). The zoo's lens sway fitted so, 2030's 76, fits to
+#: 0.12 R.
+SWAY_SPELLS_SPAN = 1.25
+SWAY_MIN_SPELLS = 4
+SWAY_SPELL_GAP = 0.1
+SWAY_SPELLS_MAX_GAP = 0.75
+SWAY_SPELLS_MAX_RMS_RADII = 0.2
 
 
 @dataclass(frozen=True)
@@ -369,21 +390,41 @@ class SwayHistory:
         if n < SWAY_MIN_POINTS:
             return None
         steps = np.diff(ks)  # steps[i] = ks[i + 1] - ks[i], whole periods
-        # From the oldest bearing, else from after each gap a sway of the shortest period
-        # could hold (SWAY_MAX_GAP of SWAY_MIN_PERIODS): the longest run of bearings that
-        # makes a sway with no gap over SWAY_MAX_GAP of its own period.
-        starts = [0] + (np.flatnonzero(steps > SWAY_MAX_GAP * SWAY_MIN_PERIODS) + 1).tolist()
+        fits: dict[int, SwayFit | None] = {}  # by the first bearing: made once for both
+        got = self._fit_from(ks, bs, steps, radius_deg, SWAY_MAX_GAP, SWAY_MIN_SPAN, 1,
+                             SWAY_MAX_RMS_RADII, fits)
+        if got is None:  # from several lit spells (SWAY_SPELLS_SPAN)
+            got = self._fit_from(ks, bs, steps, radius_deg, SWAY_SPELLS_MAX_GAP,
+                                 SWAY_SPELLS_SPAN, SWAY_MIN_SPELLS,
+                                 SWAY_SPELLS_MAX_RMS_RADII, fits)
+        return got
+
+    @staticmethod
+    def _fit_from(ks, bs, steps, radius_deg: float, max_gap: float, min_span: float,
+                  min_spells: int, max_rms_radii: float, fits: dict) -> SwayFit | None:
+        """:meth:`fit`'s search: from the oldest bearing, else from after each gap a sway of
+        the shortest period could hold (``max_gap`` of SWAY_MIN_PERIODS), the longest run of
+        bearings that makes a sway with no gap over ``max_gap`` of its own period, spanning
+        ``min_span`` of it, in at least ``min_spells`` spells (SWAY_SPELL_GAP), its rms at
+        most ``max_rms_radii`` of ``radius_deg``; ``fits``: the fits made, by first bearing."""
+        n = len(ks)
+        starts = [0] + (np.flatnonzero(steps > max_gap * SWAY_MIN_PERIODS) + 1).tolist()
         for first in starts:
             if n - first < SWAY_MIN_POINTS:
                 return None
-            got = fit_sway(ks[first:], bs[first:])
-            if got is None or (steps[first:] > SWAY_MAX_GAP * got.period).any():
+            if first not in fits:
+                fits[first] = fit_sway(ks[first:], bs[first:])
+            got = fits[first]
+            if got is None or (steps[first:] > max_gap * got.period).any():
                 continue
             if not SWAY_MIN_PERIODS * SWAY_PERIOD_STEP < got.period \
                     < SWAY_MAX_PERIODS / SWAY_PERIOD_STEP \
-                    or got.span < SWAY_MIN_SPAN * got.period \
-                    or got.rms_deg > SWAY_MAX_RMS_RADII * radius_deg \
+                    or got.span < min_span * got.period \
+                    or got.rms_deg > max_rms_radii * radius_deg \
                     or max(got.amplitude_deg) < radius_deg:
+                continue
+            if min_spells > 1 and 1 + int(
+                    (steps[first:] > SWAY_SPELL_GAP * got.period).sum()) < min_spells:
                 continue
             return got
         return None
