@@ -206,7 +206,8 @@ def _print_check_verdicts(scenario, world) -> dict:
 #: ``sweep --no-check`` and ``envelope --no-check``.
 _NO_CHECK_HELP = ("skip the link-design check made at each run's head, whose verdicts "
                   "metrics.json and the summary keep (it simulates up to 20 s of motion a "
-                  "run: docs/design.md); the runs are the same")
+                  "run, the whole motion where those 20 s refuse it: docs/design.md); the "
+                  "runs are the same")
 
 
 def _cmd_check(args: argparse.Namespace) -> int:

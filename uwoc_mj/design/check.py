@@ -85,6 +85,11 @@ The rules behind the verdicts (each a module constant):
 - A beam fixed to a hull that the motion turns further off the receiver than the margin
   allows, most of the time (:data:`FIXED_BEAM_OFF_FRACTION`), cannot carry the link; less
   of the time, a warning that the data link is down at least that share of it.
+- The same beam against the pointing sample's own level (:func:`_fixed_beam_view_verdict`):
+  the light in view at the start falls below the in-view level at a far smaller angle than
+  the margin's where the sample stands only a little over the level (fresh19's s14: 0.32 deg
+  against 2.08); the share of the motion the aligned sample is under the level, infeasible
+  beyond :data:`FIXED_BEAM_OFF_FRACTION`, else a warning.
 - The budget at every period of the motion (its distance and a fixed beam's emission
   angle, the detector aligned) must close at least half the time; a warning when it fails
   :data:`MOTION_BUDGET_EXTRA` of the run more than the fixed beam's angle alone explains
@@ -948,10 +953,21 @@ def run_record(scenario, world: World | None = None,
                motion_s: float | None = MOTION_SIMULATION_S) -> dict:
     """The check at the head of a run, as the run keeps it (metrics.json's ``"check"``,
     ``outputs/verdicts.py``): :func:`check` on the run's own compiled ``world`` (left at its
-    start state), its first ``motion_s`` of motion. A check that fails (a user's kind, say)
-    never stops the run: its record says it was skipped, and why."""
+    start state), its first ``motion_s`` of motion. A head that finds the link INFEASIBLE on
+    a window shorter than ``uwoc-mj check``'s (the whole run, at most
+    :data:`MOTION_CHECK_MAX_S`) judges it again on that whole window before it says so: a
+    motion may bring the link within after the window (fresh19's s03, a docking approach
+    closing at 21.9 s of 70 s: the first 20 s said INFEASIBLE, the whole motion feasible), so
+    a refusal is only made on the motion ``uwoc-mj check`` judges, and the two agree on it.
+    A check that fails (a user's kind, say) never stops the run: its record says it was
+    skipped, and why."""
     try:
-        return check(scenario, world=world, motion_s=motion_s).run_record()
+        s = _as_scenario(scenario)
+        result = check(s, world=world, motion_s=motion_s)
+        if (not result.feasible and result.motion_s is not None
+                and result.motion_s < min(s.duration_s, MOTION_CHECK_MAX_S)):
+            result = check(s, world=world)  # the standalone check's window
+        return result.run_record()
     except KindFailed as error:  # a user's kind: what raised, where and when (its summary)
         return kept.skipped(error.summary)
     except Exception as error:  # noqa: BLE001 - the run goes on; the record names it
@@ -1024,6 +1040,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
             _approach_verdicts(verdicts, ctx, m, pointing, short, range_aligned, unseen)
             _level_follow_verdict(verdicts, ctx, m, pointing)
             _probe_view_verdict(verdicts, ctx, world, m, pointing)
+            _fixed_beam_view_verdict(verdicts, ctx, world, m, pointing)
             if unseen is not None:  # the approach may bring it in view: judged there
                 edge_deg, response, sample_v = _approach_edge(ctx, world, m, unseen, pointing)
                 if edge_deg is not None:
@@ -1443,6 +1460,84 @@ def _probe_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion,
     change = ('set channel.model = "physical" (the detector\'s own signal and noise, with '
               f"automatic gain) or raise channel.gain_v_m2 by {needed / dimmest:.3g}x")
     verdicts.append(Verdict(WARNING, reason, change))
+
+
+def _fixed_beam_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion,
+                             pointing: dict) -> None:
+    """A beam fixed to the hull, in view at the start, that the motion turns so far off the
+    receiver that the aligned pointing sample (x1 rho(0), the emission angle and distance of
+    each period: the trace's x1 with the detector aligned) falls under the in-view level: no
+    tracker sees the transmitter then, however well it points, while the data margin (its
+    own verdict) may still have decibels to spare. Infeasible when out of view more than
+    :data:`FIXED_BEAM_OFF_FRACTION` of the motion, else a warning. The angle named is where
+    the sample reaches the level at the start distance; the width advised holds the sample
+    at the level out to the motion's widest angle on the paper's chain (its lumped gain keeps
+    the sample in proportion to the received power). fresh19's s14 (finding F4): a 1 deg
+    laser 40 m away on a hull moving sideways, the sample 0.193 V against 0.158 V: in view
+    out to 0.32 deg, 11 % of the motion (the still gimbal's run in view 11.3 %); check23."""
+    s = ctx.s
+    if (ctx.steered or m.x1_v is None or m.los is None or m.x1_v.size != m.los.size
+            or m.x1_v.size == 0 or m.theta_deg is None):
+        return
+    sample_v, in_view_v, rho = _pointing_sample_v(world)
+    if not sample_v or sample_v < in_view_v:  # out of view at the start: its own verdict
+        return
+    # Dim where the line of sight is clear (an obstacle's shadow is its own verdict's).
+    out = float(np.mean(m.los & (np.nan_to_num(m.x1_v) * rho < in_view_v)))
+    over_db = 10.0 * math.log10(sample_v / in_view_v)
+    edge = math.degrees(error_for_loss(lambda e: ctx.model.beam_factor(ctx.distance_m, e),
+                                       over_db, math.radians(89.0)))
+    pointing[_FIXED_VIEW_KEY] = edge
+    pointing["fixed beam: time the aligned sample is under the in-view level, the line of "
+             "sight clear"] = f"{out:.0%}"
+    if out <= 0.0:
+        return
+    change = f"steer it (transmitter.steering = \"gimbal\") or widen {_beam_key(s)}"
+    widest = float(np.nanmax(m.theta_deg))
+    wide = (_beam_width_for(ctx, widest, _view_spent(ctx, sample_v, in_view_v))
+            if s.channel.model.kind == "paper" else None)
+    if wide is not None:
+        change += (f" from {getattr(s.transmitter.beam, _beam_key(s).split('.')[-1]):g} to "
+                   f">= {wide:.3g} deg (its sample then at the in-view level no nearer than "
+                   "the motion's widest angle)")
+    elif s.channel.model.kind == "paper":
+        change += (f" (no width within its range holds the sample at the level out to the "
+                   f"motion's widest {widest:.2f} deg)")
+    seen_v = np.nan_to_num(m.x1_v) * rho * m.los
+    half_v = float(np.quantile(seen_v, FIXED_BEAM_OFF_FRACTION))
+    if s.channel.model.kind == "paper":
+        by = (f" by >= {in_view_v / half_v:.3g}x (the aligned sample at the level "
+              f"{1.0 - FIXED_BEAM_OFF_FRACTION:.0%} of the motion; "
+              if 0.0 < half_v < in_view_v else " (")
+        change += (f", or raise channel.gain_v_m2{by}the lumped gain does not follow the "
+                   "light's power)")
+    reason = (f"the beam is fixed to the hull and its pointing sample, aligned "
+              f"{sample_v:.3g} V at the start, only {over_db:.2f} dB over the in-view level "
+              f"{in_view_v:.3g} V, falls under it beyond {edge:.2f} deg off the beam (the "
+              f"margin lasts to {ctx.beam_error_for_margin_deg:.2f} deg): the motion "
+              f"(up to {widest:.2f} deg) turns it beyond, the line of sight clear, "
+              f"{out:.0%} of {_simulated(m, s)}: no tracker sees the transmitter then and "
+              "the data link is down, however well the receiver points")
+    level = INFEASIBLE if out > FIXED_BEAM_OFF_FRACTION else WARNING
+    verdicts.append(Verdict(level, reason, change))
+
+
+def _view_spent(ctx: _Link, sample_v: float, in_view_v: float):
+    """For :func:`_beam_width_for`: the angle (deg) where a beam of the width a model has
+    brings the aligned pointing sample, in proportion to the received power (the paper's
+    lumped gain), down to the in-view level at the link's distance."""
+    d = ctx.distance_m
+    base_w = ctx.model.received_w(d)
+
+    def spent(model: LinkModel) -> float:
+        over_db = 10.0 * math.log10(sample_v * model.received_w(d) / base_w / in_view_v)
+        return math.degrees(error_for_loss(lambda e: model.beam_factor(d, e), over_db,
+                                           math.radians(89.0)))
+
+    return spent
+
+
+_FIXED_VIEW_KEY = "fixed beam: the aligned sample over the in-view level out to (deg)"
 
 
 #: The share of the half field of view the line of sight may move (95th percentile rate)
@@ -2638,12 +2733,14 @@ def _has_distance(m: Motion) -> bool:
     return m.distance_m is not None and m.distance_m.size > 0
 
 
-def _beam_width_for(ctx: _Link, angle_deg: float) -> float | None:
+def _beam_width_for(ctx: _Link, angle_deg: float, spent_deg=None) -> float | None:
     """The narrowest width of the beam's key (deg, rounded up) whose margin at the link's
     distance is spent no nearer than ``angle_deg`` off its axis: a wider beam spreads the
     light over more angle but lowers its on-axis power, so the angle where the margin is
     spent rises with the width only while the margin lasts. Scanned on a geometric grid up
-    to the key's range, then bisected; None when no width within the range reaches it."""
+    to the key's range, then bisected; None when no width within the range reaches it.
+    ``spent_deg``: the angle (deg) a :class:`LinkModel` of a width spends, if not its
+    margin's (:func:`_view_spent`: the pointing sample's in-view level)."""
     s, distance = ctx.s, ctx.distance_m
     name = _beam_key(s).split(".")[-1]
     if not hasattr(s.transmitter.beam, name):  # a kind with no width key
@@ -2651,12 +2748,15 @@ def _beam_width_for(ctx: _Link, angle_deg: float) -> float | None:
     start = float(getattr(s.transmitter.beam, name))
     top = float(_field_hi(type(s.transmitter.beam), name))
 
-    def reaches(width: float) -> float:
-        model = LinkModel(s.with_({_beam_key(s): width}))
+    def margin_spent(model: LinkModel) -> float:
         margin = model.budget(distance).margin_db
-        spent = error_for_loss(lambda e: model.beam_factor(distance, e), margin,
-                               math.radians(89.0))
-        return math.degrees(spent) - angle_deg
+        return math.degrees(error_for_loss(lambda e: model.beam_factor(distance, e), margin,
+                                           math.radians(89.0)))
+
+    spent = margin_spent if spent_deg is None else spent_deg
+
+    def reaches(width: float) -> float:
+        return spent(LinkModel(s.with_({_beam_key(s): width}))) - angle_deg
 
     grid = np.geomspace(start, top, BEAM_WIDTH_GRID)
     previous = start
