@@ -1468,7 +1468,9 @@ def _fixed_beam_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion
     receiver that the aligned pointing sample (x1 rho(0), the emission angle and distance of
     each period: the trace's x1 with the detector aligned) falls under the in-view level: no
     tracker sees the transmitter then, however well it points, while the data margin (its
-    own verdict) may still have decibels to spare. Infeasible when out of view more than
+    own verdict) may still have decibels to spare; judged where the sample leaves the level
+    nearer the beam's axis than the margin is spent (beyond, the margin's verdict binds: the
+    data link is down there anyway). Infeasible when out of view more than
     :data:`FIXED_BEAM_OFF_FRACTION` of the motion, else a warning. The angle named is where
     the sample reaches the level at the start distance; the width advised holds the sample
     at the level out to the motion's widest angle on the paper's chain (its lumped gain keeps
@@ -1490,7 +1492,7 @@ def _fixed_beam_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion
     pointing[_FIXED_VIEW_KEY] = edge
     pointing["fixed beam: time the aligned sample is under the in-view level, the line of "
              "sight clear"] = f"{out:.0%}"
-    if out <= 0.0:
+    if out <= 0.0 or edge >= ctx.beam_error_for_margin_deg:  # the margin's verdict binds
         return
     change = f"steer it (transmitter.steering = \"gimbal\") or widen {_beam_key(s)}"
     widest = float(np.nanmax(m.theta_deg))
