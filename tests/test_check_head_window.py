@@ -136,3 +136,37 @@ def test_a_fixed_beam_is_refused_where_its_sample_leaves_the_in_view_level(fixed
     assert f"clear, {1.0 - share:.0%} of the 40 s simulated" in verdict.reason
     head = run_record(fixed_beam, World(fixed_beam))
     assert head["feasible"] is False
+
+
+
+# A zoo link (report half, case 147 of seed 2026, measured at ee40801): a 7 deg beam fixed
+# to a hull on a random walk 2.8 m away in pure sea, into a focused lens on the physical
+# chain; the belief's run was lit all 60 s (`light_available` 1.00) and in view 0.997.
+LIT_ALL_RUN = {
+    "name": "zoo_147", "seed": 988, "duration_s": 60.0,
+    "water": {"preset": "pure_sea", "surface_z_m": 16.28894336828393},
+    "transmitter": {"position_m": [2.8059773548660654, 0.0, 2.0],
+                    "wavelength_nm": 470.88619214160644, "beam": "gaussian",
+                    "divergence_deg": 7.02067971564788, "beam_waist_m": 0.001974722661793018,
+                    "optical_power_w": 0.10906655127057274,
+                    "drift": {"kind": "random_walk", "sigma_n": 0.18964759266072026,
+                              "tau_s": 12.589710046614636}},
+    "receiver": {"optics": "lens", "focal_length_m": 0.025134425872215215,
+                 "detector_diameter_m": 0.0025115573195708136,
+                 "spot_diameter_m": 0.00044625355201726753,
+                 "aperture_diameter_m": 0.036772873538496016, "axes": ["pan", "tilt"],
+                 "initial_pan_deg": -0.8391806477970238,
+                 "initial_tilt_deg": 0.22804168924319346},
+    "channel": {"model": "physical"}, "estimator": {"kind": "belief"},
+}
+
+
+def test_the_physical_chain_is_not_judged_at_the_starts_level():
+    """On the physical chain the automatic gain moves the noise floor, and so the in-view
+    level, with the light: the fixed beam's sample is not judged against the start's level
+    there. Judged so, the link above was refused (its sample 39.6 dB over the start's level,
+    "under it" 61 % of the motion) though lit all run and held; the data margin's verdict
+    is left to judge the beam."""
+    result = check(LIT_ALL_RUN)
+    assert not [v for v in result.verdicts if "pointing sample, aligned" in v.reason]
+    assert result.feasible

@@ -1476,10 +1476,15 @@ def _fixed_beam_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion
     at the level out to the motion's widest angle on the paper's chain (its lumped gain keeps
     the sample in proportion to the received power). fresh19's s14 (finding F4): a 1 deg
     laser 40 m away on a hull moving sideways, the sample 0.193 V against 0.158 V: in view
-    out to 0.32 deg, 11 % of the motion (the still gimbal's run in view 11.3 %); check23."""
+    out to 0.32 deg, 11 % of the motion (the still gimbal's run in view 11.3 %); check23.
+    On the paper's chain only: its lumped gain is fixed, so its in-view level is one number.
+    The physical chain's automatic gain moves its noise floor, and so the level, with the
+    light (``benchmarks/zoo.py``'s ``aligned_light`` follows it period by period); judged at
+    the start's level it refused a zoo link lit all run and held in view 0.997
+    (tests/test_check_head_window.py), so that chain is left to the margin's verdict."""
     s = ctx.s
-    if (ctx.steered or m.x1_v is None or m.los is None or m.x1_v.size != m.los.size
-            or m.x1_v.size == 0 or m.theta_deg is None):
+    if (s.channel.model.kind != "paper" or ctx.steered or m.x1_v is None or m.los is None
+            or m.x1_v.size != m.los.size or m.x1_v.size == 0 or m.theta_deg is None):
         return
     sample_v, in_view_v, rho = _pointing_sample_v(world)
     if not sample_v or sample_v < in_view_v:  # out of view at the start: its own verdict
