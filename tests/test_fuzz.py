@@ -35,6 +35,7 @@ from uwoc_mj.scenario import Scenario, dumps, load
 #: Metrics that are null by design (never settled, never reacquired, no signal at all).
 MAY_BE_NULL = {"settling_time_s", "settling_time_tilt_s", "time_to_acquire_s", "time_to_lock_s",
                "held_still_from_s",  # the still-gimbal hold never held (estimator.hold_still)
+               "beyond_tilt_stop_from_s",  # the line of sight never beyond the tilt stop
                "time_to_lock_in_view_s",  # never in lock with the transmitter in view
                "tracking_estimation_rmse_phi_deg",  # never in lock (a 0.5 s run fitting)
                "time_to_reacquire_s",
