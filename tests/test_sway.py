@@ -460,7 +460,7 @@ def test_a_bearing_on_other_axes_than_the_historys_is_refused():
 def _lit_spells(period, amplitude=4.0, radius=1.1, still_at=1.5, periods=600):
     """(ks, bearings) a gimbal held still at ``still_at`` keeps of a sway faster than its
     view: the periods the transmitter is within ``radius`` of it, spells of under a fifth
-    of the sway's period each (docs/zoo.md, lens22: a quarter)."""
+    of the sway's period each (docs/history/zoo.md, lens22's section: a quarter)."""
     k = np.arange(periods)
     b = _sway(k, period, [0.0], [amplitude], [0.0])
     lit = np.abs(b[:, 0] - still_at) < radius
@@ -503,7 +503,7 @@ def test_a_random_walk_seen_in_spells_is_not_taken_for_a_sway(seed):
     """The random walk of :func:`test_a_random_walk_is_not_taken_for_a_sway` seen lit for 15
     periods in every 50 over 600: the spells' fit (SWAY_SPELLS_MAX_RMS_RADII, four spells)
     takes none of seeds 0-9 for a sway (the runs' fit, SWAY_MAX_GAP, takes seeds 0, 1, 5,
-    6 and 9 itself, as on main: left as it was, docs/zoo.md's sway22 section)."""
+    6 and 9 itself, as on main: left as it was, docs/history/zoo.md's sway22 section)."""
     rng = np.random.default_rng(seed)
     k = np.arange(600)
     b = np.cumsum(rng.normal(0.0, 0.3, (600, 1)), axis=0)

@@ -1,5 +1,5 @@
 """benchmarks/zoo.py's ``--stress NAME``: links the zoo does not draw, each a change to every
-case's table (docs/zoo.md, "The trackers on links the zoo does not draw"). The names parse
+case's table (docs/history/zoo.md, "The trackers on links the zoo does not draw"). The names parse
 (repeatable, comma-separated, each once); an unknown one stops the tool with exit 2 naming it
 and the names there are; each stress sets its keys on every optics the zoo draws, and a
 scenario reads them."""

@@ -150,7 +150,7 @@ def quadrant_reading(a: float, r: float, vz: float, cx: float, cy: float, offset
         # the sliver shrinks), not 0, which read as a centred spot: a quadrant receiver 1.4
         # half fields of view off a bright transmitter read (0, 0) there every period and its
         # tracker held the gimbal still, sure it was aligned (zoo case 78 with the servo
-        # uncompensated; docs/zoo.md, "The quadrant's sliver").
+        # uncompensated; docs/history/zoo.md, "The quadrant's sliver").
         return (rho, float((cy > 0.0) - (cy < 0.0)), -float((cx > 0.0) - (cx < 0.0)))
     return (rho, float(np.sign(pts[on, 1]).sum()) / n_on,
             -float(np.sign(pts[on, 0]).sum()) / n_on)
