@@ -6,8 +6,8 @@ of the spot (1 / 2048) held none of them, and the differences were 0 / 1: (0, 0)
 spot, while the sum (the exact overlap) still had light. Zoo case 78 (tune half) with its
 servo uncompensated read (0, 0) at 2.2 deg off a 1.6 deg half field of view every period and
 its belief held the gimbal there, sure it was aligned, all 60 s (docs/history/zoo.md, "The
-quadrant's sliver"). The differences of such a sliver are the signs of the detector's edge point nearest
-the spot's centre: the limit of the exact ones as the sliver shrinks.
+quadrant's sliver"). The differences of such a sliver are the signs of the detector's edge
+point nearest the spot's centre: the limit of the exact ones as the sliver shrinks.
 """
 
 from __future__ import annotations
