@@ -189,7 +189,7 @@ import numpy as np
 
 from uwoc_mj.errors import KindFailed, PhysicsUnstable, UserInputError
 from uwoc_mj.motion.vehicles import VEHICLES
-from uwoc_mj.optics.chains import AGC_TARGET
+from uwoc_mj.optics.chains import AGC_TARGET, CHAINS
 from uwoc_mj.optics.detectors import DETECTORS, TYPICAL_AMPLIFIER_NOISE_NV_RTHZ, FilterConfig
 from uwoc_mj.optics.gaussian import beam_quality_m2
 from uwoc_mj.optics.link import ChannelConfig
@@ -1426,7 +1426,7 @@ def _probe_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion,
     random walk into a 1.9 deg lens, 40 s): the still gimbal in view 94.0 %, the belief 93.5,
     circular_scan 91.0 (docs/history/trackers.md); check22."""
     s = ctx.s
-    if (ctx.held or s.channel.model.kind != "paper" or getattr(s.estimator, "scan_deg", None)
+    if (ctx.held or not _lumped_gain(s) or getattr(s.estimator, "scan_deg", None)
             or m.x1_v is None or m.los is None or m.x1_v.size != m.los.size):
         return
     sample_v, in_view_v, rho = _pointing_sample_v(world)
@@ -1483,7 +1483,7 @@ def _fixed_beam_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion
     the start's level it refused a zoo link lit all run and held in view 0.997
     (tests/test_check_head_window.py), so that chain is left to the margin's verdict."""
     s = ctx.s
-    if (s.channel.model.kind != "paper" or ctx.steered or m.x1_v is None or m.los is None
+    if (not _lumped_gain(s) or ctx.steered or m.x1_v is None or m.los is None
             or m.x1_v.size != m.los.size or m.x1_v.size == 0 or m.theta_deg is None):
         return
     sample_v, in_view_v, rho = _pointing_sample_v(world)
@@ -1502,17 +1502,17 @@ def _fixed_beam_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion
     change = f"steer it (transmitter.steering = \"gimbal\") or widen {_beam_key(s)}"
     widest = float(np.nanmax(m.theta_deg))
     wide = (_beam_width_for(ctx, widest, _view_spent(ctx, sample_v, in_view_v))
-            if s.channel.model.kind == "paper" else None)
+            if _lumped_gain(s) else None)
     if wide is not None:
         change += (f" from {getattr(s.transmitter.beam, _beam_key(s).split('.')[-1]):g} to "
                    f">= {wide:.3g} deg (its sample then at the in-view level no nearer than "
                    "the motion's widest angle)")
-    elif s.channel.model.kind == "paper":
+    elif _lumped_gain(s):
         change += (f" (no width within its range holds the sample at the level out to the "
                    f"motion's widest {widest:.2f} deg)")
     seen_v = np.nan_to_num(m.x1_v) * rho * m.los
     half_v = float(np.quantile(seen_v, FIXED_BEAM_OFF_FRACTION))
-    if s.channel.model.kind == "paper":
+    if _lumped_gain(s):
         by = (f" by >= {in_view_v / half_v:.3g}x (the aligned sample at the level "
               f"{1.0 - FIXED_BEAM_OFF_FRACTION:.0%} of the motion; "
               if 0.0 < half_v < in_view_v else " (")
@@ -1527,6 +1527,14 @@ def _fixed_beam_view_verdict(verdicts: list, ctx: _Link, world: World, m: Motion
               "the data link is down, however well the receiver points")
     level = INFEASIBLE if out > FIXED_BEAM_OFF_FRACTION else WARNING
     verdicts.append(Verdict(level, reason, change))
+
+
+def _lumped_gain(s: Scenario) -> bool:
+    """Whether the scenario's signal chain is eq. 4's lumped gain (the paper's, or a kind
+    built on it: ``point_receiver`` in its registry's class): one fixed gain per unit of the
+    beam's pattern, so its pointing sample keeps in proportion to the received power and its
+    in-view level is one number, where an automatic gain moves both with the light."""
+    return bool(CHAINS.of(s.channel.model).point_receiver)
 
 
 def _view_spent(ctx: _Link, sample_v: float, in_view_v: float):
