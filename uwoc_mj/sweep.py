@@ -834,8 +834,9 @@ def write_summary(out_dir: Path, results: list[dict], name: str | None = None,
         lines += ["", "Not started (the stop came first; `--resume` runs them): "
                   + ", ".join(not_started)]
     lines += _check_section(results + stopped)
-    rundir.write_atomic(out_dir / "summary.md", f"# Sweep of {name}\n\nMean ± std over "
-                        "seeds.\n\n" + "\n".join(lines) + "\n")
+    rundir.write_atomic(out_dir / "summary.md", f"# Sweep of {name}\n\nMean ± std (sample, "
+                        "ddof 1) over seeds; the plots (plots/) draw the seeds' range, min to "
+                        "max.\n\n" + "\n".join(lines) + "\n")
     if results:
         from uwoc_mj.outputs.sweep_plots import plot_sweep
 
