@@ -133,7 +133,10 @@ class TrackerContract(Protocol):
 
     def start_from(self, x1: float, phi_deg: Any, phi_std_deg: float) -> None:
         """Restart from a first-light fit: aligned signal x1 (V), pointing error (deg per
-        axis) and its standard deviation. Without it a run never fits first light."""
+        axis) and its standard deviation. Without it a run never fits first light, and
+        after a search that finds the light (or a caught divergence) the tracker restarts
+        from its own prior, ``reset()`` (``Supervisor._start_tracker``; until fresh20 such a
+        run stopped there with an AttributeError)."""
 
     def reacquire(self, reading: Reading, phi_std_deg: float) -> None:
         """Restart from "on the detector's axis" after a search (``abstract.py``)."""

@@ -1469,9 +1469,9 @@ class Supervisor:
         path, rate = sway.bearing(k), sway.rate(k)
         gain = float(tracker.gain_v)
         tracker.reset()
-        tracker.start_from(gain, [float(gimbal_deg[a]) - path[a] for a in range(self.n_axes)],
-                           sway.rms_deg, rate_deg=rate,
-                           rate_std_deg=0.5 * max(abs(r) for r in rate))
+        self._start_tracker(gain, [float(gimbal_deg[a]) - path[a] for a in range(self.n_axes)],
+                            sway.rms_deg, rate_deg=rate,
+                            rate_std_deg=0.5 * max(abs(r) for r in rate))
         self._reset_controllers()
         self._dark, self._bad = 0, 0
 
@@ -1569,14 +1569,25 @@ class Supervisor:
         self._searched = False
         self.tracker.reset()
         if result.rate_deg is None:
-            self.tracker.start_from(result.x1, result.phi_deg, result.phi_std_deg)
+            self._start_tracker(result.x1, result.phi_deg, result.phi_std_deg)
         else:
-            self.tracker.start_from(result.x1, result.phi_deg, result.phi_std_deg,
-                                    rate_deg=result.rate_deg, rate_std_deg=result.rate_std_deg)
+            self._start_tracker(result.x1, result.phi_deg, result.phi_std_deg,
+                                rate_deg=result.rate_deg, rate_std_deg=result.rate_std_deg)
         self._reset_controllers()
         self.state, self._dark, self._bad = TRACK, 0, 0
         self.acquired = True
         return True
+
+    def _start_tracker(self, x1: float, phi_deg, phi_std_deg: float, **rate) -> None:
+        """The (just reset) tracker started from a fit: its ``start_from``, which the contract
+        leaves optional (``registry.TrackerContract``). A kind without it (docs/architecture.md's
+        toy tracker, a user's dither) restarts from its own prior, its ``reset()``, as it
+        started the run: until fresh20 (25 Dec 2026) the first search that found the light,
+        or a caught divergence, stopped its run with "AttributeError: ... no attribute
+        'start_from'" (tests/test_fresh_user20.py)."""
+        start = getattr(self.tracker, "start_from", None)
+        if start is not None:
+            start(x1, phi_deg, phi_std_deg, **rate)
 
     def _moving_fit_taken(self, still: FitResult, moving: FitResult,
                           samples: Sequence[FitSample]) -> bool:
