@@ -596,7 +596,8 @@ def summarise(results: list[dict], half: str) -> str:
         verdicts.append(f"- turbulence ({len(pairs)} cases): in view less than the still gimbal in "
                         f"{len(worse)}: {'met' if not worse else 'NOT met'}"
                         + (f" (cases {', '.join(map(str, sorted(worse)))})" if worse else ""))
-    lines += ["", *verdicts, *lines_still, "", *light_lines(results), *miss_lines(results),
+    lines += ["", *verdicts, *failed_lines(results), *lines_still, "", *light_lines(results),
+              *miss_lines(results),
               "",
               "By condition (cases in view >= 90 % of the time / cases):", "",
               "| optics | calm, started inside | calm, outside | turbulence, inside | "
@@ -621,6 +622,26 @@ def summarise(results: list[dict], half: str) -> str:
                      f"{r['rms_deg']:.2f} | {_share(r.get('light_available'), r)} | "
                      f"{_share(r.get('in_view_lit'), r)} |")
     return "\n".join(lines)
+
+
+def failed_lines(results: list[dict]) -> list[str]:
+    """The runs that raised, each distinct error with its cases: every table after the first
+    leaves them out (the light-available counts, the conditions, the worst cases), so without
+    this a tracker that fails in most cases read "met over the light-available cases" on the
+    few it finished (fresh20, 25 Dec 2026: 23 of 42 runs of a user's tracker raised an
+    AttributeError, and the summary said only "failed runs 7" in its first table)."""
+    failed = [r for r in results if "error" in r]
+    if not failed:
+        return []
+    by_error: dict[str, list[str]] = {}
+    for r in failed:
+        label = f"{r['index']}{' (still)' if r['open_loop'] else ''}"
+        by_error.setdefault(r["error"], []).append(label)
+    lines = [f"- {len(failed)} of {len(results)} runs failed, left out of every table below "
+             "(NOT met where the targets count them):"]
+    for error, cases in by_error.items():
+        lines.append(f"  - {error[:300]}: cases {', '.join(cases)}")
+    return lines
 
 
 def _share(value: float | None, result: dict) -> str:

@@ -149,3 +149,21 @@ def test_saved_still_runs_labelled_either_way_summarise_alike(zoo):
     assert "| lens_focused | circular_scan | 2 | 1 (50 %) |" in text
     assert "| lens_focused | 2 | 2 | 1 | 2 of 2 | 1 | 2 of 2 | 2 | – |" in text
     assert "in view less than the still gimbal in 1: NOT met (cases 2)" in text
+
+
+def test_failed_runs_are_named_with_their_error_and_cases(zoo):
+    """fresh20: a tracker whose runs raised in most cases read "met over the light-available
+    cases" on the few it finished, the failures only a count in the first table; the summary
+    now names each error and its cases."""
+    rows = [_row(2, False, 1.0, "mine"), _row(2, True, 1.0, "still")]
+    failed = {key: rows[0][key] for key in ("index", "family", "inside", "turbulence",
+                                            "two_axes", "distance_m", "motion")}
+    errors = [{**failed, "index": i, "open_loop": False, "tracker": "mine",
+               "error": "AttributeError: 'Mine' object has no attribute 'start_from'"}
+              for i in (4, 6)]
+    text = zoo.summarise(rows + errors, "tune")
+    assert "| lens_focused | mine | 3 | 1 (33 %) |" in text
+    assert ("- 2 of 4 runs failed, left out of every table below (NOT met where the targets "
+            "count them):\n  - AttributeError: 'Mine' object has no attribute 'start_from': "
+            "cases 4, 6") in text
+    assert "runs failed" not in zoo.summarise(rows, "tune")
