@@ -7,7 +7,9 @@ Each test fails before its fix:
   searches: the first search that found the light stopped the run with "AttributeError:
   'Stare' object has no attribute 'start_from'" (exit 1, the simulator's traceback; 23 of
   the zoo's 42 tune runs of the designer's dither tracker failed so); it now restarts from
-  its own prior (``reset()``) as it started the run.
+  its own prior (``reset()``) as it started the run;
+- a sweep over an array key (transmitter.position_m = [[3, 0, 2], [6, 0, 2], ...]) drew the
+  array's varying entry against an axis named as the whole array; it names the entry.
 """
 
 from pathlib import Path
@@ -119,3 +121,23 @@ def test_the_library_restarts_it_too(plugin_path, tmp_path):
     done = python_with_plugin(plugin_path, str(script), cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("restarts ")
+
+
+def test_a_sweep_over_an_array_key_names_the_entry_it_plots():
+    """transmitter.position_m = [[3, 0, 2], [6, 0, 2]]: the line plot's x is the array's x
+    entry (the one that varies), and its axis now says so (it was named as the whole array,
+    which reads as the link's length)."""
+    from uwoc_mj.outputs import sweep_plots
+
+    rows = [{"transmitter.position_m": t, "controller": "lqr", "seed": "0", "complete": "true",
+             "rmse_phi_deg": "1.0", "in_view_fraction": "1.0", "link_up_fraction": "1.0",
+             "pointing_loss_db": "0.1", "throughput_bps": "1e6"}
+            for t in ("3,0,2", "6,0,2")]
+    texts = ["3,0,2", "6,0,2"]
+    fig = sweep_plots._lines("transmitter.position_m", texts, [3.0, 6.0], rows, [])
+    assert fig.axes[len(sweep_plots.PANELS) - 1].get_xlabel() == "transmitter.position_m[0]"
+    assert "against transmitter.position_m[0] " in fig._suptitle.get_text()
+    scalar = sweep_plots._lines("water.attenuation_per_m", ["0.4", "0.8"], [0.4, 0.8],
+                                [{**r, "water.attenuation_per_m": v}
+                                 for r, v in zip(rows, ("0.4", "0.8"), strict=True)], [])
+    assert scalar.axes[len(sweep_plots.PANELS) - 1].get_xlabel() == "water.attenuation_per_m"

@@ -63,8 +63,9 @@ def _pyplot():
     return plt
 
 
-def _numeric(texts: list[str]) -> list[float] | None:
-    """x values for a key's values as written: numbers, or the one varying entry of arrays."""
+def _entry(texts: list[str]) -> tuple[int, int] | None:
+    """(the one varying entry, the entries) of a key's values as written (numbers: one entry),
+    or None where they are not numbers of one length or more than one entry varies."""
     try:
         rows = [[float(v) for v in text.split(",")] for text in texts]
     except ValueError:
@@ -74,8 +75,26 @@ def _numeric(texts: list[str]) -> list[float] | None:
     varying = [i for i in range(len(rows[0])) if len({r[i] for r in rows}) > 1]
     if len(varying) > 1:
         return None
-    i = varying[0] if varying else 0
-    return [r[i] for r in rows]
+    return (varying[0] if varying else 0), len(rows[0])
+
+
+def _numeric(texts: list[str]) -> list[float] | None:
+    """x values for a key's values as written: numbers, or the one varying entry of arrays."""
+    entry = _entry(texts)
+    if entry is None:
+        return None
+    return [float(text.split(",")[entry[0]]) for text in texts]
+
+
+def _axis_label(key: str, texts: list[str]) -> str:
+    """The x axis of a key's values: the key, or for arrays the entry plotted
+    (``transmitter.position_m[0]``): until fresh20 (25 Dec 2026) a sweep over
+    transmitter.position_m = [[3, 0, 2], [6, 0, 2], ...] drew its x entry against an axis
+    named as the whole array, which reads as the link's length (0.23 m longer here)."""
+    entry = _entry(texts)
+    if entry is None or entry[1] == 1:
+        return key
+    return f"{key}[{entry[0]}]"
 
 
 def plot_sweep(sweep_dir: Path) -> list[Path]:
@@ -255,8 +274,8 @@ def _lines(key: str, texts: list[str], xs: list[float], rows: list[dict], others
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
-    axes[-1].set_xlabel(key)
-    fig.suptitle(f"sweep: metrics against {key} ({SPREAD})", fontsize=10)
+    axes[-1].set_xlabel(_axis_label(key, texts))
+    fig.suptitle(f"sweep: metrics against {_axis_label(key, texts)} ({SPREAD})", fontsize=10)
     return fig
 
 
