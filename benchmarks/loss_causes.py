@@ -17,6 +17,10 @@ receiver would have the light (``zoo.light_at_receiver``) names the cause:
 For tracked periods it also gives the posterior's error against the truth in its own stds
 (z, per axis, the largest), the share of tracked periods with the truth beyond 3 stds, the
 median std and error (deg). ``--periods`` prints each lost period with its neighbours.
+``--odds`` prints, over the cases' lit tracked and held periods, the posterior's own chance
+that the detector is in view where the scan sent it (P_probe) and on the gimbal's axis
+(P_hold), binned by P_probe against how often it was (:func:`probe_odds`: the grid's
+``in_view_fractions`` at radius 0, as the scan was sent: the run is the same).
 The 2026 zoo's report half is never run (``--half tune``, or another ``--zoo-seed``).
 
 ``--set SECTION.KEY=VALUE`` (repeatable, the value TOML: ``estimator.hold_still=false``) sets a
@@ -52,7 +56,14 @@ def recorded_run(table: dict, sets: dict | None = None) -> tuple[list[dict], obj
     from uwoc_mj.tracking.belief import BeliefTracker
 
     rows: list[dict] = []
+    odds: dict[int, tuple[float, float]] = {}
     command = supervisor.Supervisor.command
+    scan = BeliefTracker.scan_deg
+
+    def scanned(self, k):
+        psi = scan(self, k)
+        odds[len(rows)] = probe_odds(self, psi)
+        return psi
 
     def commanded(self, tick, rate_now_deg):
         u = command(self, tick, rate_now_deg)
@@ -69,11 +80,28 @@ def recorded_run(table: dict, sets: dict | None = None) -> tuple[list[dict], obj
     table["estimator"] = {"kind": "belief"}
     table = zoo.apply_sets(table, sets or {}, "loss_causes.py")
     supervisor.Supervisor.command = commanded
+    BeliefTracker.scan_deg = scanned
     try:
         result = uwoc_mj.simulate(table)
     finally:
         supervisor.Supervisor.command = command
+        BeliefTracker.scan_deg = scan
+    for k, row in enumerate(rows):  # the scan sent for period k, asked after period k - 1
+        row["p_probe"], row["p_hold"] = odds.get(k, (math.nan, math.nan))
     return rows, result.trace, result.scenario
+
+
+def probe_odds(tracker, psi) -> tuple[float, float]:
+    """(P_probe, P_hold): the posterior's chance that the transmitter is within the in-view
+    radius of the detector at the scan's offset ``psi`` (deg, per axis) and of the gimbal's
+    axis, at the next sample (the axis G + g, the bearing carried by its rate omega:
+    ``BeliefTracker.scan_deg``'s error), from the grid (``in_view_fractions`` at radius 0)."""
+    n = tracker.n_axes
+    base = [tracker.G[a] + tracker._g_next[a] - tracker.centre[a] - tracker.rates[a].omega
+            for a in range(n)]
+    probe = [base[a] + float(psi[a]) for a in range(n)]
+    p_probe, p_hold = tracker.in_view_fractions(probe, base, amplitude_deg=0.0)
+    return float(p_probe), float(p_hold)
 
 
 def classify(case: dict, sets: dict | None = None) -> dict:
@@ -111,6 +139,9 @@ def classify(case: dict, sets: dict | None = None) -> dict:
         err.append(math.hypot(*[truth[a] - r["phi_hat"][a] for a in range(len(truth))]))
         std.append(max(r["std"]))
     info = case["info"]
+    odds = [(rows[k]["p_probe"], rows[k]["p_hold"], bool(seen[k]))
+            for k in range(min(n, len(rows)))
+            if lit[k] and state[k] in (TRACK, HELD) and math.isfinite(rows[k]["p_probe"])]
     return {"index": info["index"], "family": info["family"], "motion": info["motion"],
             "two_axes": info["two_axes"], "turbulence": info["turbulence"],
             "inside": info["inside"], "half_fov_deg": info["half_fov_deg"],
@@ -120,7 +151,31 @@ def classify(case: dict, sets: dict | None = None) -> dict:
             "beyond_3_std": float(np.mean(np.array(z) > 3.0)) if z else None,
             "median_std_deg": float(np.median(std)) if std else None,
             "median_error_deg": float(np.median(err)) if err else None,
-            "scale_max": max((r["scale"] for r in rows), default=None)}
+            "scale_max": max((r["scale"] for r in rows), default=None),
+            "odds": odds, "lost_odds": [(rows[k]["p_probe"], rows[k]["p_hold"])
+                                        for k in lost if k < len(rows)]}
+
+
+#: :func:`odds_table`'s bins of P_probe.
+ODDS_EDGES = (0.0, 0.5, 0.9, 0.99, 0.999, 1.0)
+
+
+def odds_table(results: list[dict]) -> str:
+    """The cases' lit tracked and held periods (``classify``'s odds) binned by P_probe: how
+    many, the mean P_probe and P_hold, the share in view; and the losses expected from
+    P_probe against those counted."""
+    odds = np.array([o for r in results for o in r["odds"]], dtype=float).reshape(-1, 3)
+    out = ["P_probe bin      periods  mean P_probe  in view  mean P_hold"]
+    for i, (lo, hi) in enumerate(zip(ODDS_EDGES[:-1], ODDS_EDGES[1:], strict=True)):
+        last = i == len(ODDS_EDGES) - 2
+        m = (odds[:, 0] >= lo) & ((odds[:, 0] <= hi) if last else (odds[:, 0] < hi))
+        if m.any():
+            out.append(f"[{lo:.3g}, {hi:.3g}{']' if last else ')'}  {int(m.sum()):9d}  "
+                       f"{odds[m, 0].mean():12.4f}  {odds[m, 2].mean():7.4f}  "
+                       f"{odds[m, 1].mean():11.4f}")
+    out.append(f"expected out of view (sum of 1 - P_probe) {np.sum(1.0 - odds[:, 0]):.1f}, "
+               f"counted {int(np.sum(odds[:, 2] == 0.0))}, of {len(odds)} periods")
+    return "\n".join(out)
 
 
 def period_table(case: dict, around: int = 3, sets: dict | None = None) -> str:
@@ -169,6 +224,9 @@ def main() -> None:
     parser.add_argument("--periods", action="store_true",
                         help="print each lost period with its neighbours")
     parser.add_argument("--json", type=Path, help="write every case's result here")
+    parser.add_argument("--odds", action="store_true",
+                        help="also print the posterior's in-view odds at the scan's point "
+                        "against how often it was in view (odds_table)")
     zoo.add_set_option(parser, "the belief's runs")
     args = parser.parse_args()
     sets = zoo.parse_sets(args.sets, "loss_causes.py")
@@ -191,6 +249,8 @@ def main() -> None:
               + " ".join(f"{r['causes'][c]:6d}" for c in CAUSES)
               + f"  {r['beyond_3_std'] or 0:.2f}  {r['median_std_deg'] or 0:.3f}"
               f"  {r['median_error_deg'] or 0:.3f}  {r['scale_max'] or 0:.1f}")
+    if args.odds:
+        print(odds_table(results))
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
 

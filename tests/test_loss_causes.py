@@ -57,3 +57,39 @@ def test_the_2026_report_half_is_not_run(tool, monkeypatch):
                                      "--only", "1"])
     with pytest.raises(SystemExit, match="only --half tune"):
         tool.main()
+
+
+def test_the_probe_odds_are_the_posteriors_chance_of_the_view(tool):
+    """``probe_odds`` against the normal distribution by hand: a one-axis lens belief started
+    with its posterior a Gaussian 0.3 deg off the gimbal's axis (asked std 0.4 deg), still: P(in
+    view) with the detector at psi is P(|e + psi| <= R), e ~ N(0.3, s^2) (R the in-view
+    radius, s the posterior's std, the start's floored), to the grid's resolution."""
+    from scipy.stats import norm
+
+    from uwoc_mj.tracking.belief import BeliefTracker
+
+    def lens(theta_deg):
+        return 0.5 * (1.0 - np.tanh((theta_deg - 2.5) / 0.3))
+
+    t = BeliefTracker(n_axes=1, half_fov_deg=3.0, response=lens, scan_reach_deg=5.0)
+    t.start_from(1.0, [0.3], 0.4)
+    big_r, s = t.in_view_deg, float(t.std_deg[0])  # the prior's std floored: 0.6 deg here
+    assert float(t.G[0] - t.mean[0]) == pytest.approx(0.3) and s >= 0.4
+    for psi in (0.0, 1.5, -1.5, 2.2, -2.2):
+        p_probe, p_hold = tool.probe_odds(t, (psi,))
+        m = 0.3 + psi
+        want = norm.cdf((big_r - m) / s) - norm.cdf((-big_r - m) / s)
+        assert p_probe == pytest.approx(want, abs=0.02)  # the grid: nodes 0.1 deg apart
+        assert p_hold == pytest.approx(norm.cdf((big_r - 0.3) / s)
+                                       - norm.cdf((-big_r - 0.3) / s), abs=0.02)
+    # the far side away from the believed transmitter costs view, the near side not
+    assert tool.probe_odds(t, (2.2,))[0] < tool.probe_odds(t, (-2.2,))[0] <= 1.0
+
+
+def test_the_odds_are_kept_per_lit_tracked_period_and_binned(tool):
+    r = tool.classify(_case(0.5))  # started in view: tracked from the first-light fit
+    assert r["odds"] and all(-1e-9 <= v <= 1.0 + 1e-9 for o in r["odds"] for v in o[:2])
+    table = tool.odds_table([r])
+    counted = sum(int(line.split()[2]) for line in table.splitlines()[1:-1])
+    assert counted == len(r["odds"])
+    assert f"of {len(r['odds'])} periods" in table
