@@ -41,8 +41,9 @@ import numpy as np
 
 from uwoc_mj.optics import channel_native
 from uwoc_mj.optics.chains import PaperChain, PhysicalChain
-from uwoc_mj.optics.channel import Channel, ChannelIds, Measurement
+from uwoc_mj.optics.channel import Channel, ChannelIds, Geometry, Measurement
 from uwoc_mj.optics.link import DARK, Link, Verdict
+from uwoc_mj.optics.receivers import BarePhotodiode, Response
 from uwoc_mj.optics.turbulence import lognormal_fading
 from uwoc_mj.scenario import Scenario
 from uwoc_mj.shapes import DEG
@@ -193,6 +194,11 @@ def link_values(state: int, verdict: Verdict) -> tuple[float, ...]:
     return (float(state == 0), float(state), verdict.rate_bps, verdict.ber,
             verdict.met_fraction)
 
+
+#: The channel's methods the compiled tick (``End._bind_tick``) does or calls in their
+#: place, as the class defines them.
+_CHANNEL_METHODS = {name: getattr(Channel, name)
+                    for name in ("geometry", "_seen", "measure", "_aperture_clear")}
 
 #: What :func:`link_columns_of`'s compiled call does in its place, as the class defines it.
 _JUDGE_METHODS = {"judge": Link.judge}
@@ -375,6 +381,11 @@ class End:
         self._native_whole = (None if native is None or self._native_steer is None
                               or self._eq6 is None else native.steer_whole)
         self._whole_bound = None
+        #: The whole of :meth:`tick` in one call where steer_whole is bound and the end has
+        #: one detector (tick_module.c's end_tick), else None; its run's arguments
+        #: (:meth:`_bind_tick`).
+        self._native_tick = None if native is None else getattr(native, "end_tick", None)
+        self._tick_bound = None
         self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
                                 + (angle_columns or ()))
 
@@ -406,7 +417,7 @@ class End:
         its ``axis_view``."""
         self.pointing.rebuild(tracker=tracker)
         self.tracker = tracker
-        self._whole_bound = None  # bound again by begin()
+        self._whole_bound = self._tick_bound = None  # bound again by begin()
         self._watch_hold()
         self._trace_x = trace_layout(tracker, self.two_axes)
 
@@ -432,7 +443,7 @@ class End:
     def use_controllers(self, controllers: list) -> None:
         """Close this end's loop with ``controllers``, one per axis."""
         self.pointing.rebuild(controllers=controllers)
-        self._whole_bound = None  # bound again by begin()
+        self._whole_bound = self._tick_bound = None  # bound again by begin()
 
     @property
     def rate_deg(self) -> tuple[float, ...]:
@@ -498,6 +509,7 @@ class End:
         self.servo_command.begin((pan, tilt))
         self.pointing.supervisor.begin()
         self._whole_bound = self._bind_whole()
+        self._tick_bound = self._bind_tick()
 
     def _bind_whole(self) -> tuple | None:
         """What the compiled ``_steer`` (``steer_whole``) takes that holds for the run, in its
@@ -523,6 +535,38 @@ class End:
                 self._trace_x, self._send_args, self._block_held, self._qvel_held, pan_dof,
                 tilt_dof, self._pointing_index, self._angle_columns is not None,
                 self.servo_command, self._steer_tail, DEG)
+
+    def _bind_tick(self) -> tuple | None:
+        """What the compiled :meth:`tick` (``end_tick``) takes that holds for the run, in its
+        order (``E_*`` in tick_module.c), or None where it does not stand in: not built,
+        ``_steer`` not compiled whole (:meth:`_bind_whole`) or marking the still-gimbal hold,
+        a data detector beside the pointing one, a replaced ``tick`` (on the end or in a
+        subclass) or a channel that is not a :class:`~uwoc_mj.optics.channel.Channel` with
+        its methods as the class defines them, or draws whose buffers cannot be held."""
+        if (self._native_tick is None or self._whole_bound is None or "_steer" in vars(self)
+                or "tick" in vars(self) or type(self).tick is not End.tick
+                or self.data_channel is not None):
+            return None
+        channel = self.channel
+        if type(channel) is not Channel or not as_defined(channel, _CHANNEL_METHODS):
+            return None
+        optics = channel.optics
+        bare = (type(optics) is BarePhotodiode
+                and as_defined(optics, {"respond": BarePhotodiode.respond}))
+        hold = tick_native.hold
+        try:
+            draws = (hold(self.unit_noise, False), hold(self.fading, False),
+                     None if self.quadrant_noise is None else hold(self.quadrant_noise, False))
+        except (ValueError, BufferError):
+            return None
+        chain = channel.chain
+        return (channel._sight, channel._seen, channel.geometry, channel._ring.size == 0,
+                channel, optics.cos_half_fov if bare else None, optics.respond, Response,
+                channel._measure_native, channel.measure, Geometry, *draws, self._view_v,
+                self.in_view_sigmas, chain.noise_floor_v, bool(self.config.judges_link),
+                self._link_columns, self.link, link_state, link_values, self._row_index,
+                self._view_index, self._whole_bound,
+                self._quadrant_rail_w if self._quadrant_rail else None, self._quadrant_railed)
 
     def encoder_rad(self) -> tuple[float, float]:
         """The gimbal's angles (pan, tilt) as its encoders read them (rad): in whole counts
@@ -555,6 +599,9 @@ class End:
         helpers write, ``sim/tick_native.py``'s Rows); returns the pointing detector's
         measurement. ``timer`` (``uwoc-mj bench``) times the parts "channel", "estimator"
         and "controller"."""
+        bound = self._tick_bound  # what follows in one call (tick_module.c's end_tick)
+        if bound is not None and timer is None and self.action is None:
+            return self._native_tick(self, bound, k, row)
         if timer is not None:
             timer.start("channel")
         quadrant = None if self.quadrant_noise is None else self.quadrant_noise[k].tolist()

@@ -55,6 +55,7 @@ import numpy as np
 
 from uwoc_mj.errors import STOPS_PENDING, PhysicsUnstable, UserInputError, raise_pending_stop
 from uwoc_mj.motion.drift import DriftContext, make_drift, pushed_body
+from uwoc_mj.motion.hull import Waterline
 from uwoc_mj.motion.vehicles import RX_HULL, TX_HULL, VEHICLES, Station, make_pilot
 from uwoc_mj.scenario import Scenario
 from uwoc_mj.shapes import DEG
@@ -68,6 +69,7 @@ from uwoc_mj.sim.tick_native import (
     Rows,
     across_stepper,
     hold,
+    loop_ticker,
     period_stepper,
     put_function,
     row_checker,
@@ -194,6 +196,10 @@ class ClosedLoop:
         self.after_tick: list[Callable[[ClosedLoop, int], None]] = []
         self.timer = None
         self.warning_log = None  # MuJoCo's warnings while run() steps (sim/mujoco_log.py)
+        #: The whole of :meth:`_tick` in one call (tick_module.c's loop_tick) and its run's
+        #: arguments, bound by begin() (:meth:`_bind_tick`), or None: its Python reference.
+        self._native_tick = loop_ticker()
+        self._tick_bound = None
 
     # ---- what a caller may change ------------------------------------------------------
     @property
@@ -256,6 +262,9 @@ class ClosedLoop:
         self._tick()
 
     def _tick(self) -> None:
+        bound = self._tick_bound  # what follows in one call (tick_module.c's loop_tick)
+        if bound is not None and self._native_tick(self, bound):
+            return
         if self.error is not None or self.trace.rows >= len(self.trace.data):
             return
         try:
@@ -436,6 +445,33 @@ class ClosedLoop:
         self._row_checked = row_checker()
         self._turn_limit_rad = self._jump_limit_rad + _SCAN_REACH_RAD
         use_compiled_waterline(self.waterline)  # its steady period in one call
+        self._tick_bound = self._bind_tick()
+
+    #: The methods the compiled tick stands for (:meth:`_bind_tick`).
+    _TICK_METHODS = ("_check_stable", "_control_period", "_check_row")
+
+    def _bind_tick(self) -> tuple | None:
+        """What the compiled :meth:`_tick` (``loop_tick``) takes that holds for the run, in
+        its order (``L_*`` in tick_module.c), or None where it does not stand in: not built
+        (or built against other MuJoCo headers: it reads MjData itself), a method it stands
+        for replaced (on the loop or in a subclass), the waterline's tick replaced, or the
+        row's writes, checks or attitudes in Python."""
+        if self._native_tick is None or self._row_checked is None:
+            return None
+        for name in self._TICK_METHODS:
+            if name in vars(self) or getattr(type(self), name) is not getattr(ClosedLoop, name):
+                return None
+        w = self.waterline
+        if ("tick" in vars(w) or type(w).tick is not Waterline.tick
+                or self._attitude is attitude_python):
+            return None
+        m, d, ids = self.world.model, self._data, self.world.ids
+        return (d._address, d, m.nbody, ids.tx_body, ids.rx_gimbal_body, self.period_s,
+                tuple(i for _, i in self._warnings), w, w.tick, self.receiver,
+                self.transmitter, _EMISSION, self.disturbance, self._sway, self.station,
+                self._station, self.occluders, self._channels, _TIME_POSITION,
+                tuple(self._hulls), self._row_checked, self._check_index, _HUGE,
+                self._turn_limit_rad)
 
     def run(self, progress: Callable[[ClosedLoop], None] | None = None,
             chunk_s: float = 1.0, frames: FrameLog | None = None,

@@ -37,6 +37,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <setjmp.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <mujoco/mujoco.h>
 
@@ -320,3 +321,16 @@ PyObject* uwoc_step_across(PyObject* self, PyObject* const* args, Py_ssize_t nar
   if (!rest_of_period(s, args[2], 1) || !tick_step(s, args[1])) return NULL;
   Py_RETURN_NONE;
 }
+
+/* What tick_module.c's loop_tick reads of an mjData (data._address) each tick: its time,
+   a warning's count, its bodies' positions (nbody x 3), and how many warnings MuJoCo
+   counts; the mjData of the headers this file was compiled against (mujoco_version). */
+double uwoc_data_time(uintptr_t address) { return ((const mjData*)address)->time; }
+
+int uwoc_data_warning(uintptr_t address, int i) {
+  return ((const mjData*)address)->warning[i].number;
+}
+
+const double* uwoc_data_xpos(uintptr_t address) { return ((const mjData*)address)->xpos; }
+
+int uwoc_n_warning(void) { return mjNWARNING; }

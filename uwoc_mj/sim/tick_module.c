@@ -94,6 +94,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 #include "../py_buffer.h"
 #include "../py_math.h"
@@ -101,7 +102,7 @@
 /* This module's functions and their arguments: raised with each one added or changed, so
    that a module built from an older tick_module.c is not loaded (tick_native.py's VERSION
    must be the same). */
-#define UWOC_TICK_VERSION 4
+#define UWOC_TICK_VERSION 5
 
 int uwoc_servo_layout(void);
 int uwoc_servo_n_params(void);
@@ -1957,6 +1958,702 @@ static PyObject* take(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   return result;
 }
 
+/* end_tick(end, bound, k, row): End.tick (sim/end.py) whole on its steady path, an end
+   with a gimbal and one detector (no data detector beside it), its Python reference's steps
+   in its order: the quadrants' unit noises of row k (their list), the channel's geometry
+   (its compiled sight and, with no aperture ring and no bubble in the scene, Channel._seen's
+   response and clear fraction: a bare photodiode's rho from its cos_half_fov, another
+   optics' respond; else Channel._seen or Channel.geometry as written), the fading and the
+   unit noise of row k, the compiled measurement (or, where it gives None, Channel.measure
+   on that Geometry), the in-view level (the run's, or the sigmas times the chain's floor),
+   in view, the measurement's, in view's and the link's columns into row (the link's
+   compiled columns, or link_values(*link_state(...)) where they give None, on the
+   measurement End._quadrant_railed judges at or above a quadrant data receiver's rail
+   power), then steer_whole. bound: End._bind_tick's tuple (E_* below). Returns the Measurement. */
+enum {
+  E_SIGHT, E_SEEN, E_GEOMETRY, E_RING_EMPTY, E_CHANNEL, E_BARE_COS, E_RESPOND, E_RESPONSE,
+  E_MEASURE, E_MEASURE_PY, E_GEOMETRY_T, E_UNIT, E_FADING, E_QNOISE, E_VIEW_V, E_SIGMAS,
+  E_FLOOR, E_JUDGES, E_COLUMNS, E_LINK, E_LINK_STATE, E_LINK_VALUES, E_ROW_INDEX,
+  E_VIEW_INDEX, E_WHOLE, E_RAIL_W, E_RAILED, E_N
+};
+
+/* Measurement's fields that End.tick reads. */
+enum { M_SIGNAL = 1, M_THETA = 4, M_LOS = 8, M_POWER = 10, M_ALL = 17 };
+
+static PyObject* s_spheres;
+static PyObject* s_size;
+static PyObject* s_quadrants;
+
+/* v[k] of a held float64 buffer of n doubles a row (n = 1: the item), as a new float, or the
+   n floats of row k as a new list: NULL with an error outside it. */
+static PyObject* held_row(PyObject* held, Py_ssize_t k, Py_ssize_t n, int as_list) {
+  Py_buffer view;
+  const int got = uwoc_float64(held, &view, 0);
+  if (got <= 0) {
+    if (got < 0) PyErr_SetString(PyExc_ValueError, "_tick.end_tick: expected float64 draws");
+    return NULL;
+  }
+  const Py_ssize_t length = view.len / (Py_ssize_t)sizeof(double);
+  const double* v = (const double*)view.buf;
+  PyObject* result = NULL;
+  if (k < 0 || (k + 1) * n > length) {
+    PyErr_Format(PyExc_IndexError, "_tick.end_tick: row %zd outside the run's draws", k);
+  } else if (!as_list) {
+    result = PyFloat_FromDouble(v[k]);
+  } else {
+    result = float_tuple(v + k * n, (int)n, 1);
+  }
+  PyBuffer_Release(&view);
+  return result;
+}
+
+static PyObject* end_tick_body(PyObject* self, PyObject* const* args, Kept* kept) {
+  PyObject *end = args[0], *bound = args[1], *k = args[2], *row = args[3];
+  if (!PyTuple_CheckExact(bound) || PyTuple_GET_SIZE(bound) != E_N) {
+    PyErr_SetString(PyExc_TypeError, "_tick.end_tick: expected End's tick tuple");
+    return NULL;
+  }
+  PyObject* const* b = &PyTuple_GET_ITEM(bound, 0);
+  const Py_ssize_t k_now = PyLong_AsSsize_t(k);
+  if (k_now == -1 && PyErr_Occurred()) return NULL;
+  /* quadrant = self.quadrant_noise[k].tolist() */
+  PyObject* quadrant = Py_None;
+  if (b[E_QNOISE] != Py_None) {
+    quadrant = keep(kept, held_row(b[E_QNOISE], k_now, 4, 1));
+    if (quadrant == NULL) return NULL;
+  }
+  /* geometry = self.channel.geometry() */
+  PyObject* g[7] = {NULL}; /* distance, cos theta, cos off, pan, tilt, response, clear */
+  PyObject* geometry = NULL;
+  PyObject* got = Py_None;
+  if (b[E_SIGHT] != Py_None) {
+    got = keep(kept, PyObject_CallNoArgs(b[E_SIGHT]));
+    if (got == NULL) return NULL;
+  }
+  if (got != Py_None) {
+    PyObject* s[8];
+    if (!unpack_kept(kept, got, 8, s)) return NULL;
+    int fast = b[E_RING_EMPTY] == Py_True && s[7] != Py_None;
+    int geoms_clear = 0;
+    if (fast) {
+      geoms_clear = PyObject_IsTrue(s[7]);
+      if (geoms_clear < 0) return NULL;
+    }
+    if (fast && geoms_clear) { /* the bubbles: none in the scene, or Channel._seen tests them */
+      PyObject* spheres = keep(kept, PyObject_GetAttr(b[E_CHANNEL], s_spheres));
+      if (spheres == NULL) return NULL;
+      PyObject* pair[2];
+      if (!unpack_kept(kept, spheres, 2, pair)) return NULL;
+      PyObject* size = keep(kept, PyObject_GetAttr(pair[1], s_size));
+      if (size == NULL) return NULL;
+      const int any = PyObject_IsTrue(size);
+      if (any < 0) return NULL;
+      fast = !any;
+    }
+    if (fast) {
+      PyObject* resp;
+      if (b[E_BARE_COS] != Py_None) { /* BarePhotodiode.respond */
+        double vz, cos_half;
+        if (!as_double(s[2], &vz) || !as_double(b[E_BARE_COS], &cos_half)) return NULL;
+        PyObject* rho = vz >= cos_half ? s[2] : float_of(kept, 0.0);
+        PyObject* nan = float_of(kept, Py_NAN);
+        if (rho == NULL || nan == NULL) return NULL;
+        PyObject* four = keep(kept, PyTuple_Pack(4, nan, nan, nan, nan));
+        PyObject* fields = four == NULL ? NULL : keep(kept, PyTuple_Pack(4, rho, nan, nan,
+                                                                         four));
+        PyObject* packed = fields == NULL ? NULL : keep(kept, PyTuple_Pack(1, fields));
+        if (packed == NULL) return NULL;
+        resp = keep(kept, PyTuple_Type.tp_new((PyTypeObject*)b[E_RESPONSE], packed, NULL));
+      } else {
+        PyObject* const ra[3] = {s[5], s[6], s[2]};
+        resp = keep(kept, PyObject_Vectorcall(b[E_RESPOND], ra, 3, NULL));
+      }
+      PyObject* clear = float_of(kept, geoms_clear ? 1.0 : 0.0);
+      if (resp == NULL || clear == NULL) return NULL;
+      for (int i = 0; i < 5; i++) g[i] = s[i]; /* distance, the cosines, pan, tilt */
+      g[5] = resp;
+      g[6] = clear;
+    } else {
+      geometry = keep(kept, PyObject_Vectorcall(b[E_SEEN], s, 8, NULL));
+      if (geometry == NULL) return NULL;
+    }
+  } else {
+    geometry = keep(kept, PyObject_CallNoArgs(b[E_GEOMETRY]));
+    if (geometry == NULL) return NULL;
+  }
+  if (geometry != NULL && !unpack_kept(kept, geometry, 7, g)) return NULL;
+  /* the Geometry itself, made where the measurement's or the rail's Python needs it */
+#define GEOMETRY_MADE()                                                                    \
+  if (geometry == NULL) {                                                                  \
+    PyObject* fields = keep(kept, PyTuple_New(7));                                         \
+    if (fields == NULL) return NULL;                                                       \
+    for (int i = 0; i < 7; i++) PyTuple_SET_ITEM(fields, i, Py_NewRef(g[i]));              \
+    PyObject* packed = keep(kept, PyTuple_Pack(1, fields));                                \
+    if (packed == NULL) return NULL;                                                       \
+    geometry = keep(kept, PyTuple_Type.tp_new((PyTypeObject*)b[E_GEOMETRY_T], packed,      \
+                                              NULL));                                      \
+    if (geometry == NULL) return NULL;                                                     \
+  }
+  /* fading = self.fading.item(k); the measurement */
+  PyObject* fading = keep(kept, held_row(b[E_FADING], k_now, 1, 0));
+  PyObject* unit = fading == NULL ? NULL : keep(kept, held_row(b[E_UNIT], k_now, 1, 0));
+  if (unit == NULL) return NULL;
+  PyObject* meas = Py_None;
+  if (b[E_MEASURE] != Py_None) {
+    PyObject* fraction = keep(kept, PyObject_GetAttr(g[5], s_fraction));
+    PyObject* quadrants = fraction == NULL ? NULL : keep(kept, PyObject_GetAttr(g[5],
+                                                                               s_quadrants));
+    if (quadrants == NULL) return NULL;
+    PyObject* const ma[11] = {g[0], g[1], g[2], g[3], g[4], fraction, g[6], fading, unit,
+                              quadrants, quadrant};
+    meas = keep(kept, PyObject_Vectorcall(b[E_MEASURE], ma, 11, NULL));
+    if (meas == NULL) return NULL;
+  }
+  if (meas == Py_None) { /* Channel.measure on this Geometry */
+    GEOMETRY_MADE()
+    PyObject* const ma[4] = {unit, fading, quadrant, geometry};
+    meas = keep(kept, PyObject_Vectorcall(b[E_MEASURE_PY], ma, 4, NULL));
+    if (meas == NULL) return NULL;
+  }
+  if (!PyTuple_Check(meas) || PyTuple_GET_SIZE(meas) != M_ALL) {
+    PyErr_SetString(PyExc_TypeError, "_tick.end_tick: expected a Measurement");
+    return NULL;
+  }
+  /* in view: above the run's level, or the sigmas times the chain's floor */
+  PyObject* view_v = b[E_VIEW_V];
+  if (view_v == Py_None) {
+    PyObject* floor = keep(kept, PyObject_CallNoArgs(b[E_FLOOR]));
+    view_v = floor == NULL ? NULL : keep(kept, PyNumber_Multiply(b[E_SIGMAS], floor));
+    if (view_v == NULL) return NULL;
+  }
+  PyObject* in_view = PyTuple_GET_ITEM(meas, M_LOS);
+  const int los = PyObject_IsTrue(in_view);
+  if (los < 0) return NULL;
+  if (los) {
+    in_view = keep(kept, PyObject_RichCompare(PyTuple_GET_ITEM(meas, M_SIGNAL), view_v, Py_GE));
+    if (in_view == NULL) return NULL;
+  }
+  const int seen = PyObject_IsTrue(in_view);
+  if (seen < 0) return NULL;
+  /* the measurement, in view and (judged) the link's columns: one write */
+  double v[M_ALL + 6];
+  for (int i = 0; i < M_ALL; i++)
+    if (!as_double(PyTuple_GET_ITEM(meas, i), &v[i])) return NULL;
+  v[M_ALL] = seen ? 1.0 : 0.0;
+  Py_ssize_t n = M_ALL + 1;
+  const int judges = PyObject_IsTrue(b[E_JUDGES]);
+  if (judges < 0) return NULL;
+  if (judges) {
+    /* a quadrant data receiver with a rail: at or above its power, End._quadrant_railed */
+    PyObject* judged = meas;
+    if (b[E_RAIL_W] != Py_None) {
+      const int railed = PyObject_RichCompareBool(PyTuple_GET_ITEM(meas, M_POWER),
+                                                  b[E_RAIL_W], Py_GE);
+      if (railed < 0) return NULL;
+      if (railed) {
+        GEOMETRY_MADE()
+        PyObject* const qa[2] = {meas, geometry};
+        judged = keep(kept, PyObject_Vectorcall(b[E_RAILED], qa, 2, NULL));
+        if (judged == NULL) return NULL;
+        if (!PyTuple_Check(judged) || PyTuple_GET_SIZE(judged) != M_ALL) {
+          PyErr_SetString(PyExc_TypeError, "_tick.end_tick: expected a Measurement");
+          return NULL;
+        }
+      }
+    }
+    PyObject* columns = Py_None;
+    if (b[E_COLUMNS] != Py_None) {
+      PyObject* const ca[4] = {PyTuple_GET_ITEM(judged, M_POWER),
+                               PyTuple_GET_ITEM(judged, M_LOS), in_view,
+                               PyTuple_GET_ITEM(judged, M_SATURATED)};
+      columns = keep(kept, PyObject_Vectorcall(b[E_COLUMNS], ca, 4, NULL));
+      if (columns == NULL) return NULL;
+    }
+    if (columns == Py_None) {
+      PyObject* const la[3] = {b[E_LINK], judged, in_view};
+      PyObject* state = keep(kept, PyObject_Vectorcall(b[E_LINK_STATE], la, 3, NULL));
+      PyObject* sv[2];
+      if (state == NULL || !unpack_kept(kept, state, 2, sv)) return NULL;
+      columns = keep(kept, PyObject_Vectorcall(b[E_LINK_VALUES], sv, 2, NULL));
+      if (columns == NULL) return NULL;
+    }
+    PyObject* five[5];
+    if (!unpack_kept(kept, columns, 5, five)) return NULL;
+    for (int i = 0; i < 5; i++)
+      if (!as_double(five[i], &v[n++])) return NULL;
+  }
+#undef GEOMETRY_MADE
+  if (!put_doubles(row, judges ? b[E_ROW_INDEX] : b[E_VIEW_INDEX], v, n)) return NULL;
+  /* the steering */
+  PyObject* const sa[6] = {end, b[E_WHOLE], k, row, meas, view_v};
+  Kept steer_kept = {{NULL}, 0};
+  PyObject* steered = steer_whole_body(self, sa, &steer_kept);
+  for (int i = 0; i < steer_kept.n; i++) Py_DECREF(steer_kept.refs[i]);
+  if (steered == NULL) return NULL;
+  Py_DECREF(steered);
+  return Py_NewRef(meas);
+}
+
+static PyObject* end_tick(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 4) {
+    PyErr_Format(PyExc_TypeError, "_tick.end_tick: expected 4 arguments, got %zd", nargs);
+    return NULL;
+  }
+  Kept kept = {{NULL}, 0};
+  PyObject* result = end_tick_body(self, args, &kept);
+  for (int i = 0; i < kept.n; i++) Py_DECREF(kept.refs[i]);
+  return result;
+}
+
+/* loop_tick(loop, bound): ClosedLoop._tick (sim/loop.py) whole, its Python reference's
+   steps in its order: the hooks before; _check_stable (MuJoCo's unstable warnings' counts
+   and its time read from MjData itself; where one is set or the time is not finite or went
+   back, the reference's _check_stable, which raises); _control_period (the row cursor moved
+   onto row k, the waterline's compiled steady period or Waterline.tick, each end's tick:
+   end_tick where the end has bound it and no action replaces its controllers, else its
+   tick; the downlink's emission angle; the drift's and the station's compiled stages or
+   their apply; the occluders' update and the channels' bubbles; the row's time, positions
+   and hulls' attitudes; the trace's rows); the row's compiled check (else the reference's
+   _check_row, which raises); the hooks after. An exception is kept in loop.error, as the
+   reference's except does. False, having done nothing, where the reference must run the
+   tick: a timer on the loop; True otherwise. bound: ClosedLoop._bind_tick's tuple (L_*). */
+enum {
+  L_ADDRESS, L_DATA, L_NBODY, L_TX_BODY, L_RX_BODY, L_PERIOD, L_UNSTABLE, L_WATERLINE,
+  L_WATER_TICK, L_RECEIVER, L_TRANSMITTER, L_EMISSION, L_DISTURBANCE, L_SWAY, L_STATION,
+  L_STATION_STAGE, L_OCCLUDERS, L_CHANNELS, L_TIME_POSITION, L_HULLS, L_CHECKED,
+  L_CHECK_INDEX, L_HUGE, L_TURN_LIMIT, L_N
+};
+
+double uwoc_data_time(uintptr_t address);
+int uwoc_data_warning(uintptr_t address, int i);
+const double* uwoc_data_xpos(uintptr_t address);
+int uwoc_n_warning(void);
+
+static PyObject* s_error;
+static PyObject* s_trace;
+static PyObject* s_rows;
+static PyObject* s_data;
+static PyObject* s_rows_;
+static PyObject* s_cursor;
+static PyObject* s_before_tick;
+static PyObject* s_after_tick;
+static PyObject* s_timer;
+static PyObject* s_last_row;
+static PyObject* s_check_stable;
+static PyObject* s_control_period;
+static PyObject* s_check_row;
+static PyObject* s_tick_bound;
+static PyObject* s_action;
+static PyObject* s_rows_of;
+static PyObject* s_steady;
+static PyObject* s_surface;
+static PyObject* s_steady_args;
+static PyObject* s_active;
+static PyObject* s_apply;
+static PyObject* s_update;
+static PyObject* s_plumes;
+
+static int loop_names(void) {
+  struct { PyObject** slot; const char* name; } names[] = {
+      {&s_error, "error"}, {&s_trace, "trace"}, {&s_rows, "rows"}, {&s_data, "data"},
+      {&s_rows_, "_rows"}, {&s_cursor, "cursor"}, {&s_before_tick, "before_tick"},
+      {&s_after_tick, "after_tick"}, {&s_timer, "timer"}, {&s_last_row, "_last_row"},
+      {&s_check_stable, "_check_stable"}, {&s_control_period, "_control_period"},
+      {&s_check_row, "_check_row"}, {&s_tick_bound, "_tick_bound"}, {&s_action, "action"},
+      {&s_rows_of, "_rows_of"}, {&s_steady, "steady"}, {&s_surface, "surface"},
+      {&s_steady_args, "_steady_args"}, {&s_active, "active"}, {&s_apply, "apply"},
+      {&s_update, "update"}, {&s_plumes, "plumes"}, {&s_spheres, "spheres"},
+      {&s_size, "size"}, {&s_quadrants, "quadrants"}};
+  for (size_t i = 0; i < sizeof(names) / sizeof(names[0]); i++) {
+    *names[i].slot = PyUnicode_InternFromString(names[i].name);
+    if (*names[i].slot == NULL) return 0;
+  }
+  return 1;
+}
+
+/* for hook in hooks: hook(loop, k) */
+static int run_hooks(PyObject* hooks, PyObject* loop, PyObject* k) {
+  if (PyList_CheckExact(hooks) && PyList_GET_SIZE(hooks) == 0) return 1;
+  PyObject* it = PyObject_GetIter(hooks);
+  if (it == NULL) return 0;
+  PyObject* hook;
+  while ((hook = PyIter_Next(it)) != NULL) {
+    PyObject* const ha[2] = {loop, k};
+    PyObject* done = PyObject_Vectorcall(hook, ha, 2, NULL);
+    Py_DECREF(hook);
+    if (done == NULL) {
+      Py_DECREF(it);
+      return 0;
+    }
+    Py_DECREF(done);
+  }
+  Py_DECREF(it);
+  return !PyErr_Occurred();
+}
+
+/* An end's tick: end_tick where it has bound it and no action replaces its controllers, else
+   end.tick(k, row) as written. A new reference to its Measurement. */
+static PyObject* tick_end(PyObject* self, PyObject* end, PyObject* k, PyObject* row) {
+  PyObject* bound = PyObject_GetAttr(end, s_tick_bound);
+  if (bound == NULL) return NULL;
+  if (bound != Py_None) {
+    PyObject* action = PyObject_GetAttr(end, s_action);
+    if (action == NULL) {
+      Py_DECREF(bound);
+      return NULL;
+    }
+    const int free_ = action == Py_None;
+    Py_DECREF(action);
+    if (free_) {
+      PyObject* const ea[4] = {end, bound, k, row};
+      Kept kept = {{NULL}, 0};
+      PyObject* meas = end_tick_body(self, ea, &kept);
+      for (int i = 0; i < kept.n; i++) Py_DECREF(kept.refs[i]);
+      Py_DECREF(bound);
+      return meas;
+    }
+  }
+  Py_DECREF(bound);
+  PyObject* const ta[3] = {end, k, row};
+  return PyObject_VectorcallMethod(s_tick, ta, 3 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL);
+}
+
+/* obj.active's truth: 1, 0, or -1 with an error. */
+static int is_active(PyObject* obj) {
+  PyObject* active = PyObject_GetAttr(obj, s_active);
+  if (active == NULL) return -1;
+  const int on = PyObject_IsTrue(active);
+  Py_DECREF(active);
+  return on;
+}
+
+/* stage(t) is False (the Python's apply must run), or no stage: 1; 0; -1 with an error. */
+static int stage_left(PyObject* stage, PyObject* t) {
+  if (stage == Py_None) return 1;
+  PyObject* done = PyObject_Vectorcall(stage, &t, 1, NULL);
+  if (done == NULL) return -1;
+  const int left = done == Py_False;
+  Py_DECREF(done);
+  return left;
+}
+
+/* obj.apply(k, t, data) */
+static int apply_(PyObject* obj, PyObject* k, PyObject* t, PyObject* data) {
+  PyObject* const aa[4] = {obj, k, t, data};
+  PyObject* done = PyObject_VectorcallMethod(s_apply, aa, 4 | PY_VECTORCALL_ARGUMENTS_OFFSET,
+                                             NULL);
+  if (done == NULL) return 0;
+  Py_DECREF(done);
+  return 1;
+}
+
+/* _control_period's steps after the row cursor is on row k: the row written, trace.rows
+   k + 1; 1, or 0 with an error. */
+static int control_period(PyObject* self, PyObject* const* b, PyObject* trace, PyObject* k,
+                          Py_ssize_t k_now, PyObject* row, double time_s, uintptr_t address) {
+  double period;
+  if (!as_double(b[L_PERIOD], &period)) return 0;
+  PyObject* t = PyFloat_FromDouble((double)k_now * period); /* k * self.period_s */
+  if (t == NULL) return 0;
+  int ok = 1;
+  /* self.waterline.tick(self._data, k * self.period_s): its steady period, compiled */
+  {
+    PyObject* w = b[L_WATERLINE];
+    int done = 0;
+    PyObject* rows_of = PyObject_GetAttr(w, s_rows_of);
+    PyObject* steady = rows_of == NULL ? NULL : PyObject_GetAttr(w, s_steady);
+    ok = steady != NULL;
+    if (ok && rows_of == b[L_DATA] && steady != Py_None) {
+      PyObject* surface = PyObject_GetAttr(w, s_surface);
+      PyObject* sargs = surface == NULL ? NULL : PyObject_GetAttr(w, s_steady_args);
+      ok = sargs != NULL;
+      if (ok && PyTuple_CheckExact(sargs) && PyTuple_GET_SIZE(sargs) == 5) {
+        PyObject* wa[6] = {surface};
+        for (int i = 0; i < 5; i++) wa[1 + i] = PyTuple_GET_ITEM(sargs, i);
+        PyObject* held = PyObject_Vectorcall(steady, wa, 6, NULL);
+        ok = held != NULL && (done = PyObject_IsTrue(held)) >= 0;
+        Py_XDECREF(held);
+      }
+      Py_XDECREF(sargs);
+      Py_XDECREF(surface);
+    }
+    Py_XDECREF(steady);
+    Py_XDECREF(rows_of);
+    if (ok && !done) {
+      PyObject* const wa[2] = {b[L_DATA], t};
+      PyObject* r = PyObject_Vectorcall(b[L_WATER_TICK], wa, 2, NULL);
+      ok = r != NULL;
+      Py_XDECREF(r);
+    }
+  }
+  /* each end's tick */
+  PyObject* meas = ok ? tick_end(self, b[L_RECEIVER], k, row) : NULL;
+  ok = meas != NULL;
+  if (ok && b[L_TRANSMITTER] != Py_None) {
+    PyObject* up = tick_end(self, b[L_TRANSMITTER], k, row);
+    ok = up != NULL;
+    Py_XDECREF(up);
+    double theta;
+    ok = ok && PyTuple_Check(meas) && PyTuple_GET_SIZE(meas) > M_THETA &&
+         as_double(PyTuple_GET_ITEM(meas, M_THETA), &theta) &&
+         put_doubles(row, b[L_EMISSION], &theta, 1);
+    if (!ok && !PyErr_Occurred())
+      PyErr_SetString(PyExc_TypeError, "_tick.loop_tick: expected a Measurement");
+  }
+  Py_XDECREF(meas);
+  /* the drift and the station */
+  if (ok) {
+    const int drifting = is_active(b[L_DISTURBANCE]);
+    ok = drifting >= 0;
+    if (ok && (drifting || b[L_STATION] != Py_None)) {
+      const int left = stage_left(b[L_SWAY], t);
+      ok = left >= 0;
+      if (ok && left) {
+        const int active = is_active(b[L_DISTURBANCE]);
+        ok = active >= 0 && (!active || apply_(b[L_DISTURBANCE], k, t, b[L_DATA]));
+      }
+      if (ok && b[L_STATION] != Py_None) {
+        const int left_ = stage_left(b[L_STATION_STAGE], t);
+        ok = left_ >= 0 && (!left_ || apply_(b[L_STATION], k, t, b[L_DATA]));
+      }
+    }
+  }
+  /* the occluders, for the next ray cast */
+  if (ok) {
+    const int active = is_active(b[L_OCCLUDERS]);
+    ok = active >= 0;
+    if (ok && active) {
+      PyObject* next_t = PyFloat_FromDouble((double)(k_now + 1) * period);
+      PyObject* const ua[3] = {b[L_OCCLUDERS], next_t, b[L_DATA]};
+      PyObject* r = next_t == NULL ? NULL : PyObject_VectorcallMethod(
+          s_update, ua, 3 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL);
+      Py_XDECREF(next_t);
+      ok = r != NULL;
+      Py_XDECREF(r);
+      PyObject* plumes = ok ? PyObject_GetAttr(b[L_OCCLUDERS], s_plumes) : NULL;
+      const int any = plumes == NULL ? -1 : PyObject_IsTrue(plumes);
+      Py_XDECREF(plumes);
+      ok = any >= 0;
+      if (ok && any) {
+        PyObject* it = PyObject_GetIter(b[L_CHANNELS]);
+        PyObject* channel;
+        ok = it != NULL;
+        while (ok && (channel = PyIter_Next(it)) != NULL) {
+          PyObject* spheres = PyObject_GetAttr(b[L_OCCLUDERS], s_spheres);
+          ok = spheres != NULL && PyObject_SetAttr(channel, s_spheres, spheres) == 0;
+          Py_XDECREF(spheres);
+          Py_DECREF(channel);
+        }
+        ok = ok && !PyErr_Occurred();
+        Py_XDECREF(it);
+      }
+    }
+  }
+  Py_DECREF(t);
+  if (!ok) return 0;
+  /* the row's time and the hulls' positions, then their attitudes */
+  const Py_ssize_t tx = PyLong_AsSsize_t(b[L_TX_BODY]), rx = PyLong_AsSsize_t(b[L_RX_BODY]),
+                   nbody = PyLong_AsSsize_t(b[L_NBODY]);
+  if (PyErr_Occurred()) return 0;
+  if (tx < 0 || tx >= nbody || rx < 0 || rx >= nbody) {
+    PyErr_SetString(PyExc_IndexError, "_tick.loop_tick: a body outside the model");
+    return 0;
+  }
+  const double* xpos = uwoc_data_xpos(address);
+  const double tp[7] = {time_s, xpos[3 * tx], xpos[3 * tx + 1], xpos[3 * tx + 2],
+                        xpos[3 * rx], xpos[3 * rx + 1], xpos[3 * rx + 2]};
+  if (!put_doubles(row, b[L_TIME_POSITION], tp, 7)) return 0;
+  PyObject* hulls = b[L_HULLS];
+  if (!PyTuple_CheckExact(hulls)) {
+    PyErr_SetString(PyExc_TypeError, "_tick.loop_tick: expected a tuple of hulls");
+    return 0;
+  }
+  for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(hulls); i++) {
+    PyObject* hull = PyTuple_GET_ITEM(hulls, i);
+    if (!PyTuple_CheckExact(hull) || PyTuple_GET_SIZE(hull) != 3) {
+      PyErr_SetString(PyExc_TypeError, "_tick.loop_tick: a hull's (quat, omega, columns)");
+      return 0;
+    }
+    PyObject* const aa[4] = {row, PyTuple_GET_ITEM(hull, 2), PyTuple_GET_ITEM(hull, 0),
+                             PyTuple_GET_ITEM(hull, 1)};
+    PyObject* r = attitude(self, aa, 4);
+    if (r == NULL) return 0;
+    Py_DECREF(r);
+  }
+  PyObject* next = PyLong_FromSsize_t(k_now + 1);
+  if (next == NULL) return 0;
+  ok = PyObject_SetAttr(trace, s_rows, next) == 0;
+  Py_DECREF(next);
+  return ok;
+}
+
+/* The tick's steps inside the reference's try: 1, or 0 with an error (kept by the caller). */
+static int loop_tick_body(PyObject* self, PyObject* loop, PyObject* const* b, PyObject* trace,
+                          PyObject* k, Py_ssize_t k_now) {
+  PyObject* hooks = PyObject_GetAttr(loop, s_before_tick);
+  int ok = hooks != NULL && run_hooks(hooks, loop, k);
+  Py_XDECREF(hooks);
+  if (!ok) return 0;
+  /* _check_stable */
+  const uintptr_t address = (uintptr_t)PyLong_AsVoidPtr(b[L_ADDRESS]);
+  if (PyErr_Occurred()) return 0;
+  PyObject* unstable = b[L_UNSTABLE];
+  if (!PyTuple_CheckExact(unstable)) {
+    PyErr_SetString(PyExc_TypeError, "_tick.loop_tick: expected the warnings' tuple");
+    return 0;
+  }
+  int stable = 1;
+  for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(unstable); i++) {
+    const long w = PyLong_AsLong(PyTuple_GET_ITEM(unstable, i));
+    if (w == -1 && PyErr_Occurred()) return 0;
+    if (w < 0 || w >= uwoc_n_warning()) {
+      PyErr_SetString(PyExc_IndexError, "_tick.loop_tick: a warning outside MuJoCo's");
+      return 0;
+    }
+    if (uwoc_data_warning(address, (int)w)) stable = 0;
+  }
+  const double time_s = uwoc_data_time(address);
+  if (stable) {
+    PyObject* last = PyObject_GetAttr(loop, s_last_row);
+    double last_t;
+    ok = last != NULL && PyTuple_Check(last) && PyTuple_GET_SIZE(last) == 2 &&
+         as_double(PyTuple_GET_ITEM(last, 0), &last_t);
+    Py_XDECREF(last);
+    if (!ok) {
+      if (!PyErr_Occurred())
+        PyErr_SetString(PyExc_TypeError, "_tick.loop_tick: the last row's pair");
+      return 0;
+    }
+    stable = isfinite(time_s) && !(time_s < last_t);
+  }
+  if (!stable) { /* the reference raises (or, were it not to, gives the time) */
+    PyObject* got = PyObject_CallMethodNoArgs(loop, s_check_stable);
+    if (got == NULL) return 0;
+    Py_DECREF(got);
+    PyErr_SetString(PyExc_RuntimeError, "_tick.loop_tick: _check_stable passed an unstable "
+                                        "state");
+    return 0;
+  }
+  /* _control_period: the row cursor on row k, or the reference where it is not the trace's */
+  PyObject* data = PyObject_GetAttr(trace, s_data);
+  PyObject* rows = data == NULL ? NULL : PyObject_GetAttr(loop, s_rows_);
+  PyObject* rows_data = rows == NULL ? NULL : PyObject_GetAttr(rows, s_data);
+  PyObject* cursor = rows_data == NULL ? NULL : PyObject_GetAttr(rows, s_cursor);
+  ok = cursor != NULL;
+  PyObject* row = NULL;
+  if (ok && rows_data == data && cursor != Py_None) {
+    PyObject* const sa[2] = {cursor, k};
+    PyObject* r = seek(self, sa, 2);
+    ok = r != NULL && control_period(self, b, trace, k, k_now, cursor, time_s, address);
+    Py_XDECREF(r);
+    if (ok) row = Py_NewRef(cursor);
+  } else if (ok) {
+    PyObject* time_obj = PyFloat_FromDouble(time_s);
+    row = time_obj == NULL ? NULL : PyObject_CallMethodOneArg(loop, s_control_period, time_obj);
+    Py_XDECREF(time_obj);
+    ok = row != NULL;
+  }
+  Py_XDECREF(cursor);
+  Py_XDECREF(rows_data);
+  Py_XDECREF(rows);
+  Py_XDECREF(data);
+  if (!ok) return 0;
+  /* _check_row: the compiled test of a row that passes, else the reference (it raises) */
+  PyObject* last = NULL;
+  if (b[L_CHECKED] != Py_None) {
+    PyObject* last_row = PyObject_GetAttr(loop, s_last_row);
+    PyObject* k_row = last_row == NULL ? NULL : PyLong_FromSsize_t(k_now);
+    if (k_row != NULL) {
+      PyObject* const ca[6] = {row, b[L_CHECK_INDEX], b[L_HUGE], last_row, b[L_TURN_LIMIT],
+                               k_row};
+      last = PyObject_Vectorcall(b[L_CHECKED], ca, 6, NULL);
+    }
+    Py_XDECREF(k_row);
+    Py_XDECREF(last_row);
+    if (last == NULL) {
+      Py_DECREF(row);
+      return 0;
+    }
+  }
+  int passed = 0;
+  if (last != NULL && last != Py_None) {
+    passed = PyObject_IsTrue(last);
+    if (passed > 0) passed = PyObject_SetAttr(loop, s_last_row, last) == 0 ? 1 : -1;
+  }
+  Py_XDECREF(last);
+  if (passed < 0) {
+    Py_DECREF(row);
+    return 0;
+  }
+  if (!passed) {
+    PyObject* r = PyObject_CallMethodOneArg(loop, s_check_row, row);
+    if (r == NULL) {
+      Py_DECREF(row);
+      return 0;
+    }
+    Py_DECREF(r);
+  }
+  Py_DECREF(row);
+  hooks = PyObject_GetAttr(loop, s_after_tick);
+  ok = hooks != NULL && run_hooks(hooks, loop, k);
+  Py_XDECREF(hooks);
+  return ok;
+}
+
+static PyObject* loop_tick(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 2) {
+    PyErr_Format(PyExc_TypeError, "_tick.loop_tick: expected 2 arguments, got %zd", nargs);
+    return NULL;
+  }
+  PyObject *loop = args[0], *bound = args[1];
+  if (!PyTuple_CheckExact(bound) || PyTuple_GET_SIZE(bound) != L_N) {
+    PyErr_SetString(PyExc_TypeError, "_tick.loop_tick: expected the loop's tick tuple");
+    return NULL;
+  }
+  PyObject* const* b = &PyTuple_GET_ITEM(bound, 0);
+  PyObject* timer = PyObject_GetAttr(loop, s_timer);
+  if (timer == NULL) return NULL;
+  Py_DECREF(timer);
+  if (timer != Py_None) Py_RETURN_FALSE; /* the reference's parts, timed */
+  /* if self.error is not None or self.trace.rows >= len(self.trace.data): return */
+  PyObject* error = PyObject_GetAttr(loop, s_error);
+  if (error == NULL) return NULL;
+  Py_DECREF(error);
+  if (error != Py_None) Py_RETURN_TRUE;
+  PyObject* trace = PyObject_GetAttr(loop, s_trace);
+  PyObject* k = trace == NULL ? NULL : PyObject_GetAttr(trace, s_rows);
+  PyObject* data = k == NULL ? NULL : PyObject_GetAttr(trace, s_data);
+  const Py_ssize_t n = data == NULL ? -1 : PyObject_Length(data);
+  Py_XDECREF(data);
+  PyObject* limit = n < 0 ? NULL : PyLong_FromSsize_t(n);
+  const int full = limit == NULL ? -1 : PyObject_RichCompareBool(k, limit, Py_GE);
+  Py_XDECREF(limit);
+  if (full != 0) {
+    Py_XDECREF(k);
+    Py_XDECREF(trace);
+    if (full < 0) return NULL;
+    Py_RETURN_TRUE;
+  }
+  /* try: ... except BaseException as error: self.error = error */
+  const Py_ssize_t k_now = PyLong_AsSsize_t(k);
+  const int ok = !(k_now == -1 && PyErr_Occurred()) &&
+                 loop_tick_body(self, loop, b, trace, k, k_now);
+  Py_DECREF(k);
+  Py_DECREF(trace);
+  if (!ok) {
+    PyObject *type, *value, *tb;
+    PyErr_Fetch(&type, &value, &tb);
+    PyErr_NormalizeException(&type, &value, &tb);
+    if (tb != NULL && value != NULL) PyException_SetTraceback(value, tb);
+    const int kept = value != NULL && PyObject_SetAttr(loop, s_error, value) == 0;
+    Py_XDECREF(type);
+    Py_XDECREF(value);
+    Py_XDECREF(tb);
+    if (!kept) return NULL;
+  }
+  Py_RETURN_TRUE;
+}
+
 static PyMethodDef methods[] = {
     {"bubbles", (PyCFunction)(void (*)(void))bubbles, METH_FASTCALL,
      "Occluders._bubbles: one plume's live bubbles' centres."},
@@ -1982,6 +2679,10 @@ static PyMethodDef methods[] = {
      "PathDrift.apply on the default hull (IdealPilot)."},
     {"steer", (PyCFunction)(void (*)(void))steer, METH_FASTCALL,
      "End._steer after the supervisor: send, first and the row's pointing columns."},
+    {"end_tick", (PyCFunction)(void (*)(void))end_tick, METH_FASTCALL,
+     "End.tick whole on its steady path (sim/end.py)"},
+    {"loop_tick", (PyCFunction)(void (*)(void))loop_tick, METH_FASTCALL,
+     "ClosedLoop._tick whole (sim/loop.py)"},
     {"steer_whole", (PyCFunction)(void (*)(void))steer_whole, METH_FASTCALL,
      "End._steer whole: eq6, the Reading, the supervisor's period, then steer."},
     {"row_checked", (PyCFunction)(void (*)(void))row_checked, METH_FASTCALL,
@@ -2016,7 +2717,7 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tick",
                                     methods};
 
 PyMODINIT_FUNC PyInit__tick(void) {
-  if (!steer_names()) return NULL;
+  if (!steer_names() || !loop_names()) return NULL;
   PyObject* m = PyModule_Create(&module);
   if (m == NULL) return NULL;
   if (PyModule_AddIntConstant(m, "layout", uwoc_servo_layout()) < 0 ||

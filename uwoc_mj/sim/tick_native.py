@@ -47,7 +47,7 @@ N_PARAMS = 8
 #: tick_module.c's UWOC_TICK_VERSION: its functions and their arguments (rows, path,
 #: step_period, step_across and the rest), checked once when the module loads, so that no
 #: function needs its own test of whether the build has it.
-VERSION = 4
+VERSION = 5
 
 _loaded: dict[str, object] = {}
 
@@ -152,6 +152,16 @@ def sway_stage(drift, data: mujoco.MjData, body: int) -> Callable[[float], None]
                                  xfrc, terms)
     return functools.partial(found.sway, position, found.hold(drift.velocity_m_s, False),
                              wrench, xfrc, terms)
+
+
+def loop_ticker():
+    """The compiled ``loop_tick`` (``ClosedLoop._tick`` whole, tests/test_tick_whole.py),
+    or None when the module is not built or was built against other MuJoCo headers than
+    the loaded library's (it reads MjData's time, warnings and positions itself)."""
+    found = module()
+    if found is None or found.mujoco_version != mujoco.mj_version():
+        return None
+    return found.loop_tick
 
 
 def row_checker():
