@@ -259,3 +259,33 @@ def test_a_timer_an_action_or_a_replaced_method_runs_the_python_tick():
     loop.receiver.__class__ = Ticked
     loop.run()
     assert loop.receiver._tick_bound is None and len(calls) == loop.n_ticks
+
+
+@compiled
+def test_a_method_patched_on_the_class_or_the_rows_writes_replaced_run_the_python(
+        monkeypatch):
+    """ClosedLoop._check_row replaced on the class itself (as a test's or a user's wrapper
+    does), or a loop's or an end's ``_put`` replaced: the calls decline and what was put in
+    place is called every tick."""
+    calls = []
+    real = ClosedLoop._check_row
+
+    def checked(self, row):
+        calls.append(1)
+        return real(self, row)
+
+    monkeypatch.setattr(ClosedLoop, "_check_row", checked)
+    loop = Run(scenario(duration_s=0.3)).loop
+    loop.run()
+    assert loop._tick_bound is None and len(calls) == loop.n_ticks
+    monkeypatch.undo()
+    for owner in ("loop", "end"):
+        loop = Run(scenario(duration_s=0.3)).loop
+        target = loop if owner == "loop" else loop.receiver
+        put, puts = target._put, []
+        target._put = lambda row, index, values, put=put, puts=puts: (
+            puts.append(1), put(row, index, values))
+        loop.run()
+        assert (loop._tick_bound is None) is (owner == "loop")
+        assert (loop.receiver._tick_bound is None) is (owner == "end")
+        assert len(puts) >= loop.n_ticks

@@ -322,6 +322,8 @@ class End:
         self._zero_quadrants = np.zeros(4)
         #: A callable ``action(end) -> u per axis`` that replaces this end's controllers.
         self.action: Callable[[End], Sequence[float]] | None = None
+        #: :meth:`tick` in one call and its run's arguments (:meth:`_bind_tick`), or None.
+        self._native_tick = self._tick_bound = None
         p = config.pointing
         self.gimbal = gimbal if p is not None else None
         self.pointing = None
@@ -385,7 +387,6 @@ class End:
         #: one detector (tick_module.c's end_tick), else None; its run's arguments
         #: (:meth:`_bind_tick`).
         self._native_tick = None if native is None else getattr(native, "end_tick", None)
-        self._tick_bound = None
         self._pointing_index = (pointing_index(columns, self.two_axes) + (columns.lock_state,)
                                 + (angle_columns or ()))
 
@@ -540,12 +541,15 @@ class End:
         """What the compiled :meth:`tick` (``end_tick``) takes that holds for the run, in its
         order (``E_*`` in tick_module.c), or None where it does not stand in: not built,
         ``_steer`` not compiled whole (:meth:`_bind_whole`) or marking the still-gimbal hold,
-        a data detector beside the pointing one, a replaced ``tick`` (on the end or in a
-        subclass) or a channel that is not a :class:`~uwoc_mj.optics.channel.Channel` with
-        its methods as the class defines them, or draws whose buffers cannot be held."""
+        a data detector beside the pointing one, a replaced ``tick`` (on the end, in a
+        subclass or on the class), ``_put`` or ``_native_whole``, or a channel that is not a
+        :class:`~uwoc_mj.optics.channel.Channel` with its methods as the class defines them,
+        or draws whose buffers cannot be held."""
+        native = tick_native.module()
         if (self._native_tick is None or self._whole_bound is None or "_steer" in vars(self)
-                or "tick" in vars(self) or type(self).tick is not End.tick
-                or self.data_channel is not None):
+                or "tick" in vars(self) or type(self).tick is not _END_TICK
+                or self.data_channel is not None or self._put is not native.put
+                or self._native_whole is not native.steer_whole):
             return None
         channel = self.channel
         if type(channel) is not Channel or not as_defined(channel, _CHANNEL_METHODS):
@@ -793,6 +797,9 @@ class End:
             values += angles
         self._put(row, self._pointing_index, values)
 
+
+#: End.tick as the class defined it (End._bind_tick).
+_END_TICK = End.tick
 
 #: How many numbers the trace reads of a tracker's x on two axes: [x1, pan's phi and its
 #: change per period, tilt's and its change] (the shipped kinds' layout, sim/trace.py's

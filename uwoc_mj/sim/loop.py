@@ -447,23 +447,22 @@ class ClosedLoop:
         use_compiled_waterline(self.waterline)  # its steady period in one call
         self._tick_bound = self._bind_tick()
 
-    #: The methods the compiled tick stands for (:meth:`_bind_tick`).
-    _TICK_METHODS = ("_check_stable", "_control_period", "_check_row")
-
     def _bind_tick(self) -> tuple | None:
         """What the compiled :meth:`_tick` (``loop_tick``) takes that holds for the run, in
         its order (``L_*`` in tick_module.c), or None where it does not stand in: not built
         (or built against other MuJoCo headers: it reads MjData itself), a method it stands
-        for replaced (on the loop or in a subclass), the waterline's tick replaced, or the
-        row's writes, checks or attitudes in Python."""
+        for replaced (on the loop, in a subclass or on the class since it was defined:
+        :data:`_TICK_METHODS`), the waterline's tick replaced, the row's writes (``_put``)
+        replaced, or the row's checks or attitudes in Python."""
         if self._native_tick is None or self._row_checked is None:
             return None
-        for name in self._TICK_METHODS:
-            if name in vars(self) or getattr(type(self), name) is not getattr(ClosedLoop, name):
+        own = vars(self)
+        for name, method in _TICK_METHODS.items():
+            if name in own or getattr(type(self), name) is not method:
                 return None
         w = self.waterline
-        if ("tick" in vars(w) or type(w).tick is not Waterline.tick
-                or self._attitude is attitude_python):
+        if ("tick" in vars(w) or type(w).tick is not _WATERLINE_TICK
+                or self._attitude is attitude_python or self._put is not put_function()):
             return None
         m, d, ids = self.world.model, self._data, self.world.ids
         return (d._address, d, m.nbody, ids.tx_body, ids.rx_gimbal_body, self.period_s,
@@ -624,6 +623,13 @@ class ClosedLoop:
             return
         for end in self.ends:
             end.send_second()
+
+
+#: The methods the compiled tick stands for, as the class defined them (ClosedLoop._bind_tick).
+_TICK_METHODS = {name: getattr(ClosedLoop, name)
+                 for name in ("_check_stable", "_control_period", "_check_row")}
+#: The waterline's tick as its class defined it.
+_WATERLINE_TICK = Waterline.tick
 
 
 class _CheckedController:
