@@ -171,3 +171,93 @@ def test_floats_are_pairs_numbers_for_every_kind_of_value():
             _floats((), n)
     with pytest.raises(ValueError):
         _pair((), 1)
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_target_motion_scan_table_is_the_computed_scan(n_axes):
+    """TargetMotionEKF.scan_deg reads a table of one cycle: at every tick (negative, past many
+    cycles) the same floats as scan_pair computes from the sequence (paper_ekf.scan_angle_deg),
+    and the table is made again when the sequence or the tilt's phase is replaced."""
+    from uwoc_mj.tracking.paper_ekf import scan_angle_deg
+    from uwoc_mj.tracking.target_motion import TargetMotionEKF, TargetMotionIMM
+
+    f = TargetMotionEKF(n_axes=n_axes)
+    ticks = list(range(-25, 200)) + [10**6 + 3]
+
+    def by_hand(k):
+        pan = scan_angle_deg(f.scan_sequence, k)
+        tilt = scan_angle_deg(f.scan_sequence, k + f.tilt_phase_steps) if n_axes == 2 else 0.0
+        return pan, tilt
+
+    for k in ticks:
+        assert f.scan_deg(k) == f.scan_pair(k) == by_hand(k)
+        assert all(type(v) is float for v in f.scan_deg(k))
+    f.scan_sequence = [1, -3.5, 7.25]  # a user's list of numbers: floats out, as before
+    f.tilt_phase_steps = 2
+    for k in ticks:
+        assert f.scan_deg(k) == f.scan_pair(k) == by_hand(k)
+        assert all(type(v) is float for v in f.scan_deg(k))
+    assert f.scan_key() == ((1, -3.5, 7.25), 2)
+    imm = TargetMotionIMM(n_axes=n_axes)
+    assert [imm.scan_deg(k) for k in ticks] == [imm.models[0].scan_pair(k) for k in ticks]
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+@pytest.mark.parametrize("revisit", [True, False])
+def test_spiral_search_floats_are_its_numpy(n_axes, revisit):
+    """SpiralSearch's offsets, rate commands and u in floats: numpy's numbers bit for bit
+    (its _offset_numpy, _rate_numpy, _u_numpy), through the slew, the cycles, the clip at the
+    rate limit (a nan kept, as np.clip keeps it), a tilt stop and the drift's fading."""
+    from uwoc_mj.tracking.acquisition import SpiralSearch
+
+    def same(a, b):
+        a, b = np.asarray(a), np.asarray(b)
+        assert a.dtype == b.dtype == np.float64 and a.shape == b.shape
+        assert a.tobytes() == b.tobytes()
+
+    cases = [dict(), dict(speed_deg=3.0, rate_limit_deg=1.7, max_tilt_deg=4.0),
+             dict(pitch_deg=0.7, speed_deg=0.3, follow_rate=False, first_radius_deg=3.0)]
+    for kwargs in cases:
+        s = SpiralSearch(n_axes=n_axes, **kwargs)
+        for centre, drift in [([0.0, 0.0], [0.0, 0.0]), ([2.7, -5.3], [0.31, -0.07]),
+                              ([-0.4, 0.9], [3.9, -2.2])]:
+            s.start_at(centre, drift, revisit=revisit)
+            assert s._centre_drift() is not None  # the floats' path, not the reference's
+            for j in list(range(-1, 400)) + [5000, 123457]:
+                same(s.offset_deg(j), s._offset_numpy(j))
+                same(s.rate_command(j), s._rate_numpy(j))
+                for now in ([0.25, -1.5], (0.0, 3), [np.float64(0.1), -0.2]):
+                    same(s.u_command(j, now), s._u_numpy(j, now))
+            s.drift = np.array([math.nan] * n_axes)  # replaced: the floats follow
+            same(s.rate_command(3), s._rate_numpy(3))
+            assert np.isnan(s.rate_command(3)).all()
+            s.start_at(centre, drift, revisit=revisit)
+        same(s.u_command(2, np.array([0.5, 0.5])), s._u_numpy(2, np.array([0.5, 0.5])))
+
+
+@pytest.mark.parametrize("n_axes", [1, 2])
+def test_eq6_saturation_in_conditionals_is_min_max(n_axes):
+    """BearingEKF._advance_floats' saturation of g + u (eq. 6), written as conditionals: the
+    floats min(max(v, -lim), lim) gives (the same object where v is kept, a nan kept) and
+    np.clip's numbers, at and beyond the limits, for zeros of either sign and infinities."""
+    from uwoc_mj.tracking.quadrant import QuadrantKF
+
+    f = QuadrantKF(response=np.tanh, response_slope=lambda x: 1 - np.tanh(x) ** 2)
+    assert f.n_axes == 2
+    f.n_axes = n_axes  # only the saturation's branch is read here (not started: no predict)
+    f._started = False
+    lim = f.rate_limit_deg
+    values = [0.0, -0.0, 1.5, -1.5, lim, -lim, lim + 1e-9, -lim - 3.0, 1e300, -math.inf,
+              math.inf, math.nan]
+    for g0 in values:
+        for u0 in (0.0, -0.0, 2.5, math.nan):
+            g, u = (g0, -g0)[:n_axes], (u0, 0.25)[:n_axes]
+            f._advance_floats(u, g)
+            expected = tuple(min(max(a + b, -lim), lim) for a, b in zip(g, u, strict=True))
+            got = f._g_next
+            assert len(got) == n_axes and all(type(v) is float for v in got)
+            for mine, theirs in zip(got, expected, strict=True):
+                assert (math.isnan(mine) and math.isnan(theirs)) or (
+                    mine == theirs and math.copysign(1.0, mine) == math.copysign(1.0, theirs))
+            clipped = np.clip(np.add(g, u), -lim, lim)
+            np.testing.assert_array_equal(np.array(got), clipped)

@@ -556,33 +556,25 @@ def test_circular_scan_gains_walk_follows_the_level_its_samples_show(rate_per_pe
     assert walk == pytest.approx(max(q_floor, rate_per_period ** 2), rel=0.02)
 
 
-class _IndexSeen(np.ndarray):
-    """An array that records the indices it is written at (as numpy takes them)."""
+def test_a_coast_decays_the_acceleration_in_floats_as_numpy_does(monkeypatch):
+    """The coast's decay of the target's acceleration, entry by entry in floats
+    (``z.item(i) * COAST_ALPHA_DECAY``): the state numpy's ``z[i_alpha] *= COAST_ALPHA_DECAY``
+    leaves (an intp index array), bit for bit; the reference is the same coast with the
+    decay set to 1 (x * 1.0 is x) and numpy's decay after it."""
+    from uwoc_mj.tracking import bearing_ekf
 
-    def __setitem__(self, index, value):
-        self.indices.append(index)
-        super().__setitem__(index, value)
-
-
-def test_a_coast_decays_the_acceleration_with_an_index_array_at_the_same_numbers():
-    """The coast's decay of the target's acceleration indexes the state with an intp array:
-    a list index numpy first tries as one integer, formatting and clearing a TypeError at every
-    coasting period. The state after the coast is the list index's, bit for bit."""
     def made():
         f = QuadrantKF(response=np.tanh, response_slope=lambda x: 1 - np.tanh(x) ** 2)
         f.z[:] = np.linspace(0.3, 2.1, f.z.size)
         return f
 
-    f, listed = made(), made()
+    decay = bearing_ekf.COAST_ALPHA_DECAY
+    f, reference = made(), made()
     assert f.order == 2 and f.n_axes == 2
-    listed._alpha_at = list(listed.i_alpha)  # the list index, as numpy also takes it
-    z = f.z.view(_IndexSeen)
-    z.indices = []
-    f.z = z
     f._coast(0.0, (0.3, -0.2))
-    listed._coast(0.0, (0.3, -0.2))
-    decayed = [i for i in z.indices if not isinstance(i, (int, np.integer, slice))]
-    assert decayed and all(isinstance(i, np.ndarray) and i.dtype == np.intp for i in decayed)
-    assert np.asarray(f.z).tobytes() == listed.z.tobytes()
-    assert np.asarray(f.z)[f.i_alpha].tolist() != np.linspace(0.3, 2.1, f.z.size)[
-        f.i_alpha].tolist()  # decayed
+    monkeypatch.setattr(bearing_ekf, "COAST_ALPHA_DECAY", 1.0)
+    reference._coast(0.0, (0.3, -0.2))
+    expected = reference.z.copy()
+    expected[np.array(reference.i_alpha, dtype=np.intp)] *= decay
+    assert f.z.tobytes() == expected.tobytes()
+    assert f.z[f.i_alpha].tolist() != reference.z[f.i_alpha].tolist()  # decayed

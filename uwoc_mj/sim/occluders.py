@@ -113,6 +113,9 @@ class Occluders:
         self._events = (sorted({v for p in self._placed for v in p[4:6] if math.isfinite(v)})
                         if not any(p[1] for p in self._placed) else None)
         self._still = (math.inf, -math.inf)  # none yet: every update places
+        #: Between these times (s) :meth:`update` has nothing to do: :attr:`_still` without
+        #: bubbles (they rise every period), else none.
+        self._quiet_from, self._quiet_until = math.inf, -math.inf
         self._rows_of: mujoco.MjData | None = None
         self._rows: list[np.ndarray] = []  # each obstacle's mocap_pos row, resolved once
         self.plumes = []
@@ -151,6 +154,8 @@ class Occluders:
     def update(self, t: float, data: mujoco.MjData) -> None:
         """Move the moving obstacles while they are present, show or park those that appear
         or go (after :meth:`place`) and set the bubbles (:attr:`spheres`) for time t."""
+        if self._quiet_from <= t < self._quiet_until:  # timed obstacles between events
+            return
         if self._placed:
             still_from, still_until = self._still
             if not still_from <= t < still_until:  # an obstacle may appear, go or move
@@ -182,6 +187,8 @@ class Occluders:
             i = bisect.bisect_right(events, t)  # events[:i] <= t < events[i:]
             self._still = (events[i - 1] if i else -math.inf,
                            events[i] if i < len(events) else math.inf)
+            if not self.plumes:
+                self._quiet_from, self._quiet_until = self._still
 
     def _put_bubbles(self, t: float) -> None:
         """The live bubbles at t into :attr:`spheres`."""

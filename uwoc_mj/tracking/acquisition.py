@@ -85,6 +85,7 @@ class SpiralSearch:
         self.centre = np.asarray(centre_deg, dtype=float)[: self.n_axes]
         self.drift = (np.asarray(drift_deg, dtype=float)[: self.n_axes] if self.follow_rate
                       else np.zeros(self.n_axes))
+        self._floats_of: tuple = (None, None, None)  # :meth:`_centre_drift`'s
         dist = float(np.linalg.norm(self.centre))
         self.slew_periods = int(math.ceil(dist / self.slew)) if dist > 0 else 0
         # Spirals out to first_radius, then from the centre again out to twice that, then the
@@ -105,8 +106,46 @@ class SpiralSearch:
 
     def offset_deg(self, j: int) -> np.ndarray:
         """The planned pointing offset j periods after the start (no drift)."""
+        floats = self._centre_drift()
+        if floats is None:
+            return self._offset_numpy(j)
+        return np.array(self._offset_floats(j, floats[0]))
+
+    def _centre_drift(self) -> tuple[list[float], list[float]] | None:
+        """:attr:`centre` and :attr:`drift` as lists of floats (kept while they are the
+        arrays :meth:`start_at` made), or None where either is not one float per axis (the
+        numpy reference then broadcasts as it does)."""
+        kept = self._floats_of
+        if kept[0] is not self.centre or kept[1] is not self.drift:
+            centre, drift = self.centre, self.drift
+            n = (self.n_axes,)
+            floats = ((centre.tolist(), drift.tolist()) if type(centre) is np.ndarray
+                      and type(drift) is np.ndarray and centre.shape == n == drift.shape
+                      and centre.dtype == drift.dtype == np.float64 else None)
+            kept = self._floats_of = (centre, drift, floats)
+        return kept[2]
+
+    def _offset_floats(self, j: int, centre: list[float]) -> list[float]:
+        """:meth:`_offset_numpy` per axis in floats (the same operations in the same order,
+        so the same numbers), about ``centre`` (:meth:`_centre_drift`'s)."""
         if j <= self.slew_periods:
-            return self.centre * (j / self.slew_periods if self.slew_periods else 1.0)
+            f = j / self.slew_periods if self.slew_periods else 1.0
+            return [c * f for c in centre]
+        s = self._path_at(j)
+        if self.n_axes == 1:
+            return [centre[0] + self._sweep(s)]
+        theta = math.sqrt(2.0 * s / self.b)
+        r = self.b * theta
+        # max(-top, min(top, r sin(theta))) as conditionals in the order min and max compare
+        top = self.max_tilt
+        tilt = r * math.sin(theta)
+        tilt = tilt if tilt < top else top
+        tilt = tilt if tilt > -top else -top
+        return [centre[0] + r * math.cos(theta), centre[1] + tilt]
+
+    def _path_at(self, j: int) -> float:
+        """How far along the cycles' path (deg) the pattern is j periods after the start,
+        past the slew."""
         i = j - self.slew_periods
         for n in self.cycle_periods[:-1]:
             if i < n:
@@ -114,7 +153,14 @@ class SpiralSearch:
             i -= n
         else:
             i %= self.spiral_periods
-        s = i * self.path_speed
+        return i * self.path_speed
+
+    def _offset_numpy(self, j: int) -> np.ndarray:
+        """:meth:`offset_deg` in numpy: the reference of :meth:`_offset_floats` (the tests
+        hold the two to each other bit for bit)."""
+        if j <= self.slew_periods:
+            return self.centre * (j / self.slew_periods if self.slew_periods else 1.0)
+        s = self._path_at(j)
         if self.n_axes == 1:
             return self.centre + np.array([self._sweep(s)])
         theta = math.sqrt(2.0 * s / self.b)
@@ -144,7 +190,29 @@ class SpiralSearch:
 
     def rate_command(self, j: int) -> np.ndarray:
         """The gimbal's rate over period j of the search (deg per period, per axis)."""
-        step = self.offset_deg(j + 1) - self.offset_deg(j) + self.drift * self.follow_decay ** j
+        floats = self._centre_drift()
+        if floats is None:
+            return self._rate_numpy(j)
+        return np.array(self._rate_floats(j, *floats))
+
+    def _rate_floats(self, j: int, centre: list[float], drift: list[float]) -> list[float]:
+        """:meth:`_rate_numpy` per axis in floats: the step, then np.clip's comparisons
+        (a nan kept)."""
+        lim = self.rate_limit
+        low = -lim
+        fade = self.follow_decay ** j
+        out = []
+        for after, now, d in zip(self._offset_floats(j + 1, centre),
+                                 self._offset_floats(j, centre), drift, strict=True):
+            v = after - now + d * fade
+            v = v if v != v or v > low else low  # numpy's clip: max, then min, nan kept
+            out.append(v if v != v or v < lim else lim)
+        return out
+
+    def _rate_numpy(self, j: int) -> np.ndarray:
+        """:meth:`rate_command` in numpy: the reference of :meth:`_rate_floats`."""
+        step = (self._offset_numpy(j + 1) - self._offset_numpy(j)
+                + self.drift * self.follow_decay ** j)
         return np.clip(step, -self.rate_limit, self.rate_limit)
 
     def u_command(self, j: int, rate_now_deg) -> np.ndarray:
@@ -152,7 +220,17 @@ class SpiralSearch:
         ``rate_now_deg`` is already in force) becomes ``rate_command(j)``, so the first tick
         sends the pattern's first period and the path runs from where the coming period
         leaves the gimbal."""
-        return self.rate_command(j) - np.asarray(rate_now_deg, dtype=float)[: self.n_axes]
+        floats = self._centre_drift()
+        n = self.n_axes
+        kind = type(rate_now_deg)
+        if floats is None or not (kind is list or kind is tuple) or len(rate_now_deg) < n:
+            return self._u_numpy(j, rate_now_deg)
+        return np.array([r - float(now) for r, now in zip(
+            self._rate_floats(j, *floats), rate_now_deg[:n], strict=True)])
+
+    def _u_numpy(self, j: int, rate_now_deg) -> np.ndarray:
+        """:meth:`u_command` in numpy: the reference of its floats."""
+        return self._rate_numpy(j) - np.asarray(rate_now_deg, dtype=float)[: self.n_axes]
 
     def periods_to_cover(self, radius_deg: float) -> int:
         """Periods from the start until the pattern has reached ``radius_deg`` from its

@@ -151,9 +151,6 @@ class BearingEKF:
         self.i_phi = [1 + a * per for a in range(n_axes)]
         self.i_omega = [i + 1 for i in self.i_phi]
         self.i_alpha = [i + 2 for i in self.i_phi] if order == 2 else []
-        # The same places as an index array: numpy takes it as it is, where a list it first
-        # tries as an integer (a TypeError formatted and cleared at each coasting period).
-        self._alpha_at = np.array(self.i_alpha, dtype=np.intp)
         # Where x's entries come from in z (phidot's slot holds omega until the export
         # subtracts it from g_next), and where each axis's view sits in x: each taken in one
         # call (the export runs every period).
@@ -343,8 +340,9 @@ class BearingEKF:
     def _q_gain_now(self) -> float:
         """Q's gain entry for this period: fixed, or scaled with the gain."""
         q_gain = self._q_gain
-        if self._q_gain_relative:
-            q_gain *= max(abs(self.z.item(0)), 1e-3) ** 2  # floats: no numpy scalars
+        if self._q_gain_relative:  # floats: no numpy scalars; max(|z0|, 1e-3) as max has it
+            gain = abs(self.z.item(0))
+            q_gain *= (1e-3 if 1e-3 > gain else gain) ** 2
         return q_gain
 
     def _process_noise(self) -> np.ndarray:
@@ -378,11 +376,19 @@ class BearingEKF:
                 self._predict(np.array(g))
         lim = self.rate_limit_deg
         self._g_prev = g
-        # eq. 6's saturation per axis, in floats (np.clip's result; this runs every period)
+        # eq. 6's saturation per axis, in floats (np.clip's result; this runs every period):
+        # min(max(v, -lim), lim) as conditionals in the order max and min compare (a nan kept
+        # as they keep it: their first argument)
+        low = -lim
+        v = g[0] + u[0]
+        v = low if low > v else v
+        first = lim if lim < v else v
         if n == 2:
-            self._g_next = (min(max(g[0] + u[0], -lim), lim), min(max(g[1] + u[1], -lim), lim))
+            v = g[1] + u[1]
+            v = low if low > v else v
+            self._g_next = (first, lim if lim < v else v)
         else:
-            self._g_next = (min(max(g[0] + u[0], -lim), lim),)
+            self._g_next = (first,)
 
     def coast(self, u_prev, gimbal_rate_deg=None) -> np.ndarray:
         """No usable measurement at this tick: predict only; return :attr:`x`.
@@ -399,7 +405,9 @@ class BearingEKF:
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
         self._advance(u_prev, g)
         if self.order == 2:  # the target's acceleration is not extrapolated into an outage
-            self.z[self._alpha_at] *= COAST_ALPHA_DECAY
+            z = self.z  # z[i_alpha] *= COAST_ALPHA_DECAY entry by entry in floats (the same)
+            for i in self.i_alpha:
+                z[i] = z.item(i) * COAST_ALPHA_DECAY
 
         self._started = True
         self.nis, self.rejected = math.nan, False

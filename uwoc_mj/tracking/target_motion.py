@@ -162,16 +162,44 @@ class TargetMotionEKF(BearingEKF):
         z[0] = 0.0
         return math.exp(self.h(z, psi, None, self._g_prev)[0])
 
+    # The scan's sequence and the tilt's phase: replacing either makes :meth:`scan_deg`'s
+    # table of one cycle again (the tracker's scan runs every period).
+    @property
+    def scan_sequence(self) -> Sequence[float]:
+        return self._scan_sequence
+
+    @scan_sequence.setter
+    def scan_sequence(self, value: Sequence[float]) -> None:
+        self._scan_sequence, self._scan_pairs = value, None
+
+    @property
+    def tilt_phase_steps(self) -> int:
+        return self._tilt_phase_steps
+
+    @tilt_phase_steps.setter
+    def tilt_phase_steps(self, value: int) -> None:
+        self._tilt_phase_steps, self._scan_pairs = value, None
+
     def scan_deg(self, k: int) -> tuple[float, float]:
-        """(psi_pan, psi_tilt) at tick k: the paper's sequence; tilt a quarter period ahead."""
-        pan = scan_angle_deg(self.scan_sequence, k)
+        """(psi_pan, psi_tilt) at tick k: the paper's sequence; tilt a quarter period ahead
+        (:meth:`scan_pair`'s, read from a table of one cycle: the sequence repeats, and so
+        does the tilt's shifted copy of it)."""
+        pairs = self._scan_pairs
+        if pairs is None:
+            pairs = self._scan_pairs = tuple(
+                self.scan_pair(j) for j in range(len(self._scan_sequence)))
+        return pairs[k % len(pairs)]
+
+    def scan_pair(self, k: int) -> tuple[float, float]:
+        """:meth:`scan_deg` at tick k computed, not read from the table (its reference)."""
+        pan = scan_angle_deg(self._scan_sequence, k)
         if self.n_axes == 1:
             return pan, 0.0
-        return pan, scan_angle_deg(self.scan_sequence, k + self.tilt_phase_steps)
+        return pan, scan_angle_deg(self._scan_sequence, k + self._tilt_phase_steps)
 
     def scan_key(self) -> tuple:
         """What :meth:`scan_deg`'s pattern is made from: the sequence and the tilt's phase."""
-        return tuple(self.scan_sequence), self.tilt_phase_steps
+        return tuple(self._scan_sequence), self._tilt_phase_steps
 
     def _reset_measurement(self) -> None:
         self.jumped = False
