@@ -705,3 +705,55 @@ def test_the_fit_and_the_search_loop_over_no_array():
     assert _arrays_iterated(periods) == []
     assert sent and all(type(u[0]) is float for u, _ in sent)
     assert [u[0] for u, _ in sent] == [float(search.u_command(j, [0.25])[0]) for _, j in sent]
+
+
+@pytest.mark.parametrize("period_s,periods", [(0.1, 5), (0.2, 2), (0.05, 10), (0.3, 1),
+                                              (1.0, 1)])
+def test_the_coasts_follow_of_the_prediction_is_a_time_not_a_count_of_periods(period_s,
+                                                                             periods):
+    """Light lost while tracking: the controllers follow the tracker's prediction for
+    ``COAST_FOLLOW_S`` (0.5 s: 5 periods at the zoo's 0.1 s, as before, 2 at 5 Hz, 10 at
+    20 Hz, at least one), then the gimbal holds until the search starts; the run's
+    supervisor is given the periods of its own control period (sim/pointing.py)."""
+    from uwoc_mj.tracking.readings import Reading
+    from uwoc_mj.tracking.supervisor import (
+        COAST,
+        COAST_FOLLOW_PERIODS,
+        COAST_FOLLOW_S,
+        CONTROL,
+        HOLD,
+        Supervisor,
+        coast_follow_periods,
+    )
+
+    assert coast_follow_periods(period_s) == periods
+    assert coast_follow_periods(0.1) == COAST_FOLLOW_PERIODS
+    assert periods == 1 or periods * period_s <= COAST_FOLLOW_S + 1e-12 < (
+        periods + 1) * period_s
+    sup = Supervisor(_StuckTracker(0.5), [_Follow()], None, n_axes=1, half_fov_deg=2.9,
+                     response=_lens(2.9, 0.3), rate_limit_deg=27.5, search_after_periods=50,
+                     fit_periods=2, fit_at_start=False, coast_follow=periods)
+    sup.tick(Reading(v_d=10.0), True, [0.0], [0.0], [0.0], 1e-4)  # tracking, lit
+    dark = Reading(v_d=0.0)
+    drives = []
+    for _ in range(periods + 3):
+        tick = sup.tick(dark, False, [0.0], [0.0], [0.0], 1e-4)
+        assert sup.state == COAST
+        drives.append((tick.drive, sup.command(tick, [0.0])[0]))
+    assert drives[:periods] == [(CONTROL, -0.5)] * periods  # the prediction followed
+    assert [d for d, _ in drives[periods:]] == [HOLD] * 3  # then held
+
+
+def test_a_5_hz_belief_whose_beam_is_swept_off_by_a_sway_stays_pointed():
+    """fresh19's s09 (benchmarks/unseen: a defocused lens at 15 m, the 2 deg beam swept off
+    the receiver by a 0.6 m sway, controller.period_s 0.2) with the belief: with five dark
+    periods followed (1 s) the gimbal ran 3.4 deg on a first-light rate read wrong, and the
+    search and the park after it left it off the lens's view, pointed (pointing loss under
+    the zoo's 10 dB) 0.333 of the run where the still gimbal is 1.000; following 0.5 s (two
+    periods) it is pointed 0.813 (measured 25 Dec 2026, docs/zoo.md)."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "unseen" / \
+        "fresh19_s09_slow_5hz_lens_green_laser.toml"
+    result = uwoc_mj.simulate(str(path), overrides={"estimator.kind": "belief"})
+    assert result.scenario.controller.period_s == 0.2
+    pointed = np.mean(np.asarray(result.trace["pointing_loss_db"]) < 10.0)
+    assert pointed >= 0.75

@@ -36,7 +36,7 @@ from uwoc_mj.sim.gimbal import encoder_count_rad
 from uwoc_mj.tracking.acquisition import SpiralSearch
 from uwoc_mj.tracking.control import AxisPlant, make_controllers
 from uwoc_mj.tracking.registry import TrackerContext
-from uwoc_mj.tracking.supervisor import Supervisor
+from uwoc_mj.tracking.supervisor import Supervisor, coast_follow_periods
 from uwoc_mj.tracking.trackers import TRACKERS
 
 #: Step of the central differences that give the optics' response slopes.
@@ -100,7 +100,8 @@ def make_supervisor(tracker, controllers, search, context: TrackerContext,
                       qpd_response=context.qpd_response, rate_limit_deg=context.rate_limit_deg,
                       search_after_periods=search_after_periods, fit_periods=fit_periods,
                       fit_at_start=fit_at_start and hasattr(tracker, "start_from"),
-                      scan_reach_deg=context.scan_reach_deg)
+                      scan_reach_deg=context.scan_reach_deg,
+                      coast_follow=coast_follow_periods(context.period_s))
 
 
 #: How many arguments a remembered response keeps before it starts afresh.
@@ -294,9 +295,15 @@ def build_pointing(p: PointingConfig, channel: Channel, rate_limit_deg: float,
         raise UserInputError(f"{p.scenario}: controller.{error.key}: "
                              f"{error.expected}") from None
     search = make_search(context) if e.search else None
+    # The first-light fit's samples: the kind's, or those its tracker takes at this
+    # control period where it says (``held_fit_periods``: the belief on a quadrant detector).
+    fit_periods = kind.first_light_periods(e, context.n_axes)
+    held = getattr(tracker, "held_fit_periods", None)
+    if held is not None:
+        fit_periods = held(fit_periods)
     supervisor = make_supervisor(
         tracker, controllers, search, context,
-        max(1, round(e.search_after_s / p.period_s)),
-        kind.first_light_periods(e, context.n_axes), getattr(e, "x0", None) is None)
+        max(1, round(e.search_after_s / p.period_s)), fit_periods,
+        getattr(e, "x0", None) is None)
     return Pointing(tracker=tracker, controllers=controllers, search=search,
                     supervisor=supervisor, context=context)

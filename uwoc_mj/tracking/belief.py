@@ -343,6 +343,16 @@ HOLD_RELEASE_TURN_SNR = 2.0 * PULL_IN_TURN_SNR
 #: no bearing, would be acted on alone (zoo seed 2035's 40: let go at 3.8 s, a move of
 #: -0.9 deg at 4.0 s, two samples into the turn, and the axis 12 -> 15 deg off: docs/trackers.md).
 HOLD_SETTLE_PERIODS = POINTS_PER_CIRCLE
+#: A quadrant detector's first-light fit (it has no scan turn to run: its differences read
+#: the bearing at every sample) holds the gimbal at most QPD_FIT_S (the zoo's 0.1 s times
+#: POINTS_PER_CIRCLE samples), in fewer samples at a longer control period, and never fewer
+#: than QPD_FIT_MIN_PERIODS (:meth:`BeliefTracker.held_fit_periods`): the transmitter moves
+#: on while the gimbal holds, and at 5 Hz the eight samples' 1.6 s let a 2.6 deg/s sway carry
+#: the zoo's quadrant case 6 off a 2 deg view before the fit (in view 0.400 at
+#: controller.period_s 0.2, 0.993 with four samples: docs/zoo.md, "The belief at a slow
+#: control rate").
+QPD_FIT_S = 0.8
+QPD_FIT_MIN_PERIODS = 3
 
 
 #: The data link's present margin (:meth:`BeliefTracker.present_margin_db`) is read from the
@@ -590,6 +600,17 @@ class BeliefTracker(TrackerKind):
     @classmethod
     def first_light_periods(cls, config, n_axes: int) -> int:
         return POINTS_PER_CIRCLE
+
+    def held_fit_periods(self, periods: int) -> int:
+        """The samples its first-light fit takes at its control period (the supervisor's
+        ``fit_periods``; ``periods``, the kind's :meth:`first_light_periods`, a scanned
+        turn's points): a scanned response's turn whole, a quadrant detector's at most
+        :data:`QPD_FIT_S` of them (at least :data:`QPD_FIT_MIN_PERIODS`; ``periods`` at
+        the zoo's 0.1 s, 4 at 0.2 s)."""
+        if self._qpd is None or self.scan:
+            return periods
+        held = math.floor(QPD_FIT_S / self.period_s + 1e-9)
+        return min(periods, max(QPD_FIT_MIN_PERIODS, held))
 
     @classmethod
     def from_config(cls, config: Config, context: TrackerContext) -> BeliefTracker:

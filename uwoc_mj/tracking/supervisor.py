@@ -117,9 +117,22 @@ SEARCH_DRIFT_FOVS = 0.1
 #: ``lost_periods`` such lit periods in a row the posterior is taken as diverged (a
 #: first-light fit, :meth:`Supervisor._contradicted_by_light`).
 CONTRADICTED_VIEW = 0.5
-#: Periods without signal that the controllers keep following the tracker's prediction (a
-#: short blockage of a moving target); after them the gimbal holds until the search starts.
+#: How long (s) without signal the controllers keep following the tracker's prediction (a
+#: short blockage of a moving target); after it the gimbal holds until the search starts.
+#: A time, not a count of periods: the prediction's error grows with the time coasted (its
+#: rate's error times it), and at 5 Hz (controller.period_s 0.2) five periods followed
+#: carried fresh19's s09 (a lens at 15 m, its beam swept off by a sway) 3.4 deg off a
+#: first-light rate read wrong and the search, then parked, off the lens's view
+#: (docs/zoo.md, "The belief at a slow control rate").
+COAST_FOLLOW_S = 0.5
+#: ... as periods at the zoo's 0.1 s (the supervisor's default where no period is told).
 COAST_FOLLOW_PERIODS = 5
+
+
+def coast_follow_periods(period_s: float) -> int:
+    """The dark periods in :data:`COAST_FOLLOW_S` at a control period of ``period_s`` (s):
+    whole periods, at least one (5 at 0.1 s, 2 at 0.2 s, 10 at 0.05 s)."""
+    return max(1, math.floor(COAST_FOLLOW_S / float(period_s) + 1e-9))
 #: The chi-square band above the best score that the first-light fit averages over.
 FIT_CHI2_BAND = 4.0
 #: The relative change of the aligned signal over a fit's samples that the fit allows for
@@ -703,7 +716,8 @@ class Supervisor:
                  search_after_periods: int, fit_periods: int, fit_at_start: bool,
                  qpd_response: Callable[[float], float] | None = None,
                  lost_periods: int = 5, divergence_margin: float = 1.5,
-                 scan_reach_deg: float = 0.0) -> None:
+                 scan_reach_deg: float = 0.0,
+                 coast_follow: int = COAST_FOLLOW_PERIODS) -> None:
         self.tracker, self.controllers, self.search = tracker, controllers, search
         self.n_axes, self.half_fov = n_axes, float(half_fov_deg)
         self.rate_limit = float(rate_limit_deg)
@@ -711,6 +725,8 @@ class Supervisor:
         self.fit_periods = max(1, int(fit_periods))
         self.fit_at_start = bool(fit_at_start)
         self.lost_periods, self.margin = int(lost_periods), float(divergence_margin)
+        # The dark periods the controllers follow the prediction (coast_follow_periods).
+        self.coast_follow = max(1, int(coast_follow))
         self._uses_dark = bool(getattr(tracker, "uses_dark_samples", False))
         # Each axis's view as floats (``axis_floats(x, axis)``, the bearing filters'), and the
         # controllers that take floats (``reads_floats``, the shipped ones): else arrays.
@@ -1053,7 +1069,7 @@ class Supervisor:
                 if self.search is not None:
                     self._start_search(gimbal_deg)
                 return Tick(x, SEARCHING)
-            if self._dark > COAST_FOLLOW_PERIODS:
+            if self._dark > self.coast_follow:
                 return Tick(x, HOLD)  # a prediction is worth following only briefly
             return Tick(x, CONTROL)
         x = tracker.coast(applied_u, encoder_rate)
