@@ -88,6 +88,25 @@ SWAY_MIN_SPELLS = 4
 SWAY_SPELL_GAP = 0.1
 SWAY_SPELLS_MAX_GAP = 0.75
 SWAY_SPELLS_MAX_RMS_RADII = 0.2
+#: The spells' fit is tried once more, where neither makes a sway, with gaps of up to
+#: SWAY_ALIAS_MAX_GAP of the fitted period, the rest as the spells' (span, spells, rms,
+#: swing), where the period is not an alias: the summed squares at the coarse grid's next
+#: local minimum at least SWAY_ALIAS_RATIO times the best's (:func:`alias_ratio`). A gap of
+#: about a period is what lets a spell a cycle fit a period other than the sway's (T / 2,
+#: 2 T, 1 / (1 / T +- 1 / gap)): where it does, that period's squares come near the best's
+#: (zoo seed 2030's 90 at its loss at period 540, bearings 4 spells and a 41-period run 297
+#: periods later: T 139 fitted, the sway's 98.6 the next minimum at 1.08 times its squares);
+#: where the gap leaves one period the bearings fit (2032's 186 at its loss at 200: a gap of
+#: 1.07 T, the next minimum 12.5 times the best's, the path within 0.45 deg of the truth for
+#: the 30 periods on, as the refused SWAY_SPELLS_MAX_GAP left it to a search; turn23, 25 Dec
+#: 2026).
+#: The alias test stands for the spells' count there: two spells suffice (2032's 186 at 200
+#: has two, 14-37 and 142-185). A 0.3 deg a period random walk seen in spells (15 lit in 50,
+#: 10 in 40, 15 in 100, 30 in 120, 20 in 150, 40 in 130; seeds 0-99 each, 600 periods, radius
+#: 1.5 deg): this path takes 1 of the 600 the other two leave (they take 107 of them).
+SWAY_ALIAS_MAX_GAP = 1.25
+SWAY_ALIAS_RATIO = 8.0
+SWAY_ALIAS_MIN_SPELLS = 2
 
 
 @dataclass(frozen=True)
@@ -275,13 +294,14 @@ def _solve(ks: np.ndarray, bs: np.ndarray, periods: np.ndarray,
 def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
              min_periods: float = SWAY_MIN_PERIODS,
              max_periods: float = SWAY_MAX_PERIODS,
-             kernel: str = COMPILED) -> SwayFit | None:
+             kernel: str = COMPILED, coarse_out: list | None = None) -> SwayFit | None:
     """The least-squares sway through ``bearings`` (deg, one row per period of ``ks``, a
     column per axis) over the period grid (module docstring); None with fewer than four
     bearings. The bearings are taken relative to their mean and ks to their first (the
     normal equations then well scaled). ``kernel``: a gapped history's gathers and sums and
     the normal equations' solves compiled ("c", where built) or numpy's ("numpy"), the same
-    numbers (tests/test_sway.py)."""
+    numbers (tests/test_sway.py). ``coarse_out``: a list the coarse grid's summed squares
+    (one a period of the grid, :func:`alias_ratio`'s) are appended to."""
     if kernel not in (COMPILED, REFERENCE):
         raise ValueError(f"kernel must be 'c' or 'numpy', got {kernel!r}")
     native = _native_functions() if kernel == COMPILED else None
@@ -313,6 +333,8 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
                             solve=solve)
     else:  # not whole periods within the table: computed
         _, squares = _solve(k_rel, b_rel, coarse, solve=solve)
+    if coarse_out is not None:
+        coarse_out.append(squares)
     best_index = int(np.argmin(squares))
     if tabled:
         # The refined grid's terms in rows, as computing them lays them out (each row's sum
@@ -341,6 +363,19 @@ def fit_sway(ks: Sequence[float], bearings: Sequence[Sequence[float]],
     return SwayFit(period=period, c=tuple(float(v) for v in c + mean),
                    p=tuple(float(v) for v in p_abs), q=tuple(float(v) for v in q_abs),
                    rms_deg=rms, span=float(k[-1] - k[0]), last_k=int(k[-1]))
+
+
+def alias_ratio(squares: np.ndarray) -> float:
+    """The summed squares at the period grid's best local minimum other than its least, over
+    the least's (``squares``: :func:`fit_sway`'s coarse grid's, one a period); inf where no
+    other minimum (a grid of one bowl) or the least is 0."""
+    sq = np.asarray(squares, dtype=float)
+    best = int(np.argmin(sq))
+    inner = np.flatnonzero((sq[1:-1] < sq[:-2]) & (sq[1:-1] <= sq[2:])) + 1
+    others = sq[inner[inner != best]]
+    if not len(others) or sq[best] <= 0.0:
+        return math.inf
+    return float(others.min() / sq[best])
 
 
 class SwayHistory:
@@ -416,24 +451,32 @@ class SwayHistory:
             got = self._fit_from(ks, bs, steps, radius_deg, SWAY_SPELLS_MAX_GAP,
                                  SWAY_SPELLS_SPAN, SWAY_MIN_SPELLS,
                                  SWAY_SPELLS_MAX_RMS_RADII, fits)
+        if got is None:  # ... across gaps of about a period, where no alias fits them
+            got = self._fit_from(ks, bs, steps, radius_deg, SWAY_ALIAS_MAX_GAP,
+                                 SWAY_SPELLS_SPAN, SWAY_ALIAS_MIN_SPELLS,
+                                 SWAY_SPELLS_MAX_RMS_RADII, fits, SWAY_ALIAS_RATIO)
         return got
 
     @staticmethod
     def _fit_from(ks, bs, steps, radius_deg: float, max_gap: float, min_span: float,
-                  min_spells: int, max_rms_radii: float, fits: dict) -> SwayFit | None:
+                  min_spells: int, max_rms_radii: float, fits: dict,
+                  min_alias: float = 0.0) -> SwayFit | None:
         """:meth:`fit`'s search: from the oldest bearing, else from after each gap a sway of
         the shortest period could hold (``max_gap`` of SWAY_MIN_PERIODS), the longest run of
         bearings that makes a sway with no gap over ``max_gap`` of its own period, spanning
         ``min_span`` of it, in at least ``min_spells`` spells (SWAY_SPELL_GAP), its rms at
-        most ``max_rms_radii`` of ``radius_deg``; ``fits``: the fits made, by first bearing."""
+        most ``max_rms_radii`` of ``radius_deg``, the next minimum's squares at least
+        ``min_alias`` times its own (:func:`alias_ratio`, 0: not asked); ``fits``: the fits
+        made, by first bearing, with their coarse grid's squares."""
         n = len(ks)
         starts = [0] + (np.flatnonzero(steps > max_gap * SWAY_MIN_PERIODS) + 1).tolist()
         for first in starts:
             if n - first < SWAY_MIN_POINTS:
                 return None
             if first not in fits:
-                fits[first] = fit_sway(ks[first:], bs[first:])
-            got = fits[first]
+                coarse: list = []
+                fits[first] = (fit_sway(ks[first:], bs[first:], coarse_out=coarse), coarse)
+            got, coarse = fits[first]
             if got is None or (steps[first:] > max_gap * got.period).any():
                 continue
             if not SWAY_MIN_PERIODS * SWAY_PERIOD_STEP < got.period \
@@ -444,6 +487,8 @@ class SwayHistory:
                 continue
             if min_spells > 1 and 1 + int(
                     (steps[first:] > SWAY_SPELL_GAP * got.period).sum()) < min_spells:
+                continue
+            if min_alias > 0.0 and alias_ratio(coarse[0]) < min_alias:
                 continue
             return got
         return None
