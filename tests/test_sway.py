@@ -383,17 +383,32 @@ def _reference_history_fit(rows, radius_deg):
                                 sway.SWAY_MAX_RMS_RADII)
             or _reference_runs_fit(rows, radius_deg, sway.SWAY_SPELLS_MAX_GAP,
                                    SWAY_SPELLS_SPAN, sway.SWAY_MIN_SPELLS,
-                                   sway.SWAY_SPELLS_MAX_RMS_RADII))
+                                   sway.SWAY_SPELLS_MAX_RMS_RADII)
+            or _reference_runs_fit(rows, radius_deg, sway.SWAY_ALIAS_MAX_GAP,
+                                   SWAY_SPELLS_SPAN, sway.SWAY_ALIAS_MIN_SPELLS,
+                                   sway.SWAY_SPELLS_MAX_RMS_RADII, sway.SWAY_ALIAS_RATIO))
 
 
-def _reference_runs_fit(rows, radius_deg, max_gap, min_span, min_spells, max_rms_radii):
+def _reference_alias_ratio(squares):
+    """alias_ratio written as loops: the least of the grid's other local minima (lower than
+    the period before, no higher than the one after) over the least."""
+    sq = [float(v) for v in squares]
+    best = min(range(len(sq)), key=sq.__getitem__)
+    others = [sq[i] for i in range(1, len(sq) - 1)
+              if i != best and sq[i] < sq[i - 1] and sq[i] <= sq[i + 1]]
+    return min(others) / sq[best] if others and sq[best] > 0.0 else math.inf
+
+
+def _reference_runs_fit(rows, radius_deg, max_gap, min_span, min_spells, max_rms_radii,
+                        min_alias=0.0):
     ks = [r[0] for r in rows]
     starts = [0] + [i for i in range(1, len(ks))
                     if ks[i] - ks[i - 1] > max_gap * sway.SWAY_MIN_PERIODS]
     for first in starts:
         if len(rows) - first < sway.SWAY_MIN_POINTS:
             return None
-        got = fit_sway(ks[first:], [r[1] for r in rows[first:]])
+        coarse = []
+        got = fit_sway(ks[first:], [r[1] for r in rows[first:]], coarse_out=coarse)
         if got is None or any(ks[i] - ks[i - 1] > max_gap * got.period
                               for i in range(first + 1, len(ks))):
             continue
@@ -406,6 +421,8 @@ def _reference_runs_fit(rows, radius_deg, max_gap, min_span, min_spells, max_rms
         spells = 1 + sum(ks[i] - ks[i - 1] > sway.SWAY_SPELL_GAP * got.period
                          for i in range(first + 1, len(ks)))
         if spells < min_spells:
+            continue
+        if min_alias > 0.0 and _reference_alias_ratio(coarse[0]) < min_alias:
             continue
         return got
     return None
@@ -516,3 +533,78 @@ def test_a_random_walk_seen_in_spells_is_not_taken_for_a_sway(seed):
                                  {}) is None
     if seed in (2, 3, 4, 7, 8):  # and where the runs' fit takes none, the history none
         assert h.fit(1.5) is None
+
+
+def test_the_alias_ratio_is_the_next_minimum_over_the_least():
+    """Two bowls (least 1 at index 2, the other's floor 3 at index 6): 3; one bowl: inf; the
+    same as the loops' reference on a noisy grid."""
+    assert sway.alias_ratio(np.array([5.0, 2.0, 1.0, 2.0, 4.0, 3.5, 3.0, 3.2, 6.0])) == 3.0
+    assert sway.alias_ratio(np.array([5.0, 2.0, 1.0, 2.0, 4.0])) == math.inf
+    rng = np.random.default_rng(3)
+    sq = rng.uniform(1.0, 2.0, 117)
+    assert sway.alias_ratio(sq) == _reference_alias_ratio(sq)
+
+
+def test_two_stretches_a_period_apart_make_a_sway_where_no_alias_fits_them():
+    """A 4 deg sway of T = 100 seen in two stretches (24 and 45 periods) 1.07 T apart, as
+    zoo seed 2032's 186 left its bearings by its loss at period 200 (turn23): the spells'
+    fit refuses the gap (over SWAY_SPELLS_MAX_GAP) and counts two spells; the coarse grid
+    has no other period near the best's squares (alias_ratio over SWAY_ALIAS_RATIO), so the
+    history fits the sway, its period to 0.5 % and its path a quarter period on to 0.3 deg."""
+    period = 100.0
+    k = np.concatenate([np.arange(0, 24), np.arange(131, 176)])
+    b = _sway(k, period, [0.0], [0.0], [4.0]) + np.random.default_rng(0).normal(
+        0.0, 0.05, (len(k), 1))
+    steps = np.diff(k).astype(float)
+    assert SwayHistory._fit_from(k.astype(float), b, steps, 1.1, sway.SWAY_SPELLS_MAX_GAP,
+                                 SWAY_SPELLS_SPAN, sway.SWAY_MIN_SPELLS,
+                                 sway.SWAY_SPELLS_MAX_RMS_RADII, {}) is None
+    coarse = []
+    fit_sway(k, b, coarse_out=coarse)
+    assert sway.alias_ratio(coarse[0]) > sway.SWAY_ALIAS_RATIO
+    got = _history(k, b).fit(1.1)
+    assert got is not None and got.period == pytest.approx(period, rel=5e-3)
+    ahead = k[-1] + 0.25 * period
+    assert got.bearing(ahead)[0] == pytest.approx(
+        _sway(np.array([ahead]), period, [0.0], [0.0], [4.0])[0, 0], abs=0.3)
+
+
+def test_a_spell_a_cycle_at_one_phase_is_an_alias_and_not_a_sway():
+    """Ten periods lit at the same phase of each of five cycles of a T = 100 sway: T / 2
+    fits them as T does (alias_ratio near 1), so the alias test refuses the fit even where
+    the gap allowed is twice the fitted period's; without it the fit is taken."""
+    period = 100.0
+    k = np.concatenate([np.arange(n * 100, n * 100 + 10) for n in range(5)]).astype(float)
+    b = _sway(k, period, [0.0], [0.0], [4.0]) + np.random.default_rng(0).normal(
+        0.0, 0.1, (len(k), 1))
+    steps = np.diff(k)
+    coarse = []
+    fit_sway(k, b, coarse_out=coarse)
+    assert sway.alias_ratio(coarse[0]) < 1.5
+    args = (k, b, steps, 1.1, 2.0, SWAY_SPELLS_SPAN, 2, sway.SWAY_SPELLS_MAX_RMS_RADII)
+    assert SwayHistory._fit_from(*args, {}) is not None
+    assert SwayHistory._fit_from(*args, {}, sway.SWAY_ALIAS_RATIO) is None
+    assert _history(k, b).fit(1.1) is None
+
+
+@pytest.mark.parametrize("on, every", [(15, 50), (15, 100), (30, 120), (20, 150)])
+def test_a_random_walk_seen_in_spells_a_period_apart_is_rarely_taken(on, every):
+    """The random walk of :func:`test_a_random_walk_is_not_taken_for_a_sway` (0.3 deg a
+    period, radius 1.5 deg) seen ``on`` periods in every ``every`` over 600, seeds 0-19: the
+    alias path (SWAY_ALIAS_MAX_GAP, two spells) takes none that the other two paths leave
+    (over seeds 0-99 and two more patterns, 1 of 600: sway.py's comment)."""
+    added = 0
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        k = np.arange(600)
+        b = np.cumsum(rng.normal(0.0, 0.3, (600, 1)), axis=0)
+        lit = k % every < on
+        kk, bb = k[lit].astype(float), b[lit]
+        steps = np.diff(kk)
+        before = (SwayHistory._fit_from(kk, bb, steps, 1.5, SWAY_MAX_GAP, SWAY_MIN_SPAN, 1,
+                                        sway.SWAY_MAX_RMS_RADII, {})
+                  or SwayHistory._fit_from(kk, bb, steps, 1.5, sway.SWAY_SPELLS_MAX_GAP,
+                                           SWAY_SPELLS_SPAN, sway.SWAY_MIN_SPELLS,
+                                           sway.SWAY_SPELLS_MAX_RMS_RADII, {}))
+        added += before is None and _history(kk, bb).fit(1.5) is not None
+    assert added == 0
