@@ -429,6 +429,16 @@ _KEY_UNITS = (("_rad_s", "rad/s", 1.0), ("_n_s_m", "N s/m", 1.0), ("_n_m", "N/m"
               ("_bps", "b/s", 1.0), ("_hz", "Hz", 1.0), ("_ohm", "Ohm", 1.0),
               ("_deg", "deg", 1.0), ("_w", "W", 1.0), ("_m", "m", 1.0), ("_s", "s", 1.0),
               ("_v", "V", 1.0), ("_a", "A", 1.0), ("_k", "K", 1.0), ("_n", "N", 1.0))
+#: The one-letter unit suffixes that are also the names' symbols (n a count or a noise, k an
+#: index or a gain, a a coefficient, v a velocity): a key ending in one is hinted with the
+#: unit only where :data:`_LETTER_UNIT_KEYS` names it, so a user's kind's ``window_n`` or
+#: ``gain_k`` is not told its unit is newtons or kelvin.
+_LETTER_UNITS = ("_n", "_k", "_a", "_v")
+#: The keys whose last one-letter word is their unit (the schema's, each checked against its
+#: doc: ``tests/test_config_unit_hint.py``): ``sigma_n`` is the random walk's force, in N.
+_LETTER_UNIT_KEYS = frozenset({
+    "max_thrust_n", "sigma_n", "temperature_k", "dark_current_a", "adc_full_scale_v",
+    "amplifier_swing_v", "min_signal_v"})
 #: The base units a value written with its unit may carry, by the key unit they measure
 #: (a compound unit only as written whole).
 _BASES = {"m/s": ("m/s",), "nm": ("m",), "pF": ("F",), "b/s": ("b/s", "bps", "bit/s"),
@@ -441,6 +451,17 @@ _PREFIXES = {"p": 1e-12, "n": 1e-9, "u": 1e-6, "µ": 1e-6, "μ": 1e-6, "m": 1e-3
              "k": 1e3, "M": 1e6, "G": 1e9, "": 1.0}
 
 
+def _key_unit(name: str):
+    """The unit a key's name ends in, (suffix, label, size in SI), or None: the longest
+    suffix of :data:`_KEY_UNITS`; a one-letter one of :data:`_LETTER_UNITS` only for the keys
+    :data:`_LETTER_UNIT_KEYS` names."""
+    unit = max(((suffix, label, size) for suffix, label, size in _KEY_UNITS
+                if name.endswith(suffix)), key=lambda u: len(u[0]), default=None)
+    if unit is not None and unit[0] in _LETTER_UNITS and name not in _LETTER_UNIT_KEYS:
+        return None
+    return unit
+
+
 def _unit_hint(value, key: str) -> str:
     """What to write for a number given as a string with (or without) its unit: the key's
     name carries the unit (``optical_power_w = "200 mW"``: "write 0.2")."""
@@ -451,8 +472,7 @@ def _unit_hint(value, key: str) -> str:
         return ""
     number, written = float(match.group(1)), match.group(2)
     name = key.split("[")[0]
-    unit = max(((suffix, label, size) for suffix, label, size in _KEY_UNITS
-                if name.endswith(suffix)), key=lambda u: len(u[0]), default=None)
+    unit = _key_unit(name.rsplit(".", 1)[-1])
     if not written:
         return f" (write the number without quotes: {match.group(1)})"
     if unit is None:
