@@ -38,6 +38,17 @@ def _with(transmitter: dict) -> dict:
     return {**PASS, "transmitter": {**PASS["transmitter"], **transmitter}}
 
 
+def _pass_toml(tmp_path):
+    t = PASS["transmitter"]
+    path = tmp_path / "pass.toml"
+    path.write_text(
+        'name = "survey_pass"\nduration_s = 10.0\n[water]\nsurface_z_m = 30.0\n'
+        f'[transmitter]\nposition_m = {t["position_m"]}\n[transmitter.drift]\nkind = "path"\n'
+        'waypoints_m = [[10.0, 0.5, 12.0]]\nspeed_m_s = 0.4\nloop = false\n'
+        '[receiver]\naxes = ["pan", "tilt"]\n[channel]\nsunlight = 0.0\n')
+    return path
+
+
 def test_a_pass_overhead_is_warned_with_the_key_the_time_and_the_stop():
     why = tilt_stop_crossing(from_dict(PASS))
     t_hand = _crossing_by_hand()  # 6.24 s
@@ -60,13 +71,7 @@ def test_a_pass_further_aside_or_a_drift_without_a_path_is_not_warned():
 
 def test_the_run_warns_before_it_runs_and_its_metrics_say_the_time_beyond_the_stop(
         tmp_path, capsys):
-    path = tmp_path / "pass.toml"
-    t = PASS["transmitter"]
-    path.write_text(
-        'name = "survey_pass"\nduration_s = 10.0\n[water]\nsurface_z_m = 30.0\n'
-        f'[transmitter]\nposition_m = {t["position_m"]}\n[transmitter.drift]\nkind = "path"\n'
-        'waypoints_m = [[10.0, 0.5, 12.0]]\nspeed_m_s = 0.4\nloop = false\n'
-        '[receiver]\naxes = ["pan", "tilt"]\n[channel]\nsunlight = 0.0\n')
+    path = _pass_toml(tmp_path)
     out = tmp_path / "run"
     assert main(["run", str(path), "--out", str(out)]) == 0
     said = capsys.readouterr()
@@ -97,3 +102,51 @@ def test_a_run_that_stays_within_the_stops_says_zero_and_no_time(tmp_path):
     values = run.metrics()
     assert values["beyond_tilt_stop_fraction"] == 0.0
     assert values["beyond_tilt_stop_from_s"] is None
+
+
+def test_a_sweep_warns_of_the_points_whose_path_crosses_the_stop_before_it_runs(
+        tmp_path, capsys):
+    """check24: `run` alone warned. A sweep over the pass's speed: at 0.4 m/s it crosses the
+    stop at 6.3 s, at 0.1 m/s the 10 s run ends first (x = -2 m): the one point is named."""
+    path = _pass_toml(tmp_path)
+    assert main(["sweep", str(path), "--grid", "transmitter.drift.speed_m_s=[0.1,0.4]",
+                 "--seeds", "0", "--controllers", "none", "--jobs", "1", "--no-check",
+                 "--out", str(tmp_path / "sweep")]) == 0
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if "tilt joint's stops" in line]
+    assert len(lines) == 1, err
+    assert lines[0].startswith("warning: ") and "transmitter.drift.speed_m_s=0.4" in lines[0]
+    assert not any("more of the" in line for line in err.splitlines())
+    assert err.index(lines[0]) < err.index("[sweep] 1/2")  # before the runs
+    assert "transmitter.drift.waypoints_m: the path carries the line of sight" in lines[0]
+
+
+def test_an_envelope_warns_through_its_sweep_and_counts_the_points(tmp_path, capsys):
+    path = _pass_toml(tmp_path)
+    assert main(["envelope", str(path), "--x", "transmitter.drift.speed_m_s=0.1:0.4",
+                 "--y", "channel.sunlight=0:0.2", "--points", "2", "--refine", "0",
+                 "--seeds", "0", "--controllers", "none", "--jobs", "1", "--no-check",
+                 "--out", str(tmp_path / "env")]) == 0
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.startswith("warning: ")
+             and ("tilt joint's stops" in line or "crosses the tilt stops" in line)]
+    # two of the four corners at 0.4 m/s: the first in full, the other counted
+    assert len(lines) == 2, err
+    assert "transmitter.drift.speed_m_s=0.4" in lines[0] and "(envelope level 0)" in lines[0]
+    assert "at 1 more of the 4 points too: transmitter.drift.speed_m_s=0.4" in lines[1]
+
+
+def test_the_python_api_warns_with_a_tilt_stop_warning(recwarn):
+    import warnings
+
+    import uwoc_mj
+    from uwoc_mj.scenario import TiltStopWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        uwoc_mj.simulate(from_dict({**PASS, "duration_s": 7.0}))
+        uwoc_mj.simulate(from_dict({**PASS, "duration_s": 5.0}))  # ends before the pass
+    said = [w for w in caught if issubclass(w.category, TiltStopWarning)]
+    assert len(said) == 1
+    assert str(said[0].message).startswith("simulate(): transmitter.drift.waypoints_m: ")
+    assert said[0].filename == __file__  # attributed to the caller's line

@@ -143,13 +143,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, recorder) -> int:
     from uwoc_mj import runner
     from uwoc_mj.outputs import rundir
-    from uwoc_mj.scenario import tilt_stop_crossing
+    from uwoc_mj.scenario import warn_tilt_stop_crossing
     from uwoc_mj.sim.loop import check_memory, control_steps
     from uwoc_mj.sim.world import World
 
     scenario = _load_scenario(args)
-    if (crossing := tilt_stop_crossing(scenario)) is not None:  # before the check and the run
-        print(f"warning: {_where(args)}: {crossing}", file=sys.stderr)
+    warn_tilt_stop_crossing(scenario, _where(args), sys.stderr)  # before the check and the run
     sinks = runner.Sinks(rerun=args.rerun, video=_video_options(args), plots=args.plots)
     check_memory(scenario, _where(args), sinks.frame_rate)
     if sinks.plots and control_steps(scenario) < 2:  # refused now, not after the run

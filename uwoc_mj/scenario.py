@@ -603,6 +603,30 @@ def tilt_stop_crossing(s: Scenario) -> str | None:
     return None
 
 
+class TiltStopWarning(UserWarning):
+    """A transmitter path carries the line of sight past the receiver's tilt stops mid-run
+    (:func:`tilt_stop_crossing`): the Python API's form of the commands' warning."""
+
+
+def warn_tilt_stop_crossing(s: Scenario, where: str, stream=None) -> str | None:
+    """The one place ``uwoc-mj run``, ``sweep`` and ``envelope`` (through the sweep) and
+    ``uwoc_mj.simulate`` say :func:`tilt_stop_crossing`'s warning, before the run: on
+    ``stream`` (the commands' stderr) as ``warning: WHERE: ...``, without one as a
+    :class:`TiltStopWarning`. Returns the warning's text, or None where the path stays within
+    the stops."""
+    crossing = tilt_stop_crossing(s)
+    if crossing is None:
+        return None
+    text = f"{where}: {crossing}"
+    if stream is None:
+        import warnings
+
+        warnings.warn(text, TiltStopWarning, stacklevel=3)
+    else:
+        print(f"warning: {text}", file=stream)
+    return text
+
+
 def _check_path_clear_of_receiver(s: Scenario, where: str) -> None:
     """A path's legs (the start, its waypoints, and back to the start when it loops) keep the
     0.5 m from the receiver that the start must: one that runs into the receiver drove the

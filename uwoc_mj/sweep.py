@@ -54,7 +54,9 @@ from uwoc_mj.scenario import (
     Scenario,
     check_replayable,
     dumps,
+    tilt_stop_crossing,
     to_dict,
+    warn_tilt_stop_crossing,
     with_dotted,
     with_overrides,
 )
@@ -274,6 +276,24 @@ def plan_sweep(scenario: Scenario, grid: dict[str, list], seeds: list[int],
     return plans
 
 
+def _warn_tilt_stops(plans: list[dict], where: str, stream, label: str) -> None:
+    """``scenario.warn_tilt_stop_crossing`` (the run's warning) for the sweep's points, before
+    any runs: the first point whose path carries the line of sight past the tilt stops in
+    full, then how many more do (the controller and seed do not move the path)."""
+    points = list({_describe(p["point"]): p for p in plans}.values())
+    crossing = [p for p in points if tilt_stop_crossing(p["scenario"]) is not None]
+    if not crossing:
+        return
+    first = crossing[0]
+    named = f"{where}: {label} {_describe(first['point'])}" if first["point"] else where
+    warn_tilt_stop_crossing(first["scenario"], named, stream)
+    if len(crossing) > 1:
+        print(f"warning: {where}: the path crosses the tilt stops at {len(crossing) - 1} more "
+              f"of the {len(points)} points too: "
+              + "; ".join(_describe(p["point"]) for p in crossing[1:6])
+              + (" ..." if len(crossing) > 6 else ""), file=stream)
+
+
 def _check_distinct_folders(grid: dict[str, list], where: str, label: str = "--grid") -> None:
     """Two values of a grid key that give the same folder name (equal values, 2 and 2.0,
     strings that differ only where a name cannot hold them, values past the name's length)
@@ -378,6 +398,7 @@ def run_sweep(scenario: Scenario, out_dir: Path, seeds: list[int], controllers: 
     grid = grid or {}
     keys = list(grid)
     all_plans = plan_sweep(scenario, grid, seeds, controllers, where, points, grid_label)
+    _warn_tilt_stops(all_plans, where, stream, "--grid" if points is None else "point")
     record = {"scenario": to_dict(scenario.resolved()), "grid": grid,
               "seeds": list(dict.fromkeys(seeds)),
               "controllers": list(dict.fromkeys(controllers)),

@@ -33,6 +33,7 @@ from uwoc_mj.scenario import (
     from_dict,
     load,
     to_dict,
+    warn_tilt_stop_crossing,
     with_overrides,
 )
 from uwoc_mj.sim.loop import FrameLog
@@ -186,6 +187,7 @@ def simulate(scenario: ScenarioSource = "default", *, seed: int | None = None,
         else s.user_objects.controller,
         estimator=_class_name(estimator_object) if estimator_object is not None
         else s.user_objects.estimator))
+    warn_tilt_stop_crossing(s, "simulate()")  # a TiltStopWarning, before the run
     run = Run(s, **objects)
     trace = run.simulate()
     return Result(scenario=s.resolved(), metrics=run.metrics(complete=True),
