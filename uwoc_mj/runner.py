@@ -129,7 +129,10 @@ class Run:
         values = metrics.compute(self.loop.trace, self.scenario, self.wall_time_s,
                                  self.loop.sim_time_s, complete)
         if self.check is not None:
-            values[verdicts.KEY] = self.check
+            beyond = metrics.motion_beyond_window(self.loop.trace, self.check.get("motion_s"),
+                                                  self.scenario.controller.period_s)
+            values[verdicts.KEY] = (self.check if beyond is None
+                                    else {**self.check, "beyond": beyond})
         return values
 
     def write(self, out_dir: Path, complete: bool) -> dict:

@@ -315,6 +315,70 @@ def tilt_stop_metrics(trace: Trace) -> dict:
             "beyond_tilt_stop_from_s": float(t[first[0]]) if first.size else None}
 
 
+#: The motion beyond the check's window "differs" (:func:`motion_beyond_window`) where the
+#: line of sight's 95th-percentile rate beyond it exceeds the window's by this factor and by
+#: :data:`BEYOND_RATE_FLOOR_DEG_S`, or the optical sites' distance leaves the window's range
+#: by this factor (judgement: a quarter more than the verdicts saw; the rate verdicts' own
+#: thresholds are fractions of the field of view the record does not keep).
+BEYOND_FACTOR = 1.25
+BEYOND_RATE_FLOOR_DEG_S = 0.1
+
+
+def _los_rate_deg_s(trace: Trace, rows: slice, period_s: float) -> float | None:
+    """The 95th percentile over ``rows`` of the rate (deg/s) at which the line from the
+    receiver's gimbal (rx_*_m) to the transmitter's hull (tx_*_m) turns in the receiver's
+    hull frame (a fixed receiver's: the world's; a floating one's Euler angles z-y-x): the
+    bearing rate the check's motion-only simulation measures with the gimbal held, read from
+    the run's own hulls, whatever its gimbal did."""
+    d = np.column_stack([trace.column(f"tx_{a}_m") - trace.column(f"rx_{a}_m")
+                         for a in "xyz"])[rows]
+    attitude = [np.nan_to_num(trace.column(f"rx_{n}_rad"))[rows]
+                for n in ("roll", "pitch", "yaw")]
+    if len(d) < 3:
+        return None
+    cr, sr = np.cos(attitude[0]), np.sin(attitude[0])
+    cp, sp = np.cos(attitude[1]), np.sin(attitude[1])
+    cy, sy = np.cos(attitude[2]), np.sin(attitude[2])
+    x, y, z = d.T
+    # R^T d with R = Rz(yaw) Ry(pitch) Rx(roll): yaw undone, then pitch, then roll.
+    x, y = cy * x + sy * y, -sy * x + cy * y
+    x, z = cp * x - sp * z, sp * x + cp * z
+    y, z = cr * y + sr * z, -sr * y + cr * z
+    u = np.column_stack([x, y, z]) / np.linalg.norm(d, axis=1)[:, None]
+    turn = np.arccos(np.clip(np.sum(u[1:] * u[:-1], axis=1), -1.0, 1.0))
+    return float(np.degrees(np.percentile(turn, 95)) / period_s)
+
+
+def motion_beyond_window(trace: Trace, window_s, period_s: float) -> dict | None:
+    """Where the check at a run's head simulated only its first ``window_s`` of motion
+    (``MOTION_SIMULATION_S``) and the run went on: the motion as the run's hulls moved,
+    within that window and beyond it, for the verdicts' record (``check.beyond``:
+    ``outputs/verdicts.py``, the summary says it where it ``differs``): the line of sight's
+    95th-percentile bearing rate (:func:`_los_rate_deg_s`) and the optical sites' distance
+    range (trace ``d_m``), each over the window and over the rest. None where the window
+    covered the run."""
+    if not isinstance(window_s, (int, float)) or trace.rows == 0:
+        return None
+    t = trace.column("t_s")
+    inside = int(np.searchsorted(t, window_s + 1e-9, side="right"))
+    if inside >= trace.rows - 2 or inside < 3:
+        return None
+    d = trace.column("d_m")
+    before, after = slice(0, inside), slice(inside - 1, trace.rows)
+    rates = [_los_rate_deg_s(trace, part, period_s) for part in (before, after)]
+    spans = [(float(np.nanmin(d[part])), float(np.nanmax(d[part]))) for part in (before, after)]
+    faster = (rates[0] is not None and rates[1] is not None
+              and rates[1] > BEYOND_FACTOR * rates[0]
+              and rates[1] > rates[0] + BEYOND_RATE_FLOOR_DEG_S)
+    farther = (spans[1][1] > BEYOND_FACTOR * spans[0][1]
+               or spans[1][0] < spans[0][0] / BEYOND_FACTOR)
+    return {"window_s": float(window_s), "run_s": round(float(t[-1]) + period_s, 9),
+            "rate_window_deg_s": rates[0], "rate_beyond_deg_s": rates[1],
+            "distance_window_m": list(spans[0]), "distance_beyond_m": list(spans[1]),
+            "faster": bool(faster), "farther": bool(farther),
+            "differs": bool(faster or farther)}
+
+
 def tilt_stop_warning(values: dict) -> str | None:
     """What the summary says when the line of sight went beyond the tilt stops, else None."""
     fraction = values.get("beyond_tilt_stop_fraction")

@@ -11,6 +11,10 @@ so that a run folder opened later says why a link that failed could not work:
   "change": ...}``, ``change`` naming the keys to change, in the order the check prints them;
 - ``check.motion_s``: the seconds of motion the check simulated (null: none, a run under
   ``MOTION_MIN_PERIODS`` control periods).
+- ``check.beyond``: where the run went on past that window, the motion as the run's hulls
+  moved within it and beyond it (``outputs/metrics.py``'s ``motion_beyond_window``: the
+  line of sight's bearing rate, the distance), and whether the rest ``differs``: the summary
+  then says the verdicts judged the window only (:func:`beyond_line`).
 
 The same record is printed again in the run's summary when the run fell short
 (:func:`summary_lines`), drawn on states.png (:func:`headline`), logged to the Rerun
@@ -117,6 +121,28 @@ def shortfalls(values: dict) -> list[str]:
     return out
 
 
+def beyond_line(rec: dict) -> str | None:
+    """The summary's warning where the motion beyond the check's window differs from the
+    window's (``check.beyond``), else None: what moved, and the command that judges it all."""
+    beyond = rec.get("beyond")
+    if not isinstance(beyond, dict) or not beyond.get("differs"):
+        return None
+    window, run = beyond["window_s"], beyond["run_s"]
+    rate_in, rate_out = beyond.get("rate_window_deg_s"), beyond.get("rate_beyond_deg_s")
+    (near_in, far_in), (near_out, far_out) = beyond["distance_window_m"], \
+        beyond["distance_beyond_m"]
+    moved = []
+    if beyond.get("faster"):
+        moved.append(f"the line of sight turned {rate_out:.3g} deg/s (95th percentile; "
+                     f"{rate_in:.3g} in the window)")
+    if beyond.get("farther"):
+        moved.append(f"the distance {near_out:.2f}-{far_out:.2f} m ({near_in:.2f}-{far_in:.2f} "
+                     "m in the window)")
+    return (f"WARNING       the check before the run judged its first {window:g} s of motion "
+            f"only, and beyond it ({window:g}-{run:g} s) {' and '.join(moved)}: its verdicts "
+            f"may not hold there; `uwoc-mj check --motion-s {run:g}` judges the whole run")
+
+
 def summary_lines(values: dict) -> list[str]:
     """The run summary's lines of the check (none for a run made without it): one line when
     the run held or the check said nothing; when it fell short (:func:`shortfalls`) and the
@@ -128,6 +154,13 @@ def summary_lines(values: dict) -> list[str]:
     said = lines(rec)
     if rec.get("feasible") is None:
         return [f"  check         {headline(rec)}"]
+    beyond = beyond_line(rec)
+    if beyond is not None:
+        return [*_summary_lines(rec, values, short, said), f"  {beyond}"]
+    return _summary_lines(rec, values, short, said)
+
+
+def _summary_lines(rec: dict, values: dict, short: list[str], said: list[str]) -> list[str]:
     if short and said:
         return [f"  CHECK         the run fell short ({', '.join(short)}) where the check had "
                 f"said before it ran: {headline(rec)}",
