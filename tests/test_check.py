@@ -441,7 +441,7 @@ def test_a_belief_on_a_focused_lens_is_judged_by_how_fast_the_sight_line_crosses
     fast = slow.with_({"transmitter.drift.amplitude_m": [0.0, 0.8, 0.4],
                        "transmitter.divergence_deg": 10.0})  # the light stays on the receiver
     (line,) = [v for v in check(fast).verdict_lines() if "band where it falls" in v]
-    assert line.startswith("INFEASIBLE:") and "1.58 of the band (at most 0.6)" in line
+    assert line.startswith("INFEASIBLE:") and "1.58 of the band (at most 0.9)" in line
     assert _in_view(fast) < 0.9
     spot = float(line.split("receiver.spot_diameter_m >= ")[1].split()[0])
     assert 0.0002 < spot < 0.001

@@ -138,3 +138,44 @@ def test_a_falling_level_is_judged_by_the_kinds_measured_ratio(start_m, kind, ax
 def test_a_kind_that_follows_the_level_is_not_warned_of_a_fall():
     result = check(_approach(20.0, "circular_scan", 2, start_m=10.0))
     assert _level_lines(result, "falls") == []
+
+
+@pytest.fixture()
+def users_paper():
+    """A user's kind built on the paper tracker, and one learning the level once written
+    from scratch on the target-motion tracker's class but saying nothing of a fall."""
+    from dataclasses import dataclass
+
+    from uwoc_mj.tracking.paper_tracker import PaperTracker
+
+    class UsersPaper(PaperTracker):
+        """The paper tracker under a user's name."""
+
+        @dataclass(frozen=True)
+        class Config(PaperTracker.Config):
+            pass
+
+    TRACKERS.register("users_paper")(UsersPaper)
+    yield UsersPaper
+    TRACKERS.unregister("users_paper")
+
+
+def test_the_fall_a_kind_holds_is_its_class_attribute_reached_through_the_registry(users_paper):
+    """check24: the ratio is the tracker class's ``level_fall_ratio`` (the contract's), not a
+    table keyed by the kind's name: a user's kind built on the paper's is judged as it (its
+    15x on one axis, where the name table gave it the default 3x), a kind that says nothing
+    takes ``LEVEL_FALL_DEFAULT``."""
+    from uwoc_mj.design.check import LEVEL_FALL_DEFAULT
+    from uwoc_mj.tracking.paper_tracker import PaperTracker
+    from uwoc_mj.tracking.registry import TrackerContract
+
+    assert "level_fall_ratio" in TrackerContract.__optional__
+    assert level_fall_ratio("users_paper", 1) == level_fall_ratio("paper", 1) == 15.0
+    assert level_fall_ratio(users_paper, 2) == PaperTracker.level_fall_ratio[1] == 3.0
+    assert not hasattr(TRACKERS["target_motion"], "level_fall_ratio")
+    assert level_fall_ratio("target_motion", 1) == LEVEL_FALL_DEFAULT
+    # The verdict itself: 4.78x on one axis (the paper tracker kept the light: no warning at
+    # its 15x) is not warned for the user's kind either; at the default 3x it would be.
+    result = check(_approach(20.0, "users_paper", 1, start_m=14.2))
+    assert result.pointing[FALL_KEY] > LEVEL_FALL_DEFAULT
+    assert _level_lines(result, "falls") == [], result.verdict_lines()

@@ -8,7 +8,7 @@ import pytest
 
 import uwoc_mj
 from uwoc_mj.cli import main
-from uwoc_mj.design.check import check
+from uwoc_mj.design.check import CLIFF_BAND_FRACTION_PER_PERIOD, check
 from uwoc_mj.scenario import Scenario
 
 #: The default LED 1 m from a bare photodiode behind the physical chain at a fixed
@@ -345,7 +345,7 @@ def test_the_belief_tracker_on_a_focused_lens_is_judged_on_the_motion_not_the_sp
     judged = check(s.with_({"duration_s": 10.0}))
     step = judged.pointing["line of sight a period over that band (95th percentile)"]
     refused = any("band where it falls" in line for line in judged.verdict_lines())
-    assert step > 0.0 and refused == (step > 0.4)
+    assert step > 0.0 and refused == (step > CLIFF_BAND_FRACTION_PER_PERIOD)
 
 
 #: A 5 deg laser on a transmitter bobbing 0.5 m (or 1 m) up and down at 5 m, 20 s a period,

@@ -266,22 +266,21 @@ APPROACH_OUT_FRACTION = 0.5
 #: A kind that learns the aligned level at first light (``learns_level_once``: the paper and
 #: target-motion trackers) may see the aligned level along the motion rise by at most this
 #: factor (over the periods the light is in view, from the first; a falling level is
-#: judged by :data:`LEVEL_FALL_RATIO`) before a warning. Measured (docs/design.md, "The
+#: judged by :func:`level_fall_ratio`) before a warning. Measured (docs/design.md, "The
 #: paper's filter on a docking approach": s02's APD at night closing from 20 m over 30 s,
 #: seed 0, one axis): the paper tracker's RMS misalignment 1.76 deg at a level 1.96x (the
 #: still gimbal 3.01), 3.19 at 3.79x, 11.5 at 4.77x, 21.5-21.9 at 18-100x; target_motion
 #: 1.13, 6.79, 7.27, 14.4 at 1.96, 4.77, 18, 100x.
 LEVEL_FOLLOW_RATIO = 3.0
-#: The same for a falling level (a receding transmitter), per kind and number of gimbal axes
-#: (one, two); a kind not named here takes :data:`LEVEL_FALL_DEFAULT`. Measured
-#: (docs/design.md, "A falling level, judged": the same APD receding from 2.4-18 m to 20 m
-#: over 30 s, seeds 0 and 1; the still gimbal's RMS 3.01 deg): at falls up to 2.87x every
-#: kind beat the still gimbal; target_motion was worse from 3.29x (two axes: RMS 15.3 deg, in
-#: view 78 %, seed 0) and 3.79x (one axis), out of view from 12.9x; the paper tracker on two
-#: axes worse from 3.79x (5.12 deg, seed 1) and lost the light at 4.78x (in view 18 % and
-#: 21 %); on one axis it kept the light at every fall to 1130x and was worse only from 18x
-#: (3.55, 9.50 at 1130x; 3.03 at 12.9x).
-LEVEL_FALL_RATIO = {"paper": (15.0, 3.0)}
+#: The same for a falling level (a receding transmitter) on one and on two gimbal axes, for a
+#: kind whose class says nothing (``level_fall_ratio``, the tracker contract's: the paper
+#: tracker's (15, 3), measured there). Measured (docs/design.md, "A falling level, judged":
+#: the same APD receding from 2.4-18 m to 20 m over 30 s, seeds 0 and 1; the still gimbal's
+#: RMS 3.01 deg): at falls up to 2.87x every kind beat the still gimbal; target_motion was
+#: worse from 3.29x (two axes: RMS 15.3 deg, in view 78 %, seed 0) and 3.79x (one axis), out
+#: of view from 12.9x; the paper tracker on two axes worse from 3.79x (5.12 deg, seed 1) and
+#: lost the light at 4.78x (in view 18 % and 21 %); on one axis it kept the light at every
+#: fall to 1130x and was worse only from 18x (3.55, 9.50 at 1130x; 3.03 at 12.9x).
 LEVEL_FALL_DEFAULT = 3.0
 #: The search's planned time to a start outside the field of view may exceed the run by this
 #: factor before the check refuses it: runs found the transmitter 0.78-1.1 times the planned
@@ -315,11 +314,19 @@ MOTION_CHECK_MAX_S = 300.0
 #: A tracker that reads the whole calibrated response (``reads_cliff``) sees the bearing on a
 #: flat top only where the response falls, in the band between the flat top and the half
 #: field of view: the line of sight may move at most this fraction of that band a period.
-#: Measured with the belief tracker one way (docs/design.md): up to 0.41 of the band a period
-#: held the link in view >= 97 % of the time, 0.61 held it 90-97 %, 0.8-1.6 held it 58-91 %;
-#: the belief of commit d195171 holds more (0.61-1.2 of the band 91-99 %) but a faster sway at
-#: 0.8 of the band on a larger spot 72 %: the bound is kept.
-CLIFF_BAND_FRACTION_PER_PERIOD = 0.6
+#: Measured with the belief at main 7c7c1f9 (docs/design.md, check24: tests/test_check.py's
+#: focused sway, 60 s, seeds 0-1): the 20 mm lens's 0.27 deg band, 0.31-1.20 of the band a
+#: period held 97-100 % started inside, 94-96 % started 2.4 half fields of view outside,
+#: 1.58 held 69-89 %; a 0.3 mm spot's 0.40 deg band, 0.41-1.06 held 95-100 %; the fast sway
+#: (1.58) at the spot a bound names for it (seeds 0-2): at 1.2 of its band 89 % (seed 0), at
+#: 1.0 89-94 %, at 0.9 92-96 %. The bound of 0.6 before check24 (chosen on the belief of
+#: commits 6d6b4da, then d195171) refused the zoo's tune-half 138 (0.605, in view 99.2 %).
+CLIFF_BAND_FRACTION_PER_PERIOD = 0.9
+#: The same bound where the receiver starts outside its field of view and the motion outruns
+#: the first-light turn after the search (:func:`_turn_outrun`): the turn gives the kind no
+#: rate, and seed 2027's 90 (0.88 of its band, the turn outrun) was in view 89.2 % (check22
+#: traced its loss to that turn).
+CLIFF_BAND_FRACTION_OUTRUN = 0.6
 #: The fewest control periods the motion-only simulation needs: a 95th percentile of fewer
 #: bearing rates is the largest of a handful, not a percentile. A shorter run (``uwoc-mj
 #: run --duration-s 0.1``) skips the motion and its verdicts.
@@ -1036,7 +1043,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
             verdicts.append(Verdict(WARNING, f"the motion-only simulation became unstable "
                                     f"({error})", "the run will too: see the message"))
         if m is not None:
-            _motion_verdicts(verdicts, ctx, m, pointing)
+            _motion_verdicts(verdicts, ctx, m, pointing, start_off_deg)
             _approach_verdicts(verdicts, ctx, m, pointing, short, range_aligned, unseen)
             _level_follow_verdict(verdicts, ctx, m, pointing)
             _probe_view_verdict(verdicts, ctx, world, m, pointing)
@@ -1573,13 +1580,10 @@ def _fit_after_search_verdict(verdicts: list, ctx: _Link, m: Motion | None,
     while the line of sight moved 1.5 deg). The advice names the control period that brings
     the turn within the fraction."""
     s = ctx.s
-    if ctx.held or m is None or off_deg <= ctx.half_fov_deg:
+    outrun = _turn_outrun(ctx, m, off_deg)
+    if outrun is None:
         return
-    periods = TRACKERS.of(s.estimator).first_light_periods(s.estimator, len(s.receiver.axes))
-    turn_s = periods * ctx.period_s
-    swept = m.receiver_rate_deg_s * turn_s
-    if not periods or swept < FIT_SWEEP_FRACTION * ctx.half_fov_deg:
-        return
+    periods, turn_s, swept = outrun
     dt = s.physics.timestep_s  # whole physics timesteps, as the other period advice
     period = math.floor(FIT_SWEEP_FRACTION * ctx.half_fov_deg
                         / (m.receiver_rate_deg_s * periods) / dt + 1e-9) * dt
@@ -1591,6 +1595,22 @@ def _fit_after_search_verdict(verdicts: list, ctx: _Link, m: Motion | None,
         "finds it: the turn may lose the light it found (zoo sways so: 2 of 7 lost)",
         f"shorten controller.period_s to <= {_down(period):.3g} s (the turn then within "
         f"the half field of view), or widen the field of view ({_fov_keys(s)})"))
+
+
+def _turn_outrun(ctx: _Link, m: Motion | None, off_deg: float):
+    """(periods, s, deg swept) of the kind's first-light turn after the search where the
+    receiver starts outside its field of view (``off_deg`` beyond the half field of view) and
+    the line of sight moves (95th percentile) :data:`FIT_SWEEP_FRACTION` of the half field of
+    view or more over that turn (:func:`_fit_after_search_verdict`), else None."""
+    s = ctx.s
+    if ctx.held or m is None or off_deg <= ctx.half_fov_deg:
+        return None
+    periods = TRACKERS.of(s.estimator).first_light_periods(s.estimator, len(s.receiver.axes))
+    turn_s = periods * ctx.period_s
+    swept = m.receiver_rate_deg_s * turn_s
+    if not periods or swept < FIT_SWEEP_FRACTION * ctx.half_fov_deg:
+        return None
+    return periods, turn_s, swept
 
 
 def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: dict,
@@ -2103,10 +2123,13 @@ def _slope_change(ctx: _Link, flat_fraction: float = FLAT_TOP_FRACTION) -> str:
             "quadrant detector and tracker")
 
 
-def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
+def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict,
+                   start_off_deg: float = 0.0) -> None:
     """A kind that reads the whole response (``reads_cliff``) on a flat top sees the bearing
     only in the band between the flat top and the half field of view: the line of sight may
-    cross at most :data:`CLIFF_BAND_FRACTION_PER_PERIOD` of it a period (95th percentile)."""
+    cross at most :data:`CLIFF_BAND_FRACTION_PER_PERIOD` of it a period (95th percentile),
+    :data:`CLIFF_BAND_FRACTION_OUTRUN` where the receiver starts outside its field of view
+    and the motion outruns the first-light turn after the search (:func:`_turn_outrun`)."""
     s, half_fov = ctx.s, ctx.half_fov_deg
     kind = TRACKERS.of(s.estimator)
     flat_deg = pointing[_FLAT_KEY]
@@ -2117,14 +2140,18 @@ def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> Non
     step = m.receiver_rate_deg_s * ctx.period_s
     pointing["band where the response falls, flat top to half field of view (deg)"] = band
     pointing["line of sight a period over that band (95th percentile)"] = step / band
-    if step > CLIFF_BAND_FRACTION_PER_PERIOD * band:
+    outrun = _turn_outrun(ctx, m, start_off_deg)
+    most = CLIFF_BAND_FRACTION_PER_PERIOD if outrun is None else CLIFF_BAND_FRACTION_OUTRUN
+    if step > most * band:
+        after = ("" if outrun is None else
+                 f" where the search's first-light turn ({outrun[1]:.3g} s) is outrun")
         verdicts.append(Verdict(
             INFEASIBLE, f"{_flat_text(ctx, flat_deg)}, and {s.estimator.kind} reads the "
             f"bearing only in the {band:.2f} deg band where it falls: the line of sight moves "
             f"{step:.3f} deg a control period ({m.receiver_rate_deg_s:.2f} deg/s, 95th "
             f"percentile of {_simulated(m, s)}), {step / band:.2f} of the band (at most "
-            f"{CLIFF_BAND_FRACTION_PER_PERIOD:g}): it crosses the band between samples",
-            _slope_change(ctx, 1.0 - step / (CLIFF_BAND_FRACTION_PER_PERIOD * half_fov))
+            f"{most:g}{after}): it crosses the band between samples",
+            _slope_change(ctx, 1.0 - step / (most * half_fov))
             + ", or shorten controller.period_s"))
 
 
@@ -2133,10 +2160,13 @@ def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> Non
 _RELEARNS_KIND = "circular_scan"
 
 
-def level_fall_ratio(kind: str, axes: int) -> float:
-    """The fall of the aligned level a kind that learns it once may see on ``axes`` gimbal
-    axes before a warning (:data:`LEVEL_FALL_RATIO`)."""
-    return LEVEL_FALL_RATIO.get(kind, (LEVEL_FALL_DEFAULT,) * 2)[min(axes, 2) - 1]
+def level_fall_ratio(kind: str | type, axes: int) -> float:
+    """The fall of the aligned level a kind (its registered name or its class) that learns it
+    once may see on ``axes`` gimbal axes before a warning: its class's ``level_fall_ratio``
+    (one axis, two), inherited by a kind built on it, else :data:`LEVEL_FALL_DEFAULT`."""
+    cls = TRACKERS[kind] if isinstance(kind, str) else kind
+    ratios = getattr(cls, "level_fall_ratio", None) or (LEVEL_FALL_DEFAULT,) * 2
+    return float(ratios[min(axes, 2) - 1])
 
 
 def _level_follow_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
@@ -2144,7 +2174,7 @@ def _level_follow_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict)
     motion's aligned level x1 (trace ``x1``; the gimbals still) over the periods the light is
     in view aligned (the line of sight clear, the aligned sample at the in-view level), from
     the first of them: its rise against :data:`LEVEL_FOLLOW_RATIO`, its fall against the
-    kind's :data:`LEVEL_FALL_RATIO`; a warning for each naming the ratio, the filter's x1
+    kind's :func:`level_fall_ratio`; a warning for each naming the ratio, the filter's x1
     process noise and the keys."""
     s = ctx.s
     kind = TRACKERS.of(s.estimator)
@@ -2165,7 +2195,7 @@ def _level_follow_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict)
     pointing["aligned level along the motion, largest rise from first light (x)"] = rise
     pointing["aligned level along the motion, largest fall from first light (x)"] = fall
     two = 1 if len(s.receiver.axes) > 1 else 0
-    fall_at = level_fall_ratio(s.estimator.kind, two + 1)
+    fall_at = level_fall_ratio(kind, two + 1)
     q1 = s.estimator.q_diag[0]
     x0 = getattr(s.estimator, "x0", None)
     ref = REFERENCE_X1_V if x0 is None else x0[0]
@@ -2641,7 +2671,8 @@ def _adrift_verdict(verdicts: list, s: Scenario, m: Motion) -> None:
         "(docs/disturbances.md)"))
 
 
-def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> None:
+def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict,
+                     start_off_deg: float = 0.0) -> None:
     s, period, distance = ctx.s, ctx.period_s, ctx.distance_m
     _adrift_verdict(verdicts, s, m)
     half_fov, half_angle = ctx.half_fov_deg, ctx.half_angle_deg
@@ -2664,7 +2695,7 @@ def _motion_verdicts(verdicts: list, ctx: _Link, m: Motion, pointing: dict) -> N
                 f"widen the field of view ({_fov_keys(s)}), shorten controller.period_s"
                 f"{_period_text(s, FOV_FRACTION_PER_PERIOD * half_fov / rate)}, or lengthen "
                 "the link"))
-    _cliff_verdict(verdicts, ctx, m, pointing)
+    _cliff_verdict(verdicts, ctx, m, pointing, start_off_deg)
     spin = m.hull_rate_deg_s
     if spin is not None and spin > HULL_SPIN_DEG_S:  # the run's summary warns of it after
         verdicts.append(Verdict(

@@ -88,6 +88,9 @@ class PaperTracker(TrackerKind):
     #: (the module docstring): the level of a docking approach outgrows it (docs/design.md,
     #: "The paper's filter on a docking approach").
     learns_level_once = True
+    #: The fall of that level it held against on one and on two axes (docs/design.md, "A
+    #: falling level, judged": worse than the still gimbal from 18x on one axis, 3.79x on two).
+    level_fall_ratio = (15.0, 3.0)
     native_missing = staticmethod(kalman_native.missing)
 
     def __init__(self, settings: EKFSettings | None = None, n_axes: int = 1,

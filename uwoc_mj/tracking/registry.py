@@ -101,7 +101,8 @@ class TrackerContract(Protocol):
                     "compiled_period", "left_still_axis", "fit_rate_span_fovs",
                     "move_decided", "view_hold", "coasted_bearing", "dark_follow",
                     "follows_in_dark", "confidence", "in_view_deg", "gain_v", "take_rate",
-                    "learns_level_once", "longest_period_s", "holds_scan_within_margin")
+                    "learns_level_once", "longest_period_s", "holds_scan_within_margin",
+                    "level_fall_ratio")
 
     def axis_floats(self, x: Any, axis: int = 0) -> Sequence[float]:
         """:meth:`axis_view`'s numbers as Python floats, from x or ``x.tolist()``: the
@@ -185,6 +186,10 @@ class TrackerContract(Protocol):
     #: check warns where the aligned level along the motion changes by more than that follows
     #: (a docking approach, ``check.LEVEL_FOLLOW_RATIO``).
     learns_level_once: ClassVar[bool]
+    #: For such a kind, the fall of the aligned level from first light (x, on one gimbal axis
+    #: and on two) it was measured to hold against: the design check warns beyond it
+    #: (``check.level_fall_ratio``; absent, ``check.LEVEL_FALL_DEFAULT`` on both).
+    level_fall_ratio: ClassVar[tuple[float, float]]
     #: While the supervisor refuses its moves (the gimbal a still gimbal), it keeps its scan
     #: within the data link's margin less its reading error (the belief's
     #: ``_small_margin_cap_deg``): the design check judges its scan's cost on the data link
