@@ -2,17 +2,18 @@
 belief of main 7c7c1f9 (check24, docs/design.md): the bound of 0.6 refused focused-lens links
 the belief held (the zoo's tune-half 138: 0.605 of its band a period, in view 99.2 %); at
 0.9 they pass, the fast sway still does not, and where the receiver starts outside its field
-of view and the motion outruns the first-light turn after the search the bound stays 0.6
-(seed 2027's 90: 0.88 of its band, in view 89.2 %)."""
+of view (the search, then the first-light fit) the bound stays 0.6 (seed 2027's 90: 0.88 of
+its band, in view 89.2 %; seed 2031's 194: 0.82, 86.7 %)."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from test_check import FOCUSED_BELIEF
 
 import uwoc_mj
 from uwoc_mj.design.check import (
-    CLIFF_BAND_FRACTION_OUTRUN,
+    CLIFF_BAND_FRACTION_OUTSIDE,
     CLIFF_BAND_FRACTION_PER_PERIOD,
     check,
 )
@@ -43,6 +44,28 @@ ZOO_2027_090 = {
     "controller": {"kind": "lqr"}}
 
 
+#: The same, seed 2031's case 194 (held out until check24 ran it): a 1.72 deg half field of
+#: view started 6.5 deg off a sway at 5.2 m.
+ZOO_2031_194 = {
+    "name": "zoo_194", "seed": 945, "duration_s": 60.0,
+    "water": {"preset": "clear_ocean", "current_m_s": [0.0, 0.0, 0.0],
+              "surface_z_m": 19.942948858779992},
+    "transmitter": {"position_m": [5.235083545693948, 0.0, 2.0],
+                    "wavelength_nm": 494.1216202401216, "beam": "lambertian",
+                    "half_power_angle_deg": 12.685494100622511,
+                    "optical_power_w": 0.10223636248652634,
+                    "drift": {"kind": "sway",
+                              "amplitude_m": [0.0, 0.27810891706835505, 0.08343267512050652],
+                              "period_s": 10.898257217521033}},
+    "receiver": {"optics": "lens", "focal_length_m": 0.033408258264655544,
+                 "detector_diameter_m": 0.0020007681044781405,
+                 "spot_diameter_m": 0.00028080814102428634,
+                 "aperture_diameter_m": 0.04748581346291112, "axes": ["pan", "tilt"],
+                 "initial_pan_deg": -5.228249602429551, "initial_tilt_deg": -1.269138146538795},
+    "channel": {"model": "physical"}, "estimator": {"kind": "belief"},
+    "controller": {"kind": "lqr"}}
+
+
 def _cliff_lines(result) -> list[str]:
     return [line for line in result.verdict_lines() if "band where it falls" in line]
 
@@ -61,16 +84,15 @@ def test_a_sway_at_0_6_of_the_band_passes_and_the_belief_holds_it():
     assert in_view >= 0.9
 
 
-def test_a_start_outside_whose_first_light_turn_is_outrun_keeps_the_tighter_bound():
-    s = from_dict(ZOO_2027_090, "<zoo 2027 090>")
+@pytest.mark.parametrize(("table", "off"), [(ZOO_2027_090, "3.29"), (ZOO_2031_194, "5.43")])
+def test_a_start_outside_the_field_of_view_keeps_the_tighter_bound(table, off):
+    """Seed 2027's 90 (in view 0.892) and seed 2031's 194 (0.867), both started outside, both
+    between 0.6 and 0.9 of their band a period: refused; started inside, passed."""
+    s = from_dict(table, "<zoo>")
     result = check(s)
-    ratio = result.pointing[RATIO]
-    assert CLIFF_BAND_FRACTION_OUTRUN < ratio < CLIFF_BAND_FRACTION_PER_PERIOD
+    assert CLIFF_BAND_FRACTION_OUTSIDE < result.pointing[RATIO] < CLIFF_BAND_FRACTION_PER_PERIOD
     (line,) = _cliff_lines(result)
     assert line.startswith("INFEASIBLE:")
-    assert "(at most 0.6 where the search's first-light turn (0.8 s) is outrun)" in line
-    assert any("first-light turn" in v and v.startswith("WARNING") for v in
-               result.verdict_lines())  # the turn's own warning (check22) beside it
-    # started inside (the gimbal on the line of sight) the turn follows no search: 0.9 holds
+    assert f"(at most 0.6 for a start outside the field of view, {off} deg off:" in line
     inside = s.with_({"receiver.initial_pan_deg": 0.3, "receiver.initial_tilt_deg": 0.2})
     assert _cliff_lines(check(inside)) == []

@@ -322,11 +322,14 @@ MOTION_CHECK_MAX_S = 300.0
 #: 1.0 89-94 %, at 0.9 92-96 %. The bound of 0.6 before check24 (chosen on the belief of
 #: commits 6d6b4da, then d195171) refused the zoo's tune-half 138 (0.605, in view 99.2 %).
 CLIFF_BAND_FRACTION_PER_PERIOD = 0.9
-#: The same bound where the receiver starts outside its field of view and the motion outruns
-#: the first-light turn after the search (:func:`_turn_outrun`): the turn gives the kind no
-#: rate, and seed 2027's 90 (0.88 of its band, the turn outrun) was in view 89.2 % (check22
-#: traced its loss to that turn).
-CLIFF_BAND_FRACTION_OUTRUN = 0.6
+#: The same bound where the receiver starts outside its field of view: the belief then takes
+#: the light by the search and its first-light fit, the gimbal held for the turn, before it
+#: has a rate. Seed 2027's 90 (0.88 of its band, in view 89.2 %: check22 traced its loss to
+#: the turn) and the held-out seed 2031's 194 (0.82, in view 86.7 %: out of view 4.4 s
+#: searching and 2.6 s in first-light fits, `benchmarks/loss_causes.py`), both started
+#: outside, were lost where the bound of 0.9 alone passes them (194 found so after the
+#: bound was chosen: seed 2031 is no longer unseen for this rule).
+CLIFF_BAND_FRACTION_OUTSIDE = 0.6
 #: The fewest control periods the motion-only simulation needs: a 95th percentile of fewer
 #: bearing rates is the largest of a handful, not a percentile. A shorter run (``uwoc-mj
 #: run --duration-s 0.1``) skips the motion and its verdicts.
@@ -1580,10 +1583,13 @@ def _fit_after_search_verdict(verdicts: list, ctx: _Link, m: Motion | None,
     while the line of sight moved 1.5 deg). The advice names the control period that brings
     the turn within the fraction."""
     s = ctx.s
-    outrun = _turn_outrun(ctx, m, off_deg)
-    if outrun is None:
+    if ctx.held or m is None or off_deg <= ctx.half_fov_deg:
         return
-    periods, turn_s, swept = outrun
+    periods = TRACKERS.of(s.estimator).first_light_periods(s.estimator, len(s.receiver.axes))
+    turn_s = periods * ctx.period_s
+    swept = m.receiver_rate_deg_s * turn_s
+    if not periods or swept < FIT_SWEEP_FRACTION * ctx.half_fov_deg:
+        return
     dt = s.physics.timestep_s  # whole physics timesteps, as the other period advice
     period = math.floor(FIT_SWEEP_FRACTION * ctx.half_fov_deg
                         / (m.receiver_rate_deg_s * periods) / dt + 1e-9) * dt
@@ -1595,22 +1601,6 @@ def _fit_after_search_verdict(verdicts: list, ctx: _Link, m: Motion | None,
         "finds it: the turn may lose the light it found (zoo sways so: 2 of 7 lost)",
         f"shorten controller.period_s to <= {_down(period):.3g} s (the turn then within "
         f"the half field of view), or widen the field of view ({_fov_keys(s)})"))
-
-
-def _turn_outrun(ctx: _Link, m: Motion | None, off_deg: float):
-    """(periods, s, deg swept) of the kind's first-light turn after the search where the
-    receiver starts outside its field of view (``off_deg`` beyond the half field of view) and
-    the line of sight moves (95th percentile) :data:`FIT_SWEEP_FRACTION` of the half field of
-    view or more over that turn (:func:`_fit_after_search_verdict`), else None."""
-    s = ctx.s
-    if ctx.held or m is None or off_deg <= ctx.half_fov_deg:
-        return None
-    periods = TRACKERS.of(s.estimator).first_light_periods(s.estimator, len(s.receiver.axes))
-    turn_s = periods * ctx.period_s
-    swept = m.receiver_rate_deg_s * turn_s
-    if not periods or swept < FIT_SWEEP_FRACTION * ctx.half_fov_deg:
-        return None
-    return periods, turn_s, swept
 
 
 def _start_outside_verdicts(verdicts: list, ctx: _Link, world: World, pointing: dict,
@@ -2128,8 +2118,8 @@ def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict,
     """A kind that reads the whole response (``reads_cliff``) on a flat top sees the bearing
     only in the band between the flat top and the half field of view: the line of sight may
     cross at most :data:`CLIFF_BAND_FRACTION_PER_PERIOD` of it a period (95th percentile),
-    :data:`CLIFF_BAND_FRACTION_OUTRUN` where the receiver starts outside its field of view
-    and the motion outruns the first-light turn after the search (:func:`_turn_outrun`)."""
+    :data:`CLIFF_BAND_FRACTION_OUTSIDE` where the receiver starts outside its field of view
+    (``start_off_deg`` beyond the half field of view: the search, then the first-light fit)."""
     s, half_fov = ctx.s, ctx.half_fov_deg
     kind = TRACKERS.of(s.estimator)
     flat_deg = pointing[_FLAT_KEY]
@@ -2140,11 +2130,12 @@ def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict,
     step = m.receiver_rate_deg_s * ctx.period_s
     pointing["band where the response falls, flat top to half field of view (deg)"] = band
     pointing["line of sight a period over that band (95th percentile)"] = step / band
-    outrun = _turn_outrun(ctx, m, start_off_deg)
-    most = CLIFF_BAND_FRACTION_PER_PERIOD if outrun is None else CLIFF_BAND_FRACTION_OUTRUN
+    outside = start_off_deg > half_fov
+    most = CLIFF_BAND_FRACTION_OUTSIDE if outside else CLIFF_BAND_FRACTION_PER_PERIOD
     if step > most * band:
-        after = ("" if outrun is None else
-                 f" where the search's first-light turn ({outrun[1]:.3g} s) is outrun")
+        after = (f" for a start outside the field of view, {start_off_deg:.2f} deg off: it "
+                 "takes the light by the search and a first-light fit, the gimbal held, "
+                 "before it has a rate" if outside else "")
         verdicts.append(Verdict(
             INFEASIBLE, f"{_flat_text(ctx, flat_deg)}, and {s.estimator.kind} reads the "
             f"bearing only in the {band:.2f} deg band where it falls: the line of sight moves "
