@@ -169,6 +169,14 @@ The rules behind the verdicts (each a module constant):
   output) exceeds :data:`MAX_VELOCITY_UNIT_RAD_S` or :data:`MAX_VELOCITY_UNIT_FRACTION` of the
   gimbal's rate limit: most likely the data sheet's rpm figure written as rad/s (0.229 for
   the XM430-W350's 0.229 rpm = 0.0240 rad/s), a unit coarser than the motions tracked.
+  Within that, the receiver's smallest rate command a control period (unit x period)
+  against what its link lets the bearing cross a period: the cliff band of a focused lens
+  read by its cliff (:data:`VELOCITY_STEP_BAND_FRACTION`), else
+  :data:`FOV_FRACTION_PER_PERIOD` of the half field of view (:func:`_velocity_step_verdict`).
+- The line of sight as the motion moves it (the gimbals held), cut where the run's channel
+  finds it cut (``mj_ray`` and the bubbles): infeasible over :data:`BLOCKED_FRACTION` of the
+  motion, a warning from :data:`BLOCKED_MOTION_WARN_FRACTION`, naming the obstacles then in
+  the moved line (:func:`_motion_blocked_verdict`; when the start line's rule has not).
 - A warning when waves (``transmitter.drift.kind = "waves"``) are higher than Miche's
   breaking limit on the water's depth (:func:`_breaking_verdict`), and when a Lambertian
   LED's half-power angle is under pi / 2 deg, likely radians (:func:`_half_angle_units_verdict`).
@@ -339,6 +347,9 @@ MOTION_MIN_PERIODS = 20
 SETTLE_READS = 50
 #: Obstacles may stand in the start geometry's line of sight at most this fraction of the run.
 BLOCKED_FRACTION = 0.5
+#: The line of sight as the motion moves it blocked from this share of the motion: a warning
+#: (as the fading outage's 1 %; more than :data:`BLOCKED_FRACTION`, infeasible).
+BLOCKED_MOTION_WARN_FRACTION = 0.01
 #: The most instants of the run at which the obstacles are placed for that share.
 BLOCKED_SAMPLES = 10000
 #: At most this many obstacles are named in a verdict.
@@ -770,6 +781,8 @@ class Motion:
     x1_v: np.ndarray | None = None  # the aligned, unfaded pointing signal (trace x1), every period
     los: np.ndarray | None = None  # the line of sight clear (trace los), every period
     tx_path_m: np.ndarray | None = None  # the transmitter hull's position (N x 3), every period
+    rx_path_m: np.ndarray | None = None  # the receiver gimbal's base position (N x 3), every period
+    t_s: np.ndarray | None = None  # each period's time (trace t_s)
 
 
 def _rate_p95(trace, pan: str, tilt: str, period_s: float) -> float:
@@ -827,8 +840,14 @@ def simulate_motion(s: Scenario, world: World | None = None,
                   np.asarray(trace.column("d_m"), dtype=float),
                   np.asarray(trace.column("x1"), dtype=float),
                   np.asarray(trace.column("los"), dtype=float) > 0.0,
-                  np.column_stack([np.asarray(trace.column(f"tx_{axis}_m"), dtype=float)
-                                   for axis in "xyz"]))
+                  _path(trace, "tx"), _path(trace, "rx"),
+                  np.asarray(trace.column("t_s"), dtype=float))
+
+
+def _path(trace, end: str) -> np.ndarray:
+    """(N, 3) the trace's ``tx_*_m`` or ``rx_*_m`` positions, every period."""
+    return np.column_stack([np.asarray(trace.column(f"{end}_{axis}_m"), dtype=float)
+                            for axis in "xyz"])
 
 
 # --------------------------------------------------------------------------- the check
@@ -1017,7 +1036,8 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
         _amplifier_noise_verdict(verdicts, s, distance, aligned)
     edge_deg, response, unseen = _sample_verdict(verdicts, ctx, world, pointing)
     _saturation_verdict(verdicts, ctx, world)
-    _blocked_verdict(verdicts, ctx, world)
+    blocked_judged = _blocked_verdict(verdicts, ctx, world)
+    sight = _start_sight(world)  # before the motion simulation moves the world
     _backlash_verdicts(verdicts, ctx, _LINEAR_KEY in pointing)
     spot_at = len(verdicts)  # its place among them; judged once the motion is known
     _scan_verdict(verdicts, ctx, pointing, edge_deg, response)
@@ -1025,7 +1045,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
     _fading_verdict(verdicts, s, aligned)
     _jitter_verdict(verdicts, s, aligned, link)
     _detector_size_verdict(verdicts, s)
-    _velocity_unit_verdicts(verdicts, ctx, world)
+    _velocity_unit_verdicts(verdicts, ctx, world, pointing)
     _diffraction_verdict(verdicts, s)
     _half_angle_units_verdict(verdicts, s)
     _breaking_verdict(verdicts, s)
@@ -1047,6 +1067,7 @@ def _check(s: Scenario, world: World, motion: bool, motion_s: float | None = Non
                                     f"({error})", "the run will too: see the message"))
         if m is not None:
             _motion_verdicts(verdicts, ctx, m, pointing, start_off_deg)
+            _motion_blocked_verdict(verdicts, ctx, m, pointing, sight, blocked_judged)
             _approach_verdicts(verdicts, ctx, m, pointing, short, range_aligned, unseen)
             _level_follow_verdict(verdicts, ctx, m, pointing)
             _probe_view_verdict(verdicts, ctx, world, m, pointing)
@@ -1809,14 +1830,15 @@ def _stays(obstacle, duration_s: float) -> bool:
             and not any(obstacle.velocity_m_s) and not obstacle.collides)
 
 
-def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> None:
+def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> bool:
     """The downlink's line of sight at the start geometry, ray-cast in the run's own world:
     blocked there by obstacles that stay for the whole run, no light ever reaches the
-    detector (infeasible); blocked by something that moves or goes, a warning."""
+    detector (infeasible); blocked by something that moves or goes, a warning. True when a
+    verdict of its blockage was given (the motion's own is then not:
+    :func:`_motion_blocked_verdict`)."""
     s = ctx.s
     if build_channel(world, beacon=False).measure(0.0, 1.0, np.zeros(4)).los:
-        _later_blocked_verdict(verdicts, s, world, ctx.model.link.beam.source_radius_m)
-        return
+        return _later_blocked_verdict(verdicts, s, world, ctx.model.link.beam.source_radius_m)
     present = [i for i, o in enumerate(s.obstacles) if o.appear_s <= 0.0]
     names = _obstacle_names(present) or "the robots or the seabed"
     if present and all(_stays(s.obstacles[i], s.duration_s) for i in present):
@@ -1829,23 +1851,27 @@ def _blocked_verdict(verdicts: list, ctx: _Link, world: World) -> None:
             WARNING, f"the line of sight is blocked at the start (by {names}): nothing is "
             "in view until it clears", "the budget and the pointing sample above assume it "
             "clear"))
+    return True
 
 
 def _segment_hits_boxes(a: np.ndarray, b: np.ndarray, centres: np.ndarray,
                         half: np.ndarray) -> np.ndarray:
     """Whether the segment from ``a`` to ``b`` meets each axis-aligned box (slab test):
-    ``centres`` and ``half`` (..., 3), the result their leading shape."""
-    lo = np.zeros(centres.shape[:-1])
-    hi = np.ones(centres.shape[:-1])
-    inside = np.ones(centres.shape[:-1], dtype=bool)
+    every argument (..., 3), broadcast together (one segment against many boxes, or one
+    segment a row against its box), the result their leading shape."""
+    a, b, centres, half = np.broadcast_arrays(*(np.asarray(x, dtype=float)
+                                               for x in (a, b, centres, half)))
+    lo, hi = np.zeros(a.shape[:-1]), np.ones(a.shape[:-1])
+    inside = np.ones(a.shape[:-1], dtype=bool)
     for i in range(3):
-        step = b[i] - a[i]
+        step = b[..., i] - a[..., i]
         low, high = centres[..., i] - half[..., i], centres[..., i] + half[..., i]
-        if step == 0.0:
-            inside &= (low <= a[i]) & (a[i] <= high)
-            continue
-        t0, t1 = (low - a[i]) / step, (high - a[i]) / step
-        lo, hi = np.maximum(lo, np.minimum(t0, t1)), np.minimum(hi, np.maximum(t0, t1))
+        flat = step == 0.0  # parallel to the slab: inside it or never
+        inside &= ~flat | ((low <= a[..., i]) & (a[..., i] <= high))
+        safe = np.where(flat, 1.0, step)
+        t0, t1 = (low - a[..., i]) / safe, (high - a[..., i]) / safe
+        lo = np.where(flat, lo, np.maximum(lo, np.minimum(t0, t1)))
+        hi = np.where(flat, hi, np.minimum(hi, np.maximum(t0, t1)))
     return inside & (lo <= hi)
 
 
@@ -1894,16 +1920,17 @@ def _aperture_segments(s: Scenario, world: World, source_radius_m: float
 
 
 def _later_blocked_verdict(verdicts: list, s: Scenario, world: World,
-                           source_radius_m: float = 0.0) -> None:
+                           source_radius_m: float = 0.0) -> bool:
     """The obstacles where the scenario puts them over the run (``sim/occluders.py``; at
     most :data:`BLOCKED_SAMPLES` instants, one a control period), against the start
     geometry's line of sight, clear at the start: blocked more than
     :data:`BLOCKED_FRACTION` of the run, infeasible; blocked from some time to the end, a
     warning. With an aperture (``channel.aperture_radius_m`` > 0) the line of sight is the
     channel's seven rays and blocked where all seven are; obstacles that cover only some of
-    them more than :data:`BLOCKED_FRACTION` of the run dim the light (a warning)."""
+    them more than :data:`BLOCKED_FRACTION` of the run dim the light (a warning). True when
+    the line was found blocked (the dimmed light is not)."""
     if not s.obstacles:
-        return
+        return False
     period = s.controller.period_s
     count = min(BLOCKED_SAMPLES, max(1, int(s.duration_s / period)))
     times = np.arange(count) * (s.duration_s / count)
@@ -1917,7 +1944,7 @@ def _later_blocked_verdict(verdicts: list, s: Scenario, world: World,
     named = [int(i) for i in np.flatnonzero(hit.any(axis=1))]
     if share <= BLOCKED_FRACTION and not blocked[-1]:
         _dimmed_verdict(verdicts, rays, ray_blocked)
-        return
+        return False
     names = _obstacle_names(named) + (" stands" if len(named) == 1 else " stand")
     them, their = ("it", "its") if len(named) == 1 else ("them", "their")
     if share > BLOCKED_FRACTION:
@@ -1939,6 +1966,7 @@ def _later_blocked_verdict(verdicts: list, s: Scenario, world: World,
             WARNING, f"{names} in the line of sight (at the start geometry) from "
             f"{times[first]:g} s to the end of the run ({tail_share:.0%} of it{besides}): "
             "nothing is in view after", f"move or shrink {them}, or set {their} disappear_s"))
+    return True
 
 
 def _dimmed_verdict(verdicts: list, rays: np.ndarray, ray_blocked: np.ndarray) -> None:
@@ -1957,6 +1985,76 @@ def _dimmed_verdict(verdicts: list, rays: np.ndarray, ray_blocked: np.ndarray) -
         f"start geometry) {share:.0%} of the run: the light is dimmed to {clear.mean():.2f} "
         f"of its clear level then (at least {clear.min():.2f}), which the budget above does "
         "not count", "keep that much margin, or move or shrink them"))
+
+
+def _start_sight(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(the photodiode, the LED, the transmitter's hull, the receiver gimbal's base) at the
+    start geometry, as the trace records the hulls (``sim/loop.py``: ``tx_body``,
+    ``rx_gimbal_body``): :func:`_motion_segments` moves the line of sight with them."""
+    ids, data = world.ids, world.data
+    return (data.site_xpos[ids.rx_photodiode_site].copy(),
+            data.site_xpos[ids.tx_led_site].copy(), data.xpos[ids.tx_body].copy(),
+            data.xpos[ids.rx_gimbal_body].copy())
+
+
+def _motion_segments(m: Motion, sight) -> tuple[np.ndarray, np.ndarray] | None:
+    """(N, 3) each period's line of sight, the start's carried by each hull's displacement
+    (a translation: a sway's or a walk's; the hulls' turning is left out, so it names what
+    stands in the line, the run's own ``los`` says when it is cut); None without the paths."""
+    if m.tx_path_m is None or m.rx_path_m is None:
+        return None
+    photodiode, led, tx0, rx0 = sight
+    return photodiode + (m.rx_path_m - rx0), led + (m.tx_path_m - tx0)
+
+
+def _motion_blocked_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict,
+                            sight, judged: bool) -> None:
+    """The line of sight as the motion moves it (the gimbals held), cut where the run's own
+    channel finds it cut (the trace's ``los``: ``mj_ray`` against every geom, and the
+    bubbles): blocked more than :data:`BLOCKED_FRACTION` of the motion, infeasible (the
+    light, and so the link, is there at most the rest); from
+    :data:`BLOCKED_MOTION_WARN_FRACTION`, a warning. The start geometry's line
+    (:func:`_blocked_verdict`) is judged first: where it gave a verdict of blockage
+    (``judged``) this one is not given. Names the obstacles in the moved line then
+    (:func:`_motion_segments`); fresh20's pier pile, swept by a sway 30 % of the run, passed
+    silent before (25 Dec 2026)."""
+    if m.los is None or m.los.size == 0:
+        return
+    s = ctx.s
+    cut = ~m.los
+    share = float(cut.mean())
+    pointing["line of sight blocked along the motion (gimbals held)"] = f"{share:.1%}"
+    if judged or share < BLOCKED_MOTION_WARN_FRACTION:
+        return
+    named: list[tuple[int, float]] = []  # (index, its share of the motion)
+    segments = _motion_segments(m, sight)
+    if segments is not None and m.t_s is not None and m.t_s.size == cut.size:
+        a, b = segments[0][cut], segments[1][cut]
+        for k, o in enumerate(s.obstacles):
+            present, centres = obstacle_track(o, m.t_s[cut])
+            hits = present & _segment_hits_boxes(a, b, centres, np.asarray(o.half_size_m))
+            if hits.any():
+                named.append((k, float(hits.sum()) / cut.size))
+    if named:
+        named.sort(key=lambda pair: -pair[1])
+        by = ", ".join(f"obstacles[{k}] in it {part:.1%}" for k, part in named[:NAMED_OBSTACLES])
+        keys = ", ".join(f"obstacles[{k}]" for k, _ in named[:NAMED_OBSTACLES])
+        what = f"{by} of it"
+        change = (f"move or shrink {keys} (position_m, half_size_m), or hold the "
+                  "transmitter nearer its station (transmitter.drift's keys)")
+    else:
+        what = "by the robots, the seabed or bubbles (no obstacle stands in the line then)"
+        change = ("move the ends apart from what crosses the line (the positions, "
+                  "transmitter.drift's keys, bubbles' keys)")
+    first = float(m.t_s[int(np.argmax(cut))]) if m.t_s is not None else float("nan")
+    text = (f"the line of sight, as the motion moves it (the gimbals held), is blocked "
+            f"{share:.1%} of {_simulated(m, s)} ({what}; first at {first:.3g} s): no light "
+            "reaches the detector then")
+    if share > BLOCKED_FRACTION:
+        verdicts.append(Verdict(INFEASIBLE, text, change))
+    else:
+        verdicts.append(Verdict(WARNING, text + f": the light is there at most "
+                                f"{1.0 - share:.1%} of the time", change))
 
 
 def _gimbals_held(s: Scenario) -> bool:
@@ -2113,6 +2211,20 @@ def _slope_change(ctx: _Link, flat_fraction: float = FLAT_TOP_FRACTION) -> str:
             "quadrant detector and tracker")
 
 
+def _cliff_band_deg(ctx: _Link, pointing: dict) -> float | None:
+    """The band (deg) between the flat top and the half field of view in which a kind that
+    reads the whole response (``reads_cliff``) sees the bearing, one way on a flat top; None
+    where the response has a slope there (or a quadrant's, or in duplex: :func:`_spot_verdict`
+    judges those)."""
+    s, half_fov = ctx.s, ctx.half_fov_deg
+    flat_deg = pointing.get(_FLAT_KEY)
+    if (flat_deg is None or not getattr(TRACKERS.of(s.estimator), "reads_cliff", False)
+            or _LINEAR_KEY in pointing
+            or flat_deg <= FLAT_TOP_FRACTION * half_fov or ctx.duplex):
+        return None
+    return half_fov - flat_deg
+
+
 def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict,
                    start_off_deg: float = 0.0) -> None:
     """A kind that reads the whole response (``reads_cliff``) on a flat top sees the bearing
@@ -2121,12 +2233,10 @@ def _cliff_verdict(verdicts: list, ctx: _Link, m: Motion, pointing: dict,
     :data:`CLIFF_BAND_FRACTION_OUTSIDE` where the receiver starts outside its field of view
     (``start_off_deg`` beyond the half field of view: the search, then the first-light fit)."""
     s, half_fov = ctx.s, ctx.half_fov_deg
-    kind = TRACKERS.of(s.estimator)
-    flat_deg = pointing[_FLAT_KEY]
-    if (not getattr(kind, "reads_cliff", False) or _LINEAR_KEY in pointing
-            or flat_deg <= FLAT_TOP_FRACTION * half_fov or ctx.duplex):
+    band = _cliff_band_deg(ctx, pointing)
+    if band is None:
         return  # a slope, or refused already (_spot_verdict)
-    band = half_fov - flat_deg
+    flat_deg = half_fov - band
     step = m.receiver_rate_deg_s * ctx.period_s
     pointing["band where the response falls, flat top to half field of view (deg)"] = band
     pointing["line of sight a period over that band (95th percentile)"] = step / band
@@ -2342,14 +2452,22 @@ MAX_VELOCITY_UNIT_RAD_S = 0.05
 #: ... nor one coarser than this fraction of the gimbal's rate limit (fewer than ten units
 #: from still to the fastest command).
 MAX_VELOCITY_UNIT_FRACTION = 0.1
+#: The receiver's smallest rate command a control period (velocity unit x period) at most
+#: this share of a focused lens's cliff band, for a kind that reads the cliff (check25: the
+#: belief on tests/test_check.py's focused sway, 30 s, seed 0, in view 0.993 at 0.51 of the
+#: band a period, 0.990 at 0.96 and 1.49 (0.1 s periods); at 0.2 s 0.933 at 0.51, 0.900 at
+#: 1.02, 0.800 at 1.49, 0.887 at 1.92; 0.963 at 2.13 and 0.857 at 4.87 at 0.1 s).
+VELOCITY_STEP_BAND_FRACTION = 1.0
 #: rad/s in one rpm.
 RPM_RAD_S = 2.0 * math.pi / 60.0
 
 
-def _velocity_unit_verdicts(verdicts: list, ctx: _Link, world: World) -> None:
+def _velocity_unit_verdicts(verdicts: list, ctx: _Link, world: World,
+                            pointing: dict | None = None) -> None:
     """Module docstring: each commanded gimbal's velocity unit against
     :data:`MAX_VELOCITY_UNIT_RAD_S` and :data:`MAX_VELOCITY_UNIT_FRACTION` of its rate limit
-    (the MJCF actuator's, as the run's servo reads it)."""
+    (the MJCF actuator's, as the run's servo reads it); within those, the receiver's against
+    what its link lets a control period turn (:func:`_velocity_step_verdict`)."""
     s = ctx.s
     if ctx.held:  # no command is sent: its unit does not matter
         return
@@ -2360,6 +2478,8 @@ def _velocity_unit_verdicts(verdicts: list, ctx: _Link, world: World) -> None:
         limit_rad_s = float(world.model.actuator_ctrlrange[actuator, 1])
         unit = g.velocity_unit_rad_s
         if unit <= MAX_VELOCITY_UNIT_RAD_S and unit <= MAX_VELOCITY_UNIT_FRACTION * limit_rad_s:
+            if end == "receiver" and pointing is not None:
+                _velocity_step_verdict(verdicts, ctx, pointing, unit)
             continue
         verdicts.append(Verdict(
             WARNING, f"{end}.gimbal.velocity_unit_rad_s = {unit:g} rad/s (at the output) is "
@@ -2369,6 +2489,38 @@ def _velocity_unit_verdicts(verdicts: list, ctx: _Link, world: World) -> None:
             f"= {0.229 * RPM_RAD_S:.4f} rad/s)",
             f"set {end}.gimbal.velocity_unit_rad_s in rad/s: the rpm figure times 2 pi / 60 "
             f"(at most {MAX_VELOCITY_UNIT_RAD_S:g} rad/s here)"))
+
+
+def _velocity_step_verdict(verdicts: list, ctx: _Link, pointing: dict, unit: float) -> None:
+    """The receiver gimbal's smallest rate command turns it ``unit`` x ``controller.period_s``
+    a control period: a warning where that is more than the line of sight may move a period
+    for the trackers (the bearing rate's rule, :data:`FOV_FRACTION_PER_PERIOD` of the half
+    field of view; on a flat top read by its cliff, :data:`VELOCITY_STEP_BAND_FRACTION` of
+    the band): the least correction the tracker can command then crosses what it can follow
+    between samples. Within the absolute bound (:data:`MAX_VELOCITY_UNIT_RAD_S`) this binds
+    at long control periods or narrow bands: the XM430's own 0.024 rad/s on a focused lens's
+    0.27 deg band is 0.51 of it a period at 0.1 s, 1.02 at 0.2 s."""
+    band = _cliff_band_deg(ctx, pointing)
+    if band is not None:
+        most, what = VELOCITY_STEP_BAND_FRACTION * band, (
+            f"the {band:.3g} deg band where the response falls (flat top to half field of "
+            "view), where the tracker reads the bearing")
+    else:
+        most, what = FOV_FRACTION_PER_PERIOD * ctx.half_fov_deg, (
+            f"{FOV_FRACTION_PER_PERIOD:g} of the {ctx.half_fov_deg:.3g} deg half field of "
+            "view, which the bearing may cross a period")
+    step = math.degrees(unit) * ctx.period_s
+    if step <= most:
+        return
+    verdicts.append(Verdict(
+        WARNING, f"receiver.gimbal.velocity_unit_rad_s = {unit:g} rad/s: its smallest rate "
+        f"command turns the receiver {step:.3g} deg a control period "
+        f"({ctx.period_s:g} s), over {what}: the tracker cannot command a correction small "
+        f"enough (a data sheet's rpm figure times 2 pi / 60 is rad/s: the XM430-W350's "
+        f"0.229 rpm = {0.229 * RPM_RAD_S:.4f} rad/s)",
+        f"a finer receiver.gimbal.velocity_unit_rad_s (<= "
+        f"{_down(math.radians(most / ctx.period_s)):.3g} rad/s), or shorten "
+        "controller.period_s"))
 
 
 def _detector_size_verdict(verdicts: list, s: Scenario) -> None:
