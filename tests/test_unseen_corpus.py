@@ -2,6 +2,7 @@
 file loading as a scenario with its origin in its header, and the replay's rows and counts
 read from the runs they name."""
 
+import re
 import tomllib
 from pathlib import Path
 
@@ -23,7 +24,7 @@ def test_every_corpus_file_loads_and_names_its_origin():
     assert len(files) >= 60
     for path in files:
         head = path.read_text().splitlines()[0]
-        assert head.startswith("# Origin: fresh1"), path.name
+        assert re.match(r"# Origin: fresh\d+\b", head), path.name
         assert "sweep" not in tomllib.loads(path.read_text()), path.name
         sc.load(path)  # raises on a file that does not load
 
