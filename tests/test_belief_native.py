@@ -434,9 +434,10 @@ def test_a_grid_past_the_compiled_diffusions_size_diffuses_with_numpy():
 @pytest.mark.parametrize("dark", [False, True])
 def test_the_updates_mean_gain_is_numpys_vdot_of_the_weights_and_gains_bit_for_bit(
         n_axes, dark, monkeypatch):
-    """The posterior mean of L the export takes (log_gain) is the update's, np.vdot of the
-    weights and gains it leaves bit for bit (lit, dark and first samples, one axis and two),
-    and a step without a re-zoom calls no vdot of its own for it."""
+    """The posterior mean of L (log_gain) is the update's, np.vdot of the weights and gains
+    it leaves bit for bit (lit, dark and first samples, one axis and two), the export's
+    after a lit sample (after a dark one, the level the light left: _go_dark), and a step
+    without a re-zoom calls no vdot of its own for it."""
     vdot, calls = np.vdot, []
 
     def counted(*args):
@@ -450,10 +451,11 @@ def test_the_updates_mean_gain_is_numpys_vdot_of_the_weights_and_gains_bit_for_b
         _randomise([t], rng)
         t._finish()  # the grid zoomed to the posterior: the step seldom re-zooms
         grid = (list(t.centre), list(t.half_span))
+        held = t.log_gain  # what a dark period exports (BeliefTracker._go_dark)
         calls.clear()
         monkeypatch.setattr(np, "vdot", counted)
-        x = t.step(_reading(rng, n_axes, False, dark=dark and trial % 2 == 1),
-                   [0.0] * n_axes)
+        reading = _reading(rng, n_axes, False, dark=dark and trial % 2 == 1)
+        x = t.step(reading, [0.0] * n_axes)
         monkeypatch.setattr(np, "vdot", vdot)
         if (t.centre, t.half_span) != grid:  # re-zoomed: the mean of L taken afresh
             continue
@@ -461,7 +463,7 @@ def test_the_updates_mean_gain_is_numpys_vdot_of_the_weights_and_gains_bit_for_b
         assert not calls
         want = float(np.vdot(t.W, t.L))
         assert repr(t._log_gain) == repr(want)
-        assert repr(float(x[0])) == repr(math.exp(want))
+        assert repr(float(x[0])) == repr(math.exp(held if reading.dark else want))
     assert checked >= 10
 
 

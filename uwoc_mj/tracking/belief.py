@@ -808,6 +808,7 @@ class BeliefTracker(TrackerKind):
         the first sample with signal."""
         n = self.n_axes
         self._log_gain = None
+        self._dark_log_gain = None  # the level the light left, through a dark run (_go_dark)
         self.G = [0.0] * n
         self._g_next = [0.0] * n
         # The periods in a row the gimbal has been at rest, and whether it is held as a still
@@ -1066,9 +1067,11 @@ class BeliefTracker(TrackerKind):
         bits)."""
         if self._native is None:
             return self._export_python()
-        log_gain = self._log_gain
+        log_gain = self._dark_log_gain
         if log_gain is None:
-            log_gain = self.log_gain
+            log_gain = self._log_gain
+            if log_gain is None:
+                log_gain = self.log_gain
         # Written into a new array (no list for np.array to read back: the same floats).
         return self._native[15](self.confidence, log_gain, self.G, self.mean, self._g_next,
                                 self.rates, np.empty(3 * self.n_axes + 1))
@@ -1076,9 +1079,11 @@ class BeliefTracker(TrackerKind):
     def _export_python(self) -> np.ndarray:
         c = self.confidence
         g, mean, g_next = self.G, self.mean, self._g_next
-        log_gain = self._log_gain
+        log_gain = self._dark_log_gain
         if log_gain is None:
-            log_gain = self.log_gain
+            log_gain = self._log_gain
+            if log_gain is None:
+                log_gain = self.log_gain
         if self.n_axes == 1:
             omega = c * self.rates[0].omega
             return np.array([math.exp(log_gain), c * (g[0] - mean[0]), g_next[0] - omega,
@@ -1493,6 +1498,7 @@ class BeliefTracker(TrackerKind):
                 f.omega = float(rate_deg[a])
         self.P_L = START_GAIN_VARIANCE
         self._gain_unknown = False
+        self._dark_log_gain = None
         self._residuals = []
         self._forget_darks()
         self._rest_periods, self.held_still = 0, False
@@ -1518,6 +1524,7 @@ class BeliefTracker(TrackerKind):
         n = self.n_axes
         self._gaussian([self.G[a] + float(reading.psi_deg[a]) for a in range(n)],
                        [max(phi_std_deg, 1e-6)] * n, self.log_gain)
+        self._dark_log_gain = None
         self._update_confidence()
         return self.x
 
@@ -1527,6 +1534,7 @@ class BeliefTracker(TrackerKind):
         cycle, a blockage or a loss, where they were not among lit ones)."""
         g = self._g_next if gimbal_rate_deg is None else gimbal_rate_deg
         self._forget_darks()
+        self._go_dark()
         self._advance(u_prev, g)
         if self.may_hold_still:
             self._travel(g)
@@ -1543,6 +1551,10 @@ class BeliefTracker(TrackerKind):
         on a response with no edge within the stage's reach kept until the next lit one,
         :meth:`_defer_dark`)."""
         waiting = self._darks
+        if not reading.dark and reading.v_d > 0.0 and math.isfinite(reading.v_d):
+            self._dark_log_gain = None
+        else:
+            self._go_dark()
         if waiting:  # the rate's shift of the grid over the period, for the darks kept
             drift = self._dark_drift
             for a in range(self.n_axes):
@@ -1603,6 +1615,20 @@ class BeliefTracker(TrackerKind):
         self._finish()
         self._hold_still()
         return self.x
+
+    def _go_dark(self) -> None:
+        """A period with no light (a coast, a dark sample): the exported level x1_hat (:attr:`x`)
+        stays the posterior mean of L the last lit period left, until the next lit one. A
+        dark period is not evidence of the gain, but the posterior mean of L moves in it: the
+        weights diffuse (and a dark sample moves them) over nodes whose L the light read,
+        and L is the gain given the transmitter at the node then, high off the beam's axis (a
+        level seen there needs a larger gain). Exported as it moved, x1_hat rose x 2.5
+        over a 6 s blockage with the true level flat (fresh20's f08; docs/trackers.md,
+        25 Dec 2026). Only the export holds: the grid's L and the likelihood are
+        unchanged (carrying L with the diffused weights instead moved the zoo: the same
+        section)."""
+        if self._dark_log_gain is None:
+            self._dark_log_gain = self.log_gain
 
     def _forget_darks(self) -> None:
         """No dark samples kept (:meth:`_defer_dark`)."""
