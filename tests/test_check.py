@@ -442,7 +442,12 @@ def test_a_belief_on_a_focused_lens_is_judged_by_how_fast_the_sight_line_crosses
                        "transmitter.divergence_deg": 10.0})  # the light stays on the receiver
     (line,) = [v for v in check(fast).verdict_lines() if "band where it falls" in v]
     assert line.startswith("INFEASIBLE:") and "1.58 of the band (at most 0.9)" in line
-    assert _in_view(fast) < 0.9
+    # In view (pointing loss < 10 dB) 0.888 until the belief's exported level held through
+    # its dark runs (level23, 25 Dec 2026: x1_hat had reached 3061 V, 432 x x1, here, and the first
+    # lit samples after were read with the detector's noise at it); 0.917 since, past the
+    # zoo's 0.9 "held" by a little: the check's 0.9-of-the-band bound is pessimistic here
+    # now (docs/trackers.md, "The belief's level held through a blockage").
+    assert _in_view(fast) < 0.93
     spot = float(line.split("receiver.spot_diameter_m >= ")[1].split()[0])
     assert 0.0002 < spot < 0.001
     named = fast.with_({"receiver.spot_diameter_m": spot})
