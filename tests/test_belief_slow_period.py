@@ -1,4 +1,4 @@
-"""The belief at a slow control rate (docs/zoo.md, "The belief at a slow control rate"): a
+"""The belief at a slow control rate (docs/history/zoo.md, the section of that name): a
 quadrant detector's first-light fit is a time, not eight periods, since the gimbal holds
 while the transmitter moves on."""
 

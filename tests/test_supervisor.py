@@ -727,7 +727,7 @@ def test_the_coasts_follow_of_the_prediction_is_a_time_not_a_count_of_periods(pe
     )
 
     assert coast_follow_periods(period_s) == periods
-    assert coast_follow_periods(0.1) == COAST_FOLLOW_PERIODS
+    assert coast_follow_periods(0.1) == COAST_FOLLOW_PERIODS == 5
     assert periods == 1 or periods * period_s <= COAST_FOLLOW_S + 1e-12 < (
         periods + 1) * period_s
     sup = Supervisor(_StuckTracker(0.5), [_Follow()], None, n_axes=1, half_fov_deg=2.9,

@@ -349,8 +349,8 @@ HOLD_SETTLE_PERIODS = POINTS_PER_CIRCLE
 #: than QPD_FIT_MIN_PERIODS (:meth:`BeliefTracker.held_fit_periods`): the transmitter moves
 #: on while the gimbal holds, and at 5 Hz the eight samples' 1.6 s let a 2.6 deg/s sway carry
 #: the zoo's quadrant case 6 off a 2 deg view before the fit (in view 0.400 at
-#: controller.period_s 0.2, 0.993 with four samples: docs/zoo.md, "The belief at a slow
-#: control rate").
+#: controller.period_s 0.2, 0.993 with four samples: docs/history/zoo.md, "The belief at a
+#: slow control rate").
 QPD_FIT_S = 0.8
 QPD_FIT_MIN_PERIODS = 3
 
@@ -1067,23 +1067,23 @@ class BeliefTracker(TrackerKind):
         bits)."""
         if self._native is None:
             return self._export_python()
-        log_gain = self._dark_log_gain
-        if log_gain is None:
-            log_gain = self._log_gain
-            if log_gain is None:
-                log_gain = self.log_gain
+        log_gain = self._exported_log_gain()
         # Written into a new array (no list for np.array to read back: the same floats).
         return self._native[15](self.confidence, log_gain, self.G, self.mean, self._g_next,
                                 self.rates, np.empty(3 * self.n_axes + 1))
 
-    def _export_python(self) -> np.ndarray:
-        c = self.confidence
-        g, mean, g_next = self.G, self.mean, self._g_next
+    def _exported_log_gain(self) -> float:
+        """The level :attr:`x` exports (its log): the one the light left through a dark run
+        (:meth:`_go_dark`), else the period's, else the posterior's mean."""
         log_gain = self._dark_log_gain
         if log_gain is None:
             log_gain = self._log_gain
-            if log_gain is None:
-                log_gain = self.log_gain
+        return self.log_gain if log_gain is None else log_gain
+
+    def _export_python(self) -> np.ndarray:
+        c = self.confidence
+        g, mean, g_next = self.G, self.mean, self._g_next
+        log_gain = self._exported_log_gain()
         if self.n_axes == 1:
             omega = c * self.rates[0].omega
             return np.array([math.exp(log_gain), c * (g[0] - mean[0]), g_next[0] - omega,
@@ -1623,10 +1623,10 @@ class BeliefTracker(TrackerKind):
         weights diffuse (and a dark sample moves them) over nodes whose L the light read,
         and L is the gain given the transmitter at the node then, high off the beam's axis (a
         level seen there needs a larger gain). Exported as it moved, x1_hat rose x 2.5
-        over a 6 s blockage with the true level flat (fresh20's f08; docs/trackers.md,
-        25 Dec 2026). Only the export holds: the grid's L and the likelihood are
-        unchanged (carrying L with the diffused weights instead moved the zoo: the same
-        section)."""
+        over a 6 s blockage with the true level flat (fresh20's f08; docs/history/
+        trackers.md, "The belief's level held through a blockage"). Only the export holds:
+        the grid's L and the likelihood are unchanged (carrying L with the diffused weights
+        instead moved the zoo: the same section)."""
         if self._dark_log_gain is None:
             self._dark_log_gain = self.log_gain
 

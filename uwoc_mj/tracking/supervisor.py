@@ -123,16 +123,18 @@ CONTRADICTED_VIEW = 0.5
 #: rate's error times it), and at 5 Hz (controller.period_s 0.2) five periods followed
 #: carried fresh19's s09 (a lens at 15 m, its beam swept off by a sway) 3.4 deg off a
 #: first-light rate read wrong and the search, then parked, off the lens's view
-#: (docs/zoo.md, "The belief at a slow control rate").
+#: (docs/history/zoo.md, "The belief at a slow control rate").
 COAST_FOLLOW_S = 0.5
-#: ... as periods at the zoo's 0.1 s (the supervisor's default where no period is told).
-COAST_FOLLOW_PERIODS = 5
 
 
 def coast_follow_periods(period_s: float) -> int:
     """The dark periods in :data:`COAST_FOLLOW_S` at a control period of ``period_s`` (s):
     whole periods, at least one (5 at 0.1 s, 2 at 0.2 s, 10 at 0.05 s)."""
     return max(1, math.floor(COAST_FOLLOW_S / float(period_s) + 1e-9))
+
+
+#: ... as periods at the zoo's 0.1 s (the supervisor's default where no period is told).
+COAST_FOLLOW_PERIODS = coast_follow_periods(0.1)
 #: The chi-square band above the best score that the first-light fit averages over.
 FIT_CHI2_BAND = 4.0
 #: The relative change of the aligned signal over a fit's samples that the fit allows for

@@ -68,7 +68,7 @@ SWAY_MAX_GAP = 0.5
 #: The fewest bearings a fit is made from.
 SWAY_MIN_POINTS = 24
 #: Where no run of bearings makes a sway so (a fast sway past a narrow view leaves lit spells
-#: of a quarter of its period, docs/zoo.md's lens22 and sway22 sections), the fit is tried
+#: of a quarter of its period, docs/history/zoo.md's lens22 and sway22 sections), the fit is tried
 #: again from several spells: bearings spanning at least SWAY_SPELLS_SPAN of the fitted
 #: period, in at least SWAY_MIN_SPELLS spells (runs apart by more than SWAY_SPELL_GAP of
 #: the period), no gap longer than SWAY_SPELLS_MAX_GAP of it, one period and one phase
